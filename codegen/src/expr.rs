@@ -1,0 +1,457 @@
+//! The symbolic engine: a hash-consed arena of expression nodes in canonical form.
+//!
+//! Not a computer algebra system, only what the Lagrangian derivation needs. Every node lives in
+//! one [`Arena`]; building the same node twice returns the same [`Id`], so common subexpressions
+//! are shared from birth. Ids are handed out in construction order, so a node's operands always
+//! have smaller ids than the node itself: id order is a valid evaluation order, and nothing that
+//! reaches the output depends on hash-map iteration order.
+//!
+//! Canonical forms, applied at construction:
+//! - a sum is `constant + Σ coefficient·term`, flattened, with like terms merged and terms in id
+//!   order; a term is never a constant, a sum, or a scaled product;
+//! - a product is `coefficient · Π base^exponent`, flattened, with equal bases merged and bases in
+//!   id order; a base is never a constant or a product;
+//! - zeros and ones vanish, so structural zeros propagate through every operation.
+
+use std::collections::HashMap;
+
+/// Handle of a node in an [`Arena`]. Smaller ids were built earlier.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Id(u32);
+
+impl Id {
+    /// Position of the node in the arena, for side tables indexed by node.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+
+    /// The id at a position of the arena; the caller guarantees the position exists.
+    pub(crate) fn from_index(index: usize) -> Id {
+        Id(index as u32)
+    }
+}
+
+/// A leaf that stands for a value known only when the generated code runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Symbol {
+    /// Generalized coordinate `q[i]`.
+    Coordinate(usize),
+    /// Generalized speed `qd[i]`, the time derivative of `q[i]`.
+    Speed(usize),
+    /// Road height under suspension corner `i`.
+    Road(usize),
+    /// Rate of the road height under suspension corner `i`.
+    RoadRate(usize),
+    /// Model parameter `i` (a field of the generated `Params`).
+    Param(usize),
+}
+
+/// One node of the expression graph, in canonical form (see the module documentation).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Node {
+    /// A numeric constant, stored as the bits of an `f64` (never NaN, never `-0.0`).
+    Const(u64),
+    /// A leaf symbol.
+    Symbol(Symbol),
+    /// `constant + Σ coefficient·term`, at least one term, terms in id order.
+    Sum {
+        /// The constant part, as `f64` bits.
+        constant: u64,
+        /// `(term, coefficient as f64 bits)`, coefficients non-zero.
+        terms: Vec<(Id, u64)>,
+    },
+    /// `coefficient · Π base^exponent`, at least one factor, bases in id order.
+    Product {
+        /// The numeric coefficient, as `f64` bits, never zero.
+        coefficient: u64,
+        /// `(base, exponent)`, exponents non-zero.
+        factors: Vec<(Id, i32)>,
+    },
+    /// `sin(argument)`.
+    Sin(Id),
+    /// `cos(argument)`.
+    Cos(Id),
+}
+
+fn bits(x: f64) -> u64 {
+    // -0.0 and 0.0 must hash-cons to the same node.
+    if x == 0.0 { 0f64.to_bits() } else { x.to_bits() }
+}
+
+fn value(b: u64) -> f64 {
+    f64::from_bits(b)
+}
+
+/// The arena that owns every node, with the constructors that keep nodes canonical.
+#[derive(Default)]
+pub struct Arena {
+    nodes: Vec<Node>,
+    lookup: HashMap<Node, Id>,
+    hints: HashMap<Id, String>,
+}
+
+impl Arena {
+    /// An empty arena.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Number of nodes built so far.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// True when no node has been built.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// The node behind an id.
+    pub fn node(&self, id: Id) -> &Node {
+        &self.nodes[id.index()]
+    }
+
+    fn intern(&mut self, node: Node) -> Id {
+        if let Some(&id) = self.lookup.get(&node) {
+            return id;
+        }
+        let id = Id(u32::try_from(self.nodes.len()).expect("more than 2^32 expression nodes"));
+        self.nodes.push(node.clone());
+        self.lookup.insert(node, id);
+        id
+    }
+
+    /// Attaches a readable name to a node, used if the emitter gives it a temporary.
+    /// The first name given wins, so names follow the order of the derivation.
+    pub fn hint(&mut self, id: Id, name: impl Into<String>) {
+        if matches!(self.node(id), Node::Const(_) | Node::Symbol(_)) {
+            return;
+        }
+        self.hints.entry(id).or_insert_with(|| name.into());
+    }
+
+    /// The readable name attached to a node, if any.
+    pub fn hint_of(&self, id: Id) -> Option<&str> {
+        self.hints.get(&id).map(String::as_str)
+    }
+
+    /// The numeric constant `x`. `x` must be finite: the model is validated before derivation.
+    pub fn constant(&mut self, x: f64) -> Id {
+        debug_assert!(x.is_finite(), "non-finite constant {x}");
+        self.intern(Node::Const(bits(x)))
+    }
+
+    /// Zero.
+    pub fn zero(&mut self) -> Id {
+        self.constant(0.0)
+    }
+
+    /// One.
+    pub fn one(&mut self) -> Id {
+        self.constant(1.0)
+    }
+
+    /// A leaf symbol.
+    pub fn symbol(&mut self, s: Symbol) -> Id {
+        self.intern(Node::Symbol(s))
+    }
+
+    /// The value of a constant node, or `None` for any other node.
+    pub fn as_constant(&self, id: Id) -> Option<f64> {
+        match self.node(id) {
+            Node::Const(b) => Some(value(*b)),
+            _ => None,
+        }
+    }
+
+    /// True when `id` is the constant zero.
+    pub fn is_zero(&self, id: Id) -> bool {
+        self.as_constant(id) == Some(0.0)
+    }
+
+    /// `Σ coefficient·term`, canonicalized.
+    pub fn linear_combination(&mut self, items: &[(Id, f64)]) -> Id {
+        let mut constant = 0.0;
+        let mut terms: Vec<(Id, f64)> = Vec::with_capacity(items.len());
+        for &(id, c) in items {
+            self.collect_term(id, c, &mut constant, &mut terms);
+        }
+        self.finish_sum(constant, terms)
+    }
+
+    fn collect_term(&mut self, id: Id, c: f64, constant: &mut f64, terms: &mut Vec<(Id, f64)>) {
+        if c == 0.0 {
+            return;
+        }
+        match self.node(id) {
+            Node::Const(b) => *constant += c * value(*b),
+            Node::Sum { constant: k, terms: ts } => {
+                *constant += c * value(*k);
+                terms.extend(ts.iter().map(|&(t, ct)| (t, c * value(ct))));
+            }
+            Node::Product { coefficient, factors } if value(*coefficient) != 1.0 => {
+                let scaled = c * value(*coefficient);
+                let unit = match factors.as_slice() {
+                    [(base, 1)] => *base,
+                    _ => {
+                        let factors = factors.clone();
+                        self.intern(Node::Product { coefficient: bits(1.0), factors })
+                    }
+                };
+                terms.push((unit, scaled));
+            }
+            _ => terms.push((id, c)),
+        }
+    }
+
+    fn finish_sum(&mut self, constant: f64, mut terms: Vec<(Id, f64)>) -> Id {
+        terms.sort_by_key(|&(t, _)| t);
+        let mut merged: Vec<(Id, f64)> = Vec::with_capacity(terms.len());
+        for (t, c) in terms {
+            match merged.last_mut() {
+                Some((last, lc)) if *last == t => *lc += c,
+                _ => merged.push((t, c)),
+            }
+        }
+        merged.retain(|&(_, c)| c != 0.0);
+        match merged.as_slice() {
+            [] => self.constant(constant),
+            [(t, c)] if constant == 0.0 => self.scale(*t, *c),
+            _ => self.intern(Node::Sum {
+                constant: bits(constant),
+                terms: merged.into_iter().map(|(t, c)| (t, bits(c))).collect(),
+            }),
+        }
+    }
+
+    /// `a + b`.
+    pub fn add(&mut self, a: Id, b: Id) -> Id {
+        self.linear_combination(&[(a, 1.0), (b, 1.0)])
+    }
+
+    /// `a - b`.
+    pub fn sub(&mut self, a: Id, b: Id) -> Id {
+        self.linear_combination(&[(a, 1.0), (b, -1.0)])
+    }
+
+    /// `Σ items`.
+    pub fn sum(&mut self, items: &[Id]) -> Id {
+        let weighted: Vec<(Id, f64)> = items.iter().map(|&i| (i, 1.0)).collect();
+        self.linear_combination(&weighted)
+    }
+
+    /// `-a`.
+    pub fn neg(&mut self, a: Id) -> Id {
+        self.scale(a, -1.0)
+    }
+
+    /// `c · a`.
+    pub fn scale(&mut self, a: Id, c: f64) -> Id {
+        self.power_product(c, &[(a, 1)])
+    }
+
+    /// `a · b`.
+    pub fn mul(&mut self, a: Id, b: Id) -> Id {
+        self.power_product(1.0, &[(a, 1), (b, 1)])
+    }
+
+    /// `Π items`.
+    pub fn product(&mut self, items: &[Id]) -> Id {
+        let factors: Vec<(Id, i32)> = items.iter().map(|&i| (i, 1)).collect();
+        self.power_product(1.0, &factors)
+    }
+
+    /// `a^n` for an integer `n`.
+    pub fn pow(&mut self, a: Id, n: i32) -> Id {
+        self.power_product(1.0, &[(a, n)])
+    }
+
+    /// `coefficient · Π base^exponent`, canonicalized.
+    pub fn power_product(&mut self, coefficient: f64, items: &[(Id, i32)]) -> Id {
+        let mut coefficient = coefficient;
+        let mut factors: Vec<(Id, i32)> = Vec::with_capacity(items.len());
+        for &(id, e) in items {
+            if e == 0 {
+                continue;
+            }
+            match self.node(id) {
+                Node::Const(b) => coefficient *= value(*b).powi(e),
+                Node::Product { coefficient: k, factors: fs } => {
+                    coefficient *= value(*k).powi(e);
+                    factors.extend(fs.iter().map(|&(f, fe)| (f, fe * e)));
+                }
+                _ => factors.push((id, e)),
+            }
+        }
+        self.finish_product(coefficient, factors)
+    }
+
+    fn finish_product(&mut self, coefficient: f64, mut factors: Vec<(Id, i32)>) -> Id {
+        if coefficient == 0.0 {
+            return self.zero();
+        }
+        factors.sort_by_key(|&(f, _)| f);
+        let mut merged: Vec<(Id, i32)> = Vec::with_capacity(factors.len());
+        for (f, e) in factors {
+            match merged.last_mut() {
+                Some((last, le)) if *last == f => *le += e,
+                _ => merged.push((f, e)),
+            }
+        }
+        merged.retain(|&(_, e)| e != 0);
+        if merged.is_empty() {
+            return self.constant(coefficient);
+        }
+        if coefficient == 1.0 && merged.as_slice() == [(merged[0].0, 1)] {
+            return merged[0].0;
+        }
+        self.intern(Node::Product { coefficient: bits(coefficient), factors: merged })
+    }
+
+    /// `sin(a)`, folded for constants.
+    pub fn sin(&mut self, a: Id) -> Id {
+        match self.as_constant(a) {
+            Some(x) => self.constant(x.sin()),
+            None => self.intern(Node::Sin(a)),
+        }
+    }
+
+    /// `cos(a)`, folded for constants.
+    pub fn cos(&mut self, a: Id) -> Id {
+        match self.as_constant(a) {
+            Some(x) => self.constant(x.cos()),
+            None => self.intern(Node::Cos(a)),
+        }
+    }
+
+    /// The operands of a node, in id order.
+    pub fn operands(&self, id: Id) -> Vec<Id> {
+        match self.node(id) {
+            Node::Const(_) | Node::Symbol(_) => Vec::new(),
+            Node::Sum { terms, .. } => terms.iter().map(|&(t, _)| t).collect(),
+            Node::Product { factors, .. } => factors.iter().map(|&(f, _)| f).collect(),
+            Node::Sin(a) | Node::Cos(a) => vec![*a],
+        }
+    }
+
+    /// Evaluates `id` numerically, with `leaf` giving the value of every symbol.
+    pub fn eval(&self, id: Id, leaf: &dyn Fn(Symbol) -> f64) -> f64 {
+        let mut cache: HashMap<Id, f64> = HashMap::new();
+        self.eval_cached(id, leaf, &mut cache)
+    }
+
+    fn eval_cached(&self, id: Id, leaf: &dyn Fn(Symbol) -> f64, cache: &mut HashMap<Id, f64>) -> f64 {
+        if let Some(&v) = cache.get(&id) {
+            return v;
+        }
+        let v = match self.node(id) {
+            Node::Const(b) => value(*b),
+            Node::Symbol(s) => leaf(*s),
+            Node::Sum { constant, terms } => terms.iter().fold(value(*constant), |acc, &(t, c)| {
+                acc + value(c) * self.eval_cached(t, leaf, cache)
+            }),
+            Node::Product { coefficient, factors } => {
+                factors.iter().fold(value(*coefficient), |acc, &(f, e)| {
+                    acc * self.eval_cached(f, leaf, cache).powi(e)
+                })
+            }
+            Node::Sin(a) => self.eval_cached(*a, leaf, cache).sin(),
+            Node::Cos(a) => self.eval_cached(*a, leaf, cache).cos(),
+        };
+        cache.insert(id, v);
+        v
+    }
+
+    /// The numeric value of a sum's constant or coefficient bits, for readers of [`Node`].
+    pub fn number(b: u64) -> f64 {
+        value(b)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn leaf(s: Symbol) -> f64 {
+        match s {
+            Symbol::Coordinate(i) => 0.3 + i as f64,
+            Symbol::Speed(i) => -0.7 + 0.5 * i as f64,
+            _ => 1.5,
+        }
+    }
+
+    #[test]
+    fn same_node_twice_is_the_same_id() {
+        let mut a = Arena::new();
+        let x = a.symbol(Symbol::Coordinate(0));
+        let y = a.symbol(Symbol::Coordinate(1));
+        let s1 = a.add(x, y);
+        let s2 = a.add(y, x);
+        assert_eq!(s1, s2);
+        let p1 = a.mul(s1, x);
+        let p2 = a.mul(x, s2);
+        assert_eq!(p1, p2);
+    }
+
+    #[test]
+    fn like_terms_merge_and_cancel() {
+        let mut a = Arena::new();
+        let x = a.symbol(Symbol::Coordinate(0));
+        let c = a.cos(x);
+        let two_c = a.scale(c, 2.0);
+        let s = a.sub(two_c, c);
+        assert_eq!(s, c);
+        let z = a.sub(s, c);
+        assert!(a.is_zero(z));
+    }
+
+    #[test]
+    fn zeros_and_ones_vanish() {
+        let mut a = Arena::new();
+        let x = a.symbol(Symbol::Speed(2));
+        let zero = a.zero();
+        let one = a.one();
+        let sum = a.add(x, zero);
+        assert_eq!(sum, x);
+        let product = a.mul(x, one);
+        assert_eq!(product, x);
+        let product = a.mul(x, zero);
+        assert!(a.is_zero(product));
+    }
+
+    #[test]
+    fn powers_merge() {
+        let mut a = Arena::new();
+        let x = a.symbol(Symbol::Coordinate(0));
+        let xx = a.mul(x, x);
+        let square = a.pow(x, 2);
+        assert_eq!(xx, square);
+        let inv = a.pow(x, -1);
+        let back = a.mul(xx, inv);
+        assert_eq!(back, x);
+    }
+
+    #[test]
+    fn scaled_products_share_their_unit_product_in_sums() {
+        let mut a = Arena::new();
+        let x = a.symbol(Symbol::Coordinate(0));
+        let y = a.symbol(Symbol::Coordinate(1));
+        let xy = a.mul(x, y);
+        let three_xy = a.scale(xy, 3.0);
+        let s = a.sub(three_xy, xy);
+        let two_xy = a.scale(xy, 2.0);
+        assert_eq!(s, two_xy);
+    }
+
+    #[test]
+    fn evaluation_follows_the_algebra() {
+        let mut a = Arena::new();
+        let x = a.symbol(Symbol::Coordinate(0));
+        let y = a.symbol(Symbol::Speed(1));
+        let s = a.sin(x);
+        let e = a.power_product(2.5, &[(s, 2), (y, 1)]);
+        let e = a.linear_combination(&[(e, 1.0), (x, -3.0)]);
+        let want = 2.5 * 0.3f64.sin().powi(2) * -0.2 - 3.0 * 0.3;
+        assert!((a.eval(e, &leaf) - want).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,589 @@
+//! The model file: parsing (TOML with spans) and validation into a typed [`Model`].
+//!
+//! Every error names the file, the line and the column of the offending value, and what is
+//! wrong. The format is documented in the workspace README, with `models/two_puma.toml` as the
+//! example.
+
+use std::ops::Range;
+use std::path::Path;
+
+use serde::Deserialize;
+use toml::Spanned;
+
+/// A 3-vector of numbers from the model file.
+pub type Vec3 = [f64; 3];
+/// A 3x3 matrix of numbers from the model file, row-major.
+pub type Mat3 = [[f64; 3]; 3];
+
+/// A validated model: the platform (or a fixed base), its suspension and its arms.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    /// Name of the model; the generated module and type are named after it.
+    pub name: String,
+    /// Gravity vector in the inertial frame, m/s^2 (the paper uses `(0, 0, -9.81)`).
+    pub gravity: Vec3,
+    /// Bake every parameter into the generated code as a constant, for the fastest code.
+    pub bake_parameters: bool,
+    /// The floating platform; `None` for arms on a fixed base (the inertial frame).
+    pub platform: Option<Platform>,
+    /// Suspension corners between the platform and the road (paper eqs 15-20).
+    pub corners: Vec<Corner>,
+    /// The arms, each a serial chain mounted on the platform (or the fixed base).
+    pub arms: Vec<Arm>,
+}
+
+/// The platform: a rigid body with six coordinates, CM position then Euler angles (paper eq. 3).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Platform {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Inertia about the CM in the body frame, kg m^2, symmetric.
+    pub inertia: Mat3,
+    /// The intrinsic Euler sequence of the orientation.
+    pub euler_order: EulerOrder,
+    /// Names of the six coordinates: three positions, then the three angles in Euler order.
+    pub coordinate_names: [String; 6],
+}
+
+/// A coordinate axis of a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Axis {
+    /// The x axis.
+    X,
+    /// The y axis.
+    Y,
+    /// The z axis.
+    Z,
+}
+
+impl Axis {
+    /// The unit vector along this axis.
+    pub fn unit(self) -> Vec3 {
+        match self {
+            Axis::X => [1.0, 0.0, 0.0],
+            Axis::Y => [0.0, 1.0, 0.0],
+            Axis::Z => [0.0, 0.0, 1.0],
+        }
+    }
+}
+
+/// An intrinsic Euler sequence: `R = R_a(angle 1) R_b(angle 2) R_c(angle 3)`, each rotation about
+/// an axis of the frame the previous ones produced. The paper's is `[Z, X, Y]` (yaw, roll, pitch).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EulerOrder(pub [Axis; 3]);
+
+/// One spring-damper between a platform corner and the road (paper eqs 15-18).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Corner {
+    /// Name of the corner, unique in the model.
+    pub name: String,
+    /// Upper connection point in the platform frame, relative to the CM, m.
+    pub point: Vec3,
+    /// Spring stiffness K, N/m.
+    pub stiffness: f64,
+    /// Damping coefficient C, N s/m.
+    pub damping: f64,
+    /// Free length l0 of the spring, m.
+    pub free_length: f64,
+}
+
+/// A serial arm mounted on the platform.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Arm {
+    /// Name of the arm, unique in the model; its coordinates are named `<arm>_<joint>`.
+    pub name: String,
+    /// Mount point in the platform frame, relative to the CM, m.
+    pub mount: Vec3,
+    /// Orientation of the mount frame in the platform frame (from roll-pitch-yaw).
+    pub mount_rotation: Mat3,
+    /// The joints from the mount outwards.
+    pub joints: Vec<Joint>,
+}
+
+/// How a joint moves its link.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis; the coordinate is an angle, rad.
+    Revolute,
+    /// Translation along the axis; the coordinate is a distance, m.
+    Prismatic,
+}
+
+/// A joint and the link it moves.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// Name of the joint, unique in its arm.
+    pub name: String,
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Unit axis in the joint frame.
+    pub axis: Vec3,
+    /// Origin of the joint frame in the parent link's frame, m.
+    pub origin: Vec3,
+    /// Orientation of the joint frame (at zero coordinate) in the parent link's frame.
+    pub origin_rotation: Mat3,
+    /// The link the joint moves; its frame is the joint frame.
+    pub link: Link,
+}
+
+/// The inertial properties of a link, in its own frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Link {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Centre of mass in the link frame, m.
+    pub com: Vec3,
+    /// Inertia about the CM in the link frame, kg m^2, symmetric.
+    pub inertia: Mat3,
+}
+
+impl Model {
+    /// Names of the generalized coordinates in order: platform (if any), then every arm's joints.
+    pub fn coordinate_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = match &self.platform {
+            Some(p) => p.coordinate_names.to_vec(),
+            None => Vec::new(),
+        };
+        for arm in &self.arms {
+            names.extend(arm.joints.iter().map(|j| format!("{}_{}", arm.name, j.name)));
+        }
+        names
+    }
+
+    /// Number of generalized coordinates N.
+    pub fn dof(&self) -> usize {
+        self.coordinate_names().len()
+    }
+}
+
+/// An error in a model file, located where it can be located.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The file could not be read.
+    #[error("{path}: cannot read the model file: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file is not a valid model.
+    #[error("{path}:{line}:{column}: {message}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// 1-based line of the offending value.
+        line: usize,
+        /// 1-based column of the offending value.
+        column: usize,
+        /// What is wrong and what is expected.
+        message: String,
+    },
+}
+
+/// Reads and validates a model file.
+pub fn load(path: &Path) -> Result<Model, ModelError> {
+    let display = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| ModelError::Read { path: display.clone(), source })?;
+    parse(&text, &display)
+}
+
+/// Parses and validates model text; `path` only labels the errors.
+pub fn parse(text: &str, path: &str) -> Result<Model, ModelError> {
+    let located = |span: Range<usize>, message: String| {
+        let (line, column) = line_column(text, span.start);
+        ModelError::Invalid { path: path.to_string(), line, column, message }
+    };
+    let raw: RawModel = toml::from_str(text).map_err(|e| {
+        located(e.span().unwrap_or(0..0), e.message().trim_end().to_string())
+    })?;
+    raw.validate().map_err(|Located { span, message }| located(span, message))
+}
+
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
+/// A validation failure at a byte span of the source.
+struct Located {
+    span: Range<usize>,
+    message: String,
+}
+
+fn fail<T>(span: Range<usize>, message: impl Into<String>) -> Result<T, Located> {
+    Err(Located { span, message: message.into() })
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawModel {
+    name: Spanned<String>,
+    #[serde(default)]
+    #[allow(dead_code)]
+    description: Option<String>,
+    gravity: Spanned<Vec3>,
+    #[serde(default)]
+    bake_parameters: bool,
+    platform: Option<RawPlatform>,
+    #[serde(default, rename = "corner")]
+    corners: Vec<RawCorner>,
+    #[serde(default, rename = "arm")]
+    arms: Vec<RawArm>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPlatform {
+    mass: Spanned<f64>,
+    inertia: Spanned<Mat3>,
+    euler_order: Spanned<String>,
+    coordinates: Option<Spanned<[String; 6]>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCorner {
+    name: Spanned<String>,
+    point: Spanned<Vec3>,
+    stiffness: Spanned<f64>,
+    damping: Spanned<f64>,
+    free_length: Spanned<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawArm {
+    name: Spanned<String>,
+    mount: Spanned<Vec3>,
+    #[serde(default)]
+    mount_rpy: Option<Spanned<Vec3>>,
+    #[serde(rename = "joint")]
+    joints: Spanned<Vec<RawJoint>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawJoint {
+    name: Spanned<String>,
+    kind: Spanned<String>,
+    axis: Spanned<Vec3>,
+    origin: Spanned<Vec3>,
+    #[serde(default)]
+    origin_rpy: Option<Spanned<Vec3>>,
+    link: RawLink,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLink {
+    mass: Spanned<f64>,
+    com: Spanned<Vec3>,
+    inertia: Spanned<Mat3>,
+}
+
+impl RawModel {
+    fn validate(self) -> Result<Model, Located> {
+        let name = identifier(&self.name, "model name")?;
+        let gravity = finite_vec(&self.gravity, "gravity")?;
+        let platform = self.platform.map(RawPlatform::validate).transpose()?;
+        let mut corners = Vec::with_capacity(self.corners.len());
+        let mut corner_names: Vec<String> = Vec::new();
+        for raw in self.corners {
+            if platform.is_none() {
+                return fail(raw.name.span(), "a suspension corner needs a [platform] to attach to");
+            }
+            let span = raw.name.span();
+            let corner = raw.validate()?;
+            if corner_names.contains(&corner.name) {
+                return fail(span, format!("corner name `{}` is used twice", corner.name));
+            }
+            corner_names.push(corner.name.clone());
+            corners.push(corner);
+        }
+        let mut arms = Vec::with_capacity(self.arms.len());
+        let mut arm_names: Vec<String> = Vec::new();
+        for raw in self.arms {
+            let span = raw.name.span();
+            let arm = raw.validate()?;
+            if arm_names.contains(&arm.name) {
+                return fail(span, format!("arm name `{}` is used twice", arm.name));
+            }
+            arm_names.push(arm.name.clone());
+            arms.push(arm);
+        }
+        let model = Model { name, gravity, bake_parameters: self.bake_parameters, platform, corners, arms };
+        let names = model.coordinate_names();
+        if names.is_empty() {
+            return fail(self.name.span(), "the model has no coordinates: add a [platform] or an [[arm]]");
+        }
+        for (i, n) in names.iter().enumerate() {
+            if names[..i].contains(n) {
+                return fail(self.name.span(), format!("coordinate name `{n}` is used twice"));
+            }
+        }
+        Ok(model)
+    }
+}
+
+impl RawPlatform {
+    fn validate(self) -> Result<Platform, Located> {
+        let mass = positive(&self.mass, "platform mass")?;
+        let inertia = inertia(&self.inertia)?;
+        let euler_order = euler_order(&self.euler_order)?;
+        let coordinate_names = match self.coordinates {
+            Some(names) => {
+                for n in names.get_ref() {
+                    check_identifier(n, names.span(), "coordinate name")?;
+                }
+                names.into_inner()
+            }
+            None => {
+                let angle = |a: Axis| match a {
+                    Axis::X => "roll",
+                    Axis::Y => "pitch",
+                    Axis::Z => "yaw",
+                };
+                let [a, b, c] = euler_order.0;
+                ["x", "y", "z", angle(a), angle(b), angle(c)].map(String::from)
+            }
+        };
+        Ok(Platform { mass, inertia, euler_order, coordinate_names })
+    }
+}
+
+impl RawCorner {
+    fn validate(self) -> Result<Corner, Located> {
+        Ok(Corner {
+            name: identifier(&self.name, "corner name")?,
+            point: finite_vec(&self.point, "corner point")?,
+            stiffness: positive(&self.stiffness, "stiffness")?,
+            damping: non_negative(&self.damping, "damping")?,
+            free_length: positive(&self.free_length, "free length")?,
+        })
+    }
+}
+
+impl RawArm {
+    fn validate(self) -> Result<Arm, Located> {
+        let name = identifier(&self.name, "arm name")?;
+        let mount = finite_vec(&self.mount, "mount point")?;
+        let mount_rotation = rotation(self.mount_rpy.as_ref())?;
+        let span = self.joints.span();
+        let raw_joints = self.joints.into_inner();
+        if raw_joints.is_empty() {
+            return fail(span, format!("arm `{name}` has no joints"));
+        }
+        let mut joints: Vec<Joint> = Vec::with_capacity(raw_joints.len());
+        for raw in raw_joints {
+            let span = raw.name.span();
+            let joint = raw.validate()?;
+            if joints.iter().any(|j| j.name == joint.name) {
+                return fail(span, format!("joint name `{}` is used twice in arm `{name}`", joint.name));
+            }
+            joints.push(joint);
+        }
+        Ok(Arm { name, mount, mount_rotation, joints })
+    }
+}
+
+impl RawJoint {
+    fn validate(self) -> Result<Joint, Located> {
+        let kind = match self.kind.get_ref().as_str() {
+            "revolute" => JointKind::Revolute,
+            "prismatic" => JointKind::Prismatic,
+            other => {
+                return fail(
+                    self.kind.span(),
+                    format!("unknown joint kind `{other}`, expected `revolute` or `prismatic`"),
+                );
+            }
+        };
+        let axis = finite_vec(&self.axis, "joint axis")?;
+        let length = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
+        if length < 1e-9 {
+            return fail(self.axis.span(), "the joint axis must not be the zero vector");
+        }
+        Ok(Joint {
+            name: identifier(&self.name, "joint name")?,
+            kind,
+            axis: axis.map(|a| a / length),
+            origin: finite_vec(&self.origin, "joint origin")?,
+            origin_rotation: rotation(self.origin_rpy.as_ref())?,
+            link: Link {
+                mass: positive(&self.link.mass, "link mass")?,
+                com: finite_vec(&self.link.com, "link centre of mass")?,
+                inertia: inertia(&self.link.inertia)?,
+            },
+        })
+    }
+}
+
+fn identifier(value: &Spanned<String>, what: &str) -> Result<String, Located> {
+    check_identifier(value.get_ref(), value.span(), what)?;
+    Ok(value.get_ref().clone())
+}
+
+fn check_identifier(name: &str, span: Range<usize>, what: &str) -> Result<(), Located> {
+    let mut chars = name.chars();
+    let starts_well = chars.next().is_some_and(|c| c.is_ascii_lowercase() || c == '_');
+    if !starts_well || !chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_') {
+        return fail(span, format!("{what} `{name}` must be snake_case (a-z, 0-9, _), starting with a letter"));
+    }
+    Ok(())
+}
+
+fn finite(value: &Spanned<f64>, what: &str) -> Result<f64, Located> {
+    let v = *value.get_ref();
+    if !v.is_finite() {
+        return fail(value.span(), format!("{what} must be a finite number, got {v}"));
+    }
+    Ok(v)
+}
+
+fn positive(value: &Spanned<f64>, what: &str) -> Result<f64, Located> {
+    let v = finite(value, what)?;
+    if v <= 0.0 {
+        return fail(value.span(), format!("{what} must be positive, got {v}"));
+    }
+    Ok(v)
+}
+
+fn non_negative(value: &Spanned<f64>, what: &str) -> Result<f64, Located> {
+    let v = finite(value, what)?;
+    if v < 0.0 {
+        return fail(value.span(), format!("{what} must not be negative, got {v}"));
+    }
+    Ok(v)
+}
+
+fn finite_vec(value: &Spanned<Vec3>, what: &str) -> Result<Vec3, Located> {
+    if value.get_ref().iter().any(|v| !v.is_finite()) {
+        return fail(value.span(), format!("every component of the {what} must be a finite number"));
+    }
+    Ok(*value.get_ref())
+}
+
+fn inertia(value: &Spanned<Mat3>) -> Result<Mat3, Located> {
+    let m = *value.get_ref();
+    if m.iter().flatten().any(|v| !v.is_finite()) {
+        return fail(value.span(), "every inertia component must be a finite number");
+    }
+    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+        if m[i][j] != m[j][i] {
+            return fail(
+                value.span(),
+                format!("the inertia matrix must be symmetric: entry [{i}][{j}] is {} but [{j}][{i}] is {}", m[i][j], m[j][i]),
+            );
+        }
+    }
+    if (0..3).any(|i| m[i][i] < 0.0) {
+        return fail(value.span(), "the principal moments of inertia must not be negative");
+    }
+    Ok(m)
+}
+
+fn euler_order(value: &Spanned<String>) -> Result<EulerOrder, Located> {
+    let text = value.get_ref();
+    let axes: Option<Vec<Axis>> = text
+        .chars()
+        .map(|c| match c {
+            'x' => Some(Axis::X),
+            'y' => Some(Axis::Y),
+            'z' => Some(Axis::Z),
+            _ => None,
+        })
+        .collect();
+    match axes.as_deref() {
+        Some(&[a, b, c]) if a != b && b != c => Ok(EulerOrder([a, b, c])),
+        _ => fail(
+            value.span(),
+            format!("unsupported Euler order `{text}`: expected three of x, y, z with no axis twice in a row, such as \"zxy\""),
+        ),
+    }
+}
+
+/// The rotation `Rz(yaw) Ry(pitch) Rx(roll)` of URDF's roll-pitch-yaw, identity when absent.
+fn rotation(rpy: Option<&Spanned<Vec3>>) -> Result<Mat3, Located> {
+    let Some(rpy) = rpy else { return Ok(IDENTITY) };
+    let [r, p, y] = finite_vec(rpy, "roll-pitch-yaw")?;
+    let (sr, cr, sp, cp, sy, cy) = (r.sin(), r.cos(), p.sin(), p.cos(), y.sin(), y.cos());
+    Ok([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+}
+
+/// The 3x3 identity.
+pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PENDULUM: &str = r#"
+name = "pendulum"
+gravity = [0.0, 0.0, -9.81]
+
+[[arm]]
+name = "arm"
+mount = [0.0, 0.0, 0.0]
+
+[[arm.joint]]
+name = "q"
+kind = "revolute"
+axis = [0.0, 1.0, 0.0]
+origin = [0.0, 0.0, 0.0]
+link = { mass = 2.0, com = [0.5, 0.0, 0.0], inertia = [[0.0, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]] }
+"#;
+
+    fn error_of(text: &str) -> String {
+        parse(text, "m.toml").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn a_valid_model_parses() {
+        let m = parse(PENDULUM, "m.toml").unwrap();
+        assert_eq!(m.coordinate_names(), ["arm_q"]);
+        assert!(m.platform.is_none());
+        assert_eq!(m.arms[0].joints[0].kind, JointKind::Revolute);
+    }
+
+    #[test]
+    fn a_negative_mass_is_located() {
+        let text = PENDULUM.replace("mass = 2.0", "mass = -2.0");
+        let e = error_of(&text);
+        assert!(e.starts_with("m.toml:14:17:"), "{e}");
+        assert!(e.contains("link mass must be positive"), "{e}");
+    }
+
+    #[test]
+    fn an_unknown_key_is_an_error() {
+        let text = PENDULUM.replace("kind = \"revolute\"", "kind = \"revolute\"\ndamping = 1.0");
+        let e = error_of(&text);
+        assert!(e.starts_with("m.toml:12:1:"), "{e}");
+        assert!(e.contains("unknown field `damping`"), "{e}");
+    }
+
+    #[test]
+    fn a_bad_joint_kind_is_named() {
+        let e = error_of(&PENDULUM.replace("\"revolute\"", "\"spherical\""));
+        assert!(e.contains("m.toml:11:8: unknown joint kind `spherical`"), "{e}");
+    }
+
+    #[test]
+    fn infinity_is_rejected() {
+        let e = error_of(&PENDULUM.replace("-9.81", "-inf"));
+        assert!(e.contains("m.toml:3:11: every component of the gravity"), "{e}");
+    }
+
+    #[test]
+    fn an_asymmetric_inertia_is_rejected() {
+        let e = error_of(&PENDULUM.replace("[0.0, 0.1, 0.0], [0.0, 0.0, 0.1]", "[0.0, 0.1, 0.3], [0.0, 0.0, 0.1]"));
+        assert!(e.contains("must be symmetric"), "{e}");
+    }
+}
