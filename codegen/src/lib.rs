@@ -7,5 +7,82 @@
 //! energies and differentiates them with [`diff`], and [`emit`] writes the Rust source.
 
 pub mod diff;
+pub mod emit;
 pub mod expr;
+pub mod kinematics;
+pub mod lagrange;
 pub mod model;
+pub mod params;
+pub mod vector;
+pub mod workspace;
+
+use std::time::{Duration, Instant};
+
+use sha2::{Digest, Sha256};
+
+pub use emit::{FunctionReport, OpCount};
+pub use model::{Model, ModelError};
+
+/// Any failure of [`generate`].
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The model file is wrong.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The generator produced invalid Rust (a bug).
+    #[error(transparent)]
+    Emit(#[from] emit::EmitError),
+}
+
+/// Wall time of each stage of one generation.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Timings {
+    /// Parsing and validating the model file.
+    pub parse: Duration,
+    /// Kinematics, energies and their derivatives.
+    pub derive: Duration,
+    /// Scheduling, token generation and formatting.
+    pub emit: Duration,
+}
+
+/// One generated module.
+#[derive(Clone, Debug)]
+pub struct Generated {
+    /// The validated model.
+    pub model: Model,
+    /// File name of the module inside `generated/src/models/`.
+    pub file_name: String,
+    /// The module's source, byte-for-byte deterministic.
+    pub source: String,
+    /// Operation and line counts per generated function.
+    pub functions: Vec<FunctionReport>,
+    /// Number of nodes the symbolic engine built.
+    pub nodes: usize,
+    /// Stage timings.
+    pub timings: Timings,
+}
+
+/// Generates the module for the model text `text`; `path` is the model file's path relative to
+/// the workspace root, as the banner and the error messages show it.
+pub fn generate(text: &str, path: &str) -> Result<Generated, Error> {
+    let start = Instant::now();
+    let model = model::parse(text, path)?;
+    let parsed = Instant::now();
+    let derivation = lagrange::derive(&model);
+    let derived = Instant::now();
+    let hash = hex(&Sha256::digest(text.as_bytes()));
+    let emitted = emit::emit(&model, &derivation, path, &hash)?;
+    let emitted_at = Instant::now();
+    Ok(Generated {
+        file_name: format!("{}.rs", model.name),
+        source: emitted.source,
+        functions: emitted.functions,
+        nodes: derivation.arena.len(),
+        timings: Timings { parse: parsed - start, derive: derived - parsed, emit: emitted_at - derived },
+        model,
+    })
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}

@@ -201,6 +201,21 @@ pub fn parse(text: &str, path: &str) -> Result<Model, ModelError> {
     raw.validate().map_err(|Located { span, message }| located(span, message))
 }
 
+/// An error located at the first line of `text` that starts with `key =` (or at the start).
+pub fn located_at_key(text: &str, path: &str, key: &str, message: String) -> ModelError {
+    let offset = text
+        .lines()
+        .scan(0, |pos, line| {
+            let start = *pos;
+            *pos += line.len() + 1;
+            Some((start, line))
+        })
+        .find(|(_, line)| line.trim_start().strip_prefix(key).is_some_and(|r| r.trim_start().starts_with('=')))
+        .map_or(0, |(start, _)| start);
+    let (line, column) = line_column(text, offset);
+    ModelError::Invalid { path: path.to_string(), line, column, message }
+}
+
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = before.matches('\n').count() + 1;
@@ -433,6 +448,9 @@ fn check_identifier(name: &str, span: Range<usize>, what: &str) -> Result<(), Lo
     if !starts_well || !chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_') {
         return fail(span, format!("{what} `{name}` must be snake_case (a-z, 0-9, _), starting with a letter"));
     }
+    if RUST_KEYWORDS.contains(&name) || name == "_" {
+        return fail(span, format!("{what} `{name}` is a Rust keyword; choose another name"));
+    }
     Ok(())
 }
 
@@ -517,6 +535,15 @@ fn rotation(rpy: Option<&Spanned<Vec3>>) -> Result<Mat3, Located> {
         [-sp, cp * sr, cp * cr],
     ])
 }
+
+/// Names that cannot be identifiers in the generated code.
+const RUST_KEYWORDS: &[&str] = &[
+    "as", "async", "await", "box", "break", "const", "continue", "crate", "do", "dyn", "else", "enum",
+    "extern", "false", "final", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "macro", "match",
+    "mod", "move", "mut", "override", "priv", "pub", "ref", "return", "self", "static", "struct",
+    "super", "trait", "true", "try", "type", "typeof", "unsafe", "unsized", "use", "virtual", "where",
+    "while", "yield", "abstract", "become",
+];
 
 /// The 3x3 identity.
 pub const IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];

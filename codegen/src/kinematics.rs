@@ -1,0 +1,239 @@
+//! Kinematics of the platform and the arms as expressions in `q` and `qd` (paper eqs 4-11).
+//!
+//! Velocities are built recursively along each chain, each body's in its own frame: the angular
+//! velocity of a link is its parent's rotated into it plus the joint rate times the axis, and the
+//! velocity of its origin is its parent's, moved by `ω × r` and rotated into it. Rotations are
+//! never multiplied out into a world frame, which keeps the expressions small and shared.
+//!
+//! Potential energy needs only heights along fixed world directions (gravity, and the vertical
+//! for the springs), so each frame carries `uᵀR` and `uᵀp` for such a direction `u` instead of
+//! the full rotation and position.
+
+use crate::expr::{Arena, Id, Symbol};
+use crate::model::{Axis, JointKind, Model};
+use crate::params::Parameters;
+use crate::vector::{self, Matrix, Vector};
+
+/// A rigid body with mass, as the Lagrangian sees it.
+#[derive(Clone, Debug)]
+pub struct Body {
+    /// Readable name, used for the names of temporaries.
+    pub name: String,
+    /// Mass.
+    pub mass: Id,
+    /// Centre of mass in the body frame.
+    pub com: Vector,
+    /// Inertia about the centre of mass, body frame.
+    pub inertia: Matrix,
+    /// The motion of the body frame.
+    pub frame: Frame,
+}
+
+/// The state of a frame: its velocities in its own axes, and projections of its pose on fixed
+/// world directions.
+#[derive(Clone, Debug)]
+pub struct Frame {
+    /// Angular velocity, in the frame's own axes.
+    pub omega: Vector,
+    /// Velocity of the frame's origin, in the frame's own axes.
+    pub velocity: Vector,
+    /// `gᵀR`: gravity expressed in the frame's axes.
+    pub gravity_row: Vector,
+    /// `gᵀp`: gravity dotted with the origin's position.
+    pub gravity_height: Id,
+    /// `e_zᵀR`: the world's vertical in the frame's axes.
+    pub vertical_row: Vector,
+    /// `e_zᵀp`: the height of the origin.
+    pub vertical_height: Id,
+}
+
+/// Everything the Lagrangian needs from the kinematics.
+#[derive(Clone, Debug)]
+pub struct Kinematics {
+    /// The platform (if any) and every link, in coordinate order.
+    pub bodies: Vec<Body>,
+    /// Height in the inertial frame of each suspension corner's upper point (paper eq. 15's z_i).
+    pub corner_heights: Vec<Id>,
+    /// `[Ṙ_b; ω_b] = J_b qd` (paper eq. 32): rows are the CM velocity and the angular velocity of
+    /// the platform, both in the inertial frame; N columns. All zero on a fixed base.
+    pub platform_jacobian: Vec<Vec<Id>>,
+}
+
+/// A rigid motion from a parent frame to a child frame, with the joint's contribution to the
+/// child's velocities.
+struct Step {
+    /// Rotation of the child's axes into the parent's.
+    rotation: Matrix,
+    /// The child's origin in the parent frame.
+    offset: Vector,
+    /// Angular velocity added by the joint, child axes.
+    angular_rate: Vector,
+    /// Velocity of the child's origin relative to the parent, child axes.
+    linear_rate: Vector,
+}
+
+impl Frame {
+    /// The frame reached by `step` (paper eqs 8-10, in each frame's own axes).
+    fn child(&self, arena: &mut Arena, step: &Step) -> Frame {
+        let rotated_omega = vector::transpose_mul_vector(arena, &step.rotation, &self.omega);
+        let omega = vector::add(arena, &rotated_omega, &step.angular_rate);
+        let swept = vector::cross(arena, &self.omega, &step.offset);
+        let moved = vector::add(arena, &self.velocity, &swept);
+        let rotated = vector::transpose_mul_vector(arena, &step.rotation, &moved);
+        let velocity = vector::add(arena, &rotated, &step.linear_rate);
+        let project = |arena: &mut Arena, row: &Vector, height: Id| {
+            let new_row = vector::transpose_mul_vector(arena, &step.rotation, row);
+            let along = vector::dot(arena, row, &step.offset);
+            (new_row, arena.add(height, along))
+        };
+        let (gravity_row, gravity_height) = project(arena, &self.gravity_row, self.gravity_height);
+        let (vertical_row, vertical_height) = project(arena, &self.vertical_row, self.vertical_height);
+        Frame { omega, velocity, gravity_row, gravity_height, vertical_row, vertical_height }
+    }
+
+    fn hint(&self, arena: &mut Arena, name: &str) {
+        for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+            arena.hint(self.omega[i], format!("w_{name}_{axis}"));
+            arena.hint(self.velocity[i], format!("v_{name}_{axis}"));
+        }
+    }
+}
+
+/// Builds the kinematics of `model`, asking `params` for every numeric value.
+pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinematics {
+    let n = model.dof();
+    let gravity = params.vector(arena, "gravity", model.gravity, "gravity in the inertial frame, m/s^2");
+    let mut bodies = Vec::new();
+    let mut corner_heights = Vec::new();
+    let zero = arena.zero();
+    let mut platform_jacobian = vec![vec![zero; n]; 6];
+    let mut next_coordinate = 0;
+    let base = match &model.platform {
+        Some(platform) => {
+            let frame = platform_frame(arena, gravity, platform.euler_order.0, &mut platform_jacobian);
+            frame.hint(arena, "platform");
+            next_coordinate = 6;
+            bodies.push(Body {
+                name: "platform".into(),
+                mass: params.scalar(arena, "platform_mass", platform.mass, "platform mass, kg"),
+                com: vector::zero_vector(arena),
+                inertia: params.inertia(arena, "platform_inertia", platform.inertia, "platform inertia about its CM, body frame, kg m^2"),
+                frame: frame.clone(),
+            });
+            for corner in &model.corners {
+                let doc = format!("upper point of corner `{}` in the platform frame, m", corner.name);
+                let point = params.vector(arena, &format!("{}_point", corner.name), corner.point, &doc);
+                let along = vector::dot(arena, &frame.vertical_row, &point);
+                let height = arena.add(frame.vertical_height, along);
+                arena.hint(height, format!("z_{}", corner.name));
+                corner_heights.push(height);
+            }
+            frame
+        }
+        None => fixed_frame(arena, gravity),
+    };
+    for arm in &model.arms {
+        let doc = format!("mount point of arm `{}` in the platform frame, m", arm.name);
+        let mount = Step {
+            rotation: vector::constant_matrix(arena, arm.mount_rotation),
+            offset: params.vector(arena, &format!("{}_mount", arm.name), arm.mount, &doc),
+            angular_rate: vector::zero_vector(arena),
+            linear_rate: vector::zero_vector(arena),
+        };
+        let mut frame = base.child(arena, &mount);
+        for joint in &arm.joints {
+            let name = format!("{}_{}", arm.name, joint.name);
+            let q = arena.symbol(Symbol::Coordinate(next_coordinate));
+            let qd = arena.symbol(Symbol::Speed(next_coordinate));
+            next_coordinate += 1;
+            let origin_doc = format!("origin of joint `{name}` in its parent's frame, m");
+            let origin = params.vector(arena, &format!("{name}_origin"), joint.origin, &origin_doc);
+            let fixed = vector::constant_matrix(arena, joint.origin_rotation);
+            let axis = vector::constant_vector(arena, joint.axis);
+            let step = match joint.kind {
+                JointKind::Revolute => {
+                    let turn = vector::axis_rotation(arena, joint.axis, q);
+                    Step {
+                        rotation: vector::mul_matrix(arena, &fixed, &turn),
+                        offset: origin,
+                        angular_rate: vector::scale(arena, qd, &axis),
+                        linear_rate: vector::zero_vector(arena),
+                    }
+                }
+                JointKind::Prismatic => {
+                    let slide_parent = vector::mul_vector(arena, &fixed, &axis);
+                    let slide = vector::scale(arena, q, &slide_parent);
+                    Step {
+                        rotation: fixed,
+                        offset: vector::add(arena, &origin, &slide),
+                        angular_rate: vector::zero_vector(arena),
+                        linear_rate: vector::scale(arena, qd, &axis),
+                    }
+                }
+            };
+            frame = frame.child(arena, &step);
+            frame.hint(arena, &name);
+            let link = &joint.link;
+            bodies.push(Body {
+                name: name.clone(),
+                mass: params.scalar(arena, &format!("{name}_mass"), link.mass, &format!("mass of link `{name}`, kg")),
+                com: params.vector(arena, &format!("{name}_com"), link.com, &format!("centre of mass of link `{name}` in its frame, m")),
+                inertia: params.inertia(arena, &format!("{name}_inertia"), link.inertia, &format!("inertia of link `{name}` about its CM, kg m^2")),
+                frame: frame.clone(),
+            });
+        }
+    }
+    Kinematics { bodies, corner_heights, platform_jacobian }
+}
+
+/// The inertial frame, for arms on a fixed base.
+fn fixed_frame(arena: &mut Arena, gravity: Vector) -> Frame {
+    let zero = arena.zero();
+    Frame {
+        omega: vector::zero_vector(arena),
+        velocity: vector::zero_vector(arena),
+        gravity_row: gravity,
+        gravity_height: zero,
+        vertical_row: vector::constant_vector(arena, [0.0, 0.0, 1.0]),
+        vertical_height: zero,
+    }
+}
+
+/// The platform's body frame: a translation by `(q0, q1, q2)` then three Euler rotations
+/// (paper eqs 2-3). Fills the platform columns of the Jacobian `J_b` (paper eq. 32).
+fn platform_frame(arena: &mut Arena, gravity: Vector, order: [Axis; 3], jacobian: &mut [Vec<Id>]) -> Frame {
+    let position: Vector = [0, 1, 2].map(|i| arena.symbol(Symbol::Coordinate(i)));
+    let rates: Vector = [0, 1, 2].map(|i| arena.symbol(Symbol::Speed(i)));
+    let one = arena.one();
+    for i in 0..3 {
+        jacobian[i][i] = one;
+    }
+    let mut frame = Frame {
+        omega: vector::zero_vector(arena),
+        velocity: rates,
+        gravity_row: gravity,
+        gravity_height: vector::dot(arena, &gravity, &position),
+        vertical_row: vector::constant_vector(arena, [0.0, 0.0, 1.0]),
+        vertical_height: position[2],
+    };
+    let mut to_world = vector::constant_matrix(arena, crate::model::IDENTITY);
+    for (k, axis) in order.into_iter().enumerate() {
+        let angle = arena.symbol(Symbol::Coordinate(3 + k));
+        let rate = arena.symbol(Symbol::Speed(3 + k));
+        let unit = vector::constant_vector(arena, axis.unit());
+        let world_axis = vector::mul_vector(arena, &to_world, &unit);
+        for i in 0..3 {
+            jacobian[3 + i][3 + k] = world_axis[i];
+        }
+        let rotation = vector::axis_rotation(arena, axis.unit(), angle);
+        to_world = vector::mul_matrix(arena, &to_world, &rotation);
+        let step = Step {
+            rotation,
+            offset: vector::zero_vector(arena),
+            angular_rate: vector::scale(arena, rate, &unit),
+            linear_rate: vector::zero_vector(arena),
+        };
+        frame = frame.child(arena, &step);
+    }
+    frame
+}

@@ -1,0 +1,179 @@
+//! The energies of the system and Lagrange's equations (paper eqs 1 and 4-38).
+//!
+//! `T` (kinetic energy), `U` (gravity and springs) and `D` (Rayleigh dissipation of the
+//! dampers) are built from the kinematics; then
+//!
+//! - one reverse sweep over `T` gives every `∂T/∂q_i` and every momentum `p_i = ∂T/∂qd_i`;
+//! - `H_ij = ∂p_i/∂qd_j` (p is linear in qd), by forward differentiation;
+//! - `C_i = dp_i/dt|qdd=0 - ∂T/∂q_i + ∂D/∂qd_i`, the time derivative by one forward sweep
+//!   along the motion, memoized per node and shared by every `i`;
+//! - `G_i = ∂U/∂q_i`, by one reverse sweep over `U`.
+
+use crate::diff::{Tangent, gradient};
+use crate::expr::{Arena, Id, Symbol};
+use crate::kinematics::{self, Body, Kinematics};
+use crate::model::Model;
+use crate::params::Parameters;
+use crate::vector;
+
+/// The derived equations of motion `H qdd + C + G = Q` (paper eq. 33) and the energies, as
+/// expressions in one arena.
+pub struct Derivation {
+    /// The arena that holds every expression below.
+    pub arena: Arena,
+    /// The parameters the expressions refer to.
+    pub params: Parameters,
+    /// Number of generalized coordinates.
+    pub dof: usize,
+    /// Number of suspension corners (road inputs).
+    pub corners: usize,
+    /// Mass matrix H (paper eq. 34), N x N, symmetric: `[i][j]` and `[j][i]` are the same node.
+    pub mass_matrix: Vec<Vec<Id>>,
+    /// Velocity terms C = C1 qd + C2 including the dampers (paper eqs 35-37).
+    pub velocity_terms: Vec<Id>,
+    /// Gravity and spring terms G (paper eq. 38).
+    pub gravity_terms: Vec<Id>,
+    /// Platform Jacobian J_b, 6 x N (paper eq. 32).
+    pub platform_jacobian: Vec<Vec<Id>>,
+    /// Kinetic energy T (paper eqs 4-11).
+    pub kinetic_energy: Id,
+    /// Potential energy U of gravity and springs (paper eqs 12-16).
+    pub potential_energy: Id,
+    /// Rayleigh dissipation function D of the dampers (paper eqs 17-20).
+    pub dissipation: Id,
+}
+
+/// Derives the equations of motion of a validated model.
+pub fn derive(model: &Model) -> Derivation {
+    let mut arena = Arena::new();
+    let mut params = Parameters::new(model.bake_parameters);
+    let kin = kinematics::build(model, &mut arena, &mut params);
+    let n = model.dof();
+    let kinetic_energy = kinetic_energy(&mut arena, &kin.bodies);
+    let springs = SpringTerms::build(model, &kin, &mut arena, &mut params);
+    let gravity_energy = gravity_energy(&mut arena, &kin.bodies);
+    let potential_energy = arena.add(gravity_energy, springs.potential);
+    let dissipation = springs.dissipation;
+
+    let coordinates: Vec<Symbol> = (0..n).map(Symbol::Coordinate).collect();
+    let speeds: Vec<Symbol> = (0..n).map(Symbol::Speed).collect();
+    let wrt: Vec<Symbol> = coordinates.iter().chain(&speeds).copied().collect();
+    let grad_t = gradient(&mut arena, kinetic_energy, &wrt);
+    let (dt_dq, momenta) = grad_t.split_at(n);
+    let names = model.coordinate_names();
+    for (p, name) in momenta.iter().zip(&names) {
+        arena.hint(*p, format!("p_{name}"));
+    }
+
+    let mass_matrix = mass_matrix(&mut arena, momenta);
+    let mut along_motion = motion_tangent(&mut arena, n, kin.corner_heights.len());
+    let dd_dqd = gradient(&mut arena, dissipation, &speeds);
+    let velocity_terms = (0..n)
+        .map(|i| {
+            let dp_dt = along_motion.apply(&mut arena, momenta[i]);
+            arena.linear_combination(&[(dp_dt, 1.0), (dt_dq[i], -1.0), (dd_dqd[i], 1.0)])
+        })
+        .collect();
+    let gravity_terms = gradient(&mut arena, potential_energy, &coordinates);
+    Derivation {
+        arena,
+        params,
+        dof: n,
+        corners: kin.corner_heights.len(),
+        mass_matrix,
+        velocity_terms,
+        gravity_terms,
+        platform_jacobian: kin.platform_jacobian,
+        kinetic_energy,
+        potential_energy,
+        dissipation,
+    }
+}
+
+/// `T = Σ ½ m v_c·v_c + ½ ωᵀ I ω` with `v_c = v + ω × c`, all in each body's frame
+/// (paper eqs 4-11).
+fn kinetic_energy(arena: &mut Arena, bodies: &[Body]) -> Id {
+    let mut terms = Vec::with_capacity(2 * bodies.len());
+    for body in bodies {
+        let f = &body.frame;
+        let swept = vector::cross(arena, &f.omega, &body.com);
+        let v_com = vector::add(arena, &f.velocity, &swept);
+        let speed_sq = vector::dot(arena, &v_com, &v_com);
+        let spin = vector::quadratic_form(arena, &body.inertia, &f.omega);
+        let translation = arena.power_product(0.5, &[(body.mass, 1), (speed_sq, 1)]);
+        let rotation = arena.scale(spin, 0.5);
+        terms.push(translation);
+        terms.push(rotation);
+    }
+    arena.sum(&terms)
+}
+
+/// `U_g = -Σ m gᵀ p_c` (paper eqs 12-14).
+fn gravity_energy(arena: &mut Arena, bodies: &[Body]) -> Id {
+    let mut terms = Vec::with_capacity(bodies.len());
+    for body in bodies {
+        let f = &body.frame;
+        let along = vector::dot(arena, &f.gravity_row, &body.com);
+        let height = arena.add(f.gravity_height, along);
+        terms.push(arena.power_product(-1.0, &[(body.mass, 1), (height, 1)]));
+    }
+    arena.sum(&terms)
+}
+
+/// The springs' potential energy and the dampers' dissipation function.
+struct SpringTerms {
+    potential: Id,
+    dissipation: Id,
+}
+
+impl SpringTerms {
+    /// `δ_i = l0_i - (z_i - h_i)` (paper eq. 15), `U_s = Σ ½ K_i δ_i²` (eq. 16),
+    /// `D = Σ ½ C_i δ̇_i²` (eqs 17-18).
+    fn build(model: &Model, kin: &Kinematics, arena: &mut Arena, params: &mut Parameters) -> SpringTerms {
+        let mut potential = Vec::new();
+        let mut dissipation = Vec::new();
+        let mut along_motion = motion_tangent(arena, model.dof(), model.corners.len());
+        for (i, (corner, &height)) in model.corners.iter().zip(&kin.corner_heights).enumerate() {
+            let name = &corner.name;
+            let stiffness = params.scalar(arena, &format!("{name}_stiffness"), corner.stiffness, &format!("spring stiffness at corner `{name}`, N/m"));
+            let damping = params.scalar(arena, &format!("{name}_damping"), corner.damping, &format!("damping at corner `{name}`, N s/m"));
+            let free_length = params.scalar(arena, &format!("{name}_free_length"), corner.free_length, &format!("free length of the spring at corner `{name}`, m"));
+            let road = arena.symbol(Symbol::Road(i));
+            let deflection = arena.linear_combination(&[(free_length, 1.0), (height, -1.0), (road, 1.0)]);
+            arena.hint(deflection, format!("deflection_{name}"));
+            let rate = along_motion.apply(arena, deflection);
+            arena.hint(rate, format!("deflection_rate_{name}"));
+            potential.push(arena.power_product(0.5, &[(stiffness, 1), (deflection, 2)]));
+            dissipation.push(arena.power_product(0.5, &[(damping, 1), (rate, 2)]));
+        }
+        SpringTerms { potential: arena.sum(&potential), dissipation: arena.sum(&dissipation) }
+    }
+}
+
+/// The time derivative along the motion with `qdd = 0`: `q_i → qd_i`, `h_i → hd_i`.
+fn motion_tangent(arena: &mut Arena, dof: usize, corners: usize) -> Tangent {
+    let mut seeds = Vec::with_capacity(dof + corners);
+    for i in 0..dof {
+        seeds.push((Symbol::Coordinate(i), arena.symbol(Symbol::Speed(i))));
+    }
+    for i in 0..corners {
+        seeds.push((Symbol::Road(i), arena.symbol(Symbol::RoadRate(i))));
+    }
+    Tangent::new(seeds)
+}
+
+/// `H_ij = ∂p_i/∂qd_j` (paper eq. 34), the upper half computed and mirrored.
+fn mass_matrix(arena: &mut Arena, momenta: &[Id]) -> Vec<Vec<Id>> {
+    let n = momenta.len();
+    let zero = arena.zero();
+    let mut h = vec![vec![zero; n]; n];
+    for j in 0..n {
+        let mut d_dqd_j = Tangent::partial(arena, Symbol::Speed(j));
+        for i in 0..=j {
+            let entry = d_dqd_j.apply(arena, momenta[i]);
+            h[i][j] = entry;
+            h[j][i] = entry;
+        }
+    }
+    h
+}

@@ -1,0 +1,48 @@
+//! The trait every generated model implements, so controllers and the runtime can be generic
+//! over the model.
+
+/// Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` (paper eq. 33) of a model with `N`
+/// generalized coordinates and `R` suspension corners (road inputs).
+///
+/// Coordinates are the platform CM position (3) and Euler angles (3, in the model's order), then
+/// every arm's joints; speeds `qd` are their time derivatives (Euler-angle rates, paper eq. 2).
+/// `road[i]` and `road_rate[i]` are the road height under corner `i` and its rate.
+pub trait Dynamics<const N: usize, const R: usize> {
+    /// The model's parameters; `Default` holds the model file's values.
+    type Params: Default + Clone + core::fmt::Debug;
+    /// The model's name.
+    const NAME: &'static str;
+    /// Names of the generalized coordinates, in order.
+    const COORDINATES: [&'static str; N];
+    /// Names of the suspension corners, in the order of the road inputs.
+    const CORNER_NAMES: [&'static str; R];
+
+    /// Mass matrix `H(q)` (paper eq. 34).
+    fn mass_matrix(p: &Self::Params, q: &[f64; N], h: &mut [[f64; N]; N]);
+    /// Velocity terms `C(q, qd)`, dampers included (paper eqs 35-37).
+    fn velocity_terms(p: &Self::Params, q: &[f64; N], qd: &[f64; N], road_rate: &[f64; R], c: &mut [f64; N]);
+    /// Gravity and spring terms `G(q)` (paper eq. 38).
+    fn gravity_terms(p: &Self::Params, q: &[f64; N], road: &[f64; R], g: &mut [f64; N]);
+    /// Platform Jacobian `J_b` (paper eq. 32): platform CM velocity and angular velocity, both in
+    /// the inertial frame, as `J_b qd`.
+    fn platform_jacobian(p: &Self::Params, q: &[f64; N], jb: &mut [[f64; N]; 6]);
+    /// Kinetic energy `T(q, qd)`.
+    fn kinetic_energy(p: &Self::Params, q: &[f64; N], qd: &[f64; N]) -> f64;
+    /// Potential energy `U(q)` of gravity and springs.
+    fn potential_energy(p: &Self::Params, q: &[f64; N], road: &[f64; R]) -> f64;
+    /// Rayleigh dissipation function `D(q, qd)` of the dampers.
+    fn dissipation(p: &Self::Params, q: &[f64; N], qd: &[f64; N], road_rate: &[f64; R]) -> f64;
+}
+
+/// Generalized forces `Q = τ + J_bᵀ [F; τ_b]` (paper eq. 31): `joint_forces` holds the actuator
+/// torques or forces at the arm coordinates (and any direct generalized force elsewhere), and
+/// `wrench` the force `F` and torque `τ_b` on the platform at its CM, both in the inertial frame.
+pub fn generalized_forces<const N: usize>(jb: &[[f64; N]; 6], joint_forces: &[f64; N], wrench: &[f64; 6]) -> [f64; N] {
+    let mut q = *joint_forces;
+    for (row, w) in jb.iter().zip(wrench) {
+        for (qi, j) in q.iter_mut().zip(row) {
+            *qi += j * w;
+        }
+    }
+    q
+}

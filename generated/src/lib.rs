@@ -1,0 +1,29 @@
+//! Explicit equations of motion `H(q) qdd + C(q, qd) + G(q) = Q` (Eslamy & Moosavian 2011,
+//! eq. 33) of suspended mobile manipulators, generated from the model files in `models/` by
+//! `cargo xtask gen`.
+//!
+//! Every model is a module of [`models`] with flat, allocation-free functions and a type that
+//! implements [`Dynamics`]. Never edit `src/models/`: change the model file or the generator and
+//! regenerate.
+//!
+//! ```
+//! use generated::models::two_puma::{self, Params, DOF};
+//!
+//! let p = Params::default();
+//! let q = [0.0; DOF];
+//! let mut h = [[0.0; DOF]; DOF];
+//! two_puma::mass_matrix(&p, &q, &mut h);
+//! // The platform's mass plus both arms' links sits on the diagonal of the x coordinate.
+//! assert!((h[0][0] - (3000.0 + 2.0 * (80.0 + 50.0 + 50.0))).abs() < 1e-9);
+//! ```
+
+#![cfg_attr(not(feature = "std"), no_std)]
+
+#[cfg(not(any(feature = "std", feature = "libm")))]
+compile_error!("enable the feature `std` or `libm`: the generated code needs sin and cos");
+
+mod dynamics;
+mod math;
+pub mod models;
+
+pub use dynamics::{Dynamics, generalized_forces};

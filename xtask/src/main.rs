@@ -1,0 +1,136 @@
+//! `cargo xtask`: the project's commands.
+//!
+//! - `cargo xtask gen [MODEL...]` derives the dynamics of each model file (all of `models/` when
+//!   none is given) and writes the modules of the `generated` crate, atomically: nothing is
+//!   written unless every model succeeded, and each file is replaced by a rename.
+//! - `cargo xtask gen --check` writes nothing and fails when a checked-in file is stale.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use codegen::workspace::{self, GENERATED_DIR, REGENERATE};
+
+#[derive(Parser)]
+#[command(name = "cargo xtask", about = "Generate and check the explicit dynamics of the models")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Generate the dynamics of model files into generated/src/models/.
+    Gen {
+        /// Model files; every models/*.toml when none is given.
+        models: Vec<PathBuf>,
+        /// Write nothing; fail if a checked-in generated file differs from what would be written.
+        #[arg(long)]
+        check: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    let root = workspace_root();
+    match cli.command {
+        Command::Gen { models, check: true } if models.is_empty() => check_all(&root),
+        Command::Gen { models, check } => generate(&root, &models, check),
+    }
+}
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask lives in the workspace").to_path_buf()
+}
+
+fn check_all(root: &Path) -> Result<ExitCode> {
+    let problems = workspace::stale_files(root)?;
+    if problems.is_empty() {
+        println!("generated code is fresh");
+        return Ok(ExitCode::SUCCESS);
+    }
+    for p in &problems {
+        eprintln!("{p}");
+    }
+    eprintln!("run `{REGENERATE}` to regenerate");
+    Ok(ExitCode::FAILURE)
+}
+
+fn generate(root: &Path, models: &[PathBuf], check: bool) -> Result<ExitCode> {
+    let files = if models.is_empty() {
+        workspace::model_files(root).context("listing models/")?
+    } else {
+        models.iter().map(|m| std::env::current_dir().map(|d| d.join(m))).collect::<Result<_, _>>()?
+    };
+    // Everything is generated in memory first, so a bad model leaves every file untouched.
+    let mut outputs = Vec::new();
+    for file in &files {
+        let start = Instant::now();
+        let generated = workspace::generate_file(root, file)?;
+        report(&generated, start.elapsed());
+        outputs.push((format!("{GENERATED_DIR}/{}", generated.file_name), generated.source));
+    }
+    let index = workspace::module_index(&workspace::model_names(root)?);
+    outputs.push((format!("{GENERATED_DIR}/mod.rs"), index));
+    let mut stale = false;
+    for (path, content) in &outputs {
+        let target = root.join(path);
+        let fresh = std::fs::read_to_string(&target).is_ok_and(|old| &old == content);
+        if check {
+            if !fresh {
+                eprintln!("{path} is stale");
+                stale = true;
+            }
+        } else if !fresh {
+            write_atomically(&target, content).with_context(|| format!("writing {path}"))?;
+            println!("wrote {path}");
+        } else {
+            println!("unchanged {path}");
+        }
+    }
+    if stale {
+        eprintln!("run `{REGENERATE}` to regenerate");
+        return Ok(ExitCode::FAILURE);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes a sibling temporary file and renames it over the target, so a reader never sees a
+/// half-written file.
+fn write_atomically(target: &Path, content: &str) -> Result<()> {
+    let dir = target.parent().context("target has a folder")?;
+    std::fs::create_dir_all(dir)?;
+    let name = target.file_name().context("target has a name")?.to_string_lossy();
+    let temporary = dir.join(format!(".{name}.tmp"));
+    std::fs::write(&temporary, content)?;
+    std::fs::rename(&temporary, target)?;
+    Ok(())
+}
+
+fn report(g: &codegen::Generated, total: std::time::Duration) {
+    let t = &g.timings;
+    println!(
+        "{}: {} coordinates, {} expression nodes; parse {:.1} ms, derive {:.1} ms, emit {:.1} ms, total {:.1} ms",
+        g.model.name,
+        g.model.dof(),
+        g.nodes,
+        t.parse.as_secs_f64() * 1e3,
+        t.derive.as_secs_f64() * 1e3,
+        t.emit.as_secs_f64() * 1e3,
+        total.as_secs_f64() * 1e3,
+    );
+    for f in &g.functions {
+        println!("  {:<18} {}  = {:>5} ops, {:>5} lines", f.name, f.ops, f.ops.arithmetic(), f.lines);
+    }
+}
