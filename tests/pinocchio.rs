@@ -1,0 +1,92 @@
+//! The generated functions against Pinocchio's golden data (tests/reference/make_golden.py).
+
+use generated::Dynamics;
+use generated::models::{cart_pole, double_pendulum, pendulum, two_puma};
+use verification::{array, golden, relative_deviation};
+
+/// The largest normwise relative deviation per quantity, over every golden state of a model.
+#[derive(Debug, Default)]
+struct Deviation {
+    mass_matrix: f64,
+    velocity_terms: f64,
+    gravity_terms: f64,
+    platform_jacobian: f64,
+    energies: f64,
+}
+
+impl Deviation {
+    fn worst(&self) -> f64 {
+        [self.mass_matrix, self.velocity_terms, self.gravity_terms, self.platform_jacobian, self.energies]
+            .into_iter()
+            .fold(0.0, f64::max)
+    }
+}
+
+fn deviation<M: Dynamics<N, R>, const N: usize, const R: usize>(name: &str) -> Deviation {
+    let data = golden(name);
+    assert_eq!(data.model, format!("models/{name}.toml"));
+    assert!(data.states.len() >= 100, "{name}: only {} golden states", data.states.len());
+    let p = M::Params::default();
+    let mut d = Deviation::default();
+    for s in &data.states {
+        let q: [f64; N] = array(&s.q, "q");
+        let qd: [f64; N] = array(&s.qd, "qd");
+        let road: [f64; R] = array(&s.road, "road");
+        let road_rate: [f64; R] = array(&s.road_rate, "road_rate");
+
+        let mut h = [[0.0; N]; N];
+        M::mass_matrix(&p, &q, &mut h);
+        let want: Vec<f64> = s.mass_matrix.concat();
+        d.mass_matrix = d.mass_matrix.max(relative_deviation(h.as_flattened(), &want));
+
+        let mut c = [0.0; N];
+        M::velocity_terms(&p, &q, &qd, &road_rate, &mut c);
+        d.velocity_terms = d.velocity_terms.max(relative_deviation(&c, &s.velocity_terms));
+
+        let mut g = [0.0; N];
+        M::gravity_terms(&p, &q, &road, &mut g);
+        d.gravity_terms = d.gravity_terms.max(relative_deviation(&g, &s.gravity_terms));
+
+        let mut jb = [[0.0; N]; 6];
+        M::platform_jacobian(&p, &q, &mut jb);
+        d.platform_jacobian = d.platform_jacobian.max(relative_deviation(jb.as_flattened(), &s.platform_jacobian.concat()));
+
+        let energies = [
+            M::kinetic_energy(&p, &q, &qd),
+            M::potential_energy(&p, &q, &road),
+            M::dissipation(&p, &q, &qd, &road_rate),
+        ];
+        let want = [s.kinetic_energy, s.potential_energy, s.dissipation];
+        for (got, want) in energies.iter().zip(want) {
+            d.energies = d.energies.max(relative_deviation(&[*got], &[want]));
+        }
+    }
+    println!("{name} vs {}: {d:?}", data.reference);
+    d
+}
+
+const TOLERANCE: f64 = 1e-9;
+
+#[test]
+fn two_puma_matches_pinocchio() {
+    let d = deviation::<two_puma::TwoPuma, { two_puma::DOF }, { two_puma::CORNERS }>("two_puma");
+    assert!(d.worst() < TOLERANCE, "{d:?}");
+}
+
+#[test]
+fn pendulum_matches_pinocchio() {
+    let d = deviation::<pendulum::Pendulum, { pendulum::DOF }, { pendulum::CORNERS }>("pendulum");
+    assert!(d.worst() < TOLERANCE, "{d:?}");
+}
+
+#[test]
+fn double_pendulum_matches_pinocchio() {
+    let d = deviation::<double_pendulum::DoublePendulum, { double_pendulum::DOF }, { double_pendulum::CORNERS }>("double_pendulum");
+    assert!(d.worst() < TOLERANCE, "{d:?}");
+}
+
+#[test]
+fn cart_pole_matches_pinocchio() {
+    let d = deviation::<cart_pole::CartPole, { cart_pole::DOF }, { cart_pole::CORNERS }>("cart_pole");
+    assert!(d.worst() < TOLERANCE, "{d:?}");
+}

@@ -1,0 +1,154 @@
+#!/usr/bin/env python3
+"""Golden data from Pinocchio for every model in models/: random states in; H, C, G, J_b and the
+energies out. Pinocchio is the independent reference: this script never calls our generator.
+
+The model file is read with tomllib and rebuilt as a Pinocchio kinematic tree:
+- the platform as a chain of prismatic x, y, z joints then revolute joints in the model's Euler
+  order, so Pinocchio's q and v are exactly our q and qd (Euler-angle rates);
+- each arm joint with its placement (origin, roll-pitch-yaw) in its parent and its axis.
+Rigid-body terms come from Pinocchio (crba, nonLinearEffects, computeGeneralizedGravity); the
+springs and dampers are added from their definitions (paper eqs 15-18) through the Jacobians of
+the corner points.
+
+Run from the workspace root:
+    python3 -m venv .venv && .venv/bin/pip install -r tests/reference/requirements.txt
+    .venv/bin/python tests/reference/make_golden.py
+It writes tests/golden/<model>.json.
+"""
+
+import json
+import pathlib
+import tomllib
+
+import numpy as np
+import pinocchio as pin
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+STATES = 120
+SEED = 2011
+
+
+def axis_joint(kind, axis):
+    axis = np.asarray(axis, dtype=float)
+    axis = axis / np.linalg.norm(axis)
+    unit = {(1, 0, 0): "X", (0, 1, 0): "Y", (0, 0, 1): "Z"}.get(tuple(axis))
+    if kind == "revolute":
+        return getattr(pin, f"JointModelR{unit}")() if unit else pin.JointModelRevoluteUnaligned(axis)
+    return getattr(pin, f"JointModelP{unit}")() if unit else pin.JointModelPrismaticUnaligned(axis)
+
+
+def rotation(rpy):
+    return pin.rpy.rpyToMatrix(*rpy) if rpy is not None else np.eye(3)
+
+
+def inertia(mass, com, matrix):
+    return pin.Inertia(mass, np.asarray(com, dtype=float), np.asarray(matrix, dtype=float))
+
+
+def build(spec):
+    model = pin.Model()
+    model.gravity.linear = np.asarray(spec["gravity"], dtype=float)
+    base = 0
+    platform = spec.get("platform")
+    if platform:
+        parent = 0
+        for axis in "XYZ":
+            parent = model.addJoint(parent, getattr(pin, f"JointModelP{axis}")(), pin.SE3.Identity(), f"base_p{axis}")
+        for axis in platform["euler_order"].upper():
+            parent = model.addJoint(parent, getattr(pin, f"JointModelR{axis}")(), pin.SE3.Identity(), f"base_r{axis}")
+        model.appendBodyToJoint(parent, inertia(platform["mass"], [0, 0, 0], platform["inertia"]), pin.SE3.Identity())
+        base = parent
+    corners = []
+    for corner in spec.get("corner", []):
+        frame = pin.Frame(corner["name"], base, pin.SE3(np.eye(3), np.asarray(corner["point"], dtype=float)), pin.FrameType.OP_FRAME)
+        corners.append((model.addFrame(frame), corner))
+    for arm in spec.get("arm", []):
+        mount = pin.SE3(rotation(arm.get("mount_rpy")), np.asarray(arm["mount"], dtype=float))
+        parent, placement = base, mount
+        for joint in arm["joint"]:
+            placement = placement * pin.SE3(rotation(joint.get("origin_rpy")), np.asarray(joint["origin"], dtype=float))
+            jid = model.addJoint(parent, axis_joint(joint["kind"], joint["axis"]), placement, f"{arm['name']}_{joint['name']}")
+            link = joint["link"]
+            model.appendBodyToJoint(jid, inertia(link["mass"], link["com"], link["inertia"]), pin.SE3.Identity())
+            parent, placement = jid, pin.SE3.Identity()
+    return model, base, corners
+
+
+def random_state(rng, model, has_platform, n_corners):
+    nq = model.nq
+    q = rng.uniform(-np.pi, np.pi, nq)
+    if has_platform:
+        q[:3] = rng.uniform(-1.0, 1.0, 3)
+        # Stay clear of the Euler singularity (middle angle at +-pi/2 for a Tait-Bryan order).
+        q[3:6] = rng.uniform(-1.2, 1.2, 3)
+    qd = rng.normal(0.0, 1.0, nq)
+    road = rng.uniform(-0.15, 0.15, n_corners)
+    road_rate = rng.uniform(-1.0, 1.0, n_corners)
+    return q, qd, road, road_rate
+
+
+def evaluate(model, data, base, corners, q, qd, road, road_rate):
+    H = pin.crba(model, data, q)
+    H = np.triu(H) + np.triu(H, 1).T
+    nle = pin.nonLinearEffects(model, data, q, qd)
+    gravity = pin.computeGeneralizedGravity(model, data, q)
+    C = nle - gravity
+    G = gravity.copy()
+    T = pin.computeKineticEnergy(model, data, q, qd)
+    U = pin.computePotentialEnergy(model, data, q)
+    D = 0.0
+    pin.forwardKinematics(model, data, q, qd)
+    pin.updateFramePlacements(model, data)
+    for i, (fid, corner) in enumerate(corners):
+        J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        Jz = J[2]
+        z = data.oMf[fid].translation[2]
+        deflection = corner["free_length"] - (z - road[i])
+        deflection_rate = -(Jz @ qd - road_rate[i])
+        G += corner["stiffness"] * deflection * (-Jz)
+        C += corner["damping"] * deflection_rate * (-Jz)
+        U += 0.5 * corner["stiffness"] * deflection**2
+        D += 0.5 * corner["damping"] * deflection_rate**2
+    if base:
+        Jb = pin.computeJointJacobian(model, data, q, base)
+        # computeJointJacobian is in the joint's LOCAL frame: rotate both halves to the world.
+        R = data.oMi[base].rotation
+        Jb = np.vstack([R @ Jb[:3], R @ Jb[3:]])
+    else:
+        Jb = np.zeros((6, model.nv))
+    return H, C, G, Jb, T, U, D
+
+
+def main():
+    out_dir = ROOT / "tests" / "golden"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for path in sorted((ROOT / "models").glob("*.toml")):
+        if "." in path.stem:
+            continue
+        spec = tomllib.loads(path.read_text())
+        model, base, corners = build(spec)
+        data = model.createData()
+        rng = np.random.default_rng(SEED)
+        states = []
+        for _ in range(STATES):
+            q, qd, road, road_rate = random_state(rng, model, bool(spec.get("platform")), len(corners))
+            H, C, G, Jb, T, U, D = evaluate(model, data, base, corners, q, qd, road, road_rate)
+            states.append({
+                "q": q.tolist(), "qd": qd.tolist(), "road": road.tolist(), "road_rate": road_rate.tolist(),
+                "mass_matrix": H.tolist(), "velocity_terms": C.tolist(), "gravity_terms": G.tolist(),
+                "platform_jacobian": Jb.tolist(),
+                "kinetic_energy": T, "potential_energy": U, "dissipation": D,
+            })
+        golden = {
+            "model": f"models/{path.name}",
+            "reference": f"pinocchio {pin.__version__}",
+            "seed": SEED,
+            "states": states,
+        }
+        target = out_dir / f"{spec['name']}.json"
+        target.write_text(json.dumps(golden, indent=1) + "\n")
+        print(f"wrote {target.relative_to(ROOT)}: {len(states)} states, nq = {model.nq}")
+
+
+if __name__ == "__main__":
+    main()
