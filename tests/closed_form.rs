@@ -1,0 +1,111 @@
+//! Models with textbook dynamics: the generated H, C, G against the closed forms, with the
+//! parameters varied away from the model file's values to show `Params` is honoured.
+
+use generated::models::{cart_pole, double_pendulum, pendulum};
+use verification::{Rng, relative_deviation};
+
+const STATES: usize = 50;
+const TOLERANCE: f64 = 1e-12;
+
+fn close(got: &[f64], want: &[f64], what: &str) {
+    let d = relative_deviation(got, want);
+    assert!(d < TOLERANCE, "{what}: got {got:?}, want {want:?} (deviation {d:e})");
+}
+
+/// Rotation about y by q moves the CM at (lc, 0, 0) to height -lc sin q, so with gravity g_z
+/// along z: H = m lc² + I_yy, C = 0, G = m g_z lc cos q.
+#[test]
+fn pendulum_matches_its_closed_form() {
+    let mut rng = Rng::new(10);
+    for _ in 0..STATES {
+        let p = pendulum::Params {
+            arm_q_mass: rng.uniform(0.5, 3.0),
+            arm_q_com_x: rng.uniform(0.1, 1.0),
+            arm_q_inertia_yy: rng.uniform(0.01, 0.2),
+            ..pendulum::Params::default()
+        };
+        let [q, qd]: [f64; 2] = rng.array(-3.0, 3.0);
+        let (m, lc, g) = (p.arm_q_mass, p.arm_q_com_x, p.gravity_z);
+        let mut h = [[0.0; 1]; 1];
+        pendulum::mass_matrix(&p, &[q], &mut h);
+        close(&h[0], &[m * lc * lc + p.arm_q_inertia_yy], "H");
+        let mut c = [1.0];
+        pendulum::velocity_terms(&p, &[q], &[qd], &[], &mut c);
+        assert_eq!(c, [0.0]);
+        let mut gt = [0.0];
+        pendulum::gravity_terms(&p, &[q], &[], &mut gt);
+        close(&gt, &[m * g * lc * q.cos()], "G");
+    }
+}
+
+/// The planar double pendulum of every robotics textbook, with relative joint angles.
+#[test]
+fn double_pendulum_matches_its_closed_form() {
+    let mut rng = Rng::new(11);
+    for _ in 0..STATES {
+        let p = double_pendulum::Params {
+            arm_q1_mass: rng.uniform(0.5, 3.0),
+            arm_q1_com_x: rng.uniform(0.1, 1.0),
+            arm_q1_inertia_yy: rng.uniform(0.01, 0.2),
+            arm_q2_origin_x: rng.uniform(0.5, 1.5),
+            arm_q2_mass: rng.uniform(0.5, 3.0),
+            arm_q2_com_x: rng.uniform(0.1, 1.0),
+            arm_q2_inertia_yy: rng.uniform(0.01, 0.2),
+            ..double_pendulum::Params::default()
+        };
+        let q: [f64; 2] = rng.array(-3.0, 3.0);
+        let qd: [f64; 2] = rng.array(-2.0, 2.0);
+        let (m1, lc1, i1) = (p.arm_q1_mass, p.arm_q1_com_x, p.arm_q1_inertia_yy);
+        let (l1, m2, lc2, i2) = (p.arm_q2_origin_x, p.arm_q2_mass, p.arm_q2_com_x, p.arm_q2_inertia_yy);
+        let g = p.gravity_z;
+        let (c2, s2) = (q[1].cos(), q[1].sin());
+        let h11 = i1 + i2 + m1 * lc1 * lc1 + m2 * (l1 * l1 + lc2 * lc2 + 2.0 * l1 * lc2 * c2);
+        let h12 = i2 + m2 * (lc2 * lc2 + l1 * lc2 * c2);
+        let h22 = i2 + m2 * lc2 * lc2;
+        let k = m2 * l1 * lc2 * s2;
+        let c_want = [-k * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]), k * qd[0] * qd[0]];
+        let g_want = [
+            g * ((m1 * lc1 + m2 * l1) * q[0].cos() + m2 * lc2 * (q[0] + q[1]).cos()),
+            g * m2 * lc2 * (q[0] + q[1]).cos(),
+        ];
+        let mut h = [[0.0; 2]; 2];
+        double_pendulum::mass_matrix(&p, &q, &mut h);
+        close(h.as_flattened(), &[h11, h12, h12, h22], "H");
+        let mut c = [0.0; 2];
+        double_pendulum::velocity_terms(&p, &q, &qd, &[], &mut c);
+        close(&c, &c_want, "C");
+        let mut gt = [0.0; 2];
+        double_pendulum::gravity_terms(&p, &q, &[], &mut gt);
+        close(&gt, &g_want, "G");
+    }
+}
+
+/// The cart-pole: cart of mass M on x, pole of mass m with its CM at l along the pole, upright
+/// at θ = 0, turning about y.
+#[test]
+fn cart_pole_matches_its_closed_form() {
+    let mut rng = Rng::new(12);
+    for _ in 0..STATES {
+        let p = cart_pole::Params {
+            cart_x_mass: rng.uniform(1.0, 10.0),
+            cart_theta_mass: rng.uniform(0.1, 2.0),
+            cart_theta_com_z: rng.uniform(0.2, 1.5),
+            cart_theta_inertia_yy: rng.uniform(0.01, 0.1),
+            ..cart_pole::Params::default()
+        };
+        let q: [f64; 2] = rng.array(-3.0, 3.0);
+        let qd: [f64; 2] = rng.array(-2.0, 2.0);
+        let (big_m, m, l, i) = (p.cart_x_mass, p.cart_theta_mass, p.cart_theta_com_z, p.cart_theta_inertia_yy);
+        let g = p.gravity_z;
+        let (c, s) = (q[1].cos(), q[1].sin());
+        let mut h = [[0.0; 2]; 2];
+        cart_pole::mass_matrix(&p, &q, &mut h);
+        close(h.as_flattened(), &[big_m + m, m * l * c, m * l * c, m * l * l + i], "H");
+        let mut cv = [0.0; 2];
+        cart_pole::velocity_terms(&p, &q, &qd, &[], &mut cv);
+        close(&cv, &[-m * l * s * qd[1] * qd[1], 0.0], "C");
+        let mut gt = [0.0; 2];
+        cart_pole::gravity_terms(&p, &q, &[], &mut gt);
+        close(&gt, &[0.0, m * g * l * s], "G");
+    }
+}
