@@ -58,17 +58,16 @@ fn mass_matrix_is_the_hessian_of_kinetic_energy<M: Dynamics<N, R>, const N: usiz
         let t = |v: &[f64; N]| M::kinetic_energy(&p, &q, v);
         // T is quadratic in qd, so a second difference of any step is exact up to rounding.
         let step = 0.5;
-        let mut hessian = [[0.0; N]; N];
-        for i in 0..N {
-            for j in 0..N {
+        let hessian: [[f64; N]; N] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
                 let (ei, ej) = (unit::<N>(i, step), unit::<N>(j, step));
                 let pp = t(&plus(&plus(&qd, &ei, 1.0), &ej, 1.0));
                 let pm = t(&plus(&plus(&qd, &ei, 1.0), &ej, -1.0));
                 let mp = t(&plus(&plus(&qd, &ei, -1.0), &ej, 1.0));
                 let mm = t(&plus(&plus(&qd, &ei, -1.0), &ej, -1.0));
-                hessian[i][j] = (pp - pm - mp + mm) / (4.0 * step * step);
-            }
-        }
+                (pp - pm - mp + mm) / (4.0 * step * step)
+            })
+        });
         let d = relative_deviation(h.as_flattened(), hessian.as_flattened());
         assert!(d < 1e-9, "{}: H differs from the Hessian of T by {d:e}", M::NAME);
     }

@@ -7,8 +7,9 @@
 //! reaches the output depends on hash-map iteration order.
 //!
 //! Canonical forms, applied at construction:
-//! - a sum is `constant + Σ coefficient·term`, flattened, with like terms merged and terms in id
-//!   order; a term is never a constant, a sum, or a scaled product;
+//! - a sum is `constant + Σ ±term`, flattened, with like terms merged and terms in id order; a
+//!   term is never a constant or a sum, and a term scaled by `c` (|c| ≠ 1) is the product node
+//!   `|c|·term`, so that it is shared wherever it recurs;
 //! - a product is `coefficient · Π base^exponent`, flattened, with equal bases merged and bases in
 //!   id order; a base is never a constant or a product;
 //! - zeros and ones vanish, so structural zeros propagate through every operation.
@@ -217,10 +218,18 @@ impl Arena {
         match merged.as_slice() {
             [] => self.constant(constant),
             [(t, c)] if constant == 0.0 => self.scale(*t, *c),
-            _ => self.intern(Node::Sum {
-                constant: bits(constant),
-                terms: merged.into_iter().map(|(t, c)| (t, bits(c))).collect(),
-            }),
+            _ => {
+                // A term scaled by |c| != 1 is kept as its own product node, so that a scaled
+                // term used in several sums is multiplied once and shared, not once per sum.
+                let terms = merged
+                    .into_iter()
+                    .map(|(t, c)| {
+                        let unit_sign = if c.abs() == 1.0 { (t, c) } else { (self.scale(t, c.abs()), c.signum()) };
+                        (unit_sign.0, bits(unit_sign.1))
+                    })
+                    .collect();
+                self.intern(Node::Sum { constant: bits(constant), terms })
+            }
         }
     }
 

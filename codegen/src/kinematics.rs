@@ -205,8 +205,8 @@ fn platform_frame(arena: &mut Arena, gravity: Vector, order: [Axis; 3], jacobian
     let position: Vector = [0, 1, 2].map(|i| arena.symbol(Symbol::Coordinate(i)));
     let rates: Vector = [0, 1, 2].map(|i| arena.symbol(Symbol::Speed(i)));
     let one = arena.one();
-    for i in 0..3 {
-        jacobian[i][i] = one;
+    for (i, row) in jacobian.iter_mut().enumerate().take(3) {
+        row[i] = one;
     }
     let mut frame = Frame {
         omega: vector::zero_vector(arena),

@@ -163,6 +163,7 @@ fn motion_tangent(arena: &mut Arena, dof: usize, corners: usize) -> Tangent {
 }
 
 /// `H_ij = ∂p_i/∂qd_j` (paper eq. 34), the upper half computed and mirrored.
+#[allow(clippy::needless_range_loop)] // (i, j) and (j, i) are both written: indices read best.
 fn mass_matrix(arena: &mut Arena, momenta: &[Id]) -> Vec<Vec<Id>> {
     let n = momenta.len();
     let zero = arena.zero();

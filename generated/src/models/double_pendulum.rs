@@ -84,8 +84,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t0 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
     let t1 = p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
     h[0][0] = p.arm_q1_inertia_yy + p.arm_q2_inertia_yy
-        + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
         + p.arm_q2_origin_x * p.arm_q2_origin_x * s_arm_q2 * s_arm_q2 * p.arm_q2_mass
+        + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
         - p.arm_q2_mass * p.arm_q2_com_x * t0
         - p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * t0;
     h[0][1] = p.arm_q2_inertia_yy + t1
