@@ -9,7 +9,10 @@ const TOLERANCE: f64 = 1e-12;
 
 fn close(got: &[f64], want: &[f64], what: &str) {
     let d = relative_deviation(got, want);
-    assert!(d < TOLERANCE, "{what}: got {got:?}, want {want:?} (deviation {d:e})");
+    assert!(
+        d < TOLERANCE,
+        "{what}: got {got:?}, want {want:?} (deviation {d:e})"
+    );
 }
 
 /// Rotation about y by q moves the CM at (lc, 0, 0) to height -lc sin q, so with gravity g_z
@@ -56,14 +59,22 @@ fn double_pendulum_matches_its_closed_form() {
         let q: [f64; 2] = rng.array(-3.0, 3.0);
         let qd: [f64; 2] = rng.array(-2.0, 2.0);
         let (m1, lc1, i1) = (p.arm_q1_mass, p.arm_q1_com_x, p.arm_q1_inertia_yy);
-        let (l1, m2, lc2, i2) = (p.arm_q2_origin_x, p.arm_q2_mass, p.arm_q2_com_x, p.arm_q2_inertia_yy);
+        let (l1, m2, lc2, i2) = (
+            p.arm_q2_origin_x,
+            p.arm_q2_mass,
+            p.arm_q2_com_x,
+            p.arm_q2_inertia_yy,
+        );
         let g = p.gravity_z;
         let (c2, s2) = (q[1].cos(), q[1].sin());
         let h11 = i1 + i2 + m1 * lc1 * lc1 + m2 * (l1 * l1 + lc2 * lc2 + 2.0 * l1 * lc2 * c2);
         let h12 = i2 + m2 * (lc2 * lc2 + l1 * lc2 * c2);
         let h22 = i2 + m2 * lc2 * lc2;
         let k = m2 * l1 * lc2 * s2;
-        let c_want = [-k * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]), k * qd[0] * qd[0]];
+        let c_want = [
+            -k * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]),
+            k * qd[0] * qd[0],
+        ];
         let g_want = [
             g * ((m1 * lc1 + m2 * l1) * q[0].cos() + m2 * lc2 * (q[0] + q[1]).cos()),
             g * m2 * lc2 * (q[0] + q[1]).cos(),
@@ -95,12 +106,21 @@ fn cart_pole_matches_its_closed_form() {
         };
         let q: [f64; 2] = rng.array(-3.0, 3.0);
         let qd: [f64; 2] = rng.array(-2.0, 2.0);
-        let (big_m, m, l, i) = (p.cart_x_mass, p.cart_theta_mass, p.cart_theta_com_z, p.cart_theta_inertia_yy);
+        let (big_m, m, l, i) = (
+            p.cart_x_mass,
+            p.cart_theta_mass,
+            p.cart_theta_com_z,
+            p.cart_theta_inertia_yy,
+        );
         let g = p.gravity_z;
         let (c, s) = (q[1].cos(), q[1].sin());
         let mut h = [[0.0; 2]; 2];
         cart_pole::mass_matrix(&p, &q, &mut h);
-        close(h.as_flattened(), &[big_m + m, m * l * c, m * l * c, m * l * l + i], "H");
+        close(
+            h.as_flattened(),
+            &[big_m + m, m * l * c, m * l * c, m * l * l + i],
+            "H",
+        );
         let mut cv = [0.0; 2];
         cart_pole::velocity_terms(&p, &q, &qd, &[], &mut cv);
         close(&cv, &[-m * l * s * qd[1] * qd[1], 0.0], "C");

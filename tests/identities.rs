@@ -9,7 +9,9 @@ use verification::{Rng, relative_deviation};
 const STATES: usize = 40;
 
 /// A random state away from the Euler singularity: `(q, qd, road, road_rate)`.
-fn state<const N: usize, const R: usize>(rng: &mut Rng) -> ([f64; N], [f64; N], [f64; R], [f64; R]) {
+fn state<const N: usize, const R: usize>(
+    rng: &mut Rng,
+) -> ([f64; N], [f64; N], [f64; R], [f64; R]) {
     let mut q: [f64; N] = rng.array(-2.0, 2.0);
     if N >= 6 && R > 0 {
         // The platform's angles: the middle Euler angle stays clear of +-pi/2.
@@ -17,7 +19,12 @@ fn state<const N: usize, const R: usize>(rng: &mut Rng) -> ([f64; N], [f64; N], 
             *a *= 0.6;
         }
     }
-    (q, rng.array(-1.5, 1.5), rng.array(-0.1, 0.1), rng.array(-1.0, 1.0))
+    (
+        q,
+        rng.array(-1.5, 1.5),
+        rng.array(-0.1, 0.1),
+        rng.array(-1.0, 1.0),
+    )
 }
 
 fn unit<const N: usize>(i: usize, h: f64) -> [f64; N] {
@@ -31,7 +38,12 @@ fn plus<const N: usize>(a: &[f64; N], b: &[f64; N], s: f64) -> [f64; N] {
 }
 
 /// Central difference of `f` at `x` along `direction`.
-fn central<const N: usize>(f: impl Fn(&[f64; N]) -> f64, x: &[f64; N], direction: &[f64; N], h: f64) -> f64 {
+fn central<const N: usize>(
+    f: impl Fn(&[f64; N]) -> f64,
+    x: &[f64; N],
+    direction: &[f64; N],
+    h: f64,
+) -> f64 {
     (f(&plus(x, direction, h)) - f(&plus(x, direction, -h))) / (2.0 * h)
 }
 
@@ -44,11 +56,19 @@ fn mass_matrix_is_symmetric_positive_definite<M: Dynamics<N, R>, const N: usize,
         M::mass_matrix(&p, &q, &mut h);
         let m = SMatrix::<f64, N, N>::from_fn(|i, j| h[i][j]);
         assert_eq!(m, m.transpose(), "{}: H not symmetric at {q:?}", M::NAME);
-        assert!(m.cholesky().is_some(), "{}: H not positive definite at {q:?}", M::NAME);
+        assert!(
+            m.cholesky().is_some(),
+            "{}: H not positive definite at {q:?}",
+            M::NAME
+        );
     }
 }
 
-fn mass_matrix_is_the_hessian_of_kinetic_energy<M: Dynamics<N, R>, const N: usize, const R: usize>() {
+fn mass_matrix_is_the_hessian_of_kinetic_energy<
+    M: Dynamics<N, R>,
+    const N: usize,
+    const R: usize,
+>() {
     let p = M::Params::default();
     let mut rng = Rng::new(2);
     for _ in 0..STATES {
@@ -69,7 +89,11 @@ fn mass_matrix_is_the_hessian_of_kinetic_energy<M: Dynamics<N, R>, const N: usiz
             })
         });
         let d = relative_deviation(h.as_flattened(), hessian.as_flattened());
-        assert!(d < 1e-9, "{}: H differs from the Hessian of T by {d:e}", M::NAME);
+        assert!(
+            d < 1e-9,
+            "{}: H differs from the Hessian of T by {d:e}",
+            M::NAME
+        );
     }
 }
 
@@ -98,9 +122,14 @@ fn lagrange_terms_match_finite_differences<M: Dynamics<N, R>, const N: usize, co
             c_fd[i] = momentum_rate - dt_dq + dd_dqd;
             g_fd[i] = central(|x| M::potential_energy(&p, x, &road), &q, &e, h);
         }
-        worst = worst.max(relative_deviation(&c, &c_fd)).max(relative_deviation(&g, &g_fd));
+        worst = worst
+            .max(relative_deviation(&c, &c_fd))
+            .max(relative_deviation(&g, &g_fd));
     }
-    println!("{}: C and G against finite differences, worst relative deviation {worst:e}", M::NAME);
+    println!(
+        "{}: C and G against finite differences, worst relative deviation {worst:e}",
+        M::NAME
+    );
     assert!(worst < 1e-6, "{}: worst deviation {worst:e}", M::NAME);
 }
 
@@ -122,7 +151,11 @@ fn pendulum_identities() {
 
 #[test]
 fn double_pendulum_identities() {
-    all_identities::<double_pendulum::DoublePendulum, { double_pendulum::DOF }, { double_pendulum::CORNERS }>();
+    all_identities::<
+        double_pendulum::DoublePendulum,
+        { double_pendulum::DOF },
+        { double_pendulum::CORNERS },
+    >();
 }
 
 #[test]
@@ -152,6 +185,9 @@ fn platform_jacobian_maps_speeds_to_the_platform_velocity() {
             assert!((jb[3 + k][4] - roll_axis[k]).abs() < 1e-15);
             assert_eq!(jb[3 + k][3], [0.0, 0.0, 1.0][k]);
         }
-        assert!(jb.iter().all(|row| row[6..].iter().all(|&v| v == 0.0)), "arms do not move the platform");
+        assert!(
+            jb.iter().all(|row| row[6..].iter().all(|&v| v == 0.0)),
+            "arms do not move the platform"
+        );
     }
 }

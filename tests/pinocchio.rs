@@ -16,16 +16,26 @@ struct Deviation {
 
 impl Deviation {
     fn worst(&self) -> f64 {
-        [self.mass_matrix, self.velocity_terms, self.gravity_terms, self.platform_jacobian, self.energies]
-            .into_iter()
-            .fold(0.0, f64::max)
+        [
+            self.mass_matrix,
+            self.velocity_terms,
+            self.gravity_terms,
+            self.platform_jacobian,
+            self.energies,
+        ]
+        .into_iter()
+        .fold(0.0, f64::max)
     }
 }
 
 fn deviation<M: Dynamics<N, R>, const N: usize, const R: usize>(name: &str) -> Deviation {
     let data = golden(name);
     assert_eq!(data.model, format!("models/{name}.toml"));
-    assert!(data.states.len() >= 100, "{name}: only {} golden states", data.states.len());
+    assert!(
+        data.states.len() >= 100,
+        "{name}: only {} golden states",
+        data.states.len()
+    );
     let p = M::Params::default();
     let mut d = Deviation::default();
     for s in &data.states {
@@ -37,19 +47,28 @@ fn deviation<M: Dynamics<N, R>, const N: usize, const R: usize>(name: &str) -> D
         let mut h = [[0.0; N]; N];
         M::mass_matrix(&p, &q, &mut h);
         let want: Vec<f64> = s.mass_matrix.concat();
-        d.mass_matrix = d.mass_matrix.max(relative_deviation(h.as_flattened(), &want));
+        d.mass_matrix = d
+            .mass_matrix
+            .max(relative_deviation(h.as_flattened(), &want));
 
         let mut c = [0.0; N];
         M::velocity_terms(&p, &q, &qd, &road_rate, &mut c);
-        d.velocity_terms = d.velocity_terms.max(relative_deviation(&c, &s.velocity_terms));
+        d.velocity_terms = d
+            .velocity_terms
+            .max(relative_deviation(&c, &s.velocity_terms));
 
         let mut g = [0.0; N];
         M::gravity_terms(&p, &q, &road, &mut g);
-        d.gravity_terms = d.gravity_terms.max(relative_deviation(&g, &s.gravity_terms));
+        d.gravity_terms = d
+            .gravity_terms
+            .max(relative_deviation(&g, &s.gravity_terms));
 
         let mut jb = [[0.0; N]; 6];
         M::platform_jacobian(&p, &q, &mut jb);
-        d.platform_jacobian = d.platform_jacobian.max(relative_deviation(jb.as_flattened(), &s.platform_jacobian.concat()));
+        d.platform_jacobian = d.platform_jacobian.max(relative_deviation(
+            jb.as_flattened(),
+            &s.platform_jacobian.concat(),
+        ));
 
         let energies = [
             M::kinetic_energy(&p, &q, &qd),
@@ -81,12 +100,17 @@ fn pendulum_matches_pinocchio() {
 
 #[test]
 fn double_pendulum_matches_pinocchio() {
-    let d = deviation::<double_pendulum::DoublePendulum, { double_pendulum::DOF }, { double_pendulum::CORNERS }>("double_pendulum");
+    let d = deviation::<
+        double_pendulum::DoublePendulum,
+        { double_pendulum::DOF },
+        { double_pendulum::CORNERS },
+    >("double_pendulum");
     assert!(d.worst() < TOLERANCE, "{d:?}");
 }
 
 #[test]
 fn cart_pole_matches_pinocchio() {
-    let d = deviation::<cart_pole::CartPole, { cart_pole::DOF }, { cart_pole::CORNERS }>("cart_pole");
+    let d =
+        deviation::<cart_pole::CartPole, { cart_pole::DOF }, { cart_pole::CORNERS }>("cart_pole");
     assert!(d.worst() < TOLERANCE, "{d:?}");
 }

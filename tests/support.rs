@@ -6,7 +6,10 @@ use serde::Deserialize;
 
 /// The workspace root.
 pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ is in the workspace").to_path_buf()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ is in the workspace")
+        .to_path_buf()
 }
 
 /// One state of the golden data and what Pinocchio computed there.
@@ -56,14 +59,18 @@ pub fn golden(name: &str) -> Golden {
 
 /// A vector as a fixed-size array; panics with the name when the length is wrong.
 pub fn array<const N: usize>(v: &[f64], what: &str) -> [f64; N] {
-    v.try_into().unwrap_or_else(|_| panic!("{what}: expected {N} values, got {}", v.len()))
+    v.try_into()
+        .unwrap_or_else(|_| panic!("{what}: expected {N} values, got {}", v.len()))
 }
 
 /// `max |a - b| / max |b|`: the normwise relative deviation of `a` from the reference `b`.
 pub fn relative_deviation(a: &[f64], b: &[f64]) -> f64 {
     assert_eq!(a.len(), b.len());
     let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let diff = a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    let diff = a
+        .iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
     if scale == 0.0 { diff } else { diff / scale }
 }
 

@@ -21,7 +21,10 @@ pub struct Tangent {
 impl Tangent {
     /// Direction with `d(symbol)/dt = seed` for every listed symbol and zero for all others.
     pub fn new(seeds: impl IntoIterator<Item = (Symbol, Id)>) -> Self {
-        Self { seeds: seeds.into_iter().collect(), memo: HashMap::new() }
+        Self {
+            seeds: seeds.into_iter().collect(),
+            memo: HashMap::new(),
+        }
     }
 
     /// The partial derivative with respect to one symbol.
@@ -48,7 +51,10 @@ impl Tangent {
                 }
                 arena.linear_combination(&parts)
             }
-            Node::Product { coefficient, factors } => {
+            Node::Product {
+                coefficient,
+                factors,
+            } => {
                 let mut parts = Vec::with_capacity(factors.len());
                 for k in 0..factors.len() {
                     let dk = self.apply(arena, factors[k].0);
@@ -100,7 +106,9 @@ pub fn gradient(arena: &mut Arena, root: Id, wrt: &[Symbol]) -> Vec<Id> {
         if !relevant.contains_key(&id) {
             continue;
         }
-        let Some(parts) = contributions.remove(&id) else { continue };
+        let Some(parts) = contributions.remove(&id) else {
+            continue;
+        };
         let a = arena.sum(&parts);
         if arena.is_zero(a) {
             continue;
@@ -129,8 +137,16 @@ fn local_partials(arena: &mut Arena, id: Id) -> Vec<(Id, Id)> {
             .into_iter()
             .map(|(t, c)| (t, arena.constant(Arena::number(c))))
             .collect(),
-        Node::Product { coefficient, factors } => (0..factors.len())
-            .map(|k| (factors[k].0, product_partial(arena, Arena::number(coefficient), &factors, k)))
+        Node::Product {
+            coefficient,
+            factors,
+        } => (0..factors.len())
+            .map(|k| {
+                (
+                    factors[k].0,
+                    product_partial(arena, Arena::number(coefficient), &factors, k),
+                )
+            })
             .collect(),
         Node::Sin(a) => vec![(a, arena.cos(a))],
         Node::Cos(a) => {
@@ -150,7 +166,10 @@ pub fn reachable_from(arena: &Arena, roots: &[Id]) -> Vec<Id> {
         }
         stack.extend(arena.operands(id));
     }
-    (0..arena.len()).filter(|&i| seen[i]).map(Id::from_index).collect()
+    (0..arena.len())
+        .filter(|&i| seen[i])
+        .map(Id::from_index)
+        .collect()
 }
 
 /// The subset of `nodes` (ascending ids) that depend on at least one symbol of `wrt`.
@@ -158,7 +177,8 @@ fn depends_on(arena: &mut Arena, nodes: &[Id], wrt: &[Symbol]) -> HashMap<Id, ()
     let leaves: Vec<Id> = wrt.iter().map(|&s| arena.symbol(s)).collect();
     let mut relevant: HashMap<Id, ()> = HashMap::new();
     for &id in nodes {
-        let hit = leaves.contains(&id) || arena.operands(id).iter().any(|o| relevant.contains_key(o));
+        let hit =
+            leaves.contains(&id) || arena.operands(id).iter().any(|o| relevant.contains_key(o));
         if hit {
             relevant.insert(id, ());
         }
@@ -202,7 +222,11 @@ mod tests {
     fn forward_and_reverse_agree_with_finite_differences() {
         let mut a = Arena::new();
         let e = sample(&mut a);
-        let wrt = [Symbol::Coordinate(0), Symbol::Coordinate(1), Symbol::Speed(0)];
+        let wrt = [
+            Symbol::Coordinate(0),
+            Symbol::Coordinate(1),
+            Symbol::Speed(0),
+        ];
         let grad = gradient(&mut a, e, &wrt);
         for (k, &s) in wrt.iter().enumerate() {
             let mut t = Tangent::partial(&mut a, s);
@@ -210,8 +234,14 @@ mod tests {
             let fd = finite_difference(&a, e, s);
             let fwd = a.eval(forward, &leaf);
             let rev = a.eval(grad[k], &leaf);
-            assert!((fwd - fd).abs() < 1e-7 * (1.0 + fd.abs()), "{s:?}: forward {fwd}, fd {fd}");
-            assert!((rev - fd).abs() < 1e-7 * (1.0 + fd.abs()), "{s:?}: reverse {rev}, fd {fd}");
+            assert!(
+                (fwd - fd).abs() < 1e-7 * (1.0 + fd.abs()),
+                "{s:?}: forward {fwd}, fd {fd}"
+            );
+            assert!(
+                (rev - fd).abs() < 1e-7 * (1.0 + fd.abs()),
+                "{s:?}: reverse {rev}, fd {fd}"
+            );
         }
     }
 
@@ -234,7 +264,10 @@ mod tests {
         };
         let fd = (a.eval(e, &along(h)) - a.eval(e, &along(-h))) / (2.0 * h);
         let got = a.eval(de, &leaf);
-        assert!((got - fd).abs() < 1e-7 * (1.0 + fd.abs()), "got {got}, fd {fd}");
+        assert!(
+            (got - fd).abs() < 1e-7 * (1.0 + fd.abs()),
+            "got {got}, fd {fd}"
+        );
     }
 
     #[test]

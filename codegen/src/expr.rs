@@ -76,7 +76,11 @@ pub enum Node {
 
 fn bits(x: f64) -> u64 {
     // -0.0 and 0.0 must hash-cons to the same node.
-    if x == 0.0 { 0f64.to_bits() } else { x.to_bits() }
+    if x == 0.0 {
+        0f64.to_bits()
+    } else {
+        x.to_bits()
+    }
 }
 
 fn value(b: u64) -> f64 {
@@ -186,17 +190,26 @@ impl Arena {
         }
         match self.node(id) {
             Node::Const(b) => *constant += c * value(*b),
-            Node::Sum { constant: k, terms: ts } => {
+            Node::Sum {
+                constant: k,
+                terms: ts,
+            } => {
                 *constant += c * value(*k);
                 terms.extend(ts.iter().map(|&(t, ct)| (t, c * value(ct))));
             }
-            Node::Product { coefficient, factors } if value(*coefficient) != 1.0 => {
+            Node::Product {
+                coefficient,
+                factors,
+            } if value(*coefficient) != 1.0 => {
                 let scaled = c * value(*coefficient);
                 let unit = match factors.as_slice() {
                     [(base, 1)] => *base,
                     _ => {
                         let factors = factors.clone();
-                        self.intern(Node::Product { coefficient: bits(1.0), factors })
+                        self.intern(Node::Product {
+                            coefficient: bits(1.0),
+                            factors,
+                        })
                     }
                 };
                 terms.push((unit, scaled));
@@ -224,11 +237,18 @@ impl Arena {
                 let terms = merged
                     .into_iter()
                     .map(|(t, c)| {
-                        let unit_sign = if c.abs() == 1.0 { (t, c) } else { (self.scale(t, c.abs()), c.signum()) };
+                        let unit_sign = if c.abs() == 1.0 {
+                            (t, c)
+                        } else {
+                            (self.scale(t, c.abs()), c.signum())
+                        };
                         (unit_sign.0, bits(unit_sign.1))
                     })
                     .collect();
-                self.intern(Node::Sum { constant: bits(constant), terms })
+                self.intern(Node::Sum {
+                    constant: bits(constant),
+                    terms,
+                })
             }
         }
     }
@@ -285,7 +305,10 @@ impl Arena {
             }
             match self.node(id) {
                 Node::Const(b) => coefficient *= value(*b).powi(e),
-                Node::Product { coefficient: k, factors: fs } => {
+                Node::Product {
+                    coefficient: k,
+                    factors: fs,
+                } => {
                     coefficient *= value(*k).powi(e);
                     factors.extend(fs.iter().map(|&(f, fe)| (f, fe * e)));
                 }
@@ -314,7 +337,10 @@ impl Arena {
         if coefficient == 1.0 && merged.as_slice() == [(merged[0].0, 1)] {
             return merged[0].0;
         }
-        self.intern(Node::Product { coefficient: bits(coefficient), factors: merged })
+        self.intern(Node::Product {
+            coefficient: bits(coefficient),
+            factors: merged,
+        })
     }
 
     /// `sin(a)`, folded for constants.
@@ -349,7 +375,12 @@ impl Arena {
         self.eval_cached(id, leaf, &mut cache)
     }
 
-    fn eval_cached(&self, id: Id, leaf: &dyn Fn(Symbol) -> f64, cache: &mut HashMap<Id, f64>) -> f64 {
+    fn eval_cached(
+        &self,
+        id: Id,
+        leaf: &dyn Fn(Symbol) -> f64,
+        cache: &mut HashMap<Id, f64>,
+    ) -> f64 {
         if let Some(&v) = cache.get(&id) {
             return v;
         }
@@ -359,11 +390,12 @@ impl Arena {
             Node::Sum { constant, terms } => terms.iter().fold(value(*constant), |acc, &(t, c)| {
                 acc + value(c) * self.eval_cached(t, leaf, cache)
             }),
-            Node::Product { coefficient, factors } => {
-                factors.iter().fold(value(*coefficient), |acc, &(f, e)| {
-                    acc * self.eval_cached(f, leaf, cache).powi(e)
-                })
-            }
+            Node::Product {
+                coefficient,
+                factors,
+            } => factors.iter().fold(value(*coefficient), |acc, &(f, e)| {
+                acc * self.eval_cached(f, leaf, cache).powi(e)
+            }),
             Node::Sin(a) => self.eval_cached(*a, leaf, cache).sin(),
             Node::Cos(a) => self.eval_cached(*a, leaf, cache).cos(),
         };

@@ -87,8 +87,16 @@ impl Frame {
             (new_row, arena.add(height, along))
         };
         let (gravity_row, gravity_height) = project(arena, &self.gravity_row, self.gravity_height);
-        let (vertical_row, vertical_height) = project(arena, &self.vertical_row, self.vertical_height);
-        Frame { omega, velocity, gravity_row, gravity_height, vertical_row, vertical_height }
+        let (vertical_row, vertical_height) =
+            project(arena, &self.vertical_row, self.vertical_height);
+        Frame {
+            omega,
+            velocity,
+            gravity_row,
+            gravity_height,
+            vertical_row,
+            vertical_height,
+        }
     }
 
     fn hint(&self, arena: &mut Arena, name: &str) {
@@ -102,7 +110,12 @@ impl Frame {
 /// Builds the kinematics of `model`, asking `params` for every numeric value.
 pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinematics {
     let n = model.dof();
-    let gravity = params.vector(arena, "gravity", model.gravity, "gravity in the inertial frame, m/s^2");
+    let gravity = params.vector(
+        arena,
+        "gravity",
+        model.gravity,
+        "gravity in the inertial frame, m/s^2",
+    );
     let mut bodies = Vec::new();
     let mut corner_heights = Vec::new();
     let zero = arena.zero();
@@ -110,19 +123,33 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
     let mut next_coordinate = 0;
     let base = match &model.platform {
         Some(platform) => {
-            let frame = platform_frame(arena, gravity, platform.euler_order.0, &mut platform_jacobian);
+            let frame = platform_frame(
+                arena,
+                gravity,
+                platform.euler_order.0,
+                &mut platform_jacobian,
+            );
             frame.hint(arena, "platform");
             next_coordinate = 6;
             bodies.push(Body {
                 name: "platform".into(),
                 mass: params.scalar(arena, "platform_mass", platform.mass, "platform mass, kg"),
                 com: vector::zero_vector(arena),
-                inertia: params.inertia(arena, "platform_inertia", platform.inertia, "platform inertia about its CM, body frame, kg m^2"),
+                inertia: params.inertia(
+                    arena,
+                    "platform_inertia",
+                    platform.inertia,
+                    "platform inertia about its CM, body frame, kg m^2",
+                ),
                 frame: frame.clone(),
             });
             for corner in &model.corners {
-                let doc = format!("upper point of corner `{}` in the platform frame, m", corner.name);
-                let point = params.vector(arena, &format!("{}_point", corner.name), corner.point, &doc);
+                let doc = format!(
+                    "upper point of corner `{}` in the platform frame, m",
+                    corner.name
+                );
+                let point =
+                    params.vector(arena, &format!("{}_point", corner.name), corner.point, &doc);
                 let along = vector::dot(arena, &frame.vertical_row, &point);
                 let height = arena.add(frame.vertical_height, along);
                 arena.hint(height, format!("z_{}", corner.name));
@@ -176,14 +203,33 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             let link = &joint.link;
             bodies.push(Body {
                 name: name.clone(),
-                mass: params.scalar(arena, &format!("{name}_mass"), link.mass, &format!("mass of link `{name}`, kg")),
-                com: params.vector(arena, &format!("{name}_com"), link.com, &format!("centre of mass of link `{name}` in its frame, m")),
-                inertia: params.inertia(arena, &format!("{name}_inertia"), link.inertia, &format!("inertia of link `{name}` about its CM, kg m^2")),
+                mass: params.scalar(
+                    arena,
+                    &format!("{name}_mass"),
+                    link.mass,
+                    &format!("mass of link `{name}`, kg"),
+                ),
+                com: params.vector(
+                    arena,
+                    &format!("{name}_com"),
+                    link.com,
+                    &format!("centre of mass of link `{name}` in its frame, m"),
+                ),
+                inertia: params.inertia(
+                    arena,
+                    &format!("{name}_inertia"),
+                    link.inertia,
+                    &format!("inertia of link `{name}` about its CM, kg m^2"),
+                ),
                 frame: frame.clone(),
             });
         }
     }
-    Kinematics { bodies, corner_heights, platform_jacobian }
+    Kinematics {
+        bodies,
+        corner_heights,
+        platform_jacobian,
+    }
 }
 
 /// The inertial frame, for arms on a fixed base.
@@ -201,7 +247,12 @@ fn fixed_frame(arena: &mut Arena, gravity: Vector) -> Frame {
 
 /// The platform's body frame: a translation by `(q0, q1, q2)` then three Euler rotations
 /// (paper eqs 2-3). Fills the platform columns of the Jacobian `J_b` (paper eq. 32).
-fn platform_frame(arena: &mut Arena, gravity: Vector, order: [Axis; 3], jacobian: &mut [Vec<Id>]) -> Frame {
+fn platform_frame(
+    arena: &mut Arena,
+    gravity: Vector,
+    order: [Axis; 3],
+    jacobian: &mut [Vec<Id>],
+) -> Frame {
     let position: Vector = [0, 1, 2].map(|i| arena.symbol(Symbol::Coordinate(i)));
     let rates: Vector = [0, 1, 2].map(|i| arena.symbol(Symbol::Speed(i)));
     let one = arena.one();

@@ -129,24 +129,48 @@ struct SpringTerms {
 impl SpringTerms {
     /// `δ_i = l0_i - (z_i - h_i)` (paper eq. 15), `U_s = Σ ½ K_i δ_i²` (eq. 16),
     /// `D = Σ ½ C_i δ̇_i²` (eqs 17-18).
-    fn build(model: &Model, kin: &Kinematics, arena: &mut Arena, params: &mut Parameters) -> SpringTerms {
+    fn build(
+        model: &Model,
+        kin: &Kinematics,
+        arena: &mut Arena,
+        params: &mut Parameters,
+    ) -> SpringTerms {
         let mut potential = Vec::new();
         let mut dissipation = Vec::new();
         let mut along_motion = motion_tangent(arena, model.dof(), model.corners.len());
         for (i, (corner, &height)) in model.corners.iter().zip(&kin.corner_heights).enumerate() {
             let name = &corner.name;
-            let stiffness = params.scalar(arena, &format!("{name}_stiffness"), corner.stiffness, &format!("spring stiffness at corner `{name}`, N/m"));
-            let damping = params.scalar(arena, &format!("{name}_damping"), corner.damping, &format!("damping at corner `{name}`, N s/m"));
-            let free_length = params.scalar(arena, &format!("{name}_free_length"), corner.free_length, &format!("free length of the spring at corner `{name}`, m"));
+            let stiffness = params.scalar(
+                arena,
+                &format!("{name}_stiffness"),
+                corner.stiffness,
+                &format!("spring stiffness at corner `{name}`, N/m"),
+            );
+            let damping = params.scalar(
+                arena,
+                &format!("{name}_damping"),
+                corner.damping,
+                &format!("damping at corner `{name}`, N s/m"),
+            );
+            let free_length = params.scalar(
+                arena,
+                &format!("{name}_free_length"),
+                corner.free_length,
+                &format!("free length of the spring at corner `{name}`, m"),
+            );
             let road = arena.symbol(Symbol::Road(i));
-            let deflection = arena.linear_combination(&[(free_length, 1.0), (height, -1.0), (road, 1.0)]);
+            let deflection =
+                arena.linear_combination(&[(free_length, 1.0), (height, -1.0), (road, 1.0)]);
             arena.hint(deflection, format!("deflection_{name}"));
             let rate = along_motion.apply(arena, deflection);
             arena.hint(rate, format!("deflection_rate_{name}"));
             potential.push(arena.power_product(0.5, &[(stiffness, 1), (deflection, 2)]));
             dissipation.push(arena.power_product(0.5, &[(damping, 1), (rate, 2)]));
         }
-        SpringTerms { potential: arena.sum(&potential), dissipation: arena.sum(&dissipation) }
+        SpringTerms {
+            potential: arena.sum(&potential),
+            dissipation: arena.sum(&dissipation),
+        }
     }
 }
 

@@ -78,7 +78,11 @@ pub fn generate(text: &str, path: &str) -> Result<Generated, Error> {
         source: emitted.source,
         functions: emitted.functions,
         nodes: derivation.arena.len(),
-        timings: Timings { parse: parsed - start, derive: derived - parsed, emit: emitted_at - derived },
+        timings: Timings {
+            parse: parsed - start,
+            derive: derived - parsed,
+            emit: emitted_at - derived,
+        },
         model,
     })
 }

@@ -145,7 +145,11 @@ impl Model {
             None => Vec::new(),
         };
         for arm in &self.arms {
-            names.extend(arm.joints.iter().map(|j| format!("{}_{}", arm.name, j.name)));
+            names.extend(
+                arm.joints
+                    .iter()
+                    .map(|j| format!("{}_{}", arm.name, j.name)),
+            );
         }
         names
     }
@@ -184,8 +188,10 @@ pub enum ModelError {
 /// Reads and validates a model file.
 pub fn load(path: &Path) -> Result<Model, ModelError> {
     let display = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| ModelError::Read { path: display.clone(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Read {
+        path: display.clone(),
+        source,
+    })?;
     parse(&text, &display)
 }
 
@@ -193,12 +199,17 @@ pub fn load(path: &Path) -> Result<Model, ModelError> {
 pub fn parse(text: &str, path: &str) -> Result<Model, ModelError> {
     let located = |span: Range<usize>, message: String| {
         let (line, column) = line_column(text, span.start);
-        ModelError::Invalid { path: path.to_string(), line, column, message }
+        ModelError::Invalid {
+            path: path.to_string(),
+            line,
+            column,
+            message,
+        }
     };
-    let raw: RawModel = toml::from_str(text).map_err(|e| {
-        located(e.span().unwrap_or(0..0), e.message().trim_end().to_string())
-    })?;
-    raw.validate().map_err(|Located { span, message }| located(span, message))
+    let raw: RawModel = toml::from_str(text)
+        .map_err(|e| located(e.span().unwrap_or(0..0), e.message().trim_end().to_string()))?;
+    raw.validate()
+        .map_err(|Located { span, message }| located(span, message))
 }
 
 /// An error located at the first line of `text` that starts with `key =` (or at the start).
@@ -210,10 +221,19 @@ pub fn located_at_key(text: &str, path: &str, key: &str, message: String) -> Mod
             *pos += line.len() + 1;
             Some((start, line))
         })
-        .find(|(_, line)| line.trim_start().strip_prefix(key).is_some_and(|r| r.trim_start().starts_with('=')))
+        .find(|(_, line)| {
+            line.trim_start()
+                .strip_prefix(key)
+                .is_some_and(|r| r.trim_start().starts_with('='))
+        })
         .map_or(0, |(start, _)| start);
     let (line, column) = line_column(text, offset);
-    ModelError::Invalid { path: path.to_string(), line, column, message }
+    ModelError::Invalid {
+        path: path.to_string(),
+        line,
+        column,
+        message,
+    }
 }
 
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
@@ -230,7 +250,10 @@ struct Located {
 }
 
 fn fail<T>(span: Range<usize>, message: impl Into<String>) -> Result<T, Located> {
-    Err(Located { span, message: message.into() })
+    Err(Located {
+        span,
+        message: message.into(),
+    })
 }
 
 #[derive(Deserialize)]
@@ -309,7 +332,10 @@ impl RawModel {
         let mut corner_names: Vec<String> = Vec::new();
         for raw in self.corners {
             if platform.is_none() {
-                return fail(raw.name.span(), "a suspension corner needs a [platform] to attach to");
+                return fail(
+                    raw.name.span(),
+                    "a suspension corner needs a [platform] to attach to",
+                );
             }
             let span = raw.name.span();
             let corner = raw.validate()?;
@@ -330,14 +356,27 @@ impl RawModel {
             arm_names.push(arm.name.clone());
             arms.push(arm);
         }
-        let model = Model { name, gravity, bake_parameters: self.bake_parameters, platform, corners, arms };
+        let model = Model {
+            name,
+            gravity,
+            bake_parameters: self.bake_parameters,
+            platform,
+            corners,
+            arms,
+        };
         let names = model.coordinate_names();
         if names.is_empty() {
-            return fail(self.name.span(), "the model has no coordinates: add a [platform] or an [[arm]]");
+            return fail(
+                self.name.span(),
+                "the model has no coordinates: add a [platform] or an [[arm]]",
+            );
         }
         for (i, n) in names.iter().enumerate() {
             if names[..i].contains(n) {
-                return fail(self.name.span(), format!("coordinate name `{n}` is used twice"));
+                return fail(
+                    self.name.span(),
+                    format!("coordinate name `{n}` is used twice"),
+                );
             }
         }
         Ok(model)
@@ -366,7 +405,12 @@ impl RawPlatform {
                 ["x", "y", "z", angle(a), angle(b), angle(c)].map(String::from)
             }
         };
-        Ok(Platform { mass, inertia, euler_order, coordinate_names })
+        Ok(Platform {
+            mass,
+            inertia,
+            euler_order,
+            coordinate_names,
+        })
     }
 }
 
@@ -397,11 +441,19 @@ impl RawArm {
             let span = raw.name.span();
             let joint = raw.validate()?;
             if joints.iter().any(|j| j.name == joint.name) {
-                return fail(span, format!("joint name `{}` is used twice in arm `{name}`", joint.name));
+                return fail(
+                    span,
+                    format!("joint name `{}` is used twice in arm `{name}`", joint.name),
+                );
             }
             joints.push(joint);
         }
-        Ok(Arm { name, mount, mount_rotation, joints })
+        Ok(Arm {
+            name,
+            mount,
+            mount_rotation,
+            joints,
+        })
     }
 }
 
@@ -420,7 +472,10 @@ impl RawJoint {
         let axis = finite_vec(&self.axis, "joint axis")?;
         let length = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
         if length < 1e-9 {
-            return fail(self.axis.span(), "the joint axis must not be the zero vector");
+            return fail(
+                self.axis.span(),
+                "the joint axis must not be the zero vector",
+            );
         }
         Ok(Joint {
             name: identifier(&self.name, "joint name")?,
@@ -444,12 +499,20 @@ fn identifier(value: &Spanned<String>, what: &str) -> Result<String, Located> {
 
 fn check_identifier(name: &str, span: Range<usize>, what: &str) -> Result<(), Located> {
     let mut chars = name.chars();
-    let starts_well = chars.next().is_some_and(|c| c.is_ascii_lowercase() || c == '_');
+    let starts_well = chars
+        .next()
+        .is_some_and(|c| c.is_ascii_lowercase() || c == '_');
     if !starts_well || !chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_') {
-        return fail(span, format!("{what} `{name}` must be snake_case (a-z, 0-9, _), starting with a letter"));
+        return fail(
+            span,
+            format!("{what} `{name}` must be snake_case (a-z, 0-9, _), starting with a letter"),
+        );
     }
     if RUST_KEYWORDS.contains(&name) || name == "_" {
-        return fail(span, format!("{what} `{name}` is a Rust keyword; choose another name"));
+        return fail(
+            span,
+            format!("{what} `{name}` is a Rust keyword; choose another name"),
+        );
     }
     Ok(())
 }
@@ -457,7 +520,10 @@ fn check_identifier(name: &str, span: Range<usize>, what: &str) -> Result<(), Lo
 fn finite(value: &Spanned<f64>, what: &str) -> Result<f64, Located> {
     let v = *value.get_ref();
     if !v.is_finite() {
-        return fail(value.span(), format!("{what} must be a finite number, got {v}"));
+        return fail(
+            value.span(),
+            format!("{what} must be a finite number, got {v}"),
+        );
     }
     Ok(v)
 }
@@ -473,14 +539,20 @@ fn positive(value: &Spanned<f64>, what: &str) -> Result<f64, Located> {
 fn non_negative(value: &Spanned<f64>, what: &str) -> Result<f64, Located> {
     let v = finite(value, what)?;
     if v < 0.0 {
-        return fail(value.span(), format!("{what} must not be negative, got {v}"));
+        return fail(
+            value.span(),
+            format!("{what} must not be negative, got {v}"),
+        );
     }
     Ok(v)
 }
 
 fn finite_vec(value: &Spanned<Vec3>, what: &str) -> Result<Vec3, Located> {
     if value.get_ref().iter().any(|v| !v.is_finite()) {
-        return fail(value.span(), format!("every component of the {what} must be a finite number"));
+        return fail(
+            value.span(),
+            format!("every component of the {what} must be a finite number"),
+        );
     }
     Ok(*value.get_ref())
 }
@@ -488,18 +560,27 @@ fn finite_vec(value: &Spanned<Vec3>, what: &str) -> Result<Vec3, Located> {
 fn inertia(value: &Spanned<Mat3>) -> Result<Mat3, Located> {
     let m = *value.get_ref();
     if m.iter().flatten().any(|v| !v.is_finite()) {
-        return fail(value.span(), "every inertia component must be a finite number");
+        return fail(
+            value.span(),
+            "every inertia component must be a finite number",
+        );
     }
     for (i, j) in [(0, 1), (0, 2), (1, 2)] {
         if m[i][j] != m[j][i] {
             return fail(
                 value.span(),
-                format!("the inertia matrix must be symmetric: entry [{i}][{j}] is {} but [{j}][{i}] is {}", m[i][j], m[j][i]),
+                format!(
+                    "the inertia matrix must be symmetric: entry [{i}][{j}] is {} but [{j}][{i}] is {}",
+                    m[i][j], m[j][i]
+                ),
             );
         }
     }
     if (0..3).any(|i| m[i][i] < 0.0) {
-        return fail(value.span(), "the principal moments of inertia must not be negative");
+        return fail(
+            value.span(),
+            "the principal moments of inertia must not be negative",
+        );
     }
     Ok(m)
 }
@@ -519,7 +600,9 @@ fn euler_order(value: &Spanned<String>) -> Result<EulerOrder, Located> {
         Some(&[a, b, c]) if a != b && b != c => Ok(EulerOrder([a, b, c])),
         _ => fail(
             value.span(),
-            format!("unsupported Euler order `{text}`: expected three of x, y, z with no axis twice in a row, such as \"zxy\""),
+            format!(
+                "unsupported Euler order `{text}`: expected three of x, y, z with no axis twice in a row, such as \"zxy\""
+            ),
         ),
     }
 }
@@ -538,11 +621,11 @@ fn rotation(rpy: Option<&Spanned<Vec3>>) -> Result<Mat3, Located> {
 
 /// Names that cannot be identifiers in the generated code.
 const RUST_KEYWORDS: &[&str] = &[
-    "as", "async", "await", "box", "break", "const", "continue", "crate", "do", "dyn", "else", "enum",
-    "extern", "false", "final", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "macro", "match",
-    "mod", "move", "mut", "override", "priv", "pub", "ref", "return", "self", "static", "struct",
-    "super", "trait", "true", "try", "type", "typeof", "unsafe", "unsized", "use", "virtual", "where",
-    "while", "yield", "abstract", "become",
+    "as", "async", "await", "box", "break", "const", "continue", "crate", "do", "dyn", "else",
+    "enum", "extern", "false", "final", "fn", "for", "gen", "if", "impl", "in", "let", "loop",
+    "macro", "match", "mod", "move", "mut", "override", "priv", "pub", "ref", "return", "self",
+    "static", "struct", "super", "trait", "true", "try", "type", "typeof", "unsafe", "unsized",
+    "use", "virtual", "where", "while", "yield", "abstract", "become",
 ];
 
 /// The 3x3 identity.
@@ -599,18 +682,27 @@ link = { mass = 2.0, com = [0.5, 0.0, 0.0], inertia = [[0.0, 0.0, 0.0], [0.0, 0.
     #[test]
     fn a_bad_joint_kind_is_named() {
         let e = error_of(&PENDULUM.replace("\"revolute\"", "\"spherical\""));
-        assert!(e.contains("m.toml:11:8: unknown joint kind `spherical`"), "{e}");
+        assert!(
+            e.contains("m.toml:11:8: unknown joint kind `spherical`"),
+            "{e}"
+        );
     }
 
     #[test]
     fn infinity_is_rejected() {
         let e = error_of(&PENDULUM.replace("-9.81", "-inf"));
-        assert!(e.contains("m.toml:3:11: every component of the gravity"), "{e}");
+        assert!(
+            e.contains("m.toml:3:11: every component of the gravity"),
+            "{e}"
+        );
     }
 
     #[test]
     fn an_asymmetric_inertia_is_rejected() {
-        let e = error_of(&PENDULUM.replace("[0.0, 0.1, 0.0], [0.0, 0.0, 0.1]", "[0.0, 0.1, 0.3], [0.0, 0.0, 0.1]"));
+        let e = error_of(&PENDULUM.replace(
+            "[0.0, 0.1, 0.0], [0.0, 0.0, 0.1]",
+            "[0.0, 0.1, 0.3], [0.0, 0.0, 0.1]",
+        ));
         assert!(e.contains("must be symmetric"), "{e}");
     }
 }

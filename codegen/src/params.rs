@@ -28,7 +28,10 @@ pub struct Parameters {
 impl Parameters {
     /// An empty table; with `bake`, values become constants instead of fields.
     pub fn new(bake: bool) -> Self {
-        Self { list: Vec::new(), bake }
+        Self {
+            list: Vec::new(),
+            bake,
+        }
     }
 
     /// Every parameter that became a field, in order.
@@ -45,7 +48,11 @@ impl Parameters {
             return arena.constant(value);
         }
         let index = self.list.len();
-        self.list.push(Parameter { name: name.to_string(), value, doc: doc.to_string() });
+        self.list.push(Parameter {
+            name: name.to_string(),
+            value,
+            doc: doc.to_string(),
+        });
         arena.symbol(Symbol::Param(index))
     }
 
@@ -53,19 +60,35 @@ impl Parameters {
     pub fn vector(&mut self, arena: &mut Arena, name: &str, value: [f64; 3], doc: &str) -> Vector {
         let axes = ["x", "y", "z"];
         [0, 1, 2].map(|i| {
-            self.scalar(arena, &format!("{name}_{}", axes[i]), value[i], &format!("{doc}, {} component", axes[i]))
+            self.scalar(
+                arena,
+                &format!("{name}_{}", axes[i]),
+                value[i],
+                &format!("{doc}, {} component", axes[i]),
+            )
         })
     }
 
     /// A symmetric inertia matrix, one parameter per distinct entry (`<name>_xx`, `<name>_xy`, ...).
-    pub fn inertia(&mut self, arena: &mut Arena, name: &str, value: [[f64; 3]; 3], doc: &str) -> Matrix {
+    pub fn inertia(
+        &mut self,
+        arena: &mut Arena,
+        name: &str,
+        value: [[f64; 3]; 3],
+        doc: &str,
+    ) -> Matrix {
         let axes = ["x", "y", "z"];
         let zero = arena.zero();
         let mut m = [[zero; 3]; 3];
         for i in 0..3 {
             for j in i..3 {
                 let entry = format!("{name}_{}{}", axes[i], axes[j]);
-                let id = self.scalar(arena, &entry, value[i][j], &format!("{doc}, entry {}{}", axes[i], axes[j]));
+                let id = self.scalar(
+                    arena,
+                    &entry,
+                    value[i][j],
+                    &format!("{doc}, entry {}{}", axes[i], axes[j]),
+                );
                 m[i][j] = id;
                 m[j][i] = id;
             }

@@ -45,7 +45,11 @@ pub fn cross(arena: &mut Arena, a: &Vector, b: &Vector) -> Vector {
         let r = arena.mul(a[j], b[i]);
         arena.sub(l, r)
     };
-    [component(arena, 1, 2), component(arena, 2, 0), component(arena, 0, 1)]
+    [
+        component(arena, 1, 2),
+        component(arena, 2, 0),
+        component(arena, 0, 1),
+    ]
 }
 
 /// `m v`.

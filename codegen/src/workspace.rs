@@ -18,7 +18,10 @@ pub fn model_files(root: &Path) -> std::io::Result<Vec<PathBuf>> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(root.join(MODELS_DIR))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .filter(|p| p.file_stem().is_some_and(|s| !s.to_string_lossy().contains('.')))
+        .filter(|p| {
+            p.file_stem()
+                .is_some_and(|s| !s.to_string_lossy().contains('.'))
+        })
         .collect();
     files.sort();
     Ok(files)
@@ -26,20 +29,34 @@ pub fn model_files(root: &Path) -> std::io::Result<Vec<PathBuf>> {
 
 /// The path of `file` relative to `root`, with `/` separators, as banners and errors show it.
 pub fn display_path(root: &Path, file: &Path) -> String {
-    let relative = file.strip_prefix(root).unwrap_or(file);
-    relative.components().map(|c| c.as_os_str().to_string_lossy()).collect::<Vec<_>>().join("/")
+    match file.strip_prefix(root) {
+        Ok(relative) => relative
+            .components()
+            .map(|c| c.as_os_str().to_string_lossy())
+            .collect::<Vec<_>>()
+            .join("/"),
+        Err(_) => file.display().to_string(),
+    }
 }
 
 /// Reads and generates one model file. The model's `name` must be the file's stem, so that the
 /// generated module of `models/<name>.toml` is always `generated/src/models/<name>.rs`.
 pub fn generate_file(root: &Path, file: &Path) -> Result<Generated, Error> {
     let path = display_path(root, file);
-    let text = std::fs::read_to_string(file)
-        .map_err(|source| crate::ModelError::Read { path: path.clone(), source })?;
+    let text = std::fs::read_to_string(file).map_err(|source| crate::ModelError::Read {
+        path: path.clone(),
+        source,
+    })?;
     let generated = crate::generate(&text, &path)?;
-    let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     if generated.model.name != stem {
-        let message = format!("the model name `{}` must equal the file name `{stem}`", generated.model.name);
+        let message = format!(
+            "the model name `{}` must equal the file name `{stem}`",
+            generated.model.name
+        );
         return Err(crate::model::located_at_key(&text, &path, "name", message).into());
     }
     Ok(generated)
@@ -77,15 +94,24 @@ pub struct Expected {
 
 /// Everything `generated/src/models/` must contain, generated in memory from every model file.
 pub fn expected_files(root: &Path) -> Result<Vec<Expected>, Error> {
-    let files = model_files(root).map_err(|source| crate::ModelError::Read { path: MODELS_DIR.into(), source })?;
+    let files = model_files(root).map_err(|source| crate::ModelError::Read {
+        path: MODELS_DIR.into(),
+        source,
+    })?;
     let mut expected = Vec::new();
     let mut names = Vec::new();
     for file in files {
         let generated = generate_file(root, &file)?;
         names.push(generated.model.name.clone());
-        expected.push(Expected { path: format!("{GENERATED_DIR}/{}", generated.file_name), content: generated.source });
+        expected.push(Expected {
+            path: format!("{GENERATED_DIR}/{}", generated.file_name),
+            content: generated.source,
+        });
     }
-    expected.push(Expected { path: format!("{GENERATED_DIR}/mod.rs"), content: module_index(&names) });
+    expected.push(Expected {
+        path: format!("{GENERATED_DIR}/mod.rs"),
+        content: module_index(&names),
+    });
     Ok(expected)
 }
 
@@ -108,7 +134,11 @@ pub fn stale_files(root: &Path) -> Result<Vec<String>, Error> {
             .filter(|p| !expected.iter().any(|e| &e.path == p))
             .collect();
         orphans.sort();
-        problems.extend(orphans.into_iter().map(|p| format!("{p} has no model file in {MODELS_DIR}/")));
+        problems.extend(
+            orphans
+                .into_iter()
+                .map(|p| format!("{p} has no model file in {MODELS_DIR}/")),
+        );
     }
     Ok(problems)
 }

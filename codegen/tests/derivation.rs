@@ -26,7 +26,10 @@ fn the_two_arms_never_couple_through_the_mass_matrix() {
     let d = derive(&two_puma());
     for i in 6..9 {
         for j in 9..12 {
-            assert!(d.arena.is_zero(d.mass_matrix[i][j]), "H[{i}][{j}] is not a structural zero");
+            assert!(
+                d.arena.is_zero(d.mass_matrix[i][j]),
+                "H[{i}][{j}] is not a structural zero"
+            );
         }
     }
 }
@@ -34,7 +37,10 @@ fn the_two_arms_never_couple_through_the_mass_matrix() {
 #[test]
 fn baking_the_parameters_changes_no_value() {
     let runtime = derive(&two_puma());
-    let baked = derive(&Model { bake_parameters: true, ..two_puma() });
+    let baked = derive(&Model {
+        bake_parameters: true,
+        ..two_puma()
+    });
     assert!(baked.params.list().is_empty());
     assert!(!runtime.params.list().is_empty());
     let q: Vec<f64> = (0..12).map(|i| 0.3 * (i as f64).sin()).collect();
@@ -43,26 +49,58 @@ fn baking_the_parameters_changes_no_value() {
         for j in 0..12 {
             let a = eval(&runtime, runtime.mass_matrix[i][j], &q, &qd);
             let b = eval(&baked, baked.mass_matrix[i][j], &q, &qd);
-            assert!((a - b).abs() <= 1e-12 * (1.0 + a.abs()), "H[{i}][{j}]: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-12 * (1.0 + a.abs()),
+                "H[{i}][{j}]: {a} vs {b}"
+            );
         }
         for (what, x, y) in [
             ("C", runtime.velocity_terms[i], baked.velocity_terms[i]),
             ("G", runtime.gravity_terms[i], baked.gravity_terms[i]),
         ] {
             let (a, b) = (eval(&runtime, x, &q, &qd), eval(&baked, y, &q, &qd));
-            assert!((a - b).abs() <= 1e-12 * (1.0 + a.abs()), "{what}[{i}]: {a} vs {b}");
+            assert!(
+                (a - b).abs() <= 1e-12 * (1.0 + a.abs()),
+                "{what}[{i}]: {a} vs {b}"
+            );
         }
     }
 }
 
 #[test]
 fn baked_code_reads_no_parameter() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../models/two_puma.toml")).unwrap();
-    let text = text.replacen("name = \"two_puma\"", "name = \"two_puma\"\nbake_parameters = true", 1);
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../models/two_puma.toml"
+    ))
+    .unwrap();
+    let text = text.replacen(
+        "name = \"two_puma\"",
+        "name = \"two_puma\"\nbake_parameters = true",
+        1,
+    );
     let generated = codegen::generate(&text, "models/two_puma.toml").unwrap();
-    assert!(!generated.source.contains("p."), "baked code still reads a parameter");
-    assert!(generated.source.contains("pub struct Params {}"), "baked Params has fields");
-    let runtime = codegen::generate(&text.replace("bake_parameters = true", ""), "models/two_puma.toml").unwrap();
-    let ops = |g: &codegen::Generated| g.functions.iter().map(|f| f.ops.arithmetic()).sum::<usize>();
-    assert!(ops(&generated) <= ops(&runtime), "baking must not add operations");
+    assert!(
+        !generated.source.contains("p."),
+        "baked code still reads a parameter"
+    );
+    assert!(
+        generated.source.contains("pub struct Params {}"),
+        "baked Params has fields"
+    );
+    let runtime = codegen::generate(
+        &text.replace("bake_parameters = true", ""),
+        "models/two_puma.toml",
+    )
+    .unwrap();
+    let ops = |g: &codegen::Generated| {
+        g.functions
+            .iter()
+            .map(|f| f.ops.arithmetic())
+            .sum::<usize>()
+    };
+    assert!(
+        ops(&generated) <= ops(&runtime),
+        "baking must not add operations"
+    );
 }

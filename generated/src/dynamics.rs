@@ -20,7 +20,13 @@ pub trait Dynamics<const N: usize, const R: usize> {
     /// Mass matrix `H(q)` (paper eq. 34).
     fn mass_matrix(p: &Self::Params, q: &[f64; N], h: &mut [[f64; N]; N]);
     /// Velocity terms `C(q, qd)`, dampers included (paper eqs 35-37).
-    fn velocity_terms(p: &Self::Params, q: &[f64; N], qd: &[f64; N], road_rate: &[f64; R], c: &mut [f64; N]);
+    fn velocity_terms(
+        p: &Self::Params,
+        q: &[f64; N],
+        qd: &[f64; N],
+        road_rate: &[f64; R],
+        c: &mut [f64; N],
+    );
     /// Gravity and spring terms `G(q)` (paper eq. 38).
     fn gravity_terms(p: &Self::Params, q: &[f64; N], road: &[f64; R], g: &mut [f64; N]);
     /// Platform Jacobian `J_b` (paper eq. 32): platform CM velocity and angular velocity, both in
@@ -37,7 +43,11 @@ pub trait Dynamics<const N: usize, const R: usize> {
 /// Generalized forces `Q = τ + J_bᵀ [F; τ_b]` (paper eq. 31): `joint_forces` holds the actuator
 /// torques or forces at the arm coordinates (and any direct generalized force elsewhere), and
 /// `wrench` the force `F` and torque `τ_b` on the platform at its CM, both in the inertial frame.
-pub fn generalized_forces<const N: usize>(jb: &[[f64; N]; 6], joint_forces: &[f64; N], wrench: &[f64; 6]) -> [f64; N] {
+pub fn generalized_forces<const N: usize>(
+    jb: &[[f64; N]; 6],
+    joint_forces: &[f64; N],
+    wrench: &[f64; 6],
+) -> [f64; N] {
     let mut q = *joint_forces;
     for (row, w) in jb.iter().zip(wrench) {
         for (qi, j) in q.iter_mut().zip(row) {

@@ -27,3 +27,8 @@ mod math;
 pub mod models;
 
 pub use dynamics::{Dynamics, generalized_forces};
+
+/// The examples of the workspace README, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../../README.md")]
+pub struct ReadmeDoctests;

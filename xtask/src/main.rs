@@ -14,7 +14,10 @@ use clap::{Parser, Subcommand};
 use codegen::workspace::{self, GENERATED_DIR, REGENERATE};
 
 #[derive(Parser)]
-#[command(name = "cargo xtask", about = "Generate and check the explicit dynamics of the models")]
+#[command(
+    name = "cargo xtask",
+    about = "Generate and check the explicit dynamics of the models"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -45,13 +48,19 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<ExitCode> {
     let root = workspace_root();
     match cli.command {
-        Command::Gen { models, check: true } if models.is_empty() => check_all(&root),
+        Command::Gen {
+            models,
+            check: true,
+        } if models.is_empty() => check_all(&root),
         Command::Gen { models, check } => generate(&root, &models, check),
     }
 }
 
 fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask lives in the workspace").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives in the workspace")
+        .to_path_buf()
 }
 
 fn check_all(root: &Path) -> Result<ExitCode> {
@@ -71,7 +80,10 @@ fn generate(root: &Path, models: &[PathBuf], check: bool) -> Result<ExitCode> {
     let files = if models.is_empty() {
         workspace::model_files(root).context("listing models/")?
     } else {
-        models.iter().map(|m| std::env::current_dir().map(|d| d.join(m))).collect::<Result<_, _>>()?
+        models
+            .iter()
+            .map(|m| std::env::current_dir().map(|d| d.join(m)))
+            .collect::<Result<_, _>>()?
     };
     // Everything is generated in memory first, so a bad model leaves every file untouched.
     let mut outputs = Vec::new();
@@ -79,7 +91,10 @@ fn generate(root: &Path, models: &[PathBuf], check: bool) -> Result<ExitCode> {
         let start = Instant::now();
         let generated = workspace::generate_file(root, file)?;
         report(&generated, start.elapsed());
-        outputs.push((format!("{GENERATED_DIR}/{}", generated.file_name), generated.source));
+        outputs.push((
+            format!("{GENERATED_DIR}/{}", generated.file_name),
+            generated.source,
+        ));
     }
     let index = workspace::module_index(&workspace::model_names(root)?);
     outputs.push((format!("{GENERATED_DIR}/mod.rs"), index));
@@ -111,7 +126,10 @@ fn generate(root: &Path, models: &[PathBuf], check: bool) -> Result<ExitCode> {
 fn write_atomically(target: &Path, content: &str) -> Result<()> {
     let dir = target.parent().context("target has a folder")?;
     std::fs::create_dir_all(dir)?;
-    let name = target.file_name().context("target has a name")?.to_string_lossy();
+    let name = target
+        .file_name()
+        .context("target has a name")?
+        .to_string_lossy();
     let temporary = dir.join(format!(".{name}.tmp"));
     std::fs::write(&temporary, content)?;
     std::fs::rename(&temporary, target)?;
@@ -131,6 +149,12 @@ fn report(g: &codegen::Generated, total: std::time::Duration) {
         total.as_secs_f64() * 1e3,
     );
     for f in &g.functions {
-        println!("  {:<18} {}  = {:>5} ops, {:>5} lines", f.name, f.ops, f.ops.arithmetic(), f.lines);
+        println!(
+            "  {:<18} {}  = {:>5} ops, {:>5} lines",
+            f.name,
+            f.ops,
+            f.ops.arithmetic(),
+            f.lines
+        );
     }
 }
