@@ -2,7 +2,11 @@
 
 //! The generated models, one module per model file in `models/`.
 
+#[rustfmt::skip]
 pub mod cart_pole;
+#[rustfmt::skip]
 pub mod double_pendulum;
+#[rustfmt::skip]
 pub mod pendulum;
+#[rustfmt::skip]
 pub mod two_puma;
