@@ -236,7 +236,7 @@ mod tests {
         let good = s.write("models/pendulum.toml", PENDULUM);
         s.write("models/broken.toml", "not a model");
         assert_eq!(
-            generate(&s.0, &[good.clone()], false).unwrap(),
+            generate(&s.0, std::slice::from_ref(&good), false).unwrap(),
             ExitCode::SUCCESS
         );
         assert!(
