@@ -25,6 +25,8 @@ compile_error!("enable the feature `std` or `libm`: the generated code needs sin
 mod dynamics;
 mod math;
 pub mod models;
+#[cfg(feature = "runtime")]
+pub mod runtime;
 
 pub use dynamics::{Dynamics, generalized_forces};
 

@@ -1,0 +1,256 @@
+//! Time integration of `y' = f(t, y)` on the mechanical state: fixed-step RK4 and an adaptive
+//! Dormand–Prince 5(4) with error control. Neither allocates.
+
+use super::State;
+
+/// Which integrator to use and how finely.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Integrator {
+    /// Classical fourth-order Runge–Kutta with a fixed step, s.
+    Rk4 {
+        /// The step, s.
+        step: f64,
+    },
+    /// Dormand–Prince 5(4) with local error per step below `tolerance` (mixed absolute and
+    /// relative), the step adapted.
+    Adaptive {
+        /// Error tolerance per step, both absolute and relative.
+        tolerance: f64,
+        /// Largest step allowed, s.
+        max_step: f64,
+    },
+}
+
+/// The time derivative of the state, or why it could not be evaluated.
+pub type Derivative<const N: usize, E> = Result<State<N>, E>;
+
+fn axpy<const N: usize>(y: &State<N>, terms: &[(f64, &State<N>)]) -> State<N> {
+    let mut out = *y;
+    for &(c, k) in terms {
+        for i in 0..N {
+            out.q[i] += c * k.q[i];
+            out.qd[i] += c * k.qd[i];
+        }
+    }
+    out
+}
+
+/// One RK4 step of size `h` from `(t, y)`.
+pub fn rk4_step<const N: usize, E>(
+    f: &mut impl FnMut(f64, &State<N>) -> Derivative<N, E>,
+    t: f64,
+    y: &State<N>,
+    h: f64,
+) -> Result<State<N>, E> {
+    let k1 = f(t, y)?;
+    let k2 = f(t + 0.5 * h, &axpy(y, &[(0.5 * h, &k1)]))?;
+    let k3 = f(t + 0.5 * h, &axpy(y, &[(0.5 * h, &k2)]))?;
+    let k4 = f(t + h, &axpy(y, &[(h, &k3)]))?;
+    Ok(axpy(y, &[(h / 6.0, &k1), (h / 3.0, &k2), (h / 3.0, &k3), (h / 6.0, &k4)]))
+}
+
+// Dormand–Prince 5(4) tableau.
+const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
+    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
+    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+];
+/// Fifth-order weights (the last row of A: the method is first-same-as-last).
+const B5: [f64; 7] = [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0];
+/// Fourth-order weights, for the error estimate.
+const B4: [f64; 7] = [5179.0 / 57600.0, 0.0, 7571.0 / 16695.0, 393.0 / 640.0, -92097.0 / 339200.0, 187.0 / 2100.0, 1.0 / 40.0];
+
+/// The adaptive integrator's memory between steps.
+#[derive(Clone, Copy, Debug)]
+pub struct Adaptive<const N: usize> {
+    /// Tolerance per step.
+    pub tolerance: f64,
+    /// Largest step, s.
+    pub max_step: f64,
+    /// The step the next attempt starts from, s.
+    pub step: f64,
+    /// Accepted steps so far.
+    pub accepted: usize,
+    /// Rejected step attempts so far.
+    pub rejected: usize,
+}
+
+impl<const N: usize> Adaptive<N> {
+    /// An integrator with a first step guess of `max_step / 100`.
+    pub fn new(tolerance: f64, max_step: f64) -> Self {
+        Adaptive { tolerance, max_step, step: max_step / 100.0, accepted: 0, rejected: 0 }
+    }
+
+    /// Advances `(t, y)` to exactly `t_end`, in as many accepted steps as the tolerance needs.
+    pub fn advance<E>(
+        &mut self,
+        f: &mut impl FnMut(f64, &State<N>) -> Derivative<N, E>,
+        t: &mut f64,
+        y: &mut State<N>,
+        t_end: f64,
+    ) -> Result<(), E> {
+        while *t < t_end {
+            let remaining = t_end - *t;
+            let natural = self.step.min(self.max_step);
+            let h = natural.min(remaining);
+            let (candidate, error) = dopri_step(f, *t, y, h, self.tolerance)?;
+            // Step size control with the usual safety factor and bounds on the change.
+            let factor = if error == 0.0 { 5.0 } else { (0.9 * error.powf(-0.2)).clamp(0.2, 5.0) };
+            if error <= 1.0 {
+                *t = if h == remaining { t_end } else { *t + h };
+                *y = candidate;
+                self.accepted += 1;
+                // A step shortened to land on t_end says nothing about the step to try next.
+                if h == natural {
+                    self.step = (h * factor).min(self.max_step);
+                }
+            } else {
+                self.rejected += 1;
+                self.step = h * factor.min(1.0);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// An integrator with its state between calls: what [`Integrator`] describes, ready to run.
+#[derive(Clone, Copy, Debug)]
+pub enum Stepper<const N: usize> {
+    /// Fixed-step RK4.
+    Rk4 {
+        /// The step, s.
+        step: f64,
+        /// Steps taken so far.
+        steps: usize,
+    },
+    /// Adaptive Dormand–Prince 5(4).
+    Adaptive(Adaptive<N>),
+}
+
+impl<const N: usize> Stepper<N> {
+    /// A stepper for `integrator`.
+    pub fn new(integrator: Integrator) -> Self {
+        match integrator {
+            Integrator::Rk4 { step } => Stepper::Rk4 { step, steps: 0 },
+            Integrator::Adaptive { tolerance, max_step } => Stepper::Adaptive(Adaptive::new(tolerance, max_step)),
+        }
+    }
+
+    /// Advances `(t, y)` to exactly `t_end`.
+    pub fn advance<E>(
+        &mut self,
+        f: &mut impl FnMut(f64, &State<N>) -> Derivative<N, E>,
+        t: &mut f64,
+        y: &mut State<N>,
+        t_end: f64,
+    ) -> Result<(), E> {
+        match self {
+            Stepper::Rk4 { step, steps } => {
+                while *t < t_end {
+                    // The last step is shortened to land on t_end; a sliver is merged into it.
+                    let h = if t_end - *t < 1.5 * *step { t_end - *t } else { *step };
+                    *y = rk4_step(f, *t, y, h)?;
+                    *t = if h == t_end - *t { t_end } else { *t + h };
+                    *steps += 1;
+                }
+                Ok(())
+            }
+            Stepper::Adaptive(a) => a.advance(f, t, y, t_end),
+        }
+    }
+
+    /// Accepted steps so far.
+    pub fn steps(&self) -> usize {
+        match self {
+            Stepper::Rk4 { steps, .. } => *steps,
+            Stepper::Adaptive(a) => a.accepted,
+        }
+    }
+}
+
+/// One Dormand–Prince step: the fifth-order solution and the scaled error norm (≤ 1 accepts).
+fn dopri_step<const N: usize, E>(
+    f: &mut impl FnMut(f64, &State<N>) -> Derivative<N, E>,
+    t: f64,
+    y: &State<N>,
+    h: f64,
+    tolerance: f64,
+) -> Result<(State<N>, f64), E> {
+    let zero = State { q: [0.0; N], qd: [0.0; N] };
+    let mut k = [zero; 7];
+    for s in 0..7 {
+        let mut stage = *y;
+        for (j, kj) in k.iter().enumerate().take(s) {
+            let a = A[s][j];
+            if a != 0.0 {
+                stage = axpy(&stage, &[(h * a, kj)]);
+            }
+        }
+        k[s] = f(t + C[s] * h, &stage)?;
+    }
+    let mut high = *y;
+    let mut error: f64 = 0.0;
+    for i in 0..N {
+        let (mut dq5, mut dqd5, mut dq4, mut dqd4) = (0.0, 0.0, 0.0, 0.0);
+        for s in 0..7 {
+            dq5 += B5[s] * k[s].q[i];
+            dqd5 += B5[s] * k[s].qd[i];
+            dq4 += B4[s] * k[s].q[i];
+            dqd4 += B4[s] * k[s].qd[i];
+        }
+        high.q[i] += h * dq5;
+        high.qd[i] += h * dqd5;
+        let scale_q = tolerance * (1.0 + y.q[i].abs().max(high.q[i].abs()));
+        let scale_qd = tolerance * (1.0 + y.qd[i].abs().max(high.qd[i].abs()));
+        error = error.max((h * (dq5 - dq4)).abs() / scale_q).max((h * (dqd5 - dqd4)).abs() / scale_qd);
+    }
+    Ok((high, error))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The harmonic oscillator q'' = -ω² q, whose solution is known exactly.
+    fn oscillator(omega: f64) -> impl FnMut(f64, &State<1>) -> Derivative<1, ()> {
+        move |_t, y| Ok(State { q: y.qd, qd: [-omega * omega * y.q[0]] })
+    }
+
+    #[test]
+    fn rk4_is_fourth_order() {
+        let errors: Vec<f64> = [0.01, 0.005]
+            .iter()
+            .map(|&h| {
+                let mut f = oscillator(3.0);
+                let mut y = State { q: [1.0], qd: [0.0] };
+                let steps = (2.0 / h) as usize;
+                for k in 0..steps {
+                    y = rk4_step(&mut f, k as f64 * h, &y, h).unwrap();
+                }
+                (y.q[0] - (3.0f64 * 2.0).cos()).abs()
+            })
+            .collect();
+        let order = (errors[0] / errors[1]).log2();
+        assert!((order - 4.0).abs() < 0.2, "observed order {order}");
+    }
+
+    #[test]
+    fn the_adaptive_integrator_meets_its_tolerance() {
+        for tolerance in [1e-6, 1e-9, 1e-12] {
+            let mut f = oscillator(5.0);
+            let mut y = State { q: [1.0], qd: [0.0] };
+            let mut t = 0.0;
+            let mut integrator = Adaptive::new(tolerance, 0.1);
+            integrator.advance(&mut f, &mut t, &mut y, 3.0).unwrap();
+            assert_eq!(t, 3.0);
+            let error = (y.q[0] - (5.0f64 * 3.0).cos()).abs();
+            // Global error stays within a modest multiple of the per-step tolerance.
+            assert!(error < 100.0 * tolerance, "tolerance {tolerance}: error {error}");
+        }
+    }
+}

@@ -1,0 +1,259 @@
+//! A small runtime that integrates the generated equations `H qdd + C + G = Q` (paper eq. 33).
+//!
+//! Each coordinate is either free or prescribed. Prescribed coordinates follow a [`Trajectory`];
+//! the free ones obey the partitioned equations
+//! `H_ff qdd_f = Q_f - C_f - G_f - H_fp qdd_p`, and the forces the prescribed coordinates need,
+//! `Q_p = H_pf qdd_f + H_pp qdd_p + C_p + G_p - Q_applied,p`, come out as well (the joint torques
+//! of an arm that tracks a motion). The road under each corner is a [`Road`], a function of time.
+//!
+//! Evaluating the dynamics and taking a step allocate nothing: every array has a size known at
+//! compile time.
+
+mod equilibrium;
+mod integrate;
+mod linear;
+mod road;
+mod trajectory;
+
+use core::fmt;
+use core::marker::PhantomData;
+
+use crate::{Dynamics, generalized_forces};
+
+pub use equilibrium::{EquilibriumError, static_equilibrium};
+pub use integrate::{Adaptive, Derivative, Integrator, Stepper, rk4_step};
+pub use road::Road;
+pub use trajectory::Trajectory;
+
+/// Positions and speeds of all coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State<const N: usize> {
+    /// Generalized coordinates.
+    pub q: [f64; N],
+    /// Their time derivatives.
+    pub qd: [f64; N],
+}
+
+/// Forces applied from outside: generalized forces on coordinates (actuator torques or forces),
+/// and a wrench on the platform at its CM (force then torque, inertial frame; paper eq. 31).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Applied<const N: usize> {
+    /// Generalized force on each coordinate.
+    pub joint: [f64; N],
+    /// `[F; τ]` on the platform, inertial frame.
+    pub wrench: [f64; 6],
+}
+
+impl<const N: usize> Applied<N> {
+    /// No force at all.
+    pub const NONE: Applied<N> = Applied { joint: [0.0; N], wrench: [0.0; 6] };
+}
+
+/// Why the dynamics could not be evaluated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SimError {
+    /// The free block of the mass matrix is singular (an Euler singularity of the platform's
+    /// angles, or a model whose free coordinates carry no inertia).
+    Singular {
+        /// Time, s.
+        t: f64,
+    },
+    /// A state, force or acceleration is not finite.
+    NotFinite {
+        /// Time, s.
+        t: f64,
+    },
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Singular { t } => write!(
+                f,
+                "at t = {t} s the mass matrix of the free coordinates is singular (an Euler-angle singularity of the platform?)"
+            ),
+            SimError::NotFinite { t } => write!(f, "at t = {t} s the state or its acceleration is not finite"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+/// The accelerations at one instant and the forces the prescribed coordinates need.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Evaluation<const N: usize> {
+    /// `qdd` of every coordinate (prescribed ones from their trajectories).
+    pub qdd: [f64; N],
+    /// Generalized force each prescribed coordinate needs beyond the applied ones; zero for
+    /// free coordinates.
+    pub prescribed_forces: [f64; N],
+}
+
+/// A model with its parameters, prescribed coordinates, road and applied forces.
+pub struct Simulator<M, F, const N: usize, const R: usize>
+where
+    M: Dynamics<N, R>,
+    F: FnMut(f64, &State<N>) -> Applied<N>,
+{
+    /// The model's parameters.
+    pub params: M::Params,
+    /// The trajectory of each prescribed coordinate; `None` for free ones.
+    pub prescribed: [Option<Trajectory>; N],
+    /// The road under each corner.
+    pub road: [Road; R],
+    /// The applied forces as a function of time and state (a controller closes the loop here).
+    pub forces: F,
+    model: PhantomData<M>,
+}
+
+impl<M, F, const N: usize, const R: usize> Simulator<M, F, N, R>
+where
+    M: Dynamics<N, R>,
+    F: FnMut(f64, &State<N>) -> Applied<N>,
+{
+    /// A simulator of `M`.
+    pub fn new(params: M::Params, prescribed: [Option<Trajectory>; N], road: [Road; R], forces: F) -> Self {
+        Simulator { params, prescribed, road, forces, model: PhantomData }
+    }
+
+    /// Puts the prescribed coordinates and their rates where their trajectories are at `t`.
+    pub fn enforce(&self, t: f64, state: &mut State<N>) {
+        for (i, trajectory) in self.prescribed.iter().enumerate() {
+            if let Some(tr) = trajectory {
+                let (q, qd, _) = tr.eval(t);
+                state.q[i] = q;
+                state.qd[i] = qd;
+            }
+        }
+    }
+
+    /// Road heights and rates at `t`.
+    pub fn road_at(&self, t: f64) -> ([f64; R], [f64; R]) {
+        let mut heights = [0.0; R];
+        let mut rates = [0.0; R];
+        for (i, road) in self.road.iter().enumerate() {
+            (heights[i], rates[i]) = road.height_and_rate(t);
+        }
+        (heights, rates)
+    }
+
+    /// The accelerations at `(t, state)` and the forces the prescribed coordinates need. The
+    /// prescribed entries of `state` are taken from their trajectories, not from `state`.
+    pub fn evaluate(&mut self, t: f64, state: &State<N>) -> Result<Evaluation<N>, SimError> {
+        let mut state = *state;
+        self.enforce(t, &mut state);
+        let (road, road_rate) = self.road_at(t);
+        let p = &self.params;
+        let mut h = [[0.0; N]; N];
+        let mut c = [0.0; N];
+        let mut g = [0.0; N];
+        let mut jb = [[0.0; N]; 6];
+        M::mass_matrix(p, &state.q, &mut h);
+        M::velocity_terms(p, &state.q, &state.qd, &road_rate, &mut c);
+        M::gravity_terms(p, &state.q, &road, &mut g);
+        M::platform_jacobian(p, &state.q, &mut jb);
+        let applied = (self.forces)(t, &state);
+        let q_applied = generalized_forces(&jb, &applied.joint, &applied.wrench);
+
+        // Rows of prescribed coordinates become `qdd_i = qdd_p,i(t)`; the rest are the free
+        // rows of H qdd = Q - C - G, so one solve gives the partitioned solution.
+        let mut a = h;
+        let mut b: [f64; N] = core::array::from_fn(|i| q_applied[i] - c[i] - g[i]);
+        for (i, trajectory) in self.prescribed.iter().enumerate() {
+            if let Some(tr) = trajectory {
+                a[i] = [0.0; N];
+                a[i][i] = 1.0;
+                b[i] = tr.eval(t).2;
+            }
+        }
+        let qdd = linear::solve(a, b).ok_or(SimError::Singular { t })?;
+        let mut prescribed_forces = [0.0; N];
+        for (i, trajectory) in self.prescribed.iter().enumerate() {
+            if trajectory.is_some() {
+                let inertial: f64 = (0..N).map(|j| h[i][j] * qdd[j]).sum();
+                prescribed_forces[i] = inertial + c[i] + g[i] - q_applied[i];
+            }
+        }
+        let finite = qdd.iter().chain(&prescribed_forces).chain(&state.q).chain(&state.qd).all(|x| x.is_finite());
+        if !finite {
+            return Err(SimError::NotFinite { t });
+        }
+        Ok(Evaluation { qdd, prescribed_forces })
+    }
+
+    /// `d/dt (q, qd) = (qd, qdd)` at `(t, state)`.
+    pub fn derivative(&mut self, t: f64, state: &State<N>) -> Derivative<N, SimError> {
+        let qdd = self.evaluate(t, state)?.qdd;
+        let mut rates = *state;
+        self.enforce(t, &mut rates);
+        Ok(State { q: rates.qd, qd: qdd })
+    }
+
+    /// Advances `(t, state)` to `t_end` with `stepper`; the prescribed coordinates end exactly
+    /// on their trajectories.
+    pub fn advance(&mut self, stepper: &mut Stepper<N>, t: &mut f64, state: &mut State<N>, t_end: f64) -> Result<(), SimError> {
+        let mut f = |t: f64, y: &State<N>| self.derivative(t, y);
+        stepper.advance(&mut f, t, state, t_end)?;
+        self.enforce(*t, state);
+        Ok(())
+    }
+
+    /// Kinetic energy, potential energy (gravity and springs) and dissipation function at
+    /// `(t, state)`.
+    pub fn energies(&self, t: f64, state: &State<N>) -> (f64, f64, f64) {
+        let (road, road_rate) = self.road_at(t);
+        let p = &self.params;
+        (
+            M::kinetic_energy(p, &state.q, &state.qd),
+            M::potential_energy(p, &state.q, &road),
+            M::dissipation(p, &state.q, &state.qd, &road_rate),
+        )
+    }
+
+    /// Runs from `(t0, state)` for `duration`, calling `observe` with every output sample (the
+    /// initial one included), one every `interval` seconds.
+    pub fn run(
+        &mut self,
+        integrator: Integrator,
+        t0: f64,
+        state: State<N>,
+        duration: f64,
+        interval: f64,
+        mut observe: impl FnMut(&Sample<N>),
+    ) -> Result<Run<N>, SimError> {
+        let mut stepper = Stepper::new(integrator);
+        let mut t = t0;
+        let mut state = state;
+        self.enforce(t, &mut state);
+        let samples = (duration / interval).round() as usize;
+        for k in 0..=samples {
+            let target = t0 + interval * k as f64;
+            self.advance(&mut stepper, &mut t, &mut state, target)?;
+            let evaluation = self.evaluate(t, &state)?;
+            observe(&Sample { t, state, evaluation });
+        }
+        Ok(Run { state, t, steps: stepper.steps() })
+    }
+}
+
+/// One output sample of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample<const N: usize> {
+    /// Time, s.
+    pub t: f64,
+    /// The state.
+    pub state: State<N>,
+    /// Accelerations and the forces of the prescribed coordinates.
+    pub evaluation: Evaluation<N>,
+}
+
+/// The end of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Run<const N: usize> {
+    /// Final state.
+    pub state: State<N>,
+    /// Final time, s.
+    pub t: f64,
+    /// Accepted integrator steps.
+    pub steps: usize,
+}
