@@ -507,6 +507,7 @@ impl<'a> Context<'a> {
         let fields: Vec<_> = list.iter().map(|p| format_ident!("{}", p.name)).collect();
         let docs: Vec<_> = list.iter().map(|p| doc(&p.doc)).collect();
         let values: Vec<_> = list.iter().map(|p| signed_literal(p.value)).collect();
+        let names: Vec<&str> = list.iter().map(|p| p.name.as_str()).collect();
         let struct_doc = doc(if model.bake_parameters {
             "Model parameters: none at run time, every value is baked into the code (`bake_parameters = true`)."
         } else {
@@ -522,6 +523,25 @@ impl<'a> Context<'a> {
             impl Default for Params {
                 fn default() -> Self {
                     Params { #(#fields: #values,)* }
+                }
+            }
+
+            impl crate::Parameters for Params {
+                const NAMES: &'static [&'static str] = &[#(#names),*];
+
+                fn get(&self, name: &str) -> Option<f64> {
+                    match name {
+                        #(#names => Some(self.#fields),)*
+                        _ => None,
+                    }
+                }
+
+                fn set(&mut self, name: &str, value: f64) -> bool {
+                    match name {
+                        #(#names => self.#fields = value,)*
+                        _ => return false,
+                    }
+                    true
                 }
             }
         }

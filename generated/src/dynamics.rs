@@ -9,7 +9,7 @@
 /// `road[i]` and `road_rate[i]` are the road height under corner `i` and its rate.
 pub trait Dynamics<const N: usize, const R: usize> {
     /// The model's parameters; `Default` holds the model file's values.
-    type Params: Default + Clone + core::fmt::Debug;
+    type Params: Parameters;
     /// The model's name.
     const NAME: &'static str;
     /// Names of the generalized coordinates, in order.
@@ -55,4 +55,24 @@ pub fn generalized_forces<const N: usize>(
         }
     }
     q
+}
+
+/// Access to a model's parameters by name, for tools that set them from a file (a scenario that
+/// tunes a spring) without knowing the model at compile time.
+pub trait Parameters: Default + Clone + core::fmt::Debug {
+    /// Names of every field, in declaration order.
+    const NAMES: &'static [&'static str];
+    /// The value of the field `name`, or `None` when there is no such field.
+    fn get(&self, name: &str) -> Option<f64>;
+    /// Sets the field `name`; returns `false` (and changes nothing) when there is no such field.
+    fn set(&mut self, name: &str, value: f64) -> bool;
+}
+
+/// Something to do with a model chosen by name at run time: [`crate::models::visit`] calls
+/// [`ModelVisitor::visit`] with the model's type.
+pub trait ModelVisitor {
+    /// What the visit returns.
+    type Output;
+    /// Called with the chosen model.
+    fn visit<M: Dynamics<N, R>, const N: usize, const R: usize>(self) -> Self::Output;
 }

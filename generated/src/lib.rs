@@ -28,7 +28,7 @@ pub mod models;
 #[cfg(feature = "runtime")]
 pub mod runtime;
 
-pub use dynamics::{Dynamics, generalized_forces};
+pub use dynamics::{Dynamics, ModelVisitor, Parameters, generalized_forces};
 
 /// The examples of the workspace README, compiled and run as doctests.
 #[cfg(doctest)]

@@ -68,6 +68,49 @@ impl Default for Params {
     }
 }
 
+impl crate::Parameters for Params {
+    const NAMES: &'static [&'static str] = &[
+        "gravity_z",
+        "cart_x_mass",
+        "cart_x_inertia_xx",
+        "cart_x_inertia_yy",
+        "cart_x_inertia_zz",
+        "cart_theta_mass",
+        "cart_theta_com_z",
+        "cart_theta_inertia_xx",
+        "cart_theta_inertia_yy",
+    ];
+    fn get(&self, name: &str) -> Option<f64> {
+        match name {
+            "gravity_z" => Some(self.gravity_z),
+            "cart_x_mass" => Some(self.cart_x_mass),
+            "cart_x_inertia_xx" => Some(self.cart_x_inertia_xx),
+            "cart_x_inertia_yy" => Some(self.cart_x_inertia_yy),
+            "cart_x_inertia_zz" => Some(self.cart_x_inertia_zz),
+            "cart_theta_mass" => Some(self.cart_theta_mass),
+            "cart_theta_com_z" => Some(self.cart_theta_com_z),
+            "cart_theta_inertia_xx" => Some(self.cart_theta_inertia_xx),
+            "cart_theta_inertia_yy" => Some(self.cart_theta_inertia_yy),
+            _ => None,
+        }
+    }
+    fn set(&mut self, name: &str, value: f64) -> bool {
+        match name {
+            "gravity_z" => self.gravity_z = value,
+            "cart_x_mass" => self.cart_x_mass = value,
+            "cart_x_inertia_xx" => self.cart_x_inertia_xx = value,
+            "cart_x_inertia_yy" => self.cart_x_inertia_yy = value,
+            "cart_x_inertia_zz" => self.cart_x_inertia_zz = value,
+            "cart_theta_mass" => self.cart_theta_mass = value,
+            "cart_theta_com_z" => self.cart_theta_com_z = value,
+            "cart_theta_inertia_xx" => self.cart_theta_inertia_xx = value,
+            "cart_theta_inertia_yy" => self.cart_theta_inertia_yy = value,
+            _ => return false,
+        }
+        true
+    }
+}
+
 /// The model as a type, for code generic over [`Dynamics`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct CartPole;

@@ -71,6 +71,52 @@ impl Default for Params {
     }
 }
 
+impl crate::Parameters for Params {
+    const NAMES: &'static [&'static str] = &[
+        "gravity_z",
+        "arm_q1_mass",
+        "arm_q1_com_x",
+        "arm_q1_inertia_yy",
+        "arm_q1_inertia_zz",
+        "arm_q2_origin_x",
+        "arm_q2_mass",
+        "arm_q2_com_x",
+        "arm_q2_inertia_yy",
+        "arm_q2_inertia_zz",
+    ];
+    fn get(&self, name: &str) -> Option<f64> {
+        match name {
+            "gravity_z" => Some(self.gravity_z),
+            "arm_q1_mass" => Some(self.arm_q1_mass),
+            "arm_q1_com_x" => Some(self.arm_q1_com_x),
+            "arm_q1_inertia_yy" => Some(self.arm_q1_inertia_yy),
+            "arm_q1_inertia_zz" => Some(self.arm_q1_inertia_zz),
+            "arm_q2_origin_x" => Some(self.arm_q2_origin_x),
+            "arm_q2_mass" => Some(self.arm_q2_mass),
+            "arm_q2_com_x" => Some(self.arm_q2_com_x),
+            "arm_q2_inertia_yy" => Some(self.arm_q2_inertia_yy),
+            "arm_q2_inertia_zz" => Some(self.arm_q2_inertia_zz),
+            _ => None,
+        }
+    }
+    fn set(&mut self, name: &str, value: f64) -> bool {
+        match name {
+            "gravity_z" => self.gravity_z = value,
+            "arm_q1_mass" => self.arm_q1_mass = value,
+            "arm_q1_com_x" => self.arm_q1_com_x = value,
+            "arm_q1_inertia_yy" => self.arm_q1_inertia_yy = value,
+            "arm_q1_inertia_zz" => self.arm_q1_inertia_zz = value,
+            "arm_q2_origin_x" => self.arm_q2_origin_x = value,
+            "arm_q2_mass" => self.arm_q2_mass = value,
+            "arm_q2_com_x" => self.arm_q2_com_x = value,
+            "arm_q2_inertia_yy" => self.arm_q2_inertia_yy = value,
+            "arm_q2_inertia_zz" => self.arm_q2_inertia_zz = value,
+            _ => return false,
+        }
+        true
+    }
+}
+
 /// The model as a type, for code generic over [`Dynamics`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct DoublePendulum;

@@ -10,3 +10,17 @@ pub mod double_pendulum;
 pub mod pendulum;
 #[rustfmt::skip]
 pub mod two_puma;
+
+/// Names of every generated model.
+pub const MODEL_NAMES: &[&str] = &["cart_pole", "double_pendulum", "pendulum", "two_puma"];
+
+/// Calls `visitor` with the type of the model named `name`; `None` when there is none.
+pub fn visit<V: crate::ModelVisitor>(name: &str, visitor: V) -> Option<V::Output> {
+    match name {
+        "cart_pole" => Some(visitor.visit::<cart_pole::CartPole, { cart_pole::DOF }, { cart_pole::CORNERS }>()),
+        "double_pendulum" => Some(visitor.visit::<double_pendulum::DoublePendulum, { double_pendulum::DOF }, { double_pendulum::CORNERS }>()),
+        "pendulum" => Some(visitor.visit::<pendulum::Pendulum, { pendulum::DOF }, { pendulum::CORNERS }>()),
+        "two_puma" => Some(visitor.visit::<two_puma::TwoPuma, { two_puma::DOF }, { two_puma::CORNERS }>()),
+        _ => None,
+    }
+}

@@ -59,6 +59,40 @@ impl Default for Params {
     }
 }
 
+impl crate::Parameters for Params {
+    const NAMES: &'static [&'static str] = &[
+        "gravity_z",
+        "arm_q_mass",
+        "arm_q_com_x",
+        "arm_q_inertia_xx",
+        "arm_q_inertia_yy",
+        "arm_q_inertia_zz",
+    ];
+    fn get(&self, name: &str) -> Option<f64> {
+        match name {
+            "gravity_z" => Some(self.gravity_z),
+            "arm_q_mass" => Some(self.arm_q_mass),
+            "arm_q_com_x" => Some(self.arm_q_com_x),
+            "arm_q_inertia_xx" => Some(self.arm_q_inertia_xx),
+            "arm_q_inertia_yy" => Some(self.arm_q_inertia_yy),
+            "arm_q_inertia_zz" => Some(self.arm_q_inertia_zz),
+            _ => None,
+        }
+    }
+    fn set(&mut self, name: &str, value: f64) -> bool {
+        match name {
+            "gravity_z" => self.gravity_z = value,
+            "arm_q_mass" => self.arm_q_mass = value,
+            "arm_q_com_x" => self.arm_q_com_x = value,
+            "arm_q_inertia_xx" => self.arm_q_inertia_xx = value,
+            "arm_q_inertia_yy" => self.arm_q_inertia_yy = value,
+            "arm_q_inertia_zz" => self.arm_q_inertia_zz = value,
+            _ => return false,
+        }
+        true
+    }
+}
+
 /// The model as a type, for code generic over [`Dynamics`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Pendulum;

@@ -23,7 +23,10 @@ pub enum EquilibriumError {
 impl fmt::Display for EquilibriumError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            EquilibriumError::NoConvergence { iterations, residual } => write!(
+            EquilibriumError::NoConvergence {
+                iterations,
+                residual,
+            } => write!(
                 f,
                 "no static equilibrium found after {iterations} Newton iterations (residual force {residual:e}); try a closer initial guess"
             ),
@@ -52,7 +55,10 @@ pub fn static_equilibrium<M: Dynamics<N, R>, const N: usize, const R: usize>(
         M::gravity_terms(params, q, road, &mut g);
         M::platform_jacobian(params, q, &mut jb);
         let forces = generalized_forces(&jb, &applied.joint, &applied.wrench);
-        DVector::from_iterator(free_index.len(), free_index.iter().map(|&i| g[i] - forces[i]))
+        DVector::from_iterator(
+            free_index.len(),
+            free_index.iter().map(|&i| g[i] - forces[i]),
+        )
     };
     let mut q = guess.q;
     let scale = {
@@ -77,12 +83,18 @@ pub fn static_equilibrium<M: Dynamics<N, R>, const N: usize, const R: usize>(
         let svd = jacobian.svd(true, true);
         let tolerance = 1e-9 * svd.singular_values.max();
         let Ok(step) = svd.solve(&r, tolerance) else {
-            return Err(EquilibriumError::NoConvergence { iterations: iteration, residual: r.amax() });
+            return Err(EquilibriumError::NoConvergence {
+                iterations: iteration,
+                residual: r.amax(),
+            });
         };
         for (k, &i) in free_index.iter().enumerate() {
             q[i] -= step[k];
         }
         r = residual(&q);
     }
-    Err(EquilibriumError::NoConvergence { iterations: MAX_ITERATIONS, residual: r.amax() })
+    Err(EquilibriumError::NoConvergence {
+        iterations: MAX_ITERATIONS,
+        residual: r.amax(),
+    })
 }

@@ -46,7 +46,15 @@ pub fn rk4_step<const N: usize, E>(
     let k2 = f(t + 0.5 * h, &axpy(y, &[(0.5 * h, &k1)]))?;
     let k3 = f(t + 0.5 * h, &axpy(y, &[(0.5 * h, &k2)]))?;
     let k4 = f(t + h, &axpy(y, &[(h, &k3)]))?;
-    Ok(axpy(y, &[(h / 6.0, &k1), (h / 3.0, &k2), (h / 3.0, &k3), (h / 6.0, &k4)]))
+    Ok(axpy(
+        y,
+        &[
+            (h / 6.0, &k1),
+            (h / 3.0, &k2),
+            (h / 3.0, &k3),
+            (h / 6.0, &k4),
+        ],
+    ))
 }
 
 // Dormand–Prince 5(4) tableau.
@@ -56,14 +64,51 @@ const A: [[f64; 6]; 7] = [
     [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
 ];
 /// Fifth-order weights (the last row of A: the method is first-same-as-last).
-const B5: [f64; 7] = [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0];
+const B5: [f64; 7] = [
+    35.0 / 384.0,
+    0.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+    0.0,
+];
 /// Fourth-order weights, for the error estimate.
-const B4: [f64; 7] = [5179.0 / 57600.0, 0.0, 7571.0 / 16695.0, 393.0 / 640.0, -92097.0 / 339200.0, 187.0 / 2100.0, 1.0 / 40.0];
+const B4: [f64; 7] = [
+    5179.0 / 57600.0,
+    0.0,
+    7571.0 / 16695.0,
+    393.0 / 640.0,
+    -92097.0 / 339200.0,
+    187.0 / 2100.0,
+    1.0 / 40.0,
+];
 
 /// The adaptive integrator's memory between steps.
 #[derive(Clone, Copy, Debug)]
@@ -83,7 +128,13 @@ pub struct Adaptive<const N: usize> {
 impl<const N: usize> Adaptive<N> {
     /// An integrator with a first step guess of `max_step / 100`.
     pub fn new(tolerance: f64, max_step: f64) -> Self {
-        Adaptive { tolerance, max_step, step: max_step / 100.0, accepted: 0, rejected: 0 }
+        Adaptive {
+            tolerance,
+            max_step,
+            step: max_step / 100.0,
+            accepted: 0,
+            rejected: 0,
+        }
     }
 
     /// Advances `(t, y)` to exactly `t_end`, in as many accepted steps as the tolerance needs.
@@ -100,7 +151,11 @@ impl<const N: usize> Adaptive<N> {
             let h = natural.min(remaining);
             let (candidate, error) = dopri_step(f, *t, y, h, self.tolerance)?;
             // Step size control with the usual safety factor and bounds on the change.
-            let factor = if error == 0.0 { 5.0 } else { (0.9 * error.powf(-0.2)).clamp(0.2, 5.0) };
+            let factor = if error == 0.0 {
+                5.0
+            } else {
+                (0.9 * error.powf(-0.2)).clamp(0.2, 5.0)
+            };
             if error <= 1.0 {
                 *t = if h == remaining { t_end } else { *t + h };
                 *y = candidate;
@@ -137,7 +192,10 @@ impl<const N: usize> Stepper<N> {
     pub fn new(integrator: Integrator) -> Self {
         match integrator {
             Integrator::Rk4 { step } => Stepper::Rk4 { step, steps: 0 },
-            Integrator::Adaptive { tolerance, max_step } => Stepper::Adaptive(Adaptive::new(tolerance, max_step)),
+            Integrator::Adaptive {
+                tolerance,
+                max_step,
+            } => Stepper::Adaptive(Adaptive::new(tolerance, max_step)),
         }
     }
 
@@ -153,7 +211,11 @@ impl<const N: usize> Stepper<N> {
             Stepper::Rk4 { step, steps } => {
                 while *t < t_end {
                     // The last step is shortened to land on t_end; a sliver is merged into it.
-                    let h = if t_end - *t < 1.5 * *step { t_end - *t } else { *step };
+                    let h = if t_end - *t < 1.5 * *step {
+                        t_end - *t
+                    } else {
+                        *step
+                    };
                     *y = rk4_step(f, *t, y, h)?;
                     *t = if h == t_end - *t { t_end } else { *t + h };
                     *steps += 1;
@@ -181,7 +243,10 @@ fn dopri_step<const N: usize, E>(
     h: f64,
     tolerance: f64,
 ) -> Result<(State<N>, f64), E> {
-    let zero = State { q: [0.0; N], qd: [0.0; N] };
+    let zero = State {
+        q: [0.0; N],
+        qd: [0.0; N],
+    };
     let mut k = [zero; 7];
     for s in 0..7 {
         let mut stage = *y;
@@ -207,7 +272,9 @@ fn dopri_step<const N: usize, E>(
         high.qd[i] += h * dqd5;
         let scale_q = tolerance * (1.0 + y.q[i].abs().max(high.q[i].abs()));
         let scale_qd = tolerance * (1.0 + y.qd[i].abs().max(high.qd[i].abs()));
-        error = error.max((h * (dq5 - dq4)).abs() / scale_q).max((h * (dqd5 - dqd4)).abs() / scale_qd);
+        error = error
+            .max((h * (dq5 - dq4)).abs() / scale_q)
+            .max((h * (dqd5 - dqd4)).abs() / scale_qd);
     }
     Ok((high, error))
 }
@@ -218,7 +285,12 @@ mod tests {
 
     /// The harmonic oscillator q'' = -ω² q, whose solution is known exactly.
     fn oscillator(omega: f64) -> impl FnMut(f64, &State<1>) -> Derivative<1, ()> {
-        move |_t, y| Ok(State { q: y.qd, qd: [-omega * omega * y.q[0]] })
+        move |_t, y| {
+            Ok(State {
+                q: y.qd,
+                qd: [-omega * omega * y.q[0]],
+            })
+        }
     }
 
     #[test]
@@ -227,7 +299,10 @@ mod tests {
             .iter()
             .map(|&h| {
                 let mut f = oscillator(3.0);
-                let mut y = State { q: [1.0], qd: [0.0] };
+                let mut y = State {
+                    q: [1.0],
+                    qd: [0.0],
+                };
                 let steps = (2.0 / h) as usize;
                 for k in 0..steps {
                     y = rk4_step(&mut f, k as f64 * h, &y, h).unwrap();
@@ -243,14 +318,20 @@ mod tests {
     fn the_adaptive_integrator_meets_its_tolerance() {
         for tolerance in [1e-6, 1e-9, 1e-12] {
             let mut f = oscillator(5.0);
-            let mut y = State { q: [1.0], qd: [0.0] };
+            let mut y = State {
+                q: [1.0],
+                qd: [0.0],
+            };
             let mut t = 0.0;
             let mut integrator = Adaptive::new(tolerance, 0.1);
             integrator.advance(&mut f, &mut t, &mut y, 3.0).unwrap();
             assert_eq!(t, 3.0);
             let error = (y.q[0] - (5.0f64 * 3.0).cos()).abs();
             // Global error stays within a modest multiple of the per-step tolerance.
-            assert!(error < 100.0 * tolerance, "tolerance {tolerance}: error {error}");
+            assert!(
+                error < 100.0 * tolerance,
+                "tolerance {tolerance}: error {error}"
+            );
         }
     }
 }

@@ -55,7 +55,10 @@ mod tests {
             let a: [[f64; 7]; 7] = core::array::from_fn(|_| core::array::from_fn(|_| next()));
             let b: [f64; 7] = core::array::from_fn(|_| next());
             let x = solve(a, b).expect("a random matrix is regular");
-            let reference = DMatrix::from_fn(7, 7, |i, j| a[i][j]).lu().solve(&DVector::from_row_slice(&b)).unwrap();
+            let reference = DMatrix::from_fn(7, 7, |i, j| a[i][j])
+                .lu()
+                .solve(&DVector::from_row_slice(&b))
+                .unwrap();
             for i in 0..7 {
                 assert!((x[i] - reference[i]).abs() < 1e-9 * (1.0 + reference[i].abs()));
             }

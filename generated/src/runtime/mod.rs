@@ -46,7 +46,10 @@ pub struct Applied<const N: usize> {
 
 impl<const N: usize> Applied<N> {
     /// No force at all.
-    pub const NONE: Applied<N> = Applied { joint: [0.0; N], wrench: [0.0; 6] };
+    pub const NONE: Applied<N> = Applied {
+        joint: [0.0; N],
+        wrench: [0.0; 6],
+    };
 }
 
 /// Why the dynamics could not be evaluated.
@@ -72,7 +75,10 @@ impl fmt::Display for SimError {
                 f,
                 "at t = {t} s the mass matrix of the free coordinates is singular (an Euler-angle singularity of the platform?)"
             ),
-            SimError::NotFinite { t } => write!(f, "at t = {t} s the state or its acceleration is not finite"),
+            SimError::NotFinite { t } => write!(
+                f,
+                "at t = {t} s the state or its acceleration is not finite"
+            ),
         }
     }
 }
@@ -112,8 +118,19 @@ where
     F: FnMut(f64, &State<N>) -> Applied<N>,
 {
     /// A simulator of `M`.
-    pub fn new(params: M::Params, prescribed: [Option<Trajectory>; N], road: [Road; R], forces: F) -> Self {
-        Simulator { params, prescribed, road, forces, model: PhantomData }
+    pub fn new(
+        params: M::Params,
+        prescribed: [Option<Trajectory>; N],
+        road: [Road; R],
+        forces: F,
+    ) -> Self {
+        Simulator {
+            params,
+            prescribed,
+            road,
+            forces,
+            model: PhantomData,
+        }
     }
 
     /// Puts the prescribed coordinates and their rates where their trajectories are at `t`.
@@ -174,11 +191,19 @@ where
                 prescribed_forces[i] = inertial + c[i] + g[i] - q_applied[i];
             }
         }
-        let finite = qdd.iter().chain(&prescribed_forces).chain(&state.q).chain(&state.qd).all(|x| x.is_finite());
+        let finite = qdd
+            .iter()
+            .chain(&prescribed_forces)
+            .chain(&state.q)
+            .chain(&state.qd)
+            .all(|x| x.is_finite());
         if !finite {
             return Err(SimError::NotFinite { t });
         }
-        Ok(Evaluation { qdd, prescribed_forces })
+        Ok(Evaluation {
+            qdd,
+            prescribed_forces,
+        })
     }
 
     /// `d/dt (q, qd) = (qd, qdd)` at `(t, state)`.
@@ -186,12 +211,21 @@ where
         let qdd = self.evaluate(t, state)?.qdd;
         let mut rates = *state;
         self.enforce(t, &mut rates);
-        Ok(State { q: rates.qd, qd: qdd })
+        Ok(State {
+            q: rates.qd,
+            qd: qdd,
+        })
     }
 
     /// Advances `(t, state)` to `t_end` with `stepper`; the prescribed coordinates end exactly
     /// on their trajectories.
-    pub fn advance(&mut self, stepper: &mut Stepper<N>, t: &mut f64, state: &mut State<N>, t_end: f64) -> Result<(), SimError> {
+    pub fn advance(
+        &mut self,
+        stepper: &mut Stepper<N>,
+        t: &mut f64,
+        state: &mut State<N>,
+        t_end: f64,
+    ) -> Result<(), SimError> {
         let mut f = |t: f64, y: &State<N>| self.derivative(t, y);
         stepper.advance(&mut f, t, state, t_end)?;
         self.enforce(*t, state);
@@ -230,9 +264,17 @@ where
             let target = t0 + interval * k as f64;
             self.advance(&mut stepper, &mut t, &mut state, target)?;
             let evaluation = self.evaluate(t, &state)?;
-            observe(&Sample { t, state, evaluation });
+            observe(&Sample {
+                t,
+                state,
+                evaluation,
+            });
         }
-        Ok(Run { state, t, steps: stepper.steps() })
+        Ok(Run {
+            state,
+            t,
+            steps: stepper.steps(),
+        })
     }
 }
 

@@ -51,19 +51,31 @@ impl Road {
     pub fn height_and_rate(&self, t: f64) -> (f64, f64) {
         match self {
             Road::Flat => (0.0, 0.0),
-            Road::Sinusoid { amplitude, wavelength, speed, offset } => {
+            Road::Sinusoid {
+                amplitude,
+                wavelength,
+                speed,
+                offset,
+            } => {
                 let k = 2.0 * PI / wavelength;
                 let phase = k * (speed * t + offset);
                 (amplitude * phase.sin(), amplitude * k * speed * phase.cos())
             }
             Road::Step { time, height } => (if t >= *time { *height } else { 0.0 }, 0.0),
-            Road::Bump { start, duration, height } => {
+            Road::Bump {
+                start,
+                duration,
+                height,
+            } => {
                 if t < *start || t > start + duration {
                     return (0.0, 0.0);
                 }
                 let w = 2.0 * PI / duration;
                 let phase = w * (t - start);
-                (0.5 * height * (1.0 - phase.cos()), 0.5 * height * w * phase.sin())
+                (
+                    0.5 * height * (1.0 - phase.cos()),
+                    0.5 * height * w * phase.sin(),
+                )
             }
             Road::Table { times, heights } => table(times, heights, t),
         }
@@ -71,7 +83,9 @@ impl Road {
 }
 
 fn table(times: &[f64], heights: &[f64], t: f64) -> (f64, f64) {
-    let (Some(&first), Some(&last)) = (times.first(), times.last()) else { return (0.0, 0.0) };
+    let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
+        return (0.0, 0.0);
+    };
     if t <= first {
         return (heights[0], 0.0);
     }
@@ -97,9 +111,21 @@ mod tests {
     #[test]
     fn rates_are_the_derivatives_of_the_heights() {
         let roads = [
-            Road::Sinusoid { amplitude: 0.09, wavelength: 0.6, speed: 2.0, offset: 1.0 },
-            Road::Bump { start: 0.5, duration: 0.4, height: 0.1 },
-            Road::Table { times: vec![0.0, 1.0, 3.0], heights: vec![0.0, 0.2, -0.2] },
+            Road::Sinusoid {
+                amplitude: 0.09,
+                wavelength: 0.6,
+                speed: 2.0,
+                offset: 1.0,
+            },
+            Road::Bump {
+                start: 0.5,
+                duration: 0.4,
+                height: 0.1,
+            },
+            Road::Table {
+                times: vec![0.0, 1.0, 3.0],
+                heights: vec![0.0, 0.2, -0.2],
+            },
         ];
         for road in &roads {
             for k in 0..40 {
@@ -113,10 +139,29 @@ mod tests {
 
     #[test]
     fn the_paper_road_starts_with_a_step() {
-        let front = Road::Sinusoid { amplitude: 0.09, wavelength: 0.6, speed: 2.0, offset: 1.0 };
+        let front = Road::Sinusoid {
+            amplitude: 0.09,
+            wavelength: 0.6,
+            speed: 2.0,
+            offset: 1.0,
+        };
         let expected = 0.09 * (2.0 * PI / 0.6).sin();
         assert!((front.height_and_rate(0.0).0 - expected).abs() < 1e-15);
-        assert_eq!(Road::Step { time: 1.0, height: 0.05 }.height_and_rate(0.5), (0.0, 0.0));
-        assert_eq!(Road::Step { time: 1.0, height: 0.05 }.height_and_rate(1.5), (0.05, 0.0));
+        assert_eq!(
+            Road::Step {
+                time: 1.0,
+                height: 0.05
+            }
+            .height_and_rate(0.5),
+            (0.0, 0.0)
+        );
+        assert_eq!(
+            Road::Step {
+                time: 1.0,
+                height: 0.05
+            }
+            .height_and_rate(1.5),
+            (0.05, 0.0)
+        );
     }
 }

@@ -36,12 +36,26 @@ impl Trajectory {
     pub fn eval(&self, t: f64) -> (f64, f64, f64) {
         match self {
             Trajectory::Constant(v) => (*v, 0.0, 0.0),
-            Trajectory::Sinusoid { offset, amplitude, frequency, phase } => {
+            Trajectory::Sinusoid {
+                offset,
+                amplitude,
+                frequency,
+                phase,
+            } => {
                 let a = frequency * t + phase;
                 let (s, c) = (a.sin(), a.cos());
-                (offset + amplitude * s, amplitude * frequency * c, -amplitude * frequency * frequency * s)
+                (
+                    offset + amplitude * s,
+                    amplitude * frequency * c,
+                    -amplitude * frequency * frequency * s,
+                )
             }
-            Trajectory::Quintic { start, end, from, to } => {
+            Trajectory::Quintic {
+                start,
+                end,
+                from,
+                to,
+            } => {
                 let duration = end - start;
                 let tau = ((t - start) / duration).clamp(0.0, 1.0);
                 let delta = to - from;
@@ -49,7 +63,11 @@ impl Trajectory {
                 let s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
                 let ds = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau);
                 let dds = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau);
-                (from + delta * s, delta * ds / duration, delta * dds / (duration * duration))
+                (
+                    from + delta * s,
+                    delta * ds / duration,
+                    delta * dds / (duration * duration),
+                )
             }
         }
     }
@@ -62,8 +80,18 @@ mod tests {
     #[test]
     fn derivatives_match_finite_differences() {
         let trajectories = [
-            Trajectory::Sinusoid { offset: 0.1, amplitude: 0.15, frequency: 8.0, phase: 0.3 },
-            Trajectory::Quintic { start: 0.5, end: 2.0, from: -0.3, to: 1.2 },
+            Trajectory::Sinusoid {
+                offset: 0.1,
+                amplitude: 0.15,
+                frequency: 8.0,
+                phase: 0.3,
+            },
+            Trajectory::Quintic {
+                start: 0.5,
+                end: 2.0,
+                from: -0.3,
+                to: 1.2,
+            },
             Trajectory::Constant(0.7),
         ];
         let h = 1e-5;
@@ -81,11 +109,19 @@ mod tests {
 
     #[test]
     fn a_quintic_goes_from_rest_to_rest() {
-        let tr = Trajectory::Quintic { start: 1.0, end: 3.0, from: 0.5, to: -1.0 };
+        let tr = Trajectory::Quintic {
+            start: 1.0,
+            end: 3.0,
+            from: 0.5,
+            to: -1.0,
+        };
         assert_eq!(tr.eval(0.0), (0.5, 0.0, 0.0));
         assert_eq!(tr.eval(1.0), (0.5, 0.0, 0.0));
         let (q, qd, qdd) = tr.eval(3.0);
         assert!((q + 1.0).abs() < 1e-15 && qd.abs() < 1e-15 && qdd.abs() < 1e-15);
-        assert!((tr.eval(2.0).0 + 0.25).abs() < 1e-15, "halfway at the midpoint");
+        assert!(
+            (tr.eval(2.0).0 + 0.25).abs() < 1e-15,
+            "halfway at the midpoint"
+        );
     }
 }
