@@ -4,6 +4,8 @@
 //!   none is given) and writes the modules of the `generated` crate, atomically: nothing is
 //!   written unless every model succeeded, and each file is replaced by a rename.
 //! - `cargo xtask gen --check` writes nothing and fails when a checked-in file is stale.
+//! - `cargo xtask sim MODEL SCENARIO` simulates a scenario on a generated model and writes a CSV
+//!   and plots.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -33,6 +35,16 @@ enum Command {
         #[arg(long)]
         check: bool,
     },
+    /// Simulate a scenario on a generated model; write a CSV and plots.
+    Sim {
+        /// The model file (its generated code must be fresh).
+        model: PathBuf,
+        /// The scenario file.
+        scenario: PathBuf,
+        /// Output folder; target/sim/<scenario name> when not given.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -53,6 +65,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             check: true,
         } if models.is_empty() => check_all(&root),
         Command::Gen { models, check } => generate(&root, &models, check),
+        Command::Sim {
+            model,
+            scenario,
+            out,
+        } => simulate(&root, &model, &scenario, out),
     }
 }
 
@@ -128,6 +145,80 @@ fn generate(root: &Path, models: &[PathBuf], check: bool) -> Result<ExitCode> {
         return Ok(ExitCode::FAILURE);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn simulate(
+    root: &Path,
+    model_path: &Path,
+    scenario_path: &Path,
+    out: Option<PathBuf>,
+) -> Result<ExitCode> {
+    let cwd = std::env::current_dir()?;
+    let model_file = cwd.join(model_path);
+    let generated = workspace::generate_file(root, &model_file)?;
+    let checked_in = std::fs::read_to_string(root.join(GENERATED_DIR).join(&generated.file_name))
+        .unwrap_or_default();
+    if checked_in != generated.source {
+        anyhow::bail!(
+            "the generated code of {} is stale or missing: run `{REGENERATE}` and rebuild",
+            model_path.display()
+        );
+    }
+    let scenario_file = cwd.join(scenario_path);
+    let display = workspace::display_path(root, &scenario_file);
+    let scenario = xtask::scenario::Scenario::load(&scenario_file, &display)?;
+    if scenario.model() != generated.model.name {
+        anyhow::bail!(
+            "{display} is a scenario for `{}`, not for `{}`",
+            scenario.model(),
+            generated.model.name
+        );
+    }
+    let base = scenario_file.parent().unwrap_or(root).to_path_buf();
+    let report = xtask::sim::run(&scenario, &base, true)?;
+    let stem = scenario_file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scenario".into());
+    let out = out
+        .map(|o| cwd.join(o))
+        .unwrap_or_else(|| root.join("target/sim").join(stem));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    write_atomically(&out.join("trajectory.csv"), &report.csv())?;
+    let plots = xtask::sim::plot_report(&report, &generated.model, &out)?;
+    summarize(&report, &generated.model);
+    println!("wrote {}", out.join("trajectory.csv").display());
+    for p in plots {
+        println!("wrote {}", p.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn summarize(report: &xtask::sim::Report, model: &codegen::Model) {
+    println!(
+        "simulated {} samples in {:.1} ms ({} integrator steps)",
+        report.rows.len(),
+        report.wall.as_secs_f64() * 1e3,
+        report.steps
+    );
+    let names = model.coordinate_names();
+    let initial: Vec<String> = names
+        .iter()
+        .zip(&report.initial)
+        .filter(|(_, v)| v.abs() > 1e-12)
+        .map(|(n, v)| format!("{n} = {v:.9}"))
+        .collect();
+    println!("initial coordinates (others zero): {}", initial.join(", "));
+    if let Some(platform) = &model.platform {
+        for name in &platform.coordinate_names[2..] {
+            if let Ok(values) = report.column(name) {
+                let (lo, hi) = values
+                    .iter()
+                    .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+                println!("  {name:<8} from {lo:+.6} to {hi:+.6}");
+            }
+        }
+    }
 }
 
 /// Writes a sibling temporary file and renames it over the target, so a reader never sees a

@@ -1,0 +1,538 @@
+//! The scenario file: what to simulate on a model (TOML, beside the model in `models/`).
+//!
+//! Parsing gives a [`Scenario`] that still names coordinates, corners and parameters as text;
+//! [`Scenario::resolve`] checks those names against a compiled model and builds the runtime's
+//! types. Every error names the file, line and column.
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+use std::path::Path;
+
+use generated::runtime::{Integrator, Road, Trajectory};
+use serde::Deserialize;
+use toml::Spanned;
+
+/// An error in a scenario file.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("{path}: cannot read the scenario file: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file is not a valid scenario.
+    #[error("{path}:{line}:{column}: {message}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// A parsed scenario.
+#[derive(Debug)]
+pub struct Scenario {
+    path: String,
+    text: String,
+    raw: RawScenario,
+}
+
+/// How the run starts.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Start {
+    /// The state is given: `q` and `qd` as listed, zero elsewhere.
+    Explicit,
+    /// The free coordinates at static equilibrium (with `q` as the initial guess), then the
+    /// listed rates. `on_road`: balanced on the scenario's road at t = 0 rather than on flat
+    /// ground.
+    StaticEquilibrium {
+        /// Balance on the road at t = 0 instead of flat ground.
+        on_road: bool,
+    },
+}
+
+/// A constant applied force during a time window.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Force {
+    /// Start of the window, s.
+    pub start: f64,
+    /// End of the window, s.
+    pub end: f64,
+    /// What is applied.
+    pub load: Load,
+}
+
+/// The load of a [`Force`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Load {
+    /// A generalized force on coordinate `index`.
+    Coordinate {
+        /// The coordinate.
+        index: usize,
+        /// The force or torque.
+        value: f64,
+    },
+    /// A wrench on the platform at its CM, inertial frame: `[F; τ]`.
+    Platform([f64; 6]),
+}
+
+/// A scenario resolved against a model with `N` coordinates and `R` corners.
+#[derive(Clone, Debug)]
+pub struct Resolved<const N: usize, const R: usize> {
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Time between output samples, s.
+    pub interval: f64,
+    /// The integrator.
+    pub integrator: Integrator,
+    /// How the run starts.
+    pub start: Start,
+    /// Initial coordinates (or the equilibrium guess).
+    pub q: [f64; N],
+    /// Initial rates.
+    pub qd: [f64; N],
+    /// Parameter overrides, by name.
+    pub parameters: Vec<(String, f64)>,
+    /// Road per corner.
+    pub road: [Road; R],
+    /// Trajectory per prescribed coordinate.
+    pub prescribed: [Option<Trajectory>; N],
+    /// Applied forces.
+    pub forces: Vec<Force>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    model: Spanned<String>,
+    #[serde(default)]
+    #[allow(dead_code)]
+    description: Option<String>,
+    duration: Spanned<f64>,
+    output_interval: Spanned<f64>,
+    integrator: Spanned<RawIntegrator>,
+    initial: RawInitial,
+    #[serde(default)]
+    parameters: BTreeMap<Spanned<String>, Spanned<f64>>,
+    #[serde(default)]
+    road: BTreeMap<Spanned<String>, Spanned<RawRoad>>,
+    #[serde(default)]
+    prescribed: BTreeMap<Spanned<String>, Spanned<RawTrajectory>>,
+    #[serde(default, rename = "force")]
+    forces: Vec<Spanned<RawForce>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
+enum RawIntegrator {
+    Rk4 { step: f64 },
+    Adaptive { tolerance: f64, max_step: f64 },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawInitial {
+    kind: Spanned<String>,
+    #[serde(default)]
+    road: Option<Spanned<String>>,
+    #[serde(default)]
+    q: BTreeMap<Spanned<String>, Spanned<f64>>,
+    #[serde(default)]
+    rates: BTreeMap<Spanned<String>, Spanned<f64>>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
+enum RawRoad {
+    Flat,
+    Sinusoid {
+        amplitude: f64,
+        wavelength: f64,
+        speed: f64,
+        #[serde(default)]
+        offset: f64,
+    },
+    Step {
+        time: f64,
+        height: f64,
+    },
+    Bump {
+        start: f64,
+        duration: f64,
+        height: f64,
+    },
+    Table {
+        file: String,
+    },
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
+enum RawTrajectory {
+    Constant {
+        value: f64,
+    },
+    Sinusoid {
+        amplitude: f64,
+        frequency: f64,
+        #[serde(default)]
+        offset: f64,
+        #[serde(default)]
+        phase: f64,
+    },
+    Quintic {
+        start: f64,
+        end: f64,
+        from: f64,
+        to: f64,
+    },
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawForce {
+    #[serde(default)]
+    coordinate: Option<String>,
+    #[serde(default)]
+    value: Option<f64>,
+    #[serde(default)]
+    platform_force: Option<[f64; 3]>,
+    #[serde(default)]
+    platform_torque: Option<[f64; 3]>,
+    #[serde(default)]
+    start: Option<f64>,
+    #[serde(default)]
+    end: Option<f64>,
+}
+
+impl Scenario {
+    /// Reads and parses a scenario file.
+    pub fn load(path: &Path, display: &str) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+            path: display.to_string(),
+            source,
+        })?;
+        Scenario::parse(text, display)
+    }
+
+    /// Parses scenario text; `path` labels errors and anchors relative table files.
+    pub fn parse(text: String, path: &str) -> Result<Scenario, ScenarioError> {
+        let raw: RawScenario = match toml::from_str(&text) {
+            Ok(raw) => raw,
+            Err(e) => {
+                let span = e.span().unwrap_or(0..0);
+                return Err(locate(
+                    &text,
+                    path,
+                    span,
+                    e.message().trim_end().to_string(),
+                ));
+            }
+        };
+        Ok(Scenario {
+            path: path.to_string(),
+            text,
+            raw,
+        })
+    }
+
+    /// The model the scenario is written for.
+    pub fn model(&self) -> &str {
+        self.raw.model.get_ref()
+    }
+
+    fn error(&self, span: Range<usize>, message: impl Into<String>) -> ScenarioError {
+        locate(&self.text, &self.path, span, message.into())
+    }
+
+    /// Checks every name against the model's and builds the runtime's types; `base` is the
+    /// folder relative table files are read from.
+    pub fn resolve<const N: usize, const R: usize>(
+        &self,
+        coordinates: &[&str; N],
+        corners: &[&str; R],
+        parameters: &[&str],
+        base: &Path,
+    ) -> Result<Resolved<N, R>, ScenarioError> {
+        let raw = &self.raw;
+        let positive = |v: &Spanned<f64>, what: &str| {
+            let x = *v.get_ref();
+            if x > 0.0 && x.is_finite() {
+                Ok(x)
+            } else {
+                Err(self.error(v.span(), format!("{what} must be positive, got {x}")))
+            }
+        };
+        let duration = positive(&raw.duration, "duration")?;
+        let interval = positive(&raw.output_interval, "output interval")?;
+        let span = raw.integrator.span();
+        let in_integrator = |x: f64, what: &str| positive(&Spanned::new(span.clone(), x), what);
+        let integrator = match *raw.integrator.get_ref() {
+            RawIntegrator::Rk4 { step } => Integrator::Rk4 {
+                step: in_integrator(step, "the integrator's step")?,
+            },
+            RawIntegrator::Adaptive {
+                tolerance,
+                max_step,
+            } => Integrator::Adaptive {
+                tolerance: in_integrator(tolerance, "the integrator's tolerance")?,
+                max_step: in_integrator(max_step, "the integrator's max_step")?,
+            },
+        };
+        let coordinate = |name: &Spanned<String>| {
+            coordinates
+                .iter()
+                .position(|c| c == name.get_ref())
+                .ok_or_else(|| {
+                    self.error(
+                        name.span(),
+                        format!(
+                            "the model has no coordinate `{}`; it has {}",
+                            name.get_ref(),
+                            coordinates.join(", ")
+                        ),
+                    )
+                })
+        };
+        let start = match raw.initial.kind.get_ref().as_str() {
+            "explicit" => Start::Explicit,
+            "static_equilibrium" => {
+                let on_road = match raw
+                    .initial
+                    .road
+                    .as_ref()
+                    .map(|r| (r.get_ref().as_str(), r.span()))
+                {
+                    None | Some(("flat", _)) => false,
+                    Some(("road", _)) => true,
+                    Some((other, span)) => {
+                        return Err(self.error(
+                            span,
+                            format!(
+                                "unknown equilibrium road `{other}`, expected `flat` or `road`"
+                            ),
+                        ));
+                    }
+                };
+                Start::StaticEquilibrium { on_road }
+            }
+            other => {
+                return Err(self.error(
+                    raw.initial.kind.span(),
+                    format!("unknown initial state `{other}`, expected `explicit` or `static_equilibrium`"),
+                ));
+            }
+        };
+        let mut q = [0.0; N];
+        for (name, value) in &raw.initial.q {
+            q[coordinate(name)?] = *value.get_ref();
+        }
+        let mut qd = [0.0; N];
+        for (name, value) in &raw.initial.rates {
+            qd[coordinate(name)?] = *value.get_ref();
+        }
+        let mut overrides = Vec::new();
+        for (name, value) in &raw.parameters {
+            if !parameters.contains(&name.get_ref().as_str()) {
+                return Err(self.error(
+                    name.span(),
+                    format!("the model has no parameter `{}`", name.get_ref()),
+                ));
+            }
+            overrides.push((name.get_ref().clone(), *value.get_ref()));
+        }
+        let road = self.roads(corners, base)?;
+        let mut prescribed: [Option<Trajectory>; N] = std::array::from_fn(|_| None);
+        for (name, trajectory) in &raw.prescribed {
+            prescribed[coordinate(name)?] = Some(self.trajectory(trajectory)?);
+        }
+        let mut forces = Vec::new();
+        for force in &raw.forces {
+            forces.push(self.force(force, &coordinate, duration)?);
+        }
+        Ok(Resolved {
+            duration,
+            interval,
+            integrator,
+            start,
+            q,
+            qd,
+            parameters: overrides,
+            road,
+            prescribed,
+            forces,
+        })
+    }
+
+    fn roads<const R: usize>(
+        &self,
+        corners: &[&str; R],
+        base: &Path,
+    ) -> Result<[Road; R], ScenarioError> {
+        let mut road: [Road; R] = std::array::from_fn(|_| Road::Flat);
+        for (name, raw) in &self.raw.road {
+            let Some(i) = corners.iter().position(|c| c == name.get_ref()) else {
+                return Err(self.error(
+                    name.span(),
+                    format!(
+                        "the model has no corner `{}`; it has {}",
+                        name.get_ref(),
+                        corners.join(", ")
+                    ),
+                ));
+            };
+            road[i] = match raw.get_ref().clone() {
+                RawRoad::Flat => Road::Flat,
+                RawRoad::Sinusoid {
+                    amplitude,
+                    wavelength,
+                    speed,
+                    offset,
+                } => {
+                    if wavelength <= 0.0 {
+                        return Err(self.error(raw.span(), "the wavelength must be positive"));
+                    }
+                    Road::Sinusoid {
+                        amplitude,
+                        wavelength,
+                        speed,
+                        offset,
+                    }
+                }
+                RawRoad::Step { time, height } => Road::Step { time, height },
+                RawRoad::Bump {
+                    start,
+                    duration,
+                    height,
+                } => {
+                    if duration <= 0.0 {
+                        return Err(self.error(raw.span(), "the bump's duration must be positive"));
+                    }
+                    Road::Bump {
+                        start,
+                        duration,
+                        height,
+                    }
+                }
+                RawRoad::Table { file } => {
+                    let (times, heights) = read_table(&base.join(&file))
+                        .map_err(|m| self.error(raw.span(), format!("road table `{file}`: {m}")))?;
+                    Road::Table { times, heights }
+                }
+            };
+        }
+        Ok(road)
+    }
+
+    fn trajectory(&self, raw: &Spanned<RawTrajectory>) -> Result<Trajectory, ScenarioError> {
+        Ok(match raw.get_ref().clone() {
+            RawTrajectory::Constant { value } => Trajectory::Constant(value),
+            RawTrajectory::Sinusoid {
+                amplitude,
+                frequency,
+                offset,
+                phase,
+            } => Trajectory::Sinusoid {
+                offset,
+                amplitude,
+                frequency,
+                phase,
+            },
+            RawTrajectory::Quintic {
+                start,
+                end,
+                from,
+                to,
+            } => {
+                if end <= start {
+                    return Err(self.error(raw.span(), "a quintic's end must come after its start"));
+                }
+                Trajectory::Quintic {
+                    start,
+                    end,
+                    from,
+                    to,
+                }
+            }
+        })
+    }
+
+    fn force(
+        &self,
+        raw: &Spanned<RawForce>,
+        coordinate: &dyn Fn(&Spanned<String>) -> Result<usize, ScenarioError>,
+        duration: f64,
+    ) -> Result<Force, ScenarioError> {
+        let f = raw.get_ref();
+        let span = raw.span();
+        let load = match (&f.coordinate, f.value, f.platform_force, f.platform_torque) {
+            (Some(name), Some(value), None, None) => {
+                let index = coordinate(&Spanned::new(span.clone(), name.clone()))?;
+                Load::Coordinate { index, value }
+            }
+            (None, None, force, torque) if force.is_some() || torque.is_some() => {
+                let (force, torque) = (force.unwrap_or_default(), torque.unwrap_or_default());
+                Load::Platform([
+                    force[0], force[1], force[2], torque[0], torque[1], torque[2],
+                ])
+            }
+            _ => {
+                return Err(self.error(
+                    span,
+                    "a force is either `coordinate` and `value`, or `platform_force` and/or `platform_torque`",
+                ));
+            }
+        };
+        Ok(Force {
+            start: f.start.unwrap_or(0.0),
+            end: f.end.unwrap_or(duration),
+            load,
+        })
+    }
+}
+
+/// A CSV of `t,h` rows with a header line, times strictly increasing.
+fn read_table(path: &Path) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let mut times = Vec::new();
+    let mut heights = Vec::new();
+    for (n, line) in text.lines().enumerate().skip(1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let mut fields = line.split(',').map(|f| f.trim().parse::<f64>());
+        match (fields.next(), fields.next(), fields.next()) {
+            (Some(Ok(t)), Some(Ok(h)), None) if t.is_finite() && h.is_finite() => {
+                if times.last().is_some_and(|&last| t <= last) {
+                    return Err(format!("line {}: times must increase", n + 1));
+                }
+                times.push(t);
+                heights.push(h);
+            }
+            _ => return Err(format!("line {}: expected two numbers `t,h`", n + 1)),
+        }
+    }
+    if times.is_empty() {
+        return Err("no rows after the header".into());
+    }
+    Ok((times, heights))
+}
+
+fn locate(text: &str, path: &str, span: Range<usize>, message: String) -> ScenarioError {
+    let (line, column) = codegen::model::line_column(text, span.start);
+    ScenarioError::Invalid {
+        path: path.to_string(),
+        line,
+        column,
+        message,
+    }
+}

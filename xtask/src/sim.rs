@@ -1,0 +1,290 @@
+//! Running a scenario on a generated model: the initial state, the integration, the samples.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, anyhow};
+use generated::runtime::{Applied, Simulator, State, static_equilibrium};
+use generated::{Dynamics, ModelVisitor, Parameters};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use crate::scenario::{Load, Resolved, Scenario, Start};
+
+/// The outcome of a run: a table of samples and what it took.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// Column names: `t`, every coordinate, every `<coordinate>_rate`, then `tau_<coordinate>`
+    /// for every prescribed coordinate (the generalized force it needs).
+    pub columns: Vec<String>,
+    /// One row per output sample.
+    pub rows: Vec<Vec<f64>>,
+    /// The initial coordinates (the static equilibrium when the scenario asks for one).
+    pub initial: Vec<f64>,
+    /// Accepted integrator steps.
+    pub steps: usize,
+    /// Wall time of the integration.
+    pub wall: Duration,
+}
+
+impl Report {
+    /// The column named `name`, or an error naming the columns there are.
+    pub fn column(&self, name: &str) -> Result<Vec<f64>> {
+        let k = self
+            .columns
+            .iter()
+            .position(|c| c == name)
+            .ok_or_else(|| anyhow!("no column `{name}` in {:?}", self.columns))?;
+        Ok(self.rows.iter().map(|r| r[k]).collect())
+    }
+
+    /// The CSV text of the table: a header line, then one line per sample at full precision.
+    pub fn csv(&self) -> String {
+        let mut out = self.columns.join(",");
+        out.push('\n');
+        for row in &self.rows {
+            let fields: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
+            out.push_str(&fields.join(","));
+            out.push('\n');
+        }
+        out
+    }
+}
+
+/// Runs `scenario` on the compiled model it names; `base` is where relative files are found.
+pub fn run(scenario: &Scenario, base: &Path, progress: bool) -> Result<Report> {
+    let visitor = Run {
+        scenario,
+        base: base.to_path_buf(),
+        progress,
+    };
+    generated::models::visit(scenario.model(), visitor).ok_or_else(|| {
+        anyhow!(
+            "no generated model `{}`; the generated models are {}",
+            scenario.model(),
+            generated::models::MODEL_NAMES.join(", ")
+        )
+    })?
+}
+
+struct Run<'a> {
+    scenario: &'a Scenario,
+    base: PathBuf,
+    progress: bool,
+}
+
+impl ModelVisitor for Run<'_> {
+    type Output = Result<Report>;
+
+    fn visit<M: Dynamics<N, R>, const N: usize, const R: usize>(self) -> Result<Report> {
+        let resolved: Resolved<N, R> = self.scenario.resolve(
+            &M::COORDINATES,
+            &M::CORNER_NAMES,
+            M::Params::NAMES,
+            &self.base,
+        )?;
+        simulate::<M, N, R>(&resolved, self.progress)
+    }
+}
+
+/// The applied forces of the scenario at time `t`.
+fn applied<const N: usize>(forces: &[crate::scenario::Force], t: f64) -> Applied<N> {
+    let mut out = Applied::NONE;
+    for f in forces.iter().filter(|f| f.start <= t && t < f.end) {
+        match f.load {
+            Load::Coordinate { index, value } => out.joint[index] += value,
+            Load::Platform(w) => {
+                for (o, x) in out.wrench.iter_mut().zip(w) {
+                    *o += x;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Runs a resolved scenario on `M`.
+pub fn simulate<M: Dynamics<N, R>, const N: usize, const R: usize>(
+    scenario: &Resolved<N, R>,
+    progress: bool,
+) -> Result<Report> {
+    let mut params = M::Params::default();
+    for (name, value) in &scenario.parameters {
+        params.set(name, *value);
+    }
+    let forces = scenario.forces.clone();
+    let mut sim = Simulator::<M, _, N, R>::new(
+        params,
+        scenario.prescribed.clone(),
+        scenario.road.clone(),
+        move |t, _: &State<N>| applied::<N>(&forces, t),
+    );
+    let initial = initial_state(&mut sim, scenario)?;
+
+    let mut columns = vec!["t".to_string()];
+    columns.extend(M::COORDINATES.iter().map(|c| c.to_string()));
+    columns.extend(M::COORDINATES.iter().map(|c| format!("{c}_rate")));
+    let prescribed: Vec<usize> = (0..N)
+        .filter(|&i| scenario.prescribed[i].is_some())
+        .collect();
+    columns.extend(
+        prescribed
+            .iter()
+            .map(|&i| format!("tau_{}", M::COORDINATES[i])),
+    );
+
+    let samples = (scenario.duration / scenario.interval).round() as u64;
+    let bar = progress_bar(progress, samples + 1);
+    let mut rows = Vec::with_capacity(samples as usize + 1);
+    let start = Instant::now();
+    let run = sim
+        .run(
+            scenario.integrator,
+            0.0,
+            initial,
+            scenario.duration,
+            scenario.interval,
+            |sample| {
+                let mut row = Vec::with_capacity(1 + 2 * N + prescribed.len());
+                row.push(sample.t);
+                row.extend_from_slice(&sample.state.q);
+                row.extend_from_slice(&sample.state.qd);
+                row.extend(
+                    prescribed
+                        .iter()
+                        .map(|&i| sample.evaluation.prescribed_forces[i]),
+                );
+                rows.push(row);
+                bar.inc(1);
+            },
+        )
+        .map_err(|e| anyhow!("the simulation stopped: {e}"))?;
+    bar.finish_and_clear();
+    Ok(Report {
+        columns,
+        rows,
+        initial: initial.q.to_vec(),
+        steps: run.steps,
+        wall: start.elapsed(),
+    })
+}
+
+fn initial_state<M, F, const N: usize, const R: usize>(
+    sim: &mut Simulator<M, F, N, R>,
+    scenario: &Resolved<N, R>,
+) -> Result<State<N>>
+where
+    M: Dynamics<N, R>,
+    F: FnMut(f64, &State<N>) -> Applied<N>,
+{
+    let mut state = State {
+        q: scenario.q,
+        qd: [0.0; N],
+    };
+    sim.enforce(0.0, &mut state);
+    if let Start::StaticEquilibrium { on_road } = scenario.start {
+        let road = if on_road {
+            sim.road_at(0.0).0
+        } else {
+            [0.0; R]
+        };
+        let free: [bool; N] = std::array::from_fn(|i| scenario.prescribed[i].is_none());
+        let forces = (sim.forces)(0.0, &state);
+        state = static_equilibrium::<M, N, R>(&sim.params, &state, &free, &road, &forces)
+            .context("the initial static equilibrium")?;
+    }
+    for i in (0..N).filter(|&i| scenario.prescribed[i].is_none()) {
+        state.qd[i] = scenario.qd[i];
+    }
+    sim.enforce(0.0, &mut state);
+    Ok(state)
+}
+
+/// A progress bar on stderr when it is a terminal and not in CI; hidden otherwise.
+fn progress_bar(wanted: bool, len: u64) -> ProgressBar {
+    let interactive = wanted && std::env::var_os("CI").is_none();
+    let bar = ProgressBar::with_draw_target(
+        Some(len),
+        if interactive {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        },
+    );
+    if let Ok(style) =
+        ProgressStyle::with_template("{spinner} simulating [{bar:40}] {percent}% ({eta} left)")
+    {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// Draws the paper's figures into `out`: the platform's height and each Euler angle against
+/// time (Figs 4-6: pitch, roll, z), and the forces of the prescribed coordinates. Returns the
+/// files written.
+pub fn plot_report(report: &Report, model: &codegen::Model, out: &Path) -> Result<Vec<PathBuf>> {
+    use crate::plot::{Series, line_plot};
+    let t = report.column("t")?;
+    let mut written = Vec::new();
+    if let Some(platform) = &model.platform {
+        let names = &platform.coordinate_names;
+        let z = report.column(&names[2])?;
+        let path = out.join(format!("{}.png", names[2]));
+        let points = t.iter().copied().zip(z).collect();
+        line_plot(
+            &path,
+            &format!("Platform height {}", names[2]),
+            "time (s)",
+            "height (m)",
+            &[Series {
+                label: &names[2],
+                points,
+            }],
+        )?;
+        written.push(path);
+        for name in &names[3..] {
+            let angle = report.column(name)?;
+            let path = out.join(format!("{name}.png"));
+            let points = t
+                .iter()
+                .copied()
+                .zip(angle.into_iter().map(f64::to_degrees))
+                .collect();
+            line_plot(
+                &path,
+                &format!("Platform {name}"),
+                "time (s)",
+                &format!("{name} (deg)"),
+                &[Series {
+                    label: name,
+                    points,
+                }],
+            )?;
+            written.push(path);
+        }
+    }
+    let torque_columns: Vec<&String> = report
+        .columns
+        .iter()
+        .filter(|c| c.starts_with("tau_"))
+        .collect();
+    if !torque_columns.is_empty() {
+        let mut series = Vec::new();
+        for c in &torque_columns {
+            let points = t.iter().copied().zip(report.column(c)?).collect();
+            series.push(Series {
+                label: c.trim_start_matches("tau_"),
+                points,
+            });
+        }
+        let path = out.join("joint_torques.png");
+        line_plot(
+            &path,
+            "Generalized forces of the prescribed coordinates",
+            "time (s)",
+            "torque (N m) or force (N)",
+            &series,
+        )?;
+        written.push(path);
+    }
+    Ok(written)
+}
