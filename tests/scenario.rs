@@ -1,0 +1,194 @@
+//! The paper's scenario against an independent reference, and energy balances of the runtime.
+
+use generated::models::two_puma::{self, TwoPuma};
+use generated::runtime::{Applied, Integrator, Road, Simulator, State};
+use xtask::scenario::Scenario;
+use xtask::sim::{self, Report};
+
+fn run_file(path: &str) -> Report {
+    let root = verification::root();
+    let scenario = Scenario::load(&root.join(path), path).unwrap_or_else(|e| panic!("{e}"));
+    sim::run(&scenario, &root.join("models"), false).unwrap_or_else(|e| panic!("{e:#}"))
+}
+
+/// The reference CSV made by tests/reference/simulate_paper.py: header, then rows.
+fn reference() -> (Vec<String>, Vec<Vec<f64>>) {
+    let text =
+        std::fs::read_to_string(verification::root().join("tests/golden/two_puma_paper.csv"))
+            .unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn the_paper_scenario_matches_the_pinocchio_scipy_reference() {
+    let ours = run_file("models/two_puma.paper.toml");
+    let (header, rows) = reference();
+    assert_eq!(ours.rows.len(), rows.len(), "same output times");
+    let mut worst_motion: f64 = 0.0;
+    let mut worst_torque: f64 = 0.0;
+    for (k, name) in header.iter().enumerate().skip(1) {
+        let column = ours.column(name).unwrap();
+        let reference: Vec<f64> = rows.iter().map(|r| r[k]).collect();
+        let t = ours.column("t").unwrap();
+        for i in 0..rows.len() {
+            assert!((t[i] - rows[i][0]).abs() < 1e-12);
+        }
+        if name.starts_with("tau_") {
+            let scale = reference.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let d = column
+                .iter()
+                .zip(&reference)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+                / scale;
+            worst_torque = worst_torque.max(d);
+        } else {
+            let d = column
+                .iter()
+                .zip(&reference)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            println!("{name}: largest deviation {d:e}");
+            if ["z", "roll", "pitch"].contains(&name.as_str()) {
+                worst_motion = worst_motion.max(d);
+            }
+        }
+    }
+    println!(
+        "pitch, roll, z: largest deviation {worst_motion:e}; joint torques: largest relative deviation {worst_torque:e}"
+    );
+    assert!(
+        worst_motion < 1e-6,
+        "pitch, roll or z deviates by {worst_motion:e}"
+    );
+    assert!(
+        worst_torque < 1e-6,
+        "a joint torque deviates by {worst_torque:e} (relative)"
+    );
+}
+
+#[test]
+fn the_initial_state_is_the_static_equilibrium_of_the_reference() {
+    let ours = run_file("models/two_puma.paper.toml");
+    let (header, rows) = reference();
+    for name in ["z", "roll", "pitch"] {
+        let k = header.iter().position(|h| h == name).unwrap();
+        let i = two_puma::COORDINATES
+            .iter()
+            .position(|c| *c == name)
+            .unwrap();
+        assert!(
+            (ours.initial[i] - rows[0][k]).abs() < 1e-10,
+            "{name}: {} vs {}",
+            ours.initial[i],
+            rows[0][k]
+        );
+    }
+}
+
+/// Every coordinate free, a flat road, gravity and springs; `damping` on every corner.
+fn free_platform(
+    damping: f64,
+) -> Simulator<TwoPuma, impl FnMut(f64, &State<12>) -> Applied<12>, 12, 4> {
+    let mut params = two_puma::Params::default();
+    params.front_left_damping = damping;
+    params.front_right_damping = damping;
+    params.rear_left_damping = damping;
+    params.rear_right_damping = damping;
+    let road = std::array::from_fn(|_| Road::Flat);
+    Simulator::new(
+        params,
+        std::array::from_fn(|_| None),
+        road,
+        |_, _: &State<12>| Applied::NONE,
+    )
+}
+
+/// A lively start: the platform tilted and bouncing, the arms swinging.
+fn lively_start() -> State<12> {
+    let mut q = [0.0; 12];
+    let mut qd = [0.0; 12];
+    (q[2], q[4], q[5], q[7], q[10]) = (0.52, 0.02, -0.03, 0.4, -0.3);
+    (qd[0], qd[2], qd[3], qd[6], qd[8], qd[11]) = (2.0, 0.1, 0.05, 0.5, -0.8, 0.6);
+    State { q, qd }
+}
+
+fn total_energy(
+    sim: &Simulator<TwoPuma, impl FnMut(f64, &State<12>) -> Applied<12>, 12, 4>,
+    t: f64,
+    s: &State<12>,
+) -> f64 {
+    let (t_kin, u, _) = sim.energies(t, s);
+    t_kin + u
+}
+
+#[test]
+fn without_dampers_energy_is_conserved() {
+    let mut sim = free_platform(0.0);
+    // The running simulator is borrowed by its run; a twin evaluates the energies.
+    let probe = free_platform(0.0);
+    let start = lively_start();
+    let e0 = total_energy(&probe, 0.0, &start);
+    let mut energies = Vec::new();
+    sim.run(
+        Integrator::Adaptive {
+            tolerance: 1e-11,
+            max_step: 0.005,
+        },
+        0.0,
+        start,
+        2.0,
+        0.01,
+        |s| energies.push(total_energy(&probe, s.t, &s.state)),
+    )
+    .unwrap();
+    let drift = energies.iter().fold(0.0f64, |m, e| m.max((e - e0).abs()));
+    println!("energy {e0:.6} J, largest drift {drift:e} J");
+    assert!(
+        drift < 1e-6 * e0.abs(),
+        "energy drifts by {drift:e} J of {e0} J"
+    );
+}
+
+#[test]
+fn with_dampers_energy_falls_by_the_dissipated_work() {
+    let damping = 9e3;
+    let mut sim = free_platform(damping);
+    let probe = free_platform(damping);
+    let start = lively_start();
+    let interval = 0.001;
+    let mut samples: Vec<(f64, f64)> = Vec::new(); // (energy, dissipated power 2D)
+    sim.run(
+        Integrator::Adaptive {
+            tolerance: 1e-11,
+            max_step: 0.002,
+        },
+        0.0,
+        start,
+        1.0,
+        interval,
+        |s| {
+            let (t_kin, u, d) = probe.energies(s.t, &s.state);
+            samples.push((t_kin + u, 2.0 * d));
+        },
+    )
+    .unwrap();
+    // Simpson's rule over pairs of intervals for the dissipated work.
+    let mut work = 0.0;
+    let mut worst: f64 = 0.0;
+    let e0 = samples[0].0;
+    for k in (2..samples.len()).step_by(2) {
+        work += interval / 3.0 * (samples[k - 2].1 + 4.0 * samples[k - 1].1 + samples[k].1);
+        worst = worst.max((samples[k].0 + work - e0).abs());
+    }
+    let lost = e0 - samples.last().unwrap().0;
+    println!("energy lost {lost:.6} J, dissipated work {work:.6} J, largest imbalance {worst:e} J");
+    assert!(lost > 100.0, "the dampers must take energy out ({lost} J)");
+    assert!(
+        worst < 1e-6 * lost,
+        "energy balance off by {worst:e} J of {lost} J"
+    );
+}
