@@ -93,11 +93,13 @@ fn the_initial_state_is_the_static_equilibrium_of_the_reference() {
 fn free_platform(
     damping: f64,
 ) -> Simulator<TwoPuma, impl FnMut(f64, &State<12>) -> Applied<12>, 12, 4> {
-    let mut params = two_puma::Params::default();
-    params.front_left_damping = damping;
-    params.front_right_damping = damping;
-    params.rear_left_damping = damping;
-    params.rear_right_damping = damping;
+    let params = two_puma::Params {
+        front_left_damping: damping,
+        front_right_damping: damping,
+        rear_left_damping: damping,
+        rear_right_damping: damping,
+        ..Default::default()
+    };
     let road = std::array::from_fn(|_| Road::Flat);
     Simulator::new(
         params,

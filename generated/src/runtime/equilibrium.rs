@@ -41,6 +41,8 @@ impl std::error::Error for EquilibriumError {}
 ///
 /// Newton's method with a minimum-norm step (pseudo-inverse): a coordinate on which neither
 /// gravity nor springs act (the platform's x, y and yaw on vertical springs) keeps its guess.
+/// Steps are limited to 0.2 (rad or m) so the solution found is one near the guess; nothing
+/// checks that it is stable.
 pub fn static_equilibrium<M: Dynamics<N, R>, const N: usize, const R: usize>(
     params: &M::Params,
     guess: &State<N>,
@@ -66,7 +68,8 @@ pub fn static_equilibrium<M: Dynamics<N, R>, const N: usize, const R: usize>(
         M::gravity_terms(params, &q, road, &mut g);
         g.iter().fold(1.0f64, |m, x| m.max(x.abs()))
     };
-    const MAX_ITERATIONS: usize = 50;
+    const MAX_ITERATIONS: usize = 100;
+    const MAX_STEP: f64 = 0.2;
     let mut r = residual(&q);
     for iteration in 0..MAX_ITERATIONS {
         if r.amax() <= 1e-11 * scale {
@@ -88,8 +91,11 @@ pub fn static_equilibrium<M: Dynamics<N, R>, const N: usize, const R: usize>(
                 residual: r.amax(),
             });
         };
+        // Long steps are shortened, so Newton stays near the guess instead of jumping to a far
+        // (possibly unstable) equilibrium such as an arm standing straight up.
+        let shrink = (MAX_STEP / step.amax()).min(1.0);
         for (k, &i) in free_index.iter().enumerate() {
-            q[i] -= step[k];
+            q[i] -= shrink * step[k];
         }
         r = residual(&q);
     }

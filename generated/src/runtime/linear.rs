@@ -18,15 +18,17 @@ pub fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<[f
         }
         a.swap(k, pivot);
         b.swap(k, pivot);
-        for i in k + 1..N {
-            let factor = a[i][k] / a[k][k];
+        let (upper, lower) = a.split_at_mut(k + 1);
+        let pivot_row = &upper[k];
+        for (offset, row) in lower.iter_mut().enumerate() {
+            let factor = row[k] / pivot_row[k];
             if factor == 0.0 {
                 continue;
             }
-            for j in k..N {
-                a[i][j] -= factor * a[k][j];
+            for (x, p) in row[k..].iter_mut().zip(&pivot_row[k..]) {
+                *x -= factor * p;
             }
-            b[i] -= factor * b[k];
+            b[k + 1 + offset] -= factor * b[k];
         }
     }
     let mut x = [0.0; N];

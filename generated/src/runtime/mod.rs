@@ -22,6 +22,7 @@ use crate::{Dynamics, generalized_forces};
 
 pub use equilibrium::{EquilibriumError, static_equilibrium};
 pub use integrate::{Adaptive, Derivative, Integrator, Stepper, rk4_step};
+pub use linear::solve;
 pub use road::Road;
 pub use trajectory::Trajectory;
 
