@@ -194,3 +194,65 @@ fn with_dampers_energy_falls_by_the_dissipated_work() {
         "energy balance off by {worst:e} J of {lost} J"
     );
 }
+
+/// The torques the runtime reports for the prescribed arms are the inverse dynamics of the
+/// simulated motion: `(H qdd + C + G)` at the sampled state, with the free coordinates'
+/// accelerations taken by central differences of the sampled rates (not from the runtime's solve).
+#[test]
+fn the_joint_torques_are_the_inverse_dynamics_of_the_simulated_motion() {
+    let root = verification::root();
+    let text = std::fs::read_to_string(root.join("models/two_puma.paper.toml")).unwrap();
+    let text = text
+        .replace("duration = 5.0", "duration = 0.3")
+        .replace("output_interval = 0.01", "output_interval = 0.0002");
+    let scenario = Scenario::parse(text, "two_puma.paper.toml (shortened)").unwrap();
+    let report = sim::run(&scenario, &root.join("models"), false).unwrap();
+    let p = two_puma::Params::default();
+    let dt = 0.0002;
+    let road: Vec<Road> = ["0.09 1", "0.08 1", "0.12 -1", "0.16 -1"]
+        .iter()
+        .map(|s| {
+            let mut f = s.split(' ').map(|x| x.parse::<f64>().unwrap());
+            Road::Sinusoid {
+                amplitude: f.next().unwrap(),
+                wavelength: 0.6,
+                speed: 2.0,
+                offset: f.next().unwrap(),
+            }
+        })
+        .collect();
+    let column = |i: usize| -> Vec<f64> { report.rows.iter().map(|r| r[i]).collect() };
+    // Largest absolute deviation and largest torque, for a normwise relative deviation: the
+    // difference quotient's error (the road's fourth derivative is 2e4 m/s^4) is absolute.
+    let (mut worst, mut scale): (f64, f64) = (0.0, 0.0);
+    for k in 1..report.rows.len() - 1 {
+        let row = &report.rows[k];
+        let t = row[0];
+        let q: [f64; 12] = std::array::from_fn(|i| row[1 + i]);
+        let qd: [f64; 12] = std::array::from_fn(|i| row[13 + i]);
+        let qdd: [f64; 12] = std::array::from_fn(|i| {
+            let rates = column(13 + i);
+            (rates[k + 1] - rates[k - 1]) / (2.0 * dt)
+        });
+        let heights: [f64; 4] = std::array::from_fn(|i| road[i].height_and_rate(t).0);
+        let rates: [f64; 4] = std::array::from_fn(|i| road[i].height_and_rate(t).1);
+        let (mut h, mut c, mut g) = ([[0.0; 12]; 12], [0.0; 12], [0.0; 12]);
+        two_puma::mass_matrix(&p, &q, &mut h);
+        two_puma::velocity_terms(&p, &q, &qd, &rates, &mut c);
+        two_puma::gravity_terms(&p, &q, &heights, &mut g);
+        for (n, i) in (6..12).enumerate() {
+            let inverse: f64 = (0..12).map(|j| h[i][j] * qdd[j]).sum::<f64>() + c[i] + g[i];
+            let reported = row[25 + n];
+            worst = worst.max((inverse - reported).abs());
+            scale = scale.max(reported.abs());
+        }
+    }
+    let relative = worst / scale;
+    println!(
+        "joint torques against inverse dynamics: largest deviation {worst:e} N m of {scale:.1} N m ({relative:e})"
+    );
+    assert!(
+        relative < 1e-5,
+        "joint torques differ from the inverse dynamics by {relative:e} of the largest"
+    );
+}
