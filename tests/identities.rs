@@ -191,3 +191,59 @@ fn platform_jacobian_maps_speeds_to_the_platform_velocity() {
         );
     }
 }
+
+/// The generated forward dynamics (unrolled sparse LᵀDL) against nalgebra's LU on `H`, `C`, `G`,
+/// and the inverse dynamics against `H qdd + C + G`.
+fn forward_and_inverse_dynamics_agree_with_linear_algebra<
+    M: Dynamics<N, R>,
+    const N: usize,
+    const R: usize,
+>() {
+    let p = M::Params::default();
+    let mut rng = Rng::new(5);
+    for _ in 0..STATES {
+        let (q, qd, road, road_rate) = state::<N, R>(&mut rng);
+        let tau: [f64; N] = rng.array(-200.0, 200.0);
+        let (mut h, mut c, mut g) = ([[0.0; N]; N], [0.0; N], [0.0; N]);
+        M::dynamics_terms(&p, &q, &qd, &road, &road_rate, &mut h, &mut c, &mut g);
+        let hm = nalgebra::DMatrix::from_fn(N, N, |i, j| h[i][j]);
+        let rhs = nalgebra::DVector::from_fn(N, |i, _| tau[i] - c[i] - g[i]);
+        let want = hm.clone().lu().solve(&rhs).expect("H is regular");
+        let mut qdd = [0.0; N];
+        M::forward_dynamics(&p, &q, &qd, &tau, &road, &road_rate, &mut qdd);
+        let d = relative_deviation(&qdd, want.as_slice());
+        assert!(d < 1e-10, "{}: forward dynamics off by {d:e}", M::NAME);
+        let mut back = [0.0; N];
+        M::inverse_dynamics(&p, &q, &qd, &qdd, &road, &road_rate, &mut back);
+        let d = relative_deviation(&back, &tau);
+        assert!(
+            d < 1e-10,
+            "{}: inverse of forward dynamics off by {d:e}",
+            M::NAME
+        );
+    }
+}
+
+#[test]
+fn forward_and_inverse_dynamics_of_every_model() {
+    forward_and_inverse_dynamics_agree_with_linear_algebra::<
+        two_puma::TwoPuma,
+        { two_puma::DOF },
+        { two_puma::CORNERS },
+    >();
+    forward_and_inverse_dynamics_agree_with_linear_algebra::<
+        pendulum::Pendulum,
+        { pendulum::DOF },
+        { pendulum::CORNERS },
+    >();
+    forward_and_inverse_dynamics_agree_with_linear_algebra::<
+        double_pendulum::DoublePendulum,
+        { double_pendulum::DOF },
+        { double_pendulum::CORNERS },
+    >();
+    forward_and_inverse_dynamics_agree_with_linear_algebra::<
+        cart_pole::CartPole,
+        { cart_pole::DOF },
+        { cart_pole::CORNERS },
+    >();
+}

@@ -12,6 +12,9 @@ struct Deviation {
     gravity_terms: f64,
     platform_jacobian: f64,
     energies: f64,
+    fused: f64,
+    inverse_dynamics: f64,
+    forward_dynamics: f64,
 }
 
 impl Deviation {
@@ -22,6 +25,9 @@ impl Deviation {
             self.gravity_terms,
             self.platform_jacobian,
             self.energies,
+            self.fused,
+            self.inverse_dynamics,
+            self.forward_dynamics,
         ]
         .into_iter()
         .fold(0.0, f64::max)
@@ -69,6 +75,29 @@ fn deviation<M: Dynamics<N, R>, const N: usize, const R: usize>(name: &str) -> D
             jb.as_flattened(),
             &s.platform_jacobian.concat(),
         ));
+
+        let (mut hf, mut cf, mut gf) = ([[0.0; N]; N], [0.0; N], [0.0; N]);
+        M::dynamics_terms(&p, &q, &qd, &road, &road_rate, &mut hf, &mut cf, &mut gf);
+        let fused = [
+            relative_deviation(hf.as_flattened(), h.as_flattened()),
+            relative_deviation(&cf, &c),
+            relative_deviation(&gf, &g),
+        ];
+        d.fused = fused.into_iter().fold(d.fused, f64::max);
+
+        let qdd: [f64; N] = array(&s.qdd, "qdd");
+        let mut tau = [0.0; N];
+        M::inverse_dynamics(&p, &q, &qd, &qdd, &road, &road_rate, &mut tau);
+        d.inverse_dynamics = d
+            .inverse_dynamics
+            .max(relative_deviation(&tau, &s.inverse_dynamics));
+
+        let tau: [f64; N] = array(&s.tau, "tau");
+        let mut qdd = [0.0; N];
+        M::forward_dynamics(&p, &q, &qd, &tau, &road, &road_rate, &mut qdd);
+        d.forward_dynamics = d
+            .forward_dynamics
+            .max(relative_deviation(&qdd, &s.forward_dynamics));
 
         let energies = [
             M::kinetic_energy(&p, &q, &qd),

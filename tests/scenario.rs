@@ -2,13 +2,13 @@
 
 use generated::models::two_puma::{self, TwoPuma};
 use generated::runtime::{Applied, Integrator, Road, Simulator, State};
-use xtask::scenario::Scenario;
-use xtask::sim::{self, Report};
+use sim::run::{self as simulation, Report};
+use sim::scenario::Scenario;
 
 fn run_file(path: &str) -> Report {
     let root = verification::root();
     let scenario = Scenario::load(&root.join(path), path).unwrap_or_else(|e| panic!("{e}"));
-    sim::run(&scenario, &root.join("models"), false).unwrap_or_else(|e| panic!("{e:#}"))
+    simulation::run(&scenario, &root.join("models"), false).unwrap_or_else(|e| panic!("{e:#}"))
 }
 
 /// The reference CSV made by tests/reference/simulate_paper.py: header, then rows.
@@ -206,7 +206,7 @@ fn the_joint_torques_are_the_inverse_dynamics_of_the_simulated_motion() {
         .replace("duration = 5.0", "duration = 0.3")
         .replace("output_interval = 0.01", "output_interval = 0.0002");
     let scenario = Scenario::parse(text, "two_puma.paper.toml (shortened)").unwrap();
-    let report = sim::run(&scenario, &root.join("models"), false).unwrap();
+    let report = simulation::run(&scenario, &root.join("models"), false).unwrap();
     let p = two_puma::Params::default();
     let dt = 0.0002;
     let road: Vec<Road> = ["0.09 1", "0.08 1", "0.12 -1", "0.16 -1"]

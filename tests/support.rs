@@ -37,6 +37,14 @@ pub struct GoldenState {
     pub potential_energy: f64,
     /// D.
     pub dissipation: f64,
+    /// Accelerations for the inverse dynamics.
+    pub qdd: Vec<f64>,
+    /// `H qdd + C + G` by Pinocchio's rnea plus the suspension.
+    pub inverse_dynamics: Vec<f64>,
+    /// Generalized forces for the forward dynamics.
+    pub tau: Vec<f64>,
+    /// `H⁻¹ (tau - C - G)` by Pinocchio's aba with the suspension.
+    pub forward_dynamics: Vec<f64>,
 }
 
 /// A golden data file made by tests/reference/make_golden.py.

@@ -45,6 +45,10 @@ pub enum Symbol {
     RoadRate(usize),
     /// Model parameter `i` (a field of the generated `Params`).
     Param(usize),
+    /// Generalized acceleration `qdd[i]`, an input of the inverse dynamics.
+    Acceleration(usize),
+    /// Generalized force `tau[i]`, an input of the forward dynamics.
+    Force(usize),
 }
 
 /// One node of the expression graph, in canonical form (see the module documentation).

@@ -41,6 +41,11 @@ pub struct Derivation {
     pub potential_energy: Id,
     /// Rayleigh dissipation function D of the dampers (paper eqs 17-20).
     pub dissipation: Id,
+    /// Inverse dynamics `τ = H qdd + C + G` in the accelerations `qdd` (symbols).
+    pub inverse_dynamics: Vec<Id>,
+    /// The right-hand side `τ - C - G` of the forward dynamics `H qdd = τ - C - G`, in the
+    /// generalized forces `τ` (symbols).
+    pub forward_rhs: Vec<Id>,
 }
 
 /// Derives the equations of motion of a validated model.
@@ -68,13 +73,15 @@ pub fn derive(model: &Model) -> Derivation {
     let mass_matrix = mass_matrix(&mut arena, momenta);
     let mut along_motion = motion_tangent(&mut arena, n, kin.corner_heights.len());
     let dd_dqd = gradient(&mut arena, dissipation, &speeds);
-    let velocity_terms = (0..n)
+    let velocity_terms: Vec<Id> = (0..n)
         .map(|i| {
             let dp_dt = along_motion.apply(&mut arena, momenta[i]);
             arena.linear_combination(&[(dp_dt, 1.0), (dt_dq[i], -1.0), (dd_dqd[i], 1.0)])
         })
         .collect();
-    let gravity_terms = gradient(&mut arena, potential_energy, &coordinates);
+    let gravity_terms: Vec<Id> = gradient(&mut arena, potential_energy, &coordinates);
+    let (inverse_dynamics, forward_rhs) =
+        equations_of_motion(&mut arena, &mass_matrix, &velocity_terms, &gravity_terms);
     Derivation {
         arena,
         params,
@@ -87,7 +94,33 @@ pub fn derive(model: &Model) -> Derivation {
         kinetic_energy,
         potential_energy,
         dissipation,
+        inverse_dynamics,
+        forward_rhs,
     }
+}
+
+/// `τ = H qdd + C + G` and `τ - C - G` (paper eq. 33), in the symbols `qdd` and `τ`.
+fn equations_of_motion(arena: &mut Arena, h: &[Vec<Id>], c: &[Id], g: &[Id]) -> (Vec<Id>, Vec<Id>) {
+    let n = c.len();
+    let inverse = (0..n)
+        .map(|i| {
+            let mut terms: Vec<Id> = (0..n)
+                .map(|j| {
+                    let qdd = arena.symbol(Symbol::Acceleration(j));
+                    arena.mul(h[i][j], qdd)
+                })
+                .collect();
+            terms.extend([c[i], g[i]]);
+            arena.sum(&terms)
+        })
+        .collect();
+    let rhs = (0..n)
+        .map(|i| {
+            let tau = arena.symbol(Symbol::Force(i));
+            arena.linear_combination(&[(tau, 1.0), (c[i], -1.0), (g[i], -1.0)])
+        })
+        .collect();
+    (inverse, rhs)
 }
 
 /// `T = Σ ½ m v_c·v_c + ½ ωᵀ I ω` with `v_c = v + ω × c`, all in each body's frame

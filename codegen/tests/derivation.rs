@@ -18,6 +18,8 @@ fn eval(d: &Derivation, id: codegen::expr::Id, q: &[f64], qd: &[f64]) -> f64 {
         Symbol::Road(i) => 0.01 * i as f64,
         Symbol::RoadRate(i) => -0.2 * i as f64,
         Symbol::Param(i) => params[i].value,
+        Symbol::Acceleration(i) => 0.1 * i as f64,
+        Symbol::Force(i) => 10.0 - i as f64,
     })
 }
 

@@ -38,6 +38,38 @@ pub trait Dynamics<const N: usize, const R: usize> {
     fn potential_energy(p: &Self::Params, q: &[f64; N], road: &[f64; R]) -> f64;
     /// Rayleigh dissipation function `D(q, qd)` of the dampers.
     fn dissipation(p: &Self::Params, q: &[f64; N], qd: &[f64; N], road_rate: &[f64; R]) -> f64;
+    /// `H`, `C` and `G` in one call, sharing their common subexpressions.
+    #[allow(clippy::too_many_arguments)]
+    fn dynamics_terms(
+        p: &Self::Params,
+        q: &[f64; N],
+        qd: &[f64; N],
+        road: &[f64; R],
+        road_rate: &[f64; R],
+        h: &mut [[f64; N]; N],
+        c: &mut [f64; N],
+        g: &mut [f64; N],
+    );
+    /// Inverse dynamics `tau = H qdd + C + G`.
+    fn inverse_dynamics(
+        p: &Self::Params,
+        q: &[f64; N],
+        qd: &[f64; N],
+        qdd: &[f64; N],
+        road: &[f64; R],
+        road_rate: &[f64; R],
+        tau: &mut [f64; N],
+    );
+    /// Forward dynamics `qdd = H⁻¹ (tau - C - G)`, by an unrolled sparse factorization of `H`.
+    fn forward_dynamics(
+        p: &Self::Params,
+        q: &[f64; N],
+        qd: &[f64; N],
+        tau: &[f64; N],
+        road: &[f64; R],
+        road_rate: &[f64; R],
+        qdd: &mut [f64; N],
+    );
 }
 
 /// Generalized forces `Q = τ + J_bᵀ [F; τ_b]` (paper eq. 31): `joint_forces` holds the actuator

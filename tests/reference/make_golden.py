@@ -87,6 +87,14 @@ def random_state(rng, model, has_platform, n_corners):
     return q, qd, road, road_rate
 
 
+def dynamics(model, data, q, qd, qdd, tau, suspension):
+    """Inverse dynamics by rnea and forward dynamics by aba, with the suspension's generalized
+    forces (springs and dampers, as they appear in C + G) added to the rigid body's."""
+    inverse = pin.rnea(model, data, q, qd, qdd) + suspension
+    forward = pin.aba(model, data, q, qd, tau - suspension)
+    return inverse, forward
+
+
 def evaluate(model, data, base, corners, q, qd, road, road_rate):
     H = pin.crba(model, data, q)
     H = np.triu(H) + np.triu(H, 1).T
@@ -133,11 +141,17 @@ def main():
         for _ in range(STATES):
             q, qd, road, road_rate = random_state(rng, model, bool(spec.get("platform")), len(corners))
             H, C, G, Jb, T, U, D = evaluate(model, data, base, corners, q, qd, road, road_rate)
+            qdd = rng.normal(0.0, 1.0, model.nv)
+            tau = rng.normal(0.0, 100.0, model.nv)
+            rigid = pin.nonLinearEffects(model, data, q, qd)
+            inverse, forward = dynamics(model, data, q, qd, qdd, tau, C + G - rigid)
             states.append({
                 "q": q.tolist(), "qd": qd.tolist(), "road": road.tolist(), "road_rate": road_rate.tolist(),
                 "mass_matrix": H.tolist(), "velocity_terms": C.tolist(), "gravity_terms": G.tolist(),
                 "platform_jacobian": Jb.tolist(),
                 "kinetic_energy": T, "potential_energy": U, "dissipation": D,
+                "qdd": qdd.tolist(), "inverse_dynamics": inverse.tolist(),
+                "tau": tau.tolist(), "forward_dynamics": forward.tolist(),
             })
         golden = {
             "model": f"models/{path.name}",

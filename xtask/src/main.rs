@@ -69,7 +69,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             model,
             scenario,
             out,
-        } => simulate(&root, &model, &scenario, out),
+        } => simulate(&model, &scenario, out),
     }
 }
 
@@ -147,78 +147,24 @@ fn generate(root: &Path, models: &[PathBuf], check: bool) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn simulate(
-    root: &Path,
-    model_path: &Path,
-    scenario_path: &Path,
-    out: Option<PathBuf>,
-) -> Result<ExitCode> {
-    let cwd = std::env::current_dir()?;
-    let model_file = cwd.join(model_path);
-    let generated = workspace::generate_file(root, &model_file)?;
-    let checked_in = std::fs::read_to_string(root.join(GENERATED_DIR).join(&generated.file_name))
-        .unwrap_or_default();
-    if checked_in != generated.source {
-        anyhow::bail!(
-            "the generated code of {} is stale or missing: run `{REGENERATE}` and rebuild",
-            model_path.display()
-        );
+/// Runs the `sim` package, which links the generated models (see xtask/Cargo.toml for why it is
+/// a separate process).
+fn simulate(model: &Path, scenario: &Path, out: Option<PathBuf>) -> Result<ExitCode> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let mut command = std::process::Command::new(cargo);
+    command
+        .args(["run", "--quiet", "--release", "--package", "sim", "--"])
+        .arg(model)
+        .arg(scenario);
+    if let Some(out) = out {
+        command.arg("--out").arg(out);
     }
-    let scenario_file = cwd.join(scenario_path);
-    let display = workspace::display_path(root, &scenario_file);
-    let scenario = xtask::scenario::Scenario::load(&scenario_file, &display)?;
-    if scenario.model() != generated.model.name {
-        anyhow::bail!(
-            "{display} is a scenario for `{}`, not for `{}`",
-            scenario.model(),
-            generated.model.name
-        );
-    }
-    let base = scenario_file.parent().unwrap_or(root).to_path_buf();
-    let report = xtask::sim::run(&scenario, &base, true)?;
-    let stem = scenario_file
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "scenario".into());
-    let out = out
-        .map(|o| cwd.join(o))
-        .unwrap_or_else(|| root.join("target/sim").join(stem));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    write_atomically(&out.join("trajectory.csv"), &report.csv())?;
-    let plots = xtask::sim::plot_report(&report, &generated.model, &out)?;
-    summarize(&report, &generated.model);
-    println!("wrote {}", out.join("trajectory.csv").display());
-    for p in plots {
-        println!("wrote {}", p.display());
-    }
-    Ok(ExitCode::SUCCESS)
-}
-
-fn summarize(report: &xtask::sim::Report, model: &codegen::Model) {
-    println!(
-        "simulated {} samples in {:.1} ms ({} integrator steps)",
-        report.rows.len(),
-        report.wall.as_secs_f64() * 1e3,
-        report.steps
-    );
-    let names = model.coordinate_names();
-    let initial: Vec<String> = names
-        .iter()
-        .zip(&report.initial)
-        .filter(|(_, v)| v.abs() > 1e-12)
-        .map(|(n, v)| format!("{n} = {v:.9}"))
-        .collect();
-    println!("initial coordinates (others zero): {}", initial.join(", "));
-    if let Some(platform) = &model.platform {
-        for name in &platform.coordinate_names[2..] {
-            if let Ok(values) = report.column(name) {
-                let (lo, hi) = values
-                    .iter()
-                    .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-                println!("  {name:<8} from {lo:+.6} to {hi:+.6}");
-            }
-        }
-    }
+    let status = command.status().context("running the sim package")?;
+    Ok(if status.success() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }
 
 /// Writes a sibling temporary file and renames it over the target, so a reader never sees a

@@ -12,6 +12,9 @@
 //   kinetic_energy         4 add    14 mul   0 div   2 sin/cos
 //   potential_energy       0 add     3 mul   0 div   1 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
+//   dynamics_terms         7 add    31 mul   0 div   2 sin/cos
+//   inverse_dynamics      12 add    37 mul   0 div   2 sin/cos
+//   forward_dynamics      13 add    37 mul   2 div   2 sin/cos
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -206,6 +209,121 @@ pub fn dissipation(
     0.0
 }
 
+/// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn dynamics_terms(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    h: &mut [[f64; DOF]; DOF],
+    c: &mut [f64; DOF],
+    g: &mut [f64; DOF],
+) {
+    let cart_theta = q[1];
+    let cart_x_dot = qd[0];
+    let cart_theta_dot = qd[1];
+    let c_cart_theta = cos(cart_theta);
+    let s_cart_theta = sin(cart_theta);
+    let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
+    h[0][0] = p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
+        + c_cart_theta * c_cart_theta * p.cart_theta_mass;
+    h[0][1] = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
+    h[1][1] = p.cart_theta_inertia_yy
+        + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
+    h[1][0] = h[0][1];
+    c[0] = cart_x_dot * cart_theta_dot * c_cart_theta * s_cart_theta * p.cart_theta_mass
+        - cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0;
+    c[1] = -cart_x_dot * cart_x_dot * c_cart_theta * s_cart_theta * p.cart_theta_mass
+        + cart_x_dot * s_cart_theta * p.cart_theta_mass * t0
+        - cart_x_dot * cart_theta_dot * s_cart_theta * p.cart_theta_mass
+            * p.cart_theta_com_z;
+    *g = [0.0; DOF];
+    g[1] = p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
+}
+
+/// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
+#[inline]
+pub fn inverse_dynamics(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    qdd: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    tau: &mut [f64; DOF],
+) {
+    let cart_theta = q[1];
+    let cart_x_dot = qd[0];
+    let cart_theta_dot = qd[1];
+    let cart_x_ddot = qdd[0];
+    let cart_theta_ddot = qdd[1];
+    let c_cart_theta = cos(cart_theta);
+    let s_cart_theta = sin(cart_theta);
+    let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
+    tau[0] = cart_x_dot * cart_theta_dot * c_cart_theta * s_cart_theta
+        * p.cart_theta_mass - cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0
+        + (p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
+            + c_cart_theta * c_cart_theta * p.cart_theta_mass) * cart_x_ddot
+        + c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z * cart_theta_ddot;
+    tau[1] = -cart_x_dot * cart_x_dot * c_cart_theta * s_cart_theta * p.cart_theta_mass
+        + cart_x_dot * s_cart_theta * p.cart_theta_mass * t0
+        - cart_x_dot * cart_theta_dot * s_cart_theta * p.cart_theta_mass
+            * p.cart_theta_com_z
+        + p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z
+        + c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z * cart_x_ddot
+        + (p.cart_theta_inertia_yy
+            + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z)
+            * cart_theta_ddot;
+}
+
+/// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
+#[inline]
+pub fn forward_dynamics(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+) {
+    let cart_theta = q[1];
+    let cart_x_dot = qd[0];
+    let cart_theta_dot = qd[1];
+    let tau_cart_x = tau[0];
+    let tau_cart_theta = tau[1];
+    let c_cart_theta = cos(cart_theta);
+    let s_cart_theta = sin(cart_theta);
+    let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
+    let mut h_0_0 = p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
+        + c_cart_theta * c_cart_theta * p.cart_theta_mass;
+    let h_1_0 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
+    let h_1_1 = p.cart_theta_inertia_yy
+        + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 -= l_1_0 * h_1_0;
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -cart_x_dot * cart_theta_dot * c_cart_theta * s_cart_theta
+        * p.cart_theta_mass + cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0
+        + tau_cart_x;
+    let mut x_1 = cart_x_dot * cart_x_dot * c_cart_theta * s_cart_theta
+        * p.cart_theta_mass - cart_x_dot * s_cart_theta * p.cart_theta_mass * t0
+        + cart_x_dot * cart_theta_dot * s_cart_theta * p.cart_theta_mass
+            * p.cart_theta_com_z
+        - p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z
+        + tau_cart_theta;
+    x_0 -= l_1_0 * x_1;
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_1 -= l_1_0 * x_0;
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+}
+
 impl Dynamics<DOF, CORNERS> for CartPole {
     type Params = Params;
     const NAME: &'static str = "cart_pole";
@@ -247,5 +365,40 @@ impl Dynamics<DOF, CORNERS> for CartPole {
         road_rate: &[f64; CORNERS],
     ) -> f64 {
         dissipation(p, q, qd, road_rate)
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn dynamics_terms(
+        p: &Params,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        road: &[f64; CORNERS],
+        road_rate: &[f64; CORNERS],
+        h: &mut [[f64; DOF]; DOF],
+        c: &mut [f64; DOF],
+        g: &mut [f64; DOF],
+    ) {
+        dynamics_terms(p, q, qd, road, road_rate, h, c, g)
+    }
+    fn inverse_dynamics(
+        p: &Params,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        qdd: &[f64; DOF],
+        road: &[f64; CORNERS],
+        road_rate: &[f64; CORNERS],
+        tau: &mut [f64; DOF],
+    ) {
+        inverse_dynamics(p, q, qd, qdd, road, road_rate, tau)
+    }
+    fn forward_dynamics(
+        p: &Params,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        tau: &[f64; DOF],
+        road: &[f64; CORNERS],
+        road_rate: &[f64; CORNERS],
+        qdd: &mut [f64; DOF],
+    ) {
+        forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
     }
 }

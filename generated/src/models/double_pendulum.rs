@@ -12,6 +12,9 @@
 //   kinetic_energy         6 add    22 mul   0 div   2 sin/cos
 //   potential_energy       3 add    11 mul   0 div   4 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
+//   dynamics_terms        19 add    61 mul   0 div   4 sin/cos
+//   inverse_dynamics      25 add    65 mul   0 div   4 sin/cos
+//   forward_dynamics      26 add    67 mul   2 div   4 sin/cos
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -240,6 +243,167 @@ pub fn dissipation(
     0.0
 }
 
+/// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn dynamics_terms(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    h: &mut [[f64; DOF]; DOF],
+    c: &mut [f64; DOF],
+    g: &mut [f64; DOF],
+) {
+    let arm_q1 = q[0];
+    let arm_q2 = q[1];
+    let arm_q1_dot = qd[0];
+    let arm_q2_dot = qd[1];
+    let c_arm_q1 = cos(arm_q1);
+    let s_arm_q1 = sin(arm_q1);
+    let c_arm_q2 = cos(arm_q2);
+    let s_arm_q2 = sin(arm_q2);
+    let t0 = -arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
+        - (arm_q1_dot + arm_q2_dot) * p.arm_q2_com_x;
+    let t1 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
+    let t2 = p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
+    let t3 = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass
+        * p.arm_q2_com_x;
+    let t4 = p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    h[0][0] = p.arm_q1_inertia_yy + p.arm_q2_inertia_yy
+        + p.arm_q2_origin_x * p.arm_q2_origin_x * s_arm_q2 * s_arm_q2 * p.arm_q2_mass
+        + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
+        - p.arm_q2_mass * p.arm_q2_com_x * t1
+        - p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * t1;
+    h[0][1] = p.arm_q2_inertia_yy + t2
+        + p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    h[1][1] = p.arm_q2_inertia_yy + t2;
+    h[1][0] = h[0][1];
+    c[0] = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * p.arm_q2_origin_x * c_arm_q2
+        * s_arm_q2 * p.arm_q2_mass - t3
+        + arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0;
+    c[1] = -arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * p.arm_q2_origin_x * c_arm_q2
+        * s_arm_q2 * p.arm_q2_mass
+        - arm_q1_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0 - t3;
+    g[0] = -t4
+        + c_arm_q1
+            * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
+                + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
+                + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x);
+    g[1] = p.gravity_z * c_arm_q1 * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x - t4;
+}
+
+/// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
+#[inline]
+pub fn inverse_dynamics(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    qdd: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    tau: &mut [f64; DOF],
+) {
+    let arm_q1 = q[0];
+    let arm_q2 = q[1];
+    let arm_q1_dot = qd[0];
+    let arm_q2_dot = qd[1];
+    let arm_q1_ddot = qdd[0];
+    let arm_q2_ddot = qdd[1];
+    let c_arm_q1 = cos(arm_q1);
+    let s_arm_q1 = sin(arm_q1);
+    let c_arm_q2 = cos(arm_q2);
+    let s_arm_q2 = sin(arm_q2);
+    let t0 = -arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
+        - (arm_q1_dot + arm_q2_dot) * p.arm_q2_com_x;
+    let t1 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
+    let t2 = p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
+    let t3 = p.arm_q2_inertia_yy + t2
+        + p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    let t4 = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass
+        * p.arm_q2_com_x;
+    let t5 = p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    tau[0] = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * p.arm_q2_origin_x * c_arm_q2
+        * s_arm_q2 * p.arm_q2_mass - t4
+        + arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0 - t5
+        + c_arm_q1
+            * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
+                + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
+                + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
+        + (p.arm_q1_inertia_yy + p.arm_q2_inertia_yy
+            + p.arm_q2_origin_x * p.arm_q2_origin_x * s_arm_q2 * s_arm_q2 * p.arm_q2_mass
+            + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
+            - p.arm_q2_mass * p.arm_q2_com_x * t1
+            - p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * t1) * arm_q1_ddot
+        + t3 * arm_q2_ddot;
+    tau[1] = -arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * p.arm_q2_origin_x * c_arm_q2
+        * s_arm_q2 * p.arm_q2_mass
+        - arm_q1_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0 - t4
+        + p.gravity_z * c_arm_q1 * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x - t5
+        + t3 * arm_q1_ddot + (p.arm_q2_inertia_yy + t2) * arm_q2_ddot;
+}
+
+/// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
+#[inline]
+pub fn forward_dynamics(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+) {
+    let arm_q1 = q[0];
+    let arm_q2 = q[1];
+    let arm_q1_dot = qd[0];
+    let arm_q2_dot = qd[1];
+    let tau_arm_q1 = tau[0];
+    let tau_arm_q2 = tau[1];
+    let c_arm_q1 = cos(arm_q1);
+    let s_arm_q1 = sin(arm_q1);
+    let c_arm_q2 = cos(arm_q2);
+    let s_arm_q2 = sin(arm_q2);
+    let t0 = -arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
+        - (arm_q1_dot + arm_q2_dot) * p.arm_q2_com_x;
+    let t1 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
+    let t2 = p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
+    let t3 = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass
+        * p.arm_q2_com_x;
+    let t4 = p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    let mut h_0_0 = p.arm_q1_inertia_yy + p.arm_q2_inertia_yy
+        + p.arm_q2_origin_x * p.arm_q2_origin_x * s_arm_q2 * s_arm_q2 * p.arm_q2_mass
+        + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
+        - p.arm_q2_mass * p.arm_q2_com_x * t1
+        - p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * t1;
+    let h_1_0 = p.arm_q2_inertia_yy + t2
+        + p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    let h_1_1 = p.arm_q2_inertia_yy + t2;
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 -= l_1_0 * h_1_0;
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * p.arm_q2_origin_x
+        * c_arm_q2 * s_arm_q2 * p.arm_q2_mass + t3
+        - arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0 + t4
+        - c_arm_q1
+            * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
+                + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
+                + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x) + tau_arm_q1;
+    let mut x_1 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * p.arm_q2_origin_x
+        * c_arm_q2 * s_arm_q2 * p.arm_q2_mass
+        + arm_q1_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0 + t3
+        - p.gravity_z * c_arm_q1 * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x + t4
+        + tau_arm_q2;
+    x_0 -= l_1_0 * x_1;
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_1 -= l_1_0 * x_0;
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+}
+
 impl Dynamics<DOF, CORNERS> for DoublePendulum {
     type Params = Params;
     const NAME: &'static str = "double_pendulum";
@@ -281,5 +445,40 @@ impl Dynamics<DOF, CORNERS> for DoublePendulum {
         road_rate: &[f64; CORNERS],
     ) -> f64 {
         dissipation(p, q, qd, road_rate)
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn dynamics_terms(
+        p: &Params,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        road: &[f64; CORNERS],
+        road_rate: &[f64; CORNERS],
+        h: &mut [[f64; DOF]; DOF],
+        c: &mut [f64; DOF],
+        g: &mut [f64; DOF],
+    ) {
+        dynamics_terms(p, q, qd, road, road_rate, h, c, g)
+    }
+    fn inverse_dynamics(
+        p: &Params,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        qdd: &[f64; DOF],
+        road: &[f64; CORNERS],
+        road_rate: &[f64; CORNERS],
+        tau: &mut [f64; DOF],
+    ) {
+        inverse_dynamics(p, q, qd, qdd, road, road_rate, tau)
+    }
+    fn forward_dynamics(
+        p: &Params,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        tau: &[f64; DOF],
+        road: &[f64; CORNERS],
+        road_rate: &[f64; CORNERS],
+        qdd: &mut [f64; DOF],
+    ) {
+        forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
     }
 }

@@ -12,6 +12,9 @@
 //   kinetic_energy         1 add     8 mul   0 div   0 sin/cos
 //   potential_energy       0 add     3 mul   0 div   1 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
+//   dynamics_terms         1 add     5 mul   0 div   1 sin/cos
+//   inverse_dynamics       2 add     6 mul   0 div   1 sin/cos
+//   forward_dynamics       2 add     6 mul   1 div   1 sin/cos
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -161,6 +164,66 @@ pub fn dissipation(
     0.0
 }
 
+/// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn dynamics_terms(
+    p: &Params,
+    q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    h: &mut [[f64; DOF]; DOF],
+    c: &mut [f64; DOF],
+    g: &mut [f64; DOF],
+) {
+    let arm_q = q[0];
+    let c_arm_q = cos(arm_q);
+    h[0][0] = p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x;
+    *c = [0.0; DOF];
+    g[0] = p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x;
+}
+
+/// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
+#[inline]
+pub fn inverse_dynamics(
+    p: &Params,
+    q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    qdd: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    tau: &mut [f64; DOF],
+) {
+    let arm_q = q[0];
+    let arm_q_ddot = qdd[0];
+    let c_arm_q = cos(arm_q);
+    tau[0] = p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x
+        + (p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x)
+            * arm_q_ddot;
+}
+
+/// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
+#[inline]
+pub fn forward_dynamics(
+    p: &Params,
+    q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+) {
+    let arm_q = q[0];
+    let tau_arm_q = tau[0];
+    let c_arm_q = cos(arm_q);
+    let h_0_0 = p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x;
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x + tau_arm_q;
+    x_0 *= inv_d_0;
+    qdd[0] = x_0;
+}
+
 impl Dynamics<DOF, CORNERS> for Pendulum {
     type Params = Params;
     const NAME: &'static str = "pendulum";
@@ -202,5 +265,40 @@ impl Dynamics<DOF, CORNERS> for Pendulum {
         road_rate: &[f64; CORNERS],
     ) -> f64 {
         dissipation(p, q, qd, road_rate)
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn dynamics_terms(
+        p: &Params,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        road: &[f64; CORNERS],
+        road_rate: &[f64; CORNERS],
+        h: &mut [[f64; DOF]; DOF],
+        c: &mut [f64; DOF],
+        g: &mut [f64; DOF],
+    ) {
+        dynamics_terms(p, q, qd, road, road_rate, h, c, g)
+    }
+    fn inverse_dynamics(
+        p: &Params,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        qdd: &[f64; DOF],
+        road: &[f64; CORNERS],
+        road_rate: &[f64; CORNERS],
+        tau: &mut [f64; DOF],
+    ) {
+        inverse_dynamics(p, q, qd, qdd, road, road_rate, tau)
+    }
+    fn forward_dynamics(
+        p: &Params,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        tau: &[f64; DOF],
+        road: &[f64; CORNERS],
+        road_rate: &[f64; CORNERS],
+        qdd: &mut [f64; DOF],
+    ) {
+        forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
     }
 }

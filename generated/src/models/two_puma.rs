@@ -12,6 +12,9 @@
 //   kinetic_energy       128 add   167 mul   0 div  18 sin/cos
 //   potential_energy      68 add   105 mul   0 div  16 sin/cos
 //   dissipation           27 add    68 mul   0 div   4 sin/cos
+//   dynamics_terms      1679 add  2544 mul   0 div  18 sin/cos
+//   inverse_dynamics    1806 add  2662 mul   0 div  18 sin/cos
+//   forward_dynamics    1981 add  2890 mul  12 div  18 sin/cos
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -2292,6 +2295,4718 @@ pub fn dissipation(
             * deflection_rate_rear_right
 }
 
+/// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn dynamics_terms(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    h: &mut [[f64; DOF]; DOF],
+    c: &mut [f64; DOF],
+    g: &mut [f64; DOF],
+) {
+    let z = q[2];
+    let yaw = q[3];
+    let roll = q[4];
+    let pitch = q[5];
+    let a1_q1 = q[6];
+    let a1_q2 = q[7];
+    let a1_q3 = q[8];
+    let a2_q1 = q[9];
+    let a2_q2 = q[10];
+    let a2_q3 = q[11];
+    let x_dot = qd[0];
+    let y_dot = qd[1];
+    let z_dot = qd[2];
+    let yaw_dot = qd[3];
+    let roll_dot = qd[4];
+    let pitch_dot = qd[5];
+    let a1_q1_dot = qd[6];
+    let a1_q2_dot = qd[7];
+    let a1_q3_dot = qd[8];
+    let a2_q1_dot = qd[9];
+    let a2_q2_dot = qd[10];
+    let a2_q3_dot = qd[11];
+    let h_front_left = road[0];
+    let h_front_right = road[1];
+    let h_rear_left = road[2];
+    let h_rear_right = road[3];
+    let hd_front_left = road_rate[0];
+    let hd_front_right = road_rate[1];
+    let hd_rear_left = road_rate[2];
+    let hd_rear_right = road_rate[3];
+    let c_yaw = cos(yaw);
+    let s_yaw = sin(yaw);
+    let t0 = x_dot * c_yaw + y_dot * s_yaw;
+    let t1 = y_dot * c_yaw - x_dot * s_yaw;
+    let c_roll = cos(roll);
+    let s_roll = sin(roll);
+    let t2 = t1 * c_roll;
+    let t3 = z_dot * s_roll;
+    let t4 = z_dot * c_roll - t1 * s_roll;
+    let c_pitch = cos(pitch);
+    let s_pitch = sin(pitch);
+    let t5 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t6 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t7 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t8 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
+    let t9 = roll_dot * s_pitch;
+    let t10 = yaw_dot * c_roll * c_pitch;
+    let w_platform_z = t9 + t10;
+    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let t11 = t0 * c_pitch;
+    let t12 = t4 * s_pitch;
+    let t13 = t0 * s_pitch;
+    let t14 = t4 * c_pitch;
+    let t15 = t11 - t12 + w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t16 = t2 + t3 + w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let v_a1_q1_z = t13 + t14 + w_platform_x * p.a1_mount_y
+        - w_platform_y * p.a1_mount_x;
+    let c_a1_q1 = cos(a1_q1);
+    let s_a1_q1 = sin(a1_q1);
+    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let t17 = w_platform_y * c_a1_q1;
+    let t18 = w_platform_x * s_a1_q1;
+    let w_a1_q1_y = t17 - t18;
+    let w_a1_q1_z = t9 + t10 + a1_q1_dot;
+    let t19 = t15 * c_a1_q1;
+    let t20 = t16 * s_a1_q1;
+    let t21 = t16 * c_a1_q1;
+    let t22 = t15 * s_a1_q1;
+    let t23 = p.gravity_z * s_roll * s_a1_q1 - p.gravity_z * c_roll * s_pitch * c_a1_q1;
+    let t24 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
+    let t25 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let c_a1_q2 = cos(a1_q2);
+    let s_a1_q2 = sin(a1_q2);
+    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
+    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_y = t17 - t18 + a1_q2_dot;
+    let t26 = w_a1_q1_x * p.a1_q2_origin_z;
+    let t27 = t19 + t20 + w_a1_q1_y * p.a1_q2_origin_z;
+    let v_a1_q2_x = c_a1_q2 * t27 - v_a1_q1_z * s_a1_q2;
+    let t28 = s_a1_q2 * t27;
+    let t29 = v_a1_q1_z * c_a1_q2;
+    let t30 = t24 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
+    let t31 = t24 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
+    let c_a1_q3 = cos(a1_q3);
+    let s_a1_q3 = sin(a1_q3);
+    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_y = t17 - t18 + a1_q2_dot + a1_q3_dot;
+    let t32 = t28 + t29 - w_a1_q2_y * p.a1_q3_origin_x;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t32;
+    let t33 = t30 * c_a1_q3 - t31 * s_a1_q3;
+    let t34 = t30 * s_a1_q3 + t31 * c_a1_q3;
+    let t35 = t11 - t12 + w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t36 = t2 + t3 + w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let v_a2_q1_z = t13 + t14 + w_platform_x * p.a2_mount_y
+        - w_platform_y * p.a2_mount_x;
+    let c_a2_q1 = cos(a2_q1);
+    let s_a2_q1 = sin(a2_q1);
+    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let t37 = w_platform_y * c_a2_q1;
+    let t38 = w_platform_x * s_a2_q1;
+    let w_a2_q1_y = t37 - t38;
+    let w_a2_q1_z = t9 + t10 + a2_q1_dot;
+    let t39 = t35 * c_a2_q1;
+    let t40 = t36 * s_a2_q1;
+    let t41 = t36 * c_a2_q1;
+    let t42 = t35 * s_a2_q1;
+    let t43 = p.gravity_z * s_roll * s_a2_q1 - p.gravity_z * c_roll * s_pitch * c_a2_q1;
+    let t44 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
+    let t45 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let c_a2_q2 = cos(a2_q2);
+    let s_a2_q2 = sin(a2_q2);
+    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
+    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_y = t37 - t38 + a2_q2_dot;
+    let t46 = w_a2_q1_x * p.a2_q2_origin_z;
+    let t47 = t39 + t40 + w_a2_q1_y * p.a2_q2_origin_z;
+    let v_a2_q2_x = c_a2_q2 * t47 - v_a2_q1_z * s_a2_q2;
+    let t48 = s_a2_q2 * t47;
+    let t49 = v_a2_q1_z * c_a2_q2;
+    let t50 = t44 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
+    let t51 = t44 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
+    let c_a2_q3 = cos(a2_q3);
+    let s_a2_q3 = sin(a2_q3);
+    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_y = t37 - t38 + a2_q2_dot + a2_q3_dot;
+    let t52 = t48 + t49 - w_a2_q2_y * p.a2_q3_origin_x;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t52;
+    let t53 = t50 * c_a2_q3 - t51 * s_a2_q3;
+    let t54 = t50 * s_a2_q3 + t51 * c_a2_q3;
+    let t55 = t19 + t20 + w_a1_q1_y * p.a1_q1_com_z;
+    let t56 = t21 - t22 - w_a1_q1_x * p.a1_q1_com_z;
+    let t57 = t21 - t22 - t26 + w_a1_q2_z * p.a1_q2_com_x;
+    let t58 = t28 + t29 - w_a1_q2_y * p.a1_q2_com_x;
+    let t59 = t21 - t22 - t26 + w_a1_q2_z * p.a1_q3_origin_x + w_a1_q3_z * p.a1_q3_com_x;
+    let t60 = v_a1_q2_x * s_a1_q3 + c_a1_q3 * t32 - w_a1_q3_y * p.a1_q3_com_x;
+    let t61 = t39 + t40 + w_a2_q1_y * p.a2_q1_com_z;
+    let t62 = t41 - t42 - w_a2_q1_x * p.a2_q1_com_z;
+    let t63 = t41 - t42 - t46 + w_a2_q2_z * p.a2_q2_com_x;
+    let t64 = t48 + t49 - w_a2_q2_y * p.a2_q2_com_x;
+    let t65 = t41 - t42 - t46 + w_a2_q2_z * p.a2_q3_origin_x + w_a2_q3_z * p.a2_q3_com_x;
+    let t66 = v_a2_q2_x * s_a2_q3 + c_a2_q3 * t52 - w_a2_q3_y * p.a2_q3_com_x;
+    let deflection_front_left = -z - s_roll * p.front_left_point_y
+        - c_roll * c_pitch * p.front_left_point_z
+        + c_roll * s_pitch * p.front_left_point_x + p.front_left_free_length
+        + h_front_left;
+    let deflection_rate_front_left = -z_dot + hd_front_left
+        - roll_dot * c_roll * p.front_left_point_y
+        + roll_dot * s_roll * c_pitch * p.front_left_point_z
+        + c_roll * pitch_dot * s_pitch * p.front_left_point_z
+        + c_roll * pitch_dot * c_pitch * p.front_left_point_x
+        - roll_dot * s_roll * s_pitch * p.front_left_point_x;
+    let deflection_front_right = -z - s_roll * p.front_right_point_y
+        - c_roll * c_pitch * p.front_right_point_z
+        + c_roll * s_pitch * p.front_right_point_x + p.front_right_free_length
+        + h_front_right;
+    let deflection_rate_front_right = -z_dot + hd_front_right
+        - roll_dot * c_roll * p.front_right_point_y
+        + roll_dot * s_roll * c_pitch * p.front_right_point_z
+        + c_roll * pitch_dot * s_pitch * p.front_right_point_z
+        + c_roll * pitch_dot * c_pitch * p.front_right_point_x
+        - roll_dot * s_roll * s_pitch * p.front_right_point_x;
+    let deflection_rear_left = -z - s_roll * p.rear_left_point_y
+        - c_roll * c_pitch * p.rear_left_point_z + c_roll * s_pitch * p.rear_left_point_x
+        + p.rear_left_free_length + h_rear_left;
+    let deflection_rate_rear_left = -z_dot + hd_rear_left
+        - roll_dot * c_roll * p.rear_left_point_y
+        + roll_dot * s_roll * c_pitch * p.rear_left_point_z
+        + c_roll * pitch_dot * s_pitch * p.rear_left_point_z
+        + c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+        - roll_dot * s_roll * s_pitch * p.rear_left_point_x;
+    let deflection_rear_right = -z - s_roll * p.rear_right_point_y
+        - c_roll * c_pitch * p.rear_right_point_z
+        + c_roll * s_pitch * p.rear_right_point_x + p.rear_right_free_length
+        + h_rear_right;
+    let deflection_rate_rear_right = -z_dot + hd_rear_right
+        - roll_dot * c_roll * p.rear_right_point_y
+        + roll_dot * s_roll * c_pitch * p.rear_right_point_z
+        + c_roll * pitch_dot * s_pitch * p.rear_right_point_z
+        + c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+        - roll_dot * s_roll * s_pitch * p.rear_right_point_x;
+    let t67 = w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t68 = p.a2_q3_mass * t65;
+    let t69 = w_a2_q2_y * p.a2_q2_inertia_yy;
+    let t70 = p.a2_q2_mass * t63;
+    let t71 = w_a2_q1_y * p.a2_q1_inertia_yy;
+    let t72 = v_a2_q1_z * p.a2_q1_mass;
+    let t73 = p.a2_q1_mass * t62;
+    let t74 = p.a2_q1_mass * p.a2_q1_com_z * t61;
+    let t75 = w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t76 = p.a1_q3_mass * t59;
+    let t77 = w_a1_q2_y * p.a1_q2_inertia_yy;
+    let t78 = p.a1_q2_mass * t57;
+    let t79 = w_a1_q1_y * p.a1_q1_inertia_yy;
+    let t80 = v_a1_q1_z * p.a1_q1_mass;
+    let t81 = p.a1_q1_mass * t56;
+    let t82 = p.a1_q1_mass * p.a1_q1_com_z * t55;
+    let t83 = (t11 - t12) * p.platform_mass;
+    let t84 = c_a2_q3 * p.a2_q3_mass * t66;
+    let t85 = s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t86 = p.a2_q3_mass * p.a2_q3_com_x * t66;
+    let t87 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t65;
+    let t88 = p.a2_q2_mass * t64 + t84 - t85;
+    let t89 = c_a2_q2 * t88;
+    let t90 = s_a2_q2 * t88;
+    let t91 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t66
+        + c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t92 = c_a2_q2 * t91;
+    let t93 = p.a2_q2_origin_z * (t90 + t92);
+    let t94 = p.a2_q2_mass * p.a2_q2_com_x * t64;
+    let t95 = p.a2_q3_origin_x * (t84 - t85);
+    let t96 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t63
+        + p.a2_q3_origin_x * p.a2_q3_mass * t65 + c_a2_q3 * t87;
+    let t97 = -t68 - t70 - t73;
+    let t98 = s_a2_q1 * t97;
+    let t99 = t68 + t70 + t73;
+    let t100 = c_a2_q1 * t99;
+    let t101 = p.a2_q1_mass * t61 + t90 + t92;
+    let t102 = s_a2_q1 * t101;
+    let t103 = c_a2_q1 * t101;
+    let t104 = -(t67 - t86) - (t69 - t94 - t95) - (t71 + t74 + t93);
+    let t105 = t67 + t69 + t71 + t74 - t86 + t93 - t94 - t95;
+    let t106 = w_a2_q1_x * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t68 - t70)
+        + s_a2_q2 * t96 + c_a2_q2 * s_a2_q3 * t87 - p.a2_q1_mass * p.a2_q1_com_z * t62;
+    let t107 = s_a2_q2 * t91;
+    let t108 = t72 + t89 - t107;
+    let t109 = t100 + t102;
+    let t110 = t98 + t103;
+    let t111 = c_a1_q3 * p.a1_q3_mass * t60;
+    let t112 = s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t113 = p.a1_q3_mass * p.a1_q3_com_x * t60;
+    let t114 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t59;
+    let t115 = p.a1_q2_mass * t58 + t111 - t112;
+    let t116 = c_a1_q2 * t115;
+    let t117 = s_a1_q2 * t115;
+    let t118 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t60
+        + c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t119 = c_a1_q2 * t118;
+    let t120 = p.a1_q2_origin_z * (t117 + t119);
+    let t121 = p.a1_q2_mass * p.a1_q2_com_x * t58;
+    let t122 = p.a1_q3_origin_x * (t111 - t112);
+    let t123 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t57
+        + p.a1_q3_origin_x * p.a1_q3_mass * t59 + c_a1_q3 * t114;
+    let t124 = -t76 - t78 - t81;
+    let t125 = s_a1_q1 * t124;
+    let t126 = t76 + t78 + t81;
+    let t127 = c_a1_q1 * t126;
+    let t128 = p.a1_q1_mass * t55 + t117 + t119;
+    let t129 = s_a1_q1 * t128;
+    let t130 = c_a1_q1 * t128;
+    let t131 = -(t75 - t113) - (t77 - t121 - t122) - (t79 + t82 + t120);
+    let t132 = t75 + t77 + t79 + t82 - t113 + t120 - t121 - t122;
+    let t133 = w_a1_q1_x * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t76 - t78)
+        + s_a1_q2 * t123 + c_a1_q2 * s_a1_q3 * t114 - p.a1_q1_mass * p.a1_q1_com_z * t56;
+    let t134 = s_a1_q2 * t118;
+    let t135 = t80 + t116 - t134;
+    let t136 = t127 + t129;
+    let t137 = t125 + t130;
+    let t138 = t72 + t80 + (t13 + t14) * p.platform_mass + t89 - t107 + t116 - t134;
+    let t139 = -t83 - t110 - t137;
+    let t140 = t83 + t98 + t103 + t125 + t130;
+    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t105 + s_a2_q1 * t106
+        + p.a2_mount_z * t110 + c_a1_q1 * t132 + s_a1_q1 * t133 + p.a1_mount_z * t137
+        - p.a2_mount_x * t108 - p.a1_mount_x * t135;
+    let t141 = w_platform_z * p.platform_inertia_zz + c_a2_q2 * t96
+        - s_a2_q2 * s_a2_q3 * t87 + p.a2_mount_x * t109 + c_a1_q2 * t123
+        - s_a1_q2 * s_a1_q3 * t114 + p.a1_mount_x * t136 - p.a2_mount_y * t110
+        - p.a1_mount_y * t137;
+    let t142 = w_platform_x * p.platform_inertia_xx + s_a2_q1 * t104 + c_a2_q1 * t106
+        + p.a2_mount_y * t108 + s_a1_q1 * t131 + c_a1_q1 * t133 + p.a1_mount_y * t135
+        - p.a2_mount_z * t109 - p.a1_mount_z * t136;
+    let t143 = c_pitch * t138 + s_pitch * t139;
+    let t144 = (t2 + t3) * p.platform_mass + t100 + t102 + t127 + t129;
+    let t145 = c_roll * t144 - s_roll * t143;
+    let t146 = s_pitch * t138 + c_pitch * t140;
+    let t147 = t5 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t148 = s_a2_q2 * t147 + t6 * c_a2_q2;
+    let t149 = c_a2_q2 * t147 - t6 * s_a2_q2;
+    let t150 = s_a2_q3 * t149 + c_a2_q3 * t148;
+    let t151 = c_a2_q3 * t149 - s_a2_q3 * t148;
+    let t152 = p.a2_q2_mass * t148 + c_a2_q3 * p.a2_q3_mass * t150
+        - s_a2_q3 * p.a2_q3_mass * t151;
+    let t153 = p.a2_q2_mass * t149 + s_a2_q3 * p.a2_q3_mass * t150
+        + c_a2_q3 * p.a2_q3_mass * t151;
+    let t154 = t5 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t155 = s_a1_q2 * t154 + t6 * c_a1_q2;
+    let t156 = c_a1_q2 * t154 - t6 * s_a1_q2;
+    let t157 = s_a1_q3 * t156 + c_a1_q3 * t155;
+    let t158 = c_a1_q3 * t156 - s_a1_q3 * t155;
+    let t159 = p.a1_q2_mass * t155 + c_a1_q3 * p.a1_q3_mass * t157
+        - s_a1_q3 * p.a1_q3_mass * t158;
+    let t160 = p.a1_q2_mass * t156 + s_a1_q3 * p.a1_q3_mass * t157
+        + c_a1_q3 * p.a1_q3_mass * t158;
+    let t161 = t6 * p.a2_q1_mass + t6 * p.a1_q1_mass + t6 * p.platform_mass
+        + c_a2_q2 * t152 - s_a2_q2 * t153 + c_a1_q2 * t159 - s_a1_q2 * t160;
+    let t162 = t5 * p.platform_mass;
+    let t163 = -s_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
+    let t164 = p.a2_q3_mass * t163;
+    let t165 = p.a2_q2_mass * t163;
+    let t166 = p.a2_q1_mass * t163;
+    let t167 = s_a2_q1 * (-t164 - t165 - t166);
+    let t168 = p.a2_q1_mass * t147 + s_a2_q2 * t152 + c_a2_q2 * t153;
+    let t169 = c_a2_q1 * t168;
+    let t170 = -s_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
+    let t171 = p.a1_q3_mass * t170;
+    let t172 = p.a1_q2_mass * t170;
+    let t173 = p.a1_q1_mass * t170;
+    let t174 = s_a1_q1 * (-t171 - t172 - t173);
+    let t175 = p.a1_q1_mass * t154 + s_a1_q2 * t159 + c_a1_q2 * t160;
+    let t176 = c_a1_q1 * t175;
+    let t177 = t7 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t178 = s_a2_q2 * t177 + t8 * c_a2_q2;
+    let t179 = c_a2_q2 * t177 - t8 * s_a2_q2;
+    let t180 = s_a2_q3 * t179 + c_a2_q3 * t178;
+    let t181 = c_a2_q3 * t179 - s_a2_q3 * t178;
+    let t182 = p.a2_q2_mass * t178 + c_a2_q3 * p.a2_q3_mass * t180
+        - s_a2_q3 * p.a2_q3_mass * t181;
+    let t183 = p.a2_q2_mass * t179 + s_a2_q3 * p.a2_q3_mass * t180
+        + c_a2_q3 * p.a2_q3_mass * t181;
+    let t184 = t7 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t185 = s_a1_q2 * t184 + t8 * c_a1_q2;
+    let t186 = c_a1_q2 * t184 - t8 * s_a1_q2;
+    let t187 = s_a1_q3 * t186 + c_a1_q3 * t185;
+    let t188 = c_a1_q3 * t186 - s_a1_q3 * t185;
+    let t189 = p.a1_q2_mass * t185 + c_a1_q3 * p.a1_q3_mass * t187
+        - s_a1_q3 * p.a1_q3_mass * t188;
+    let t190 = p.a1_q2_mass * t186 + s_a1_q3 * p.a1_q3_mass * t187
+        + c_a1_q3 * p.a1_q3_mass * t188;
+    let t191 = t8 * p.a2_q1_mass + t8 * p.a1_q1_mass + t8 * p.platform_mass
+        + c_a2_q2 * t182 - s_a2_q2 * t183 + c_a1_q2 * t189 - s_a1_q2 * t190;
+    let t192 = t7 * p.platform_mass;
+    let t193 = c_yaw * c_roll * c_a2_q1 - t7 * s_a2_q1;
+    let t194 = p.a2_q3_mass * t193;
+    let t195 = p.a2_q2_mass * t193;
+    let t196 = p.a2_q1_mass * t193;
+    let t197 = s_a2_q1 * (-t194 - t195 - t196);
+    let t198 = p.a2_q1_mass * t177 + s_a2_q2 * t182 + c_a2_q2 * t183;
+    let t199 = c_a2_q1 * t198;
+    let t200 = c_yaw * c_roll * c_a1_q1 - t7 * s_a1_q1;
+    let t201 = p.a1_q3_mass * t200;
+    let t202 = p.a1_q2_mass * t200;
+    let t203 = p.a1_q1_mass * t200;
+    let t204 = s_a1_q1 * (-t201 - t202 - t203);
+    let t205 = p.a1_q1_mass * t184 + s_a1_q2 * t189 + c_a1_q2 * t190;
+    let t206 = c_a1_q1 * t205;
+    let t207 = s_pitch * t191 + c_pitch * (t192 + t197 + t199 + t204 + t206);
+    let t208 = c_roll
+        * (c_yaw * c_roll * p.platform_mass + c_a2_q1 * (t194 + t195 + t196)
+            + s_a2_q1 * t198 + c_a1_q1 * (t201 + t202 + t203) + s_a1_q1 * t205)
+        - s_roll * (c_pitch * t191 + s_pitch * (-t192 - t197 - t199 - t204 - t206));
+    let t209 = t51 * p.a2_q2_mass + c_a2_q3 * t54 * p.a2_q3_mass
+        - s_a2_q3 * t53 * p.a2_q3_mass;
+    let t210 = t50 * p.a2_q2_mass + s_a2_q3 * t54 * p.a2_q3_mass
+        + c_a2_q3 * t53 * p.a2_q3_mass;
+    let t211 = t31 * p.a1_q2_mass + c_a1_q3 * t34 * p.a1_q3_mass
+        - s_a1_q3 * t33 * p.a1_q3_mass;
+    let t212 = t30 * p.a1_q2_mass + s_a1_q3 * t34 * p.a1_q3_mass
+        + c_a1_q3 * t33 * p.a1_q3_mass;
+    let t213 = c_roll * c_pitch * p.a2_q1_mass + c_roll * c_pitch * p.a1_q1_mass
+        + c_roll * c_pitch * p.platform_mass + c_a2_q2 * t209 - s_a2_q2 * t210
+        + c_a1_q2 * t211 - s_a1_q2 * t212;
+    let t214 = c_roll * s_pitch * p.platform_mass;
+    let t215 = t45 * p.a2_q3_mass;
+    let t216 = t45 * p.a2_q2_mass;
+    let t217 = t45 * p.a2_q1_mass;
+    let t218 = s_a2_q1 * (-t215 - t216 - t217);
+    let t219 = t44 * p.a2_q1_mass + s_a2_q2 * t209 + c_a2_q2 * t210;
+    let t220 = c_a2_q1 * t219;
+    let t221 = t25 * p.a1_q3_mass;
+    let t222 = t25 * p.a1_q2_mass;
+    let t223 = t25 * p.a1_q1_mass;
+    let t224 = s_a1_q1 * (-t221 - t222 - t223);
+    let t225 = t24 * p.a1_q1_mass + s_a1_q2 * t211 + c_a1_q2 * t212;
+    let t226 = c_a1_q1 * t225;
+    let t227 = s_pitch * t213 + c_pitch * (-t214 + t218 + t220 + t224 + t226);
+    let t228 = s_roll * p.platform_mass + c_a2_q1 * (t215 + t216 + t217) + s_a2_q1 * t219
+        + c_a1_q1 * (t221 + t222 + t223) + s_a1_q1 * t225;
+    let t229 = c_pitch * t213 + s_pitch * (t214 - t218 - t220 - t224 - t226);
+    let t230 = c_roll * t228 - s_roll * t229;
+    let t231 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
+    let t232 = p.a2_q1_mass * t231;
+    let t233 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
+    let t234 = p.a1_q1_mass * t233;
+    let t235 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
+    let t236 = c_a2_q1 * t235;
+    let t237 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
+    let t238 = s_a2_q1 * t237;
+    let t239 = t236 + t238 + t45 * p.a2_q2_origin_z;
+    let t240 = s_a2_q2 * t239;
+    let t241 = c_a2_q2 * t231;
+    let t242 = t240 + t241 - t45 * p.a2_q2_com_x;
+    let t243 = c_a2_q2 * t239 - s_a2_q2 * t231;
+    let t244 = t240 + t241 - t45 * p.a2_q3_origin_x;
+    let t245 = s_a2_q3 * t243 + c_a2_q3 * t244 - t45 * p.a2_q3_com_x;
+    let t246 = c_a2_q3 * p.a2_q3_mass * t245;
+    let t247 = c_a2_q3 * t243 - s_a2_q3 * t244;
+    let t248 = s_a2_q3 * p.a2_q3_mass * t247;
+    let t249 = p.a2_q2_mass * t242 + t246 - t248;
+    let t250 = c_a2_q2 * t249;
+    let t251 = p.a2_q2_mass * t243 + s_a2_q3 * p.a2_q3_mass * t245
+        + c_a2_q3 * p.a2_q3_mass * t247;
+    let t252 = s_a2_q2 * t251;
+    let t253 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
+    let t254 = c_a1_q1 * t253;
+    let t255 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
+    let t256 = s_a1_q1 * t255;
+    let t257 = t254 + t256 + t25 * p.a1_q2_origin_z;
+    let t258 = s_a1_q2 * t257;
+    let t259 = c_a1_q2 * t233;
+    let t260 = t258 + t259 - t25 * p.a1_q2_com_x;
+    let t261 = c_a1_q2 * t257 - s_a1_q2 * t233;
+    let t262 = t258 + t259 - t25 * p.a1_q3_origin_x;
+    let t263 = s_a1_q3 * t261 + c_a1_q3 * t262 - t25 * p.a1_q3_com_x;
+    let t264 = c_a1_q3 * p.a1_q3_mass * t263;
+    let t265 = c_a1_q3 * t261 - s_a1_q3 * t262;
+    let t266 = s_a1_q3 * p.a1_q3_mass * t265;
+    let t267 = p.a1_q2_mass * t260 + t264 - t266;
+    let t268 = c_a1_q2 * t267;
+    let t269 = p.a1_q2_mass * t261 + s_a1_q3 * p.a1_q3_mass * t263
+        + c_a1_q3 * p.a1_q3_mass * t265;
+    let t270 = s_a1_q2 * t269;
+    let t271 = t232 + t234 + t250 - t252 + t268 - t270;
+    let t272 = c_a2_q1 * t237;
+    let t273 = s_a2_q1 * t235;
+    let t274 = t44 * p.a2_q2_origin_z;
+    let t275 = t272 - t273 - t274 + t51 * p.a2_q3_origin_x + t54 * p.a2_q3_com_x;
+    let t276 = p.a2_q3_mass * t275;
+    let t277 = t272 - t273 - t274 + t51 * p.a2_q2_com_x;
+    let t278 = p.a2_q2_mass * t277;
+    let t279 = t272 - t273 - t44 * p.a2_q1_com_z;
+    let t280 = p.a2_q1_mass * t279;
+    let t281 = s_a2_q1 * (-t276 - t278 - t280);
+    let t282 = t236 + t238 + t45 * p.a2_q1_com_z;
+    let t283 = s_a2_q2 * t249;
+    let t284 = c_a2_q2 * t251;
+    let t285 = p.a2_q1_mass * t282 + t283 + t284;
+    let t286 = c_a2_q1 * t285;
+    let t287 = c_a1_q1 * t255;
+    let t288 = s_a1_q1 * t253;
+    let t289 = t24 * p.a1_q2_origin_z;
+    let t290 = t287 - t288 - t289 + t31 * p.a1_q3_origin_x + t34 * p.a1_q3_com_x;
+    let t291 = p.a1_q3_mass * t290;
+    let t292 = t287 - t288 - t289 + t31 * p.a1_q2_com_x;
+    let t293 = p.a1_q2_mass * t292;
+    let t294 = t287 - t288 - t24 * p.a1_q1_com_z;
+    let t295 = p.a1_q1_mass * t294;
+    let t296 = s_a1_q1 * (-t291 - t293 - t295);
+    let t297 = t254 + t256 + t25 * p.a1_q1_com_z;
+    let t298 = s_a1_q2 * t267;
+    let t299 = c_a1_q2 * t269;
+    let t300 = p.a1_q1_mass * t297 + t298 + t299;
+    let t301 = c_a1_q1 * t300;
+    let t302 = s_pitch * t271 + c_pitch * (t281 + t286 + t296 + t301);
+    let t303 = c_a2_q1 * (t276 + t278 + t280);
+    let t304 = s_a2_q1 * t285;
+    let t305 = c_a1_q1 * (t291 + t293 + t295);
+    let t306 = s_a1_q1 * t300;
+    let t307 = t303 + t304 + t305 + t306;
+    let t308 = t281 + t286;
+    let t309 = t296 + t301;
+    let t310 = c_pitch * t271 + s_pitch * (-t281 - t286 - t296 - t301);
+    let t311 = c_roll * t307 - s_roll * t310;
+    let t312 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t313 = t54 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t275;
+    let t314 = t51 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t277
+        + p.a2_q3_origin_x * p.a2_q3_mass * t275 + c_a2_q3 * t313;
+    let t315 = t303 + t304;
+    let t316 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t317 = t34 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t290;
+    let t318 = t31 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t292
+        + p.a1_q3_origin_x * p.a1_q3_mass * t290 + c_a1_q3 * t317;
+    let t319 = t305 + t306;
+    let t320 = t45 * p.a2_q3_inertia_yy;
+    let t321 = t45 * p.a2_q2_inertia_yy;
+    let t322 = t45 * p.a2_q1_inertia_yy;
+    let t323 = p.a2_q1_mass * p.a2_q1_com_z * t282;
+    let t324 = p.a2_q3_mass * p.a2_q3_com_x * t245;
+    let t325 = p.a2_q2_origin_z * (t283 + t284);
+    let t326 = p.a2_q2_mass * p.a2_q2_com_x * t242;
+    let t327 = p.a2_q3_origin_x * (t246 - t248);
+    let t328 = t44 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t276 - t278)
+        + s_a2_q2 * t314 + c_a2_q2 * s_a2_q3 * t313
+        - p.a2_q1_mass * p.a2_q1_com_z * t279;
+    let t329 = t25 * p.a1_q3_inertia_yy;
+    let t330 = t25 * p.a1_q2_inertia_yy;
+    let t331 = t25 * p.a1_q1_inertia_yy;
+    let t332 = p.a1_q1_mass * p.a1_q1_com_z * t297;
+    let t333 = p.a1_q3_mass * p.a1_q3_com_x * t263;
+    let t334 = p.a1_q2_origin_z * (t298 + t299);
+    let t335 = p.a1_q2_mass * p.a1_q2_com_x * t260;
+    let t336 = p.a1_q3_origin_x * (t264 - t266);
+    let t337 = t24 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t291 - t293)
+        + s_a1_q2 * t318 + c_a1_q2 * s_a1_q3 * t317
+        - p.a1_q1_mass * p.a1_q1_com_z * t294;
+    let t338 = t232 + t250 - t252;
+    let t339 = t234 + t268 - t270;
+    let t340 = c_pitch * p.a2_mount_y * p.a2_q1_mass;
+    let t341 = c_pitch * p.a1_mount_y * p.a1_q1_mass;
+    let t342 = s_pitch * p.a2_mount_y * c_a2_q1;
+    let t343 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t344 = s_a2_q1 * t343;
+    let t345 = -t342 + t344 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
+    let t346 = s_a2_q2 * t345;
+    let t347 = c_pitch * p.a2_mount_y * c_a2_q2;
+    let t348 = t346 + t347 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
+    let t349 = c_a2_q2 * t345 - c_pitch * p.a2_mount_y * s_a2_q2;
+    let t350 = t346 + t347 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
+    let t351 = s_a2_q3 * t349 + c_a2_q3 * t350 + c_pitch * s_a2_q1 * p.a2_q3_com_x;
+    let t352 = c_a2_q3 * p.a2_q3_mass * t351;
+    let t353 = c_a2_q3 * t349 - s_a2_q3 * t350;
+    let t354 = s_a2_q3 * p.a2_q3_mass * t353;
+    let t355 = p.a2_q2_mass * t348 + t352 - t354;
+    let t356 = c_a2_q2 * t355;
+    let t357 = p.a2_q2_mass * t349 + s_a2_q3 * p.a2_q3_mass * t351
+        + c_a2_q3 * p.a2_q3_mass * t353;
+    let t358 = s_a2_q2 * t357;
+    let t359 = s_pitch * p.a1_mount_y * c_a1_q1;
+    let t360 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t361 = s_a1_q1 * t360;
+    let t362 = -t359 + t361 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
+    let t363 = s_a1_q2 * t362;
+    let t364 = c_pitch * p.a1_mount_y * c_a1_q2;
+    let t365 = t363 + t364 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
+    let t366 = c_a1_q2 * t362 - c_pitch * p.a1_mount_y * s_a1_q2;
+    let t367 = t363 + t364 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
+    let t368 = s_a1_q3 * t366 + c_a1_q3 * t367 + c_pitch * s_a1_q1 * p.a1_q3_com_x;
+    let t369 = c_a1_q3 * p.a1_q3_mass * t368;
+    let t370 = c_a1_q3 * t366 - s_a1_q3 * t367;
+    let t371 = s_a1_q3 * p.a1_q3_mass * t370;
+    let t372 = p.a1_q2_mass * t365 + t369 - t371;
+    let t373 = c_a1_q2 * t372;
+    let t374 = p.a1_q2_mass * t366 + s_a1_q3 * p.a1_q3_mass * t368
+        + c_a1_q3 * p.a1_q3_mass * t370;
+    let t375 = s_a1_q2 * t374;
+    let t376 = t340 + t341 + t356 - t358 + t373 - t375;
+    let t377 = c_a2_q1 * t343;
+    let t378 = s_pitch * p.a2_mount_y * s_a2_q1;
+    let t379 = c_pitch * c_a2_q1 * p.a2_q2_origin_z;
+    let t380 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t381 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t380;
+    let t382 = t377 + t378 - t379 + p.a2_q3_origin_x * t380 + p.a2_q3_com_x * t381;
+    let t383 = p.a2_q3_mass * t382;
+    let t384 = t377 + t378 - t379 + p.a2_q2_com_x * t380;
+    let t385 = p.a2_q2_mass * t384;
+    let t386 = t377 + t378 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
+    let t387 = p.a2_q1_mass * t386;
+    let t388 = s_a2_q1 * (-t383 - t385 - t387);
+    let t389 = -t342 + t344 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
+    let t390 = s_a2_q2 * t355;
+    let t391 = c_a2_q2 * t357;
+    let t392 = p.a2_q1_mass * t389 + t390 + t391;
+    let t393 = c_a2_q1 * t392;
+    let t394 = c_a1_q1 * t360;
+    let t395 = s_pitch * p.a1_mount_y * s_a1_q1;
+    let t396 = c_pitch * c_a1_q1 * p.a1_q2_origin_z;
+    let t397 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t398 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t397;
+    let t399 = t394 + t395 - t396 + p.a1_q3_origin_x * t397 + p.a1_q3_com_x * t398;
+    let t400 = p.a1_q3_mass * t399;
+    let t401 = t394 + t395 - t396 + p.a1_q2_com_x * t397;
+    let t402 = p.a1_q2_mass * t401;
+    let t403 = t394 + t395 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
+    let t404 = p.a1_q1_mass * t403;
+    let t405 = s_a1_q1 * (-t400 - t402 - t404);
+    let t406 = -t359 + t361 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
+    let t407 = s_a1_q2 * t372;
+    let t408 = c_a1_q2 * t374;
+    let t409 = p.a1_q1_mass * t406 + t407 + t408;
+    let t410 = c_a1_q1 * t409;
+    let t411 = s_pitch * t376 + c_pitch * (t388 + t393 + t405 + t410);
+    let t412 = c_a2_q1 * (t383 + t385 + t387);
+    let t413 = s_a2_q1 * t392;
+    let t414 = c_a1_q1 * (t400 + t402 + t404);
+    let t415 = s_a1_q1 * t409;
+    let t416 = t412 + t413 + t414 + t415;
+    let t417 = t388 + t393;
+    let t418 = t405 + t410;
+    let t419 = c_pitch * t376 + s_pitch * (-t388 - t393 - t405 - t410);
+    let t420 = c_roll * t416 - s_roll * t419;
+    let t421 = p.a2_q3_inertia_zz * t381 + p.a2_q3_mass * p.a2_q3_com_x * t382;
+    let t422 = p.a2_q2_inertia_zz * t380 + p.a2_q2_mass * p.a2_q2_com_x * t384
+        + p.a2_q3_origin_x * p.a2_q3_mass * t382 + c_a2_q3 * t421;
+    let t423 = t412 + t413;
+    let t424 = p.a1_q3_inertia_zz * t398 + p.a1_q3_mass * p.a1_q3_com_x * t399;
+    let t425 = p.a1_q2_inertia_zz * t397 + p.a1_q2_mass * p.a1_q2_com_x * t401
+        + p.a1_q3_origin_x * p.a1_q3_mass * t399 + c_a1_q3 * t424;
+    let t426 = t414 + t415;
+    let t427 = s_pitch * p.platform_inertia_zz + c_a2_q2 * t422
+        - s_a2_q2 * s_a2_q3 * t421 + p.a2_mount_x * t423 + c_a1_q2 * t425
+        - s_a1_q2 * s_a1_q3 * t424 + p.a1_mount_x * t426 - p.a2_mount_y * t417
+        - p.a1_mount_y * t418;
+    let t428 = c_pitch * s_a2_q1 * p.a2_q3_inertia_yy;
+    let t429 = c_pitch * s_a2_q1 * p.a2_q2_inertia_yy;
+    let t430 = c_pitch * s_a2_q1 * p.a2_q1_inertia_yy;
+    let t431 = p.a2_q1_mass * p.a2_q1_com_z * t389;
+    let t432 = p.a2_q3_mass * p.a2_q3_com_x * t351;
+    let t433 = p.a2_q2_origin_z * (t390 + t391);
+    let t434 = p.a2_q2_mass * p.a2_q2_com_x * t348;
+    let t435 = p.a2_q3_origin_x * (t352 - t354);
+    let t436 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t383 - t385)
+        + s_a2_q2 * t422 + c_a2_q2 * s_a2_q3 * t421
+        - p.a2_q1_mass * p.a2_q1_com_z * t386;
+    let t437 = c_pitch * s_a1_q1 * p.a1_q3_inertia_yy;
+    let t438 = c_pitch * s_a1_q1 * p.a1_q2_inertia_yy;
+    let t439 = c_pitch * s_a1_q1 * p.a1_q1_inertia_yy;
+    let t440 = p.a1_q1_mass * p.a1_q1_com_z * t406;
+    let t441 = p.a1_q3_mass * p.a1_q3_com_x * t368;
+    let t442 = p.a1_q2_origin_z * (t407 + t408);
+    let t443 = p.a1_q2_mass * p.a1_q2_com_x * t365;
+    let t444 = p.a1_q3_origin_x * (t369 - t371);
+    let t445 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t400 - t402)
+        + s_a1_q2 * t425 + c_a1_q2 * s_a1_q3 * t424
+        - p.a1_q1_mass * p.a1_q1_com_z * t403;
+    let t446 = t340 + t356 - t358;
+    let t447 = t341 + t373 - t375;
+    let t448 = c_pitch * p.platform_inertia_xx
+        + s_a2_q1 * (t428 + t429 + t430 - t431 + t432 - t433 + t434 + t435)
+        + c_a2_q1 * t436 + p.a2_mount_y * t446
+        + s_a1_q1 * (t437 + t438 + t439 - t440 + t441 - t442 + t443 + t444)
+        + c_a1_q1 * t445 + p.a1_mount_y * t447 - p.a2_mount_z * t423
+        - p.a1_mount_z * t426;
+    let t449 = p.a2_mount_x * p.a2_q1_mass;
+    let t450 = p.a1_mount_x * p.a1_q1_mass;
+    let t451 = p.a2_mount_z * c_a2_q1;
+    let t452 = t451 + c_a2_q1 * p.a2_q2_origin_z;
+    let t453 = s_a2_q2 * t452;
+    let t454 = p.a2_mount_x * c_a2_q2;
+    let t455 = t453 - t454 - c_a2_q1 * p.a2_q2_com_x;
+    let t456 = c_a2_q2 * t452 + p.a2_mount_x * s_a2_q2;
+    let t457 = t453 - t454 - c_a2_q1 * p.a2_q3_origin_x;
+    let t458 = s_a2_q3 * t456 + c_a2_q3 * t457 - c_a2_q1 * p.a2_q3_com_x;
+    let t459 = c_a2_q3 * p.a2_q3_mass * t458;
+    let t460 = c_a2_q3 * t456 - s_a2_q3 * t457;
+    let t461 = s_a2_q3 * p.a2_q3_mass * t460;
+    let t462 = p.a2_q2_mass * t455 + t459 - t461;
+    let t463 = c_a2_q2 * t462;
+    let t464 = p.a2_q2_mass * t456 + s_a2_q3 * p.a2_q3_mass * t458
+        + c_a2_q3 * p.a2_q3_mass * t460;
+    let t465 = s_a2_q2 * t464;
+    let t466 = p.a1_mount_z * c_a1_q1;
+    let t467 = t466 + c_a1_q1 * p.a1_q2_origin_z;
+    let t468 = s_a1_q2 * t467;
+    let t469 = p.a1_mount_x * c_a1_q2;
+    let t470 = t468 - t469 - c_a1_q1 * p.a1_q2_com_x;
+    let t471 = c_a1_q2 * t467 + p.a1_mount_x * s_a1_q2;
+    let t472 = t468 - t469 - c_a1_q1 * p.a1_q3_origin_x;
+    let t473 = s_a1_q3 * t471 + c_a1_q3 * t472 - c_a1_q1 * p.a1_q3_com_x;
+    let t474 = c_a1_q3 * p.a1_q3_mass * t473;
+    let t475 = c_a1_q3 * t471 - s_a1_q3 * t472;
+    let t476 = s_a1_q3 * p.a1_q3_mass * t475;
+    let t477 = p.a1_q2_mass * t470 + t474 - t476;
+    let t478 = c_a1_q2 * t477;
+    let t479 = p.a1_q2_mass * t471 + s_a1_q3 * p.a1_q3_mass * t473
+        + c_a1_q3 * p.a1_q3_mass * t475;
+    let t480 = s_a1_q2 * t479;
+    let t481 = -t449 - t450 + t463 - t465 + t478 - t480;
+    let t482 = p.a2_mount_z * s_a2_q1;
+    let t483 = s_a2_q1 * p.a2_q2_origin_z;
+    let t484 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t485 = -t482 - t483 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x
+        + p.a2_q3_com_x * t484;
+    let t486 = p.a2_q3_mass * t485;
+    let t487 = -t482 - t483 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
+    let t488 = p.a2_q2_mass * t487;
+    let t489 = -t482 - s_a2_q1 * p.a2_q1_com_z;
+    let t490 = p.a2_q1_mass * t489;
+    let t491 = s_a2_q1 * (-t486 - t488 - t490);
+    let t492 = t451 + c_a2_q1 * p.a2_q1_com_z;
+    let t493 = s_a2_q2 * t462;
+    let t494 = c_a2_q2 * t464;
+    let t495 = p.a2_q1_mass * t492 + t493 + t494;
+    let t496 = c_a2_q1 * t495;
+    let t497 = p.a1_mount_z * s_a1_q1;
+    let t498 = s_a1_q1 * p.a1_q2_origin_z;
+    let t499 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t500 = -t497 - t498 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x
+        + p.a1_q3_com_x * t499;
+    let t501 = p.a1_q3_mass * t500;
+    let t502 = -t497 - t498 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
+    let t503 = p.a1_q2_mass * t502;
+    let t504 = -t497 - s_a1_q1 * p.a1_q1_com_z;
+    let t505 = p.a1_q1_mass * t504;
+    let t506 = s_a1_q1 * (-t501 - t503 - t505);
+    let t507 = t466 + c_a1_q1 * p.a1_q1_com_z;
+    let t508 = s_a1_q2 * t477;
+    let t509 = c_a1_q2 * t479;
+    let t510 = p.a1_q1_mass * t507 + t508 + t509;
+    let t511 = c_a1_q1 * t510;
+    let t512 = s_pitch * t481 + c_pitch * (t491 + t496 + t506 + t511);
+    let t513 = c_a2_q1 * (t486 + t488 + t490);
+    let t514 = s_a2_q1 * t495;
+    let t515 = c_a1_q1 * (t501 + t503 + t505);
+    let t516 = s_a1_q1 * t510;
+    let t517 = t513 + t514 + t515 + t516;
+    let t518 = t491 + t496;
+    let t519 = t506 + t511;
+    let t520 = c_pitch * t481 + s_pitch * (-t491 - t496 - t506 - t511);
+    let t521 = c_roll * t517 - s_roll * t520;
+    let t522 = p.a2_q3_inertia_zz * t484 + p.a2_q3_mass * p.a2_q3_com_x * t485;
+    let t523 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
+        + p.a2_q2_mass * p.a2_q2_com_x * t487 + p.a2_q3_origin_x * p.a2_q3_mass * t485
+        + c_a2_q3 * t522;
+    let t524 = t513 + t514;
+    let t525 = p.a1_q3_inertia_zz * t499 + p.a1_q3_mass * p.a1_q3_com_x * t500;
+    let t526 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
+        + p.a1_q2_mass * p.a1_q2_com_x * t502 + p.a1_q3_origin_x * p.a1_q3_mass * t500
+        + c_a1_q3 * t525;
+    let t527 = t515 + t516;
+    let t528 = c_a2_q2 * t523 - s_a2_q2 * s_a2_q3 * t522 + p.a2_mount_x * t524
+        + c_a1_q2 * t526 - s_a1_q2 * s_a1_q3 * t525 + p.a1_mount_x * t527
+        - p.a2_mount_y * t518 - p.a1_mount_y * t519;
+    let t529 = c_a2_q1 * p.a2_q3_inertia_yy;
+    let t530 = c_a2_q1 * p.a2_q2_inertia_yy;
+    let t531 = c_a2_q1 * p.a2_q1_inertia_yy;
+    let t532 = p.a2_q1_mass * p.a2_q1_com_z * t492;
+    let t533 = p.a2_q3_mass * p.a2_q3_com_x * t458;
+    let t534 = p.a2_q2_origin_z * (t493 + t494);
+    let t535 = p.a2_q2_mass * p.a2_q2_com_x * t455;
+    let t536 = p.a2_q3_origin_x * (t459 - t461);
+    let t537 = s_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t486 - t488)
+        + s_a2_q2 * t523 + c_a2_q2 * s_a2_q3 * t522
+        - p.a2_q1_mass * p.a2_q1_com_z * t489;
+    let t538 = c_a1_q1 * p.a1_q3_inertia_yy;
+    let t539 = c_a1_q1 * p.a1_q2_inertia_yy;
+    let t540 = c_a1_q1 * p.a1_q1_inertia_yy;
+    let t541 = p.a1_q1_mass * p.a1_q1_com_z * t507;
+    let t542 = p.a1_q3_mass * p.a1_q3_com_x * t473;
+    let t543 = p.a1_q2_origin_z * (t508 + t509);
+    let t544 = p.a1_q2_mass * p.a1_q2_com_x * t470;
+    let t545 = p.a1_q3_origin_x * (t474 - t476);
+    let t546 = s_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t501 - t503)
+        + s_a1_q2 * t526 + c_a1_q2 * s_a1_q3 * t525
+        - p.a1_q1_mass * p.a1_q1_com_z * t504;
+    let t547 = -t449 + t463 - t465;
+    let t548 = -t450 + t478 - t480;
+    let t549 = p.platform_inertia_yy
+        + c_a2_q1 * (t529 + t530 + t531 + t532 - t533 + t534 - t535 - t536)
+        + s_a2_q1 * t537 + p.a2_mount_z * t518
+        + c_a1_q1 * (t538 + t539 + t540 + t541 - t542 + t543 - t544 - t545)
+        + s_a1_q1 * t546 + p.a1_mount_z * t519 - p.a2_mount_x * t547
+        - p.a1_mount_x * t548;
+    let t550 = s_a2_q1 * (-t529 - t530 - t531 - t532 + t533 - t534 + t535 + t536)
+        + c_a2_q1 * t537 + p.a2_mount_y * t547
+        + s_a1_q1 * (-t538 - t539 - t540 - t541 + t542 - t543 + t544 + t545)
+        + c_a1_q1 * t546 + p.a1_mount_y * t548 - p.a2_mount_z * t524
+        - p.a1_mount_z * t527;
+    let t551 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t552 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t551;
+    let t553 = p.a1_q3_mass * t552;
+    let t554 = c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
+    let t555 = -t553 - t554;
+    let t556 = t553 + t554;
+    let t557 = c_roll * c_a1_q1 * t556 + s_roll * s_pitch * s_a1_q1 * t555;
+    let t558 = p.a1_q3_inertia_zz * t551 + p.a1_q3_mass * p.a1_q3_com_x * t552;
+    let t559 = c_a1_q2 * p.a1_q2_inertia_zz
+        + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
+        + p.a1_q3_origin_x * p.a1_q3_mass * t552 + c_a1_q3 * t558;
+    let t560 = c_a1_q2 * t559;
+    let t561 = s_a1_q2 * s_a1_q3 * t558;
+    let t562 = t560 - t561 + p.a1_mount_x * c_a1_q1 * t556
+        - p.a1_mount_y * s_a1_q1 * t555;
+    let t563 = p.a1_q2_origin_z * t555 + s_a1_q2 * t559 + c_a1_q2 * s_a1_q3 * t558;
+    let t564 = s_a1_q1 * t563 + p.a1_mount_z * s_a1_q1 * t555;
+    let t565 = c_a1_q1 * t563 - p.a1_mount_z * c_a1_q1 * t556;
+    let t566 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
+    let t567 = c_a1_q3 * p.a1_q3_mass * t566;
+    let t568 = p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
+    let t569 = -t316 + t567 - t568;
+    let t570 = s_a1_q3 * p.a1_q3_mass * t566
+        + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
+    let t571 = c_a1_q2 * t569 - s_a1_q2 * t570;
+    let t572 = s_a1_q2 * t569 + c_a1_q2 * t570;
+    let t573 = s_pitch * t571 + c_pitch * c_a1_q1 * t572;
+    let t574 = c_pitch * t571 - s_pitch * c_a1_q1 * t572;
+    let t575 = c_roll * s_a1_q1 * t572 - s_roll * t574;
+    let t576 = p.a1_mount_x * s_a1_q1 * t572 - p.a1_mount_y * c_a1_q1 * t572;
+    let t577 = p.a1_q3_mass * p.a1_q3_com_x * t566;
+    let t578 = p.a1_q2_origin_z * t572;
+    let t579 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
+    let t580 = p.a1_q3_origin_x * (t567 - t568);
+    let t581 = c_a1_q1
+        * (p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t577 + t578 + t579 - t580)
+        + p.a1_mount_z * c_a1_q1 * t572 - p.a1_mount_x * t571;
+    let t582 = s_a1_q1
+        * (-p.a1_q2_inertia_yy - p.a1_q3_inertia_yy + t577 - t578 - t579 + t580)
+        + p.a1_mount_y * t571 - p.a1_mount_z * s_a1_q1 * t572;
+    let t583 = s_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t584 = -c_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x + t583;
+    let t585 = -s_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
+        - c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t586 = s_pitch * t584 + c_pitch * c_a1_q1 * t585;
+    let t587 = c_pitch * t584 - s_pitch * c_a1_q1 * t585;
+    let t588 = c_roll * s_a1_q1 * t585 - s_roll * t587;
+    let t589 = p.a1_mount_x * s_a1_q1 * t585 - p.a1_mount_y * c_a1_q1 * t585;
+    let t590 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t591 = p.a1_q2_origin_z * t585;
+    let t592 = p.a1_q3_origin_x * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t593 = c_a1_q1 * (p.a1_q3_inertia_yy + t590 + t591 + t592)
+        + p.a1_mount_z * c_a1_q1 * t585 - p.a1_mount_x * t584;
+    let t594 = s_a1_q1 * (-p.a1_q3_inertia_yy - t590 - t591 - t592) + p.a1_mount_y * t584
+        - p.a1_mount_z * s_a1_q1 * t585;
+    let t595 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t596 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t595;
+    let t597 = p.a2_q3_mass * t596;
+    let t598 = c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
+    let t599 = -t597 - t598;
+    let t600 = t597 + t598;
+    let t601 = c_roll * c_a2_q1 * t600 + s_roll * s_pitch * s_a2_q1 * t599;
+    let t602 = p.a2_q3_inertia_zz * t595 + p.a2_q3_mass * p.a2_q3_com_x * t596;
+    let t603 = c_a2_q2 * p.a2_q2_inertia_zz
+        + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
+        + p.a2_q3_origin_x * p.a2_q3_mass * t596 + c_a2_q3 * t602;
+    let t604 = c_a2_q2 * t603;
+    let t605 = s_a2_q2 * s_a2_q3 * t602;
+    let t606 = t604 - t605 + p.a2_mount_x * c_a2_q1 * t600
+        - p.a2_mount_y * s_a2_q1 * t599;
+    let t607 = p.a2_q2_origin_z * t599 + s_a2_q2 * t603 + c_a2_q2 * s_a2_q3 * t602;
+    let t608 = s_a2_q1 * t607 + p.a2_mount_z * s_a2_q1 * t599;
+    let t609 = c_a2_q1 * t607 - p.a2_mount_z * c_a2_q1 * t600;
+    let t610 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
+    let t611 = c_a2_q3 * p.a2_q3_mass * t610;
+    let t612 = p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
+    let t613 = -t312 + t611 - t612;
+    let t614 = s_a2_q3 * p.a2_q3_mass * t610
+        + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
+    let t615 = c_a2_q2 * t613 - s_a2_q2 * t614;
+    let t616 = s_a2_q2 * t613 + c_a2_q2 * t614;
+    let t617 = s_pitch * t615 + c_pitch * c_a2_q1 * t616;
+    let t618 = c_pitch * t615 - s_pitch * c_a2_q1 * t616;
+    let t619 = c_roll * s_a2_q1 * t616 - s_roll * t618;
+    let t620 = p.a2_mount_x * s_a2_q1 * t616 - p.a2_mount_y * c_a2_q1 * t616;
+    let t621 = p.a2_q3_mass * p.a2_q3_com_x * t610;
+    let t622 = p.a2_q2_origin_z * t616;
+    let t623 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t624 = p.a2_q3_origin_x * (t611 - t612);
+    let t625 = c_a2_q1
+        * (p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t621 + t622 + t623 - t624)
+        + p.a2_mount_z * c_a2_q1 * t616 - p.a2_mount_x * t615;
+    let t626 = s_a2_q1
+        * (-p.a2_q2_inertia_yy - p.a2_q3_inertia_yy + t621 - t622 - t623 + t624)
+        + p.a2_mount_y * t615 - p.a2_mount_z * s_a2_q1 * t616;
+    let t627 = s_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t628 = -c_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x + t627;
+    let t629 = -s_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
+        - c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t630 = s_pitch * t628 + c_pitch * c_a2_q1 * t629;
+    let t631 = c_pitch * t628 - s_pitch * c_a2_q1 * t629;
+    let t632 = c_roll * s_a2_q1 * t629 - s_roll * t631;
+    let t633 = p.a2_mount_x * s_a2_q1 * t629 - p.a2_mount_y * c_a2_q1 * t629;
+    let t634 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t635 = p.a2_q2_origin_z * t629;
+    let t636 = p.a2_q3_origin_x * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t637 = c_a2_q1 * (p.a2_q3_inertia_yy + t634 + t635 + t636)
+        + p.a2_mount_z * c_a2_q1 * t629 - p.a2_mount_x * t628;
+    let t638 = s_a2_q1 * (-p.a2_q3_inertia_yy - t634 - t635 - t636) + p.a2_mount_y * t628
+        - p.a2_mount_z * s_a2_q1 * t629;
+    let t639 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
+    let t640 = s_pitch * t639;
+    let t641 = t0 * pitch_dot * c_pitch;
+    let t642 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
+    let t643 = -z_dot * roll_dot * s_roll - s_roll * t642 - t1 * roll_dot * c_roll;
+    let t644 = c_pitch * t643;
+    let t645 = t4 * pitch_dot * s_pitch;
+    let t646 = -roll_dot * pitch_dot * s_pitch - yaw_dot * c_roll * pitch_dot * c_pitch
+        + yaw_dot * roll_dot * s_roll * s_pitch;
+    let t647 = t640 + t641 + t644 - t645 + p.a2_mount_y * t646
+        - yaw_dot * roll_dot * c_roll * p.a2_mount_x;
+    let t648 = p.a2_q1_mass * t647;
+    let t649 = t640 + t641 + t644 - t645 + p.a1_mount_y * t646
+        - yaw_dot * roll_dot * c_roll * p.a1_mount_x;
+    let t650 = p.a1_q1_mass * t649;
+    let t651 = a2_q2_dot * c_a2_q2 * t47;
+    let t652 = c_pitch * t639;
+    let t653 = t0 * pitch_dot * s_pitch;
+    let t654 = s_pitch * t643;
+    let t655 = t4 * pitch_dot * c_pitch;
+    let t656 = roll_dot * pitch_dot * c_pitch - yaw_dot * roll_dot * s_roll * c_pitch
+        - yaw_dot * c_roll * pitch_dot * s_pitch;
+    let t657 = t652 - t653 - t654 - t655 + yaw_dot * roll_dot * c_roll * p.a2_mount_z
+        - p.a2_mount_y * t656;
+    let t658 = c_a2_q1 * t657;
+    let t659 = t35 * a2_q1_dot * s_a2_q1;
+    let t660 = c_roll * t642;
+    let t661 = t1 * roll_dot * s_roll;
+    let t662 = z_dot * roll_dot * c_roll;
+    let t663 = t660 - t661 + t662 + p.a2_mount_x * t656 - p.a2_mount_z * t646;
+    let t664 = s_a2_q1 * t663;
+    let t665 = t36 * a2_q1_dot * c_a2_q1;
+    let t666 = yaw_dot * roll_dot * c_roll * c_a2_q1 - w_platform_y * a2_q1_dot * s_a2_q1
+        - s_a2_q1 * t646 - w_platform_x * a2_q1_dot * c_a2_q1;
+    let t667 = t658 - t659 + t664 + t665 + p.a2_q2_origin_z * t666;
+    let t668 = s_a2_q2 * t667;
+    let t669 = c_a2_q2 * t647;
+    let t670 = v_a2_q1_z * a2_q2_dot * s_a2_q2;
+    let t671 = t651 + t668 + t669 - t670 - p.a2_q2_com_x * t666;
+    let t672 = c_a2_q2 * t667 - a2_q2_dot * s_a2_q2 * t47 - s_a2_q2 * t647
+        - v_a2_q1_z * a2_q2_dot * c_a2_q2;
+    let t673 = t651 + t668 + t669 - t670 - p.a2_q3_origin_x * t666;
+    let t674 = s_a2_q3 * t672 + v_a2_q2_x * a2_q3_dot * c_a2_q3 + c_a2_q3 * t673
+        - a2_q3_dot * s_a2_q3 * t52 - p.a2_q3_com_x * t666;
+    let t675 = c_a2_q3 * p.a2_q3_mass * t674;
+    let t676 = a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t66;
+    let t677 = a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t678 = c_a2_q3 * t672 - v_a2_q2_x * a2_q3_dot * s_a2_q3
+        - a2_q3_dot * c_a2_q3 * t52 - s_a2_q3 * t673;
+    let t679 = s_a2_q3 * p.a2_q3_mass * t678;
+    let t680 = p.a2_q2_mass * t671 + t675 - t676 - t677 - t679;
+    let t681 = c_a2_q2 * t680;
+    let t682 = a2_q2_dot * s_a2_q2 * t88;
+    let t683 = a2_q2_dot * c_a2_q2 * t91;
+    let t684 = p.a2_q2_mass * t672 + a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t66
+        + s_a2_q3 * p.a2_q3_mass * t674 + c_a2_q3 * p.a2_q3_mass * t678
+        - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t685 = s_a2_q2 * t684;
+    let t686 = a1_q2_dot * c_a1_q2 * t27;
+    let t687 = t652 - t653 - t654 - t655 + yaw_dot * roll_dot * c_roll * p.a1_mount_z
+        - p.a1_mount_y * t656;
+    let t688 = c_a1_q1 * t687;
+    let t689 = t15 * a1_q1_dot * s_a1_q1;
+    let t690 = t660 - t661 + t662 + p.a1_mount_x * t656 - p.a1_mount_z * t646;
+    let t691 = s_a1_q1 * t690;
+    let t692 = t16 * a1_q1_dot * c_a1_q1;
+    let t693 = yaw_dot * roll_dot * c_roll * c_a1_q1 - w_platform_y * a1_q1_dot * s_a1_q1
+        - s_a1_q1 * t646 - w_platform_x * a1_q1_dot * c_a1_q1;
+    let t694 = t688 - t689 + t691 + t692 + p.a1_q2_origin_z * t693;
+    let t695 = s_a1_q2 * t694;
+    let t696 = c_a1_q2 * t649;
+    let t697 = v_a1_q1_z * a1_q2_dot * s_a1_q2;
+    let t698 = t686 + t695 + t696 - t697 - p.a1_q2_com_x * t693;
+    let t699 = c_a1_q2 * t694 - a1_q2_dot * s_a1_q2 * t27 - s_a1_q2 * t649
+        - v_a1_q1_z * a1_q2_dot * c_a1_q2;
+    let t700 = t686 + t695 + t696 - t697 - p.a1_q3_origin_x * t693;
+    let t701 = s_a1_q3 * t699 + v_a1_q2_x * a1_q3_dot * c_a1_q3 + c_a1_q3 * t700
+        - a1_q3_dot * s_a1_q3 * t32 - p.a1_q3_com_x * t693;
+    let t702 = c_a1_q3 * p.a1_q3_mass * t701;
+    let t703 = a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t60;
+    let t704 = a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t705 = c_a1_q3 * t699 - v_a1_q2_x * a1_q3_dot * s_a1_q3
+        - a1_q3_dot * c_a1_q3 * t32 - s_a1_q3 * t700;
+    let t706 = s_a1_q3 * p.a1_q3_mass * t705;
+    let t707 = p.a1_q2_mass * t698 + t702 - t703 - t704 - t706;
+    let t708 = c_a1_q2 * t707;
+    let t709 = a1_q2_dot * s_a1_q2 * t115;
+    let t710 = a1_q2_dot * c_a1_q2 * t118;
+    let t711 = p.a1_q2_mass * t699 + a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t60
+        + s_a1_q3 * p.a1_q3_mass * t701 + c_a1_q3 * p.a1_q3_mass * t705
+        - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t712 = s_a1_q2 * t711;
+    let t713 = t648 + t650 + p.platform_mass * (t640 + t641 + t644 - t645) + t681 - t682
+        - t683 - t685 + t708 - t709 - t710 - t712;
+    let t714 = p.platform_mass * (t652 - t653 - t654 - t655);
+    let t715 = a2_q1_dot * c_a2_q1 * t97;
+    let t716 = c_a2_q1 * t663;
+    let t717 = t36 * a2_q1_dot * s_a2_q1;
+    let t718 = s_a2_q1 * t657;
+    let t719 = t35 * a2_q1_dot * c_a2_q1;
+    let t720 = c_a2_q1 * t646 - w_platform_x * a2_q1_dot * s_a2_q1
+        + yaw_dot * roll_dot * c_roll * s_a2_q1 + w_platform_y * a2_q1_dot * c_a2_q1;
+    let t721 = p.a2_q2_origin_z * t720;
+    let t722 = s_a2_q2 * t720 + w_a2_q1_x * a2_q2_dot * c_a2_q2 + c_a2_q2 * t656
+        - w_a2_q1_z * a2_q2_dot * s_a2_q2;
+    let t723 = s_a2_q3
+        * (c_a2_q2 * t720 - w_a2_q1_x * a2_q2_dot * s_a2_q2 - s_a2_q2 * t656
+            - w_a2_q1_z * a2_q2_dot * c_a2_q2) + w_a2_q2_x * a2_q3_dot * c_a2_q3
+        + c_a2_q3 * t722 - w_a2_q2_z * a2_q3_dot * s_a2_q3;
+    let t724 = t716 - t717 - t718 - t719 - t721 + p.a2_q3_origin_x * t722
+        + p.a2_q3_com_x * t723;
+    let t725 = p.a2_q3_mass * t724;
+    let t726 = t716 - t717 - t718 - t719 - t721 + p.a2_q2_com_x * t722;
+    let t727 = p.a2_q2_mass * t726;
+    let t728 = t716 - t717 - t718 - t719 - p.a2_q1_com_z * t720;
+    let t729 = p.a2_q1_mass * t728;
+    let t730 = s_a2_q1 * (-t725 - t727 - t729);
+    let t731 = t658 - t659 + t664 + t665 + p.a2_q1_com_z * t666;
+    let t732 = a2_q2_dot * c_a2_q2 * t88;
+    let t733 = s_a2_q2 * t680;
+    let t734 = c_a2_q2 * t684;
+    let t735 = a2_q2_dot * s_a2_q2 * t91;
+    let t736 = p.a2_q1_mass * t731 + t732 + t733 + t734 - t735;
+    let t737 = c_a2_q1 * t736;
+    let t738 = a2_q1_dot * s_a2_q1 * t101;
+    let t739 = a1_q1_dot * c_a1_q1 * t124;
+    let t740 = c_a1_q1 * t690;
+    let t741 = t16 * a1_q1_dot * s_a1_q1;
+    let t742 = s_a1_q1 * t687;
+    let t743 = t15 * a1_q1_dot * c_a1_q1;
+    let t744 = c_a1_q1 * t646 - w_platform_x * a1_q1_dot * s_a1_q1
+        + yaw_dot * roll_dot * c_roll * s_a1_q1 + w_platform_y * a1_q1_dot * c_a1_q1;
+    let t745 = p.a1_q2_origin_z * t744;
+    let t746 = s_a1_q2 * t744 + w_a1_q1_x * a1_q2_dot * c_a1_q2 + c_a1_q2 * t656
+        - w_a1_q1_z * a1_q2_dot * s_a1_q2;
+    let t747 = s_a1_q3
+        * (c_a1_q2 * t744 - w_a1_q1_x * a1_q2_dot * s_a1_q2 - s_a1_q2 * t656
+            - w_a1_q1_z * a1_q2_dot * c_a1_q2) + w_a1_q2_x * a1_q3_dot * c_a1_q3
+        + c_a1_q3 * t746 - w_a1_q2_z * a1_q3_dot * s_a1_q3;
+    let t748 = t740 - t741 - t742 - t743 - t745 + p.a1_q3_origin_x * t746
+        + p.a1_q3_com_x * t747;
+    let t749 = p.a1_q3_mass * t748;
+    let t750 = t740 - t741 - t742 - t743 - t745 + p.a1_q2_com_x * t746;
+    let t751 = p.a1_q2_mass * t750;
+    let t752 = t740 - t741 - t742 - t743 - p.a1_q1_com_z * t744;
+    let t753 = p.a1_q1_mass * t752;
+    let t754 = s_a1_q1 * (-t749 - t751 - t753);
+    let t755 = t688 - t689 + t691 + t692 + p.a1_q1_com_z * t693;
+    let t756 = a1_q2_dot * c_a1_q2 * t115;
+    let t757 = s_a1_q2 * t707;
+    let t758 = c_a1_q2 * t711;
+    let t759 = a1_q2_dot * s_a1_q2 * t118;
+    let t760 = p.a1_q1_mass * t755 + t756 + t757 + t758 - t759;
+    let t761 = c_a1_q1 * t760;
+    let t762 = a1_q1_dot * s_a1_q1 * t128;
+    let t763 = pitch_dot * c_pitch * t138 + s_pitch * t713
+        + c_pitch * (t714 + t715 + t730 + t737 - t738 + t739 + t754 + t761 - t762)
+        - pitch_dot * s_pitch * t140;
+    let t764 = c_a2_q1 * (t725 + t727 + t729);
+    let t765 = a2_q1_dot * s_a2_q1 * t99;
+    let t766 = a2_q1_dot * c_a2_q1 * t101;
+    let t767 = s_a2_q1 * t736;
+    let t768 = c_a1_q1 * (t749 + t751 + t753);
+    let t769 = a1_q1_dot * s_a1_q1 * t126;
+    let t770 = a1_q1_dot * c_a1_q1 * t128;
+    let t771 = s_a1_q1 * t760;
+    let t772 = p.platform_mass * (t660 - t661 + t662) + t764 - t765 + t766 + t767 + t768
+        - t769 + t770 + t771;
+    let t773 = t715 + t730 + t737 - t738;
+    let t774 = t739 + t754 + t761 - t762;
+    let t775 = c_pitch * t713 - pitch_dot * s_pitch * t138 + pitch_dot * c_pitch * t139
+        + s_pitch * (-t714 - t715 - t730 - t737 + t738 - t739 - t754 - t761 + t762);
+    let t776 = c_roll * t772 - roll_dot * s_roll * t144 - roll_dot * c_roll * t143
+        - s_roll * t775;
+    let t777 = p.a2_q3_inertia_zz * t723 + p.a2_q3_mass * p.a2_q3_com_x * t724;
+    let t778 = p.a2_q2_inertia_zz * t722 + p.a2_q2_mass * p.a2_q2_com_x * t726
+        + p.a2_q3_origin_x * p.a2_q3_mass * t724 + c_a2_q3 * t777
+        - a2_q3_dot * s_a2_q3 * t87;
+    let t779 = c_a2_q2 * t778;
+    let t780 = a2_q2_dot * s_a2_q2 * t96;
+    let t781 = a2_q2_dot * c_a2_q2 * s_a2_q3 * t87;
+    let t782 = s_a2_q2 * a2_q3_dot * c_a2_q3 * t87;
+    let t783 = s_a2_q2 * s_a2_q3 * t777;
+    let t784 = t764 - t765 + t766 + t767;
+    let t785 = p.a1_q3_inertia_zz * t747 + p.a1_q3_mass * p.a1_q3_com_x * t748;
+    let t786 = p.a1_q2_inertia_zz * t746 + p.a1_q2_mass * p.a1_q2_com_x * t750
+        + p.a1_q3_origin_x * p.a1_q3_mass * t748 + c_a1_q3 * t785
+        - a1_q3_dot * s_a1_q3 * t114;
+    let t787 = c_a1_q2 * t786;
+    let t788 = a1_q2_dot * s_a1_q2 * t123;
+    let t789 = a1_q2_dot * c_a1_q2 * s_a1_q3 * t114;
+    let t790 = s_a1_q2 * a1_q3_dot * c_a1_q3 * t114;
+    let t791 = s_a1_q2 * s_a1_q3 * t785;
+    let t792 = t768 - t769 + t770 + t771;
+    let t793 = p.platform_inertia_zz * t656 + t779 - t780 - t781 - t782 - t783
+        + p.a2_mount_x * t784 + t787 - t788 - t789 - t790 - t791 + p.a1_mount_x * t792
+        - p.a2_mount_y * t773 - p.a1_mount_y * t774;
+    let t794 = yaw_dot * roll_dot * c_roll * p.platform_inertia_yy;
+    let t795 = p.a2_q3_inertia_yy * t666;
+    let t796 = p.a2_q2_inertia_yy * t666;
+    let t797 = p.a2_q1_inertia_yy * t666;
+    let t798 = p.a2_q1_mass * p.a2_q1_com_z * t731;
+    let t799 = p.a2_q3_mass * p.a2_q3_com_x * t674;
+    let t800 = p.a2_q2_origin_z * (t732 + t733 + t734 - t735);
+    let t801 = p.a2_q2_mass * p.a2_q2_com_x * t671;
+    let t802 = p.a2_q3_origin_x * (t675 - t676 - t677 - t679);
+    let t803 = c_a2_q1 * (t795 + t796 + t797 + t798 - t799 + t800 - t801 - t802);
+    let t804 = a2_q1_dot * s_a2_q1 * t105;
+    let t805 = a2_q1_dot * c_a2_q1 * t106;
+    let t806 = p.a2_q1_inertia_xx * t720 + p.a2_q2_origin_z * (-t725 - t727)
+        + a2_q2_dot * c_a2_q2 * t96 + s_a2_q2 * t778
+        + c_a2_q2 * a2_q3_dot * c_a2_q3 * t87 + c_a2_q2 * s_a2_q3 * t777
+        - a2_q2_dot * s_a2_q2 * s_a2_q3 * t87 - p.a2_q1_mass * p.a2_q1_com_z * t728;
+    let t807 = s_a2_q1 * t806;
+    let t808 = p.a2_mount_z * t773;
+    let t809 = p.a1_q3_inertia_yy * t693;
+    let t810 = p.a1_q2_inertia_yy * t693;
+    let t811 = p.a1_q1_inertia_yy * t693;
+    let t812 = p.a1_q1_mass * p.a1_q1_com_z * t755;
+    let t813 = p.a1_q3_mass * p.a1_q3_com_x * t701;
+    let t814 = p.a1_q2_origin_z * (t756 + t757 + t758 - t759);
+    let t815 = p.a1_q2_mass * p.a1_q2_com_x * t698;
+    let t816 = p.a1_q3_origin_x * (t702 - t703 - t704 - t706);
+    let t817 = c_a1_q1 * (t809 + t810 + t811 + t812 - t813 + t814 - t815 - t816);
+    let t818 = a1_q1_dot * s_a1_q1 * t132;
+    let t819 = a1_q1_dot * c_a1_q1 * t133;
+    let t820 = p.a1_q1_inertia_xx * t744 + p.a1_q2_origin_z * (-t749 - t751)
+        + a1_q2_dot * c_a1_q2 * t123 + s_a1_q2 * t786
+        + c_a1_q2 * a1_q3_dot * c_a1_q3 * t114 + c_a1_q2 * s_a1_q3 * t785
+        - a1_q2_dot * s_a1_q2 * s_a1_q3 * t114 - p.a1_q1_mass * p.a1_q1_com_z * t752;
+    let t821 = s_a1_q1 * t820;
+    let t822 = p.a1_mount_z * t774;
+    let t823 = t648 + t681 - t682 - t683 - t685;
+    let t824 = p.a2_mount_x * t823;
+    let t825 = t650 + t708 - t709 - t710 - t712;
+    let t826 = p.a1_mount_x * t825;
+    let t827 = p.platform_inertia_xx * t646 + a2_q1_dot * c_a2_q1 * t104
+        + s_a2_q1 * (-t795 - t796 - t797 - t798 + t799 - t800 + t801 + t802)
+        + c_a2_q1 * t806 - a2_q1_dot * s_a2_q1 * t106 + p.a2_mount_y * t823
+        + a1_q1_dot * c_a1_q1 * t131
+        + s_a1_q1 * (-t809 - t810 - t811 - t812 + t813 - t814 + t815 + t816)
+        + c_a1_q1 * t820 - a1_q1_dot * s_a1_q1 * t133 + p.a1_mount_y * t825
+        - p.a2_mount_z * t784 - p.a1_mount_z * t792;
+    let t828 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t829 = -t312 - p.a2_q3_origin_x * p.a2_q3_mass
+        - c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t830 = t627 + c_a2_q2 * t829;
+    let t831 = p.a2_q1_mass + p.a2_q2_mass + p.a2_q3_mass;
+    let t832 = -p.a2_q1_mass - p.a2_q2_mass - p.a2_q3_mass;
+    let t833 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t834 = -t316 - p.a1_q3_origin_x * p.a1_q3_mass
+        - c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t835 = t583 + c_a1_q2 * t834;
+    let t836 = p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass;
+    let t837 = -p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass;
+    *h = [[0.0; DOF]; DOF];
+    h[0][0] = c_yaw * (s_pitch * t161 + c_pitch * (t162 + t167 + t169 + t174 + t176))
+        - s_yaw
+            * (c_roll
+                * (-s_yaw * c_roll * p.platform_mass + c_a2_q1 * (t164 + t165 + t166)
+                    + s_a2_q1 * t168 + c_a1_q1 * (t171 + t172 + t173) + s_a1_q1 * t175)
+                - s_roll
+                    * (c_pitch * t161 + s_pitch * (-t162 - t167 - t169 - t174 - t176)));
+    h[0][1] = c_yaw * t207 - s_yaw * t208;
+    h[0][2] = c_yaw * t227 - s_yaw * t230;
+    h[0][3] = c_yaw * t302 - s_yaw * t311;
+    h[0][4] = c_yaw * t411 - s_yaw * t420;
+    h[0][5] = c_yaw * t512 - s_yaw * t521;
+    h[0][6] = c_yaw * c_pitch * s_a1_q1 * t555 - s_yaw * t557;
+    h[0][7] = c_yaw * t573 - s_yaw * t575;
+    h[0][8] = c_yaw * t586 - s_yaw * t588;
+    h[0][9] = c_yaw * c_pitch * s_a2_q1 * t599 - s_yaw * t601;
+    h[0][10] = c_yaw * t617 - s_yaw * t619;
+    h[0][11] = c_yaw * t630 - s_yaw * t632;
+    h[1][1] = c_yaw * t208 + s_yaw * t207;
+    h[1][2] = c_yaw * t230 + s_yaw * t227;
+    h[1][3] = c_yaw * t311 + s_yaw * t302;
+    h[1][4] = c_yaw * t420 + s_yaw * t411;
+    h[1][5] = c_yaw * t521 + s_yaw * t512;
+    h[1][6] = c_yaw * t557 + s_yaw * c_pitch * s_a1_q1 * t555;
+    h[1][7] = c_yaw * t575 + s_yaw * t573;
+    h[1][8] = c_yaw * t588 + s_yaw * t586;
+    h[1][9] = c_yaw * t601 + s_yaw * c_pitch * s_a2_q1 * t599;
+    h[1][10] = c_yaw * t619 + s_yaw * t617;
+    h[1][11] = c_yaw * t632 + s_yaw * t630;
+    h[2][2] = c_roll * t229 + s_roll * t228;
+    h[2][3] = c_roll * t310 + s_roll * t307;
+    h[2][4] = c_roll * t419 + s_roll * t416;
+    h[2][5] = c_roll * t520 + s_roll * t517;
+    h[2][6] = -c_roll * s_pitch * s_a1_q1 * t555 + s_roll * c_a1_q1 * t556;
+    h[2][7] = c_roll * t574 + s_roll * s_a1_q1 * t572;
+    h[2][8] = c_roll * t587 + s_roll * s_a1_q1 * t585;
+    h[2][9] = -c_roll * s_pitch * s_a2_q1 * t599 + s_roll * c_a2_q1 * t600;
+    h[2][10] = c_roll * t618 + s_roll * s_a2_q1 * t616;
+    h[2][11] = c_roll * t631 + s_roll * s_a2_q1 * t629;
+    h[3][3] = c_roll * c_pitch
+        * (c_roll * c_pitch * p.platform_inertia_zz + c_a2_q2 * t314
+            - s_a2_q2 * s_a2_q3 * t313 + p.a2_mount_x * t315 + c_a1_q2 * t318
+            - s_a1_q2 * s_a1_q3 * t317 + p.a1_mount_x * t319 - p.a2_mount_y * t308
+            - p.a1_mount_y * t309)
+        + s_roll
+            * (s_roll * p.platform_inertia_yy
+                + c_a2_q1 * (t320 + t321 + t322 + t323 - t324 + t325 - t326 - t327)
+                + s_a2_q1 * t328 + p.a2_mount_z * t308
+                + c_a1_q1 * (t329 + t330 + t331 + t332 - t333 + t334 - t335 - t336)
+                + s_a1_q1 * t337 + p.a1_mount_z * t309 - p.a2_mount_x * t338
+                - p.a1_mount_x * t339)
+        - c_roll * s_pitch
+            * (-c_roll * s_pitch * p.platform_inertia_xx
+                + s_a2_q1 * (-t320 - t321 - t322 - t323 + t324 - t325 + t326 + t327)
+                + c_a2_q1 * t328 + p.a2_mount_y * t338
+                + s_a1_q1 * (-t329 - t330 - t331 - t332 + t333 - t334 + t335 + t336)
+                + c_a1_q1 * t337 + p.a1_mount_y * t339 - p.a2_mount_z * t315
+                - p.a1_mount_z * t319);
+    h[3][4] = c_roll * c_pitch * t427
+        + s_roll
+            * (c_a2_q1 * (-t428 - t429 - t430 + t431 - t432 + t433 - t434 - t435)
+                + s_a2_q1 * t436 + p.a2_mount_z * t417
+                + c_a1_q1 * (-t437 - t438 - t439 + t440 - t441 + t442 - t443 - t444)
+                + s_a1_q1 * t445 + p.a1_mount_z * t418 - p.a2_mount_x * t446
+                - p.a1_mount_x * t447) - c_roll * s_pitch * t448;
+    h[3][5] = c_roll * c_pitch * t528 + s_roll * t549 - c_roll * s_pitch * t550;
+    h[3][6] = c_roll * c_pitch * t562 + s_roll * t564 - c_roll * s_pitch * t565;
+    h[3][7] = c_roll * c_pitch * t576 + s_roll * t581 - c_roll * s_pitch * t582;
+    h[3][8] = c_roll * c_pitch * t589 + s_roll * t593 - c_roll * s_pitch * t594;
+    h[3][9] = c_roll * c_pitch * t606 + s_roll * t608 - c_roll * s_pitch * t609;
+    h[3][10] = c_roll * c_pitch * t620 + s_roll * t625 - c_roll * s_pitch * t626;
+    h[3][11] = c_roll * c_pitch * t633 + s_roll * t637 - c_roll * s_pitch * t638;
+    h[4][4] = s_pitch * t427 + c_pitch * t448;
+    h[4][5] = s_pitch * t528 + c_pitch * t550;
+    h[4][6] = s_pitch * t562 + c_pitch * t565;
+    h[4][7] = s_pitch * t576 + c_pitch * t582;
+    h[4][8] = s_pitch * t589 + c_pitch * t594;
+    h[4][9] = s_pitch * t606 + c_pitch * t609;
+    h[4][10] = s_pitch * t620 + c_pitch * t626;
+    h[4][11] = s_pitch * t633 + c_pitch * t638;
+    h[5][5] = t549;
+    h[5][6] = t564;
+    h[5][7] = t581;
+    h[5][8] = t593;
+    h[5][9] = t608;
+    h[5][10] = t625;
+    h[5][11] = t637;
+    h[6][6] = t560 - t561;
+    h[7][7] = p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t577 + t579 - t580;
+    h[7][8] = p.a1_q3_inertia_yy + t590 + t592;
+    h[8][8] = p.a1_q3_inertia_yy + t590;
+    h[9][9] = t604 - t605;
+    h[10][10] = p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t621 + t623 - t624;
+    h[10][11] = p.a2_q3_inertia_yy + t634 + t636;
+    h[11][11] = p.a2_q3_inertia_yy + t634;
+    h[1][0] = h[0][1];
+    h[2][0] = h[0][2];
+    h[3][0] = h[0][3];
+    h[4][0] = h[0][4];
+    h[5][0] = h[0][5];
+    h[6][0] = h[0][6];
+    h[7][0] = h[0][7];
+    h[8][0] = h[0][8];
+    h[9][0] = h[0][9];
+    h[10][0] = h[0][10];
+    h[11][0] = h[0][11];
+    h[2][1] = h[1][2];
+    h[3][1] = h[1][3];
+    h[4][1] = h[1][4];
+    h[5][1] = h[1][5];
+    h[6][1] = h[1][6];
+    h[7][1] = h[1][7];
+    h[8][1] = h[1][8];
+    h[9][1] = h[1][9];
+    h[10][1] = h[1][10];
+    h[11][1] = h[1][11];
+    h[3][2] = h[2][3];
+    h[4][2] = h[2][4];
+    h[5][2] = h[2][5];
+    h[6][2] = h[2][6];
+    h[7][2] = h[2][7];
+    h[8][2] = h[2][8];
+    h[9][2] = h[2][9];
+    h[10][2] = h[2][10];
+    h[11][2] = h[2][11];
+    h[4][3] = h[3][4];
+    h[5][3] = h[3][5];
+    h[6][3] = h[3][6];
+    h[7][3] = h[3][7];
+    h[8][3] = h[3][8];
+    h[9][3] = h[3][9];
+    h[10][3] = h[3][10];
+    h[11][3] = h[3][11];
+    h[5][4] = h[4][5];
+    h[6][4] = h[4][6];
+    h[7][4] = h[4][7];
+    h[8][4] = h[4][8];
+    h[9][4] = h[4][9];
+    h[10][4] = h[4][10];
+    h[11][4] = h[4][11];
+    h[6][5] = h[5][6];
+    h[7][5] = h[5][7];
+    h[8][5] = h[5][8];
+    h[9][5] = h[5][9];
+    h[10][5] = h[5][10];
+    h[11][5] = h[5][11];
+    h[8][7] = h[7][8];
+    h[11][10] = h[10][11];
+    c[0] = c_yaw * t763 - yaw_dot * s_yaw * t146 - yaw_dot * c_yaw * t145 - s_yaw * t776;
+    c[1] = c_yaw * t776 - yaw_dot * s_yaw * t145 + yaw_dot * c_yaw * t146 + s_yaw * t763;
+    c[2] = -p.rear_right_damping * deflection_rate_rear_right
+        - p.rear_left_damping * deflection_rate_rear_left
+        - p.front_right_damping * deflection_rate_front_right
+        - p.front_left_damping * deflection_rate_front_left + c_roll * t775
+        - roll_dot * s_roll * t143 + roll_dot * c_roll * t144 + s_roll * t772;
+    c[3] = -c_yaw * (y_dot * t146 - x_dot * t145) + s_yaw * (y_dot * t145 + x_dot * t146)
+        + c_roll * c_pitch * t793 - roll_dot * s_roll * c_pitch * t141
+        - c_roll * pitch_dot * s_pitch * t141 + roll_dot * c_roll * p_pitch
+        + s_roll
+            * (t794 + t803 - t804 + t805 + t807 + t808 + t817 - t818 + t819 + t821 + t822
+                - t824 - t826) - c_roll * pitch_dot * c_pitch * t142
+        - c_roll * s_pitch * t827 + roll_dot * s_roll * s_pitch * t142;
+    c[4] = -c_roll * (z_dot * t144 + yaw_dot * p_pitch - t1 * t143)
+        + s_roll
+            * (yaw_dot * c_pitch * t141 + z_dot * t143 + t1 * t144
+                - yaw_dot * s_pitch * t142)
+        + s_roll * c_pitch * p.rear_right_point_z * p.rear_right_damping
+            * deflection_rate_rear_right
+        + s_roll * c_pitch * p.rear_left_point_z * p.rear_left_damping
+            * deflection_rate_rear_left
+        + s_roll * c_pitch * p.front_right_point_z * p.front_right_damping
+            * deflection_rate_front_right
+        + s_roll * c_pitch * p.front_left_point_z * p.front_left_damping
+            * deflection_rate_front_left
+        - s_roll * s_pitch * p.rear_right_point_x * p.rear_right_damping
+            * deflection_rate_rear_right
+        - c_roll * p.rear_right_point_y * p.rear_right_damping
+            * deflection_rate_rear_right
+        - s_roll * s_pitch * p.rear_left_point_x * p.rear_left_damping
+            * deflection_rate_rear_left
+        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+        - s_roll * s_pitch * p.front_right_point_x * p.front_right_damping
+            * deflection_rate_front_right
+        - c_roll * p.front_right_point_y * p.front_right_damping
+            * deflection_rate_front_right
+        - s_roll * s_pitch * p.front_left_point_x * p.front_left_damping
+            * deflection_rate_front_left
+        - c_roll * p.front_left_point_y * p.front_left_damping
+            * deflection_rate_front_left + pitch_dot * c_pitch * t141 + s_pitch * t793
+        + c_pitch * t827 - pitch_dot * s_pitch * t142;
+    c[5] = -c_pitch * (t0 * t138 + t4 * t139 + roll_dot * t141 - yaw_dot * c_roll * t142)
+        + s_pitch * (t4 * t138 + t0 * t140 + yaw_dot * c_roll * t141 + roll_dot * t142)
+        + c_roll * c_pitch * p.rear_right_point_x * p.rear_right_damping
+            * deflection_rate_rear_right
+        + c_roll * s_pitch * p.rear_right_point_z * p.rear_right_damping
+            * deflection_rate_rear_right
+        + c_roll * c_pitch * p.rear_left_point_x * p.rear_left_damping
+            * deflection_rate_rear_left
+        + c_roll * s_pitch * p.rear_left_point_z * p.rear_left_damping
+            * deflection_rate_rear_left
+        + c_roll * c_pitch * p.front_right_point_x * p.front_right_damping
+            * deflection_rate_front_right
+        + c_roll * s_pitch * p.front_right_point_z * p.front_right_damping
+            * deflection_rate_front_right
+        + c_roll * c_pitch * p.front_left_point_x * p.front_left_damping
+            * deflection_rate_front_left
+        + c_roll * s_pitch * p.front_left_point_z * p.front_left_damping
+            * deflection_rate_front_left + t794 + t803 - t804 + t805 + t807 + t808 + t817
+        - t818 + t819 + t821 + t822 - t824 - t826;
+    c[6] = -c_a1_q1
+        * (t15 * t124 + t16 * t128 + w_platform_x * t131 + w_platform_y * t133)
+        + s_a1_q1 * (t16 * t126 + t15 * t128 + w_platform_y * t132 + w_platform_x * t133)
+        + t787 - t788 - t789 - t790 - t791;
+    c[7] = -c_a1_q2
+        * (t27 * t115 + w_a1_q1_x * t123 - v_a1_q1_z * t118 - w_a1_q1_z * s_a1_q3 * t114)
+        + s_a1_q2
+            * (v_a1_q1_z * t115 + t27 * t118 + w_a1_q1_z * t123
+                + w_a1_q1_x * s_a1_q3 * t114) + t809 + t810 - t813 - t815 - t816;
+    c[8] = -c_a1_q3
+        * (v_a1_q2_x * p.a1_q3_mass * t60 + w_a1_q2_x * t114
+            - t32 * v_a1_q3_x * p.a1_q3_mass)
+        + s_a1_q3
+            * (t32 * p.a1_q3_mass * t60 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
+                + w_a1_q2_z * t114) + t809 - t813;
+    c[9] = -c_a2_q1
+        * (t35 * t97 + t36 * t101 + w_platform_x * t104 + w_platform_y * t106)
+        + s_a2_q1 * (t36 * t99 + t35 * t101 + w_platform_y * t105 + w_platform_x * t106)
+        + t779 - t780 - t781 - t782 - t783;
+    c[10] = -c_a2_q2
+        * (t47 * t88 + w_a2_q1_x * t96 - v_a2_q1_z * t91 - w_a2_q1_z * s_a2_q3 * t87)
+        + s_a2_q2
+            * (v_a2_q1_z * t88 + t47 * t91 + w_a2_q1_z * t96 + w_a2_q1_x * s_a2_q3 * t87)
+        + t795 + t796 - t799 - t801 - t802;
+    c[11] = -c_a2_q3
+        * (v_a2_q2_x * p.a2_q3_mass * t66 + w_a2_q2_x * t87
+            - t52 * v_a2_q3_x * p.a2_q3_mass)
+        + s_a2_q3
+            * (t52 * p.a2_q3_mass * t66 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
+                + w_a2_q2_z * t87) + t795 - t799;
+    *g = [0.0; DOF];
+    g[2] = -p.gravity_z * p.platform_mass
+        - p.rear_right_stiffness * deflection_rear_right
+        - p.rear_left_stiffness * deflection_rear_left
+        - p.front_right_stiffness * deflection_front_right
+        - p.front_left_stiffness * deflection_front_left
+        + p.gravity_z
+            * (-p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass - p.a2_q1_mass - p.a2_q2_mass
+                - p.a2_q3_mass);
+    g[4] = c_roll
+        * (p.gravity_z * s_a2_q1 * t830 + p.gravity_z * p.a2_mount_y * t832
+            + p.gravity_z * s_a1_q1 * t835 + p.gravity_z * p.a1_mount_y * t837
+            - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+            - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
+            - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
+            - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
+        - s_roll
+            * (p.gravity_z * c_pitch * p.a2_q2_origin_z * t828
+                + p.gravity_z * c_pitch * c_a2_q2 * s_a2_q3 * p.a2_q3_mass
+                    * p.a2_q3_com_x + p.gravity_z * s_pitch * p.a2_mount_x * t831
+                + p.gravity_z * c_pitch * p.a2_mount_z * t832
+                + p.gravity_z * c_pitch * p.a1_q2_origin_z * t833
+                + p.gravity_z * c_pitch * c_a1_q2 * s_a1_q3 * p.a1_q3_mass
+                    * p.a1_q3_com_x + p.gravity_z * s_pitch * p.a1_mount_x * t836
+                + p.gravity_z * c_pitch * p.a1_mount_z * t837
+                + s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+                    * deflection_rear_right
+                + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
+                    * deflection_rear_left
+                + s_pitch * p.front_right_point_x * p.front_right_stiffness
+                    * deflection_front_right
+                + s_pitch * p.front_left_point_x * p.front_left_stiffness
+                    * deflection_front_left
+                - p.gravity_z * c_pitch * p.a2_q1_mass * p.a2_q1_com_z
+                - p.gravity_z * c_pitch * p.a1_q1_mass * p.a1_q1_com_z
+                - p.gravity_z * c_pitch * s_a2_q2 * t829
+                - p.gravity_z * s_pitch * c_a2_q1 * t830
+                - p.gravity_z * c_pitch * s_a1_q2 * t834
+                - p.gravity_z * s_pitch * c_a1_q1 * t835
+                - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                    * deflection_rear_right
+                - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
+                    * deflection_rear_left
+                - c_pitch * p.front_right_point_z * p.front_right_stiffness
+                    * deflection_front_right
+                - c_pitch * p.front_left_point_z * p.front_left_stiffness
+                    * deflection_front_left);
+    g[5] = c_pitch
+        * (p.gravity_z * c_roll * p.a2_mount_x * t831
+            + p.gravity_z * c_roll * p.a1_mount_x * t836
+            + c_roll * p.rear_right_point_x * p.rear_right_stiffness
+                * deflection_rear_right
+            + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
+            + c_roll * p.front_right_point_x * p.front_right_stiffness
+                * deflection_front_right
+            + c_roll * p.front_left_point_x * p.front_left_stiffness
+                * deflection_front_left - p.gravity_z * c_roll * c_a2_q1 * t830
+            - p.gravity_z * c_roll * c_a1_q1 * t835)
+        - s_pitch
+            * (p.gravity_z * c_roll * p.a2_q2_origin_z * t828
+                + p.gravity_z * c_roll * c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
+                + p.gravity_z * c_roll * p.a2_mount_z * t832
+                + p.gravity_z * c_roll * p.a1_q2_origin_z * t833
+                + p.gravity_z * c_roll * c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
+                + p.gravity_z * c_roll * p.a1_mount_z * t837
+                - p.gravity_z * c_roll * p.a2_q1_mass * p.a2_q1_com_z
+                - p.gravity_z * c_roll * p.a1_q1_mass * p.a1_q1_com_z
+                - p.gravity_z * c_roll * s_a2_q2 * t829
+                - p.gravity_z * c_roll * s_a1_q2 * t834
+                - c_roll * p.rear_right_point_z * p.rear_right_stiffness
+                    * deflection_rear_right
+                - c_roll * p.rear_left_point_z * p.rear_left_stiffness
+                    * deflection_rear_left
+                - c_roll * p.front_right_point_z * p.front_right_stiffness
+                    * deflection_front_right
+                - c_roll * p.front_left_point_z * p.front_left_stiffness
+                    * deflection_front_left);
+    g[6] = p.gravity_z * s_roll * c_a1_q1 * t835
+        + p.gravity_z * c_roll * s_pitch * s_a1_q1 * t835;
+    g[7] = c_a1_q2
+        * (t23 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
+            - p.gravity_z * c_roll * c_pitch * t834)
+        - s_a1_q2
+            * (p.gravity_z * c_roll * c_pitch * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
+                + t23 * t834);
+    g[8] = (t23 * s_a1_q2 + p.gravity_z * c_roll * c_pitch * c_a1_q2) * c_a1_q3
+        * p.a1_q3_mass * p.a1_q3_com_x
+        + (t23 * c_a1_q2 - p.gravity_z * c_roll * c_pitch * s_a1_q2) * s_a1_q3
+            * p.a1_q3_mass * p.a1_q3_com_x;
+    g[9] = p.gravity_z * s_roll * c_a2_q1 * t830
+        + p.gravity_z * c_roll * s_pitch * s_a2_q1 * t830;
+    g[10] = c_a2_q2
+        * (t43 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
+            - p.gravity_z * c_roll * c_pitch * t829)
+        - s_a2_q2
+            * (p.gravity_z * c_roll * c_pitch * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
+                + t43 * t829);
+    g[11] = (t43 * s_a2_q2 + p.gravity_z * c_roll * c_pitch * c_a2_q2) * c_a2_q3
+        * p.a2_q3_mass * p.a2_q3_com_x
+        + (t43 * c_a2_q2 - p.gravity_z * c_roll * c_pitch * s_a2_q2) * s_a2_q3
+            * p.a2_q3_mass * p.a2_q3_com_x;
+}
+
+/// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
+#[inline]
+pub fn inverse_dynamics(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    qdd: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    tau: &mut [f64; DOF],
+) {
+    let z = q[2];
+    let yaw = q[3];
+    let roll = q[4];
+    let pitch = q[5];
+    let a1_q1 = q[6];
+    let a1_q2 = q[7];
+    let a1_q3 = q[8];
+    let a2_q1 = q[9];
+    let a2_q2 = q[10];
+    let a2_q3 = q[11];
+    let x_dot = qd[0];
+    let y_dot = qd[1];
+    let z_dot = qd[2];
+    let yaw_dot = qd[3];
+    let roll_dot = qd[4];
+    let pitch_dot = qd[5];
+    let a1_q1_dot = qd[6];
+    let a1_q2_dot = qd[7];
+    let a1_q3_dot = qd[8];
+    let a2_q1_dot = qd[9];
+    let a2_q2_dot = qd[10];
+    let a2_q3_dot = qd[11];
+    let h_front_left = road[0];
+    let h_front_right = road[1];
+    let h_rear_left = road[2];
+    let h_rear_right = road[3];
+    let hd_front_left = road_rate[0];
+    let hd_front_right = road_rate[1];
+    let hd_rear_left = road_rate[2];
+    let hd_rear_right = road_rate[3];
+    let x_ddot = qdd[0];
+    let y_ddot = qdd[1];
+    let z_ddot = qdd[2];
+    let yaw_ddot = qdd[3];
+    let roll_ddot = qdd[4];
+    let pitch_ddot = qdd[5];
+    let a1_q1_ddot = qdd[6];
+    let a1_q2_ddot = qdd[7];
+    let a1_q3_ddot = qdd[8];
+    let a2_q1_ddot = qdd[9];
+    let a2_q2_ddot = qdd[10];
+    let a2_q3_ddot = qdd[11];
+    let c_yaw = cos(yaw);
+    let s_yaw = sin(yaw);
+    let t0 = x_dot * c_yaw + y_dot * s_yaw;
+    let t1 = y_dot * c_yaw - x_dot * s_yaw;
+    let c_roll = cos(roll);
+    let s_roll = sin(roll);
+    let t2 = t1 * c_roll;
+    let t3 = z_dot * s_roll;
+    let t4 = z_dot * c_roll - t1 * s_roll;
+    let c_pitch = cos(pitch);
+    let s_pitch = sin(pitch);
+    let t5 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t6 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t7 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t8 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
+    let t9 = roll_dot * s_pitch;
+    let t10 = yaw_dot * c_roll * c_pitch;
+    let w_platform_z = t9 + t10;
+    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let t11 = t0 * c_pitch;
+    let t12 = t4 * s_pitch;
+    let t13 = t0 * s_pitch;
+    let t14 = t4 * c_pitch;
+    let t15 = t11 - t12 + w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t16 = t2 + t3 + w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let v_a1_q1_z = t13 + t14 + w_platform_x * p.a1_mount_y
+        - w_platform_y * p.a1_mount_x;
+    let c_a1_q1 = cos(a1_q1);
+    let s_a1_q1 = sin(a1_q1);
+    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let t17 = w_platform_y * c_a1_q1;
+    let t18 = w_platform_x * s_a1_q1;
+    let w_a1_q1_y = t17 - t18;
+    let w_a1_q1_z = t9 + t10 + a1_q1_dot;
+    let t19 = t15 * c_a1_q1;
+    let t20 = t16 * s_a1_q1;
+    let t21 = t16 * c_a1_q1;
+    let t22 = t15 * s_a1_q1;
+    let t23 = p.gravity_z * s_roll * s_a1_q1 - p.gravity_z * c_roll * s_pitch * c_a1_q1;
+    let t24 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
+    let t25 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let c_a1_q2 = cos(a1_q2);
+    let s_a1_q2 = sin(a1_q2);
+    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
+    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_y = t17 - t18 + a1_q2_dot;
+    let t26 = w_a1_q1_x * p.a1_q2_origin_z;
+    let t27 = t19 + t20 + w_a1_q1_y * p.a1_q2_origin_z;
+    let v_a1_q2_x = c_a1_q2 * t27 - v_a1_q1_z * s_a1_q2;
+    let t28 = s_a1_q2 * t27;
+    let t29 = v_a1_q1_z * c_a1_q2;
+    let t30 = t24 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
+    let t31 = t24 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
+    let c_a1_q3 = cos(a1_q3);
+    let s_a1_q3 = sin(a1_q3);
+    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_y = t17 - t18 + a1_q2_dot + a1_q3_dot;
+    let t32 = t28 + t29 - w_a1_q2_y * p.a1_q3_origin_x;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t32;
+    let t33 = t30 * c_a1_q3 - t31 * s_a1_q3;
+    let t34 = t30 * s_a1_q3 + t31 * c_a1_q3;
+    let t35 = t11 - t12 + w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t36 = t2 + t3 + w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let v_a2_q1_z = t13 + t14 + w_platform_x * p.a2_mount_y
+        - w_platform_y * p.a2_mount_x;
+    let c_a2_q1 = cos(a2_q1);
+    let s_a2_q1 = sin(a2_q1);
+    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let t37 = w_platform_y * c_a2_q1;
+    let t38 = w_platform_x * s_a2_q1;
+    let w_a2_q1_y = t37 - t38;
+    let w_a2_q1_z = t9 + t10 + a2_q1_dot;
+    let t39 = t35 * c_a2_q1;
+    let t40 = t36 * s_a2_q1;
+    let t41 = t36 * c_a2_q1;
+    let t42 = t35 * s_a2_q1;
+    let t43 = p.gravity_z * s_roll * s_a2_q1 - p.gravity_z * c_roll * s_pitch * c_a2_q1;
+    let t44 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
+    let t45 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let c_a2_q2 = cos(a2_q2);
+    let s_a2_q2 = sin(a2_q2);
+    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
+    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_y = t37 - t38 + a2_q2_dot;
+    let t46 = w_a2_q1_x * p.a2_q2_origin_z;
+    let t47 = t39 + t40 + w_a2_q1_y * p.a2_q2_origin_z;
+    let v_a2_q2_x = c_a2_q2 * t47 - v_a2_q1_z * s_a2_q2;
+    let t48 = s_a2_q2 * t47;
+    let t49 = v_a2_q1_z * c_a2_q2;
+    let t50 = t44 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
+    let t51 = t44 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
+    let c_a2_q3 = cos(a2_q3);
+    let s_a2_q3 = sin(a2_q3);
+    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_y = t37 - t38 + a2_q2_dot + a2_q3_dot;
+    let t52 = t48 + t49 - w_a2_q2_y * p.a2_q3_origin_x;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t52;
+    let t53 = t50 * c_a2_q3 - t51 * s_a2_q3;
+    let t54 = t50 * s_a2_q3 + t51 * c_a2_q3;
+    let t55 = t19 + t20 + w_a1_q1_y * p.a1_q1_com_z;
+    let t56 = t21 - t22 - w_a1_q1_x * p.a1_q1_com_z;
+    let t57 = t21 - t22 - t26 + w_a1_q2_z * p.a1_q2_com_x;
+    let t58 = t28 + t29 - w_a1_q2_y * p.a1_q2_com_x;
+    let t59 = t21 - t22 - t26 + w_a1_q2_z * p.a1_q3_origin_x + w_a1_q3_z * p.a1_q3_com_x;
+    let t60 = v_a1_q2_x * s_a1_q3 + c_a1_q3 * t32 - w_a1_q3_y * p.a1_q3_com_x;
+    let t61 = t39 + t40 + w_a2_q1_y * p.a2_q1_com_z;
+    let t62 = t41 - t42 - w_a2_q1_x * p.a2_q1_com_z;
+    let t63 = t41 - t42 - t46 + w_a2_q2_z * p.a2_q2_com_x;
+    let t64 = t48 + t49 - w_a2_q2_y * p.a2_q2_com_x;
+    let t65 = t41 - t42 - t46 + w_a2_q2_z * p.a2_q3_origin_x + w_a2_q3_z * p.a2_q3_com_x;
+    let t66 = v_a2_q2_x * s_a2_q3 + c_a2_q3 * t52 - w_a2_q3_y * p.a2_q3_com_x;
+    let deflection_front_left = -z - s_roll * p.front_left_point_y
+        - c_roll * c_pitch * p.front_left_point_z
+        + c_roll * s_pitch * p.front_left_point_x + p.front_left_free_length
+        + h_front_left;
+    let deflection_rate_front_left = -z_dot + hd_front_left
+        - roll_dot * c_roll * p.front_left_point_y
+        + roll_dot * s_roll * c_pitch * p.front_left_point_z
+        + c_roll * pitch_dot * s_pitch * p.front_left_point_z
+        + c_roll * pitch_dot * c_pitch * p.front_left_point_x
+        - roll_dot * s_roll * s_pitch * p.front_left_point_x;
+    let deflection_front_right = -z - s_roll * p.front_right_point_y
+        - c_roll * c_pitch * p.front_right_point_z
+        + c_roll * s_pitch * p.front_right_point_x + p.front_right_free_length
+        + h_front_right;
+    let deflection_rate_front_right = -z_dot + hd_front_right
+        - roll_dot * c_roll * p.front_right_point_y
+        + roll_dot * s_roll * c_pitch * p.front_right_point_z
+        + c_roll * pitch_dot * s_pitch * p.front_right_point_z
+        + c_roll * pitch_dot * c_pitch * p.front_right_point_x
+        - roll_dot * s_roll * s_pitch * p.front_right_point_x;
+    let deflection_rear_left = -z - s_roll * p.rear_left_point_y
+        - c_roll * c_pitch * p.rear_left_point_z + c_roll * s_pitch * p.rear_left_point_x
+        + p.rear_left_free_length + h_rear_left;
+    let deflection_rate_rear_left = -z_dot + hd_rear_left
+        - roll_dot * c_roll * p.rear_left_point_y
+        + roll_dot * s_roll * c_pitch * p.rear_left_point_z
+        + c_roll * pitch_dot * s_pitch * p.rear_left_point_z
+        + c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+        - roll_dot * s_roll * s_pitch * p.rear_left_point_x;
+    let deflection_rear_right = -z - s_roll * p.rear_right_point_y
+        - c_roll * c_pitch * p.rear_right_point_z
+        + c_roll * s_pitch * p.rear_right_point_x + p.rear_right_free_length
+        + h_rear_right;
+    let deflection_rate_rear_right = -z_dot + hd_rear_right
+        - roll_dot * c_roll * p.rear_right_point_y
+        + roll_dot * s_roll * c_pitch * p.rear_right_point_z
+        + c_roll * pitch_dot * s_pitch * p.rear_right_point_z
+        + c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+        - roll_dot * s_roll * s_pitch * p.rear_right_point_x;
+    let t67 = w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t68 = p.a2_q3_mass * t65;
+    let t69 = w_a2_q2_y * p.a2_q2_inertia_yy;
+    let t70 = p.a2_q2_mass * t63;
+    let t71 = w_a2_q1_y * p.a2_q1_inertia_yy;
+    let t72 = v_a2_q1_z * p.a2_q1_mass;
+    let t73 = p.a2_q1_mass * t62;
+    let t74 = p.a2_q1_mass * p.a2_q1_com_z * t61;
+    let t75 = w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t76 = p.a1_q3_mass * t59;
+    let t77 = w_a1_q2_y * p.a1_q2_inertia_yy;
+    let t78 = p.a1_q2_mass * t57;
+    let t79 = w_a1_q1_y * p.a1_q1_inertia_yy;
+    let t80 = v_a1_q1_z * p.a1_q1_mass;
+    let t81 = p.a1_q1_mass * t56;
+    let t82 = p.a1_q1_mass * p.a1_q1_com_z * t55;
+    let t83 = (t11 - t12) * p.platform_mass;
+    let t84 = c_a2_q3 * p.a2_q3_mass * t66;
+    let t85 = s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t86 = p.a2_q3_mass * p.a2_q3_com_x * t66;
+    let t87 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t65;
+    let t88 = p.a2_q2_mass * t64 + t84 - t85;
+    let t89 = c_a2_q2 * t88;
+    let t90 = s_a2_q2 * t88;
+    let t91 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t66
+        + c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t92 = c_a2_q2 * t91;
+    let t93 = p.a2_q2_origin_z * (t90 + t92);
+    let t94 = p.a2_q2_mass * p.a2_q2_com_x * t64;
+    let t95 = p.a2_q3_origin_x * (t84 - t85);
+    let t96 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t63
+        + p.a2_q3_origin_x * p.a2_q3_mass * t65 + c_a2_q3 * t87;
+    let t97 = -t68 - t70 - t73;
+    let t98 = s_a2_q1 * t97;
+    let t99 = t68 + t70 + t73;
+    let t100 = c_a2_q1 * t99;
+    let t101 = p.a2_q1_mass * t61 + t90 + t92;
+    let t102 = s_a2_q1 * t101;
+    let t103 = c_a2_q1 * t101;
+    let t104 = -(t67 - t86) - (t69 - t94 - t95) - (t71 + t74 + t93);
+    let t105 = t67 + t69 + t71 + t74 - t86 + t93 - t94 - t95;
+    let t106 = w_a2_q1_x * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t68 - t70)
+        + s_a2_q2 * t96 + c_a2_q2 * s_a2_q3 * t87 - p.a2_q1_mass * p.a2_q1_com_z * t62;
+    let t107 = s_a2_q2 * t91;
+    let t108 = t72 + t89 - t107;
+    let t109 = t100 + t102;
+    let t110 = t98 + t103;
+    let t111 = c_a1_q3 * p.a1_q3_mass * t60;
+    let t112 = s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t113 = p.a1_q3_mass * p.a1_q3_com_x * t60;
+    let t114 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t59;
+    let t115 = p.a1_q2_mass * t58 + t111 - t112;
+    let t116 = c_a1_q2 * t115;
+    let t117 = s_a1_q2 * t115;
+    let t118 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t60
+        + c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t119 = c_a1_q2 * t118;
+    let t120 = p.a1_q2_origin_z * (t117 + t119);
+    let t121 = p.a1_q2_mass * p.a1_q2_com_x * t58;
+    let t122 = p.a1_q3_origin_x * (t111 - t112);
+    let t123 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t57
+        + p.a1_q3_origin_x * p.a1_q3_mass * t59 + c_a1_q3 * t114;
+    let t124 = -t76 - t78 - t81;
+    let t125 = s_a1_q1 * t124;
+    let t126 = t76 + t78 + t81;
+    let t127 = c_a1_q1 * t126;
+    let t128 = p.a1_q1_mass * t55 + t117 + t119;
+    let t129 = s_a1_q1 * t128;
+    let t130 = c_a1_q1 * t128;
+    let t131 = -(t75 - t113) - (t77 - t121 - t122) - (t79 + t82 + t120);
+    let t132 = t75 + t77 + t79 + t82 - t113 + t120 - t121 - t122;
+    let t133 = w_a1_q1_x * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t76 - t78)
+        + s_a1_q2 * t123 + c_a1_q2 * s_a1_q3 * t114 - p.a1_q1_mass * p.a1_q1_com_z * t56;
+    let t134 = s_a1_q2 * t118;
+    let t135 = t80 + t116 - t134;
+    let t136 = t127 + t129;
+    let t137 = t125 + t130;
+    let t138 = t72 + t80 + (t13 + t14) * p.platform_mass + t89 - t107 + t116 - t134;
+    let t139 = -t83 - t110 - t137;
+    let t140 = t83 + t98 + t103 + t125 + t130;
+    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t105 + s_a2_q1 * t106
+        + p.a2_mount_z * t110 + c_a1_q1 * t132 + s_a1_q1 * t133 + p.a1_mount_z * t137
+        - p.a2_mount_x * t108 - p.a1_mount_x * t135;
+    let t141 = w_platform_z * p.platform_inertia_zz + c_a2_q2 * t96
+        - s_a2_q2 * s_a2_q3 * t87 + p.a2_mount_x * t109 + c_a1_q2 * t123
+        - s_a1_q2 * s_a1_q3 * t114 + p.a1_mount_x * t136 - p.a2_mount_y * t110
+        - p.a1_mount_y * t137;
+    let t142 = w_platform_x * p.platform_inertia_xx + s_a2_q1 * t104 + c_a2_q1 * t106
+        + p.a2_mount_y * t108 + s_a1_q1 * t131 + c_a1_q1 * t133 + p.a1_mount_y * t135
+        - p.a2_mount_z * t109 - p.a1_mount_z * t136;
+    let t143 = c_pitch * t138 + s_pitch * t139;
+    let t144 = (t2 + t3) * p.platform_mass + t100 + t102 + t127 + t129;
+    let t145 = c_roll * t144 - s_roll * t143;
+    let t146 = s_pitch * t138 + c_pitch * t140;
+    let t147 = t5 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t148 = s_a2_q2 * t147 + t6 * c_a2_q2;
+    let t149 = c_a2_q2 * t147 - t6 * s_a2_q2;
+    let t150 = s_a2_q3 * t149 + c_a2_q3 * t148;
+    let t151 = c_a2_q3 * t149 - s_a2_q3 * t148;
+    let t152 = p.a2_q2_mass * t148 + c_a2_q3 * p.a2_q3_mass * t150
+        - s_a2_q3 * p.a2_q3_mass * t151;
+    let t153 = p.a2_q2_mass * t149 + s_a2_q3 * p.a2_q3_mass * t150
+        + c_a2_q3 * p.a2_q3_mass * t151;
+    let t154 = t5 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t155 = s_a1_q2 * t154 + t6 * c_a1_q2;
+    let t156 = c_a1_q2 * t154 - t6 * s_a1_q2;
+    let t157 = s_a1_q3 * t156 + c_a1_q3 * t155;
+    let t158 = c_a1_q3 * t156 - s_a1_q3 * t155;
+    let t159 = p.a1_q2_mass * t155 + c_a1_q3 * p.a1_q3_mass * t157
+        - s_a1_q3 * p.a1_q3_mass * t158;
+    let t160 = p.a1_q2_mass * t156 + s_a1_q3 * p.a1_q3_mass * t157
+        + c_a1_q3 * p.a1_q3_mass * t158;
+    let t161 = t6 * p.a2_q1_mass + t6 * p.a1_q1_mass + t6 * p.platform_mass
+        + c_a2_q2 * t152 - s_a2_q2 * t153 + c_a1_q2 * t159 - s_a1_q2 * t160;
+    let t162 = t5 * p.platform_mass;
+    let t163 = -s_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
+    let t164 = p.a2_q3_mass * t163;
+    let t165 = p.a2_q2_mass * t163;
+    let t166 = p.a2_q1_mass * t163;
+    let t167 = s_a2_q1 * (-t164 - t165 - t166);
+    let t168 = p.a2_q1_mass * t147 + s_a2_q2 * t152 + c_a2_q2 * t153;
+    let t169 = c_a2_q1 * t168;
+    let t170 = -s_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
+    let t171 = p.a1_q3_mass * t170;
+    let t172 = p.a1_q2_mass * t170;
+    let t173 = p.a1_q1_mass * t170;
+    let t174 = s_a1_q1 * (-t171 - t172 - t173);
+    let t175 = p.a1_q1_mass * t154 + s_a1_q2 * t159 + c_a1_q2 * t160;
+    let t176 = c_a1_q1 * t175;
+    let t177 = t7 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t178 = s_a2_q2 * t177 + t8 * c_a2_q2;
+    let t179 = c_a2_q2 * t177 - t8 * s_a2_q2;
+    let t180 = s_a2_q3 * t179 + c_a2_q3 * t178;
+    let t181 = c_a2_q3 * t179 - s_a2_q3 * t178;
+    let t182 = p.a2_q2_mass * t178 + c_a2_q3 * p.a2_q3_mass * t180
+        - s_a2_q3 * p.a2_q3_mass * t181;
+    let t183 = p.a2_q2_mass * t179 + s_a2_q3 * p.a2_q3_mass * t180
+        + c_a2_q3 * p.a2_q3_mass * t181;
+    let t184 = t7 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t185 = s_a1_q2 * t184 + t8 * c_a1_q2;
+    let t186 = c_a1_q2 * t184 - t8 * s_a1_q2;
+    let t187 = s_a1_q3 * t186 + c_a1_q3 * t185;
+    let t188 = c_a1_q3 * t186 - s_a1_q3 * t185;
+    let t189 = p.a1_q2_mass * t185 + c_a1_q3 * p.a1_q3_mass * t187
+        - s_a1_q3 * p.a1_q3_mass * t188;
+    let t190 = p.a1_q2_mass * t186 + s_a1_q3 * p.a1_q3_mass * t187
+        + c_a1_q3 * p.a1_q3_mass * t188;
+    let t191 = t8 * p.a2_q1_mass + t8 * p.a1_q1_mass + t8 * p.platform_mass
+        + c_a2_q2 * t182 - s_a2_q2 * t183 + c_a1_q2 * t189 - s_a1_q2 * t190;
+    let t192 = t7 * p.platform_mass;
+    let t193 = c_yaw * c_roll * c_a2_q1 - t7 * s_a2_q1;
+    let t194 = p.a2_q3_mass * t193;
+    let t195 = p.a2_q2_mass * t193;
+    let t196 = p.a2_q1_mass * t193;
+    let t197 = s_a2_q1 * (-t194 - t195 - t196);
+    let t198 = p.a2_q1_mass * t177 + s_a2_q2 * t182 + c_a2_q2 * t183;
+    let t199 = c_a2_q1 * t198;
+    let t200 = c_yaw * c_roll * c_a1_q1 - t7 * s_a1_q1;
+    let t201 = p.a1_q3_mass * t200;
+    let t202 = p.a1_q2_mass * t200;
+    let t203 = p.a1_q1_mass * t200;
+    let t204 = s_a1_q1 * (-t201 - t202 - t203);
+    let t205 = p.a1_q1_mass * t184 + s_a1_q2 * t189 + c_a1_q2 * t190;
+    let t206 = c_a1_q1 * t205;
+    let t207 = s_pitch * t191 + c_pitch * (t192 + t197 + t199 + t204 + t206);
+    let t208 = c_roll
+        * (c_yaw * c_roll * p.platform_mass + c_a2_q1 * (t194 + t195 + t196)
+            + s_a2_q1 * t198 + c_a1_q1 * (t201 + t202 + t203) + s_a1_q1 * t205)
+        - s_roll * (c_pitch * t191 + s_pitch * (-t192 - t197 - t199 - t204 - t206));
+    let t209 = c_yaw * t207 - s_yaw * t208;
+    let t210 = t51 * p.a2_q2_mass + c_a2_q3 * t54 * p.a2_q3_mass
+        - s_a2_q3 * t53 * p.a2_q3_mass;
+    let t211 = t50 * p.a2_q2_mass + s_a2_q3 * t54 * p.a2_q3_mass
+        + c_a2_q3 * t53 * p.a2_q3_mass;
+    let t212 = t31 * p.a1_q2_mass + c_a1_q3 * t34 * p.a1_q3_mass
+        - s_a1_q3 * t33 * p.a1_q3_mass;
+    let t213 = t30 * p.a1_q2_mass + s_a1_q3 * t34 * p.a1_q3_mass
+        + c_a1_q3 * t33 * p.a1_q3_mass;
+    let t214 = c_roll * c_pitch * p.a2_q1_mass + c_roll * c_pitch * p.a1_q1_mass
+        + c_roll * c_pitch * p.platform_mass + c_a2_q2 * t210 - s_a2_q2 * t211
+        + c_a1_q2 * t212 - s_a1_q2 * t213;
+    let t215 = c_roll * s_pitch * p.platform_mass;
+    let t216 = t45 * p.a2_q3_mass;
+    let t217 = t45 * p.a2_q2_mass;
+    let t218 = t45 * p.a2_q1_mass;
+    let t219 = s_a2_q1 * (-t216 - t217 - t218);
+    let t220 = t44 * p.a2_q1_mass + s_a2_q2 * t210 + c_a2_q2 * t211;
+    let t221 = c_a2_q1 * t220;
+    let t222 = t25 * p.a1_q3_mass;
+    let t223 = t25 * p.a1_q2_mass;
+    let t224 = t25 * p.a1_q1_mass;
+    let t225 = s_a1_q1 * (-t222 - t223 - t224);
+    let t226 = t24 * p.a1_q1_mass + s_a1_q2 * t212 + c_a1_q2 * t213;
+    let t227 = c_a1_q1 * t226;
+    let t228 = s_pitch * t214 + c_pitch * (-t215 + t219 + t221 + t225 + t227);
+    let t229 = s_roll * p.platform_mass + c_a2_q1 * (t216 + t217 + t218) + s_a2_q1 * t220
+        + c_a1_q1 * (t222 + t223 + t224) + s_a1_q1 * t226;
+    let t230 = c_pitch * t214 + s_pitch * (t215 - t219 - t221 - t225 - t227);
+    let t231 = c_roll * t229 - s_roll * t230;
+    let t232 = c_yaw * t228 - s_yaw * t231;
+    let t233 = c_yaw * t231 + s_yaw * t228;
+    let t234 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
+    let t235 = p.a2_q1_mass * t234;
+    let t236 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
+    let t237 = p.a1_q1_mass * t236;
+    let t238 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
+    let t239 = c_a2_q1 * t238;
+    let t240 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
+    let t241 = s_a2_q1 * t240;
+    let t242 = t239 + t241 + t45 * p.a2_q2_origin_z;
+    let t243 = s_a2_q2 * t242;
+    let t244 = c_a2_q2 * t234;
+    let t245 = t243 + t244 - t45 * p.a2_q2_com_x;
+    let t246 = c_a2_q2 * t242 - s_a2_q2 * t234;
+    let t247 = t243 + t244 - t45 * p.a2_q3_origin_x;
+    let t248 = s_a2_q3 * t246 + c_a2_q3 * t247 - t45 * p.a2_q3_com_x;
+    let t249 = c_a2_q3 * p.a2_q3_mass * t248;
+    let t250 = c_a2_q3 * t246 - s_a2_q3 * t247;
+    let t251 = s_a2_q3 * p.a2_q3_mass * t250;
+    let t252 = p.a2_q2_mass * t245 + t249 - t251;
+    let t253 = c_a2_q2 * t252;
+    let t254 = p.a2_q2_mass * t246 + s_a2_q3 * p.a2_q3_mass * t248
+        + c_a2_q3 * p.a2_q3_mass * t250;
+    let t255 = s_a2_q2 * t254;
+    let t256 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
+    let t257 = c_a1_q1 * t256;
+    let t258 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
+    let t259 = s_a1_q1 * t258;
+    let t260 = t257 + t259 + t25 * p.a1_q2_origin_z;
+    let t261 = s_a1_q2 * t260;
+    let t262 = c_a1_q2 * t236;
+    let t263 = t261 + t262 - t25 * p.a1_q2_com_x;
+    let t264 = c_a1_q2 * t260 - s_a1_q2 * t236;
+    let t265 = t261 + t262 - t25 * p.a1_q3_origin_x;
+    let t266 = s_a1_q3 * t264 + c_a1_q3 * t265 - t25 * p.a1_q3_com_x;
+    let t267 = c_a1_q3 * p.a1_q3_mass * t266;
+    let t268 = c_a1_q3 * t264 - s_a1_q3 * t265;
+    let t269 = s_a1_q3 * p.a1_q3_mass * t268;
+    let t270 = p.a1_q2_mass * t263 + t267 - t269;
+    let t271 = c_a1_q2 * t270;
+    let t272 = p.a1_q2_mass * t264 + s_a1_q3 * p.a1_q3_mass * t266
+        + c_a1_q3 * p.a1_q3_mass * t268;
+    let t273 = s_a1_q2 * t272;
+    let t274 = t235 + t237 + t253 - t255 + t271 - t273;
+    let t275 = c_a2_q1 * t240;
+    let t276 = s_a2_q1 * t238;
+    let t277 = t44 * p.a2_q2_origin_z;
+    let t278 = t275 - t276 - t277 + t51 * p.a2_q3_origin_x + t54 * p.a2_q3_com_x;
+    let t279 = p.a2_q3_mass * t278;
+    let t280 = t275 - t276 - t277 + t51 * p.a2_q2_com_x;
+    let t281 = p.a2_q2_mass * t280;
+    let t282 = t275 - t276 - t44 * p.a2_q1_com_z;
+    let t283 = p.a2_q1_mass * t282;
+    let t284 = s_a2_q1 * (-t279 - t281 - t283);
+    let t285 = t239 + t241 + t45 * p.a2_q1_com_z;
+    let t286 = s_a2_q2 * t252;
+    let t287 = c_a2_q2 * t254;
+    let t288 = p.a2_q1_mass * t285 + t286 + t287;
+    let t289 = c_a2_q1 * t288;
+    let t290 = c_a1_q1 * t258;
+    let t291 = s_a1_q1 * t256;
+    let t292 = t24 * p.a1_q2_origin_z;
+    let t293 = t290 - t291 - t292 + t31 * p.a1_q3_origin_x + t34 * p.a1_q3_com_x;
+    let t294 = p.a1_q3_mass * t293;
+    let t295 = t290 - t291 - t292 + t31 * p.a1_q2_com_x;
+    let t296 = p.a1_q2_mass * t295;
+    let t297 = t290 - t291 - t24 * p.a1_q1_com_z;
+    let t298 = p.a1_q1_mass * t297;
+    let t299 = s_a1_q1 * (-t294 - t296 - t298);
+    let t300 = t257 + t259 + t25 * p.a1_q1_com_z;
+    let t301 = s_a1_q2 * t270;
+    let t302 = c_a1_q2 * t272;
+    let t303 = p.a1_q1_mass * t300 + t301 + t302;
+    let t304 = c_a1_q1 * t303;
+    let t305 = s_pitch * t274 + c_pitch * (t284 + t289 + t299 + t304);
+    let t306 = c_a2_q1 * (t279 + t281 + t283);
+    let t307 = s_a2_q1 * t288;
+    let t308 = c_a1_q1 * (t294 + t296 + t298);
+    let t309 = s_a1_q1 * t303;
+    let t310 = t306 + t307 + t308 + t309;
+    let t311 = t284 + t289;
+    let t312 = t299 + t304;
+    let t313 = c_pitch * t274 + s_pitch * (-t284 - t289 - t299 - t304);
+    let t314 = c_roll * t310 - s_roll * t313;
+    let t315 = c_yaw * t305 - s_yaw * t314;
+    let t316 = c_yaw * t314 + s_yaw * t305;
+    let t317 = c_roll * t313 + s_roll * t310;
+    let t318 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t319 = t54 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t278;
+    let t320 = t51 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t280
+        + p.a2_q3_origin_x * p.a2_q3_mass * t278 + c_a2_q3 * t319;
+    let t321 = t306 + t307;
+    let t322 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t323 = t34 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t293;
+    let t324 = t31 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t295
+        + p.a1_q3_origin_x * p.a1_q3_mass * t293 + c_a1_q3 * t323;
+    let t325 = t308 + t309;
+    let t326 = t45 * p.a2_q3_inertia_yy;
+    let t327 = t45 * p.a2_q2_inertia_yy;
+    let t328 = t45 * p.a2_q1_inertia_yy;
+    let t329 = p.a2_q1_mass * p.a2_q1_com_z * t285;
+    let t330 = p.a2_q3_mass * p.a2_q3_com_x * t248;
+    let t331 = p.a2_q2_origin_z * (t286 + t287);
+    let t332 = p.a2_q2_mass * p.a2_q2_com_x * t245;
+    let t333 = p.a2_q3_origin_x * (t249 - t251);
+    let t334 = t44 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t279 - t281)
+        + s_a2_q2 * t320 + c_a2_q2 * s_a2_q3 * t319
+        - p.a2_q1_mass * p.a2_q1_com_z * t282;
+    let t335 = t25 * p.a1_q3_inertia_yy;
+    let t336 = t25 * p.a1_q2_inertia_yy;
+    let t337 = t25 * p.a1_q1_inertia_yy;
+    let t338 = p.a1_q1_mass * p.a1_q1_com_z * t300;
+    let t339 = p.a1_q3_mass * p.a1_q3_com_x * t266;
+    let t340 = p.a1_q2_origin_z * (t301 + t302);
+    let t341 = p.a1_q2_mass * p.a1_q2_com_x * t263;
+    let t342 = p.a1_q3_origin_x * (t267 - t269);
+    let t343 = t24 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t294 - t296)
+        + s_a1_q2 * t324 + c_a1_q2 * s_a1_q3 * t323
+        - p.a1_q1_mass * p.a1_q1_com_z * t297;
+    let t344 = t235 + t253 - t255;
+    let t345 = t237 + t271 - t273;
+    let t346 = c_pitch * p.a2_mount_y * p.a2_q1_mass;
+    let t347 = c_pitch * p.a1_mount_y * p.a1_q1_mass;
+    let t348 = s_pitch * p.a2_mount_y * c_a2_q1;
+    let t349 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t350 = s_a2_q1 * t349;
+    let t351 = -t348 + t350 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
+    let t352 = s_a2_q2 * t351;
+    let t353 = c_pitch * p.a2_mount_y * c_a2_q2;
+    let t354 = t352 + t353 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
+    let t355 = c_a2_q2 * t351 - c_pitch * p.a2_mount_y * s_a2_q2;
+    let t356 = t352 + t353 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
+    let t357 = s_a2_q3 * t355 + c_a2_q3 * t356 + c_pitch * s_a2_q1 * p.a2_q3_com_x;
+    let t358 = c_a2_q3 * p.a2_q3_mass * t357;
+    let t359 = c_a2_q3 * t355 - s_a2_q3 * t356;
+    let t360 = s_a2_q3 * p.a2_q3_mass * t359;
+    let t361 = p.a2_q2_mass * t354 + t358 - t360;
+    let t362 = c_a2_q2 * t361;
+    let t363 = p.a2_q2_mass * t355 + s_a2_q3 * p.a2_q3_mass * t357
+        + c_a2_q3 * p.a2_q3_mass * t359;
+    let t364 = s_a2_q2 * t363;
+    let t365 = s_pitch * p.a1_mount_y * c_a1_q1;
+    let t366 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t367 = s_a1_q1 * t366;
+    let t368 = -t365 + t367 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
+    let t369 = s_a1_q2 * t368;
+    let t370 = c_pitch * p.a1_mount_y * c_a1_q2;
+    let t371 = t369 + t370 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
+    let t372 = c_a1_q2 * t368 - c_pitch * p.a1_mount_y * s_a1_q2;
+    let t373 = t369 + t370 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
+    let t374 = s_a1_q3 * t372 + c_a1_q3 * t373 + c_pitch * s_a1_q1 * p.a1_q3_com_x;
+    let t375 = c_a1_q3 * p.a1_q3_mass * t374;
+    let t376 = c_a1_q3 * t372 - s_a1_q3 * t373;
+    let t377 = s_a1_q3 * p.a1_q3_mass * t376;
+    let t378 = p.a1_q2_mass * t371 + t375 - t377;
+    let t379 = c_a1_q2 * t378;
+    let t380 = p.a1_q2_mass * t372 + s_a1_q3 * p.a1_q3_mass * t374
+        + c_a1_q3 * p.a1_q3_mass * t376;
+    let t381 = s_a1_q2 * t380;
+    let t382 = t346 + t347 + t362 - t364 + t379 - t381;
+    let t383 = c_a2_q1 * t349;
+    let t384 = s_pitch * p.a2_mount_y * s_a2_q1;
+    let t385 = c_pitch * c_a2_q1 * p.a2_q2_origin_z;
+    let t386 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t387 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t386;
+    let t388 = t383 + t384 - t385 + p.a2_q3_origin_x * t386 + p.a2_q3_com_x * t387;
+    let t389 = p.a2_q3_mass * t388;
+    let t390 = t383 + t384 - t385 + p.a2_q2_com_x * t386;
+    let t391 = p.a2_q2_mass * t390;
+    let t392 = t383 + t384 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
+    let t393 = p.a2_q1_mass * t392;
+    let t394 = s_a2_q1 * (-t389 - t391 - t393);
+    let t395 = -t348 + t350 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
+    let t396 = s_a2_q2 * t361;
+    let t397 = c_a2_q2 * t363;
+    let t398 = p.a2_q1_mass * t395 + t396 + t397;
+    let t399 = c_a2_q1 * t398;
+    let t400 = c_a1_q1 * t366;
+    let t401 = s_pitch * p.a1_mount_y * s_a1_q1;
+    let t402 = c_pitch * c_a1_q1 * p.a1_q2_origin_z;
+    let t403 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t404 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t403;
+    let t405 = t400 + t401 - t402 + p.a1_q3_origin_x * t403 + p.a1_q3_com_x * t404;
+    let t406 = p.a1_q3_mass * t405;
+    let t407 = t400 + t401 - t402 + p.a1_q2_com_x * t403;
+    let t408 = p.a1_q2_mass * t407;
+    let t409 = t400 + t401 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
+    let t410 = p.a1_q1_mass * t409;
+    let t411 = s_a1_q1 * (-t406 - t408 - t410);
+    let t412 = -t365 + t367 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
+    let t413 = s_a1_q2 * t378;
+    let t414 = c_a1_q2 * t380;
+    let t415 = p.a1_q1_mass * t412 + t413 + t414;
+    let t416 = c_a1_q1 * t415;
+    let t417 = s_pitch * t382 + c_pitch * (t394 + t399 + t411 + t416);
+    let t418 = c_a2_q1 * (t389 + t391 + t393);
+    let t419 = s_a2_q1 * t398;
+    let t420 = c_a1_q1 * (t406 + t408 + t410);
+    let t421 = s_a1_q1 * t415;
+    let t422 = t418 + t419 + t420 + t421;
+    let t423 = t394 + t399;
+    let t424 = t411 + t416;
+    let t425 = c_pitch * t382 + s_pitch * (-t394 - t399 - t411 - t416);
+    let t426 = c_roll * t422 - s_roll * t425;
+    let t427 = c_yaw * t417 - s_yaw * t426;
+    let t428 = c_yaw * t426 + s_yaw * t417;
+    let t429 = c_roll * t425 + s_roll * t422;
+    let t430 = p.a2_q3_inertia_zz * t387 + p.a2_q3_mass * p.a2_q3_com_x * t388;
+    let t431 = p.a2_q2_inertia_zz * t386 + p.a2_q2_mass * p.a2_q2_com_x * t390
+        + p.a2_q3_origin_x * p.a2_q3_mass * t388 + c_a2_q3 * t430;
+    let t432 = t418 + t419;
+    let t433 = p.a1_q3_inertia_zz * t404 + p.a1_q3_mass * p.a1_q3_com_x * t405;
+    let t434 = p.a1_q2_inertia_zz * t403 + p.a1_q2_mass * p.a1_q2_com_x * t407
+        + p.a1_q3_origin_x * p.a1_q3_mass * t405 + c_a1_q3 * t433;
+    let t435 = t420 + t421;
+    let t436 = s_pitch * p.platform_inertia_zz + c_a2_q2 * t431
+        - s_a2_q2 * s_a2_q3 * t430 + p.a2_mount_x * t432 + c_a1_q2 * t434
+        - s_a1_q2 * s_a1_q3 * t433 + p.a1_mount_x * t435 - p.a2_mount_y * t423
+        - p.a1_mount_y * t424;
+    let t437 = c_pitch * s_a2_q1 * p.a2_q3_inertia_yy;
+    let t438 = c_pitch * s_a2_q1 * p.a2_q2_inertia_yy;
+    let t439 = c_pitch * s_a2_q1 * p.a2_q1_inertia_yy;
+    let t440 = p.a2_q1_mass * p.a2_q1_com_z * t395;
+    let t441 = p.a2_q3_mass * p.a2_q3_com_x * t357;
+    let t442 = p.a2_q2_origin_z * (t396 + t397);
+    let t443 = p.a2_q2_mass * p.a2_q2_com_x * t354;
+    let t444 = p.a2_q3_origin_x * (t358 - t360);
+    let t445 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t389 - t391)
+        + s_a2_q2 * t431 + c_a2_q2 * s_a2_q3 * t430
+        - p.a2_q1_mass * p.a2_q1_com_z * t392;
+    let t446 = c_pitch * s_a1_q1 * p.a1_q3_inertia_yy;
+    let t447 = c_pitch * s_a1_q1 * p.a1_q2_inertia_yy;
+    let t448 = c_pitch * s_a1_q1 * p.a1_q1_inertia_yy;
+    let t449 = p.a1_q1_mass * p.a1_q1_com_z * t412;
+    let t450 = p.a1_q3_mass * p.a1_q3_com_x * t374;
+    let t451 = p.a1_q2_origin_z * (t413 + t414);
+    let t452 = p.a1_q2_mass * p.a1_q2_com_x * t371;
+    let t453 = p.a1_q3_origin_x * (t375 - t377);
+    let t454 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t406 - t408)
+        + s_a1_q2 * t434 + c_a1_q2 * s_a1_q3 * t433
+        - p.a1_q1_mass * p.a1_q1_com_z * t409;
+    let t455 = t346 + t362 - t364;
+    let t456 = t347 + t379 - t381;
+    let t457 = c_pitch * p.platform_inertia_xx
+        + s_a2_q1 * (t437 + t438 + t439 - t440 + t441 - t442 + t443 + t444)
+        + c_a2_q1 * t445 + p.a2_mount_y * t455
+        + s_a1_q1 * (t446 + t447 + t448 - t449 + t450 - t451 + t452 + t453)
+        + c_a1_q1 * t454 + p.a1_mount_y * t456 - p.a2_mount_z * t432
+        - p.a1_mount_z * t435;
+    let t458 = c_roll * c_pitch * t436
+        + s_roll
+            * (c_a2_q1 * (-t437 - t438 - t439 + t440 - t441 + t442 - t443 - t444)
+                + s_a2_q1 * t445 + p.a2_mount_z * t423
+                + c_a1_q1 * (-t446 - t447 - t448 + t449 - t450 + t451 - t452 - t453)
+                + s_a1_q1 * t454 + p.a1_mount_z * t424 - p.a2_mount_x * t455
+                - p.a1_mount_x * t456) - c_roll * s_pitch * t457;
+    let t459 = p.a2_mount_x * p.a2_q1_mass;
+    let t460 = p.a1_mount_x * p.a1_q1_mass;
+    let t461 = p.a2_mount_z * c_a2_q1;
+    let t462 = t461 + c_a2_q1 * p.a2_q2_origin_z;
+    let t463 = s_a2_q2 * t462;
+    let t464 = p.a2_mount_x * c_a2_q2;
+    let t465 = t463 - t464 - c_a2_q1 * p.a2_q2_com_x;
+    let t466 = c_a2_q2 * t462 + p.a2_mount_x * s_a2_q2;
+    let t467 = t463 - t464 - c_a2_q1 * p.a2_q3_origin_x;
+    let t468 = s_a2_q3 * t466 + c_a2_q3 * t467 - c_a2_q1 * p.a2_q3_com_x;
+    let t469 = c_a2_q3 * p.a2_q3_mass * t468;
+    let t470 = c_a2_q3 * t466 - s_a2_q3 * t467;
+    let t471 = s_a2_q3 * p.a2_q3_mass * t470;
+    let t472 = p.a2_q2_mass * t465 + t469 - t471;
+    let t473 = c_a2_q2 * t472;
+    let t474 = p.a2_q2_mass * t466 + s_a2_q3 * p.a2_q3_mass * t468
+        + c_a2_q3 * p.a2_q3_mass * t470;
+    let t475 = s_a2_q2 * t474;
+    let t476 = p.a1_mount_z * c_a1_q1;
+    let t477 = t476 + c_a1_q1 * p.a1_q2_origin_z;
+    let t478 = s_a1_q2 * t477;
+    let t479 = p.a1_mount_x * c_a1_q2;
+    let t480 = t478 - t479 - c_a1_q1 * p.a1_q2_com_x;
+    let t481 = c_a1_q2 * t477 + p.a1_mount_x * s_a1_q2;
+    let t482 = t478 - t479 - c_a1_q1 * p.a1_q3_origin_x;
+    let t483 = s_a1_q3 * t481 + c_a1_q3 * t482 - c_a1_q1 * p.a1_q3_com_x;
+    let t484 = c_a1_q3 * p.a1_q3_mass * t483;
+    let t485 = c_a1_q3 * t481 - s_a1_q3 * t482;
+    let t486 = s_a1_q3 * p.a1_q3_mass * t485;
+    let t487 = p.a1_q2_mass * t480 + t484 - t486;
+    let t488 = c_a1_q2 * t487;
+    let t489 = p.a1_q2_mass * t481 + s_a1_q3 * p.a1_q3_mass * t483
+        + c_a1_q3 * p.a1_q3_mass * t485;
+    let t490 = s_a1_q2 * t489;
+    let t491 = -t459 - t460 + t473 - t475 + t488 - t490;
+    let t492 = p.a2_mount_z * s_a2_q1;
+    let t493 = s_a2_q1 * p.a2_q2_origin_z;
+    let t494 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t495 = -t492 - t493 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x
+        + p.a2_q3_com_x * t494;
+    let t496 = p.a2_q3_mass * t495;
+    let t497 = -t492 - t493 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
+    let t498 = p.a2_q2_mass * t497;
+    let t499 = -t492 - s_a2_q1 * p.a2_q1_com_z;
+    let t500 = p.a2_q1_mass * t499;
+    let t501 = s_a2_q1 * (-t496 - t498 - t500);
+    let t502 = t461 + c_a2_q1 * p.a2_q1_com_z;
+    let t503 = s_a2_q2 * t472;
+    let t504 = c_a2_q2 * t474;
+    let t505 = p.a2_q1_mass * t502 + t503 + t504;
+    let t506 = c_a2_q1 * t505;
+    let t507 = p.a1_mount_z * s_a1_q1;
+    let t508 = s_a1_q1 * p.a1_q2_origin_z;
+    let t509 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t510 = -t507 - t508 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x
+        + p.a1_q3_com_x * t509;
+    let t511 = p.a1_q3_mass * t510;
+    let t512 = -t507 - t508 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
+    let t513 = p.a1_q2_mass * t512;
+    let t514 = -t507 - s_a1_q1 * p.a1_q1_com_z;
+    let t515 = p.a1_q1_mass * t514;
+    let t516 = s_a1_q1 * (-t511 - t513 - t515);
+    let t517 = t476 + c_a1_q1 * p.a1_q1_com_z;
+    let t518 = s_a1_q2 * t487;
+    let t519 = c_a1_q2 * t489;
+    let t520 = p.a1_q1_mass * t517 + t518 + t519;
+    let t521 = c_a1_q1 * t520;
+    let t522 = s_pitch * t491 + c_pitch * (t501 + t506 + t516 + t521);
+    let t523 = c_a2_q1 * (t496 + t498 + t500);
+    let t524 = s_a2_q1 * t505;
+    let t525 = c_a1_q1 * (t511 + t513 + t515);
+    let t526 = s_a1_q1 * t520;
+    let t527 = t523 + t524 + t525 + t526;
+    let t528 = t501 + t506;
+    let t529 = t516 + t521;
+    let t530 = c_pitch * t491 + s_pitch * (-t501 - t506 - t516 - t521);
+    let t531 = c_roll * t527 - s_roll * t530;
+    let t532 = c_yaw * t522 - s_yaw * t531;
+    let t533 = c_yaw * t531 + s_yaw * t522;
+    let t534 = c_roll * t530 + s_roll * t527;
+    let t535 = p.a2_q3_inertia_zz * t494 + p.a2_q3_mass * p.a2_q3_com_x * t495;
+    let t536 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
+        + p.a2_q2_mass * p.a2_q2_com_x * t497 + p.a2_q3_origin_x * p.a2_q3_mass * t495
+        + c_a2_q3 * t535;
+    let t537 = t523 + t524;
+    let t538 = p.a1_q3_inertia_zz * t509 + p.a1_q3_mass * p.a1_q3_com_x * t510;
+    let t539 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
+        + p.a1_q2_mass * p.a1_q2_com_x * t512 + p.a1_q3_origin_x * p.a1_q3_mass * t510
+        + c_a1_q3 * t538;
+    let t540 = t525 + t526;
+    let t541 = c_a2_q2 * t536 - s_a2_q2 * s_a2_q3 * t535 + p.a2_mount_x * t537
+        + c_a1_q2 * t539 - s_a1_q2 * s_a1_q3 * t538 + p.a1_mount_x * t540
+        - p.a2_mount_y * t528 - p.a1_mount_y * t529;
+    let t542 = c_a2_q1 * p.a2_q3_inertia_yy;
+    let t543 = c_a2_q1 * p.a2_q2_inertia_yy;
+    let t544 = c_a2_q1 * p.a2_q1_inertia_yy;
+    let t545 = p.a2_q1_mass * p.a2_q1_com_z * t502;
+    let t546 = p.a2_q3_mass * p.a2_q3_com_x * t468;
+    let t547 = p.a2_q2_origin_z * (t503 + t504);
+    let t548 = p.a2_q2_mass * p.a2_q2_com_x * t465;
+    let t549 = p.a2_q3_origin_x * (t469 - t471);
+    let t550 = s_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t496 - t498)
+        + s_a2_q2 * t536 + c_a2_q2 * s_a2_q3 * t535
+        - p.a2_q1_mass * p.a2_q1_com_z * t499;
+    let t551 = c_a1_q1 * p.a1_q3_inertia_yy;
+    let t552 = c_a1_q1 * p.a1_q2_inertia_yy;
+    let t553 = c_a1_q1 * p.a1_q1_inertia_yy;
+    let t554 = p.a1_q1_mass * p.a1_q1_com_z * t517;
+    let t555 = p.a1_q3_mass * p.a1_q3_com_x * t483;
+    let t556 = p.a1_q2_origin_z * (t518 + t519);
+    let t557 = p.a1_q2_mass * p.a1_q2_com_x * t480;
+    let t558 = p.a1_q3_origin_x * (t484 - t486);
+    let t559 = s_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t511 - t513)
+        + s_a1_q2 * t539 + c_a1_q2 * s_a1_q3 * t538
+        - p.a1_q1_mass * p.a1_q1_com_z * t514;
+    let t560 = -t459 + t473 - t475;
+    let t561 = -t460 + t488 - t490;
+    let t562 = p.platform_inertia_yy
+        + c_a2_q1 * (t542 + t543 + t544 + t545 - t546 + t547 - t548 - t549)
+        + s_a2_q1 * t550 + p.a2_mount_z * t528
+        + c_a1_q1 * (t551 + t552 + t553 + t554 - t555 + t556 - t557 - t558)
+        + s_a1_q1 * t559 + p.a1_mount_z * t529 - p.a2_mount_x * t560
+        - p.a1_mount_x * t561;
+    let t563 = s_a2_q1 * (-t542 - t543 - t544 - t545 + t546 - t547 + t548 + t549)
+        + c_a2_q1 * t550 + p.a2_mount_y * t560
+        + s_a1_q1 * (-t551 - t552 - t553 - t554 + t555 - t556 + t557 + t558)
+        + c_a1_q1 * t559 + p.a1_mount_y * t561 - p.a2_mount_z * t537
+        - p.a1_mount_z * t540;
+    let t564 = c_roll * c_pitch * t541 + s_roll * t562 - c_roll * s_pitch * t563;
+    let t565 = s_pitch * t541 + c_pitch * t563;
+    let t566 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t567 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t566;
+    let t568 = p.a1_q3_mass * t567;
+    let t569 = c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
+    let t570 = -t568 - t569;
+    let t571 = t568 + t569;
+    let t572 = c_roll * c_a1_q1 * t571 + s_roll * s_pitch * s_a1_q1 * t570;
+    let t573 = c_yaw * c_pitch * s_a1_q1 * t570 - s_yaw * t572;
+    let t574 = c_yaw * t572 + s_yaw * c_pitch * s_a1_q1 * t570;
+    let t575 = -c_roll * s_pitch * s_a1_q1 * t570 + s_roll * c_a1_q1 * t571;
+    let t576 = p.a1_q3_inertia_zz * t566 + p.a1_q3_mass * p.a1_q3_com_x * t567;
+    let t577 = c_a1_q2 * p.a1_q2_inertia_zz
+        + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
+        + p.a1_q3_origin_x * p.a1_q3_mass * t567 + c_a1_q3 * t576;
+    let t578 = c_a1_q2 * t577;
+    let t579 = s_a1_q2 * s_a1_q3 * t576;
+    let t580 = t578 - t579 + p.a1_mount_x * c_a1_q1 * t571
+        - p.a1_mount_y * s_a1_q1 * t570;
+    let t581 = p.a1_q2_origin_z * t570 + s_a1_q2 * t577 + c_a1_q2 * s_a1_q3 * t576;
+    let t582 = s_a1_q1 * t581 + p.a1_mount_z * s_a1_q1 * t570;
+    let t583 = c_a1_q1 * t581 - p.a1_mount_z * c_a1_q1 * t571;
+    let t584 = c_roll * c_pitch * t580 + s_roll * t582 - c_roll * s_pitch * t583;
+    let t585 = s_pitch * t580 + c_pitch * t583;
+    let t586 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
+    let t587 = c_a1_q3 * p.a1_q3_mass * t586;
+    let t588 = p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
+    let t589 = -t322 + t587 - t588;
+    let t590 = s_a1_q3 * p.a1_q3_mass * t586
+        + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
+    let t591 = c_a1_q2 * t589 - s_a1_q2 * t590;
+    let t592 = s_a1_q2 * t589 + c_a1_q2 * t590;
+    let t593 = s_pitch * t591 + c_pitch * c_a1_q1 * t592;
+    let t594 = c_pitch * t591 - s_pitch * c_a1_q1 * t592;
+    let t595 = c_roll * s_a1_q1 * t592 - s_roll * t594;
+    let t596 = c_yaw * t593 - s_yaw * t595;
+    let t597 = c_yaw * t595 + s_yaw * t593;
+    let t598 = c_roll * t594 + s_roll * s_a1_q1 * t592;
+    let t599 = p.a1_mount_x * s_a1_q1 * t592 - p.a1_mount_y * c_a1_q1 * t592;
+    let t600 = p.a1_q3_mass * p.a1_q3_com_x * t586;
+    let t601 = p.a1_q2_origin_z * t592;
+    let t602 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
+    let t603 = p.a1_q3_origin_x * (t587 - t588);
+    let t604 = c_a1_q1
+        * (p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t600 + t601 + t602 - t603)
+        + p.a1_mount_z * c_a1_q1 * t592 - p.a1_mount_x * t591;
+    let t605 = s_a1_q1
+        * (-p.a1_q2_inertia_yy - p.a1_q3_inertia_yy + t600 - t601 - t602 + t603)
+        + p.a1_mount_y * t591 - p.a1_mount_z * s_a1_q1 * t592;
+    let t606 = c_roll * c_pitch * t599 + s_roll * t604 - c_roll * s_pitch * t605;
+    let t607 = s_pitch * t599 + c_pitch * t605;
+    let t608 = s_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t609 = -c_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x + t608;
+    let t610 = -s_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
+        - c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t611 = s_pitch * t609 + c_pitch * c_a1_q1 * t610;
+    let t612 = c_pitch * t609 - s_pitch * c_a1_q1 * t610;
+    let t613 = c_roll * s_a1_q1 * t610 - s_roll * t612;
+    let t614 = c_yaw * t611 - s_yaw * t613;
+    let t615 = c_yaw * t613 + s_yaw * t611;
+    let t616 = c_roll * t612 + s_roll * s_a1_q1 * t610;
+    let t617 = p.a1_mount_x * s_a1_q1 * t610 - p.a1_mount_y * c_a1_q1 * t610;
+    let t618 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t619 = p.a1_q2_origin_z * t610;
+    let t620 = p.a1_q3_origin_x * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t621 = c_a1_q1 * (p.a1_q3_inertia_yy + t618 + t619 + t620)
+        + p.a1_mount_z * c_a1_q1 * t610 - p.a1_mount_x * t609;
+    let t622 = s_a1_q1 * (-p.a1_q3_inertia_yy - t618 - t619 - t620) + p.a1_mount_y * t609
+        - p.a1_mount_z * s_a1_q1 * t610;
+    let t623 = c_roll * c_pitch * t617 + s_roll * t621 - c_roll * s_pitch * t622;
+    let t624 = s_pitch * t617 + c_pitch * t622;
+    let t625 = p.a1_q3_inertia_yy + t618 + t620;
+    let t626 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t627 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t626;
+    let t628 = p.a2_q3_mass * t627;
+    let t629 = c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
+    let t630 = -t628 - t629;
+    let t631 = t628 + t629;
+    let t632 = c_roll * c_a2_q1 * t631 + s_roll * s_pitch * s_a2_q1 * t630;
+    let t633 = c_yaw * c_pitch * s_a2_q1 * t630 - s_yaw * t632;
+    let t634 = c_yaw * t632 + s_yaw * c_pitch * s_a2_q1 * t630;
+    let t635 = -c_roll * s_pitch * s_a2_q1 * t630 + s_roll * c_a2_q1 * t631;
+    let t636 = p.a2_q3_inertia_zz * t626 + p.a2_q3_mass * p.a2_q3_com_x * t627;
+    let t637 = c_a2_q2 * p.a2_q2_inertia_zz
+        + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
+        + p.a2_q3_origin_x * p.a2_q3_mass * t627 + c_a2_q3 * t636;
+    let t638 = c_a2_q2 * t637;
+    let t639 = s_a2_q2 * s_a2_q3 * t636;
+    let t640 = t638 - t639 + p.a2_mount_x * c_a2_q1 * t631
+        - p.a2_mount_y * s_a2_q1 * t630;
+    let t641 = p.a2_q2_origin_z * t630 + s_a2_q2 * t637 + c_a2_q2 * s_a2_q3 * t636;
+    let t642 = s_a2_q1 * t641 + p.a2_mount_z * s_a2_q1 * t630;
+    let t643 = c_a2_q1 * t641 - p.a2_mount_z * c_a2_q1 * t631;
+    let t644 = c_roll * c_pitch * t640 + s_roll * t642 - c_roll * s_pitch * t643;
+    let t645 = s_pitch * t640 + c_pitch * t643;
+    let t646 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
+    let t647 = c_a2_q3 * p.a2_q3_mass * t646;
+    let t648 = p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
+    let t649 = -t318 + t647 - t648;
+    let t650 = s_a2_q3 * p.a2_q3_mass * t646
+        + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
+    let t651 = c_a2_q2 * t649 - s_a2_q2 * t650;
+    let t652 = s_a2_q2 * t649 + c_a2_q2 * t650;
+    let t653 = s_pitch * t651 + c_pitch * c_a2_q1 * t652;
+    let t654 = c_pitch * t651 - s_pitch * c_a2_q1 * t652;
+    let t655 = c_roll * s_a2_q1 * t652 - s_roll * t654;
+    let t656 = c_yaw * t653 - s_yaw * t655;
+    let t657 = c_yaw * t655 + s_yaw * t653;
+    let t658 = c_roll * t654 + s_roll * s_a2_q1 * t652;
+    let t659 = p.a2_mount_x * s_a2_q1 * t652 - p.a2_mount_y * c_a2_q1 * t652;
+    let t660 = p.a2_q3_mass * p.a2_q3_com_x * t646;
+    let t661 = p.a2_q2_origin_z * t652;
+    let t662 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t663 = p.a2_q3_origin_x * (t647 - t648);
+    let t664 = c_a2_q1
+        * (p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t660 + t661 + t662 - t663)
+        + p.a2_mount_z * c_a2_q1 * t652 - p.a2_mount_x * t651;
+    let t665 = s_a2_q1
+        * (-p.a2_q2_inertia_yy - p.a2_q3_inertia_yy + t660 - t661 - t662 + t663)
+        + p.a2_mount_y * t651 - p.a2_mount_z * s_a2_q1 * t652;
+    let t666 = c_roll * c_pitch * t659 + s_roll * t664 - c_roll * s_pitch * t665;
+    let t667 = s_pitch * t659 + c_pitch * t665;
+    let t668 = s_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t669 = -c_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x + t668;
+    let t670 = -s_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
+        - c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t671 = s_pitch * t669 + c_pitch * c_a2_q1 * t670;
+    let t672 = c_pitch * t669 - s_pitch * c_a2_q1 * t670;
+    let t673 = c_roll * s_a2_q1 * t670 - s_roll * t672;
+    let t674 = c_yaw * t671 - s_yaw * t673;
+    let t675 = c_yaw * t673 + s_yaw * t671;
+    let t676 = c_roll * t672 + s_roll * s_a2_q1 * t670;
+    let t677 = p.a2_mount_x * s_a2_q1 * t670 - p.a2_mount_y * c_a2_q1 * t670;
+    let t678 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t679 = p.a2_q2_origin_z * t670;
+    let t680 = p.a2_q3_origin_x * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t681 = c_a2_q1 * (p.a2_q3_inertia_yy + t678 + t679 + t680)
+        + p.a2_mount_z * c_a2_q1 * t670 - p.a2_mount_x * t669;
+    let t682 = s_a2_q1 * (-p.a2_q3_inertia_yy - t678 - t679 - t680) + p.a2_mount_y * t669
+        - p.a2_mount_z * s_a2_q1 * t670;
+    let t683 = c_roll * c_pitch * t677 + s_roll * t681 - c_roll * s_pitch * t682;
+    let t684 = s_pitch * t677 + c_pitch * t682;
+    let t685 = p.a2_q3_inertia_yy + t678 + t680;
+    let t686 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
+    let t687 = s_pitch * t686;
+    let t688 = t0 * pitch_dot * c_pitch;
+    let t689 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
+    let t690 = -z_dot * roll_dot * s_roll - s_roll * t689 - t1 * roll_dot * c_roll;
+    let t691 = c_pitch * t690;
+    let t692 = t4 * pitch_dot * s_pitch;
+    let t693 = -roll_dot * pitch_dot * s_pitch - yaw_dot * c_roll * pitch_dot * c_pitch
+        + yaw_dot * roll_dot * s_roll * s_pitch;
+    let t694 = t687 + t688 + t691 - t692 + p.a2_mount_y * t693
+        - yaw_dot * roll_dot * c_roll * p.a2_mount_x;
+    let t695 = p.a2_q1_mass * t694;
+    let t696 = t687 + t688 + t691 - t692 + p.a1_mount_y * t693
+        - yaw_dot * roll_dot * c_roll * p.a1_mount_x;
+    let t697 = p.a1_q1_mass * t696;
+    let t698 = a2_q2_dot * c_a2_q2 * t47;
+    let t699 = c_pitch * t686;
+    let t700 = t0 * pitch_dot * s_pitch;
+    let t701 = s_pitch * t690;
+    let t702 = t4 * pitch_dot * c_pitch;
+    let t703 = roll_dot * pitch_dot * c_pitch - yaw_dot * roll_dot * s_roll * c_pitch
+        - yaw_dot * c_roll * pitch_dot * s_pitch;
+    let t704 = t699 - t700 - t701 - t702 + yaw_dot * roll_dot * c_roll * p.a2_mount_z
+        - p.a2_mount_y * t703;
+    let t705 = c_a2_q1 * t704;
+    let t706 = t35 * a2_q1_dot * s_a2_q1;
+    let t707 = c_roll * t689;
+    let t708 = t1 * roll_dot * s_roll;
+    let t709 = z_dot * roll_dot * c_roll;
+    let t710 = t707 - t708 + t709 + p.a2_mount_x * t703 - p.a2_mount_z * t693;
+    let t711 = s_a2_q1 * t710;
+    let t712 = t36 * a2_q1_dot * c_a2_q1;
+    let t713 = yaw_dot * roll_dot * c_roll * c_a2_q1 - w_platform_y * a2_q1_dot * s_a2_q1
+        - s_a2_q1 * t693 - w_platform_x * a2_q1_dot * c_a2_q1;
+    let t714 = t705 - t706 + t711 + t712 + p.a2_q2_origin_z * t713;
+    let t715 = s_a2_q2 * t714;
+    let t716 = c_a2_q2 * t694;
+    let t717 = v_a2_q1_z * a2_q2_dot * s_a2_q2;
+    let t718 = t698 + t715 + t716 - t717 - p.a2_q2_com_x * t713;
+    let t719 = c_a2_q2 * t714 - a2_q2_dot * s_a2_q2 * t47 - s_a2_q2 * t694
+        - v_a2_q1_z * a2_q2_dot * c_a2_q2;
+    let t720 = t698 + t715 + t716 - t717 - p.a2_q3_origin_x * t713;
+    let t721 = s_a2_q3 * t719 + v_a2_q2_x * a2_q3_dot * c_a2_q3 + c_a2_q3 * t720
+        - a2_q3_dot * s_a2_q3 * t52 - p.a2_q3_com_x * t713;
+    let t722 = c_a2_q3 * p.a2_q3_mass * t721;
+    let t723 = a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t66;
+    let t724 = a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t725 = c_a2_q3 * t719 - v_a2_q2_x * a2_q3_dot * s_a2_q3
+        - a2_q3_dot * c_a2_q3 * t52 - s_a2_q3 * t720;
+    let t726 = s_a2_q3 * p.a2_q3_mass * t725;
+    let t727 = p.a2_q2_mass * t718 + t722 - t723 - t724 - t726;
+    let t728 = c_a2_q2 * t727;
+    let t729 = a2_q2_dot * s_a2_q2 * t88;
+    let t730 = a2_q2_dot * c_a2_q2 * t91;
+    let t731 = p.a2_q2_mass * t719 + a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t66
+        + s_a2_q3 * p.a2_q3_mass * t721 + c_a2_q3 * p.a2_q3_mass * t725
+        - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t732 = s_a2_q2 * t731;
+    let t733 = a1_q2_dot * c_a1_q2 * t27;
+    let t734 = t699 - t700 - t701 - t702 + yaw_dot * roll_dot * c_roll * p.a1_mount_z
+        - p.a1_mount_y * t703;
+    let t735 = c_a1_q1 * t734;
+    let t736 = t15 * a1_q1_dot * s_a1_q1;
+    let t737 = t707 - t708 + t709 + p.a1_mount_x * t703 - p.a1_mount_z * t693;
+    let t738 = s_a1_q1 * t737;
+    let t739 = t16 * a1_q1_dot * c_a1_q1;
+    let t740 = yaw_dot * roll_dot * c_roll * c_a1_q1 - w_platform_y * a1_q1_dot * s_a1_q1
+        - s_a1_q1 * t693 - w_platform_x * a1_q1_dot * c_a1_q1;
+    let t741 = t735 - t736 + t738 + t739 + p.a1_q2_origin_z * t740;
+    let t742 = s_a1_q2 * t741;
+    let t743 = c_a1_q2 * t696;
+    let t744 = v_a1_q1_z * a1_q2_dot * s_a1_q2;
+    let t745 = t733 + t742 + t743 - t744 - p.a1_q2_com_x * t740;
+    let t746 = c_a1_q2 * t741 - a1_q2_dot * s_a1_q2 * t27 - s_a1_q2 * t696
+        - v_a1_q1_z * a1_q2_dot * c_a1_q2;
+    let t747 = t733 + t742 + t743 - t744 - p.a1_q3_origin_x * t740;
+    let t748 = s_a1_q3 * t746 + v_a1_q2_x * a1_q3_dot * c_a1_q3 + c_a1_q3 * t747
+        - a1_q3_dot * s_a1_q3 * t32 - p.a1_q3_com_x * t740;
+    let t749 = c_a1_q3 * p.a1_q3_mass * t748;
+    let t750 = a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t60;
+    let t751 = a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t752 = c_a1_q3 * t746 - v_a1_q2_x * a1_q3_dot * s_a1_q3
+        - a1_q3_dot * c_a1_q3 * t32 - s_a1_q3 * t747;
+    let t753 = s_a1_q3 * p.a1_q3_mass * t752;
+    let t754 = p.a1_q2_mass * t745 + t749 - t750 - t751 - t753;
+    let t755 = c_a1_q2 * t754;
+    let t756 = a1_q2_dot * s_a1_q2 * t115;
+    let t757 = a1_q2_dot * c_a1_q2 * t118;
+    let t758 = p.a1_q2_mass * t746 + a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t60
+        + s_a1_q3 * p.a1_q3_mass * t748 + c_a1_q3 * p.a1_q3_mass * t752
+        - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t759 = s_a1_q2 * t758;
+    let t760 = t695 + t697 + p.platform_mass * (t687 + t688 + t691 - t692) + t728 - t729
+        - t730 - t732 + t755 - t756 - t757 - t759;
+    let t761 = p.platform_mass * (t699 - t700 - t701 - t702);
+    let t762 = a2_q1_dot * c_a2_q1 * t97;
+    let t763 = c_a2_q1 * t710;
+    let t764 = t36 * a2_q1_dot * s_a2_q1;
+    let t765 = s_a2_q1 * t704;
+    let t766 = t35 * a2_q1_dot * c_a2_q1;
+    let t767 = c_a2_q1 * t693 - w_platform_x * a2_q1_dot * s_a2_q1
+        + yaw_dot * roll_dot * c_roll * s_a2_q1 + w_platform_y * a2_q1_dot * c_a2_q1;
+    let t768 = p.a2_q2_origin_z * t767;
+    let t769 = s_a2_q2 * t767 + w_a2_q1_x * a2_q2_dot * c_a2_q2 + c_a2_q2 * t703
+        - w_a2_q1_z * a2_q2_dot * s_a2_q2;
+    let t770 = s_a2_q3
+        * (c_a2_q2 * t767 - w_a2_q1_x * a2_q2_dot * s_a2_q2 - s_a2_q2 * t703
+            - w_a2_q1_z * a2_q2_dot * c_a2_q2) + w_a2_q2_x * a2_q3_dot * c_a2_q3
+        + c_a2_q3 * t769 - w_a2_q2_z * a2_q3_dot * s_a2_q3;
+    let t771 = t763 - t764 - t765 - t766 - t768 + p.a2_q3_origin_x * t769
+        + p.a2_q3_com_x * t770;
+    let t772 = p.a2_q3_mass * t771;
+    let t773 = t763 - t764 - t765 - t766 - t768 + p.a2_q2_com_x * t769;
+    let t774 = p.a2_q2_mass * t773;
+    let t775 = t763 - t764 - t765 - t766 - p.a2_q1_com_z * t767;
+    let t776 = p.a2_q1_mass * t775;
+    let t777 = s_a2_q1 * (-t772 - t774 - t776);
+    let t778 = t705 - t706 + t711 + t712 + p.a2_q1_com_z * t713;
+    let t779 = a2_q2_dot * c_a2_q2 * t88;
+    let t780 = s_a2_q2 * t727;
+    let t781 = c_a2_q2 * t731;
+    let t782 = a2_q2_dot * s_a2_q2 * t91;
+    let t783 = p.a2_q1_mass * t778 + t779 + t780 + t781 - t782;
+    let t784 = c_a2_q1 * t783;
+    let t785 = a2_q1_dot * s_a2_q1 * t101;
+    let t786 = a1_q1_dot * c_a1_q1 * t124;
+    let t787 = c_a1_q1 * t737;
+    let t788 = t16 * a1_q1_dot * s_a1_q1;
+    let t789 = s_a1_q1 * t734;
+    let t790 = t15 * a1_q1_dot * c_a1_q1;
+    let t791 = c_a1_q1 * t693 - w_platform_x * a1_q1_dot * s_a1_q1
+        + yaw_dot * roll_dot * c_roll * s_a1_q1 + w_platform_y * a1_q1_dot * c_a1_q1;
+    let t792 = p.a1_q2_origin_z * t791;
+    let t793 = s_a1_q2 * t791 + w_a1_q1_x * a1_q2_dot * c_a1_q2 + c_a1_q2 * t703
+        - w_a1_q1_z * a1_q2_dot * s_a1_q2;
+    let t794 = s_a1_q3
+        * (c_a1_q2 * t791 - w_a1_q1_x * a1_q2_dot * s_a1_q2 - s_a1_q2 * t703
+            - w_a1_q1_z * a1_q2_dot * c_a1_q2) + w_a1_q2_x * a1_q3_dot * c_a1_q3
+        + c_a1_q3 * t793 - w_a1_q2_z * a1_q3_dot * s_a1_q3;
+    let t795 = t787 - t788 - t789 - t790 - t792 + p.a1_q3_origin_x * t793
+        + p.a1_q3_com_x * t794;
+    let t796 = p.a1_q3_mass * t795;
+    let t797 = t787 - t788 - t789 - t790 - t792 + p.a1_q2_com_x * t793;
+    let t798 = p.a1_q2_mass * t797;
+    let t799 = t787 - t788 - t789 - t790 - p.a1_q1_com_z * t791;
+    let t800 = p.a1_q1_mass * t799;
+    let t801 = s_a1_q1 * (-t796 - t798 - t800);
+    let t802 = t735 - t736 + t738 + t739 + p.a1_q1_com_z * t740;
+    let t803 = a1_q2_dot * c_a1_q2 * t115;
+    let t804 = s_a1_q2 * t754;
+    let t805 = c_a1_q2 * t758;
+    let t806 = a1_q2_dot * s_a1_q2 * t118;
+    let t807 = p.a1_q1_mass * t802 + t803 + t804 + t805 - t806;
+    let t808 = c_a1_q1 * t807;
+    let t809 = a1_q1_dot * s_a1_q1 * t128;
+    let t810 = pitch_dot * c_pitch * t138 + s_pitch * t760
+        + c_pitch * (t761 + t762 + t777 + t784 - t785 + t786 + t801 + t808 - t809)
+        - pitch_dot * s_pitch * t140;
+    let t811 = c_a2_q1 * (t772 + t774 + t776);
+    let t812 = a2_q1_dot * s_a2_q1 * t99;
+    let t813 = a2_q1_dot * c_a2_q1 * t101;
+    let t814 = s_a2_q1 * t783;
+    let t815 = c_a1_q1 * (t796 + t798 + t800);
+    let t816 = a1_q1_dot * s_a1_q1 * t126;
+    let t817 = a1_q1_dot * c_a1_q1 * t128;
+    let t818 = s_a1_q1 * t807;
+    let t819 = p.platform_mass * (t707 - t708 + t709) + t811 - t812 + t813 + t814 + t815
+        - t816 + t817 + t818;
+    let t820 = t762 + t777 + t784 - t785;
+    let t821 = t786 + t801 + t808 - t809;
+    let t822 = c_pitch * t760 - pitch_dot * s_pitch * t138 + pitch_dot * c_pitch * t139
+        + s_pitch * (-t761 - t762 - t777 - t784 + t785 - t786 - t801 - t808 + t809);
+    let t823 = c_roll * t819 - roll_dot * s_roll * t144 - roll_dot * c_roll * t143
+        - s_roll * t822;
+    let t824 = p.a2_q3_inertia_zz * t770 + p.a2_q3_mass * p.a2_q3_com_x * t771;
+    let t825 = p.a2_q2_inertia_zz * t769 + p.a2_q2_mass * p.a2_q2_com_x * t773
+        + p.a2_q3_origin_x * p.a2_q3_mass * t771 + c_a2_q3 * t824
+        - a2_q3_dot * s_a2_q3 * t87;
+    let t826 = c_a2_q2 * t825;
+    let t827 = a2_q2_dot * s_a2_q2 * t96;
+    let t828 = a2_q2_dot * c_a2_q2 * s_a2_q3 * t87;
+    let t829 = s_a2_q2 * a2_q3_dot * c_a2_q3 * t87;
+    let t830 = s_a2_q2 * s_a2_q3 * t824;
+    let t831 = t811 - t812 + t813 + t814;
+    let t832 = p.a1_q3_inertia_zz * t794 + p.a1_q3_mass * p.a1_q3_com_x * t795;
+    let t833 = p.a1_q2_inertia_zz * t793 + p.a1_q2_mass * p.a1_q2_com_x * t797
+        + p.a1_q3_origin_x * p.a1_q3_mass * t795 + c_a1_q3 * t832
+        - a1_q3_dot * s_a1_q3 * t114;
+    let t834 = c_a1_q2 * t833;
+    let t835 = a1_q2_dot * s_a1_q2 * t123;
+    let t836 = a1_q2_dot * c_a1_q2 * s_a1_q3 * t114;
+    let t837 = s_a1_q2 * a1_q3_dot * c_a1_q3 * t114;
+    let t838 = s_a1_q2 * s_a1_q3 * t832;
+    let t839 = t815 - t816 + t817 + t818;
+    let t840 = p.platform_inertia_zz * t703 + t826 - t827 - t828 - t829 - t830
+        + p.a2_mount_x * t831 + t834 - t835 - t836 - t837 - t838 + p.a1_mount_x * t839
+        - p.a2_mount_y * t820 - p.a1_mount_y * t821;
+    let t841 = yaw_dot * roll_dot * c_roll * p.platform_inertia_yy;
+    let t842 = p.a2_q3_inertia_yy * t713;
+    let t843 = p.a2_q2_inertia_yy * t713;
+    let t844 = p.a2_q1_inertia_yy * t713;
+    let t845 = p.a2_q1_mass * p.a2_q1_com_z * t778;
+    let t846 = p.a2_q3_mass * p.a2_q3_com_x * t721;
+    let t847 = p.a2_q2_origin_z * (t779 + t780 + t781 - t782);
+    let t848 = p.a2_q2_mass * p.a2_q2_com_x * t718;
+    let t849 = p.a2_q3_origin_x * (t722 - t723 - t724 - t726);
+    let t850 = c_a2_q1 * (t842 + t843 + t844 + t845 - t846 + t847 - t848 - t849);
+    let t851 = a2_q1_dot * s_a2_q1 * t105;
+    let t852 = a2_q1_dot * c_a2_q1 * t106;
+    let t853 = p.a2_q1_inertia_xx * t767 + p.a2_q2_origin_z * (-t772 - t774)
+        + a2_q2_dot * c_a2_q2 * t96 + s_a2_q2 * t825
+        + c_a2_q2 * a2_q3_dot * c_a2_q3 * t87 + c_a2_q2 * s_a2_q3 * t824
+        - a2_q2_dot * s_a2_q2 * s_a2_q3 * t87 - p.a2_q1_mass * p.a2_q1_com_z * t775;
+    let t854 = s_a2_q1 * t853;
+    let t855 = p.a2_mount_z * t820;
+    let t856 = p.a1_q3_inertia_yy * t740;
+    let t857 = p.a1_q2_inertia_yy * t740;
+    let t858 = p.a1_q1_inertia_yy * t740;
+    let t859 = p.a1_q1_mass * p.a1_q1_com_z * t802;
+    let t860 = p.a1_q3_mass * p.a1_q3_com_x * t748;
+    let t861 = p.a1_q2_origin_z * (t803 + t804 + t805 - t806);
+    let t862 = p.a1_q2_mass * p.a1_q2_com_x * t745;
+    let t863 = p.a1_q3_origin_x * (t749 - t750 - t751 - t753);
+    let t864 = c_a1_q1 * (t856 + t857 + t858 + t859 - t860 + t861 - t862 - t863);
+    let t865 = a1_q1_dot * s_a1_q1 * t132;
+    let t866 = a1_q1_dot * c_a1_q1 * t133;
+    let t867 = p.a1_q1_inertia_xx * t791 + p.a1_q2_origin_z * (-t796 - t798)
+        + a1_q2_dot * c_a1_q2 * t123 + s_a1_q2 * t833
+        + c_a1_q2 * a1_q3_dot * c_a1_q3 * t114 + c_a1_q2 * s_a1_q3 * t832
+        - a1_q2_dot * s_a1_q2 * s_a1_q3 * t114 - p.a1_q1_mass * p.a1_q1_com_z * t799;
+    let t868 = s_a1_q1 * t867;
+    let t869 = p.a1_mount_z * t821;
+    let t870 = t695 + t728 - t729 - t730 - t732;
+    let t871 = p.a2_mount_x * t870;
+    let t872 = t697 + t755 - t756 - t757 - t759;
+    let t873 = p.a1_mount_x * t872;
+    let t874 = p.platform_inertia_xx * t693 + a2_q1_dot * c_a2_q1 * t104
+        + s_a2_q1 * (-t842 - t843 - t844 - t845 + t846 - t847 + t848 + t849)
+        + c_a2_q1 * t853 - a2_q1_dot * s_a2_q1 * t106 + p.a2_mount_y * t870
+        + a1_q1_dot * c_a1_q1 * t131
+        + s_a1_q1 * (-t856 - t857 - t858 - t859 + t860 - t861 + t862 + t863)
+        + c_a1_q1 * t867 - a1_q1_dot * s_a1_q1 * t133 + p.a1_mount_y * t872
+        - p.a2_mount_z * t831 - p.a1_mount_z * t839;
+    let t875 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t876 = -t318 - p.a2_q3_origin_x * p.a2_q3_mass
+        - c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t877 = t668 + c_a2_q2 * t876;
+    let t878 = p.a2_q1_mass + p.a2_q2_mass + p.a2_q3_mass;
+    let t879 = -p.a2_q1_mass - p.a2_q2_mass - p.a2_q3_mass;
+    let t880 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t881 = -t322 - p.a1_q3_origin_x * p.a1_q3_mass
+        - c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t882 = t608 + c_a1_q2 * t881;
+    let t883 = p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass;
+    let t884 = -p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass;
+    tau[0] = c_yaw * t810 - yaw_dot * s_yaw * t146 - yaw_dot * c_yaw * t145
+        - s_yaw * t823
+        + (c_yaw * (s_pitch * t161 + c_pitch * (t162 + t167 + t169 + t174 + t176))
+            - s_yaw
+                * (c_roll
+                    * (-s_yaw * c_roll * p.platform_mass + c_a2_q1 * (t164 + t165 + t166)
+                        + s_a2_q1 * t168 + c_a1_q1 * (t171 + t172 + t173)
+                        + s_a1_q1 * t175)
+                    - s_roll
+                        * (c_pitch * t161
+                            + s_pitch * (-t162 - t167 - t169 - t174 - t176)))) * x_ddot
+        + t209 * y_ddot + t232 * z_ddot + t315 * yaw_ddot + t427 * roll_ddot
+        + t532 * pitch_ddot + t573 * a1_q1_ddot + t596 * a1_q2_ddot + t614 * a1_q3_ddot
+        + t633 * a2_q1_ddot + t656 * a2_q2_ddot + t674 * a2_q3_ddot;
+    tau[1] = c_yaw * t823 - yaw_dot * s_yaw * t145 + yaw_dot * c_yaw * t146
+        + s_yaw * t810 + t209 * x_ddot + (c_yaw * t208 + s_yaw * t207) * y_ddot
+        + t233 * z_ddot + t316 * yaw_ddot + t428 * roll_ddot + t533 * pitch_ddot
+        + t574 * a1_q1_ddot + t597 * a1_q2_ddot + t615 * a1_q3_ddot + t634 * a2_q1_ddot
+        + t657 * a2_q2_ddot + t675 * a2_q3_ddot;
+    tau[2] = -p.rear_right_damping * deflection_rate_rear_right
+        - p.rear_left_damping * deflection_rate_rear_left
+        - p.front_right_damping * deflection_rate_front_right
+        - p.front_left_damping * deflection_rate_front_left + c_roll * t822
+        - roll_dot * s_roll * t143 + roll_dot * c_roll * t144 + s_roll * t819
+        - p.gravity_z * p.platform_mass - p.rear_right_stiffness * deflection_rear_right
+        - p.rear_left_stiffness * deflection_rear_left
+        - p.front_right_stiffness * deflection_front_right
+        - p.front_left_stiffness * deflection_front_left
+        + p.gravity_z
+            * (-p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass - p.a2_q1_mass - p.a2_q2_mass
+                - p.a2_q3_mass) + t232 * x_ddot + t233 * y_ddot
+        + (c_roll * t230 + s_roll * t229) * z_ddot + t317 * yaw_ddot + t429 * roll_ddot
+        + t534 * pitch_ddot + t575 * a1_q1_ddot + t598 * a1_q2_ddot + t616 * a1_q3_ddot
+        + t635 * a2_q1_ddot + t658 * a2_q2_ddot + t676 * a2_q3_ddot;
+    tau[3] = -c_yaw * (y_dot * t146 - x_dot * t145)
+        + s_yaw * (y_dot * t145 + x_dot * t146) + c_roll * c_pitch * t840
+        - roll_dot * s_roll * c_pitch * t141 - c_roll * pitch_dot * s_pitch * t141
+        + roll_dot * c_roll * p_pitch
+        + s_roll
+            * (t841 + t850 - t851 + t852 + t854 + t855 + t864 - t865 + t866 + t868 + t869
+                - t871 - t873) - c_roll * pitch_dot * c_pitch * t142
+        - c_roll * s_pitch * t874 + roll_dot * s_roll * s_pitch * t142 + t315 * x_ddot
+        + t316 * y_ddot + t317 * z_ddot
+        + (c_roll * c_pitch
+            * (c_roll * c_pitch * p.platform_inertia_zz + c_a2_q2 * t320
+                - s_a2_q2 * s_a2_q3 * t319 + p.a2_mount_x * t321 + c_a1_q2 * t324
+                - s_a1_q2 * s_a1_q3 * t323 + p.a1_mount_x * t325 - p.a2_mount_y * t311
+                - p.a1_mount_y * t312)
+            + s_roll
+                * (s_roll * p.platform_inertia_yy
+                    + c_a2_q1 * (t326 + t327 + t328 + t329 - t330 + t331 - t332 - t333)
+                    + s_a2_q1 * t334 + p.a2_mount_z * t311
+                    + c_a1_q1 * (t335 + t336 + t337 + t338 - t339 + t340 - t341 - t342)
+                    + s_a1_q1 * t343 + p.a1_mount_z * t312 - p.a2_mount_x * t344
+                    - p.a1_mount_x * t345)
+            - c_roll * s_pitch
+                * (-c_roll * s_pitch * p.platform_inertia_xx
+                    + s_a2_q1 * (-t326 - t327 - t328 - t329 + t330 - t331 + t332 + t333)
+                    + c_a2_q1 * t334 + p.a2_mount_y * t344
+                    + s_a1_q1 * (-t335 - t336 - t337 - t338 + t339 - t340 + t341 + t342)
+                    + c_a1_q1 * t343 + p.a1_mount_y * t345 - p.a2_mount_z * t321
+                    - p.a1_mount_z * t325)) * yaw_ddot + t458 * roll_ddot
+        + t564 * pitch_ddot + t584 * a1_q1_ddot + t606 * a1_q2_ddot + t623 * a1_q3_ddot
+        + t644 * a2_q1_ddot + t666 * a2_q2_ddot + t683 * a2_q3_ddot;
+    tau[4] = -c_roll * (z_dot * t144 + yaw_dot * p_pitch - t1 * t143)
+        + s_roll
+            * (yaw_dot * c_pitch * t141 + z_dot * t143 + t1 * t144
+                - yaw_dot * s_pitch * t142)
+        + s_roll * c_pitch * p.rear_right_point_z * p.rear_right_damping
+            * deflection_rate_rear_right
+        + s_roll * c_pitch * p.rear_left_point_z * p.rear_left_damping
+            * deflection_rate_rear_left
+        + s_roll * c_pitch * p.front_right_point_z * p.front_right_damping
+            * deflection_rate_front_right
+        + s_roll * c_pitch * p.front_left_point_z * p.front_left_damping
+            * deflection_rate_front_left
+        - s_roll * s_pitch * p.rear_right_point_x * p.rear_right_damping
+            * deflection_rate_rear_right
+        - c_roll * p.rear_right_point_y * p.rear_right_damping
+            * deflection_rate_rear_right
+        - s_roll * s_pitch * p.rear_left_point_x * p.rear_left_damping
+            * deflection_rate_rear_left
+        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+        - s_roll * s_pitch * p.front_right_point_x * p.front_right_damping
+            * deflection_rate_front_right
+        - c_roll * p.front_right_point_y * p.front_right_damping
+            * deflection_rate_front_right
+        - s_roll * s_pitch * p.front_left_point_x * p.front_left_damping
+            * deflection_rate_front_left
+        - c_roll * p.front_left_point_y * p.front_left_damping
+            * deflection_rate_front_left + pitch_dot * c_pitch * t141 + s_pitch * t840
+        + c_pitch * t874 - pitch_dot * s_pitch * t142
+        + c_roll
+            * (p.gravity_z * s_a2_q1 * t877 + p.gravity_z * p.a2_mount_y * t879
+                + p.gravity_z * s_a1_q1 * t882 + p.gravity_z * p.a1_mount_y * t884
+                - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+                - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
+                - p.front_right_point_y * p.front_right_stiffness
+                    * deflection_front_right
+                - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
+        - s_roll
+            * (p.gravity_z * c_pitch * p.a2_q2_origin_z * t875
+                + p.gravity_z * c_pitch * c_a2_q2 * s_a2_q3 * p.a2_q3_mass
+                    * p.a2_q3_com_x + p.gravity_z * s_pitch * p.a2_mount_x * t878
+                + p.gravity_z * c_pitch * p.a2_mount_z * t879
+                + p.gravity_z * c_pitch * p.a1_q2_origin_z * t880
+                + p.gravity_z * c_pitch * c_a1_q2 * s_a1_q3 * p.a1_q3_mass
+                    * p.a1_q3_com_x + p.gravity_z * s_pitch * p.a1_mount_x * t883
+                + p.gravity_z * c_pitch * p.a1_mount_z * t884
+                + s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+                    * deflection_rear_right
+                + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
+                    * deflection_rear_left
+                + s_pitch * p.front_right_point_x * p.front_right_stiffness
+                    * deflection_front_right
+                + s_pitch * p.front_left_point_x * p.front_left_stiffness
+                    * deflection_front_left
+                - p.gravity_z * c_pitch * p.a2_q1_mass * p.a2_q1_com_z
+                - p.gravity_z * c_pitch * p.a1_q1_mass * p.a1_q1_com_z
+                - p.gravity_z * c_pitch * s_a2_q2 * t876
+                - p.gravity_z * s_pitch * c_a2_q1 * t877
+                - p.gravity_z * c_pitch * s_a1_q2 * t881
+                - p.gravity_z * s_pitch * c_a1_q1 * t882
+                - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                    * deflection_rear_right
+                - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
+                    * deflection_rear_left
+                - c_pitch * p.front_right_point_z * p.front_right_stiffness
+                    * deflection_front_right
+                - c_pitch * p.front_left_point_z * p.front_left_stiffness
+                    * deflection_front_left) + t427 * x_ddot + t428 * y_ddot
+        + t429 * z_ddot + t458 * yaw_ddot + (s_pitch * t436 + c_pitch * t457) * roll_ddot
+        + t565 * pitch_ddot + t585 * a1_q1_ddot + t607 * a1_q2_ddot + t624 * a1_q3_ddot
+        + t645 * a2_q1_ddot + t667 * a2_q2_ddot + t684 * a2_q3_ddot;
+    tau[5] = -c_pitch
+        * (t0 * t138 + t4 * t139 + roll_dot * t141 - yaw_dot * c_roll * t142)
+        + s_pitch * (t4 * t138 + t0 * t140 + yaw_dot * c_roll * t141 + roll_dot * t142)
+        + c_roll * c_pitch * p.rear_right_point_x * p.rear_right_damping
+            * deflection_rate_rear_right
+        + c_roll * s_pitch * p.rear_right_point_z * p.rear_right_damping
+            * deflection_rate_rear_right
+        + c_roll * c_pitch * p.rear_left_point_x * p.rear_left_damping
+            * deflection_rate_rear_left
+        + c_roll * s_pitch * p.rear_left_point_z * p.rear_left_damping
+            * deflection_rate_rear_left
+        + c_roll * c_pitch * p.front_right_point_x * p.front_right_damping
+            * deflection_rate_front_right
+        + c_roll * s_pitch * p.front_right_point_z * p.front_right_damping
+            * deflection_rate_front_right
+        + c_roll * c_pitch * p.front_left_point_x * p.front_left_damping
+            * deflection_rate_front_left
+        + c_roll * s_pitch * p.front_left_point_z * p.front_left_damping
+            * deflection_rate_front_left + t841 + t850 - t851 + t852 + t854 + t855 + t864
+        - t865 + t866 + t868 + t869 - t871 - t873
+        + c_pitch
+            * (p.gravity_z * c_roll * p.a2_mount_x * t878
+                + p.gravity_z * c_roll * p.a1_mount_x * t883
+                + c_roll * p.rear_right_point_x * p.rear_right_stiffness
+                    * deflection_rear_right
+                + c_roll * p.rear_left_point_x * p.rear_left_stiffness
+                    * deflection_rear_left
+                + c_roll * p.front_right_point_x * p.front_right_stiffness
+                    * deflection_front_right
+                + c_roll * p.front_left_point_x * p.front_left_stiffness
+                    * deflection_front_left - p.gravity_z * c_roll * c_a2_q1 * t877
+                - p.gravity_z * c_roll * c_a1_q1 * t882)
+        - s_pitch
+            * (p.gravity_z * c_roll * p.a2_q2_origin_z * t875
+                + p.gravity_z * c_roll * c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
+                + p.gravity_z * c_roll * p.a2_mount_z * t879
+                + p.gravity_z * c_roll * p.a1_q2_origin_z * t880
+                + p.gravity_z * c_roll * c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
+                + p.gravity_z * c_roll * p.a1_mount_z * t884
+                - p.gravity_z * c_roll * p.a2_q1_mass * p.a2_q1_com_z
+                - p.gravity_z * c_roll * p.a1_q1_mass * p.a1_q1_com_z
+                - p.gravity_z * c_roll * s_a2_q2 * t876
+                - p.gravity_z * c_roll * s_a1_q2 * t881
+                - c_roll * p.rear_right_point_z * p.rear_right_stiffness
+                    * deflection_rear_right
+                - c_roll * p.rear_left_point_z * p.rear_left_stiffness
+                    * deflection_rear_left
+                - c_roll * p.front_right_point_z * p.front_right_stiffness
+                    * deflection_front_right
+                - c_roll * p.front_left_point_z * p.front_left_stiffness
+                    * deflection_front_left) + t532 * x_ddot + t533 * y_ddot
+        + t534 * z_ddot + t564 * yaw_ddot + t565 * roll_ddot + t562 * pitch_ddot
+        + t582 * a1_q1_ddot + t604 * a1_q2_ddot + t621 * a1_q3_ddot + t642 * a2_q1_ddot
+        + t664 * a2_q2_ddot + t681 * a2_q3_ddot;
+    tau[6] = -c_a1_q1
+        * (t15 * t124 + t16 * t128 + w_platform_x * t131 + w_platform_y * t133)
+        + s_a1_q1 * (t16 * t126 + t15 * t128 + w_platform_y * t132 + w_platform_x * t133)
+        + t834 - t835 - t836 - t837 - t838 + p.gravity_z * s_roll * c_a1_q1 * t882
+        + p.gravity_z * c_roll * s_pitch * s_a1_q1 * t882 + t573 * x_ddot + t574 * y_ddot
+        + t575 * z_ddot + t584 * yaw_ddot + t585 * roll_ddot + t582 * pitch_ddot
+        + (t578 - t579) * a1_q1_ddot;
+    tau[7] = -c_a1_q2
+        * (t27 * t115 + w_a1_q1_x * t123 - v_a1_q1_z * t118 - w_a1_q1_z * s_a1_q3 * t114)
+        + s_a1_q2
+            * (v_a1_q1_z * t115 + t27 * t118 + w_a1_q1_z * t123
+                + w_a1_q1_x * s_a1_q3 * t114) + t856 + t857 - t860 - t862 - t863
+        + c_a1_q2
+            * (t23 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
+                - p.gravity_z * c_roll * c_pitch * t881)
+        - s_a1_q2
+            * (p.gravity_z * c_roll * c_pitch * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
+                + t23 * t881) + t596 * x_ddot + t597 * y_ddot + t598 * z_ddot
+        + t606 * yaw_ddot + t607 * roll_ddot + t604 * pitch_ddot
+        + (p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t600 + t602 - t603) * a1_q2_ddot
+        + t625 * a1_q3_ddot;
+    tau[8] = -c_a1_q3
+        * (v_a1_q2_x * p.a1_q3_mass * t60 + w_a1_q2_x * t114
+            - t32 * v_a1_q3_x * p.a1_q3_mass)
+        + s_a1_q3
+            * (t32 * p.a1_q3_mass * t60 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
+                + w_a1_q2_z * t114) + t856 - t860
+        + (t23 * s_a1_q2 + p.gravity_z * c_roll * c_pitch * c_a1_q2) * c_a1_q3
+            * p.a1_q3_mass * p.a1_q3_com_x
+        + (t23 * c_a1_q2 - p.gravity_z * c_roll * c_pitch * s_a1_q2) * s_a1_q3
+            * p.a1_q3_mass * p.a1_q3_com_x + t614 * x_ddot + t615 * y_ddot
+        + t616 * z_ddot + t623 * yaw_ddot + t624 * roll_ddot + t621 * pitch_ddot
+        + t625 * a1_q2_ddot + (p.a1_q3_inertia_yy + t618) * a1_q3_ddot;
+    tau[9] = -c_a2_q1
+        * (t35 * t97 + t36 * t101 + w_platform_x * t104 + w_platform_y * t106)
+        + s_a2_q1 * (t36 * t99 + t35 * t101 + w_platform_y * t105 + w_platform_x * t106)
+        + t826 - t827 - t828 - t829 - t830 + p.gravity_z * s_roll * c_a2_q1 * t877
+        + p.gravity_z * c_roll * s_pitch * s_a2_q1 * t877 + t633 * x_ddot + t634 * y_ddot
+        + t635 * z_ddot + t644 * yaw_ddot + t645 * roll_ddot + t642 * pitch_ddot
+        + (t638 - t639) * a2_q1_ddot;
+    tau[10] = -c_a2_q2
+        * (t47 * t88 + w_a2_q1_x * t96 - v_a2_q1_z * t91 - w_a2_q1_z * s_a2_q3 * t87)
+        + s_a2_q2
+            * (v_a2_q1_z * t88 + t47 * t91 + w_a2_q1_z * t96 + w_a2_q1_x * s_a2_q3 * t87)
+        + t842 + t843 - t846 - t848 - t849
+        + c_a2_q2
+            * (t43 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
+                - p.gravity_z * c_roll * c_pitch * t876)
+        - s_a2_q2
+            * (p.gravity_z * c_roll * c_pitch * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
+                + t43 * t876) + t656 * x_ddot + t657 * y_ddot + t658 * z_ddot
+        + t666 * yaw_ddot + t667 * roll_ddot + t664 * pitch_ddot
+        + (p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t660 + t662 - t663) * a2_q2_ddot
+        + t685 * a2_q3_ddot;
+    tau[11] = -c_a2_q3
+        * (v_a2_q2_x * p.a2_q3_mass * t66 + w_a2_q2_x * t87
+            - t52 * v_a2_q3_x * p.a2_q3_mass)
+        + s_a2_q3
+            * (t52 * p.a2_q3_mass * t66 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
+                + w_a2_q2_z * t87) + t842 - t846
+        + (t43 * s_a2_q2 + p.gravity_z * c_roll * c_pitch * c_a2_q2) * c_a2_q3
+            * p.a2_q3_mass * p.a2_q3_com_x
+        + (t43 * c_a2_q2 - p.gravity_z * c_roll * c_pitch * s_a2_q2) * s_a2_q3
+            * p.a2_q3_mass * p.a2_q3_com_x + t674 * x_ddot + t675 * y_ddot
+        + t676 * z_ddot + t683 * yaw_ddot + t684 * roll_ddot + t681 * pitch_ddot
+        + t685 * a2_q2_ddot + (p.a2_q3_inertia_yy + t678) * a2_q3_ddot;
+}
+
+/// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
+#[inline]
+pub fn forward_dynamics(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    tau: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    qdd: &mut [f64; DOF],
+) {
+    let z = q[2];
+    let yaw = q[3];
+    let roll = q[4];
+    let pitch = q[5];
+    let a1_q1 = q[6];
+    let a1_q2 = q[7];
+    let a1_q3 = q[8];
+    let a2_q1 = q[9];
+    let a2_q2 = q[10];
+    let a2_q3 = q[11];
+    let x_dot = qd[0];
+    let y_dot = qd[1];
+    let z_dot = qd[2];
+    let yaw_dot = qd[3];
+    let roll_dot = qd[4];
+    let pitch_dot = qd[5];
+    let a1_q1_dot = qd[6];
+    let a1_q2_dot = qd[7];
+    let a1_q3_dot = qd[8];
+    let a2_q1_dot = qd[9];
+    let a2_q2_dot = qd[10];
+    let a2_q3_dot = qd[11];
+    let h_front_left = road[0];
+    let h_front_right = road[1];
+    let h_rear_left = road[2];
+    let h_rear_right = road[3];
+    let hd_front_left = road_rate[0];
+    let hd_front_right = road_rate[1];
+    let hd_rear_left = road_rate[2];
+    let hd_rear_right = road_rate[3];
+    let tau_x = tau[0];
+    let tau_y = tau[1];
+    let tau_z = tau[2];
+    let tau_yaw = tau[3];
+    let tau_roll = tau[4];
+    let tau_pitch = tau[5];
+    let tau_a1_q1 = tau[6];
+    let tau_a1_q2 = tau[7];
+    let tau_a1_q3 = tau[8];
+    let tau_a2_q1 = tau[9];
+    let tau_a2_q2 = tau[10];
+    let tau_a2_q3 = tau[11];
+    let c_yaw = cos(yaw);
+    let s_yaw = sin(yaw);
+    let t0 = x_dot * c_yaw + y_dot * s_yaw;
+    let t1 = y_dot * c_yaw - x_dot * s_yaw;
+    let c_roll = cos(roll);
+    let s_roll = sin(roll);
+    let t2 = t1 * c_roll;
+    let t3 = z_dot * s_roll;
+    let t4 = z_dot * c_roll - t1 * s_roll;
+    let c_pitch = cos(pitch);
+    let s_pitch = sin(pitch);
+    let t5 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t6 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t7 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t8 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
+    let t9 = roll_dot * s_pitch;
+    let t10 = yaw_dot * c_roll * c_pitch;
+    let w_platform_z = t9 + t10;
+    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let t11 = t0 * c_pitch;
+    let t12 = t4 * s_pitch;
+    let t13 = t0 * s_pitch;
+    let t14 = t4 * c_pitch;
+    let t15 = t11 - t12 + w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t16 = t2 + t3 + w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let v_a1_q1_z = t13 + t14 + w_platform_x * p.a1_mount_y
+        - w_platform_y * p.a1_mount_x;
+    let c_a1_q1 = cos(a1_q1);
+    let s_a1_q1 = sin(a1_q1);
+    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let t17 = w_platform_y * c_a1_q1;
+    let t18 = w_platform_x * s_a1_q1;
+    let w_a1_q1_y = t17 - t18;
+    let w_a1_q1_z = t9 + t10 + a1_q1_dot;
+    let t19 = t15 * c_a1_q1;
+    let t20 = t16 * s_a1_q1;
+    let t21 = t16 * c_a1_q1;
+    let t22 = t15 * s_a1_q1;
+    let t23 = p.gravity_z * s_roll * s_a1_q1 - p.gravity_z * c_roll * s_pitch * c_a1_q1;
+    let t24 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
+    let t25 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let c_a1_q2 = cos(a1_q2);
+    let s_a1_q2 = sin(a1_q2);
+    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
+    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_y = t17 - t18 + a1_q2_dot;
+    let t26 = w_a1_q1_x * p.a1_q2_origin_z;
+    let t27 = t19 + t20 + w_a1_q1_y * p.a1_q2_origin_z;
+    let v_a1_q2_x = c_a1_q2 * t27 - v_a1_q1_z * s_a1_q2;
+    let t28 = s_a1_q2 * t27;
+    let t29 = v_a1_q1_z * c_a1_q2;
+    let t30 = t24 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
+    let t31 = t24 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
+    let c_a1_q3 = cos(a1_q3);
+    let s_a1_q3 = sin(a1_q3);
+    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_y = t17 - t18 + a1_q2_dot + a1_q3_dot;
+    let t32 = t28 + t29 - w_a1_q2_y * p.a1_q3_origin_x;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t32;
+    let t33 = t30 * c_a1_q3 - t31 * s_a1_q3;
+    let t34 = t30 * s_a1_q3 + t31 * c_a1_q3;
+    let t35 = t11 - t12 + w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t36 = t2 + t3 + w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let v_a2_q1_z = t13 + t14 + w_platform_x * p.a2_mount_y
+        - w_platform_y * p.a2_mount_x;
+    let c_a2_q1 = cos(a2_q1);
+    let s_a2_q1 = sin(a2_q1);
+    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let t37 = w_platform_y * c_a2_q1;
+    let t38 = w_platform_x * s_a2_q1;
+    let w_a2_q1_y = t37 - t38;
+    let w_a2_q1_z = t9 + t10 + a2_q1_dot;
+    let t39 = t35 * c_a2_q1;
+    let t40 = t36 * s_a2_q1;
+    let t41 = t36 * c_a2_q1;
+    let t42 = t35 * s_a2_q1;
+    let t43 = p.gravity_z * s_roll * s_a2_q1 - p.gravity_z * c_roll * s_pitch * c_a2_q1;
+    let t44 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
+    let t45 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let c_a2_q2 = cos(a2_q2);
+    let s_a2_q2 = sin(a2_q2);
+    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
+    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_y = t37 - t38 + a2_q2_dot;
+    let t46 = w_a2_q1_x * p.a2_q2_origin_z;
+    let t47 = t39 + t40 + w_a2_q1_y * p.a2_q2_origin_z;
+    let v_a2_q2_x = c_a2_q2 * t47 - v_a2_q1_z * s_a2_q2;
+    let t48 = s_a2_q2 * t47;
+    let t49 = v_a2_q1_z * c_a2_q2;
+    let t50 = t44 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
+    let t51 = t44 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
+    let c_a2_q3 = cos(a2_q3);
+    let s_a2_q3 = sin(a2_q3);
+    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_y = t37 - t38 + a2_q2_dot + a2_q3_dot;
+    let t52 = t48 + t49 - w_a2_q2_y * p.a2_q3_origin_x;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t52;
+    let t53 = t50 * c_a2_q3 - t51 * s_a2_q3;
+    let t54 = t50 * s_a2_q3 + t51 * c_a2_q3;
+    let t55 = t19 + t20 + w_a1_q1_y * p.a1_q1_com_z;
+    let t56 = t21 - t22 - w_a1_q1_x * p.a1_q1_com_z;
+    let t57 = t21 - t22 - t26 + w_a1_q2_z * p.a1_q2_com_x;
+    let t58 = t28 + t29 - w_a1_q2_y * p.a1_q2_com_x;
+    let t59 = t21 - t22 - t26 + w_a1_q2_z * p.a1_q3_origin_x + w_a1_q3_z * p.a1_q3_com_x;
+    let t60 = v_a1_q2_x * s_a1_q3 + c_a1_q3 * t32 - w_a1_q3_y * p.a1_q3_com_x;
+    let t61 = t39 + t40 + w_a2_q1_y * p.a2_q1_com_z;
+    let t62 = t41 - t42 - w_a2_q1_x * p.a2_q1_com_z;
+    let t63 = t41 - t42 - t46 + w_a2_q2_z * p.a2_q2_com_x;
+    let t64 = t48 + t49 - w_a2_q2_y * p.a2_q2_com_x;
+    let t65 = t41 - t42 - t46 + w_a2_q2_z * p.a2_q3_origin_x + w_a2_q3_z * p.a2_q3_com_x;
+    let t66 = v_a2_q2_x * s_a2_q3 + c_a2_q3 * t52 - w_a2_q3_y * p.a2_q3_com_x;
+    let deflection_front_left = -z - s_roll * p.front_left_point_y
+        - c_roll * c_pitch * p.front_left_point_z
+        + c_roll * s_pitch * p.front_left_point_x + p.front_left_free_length
+        + h_front_left;
+    let deflection_rate_front_left = -z_dot + hd_front_left
+        - roll_dot * c_roll * p.front_left_point_y
+        + roll_dot * s_roll * c_pitch * p.front_left_point_z
+        + c_roll * pitch_dot * s_pitch * p.front_left_point_z
+        + c_roll * pitch_dot * c_pitch * p.front_left_point_x
+        - roll_dot * s_roll * s_pitch * p.front_left_point_x;
+    let deflection_front_right = -z - s_roll * p.front_right_point_y
+        - c_roll * c_pitch * p.front_right_point_z
+        + c_roll * s_pitch * p.front_right_point_x + p.front_right_free_length
+        + h_front_right;
+    let deflection_rate_front_right = -z_dot + hd_front_right
+        - roll_dot * c_roll * p.front_right_point_y
+        + roll_dot * s_roll * c_pitch * p.front_right_point_z
+        + c_roll * pitch_dot * s_pitch * p.front_right_point_z
+        + c_roll * pitch_dot * c_pitch * p.front_right_point_x
+        - roll_dot * s_roll * s_pitch * p.front_right_point_x;
+    let deflection_rear_left = -z - s_roll * p.rear_left_point_y
+        - c_roll * c_pitch * p.rear_left_point_z + c_roll * s_pitch * p.rear_left_point_x
+        + p.rear_left_free_length + h_rear_left;
+    let deflection_rate_rear_left = -z_dot + hd_rear_left
+        - roll_dot * c_roll * p.rear_left_point_y
+        + roll_dot * s_roll * c_pitch * p.rear_left_point_z
+        + c_roll * pitch_dot * s_pitch * p.rear_left_point_z
+        + c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+        - roll_dot * s_roll * s_pitch * p.rear_left_point_x;
+    let deflection_rear_right = -z - s_roll * p.rear_right_point_y
+        - c_roll * c_pitch * p.rear_right_point_z
+        + c_roll * s_pitch * p.rear_right_point_x + p.rear_right_free_length
+        + h_rear_right;
+    let deflection_rate_rear_right = -z_dot + hd_rear_right
+        - roll_dot * c_roll * p.rear_right_point_y
+        + roll_dot * s_roll * c_pitch * p.rear_right_point_z
+        + c_roll * pitch_dot * s_pitch * p.rear_right_point_z
+        + c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+        - roll_dot * s_roll * s_pitch * p.rear_right_point_x;
+    let t67 = w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t68 = p.a2_q3_mass * t65;
+    let t69 = w_a2_q2_y * p.a2_q2_inertia_yy;
+    let t70 = p.a2_q2_mass * t63;
+    let t71 = w_a2_q1_y * p.a2_q1_inertia_yy;
+    let t72 = v_a2_q1_z * p.a2_q1_mass;
+    let t73 = p.a2_q1_mass * t62;
+    let t74 = p.a2_q1_mass * p.a2_q1_com_z * t61;
+    let t75 = w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t76 = p.a1_q3_mass * t59;
+    let t77 = w_a1_q2_y * p.a1_q2_inertia_yy;
+    let t78 = p.a1_q2_mass * t57;
+    let t79 = w_a1_q1_y * p.a1_q1_inertia_yy;
+    let t80 = v_a1_q1_z * p.a1_q1_mass;
+    let t81 = p.a1_q1_mass * t56;
+    let t82 = p.a1_q1_mass * p.a1_q1_com_z * t55;
+    let t83 = (t11 - t12) * p.platform_mass;
+    let t84 = c_a2_q3 * p.a2_q3_mass * t66;
+    let t85 = s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t86 = p.a2_q3_mass * p.a2_q3_com_x * t66;
+    let t87 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t65;
+    let t88 = p.a2_q2_mass * t64 + t84 - t85;
+    let t89 = c_a2_q2 * t88;
+    let t90 = s_a2_q2 * t88;
+    let t91 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t66
+        + c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t92 = c_a2_q2 * t91;
+    let t93 = p.a2_q2_origin_z * (t90 + t92);
+    let t94 = p.a2_q2_mass * p.a2_q2_com_x * t64;
+    let t95 = p.a2_q3_origin_x * (t84 - t85);
+    let t96 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t63
+        + p.a2_q3_origin_x * p.a2_q3_mass * t65 + c_a2_q3 * t87;
+    let t97 = -t68 - t70 - t73;
+    let t98 = s_a2_q1 * t97;
+    let t99 = t68 + t70 + t73;
+    let t100 = c_a2_q1 * t99;
+    let t101 = p.a2_q1_mass * t61 + t90 + t92;
+    let t102 = s_a2_q1 * t101;
+    let t103 = c_a2_q1 * t101;
+    let t104 = -(t67 - t86) - (t69 - t94 - t95) - (t71 + t74 + t93);
+    let t105 = t67 + t69 + t71 + t74 - t86 + t93 - t94 - t95;
+    let t106 = w_a2_q1_x * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t68 - t70)
+        + s_a2_q2 * t96 + c_a2_q2 * s_a2_q3 * t87 - p.a2_q1_mass * p.a2_q1_com_z * t62;
+    let t107 = s_a2_q2 * t91;
+    let t108 = t72 + t89 - t107;
+    let t109 = t100 + t102;
+    let t110 = t98 + t103;
+    let t111 = c_a1_q3 * p.a1_q3_mass * t60;
+    let t112 = s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t113 = p.a1_q3_mass * p.a1_q3_com_x * t60;
+    let t114 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t59;
+    let t115 = p.a1_q2_mass * t58 + t111 - t112;
+    let t116 = c_a1_q2 * t115;
+    let t117 = s_a1_q2 * t115;
+    let t118 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t60
+        + c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t119 = c_a1_q2 * t118;
+    let t120 = p.a1_q2_origin_z * (t117 + t119);
+    let t121 = p.a1_q2_mass * p.a1_q2_com_x * t58;
+    let t122 = p.a1_q3_origin_x * (t111 - t112);
+    let t123 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t57
+        + p.a1_q3_origin_x * p.a1_q3_mass * t59 + c_a1_q3 * t114;
+    let t124 = -t76 - t78 - t81;
+    let t125 = s_a1_q1 * t124;
+    let t126 = t76 + t78 + t81;
+    let t127 = c_a1_q1 * t126;
+    let t128 = p.a1_q1_mass * t55 + t117 + t119;
+    let t129 = s_a1_q1 * t128;
+    let t130 = c_a1_q1 * t128;
+    let t131 = -(t75 - t113) - (t77 - t121 - t122) - (t79 + t82 + t120);
+    let t132 = t75 + t77 + t79 + t82 - t113 + t120 - t121 - t122;
+    let t133 = w_a1_q1_x * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t76 - t78)
+        + s_a1_q2 * t123 + c_a1_q2 * s_a1_q3 * t114 - p.a1_q1_mass * p.a1_q1_com_z * t56;
+    let t134 = s_a1_q2 * t118;
+    let t135 = t80 + t116 - t134;
+    let t136 = t127 + t129;
+    let t137 = t125 + t130;
+    let t138 = t72 + t80 + (t13 + t14) * p.platform_mass + t89 - t107 + t116 - t134;
+    let t139 = -t83 - t110 - t137;
+    let t140 = t83 + t98 + t103 + t125 + t130;
+    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t105 + s_a2_q1 * t106
+        + p.a2_mount_z * t110 + c_a1_q1 * t132 + s_a1_q1 * t133 + p.a1_mount_z * t137
+        - p.a2_mount_x * t108 - p.a1_mount_x * t135;
+    let t141 = w_platform_z * p.platform_inertia_zz + c_a2_q2 * t96
+        - s_a2_q2 * s_a2_q3 * t87 + p.a2_mount_x * t109 + c_a1_q2 * t123
+        - s_a1_q2 * s_a1_q3 * t114 + p.a1_mount_x * t136 - p.a2_mount_y * t110
+        - p.a1_mount_y * t137;
+    let t142 = w_platform_x * p.platform_inertia_xx + s_a2_q1 * t104 + c_a2_q1 * t106
+        + p.a2_mount_y * t108 + s_a1_q1 * t131 + c_a1_q1 * t133 + p.a1_mount_y * t135
+        - p.a2_mount_z * t109 - p.a1_mount_z * t136;
+    let t143 = c_pitch * t138 + s_pitch * t139;
+    let t144 = (t2 + t3) * p.platform_mass + t100 + t102 + t127 + t129;
+    let t145 = c_roll * t144 - s_roll * t143;
+    let t146 = s_pitch * t138 + c_pitch * t140;
+    let t147 = t5 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t148 = s_a2_q2 * t147 + t6 * c_a2_q2;
+    let t149 = c_a2_q2 * t147 - t6 * s_a2_q2;
+    let t150 = s_a2_q3 * t149 + c_a2_q3 * t148;
+    let t151 = c_a2_q3 * t149 - s_a2_q3 * t148;
+    let t152 = p.a2_q2_mass * t148 + c_a2_q3 * p.a2_q3_mass * t150
+        - s_a2_q3 * p.a2_q3_mass * t151;
+    let t153 = p.a2_q2_mass * t149 + s_a2_q3 * p.a2_q3_mass * t150
+        + c_a2_q3 * p.a2_q3_mass * t151;
+    let t154 = t5 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t155 = s_a1_q2 * t154 + t6 * c_a1_q2;
+    let t156 = c_a1_q2 * t154 - t6 * s_a1_q2;
+    let t157 = s_a1_q3 * t156 + c_a1_q3 * t155;
+    let t158 = c_a1_q3 * t156 - s_a1_q3 * t155;
+    let t159 = p.a1_q2_mass * t155 + c_a1_q3 * p.a1_q3_mass * t157
+        - s_a1_q3 * p.a1_q3_mass * t158;
+    let t160 = p.a1_q2_mass * t156 + s_a1_q3 * p.a1_q3_mass * t157
+        + c_a1_q3 * p.a1_q3_mass * t158;
+    let t161 = t6 * p.a2_q1_mass + t6 * p.a1_q1_mass + t6 * p.platform_mass
+        + c_a2_q2 * t152 - s_a2_q2 * t153 + c_a1_q2 * t159 - s_a1_q2 * t160;
+    let t162 = t5 * p.platform_mass;
+    let t163 = -s_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
+    let t164 = p.a2_q3_mass * t163;
+    let t165 = p.a2_q2_mass * t163;
+    let t166 = p.a2_q1_mass * t163;
+    let t167 = s_a2_q1 * (-t164 - t165 - t166);
+    let t168 = p.a2_q1_mass * t147 + s_a2_q2 * t152 + c_a2_q2 * t153;
+    let t169 = c_a2_q1 * t168;
+    let t170 = -s_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
+    let t171 = p.a1_q3_mass * t170;
+    let t172 = p.a1_q2_mass * t170;
+    let t173 = p.a1_q1_mass * t170;
+    let t174 = s_a1_q1 * (-t171 - t172 - t173);
+    let t175 = p.a1_q1_mass * t154 + s_a1_q2 * t159 + c_a1_q2 * t160;
+    let t176 = c_a1_q1 * t175;
+    let t177 = t7 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t178 = s_a2_q2 * t177 + t8 * c_a2_q2;
+    let t179 = c_a2_q2 * t177 - t8 * s_a2_q2;
+    let t180 = s_a2_q3 * t179 + c_a2_q3 * t178;
+    let t181 = c_a2_q3 * t179 - s_a2_q3 * t178;
+    let t182 = p.a2_q2_mass * t178 + c_a2_q3 * p.a2_q3_mass * t180
+        - s_a2_q3 * p.a2_q3_mass * t181;
+    let t183 = p.a2_q2_mass * t179 + s_a2_q3 * p.a2_q3_mass * t180
+        + c_a2_q3 * p.a2_q3_mass * t181;
+    let t184 = t7 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t185 = s_a1_q2 * t184 + t8 * c_a1_q2;
+    let t186 = c_a1_q2 * t184 - t8 * s_a1_q2;
+    let t187 = s_a1_q3 * t186 + c_a1_q3 * t185;
+    let t188 = c_a1_q3 * t186 - s_a1_q3 * t185;
+    let t189 = p.a1_q2_mass * t185 + c_a1_q3 * p.a1_q3_mass * t187
+        - s_a1_q3 * p.a1_q3_mass * t188;
+    let t190 = p.a1_q2_mass * t186 + s_a1_q3 * p.a1_q3_mass * t187
+        + c_a1_q3 * p.a1_q3_mass * t188;
+    let t191 = t8 * p.a2_q1_mass + t8 * p.a1_q1_mass + t8 * p.platform_mass
+        + c_a2_q2 * t182 - s_a2_q2 * t183 + c_a1_q2 * t189 - s_a1_q2 * t190;
+    let t192 = t7 * p.platform_mass;
+    let t193 = c_yaw * c_roll * c_a2_q1 - t7 * s_a2_q1;
+    let t194 = p.a2_q3_mass * t193;
+    let t195 = p.a2_q2_mass * t193;
+    let t196 = p.a2_q1_mass * t193;
+    let t197 = s_a2_q1 * (-t194 - t195 - t196);
+    let t198 = p.a2_q1_mass * t177 + s_a2_q2 * t182 + c_a2_q2 * t183;
+    let t199 = c_a2_q1 * t198;
+    let t200 = c_yaw * c_roll * c_a1_q1 - t7 * s_a1_q1;
+    let t201 = p.a1_q3_mass * t200;
+    let t202 = p.a1_q2_mass * t200;
+    let t203 = p.a1_q1_mass * t200;
+    let t204 = s_a1_q1 * (-t201 - t202 - t203);
+    let t205 = p.a1_q1_mass * t184 + s_a1_q2 * t189 + c_a1_q2 * t190;
+    let t206 = c_a1_q1 * t205;
+    let t207 = s_pitch * t191 + c_pitch * (t192 + t197 + t199 + t204 + t206);
+    let t208 = c_roll
+        * (c_yaw * c_roll * p.platform_mass + c_a2_q1 * (t194 + t195 + t196)
+            + s_a2_q1 * t198 + c_a1_q1 * (t201 + t202 + t203) + s_a1_q1 * t205)
+        - s_roll * (c_pitch * t191 + s_pitch * (-t192 - t197 - t199 - t204 - t206));
+    let t209 = t51 * p.a2_q2_mass + c_a2_q3 * t54 * p.a2_q3_mass
+        - s_a2_q3 * t53 * p.a2_q3_mass;
+    let t210 = t50 * p.a2_q2_mass + s_a2_q3 * t54 * p.a2_q3_mass
+        + c_a2_q3 * t53 * p.a2_q3_mass;
+    let t211 = t31 * p.a1_q2_mass + c_a1_q3 * t34 * p.a1_q3_mass
+        - s_a1_q3 * t33 * p.a1_q3_mass;
+    let t212 = t30 * p.a1_q2_mass + s_a1_q3 * t34 * p.a1_q3_mass
+        + c_a1_q3 * t33 * p.a1_q3_mass;
+    let t213 = c_roll * c_pitch * p.a2_q1_mass + c_roll * c_pitch * p.a1_q1_mass
+        + c_roll * c_pitch * p.platform_mass + c_a2_q2 * t209 - s_a2_q2 * t210
+        + c_a1_q2 * t211 - s_a1_q2 * t212;
+    let t214 = c_roll * s_pitch * p.platform_mass;
+    let t215 = t45 * p.a2_q3_mass;
+    let t216 = t45 * p.a2_q2_mass;
+    let t217 = t45 * p.a2_q1_mass;
+    let t218 = s_a2_q1 * (-t215 - t216 - t217);
+    let t219 = t44 * p.a2_q1_mass + s_a2_q2 * t209 + c_a2_q2 * t210;
+    let t220 = c_a2_q1 * t219;
+    let t221 = t25 * p.a1_q3_mass;
+    let t222 = t25 * p.a1_q2_mass;
+    let t223 = t25 * p.a1_q1_mass;
+    let t224 = s_a1_q1 * (-t221 - t222 - t223);
+    let t225 = t24 * p.a1_q1_mass + s_a1_q2 * t211 + c_a1_q2 * t212;
+    let t226 = c_a1_q1 * t225;
+    let t227 = s_pitch * t213 + c_pitch * (-t214 + t218 + t220 + t224 + t226);
+    let t228 = s_roll * p.platform_mass + c_a2_q1 * (t215 + t216 + t217) + s_a2_q1 * t219
+        + c_a1_q1 * (t221 + t222 + t223) + s_a1_q1 * t225;
+    let t229 = c_pitch * t213 + s_pitch * (t214 - t218 - t220 - t224 - t226);
+    let t230 = c_roll * t228 - s_roll * t229;
+    let t231 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
+    let t232 = p.a2_q1_mass * t231;
+    let t233 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
+    let t234 = p.a1_q1_mass * t233;
+    let t235 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
+    let t236 = c_a2_q1 * t235;
+    let t237 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
+    let t238 = s_a2_q1 * t237;
+    let t239 = t236 + t238 + t45 * p.a2_q2_origin_z;
+    let t240 = s_a2_q2 * t239;
+    let t241 = c_a2_q2 * t231;
+    let t242 = t240 + t241 - t45 * p.a2_q2_com_x;
+    let t243 = c_a2_q2 * t239 - s_a2_q2 * t231;
+    let t244 = t240 + t241 - t45 * p.a2_q3_origin_x;
+    let t245 = s_a2_q3 * t243 + c_a2_q3 * t244 - t45 * p.a2_q3_com_x;
+    let t246 = c_a2_q3 * p.a2_q3_mass * t245;
+    let t247 = c_a2_q3 * t243 - s_a2_q3 * t244;
+    let t248 = s_a2_q3 * p.a2_q3_mass * t247;
+    let t249 = p.a2_q2_mass * t242 + t246 - t248;
+    let t250 = c_a2_q2 * t249;
+    let t251 = p.a2_q2_mass * t243 + s_a2_q3 * p.a2_q3_mass * t245
+        + c_a2_q3 * p.a2_q3_mass * t247;
+    let t252 = s_a2_q2 * t251;
+    let t253 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
+    let t254 = c_a1_q1 * t253;
+    let t255 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
+    let t256 = s_a1_q1 * t255;
+    let t257 = t254 + t256 + t25 * p.a1_q2_origin_z;
+    let t258 = s_a1_q2 * t257;
+    let t259 = c_a1_q2 * t233;
+    let t260 = t258 + t259 - t25 * p.a1_q2_com_x;
+    let t261 = c_a1_q2 * t257 - s_a1_q2 * t233;
+    let t262 = t258 + t259 - t25 * p.a1_q3_origin_x;
+    let t263 = s_a1_q3 * t261 + c_a1_q3 * t262 - t25 * p.a1_q3_com_x;
+    let t264 = c_a1_q3 * p.a1_q3_mass * t263;
+    let t265 = c_a1_q3 * t261 - s_a1_q3 * t262;
+    let t266 = s_a1_q3 * p.a1_q3_mass * t265;
+    let t267 = p.a1_q2_mass * t260 + t264 - t266;
+    let t268 = c_a1_q2 * t267;
+    let t269 = p.a1_q2_mass * t261 + s_a1_q3 * p.a1_q3_mass * t263
+        + c_a1_q3 * p.a1_q3_mass * t265;
+    let t270 = s_a1_q2 * t269;
+    let t271 = t232 + t234 + t250 - t252 + t268 - t270;
+    let t272 = c_a2_q1 * t237;
+    let t273 = s_a2_q1 * t235;
+    let t274 = t44 * p.a2_q2_origin_z;
+    let t275 = t272 - t273 - t274 + t51 * p.a2_q3_origin_x + t54 * p.a2_q3_com_x;
+    let t276 = p.a2_q3_mass * t275;
+    let t277 = t272 - t273 - t274 + t51 * p.a2_q2_com_x;
+    let t278 = p.a2_q2_mass * t277;
+    let t279 = t272 - t273 - t44 * p.a2_q1_com_z;
+    let t280 = p.a2_q1_mass * t279;
+    let t281 = s_a2_q1 * (-t276 - t278 - t280);
+    let t282 = t236 + t238 + t45 * p.a2_q1_com_z;
+    let t283 = s_a2_q2 * t249;
+    let t284 = c_a2_q2 * t251;
+    let t285 = p.a2_q1_mass * t282 + t283 + t284;
+    let t286 = c_a2_q1 * t285;
+    let t287 = c_a1_q1 * t255;
+    let t288 = s_a1_q1 * t253;
+    let t289 = t24 * p.a1_q2_origin_z;
+    let t290 = t287 - t288 - t289 + t31 * p.a1_q3_origin_x + t34 * p.a1_q3_com_x;
+    let t291 = p.a1_q3_mass * t290;
+    let t292 = t287 - t288 - t289 + t31 * p.a1_q2_com_x;
+    let t293 = p.a1_q2_mass * t292;
+    let t294 = t287 - t288 - t24 * p.a1_q1_com_z;
+    let t295 = p.a1_q1_mass * t294;
+    let t296 = s_a1_q1 * (-t291 - t293 - t295);
+    let t297 = t254 + t256 + t25 * p.a1_q1_com_z;
+    let t298 = s_a1_q2 * t267;
+    let t299 = c_a1_q2 * t269;
+    let t300 = p.a1_q1_mass * t297 + t298 + t299;
+    let t301 = c_a1_q1 * t300;
+    let t302 = s_pitch * t271 + c_pitch * (t281 + t286 + t296 + t301);
+    let t303 = c_a2_q1 * (t276 + t278 + t280);
+    let t304 = s_a2_q1 * t285;
+    let t305 = c_a1_q1 * (t291 + t293 + t295);
+    let t306 = s_a1_q1 * t300;
+    let t307 = t303 + t304 + t305 + t306;
+    let t308 = t281 + t286;
+    let t309 = t296 + t301;
+    let t310 = c_pitch * t271 + s_pitch * (-t281 - t286 - t296 - t301);
+    let t311 = c_roll * t307 - s_roll * t310;
+    let t312 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t313 = t54 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t275;
+    let t314 = t51 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t277
+        + p.a2_q3_origin_x * p.a2_q3_mass * t275 + c_a2_q3 * t313;
+    let t315 = t303 + t304;
+    let t316 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t317 = t34 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t290;
+    let t318 = t31 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t292
+        + p.a1_q3_origin_x * p.a1_q3_mass * t290 + c_a1_q3 * t317;
+    let t319 = t305 + t306;
+    let t320 = t45 * p.a2_q3_inertia_yy;
+    let t321 = t45 * p.a2_q2_inertia_yy;
+    let t322 = t45 * p.a2_q1_inertia_yy;
+    let t323 = p.a2_q1_mass * p.a2_q1_com_z * t282;
+    let t324 = p.a2_q3_mass * p.a2_q3_com_x * t245;
+    let t325 = p.a2_q2_origin_z * (t283 + t284);
+    let t326 = p.a2_q2_mass * p.a2_q2_com_x * t242;
+    let t327 = p.a2_q3_origin_x * (t246 - t248);
+    let t328 = t44 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t276 - t278)
+        + s_a2_q2 * t314 + c_a2_q2 * s_a2_q3 * t313
+        - p.a2_q1_mass * p.a2_q1_com_z * t279;
+    let t329 = t25 * p.a1_q3_inertia_yy;
+    let t330 = t25 * p.a1_q2_inertia_yy;
+    let t331 = t25 * p.a1_q1_inertia_yy;
+    let t332 = p.a1_q1_mass * p.a1_q1_com_z * t297;
+    let t333 = p.a1_q3_mass * p.a1_q3_com_x * t263;
+    let t334 = p.a1_q2_origin_z * (t298 + t299);
+    let t335 = p.a1_q2_mass * p.a1_q2_com_x * t260;
+    let t336 = p.a1_q3_origin_x * (t264 - t266);
+    let t337 = t24 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t291 - t293)
+        + s_a1_q2 * t318 + c_a1_q2 * s_a1_q3 * t317
+        - p.a1_q1_mass * p.a1_q1_com_z * t294;
+    let t338 = t232 + t250 - t252;
+    let t339 = t234 + t268 - t270;
+    let t340 = c_pitch * p.a2_mount_y * p.a2_q1_mass;
+    let t341 = c_pitch * p.a1_mount_y * p.a1_q1_mass;
+    let t342 = s_pitch * p.a2_mount_y * c_a2_q1;
+    let t343 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t344 = s_a2_q1 * t343;
+    let t345 = -t342 + t344 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
+    let t346 = s_a2_q2 * t345;
+    let t347 = c_pitch * p.a2_mount_y * c_a2_q2;
+    let t348 = t346 + t347 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
+    let t349 = c_a2_q2 * t345 - c_pitch * p.a2_mount_y * s_a2_q2;
+    let t350 = t346 + t347 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
+    let t351 = s_a2_q3 * t349 + c_a2_q3 * t350 + c_pitch * s_a2_q1 * p.a2_q3_com_x;
+    let t352 = c_a2_q3 * p.a2_q3_mass * t351;
+    let t353 = c_a2_q3 * t349 - s_a2_q3 * t350;
+    let t354 = s_a2_q3 * p.a2_q3_mass * t353;
+    let t355 = p.a2_q2_mass * t348 + t352 - t354;
+    let t356 = c_a2_q2 * t355;
+    let t357 = p.a2_q2_mass * t349 + s_a2_q3 * p.a2_q3_mass * t351
+        + c_a2_q3 * p.a2_q3_mass * t353;
+    let t358 = s_a2_q2 * t357;
+    let t359 = s_pitch * p.a1_mount_y * c_a1_q1;
+    let t360 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t361 = s_a1_q1 * t360;
+    let t362 = -t359 + t361 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
+    let t363 = s_a1_q2 * t362;
+    let t364 = c_pitch * p.a1_mount_y * c_a1_q2;
+    let t365 = t363 + t364 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
+    let t366 = c_a1_q2 * t362 - c_pitch * p.a1_mount_y * s_a1_q2;
+    let t367 = t363 + t364 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
+    let t368 = s_a1_q3 * t366 + c_a1_q3 * t367 + c_pitch * s_a1_q1 * p.a1_q3_com_x;
+    let t369 = c_a1_q3 * p.a1_q3_mass * t368;
+    let t370 = c_a1_q3 * t366 - s_a1_q3 * t367;
+    let t371 = s_a1_q3 * p.a1_q3_mass * t370;
+    let t372 = p.a1_q2_mass * t365 + t369 - t371;
+    let t373 = c_a1_q2 * t372;
+    let t374 = p.a1_q2_mass * t366 + s_a1_q3 * p.a1_q3_mass * t368
+        + c_a1_q3 * p.a1_q3_mass * t370;
+    let t375 = s_a1_q2 * t374;
+    let t376 = t340 + t341 + t356 - t358 + t373 - t375;
+    let t377 = c_a2_q1 * t343;
+    let t378 = s_pitch * p.a2_mount_y * s_a2_q1;
+    let t379 = c_pitch * c_a2_q1 * p.a2_q2_origin_z;
+    let t380 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t381 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t380;
+    let t382 = t377 + t378 - t379 + p.a2_q3_origin_x * t380 + p.a2_q3_com_x * t381;
+    let t383 = p.a2_q3_mass * t382;
+    let t384 = t377 + t378 - t379 + p.a2_q2_com_x * t380;
+    let t385 = p.a2_q2_mass * t384;
+    let t386 = t377 + t378 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
+    let t387 = p.a2_q1_mass * t386;
+    let t388 = s_a2_q1 * (-t383 - t385 - t387);
+    let t389 = -t342 + t344 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
+    let t390 = s_a2_q2 * t355;
+    let t391 = c_a2_q2 * t357;
+    let t392 = p.a2_q1_mass * t389 + t390 + t391;
+    let t393 = c_a2_q1 * t392;
+    let t394 = c_a1_q1 * t360;
+    let t395 = s_pitch * p.a1_mount_y * s_a1_q1;
+    let t396 = c_pitch * c_a1_q1 * p.a1_q2_origin_z;
+    let t397 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t398 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t397;
+    let t399 = t394 + t395 - t396 + p.a1_q3_origin_x * t397 + p.a1_q3_com_x * t398;
+    let t400 = p.a1_q3_mass * t399;
+    let t401 = t394 + t395 - t396 + p.a1_q2_com_x * t397;
+    let t402 = p.a1_q2_mass * t401;
+    let t403 = t394 + t395 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
+    let t404 = p.a1_q1_mass * t403;
+    let t405 = s_a1_q1 * (-t400 - t402 - t404);
+    let t406 = -t359 + t361 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
+    let t407 = s_a1_q2 * t372;
+    let t408 = c_a1_q2 * t374;
+    let t409 = p.a1_q1_mass * t406 + t407 + t408;
+    let t410 = c_a1_q1 * t409;
+    let t411 = s_pitch * t376 + c_pitch * (t388 + t393 + t405 + t410);
+    let t412 = c_a2_q1 * (t383 + t385 + t387);
+    let t413 = s_a2_q1 * t392;
+    let t414 = c_a1_q1 * (t400 + t402 + t404);
+    let t415 = s_a1_q1 * t409;
+    let t416 = t412 + t413 + t414 + t415;
+    let t417 = t388 + t393;
+    let t418 = t405 + t410;
+    let t419 = c_pitch * t376 + s_pitch * (-t388 - t393 - t405 - t410);
+    let t420 = c_roll * t416 - s_roll * t419;
+    let t421 = p.a2_q3_inertia_zz * t381 + p.a2_q3_mass * p.a2_q3_com_x * t382;
+    let t422 = p.a2_q2_inertia_zz * t380 + p.a2_q2_mass * p.a2_q2_com_x * t384
+        + p.a2_q3_origin_x * p.a2_q3_mass * t382 + c_a2_q3 * t421;
+    let t423 = t412 + t413;
+    let t424 = p.a1_q3_inertia_zz * t398 + p.a1_q3_mass * p.a1_q3_com_x * t399;
+    let t425 = p.a1_q2_inertia_zz * t397 + p.a1_q2_mass * p.a1_q2_com_x * t401
+        + p.a1_q3_origin_x * p.a1_q3_mass * t399 + c_a1_q3 * t424;
+    let t426 = t414 + t415;
+    let t427 = s_pitch * p.platform_inertia_zz + c_a2_q2 * t422
+        - s_a2_q2 * s_a2_q3 * t421 + p.a2_mount_x * t423 + c_a1_q2 * t425
+        - s_a1_q2 * s_a1_q3 * t424 + p.a1_mount_x * t426 - p.a2_mount_y * t417
+        - p.a1_mount_y * t418;
+    let t428 = c_pitch * s_a2_q1 * p.a2_q3_inertia_yy;
+    let t429 = c_pitch * s_a2_q1 * p.a2_q2_inertia_yy;
+    let t430 = c_pitch * s_a2_q1 * p.a2_q1_inertia_yy;
+    let t431 = p.a2_q1_mass * p.a2_q1_com_z * t389;
+    let t432 = p.a2_q3_mass * p.a2_q3_com_x * t351;
+    let t433 = p.a2_q2_origin_z * (t390 + t391);
+    let t434 = p.a2_q2_mass * p.a2_q2_com_x * t348;
+    let t435 = p.a2_q3_origin_x * (t352 - t354);
+    let t436 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t383 - t385)
+        + s_a2_q2 * t422 + c_a2_q2 * s_a2_q3 * t421
+        - p.a2_q1_mass * p.a2_q1_com_z * t386;
+    let t437 = c_pitch * s_a1_q1 * p.a1_q3_inertia_yy;
+    let t438 = c_pitch * s_a1_q1 * p.a1_q2_inertia_yy;
+    let t439 = c_pitch * s_a1_q1 * p.a1_q1_inertia_yy;
+    let t440 = p.a1_q1_mass * p.a1_q1_com_z * t406;
+    let t441 = p.a1_q3_mass * p.a1_q3_com_x * t368;
+    let t442 = p.a1_q2_origin_z * (t407 + t408);
+    let t443 = p.a1_q2_mass * p.a1_q2_com_x * t365;
+    let t444 = p.a1_q3_origin_x * (t369 - t371);
+    let t445 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t400 - t402)
+        + s_a1_q2 * t425 + c_a1_q2 * s_a1_q3 * t424
+        - p.a1_q1_mass * p.a1_q1_com_z * t403;
+    let t446 = t340 + t356 - t358;
+    let t447 = t341 + t373 - t375;
+    let t448 = c_pitch * p.platform_inertia_xx
+        + s_a2_q1 * (t428 + t429 + t430 - t431 + t432 - t433 + t434 + t435)
+        + c_a2_q1 * t436 + p.a2_mount_y * t446
+        + s_a1_q1 * (t437 + t438 + t439 - t440 + t441 - t442 + t443 + t444)
+        + c_a1_q1 * t445 + p.a1_mount_y * t447 - p.a2_mount_z * t423
+        - p.a1_mount_z * t426;
+    let t449 = p.a2_mount_x * p.a2_q1_mass;
+    let t450 = p.a1_mount_x * p.a1_q1_mass;
+    let t451 = p.a2_mount_z * c_a2_q1;
+    let t452 = t451 + c_a2_q1 * p.a2_q2_origin_z;
+    let t453 = s_a2_q2 * t452;
+    let t454 = p.a2_mount_x * c_a2_q2;
+    let t455 = t453 - t454 - c_a2_q1 * p.a2_q2_com_x;
+    let t456 = c_a2_q2 * t452 + p.a2_mount_x * s_a2_q2;
+    let t457 = t453 - t454 - c_a2_q1 * p.a2_q3_origin_x;
+    let t458 = s_a2_q3 * t456 + c_a2_q3 * t457 - c_a2_q1 * p.a2_q3_com_x;
+    let t459 = c_a2_q3 * p.a2_q3_mass * t458;
+    let t460 = c_a2_q3 * t456 - s_a2_q3 * t457;
+    let t461 = s_a2_q3 * p.a2_q3_mass * t460;
+    let t462 = p.a2_q2_mass * t455 + t459 - t461;
+    let t463 = c_a2_q2 * t462;
+    let t464 = p.a2_q2_mass * t456 + s_a2_q3 * p.a2_q3_mass * t458
+        + c_a2_q3 * p.a2_q3_mass * t460;
+    let t465 = s_a2_q2 * t464;
+    let t466 = p.a1_mount_z * c_a1_q1;
+    let t467 = t466 + c_a1_q1 * p.a1_q2_origin_z;
+    let t468 = s_a1_q2 * t467;
+    let t469 = p.a1_mount_x * c_a1_q2;
+    let t470 = t468 - t469 - c_a1_q1 * p.a1_q2_com_x;
+    let t471 = c_a1_q2 * t467 + p.a1_mount_x * s_a1_q2;
+    let t472 = t468 - t469 - c_a1_q1 * p.a1_q3_origin_x;
+    let t473 = s_a1_q3 * t471 + c_a1_q3 * t472 - c_a1_q1 * p.a1_q3_com_x;
+    let t474 = c_a1_q3 * p.a1_q3_mass * t473;
+    let t475 = c_a1_q3 * t471 - s_a1_q3 * t472;
+    let t476 = s_a1_q3 * p.a1_q3_mass * t475;
+    let t477 = p.a1_q2_mass * t470 + t474 - t476;
+    let t478 = c_a1_q2 * t477;
+    let t479 = p.a1_q2_mass * t471 + s_a1_q3 * p.a1_q3_mass * t473
+        + c_a1_q3 * p.a1_q3_mass * t475;
+    let t480 = s_a1_q2 * t479;
+    let t481 = -t449 - t450 + t463 - t465 + t478 - t480;
+    let t482 = p.a2_mount_z * s_a2_q1;
+    let t483 = s_a2_q1 * p.a2_q2_origin_z;
+    let t484 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t485 = -t482 - t483 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x
+        + p.a2_q3_com_x * t484;
+    let t486 = p.a2_q3_mass * t485;
+    let t487 = -t482 - t483 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
+    let t488 = p.a2_q2_mass * t487;
+    let t489 = -t482 - s_a2_q1 * p.a2_q1_com_z;
+    let t490 = p.a2_q1_mass * t489;
+    let t491 = s_a2_q1 * (-t486 - t488 - t490);
+    let t492 = t451 + c_a2_q1 * p.a2_q1_com_z;
+    let t493 = s_a2_q2 * t462;
+    let t494 = c_a2_q2 * t464;
+    let t495 = p.a2_q1_mass * t492 + t493 + t494;
+    let t496 = c_a2_q1 * t495;
+    let t497 = p.a1_mount_z * s_a1_q1;
+    let t498 = s_a1_q1 * p.a1_q2_origin_z;
+    let t499 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t500 = -t497 - t498 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x
+        + p.a1_q3_com_x * t499;
+    let t501 = p.a1_q3_mass * t500;
+    let t502 = -t497 - t498 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
+    let t503 = p.a1_q2_mass * t502;
+    let t504 = -t497 - s_a1_q1 * p.a1_q1_com_z;
+    let t505 = p.a1_q1_mass * t504;
+    let t506 = s_a1_q1 * (-t501 - t503 - t505);
+    let t507 = t466 + c_a1_q1 * p.a1_q1_com_z;
+    let t508 = s_a1_q2 * t477;
+    let t509 = c_a1_q2 * t479;
+    let t510 = p.a1_q1_mass * t507 + t508 + t509;
+    let t511 = c_a1_q1 * t510;
+    let t512 = s_pitch * t481 + c_pitch * (t491 + t496 + t506 + t511);
+    let t513 = c_a2_q1 * (t486 + t488 + t490);
+    let t514 = s_a2_q1 * t495;
+    let t515 = c_a1_q1 * (t501 + t503 + t505);
+    let t516 = s_a1_q1 * t510;
+    let t517 = t513 + t514 + t515 + t516;
+    let t518 = t491 + t496;
+    let t519 = t506 + t511;
+    let t520 = c_pitch * t481 + s_pitch * (-t491 - t496 - t506 - t511);
+    let t521 = c_roll * t517 - s_roll * t520;
+    let t522 = p.a2_q3_inertia_zz * t484 + p.a2_q3_mass * p.a2_q3_com_x * t485;
+    let t523 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
+        + p.a2_q2_mass * p.a2_q2_com_x * t487 + p.a2_q3_origin_x * p.a2_q3_mass * t485
+        + c_a2_q3 * t522;
+    let t524 = t513 + t514;
+    let t525 = p.a1_q3_inertia_zz * t499 + p.a1_q3_mass * p.a1_q3_com_x * t500;
+    let t526 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
+        + p.a1_q2_mass * p.a1_q2_com_x * t502 + p.a1_q3_origin_x * p.a1_q3_mass * t500
+        + c_a1_q3 * t525;
+    let t527 = t515 + t516;
+    let t528 = c_a2_q2 * t523 - s_a2_q2 * s_a2_q3 * t522 + p.a2_mount_x * t524
+        + c_a1_q2 * t526 - s_a1_q2 * s_a1_q3 * t525 + p.a1_mount_x * t527
+        - p.a2_mount_y * t518 - p.a1_mount_y * t519;
+    let t529 = c_a2_q1 * p.a2_q3_inertia_yy;
+    let t530 = c_a2_q1 * p.a2_q2_inertia_yy;
+    let t531 = c_a2_q1 * p.a2_q1_inertia_yy;
+    let t532 = p.a2_q1_mass * p.a2_q1_com_z * t492;
+    let t533 = p.a2_q3_mass * p.a2_q3_com_x * t458;
+    let t534 = p.a2_q2_origin_z * (t493 + t494);
+    let t535 = p.a2_q2_mass * p.a2_q2_com_x * t455;
+    let t536 = p.a2_q3_origin_x * (t459 - t461);
+    let t537 = s_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t486 - t488)
+        + s_a2_q2 * t523 + c_a2_q2 * s_a2_q3 * t522
+        - p.a2_q1_mass * p.a2_q1_com_z * t489;
+    let t538 = c_a1_q1 * p.a1_q3_inertia_yy;
+    let t539 = c_a1_q1 * p.a1_q2_inertia_yy;
+    let t540 = c_a1_q1 * p.a1_q1_inertia_yy;
+    let t541 = p.a1_q1_mass * p.a1_q1_com_z * t507;
+    let t542 = p.a1_q3_mass * p.a1_q3_com_x * t473;
+    let t543 = p.a1_q2_origin_z * (t508 + t509);
+    let t544 = p.a1_q2_mass * p.a1_q2_com_x * t470;
+    let t545 = p.a1_q3_origin_x * (t474 - t476);
+    let t546 = s_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t501 - t503)
+        + s_a1_q2 * t526 + c_a1_q2 * s_a1_q3 * t525
+        - p.a1_q1_mass * p.a1_q1_com_z * t504;
+    let t547 = -t449 + t463 - t465;
+    let t548 = -t450 + t478 - t480;
+    let t549 = p.platform_inertia_yy
+        + c_a2_q1 * (t529 + t530 + t531 + t532 - t533 + t534 - t535 - t536)
+        + s_a2_q1 * t537 + p.a2_mount_z * t518
+        + c_a1_q1 * (t538 + t539 + t540 + t541 - t542 + t543 - t544 - t545)
+        + s_a1_q1 * t546 + p.a1_mount_z * t519 - p.a2_mount_x * t547
+        - p.a1_mount_x * t548;
+    let t550 = s_a2_q1 * (-t529 - t530 - t531 - t532 + t533 - t534 + t535 + t536)
+        + c_a2_q1 * t537 + p.a2_mount_y * t547
+        + s_a1_q1 * (-t538 - t539 - t540 - t541 + t542 - t543 + t544 + t545)
+        + c_a1_q1 * t546 + p.a1_mount_y * t548 - p.a2_mount_z * t524
+        - p.a1_mount_z * t527;
+    let t551 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t552 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t551;
+    let t553 = p.a1_q3_mass * t552;
+    let t554 = c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
+    let t555 = -t553 - t554;
+    let t556 = t553 + t554;
+    let t557 = c_roll * c_a1_q1 * t556 + s_roll * s_pitch * s_a1_q1 * t555;
+    let t558 = p.a1_q3_inertia_zz * t551 + p.a1_q3_mass * p.a1_q3_com_x * t552;
+    let t559 = c_a1_q2 * p.a1_q2_inertia_zz
+        + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
+        + p.a1_q3_origin_x * p.a1_q3_mass * t552 + c_a1_q3 * t558;
+    let t560 = c_a1_q2 * t559;
+    let t561 = s_a1_q2 * s_a1_q3 * t558;
+    let t562 = t560 - t561 + p.a1_mount_x * c_a1_q1 * t556
+        - p.a1_mount_y * s_a1_q1 * t555;
+    let t563 = p.a1_q2_origin_z * t555 + s_a1_q2 * t559 + c_a1_q2 * s_a1_q3 * t558;
+    let t564 = s_a1_q1 * t563 + p.a1_mount_z * s_a1_q1 * t555;
+    let t565 = c_a1_q1 * t563 - p.a1_mount_z * c_a1_q1 * t556;
+    let t566 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
+    let t567 = c_a1_q3 * p.a1_q3_mass * t566;
+    let t568 = p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
+    let t569 = -t316 + t567 - t568;
+    let t570 = s_a1_q3 * p.a1_q3_mass * t566
+        + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
+    let t571 = c_a1_q2 * t569 - s_a1_q2 * t570;
+    let t572 = s_a1_q2 * t569 + c_a1_q2 * t570;
+    let t573 = s_pitch * t571 + c_pitch * c_a1_q1 * t572;
+    let t574 = c_pitch * t571 - s_pitch * c_a1_q1 * t572;
+    let t575 = c_roll * s_a1_q1 * t572 - s_roll * t574;
+    let t576 = p.a1_mount_x * s_a1_q1 * t572 - p.a1_mount_y * c_a1_q1 * t572;
+    let t577 = p.a1_q3_mass * p.a1_q3_com_x * t566;
+    let t578 = p.a1_q2_origin_z * t572;
+    let t579 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
+    let t580 = p.a1_q3_origin_x * (t567 - t568);
+    let t581 = c_a1_q1
+        * (p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t577 + t578 + t579 - t580)
+        + p.a1_mount_z * c_a1_q1 * t572 - p.a1_mount_x * t571;
+    let t582 = s_a1_q1
+        * (-p.a1_q2_inertia_yy - p.a1_q3_inertia_yy + t577 - t578 - t579 + t580)
+        + p.a1_mount_y * t571 - p.a1_mount_z * s_a1_q1 * t572;
+    let t583 = s_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t584 = -c_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x + t583;
+    let t585 = -s_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
+        - c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t586 = s_pitch * t584 + c_pitch * c_a1_q1 * t585;
+    let t587 = c_pitch * t584 - s_pitch * c_a1_q1 * t585;
+    let t588 = c_roll * s_a1_q1 * t585 - s_roll * t587;
+    let t589 = p.a1_mount_x * s_a1_q1 * t585 - p.a1_mount_y * c_a1_q1 * t585;
+    let t590 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t591 = p.a1_q2_origin_z * t585;
+    let t592 = p.a1_q3_origin_x * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t593 = c_a1_q1 * (p.a1_q3_inertia_yy + t590 + t591 + t592)
+        + p.a1_mount_z * c_a1_q1 * t585 - p.a1_mount_x * t584;
+    let t594 = s_a1_q1 * (-p.a1_q3_inertia_yy - t590 - t591 - t592) + p.a1_mount_y * t584
+        - p.a1_mount_z * s_a1_q1 * t585;
+    let t595 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t596 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t595;
+    let t597 = p.a2_q3_mass * t596;
+    let t598 = c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
+    let t599 = -t597 - t598;
+    let t600 = t597 + t598;
+    let t601 = c_roll * c_a2_q1 * t600 + s_roll * s_pitch * s_a2_q1 * t599;
+    let t602 = p.a2_q3_inertia_zz * t595 + p.a2_q3_mass * p.a2_q3_com_x * t596;
+    let t603 = c_a2_q2 * p.a2_q2_inertia_zz
+        + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
+        + p.a2_q3_origin_x * p.a2_q3_mass * t596 + c_a2_q3 * t602;
+    let t604 = c_a2_q2 * t603;
+    let t605 = s_a2_q2 * s_a2_q3 * t602;
+    let t606 = t604 - t605 + p.a2_mount_x * c_a2_q1 * t600
+        - p.a2_mount_y * s_a2_q1 * t599;
+    let t607 = p.a2_q2_origin_z * t599 + s_a2_q2 * t603 + c_a2_q2 * s_a2_q3 * t602;
+    let t608 = s_a2_q1 * t607 + p.a2_mount_z * s_a2_q1 * t599;
+    let t609 = c_a2_q1 * t607 - p.a2_mount_z * c_a2_q1 * t600;
+    let t610 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
+    let t611 = c_a2_q3 * p.a2_q3_mass * t610;
+    let t612 = p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
+    let t613 = -t312 + t611 - t612;
+    let t614 = s_a2_q3 * p.a2_q3_mass * t610
+        + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
+    let t615 = c_a2_q2 * t613 - s_a2_q2 * t614;
+    let t616 = s_a2_q2 * t613 + c_a2_q2 * t614;
+    let t617 = s_pitch * t615 + c_pitch * c_a2_q1 * t616;
+    let t618 = c_pitch * t615 - s_pitch * c_a2_q1 * t616;
+    let t619 = c_roll * s_a2_q1 * t616 - s_roll * t618;
+    let t620 = p.a2_mount_x * s_a2_q1 * t616 - p.a2_mount_y * c_a2_q1 * t616;
+    let t621 = p.a2_q3_mass * p.a2_q3_com_x * t610;
+    let t622 = p.a2_q2_origin_z * t616;
+    let t623 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t624 = p.a2_q3_origin_x * (t611 - t612);
+    let t625 = c_a2_q1
+        * (p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t621 + t622 + t623 - t624)
+        + p.a2_mount_z * c_a2_q1 * t616 - p.a2_mount_x * t615;
+    let t626 = s_a2_q1
+        * (-p.a2_q2_inertia_yy - p.a2_q3_inertia_yy + t621 - t622 - t623 + t624)
+        + p.a2_mount_y * t615 - p.a2_mount_z * s_a2_q1 * t616;
+    let t627 = s_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t628 = -c_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x + t627;
+    let t629 = -s_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
+        - c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t630 = s_pitch * t628 + c_pitch * c_a2_q1 * t629;
+    let t631 = c_pitch * t628 - s_pitch * c_a2_q1 * t629;
+    let t632 = c_roll * s_a2_q1 * t629 - s_roll * t631;
+    let t633 = p.a2_mount_x * s_a2_q1 * t629 - p.a2_mount_y * c_a2_q1 * t629;
+    let t634 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t635 = p.a2_q2_origin_z * t629;
+    let t636 = p.a2_q3_origin_x * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t637 = c_a2_q1 * (p.a2_q3_inertia_yy + t634 + t635 + t636)
+        + p.a2_mount_z * c_a2_q1 * t629 - p.a2_mount_x * t628;
+    let t638 = s_a2_q1 * (-p.a2_q3_inertia_yy - t634 - t635 - t636) + p.a2_mount_y * t628
+        - p.a2_mount_z * s_a2_q1 * t629;
+    let t639 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
+    let t640 = s_pitch * t639;
+    let t641 = t0 * pitch_dot * c_pitch;
+    let t642 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
+    let t643 = -z_dot * roll_dot * s_roll - s_roll * t642 - t1 * roll_dot * c_roll;
+    let t644 = c_pitch * t643;
+    let t645 = t4 * pitch_dot * s_pitch;
+    let t646 = -roll_dot * pitch_dot * s_pitch - yaw_dot * c_roll * pitch_dot * c_pitch
+        + yaw_dot * roll_dot * s_roll * s_pitch;
+    let t647 = t640 + t641 + t644 - t645 + p.a2_mount_y * t646
+        - yaw_dot * roll_dot * c_roll * p.a2_mount_x;
+    let t648 = p.a2_q1_mass * t647;
+    let t649 = t640 + t641 + t644 - t645 + p.a1_mount_y * t646
+        - yaw_dot * roll_dot * c_roll * p.a1_mount_x;
+    let t650 = p.a1_q1_mass * t649;
+    let t651 = a2_q2_dot * c_a2_q2 * t47;
+    let t652 = c_pitch * t639;
+    let t653 = t0 * pitch_dot * s_pitch;
+    let t654 = s_pitch * t643;
+    let t655 = t4 * pitch_dot * c_pitch;
+    let t656 = roll_dot * pitch_dot * c_pitch - yaw_dot * roll_dot * s_roll * c_pitch
+        - yaw_dot * c_roll * pitch_dot * s_pitch;
+    let t657 = t652 - t653 - t654 - t655 + yaw_dot * roll_dot * c_roll * p.a2_mount_z
+        - p.a2_mount_y * t656;
+    let t658 = c_a2_q1 * t657;
+    let t659 = t35 * a2_q1_dot * s_a2_q1;
+    let t660 = c_roll * t642;
+    let t661 = t1 * roll_dot * s_roll;
+    let t662 = z_dot * roll_dot * c_roll;
+    let t663 = t660 - t661 + t662 + p.a2_mount_x * t656 - p.a2_mount_z * t646;
+    let t664 = s_a2_q1 * t663;
+    let t665 = t36 * a2_q1_dot * c_a2_q1;
+    let t666 = yaw_dot * roll_dot * c_roll * c_a2_q1 - w_platform_y * a2_q1_dot * s_a2_q1
+        - s_a2_q1 * t646 - w_platform_x * a2_q1_dot * c_a2_q1;
+    let t667 = t658 - t659 + t664 + t665 + p.a2_q2_origin_z * t666;
+    let t668 = s_a2_q2 * t667;
+    let t669 = c_a2_q2 * t647;
+    let t670 = v_a2_q1_z * a2_q2_dot * s_a2_q2;
+    let t671 = t651 + t668 + t669 - t670 - p.a2_q2_com_x * t666;
+    let t672 = c_a2_q2 * t667 - a2_q2_dot * s_a2_q2 * t47 - s_a2_q2 * t647
+        - v_a2_q1_z * a2_q2_dot * c_a2_q2;
+    let t673 = t651 + t668 + t669 - t670 - p.a2_q3_origin_x * t666;
+    let t674 = s_a2_q3 * t672 + v_a2_q2_x * a2_q3_dot * c_a2_q3 + c_a2_q3 * t673
+        - a2_q3_dot * s_a2_q3 * t52 - p.a2_q3_com_x * t666;
+    let t675 = c_a2_q3 * p.a2_q3_mass * t674;
+    let t676 = a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t66;
+    let t677 = a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t678 = c_a2_q3 * t672 - v_a2_q2_x * a2_q3_dot * s_a2_q3
+        - a2_q3_dot * c_a2_q3 * t52 - s_a2_q3 * t673;
+    let t679 = s_a2_q3 * p.a2_q3_mass * t678;
+    let t680 = p.a2_q2_mass * t671 + t675 - t676 - t677 - t679;
+    let t681 = c_a2_q2 * t680;
+    let t682 = a2_q2_dot * s_a2_q2 * t88;
+    let t683 = a2_q2_dot * c_a2_q2 * t91;
+    let t684 = p.a2_q2_mass * t672 + a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t66
+        + s_a2_q3 * p.a2_q3_mass * t674 + c_a2_q3 * p.a2_q3_mass * t678
+        - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t685 = s_a2_q2 * t684;
+    let t686 = a1_q2_dot * c_a1_q2 * t27;
+    let t687 = t652 - t653 - t654 - t655 + yaw_dot * roll_dot * c_roll * p.a1_mount_z
+        - p.a1_mount_y * t656;
+    let t688 = c_a1_q1 * t687;
+    let t689 = t15 * a1_q1_dot * s_a1_q1;
+    let t690 = t660 - t661 + t662 + p.a1_mount_x * t656 - p.a1_mount_z * t646;
+    let t691 = s_a1_q1 * t690;
+    let t692 = t16 * a1_q1_dot * c_a1_q1;
+    let t693 = yaw_dot * roll_dot * c_roll * c_a1_q1 - w_platform_y * a1_q1_dot * s_a1_q1
+        - s_a1_q1 * t646 - w_platform_x * a1_q1_dot * c_a1_q1;
+    let t694 = t688 - t689 + t691 + t692 + p.a1_q2_origin_z * t693;
+    let t695 = s_a1_q2 * t694;
+    let t696 = c_a1_q2 * t649;
+    let t697 = v_a1_q1_z * a1_q2_dot * s_a1_q2;
+    let t698 = t686 + t695 + t696 - t697 - p.a1_q2_com_x * t693;
+    let t699 = c_a1_q2 * t694 - a1_q2_dot * s_a1_q2 * t27 - s_a1_q2 * t649
+        - v_a1_q1_z * a1_q2_dot * c_a1_q2;
+    let t700 = t686 + t695 + t696 - t697 - p.a1_q3_origin_x * t693;
+    let t701 = s_a1_q3 * t699 + v_a1_q2_x * a1_q3_dot * c_a1_q3 + c_a1_q3 * t700
+        - a1_q3_dot * s_a1_q3 * t32 - p.a1_q3_com_x * t693;
+    let t702 = c_a1_q3 * p.a1_q3_mass * t701;
+    let t703 = a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t60;
+    let t704 = a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t705 = c_a1_q3 * t699 - v_a1_q2_x * a1_q3_dot * s_a1_q3
+        - a1_q3_dot * c_a1_q3 * t32 - s_a1_q3 * t700;
+    let t706 = s_a1_q3 * p.a1_q3_mass * t705;
+    let t707 = p.a1_q2_mass * t698 + t702 - t703 - t704 - t706;
+    let t708 = c_a1_q2 * t707;
+    let t709 = a1_q2_dot * s_a1_q2 * t115;
+    let t710 = a1_q2_dot * c_a1_q2 * t118;
+    let t711 = p.a1_q2_mass * t699 + a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t60
+        + s_a1_q3 * p.a1_q3_mass * t701 + c_a1_q3 * p.a1_q3_mass * t705
+        - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t712 = s_a1_q2 * t711;
+    let t713 = t648 + t650 + p.platform_mass * (t640 + t641 + t644 - t645) + t681 - t682
+        - t683 - t685 + t708 - t709 - t710 - t712;
+    let t714 = p.platform_mass * (t652 - t653 - t654 - t655);
+    let t715 = a2_q1_dot * c_a2_q1 * t97;
+    let t716 = c_a2_q1 * t663;
+    let t717 = t36 * a2_q1_dot * s_a2_q1;
+    let t718 = s_a2_q1 * t657;
+    let t719 = t35 * a2_q1_dot * c_a2_q1;
+    let t720 = c_a2_q1 * t646 - w_platform_x * a2_q1_dot * s_a2_q1
+        + yaw_dot * roll_dot * c_roll * s_a2_q1 + w_platform_y * a2_q1_dot * c_a2_q1;
+    let t721 = p.a2_q2_origin_z * t720;
+    let t722 = s_a2_q2 * t720 + w_a2_q1_x * a2_q2_dot * c_a2_q2 + c_a2_q2 * t656
+        - w_a2_q1_z * a2_q2_dot * s_a2_q2;
+    let t723 = s_a2_q3
+        * (c_a2_q2 * t720 - w_a2_q1_x * a2_q2_dot * s_a2_q2 - s_a2_q2 * t656
+            - w_a2_q1_z * a2_q2_dot * c_a2_q2) + w_a2_q2_x * a2_q3_dot * c_a2_q3
+        + c_a2_q3 * t722 - w_a2_q2_z * a2_q3_dot * s_a2_q3;
+    let t724 = t716 - t717 - t718 - t719 - t721 + p.a2_q3_origin_x * t722
+        + p.a2_q3_com_x * t723;
+    let t725 = p.a2_q3_mass * t724;
+    let t726 = t716 - t717 - t718 - t719 - t721 + p.a2_q2_com_x * t722;
+    let t727 = p.a2_q2_mass * t726;
+    let t728 = t716 - t717 - t718 - t719 - p.a2_q1_com_z * t720;
+    let t729 = p.a2_q1_mass * t728;
+    let t730 = s_a2_q1 * (-t725 - t727 - t729);
+    let t731 = t658 - t659 + t664 + t665 + p.a2_q1_com_z * t666;
+    let t732 = a2_q2_dot * c_a2_q2 * t88;
+    let t733 = s_a2_q2 * t680;
+    let t734 = c_a2_q2 * t684;
+    let t735 = a2_q2_dot * s_a2_q2 * t91;
+    let t736 = p.a2_q1_mass * t731 + t732 + t733 + t734 - t735;
+    let t737 = c_a2_q1 * t736;
+    let t738 = a2_q1_dot * s_a2_q1 * t101;
+    let t739 = a1_q1_dot * c_a1_q1 * t124;
+    let t740 = c_a1_q1 * t690;
+    let t741 = t16 * a1_q1_dot * s_a1_q1;
+    let t742 = s_a1_q1 * t687;
+    let t743 = t15 * a1_q1_dot * c_a1_q1;
+    let t744 = c_a1_q1 * t646 - w_platform_x * a1_q1_dot * s_a1_q1
+        + yaw_dot * roll_dot * c_roll * s_a1_q1 + w_platform_y * a1_q1_dot * c_a1_q1;
+    let t745 = p.a1_q2_origin_z * t744;
+    let t746 = s_a1_q2 * t744 + w_a1_q1_x * a1_q2_dot * c_a1_q2 + c_a1_q2 * t656
+        - w_a1_q1_z * a1_q2_dot * s_a1_q2;
+    let t747 = s_a1_q3
+        * (c_a1_q2 * t744 - w_a1_q1_x * a1_q2_dot * s_a1_q2 - s_a1_q2 * t656
+            - w_a1_q1_z * a1_q2_dot * c_a1_q2) + w_a1_q2_x * a1_q3_dot * c_a1_q3
+        + c_a1_q3 * t746 - w_a1_q2_z * a1_q3_dot * s_a1_q3;
+    let t748 = t740 - t741 - t742 - t743 - t745 + p.a1_q3_origin_x * t746
+        + p.a1_q3_com_x * t747;
+    let t749 = p.a1_q3_mass * t748;
+    let t750 = t740 - t741 - t742 - t743 - t745 + p.a1_q2_com_x * t746;
+    let t751 = p.a1_q2_mass * t750;
+    let t752 = t740 - t741 - t742 - t743 - p.a1_q1_com_z * t744;
+    let t753 = p.a1_q1_mass * t752;
+    let t754 = s_a1_q1 * (-t749 - t751 - t753);
+    let t755 = t688 - t689 + t691 + t692 + p.a1_q1_com_z * t693;
+    let t756 = a1_q2_dot * c_a1_q2 * t115;
+    let t757 = s_a1_q2 * t707;
+    let t758 = c_a1_q2 * t711;
+    let t759 = a1_q2_dot * s_a1_q2 * t118;
+    let t760 = p.a1_q1_mass * t755 + t756 + t757 + t758 - t759;
+    let t761 = c_a1_q1 * t760;
+    let t762 = a1_q1_dot * s_a1_q1 * t128;
+    let t763 = pitch_dot * c_pitch * t138 + s_pitch * t713
+        + c_pitch * (t714 + t715 + t730 + t737 - t738 + t739 + t754 + t761 - t762)
+        - pitch_dot * s_pitch * t140;
+    let t764 = c_a2_q1 * (t725 + t727 + t729);
+    let t765 = a2_q1_dot * s_a2_q1 * t99;
+    let t766 = a2_q1_dot * c_a2_q1 * t101;
+    let t767 = s_a2_q1 * t736;
+    let t768 = c_a1_q1 * (t749 + t751 + t753);
+    let t769 = a1_q1_dot * s_a1_q1 * t126;
+    let t770 = a1_q1_dot * c_a1_q1 * t128;
+    let t771 = s_a1_q1 * t760;
+    let t772 = p.platform_mass * (t660 - t661 + t662) + t764 - t765 + t766 + t767 + t768
+        - t769 + t770 + t771;
+    let t773 = t715 + t730 + t737 - t738;
+    let t774 = t739 + t754 + t761 - t762;
+    let t775 = c_pitch * t713 - pitch_dot * s_pitch * t138 + pitch_dot * c_pitch * t139
+        + s_pitch * (-t714 - t715 - t730 - t737 + t738 - t739 - t754 - t761 + t762);
+    let t776 = c_roll * t772 - roll_dot * s_roll * t144 - roll_dot * c_roll * t143
+        - s_roll * t775;
+    let t777 = p.a2_q3_inertia_zz * t723 + p.a2_q3_mass * p.a2_q3_com_x * t724;
+    let t778 = p.a2_q2_inertia_zz * t722 + p.a2_q2_mass * p.a2_q2_com_x * t726
+        + p.a2_q3_origin_x * p.a2_q3_mass * t724 + c_a2_q3 * t777
+        - a2_q3_dot * s_a2_q3 * t87;
+    let t779 = c_a2_q2 * t778;
+    let t780 = a2_q2_dot * s_a2_q2 * t96;
+    let t781 = a2_q2_dot * c_a2_q2 * s_a2_q3 * t87;
+    let t782 = s_a2_q2 * a2_q3_dot * c_a2_q3 * t87;
+    let t783 = s_a2_q2 * s_a2_q3 * t777;
+    let t784 = t764 - t765 + t766 + t767;
+    let t785 = p.a1_q3_inertia_zz * t747 + p.a1_q3_mass * p.a1_q3_com_x * t748;
+    let t786 = p.a1_q2_inertia_zz * t746 + p.a1_q2_mass * p.a1_q2_com_x * t750
+        + p.a1_q3_origin_x * p.a1_q3_mass * t748 + c_a1_q3 * t785
+        - a1_q3_dot * s_a1_q3 * t114;
+    let t787 = c_a1_q2 * t786;
+    let t788 = a1_q2_dot * s_a1_q2 * t123;
+    let t789 = a1_q2_dot * c_a1_q2 * s_a1_q3 * t114;
+    let t790 = s_a1_q2 * a1_q3_dot * c_a1_q3 * t114;
+    let t791 = s_a1_q2 * s_a1_q3 * t785;
+    let t792 = t768 - t769 + t770 + t771;
+    let t793 = p.platform_inertia_zz * t656 + t779 - t780 - t781 - t782 - t783
+        + p.a2_mount_x * t784 + t787 - t788 - t789 - t790 - t791 + p.a1_mount_x * t792
+        - p.a2_mount_y * t773 - p.a1_mount_y * t774;
+    let t794 = yaw_dot * roll_dot * c_roll * p.platform_inertia_yy;
+    let t795 = p.a2_q3_inertia_yy * t666;
+    let t796 = p.a2_q2_inertia_yy * t666;
+    let t797 = p.a2_q1_inertia_yy * t666;
+    let t798 = p.a2_q1_mass * p.a2_q1_com_z * t731;
+    let t799 = p.a2_q3_mass * p.a2_q3_com_x * t674;
+    let t800 = p.a2_q2_origin_z * (t732 + t733 + t734 - t735);
+    let t801 = p.a2_q2_mass * p.a2_q2_com_x * t671;
+    let t802 = p.a2_q3_origin_x * (t675 - t676 - t677 - t679);
+    let t803 = c_a2_q1 * (t795 + t796 + t797 + t798 - t799 + t800 - t801 - t802);
+    let t804 = a2_q1_dot * s_a2_q1 * t105;
+    let t805 = a2_q1_dot * c_a2_q1 * t106;
+    let t806 = p.a2_q1_inertia_xx * t720 + p.a2_q2_origin_z * (-t725 - t727)
+        + a2_q2_dot * c_a2_q2 * t96 + s_a2_q2 * t778
+        + c_a2_q2 * a2_q3_dot * c_a2_q3 * t87 + c_a2_q2 * s_a2_q3 * t777
+        - a2_q2_dot * s_a2_q2 * s_a2_q3 * t87 - p.a2_q1_mass * p.a2_q1_com_z * t728;
+    let t807 = s_a2_q1 * t806;
+    let t808 = p.a2_mount_z * t773;
+    let t809 = p.a1_q3_inertia_yy * t693;
+    let t810 = p.a1_q2_inertia_yy * t693;
+    let t811 = p.a1_q1_inertia_yy * t693;
+    let t812 = p.a1_q1_mass * p.a1_q1_com_z * t755;
+    let t813 = p.a1_q3_mass * p.a1_q3_com_x * t701;
+    let t814 = p.a1_q2_origin_z * (t756 + t757 + t758 - t759);
+    let t815 = p.a1_q2_mass * p.a1_q2_com_x * t698;
+    let t816 = p.a1_q3_origin_x * (t702 - t703 - t704 - t706);
+    let t817 = c_a1_q1 * (t809 + t810 + t811 + t812 - t813 + t814 - t815 - t816);
+    let t818 = a1_q1_dot * s_a1_q1 * t132;
+    let t819 = a1_q1_dot * c_a1_q1 * t133;
+    let t820 = p.a1_q1_inertia_xx * t744 + p.a1_q2_origin_z * (-t749 - t751)
+        + a1_q2_dot * c_a1_q2 * t123 + s_a1_q2 * t786
+        + c_a1_q2 * a1_q3_dot * c_a1_q3 * t114 + c_a1_q2 * s_a1_q3 * t785
+        - a1_q2_dot * s_a1_q2 * s_a1_q3 * t114 - p.a1_q1_mass * p.a1_q1_com_z * t752;
+    let t821 = s_a1_q1 * t820;
+    let t822 = p.a1_mount_z * t774;
+    let t823 = t648 + t681 - t682 - t683 - t685;
+    let t824 = p.a2_mount_x * t823;
+    let t825 = t650 + t708 - t709 - t710 - t712;
+    let t826 = p.a1_mount_x * t825;
+    let t827 = p.platform_inertia_xx * t646 + a2_q1_dot * c_a2_q1 * t104
+        + s_a2_q1 * (-t795 - t796 - t797 - t798 + t799 - t800 + t801 + t802)
+        + c_a2_q1 * t806 - a2_q1_dot * s_a2_q1 * t106 + p.a2_mount_y * t823
+        + a1_q1_dot * c_a1_q1 * t131
+        + s_a1_q1 * (-t809 - t810 - t811 - t812 + t813 - t814 + t815 + t816)
+        + c_a1_q1 * t820 - a1_q1_dot * s_a1_q1 * t133 + p.a1_mount_y * t825
+        - p.a2_mount_z * t784 - p.a1_mount_z * t792;
+    let t828 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t829 = -t312 - p.a2_q3_origin_x * p.a2_q3_mass
+        - c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t830 = t627 + c_a2_q2 * t829;
+    let t831 = p.a2_q1_mass + p.a2_q2_mass + p.a2_q3_mass;
+    let t832 = -p.a2_q1_mass - p.a2_q2_mass - p.a2_q3_mass;
+    let t833 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t834 = -t316 - p.a1_q3_origin_x * p.a1_q3_mass
+        - c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t835 = t583 + c_a1_q2 * t834;
+    let t836 = p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass;
+    let t837 = -p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass;
+    let mut h_0_0 = c_yaw
+        * (s_pitch * t161 + c_pitch * (t162 + t167 + t169 + t174 + t176))
+        - s_yaw
+            * (c_roll
+                * (-s_yaw * c_roll * p.platform_mass + c_a2_q1 * (t164 + t165 + t166)
+                    + s_a2_q1 * t168 + c_a1_q1 * (t171 + t172 + t173) + s_a1_q1 * t175)
+                - s_roll
+                    * (c_pitch * t161 + s_pitch * (-t162 - t167 - t169 - t174 - t176)));
+    let mut h_1_0 = c_yaw * t207 - s_yaw * t208;
+    let mut h_1_1 = c_yaw * t208 + s_yaw * t207;
+    let mut h_2_0 = c_yaw * t227 - s_yaw * t230;
+    let mut h_2_1 = c_yaw * t230 + s_yaw * t227;
+    let mut h_2_2 = c_roll * t229 + s_roll * t228;
+    let mut h_3_0 = c_yaw * t302 - s_yaw * t311;
+    let mut h_3_1 = c_yaw * t311 + s_yaw * t302;
+    let mut h_3_2 = c_roll * t310 + s_roll * t307;
+    let mut h_3_3 = c_roll * c_pitch
+        * (c_roll * c_pitch * p.platform_inertia_zz + c_a2_q2 * t314
+            - s_a2_q2 * s_a2_q3 * t313 + p.a2_mount_x * t315 + c_a1_q2 * t318
+            - s_a1_q2 * s_a1_q3 * t317 + p.a1_mount_x * t319 - p.a2_mount_y * t308
+            - p.a1_mount_y * t309)
+        + s_roll
+            * (s_roll * p.platform_inertia_yy
+                + c_a2_q1 * (t320 + t321 + t322 + t323 - t324 + t325 - t326 - t327)
+                + s_a2_q1 * t328 + p.a2_mount_z * t308
+                + c_a1_q1 * (t329 + t330 + t331 + t332 - t333 + t334 - t335 - t336)
+                + s_a1_q1 * t337 + p.a1_mount_z * t309 - p.a2_mount_x * t338
+                - p.a1_mount_x * t339)
+        - c_roll * s_pitch
+            * (-c_roll * s_pitch * p.platform_inertia_xx
+                + s_a2_q1 * (-t320 - t321 - t322 - t323 + t324 - t325 + t326 + t327)
+                + c_a2_q1 * t328 + p.a2_mount_y * t338
+                + s_a1_q1 * (-t329 - t330 - t331 - t332 + t333 - t334 + t335 + t336)
+                + c_a1_q1 * t337 + p.a1_mount_y * t339 - p.a2_mount_z * t315
+                - p.a1_mount_z * t319);
+    let mut h_4_0 = c_yaw * t411 - s_yaw * t420;
+    let mut h_4_1 = c_yaw * t420 + s_yaw * t411;
+    let mut h_4_2 = c_roll * t419 + s_roll * t416;
+    let mut h_4_3 = c_roll * c_pitch * t427
+        + s_roll
+            * (c_a2_q1 * (-t428 - t429 - t430 + t431 - t432 + t433 - t434 - t435)
+                + s_a2_q1 * t436 + p.a2_mount_z * t417
+                + c_a1_q1 * (-t437 - t438 - t439 + t440 - t441 + t442 - t443 - t444)
+                + s_a1_q1 * t445 + p.a1_mount_z * t418 - p.a2_mount_x * t446
+                - p.a1_mount_x * t447) - c_roll * s_pitch * t448;
+    let mut h_4_4 = s_pitch * t427 + c_pitch * t448;
+    let mut h_5_0 = c_yaw * t512 - s_yaw * t521;
+    let mut h_5_1 = c_yaw * t521 + s_yaw * t512;
+    let mut h_5_2 = c_roll * t520 + s_roll * t517;
+    let mut h_5_3 = c_roll * c_pitch * t528 + s_roll * t549 - c_roll * s_pitch * t550;
+    let mut h_5_4 = s_pitch * t528 + c_pitch * t550;
+    let mut h_5_5 = t549;
+    let h_6_0 = c_yaw * c_pitch * s_a1_q1 * t555 - s_yaw * t557;
+    let h_6_1 = c_yaw * t557 + s_yaw * c_pitch * s_a1_q1 * t555;
+    let h_6_2 = -c_roll * s_pitch * s_a1_q1 * t555 + s_roll * c_a1_q1 * t556;
+    let h_6_3 = c_roll * c_pitch * t562 + s_roll * t564 - c_roll * s_pitch * t565;
+    let h_6_4 = s_pitch * t562 + c_pitch * t565;
+    let h_6_5 = t564;
+    let h_6_6 = t560 - t561;
+    let mut h_7_0 = c_yaw * t573 - s_yaw * t575;
+    let mut h_7_1 = c_yaw * t575 + s_yaw * t573;
+    let mut h_7_2 = c_roll * t574 + s_roll * s_a1_q1 * t572;
+    let mut h_7_3 = c_roll * c_pitch * t576 + s_roll * t581 - c_roll * s_pitch * t582;
+    let mut h_7_4 = s_pitch * t576 + c_pitch * t582;
+    let mut h_7_5 = t581;
+    let mut h_7_7 = p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t577 + t579 - t580;
+    let h_8_0 = c_yaw * t586 - s_yaw * t588;
+    let h_8_1 = c_yaw * t588 + s_yaw * t586;
+    let h_8_2 = c_roll * t587 + s_roll * s_a1_q1 * t585;
+    let h_8_3 = c_roll * c_pitch * t589 + s_roll * t593 - c_roll * s_pitch * t594;
+    let h_8_4 = s_pitch * t589 + c_pitch * t594;
+    let h_8_5 = t593;
+    let h_8_7 = p.a1_q3_inertia_yy + t590 + t592;
+    let h_8_8 = p.a1_q3_inertia_yy + t590;
+    let h_9_0 = c_yaw * c_pitch * s_a2_q1 * t599 - s_yaw * t601;
+    let h_9_1 = c_yaw * t601 + s_yaw * c_pitch * s_a2_q1 * t599;
+    let h_9_2 = -c_roll * s_pitch * s_a2_q1 * t599 + s_roll * c_a2_q1 * t600;
+    let h_9_3 = c_roll * c_pitch * t606 + s_roll * t608 - c_roll * s_pitch * t609;
+    let h_9_4 = s_pitch * t606 + c_pitch * t609;
+    let h_9_5 = t608;
+    let h_9_9 = t604 - t605;
+    let mut h_10_0 = c_yaw * t617 - s_yaw * t619;
+    let mut h_10_1 = c_yaw * t619 + s_yaw * t617;
+    let mut h_10_2 = c_roll * t618 + s_roll * s_a2_q1 * t616;
+    let mut h_10_3 = c_roll * c_pitch * t620 + s_roll * t625 - c_roll * s_pitch * t626;
+    let mut h_10_4 = s_pitch * t620 + c_pitch * t626;
+    let mut h_10_5 = t625;
+    let mut h_10_10 = p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t621 + t623 - t624;
+    let h_11_0 = c_yaw * t630 - s_yaw * t632;
+    let h_11_1 = c_yaw * t632 + s_yaw * t630;
+    let h_11_2 = c_roll * t631 + s_roll * s_a2_q1 * t629;
+    let h_11_3 = c_roll * c_pitch * t633 + s_roll * t637 - c_roll * s_pitch * t638;
+    let h_11_4 = s_pitch * t633 + c_pitch * t638;
+    let h_11_5 = t637;
+    let h_11_10 = p.a2_q3_inertia_yy + t634 + t636;
+    let h_11_11 = p.a2_q3_inertia_yy + t634;
+    let inv_d_11 = 1.0 / h_11_11;
+    let l_11_10 = h_11_10 * inv_d_11;
+    h_10_10 -= l_11_10 * h_11_10;
+    h_10_5 -= l_11_10 * h_11_5;
+    h_10_4 -= l_11_10 * h_11_4;
+    h_10_3 -= l_11_10 * h_11_3;
+    h_10_2 -= l_11_10 * h_11_2;
+    h_10_1 -= l_11_10 * h_11_1;
+    h_10_0 -= l_11_10 * h_11_0;
+    let l_11_5 = h_11_5 * inv_d_11;
+    h_5_5 -= l_11_5 * h_11_5;
+    h_5_4 -= l_11_5 * h_11_4;
+    h_5_3 -= l_11_5 * h_11_3;
+    h_5_2 -= l_11_5 * h_11_2;
+    h_5_1 -= l_11_5 * h_11_1;
+    h_5_0 -= l_11_5 * h_11_0;
+    let l_11_4 = h_11_4 * inv_d_11;
+    h_4_4 -= l_11_4 * h_11_4;
+    h_4_3 -= l_11_4 * h_11_3;
+    h_4_2 -= l_11_4 * h_11_2;
+    h_4_1 -= l_11_4 * h_11_1;
+    h_4_0 -= l_11_4 * h_11_0;
+    let l_11_3 = h_11_3 * inv_d_11;
+    h_3_3 -= l_11_3 * h_11_3;
+    h_3_2 -= l_11_3 * h_11_2;
+    h_3_1 -= l_11_3 * h_11_1;
+    h_3_0 -= l_11_3 * h_11_0;
+    let l_11_2 = h_11_2 * inv_d_11;
+    h_2_2 -= l_11_2 * h_11_2;
+    h_2_1 -= l_11_2 * h_11_1;
+    h_2_0 -= l_11_2 * h_11_0;
+    let l_11_1 = h_11_1 * inv_d_11;
+    h_1_1 -= l_11_1 * h_11_1;
+    h_1_0 -= l_11_1 * h_11_0;
+    let l_11_0 = h_11_0 * inv_d_11;
+    h_0_0 -= l_11_0 * h_11_0;
+    let inv_d_10 = 1.0 / h_10_10;
+    let l_10_5 = h_10_5 * inv_d_10;
+    h_5_5 -= l_10_5 * h_10_5;
+    h_5_4 -= l_10_5 * h_10_4;
+    h_5_3 -= l_10_5 * h_10_3;
+    h_5_2 -= l_10_5 * h_10_2;
+    h_5_1 -= l_10_5 * h_10_1;
+    h_5_0 -= l_10_5 * h_10_0;
+    let l_10_4 = h_10_4 * inv_d_10;
+    h_4_4 -= l_10_4 * h_10_4;
+    h_4_3 -= l_10_4 * h_10_3;
+    h_4_2 -= l_10_4 * h_10_2;
+    h_4_1 -= l_10_4 * h_10_1;
+    h_4_0 -= l_10_4 * h_10_0;
+    let l_10_3 = h_10_3 * inv_d_10;
+    h_3_3 -= l_10_3 * h_10_3;
+    h_3_2 -= l_10_3 * h_10_2;
+    h_3_1 -= l_10_3 * h_10_1;
+    h_3_0 -= l_10_3 * h_10_0;
+    let l_10_2 = h_10_2 * inv_d_10;
+    h_2_2 -= l_10_2 * h_10_2;
+    h_2_1 -= l_10_2 * h_10_1;
+    h_2_0 -= l_10_2 * h_10_0;
+    let l_10_1 = h_10_1 * inv_d_10;
+    h_1_1 -= l_10_1 * h_10_1;
+    h_1_0 -= l_10_1 * h_10_0;
+    let l_10_0 = h_10_0 * inv_d_10;
+    h_0_0 -= l_10_0 * h_10_0;
+    let inv_d_9 = 1.0 / h_9_9;
+    let l_9_5 = h_9_5 * inv_d_9;
+    h_5_5 -= l_9_5 * h_9_5;
+    h_5_4 -= l_9_5 * h_9_4;
+    h_5_3 -= l_9_5 * h_9_3;
+    h_5_2 -= l_9_5 * h_9_2;
+    h_5_1 -= l_9_5 * h_9_1;
+    h_5_0 -= l_9_5 * h_9_0;
+    let l_9_4 = h_9_4 * inv_d_9;
+    h_4_4 -= l_9_4 * h_9_4;
+    h_4_3 -= l_9_4 * h_9_3;
+    h_4_2 -= l_9_4 * h_9_2;
+    h_4_1 -= l_9_4 * h_9_1;
+    h_4_0 -= l_9_4 * h_9_0;
+    let l_9_3 = h_9_3 * inv_d_9;
+    h_3_3 -= l_9_3 * h_9_3;
+    h_3_2 -= l_9_3 * h_9_2;
+    h_3_1 -= l_9_3 * h_9_1;
+    h_3_0 -= l_9_3 * h_9_0;
+    let l_9_2 = h_9_2 * inv_d_9;
+    h_2_2 -= l_9_2 * h_9_2;
+    h_2_1 -= l_9_2 * h_9_1;
+    h_2_0 -= l_9_2 * h_9_0;
+    let l_9_1 = h_9_1 * inv_d_9;
+    h_1_1 -= l_9_1 * h_9_1;
+    h_1_0 -= l_9_1 * h_9_0;
+    let l_9_0 = h_9_0 * inv_d_9;
+    h_0_0 -= l_9_0 * h_9_0;
+    let inv_d_8 = 1.0 / h_8_8;
+    let l_8_7 = h_8_7 * inv_d_8;
+    h_7_7 -= l_8_7 * h_8_7;
+    h_7_5 -= l_8_7 * h_8_5;
+    h_7_4 -= l_8_7 * h_8_4;
+    h_7_3 -= l_8_7 * h_8_3;
+    h_7_2 -= l_8_7 * h_8_2;
+    h_7_1 -= l_8_7 * h_8_1;
+    h_7_0 -= l_8_7 * h_8_0;
+    let l_8_5 = h_8_5 * inv_d_8;
+    h_5_5 -= l_8_5 * h_8_5;
+    h_5_4 -= l_8_5 * h_8_4;
+    h_5_3 -= l_8_5 * h_8_3;
+    h_5_2 -= l_8_5 * h_8_2;
+    h_5_1 -= l_8_5 * h_8_1;
+    h_5_0 -= l_8_5 * h_8_0;
+    let l_8_4 = h_8_4 * inv_d_8;
+    h_4_4 -= l_8_4 * h_8_4;
+    h_4_3 -= l_8_4 * h_8_3;
+    h_4_2 -= l_8_4 * h_8_2;
+    h_4_1 -= l_8_4 * h_8_1;
+    h_4_0 -= l_8_4 * h_8_0;
+    let l_8_3 = h_8_3 * inv_d_8;
+    h_3_3 -= l_8_3 * h_8_3;
+    h_3_2 -= l_8_3 * h_8_2;
+    h_3_1 -= l_8_3 * h_8_1;
+    h_3_0 -= l_8_3 * h_8_0;
+    let l_8_2 = h_8_2 * inv_d_8;
+    h_2_2 -= l_8_2 * h_8_2;
+    h_2_1 -= l_8_2 * h_8_1;
+    h_2_0 -= l_8_2 * h_8_0;
+    let l_8_1 = h_8_1 * inv_d_8;
+    h_1_1 -= l_8_1 * h_8_1;
+    h_1_0 -= l_8_1 * h_8_0;
+    let l_8_0 = h_8_0 * inv_d_8;
+    h_0_0 -= l_8_0 * h_8_0;
+    let inv_d_7 = 1.0 / h_7_7;
+    let l_7_5 = h_7_5 * inv_d_7;
+    h_5_5 -= l_7_5 * h_7_5;
+    h_5_4 -= l_7_5 * h_7_4;
+    h_5_3 -= l_7_5 * h_7_3;
+    h_5_2 -= l_7_5 * h_7_2;
+    h_5_1 -= l_7_5 * h_7_1;
+    h_5_0 -= l_7_5 * h_7_0;
+    let l_7_4 = h_7_4 * inv_d_7;
+    h_4_4 -= l_7_4 * h_7_4;
+    h_4_3 -= l_7_4 * h_7_3;
+    h_4_2 -= l_7_4 * h_7_2;
+    h_4_1 -= l_7_4 * h_7_1;
+    h_4_0 -= l_7_4 * h_7_0;
+    let l_7_3 = h_7_3 * inv_d_7;
+    h_3_3 -= l_7_3 * h_7_3;
+    h_3_2 -= l_7_3 * h_7_2;
+    h_3_1 -= l_7_3 * h_7_1;
+    h_3_0 -= l_7_3 * h_7_0;
+    let l_7_2 = h_7_2 * inv_d_7;
+    h_2_2 -= l_7_2 * h_7_2;
+    h_2_1 -= l_7_2 * h_7_1;
+    h_2_0 -= l_7_2 * h_7_0;
+    let l_7_1 = h_7_1 * inv_d_7;
+    h_1_1 -= l_7_1 * h_7_1;
+    h_1_0 -= l_7_1 * h_7_0;
+    let l_7_0 = h_7_0 * inv_d_7;
+    h_0_0 -= l_7_0 * h_7_0;
+    let inv_d_6 = 1.0 / h_6_6;
+    let l_6_5 = h_6_5 * inv_d_6;
+    h_5_5 -= l_6_5 * h_6_5;
+    h_5_4 -= l_6_5 * h_6_4;
+    h_5_3 -= l_6_5 * h_6_3;
+    h_5_2 -= l_6_5 * h_6_2;
+    h_5_1 -= l_6_5 * h_6_1;
+    h_5_0 -= l_6_5 * h_6_0;
+    let l_6_4 = h_6_4 * inv_d_6;
+    h_4_4 -= l_6_4 * h_6_4;
+    h_4_3 -= l_6_4 * h_6_3;
+    h_4_2 -= l_6_4 * h_6_2;
+    h_4_1 -= l_6_4 * h_6_1;
+    h_4_0 -= l_6_4 * h_6_0;
+    let l_6_3 = h_6_3 * inv_d_6;
+    h_3_3 -= l_6_3 * h_6_3;
+    h_3_2 -= l_6_3 * h_6_2;
+    h_3_1 -= l_6_3 * h_6_1;
+    h_3_0 -= l_6_3 * h_6_0;
+    let l_6_2 = h_6_2 * inv_d_6;
+    h_2_2 -= l_6_2 * h_6_2;
+    h_2_1 -= l_6_2 * h_6_1;
+    h_2_0 -= l_6_2 * h_6_0;
+    let l_6_1 = h_6_1 * inv_d_6;
+    h_1_1 -= l_6_1 * h_6_1;
+    h_1_0 -= l_6_1 * h_6_0;
+    let l_6_0 = h_6_0 * inv_d_6;
+    h_0_0 -= l_6_0 * h_6_0;
+    let inv_d_5 = 1.0 / h_5_5;
+    let l_5_4 = h_5_4 * inv_d_5;
+    h_4_4 -= l_5_4 * h_5_4;
+    h_4_3 -= l_5_4 * h_5_3;
+    h_4_2 -= l_5_4 * h_5_2;
+    h_4_1 -= l_5_4 * h_5_1;
+    h_4_0 -= l_5_4 * h_5_0;
+    let l_5_3 = h_5_3 * inv_d_5;
+    h_3_3 -= l_5_3 * h_5_3;
+    h_3_2 -= l_5_3 * h_5_2;
+    h_3_1 -= l_5_3 * h_5_1;
+    h_3_0 -= l_5_3 * h_5_0;
+    let l_5_2 = h_5_2 * inv_d_5;
+    h_2_2 -= l_5_2 * h_5_2;
+    h_2_1 -= l_5_2 * h_5_1;
+    h_2_0 -= l_5_2 * h_5_0;
+    let l_5_1 = h_5_1 * inv_d_5;
+    h_1_1 -= l_5_1 * h_5_1;
+    h_1_0 -= l_5_1 * h_5_0;
+    let l_5_0 = h_5_0 * inv_d_5;
+    h_0_0 -= l_5_0 * h_5_0;
+    let inv_d_4 = 1.0 / h_4_4;
+    let l_4_3 = h_4_3 * inv_d_4;
+    h_3_3 -= l_4_3 * h_4_3;
+    h_3_2 -= l_4_3 * h_4_2;
+    h_3_1 -= l_4_3 * h_4_1;
+    h_3_0 -= l_4_3 * h_4_0;
+    let l_4_2 = h_4_2 * inv_d_4;
+    h_2_2 -= l_4_2 * h_4_2;
+    h_2_1 -= l_4_2 * h_4_1;
+    h_2_0 -= l_4_2 * h_4_0;
+    let l_4_1 = h_4_1 * inv_d_4;
+    h_1_1 -= l_4_1 * h_4_1;
+    h_1_0 -= l_4_1 * h_4_0;
+    let l_4_0 = h_4_0 * inv_d_4;
+    h_0_0 -= l_4_0 * h_4_0;
+    let inv_d_3 = 1.0 / h_3_3;
+    let l_3_2 = h_3_2 * inv_d_3;
+    h_2_2 -= l_3_2 * h_3_2;
+    h_2_1 -= l_3_2 * h_3_1;
+    h_2_0 -= l_3_2 * h_3_0;
+    let l_3_1 = h_3_1 * inv_d_3;
+    h_1_1 -= l_3_1 * h_3_1;
+    h_1_0 -= l_3_1 * h_3_0;
+    let l_3_0 = h_3_0 * inv_d_3;
+    h_0_0 -= l_3_0 * h_3_0;
+    let inv_d_2 = 1.0 / h_2_2;
+    let l_2_1 = h_2_1 * inv_d_2;
+    h_1_1 -= l_2_1 * h_2_1;
+    h_1_0 -= l_2_1 * h_2_0;
+    let l_2_0 = h_2_0 * inv_d_2;
+    h_0_0 -= l_2_0 * h_2_0;
+    let inv_d_1 = 1.0 / h_1_1;
+    let l_1_0 = h_1_0 * inv_d_1;
+    h_0_0 -= l_1_0 * h_1_0;
+    let inv_d_0 = 1.0 / h_0_0;
+    let mut x_0 = -c_yaw * t763 + yaw_dot * s_yaw * t146 + yaw_dot * c_yaw * t145
+        + s_yaw * t776 + tau_x;
+    let mut x_1 = -c_yaw * t776 + yaw_dot * s_yaw * t145 - yaw_dot * c_yaw * t146
+        - s_yaw * t763 + tau_y;
+    let mut x_2 = p.rear_right_damping * deflection_rate_rear_right
+        + p.rear_left_damping * deflection_rate_rear_left
+        + p.front_right_damping * deflection_rate_front_right
+        + p.front_left_damping * deflection_rate_front_left - c_roll * t775
+        + roll_dot * s_roll * t143 - roll_dot * c_roll * t144 - s_roll * t772
+        + p.gravity_z * p.platform_mass + p.rear_right_stiffness * deflection_rear_right
+        + p.rear_left_stiffness * deflection_rear_left
+        + p.front_right_stiffness * deflection_front_right
+        + p.front_left_stiffness * deflection_front_left
+        - p.gravity_z
+            * (-p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass - p.a2_q1_mass - p.a2_q2_mass
+                - p.a2_q3_mass) + tau_z;
+    let mut x_3 = c_yaw * (y_dot * t146 - x_dot * t145)
+        - s_yaw * (y_dot * t145 + x_dot * t146) - c_roll * c_pitch * t793
+        + roll_dot * s_roll * c_pitch * t141 + c_roll * pitch_dot * s_pitch * t141
+        - roll_dot * c_roll * p_pitch
+        - s_roll
+            * (t794 + t803 - t804 + t805 + t807 + t808 + t817 - t818 + t819 + t821 + t822
+                - t824 - t826) + c_roll * pitch_dot * c_pitch * t142
+        + c_roll * s_pitch * t827 - roll_dot * s_roll * s_pitch * t142 + tau_yaw;
+    let mut x_4 = c_roll * (z_dot * t144 + yaw_dot * p_pitch - t1 * t143)
+        - s_roll
+            * (yaw_dot * c_pitch * t141 + z_dot * t143 + t1 * t144
+                - yaw_dot * s_pitch * t142)
+        - s_roll * c_pitch * p.rear_right_point_z * p.rear_right_damping
+            * deflection_rate_rear_right
+        - s_roll * c_pitch * p.rear_left_point_z * p.rear_left_damping
+            * deflection_rate_rear_left
+        - s_roll * c_pitch * p.front_right_point_z * p.front_right_damping
+            * deflection_rate_front_right
+        - s_roll * c_pitch * p.front_left_point_z * p.front_left_damping
+            * deflection_rate_front_left
+        + s_roll * s_pitch * p.rear_right_point_x * p.rear_right_damping
+            * deflection_rate_rear_right
+        + c_roll * p.rear_right_point_y * p.rear_right_damping
+            * deflection_rate_rear_right
+        + s_roll * s_pitch * p.rear_left_point_x * p.rear_left_damping
+            * deflection_rate_rear_left
+        + c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+        + s_roll * s_pitch * p.front_right_point_x * p.front_right_damping
+            * deflection_rate_front_right
+        + c_roll * p.front_right_point_y * p.front_right_damping
+            * deflection_rate_front_right
+        + s_roll * s_pitch * p.front_left_point_x * p.front_left_damping
+            * deflection_rate_front_left
+        + c_roll * p.front_left_point_y * p.front_left_damping
+            * deflection_rate_front_left - pitch_dot * c_pitch * t141 - s_pitch * t793
+        - c_pitch * t827 + pitch_dot * s_pitch * t142
+        - c_roll
+            * (p.gravity_z * s_a2_q1 * t830 + p.gravity_z * p.a2_mount_y * t832
+                + p.gravity_z * s_a1_q1 * t835 + p.gravity_z * p.a1_mount_y * t837
+                - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+                - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
+                - p.front_right_point_y * p.front_right_stiffness
+                    * deflection_front_right
+                - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
+        + s_roll
+            * (p.gravity_z * c_pitch * p.a2_q2_origin_z * t828
+                + p.gravity_z * c_pitch * c_a2_q2 * s_a2_q3 * p.a2_q3_mass
+                    * p.a2_q3_com_x + p.gravity_z * s_pitch * p.a2_mount_x * t831
+                + p.gravity_z * c_pitch * p.a2_mount_z * t832
+                + p.gravity_z * c_pitch * p.a1_q2_origin_z * t833
+                + p.gravity_z * c_pitch * c_a1_q2 * s_a1_q3 * p.a1_q3_mass
+                    * p.a1_q3_com_x + p.gravity_z * s_pitch * p.a1_mount_x * t836
+                + p.gravity_z * c_pitch * p.a1_mount_z * t837
+                + s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+                    * deflection_rear_right
+                + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
+                    * deflection_rear_left
+                + s_pitch * p.front_right_point_x * p.front_right_stiffness
+                    * deflection_front_right
+                + s_pitch * p.front_left_point_x * p.front_left_stiffness
+                    * deflection_front_left
+                - p.gravity_z * c_pitch * p.a2_q1_mass * p.a2_q1_com_z
+                - p.gravity_z * c_pitch * p.a1_q1_mass * p.a1_q1_com_z
+                - p.gravity_z * c_pitch * s_a2_q2 * t829
+                - p.gravity_z * s_pitch * c_a2_q1 * t830
+                - p.gravity_z * c_pitch * s_a1_q2 * t834
+                - p.gravity_z * s_pitch * c_a1_q1 * t835
+                - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                    * deflection_rear_right
+                - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
+                    * deflection_rear_left
+                - c_pitch * p.front_right_point_z * p.front_right_stiffness
+                    * deflection_front_right
+                - c_pitch * p.front_left_point_z * p.front_left_stiffness
+                    * deflection_front_left) + tau_roll;
+    let mut x_5 = c_pitch
+        * (t0 * t138 + t4 * t139 + roll_dot * t141 - yaw_dot * c_roll * t142)
+        - s_pitch * (t4 * t138 + t0 * t140 + yaw_dot * c_roll * t141 + roll_dot * t142)
+        - c_roll * c_pitch * p.rear_right_point_x * p.rear_right_damping
+            * deflection_rate_rear_right
+        - c_roll * s_pitch * p.rear_right_point_z * p.rear_right_damping
+            * deflection_rate_rear_right
+        - c_roll * c_pitch * p.rear_left_point_x * p.rear_left_damping
+            * deflection_rate_rear_left
+        - c_roll * s_pitch * p.rear_left_point_z * p.rear_left_damping
+            * deflection_rate_rear_left
+        - c_roll * c_pitch * p.front_right_point_x * p.front_right_damping
+            * deflection_rate_front_right
+        - c_roll * s_pitch * p.front_right_point_z * p.front_right_damping
+            * deflection_rate_front_right
+        - c_roll * c_pitch * p.front_left_point_x * p.front_left_damping
+            * deflection_rate_front_left
+        - c_roll * s_pitch * p.front_left_point_z * p.front_left_damping
+            * deflection_rate_front_left - t794 - t803 + t804 - t805 - t807 - t808 - t817
+        + t818 - t819 - t821 - t822 + t824 + t826
+        - c_pitch
+            * (p.gravity_z * c_roll * p.a2_mount_x * t831
+                + p.gravity_z * c_roll * p.a1_mount_x * t836
+                + c_roll * p.rear_right_point_x * p.rear_right_stiffness
+                    * deflection_rear_right
+                + c_roll * p.rear_left_point_x * p.rear_left_stiffness
+                    * deflection_rear_left
+                + c_roll * p.front_right_point_x * p.front_right_stiffness
+                    * deflection_front_right
+                + c_roll * p.front_left_point_x * p.front_left_stiffness
+                    * deflection_front_left - p.gravity_z * c_roll * c_a2_q1 * t830
+                - p.gravity_z * c_roll * c_a1_q1 * t835)
+        + s_pitch
+            * (p.gravity_z * c_roll * p.a2_q2_origin_z * t828
+                + p.gravity_z * c_roll * c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
+                + p.gravity_z * c_roll * p.a2_mount_z * t832
+                + p.gravity_z * c_roll * p.a1_q2_origin_z * t833
+                + p.gravity_z * c_roll * c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
+                + p.gravity_z * c_roll * p.a1_mount_z * t837
+                - p.gravity_z * c_roll * p.a2_q1_mass * p.a2_q1_com_z
+                - p.gravity_z * c_roll * p.a1_q1_mass * p.a1_q1_com_z
+                - p.gravity_z * c_roll * s_a2_q2 * t829
+                - p.gravity_z * c_roll * s_a1_q2 * t834
+                - c_roll * p.rear_right_point_z * p.rear_right_stiffness
+                    * deflection_rear_right
+                - c_roll * p.rear_left_point_z * p.rear_left_stiffness
+                    * deflection_rear_left
+                - c_roll * p.front_right_point_z * p.front_right_stiffness
+                    * deflection_front_right
+                - c_roll * p.front_left_point_z * p.front_left_stiffness
+                    * deflection_front_left) + tau_pitch;
+    let mut x_6 = c_a1_q1
+        * (t15 * t124 + t16 * t128 + w_platform_x * t131 + w_platform_y * t133)
+        - s_a1_q1 * (t16 * t126 + t15 * t128 + w_platform_y * t132 + w_platform_x * t133)
+        - t787 + t788 + t789 + t790 + t791 - p.gravity_z * s_roll * c_a1_q1 * t835
+        - p.gravity_z * c_roll * s_pitch * s_a1_q1 * t835 + tau_a1_q1;
+    let mut x_7 = c_a1_q2
+        * (t27 * t115 + w_a1_q1_x * t123 - v_a1_q1_z * t118 - w_a1_q1_z * s_a1_q3 * t114)
+        - s_a1_q2
+            * (v_a1_q1_z * t115 + t27 * t118 + w_a1_q1_z * t123
+                + w_a1_q1_x * s_a1_q3 * t114) - t809 - t810 + t813 + t815 + t816
+        - c_a1_q2
+            * (t23 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
+                - p.gravity_z * c_roll * c_pitch * t834)
+        + s_a1_q2
+            * (p.gravity_z * c_roll * c_pitch * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
+                + t23 * t834) + tau_a1_q2;
+    let mut x_8 = c_a1_q3
+        * (v_a1_q2_x * p.a1_q3_mass * t60 + w_a1_q2_x * t114
+            - t32 * v_a1_q3_x * p.a1_q3_mass)
+        - s_a1_q3
+            * (t32 * p.a1_q3_mass * t60 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
+                + w_a1_q2_z * t114) - t809 + t813
+        - (t23 * s_a1_q2 + p.gravity_z * c_roll * c_pitch * c_a1_q2) * c_a1_q3
+            * p.a1_q3_mass * p.a1_q3_com_x
+        - (t23 * c_a1_q2 - p.gravity_z * c_roll * c_pitch * s_a1_q2) * s_a1_q3
+            * p.a1_q3_mass * p.a1_q3_com_x + tau_a1_q3;
+    let mut x_9 = c_a2_q1
+        * (t35 * t97 + t36 * t101 + w_platform_x * t104 + w_platform_y * t106)
+        - s_a2_q1 * (t36 * t99 + t35 * t101 + w_platform_y * t105 + w_platform_x * t106)
+        - t779 + t780 + t781 + t782 + t783 - p.gravity_z * s_roll * c_a2_q1 * t830
+        - p.gravity_z * c_roll * s_pitch * s_a2_q1 * t830 + tau_a2_q1;
+    let mut x_10 = c_a2_q2
+        * (t47 * t88 + w_a2_q1_x * t96 - v_a2_q1_z * t91 - w_a2_q1_z * s_a2_q3 * t87)
+        - s_a2_q2
+            * (v_a2_q1_z * t88 + t47 * t91 + w_a2_q1_z * t96 + w_a2_q1_x * s_a2_q3 * t87)
+        - t795 - t796 + t799 + t801 + t802
+        - c_a2_q2
+            * (t43 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
+                - p.gravity_z * c_roll * c_pitch * t829)
+        + s_a2_q2
+            * (p.gravity_z * c_roll * c_pitch * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
+                + t43 * t829) + tau_a2_q2;
+    let mut x_11 = c_a2_q3
+        * (v_a2_q2_x * p.a2_q3_mass * t66 + w_a2_q2_x * t87
+            - t52 * v_a2_q3_x * p.a2_q3_mass)
+        - s_a2_q3
+            * (t52 * p.a2_q3_mass * t66 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
+                + w_a2_q2_z * t87) - t795 + t799
+        - (t43 * s_a2_q2 + p.gravity_z * c_roll * c_pitch * c_a2_q2) * c_a2_q3
+            * p.a2_q3_mass * p.a2_q3_com_x
+        - (t43 * c_a2_q2 - p.gravity_z * c_roll * c_pitch * s_a2_q2) * s_a2_q3
+            * p.a2_q3_mass * p.a2_q3_com_x + tau_a2_q3;
+    x_10 -= l_11_10 * x_11;
+    x_5 -= l_11_5 * x_11;
+    x_4 -= l_11_4 * x_11;
+    x_3 -= l_11_3 * x_11;
+    x_2 -= l_11_2 * x_11;
+    x_1 -= l_11_1 * x_11;
+    x_0 -= l_11_0 * x_11;
+    x_5 -= l_10_5 * x_10;
+    x_4 -= l_10_4 * x_10;
+    x_3 -= l_10_3 * x_10;
+    x_2 -= l_10_2 * x_10;
+    x_1 -= l_10_1 * x_10;
+    x_0 -= l_10_0 * x_10;
+    x_5 -= l_9_5 * x_9;
+    x_4 -= l_9_4 * x_9;
+    x_3 -= l_9_3 * x_9;
+    x_2 -= l_9_2 * x_9;
+    x_1 -= l_9_1 * x_9;
+    x_0 -= l_9_0 * x_9;
+    x_7 -= l_8_7 * x_8;
+    x_5 -= l_8_5 * x_8;
+    x_4 -= l_8_4 * x_8;
+    x_3 -= l_8_3 * x_8;
+    x_2 -= l_8_2 * x_8;
+    x_1 -= l_8_1 * x_8;
+    x_0 -= l_8_0 * x_8;
+    x_5 -= l_7_5 * x_7;
+    x_4 -= l_7_4 * x_7;
+    x_3 -= l_7_3 * x_7;
+    x_2 -= l_7_2 * x_7;
+    x_1 -= l_7_1 * x_7;
+    x_0 -= l_7_0 * x_7;
+    x_5 -= l_6_5 * x_6;
+    x_4 -= l_6_4 * x_6;
+    x_3 -= l_6_3 * x_6;
+    x_2 -= l_6_2 * x_6;
+    x_1 -= l_6_1 * x_6;
+    x_0 -= l_6_0 * x_6;
+    x_4 -= l_5_4 * x_5;
+    x_3 -= l_5_3 * x_5;
+    x_2 -= l_5_2 * x_5;
+    x_1 -= l_5_1 * x_5;
+    x_0 -= l_5_0 * x_5;
+    x_3 -= l_4_3 * x_4;
+    x_2 -= l_4_2 * x_4;
+    x_1 -= l_4_1 * x_4;
+    x_0 -= l_4_0 * x_4;
+    x_2 -= l_3_2 * x_3;
+    x_1 -= l_3_1 * x_3;
+    x_0 -= l_3_0 * x_3;
+    x_1 -= l_2_1 * x_2;
+    x_0 -= l_2_0 * x_2;
+    x_0 -= l_1_0 * x_1;
+    x_0 *= inv_d_0;
+    x_1 *= inv_d_1;
+    x_2 *= inv_d_2;
+    x_3 *= inv_d_3;
+    x_4 *= inv_d_4;
+    x_5 *= inv_d_5;
+    x_6 *= inv_d_6;
+    x_7 *= inv_d_7;
+    x_8 *= inv_d_8;
+    x_9 *= inv_d_9;
+    x_10 *= inv_d_10;
+    x_11 *= inv_d_11;
+    x_1 -= l_1_0 * x_0;
+    x_2 -= l_2_0 * x_0;
+    x_2 -= l_2_1 * x_1;
+    x_3 -= l_3_0 * x_0;
+    x_3 -= l_3_1 * x_1;
+    x_3 -= l_3_2 * x_2;
+    x_4 -= l_4_0 * x_0;
+    x_4 -= l_4_1 * x_1;
+    x_4 -= l_4_2 * x_2;
+    x_4 -= l_4_3 * x_3;
+    x_5 -= l_5_0 * x_0;
+    x_5 -= l_5_1 * x_1;
+    x_5 -= l_5_2 * x_2;
+    x_5 -= l_5_3 * x_3;
+    x_5 -= l_5_4 * x_4;
+    x_6 -= l_6_0 * x_0;
+    x_6 -= l_6_1 * x_1;
+    x_6 -= l_6_2 * x_2;
+    x_6 -= l_6_3 * x_3;
+    x_6 -= l_6_4 * x_4;
+    x_6 -= l_6_5 * x_5;
+    x_7 -= l_7_0 * x_0;
+    x_7 -= l_7_1 * x_1;
+    x_7 -= l_7_2 * x_2;
+    x_7 -= l_7_3 * x_3;
+    x_7 -= l_7_4 * x_4;
+    x_7 -= l_7_5 * x_5;
+    x_8 -= l_8_0 * x_0;
+    x_8 -= l_8_1 * x_1;
+    x_8 -= l_8_2 * x_2;
+    x_8 -= l_8_3 * x_3;
+    x_8 -= l_8_4 * x_4;
+    x_8 -= l_8_5 * x_5;
+    x_8 -= l_8_7 * x_7;
+    x_9 -= l_9_0 * x_0;
+    x_9 -= l_9_1 * x_1;
+    x_9 -= l_9_2 * x_2;
+    x_9 -= l_9_3 * x_3;
+    x_9 -= l_9_4 * x_4;
+    x_9 -= l_9_5 * x_5;
+    x_10 -= l_10_0 * x_0;
+    x_10 -= l_10_1 * x_1;
+    x_10 -= l_10_2 * x_2;
+    x_10 -= l_10_3 * x_3;
+    x_10 -= l_10_4 * x_4;
+    x_10 -= l_10_5 * x_5;
+    x_11 -= l_11_0 * x_0;
+    x_11 -= l_11_1 * x_1;
+    x_11 -= l_11_2 * x_2;
+    x_11 -= l_11_3 * x_3;
+    x_11 -= l_11_4 * x_4;
+    x_11 -= l_11_5 * x_5;
+    x_11 -= l_11_10 * x_10;
+    qdd[0] = x_0;
+    qdd[1] = x_1;
+    qdd[2] = x_2;
+    qdd[3] = x_3;
+    qdd[4] = x_4;
+    qdd[5] = x_5;
+    qdd[6] = x_6;
+    qdd[7] = x_7;
+    qdd[8] = x_8;
+    qdd[9] = x_9;
+    qdd[10] = x_10;
+    qdd[11] = x_11;
+}
+
 impl Dynamics<DOF, CORNERS> for TwoPuma {
     type Params = Params;
     const NAME: &'static str = "two_puma";
@@ -2333,5 +7048,40 @@ impl Dynamics<DOF, CORNERS> for TwoPuma {
         road_rate: &[f64; CORNERS],
     ) -> f64 {
         dissipation(p, q, qd, road_rate)
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn dynamics_terms(
+        p: &Params,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        road: &[f64; CORNERS],
+        road_rate: &[f64; CORNERS],
+        h: &mut [[f64; DOF]; DOF],
+        c: &mut [f64; DOF],
+        g: &mut [f64; DOF],
+    ) {
+        dynamics_terms(p, q, qd, road, road_rate, h, c, g)
+    }
+    fn inverse_dynamics(
+        p: &Params,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        qdd: &[f64; DOF],
+        road: &[f64; CORNERS],
+        road_rate: &[f64; CORNERS],
+        tau: &mut [f64; DOF],
+    ) {
+        inverse_dynamics(p, q, qd, qdd, road, road_rate, tau)
+    }
+    fn forward_dynamics(
+        p: &Params,
+        q: &[f64; DOF],
+        qd: &[f64; DOF],
+        tau: &[f64; DOF],
+        road: &[f64; CORNERS],
+        road_rate: &[f64; CORNERS],
+        qdd: &mut [f64; DOF],
+    ) {
+        forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
     }
 }

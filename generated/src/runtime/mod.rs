@@ -161,6 +161,9 @@ where
         let mut state = *state;
         self.enforce(t, &mut state);
         let (road, road_rate) = self.road_at(t);
+        if self.prescribed.iter().all(Option::is_none) {
+            return self.evaluate_free(t, &state, &road, &road_rate);
+        }
         let p = &self.params;
         let mut h = [[0.0; N]; N];
         let mut c = [0.0; N];
@@ -204,6 +207,37 @@ where
         Ok(Evaluation {
             qdd,
             prescribed_forces,
+        })
+    }
+
+    /// Every coordinate free: the generated forward dynamics, whose factorization of `H` skips
+    /// its structural zeros.
+    fn evaluate_free(
+        &mut self,
+        t: f64,
+        state: &State<N>,
+        road: &[f64; R],
+        road_rate: &[f64; R],
+    ) -> Result<Evaluation<N>, SimError> {
+        let p = &self.params;
+        let mut jb = [[0.0; N]; 6];
+        M::platform_jacobian(p, &state.q, &mut jb);
+        let applied = (self.forces)(t, state);
+        let tau = generalized_forces(&jb, &applied.joint, &applied.wrench);
+        let mut qdd = [0.0; N];
+        M::forward_dynamics(p, &state.q, &state.qd, &tau, road, road_rate, &mut qdd);
+        if !qdd
+            .iter()
+            .chain(&state.q)
+            .chain(&state.qd)
+            .all(|x| x.is_finite())
+        {
+            // A singular H (an Euler singularity) divides by zero in the factorization.
+            return Err(SimError::NotFinite { t });
+        }
+        Ok(Evaluation {
+            qdd,
+            prescribed_forces: [0.0; N],
         })
     }
 

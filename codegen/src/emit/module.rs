@@ -1,0 +1,159 @@
+//! The module around the functions: constants, `Params`, the model type and its trait impl.
+
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+
+use super::{Context, camel_case, doc, index, signed_literal};
+use crate::lagrange::Derivation;
+use crate::model::Model;
+
+impl Context<'_> {
+    pub(super) fn module(
+        &self,
+        model: &Model,
+        d: &Derivation,
+        functions: &[TokenStream],
+        uses_trig: bool,
+    ) -> TokenStream {
+        let model_type = format_ident!("{}", camel_case(&model.name));
+        let module_doc = format!(
+            " Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `{}` (paper eq. 33), generated from its model file.",
+            model.name
+        );
+        let dof = index(d.dof);
+        let corner_count = index(d.corners);
+        let coordinates = &self.coordinates;
+        let corners = &self.corners;
+        let params = self.params_struct(model);
+        let trig_import = if uses_trig {
+            quote!(
+                use crate::math::{cos, sin};
+            )
+        } else {
+            quote!()
+        };
+        let signatures = trait_methods();
+        let name = &model.name;
+        quote! {
+            #![doc = #module_doc]
+            #trig_import
+            use crate::Dynamics;
+
+            /// Number of generalized coordinates N.
+            pub const DOF: usize = #dof;
+            /// Number of suspension corners, each with a road height and rate as inputs.
+            pub const CORNERS: usize = #corner_count;
+            /// Names of the generalized coordinates, in order.
+            pub const COORDINATES: [&str; DOF] = [#(#coordinates),*];
+            /// Names of the suspension corners, in the order of the road inputs.
+            pub const CORNER_NAMES: [&str; CORNERS] = [#(#corners),*];
+
+            #params
+
+            /// The model as a type, for code generic over [`Dynamics`].
+            #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+            pub struct #model_type;
+
+            #(#functions)*
+
+            impl Dynamics<DOF, CORNERS> for #model_type {
+                type Params = Params;
+                const NAME: &'static str = #name;
+                const COORDINATES: [&'static str; DOF] = COORDINATES;
+                const CORNER_NAMES: [&'static str; CORNERS] = CORNER_NAMES;
+                #signatures
+            }
+        }
+    }
+
+    fn params_struct(&self, model: &Model) -> TokenStream {
+        let list = self.derivation.params.list();
+        let fields: Vec<_> = list.iter().map(|p| format_ident!("{}", p.name)).collect();
+        let docs: Vec<_> = list.iter().map(|p| doc(&p.doc)).collect();
+        let values: Vec<_> = list.iter().map(|p| signed_literal(p.value)).collect();
+        let names: Vec<&str> = list.iter().map(|p| p.name.as_str()).collect();
+        let struct_doc = doc(if model.bake_parameters {
+            "Model parameters: none at run time, every value is baked into the code (`bake_parameters = true`)."
+        } else {
+            "Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field."
+        });
+        quote! {
+            #struct_doc
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct Params {
+                #(#docs pub #fields: f64,)*
+            }
+
+            impl Default for Params {
+                fn default() -> Self {
+                    Params { #(#fields: #values,)* }
+                }
+            }
+
+            impl crate::Parameters for Params {
+                const NAMES: &'static [&'static str] = &[#(#names),*];
+
+                fn get(&self, name: &str) -> Option<f64> {
+                    match name {
+                        #(#names => Some(self.#fields),)*
+                        _ => None,
+                    }
+                }
+
+                fn set(&mut self, name: &str, value: f64) -> bool {
+                    match name {
+                        #(#names => self.#fields = value,)*
+                        _ => return false,
+                    }
+                    true
+                }
+            }
+        }
+    }
+}
+
+/// The trait's methods, each delegating to the module's function of the same name.
+fn trait_methods() -> TokenStream {
+    quote! {
+        fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
+            mass_matrix(p, q, h)
+        }
+        fn velocity_terms(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64; CORNERS], c: &mut [f64; DOF]) {
+            velocity_terms(p, q, qd, road_rate, c)
+        }
+        fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut [f64; DOF]) {
+            gravity_terms(p, q, road, g)
+        }
+        fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
+            platform_jacobian(p, q, jb)
+        }
+        fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
+            kinetic_energy(p, q, qd)
+        }
+        fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f64 {
+            potential_energy(p, q, road)
+        }
+        fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64; CORNERS]) -> f64 {
+            dissipation(p, q, qd, road_rate)
+        }
+        #[allow(clippy::too_many_arguments)]
+        fn dynamics_terms(
+            p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road: &[f64; CORNERS], road_rate: &[f64; CORNERS],
+            h: &mut [[f64; DOF]; DOF], c: &mut [f64; DOF], g: &mut [f64; DOF],
+        ) {
+            dynamics_terms(p, q, qd, road, road_rate, h, c, g)
+        }
+        fn inverse_dynamics(
+            p: &Params, q: &[f64; DOF], qd: &[f64; DOF], qdd: &[f64; DOF], road: &[f64; CORNERS],
+            road_rate: &[f64; CORNERS], tau: &mut [f64; DOF],
+        ) {
+            inverse_dynamics(p, q, qd, qdd, road, road_rate, tau)
+        }
+        fn forward_dynamics(
+            p: &Params, q: &[f64; DOF], qd: &[f64; DOF], tau: &[f64; DOF], road: &[f64; CORNERS],
+            road_rate: &[f64; CORNERS], qdd: &mut [f64; DOF],
+        ) {
+            forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
+        }
+    }
+}

@@ -1,0 +1,124 @@
+//! `sim MODEL SCENARIO [--out DIR]`: simulates a scenario on a generated model and writes
+//! `trajectory.csv` and the plots. `cargo xtask sim` runs this.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::Parser;
+use codegen::workspace::{self, GENERATED_DIR, REGENERATE};
+
+#[derive(Parser)]
+#[command(
+    name = "cargo xtask sim",
+    about = "Simulate a scenario on a generated model; write a CSV and plots"
+)]
+struct Cli {
+    /// The model file (its generated code must be fresh).
+    model: PathBuf,
+    /// The scenario file.
+    scenario: PathBuf,
+    /// Output folder; target/sim/<scenario name> when not given.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = root.canonicalize().unwrap_or(root);
+    match simulate(&root, &cli.model, &cli.scenario, cli.out) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn simulate(
+    root: &Path,
+    model_path: &Path,
+    scenario_path: &Path,
+    out: Option<PathBuf>,
+) -> Result<()> {
+    let cwd = std::env::current_dir()?;
+    let model_file = cwd.join(model_path);
+    let generated = workspace::generate_file(root, &model_file)?;
+    let checked_in = std::fs::read_to_string(root.join(GENERATED_DIR).join(&generated.file_name))
+        .unwrap_or_default();
+    if checked_in != generated.source {
+        anyhow::bail!(
+            "the generated code of {} is stale or missing: run `{REGENERATE}` and rebuild",
+            model_path.display()
+        );
+    }
+    let scenario_file = cwd.join(scenario_path);
+    let display = workspace::display_path(root, &scenario_file);
+    let scenario = sim::scenario::Scenario::load(&scenario_file, &display)?;
+    if scenario.model() != generated.model.name {
+        anyhow::bail!(
+            "{display} is a scenario for `{}`, not for `{}`",
+            scenario.model(),
+            generated.model.name
+        );
+    }
+    let base = scenario_file.parent().unwrap_or(root).to_path_buf();
+    let report = sim::run::run(&scenario, &base, true)?;
+    let stem = scenario_file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scenario".into());
+    let out = out
+        .map(|o| cwd.join(o))
+        .unwrap_or_else(|| root.join("target/sim").join(stem));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    write_atomically(&out.join("trajectory.csv"), &report.csv())?;
+    let plots = sim::run::plot_report(&report, &generated.model, &out)?;
+    summarize(&report, &generated.model);
+    println!("wrote {}", out.join("trajectory.csv").display());
+    for p in plots {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+fn summarize(report: &sim::run::Report, model: &codegen::Model) {
+    println!(
+        "simulated {} samples in {:.1} ms ({} integrator steps)",
+        report.rows.len(),
+        report.wall.as_secs_f64() * 1e3,
+        report.steps
+    );
+    let names = model.coordinate_names();
+    let initial: Vec<String> = names
+        .iter()
+        .zip(&report.initial)
+        .filter(|(_, v)| v.abs() > 1e-12)
+        .map(|(n, v)| format!("{n} = {v:.9}"))
+        .collect();
+    println!("initial coordinates (others zero): {}", initial.join(", "));
+    if let Some(platform) = &model.platform {
+        for name in &platform.coordinate_names[2..] {
+            if let Ok(values) = report.column(name) {
+                let (lo, hi) = values
+                    .iter()
+                    .fold((f64::MAX, f64::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+                println!("  {name:<8} from {lo:+.6} to {hi:+.6}");
+            }
+        }
+    }
+}
+
+/// Writes a sibling temporary file and renames it over the target.
+fn write_atomically(target: &Path, content: &str) -> Result<()> {
+    let dir = target.parent().context("target has a folder")?;
+    let name = target
+        .file_name()
+        .context("target has a name")?
+        .to_string_lossy();
+    let temporary = dir.join(format!(".{name}.tmp"));
+    std::fs::write(&temporary, content)?;
+    std::fs::rename(&temporary, target)?;
+    Ok(())
+}
