@@ -47,3 +47,19 @@ fn generated_code_reparses_as_rust() {
         );
     }
 }
+
+#[test]
+fn the_baked_model_is_the_bundled_model_with_its_parameters_baked_in() {
+    let root = root();
+    let bundled = std::fs::read_to_string(root.join("models/two_puma.toml")).unwrap();
+    let baked = std::fs::read_to_string(root.join("models/two_puma_baked.toml")).unwrap();
+    let strip = |text: &str| -> Vec<String> {
+        text.lines()
+            .skip_while(|l| l.starts_with('#'))
+            .filter(|l| !l.starts_with("name = ") && !l.starts_with("bake_parameters = "))
+            .map(String::from)
+            .collect()
+    };
+    assert_eq!(strip(&bundled), strip(&baked), "models/two_puma_baked.toml must follow models/two_puma.toml");
+    assert!(baked.contains("\nbake_parameters = true\n"));
+}

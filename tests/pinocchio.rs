@@ -1,7 +1,7 @@
 //! The generated functions against Pinocchio's golden data (tests/reference/make_golden.py).
 
 use generated::Dynamics;
-use generated::models::{cart_pole, double_pendulum, pendulum, two_puma};
+use generated::models::{cart_pole, double_pendulum, pendulum, two_puma, two_puma_baked};
 use verification::{array, golden, relative_deviation};
 
 /// The largest normwise relative deviation per quantity, over every golden state of a model.
@@ -118,6 +118,12 @@ const TOLERANCE: f64 = 1e-9;
 #[test]
 fn two_puma_matches_pinocchio() {
     let d = deviation::<two_puma::TwoPuma, { two_puma::DOF }, { two_puma::CORNERS }>("two_puma");
+    assert!(d.worst() < TOLERANCE, "{d:?}");
+}
+
+#[test]
+fn two_puma_baked_matches_pinocchio() {
+    let d = deviation::<two_puma_baked::TwoPumaBaked, { two_puma_baked::DOF }, { two_puma_baked::CORNERS }>("two_puma_baked");
     assert!(d.worst() < TOLERANCE, "{d:?}");
 }
 

@@ -10,9 +10,11 @@ pub mod double_pendulum;
 pub mod pendulum;
 #[rustfmt::skip]
 pub mod two_puma;
+#[rustfmt::skip]
+pub mod two_puma_baked;
 
 /// Names of every generated model.
-pub const MODEL_NAMES: &[&str] = &["cart_pole", "double_pendulum", "pendulum", "two_puma"];
+pub const MODEL_NAMES: &[&str] = &["cart_pole", "double_pendulum", "pendulum", "two_puma", "two_puma_baked"];
 
 /// Calls `visitor` with the type of the model named `name`; `None` when there is none.
 pub fn visit<V: crate::ModelVisitor>(name: &str, visitor: V) -> Option<V::Output> {
@@ -21,6 +23,7 @@ pub fn visit<V: crate::ModelVisitor>(name: &str, visitor: V) -> Option<V::Output
         "double_pendulum" => Some(visitor.visit::<double_pendulum::DoublePendulum, { double_pendulum::DOF }, { double_pendulum::CORNERS }>()),
         "pendulum" => Some(visitor.visit::<pendulum::Pendulum, { pendulum::DOF }, { pendulum::CORNERS }>()),
         "two_puma" => Some(visitor.visit::<two_puma::TwoPuma, { two_puma::DOF }, { two_puma::CORNERS }>()),
+        "two_puma_baked" => Some(visitor.visit::<two_puma_baked::TwoPumaBaked, { two_puma_baked::DOF }, { two_puma_baked::CORNERS }>()),
         _ => None,
     }
 }
