@@ -60,6 +60,10 @@ fn the_baked_model_is_the_bundled_model_with_its_parameters_baked_in() {
             .map(String::from)
             .collect()
     };
-    assert_eq!(strip(&bundled), strip(&baked), "models/two_puma_baked.toml must follow models/two_puma.toml");
+    assert_eq!(
+        strip(&bundled),
+        strip(&baked),
+        "models/two_puma_baked.toml must follow models/two_puma.toml"
+    );
     assert!(baked.contains("\nbake_parameters = true\n"));
 }

@@ -123,7 +123,11 @@ fn two_puma_matches_pinocchio() {
 
 #[test]
 fn two_puma_baked_matches_pinocchio() {
-    let d = deviation::<two_puma_baked::TwoPumaBaked, { two_puma_baked::DOF }, { two_puma_baked::CORNERS }>("two_puma_baked");
+    let d = deviation::<
+        two_puma_baked::TwoPumaBaked,
+        { two_puma_baked::DOF },
+        { two_puma_baked::CORNERS },
+    >("two_puma_baked");
     assert!(d.worst() < TOLERANCE, "{d:?}");
 }
 

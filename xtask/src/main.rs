@@ -4,8 +4,11 @@
 //!   none is given) and writes the modules of the `generated` crate, atomically: nothing is
 //!   written unless every model succeeded, and each file is replaced by a rename.
 //! - `cargo xtask gen --check` writes nothing and fails when a checked-in file is stale.
+//! - `cargo xtask bench` times the generated code against Pinocchio in C++ on the same model.
 //! - `cargo xtask sim MODEL SCENARIO` simulates a scenario on a generated model and writes a CSV
 //!   and plots.
+
+mod bench;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -35,6 +38,8 @@ enum Command {
         #[arg(long)]
         check: bool,
     },
+    /// Benchmark the generated code against Pinocchio (C++) on models/two_puma.toml.
+    Bench,
     /// Simulate a scenario on a generated model; write a CSV and plots.
     Sim {
         /// The model file (its generated code must be fresh).
@@ -65,6 +70,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             check: true,
         } if models.is_empty() => check_all(&root),
         Command::Gen { models, check } => generate(&root, &models, check),
+        Command::Bench => bench::run(&root).map(|()| ExitCode::SUCCESS),
         Command::Sim {
             model,
             scenario,

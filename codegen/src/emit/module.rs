@@ -72,6 +72,43 @@ impl Context<'_> {
         let docs: Vec<_> = list.iter().map(|p| doc(&p.doc)).collect();
         let values: Vec<_> = list.iter().map(|p| signed_literal(p.value)).collect();
         let names: Vec<&str> = list.iter().map(|p| p.name.as_str()).collect();
+        let parameters_impl = if names.is_empty() {
+            quote! {
+                impl crate::Parameters for Params {
+                    const NAMES: &'static [&'static str] = &[];
+
+                    fn get(&self, _name: &str) -> Option<f64> {
+                        None
+                    }
+
+                    fn set(&mut self, _name: &str, _value: f64) -> bool {
+                        false
+                    }
+                }
+            }
+        } else {
+            quote! {
+            impl crate::Parameters for Params {
+                    const NAMES: &'static [&'static str] = &[#(#names),*];
+
+                    fn get(&self, name: &str) -> Option<f64> {
+                        match name {
+                            #(#names => Some(self.#fields),)*
+                            _ => None,
+                        }
+                    }
+
+                    fn set(&mut self, name: &str, value: f64) -> bool {
+                        match name {
+                            #(#names => self.#fields = value,)*
+                            _ => return false,
+                        }
+                        true
+                    }
+                }
+
+            }
+        };
         let struct_doc = doc(if model.bake_parameters {
             "Model parameters: none at run time, every value is baked into the code (`bake_parameters = true`)."
         } else {
@@ -90,24 +127,7 @@ impl Context<'_> {
                 }
             }
 
-            impl crate::Parameters for Params {
-                const NAMES: &'static [&'static str] = &[#(#names),*];
-
-                fn get(&self, name: &str) -> Option<f64> {
-                    match name {
-                        #(#names => Some(self.#fields),)*
-                        _ => None,
-                    }
-                }
-
-                fn set(&mut self, name: &str, value: f64) -> bool {
-                    match name {
-                        #(#names => self.#fields = value,)*
-                        _ => return false,
-                    }
-                    true
-                }
-            }
+            #parameters_impl
         }
     }
 }

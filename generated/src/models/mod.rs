@@ -14,7 +14,13 @@ pub mod two_puma;
 pub mod two_puma_baked;
 
 /// Names of every generated model.
-pub const MODEL_NAMES: &[&str] = &["cart_pole", "double_pendulum", "pendulum", "two_puma", "two_puma_baked"];
+pub const MODEL_NAMES: &[&str] = &[
+    "cart_pole",
+    "double_pendulum",
+    "pendulum",
+    "two_puma",
+    "two_puma_baked",
+];
 
 /// Calls `visitor` with the type of the model named `name`; `None` when there is none.
 pub fn visit<V: crate::ModelVisitor>(name: &str, visitor: V) -> Option<V::Output> {

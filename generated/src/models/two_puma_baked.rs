@@ -61,16 +61,11 @@ impl Default for Params {
 
 impl crate::Parameters for Params {
     const NAMES: &'static [&'static str] = &[];
-    fn get(&self, name: &str) -> Option<f64> {
-        match name {
-            _ => None,
-        }
+    fn get(&self, _name: &str) -> Option<f64> {
+        None
     }
-    fn set(&mut self, name: &str, value: f64) -> bool {
-        match name {
-            _ => return false,
-        }
-        true
+    fn set(&mut self, _name: &str, _value: f64) -> bool {
+        false
     }
 }
 

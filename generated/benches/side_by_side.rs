@@ -1,0 +1,145 @@
+//! Our side of `cargo xtask bench`, timed exactly like xtask/bench/pinocchio_bench.cpp: batches
+//! of calls cycling through 16 states, the median over repetitions of the time per call.
+//! Prints "model/function nanoseconds" lines.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use generated::Dynamics;
+use generated::models::{two_puma, two_puma_baked};
+
+const STATES: usize = 16;
+
+fn median_ns(mut f: impl FnMut(usize)) -> f64 {
+    let (batch, repetitions) = (2000, 41);
+    for i in 0..batch {
+        f(i);
+    }
+    let mut times: Vec<f64> = (0..repetitions)
+        .map(|_| {
+            let start = Instant::now();
+            for i in 0..batch {
+                f(i);
+            }
+            start.elapsed().as_nanos() as f64 / batch as f64
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+/// The same states as the C++ side: q_i = 0.3 sin(k + i) (+0.55 on z), qd_i = cos(0.7 k + i).
+fn states() -> Vec<([f64; 12], [f64; 12])> {
+    (0..STATES)
+        .map(|k| {
+            let x = k as f64;
+            let q = std::array::from_fn(|i| {
+                0.3 * (x + i as f64).sin() + if i == 2 { 0.55 } else { 0.0 }
+            });
+            let qd = std::array::from_fn(|i| (0.7 * x + i as f64).cos());
+            (q, qd)
+        })
+        .collect()
+}
+
+fn time_model<M: Dynamics<12, 4>>(label: &str) {
+    let p = M::Params::default();
+    let s = states();
+    let (road, rate) = ([0.01, -0.02, 0.015, 0.0], [0.1, 0.2, -0.1, 0.0]);
+    let (mut h, mut c, mut g, mut out) = ([[0.0; 12]; 12], [0.0; 12], [0.0; 12], [0.0; 12]);
+    let (tau, qdd) = ([10.0; 12], [0.5; 12]);
+    let report = |name: &str, ns: f64| println!("{label}/{name} {ns:.1}");
+    report(
+        "mass_matrix",
+        median_ns(|i| {
+            M::mass_matrix(black_box(&p), black_box(&s[i % STATES].0), &mut h);
+            black_box(&h);
+        }),
+    );
+    report(
+        "c_plus_g",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            M::velocity_terms(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&rate),
+                &mut c,
+            );
+            M::gravity_terms(black_box(&p), black_box(q), black_box(&road), &mut g);
+            black_box((&c, &g));
+        }),
+    );
+    report(
+        "h_c_g_separately",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            M::mass_matrix(black_box(&p), black_box(q), &mut h);
+            M::velocity_terms(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&rate),
+                &mut c,
+            );
+            M::gravity_terms(black_box(&p), black_box(q), black_box(&road), &mut g);
+            black_box((&h, &c, &g));
+        }),
+    );
+    report(
+        "h_c_g_fused",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            M::dynamics_terms(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&road),
+                black_box(&rate),
+                &mut h,
+                &mut c,
+                &mut g,
+            );
+            black_box((&h, &c, &g));
+        }),
+    );
+    report(
+        "forward_dynamics",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            M::forward_dynamics(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&tau),
+                black_box(&road),
+                black_box(&rate),
+                &mut out,
+            );
+            black_box(&out);
+        }),
+    );
+    report(
+        "inverse_dynamics",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            M::inverse_dynamics(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&qdd),
+                black_box(&road),
+                black_box(&rate),
+                &mut out,
+            );
+            black_box(&out);
+        }),
+    );
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; nothing else is accepted.
+    time_model::<two_puma::TwoPuma>("runtime");
+    time_model::<two_puma_baked::TwoPumaBaked>("baked");
+}

@@ -1,0 +1,160 @@
+// Pinocchio's side of `cargo xtask bench`: the same model as our generated code, built from the
+// description the xtask writes (one record per line), timed with the same method as
+// generated/benches/side_by_side.rs: batches of calls cycling through 16 states, the median over
+// repetitions of the time per call.
+//
+//   pinocchio_bench MODEL.txt chain|freeflyer
+//
+// Prints "name nanoseconds" lines: crba, nle, crba_nle, aba, rnea.
+
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace pinocchio;
+
+static Eigen::Matrix3d read_matrix(std::istream& in) {
+  Eigen::Matrix3d m;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) in >> m(i, j);
+  return m;
+}
+
+static Eigen::Vector3d read_vector(std::istream& in) {
+  Eigen::Vector3d v;
+  in >> v[0] >> v[1] >> v[2];
+  return v;
+}
+
+static JointModel axis_joint(const std::string& kind, const Eigen::Vector3d& axis) {
+  const bool revolute = kind == "revolute";
+  if (axis.isApprox(Eigen::Vector3d::UnitX())) return revolute ? JointModel(JointModelRX()) : JointModel(JointModelPX());
+  if (axis.isApprox(Eigen::Vector3d::UnitY())) return revolute ? JointModel(JointModelRY()) : JointModel(JointModelPY());
+  if (axis.isApprox(Eigen::Vector3d::UnitZ())) return revolute ? JointModel(JointModelRZ()) : JointModel(JointModelPZ());
+  return revolute ? JointModel(JointModelRevoluteUnaligned(axis)) : JointModel(JointModelPrismaticUnaligned(axis));
+}
+
+// Records: "gravity gx gy gz", "platform mass I(9) euler", "arm mount(3) R(9)",
+// "joint kind axis(3) origin(3) R(9) mass com(3) I(9)".
+static Model build(const std::string& path, bool freeflyer) {
+  Model model;
+  std::ifstream file(path);
+  std::string line;
+  JointIndex base = 0, parent = 0;
+  SE3 placement = SE3::Identity();
+  while (std::getline(file, line)) {
+    std::istringstream in(line);
+    std::string record;
+    in >> record;
+    if (record == "gravity") {
+      model.gravity.linear(read_vector(in));
+    } else if (record == "platform") {
+      double mass;
+      in >> mass;
+      Eigen::Matrix3d inertia = read_matrix(in);
+      std::string euler;
+      in >> euler;
+      if (freeflyer) {
+        base = model.addJoint(0, JointModelFreeFlyer(), SE3::Identity(), "base");
+      } else {
+        JointIndex j = 0;
+        const char* prismatic[] = {"x", "y", "z"};
+        for (int k = 0; k < 3; ++k) {
+          Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+          axis[k] = 1.0;
+          j = model.addJoint(j, axis_joint("prismatic", axis), SE3::Identity(), std::string("base_p") + prismatic[k]);
+        }
+        for (char c : euler) {
+          Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+          axis[c - 'x'] = 1.0;
+          j = model.addJoint(j, axis_joint("revolute", axis), SE3::Identity(), std::string("base_r") + c);
+        }
+        base = j;
+      }
+      model.appendBodyToJoint(base, Inertia(mass, Eigen::Vector3d::Zero(), inertia), SE3::Identity());
+    } else if (record == "arm") {
+      Eigen::Vector3d mount = read_vector(in);
+      Eigen::Matrix3d rotation = read_matrix(in);
+      parent = base;
+      placement = SE3(rotation, mount);
+    } else if (record == "joint") {
+      std::string kind;
+      in >> kind;
+      Eigen::Vector3d axis = read_vector(in);
+      Eigen::Vector3d origin = read_vector(in);
+      Eigen::Matrix3d rotation = read_matrix(in);
+      double mass;
+      in >> mass;
+      Eigen::Vector3d com = read_vector(in);
+      Eigen::Matrix3d inertia = read_matrix(in);
+      placement = placement * SE3(rotation, origin);
+      JointIndex j = model.addJoint(parent, axis_joint(kind, axis), placement, "j" + std::to_string(model.njoints));
+      model.appendBodyToJoint(j, Inertia(mass, com, inertia), SE3::Identity());
+      parent = j;
+      placement = SE3::Identity();
+    }
+  }
+  return model;
+}
+
+template <typename F>
+static double median_ns(F&& f) {
+  const int batch = 2000, repetitions = 41;
+  for (int i = 0; i < batch; ++i) f(i);  // warm up
+  std::vector<double> times;
+  for (int r = 0; r < repetitions; ++r) {
+    auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < batch; ++i) f(i);
+    auto stop = std::chrono::steady_clock::now();
+    times.push_back(std::chrono::duration<double, std::nano>(stop - start).count() / batch);
+  }
+  std::sort(times.begin(), times.end());
+  return times[times.size() / 2];
+}
+
+int main(int argc, char** argv) {
+  if (argc != 3) {
+    std::fprintf(stderr, "usage: %s MODEL.txt chain|freeflyer\n", argv[0]);
+    return 2;
+  }
+  const bool freeflyer = std::string(argv[2]) == "freeflyer";
+  Model model = build(argv[1], freeflyer);
+  Data data(model);
+  const int states = 16;
+  std::vector<Eigen::VectorXd> q(states), v(states), a(states), tau(states);
+  for (int k = 0; k < states; ++k) {
+    q[k] = neutral(model);
+    for (int i = 0; i < model.nq; ++i) q[k][i] += 0.3 * std::sin(k + i) + (i == 2 ? 0.55 : 0.0);
+    if (freeflyer) q[k].segment<4>(3).normalize();
+    v[k] = Eigen::VectorXd::Zero(model.nv);
+    a[k] = Eigen::VectorXd::Zero(model.nv);
+    tau[k] = Eigen::VectorXd::Constant(model.nv, 10.0);
+    for (int i = 0; i < model.nv; ++i) {
+      v[k][i] = std::cos(0.7 * k + i);
+      a[k][i] = 0.5;
+    }
+  }
+  double sink = 0.0;
+  auto report = [&](const char* name, double ns) { std::printf("%s %.1f\n", name, ns); };
+  report("crba", median_ns([&](int i) { crba(model, data, q[i % states]); sink += data.M(0, 0); }));
+  report("nle", median_ns([&](int i) { nonLinearEffects(model, data, q[i % states], v[i % states]); sink += data.nle[0]; }));
+  report("crba_nle", median_ns([&](int i) {
+    crba(model, data, q[i % states]);
+    nonLinearEffects(model, data, q[i % states], v[i % states]);
+    sink += data.M(0, 0) + data.nle[0];
+  }));
+  report("aba", median_ns([&](int i) { aba(model, data, q[i % states], v[i % states], tau[i % states]); sink += data.ddq[0]; }));
+  report("rnea", median_ns([&](int i) { rnea(model, data, q[i % states], v[i % states], a[i % states]); sink += data.tau[0]; }));
+  std::fprintf(stderr, "nq = %d, nv = %d, checksum %g\n", model.nq, model.nv, sink);
+  return 0;
+}

@@ -1,0 +1,283 @@
+//! `cargo xtask bench`: our generated code and Pinocchio in C++ on the same model, side by side,
+//! in one run.
+//!
+//! Pinocchio comes from the `pin` wheel on PyPI (its C++ headers and libraries sit under
+//! `site-packages/cmeel.prefix`), installed with Eigen's headers (`cmeel-eigen`) into a virtual
+//! environment under `target/bench/`. Both sides are compiled for this CPU (`-O3 -march=native`,
+//! `-C target-cpu=native`), timed the same way (median over repetitions of batches of calls
+//! cycling through 16 states) and pinned to one core when `taskset` is there.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use anyhow::{Context, Result, bail};
+use codegen::model::{JointKind, Model};
+
+const PIN: &str = "pin==4.1.0";
+const EIGEN: &str = "cmeel-eigen==3.4.1";
+const SOURCE: &str = "xtask/bench/pinocchio_bench.cpp";
+
+/// Runs both benchmarks on models/two_puma.toml and prints the table.
+pub fn run(root: &Path) -> Result<()> {
+    let dir = root.join("target/bench");
+    std::fs::create_dir_all(&dir)?;
+    let model = codegen::model::load(&root.join("models/two_puma.toml"))?;
+    let description = dir.join("two_puma.txt");
+    std::fs::write(&description, describe(&model))?;
+    let prefix = pinocchio_prefix(&dir)?;
+    let pinocchio = build_pinocchio_bench(root, &dir, &prefix)?;
+    let ours = parse(&run_pinned(&ours_binary(root)?, &["--bench"])?)?;
+    let chain = parse(&run_pinned(
+        &pinocchio,
+        &[description.to_str().unwrap_or_default(), "chain"],
+    )?)?;
+    let free = parse(&run_pinned(
+        &pinocchio,
+        &[description.to_str().unwrap_or_default(), "freeflyer"],
+    )?)?;
+    print!("{}", table(&ours, &chain, &free)?);
+    Ok(())
+}
+
+/// The model as the C++ side reads it: one record per line (see pinocchio_bench.cpp).
+pub fn describe(model: &Model) -> String {
+    let mut out = String::new();
+    let numbers = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:?}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let _ = writeln!(out, "gravity {}", numbers(&model.gravity));
+    if let Some(p) = &model.platform {
+        let order: String = p
+            .euler_order
+            .0
+            .iter()
+            .map(|a| format!("{a:?}").to_lowercase())
+            .collect();
+        let _ = writeln!(
+            out,
+            "platform {:?} {} {order}",
+            p.mass,
+            numbers(p.inertia.as_flattened())
+        );
+    }
+    for arm in &model.arms {
+        let _ = writeln!(
+            out,
+            "arm {} {}",
+            numbers(&arm.mount),
+            numbers(arm.mount_rotation.as_flattened())
+        );
+        for j in &arm.joints {
+            let kind = match j.kind {
+                JointKind::Revolute => "revolute",
+                JointKind::Prismatic => "prismatic",
+            };
+            let _ = writeln!(
+                out,
+                "joint {kind} {} {} {} {:?} {} {}",
+                numbers(&j.axis),
+                numbers(&j.origin),
+                numbers(j.origin_rotation.as_flattened()),
+                j.link.mass,
+                numbers(&j.link.com),
+                numbers(j.link.inertia.as_flattened())
+            );
+        }
+    }
+    out
+}
+
+/// `site-packages/cmeel.prefix` of a virtual environment with `pin` and Eigen, made if missing.
+fn pinocchio_prefix(dir: &Path) -> Result<PathBuf> {
+    let venv = dir.join("venv");
+    let python = venv.join("bin/python");
+    if !python.exists() {
+        eprintln!("installing {PIN} and {EIGEN} into {}", venv.display());
+        check(
+            Command::new("python3").args(["-m", "venv"]).arg(&venv),
+            "python3 -m venv",
+        )?;
+        check(
+            Command::new(&python).args(["-m", "pip", "install", "--quiet", PIN, EIGEN]),
+            "pip install",
+        )?;
+    }
+    let output = Command::new(&python)
+        .args([
+            "-c",
+            "import sysconfig; print(sysconfig.get_paths()['purelib'])",
+        ])
+        .output()
+        .context("asking the virtual environment for site-packages")?;
+    let site = String::from_utf8(output.stdout)?.trim().to_string();
+    Ok(Path::new(&site).join("cmeel.prefix"))
+}
+
+/// Compiles the C++ benchmark unless its binary is newer than its source.
+fn build_pinocchio_bench(root: &Path, dir: &Path, prefix: &Path) -> Result<PathBuf> {
+    let source = root.join(SOURCE);
+    let binary = dir.join("pinocchio_bench");
+    let fresh = match (std::fs::metadata(&binary), std::fs::metadata(&source)) {
+        (Ok(b), Ok(s)) => b.modified()? >= s.modified()?,
+        _ => false,
+    };
+    if !fresh {
+        eprintln!("compiling {SOURCE} against Pinocchio (a few minutes)");
+        let (include, lib) = (prefix.join("include"), prefix.join("lib"));
+        check(
+            Command::new("g++")
+                .args(["-O3", "-march=native", "-std=c++17", "-DNDEBUG"])
+                // The definitions Pinocchio's CMake config exports for its Boost variant.
+                .args([
+                    "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
+                    "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
+                    "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
+                    "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
+                ])
+                .arg(format!("-I{}", include.display()))
+                .arg(format!("-I{}", include.join("eigen3").display()))
+                .arg(&source)
+                .arg("-o")
+                .arg(&binary)
+                .arg(format!("-L{}", lib.display()))
+                .arg("-lpinocchio_default")
+                .arg(format!("-Wl,-rpath,{}", lib.display())),
+            "g++",
+        )?;
+    }
+    Ok(binary)
+}
+
+/// Builds generated/benches/side_by_side.rs for this CPU and returns its executable.
+fn ours_binary(root: &Path) -> Result<PathBuf> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let output = Command::new(cargo)
+        .current_dir(root)
+        .env("RUSTFLAGS", "-C target-cpu=native")
+        .args([
+            "bench",
+            "--no-run",
+            "--package",
+            "generated",
+            "--bench",
+            "side_by_side",
+            "--message-format",
+            "json",
+        ])
+        .output()
+        .context("building the side-by-side benchmark")?;
+    if !output.status.success() {
+        bail!(
+            "building the side-by-side benchmark failed:\n{}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+    let stdout = String::from_utf8(output.stdout)?;
+    stdout
+        .lines()
+        .filter(|l| l.contains("\"side_by_side\""))
+        .find_map(|l| {
+            let key = "\"executable\":\"";
+            let start = l.find(key)? + key.len();
+            let end = start + l[start..].find('"')?;
+            Some(PathBuf::from(&l[start..end]))
+        })
+        .context("cargo did not report the benchmark's executable")
+}
+
+/// Runs a benchmark binary on one core when `taskset` is available.
+fn run_pinned(binary: &Path, args: &[&str]) -> Result<String> {
+    let pinned = Command::new("taskset")
+        .arg("-c")
+        .arg("1")
+        .arg(binary)
+        .args(args)
+        .output();
+    let output = match pinned {
+        Ok(o) if o.status.success() => o,
+        _ => Command::new(binary)
+            .args(args)
+            .output()
+            .with_context(|| format!("running {}", binary.display()))?,
+    };
+    if !output.status.success() {
+        bail!(
+            "{} failed:\n{}",
+            binary.display(),
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+    Ok(String::from_utf8(output.stdout)?)
+}
+
+fn check(command: &mut Command, what: &str) -> Result<()> {
+    let status = command
+        .status()
+        .with_context(|| format!("running {what}"))?;
+    if !status.success() {
+        bail!("{what} failed ({status})");
+    }
+    Ok(())
+}
+
+/// `name nanoseconds` lines.
+fn parse(text: &str) -> Result<Vec<(String, f64)>> {
+    text.lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let (name, ns) = l
+                .rsplit_once(' ')
+                .with_context(|| format!("unexpected benchmark line `{l}`"))?;
+            Ok((name.to_string(), ns.parse()?))
+        })
+        .collect()
+}
+
+fn table(
+    ours: &[(String, f64)],
+    chain: &[(String, f64)],
+    free: &[(String, f64)],
+) -> Result<String> {
+    let get = |list: &[(String, f64)], name: &str| {
+        list.iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| *v)
+            .with_context(|| format!("no timing for `{name}`"))
+    };
+    let rows = [
+        ("H", "mass_matrix", "crba"),
+        ("C + G", "c_plus_g", "nle"),
+        ("H + C + G (fused)", "h_c_g_fused", "crba_nle"),
+        ("H + C + G (3 calls)", "h_c_g_separately", "crba_nle"),
+        ("forward dynamics", "forward_dynamics", "aba"),
+        ("inverse dynamics", "inverse_dynamics", "rnea"),
+    ];
+    let mut out = String::new();
+    let _ = writeln!(out, "two_puma, nanoseconds per call (median), one core");
+    let _ = writeln!(
+        out,
+        "{:<20} {:>9} {:>9} | {:<16} {:>9} {:>7} {:>10} {:>7}",
+        "ours", "runtime p", "baked", "Pinocchio", "chain", "ratio", "free-flyer", "ratio"
+    );
+    for (label, ours_name, pin_name) in rows {
+        let runtime = get(ours, &format!("runtime/{ours_name}"))?;
+        let baked = get(ours, &format!("baked/{ours_name}"))?;
+        let (c, f) = (get(chain, pin_name)?, get(free, pin_name)?);
+        let _ = writeln!(
+            out,
+            "{label:<20} {runtime:>9.0} {baked:>9.0} | {:<16} {c:>9.0} {:>7.3} {f:>10.0} {:>7.3}",
+            pin_name.replace('_', " + "),
+            baked / c,
+            baked / f
+        );
+    }
+    let _ = writeln!(
+        out,
+        "ratio = ours with parameters baked in / Pinocchio; the runtime-parameter column is the same code reading Params"
+    );
+    Ok(out)
+}
