@@ -7,11 +7,12 @@
 //! reaches the output depends on hash-map iteration order.
 //!
 //! Canonical forms, applied at construction:
-//! - a sum is `constant + Σ ±term`, flattened, with like terms merged and terms in id order; a
-//!   term is never a constant or a sum, and a term scaled by `c` (|c| ≠ 1) is the product node
-//!   `|c|·term`, so that it is shared wherever it recurs;
-//! - a product is `coefficient · Π base^exponent`, flattened, with equal bases merged and bases in
-//!   id order; a base is never a constant or a product;
+//! - a sum is `constant + Σ ±term`, with like terms merged and terms in id order; a term is never
+//!   a constant, and a term scaled by `c` (|c| ≠ 1) is the product node `|c|·term`, so that it is
+//!   shared wherever it recurs; a sum used as a term stays one term (it is not flattened), so
+//!   the intermediates of the kinematic recursion stay shared;
+//! - a product is `coefficient · Π base^exponent`, with equal bases merged and bases in id
+//!   order; a base is never a constant, and only small products are flattened into it;
 //! - zeros and ones vanish, so structural zeros propagate through every operation.
 
 use std::collections::HashMap;
@@ -77,6 +78,12 @@ pub enum Node {
     /// `cos(argument)`.
     Cos(Id),
 }
+
+/// Products of at most this many factors are flattened into the products that use them, so
+/// like factors merge (`x·(x·y) = x²·y`); larger ones are kept whole, and stay shared. Sums of
+/// several terms are never flattened into other sums, for the same reason. Measured on
+/// two_puma (fused H + C + G): flattening everything gives 4223 operations, this 3682.
+const FLATTENED_PRODUCT: usize = 2;
 
 fn bits(x: f64) -> u64 {
     // -0.0 and 0.0 must hash-cons to the same node.
@@ -197,7 +204,7 @@ impl Arena {
             Node::Sum {
                 constant: k,
                 terms: ts,
-            } => {
+            } if ts.len() <= 1 => {
                 *constant += c * value(*k);
                 terms.extend(ts.iter().map(|&(t, ct)| (t, c * value(ct))));
             }
@@ -312,9 +319,21 @@ impl Arena {
                 Node::Product {
                     coefficient: k,
                     factors: fs,
-                } => {
+                } if fs.len() <= FLATTENED_PRODUCT => {
                     coefficient *= value(*k).powi(e);
                     factors.extend(fs.iter().map(|&(f, fe)| (f, fe * e)));
+                }
+                Node::Product {
+                    coefficient: k,
+                    factors: fs,
+                } => {
+                    coefficient *= value(*k).powi(e);
+                    let fs = fs.clone();
+                    let unit = self.intern(Node::Product {
+                        coefficient: bits(1.0),
+                        factors: fs,
+                    });
+                    factors.push((unit, e));
                 }
                 _ => factors.push((id, e)),
             }

@@ -6,15 +6,15 @@
 // Parameters: 9 fields of `Params`, structural zeros folded
 // Operation counts:
 //   mass_matrix            3 add     8 mul   0 div   2 sin/cos
-//   velocity_terms         4 add    20 mul   0 div   2 sin/cos
+//   velocity_terms         5 add    23 mul   0 div   2 sin/cos
 //   gravity_terms          0 add     3 mul   0 div   1 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
 //   kinetic_energy         4 add    14 mul   0 div   2 sin/cos
 //   potential_energy       0 add     3 mul   0 div   1 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms         7 add    31 mul   0 div   2 sin/cos
-//   inverse_dynamics      12 add    37 mul   0 div   2 sin/cos
-//   forward_dynamics      13 add    37 mul   2 div   2 sin/cos
+//   dynamics_terms         8 add    34 mul   0 div   2 sin/cos
+//   inverse_dynamics      13 add    38 mul   0 div   2 sin/cos
+//   forward_dynamics      14 add    40 mul   2 div   2 sin/cos
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -147,12 +147,14 @@ pub fn velocity_terms(
     let c_cart_theta = cos(cart_theta);
     let s_cart_theta = sin(cart_theta);
     let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
-    c[0] = cart_x_dot * cart_theta_dot * c_cart_theta * s_cart_theta * p.cart_theta_mass
-        - cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0;
-    c[1] = -cart_x_dot * cart_x_dot * c_cart_theta * s_cart_theta * p.cart_theta_mass
-        + cart_x_dot * s_cart_theta * p.cart_theta_mass * t0
-        - cart_x_dot * cart_theta_dot * s_cart_theta * p.cart_theta_mass
-            * p.cart_theta_com_z;
+    let t1 = cart_x_dot * cart_theta_dot * s_cart_theta;
+    c[0] = 2.0 * cart_theta_dot * c_cart_theta * cart_x_dot * s_cart_theta
+        * p.cart_theta_mass
+        + (-cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0
+            - c_cart_theta * p.cart_theta_mass * t1);
+    c[1] = -(c_cart_theta * cart_x_dot * cart_x_dot * s_cart_theta * p.cart_theta_mass
+        - s_cart_theta * cart_x_dot * p.cart_theta_mass * t0)
+        - p.cart_theta_mass * p.cart_theta_com_z * t1;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -166,7 +168,7 @@ pub fn gravity_terms(
     let cart_theta = q[1];
     let s_cart_theta = sin(cart_theta);
     *g = [0.0; DOF];
-    g[1] = p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
+    g[1] = s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -195,7 +197,7 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
 pub fn potential_energy(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS]) -> f64 {
     let cart_theta = q[1];
     let c_cart_theta = cos(cart_theta);
-    -p.gravity_z * c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z
+    -p.cart_theta_mass * p.gravity_z * c_cart_theta * p.cart_theta_com_z
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -228,20 +230,22 @@ pub fn dynamics_terms(
     let c_cart_theta = cos(cart_theta);
     let s_cart_theta = sin(cart_theta);
     let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
+    let t1 = cart_x_dot * cart_theta_dot * s_cart_theta;
     h[0][0] = p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
         + c_cart_theta * c_cart_theta * p.cart_theta_mass;
     h[0][1] = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
     h[1][1] = p.cart_theta_inertia_yy
         + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
     h[1][0] = h[0][1];
-    c[0] = cart_x_dot * cart_theta_dot * c_cart_theta * s_cart_theta * p.cart_theta_mass
-        - cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0;
-    c[1] = -cart_x_dot * cart_x_dot * c_cart_theta * s_cart_theta * p.cart_theta_mass
-        + cart_x_dot * s_cart_theta * p.cart_theta_mass * t0
-        - cart_x_dot * cart_theta_dot * s_cart_theta * p.cart_theta_mass
-            * p.cart_theta_com_z;
+    c[0] = 2.0 * cart_theta_dot * c_cart_theta * cart_x_dot * s_cart_theta
+        * p.cart_theta_mass
+        + (-cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0
+            - c_cart_theta * p.cart_theta_mass * t1);
+    c[1] = -(c_cart_theta * cart_x_dot * cart_x_dot * s_cart_theta * p.cart_theta_mass
+        - s_cart_theta * cart_x_dot * p.cart_theta_mass * t0)
+        - p.cart_theta_mass * p.cart_theta_com_z * t1;
     *g = [0.0; DOF];
-    g[1] = p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
+    g[1] = s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -263,17 +267,20 @@ pub fn inverse_dynamics(
     let c_cart_theta = cos(cart_theta);
     let s_cart_theta = sin(cart_theta);
     let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
-    tau[0] = cart_x_dot * cart_theta_dot * c_cart_theta * s_cart_theta
-        * p.cart_theta_mass - cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0
+    let t1 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
+    let t2 = cart_x_dot * cart_theta_dot * s_cart_theta;
+    tau[0] = (2.0 * cart_theta_dot * c_cart_theta * cart_x_dot * s_cart_theta
+        * p.cart_theta_mass
+        + (-cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0
+            - c_cart_theta * p.cart_theta_mass * t2))
         + (p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
             + c_cart_theta * c_cart_theta * p.cart_theta_mass) * cart_x_ddot
-        + c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z * cart_theta_ddot;
-    tau[1] = -cart_x_dot * cart_x_dot * c_cart_theta * s_cart_theta * p.cart_theta_mass
-        + cart_x_dot * s_cart_theta * p.cart_theta_mass * t0
-        - cart_x_dot * cart_theta_dot * s_cart_theta * p.cart_theta_mass
-            * p.cart_theta_com_z
-        + p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z
-        + c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z * cart_x_ddot
+        + t1 * cart_theta_ddot;
+    tau[1] = (-(c_cart_theta * cart_x_dot * cart_x_dot * s_cart_theta * p.cart_theta_mass
+        - s_cart_theta * cart_x_dot * p.cart_theta_mass * t0)
+        - p.cart_theta_mass * p.cart_theta_com_z * t2)
+        + s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z
+        + t1 * cart_x_ddot
         + (p.cart_theta_inertia_yy
             + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z)
             * cart_theta_ddot;
@@ -298,6 +305,7 @@ pub fn forward_dynamics(
     let c_cart_theta = cos(cart_theta);
     let s_cart_theta = sin(cart_theta);
     let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
+    let t1 = cart_x_dot * cart_theta_dot * s_cart_theta;
     let mut h_0_0 = p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
         + c_cart_theta * c_cart_theta * p.cart_theta_mass;
     let h_1_0 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
@@ -307,14 +315,14 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -cart_x_dot * cart_theta_dot * c_cart_theta * s_cart_theta
-        * p.cart_theta_mass + cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0
-        + tau_cart_x;
-    let mut x_1 = cart_x_dot * cart_x_dot * c_cart_theta * s_cart_theta
-        * p.cart_theta_mass - cart_x_dot * s_cart_theta * p.cart_theta_mass * t0
-        + cart_x_dot * cart_theta_dot * s_cart_theta * p.cart_theta_mass
-            * p.cart_theta_com_z
-        - p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z
+    let mut x_0 = -(2.0 * cart_theta_dot * c_cart_theta * cart_x_dot * s_cart_theta
+        * p.cart_theta_mass
+        + (-cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0
+            - c_cart_theta * p.cart_theta_mass * t1)) + tau_cart_x;
+    let mut x_1 = -(-(c_cart_theta * cart_x_dot * cart_x_dot * s_cart_theta
+        * p.cart_theta_mass - s_cart_theta * cart_x_dot * p.cart_theta_mass * t0)
+        - p.cart_theta_mass * p.cart_theta_com_z * t1)
+        - s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z
         + tau_cart_theta;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;

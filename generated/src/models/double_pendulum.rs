@@ -5,16 +5,16 @@
 // Road corners (R = 0): none
 // Parameters: 10 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix            9 add    17 mul   0 div   2 sin/cos
-//   velocity_terms         6 add    28 mul   0 div   2 sin/cos
-//   gravity_terms          4 add    16 mul   0 div   4 sin/cos
+//   mass_matrix            8 add    15 mul   0 div   2 sin/cos
+//   velocity_terms         8 add    35 mul   0 div   2 sin/cos
+//   gravity_terms          4 add    20 mul   0 div   4 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy         6 add    22 mul   0 div   2 sin/cos
+//   kinetic_energy         6 add    20 mul   0 div   2 sin/cos
 //   potential_energy       3 add    11 mul   0 div   4 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms        19 add    61 mul   0 div   4 sin/cos
-//   inverse_dynamics      25 add    65 mul   0 div   4 sin/cos
-//   forward_dynamics      26 add    67 mul   2 div   4 sin/cos
+//   dynamics_terms        20 add    66 mul   0 div   4 sin/cos
+//   inverse_dynamics      26 add    70 mul   0 div   4 sin/cos
+//   forward_dynamics      27 add    72 mul   2 div   4 sin/cos
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -131,15 +131,13 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
     let t0 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
-    let t1 = p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    h[0][0] = p.arm_q1_inertia_yy + p.arm_q2_inertia_yy
-        + p.arm_q2_origin_x * p.arm_q2_origin_x * s_arm_q2 * s_arm_q2 * p.arm_q2_mass
-        + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
-        - p.arm_q2_mass * p.arm_q2_com_x * t0
-        - p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * t0;
-    h[0][1] = p.arm_q2_inertia_yy + t1
-        + p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    h[1][1] = p.arm_q2_inertia_yy + t1;
+    let t1 = p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass;
+    let t2 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
+    h[0][0] = p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
+        + p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass
+        + (p.arm_q2_inertia_yy - p.arm_q2_mass * p.arm_q2_com_x * t0) - t0 * t1;
+    h[0][1] = t2 + p.arm_q2_com_x * t1;
+    h[1][1] = t2;
     h[1][0] = h[0][1];
 }
 
@@ -157,16 +155,18 @@ pub fn velocity_terms(
     let arm_q2_dot = qd[1];
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
+    let v_arm_q2_x = arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
     let t0 = -arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
         - (arm_q1_dot + arm_q2_dot) * p.arm_q2_com_x;
-    let t1 = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass
-        * p.arm_q2_com_x;
-    c[0] = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * p.arm_q2_origin_x * c_arm_q2
-        * s_arm_q2 * p.arm_q2_mass - t1
-        + arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0;
-    c[1] = -arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * p.arm_q2_origin_x * c_arm_q2
-        * s_arm_q2 * p.arm_q2_mass
-        - arm_q1_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0 - t1;
+    let t1 = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * s_arm_q2;
+    let t2 = p.arm_q2_mass * p.arm_q2_com_x * t1;
+    c[0] = (arm_q2_dot * c_arm_q2 * p.arm_q2_origin_x * v_arm_q2_x * p.arm_q2_mass
+        + p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * arm_q1_dot * arm_q2_dot
+            * p.arm_q2_origin_x * c_arm_q2) - t2
+        - (p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * t1
+            - arm_q2_dot * s_arm_q2 * p.arm_q2_origin_x * p.arm_q2_mass * t0);
+    c[1] = -(c_arm_q2 * arm_q1_dot * p.arm_q2_origin_x * v_arm_q2_x * p.arm_q2_mass
+        + s_arm_q2 * arm_q1_dot * p.arm_q2_origin_x * p.arm_q2_mass * t0) - t2;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -183,13 +183,13 @@ pub fn gravity_terms(
     let s_arm_q1 = sin(arm_q1);
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
-    let t0 = p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    g[0] = -t0
-        + c_arm_q1
-            * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
-                + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
-                + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x);
-    g[1] = p.gravity_z * c_arm_q1 * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x - t0;
+    g[0] = c_arm_q1
+        * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
+            + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
+            + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
+        - s_arm_q1 * p.gravity_z * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    g[1] = c_arm_q2 * p.gravity_z * c_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x
+        - s_arm_q2 * p.gravity_z * s_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -207,13 +207,12 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
+    let v_arm_q2_x = arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
     let t0 = -arm_q1_dot * p.arm_q2_origin_x * c_arm_q2 - w_arm_q2_y * p.arm_q2_com_x;
     0.5 * arm_q1_dot * arm_q1_dot * p.arm_q1_inertia_yy
         + 0.5 * w_arm_q2_y * w_arm_q2_y * p.arm_q2_inertia_yy
         + 0.5 * arm_q1_dot * arm_q1_dot * p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
-        + 0.5 * p.arm_q2_mass
-            * (arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * p.arm_q2_origin_x * s_arm_q2
-                * s_arm_q2 + t0 * t0)
+        + 0.5 * p.arm_q2_mass * (v_arm_q2_x * v_arm_q2_x + t0 * t0)
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -225,7 +224,7 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS]) -> f
     let s_arm_q1 = sin(arm_q1);
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
-    p.gravity_z * s_arm_q1 * p.arm_q1_mass * p.arm_q1_com_x
+    p.arm_q1_mass * p.gravity_z * s_arm_q1 * p.arm_q1_com_x
         - p.arm_q2_mass
             * (-p.gravity_z * s_arm_q1 * p.arm_q2_origin_x
                 + (-p.gravity_z * s_arm_q1 * c_arm_q2
@@ -264,34 +263,33 @@ pub fn dynamics_terms(
     let s_arm_q1 = sin(arm_q1);
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
+    let v_arm_q2_x = arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
     let t0 = -arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
         - (arm_q1_dot + arm_q2_dot) * p.arm_q2_com_x;
-    let t1 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
-    let t2 = p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t3 = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass
-        * p.arm_q2_com_x;
-    let t4 = p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    h[0][0] = p.arm_q1_inertia_yy + p.arm_q2_inertia_yy
-        + p.arm_q2_origin_x * p.arm_q2_origin_x * s_arm_q2 * s_arm_q2 * p.arm_q2_mass
-        + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
-        - p.arm_q2_mass * p.arm_q2_com_x * t1
-        - p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * t1;
-    h[0][1] = p.arm_q2_inertia_yy + t2
-        + p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    h[1][1] = p.arm_q2_inertia_yy + t2;
+    let t1 = p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass;
+    let t2 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
+    let t3 = p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass;
+    let t4 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
+    let t5 = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * s_arm_q2;
+    let t6 = p.arm_q2_mass * p.arm_q2_com_x * t5;
+    h[0][0] = p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
+        + p.arm_q2_origin_x * s_arm_q2 * t1
+        + (p.arm_q2_inertia_yy - p.arm_q2_mass * p.arm_q2_com_x * t2) - t2 * t3;
+    h[0][1] = t4 + p.arm_q2_com_x * t3;
+    h[1][1] = t4;
     h[1][0] = h[0][1];
-    c[0] = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * p.arm_q2_origin_x * c_arm_q2
-        * s_arm_q2 * p.arm_q2_mass - t3
-        + arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0;
-    c[1] = -arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * p.arm_q2_origin_x * c_arm_q2
-        * s_arm_q2 * p.arm_q2_mass
-        - arm_q1_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0 - t3;
-    g[0] = -t4
-        + c_arm_q1
-            * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
-                + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
-                + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x);
-    g[1] = p.gravity_z * c_arm_q1 * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x - t4;
+    c[0] = (arm_q2_dot * c_arm_q2 * p.arm_q2_origin_x * v_arm_q2_x * p.arm_q2_mass
+        + t1 * arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * c_arm_q2) - t6
+        - (t3 * t5 - arm_q2_dot * s_arm_q2 * p.arm_q2_origin_x * p.arm_q2_mass * t0);
+    c[1] = -(c_arm_q2 * arm_q1_dot * p.arm_q2_origin_x * v_arm_q2_x * p.arm_q2_mass
+        + s_arm_q2 * arm_q1_dot * p.arm_q2_origin_x * p.arm_q2_mass * t0) - t6;
+    g[0] = c_arm_q1
+        * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
+            + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
+            + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
+        - s_arm_q1 * p.gravity_z * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    g[1] = c_arm_q2 * p.gravity_z * c_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x
+        - s_arm_q2 * p.gravity_z * s_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -315,33 +313,33 @@ pub fn inverse_dynamics(
     let s_arm_q1 = sin(arm_q1);
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
+    let v_arm_q2_x = arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
     let t0 = -arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
         - (arm_q1_dot + arm_q2_dot) * p.arm_q2_com_x;
-    let t1 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
-    let t2 = p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t3 = p.arm_q2_inertia_yy + t2
-        + p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    let t4 = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass
-        * p.arm_q2_com_x;
-    let t5 = p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    tau[0] = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * p.arm_q2_origin_x * c_arm_q2
-        * s_arm_q2 * p.arm_q2_mass - t4
-        + arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0 - t5
-        + c_arm_q1
+    let t1 = p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass;
+    let t2 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
+    let t3 = p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass;
+    let t4 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
+    let t5 = t4 + p.arm_q2_com_x * t3;
+    let t6 = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * s_arm_q2;
+    let t7 = p.arm_q2_mass * p.arm_q2_com_x * t6;
+    tau[0] = ((arm_q2_dot * c_arm_q2 * p.arm_q2_origin_x * v_arm_q2_x * p.arm_q2_mass
+        + t1 * arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * c_arm_q2) - t7
+        - (t3 * t6 - arm_q2_dot * s_arm_q2 * p.arm_q2_origin_x * p.arm_q2_mass * t0))
+        + (c_arm_q1
             * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
                 + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
                 + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
-        + (p.arm_q1_inertia_yy + p.arm_q2_inertia_yy
-            + p.arm_q2_origin_x * p.arm_q2_origin_x * s_arm_q2 * s_arm_q2 * p.arm_q2_mass
-            + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
-            - p.arm_q2_mass * p.arm_q2_com_x * t1
-            - p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * t1) * arm_q1_ddot
-        + t3 * arm_q2_ddot;
-    tau[1] = -arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * p.arm_q2_origin_x * c_arm_q2
-        * s_arm_q2 * p.arm_q2_mass
-        - arm_q1_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0 - t4
-        + p.gravity_z * c_arm_q1 * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x - t5
-        + t3 * arm_q1_ddot + (p.arm_q2_inertia_yy + t2) * arm_q2_ddot;
+            - s_arm_q1 * p.gravity_z * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
+        + (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
+            + p.arm_q2_origin_x * s_arm_q2 * t1
+            + (p.arm_q2_inertia_yy - p.arm_q2_mass * p.arm_q2_com_x * t2) - t2 * t3)
+            * arm_q1_ddot + t5 * arm_q2_ddot;
+    tau[1] = (-(c_arm_q2 * arm_q1_dot * p.arm_q2_origin_x * v_arm_q2_x * p.arm_q2_mass
+        + s_arm_q2 * arm_q1_dot * p.arm_q2_origin_x * p.arm_q2_mass * t0) - t7)
+        + (c_arm_q2 * p.gravity_z * c_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x
+            - s_arm_q2 * p.gravity_z * s_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x)
+        + t5 * arm_q1_ddot + t4 * arm_q2_ddot;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -365,36 +363,39 @@ pub fn forward_dynamics(
     let s_arm_q1 = sin(arm_q1);
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
+    let v_arm_q2_x = arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
     let t0 = -arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
         - (arm_q1_dot + arm_q2_dot) * p.arm_q2_com_x;
-    let t1 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
-    let t2 = p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t3 = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass
-        * p.arm_q2_com_x;
-    let t4 = p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    let mut h_0_0 = p.arm_q1_inertia_yy + p.arm_q2_inertia_yy
-        + p.arm_q2_origin_x * p.arm_q2_origin_x * s_arm_q2 * s_arm_q2 * p.arm_q2_mass
-        + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
-        - p.arm_q2_mass * p.arm_q2_com_x * t1
-        - p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * t1;
-    let h_1_0 = p.arm_q2_inertia_yy + t2
-        + p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    let h_1_1 = p.arm_q2_inertia_yy + t2;
+    let t1 = p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass;
+    let t2 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
+    let t3 = p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass;
+    let t4 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
+    let t5 = arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * s_arm_q2;
+    let t6 = p.arm_q2_mass * p.arm_q2_com_x * t5;
+    let mut h_0_0 = p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
+        + p.arm_q2_origin_x * s_arm_q2 * t1
+        + (p.arm_q2_inertia_yy - p.arm_q2_mass * p.arm_q2_com_x * t2) - t2 * t3;
+    let h_1_0 = t4 + p.arm_q2_com_x * t3;
+    let h_1_1 = t4;
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * p.arm_q2_origin_x
-        * c_arm_q2 * s_arm_q2 * p.arm_q2_mass + t3
-        - arm_q2_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0 + t4
-        - c_arm_q1
+    let mut x_0 = -((arm_q2_dot * c_arm_q2 * p.arm_q2_origin_x * v_arm_q2_x
+        * p.arm_q2_mass + t1 * arm_q1_dot * arm_q2_dot * p.arm_q2_origin_x * c_arm_q2)
+        - t6
+        - (t3 * t5 - arm_q2_dot * s_arm_q2 * p.arm_q2_origin_x * p.arm_q2_mass * t0))
+        - (c_arm_q1
             * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
                 + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
-                + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x) + tau_arm_q1;
-    let mut x_1 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * p.arm_q2_origin_x
-        * c_arm_q2 * s_arm_q2 * p.arm_q2_mass
-        + arm_q1_dot * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass * t0 + t3
-        - p.gravity_z * c_arm_q1 * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x + t4
+                + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
+            - s_arm_q1 * p.gravity_z * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
+        + tau_arm_q1;
+    let mut x_1 = -(-(c_arm_q2 * arm_q1_dot * p.arm_q2_origin_x * v_arm_q2_x
+        * p.arm_q2_mass + s_arm_q2 * arm_q1_dot * p.arm_q2_origin_x * p.arm_q2_mass * t0)
+        - t6)
+        - (c_arm_q2 * p.gravity_z * c_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x
+            - s_arm_q2 * p.gravity_z * s_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x)
         + tau_arm_q2;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;

@@ -128,7 +128,7 @@ pub fn gravity_terms(
 ) {
     let arm_q = q[0];
     let c_arm_q = cos(arm_q);
-    g[0] = p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x;
+    g[0] = c_arm_q * p.gravity_z * p.arm_q_mass * p.arm_q_com_x;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -150,7 +150,7 @@ pub fn kinetic_energy(p: &Params, _q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
 pub fn potential_energy(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS]) -> f64 {
     let arm_q = q[0];
     let s_arm_q = sin(arm_q);
-    p.gravity_z * s_arm_q * p.arm_q_mass * p.arm_q_com_x
+    p.arm_q_mass * p.gravity_z * s_arm_q * p.arm_q_com_x
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -181,7 +181,7 @@ pub fn dynamics_terms(
     let c_arm_q = cos(arm_q);
     h[0][0] = p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x;
     *c = [0.0; DOF];
-    g[0] = p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x;
+    g[0] = c_arm_q * p.gravity_z * p.arm_q_mass * p.arm_q_com_x;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -198,7 +198,7 @@ pub fn inverse_dynamics(
     let arm_q = q[0];
     let arm_q_ddot = qdd[0];
     let c_arm_q = cos(arm_q);
-    tau[0] = p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x
+    tau[0] = c_arm_q * p.gravity_z * p.arm_q_mass * p.arm_q_com_x
         + (p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x)
             * arm_q_ddot;
 }
@@ -219,7 +219,7 @@ pub fn forward_dynamics(
     let c_arm_q = cos(arm_q);
     let h_0_0 = p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x + tau_arm_q;
+    let mut x_0 = -c_arm_q * p.gravity_z * p.arm_q_mass * p.arm_q_com_x + tau_arm_q;
     x_0 *= inv_d_0;
     qdd[0] = x_0;
 }

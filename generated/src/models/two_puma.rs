@@ -5,16 +5,16 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 63 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix          838 add  1275 mul   0 div  18 sin/cos
-//   velocity_terms       729 add   995 mul   0 div  18 sin/cos
-//   gravity_terms        112 add   282 mul   0 div  16 sin/cos
+//   mass_matrix          649 add  1255 mul   0 div  18 sin/cos
+//   velocity_terms       539 add   979 mul   0 div  18 sin/cos
+//   gravity_terms         90 add   184 mul   0 div  16 sin/cos
 //   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy       128 add   167 mul   0 div  18 sin/cos
-//   potential_energy      68 add   105 mul   0 div  16 sin/cos
+//   kinetic_energy       104 add   167 mul   0 div  18 sin/cos
+//   potential_energy      54 add    81 mul   0 div  16 sin/cos
 //   dissipation           27 add    68 mul   0 div   4 sin/cos
-//   dynamics_terms      1679 add  2544 mul   0 div  18 sin/cos
-//   inverse_dynamics    1806 add  2662 mul   0 div  18 sin/cos
-//   forward_dynamics    1981 add  2890 mul  12 div  18 sin/cos
+//   dynamics_terms      1278 add  2404 mul   0 div  18 sin/cos
+//   inverse_dynamics    1405 add  2522 mul   0 div  18 sin/cos
+//   forward_dynamics    1580 add  2750 mul  12 div  18 sin/cos
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -511,8 +511,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t18 = c_a2_q2 * t16 - t1 * s_a2_q2;
     let t19 = s_a2_q3 * t18 + c_a2_q3 * t17;
     let t20 = c_a2_q3 * t18 - s_a2_q3 * t17;
-    let t21 = p.a2_q2_mass * t17 + c_a2_q3 * p.a2_q3_mass * t19
-        - s_a2_q3 * p.a2_q3_mass * t20;
+    let t21 = p.a2_q2_mass * t17
+        + (c_a2_q3 * p.a2_q3_mass * t19 - s_a2_q3 * p.a2_q3_mass * t20);
     let t22 = p.a2_q2_mass * t18 + s_a2_q3 * p.a2_q3_mass * t19
         + c_a2_q3 * p.a2_q3_mass * t20;
     let t23 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
@@ -520,668 +520,521 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t25 = c_a1_q2 * t23 - t1 * s_a1_q2;
     let t26 = s_a1_q3 * t25 + c_a1_q3 * t24;
     let t27 = c_a1_q3 * t25 - s_a1_q3 * t24;
-    let t28 = p.a1_q2_mass * t24 + c_a1_q3 * p.a1_q3_mass * t26
-        - s_a1_q3 * p.a1_q3_mass * t27;
+    let t28 = p.a1_q2_mass * t24
+        + (c_a1_q3 * p.a1_q3_mass * t26 - s_a1_q3 * p.a1_q3_mass * t27);
     let t29 = p.a1_q2_mass * t25 + s_a1_q3 * p.a1_q3_mass * t26
         + c_a1_q3 * p.a1_q3_mass * t27;
-    let t30 = t1 * p.a2_q1_mass + t1 * p.a1_q1_mass + t1 * p.platform_mass
-        + c_a2_q2 * t21 - s_a2_q2 * t22 + c_a1_q2 * t28 - s_a1_q2 * t29;
-    let t31 = t0 * p.platform_mass;
+    let t30 = t1 * p.platform_mass + (t1 * p.a2_q1_mass + c_a2_q2 * t21 - s_a2_q2 * t22)
+        + (t1 * p.a1_q1_mass + c_a1_q2 * t28 - s_a1_q2 * t29);
+    let t31 = p.a2_q1_mass * t16 + (s_a2_q2 * t21 + c_a2_q2 * t22);
     let t32 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
-    let t33 = p.a2_q3_mass * t32;
-    let t34 = p.a2_q2_mass * t32;
-    let t35 = p.a2_q1_mass * t32;
-    let t36 = s_a2_q1 * (-t33 - t34 - t35);
-    let t37 = p.a2_q1_mass * t16 + s_a2_q2 * t21 + c_a2_q2 * t22;
-    let t38 = c_a2_q1 * t37;
-    let t39 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
-    let t40 = p.a1_q3_mass * t39;
-    let t41 = p.a1_q2_mass * t39;
-    let t42 = p.a1_q1_mass * t39;
-    let t43 = s_a1_q1 * (-t40 - t41 - t42);
-    let t44 = p.a1_q1_mass * t23 + s_a1_q2 * t28 + c_a1_q2 * t29;
-    let t45 = c_a1_q1 * t44;
-    let t46 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t47 = s_a2_q2 * t46 + t3 * c_a2_q2;
-    let t48 = c_a2_q2 * t46 - t3 * s_a2_q2;
-    let t49 = s_a2_q3 * t48 + c_a2_q3 * t47;
-    let t50 = c_a2_q3 * t48 - s_a2_q3 * t47;
-    let t51 = p.a2_q2_mass * t47 + c_a2_q3 * p.a2_q3_mass * t49
-        - s_a2_q3 * p.a2_q3_mass * t50;
-    let t52 = p.a2_q2_mass * t48 + s_a2_q3 * p.a2_q3_mass * t49
-        + c_a2_q3 * p.a2_q3_mass * t50;
-    let t53 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t54 = s_a1_q2 * t53 + t3 * c_a1_q2;
-    let t55 = c_a1_q2 * t53 - t3 * s_a1_q2;
-    let t56 = s_a1_q3 * t55 + c_a1_q3 * t54;
-    let t57 = c_a1_q3 * t55 - s_a1_q3 * t54;
-    let t58 = p.a1_q2_mass * t54 + c_a1_q3 * p.a1_q3_mass * t56
-        - s_a1_q3 * p.a1_q3_mass * t57;
-    let t59 = p.a1_q2_mass * t55 + s_a1_q3 * p.a1_q3_mass * t56
-        + c_a1_q3 * p.a1_q3_mass * t57;
-    let t60 = t3 * p.a2_q1_mass + t3 * p.a1_q1_mass + t3 * p.platform_mass
-        + c_a2_q2 * t51 - s_a2_q2 * t52 + c_a1_q2 * t58 - s_a1_q2 * t59;
-    let t61 = t2 * p.platform_mass;
-    let t62 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
-    let t63 = p.a2_q3_mass * t62;
-    let t64 = p.a2_q2_mass * t62;
-    let t65 = p.a2_q1_mass * t62;
-    let t66 = s_a2_q1 * (-t63 - t64 - t65);
-    let t67 = p.a2_q1_mass * t46 + s_a2_q2 * t51 + c_a2_q2 * t52;
-    let t68 = c_a2_q1 * t67;
-    let t69 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
-    let t70 = p.a1_q3_mass * t69;
-    let t71 = p.a1_q2_mass * t69;
-    let t72 = p.a1_q1_mass * t69;
-    let t73 = s_a1_q1 * (-t70 - t71 - t72);
-    let t74 = p.a1_q1_mass * t53 + s_a1_q2 * t58 + c_a1_q2 * t59;
-    let t75 = c_a1_q1 * t74;
-    let t76 = s_pitch * t60 + c_pitch * (t61 + t66 + t68 + t73 + t75);
-    let t77 = c_roll
-        * (c_yaw * c_roll * p.platform_mass + c_a2_q1 * (t63 + t64 + t65) + s_a2_q1 * t67
-            + c_a1_q1 * (t70 + t71 + t72) + s_a1_q1 * t74)
-        - s_roll * (c_pitch * t60 + s_pitch * (-t61 - t66 - t68 - t73 - t75));
-    let t78 = t13 * p.a2_q2_mass + c_a2_q3 * t15 * p.a2_q3_mass
-        - s_a2_q3 * t14 * p.a2_q3_mass;
-    let t79 = t12 * p.a2_q2_mass + s_a2_q3 * t15 * p.a2_q3_mass
+    let t33 = p.a2_q1_mass * t32 + (p.a2_q3_mass * t32 + p.a2_q2_mass * t32);
+    let t34 = p.a1_q1_mass * t23 + (s_a1_q2 * t28 + c_a1_q2 * t29);
+    let t35 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
+    let t36 = p.a1_q1_mass * t35 + (p.a1_q3_mass * t35 + p.a1_q2_mass * t35);
+    let t37 = t0 * p.platform_mass + (c_a2_q1 * t31 - s_a2_q1 * t33)
+        + (c_a1_q1 * t34 - s_a1_q1 * t36);
+    let t38 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t39 = s_a2_q2 * t38 + t3 * c_a2_q2;
+    let t40 = c_a2_q2 * t38 - t3 * s_a2_q2;
+    let t41 = s_a2_q3 * t40 + c_a2_q3 * t39;
+    let t42 = c_a2_q3 * t40 - s_a2_q3 * t39;
+    let t43 = p.a2_q2_mass * t39
+        + (c_a2_q3 * p.a2_q3_mass * t41 - s_a2_q3 * p.a2_q3_mass * t42);
+    let t44 = p.a2_q2_mass * t40 + s_a2_q3 * p.a2_q3_mass * t41
+        + c_a2_q3 * p.a2_q3_mass * t42;
+    let t45 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t46 = s_a1_q2 * t45 + t3 * c_a1_q2;
+    let t47 = c_a1_q2 * t45 - t3 * s_a1_q2;
+    let t48 = s_a1_q3 * t47 + c_a1_q3 * t46;
+    let t49 = c_a1_q3 * t47 - s_a1_q3 * t46;
+    let t50 = p.a1_q2_mass * t46
+        + (c_a1_q3 * p.a1_q3_mass * t48 - s_a1_q3 * p.a1_q3_mass * t49);
+    let t51 = p.a1_q2_mass * t47 + s_a1_q3 * p.a1_q3_mass * t48
+        + c_a1_q3 * p.a1_q3_mass * t49;
+    let t52 = t3 * p.platform_mass + (t3 * p.a2_q1_mass + c_a2_q2 * t43 - s_a2_q2 * t44)
+        + (t3 * p.a1_q1_mass + c_a1_q2 * t50 - s_a1_q2 * t51);
+    let t53 = p.a2_q1_mass * t38 + (s_a2_q2 * t43 + c_a2_q2 * t44);
+    let t54 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
+    let t55 = p.a2_q1_mass * t54 + (p.a2_q3_mass * t54 + p.a2_q2_mass * t54);
+    let t56 = p.a1_q1_mass * t45 + (s_a1_q2 * t50 + c_a1_q2 * t51);
+    let t57 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
+    let t58 = p.a1_q1_mass * t57 + (p.a1_q3_mass * t57 + p.a1_q2_mass * t57);
+    let t59 = t2 * p.platform_mass + (c_a2_q1 * t53 - s_a2_q1 * t55)
+        + (c_a1_q1 * t56 - s_a1_q1 * t58);
+    let t60 = s_pitch * t52 + c_pitch * t59;
+    let t61 = c_roll
+        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t55 + s_a2_q1 * t53)
+            + (c_a1_q1 * t58 + s_a1_q1 * t56))
+        - s_roll * (c_pitch * t52 - s_pitch * t59);
+    let t62 = t13 * p.a2_q2_mass
+        + (c_a2_q3 * t15 * p.a2_q3_mass - s_a2_q3 * t14 * p.a2_q3_mass);
+    let t63 = t12 * p.a2_q2_mass + s_a2_q3 * t15 * p.a2_q3_mass
         + c_a2_q3 * t14 * p.a2_q3_mass;
-    let t80 = t7 * p.a1_q2_mass + c_a1_q3 * t9 * p.a1_q3_mass
-        - s_a1_q3 * t8 * p.a1_q3_mass;
-    let t81 = t6 * p.a1_q2_mass + s_a1_q3 * t9 * p.a1_q3_mass
+    let t64 = t7 * p.a1_q2_mass
+        + (c_a1_q3 * t9 * p.a1_q3_mass - s_a1_q3 * t8 * p.a1_q3_mass);
+    let t65 = t6 * p.a1_q2_mass + s_a1_q3 * t9 * p.a1_q3_mass
         + c_a1_q3 * t8 * p.a1_q3_mass;
-    let t82 = c_roll * c_pitch * p.a2_q1_mass + c_roll * c_pitch * p.a1_q1_mass
-        + c_roll * c_pitch * p.platform_mass + c_a2_q2 * t78 - s_a2_q2 * t79
-        + c_a1_q2 * t80 - s_a1_q2 * t81;
-    let t83 = c_roll * s_pitch * p.platform_mass;
-    let t84 = t11 * p.a2_q3_mass;
-    let t85 = t11 * p.a2_q2_mass;
-    let t86 = t11 * p.a2_q1_mass;
-    let t87 = s_a2_q1 * (-t84 - t85 - t86);
-    let t88 = t10 * p.a2_q1_mass + s_a2_q2 * t78 + c_a2_q2 * t79;
-    let t89 = c_a2_q1 * t88;
-    let t90 = t5 * p.a1_q3_mass;
-    let t91 = t5 * p.a1_q2_mass;
-    let t92 = t5 * p.a1_q1_mass;
-    let t93 = s_a1_q1 * (-t90 - t91 - t92);
-    let t94 = t4 * p.a1_q1_mass + s_a1_q2 * t80 + c_a1_q2 * t81;
-    let t95 = c_a1_q1 * t94;
-    let t96 = s_pitch * t82 + c_pitch * (-t83 + t87 + t89 + t93 + t95);
-    let t97 = s_roll * p.platform_mass + c_a2_q1 * (t84 + t85 + t86) + s_a2_q1 * t88
-        + c_a1_q1 * (t90 + t91 + t92) + s_a1_q1 * t94;
-    let t98 = c_pitch * t82 + s_pitch * (t83 - t87 - t89 - t93 - t95);
-    let t99 = c_roll * t97 - s_roll * t98;
-    let t100 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t101 = p.a2_q1_mass * t100;
-    let t102 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t103 = p.a1_q1_mass * t102;
-    let t104 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t105 = c_a2_q1 * t104;
-    let t106 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t107 = s_a2_q1 * t106;
-    let t108 = t105 + t107 + t11 * p.a2_q2_origin_z;
-    let t109 = s_a2_q2 * t108;
-    let t110 = c_a2_q2 * t100;
-    let t111 = t109 + t110 - t11 * p.a2_q2_com_x;
-    let t112 = c_a2_q2 * t108 - s_a2_q2 * t100;
-    let t113 = t109 + t110 - t11 * p.a2_q3_origin_x;
-    let t114 = s_a2_q3 * t112 + c_a2_q3 * t113 - t11 * p.a2_q3_com_x;
-    let t115 = c_a2_q3 * p.a2_q3_mass * t114;
-    let t116 = c_a2_q3 * t112 - s_a2_q3 * t113;
-    let t117 = s_a2_q3 * p.a2_q3_mass * t116;
-    let t118 = p.a2_q2_mass * t111 + t115 - t117;
-    let t119 = c_a2_q2 * t118;
-    let t120 = p.a2_q2_mass * t112 + s_a2_q3 * p.a2_q3_mass * t114
-        + c_a2_q3 * p.a2_q3_mass * t116;
-    let t121 = s_a2_q2 * t120;
-    let t122 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t123 = c_a1_q1 * t122;
-    let t124 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t125 = s_a1_q1 * t124;
-    let t126 = t123 + t125 + t5 * p.a1_q2_origin_z;
-    let t127 = s_a1_q2 * t126;
-    let t128 = c_a1_q2 * t102;
-    let t129 = t127 + t128 - t5 * p.a1_q2_com_x;
-    let t130 = c_a1_q2 * t126 - s_a1_q2 * t102;
-    let t131 = t127 + t128 - t5 * p.a1_q3_origin_x;
-    let t132 = s_a1_q3 * t130 + c_a1_q3 * t131 - t5 * p.a1_q3_com_x;
-    let t133 = c_a1_q3 * p.a1_q3_mass * t132;
-    let t134 = c_a1_q3 * t130 - s_a1_q3 * t131;
-    let t135 = s_a1_q3 * p.a1_q3_mass * t134;
-    let t136 = p.a1_q2_mass * t129 + t133 - t135;
-    let t137 = c_a1_q2 * t136;
-    let t138 = p.a1_q2_mass * t130 + s_a1_q3 * p.a1_q3_mass * t132
-        + c_a1_q3 * p.a1_q3_mass * t134;
-    let t139 = s_a1_q2 * t138;
-    let t140 = t101 + t103 + t119 - t121 + t137 - t139;
-    let t141 = c_a2_q1 * t106;
-    let t142 = s_a2_q1 * t104;
-    let t143 = t10 * p.a2_q2_origin_z;
-    let t144 = t141 - t142 - t143 + t13 * p.a2_q3_origin_x + t15 * p.a2_q3_com_x;
-    let t145 = p.a2_q3_mass * t144;
-    let t146 = t141 - t142 - t143 + t13 * p.a2_q2_com_x;
-    let t147 = p.a2_q2_mass * t146;
-    let t148 = t141 - t142 - t10 * p.a2_q1_com_z;
-    let t149 = p.a2_q1_mass * t148;
-    let t150 = s_a2_q1 * (-t145 - t147 - t149);
-    let t151 = t105 + t107 + t11 * p.a2_q1_com_z;
-    let t152 = s_a2_q2 * t118;
-    let t153 = c_a2_q2 * t120;
-    let t154 = p.a2_q1_mass * t151 + t152 + t153;
-    let t155 = c_a2_q1 * t154;
-    let t156 = c_a1_q1 * t124;
-    let t157 = s_a1_q1 * t122;
-    let t158 = t4 * p.a1_q2_origin_z;
-    let t159 = t156 - t157 - t158 + t7 * p.a1_q3_origin_x + t9 * p.a1_q3_com_x;
-    let t160 = p.a1_q3_mass * t159;
-    let t161 = t156 - t157 - t158 + t7 * p.a1_q2_com_x;
-    let t162 = p.a1_q2_mass * t161;
-    let t163 = t156 - t157 - t4 * p.a1_q1_com_z;
-    let t164 = p.a1_q1_mass * t163;
-    let t165 = s_a1_q1 * (-t160 - t162 - t164);
-    let t166 = t123 + t125 + t5 * p.a1_q1_com_z;
-    let t167 = s_a1_q2 * t136;
-    let t168 = c_a1_q2 * t138;
-    let t169 = p.a1_q1_mass * t166 + t167 + t168;
-    let t170 = c_a1_q1 * t169;
-    let t171 = s_pitch * t140 + c_pitch * (t150 + t155 + t165 + t170);
-    let t172 = c_a2_q1 * (t145 + t147 + t149);
-    let t173 = s_a2_q1 * t154;
-    let t174 = c_a1_q1 * (t160 + t162 + t164);
-    let t175 = s_a1_q1 * t169;
-    let t176 = t172 + t173 + t174 + t175;
-    let t177 = t150 + t155;
-    let t178 = t165 + t170;
-    let t179 = c_pitch * t140 + s_pitch * (-t150 - t155 - t165 - t170);
-    let t180 = c_roll * t176 - s_roll * t179;
-    let t181 = t15 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t144;
-    let t182 = t13 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t146
-        + p.a2_q3_origin_x * p.a2_q3_mass * t144 + c_a2_q3 * t181;
-    let t183 = t172 + t173;
-    let t184 = t9 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t159;
-    let t185 = t7 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t161
-        + p.a1_q3_origin_x * p.a1_q3_mass * t159 + c_a1_q3 * t184;
-    let t186 = t174 + t175;
-    let t187 = t11 * p.a2_q3_inertia_yy;
-    let t188 = t11 * p.a2_q2_inertia_yy;
-    let t189 = t11 * p.a2_q1_inertia_yy;
-    let t190 = p.a2_q1_mass * p.a2_q1_com_z * t151;
-    let t191 = p.a2_q3_mass * p.a2_q3_com_x * t114;
-    let t192 = p.a2_q2_origin_z * (t152 + t153);
-    let t193 = p.a2_q2_mass * p.a2_q2_com_x * t111;
-    let t194 = p.a2_q3_origin_x * (t115 - t117);
-    let t195 = t10 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t145 - t147)
-        + s_a2_q2 * t182 + c_a2_q2 * s_a2_q3 * t181
-        - p.a2_q1_mass * p.a2_q1_com_z * t148;
-    let t196 = t5 * p.a1_q3_inertia_yy;
-    let t197 = t5 * p.a1_q2_inertia_yy;
-    let t198 = t5 * p.a1_q1_inertia_yy;
-    let t199 = p.a1_q1_mass * p.a1_q1_com_z * t166;
-    let t200 = p.a1_q3_mass * p.a1_q3_com_x * t132;
-    let t201 = p.a1_q2_origin_z * (t167 + t168);
-    let t202 = p.a1_q2_mass * p.a1_q2_com_x * t129;
-    let t203 = p.a1_q3_origin_x * (t133 - t135);
-    let t204 = t4 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t160 - t162)
-        + s_a1_q2 * t185 + c_a1_q2 * s_a1_q3 * t184
-        - p.a1_q1_mass * p.a1_q1_com_z * t163;
-    let t205 = t101 + t119 - t121;
-    let t206 = t103 + t137 - t139;
-    let t207 = c_pitch * p.a2_mount_y * p.a2_q1_mass;
-    let t208 = c_pitch * p.a1_mount_y * p.a1_q1_mass;
-    let t209 = s_pitch * p.a2_mount_y * c_a2_q1;
-    let t210 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t211 = s_a2_q1 * t210;
-    let t212 = -t209 + t211 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
-    let t213 = s_a2_q2 * t212;
-    let t214 = c_pitch * p.a2_mount_y * c_a2_q2;
-    let t215 = t213 + t214 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
-    let t216 = c_a2_q2 * t212 - c_pitch * p.a2_mount_y * s_a2_q2;
-    let t217 = t213 + t214 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
-    let t218 = s_a2_q3 * t216 + c_a2_q3 * t217 + c_pitch * s_a2_q1 * p.a2_q3_com_x;
-    let t219 = c_a2_q3 * p.a2_q3_mass * t218;
-    let t220 = c_a2_q3 * t216 - s_a2_q3 * t217;
-    let t221 = s_a2_q3 * p.a2_q3_mass * t220;
-    let t222 = p.a2_q2_mass * t215 + t219 - t221;
-    let t223 = c_a2_q2 * t222;
-    let t224 = p.a2_q2_mass * t216 + s_a2_q3 * p.a2_q3_mass * t218
-        + c_a2_q3 * p.a2_q3_mass * t220;
-    let t225 = s_a2_q2 * t224;
-    let t226 = s_pitch * p.a1_mount_y * c_a1_q1;
-    let t227 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t228 = s_a1_q1 * t227;
-    let t229 = -t226 + t228 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
-    let t230 = s_a1_q2 * t229;
-    let t231 = c_pitch * p.a1_mount_y * c_a1_q2;
-    let t232 = t230 + t231 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
-    let t233 = c_a1_q2 * t229 - c_pitch * p.a1_mount_y * s_a1_q2;
-    let t234 = t230 + t231 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
-    let t235 = s_a1_q3 * t233 + c_a1_q3 * t234 + c_pitch * s_a1_q1 * p.a1_q3_com_x;
-    let t236 = c_a1_q3 * p.a1_q3_mass * t235;
-    let t237 = c_a1_q3 * t233 - s_a1_q3 * t234;
-    let t238 = s_a1_q3 * p.a1_q3_mass * t237;
-    let t239 = p.a1_q2_mass * t232 + t236 - t238;
-    let t240 = c_a1_q2 * t239;
-    let t241 = p.a1_q2_mass * t233 + s_a1_q3 * p.a1_q3_mass * t235
-        + c_a1_q3 * p.a1_q3_mass * t237;
-    let t242 = s_a1_q2 * t241;
-    let t243 = t207 + t208 + t223 - t225 + t240 - t242;
-    let t244 = c_a2_q1 * t210;
-    let t245 = s_pitch * p.a2_mount_y * s_a2_q1;
-    let t246 = c_pitch * c_a2_q1 * p.a2_q2_origin_z;
-    let t247 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t248 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t247;
-    let t249 = t244 + t245 - t246 + p.a2_q3_origin_x * t247 + p.a2_q3_com_x * t248;
-    let t250 = p.a2_q3_mass * t249;
-    let t251 = t244 + t245 - t246 + p.a2_q2_com_x * t247;
-    let t252 = p.a2_q2_mass * t251;
-    let t253 = t244 + t245 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
-    let t254 = p.a2_q1_mass * t253;
-    let t255 = s_a2_q1 * (-t250 - t252 - t254);
-    let t256 = -t209 + t211 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
-    let t257 = s_a2_q2 * t222;
-    let t258 = c_a2_q2 * t224;
-    let t259 = p.a2_q1_mass * t256 + t257 + t258;
-    let t260 = c_a2_q1 * t259;
-    let t261 = c_a1_q1 * t227;
-    let t262 = s_pitch * p.a1_mount_y * s_a1_q1;
-    let t263 = c_pitch * c_a1_q1 * p.a1_q2_origin_z;
-    let t264 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t265 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t264;
-    let t266 = t261 + t262 - t263 + p.a1_q3_origin_x * t264 + p.a1_q3_com_x * t265;
-    let t267 = p.a1_q3_mass * t266;
-    let t268 = t261 + t262 - t263 + p.a1_q2_com_x * t264;
-    let t269 = p.a1_q2_mass * t268;
-    let t270 = t261 + t262 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
-    let t271 = p.a1_q1_mass * t270;
-    let t272 = s_a1_q1 * (-t267 - t269 - t271);
-    let t273 = -t226 + t228 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
-    let t274 = s_a1_q2 * t239;
-    let t275 = c_a1_q2 * t241;
-    let t276 = p.a1_q1_mass * t273 + t274 + t275;
-    let t277 = c_a1_q1 * t276;
-    let t278 = s_pitch * t243 + c_pitch * (t255 + t260 + t272 + t277);
-    let t279 = c_a2_q1 * (t250 + t252 + t254);
-    let t280 = s_a2_q1 * t259;
-    let t281 = c_a1_q1 * (t267 + t269 + t271);
-    let t282 = s_a1_q1 * t276;
-    let t283 = t279 + t280 + t281 + t282;
-    let t284 = t255 + t260;
-    let t285 = t272 + t277;
-    let t286 = c_pitch * t243 + s_pitch * (-t255 - t260 - t272 - t277);
-    let t287 = c_roll * t283 - s_roll * t286;
-    let t288 = p.a2_q3_inertia_zz * t248 + p.a2_q3_mass * p.a2_q3_com_x * t249;
-    let t289 = p.a2_q2_inertia_zz * t247 + p.a2_q2_mass * p.a2_q2_com_x * t251
-        + p.a2_q3_origin_x * p.a2_q3_mass * t249 + c_a2_q3 * t288;
-    let t290 = t279 + t280;
-    let t291 = p.a1_q3_inertia_zz * t265 + p.a1_q3_mass * p.a1_q3_com_x * t266;
-    let t292 = p.a1_q2_inertia_zz * t264 + p.a1_q2_mass * p.a1_q2_com_x * t268
-        + p.a1_q3_origin_x * p.a1_q3_mass * t266 + c_a1_q3 * t291;
-    let t293 = t281 + t282;
-    let t294 = s_pitch * p.platform_inertia_zz + c_a2_q2 * t289
-        - s_a2_q2 * s_a2_q3 * t288 + p.a2_mount_x * t290 + c_a1_q2 * t292
-        - s_a1_q2 * s_a1_q3 * t291 + p.a1_mount_x * t293 - p.a2_mount_y * t284
-        - p.a1_mount_y * t285;
-    let t295 = c_pitch * s_a2_q1 * p.a2_q3_inertia_yy;
-    let t296 = c_pitch * s_a2_q1 * p.a2_q2_inertia_yy;
-    let t297 = c_pitch * s_a2_q1 * p.a2_q1_inertia_yy;
-    let t298 = p.a2_q1_mass * p.a2_q1_com_z * t256;
-    let t299 = p.a2_q3_mass * p.a2_q3_com_x * t218;
-    let t300 = p.a2_q2_origin_z * (t257 + t258);
-    let t301 = p.a2_q2_mass * p.a2_q2_com_x * t215;
-    let t302 = p.a2_q3_origin_x * (t219 - t221);
-    let t303 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t250 - t252)
-        + s_a2_q2 * t289 + c_a2_q2 * s_a2_q3 * t288
-        - p.a2_q1_mass * p.a2_q1_com_z * t253;
-    let t304 = c_pitch * s_a1_q1 * p.a1_q3_inertia_yy;
-    let t305 = c_pitch * s_a1_q1 * p.a1_q2_inertia_yy;
-    let t306 = c_pitch * s_a1_q1 * p.a1_q1_inertia_yy;
-    let t307 = p.a1_q1_mass * p.a1_q1_com_z * t273;
-    let t308 = p.a1_q3_mass * p.a1_q3_com_x * t235;
-    let t309 = p.a1_q2_origin_z * (t274 + t275);
-    let t310 = p.a1_q2_mass * p.a1_q2_com_x * t232;
-    let t311 = p.a1_q3_origin_x * (t236 - t238);
-    let t312 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t267 - t269)
-        + s_a1_q2 * t292 + c_a1_q2 * s_a1_q3 * t291
-        - p.a1_q1_mass * p.a1_q1_com_z * t270;
-    let t313 = t207 + t223 - t225;
-    let t314 = t208 + t240 - t242;
-    let t315 = c_pitch * p.platform_inertia_xx
-        + s_a2_q1 * (t295 + t296 + t297 - t298 + t299 - t300 + t301 + t302)
-        + c_a2_q1 * t303 + p.a2_mount_y * t313
-        + s_a1_q1 * (t304 + t305 + t306 - t307 + t308 - t309 + t310 + t311)
-        + c_a1_q1 * t312 + p.a1_mount_y * t314 - p.a2_mount_z * t290
-        - p.a1_mount_z * t293;
-    let t316 = p.a2_mount_x * p.a2_q1_mass;
-    let t317 = p.a1_mount_x * p.a1_q1_mass;
-    let t318 = p.a2_mount_z * c_a2_q1;
-    let t319 = t318 + c_a2_q1 * p.a2_q2_origin_z;
-    let t320 = s_a2_q2 * t319;
-    let t321 = p.a2_mount_x * c_a2_q2;
-    let t322 = t320 - t321 - c_a2_q1 * p.a2_q2_com_x;
-    let t323 = c_a2_q2 * t319 + p.a2_mount_x * s_a2_q2;
-    let t324 = t320 - t321 - c_a2_q1 * p.a2_q3_origin_x;
-    let t325 = s_a2_q3 * t323 + c_a2_q3 * t324 - c_a2_q1 * p.a2_q3_com_x;
-    let t326 = c_a2_q3 * p.a2_q3_mass * t325;
-    let t327 = c_a2_q3 * t323 - s_a2_q3 * t324;
-    let t328 = s_a2_q3 * p.a2_q3_mass * t327;
-    let t329 = p.a2_q2_mass * t322 + t326 - t328;
-    let t330 = c_a2_q2 * t329;
-    let t331 = p.a2_q2_mass * t323 + s_a2_q3 * p.a2_q3_mass * t325
-        + c_a2_q3 * p.a2_q3_mass * t327;
-    let t332 = s_a2_q2 * t331;
-    let t333 = p.a1_mount_z * c_a1_q1;
-    let t334 = t333 + c_a1_q1 * p.a1_q2_origin_z;
-    let t335 = s_a1_q2 * t334;
-    let t336 = p.a1_mount_x * c_a1_q2;
-    let t337 = t335 - t336 - c_a1_q1 * p.a1_q2_com_x;
-    let t338 = c_a1_q2 * t334 + p.a1_mount_x * s_a1_q2;
-    let t339 = t335 - t336 - c_a1_q1 * p.a1_q3_origin_x;
-    let t340 = s_a1_q3 * t338 + c_a1_q3 * t339 - c_a1_q1 * p.a1_q3_com_x;
-    let t341 = c_a1_q3 * p.a1_q3_mass * t340;
-    let t342 = c_a1_q3 * t338 - s_a1_q3 * t339;
-    let t343 = s_a1_q3 * p.a1_q3_mass * t342;
-    let t344 = p.a1_q2_mass * t337 + t341 - t343;
-    let t345 = c_a1_q2 * t344;
-    let t346 = p.a1_q2_mass * t338 + s_a1_q3 * p.a1_q3_mass * t340
-        + c_a1_q3 * p.a1_q3_mass * t342;
-    let t347 = s_a1_q2 * t346;
-    let t348 = -t316 - t317 + t330 - t332 + t345 - t347;
-    let t349 = p.a2_mount_z * s_a2_q1;
-    let t350 = s_a2_q1 * p.a2_q2_origin_z;
-    let t351 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t352 = -t349 - t350 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x
-        + p.a2_q3_com_x * t351;
-    let t353 = p.a2_q3_mass * t352;
-    let t354 = -t349 - t350 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
-    let t355 = p.a2_q2_mass * t354;
-    let t356 = -t349 - s_a2_q1 * p.a2_q1_com_z;
-    let t357 = p.a2_q1_mass * t356;
-    let t358 = s_a2_q1 * (-t353 - t355 - t357);
-    let t359 = t318 + c_a2_q1 * p.a2_q1_com_z;
-    let t360 = s_a2_q2 * t329;
-    let t361 = c_a2_q2 * t331;
-    let t362 = p.a2_q1_mass * t359 + t360 + t361;
-    let t363 = c_a2_q1 * t362;
-    let t364 = p.a1_mount_z * s_a1_q1;
-    let t365 = s_a1_q1 * p.a1_q2_origin_z;
-    let t366 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t367 = -t364 - t365 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x
-        + p.a1_q3_com_x * t366;
-    let t368 = p.a1_q3_mass * t367;
-    let t369 = -t364 - t365 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
-    let t370 = p.a1_q2_mass * t369;
-    let t371 = -t364 - s_a1_q1 * p.a1_q1_com_z;
-    let t372 = p.a1_q1_mass * t371;
-    let t373 = s_a1_q1 * (-t368 - t370 - t372);
-    let t374 = t333 + c_a1_q1 * p.a1_q1_com_z;
-    let t375 = s_a1_q2 * t344;
-    let t376 = c_a1_q2 * t346;
-    let t377 = p.a1_q1_mass * t374 + t375 + t376;
-    let t378 = c_a1_q1 * t377;
-    let t379 = s_pitch * t348 + c_pitch * (t358 + t363 + t373 + t378);
-    let t380 = c_a2_q1 * (t353 + t355 + t357);
-    let t381 = s_a2_q1 * t362;
-    let t382 = c_a1_q1 * (t368 + t370 + t372);
-    let t383 = s_a1_q1 * t377;
-    let t384 = t380 + t381 + t382 + t383;
-    let t385 = t358 + t363;
-    let t386 = t373 + t378;
-    let t387 = c_pitch * t348 + s_pitch * (-t358 - t363 - t373 - t378);
-    let t388 = c_roll * t384 - s_roll * t387;
-    let t389 = p.a2_q3_inertia_zz * t351 + p.a2_q3_mass * p.a2_q3_com_x * t352;
-    let t390 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
-        + p.a2_q2_mass * p.a2_q2_com_x * t354 + p.a2_q3_origin_x * p.a2_q3_mass * t352
-        + c_a2_q3 * t389;
-    let t391 = t380 + t381;
-    let t392 = p.a1_q3_inertia_zz * t366 + p.a1_q3_mass * p.a1_q3_com_x * t367;
-    let t393 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
-        + p.a1_q2_mass * p.a1_q2_com_x * t369 + p.a1_q3_origin_x * p.a1_q3_mass * t367
-        + c_a1_q3 * t392;
-    let t394 = t382 + t383;
-    let t395 = c_a2_q2 * t390 - s_a2_q2 * s_a2_q3 * t389 + p.a2_mount_x * t391
-        + c_a1_q2 * t393 - s_a1_q2 * s_a1_q3 * t392 + p.a1_mount_x * t394
-        - p.a2_mount_y * t385 - p.a1_mount_y * t386;
-    let t396 = c_a2_q1 * p.a2_q3_inertia_yy;
-    let t397 = c_a2_q1 * p.a2_q2_inertia_yy;
-    let t398 = c_a2_q1 * p.a2_q1_inertia_yy;
-    let t399 = p.a2_q1_mass * p.a2_q1_com_z * t359;
-    let t400 = p.a2_q3_mass * p.a2_q3_com_x * t325;
-    let t401 = p.a2_q2_origin_z * (t360 + t361);
-    let t402 = p.a2_q2_mass * p.a2_q2_com_x * t322;
-    let t403 = p.a2_q3_origin_x * (t326 - t328);
-    let t404 = s_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t353 - t355)
-        + s_a2_q2 * t390 + c_a2_q2 * s_a2_q3 * t389
-        - p.a2_q1_mass * p.a2_q1_com_z * t356;
-    let t405 = c_a1_q1 * p.a1_q3_inertia_yy;
-    let t406 = c_a1_q1 * p.a1_q2_inertia_yy;
-    let t407 = c_a1_q1 * p.a1_q1_inertia_yy;
-    let t408 = p.a1_q1_mass * p.a1_q1_com_z * t374;
-    let t409 = p.a1_q3_mass * p.a1_q3_com_x * t340;
-    let t410 = p.a1_q2_origin_z * (t375 + t376);
-    let t411 = p.a1_q2_mass * p.a1_q2_com_x * t337;
-    let t412 = p.a1_q3_origin_x * (t341 - t343);
-    let t413 = s_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t368 - t370)
-        + s_a1_q2 * t393 + c_a1_q2 * s_a1_q3 * t392
-        - p.a1_q1_mass * p.a1_q1_com_z * t371;
-    let t414 = -t316 + t330 - t332;
-    let t415 = -t317 + t345 - t347;
-    let t416 = p.platform_inertia_yy
-        + c_a2_q1 * (t396 + t397 + t398 + t399 - t400 + t401 - t402 - t403)
-        + s_a2_q1 * t404 + p.a2_mount_z * t385
-        + c_a1_q1 * (t405 + t406 + t407 + t408 - t409 + t410 - t411 - t412)
-        + s_a1_q1 * t413 + p.a1_mount_z * t386 - p.a2_mount_x * t414
-        - p.a1_mount_x * t415;
-    let t417 = s_a2_q1 * (-t396 - t397 - t398 - t399 + t400 - t401 + t402 + t403)
-        + c_a2_q1 * t404 + p.a2_mount_y * t414
-        + s_a1_q1 * (-t405 - t406 - t407 - t408 + t409 - t410 + t411 + t412)
-        + c_a1_q1 * t413 + p.a1_mount_y * t415 - p.a2_mount_z * t391
-        - p.a1_mount_z * t394;
-    let t418 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t419 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t418;
-    let t420 = p.a1_q3_mass * t419;
-    let t421 = c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
-    let t422 = -t420 - t421;
-    let t423 = t420 + t421;
-    let t424 = c_roll * c_a1_q1 * t423 + s_roll * s_pitch * s_a1_q1 * t422;
-    let t425 = p.a1_q3_inertia_zz * t418 + p.a1_q3_mass * p.a1_q3_com_x * t419;
-    let t426 = c_a1_q2 * p.a1_q2_inertia_zz
+    let t66 = c_roll * c_pitch * p.platform_mass
+        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t62 - s_a2_q2 * t63)
+        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t64 - s_a1_q2 * t65);
+    let t67 = t10 * p.a2_q1_mass + (s_a2_q2 * t62 + c_a2_q2 * t63);
+    let t68 = t11 * p.a2_q1_mass + (t11 * p.a2_q3_mass + t11 * p.a2_q2_mass);
+    let t69 = t4 * p.a1_q1_mass + (s_a1_q2 * t64 + c_a1_q2 * t65);
+    let t70 = t5 * p.a1_q1_mass + (t5 * p.a1_q3_mass + t5 * p.a1_q2_mass);
+    let t71 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t67 - s_a2_q1 * t68)
+        + (c_a1_q1 * t69 - s_a1_q1 * t70);
+    let t72 = s_pitch * t66 + c_pitch * t71;
+    let t73 = s_roll * p.platform_mass + (c_a2_q1 * t68 + s_a2_q1 * t67)
+        + (c_a1_q1 * t70 + s_a1_q1 * t69);
+    let t74 = c_pitch * t66 - s_pitch * t71;
+    let t75 = c_roll * t73 - s_roll * t74;
+    let t76 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
+    let t77 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
+    let t78 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
+    let t79 = c_a2_q1 * t77 + s_a2_q1 * t78;
+    let t80 = t79 + t11 * p.a2_q2_origin_z;
+    let t81 = s_a2_q2 * t80 + c_a2_q2 * t76;
+    let t82 = t81 - t11 * p.a2_q2_com_x;
+    let t83 = c_a2_q2 * t80 - s_a2_q2 * t76;
+    let t84 = t81 - t11 * p.a2_q3_origin_x;
+    let t85 = (s_a2_q3 * t83 + c_a2_q3 * t84) - t11 * p.a2_q3_com_x;
+    let t86 = c_a2_q3 * t83 - s_a2_q3 * t84;
+    let t87 = c_a2_q3 * p.a2_q3_mass * t85 - s_a2_q3 * p.a2_q3_mass * t86;
+    let t88 = p.a2_q2_mass * t82 + t87;
+    let t89 = p.a2_q2_mass * t83 + s_a2_q3 * p.a2_q3_mass * t85
+        + c_a2_q3 * p.a2_q3_mass * t86;
+    let t90 = p.a2_q1_mass * t76 + c_a2_q2 * t88 - s_a2_q2 * t89;
+    let t91 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
+    let t92 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
+    let t93 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
+    let t94 = c_a1_q1 * t92 + s_a1_q1 * t93;
+    let t95 = t94 + t5 * p.a1_q2_origin_z;
+    let t96 = s_a1_q2 * t95 + c_a1_q2 * t91;
+    let t97 = t96 - t5 * p.a1_q2_com_x;
+    let t98 = c_a1_q2 * t95 - s_a1_q2 * t91;
+    let t99 = t96 - t5 * p.a1_q3_origin_x;
+    let t100 = (s_a1_q3 * t98 + c_a1_q3 * t99) - t5 * p.a1_q3_com_x;
+    let t101 = c_a1_q3 * t98 - s_a1_q3 * t99;
+    let t102 = c_a1_q3 * p.a1_q3_mass * t100 - s_a1_q3 * p.a1_q3_mass * t101;
+    let t103 = p.a1_q2_mass * t97 + t102;
+    let t104 = p.a1_q2_mass * t98 + s_a1_q3 * p.a1_q3_mass * t100
+        + c_a1_q3 * p.a1_q3_mass * t101;
+    let t105 = p.a1_q1_mass * t91 + c_a1_q2 * t103 - s_a1_q2 * t104;
+    let t106 = t90 + t105;
+    let t107 = t79 + t11 * p.a2_q1_com_z;
+    let t108 = s_a2_q2 * t88 + c_a2_q2 * t89;
+    let t109 = p.a2_q1_mass * t107 + t108;
+    let t110 = c_a2_q1 * t78 - s_a2_q1 * t77;
+    let t111 = t110 - t10 * p.a2_q1_com_z;
+    let t112 = t110 - t10 * p.a2_q2_origin_z;
+    let t113 = (t112 + t13 * p.a2_q3_origin_x) + t15 * p.a2_q3_com_x;
+    let t114 = t112 + t13 * p.a2_q2_com_x;
+    let t115 = p.a2_q3_mass * t113 + p.a2_q2_mass * t114;
+    let t116 = p.a2_q1_mass * t111 + t115;
+    let t117 = c_a2_q1 * t109 - s_a2_q1 * t116;
+    let t118 = t94 + t5 * p.a1_q1_com_z;
+    let t119 = s_a1_q2 * t103 + c_a1_q2 * t104;
+    let t120 = p.a1_q1_mass * t118 + t119;
+    let t121 = c_a1_q1 * t93 - s_a1_q1 * t92;
+    let t122 = t121 - t4 * p.a1_q1_com_z;
+    let t123 = t121 - t4 * p.a1_q2_origin_z;
+    let t124 = (t123 + t7 * p.a1_q3_origin_x) + t9 * p.a1_q3_com_x;
+    let t125 = t123 + t7 * p.a1_q2_com_x;
+    let t126 = p.a1_q3_mass * t124 + p.a1_q2_mass * t125;
+    let t127 = p.a1_q1_mass * t122 + t126;
+    let t128 = c_a1_q1 * t120 - s_a1_q1 * t127;
+    let t129 = t117 + t128;
+    let t130 = s_pitch * t106 + c_pitch * t129;
+    let t131 = c_a2_q1 * t116 + s_a2_q1 * t109;
+    let t132 = c_a1_q1 * t127 + s_a1_q1 * t120;
+    let t133 = t131 + t132;
+    let t134 = c_pitch * t106 - s_pitch * t129;
+    let t135 = c_roll * t133 - s_roll * t134;
+    let t136 = t15 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t113;
+    let t137 = t13 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t114
+        + p.a2_q3_origin_x * p.a2_q3_mass * t113 + c_a2_q3 * t136;
+    let t138 = t9 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t124;
+    let t139 = t7 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t125
+        + p.a1_q3_origin_x * p.a1_q3_mass * t124 + c_a1_q3 * t138;
+    let t140 = t11 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t107
+        + p.a2_q2_origin_z * t108
+        + (t11 * p.a2_q2_inertia_yy
+            + (t11 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t85)
+            - p.a2_q2_mass * p.a2_q2_com_x * t82 - p.a2_q3_origin_x * t87);
+    let t141 = t10 * p.a2_q1_inertia_xx + s_a2_q2 * t137 + c_a2_q2 * s_a2_q3 * t136
+        - p.a2_q1_mass * p.a2_q1_com_z * t111 - p.a2_q2_origin_z * t115;
+    let t142 = t5 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t118
+        + p.a1_q2_origin_z * t119
+        + (t5 * p.a1_q2_inertia_yy
+            + (t5 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t100)
+            - p.a1_q2_mass * p.a1_q2_com_x * t97 - p.a1_q3_origin_x * t102);
+    let t143 = t4 * p.a1_q1_inertia_xx + s_a1_q2 * t139 + c_a1_q2 * s_a1_q3 * t138
+        - p.a1_q1_mass * p.a1_q1_com_z * t122 - p.a1_q2_origin_z * t126;
+    let t144 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t145 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t144;
+    let t146 = t145 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
+    let t147 = s_a2_q2 * t146 + c_pitch * p.a2_mount_y * c_a2_q2;
+    let t148 = t147 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
+    let t149 = c_a2_q2 * t146 - c_pitch * p.a2_mount_y * s_a2_q2;
+    let t150 = t147 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
+    let t151 = (s_a2_q3 * t149 + c_a2_q3 * t150) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
+    let t152 = c_a2_q3 * t149 - s_a2_q3 * t150;
+    let t153 = c_a2_q3 * p.a2_q3_mass * t151 - s_a2_q3 * p.a2_q3_mass * t152;
+    let t154 = p.a2_q2_mass * t148 + t153;
+    let t155 = p.a2_q2_mass * t149 + s_a2_q3 * p.a2_q3_mass * t151
+        + c_a2_q3 * p.a2_q3_mass * t152;
+    let t156 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t154 - s_a2_q2 * t155;
+    let t157 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t158 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t157;
+    let t159 = t158 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
+    let t160 = s_a1_q2 * t159 + c_pitch * p.a1_mount_y * c_a1_q2;
+    let t161 = t160 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
+    let t162 = c_a1_q2 * t159 - c_pitch * p.a1_mount_y * s_a1_q2;
+    let t163 = t160 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
+    let t164 = (s_a1_q3 * t162 + c_a1_q3 * t163) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
+    let t165 = c_a1_q3 * t162 - s_a1_q3 * t163;
+    let t166 = c_a1_q3 * p.a1_q3_mass * t164 - s_a1_q3 * p.a1_q3_mass * t165;
+    let t167 = p.a1_q2_mass * t161 + t166;
+    let t168 = p.a1_q2_mass * t162 + s_a1_q3 * p.a1_q3_mass * t164
+        + c_a1_q3 * p.a1_q3_mass * t165;
+    let t169 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t167 - s_a1_q2 * t168;
+    let t170 = t156 + t169;
+    let t171 = t145 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
+    let t172 = s_a2_q2 * t154 + c_a2_q2 * t155;
+    let t173 = p.a2_q1_mass * t171 + t172;
+    let t174 = c_a2_q1 * t144 + s_pitch * p.a2_mount_y * s_a2_q1;
+    let t175 = t174 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
+    let t176 = t174 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
+    let t177 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t178 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t177;
+    let t179 = (t176 + p.a2_q3_origin_x * t177) + p.a2_q3_com_x * t178;
+    let t180 = t176 + p.a2_q2_com_x * t177;
+    let t181 = p.a2_q3_mass * t179 + p.a2_q2_mass * t180;
+    let t182 = p.a2_q1_mass * t175 + t181;
+    let t183 = c_a2_q1 * t173 - s_a2_q1 * t182;
+    let t184 = t158 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
+    let t185 = s_a1_q2 * t167 + c_a1_q2 * t168;
+    let t186 = p.a1_q1_mass * t184 + t185;
+    let t187 = c_a1_q1 * t157 + s_pitch * p.a1_mount_y * s_a1_q1;
+    let t188 = t187 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
+    let t189 = t187 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
+    let t190 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t191 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t190;
+    let t192 = (t189 + p.a1_q3_origin_x * t190) + p.a1_q3_com_x * t191;
+    let t193 = t189 + p.a1_q2_com_x * t190;
+    let t194 = p.a1_q3_mass * t192 + p.a1_q2_mass * t193;
+    let t195 = p.a1_q1_mass * t188 + t194;
+    let t196 = c_a1_q1 * t186 - s_a1_q1 * t195;
+    let t197 = t183 + t196;
+    let t198 = s_pitch * t170 + c_pitch * t197;
+    let t199 = c_a2_q1 * t182 + s_a2_q1 * t173;
+    let t200 = c_a1_q1 * t195 + s_a1_q1 * t186;
+    let t201 = t199 + t200;
+    let t202 = c_pitch * t170 - s_pitch * t197;
+    let t203 = c_roll * t201 - s_roll * t202;
+    let t204 = p.a2_q3_inertia_zz * t178 + p.a2_q3_mass * p.a2_q3_com_x * t179;
+    let t205 = p.a2_q2_inertia_zz * t177 + p.a2_q2_mass * p.a2_q2_com_x * t180
+        + p.a2_q3_origin_x * p.a2_q3_mass * t179 + c_a2_q3 * t204;
+    let t206 = p.a1_q3_inertia_zz * t191 + p.a1_q3_mass * p.a1_q3_com_x * t192;
+    let t207 = p.a1_q2_inertia_zz * t190 + p.a1_q2_mass * p.a1_q2_com_x * t193
+        + p.a1_q3_origin_x * p.a1_q3_mass * t192 + c_a1_q3 * t206;
+    let t208 = s_pitch * p.platform_inertia_zz
+        + (c_a2_q2 * t205 - s_a2_q2 * s_a2_q3 * t204) + p.a2_mount_x * t199
+        + (c_a1_q2 * t207 - s_a1_q2 * s_a1_q3 * t206) + p.a1_mount_x * t200
+        - p.a2_mount_y * t183 - p.a1_mount_y * t196;
+    let t209 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
+        + p.a2_q1_mass * p.a2_q1_com_z * t171 + p.a2_q2_origin_z * t172
+        + (-c_pitch * s_a2_q1 * p.a2_q2_inertia_yy
+            + (-c_pitch * s_a2_q1 * p.a2_q3_inertia_yy
+                - p.a2_q3_mass * p.a2_q3_com_x * t151)
+            - p.a2_q2_mass * p.a2_q2_com_x * t148 - p.a2_q3_origin_x * t153);
+    let t210 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t205
+        + c_a2_q2 * s_a2_q3 * t204 - p.a2_q1_mass * p.a2_q1_com_z * t175
+        - p.a2_q2_origin_z * t181;
+    let t211 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
+        + p.a1_q1_mass * p.a1_q1_com_z * t184 + p.a1_q2_origin_z * t185
+        + (-c_pitch * s_a1_q1 * p.a1_q2_inertia_yy
+            + (-c_pitch * s_a1_q1 * p.a1_q3_inertia_yy
+                - p.a1_q3_mass * p.a1_q3_com_x * t164)
+            - p.a1_q2_mass * p.a1_q2_com_x * t161 - p.a1_q3_origin_x * t166);
+    let t212 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t207
+        + c_a1_q2 * s_a1_q3 * t206 - p.a1_q1_mass * p.a1_q1_com_z * t188
+        - p.a1_q2_origin_z * t194;
+    let t213 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t210 + p.a2_mount_y * t156
+        + c_a1_q1 * t212 + p.a1_mount_y * t169 - s_a2_q1 * t209 - p.a2_mount_z * t199
+        - s_a1_q1 * t211 - p.a1_mount_z * t200;
+    let t214 = p.a2_mount_z * c_a2_q1;
+    let t215 = t214 + c_a2_q1 * p.a2_q2_origin_z;
+    let t216 = s_a2_q2 * t215 - p.a2_mount_x * c_a2_q2;
+    let t217 = t216 - c_a2_q1 * p.a2_q2_com_x;
+    let t218 = c_a2_q2 * t215 + p.a2_mount_x * s_a2_q2;
+    let t219 = t216 - c_a2_q1 * p.a2_q3_origin_x;
+    let t220 = (s_a2_q3 * t218 + c_a2_q3 * t219) - c_a2_q1 * p.a2_q3_com_x;
+    let t221 = c_a2_q3 * t218 - s_a2_q3 * t219;
+    let t222 = c_a2_q3 * p.a2_q3_mass * t220 - s_a2_q3 * p.a2_q3_mass * t221;
+    let t223 = p.a2_q2_mass * t217 + t222;
+    let t224 = p.a2_q2_mass * t218 + s_a2_q3 * p.a2_q3_mass * t220
+        + c_a2_q3 * p.a2_q3_mass * t221;
+    let t225 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t223 - s_a2_q2 * t224;
+    let t226 = p.a1_mount_z * c_a1_q1;
+    let t227 = t226 + c_a1_q1 * p.a1_q2_origin_z;
+    let t228 = s_a1_q2 * t227 - p.a1_mount_x * c_a1_q2;
+    let t229 = t228 - c_a1_q1 * p.a1_q2_com_x;
+    let t230 = c_a1_q2 * t227 + p.a1_mount_x * s_a1_q2;
+    let t231 = t228 - c_a1_q1 * p.a1_q3_origin_x;
+    let t232 = (s_a1_q3 * t230 + c_a1_q3 * t231) - c_a1_q1 * p.a1_q3_com_x;
+    let t233 = c_a1_q3 * t230 - s_a1_q3 * t231;
+    let t234 = c_a1_q3 * p.a1_q3_mass * t232 - s_a1_q3 * p.a1_q3_mass * t233;
+    let t235 = p.a1_q2_mass * t229 + t234;
+    let t236 = p.a1_q2_mass * t230 + s_a1_q3 * p.a1_q3_mass * t232
+        + c_a1_q3 * p.a1_q3_mass * t233;
+    let t237 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t235 - s_a1_q2 * t236;
+    let t238 = t225 + t237;
+    let t239 = t214 + c_a2_q1 * p.a2_q1_com_z;
+    let t240 = s_a2_q2 * t223 + c_a2_q2 * t224;
+    let t241 = p.a2_q1_mass * t239 + t240;
+    let t242 = p.a2_mount_z * s_a2_q1;
+    let t243 = -t242 - s_a2_q1 * p.a2_q1_com_z;
+    let t244 = -t242 - s_a2_q1 * p.a2_q2_origin_z;
+    let t245 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t246 = (t244 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t245;
+    let t247 = t244 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
+    let t248 = p.a2_q3_mass * t246 + p.a2_q2_mass * t247;
+    let t249 = p.a2_q1_mass * t243 + t248;
+    let t250 = c_a2_q1 * t241 - s_a2_q1 * t249;
+    let t251 = t226 + c_a1_q1 * p.a1_q1_com_z;
+    let t252 = s_a1_q2 * t235 + c_a1_q2 * t236;
+    let t253 = p.a1_q1_mass * t251 + t252;
+    let t254 = p.a1_mount_z * s_a1_q1;
+    let t255 = -t254 - s_a1_q1 * p.a1_q1_com_z;
+    let t256 = -t254 - s_a1_q1 * p.a1_q2_origin_z;
+    let t257 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t258 = (t256 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t257;
+    let t259 = t256 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
+    let t260 = p.a1_q3_mass * t258 + p.a1_q2_mass * t259;
+    let t261 = p.a1_q1_mass * t255 + t260;
+    let t262 = c_a1_q1 * t253 - s_a1_q1 * t261;
+    let t263 = t250 + t262;
+    let t264 = s_pitch * t238 + c_pitch * t263;
+    let t265 = c_a2_q1 * t249 + s_a2_q1 * t241;
+    let t266 = c_a1_q1 * t261 + s_a1_q1 * t253;
+    let t267 = t265 + t266;
+    let t268 = c_pitch * t238 - s_pitch * t263;
+    let t269 = c_roll * t267 - s_roll * t268;
+    let t270 = p.a2_q3_inertia_zz * t245 + p.a2_q3_mass * p.a2_q3_com_x * t246;
+    let t271 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
+        + p.a2_q2_mass * p.a2_q2_com_x * t247 + p.a2_q3_origin_x * p.a2_q3_mass * t246
+        + c_a2_q3 * t270;
+    let t272 = p.a1_q3_inertia_zz * t257 + p.a1_q3_mass * p.a1_q3_com_x * t258;
+    let t273 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
+        + p.a1_q2_mass * p.a1_q2_com_x * t259 + p.a1_q3_origin_x * p.a1_q3_mass * t258
+        + c_a1_q3 * t272;
+    let t274 = (c_a2_q2 * t271 - s_a2_q2 * s_a2_q3 * t270) + p.a2_mount_x * t265
+        + (c_a1_q2 * t273 - s_a1_q2 * s_a1_q3 * t272) + p.a1_mount_x * t266
+        - p.a2_mount_y * t250 - p.a1_mount_y * t262;
+    let t275 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t239
+        + p.a2_q2_origin_z * t240
+        + (c_a2_q1 * p.a2_q2_inertia_yy
+            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t220)
+            - p.a2_q2_mass * p.a2_q2_com_x * t217 - p.a2_q3_origin_x * t222);
+    let t276 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t271 + c_a2_q2 * s_a2_q3 * t270
+        - p.a2_q1_mass * p.a2_q1_com_z * t243 - p.a2_q2_origin_z * t248;
+    let t277 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t251
+        + p.a1_q2_origin_z * t252
+        + (c_a1_q1 * p.a1_q2_inertia_yy
+            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t232)
+            - p.a1_q2_mass * p.a1_q2_com_x * t229 - p.a1_q3_origin_x * t234);
+    let t278 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t273 + c_a1_q2 * s_a1_q3 * t272
+        - p.a1_q1_mass * p.a1_q1_com_z * t255 - p.a1_q2_origin_z * t260;
+    let t279 = p.platform_inertia_yy + c_a2_q1 * t275 + s_a2_q1 * t276
+        + p.a2_mount_z * t250 + c_a1_q1 * t277 + s_a1_q1 * t278 + p.a1_mount_z * t262
+        - p.a2_mount_x * t225 - p.a1_mount_x * t237;
+    let t280 = c_a2_q1 * t276 + p.a2_mount_y * t225 + c_a1_q1 * t278
+        + p.a1_mount_y * t237 - s_a2_q1 * t275 - p.a2_mount_z * t265 - s_a1_q1 * t277
+        - p.a1_mount_z * t266;
+    let t281 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t282 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t281;
+    let t283 = p.a1_q3_mass * t282 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
+    let t284 = c_pitch * s_a1_q1 * t283;
+    let t285 = s_pitch * s_a1_q1 * t283;
+    let t286 = c_roll * c_a1_q1 * t283 - s_roll * t285;
+    let t287 = p.a1_q3_inertia_zz * t281 + p.a1_q3_mass * p.a1_q3_com_x * t282;
+    let t288 = c_a1_q2 * p.a1_q2_inertia_zz
         + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + p.a1_q3_origin_x * p.a1_q3_mass * t419 + c_a1_q3 * t425;
-    let t427 = c_a1_q2 * t426;
-    let t428 = s_a1_q2 * s_a1_q3 * t425;
-    let t429 = t427 - t428 + p.a1_mount_x * c_a1_q1 * t423
-        - p.a1_mount_y * s_a1_q1 * t422;
-    let t430 = p.a1_q2_origin_z * t422 + s_a1_q2 * t426 + c_a1_q2 * s_a1_q3 * t425;
-    let t431 = s_a1_q1 * t430 + p.a1_mount_z * s_a1_q1 * t422;
-    let t432 = c_a1_q1 * t430 - p.a1_mount_z * c_a1_q1 * t423;
-    let t433 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
-    let t434 = c_a1_q3 * p.a1_q3_mass * t433;
-    let t435 = p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t436 = -p.a1_q2_mass * p.a1_q2_com_x + t434 - t435;
-    let t437 = s_a1_q3 * p.a1_q3_mass * t433
+        + p.a1_q3_origin_x * p.a1_q3_mass * t282 + c_a1_q3 * t287;
+    let t289 = c_a1_q2 * t288 - s_a1_q2 * s_a1_q3 * t287;
+    let t290 = t289 + p.a1_mount_x * c_a1_q1 * t283 + p.a1_mount_y * s_a1_q1 * t283;
+    let t291 = s_a1_q2 * t288 + c_a1_q2 * s_a1_q3 * t287 - p.a1_q2_origin_z * t283;
+    let t292 = s_a1_q1 * t291 - p.a1_mount_z * s_a1_q1 * t283;
+    let t293 = c_a1_q1 * t291 - p.a1_mount_z * c_a1_q1 * t283;
+    let t294 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
+    let t295 = c_a1_q3 * p.a1_q3_mass * t294
+        - p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
+    let t296 = -p.a1_q2_mass * p.a1_q2_com_x + t295;
+    let t297 = s_a1_q3 * p.a1_q3_mass * t294
         + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t438 = c_a1_q2 * t436 - s_a1_q2 * t437;
-    let t439 = s_a1_q2 * t436 + c_a1_q2 * t437;
-    let t440 = s_pitch * t438 + c_pitch * c_a1_q1 * t439;
-    let t441 = c_pitch * t438 - s_pitch * c_a1_q1 * t439;
-    let t442 = c_roll * s_a1_q1 * t439 - s_roll * t441;
-    let t443 = p.a1_mount_x * s_a1_q1 * t439 - p.a1_mount_y * c_a1_q1 * t439;
-    let t444 = p.a1_q3_mass * p.a1_q3_com_x * t433;
-    let t445 = p.a1_q2_origin_z * t439;
-    let t446 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t447 = p.a1_q3_origin_x * (t434 - t435);
-    let t448 = c_a1_q1
-        * (p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t444 + t445 + t446 - t447)
-        + p.a1_mount_z * c_a1_q1 * t439 - p.a1_mount_x * t438;
-    let t449 = s_a1_q1
-        * (-p.a1_q2_inertia_yy - p.a1_q3_inertia_yy + t444 - t445 - t446 + t447)
-        + p.a1_mount_y * t438 - p.a1_mount_z * s_a1_q1 * t439;
-    let t450 = -c_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-        + s_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t451 = -s_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-        - c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t452 = s_pitch * t450 + c_pitch * c_a1_q1 * t451;
-    let t453 = c_pitch * t450 - s_pitch * c_a1_q1 * t451;
-    let t454 = c_roll * s_a1_q1 * t451 - s_roll * t453;
-    let t455 = p.a1_mount_x * s_a1_q1 * t451 - p.a1_mount_y * c_a1_q1 * t451;
-    let t456 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t457 = p.a1_q2_origin_z * t451;
-    let t458 = p.a1_q3_origin_x * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t459 = c_a1_q1 * (p.a1_q3_inertia_yy + t456 + t457 + t458)
-        + p.a1_mount_z * c_a1_q1 * t451 - p.a1_mount_x * t450;
-    let t460 = s_a1_q1 * (-p.a1_q3_inertia_yy - t456 - t457 - t458) + p.a1_mount_y * t450
-        - p.a1_mount_z * s_a1_q1 * t451;
-    let t461 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t462 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t461;
-    let t463 = p.a2_q3_mass * t462;
-    let t464 = c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
-    let t465 = -t463 - t464;
-    let t466 = t463 + t464;
-    let t467 = c_roll * c_a2_q1 * t466 + s_roll * s_pitch * s_a2_q1 * t465;
-    let t468 = p.a2_q3_inertia_zz * t461 + p.a2_q3_mass * p.a2_q3_com_x * t462;
-    let t469 = c_a2_q2 * p.a2_q2_inertia_zz
+    let t298 = c_a1_q2 * t296 - s_a1_q2 * t297;
+    let t299 = s_a1_q2 * t296 + c_a1_q2 * t297;
+    let t300 = s_pitch * t298 + c_pitch * c_a1_q1 * t299;
+    let t301 = c_pitch * t298 - s_pitch * c_a1_q1 * t299;
+    let t302 = c_roll * s_a1_q1 * t299 - s_roll * t301;
+    let t303 = p.a1_mount_x * s_a1_q1 * t299 - p.a1_mount_y * c_a1_q1 * t299;
+    let t304 = p.a1_q2_inertia_yy
+        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t294)
+        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t295;
+    let t305 = p.a1_q2_origin_z * t299 + t304;
+    let t306 = c_a1_q1 * t305 + p.a1_mount_z * c_a1_q1 * t299 - p.a1_mount_x * t298;
+    let t307 = p.a1_mount_y * t298 - s_a1_q1 * t305 - p.a1_mount_z * s_a1_q1 * t299;
+    let t308 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t309 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t310 = -c_a1_q2 * t308 + s_a1_q2 * t309;
+    let t311 = -s_a1_q2 * t308 - c_a1_q2 * t309;
+    let t312 = s_pitch * t310 + c_pitch * c_a1_q1 * t311;
+    let t313 = c_pitch * t310 - s_pitch * c_a1_q1 * t311;
+    let t314 = c_roll * s_a1_q1 * t311 - s_roll * t313;
+    let t315 = p.a1_mount_x * s_a1_q1 * t311 - p.a1_mount_y * c_a1_q1 * t311;
+    let t316 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t317 = t316 + p.a1_q3_origin_x * t308;
+    let t318 = p.a1_q2_origin_z * t311 + t317;
+    let t319 = c_a1_q1 * t318 + p.a1_mount_z * c_a1_q1 * t311 - p.a1_mount_x * t310;
+    let t320 = p.a1_mount_y * t310 - s_a1_q1 * t318 - p.a1_mount_z * s_a1_q1 * t311;
+    let t321 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t322 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t321;
+    let t323 = p.a2_q3_mass * t322 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
+    let t324 = c_pitch * s_a2_q1 * t323;
+    let t325 = s_pitch * s_a2_q1 * t323;
+    let t326 = c_roll * c_a2_q1 * t323 - s_roll * t325;
+    let t327 = p.a2_q3_inertia_zz * t321 + p.a2_q3_mass * p.a2_q3_com_x * t322;
+    let t328 = c_a2_q2 * p.a2_q2_inertia_zz
         + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + p.a2_q3_origin_x * p.a2_q3_mass * t462 + c_a2_q3 * t468;
-    let t470 = c_a2_q2 * t469;
-    let t471 = s_a2_q2 * s_a2_q3 * t468;
-    let t472 = t470 - t471 + p.a2_mount_x * c_a2_q1 * t466
-        - p.a2_mount_y * s_a2_q1 * t465;
-    let t473 = p.a2_q2_origin_z * t465 + s_a2_q2 * t469 + c_a2_q2 * s_a2_q3 * t468;
-    let t474 = s_a2_q1 * t473 + p.a2_mount_z * s_a2_q1 * t465;
-    let t475 = c_a2_q1 * t473 - p.a2_mount_z * c_a2_q1 * t466;
-    let t476 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
-    let t477 = c_a2_q3 * p.a2_q3_mass * t476;
-    let t478 = p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t479 = -p.a2_q2_mass * p.a2_q2_com_x + t477 - t478;
-    let t480 = s_a2_q3 * p.a2_q3_mass * t476
+        + p.a2_q3_origin_x * p.a2_q3_mass * t322 + c_a2_q3 * t327;
+    let t329 = c_a2_q2 * t328 - s_a2_q2 * s_a2_q3 * t327;
+    let t330 = t329 + p.a2_mount_x * c_a2_q1 * t323 + p.a2_mount_y * s_a2_q1 * t323;
+    let t331 = s_a2_q2 * t328 + c_a2_q2 * s_a2_q3 * t327 - p.a2_q2_origin_z * t323;
+    let t332 = s_a2_q1 * t331 - p.a2_mount_z * s_a2_q1 * t323;
+    let t333 = c_a2_q1 * t331 - p.a2_mount_z * c_a2_q1 * t323;
+    let t334 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
+    let t335 = c_a2_q3 * p.a2_q3_mass * t334
+        - p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
+    let t336 = -p.a2_q2_mass * p.a2_q2_com_x + t335;
+    let t337 = s_a2_q3 * p.a2_q3_mass * t334
         + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t481 = c_a2_q2 * t479 - s_a2_q2 * t480;
-    let t482 = s_a2_q2 * t479 + c_a2_q2 * t480;
-    let t483 = s_pitch * t481 + c_pitch * c_a2_q1 * t482;
-    let t484 = c_pitch * t481 - s_pitch * c_a2_q1 * t482;
-    let t485 = c_roll * s_a2_q1 * t482 - s_roll * t484;
-    let t486 = p.a2_mount_x * s_a2_q1 * t482 - p.a2_mount_y * c_a2_q1 * t482;
-    let t487 = p.a2_q3_mass * p.a2_q3_com_x * t476;
-    let t488 = p.a2_q2_origin_z * t482;
-    let t489 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t490 = p.a2_q3_origin_x * (t477 - t478);
-    let t491 = c_a2_q1
-        * (p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t487 + t488 + t489 - t490)
-        + p.a2_mount_z * c_a2_q1 * t482 - p.a2_mount_x * t481;
-    let t492 = s_a2_q1
-        * (-p.a2_q2_inertia_yy - p.a2_q3_inertia_yy + t487 - t488 - t489 + t490)
-        + p.a2_mount_y * t481 - p.a2_mount_z * s_a2_q1 * t482;
-    let t493 = -c_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-        + s_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t494 = -s_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-        - c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t495 = s_pitch * t493 + c_pitch * c_a2_q1 * t494;
-    let t496 = c_pitch * t493 - s_pitch * c_a2_q1 * t494;
-    let t497 = c_roll * s_a2_q1 * t494 - s_roll * t496;
-    let t498 = p.a2_mount_x * s_a2_q1 * t494 - p.a2_mount_y * c_a2_q1 * t494;
-    let t499 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t500 = p.a2_q2_origin_z * t494;
-    let t501 = p.a2_q3_origin_x * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t502 = c_a2_q1 * (p.a2_q3_inertia_yy + t499 + t500 + t501)
-        + p.a2_mount_z * c_a2_q1 * t494 - p.a2_mount_x * t493;
-    let t503 = s_a2_q1 * (-p.a2_q3_inertia_yy - t499 - t500 - t501) + p.a2_mount_y * t493
-        - p.a2_mount_z * s_a2_q1 * t494;
+    let t338 = c_a2_q2 * t336 - s_a2_q2 * t337;
+    let t339 = s_a2_q2 * t336 + c_a2_q2 * t337;
+    let t340 = s_pitch * t338 + c_pitch * c_a2_q1 * t339;
+    let t341 = c_pitch * t338 - s_pitch * c_a2_q1 * t339;
+    let t342 = c_roll * s_a2_q1 * t339 - s_roll * t341;
+    let t343 = p.a2_mount_x * s_a2_q1 * t339 - p.a2_mount_y * c_a2_q1 * t339;
+    let t344 = p.a2_q2_inertia_yy
+        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t334)
+        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t335;
+    let t345 = p.a2_q2_origin_z * t339 + t344;
+    let t346 = c_a2_q1 * t345 + p.a2_mount_z * c_a2_q1 * t339 - p.a2_mount_x * t338;
+    let t347 = p.a2_mount_y * t338 - s_a2_q1 * t345 - p.a2_mount_z * s_a2_q1 * t339;
+    let t348 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t349 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t350 = -c_a2_q2 * t348 + s_a2_q2 * t349;
+    let t351 = -s_a2_q2 * t348 - c_a2_q2 * t349;
+    let t352 = s_pitch * t350 + c_pitch * c_a2_q1 * t351;
+    let t353 = c_pitch * t350 - s_pitch * c_a2_q1 * t351;
+    let t354 = c_roll * s_a2_q1 * t351 - s_roll * t353;
+    let t355 = p.a2_mount_x * s_a2_q1 * t351 - p.a2_mount_y * c_a2_q1 * t351;
+    let t356 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t357 = t356 + p.a2_q3_origin_x * t348;
+    let t358 = p.a2_q2_origin_z * t351 + t357;
+    let t359 = c_a2_q1 * t358 + p.a2_mount_z * c_a2_q1 * t351 - p.a2_mount_x * t350;
+    let t360 = p.a2_mount_y * t350 - s_a2_q1 * t358 - p.a2_mount_z * s_a2_q1 * t351;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = c_yaw * (s_pitch * t30 + c_pitch * (t31 + t36 + t38 + t43 + t45))
+    h[0][0] = c_yaw * (s_pitch * t30 + c_pitch * t37)
         - s_yaw
             * (c_roll
-                * (-s_yaw * c_roll * p.platform_mass + c_a2_q1 * (t33 + t34 + t35)
-                    + s_a2_q1 * t37 + c_a1_q1 * (t40 + t41 + t42) + s_a1_q1 * t44)
-                - s_roll * (c_pitch * t30 + s_pitch * (-t31 - t36 - t38 - t43 - t45)));
-    h[0][1] = c_yaw * t76 - s_yaw * t77;
-    h[0][2] = c_yaw * t96 - s_yaw * t99;
-    h[0][3] = c_yaw * t171 - s_yaw * t180;
-    h[0][4] = c_yaw * t278 - s_yaw * t287;
-    h[0][5] = c_yaw * t379 - s_yaw * t388;
-    h[0][6] = c_yaw * c_pitch * s_a1_q1 * t422 - s_yaw * t424;
-    h[0][7] = c_yaw * t440 - s_yaw * t442;
-    h[0][8] = c_yaw * t452 - s_yaw * t454;
-    h[0][9] = c_yaw * c_pitch * s_a2_q1 * t465 - s_yaw * t467;
-    h[0][10] = c_yaw * t483 - s_yaw * t485;
-    h[0][11] = c_yaw * t495 - s_yaw * t497;
-    h[1][1] = c_yaw * t77 + s_yaw * t76;
-    h[1][2] = c_yaw * t99 + s_yaw * t96;
-    h[1][3] = c_yaw * t180 + s_yaw * t171;
-    h[1][4] = c_yaw * t287 + s_yaw * t278;
-    h[1][5] = c_yaw * t388 + s_yaw * t379;
-    h[1][6] = c_yaw * t424 + s_yaw * c_pitch * s_a1_q1 * t422;
-    h[1][7] = c_yaw * t442 + s_yaw * t440;
-    h[1][8] = c_yaw * t454 + s_yaw * t452;
-    h[1][9] = c_yaw * t467 + s_yaw * c_pitch * s_a2_q1 * t465;
-    h[1][10] = c_yaw * t485 + s_yaw * t483;
-    h[1][11] = c_yaw * t497 + s_yaw * t495;
-    h[2][2] = c_roll * t98 + s_roll * t97;
-    h[2][3] = c_roll * t179 + s_roll * t176;
-    h[2][4] = c_roll * t286 + s_roll * t283;
-    h[2][5] = c_roll * t387 + s_roll * t384;
-    h[2][6] = -c_roll * s_pitch * s_a1_q1 * t422 + s_roll * c_a1_q1 * t423;
-    h[2][7] = c_roll * t441 + s_roll * s_a1_q1 * t439;
-    h[2][8] = c_roll * t453 + s_roll * s_a1_q1 * t451;
-    h[2][9] = -c_roll * s_pitch * s_a2_q1 * t465 + s_roll * c_a2_q1 * t466;
-    h[2][10] = c_roll * t484 + s_roll * s_a2_q1 * t482;
-    h[2][11] = c_roll * t496 + s_roll * s_a2_q1 * t494;
+                * (-s_yaw * c_roll * p.platform_mass + (c_a2_q1 * t33 + s_a2_q1 * t31)
+                    + (c_a1_q1 * t36 + s_a1_q1 * t34))
+                - s_roll * (c_pitch * t30 - s_pitch * t37));
+    h[0][1] = c_yaw * t60 - s_yaw * t61;
+    h[0][2] = c_yaw * t72 - s_yaw * t75;
+    h[0][3] = c_yaw * t130 - s_yaw * t135;
+    h[0][4] = c_yaw * t198 - s_yaw * t203;
+    h[0][5] = c_yaw * t264 - s_yaw * t269;
+    h[0][6] = -c_yaw * t284 - s_yaw * t286;
+    h[0][7] = c_yaw * t300 - s_yaw * t302;
+    h[0][8] = c_yaw * t312 - s_yaw * t314;
+    h[0][9] = -c_yaw * t324 - s_yaw * t326;
+    h[0][10] = c_yaw * t340 - s_yaw * t342;
+    h[0][11] = c_yaw * t352 - s_yaw * t354;
+    h[1][1] = c_yaw * t61 + s_yaw * t60;
+    h[1][2] = c_yaw * t75 + s_yaw * t72;
+    h[1][3] = c_yaw * t135 + s_yaw * t130;
+    h[1][4] = c_yaw * t203 + s_yaw * t198;
+    h[1][5] = c_yaw * t269 + s_yaw * t264;
+    h[1][6] = c_yaw * t286 - s_yaw * t284;
+    h[1][7] = c_yaw * t302 + s_yaw * t300;
+    h[1][8] = c_yaw * t314 + s_yaw * t312;
+    h[1][9] = c_yaw * t326 - s_yaw * t324;
+    h[1][10] = c_yaw * t342 + s_yaw * t340;
+    h[1][11] = c_yaw * t354 + s_yaw * t352;
+    h[2][2] = c_roll * t74 + s_roll * t73;
+    h[2][3] = c_roll * t134 + s_roll * t133;
+    h[2][4] = c_roll * t202 + s_roll * t201;
+    h[2][5] = c_roll * t268 + s_roll * t267;
+    h[2][6] = c_roll * t285 + s_roll * c_a1_q1 * t283;
+    h[2][7] = c_roll * t301 + s_roll * s_a1_q1 * t299;
+    h[2][8] = c_roll * t313 + s_roll * s_a1_q1 * t311;
+    h[2][9] = c_roll * t325 + s_roll * c_a2_q1 * t323;
+    h[2][10] = c_roll * t341 + s_roll * s_a2_q1 * t339;
+    h[2][11] = c_roll * t353 + s_roll * s_a2_q1 * t351;
     h[3][3] = c_roll * c_pitch
-        * (c_roll * c_pitch * p.platform_inertia_zz + c_a2_q2 * t182
-            - s_a2_q2 * s_a2_q3 * t181 + p.a2_mount_x * t183 + c_a1_q2 * t185
-            - s_a1_q2 * s_a1_q3 * t184 + p.a1_mount_x * t186 - p.a2_mount_y * t177
-            - p.a1_mount_y * t178)
+        * (c_roll * c_pitch * p.platform_inertia_zz
+            + (c_a2_q2 * t137 - s_a2_q2 * s_a2_q3 * t136) + p.a2_mount_x * t131
+            + (c_a1_q2 * t139 - s_a1_q2 * s_a1_q3 * t138) + p.a1_mount_x * t132
+            - p.a2_mount_y * t117 - p.a1_mount_y * t128)
         + s_roll
-            * (s_roll * p.platform_inertia_yy
-                + c_a2_q1 * (t187 + t188 + t189 + t190 - t191 + t192 - t193 - t194)
-                + s_a2_q1 * t195 + p.a2_mount_z * t177
-                + c_a1_q1 * (t196 + t197 + t198 + t199 - t200 + t201 - t202 - t203)
-                + s_a1_q1 * t204 + p.a1_mount_z * t178 - p.a2_mount_x * t205
-                - p.a1_mount_x * t206)
+            * (s_roll * p.platform_inertia_yy + c_a2_q1 * t140 + s_a2_q1 * t141
+                + p.a2_mount_z * t117 + c_a1_q1 * t142 + s_a1_q1 * t143
+                + p.a1_mount_z * t128 - p.a2_mount_x * t90 - p.a1_mount_x * t105)
         - c_roll * s_pitch
-            * (-c_roll * s_pitch * p.platform_inertia_xx
-                + s_a2_q1 * (-t187 - t188 - t189 - t190 + t191 - t192 + t193 + t194)
-                + c_a2_q1 * t195 + p.a2_mount_y * t205
-                + s_a1_q1 * (-t196 - t197 - t198 - t199 + t200 - t201 + t202 + t203)
-                + c_a1_q1 * t204 + p.a1_mount_y * t206 - p.a2_mount_z * t183
-                - p.a1_mount_z * t186);
-    h[3][4] = c_roll * c_pitch * t294
+            * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t141
+                + p.a2_mount_y * t90 + c_a1_q1 * t143 + p.a1_mount_y * t105
+                - s_a2_q1 * t140 - p.a2_mount_z * t131 - s_a1_q1 * t142
+                - p.a1_mount_z * t132);
+    h[3][4] = c_roll * c_pitch * t208
         + s_roll
-            * (c_a2_q1 * (-t295 - t296 - t297 + t298 - t299 + t300 - t301 - t302)
-                + s_a2_q1 * t303 + p.a2_mount_z * t284
-                + c_a1_q1 * (-t304 - t305 - t306 + t307 - t308 + t309 - t310 - t311)
-                + s_a1_q1 * t312 + p.a1_mount_z * t285 - p.a2_mount_x * t313
-                - p.a1_mount_x * t314) - c_roll * s_pitch * t315;
-    h[3][5] = c_roll * c_pitch * t395 + s_roll * t416 - c_roll * s_pitch * t417;
-    h[3][6] = c_roll * c_pitch * t429 + s_roll * t431 - c_roll * s_pitch * t432;
-    h[3][7] = c_roll * c_pitch * t443 + s_roll * t448 - c_roll * s_pitch * t449;
-    h[3][8] = c_roll * c_pitch * t455 + s_roll * t459 - c_roll * s_pitch * t460;
-    h[3][9] = c_roll * c_pitch * t472 + s_roll * t474 - c_roll * s_pitch * t475;
-    h[3][10] = c_roll * c_pitch * t486 + s_roll * t491 - c_roll * s_pitch * t492;
-    h[3][11] = c_roll * c_pitch * t498 + s_roll * t502 - c_roll * s_pitch * t503;
-    h[4][4] = s_pitch * t294 + c_pitch * t315;
-    h[4][5] = s_pitch * t395 + c_pitch * t417;
-    h[4][6] = s_pitch * t429 + c_pitch * t432;
-    h[4][7] = s_pitch * t443 + c_pitch * t449;
-    h[4][8] = s_pitch * t455 + c_pitch * t460;
-    h[4][9] = s_pitch * t472 + c_pitch * t475;
-    h[4][10] = s_pitch * t486 + c_pitch * t492;
-    h[4][11] = s_pitch * t498 + c_pitch * t503;
-    h[5][5] = t416;
-    h[5][6] = t431;
-    h[5][7] = t448;
-    h[5][8] = t459;
-    h[5][9] = t474;
-    h[5][10] = t491;
-    h[5][11] = t502;
-    h[6][6] = t427 - t428;
-    h[7][7] = p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t444 + t446 - t447;
-    h[7][8] = p.a1_q3_inertia_yy + t456 + t458;
-    h[8][8] = p.a1_q3_inertia_yy + t456;
-    h[9][9] = t470 - t471;
-    h[10][10] = p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t487 + t489 - t490;
-    h[10][11] = p.a2_q3_inertia_yy + t499 + t501;
-    h[11][11] = p.a2_q3_inertia_yy + t499;
+            * (c_a2_q1 * t209 + s_a2_q1 * t210 + p.a2_mount_z * t183 + c_a1_q1 * t211
+                + s_a1_q1 * t212 + p.a1_mount_z * t196 - p.a2_mount_x * t156
+                - p.a1_mount_x * t169) - c_roll * s_pitch * t213;
+    h[3][5] = c_roll * c_pitch * t274 + s_roll * t279 - c_roll * s_pitch * t280;
+    h[3][6] = c_roll * c_pitch * t290 + s_roll * t292 - c_roll * s_pitch * t293;
+    h[3][7] = c_roll * c_pitch * t303 + s_roll * t306 - c_roll * s_pitch * t307;
+    h[3][8] = c_roll * c_pitch * t315 + s_roll * t319 - c_roll * s_pitch * t320;
+    h[3][9] = c_roll * c_pitch * t330 + s_roll * t332 - c_roll * s_pitch * t333;
+    h[3][10] = c_roll * c_pitch * t343 + s_roll * t346 - c_roll * s_pitch * t347;
+    h[3][11] = c_roll * c_pitch * t355 + s_roll * t359 - c_roll * s_pitch * t360;
+    h[4][4] = s_pitch * t208 + c_pitch * t213;
+    h[4][5] = s_pitch * t274 + c_pitch * t280;
+    h[4][6] = s_pitch * t290 + c_pitch * t293;
+    h[4][7] = s_pitch * t303 + c_pitch * t307;
+    h[4][8] = s_pitch * t315 + c_pitch * t320;
+    h[4][9] = s_pitch * t330 + c_pitch * t333;
+    h[4][10] = s_pitch * t343 + c_pitch * t347;
+    h[4][11] = s_pitch * t355 + c_pitch * t360;
+    h[5][5] = t279;
+    h[5][6] = t292;
+    h[5][7] = t306;
+    h[5][8] = t319;
+    h[5][9] = t332;
+    h[5][10] = t346;
+    h[5][11] = t359;
+    h[6][6] = t289;
+    h[7][7] = t304;
+    h[7][8] = t317;
+    h[8][8] = t316;
+    h[9][9] = t329;
+    h[10][10] = t344;
+    h[10][11] = t357;
+    h[11][11] = t356;
     h[1][0] = h[0][1];
     h[2][0] = h[0][2];
     h[3][0] = h[0][3];
@@ -1277,543 +1130,431 @@ pub fn velocity_terms(
     let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let t2 = t1 * c_roll;
-    let t3 = z_dot * s_roll;
-    let t4 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = t1 * c_roll + z_dot * s_roll;
+    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let t5 = roll_dot * s_pitch;
-    let t6 = yaw_dot * c_roll * c_pitch;
-    let w_platform_z = t5 + t6;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t7 = t0 * c_pitch;
-    let t8 = t4 * s_pitch;
-    let t9 = t0 * s_pitch;
-    let t10 = t4 * c_pitch;
-    let t11 = t7 - t8 + w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t12 = t2 + t3 + w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let v_a1_q1_z = t9 + t10 + w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
+    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
+    let t3 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
+    let t4 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
+    let v_a1_q1_z = v_platform_z
+        + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let t13 = w_platform_y * c_a1_q1;
-    let t14 = w_platform_x * s_a1_q1;
-    let w_a1_q1_y = t13 - t14;
-    let w_a1_q1_z = t5 + t6 + a1_q1_dot;
-    let t15 = t11 * c_a1_q1;
-    let t16 = t12 * s_a1_q1;
-    let t17 = t12 * c_a1_q1;
-    let t18 = t11 * s_a1_q1;
+    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let v_a1_q1_x = t3 * c_a1_q1 + t4 * s_a1_q1;
+    let v_a1_q1_y = t4 * c_a1_q1 - t3 * s_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_y = t13 - t14 + a1_q2_dot;
-    let t19 = w_a1_q1_x * p.a1_q2_origin_z;
-    let t20 = t15 + t16 + w_a1_q1_y * p.a1_q2_origin_z;
-    let v_a1_q2_x = c_a1_q2 * t20 - v_a1_q1_z * s_a1_q2;
-    let t21 = s_a1_q2 * t20;
-    let t22 = v_a1_q1_z * c_a1_q2;
+    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t5 = v_a1_q1_x + w_a1_q1_y * p.a1_q2_origin_z;
+    let v_a1_q2_y = v_a1_q1_y - w_a1_q1_x * p.a1_q2_origin_z;
+    let v_a1_q2_x = c_a1_q2 * t5 - v_a1_q1_z * s_a1_q2;
+    let v_a1_q2_z = s_a1_q2 * t5 + v_a1_q1_z * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = t13 - t14 + a1_q2_dot + a1_q3_dot;
-    let t23 = t21 + t22 - w_a1_q2_y * p.a1_q3_origin_x;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t23;
-    let t24 = t7 - t8 + w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t25 = t2 + t3 + w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let v_a2_q1_z = t9 + t10 + w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+    let t6 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t6;
+    let t7 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
+    let t8 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
+    let v_a2_q1_z = v_platform_z
+        + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let t26 = w_platform_y * c_a2_q1;
-    let t27 = w_platform_x * s_a2_q1;
-    let w_a2_q1_y = t26 - t27;
-    let w_a2_q1_z = t5 + t6 + a2_q1_dot;
-    let t28 = t24 * c_a2_q1;
-    let t29 = t25 * s_a2_q1;
-    let t30 = t25 * c_a2_q1;
-    let t31 = t24 * s_a2_q1;
+    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let v_a2_q1_x = t7 * c_a2_q1 + t8 * s_a2_q1;
+    let v_a2_q1_y = t8 * c_a2_q1 - t7 * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_y = t26 - t27 + a2_q2_dot;
-    let t32 = w_a2_q1_x * p.a2_q2_origin_z;
-    let t33 = t28 + t29 + w_a2_q1_y * p.a2_q2_origin_z;
-    let v_a2_q2_x = c_a2_q2 * t33 - v_a2_q1_z * s_a2_q2;
-    let t34 = s_a2_q2 * t33;
-    let t35 = v_a2_q1_z * c_a2_q2;
+    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t9 = v_a2_q1_x + w_a2_q1_y * p.a2_q2_origin_z;
+    let v_a2_q2_y = v_a2_q1_y - w_a2_q1_x * p.a2_q2_origin_z;
+    let v_a2_q2_x = c_a2_q2 * t9 - v_a2_q1_z * s_a2_q2;
+    let v_a2_q2_z = s_a2_q2 * t9 + v_a2_q1_z * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = t26 - t27 + a2_q2_dot + a2_q3_dot;
-    let t36 = t34 + t35 - w_a2_q2_y * p.a2_q3_origin_x;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t36;
-    let t37 = t15 + t16 + w_a1_q1_y * p.a1_q1_com_z;
-    let t38 = t17 - t18 - w_a1_q1_x * p.a1_q1_com_z;
-    let t39 = t17 - t18 - t19 + w_a1_q2_z * p.a1_q2_com_x;
-    let t40 = t21 + t22 - w_a1_q2_y * p.a1_q2_com_x;
-    let t41 = t17 - t18 - t19 + w_a1_q2_z * p.a1_q3_origin_x + w_a1_q3_z * p.a1_q3_com_x;
-    let t42 = v_a1_q2_x * s_a1_q3 + c_a1_q3 * t23 - w_a1_q3_y * p.a1_q3_com_x;
-    let t43 = t28 + t29 + w_a2_q1_y * p.a2_q1_com_z;
-    let t44 = t30 - t31 - w_a2_q1_x * p.a2_q1_com_z;
-    let t45 = t30 - t31 - t32 + w_a2_q2_z * p.a2_q2_com_x;
-    let t46 = t34 + t35 - w_a2_q2_y * p.a2_q2_com_x;
-    let t47 = t30 - t31 - t32 + w_a2_q2_z * p.a2_q3_origin_x + w_a2_q3_z * p.a2_q3_com_x;
-    let t48 = v_a2_q2_x * s_a2_q3 + c_a2_q3 * t36 - w_a2_q3_y * p.a2_q3_com_x;
-    let deflection_rate_front_left = -z_dot + hd_front_left
-        - roll_dot * c_roll * p.front_left_point_y
-        + roll_dot * s_roll * c_pitch * p.front_left_point_z
-        + c_roll * pitch_dot * s_pitch * p.front_left_point_z
-        + c_roll * pitch_dot * c_pitch * p.front_left_point_x
-        - roll_dot * s_roll * s_pitch * p.front_left_point_x;
-    let deflection_rate_front_right = -z_dot + hd_front_right
-        - roll_dot * c_roll * p.front_right_point_y
-        + roll_dot * s_roll * c_pitch * p.front_right_point_z
-        + c_roll * pitch_dot * s_pitch * p.front_right_point_z
-        + c_roll * pitch_dot * c_pitch * p.front_right_point_x
-        - roll_dot * s_roll * s_pitch * p.front_right_point_x;
-    let deflection_rate_rear_left = -z_dot + hd_rear_left
-        - roll_dot * c_roll * p.rear_left_point_y
-        + roll_dot * s_roll * c_pitch * p.rear_left_point_z
-        + c_roll * pitch_dot * s_pitch * p.rear_left_point_z
-        + c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-        - roll_dot * s_roll * s_pitch * p.rear_left_point_x;
-    let deflection_rate_rear_right = -z_dot + hd_rear_right
-        - roll_dot * c_roll * p.rear_right_point_y
-        + roll_dot * s_roll * c_pitch * p.rear_right_point_z
-        + c_roll * pitch_dot * s_pitch * p.rear_right_point_z
-        + c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-        - roll_dot * s_roll * s_pitch * p.rear_right_point_x;
-    let t49 = w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t50 = p.a2_q3_mass * t47;
-    let t51 = w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t52 = p.a2_q2_mass * t45;
-    let t53 = w_a2_q1_y * p.a2_q1_inertia_yy;
-    let t54 = v_a2_q1_z * p.a2_q1_mass;
-    let t55 = p.a2_q1_mass * t44;
-    let t56 = p.a2_q1_mass * p.a2_q1_com_z * t43;
-    let t57 = w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t58 = p.a1_q3_mass * t41;
-    let t59 = w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t60 = p.a1_q2_mass * t39;
-    let t61 = w_a1_q1_y * p.a1_q1_inertia_yy;
-    let t62 = v_a1_q1_z * p.a1_q1_mass;
-    let t63 = p.a1_q1_mass * t38;
-    let t64 = p.a1_q1_mass * p.a1_q1_com_z * t37;
-    let t65 = (t7 - t8) * p.platform_mass;
-    let t66 = c_a2_q3 * p.a2_q3_mass * t48;
-    let t67 = s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t68 = p.a2_q3_mass * p.a2_q3_com_x * t48;
-    let t69 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t47;
-    let t70 = p.a2_q2_mass * t46 + t66 - t67;
-    let t71 = c_a2_q2 * t70;
-    let t72 = s_a2_q2 * t70;
-    let t73 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t48
+    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+    let t10 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t10;
+    let t11 = v_a1_q1_x + w_a1_q1_y * p.a1_q1_com_z;
+    let t12 = v_a1_q1_y - w_a1_q1_x * p.a1_q1_com_z;
+    let t13 = v_a1_q2_y + w_a1_q2_z * p.a1_q2_com_x;
+    let t14 = v_a1_q2_z - w_a1_q2_y * p.a1_q2_com_x;
+    let t15 = (v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q3_z * p.a1_q3_com_x;
+    let t16 = (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t6) - w_a1_q3_y * p.a1_q3_com_x;
+    let t17 = v_a2_q1_x + w_a2_q1_y * p.a2_q1_com_z;
+    let t18 = v_a2_q1_y - w_a2_q1_x * p.a2_q1_com_z;
+    let t19 = v_a2_q2_y + w_a2_q2_z * p.a2_q2_com_x;
+    let t20 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
+    let t21 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
+    let t22 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t10) - w_a2_q3_y * p.a2_q3_com_x;
+    let deflection_rate_front_left = hd_front_left
+        - (z_dot
+            + (roll_dot * c_roll * p.front_left_point_y
+                + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
+                    - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
+                    - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+    let deflection_rate_front_right = hd_front_right
+        - (z_dot
+            + (roll_dot * c_roll * p.front_right_point_y
+                + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
+                    - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
+                    - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+    let deflection_rate_rear_left = hd_rear_left
+        - (z_dot
+            + (roll_dot * c_roll * p.rear_left_point_y
+                + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
+                    - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+                    - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+    let deflection_rate_rear_right = hd_rear_right
+        - (z_dot
+            + (roll_dot * c_roll * p.rear_right_point_y
+                + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
+                    - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+                    - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
+    let t23 = c_a2_q3 * p.a2_q3_mass * t22 - s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t24 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t21;
+    let t25 = p.a2_q2_mass * t20 + t23;
+    let t26 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t22
         + c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t74 = c_a2_q2 * t73;
-    let t75 = p.a2_q2_origin_z * (t72 + t74);
-    let t76 = p.a2_q2_mass * p.a2_q2_com_x * t46;
-    let t77 = p.a2_q3_origin_x * (t66 - t67);
-    let t78 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t45
-        + p.a2_q3_origin_x * p.a2_q3_mass * t47 + c_a2_q3 * t69;
-    let t79 = -t50 - t52 - t55;
-    let t80 = s_a2_q1 * t79;
-    let t81 = t50 + t52 + t55;
-    let t82 = c_a2_q1 * t81;
-    let t83 = p.a2_q1_mass * t43 + t72 + t74;
-    let t84 = s_a2_q1 * t83;
-    let t85 = c_a2_q1 * t83;
-    let t86 = -(t49 - t68) - (t51 - t76 - t77) - (t53 + t56 + t75);
-    let t87 = t49 + t51 + t53 + t56 - t68 + t75 - t76 - t77;
-    let t88 = w_a2_q1_x * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t50 - t52)
-        + s_a2_q2 * t78 + c_a2_q2 * s_a2_q3 * t69 - p.a2_q1_mass * p.a2_q1_com_z * t44;
-    let t89 = s_a2_q2 * t73;
-    let t90 = t54 + t71 - t89;
-    let t91 = t82 + t84;
-    let t92 = t80 + t85;
-    let t93 = c_a1_q3 * p.a1_q3_mass * t42;
-    let t94 = s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t95 = p.a1_q3_mass * p.a1_q3_com_x * t42;
-    let t96 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t41;
-    let t97 = p.a1_q2_mass * t40 + t93 - t94;
-    let t98 = c_a1_q2 * t97;
-    let t99 = s_a1_q2 * t97;
-    let t100 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t42
+    let t27 = p.a2_q3_mass * t21 + p.a2_q2_mass * t19;
+    let t28 = s_a2_q2 * t25 + c_a2_q2 * t26;
+    let t29 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t19
+        + p.a2_q3_origin_x * p.a2_q3_mass * t21 + c_a2_q3 * t24;
+    let t30 = p.a2_q1_mass * t18 + t27;
+    let t31 = p.a2_q1_mass * t17 + t28;
+    let t32 = w_a2_q1_y * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t17
+        + p.a2_q2_origin_z * t28
+        + (w_a2_q2_y * p.a2_q2_inertia_yy
+            + (w_a2_q3_y * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t22)
+            - p.a2_q2_mass * p.a2_q2_com_x * t20 - p.a2_q3_origin_x * t23);
+    let t33 = w_a2_q1_x * p.a2_q1_inertia_xx + s_a2_q2 * t29 + c_a2_q2 * s_a2_q3 * t24
+        - p.a2_q1_mass * p.a2_q1_com_z * t18 - p.a2_q2_origin_z * t27;
+    let t34 = v_a2_q1_z * p.a2_q1_mass + c_a2_q2 * t25 - s_a2_q2 * t26;
+    let t35 = c_a2_q1 * t30 + s_a2_q1 * t31;
+    let t36 = c_a2_q1 * t31 - s_a2_q1 * t30;
+    let t37 = c_a1_q3 * p.a1_q3_mass * t16 - s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t38 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t15;
+    let t39 = p.a1_q2_mass * t14 + t37;
+    let t40 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t16
         + c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t101 = c_a1_q2 * t100;
-    let t102 = p.a1_q2_origin_z * (t99 + t101);
-    let t103 = p.a1_q2_mass * p.a1_q2_com_x * t40;
-    let t104 = p.a1_q3_origin_x * (t93 - t94);
-    let t105 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t39
-        + p.a1_q3_origin_x * p.a1_q3_mass * t41 + c_a1_q3 * t96;
-    let t106 = -t58 - t60 - t63;
-    let t107 = s_a1_q1 * t106;
-    let t108 = t58 + t60 + t63;
-    let t109 = c_a1_q1 * t108;
-    let t110 = p.a1_q1_mass * t37 + t99 + t101;
-    let t111 = s_a1_q1 * t110;
-    let t112 = c_a1_q1 * t110;
-    let t113 = -(t57 - t95) - (t59 - t103 - t104) - (t61 + t64 + t102);
-    let t114 = t57 + t59 + t61 + t64 - t95 + t102 - t103 - t104;
-    let t115 = w_a1_q1_x * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t58 - t60)
-        + s_a1_q2 * t105 + c_a1_q2 * s_a1_q3 * t96 - p.a1_q1_mass * p.a1_q1_com_z * t38;
-    let t116 = s_a1_q2 * t100;
-    let t117 = t62 + t98 - t116;
-    let t118 = t109 + t111;
-    let t119 = t107 + t112;
-    let t120 = t54 + t62 + (t9 + t10) * p.platform_mass + t71 - t89 + t98 - t116;
-    let t121 = -t65 - t92 - t119;
-    let t122 = t65 + t80 + t85 + t107 + t112;
-    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t87 + s_a2_q1 * t88
-        + p.a2_mount_z * t92 + c_a1_q1 * t114 + s_a1_q1 * t115 + p.a1_mount_z * t119
-        - p.a2_mount_x * t90 - p.a1_mount_x * t117;
-    let t123 = w_platform_z * p.platform_inertia_zz + c_a2_q2 * t78
-        - s_a2_q2 * s_a2_q3 * t69 + p.a2_mount_x * t91 + c_a1_q2 * t105
-        - s_a1_q2 * s_a1_q3 * t96 + p.a1_mount_x * t118 - p.a2_mount_y * t92
-        - p.a1_mount_y * t119;
-    let t124 = w_platform_x * p.platform_inertia_xx + s_a2_q1 * t86 + c_a2_q1 * t88
-        + p.a2_mount_y * t90 + s_a1_q1 * t113 + c_a1_q1 * t115 + p.a1_mount_y * t117
-        - p.a2_mount_z * t91 - p.a1_mount_z * t118;
-    let t125 = c_pitch * t120 + s_pitch * t121;
-    let t126 = (t2 + t3) * p.platform_mass + t82 + t84 + t109 + t111;
-    let t127 = c_roll * t126 - s_roll * t125;
-    let t128 = s_pitch * t120 + c_pitch * t122;
-    let t129 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t130 = s_pitch * t129;
-    let t131 = t0 * pitch_dot * c_pitch;
-    let t132 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t133 = -z_dot * roll_dot * s_roll - s_roll * t132 - t1 * roll_dot * c_roll;
-    let t134 = c_pitch * t133;
-    let t135 = t4 * pitch_dot * s_pitch;
-    let t136 = -roll_dot * pitch_dot * s_pitch - yaw_dot * c_roll * pitch_dot * c_pitch
-        + yaw_dot * roll_dot * s_roll * s_pitch;
-    let t137 = t130 + t131 + t134 - t135 + p.a2_mount_y * t136
-        - yaw_dot * roll_dot * c_roll * p.a2_mount_x;
-    let t138 = p.a2_q1_mass * t137;
-    let t139 = t130 + t131 + t134 - t135 + p.a1_mount_y * t136
-        - yaw_dot * roll_dot * c_roll * p.a1_mount_x;
-    let t140 = p.a1_q1_mass * t139;
-    let t141 = a2_q2_dot * c_a2_q2 * t33;
-    let t142 = c_pitch * t129;
-    let t143 = t0 * pitch_dot * s_pitch;
-    let t144 = s_pitch * t133;
-    let t145 = t4 * pitch_dot * c_pitch;
-    let t146 = roll_dot * pitch_dot * c_pitch - yaw_dot * roll_dot * s_roll * c_pitch
-        - yaw_dot * c_roll * pitch_dot * s_pitch;
-    let t147 = t142 - t143 - t144 - t145 + yaw_dot * roll_dot * c_roll * p.a2_mount_z
-        - p.a2_mount_y * t146;
-    let t148 = c_a2_q1 * t147;
-    let t149 = t24 * a2_q1_dot * s_a2_q1;
-    let t150 = c_roll * t132;
-    let t151 = t1 * roll_dot * s_roll;
-    let t152 = z_dot * roll_dot * c_roll;
-    let t153 = t150 - t151 + t152 + p.a2_mount_x * t146 - p.a2_mount_z * t136;
-    let t154 = s_a2_q1 * t153;
-    let t155 = t25 * a2_q1_dot * c_a2_q1;
-    let t156 = yaw_dot * roll_dot * c_roll * c_a2_q1 - w_platform_y * a2_q1_dot * s_a2_q1
-        - s_a2_q1 * t136 - w_platform_x * a2_q1_dot * c_a2_q1;
-    let t157 = t148 - t149 + t154 + t155 + p.a2_q2_origin_z * t156;
-    let t158 = s_a2_q2 * t157;
-    let t159 = c_a2_q2 * t137;
-    let t160 = v_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t161 = t141 + t158 + t159 - t160 - p.a2_q2_com_x * t156;
-    let t162 = c_a2_q2 * t157 - a2_q2_dot * s_a2_q2 * t33 - s_a2_q2 * t137
-        - v_a2_q1_z * a2_q2_dot * c_a2_q2;
-    let t163 = t141 + t158 + t159 - t160 - p.a2_q3_origin_x * t156;
-    let t164 = s_a2_q3 * t162 + v_a2_q2_x * a2_q3_dot * c_a2_q3 + c_a2_q3 * t163
-        - a2_q3_dot * s_a2_q3 * t36 - p.a2_q3_com_x * t156;
-    let t165 = c_a2_q3 * p.a2_q3_mass * t164;
-    let t166 = a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t48;
-    let t167 = a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t168 = c_a2_q3 * t162 - v_a2_q2_x * a2_q3_dot * s_a2_q3
-        - a2_q3_dot * c_a2_q3 * t36 - s_a2_q3 * t163;
-    let t169 = s_a2_q3 * p.a2_q3_mass * t168;
-    let t170 = p.a2_q2_mass * t161 + t165 - t166 - t167 - t169;
-    let t171 = c_a2_q2 * t170;
-    let t172 = a2_q2_dot * s_a2_q2 * t70;
-    let t173 = a2_q2_dot * c_a2_q2 * t73;
-    let t174 = p.a2_q2_mass * t162 + a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t48
-        + s_a2_q3 * p.a2_q3_mass * t164 + c_a2_q3 * p.a2_q3_mass * t168
-        - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t175 = s_a2_q2 * t174;
-    let t176 = a1_q2_dot * c_a1_q2 * t20;
-    let t177 = t142 - t143 - t144 - t145 + yaw_dot * roll_dot * c_roll * p.a1_mount_z
-        - p.a1_mount_y * t146;
-    let t178 = c_a1_q1 * t177;
-    let t179 = t11 * a1_q1_dot * s_a1_q1;
-    let t180 = t150 - t151 + t152 + p.a1_mount_x * t146 - p.a1_mount_z * t136;
-    let t181 = s_a1_q1 * t180;
-    let t182 = t12 * a1_q1_dot * c_a1_q1;
-    let t183 = yaw_dot * roll_dot * c_roll * c_a1_q1 - w_platform_y * a1_q1_dot * s_a1_q1
-        - s_a1_q1 * t136 - w_platform_x * a1_q1_dot * c_a1_q1;
-    let t184 = t178 - t179 + t181 + t182 + p.a1_q2_origin_z * t183;
-    let t185 = s_a1_q2 * t184;
-    let t186 = c_a1_q2 * t139;
-    let t187 = v_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t188 = t176 + t185 + t186 - t187 - p.a1_q2_com_x * t183;
-    let t189 = c_a1_q2 * t184 - a1_q2_dot * s_a1_q2 * t20 - s_a1_q2 * t139
-        - v_a1_q1_z * a1_q2_dot * c_a1_q2;
-    let t190 = t176 + t185 + t186 - t187 - p.a1_q3_origin_x * t183;
-    let t191 = s_a1_q3 * t189 + v_a1_q2_x * a1_q3_dot * c_a1_q3 + c_a1_q3 * t190
-        - a1_q3_dot * s_a1_q3 * t23 - p.a1_q3_com_x * t183;
-    let t192 = c_a1_q3 * p.a1_q3_mass * t191;
-    let t193 = a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t42;
-    let t194 = a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t195 = c_a1_q3 * t189 - v_a1_q2_x * a1_q3_dot * s_a1_q3
-        - a1_q3_dot * c_a1_q3 * t23 - s_a1_q3 * t190;
-    let t196 = s_a1_q3 * p.a1_q3_mass * t195;
-    let t197 = p.a1_q2_mass * t188 + t192 - t193 - t194 - t196;
-    let t198 = c_a1_q2 * t197;
-    let t199 = a1_q2_dot * s_a1_q2 * t97;
-    let t200 = a1_q2_dot * c_a1_q2 * t100;
-    let t201 = p.a1_q2_mass * t189 + a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t42
-        + s_a1_q3 * p.a1_q3_mass * t191 + c_a1_q3 * p.a1_q3_mass * t195
-        - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t202 = s_a1_q2 * t201;
-    let t203 = t138 + t140 + p.platform_mass * (t130 + t131 + t134 - t135) + t171 - t172
-        - t173 - t175 + t198 - t199 - t200 - t202;
-    let t204 = p.platform_mass * (t142 - t143 - t144 - t145);
-    let t205 = a2_q1_dot * c_a2_q1 * t79;
-    let t206 = c_a2_q1 * t153;
-    let t207 = t25 * a2_q1_dot * s_a2_q1;
-    let t208 = s_a2_q1 * t147;
-    let t209 = t24 * a2_q1_dot * c_a2_q1;
-    let t210 = c_a2_q1 * t136 - w_platform_x * a2_q1_dot * s_a2_q1
-        + yaw_dot * roll_dot * c_roll * s_a2_q1 + w_platform_y * a2_q1_dot * c_a2_q1;
-    let t211 = p.a2_q2_origin_z * t210;
-    let t212 = s_a2_q2 * t210 + w_a2_q1_x * a2_q2_dot * c_a2_q2 + c_a2_q2 * t146
-        - w_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t213 = s_a2_q3
-        * (c_a2_q2 * t210 - w_a2_q1_x * a2_q2_dot * s_a2_q2 - s_a2_q2 * t146
-            - w_a2_q1_z * a2_q2_dot * c_a2_q2) + w_a2_q2_x * a2_q3_dot * c_a2_q3
-        + c_a2_q3 * t212 - w_a2_q2_z * a2_q3_dot * s_a2_q3;
-    let t214 = t206 - t207 - t208 - t209 - t211 + p.a2_q3_origin_x * t212
-        + p.a2_q3_com_x * t213;
-    let t215 = p.a2_q3_mass * t214;
-    let t216 = t206 - t207 - t208 - t209 - t211 + p.a2_q2_com_x * t212;
-    let t217 = p.a2_q2_mass * t216;
-    let t218 = t206 - t207 - t208 - t209 - p.a2_q1_com_z * t210;
-    let t219 = p.a2_q1_mass * t218;
-    let t220 = s_a2_q1 * (-t215 - t217 - t219);
-    let t221 = t148 - t149 + t154 + t155 + p.a2_q1_com_z * t156;
-    let t222 = a2_q2_dot * c_a2_q2 * t70;
-    let t223 = s_a2_q2 * t170;
-    let t224 = c_a2_q2 * t174;
-    let t225 = a2_q2_dot * s_a2_q2 * t73;
-    let t226 = p.a2_q1_mass * t221 + t222 + t223 + t224 - t225;
-    let t227 = c_a2_q1 * t226;
-    let t228 = a2_q1_dot * s_a2_q1 * t83;
-    let t229 = a1_q1_dot * c_a1_q1 * t106;
-    let t230 = c_a1_q1 * t180;
-    let t231 = t12 * a1_q1_dot * s_a1_q1;
-    let t232 = s_a1_q1 * t177;
-    let t233 = t11 * a1_q1_dot * c_a1_q1;
-    let t234 = c_a1_q1 * t136 - w_platform_x * a1_q1_dot * s_a1_q1
-        + yaw_dot * roll_dot * c_roll * s_a1_q1 + w_platform_y * a1_q1_dot * c_a1_q1;
-    let t235 = p.a1_q2_origin_z * t234;
-    let t236 = s_a1_q2 * t234 + w_a1_q1_x * a1_q2_dot * c_a1_q2 + c_a1_q2 * t146
-        - w_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t237 = s_a1_q3
-        * (c_a1_q2 * t234 - w_a1_q1_x * a1_q2_dot * s_a1_q2 - s_a1_q2 * t146
-            - w_a1_q1_z * a1_q2_dot * c_a1_q2) + w_a1_q2_x * a1_q3_dot * c_a1_q3
-        + c_a1_q3 * t236 - w_a1_q2_z * a1_q3_dot * s_a1_q3;
-    let t238 = t230 - t231 - t232 - t233 - t235 + p.a1_q3_origin_x * t236
-        + p.a1_q3_com_x * t237;
-    let t239 = p.a1_q3_mass * t238;
-    let t240 = t230 - t231 - t232 - t233 - t235 + p.a1_q2_com_x * t236;
-    let t241 = p.a1_q2_mass * t240;
-    let t242 = t230 - t231 - t232 - t233 - p.a1_q1_com_z * t234;
-    let t243 = p.a1_q1_mass * t242;
-    let t244 = s_a1_q1 * (-t239 - t241 - t243);
-    let t245 = t178 - t179 + t181 + t182 + p.a1_q1_com_z * t183;
-    let t246 = a1_q2_dot * c_a1_q2 * t97;
-    let t247 = s_a1_q2 * t197;
-    let t248 = c_a1_q2 * t201;
-    let t249 = a1_q2_dot * s_a1_q2 * t100;
-    let t250 = p.a1_q1_mass * t245 + t246 + t247 + t248 - t249;
-    let t251 = c_a1_q1 * t250;
-    let t252 = a1_q1_dot * s_a1_q1 * t110;
-    let t253 = pitch_dot * c_pitch * t120 + s_pitch * t203
-        + c_pitch * (t204 + t205 + t220 + t227 - t228 + t229 + t244 + t251 - t252)
-        - pitch_dot * s_pitch * t122;
-    let t254 = c_a2_q1 * (t215 + t217 + t219);
-    let t255 = a2_q1_dot * s_a2_q1 * t81;
-    let t256 = a2_q1_dot * c_a2_q1 * t83;
-    let t257 = s_a2_q1 * t226;
-    let t258 = c_a1_q1 * (t239 + t241 + t243);
-    let t259 = a1_q1_dot * s_a1_q1 * t108;
-    let t260 = a1_q1_dot * c_a1_q1 * t110;
-    let t261 = s_a1_q1 * t250;
-    let t262 = p.platform_mass * (t150 - t151 + t152) + t254 - t255 + t256 + t257 + t258
-        - t259 + t260 + t261;
-    let t263 = t205 + t220 + t227 - t228;
-    let t264 = t229 + t244 + t251 - t252;
-    let t265 = c_pitch * t203 - pitch_dot * s_pitch * t120 + pitch_dot * c_pitch * t121
-        + s_pitch * (-t204 - t205 - t220 - t227 + t228 - t229 - t244 - t251 + t252);
-    let t266 = c_roll * t262 - roll_dot * s_roll * t126 - roll_dot * c_roll * t125
-        - s_roll * t265;
-    let t267 = p.a2_q3_inertia_zz * t213 + p.a2_q3_mass * p.a2_q3_com_x * t214;
-    let t268 = p.a2_q2_inertia_zz * t212 + p.a2_q2_mass * p.a2_q2_com_x * t216
-        + p.a2_q3_origin_x * p.a2_q3_mass * t214 + c_a2_q3 * t267
-        - a2_q3_dot * s_a2_q3 * t69;
-    let t269 = c_a2_q2 * t268;
-    let t270 = a2_q2_dot * s_a2_q2 * t78;
-    let t271 = a2_q2_dot * c_a2_q2 * s_a2_q3 * t69;
-    let t272 = s_a2_q2 * a2_q3_dot * c_a2_q3 * t69;
-    let t273 = s_a2_q2 * s_a2_q3 * t267;
-    let t274 = t254 - t255 + t256 + t257;
-    let t275 = p.a1_q3_inertia_zz * t237 + p.a1_q3_mass * p.a1_q3_com_x * t238;
-    let t276 = p.a1_q2_inertia_zz * t236 + p.a1_q2_mass * p.a1_q2_com_x * t240
-        + p.a1_q3_origin_x * p.a1_q3_mass * t238 + c_a1_q3 * t275
-        - a1_q3_dot * s_a1_q3 * t96;
-    let t277 = c_a1_q2 * t276;
-    let t278 = a1_q2_dot * s_a1_q2 * t105;
-    let t279 = a1_q2_dot * c_a1_q2 * s_a1_q3 * t96;
-    let t280 = s_a1_q2 * a1_q3_dot * c_a1_q3 * t96;
-    let t281 = s_a1_q2 * s_a1_q3 * t275;
-    let t282 = t258 - t259 + t260 + t261;
-    let t283 = p.platform_inertia_zz * t146 + t269 - t270 - t271 - t272 - t273
-        + p.a2_mount_x * t274 + t277 - t278 - t279 - t280 - t281 + p.a1_mount_x * t282
-        - p.a2_mount_y * t263 - p.a1_mount_y * t264;
-    let t284 = yaw_dot * roll_dot * c_roll * p.platform_inertia_yy;
-    let t285 = p.a2_q3_inertia_yy * t156;
-    let t286 = p.a2_q2_inertia_yy * t156;
-    let t287 = p.a2_q1_inertia_yy * t156;
-    let t288 = p.a2_q1_mass * p.a2_q1_com_z * t221;
-    let t289 = p.a2_q3_mass * p.a2_q3_com_x * t164;
-    let t290 = p.a2_q2_origin_z * (t222 + t223 + t224 - t225);
-    let t291 = p.a2_q2_mass * p.a2_q2_com_x * t161;
-    let t292 = p.a2_q3_origin_x * (t165 - t166 - t167 - t169);
-    let t293 = c_a2_q1 * (t285 + t286 + t287 + t288 - t289 + t290 - t291 - t292);
-    let t294 = a2_q1_dot * s_a2_q1 * t87;
-    let t295 = a2_q1_dot * c_a2_q1 * t88;
-    let t296 = p.a2_q1_inertia_xx * t210 + p.a2_q2_origin_z * (-t215 - t217)
-        + a2_q2_dot * c_a2_q2 * t78 + s_a2_q2 * t268
-        + c_a2_q2 * a2_q3_dot * c_a2_q3 * t69 + c_a2_q2 * s_a2_q3 * t267
-        - a2_q2_dot * s_a2_q2 * s_a2_q3 * t69 - p.a2_q1_mass * p.a2_q1_com_z * t218;
-    let t297 = s_a2_q1 * t296;
-    let t298 = p.a2_mount_z * t263;
-    let t299 = p.a1_q3_inertia_yy * t183;
-    let t300 = p.a1_q2_inertia_yy * t183;
-    let t301 = p.a1_q1_inertia_yy * t183;
-    let t302 = p.a1_q1_mass * p.a1_q1_com_z * t245;
-    let t303 = p.a1_q3_mass * p.a1_q3_com_x * t191;
-    let t304 = p.a1_q2_origin_z * (t246 + t247 + t248 - t249);
-    let t305 = p.a1_q2_mass * p.a1_q2_com_x * t188;
-    let t306 = p.a1_q3_origin_x * (t192 - t193 - t194 - t196);
-    let t307 = c_a1_q1 * (t299 + t300 + t301 + t302 - t303 + t304 - t305 - t306);
-    let t308 = a1_q1_dot * s_a1_q1 * t114;
-    let t309 = a1_q1_dot * c_a1_q1 * t115;
-    let t310 = p.a1_q1_inertia_xx * t234 + p.a1_q2_origin_z * (-t239 - t241)
-        + a1_q2_dot * c_a1_q2 * t105 + s_a1_q2 * t276
-        + c_a1_q2 * a1_q3_dot * c_a1_q3 * t96 + c_a1_q2 * s_a1_q3 * t275
-        - a1_q2_dot * s_a1_q2 * s_a1_q3 * t96 - p.a1_q1_mass * p.a1_q1_com_z * t242;
-    let t311 = s_a1_q1 * t310;
-    let t312 = p.a1_mount_z * t264;
-    let t313 = t138 + t171 - t172 - t173 - t175;
-    let t314 = p.a2_mount_x * t313;
-    let t315 = t140 + t198 - t199 - t200 - t202;
-    let t316 = p.a1_mount_x * t315;
-    let t317 = p.platform_inertia_xx * t136 + a2_q1_dot * c_a2_q1 * t86
-        + s_a2_q1 * (-t285 - t286 - t287 - t288 + t289 - t290 + t291 + t292)
-        + c_a2_q1 * t296 - a2_q1_dot * s_a2_q1 * t88 + p.a2_mount_y * t313
-        + a1_q1_dot * c_a1_q1 * t113
-        + s_a1_q1 * (-t299 - t300 - t301 - t302 + t303 - t304 + t305 + t306)
-        + c_a1_q1 * t310 - a1_q1_dot * s_a1_q1 * t115 + p.a1_mount_y * t315
-        - p.a2_mount_z * t274 - p.a1_mount_z * t282;
-    c[0] = c_yaw * t253 - yaw_dot * s_yaw * t128 - yaw_dot * c_yaw * t127 - s_yaw * t266;
-    c[1] = c_yaw * t266 - yaw_dot * s_yaw * t127 + yaw_dot * c_yaw * t128 + s_yaw * t253;
-    c[2] = -p.rear_right_damping * deflection_rate_rear_right
+    let t41 = p.a1_q3_mass * t15 + p.a1_q2_mass * t13;
+    let t42 = s_a1_q2 * t39 + c_a1_q2 * t40;
+    let t43 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t13
+        + p.a1_q3_origin_x * p.a1_q3_mass * t15 + c_a1_q3 * t38;
+    let t44 = p.a1_q1_mass * t12 + t41;
+    let t45 = p.a1_q1_mass * t11 + t42;
+    let t46 = w_a1_q1_y * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t11
+        + p.a1_q2_origin_z * t42
+        + (w_a1_q2_y * p.a1_q2_inertia_yy
+            + (w_a1_q3_y * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t16)
+            - p.a1_q2_mass * p.a1_q2_com_x * t14 - p.a1_q3_origin_x * t37);
+    let t47 = w_a1_q1_x * p.a1_q1_inertia_xx + s_a1_q2 * t43 + c_a1_q2 * s_a1_q3 * t38
+        - p.a1_q1_mass * p.a1_q1_com_z * t12 - p.a1_q2_origin_z * t41;
+    let t48 = v_a1_q1_z * p.a1_q1_mass + c_a1_q2 * t39 - s_a1_q2 * t40;
+    let t49 = c_a1_q1 * t44 + s_a1_q1 * t45;
+    let t50 = c_a1_q1 * t45 - s_a1_q1 * t44;
+    let t51 = v_platform_z * p.platform_mass + t34 + t48;
+    let t52 = v_platform_x * p.platform_mass + t36 + t50;
+    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t32 + s_a2_q1 * t33
+        + p.a2_mount_z * t36 + c_a1_q1 * t46 + s_a1_q1 * t47 + p.a1_mount_z * t50
+        - p.a2_mount_x * t34 - p.a1_mount_x * t48;
+    let t53 = w_platform_z * p.platform_inertia_zz
+        + (c_a2_q2 * t29 - s_a2_q2 * s_a2_q3 * t24) + p.a2_mount_x * t35
+        + (c_a1_q2 * t43 - s_a1_q2 * s_a1_q3 * t38) + p.a1_mount_x * t49
+        - p.a2_mount_y * t36 - p.a1_mount_y * t50;
+    let t54 = w_platform_x * p.platform_inertia_xx + c_a2_q1 * t33 + p.a2_mount_y * t34
+        + c_a1_q1 * t47 + p.a1_mount_y * t48 - s_a2_q1 * t32 - p.a2_mount_z * t35
+        - s_a1_q1 * t46 - p.a1_mount_z * t49;
+    let t55 = c_pitch * t51 - s_pitch * t52;
+    let t56 = v_platform_y * p.platform_mass + t35 + t49;
+    let t57 = c_roll * t56 - s_roll * t55;
+    let t58 = s_pitch * t51 + c_pitch * t52;
+    let t59 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
+    let t60 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
+    let t61 = -z_dot * roll_dot * s_roll - (s_roll * t60 + t1 * roll_dot * c_roll);
+    let t62 = (s_pitch * t59 + t0 * pitch_dot * c_pitch)
+        + (c_pitch * t61 - t2 * pitch_dot * s_pitch);
+    let t63 = -roll_dot * pitch_dot * s_pitch
+        - (yaw_dot * c_roll * pitch_dot * c_pitch
+            - yaw_dot * roll_dot * s_roll * s_pitch);
+    let t64 = yaw_dot * roll_dot * c_roll;
+    let t65 = t62 + (p.a2_mount_y * t63 - p.a2_mount_x * t64);
+    let t66 = (c_pitch * t59 - t0 * pitch_dot * s_pitch)
+        - (s_pitch * t61 + t2 * pitch_dot * c_pitch);
+    let t67 = roll_dot * pitch_dot * c_pitch
+        + (-yaw_dot * roll_dot * s_roll * c_pitch
+            - yaw_dot * c_roll * pitch_dot * s_pitch);
+    let t68 = t66 + (p.a2_mount_z * t64 - p.a2_mount_y * t67);
+    let t69 = (c_roll * t60 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
+    let t70 = t69 + (p.a2_mount_x * t67 - p.a2_mount_z * t63);
+    let t71 = (c_a2_q1 * t68 - t7 * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t70 + t8 * a2_q1_dot * c_a2_q1);
+    let t72 = (c_a2_q1 * t64 - w_platform_y * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t63 + w_platform_x * a2_q1_dot * c_a2_q1);
+    let t73 = t71 + p.a2_q2_origin_z * t72;
+    let t74 = (a2_q2_dot * c_a2_q2 * t9 + s_a2_q2 * t73)
+        + (c_a2_q2 * t65 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t75 = t74 - p.a2_q2_com_x * t72;
+    let t76 = (c_a2_q2 * t73 - a2_q2_dot * s_a2_q2 * t9)
+        - (s_a2_q2 * t65 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
+    let t77 = t74 - p.a2_q3_origin_x * t72;
+    let t78 = ((s_a2_q3 * t76 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
+        + (c_a2_q3 * t77 - a2_q3_dot * s_a2_q3 * t10)) - p.a2_q3_com_x * t72;
+    let t79 = (c_a2_q3 * t76 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
+        - (a2_q3_dot * c_a2_q3 * t10 + s_a2_q3 * t77);
+    let t80 = (c_a2_q3 * p.a2_q3_mass * t78 - a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t22)
+        - (a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass
+            + s_a2_q3 * p.a2_q3_mass * t79);
+    let t81 = p.a2_q2_mass * t75 + t80;
+    let t82 = p.a2_q2_mass * t76
+        + (a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t22 + s_a2_q3 * p.a2_q3_mass * t78)
+        + (c_a2_q3 * p.a2_q3_mass * t79
+            - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass);
+    let t83 = p.a2_q1_mass * t65 + (c_a2_q2 * t81 - a2_q2_dot * s_a2_q2 * t25)
+        - (a2_q2_dot * c_a2_q2 * t26 + s_a2_q2 * t82);
+    let t84 = t62 + (p.a1_mount_y * t63 - p.a1_mount_x * t64);
+    let t85 = t66 + (p.a1_mount_z * t64 - p.a1_mount_y * t67);
+    let t86 = t69 + (p.a1_mount_x * t67 - p.a1_mount_z * t63);
+    let t87 = (c_a1_q1 * t85 - t3 * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t86 + t4 * a1_q1_dot * c_a1_q1);
+    let t88 = (c_a1_q1 * t64 - w_platform_y * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t63 + w_platform_x * a1_q1_dot * c_a1_q1);
+    let t89 = t87 + p.a1_q2_origin_z * t88;
+    let t90 = (a1_q2_dot * c_a1_q2 * t5 + s_a1_q2 * t89)
+        + (c_a1_q2 * t84 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t91 = t90 - p.a1_q2_com_x * t88;
+    let t92 = (c_a1_q2 * t89 - a1_q2_dot * s_a1_q2 * t5)
+        - (s_a1_q2 * t84 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
+    let t93 = t90 - p.a1_q3_origin_x * t88;
+    let t94 = ((s_a1_q3 * t92 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
+        + (c_a1_q3 * t93 - a1_q3_dot * s_a1_q3 * t6)) - p.a1_q3_com_x * t88;
+    let t95 = (c_a1_q3 * t92 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
+        - (a1_q3_dot * c_a1_q3 * t6 + s_a1_q3 * t93);
+    let t96 = (c_a1_q3 * p.a1_q3_mass * t94 - a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t16)
+        - (a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass
+            + s_a1_q3 * p.a1_q3_mass * t95);
+    let t97 = p.a1_q2_mass * t91 + t96;
+    let t98 = p.a1_q2_mass * t92
+        + (a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t16 + s_a1_q3 * p.a1_q3_mass * t94)
+        + (c_a1_q3 * p.a1_q3_mass * t95
+            - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass);
+    let t99 = p.a1_q1_mass * t84 + (c_a1_q2 * t97 - a1_q2_dot * s_a1_q2 * t39)
+        - (a1_q2_dot * c_a1_q2 * t40 + s_a1_q2 * t98);
+    let t100 = p.platform_mass * t62 + t83 + t99;
+    let t101 = t71 + p.a2_q1_com_z * t72;
+    let t102 = (a2_q2_dot * c_a2_q2 * t25 + s_a2_q2 * t81)
+        + (c_a2_q2 * t82 - a2_q2_dot * s_a2_q2 * t26);
+    let t103 = p.a2_q1_mass * t101 + t102;
+    let t104 = (c_a2_q1 * t70 - t8 * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t68 + t7 * a2_q1_dot * c_a2_q1);
+    let t105 = (c_a2_q1 * t63 - w_platform_x * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t64 + w_platform_y * a2_q1_dot * c_a2_q1);
+    let t106 = t104 - p.a2_q1_com_z * t105;
+    let t107 = t104 - p.a2_q2_origin_z * t105;
+    let t108 = (s_a2_q2 * t105 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
+        + (c_a2_q2 * t67 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t109 = (s_a2_q3
+        * ((c_a2_q2 * t105 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
+            - (s_a2_q2 * t67 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
+        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
+        + (c_a2_q3 * t108 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
+    let t110 = (t107 + p.a2_q3_origin_x * t108) + p.a2_q3_com_x * t109;
+    let t111 = t107 + p.a2_q2_com_x * t108;
+    let t112 = p.a2_q3_mass * t110 + p.a2_q2_mass * t111;
+    let t113 = p.a2_q1_mass * t106 + t112;
+    let t114 = (c_a2_q1 * t103 - a2_q1_dot * s_a2_q1 * t31)
+        - (a2_q1_dot * c_a2_q1 * t30 + s_a2_q1 * t113);
+    let t115 = t87 + p.a1_q1_com_z * t88;
+    let t116 = (a1_q2_dot * c_a1_q2 * t39 + s_a1_q2 * t97)
+        + (c_a1_q2 * t98 - a1_q2_dot * s_a1_q2 * t40);
+    let t117 = p.a1_q1_mass * t115 + t116;
+    let t118 = (c_a1_q1 * t86 - t4 * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t85 + t3 * a1_q1_dot * c_a1_q1);
+    let t119 = (c_a1_q1 * t63 - w_platform_x * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t64 + w_platform_y * a1_q1_dot * c_a1_q1);
+    let t120 = t118 - p.a1_q1_com_z * t119;
+    let t121 = t118 - p.a1_q2_origin_z * t119;
+    let t122 = (s_a1_q2 * t119 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
+        + (c_a1_q2 * t67 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t123 = (s_a1_q3
+        * ((c_a1_q2 * t119 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
+            - (s_a1_q2 * t67 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
+        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
+        + (c_a1_q3 * t122 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
+    let t124 = (t121 + p.a1_q3_origin_x * t122) + p.a1_q3_com_x * t123;
+    let t125 = t121 + p.a1_q2_com_x * t122;
+    let t126 = p.a1_q3_mass * t124 + p.a1_q2_mass * t125;
+    let t127 = p.a1_q1_mass * t120 + t126;
+    let t128 = (c_a1_q1 * t117 - a1_q1_dot * s_a1_q1 * t45)
+        - (a1_q1_dot * c_a1_q1 * t44 + s_a1_q1 * t127);
+    let t129 = p.platform_mass * t66 + t114 + t128;
+    let t130 = (pitch_dot * c_pitch * t51 + s_pitch * t100)
+        + (c_pitch * t129 - pitch_dot * s_pitch * t52);
+    let t131 = (c_a2_q1 * t113 - a2_q1_dot * s_a2_q1 * t30)
+        + (a2_q1_dot * c_a2_q1 * t31 + s_a2_q1 * t103);
+    let t132 = (c_a1_q1 * t127 - a1_q1_dot * s_a1_q1 * t44)
+        + (a1_q1_dot * c_a1_q1 * t45 + s_a1_q1 * t117);
+    let t133 = p.platform_mass * t69 + t131 + t132;
+    let t134 = (c_pitch * t100 - pitch_dot * s_pitch * t51)
+        - (pitch_dot * c_pitch * t52 + s_pitch * t129);
+    let t135 = (c_roll * t133 - roll_dot * s_roll * t56)
+        - (roll_dot * c_roll * t55 + s_roll * t134);
+    let t136 = p.a2_q3_inertia_zz * t109 + p.a2_q3_mass * p.a2_q3_com_x * t110;
+    let t137 = p.a2_q2_inertia_zz * t108 + p.a2_q2_mass * p.a2_q2_com_x * t111
+        + p.a2_q3_origin_x * p.a2_q3_mass * t110
+        + (c_a2_q3 * t136 - a2_q3_dot * s_a2_q3 * t24);
+    let t138 = (c_a2_q2 * t137 - a2_q2_dot * s_a2_q2 * t29)
+        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t24 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t24
+            + s_a2_q2 * s_a2_q3 * t136);
+    let t139 = p.a1_q3_inertia_zz * t123 + p.a1_q3_mass * p.a1_q3_com_x * t124;
+    let t140 = p.a1_q2_inertia_zz * t122 + p.a1_q2_mass * p.a1_q2_com_x * t125
+        + p.a1_q3_origin_x * p.a1_q3_mass * t124
+        + (c_a1_q3 * t139 - a1_q3_dot * s_a1_q3 * t38);
+    let t141 = (c_a1_q2 * t140 - a1_q2_dot * s_a1_q2 * t43)
+        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t38 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t38
+            + s_a1_q2 * s_a1_q3 * t139);
+    let t142 = p.platform_inertia_zz * t67 + t138 + p.a2_mount_x * t131 + t141
+        + p.a1_mount_x * t132 - p.a2_mount_y * t114 - p.a1_mount_y * t128;
+    let t143 = p.a2_q3_inertia_yy * t72 - p.a2_q3_mass * p.a2_q3_com_x * t78;
+    let t144 = p.a2_q2_inertia_yy * t72 + t143 - p.a2_q2_mass * p.a2_q2_com_x * t75
+        - p.a2_q3_origin_x * t80;
+    let t145 = p.a2_q1_inertia_yy * t72 + p.a2_q1_mass * p.a2_q1_com_z * t101
+        + p.a2_q2_origin_z * t102 + t144;
+    let t146 = p.a2_q1_inertia_xx * t105 + (a2_q2_dot * c_a2_q2 * t29 + s_a2_q2 * t137)
+        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t24 + c_a2_q2 * s_a2_q3 * t136
+            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t24) - p.a2_q1_mass * p.a2_q1_com_z * t106
+        - p.a2_q2_origin_z * t112;
+    let t147 = p.a1_q3_inertia_yy * t88 - p.a1_q3_mass * p.a1_q3_com_x * t94;
+    let t148 = p.a1_q2_inertia_yy * t88 + t147 - p.a1_q2_mass * p.a1_q2_com_x * t91
+        - p.a1_q3_origin_x * t96;
+    let t149 = p.a1_q1_inertia_yy * t88 + p.a1_q1_mass * p.a1_q1_com_z * t115
+        + p.a1_q2_origin_z * t116 + t148;
+    let t150 = p.a1_q1_inertia_xx * t119 + (a1_q2_dot * c_a1_q2 * t43 + s_a1_q2 * t140)
+        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t38 + c_a1_q2 * s_a1_q3 * t139
+            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t38) - p.a1_q1_mass * p.a1_q1_com_z * t120
+        - p.a1_q2_origin_z * t126;
+    let t151 = p.platform_inertia_yy * t64 + (c_a2_q1 * t145 - a2_q1_dot * s_a2_q1 * t32)
+        + (a2_q1_dot * c_a2_q1 * t33 + s_a2_q1 * t146) + p.a2_mount_z * t114
+        + (c_a1_q1 * t149 - a1_q1_dot * s_a1_q1 * t46)
+        + (a1_q1_dot * c_a1_q1 * t47 + s_a1_q1 * t150) + p.a1_mount_z * t128
+        - p.a2_mount_x * t83 - p.a1_mount_x * t99;
+    let t152 = p.platform_inertia_xx * t63 + (c_a2_q1 * t146 - a2_q1_dot * s_a2_q1 * t33)
+        + p.a2_mount_y * t83 + (c_a1_q1 * t150 - a1_q1_dot * s_a1_q1 * t47)
+        + p.a1_mount_y * t99 - (a2_q1_dot * c_a2_q1 * t32 + s_a2_q1 * t145)
+        - p.a2_mount_z * t131 - (a1_q1_dot * c_a1_q1 * t46 + s_a1_q1 * t149)
+        - p.a1_mount_z * t132;
+    c[0] = (c_yaw * t130 - yaw_dot * s_yaw * t58)
+        - (yaw_dot * c_yaw * t57 + s_yaw * t135);
+    c[1] = (c_yaw * t135 - yaw_dot * s_yaw * t57)
+        + (yaw_dot * c_yaw * t58 + s_yaw * t130);
+    c[2] = (-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left + c_roll * t265
-        - roll_dot * s_roll * t125 + roll_dot * c_roll * t126 + s_roll * t262;
-    c[3] = -c_yaw * (y_dot * t128 - x_dot * t127) + s_yaw * (y_dot * t127 + x_dot * t128)
-        + c_roll * c_pitch * t283 - roll_dot * s_roll * c_pitch * t123
-        - c_roll * pitch_dot * s_pitch * t123 + roll_dot * c_roll * p_pitch
-        + s_roll
-            * (t284 + t293 - t294 + t295 + t297 + t298 + t307 - t308 + t309 + t311 + t312
-                - t314 - t316) - c_roll * pitch_dot * c_pitch * t124
-        - c_roll * s_pitch * t317 + roll_dot * s_roll * s_pitch * t124;
-    c[4] = -c_roll * (z_dot * t126 + yaw_dot * p_pitch - t1 * t125)
-        + s_roll
-            * (yaw_dot * c_pitch * t123 + z_dot * t125 + t1 * t126
-                - yaw_dot * s_pitch * t124)
-        + s_roll * c_pitch * p.rear_right_point_z * p.rear_right_damping
-            * deflection_rate_rear_right
-        + s_roll * c_pitch * p.rear_left_point_z * p.rear_left_damping
-            * deflection_rate_rear_left
-        + s_roll * c_pitch * p.front_right_point_z * p.front_right_damping
-            * deflection_rate_front_right
-        + s_roll * c_pitch * p.front_left_point_z * p.front_left_damping
-            * deflection_rate_front_left
-        - s_roll * s_pitch * p.rear_right_point_x * p.rear_right_damping
-            * deflection_rate_rear_right
-        - c_roll * p.rear_right_point_y * p.rear_right_damping
-            * deflection_rate_rear_right
-        - s_roll * s_pitch * p.rear_left_point_x * p.rear_left_damping
-            * deflection_rate_rear_left
-        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-        - s_roll * s_pitch * p.front_right_point_x * p.front_right_damping
-            * deflection_rate_front_right
-        - c_roll * p.front_right_point_y * p.front_right_damping
-            * deflection_rate_front_right
-        - s_roll * s_pitch * p.front_left_point_x * p.front_left_damping
-            * deflection_rate_front_left
-        - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left + pitch_dot * c_pitch * t123 + s_pitch * t283
-        + c_pitch * t317 - pitch_dot * s_pitch * t124;
-    c[5] = -c_pitch * (t0 * t120 + t4 * t121 + roll_dot * t123 - yaw_dot * c_roll * t124)
-        + s_pitch * (t4 * t120 + t0 * t122 + yaw_dot * c_roll * t123 + roll_dot * t124)
-        + c_roll * c_pitch * p.rear_right_point_x * p.rear_right_damping
-            * deflection_rate_rear_right
-        + c_roll * s_pitch * p.rear_right_point_z * p.rear_right_damping
-            * deflection_rate_rear_right
-        + c_roll * c_pitch * p.rear_left_point_x * p.rear_left_damping
-            * deflection_rate_rear_left
-        + c_roll * s_pitch * p.rear_left_point_z * p.rear_left_damping
-            * deflection_rate_rear_left
-        + c_roll * c_pitch * p.front_right_point_x * p.front_right_damping
-            * deflection_rate_front_right
-        + c_roll * s_pitch * p.front_right_point_z * p.front_right_damping
-            * deflection_rate_front_right
-        + c_roll * c_pitch * p.front_left_point_x * p.front_left_damping
-            * deflection_rate_front_left
-        + c_roll * s_pitch * p.front_left_point_z * p.front_left_damping
-            * deflection_rate_front_left + t284 + t293 - t294 + t295 + t297 + t298 + t307
-        - t308 + t309 + t311 + t312 - t314 - t316;
-    c[6] = -c_a1_q1
-        * (t11 * t106 + t12 * t110 + w_platform_x * t113 + w_platform_y * t115)
-        + s_a1_q1 * (t12 * t108 + t11 * t110 + w_platform_y * t114 + w_platform_x * t115)
-        + t277 - t278 - t279 - t280 - t281;
-    c[7] = -c_a1_q2
-        * (t20 * t97 + w_a1_q1_x * t105 - v_a1_q1_z * t100 - w_a1_q1_z * s_a1_q3 * t96)
-        + s_a1_q2
-            * (v_a1_q1_z * t97 + t20 * t100 + w_a1_q1_z * t105
-                + w_a1_q1_x * s_a1_q3 * t96) + t299 + t300 - t303 - t305 - t306;
-    c[8] = -c_a1_q3
-        * (v_a1_q2_x * p.a1_q3_mass * t42 + w_a1_q2_x * t96
-            - t23 * v_a1_q3_x * p.a1_q3_mass)
-        + s_a1_q3
-            * (t23 * p.a1_q3_mass * t42 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
-                + w_a1_q2_z * t96) + t299 - t303;
-    c[9] = -c_a2_q1 * (t24 * t79 + t25 * t83 + w_platform_x * t86 + w_platform_y * t88)
-        + s_a2_q1 * (t25 * t81 + t24 * t83 + w_platform_y * t87 + w_platform_x * t88)
-        + t269 - t270 - t271 - t272 - t273;
-    c[10] = -c_a2_q2
-        * (t33 * t70 + w_a2_q1_x * t78 - v_a2_q1_z * t73 - w_a2_q1_z * s_a2_q3 * t69)
-        + s_a2_q2
-            * (v_a2_q1_z * t70 + t33 * t73 + w_a2_q1_z * t78 + w_a2_q1_x * s_a2_q3 * t69)
-        + t285 + t286 - t289 - t291 - t292;
-    c[11] = -c_a2_q3
-        * (v_a2_q2_x * p.a2_q3_mass * t48 + w_a2_q2_x * t69
-            - t36 * v_a2_q3_x * p.a2_q3_mass)
-        + s_a2_q3
-            * (t36 * p.a2_q3_mass * t48 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
-                + w_a2_q2_z * t69) + t285 - t289;
+        - p.front_left_damping * deflection_rate_front_left)
+        + ((c_roll * t134 - roll_dot * s_roll * t55)
+            + (roll_dot * c_roll * t56 + s_roll * t133));
+    c[3] = -(c_yaw * (y_dot * t58 - x_dot * t57) - s_yaw * (y_dot * t57 + x_dot * t58))
+        + ((c_roll * c_pitch * t142 - roll_dot * s_roll * c_pitch * t53
+            - c_roll * pitch_dot * s_pitch * t53)
+            + (roll_dot * c_roll * p_pitch + s_roll * t151)
+            - (c_roll * pitch_dot * c_pitch * t54 + c_roll * s_pitch * t152
+                - roll_dot * s_roll * s_pitch * t54));
+    c[4] = -(c_roll * (z_dot * t56 + yaw_dot * p_pitch - t1 * t55)
+        - s_roll
+            * (yaw_dot * c_pitch * t53 + z_dot * t55 + t1 * t56
+                - yaw_dot * s_pitch * t54))
+        + (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
+            * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
+                * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
+                * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
+                * p.front_left_point_z
+            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
+                * p.rear_right_point_x
+            - c_roll * p.rear_right_point_y * p.rear_right_damping
+                * deflection_rate_rear_right
+            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
+                * p.rear_left_point_x
+            - c_roll * p.rear_left_point_y * p.rear_left_damping
+                * deflection_rate_rear_left
+            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
+                * p.front_right_point_x
+            - c_roll * p.front_right_point_y * p.front_right_damping
+                * deflection_rate_front_right
+            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
+                * p.front_left_point_x
+            - c_roll * p.front_left_point_y * p.front_left_damping
+                * deflection_rate_front_left)
+        + ((pitch_dot * c_pitch * t53 + s_pitch * t142)
+            + (c_pitch * t152 - pitch_dot * s_pitch * t54));
+    c[5] = -(c_pitch * (t0 * t51 + roll_dot * t53 - t2 * t52 - yaw_dot * c_roll * t54)
+        - s_pitch * (t2 * t51 + t0 * t52 + yaw_dot * c_roll * t53 + roll_dot * t54))
+        + (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
+            * p.rear_right_point_x
+            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
+                * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
+                * p.rear_left_point_x
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
+                * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
+                * p.front_right_point_x
+            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
+                * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
+                * p.front_left_point_x
+            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
+                * p.front_left_point_z) + t151;
+    c[6] = -(c_a1_q1 * (t4 * t45 + w_platform_y * t47 - t3 * t44 - w_platform_x * t46)
+        - s_a1_q1 * (t4 * t44 + t3 * t45 + w_platform_y * t46 + w_platform_x * t47))
+        + t141;
+    c[7] = -(c_a1_q2
+        * (t5 * t39 + w_a1_q1_x * t43 - v_a1_q1_z * t40 - w_a1_q1_z * s_a1_q3 * t38)
+        - s_a1_q2
+            * (v_a1_q1_z * t39 + t5 * t40 + w_a1_q1_z * t43 + w_a1_q1_x * s_a1_q3 * t38))
+        + t148;
+    c[8] = -(c_a1_q3
+        * (v_a1_q2_x * p.a1_q3_mass * t16 + w_a1_q2_x * t38
+            - t6 * v_a1_q3_x * p.a1_q3_mass)
+        - s_a1_q3
+            * (t6 * p.a1_q3_mass * t16 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
+                + w_a1_q2_z * t38)) + t147;
+    c[9] = -(c_a2_q1 * (t8 * t31 + w_platform_y * t33 - t7 * t30 - w_platform_x * t32)
+        - s_a2_q1 * (t8 * t30 + t7 * t31 + w_platform_y * t32 + w_platform_x * t33))
+        + t138;
+    c[10] = -(c_a2_q2
+        * (t9 * t25 + w_a2_q1_x * t29 - v_a2_q1_z * t26 - w_a2_q1_z * s_a2_q3 * t24)
+        - s_a2_q2
+            * (v_a2_q1_z * t25 + t9 * t26 + w_a2_q1_z * t29 + w_a2_q1_x * s_a2_q3 * t24))
+        + t144;
+    c[11] = -(c_a2_q3
+        * (v_a2_q2_x * p.a2_q3_mass * t22 + w_a2_q2_x * t24
+            - t10 * v_a2_q3_x * p.a2_q3_mass)
+        - s_a2_q3
+            * (t10 * p.a2_q3_mass * t22 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
+                + w_a2_q2_z * t24)) + t143;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -1841,86 +1582,77 @@ pub fn gravity_terms(
     let s_roll = sin(roll);
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
+    let t0 = p.gravity_z * c_roll * s_pitch;
+    let t1 = p.gravity_z * c_roll * c_pitch;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
-    let t0 = p.gravity_z * s_roll * s_a1_q1 - p.gravity_z * c_roll * s_pitch * c_a1_q1;
+    let t2 = p.gravity_z * s_roll * s_a1_q1 - t0 * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t1 = p.gravity_z * s_roll * s_a2_q1 - p.gravity_z * c_roll * s_pitch * c_a2_q1;
+    let t3 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
-    let deflection_front_left = -z - s_roll * p.front_left_point_y
-        - c_roll * c_pitch * p.front_left_point_z
-        + c_roll * s_pitch * p.front_left_point_x + p.front_left_free_length
+    let deflection_front_left = -(z
+        + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
+            - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
         + h_front_left;
-    let deflection_front_right = -z - s_roll * p.front_right_point_y
-        - c_roll * c_pitch * p.front_right_point_z
-        + c_roll * s_pitch * p.front_right_point_x + p.front_right_free_length
+    let deflection_front_right = -(z
+        + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
+            - c_roll * s_pitch * p.front_right_point_x)) + p.front_right_free_length
         + h_front_right;
-    let deflection_rear_left = -z - s_roll * p.rear_left_point_y
-        - c_roll * c_pitch * p.rear_left_point_z + c_roll * s_pitch * p.rear_left_point_x
-        + p.rear_left_free_length + h_rear_left;
-    let deflection_rear_right = -z - s_roll * p.rear_right_point_y
-        - c_roll * c_pitch * p.rear_right_point_z
-        + c_roll * s_pitch * p.rear_right_point_x + p.rear_right_free_length
+    let deflection_rear_left = -(z
+        + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
+            - c_roll * s_pitch * p.rear_left_point_x)) + p.rear_left_free_length
+        + h_rear_left;
+    let deflection_rear_right = -(z
+        + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
+            - c_roll * s_pitch * p.rear_right_point_x)) + p.rear_right_free_length
         + h_rear_right;
-    let t2 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t3 = -p.a2_q2_mass * p.a2_q2_com_x - p.a2_q3_origin_x * p.a2_q3_mass
+    let t4 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t5 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t6 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t7 = -p.a2_q2_mass * p.a2_q2_com_x - p.a2_q3_origin_x * p.a2_q3_mass
         - c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t4 = s_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x + c_a2_q2 * t3;
-    let t5 = p.a2_q1_mass + p.a2_q2_mass + p.a2_q3_mass;
-    let t6 = -p.a2_q1_mass - p.a2_q2_mass - p.a2_q3_mass;
-    let t7 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t8 = -p.a1_q2_mass * p.a1_q2_com_x - p.a1_q3_origin_x * p.a1_q3_mass
+    let t8 = s_a2_q2 * t5 + c_a2_q2 * t7;
+    let t9 = -p.a2_q1_mass + t6;
+    let t10 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t11 = -p.a1_q2_mass * p.a1_q2_com_x - p.a1_q3_origin_x * p.a1_q3_mass
         - c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t9 = s_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x + c_a1_q2 * t8;
-    let t10 = p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass;
-    let t11 = -p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass;
+    let t12 = s_a1_q2 * t4 + c_a1_q2 * t11;
+    let t13 = -p.a1_q1_mass + t10;
+    let t14 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + c_a1_q2 * t4
+        + c_a2_q2 * t5 + p.a2_q2_origin_z * t6 + p.a2_mount_z * t9
+        + p.a1_q2_origin_z * t10 + p.a1_mount_z * t13 - s_a2_q2 * t7 - s_a1_q2 * t11;
+    let t15 = -c_a2_q1 * t8 - p.a2_mount_x * t9 - c_a1_q1 * t12 - p.a1_mount_x * t13;
     *g = [0.0; DOF];
     g[2] = -p.gravity_z * p.platform_mass
         - p.rear_right_stiffness * deflection_rear_right
         - p.rear_left_stiffness * deflection_rear_left
         - p.front_right_stiffness * deflection_front_right
-        - p.front_left_stiffness * deflection_front_left
-        + p.gravity_z
-            * (-p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass - p.a2_q1_mass - p.a2_q2_mass
-                - p.a2_q3_mass);
+        - p.front_left_stiffness * deflection_front_left + p.gravity_z * (t9 + t13);
     g[4] = c_roll
-        * (p.gravity_z * s_a2_q1 * t4 + p.gravity_z * p.a2_mount_y * t6
-            + p.gravity_z * s_a1_q1 * t9 + p.gravity_z * p.a1_mount_y * t11
+        * (p.gravity_z * s_a2_q1 * t8 + p.gravity_z * p.a2_mount_y * t9
+            + p.gravity_z * s_a1_q1 * t12 + p.gravity_z * p.a1_mount_y * t13
             - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
             - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
             - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
             - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
         - s_roll
-            * (p.gravity_z * c_pitch * p.a2_q2_origin_z * t2
-                + p.gravity_z * c_pitch * c_a2_q2 * s_a2_q3 * p.a2_q3_mass
-                    * p.a2_q3_com_x + p.gravity_z * s_pitch * p.a2_mount_x * t5
-                + p.gravity_z * c_pitch * p.a2_mount_z * t6
-                + p.gravity_z * c_pitch * p.a1_q2_origin_z * t7
-                + p.gravity_z * c_pitch * c_a1_q2 * s_a1_q3 * p.a1_q3_mass
-                    * p.a1_q3_com_x + p.gravity_z * s_pitch * p.a1_mount_x * t10
-                + p.gravity_z * c_pitch * p.a1_mount_z * t11
-                + s_pitch * p.rear_right_point_x * p.rear_right_stiffness
-                    * deflection_rear_right
+            * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+                * deflection_rear_right
                 + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
                     * deflection_rear_left
                 + s_pitch * p.front_right_point_x * p.front_right_stiffness
                     * deflection_front_right
                 + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left
-                - p.gravity_z * c_pitch * p.a2_q1_mass * p.a2_q1_com_z
-                - p.gravity_z * c_pitch * p.a1_q1_mass * p.a1_q1_com_z
-                - p.gravity_z * c_pitch * s_a2_q2 * t3
-                - p.gravity_z * s_pitch * c_a2_q1 * t4
-                - p.gravity_z * c_pitch * s_a1_q2 * t8
-                - p.gravity_z * s_pitch * c_a1_q1 * t9
+                    * deflection_front_left + p.gravity_z * c_pitch * t14
+                + p.gravity_z * s_pitch * t15
                 - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
                     * deflection_rear_right
                 - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
@@ -1930,27 +1662,14 @@ pub fn gravity_terms(
                 - c_pitch * p.front_left_point_z * p.front_left_stiffness
                     * deflection_front_left);
     g[5] = c_pitch
-        * (p.gravity_z * c_roll * p.a2_mount_x * t5
-            + p.gravity_z * c_roll * p.a1_mount_x * t10
-            + c_roll * p.rear_right_point_x * p.rear_right_stiffness
-                * deflection_rear_right
+        * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
             + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
             + c_roll * p.front_right_point_x * p.front_right_stiffness
                 * deflection_front_right
             + c_roll * p.front_left_point_x * p.front_left_stiffness
-                * deflection_front_left - p.gravity_z * c_roll * c_a2_q1 * t4
-            - p.gravity_z * c_roll * c_a1_q1 * t9)
+                * deflection_front_left + p.gravity_z * c_roll * t15)
         - s_pitch
-            * (p.gravity_z * c_roll * p.a2_q2_origin_z * t2
-                + p.gravity_z * c_roll * c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-                + p.gravity_z * c_roll * p.a2_mount_z * t6
-                + p.gravity_z * c_roll * p.a1_q2_origin_z * t7
-                + p.gravity_z * c_roll * c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-                + p.gravity_z * c_roll * p.a1_mount_z * t11
-                - p.gravity_z * c_roll * p.a2_q1_mass * p.a2_q1_com_z
-                - p.gravity_z * c_roll * p.a1_q1_mass * p.a1_q1_com_z
-                - p.gravity_z * c_roll * s_a2_q2 * t3
-                - p.gravity_z * c_roll * s_a1_q2 * t8
+            * (p.gravity_z * c_roll * t14
                 - c_roll * p.rear_right_point_z * p.rear_right_stiffness
                     * deflection_rear_right
                 - c_roll * p.rear_left_point_z * p.rear_left_stiffness
@@ -1959,30 +1678,14 @@ pub fn gravity_terms(
                     * deflection_front_right
                 - c_roll * p.front_left_point_z * p.front_left_stiffness
                     * deflection_front_left);
-    g[6] = p.gravity_z * s_roll * c_a1_q1 * t9
-        + p.gravity_z * c_roll * s_pitch * s_a1_q1 * t9;
-    g[7] = c_a1_q2
-        * (t0 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-            - p.gravity_z * c_roll * c_pitch * t8)
-        - s_a1_q2
-            * (p.gravity_z * c_roll * c_pitch * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-                + t0 * t8);
-    g[8] = (t0 * s_a1_q2 + p.gravity_z * c_roll * c_pitch * c_a1_q2) * c_a1_q3
-        * p.a1_q3_mass * p.a1_q3_com_x
-        + (t0 * c_a1_q2 - p.gravity_z * c_roll * c_pitch * s_a1_q2) * s_a1_q3
-            * p.a1_q3_mass * p.a1_q3_com_x;
-    g[9] = p.gravity_z * s_roll * c_a2_q1 * t4
-        + p.gravity_z * c_roll * s_pitch * s_a2_q1 * t4;
-    g[10] = c_a2_q2
-        * (t1 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-            - p.gravity_z * c_roll * c_pitch * t3)
-        - s_a2_q2
-            * (p.gravity_z * c_roll * c_pitch * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-                + t1 * t3);
-    g[11] = (t1 * s_a2_q2 + p.gravity_z * c_roll * c_pitch * c_a2_q2) * c_a2_q3
-        * p.a2_q3_mass * p.a2_q3_com_x
-        + (t1 * c_a2_q2 - p.gravity_z * c_roll * c_pitch * s_a2_q2) * s_a2_q3
-            * p.a2_q3_mass * p.a2_q3_com_x;
+    g[6] = c_a1_q1 * p.gravity_z * s_roll * t12 + t0 * s_a1_q1 * t12;
+    g[7] = c_a1_q2 * (t2 * t4 - t1 * t11) - s_a1_q2 * (t1 * t4 + t2 * t11);
+    g[8] = c_a1_q3 * (t2 * s_a1_q2 + t1 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
+        + s_a1_q3 * (t2 * c_a1_q2 - t1 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x;
+    g[9] = c_a2_q1 * p.gravity_z * s_roll * t8 + t0 * s_a2_q1 * t8;
+    g[10] = c_a2_q2 * (t3 * t5 - t1 * t7) - s_a2_q2 * (t1 * t5 + t3 * t7);
+    g[11] = c_a2_q3 * (t3 * s_a2_q2 + t1 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
+        + s_a2_q3 * (t3 * c_a2_q2 - t1 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -2036,95 +1739,79 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let t2 = t1 * c_roll;
-    let t3 = z_dot * s_roll;
-    let v_platform_y = t2 + t3;
-    let t4 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = t1 * c_roll + z_dot * s_roll;
+    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let t5 = roll_dot * s_pitch;
-    let t6 = yaw_dot * c_roll * c_pitch;
-    let w_platform_z = t5 + t6;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t7 = t0 * c_pitch;
-    let t8 = t4 * s_pitch;
-    let v_platform_x = t7 - t8;
-    let t9 = t0 * s_pitch;
-    let t10 = t4 * c_pitch;
-    let v_platform_z = t9 + t10;
-    let t11 = t7 - t8 + w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t12 = t2 + t3 + w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let v_a1_q1_z = t9 + t10 + w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
+    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
+    let t3 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
+    let t4 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
+    let v_a1_q1_z = v_platform_z
+        + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let t13 = w_platform_y * c_a1_q1;
-    let t14 = w_platform_x * s_a1_q1;
-    let w_a1_q1_y = t13 - t14;
-    let w_a1_q1_z = t5 + t6 + a1_q1_dot;
-    let t15 = t11 * c_a1_q1;
-    let t16 = t12 * s_a1_q1;
-    let t17 = t12 * c_a1_q1;
-    let t18 = t11 * s_a1_q1;
+    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let v_a1_q1_x = t3 * c_a1_q1 + t4 * s_a1_q1;
+    let v_a1_q1_y = t4 * c_a1_q1 - t3 * s_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_y = t13 - t14 + a1_q2_dot;
-    let t19 = w_a1_q1_x * p.a1_q2_origin_z;
-    let t20 = t15 + t16 + w_a1_q1_y * p.a1_q2_origin_z;
-    let v_a1_q2_x = c_a1_q2 * t20 - v_a1_q1_z * s_a1_q2;
-    let t21 = s_a1_q2 * t20;
-    let t22 = v_a1_q1_z * c_a1_q2;
+    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t5 = v_a1_q1_x + w_a1_q1_y * p.a1_q2_origin_z;
+    let v_a1_q2_y = v_a1_q1_y - w_a1_q1_x * p.a1_q2_origin_z;
+    let v_a1_q2_x = c_a1_q2 * t5 - v_a1_q1_z * s_a1_q2;
+    let v_a1_q2_z = s_a1_q2 * t5 + v_a1_q1_z * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_z = (w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2) * s_a1_q3
         + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = t13 - t14 + a1_q2_dot + a1_q3_dot;
-    let t23 = t21 + t22 - w_a1_q2_y * p.a1_q3_origin_x;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t23;
-    let t24 = t7 - t8 + w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t25 = t2 + t3 + w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let v_a2_q1_z = t9 + t10 + w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+    let t6 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t6;
+    let t7 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
+    let t8 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
+    let v_a2_q1_z = v_platform_z
+        + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let t26 = w_platform_y * c_a2_q1;
-    let t27 = w_platform_x * s_a2_q1;
-    let w_a2_q1_y = t26 - t27;
-    let w_a2_q1_z = t5 + t6 + a2_q1_dot;
-    let t28 = t24 * c_a2_q1;
-    let t29 = t25 * s_a2_q1;
-    let t30 = t25 * c_a2_q1;
-    let t31 = t24 * s_a2_q1;
+    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let v_a2_q1_x = t7 * c_a2_q1 + t8 * s_a2_q1;
+    let v_a2_q1_y = t8 * c_a2_q1 - t7 * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_y = t26 - t27 + a2_q2_dot;
-    let t32 = w_a2_q1_x * p.a2_q2_origin_z;
-    let t33 = t28 + t29 + w_a2_q1_y * p.a2_q2_origin_z;
-    let v_a2_q2_x = c_a2_q2 * t33 - v_a2_q1_z * s_a2_q2;
-    let t34 = s_a2_q2 * t33;
-    let t35 = v_a2_q1_z * c_a2_q2;
+    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t9 = v_a2_q1_x + w_a2_q1_y * p.a2_q2_origin_z;
+    let v_a2_q2_y = v_a2_q1_y - w_a2_q1_x * p.a2_q2_origin_z;
+    let v_a2_q2_x = c_a2_q2 * t9 - v_a2_q1_z * s_a2_q2;
+    let v_a2_q2_z = s_a2_q2 * t9 + v_a2_q1_z * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_z = (w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2) * s_a2_q3
         + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = t26 - t27 + a2_q2_dot + a2_q3_dot;
-    let t36 = t34 + t35 - w_a2_q2_y * p.a2_q3_origin_x;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t36;
-    let t37 = t15 + t16 + w_a1_q1_y * p.a1_q1_com_z;
-    let t38 = t17 - t18 - w_a1_q1_x * p.a1_q1_com_z;
-    let t39 = t17 - t18 - t19 + w_a1_q2_z * p.a1_q2_com_x;
-    let t40 = t21 + t22 - w_a1_q2_y * p.a1_q2_com_x;
-    let t41 = t17 - t18 - t19 + w_a1_q2_z * p.a1_q3_origin_x + w_a1_q3_z * p.a1_q3_com_x;
-    let t42 = v_a1_q2_x * s_a1_q3 + c_a1_q3 * t23 - w_a1_q3_y * p.a1_q3_com_x;
-    let t43 = t28 + t29 + w_a2_q1_y * p.a2_q1_com_z;
-    let t44 = t30 - t31 - w_a2_q1_x * p.a2_q1_com_z;
-    let t45 = t30 - t31 - t32 + w_a2_q2_z * p.a2_q2_com_x;
-    let t46 = t34 + t35 - w_a2_q2_y * p.a2_q2_com_x;
-    let t47 = t30 - t31 - t32 + w_a2_q2_z * p.a2_q3_origin_x + w_a2_q3_z * p.a2_q3_com_x;
-    let t48 = v_a2_q2_x * s_a2_q3 + c_a2_q3 * t36 - w_a2_q3_y * p.a2_q3_com_x;
+    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+    let t10 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t10;
+    let t11 = v_a1_q1_x + w_a1_q1_y * p.a1_q1_com_z;
+    let t12 = v_a1_q1_y - w_a1_q1_x * p.a1_q1_com_z;
+    let t13 = v_a1_q2_y + w_a1_q2_z * p.a1_q2_com_x;
+    let t14 = v_a1_q2_z - w_a1_q2_y * p.a1_q2_com_x;
+    let t15 = (v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q3_z * p.a1_q3_com_x;
+    let t16 = (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t6) - w_a1_q3_y * p.a1_q3_com_x;
+    let t17 = v_a2_q1_x + w_a2_q1_y * p.a2_q1_com_z;
+    let t18 = v_a2_q1_y - w_a2_q1_x * p.a2_q1_com_z;
+    let t19 = v_a2_q2_y + w_a2_q2_z * p.a2_q2_com_x;
+    let t20 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
+    let t21 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
+    let t22 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t10) - w_a2_q3_y * p.a2_q3_com_x;
     0.5
         * (w_platform_x * w_platform_x * p.platform_inertia_xx
             + w_platform_y * w_platform_y * p.platform_inertia_yy
@@ -2150,12 +1837,12 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
         + 0.5 * p.platform_mass
             * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
                 + v_platform_z * v_platform_z)
-        + 0.5 * p.a1_q1_mass * (t37 * t37 + t38 * t38 + v_a1_q1_z * v_a1_q1_z)
-        + 0.5 * p.a1_q2_mass * (v_a1_q2_x * v_a1_q2_x + t39 * t39 + t40 * t40)
-        + 0.5 * p.a1_q3_mass * (v_a1_q3_x * v_a1_q3_x + t41 * t41 + t42 * t42)
-        + 0.5 * p.a2_q1_mass * (t43 * t43 + t44 * t44 + v_a2_q1_z * v_a2_q1_z)
-        + 0.5 * p.a2_q2_mass * (v_a2_q2_x * v_a2_q2_x + t45 * t45 + t46 * t46)
-        + 0.5 * p.a2_q3_mass * (v_a2_q3_x * v_a2_q3_x + t47 * t47 + t48 * t48)
+        + 0.5 * p.a1_q1_mass * (t11 * t11 + t12 * t12 + v_a1_q1_z * v_a1_q1_z)
+        + 0.5 * p.a1_q2_mass * (v_a1_q2_x * v_a1_q2_x + t13 * t13 + t14 * t14)
+        + 0.5 * p.a1_q3_mass * (v_a1_q3_x * v_a1_q3_x + t15 * t15 + t16 * t16)
+        + 0.5 * p.a2_q1_mass * (t17 * t17 + t18 * t18 + v_a2_q1_z * v_a2_q1_z)
+        + 0.5 * p.a2_q2_mass * (v_a2_q2_x * v_a2_q2_x + t19 * t19 + t20 * t20)
+        + 0.5 * p.a2_q3_mass * (v_a2_q3_x * v_a2_q3_x + t21 * t21 + t22 * t22)
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -2179,66 +1866,61 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
     let s_roll = sin(roll);
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t1 = p.gravity_z * s_roll * p.a1_mount_y;
-    let t2 = p.gravity_z * c_roll * c_pitch * p.a1_mount_z;
-    let t3 = p.gravity_z * c_roll * s_pitch * p.a1_mount_x;
+    let t1 = p.gravity_z * c_roll * s_pitch;
+    let t2 = p.gravity_z * c_roll * c_pitch;
+    let t3 = t0
+        + (p.gravity_z * s_roll * p.a1_mount_y + t2 * p.a1_mount_z - t1 * p.a1_mount_x);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
-    let t4 = p.gravity_z * s_roll * s_a1_q1 - p.gravity_z * c_roll * s_pitch * c_a1_q1;
+    let t4 = p.gravity_z * s_roll * s_a1_q1 - t1 * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
-    let t5 = t4 * c_a1_q2 - p.gravity_z * c_roll * c_pitch * s_a1_q2;
-    let t6 = p.gravity_z * c_roll * c_pitch * p.a1_q2_origin_z;
+    let t5 = t4 * c_a1_q2 - t2 * s_a1_q2;
+    let t6 = t3 + t2 * p.a1_q2_origin_z;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
-    let t7 = p.gravity_z * s_roll * p.a2_mount_y;
-    let t8 = p.gravity_z * c_roll * c_pitch * p.a2_mount_z;
-    let t9 = p.gravity_z * c_roll * s_pitch * p.a2_mount_x;
+    let t7 = t0
+        + (p.gravity_z * s_roll * p.a2_mount_y + t2 * p.a2_mount_z - t1 * p.a2_mount_x);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t10 = p.gravity_z * s_roll * s_a2_q1 - p.gravity_z * c_roll * s_pitch * c_a2_q1;
+    let t8 = p.gravity_z * s_roll * s_a2_q1 - t1 * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
-    let t11 = t10 * c_a2_q2 - p.gravity_z * c_roll * c_pitch * s_a2_q2;
-    let t12 = p.gravity_z * c_roll * c_pitch * p.a2_q2_origin_z;
+    let t9 = t8 * c_a2_q2 - t2 * s_a2_q2;
+    let t10 = t7 + t2 * p.a2_q2_origin_z;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
-    let deflection_front_left = -z - s_roll * p.front_left_point_y
-        - c_roll * c_pitch * p.front_left_point_z
-        + c_roll * s_pitch * p.front_left_point_x + p.front_left_free_length
+    let deflection_front_left = -(z
+        + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
+            - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
         + h_front_left;
-    let deflection_front_right = -z - s_roll * p.front_right_point_y
-        - c_roll * c_pitch * p.front_right_point_z
-        + c_roll * s_pitch * p.front_right_point_x + p.front_right_free_length
+    let deflection_front_right = -(z
+        + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
+            - c_roll * s_pitch * p.front_right_point_x)) + p.front_right_free_length
         + h_front_right;
-    let deflection_rear_left = -z - s_roll * p.rear_left_point_y
-        - c_roll * c_pitch * p.rear_left_point_z + c_roll * s_pitch * p.rear_left_point_x
-        + p.rear_left_free_length + h_rear_left;
-    let deflection_rear_right = -z - s_roll * p.rear_right_point_y
-        - c_roll * c_pitch * p.rear_right_point_z
-        + c_roll * s_pitch * p.rear_right_point_x + p.rear_right_free_length
+    let deflection_rear_left = -(z
+        + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
+            - c_roll * s_pitch * p.rear_left_point_x)) + p.rear_left_free_length
+        + h_rear_left;
+    let deflection_rear_right = -(z
+        + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
+            - c_roll * s_pitch * p.rear_right_point_x)) + p.rear_right_free_length
         + h_rear_right;
-    0.5 * p.front_left_stiffness * deflection_front_left * deflection_front_left
+    (0.5 * p.front_left_stiffness * deflection_front_left * deflection_front_left
         + 0.5 * p.front_right_stiffness * deflection_front_right * deflection_front_right
         + 0.5 * p.rear_left_stiffness * deflection_rear_left * deflection_rear_left
-        + 0.5 * p.rear_right_stiffness * deflection_rear_right * deflection_rear_right
-        - p.gravity_z * z * p.platform_mass
-        - p.a1_q1_mass
-            * (t0 + t1 + t2 - t3 + p.gravity_z * c_roll * c_pitch * p.a1_q1_com_z)
-        - p.a1_q2_mass * (t0 + t1 + t2 - t3 + t6 + t5 * p.a1_q2_com_x)
-        - p.a1_q3_mass
-            * (t0 + t1 + t2 - t3 + t6 + t5 * p.a1_q3_origin_x
-                + (t5 * c_a1_q3
-                    - (t4 * s_a1_q2 + p.gravity_z * c_roll * c_pitch * c_a1_q2)
-                        * s_a1_q3) * p.a1_q3_com_x)
-        - p.a2_q1_mass
-            * (t0 + t7 + t8 - t9 + p.gravity_z * c_roll * c_pitch * p.a2_q1_com_z)
-        - p.a2_q2_mass * (t0 + t7 + t8 - t9 + t12 + t11 * p.a2_q2_com_x)
-        - p.a2_q3_mass
-            * (t0 + t7 + t8 - t9 + t12 + t11 * p.a2_q3_origin_x
-                + (t11 * c_a2_q3
-                    - (t10 * s_a2_q2 + p.gravity_z * c_roll * c_pitch * c_a2_q2)
-                        * s_a2_q3) * p.a2_q3_com_x)
+        + 0.5 * p.rear_right_stiffness * deflection_rear_right * deflection_rear_right)
+        + (-p.gravity_z * z * p.platform_mass - p.a1_q1_mass * (t3 + t2 * p.a1_q1_com_z)
+            - p.a1_q2_mass * (t6 + t5 * p.a1_q2_com_x)
+            - p.a1_q3_mass
+                * ((t6 + t5 * p.a1_q3_origin_x)
+                    + (t5 * c_a1_q3 - (t4 * s_a1_q2 + t2 * c_a1_q2) * s_a1_q3)
+                        * p.a1_q3_com_x) - p.a2_q1_mass * (t7 + t2 * p.a2_q1_com_z)
+            - p.a2_q2_mass * (t10 + t9 * p.a2_q2_com_x)
+            - p.a2_q3_mass
+                * ((t10 + t9 * p.a2_q3_origin_x)
+                    + (t9 * c_a2_q3 - (t8 * s_a2_q2 + t2 * c_a2_q2) * s_a2_q3)
+                        * p.a2_q3_com_x))
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -2262,30 +1944,34 @@ pub fn dissipation(
     let s_roll = sin(roll);
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let deflection_rate_front_left = -z_dot + hd_front_left
-        - roll_dot * c_roll * p.front_left_point_y
-        + roll_dot * s_roll * c_pitch * p.front_left_point_z
-        + c_roll * pitch_dot * s_pitch * p.front_left_point_z
-        + c_roll * pitch_dot * c_pitch * p.front_left_point_x
-        - roll_dot * s_roll * s_pitch * p.front_left_point_x;
-    let deflection_rate_front_right = -z_dot + hd_front_right
-        - roll_dot * c_roll * p.front_right_point_y
-        + roll_dot * s_roll * c_pitch * p.front_right_point_z
-        + c_roll * pitch_dot * s_pitch * p.front_right_point_z
-        + c_roll * pitch_dot * c_pitch * p.front_right_point_x
-        - roll_dot * s_roll * s_pitch * p.front_right_point_x;
-    let deflection_rate_rear_left = -z_dot + hd_rear_left
-        - roll_dot * c_roll * p.rear_left_point_y
-        + roll_dot * s_roll * c_pitch * p.rear_left_point_z
-        + c_roll * pitch_dot * s_pitch * p.rear_left_point_z
-        + c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-        - roll_dot * s_roll * s_pitch * p.rear_left_point_x;
-    let deflection_rate_rear_right = -z_dot + hd_rear_right
-        - roll_dot * c_roll * p.rear_right_point_y
-        + roll_dot * s_roll * c_pitch * p.rear_right_point_z
-        + c_roll * pitch_dot * s_pitch * p.rear_right_point_z
-        + c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-        - roll_dot * s_roll * s_pitch * p.rear_right_point_x;
+    let deflection_rate_front_left = hd_front_left
+        - (z_dot
+            + (roll_dot * c_roll * p.front_left_point_y
+                + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
+                    - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
+                    - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+    let deflection_rate_front_right = hd_front_right
+        - (z_dot
+            + (roll_dot * c_roll * p.front_right_point_y
+                + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
+                    - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
+                    - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+    let deflection_rate_rear_left = hd_rear_left
+        - (z_dot
+            + (roll_dot * c_roll * p.rear_left_point_y
+                + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
+                    - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+                    - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+    let deflection_rate_rear_right = hd_rear_right
+        - (z_dot
+            + (roll_dot * c_roll * p.rear_right_point_y
+                + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
+                    - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+                    - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
     0.5 * p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
         + 0.5 * p.front_right_damping * deflection_rate_front_right
             * deflection_rate_front_right
@@ -2344,1179 +2030,925 @@ pub fn dynamics_terms(
     let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let t2 = t1 * c_roll;
-    let t3 = z_dot * s_roll;
-    let t4 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = t1 * c_roll + z_dot * s_roll;
+    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t5 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t6 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t7 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t8 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let t3 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t4 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t5 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t6 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let t9 = roll_dot * s_pitch;
-    let t10 = yaw_dot * c_roll * c_pitch;
-    let w_platform_z = t9 + t10;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t11 = t0 * c_pitch;
-    let t12 = t4 * s_pitch;
-    let t13 = t0 * s_pitch;
-    let t14 = t4 * c_pitch;
-    let t15 = t11 - t12 + w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t16 = t2 + t3 + w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let v_a1_q1_z = t13 + t14 + w_platform_x * p.a1_mount_y
-        - w_platform_y * p.a1_mount_x;
+    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
+    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
+    let t7 = p.gravity_z * c_roll * s_pitch;
+    let t8 = p.gravity_z * c_roll * c_pitch;
+    let t9 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
+    let t10 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
+    let v_a1_q1_z = v_platform_z
+        + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let t17 = w_platform_y * c_a1_q1;
-    let t18 = w_platform_x * s_a1_q1;
-    let w_a1_q1_y = t17 - t18;
-    let w_a1_q1_z = t9 + t10 + a1_q1_dot;
-    let t19 = t15 * c_a1_q1;
-    let t20 = t16 * s_a1_q1;
-    let t21 = t16 * c_a1_q1;
-    let t22 = t15 * s_a1_q1;
-    let t23 = p.gravity_z * s_roll * s_a1_q1 - p.gravity_z * c_roll * s_pitch * c_a1_q1;
-    let t24 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
-    let t25 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let v_a1_q1_x = t9 * c_a1_q1 + t10 * s_a1_q1;
+    let v_a1_q1_y = t10 * c_a1_q1 - t9 * s_a1_q1;
+    let t11 = p.gravity_z * s_roll * s_a1_q1 - t7 * c_a1_q1;
+    let t12 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
+    let t13 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_y = t17 - t18 + a1_q2_dot;
-    let t26 = w_a1_q1_x * p.a1_q2_origin_z;
-    let t27 = t19 + t20 + w_a1_q1_y * p.a1_q2_origin_z;
-    let v_a1_q2_x = c_a1_q2 * t27 - v_a1_q1_z * s_a1_q2;
-    let t28 = s_a1_q2 * t27;
-    let t29 = v_a1_q1_z * c_a1_q2;
-    let t30 = t24 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
-    let t31 = t24 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
+    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t14 = v_a1_q1_x + w_a1_q1_y * p.a1_q2_origin_z;
+    let v_a1_q2_y = v_a1_q1_y - w_a1_q1_x * p.a1_q2_origin_z;
+    let v_a1_q2_x = c_a1_q2 * t14 - v_a1_q1_z * s_a1_q2;
+    let v_a1_q2_z = s_a1_q2 * t14 + v_a1_q1_z * c_a1_q2;
+    let t15 = t12 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
+    let t16 = t12 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = t17 - t18 + a1_q2_dot + a1_q3_dot;
-    let t32 = t28 + t29 - w_a1_q2_y * p.a1_q3_origin_x;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t32;
-    let t33 = t30 * c_a1_q3 - t31 * s_a1_q3;
-    let t34 = t30 * s_a1_q3 + t31 * c_a1_q3;
-    let t35 = t11 - t12 + w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t36 = t2 + t3 + w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let v_a2_q1_z = t13 + t14 + w_platform_x * p.a2_mount_y
-        - w_platform_y * p.a2_mount_x;
+    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+    let t17 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t17;
+    let t18 = t15 * c_a1_q3 - t16 * s_a1_q3;
+    let t19 = t15 * s_a1_q3 + t16 * c_a1_q3;
+    let t20 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
+    let t21 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
+    let v_a2_q1_z = v_platform_z
+        + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let t37 = w_platform_y * c_a2_q1;
-    let t38 = w_platform_x * s_a2_q1;
-    let w_a2_q1_y = t37 - t38;
-    let w_a2_q1_z = t9 + t10 + a2_q1_dot;
-    let t39 = t35 * c_a2_q1;
-    let t40 = t36 * s_a2_q1;
-    let t41 = t36 * c_a2_q1;
-    let t42 = t35 * s_a2_q1;
-    let t43 = p.gravity_z * s_roll * s_a2_q1 - p.gravity_z * c_roll * s_pitch * c_a2_q1;
-    let t44 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
-    let t45 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let v_a2_q1_x = t20 * c_a2_q1 + t21 * s_a2_q1;
+    let v_a2_q1_y = t21 * c_a2_q1 - t20 * s_a2_q1;
+    let t22 = p.gravity_z * s_roll * s_a2_q1 - t7 * c_a2_q1;
+    let t23 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
+    let t24 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_y = t37 - t38 + a2_q2_dot;
-    let t46 = w_a2_q1_x * p.a2_q2_origin_z;
-    let t47 = t39 + t40 + w_a2_q1_y * p.a2_q2_origin_z;
-    let v_a2_q2_x = c_a2_q2 * t47 - v_a2_q1_z * s_a2_q2;
-    let t48 = s_a2_q2 * t47;
-    let t49 = v_a2_q1_z * c_a2_q2;
-    let t50 = t44 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
-    let t51 = t44 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
+    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t25 = v_a2_q1_x + w_a2_q1_y * p.a2_q2_origin_z;
+    let v_a2_q2_y = v_a2_q1_y - w_a2_q1_x * p.a2_q2_origin_z;
+    let v_a2_q2_x = c_a2_q2 * t25 - v_a2_q1_z * s_a2_q2;
+    let v_a2_q2_z = s_a2_q2 * t25 + v_a2_q1_z * c_a2_q2;
+    let t26 = t23 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
+    let t27 = t23 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = t37 - t38 + a2_q2_dot + a2_q3_dot;
-    let t52 = t48 + t49 - w_a2_q2_y * p.a2_q3_origin_x;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t52;
-    let t53 = t50 * c_a2_q3 - t51 * s_a2_q3;
-    let t54 = t50 * s_a2_q3 + t51 * c_a2_q3;
-    let t55 = t19 + t20 + w_a1_q1_y * p.a1_q1_com_z;
-    let t56 = t21 - t22 - w_a1_q1_x * p.a1_q1_com_z;
-    let t57 = t21 - t22 - t26 + w_a1_q2_z * p.a1_q2_com_x;
-    let t58 = t28 + t29 - w_a1_q2_y * p.a1_q2_com_x;
-    let t59 = t21 - t22 - t26 + w_a1_q2_z * p.a1_q3_origin_x + w_a1_q3_z * p.a1_q3_com_x;
-    let t60 = v_a1_q2_x * s_a1_q3 + c_a1_q3 * t32 - w_a1_q3_y * p.a1_q3_com_x;
-    let t61 = t39 + t40 + w_a2_q1_y * p.a2_q1_com_z;
-    let t62 = t41 - t42 - w_a2_q1_x * p.a2_q1_com_z;
-    let t63 = t41 - t42 - t46 + w_a2_q2_z * p.a2_q2_com_x;
-    let t64 = t48 + t49 - w_a2_q2_y * p.a2_q2_com_x;
-    let t65 = t41 - t42 - t46 + w_a2_q2_z * p.a2_q3_origin_x + w_a2_q3_z * p.a2_q3_com_x;
-    let t66 = v_a2_q2_x * s_a2_q3 + c_a2_q3 * t52 - w_a2_q3_y * p.a2_q3_com_x;
-    let deflection_front_left = -z - s_roll * p.front_left_point_y
-        - c_roll * c_pitch * p.front_left_point_z
-        + c_roll * s_pitch * p.front_left_point_x + p.front_left_free_length
+    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+    let t28 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t28;
+    let t29 = t26 * c_a2_q3 - t27 * s_a2_q3;
+    let t30 = t26 * s_a2_q3 + t27 * c_a2_q3;
+    let t31 = v_a1_q1_x + w_a1_q1_y * p.a1_q1_com_z;
+    let t32 = v_a1_q1_y - w_a1_q1_x * p.a1_q1_com_z;
+    let t33 = v_a1_q2_y + w_a1_q2_z * p.a1_q2_com_x;
+    let t34 = v_a1_q2_z - w_a1_q2_y * p.a1_q2_com_x;
+    let t35 = (v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q3_z * p.a1_q3_com_x;
+    let t36 = (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t17) - w_a1_q3_y * p.a1_q3_com_x;
+    let t37 = v_a2_q1_x + w_a2_q1_y * p.a2_q1_com_z;
+    let t38 = v_a2_q1_y - w_a2_q1_x * p.a2_q1_com_z;
+    let t39 = v_a2_q2_y + w_a2_q2_z * p.a2_q2_com_x;
+    let t40 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
+    let t41 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
+    let t42 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t28) - w_a2_q3_y * p.a2_q3_com_x;
+    let deflection_front_left = -(z
+        + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
+            - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
         + h_front_left;
-    let deflection_rate_front_left = -z_dot + hd_front_left
-        - roll_dot * c_roll * p.front_left_point_y
-        + roll_dot * s_roll * c_pitch * p.front_left_point_z
-        + c_roll * pitch_dot * s_pitch * p.front_left_point_z
-        + c_roll * pitch_dot * c_pitch * p.front_left_point_x
-        - roll_dot * s_roll * s_pitch * p.front_left_point_x;
-    let deflection_front_right = -z - s_roll * p.front_right_point_y
-        - c_roll * c_pitch * p.front_right_point_z
-        + c_roll * s_pitch * p.front_right_point_x + p.front_right_free_length
+    let deflection_rate_front_left = hd_front_left
+        - (z_dot
+            + (roll_dot * c_roll * p.front_left_point_y
+                + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
+                    - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
+                    - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+    let deflection_front_right = -(z
+        + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
+            - c_roll * s_pitch * p.front_right_point_x)) + p.front_right_free_length
         + h_front_right;
-    let deflection_rate_front_right = -z_dot + hd_front_right
-        - roll_dot * c_roll * p.front_right_point_y
-        + roll_dot * s_roll * c_pitch * p.front_right_point_z
-        + c_roll * pitch_dot * s_pitch * p.front_right_point_z
-        + c_roll * pitch_dot * c_pitch * p.front_right_point_x
-        - roll_dot * s_roll * s_pitch * p.front_right_point_x;
-    let deflection_rear_left = -z - s_roll * p.rear_left_point_y
-        - c_roll * c_pitch * p.rear_left_point_z + c_roll * s_pitch * p.rear_left_point_x
-        + p.rear_left_free_length + h_rear_left;
-    let deflection_rate_rear_left = -z_dot + hd_rear_left
-        - roll_dot * c_roll * p.rear_left_point_y
-        + roll_dot * s_roll * c_pitch * p.rear_left_point_z
-        + c_roll * pitch_dot * s_pitch * p.rear_left_point_z
-        + c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-        - roll_dot * s_roll * s_pitch * p.rear_left_point_x;
-    let deflection_rear_right = -z - s_roll * p.rear_right_point_y
-        - c_roll * c_pitch * p.rear_right_point_z
-        + c_roll * s_pitch * p.rear_right_point_x + p.rear_right_free_length
+    let deflection_rate_front_right = hd_front_right
+        - (z_dot
+            + (roll_dot * c_roll * p.front_right_point_y
+                + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
+                    - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
+                    - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+    let deflection_rear_left = -(z
+        + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
+            - c_roll * s_pitch * p.rear_left_point_x)) + p.rear_left_free_length
+        + h_rear_left;
+    let deflection_rate_rear_left = hd_rear_left
+        - (z_dot
+            + (roll_dot * c_roll * p.rear_left_point_y
+                + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
+                    - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+                    - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+    let deflection_rear_right = -(z
+        + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
+            - c_roll * s_pitch * p.rear_right_point_x)) + p.rear_right_free_length
         + h_rear_right;
-    let deflection_rate_rear_right = -z_dot + hd_rear_right
-        - roll_dot * c_roll * p.rear_right_point_y
-        + roll_dot * s_roll * c_pitch * p.rear_right_point_z
-        + c_roll * pitch_dot * s_pitch * p.rear_right_point_z
-        + c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-        - roll_dot * s_roll * s_pitch * p.rear_right_point_x;
-    let t67 = w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t68 = p.a2_q3_mass * t65;
-    let t69 = w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t70 = p.a2_q2_mass * t63;
-    let t71 = w_a2_q1_y * p.a2_q1_inertia_yy;
-    let t72 = v_a2_q1_z * p.a2_q1_mass;
-    let t73 = p.a2_q1_mass * t62;
-    let t74 = p.a2_q1_mass * p.a2_q1_com_z * t61;
-    let t75 = w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t76 = p.a1_q3_mass * t59;
-    let t77 = w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t78 = p.a1_q2_mass * t57;
-    let t79 = w_a1_q1_y * p.a1_q1_inertia_yy;
-    let t80 = v_a1_q1_z * p.a1_q1_mass;
-    let t81 = p.a1_q1_mass * t56;
-    let t82 = p.a1_q1_mass * p.a1_q1_com_z * t55;
-    let t83 = (t11 - t12) * p.platform_mass;
-    let t84 = c_a2_q3 * p.a2_q3_mass * t66;
-    let t85 = s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t86 = p.a2_q3_mass * p.a2_q3_com_x * t66;
-    let t87 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t65;
-    let t88 = p.a2_q2_mass * t64 + t84 - t85;
-    let t89 = c_a2_q2 * t88;
-    let t90 = s_a2_q2 * t88;
-    let t91 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t66
+    let deflection_rate_rear_right = hd_rear_right
+        - (z_dot
+            + (roll_dot * c_roll * p.rear_right_point_y
+                + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
+                    - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+                    - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
+    let t43 = c_a2_q3 * p.a2_q3_mass * t42 - s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t44 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t41;
+    let t45 = p.a2_q2_mass * t40 + t43;
+    let t46 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t42
         + c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t92 = c_a2_q2 * t91;
-    let t93 = p.a2_q2_origin_z * (t90 + t92);
-    let t94 = p.a2_q2_mass * p.a2_q2_com_x * t64;
-    let t95 = p.a2_q3_origin_x * (t84 - t85);
-    let t96 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t63
-        + p.a2_q3_origin_x * p.a2_q3_mass * t65 + c_a2_q3 * t87;
-    let t97 = -t68 - t70 - t73;
-    let t98 = s_a2_q1 * t97;
-    let t99 = t68 + t70 + t73;
-    let t100 = c_a2_q1 * t99;
-    let t101 = p.a2_q1_mass * t61 + t90 + t92;
-    let t102 = s_a2_q1 * t101;
-    let t103 = c_a2_q1 * t101;
-    let t104 = -(t67 - t86) - (t69 - t94 - t95) - (t71 + t74 + t93);
-    let t105 = t67 + t69 + t71 + t74 - t86 + t93 - t94 - t95;
-    let t106 = w_a2_q1_x * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t68 - t70)
-        + s_a2_q2 * t96 + c_a2_q2 * s_a2_q3 * t87 - p.a2_q1_mass * p.a2_q1_com_z * t62;
-    let t107 = s_a2_q2 * t91;
-    let t108 = t72 + t89 - t107;
-    let t109 = t100 + t102;
-    let t110 = t98 + t103;
-    let t111 = c_a1_q3 * p.a1_q3_mass * t60;
-    let t112 = s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t113 = p.a1_q3_mass * p.a1_q3_com_x * t60;
-    let t114 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t59;
-    let t115 = p.a1_q2_mass * t58 + t111 - t112;
-    let t116 = c_a1_q2 * t115;
-    let t117 = s_a1_q2 * t115;
-    let t118 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t60
+    let t47 = p.a2_q3_mass * t41 + p.a2_q2_mass * t39;
+    let t48 = s_a2_q2 * t45 + c_a2_q2 * t46;
+    let t49 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t39
+        + p.a2_q3_origin_x * p.a2_q3_mass * t41 + c_a2_q3 * t44;
+    let t50 = p.a2_q1_mass * t38 + t47;
+    let t51 = p.a2_q1_mass * t37 + t48;
+    let t52 = w_a2_q1_y * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t37
+        + p.a2_q2_origin_z * t48
+        + (w_a2_q2_y * p.a2_q2_inertia_yy
+            + (w_a2_q3_y * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t42)
+            - p.a2_q2_mass * p.a2_q2_com_x * t40 - p.a2_q3_origin_x * t43);
+    let t53 = w_a2_q1_x * p.a2_q1_inertia_xx + s_a2_q2 * t49 + c_a2_q2 * s_a2_q3 * t44
+        - p.a2_q1_mass * p.a2_q1_com_z * t38 - p.a2_q2_origin_z * t47;
+    let t54 = v_a2_q1_z * p.a2_q1_mass + c_a2_q2 * t45 - s_a2_q2 * t46;
+    let t55 = c_a2_q1 * t50 + s_a2_q1 * t51;
+    let t56 = c_a2_q1 * t51 - s_a2_q1 * t50;
+    let t57 = c_a1_q3 * p.a1_q3_mass * t36 - s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t58 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t35;
+    let t59 = p.a1_q2_mass * t34 + t57;
+    let t60 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t36
         + c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t119 = c_a1_q2 * t118;
-    let t120 = p.a1_q2_origin_z * (t117 + t119);
-    let t121 = p.a1_q2_mass * p.a1_q2_com_x * t58;
-    let t122 = p.a1_q3_origin_x * (t111 - t112);
-    let t123 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t57
-        + p.a1_q3_origin_x * p.a1_q3_mass * t59 + c_a1_q3 * t114;
-    let t124 = -t76 - t78 - t81;
-    let t125 = s_a1_q1 * t124;
-    let t126 = t76 + t78 + t81;
-    let t127 = c_a1_q1 * t126;
-    let t128 = p.a1_q1_mass * t55 + t117 + t119;
-    let t129 = s_a1_q1 * t128;
-    let t130 = c_a1_q1 * t128;
-    let t131 = -(t75 - t113) - (t77 - t121 - t122) - (t79 + t82 + t120);
-    let t132 = t75 + t77 + t79 + t82 - t113 + t120 - t121 - t122;
-    let t133 = w_a1_q1_x * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t76 - t78)
-        + s_a1_q2 * t123 + c_a1_q2 * s_a1_q3 * t114 - p.a1_q1_mass * p.a1_q1_com_z * t56;
-    let t134 = s_a1_q2 * t118;
-    let t135 = t80 + t116 - t134;
-    let t136 = t127 + t129;
-    let t137 = t125 + t130;
-    let t138 = t72 + t80 + (t13 + t14) * p.platform_mass + t89 - t107 + t116 - t134;
-    let t139 = -t83 - t110 - t137;
-    let t140 = t83 + t98 + t103 + t125 + t130;
-    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t105 + s_a2_q1 * t106
-        + p.a2_mount_z * t110 + c_a1_q1 * t132 + s_a1_q1 * t133 + p.a1_mount_z * t137
-        - p.a2_mount_x * t108 - p.a1_mount_x * t135;
-    let t141 = w_platform_z * p.platform_inertia_zz + c_a2_q2 * t96
-        - s_a2_q2 * s_a2_q3 * t87 + p.a2_mount_x * t109 + c_a1_q2 * t123
-        - s_a1_q2 * s_a1_q3 * t114 + p.a1_mount_x * t136 - p.a2_mount_y * t110
-        - p.a1_mount_y * t137;
-    let t142 = w_platform_x * p.platform_inertia_xx + s_a2_q1 * t104 + c_a2_q1 * t106
-        + p.a2_mount_y * t108 + s_a1_q1 * t131 + c_a1_q1 * t133 + p.a1_mount_y * t135
-        - p.a2_mount_z * t109 - p.a1_mount_z * t136;
-    let t143 = c_pitch * t138 + s_pitch * t139;
-    let t144 = (t2 + t3) * p.platform_mass + t100 + t102 + t127 + t129;
-    let t145 = c_roll * t144 - s_roll * t143;
-    let t146 = s_pitch * t138 + c_pitch * t140;
-    let t147 = t5 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t148 = s_a2_q2 * t147 + t6 * c_a2_q2;
-    let t149 = c_a2_q2 * t147 - t6 * s_a2_q2;
-    let t150 = s_a2_q3 * t149 + c_a2_q3 * t148;
-    let t151 = c_a2_q3 * t149 - s_a2_q3 * t148;
-    let t152 = p.a2_q2_mass * t148 + c_a2_q3 * p.a2_q3_mass * t150
-        - s_a2_q3 * p.a2_q3_mass * t151;
-    let t153 = p.a2_q2_mass * t149 + s_a2_q3 * p.a2_q3_mass * t150
-        + c_a2_q3 * p.a2_q3_mass * t151;
-    let t154 = t5 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t155 = s_a1_q2 * t154 + t6 * c_a1_q2;
-    let t156 = c_a1_q2 * t154 - t6 * s_a1_q2;
-    let t157 = s_a1_q3 * t156 + c_a1_q3 * t155;
-    let t158 = c_a1_q3 * t156 - s_a1_q3 * t155;
-    let t159 = p.a1_q2_mass * t155 + c_a1_q3 * p.a1_q3_mass * t157
-        - s_a1_q3 * p.a1_q3_mass * t158;
-    let t160 = p.a1_q2_mass * t156 + s_a1_q3 * p.a1_q3_mass * t157
-        + c_a1_q3 * p.a1_q3_mass * t158;
-    let t161 = t6 * p.a2_q1_mass + t6 * p.a1_q1_mass + t6 * p.platform_mass
-        + c_a2_q2 * t152 - s_a2_q2 * t153 + c_a1_q2 * t159 - s_a1_q2 * t160;
-    let t162 = t5 * p.platform_mass;
-    let t163 = -s_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
-    let t164 = p.a2_q3_mass * t163;
-    let t165 = p.a2_q2_mass * t163;
-    let t166 = p.a2_q1_mass * t163;
-    let t167 = s_a2_q1 * (-t164 - t165 - t166);
-    let t168 = p.a2_q1_mass * t147 + s_a2_q2 * t152 + c_a2_q2 * t153;
-    let t169 = c_a2_q1 * t168;
-    let t170 = -s_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
-    let t171 = p.a1_q3_mass * t170;
-    let t172 = p.a1_q2_mass * t170;
-    let t173 = p.a1_q1_mass * t170;
-    let t174 = s_a1_q1 * (-t171 - t172 - t173);
-    let t175 = p.a1_q1_mass * t154 + s_a1_q2 * t159 + c_a1_q2 * t160;
-    let t176 = c_a1_q1 * t175;
-    let t177 = t7 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t178 = s_a2_q2 * t177 + t8 * c_a2_q2;
-    let t179 = c_a2_q2 * t177 - t8 * s_a2_q2;
-    let t180 = s_a2_q3 * t179 + c_a2_q3 * t178;
-    let t181 = c_a2_q3 * t179 - s_a2_q3 * t178;
-    let t182 = p.a2_q2_mass * t178 + c_a2_q3 * p.a2_q3_mass * t180
-        - s_a2_q3 * p.a2_q3_mass * t181;
-    let t183 = p.a2_q2_mass * t179 + s_a2_q3 * p.a2_q3_mass * t180
-        + c_a2_q3 * p.a2_q3_mass * t181;
-    let t184 = t7 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t185 = s_a1_q2 * t184 + t8 * c_a1_q2;
-    let t186 = c_a1_q2 * t184 - t8 * s_a1_q2;
-    let t187 = s_a1_q3 * t186 + c_a1_q3 * t185;
-    let t188 = c_a1_q3 * t186 - s_a1_q3 * t185;
-    let t189 = p.a1_q2_mass * t185 + c_a1_q3 * p.a1_q3_mass * t187
-        - s_a1_q3 * p.a1_q3_mass * t188;
-    let t190 = p.a1_q2_mass * t186 + s_a1_q3 * p.a1_q3_mass * t187
-        + c_a1_q3 * p.a1_q3_mass * t188;
-    let t191 = t8 * p.a2_q1_mass + t8 * p.a1_q1_mass + t8 * p.platform_mass
-        + c_a2_q2 * t182 - s_a2_q2 * t183 + c_a1_q2 * t189 - s_a1_q2 * t190;
-    let t192 = t7 * p.platform_mass;
-    let t193 = c_yaw * c_roll * c_a2_q1 - t7 * s_a2_q1;
-    let t194 = p.a2_q3_mass * t193;
-    let t195 = p.a2_q2_mass * t193;
-    let t196 = p.a2_q1_mass * t193;
-    let t197 = s_a2_q1 * (-t194 - t195 - t196);
-    let t198 = p.a2_q1_mass * t177 + s_a2_q2 * t182 + c_a2_q2 * t183;
-    let t199 = c_a2_q1 * t198;
-    let t200 = c_yaw * c_roll * c_a1_q1 - t7 * s_a1_q1;
-    let t201 = p.a1_q3_mass * t200;
-    let t202 = p.a1_q2_mass * t200;
-    let t203 = p.a1_q1_mass * t200;
-    let t204 = s_a1_q1 * (-t201 - t202 - t203);
-    let t205 = p.a1_q1_mass * t184 + s_a1_q2 * t189 + c_a1_q2 * t190;
-    let t206 = c_a1_q1 * t205;
-    let t207 = s_pitch * t191 + c_pitch * (t192 + t197 + t199 + t204 + t206);
-    let t208 = c_roll
-        * (c_yaw * c_roll * p.platform_mass + c_a2_q1 * (t194 + t195 + t196)
-            + s_a2_q1 * t198 + c_a1_q1 * (t201 + t202 + t203) + s_a1_q1 * t205)
-        - s_roll * (c_pitch * t191 + s_pitch * (-t192 - t197 - t199 - t204 - t206));
-    let t209 = t51 * p.a2_q2_mass + c_a2_q3 * t54 * p.a2_q3_mass
-        - s_a2_q3 * t53 * p.a2_q3_mass;
-    let t210 = t50 * p.a2_q2_mass + s_a2_q3 * t54 * p.a2_q3_mass
-        + c_a2_q3 * t53 * p.a2_q3_mass;
-    let t211 = t31 * p.a1_q2_mass + c_a1_q3 * t34 * p.a1_q3_mass
-        - s_a1_q3 * t33 * p.a1_q3_mass;
-    let t212 = t30 * p.a1_q2_mass + s_a1_q3 * t34 * p.a1_q3_mass
-        + c_a1_q3 * t33 * p.a1_q3_mass;
-    let t213 = c_roll * c_pitch * p.a2_q1_mass + c_roll * c_pitch * p.a1_q1_mass
-        + c_roll * c_pitch * p.platform_mass + c_a2_q2 * t209 - s_a2_q2 * t210
-        + c_a1_q2 * t211 - s_a1_q2 * t212;
-    let t214 = c_roll * s_pitch * p.platform_mass;
-    let t215 = t45 * p.a2_q3_mass;
-    let t216 = t45 * p.a2_q2_mass;
-    let t217 = t45 * p.a2_q1_mass;
-    let t218 = s_a2_q1 * (-t215 - t216 - t217);
-    let t219 = t44 * p.a2_q1_mass + s_a2_q2 * t209 + c_a2_q2 * t210;
-    let t220 = c_a2_q1 * t219;
-    let t221 = t25 * p.a1_q3_mass;
-    let t222 = t25 * p.a1_q2_mass;
-    let t223 = t25 * p.a1_q1_mass;
-    let t224 = s_a1_q1 * (-t221 - t222 - t223);
-    let t225 = t24 * p.a1_q1_mass + s_a1_q2 * t211 + c_a1_q2 * t212;
-    let t226 = c_a1_q1 * t225;
-    let t227 = s_pitch * t213 + c_pitch * (-t214 + t218 + t220 + t224 + t226);
-    let t228 = s_roll * p.platform_mass + c_a2_q1 * (t215 + t216 + t217) + s_a2_q1 * t219
-        + c_a1_q1 * (t221 + t222 + t223) + s_a1_q1 * t225;
-    let t229 = c_pitch * t213 + s_pitch * (t214 - t218 - t220 - t224 - t226);
-    let t230 = c_roll * t228 - s_roll * t229;
-    let t231 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t232 = p.a2_q1_mass * t231;
-    let t233 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t234 = p.a1_q1_mass * t233;
-    let t235 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t236 = c_a2_q1 * t235;
-    let t237 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t238 = s_a2_q1 * t237;
-    let t239 = t236 + t238 + t45 * p.a2_q2_origin_z;
-    let t240 = s_a2_q2 * t239;
-    let t241 = c_a2_q2 * t231;
-    let t242 = t240 + t241 - t45 * p.a2_q2_com_x;
-    let t243 = c_a2_q2 * t239 - s_a2_q2 * t231;
-    let t244 = t240 + t241 - t45 * p.a2_q3_origin_x;
-    let t245 = s_a2_q3 * t243 + c_a2_q3 * t244 - t45 * p.a2_q3_com_x;
-    let t246 = c_a2_q3 * p.a2_q3_mass * t245;
-    let t247 = c_a2_q3 * t243 - s_a2_q3 * t244;
-    let t248 = s_a2_q3 * p.a2_q3_mass * t247;
-    let t249 = p.a2_q2_mass * t242 + t246 - t248;
-    let t250 = c_a2_q2 * t249;
-    let t251 = p.a2_q2_mass * t243 + s_a2_q3 * p.a2_q3_mass * t245
-        + c_a2_q3 * p.a2_q3_mass * t247;
-    let t252 = s_a2_q2 * t251;
-    let t253 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t254 = c_a1_q1 * t253;
-    let t255 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t256 = s_a1_q1 * t255;
-    let t257 = t254 + t256 + t25 * p.a1_q2_origin_z;
-    let t258 = s_a1_q2 * t257;
-    let t259 = c_a1_q2 * t233;
-    let t260 = t258 + t259 - t25 * p.a1_q2_com_x;
-    let t261 = c_a1_q2 * t257 - s_a1_q2 * t233;
-    let t262 = t258 + t259 - t25 * p.a1_q3_origin_x;
-    let t263 = s_a1_q3 * t261 + c_a1_q3 * t262 - t25 * p.a1_q3_com_x;
-    let t264 = c_a1_q3 * p.a1_q3_mass * t263;
-    let t265 = c_a1_q3 * t261 - s_a1_q3 * t262;
-    let t266 = s_a1_q3 * p.a1_q3_mass * t265;
-    let t267 = p.a1_q2_mass * t260 + t264 - t266;
-    let t268 = c_a1_q2 * t267;
-    let t269 = p.a1_q2_mass * t261 + s_a1_q3 * p.a1_q3_mass * t263
-        + c_a1_q3 * p.a1_q3_mass * t265;
-    let t270 = s_a1_q2 * t269;
-    let t271 = t232 + t234 + t250 - t252 + t268 - t270;
-    let t272 = c_a2_q1 * t237;
-    let t273 = s_a2_q1 * t235;
-    let t274 = t44 * p.a2_q2_origin_z;
-    let t275 = t272 - t273 - t274 + t51 * p.a2_q3_origin_x + t54 * p.a2_q3_com_x;
-    let t276 = p.a2_q3_mass * t275;
-    let t277 = t272 - t273 - t274 + t51 * p.a2_q2_com_x;
-    let t278 = p.a2_q2_mass * t277;
-    let t279 = t272 - t273 - t44 * p.a2_q1_com_z;
-    let t280 = p.a2_q1_mass * t279;
-    let t281 = s_a2_q1 * (-t276 - t278 - t280);
-    let t282 = t236 + t238 + t45 * p.a2_q1_com_z;
-    let t283 = s_a2_q2 * t249;
-    let t284 = c_a2_q2 * t251;
-    let t285 = p.a2_q1_mass * t282 + t283 + t284;
-    let t286 = c_a2_q1 * t285;
-    let t287 = c_a1_q1 * t255;
-    let t288 = s_a1_q1 * t253;
-    let t289 = t24 * p.a1_q2_origin_z;
-    let t290 = t287 - t288 - t289 + t31 * p.a1_q3_origin_x + t34 * p.a1_q3_com_x;
-    let t291 = p.a1_q3_mass * t290;
-    let t292 = t287 - t288 - t289 + t31 * p.a1_q2_com_x;
-    let t293 = p.a1_q2_mass * t292;
-    let t294 = t287 - t288 - t24 * p.a1_q1_com_z;
-    let t295 = p.a1_q1_mass * t294;
-    let t296 = s_a1_q1 * (-t291 - t293 - t295);
-    let t297 = t254 + t256 + t25 * p.a1_q1_com_z;
-    let t298 = s_a1_q2 * t267;
-    let t299 = c_a1_q2 * t269;
-    let t300 = p.a1_q1_mass * t297 + t298 + t299;
-    let t301 = c_a1_q1 * t300;
-    let t302 = s_pitch * t271 + c_pitch * (t281 + t286 + t296 + t301);
-    let t303 = c_a2_q1 * (t276 + t278 + t280);
-    let t304 = s_a2_q1 * t285;
-    let t305 = c_a1_q1 * (t291 + t293 + t295);
-    let t306 = s_a1_q1 * t300;
-    let t307 = t303 + t304 + t305 + t306;
-    let t308 = t281 + t286;
-    let t309 = t296 + t301;
-    let t310 = c_pitch * t271 + s_pitch * (-t281 - t286 - t296 - t301);
-    let t311 = c_roll * t307 - s_roll * t310;
-    let t312 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t313 = t54 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t275;
-    let t314 = t51 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t277
-        + p.a2_q3_origin_x * p.a2_q3_mass * t275 + c_a2_q3 * t313;
-    let t315 = t303 + t304;
-    let t316 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t317 = t34 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t290;
-    let t318 = t31 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t292
-        + p.a1_q3_origin_x * p.a1_q3_mass * t290 + c_a1_q3 * t317;
-    let t319 = t305 + t306;
-    let t320 = t45 * p.a2_q3_inertia_yy;
-    let t321 = t45 * p.a2_q2_inertia_yy;
-    let t322 = t45 * p.a2_q1_inertia_yy;
-    let t323 = p.a2_q1_mass * p.a2_q1_com_z * t282;
-    let t324 = p.a2_q3_mass * p.a2_q3_com_x * t245;
-    let t325 = p.a2_q2_origin_z * (t283 + t284);
-    let t326 = p.a2_q2_mass * p.a2_q2_com_x * t242;
-    let t327 = p.a2_q3_origin_x * (t246 - t248);
-    let t328 = t44 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t276 - t278)
-        + s_a2_q2 * t314 + c_a2_q2 * s_a2_q3 * t313
-        - p.a2_q1_mass * p.a2_q1_com_z * t279;
-    let t329 = t25 * p.a1_q3_inertia_yy;
-    let t330 = t25 * p.a1_q2_inertia_yy;
-    let t331 = t25 * p.a1_q1_inertia_yy;
-    let t332 = p.a1_q1_mass * p.a1_q1_com_z * t297;
-    let t333 = p.a1_q3_mass * p.a1_q3_com_x * t263;
-    let t334 = p.a1_q2_origin_z * (t298 + t299);
-    let t335 = p.a1_q2_mass * p.a1_q2_com_x * t260;
-    let t336 = p.a1_q3_origin_x * (t264 - t266);
-    let t337 = t24 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t291 - t293)
-        + s_a1_q2 * t318 + c_a1_q2 * s_a1_q3 * t317
-        - p.a1_q1_mass * p.a1_q1_com_z * t294;
-    let t338 = t232 + t250 - t252;
-    let t339 = t234 + t268 - t270;
-    let t340 = c_pitch * p.a2_mount_y * p.a2_q1_mass;
-    let t341 = c_pitch * p.a1_mount_y * p.a1_q1_mass;
-    let t342 = s_pitch * p.a2_mount_y * c_a2_q1;
-    let t343 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t344 = s_a2_q1 * t343;
-    let t345 = -t342 + t344 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
-    let t346 = s_a2_q2 * t345;
-    let t347 = c_pitch * p.a2_mount_y * c_a2_q2;
-    let t348 = t346 + t347 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
-    let t349 = c_a2_q2 * t345 - c_pitch * p.a2_mount_y * s_a2_q2;
-    let t350 = t346 + t347 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
-    let t351 = s_a2_q3 * t349 + c_a2_q3 * t350 + c_pitch * s_a2_q1 * p.a2_q3_com_x;
-    let t352 = c_a2_q3 * p.a2_q3_mass * t351;
-    let t353 = c_a2_q3 * t349 - s_a2_q3 * t350;
-    let t354 = s_a2_q3 * p.a2_q3_mass * t353;
-    let t355 = p.a2_q2_mass * t348 + t352 - t354;
-    let t356 = c_a2_q2 * t355;
-    let t357 = p.a2_q2_mass * t349 + s_a2_q3 * p.a2_q3_mass * t351
-        + c_a2_q3 * p.a2_q3_mass * t353;
-    let t358 = s_a2_q2 * t357;
-    let t359 = s_pitch * p.a1_mount_y * c_a1_q1;
-    let t360 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t361 = s_a1_q1 * t360;
-    let t362 = -t359 + t361 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
-    let t363 = s_a1_q2 * t362;
-    let t364 = c_pitch * p.a1_mount_y * c_a1_q2;
-    let t365 = t363 + t364 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
-    let t366 = c_a1_q2 * t362 - c_pitch * p.a1_mount_y * s_a1_q2;
-    let t367 = t363 + t364 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
-    let t368 = s_a1_q3 * t366 + c_a1_q3 * t367 + c_pitch * s_a1_q1 * p.a1_q3_com_x;
-    let t369 = c_a1_q3 * p.a1_q3_mass * t368;
-    let t370 = c_a1_q3 * t366 - s_a1_q3 * t367;
-    let t371 = s_a1_q3 * p.a1_q3_mass * t370;
-    let t372 = p.a1_q2_mass * t365 + t369 - t371;
-    let t373 = c_a1_q2 * t372;
-    let t374 = p.a1_q2_mass * t366 + s_a1_q3 * p.a1_q3_mass * t368
-        + c_a1_q3 * p.a1_q3_mass * t370;
-    let t375 = s_a1_q2 * t374;
-    let t376 = t340 + t341 + t356 - t358 + t373 - t375;
-    let t377 = c_a2_q1 * t343;
-    let t378 = s_pitch * p.a2_mount_y * s_a2_q1;
-    let t379 = c_pitch * c_a2_q1 * p.a2_q2_origin_z;
-    let t380 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t381 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t380;
-    let t382 = t377 + t378 - t379 + p.a2_q3_origin_x * t380 + p.a2_q3_com_x * t381;
-    let t383 = p.a2_q3_mass * t382;
-    let t384 = t377 + t378 - t379 + p.a2_q2_com_x * t380;
-    let t385 = p.a2_q2_mass * t384;
-    let t386 = t377 + t378 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
-    let t387 = p.a2_q1_mass * t386;
-    let t388 = s_a2_q1 * (-t383 - t385 - t387);
-    let t389 = -t342 + t344 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
-    let t390 = s_a2_q2 * t355;
-    let t391 = c_a2_q2 * t357;
-    let t392 = p.a2_q1_mass * t389 + t390 + t391;
-    let t393 = c_a2_q1 * t392;
-    let t394 = c_a1_q1 * t360;
-    let t395 = s_pitch * p.a1_mount_y * s_a1_q1;
-    let t396 = c_pitch * c_a1_q1 * p.a1_q2_origin_z;
-    let t397 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t398 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t397;
-    let t399 = t394 + t395 - t396 + p.a1_q3_origin_x * t397 + p.a1_q3_com_x * t398;
-    let t400 = p.a1_q3_mass * t399;
-    let t401 = t394 + t395 - t396 + p.a1_q2_com_x * t397;
-    let t402 = p.a1_q2_mass * t401;
-    let t403 = t394 + t395 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
-    let t404 = p.a1_q1_mass * t403;
-    let t405 = s_a1_q1 * (-t400 - t402 - t404);
-    let t406 = -t359 + t361 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
-    let t407 = s_a1_q2 * t372;
-    let t408 = c_a1_q2 * t374;
-    let t409 = p.a1_q1_mass * t406 + t407 + t408;
-    let t410 = c_a1_q1 * t409;
-    let t411 = s_pitch * t376 + c_pitch * (t388 + t393 + t405 + t410);
-    let t412 = c_a2_q1 * (t383 + t385 + t387);
-    let t413 = s_a2_q1 * t392;
-    let t414 = c_a1_q1 * (t400 + t402 + t404);
-    let t415 = s_a1_q1 * t409;
-    let t416 = t412 + t413 + t414 + t415;
-    let t417 = t388 + t393;
-    let t418 = t405 + t410;
-    let t419 = c_pitch * t376 + s_pitch * (-t388 - t393 - t405 - t410);
-    let t420 = c_roll * t416 - s_roll * t419;
-    let t421 = p.a2_q3_inertia_zz * t381 + p.a2_q3_mass * p.a2_q3_com_x * t382;
-    let t422 = p.a2_q2_inertia_zz * t380 + p.a2_q2_mass * p.a2_q2_com_x * t384
-        + p.a2_q3_origin_x * p.a2_q3_mass * t382 + c_a2_q3 * t421;
-    let t423 = t412 + t413;
-    let t424 = p.a1_q3_inertia_zz * t398 + p.a1_q3_mass * p.a1_q3_com_x * t399;
-    let t425 = p.a1_q2_inertia_zz * t397 + p.a1_q2_mass * p.a1_q2_com_x * t401
-        + p.a1_q3_origin_x * p.a1_q3_mass * t399 + c_a1_q3 * t424;
-    let t426 = t414 + t415;
-    let t427 = s_pitch * p.platform_inertia_zz + c_a2_q2 * t422
-        - s_a2_q2 * s_a2_q3 * t421 + p.a2_mount_x * t423 + c_a1_q2 * t425
-        - s_a1_q2 * s_a1_q3 * t424 + p.a1_mount_x * t426 - p.a2_mount_y * t417
-        - p.a1_mount_y * t418;
-    let t428 = c_pitch * s_a2_q1 * p.a2_q3_inertia_yy;
-    let t429 = c_pitch * s_a2_q1 * p.a2_q2_inertia_yy;
-    let t430 = c_pitch * s_a2_q1 * p.a2_q1_inertia_yy;
-    let t431 = p.a2_q1_mass * p.a2_q1_com_z * t389;
-    let t432 = p.a2_q3_mass * p.a2_q3_com_x * t351;
-    let t433 = p.a2_q2_origin_z * (t390 + t391);
-    let t434 = p.a2_q2_mass * p.a2_q2_com_x * t348;
-    let t435 = p.a2_q3_origin_x * (t352 - t354);
-    let t436 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t383 - t385)
-        + s_a2_q2 * t422 + c_a2_q2 * s_a2_q3 * t421
-        - p.a2_q1_mass * p.a2_q1_com_z * t386;
-    let t437 = c_pitch * s_a1_q1 * p.a1_q3_inertia_yy;
-    let t438 = c_pitch * s_a1_q1 * p.a1_q2_inertia_yy;
-    let t439 = c_pitch * s_a1_q1 * p.a1_q1_inertia_yy;
-    let t440 = p.a1_q1_mass * p.a1_q1_com_z * t406;
-    let t441 = p.a1_q3_mass * p.a1_q3_com_x * t368;
-    let t442 = p.a1_q2_origin_z * (t407 + t408);
-    let t443 = p.a1_q2_mass * p.a1_q2_com_x * t365;
-    let t444 = p.a1_q3_origin_x * (t369 - t371);
-    let t445 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t400 - t402)
-        + s_a1_q2 * t425 + c_a1_q2 * s_a1_q3 * t424
-        - p.a1_q1_mass * p.a1_q1_com_z * t403;
-    let t446 = t340 + t356 - t358;
-    let t447 = t341 + t373 - t375;
-    let t448 = c_pitch * p.platform_inertia_xx
-        + s_a2_q1 * (t428 + t429 + t430 - t431 + t432 - t433 + t434 + t435)
-        + c_a2_q1 * t436 + p.a2_mount_y * t446
-        + s_a1_q1 * (t437 + t438 + t439 - t440 + t441 - t442 + t443 + t444)
-        + c_a1_q1 * t445 + p.a1_mount_y * t447 - p.a2_mount_z * t423
-        - p.a1_mount_z * t426;
-    let t449 = p.a2_mount_x * p.a2_q1_mass;
-    let t450 = p.a1_mount_x * p.a1_q1_mass;
-    let t451 = p.a2_mount_z * c_a2_q1;
-    let t452 = t451 + c_a2_q1 * p.a2_q2_origin_z;
-    let t453 = s_a2_q2 * t452;
-    let t454 = p.a2_mount_x * c_a2_q2;
-    let t455 = t453 - t454 - c_a2_q1 * p.a2_q2_com_x;
-    let t456 = c_a2_q2 * t452 + p.a2_mount_x * s_a2_q2;
-    let t457 = t453 - t454 - c_a2_q1 * p.a2_q3_origin_x;
-    let t458 = s_a2_q3 * t456 + c_a2_q3 * t457 - c_a2_q1 * p.a2_q3_com_x;
-    let t459 = c_a2_q3 * p.a2_q3_mass * t458;
-    let t460 = c_a2_q3 * t456 - s_a2_q3 * t457;
-    let t461 = s_a2_q3 * p.a2_q3_mass * t460;
-    let t462 = p.a2_q2_mass * t455 + t459 - t461;
-    let t463 = c_a2_q2 * t462;
-    let t464 = p.a2_q2_mass * t456 + s_a2_q3 * p.a2_q3_mass * t458
-        + c_a2_q3 * p.a2_q3_mass * t460;
-    let t465 = s_a2_q2 * t464;
-    let t466 = p.a1_mount_z * c_a1_q1;
-    let t467 = t466 + c_a1_q1 * p.a1_q2_origin_z;
-    let t468 = s_a1_q2 * t467;
-    let t469 = p.a1_mount_x * c_a1_q2;
-    let t470 = t468 - t469 - c_a1_q1 * p.a1_q2_com_x;
-    let t471 = c_a1_q2 * t467 + p.a1_mount_x * s_a1_q2;
-    let t472 = t468 - t469 - c_a1_q1 * p.a1_q3_origin_x;
-    let t473 = s_a1_q3 * t471 + c_a1_q3 * t472 - c_a1_q1 * p.a1_q3_com_x;
-    let t474 = c_a1_q3 * p.a1_q3_mass * t473;
-    let t475 = c_a1_q3 * t471 - s_a1_q3 * t472;
-    let t476 = s_a1_q3 * p.a1_q3_mass * t475;
-    let t477 = p.a1_q2_mass * t470 + t474 - t476;
-    let t478 = c_a1_q2 * t477;
-    let t479 = p.a1_q2_mass * t471 + s_a1_q3 * p.a1_q3_mass * t473
-        + c_a1_q3 * p.a1_q3_mass * t475;
-    let t480 = s_a1_q2 * t479;
-    let t481 = -t449 - t450 + t463 - t465 + t478 - t480;
-    let t482 = p.a2_mount_z * s_a2_q1;
-    let t483 = s_a2_q1 * p.a2_q2_origin_z;
-    let t484 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t485 = -t482 - t483 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x
-        + p.a2_q3_com_x * t484;
-    let t486 = p.a2_q3_mass * t485;
-    let t487 = -t482 - t483 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
-    let t488 = p.a2_q2_mass * t487;
-    let t489 = -t482 - s_a2_q1 * p.a2_q1_com_z;
-    let t490 = p.a2_q1_mass * t489;
-    let t491 = s_a2_q1 * (-t486 - t488 - t490);
-    let t492 = t451 + c_a2_q1 * p.a2_q1_com_z;
-    let t493 = s_a2_q2 * t462;
-    let t494 = c_a2_q2 * t464;
-    let t495 = p.a2_q1_mass * t492 + t493 + t494;
-    let t496 = c_a2_q1 * t495;
-    let t497 = p.a1_mount_z * s_a1_q1;
-    let t498 = s_a1_q1 * p.a1_q2_origin_z;
-    let t499 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t500 = -t497 - t498 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x
-        + p.a1_q3_com_x * t499;
-    let t501 = p.a1_q3_mass * t500;
-    let t502 = -t497 - t498 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
-    let t503 = p.a1_q2_mass * t502;
-    let t504 = -t497 - s_a1_q1 * p.a1_q1_com_z;
-    let t505 = p.a1_q1_mass * t504;
-    let t506 = s_a1_q1 * (-t501 - t503 - t505);
-    let t507 = t466 + c_a1_q1 * p.a1_q1_com_z;
-    let t508 = s_a1_q2 * t477;
-    let t509 = c_a1_q2 * t479;
-    let t510 = p.a1_q1_mass * t507 + t508 + t509;
-    let t511 = c_a1_q1 * t510;
-    let t512 = s_pitch * t481 + c_pitch * (t491 + t496 + t506 + t511);
-    let t513 = c_a2_q1 * (t486 + t488 + t490);
-    let t514 = s_a2_q1 * t495;
-    let t515 = c_a1_q1 * (t501 + t503 + t505);
-    let t516 = s_a1_q1 * t510;
-    let t517 = t513 + t514 + t515 + t516;
-    let t518 = t491 + t496;
-    let t519 = t506 + t511;
-    let t520 = c_pitch * t481 + s_pitch * (-t491 - t496 - t506 - t511);
-    let t521 = c_roll * t517 - s_roll * t520;
-    let t522 = p.a2_q3_inertia_zz * t484 + p.a2_q3_mass * p.a2_q3_com_x * t485;
-    let t523 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
-        + p.a2_q2_mass * p.a2_q2_com_x * t487 + p.a2_q3_origin_x * p.a2_q3_mass * t485
-        + c_a2_q3 * t522;
-    let t524 = t513 + t514;
-    let t525 = p.a1_q3_inertia_zz * t499 + p.a1_q3_mass * p.a1_q3_com_x * t500;
-    let t526 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
-        + p.a1_q2_mass * p.a1_q2_com_x * t502 + p.a1_q3_origin_x * p.a1_q3_mass * t500
-        + c_a1_q3 * t525;
-    let t527 = t515 + t516;
-    let t528 = c_a2_q2 * t523 - s_a2_q2 * s_a2_q3 * t522 + p.a2_mount_x * t524
-        + c_a1_q2 * t526 - s_a1_q2 * s_a1_q3 * t525 + p.a1_mount_x * t527
-        - p.a2_mount_y * t518 - p.a1_mount_y * t519;
-    let t529 = c_a2_q1 * p.a2_q3_inertia_yy;
-    let t530 = c_a2_q1 * p.a2_q2_inertia_yy;
-    let t531 = c_a2_q1 * p.a2_q1_inertia_yy;
-    let t532 = p.a2_q1_mass * p.a2_q1_com_z * t492;
-    let t533 = p.a2_q3_mass * p.a2_q3_com_x * t458;
-    let t534 = p.a2_q2_origin_z * (t493 + t494);
-    let t535 = p.a2_q2_mass * p.a2_q2_com_x * t455;
-    let t536 = p.a2_q3_origin_x * (t459 - t461);
-    let t537 = s_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t486 - t488)
-        + s_a2_q2 * t523 + c_a2_q2 * s_a2_q3 * t522
-        - p.a2_q1_mass * p.a2_q1_com_z * t489;
-    let t538 = c_a1_q1 * p.a1_q3_inertia_yy;
-    let t539 = c_a1_q1 * p.a1_q2_inertia_yy;
-    let t540 = c_a1_q1 * p.a1_q1_inertia_yy;
-    let t541 = p.a1_q1_mass * p.a1_q1_com_z * t507;
-    let t542 = p.a1_q3_mass * p.a1_q3_com_x * t473;
-    let t543 = p.a1_q2_origin_z * (t508 + t509);
-    let t544 = p.a1_q2_mass * p.a1_q2_com_x * t470;
-    let t545 = p.a1_q3_origin_x * (t474 - t476);
-    let t546 = s_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t501 - t503)
-        + s_a1_q2 * t526 + c_a1_q2 * s_a1_q3 * t525
-        - p.a1_q1_mass * p.a1_q1_com_z * t504;
-    let t547 = -t449 + t463 - t465;
-    let t548 = -t450 + t478 - t480;
-    let t549 = p.platform_inertia_yy
-        + c_a2_q1 * (t529 + t530 + t531 + t532 - t533 + t534 - t535 - t536)
-        + s_a2_q1 * t537 + p.a2_mount_z * t518
-        + c_a1_q1 * (t538 + t539 + t540 + t541 - t542 + t543 - t544 - t545)
-        + s_a1_q1 * t546 + p.a1_mount_z * t519 - p.a2_mount_x * t547
-        - p.a1_mount_x * t548;
-    let t550 = s_a2_q1 * (-t529 - t530 - t531 - t532 + t533 - t534 + t535 + t536)
-        + c_a2_q1 * t537 + p.a2_mount_y * t547
-        + s_a1_q1 * (-t538 - t539 - t540 - t541 + t542 - t543 + t544 + t545)
-        + c_a1_q1 * t546 + p.a1_mount_y * t548 - p.a2_mount_z * t524
-        - p.a1_mount_z * t527;
-    let t551 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t552 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t551;
-    let t553 = p.a1_q3_mass * t552;
-    let t554 = c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
-    let t555 = -t553 - t554;
-    let t556 = t553 + t554;
-    let t557 = c_roll * c_a1_q1 * t556 + s_roll * s_pitch * s_a1_q1 * t555;
-    let t558 = p.a1_q3_inertia_zz * t551 + p.a1_q3_mass * p.a1_q3_com_x * t552;
-    let t559 = c_a1_q2 * p.a1_q2_inertia_zz
+    let t61 = p.a1_q3_mass * t35 + p.a1_q2_mass * t33;
+    let t62 = s_a1_q2 * t59 + c_a1_q2 * t60;
+    let t63 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t33
+        + p.a1_q3_origin_x * p.a1_q3_mass * t35 + c_a1_q3 * t58;
+    let t64 = p.a1_q1_mass * t32 + t61;
+    let t65 = p.a1_q1_mass * t31 + t62;
+    let t66 = w_a1_q1_y * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t31
+        + p.a1_q2_origin_z * t62
+        + (w_a1_q2_y * p.a1_q2_inertia_yy
+            + (w_a1_q3_y * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t36)
+            - p.a1_q2_mass * p.a1_q2_com_x * t34 - p.a1_q3_origin_x * t57);
+    let t67 = w_a1_q1_x * p.a1_q1_inertia_xx + s_a1_q2 * t63 + c_a1_q2 * s_a1_q3 * t58
+        - p.a1_q1_mass * p.a1_q1_com_z * t32 - p.a1_q2_origin_z * t61;
+    let t68 = v_a1_q1_z * p.a1_q1_mass + c_a1_q2 * t59 - s_a1_q2 * t60;
+    let t69 = c_a1_q1 * t64 + s_a1_q1 * t65;
+    let t70 = c_a1_q1 * t65 - s_a1_q1 * t64;
+    let t71 = v_platform_z * p.platform_mass + t54 + t68;
+    let t72 = v_platform_x * p.platform_mass + t56 + t70;
+    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t52 + s_a2_q1 * t53
+        + p.a2_mount_z * t56 + c_a1_q1 * t66 + s_a1_q1 * t67 + p.a1_mount_z * t70
+        - p.a2_mount_x * t54 - p.a1_mount_x * t68;
+    let t73 = w_platform_z * p.platform_inertia_zz
+        + (c_a2_q2 * t49 - s_a2_q2 * s_a2_q3 * t44) + p.a2_mount_x * t55
+        + (c_a1_q2 * t63 - s_a1_q2 * s_a1_q3 * t58) + p.a1_mount_x * t69
+        - p.a2_mount_y * t56 - p.a1_mount_y * t70;
+    let t74 = w_platform_x * p.platform_inertia_xx + c_a2_q1 * t53 + p.a2_mount_y * t54
+        + c_a1_q1 * t67 + p.a1_mount_y * t68 - s_a2_q1 * t52 - p.a2_mount_z * t55
+        - s_a1_q1 * t66 - p.a1_mount_z * t69;
+    let t75 = c_pitch * t71 - s_pitch * t72;
+    let t76 = v_platform_y * p.platform_mass + t55 + t69;
+    let t77 = c_roll * t76 - s_roll * t75;
+    let t78 = s_pitch * t71 + c_pitch * t72;
+    let t79 = t3 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t80 = s_a2_q2 * t79 + t4 * c_a2_q2;
+    let t81 = c_a2_q2 * t79 - t4 * s_a2_q2;
+    let t82 = s_a2_q3 * t81 + c_a2_q3 * t80;
+    let t83 = c_a2_q3 * t81 - s_a2_q3 * t80;
+    let t84 = p.a2_q2_mass * t80
+        + (c_a2_q3 * p.a2_q3_mass * t82 - s_a2_q3 * p.a2_q3_mass * t83);
+    let t85 = p.a2_q2_mass * t81 + s_a2_q3 * p.a2_q3_mass * t82
+        + c_a2_q3 * p.a2_q3_mass * t83;
+    let t86 = t3 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t87 = s_a1_q2 * t86 + t4 * c_a1_q2;
+    let t88 = c_a1_q2 * t86 - t4 * s_a1_q2;
+    let t89 = s_a1_q3 * t88 + c_a1_q3 * t87;
+    let t90 = c_a1_q3 * t88 - s_a1_q3 * t87;
+    let t91 = p.a1_q2_mass * t87
+        + (c_a1_q3 * p.a1_q3_mass * t89 - s_a1_q3 * p.a1_q3_mass * t90);
+    let t92 = p.a1_q2_mass * t88 + s_a1_q3 * p.a1_q3_mass * t89
+        + c_a1_q3 * p.a1_q3_mass * t90;
+    let t93 = t4 * p.platform_mass + (t4 * p.a2_q1_mass + c_a2_q2 * t84 - s_a2_q2 * t85)
+        + (t4 * p.a1_q1_mass + c_a1_q2 * t91 - s_a1_q2 * t92);
+    let t94 = p.a2_q1_mass * t79 + (s_a2_q2 * t84 + c_a2_q2 * t85);
+    let t95 = -s_yaw * c_roll * c_a2_q1 - t3 * s_a2_q1;
+    let t96 = p.a2_q1_mass * t95 + (p.a2_q3_mass * t95 + p.a2_q2_mass * t95);
+    let t97 = p.a1_q1_mass * t86 + (s_a1_q2 * t91 + c_a1_q2 * t92);
+    let t98 = -s_yaw * c_roll * c_a1_q1 - t3 * s_a1_q1;
+    let t99 = p.a1_q1_mass * t98 + (p.a1_q3_mass * t98 + p.a1_q2_mass * t98);
+    let t100 = t3 * p.platform_mass + (c_a2_q1 * t94 - s_a2_q1 * t96)
+        + (c_a1_q1 * t97 - s_a1_q1 * t99);
+    let t101 = t5 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t102 = s_a2_q2 * t101 + t6 * c_a2_q2;
+    let t103 = c_a2_q2 * t101 - t6 * s_a2_q2;
+    let t104 = s_a2_q3 * t103 + c_a2_q3 * t102;
+    let t105 = c_a2_q3 * t103 - s_a2_q3 * t102;
+    let t106 = p.a2_q2_mass * t102
+        + (c_a2_q3 * p.a2_q3_mass * t104 - s_a2_q3 * p.a2_q3_mass * t105);
+    let t107 = p.a2_q2_mass * t103 + s_a2_q3 * p.a2_q3_mass * t104
+        + c_a2_q3 * p.a2_q3_mass * t105;
+    let t108 = t5 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t109 = s_a1_q2 * t108 + t6 * c_a1_q2;
+    let t110 = c_a1_q2 * t108 - t6 * s_a1_q2;
+    let t111 = s_a1_q3 * t110 + c_a1_q3 * t109;
+    let t112 = c_a1_q3 * t110 - s_a1_q3 * t109;
+    let t113 = p.a1_q2_mass * t109
+        + (c_a1_q3 * p.a1_q3_mass * t111 - s_a1_q3 * p.a1_q3_mass * t112);
+    let t114 = p.a1_q2_mass * t110 + s_a1_q3 * p.a1_q3_mass * t111
+        + c_a1_q3 * p.a1_q3_mass * t112;
+    let t115 = t6 * p.platform_mass
+        + (t6 * p.a2_q1_mass + c_a2_q2 * t106 - s_a2_q2 * t107)
+        + (t6 * p.a1_q1_mass + c_a1_q2 * t113 - s_a1_q2 * t114);
+    let t116 = p.a2_q1_mass * t101 + (s_a2_q2 * t106 + c_a2_q2 * t107);
+    let t117 = c_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
+    let t118 = p.a2_q1_mass * t117 + (p.a2_q3_mass * t117 + p.a2_q2_mass * t117);
+    let t119 = p.a1_q1_mass * t108 + (s_a1_q2 * t113 + c_a1_q2 * t114);
+    let t120 = c_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
+    let t121 = p.a1_q1_mass * t120 + (p.a1_q3_mass * t120 + p.a1_q2_mass * t120);
+    let t122 = t5 * p.platform_mass + (c_a2_q1 * t116 - s_a2_q1 * t118)
+        + (c_a1_q1 * t119 - s_a1_q1 * t121);
+    let t123 = s_pitch * t115 + c_pitch * t122;
+    let t124 = c_roll
+        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t118 + s_a2_q1 * t116)
+            + (c_a1_q1 * t121 + s_a1_q1 * t119))
+        - s_roll * (c_pitch * t115 - s_pitch * t122);
+    let t125 = t27 * p.a2_q2_mass
+        + (c_a2_q3 * t30 * p.a2_q3_mass - s_a2_q3 * t29 * p.a2_q3_mass);
+    let t126 = t26 * p.a2_q2_mass + s_a2_q3 * t30 * p.a2_q3_mass
+        + c_a2_q3 * t29 * p.a2_q3_mass;
+    let t127 = t16 * p.a1_q2_mass
+        + (c_a1_q3 * t19 * p.a1_q3_mass - s_a1_q3 * t18 * p.a1_q3_mass);
+    let t128 = t15 * p.a1_q2_mass + s_a1_q3 * t19 * p.a1_q3_mass
+        + c_a1_q3 * t18 * p.a1_q3_mass;
+    let t129 = c_roll * c_pitch * p.platform_mass
+        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t125 - s_a2_q2 * t126)
+        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t127 - s_a1_q2 * t128);
+    let t130 = t23 * p.a2_q1_mass + (s_a2_q2 * t125 + c_a2_q2 * t126);
+    let t131 = t24 * p.a2_q1_mass + (t24 * p.a2_q3_mass + t24 * p.a2_q2_mass);
+    let t132 = t12 * p.a1_q1_mass + (s_a1_q2 * t127 + c_a1_q2 * t128);
+    let t133 = t13 * p.a1_q1_mass + (t13 * p.a1_q3_mass + t13 * p.a1_q2_mass);
+    let t134 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t130 - s_a2_q1 * t131)
+        + (c_a1_q1 * t132 - s_a1_q1 * t133);
+    let t135 = s_pitch * t129 + c_pitch * t134;
+    let t136 = s_roll * p.platform_mass + (c_a2_q1 * t131 + s_a2_q1 * t130)
+        + (c_a1_q1 * t133 + s_a1_q1 * t132);
+    let t137 = c_pitch * t129 - s_pitch * t134;
+    let t138 = c_roll * t136 - s_roll * t137;
+    let t139 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
+    let t140 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
+    let t141 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
+    let t142 = c_a2_q1 * t140 + s_a2_q1 * t141;
+    let t143 = t142 + t24 * p.a2_q2_origin_z;
+    let t144 = s_a2_q2 * t143 + c_a2_q2 * t139;
+    let t145 = t144 - t24 * p.a2_q2_com_x;
+    let t146 = c_a2_q2 * t143 - s_a2_q2 * t139;
+    let t147 = t144 - t24 * p.a2_q3_origin_x;
+    let t148 = (s_a2_q3 * t146 + c_a2_q3 * t147) - t24 * p.a2_q3_com_x;
+    let t149 = c_a2_q3 * t146 - s_a2_q3 * t147;
+    let t150 = c_a2_q3 * p.a2_q3_mass * t148 - s_a2_q3 * p.a2_q3_mass * t149;
+    let t151 = p.a2_q2_mass * t145 + t150;
+    let t152 = p.a2_q2_mass * t146 + s_a2_q3 * p.a2_q3_mass * t148
+        + c_a2_q3 * p.a2_q3_mass * t149;
+    let t153 = p.a2_q1_mass * t139 + c_a2_q2 * t151 - s_a2_q2 * t152;
+    let t154 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
+    let t155 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
+    let t156 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
+    let t157 = c_a1_q1 * t155 + s_a1_q1 * t156;
+    let t158 = t157 + t13 * p.a1_q2_origin_z;
+    let t159 = s_a1_q2 * t158 + c_a1_q2 * t154;
+    let t160 = t159 - t13 * p.a1_q2_com_x;
+    let t161 = c_a1_q2 * t158 - s_a1_q2 * t154;
+    let t162 = t159 - t13 * p.a1_q3_origin_x;
+    let t163 = (s_a1_q3 * t161 + c_a1_q3 * t162) - t13 * p.a1_q3_com_x;
+    let t164 = c_a1_q3 * t161 - s_a1_q3 * t162;
+    let t165 = c_a1_q3 * p.a1_q3_mass * t163 - s_a1_q3 * p.a1_q3_mass * t164;
+    let t166 = p.a1_q2_mass * t160 + t165;
+    let t167 = p.a1_q2_mass * t161 + s_a1_q3 * p.a1_q3_mass * t163
+        + c_a1_q3 * p.a1_q3_mass * t164;
+    let t168 = p.a1_q1_mass * t154 + c_a1_q2 * t166 - s_a1_q2 * t167;
+    let t169 = t153 + t168;
+    let t170 = t142 + t24 * p.a2_q1_com_z;
+    let t171 = s_a2_q2 * t151 + c_a2_q2 * t152;
+    let t172 = p.a2_q1_mass * t170 + t171;
+    let t173 = c_a2_q1 * t141 - s_a2_q1 * t140;
+    let t174 = t173 - t23 * p.a2_q1_com_z;
+    let t175 = t173 - t23 * p.a2_q2_origin_z;
+    let t176 = (t175 + t27 * p.a2_q3_origin_x) + t30 * p.a2_q3_com_x;
+    let t177 = t175 + t27 * p.a2_q2_com_x;
+    let t178 = p.a2_q3_mass * t176 + p.a2_q2_mass * t177;
+    let t179 = p.a2_q1_mass * t174 + t178;
+    let t180 = c_a2_q1 * t172 - s_a2_q1 * t179;
+    let t181 = t157 + t13 * p.a1_q1_com_z;
+    let t182 = s_a1_q2 * t166 + c_a1_q2 * t167;
+    let t183 = p.a1_q1_mass * t181 + t182;
+    let t184 = c_a1_q1 * t156 - s_a1_q1 * t155;
+    let t185 = t184 - t12 * p.a1_q1_com_z;
+    let t186 = t184 - t12 * p.a1_q2_origin_z;
+    let t187 = (t186 + t16 * p.a1_q3_origin_x) + t19 * p.a1_q3_com_x;
+    let t188 = t186 + t16 * p.a1_q2_com_x;
+    let t189 = p.a1_q3_mass * t187 + p.a1_q2_mass * t188;
+    let t190 = p.a1_q1_mass * t185 + t189;
+    let t191 = c_a1_q1 * t183 - s_a1_q1 * t190;
+    let t192 = t180 + t191;
+    let t193 = s_pitch * t169 + c_pitch * t192;
+    let t194 = c_a2_q1 * t179 + s_a2_q1 * t172;
+    let t195 = c_a1_q1 * t190 + s_a1_q1 * t183;
+    let t196 = t194 + t195;
+    let t197 = c_pitch * t169 - s_pitch * t192;
+    let t198 = c_roll * t196 - s_roll * t197;
+    let t199 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t200 = t30 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t176;
+    let t201 = t27 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t177
+        + p.a2_q3_origin_x * p.a2_q3_mass * t176 + c_a2_q3 * t200;
+    let t202 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t203 = t19 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t187;
+    let t204 = t16 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t188
+        + p.a1_q3_origin_x * p.a1_q3_mass * t187 + c_a1_q3 * t203;
+    let t205 = t24 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t170
+        + p.a2_q2_origin_z * t171
+        + (t24 * p.a2_q2_inertia_yy
+            + (t24 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t148)
+            - p.a2_q2_mass * p.a2_q2_com_x * t145 - p.a2_q3_origin_x * t150);
+    let t206 = t23 * p.a2_q1_inertia_xx + s_a2_q2 * t201 + c_a2_q2 * s_a2_q3 * t200
+        - p.a2_q1_mass * p.a2_q1_com_z * t174 - p.a2_q2_origin_z * t178;
+    let t207 = t13 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t181
+        + p.a1_q2_origin_z * t182
+        + (t13 * p.a1_q2_inertia_yy
+            + (t13 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t163)
+            - p.a1_q2_mass * p.a1_q2_com_x * t160 - p.a1_q3_origin_x * t165);
+    let t208 = t12 * p.a1_q1_inertia_xx + s_a1_q2 * t204 + c_a1_q2 * s_a1_q3 * t203
+        - p.a1_q1_mass * p.a1_q1_com_z * t185 - p.a1_q2_origin_z * t189;
+    let t209 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t210 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t209;
+    let t211 = t210 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
+    let t212 = s_a2_q2 * t211 + c_pitch * p.a2_mount_y * c_a2_q2;
+    let t213 = t212 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
+    let t214 = c_a2_q2 * t211 - c_pitch * p.a2_mount_y * s_a2_q2;
+    let t215 = t212 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
+    let t216 = (s_a2_q3 * t214 + c_a2_q3 * t215) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
+    let t217 = c_a2_q3 * t214 - s_a2_q3 * t215;
+    let t218 = c_a2_q3 * p.a2_q3_mass * t216 - s_a2_q3 * p.a2_q3_mass * t217;
+    let t219 = p.a2_q2_mass * t213 + t218;
+    let t220 = p.a2_q2_mass * t214 + s_a2_q3 * p.a2_q3_mass * t216
+        + c_a2_q3 * p.a2_q3_mass * t217;
+    let t221 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t219 - s_a2_q2 * t220;
+    let t222 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t223 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t222;
+    let t224 = t223 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
+    let t225 = s_a1_q2 * t224 + c_pitch * p.a1_mount_y * c_a1_q2;
+    let t226 = t225 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
+    let t227 = c_a1_q2 * t224 - c_pitch * p.a1_mount_y * s_a1_q2;
+    let t228 = t225 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
+    let t229 = (s_a1_q3 * t227 + c_a1_q3 * t228) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
+    let t230 = c_a1_q3 * t227 - s_a1_q3 * t228;
+    let t231 = c_a1_q3 * p.a1_q3_mass * t229 - s_a1_q3 * p.a1_q3_mass * t230;
+    let t232 = p.a1_q2_mass * t226 + t231;
+    let t233 = p.a1_q2_mass * t227 + s_a1_q3 * p.a1_q3_mass * t229
+        + c_a1_q3 * p.a1_q3_mass * t230;
+    let t234 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t232 - s_a1_q2 * t233;
+    let t235 = t221 + t234;
+    let t236 = t210 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
+    let t237 = s_a2_q2 * t219 + c_a2_q2 * t220;
+    let t238 = p.a2_q1_mass * t236 + t237;
+    let t239 = c_a2_q1 * t209 + s_pitch * p.a2_mount_y * s_a2_q1;
+    let t240 = t239 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
+    let t241 = t239 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
+    let t242 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t243 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t242;
+    let t244 = (t241 + p.a2_q3_origin_x * t242) + p.a2_q3_com_x * t243;
+    let t245 = t241 + p.a2_q2_com_x * t242;
+    let t246 = p.a2_q3_mass * t244 + p.a2_q2_mass * t245;
+    let t247 = p.a2_q1_mass * t240 + t246;
+    let t248 = c_a2_q1 * t238 - s_a2_q1 * t247;
+    let t249 = t223 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
+    let t250 = s_a1_q2 * t232 + c_a1_q2 * t233;
+    let t251 = p.a1_q1_mass * t249 + t250;
+    let t252 = c_a1_q1 * t222 + s_pitch * p.a1_mount_y * s_a1_q1;
+    let t253 = t252 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
+    let t254 = t252 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
+    let t255 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t256 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t255;
+    let t257 = (t254 + p.a1_q3_origin_x * t255) + p.a1_q3_com_x * t256;
+    let t258 = t254 + p.a1_q2_com_x * t255;
+    let t259 = p.a1_q3_mass * t257 + p.a1_q2_mass * t258;
+    let t260 = p.a1_q1_mass * t253 + t259;
+    let t261 = c_a1_q1 * t251 - s_a1_q1 * t260;
+    let t262 = t248 + t261;
+    let t263 = s_pitch * t235 + c_pitch * t262;
+    let t264 = c_a2_q1 * t247 + s_a2_q1 * t238;
+    let t265 = c_a1_q1 * t260 + s_a1_q1 * t251;
+    let t266 = t264 + t265;
+    let t267 = c_pitch * t235 - s_pitch * t262;
+    let t268 = c_roll * t266 - s_roll * t267;
+    let t269 = p.a2_q3_inertia_zz * t243 + p.a2_q3_mass * p.a2_q3_com_x * t244;
+    let t270 = p.a2_q2_inertia_zz * t242 + p.a2_q2_mass * p.a2_q2_com_x * t245
+        + p.a2_q3_origin_x * p.a2_q3_mass * t244 + c_a2_q3 * t269;
+    let t271 = p.a1_q3_inertia_zz * t256 + p.a1_q3_mass * p.a1_q3_com_x * t257;
+    let t272 = p.a1_q2_inertia_zz * t255 + p.a1_q2_mass * p.a1_q2_com_x * t258
+        + p.a1_q3_origin_x * p.a1_q3_mass * t257 + c_a1_q3 * t271;
+    let t273 = s_pitch * p.platform_inertia_zz
+        + (c_a2_q2 * t270 - s_a2_q2 * s_a2_q3 * t269) + p.a2_mount_x * t264
+        + (c_a1_q2 * t272 - s_a1_q2 * s_a1_q3 * t271) + p.a1_mount_x * t265
+        - p.a2_mount_y * t248 - p.a1_mount_y * t261;
+    let t274 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
+        + p.a2_q1_mass * p.a2_q1_com_z * t236 + p.a2_q2_origin_z * t237
+        + (-c_pitch * s_a2_q1 * p.a2_q2_inertia_yy
+            + (-c_pitch * s_a2_q1 * p.a2_q3_inertia_yy
+                - p.a2_q3_mass * p.a2_q3_com_x * t216)
+            - p.a2_q2_mass * p.a2_q2_com_x * t213 - p.a2_q3_origin_x * t218);
+    let t275 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t270
+        + c_a2_q2 * s_a2_q3 * t269 - p.a2_q1_mass * p.a2_q1_com_z * t240
+        - p.a2_q2_origin_z * t246;
+    let t276 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
+        + p.a1_q1_mass * p.a1_q1_com_z * t249 + p.a1_q2_origin_z * t250
+        + (-c_pitch * s_a1_q1 * p.a1_q2_inertia_yy
+            + (-c_pitch * s_a1_q1 * p.a1_q3_inertia_yy
+                - p.a1_q3_mass * p.a1_q3_com_x * t229)
+            - p.a1_q2_mass * p.a1_q2_com_x * t226 - p.a1_q3_origin_x * t231);
+    let t277 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t272
+        + c_a1_q2 * s_a1_q3 * t271 - p.a1_q1_mass * p.a1_q1_com_z * t253
+        - p.a1_q2_origin_z * t259;
+    let t278 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t275 + p.a2_mount_y * t221
+        + c_a1_q1 * t277 + p.a1_mount_y * t234 - s_a2_q1 * t274 - p.a2_mount_z * t264
+        - s_a1_q1 * t276 - p.a1_mount_z * t265;
+    let t279 = p.a2_mount_z * c_a2_q1;
+    let t280 = t279 + c_a2_q1 * p.a2_q2_origin_z;
+    let t281 = s_a2_q2 * t280 - p.a2_mount_x * c_a2_q2;
+    let t282 = t281 - c_a2_q1 * p.a2_q2_com_x;
+    let t283 = c_a2_q2 * t280 + p.a2_mount_x * s_a2_q2;
+    let t284 = t281 - c_a2_q1 * p.a2_q3_origin_x;
+    let t285 = (s_a2_q3 * t283 + c_a2_q3 * t284) - c_a2_q1 * p.a2_q3_com_x;
+    let t286 = c_a2_q3 * t283 - s_a2_q3 * t284;
+    let t287 = c_a2_q3 * p.a2_q3_mass * t285 - s_a2_q3 * p.a2_q3_mass * t286;
+    let t288 = p.a2_q2_mass * t282 + t287;
+    let t289 = p.a2_q2_mass * t283 + s_a2_q3 * p.a2_q3_mass * t285
+        + c_a2_q3 * p.a2_q3_mass * t286;
+    let t290 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t288 - s_a2_q2 * t289;
+    let t291 = p.a1_mount_z * c_a1_q1;
+    let t292 = t291 + c_a1_q1 * p.a1_q2_origin_z;
+    let t293 = s_a1_q2 * t292 - p.a1_mount_x * c_a1_q2;
+    let t294 = t293 - c_a1_q1 * p.a1_q2_com_x;
+    let t295 = c_a1_q2 * t292 + p.a1_mount_x * s_a1_q2;
+    let t296 = t293 - c_a1_q1 * p.a1_q3_origin_x;
+    let t297 = (s_a1_q3 * t295 + c_a1_q3 * t296) - c_a1_q1 * p.a1_q3_com_x;
+    let t298 = c_a1_q3 * t295 - s_a1_q3 * t296;
+    let t299 = c_a1_q3 * p.a1_q3_mass * t297 - s_a1_q3 * p.a1_q3_mass * t298;
+    let t300 = p.a1_q2_mass * t294 + t299;
+    let t301 = p.a1_q2_mass * t295 + s_a1_q3 * p.a1_q3_mass * t297
+        + c_a1_q3 * p.a1_q3_mass * t298;
+    let t302 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t300 - s_a1_q2 * t301;
+    let t303 = t290 + t302;
+    let t304 = t279 + c_a2_q1 * p.a2_q1_com_z;
+    let t305 = s_a2_q2 * t288 + c_a2_q2 * t289;
+    let t306 = p.a2_q1_mass * t304 + t305;
+    let t307 = p.a2_mount_z * s_a2_q1;
+    let t308 = -t307 - s_a2_q1 * p.a2_q1_com_z;
+    let t309 = -t307 - s_a2_q1 * p.a2_q2_origin_z;
+    let t310 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t311 = (t309 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t310;
+    let t312 = t309 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
+    let t313 = p.a2_q3_mass * t311 + p.a2_q2_mass * t312;
+    let t314 = p.a2_q1_mass * t308 + t313;
+    let t315 = c_a2_q1 * t306 - s_a2_q1 * t314;
+    let t316 = t291 + c_a1_q1 * p.a1_q1_com_z;
+    let t317 = s_a1_q2 * t300 + c_a1_q2 * t301;
+    let t318 = p.a1_q1_mass * t316 + t317;
+    let t319 = p.a1_mount_z * s_a1_q1;
+    let t320 = -t319 - s_a1_q1 * p.a1_q1_com_z;
+    let t321 = -t319 - s_a1_q1 * p.a1_q2_origin_z;
+    let t322 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t323 = (t321 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t322;
+    let t324 = t321 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
+    let t325 = p.a1_q3_mass * t323 + p.a1_q2_mass * t324;
+    let t326 = p.a1_q1_mass * t320 + t325;
+    let t327 = c_a1_q1 * t318 - s_a1_q1 * t326;
+    let t328 = t315 + t327;
+    let t329 = s_pitch * t303 + c_pitch * t328;
+    let t330 = c_a2_q1 * t314 + s_a2_q1 * t306;
+    let t331 = c_a1_q1 * t326 + s_a1_q1 * t318;
+    let t332 = t330 + t331;
+    let t333 = c_pitch * t303 - s_pitch * t328;
+    let t334 = c_roll * t332 - s_roll * t333;
+    let t335 = p.a2_q3_inertia_zz * t310 + p.a2_q3_mass * p.a2_q3_com_x * t311;
+    let t336 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
+        + p.a2_q2_mass * p.a2_q2_com_x * t312 + p.a2_q3_origin_x * p.a2_q3_mass * t311
+        + c_a2_q3 * t335;
+    let t337 = p.a1_q3_inertia_zz * t322 + p.a1_q3_mass * p.a1_q3_com_x * t323;
+    let t338 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
+        + p.a1_q2_mass * p.a1_q2_com_x * t324 + p.a1_q3_origin_x * p.a1_q3_mass * t323
+        + c_a1_q3 * t337;
+    let t339 = (c_a2_q2 * t336 - s_a2_q2 * s_a2_q3 * t335) + p.a2_mount_x * t330
+        + (c_a1_q2 * t338 - s_a1_q2 * s_a1_q3 * t337) + p.a1_mount_x * t331
+        - p.a2_mount_y * t315 - p.a1_mount_y * t327;
+    let t340 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t304
+        + p.a2_q2_origin_z * t305
+        + (c_a2_q1 * p.a2_q2_inertia_yy
+            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t285)
+            - p.a2_q2_mass * p.a2_q2_com_x * t282 - p.a2_q3_origin_x * t287);
+    let t341 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t336 + c_a2_q2 * s_a2_q3 * t335
+        - p.a2_q1_mass * p.a2_q1_com_z * t308 - p.a2_q2_origin_z * t313;
+    let t342 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t316
+        + p.a1_q2_origin_z * t317
+        + (c_a1_q1 * p.a1_q2_inertia_yy
+            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t297)
+            - p.a1_q2_mass * p.a1_q2_com_x * t294 - p.a1_q3_origin_x * t299);
+    let t343 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t338 + c_a1_q2 * s_a1_q3 * t337
+        - p.a1_q1_mass * p.a1_q1_com_z * t320 - p.a1_q2_origin_z * t325;
+    let t344 = p.platform_inertia_yy + c_a2_q1 * t340 + s_a2_q1 * t341
+        + p.a2_mount_z * t315 + c_a1_q1 * t342 + s_a1_q1 * t343 + p.a1_mount_z * t327
+        - p.a2_mount_x * t290 - p.a1_mount_x * t302;
+    let t345 = c_a2_q1 * t341 + p.a2_mount_y * t290 + c_a1_q1 * t343
+        + p.a1_mount_y * t302 - s_a2_q1 * t340 - p.a2_mount_z * t330 - s_a1_q1 * t342
+        - p.a1_mount_z * t331;
+    let t346 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t347 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t346;
+    let t348 = p.a1_q3_mass * t347 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
+    let t349 = c_pitch * s_a1_q1 * t348;
+    let t350 = s_pitch * s_a1_q1 * t348;
+    let t351 = c_roll * c_a1_q1 * t348 - s_roll * t350;
+    let t352 = p.a1_q3_inertia_zz * t346 + p.a1_q3_mass * p.a1_q3_com_x * t347;
+    let t353 = c_a1_q2 * p.a1_q2_inertia_zz
         + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + p.a1_q3_origin_x * p.a1_q3_mass * t552 + c_a1_q3 * t558;
-    let t560 = c_a1_q2 * t559;
-    let t561 = s_a1_q2 * s_a1_q3 * t558;
-    let t562 = t560 - t561 + p.a1_mount_x * c_a1_q1 * t556
-        - p.a1_mount_y * s_a1_q1 * t555;
-    let t563 = p.a1_q2_origin_z * t555 + s_a1_q2 * t559 + c_a1_q2 * s_a1_q3 * t558;
-    let t564 = s_a1_q1 * t563 + p.a1_mount_z * s_a1_q1 * t555;
-    let t565 = c_a1_q1 * t563 - p.a1_mount_z * c_a1_q1 * t556;
-    let t566 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
-    let t567 = c_a1_q3 * p.a1_q3_mass * t566;
-    let t568 = p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t569 = -t316 + t567 - t568;
-    let t570 = s_a1_q3 * p.a1_q3_mass * t566
+        + p.a1_q3_origin_x * p.a1_q3_mass * t347 + c_a1_q3 * t352;
+    let t354 = c_a1_q2 * t353 - s_a1_q2 * s_a1_q3 * t352;
+    let t355 = t354 + p.a1_mount_x * c_a1_q1 * t348 + p.a1_mount_y * s_a1_q1 * t348;
+    let t356 = s_a1_q2 * t353 + c_a1_q2 * s_a1_q3 * t352 - p.a1_q2_origin_z * t348;
+    let t357 = s_a1_q1 * t356 - p.a1_mount_z * s_a1_q1 * t348;
+    let t358 = c_a1_q1 * t356 - p.a1_mount_z * c_a1_q1 * t348;
+    let t359 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
+    let t360 = c_a1_q3 * p.a1_q3_mass * t359
+        - p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
+    let t361 = -t202 + t360;
+    let t362 = s_a1_q3 * p.a1_q3_mass * t359
         + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t571 = c_a1_q2 * t569 - s_a1_q2 * t570;
-    let t572 = s_a1_q2 * t569 + c_a1_q2 * t570;
-    let t573 = s_pitch * t571 + c_pitch * c_a1_q1 * t572;
-    let t574 = c_pitch * t571 - s_pitch * c_a1_q1 * t572;
-    let t575 = c_roll * s_a1_q1 * t572 - s_roll * t574;
-    let t576 = p.a1_mount_x * s_a1_q1 * t572 - p.a1_mount_y * c_a1_q1 * t572;
-    let t577 = p.a1_q3_mass * p.a1_q3_com_x * t566;
-    let t578 = p.a1_q2_origin_z * t572;
-    let t579 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t580 = p.a1_q3_origin_x * (t567 - t568);
-    let t581 = c_a1_q1
-        * (p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t577 + t578 + t579 - t580)
-        + p.a1_mount_z * c_a1_q1 * t572 - p.a1_mount_x * t571;
-    let t582 = s_a1_q1
-        * (-p.a1_q2_inertia_yy - p.a1_q3_inertia_yy + t577 - t578 - t579 + t580)
-        + p.a1_mount_y * t571 - p.a1_mount_z * s_a1_q1 * t572;
-    let t583 = s_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t584 = -c_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x + t583;
-    let t585 = -s_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-        - c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t586 = s_pitch * t584 + c_pitch * c_a1_q1 * t585;
-    let t587 = c_pitch * t584 - s_pitch * c_a1_q1 * t585;
-    let t588 = c_roll * s_a1_q1 * t585 - s_roll * t587;
-    let t589 = p.a1_mount_x * s_a1_q1 * t585 - p.a1_mount_y * c_a1_q1 * t585;
-    let t590 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t591 = p.a1_q2_origin_z * t585;
-    let t592 = p.a1_q3_origin_x * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t593 = c_a1_q1 * (p.a1_q3_inertia_yy + t590 + t591 + t592)
-        + p.a1_mount_z * c_a1_q1 * t585 - p.a1_mount_x * t584;
-    let t594 = s_a1_q1 * (-p.a1_q3_inertia_yy - t590 - t591 - t592) + p.a1_mount_y * t584
-        - p.a1_mount_z * s_a1_q1 * t585;
-    let t595 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t596 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t595;
-    let t597 = p.a2_q3_mass * t596;
-    let t598 = c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
-    let t599 = -t597 - t598;
-    let t600 = t597 + t598;
-    let t601 = c_roll * c_a2_q1 * t600 + s_roll * s_pitch * s_a2_q1 * t599;
-    let t602 = p.a2_q3_inertia_zz * t595 + p.a2_q3_mass * p.a2_q3_com_x * t596;
-    let t603 = c_a2_q2 * p.a2_q2_inertia_zz
+    let t363 = c_a1_q2 * t361 - s_a1_q2 * t362;
+    let t364 = s_a1_q2 * t361 + c_a1_q2 * t362;
+    let t365 = s_pitch * t363 + c_pitch * c_a1_q1 * t364;
+    let t366 = c_pitch * t363 - s_pitch * c_a1_q1 * t364;
+    let t367 = c_roll * s_a1_q1 * t364 - s_roll * t366;
+    let t368 = p.a1_mount_x * s_a1_q1 * t364 - p.a1_mount_y * c_a1_q1 * t364;
+    let t369 = p.a1_q2_inertia_yy
+        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t359)
+        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t360;
+    let t370 = p.a1_q2_origin_z * t364 + t369;
+    let t371 = c_a1_q1 * t370 + p.a1_mount_z * c_a1_q1 * t364 - p.a1_mount_x * t363;
+    let t372 = p.a1_mount_y * t363 - s_a1_q1 * t370 - p.a1_mount_z * s_a1_q1 * t364;
+    let t373 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t374 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t375 = s_a1_q2 * t374;
+    let t376 = -c_a1_q2 * t373 + t375;
+    let t377 = c_a1_q2 * t374;
+    let t378 = -s_a1_q2 * t373 - t377;
+    let t379 = s_pitch * t376 + c_pitch * c_a1_q1 * t378;
+    let t380 = c_pitch * t376 - s_pitch * c_a1_q1 * t378;
+    let t381 = c_roll * s_a1_q1 * t378 - s_roll * t380;
+    let t382 = p.a1_mount_x * s_a1_q1 * t378 - p.a1_mount_y * c_a1_q1 * t378;
+    let t383 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t384 = t383 + p.a1_q3_origin_x * t373;
+    let t385 = p.a1_q2_origin_z * t378 + t384;
+    let t386 = c_a1_q1 * t385 + p.a1_mount_z * c_a1_q1 * t378 - p.a1_mount_x * t376;
+    let t387 = p.a1_mount_y * t376 - s_a1_q1 * t385 - p.a1_mount_z * s_a1_q1 * t378;
+    let t388 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t389 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t388;
+    let t390 = p.a2_q3_mass * t389 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
+    let t391 = c_pitch * s_a2_q1 * t390;
+    let t392 = s_pitch * s_a2_q1 * t390;
+    let t393 = c_roll * c_a2_q1 * t390 - s_roll * t392;
+    let t394 = p.a2_q3_inertia_zz * t388 + p.a2_q3_mass * p.a2_q3_com_x * t389;
+    let t395 = c_a2_q2 * p.a2_q2_inertia_zz
         + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + p.a2_q3_origin_x * p.a2_q3_mass * t596 + c_a2_q3 * t602;
-    let t604 = c_a2_q2 * t603;
-    let t605 = s_a2_q2 * s_a2_q3 * t602;
-    let t606 = t604 - t605 + p.a2_mount_x * c_a2_q1 * t600
-        - p.a2_mount_y * s_a2_q1 * t599;
-    let t607 = p.a2_q2_origin_z * t599 + s_a2_q2 * t603 + c_a2_q2 * s_a2_q3 * t602;
-    let t608 = s_a2_q1 * t607 + p.a2_mount_z * s_a2_q1 * t599;
-    let t609 = c_a2_q1 * t607 - p.a2_mount_z * c_a2_q1 * t600;
-    let t610 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
-    let t611 = c_a2_q3 * p.a2_q3_mass * t610;
-    let t612 = p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t613 = -t312 + t611 - t612;
-    let t614 = s_a2_q3 * p.a2_q3_mass * t610
+        + p.a2_q3_origin_x * p.a2_q3_mass * t389 + c_a2_q3 * t394;
+    let t396 = c_a2_q2 * t395 - s_a2_q2 * s_a2_q3 * t394;
+    let t397 = t396 + p.a2_mount_x * c_a2_q1 * t390 + p.a2_mount_y * s_a2_q1 * t390;
+    let t398 = s_a2_q2 * t395 + c_a2_q2 * s_a2_q3 * t394 - p.a2_q2_origin_z * t390;
+    let t399 = s_a2_q1 * t398 - p.a2_mount_z * s_a2_q1 * t390;
+    let t400 = c_a2_q1 * t398 - p.a2_mount_z * c_a2_q1 * t390;
+    let t401 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
+    let t402 = c_a2_q3 * p.a2_q3_mass * t401
+        - p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
+    let t403 = -t199 + t402;
+    let t404 = s_a2_q3 * p.a2_q3_mass * t401
         + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t615 = c_a2_q2 * t613 - s_a2_q2 * t614;
-    let t616 = s_a2_q2 * t613 + c_a2_q2 * t614;
-    let t617 = s_pitch * t615 + c_pitch * c_a2_q1 * t616;
-    let t618 = c_pitch * t615 - s_pitch * c_a2_q1 * t616;
-    let t619 = c_roll * s_a2_q1 * t616 - s_roll * t618;
-    let t620 = p.a2_mount_x * s_a2_q1 * t616 - p.a2_mount_y * c_a2_q1 * t616;
-    let t621 = p.a2_q3_mass * p.a2_q3_com_x * t610;
-    let t622 = p.a2_q2_origin_z * t616;
-    let t623 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t624 = p.a2_q3_origin_x * (t611 - t612);
-    let t625 = c_a2_q1
-        * (p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t621 + t622 + t623 - t624)
-        + p.a2_mount_z * c_a2_q1 * t616 - p.a2_mount_x * t615;
-    let t626 = s_a2_q1
-        * (-p.a2_q2_inertia_yy - p.a2_q3_inertia_yy + t621 - t622 - t623 + t624)
-        + p.a2_mount_y * t615 - p.a2_mount_z * s_a2_q1 * t616;
-    let t627 = s_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t628 = -c_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x + t627;
-    let t629 = -s_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-        - c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t630 = s_pitch * t628 + c_pitch * c_a2_q1 * t629;
-    let t631 = c_pitch * t628 - s_pitch * c_a2_q1 * t629;
-    let t632 = c_roll * s_a2_q1 * t629 - s_roll * t631;
-    let t633 = p.a2_mount_x * s_a2_q1 * t629 - p.a2_mount_y * c_a2_q1 * t629;
-    let t634 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t635 = p.a2_q2_origin_z * t629;
-    let t636 = p.a2_q3_origin_x * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t637 = c_a2_q1 * (p.a2_q3_inertia_yy + t634 + t635 + t636)
-        + p.a2_mount_z * c_a2_q1 * t629 - p.a2_mount_x * t628;
-    let t638 = s_a2_q1 * (-p.a2_q3_inertia_yy - t634 - t635 - t636) + p.a2_mount_y * t628
-        - p.a2_mount_z * s_a2_q1 * t629;
-    let t639 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t640 = s_pitch * t639;
-    let t641 = t0 * pitch_dot * c_pitch;
-    let t642 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t643 = -z_dot * roll_dot * s_roll - s_roll * t642 - t1 * roll_dot * c_roll;
-    let t644 = c_pitch * t643;
-    let t645 = t4 * pitch_dot * s_pitch;
-    let t646 = -roll_dot * pitch_dot * s_pitch - yaw_dot * c_roll * pitch_dot * c_pitch
-        + yaw_dot * roll_dot * s_roll * s_pitch;
-    let t647 = t640 + t641 + t644 - t645 + p.a2_mount_y * t646
-        - yaw_dot * roll_dot * c_roll * p.a2_mount_x;
-    let t648 = p.a2_q1_mass * t647;
-    let t649 = t640 + t641 + t644 - t645 + p.a1_mount_y * t646
-        - yaw_dot * roll_dot * c_roll * p.a1_mount_x;
-    let t650 = p.a1_q1_mass * t649;
-    let t651 = a2_q2_dot * c_a2_q2 * t47;
-    let t652 = c_pitch * t639;
-    let t653 = t0 * pitch_dot * s_pitch;
-    let t654 = s_pitch * t643;
-    let t655 = t4 * pitch_dot * c_pitch;
-    let t656 = roll_dot * pitch_dot * c_pitch - yaw_dot * roll_dot * s_roll * c_pitch
-        - yaw_dot * c_roll * pitch_dot * s_pitch;
-    let t657 = t652 - t653 - t654 - t655 + yaw_dot * roll_dot * c_roll * p.a2_mount_z
-        - p.a2_mount_y * t656;
-    let t658 = c_a2_q1 * t657;
-    let t659 = t35 * a2_q1_dot * s_a2_q1;
-    let t660 = c_roll * t642;
-    let t661 = t1 * roll_dot * s_roll;
-    let t662 = z_dot * roll_dot * c_roll;
-    let t663 = t660 - t661 + t662 + p.a2_mount_x * t656 - p.a2_mount_z * t646;
-    let t664 = s_a2_q1 * t663;
-    let t665 = t36 * a2_q1_dot * c_a2_q1;
-    let t666 = yaw_dot * roll_dot * c_roll * c_a2_q1 - w_platform_y * a2_q1_dot * s_a2_q1
-        - s_a2_q1 * t646 - w_platform_x * a2_q1_dot * c_a2_q1;
-    let t667 = t658 - t659 + t664 + t665 + p.a2_q2_origin_z * t666;
-    let t668 = s_a2_q2 * t667;
-    let t669 = c_a2_q2 * t647;
-    let t670 = v_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t671 = t651 + t668 + t669 - t670 - p.a2_q2_com_x * t666;
-    let t672 = c_a2_q2 * t667 - a2_q2_dot * s_a2_q2 * t47 - s_a2_q2 * t647
-        - v_a2_q1_z * a2_q2_dot * c_a2_q2;
-    let t673 = t651 + t668 + t669 - t670 - p.a2_q3_origin_x * t666;
-    let t674 = s_a2_q3 * t672 + v_a2_q2_x * a2_q3_dot * c_a2_q3 + c_a2_q3 * t673
-        - a2_q3_dot * s_a2_q3 * t52 - p.a2_q3_com_x * t666;
-    let t675 = c_a2_q3 * p.a2_q3_mass * t674;
-    let t676 = a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t66;
-    let t677 = a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t678 = c_a2_q3 * t672 - v_a2_q2_x * a2_q3_dot * s_a2_q3
-        - a2_q3_dot * c_a2_q3 * t52 - s_a2_q3 * t673;
-    let t679 = s_a2_q3 * p.a2_q3_mass * t678;
-    let t680 = p.a2_q2_mass * t671 + t675 - t676 - t677 - t679;
-    let t681 = c_a2_q2 * t680;
-    let t682 = a2_q2_dot * s_a2_q2 * t88;
-    let t683 = a2_q2_dot * c_a2_q2 * t91;
-    let t684 = p.a2_q2_mass * t672 + a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t66
-        + s_a2_q3 * p.a2_q3_mass * t674 + c_a2_q3 * p.a2_q3_mass * t678
-        - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t685 = s_a2_q2 * t684;
-    let t686 = a1_q2_dot * c_a1_q2 * t27;
-    let t687 = t652 - t653 - t654 - t655 + yaw_dot * roll_dot * c_roll * p.a1_mount_z
-        - p.a1_mount_y * t656;
-    let t688 = c_a1_q1 * t687;
-    let t689 = t15 * a1_q1_dot * s_a1_q1;
-    let t690 = t660 - t661 + t662 + p.a1_mount_x * t656 - p.a1_mount_z * t646;
-    let t691 = s_a1_q1 * t690;
-    let t692 = t16 * a1_q1_dot * c_a1_q1;
-    let t693 = yaw_dot * roll_dot * c_roll * c_a1_q1 - w_platform_y * a1_q1_dot * s_a1_q1
-        - s_a1_q1 * t646 - w_platform_x * a1_q1_dot * c_a1_q1;
-    let t694 = t688 - t689 + t691 + t692 + p.a1_q2_origin_z * t693;
-    let t695 = s_a1_q2 * t694;
-    let t696 = c_a1_q2 * t649;
-    let t697 = v_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t698 = t686 + t695 + t696 - t697 - p.a1_q2_com_x * t693;
-    let t699 = c_a1_q2 * t694 - a1_q2_dot * s_a1_q2 * t27 - s_a1_q2 * t649
-        - v_a1_q1_z * a1_q2_dot * c_a1_q2;
-    let t700 = t686 + t695 + t696 - t697 - p.a1_q3_origin_x * t693;
-    let t701 = s_a1_q3 * t699 + v_a1_q2_x * a1_q3_dot * c_a1_q3 + c_a1_q3 * t700
-        - a1_q3_dot * s_a1_q3 * t32 - p.a1_q3_com_x * t693;
-    let t702 = c_a1_q3 * p.a1_q3_mass * t701;
-    let t703 = a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t60;
-    let t704 = a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t705 = c_a1_q3 * t699 - v_a1_q2_x * a1_q3_dot * s_a1_q3
-        - a1_q3_dot * c_a1_q3 * t32 - s_a1_q3 * t700;
-    let t706 = s_a1_q3 * p.a1_q3_mass * t705;
-    let t707 = p.a1_q2_mass * t698 + t702 - t703 - t704 - t706;
-    let t708 = c_a1_q2 * t707;
-    let t709 = a1_q2_dot * s_a1_q2 * t115;
-    let t710 = a1_q2_dot * c_a1_q2 * t118;
-    let t711 = p.a1_q2_mass * t699 + a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t60
-        + s_a1_q3 * p.a1_q3_mass * t701 + c_a1_q3 * p.a1_q3_mass * t705
-        - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t712 = s_a1_q2 * t711;
-    let t713 = t648 + t650 + p.platform_mass * (t640 + t641 + t644 - t645) + t681 - t682
-        - t683 - t685 + t708 - t709 - t710 - t712;
-    let t714 = p.platform_mass * (t652 - t653 - t654 - t655);
-    let t715 = a2_q1_dot * c_a2_q1 * t97;
-    let t716 = c_a2_q1 * t663;
-    let t717 = t36 * a2_q1_dot * s_a2_q1;
-    let t718 = s_a2_q1 * t657;
-    let t719 = t35 * a2_q1_dot * c_a2_q1;
-    let t720 = c_a2_q1 * t646 - w_platform_x * a2_q1_dot * s_a2_q1
-        + yaw_dot * roll_dot * c_roll * s_a2_q1 + w_platform_y * a2_q1_dot * c_a2_q1;
-    let t721 = p.a2_q2_origin_z * t720;
-    let t722 = s_a2_q2 * t720 + w_a2_q1_x * a2_q2_dot * c_a2_q2 + c_a2_q2 * t656
-        - w_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t723 = s_a2_q3
-        * (c_a2_q2 * t720 - w_a2_q1_x * a2_q2_dot * s_a2_q2 - s_a2_q2 * t656
-            - w_a2_q1_z * a2_q2_dot * c_a2_q2) + w_a2_q2_x * a2_q3_dot * c_a2_q3
-        + c_a2_q3 * t722 - w_a2_q2_z * a2_q3_dot * s_a2_q3;
-    let t724 = t716 - t717 - t718 - t719 - t721 + p.a2_q3_origin_x * t722
-        + p.a2_q3_com_x * t723;
-    let t725 = p.a2_q3_mass * t724;
-    let t726 = t716 - t717 - t718 - t719 - t721 + p.a2_q2_com_x * t722;
-    let t727 = p.a2_q2_mass * t726;
-    let t728 = t716 - t717 - t718 - t719 - p.a2_q1_com_z * t720;
-    let t729 = p.a2_q1_mass * t728;
-    let t730 = s_a2_q1 * (-t725 - t727 - t729);
-    let t731 = t658 - t659 + t664 + t665 + p.a2_q1_com_z * t666;
-    let t732 = a2_q2_dot * c_a2_q2 * t88;
-    let t733 = s_a2_q2 * t680;
-    let t734 = c_a2_q2 * t684;
-    let t735 = a2_q2_dot * s_a2_q2 * t91;
-    let t736 = p.a2_q1_mass * t731 + t732 + t733 + t734 - t735;
-    let t737 = c_a2_q1 * t736;
-    let t738 = a2_q1_dot * s_a2_q1 * t101;
-    let t739 = a1_q1_dot * c_a1_q1 * t124;
-    let t740 = c_a1_q1 * t690;
-    let t741 = t16 * a1_q1_dot * s_a1_q1;
-    let t742 = s_a1_q1 * t687;
-    let t743 = t15 * a1_q1_dot * c_a1_q1;
-    let t744 = c_a1_q1 * t646 - w_platform_x * a1_q1_dot * s_a1_q1
-        + yaw_dot * roll_dot * c_roll * s_a1_q1 + w_platform_y * a1_q1_dot * c_a1_q1;
-    let t745 = p.a1_q2_origin_z * t744;
-    let t746 = s_a1_q2 * t744 + w_a1_q1_x * a1_q2_dot * c_a1_q2 + c_a1_q2 * t656
-        - w_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t747 = s_a1_q3
-        * (c_a1_q2 * t744 - w_a1_q1_x * a1_q2_dot * s_a1_q2 - s_a1_q2 * t656
-            - w_a1_q1_z * a1_q2_dot * c_a1_q2) + w_a1_q2_x * a1_q3_dot * c_a1_q3
-        + c_a1_q3 * t746 - w_a1_q2_z * a1_q3_dot * s_a1_q3;
-    let t748 = t740 - t741 - t742 - t743 - t745 + p.a1_q3_origin_x * t746
-        + p.a1_q3_com_x * t747;
-    let t749 = p.a1_q3_mass * t748;
-    let t750 = t740 - t741 - t742 - t743 - t745 + p.a1_q2_com_x * t746;
-    let t751 = p.a1_q2_mass * t750;
-    let t752 = t740 - t741 - t742 - t743 - p.a1_q1_com_z * t744;
-    let t753 = p.a1_q1_mass * t752;
-    let t754 = s_a1_q1 * (-t749 - t751 - t753);
-    let t755 = t688 - t689 + t691 + t692 + p.a1_q1_com_z * t693;
-    let t756 = a1_q2_dot * c_a1_q2 * t115;
-    let t757 = s_a1_q2 * t707;
-    let t758 = c_a1_q2 * t711;
-    let t759 = a1_q2_dot * s_a1_q2 * t118;
-    let t760 = p.a1_q1_mass * t755 + t756 + t757 + t758 - t759;
-    let t761 = c_a1_q1 * t760;
-    let t762 = a1_q1_dot * s_a1_q1 * t128;
-    let t763 = pitch_dot * c_pitch * t138 + s_pitch * t713
-        + c_pitch * (t714 + t715 + t730 + t737 - t738 + t739 + t754 + t761 - t762)
-        - pitch_dot * s_pitch * t140;
-    let t764 = c_a2_q1 * (t725 + t727 + t729);
-    let t765 = a2_q1_dot * s_a2_q1 * t99;
-    let t766 = a2_q1_dot * c_a2_q1 * t101;
-    let t767 = s_a2_q1 * t736;
-    let t768 = c_a1_q1 * (t749 + t751 + t753);
-    let t769 = a1_q1_dot * s_a1_q1 * t126;
-    let t770 = a1_q1_dot * c_a1_q1 * t128;
-    let t771 = s_a1_q1 * t760;
-    let t772 = p.platform_mass * (t660 - t661 + t662) + t764 - t765 + t766 + t767 + t768
-        - t769 + t770 + t771;
-    let t773 = t715 + t730 + t737 - t738;
-    let t774 = t739 + t754 + t761 - t762;
-    let t775 = c_pitch * t713 - pitch_dot * s_pitch * t138 + pitch_dot * c_pitch * t139
-        + s_pitch * (-t714 - t715 - t730 - t737 + t738 - t739 - t754 - t761 + t762);
-    let t776 = c_roll * t772 - roll_dot * s_roll * t144 - roll_dot * c_roll * t143
-        - s_roll * t775;
-    let t777 = p.a2_q3_inertia_zz * t723 + p.a2_q3_mass * p.a2_q3_com_x * t724;
-    let t778 = p.a2_q2_inertia_zz * t722 + p.a2_q2_mass * p.a2_q2_com_x * t726
-        + p.a2_q3_origin_x * p.a2_q3_mass * t724 + c_a2_q3 * t777
-        - a2_q3_dot * s_a2_q3 * t87;
-    let t779 = c_a2_q2 * t778;
-    let t780 = a2_q2_dot * s_a2_q2 * t96;
-    let t781 = a2_q2_dot * c_a2_q2 * s_a2_q3 * t87;
-    let t782 = s_a2_q2 * a2_q3_dot * c_a2_q3 * t87;
-    let t783 = s_a2_q2 * s_a2_q3 * t777;
-    let t784 = t764 - t765 + t766 + t767;
-    let t785 = p.a1_q3_inertia_zz * t747 + p.a1_q3_mass * p.a1_q3_com_x * t748;
-    let t786 = p.a1_q2_inertia_zz * t746 + p.a1_q2_mass * p.a1_q2_com_x * t750
-        + p.a1_q3_origin_x * p.a1_q3_mass * t748 + c_a1_q3 * t785
-        - a1_q3_dot * s_a1_q3 * t114;
-    let t787 = c_a1_q2 * t786;
-    let t788 = a1_q2_dot * s_a1_q2 * t123;
-    let t789 = a1_q2_dot * c_a1_q2 * s_a1_q3 * t114;
-    let t790 = s_a1_q2 * a1_q3_dot * c_a1_q3 * t114;
-    let t791 = s_a1_q2 * s_a1_q3 * t785;
-    let t792 = t768 - t769 + t770 + t771;
-    let t793 = p.platform_inertia_zz * t656 + t779 - t780 - t781 - t782 - t783
-        + p.a2_mount_x * t784 + t787 - t788 - t789 - t790 - t791 + p.a1_mount_x * t792
-        - p.a2_mount_y * t773 - p.a1_mount_y * t774;
-    let t794 = yaw_dot * roll_dot * c_roll * p.platform_inertia_yy;
-    let t795 = p.a2_q3_inertia_yy * t666;
-    let t796 = p.a2_q2_inertia_yy * t666;
-    let t797 = p.a2_q1_inertia_yy * t666;
-    let t798 = p.a2_q1_mass * p.a2_q1_com_z * t731;
-    let t799 = p.a2_q3_mass * p.a2_q3_com_x * t674;
-    let t800 = p.a2_q2_origin_z * (t732 + t733 + t734 - t735);
-    let t801 = p.a2_q2_mass * p.a2_q2_com_x * t671;
-    let t802 = p.a2_q3_origin_x * (t675 - t676 - t677 - t679);
-    let t803 = c_a2_q1 * (t795 + t796 + t797 + t798 - t799 + t800 - t801 - t802);
-    let t804 = a2_q1_dot * s_a2_q1 * t105;
-    let t805 = a2_q1_dot * c_a2_q1 * t106;
-    let t806 = p.a2_q1_inertia_xx * t720 + p.a2_q2_origin_z * (-t725 - t727)
-        + a2_q2_dot * c_a2_q2 * t96 + s_a2_q2 * t778
-        + c_a2_q2 * a2_q3_dot * c_a2_q3 * t87 + c_a2_q2 * s_a2_q3 * t777
-        - a2_q2_dot * s_a2_q2 * s_a2_q3 * t87 - p.a2_q1_mass * p.a2_q1_com_z * t728;
-    let t807 = s_a2_q1 * t806;
-    let t808 = p.a2_mount_z * t773;
-    let t809 = p.a1_q3_inertia_yy * t693;
-    let t810 = p.a1_q2_inertia_yy * t693;
-    let t811 = p.a1_q1_inertia_yy * t693;
-    let t812 = p.a1_q1_mass * p.a1_q1_com_z * t755;
-    let t813 = p.a1_q3_mass * p.a1_q3_com_x * t701;
-    let t814 = p.a1_q2_origin_z * (t756 + t757 + t758 - t759);
-    let t815 = p.a1_q2_mass * p.a1_q2_com_x * t698;
-    let t816 = p.a1_q3_origin_x * (t702 - t703 - t704 - t706);
-    let t817 = c_a1_q1 * (t809 + t810 + t811 + t812 - t813 + t814 - t815 - t816);
-    let t818 = a1_q1_dot * s_a1_q1 * t132;
-    let t819 = a1_q1_dot * c_a1_q1 * t133;
-    let t820 = p.a1_q1_inertia_xx * t744 + p.a1_q2_origin_z * (-t749 - t751)
-        + a1_q2_dot * c_a1_q2 * t123 + s_a1_q2 * t786
-        + c_a1_q2 * a1_q3_dot * c_a1_q3 * t114 + c_a1_q2 * s_a1_q3 * t785
-        - a1_q2_dot * s_a1_q2 * s_a1_q3 * t114 - p.a1_q1_mass * p.a1_q1_com_z * t752;
-    let t821 = s_a1_q1 * t820;
-    let t822 = p.a1_mount_z * t774;
-    let t823 = t648 + t681 - t682 - t683 - t685;
-    let t824 = p.a2_mount_x * t823;
-    let t825 = t650 + t708 - t709 - t710 - t712;
-    let t826 = p.a1_mount_x * t825;
-    let t827 = p.platform_inertia_xx * t646 + a2_q1_dot * c_a2_q1 * t104
-        + s_a2_q1 * (-t795 - t796 - t797 - t798 + t799 - t800 + t801 + t802)
-        + c_a2_q1 * t806 - a2_q1_dot * s_a2_q1 * t106 + p.a2_mount_y * t823
-        + a1_q1_dot * c_a1_q1 * t131
-        + s_a1_q1 * (-t809 - t810 - t811 - t812 + t813 - t814 + t815 + t816)
-        + c_a1_q1 * t820 - a1_q1_dot * s_a1_q1 * t133 + p.a1_mount_y * t825
-        - p.a2_mount_z * t784 - p.a1_mount_z * t792;
-    let t828 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t829 = -t312 - p.a2_q3_origin_x * p.a2_q3_mass
-        - c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t830 = t627 + c_a2_q2 * t829;
-    let t831 = p.a2_q1_mass + p.a2_q2_mass + p.a2_q3_mass;
-    let t832 = -p.a2_q1_mass - p.a2_q2_mass - p.a2_q3_mass;
-    let t833 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t834 = -t316 - p.a1_q3_origin_x * p.a1_q3_mass
-        - c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t835 = t583 + c_a1_q2 * t834;
-    let t836 = p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass;
-    let t837 = -p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass;
+    let t405 = c_a2_q2 * t403 - s_a2_q2 * t404;
+    let t406 = s_a2_q2 * t403 + c_a2_q2 * t404;
+    let t407 = s_pitch * t405 + c_pitch * c_a2_q1 * t406;
+    let t408 = c_pitch * t405 - s_pitch * c_a2_q1 * t406;
+    let t409 = c_roll * s_a2_q1 * t406 - s_roll * t408;
+    let t410 = p.a2_mount_x * s_a2_q1 * t406 - p.a2_mount_y * c_a2_q1 * t406;
+    let t411 = p.a2_q2_inertia_yy
+        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t401)
+        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t402;
+    let t412 = p.a2_q2_origin_z * t406 + t411;
+    let t413 = c_a2_q1 * t412 + p.a2_mount_z * c_a2_q1 * t406 - p.a2_mount_x * t405;
+    let t414 = p.a2_mount_y * t405 - s_a2_q1 * t412 - p.a2_mount_z * s_a2_q1 * t406;
+    let t415 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t416 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t417 = s_a2_q2 * t416;
+    let t418 = -c_a2_q2 * t415 + t417;
+    let t419 = c_a2_q2 * t416;
+    let t420 = -s_a2_q2 * t415 - t419;
+    let t421 = s_pitch * t418 + c_pitch * c_a2_q1 * t420;
+    let t422 = c_pitch * t418 - s_pitch * c_a2_q1 * t420;
+    let t423 = c_roll * s_a2_q1 * t420 - s_roll * t422;
+    let t424 = p.a2_mount_x * s_a2_q1 * t420 - p.a2_mount_y * c_a2_q1 * t420;
+    let t425 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t426 = t425 + p.a2_q3_origin_x * t415;
+    let t427 = p.a2_q2_origin_z * t420 + t426;
+    let t428 = c_a2_q1 * t427 + p.a2_mount_z * c_a2_q1 * t420 - p.a2_mount_x * t418;
+    let t429 = p.a2_mount_y * t418 - s_a2_q1 * t427 - p.a2_mount_z * s_a2_q1 * t420;
+    let t430 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
+    let t431 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
+    let t432 = -z_dot * roll_dot * s_roll - (s_roll * t431 + t1 * roll_dot * c_roll);
+    let t433 = (s_pitch * t430 + t0 * pitch_dot * c_pitch)
+        + (c_pitch * t432 - t2 * pitch_dot * s_pitch);
+    let t434 = -roll_dot * pitch_dot * s_pitch
+        - (yaw_dot * c_roll * pitch_dot * c_pitch
+            - yaw_dot * roll_dot * s_roll * s_pitch);
+    let t435 = yaw_dot * roll_dot * c_roll;
+    let t436 = t433 + (p.a2_mount_y * t434 - p.a2_mount_x * t435);
+    let t437 = (c_pitch * t430 - t0 * pitch_dot * s_pitch)
+        - (s_pitch * t432 + t2 * pitch_dot * c_pitch);
+    let t438 = roll_dot * pitch_dot * c_pitch
+        + (-yaw_dot * roll_dot * s_roll * c_pitch
+            - yaw_dot * c_roll * pitch_dot * s_pitch);
+    let t439 = t437 + (p.a2_mount_z * t435 - p.a2_mount_y * t438);
+    let t440 = (c_roll * t431 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
+    let t441 = t440 + (p.a2_mount_x * t438 - p.a2_mount_z * t434);
+    let t442 = (c_a2_q1 * t439 - t20 * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t441 + t21 * a2_q1_dot * c_a2_q1);
+    let t443 = (c_a2_q1 * t435 - w_platform_y * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t434 + w_platform_x * a2_q1_dot * c_a2_q1);
+    let t444 = t442 + p.a2_q2_origin_z * t443;
+    let t445 = (a2_q2_dot * c_a2_q2 * t25 + s_a2_q2 * t444)
+        + (c_a2_q2 * t436 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t446 = t445 - p.a2_q2_com_x * t443;
+    let t447 = (c_a2_q2 * t444 - a2_q2_dot * s_a2_q2 * t25)
+        - (s_a2_q2 * t436 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
+    let t448 = t445 - p.a2_q3_origin_x * t443;
+    let t449 = ((s_a2_q3 * t447 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
+        + (c_a2_q3 * t448 - a2_q3_dot * s_a2_q3 * t28)) - p.a2_q3_com_x * t443;
+    let t450 = (c_a2_q3 * t447 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
+        - (a2_q3_dot * c_a2_q3 * t28 + s_a2_q3 * t448);
+    let t451 = (c_a2_q3 * p.a2_q3_mass * t449 - a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t42)
+        - (a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass
+            + s_a2_q3 * p.a2_q3_mass * t450);
+    let t452 = p.a2_q2_mass * t446 + t451;
+    let t453 = p.a2_q2_mass * t447
+        + (a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t42 + s_a2_q3 * p.a2_q3_mass * t449)
+        + (c_a2_q3 * p.a2_q3_mass * t450
+            - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass);
+    let t454 = p.a2_q1_mass * t436 + (c_a2_q2 * t452 - a2_q2_dot * s_a2_q2 * t45)
+        - (a2_q2_dot * c_a2_q2 * t46 + s_a2_q2 * t453);
+    let t455 = t433 + (p.a1_mount_y * t434 - p.a1_mount_x * t435);
+    let t456 = t437 + (p.a1_mount_z * t435 - p.a1_mount_y * t438);
+    let t457 = t440 + (p.a1_mount_x * t438 - p.a1_mount_z * t434);
+    let t458 = (c_a1_q1 * t456 - t9 * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t457 + t10 * a1_q1_dot * c_a1_q1);
+    let t459 = (c_a1_q1 * t435 - w_platform_y * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t434 + w_platform_x * a1_q1_dot * c_a1_q1);
+    let t460 = t458 + p.a1_q2_origin_z * t459;
+    let t461 = (a1_q2_dot * c_a1_q2 * t14 + s_a1_q2 * t460)
+        + (c_a1_q2 * t455 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t462 = t461 - p.a1_q2_com_x * t459;
+    let t463 = (c_a1_q2 * t460 - a1_q2_dot * s_a1_q2 * t14)
+        - (s_a1_q2 * t455 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
+    let t464 = t461 - p.a1_q3_origin_x * t459;
+    let t465 = ((s_a1_q3 * t463 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
+        + (c_a1_q3 * t464 - a1_q3_dot * s_a1_q3 * t17)) - p.a1_q3_com_x * t459;
+    let t466 = (c_a1_q3 * t463 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
+        - (a1_q3_dot * c_a1_q3 * t17 + s_a1_q3 * t464);
+    let t467 = (c_a1_q3 * p.a1_q3_mass * t465 - a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t36)
+        - (a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass
+            + s_a1_q3 * p.a1_q3_mass * t466);
+    let t468 = p.a1_q2_mass * t462 + t467;
+    let t469 = p.a1_q2_mass * t463
+        + (a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t36 + s_a1_q3 * p.a1_q3_mass * t465)
+        + (c_a1_q3 * p.a1_q3_mass * t466
+            - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass);
+    let t470 = p.a1_q1_mass * t455 + (c_a1_q2 * t468 - a1_q2_dot * s_a1_q2 * t59)
+        - (a1_q2_dot * c_a1_q2 * t60 + s_a1_q2 * t469);
+    let t471 = p.platform_mass * t433 + t454 + t470;
+    let t472 = t442 + p.a2_q1_com_z * t443;
+    let t473 = (a2_q2_dot * c_a2_q2 * t45 + s_a2_q2 * t452)
+        + (c_a2_q2 * t453 - a2_q2_dot * s_a2_q2 * t46);
+    let t474 = p.a2_q1_mass * t472 + t473;
+    let t475 = (c_a2_q1 * t441 - t21 * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t439 + t20 * a2_q1_dot * c_a2_q1);
+    let t476 = (c_a2_q1 * t434 - w_platform_x * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t435 + w_platform_y * a2_q1_dot * c_a2_q1);
+    let t477 = t475 - p.a2_q1_com_z * t476;
+    let t478 = t475 - p.a2_q2_origin_z * t476;
+    let t479 = (s_a2_q2 * t476 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
+        + (c_a2_q2 * t438 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t480 = (s_a2_q3
+        * ((c_a2_q2 * t476 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
+            - (s_a2_q2 * t438 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
+        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
+        + (c_a2_q3 * t479 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
+    let t481 = (t478 + p.a2_q3_origin_x * t479) + p.a2_q3_com_x * t480;
+    let t482 = t478 + p.a2_q2_com_x * t479;
+    let t483 = p.a2_q3_mass * t481 + p.a2_q2_mass * t482;
+    let t484 = p.a2_q1_mass * t477 + t483;
+    let t485 = (c_a2_q1 * t474 - a2_q1_dot * s_a2_q1 * t51)
+        - (a2_q1_dot * c_a2_q1 * t50 + s_a2_q1 * t484);
+    let t486 = t458 + p.a1_q1_com_z * t459;
+    let t487 = (a1_q2_dot * c_a1_q2 * t59 + s_a1_q2 * t468)
+        + (c_a1_q2 * t469 - a1_q2_dot * s_a1_q2 * t60);
+    let t488 = p.a1_q1_mass * t486 + t487;
+    let t489 = (c_a1_q1 * t457 - t10 * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t456 + t9 * a1_q1_dot * c_a1_q1);
+    let t490 = (c_a1_q1 * t434 - w_platform_x * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t435 + w_platform_y * a1_q1_dot * c_a1_q1);
+    let t491 = t489 - p.a1_q1_com_z * t490;
+    let t492 = t489 - p.a1_q2_origin_z * t490;
+    let t493 = (s_a1_q2 * t490 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
+        + (c_a1_q2 * t438 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t494 = (s_a1_q3
+        * ((c_a1_q2 * t490 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
+            - (s_a1_q2 * t438 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
+        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
+        + (c_a1_q3 * t493 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
+    let t495 = (t492 + p.a1_q3_origin_x * t493) + p.a1_q3_com_x * t494;
+    let t496 = t492 + p.a1_q2_com_x * t493;
+    let t497 = p.a1_q3_mass * t495 + p.a1_q2_mass * t496;
+    let t498 = p.a1_q1_mass * t491 + t497;
+    let t499 = (c_a1_q1 * t488 - a1_q1_dot * s_a1_q1 * t65)
+        - (a1_q1_dot * c_a1_q1 * t64 + s_a1_q1 * t498);
+    let t500 = p.platform_mass * t437 + t485 + t499;
+    let t501 = (pitch_dot * c_pitch * t71 + s_pitch * t471)
+        + (c_pitch * t500 - pitch_dot * s_pitch * t72);
+    let t502 = (c_a2_q1 * t484 - a2_q1_dot * s_a2_q1 * t50)
+        + (a2_q1_dot * c_a2_q1 * t51 + s_a2_q1 * t474);
+    let t503 = (c_a1_q1 * t498 - a1_q1_dot * s_a1_q1 * t64)
+        + (a1_q1_dot * c_a1_q1 * t65 + s_a1_q1 * t488);
+    let t504 = p.platform_mass * t440 + t502 + t503;
+    let t505 = (c_pitch * t471 - pitch_dot * s_pitch * t71)
+        - (pitch_dot * c_pitch * t72 + s_pitch * t500);
+    let t506 = (c_roll * t504 - roll_dot * s_roll * t76)
+        - (roll_dot * c_roll * t75 + s_roll * t505);
+    let t507 = p.a2_q3_inertia_zz * t480 + p.a2_q3_mass * p.a2_q3_com_x * t481;
+    let t508 = p.a2_q2_inertia_zz * t479 + p.a2_q2_mass * p.a2_q2_com_x * t482
+        + p.a2_q3_origin_x * p.a2_q3_mass * t481
+        + (c_a2_q3 * t507 - a2_q3_dot * s_a2_q3 * t44);
+    let t509 = (c_a2_q2 * t508 - a2_q2_dot * s_a2_q2 * t49)
+        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t44 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t44
+            + s_a2_q2 * s_a2_q3 * t507);
+    let t510 = p.a1_q3_inertia_zz * t494 + p.a1_q3_mass * p.a1_q3_com_x * t495;
+    let t511 = p.a1_q2_inertia_zz * t493 + p.a1_q2_mass * p.a1_q2_com_x * t496
+        + p.a1_q3_origin_x * p.a1_q3_mass * t495
+        + (c_a1_q3 * t510 - a1_q3_dot * s_a1_q3 * t58);
+    let t512 = (c_a1_q2 * t511 - a1_q2_dot * s_a1_q2 * t63)
+        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t58 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t58
+            + s_a1_q2 * s_a1_q3 * t510);
+    let t513 = p.platform_inertia_zz * t438 + t509 + p.a2_mount_x * t502 + t512
+        + p.a1_mount_x * t503 - p.a2_mount_y * t485 - p.a1_mount_y * t499;
+    let t514 = p.a2_q3_inertia_yy * t443 - p.a2_q3_mass * p.a2_q3_com_x * t449;
+    let t515 = p.a2_q2_inertia_yy * t443 + t514 - p.a2_q2_mass * p.a2_q2_com_x * t446
+        - p.a2_q3_origin_x * t451;
+    let t516 = p.a2_q1_inertia_yy * t443 + p.a2_q1_mass * p.a2_q1_com_z * t472
+        + p.a2_q2_origin_z * t473 + t515;
+    let t517 = p.a2_q1_inertia_xx * t476 + (a2_q2_dot * c_a2_q2 * t49 + s_a2_q2 * t508)
+        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t44 + c_a2_q2 * s_a2_q3 * t507
+            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t44) - p.a2_q1_mass * p.a2_q1_com_z * t477
+        - p.a2_q2_origin_z * t483;
+    let t518 = p.a1_q3_inertia_yy * t459 - p.a1_q3_mass * p.a1_q3_com_x * t465;
+    let t519 = p.a1_q2_inertia_yy * t459 + t518 - p.a1_q2_mass * p.a1_q2_com_x * t462
+        - p.a1_q3_origin_x * t467;
+    let t520 = p.a1_q1_inertia_yy * t459 + p.a1_q1_mass * p.a1_q1_com_z * t486
+        + p.a1_q2_origin_z * t487 + t519;
+    let t521 = p.a1_q1_inertia_xx * t490 + (a1_q2_dot * c_a1_q2 * t63 + s_a1_q2 * t511)
+        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t58 + c_a1_q2 * s_a1_q3 * t510
+            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t58) - p.a1_q1_mass * p.a1_q1_com_z * t491
+        - p.a1_q2_origin_z * t497;
+    let t522 = p.platform_inertia_yy * t435
+        + (c_a2_q1 * t516 - a2_q1_dot * s_a2_q1 * t52)
+        + (a2_q1_dot * c_a2_q1 * t53 + s_a2_q1 * t517) + p.a2_mount_z * t485
+        + (c_a1_q1 * t520 - a1_q1_dot * s_a1_q1 * t66)
+        + (a1_q1_dot * c_a1_q1 * t67 + s_a1_q1 * t521) + p.a1_mount_z * t499
+        - p.a2_mount_x * t454 - p.a1_mount_x * t470;
+    let t523 = p.platform_inertia_xx * t434
+        + (c_a2_q1 * t517 - a2_q1_dot * s_a2_q1 * t53) + p.a2_mount_y * t454
+        + (c_a1_q1 * t521 - a1_q1_dot * s_a1_q1 * t67) + p.a1_mount_y * t470
+        - (a2_q1_dot * c_a2_q1 * t52 + s_a2_q1 * t516) - p.a2_mount_z * t502
+        - (a1_q1_dot * c_a1_q1 * t66 + s_a1_q1 * t520) - p.a1_mount_z * t503;
+    let t524 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t525 = -t199 - p.a2_q3_origin_x * p.a2_q3_mass - t415;
+    let t526 = t417 + c_a2_q2 * t525;
+    let t527 = -p.a2_q1_mass + t524;
+    let t528 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t529 = -t202 - p.a1_q3_origin_x * p.a1_q3_mass - t373;
+    let t530 = t375 + c_a1_q2 * t529;
+    let t531 = -p.a1_q1_mass + t528;
+    let t532 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + t377 + t419
+        + p.a2_q2_origin_z * t524 + p.a2_mount_z * t527 + p.a1_q2_origin_z * t528
+        + p.a1_mount_z * t531 - s_a2_q2 * t525 - s_a1_q2 * t529;
+    let t533 = -c_a2_q1 * t526 - p.a2_mount_x * t527 - c_a1_q1 * t530
+        - p.a1_mount_x * t531;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = c_yaw * (s_pitch * t161 + c_pitch * (t162 + t167 + t169 + t174 + t176))
+    h[0][0] = c_yaw * (s_pitch * t93 + c_pitch * t100)
         - s_yaw
             * (c_roll
-                * (-s_yaw * c_roll * p.platform_mass + c_a2_q1 * (t164 + t165 + t166)
-                    + s_a2_q1 * t168 + c_a1_q1 * (t171 + t172 + t173) + s_a1_q1 * t175)
-                - s_roll
-                    * (c_pitch * t161 + s_pitch * (-t162 - t167 - t169 - t174 - t176)));
-    h[0][1] = c_yaw * t207 - s_yaw * t208;
-    h[0][2] = c_yaw * t227 - s_yaw * t230;
-    h[0][3] = c_yaw * t302 - s_yaw * t311;
-    h[0][4] = c_yaw * t411 - s_yaw * t420;
-    h[0][5] = c_yaw * t512 - s_yaw * t521;
-    h[0][6] = c_yaw * c_pitch * s_a1_q1 * t555 - s_yaw * t557;
-    h[0][7] = c_yaw * t573 - s_yaw * t575;
-    h[0][8] = c_yaw * t586 - s_yaw * t588;
-    h[0][9] = c_yaw * c_pitch * s_a2_q1 * t599 - s_yaw * t601;
-    h[0][10] = c_yaw * t617 - s_yaw * t619;
-    h[0][11] = c_yaw * t630 - s_yaw * t632;
-    h[1][1] = c_yaw * t208 + s_yaw * t207;
-    h[1][2] = c_yaw * t230 + s_yaw * t227;
-    h[1][3] = c_yaw * t311 + s_yaw * t302;
-    h[1][4] = c_yaw * t420 + s_yaw * t411;
-    h[1][5] = c_yaw * t521 + s_yaw * t512;
-    h[1][6] = c_yaw * t557 + s_yaw * c_pitch * s_a1_q1 * t555;
-    h[1][7] = c_yaw * t575 + s_yaw * t573;
-    h[1][8] = c_yaw * t588 + s_yaw * t586;
-    h[1][9] = c_yaw * t601 + s_yaw * c_pitch * s_a2_q1 * t599;
-    h[1][10] = c_yaw * t619 + s_yaw * t617;
-    h[1][11] = c_yaw * t632 + s_yaw * t630;
-    h[2][2] = c_roll * t229 + s_roll * t228;
-    h[2][3] = c_roll * t310 + s_roll * t307;
-    h[2][4] = c_roll * t419 + s_roll * t416;
-    h[2][5] = c_roll * t520 + s_roll * t517;
-    h[2][6] = -c_roll * s_pitch * s_a1_q1 * t555 + s_roll * c_a1_q1 * t556;
-    h[2][7] = c_roll * t574 + s_roll * s_a1_q1 * t572;
-    h[2][8] = c_roll * t587 + s_roll * s_a1_q1 * t585;
-    h[2][9] = -c_roll * s_pitch * s_a2_q1 * t599 + s_roll * c_a2_q1 * t600;
-    h[2][10] = c_roll * t618 + s_roll * s_a2_q1 * t616;
-    h[2][11] = c_roll * t631 + s_roll * s_a2_q1 * t629;
+                * (-s_yaw * c_roll * p.platform_mass + (c_a2_q1 * t96 + s_a2_q1 * t94)
+                    + (c_a1_q1 * t99 + s_a1_q1 * t97))
+                - s_roll * (c_pitch * t93 - s_pitch * t100));
+    h[0][1] = c_yaw * t123 - s_yaw * t124;
+    h[0][2] = c_yaw * t135 - s_yaw * t138;
+    h[0][3] = c_yaw * t193 - s_yaw * t198;
+    h[0][4] = c_yaw * t263 - s_yaw * t268;
+    h[0][5] = c_yaw * t329 - s_yaw * t334;
+    h[0][6] = -c_yaw * t349 - s_yaw * t351;
+    h[0][7] = c_yaw * t365 - s_yaw * t367;
+    h[0][8] = c_yaw * t379 - s_yaw * t381;
+    h[0][9] = -c_yaw * t391 - s_yaw * t393;
+    h[0][10] = c_yaw * t407 - s_yaw * t409;
+    h[0][11] = c_yaw * t421 - s_yaw * t423;
+    h[1][1] = c_yaw * t124 + s_yaw * t123;
+    h[1][2] = c_yaw * t138 + s_yaw * t135;
+    h[1][3] = c_yaw * t198 + s_yaw * t193;
+    h[1][4] = c_yaw * t268 + s_yaw * t263;
+    h[1][5] = c_yaw * t334 + s_yaw * t329;
+    h[1][6] = c_yaw * t351 - s_yaw * t349;
+    h[1][7] = c_yaw * t367 + s_yaw * t365;
+    h[1][8] = c_yaw * t381 + s_yaw * t379;
+    h[1][9] = c_yaw * t393 - s_yaw * t391;
+    h[1][10] = c_yaw * t409 + s_yaw * t407;
+    h[1][11] = c_yaw * t423 + s_yaw * t421;
+    h[2][2] = c_roll * t137 + s_roll * t136;
+    h[2][3] = c_roll * t197 + s_roll * t196;
+    h[2][4] = c_roll * t267 + s_roll * t266;
+    h[2][5] = c_roll * t333 + s_roll * t332;
+    h[2][6] = c_roll * t350 + s_roll * c_a1_q1 * t348;
+    h[2][7] = c_roll * t366 + s_roll * s_a1_q1 * t364;
+    h[2][8] = c_roll * t380 + s_roll * s_a1_q1 * t378;
+    h[2][9] = c_roll * t392 + s_roll * c_a2_q1 * t390;
+    h[2][10] = c_roll * t408 + s_roll * s_a2_q1 * t406;
+    h[2][11] = c_roll * t422 + s_roll * s_a2_q1 * t420;
     h[3][3] = c_roll * c_pitch
-        * (c_roll * c_pitch * p.platform_inertia_zz + c_a2_q2 * t314
-            - s_a2_q2 * s_a2_q3 * t313 + p.a2_mount_x * t315 + c_a1_q2 * t318
-            - s_a1_q2 * s_a1_q3 * t317 + p.a1_mount_x * t319 - p.a2_mount_y * t308
-            - p.a1_mount_y * t309)
+        * (c_roll * c_pitch * p.platform_inertia_zz
+            + (c_a2_q2 * t201 - s_a2_q2 * s_a2_q3 * t200) + p.a2_mount_x * t194
+            + (c_a1_q2 * t204 - s_a1_q2 * s_a1_q3 * t203) + p.a1_mount_x * t195
+            - p.a2_mount_y * t180 - p.a1_mount_y * t191)
         + s_roll
-            * (s_roll * p.platform_inertia_yy
-                + c_a2_q1 * (t320 + t321 + t322 + t323 - t324 + t325 - t326 - t327)
-                + s_a2_q1 * t328 + p.a2_mount_z * t308
-                + c_a1_q1 * (t329 + t330 + t331 + t332 - t333 + t334 - t335 - t336)
-                + s_a1_q1 * t337 + p.a1_mount_z * t309 - p.a2_mount_x * t338
-                - p.a1_mount_x * t339)
+            * (s_roll * p.platform_inertia_yy + c_a2_q1 * t205 + s_a2_q1 * t206
+                + p.a2_mount_z * t180 + c_a1_q1 * t207 + s_a1_q1 * t208
+                + p.a1_mount_z * t191 - p.a2_mount_x * t153 - p.a1_mount_x * t168)
         - c_roll * s_pitch
-            * (-c_roll * s_pitch * p.platform_inertia_xx
-                + s_a2_q1 * (-t320 - t321 - t322 - t323 + t324 - t325 + t326 + t327)
-                + c_a2_q1 * t328 + p.a2_mount_y * t338
-                + s_a1_q1 * (-t329 - t330 - t331 - t332 + t333 - t334 + t335 + t336)
-                + c_a1_q1 * t337 + p.a1_mount_y * t339 - p.a2_mount_z * t315
-                - p.a1_mount_z * t319);
-    h[3][4] = c_roll * c_pitch * t427
+            * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t206
+                + p.a2_mount_y * t153 + c_a1_q1 * t208 + p.a1_mount_y * t168
+                - s_a2_q1 * t205 - p.a2_mount_z * t194 - s_a1_q1 * t207
+                - p.a1_mount_z * t195);
+    h[3][4] = c_roll * c_pitch * t273
         + s_roll
-            * (c_a2_q1 * (-t428 - t429 - t430 + t431 - t432 + t433 - t434 - t435)
-                + s_a2_q1 * t436 + p.a2_mount_z * t417
-                + c_a1_q1 * (-t437 - t438 - t439 + t440 - t441 + t442 - t443 - t444)
-                + s_a1_q1 * t445 + p.a1_mount_z * t418 - p.a2_mount_x * t446
-                - p.a1_mount_x * t447) - c_roll * s_pitch * t448;
-    h[3][5] = c_roll * c_pitch * t528 + s_roll * t549 - c_roll * s_pitch * t550;
-    h[3][6] = c_roll * c_pitch * t562 + s_roll * t564 - c_roll * s_pitch * t565;
-    h[3][7] = c_roll * c_pitch * t576 + s_roll * t581 - c_roll * s_pitch * t582;
-    h[3][8] = c_roll * c_pitch * t589 + s_roll * t593 - c_roll * s_pitch * t594;
-    h[3][9] = c_roll * c_pitch * t606 + s_roll * t608 - c_roll * s_pitch * t609;
-    h[3][10] = c_roll * c_pitch * t620 + s_roll * t625 - c_roll * s_pitch * t626;
-    h[3][11] = c_roll * c_pitch * t633 + s_roll * t637 - c_roll * s_pitch * t638;
-    h[4][4] = s_pitch * t427 + c_pitch * t448;
-    h[4][5] = s_pitch * t528 + c_pitch * t550;
-    h[4][6] = s_pitch * t562 + c_pitch * t565;
-    h[4][7] = s_pitch * t576 + c_pitch * t582;
-    h[4][8] = s_pitch * t589 + c_pitch * t594;
-    h[4][9] = s_pitch * t606 + c_pitch * t609;
-    h[4][10] = s_pitch * t620 + c_pitch * t626;
-    h[4][11] = s_pitch * t633 + c_pitch * t638;
-    h[5][5] = t549;
-    h[5][6] = t564;
-    h[5][7] = t581;
-    h[5][8] = t593;
-    h[5][9] = t608;
-    h[5][10] = t625;
-    h[5][11] = t637;
-    h[6][6] = t560 - t561;
-    h[7][7] = p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t577 + t579 - t580;
-    h[7][8] = p.a1_q3_inertia_yy + t590 + t592;
-    h[8][8] = p.a1_q3_inertia_yy + t590;
-    h[9][9] = t604 - t605;
-    h[10][10] = p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t621 + t623 - t624;
-    h[10][11] = p.a2_q3_inertia_yy + t634 + t636;
-    h[11][11] = p.a2_q3_inertia_yy + t634;
+            * (c_a2_q1 * t274 + s_a2_q1 * t275 + p.a2_mount_z * t248 + c_a1_q1 * t276
+                + s_a1_q1 * t277 + p.a1_mount_z * t261 - p.a2_mount_x * t221
+                - p.a1_mount_x * t234) - c_roll * s_pitch * t278;
+    h[3][5] = c_roll * c_pitch * t339 + s_roll * t344 - c_roll * s_pitch * t345;
+    h[3][6] = c_roll * c_pitch * t355 + s_roll * t357 - c_roll * s_pitch * t358;
+    h[3][7] = c_roll * c_pitch * t368 + s_roll * t371 - c_roll * s_pitch * t372;
+    h[3][8] = c_roll * c_pitch * t382 + s_roll * t386 - c_roll * s_pitch * t387;
+    h[3][9] = c_roll * c_pitch * t397 + s_roll * t399 - c_roll * s_pitch * t400;
+    h[3][10] = c_roll * c_pitch * t410 + s_roll * t413 - c_roll * s_pitch * t414;
+    h[3][11] = c_roll * c_pitch * t424 + s_roll * t428 - c_roll * s_pitch * t429;
+    h[4][4] = s_pitch * t273 + c_pitch * t278;
+    h[4][5] = s_pitch * t339 + c_pitch * t345;
+    h[4][6] = s_pitch * t355 + c_pitch * t358;
+    h[4][7] = s_pitch * t368 + c_pitch * t372;
+    h[4][8] = s_pitch * t382 + c_pitch * t387;
+    h[4][9] = s_pitch * t397 + c_pitch * t400;
+    h[4][10] = s_pitch * t410 + c_pitch * t414;
+    h[4][11] = s_pitch * t424 + c_pitch * t429;
+    h[5][5] = t344;
+    h[5][6] = t357;
+    h[5][7] = t371;
+    h[5][8] = t386;
+    h[5][9] = t399;
+    h[5][10] = t413;
+    h[5][11] = t428;
+    h[6][6] = t354;
+    h[7][7] = t369;
+    h[7][8] = t384;
+    h[8][8] = t383;
+    h[9][9] = t396;
+    h[10][10] = t411;
+    h[10][11] = t426;
+    h[11][11] = t425;
     h[1][0] = h[0][1];
     h[2][0] = h[0][2];
     h[3][0] = h[0][3];
@@ -3570,136 +3002,121 @@ pub fn dynamics_terms(
     h[11][5] = h[5][11];
     h[8][7] = h[7][8];
     h[11][10] = h[10][11];
-    c[0] = c_yaw * t763 - yaw_dot * s_yaw * t146 - yaw_dot * c_yaw * t145 - s_yaw * t776;
-    c[1] = c_yaw * t776 - yaw_dot * s_yaw * t145 + yaw_dot * c_yaw * t146 + s_yaw * t763;
-    c[2] = -p.rear_right_damping * deflection_rate_rear_right
+    c[0] = (c_yaw * t501 - yaw_dot * s_yaw * t78)
+        - (yaw_dot * c_yaw * t77 + s_yaw * t506);
+    c[1] = (c_yaw * t506 - yaw_dot * s_yaw * t77)
+        + (yaw_dot * c_yaw * t78 + s_yaw * t501);
+    c[2] = (-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left + c_roll * t775
-        - roll_dot * s_roll * t143 + roll_dot * c_roll * t144 + s_roll * t772;
-    c[3] = -c_yaw * (y_dot * t146 - x_dot * t145) + s_yaw * (y_dot * t145 + x_dot * t146)
-        + c_roll * c_pitch * t793 - roll_dot * s_roll * c_pitch * t141
-        - c_roll * pitch_dot * s_pitch * t141 + roll_dot * c_roll * p_pitch
-        + s_roll
-            * (t794 + t803 - t804 + t805 + t807 + t808 + t817 - t818 + t819 + t821 + t822
-                - t824 - t826) - c_roll * pitch_dot * c_pitch * t142
-        - c_roll * s_pitch * t827 + roll_dot * s_roll * s_pitch * t142;
-    c[4] = -c_roll * (z_dot * t144 + yaw_dot * p_pitch - t1 * t143)
-        + s_roll
-            * (yaw_dot * c_pitch * t141 + z_dot * t143 + t1 * t144
-                - yaw_dot * s_pitch * t142)
-        + s_roll * c_pitch * p.rear_right_point_z * p.rear_right_damping
-            * deflection_rate_rear_right
-        + s_roll * c_pitch * p.rear_left_point_z * p.rear_left_damping
-            * deflection_rate_rear_left
-        + s_roll * c_pitch * p.front_right_point_z * p.front_right_damping
-            * deflection_rate_front_right
-        + s_roll * c_pitch * p.front_left_point_z * p.front_left_damping
-            * deflection_rate_front_left
-        - s_roll * s_pitch * p.rear_right_point_x * p.rear_right_damping
-            * deflection_rate_rear_right
-        - c_roll * p.rear_right_point_y * p.rear_right_damping
-            * deflection_rate_rear_right
-        - s_roll * s_pitch * p.rear_left_point_x * p.rear_left_damping
-            * deflection_rate_rear_left
-        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-        - s_roll * s_pitch * p.front_right_point_x * p.front_right_damping
-            * deflection_rate_front_right
-        - c_roll * p.front_right_point_y * p.front_right_damping
-            * deflection_rate_front_right
-        - s_roll * s_pitch * p.front_left_point_x * p.front_left_damping
-            * deflection_rate_front_left
-        - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left + pitch_dot * c_pitch * t141 + s_pitch * t793
-        + c_pitch * t827 - pitch_dot * s_pitch * t142;
-    c[5] = -c_pitch * (t0 * t138 + t4 * t139 + roll_dot * t141 - yaw_dot * c_roll * t142)
-        + s_pitch * (t4 * t138 + t0 * t140 + yaw_dot * c_roll * t141 + roll_dot * t142)
-        + c_roll * c_pitch * p.rear_right_point_x * p.rear_right_damping
-            * deflection_rate_rear_right
-        + c_roll * s_pitch * p.rear_right_point_z * p.rear_right_damping
-            * deflection_rate_rear_right
-        + c_roll * c_pitch * p.rear_left_point_x * p.rear_left_damping
-            * deflection_rate_rear_left
-        + c_roll * s_pitch * p.rear_left_point_z * p.rear_left_damping
-            * deflection_rate_rear_left
-        + c_roll * c_pitch * p.front_right_point_x * p.front_right_damping
-            * deflection_rate_front_right
-        + c_roll * s_pitch * p.front_right_point_z * p.front_right_damping
-            * deflection_rate_front_right
-        + c_roll * c_pitch * p.front_left_point_x * p.front_left_damping
-            * deflection_rate_front_left
-        + c_roll * s_pitch * p.front_left_point_z * p.front_left_damping
-            * deflection_rate_front_left + t794 + t803 - t804 + t805 + t807 + t808 + t817
-        - t818 + t819 + t821 + t822 - t824 - t826;
-    c[6] = -c_a1_q1
-        * (t15 * t124 + t16 * t128 + w_platform_x * t131 + w_platform_y * t133)
-        + s_a1_q1 * (t16 * t126 + t15 * t128 + w_platform_y * t132 + w_platform_x * t133)
-        + t787 - t788 - t789 - t790 - t791;
-    c[7] = -c_a1_q2
-        * (t27 * t115 + w_a1_q1_x * t123 - v_a1_q1_z * t118 - w_a1_q1_z * s_a1_q3 * t114)
-        + s_a1_q2
-            * (v_a1_q1_z * t115 + t27 * t118 + w_a1_q1_z * t123
-                + w_a1_q1_x * s_a1_q3 * t114) + t809 + t810 - t813 - t815 - t816;
-    c[8] = -c_a1_q3
-        * (v_a1_q2_x * p.a1_q3_mass * t60 + w_a1_q2_x * t114
-            - t32 * v_a1_q3_x * p.a1_q3_mass)
-        + s_a1_q3
-            * (t32 * p.a1_q3_mass * t60 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
-                + w_a1_q2_z * t114) + t809 - t813;
-    c[9] = -c_a2_q1
-        * (t35 * t97 + t36 * t101 + w_platform_x * t104 + w_platform_y * t106)
-        + s_a2_q1 * (t36 * t99 + t35 * t101 + w_platform_y * t105 + w_platform_x * t106)
-        + t779 - t780 - t781 - t782 - t783;
-    c[10] = -c_a2_q2
-        * (t47 * t88 + w_a2_q1_x * t96 - v_a2_q1_z * t91 - w_a2_q1_z * s_a2_q3 * t87)
-        + s_a2_q2
-            * (v_a2_q1_z * t88 + t47 * t91 + w_a2_q1_z * t96 + w_a2_q1_x * s_a2_q3 * t87)
-        + t795 + t796 - t799 - t801 - t802;
-    c[11] = -c_a2_q3
-        * (v_a2_q2_x * p.a2_q3_mass * t66 + w_a2_q2_x * t87
-            - t52 * v_a2_q3_x * p.a2_q3_mass)
-        + s_a2_q3
-            * (t52 * p.a2_q3_mass * t66 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
-                + w_a2_q2_z * t87) + t795 - t799;
+        - p.front_left_damping * deflection_rate_front_left)
+        + ((c_roll * t505 - roll_dot * s_roll * t75)
+            + (roll_dot * c_roll * t76 + s_roll * t504));
+    c[3] = -(c_yaw * (y_dot * t78 - x_dot * t77) - s_yaw * (y_dot * t77 + x_dot * t78))
+        + ((c_roll * c_pitch * t513 - roll_dot * s_roll * c_pitch * t73
+            - c_roll * pitch_dot * s_pitch * t73)
+            + (roll_dot * c_roll * p_pitch + s_roll * t522)
+            - (c_roll * pitch_dot * c_pitch * t74 + c_roll * s_pitch * t523
+                - roll_dot * s_roll * s_pitch * t74));
+    c[4] = -(c_roll * (z_dot * t76 + yaw_dot * p_pitch - t1 * t75)
+        - s_roll
+            * (yaw_dot * c_pitch * t73 + z_dot * t75 + t1 * t76
+                - yaw_dot * s_pitch * t74))
+        + (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
+            * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
+                * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
+                * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
+                * p.front_left_point_z
+            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
+                * p.rear_right_point_x
+            - c_roll * p.rear_right_point_y * p.rear_right_damping
+                * deflection_rate_rear_right
+            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
+                * p.rear_left_point_x
+            - c_roll * p.rear_left_point_y * p.rear_left_damping
+                * deflection_rate_rear_left
+            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
+                * p.front_right_point_x
+            - c_roll * p.front_right_point_y * p.front_right_damping
+                * deflection_rate_front_right
+            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
+                * p.front_left_point_x
+            - c_roll * p.front_left_point_y * p.front_left_damping
+                * deflection_rate_front_left)
+        + ((pitch_dot * c_pitch * t73 + s_pitch * t513)
+            + (c_pitch * t523 - pitch_dot * s_pitch * t74));
+    c[5] = -(c_pitch * (t0 * t71 + roll_dot * t73 - t2 * t72 - yaw_dot * c_roll * t74)
+        - s_pitch * (t2 * t71 + t0 * t72 + yaw_dot * c_roll * t73 + roll_dot * t74))
+        + (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
+            * p.rear_right_point_x
+            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
+                * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
+                * p.rear_left_point_x
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
+                * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
+                * p.front_right_point_x
+            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
+                * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
+                * p.front_left_point_x
+            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
+                * p.front_left_point_z) + t522;
+    c[6] = -(c_a1_q1 * (t10 * t65 + w_platform_y * t67 - t9 * t64 - w_platform_x * t66)
+        - s_a1_q1 * (t10 * t64 + t9 * t65 + w_platform_y * t66 + w_platform_x * t67))
+        + t512;
+    c[7] = -(c_a1_q2
+        * (t14 * t59 + w_a1_q1_x * t63 - v_a1_q1_z * t60 - w_a1_q1_z * s_a1_q3 * t58)
+        - s_a1_q2
+            * (v_a1_q1_z * t59 + t14 * t60 + w_a1_q1_z * t63
+                + w_a1_q1_x * s_a1_q3 * t58)) + t519;
+    c[8] = -(c_a1_q3
+        * (v_a1_q2_x * p.a1_q3_mass * t36 + w_a1_q2_x * t58
+            - t17 * v_a1_q3_x * p.a1_q3_mass)
+        - s_a1_q3
+            * (t17 * p.a1_q3_mass * t36 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
+                + w_a1_q2_z * t58)) + t518;
+    c[9] = -(c_a2_q1 * (t21 * t51 + w_platform_y * t53 - t20 * t50 - w_platform_x * t52)
+        - s_a2_q1 * (t21 * t50 + t20 * t51 + w_platform_y * t52 + w_platform_x * t53))
+        + t509;
+    c[10] = -(c_a2_q2
+        * (t25 * t45 + w_a2_q1_x * t49 - v_a2_q1_z * t46 - w_a2_q1_z * s_a2_q3 * t44)
+        - s_a2_q2
+            * (v_a2_q1_z * t45 + t25 * t46 + w_a2_q1_z * t49
+                + w_a2_q1_x * s_a2_q3 * t44)) + t515;
+    c[11] = -(c_a2_q3
+        * (v_a2_q2_x * p.a2_q3_mass * t42 + w_a2_q2_x * t44
+            - t28 * v_a2_q3_x * p.a2_q3_mass)
+        - s_a2_q3
+            * (t28 * p.a2_q3_mass * t42 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
+                + w_a2_q2_z * t44)) + t514;
     *g = [0.0; DOF];
     g[2] = -p.gravity_z * p.platform_mass
         - p.rear_right_stiffness * deflection_rear_right
         - p.rear_left_stiffness * deflection_rear_left
         - p.front_right_stiffness * deflection_front_right
-        - p.front_left_stiffness * deflection_front_left
-        + p.gravity_z
-            * (-p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass - p.a2_q1_mass - p.a2_q2_mass
-                - p.a2_q3_mass);
+        - p.front_left_stiffness * deflection_front_left + p.gravity_z * (t527 + t531);
     g[4] = c_roll
-        * (p.gravity_z * s_a2_q1 * t830 + p.gravity_z * p.a2_mount_y * t832
-            + p.gravity_z * s_a1_q1 * t835 + p.gravity_z * p.a1_mount_y * t837
+        * (p.gravity_z * s_a2_q1 * t526 + p.gravity_z * p.a2_mount_y * t527
+            + p.gravity_z * s_a1_q1 * t530 + p.gravity_z * p.a1_mount_y * t531
             - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
             - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
             - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
             - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
         - s_roll
-            * (p.gravity_z * c_pitch * p.a2_q2_origin_z * t828
-                + p.gravity_z * c_pitch * c_a2_q2 * s_a2_q3 * p.a2_q3_mass
-                    * p.a2_q3_com_x + p.gravity_z * s_pitch * p.a2_mount_x * t831
-                + p.gravity_z * c_pitch * p.a2_mount_z * t832
-                + p.gravity_z * c_pitch * p.a1_q2_origin_z * t833
-                + p.gravity_z * c_pitch * c_a1_q2 * s_a1_q3 * p.a1_q3_mass
-                    * p.a1_q3_com_x + p.gravity_z * s_pitch * p.a1_mount_x * t836
-                + p.gravity_z * c_pitch * p.a1_mount_z * t837
-                + s_pitch * p.rear_right_point_x * p.rear_right_stiffness
-                    * deflection_rear_right
+            * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+                * deflection_rear_right
                 + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
                     * deflection_rear_left
                 + s_pitch * p.front_right_point_x * p.front_right_stiffness
                     * deflection_front_right
                 + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left
-                - p.gravity_z * c_pitch * p.a2_q1_mass * p.a2_q1_com_z
-                - p.gravity_z * c_pitch * p.a1_q1_mass * p.a1_q1_com_z
-                - p.gravity_z * c_pitch * s_a2_q2 * t829
-                - p.gravity_z * s_pitch * c_a2_q1 * t830
-                - p.gravity_z * c_pitch * s_a1_q2 * t834
-                - p.gravity_z * s_pitch * c_a1_q1 * t835
+                    * deflection_front_left + p.gravity_z * c_pitch * t532
+                + p.gravity_z * s_pitch * t533
                 - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
                     * deflection_rear_right
                 - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
@@ -3709,27 +3126,14 @@ pub fn dynamics_terms(
                 - c_pitch * p.front_left_point_z * p.front_left_stiffness
                     * deflection_front_left);
     g[5] = c_pitch
-        * (p.gravity_z * c_roll * p.a2_mount_x * t831
-            + p.gravity_z * c_roll * p.a1_mount_x * t836
-            + c_roll * p.rear_right_point_x * p.rear_right_stiffness
-                * deflection_rear_right
+        * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
             + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
             + c_roll * p.front_right_point_x * p.front_right_stiffness
                 * deflection_front_right
             + c_roll * p.front_left_point_x * p.front_left_stiffness
-                * deflection_front_left - p.gravity_z * c_roll * c_a2_q1 * t830
-            - p.gravity_z * c_roll * c_a1_q1 * t835)
+                * deflection_front_left + p.gravity_z * c_roll * t533)
         - s_pitch
-            * (p.gravity_z * c_roll * p.a2_q2_origin_z * t828
-                + p.gravity_z * c_roll * c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-                + p.gravity_z * c_roll * p.a2_mount_z * t832
-                + p.gravity_z * c_roll * p.a1_q2_origin_z * t833
-                + p.gravity_z * c_roll * c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-                + p.gravity_z * c_roll * p.a1_mount_z * t837
-                - p.gravity_z * c_roll * p.a2_q1_mass * p.a2_q1_com_z
-                - p.gravity_z * c_roll * p.a1_q1_mass * p.a1_q1_com_z
-                - p.gravity_z * c_roll * s_a2_q2 * t829
-                - p.gravity_z * c_roll * s_a1_q2 * t834
+            * (p.gravity_z * c_roll * t532
                 - c_roll * p.rear_right_point_z * p.rear_right_stiffness
                     * deflection_rear_right
                 - c_roll * p.rear_left_point_z * p.rear_left_stiffness
@@ -3738,30 +3142,14 @@ pub fn dynamics_terms(
                     * deflection_front_right
                 - c_roll * p.front_left_point_z * p.front_left_stiffness
                     * deflection_front_left);
-    g[6] = p.gravity_z * s_roll * c_a1_q1 * t835
-        + p.gravity_z * c_roll * s_pitch * s_a1_q1 * t835;
-    g[7] = c_a1_q2
-        * (t23 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-            - p.gravity_z * c_roll * c_pitch * t834)
-        - s_a1_q2
-            * (p.gravity_z * c_roll * c_pitch * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-                + t23 * t834);
-    g[8] = (t23 * s_a1_q2 + p.gravity_z * c_roll * c_pitch * c_a1_q2) * c_a1_q3
-        * p.a1_q3_mass * p.a1_q3_com_x
-        + (t23 * c_a1_q2 - p.gravity_z * c_roll * c_pitch * s_a1_q2) * s_a1_q3
-            * p.a1_q3_mass * p.a1_q3_com_x;
-    g[9] = p.gravity_z * s_roll * c_a2_q1 * t830
-        + p.gravity_z * c_roll * s_pitch * s_a2_q1 * t830;
-    g[10] = c_a2_q2
-        * (t43 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-            - p.gravity_z * c_roll * c_pitch * t829)
-        - s_a2_q2
-            * (p.gravity_z * c_roll * c_pitch * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-                + t43 * t829);
-    g[11] = (t43 * s_a2_q2 + p.gravity_z * c_roll * c_pitch * c_a2_q2) * c_a2_q3
-        * p.a2_q3_mass * p.a2_q3_com_x
-        + (t43 * c_a2_q2 - p.gravity_z * c_roll * c_pitch * s_a2_q2) * s_a2_q3
-            * p.a2_q3_mass * p.a2_q3_com_x;
+    g[6] = c_a1_q1 * p.gravity_z * s_roll * t530 + t7 * s_a1_q1 * t530;
+    g[7] = c_a1_q2 * (t11 * t374 - t8 * t529) - s_a1_q2 * (t8 * t374 + t11 * t529);
+    g[8] = c_a1_q3 * (t11 * s_a1_q2 + t8 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
+        + s_a1_q3 * (t11 * c_a1_q2 - t8 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x;
+    g[9] = c_a2_q1 * p.gravity_z * s_roll * t526 + t7 * s_a2_q1 * t526;
+    g[10] = c_a2_q2 * (t22 * t416 - t8 * t525) - s_a2_q2 * (t8 * t416 + t22 * t525);
+    g[11] = c_a2_q3 * (t22 * s_a2_q2 + t8 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
+        + s_a2_q3 * (t22 * c_a2_q2 - t8 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -3823,1390 +3211,1089 @@ pub fn inverse_dynamics(
     let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let t2 = t1 * c_roll;
-    let t3 = z_dot * s_roll;
-    let t4 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = t1 * c_roll + z_dot * s_roll;
+    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t5 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t6 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t7 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t8 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let t3 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t4 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t5 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t6 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let t9 = roll_dot * s_pitch;
-    let t10 = yaw_dot * c_roll * c_pitch;
-    let w_platform_z = t9 + t10;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t11 = t0 * c_pitch;
-    let t12 = t4 * s_pitch;
-    let t13 = t0 * s_pitch;
-    let t14 = t4 * c_pitch;
-    let t15 = t11 - t12 + w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t16 = t2 + t3 + w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let v_a1_q1_z = t13 + t14 + w_platform_x * p.a1_mount_y
-        - w_platform_y * p.a1_mount_x;
+    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
+    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
+    let t7 = p.gravity_z * c_roll * s_pitch;
+    let t8 = p.gravity_z * c_roll * c_pitch;
+    let t9 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
+    let t10 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
+    let v_a1_q1_z = v_platform_z
+        + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let t17 = w_platform_y * c_a1_q1;
-    let t18 = w_platform_x * s_a1_q1;
-    let w_a1_q1_y = t17 - t18;
-    let w_a1_q1_z = t9 + t10 + a1_q1_dot;
-    let t19 = t15 * c_a1_q1;
-    let t20 = t16 * s_a1_q1;
-    let t21 = t16 * c_a1_q1;
-    let t22 = t15 * s_a1_q1;
-    let t23 = p.gravity_z * s_roll * s_a1_q1 - p.gravity_z * c_roll * s_pitch * c_a1_q1;
-    let t24 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
-    let t25 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let v_a1_q1_x = t9 * c_a1_q1 + t10 * s_a1_q1;
+    let v_a1_q1_y = t10 * c_a1_q1 - t9 * s_a1_q1;
+    let t11 = p.gravity_z * s_roll * s_a1_q1 - t7 * c_a1_q1;
+    let t12 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
+    let t13 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_y = t17 - t18 + a1_q2_dot;
-    let t26 = w_a1_q1_x * p.a1_q2_origin_z;
-    let t27 = t19 + t20 + w_a1_q1_y * p.a1_q2_origin_z;
-    let v_a1_q2_x = c_a1_q2 * t27 - v_a1_q1_z * s_a1_q2;
-    let t28 = s_a1_q2 * t27;
-    let t29 = v_a1_q1_z * c_a1_q2;
-    let t30 = t24 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
-    let t31 = t24 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
+    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t14 = v_a1_q1_x + w_a1_q1_y * p.a1_q2_origin_z;
+    let v_a1_q2_y = v_a1_q1_y - w_a1_q1_x * p.a1_q2_origin_z;
+    let v_a1_q2_x = c_a1_q2 * t14 - v_a1_q1_z * s_a1_q2;
+    let v_a1_q2_z = s_a1_q2 * t14 + v_a1_q1_z * c_a1_q2;
+    let t15 = t12 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
+    let t16 = t12 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = t17 - t18 + a1_q2_dot + a1_q3_dot;
-    let t32 = t28 + t29 - w_a1_q2_y * p.a1_q3_origin_x;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t32;
-    let t33 = t30 * c_a1_q3 - t31 * s_a1_q3;
-    let t34 = t30 * s_a1_q3 + t31 * c_a1_q3;
-    let t35 = t11 - t12 + w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t36 = t2 + t3 + w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let v_a2_q1_z = t13 + t14 + w_platform_x * p.a2_mount_y
-        - w_platform_y * p.a2_mount_x;
+    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+    let t17 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t17;
+    let t18 = t15 * c_a1_q3 - t16 * s_a1_q3;
+    let t19 = t15 * s_a1_q3 + t16 * c_a1_q3;
+    let t20 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
+    let t21 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
+    let v_a2_q1_z = v_platform_z
+        + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let t37 = w_platform_y * c_a2_q1;
-    let t38 = w_platform_x * s_a2_q1;
-    let w_a2_q1_y = t37 - t38;
-    let w_a2_q1_z = t9 + t10 + a2_q1_dot;
-    let t39 = t35 * c_a2_q1;
-    let t40 = t36 * s_a2_q1;
-    let t41 = t36 * c_a2_q1;
-    let t42 = t35 * s_a2_q1;
-    let t43 = p.gravity_z * s_roll * s_a2_q1 - p.gravity_z * c_roll * s_pitch * c_a2_q1;
-    let t44 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
-    let t45 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let v_a2_q1_x = t20 * c_a2_q1 + t21 * s_a2_q1;
+    let v_a2_q1_y = t21 * c_a2_q1 - t20 * s_a2_q1;
+    let t22 = p.gravity_z * s_roll * s_a2_q1 - t7 * c_a2_q1;
+    let t23 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
+    let t24 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_y = t37 - t38 + a2_q2_dot;
-    let t46 = w_a2_q1_x * p.a2_q2_origin_z;
-    let t47 = t39 + t40 + w_a2_q1_y * p.a2_q2_origin_z;
-    let v_a2_q2_x = c_a2_q2 * t47 - v_a2_q1_z * s_a2_q2;
-    let t48 = s_a2_q2 * t47;
-    let t49 = v_a2_q1_z * c_a2_q2;
-    let t50 = t44 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
-    let t51 = t44 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
+    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t25 = v_a2_q1_x + w_a2_q1_y * p.a2_q2_origin_z;
+    let v_a2_q2_y = v_a2_q1_y - w_a2_q1_x * p.a2_q2_origin_z;
+    let v_a2_q2_x = c_a2_q2 * t25 - v_a2_q1_z * s_a2_q2;
+    let v_a2_q2_z = s_a2_q2 * t25 + v_a2_q1_z * c_a2_q2;
+    let t26 = t23 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
+    let t27 = t23 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = t37 - t38 + a2_q2_dot + a2_q3_dot;
-    let t52 = t48 + t49 - w_a2_q2_y * p.a2_q3_origin_x;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t52;
-    let t53 = t50 * c_a2_q3 - t51 * s_a2_q3;
-    let t54 = t50 * s_a2_q3 + t51 * c_a2_q3;
-    let t55 = t19 + t20 + w_a1_q1_y * p.a1_q1_com_z;
-    let t56 = t21 - t22 - w_a1_q1_x * p.a1_q1_com_z;
-    let t57 = t21 - t22 - t26 + w_a1_q2_z * p.a1_q2_com_x;
-    let t58 = t28 + t29 - w_a1_q2_y * p.a1_q2_com_x;
-    let t59 = t21 - t22 - t26 + w_a1_q2_z * p.a1_q3_origin_x + w_a1_q3_z * p.a1_q3_com_x;
-    let t60 = v_a1_q2_x * s_a1_q3 + c_a1_q3 * t32 - w_a1_q3_y * p.a1_q3_com_x;
-    let t61 = t39 + t40 + w_a2_q1_y * p.a2_q1_com_z;
-    let t62 = t41 - t42 - w_a2_q1_x * p.a2_q1_com_z;
-    let t63 = t41 - t42 - t46 + w_a2_q2_z * p.a2_q2_com_x;
-    let t64 = t48 + t49 - w_a2_q2_y * p.a2_q2_com_x;
-    let t65 = t41 - t42 - t46 + w_a2_q2_z * p.a2_q3_origin_x + w_a2_q3_z * p.a2_q3_com_x;
-    let t66 = v_a2_q2_x * s_a2_q3 + c_a2_q3 * t52 - w_a2_q3_y * p.a2_q3_com_x;
-    let deflection_front_left = -z - s_roll * p.front_left_point_y
-        - c_roll * c_pitch * p.front_left_point_z
-        + c_roll * s_pitch * p.front_left_point_x + p.front_left_free_length
+    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+    let t28 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t28;
+    let t29 = t26 * c_a2_q3 - t27 * s_a2_q3;
+    let t30 = t26 * s_a2_q3 + t27 * c_a2_q3;
+    let t31 = v_a1_q1_x + w_a1_q1_y * p.a1_q1_com_z;
+    let t32 = v_a1_q1_y - w_a1_q1_x * p.a1_q1_com_z;
+    let t33 = v_a1_q2_y + w_a1_q2_z * p.a1_q2_com_x;
+    let t34 = v_a1_q2_z - w_a1_q2_y * p.a1_q2_com_x;
+    let t35 = (v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q3_z * p.a1_q3_com_x;
+    let t36 = (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t17) - w_a1_q3_y * p.a1_q3_com_x;
+    let t37 = v_a2_q1_x + w_a2_q1_y * p.a2_q1_com_z;
+    let t38 = v_a2_q1_y - w_a2_q1_x * p.a2_q1_com_z;
+    let t39 = v_a2_q2_y + w_a2_q2_z * p.a2_q2_com_x;
+    let t40 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
+    let t41 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
+    let t42 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t28) - w_a2_q3_y * p.a2_q3_com_x;
+    let deflection_front_left = -(z
+        + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
+            - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
         + h_front_left;
-    let deflection_rate_front_left = -z_dot + hd_front_left
-        - roll_dot * c_roll * p.front_left_point_y
-        + roll_dot * s_roll * c_pitch * p.front_left_point_z
-        + c_roll * pitch_dot * s_pitch * p.front_left_point_z
-        + c_roll * pitch_dot * c_pitch * p.front_left_point_x
-        - roll_dot * s_roll * s_pitch * p.front_left_point_x;
-    let deflection_front_right = -z - s_roll * p.front_right_point_y
-        - c_roll * c_pitch * p.front_right_point_z
-        + c_roll * s_pitch * p.front_right_point_x + p.front_right_free_length
+    let deflection_rate_front_left = hd_front_left
+        - (z_dot
+            + (roll_dot * c_roll * p.front_left_point_y
+                + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
+                    - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
+                    - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+    let deflection_front_right = -(z
+        + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
+            - c_roll * s_pitch * p.front_right_point_x)) + p.front_right_free_length
         + h_front_right;
-    let deflection_rate_front_right = -z_dot + hd_front_right
-        - roll_dot * c_roll * p.front_right_point_y
-        + roll_dot * s_roll * c_pitch * p.front_right_point_z
-        + c_roll * pitch_dot * s_pitch * p.front_right_point_z
-        + c_roll * pitch_dot * c_pitch * p.front_right_point_x
-        - roll_dot * s_roll * s_pitch * p.front_right_point_x;
-    let deflection_rear_left = -z - s_roll * p.rear_left_point_y
-        - c_roll * c_pitch * p.rear_left_point_z + c_roll * s_pitch * p.rear_left_point_x
-        + p.rear_left_free_length + h_rear_left;
-    let deflection_rate_rear_left = -z_dot + hd_rear_left
-        - roll_dot * c_roll * p.rear_left_point_y
-        + roll_dot * s_roll * c_pitch * p.rear_left_point_z
-        + c_roll * pitch_dot * s_pitch * p.rear_left_point_z
-        + c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-        - roll_dot * s_roll * s_pitch * p.rear_left_point_x;
-    let deflection_rear_right = -z - s_roll * p.rear_right_point_y
-        - c_roll * c_pitch * p.rear_right_point_z
-        + c_roll * s_pitch * p.rear_right_point_x + p.rear_right_free_length
+    let deflection_rate_front_right = hd_front_right
+        - (z_dot
+            + (roll_dot * c_roll * p.front_right_point_y
+                + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
+                    - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
+                    - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+    let deflection_rear_left = -(z
+        + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
+            - c_roll * s_pitch * p.rear_left_point_x)) + p.rear_left_free_length
+        + h_rear_left;
+    let deflection_rate_rear_left = hd_rear_left
+        - (z_dot
+            + (roll_dot * c_roll * p.rear_left_point_y
+                + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
+                    - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+                    - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+    let deflection_rear_right = -(z
+        + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
+            - c_roll * s_pitch * p.rear_right_point_x)) + p.rear_right_free_length
         + h_rear_right;
-    let deflection_rate_rear_right = -z_dot + hd_rear_right
-        - roll_dot * c_roll * p.rear_right_point_y
-        + roll_dot * s_roll * c_pitch * p.rear_right_point_z
-        + c_roll * pitch_dot * s_pitch * p.rear_right_point_z
-        + c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-        - roll_dot * s_roll * s_pitch * p.rear_right_point_x;
-    let t67 = w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t68 = p.a2_q3_mass * t65;
-    let t69 = w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t70 = p.a2_q2_mass * t63;
-    let t71 = w_a2_q1_y * p.a2_q1_inertia_yy;
-    let t72 = v_a2_q1_z * p.a2_q1_mass;
-    let t73 = p.a2_q1_mass * t62;
-    let t74 = p.a2_q1_mass * p.a2_q1_com_z * t61;
-    let t75 = w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t76 = p.a1_q3_mass * t59;
-    let t77 = w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t78 = p.a1_q2_mass * t57;
-    let t79 = w_a1_q1_y * p.a1_q1_inertia_yy;
-    let t80 = v_a1_q1_z * p.a1_q1_mass;
-    let t81 = p.a1_q1_mass * t56;
-    let t82 = p.a1_q1_mass * p.a1_q1_com_z * t55;
-    let t83 = (t11 - t12) * p.platform_mass;
-    let t84 = c_a2_q3 * p.a2_q3_mass * t66;
-    let t85 = s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t86 = p.a2_q3_mass * p.a2_q3_com_x * t66;
-    let t87 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t65;
-    let t88 = p.a2_q2_mass * t64 + t84 - t85;
-    let t89 = c_a2_q2 * t88;
-    let t90 = s_a2_q2 * t88;
-    let t91 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t66
+    let deflection_rate_rear_right = hd_rear_right
+        - (z_dot
+            + (roll_dot * c_roll * p.rear_right_point_y
+                + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
+                    - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+                    - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
+    let t43 = c_a2_q3 * p.a2_q3_mass * t42 - s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t44 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t41;
+    let t45 = p.a2_q2_mass * t40 + t43;
+    let t46 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t42
         + c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t92 = c_a2_q2 * t91;
-    let t93 = p.a2_q2_origin_z * (t90 + t92);
-    let t94 = p.a2_q2_mass * p.a2_q2_com_x * t64;
-    let t95 = p.a2_q3_origin_x * (t84 - t85);
-    let t96 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t63
-        + p.a2_q3_origin_x * p.a2_q3_mass * t65 + c_a2_q3 * t87;
-    let t97 = -t68 - t70 - t73;
-    let t98 = s_a2_q1 * t97;
-    let t99 = t68 + t70 + t73;
-    let t100 = c_a2_q1 * t99;
-    let t101 = p.a2_q1_mass * t61 + t90 + t92;
-    let t102 = s_a2_q1 * t101;
-    let t103 = c_a2_q1 * t101;
-    let t104 = -(t67 - t86) - (t69 - t94 - t95) - (t71 + t74 + t93);
-    let t105 = t67 + t69 + t71 + t74 - t86 + t93 - t94 - t95;
-    let t106 = w_a2_q1_x * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t68 - t70)
-        + s_a2_q2 * t96 + c_a2_q2 * s_a2_q3 * t87 - p.a2_q1_mass * p.a2_q1_com_z * t62;
-    let t107 = s_a2_q2 * t91;
-    let t108 = t72 + t89 - t107;
-    let t109 = t100 + t102;
-    let t110 = t98 + t103;
-    let t111 = c_a1_q3 * p.a1_q3_mass * t60;
-    let t112 = s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t113 = p.a1_q3_mass * p.a1_q3_com_x * t60;
-    let t114 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t59;
-    let t115 = p.a1_q2_mass * t58 + t111 - t112;
-    let t116 = c_a1_q2 * t115;
-    let t117 = s_a1_q2 * t115;
-    let t118 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t60
+    let t47 = p.a2_q3_mass * t41 + p.a2_q2_mass * t39;
+    let t48 = s_a2_q2 * t45 + c_a2_q2 * t46;
+    let t49 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t39
+        + p.a2_q3_origin_x * p.a2_q3_mass * t41 + c_a2_q3 * t44;
+    let t50 = p.a2_q1_mass * t38 + t47;
+    let t51 = p.a2_q1_mass * t37 + t48;
+    let t52 = w_a2_q1_y * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t37
+        + p.a2_q2_origin_z * t48
+        + (w_a2_q2_y * p.a2_q2_inertia_yy
+            + (w_a2_q3_y * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t42)
+            - p.a2_q2_mass * p.a2_q2_com_x * t40 - p.a2_q3_origin_x * t43);
+    let t53 = w_a2_q1_x * p.a2_q1_inertia_xx + s_a2_q2 * t49 + c_a2_q2 * s_a2_q3 * t44
+        - p.a2_q1_mass * p.a2_q1_com_z * t38 - p.a2_q2_origin_z * t47;
+    let t54 = v_a2_q1_z * p.a2_q1_mass + c_a2_q2 * t45 - s_a2_q2 * t46;
+    let t55 = c_a2_q1 * t50 + s_a2_q1 * t51;
+    let t56 = c_a2_q1 * t51 - s_a2_q1 * t50;
+    let t57 = c_a1_q3 * p.a1_q3_mass * t36 - s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t58 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t35;
+    let t59 = p.a1_q2_mass * t34 + t57;
+    let t60 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t36
         + c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t119 = c_a1_q2 * t118;
-    let t120 = p.a1_q2_origin_z * (t117 + t119);
-    let t121 = p.a1_q2_mass * p.a1_q2_com_x * t58;
-    let t122 = p.a1_q3_origin_x * (t111 - t112);
-    let t123 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t57
-        + p.a1_q3_origin_x * p.a1_q3_mass * t59 + c_a1_q3 * t114;
-    let t124 = -t76 - t78 - t81;
-    let t125 = s_a1_q1 * t124;
-    let t126 = t76 + t78 + t81;
-    let t127 = c_a1_q1 * t126;
-    let t128 = p.a1_q1_mass * t55 + t117 + t119;
-    let t129 = s_a1_q1 * t128;
-    let t130 = c_a1_q1 * t128;
-    let t131 = -(t75 - t113) - (t77 - t121 - t122) - (t79 + t82 + t120);
-    let t132 = t75 + t77 + t79 + t82 - t113 + t120 - t121 - t122;
-    let t133 = w_a1_q1_x * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t76 - t78)
-        + s_a1_q2 * t123 + c_a1_q2 * s_a1_q3 * t114 - p.a1_q1_mass * p.a1_q1_com_z * t56;
-    let t134 = s_a1_q2 * t118;
-    let t135 = t80 + t116 - t134;
-    let t136 = t127 + t129;
-    let t137 = t125 + t130;
-    let t138 = t72 + t80 + (t13 + t14) * p.platform_mass + t89 - t107 + t116 - t134;
-    let t139 = -t83 - t110 - t137;
-    let t140 = t83 + t98 + t103 + t125 + t130;
-    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t105 + s_a2_q1 * t106
-        + p.a2_mount_z * t110 + c_a1_q1 * t132 + s_a1_q1 * t133 + p.a1_mount_z * t137
-        - p.a2_mount_x * t108 - p.a1_mount_x * t135;
-    let t141 = w_platform_z * p.platform_inertia_zz + c_a2_q2 * t96
-        - s_a2_q2 * s_a2_q3 * t87 + p.a2_mount_x * t109 + c_a1_q2 * t123
-        - s_a1_q2 * s_a1_q3 * t114 + p.a1_mount_x * t136 - p.a2_mount_y * t110
-        - p.a1_mount_y * t137;
-    let t142 = w_platform_x * p.platform_inertia_xx + s_a2_q1 * t104 + c_a2_q1 * t106
-        + p.a2_mount_y * t108 + s_a1_q1 * t131 + c_a1_q1 * t133 + p.a1_mount_y * t135
-        - p.a2_mount_z * t109 - p.a1_mount_z * t136;
-    let t143 = c_pitch * t138 + s_pitch * t139;
-    let t144 = (t2 + t3) * p.platform_mass + t100 + t102 + t127 + t129;
-    let t145 = c_roll * t144 - s_roll * t143;
-    let t146 = s_pitch * t138 + c_pitch * t140;
-    let t147 = t5 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t148 = s_a2_q2 * t147 + t6 * c_a2_q2;
-    let t149 = c_a2_q2 * t147 - t6 * s_a2_q2;
-    let t150 = s_a2_q3 * t149 + c_a2_q3 * t148;
-    let t151 = c_a2_q3 * t149 - s_a2_q3 * t148;
-    let t152 = p.a2_q2_mass * t148 + c_a2_q3 * p.a2_q3_mass * t150
-        - s_a2_q3 * p.a2_q3_mass * t151;
-    let t153 = p.a2_q2_mass * t149 + s_a2_q3 * p.a2_q3_mass * t150
-        + c_a2_q3 * p.a2_q3_mass * t151;
-    let t154 = t5 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t155 = s_a1_q2 * t154 + t6 * c_a1_q2;
-    let t156 = c_a1_q2 * t154 - t6 * s_a1_q2;
-    let t157 = s_a1_q3 * t156 + c_a1_q3 * t155;
-    let t158 = c_a1_q3 * t156 - s_a1_q3 * t155;
-    let t159 = p.a1_q2_mass * t155 + c_a1_q3 * p.a1_q3_mass * t157
-        - s_a1_q3 * p.a1_q3_mass * t158;
-    let t160 = p.a1_q2_mass * t156 + s_a1_q3 * p.a1_q3_mass * t157
-        + c_a1_q3 * p.a1_q3_mass * t158;
-    let t161 = t6 * p.a2_q1_mass + t6 * p.a1_q1_mass + t6 * p.platform_mass
-        + c_a2_q2 * t152 - s_a2_q2 * t153 + c_a1_q2 * t159 - s_a1_q2 * t160;
-    let t162 = t5 * p.platform_mass;
-    let t163 = -s_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
-    let t164 = p.a2_q3_mass * t163;
-    let t165 = p.a2_q2_mass * t163;
-    let t166 = p.a2_q1_mass * t163;
-    let t167 = s_a2_q1 * (-t164 - t165 - t166);
-    let t168 = p.a2_q1_mass * t147 + s_a2_q2 * t152 + c_a2_q2 * t153;
-    let t169 = c_a2_q1 * t168;
-    let t170 = -s_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
-    let t171 = p.a1_q3_mass * t170;
-    let t172 = p.a1_q2_mass * t170;
-    let t173 = p.a1_q1_mass * t170;
-    let t174 = s_a1_q1 * (-t171 - t172 - t173);
-    let t175 = p.a1_q1_mass * t154 + s_a1_q2 * t159 + c_a1_q2 * t160;
-    let t176 = c_a1_q1 * t175;
-    let t177 = t7 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t178 = s_a2_q2 * t177 + t8 * c_a2_q2;
-    let t179 = c_a2_q2 * t177 - t8 * s_a2_q2;
-    let t180 = s_a2_q3 * t179 + c_a2_q3 * t178;
-    let t181 = c_a2_q3 * t179 - s_a2_q3 * t178;
-    let t182 = p.a2_q2_mass * t178 + c_a2_q3 * p.a2_q3_mass * t180
-        - s_a2_q3 * p.a2_q3_mass * t181;
-    let t183 = p.a2_q2_mass * t179 + s_a2_q3 * p.a2_q3_mass * t180
-        + c_a2_q3 * p.a2_q3_mass * t181;
-    let t184 = t7 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t185 = s_a1_q2 * t184 + t8 * c_a1_q2;
-    let t186 = c_a1_q2 * t184 - t8 * s_a1_q2;
-    let t187 = s_a1_q3 * t186 + c_a1_q3 * t185;
-    let t188 = c_a1_q3 * t186 - s_a1_q3 * t185;
-    let t189 = p.a1_q2_mass * t185 + c_a1_q3 * p.a1_q3_mass * t187
-        - s_a1_q3 * p.a1_q3_mass * t188;
-    let t190 = p.a1_q2_mass * t186 + s_a1_q3 * p.a1_q3_mass * t187
-        + c_a1_q3 * p.a1_q3_mass * t188;
-    let t191 = t8 * p.a2_q1_mass + t8 * p.a1_q1_mass + t8 * p.platform_mass
-        + c_a2_q2 * t182 - s_a2_q2 * t183 + c_a1_q2 * t189 - s_a1_q2 * t190;
-    let t192 = t7 * p.platform_mass;
-    let t193 = c_yaw * c_roll * c_a2_q1 - t7 * s_a2_q1;
-    let t194 = p.a2_q3_mass * t193;
-    let t195 = p.a2_q2_mass * t193;
-    let t196 = p.a2_q1_mass * t193;
-    let t197 = s_a2_q1 * (-t194 - t195 - t196);
-    let t198 = p.a2_q1_mass * t177 + s_a2_q2 * t182 + c_a2_q2 * t183;
-    let t199 = c_a2_q1 * t198;
-    let t200 = c_yaw * c_roll * c_a1_q1 - t7 * s_a1_q1;
-    let t201 = p.a1_q3_mass * t200;
-    let t202 = p.a1_q2_mass * t200;
-    let t203 = p.a1_q1_mass * t200;
-    let t204 = s_a1_q1 * (-t201 - t202 - t203);
-    let t205 = p.a1_q1_mass * t184 + s_a1_q2 * t189 + c_a1_q2 * t190;
-    let t206 = c_a1_q1 * t205;
-    let t207 = s_pitch * t191 + c_pitch * (t192 + t197 + t199 + t204 + t206);
-    let t208 = c_roll
-        * (c_yaw * c_roll * p.platform_mass + c_a2_q1 * (t194 + t195 + t196)
-            + s_a2_q1 * t198 + c_a1_q1 * (t201 + t202 + t203) + s_a1_q1 * t205)
-        - s_roll * (c_pitch * t191 + s_pitch * (-t192 - t197 - t199 - t204 - t206));
-    let t209 = c_yaw * t207 - s_yaw * t208;
-    let t210 = t51 * p.a2_q2_mass + c_a2_q3 * t54 * p.a2_q3_mass
-        - s_a2_q3 * t53 * p.a2_q3_mass;
-    let t211 = t50 * p.a2_q2_mass + s_a2_q3 * t54 * p.a2_q3_mass
-        + c_a2_q3 * t53 * p.a2_q3_mass;
-    let t212 = t31 * p.a1_q2_mass + c_a1_q3 * t34 * p.a1_q3_mass
-        - s_a1_q3 * t33 * p.a1_q3_mass;
-    let t213 = t30 * p.a1_q2_mass + s_a1_q3 * t34 * p.a1_q3_mass
-        + c_a1_q3 * t33 * p.a1_q3_mass;
-    let t214 = c_roll * c_pitch * p.a2_q1_mass + c_roll * c_pitch * p.a1_q1_mass
-        + c_roll * c_pitch * p.platform_mass + c_a2_q2 * t210 - s_a2_q2 * t211
-        + c_a1_q2 * t212 - s_a1_q2 * t213;
-    let t215 = c_roll * s_pitch * p.platform_mass;
-    let t216 = t45 * p.a2_q3_mass;
-    let t217 = t45 * p.a2_q2_mass;
-    let t218 = t45 * p.a2_q1_mass;
-    let t219 = s_a2_q1 * (-t216 - t217 - t218);
-    let t220 = t44 * p.a2_q1_mass + s_a2_q2 * t210 + c_a2_q2 * t211;
-    let t221 = c_a2_q1 * t220;
-    let t222 = t25 * p.a1_q3_mass;
-    let t223 = t25 * p.a1_q2_mass;
-    let t224 = t25 * p.a1_q1_mass;
-    let t225 = s_a1_q1 * (-t222 - t223 - t224);
-    let t226 = t24 * p.a1_q1_mass + s_a1_q2 * t212 + c_a1_q2 * t213;
-    let t227 = c_a1_q1 * t226;
-    let t228 = s_pitch * t214 + c_pitch * (-t215 + t219 + t221 + t225 + t227);
-    let t229 = s_roll * p.platform_mass + c_a2_q1 * (t216 + t217 + t218) + s_a2_q1 * t220
-        + c_a1_q1 * (t222 + t223 + t224) + s_a1_q1 * t226;
-    let t230 = c_pitch * t214 + s_pitch * (t215 - t219 - t221 - t225 - t227);
-    let t231 = c_roll * t229 - s_roll * t230;
-    let t232 = c_yaw * t228 - s_yaw * t231;
-    let t233 = c_yaw * t231 + s_yaw * t228;
-    let t234 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t235 = p.a2_q1_mass * t234;
-    let t236 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t237 = p.a1_q1_mass * t236;
-    let t238 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t239 = c_a2_q1 * t238;
-    let t240 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t241 = s_a2_q1 * t240;
-    let t242 = t239 + t241 + t45 * p.a2_q2_origin_z;
-    let t243 = s_a2_q2 * t242;
-    let t244 = c_a2_q2 * t234;
-    let t245 = t243 + t244 - t45 * p.a2_q2_com_x;
-    let t246 = c_a2_q2 * t242 - s_a2_q2 * t234;
-    let t247 = t243 + t244 - t45 * p.a2_q3_origin_x;
-    let t248 = s_a2_q3 * t246 + c_a2_q3 * t247 - t45 * p.a2_q3_com_x;
-    let t249 = c_a2_q3 * p.a2_q3_mass * t248;
-    let t250 = c_a2_q3 * t246 - s_a2_q3 * t247;
-    let t251 = s_a2_q3 * p.a2_q3_mass * t250;
-    let t252 = p.a2_q2_mass * t245 + t249 - t251;
-    let t253 = c_a2_q2 * t252;
-    let t254 = p.a2_q2_mass * t246 + s_a2_q3 * p.a2_q3_mass * t248
-        + c_a2_q3 * p.a2_q3_mass * t250;
-    let t255 = s_a2_q2 * t254;
-    let t256 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t257 = c_a1_q1 * t256;
-    let t258 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t259 = s_a1_q1 * t258;
-    let t260 = t257 + t259 + t25 * p.a1_q2_origin_z;
-    let t261 = s_a1_q2 * t260;
-    let t262 = c_a1_q2 * t236;
-    let t263 = t261 + t262 - t25 * p.a1_q2_com_x;
-    let t264 = c_a1_q2 * t260 - s_a1_q2 * t236;
-    let t265 = t261 + t262 - t25 * p.a1_q3_origin_x;
-    let t266 = s_a1_q3 * t264 + c_a1_q3 * t265 - t25 * p.a1_q3_com_x;
-    let t267 = c_a1_q3 * p.a1_q3_mass * t266;
-    let t268 = c_a1_q3 * t264 - s_a1_q3 * t265;
-    let t269 = s_a1_q3 * p.a1_q3_mass * t268;
-    let t270 = p.a1_q2_mass * t263 + t267 - t269;
-    let t271 = c_a1_q2 * t270;
-    let t272 = p.a1_q2_mass * t264 + s_a1_q3 * p.a1_q3_mass * t266
-        + c_a1_q3 * p.a1_q3_mass * t268;
-    let t273 = s_a1_q2 * t272;
-    let t274 = t235 + t237 + t253 - t255 + t271 - t273;
-    let t275 = c_a2_q1 * t240;
-    let t276 = s_a2_q1 * t238;
-    let t277 = t44 * p.a2_q2_origin_z;
-    let t278 = t275 - t276 - t277 + t51 * p.a2_q3_origin_x + t54 * p.a2_q3_com_x;
-    let t279 = p.a2_q3_mass * t278;
-    let t280 = t275 - t276 - t277 + t51 * p.a2_q2_com_x;
-    let t281 = p.a2_q2_mass * t280;
-    let t282 = t275 - t276 - t44 * p.a2_q1_com_z;
-    let t283 = p.a2_q1_mass * t282;
-    let t284 = s_a2_q1 * (-t279 - t281 - t283);
-    let t285 = t239 + t241 + t45 * p.a2_q1_com_z;
-    let t286 = s_a2_q2 * t252;
-    let t287 = c_a2_q2 * t254;
-    let t288 = p.a2_q1_mass * t285 + t286 + t287;
-    let t289 = c_a2_q1 * t288;
-    let t290 = c_a1_q1 * t258;
-    let t291 = s_a1_q1 * t256;
-    let t292 = t24 * p.a1_q2_origin_z;
-    let t293 = t290 - t291 - t292 + t31 * p.a1_q3_origin_x + t34 * p.a1_q3_com_x;
-    let t294 = p.a1_q3_mass * t293;
-    let t295 = t290 - t291 - t292 + t31 * p.a1_q2_com_x;
-    let t296 = p.a1_q2_mass * t295;
-    let t297 = t290 - t291 - t24 * p.a1_q1_com_z;
-    let t298 = p.a1_q1_mass * t297;
-    let t299 = s_a1_q1 * (-t294 - t296 - t298);
-    let t300 = t257 + t259 + t25 * p.a1_q1_com_z;
-    let t301 = s_a1_q2 * t270;
-    let t302 = c_a1_q2 * t272;
-    let t303 = p.a1_q1_mass * t300 + t301 + t302;
-    let t304 = c_a1_q1 * t303;
-    let t305 = s_pitch * t274 + c_pitch * (t284 + t289 + t299 + t304);
-    let t306 = c_a2_q1 * (t279 + t281 + t283);
-    let t307 = s_a2_q1 * t288;
-    let t308 = c_a1_q1 * (t294 + t296 + t298);
-    let t309 = s_a1_q1 * t303;
-    let t310 = t306 + t307 + t308 + t309;
-    let t311 = t284 + t289;
-    let t312 = t299 + t304;
-    let t313 = c_pitch * t274 + s_pitch * (-t284 - t289 - t299 - t304);
-    let t314 = c_roll * t310 - s_roll * t313;
-    let t315 = c_yaw * t305 - s_yaw * t314;
-    let t316 = c_yaw * t314 + s_yaw * t305;
-    let t317 = c_roll * t313 + s_roll * t310;
-    let t318 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t319 = t54 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t278;
-    let t320 = t51 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t280
-        + p.a2_q3_origin_x * p.a2_q3_mass * t278 + c_a2_q3 * t319;
-    let t321 = t306 + t307;
-    let t322 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t323 = t34 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t293;
-    let t324 = t31 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t295
-        + p.a1_q3_origin_x * p.a1_q3_mass * t293 + c_a1_q3 * t323;
-    let t325 = t308 + t309;
-    let t326 = t45 * p.a2_q3_inertia_yy;
-    let t327 = t45 * p.a2_q2_inertia_yy;
-    let t328 = t45 * p.a2_q1_inertia_yy;
-    let t329 = p.a2_q1_mass * p.a2_q1_com_z * t285;
-    let t330 = p.a2_q3_mass * p.a2_q3_com_x * t248;
-    let t331 = p.a2_q2_origin_z * (t286 + t287);
-    let t332 = p.a2_q2_mass * p.a2_q2_com_x * t245;
-    let t333 = p.a2_q3_origin_x * (t249 - t251);
-    let t334 = t44 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t279 - t281)
-        + s_a2_q2 * t320 + c_a2_q2 * s_a2_q3 * t319
-        - p.a2_q1_mass * p.a2_q1_com_z * t282;
-    let t335 = t25 * p.a1_q3_inertia_yy;
-    let t336 = t25 * p.a1_q2_inertia_yy;
-    let t337 = t25 * p.a1_q1_inertia_yy;
-    let t338 = p.a1_q1_mass * p.a1_q1_com_z * t300;
-    let t339 = p.a1_q3_mass * p.a1_q3_com_x * t266;
-    let t340 = p.a1_q2_origin_z * (t301 + t302);
-    let t341 = p.a1_q2_mass * p.a1_q2_com_x * t263;
-    let t342 = p.a1_q3_origin_x * (t267 - t269);
-    let t343 = t24 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t294 - t296)
-        + s_a1_q2 * t324 + c_a1_q2 * s_a1_q3 * t323
-        - p.a1_q1_mass * p.a1_q1_com_z * t297;
-    let t344 = t235 + t253 - t255;
-    let t345 = t237 + t271 - t273;
-    let t346 = c_pitch * p.a2_mount_y * p.a2_q1_mass;
-    let t347 = c_pitch * p.a1_mount_y * p.a1_q1_mass;
-    let t348 = s_pitch * p.a2_mount_y * c_a2_q1;
-    let t349 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t350 = s_a2_q1 * t349;
-    let t351 = -t348 + t350 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
-    let t352 = s_a2_q2 * t351;
-    let t353 = c_pitch * p.a2_mount_y * c_a2_q2;
-    let t354 = t352 + t353 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
-    let t355 = c_a2_q2 * t351 - c_pitch * p.a2_mount_y * s_a2_q2;
-    let t356 = t352 + t353 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
-    let t357 = s_a2_q3 * t355 + c_a2_q3 * t356 + c_pitch * s_a2_q1 * p.a2_q3_com_x;
-    let t358 = c_a2_q3 * p.a2_q3_mass * t357;
-    let t359 = c_a2_q3 * t355 - s_a2_q3 * t356;
-    let t360 = s_a2_q3 * p.a2_q3_mass * t359;
-    let t361 = p.a2_q2_mass * t354 + t358 - t360;
-    let t362 = c_a2_q2 * t361;
-    let t363 = p.a2_q2_mass * t355 + s_a2_q3 * p.a2_q3_mass * t357
-        + c_a2_q3 * p.a2_q3_mass * t359;
-    let t364 = s_a2_q2 * t363;
-    let t365 = s_pitch * p.a1_mount_y * c_a1_q1;
-    let t366 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t367 = s_a1_q1 * t366;
-    let t368 = -t365 + t367 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
-    let t369 = s_a1_q2 * t368;
-    let t370 = c_pitch * p.a1_mount_y * c_a1_q2;
-    let t371 = t369 + t370 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
-    let t372 = c_a1_q2 * t368 - c_pitch * p.a1_mount_y * s_a1_q2;
-    let t373 = t369 + t370 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
-    let t374 = s_a1_q3 * t372 + c_a1_q3 * t373 + c_pitch * s_a1_q1 * p.a1_q3_com_x;
-    let t375 = c_a1_q3 * p.a1_q3_mass * t374;
-    let t376 = c_a1_q3 * t372 - s_a1_q3 * t373;
-    let t377 = s_a1_q3 * p.a1_q3_mass * t376;
-    let t378 = p.a1_q2_mass * t371 + t375 - t377;
-    let t379 = c_a1_q2 * t378;
-    let t380 = p.a1_q2_mass * t372 + s_a1_q3 * p.a1_q3_mass * t374
-        + c_a1_q3 * p.a1_q3_mass * t376;
-    let t381 = s_a1_q2 * t380;
-    let t382 = t346 + t347 + t362 - t364 + t379 - t381;
-    let t383 = c_a2_q1 * t349;
-    let t384 = s_pitch * p.a2_mount_y * s_a2_q1;
-    let t385 = c_pitch * c_a2_q1 * p.a2_q2_origin_z;
-    let t386 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t387 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t386;
-    let t388 = t383 + t384 - t385 + p.a2_q3_origin_x * t386 + p.a2_q3_com_x * t387;
-    let t389 = p.a2_q3_mass * t388;
-    let t390 = t383 + t384 - t385 + p.a2_q2_com_x * t386;
-    let t391 = p.a2_q2_mass * t390;
-    let t392 = t383 + t384 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
-    let t393 = p.a2_q1_mass * t392;
-    let t394 = s_a2_q1 * (-t389 - t391 - t393);
-    let t395 = -t348 + t350 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
-    let t396 = s_a2_q2 * t361;
-    let t397 = c_a2_q2 * t363;
-    let t398 = p.a2_q1_mass * t395 + t396 + t397;
-    let t399 = c_a2_q1 * t398;
-    let t400 = c_a1_q1 * t366;
-    let t401 = s_pitch * p.a1_mount_y * s_a1_q1;
-    let t402 = c_pitch * c_a1_q1 * p.a1_q2_origin_z;
-    let t403 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t404 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t403;
-    let t405 = t400 + t401 - t402 + p.a1_q3_origin_x * t403 + p.a1_q3_com_x * t404;
-    let t406 = p.a1_q3_mass * t405;
-    let t407 = t400 + t401 - t402 + p.a1_q2_com_x * t403;
-    let t408 = p.a1_q2_mass * t407;
-    let t409 = t400 + t401 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
-    let t410 = p.a1_q1_mass * t409;
-    let t411 = s_a1_q1 * (-t406 - t408 - t410);
-    let t412 = -t365 + t367 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
-    let t413 = s_a1_q2 * t378;
-    let t414 = c_a1_q2 * t380;
-    let t415 = p.a1_q1_mass * t412 + t413 + t414;
-    let t416 = c_a1_q1 * t415;
-    let t417 = s_pitch * t382 + c_pitch * (t394 + t399 + t411 + t416);
-    let t418 = c_a2_q1 * (t389 + t391 + t393);
-    let t419 = s_a2_q1 * t398;
-    let t420 = c_a1_q1 * (t406 + t408 + t410);
-    let t421 = s_a1_q1 * t415;
-    let t422 = t418 + t419 + t420 + t421;
-    let t423 = t394 + t399;
-    let t424 = t411 + t416;
-    let t425 = c_pitch * t382 + s_pitch * (-t394 - t399 - t411 - t416);
-    let t426 = c_roll * t422 - s_roll * t425;
-    let t427 = c_yaw * t417 - s_yaw * t426;
-    let t428 = c_yaw * t426 + s_yaw * t417;
-    let t429 = c_roll * t425 + s_roll * t422;
-    let t430 = p.a2_q3_inertia_zz * t387 + p.a2_q3_mass * p.a2_q3_com_x * t388;
-    let t431 = p.a2_q2_inertia_zz * t386 + p.a2_q2_mass * p.a2_q2_com_x * t390
-        + p.a2_q3_origin_x * p.a2_q3_mass * t388 + c_a2_q3 * t430;
-    let t432 = t418 + t419;
-    let t433 = p.a1_q3_inertia_zz * t404 + p.a1_q3_mass * p.a1_q3_com_x * t405;
-    let t434 = p.a1_q2_inertia_zz * t403 + p.a1_q2_mass * p.a1_q2_com_x * t407
-        + p.a1_q3_origin_x * p.a1_q3_mass * t405 + c_a1_q3 * t433;
-    let t435 = t420 + t421;
-    let t436 = s_pitch * p.platform_inertia_zz + c_a2_q2 * t431
-        - s_a2_q2 * s_a2_q3 * t430 + p.a2_mount_x * t432 + c_a1_q2 * t434
-        - s_a1_q2 * s_a1_q3 * t433 + p.a1_mount_x * t435 - p.a2_mount_y * t423
-        - p.a1_mount_y * t424;
-    let t437 = c_pitch * s_a2_q1 * p.a2_q3_inertia_yy;
-    let t438 = c_pitch * s_a2_q1 * p.a2_q2_inertia_yy;
-    let t439 = c_pitch * s_a2_q1 * p.a2_q1_inertia_yy;
-    let t440 = p.a2_q1_mass * p.a2_q1_com_z * t395;
-    let t441 = p.a2_q3_mass * p.a2_q3_com_x * t357;
-    let t442 = p.a2_q2_origin_z * (t396 + t397);
-    let t443 = p.a2_q2_mass * p.a2_q2_com_x * t354;
-    let t444 = p.a2_q3_origin_x * (t358 - t360);
-    let t445 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t389 - t391)
-        + s_a2_q2 * t431 + c_a2_q2 * s_a2_q3 * t430
-        - p.a2_q1_mass * p.a2_q1_com_z * t392;
-    let t446 = c_pitch * s_a1_q1 * p.a1_q3_inertia_yy;
-    let t447 = c_pitch * s_a1_q1 * p.a1_q2_inertia_yy;
-    let t448 = c_pitch * s_a1_q1 * p.a1_q1_inertia_yy;
-    let t449 = p.a1_q1_mass * p.a1_q1_com_z * t412;
-    let t450 = p.a1_q3_mass * p.a1_q3_com_x * t374;
-    let t451 = p.a1_q2_origin_z * (t413 + t414);
-    let t452 = p.a1_q2_mass * p.a1_q2_com_x * t371;
-    let t453 = p.a1_q3_origin_x * (t375 - t377);
-    let t454 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t406 - t408)
-        + s_a1_q2 * t434 + c_a1_q2 * s_a1_q3 * t433
-        - p.a1_q1_mass * p.a1_q1_com_z * t409;
-    let t455 = t346 + t362 - t364;
-    let t456 = t347 + t379 - t381;
-    let t457 = c_pitch * p.platform_inertia_xx
-        + s_a2_q1 * (t437 + t438 + t439 - t440 + t441 - t442 + t443 + t444)
-        + c_a2_q1 * t445 + p.a2_mount_y * t455
-        + s_a1_q1 * (t446 + t447 + t448 - t449 + t450 - t451 + t452 + t453)
-        + c_a1_q1 * t454 + p.a1_mount_y * t456 - p.a2_mount_z * t432
-        - p.a1_mount_z * t435;
-    let t458 = c_roll * c_pitch * t436
+    let t61 = p.a1_q3_mass * t35 + p.a1_q2_mass * t33;
+    let t62 = s_a1_q2 * t59 + c_a1_q2 * t60;
+    let t63 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t33
+        + p.a1_q3_origin_x * p.a1_q3_mass * t35 + c_a1_q3 * t58;
+    let t64 = p.a1_q1_mass * t32 + t61;
+    let t65 = p.a1_q1_mass * t31 + t62;
+    let t66 = w_a1_q1_y * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t31
+        + p.a1_q2_origin_z * t62
+        + (w_a1_q2_y * p.a1_q2_inertia_yy
+            + (w_a1_q3_y * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t36)
+            - p.a1_q2_mass * p.a1_q2_com_x * t34 - p.a1_q3_origin_x * t57);
+    let t67 = w_a1_q1_x * p.a1_q1_inertia_xx + s_a1_q2 * t63 + c_a1_q2 * s_a1_q3 * t58
+        - p.a1_q1_mass * p.a1_q1_com_z * t32 - p.a1_q2_origin_z * t61;
+    let t68 = v_a1_q1_z * p.a1_q1_mass + c_a1_q2 * t59 - s_a1_q2 * t60;
+    let t69 = c_a1_q1 * t64 + s_a1_q1 * t65;
+    let t70 = c_a1_q1 * t65 - s_a1_q1 * t64;
+    let t71 = v_platform_z * p.platform_mass + t54 + t68;
+    let t72 = v_platform_x * p.platform_mass + t56 + t70;
+    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t52 + s_a2_q1 * t53
+        + p.a2_mount_z * t56 + c_a1_q1 * t66 + s_a1_q1 * t67 + p.a1_mount_z * t70
+        - p.a2_mount_x * t54 - p.a1_mount_x * t68;
+    let t73 = w_platform_z * p.platform_inertia_zz
+        + (c_a2_q2 * t49 - s_a2_q2 * s_a2_q3 * t44) + p.a2_mount_x * t55
+        + (c_a1_q2 * t63 - s_a1_q2 * s_a1_q3 * t58) + p.a1_mount_x * t69
+        - p.a2_mount_y * t56 - p.a1_mount_y * t70;
+    let t74 = w_platform_x * p.platform_inertia_xx + c_a2_q1 * t53 + p.a2_mount_y * t54
+        + c_a1_q1 * t67 + p.a1_mount_y * t68 - s_a2_q1 * t52 - p.a2_mount_z * t55
+        - s_a1_q1 * t66 - p.a1_mount_z * t69;
+    let t75 = c_pitch * t71 - s_pitch * t72;
+    let t76 = v_platform_y * p.platform_mass + t55 + t69;
+    let t77 = c_roll * t76 - s_roll * t75;
+    let t78 = s_pitch * t71 + c_pitch * t72;
+    let t79 = t3 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t80 = s_a2_q2 * t79 + t4 * c_a2_q2;
+    let t81 = c_a2_q2 * t79 - t4 * s_a2_q2;
+    let t82 = s_a2_q3 * t81 + c_a2_q3 * t80;
+    let t83 = c_a2_q3 * t81 - s_a2_q3 * t80;
+    let t84 = p.a2_q2_mass * t80
+        + (c_a2_q3 * p.a2_q3_mass * t82 - s_a2_q3 * p.a2_q3_mass * t83);
+    let t85 = p.a2_q2_mass * t81 + s_a2_q3 * p.a2_q3_mass * t82
+        + c_a2_q3 * p.a2_q3_mass * t83;
+    let t86 = t3 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t87 = s_a1_q2 * t86 + t4 * c_a1_q2;
+    let t88 = c_a1_q2 * t86 - t4 * s_a1_q2;
+    let t89 = s_a1_q3 * t88 + c_a1_q3 * t87;
+    let t90 = c_a1_q3 * t88 - s_a1_q3 * t87;
+    let t91 = p.a1_q2_mass * t87
+        + (c_a1_q3 * p.a1_q3_mass * t89 - s_a1_q3 * p.a1_q3_mass * t90);
+    let t92 = p.a1_q2_mass * t88 + s_a1_q3 * p.a1_q3_mass * t89
+        + c_a1_q3 * p.a1_q3_mass * t90;
+    let t93 = t4 * p.platform_mass + (t4 * p.a2_q1_mass + c_a2_q2 * t84 - s_a2_q2 * t85)
+        + (t4 * p.a1_q1_mass + c_a1_q2 * t91 - s_a1_q2 * t92);
+    let t94 = p.a2_q1_mass * t79 + (s_a2_q2 * t84 + c_a2_q2 * t85);
+    let t95 = -s_yaw * c_roll * c_a2_q1 - t3 * s_a2_q1;
+    let t96 = p.a2_q1_mass * t95 + (p.a2_q3_mass * t95 + p.a2_q2_mass * t95);
+    let t97 = p.a1_q1_mass * t86 + (s_a1_q2 * t91 + c_a1_q2 * t92);
+    let t98 = -s_yaw * c_roll * c_a1_q1 - t3 * s_a1_q1;
+    let t99 = p.a1_q1_mass * t98 + (p.a1_q3_mass * t98 + p.a1_q2_mass * t98);
+    let t100 = t3 * p.platform_mass + (c_a2_q1 * t94 - s_a2_q1 * t96)
+        + (c_a1_q1 * t97 - s_a1_q1 * t99);
+    let t101 = t5 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t102 = s_a2_q2 * t101 + t6 * c_a2_q2;
+    let t103 = c_a2_q2 * t101 - t6 * s_a2_q2;
+    let t104 = s_a2_q3 * t103 + c_a2_q3 * t102;
+    let t105 = c_a2_q3 * t103 - s_a2_q3 * t102;
+    let t106 = p.a2_q2_mass * t102
+        + (c_a2_q3 * p.a2_q3_mass * t104 - s_a2_q3 * p.a2_q3_mass * t105);
+    let t107 = p.a2_q2_mass * t103 + s_a2_q3 * p.a2_q3_mass * t104
+        + c_a2_q3 * p.a2_q3_mass * t105;
+    let t108 = t5 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t109 = s_a1_q2 * t108 + t6 * c_a1_q2;
+    let t110 = c_a1_q2 * t108 - t6 * s_a1_q2;
+    let t111 = s_a1_q3 * t110 + c_a1_q3 * t109;
+    let t112 = c_a1_q3 * t110 - s_a1_q3 * t109;
+    let t113 = p.a1_q2_mass * t109
+        + (c_a1_q3 * p.a1_q3_mass * t111 - s_a1_q3 * p.a1_q3_mass * t112);
+    let t114 = p.a1_q2_mass * t110 + s_a1_q3 * p.a1_q3_mass * t111
+        + c_a1_q3 * p.a1_q3_mass * t112;
+    let t115 = t6 * p.platform_mass
+        + (t6 * p.a2_q1_mass + c_a2_q2 * t106 - s_a2_q2 * t107)
+        + (t6 * p.a1_q1_mass + c_a1_q2 * t113 - s_a1_q2 * t114);
+    let t116 = p.a2_q1_mass * t101 + (s_a2_q2 * t106 + c_a2_q2 * t107);
+    let t117 = c_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
+    let t118 = p.a2_q1_mass * t117 + (p.a2_q3_mass * t117 + p.a2_q2_mass * t117);
+    let t119 = p.a1_q1_mass * t108 + (s_a1_q2 * t113 + c_a1_q2 * t114);
+    let t120 = c_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
+    let t121 = p.a1_q1_mass * t120 + (p.a1_q3_mass * t120 + p.a1_q2_mass * t120);
+    let t122 = t5 * p.platform_mass + (c_a2_q1 * t116 - s_a2_q1 * t118)
+        + (c_a1_q1 * t119 - s_a1_q1 * t121);
+    let t123 = s_pitch * t115 + c_pitch * t122;
+    let t124 = c_roll
+        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t118 + s_a2_q1 * t116)
+            + (c_a1_q1 * t121 + s_a1_q1 * t119))
+        - s_roll * (c_pitch * t115 - s_pitch * t122);
+    let t125 = c_yaw * t123 - s_yaw * t124;
+    let t126 = t27 * p.a2_q2_mass
+        + (c_a2_q3 * t30 * p.a2_q3_mass - s_a2_q3 * t29 * p.a2_q3_mass);
+    let t127 = t26 * p.a2_q2_mass + s_a2_q3 * t30 * p.a2_q3_mass
+        + c_a2_q3 * t29 * p.a2_q3_mass;
+    let t128 = t16 * p.a1_q2_mass
+        + (c_a1_q3 * t19 * p.a1_q3_mass - s_a1_q3 * t18 * p.a1_q3_mass);
+    let t129 = t15 * p.a1_q2_mass + s_a1_q3 * t19 * p.a1_q3_mass
+        + c_a1_q3 * t18 * p.a1_q3_mass;
+    let t130 = c_roll * c_pitch * p.platform_mass
+        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t126 - s_a2_q2 * t127)
+        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t128 - s_a1_q2 * t129);
+    let t131 = t23 * p.a2_q1_mass + (s_a2_q2 * t126 + c_a2_q2 * t127);
+    let t132 = t24 * p.a2_q1_mass + (t24 * p.a2_q3_mass + t24 * p.a2_q2_mass);
+    let t133 = t12 * p.a1_q1_mass + (s_a1_q2 * t128 + c_a1_q2 * t129);
+    let t134 = t13 * p.a1_q1_mass + (t13 * p.a1_q3_mass + t13 * p.a1_q2_mass);
+    let t135 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t131 - s_a2_q1 * t132)
+        + (c_a1_q1 * t133 - s_a1_q1 * t134);
+    let t136 = s_pitch * t130 + c_pitch * t135;
+    let t137 = s_roll * p.platform_mass + (c_a2_q1 * t132 + s_a2_q1 * t131)
+        + (c_a1_q1 * t134 + s_a1_q1 * t133);
+    let t138 = c_pitch * t130 - s_pitch * t135;
+    let t139 = c_roll * t137 - s_roll * t138;
+    let t140 = c_yaw * t136 - s_yaw * t139;
+    let t141 = c_yaw * t139 + s_yaw * t136;
+    let t142 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
+    let t143 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
+    let t144 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
+    let t145 = c_a2_q1 * t143 + s_a2_q1 * t144;
+    let t146 = t145 + t24 * p.a2_q2_origin_z;
+    let t147 = s_a2_q2 * t146 + c_a2_q2 * t142;
+    let t148 = t147 - t24 * p.a2_q2_com_x;
+    let t149 = c_a2_q2 * t146 - s_a2_q2 * t142;
+    let t150 = t147 - t24 * p.a2_q3_origin_x;
+    let t151 = (s_a2_q3 * t149 + c_a2_q3 * t150) - t24 * p.a2_q3_com_x;
+    let t152 = c_a2_q3 * t149 - s_a2_q3 * t150;
+    let t153 = c_a2_q3 * p.a2_q3_mass * t151 - s_a2_q3 * p.a2_q3_mass * t152;
+    let t154 = p.a2_q2_mass * t148 + t153;
+    let t155 = p.a2_q2_mass * t149 + s_a2_q3 * p.a2_q3_mass * t151
+        + c_a2_q3 * p.a2_q3_mass * t152;
+    let t156 = p.a2_q1_mass * t142 + c_a2_q2 * t154 - s_a2_q2 * t155;
+    let t157 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
+    let t158 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
+    let t159 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
+    let t160 = c_a1_q1 * t158 + s_a1_q1 * t159;
+    let t161 = t160 + t13 * p.a1_q2_origin_z;
+    let t162 = s_a1_q2 * t161 + c_a1_q2 * t157;
+    let t163 = t162 - t13 * p.a1_q2_com_x;
+    let t164 = c_a1_q2 * t161 - s_a1_q2 * t157;
+    let t165 = t162 - t13 * p.a1_q3_origin_x;
+    let t166 = (s_a1_q3 * t164 + c_a1_q3 * t165) - t13 * p.a1_q3_com_x;
+    let t167 = c_a1_q3 * t164 - s_a1_q3 * t165;
+    let t168 = c_a1_q3 * p.a1_q3_mass * t166 - s_a1_q3 * p.a1_q3_mass * t167;
+    let t169 = p.a1_q2_mass * t163 + t168;
+    let t170 = p.a1_q2_mass * t164 + s_a1_q3 * p.a1_q3_mass * t166
+        + c_a1_q3 * p.a1_q3_mass * t167;
+    let t171 = p.a1_q1_mass * t157 + c_a1_q2 * t169 - s_a1_q2 * t170;
+    let t172 = t156 + t171;
+    let t173 = t145 + t24 * p.a2_q1_com_z;
+    let t174 = s_a2_q2 * t154 + c_a2_q2 * t155;
+    let t175 = p.a2_q1_mass * t173 + t174;
+    let t176 = c_a2_q1 * t144 - s_a2_q1 * t143;
+    let t177 = t176 - t23 * p.a2_q1_com_z;
+    let t178 = t176 - t23 * p.a2_q2_origin_z;
+    let t179 = (t178 + t27 * p.a2_q3_origin_x) + t30 * p.a2_q3_com_x;
+    let t180 = t178 + t27 * p.a2_q2_com_x;
+    let t181 = p.a2_q3_mass * t179 + p.a2_q2_mass * t180;
+    let t182 = p.a2_q1_mass * t177 + t181;
+    let t183 = c_a2_q1 * t175 - s_a2_q1 * t182;
+    let t184 = t160 + t13 * p.a1_q1_com_z;
+    let t185 = s_a1_q2 * t169 + c_a1_q2 * t170;
+    let t186 = p.a1_q1_mass * t184 + t185;
+    let t187 = c_a1_q1 * t159 - s_a1_q1 * t158;
+    let t188 = t187 - t12 * p.a1_q1_com_z;
+    let t189 = t187 - t12 * p.a1_q2_origin_z;
+    let t190 = (t189 + t16 * p.a1_q3_origin_x) + t19 * p.a1_q3_com_x;
+    let t191 = t189 + t16 * p.a1_q2_com_x;
+    let t192 = p.a1_q3_mass * t190 + p.a1_q2_mass * t191;
+    let t193 = p.a1_q1_mass * t188 + t192;
+    let t194 = c_a1_q1 * t186 - s_a1_q1 * t193;
+    let t195 = t183 + t194;
+    let t196 = s_pitch * t172 + c_pitch * t195;
+    let t197 = c_a2_q1 * t182 + s_a2_q1 * t175;
+    let t198 = c_a1_q1 * t193 + s_a1_q1 * t186;
+    let t199 = t197 + t198;
+    let t200 = c_pitch * t172 - s_pitch * t195;
+    let t201 = c_roll * t199 - s_roll * t200;
+    let t202 = c_yaw * t196 - s_yaw * t201;
+    let t203 = c_yaw * t201 + s_yaw * t196;
+    let t204 = c_roll * t200 + s_roll * t199;
+    let t205 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t206 = t30 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t179;
+    let t207 = t27 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t180
+        + p.a2_q3_origin_x * p.a2_q3_mass * t179 + c_a2_q3 * t206;
+    let t208 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t209 = t19 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t190;
+    let t210 = t16 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t191
+        + p.a1_q3_origin_x * p.a1_q3_mass * t190 + c_a1_q3 * t209;
+    let t211 = t24 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t173
+        + p.a2_q2_origin_z * t174
+        + (t24 * p.a2_q2_inertia_yy
+            + (t24 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t151)
+            - p.a2_q2_mass * p.a2_q2_com_x * t148 - p.a2_q3_origin_x * t153);
+    let t212 = t23 * p.a2_q1_inertia_xx + s_a2_q2 * t207 + c_a2_q2 * s_a2_q3 * t206
+        - p.a2_q1_mass * p.a2_q1_com_z * t177 - p.a2_q2_origin_z * t181;
+    let t213 = t13 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t184
+        + p.a1_q2_origin_z * t185
+        + (t13 * p.a1_q2_inertia_yy
+            + (t13 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t166)
+            - p.a1_q2_mass * p.a1_q2_com_x * t163 - p.a1_q3_origin_x * t168);
+    let t214 = t12 * p.a1_q1_inertia_xx + s_a1_q2 * t210 + c_a1_q2 * s_a1_q3 * t209
+        - p.a1_q1_mass * p.a1_q1_com_z * t188 - p.a1_q2_origin_z * t192;
+    let t215 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t216 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t215;
+    let t217 = t216 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
+    let t218 = s_a2_q2 * t217 + c_pitch * p.a2_mount_y * c_a2_q2;
+    let t219 = t218 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
+    let t220 = c_a2_q2 * t217 - c_pitch * p.a2_mount_y * s_a2_q2;
+    let t221 = t218 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
+    let t222 = (s_a2_q3 * t220 + c_a2_q3 * t221) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
+    let t223 = c_a2_q3 * t220 - s_a2_q3 * t221;
+    let t224 = c_a2_q3 * p.a2_q3_mass * t222 - s_a2_q3 * p.a2_q3_mass * t223;
+    let t225 = p.a2_q2_mass * t219 + t224;
+    let t226 = p.a2_q2_mass * t220 + s_a2_q3 * p.a2_q3_mass * t222
+        + c_a2_q3 * p.a2_q3_mass * t223;
+    let t227 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t225 - s_a2_q2 * t226;
+    let t228 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t229 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t228;
+    let t230 = t229 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
+    let t231 = s_a1_q2 * t230 + c_pitch * p.a1_mount_y * c_a1_q2;
+    let t232 = t231 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
+    let t233 = c_a1_q2 * t230 - c_pitch * p.a1_mount_y * s_a1_q2;
+    let t234 = t231 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
+    let t235 = (s_a1_q3 * t233 + c_a1_q3 * t234) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
+    let t236 = c_a1_q3 * t233 - s_a1_q3 * t234;
+    let t237 = c_a1_q3 * p.a1_q3_mass * t235 - s_a1_q3 * p.a1_q3_mass * t236;
+    let t238 = p.a1_q2_mass * t232 + t237;
+    let t239 = p.a1_q2_mass * t233 + s_a1_q3 * p.a1_q3_mass * t235
+        + c_a1_q3 * p.a1_q3_mass * t236;
+    let t240 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t238 - s_a1_q2 * t239;
+    let t241 = t227 + t240;
+    let t242 = t216 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
+    let t243 = s_a2_q2 * t225 + c_a2_q2 * t226;
+    let t244 = p.a2_q1_mass * t242 + t243;
+    let t245 = c_a2_q1 * t215 + s_pitch * p.a2_mount_y * s_a2_q1;
+    let t246 = t245 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
+    let t247 = t245 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
+    let t248 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t249 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t248;
+    let t250 = (t247 + p.a2_q3_origin_x * t248) + p.a2_q3_com_x * t249;
+    let t251 = t247 + p.a2_q2_com_x * t248;
+    let t252 = p.a2_q3_mass * t250 + p.a2_q2_mass * t251;
+    let t253 = p.a2_q1_mass * t246 + t252;
+    let t254 = c_a2_q1 * t244 - s_a2_q1 * t253;
+    let t255 = t229 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
+    let t256 = s_a1_q2 * t238 + c_a1_q2 * t239;
+    let t257 = p.a1_q1_mass * t255 + t256;
+    let t258 = c_a1_q1 * t228 + s_pitch * p.a1_mount_y * s_a1_q1;
+    let t259 = t258 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
+    let t260 = t258 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
+    let t261 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t262 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t261;
+    let t263 = (t260 + p.a1_q3_origin_x * t261) + p.a1_q3_com_x * t262;
+    let t264 = t260 + p.a1_q2_com_x * t261;
+    let t265 = p.a1_q3_mass * t263 + p.a1_q2_mass * t264;
+    let t266 = p.a1_q1_mass * t259 + t265;
+    let t267 = c_a1_q1 * t257 - s_a1_q1 * t266;
+    let t268 = t254 + t267;
+    let t269 = s_pitch * t241 + c_pitch * t268;
+    let t270 = c_a2_q1 * t253 + s_a2_q1 * t244;
+    let t271 = c_a1_q1 * t266 + s_a1_q1 * t257;
+    let t272 = t270 + t271;
+    let t273 = c_pitch * t241 - s_pitch * t268;
+    let t274 = c_roll * t272 - s_roll * t273;
+    let t275 = c_yaw * t269 - s_yaw * t274;
+    let t276 = c_yaw * t274 + s_yaw * t269;
+    let t277 = c_roll * t273 + s_roll * t272;
+    let t278 = p.a2_q3_inertia_zz * t249 + p.a2_q3_mass * p.a2_q3_com_x * t250;
+    let t279 = p.a2_q2_inertia_zz * t248 + p.a2_q2_mass * p.a2_q2_com_x * t251
+        + p.a2_q3_origin_x * p.a2_q3_mass * t250 + c_a2_q3 * t278;
+    let t280 = p.a1_q3_inertia_zz * t262 + p.a1_q3_mass * p.a1_q3_com_x * t263;
+    let t281 = p.a1_q2_inertia_zz * t261 + p.a1_q2_mass * p.a1_q2_com_x * t264
+        + p.a1_q3_origin_x * p.a1_q3_mass * t263 + c_a1_q3 * t280;
+    let t282 = s_pitch * p.platform_inertia_zz
+        + (c_a2_q2 * t279 - s_a2_q2 * s_a2_q3 * t278) + p.a2_mount_x * t270
+        + (c_a1_q2 * t281 - s_a1_q2 * s_a1_q3 * t280) + p.a1_mount_x * t271
+        - p.a2_mount_y * t254 - p.a1_mount_y * t267;
+    let t283 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
+        + p.a2_q1_mass * p.a2_q1_com_z * t242 + p.a2_q2_origin_z * t243
+        + (-c_pitch * s_a2_q1 * p.a2_q2_inertia_yy
+            + (-c_pitch * s_a2_q1 * p.a2_q3_inertia_yy
+                - p.a2_q3_mass * p.a2_q3_com_x * t222)
+            - p.a2_q2_mass * p.a2_q2_com_x * t219 - p.a2_q3_origin_x * t224);
+    let t284 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t279
+        + c_a2_q2 * s_a2_q3 * t278 - p.a2_q1_mass * p.a2_q1_com_z * t246
+        - p.a2_q2_origin_z * t252;
+    let t285 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
+        + p.a1_q1_mass * p.a1_q1_com_z * t255 + p.a1_q2_origin_z * t256
+        + (-c_pitch * s_a1_q1 * p.a1_q2_inertia_yy
+            + (-c_pitch * s_a1_q1 * p.a1_q3_inertia_yy
+                - p.a1_q3_mass * p.a1_q3_com_x * t235)
+            - p.a1_q2_mass * p.a1_q2_com_x * t232 - p.a1_q3_origin_x * t237);
+    let t286 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t281
+        + c_a1_q2 * s_a1_q3 * t280 - p.a1_q1_mass * p.a1_q1_com_z * t259
+        - p.a1_q2_origin_z * t265;
+    let t287 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t284 + p.a2_mount_y * t227
+        + c_a1_q1 * t286 + p.a1_mount_y * t240 - s_a2_q1 * t283 - p.a2_mount_z * t270
+        - s_a1_q1 * t285 - p.a1_mount_z * t271;
+    let t288 = c_roll * c_pitch * t282
         + s_roll
-            * (c_a2_q1 * (-t437 - t438 - t439 + t440 - t441 + t442 - t443 - t444)
-                + s_a2_q1 * t445 + p.a2_mount_z * t423
-                + c_a1_q1 * (-t446 - t447 - t448 + t449 - t450 + t451 - t452 - t453)
-                + s_a1_q1 * t454 + p.a1_mount_z * t424 - p.a2_mount_x * t455
-                - p.a1_mount_x * t456) - c_roll * s_pitch * t457;
-    let t459 = p.a2_mount_x * p.a2_q1_mass;
-    let t460 = p.a1_mount_x * p.a1_q1_mass;
-    let t461 = p.a2_mount_z * c_a2_q1;
-    let t462 = t461 + c_a2_q1 * p.a2_q2_origin_z;
-    let t463 = s_a2_q2 * t462;
-    let t464 = p.a2_mount_x * c_a2_q2;
-    let t465 = t463 - t464 - c_a2_q1 * p.a2_q2_com_x;
-    let t466 = c_a2_q2 * t462 + p.a2_mount_x * s_a2_q2;
-    let t467 = t463 - t464 - c_a2_q1 * p.a2_q3_origin_x;
-    let t468 = s_a2_q3 * t466 + c_a2_q3 * t467 - c_a2_q1 * p.a2_q3_com_x;
-    let t469 = c_a2_q3 * p.a2_q3_mass * t468;
-    let t470 = c_a2_q3 * t466 - s_a2_q3 * t467;
-    let t471 = s_a2_q3 * p.a2_q3_mass * t470;
-    let t472 = p.a2_q2_mass * t465 + t469 - t471;
-    let t473 = c_a2_q2 * t472;
-    let t474 = p.a2_q2_mass * t466 + s_a2_q3 * p.a2_q3_mass * t468
-        + c_a2_q3 * p.a2_q3_mass * t470;
-    let t475 = s_a2_q2 * t474;
-    let t476 = p.a1_mount_z * c_a1_q1;
-    let t477 = t476 + c_a1_q1 * p.a1_q2_origin_z;
-    let t478 = s_a1_q2 * t477;
-    let t479 = p.a1_mount_x * c_a1_q2;
-    let t480 = t478 - t479 - c_a1_q1 * p.a1_q2_com_x;
-    let t481 = c_a1_q2 * t477 + p.a1_mount_x * s_a1_q2;
-    let t482 = t478 - t479 - c_a1_q1 * p.a1_q3_origin_x;
-    let t483 = s_a1_q3 * t481 + c_a1_q3 * t482 - c_a1_q1 * p.a1_q3_com_x;
-    let t484 = c_a1_q3 * p.a1_q3_mass * t483;
-    let t485 = c_a1_q3 * t481 - s_a1_q3 * t482;
-    let t486 = s_a1_q3 * p.a1_q3_mass * t485;
-    let t487 = p.a1_q2_mass * t480 + t484 - t486;
-    let t488 = c_a1_q2 * t487;
-    let t489 = p.a1_q2_mass * t481 + s_a1_q3 * p.a1_q3_mass * t483
-        + c_a1_q3 * p.a1_q3_mass * t485;
-    let t490 = s_a1_q2 * t489;
-    let t491 = -t459 - t460 + t473 - t475 + t488 - t490;
-    let t492 = p.a2_mount_z * s_a2_q1;
-    let t493 = s_a2_q1 * p.a2_q2_origin_z;
-    let t494 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t495 = -t492 - t493 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x
-        + p.a2_q3_com_x * t494;
-    let t496 = p.a2_q3_mass * t495;
-    let t497 = -t492 - t493 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
-    let t498 = p.a2_q2_mass * t497;
-    let t499 = -t492 - s_a2_q1 * p.a2_q1_com_z;
-    let t500 = p.a2_q1_mass * t499;
-    let t501 = s_a2_q1 * (-t496 - t498 - t500);
-    let t502 = t461 + c_a2_q1 * p.a2_q1_com_z;
-    let t503 = s_a2_q2 * t472;
-    let t504 = c_a2_q2 * t474;
-    let t505 = p.a2_q1_mass * t502 + t503 + t504;
-    let t506 = c_a2_q1 * t505;
-    let t507 = p.a1_mount_z * s_a1_q1;
-    let t508 = s_a1_q1 * p.a1_q2_origin_z;
-    let t509 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t510 = -t507 - t508 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x
-        + p.a1_q3_com_x * t509;
-    let t511 = p.a1_q3_mass * t510;
-    let t512 = -t507 - t508 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
-    let t513 = p.a1_q2_mass * t512;
-    let t514 = -t507 - s_a1_q1 * p.a1_q1_com_z;
-    let t515 = p.a1_q1_mass * t514;
-    let t516 = s_a1_q1 * (-t511 - t513 - t515);
-    let t517 = t476 + c_a1_q1 * p.a1_q1_com_z;
-    let t518 = s_a1_q2 * t487;
-    let t519 = c_a1_q2 * t489;
-    let t520 = p.a1_q1_mass * t517 + t518 + t519;
-    let t521 = c_a1_q1 * t520;
-    let t522 = s_pitch * t491 + c_pitch * (t501 + t506 + t516 + t521);
-    let t523 = c_a2_q1 * (t496 + t498 + t500);
-    let t524 = s_a2_q1 * t505;
-    let t525 = c_a1_q1 * (t511 + t513 + t515);
-    let t526 = s_a1_q1 * t520;
-    let t527 = t523 + t524 + t525 + t526;
-    let t528 = t501 + t506;
-    let t529 = t516 + t521;
-    let t530 = c_pitch * t491 + s_pitch * (-t501 - t506 - t516 - t521);
-    let t531 = c_roll * t527 - s_roll * t530;
-    let t532 = c_yaw * t522 - s_yaw * t531;
-    let t533 = c_yaw * t531 + s_yaw * t522;
-    let t534 = c_roll * t530 + s_roll * t527;
-    let t535 = p.a2_q3_inertia_zz * t494 + p.a2_q3_mass * p.a2_q3_com_x * t495;
-    let t536 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
-        + p.a2_q2_mass * p.a2_q2_com_x * t497 + p.a2_q3_origin_x * p.a2_q3_mass * t495
-        + c_a2_q3 * t535;
-    let t537 = t523 + t524;
-    let t538 = p.a1_q3_inertia_zz * t509 + p.a1_q3_mass * p.a1_q3_com_x * t510;
-    let t539 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
-        + p.a1_q2_mass * p.a1_q2_com_x * t512 + p.a1_q3_origin_x * p.a1_q3_mass * t510
-        + c_a1_q3 * t538;
-    let t540 = t525 + t526;
-    let t541 = c_a2_q2 * t536 - s_a2_q2 * s_a2_q3 * t535 + p.a2_mount_x * t537
-        + c_a1_q2 * t539 - s_a1_q2 * s_a1_q3 * t538 + p.a1_mount_x * t540
-        - p.a2_mount_y * t528 - p.a1_mount_y * t529;
-    let t542 = c_a2_q1 * p.a2_q3_inertia_yy;
-    let t543 = c_a2_q1 * p.a2_q2_inertia_yy;
-    let t544 = c_a2_q1 * p.a2_q1_inertia_yy;
-    let t545 = p.a2_q1_mass * p.a2_q1_com_z * t502;
-    let t546 = p.a2_q3_mass * p.a2_q3_com_x * t468;
-    let t547 = p.a2_q2_origin_z * (t503 + t504);
-    let t548 = p.a2_q2_mass * p.a2_q2_com_x * t465;
-    let t549 = p.a2_q3_origin_x * (t469 - t471);
-    let t550 = s_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t496 - t498)
-        + s_a2_q2 * t536 + c_a2_q2 * s_a2_q3 * t535
-        - p.a2_q1_mass * p.a2_q1_com_z * t499;
-    let t551 = c_a1_q1 * p.a1_q3_inertia_yy;
-    let t552 = c_a1_q1 * p.a1_q2_inertia_yy;
-    let t553 = c_a1_q1 * p.a1_q1_inertia_yy;
-    let t554 = p.a1_q1_mass * p.a1_q1_com_z * t517;
-    let t555 = p.a1_q3_mass * p.a1_q3_com_x * t483;
-    let t556 = p.a1_q2_origin_z * (t518 + t519);
-    let t557 = p.a1_q2_mass * p.a1_q2_com_x * t480;
-    let t558 = p.a1_q3_origin_x * (t484 - t486);
-    let t559 = s_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t511 - t513)
-        + s_a1_q2 * t539 + c_a1_q2 * s_a1_q3 * t538
-        - p.a1_q1_mass * p.a1_q1_com_z * t514;
-    let t560 = -t459 + t473 - t475;
-    let t561 = -t460 + t488 - t490;
-    let t562 = p.platform_inertia_yy
-        + c_a2_q1 * (t542 + t543 + t544 + t545 - t546 + t547 - t548 - t549)
-        + s_a2_q1 * t550 + p.a2_mount_z * t528
-        + c_a1_q1 * (t551 + t552 + t553 + t554 - t555 + t556 - t557 - t558)
-        + s_a1_q1 * t559 + p.a1_mount_z * t529 - p.a2_mount_x * t560
-        - p.a1_mount_x * t561;
-    let t563 = s_a2_q1 * (-t542 - t543 - t544 - t545 + t546 - t547 + t548 + t549)
-        + c_a2_q1 * t550 + p.a2_mount_y * t560
-        + s_a1_q1 * (-t551 - t552 - t553 - t554 + t555 - t556 + t557 + t558)
-        + c_a1_q1 * t559 + p.a1_mount_y * t561 - p.a2_mount_z * t537
-        - p.a1_mount_z * t540;
-    let t564 = c_roll * c_pitch * t541 + s_roll * t562 - c_roll * s_pitch * t563;
-    let t565 = s_pitch * t541 + c_pitch * t563;
-    let t566 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t567 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t566;
-    let t568 = p.a1_q3_mass * t567;
-    let t569 = c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
-    let t570 = -t568 - t569;
-    let t571 = t568 + t569;
-    let t572 = c_roll * c_a1_q1 * t571 + s_roll * s_pitch * s_a1_q1 * t570;
-    let t573 = c_yaw * c_pitch * s_a1_q1 * t570 - s_yaw * t572;
-    let t574 = c_yaw * t572 + s_yaw * c_pitch * s_a1_q1 * t570;
-    let t575 = -c_roll * s_pitch * s_a1_q1 * t570 + s_roll * c_a1_q1 * t571;
-    let t576 = p.a1_q3_inertia_zz * t566 + p.a1_q3_mass * p.a1_q3_com_x * t567;
-    let t577 = c_a1_q2 * p.a1_q2_inertia_zz
+            * (c_a2_q1 * t283 + s_a2_q1 * t284 + p.a2_mount_z * t254 + c_a1_q1 * t285
+                + s_a1_q1 * t286 + p.a1_mount_z * t267 - p.a2_mount_x * t227
+                - p.a1_mount_x * t240) - c_roll * s_pitch * t287;
+    let t289 = p.a2_mount_z * c_a2_q1;
+    let t290 = t289 + c_a2_q1 * p.a2_q2_origin_z;
+    let t291 = s_a2_q2 * t290 - p.a2_mount_x * c_a2_q2;
+    let t292 = t291 - c_a2_q1 * p.a2_q2_com_x;
+    let t293 = c_a2_q2 * t290 + p.a2_mount_x * s_a2_q2;
+    let t294 = t291 - c_a2_q1 * p.a2_q3_origin_x;
+    let t295 = (s_a2_q3 * t293 + c_a2_q3 * t294) - c_a2_q1 * p.a2_q3_com_x;
+    let t296 = c_a2_q3 * t293 - s_a2_q3 * t294;
+    let t297 = c_a2_q3 * p.a2_q3_mass * t295 - s_a2_q3 * p.a2_q3_mass * t296;
+    let t298 = p.a2_q2_mass * t292 + t297;
+    let t299 = p.a2_q2_mass * t293 + s_a2_q3 * p.a2_q3_mass * t295
+        + c_a2_q3 * p.a2_q3_mass * t296;
+    let t300 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t298 - s_a2_q2 * t299;
+    let t301 = p.a1_mount_z * c_a1_q1;
+    let t302 = t301 + c_a1_q1 * p.a1_q2_origin_z;
+    let t303 = s_a1_q2 * t302 - p.a1_mount_x * c_a1_q2;
+    let t304 = t303 - c_a1_q1 * p.a1_q2_com_x;
+    let t305 = c_a1_q2 * t302 + p.a1_mount_x * s_a1_q2;
+    let t306 = t303 - c_a1_q1 * p.a1_q3_origin_x;
+    let t307 = (s_a1_q3 * t305 + c_a1_q3 * t306) - c_a1_q1 * p.a1_q3_com_x;
+    let t308 = c_a1_q3 * t305 - s_a1_q3 * t306;
+    let t309 = c_a1_q3 * p.a1_q3_mass * t307 - s_a1_q3 * p.a1_q3_mass * t308;
+    let t310 = p.a1_q2_mass * t304 + t309;
+    let t311 = p.a1_q2_mass * t305 + s_a1_q3 * p.a1_q3_mass * t307
+        + c_a1_q3 * p.a1_q3_mass * t308;
+    let t312 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t310 - s_a1_q2 * t311;
+    let t313 = t300 + t312;
+    let t314 = t289 + c_a2_q1 * p.a2_q1_com_z;
+    let t315 = s_a2_q2 * t298 + c_a2_q2 * t299;
+    let t316 = p.a2_q1_mass * t314 + t315;
+    let t317 = p.a2_mount_z * s_a2_q1;
+    let t318 = -t317 - s_a2_q1 * p.a2_q1_com_z;
+    let t319 = -t317 - s_a2_q1 * p.a2_q2_origin_z;
+    let t320 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t321 = (t319 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t320;
+    let t322 = t319 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
+    let t323 = p.a2_q3_mass * t321 + p.a2_q2_mass * t322;
+    let t324 = p.a2_q1_mass * t318 + t323;
+    let t325 = c_a2_q1 * t316 - s_a2_q1 * t324;
+    let t326 = t301 + c_a1_q1 * p.a1_q1_com_z;
+    let t327 = s_a1_q2 * t310 + c_a1_q2 * t311;
+    let t328 = p.a1_q1_mass * t326 + t327;
+    let t329 = p.a1_mount_z * s_a1_q1;
+    let t330 = -t329 - s_a1_q1 * p.a1_q1_com_z;
+    let t331 = -t329 - s_a1_q1 * p.a1_q2_origin_z;
+    let t332 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t333 = (t331 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t332;
+    let t334 = t331 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
+    let t335 = p.a1_q3_mass * t333 + p.a1_q2_mass * t334;
+    let t336 = p.a1_q1_mass * t330 + t335;
+    let t337 = c_a1_q1 * t328 - s_a1_q1 * t336;
+    let t338 = t325 + t337;
+    let t339 = s_pitch * t313 + c_pitch * t338;
+    let t340 = c_a2_q1 * t324 + s_a2_q1 * t316;
+    let t341 = c_a1_q1 * t336 + s_a1_q1 * t328;
+    let t342 = t340 + t341;
+    let t343 = c_pitch * t313 - s_pitch * t338;
+    let t344 = c_roll * t342 - s_roll * t343;
+    let t345 = c_yaw * t339 - s_yaw * t344;
+    let t346 = c_yaw * t344 + s_yaw * t339;
+    let t347 = c_roll * t343 + s_roll * t342;
+    let t348 = p.a2_q3_inertia_zz * t320 + p.a2_q3_mass * p.a2_q3_com_x * t321;
+    let t349 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
+        + p.a2_q2_mass * p.a2_q2_com_x * t322 + p.a2_q3_origin_x * p.a2_q3_mass * t321
+        + c_a2_q3 * t348;
+    let t350 = p.a1_q3_inertia_zz * t332 + p.a1_q3_mass * p.a1_q3_com_x * t333;
+    let t351 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
+        + p.a1_q2_mass * p.a1_q2_com_x * t334 + p.a1_q3_origin_x * p.a1_q3_mass * t333
+        + c_a1_q3 * t350;
+    let t352 = (c_a2_q2 * t349 - s_a2_q2 * s_a2_q3 * t348) + p.a2_mount_x * t340
+        + (c_a1_q2 * t351 - s_a1_q2 * s_a1_q3 * t350) + p.a1_mount_x * t341
+        - p.a2_mount_y * t325 - p.a1_mount_y * t337;
+    let t353 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t314
+        + p.a2_q2_origin_z * t315
+        + (c_a2_q1 * p.a2_q2_inertia_yy
+            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t295)
+            - p.a2_q2_mass * p.a2_q2_com_x * t292 - p.a2_q3_origin_x * t297);
+    let t354 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t349 + c_a2_q2 * s_a2_q3 * t348
+        - p.a2_q1_mass * p.a2_q1_com_z * t318 - p.a2_q2_origin_z * t323;
+    let t355 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t326
+        + p.a1_q2_origin_z * t327
+        + (c_a1_q1 * p.a1_q2_inertia_yy
+            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t307)
+            - p.a1_q2_mass * p.a1_q2_com_x * t304 - p.a1_q3_origin_x * t309);
+    let t356 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t351 + c_a1_q2 * s_a1_q3 * t350
+        - p.a1_q1_mass * p.a1_q1_com_z * t330 - p.a1_q2_origin_z * t335;
+    let t357 = p.platform_inertia_yy + c_a2_q1 * t353 + s_a2_q1 * t354
+        + p.a2_mount_z * t325 + c_a1_q1 * t355 + s_a1_q1 * t356 + p.a1_mount_z * t337
+        - p.a2_mount_x * t300 - p.a1_mount_x * t312;
+    let t358 = c_a2_q1 * t354 + p.a2_mount_y * t300 + c_a1_q1 * t356
+        + p.a1_mount_y * t312 - s_a2_q1 * t353 - p.a2_mount_z * t340 - s_a1_q1 * t355
+        - p.a1_mount_z * t341;
+    let t359 = c_roll * c_pitch * t352 + s_roll * t357 - c_roll * s_pitch * t358;
+    let t360 = s_pitch * t352 + c_pitch * t358;
+    let t361 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t362 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t361;
+    let t363 = p.a1_q3_mass * t362 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
+    let t364 = c_pitch * s_a1_q1 * t363;
+    let t365 = s_pitch * s_a1_q1 * t363;
+    let t366 = c_roll * c_a1_q1 * t363 - s_roll * t365;
+    let t367 = -c_yaw * t364 - s_yaw * t366;
+    let t368 = c_yaw * t366 - s_yaw * t364;
+    let t369 = c_roll * t365 + s_roll * c_a1_q1 * t363;
+    let t370 = p.a1_q3_inertia_zz * t361 + p.a1_q3_mass * p.a1_q3_com_x * t362;
+    let t371 = c_a1_q2 * p.a1_q2_inertia_zz
         + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + p.a1_q3_origin_x * p.a1_q3_mass * t567 + c_a1_q3 * t576;
-    let t578 = c_a1_q2 * t577;
-    let t579 = s_a1_q2 * s_a1_q3 * t576;
-    let t580 = t578 - t579 + p.a1_mount_x * c_a1_q1 * t571
-        - p.a1_mount_y * s_a1_q1 * t570;
-    let t581 = p.a1_q2_origin_z * t570 + s_a1_q2 * t577 + c_a1_q2 * s_a1_q3 * t576;
-    let t582 = s_a1_q1 * t581 + p.a1_mount_z * s_a1_q1 * t570;
-    let t583 = c_a1_q1 * t581 - p.a1_mount_z * c_a1_q1 * t571;
-    let t584 = c_roll * c_pitch * t580 + s_roll * t582 - c_roll * s_pitch * t583;
-    let t585 = s_pitch * t580 + c_pitch * t583;
-    let t586 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
-    let t587 = c_a1_q3 * p.a1_q3_mass * t586;
-    let t588 = p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t589 = -t322 + t587 - t588;
-    let t590 = s_a1_q3 * p.a1_q3_mass * t586
+        + p.a1_q3_origin_x * p.a1_q3_mass * t362 + c_a1_q3 * t370;
+    let t372 = c_a1_q2 * t371 - s_a1_q2 * s_a1_q3 * t370;
+    let t373 = t372 + p.a1_mount_x * c_a1_q1 * t363 + p.a1_mount_y * s_a1_q1 * t363;
+    let t374 = s_a1_q2 * t371 + c_a1_q2 * s_a1_q3 * t370 - p.a1_q2_origin_z * t363;
+    let t375 = s_a1_q1 * t374 - p.a1_mount_z * s_a1_q1 * t363;
+    let t376 = c_a1_q1 * t374 - p.a1_mount_z * c_a1_q1 * t363;
+    let t377 = c_roll * c_pitch * t373 + s_roll * t375 - c_roll * s_pitch * t376;
+    let t378 = s_pitch * t373 + c_pitch * t376;
+    let t379 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
+    let t380 = c_a1_q3 * p.a1_q3_mass * t379
+        - p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
+    let t381 = -t208 + t380;
+    let t382 = s_a1_q3 * p.a1_q3_mass * t379
         + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t591 = c_a1_q2 * t589 - s_a1_q2 * t590;
-    let t592 = s_a1_q2 * t589 + c_a1_q2 * t590;
-    let t593 = s_pitch * t591 + c_pitch * c_a1_q1 * t592;
-    let t594 = c_pitch * t591 - s_pitch * c_a1_q1 * t592;
-    let t595 = c_roll * s_a1_q1 * t592 - s_roll * t594;
-    let t596 = c_yaw * t593 - s_yaw * t595;
-    let t597 = c_yaw * t595 + s_yaw * t593;
-    let t598 = c_roll * t594 + s_roll * s_a1_q1 * t592;
-    let t599 = p.a1_mount_x * s_a1_q1 * t592 - p.a1_mount_y * c_a1_q1 * t592;
-    let t600 = p.a1_q3_mass * p.a1_q3_com_x * t586;
-    let t601 = p.a1_q2_origin_z * t592;
-    let t602 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t603 = p.a1_q3_origin_x * (t587 - t588);
-    let t604 = c_a1_q1
-        * (p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t600 + t601 + t602 - t603)
-        + p.a1_mount_z * c_a1_q1 * t592 - p.a1_mount_x * t591;
-    let t605 = s_a1_q1
-        * (-p.a1_q2_inertia_yy - p.a1_q3_inertia_yy + t600 - t601 - t602 + t603)
-        + p.a1_mount_y * t591 - p.a1_mount_z * s_a1_q1 * t592;
-    let t606 = c_roll * c_pitch * t599 + s_roll * t604 - c_roll * s_pitch * t605;
-    let t607 = s_pitch * t599 + c_pitch * t605;
-    let t608 = s_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t609 = -c_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x + t608;
-    let t610 = -s_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-        - c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t611 = s_pitch * t609 + c_pitch * c_a1_q1 * t610;
-    let t612 = c_pitch * t609 - s_pitch * c_a1_q1 * t610;
-    let t613 = c_roll * s_a1_q1 * t610 - s_roll * t612;
-    let t614 = c_yaw * t611 - s_yaw * t613;
-    let t615 = c_yaw * t613 + s_yaw * t611;
-    let t616 = c_roll * t612 + s_roll * s_a1_q1 * t610;
-    let t617 = p.a1_mount_x * s_a1_q1 * t610 - p.a1_mount_y * c_a1_q1 * t610;
-    let t618 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t619 = p.a1_q2_origin_z * t610;
-    let t620 = p.a1_q3_origin_x * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t621 = c_a1_q1 * (p.a1_q3_inertia_yy + t618 + t619 + t620)
-        + p.a1_mount_z * c_a1_q1 * t610 - p.a1_mount_x * t609;
-    let t622 = s_a1_q1 * (-p.a1_q3_inertia_yy - t618 - t619 - t620) + p.a1_mount_y * t609
-        - p.a1_mount_z * s_a1_q1 * t610;
-    let t623 = c_roll * c_pitch * t617 + s_roll * t621 - c_roll * s_pitch * t622;
-    let t624 = s_pitch * t617 + c_pitch * t622;
-    let t625 = p.a1_q3_inertia_yy + t618 + t620;
-    let t626 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t627 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t626;
-    let t628 = p.a2_q3_mass * t627;
-    let t629 = c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
-    let t630 = -t628 - t629;
-    let t631 = t628 + t629;
-    let t632 = c_roll * c_a2_q1 * t631 + s_roll * s_pitch * s_a2_q1 * t630;
-    let t633 = c_yaw * c_pitch * s_a2_q1 * t630 - s_yaw * t632;
-    let t634 = c_yaw * t632 + s_yaw * c_pitch * s_a2_q1 * t630;
-    let t635 = -c_roll * s_pitch * s_a2_q1 * t630 + s_roll * c_a2_q1 * t631;
-    let t636 = p.a2_q3_inertia_zz * t626 + p.a2_q3_mass * p.a2_q3_com_x * t627;
-    let t637 = c_a2_q2 * p.a2_q2_inertia_zz
+    let t383 = c_a1_q2 * t381 - s_a1_q2 * t382;
+    let t384 = s_a1_q2 * t381 + c_a1_q2 * t382;
+    let t385 = s_pitch * t383 + c_pitch * c_a1_q1 * t384;
+    let t386 = c_pitch * t383 - s_pitch * c_a1_q1 * t384;
+    let t387 = c_roll * s_a1_q1 * t384 - s_roll * t386;
+    let t388 = c_yaw * t385 - s_yaw * t387;
+    let t389 = c_yaw * t387 + s_yaw * t385;
+    let t390 = c_roll * t386 + s_roll * s_a1_q1 * t384;
+    let t391 = p.a1_mount_x * s_a1_q1 * t384 - p.a1_mount_y * c_a1_q1 * t384;
+    let t392 = p.a1_q2_inertia_yy
+        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t379)
+        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t380;
+    let t393 = p.a1_q2_origin_z * t384 + t392;
+    let t394 = c_a1_q1 * t393 + p.a1_mount_z * c_a1_q1 * t384 - p.a1_mount_x * t383;
+    let t395 = p.a1_mount_y * t383 - s_a1_q1 * t393 - p.a1_mount_z * s_a1_q1 * t384;
+    let t396 = c_roll * c_pitch * t391 + s_roll * t394 - c_roll * s_pitch * t395;
+    let t397 = s_pitch * t391 + c_pitch * t395;
+    let t398 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t399 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t400 = s_a1_q2 * t399;
+    let t401 = -c_a1_q2 * t398 + t400;
+    let t402 = c_a1_q2 * t399;
+    let t403 = -s_a1_q2 * t398 - t402;
+    let t404 = s_pitch * t401 + c_pitch * c_a1_q1 * t403;
+    let t405 = c_pitch * t401 - s_pitch * c_a1_q1 * t403;
+    let t406 = c_roll * s_a1_q1 * t403 - s_roll * t405;
+    let t407 = c_yaw * t404 - s_yaw * t406;
+    let t408 = c_yaw * t406 + s_yaw * t404;
+    let t409 = c_roll * t405 + s_roll * s_a1_q1 * t403;
+    let t410 = p.a1_mount_x * s_a1_q1 * t403 - p.a1_mount_y * c_a1_q1 * t403;
+    let t411 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t412 = t411 + p.a1_q3_origin_x * t398;
+    let t413 = p.a1_q2_origin_z * t403 + t412;
+    let t414 = c_a1_q1 * t413 + p.a1_mount_z * c_a1_q1 * t403 - p.a1_mount_x * t401;
+    let t415 = p.a1_mount_y * t401 - s_a1_q1 * t413 - p.a1_mount_z * s_a1_q1 * t403;
+    let t416 = c_roll * c_pitch * t410 + s_roll * t414 - c_roll * s_pitch * t415;
+    let t417 = s_pitch * t410 + c_pitch * t415;
+    let t418 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t419 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t418;
+    let t420 = p.a2_q3_mass * t419 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
+    let t421 = c_pitch * s_a2_q1 * t420;
+    let t422 = s_pitch * s_a2_q1 * t420;
+    let t423 = c_roll * c_a2_q1 * t420 - s_roll * t422;
+    let t424 = -c_yaw * t421 - s_yaw * t423;
+    let t425 = c_yaw * t423 - s_yaw * t421;
+    let t426 = c_roll * t422 + s_roll * c_a2_q1 * t420;
+    let t427 = p.a2_q3_inertia_zz * t418 + p.a2_q3_mass * p.a2_q3_com_x * t419;
+    let t428 = c_a2_q2 * p.a2_q2_inertia_zz
         + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + p.a2_q3_origin_x * p.a2_q3_mass * t627 + c_a2_q3 * t636;
-    let t638 = c_a2_q2 * t637;
-    let t639 = s_a2_q2 * s_a2_q3 * t636;
-    let t640 = t638 - t639 + p.a2_mount_x * c_a2_q1 * t631
-        - p.a2_mount_y * s_a2_q1 * t630;
-    let t641 = p.a2_q2_origin_z * t630 + s_a2_q2 * t637 + c_a2_q2 * s_a2_q3 * t636;
-    let t642 = s_a2_q1 * t641 + p.a2_mount_z * s_a2_q1 * t630;
-    let t643 = c_a2_q1 * t641 - p.a2_mount_z * c_a2_q1 * t631;
-    let t644 = c_roll * c_pitch * t640 + s_roll * t642 - c_roll * s_pitch * t643;
-    let t645 = s_pitch * t640 + c_pitch * t643;
-    let t646 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
-    let t647 = c_a2_q3 * p.a2_q3_mass * t646;
-    let t648 = p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t649 = -t318 + t647 - t648;
-    let t650 = s_a2_q3 * p.a2_q3_mass * t646
+        + p.a2_q3_origin_x * p.a2_q3_mass * t419 + c_a2_q3 * t427;
+    let t429 = c_a2_q2 * t428 - s_a2_q2 * s_a2_q3 * t427;
+    let t430 = t429 + p.a2_mount_x * c_a2_q1 * t420 + p.a2_mount_y * s_a2_q1 * t420;
+    let t431 = s_a2_q2 * t428 + c_a2_q2 * s_a2_q3 * t427 - p.a2_q2_origin_z * t420;
+    let t432 = s_a2_q1 * t431 - p.a2_mount_z * s_a2_q1 * t420;
+    let t433 = c_a2_q1 * t431 - p.a2_mount_z * c_a2_q1 * t420;
+    let t434 = c_roll * c_pitch * t430 + s_roll * t432 - c_roll * s_pitch * t433;
+    let t435 = s_pitch * t430 + c_pitch * t433;
+    let t436 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
+    let t437 = c_a2_q3 * p.a2_q3_mass * t436
+        - p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
+    let t438 = -t205 + t437;
+    let t439 = s_a2_q3 * p.a2_q3_mass * t436
         + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t651 = c_a2_q2 * t649 - s_a2_q2 * t650;
-    let t652 = s_a2_q2 * t649 + c_a2_q2 * t650;
-    let t653 = s_pitch * t651 + c_pitch * c_a2_q1 * t652;
-    let t654 = c_pitch * t651 - s_pitch * c_a2_q1 * t652;
-    let t655 = c_roll * s_a2_q1 * t652 - s_roll * t654;
-    let t656 = c_yaw * t653 - s_yaw * t655;
-    let t657 = c_yaw * t655 + s_yaw * t653;
-    let t658 = c_roll * t654 + s_roll * s_a2_q1 * t652;
-    let t659 = p.a2_mount_x * s_a2_q1 * t652 - p.a2_mount_y * c_a2_q1 * t652;
-    let t660 = p.a2_q3_mass * p.a2_q3_com_x * t646;
-    let t661 = p.a2_q2_origin_z * t652;
-    let t662 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t663 = p.a2_q3_origin_x * (t647 - t648);
-    let t664 = c_a2_q1
-        * (p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t660 + t661 + t662 - t663)
-        + p.a2_mount_z * c_a2_q1 * t652 - p.a2_mount_x * t651;
-    let t665 = s_a2_q1
-        * (-p.a2_q2_inertia_yy - p.a2_q3_inertia_yy + t660 - t661 - t662 + t663)
-        + p.a2_mount_y * t651 - p.a2_mount_z * s_a2_q1 * t652;
-    let t666 = c_roll * c_pitch * t659 + s_roll * t664 - c_roll * s_pitch * t665;
-    let t667 = s_pitch * t659 + c_pitch * t665;
-    let t668 = s_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t669 = -c_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x + t668;
-    let t670 = -s_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-        - c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t671 = s_pitch * t669 + c_pitch * c_a2_q1 * t670;
-    let t672 = c_pitch * t669 - s_pitch * c_a2_q1 * t670;
-    let t673 = c_roll * s_a2_q1 * t670 - s_roll * t672;
-    let t674 = c_yaw * t671 - s_yaw * t673;
-    let t675 = c_yaw * t673 + s_yaw * t671;
-    let t676 = c_roll * t672 + s_roll * s_a2_q1 * t670;
-    let t677 = p.a2_mount_x * s_a2_q1 * t670 - p.a2_mount_y * c_a2_q1 * t670;
-    let t678 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t679 = p.a2_q2_origin_z * t670;
-    let t680 = p.a2_q3_origin_x * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t681 = c_a2_q1 * (p.a2_q3_inertia_yy + t678 + t679 + t680)
-        + p.a2_mount_z * c_a2_q1 * t670 - p.a2_mount_x * t669;
-    let t682 = s_a2_q1 * (-p.a2_q3_inertia_yy - t678 - t679 - t680) + p.a2_mount_y * t669
-        - p.a2_mount_z * s_a2_q1 * t670;
-    let t683 = c_roll * c_pitch * t677 + s_roll * t681 - c_roll * s_pitch * t682;
-    let t684 = s_pitch * t677 + c_pitch * t682;
-    let t685 = p.a2_q3_inertia_yy + t678 + t680;
-    let t686 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t687 = s_pitch * t686;
-    let t688 = t0 * pitch_dot * c_pitch;
-    let t689 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t690 = -z_dot * roll_dot * s_roll - s_roll * t689 - t1 * roll_dot * c_roll;
-    let t691 = c_pitch * t690;
-    let t692 = t4 * pitch_dot * s_pitch;
-    let t693 = -roll_dot * pitch_dot * s_pitch - yaw_dot * c_roll * pitch_dot * c_pitch
-        + yaw_dot * roll_dot * s_roll * s_pitch;
-    let t694 = t687 + t688 + t691 - t692 + p.a2_mount_y * t693
-        - yaw_dot * roll_dot * c_roll * p.a2_mount_x;
-    let t695 = p.a2_q1_mass * t694;
-    let t696 = t687 + t688 + t691 - t692 + p.a1_mount_y * t693
-        - yaw_dot * roll_dot * c_roll * p.a1_mount_x;
-    let t697 = p.a1_q1_mass * t696;
-    let t698 = a2_q2_dot * c_a2_q2 * t47;
-    let t699 = c_pitch * t686;
-    let t700 = t0 * pitch_dot * s_pitch;
-    let t701 = s_pitch * t690;
-    let t702 = t4 * pitch_dot * c_pitch;
-    let t703 = roll_dot * pitch_dot * c_pitch - yaw_dot * roll_dot * s_roll * c_pitch
-        - yaw_dot * c_roll * pitch_dot * s_pitch;
-    let t704 = t699 - t700 - t701 - t702 + yaw_dot * roll_dot * c_roll * p.a2_mount_z
-        - p.a2_mount_y * t703;
-    let t705 = c_a2_q1 * t704;
-    let t706 = t35 * a2_q1_dot * s_a2_q1;
-    let t707 = c_roll * t689;
-    let t708 = t1 * roll_dot * s_roll;
-    let t709 = z_dot * roll_dot * c_roll;
-    let t710 = t707 - t708 + t709 + p.a2_mount_x * t703 - p.a2_mount_z * t693;
-    let t711 = s_a2_q1 * t710;
-    let t712 = t36 * a2_q1_dot * c_a2_q1;
-    let t713 = yaw_dot * roll_dot * c_roll * c_a2_q1 - w_platform_y * a2_q1_dot * s_a2_q1
-        - s_a2_q1 * t693 - w_platform_x * a2_q1_dot * c_a2_q1;
-    let t714 = t705 - t706 + t711 + t712 + p.a2_q2_origin_z * t713;
-    let t715 = s_a2_q2 * t714;
-    let t716 = c_a2_q2 * t694;
-    let t717 = v_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t718 = t698 + t715 + t716 - t717 - p.a2_q2_com_x * t713;
-    let t719 = c_a2_q2 * t714 - a2_q2_dot * s_a2_q2 * t47 - s_a2_q2 * t694
-        - v_a2_q1_z * a2_q2_dot * c_a2_q2;
-    let t720 = t698 + t715 + t716 - t717 - p.a2_q3_origin_x * t713;
-    let t721 = s_a2_q3 * t719 + v_a2_q2_x * a2_q3_dot * c_a2_q3 + c_a2_q3 * t720
-        - a2_q3_dot * s_a2_q3 * t52 - p.a2_q3_com_x * t713;
-    let t722 = c_a2_q3 * p.a2_q3_mass * t721;
-    let t723 = a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t66;
-    let t724 = a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t725 = c_a2_q3 * t719 - v_a2_q2_x * a2_q3_dot * s_a2_q3
-        - a2_q3_dot * c_a2_q3 * t52 - s_a2_q3 * t720;
-    let t726 = s_a2_q3 * p.a2_q3_mass * t725;
-    let t727 = p.a2_q2_mass * t718 + t722 - t723 - t724 - t726;
-    let t728 = c_a2_q2 * t727;
-    let t729 = a2_q2_dot * s_a2_q2 * t88;
-    let t730 = a2_q2_dot * c_a2_q2 * t91;
-    let t731 = p.a2_q2_mass * t719 + a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t66
-        + s_a2_q3 * p.a2_q3_mass * t721 + c_a2_q3 * p.a2_q3_mass * t725
-        - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t732 = s_a2_q2 * t731;
-    let t733 = a1_q2_dot * c_a1_q2 * t27;
-    let t734 = t699 - t700 - t701 - t702 + yaw_dot * roll_dot * c_roll * p.a1_mount_z
-        - p.a1_mount_y * t703;
-    let t735 = c_a1_q1 * t734;
-    let t736 = t15 * a1_q1_dot * s_a1_q1;
-    let t737 = t707 - t708 + t709 + p.a1_mount_x * t703 - p.a1_mount_z * t693;
-    let t738 = s_a1_q1 * t737;
-    let t739 = t16 * a1_q1_dot * c_a1_q1;
-    let t740 = yaw_dot * roll_dot * c_roll * c_a1_q1 - w_platform_y * a1_q1_dot * s_a1_q1
-        - s_a1_q1 * t693 - w_platform_x * a1_q1_dot * c_a1_q1;
-    let t741 = t735 - t736 + t738 + t739 + p.a1_q2_origin_z * t740;
-    let t742 = s_a1_q2 * t741;
-    let t743 = c_a1_q2 * t696;
-    let t744 = v_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t745 = t733 + t742 + t743 - t744 - p.a1_q2_com_x * t740;
-    let t746 = c_a1_q2 * t741 - a1_q2_dot * s_a1_q2 * t27 - s_a1_q2 * t696
-        - v_a1_q1_z * a1_q2_dot * c_a1_q2;
-    let t747 = t733 + t742 + t743 - t744 - p.a1_q3_origin_x * t740;
-    let t748 = s_a1_q3 * t746 + v_a1_q2_x * a1_q3_dot * c_a1_q3 + c_a1_q3 * t747
-        - a1_q3_dot * s_a1_q3 * t32 - p.a1_q3_com_x * t740;
-    let t749 = c_a1_q3 * p.a1_q3_mass * t748;
-    let t750 = a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t60;
-    let t751 = a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t752 = c_a1_q3 * t746 - v_a1_q2_x * a1_q3_dot * s_a1_q3
-        - a1_q3_dot * c_a1_q3 * t32 - s_a1_q3 * t747;
-    let t753 = s_a1_q3 * p.a1_q3_mass * t752;
-    let t754 = p.a1_q2_mass * t745 + t749 - t750 - t751 - t753;
-    let t755 = c_a1_q2 * t754;
-    let t756 = a1_q2_dot * s_a1_q2 * t115;
-    let t757 = a1_q2_dot * c_a1_q2 * t118;
-    let t758 = p.a1_q2_mass * t746 + a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t60
-        + s_a1_q3 * p.a1_q3_mass * t748 + c_a1_q3 * p.a1_q3_mass * t752
-        - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t759 = s_a1_q2 * t758;
-    let t760 = t695 + t697 + p.platform_mass * (t687 + t688 + t691 - t692) + t728 - t729
-        - t730 - t732 + t755 - t756 - t757 - t759;
-    let t761 = p.platform_mass * (t699 - t700 - t701 - t702);
-    let t762 = a2_q1_dot * c_a2_q1 * t97;
-    let t763 = c_a2_q1 * t710;
-    let t764 = t36 * a2_q1_dot * s_a2_q1;
-    let t765 = s_a2_q1 * t704;
-    let t766 = t35 * a2_q1_dot * c_a2_q1;
-    let t767 = c_a2_q1 * t693 - w_platform_x * a2_q1_dot * s_a2_q1
-        + yaw_dot * roll_dot * c_roll * s_a2_q1 + w_platform_y * a2_q1_dot * c_a2_q1;
-    let t768 = p.a2_q2_origin_z * t767;
-    let t769 = s_a2_q2 * t767 + w_a2_q1_x * a2_q2_dot * c_a2_q2 + c_a2_q2 * t703
-        - w_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t770 = s_a2_q3
-        * (c_a2_q2 * t767 - w_a2_q1_x * a2_q2_dot * s_a2_q2 - s_a2_q2 * t703
-            - w_a2_q1_z * a2_q2_dot * c_a2_q2) + w_a2_q2_x * a2_q3_dot * c_a2_q3
-        + c_a2_q3 * t769 - w_a2_q2_z * a2_q3_dot * s_a2_q3;
-    let t771 = t763 - t764 - t765 - t766 - t768 + p.a2_q3_origin_x * t769
-        + p.a2_q3_com_x * t770;
-    let t772 = p.a2_q3_mass * t771;
-    let t773 = t763 - t764 - t765 - t766 - t768 + p.a2_q2_com_x * t769;
-    let t774 = p.a2_q2_mass * t773;
-    let t775 = t763 - t764 - t765 - t766 - p.a2_q1_com_z * t767;
-    let t776 = p.a2_q1_mass * t775;
-    let t777 = s_a2_q1 * (-t772 - t774 - t776);
-    let t778 = t705 - t706 + t711 + t712 + p.a2_q1_com_z * t713;
-    let t779 = a2_q2_dot * c_a2_q2 * t88;
-    let t780 = s_a2_q2 * t727;
-    let t781 = c_a2_q2 * t731;
-    let t782 = a2_q2_dot * s_a2_q2 * t91;
-    let t783 = p.a2_q1_mass * t778 + t779 + t780 + t781 - t782;
-    let t784 = c_a2_q1 * t783;
-    let t785 = a2_q1_dot * s_a2_q1 * t101;
-    let t786 = a1_q1_dot * c_a1_q1 * t124;
-    let t787 = c_a1_q1 * t737;
-    let t788 = t16 * a1_q1_dot * s_a1_q1;
-    let t789 = s_a1_q1 * t734;
-    let t790 = t15 * a1_q1_dot * c_a1_q1;
-    let t791 = c_a1_q1 * t693 - w_platform_x * a1_q1_dot * s_a1_q1
-        + yaw_dot * roll_dot * c_roll * s_a1_q1 + w_platform_y * a1_q1_dot * c_a1_q1;
-    let t792 = p.a1_q2_origin_z * t791;
-    let t793 = s_a1_q2 * t791 + w_a1_q1_x * a1_q2_dot * c_a1_q2 + c_a1_q2 * t703
-        - w_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t794 = s_a1_q3
-        * (c_a1_q2 * t791 - w_a1_q1_x * a1_q2_dot * s_a1_q2 - s_a1_q2 * t703
-            - w_a1_q1_z * a1_q2_dot * c_a1_q2) + w_a1_q2_x * a1_q3_dot * c_a1_q3
-        + c_a1_q3 * t793 - w_a1_q2_z * a1_q3_dot * s_a1_q3;
-    let t795 = t787 - t788 - t789 - t790 - t792 + p.a1_q3_origin_x * t793
-        + p.a1_q3_com_x * t794;
-    let t796 = p.a1_q3_mass * t795;
-    let t797 = t787 - t788 - t789 - t790 - t792 + p.a1_q2_com_x * t793;
-    let t798 = p.a1_q2_mass * t797;
-    let t799 = t787 - t788 - t789 - t790 - p.a1_q1_com_z * t791;
-    let t800 = p.a1_q1_mass * t799;
-    let t801 = s_a1_q1 * (-t796 - t798 - t800);
-    let t802 = t735 - t736 + t738 + t739 + p.a1_q1_com_z * t740;
-    let t803 = a1_q2_dot * c_a1_q2 * t115;
-    let t804 = s_a1_q2 * t754;
-    let t805 = c_a1_q2 * t758;
-    let t806 = a1_q2_dot * s_a1_q2 * t118;
-    let t807 = p.a1_q1_mass * t802 + t803 + t804 + t805 - t806;
-    let t808 = c_a1_q1 * t807;
-    let t809 = a1_q1_dot * s_a1_q1 * t128;
-    let t810 = pitch_dot * c_pitch * t138 + s_pitch * t760
-        + c_pitch * (t761 + t762 + t777 + t784 - t785 + t786 + t801 + t808 - t809)
-        - pitch_dot * s_pitch * t140;
-    let t811 = c_a2_q1 * (t772 + t774 + t776);
-    let t812 = a2_q1_dot * s_a2_q1 * t99;
-    let t813 = a2_q1_dot * c_a2_q1 * t101;
-    let t814 = s_a2_q1 * t783;
-    let t815 = c_a1_q1 * (t796 + t798 + t800);
-    let t816 = a1_q1_dot * s_a1_q1 * t126;
-    let t817 = a1_q1_dot * c_a1_q1 * t128;
-    let t818 = s_a1_q1 * t807;
-    let t819 = p.platform_mass * (t707 - t708 + t709) + t811 - t812 + t813 + t814 + t815
-        - t816 + t817 + t818;
-    let t820 = t762 + t777 + t784 - t785;
-    let t821 = t786 + t801 + t808 - t809;
-    let t822 = c_pitch * t760 - pitch_dot * s_pitch * t138 + pitch_dot * c_pitch * t139
-        + s_pitch * (-t761 - t762 - t777 - t784 + t785 - t786 - t801 - t808 + t809);
-    let t823 = c_roll * t819 - roll_dot * s_roll * t144 - roll_dot * c_roll * t143
-        - s_roll * t822;
-    let t824 = p.a2_q3_inertia_zz * t770 + p.a2_q3_mass * p.a2_q3_com_x * t771;
-    let t825 = p.a2_q2_inertia_zz * t769 + p.a2_q2_mass * p.a2_q2_com_x * t773
-        + p.a2_q3_origin_x * p.a2_q3_mass * t771 + c_a2_q3 * t824
-        - a2_q3_dot * s_a2_q3 * t87;
-    let t826 = c_a2_q2 * t825;
-    let t827 = a2_q2_dot * s_a2_q2 * t96;
-    let t828 = a2_q2_dot * c_a2_q2 * s_a2_q3 * t87;
-    let t829 = s_a2_q2 * a2_q3_dot * c_a2_q3 * t87;
-    let t830 = s_a2_q2 * s_a2_q3 * t824;
-    let t831 = t811 - t812 + t813 + t814;
-    let t832 = p.a1_q3_inertia_zz * t794 + p.a1_q3_mass * p.a1_q3_com_x * t795;
-    let t833 = p.a1_q2_inertia_zz * t793 + p.a1_q2_mass * p.a1_q2_com_x * t797
-        + p.a1_q3_origin_x * p.a1_q3_mass * t795 + c_a1_q3 * t832
-        - a1_q3_dot * s_a1_q3 * t114;
-    let t834 = c_a1_q2 * t833;
-    let t835 = a1_q2_dot * s_a1_q2 * t123;
-    let t836 = a1_q2_dot * c_a1_q2 * s_a1_q3 * t114;
-    let t837 = s_a1_q2 * a1_q3_dot * c_a1_q3 * t114;
-    let t838 = s_a1_q2 * s_a1_q3 * t832;
-    let t839 = t815 - t816 + t817 + t818;
-    let t840 = p.platform_inertia_zz * t703 + t826 - t827 - t828 - t829 - t830
-        + p.a2_mount_x * t831 + t834 - t835 - t836 - t837 - t838 + p.a1_mount_x * t839
-        - p.a2_mount_y * t820 - p.a1_mount_y * t821;
-    let t841 = yaw_dot * roll_dot * c_roll * p.platform_inertia_yy;
-    let t842 = p.a2_q3_inertia_yy * t713;
-    let t843 = p.a2_q2_inertia_yy * t713;
-    let t844 = p.a2_q1_inertia_yy * t713;
-    let t845 = p.a2_q1_mass * p.a2_q1_com_z * t778;
-    let t846 = p.a2_q3_mass * p.a2_q3_com_x * t721;
-    let t847 = p.a2_q2_origin_z * (t779 + t780 + t781 - t782);
-    let t848 = p.a2_q2_mass * p.a2_q2_com_x * t718;
-    let t849 = p.a2_q3_origin_x * (t722 - t723 - t724 - t726);
-    let t850 = c_a2_q1 * (t842 + t843 + t844 + t845 - t846 + t847 - t848 - t849);
-    let t851 = a2_q1_dot * s_a2_q1 * t105;
-    let t852 = a2_q1_dot * c_a2_q1 * t106;
-    let t853 = p.a2_q1_inertia_xx * t767 + p.a2_q2_origin_z * (-t772 - t774)
-        + a2_q2_dot * c_a2_q2 * t96 + s_a2_q2 * t825
-        + c_a2_q2 * a2_q3_dot * c_a2_q3 * t87 + c_a2_q2 * s_a2_q3 * t824
-        - a2_q2_dot * s_a2_q2 * s_a2_q3 * t87 - p.a2_q1_mass * p.a2_q1_com_z * t775;
-    let t854 = s_a2_q1 * t853;
-    let t855 = p.a2_mount_z * t820;
-    let t856 = p.a1_q3_inertia_yy * t740;
-    let t857 = p.a1_q2_inertia_yy * t740;
-    let t858 = p.a1_q1_inertia_yy * t740;
-    let t859 = p.a1_q1_mass * p.a1_q1_com_z * t802;
-    let t860 = p.a1_q3_mass * p.a1_q3_com_x * t748;
-    let t861 = p.a1_q2_origin_z * (t803 + t804 + t805 - t806);
-    let t862 = p.a1_q2_mass * p.a1_q2_com_x * t745;
-    let t863 = p.a1_q3_origin_x * (t749 - t750 - t751 - t753);
-    let t864 = c_a1_q1 * (t856 + t857 + t858 + t859 - t860 + t861 - t862 - t863);
-    let t865 = a1_q1_dot * s_a1_q1 * t132;
-    let t866 = a1_q1_dot * c_a1_q1 * t133;
-    let t867 = p.a1_q1_inertia_xx * t791 + p.a1_q2_origin_z * (-t796 - t798)
-        + a1_q2_dot * c_a1_q2 * t123 + s_a1_q2 * t833
-        + c_a1_q2 * a1_q3_dot * c_a1_q3 * t114 + c_a1_q2 * s_a1_q3 * t832
-        - a1_q2_dot * s_a1_q2 * s_a1_q3 * t114 - p.a1_q1_mass * p.a1_q1_com_z * t799;
-    let t868 = s_a1_q1 * t867;
-    let t869 = p.a1_mount_z * t821;
-    let t870 = t695 + t728 - t729 - t730 - t732;
-    let t871 = p.a2_mount_x * t870;
-    let t872 = t697 + t755 - t756 - t757 - t759;
-    let t873 = p.a1_mount_x * t872;
-    let t874 = p.platform_inertia_xx * t693 + a2_q1_dot * c_a2_q1 * t104
-        + s_a2_q1 * (-t842 - t843 - t844 - t845 + t846 - t847 + t848 + t849)
-        + c_a2_q1 * t853 - a2_q1_dot * s_a2_q1 * t106 + p.a2_mount_y * t870
-        + a1_q1_dot * c_a1_q1 * t131
-        + s_a1_q1 * (-t856 - t857 - t858 - t859 + t860 - t861 + t862 + t863)
-        + c_a1_q1 * t867 - a1_q1_dot * s_a1_q1 * t133 + p.a1_mount_y * t872
-        - p.a2_mount_z * t831 - p.a1_mount_z * t839;
-    let t875 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t876 = -t318 - p.a2_q3_origin_x * p.a2_q3_mass
-        - c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t877 = t668 + c_a2_q2 * t876;
-    let t878 = p.a2_q1_mass + p.a2_q2_mass + p.a2_q3_mass;
-    let t879 = -p.a2_q1_mass - p.a2_q2_mass - p.a2_q3_mass;
-    let t880 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t881 = -t322 - p.a1_q3_origin_x * p.a1_q3_mass
-        - c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t882 = t608 + c_a1_q2 * t881;
-    let t883 = p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass;
-    let t884 = -p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass;
-    tau[0] = c_yaw * t810 - yaw_dot * s_yaw * t146 - yaw_dot * c_yaw * t145
-        - s_yaw * t823
-        + (c_yaw * (s_pitch * t161 + c_pitch * (t162 + t167 + t169 + t174 + t176))
+    let t440 = c_a2_q2 * t438 - s_a2_q2 * t439;
+    let t441 = s_a2_q2 * t438 + c_a2_q2 * t439;
+    let t442 = s_pitch * t440 + c_pitch * c_a2_q1 * t441;
+    let t443 = c_pitch * t440 - s_pitch * c_a2_q1 * t441;
+    let t444 = c_roll * s_a2_q1 * t441 - s_roll * t443;
+    let t445 = c_yaw * t442 - s_yaw * t444;
+    let t446 = c_yaw * t444 + s_yaw * t442;
+    let t447 = c_roll * t443 + s_roll * s_a2_q1 * t441;
+    let t448 = p.a2_mount_x * s_a2_q1 * t441 - p.a2_mount_y * c_a2_q1 * t441;
+    let t449 = p.a2_q2_inertia_yy
+        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t436)
+        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t437;
+    let t450 = p.a2_q2_origin_z * t441 + t449;
+    let t451 = c_a2_q1 * t450 + p.a2_mount_z * c_a2_q1 * t441 - p.a2_mount_x * t440;
+    let t452 = p.a2_mount_y * t440 - s_a2_q1 * t450 - p.a2_mount_z * s_a2_q1 * t441;
+    let t453 = c_roll * c_pitch * t448 + s_roll * t451 - c_roll * s_pitch * t452;
+    let t454 = s_pitch * t448 + c_pitch * t452;
+    let t455 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t456 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t457 = s_a2_q2 * t456;
+    let t458 = -c_a2_q2 * t455 + t457;
+    let t459 = c_a2_q2 * t456;
+    let t460 = -s_a2_q2 * t455 - t459;
+    let t461 = s_pitch * t458 + c_pitch * c_a2_q1 * t460;
+    let t462 = c_pitch * t458 - s_pitch * c_a2_q1 * t460;
+    let t463 = c_roll * s_a2_q1 * t460 - s_roll * t462;
+    let t464 = c_yaw * t461 - s_yaw * t463;
+    let t465 = c_yaw * t463 + s_yaw * t461;
+    let t466 = c_roll * t462 + s_roll * s_a2_q1 * t460;
+    let t467 = p.a2_mount_x * s_a2_q1 * t460 - p.a2_mount_y * c_a2_q1 * t460;
+    let t468 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t469 = t468 + p.a2_q3_origin_x * t455;
+    let t470 = p.a2_q2_origin_z * t460 + t469;
+    let t471 = c_a2_q1 * t470 + p.a2_mount_z * c_a2_q1 * t460 - p.a2_mount_x * t458;
+    let t472 = p.a2_mount_y * t458 - s_a2_q1 * t470 - p.a2_mount_z * s_a2_q1 * t460;
+    let t473 = c_roll * c_pitch * t467 + s_roll * t471 - c_roll * s_pitch * t472;
+    let t474 = s_pitch * t467 + c_pitch * t472;
+    let t475 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
+    let t476 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
+    let t477 = -z_dot * roll_dot * s_roll - (s_roll * t476 + t1 * roll_dot * c_roll);
+    let t478 = (s_pitch * t475 + t0 * pitch_dot * c_pitch)
+        + (c_pitch * t477 - t2 * pitch_dot * s_pitch);
+    let t479 = -roll_dot * pitch_dot * s_pitch
+        - (yaw_dot * c_roll * pitch_dot * c_pitch
+            - yaw_dot * roll_dot * s_roll * s_pitch);
+    let t480 = yaw_dot * roll_dot * c_roll;
+    let t481 = t478 + (p.a2_mount_y * t479 - p.a2_mount_x * t480);
+    let t482 = (c_pitch * t475 - t0 * pitch_dot * s_pitch)
+        - (s_pitch * t477 + t2 * pitch_dot * c_pitch);
+    let t483 = roll_dot * pitch_dot * c_pitch
+        + (-yaw_dot * roll_dot * s_roll * c_pitch
+            - yaw_dot * c_roll * pitch_dot * s_pitch);
+    let t484 = t482 + (p.a2_mount_z * t480 - p.a2_mount_y * t483);
+    let t485 = (c_roll * t476 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
+    let t486 = t485 + (p.a2_mount_x * t483 - p.a2_mount_z * t479);
+    let t487 = (c_a2_q1 * t484 - t20 * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t486 + t21 * a2_q1_dot * c_a2_q1);
+    let t488 = (c_a2_q1 * t480 - w_platform_y * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t479 + w_platform_x * a2_q1_dot * c_a2_q1);
+    let t489 = t487 + p.a2_q2_origin_z * t488;
+    let t490 = (a2_q2_dot * c_a2_q2 * t25 + s_a2_q2 * t489)
+        + (c_a2_q2 * t481 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t491 = t490 - p.a2_q2_com_x * t488;
+    let t492 = (c_a2_q2 * t489 - a2_q2_dot * s_a2_q2 * t25)
+        - (s_a2_q2 * t481 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
+    let t493 = t490 - p.a2_q3_origin_x * t488;
+    let t494 = ((s_a2_q3 * t492 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
+        + (c_a2_q3 * t493 - a2_q3_dot * s_a2_q3 * t28)) - p.a2_q3_com_x * t488;
+    let t495 = (c_a2_q3 * t492 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
+        - (a2_q3_dot * c_a2_q3 * t28 + s_a2_q3 * t493);
+    let t496 = (c_a2_q3 * p.a2_q3_mass * t494 - a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t42)
+        - (a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass
+            + s_a2_q3 * p.a2_q3_mass * t495);
+    let t497 = p.a2_q2_mass * t491 + t496;
+    let t498 = p.a2_q2_mass * t492
+        + (a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t42 + s_a2_q3 * p.a2_q3_mass * t494)
+        + (c_a2_q3 * p.a2_q3_mass * t495
+            - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass);
+    let t499 = p.a2_q1_mass * t481 + (c_a2_q2 * t497 - a2_q2_dot * s_a2_q2 * t45)
+        - (a2_q2_dot * c_a2_q2 * t46 + s_a2_q2 * t498);
+    let t500 = t478 + (p.a1_mount_y * t479 - p.a1_mount_x * t480);
+    let t501 = t482 + (p.a1_mount_z * t480 - p.a1_mount_y * t483);
+    let t502 = t485 + (p.a1_mount_x * t483 - p.a1_mount_z * t479);
+    let t503 = (c_a1_q1 * t501 - t9 * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t502 + t10 * a1_q1_dot * c_a1_q1);
+    let t504 = (c_a1_q1 * t480 - w_platform_y * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t479 + w_platform_x * a1_q1_dot * c_a1_q1);
+    let t505 = t503 + p.a1_q2_origin_z * t504;
+    let t506 = (a1_q2_dot * c_a1_q2 * t14 + s_a1_q2 * t505)
+        + (c_a1_q2 * t500 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t507 = t506 - p.a1_q2_com_x * t504;
+    let t508 = (c_a1_q2 * t505 - a1_q2_dot * s_a1_q2 * t14)
+        - (s_a1_q2 * t500 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
+    let t509 = t506 - p.a1_q3_origin_x * t504;
+    let t510 = ((s_a1_q3 * t508 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
+        + (c_a1_q3 * t509 - a1_q3_dot * s_a1_q3 * t17)) - p.a1_q3_com_x * t504;
+    let t511 = (c_a1_q3 * t508 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
+        - (a1_q3_dot * c_a1_q3 * t17 + s_a1_q3 * t509);
+    let t512 = (c_a1_q3 * p.a1_q3_mass * t510 - a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t36)
+        - (a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass
+            + s_a1_q3 * p.a1_q3_mass * t511);
+    let t513 = p.a1_q2_mass * t507 + t512;
+    let t514 = p.a1_q2_mass * t508
+        + (a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t36 + s_a1_q3 * p.a1_q3_mass * t510)
+        + (c_a1_q3 * p.a1_q3_mass * t511
+            - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass);
+    let t515 = p.a1_q1_mass * t500 + (c_a1_q2 * t513 - a1_q2_dot * s_a1_q2 * t59)
+        - (a1_q2_dot * c_a1_q2 * t60 + s_a1_q2 * t514);
+    let t516 = p.platform_mass * t478 + t499 + t515;
+    let t517 = t487 + p.a2_q1_com_z * t488;
+    let t518 = (a2_q2_dot * c_a2_q2 * t45 + s_a2_q2 * t497)
+        + (c_a2_q2 * t498 - a2_q2_dot * s_a2_q2 * t46);
+    let t519 = p.a2_q1_mass * t517 + t518;
+    let t520 = (c_a2_q1 * t486 - t21 * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t484 + t20 * a2_q1_dot * c_a2_q1);
+    let t521 = (c_a2_q1 * t479 - w_platform_x * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t480 + w_platform_y * a2_q1_dot * c_a2_q1);
+    let t522 = t520 - p.a2_q1_com_z * t521;
+    let t523 = t520 - p.a2_q2_origin_z * t521;
+    let t524 = (s_a2_q2 * t521 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
+        + (c_a2_q2 * t483 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t525 = (s_a2_q3
+        * ((c_a2_q2 * t521 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
+            - (s_a2_q2 * t483 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
+        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
+        + (c_a2_q3 * t524 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
+    let t526 = (t523 + p.a2_q3_origin_x * t524) + p.a2_q3_com_x * t525;
+    let t527 = t523 + p.a2_q2_com_x * t524;
+    let t528 = p.a2_q3_mass * t526 + p.a2_q2_mass * t527;
+    let t529 = p.a2_q1_mass * t522 + t528;
+    let t530 = (c_a2_q1 * t519 - a2_q1_dot * s_a2_q1 * t51)
+        - (a2_q1_dot * c_a2_q1 * t50 + s_a2_q1 * t529);
+    let t531 = t503 + p.a1_q1_com_z * t504;
+    let t532 = (a1_q2_dot * c_a1_q2 * t59 + s_a1_q2 * t513)
+        + (c_a1_q2 * t514 - a1_q2_dot * s_a1_q2 * t60);
+    let t533 = p.a1_q1_mass * t531 + t532;
+    let t534 = (c_a1_q1 * t502 - t10 * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t501 + t9 * a1_q1_dot * c_a1_q1);
+    let t535 = (c_a1_q1 * t479 - w_platform_x * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t480 + w_platform_y * a1_q1_dot * c_a1_q1);
+    let t536 = t534 - p.a1_q1_com_z * t535;
+    let t537 = t534 - p.a1_q2_origin_z * t535;
+    let t538 = (s_a1_q2 * t535 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
+        + (c_a1_q2 * t483 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t539 = (s_a1_q3
+        * ((c_a1_q2 * t535 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
+            - (s_a1_q2 * t483 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
+        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
+        + (c_a1_q3 * t538 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
+    let t540 = (t537 + p.a1_q3_origin_x * t538) + p.a1_q3_com_x * t539;
+    let t541 = t537 + p.a1_q2_com_x * t538;
+    let t542 = p.a1_q3_mass * t540 + p.a1_q2_mass * t541;
+    let t543 = p.a1_q1_mass * t536 + t542;
+    let t544 = (c_a1_q1 * t533 - a1_q1_dot * s_a1_q1 * t65)
+        - (a1_q1_dot * c_a1_q1 * t64 + s_a1_q1 * t543);
+    let t545 = p.platform_mass * t482 + t530 + t544;
+    let t546 = (pitch_dot * c_pitch * t71 + s_pitch * t516)
+        + (c_pitch * t545 - pitch_dot * s_pitch * t72);
+    let t547 = (c_a2_q1 * t529 - a2_q1_dot * s_a2_q1 * t50)
+        + (a2_q1_dot * c_a2_q1 * t51 + s_a2_q1 * t519);
+    let t548 = (c_a1_q1 * t543 - a1_q1_dot * s_a1_q1 * t64)
+        + (a1_q1_dot * c_a1_q1 * t65 + s_a1_q1 * t533);
+    let t549 = p.platform_mass * t485 + t547 + t548;
+    let t550 = (c_pitch * t516 - pitch_dot * s_pitch * t71)
+        - (pitch_dot * c_pitch * t72 + s_pitch * t545);
+    let t551 = (c_roll * t549 - roll_dot * s_roll * t76)
+        - (roll_dot * c_roll * t75 + s_roll * t550);
+    let t552 = p.a2_q3_inertia_zz * t525 + p.a2_q3_mass * p.a2_q3_com_x * t526;
+    let t553 = p.a2_q2_inertia_zz * t524 + p.a2_q2_mass * p.a2_q2_com_x * t527
+        + p.a2_q3_origin_x * p.a2_q3_mass * t526
+        + (c_a2_q3 * t552 - a2_q3_dot * s_a2_q3 * t44);
+    let t554 = (c_a2_q2 * t553 - a2_q2_dot * s_a2_q2 * t49)
+        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t44 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t44
+            + s_a2_q2 * s_a2_q3 * t552);
+    let t555 = p.a1_q3_inertia_zz * t539 + p.a1_q3_mass * p.a1_q3_com_x * t540;
+    let t556 = p.a1_q2_inertia_zz * t538 + p.a1_q2_mass * p.a1_q2_com_x * t541
+        + p.a1_q3_origin_x * p.a1_q3_mass * t540
+        + (c_a1_q3 * t555 - a1_q3_dot * s_a1_q3 * t58);
+    let t557 = (c_a1_q2 * t556 - a1_q2_dot * s_a1_q2 * t63)
+        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t58 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t58
+            + s_a1_q2 * s_a1_q3 * t555);
+    let t558 = p.platform_inertia_zz * t483 + t554 + p.a2_mount_x * t547 + t557
+        + p.a1_mount_x * t548 - p.a2_mount_y * t530 - p.a1_mount_y * t544;
+    let t559 = p.a2_q3_inertia_yy * t488 - p.a2_q3_mass * p.a2_q3_com_x * t494;
+    let t560 = p.a2_q2_inertia_yy * t488 + t559 - p.a2_q2_mass * p.a2_q2_com_x * t491
+        - p.a2_q3_origin_x * t496;
+    let t561 = p.a2_q1_inertia_yy * t488 + p.a2_q1_mass * p.a2_q1_com_z * t517
+        + p.a2_q2_origin_z * t518 + t560;
+    let t562 = p.a2_q1_inertia_xx * t521 + (a2_q2_dot * c_a2_q2 * t49 + s_a2_q2 * t553)
+        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t44 + c_a2_q2 * s_a2_q3 * t552
+            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t44) - p.a2_q1_mass * p.a2_q1_com_z * t522
+        - p.a2_q2_origin_z * t528;
+    let t563 = p.a1_q3_inertia_yy * t504 - p.a1_q3_mass * p.a1_q3_com_x * t510;
+    let t564 = p.a1_q2_inertia_yy * t504 + t563 - p.a1_q2_mass * p.a1_q2_com_x * t507
+        - p.a1_q3_origin_x * t512;
+    let t565 = p.a1_q1_inertia_yy * t504 + p.a1_q1_mass * p.a1_q1_com_z * t531
+        + p.a1_q2_origin_z * t532 + t564;
+    let t566 = p.a1_q1_inertia_xx * t535 + (a1_q2_dot * c_a1_q2 * t63 + s_a1_q2 * t556)
+        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t58 + c_a1_q2 * s_a1_q3 * t555
+            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t58) - p.a1_q1_mass * p.a1_q1_com_z * t536
+        - p.a1_q2_origin_z * t542;
+    let t567 = p.platform_inertia_yy * t480
+        + (c_a2_q1 * t561 - a2_q1_dot * s_a2_q1 * t52)
+        + (a2_q1_dot * c_a2_q1 * t53 + s_a2_q1 * t562) + p.a2_mount_z * t530
+        + (c_a1_q1 * t565 - a1_q1_dot * s_a1_q1 * t66)
+        + (a1_q1_dot * c_a1_q1 * t67 + s_a1_q1 * t566) + p.a1_mount_z * t544
+        - p.a2_mount_x * t499 - p.a1_mount_x * t515;
+    let t568 = p.platform_inertia_xx * t479
+        + (c_a2_q1 * t562 - a2_q1_dot * s_a2_q1 * t53) + p.a2_mount_y * t499
+        + (c_a1_q1 * t566 - a1_q1_dot * s_a1_q1 * t67) + p.a1_mount_y * t515
+        - (a2_q1_dot * c_a2_q1 * t52 + s_a2_q1 * t561) - p.a2_mount_z * t547
+        - (a1_q1_dot * c_a1_q1 * t66 + s_a1_q1 * t565) - p.a1_mount_z * t548;
+    let t569 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t570 = -t205 - p.a2_q3_origin_x * p.a2_q3_mass - t455;
+    let t571 = t457 + c_a2_q2 * t570;
+    let t572 = -p.a2_q1_mass + t569;
+    let t573 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t574 = -t208 - p.a1_q3_origin_x * p.a1_q3_mass - t398;
+    let t575 = t400 + c_a1_q2 * t574;
+    let t576 = -p.a1_q1_mass + t573;
+    let t577 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + t402 + t459
+        + p.a2_q2_origin_z * t569 + p.a2_mount_z * t572 + p.a1_q2_origin_z * t573
+        + p.a1_mount_z * t576 - s_a2_q2 * t570 - s_a1_q2 * t574;
+    let t578 = -c_a2_q1 * t571 - p.a2_mount_x * t572 - c_a1_q1 * t575
+        - p.a1_mount_x * t576;
+    tau[0] = ((c_yaw * t546 - yaw_dot * s_yaw * t78)
+        - (yaw_dot * c_yaw * t77 + s_yaw * t551))
+        + (c_yaw * (s_pitch * t93 + c_pitch * t100)
             - s_yaw
                 * (c_roll
-                    * (-s_yaw * c_roll * p.platform_mass + c_a2_q1 * (t164 + t165 + t166)
-                        + s_a2_q1 * t168 + c_a1_q1 * (t171 + t172 + t173)
-                        + s_a1_q1 * t175)
-                    - s_roll
-                        * (c_pitch * t161
-                            + s_pitch * (-t162 - t167 - t169 - t174 - t176)))) * x_ddot
-        + t209 * y_ddot + t232 * z_ddot + t315 * yaw_ddot + t427 * roll_ddot
-        + t532 * pitch_ddot + t573 * a1_q1_ddot + t596 * a1_q2_ddot + t614 * a1_q3_ddot
-        + t633 * a2_q1_ddot + t656 * a2_q2_ddot + t674 * a2_q3_ddot;
-    tau[1] = c_yaw * t823 - yaw_dot * s_yaw * t145 + yaw_dot * c_yaw * t146
-        + s_yaw * t810 + t209 * x_ddot + (c_yaw * t208 + s_yaw * t207) * y_ddot
-        + t233 * z_ddot + t316 * yaw_ddot + t428 * roll_ddot + t533 * pitch_ddot
-        + t574 * a1_q1_ddot + t597 * a1_q2_ddot + t615 * a1_q3_ddot + t634 * a2_q1_ddot
-        + t657 * a2_q2_ddot + t675 * a2_q3_ddot;
-    tau[2] = -p.rear_right_damping * deflection_rate_rear_right
+                    * (-s_yaw * c_roll * p.platform_mass
+                        + (c_a2_q1 * t96 + s_a2_q1 * t94)
+                        + (c_a1_q1 * t99 + s_a1_q1 * t97))
+                    - s_roll * (c_pitch * t93 - s_pitch * t100))) * x_ddot
+        + t125 * y_ddot + t140 * z_ddot + t202 * yaw_ddot + t275 * roll_ddot
+        + t345 * pitch_ddot + t367 * a1_q1_ddot + t388 * a1_q2_ddot + t407 * a1_q3_ddot
+        + t424 * a2_q1_ddot + t445 * a2_q2_ddot + t464 * a2_q3_ddot;
+    tau[1] = ((c_yaw * t551 - yaw_dot * s_yaw * t77)
+        + (yaw_dot * c_yaw * t78 + s_yaw * t546)) + t125 * x_ddot
+        + (c_yaw * t124 + s_yaw * t123) * y_ddot + t141 * z_ddot + t203 * yaw_ddot
+        + t276 * roll_ddot + t346 * pitch_ddot + t368 * a1_q1_ddot + t389 * a1_q2_ddot
+        + t408 * a1_q3_ddot + t425 * a2_q1_ddot + t446 * a2_q2_ddot + t465 * a2_q3_ddot;
+    tau[2] = ((-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left + c_roll * t822
-        - roll_dot * s_roll * t143 + roll_dot * c_roll * t144 + s_roll * t819
-        - p.gravity_z * p.platform_mass - p.rear_right_stiffness * deflection_rear_right
-        - p.rear_left_stiffness * deflection_rear_left
-        - p.front_right_stiffness * deflection_front_right
-        - p.front_left_stiffness * deflection_front_left
-        + p.gravity_z
-            * (-p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass - p.a2_q1_mass - p.a2_q2_mass
-                - p.a2_q3_mass) + t232 * x_ddot + t233 * y_ddot
-        + (c_roll * t230 + s_roll * t229) * z_ddot + t317 * yaw_ddot + t429 * roll_ddot
-        + t534 * pitch_ddot + t575 * a1_q1_ddot + t598 * a1_q2_ddot + t616 * a1_q3_ddot
-        + t635 * a2_q1_ddot + t658 * a2_q2_ddot + t676 * a2_q3_ddot;
-    tau[3] = -c_yaw * (y_dot * t146 - x_dot * t145)
-        + s_yaw * (y_dot * t145 + x_dot * t146) + c_roll * c_pitch * t840
-        - roll_dot * s_roll * c_pitch * t141 - c_roll * pitch_dot * s_pitch * t141
-        + roll_dot * c_roll * p_pitch
-        + s_roll
-            * (t841 + t850 - t851 + t852 + t854 + t855 + t864 - t865 + t866 + t868 + t869
-                - t871 - t873) - c_roll * pitch_dot * c_pitch * t142
-        - c_roll * s_pitch * t874 + roll_dot * s_roll * s_pitch * t142 + t315 * x_ddot
-        + t316 * y_ddot + t317 * z_ddot
+        - p.front_left_damping * deflection_rate_front_left)
+        + ((c_roll * t550 - roll_dot * s_roll * t75)
+            + (roll_dot * c_roll * t76 + s_roll * t549)))
+        + (-p.gravity_z * p.platform_mass
+            - p.rear_right_stiffness * deflection_rear_right
+            - p.rear_left_stiffness * deflection_rear_left
+            - p.front_right_stiffness * deflection_front_right
+            - p.front_left_stiffness * deflection_front_left
+            + p.gravity_z * (t572 + t576)) + t140 * x_ddot + t141 * y_ddot
+        + (c_roll * t138 + s_roll * t137) * z_ddot + t204 * yaw_ddot + t277 * roll_ddot
+        + t347 * pitch_ddot + t369 * a1_q1_ddot + t390 * a1_q2_ddot + t409 * a1_q3_ddot
+        + t426 * a2_q1_ddot + t447 * a2_q2_ddot + t466 * a2_q3_ddot;
+    tau[3] = (-(c_yaw * (y_dot * t78 - x_dot * t77)
+        - s_yaw * (y_dot * t77 + x_dot * t78))
+        + ((c_roll * c_pitch * t558 - roll_dot * s_roll * c_pitch * t73
+            - c_roll * pitch_dot * s_pitch * t73)
+            + (roll_dot * c_roll * p_pitch + s_roll * t567)
+            - (c_roll * pitch_dot * c_pitch * t74 + c_roll * s_pitch * t568
+                - roll_dot * s_roll * s_pitch * t74))) + t202 * x_ddot + t203 * y_ddot
+        + t204 * z_ddot
         + (c_roll * c_pitch
-            * (c_roll * c_pitch * p.platform_inertia_zz + c_a2_q2 * t320
-                - s_a2_q2 * s_a2_q3 * t319 + p.a2_mount_x * t321 + c_a1_q2 * t324
-                - s_a1_q2 * s_a1_q3 * t323 + p.a1_mount_x * t325 - p.a2_mount_y * t311
-                - p.a1_mount_y * t312)
+            * (c_roll * c_pitch * p.platform_inertia_zz
+                + (c_a2_q2 * t207 - s_a2_q2 * s_a2_q3 * t206) + p.a2_mount_x * t197
+                + (c_a1_q2 * t210 - s_a1_q2 * s_a1_q3 * t209) + p.a1_mount_x * t198
+                - p.a2_mount_y * t183 - p.a1_mount_y * t194)
             + s_roll
-                * (s_roll * p.platform_inertia_yy
-                    + c_a2_q1 * (t326 + t327 + t328 + t329 - t330 + t331 - t332 - t333)
-                    + s_a2_q1 * t334 + p.a2_mount_z * t311
-                    + c_a1_q1 * (t335 + t336 + t337 + t338 - t339 + t340 - t341 - t342)
-                    + s_a1_q1 * t343 + p.a1_mount_z * t312 - p.a2_mount_x * t344
-                    - p.a1_mount_x * t345)
+                * (s_roll * p.platform_inertia_yy + c_a2_q1 * t211 + s_a2_q1 * t212
+                    + p.a2_mount_z * t183 + c_a1_q1 * t213 + s_a1_q1 * t214
+                    + p.a1_mount_z * t194 - p.a2_mount_x * t156 - p.a1_mount_x * t171)
             - c_roll * s_pitch
-                * (-c_roll * s_pitch * p.platform_inertia_xx
-                    + s_a2_q1 * (-t326 - t327 - t328 - t329 + t330 - t331 + t332 + t333)
-                    + c_a2_q1 * t334 + p.a2_mount_y * t344
-                    + s_a1_q1 * (-t335 - t336 - t337 - t338 + t339 - t340 + t341 + t342)
-                    + c_a1_q1 * t343 + p.a1_mount_y * t345 - p.a2_mount_z * t321
-                    - p.a1_mount_z * t325)) * yaw_ddot + t458 * roll_ddot
-        + t564 * pitch_ddot + t584 * a1_q1_ddot + t606 * a1_q2_ddot + t623 * a1_q3_ddot
-        + t644 * a2_q1_ddot + t666 * a2_q2_ddot + t683 * a2_q3_ddot;
-    tau[4] = -c_roll * (z_dot * t144 + yaw_dot * p_pitch - t1 * t143)
-        + s_roll
-            * (yaw_dot * c_pitch * t141 + z_dot * t143 + t1 * t144
-                - yaw_dot * s_pitch * t142)
-        + s_roll * c_pitch * p.rear_right_point_z * p.rear_right_damping
-            * deflection_rate_rear_right
-        + s_roll * c_pitch * p.rear_left_point_z * p.rear_left_damping
-            * deflection_rate_rear_left
-        + s_roll * c_pitch * p.front_right_point_z * p.front_right_damping
-            * deflection_rate_front_right
-        + s_roll * c_pitch * p.front_left_point_z * p.front_left_damping
-            * deflection_rate_front_left
-        - s_roll * s_pitch * p.rear_right_point_x * p.rear_right_damping
-            * deflection_rate_rear_right
-        - c_roll * p.rear_right_point_y * p.rear_right_damping
-            * deflection_rate_rear_right
-        - s_roll * s_pitch * p.rear_left_point_x * p.rear_left_damping
-            * deflection_rate_rear_left
-        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-        - s_roll * s_pitch * p.front_right_point_x * p.front_right_damping
-            * deflection_rate_front_right
-        - c_roll * p.front_right_point_y * p.front_right_damping
-            * deflection_rate_front_right
-        - s_roll * s_pitch * p.front_left_point_x * p.front_left_damping
-            * deflection_rate_front_left
-        - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left + pitch_dot * c_pitch * t141 + s_pitch * t840
-        + c_pitch * t874 - pitch_dot * s_pitch * t142
-        + c_roll
-            * (p.gravity_z * s_a2_q1 * t877 + p.gravity_z * p.a2_mount_y * t879
-                + p.gravity_z * s_a1_q1 * t882 + p.gravity_z * p.a1_mount_y * t884
+                * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t212
+                    + p.a2_mount_y * t156 + c_a1_q1 * t214 + p.a1_mount_y * t171
+                    - s_a2_q1 * t211 - p.a2_mount_z * t197 - s_a1_q1 * t213
+                    - p.a1_mount_z * t198)) * yaw_ddot + t288 * roll_ddot
+        + t359 * pitch_ddot + t377 * a1_q1_ddot + t396 * a1_q2_ddot + t416 * a1_q3_ddot
+        + t434 * a2_q1_ddot + t453 * a2_q2_ddot + t473 * a2_q3_ddot;
+    tau[4] = (-(c_roll * (z_dot * t76 + yaw_dot * p_pitch - t1 * t75)
+        - s_roll
+            * (yaw_dot * c_pitch * t73 + z_dot * t75 + t1 * t76
+                - yaw_dot * s_pitch * t74))
+        + (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
+            * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
+                * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
+                * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
+                * p.front_left_point_z
+            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
+                * p.rear_right_point_x
+            - c_roll * p.rear_right_point_y * p.rear_right_damping
+                * deflection_rate_rear_right
+            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
+                * p.rear_left_point_x
+            - c_roll * p.rear_left_point_y * p.rear_left_damping
+                * deflection_rate_rear_left
+            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
+                * p.front_right_point_x
+            - c_roll * p.front_right_point_y * p.front_right_damping
+                * deflection_rate_front_right
+            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
+                * p.front_left_point_x
+            - c_roll * p.front_left_point_y * p.front_left_damping
+                * deflection_rate_front_left)
+        + ((pitch_dot * c_pitch * t73 + s_pitch * t558)
+            + (c_pitch * t568 - pitch_dot * s_pitch * t74)))
+        + (c_roll
+            * (p.gravity_z * s_a2_q1 * t571 + p.gravity_z * p.a2_mount_y * t572
+                + p.gravity_z * s_a1_q1 * t575 + p.gravity_z * p.a1_mount_y * t576
                 - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
                 - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
                 - p.front_right_point_y * p.front_right_stiffness
                     * deflection_front_right
                 - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-        - s_roll
-            * (p.gravity_z * c_pitch * p.a2_q2_origin_z * t875
-                + p.gravity_z * c_pitch * c_a2_q2 * s_a2_q3 * p.a2_q3_mass
-                    * p.a2_q3_com_x + p.gravity_z * s_pitch * p.a2_mount_x * t878
-                + p.gravity_z * c_pitch * p.a2_mount_z * t879
-                + p.gravity_z * c_pitch * p.a1_q2_origin_z * t880
-                + p.gravity_z * c_pitch * c_a1_q2 * s_a1_q3 * p.a1_q3_mass
-                    * p.a1_q3_com_x + p.gravity_z * s_pitch * p.a1_mount_x * t883
-                + p.gravity_z * c_pitch * p.a1_mount_z * t884
-                + s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+            - s_roll
+                * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
                     * deflection_rear_right
-                + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
-                    * deflection_rear_left
-                + s_pitch * p.front_right_point_x * p.front_right_stiffness
-                    * deflection_front_right
-                + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left
-                - p.gravity_z * c_pitch * p.a2_q1_mass * p.a2_q1_com_z
-                - p.gravity_z * c_pitch * p.a1_q1_mass * p.a1_q1_com_z
-                - p.gravity_z * c_pitch * s_a2_q2 * t876
-                - p.gravity_z * s_pitch * c_a2_q1 * t877
-                - p.gravity_z * c_pitch * s_a1_q2 * t881
-                - p.gravity_z * s_pitch * c_a1_q1 * t882
-                - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
-                    * deflection_rear_right
-                - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
-                    * deflection_rear_left
-                - c_pitch * p.front_right_point_z * p.front_right_stiffness
-                    * deflection_front_right
-                - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                    * deflection_front_left) + t427 * x_ddot + t428 * y_ddot
-        + t429 * z_ddot + t458 * yaw_ddot + (s_pitch * t436 + c_pitch * t457) * roll_ddot
-        + t565 * pitch_ddot + t585 * a1_q1_ddot + t607 * a1_q2_ddot + t624 * a1_q3_ddot
-        + t645 * a2_q1_ddot + t667 * a2_q2_ddot + t684 * a2_q3_ddot;
-    tau[5] = -c_pitch
-        * (t0 * t138 + t4 * t139 + roll_dot * t141 - yaw_dot * c_roll * t142)
-        + s_pitch * (t4 * t138 + t0 * t140 + yaw_dot * c_roll * t141 + roll_dot * t142)
-        + c_roll * c_pitch * p.rear_right_point_x * p.rear_right_damping
-            * deflection_rate_rear_right
-        + c_roll * s_pitch * p.rear_right_point_z * p.rear_right_damping
-            * deflection_rate_rear_right
-        + c_roll * c_pitch * p.rear_left_point_x * p.rear_left_damping
-            * deflection_rate_rear_left
-        + c_roll * s_pitch * p.rear_left_point_z * p.rear_left_damping
-            * deflection_rate_rear_left
-        + c_roll * c_pitch * p.front_right_point_x * p.front_right_damping
-            * deflection_rate_front_right
-        + c_roll * s_pitch * p.front_right_point_z * p.front_right_damping
-            * deflection_rate_front_right
-        + c_roll * c_pitch * p.front_left_point_x * p.front_left_damping
-            * deflection_rate_front_left
-        + c_roll * s_pitch * p.front_left_point_z * p.front_left_damping
-            * deflection_rate_front_left + t841 + t850 - t851 + t852 + t854 + t855 + t864
-        - t865 + t866 + t868 + t869 - t871 - t873
-        + c_pitch
-            * (p.gravity_z * c_roll * p.a2_mount_x * t878
-                + p.gravity_z * c_roll * p.a1_mount_x * t883
-                + c_roll * p.rear_right_point_x * p.rear_right_stiffness
-                    * deflection_rear_right
+                    + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
+                        * deflection_rear_left
+                    + s_pitch * p.front_right_point_x * p.front_right_stiffness
+                        * deflection_front_right
+                    + s_pitch * p.front_left_point_x * p.front_left_stiffness
+                        * deflection_front_left + p.gravity_z * c_pitch * t577
+                    + p.gravity_z * s_pitch * t578
+                    - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                        * deflection_rear_right
+                    - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
+                        * deflection_rear_left
+                    - c_pitch * p.front_right_point_z * p.front_right_stiffness
+                        * deflection_front_right
+                    - c_pitch * p.front_left_point_z * p.front_left_stiffness
+                        * deflection_front_left)) + t275 * x_ddot + t276 * y_ddot
+        + t277 * z_ddot + t288 * yaw_ddot + (s_pitch * t282 + c_pitch * t287) * roll_ddot
+        + t360 * pitch_ddot + t378 * a1_q1_ddot + t397 * a1_q2_ddot + t417 * a1_q3_ddot
+        + t435 * a2_q1_ddot + t454 * a2_q2_ddot + t474 * a2_q3_ddot;
+    tau[5] = (-(c_pitch * (t0 * t71 + roll_dot * t73 - t2 * t72 - yaw_dot * c_roll * t74)
+        - s_pitch * (t2 * t71 + t0 * t72 + yaw_dot * c_roll * t73 + roll_dot * t74))
+        + (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
+            * p.rear_right_point_x
+            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
+                * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
+                * p.rear_left_point_x
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
+                * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
+                * p.front_right_point_x
+            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
+                * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
+                * p.front_left_point_x
+            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
+                * p.front_left_point_z) + t567)
+        + (c_pitch
+            * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
+                * deflection_rear_right
                 + c_roll * p.rear_left_point_x * p.rear_left_stiffness
                     * deflection_rear_left
                 + c_roll * p.front_right_point_x * p.front_right_stiffness
                     * deflection_front_right
                 + c_roll * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left - p.gravity_z * c_roll * c_a2_q1 * t877
-                - p.gravity_z * c_roll * c_a1_q1 * t882)
-        - s_pitch
-            * (p.gravity_z * c_roll * p.a2_q2_origin_z * t875
-                + p.gravity_z * c_roll * c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-                + p.gravity_z * c_roll * p.a2_mount_z * t879
-                + p.gravity_z * c_roll * p.a1_q2_origin_z * t880
-                + p.gravity_z * c_roll * c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-                + p.gravity_z * c_roll * p.a1_mount_z * t884
-                - p.gravity_z * c_roll * p.a2_q1_mass * p.a2_q1_com_z
-                - p.gravity_z * c_roll * p.a1_q1_mass * p.a1_q1_com_z
-                - p.gravity_z * c_roll * s_a2_q2 * t876
-                - p.gravity_z * c_roll * s_a1_q2 * t881
-                - c_roll * p.rear_right_point_z * p.rear_right_stiffness
-                    * deflection_rear_right
-                - c_roll * p.rear_left_point_z * p.rear_left_stiffness
-                    * deflection_rear_left
-                - c_roll * p.front_right_point_z * p.front_right_stiffness
-                    * deflection_front_right
-                - c_roll * p.front_left_point_z * p.front_left_stiffness
-                    * deflection_front_left) + t532 * x_ddot + t533 * y_ddot
-        + t534 * z_ddot + t564 * yaw_ddot + t565 * roll_ddot + t562 * pitch_ddot
-        + t582 * a1_q1_ddot + t604 * a1_q2_ddot + t621 * a1_q3_ddot + t642 * a2_q1_ddot
-        + t664 * a2_q2_ddot + t681 * a2_q3_ddot;
-    tau[6] = -c_a1_q1
-        * (t15 * t124 + t16 * t128 + w_platform_x * t131 + w_platform_y * t133)
-        + s_a1_q1 * (t16 * t126 + t15 * t128 + w_platform_y * t132 + w_platform_x * t133)
-        + t834 - t835 - t836 - t837 - t838 + p.gravity_z * s_roll * c_a1_q1 * t882
-        + p.gravity_z * c_roll * s_pitch * s_a1_q1 * t882 + t573 * x_ddot + t574 * y_ddot
-        + t575 * z_ddot + t584 * yaw_ddot + t585 * roll_ddot + t582 * pitch_ddot
-        + (t578 - t579) * a1_q1_ddot;
-    tau[7] = -c_a1_q2
-        * (t27 * t115 + w_a1_q1_x * t123 - v_a1_q1_z * t118 - w_a1_q1_z * s_a1_q3 * t114)
-        + s_a1_q2
-            * (v_a1_q1_z * t115 + t27 * t118 + w_a1_q1_z * t123
-                + w_a1_q1_x * s_a1_q3 * t114) + t856 + t857 - t860 - t862 - t863
-        + c_a1_q2
-            * (t23 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-                - p.gravity_z * c_roll * c_pitch * t881)
+                    * deflection_front_left + p.gravity_z * c_roll * t578)
+            - s_pitch
+                * (p.gravity_z * c_roll * t577
+                    - c_roll * p.rear_right_point_z * p.rear_right_stiffness
+                        * deflection_rear_right
+                    - c_roll * p.rear_left_point_z * p.rear_left_stiffness
+                        * deflection_rear_left
+                    - c_roll * p.front_right_point_z * p.front_right_stiffness
+                        * deflection_front_right
+                    - c_roll * p.front_left_point_z * p.front_left_stiffness
+                        * deflection_front_left)) + t345 * x_ddot + t346 * y_ddot
+        + t347 * z_ddot + t359 * yaw_ddot + t360 * roll_ddot + t357 * pitch_ddot
+        + t375 * a1_q1_ddot + t394 * a1_q2_ddot + t414 * a1_q3_ddot + t432 * a2_q1_ddot
+        + t451 * a2_q2_ddot + t471 * a2_q3_ddot;
+    tau[6] = (-(c_a1_q1
+        * (t10 * t65 + w_platform_y * t67 - t9 * t64 - w_platform_x * t66)
+        - s_a1_q1 * (t10 * t64 + t9 * t65 + w_platform_y * t66 + w_platform_x * t67))
+        + t557) + (c_a1_q1 * p.gravity_z * s_roll * t575 + t7 * s_a1_q1 * t575)
+        + t367 * x_ddot + t368 * y_ddot + t369 * z_ddot + t377 * yaw_ddot
+        + t378 * roll_ddot + t375 * pitch_ddot + t372 * a1_q1_ddot;
+    tau[7] = (-(c_a1_q2
+        * (t14 * t59 + w_a1_q1_x * t63 - v_a1_q1_z * t60 - w_a1_q1_z * s_a1_q3 * t58)
         - s_a1_q2
-            * (p.gravity_z * c_roll * c_pitch * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-                + t23 * t881) + t596 * x_ddot + t597 * y_ddot + t598 * z_ddot
-        + t606 * yaw_ddot + t607 * roll_ddot + t604 * pitch_ddot
-        + (p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t600 + t602 - t603) * a1_q2_ddot
-        + t625 * a1_q3_ddot;
-    tau[8] = -c_a1_q3
-        * (v_a1_q2_x * p.a1_q3_mass * t60 + w_a1_q2_x * t114
-            - t32 * v_a1_q3_x * p.a1_q3_mass)
-        + s_a1_q3
-            * (t32 * p.a1_q3_mass * t60 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
-                + w_a1_q2_z * t114) + t856 - t860
-        + (t23 * s_a1_q2 + p.gravity_z * c_roll * c_pitch * c_a1_q2) * c_a1_q3
-            * p.a1_q3_mass * p.a1_q3_com_x
-        + (t23 * c_a1_q2 - p.gravity_z * c_roll * c_pitch * s_a1_q2) * s_a1_q3
-            * p.a1_q3_mass * p.a1_q3_com_x + t614 * x_ddot + t615 * y_ddot
-        + t616 * z_ddot + t623 * yaw_ddot + t624 * roll_ddot + t621 * pitch_ddot
-        + t625 * a1_q2_ddot + (p.a1_q3_inertia_yy + t618) * a1_q3_ddot;
-    tau[9] = -c_a2_q1
-        * (t35 * t97 + t36 * t101 + w_platform_x * t104 + w_platform_y * t106)
-        + s_a2_q1 * (t36 * t99 + t35 * t101 + w_platform_y * t105 + w_platform_x * t106)
-        + t826 - t827 - t828 - t829 - t830 + p.gravity_z * s_roll * c_a2_q1 * t877
-        + p.gravity_z * c_roll * s_pitch * s_a2_q1 * t877 + t633 * x_ddot + t634 * y_ddot
-        + t635 * z_ddot + t644 * yaw_ddot + t645 * roll_ddot + t642 * pitch_ddot
-        + (t638 - t639) * a2_q1_ddot;
-    tau[10] = -c_a2_q2
-        * (t47 * t88 + w_a2_q1_x * t96 - v_a2_q1_z * t91 - w_a2_q1_z * s_a2_q3 * t87)
-        + s_a2_q2
-            * (v_a2_q1_z * t88 + t47 * t91 + w_a2_q1_z * t96 + w_a2_q1_x * s_a2_q3 * t87)
-        + t842 + t843 - t846 - t848 - t849
-        + c_a2_q2
-            * (t43 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-                - p.gravity_z * c_roll * c_pitch * t876)
+            * (v_a1_q1_z * t59 + t14 * t60 + w_a1_q1_z * t63
+                + w_a1_q1_x * s_a1_q3 * t58)) + t564)
+        + (c_a1_q2 * (t11 * t399 - t8 * t574) - s_a1_q2 * (t8 * t399 + t11 * t574))
+        + t388 * x_ddot + t389 * y_ddot + t390 * z_ddot + t396 * yaw_ddot
+        + t397 * roll_ddot + t394 * pitch_ddot + t392 * a1_q2_ddot + t412 * a1_q3_ddot;
+    tau[8] = (-(c_a1_q3
+        * (v_a1_q2_x * p.a1_q3_mass * t36 + w_a1_q2_x * t58
+            - t17 * v_a1_q3_x * p.a1_q3_mass)
+        - s_a1_q3
+            * (t17 * p.a1_q3_mass * t36 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
+                + w_a1_q2_z * t58)) + t563)
+        + (c_a1_q3 * (t11 * s_a1_q2 + t8 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
+            + s_a1_q3 * (t11 * c_a1_q2 - t8 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x)
+        + t407 * x_ddot + t408 * y_ddot + t409 * z_ddot + t416 * yaw_ddot
+        + t417 * roll_ddot + t414 * pitch_ddot + t412 * a1_q2_ddot + t411 * a1_q3_ddot;
+    tau[9] = (-(c_a2_q1
+        * (t21 * t51 + w_platform_y * t53 - t20 * t50 - w_platform_x * t52)
+        - s_a2_q1 * (t21 * t50 + t20 * t51 + w_platform_y * t52 + w_platform_x * t53))
+        + t554) + (c_a2_q1 * p.gravity_z * s_roll * t571 + t7 * s_a2_q1 * t571)
+        + t424 * x_ddot + t425 * y_ddot + t426 * z_ddot + t434 * yaw_ddot
+        + t435 * roll_ddot + t432 * pitch_ddot + t429 * a2_q1_ddot;
+    tau[10] = (-(c_a2_q2
+        * (t25 * t45 + w_a2_q1_x * t49 - v_a2_q1_z * t46 - w_a2_q1_z * s_a2_q3 * t44)
         - s_a2_q2
-            * (p.gravity_z * c_roll * c_pitch * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-                + t43 * t876) + t656 * x_ddot + t657 * y_ddot + t658 * z_ddot
-        + t666 * yaw_ddot + t667 * roll_ddot + t664 * pitch_ddot
-        + (p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t660 + t662 - t663) * a2_q2_ddot
-        + t685 * a2_q3_ddot;
-    tau[11] = -c_a2_q3
-        * (v_a2_q2_x * p.a2_q3_mass * t66 + w_a2_q2_x * t87
-            - t52 * v_a2_q3_x * p.a2_q3_mass)
-        + s_a2_q3
-            * (t52 * p.a2_q3_mass * t66 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
-                + w_a2_q2_z * t87) + t842 - t846
-        + (t43 * s_a2_q2 + p.gravity_z * c_roll * c_pitch * c_a2_q2) * c_a2_q3
-            * p.a2_q3_mass * p.a2_q3_com_x
-        + (t43 * c_a2_q2 - p.gravity_z * c_roll * c_pitch * s_a2_q2) * s_a2_q3
-            * p.a2_q3_mass * p.a2_q3_com_x + t674 * x_ddot + t675 * y_ddot
-        + t676 * z_ddot + t683 * yaw_ddot + t684 * roll_ddot + t681 * pitch_ddot
-        + t685 * a2_q2_ddot + (p.a2_q3_inertia_yy + t678) * a2_q3_ddot;
+            * (v_a2_q1_z * t45 + t25 * t46 + w_a2_q1_z * t49
+                + w_a2_q1_x * s_a2_q3 * t44)) + t560)
+        + (c_a2_q2 * (t22 * t456 - t8 * t570) - s_a2_q2 * (t8 * t456 + t22 * t570))
+        + t445 * x_ddot + t446 * y_ddot + t447 * z_ddot + t453 * yaw_ddot
+        + t454 * roll_ddot + t451 * pitch_ddot + t449 * a2_q2_ddot + t469 * a2_q3_ddot;
+    tau[11] = (-(c_a2_q3
+        * (v_a2_q2_x * p.a2_q3_mass * t42 + w_a2_q2_x * t44
+            - t28 * v_a2_q3_x * p.a2_q3_mass)
+        - s_a2_q3
+            * (t28 * p.a2_q3_mass * t42 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
+                + w_a2_q2_z * t44)) + t559)
+        + (c_a2_q3 * (t22 * s_a2_q2 + t8 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
+            + s_a2_q3 * (t22 * c_a2_q2 - t8 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x)
+        + t464 * x_ddot + t465 * y_ddot + t466 * z_ddot + t473 * yaw_ddot
+        + t474 * roll_ddot + t471 * pitch_ddot + t469 * a2_q2_ddot + t468 * a2_q3_ddot;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -5268,1179 +4355,924 @@ pub fn forward_dynamics(
     let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let t2 = t1 * c_roll;
-    let t3 = z_dot * s_roll;
-    let t4 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = t1 * c_roll + z_dot * s_roll;
+    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t5 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t6 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t7 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t8 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let t3 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t4 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t5 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t6 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let t9 = roll_dot * s_pitch;
-    let t10 = yaw_dot * c_roll * c_pitch;
-    let w_platform_z = t9 + t10;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t11 = t0 * c_pitch;
-    let t12 = t4 * s_pitch;
-    let t13 = t0 * s_pitch;
-    let t14 = t4 * c_pitch;
-    let t15 = t11 - t12 + w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t16 = t2 + t3 + w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let v_a1_q1_z = t13 + t14 + w_platform_x * p.a1_mount_y
-        - w_platform_y * p.a1_mount_x;
+    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
+    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
+    let t7 = p.gravity_z * c_roll * s_pitch;
+    let t8 = p.gravity_z * c_roll * c_pitch;
+    let t9 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
+    let t10 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
+    let v_a1_q1_z = v_platform_z
+        + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let t17 = w_platform_y * c_a1_q1;
-    let t18 = w_platform_x * s_a1_q1;
-    let w_a1_q1_y = t17 - t18;
-    let w_a1_q1_z = t9 + t10 + a1_q1_dot;
-    let t19 = t15 * c_a1_q1;
-    let t20 = t16 * s_a1_q1;
-    let t21 = t16 * c_a1_q1;
-    let t22 = t15 * s_a1_q1;
-    let t23 = p.gravity_z * s_roll * s_a1_q1 - p.gravity_z * c_roll * s_pitch * c_a1_q1;
-    let t24 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
-    let t25 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let v_a1_q1_x = t9 * c_a1_q1 + t10 * s_a1_q1;
+    let v_a1_q1_y = t10 * c_a1_q1 - t9 * s_a1_q1;
+    let t11 = p.gravity_z * s_roll * s_a1_q1 - t7 * c_a1_q1;
+    let t12 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
+    let t13 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_y = t17 - t18 + a1_q2_dot;
-    let t26 = w_a1_q1_x * p.a1_q2_origin_z;
-    let t27 = t19 + t20 + w_a1_q1_y * p.a1_q2_origin_z;
-    let v_a1_q2_x = c_a1_q2 * t27 - v_a1_q1_z * s_a1_q2;
-    let t28 = s_a1_q2 * t27;
-    let t29 = v_a1_q1_z * c_a1_q2;
-    let t30 = t24 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
-    let t31 = t24 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
+    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t14 = v_a1_q1_x + w_a1_q1_y * p.a1_q2_origin_z;
+    let v_a1_q2_y = v_a1_q1_y - w_a1_q1_x * p.a1_q2_origin_z;
+    let v_a1_q2_x = c_a1_q2 * t14 - v_a1_q1_z * s_a1_q2;
+    let v_a1_q2_z = s_a1_q2 * t14 + v_a1_q1_z * c_a1_q2;
+    let t15 = t12 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
+    let t16 = t12 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = t17 - t18 + a1_q2_dot + a1_q3_dot;
-    let t32 = t28 + t29 - w_a1_q2_y * p.a1_q3_origin_x;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t32;
-    let t33 = t30 * c_a1_q3 - t31 * s_a1_q3;
-    let t34 = t30 * s_a1_q3 + t31 * c_a1_q3;
-    let t35 = t11 - t12 + w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t36 = t2 + t3 + w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let v_a2_q1_z = t13 + t14 + w_platform_x * p.a2_mount_y
-        - w_platform_y * p.a2_mount_x;
+    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+    let t17 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t17;
+    let t18 = t15 * c_a1_q3 - t16 * s_a1_q3;
+    let t19 = t15 * s_a1_q3 + t16 * c_a1_q3;
+    let t20 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
+    let t21 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
+    let v_a2_q1_z = v_platform_z
+        + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let t37 = w_platform_y * c_a2_q1;
-    let t38 = w_platform_x * s_a2_q1;
-    let w_a2_q1_y = t37 - t38;
-    let w_a2_q1_z = t9 + t10 + a2_q1_dot;
-    let t39 = t35 * c_a2_q1;
-    let t40 = t36 * s_a2_q1;
-    let t41 = t36 * c_a2_q1;
-    let t42 = t35 * s_a2_q1;
-    let t43 = p.gravity_z * s_roll * s_a2_q1 - p.gravity_z * c_roll * s_pitch * c_a2_q1;
-    let t44 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
-    let t45 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let v_a2_q1_x = t20 * c_a2_q1 + t21 * s_a2_q1;
+    let v_a2_q1_y = t21 * c_a2_q1 - t20 * s_a2_q1;
+    let t22 = p.gravity_z * s_roll * s_a2_q1 - t7 * c_a2_q1;
+    let t23 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
+    let t24 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_y = t37 - t38 + a2_q2_dot;
-    let t46 = w_a2_q1_x * p.a2_q2_origin_z;
-    let t47 = t39 + t40 + w_a2_q1_y * p.a2_q2_origin_z;
-    let v_a2_q2_x = c_a2_q2 * t47 - v_a2_q1_z * s_a2_q2;
-    let t48 = s_a2_q2 * t47;
-    let t49 = v_a2_q1_z * c_a2_q2;
-    let t50 = t44 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
-    let t51 = t44 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
+    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t25 = v_a2_q1_x + w_a2_q1_y * p.a2_q2_origin_z;
+    let v_a2_q2_y = v_a2_q1_y - w_a2_q1_x * p.a2_q2_origin_z;
+    let v_a2_q2_x = c_a2_q2 * t25 - v_a2_q1_z * s_a2_q2;
+    let v_a2_q2_z = s_a2_q2 * t25 + v_a2_q1_z * c_a2_q2;
+    let t26 = t23 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
+    let t27 = t23 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = t37 - t38 + a2_q2_dot + a2_q3_dot;
-    let t52 = t48 + t49 - w_a2_q2_y * p.a2_q3_origin_x;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t52;
-    let t53 = t50 * c_a2_q3 - t51 * s_a2_q3;
-    let t54 = t50 * s_a2_q3 + t51 * c_a2_q3;
-    let t55 = t19 + t20 + w_a1_q1_y * p.a1_q1_com_z;
-    let t56 = t21 - t22 - w_a1_q1_x * p.a1_q1_com_z;
-    let t57 = t21 - t22 - t26 + w_a1_q2_z * p.a1_q2_com_x;
-    let t58 = t28 + t29 - w_a1_q2_y * p.a1_q2_com_x;
-    let t59 = t21 - t22 - t26 + w_a1_q2_z * p.a1_q3_origin_x + w_a1_q3_z * p.a1_q3_com_x;
-    let t60 = v_a1_q2_x * s_a1_q3 + c_a1_q3 * t32 - w_a1_q3_y * p.a1_q3_com_x;
-    let t61 = t39 + t40 + w_a2_q1_y * p.a2_q1_com_z;
-    let t62 = t41 - t42 - w_a2_q1_x * p.a2_q1_com_z;
-    let t63 = t41 - t42 - t46 + w_a2_q2_z * p.a2_q2_com_x;
-    let t64 = t48 + t49 - w_a2_q2_y * p.a2_q2_com_x;
-    let t65 = t41 - t42 - t46 + w_a2_q2_z * p.a2_q3_origin_x + w_a2_q3_z * p.a2_q3_com_x;
-    let t66 = v_a2_q2_x * s_a2_q3 + c_a2_q3 * t52 - w_a2_q3_y * p.a2_q3_com_x;
-    let deflection_front_left = -z - s_roll * p.front_left_point_y
-        - c_roll * c_pitch * p.front_left_point_z
-        + c_roll * s_pitch * p.front_left_point_x + p.front_left_free_length
+    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+    let t28 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t28;
+    let t29 = t26 * c_a2_q3 - t27 * s_a2_q3;
+    let t30 = t26 * s_a2_q3 + t27 * c_a2_q3;
+    let t31 = v_a1_q1_x + w_a1_q1_y * p.a1_q1_com_z;
+    let t32 = v_a1_q1_y - w_a1_q1_x * p.a1_q1_com_z;
+    let t33 = v_a1_q2_y + w_a1_q2_z * p.a1_q2_com_x;
+    let t34 = v_a1_q2_z - w_a1_q2_y * p.a1_q2_com_x;
+    let t35 = (v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q3_z * p.a1_q3_com_x;
+    let t36 = (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t17) - w_a1_q3_y * p.a1_q3_com_x;
+    let t37 = v_a2_q1_x + w_a2_q1_y * p.a2_q1_com_z;
+    let t38 = v_a2_q1_y - w_a2_q1_x * p.a2_q1_com_z;
+    let t39 = v_a2_q2_y + w_a2_q2_z * p.a2_q2_com_x;
+    let t40 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
+    let t41 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
+    let t42 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t28) - w_a2_q3_y * p.a2_q3_com_x;
+    let deflection_front_left = -(z
+        + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
+            - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
         + h_front_left;
-    let deflection_rate_front_left = -z_dot + hd_front_left
-        - roll_dot * c_roll * p.front_left_point_y
-        + roll_dot * s_roll * c_pitch * p.front_left_point_z
-        + c_roll * pitch_dot * s_pitch * p.front_left_point_z
-        + c_roll * pitch_dot * c_pitch * p.front_left_point_x
-        - roll_dot * s_roll * s_pitch * p.front_left_point_x;
-    let deflection_front_right = -z - s_roll * p.front_right_point_y
-        - c_roll * c_pitch * p.front_right_point_z
-        + c_roll * s_pitch * p.front_right_point_x + p.front_right_free_length
+    let deflection_rate_front_left = hd_front_left
+        - (z_dot
+            + (roll_dot * c_roll * p.front_left_point_y
+                + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
+                    - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
+                    - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+    let deflection_front_right = -(z
+        + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
+            - c_roll * s_pitch * p.front_right_point_x)) + p.front_right_free_length
         + h_front_right;
-    let deflection_rate_front_right = -z_dot + hd_front_right
-        - roll_dot * c_roll * p.front_right_point_y
-        + roll_dot * s_roll * c_pitch * p.front_right_point_z
-        + c_roll * pitch_dot * s_pitch * p.front_right_point_z
-        + c_roll * pitch_dot * c_pitch * p.front_right_point_x
-        - roll_dot * s_roll * s_pitch * p.front_right_point_x;
-    let deflection_rear_left = -z - s_roll * p.rear_left_point_y
-        - c_roll * c_pitch * p.rear_left_point_z + c_roll * s_pitch * p.rear_left_point_x
-        + p.rear_left_free_length + h_rear_left;
-    let deflection_rate_rear_left = -z_dot + hd_rear_left
-        - roll_dot * c_roll * p.rear_left_point_y
-        + roll_dot * s_roll * c_pitch * p.rear_left_point_z
-        + c_roll * pitch_dot * s_pitch * p.rear_left_point_z
-        + c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-        - roll_dot * s_roll * s_pitch * p.rear_left_point_x;
-    let deflection_rear_right = -z - s_roll * p.rear_right_point_y
-        - c_roll * c_pitch * p.rear_right_point_z
-        + c_roll * s_pitch * p.rear_right_point_x + p.rear_right_free_length
+    let deflection_rate_front_right = hd_front_right
+        - (z_dot
+            + (roll_dot * c_roll * p.front_right_point_y
+                + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
+                    - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
+                    - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+    let deflection_rear_left = -(z
+        + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
+            - c_roll * s_pitch * p.rear_left_point_x)) + p.rear_left_free_length
+        + h_rear_left;
+    let deflection_rate_rear_left = hd_rear_left
+        - (z_dot
+            + (roll_dot * c_roll * p.rear_left_point_y
+                + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
+                    - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+                    - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+    let deflection_rear_right = -(z
+        + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
+            - c_roll * s_pitch * p.rear_right_point_x)) + p.rear_right_free_length
         + h_rear_right;
-    let deflection_rate_rear_right = -z_dot + hd_rear_right
-        - roll_dot * c_roll * p.rear_right_point_y
-        + roll_dot * s_roll * c_pitch * p.rear_right_point_z
-        + c_roll * pitch_dot * s_pitch * p.rear_right_point_z
-        + c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-        - roll_dot * s_roll * s_pitch * p.rear_right_point_x;
-    let t67 = w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t68 = p.a2_q3_mass * t65;
-    let t69 = w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t70 = p.a2_q2_mass * t63;
-    let t71 = w_a2_q1_y * p.a2_q1_inertia_yy;
-    let t72 = v_a2_q1_z * p.a2_q1_mass;
-    let t73 = p.a2_q1_mass * t62;
-    let t74 = p.a2_q1_mass * p.a2_q1_com_z * t61;
-    let t75 = w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t76 = p.a1_q3_mass * t59;
-    let t77 = w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t78 = p.a1_q2_mass * t57;
-    let t79 = w_a1_q1_y * p.a1_q1_inertia_yy;
-    let t80 = v_a1_q1_z * p.a1_q1_mass;
-    let t81 = p.a1_q1_mass * t56;
-    let t82 = p.a1_q1_mass * p.a1_q1_com_z * t55;
-    let t83 = (t11 - t12) * p.platform_mass;
-    let t84 = c_a2_q3 * p.a2_q3_mass * t66;
-    let t85 = s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t86 = p.a2_q3_mass * p.a2_q3_com_x * t66;
-    let t87 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t65;
-    let t88 = p.a2_q2_mass * t64 + t84 - t85;
-    let t89 = c_a2_q2 * t88;
-    let t90 = s_a2_q2 * t88;
-    let t91 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t66
+    let deflection_rate_rear_right = hd_rear_right
+        - (z_dot
+            + (roll_dot * c_roll * p.rear_right_point_y
+                + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
+                    - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+                    - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
+    let t43 = c_a2_q3 * p.a2_q3_mass * t42 - s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
+    let t44 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t41;
+    let t45 = p.a2_q2_mass * t40 + t43;
+    let t46 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t42
         + c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t92 = c_a2_q2 * t91;
-    let t93 = p.a2_q2_origin_z * (t90 + t92);
-    let t94 = p.a2_q2_mass * p.a2_q2_com_x * t64;
-    let t95 = p.a2_q3_origin_x * (t84 - t85);
-    let t96 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t63
-        + p.a2_q3_origin_x * p.a2_q3_mass * t65 + c_a2_q3 * t87;
-    let t97 = -t68 - t70 - t73;
-    let t98 = s_a2_q1 * t97;
-    let t99 = t68 + t70 + t73;
-    let t100 = c_a2_q1 * t99;
-    let t101 = p.a2_q1_mass * t61 + t90 + t92;
-    let t102 = s_a2_q1 * t101;
-    let t103 = c_a2_q1 * t101;
-    let t104 = -(t67 - t86) - (t69 - t94 - t95) - (t71 + t74 + t93);
-    let t105 = t67 + t69 + t71 + t74 - t86 + t93 - t94 - t95;
-    let t106 = w_a2_q1_x * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t68 - t70)
-        + s_a2_q2 * t96 + c_a2_q2 * s_a2_q3 * t87 - p.a2_q1_mass * p.a2_q1_com_z * t62;
-    let t107 = s_a2_q2 * t91;
-    let t108 = t72 + t89 - t107;
-    let t109 = t100 + t102;
-    let t110 = t98 + t103;
-    let t111 = c_a1_q3 * p.a1_q3_mass * t60;
-    let t112 = s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t113 = p.a1_q3_mass * p.a1_q3_com_x * t60;
-    let t114 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t59;
-    let t115 = p.a1_q2_mass * t58 + t111 - t112;
-    let t116 = c_a1_q2 * t115;
-    let t117 = s_a1_q2 * t115;
-    let t118 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t60
+    let t47 = p.a2_q3_mass * t41 + p.a2_q2_mass * t39;
+    let t48 = s_a2_q2 * t45 + c_a2_q2 * t46;
+    let t49 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t39
+        + p.a2_q3_origin_x * p.a2_q3_mass * t41 + c_a2_q3 * t44;
+    let t50 = p.a2_q1_mass * t38 + t47;
+    let t51 = p.a2_q1_mass * t37 + t48;
+    let t52 = w_a2_q1_y * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t37
+        + p.a2_q2_origin_z * t48
+        + (w_a2_q2_y * p.a2_q2_inertia_yy
+            + (w_a2_q3_y * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t42)
+            - p.a2_q2_mass * p.a2_q2_com_x * t40 - p.a2_q3_origin_x * t43);
+    let t53 = w_a2_q1_x * p.a2_q1_inertia_xx + s_a2_q2 * t49 + c_a2_q2 * s_a2_q3 * t44
+        - p.a2_q1_mass * p.a2_q1_com_z * t38 - p.a2_q2_origin_z * t47;
+    let t54 = v_a2_q1_z * p.a2_q1_mass + c_a2_q2 * t45 - s_a2_q2 * t46;
+    let t55 = c_a2_q1 * t50 + s_a2_q1 * t51;
+    let t56 = c_a2_q1 * t51 - s_a2_q1 * t50;
+    let t57 = c_a1_q3 * p.a1_q3_mass * t36 - s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
+    let t58 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t35;
+    let t59 = p.a1_q2_mass * t34 + t57;
+    let t60 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t36
         + c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t119 = c_a1_q2 * t118;
-    let t120 = p.a1_q2_origin_z * (t117 + t119);
-    let t121 = p.a1_q2_mass * p.a1_q2_com_x * t58;
-    let t122 = p.a1_q3_origin_x * (t111 - t112);
-    let t123 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t57
-        + p.a1_q3_origin_x * p.a1_q3_mass * t59 + c_a1_q3 * t114;
-    let t124 = -t76 - t78 - t81;
-    let t125 = s_a1_q1 * t124;
-    let t126 = t76 + t78 + t81;
-    let t127 = c_a1_q1 * t126;
-    let t128 = p.a1_q1_mass * t55 + t117 + t119;
-    let t129 = s_a1_q1 * t128;
-    let t130 = c_a1_q1 * t128;
-    let t131 = -(t75 - t113) - (t77 - t121 - t122) - (t79 + t82 + t120);
-    let t132 = t75 + t77 + t79 + t82 - t113 + t120 - t121 - t122;
-    let t133 = w_a1_q1_x * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t76 - t78)
-        + s_a1_q2 * t123 + c_a1_q2 * s_a1_q3 * t114 - p.a1_q1_mass * p.a1_q1_com_z * t56;
-    let t134 = s_a1_q2 * t118;
-    let t135 = t80 + t116 - t134;
-    let t136 = t127 + t129;
-    let t137 = t125 + t130;
-    let t138 = t72 + t80 + (t13 + t14) * p.platform_mass + t89 - t107 + t116 - t134;
-    let t139 = -t83 - t110 - t137;
-    let t140 = t83 + t98 + t103 + t125 + t130;
-    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t105 + s_a2_q1 * t106
-        + p.a2_mount_z * t110 + c_a1_q1 * t132 + s_a1_q1 * t133 + p.a1_mount_z * t137
-        - p.a2_mount_x * t108 - p.a1_mount_x * t135;
-    let t141 = w_platform_z * p.platform_inertia_zz + c_a2_q2 * t96
-        - s_a2_q2 * s_a2_q3 * t87 + p.a2_mount_x * t109 + c_a1_q2 * t123
-        - s_a1_q2 * s_a1_q3 * t114 + p.a1_mount_x * t136 - p.a2_mount_y * t110
-        - p.a1_mount_y * t137;
-    let t142 = w_platform_x * p.platform_inertia_xx + s_a2_q1 * t104 + c_a2_q1 * t106
-        + p.a2_mount_y * t108 + s_a1_q1 * t131 + c_a1_q1 * t133 + p.a1_mount_y * t135
-        - p.a2_mount_z * t109 - p.a1_mount_z * t136;
-    let t143 = c_pitch * t138 + s_pitch * t139;
-    let t144 = (t2 + t3) * p.platform_mass + t100 + t102 + t127 + t129;
-    let t145 = c_roll * t144 - s_roll * t143;
-    let t146 = s_pitch * t138 + c_pitch * t140;
-    let t147 = t5 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t148 = s_a2_q2 * t147 + t6 * c_a2_q2;
-    let t149 = c_a2_q2 * t147 - t6 * s_a2_q2;
-    let t150 = s_a2_q3 * t149 + c_a2_q3 * t148;
-    let t151 = c_a2_q3 * t149 - s_a2_q3 * t148;
-    let t152 = p.a2_q2_mass * t148 + c_a2_q3 * p.a2_q3_mass * t150
-        - s_a2_q3 * p.a2_q3_mass * t151;
-    let t153 = p.a2_q2_mass * t149 + s_a2_q3 * p.a2_q3_mass * t150
-        + c_a2_q3 * p.a2_q3_mass * t151;
-    let t154 = t5 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t155 = s_a1_q2 * t154 + t6 * c_a1_q2;
-    let t156 = c_a1_q2 * t154 - t6 * s_a1_q2;
-    let t157 = s_a1_q3 * t156 + c_a1_q3 * t155;
-    let t158 = c_a1_q3 * t156 - s_a1_q3 * t155;
-    let t159 = p.a1_q2_mass * t155 + c_a1_q3 * p.a1_q3_mass * t157
-        - s_a1_q3 * p.a1_q3_mass * t158;
-    let t160 = p.a1_q2_mass * t156 + s_a1_q3 * p.a1_q3_mass * t157
-        + c_a1_q3 * p.a1_q3_mass * t158;
-    let t161 = t6 * p.a2_q1_mass + t6 * p.a1_q1_mass + t6 * p.platform_mass
-        + c_a2_q2 * t152 - s_a2_q2 * t153 + c_a1_q2 * t159 - s_a1_q2 * t160;
-    let t162 = t5 * p.platform_mass;
-    let t163 = -s_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
-    let t164 = p.a2_q3_mass * t163;
-    let t165 = p.a2_q2_mass * t163;
-    let t166 = p.a2_q1_mass * t163;
-    let t167 = s_a2_q1 * (-t164 - t165 - t166);
-    let t168 = p.a2_q1_mass * t147 + s_a2_q2 * t152 + c_a2_q2 * t153;
-    let t169 = c_a2_q1 * t168;
-    let t170 = -s_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
-    let t171 = p.a1_q3_mass * t170;
-    let t172 = p.a1_q2_mass * t170;
-    let t173 = p.a1_q1_mass * t170;
-    let t174 = s_a1_q1 * (-t171 - t172 - t173);
-    let t175 = p.a1_q1_mass * t154 + s_a1_q2 * t159 + c_a1_q2 * t160;
-    let t176 = c_a1_q1 * t175;
-    let t177 = t7 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t178 = s_a2_q2 * t177 + t8 * c_a2_q2;
-    let t179 = c_a2_q2 * t177 - t8 * s_a2_q2;
-    let t180 = s_a2_q3 * t179 + c_a2_q3 * t178;
-    let t181 = c_a2_q3 * t179 - s_a2_q3 * t178;
-    let t182 = p.a2_q2_mass * t178 + c_a2_q3 * p.a2_q3_mass * t180
-        - s_a2_q3 * p.a2_q3_mass * t181;
-    let t183 = p.a2_q2_mass * t179 + s_a2_q3 * p.a2_q3_mass * t180
-        + c_a2_q3 * p.a2_q3_mass * t181;
-    let t184 = t7 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t185 = s_a1_q2 * t184 + t8 * c_a1_q2;
-    let t186 = c_a1_q2 * t184 - t8 * s_a1_q2;
-    let t187 = s_a1_q3 * t186 + c_a1_q3 * t185;
-    let t188 = c_a1_q3 * t186 - s_a1_q3 * t185;
-    let t189 = p.a1_q2_mass * t185 + c_a1_q3 * p.a1_q3_mass * t187
-        - s_a1_q3 * p.a1_q3_mass * t188;
-    let t190 = p.a1_q2_mass * t186 + s_a1_q3 * p.a1_q3_mass * t187
-        + c_a1_q3 * p.a1_q3_mass * t188;
-    let t191 = t8 * p.a2_q1_mass + t8 * p.a1_q1_mass + t8 * p.platform_mass
-        + c_a2_q2 * t182 - s_a2_q2 * t183 + c_a1_q2 * t189 - s_a1_q2 * t190;
-    let t192 = t7 * p.platform_mass;
-    let t193 = c_yaw * c_roll * c_a2_q1 - t7 * s_a2_q1;
-    let t194 = p.a2_q3_mass * t193;
-    let t195 = p.a2_q2_mass * t193;
-    let t196 = p.a2_q1_mass * t193;
-    let t197 = s_a2_q1 * (-t194 - t195 - t196);
-    let t198 = p.a2_q1_mass * t177 + s_a2_q2 * t182 + c_a2_q2 * t183;
-    let t199 = c_a2_q1 * t198;
-    let t200 = c_yaw * c_roll * c_a1_q1 - t7 * s_a1_q1;
-    let t201 = p.a1_q3_mass * t200;
-    let t202 = p.a1_q2_mass * t200;
-    let t203 = p.a1_q1_mass * t200;
-    let t204 = s_a1_q1 * (-t201 - t202 - t203);
-    let t205 = p.a1_q1_mass * t184 + s_a1_q2 * t189 + c_a1_q2 * t190;
-    let t206 = c_a1_q1 * t205;
-    let t207 = s_pitch * t191 + c_pitch * (t192 + t197 + t199 + t204 + t206);
-    let t208 = c_roll
-        * (c_yaw * c_roll * p.platform_mass + c_a2_q1 * (t194 + t195 + t196)
-            + s_a2_q1 * t198 + c_a1_q1 * (t201 + t202 + t203) + s_a1_q1 * t205)
-        - s_roll * (c_pitch * t191 + s_pitch * (-t192 - t197 - t199 - t204 - t206));
-    let t209 = t51 * p.a2_q2_mass + c_a2_q3 * t54 * p.a2_q3_mass
-        - s_a2_q3 * t53 * p.a2_q3_mass;
-    let t210 = t50 * p.a2_q2_mass + s_a2_q3 * t54 * p.a2_q3_mass
-        + c_a2_q3 * t53 * p.a2_q3_mass;
-    let t211 = t31 * p.a1_q2_mass + c_a1_q3 * t34 * p.a1_q3_mass
-        - s_a1_q3 * t33 * p.a1_q3_mass;
-    let t212 = t30 * p.a1_q2_mass + s_a1_q3 * t34 * p.a1_q3_mass
-        + c_a1_q3 * t33 * p.a1_q3_mass;
-    let t213 = c_roll * c_pitch * p.a2_q1_mass + c_roll * c_pitch * p.a1_q1_mass
-        + c_roll * c_pitch * p.platform_mass + c_a2_q2 * t209 - s_a2_q2 * t210
-        + c_a1_q2 * t211 - s_a1_q2 * t212;
-    let t214 = c_roll * s_pitch * p.platform_mass;
-    let t215 = t45 * p.a2_q3_mass;
-    let t216 = t45 * p.a2_q2_mass;
-    let t217 = t45 * p.a2_q1_mass;
-    let t218 = s_a2_q1 * (-t215 - t216 - t217);
-    let t219 = t44 * p.a2_q1_mass + s_a2_q2 * t209 + c_a2_q2 * t210;
-    let t220 = c_a2_q1 * t219;
-    let t221 = t25 * p.a1_q3_mass;
-    let t222 = t25 * p.a1_q2_mass;
-    let t223 = t25 * p.a1_q1_mass;
-    let t224 = s_a1_q1 * (-t221 - t222 - t223);
-    let t225 = t24 * p.a1_q1_mass + s_a1_q2 * t211 + c_a1_q2 * t212;
-    let t226 = c_a1_q1 * t225;
-    let t227 = s_pitch * t213 + c_pitch * (-t214 + t218 + t220 + t224 + t226);
-    let t228 = s_roll * p.platform_mass + c_a2_q1 * (t215 + t216 + t217) + s_a2_q1 * t219
-        + c_a1_q1 * (t221 + t222 + t223) + s_a1_q1 * t225;
-    let t229 = c_pitch * t213 + s_pitch * (t214 - t218 - t220 - t224 - t226);
-    let t230 = c_roll * t228 - s_roll * t229;
-    let t231 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t232 = p.a2_q1_mass * t231;
-    let t233 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t234 = p.a1_q1_mass * t233;
-    let t235 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t236 = c_a2_q1 * t235;
-    let t237 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t238 = s_a2_q1 * t237;
-    let t239 = t236 + t238 + t45 * p.a2_q2_origin_z;
-    let t240 = s_a2_q2 * t239;
-    let t241 = c_a2_q2 * t231;
-    let t242 = t240 + t241 - t45 * p.a2_q2_com_x;
-    let t243 = c_a2_q2 * t239 - s_a2_q2 * t231;
-    let t244 = t240 + t241 - t45 * p.a2_q3_origin_x;
-    let t245 = s_a2_q3 * t243 + c_a2_q3 * t244 - t45 * p.a2_q3_com_x;
-    let t246 = c_a2_q3 * p.a2_q3_mass * t245;
-    let t247 = c_a2_q3 * t243 - s_a2_q3 * t244;
-    let t248 = s_a2_q3 * p.a2_q3_mass * t247;
-    let t249 = p.a2_q2_mass * t242 + t246 - t248;
-    let t250 = c_a2_q2 * t249;
-    let t251 = p.a2_q2_mass * t243 + s_a2_q3 * p.a2_q3_mass * t245
-        + c_a2_q3 * p.a2_q3_mass * t247;
-    let t252 = s_a2_q2 * t251;
-    let t253 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t254 = c_a1_q1 * t253;
-    let t255 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t256 = s_a1_q1 * t255;
-    let t257 = t254 + t256 + t25 * p.a1_q2_origin_z;
-    let t258 = s_a1_q2 * t257;
-    let t259 = c_a1_q2 * t233;
-    let t260 = t258 + t259 - t25 * p.a1_q2_com_x;
-    let t261 = c_a1_q2 * t257 - s_a1_q2 * t233;
-    let t262 = t258 + t259 - t25 * p.a1_q3_origin_x;
-    let t263 = s_a1_q3 * t261 + c_a1_q3 * t262 - t25 * p.a1_q3_com_x;
-    let t264 = c_a1_q3 * p.a1_q3_mass * t263;
-    let t265 = c_a1_q3 * t261 - s_a1_q3 * t262;
-    let t266 = s_a1_q3 * p.a1_q3_mass * t265;
-    let t267 = p.a1_q2_mass * t260 + t264 - t266;
-    let t268 = c_a1_q2 * t267;
-    let t269 = p.a1_q2_mass * t261 + s_a1_q3 * p.a1_q3_mass * t263
-        + c_a1_q3 * p.a1_q3_mass * t265;
-    let t270 = s_a1_q2 * t269;
-    let t271 = t232 + t234 + t250 - t252 + t268 - t270;
-    let t272 = c_a2_q1 * t237;
-    let t273 = s_a2_q1 * t235;
-    let t274 = t44 * p.a2_q2_origin_z;
-    let t275 = t272 - t273 - t274 + t51 * p.a2_q3_origin_x + t54 * p.a2_q3_com_x;
-    let t276 = p.a2_q3_mass * t275;
-    let t277 = t272 - t273 - t274 + t51 * p.a2_q2_com_x;
-    let t278 = p.a2_q2_mass * t277;
-    let t279 = t272 - t273 - t44 * p.a2_q1_com_z;
-    let t280 = p.a2_q1_mass * t279;
-    let t281 = s_a2_q1 * (-t276 - t278 - t280);
-    let t282 = t236 + t238 + t45 * p.a2_q1_com_z;
-    let t283 = s_a2_q2 * t249;
-    let t284 = c_a2_q2 * t251;
-    let t285 = p.a2_q1_mass * t282 + t283 + t284;
-    let t286 = c_a2_q1 * t285;
-    let t287 = c_a1_q1 * t255;
-    let t288 = s_a1_q1 * t253;
-    let t289 = t24 * p.a1_q2_origin_z;
-    let t290 = t287 - t288 - t289 + t31 * p.a1_q3_origin_x + t34 * p.a1_q3_com_x;
-    let t291 = p.a1_q3_mass * t290;
-    let t292 = t287 - t288 - t289 + t31 * p.a1_q2_com_x;
-    let t293 = p.a1_q2_mass * t292;
-    let t294 = t287 - t288 - t24 * p.a1_q1_com_z;
-    let t295 = p.a1_q1_mass * t294;
-    let t296 = s_a1_q1 * (-t291 - t293 - t295);
-    let t297 = t254 + t256 + t25 * p.a1_q1_com_z;
-    let t298 = s_a1_q2 * t267;
-    let t299 = c_a1_q2 * t269;
-    let t300 = p.a1_q1_mass * t297 + t298 + t299;
-    let t301 = c_a1_q1 * t300;
-    let t302 = s_pitch * t271 + c_pitch * (t281 + t286 + t296 + t301);
-    let t303 = c_a2_q1 * (t276 + t278 + t280);
-    let t304 = s_a2_q1 * t285;
-    let t305 = c_a1_q1 * (t291 + t293 + t295);
-    let t306 = s_a1_q1 * t300;
-    let t307 = t303 + t304 + t305 + t306;
-    let t308 = t281 + t286;
-    let t309 = t296 + t301;
-    let t310 = c_pitch * t271 + s_pitch * (-t281 - t286 - t296 - t301);
-    let t311 = c_roll * t307 - s_roll * t310;
-    let t312 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t313 = t54 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t275;
-    let t314 = t51 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t277
-        + p.a2_q3_origin_x * p.a2_q3_mass * t275 + c_a2_q3 * t313;
-    let t315 = t303 + t304;
-    let t316 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t317 = t34 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t290;
-    let t318 = t31 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t292
-        + p.a1_q3_origin_x * p.a1_q3_mass * t290 + c_a1_q3 * t317;
-    let t319 = t305 + t306;
-    let t320 = t45 * p.a2_q3_inertia_yy;
-    let t321 = t45 * p.a2_q2_inertia_yy;
-    let t322 = t45 * p.a2_q1_inertia_yy;
-    let t323 = p.a2_q1_mass * p.a2_q1_com_z * t282;
-    let t324 = p.a2_q3_mass * p.a2_q3_com_x * t245;
-    let t325 = p.a2_q2_origin_z * (t283 + t284);
-    let t326 = p.a2_q2_mass * p.a2_q2_com_x * t242;
-    let t327 = p.a2_q3_origin_x * (t246 - t248);
-    let t328 = t44 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t276 - t278)
-        + s_a2_q2 * t314 + c_a2_q2 * s_a2_q3 * t313
-        - p.a2_q1_mass * p.a2_q1_com_z * t279;
-    let t329 = t25 * p.a1_q3_inertia_yy;
-    let t330 = t25 * p.a1_q2_inertia_yy;
-    let t331 = t25 * p.a1_q1_inertia_yy;
-    let t332 = p.a1_q1_mass * p.a1_q1_com_z * t297;
-    let t333 = p.a1_q3_mass * p.a1_q3_com_x * t263;
-    let t334 = p.a1_q2_origin_z * (t298 + t299);
-    let t335 = p.a1_q2_mass * p.a1_q2_com_x * t260;
-    let t336 = p.a1_q3_origin_x * (t264 - t266);
-    let t337 = t24 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t291 - t293)
-        + s_a1_q2 * t318 + c_a1_q2 * s_a1_q3 * t317
-        - p.a1_q1_mass * p.a1_q1_com_z * t294;
-    let t338 = t232 + t250 - t252;
-    let t339 = t234 + t268 - t270;
-    let t340 = c_pitch * p.a2_mount_y * p.a2_q1_mass;
-    let t341 = c_pitch * p.a1_mount_y * p.a1_q1_mass;
-    let t342 = s_pitch * p.a2_mount_y * c_a2_q1;
-    let t343 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t344 = s_a2_q1 * t343;
-    let t345 = -t342 + t344 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
-    let t346 = s_a2_q2 * t345;
-    let t347 = c_pitch * p.a2_mount_y * c_a2_q2;
-    let t348 = t346 + t347 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
-    let t349 = c_a2_q2 * t345 - c_pitch * p.a2_mount_y * s_a2_q2;
-    let t350 = t346 + t347 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
-    let t351 = s_a2_q3 * t349 + c_a2_q3 * t350 + c_pitch * s_a2_q1 * p.a2_q3_com_x;
-    let t352 = c_a2_q3 * p.a2_q3_mass * t351;
-    let t353 = c_a2_q3 * t349 - s_a2_q3 * t350;
-    let t354 = s_a2_q3 * p.a2_q3_mass * t353;
-    let t355 = p.a2_q2_mass * t348 + t352 - t354;
-    let t356 = c_a2_q2 * t355;
-    let t357 = p.a2_q2_mass * t349 + s_a2_q3 * p.a2_q3_mass * t351
-        + c_a2_q3 * p.a2_q3_mass * t353;
-    let t358 = s_a2_q2 * t357;
-    let t359 = s_pitch * p.a1_mount_y * c_a1_q1;
-    let t360 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t361 = s_a1_q1 * t360;
-    let t362 = -t359 + t361 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
-    let t363 = s_a1_q2 * t362;
-    let t364 = c_pitch * p.a1_mount_y * c_a1_q2;
-    let t365 = t363 + t364 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
-    let t366 = c_a1_q2 * t362 - c_pitch * p.a1_mount_y * s_a1_q2;
-    let t367 = t363 + t364 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
-    let t368 = s_a1_q3 * t366 + c_a1_q3 * t367 + c_pitch * s_a1_q1 * p.a1_q3_com_x;
-    let t369 = c_a1_q3 * p.a1_q3_mass * t368;
-    let t370 = c_a1_q3 * t366 - s_a1_q3 * t367;
-    let t371 = s_a1_q3 * p.a1_q3_mass * t370;
-    let t372 = p.a1_q2_mass * t365 + t369 - t371;
-    let t373 = c_a1_q2 * t372;
-    let t374 = p.a1_q2_mass * t366 + s_a1_q3 * p.a1_q3_mass * t368
-        + c_a1_q3 * p.a1_q3_mass * t370;
-    let t375 = s_a1_q2 * t374;
-    let t376 = t340 + t341 + t356 - t358 + t373 - t375;
-    let t377 = c_a2_q1 * t343;
-    let t378 = s_pitch * p.a2_mount_y * s_a2_q1;
-    let t379 = c_pitch * c_a2_q1 * p.a2_q2_origin_z;
-    let t380 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t381 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t380;
-    let t382 = t377 + t378 - t379 + p.a2_q3_origin_x * t380 + p.a2_q3_com_x * t381;
-    let t383 = p.a2_q3_mass * t382;
-    let t384 = t377 + t378 - t379 + p.a2_q2_com_x * t380;
-    let t385 = p.a2_q2_mass * t384;
-    let t386 = t377 + t378 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
-    let t387 = p.a2_q1_mass * t386;
-    let t388 = s_a2_q1 * (-t383 - t385 - t387);
-    let t389 = -t342 + t344 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
-    let t390 = s_a2_q2 * t355;
-    let t391 = c_a2_q2 * t357;
-    let t392 = p.a2_q1_mass * t389 + t390 + t391;
-    let t393 = c_a2_q1 * t392;
-    let t394 = c_a1_q1 * t360;
-    let t395 = s_pitch * p.a1_mount_y * s_a1_q1;
-    let t396 = c_pitch * c_a1_q1 * p.a1_q2_origin_z;
-    let t397 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t398 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t397;
-    let t399 = t394 + t395 - t396 + p.a1_q3_origin_x * t397 + p.a1_q3_com_x * t398;
-    let t400 = p.a1_q3_mass * t399;
-    let t401 = t394 + t395 - t396 + p.a1_q2_com_x * t397;
-    let t402 = p.a1_q2_mass * t401;
-    let t403 = t394 + t395 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
-    let t404 = p.a1_q1_mass * t403;
-    let t405 = s_a1_q1 * (-t400 - t402 - t404);
-    let t406 = -t359 + t361 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
-    let t407 = s_a1_q2 * t372;
-    let t408 = c_a1_q2 * t374;
-    let t409 = p.a1_q1_mass * t406 + t407 + t408;
-    let t410 = c_a1_q1 * t409;
-    let t411 = s_pitch * t376 + c_pitch * (t388 + t393 + t405 + t410);
-    let t412 = c_a2_q1 * (t383 + t385 + t387);
-    let t413 = s_a2_q1 * t392;
-    let t414 = c_a1_q1 * (t400 + t402 + t404);
-    let t415 = s_a1_q1 * t409;
-    let t416 = t412 + t413 + t414 + t415;
-    let t417 = t388 + t393;
-    let t418 = t405 + t410;
-    let t419 = c_pitch * t376 + s_pitch * (-t388 - t393 - t405 - t410);
-    let t420 = c_roll * t416 - s_roll * t419;
-    let t421 = p.a2_q3_inertia_zz * t381 + p.a2_q3_mass * p.a2_q3_com_x * t382;
-    let t422 = p.a2_q2_inertia_zz * t380 + p.a2_q2_mass * p.a2_q2_com_x * t384
-        + p.a2_q3_origin_x * p.a2_q3_mass * t382 + c_a2_q3 * t421;
-    let t423 = t412 + t413;
-    let t424 = p.a1_q3_inertia_zz * t398 + p.a1_q3_mass * p.a1_q3_com_x * t399;
-    let t425 = p.a1_q2_inertia_zz * t397 + p.a1_q2_mass * p.a1_q2_com_x * t401
-        + p.a1_q3_origin_x * p.a1_q3_mass * t399 + c_a1_q3 * t424;
-    let t426 = t414 + t415;
-    let t427 = s_pitch * p.platform_inertia_zz + c_a2_q2 * t422
-        - s_a2_q2 * s_a2_q3 * t421 + p.a2_mount_x * t423 + c_a1_q2 * t425
-        - s_a1_q2 * s_a1_q3 * t424 + p.a1_mount_x * t426 - p.a2_mount_y * t417
-        - p.a1_mount_y * t418;
-    let t428 = c_pitch * s_a2_q1 * p.a2_q3_inertia_yy;
-    let t429 = c_pitch * s_a2_q1 * p.a2_q2_inertia_yy;
-    let t430 = c_pitch * s_a2_q1 * p.a2_q1_inertia_yy;
-    let t431 = p.a2_q1_mass * p.a2_q1_com_z * t389;
-    let t432 = p.a2_q3_mass * p.a2_q3_com_x * t351;
-    let t433 = p.a2_q2_origin_z * (t390 + t391);
-    let t434 = p.a2_q2_mass * p.a2_q2_com_x * t348;
-    let t435 = p.a2_q3_origin_x * (t352 - t354);
-    let t436 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t383 - t385)
-        + s_a2_q2 * t422 + c_a2_q2 * s_a2_q3 * t421
-        - p.a2_q1_mass * p.a2_q1_com_z * t386;
-    let t437 = c_pitch * s_a1_q1 * p.a1_q3_inertia_yy;
-    let t438 = c_pitch * s_a1_q1 * p.a1_q2_inertia_yy;
-    let t439 = c_pitch * s_a1_q1 * p.a1_q1_inertia_yy;
-    let t440 = p.a1_q1_mass * p.a1_q1_com_z * t406;
-    let t441 = p.a1_q3_mass * p.a1_q3_com_x * t368;
-    let t442 = p.a1_q2_origin_z * (t407 + t408);
-    let t443 = p.a1_q2_mass * p.a1_q2_com_x * t365;
-    let t444 = p.a1_q3_origin_x * (t369 - t371);
-    let t445 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t400 - t402)
-        + s_a1_q2 * t425 + c_a1_q2 * s_a1_q3 * t424
-        - p.a1_q1_mass * p.a1_q1_com_z * t403;
-    let t446 = t340 + t356 - t358;
-    let t447 = t341 + t373 - t375;
-    let t448 = c_pitch * p.platform_inertia_xx
-        + s_a2_q1 * (t428 + t429 + t430 - t431 + t432 - t433 + t434 + t435)
-        + c_a2_q1 * t436 + p.a2_mount_y * t446
-        + s_a1_q1 * (t437 + t438 + t439 - t440 + t441 - t442 + t443 + t444)
-        + c_a1_q1 * t445 + p.a1_mount_y * t447 - p.a2_mount_z * t423
-        - p.a1_mount_z * t426;
-    let t449 = p.a2_mount_x * p.a2_q1_mass;
-    let t450 = p.a1_mount_x * p.a1_q1_mass;
-    let t451 = p.a2_mount_z * c_a2_q1;
-    let t452 = t451 + c_a2_q1 * p.a2_q2_origin_z;
-    let t453 = s_a2_q2 * t452;
-    let t454 = p.a2_mount_x * c_a2_q2;
-    let t455 = t453 - t454 - c_a2_q1 * p.a2_q2_com_x;
-    let t456 = c_a2_q2 * t452 + p.a2_mount_x * s_a2_q2;
-    let t457 = t453 - t454 - c_a2_q1 * p.a2_q3_origin_x;
-    let t458 = s_a2_q3 * t456 + c_a2_q3 * t457 - c_a2_q1 * p.a2_q3_com_x;
-    let t459 = c_a2_q3 * p.a2_q3_mass * t458;
-    let t460 = c_a2_q3 * t456 - s_a2_q3 * t457;
-    let t461 = s_a2_q3 * p.a2_q3_mass * t460;
-    let t462 = p.a2_q2_mass * t455 + t459 - t461;
-    let t463 = c_a2_q2 * t462;
-    let t464 = p.a2_q2_mass * t456 + s_a2_q3 * p.a2_q3_mass * t458
-        + c_a2_q3 * p.a2_q3_mass * t460;
-    let t465 = s_a2_q2 * t464;
-    let t466 = p.a1_mount_z * c_a1_q1;
-    let t467 = t466 + c_a1_q1 * p.a1_q2_origin_z;
-    let t468 = s_a1_q2 * t467;
-    let t469 = p.a1_mount_x * c_a1_q2;
-    let t470 = t468 - t469 - c_a1_q1 * p.a1_q2_com_x;
-    let t471 = c_a1_q2 * t467 + p.a1_mount_x * s_a1_q2;
-    let t472 = t468 - t469 - c_a1_q1 * p.a1_q3_origin_x;
-    let t473 = s_a1_q3 * t471 + c_a1_q3 * t472 - c_a1_q1 * p.a1_q3_com_x;
-    let t474 = c_a1_q3 * p.a1_q3_mass * t473;
-    let t475 = c_a1_q3 * t471 - s_a1_q3 * t472;
-    let t476 = s_a1_q3 * p.a1_q3_mass * t475;
-    let t477 = p.a1_q2_mass * t470 + t474 - t476;
-    let t478 = c_a1_q2 * t477;
-    let t479 = p.a1_q2_mass * t471 + s_a1_q3 * p.a1_q3_mass * t473
-        + c_a1_q3 * p.a1_q3_mass * t475;
-    let t480 = s_a1_q2 * t479;
-    let t481 = -t449 - t450 + t463 - t465 + t478 - t480;
-    let t482 = p.a2_mount_z * s_a2_q1;
-    let t483 = s_a2_q1 * p.a2_q2_origin_z;
-    let t484 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t485 = -t482 - t483 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x
-        + p.a2_q3_com_x * t484;
-    let t486 = p.a2_q3_mass * t485;
-    let t487 = -t482 - t483 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
-    let t488 = p.a2_q2_mass * t487;
-    let t489 = -t482 - s_a2_q1 * p.a2_q1_com_z;
-    let t490 = p.a2_q1_mass * t489;
-    let t491 = s_a2_q1 * (-t486 - t488 - t490);
-    let t492 = t451 + c_a2_q1 * p.a2_q1_com_z;
-    let t493 = s_a2_q2 * t462;
-    let t494 = c_a2_q2 * t464;
-    let t495 = p.a2_q1_mass * t492 + t493 + t494;
-    let t496 = c_a2_q1 * t495;
-    let t497 = p.a1_mount_z * s_a1_q1;
-    let t498 = s_a1_q1 * p.a1_q2_origin_z;
-    let t499 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t500 = -t497 - t498 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x
-        + p.a1_q3_com_x * t499;
-    let t501 = p.a1_q3_mass * t500;
-    let t502 = -t497 - t498 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
-    let t503 = p.a1_q2_mass * t502;
-    let t504 = -t497 - s_a1_q1 * p.a1_q1_com_z;
-    let t505 = p.a1_q1_mass * t504;
-    let t506 = s_a1_q1 * (-t501 - t503 - t505);
-    let t507 = t466 + c_a1_q1 * p.a1_q1_com_z;
-    let t508 = s_a1_q2 * t477;
-    let t509 = c_a1_q2 * t479;
-    let t510 = p.a1_q1_mass * t507 + t508 + t509;
-    let t511 = c_a1_q1 * t510;
-    let t512 = s_pitch * t481 + c_pitch * (t491 + t496 + t506 + t511);
-    let t513 = c_a2_q1 * (t486 + t488 + t490);
-    let t514 = s_a2_q1 * t495;
-    let t515 = c_a1_q1 * (t501 + t503 + t505);
-    let t516 = s_a1_q1 * t510;
-    let t517 = t513 + t514 + t515 + t516;
-    let t518 = t491 + t496;
-    let t519 = t506 + t511;
-    let t520 = c_pitch * t481 + s_pitch * (-t491 - t496 - t506 - t511);
-    let t521 = c_roll * t517 - s_roll * t520;
-    let t522 = p.a2_q3_inertia_zz * t484 + p.a2_q3_mass * p.a2_q3_com_x * t485;
-    let t523 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
-        + p.a2_q2_mass * p.a2_q2_com_x * t487 + p.a2_q3_origin_x * p.a2_q3_mass * t485
-        + c_a2_q3 * t522;
-    let t524 = t513 + t514;
-    let t525 = p.a1_q3_inertia_zz * t499 + p.a1_q3_mass * p.a1_q3_com_x * t500;
-    let t526 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
-        + p.a1_q2_mass * p.a1_q2_com_x * t502 + p.a1_q3_origin_x * p.a1_q3_mass * t500
-        + c_a1_q3 * t525;
-    let t527 = t515 + t516;
-    let t528 = c_a2_q2 * t523 - s_a2_q2 * s_a2_q3 * t522 + p.a2_mount_x * t524
-        + c_a1_q2 * t526 - s_a1_q2 * s_a1_q3 * t525 + p.a1_mount_x * t527
-        - p.a2_mount_y * t518 - p.a1_mount_y * t519;
-    let t529 = c_a2_q1 * p.a2_q3_inertia_yy;
-    let t530 = c_a2_q1 * p.a2_q2_inertia_yy;
-    let t531 = c_a2_q1 * p.a2_q1_inertia_yy;
-    let t532 = p.a2_q1_mass * p.a2_q1_com_z * t492;
-    let t533 = p.a2_q3_mass * p.a2_q3_com_x * t458;
-    let t534 = p.a2_q2_origin_z * (t493 + t494);
-    let t535 = p.a2_q2_mass * p.a2_q2_com_x * t455;
-    let t536 = p.a2_q3_origin_x * (t459 - t461);
-    let t537 = s_a2_q1 * p.a2_q1_inertia_xx + p.a2_q2_origin_z * (-t486 - t488)
-        + s_a2_q2 * t523 + c_a2_q2 * s_a2_q3 * t522
-        - p.a2_q1_mass * p.a2_q1_com_z * t489;
-    let t538 = c_a1_q1 * p.a1_q3_inertia_yy;
-    let t539 = c_a1_q1 * p.a1_q2_inertia_yy;
-    let t540 = c_a1_q1 * p.a1_q1_inertia_yy;
-    let t541 = p.a1_q1_mass * p.a1_q1_com_z * t507;
-    let t542 = p.a1_q3_mass * p.a1_q3_com_x * t473;
-    let t543 = p.a1_q2_origin_z * (t508 + t509);
-    let t544 = p.a1_q2_mass * p.a1_q2_com_x * t470;
-    let t545 = p.a1_q3_origin_x * (t474 - t476);
-    let t546 = s_a1_q1 * p.a1_q1_inertia_xx + p.a1_q2_origin_z * (-t501 - t503)
-        + s_a1_q2 * t526 + c_a1_q2 * s_a1_q3 * t525
-        - p.a1_q1_mass * p.a1_q1_com_z * t504;
-    let t547 = -t449 + t463 - t465;
-    let t548 = -t450 + t478 - t480;
-    let t549 = p.platform_inertia_yy
-        + c_a2_q1 * (t529 + t530 + t531 + t532 - t533 + t534 - t535 - t536)
-        + s_a2_q1 * t537 + p.a2_mount_z * t518
-        + c_a1_q1 * (t538 + t539 + t540 + t541 - t542 + t543 - t544 - t545)
-        + s_a1_q1 * t546 + p.a1_mount_z * t519 - p.a2_mount_x * t547
-        - p.a1_mount_x * t548;
-    let t550 = s_a2_q1 * (-t529 - t530 - t531 - t532 + t533 - t534 + t535 + t536)
-        + c_a2_q1 * t537 + p.a2_mount_y * t547
-        + s_a1_q1 * (-t538 - t539 - t540 - t541 + t542 - t543 + t544 + t545)
-        + c_a1_q1 * t546 + p.a1_mount_y * t548 - p.a2_mount_z * t524
-        - p.a1_mount_z * t527;
-    let t551 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t552 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t551;
-    let t553 = p.a1_q3_mass * t552;
-    let t554 = c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
-    let t555 = -t553 - t554;
-    let t556 = t553 + t554;
-    let t557 = c_roll * c_a1_q1 * t556 + s_roll * s_pitch * s_a1_q1 * t555;
-    let t558 = p.a1_q3_inertia_zz * t551 + p.a1_q3_mass * p.a1_q3_com_x * t552;
-    let t559 = c_a1_q2 * p.a1_q2_inertia_zz
+    let t61 = p.a1_q3_mass * t35 + p.a1_q2_mass * t33;
+    let t62 = s_a1_q2 * t59 + c_a1_q2 * t60;
+    let t63 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t33
+        + p.a1_q3_origin_x * p.a1_q3_mass * t35 + c_a1_q3 * t58;
+    let t64 = p.a1_q1_mass * t32 + t61;
+    let t65 = p.a1_q1_mass * t31 + t62;
+    let t66 = w_a1_q1_y * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t31
+        + p.a1_q2_origin_z * t62
+        + (w_a1_q2_y * p.a1_q2_inertia_yy
+            + (w_a1_q3_y * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t36)
+            - p.a1_q2_mass * p.a1_q2_com_x * t34 - p.a1_q3_origin_x * t57);
+    let t67 = w_a1_q1_x * p.a1_q1_inertia_xx + s_a1_q2 * t63 + c_a1_q2 * s_a1_q3 * t58
+        - p.a1_q1_mass * p.a1_q1_com_z * t32 - p.a1_q2_origin_z * t61;
+    let t68 = v_a1_q1_z * p.a1_q1_mass + c_a1_q2 * t59 - s_a1_q2 * t60;
+    let t69 = c_a1_q1 * t64 + s_a1_q1 * t65;
+    let t70 = c_a1_q1 * t65 - s_a1_q1 * t64;
+    let t71 = v_platform_z * p.platform_mass + t54 + t68;
+    let t72 = v_platform_x * p.platform_mass + t56 + t70;
+    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t52 + s_a2_q1 * t53
+        + p.a2_mount_z * t56 + c_a1_q1 * t66 + s_a1_q1 * t67 + p.a1_mount_z * t70
+        - p.a2_mount_x * t54 - p.a1_mount_x * t68;
+    let t73 = w_platform_z * p.platform_inertia_zz
+        + (c_a2_q2 * t49 - s_a2_q2 * s_a2_q3 * t44) + p.a2_mount_x * t55
+        + (c_a1_q2 * t63 - s_a1_q2 * s_a1_q3 * t58) + p.a1_mount_x * t69
+        - p.a2_mount_y * t56 - p.a1_mount_y * t70;
+    let t74 = w_platform_x * p.platform_inertia_xx + c_a2_q1 * t53 + p.a2_mount_y * t54
+        + c_a1_q1 * t67 + p.a1_mount_y * t68 - s_a2_q1 * t52 - p.a2_mount_z * t55
+        - s_a1_q1 * t66 - p.a1_mount_z * t69;
+    let t75 = c_pitch * t71 - s_pitch * t72;
+    let t76 = v_platform_y * p.platform_mass + t55 + t69;
+    let t77 = c_roll * t76 - s_roll * t75;
+    let t78 = s_pitch * t71 + c_pitch * t72;
+    let t79 = t3 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t80 = s_a2_q2 * t79 + t4 * c_a2_q2;
+    let t81 = c_a2_q2 * t79 - t4 * s_a2_q2;
+    let t82 = s_a2_q3 * t81 + c_a2_q3 * t80;
+    let t83 = c_a2_q3 * t81 - s_a2_q3 * t80;
+    let t84 = p.a2_q2_mass * t80
+        + (c_a2_q3 * p.a2_q3_mass * t82 - s_a2_q3 * p.a2_q3_mass * t83);
+    let t85 = p.a2_q2_mass * t81 + s_a2_q3 * p.a2_q3_mass * t82
+        + c_a2_q3 * p.a2_q3_mass * t83;
+    let t86 = t3 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t87 = s_a1_q2 * t86 + t4 * c_a1_q2;
+    let t88 = c_a1_q2 * t86 - t4 * s_a1_q2;
+    let t89 = s_a1_q3 * t88 + c_a1_q3 * t87;
+    let t90 = c_a1_q3 * t88 - s_a1_q3 * t87;
+    let t91 = p.a1_q2_mass * t87
+        + (c_a1_q3 * p.a1_q3_mass * t89 - s_a1_q3 * p.a1_q3_mass * t90);
+    let t92 = p.a1_q2_mass * t88 + s_a1_q3 * p.a1_q3_mass * t89
+        + c_a1_q3 * p.a1_q3_mass * t90;
+    let t93 = t4 * p.platform_mass + (t4 * p.a2_q1_mass + c_a2_q2 * t84 - s_a2_q2 * t85)
+        + (t4 * p.a1_q1_mass + c_a1_q2 * t91 - s_a1_q2 * t92);
+    let t94 = p.a2_q1_mass * t79 + (s_a2_q2 * t84 + c_a2_q2 * t85);
+    let t95 = -s_yaw * c_roll * c_a2_q1 - t3 * s_a2_q1;
+    let t96 = p.a2_q1_mass * t95 + (p.a2_q3_mass * t95 + p.a2_q2_mass * t95);
+    let t97 = p.a1_q1_mass * t86 + (s_a1_q2 * t91 + c_a1_q2 * t92);
+    let t98 = -s_yaw * c_roll * c_a1_q1 - t3 * s_a1_q1;
+    let t99 = p.a1_q1_mass * t98 + (p.a1_q3_mass * t98 + p.a1_q2_mass * t98);
+    let t100 = t3 * p.platform_mass + (c_a2_q1 * t94 - s_a2_q1 * t96)
+        + (c_a1_q1 * t97 - s_a1_q1 * t99);
+    let t101 = t5 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t102 = s_a2_q2 * t101 + t6 * c_a2_q2;
+    let t103 = c_a2_q2 * t101 - t6 * s_a2_q2;
+    let t104 = s_a2_q3 * t103 + c_a2_q3 * t102;
+    let t105 = c_a2_q3 * t103 - s_a2_q3 * t102;
+    let t106 = p.a2_q2_mass * t102
+        + (c_a2_q3 * p.a2_q3_mass * t104 - s_a2_q3 * p.a2_q3_mass * t105);
+    let t107 = p.a2_q2_mass * t103 + s_a2_q3 * p.a2_q3_mass * t104
+        + c_a2_q3 * p.a2_q3_mass * t105;
+    let t108 = t5 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t109 = s_a1_q2 * t108 + t6 * c_a1_q2;
+    let t110 = c_a1_q2 * t108 - t6 * s_a1_q2;
+    let t111 = s_a1_q3 * t110 + c_a1_q3 * t109;
+    let t112 = c_a1_q3 * t110 - s_a1_q3 * t109;
+    let t113 = p.a1_q2_mass * t109
+        + (c_a1_q3 * p.a1_q3_mass * t111 - s_a1_q3 * p.a1_q3_mass * t112);
+    let t114 = p.a1_q2_mass * t110 + s_a1_q3 * p.a1_q3_mass * t111
+        + c_a1_q3 * p.a1_q3_mass * t112;
+    let t115 = t6 * p.platform_mass
+        + (t6 * p.a2_q1_mass + c_a2_q2 * t106 - s_a2_q2 * t107)
+        + (t6 * p.a1_q1_mass + c_a1_q2 * t113 - s_a1_q2 * t114);
+    let t116 = p.a2_q1_mass * t101 + (s_a2_q2 * t106 + c_a2_q2 * t107);
+    let t117 = c_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
+    let t118 = p.a2_q1_mass * t117 + (p.a2_q3_mass * t117 + p.a2_q2_mass * t117);
+    let t119 = p.a1_q1_mass * t108 + (s_a1_q2 * t113 + c_a1_q2 * t114);
+    let t120 = c_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
+    let t121 = p.a1_q1_mass * t120 + (p.a1_q3_mass * t120 + p.a1_q2_mass * t120);
+    let t122 = t5 * p.platform_mass + (c_a2_q1 * t116 - s_a2_q1 * t118)
+        + (c_a1_q1 * t119 - s_a1_q1 * t121);
+    let t123 = s_pitch * t115 + c_pitch * t122;
+    let t124 = c_roll
+        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t118 + s_a2_q1 * t116)
+            + (c_a1_q1 * t121 + s_a1_q1 * t119))
+        - s_roll * (c_pitch * t115 - s_pitch * t122);
+    let t125 = t27 * p.a2_q2_mass
+        + (c_a2_q3 * t30 * p.a2_q3_mass - s_a2_q3 * t29 * p.a2_q3_mass);
+    let t126 = t26 * p.a2_q2_mass + s_a2_q3 * t30 * p.a2_q3_mass
+        + c_a2_q3 * t29 * p.a2_q3_mass;
+    let t127 = t16 * p.a1_q2_mass
+        + (c_a1_q3 * t19 * p.a1_q3_mass - s_a1_q3 * t18 * p.a1_q3_mass);
+    let t128 = t15 * p.a1_q2_mass + s_a1_q3 * t19 * p.a1_q3_mass
+        + c_a1_q3 * t18 * p.a1_q3_mass;
+    let t129 = c_roll * c_pitch * p.platform_mass
+        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t125 - s_a2_q2 * t126)
+        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t127 - s_a1_q2 * t128);
+    let t130 = t23 * p.a2_q1_mass + (s_a2_q2 * t125 + c_a2_q2 * t126);
+    let t131 = t24 * p.a2_q1_mass + (t24 * p.a2_q3_mass + t24 * p.a2_q2_mass);
+    let t132 = t12 * p.a1_q1_mass + (s_a1_q2 * t127 + c_a1_q2 * t128);
+    let t133 = t13 * p.a1_q1_mass + (t13 * p.a1_q3_mass + t13 * p.a1_q2_mass);
+    let t134 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t130 - s_a2_q1 * t131)
+        + (c_a1_q1 * t132 - s_a1_q1 * t133);
+    let t135 = s_pitch * t129 + c_pitch * t134;
+    let t136 = s_roll * p.platform_mass + (c_a2_q1 * t131 + s_a2_q1 * t130)
+        + (c_a1_q1 * t133 + s_a1_q1 * t132);
+    let t137 = c_pitch * t129 - s_pitch * t134;
+    let t138 = c_roll * t136 - s_roll * t137;
+    let t139 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
+    let t140 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
+    let t141 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
+    let t142 = c_a2_q1 * t140 + s_a2_q1 * t141;
+    let t143 = t142 + t24 * p.a2_q2_origin_z;
+    let t144 = s_a2_q2 * t143 + c_a2_q2 * t139;
+    let t145 = t144 - t24 * p.a2_q2_com_x;
+    let t146 = c_a2_q2 * t143 - s_a2_q2 * t139;
+    let t147 = t144 - t24 * p.a2_q3_origin_x;
+    let t148 = (s_a2_q3 * t146 + c_a2_q3 * t147) - t24 * p.a2_q3_com_x;
+    let t149 = c_a2_q3 * t146 - s_a2_q3 * t147;
+    let t150 = c_a2_q3 * p.a2_q3_mass * t148 - s_a2_q3 * p.a2_q3_mass * t149;
+    let t151 = p.a2_q2_mass * t145 + t150;
+    let t152 = p.a2_q2_mass * t146 + s_a2_q3 * p.a2_q3_mass * t148
+        + c_a2_q3 * p.a2_q3_mass * t149;
+    let t153 = p.a2_q1_mass * t139 + c_a2_q2 * t151 - s_a2_q2 * t152;
+    let t154 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
+    let t155 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
+    let t156 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
+    let t157 = c_a1_q1 * t155 + s_a1_q1 * t156;
+    let t158 = t157 + t13 * p.a1_q2_origin_z;
+    let t159 = s_a1_q2 * t158 + c_a1_q2 * t154;
+    let t160 = t159 - t13 * p.a1_q2_com_x;
+    let t161 = c_a1_q2 * t158 - s_a1_q2 * t154;
+    let t162 = t159 - t13 * p.a1_q3_origin_x;
+    let t163 = (s_a1_q3 * t161 + c_a1_q3 * t162) - t13 * p.a1_q3_com_x;
+    let t164 = c_a1_q3 * t161 - s_a1_q3 * t162;
+    let t165 = c_a1_q3 * p.a1_q3_mass * t163 - s_a1_q3 * p.a1_q3_mass * t164;
+    let t166 = p.a1_q2_mass * t160 + t165;
+    let t167 = p.a1_q2_mass * t161 + s_a1_q3 * p.a1_q3_mass * t163
+        + c_a1_q3 * p.a1_q3_mass * t164;
+    let t168 = p.a1_q1_mass * t154 + c_a1_q2 * t166 - s_a1_q2 * t167;
+    let t169 = t153 + t168;
+    let t170 = t142 + t24 * p.a2_q1_com_z;
+    let t171 = s_a2_q2 * t151 + c_a2_q2 * t152;
+    let t172 = p.a2_q1_mass * t170 + t171;
+    let t173 = c_a2_q1 * t141 - s_a2_q1 * t140;
+    let t174 = t173 - t23 * p.a2_q1_com_z;
+    let t175 = t173 - t23 * p.a2_q2_origin_z;
+    let t176 = (t175 + t27 * p.a2_q3_origin_x) + t30 * p.a2_q3_com_x;
+    let t177 = t175 + t27 * p.a2_q2_com_x;
+    let t178 = p.a2_q3_mass * t176 + p.a2_q2_mass * t177;
+    let t179 = p.a2_q1_mass * t174 + t178;
+    let t180 = c_a2_q1 * t172 - s_a2_q1 * t179;
+    let t181 = t157 + t13 * p.a1_q1_com_z;
+    let t182 = s_a1_q2 * t166 + c_a1_q2 * t167;
+    let t183 = p.a1_q1_mass * t181 + t182;
+    let t184 = c_a1_q1 * t156 - s_a1_q1 * t155;
+    let t185 = t184 - t12 * p.a1_q1_com_z;
+    let t186 = t184 - t12 * p.a1_q2_origin_z;
+    let t187 = (t186 + t16 * p.a1_q3_origin_x) + t19 * p.a1_q3_com_x;
+    let t188 = t186 + t16 * p.a1_q2_com_x;
+    let t189 = p.a1_q3_mass * t187 + p.a1_q2_mass * t188;
+    let t190 = p.a1_q1_mass * t185 + t189;
+    let t191 = c_a1_q1 * t183 - s_a1_q1 * t190;
+    let t192 = t180 + t191;
+    let t193 = s_pitch * t169 + c_pitch * t192;
+    let t194 = c_a2_q1 * t179 + s_a2_q1 * t172;
+    let t195 = c_a1_q1 * t190 + s_a1_q1 * t183;
+    let t196 = t194 + t195;
+    let t197 = c_pitch * t169 - s_pitch * t192;
+    let t198 = c_roll * t196 - s_roll * t197;
+    let t199 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t200 = t30 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t176;
+    let t201 = t27 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t177
+        + p.a2_q3_origin_x * p.a2_q3_mass * t176 + c_a2_q3 * t200;
+    let t202 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t203 = t19 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t187;
+    let t204 = t16 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t188
+        + p.a1_q3_origin_x * p.a1_q3_mass * t187 + c_a1_q3 * t203;
+    let t205 = t24 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t170
+        + p.a2_q2_origin_z * t171
+        + (t24 * p.a2_q2_inertia_yy
+            + (t24 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t148)
+            - p.a2_q2_mass * p.a2_q2_com_x * t145 - p.a2_q3_origin_x * t150);
+    let t206 = t23 * p.a2_q1_inertia_xx + s_a2_q2 * t201 + c_a2_q2 * s_a2_q3 * t200
+        - p.a2_q1_mass * p.a2_q1_com_z * t174 - p.a2_q2_origin_z * t178;
+    let t207 = t13 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t181
+        + p.a1_q2_origin_z * t182
+        + (t13 * p.a1_q2_inertia_yy
+            + (t13 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t163)
+            - p.a1_q2_mass * p.a1_q2_com_x * t160 - p.a1_q3_origin_x * t165);
+    let t208 = t12 * p.a1_q1_inertia_xx + s_a1_q2 * t204 + c_a1_q2 * s_a1_q3 * t203
+        - p.a1_q1_mass * p.a1_q1_com_z * t185 - p.a1_q2_origin_z * t189;
+    let t209 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t210 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t209;
+    let t211 = t210 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
+    let t212 = s_a2_q2 * t211 + c_pitch * p.a2_mount_y * c_a2_q2;
+    let t213 = t212 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
+    let t214 = c_a2_q2 * t211 - c_pitch * p.a2_mount_y * s_a2_q2;
+    let t215 = t212 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
+    let t216 = (s_a2_q3 * t214 + c_a2_q3 * t215) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
+    let t217 = c_a2_q3 * t214 - s_a2_q3 * t215;
+    let t218 = c_a2_q3 * p.a2_q3_mass * t216 - s_a2_q3 * p.a2_q3_mass * t217;
+    let t219 = p.a2_q2_mass * t213 + t218;
+    let t220 = p.a2_q2_mass * t214 + s_a2_q3 * p.a2_q3_mass * t216
+        + c_a2_q3 * p.a2_q3_mass * t217;
+    let t221 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t219 - s_a2_q2 * t220;
+    let t222 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t223 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t222;
+    let t224 = t223 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
+    let t225 = s_a1_q2 * t224 + c_pitch * p.a1_mount_y * c_a1_q2;
+    let t226 = t225 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
+    let t227 = c_a1_q2 * t224 - c_pitch * p.a1_mount_y * s_a1_q2;
+    let t228 = t225 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
+    let t229 = (s_a1_q3 * t227 + c_a1_q3 * t228) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
+    let t230 = c_a1_q3 * t227 - s_a1_q3 * t228;
+    let t231 = c_a1_q3 * p.a1_q3_mass * t229 - s_a1_q3 * p.a1_q3_mass * t230;
+    let t232 = p.a1_q2_mass * t226 + t231;
+    let t233 = p.a1_q2_mass * t227 + s_a1_q3 * p.a1_q3_mass * t229
+        + c_a1_q3 * p.a1_q3_mass * t230;
+    let t234 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t232 - s_a1_q2 * t233;
+    let t235 = t221 + t234;
+    let t236 = t210 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
+    let t237 = s_a2_q2 * t219 + c_a2_q2 * t220;
+    let t238 = p.a2_q1_mass * t236 + t237;
+    let t239 = c_a2_q1 * t209 + s_pitch * p.a2_mount_y * s_a2_q1;
+    let t240 = t239 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
+    let t241 = t239 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
+    let t242 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t243 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t242;
+    let t244 = (t241 + p.a2_q3_origin_x * t242) + p.a2_q3_com_x * t243;
+    let t245 = t241 + p.a2_q2_com_x * t242;
+    let t246 = p.a2_q3_mass * t244 + p.a2_q2_mass * t245;
+    let t247 = p.a2_q1_mass * t240 + t246;
+    let t248 = c_a2_q1 * t238 - s_a2_q1 * t247;
+    let t249 = t223 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
+    let t250 = s_a1_q2 * t232 + c_a1_q2 * t233;
+    let t251 = p.a1_q1_mass * t249 + t250;
+    let t252 = c_a1_q1 * t222 + s_pitch * p.a1_mount_y * s_a1_q1;
+    let t253 = t252 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
+    let t254 = t252 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
+    let t255 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t256 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t255;
+    let t257 = (t254 + p.a1_q3_origin_x * t255) + p.a1_q3_com_x * t256;
+    let t258 = t254 + p.a1_q2_com_x * t255;
+    let t259 = p.a1_q3_mass * t257 + p.a1_q2_mass * t258;
+    let t260 = p.a1_q1_mass * t253 + t259;
+    let t261 = c_a1_q1 * t251 - s_a1_q1 * t260;
+    let t262 = t248 + t261;
+    let t263 = s_pitch * t235 + c_pitch * t262;
+    let t264 = c_a2_q1 * t247 + s_a2_q1 * t238;
+    let t265 = c_a1_q1 * t260 + s_a1_q1 * t251;
+    let t266 = t264 + t265;
+    let t267 = c_pitch * t235 - s_pitch * t262;
+    let t268 = c_roll * t266 - s_roll * t267;
+    let t269 = p.a2_q3_inertia_zz * t243 + p.a2_q3_mass * p.a2_q3_com_x * t244;
+    let t270 = p.a2_q2_inertia_zz * t242 + p.a2_q2_mass * p.a2_q2_com_x * t245
+        + p.a2_q3_origin_x * p.a2_q3_mass * t244 + c_a2_q3 * t269;
+    let t271 = p.a1_q3_inertia_zz * t256 + p.a1_q3_mass * p.a1_q3_com_x * t257;
+    let t272 = p.a1_q2_inertia_zz * t255 + p.a1_q2_mass * p.a1_q2_com_x * t258
+        + p.a1_q3_origin_x * p.a1_q3_mass * t257 + c_a1_q3 * t271;
+    let t273 = s_pitch * p.platform_inertia_zz
+        + (c_a2_q2 * t270 - s_a2_q2 * s_a2_q3 * t269) + p.a2_mount_x * t264
+        + (c_a1_q2 * t272 - s_a1_q2 * s_a1_q3 * t271) + p.a1_mount_x * t265
+        - p.a2_mount_y * t248 - p.a1_mount_y * t261;
+    let t274 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
+        + p.a2_q1_mass * p.a2_q1_com_z * t236 + p.a2_q2_origin_z * t237
+        + (-c_pitch * s_a2_q1 * p.a2_q2_inertia_yy
+            + (-c_pitch * s_a2_q1 * p.a2_q3_inertia_yy
+                - p.a2_q3_mass * p.a2_q3_com_x * t216)
+            - p.a2_q2_mass * p.a2_q2_com_x * t213 - p.a2_q3_origin_x * t218);
+    let t275 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t270
+        + c_a2_q2 * s_a2_q3 * t269 - p.a2_q1_mass * p.a2_q1_com_z * t240
+        - p.a2_q2_origin_z * t246;
+    let t276 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
+        + p.a1_q1_mass * p.a1_q1_com_z * t249 + p.a1_q2_origin_z * t250
+        + (-c_pitch * s_a1_q1 * p.a1_q2_inertia_yy
+            + (-c_pitch * s_a1_q1 * p.a1_q3_inertia_yy
+                - p.a1_q3_mass * p.a1_q3_com_x * t229)
+            - p.a1_q2_mass * p.a1_q2_com_x * t226 - p.a1_q3_origin_x * t231);
+    let t277 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t272
+        + c_a1_q2 * s_a1_q3 * t271 - p.a1_q1_mass * p.a1_q1_com_z * t253
+        - p.a1_q2_origin_z * t259;
+    let t278 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t275 + p.a2_mount_y * t221
+        + c_a1_q1 * t277 + p.a1_mount_y * t234 - s_a2_q1 * t274 - p.a2_mount_z * t264
+        - s_a1_q1 * t276 - p.a1_mount_z * t265;
+    let t279 = p.a2_mount_z * c_a2_q1;
+    let t280 = t279 + c_a2_q1 * p.a2_q2_origin_z;
+    let t281 = s_a2_q2 * t280 - p.a2_mount_x * c_a2_q2;
+    let t282 = t281 - c_a2_q1 * p.a2_q2_com_x;
+    let t283 = c_a2_q2 * t280 + p.a2_mount_x * s_a2_q2;
+    let t284 = t281 - c_a2_q1 * p.a2_q3_origin_x;
+    let t285 = (s_a2_q3 * t283 + c_a2_q3 * t284) - c_a2_q1 * p.a2_q3_com_x;
+    let t286 = c_a2_q3 * t283 - s_a2_q3 * t284;
+    let t287 = c_a2_q3 * p.a2_q3_mass * t285 - s_a2_q3 * p.a2_q3_mass * t286;
+    let t288 = p.a2_q2_mass * t282 + t287;
+    let t289 = p.a2_q2_mass * t283 + s_a2_q3 * p.a2_q3_mass * t285
+        + c_a2_q3 * p.a2_q3_mass * t286;
+    let t290 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t288 - s_a2_q2 * t289;
+    let t291 = p.a1_mount_z * c_a1_q1;
+    let t292 = t291 + c_a1_q1 * p.a1_q2_origin_z;
+    let t293 = s_a1_q2 * t292 - p.a1_mount_x * c_a1_q2;
+    let t294 = t293 - c_a1_q1 * p.a1_q2_com_x;
+    let t295 = c_a1_q2 * t292 + p.a1_mount_x * s_a1_q2;
+    let t296 = t293 - c_a1_q1 * p.a1_q3_origin_x;
+    let t297 = (s_a1_q3 * t295 + c_a1_q3 * t296) - c_a1_q1 * p.a1_q3_com_x;
+    let t298 = c_a1_q3 * t295 - s_a1_q3 * t296;
+    let t299 = c_a1_q3 * p.a1_q3_mass * t297 - s_a1_q3 * p.a1_q3_mass * t298;
+    let t300 = p.a1_q2_mass * t294 + t299;
+    let t301 = p.a1_q2_mass * t295 + s_a1_q3 * p.a1_q3_mass * t297
+        + c_a1_q3 * p.a1_q3_mass * t298;
+    let t302 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t300 - s_a1_q2 * t301;
+    let t303 = t290 + t302;
+    let t304 = t279 + c_a2_q1 * p.a2_q1_com_z;
+    let t305 = s_a2_q2 * t288 + c_a2_q2 * t289;
+    let t306 = p.a2_q1_mass * t304 + t305;
+    let t307 = p.a2_mount_z * s_a2_q1;
+    let t308 = -t307 - s_a2_q1 * p.a2_q1_com_z;
+    let t309 = -t307 - s_a2_q1 * p.a2_q2_origin_z;
+    let t310 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t311 = (t309 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t310;
+    let t312 = t309 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
+    let t313 = p.a2_q3_mass * t311 + p.a2_q2_mass * t312;
+    let t314 = p.a2_q1_mass * t308 + t313;
+    let t315 = c_a2_q1 * t306 - s_a2_q1 * t314;
+    let t316 = t291 + c_a1_q1 * p.a1_q1_com_z;
+    let t317 = s_a1_q2 * t300 + c_a1_q2 * t301;
+    let t318 = p.a1_q1_mass * t316 + t317;
+    let t319 = p.a1_mount_z * s_a1_q1;
+    let t320 = -t319 - s_a1_q1 * p.a1_q1_com_z;
+    let t321 = -t319 - s_a1_q1 * p.a1_q2_origin_z;
+    let t322 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t323 = (t321 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t322;
+    let t324 = t321 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
+    let t325 = p.a1_q3_mass * t323 + p.a1_q2_mass * t324;
+    let t326 = p.a1_q1_mass * t320 + t325;
+    let t327 = c_a1_q1 * t318 - s_a1_q1 * t326;
+    let t328 = t315 + t327;
+    let t329 = s_pitch * t303 + c_pitch * t328;
+    let t330 = c_a2_q1 * t314 + s_a2_q1 * t306;
+    let t331 = c_a1_q1 * t326 + s_a1_q1 * t318;
+    let t332 = t330 + t331;
+    let t333 = c_pitch * t303 - s_pitch * t328;
+    let t334 = c_roll * t332 - s_roll * t333;
+    let t335 = p.a2_q3_inertia_zz * t310 + p.a2_q3_mass * p.a2_q3_com_x * t311;
+    let t336 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
+        + p.a2_q2_mass * p.a2_q2_com_x * t312 + p.a2_q3_origin_x * p.a2_q3_mass * t311
+        + c_a2_q3 * t335;
+    let t337 = p.a1_q3_inertia_zz * t322 + p.a1_q3_mass * p.a1_q3_com_x * t323;
+    let t338 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
+        + p.a1_q2_mass * p.a1_q2_com_x * t324 + p.a1_q3_origin_x * p.a1_q3_mass * t323
+        + c_a1_q3 * t337;
+    let t339 = (c_a2_q2 * t336 - s_a2_q2 * s_a2_q3 * t335) + p.a2_mount_x * t330
+        + (c_a1_q2 * t338 - s_a1_q2 * s_a1_q3 * t337) + p.a1_mount_x * t331
+        - p.a2_mount_y * t315 - p.a1_mount_y * t327;
+    let t340 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t304
+        + p.a2_q2_origin_z * t305
+        + (c_a2_q1 * p.a2_q2_inertia_yy
+            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t285)
+            - p.a2_q2_mass * p.a2_q2_com_x * t282 - p.a2_q3_origin_x * t287);
+    let t341 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t336 + c_a2_q2 * s_a2_q3 * t335
+        - p.a2_q1_mass * p.a2_q1_com_z * t308 - p.a2_q2_origin_z * t313;
+    let t342 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t316
+        + p.a1_q2_origin_z * t317
+        + (c_a1_q1 * p.a1_q2_inertia_yy
+            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t297)
+            - p.a1_q2_mass * p.a1_q2_com_x * t294 - p.a1_q3_origin_x * t299);
+    let t343 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t338 + c_a1_q2 * s_a1_q3 * t337
+        - p.a1_q1_mass * p.a1_q1_com_z * t320 - p.a1_q2_origin_z * t325;
+    let t344 = p.platform_inertia_yy + c_a2_q1 * t340 + s_a2_q1 * t341
+        + p.a2_mount_z * t315 + c_a1_q1 * t342 + s_a1_q1 * t343 + p.a1_mount_z * t327
+        - p.a2_mount_x * t290 - p.a1_mount_x * t302;
+    let t345 = c_a2_q1 * t341 + p.a2_mount_y * t290 + c_a1_q1 * t343
+        + p.a1_mount_y * t302 - s_a2_q1 * t340 - p.a2_mount_z * t330 - s_a1_q1 * t342
+        - p.a1_mount_z * t331;
+    let t346 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t347 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t346;
+    let t348 = p.a1_q3_mass * t347 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
+    let t349 = c_pitch * s_a1_q1 * t348;
+    let t350 = s_pitch * s_a1_q1 * t348;
+    let t351 = c_roll * c_a1_q1 * t348 - s_roll * t350;
+    let t352 = p.a1_q3_inertia_zz * t346 + p.a1_q3_mass * p.a1_q3_com_x * t347;
+    let t353 = c_a1_q2 * p.a1_q2_inertia_zz
         + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + p.a1_q3_origin_x * p.a1_q3_mass * t552 + c_a1_q3 * t558;
-    let t560 = c_a1_q2 * t559;
-    let t561 = s_a1_q2 * s_a1_q3 * t558;
-    let t562 = t560 - t561 + p.a1_mount_x * c_a1_q1 * t556
-        - p.a1_mount_y * s_a1_q1 * t555;
-    let t563 = p.a1_q2_origin_z * t555 + s_a1_q2 * t559 + c_a1_q2 * s_a1_q3 * t558;
-    let t564 = s_a1_q1 * t563 + p.a1_mount_z * s_a1_q1 * t555;
-    let t565 = c_a1_q1 * t563 - p.a1_mount_z * c_a1_q1 * t556;
-    let t566 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
-    let t567 = c_a1_q3 * p.a1_q3_mass * t566;
-    let t568 = p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t569 = -t316 + t567 - t568;
-    let t570 = s_a1_q3 * p.a1_q3_mass * t566
+        + p.a1_q3_origin_x * p.a1_q3_mass * t347 + c_a1_q3 * t352;
+    let t354 = c_a1_q2 * t353 - s_a1_q2 * s_a1_q3 * t352;
+    let t355 = t354 + p.a1_mount_x * c_a1_q1 * t348 + p.a1_mount_y * s_a1_q1 * t348;
+    let t356 = s_a1_q2 * t353 + c_a1_q2 * s_a1_q3 * t352 - p.a1_q2_origin_z * t348;
+    let t357 = s_a1_q1 * t356 - p.a1_mount_z * s_a1_q1 * t348;
+    let t358 = c_a1_q1 * t356 - p.a1_mount_z * c_a1_q1 * t348;
+    let t359 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
+    let t360 = c_a1_q3 * p.a1_q3_mass * t359
+        - p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
+    let t361 = -t202 + t360;
+    let t362 = s_a1_q3 * p.a1_q3_mass * t359
         + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t571 = c_a1_q2 * t569 - s_a1_q2 * t570;
-    let t572 = s_a1_q2 * t569 + c_a1_q2 * t570;
-    let t573 = s_pitch * t571 + c_pitch * c_a1_q1 * t572;
-    let t574 = c_pitch * t571 - s_pitch * c_a1_q1 * t572;
-    let t575 = c_roll * s_a1_q1 * t572 - s_roll * t574;
-    let t576 = p.a1_mount_x * s_a1_q1 * t572 - p.a1_mount_y * c_a1_q1 * t572;
-    let t577 = p.a1_q3_mass * p.a1_q3_com_x * t566;
-    let t578 = p.a1_q2_origin_z * t572;
-    let t579 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t580 = p.a1_q3_origin_x * (t567 - t568);
-    let t581 = c_a1_q1
-        * (p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t577 + t578 + t579 - t580)
-        + p.a1_mount_z * c_a1_q1 * t572 - p.a1_mount_x * t571;
-    let t582 = s_a1_q1
-        * (-p.a1_q2_inertia_yy - p.a1_q3_inertia_yy + t577 - t578 - t579 + t580)
-        + p.a1_mount_y * t571 - p.a1_mount_z * s_a1_q1 * t572;
-    let t583 = s_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t584 = -c_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x + t583;
-    let t585 = -s_a1_q2 * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-        - c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t586 = s_pitch * t584 + c_pitch * c_a1_q1 * t585;
-    let t587 = c_pitch * t584 - s_pitch * c_a1_q1 * t585;
-    let t588 = c_roll * s_a1_q1 * t585 - s_roll * t587;
-    let t589 = p.a1_mount_x * s_a1_q1 * t585 - p.a1_mount_y * c_a1_q1 * t585;
-    let t590 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t591 = p.a1_q2_origin_z * t585;
-    let t592 = p.a1_q3_origin_x * c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t593 = c_a1_q1 * (p.a1_q3_inertia_yy + t590 + t591 + t592)
-        + p.a1_mount_z * c_a1_q1 * t585 - p.a1_mount_x * t584;
-    let t594 = s_a1_q1 * (-p.a1_q3_inertia_yy - t590 - t591 - t592) + p.a1_mount_y * t584
-        - p.a1_mount_z * s_a1_q1 * t585;
-    let t595 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t596 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t595;
-    let t597 = p.a2_q3_mass * t596;
-    let t598 = c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
-    let t599 = -t597 - t598;
-    let t600 = t597 + t598;
-    let t601 = c_roll * c_a2_q1 * t600 + s_roll * s_pitch * s_a2_q1 * t599;
-    let t602 = p.a2_q3_inertia_zz * t595 + p.a2_q3_mass * p.a2_q3_com_x * t596;
-    let t603 = c_a2_q2 * p.a2_q2_inertia_zz
+    let t363 = c_a1_q2 * t361 - s_a1_q2 * t362;
+    let t364 = s_a1_q2 * t361 + c_a1_q2 * t362;
+    let t365 = s_pitch * t363 + c_pitch * c_a1_q1 * t364;
+    let t366 = c_pitch * t363 - s_pitch * c_a1_q1 * t364;
+    let t367 = c_roll * s_a1_q1 * t364 - s_roll * t366;
+    let t368 = p.a1_mount_x * s_a1_q1 * t364 - p.a1_mount_y * c_a1_q1 * t364;
+    let t369 = p.a1_q2_inertia_yy
+        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t359)
+        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t360;
+    let t370 = p.a1_q2_origin_z * t364 + t369;
+    let t371 = c_a1_q1 * t370 + p.a1_mount_z * c_a1_q1 * t364 - p.a1_mount_x * t363;
+    let t372 = p.a1_mount_y * t363 - s_a1_q1 * t370 - p.a1_mount_z * s_a1_q1 * t364;
+    let t373 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t374 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t375 = s_a1_q2 * t374;
+    let t376 = -c_a1_q2 * t373 + t375;
+    let t377 = c_a1_q2 * t374;
+    let t378 = -s_a1_q2 * t373 - t377;
+    let t379 = s_pitch * t376 + c_pitch * c_a1_q1 * t378;
+    let t380 = c_pitch * t376 - s_pitch * c_a1_q1 * t378;
+    let t381 = c_roll * s_a1_q1 * t378 - s_roll * t380;
+    let t382 = p.a1_mount_x * s_a1_q1 * t378 - p.a1_mount_y * c_a1_q1 * t378;
+    let t383 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t384 = t383 + p.a1_q3_origin_x * t373;
+    let t385 = p.a1_q2_origin_z * t378 + t384;
+    let t386 = c_a1_q1 * t385 + p.a1_mount_z * c_a1_q1 * t378 - p.a1_mount_x * t376;
+    let t387 = p.a1_mount_y * t376 - s_a1_q1 * t385 - p.a1_mount_z * s_a1_q1 * t378;
+    let t388 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t389 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t388;
+    let t390 = p.a2_q3_mass * t389 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
+    let t391 = c_pitch * s_a2_q1 * t390;
+    let t392 = s_pitch * s_a2_q1 * t390;
+    let t393 = c_roll * c_a2_q1 * t390 - s_roll * t392;
+    let t394 = p.a2_q3_inertia_zz * t388 + p.a2_q3_mass * p.a2_q3_com_x * t389;
+    let t395 = c_a2_q2 * p.a2_q2_inertia_zz
         + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + p.a2_q3_origin_x * p.a2_q3_mass * t596 + c_a2_q3 * t602;
-    let t604 = c_a2_q2 * t603;
-    let t605 = s_a2_q2 * s_a2_q3 * t602;
-    let t606 = t604 - t605 + p.a2_mount_x * c_a2_q1 * t600
-        - p.a2_mount_y * s_a2_q1 * t599;
-    let t607 = p.a2_q2_origin_z * t599 + s_a2_q2 * t603 + c_a2_q2 * s_a2_q3 * t602;
-    let t608 = s_a2_q1 * t607 + p.a2_mount_z * s_a2_q1 * t599;
-    let t609 = c_a2_q1 * t607 - p.a2_mount_z * c_a2_q1 * t600;
-    let t610 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
-    let t611 = c_a2_q3 * p.a2_q3_mass * t610;
-    let t612 = p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t613 = -t312 + t611 - t612;
-    let t614 = s_a2_q3 * p.a2_q3_mass * t610
+        + p.a2_q3_origin_x * p.a2_q3_mass * t389 + c_a2_q3 * t394;
+    let t396 = c_a2_q2 * t395 - s_a2_q2 * s_a2_q3 * t394;
+    let t397 = t396 + p.a2_mount_x * c_a2_q1 * t390 + p.a2_mount_y * s_a2_q1 * t390;
+    let t398 = s_a2_q2 * t395 + c_a2_q2 * s_a2_q3 * t394 - p.a2_q2_origin_z * t390;
+    let t399 = s_a2_q1 * t398 - p.a2_mount_z * s_a2_q1 * t390;
+    let t400 = c_a2_q1 * t398 - p.a2_mount_z * c_a2_q1 * t390;
+    let t401 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
+    let t402 = c_a2_q3 * p.a2_q3_mass * t401
+        - p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
+    let t403 = -t199 + t402;
+    let t404 = s_a2_q3 * p.a2_q3_mass * t401
         + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t615 = c_a2_q2 * t613 - s_a2_q2 * t614;
-    let t616 = s_a2_q2 * t613 + c_a2_q2 * t614;
-    let t617 = s_pitch * t615 + c_pitch * c_a2_q1 * t616;
-    let t618 = c_pitch * t615 - s_pitch * c_a2_q1 * t616;
-    let t619 = c_roll * s_a2_q1 * t616 - s_roll * t618;
-    let t620 = p.a2_mount_x * s_a2_q1 * t616 - p.a2_mount_y * c_a2_q1 * t616;
-    let t621 = p.a2_q3_mass * p.a2_q3_com_x * t610;
-    let t622 = p.a2_q2_origin_z * t616;
-    let t623 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t624 = p.a2_q3_origin_x * (t611 - t612);
-    let t625 = c_a2_q1
-        * (p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t621 + t622 + t623 - t624)
-        + p.a2_mount_z * c_a2_q1 * t616 - p.a2_mount_x * t615;
-    let t626 = s_a2_q1
-        * (-p.a2_q2_inertia_yy - p.a2_q3_inertia_yy + t621 - t622 - t623 + t624)
-        + p.a2_mount_y * t615 - p.a2_mount_z * s_a2_q1 * t616;
-    let t627 = s_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t628 = -c_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x + t627;
-    let t629 = -s_a2_q2 * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-        - c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t630 = s_pitch * t628 + c_pitch * c_a2_q1 * t629;
-    let t631 = c_pitch * t628 - s_pitch * c_a2_q1 * t629;
-    let t632 = c_roll * s_a2_q1 * t629 - s_roll * t631;
-    let t633 = p.a2_mount_x * s_a2_q1 * t629 - p.a2_mount_y * c_a2_q1 * t629;
-    let t634 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t635 = p.a2_q2_origin_z * t629;
-    let t636 = p.a2_q3_origin_x * c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t637 = c_a2_q1 * (p.a2_q3_inertia_yy + t634 + t635 + t636)
-        + p.a2_mount_z * c_a2_q1 * t629 - p.a2_mount_x * t628;
-    let t638 = s_a2_q1 * (-p.a2_q3_inertia_yy - t634 - t635 - t636) + p.a2_mount_y * t628
-        - p.a2_mount_z * s_a2_q1 * t629;
-    let t639 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t640 = s_pitch * t639;
-    let t641 = t0 * pitch_dot * c_pitch;
-    let t642 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t643 = -z_dot * roll_dot * s_roll - s_roll * t642 - t1 * roll_dot * c_roll;
-    let t644 = c_pitch * t643;
-    let t645 = t4 * pitch_dot * s_pitch;
-    let t646 = -roll_dot * pitch_dot * s_pitch - yaw_dot * c_roll * pitch_dot * c_pitch
-        + yaw_dot * roll_dot * s_roll * s_pitch;
-    let t647 = t640 + t641 + t644 - t645 + p.a2_mount_y * t646
-        - yaw_dot * roll_dot * c_roll * p.a2_mount_x;
-    let t648 = p.a2_q1_mass * t647;
-    let t649 = t640 + t641 + t644 - t645 + p.a1_mount_y * t646
-        - yaw_dot * roll_dot * c_roll * p.a1_mount_x;
-    let t650 = p.a1_q1_mass * t649;
-    let t651 = a2_q2_dot * c_a2_q2 * t47;
-    let t652 = c_pitch * t639;
-    let t653 = t0 * pitch_dot * s_pitch;
-    let t654 = s_pitch * t643;
-    let t655 = t4 * pitch_dot * c_pitch;
-    let t656 = roll_dot * pitch_dot * c_pitch - yaw_dot * roll_dot * s_roll * c_pitch
-        - yaw_dot * c_roll * pitch_dot * s_pitch;
-    let t657 = t652 - t653 - t654 - t655 + yaw_dot * roll_dot * c_roll * p.a2_mount_z
-        - p.a2_mount_y * t656;
-    let t658 = c_a2_q1 * t657;
-    let t659 = t35 * a2_q1_dot * s_a2_q1;
-    let t660 = c_roll * t642;
-    let t661 = t1 * roll_dot * s_roll;
-    let t662 = z_dot * roll_dot * c_roll;
-    let t663 = t660 - t661 + t662 + p.a2_mount_x * t656 - p.a2_mount_z * t646;
-    let t664 = s_a2_q1 * t663;
-    let t665 = t36 * a2_q1_dot * c_a2_q1;
-    let t666 = yaw_dot * roll_dot * c_roll * c_a2_q1 - w_platform_y * a2_q1_dot * s_a2_q1
-        - s_a2_q1 * t646 - w_platform_x * a2_q1_dot * c_a2_q1;
-    let t667 = t658 - t659 + t664 + t665 + p.a2_q2_origin_z * t666;
-    let t668 = s_a2_q2 * t667;
-    let t669 = c_a2_q2 * t647;
-    let t670 = v_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t671 = t651 + t668 + t669 - t670 - p.a2_q2_com_x * t666;
-    let t672 = c_a2_q2 * t667 - a2_q2_dot * s_a2_q2 * t47 - s_a2_q2 * t647
-        - v_a2_q1_z * a2_q2_dot * c_a2_q2;
-    let t673 = t651 + t668 + t669 - t670 - p.a2_q3_origin_x * t666;
-    let t674 = s_a2_q3 * t672 + v_a2_q2_x * a2_q3_dot * c_a2_q3 + c_a2_q3 * t673
-        - a2_q3_dot * s_a2_q3 * t52 - p.a2_q3_com_x * t666;
-    let t675 = c_a2_q3 * p.a2_q3_mass * t674;
-    let t676 = a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t66;
-    let t677 = a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t678 = c_a2_q3 * t672 - v_a2_q2_x * a2_q3_dot * s_a2_q3
-        - a2_q3_dot * c_a2_q3 * t52 - s_a2_q3 * t673;
-    let t679 = s_a2_q3 * p.a2_q3_mass * t678;
-    let t680 = p.a2_q2_mass * t671 + t675 - t676 - t677 - t679;
-    let t681 = c_a2_q2 * t680;
-    let t682 = a2_q2_dot * s_a2_q2 * t88;
-    let t683 = a2_q2_dot * c_a2_q2 * t91;
-    let t684 = p.a2_q2_mass * t672 + a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t66
-        + s_a2_q3 * p.a2_q3_mass * t674 + c_a2_q3 * p.a2_q3_mass * t678
-        - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t685 = s_a2_q2 * t684;
-    let t686 = a1_q2_dot * c_a1_q2 * t27;
-    let t687 = t652 - t653 - t654 - t655 + yaw_dot * roll_dot * c_roll * p.a1_mount_z
-        - p.a1_mount_y * t656;
-    let t688 = c_a1_q1 * t687;
-    let t689 = t15 * a1_q1_dot * s_a1_q1;
-    let t690 = t660 - t661 + t662 + p.a1_mount_x * t656 - p.a1_mount_z * t646;
-    let t691 = s_a1_q1 * t690;
-    let t692 = t16 * a1_q1_dot * c_a1_q1;
-    let t693 = yaw_dot * roll_dot * c_roll * c_a1_q1 - w_platform_y * a1_q1_dot * s_a1_q1
-        - s_a1_q1 * t646 - w_platform_x * a1_q1_dot * c_a1_q1;
-    let t694 = t688 - t689 + t691 + t692 + p.a1_q2_origin_z * t693;
-    let t695 = s_a1_q2 * t694;
-    let t696 = c_a1_q2 * t649;
-    let t697 = v_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t698 = t686 + t695 + t696 - t697 - p.a1_q2_com_x * t693;
-    let t699 = c_a1_q2 * t694 - a1_q2_dot * s_a1_q2 * t27 - s_a1_q2 * t649
-        - v_a1_q1_z * a1_q2_dot * c_a1_q2;
-    let t700 = t686 + t695 + t696 - t697 - p.a1_q3_origin_x * t693;
-    let t701 = s_a1_q3 * t699 + v_a1_q2_x * a1_q3_dot * c_a1_q3 + c_a1_q3 * t700
-        - a1_q3_dot * s_a1_q3 * t32 - p.a1_q3_com_x * t693;
-    let t702 = c_a1_q3 * p.a1_q3_mass * t701;
-    let t703 = a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t60;
-    let t704 = a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t705 = c_a1_q3 * t699 - v_a1_q2_x * a1_q3_dot * s_a1_q3
-        - a1_q3_dot * c_a1_q3 * t32 - s_a1_q3 * t700;
-    let t706 = s_a1_q3 * p.a1_q3_mass * t705;
-    let t707 = p.a1_q2_mass * t698 + t702 - t703 - t704 - t706;
-    let t708 = c_a1_q2 * t707;
-    let t709 = a1_q2_dot * s_a1_q2 * t115;
-    let t710 = a1_q2_dot * c_a1_q2 * t118;
-    let t711 = p.a1_q2_mass * t699 + a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t60
-        + s_a1_q3 * p.a1_q3_mass * t701 + c_a1_q3 * p.a1_q3_mass * t705
-        - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t712 = s_a1_q2 * t711;
-    let t713 = t648 + t650 + p.platform_mass * (t640 + t641 + t644 - t645) + t681 - t682
-        - t683 - t685 + t708 - t709 - t710 - t712;
-    let t714 = p.platform_mass * (t652 - t653 - t654 - t655);
-    let t715 = a2_q1_dot * c_a2_q1 * t97;
-    let t716 = c_a2_q1 * t663;
-    let t717 = t36 * a2_q1_dot * s_a2_q1;
-    let t718 = s_a2_q1 * t657;
-    let t719 = t35 * a2_q1_dot * c_a2_q1;
-    let t720 = c_a2_q1 * t646 - w_platform_x * a2_q1_dot * s_a2_q1
-        + yaw_dot * roll_dot * c_roll * s_a2_q1 + w_platform_y * a2_q1_dot * c_a2_q1;
-    let t721 = p.a2_q2_origin_z * t720;
-    let t722 = s_a2_q2 * t720 + w_a2_q1_x * a2_q2_dot * c_a2_q2 + c_a2_q2 * t656
-        - w_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t723 = s_a2_q3
-        * (c_a2_q2 * t720 - w_a2_q1_x * a2_q2_dot * s_a2_q2 - s_a2_q2 * t656
-            - w_a2_q1_z * a2_q2_dot * c_a2_q2) + w_a2_q2_x * a2_q3_dot * c_a2_q3
-        + c_a2_q3 * t722 - w_a2_q2_z * a2_q3_dot * s_a2_q3;
-    let t724 = t716 - t717 - t718 - t719 - t721 + p.a2_q3_origin_x * t722
-        + p.a2_q3_com_x * t723;
-    let t725 = p.a2_q3_mass * t724;
-    let t726 = t716 - t717 - t718 - t719 - t721 + p.a2_q2_com_x * t722;
-    let t727 = p.a2_q2_mass * t726;
-    let t728 = t716 - t717 - t718 - t719 - p.a2_q1_com_z * t720;
-    let t729 = p.a2_q1_mass * t728;
-    let t730 = s_a2_q1 * (-t725 - t727 - t729);
-    let t731 = t658 - t659 + t664 + t665 + p.a2_q1_com_z * t666;
-    let t732 = a2_q2_dot * c_a2_q2 * t88;
-    let t733 = s_a2_q2 * t680;
-    let t734 = c_a2_q2 * t684;
-    let t735 = a2_q2_dot * s_a2_q2 * t91;
-    let t736 = p.a2_q1_mass * t731 + t732 + t733 + t734 - t735;
-    let t737 = c_a2_q1 * t736;
-    let t738 = a2_q1_dot * s_a2_q1 * t101;
-    let t739 = a1_q1_dot * c_a1_q1 * t124;
-    let t740 = c_a1_q1 * t690;
-    let t741 = t16 * a1_q1_dot * s_a1_q1;
-    let t742 = s_a1_q1 * t687;
-    let t743 = t15 * a1_q1_dot * c_a1_q1;
-    let t744 = c_a1_q1 * t646 - w_platform_x * a1_q1_dot * s_a1_q1
-        + yaw_dot * roll_dot * c_roll * s_a1_q1 + w_platform_y * a1_q1_dot * c_a1_q1;
-    let t745 = p.a1_q2_origin_z * t744;
-    let t746 = s_a1_q2 * t744 + w_a1_q1_x * a1_q2_dot * c_a1_q2 + c_a1_q2 * t656
-        - w_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t747 = s_a1_q3
-        * (c_a1_q2 * t744 - w_a1_q1_x * a1_q2_dot * s_a1_q2 - s_a1_q2 * t656
-            - w_a1_q1_z * a1_q2_dot * c_a1_q2) + w_a1_q2_x * a1_q3_dot * c_a1_q3
-        + c_a1_q3 * t746 - w_a1_q2_z * a1_q3_dot * s_a1_q3;
-    let t748 = t740 - t741 - t742 - t743 - t745 + p.a1_q3_origin_x * t746
-        + p.a1_q3_com_x * t747;
-    let t749 = p.a1_q3_mass * t748;
-    let t750 = t740 - t741 - t742 - t743 - t745 + p.a1_q2_com_x * t746;
-    let t751 = p.a1_q2_mass * t750;
-    let t752 = t740 - t741 - t742 - t743 - p.a1_q1_com_z * t744;
-    let t753 = p.a1_q1_mass * t752;
-    let t754 = s_a1_q1 * (-t749 - t751 - t753);
-    let t755 = t688 - t689 + t691 + t692 + p.a1_q1_com_z * t693;
-    let t756 = a1_q2_dot * c_a1_q2 * t115;
-    let t757 = s_a1_q2 * t707;
-    let t758 = c_a1_q2 * t711;
-    let t759 = a1_q2_dot * s_a1_q2 * t118;
-    let t760 = p.a1_q1_mass * t755 + t756 + t757 + t758 - t759;
-    let t761 = c_a1_q1 * t760;
-    let t762 = a1_q1_dot * s_a1_q1 * t128;
-    let t763 = pitch_dot * c_pitch * t138 + s_pitch * t713
-        + c_pitch * (t714 + t715 + t730 + t737 - t738 + t739 + t754 + t761 - t762)
-        - pitch_dot * s_pitch * t140;
-    let t764 = c_a2_q1 * (t725 + t727 + t729);
-    let t765 = a2_q1_dot * s_a2_q1 * t99;
-    let t766 = a2_q1_dot * c_a2_q1 * t101;
-    let t767 = s_a2_q1 * t736;
-    let t768 = c_a1_q1 * (t749 + t751 + t753);
-    let t769 = a1_q1_dot * s_a1_q1 * t126;
-    let t770 = a1_q1_dot * c_a1_q1 * t128;
-    let t771 = s_a1_q1 * t760;
-    let t772 = p.platform_mass * (t660 - t661 + t662) + t764 - t765 + t766 + t767 + t768
-        - t769 + t770 + t771;
-    let t773 = t715 + t730 + t737 - t738;
-    let t774 = t739 + t754 + t761 - t762;
-    let t775 = c_pitch * t713 - pitch_dot * s_pitch * t138 + pitch_dot * c_pitch * t139
-        + s_pitch * (-t714 - t715 - t730 - t737 + t738 - t739 - t754 - t761 + t762);
-    let t776 = c_roll * t772 - roll_dot * s_roll * t144 - roll_dot * c_roll * t143
-        - s_roll * t775;
-    let t777 = p.a2_q3_inertia_zz * t723 + p.a2_q3_mass * p.a2_q3_com_x * t724;
-    let t778 = p.a2_q2_inertia_zz * t722 + p.a2_q2_mass * p.a2_q2_com_x * t726
-        + p.a2_q3_origin_x * p.a2_q3_mass * t724 + c_a2_q3 * t777
-        - a2_q3_dot * s_a2_q3 * t87;
-    let t779 = c_a2_q2 * t778;
-    let t780 = a2_q2_dot * s_a2_q2 * t96;
-    let t781 = a2_q2_dot * c_a2_q2 * s_a2_q3 * t87;
-    let t782 = s_a2_q2 * a2_q3_dot * c_a2_q3 * t87;
-    let t783 = s_a2_q2 * s_a2_q3 * t777;
-    let t784 = t764 - t765 + t766 + t767;
-    let t785 = p.a1_q3_inertia_zz * t747 + p.a1_q3_mass * p.a1_q3_com_x * t748;
-    let t786 = p.a1_q2_inertia_zz * t746 + p.a1_q2_mass * p.a1_q2_com_x * t750
-        + p.a1_q3_origin_x * p.a1_q3_mass * t748 + c_a1_q3 * t785
-        - a1_q3_dot * s_a1_q3 * t114;
-    let t787 = c_a1_q2 * t786;
-    let t788 = a1_q2_dot * s_a1_q2 * t123;
-    let t789 = a1_q2_dot * c_a1_q2 * s_a1_q3 * t114;
-    let t790 = s_a1_q2 * a1_q3_dot * c_a1_q3 * t114;
-    let t791 = s_a1_q2 * s_a1_q3 * t785;
-    let t792 = t768 - t769 + t770 + t771;
-    let t793 = p.platform_inertia_zz * t656 + t779 - t780 - t781 - t782 - t783
-        + p.a2_mount_x * t784 + t787 - t788 - t789 - t790 - t791 + p.a1_mount_x * t792
-        - p.a2_mount_y * t773 - p.a1_mount_y * t774;
-    let t794 = yaw_dot * roll_dot * c_roll * p.platform_inertia_yy;
-    let t795 = p.a2_q3_inertia_yy * t666;
-    let t796 = p.a2_q2_inertia_yy * t666;
-    let t797 = p.a2_q1_inertia_yy * t666;
-    let t798 = p.a2_q1_mass * p.a2_q1_com_z * t731;
-    let t799 = p.a2_q3_mass * p.a2_q3_com_x * t674;
-    let t800 = p.a2_q2_origin_z * (t732 + t733 + t734 - t735);
-    let t801 = p.a2_q2_mass * p.a2_q2_com_x * t671;
-    let t802 = p.a2_q3_origin_x * (t675 - t676 - t677 - t679);
-    let t803 = c_a2_q1 * (t795 + t796 + t797 + t798 - t799 + t800 - t801 - t802);
-    let t804 = a2_q1_dot * s_a2_q1 * t105;
-    let t805 = a2_q1_dot * c_a2_q1 * t106;
-    let t806 = p.a2_q1_inertia_xx * t720 + p.a2_q2_origin_z * (-t725 - t727)
-        + a2_q2_dot * c_a2_q2 * t96 + s_a2_q2 * t778
-        + c_a2_q2 * a2_q3_dot * c_a2_q3 * t87 + c_a2_q2 * s_a2_q3 * t777
-        - a2_q2_dot * s_a2_q2 * s_a2_q3 * t87 - p.a2_q1_mass * p.a2_q1_com_z * t728;
-    let t807 = s_a2_q1 * t806;
-    let t808 = p.a2_mount_z * t773;
-    let t809 = p.a1_q3_inertia_yy * t693;
-    let t810 = p.a1_q2_inertia_yy * t693;
-    let t811 = p.a1_q1_inertia_yy * t693;
-    let t812 = p.a1_q1_mass * p.a1_q1_com_z * t755;
-    let t813 = p.a1_q3_mass * p.a1_q3_com_x * t701;
-    let t814 = p.a1_q2_origin_z * (t756 + t757 + t758 - t759);
-    let t815 = p.a1_q2_mass * p.a1_q2_com_x * t698;
-    let t816 = p.a1_q3_origin_x * (t702 - t703 - t704 - t706);
-    let t817 = c_a1_q1 * (t809 + t810 + t811 + t812 - t813 + t814 - t815 - t816);
-    let t818 = a1_q1_dot * s_a1_q1 * t132;
-    let t819 = a1_q1_dot * c_a1_q1 * t133;
-    let t820 = p.a1_q1_inertia_xx * t744 + p.a1_q2_origin_z * (-t749 - t751)
-        + a1_q2_dot * c_a1_q2 * t123 + s_a1_q2 * t786
-        + c_a1_q2 * a1_q3_dot * c_a1_q3 * t114 + c_a1_q2 * s_a1_q3 * t785
-        - a1_q2_dot * s_a1_q2 * s_a1_q3 * t114 - p.a1_q1_mass * p.a1_q1_com_z * t752;
-    let t821 = s_a1_q1 * t820;
-    let t822 = p.a1_mount_z * t774;
-    let t823 = t648 + t681 - t682 - t683 - t685;
-    let t824 = p.a2_mount_x * t823;
-    let t825 = t650 + t708 - t709 - t710 - t712;
-    let t826 = p.a1_mount_x * t825;
-    let t827 = p.platform_inertia_xx * t646 + a2_q1_dot * c_a2_q1 * t104
-        + s_a2_q1 * (-t795 - t796 - t797 - t798 + t799 - t800 + t801 + t802)
-        + c_a2_q1 * t806 - a2_q1_dot * s_a2_q1 * t106 + p.a2_mount_y * t823
-        + a1_q1_dot * c_a1_q1 * t131
-        + s_a1_q1 * (-t809 - t810 - t811 - t812 + t813 - t814 + t815 + t816)
-        + c_a1_q1 * t820 - a1_q1_dot * s_a1_q1 * t133 + p.a1_mount_y * t825
-        - p.a2_mount_z * t784 - p.a1_mount_z * t792;
-    let t828 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t829 = -t312 - p.a2_q3_origin_x * p.a2_q3_mass
-        - c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t830 = t627 + c_a2_q2 * t829;
-    let t831 = p.a2_q1_mass + p.a2_q2_mass + p.a2_q3_mass;
-    let t832 = -p.a2_q1_mass - p.a2_q2_mass - p.a2_q3_mass;
-    let t833 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t834 = -t316 - p.a1_q3_origin_x * p.a1_q3_mass
-        - c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t835 = t583 + c_a1_q2 * t834;
-    let t836 = p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass;
-    let t837 = -p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass;
-    let mut h_0_0 = c_yaw
-        * (s_pitch * t161 + c_pitch * (t162 + t167 + t169 + t174 + t176))
+    let t405 = c_a2_q2 * t403 - s_a2_q2 * t404;
+    let t406 = s_a2_q2 * t403 + c_a2_q2 * t404;
+    let t407 = s_pitch * t405 + c_pitch * c_a2_q1 * t406;
+    let t408 = c_pitch * t405 - s_pitch * c_a2_q1 * t406;
+    let t409 = c_roll * s_a2_q1 * t406 - s_roll * t408;
+    let t410 = p.a2_mount_x * s_a2_q1 * t406 - p.a2_mount_y * c_a2_q1 * t406;
+    let t411 = p.a2_q2_inertia_yy
+        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t401)
+        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t402;
+    let t412 = p.a2_q2_origin_z * t406 + t411;
+    let t413 = c_a2_q1 * t412 + p.a2_mount_z * c_a2_q1 * t406 - p.a2_mount_x * t405;
+    let t414 = p.a2_mount_y * t405 - s_a2_q1 * t412 - p.a2_mount_z * s_a2_q1 * t406;
+    let t415 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t416 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t417 = s_a2_q2 * t416;
+    let t418 = -c_a2_q2 * t415 + t417;
+    let t419 = c_a2_q2 * t416;
+    let t420 = -s_a2_q2 * t415 - t419;
+    let t421 = s_pitch * t418 + c_pitch * c_a2_q1 * t420;
+    let t422 = c_pitch * t418 - s_pitch * c_a2_q1 * t420;
+    let t423 = c_roll * s_a2_q1 * t420 - s_roll * t422;
+    let t424 = p.a2_mount_x * s_a2_q1 * t420 - p.a2_mount_y * c_a2_q1 * t420;
+    let t425 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t426 = t425 + p.a2_q3_origin_x * t415;
+    let t427 = p.a2_q2_origin_z * t420 + t426;
+    let t428 = c_a2_q1 * t427 + p.a2_mount_z * c_a2_q1 * t420 - p.a2_mount_x * t418;
+    let t429 = p.a2_mount_y * t418 - s_a2_q1 * t427 - p.a2_mount_z * s_a2_q1 * t420;
+    let t430 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
+    let t431 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
+    let t432 = -z_dot * roll_dot * s_roll - (s_roll * t431 + t1 * roll_dot * c_roll);
+    let t433 = (s_pitch * t430 + t0 * pitch_dot * c_pitch)
+        + (c_pitch * t432 - t2 * pitch_dot * s_pitch);
+    let t434 = -roll_dot * pitch_dot * s_pitch
+        - (yaw_dot * c_roll * pitch_dot * c_pitch
+            - yaw_dot * roll_dot * s_roll * s_pitch);
+    let t435 = yaw_dot * roll_dot * c_roll;
+    let t436 = t433 + (p.a2_mount_y * t434 - p.a2_mount_x * t435);
+    let t437 = (c_pitch * t430 - t0 * pitch_dot * s_pitch)
+        - (s_pitch * t432 + t2 * pitch_dot * c_pitch);
+    let t438 = roll_dot * pitch_dot * c_pitch
+        + (-yaw_dot * roll_dot * s_roll * c_pitch
+            - yaw_dot * c_roll * pitch_dot * s_pitch);
+    let t439 = t437 + (p.a2_mount_z * t435 - p.a2_mount_y * t438);
+    let t440 = (c_roll * t431 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
+    let t441 = t440 + (p.a2_mount_x * t438 - p.a2_mount_z * t434);
+    let t442 = (c_a2_q1 * t439 - t20 * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t441 + t21 * a2_q1_dot * c_a2_q1);
+    let t443 = (c_a2_q1 * t435 - w_platform_y * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t434 + w_platform_x * a2_q1_dot * c_a2_q1);
+    let t444 = t442 + p.a2_q2_origin_z * t443;
+    let t445 = (a2_q2_dot * c_a2_q2 * t25 + s_a2_q2 * t444)
+        + (c_a2_q2 * t436 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t446 = t445 - p.a2_q2_com_x * t443;
+    let t447 = (c_a2_q2 * t444 - a2_q2_dot * s_a2_q2 * t25)
+        - (s_a2_q2 * t436 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
+    let t448 = t445 - p.a2_q3_origin_x * t443;
+    let t449 = ((s_a2_q3 * t447 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
+        + (c_a2_q3 * t448 - a2_q3_dot * s_a2_q3 * t28)) - p.a2_q3_com_x * t443;
+    let t450 = (c_a2_q3 * t447 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
+        - (a2_q3_dot * c_a2_q3 * t28 + s_a2_q3 * t448);
+    let t451 = (c_a2_q3 * p.a2_q3_mass * t449 - a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t42)
+        - (a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass
+            + s_a2_q3 * p.a2_q3_mass * t450);
+    let t452 = p.a2_q2_mass * t446 + t451;
+    let t453 = p.a2_q2_mass * t447
+        + (a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t42 + s_a2_q3 * p.a2_q3_mass * t449)
+        + (c_a2_q3 * p.a2_q3_mass * t450
+            - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass);
+    let t454 = p.a2_q1_mass * t436 + (c_a2_q2 * t452 - a2_q2_dot * s_a2_q2 * t45)
+        - (a2_q2_dot * c_a2_q2 * t46 + s_a2_q2 * t453);
+    let t455 = t433 + (p.a1_mount_y * t434 - p.a1_mount_x * t435);
+    let t456 = t437 + (p.a1_mount_z * t435 - p.a1_mount_y * t438);
+    let t457 = t440 + (p.a1_mount_x * t438 - p.a1_mount_z * t434);
+    let t458 = (c_a1_q1 * t456 - t9 * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t457 + t10 * a1_q1_dot * c_a1_q1);
+    let t459 = (c_a1_q1 * t435 - w_platform_y * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t434 + w_platform_x * a1_q1_dot * c_a1_q1);
+    let t460 = t458 + p.a1_q2_origin_z * t459;
+    let t461 = (a1_q2_dot * c_a1_q2 * t14 + s_a1_q2 * t460)
+        + (c_a1_q2 * t455 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t462 = t461 - p.a1_q2_com_x * t459;
+    let t463 = (c_a1_q2 * t460 - a1_q2_dot * s_a1_q2 * t14)
+        - (s_a1_q2 * t455 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
+    let t464 = t461 - p.a1_q3_origin_x * t459;
+    let t465 = ((s_a1_q3 * t463 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
+        + (c_a1_q3 * t464 - a1_q3_dot * s_a1_q3 * t17)) - p.a1_q3_com_x * t459;
+    let t466 = (c_a1_q3 * t463 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
+        - (a1_q3_dot * c_a1_q3 * t17 + s_a1_q3 * t464);
+    let t467 = (c_a1_q3 * p.a1_q3_mass * t465 - a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t36)
+        - (a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass
+            + s_a1_q3 * p.a1_q3_mass * t466);
+    let t468 = p.a1_q2_mass * t462 + t467;
+    let t469 = p.a1_q2_mass * t463
+        + (a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t36 + s_a1_q3 * p.a1_q3_mass * t465)
+        + (c_a1_q3 * p.a1_q3_mass * t466
+            - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass);
+    let t470 = p.a1_q1_mass * t455 + (c_a1_q2 * t468 - a1_q2_dot * s_a1_q2 * t59)
+        - (a1_q2_dot * c_a1_q2 * t60 + s_a1_q2 * t469);
+    let t471 = p.platform_mass * t433 + t454 + t470;
+    let t472 = t442 + p.a2_q1_com_z * t443;
+    let t473 = (a2_q2_dot * c_a2_q2 * t45 + s_a2_q2 * t452)
+        + (c_a2_q2 * t453 - a2_q2_dot * s_a2_q2 * t46);
+    let t474 = p.a2_q1_mass * t472 + t473;
+    let t475 = (c_a2_q1 * t441 - t21 * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t439 + t20 * a2_q1_dot * c_a2_q1);
+    let t476 = (c_a2_q1 * t434 - w_platform_x * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t435 + w_platform_y * a2_q1_dot * c_a2_q1);
+    let t477 = t475 - p.a2_q1_com_z * t476;
+    let t478 = t475 - p.a2_q2_origin_z * t476;
+    let t479 = (s_a2_q2 * t476 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
+        + (c_a2_q2 * t438 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t480 = (s_a2_q3
+        * ((c_a2_q2 * t476 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
+            - (s_a2_q2 * t438 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
+        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
+        + (c_a2_q3 * t479 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
+    let t481 = (t478 + p.a2_q3_origin_x * t479) + p.a2_q3_com_x * t480;
+    let t482 = t478 + p.a2_q2_com_x * t479;
+    let t483 = p.a2_q3_mass * t481 + p.a2_q2_mass * t482;
+    let t484 = p.a2_q1_mass * t477 + t483;
+    let t485 = (c_a2_q1 * t474 - a2_q1_dot * s_a2_q1 * t51)
+        - (a2_q1_dot * c_a2_q1 * t50 + s_a2_q1 * t484);
+    let t486 = t458 + p.a1_q1_com_z * t459;
+    let t487 = (a1_q2_dot * c_a1_q2 * t59 + s_a1_q2 * t468)
+        + (c_a1_q2 * t469 - a1_q2_dot * s_a1_q2 * t60);
+    let t488 = p.a1_q1_mass * t486 + t487;
+    let t489 = (c_a1_q1 * t457 - t10 * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t456 + t9 * a1_q1_dot * c_a1_q1);
+    let t490 = (c_a1_q1 * t434 - w_platform_x * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t435 + w_platform_y * a1_q1_dot * c_a1_q1);
+    let t491 = t489 - p.a1_q1_com_z * t490;
+    let t492 = t489 - p.a1_q2_origin_z * t490;
+    let t493 = (s_a1_q2 * t490 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
+        + (c_a1_q2 * t438 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t494 = (s_a1_q3
+        * ((c_a1_q2 * t490 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
+            - (s_a1_q2 * t438 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
+        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
+        + (c_a1_q3 * t493 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
+    let t495 = (t492 + p.a1_q3_origin_x * t493) + p.a1_q3_com_x * t494;
+    let t496 = t492 + p.a1_q2_com_x * t493;
+    let t497 = p.a1_q3_mass * t495 + p.a1_q2_mass * t496;
+    let t498 = p.a1_q1_mass * t491 + t497;
+    let t499 = (c_a1_q1 * t488 - a1_q1_dot * s_a1_q1 * t65)
+        - (a1_q1_dot * c_a1_q1 * t64 + s_a1_q1 * t498);
+    let t500 = p.platform_mass * t437 + t485 + t499;
+    let t501 = (pitch_dot * c_pitch * t71 + s_pitch * t471)
+        + (c_pitch * t500 - pitch_dot * s_pitch * t72);
+    let t502 = (c_a2_q1 * t484 - a2_q1_dot * s_a2_q1 * t50)
+        + (a2_q1_dot * c_a2_q1 * t51 + s_a2_q1 * t474);
+    let t503 = (c_a1_q1 * t498 - a1_q1_dot * s_a1_q1 * t64)
+        + (a1_q1_dot * c_a1_q1 * t65 + s_a1_q1 * t488);
+    let t504 = p.platform_mass * t440 + t502 + t503;
+    let t505 = (c_pitch * t471 - pitch_dot * s_pitch * t71)
+        - (pitch_dot * c_pitch * t72 + s_pitch * t500);
+    let t506 = (c_roll * t504 - roll_dot * s_roll * t76)
+        - (roll_dot * c_roll * t75 + s_roll * t505);
+    let t507 = p.a2_q3_inertia_zz * t480 + p.a2_q3_mass * p.a2_q3_com_x * t481;
+    let t508 = p.a2_q2_inertia_zz * t479 + p.a2_q2_mass * p.a2_q2_com_x * t482
+        + p.a2_q3_origin_x * p.a2_q3_mass * t481
+        + (c_a2_q3 * t507 - a2_q3_dot * s_a2_q3 * t44);
+    let t509 = (c_a2_q2 * t508 - a2_q2_dot * s_a2_q2 * t49)
+        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t44 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t44
+            + s_a2_q2 * s_a2_q3 * t507);
+    let t510 = p.a1_q3_inertia_zz * t494 + p.a1_q3_mass * p.a1_q3_com_x * t495;
+    let t511 = p.a1_q2_inertia_zz * t493 + p.a1_q2_mass * p.a1_q2_com_x * t496
+        + p.a1_q3_origin_x * p.a1_q3_mass * t495
+        + (c_a1_q3 * t510 - a1_q3_dot * s_a1_q3 * t58);
+    let t512 = (c_a1_q2 * t511 - a1_q2_dot * s_a1_q2 * t63)
+        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t58 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t58
+            + s_a1_q2 * s_a1_q3 * t510);
+    let t513 = p.platform_inertia_zz * t438 + t509 + p.a2_mount_x * t502 + t512
+        + p.a1_mount_x * t503 - p.a2_mount_y * t485 - p.a1_mount_y * t499;
+    let t514 = p.a2_q3_inertia_yy * t443 - p.a2_q3_mass * p.a2_q3_com_x * t449;
+    let t515 = p.a2_q2_inertia_yy * t443 + t514 - p.a2_q2_mass * p.a2_q2_com_x * t446
+        - p.a2_q3_origin_x * t451;
+    let t516 = p.a2_q1_inertia_yy * t443 + p.a2_q1_mass * p.a2_q1_com_z * t472
+        + p.a2_q2_origin_z * t473 + t515;
+    let t517 = p.a2_q1_inertia_xx * t476 + (a2_q2_dot * c_a2_q2 * t49 + s_a2_q2 * t508)
+        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t44 + c_a2_q2 * s_a2_q3 * t507
+            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t44) - p.a2_q1_mass * p.a2_q1_com_z * t477
+        - p.a2_q2_origin_z * t483;
+    let t518 = p.a1_q3_inertia_yy * t459 - p.a1_q3_mass * p.a1_q3_com_x * t465;
+    let t519 = p.a1_q2_inertia_yy * t459 + t518 - p.a1_q2_mass * p.a1_q2_com_x * t462
+        - p.a1_q3_origin_x * t467;
+    let t520 = p.a1_q1_inertia_yy * t459 + p.a1_q1_mass * p.a1_q1_com_z * t486
+        + p.a1_q2_origin_z * t487 + t519;
+    let t521 = p.a1_q1_inertia_xx * t490 + (a1_q2_dot * c_a1_q2 * t63 + s_a1_q2 * t511)
+        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t58 + c_a1_q2 * s_a1_q3 * t510
+            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t58) - p.a1_q1_mass * p.a1_q1_com_z * t491
+        - p.a1_q2_origin_z * t497;
+    let t522 = p.platform_inertia_yy * t435
+        + (c_a2_q1 * t516 - a2_q1_dot * s_a2_q1 * t52)
+        + (a2_q1_dot * c_a2_q1 * t53 + s_a2_q1 * t517) + p.a2_mount_z * t485
+        + (c_a1_q1 * t520 - a1_q1_dot * s_a1_q1 * t66)
+        + (a1_q1_dot * c_a1_q1 * t67 + s_a1_q1 * t521) + p.a1_mount_z * t499
+        - p.a2_mount_x * t454 - p.a1_mount_x * t470;
+    let t523 = p.platform_inertia_xx * t434
+        + (c_a2_q1 * t517 - a2_q1_dot * s_a2_q1 * t53) + p.a2_mount_y * t454
+        + (c_a1_q1 * t521 - a1_q1_dot * s_a1_q1 * t67) + p.a1_mount_y * t470
+        - (a2_q1_dot * c_a2_q1 * t52 + s_a2_q1 * t516) - p.a2_mount_z * t502
+        - (a1_q1_dot * c_a1_q1 * t66 + s_a1_q1 * t520) - p.a1_mount_z * t503;
+    let t524 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t525 = -t199 - p.a2_q3_origin_x * p.a2_q3_mass - t415;
+    let t526 = t417 + c_a2_q2 * t525;
+    let t527 = -p.a2_q1_mass + t524;
+    let t528 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t529 = -t202 - p.a1_q3_origin_x * p.a1_q3_mass - t373;
+    let t530 = t375 + c_a1_q2 * t529;
+    let t531 = -p.a1_q1_mass + t528;
+    let t532 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + t377 + t419
+        + p.a2_q2_origin_z * t524 + p.a2_mount_z * t527 + p.a1_q2_origin_z * t528
+        + p.a1_mount_z * t531 - s_a2_q2 * t525 - s_a1_q2 * t529;
+    let t533 = -c_a2_q1 * t526 - p.a2_mount_x * t527 - c_a1_q1 * t530
+        - p.a1_mount_x * t531;
+    let mut h_0_0 = c_yaw * (s_pitch * t93 + c_pitch * t100)
         - s_yaw
             * (c_roll
-                * (-s_yaw * c_roll * p.platform_mass + c_a2_q1 * (t164 + t165 + t166)
-                    + s_a2_q1 * t168 + c_a1_q1 * (t171 + t172 + t173) + s_a1_q1 * t175)
-                - s_roll
-                    * (c_pitch * t161 + s_pitch * (-t162 - t167 - t169 - t174 - t176)));
-    let mut h_1_0 = c_yaw * t207 - s_yaw * t208;
-    let mut h_1_1 = c_yaw * t208 + s_yaw * t207;
-    let mut h_2_0 = c_yaw * t227 - s_yaw * t230;
-    let mut h_2_1 = c_yaw * t230 + s_yaw * t227;
-    let mut h_2_2 = c_roll * t229 + s_roll * t228;
-    let mut h_3_0 = c_yaw * t302 - s_yaw * t311;
-    let mut h_3_1 = c_yaw * t311 + s_yaw * t302;
-    let mut h_3_2 = c_roll * t310 + s_roll * t307;
+                * (-s_yaw * c_roll * p.platform_mass + (c_a2_q1 * t96 + s_a2_q1 * t94)
+                    + (c_a1_q1 * t99 + s_a1_q1 * t97))
+                - s_roll * (c_pitch * t93 - s_pitch * t100));
+    let mut h_1_0 = c_yaw * t123 - s_yaw * t124;
+    let mut h_1_1 = c_yaw * t124 + s_yaw * t123;
+    let mut h_2_0 = c_yaw * t135 - s_yaw * t138;
+    let mut h_2_1 = c_yaw * t138 + s_yaw * t135;
+    let mut h_2_2 = c_roll * t137 + s_roll * t136;
+    let mut h_3_0 = c_yaw * t193 - s_yaw * t198;
+    let mut h_3_1 = c_yaw * t198 + s_yaw * t193;
+    let mut h_3_2 = c_roll * t197 + s_roll * t196;
     let mut h_3_3 = c_roll * c_pitch
-        * (c_roll * c_pitch * p.platform_inertia_zz + c_a2_q2 * t314
-            - s_a2_q2 * s_a2_q3 * t313 + p.a2_mount_x * t315 + c_a1_q2 * t318
-            - s_a1_q2 * s_a1_q3 * t317 + p.a1_mount_x * t319 - p.a2_mount_y * t308
-            - p.a1_mount_y * t309)
+        * (c_roll * c_pitch * p.platform_inertia_zz
+            + (c_a2_q2 * t201 - s_a2_q2 * s_a2_q3 * t200) + p.a2_mount_x * t194
+            + (c_a1_q2 * t204 - s_a1_q2 * s_a1_q3 * t203) + p.a1_mount_x * t195
+            - p.a2_mount_y * t180 - p.a1_mount_y * t191)
         + s_roll
-            * (s_roll * p.platform_inertia_yy
-                + c_a2_q1 * (t320 + t321 + t322 + t323 - t324 + t325 - t326 - t327)
-                + s_a2_q1 * t328 + p.a2_mount_z * t308
-                + c_a1_q1 * (t329 + t330 + t331 + t332 - t333 + t334 - t335 - t336)
-                + s_a1_q1 * t337 + p.a1_mount_z * t309 - p.a2_mount_x * t338
-                - p.a1_mount_x * t339)
+            * (s_roll * p.platform_inertia_yy + c_a2_q1 * t205 + s_a2_q1 * t206
+                + p.a2_mount_z * t180 + c_a1_q1 * t207 + s_a1_q1 * t208
+                + p.a1_mount_z * t191 - p.a2_mount_x * t153 - p.a1_mount_x * t168)
         - c_roll * s_pitch
-            * (-c_roll * s_pitch * p.platform_inertia_xx
-                + s_a2_q1 * (-t320 - t321 - t322 - t323 + t324 - t325 + t326 + t327)
-                + c_a2_q1 * t328 + p.a2_mount_y * t338
-                + s_a1_q1 * (-t329 - t330 - t331 - t332 + t333 - t334 + t335 + t336)
-                + c_a1_q1 * t337 + p.a1_mount_y * t339 - p.a2_mount_z * t315
-                - p.a1_mount_z * t319);
-    let mut h_4_0 = c_yaw * t411 - s_yaw * t420;
-    let mut h_4_1 = c_yaw * t420 + s_yaw * t411;
-    let mut h_4_2 = c_roll * t419 + s_roll * t416;
-    let mut h_4_3 = c_roll * c_pitch * t427
+            * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t206
+                + p.a2_mount_y * t153 + c_a1_q1 * t208 + p.a1_mount_y * t168
+                - s_a2_q1 * t205 - p.a2_mount_z * t194 - s_a1_q1 * t207
+                - p.a1_mount_z * t195);
+    let mut h_4_0 = c_yaw * t263 - s_yaw * t268;
+    let mut h_4_1 = c_yaw * t268 + s_yaw * t263;
+    let mut h_4_2 = c_roll * t267 + s_roll * t266;
+    let mut h_4_3 = c_roll * c_pitch * t273
         + s_roll
-            * (c_a2_q1 * (-t428 - t429 - t430 + t431 - t432 + t433 - t434 - t435)
-                + s_a2_q1 * t436 + p.a2_mount_z * t417
-                + c_a1_q1 * (-t437 - t438 - t439 + t440 - t441 + t442 - t443 - t444)
-                + s_a1_q1 * t445 + p.a1_mount_z * t418 - p.a2_mount_x * t446
-                - p.a1_mount_x * t447) - c_roll * s_pitch * t448;
-    let mut h_4_4 = s_pitch * t427 + c_pitch * t448;
-    let mut h_5_0 = c_yaw * t512 - s_yaw * t521;
-    let mut h_5_1 = c_yaw * t521 + s_yaw * t512;
-    let mut h_5_2 = c_roll * t520 + s_roll * t517;
-    let mut h_5_3 = c_roll * c_pitch * t528 + s_roll * t549 - c_roll * s_pitch * t550;
-    let mut h_5_4 = s_pitch * t528 + c_pitch * t550;
-    let mut h_5_5 = t549;
-    let h_6_0 = c_yaw * c_pitch * s_a1_q1 * t555 - s_yaw * t557;
-    let h_6_1 = c_yaw * t557 + s_yaw * c_pitch * s_a1_q1 * t555;
-    let h_6_2 = -c_roll * s_pitch * s_a1_q1 * t555 + s_roll * c_a1_q1 * t556;
-    let h_6_3 = c_roll * c_pitch * t562 + s_roll * t564 - c_roll * s_pitch * t565;
-    let h_6_4 = s_pitch * t562 + c_pitch * t565;
-    let h_6_5 = t564;
-    let h_6_6 = t560 - t561;
-    let mut h_7_0 = c_yaw * t573 - s_yaw * t575;
-    let mut h_7_1 = c_yaw * t575 + s_yaw * t573;
-    let mut h_7_2 = c_roll * t574 + s_roll * s_a1_q1 * t572;
-    let mut h_7_3 = c_roll * c_pitch * t576 + s_roll * t581 - c_roll * s_pitch * t582;
-    let mut h_7_4 = s_pitch * t576 + c_pitch * t582;
-    let mut h_7_5 = t581;
-    let mut h_7_7 = p.a1_q2_inertia_yy + p.a1_q3_inertia_yy - t577 + t579 - t580;
-    let h_8_0 = c_yaw * t586 - s_yaw * t588;
-    let h_8_1 = c_yaw * t588 + s_yaw * t586;
-    let h_8_2 = c_roll * t587 + s_roll * s_a1_q1 * t585;
-    let h_8_3 = c_roll * c_pitch * t589 + s_roll * t593 - c_roll * s_pitch * t594;
-    let h_8_4 = s_pitch * t589 + c_pitch * t594;
-    let h_8_5 = t593;
-    let h_8_7 = p.a1_q3_inertia_yy + t590 + t592;
-    let h_8_8 = p.a1_q3_inertia_yy + t590;
-    let h_9_0 = c_yaw * c_pitch * s_a2_q1 * t599 - s_yaw * t601;
-    let h_9_1 = c_yaw * t601 + s_yaw * c_pitch * s_a2_q1 * t599;
-    let h_9_2 = -c_roll * s_pitch * s_a2_q1 * t599 + s_roll * c_a2_q1 * t600;
-    let h_9_3 = c_roll * c_pitch * t606 + s_roll * t608 - c_roll * s_pitch * t609;
-    let h_9_4 = s_pitch * t606 + c_pitch * t609;
-    let h_9_5 = t608;
-    let h_9_9 = t604 - t605;
-    let mut h_10_0 = c_yaw * t617 - s_yaw * t619;
-    let mut h_10_1 = c_yaw * t619 + s_yaw * t617;
-    let mut h_10_2 = c_roll * t618 + s_roll * s_a2_q1 * t616;
-    let mut h_10_3 = c_roll * c_pitch * t620 + s_roll * t625 - c_roll * s_pitch * t626;
-    let mut h_10_4 = s_pitch * t620 + c_pitch * t626;
-    let mut h_10_5 = t625;
-    let mut h_10_10 = p.a2_q2_inertia_yy + p.a2_q3_inertia_yy - t621 + t623 - t624;
-    let h_11_0 = c_yaw * t630 - s_yaw * t632;
-    let h_11_1 = c_yaw * t632 + s_yaw * t630;
-    let h_11_2 = c_roll * t631 + s_roll * s_a2_q1 * t629;
-    let h_11_3 = c_roll * c_pitch * t633 + s_roll * t637 - c_roll * s_pitch * t638;
-    let h_11_4 = s_pitch * t633 + c_pitch * t638;
-    let h_11_5 = t637;
-    let h_11_10 = p.a2_q3_inertia_yy + t634 + t636;
-    let h_11_11 = p.a2_q3_inertia_yy + t634;
+            * (c_a2_q1 * t274 + s_a2_q1 * t275 + p.a2_mount_z * t248 + c_a1_q1 * t276
+                + s_a1_q1 * t277 + p.a1_mount_z * t261 - p.a2_mount_x * t221
+                - p.a1_mount_x * t234) - c_roll * s_pitch * t278;
+    let mut h_4_4 = s_pitch * t273 + c_pitch * t278;
+    let mut h_5_0 = c_yaw * t329 - s_yaw * t334;
+    let mut h_5_1 = c_yaw * t334 + s_yaw * t329;
+    let mut h_5_2 = c_roll * t333 + s_roll * t332;
+    let mut h_5_3 = c_roll * c_pitch * t339 + s_roll * t344 - c_roll * s_pitch * t345;
+    let mut h_5_4 = s_pitch * t339 + c_pitch * t345;
+    let mut h_5_5 = t344;
+    let h_6_0 = -c_yaw * t349 - s_yaw * t351;
+    let h_6_1 = c_yaw * t351 - s_yaw * t349;
+    let h_6_2 = c_roll * t350 + s_roll * c_a1_q1 * t348;
+    let h_6_3 = c_roll * c_pitch * t355 + s_roll * t357 - c_roll * s_pitch * t358;
+    let h_6_4 = s_pitch * t355 + c_pitch * t358;
+    let h_6_5 = t357;
+    let h_6_6 = t354;
+    let mut h_7_0 = c_yaw * t365 - s_yaw * t367;
+    let mut h_7_1 = c_yaw * t367 + s_yaw * t365;
+    let mut h_7_2 = c_roll * t366 + s_roll * s_a1_q1 * t364;
+    let mut h_7_3 = c_roll * c_pitch * t368 + s_roll * t371 - c_roll * s_pitch * t372;
+    let mut h_7_4 = s_pitch * t368 + c_pitch * t372;
+    let mut h_7_5 = t371;
+    let mut h_7_7 = t369;
+    let h_8_0 = c_yaw * t379 - s_yaw * t381;
+    let h_8_1 = c_yaw * t381 + s_yaw * t379;
+    let h_8_2 = c_roll * t380 + s_roll * s_a1_q1 * t378;
+    let h_8_3 = c_roll * c_pitch * t382 + s_roll * t386 - c_roll * s_pitch * t387;
+    let h_8_4 = s_pitch * t382 + c_pitch * t387;
+    let h_8_5 = t386;
+    let h_8_7 = t384;
+    let h_8_8 = t383;
+    let h_9_0 = -c_yaw * t391 - s_yaw * t393;
+    let h_9_1 = c_yaw * t393 - s_yaw * t391;
+    let h_9_2 = c_roll * t392 + s_roll * c_a2_q1 * t390;
+    let h_9_3 = c_roll * c_pitch * t397 + s_roll * t399 - c_roll * s_pitch * t400;
+    let h_9_4 = s_pitch * t397 + c_pitch * t400;
+    let h_9_5 = t399;
+    let h_9_9 = t396;
+    let mut h_10_0 = c_yaw * t407 - s_yaw * t409;
+    let mut h_10_1 = c_yaw * t409 + s_yaw * t407;
+    let mut h_10_2 = c_roll * t408 + s_roll * s_a2_q1 * t406;
+    let mut h_10_3 = c_roll * c_pitch * t410 + s_roll * t413 - c_roll * s_pitch * t414;
+    let mut h_10_4 = s_pitch * t410 + c_pitch * t414;
+    let mut h_10_5 = t413;
+    let mut h_10_10 = t411;
+    let h_11_0 = c_yaw * t421 - s_yaw * t423;
+    let h_11_1 = c_yaw * t423 + s_yaw * t421;
+    let h_11_2 = c_roll * t422 + s_roll * s_a2_q1 * t420;
+    let h_11_3 = c_roll * c_pitch * t424 + s_roll * t428 - c_roll * s_pitch * t429;
+    let h_11_4 = s_pitch * t424 + c_pitch * t429;
+    let h_11_5 = t428;
+    let h_11_10 = t426;
+    let h_11_11 = t425;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 -= l_11_10 * h_11_10;
@@ -6681,200 +5513,165 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -c_yaw * t763 + yaw_dot * s_yaw * t146 + yaw_dot * c_yaw * t145
-        + s_yaw * t776 + tau_x;
-    let mut x_1 = -c_yaw * t776 + yaw_dot * s_yaw * t145 - yaw_dot * c_yaw * t146
-        - s_yaw * t763 + tau_y;
-    let mut x_2 = p.rear_right_damping * deflection_rate_rear_right
-        + p.rear_left_damping * deflection_rate_rear_left
-        + p.front_right_damping * deflection_rate_front_right
-        + p.front_left_damping * deflection_rate_front_left - c_roll * t775
-        + roll_dot * s_roll * t143 - roll_dot * c_roll * t144 - s_roll * t772
-        + p.gravity_z * p.platform_mass + p.rear_right_stiffness * deflection_rear_right
-        + p.rear_left_stiffness * deflection_rear_left
-        + p.front_right_stiffness * deflection_front_right
-        + p.front_left_stiffness * deflection_front_left
-        - p.gravity_z
-            * (-p.a1_q1_mass - p.a1_q2_mass - p.a1_q3_mass - p.a2_q1_mass - p.a2_q2_mass
-                - p.a2_q3_mass) + tau_z;
-    let mut x_3 = c_yaw * (y_dot * t146 - x_dot * t145)
-        - s_yaw * (y_dot * t145 + x_dot * t146) - c_roll * c_pitch * t793
-        + roll_dot * s_roll * c_pitch * t141 + c_roll * pitch_dot * s_pitch * t141
-        - roll_dot * c_roll * p_pitch
+    let mut x_0 = -((c_yaw * t501 - yaw_dot * s_yaw * t78)
+        - (yaw_dot * c_yaw * t77 + s_yaw * t506)) + tau_x;
+    let mut x_1 = -((c_yaw * t506 - yaw_dot * s_yaw * t77)
+        + (yaw_dot * c_yaw * t78 + s_yaw * t501)) + tau_y;
+    let mut x_2 = -((-p.rear_right_damping * deflection_rate_rear_right
+        - p.rear_left_damping * deflection_rate_rear_left
+        - p.front_right_damping * deflection_rate_front_right
+        - p.front_left_damping * deflection_rate_front_left)
+        + ((c_roll * t505 - roll_dot * s_roll * t75)
+            + (roll_dot * c_roll * t76 + s_roll * t504)))
+        - (-p.gravity_z * p.platform_mass
+            - p.rear_right_stiffness * deflection_rear_right
+            - p.rear_left_stiffness * deflection_rear_left
+            - p.front_right_stiffness * deflection_front_right
+            - p.front_left_stiffness * deflection_front_left
+            + p.gravity_z * (t527 + t531)) + tau_z;
+    let mut x_3 = -(-(c_yaw * (y_dot * t78 - x_dot * t77)
+        - s_yaw * (y_dot * t77 + x_dot * t78))
+        + ((c_roll * c_pitch * t513 - roll_dot * s_roll * c_pitch * t73
+            - c_roll * pitch_dot * s_pitch * t73)
+            + (roll_dot * c_roll * p_pitch + s_roll * t522)
+            - (c_roll * pitch_dot * c_pitch * t74 + c_roll * s_pitch * t523
+                - roll_dot * s_roll * s_pitch * t74))) + tau_yaw;
+    let mut x_4 = -(-(c_roll * (z_dot * t76 + yaw_dot * p_pitch - t1 * t75)
         - s_roll
-            * (t794 + t803 - t804 + t805 + t807 + t808 + t817 - t818 + t819 + t821 + t822
-                - t824 - t826) + c_roll * pitch_dot * c_pitch * t142
-        + c_roll * s_pitch * t827 - roll_dot * s_roll * s_pitch * t142 + tau_yaw;
-    let mut x_4 = c_roll * (z_dot * t144 + yaw_dot * p_pitch - t1 * t143)
-        - s_roll
-            * (yaw_dot * c_pitch * t141 + z_dot * t143 + t1 * t144
-                - yaw_dot * s_pitch * t142)
-        - s_roll * c_pitch * p.rear_right_point_z * p.rear_right_damping
-            * deflection_rate_rear_right
-        - s_roll * c_pitch * p.rear_left_point_z * p.rear_left_damping
-            * deflection_rate_rear_left
-        - s_roll * c_pitch * p.front_right_point_z * p.front_right_damping
-            * deflection_rate_front_right
-        - s_roll * c_pitch * p.front_left_point_z * p.front_left_damping
-            * deflection_rate_front_left
-        + s_roll * s_pitch * p.rear_right_point_x * p.rear_right_damping
-            * deflection_rate_rear_right
-        + c_roll * p.rear_right_point_y * p.rear_right_damping
-            * deflection_rate_rear_right
-        + s_roll * s_pitch * p.rear_left_point_x * p.rear_left_damping
-            * deflection_rate_rear_left
-        + c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-        + s_roll * s_pitch * p.front_right_point_x * p.front_right_damping
-            * deflection_rate_front_right
-        + c_roll * p.front_right_point_y * p.front_right_damping
-            * deflection_rate_front_right
-        + s_roll * s_pitch * p.front_left_point_x * p.front_left_damping
-            * deflection_rate_front_left
-        + c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left - pitch_dot * c_pitch * t141 - s_pitch * t793
-        - c_pitch * t827 + pitch_dot * s_pitch * t142
-        - c_roll
-            * (p.gravity_z * s_a2_q1 * t830 + p.gravity_z * p.a2_mount_y * t832
-                + p.gravity_z * s_a1_q1 * t835 + p.gravity_z * p.a1_mount_y * t837
+            * (yaw_dot * c_pitch * t73 + z_dot * t75 + t1 * t76
+                - yaw_dot * s_pitch * t74))
+        + (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
+            * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
+                * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
+                * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
+                * p.front_left_point_z
+            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
+                * p.rear_right_point_x
+            - c_roll * p.rear_right_point_y * p.rear_right_damping
+                * deflection_rate_rear_right
+            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
+                * p.rear_left_point_x
+            - c_roll * p.rear_left_point_y * p.rear_left_damping
+                * deflection_rate_rear_left
+            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
+                * p.front_right_point_x
+            - c_roll * p.front_right_point_y * p.front_right_damping
+                * deflection_rate_front_right
+            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
+                * p.front_left_point_x
+            - c_roll * p.front_left_point_y * p.front_left_damping
+                * deflection_rate_front_left)
+        + ((pitch_dot * c_pitch * t73 + s_pitch * t513)
+            + (c_pitch * t523 - pitch_dot * s_pitch * t74)))
+        - (c_roll
+            * (p.gravity_z * s_a2_q1 * t526 + p.gravity_z * p.a2_mount_y * t527
+                + p.gravity_z * s_a1_q1 * t530 + p.gravity_z * p.a1_mount_y * t531
                 - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
                 - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
                 - p.front_right_point_y * p.front_right_stiffness
                     * deflection_front_right
                 - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-        + s_roll
-            * (p.gravity_z * c_pitch * p.a2_q2_origin_z * t828
-                + p.gravity_z * c_pitch * c_a2_q2 * s_a2_q3 * p.a2_q3_mass
-                    * p.a2_q3_com_x + p.gravity_z * s_pitch * p.a2_mount_x * t831
-                + p.gravity_z * c_pitch * p.a2_mount_z * t832
-                + p.gravity_z * c_pitch * p.a1_q2_origin_z * t833
-                + p.gravity_z * c_pitch * c_a1_q2 * s_a1_q3 * p.a1_q3_mass
-                    * p.a1_q3_com_x + p.gravity_z * s_pitch * p.a1_mount_x * t836
-                + p.gravity_z * c_pitch * p.a1_mount_z * t837
-                + s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+            - s_roll
+                * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
                     * deflection_rear_right
-                + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
-                    * deflection_rear_left
-                + s_pitch * p.front_right_point_x * p.front_right_stiffness
-                    * deflection_front_right
-                + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left
-                - p.gravity_z * c_pitch * p.a2_q1_mass * p.a2_q1_com_z
-                - p.gravity_z * c_pitch * p.a1_q1_mass * p.a1_q1_com_z
-                - p.gravity_z * c_pitch * s_a2_q2 * t829
-                - p.gravity_z * s_pitch * c_a2_q1 * t830
-                - p.gravity_z * c_pitch * s_a1_q2 * t834
-                - p.gravity_z * s_pitch * c_a1_q1 * t835
-                - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
-                    * deflection_rear_right
-                - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
-                    * deflection_rear_left
-                - c_pitch * p.front_right_point_z * p.front_right_stiffness
-                    * deflection_front_right
-                - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                    * deflection_front_left) + tau_roll;
-    let mut x_5 = c_pitch
-        * (t0 * t138 + t4 * t139 + roll_dot * t141 - yaw_dot * c_roll * t142)
-        - s_pitch * (t4 * t138 + t0 * t140 + yaw_dot * c_roll * t141 + roll_dot * t142)
-        - c_roll * c_pitch * p.rear_right_point_x * p.rear_right_damping
-            * deflection_rate_rear_right
-        - c_roll * s_pitch * p.rear_right_point_z * p.rear_right_damping
-            * deflection_rate_rear_right
-        - c_roll * c_pitch * p.rear_left_point_x * p.rear_left_damping
-            * deflection_rate_rear_left
-        - c_roll * s_pitch * p.rear_left_point_z * p.rear_left_damping
-            * deflection_rate_rear_left
-        - c_roll * c_pitch * p.front_right_point_x * p.front_right_damping
-            * deflection_rate_front_right
-        - c_roll * s_pitch * p.front_right_point_z * p.front_right_damping
-            * deflection_rate_front_right
-        - c_roll * c_pitch * p.front_left_point_x * p.front_left_damping
-            * deflection_rate_front_left
-        - c_roll * s_pitch * p.front_left_point_z * p.front_left_damping
-            * deflection_rate_front_left - t794 - t803 + t804 - t805 - t807 - t808 - t817
-        + t818 - t819 - t821 - t822 + t824 + t826
-        - c_pitch
-            * (p.gravity_z * c_roll * p.a2_mount_x * t831
-                + p.gravity_z * c_roll * p.a1_mount_x * t836
-                + c_roll * p.rear_right_point_x * p.rear_right_stiffness
-                    * deflection_rear_right
+                    + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
+                        * deflection_rear_left
+                    + s_pitch * p.front_right_point_x * p.front_right_stiffness
+                        * deflection_front_right
+                    + s_pitch * p.front_left_point_x * p.front_left_stiffness
+                        * deflection_front_left + p.gravity_z * c_pitch * t532
+                    + p.gravity_z * s_pitch * t533
+                    - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                        * deflection_rear_right
+                    - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
+                        * deflection_rear_left
+                    - c_pitch * p.front_right_point_z * p.front_right_stiffness
+                        * deflection_front_right
+                    - c_pitch * p.front_left_point_z * p.front_left_stiffness
+                        * deflection_front_left)) + tau_roll;
+    let mut x_5 = -(-(c_pitch
+        * (t0 * t71 + roll_dot * t73 - t2 * t72 - yaw_dot * c_roll * t74)
+        - s_pitch * (t2 * t71 + t0 * t72 + yaw_dot * c_roll * t73 + roll_dot * t74))
+        + (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
+            * p.rear_right_point_x
+            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
+                * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
+                * p.rear_left_point_x
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
+                * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
+                * p.front_right_point_x
+            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
+                * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
+                * p.front_left_point_x
+            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
+                * p.front_left_point_z) + t522)
+        - (c_pitch
+            * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
+                * deflection_rear_right
                 + c_roll * p.rear_left_point_x * p.rear_left_stiffness
                     * deflection_rear_left
                 + c_roll * p.front_right_point_x * p.front_right_stiffness
                     * deflection_front_right
                 + c_roll * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left - p.gravity_z * c_roll * c_a2_q1 * t830
-                - p.gravity_z * c_roll * c_a1_q1 * t835)
-        + s_pitch
-            * (p.gravity_z * c_roll * p.a2_q2_origin_z * t828
-                + p.gravity_z * c_roll * c_a2_q2 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-                + p.gravity_z * c_roll * p.a2_mount_z * t832
-                + p.gravity_z * c_roll * p.a1_q2_origin_z * t833
-                + p.gravity_z * c_roll * c_a1_q2 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-                + p.gravity_z * c_roll * p.a1_mount_z * t837
-                - p.gravity_z * c_roll * p.a2_q1_mass * p.a2_q1_com_z
-                - p.gravity_z * c_roll * p.a1_q1_mass * p.a1_q1_com_z
-                - p.gravity_z * c_roll * s_a2_q2 * t829
-                - p.gravity_z * c_roll * s_a1_q2 * t834
-                - c_roll * p.rear_right_point_z * p.rear_right_stiffness
-                    * deflection_rear_right
-                - c_roll * p.rear_left_point_z * p.rear_left_stiffness
-                    * deflection_rear_left
-                - c_roll * p.front_right_point_z * p.front_right_stiffness
-                    * deflection_front_right
-                - c_roll * p.front_left_point_z * p.front_left_stiffness
-                    * deflection_front_left) + tau_pitch;
-    let mut x_6 = c_a1_q1
-        * (t15 * t124 + t16 * t128 + w_platform_x * t131 + w_platform_y * t133)
-        - s_a1_q1 * (t16 * t126 + t15 * t128 + w_platform_y * t132 + w_platform_x * t133)
-        - t787 + t788 + t789 + t790 + t791 - p.gravity_z * s_roll * c_a1_q1 * t835
-        - p.gravity_z * c_roll * s_pitch * s_a1_q1 * t835 + tau_a1_q1;
-    let mut x_7 = c_a1_q2
-        * (t27 * t115 + w_a1_q1_x * t123 - v_a1_q1_z * t118 - w_a1_q1_z * s_a1_q3 * t114)
+                    * deflection_front_left + p.gravity_z * c_roll * t533)
+            - s_pitch
+                * (p.gravity_z * c_roll * t532
+                    - c_roll * p.rear_right_point_z * p.rear_right_stiffness
+                        * deflection_rear_right
+                    - c_roll * p.rear_left_point_z * p.rear_left_stiffness
+                        * deflection_rear_left
+                    - c_roll * p.front_right_point_z * p.front_right_stiffness
+                        * deflection_front_right
+                    - c_roll * p.front_left_point_z * p.front_left_stiffness
+                        * deflection_front_left)) + tau_pitch;
+    let mut x_6 = -(-(c_a1_q1
+        * (t10 * t65 + w_platform_y * t67 - t9 * t64 - w_platform_x * t66)
+        - s_a1_q1 * (t10 * t64 + t9 * t65 + w_platform_y * t66 + w_platform_x * t67))
+        + t512) - (c_a1_q1 * p.gravity_z * s_roll * t530 + t7 * s_a1_q1 * t530)
+        + tau_a1_q1;
+    let mut x_7 = -(-(c_a1_q2
+        * (t14 * t59 + w_a1_q1_x * t63 - v_a1_q1_z * t60 - w_a1_q1_z * s_a1_q3 * t58)
         - s_a1_q2
-            * (v_a1_q1_z * t115 + t27 * t118 + w_a1_q1_z * t123
-                + w_a1_q1_x * s_a1_q3 * t114) - t809 - t810 + t813 + t815 + t816
-        - c_a1_q2
-            * (t23 * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-                - p.gravity_z * c_roll * c_pitch * t834)
-        + s_a1_q2
-            * (p.gravity_z * c_roll * c_pitch * s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x
-                + t23 * t834) + tau_a1_q2;
-    let mut x_8 = c_a1_q3
-        * (v_a1_q2_x * p.a1_q3_mass * t60 + w_a1_q2_x * t114
-            - t32 * v_a1_q3_x * p.a1_q3_mass)
+            * (v_a1_q1_z * t59 + t14 * t60 + w_a1_q1_z * t63
+                + w_a1_q1_x * s_a1_q3 * t58)) + t519)
+        - (c_a1_q2 * (t11 * t374 - t8 * t529) - s_a1_q2 * (t8 * t374 + t11 * t529))
+        + tau_a1_q2;
+    let mut x_8 = -(-(c_a1_q3
+        * (v_a1_q2_x * p.a1_q3_mass * t36 + w_a1_q2_x * t58
+            - t17 * v_a1_q3_x * p.a1_q3_mass)
         - s_a1_q3
-            * (t32 * p.a1_q3_mass * t60 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
-                + w_a1_q2_z * t114) - t809 + t813
-        - (t23 * s_a1_q2 + p.gravity_z * c_roll * c_pitch * c_a1_q2) * c_a1_q3
-            * p.a1_q3_mass * p.a1_q3_com_x
-        - (t23 * c_a1_q2 - p.gravity_z * c_roll * c_pitch * s_a1_q2) * s_a1_q3
-            * p.a1_q3_mass * p.a1_q3_com_x + tau_a1_q3;
-    let mut x_9 = c_a2_q1
-        * (t35 * t97 + t36 * t101 + w_platform_x * t104 + w_platform_y * t106)
-        - s_a2_q1 * (t36 * t99 + t35 * t101 + w_platform_y * t105 + w_platform_x * t106)
-        - t779 + t780 + t781 + t782 + t783 - p.gravity_z * s_roll * c_a2_q1 * t830
-        - p.gravity_z * c_roll * s_pitch * s_a2_q1 * t830 + tau_a2_q1;
-    let mut x_10 = c_a2_q2
-        * (t47 * t88 + w_a2_q1_x * t96 - v_a2_q1_z * t91 - w_a2_q1_z * s_a2_q3 * t87)
+            * (t17 * p.a1_q3_mass * t36 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
+                + w_a1_q2_z * t58)) + t518)
+        - (c_a1_q3 * (t11 * s_a1_q2 + t8 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
+            + s_a1_q3 * (t11 * c_a1_q2 - t8 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x)
+        + tau_a1_q3;
+    let mut x_9 = -(-(c_a2_q1
+        * (t21 * t51 + w_platform_y * t53 - t20 * t50 - w_platform_x * t52)
+        - s_a2_q1 * (t21 * t50 + t20 * t51 + w_platform_y * t52 + w_platform_x * t53))
+        + t509) - (c_a2_q1 * p.gravity_z * s_roll * t526 + t7 * s_a2_q1 * t526)
+        + tau_a2_q1;
+    let mut x_10 = -(-(c_a2_q2
+        * (t25 * t45 + w_a2_q1_x * t49 - v_a2_q1_z * t46 - w_a2_q1_z * s_a2_q3 * t44)
         - s_a2_q2
-            * (v_a2_q1_z * t88 + t47 * t91 + w_a2_q1_z * t96 + w_a2_q1_x * s_a2_q3 * t87)
-        - t795 - t796 + t799 + t801 + t802
-        - c_a2_q2
-            * (t43 * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-                - p.gravity_z * c_roll * c_pitch * t829)
-        + s_a2_q2
-            * (p.gravity_z * c_roll * c_pitch * s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x
-                + t43 * t829) + tau_a2_q2;
-    let mut x_11 = c_a2_q3
-        * (v_a2_q2_x * p.a2_q3_mass * t66 + w_a2_q2_x * t87
-            - t52 * v_a2_q3_x * p.a2_q3_mass)
+            * (v_a2_q1_z * t45 + t25 * t46 + w_a2_q1_z * t49
+                + w_a2_q1_x * s_a2_q3 * t44)) + t515)
+        - (c_a2_q2 * (t22 * t416 - t8 * t525) - s_a2_q2 * (t8 * t416 + t22 * t525))
+        + tau_a2_q2;
+    let mut x_11 = -(-(c_a2_q3
+        * (v_a2_q2_x * p.a2_q3_mass * t42 + w_a2_q2_x * t44
+            - t28 * v_a2_q3_x * p.a2_q3_mass)
         - s_a2_q3
-            * (t52 * p.a2_q3_mass * t66 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
-                + w_a2_q2_z * t87) - t795 + t799
-        - (t43 * s_a2_q2 + p.gravity_z * c_roll * c_pitch * c_a2_q2) * c_a2_q3
-            * p.a2_q3_mass * p.a2_q3_com_x
-        - (t43 * c_a2_q2 - p.gravity_z * c_roll * c_pitch * s_a2_q2) * s_a2_q3
-            * p.a2_q3_mass * p.a2_q3_com_x + tau_a2_q3;
+            * (t28 * p.a2_q3_mass * t42 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
+                + w_a2_q2_z * t44)) + t514)
+        - (c_a2_q3 * (t22 * s_a2_q2 + t8 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
+            + s_a2_q3 * (t22 * c_a2_q2 - t8 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x)
+        + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
     x_4 -= l_11_4 * x_11;

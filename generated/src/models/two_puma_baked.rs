@@ -5,16 +5,16 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: baked in as constants (bake_parameters = true)
 // Operation counts:
-//   mass_matrix          781 add  1060 mul   0 div  18 sin/cos
-//   velocity_terms       796 add   797 mul   0 div  18 sin/cos
+//   mass_matrix          608 add  1048 mul   0 div  18 sin/cos
+//   velocity_terms       519 add   781 mul   0 div  18 sin/cos
 //   gravity_terms         74 add   141 mul   0 div  16 sin/cos
 //   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy       137 add   146 mul   0 div  18 sin/cos
-//   potential_energy      70 add    63 mul   0 div  16 sin/cos
-//   dissipation           27 add    20 mul   0 div   4 sin/cos
-//   dynamics_terms      1651 add  1991 mul   0 div  18 sin/cos
-//   inverse_dynamics    1778 add  2109 mul   0 div  18 sin/cos
-//   forward_dynamics    1953 add  2337 mul  12 div  18 sin/cos
+//   kinetic_energy       102 add   146 mul   0 div  18 sin/cos
+//   potential_energy      54 add    63 mul   0 div  16 sin/cos
+//   dissipation           21 add    20 mul   0 div   4 sin/cos
+//   dynamics_terms      1201 add  1951 mul   0 div  18 sin/cos
+//   inverse_dynamics    1328 add  2069 mul   0 div  18 sin/cos
+//   forward_dynamics    1503 add  2297 mul  12 div  18 sin/cos
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -98,596 +98,481 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t4 = 0.5 * s_roll;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
-    let t5 = c_roll * s_pitch * c_a1_q1;
-    let t6 = s_roll * s_a1_q1;
-    let t7 = c_roll * s_pitch * s_a1_q1;
-    let t8 = s_roll * c_a1_q1;
-    let t9 = -t5 + t6;
-    let t10 = t7 + t8;
+    let t5 = -c_roll * s_pitch * c_a1_q1 + s_roll * s_a1_q1;
+    let t6 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
-    let t11 = c_roll * c_pitch * c_a1_q2;
-    let t12 = -c_roll * c_pitch * s_a1_q2 + t9 * c_a1_q2;
-    let t13 = t9 * s_a1_q2;
-    let t14 = t11 + t13;
+    let t7 = -c_roll * c_pitch * s_a1_q2 + t5 * c_a1_q2;
+    let t8 = c_roll * c_pitch * c_a1_q2 + t5 * s_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
-    let t15 = t12 * c_a1_q3 - t14 * s_a1_q3;
-    let t16 = t12 * s_a1_q3 + t14 * c_a1_q3;
+    let t9 = t7 * c_a1_q3 - t8 * s_a1_q3;
+    let t10 = t7 * s_a1_q3 + t8 * c_a1_q3;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t17 = c_roll * s_pitch * c_a2_q1;
-    let t18 = s_roll * s_a2_q1;
-    let t19 = c_roll * s_pitch * s_a2_q1;
-    let t20 = s_roll * c_a2_q1;
-    let t21 = -t17 + t18;
-    let t22 = t19 + t20;
+    let t11 = -c_roll * s_pitch * c_a2_q1 + s_roll * s_a2_q1;
+    let t12 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
-    let t23 = c_roll * c_pitch * c_a2_q2;
-    let t24 = -c_roll * c_pitch * s_a2_q2 + t21 * c_a2_q2;
-    let t25 = t21 * s_a2_q2;
-    let t26 = t23 + t25;
+    let t13 = -c_roll * c_pitch * s_a2_q2 + t11 * c_a2_q2;
+    let t14 = c_roll * c_pitch * c_a2_q2 + t11 * s_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
-    let t27 = t24 * c_a2_q3 - t26 * s_a2_q3;
-    let t28 = t24 * s_a2_q3 + t26 * c_a2_q3;
-    let t29 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t30 = s_a2_q2 * t29 + t1 * c_a2_q2;
-    let t31 = c_a2_q2 * t29 - t1 * s_a2_q2;
-    let t32 = s_a2_q3 * t31 + c_a2_q3 * t30;
-    let t33 = c_a2_q3 * t31 - s_a2_q3 * t30;
-    let t34 = 50.0 * t30 + 50.0 * c_a2_q3 * t32 - 50.0 * s_a2_q3 * t33;
-    let t35 = 50.0 * t31 + 50.0 * s_a2_q3 * t32 + 50.0 * c_a2_q3 * t33;
-    let t36 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t37 = s_a1_q2 * t36 + t1 * c_a1_q2;
-    let t38 = c_a1_q2 * t36 - t1 * s_a1_q2;
-    let t39 = s_a1_q3 * t38 + c_a1_q3 * t37;
-    let t40 = c_a1_q3 * t38 - s_a1_q3 * t37;
-    let t41 = 50.0 * t37 + 50.0 * c_a1_q3 * t39 - 50.0 * s_a1_q3 * t40;
-    let t42 = 50.0 * t38 + 50.0 * s_a1_q3 * t39 + 50.0 * c_a1_q3 * t40;
-    let t43 = 3160.0 * t1 + c_a2_q2 * t34 - s_a2_q2 * t35 + c_a1_q2 * t41
-        - s_a1_q2 * t42;
-    let t44 = 3000.0 * t0;
-    let t45 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
-    let t46 = 80.0 * t29 + s_a2_q2 * t34 + c_a2_q2 * t35;
-    let t47 = c_a2_q1 * t46;
-    let t48 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
-    let t49 = 80.0 * t36 + s_a1_q2 * t41 + c_a1_q2 * t42;
-    let t50 = c_a1_q1 * t49;
-    let t51 = 180.0 * s_a2_q1 * t45;
-    let t52 = 180.0 * s_a1_q1 * t48;
-    let t53 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t54 = s_a2_q2 * t53 + t3 * c_a2_q2;
-    let t55 = c_a2_q2 * t53 - t3 * s_a2_q2;
-    let t56 = s_a2_q3 * t55 + c_a2_q3 * t54;
-    let t57 = c_a2_q3 * t55 - s_a2_q3 * t54;
-    let t58 = 50.0 * t54 + 50.0 * c_a2_q3 * t56 - 50.0 * s_a2_q3 * t57;
-    let t59 = 50.0 * t55 + 50.0 * s_a2_q3 * t56 + 50.0 * c_a2_q3 * t57;
-    let t60 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t61 = s_a1_q2 * t60 + t3 * c_a1_q2;
-    let t62 = c_a1_q2 * t60 - t3 * s_a1_q2;
-    let t63 = s_a1_q3 * t62 + c_a1_q3 * t61;
-    let t64 = c_a1_q3 * t62 - s_a1_q3 * t61;
-    let t65 = 50.0 * t61 + 50.0 * c_a1_q3 * t63 - 50.0 * s_a1_q3 * t64;
-    let t66 = 50.0 * t62 + 50.0 * s_a1_q3 * t63 + 50.0 * c_a1_q3 * t64;
-    let t67 = 3160.0 * t3 + c_a2_q2 * t58 - s_a2_q2 * t59 + c_a1_q2 * t65
-        - s_a1_q2 * t66;
-    let t68 = 3000.0 * t2;
-    let t69 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
-    let t70 = 80.0 * t53 + s_a2_q2 * t58 + c_a2_q2 * t59;
-    let t71 = c_a2_q1 * t70;
-    let t72 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
-    let t73 = 80.0 * t60 + s_a1_q2 * t65 + c_a1_q2 * t66;
-    let t74 = c_a1_q1 * t73;
-    let t75 = 180.0 * s_a2_q1 * t69;
-    let t76 = 180.0 * s_a1_q1 * t72;
-    let t77 = s_pitch * t67 + c_pitch * (t68 - t75 + t71 - t76 + t74);
-    let t78 = c_roll
-        * (3000.0 * c_yaw * c_roll + 180.0 * c_a2_q1 * t69 + s_a2_q1 * t70
-            + 180.0 * c_a1_q1 * t72 + s_a1_q1 * t73)
-        - s_roll * (c_pitch * t67 + s_pitch * (-t68 - t71 - t74 + t75 + t76));
-    let t79 = 50.0 * t26 + 50.0 * c_a2_q3 * t28 - 50.0 * s_a2_q3 * t27;
-    let t80 = 50.0 * t24 + 50.0 * s_a2_q3 * t28 + 50.0 * c_a2_q3 * t27;
-    let t81 = 50.0 * t14 + 50.0 * c_a1_q3 * t16 - 50.0 * s_a1_q3 * t15;
-    let t82 = 50.0 * t12 + 50.0 * s_a1_q3 * t16 + 50.0 * c_a1_q3 * t15;
-    let t83 = 3160.0 * c_roll * c_pitch + c_a2_q2 * t79 - s_a2_q2 * t80 + c_a1_q2 * t81
-        - s_a1_q2 * t82;
-    let t84 = 80.0 * t21 + s_a2_q2 * t79 + c_a2_q2 * t80;
-    let t85 = c_a2_q1 * t84;
-    let t86 = 80.0 * t9 + s_a1_q2 * t81 + c_a1_q2 * t82;
-    let t87 = c_a1_q1 * t86;
-    let t88 = 3000.0 * c_roll * s_pitch;
-    let t89 = 180.0 * s_a2_q1 * t22;
-    let t90 = 180.0 * s_a1_q1 * t10;
-    let t91 = s_pitch * t83 + c_pitch * (-t88 - t89 + t85 - t90 + t87);
-    let t92 = 3000.0 * s_roll + 180.0 * c_a2_q1 * t22 + s_a2_q1 * t84
-        + 180.0 * c_a1_q1 * t10 + s_a1_q1 * t86;
-    let t93 = c_pitch * t83 + s_pitch * (t88 - t85 - t87 + t89 + t90);
-    let t94 = c_roll * t92 - s_roll * t93;
-    let t95 = 0.25 * c_roll * s_pitch;
-    let t96 = -t4 + t95;
-    let t97 = 80.0 * t96;
-    let t98 = -t4 - t95;
-    let t99 = 80.0 * t98;
-    let t100 = 0.5 * t22;
-    let t101 = 0.1 * s_roll;
-    let t102 = 0.25 * c_roll * c_pitch;
-    let t103 = t101 + t102;
-    let t104 = c_a2_q1 * t103;
-    let t105 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
-    let t106 = s_a2_q1 * t105;
-    let t107 = t19 + t20 + t104 + t106;
-    let t108 = s_a2_q2 * t107;
-    let t109 = c_a2_q2 * t96;
-    let t110 = -t100 + t108 + t109;
-    let t111 = c_a2_q2 * t107 - s_a2_q2 * t96;
-    let t112 = -t19 - t20 + t108 + t109;
-    let t113 = -t100 + s_a2_q3 * t111 + c_a2_q3 * t112;
-    let t114 = 50.0 * c_a2_q3 * t113;
-    let t115 = c_a2_q3 * t111 - s_a2_q3 * t112;
-    let t116 = 50.0 * s_a2_q3 * t115;
-    let t117 = 50.0 * t110 + t114 - t116;
-    let t118 = c_a2_q2 * t117;
-    let t119 = 50.0 * t111 + 50.0 * s_a2_q3 * t113 + 50.0 * c_a2_q3 * t115;
-    let t120 = s_a2_q2 * t119;
-    let t121 = 0.5 * t10;
-    let t122 = t101 - t102;
-    let t123 = c_a1_q1 * t122;
-    let t124 = s_a1_q1 * t105;
-    let t125 = t7 + t8 + t123 + t124;
-    let t126 = s_a1_q2 * t125;
-    let t127 = c_a1_q2 * t98;
-    let t128 = -t121 + t126 + t127;
-    let t129 = c_a1_q2 * t125 - s_a1_q2 * t98;
-    let t130 = -t7 - t8 + t126 + t127;
-    let t131 = -t121 + s_a1_q3 * t129 + c_a1_q3 * t130;
-    let t132 = 50.0 * c_a1_q3 * t131;
-    let t133 = c_a1_q3 * t129 - s_a1_q3 * t130;
-    let t134 = 50.0 * s_a1_q3 * t133;
-    let t135 = 50.0 * t128 + t132 - t134;
-    let t136 = c_a1_q2 * t135;
-    let t137 = 50.0 * t129 + 50.0 * s_a1_q3 * t131 + 50.0 * c_a1_q3 * t133;
-    let t138 = s_a1_q2 * t137;
-    let t139 = t97 + t99 + t118 - t120 + t136 - t138;
-    let t140 = c_a2_q1 * t105;
-    let t141 = s_a2_q1 * t103;
-    let t142 = -0.5 * t21 + t140 - t141;
-    let t143 = 80.0 * t142;
-    let t144 = t17 - t18 + 0.5 * t26 + t140 - t141;
-    let t145 = 50.0 * t144;
-    let t146 = t17 - t18 + t23 + t25 + 0.5 * t28 + t140 - t141;
-    let t147 = 50.0 * t146;
-    let t148 = s_a2_q1 * (-t143 - t145 - t147);
-    let t149 = t100 + t104 + t106;
-    let t150 = s_a2_q2 * t117;
-    let t151 = c_a2_q2 * t119;
-    let t152 = 80.0 * t149 + t150 + t151;
-    let t153 = c_a2_q1 * t152;
-    let t154 = c_a1_q1 * t105;
-    let t155 = s_a1_q1 * t122;
-    let t156 = -0.5 * t9 + t154 - t155;
-    let t157 = 80.0 * t156;
-    let t158 = t5 - t6 + 0.5 * t14 + t154 - t155;
-    let t159 = 50.0 * t158;
-    let t160 = t5 - t6 + t11 + t13 + 0.5 * t16 + t154 - t155;
-    let t161 = 50.0 * t160;
-    let t162 = s_a1_q1 * (-t157 - t159 - t161);
-    let t163 = t121 + t123 + t124;
-    let t164 = s_a1_q2 * t135;
-    let t165 = c_a1_q2 * t137;
-    let t166 = 80.0 * t163 + t164 + t165;
-    let t167 = c_a1_q1 * t166;
-    let t168 = t148 + t153 + t162 + t167;
-    let t169 = s_pitch * t139 + c_pitch * t168;
-    let t170 = c_a2_q1 * (t143 + t145 + t147) + s_a2_q1 * t152
-        + c_a1_q1 * (t157 + t159 + t161) + s_a1_q1 * t166;
-    let t171 = c_pitch * t139 + s_pitch * (-t148 - t153 - t162 - t167);
-    let t172 = c_roll * t170 - s_roll * t171;
-    let t173 = 5.0 * t28 + 25.0 * t146;
-    let t174 = 5.0 * t26 + 25.0 * t144 + t147 + c_a2_q3 * t173;
-    let t175 = 5.0 * t16 + 25.0 * t160;
-    let t176 = 5.0 * t14 + 25.0 * t158 + t161 + c_a1_q3 * t175;
-    let t177 = 40.0 * t149;
-    let t178 = 25.0 * t113;
-    let t179 = 25.0 * t110;
-    let t180 = 8.0 * t21 - 40.0 * t142 - t145 - t147 + s_a2_q2 * t174
-        + c_a2_q2 * s_a2_q3 * t173;
-    let t181 = 40.0 * t163;
-    let t182 = 25.0 * t131;
-    let t183 = 25.0 * t128;
-    let t184 = 8.0 * t9 - 40.0 * t156 - t159 - t161 + s_a1_q2 * t176
-        + c_a1_q2 * s_a1_q3 * t175;
-    let t185 = 20.0 * c_pitch;
-    let t186 = c_pitch * s_a2_q1;
-    let t187 = 0.25 * s_pitch * c_a2_q1;
-    let t188 = -0.1 * c_pitch + 0.5 * s_pitch;
-    let t189 = s_a2_q1 * t188;
-    let t190 = -t186 + t187 + t189;
-    let t191 = s_a2_q2 * t190;
-    let t192 = 0.5 * c_pitch * s_a2_q1;
-    let t193 = 0.25 * c_pitch * c_a2_q2;
-    let t194 = t192 + t191 - t193;
-    let t195 = c_a2_q2 * t190 + 0.25 * c_pitch * s_a2_q2;
-    let t196 = t186 + t191 - t193;
-    let t197 = t192 + s_a2_q3 * t195 + c_a2_q3 * t196;
-    let t198 = 50.0 * c_a2_q3 * t197;
-    let t199 = c_a2_q3 * t195 - s_a2_q3 * t196;
-    let t200 = 50.0 * s_a2_q3 * t199;
-    let t201 = 50.0 * t194 + t198 - t200;
-    let t202 = c_a2_q2 * t201;
-    let t203 = 50.0 * t195 + 50.0 * s_a2_q3 * t197 + 50.0 * c_a2_q3 * t199;
-    let t204 = s_a2_q2 * t203;
-    let t205 = c_pitch * s_a1_q1;
-    let t206 = s_a1_q1 * t188;
-    let t207 = 0.25 * s_pitch * c_a1_q1;
-    let t208 = -t205 - t207 + t206;
-    let t209 = s_a1_q2 * t208;
-    let t210 = 0.25 * c_pitch * c_a1_q2;
-    let t211 = 0.5 * c_pitch * s_a1_q1;
-    let t212 = t211 + t209 + t210;
-    let t213 = c_a1_q2 * t208 - 0.25 * c_pitch * s_a1_q2;
-    let t214 = t205 + t209 + t210;
-    let t215 = t211 + s_a1_q3 * t213 + c_a1_q3 * t214;
-    let t216 = 50.0 * c_a1_q3 * t215;
-    let t217 = c_a1_q3 * t213 - s_a1_q3 * t214;
-    let t218 = 50.0 * s_a1_q3 * t217;
-    let t219 = 50.0 * t212 + t216 - t218;
-    let t220 = c_a1_q2 * t219;
-    let t221 = 50.0 * t213 + 50.0 * s_a1_q3 * t215 + 50.0 * c_a1_q3 * t217;
-    let t222 = s_a1_q2 * t221;
-    let t223 = t202 - t204 + t220 - t222;
-    let t224 = c_pitch * c_a2_q1;
-    let t225 = c_a2_q1 * t188;
-    let t226 = 0.25 * s_pitch * s_a2_q1;
-    let t227 = -0.5 * c_pitch * c_a2_q1 + t225 - t226;
-    let t228 = 80.0 * t227;
-    let t229 = c_pitch * c_a2_q1 * s_a2_q2;
-    let t230 = s_pitch * c_a2_q2;
-    let t231 = t229 + t230;
-    let t232 = -t224 + t225 - t226 + 0.5 * t231;
-    let t233 = 50.0 * t232;
-    let t234 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t231;
-    let t235 = -t224 + t225 - t226 + t229 + t230 + 0.5 * t234;
-    let t236 = 50.0 * t235;
-    let t237 = s_a2_q1 * (-t228 - t233 - t236);
-    let t238 = -t192 + t187 + t189;
-    let t239 = s_a2_q2 * t201;
-    let t240 = c_a2_q2 * t203;
-    let t241 = 80.0 * t238 + t239 + t240;
-    let t242 = c_a2_q1 * t241;
-    let t243 = c_pitch * c_a1_q1;
-    let t244 = c_a1_q1 * t188;
-    let t245 = 0.25 * s_pitch * s_a1_q1;
-    let t246 = -0.5 * c_pitch * c_a1_q1 + t244 + t245;
-    let t247 = 80.0 * t246;
-    let t248 = c_pitch * c_a1_q1 * s_a1_q2;
-    let t249 = s_pitch * c_a1_q2;
-    let t250 = t248 + t249;
-    let t251 = -t243 + t244 + t245 + 0.5 * t250;
-    let t252 = 50.0 * t251;
-    let t253 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t250;
-    let t254 = -t243 + t244 + t245 + t248 + t249 + 0.5 * t253;
-    let t255 = 50.0 * t254;
-    let t256 = s_a1_q1 * (-t247 - t252 - t255);
-    let t257 = -t211 - t207 + t206;
-    let t258 = s_a1_q2 * t219;
-    let t259 = c_a1_q2 * t221;
-    let t260 = 80.0 * t257 + t258 + t259;
-    let t261 = c_a1_q1 * t260;
-    let t262 = t237 + t242 + t256 + t261;
-    let t263 = s_pitch * t223 + c_pitch * t262;
-    let t264 = c_a2_q1 * (t228 + t233 + t236) + s_a2_q1 * t241
-        + c_a1_q1 * (t247 + t252 + t255) + s_a1_q1 * t260;
-    let t265 = c_pitch * t223 + s_pitch * (-t237 - t242 - t256 - t261);
-    let t266 = c_roll * t264 - s_roll * t265;
-    let t267 = 5.0 * t234 + 25.0 * t235;
-    let t268 = 5.0 * t231 + 25.0 * t232 + t236 + c_a2_q3 * t267;
-    let t269 = 5.0 * t253 + 25.0 * t254;
-    let t270 = 5.0 * t250 + 25.0 * t251 + t255 + c_a1_q3 * t269;
-    let t271 = 1300.0 * s_pitch + 0.5 * t264 + c_a2_q2 * t268 - s_a2_q2 * s_a2_q3 * t267
-        + c_a1_q2 * t270 - s_a1_q2 * s_a1_q3 * t269 + 0.25 * (t237 + t242 - t256 - t261);
-    let t272 = 40.0 * t238;
-    let t273 = 25.0 * t197;
-    let t274 = 25.0 * t194;
-    let t275 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t227 - t233 - t236 + s_a2_q2 * t268
-        + c_a2_q2 * s_a2_q3 * t267;
-    let t276 = 40.0 * t257;
-    let t277 = 25.0 * t215;
-    let t278 = 25.0 * t212;
-    let t279 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t246 - t252 - t255 + s_a1_q2 * t270
-        + c_a1_q2 * s_a1_q3 * t269;
-    let t280 = 270.0 * c_pitch - 0.1 * t264
-        + s_a2_q1
-            * (t198 - t200 - t239 - t240 - t272 + t273 + t274 + 10.0 * c_pitch * s_a2_q1
-                + 8.0 * c_pitch * s_a2_q1) + c_a2_q1 * t275
-        + s_a1_q1
-            * (t216 - t218 - t258 - t259 - t276 + t277 + t278 + 10.0 * c_pitch * s_a1_q1
-                + 8.0 * c_pitch * s_a1_q1) + c_a1_q1 * t279
-        + 0.25 * (t185 + t185 - t202 + t204 + t220 - t222);
-    let t281 = 0.5 * c_a2_q1;
-    let t282 = 1.1 * c_a2_q1 * s_a2_q2;
-    let t283 = 0.5 * c_a2_q2;
-    let t284 = -t281 - t283 + t282;
-    let t285 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
-    let t286 = -c_a2_q1 - t283 + t282;
-    let t287 = -t281 + s_a2_q3 * t285 + c_a2_q3 * t286;
-    let t288 = 50.0 * c_a2_q3 * t287;
-    let t289 = c_a2_q3 * t285 - s_a2_q3 * t286;
-    let t290 = 50.0 * s_a2_q3 * t289;
-    let t291 = 50.0 * t284 + t288 - t290;
-    let t292 = c_a2_q2 * t291;
-    let t293 = 50.0 * t285 + 50.0 * s_a2_q3 * t287 + 50.0 * c_a2_q3 * t289;
-    let t294 = s_a2_q2 * t293;
-    let t295 = 0.5 * c_a1_q1;
-    let t296 = 1.1 * c_a1_q1 * s_a1_q2;
-    let t297 = 0.5 * c_a1_q2;
-    let t298 = -t295 - t297 + t296;
-    let t299 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
-    let t300 = -c_a1_q1 - t297 + t296;
-    let t301 = -t295 + s_a1_q3 * t299 + c_a1_q3 * t300;
-    let t302 = 50.0 * c_a1_q3 * t301;
-    let t303 = c_a1_q3 * t299 - s_a1_q3 * t300;
-    let t304 = 50.0 * s_a1_q3 * t303;
-    let t305 = 50.0 * t298 + t302 - t304;
-    let t306 = c_a1_q2 * t305;
-    let t307 = 50.0 * t299 + 50.0 * s_a1_q3 * t301 + 50.0 * c_a1_q3 * t303;
-    let t308 = s_a1_q2 * t307;
-    let t309 = t292 - t294 + t306 - t308 - 80.0;
-    let t310 = 1.1 * s_a2_q1;
-    let t311 = -t310 + 0.5 * s_a2_q1 * s_a2_q2;
-    let t312 = 50.0 * t311;
-    let t313 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t314 = -t310 + s_a2_q1 * s_a2_q2 + 0.5 * t313;
-    let t315 = 50.0 * t314;
-    let t316 = 48.0 * s_a2_q1;
-    let t317 = s_a2_q1 * (t316 - t312 - t315);
-    let t318 = s_a2_q2 * t291;
-    let t319 = c_a2_q2 * t293;
-    let t320 = 48.0 * c_a2_q1 + t318 + t319;
-    let t321 = c_a2_q1 * t320;
-    let t322 = 1.1 * s_a1_q1;
-    let t323 = -t322 + 0.5 * s_a1_q1 * s_a1_q2;
-    let t324 = 50.0 * t323;
-    let t325 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t326 = -t322 + s_a1_q1 * s_a1_q2 + 0.5 * t325;
-    let t327 = 50.0 * t326;
-    let t328 = 48.0 * s_a1_q1;
-    let t329 = s_a1_q1 * (t328 - t324 - t327);
-    let t330 = s_a1_q2 * t305;
-    let t331 = c_a1_q2 * t307;
-    let t332 = 48.0 * c_a1_q1 + t330 + t331;
-    let t333 = c_a1_q1 * t332;
-    let t334 = t317 + t321 + t329 + t333;
-    let t335 = s_pitch * t309 + c_pitch * t334;
-    let t336 = c_a2_q1 * (-t316 + t312 + t315) + s_a2_q1 * t320
-        + c_a1_q1 * (-t328 + t324 + t327) + s_a1_q1 * t332;
-    let t337 = c_pitch * t309 + s_pitch * (-t317 - t321 - t329 - t333);
-    let t338 = c_roll * t336 - s_roll * t337;
-    let t339 = 5.0 * t313 + 25.0 * t314;
-    let t340 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t311 + t315 + c_a2_q3 * t339;
-    let t341 = 5.0 * t325 + 25.0 * t326;
-    let t342 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t323 + t327 + c_a1_q3 * t341;
-    let t343 = 0.5 * t336 + c_a2_q2 * t340 - s_a2_q2 * s_a2_q3 * t339 + c_a1_q2 * t342
-        - s_a1_q2 * s_a1_q3 * t341 + 0.25 * (t317 + t321 - t329 - t333);
-    let t344 = 25.0 * t287;
-    let t345 = 25.0 * t284;
-    let t346 = 32.0 * s_a2_q1 - t312 - t315 + s_a2_q2 * t340 + c_a2_q2 * s_a2_q3 * t339;
-    let t347 = 25.0 * t301;
-    let t348 = 25.0 * t298;
-    let t349 = 32.0 * s_a1_q1 - t324 - t327 + s_a1_q2 * t342 + c_a1_q2 * s_a1_q3 * t341;
-    let t350 = 0.1 * t334
-        + c_a2_q1 * (42.0 * c_a2_q1 - t345 - t344 - t288 + t290 + t318 + t319)
-        + s_a2_q1 * t346
-        + c_a1_q1 * (42.0 * c_a1_q1 - t348 - t347 - t302 + t304 + t330 + t331)
-        + s_a1_q1 * t349 + 0.5 * (-t292 + t294 - t306 + t308 + 80.0) + 1050.0;
-    let t351 = -0.1 * t336
-        + s_a2_q1
-            * (-32.0 * c_a2_q1 + t288 - t290 - t318 - t319 - 10.0 * c_a2_q1 + t344
-                + t345) + c_a2_q1 * t346
-        + s_a1_q1
-            * (-32.0 * c_a1_q1 + t302 - t304 - t330 - t331 - 10.0 * c_a1_q1 + t347
-                + t348) + c_a1_q1 * t349 + 0.25 * (-t292 + t294 + t306 - t308);
-    let t352 = 25.0 * c_a1_q2;
-    let t353 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t354 = c_a1_q2 + 0.5 * t353;
-    let t355 = 50.0 * t354;
-    let t356 = -t352 - t355;
-    let t357 = t352 + t355;
-    let t358 = c_roll * c_a1_q1 * t357 + s_roll * s_pitch * s_a1_q1 * t356;
-    let t359 = 5.0 * t353 + 25.0 * t354;
-    let t360 = 17.5 * c_a1_q2 + t355 + c_a1_q3 * t359;
-    let t361 = c_a1_q2 * t360;
-    let t362 = s_a1_q2 * s_a1_q3 * t359;
-    let t363 = -0.25 * s_a1_q1 * t356 + 0.5 * c_a1_q1 * t357 + t361 - t362;
-    let t364 = -t352 - t355 + s_a1_q2 * t360 + c_a1_q2 * s_a1_q3 * t359;
-    let t365 = 0.1 * s_a1_q1 * t356 + s_a1_q1 * t364;
-    let t366 = -0.1 * c_a1_q1 * t357 + c_a1_q1 * t364;
-    let t367 = -c_a1_q3 - 0.5;
-    let t368 = 50.0 * c_a1_q3 * t367;
-    let t369 = 50.0 * s_a1_q3 * s_a1_q3;
-    let t370 = t368 - t369 - 25.0;
-    let t371 = c_a1_q2 * t370;
-    let t372 = 50.0 * s_a1_q3 * t367 + 50.0 * c_a1_q3 * s_a1_q3;
-    let t373 = s_a1_q2 * t372;
-    let t374 = t371 - t373;
-    let t375 = s_a1_q2 * t370;
-    let t376 = c_a1_q2 * t372;
-    let t377 = t375 + t376;
-    let t378 = s_pitch * t374 + c_pitch * c_a1_q1 * t377;
-    let t379 = c_pitch * t374 - s_pitch * c_a1_q1 * t377;
-    let t380 = c_roll * s_a1_q1 * t377 - s_roll * t379;
-    let t381 = -0.25 * c_a1_q1 * t377 + 0.5 * s_a1_q1 * t377;
-    let t382 = 25.0 * t367;
-    let t383 = 0.1 * c_a1_q1 * t377
-        + c_a1_q1 * (-t382 - t368 + t369 + t375 + t376 + 22.5) + 0.5 * (-t371 + t373);
-    let t384 = 0.25 * t374 - 0.1 * s_a1_q1 * t377
-        + s_a1_q1 * (t368 - t369 - t375 - t376 + t382 - 22.5);
-    let t385 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t386 = 25.0 * c_a1_q2 * c_a1_q3;
-    let t387 = t385 - t386;
-    let t388 = 25.0 * c_a1_q2 * s_a1_q3;
-    let t389 = 25.0 * s_a1_q2 * c_a1_q3;
-    let t390 = -t388 - t389;
-    let t391 = s_pitch * t387 + c_pitch * c_a1_q1 * t390;
-    let t392 = c_pitch * t387 - s_pitch * c_a1_q1 * t390;
-    let t393 = c_roll * s_a1_q1 * t390 - s_roll * t392;
-    let t394 = -0.25 * c_a1_q1 * t390 + 0.5 * s_a1_q1 * t390;
-    let t395 = 25.0 * c_a1_q3;
-    let t396 = 0.1 * c_a1_q1 * t390 + c_a1_q1 * (t395 - t388 - t389 + 17.5)
-        + 0.5 * (-t385 + t386);
-    let t397 = 0.25 * t387 - 0.1 * s_a1_q1 * t390
-        + s_a1_q1 * (-t395 + t388 + t389 - 17.5);
-    let t398 = 25.0 * c_a2_q2;
-    let t399 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t400 = c_a2_q2 + 0.5 * t399;
-    let t401 = 50.0 * t400;
-    let t402 = -t398 - t401;
-    let t403 = t398 + t401;
-    let t404 = c_roll * c_a2_q1 * t403 + s_roll * s_pitch * s_a2_q1 * t402;
-    let t405 = 5.0 * t399 + 25.0 * t400;
-    let t406 = 17.5 * c_a2_q2 + t401 + c_a2_q3 * t405;
-    let t407 = c_a2_q2 * t406;
-    let t408 = s_a2_q2 * s_a2_q3 * t405;
-    let t409 = 0.25 * s_a2_q1 * t402 + 0.5 * c_a2_q1 * t403 + t407 - t408;
-    let t410 = -t398 - t401 + s_a2_q2 * t406 + c_a2_q2 * s_a2_q3 * t405;
-    let t411 = 0.1 * s_a2_q1 * t402 + s_a2_q1 * t410;
-    let t412 = -0.1 * c_a2_q1 * t403 + c_a2_q1 * t410;
-    let t413 = -c_a2_q3 - 0.5;
-    let t414 = 50.0 * c_a2_q3 * t413;
-    let t415 = 50.0 * s_a2_q3 * s_a2_q3;
-    let t416 = t414 - t415 - 25.0;
-    let t417 = c_a2_q2 * t416;
-    let t418 = 50.0 * s_a2_q3 * t413 + 50.0 * c_a2_q3 * s_a2_q3;
-    let t419 = s_a2_q2 * t418;
-    let t420 = t417 - t419;
-    let t421 = s_a2_q2 * t416;
-    let t422 = c_a2_q2 * t418;
-    let t423 = t421 + t422;
-    let t424 = s_pitch * t420 + c_pitch * c_a2_q1 * t423;
-    let t425 = c_pitch * t420 - s_pitch * c_a2_q1 * t423;
-    let t426 = c_roll * s_a2_q1 * t423 - s_roll * t425;
-    let t427 = 0.25 * c_a2_q1 * t423 + 0.5 * s_a2_q1 * t423;
-    let t428 = 25.0 * t413;
-    let t429 = -t417 + t419;
-    let t430 = 0.1 * c_a2_q1 * t423
-        + c_a2_q1 * (-t428 - t414 + t415 + t421 + t422 + 22.5) + 0.5 * t429;
-    let t431 = -0.1 * s_a2_q1 * t423 + 0.25 * t429
-        + s_a2_q1 * (t414 - t415 - t421 - t422 + t428 - 22.5);
-    let t432 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t433 = 25.0 * c_a2_q2 * c_a2_q3;
-    let t434 = t432 - t433;
-    let t435 = 25.0 * c_a2_q2 * s_a2_q3;
-    let t436 = 25.0 * s_a2_q2 * c_a2_q3;
-    let t437 = -t435 - t436;
-    let t438 = s_pitch * t434 + c_pitch * c_a2_q1 * t437;
-    let t439 = c_pitch * t434 - s_pitch * c_a2_q1 * t437;
-    let t440 = c_roll * s_a2_q1 * t437 - s_roll * t439;
-    let t441 = 0.25 * c_a2_q1 * t437 + 0.5 * s_a2_q1 * t437;
-    let t442 = 25.0 * c_a2_q3;
-    let t443 = -t432 + t433;
-    let t444 = 0.1 * c_a2_q1 * t437 + c_a2_q1 * (t442 - t435 - t436 + 17.5) + 0.5 * t443;
-    let t445 = -0.1 * s_a2_q1 * t437 + 0.25 * t443
-        + s_a2_q1 * (-t442 + t435 + t436 - 17.5);
+    let t15 = t13 * c_a2_q3 - t14 * s_a2_q3;
+    let t16 = t13 * s_a2_q3 + t14 * c_a2_q3;
+    let t17 = 80.0 * t1;
+    let t18 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t19 = s_a2_q2 * t18 + t1 * c_a2_q2;
+    let t20 = c_a2_q2 * t18 - t1 * s_a2_q2;
+    let t21 = s_a2_q3 * t20 + c_a2_q3 * t19;
+    let t22 = c_a2_q3 * t20 - s_a2_q3 * t19;
+    let t23 = 50.0 * t19 + (50.0 * c_a2_q3 * t21 - 50.0 * s_a2_q3 * t22);
+    let t24 = 50.0 * t20 + 50.0 * s_a2_q3 * t21 + 50.0 * c_a2_q3 * t22;
+    let t25 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t26 = s_a1_q2 * t25 + t1 * c_a1_q2;
+    let t27 = c_a1_q2 * t25 - t1 * s_a1_q2;
+    let t28 = s_a1_q3 * t27 + c_a1_q3 * t26;
+    let t29 = c_a1_q3 * t27 - s_a1_q3 * t26;
+    let t30 = 50.0 * t26 + (50.0 * c_a1_q3 * t28 - 50.0 * s_a1_q3 * t29);
+    let t31 = 50.0 * t27 + 50.0 * s_a1_q3 * t28 + 50.0 * c_a1_q3 * t29;
+    let t32 = 3000.0 * t1 + (t17 + c_a2_q2 * t23 - s_a2_q2 * t24)
+        + (t17 + c_a1_q2 * t30 - s_a1_q2 * t31);
+    let t33 = 80.0 * t18 + (s_a2_q2 * t23 + c_a2_q2 * t24);
+    let t34 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
+    let t35 = 80.0 * t25 + (s_a1_q2 * t30 + c_a1_q2 * t31);
+    let t36 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
+    let t37 = 3000.0 * t0 + (c_a2_q1 * t33 - 180.0 * s_a2_q1 * t34)
+        + (c_a1_q1 * t35 - 180.0 * s_a1_q1 * t36);
+    let t38 = 80.0 * t3;
+    let t39 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t40 = s_a2_q2 * t39 + t3 * c_a2_q2;
+    let t41 = c_a2_q2 * t39 - t3 * s_a2_q2;
+    let t42 = s_a2_q3 * t41 + c_a2_q3 * t40;
+    let t43 = c_a2_q3 * t41 - s_a2_q3 * t40;
+    let t44 = 50.0 * t40 + (50.0 * c_a2_q3 * t42 - 50.0 * s_a2_q3 * t43);
+    let t45 = 50.0 * t41 + 50.0 * s_a2_q3 * t42 + 50.0 * c_a2_q3 * t43;
+    let t46 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t47 = s_a1_q2 * t46 + t3 * c_a1_q2;
+    let t48 = c_a1_q2 * t46 - t3 * s_a1_q2;
+    let t49 = s_a1_q3 * t48 + c_a1_q3 * t47;
+    let t50 = c_a1_q3 * t48 - s_a1_q3 * t47;
+    let t51 = 50.0 * t47 + (50.0 * c_a1_q3 * t49 - 50.0 * s_a1_q3 * t50);
+    let t52 = 50.0 * t48 + 50.0 * s_a1_q3 * t49 + 50.0 * c_a1_q3 * t50;
+    let t53 = 3000.0 * t3 + (t38 + c_a2_q2 * t44 - s_a2_q2 * t45)
+        + (t38 + c_a1_q2 * t51 - s_a1_q2 * t52);
+    let t54 = 80.0 * t39 + (s_a2_q2 * t44 + c_a2_q2 * t45);
+    let t55 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
+    let t56 = 80.0 * t46 + (s_a1_q2 * t51 + c_a1_q2 * t52);
+    let t57 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
+    let t58 = 3000.0 * t2 + (c_a2_q1 * t54 - 180.0 * s_a2_q1 * t55)
+        + (c_a1_q1 * t56 - 180.0 * s_a1_q1 * t57);
+    let t59 = s_pitch * t53 + c_pitch * t58;
+    let t60 = c_roll
+        * (3000.0 * c_yaw * c_roll
+            + (180.0 * c_a2_q1 * t55 + s_a2_q1 * t54 + 180.0 * c_a1_q1 * t57
+                + s_a1_q1 * t56)) - s_roll * (c_pitch * t53 - s_pitch * t58);
+    let t61 = 80.0 * c_roll * c_pitch;
+    let t62 = 50.0 * t14 + (50.0 * c_a2_q3 * t16 - 50.0 * s_a2_q3 * t15);
+    let t63 = 50.0 * t13 + 50.0 * s_a2_q3 * t16 + 50.0 * c_a2_q3 * t15;
+    let t64 = 50.0 * t8 + (50.0 * c_a1_q3 * t10 - 50.0 * s_a1_q3 * t9);
+    let t65 = 50.0 * t7 + 50.0 * s_a1_q3 * t10 + 50.0 * c_a1_q3 * t9;
+    let t66 = 3000.0 * c_roll * c_pitch + (t61 + c_a2_q2 * t62 - s_a2_q2 * t63)
+        + (t61 + c_a1_q2 * t64 - s_a1_q2 * t65);
+    let t67 = 80.0 * t11 + (s_a2_q2 * t62 + c_a2_q2 * t63);
+    let t68 = 80.0 * t5 + (s_a1_q2 * t64 + c_a1_q2 * t65);
+    let t69 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t67 - 180.0 * s_a2_q1 * t12)
+        + (c_a1_q1 * t68 - 180.0 * s_a1_q1 * t6);
+    let t70 = s_pitch * t66 + c_pitch * t69;
+    let t71 = 3000.0 * s_roll
+        + (180.0 * c_a2_q1 * t12 + s_a2_q1 * t67 + 180.0 * c_a1_q1 * t6 + s_a1_q1 * t68);
+    let t72 = c_pitch * t66 - s_pitch * t69;
+    let t73 = c_roll * t71 - s_roll * t72;
+    let t74 = 0.25 * c_roll * s_pitch;
+    let t75 = -t4 + t74;
+    let t76 = 0.5 * t12;
+    let t77 = 0.25 * c_roll * c_pitch;
+    let t78 = 0.1 * s_roll;
+    let t79 = t78 + t77;
+    let t80 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
+    let t81 = c_a2_q1 * t79 + s_a2_q1 * t80;
+    let t82 = t12 + t81;
+    let t83 = s_a2_q2 * t82 + c_a2_q2 * t75;
+    let t84 = -t76 + t83;
+    let t85 = c_a2_q2 * t82 - s_a2_q2 * t75;
+    let t86 = -t12 + t83;
+    let t87 = -t76 + (s_a2_q3 * t85 + c_a2_q3 * t86);
+    let t88 = c_a2_q3 * t85 - s_a2_q3 * t86;
+    let t89 = 50.0 * c_a2_q3 * t87 - 50.0 * s_a2_q3 * t88;
+    let t90 = 50.0 * t84 + t89;
+    let t91 = 50.0 * t85 + 50.0 * s_a2_q3 * t87 + 50.0 * c_a2_q3 * t88;
+    let t92 = 80.0 * t75 + c_a2_q2 * t90 - s_a2_q2 * t91;
+    let t93 = -t4 - t74;
+    let t94 = 0.5 * t6;
+    let t95 = t78 - t77;
+    let t96 = c_a1_q1 * t95 + s_a1_q1 * t80;
+    let t97 = t6 + t96;
+    let t98 = s_a1_q2 * t97 + c_a1_q2 * t93;
+    let t99 = -t94 + t98;
+    let t100 = c_a1_q2 * t97 - s_a1_q2 * t93;
+    let t101 = -t6 + t98;
+    let t102 = -t94 + (s_a1_q3 * t100 + c_a1_q3 * t101);
+    let t103 = c_a1_q3 * t100 - s_a1_q3 * t101;
+    let t104 = 50.0 * c_a1_q3 * t102 - 50.0 * s_a1_q3 * t103;
+    let t105 = 50.0 * t99 + t104;
+    let t106 = 50.0 * t100 + 50.0 * s_a1_q3 * t102 + 50.0 * c_a1_q3 * t103;
+    let t107 = 80.0 * t93 + c_a1_q2 * t105 - s_a1_q2 * t106;
+    let t108 = t92 + t107;
+    let t109 = t76 + t81;
+    let t110 = s_a2_q2 * t90 + c_a2_q2 * t91;
+    let t111 = 80.0 * t109 + t110;
+    let t112 = c_a2_q1 * t80 - s_a2_q1 * t79;
+    let t113 = -0.5 * t11 + t112;
+    let t114 = -t11 + t112;
+    let t115 = 0.5 * t14 + t114;
+    let t116 = 0.5 * t16 + (t14 + t114);
+    let t117 = 50.0 * t116;
+    let t118 = 50.0 * t115 + t117;
+    let t119 = 80.0 * t113 + t118;
+    let t120 = c_a2_q1 * t111 - s_a2_q1 * t119;
+    let t121 = t94 + t96;
+    let t122 = s_a1_q2 * t105 + c_a1_q2 * t106;
+    let t123 = 80.0 * t121 + t122;
+    let t124 = c_a1_q1 * t80 - s_a1_q1 * t95;
+    let t125 = -0.5 * t5 + t124;
+    let t126 = -t5 + t124;
+    let t127 = 0.5 * t8 + t126;
+    let t128 = 0.5 * t10 + (t8 + t126);
+    let t129 = 50.0 * t128;
+    let t130 = 50.0 * t127 + t129;
+    let t131 = 80.0 * t125 + t130;
+    let t132 = c_a1_q1 * t123 - s_a1_q1 * t131;
+    let t133 = t120 + t132;
+    let t134 = s_pitch * t108 + c_pitch * t133;
+    let t135 = c_a2_q1 * t119 + s_a2_q1 * t111 + c_a1_q1 * t131 + s_a1_q1 * t123;
+    let t136 = c_pitch * t108 - s_pitch * t133;
+    let t137 = c_roll * t135 - s_roll * t136;
+    let t138 = 5.0 * t16 + 25.0 * t116;
+    let t139 = 5.0 * t14 + 25.0 * t115 + t117 + c_a2_q3 * t138;
+    let t140 = 5.0 * t10 + 25.0 * t128;
+    let t141 = 5.0 * t8 + 25.0 * t127 + t129 + c_a1_q3 * t140;
+    let t142 = 5.0 * t12;
+    let t143 = 8.0 * t12 + 40.0 * t109 + t110
+        + (t142 - 25.0 * t84 - t89 + (t142 - 25.0 * t87));
+    let t144 = 8.0 * t11 - 40.0 * t113 - t118 + s_a2_q2 * t139
+        + c_a2_q2 * s_a2_q3 * t138;
+    let t145 = 5.0 * t6;
+    let t146 = 8.0 * t6 + 40.0 * t121 + t122
+        + (t145 - 25.0 * t99 - t104 + (t145 - 25.0 * t102));
+    let t147 = 8.0 * t5 - 40.0 * t125 - t130 + s_a1_q2 * t141 + c_a1_q2 * s_a1_q3 * t140;
+    let t148 = c_pitch * s_a2_q1;
+    let t149 = -0.1 * c_pitch + 0.5 * s_pitch;
+    let t150 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t149;
+    let t151 = -t148 + t150;
+    let t152 = s_a2_q2 * t151 - 0.25 * c_pitch * c_a2_q2;
+    let t153 = 0.5 * c_pitch * s_a2_q1;
+    let t154 = t153 + t152;
+    let t155 = c_a2_q2 * t151 + 0.25 * c_pitch * s_a2_q2;
+    let t156 = t148 + t152;
+    let t157 = t153 + (s_a2_q3 * t155 + c_a2_q3 * t156);
+    let t158 = c_a2_q3 * t155 - s_a2_q3 * t156;
+    let t159 = 50.0 * c_a2_q3 * t157 - 50.0 * s_a2_q3 * t158;
+    let t160 = 50.0 * t154 + t159;
+    let t161 = 50.0 * t155 + 50.0 * s_a2_q3 * t157 + 50.0 * c_a2_q3 * t158;
+    let t162 = 20.0 * c_pitch;
+    let t163 = -t162 + c_a2_q2 * t160 - s_a2_q2 * t161;
+    let t164 = c_pitch * s_a1_q1;
+    let t165 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t149;
+    let t166 = -t164 + t165;
+    let t167 = s_a1_q2 * t166 + 0.25 * c_pitch * c_a1_q2;
+    let t168 = 0.5 * c_pitch * s_a1_q1;
+    let t169 = t168 + t167;
+    let t170 = c_a1_q2 * t166 - 0.25 * c_pitch * s_a1_q2;
+    let t171 = t164 + t167;
+    let t172 = t168 + (s_a1_q3 * t170 + c_a1_q3 * t171);
+    let t173 = c_a1_q3 * t170 - s_a1_q3 * t171;
+    let t174 = 50.0 * c_a1_q3 * t172 - 50.0 * s_a1_q3 * t173;
+    let t175 = 50.0 * t169 + t174;
+    let t176 = 50.0 * t170 + 50.0 * s_a1_q3 * t172 + 50.0 * c_a1_q3 * t173;
+    let t177 = t162 + c_a1_q2 * t175 - s_a1_q2 * t176;
+    let t178 = t163 + t177;
+    let t179 = -t153 + t150;
+    let t180 = s_a2_q2 * t160 + c_a2_q2 * t161;
+    let t181 = 80.0 * t179 + t180;
+    let t182 = c_a2_q1 * t149 - 0.25 * s_pitch * s_a2_q1;
+    let t183 = -0.5 * c_pitch * c_a2_q1 + t182;
+    let t184 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t185 = -c_pitch * c_a2_q1 + t182;
+    let t186 = 0.5 * t184 + t185;
+    let t187 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t184;
+    let t188 = 0.5 * t187 + (t184 + t185);
+    let t189 = 50.0 * t188;
+    let t190 = 50.0 * t186 + t189;
+    let t191 = 80.0 * t183 + t190;
+    let t192 = c_a2_q1 * t181 - s_a2_q1 * t191;
+    let t193 = -t168 + t165;
+    let t194 = s_a1_q2 * t175 + c_a1_q2 * t176;
+    let t195 = 80.0 * t193 + t194;
+    let t196 = c_a1_q1 * t149 + 0.25 * s_pitch * s_a1_q1;
+    let t197 = -0.5 * c_pitch * c_a1_q1 + t196;
+    let t198 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t199 = -c_pitch * c_a1_q1 + t196;
+    let t200 = 0.5 * t198 + t199;
+    let t201 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t198;
+    let t202 = 0.5 * t201 + (t198 + t199);
+    let t203 = 50.0 * t202;
+    let t204 = 50.0 * t200 + t203;
+    let t205 = 80.0 * t197 + t204;
+    let t206 = c_a1_q1 * t195 - s_a1_q1 * t205;
+    let t207 = t192 + t206;
+    let t208 = s_pitch * t178 + c_pitch * t207;
+    let t209 = c_a2_q1 * t191 + s_a2_q1 * t181 + c_a1_q1 * t205 + s_a1_q1 * t195;
+    let t210 = c_pitch * t178 - s_pitch * t207;
+    let t211 = c_roll * t209 - s_roll * t210;
+    let t212 = 5.0 * t187 + 25.0 * t188;
+    let t213 = 5.0 * t184 + 25.0 * t186 + t189 + c_a2_q3 * t212;
+    let t214 = 5.0 * t201 + 25.0 * t202;
+    let t215 = 5.0 * t198 + 25.0 * t200 + t203 + c_a1_q3 * t214;
+    let t216 = 1300.0 * s_pitch + 0.5 * t209
+        + (c_a2_q2 * t213 - s_a2_q2 * s_a2_q3 * t212)
+        + (c_a1_q2 * t215 - s_a1_q2 * s_a1_q3 * t214) + 0.25 * (t192 - t206);
+    let t217 = 5.0 * c_pitch * s_a2_q1;
+    let t218 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t179 + t180
+        + (-t217 - 25.0 * t154 - t159 + (-t217 - 25.0 * t157));
+    let t219 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t183 - t190 + s_a2_q2 * t213
+        + c_a2_q2 * s_a2_q3 * t212;
+    let t220 = 5.0 * c_pitch * s_a1_q1;
+    let t221 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t193 + t194
+        + (-t220 - 25.0 * t169 - t174 + (-t220 - 25.0 * t172));
+    let t222 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t197 - t204 + s_a1_q2 * t215
+        + c_a1_q2 * s_a1_q3 * t214;
+    let t223 = 270.0 * c_pitch - 0.1 * t209 + c_a2_q1 * t219 + c_a1_q1 * t222
+        + 0.25 * (-t163 + t177) - s_a2_q1 * t218 - s_a1_q1 * t221;
+    let t224 = 0.5 * c_a2_q1;
+    let t225 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
+    let t226 = -t224 + t225;
+    let t227 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
+    let t228 = -c_a2_q1 + t225;
+    let t229 = -t224 + (s_a2_q3 * t227 + c_a2_q3 * t228);
+    let t230 = c_a2_q3 * t227 - s_a2_q3 * t228;
+    let t231 = 50.0 * c_a2_q3 * t229 - 50.0 * s_a2_q3 * t230;
+    let t232 = 50.0 * t226 + t231;
+    let t233 = 50.0 * t227 + 50.0 * s_a2_q3 * t229 + 50.0 * c_a2_q3 * t230;
+    let t234 = c_a2_q2 * t232 - s_a2_q2 * t233 - 40.0;
+    let t235 = 0.5 * c_a1_q1;
+    let t236 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
+    let t237 = -t235 + t236;
+    let t238 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
+    let t239 = -c_a1_q1 + t236;
+    let t240 = -t235 + (s_a1_q3 * t238 + c_a1_q3 * t239);
+    let t241 = c_a1_q3 * t238 - s_a1_q3 * t239;
+    let t242 = 50.0 * c_a1_q3 * t240 - 50.0 * s_a1_q3 * t241;
+    let t243 = 50.0 * t237 + t242;
+    let t244 = 50.0 * t238 + 50.0 * s_a1_q3 * t240 + 50.0 * c_a1_q3 * t241;
+    let t245 = c_a1_q2 * t243 - s_a1_q2 * t244 - 40.0;
+    let t246 = t234 + t245;
+    let t247 = s_a2_q2 * t232 + c_a2_q2 * t233;
+    let t248 = 48.0 * c_a2_q1 + t247;
+    let t249 = 1.1 * s_a2_q1;
+    let t250 = -t249 + 0.5 * s_a2_q1 * s_a2_q2;
+    let t251 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t252 = 0.5 * t251 + (-t249 + s_a2_q1 * s_a2_q2);
+    let t253 = 50.0 * t252;
+    let t254 = 50.0 * t250 + t253;
+    let t255 = -48.0 * s_a2_q1 + t254;
+    let t256 = c_a2_q1 * t248 - s_a2_q1 * t255;
+    let t257 = s_a1_q2 * t243 + c_a1_q2 * t244;
+    let t258 = 48.0 * c_a1_q1 + t257;
+    let t259 = 1.1 * s_a1_q1;
+    let t260 = -t259 + 0.5 * s_a1_q1 * s_a1_q2;
+    let t261 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t262 = 0.5 * t261 + (-t259 + s_a1_q1 * s_a1_q2);
+    let t263 = 50.0 * t262;
+    let t264 = 50.0 * t260 + t263;
+    let t265 = -48.0 * s_a1_q1 + t264;
+    let t266 = c_a1_q1 * t258 - s_a1_q1 * t265;
+    let t267 = t256 + t266;
+    let t268 = s_pitch * t246 + c_pitch * t267;
+    let t269 = c_a2_q1 * t255 + s_a2_q1 * t248 + c_a1_q1 * t265 + s_a1_q1 * t258;
+    let t270 = c_pitch * t246 - s_pitch * t267;
+    let t271 = c_roll * t269 - s_roll * t270;
+    let t272 = 5.0 * t251 + 25.0 * t252;
+    let t273 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t250 + t253 + c_a2_q3 * t272;
+    let t274 = 5.0 * t261 + 25.0 * t262;
+    let t275 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t260 + t263 + c_a1_q3 * t274;
+    let t276 = 0.5 * t269 + (c_a2_q2 * t273 - s_a2_q2 * s_a2_q3 * t272)
+        + (c_a1_q2 * t275 - s_a1_q2 * s_a1_q3 * t274) + 0.25 * (t256 - t266);
+    let t277 = 5.0 * c_a2_q1;
+    let t278 = 32.0 * c_a2_q1 + t247
+        + (t277 - 25.0 * t226 - t231 + (t277 - 25.0 * t229));
+    let t279 = 32.0 * s_a2_q1 - t254 + s_a2_q2 * t273 + c_a2_q2 * s_a2_q3 * t272;
+    let t280 = 5.0 * c_a1_q1;
+    let t281 = 32.0 * c_a1_q1 + t257
+        + (t280 - 25.0 * t237 - t242 + (t280 - 25.0 * t240));
+    let t282 = 32.0 * s_a1_q1 - t264 + s_a1_q2 * t275 + c_a1_q2 * s_a1_q3 * t274;
+    let t283 = 0.1 * t267 + c_a2_q1 * t278 + s_a2_q1 * t279 + c_a1_q1 * t281
+        + s_a1_q1 * t282 + 0.5 * (-t234 - t245) + 1050.0;
+    let t284 = -0.1 * t269 + c_a2_q1 * t279 + c_a1_q1 * t282 + 0.25 * (-t234 + t245)
+        - s_a2_q1 * t278 - s_a1_q1 * t281;
+    let t285 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t286 = c_a1_q2 + 0.5 * t285;
+    let t287 = 50.0 * t286;
+    let t288 = 25.0 * c_a1_q2 + t287;
+    let t289 = c_pitch * s_a1_q1 * t288;
+    let t290 = s_pitch * s_a1_q1 * t288;
+    let t291 = c_roll * c_a1_q1 * t288 - s_roll * t290;
+    let t292 = 5.0 * t285 + 25.0 * t286;
+    let t293 = 17.5 * c_a1_q2 + t287 + c_a1_q3 * t292;
+    let t294 = c_a1_q2 * t293 - s_a1_q2 * s_a1_q3 * t292;
+    let t295 = 0.25 * s_a1_q1 * t288 + 0.5 * c_a1_q1 * t288 + t294;
+    let t296 = -t288 + s_a1_q2 * t293 + c_a1_q2 * s_a1_q3 * t292;
+    let t297 = -0.1 * s_a1_q1 * t288 + s_a1_q1 * t296;
+    let t298 = -0.1 * c_a1_q1 * t288 + c_a1_q1 * t296;
+    let t299 = -c_a1_q3 - 0.5;
+    let t300 = 50.0 * c_a1_q3 * t299 - 50.0 * s_a1_q3 * s_a1_q3;
+    let t301 = t300 - 25.0;
+    let t302 = 50.0 * s_a1_q3 * t299 + 50.0 * c_a1_q3 * s_a1_q3;
+    let t303 = c_a1_q2 * t301 - s_a1_q2 * t302;
+    let t304 = s_a1_q2 * t301 + c_a1_q2 * t302;
+    let t305 = s_pitch * t303 + c_pitch * c_a1_q1 * t304;
+    let t306 = c_pitch * t303 - s_pitch * c_a1_q1 * t304;
+    let t307 = c_roll * s_a1_q1 * t304 - s_roll * t306;
+    let t308 = -0.25 * c_a1_q1 * t304 + 0.5 * s_a1_q1 * t304;
+    let t309 = -t300 - 25.0 * t299 + 22.5;
+    let t310 = t304 + t309;
+    let t311 = -0.5 * t303 + 0.1 * c_a1_q1 * t304 + c_a1_q1 * t310;
+    let t312 = 0.25 * t303 - 0.1 * s_a1_q1 * t304 - s_a1_q1 * t310;
+    let t313 = 25.0 * s_a1_q2 * s_a1_q3 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t314 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t315 = s_pitch * t313 + c_pitch * c_a1_q1 * t314;
+    let t316 = c_pitch * t313 - s_pitch * c_a1_q1 * t314;
+    let t317 = c_roll * s_a1_q1 * t314 - s_roll * t316;
+    let t318 = -0.25 * c_a1_q1 * t314 + 0.5 * s_a1_q1 * t314;
+    let t319 = 25.0 * c_a1_q3;
+    let t320 = t314 + t319 + 17.5;
+    let t321 = -0.5 * t313 + 0.1 * c_a1_q1 * t314 + c_a1_q1 * t320;
+    let t322 = 0.25 * t313 - 0.1 * s_a1_q1 * t314 - s_a1_q1 * t320;
+    let t323 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t324 = c_a2_q2 + 0.5 * t323;
+    let t325 = 50.0 * t324;
+    let t326 = 25.0 * c_a2_q2 + t325;
+    let t327 = c_pitch * s_a2_q1 * t326;
+    let t328 = s_pitch * s_a2_q1 * t326;
+    let t329 = c_roll * c_a2_q1 * t326 - s_roll * t328;
+    let t330 = 5.0 * t323 + 25.0 * t324;
+    let t331 = 17.5 * c_a2_q2 + t325 + c_a2_q3 * t330;
+    let t332 = c_a2_q2 * t331 - s_a2_q2 * s_a2_q3 * t330;
+    let t333 = -0.25 * s_a2_q1 * t326 + 0.5 * c_a2_q1 * t326 + t332;
+    let t334 = -t326 + s_a2_q2 * t331 + c_a2_q2 * s_a2_q3 * t330;
+    let t335 = -0.1 * s_a2_q1 * t326 + s_a2_q1 * t334;
+    let t336 = -0.1 * c_a2_q1 * t326 + c_a2_q1 * t334;
+    let t337 = -c_a2_q3 - 0.5;
+    let t338 = 50.0 * c_a2_q3 * t337 - 50.0 * s_a2_q3 * s_a2_q3;
+    let t339 = t338 - 25.0;
+    let t340 = 50.0 * s_a2_q3 * t337 + 50.0 * c_a2_q3 * s_a2_q3;
+    let t341 = c_a2_q2 * t339 - s_a2_q2 * t340;
+    let t342 = s_a2_q2 * t339 + c_a2_q2 * t340;
+    let t343 = s_pitch * t341 + c_pitch * c_a2_q1 * t342;
+    let t344 = c_pitch * t341 - s_pitch * c_a2_q1 * t342;
+    let t345 = c_roll * s_a2_q1 * t342 - s_roll * t344;
+    let t346 = 0.25 * c_a2_q1 * t342 + 0.5 * s_a2_q1 * t342;
+    let t347 = -t338 - 25.0 * t337 + 22.5;
+    let t348 = t342 + t347;
+    let t349 = -0.5 * t341 + 0.1 * c_a2_q1 * t342 + c_a2_q1 * t348;
+    let t350 = -0.25 * t341 - 0.1 * s_a2_q1 * t342 - s_a2_q1 * t348;
+    let t351 = 25.0 * s_a2_q2 * s_a2_q3 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t352 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t353 = s_pitch * t351 + c_pitch * c_a2_q1 * t352;
+    let t354 = c_pitch * t351 - s_pitch * c_a2_q1 * t352;
+    let t355 = c_roll * s_a2_q1 * t352 - s_roll * t354;
+    let t356 = 0.25 * c_a2_q1 * t352 + 0.5 * s_a2_q1 * t352;
+    let t357 = 25.0 * c_a2_q3;
+    let t358 = t352 + t357 + 17.5;
+    let t359 = -0.5 * t351 + 0.1 * c_a2_q1 * t352 + c_a2_q1 * t358;
+    let t360 = -0.25 * t351 - 0.1 * s_a2_q1 * t352 - s_a2_q1 * t358;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = c_yaw * (s_pitch * t43 + c_pitch * (t44 - t51 + t47 - t52 + t50))
+    h[0][0] = c_yaw * (s_pitch * t32 + c_pitch * t37)
         - s_yaw
             * (c_roll
-                * (-3000.0 * s_yaw * c_roll + 180.0 * c_a2_q1 * t45 + s_a2_q1 * t46
-                    + 180.0 * c_a1_q1 * t48 + s_a1_q1 * t49)
-                - s_roll * (c_pitch * t43 + s_pitch * (-t44 - t47 - t50 + t51 + t52)));
-    h[0][1] = c_yaw * t77 - s_yaw * t78;
-    h[0][2] = c_yaw * t91 - s_yaw * t94;
-    h[0][3] = c_yaw * t169 - s_yaw * t172;
-    h[0][4] = c_yaw * t263 - s_yaw * t266;
-    h[0][5] = c_yaw * t335 - s_yaw * t338;
-    h[0][6] = c_yaw * c_pitch * s_a1_q1 * t356 - s_yaw * t358;
-    h[0][7] = c_yaw * t378 - s_yaw * t380;
-    h[0][8] = c_yaw * t391 - s_yaw * t393;
-    h[0][9] = c_yaw * c_pitch * s_a2_q1 * t402 - s_yaw * t404;
-    h[0][10] = c_yaw * t424 - s_yaw * t426;
-    h[0][11] = c_yaw * t438 - s_yaw * t440;
-    h[1][1] = c_yaw * t78 + s_yaw * t77;
-    h[1][2] = c_yaw * t94 + s_yaw * t91;
-    h[1][3] = c_yaw * t172 + s_yaw * t169;
-    h[1][4] = c_yaw * t266 + s_yaw * t263;
-    h[1][5] = c_yaw * t338 + s_yaw * t335;
-    h[1][6] = c_yaw * t358 + s_yaw * c_pitch * s_a1_q1 * t356;
-    h[1][7] = c_yaw * t380 + s_yaw * t378;
-    h[1][8] = c_yaw * t393 + s_yaw * t391;
-    h[1][9] = c_yaw * t404 + s_yaw * c_pitch * s_a2_q1 * t402;
-    h[1][10] = c_yaw * t426 + s_yaw * t424;
-    h[1][11] = c_yaw * t440 + s_yaw * t438;
-    h[2][2] = c_roll * t93 + s_roll * t92;
-    h[2][3] = c_roll * t171 + s_roll * t170;
-    h[2][4] = c_roll * t265 + s_roll * t264;
-    h[2][5] = c_roll * t337 + s_roll * t336;
-    h[2][6] = -c_roll * s_pitch * s_a1_q1 * t356 + s_roll * c_a1_q1 * t357;
-    h[2][7] = c_roll * t379 + s_roll * s_a1_q1 * t377;
-    h[2][8] = c_roll * t392 + s_roll * s_a1_q1 * t390;
-    h[2][9] = -c_roll * s_pitch * s_a2_q1 * t402 + s_roll * c_a2_q1 * t403;
-    h[2][10] = c_roll * t425 + s_roll * s_a2_q1 * t423;
-    h[2][11] = c_roll * t439 + s_roll * s_a2_q1 * t437;
+                * (-3000.0 * s_yaw * c_roll
+                    + (180.0 * c_a2_q1 * t34 + s_a2_q1 * t33 + 180.0 * c_a1_q1 * t36
+                        + s_a1_q1 * t35)) - s_roll * (c_pitch * t32 - s_pitch * t37));
+    h[0][1] = c_yaw * t59 - s_yaw * t60;
+    h[0][2] = c_yaw * t70 - s_yaw * t73;
+    h[0][3] = c_yaw * t134 - s_yaw * t137;
+    h[0][4] = c_yaw * t208 - s_yaw * t211;
+    h[0][5] = c_yaw * t268 - s_yaw * t271;
+    h[0][6] = -c_yaw * t289 - s_yaw * t291;
+    h[0][7] = c_yaw * t305 - s_yaw * t307;
+    h[0][8] = c_yaw * t315 - s_yaw * t317;
+    h[0][9] = -c_yaw * t327 - s_yaw * t329;
+    h[0][10] = c_yaw * t343 - s_yaw * t345;
+    h[0][11] = c_yaw * t353 - s_yaw * t355;
+    h[1][1] = c_yaw * t60 + s_yaw * t59;
+    h[1][2] = c_yaw * t73 + s_yaw * t70;
+    h[1][3] = c_yaw * t137 + s_yaw * t134;
+    h[1][4] = c_yaw * t211 + s_yaw * t208;
+    h[1][5] = c_yaw * t271 + s_yaw * t268;
+    h[1][6] = c_yaw * t291 - s_yaw * t289;
+    h[1][7] = c_yaw * t307 + s_yaw * t305;
+    h[1][8] = c_yaw * t317 + s_yaw * t315;
+    h[1][9] = c_yaw * t329 - s_yaw * t327;
+    h[1][10] = c_yaw * t345 + s_yaw * t343;
+    h[1][11] = c_yaw * t355 + s_yaw * t353;
+    h[2][2] = c_roll * t72 + s_roll * t71;
+    h[2][3] = c_roll * t136 + s_roll * t135;
+    h[2][4] = c_roll * t210 + s_roll * t209;
+    h[2][5] = c_roll * t270 + s_roll * t269;
+    h[2][6] = c_roll * t290 + s_roll * c_a1_q1 * t288;
+    h[2][7] = c_roll * t306 + s_roll * s_a1_q1 * t304;
+    h[2][8] = c_roll * t316 + s_roll * s_a1_q1 * t314;
+    h[2][9] = c_roll * t328 + s_roll * c_a2_q1 * t326;
+    h[2][10] = c_roll * t344 + s_roll * s_a2_q1 * t342;
+    h[2][11] = c_roll * t354 + s_roll * s_a2_q1 * t352;
     h[3][3] = c_roll * c_pitch
-        * (1300.0 * c_roll * c_pitch + 0.5 * t170 + c_a2_q2 * t174
-            - s_a2_q2 * s_a2_q3 * t173 + c_a1_q2 * t176 - s_a1_q2 * s_a1_q3 * t175
-            + 0.25 * (t148 + t153 - t162 - t167))
+        * (1300.0 * c_roll * c_pitch + 0.5 * t135
+            + (c_a2_q2 * t139 - s_a2_q2 * s_a2_q3 * t138)
+            + (c_a1_q2 * t141 - s_a1_q2 * s_a1_q3 * t140) + 0.25 * (t120 - t132))
         + s_roll
-            * (1050.0 * s_roll + 0.1 * t168
-                + c_a2_q1 * (18.0 * t22 - t179 - t178 - t114 + t116 + t177 + t150 + t151)
-                + s_a2_q1 * t180
-                + c_a1_q1 * (18.0 * t10 - t183 - t182 - t132 + t134 + t181 + t164 + t165)
-                + s_a1_q1 * t184 + 0.5 * (-t97 - t99 - t118 + t120 - t136 + t138))
+            * (1050.0 * s_roll + 0.1 * t133 + c_a2_q1 * t143 + s_a2_q1 * t144
+                + c_a1_q1 * t146 + s_a1_q1 * t147 + 0.5 * (-t92 - t107))
         - c_roll * s_pitch
-            * (-270.0 * c_roll * s_pitch - 0.1 * t170
-                + s_a2_q1
-                    * (t114 - t116 - t150 - t151 - 10.0 * t22 - 8.0 * t22 - t177 + t178
-                        + t179) + c_a2_q1 * t180
-                + s_a1_q1
-                    * (t132 - t134 - t164 - t165 - 10.0 * t10 - 8.0 * t10 - t181 + t182
-                        + t183) + c_a1_q1 * t184
-                + 0.25 * (-t97 + t99 - t118 + t120 + t136 - t138));
-    h[3][4] = c_roll * c_pitch * t271
+            * (-270.0 * c_roll * s_pitch - 0.1 * t135 + c_a2_q1 * t144 + c_a1_q1 * t147
+                + 0.25 * (-t92 + t107) - s_a2_q1 * t143 - s_a1_q1 * t146);
+    h[3][4] = c_roll * c_pitch * t216
         + s_roll
-            * (0.1 * t262
-                + c_a2_q1
-                    * (-18.0 * c_pitch * s_a2_q1 - t274 - t273 - t198 + t200 + t272
-                        + t239 + t240) + s_a2_q1 * t275
-                + c_a1_q1
-                    * (-18.0 * c_pitch * s_a1_q1 - t278 - t277 - t216 + t218 + t276
-                        + t258 + t259) + s_a1_q1 * t279
-                + 0.5 * (-t202 + t204 - t220 + t222)) - c_roll * s_pitch * t280;
-    h[3][5] = c_roll * c_pitch * t343 + s_roll * t350 - c_roll * s_pitch * t351;
-    h[3][6] = c_roll * c_pitch * t363 + s_roll * t365 - c_roll * s_pitch * t366;
-    h[3][7] = c_roll * c_pitch * t381 + s_roll * t383 - c_roll * s_pitch * t384;
-    h[3][8] = c_roll * c_pitch * t394 + s_roll * t396 - c_roll * s_pitch * t397;
-    h[3][9] = c_roll * c_pitch * t409 + s_roll * t411 - c_roll * s_pitch * t412;
-    h[3][10] = c_roll * c_pitch * t427 + s_roll * t430 - c_roll * s_pitch * t431;
-    h[3][11] = c_roll * c_pitch * t441 + s_roll * t444 - c_roll * s_pitch * t445;
-    h[4][4] = s_pitch * t271 + c_pitch * t280;
-    h[4][5] = s_pitch * t343 + c_pitch * t351;
-    h[4][6] = s_pitch * t363 + c_pitch * t366;
-    h[4][7] = s_pitch * t381 + c_pitch * t384;
-    h[4][8] = s_pitch * t394 + c_pitch * t397;
-    h[4][9] = s_pitch * t409 + c_pitch * t412;
-    h[4][10] = s_pitch * t427 + c_pitch * t431;
-    h[4][11] = s_pitch * t441 + c_pitch * t445;
-    h[5][5] = t350;
-    h[5][6] = t365;
-    h[5][7] = t383;
-    h[5][8] = t396;
-    h[5][9] = t411;
-    h[5][10] = t430;
-    h[5][11] = t444;
-    h[6][6] = t361 - t362;
-    h[7][7] = -t382 - t368 + t369 + 22.5;
-    h[7][8] = t395 + 17.5;
+            * (0.1 * t207 + c_a2_q1 * t218 + s_a2_q1 * t219 + c_a1_q1 * t221
+                + s_a1_q1 * t222 + 0.5 * (-t163 - t177)) - c_roll * s_pitch * t223;
+    h[3][5] = c_roll * c_pitch * t276 + s_roll * t283 - c_roll * s_pitch * t284;
+    h[3][6] = c_roll * c_pitch * t295 + s_roll * t297 - c_roll * s_pitch * t298;
+    h[3][7] = c_roll * c_pitch * t308 + s_roll * t311 - c_roll * s_pitch * t312;
+    h[3][8] = c_roll * c_pitch * t318 + s_roll * t321 - c_roll * s_pitch * t322;
+    h[3][9] = c_roll * c_pitch * t333 + s_roll * t335 - c_roll * s_pitch * t336;
+    h[3][10] = c_roll * c_pitch * t346 + s_roll * t349 - c_roll * s_pitch * t350;
+    h[3][11] = c_roll * c_pitch * t356 + s_roll * t359 - c_roll * s_pitch * t360;
+    h[4][4] = s_pitch * t216 + c_pitch * t223;
+    h[4][5] = s_pitch * t276 + c_pitch * t284;
+    h[4][6] = s_pitch * t295 + c_pitch * t298;
+    h[4][7] = s_pitch * t308 + c_pitch * t312;
+    h[4][8] = s_pitch * t318 + c_pitch * t322;
+    h[4][9] = s_pitch * t333 + c_pitch * t336;
+    h[4][10] = s_pitch * t346 + c_pitch * t350;
+    h[4][11] = s_pitch * t356 + c_pitch * t360;
+    h[5][5] = t283;
+    h[5][6] = t297;
+    h[5][7] = t311;
+    h[5][8] = t321;
+    h[5][9] = t335;
+    h[5][10] = t349;
+    h[5][11] = t359;
+    h[6][6] = t294;
+    h[7][7] = t309;
+    h[7][8] = t319 + 17.5;
     h[8][8] = 17.5;
-    h[9][9] = t407 - t408;
-    h[10][10] = -t428 - t414 + t415 + 22.5;
-    h[10][11] = t442 + 17.5;
+    h[9][9] = t332;
+    h[10][10] = t347;
+    h[10][11] = t357 + 17.5;
     h[11][11] = 17.5;
     h[1][0] = h[0][1];
     h[2][0] = h[0][2];
@@ -784,493 +669,353 @@ pub fn velocity_terms(
     let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let t2 = t1 * c_roll;
-    let t3 = z_dot * s_roll;
-    let t4 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = t1 * c_roll + z_dot * s_roll;
+    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let t5 = roll_dot * s_pitch;
-    let t6 = yaw_dot * c_roll * c_pitch;
-    let w_platform_z = t5 + t6;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t7 = t0 * c_pitch;
-    let t8 = t4 * s_pitch;
-    let t9 = t0 * s_pitch;
-    let t10 = t4 * c_pitch;
-    let t11 = 0.1 * w_platform_y;
-    let t12 = 0.25 * w_platform_z;
-    let t13 = 0.25 * w_platform_x;
-    let t14 = 0.5 * w_platform_y;
-    let t15 = t7 - t8 + t11 - t12;
-    let t16 = t2 + t3 + 0.5 * w_platform_z - 0.1 * w_platform_x;
-    let v_a1_q1_z = t9 + t10 + t13 - t14;
+    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
+    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
+    let t3 = 0.1 * w_platform_y;
+    let t4 = 0.25 * w_platform_z;
+    let t5 = 0.25 * w_platform_x;
+    let t6 = 0.5 * w_platform_y;
+    let t7 = v_platform_x + (-t4 + t3);
+    let t8 = v_platform_y + (-0.1 * w_platform_x + 0.5 * w_platform_z);
+    let v_a1_q1_z = v_platform_z + (t5 - t6);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
-    let t17 = w_platform_x * c_a1_q1;
-    let t18 = w_platform_y * s_a1_q1;
-    let w_a1_q1_x = t17 + t18;
-    let t19 = w_platform_y * c_a1_q1;
-    let t20 = w_platform_x * s_a1_q1;
-    let w_a1_q1_y = t19 - t20;
-    let w_a1_q1_z = t5 + t6 + a1_q1_dot;
-    let t21 = t15 * c_a1_q1;
-    let t22 = t16 * s_a1_q1;
-    let t23 = t16 * c_a1_q1;
-    let t24 = t15 * s_a1_q1;
+    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let v_a1_q1_x = t7 * c_a1_q1 + t8 * s_a1_q1;
+    let v_a1_q1_y = t8 * c_a1_q1 - t7 * s_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let t25 = w_a1_q1_x * s_a1_q2;
-    let t26 = w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_z = t25 + t26;
-    let w_a1_q2_y = t19 - t20 + a1_q2_dot;
-    let t27 = t19 - t20 + t21 + t22;
-    let v_a1_q2_x = c_a1_q2 * t27 - v_a1_q1_z * s_a1_q2;
-    let t28 = s_a1_q2 * t27;
-    let t29 = v_a1_q1_z * c_a1_q2;
+    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t9 = w_a1_q1_y + v_a1_q1_x;
+    let v_a1_q2_y = -w_a1_q1_x + v_a1_q1_y;
+    let v_a1_q2_x = c_a1_q2 * t9 - v_a1_q1_z * s_a1_q2;
+    let v_a1_q2_z = s_a1_q2 * t9 + v_a1_q1_z * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = t19 - t20 + a1_q2_dot + a1_q3_dot;
-    let t30 = -t19 + t20 - a1_q2_dot + t28 + t29;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t30;
-    let t31 = t7 - t8 + t11 + t12;
-    let v_a2_q1_z = t9 + t10 - t13 - t14;
+    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+    let t10 = -w_a1_q2_y + v_a1_q2_z;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t10;
+    let t11 = v_platform_x + (t4 + t3);
+    let v_a2_q1_z = v_platform_z + (-t5 - t6);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t32 = w_platform_x * c_a2_q1;
-    let t33 = w_platform_y * s_a2_q1;
-    let w_a2_q1_x = t32 + t33;
-    let t34 = w_platform_y * c_a2_q1;
-    let t35 = w_platform_x * s_a2_q1;
-    let w_a2_q1_y = t34 - t35;
-    let w_a2_q1_z = t5 + t6 + a2_q1_dot;
-    let t36 = t31 * c_a2_q1;
-    let t37 = t16 * s_a2_q1;
-    let t38 = t16 * c_a2_q1;
-    let t39 = t31 * s_a2_q1;
+    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let v_a2_q1_x = t11 * c_a2_q1 + t8 * s_a2_q1;
+    let v_a2_q1_y = t8 * c_a2_q1 - t11 * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let t40 = w_a2_q1_x * s_a2_q2;
-    let t41 = w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_z = t40 + t41;
-    let w_a2_q2_y = t34 - t35 + a2_q2_dot;
-    let t42 = t34 - t35 + t36 + t37;
-    let v_a2_q2_x = c_a2_q2 * t42 - v_a2_q1_z * s_a2_q2;
-    let t43 = s_a2_q2 * t42;
-    let t44 = v_a2_q1_z * c_a2_q2;
+    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t12 = w_a2_q1_y + v_a2_q1_x;
+    let v_a2_q2_y = -w_a2_q1_x + v_a2_q1_y;
+    let v_a2_q2_x = c_a2_q2 * t12 - v_a2_q1_z * s_a2_q2;
+    let v_a2_q2_z = s_a2_q2 * t12 + v_a2_q1_z * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = t34 - t35 + a2_q2_dot + a2_q3_dot;
-    let t45 = -t34 + t35 - a2_q2_dot + t43 + t44;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t45;
-    let t46 = 0.5 * w_a1_q1_y + t21 + t22;
-    let t47 = -0.5 * w_a1_q1_x + t23 - t24;
-    let t48 = -t17 - t18 + t23 - t24 + 0.5 * w_a1_q2_z;
-    let t49 = -0.5 * w_a1_q2_y + t28 + t29;
-    let t50 = -t17 - t18 + t23 - t24 + t25 + t26 + 0.5 * w_a1_q3_z;
-    let t51 = -0.5 * w_a1_q3_y + v_a1_q2_x * s_a1_q3 + c_a1_q3 * t30;
-    let t52 = 0.5 * w_a2_q1_y + t36 + t37;
-    let t53 = -0.5 * w_a2_q1_x + t38 - t39;
-    let t54 = -t32 - t33 + t38 - t39 + 0.5 * w_a2_q2_z;
-    let t55 = -0.5 * w_a2_q2_y + t43 + t44;
-    let t56 = -t32 - t33 + t38 - t39 + t40 + t41 + 0.5 * w_a2_q3_z;
-    let t57 = -0.5 * w_a2_q3_y + v_a2_q2_x * s_a2_q3 + c_a2_q3 * t45;
-    let t58 = c_roll * pitch_dot * c_pitch;
-    let t59 = roll_dot * s_roll * s_pitch;
-    let t60 = 0.5 * roll_dot * c_roll;
-    let t61 = 0.1 * roll_dot * s_roll * c_pitch;
-    let t62 = 0.1 * c_roll * pitch_dot * s_pitch;
-    let t63 = 5.0 * w_a2_q3_y;
-    let t64 = 50.0 * t56;
-    let t65 = 5.0 * w_a2_q2_y;
-    let t66 = 50.0 * t54;
-    let t67 = 8.0 * w_a2_q1_y;
-    let t68 = 80.0 * v_a2_q1_z;
-    let t69 = 80.0 * t53;
-    let t70 = 40.0 * t52;
-    let t71 = 5.0 * w_a1_q3_y;
-    let t72 = 50.0 * t50;
-    let t73 = 5.0 * w_a1_q2_y;
-    let t74 = 50.0 * t48;
-    let t75 = 8.0 * w_a1_q1_y;
-    let t76 = 80.0 * v_a1_q1_z;
-    let t77 = 80.0 * t47;
-    let t78 = 40.0 * t46;
-    let t79 = 270.0 * w_platform_x;
-    let t80 = 3000.0 * (t7 - t8);
-    let t81 = 50.0 * c_a2_q3 * t57;
-    let t82 = 50.0 * s_a2_q3 * v_a2_q3_x;
-    let t83 = 25.0 * t57;
-    let t84 = 5.0 * w_a2_q3_z + 25.0 * t56;
-    let t85 = 50.0 * t55 + t81 - t82;
-    let t86 = c_a2_q2 * t85;
-    let t87 = s_a2_q2 * t85;
-    let t88 = 50.0 * v_a2_q2_x + 50.0 * s_a2_q3 * t57 + 50.0 * c_a2_q3 * v_a2_q3_x;
-    let t89 = c_a2_q2 * t88;
-    let t90 = 25.0 * t55;
-    let t91 = t64 + 5.0 * w_a2_q2_z + 25.0 * t54 + c_a2_q3 * t84;
-    let t92 = -t69 - t66 - t64;
-    let t93 = s_a2_q1 * t92;
-    let t94 = t69 + t66 + t64;
-    let t95 = c_a2_q1 * t94;
-    let t96 = 80.0 * t52 + t87 + t89;
-    let t97 = s_a2_q1 * t96;
-    let t98 = c_a2_q1 * t96;
-    let t99 = t81 - t82 - (t63 - t83) - (t87 + t89) - (t65 - t90) - (t67 + t70);
-    let t100 = s_a2_q1 * t99;
-    let t101 = t63 + t65 + t67 + t70 - (t81 - t82) - t83 + t87 + t89 - t90;
-    let t102 = -t66 - t64 + 8.0 * w_a2_q1_x + s_a2_q2 * t91 + c_a2_q2 * s_a2_q3 * t84
-        - 40.0 * t53;
-    let t103 = c_a2_q1 * t102;
-    let t104 = s_a2_q2 * t88;
-    let t105 = t68 + t86 - t104;
-    let t106 = 50.0 * c_a1_q3 * t51;
-    let t107 = 50.0 * s_a1_q3 * v_a1_q3_x;
-    let t108 = 25.0 * t51;
-    let t109 = 5.0 * w_a1_q3_z + 25.0 * t50;
-    let t110 = 50.0 * t49 + t106 - t107;
-    let t111 = c_a1_q2 * t110;
-    let t112 = s_a1_q2 * t110;
-    let t113 = 50.0 * v_a1_q2_x + 50.0 * s_a1_q3 * t51 + 50.0 * c_a1_q3 * v_a1_q3_x;
-    let t114 = c_a1_q2 * t113;
-    let t115 = 25.0 * t49;
-    let t116 = t72 + 5.0 * w_a1_q2_z + 25.0 * t48 + c_a1_q3 * t109;
-    let t117 = -t77 - t74 - t72;
-    let t118 = s_a1_q1 * t117;
-    let t119 = t77 + t74 + t72;
-    let t120 = c_a1_q1 * t119;
-    let t121 = 80.0 * t46 + t112 + t114;
-    let t122 = s_a1_q1 * t121;
-    let t123 = c_a1_q1 * t121;
-    let t124 = t106 - t107 - (t71 - t108) - (t112 + t114) - (t73 - t115) - (t75 + t78);
-    let t125 = s_a1_q1 * t124;
-    let t126 = t71 + t73 + t75 + t78 - (t106 - t107) - t108 + t112 + t114 - t115;
-    let t127 = -t74 - t72 + 8.0 * w_a1_q1_x + s_a1_q2 * t116 + c_a1_q2 * s_a1_q3 * t109
-        - 40.0 * t47;
-    let t128 = c_a1_q1 * t127;
-    let t129 = s_a1_q2 * t113;
-    let t130 = t95 + t97 + t120 + t122;
-    let t131 = t118 + t123;
-    let t132 = 0.25 * (t76 - t105 + t111 - t129);
-    let t133 = 3000.0 * (t9 + t10) + t68 + t76 + t86 - t104 + t111 - t129;
-    let t134 = -t80 - (t93 + t98) - t131;
-    let t135 = t80 + t93 + t98 + t118 + t123;
-    let p_pitch = 1050.0 * w_platform_y + c_a2_q1 * t101 + s_a2_q1 * t102
-        + c_a1_q1 * t126 + s_a1_q1 * t127 + 0.5 * (-t105 - (t76 + t111 - t129))
-        + 0.1 * (t93 + t98 + t118 + t123);
-    let t136 = 1300.0 * w_platform_z + c_a2_q2 * t91 - s_a2_q2 * s_a2_q3 * t84
-        + c_a1_q2 * t116 - s_a1_q2 * s_a1_q3 * t109 + 0.5 * t130
-        + 0.25 * (t93 + t98 - t131);
-    let t137 = 0.1 * t130;
-    let t138 = t79 + t100 + t103 + t125 + t128 - t137 + t132;
-    let t139 = t79 + t100 + t103 + t125 + t128 + t132 - t137;
-    let t140 = c_pitch * t133 + s_pitch * t134;
-    let t141 = 3000.0 * (t2 + t3) + t95 + t97 + t120 + t122;
-    let t142 = c_roll * t141 - s_roll * t140;
-    let t143 = s_pitch * t133 + c_pitch * t135;
-    let t144 = 9000.0 * (-z_dot + hd_rear_right - t58 + t59 + t60 - t61 - t62);
-    let t145 = 9000.0 * (-z_dot + hd_rear_left - t58 + t59 - t60 - t61 - t62);
-    let t146 = 9000.0 * (-z_dot + hd_front_right + t58 - t59 + t60 - t61 - t62);
-    let t147 = 9000.0 * (-z_dot + hd_front_left + t58 - t59 - t60 - t61 - t62);
-    let t148 = -t147 - t146 - t145 - t144;
-    let t149 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t150 = s_pitch * t149;
-    let t151 = t0 * pitch_dot * c_pitch;
-    let t152 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t153 = -z_dot * roll_dot * s_roll - s_roll * t152 - t1 * roll_dot * c_roll;
-    let t154 = c_pitch * t153;
-    let t155 = t4 * pitch_dot * s_pitch;
-    let t156 = -roll_dot * pitch_dot * s_pitch - yaw_dot * c_roll * pitch_dot * c_pitch
-        + yaw_dot * roll_dot * s_roll * s_pitch;
-    let t157 = 0.25 * t156;
-    let t158 = 0.5 * yaw_dot * roll_dot * c_roll;
-    let t159 = t150 + t151 + t154 - t155 - t157 - t158;
-    let t160 = 80.0 * t159;
-    let t161 = t150 + t151 + t154 - t155 + t157 - t158;
-    let t162 = 80.0 * t161;
-    let t163 = yaw_dot * roll_dot * c_roll * c_a2_q1;
-    let t164 = w_platform_y * a2_q1_dot * s_a2_q1;
-    let t165 = s_a2_q1 * t156;
-    let t166 = w_platform_x * a2_q1_dot * c_a2_q1;
-    let t167 = t163 - t164 - t165 - t166;
-    let t168 = 0.5 * t167;
-    let t169 = a2_q2_dot * c_a2_q2 * t42;
-    let t170 = c_pitch * t149;
-    let t171 = t0 * pitch_dot * s_pitch;
-    let t172 = s_pitch * t153;
-    let t173 = t4 * pitch_dot * c_pitch;
-    let t174 = 0.1 * yaw_dot * roll_dot * c_roll;
-    let t175 = roll_dot * pitch_dot * c_pitch - yaw_dot * roll_dot * s_roll * c_pitch
-        - yaw_dot * c_roll * pitch_dot * s_pitch;
-    let t176 = 0.25 * t175;
-    let t177 = t174 + t170 - t171 - t172 - t173 + t176;
-    let t178 = c_a2_q1 * t177;
-    let t179 = t31 * a2_q1_dot * s_a2_q1;
-    let t180 = c_roll * t152;
-    let t181 = t1 * roll_dot * s_roll;
-    let t182 = z_dot * roll_dot * c_roll;
-    let t183 = -0.1 * t156 + 0.5 * t175 + t180 - t181 + t182;
-    let t184 = s_a2_q1 * t183;
-    let t185 = t16 * a2_q1_dot * c_a2_q1;
-    let t186 = t163 - t164 - t165 - t166 + t178 - t179 + t184 + t185;
-    let t187 = s_a2_q2 * t186;
-    let t188 = c_a2_q2 * t159;
-    let t189 = v_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t190 = -t168 + t169 + t187 + t188 - t189;
-    let t191 = c_a2_q2 * t186 - a2_q2_dot * s_a2_q2 * t42 - s_a2_q2 * t159
-        - v_a2_q1_z * a2_q2_dot * c_a2_q2;
-    let t192 = -t163 + t164 + t165 + t166 + t169 + t187 + t188 - t189;
-    let t193 = -t168 + s_a2_q3 * t191 + v_a2_q2_x * a2_q3_dot * c_a2_q3 + c_a2_q3 * t192
-        - a2_q3_dot * s_a2_q3 * t45;
-    let t194 = 50.0 * c_a2_q3 * t193;
-    let t195 = 50.0 * a2_q3_dot * s_a2_q3 * t57;
-    let t196 = 50.0 * a2_q3_dot * c_a2_q3 * v_a2_q3_x;
-    let t197 = c_a2_q3 * t191 - v_a2_q2_x * a2_q3_dot * s_a2_q3
-        - a2_q3_dot * c_a2_q3 * t45 - s_a2_q3 * t192;
-    let t198 = 50.0 * s_a2_q3 * t197;
-    let t199 = 50.0 * t190 + t194 - t195 - t196 - t198;
-    let t200 = c_a2_q2 * t199;
-    let t201 = a2_q2_dot * s_a2_q2 * t85;
-    let t202 = a2_q2_dot * c_a2_q2 * t88;
-    let t203 = 50.0 * t191 + 50.0 * a2_q3_dot * c_a2_q3 * t57 + 50.0 * s_a2_q3 * t193
-        + 50.0 * c_a2_q3 * t197 - 50.0 * a2_q3_dot * s_a2_q3 * v_a2_q3_x;
-    let t204 = s_a2_q2 * t203;
-    let t205 = yaw_dot * roll_dot * c_roll * c_a1_q1;
-    let t206 = w_platform_y * a1_q1_dot * s_a1_q1;
-    let t207 = s_a1_q1 * t156;
-    let t208 = w_platform_x * a1_q1_dot * c_a1_q1;
-    let t209 = t205 - t206 - t207 - t208;
-    let t210 = 0.5 * t209;
-    let t211 = a1_q2_dot * c_a1_q2 * t27;
-    let t212 = t174 + t170 - t171 - t172 - t173 - t176;
-    let t213 = c_a1_q1 * t212;
-    let t214 = t15 * a1_q1_dot * s_a1_q1;
-    let t215 = s_a1_q1 * t183;
-    let t216 = t16 * a1_q1_dot * c_a1_q1;
-    let t217 = t205 - t206 - t207 - t208 + t213 - t214 + t215 + t216;
-    let t218 = s_a1_q2 * t217;
-    let t219 = c_a1_q2 * t161;
-    let t220 = v_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t221 = -t210 + t211 + t218 + t219 - t220;
-    let t222 = c_a1_q2 * t217 - a1_q2_dot * s_a1_q2 * t27 - s_a1_q2 * t161
-        - v_a1_q1_z * a1_q2_dot * c_a1_q2;
-    let t223 = -t205 + t206 + t207 + t208 + t211 + t218 + t219 - t220;
-    let t224 = -t210 + s_a1_q3 * t222 + v_a1_q2_x * a1_q3_dot * c_a1_q3 + c_a1_q3 * t223
-        - a1_q3_dot * s_a1_q3 * t30;
-    let t225 = 50.0 * c_a1_q3 * t224;
-    let t226 = 50.0 * a1_q3_dot * s_a1_q3 * t51;
-    let t227 = 50.0 * a1_q3_dot * c_a1_q3 * v_a1_q3_x;
-    let t228 = c_a1_q3 * t222 - v_a1_q2_x * a1_q3_dot * s_a1_q3
-        - a1_q3_dot * c_a1_q3 * t30 - s_a1_q3 * t223;
-    let t229 = 50.0 * s_a1_q3 * t228;
-    let t230 = 50.0 * t221 + t225 - t226 - t227 - t229;
-    let t231 = c_a1_q2 * t230;
-    let t232 = a1_q2_dot * s_a1_q2 * t110;
-    let t233 = a1_q2_dot * c_a1_q2 * t113;
-    let t234 = 50.0 * t222 + 50.0 * a1_q3_dot * c_a1_q3 * t51 + 50.0 * s_a1_q3 * t224
-        + 50.0 * c_a1_q3 * t228 - 50.0 * a1_q3_dot * s_a1_q3 * v_a1_q3_x;
-    let t235 = s_a1_q2 * t234;
-    let t236 = 3000.0 * (t150 + t151 + t154 - t155) + t160 + t162 + t200 - t201 - t202
-        - t204 + t231 - t232 - t233 - t235;
-    let t237 = 3000.0 * (t170 - t171 - t172 - t173);
-    let t238 = a2_q1_dot * c_a2_q1 * t92;
-    let t239 = c_a2_q1 * t156;
-    let t240 = w_platform_x * a2_q1_dot * s_a2_q1;
-    let t241 = yaw_dot * roll_dot * c_roll * s_a2_q1;
-    let t242 = w_platform_y * a2_q1_dot * c_a2_q1;
-    let t243 = t239 - t240 + t241 + t242;
-    let t244 = c_a2_q1 * t183;
-    let t245 = t16 * a2_q1_dot * s_a2_q1;
-    let t246 = s_a2_q1 * t177;
-    let t247 = t31 * a2_q1_dot * c_a2_q1;
-    let t248 = -0.5 * t243 + t244 - t245 - t246 - t247;
-    let t249 = 80.0 * t248;
-    let t250 = s_a2_q2 * t243;
-    let t251 = w_a2_q1_x * a2_q2_dot * c_a2_q2;
-    let t252 = c_a2_q2 * t175;
-    let t253 = w_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t254 = t250 + t251 + t252 - t253;
-    let t255 = -t239 + t240 - t241 - t242 + t244 - t245 - t246 - t247 + 0.5 * t254;
-    let t256 = 50.0 * t255;
-    let t257 = s_a2_q3
-        * (c_a2_q2 * t243 - w_a2_q1_x * a2_q2_dot * s_a2_q2 - s_a2_q2 * t175
-            - w_a2_q1_z * a2_q2_dot * c_a2_q2) + w_a2_q2_x * a2_q3_dot * c_a2_q3
-        + c_a2_q3 * t254 - w_a2_q2_z * a2_q3_dot * s_a2_q3;
-    let t258 = -t239 + t240 - t241 - t242 + t244 - t245 - t246 - t247 + t250 + t251
-        + t252 - t253 + 0.5 * t257;
-    let t259 = 50.0 * t258;
-    let t260 = s_a2_q1 * (-t249 - t256 - t259);
-    let t261 = t168 + t178 - t179 + t184 + t185;
-    let t262 = a2_q2_dot * c_a2_q2 * t85;
-    let t263 = s_a2_q2 * t199;
-    let t264 = c_a2_q2 * t203;
-    let t265 = a2_q2_dot * s_a2_q2 * t88;
-    let t266 = 80.0 * t261 + t262 + t263 + t264 - t265;
-    let t267 = c_a2_q1 * t266;
-    let t268 = a2_q1_dot * s_a2_q1 * t96;
-    let t269 = a1_q1_dot * c_a1_q1 * t117;
-    let t270 = c_a1_q1 * t156;
-    let t271 = w_platform_x * a1_q1_dot * s_a1_q1;
-    let t272 = yaw_dot * roll_dot * c_roll * s_a1_q1;
-    let t273 = w_platform_y * a1_q1_dot * c_a1_q1;
-    let t274 = t270 - t271 + t272 + t273;
-    let t275 = c_a1_q1 * t183;
-    let t276 = t16 * a1_q1_dot * s_a1_q1;
-    let t277 = s_a1_q1 * t212;
-    let t278 = t15 * a1_q1_dot * c_a1_q1;
-    let t279 = -0.5 * t274 + t275 - t276 - t277 - t278;
-    let t280 = 80.0 * t279;
-    let t281 = s_a1_q2 * t274;
-    let t282 = w_a1_q1_x * a1_q2_dot * c_a1_q2;
-    let t283 = c_a1_q2 * t175;
-    let t284 = w_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t285 = t281 + t282 + t283 - t284;
-    let t286 = -t270 + t271 - t272 - t273 + t275 - t276 - t277 - t278 + 0.5 * t285;
-    let t287 = 50.0 * t286;
-    let t288 = s_a1_q3
-        * (c_a1_q2 * t274 - w_a1_q1_x * a1_q2_dot * s_a1_q2 - s_a1_q2 * t175
-            - w_a1_q1_z * a1_q2_dot * c_a1_q2) + w_a1_q2_x * a1_q3_dot * c_a1_q3
-        + c_a1_q3 * t285 - w_a1_q2_z * a1_q3_dot * s_a1_q3;
-    let t289 = -t270 + t271 - t272 - t273 + t275 - t276 - t277 - t278 + t281 + t282
-        + t283 - t284 + 0.5 * t288;
-    let t290 = 50.0 * t289;
-    let t291 = s_a1_q1 * (-t280 - t287 - t290);
-    let t292 = t210 + t213 - t214 + t215 + t216;
-    let t293 = a1_q2_dot * c_a1_q2 * t110;
-    let t294 = s_a1_q2 * t230;
-    let t295 = c_a1_q2 * t234;
-    let t296 = a1_q2_dot * s_a1_q2 * t113;
-    let t297 = 80.0 * t292 + t293 + t294 + t295 - t296;
-    let t298 = c_a1_q1 * t297;
-    let t299 = a1_q1_dot * s_a1_q1 * t121;
-    let t300 = pitch_dot * c_pitch * t133 + s_pitch * t236
-        + c_pitch * (t237 + t238 + t260 + t267 - t268 + t269 + t291 + t298 - t299)
-        - pitch_dot * s_pitch * t135;
-    let t301 = c_a2_q1 * (t249 + t256 + t259);
-    let t302 = a2_q1_dot * s_a2_q1 * t94;
-    let t303 = a2_q1_dot * c_a2_q1 * t96;
-    let t304 = s_a2_q1 * t266;
-    let t305 = c_a1_q1 * (t280 + t287 + t290);
-    let t306 = a1_q1_dot * s_a1_q1 * t119;
-    let t307 = a1_q1_dot * c_a1_q1 * t121;
-    let t308 = s_a1_q1 * t297;
-    let t309 = 3000.0 * (t180 - t181 + t182) + t301 - t302 + t303 + t304 + t305 - t306
-        + t307 + t308;
-    let t310 = c_pitch * t236 - pitch_dot * s_pitch * t133 + pitch_dot * c_pitch * t134
-        + s_pitch * (-t237 - t238 - t260 - t267 + t268 - t269 - t291 - t298 + t299);
-    let t311 = c_roll * t309 - roll_dot * s_roll * t141 - roll_dot * c_roll * t140
-        - s_roll * t310;
-    let t312 = 5.0 * t257 + 25.0 * t258;
-    let t313 = 5.0 * t254 + 25.0 * t255 + t259 + c_a2_q3 * t312
-        - a2_q3_dot * s_a2_q3 * t84;
-    let t314 = c_a2_q2 * t313;
-    let t315 = a2_q2_dot * s_a2_q2 * t91;
-    let t316 = a2_q2_dot * c_a2_q2 * s_a2_q3 * t84;
-    let t317 = s_a2_q2 * a2_q3_dot * c_a2_q3 * t84;
-    let t318 = s_a2_q2 * s_a2_q3 * t312;
-    let t319 = 5.0 * t288 + 25.0 * t289;
-    let t320 = 5.0 * t285 + 25.0 * t286 + t290 + c_a1_q3 * t319
-        - a1_q3_dot * s_a1_q3 * t109;
-    let t321 = c_a1_q2 * t320;
-    let t322 = a1_q2_dot * s_a1_q2 * t116;
-    let t323 = a1_q2_dot * c_a1_q2 * s_a1_q3 * t109;
-    let t324 = s_a1_q2 * a1_q3_dot * c_a1_q3 * t109;
-    let t325 = s_a1_q2 * s_a1_q3 * t319;
-    let t326 = t301 - t302 + t303 + t304 + t305 - t306 + t307 + t308;
-    let t327 = 1300.0 * t175 + t314 - t315 - t316 - t317 - t318 + t321 - t322 - t323
-        - t324 - t325 + 0.5 * t326
-        + 0.25 * (t238 + t260 + t267 - t268 - t269 - t291 - t298 + t299);
-    let t328 = 1050.0 * yaw_dot * roll_dot * c_roll;
-    let t329 = 40.0 * t261;
-    let t330 = 25.0 * t193;
-    let t331 = 25.0 * t190;
-    let t332 = c_a2_q1
-        * (18.0 * t167 - t331 - t330 - t194 + t195 + t196 + t198 + t329 + t262 + t263
-            + t264 - t265);
-    let t333 = a2_q1_dot * s_a2_q1 * t101;
-    let t334 = a2_q1_dot * c_a2_q1 * t102;
-    let t335 = 8.0 * t243 - 40.0 * t248 - t256 - t259 + a2_q2_dot * c_a2_q2 * t91
-        + s_a2_q2 * t313 + c_a2_q2 * a2_q3_dot * c_a2_q3 * t84 + c_a2_q2 * s_a2_q3 * t312
-        - a2_q2_dot * s_a2_q2 * s_a2_q3 * t84;
-    let t336 = s_a2_q1 * t335;
-    let t337 = 40.0 * t292;
-    let t338 = 25.0 * t224;
-    let t339 = 25.0 * t221;
-    let t340 = c_a1_q1
-        * (18.0 * t209 - t339 - t338 - t225 + t226 + t227 + t229 + t337 + t293 + t294
-            + t295 - t296);
-    let t341 = a1_q1_dot * s_a1_q1 * t126;
-    let t342 = a1_q1_dot * c_a1_q1 * t127;
-    let t343 = 8.0 * t274 - 40.0 * t279 - t287 - t290 + a1_q2_dot * c_a1_q2 * t116
-        + s_a1_q2 * t320 + c_a1_q2 * a1_q3_dot * c_a1_q3 * t109
-        + c_a1_q2 * s_a1_q3 * t319 - a1_q2_dot * s_a1_q2 * s_a1_q3 * t109;
-    let t344 = s_a1_q1 * t343;
-    let t345 = 0.5
-        * (-t160 - t162 - t200 + t201 + t202 + t204 - t231 + t232 + t233 + t235);
-    let t346 = 0.1 * (t238 + t260 + t267 - t268 + t269 + t291 + t298 - t299);
-    let t347 = 10.0 * t167;
-    let t348 = 10.0 * t209;
-    let t349 = 270.0 * t156 - 0.1 * t326 + a2_q1_dot * c_a2_q1 * t99
-        + s_a2_q1
-            * (t194 - t195 - t196 - t198 - t262 - t263 - t264 + t265 - t347 - 8.0 * t167
-                - t329 + t330 + t331) + c_a2_q1 * t335 - a2_q1_dot * s_a2_q1 * t102
-        + a1_q1_dot * c_a1_q1 * t124
-        + s_a1_q1
-            * (t225 - t226 - t227 - t229 - t293 - t294 - t295 + t296 - t348 - 8.0 * t209
-                - t337 + t338 + t339) + c_a1_q1 * t343 - a1_q1_dot * s_a1_q1 * t127
-        + 0.25 * (-t160 + t162 - t200 + t201 + t202 + t204 + t231 - t232 - t233 - t235);
-    c[0] = c_yaw * t300 - yaw_dot * s_yaw * t143 - yaw_dot * c_yaw * t142 - s_yaw * t311;
-    c[1] = c_yaw * t311 - yaw_dot * s_yaw * t142 + yaw_dot * c_yaw * t143 + s_yaw * t300;
-    c[2] = -t144 - t145 - t146 - t147 + c_roll * t310 - roll_dot * s_roll * t140
-        + roll_dot * c_roll * t141 + s_roll * t309;
-    c[3] = -c_yaw * (y_dot * t143 - x_dot * t142) + s_yaw * (y_dot * t142 + x_dot * t143)
-        + c_roll * c_pitch * t327 - roll_dot * s_roll * c_pitch * t136
-        - c_roll * pitch_dot * s_pitch * t136 + roll_dot * c_roll * p_pitch
-        + s_roll
-            * (t328 + t332 - t333 + t334 + t336 + t340 - t341 + t342 + t344 + t345
-                + t346) - c_roll * pitch_dot * c_pitch * t138 - c_roll * s_pitch * t349
-        + roll_dot * s_roll * s_pitch * t138;
-    c[4] = -c_roll * (z_dot * t141 + yaw_dot * p_pitch - t1 * t140)
-        + s_roll
-            * (yaw_dot * c_pitch * t136 + z_dot * t140 + t1 * t141
-                - yaw_dot * s_pitch * t138) + 0.1 * s_roll * c_pitch * t148
-        + 0.5 * c_roll * (-t147 + t146 - t145 + t144)
-        + s_roll * s_pitch * (-t147 - t146 + t145 + t144) + pitch_dot * c_pitch * t136
-        + s_pitch * t327 + c_pitch * t349 - pitch_dot * s_pitch * t139;
-    c[5] = -c_pitch * (t0 * t133 + t4 * t134 + roll_dot * t136 - yaw_dot * c_roll * t138)
-        + s_pitch * (t4 * t133 + t0 * t135 + yaw_dot * c_roll * t136 + roll_dot * t139)
-        + 0.1 * c_roll * s_pitch * t148 + c_roll * c_pitch * (t147 + t146 - t145 - t144)
-        + t328 + t332 - t333 + t334 + t336 + t340 - t341 + t342 + t344 + t345 + t346;
-    c[6] = -c_a1_q1
-        * (t15 * t117 + t16 * t121 + w_platform_x * t124 + w_platform_y * t127)
-        + s_a1_q1 * (t16 * t119 + t15 * t121 + w_platform_y * t126 + w_platform_x * t127)
-        + t321 - t322 - t323 - t324 - t325;
-    c[7] = -c_a1_q2
-        * (t27 * t110 + w_a1_q1_x * t116 - v_a1_q1_z * t113 - w_a1_q1_z * s_a1_q3 * t109)
-        + s_a1_q2
-            * (v_a1_q1_z * t110 + t27 * t113 + w_a1_q1_z * t116
-                + w_a1_q1_x * s_a1_q3 * t109) - t225 + t226 + t227 + t229 - t338 - t339
-        + t348;
-    c[8] = -c_a1_q3
-        * (w_a1_q2_x * t109 + 50.0 * v_a1_q2_x * t51 - 50.0 * t30 * v_a1_q3_x)
-        + s_a1_q3 * (w_a1_q2_z * t109 + 50.0 * t30 * t51 + 50.0 * v_a1_q2_x * v_a1_q3_x)
-        + 5.0 * t209 - t338;
-    c[9] = -c_a2_q1 * (t31 * t92 + t16 * t96 + w_platform_x * t99 + w_platform_y * t102)
-        + s_a2_q1 * (t16 * t94 + t31 * t96 + w_platform_y * t101 + w_platform_x * t102)
-        + t314 - t315 - t316 - t317 - t318;
-    c[10] = -c_a2_q2
-        * (t42 * t85 + w_a2_q1_x * t91 - v_a2_q1_z * t88 - w_a2_q1_z * s_a2_q3 * t84)
-        + s_a2_q2
-            * (v_a2_q1_z * t85 + t42 * t88 + w_a2_q1_z * t91 + w_a2_q1_x * s_a2_q3 * t84)
-        - t194 + t195 + t196 + t198 - t330 - t331 + t347;
-    c[11] = -c_a2_q3
-        * (w_a2_q2_x * t84 + 50.0 * v_a2_q2_x * t57 - 50.0 * t45 * v_a2_q3_x)
-        + s_a2_q3 * (w_a2_q2_z * t84 + 50.0 * t45 * t57 + 50.0 * v_a2_q2_x * v_a2_q3_x)
-        + 5.0 * t167 - t330;
+    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+    let t13 = -w_a2_q2_y + v_a2_q2_z;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t13;
+    let t14 = 0.5 * w_a1_q1_y + v_a1_q1_x;
+    let t15 = -0.5 * w_a1_q1_x + v_a1_q1_y;
+    let t16 = 0.5 * w_a1_q2_z + v_a1_q2_y;
+    let t17 = -0.5 * w_a1_q2_y + v_a1_q2_z;
+    let t18 = 0.5 * w_a1_q3_z + (w_a1_q2_z + v_a1_q2_y);
+    let t19 = -0.5 * w_a1_q3_y + (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t10);
+    let t20 = 0.5 * w_a2_q1_y + v_a2_q1_x;
+    let t21 = -0.5 * w_a2_q1_x + v_a2_q1_y;
+    let t22 = 0.5 * w_a2_q2_z + v_a2_q2_y;
+    let t23 = -0.5 * w_a2_q2_y + v_a2_q2_z;
+    let t24 = 0.5 * w_a2_q3_z + (w_a2_q2_z + v_a2_q2_y);
+    let t25 = -0.5 * w_a2_q3_y + (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t13);
+    let t26 = 0.5 * roll_dot * c_roll;
+    let t27 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t28 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t29 = 50.0 * t24;
+    let t30 = 50.0 * t18;
+    let t31 = 50.0 * c_a2_q3 * t25 - 50.0 * s_a2_q3 * v_a2_q3_x;
+    let t32 = 5.0 * w_a2_q3_z + 25.0 * t24;
+    let t33 = 50.0 * t23 + t31;
+    let t34 = 50.0 * v_a2_q2_x + 50.0 * s_a2_q3 * t25 + 50.0 * c_a2_q3 * v_a2_q3_x;
+    let t35 = 50.0 * t22 + t29;
+    let t36 = s_a2_q2 * t33 + c_a2_q2 * t34;
+    let t37 = 5.0 * w_a2_q2_z + 25.0 * t22 + t29 + c_a2_q3 * t32;
+    let t38 = 80.0 * t21 + t35;
+    let t39 = 80.0 * t20 + t36;
+    let t40 = 8.0 * w_a2_q1_y + 40.0 * t20 + t36
+        + (5.0 * w_a2_q2_y - 25.0 * t23 - t31 + (5.0 * w_a2_q3_y - 25.0 * t25));
+    let t41 = 8.0 * w_a2_q1_x - 40.0 * t21 - t35 + s_a2_q2 * t37
+        + c_a2_q2 * s_a2_q3 * t32;
+    let t42 = 80.0 * v_a2_q1_z + c_a2_q2 * t33 - s_a2_q2 * t34;
+    let t43 = c_a2_q1 * t39 - s_a2_q1 * t38;
+    let t44 = 50.0 * c_a1_q3 * t19 - 50.0 * s_a1_q3 * v_a1_q3_x;
+    let t45 = 5.0 * w_a1_q3_z + 25.0 * t18;
+    let t46 = 50.0 * t17 + t44;
+    let t47 = 50.0 * v_a1_q2_x + 50.0 * s_a1_q3 * t19 + 50.0 * c_a1_q3 * v_a1_q3_x;
+    let t48 = 50.0 * t16 + t30;
+    let t49 = s_a1_q2 * t46 + c_a1_q2 * t47;
+    let t50 = 5.0 * w_a1_q2_z + 25.0 * t16 + t30 + c_a1_q3 * t45;
+    let t51 = 80.0 * t15 + t48;
+    let t52 = 80.0 * t14 + t49;
+    let t53 = 8.0 * w_a1_q1_y + 40.0 * t14 + t49
+        + (5.0 * w_a1_q2_y - 25.0 * t17 - t44 + (5.0 * w_a1_q3_y - 25.0 * t19));
+    let t54 = 8.0 * w_a1_q1_x - 40.0 * t15 - t48 + s_a1_q2 * t50
+        + c_a1_q2 * s_a1_q3 * t45;
+    let t55 = 80.0 * v_a1_q1_z + c_a1_q2 * t46 - s_a1_q2 * t47;
+    let t56 = c_a2_q1 * t38 + s_a2_q1 * t39 + c_a1_q1 * t51 + s_a1_q1 * t52;
+    let t57 = c_a1_q1 * t52 - s_a1_q1 * t51;
+    let t58 = 3000.0 * v_platform_z + t42 + t55;
+    let t59 = 3000.0 * v_platform_x + t43 + t57;
+    let p_pitch = 1050.0 * w_platform_y + c_a2_q1 * t40 + s_a2_q1 * t41 + c_a1_q1 * t53
+        + s_a1_q1 * t54 + 0.5 * (-t42 - t55) + 0.1 * (t43 + t57);
+    let t60 = 1300.0 * w_platform_z + (c_a2_q2 * t37 - s_a2_q2 * s_a2_q3 * t32)
+        + (c_a1_q2 * t50 - s_a1_q2 * s_a1_q3 * t45) + 0.5 * t56 + 0.25 * (t43 - t57);
+    let t61 = 270.0 * w_platform_x + c_a2_q1 * t41 + c_a1_q1 * t54 - 0.1 * t56
+        + 0.25 * (-t42 + t55) - s_a2_q1 * t40 - s_a1_q1 * t53;
+    let t62 = c_pitch * t58 - s_pitch * t59;
+    let t63 = 3000.0 * v_platform_y + t56;
+    let t64 = c_roll * t63 - s_roll * t62;
+    let t65 = s_pitch * t58 + c_pitch * t59;
+    let t66 = 9000.0 * (hd_rear_right - (z_dot + (-t26 + t27 - t28)));
+    let t67 = 9000.0 * (hd_rear_left - (z_dot + (t26 + t27 - t28)));
+    let t68 = 9000.0 * (hd_front_right - (z_dot + (-t26 - t27 - t28)));
+    let t69 = 9000.0 * (hd_front_left - (z_dot + (t26 - t27 - t28)));
+    let t70 = t69 + t68 + t67 + t66;
+    let t71 = t69 + t68 - t67 - t66;
+    let t72 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
+    let t73 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
+    let t74 = -z_dot * roll_dot * s_roll - (s_roll * t73 + t1 * roll_dot * c_roll);
+    let t75 = (s_pitch * t72 + t0 * pitch_dot * c_pitch)
+        + (c_pitch * t74 - t2 * pitch_dot * s_pitch);
+    let t76 = -roll_dot * pitch_dot * s_pitch
+        - (yaw_dot * c_roll * pitch_dot * c_pitch
+            - yaw_dot * roll_dot * s_roll * s_pitch);
+    let t77 = 0.25 * t76;
+    let t78 = yaw_dot * roll_dot * c_roll;
+    let t79 = 0.5 * t78;
+    let t80 = t75 + (-t77 - t79);
+    let t81 = (c_a2_q1 * t78 - w_platform_y * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t76 + w_platform_x * a2_q1_dot * c_a2_q1);
+    let t82 = 0.5 * t81;
+    let t83 = (c_pitch * t72 - t0 * pitch_dot * s_pitch)
+        - (s_pitch * t74 + t2 * pitch_dot * c_pitch);
+    let t84 = roll_dot * pitch_dot * c_pitch
+        + (-yaw_dot * roll_dot * s_roll * c_pitch
+            - yaw_dot * c_roll * pitch_dot * s_pitch);
+    let t85 = 0.25 * t84;
+    let t86 = 0.1 * t78;
+    let t87 = t83 + (t86 + t85);
+    let t88 = (c_roll * t73 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
+    let t89 = t88 + (-0.1 * t76 + 0.5 * t84);
+    let t90 = (c_a2_q1 * t87 - t11 * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t89 + t8 * a2_q1_dot * c_a2_q1);
+    let t91 = t81 + t90;
+    let t92 = (a2_q2_dot * c_a2_q2 * t12 + s_a2_q2 * t91)
+        + (c_a2_q2 * t80 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t93 = -t82 + t92;
+    let t94 = (c_a2_q2 * t91 - a2_q2_dot * s_a2_q2 * t12)
+        - (s_a2_q2 * t80 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
+    let t95 = -t81 + t92;
+    let t96 = -t82
+        + ((s_a2_q3 * t94 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
+            + (c_a2_q3 * t95 - a2_q3_dot * s_a2_q3 * t13));
+    let t97 = (c_a2_q3 * t94 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
+        - (a2_q3_dot * c_a2_q3 * t13 + s_a2_q3 * t95);
+    let t98 = (-50.0 * a2_q3_dot * s_a2_q3 * t25 + 50.0 * c_a2_q3 * t96)
+        - (50.0 * a2_q3_dot * c_a2_q3 * v_a2_q3_x + 50.0 * s_a2_q3 * t97);
+    let t99 = 50.0 * t93 + t98;
+    let t100 = 50.0 * t94 + (50.0 * a2_q3_dot * c_a2_q3 * t25 + 50.0 * s_a2_q3 * t96)
+        + (-50.0 * a2_q3_dot * s_a2_q3 * v_a2_q3_x + 50.0 * c_a2_q3 * t97);
+    let t101 = 80.0 * t80 + (c_a2_q2 * t99 - a2_q2_dot * s_a2_q2 * t33)
+        - (a2_q2_dot * c_a2_q2 * t34 + s_a2_q2 * t100);
+    let t102 = t75 + (t77 - t79);
+    let t103 = (c_a1_q1 * t78 - w_platform_y * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t76 + w_platform_x * a1_q1_dot * c_a1_q1);
+    let t104 = 0.5 * t103;
+    let t105 = t83 + (t86 - t85);
+    let t106 = (c_a1_q1 * t105 - t7 * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t89 + t8 * a1_q1_dot * c_a1_q1);
+    let t107 = t103 + t106;
+    let t108 = (a1_q2_dot * c_a1_q2 * t9 + s_a1_q2 * t107)
+        + (c_a1_q2 * t102 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t109 = -t104 + t108;
+    let t110 = (c_a1_q2 * t107 - a1_q2_dot * s_a1_q2 * t9)
+        - (s_a1_q2 * t102 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
+    let t111 = -t103 + t108;
+    let t112 = -t104
+        + ((s_a1_q3 * t110 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
+            + (c_a1_q3 * t111 - a1_q3_dot * s_a1_q3 * t10));
+    let t113 = (c_a1_q3 * t110 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
+        - (a1_q3_dot * c_a1_q3 * t10 + s_a1_q3 * t111);
+    let t114 = (-50.0 * a1_q3_dot * s_a1_q3 * t19 + 50.0 * c_a1_q3 * t112)
+        - (50.0 * a1_q3_dot * c_a1_q3 * v_a1_q3_x + 50.0 * s_a1_q3 * t113);
+    let t115 = 50.0 * t109 + t114;
+    let t116 = 50.0 * t110 + (50.0 * a1_q3_dot * c_a1_q3 * t19 + 50.0 * s_a1_q3 * t112)
+        + (-50.0 * a1_q3_dot * s_a1_q3 * v_a1_q3_x + 50.0 * c_a1_q3 * t113);
+    let t117 = 80.0 * t102 + (c_a1_q2 * t115 - a1_q2_dot * s_a1_q2 * t46)
+        - (a1_q2_dot * c_a1_q2 * t47 + s_a1_q2 * t116);
+    let t118 = 3000.0 * t75 + t101 + t117;
+    let t119 = t82 + t90;
+    let t120 = (a2_q2_dot * c_a2_q2 * t33 + s_a2_q2 * t99)
+        + (c_a2_q2 * t100 - a2_q2_dot * s_a2_q2 * t34);
+    let t121 = 80.0 * t119 + t120;
+    let t122 = (c_a2_q1 * t76 - w_platform_x * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t78 + w_platform_y * a2_q1_dot * c_a2_q1);
+    let t123 = (c_a2_q1 * t89 - t8 * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t87 + t11 * a2_q1_dot * c_a2_q1);
+    let t124 = -0.5 * t122 + t123;
+    let t125 = (s_a2_q2 * t122 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
+        + (c_a2_q2 * t84 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t126 = -t122 + t123;
+    let t127 = 0.5 * t125 + t126;
+    let t128 = (s_a2_q3
+        * ((c_a2_q2 * t122 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
+            - (s_a2_q2 * t84 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
+        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
+        + (c_a2_q3 * t125 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
+    let t129 = 0.5 * t128 + (t125 + t126);
+    let t130 = 50.0 * t129;
+    let t131 = 50.0 * t127 + t130;
+    let t132 = 80.0 * t124 + t131;
+    let t133 = (c_a2_q1 * t121 - a2_q1_dot * s_a2_q1 * t39)
+        - (a2_q1_dot * c_a2_q1 * t38 + s_a2_q1 * t132);
+    let t134 = t104 + t106;
+    let t135 = (a1_q2_dot * c_a1_q2 * t46 + s_a1_q2 * t115)
+        + (c_a1_q2 * t116 - a1_q2_dot * s_a1_q2 * t47);
+    let t136 = 80.0 * t134 + t135;
+    let t137 = (c_a1_q1 * t76 - w_platform_x * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t78 + w_platform_y * a1_q1_dot * c_a1_q1);
+    let t138 = (c_a1_q1 * t89 - t8 * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t105 + t7 * a1_q1_dot * c_a1_q1);
+    let t139 = -0.5 * t137 + t138;
+    let t140 = (s_a1_q2 * t137 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
+        + (c_a1_q2 * t84 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t141 = -t137 + t138;
+    let t142 = 0.5 * t140 + t141;
+    let t143 = (s_a1_q3
+        * ((c_a1_q2 * t137 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
+            - (s_a1_q2 * t84 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
+        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
+        + (c_a1_q3 * t140 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
+    let t144 = 0.5 * t143 + (t140 + t141);
+    let t145 = 50.0 * t144;
+    let t146 = 50.0 * t142 + t145;
+    let t147 = 80.0 * t139 + t146;
+    let t148 = (c_a1_q1 * t136 - a1_q1_dot * s_a1_q1 * t52)
+        - (a1_q1_dot * c_a1_q1 * t51 + s_a1_q1 * t147);
+    let t149 = 3000.0 * t83 + t133 + t148;
+    let t150 = (pitch_dot * c_pitch * t58 + s_pitch * t118)
+        + (c_pitch * t149 - pitch_dot * s_pitch * t59);
+    let t151 = (c_a2_q1 * t132 - a2_q1_dot * s_a2_q1 * t38)
+        + (a2_q1_dot * c_a2_q1 * t39 + s_a2_q1 * t121)
+        + (c_a1_q1 * t147 - a1_q1_dot * s_a1_q1 * t51)
+        + (a1_q1_dot * c_a1_q1 * t52 + s_a1_q1 * t136);
+    let t152 = 3000.0 * t88 + t151;
+    let t153 = (c_pitch * t118 - pitch_dot * s_pitch * t58)
+        - (pitch_dot * c_pitch * t59 + s_pitch * t149);
+    let t154 = (c_roll * t152 - roll_dot * s_roll * t63)
+        - (roll_dot * c_roll * t62 + s_roll * t153);
+    let t155 = 5.0 * t128 + 25.0 * t129;
+    let t156 = 5.0 * t125 + 25.0 * t127 + t130
+        + (c_a2_q3 * t155 - a2_q3_dot * s_a2_q3 * t32);
+    let t157 = (c_a2_q2 * t156 - a2_q2_dot * s_a2_q2 * t37)
+        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t32 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t32
+            + s_a2_q2 * s_a2_q3 * t155);
+    let t158 = 5.0 * t143 + 25.0 * t144;
+    let t159 = 5.0 * t140 + 25.0 * t142 + t145
+        + (c_a1_q3 * t158 - a1_q3_dot * s_a1_q3 * t45);
+    let t160 = (c_a1_q2 * t159 - a1_q2_dot * s_a1_q2 * t50)
+        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t45 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t45
+            + s_a1_q2 * s_a1_q3 * t158);
+    let t161 = 1300.0 * t84 + 0.5 * t151 + t157 + t160 + 0.25 * (t133 - t148);
+    let t162 = 5.0 * t81;
+    let t163 = t162 - 25.0 * t96;
+    let t164 = t162 - 25.0 * t93 - t98 + t163;
+    let t165 = 8.0 * t81 + 40.0 * t119 + t120 + t164;
+    let t166 = 8.0 * t122 - 40.0 * t124 - t131
+        + (a2_q2_dot * c_a2_q2 * t37 + s_a2_q2 * t156)
+        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t32 + c_a2_q2 * s_a2_q3 * t155
+            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t32);
+    let t167 = 5.0 * t103;
+    let t168 = t167 - 25.0 * t112;
+    let t169 = t167 - 25.0 * t109 - t114 + t168;
+    let t170 = 8.0 * t103 + 40.0 * t134 + t135 + t169;
+    let t171 = 8.0 * t137 - 40.0 * t139 - t146
+        + (a1_q2_dot * c_a1_q2 * t50 + s_a1_q2 * t159)
+        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t45 + c_a1_q2 * s_a1_q3 * t158
+            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t45);
+    let t172 = 1050.0 * t78 + (c_a2_q1 * t165 - a2_q1_dot * s_a2_q1 * t40)
+        + (a2_q1_dot * c_a2_q1 * t41 + s_a2_q1 * t166)
+        + (c_a1_q1 * t170 - a1_q1_dot * s_a1_q1 * t53)
+        + (a1_q1_dot * c_a1_q1 * t54 + s_a1_q1 * t171) + 0.5 * (-t101 - t117)
+        + 0.1 * (t133 + t148);
+    let t173 = 270.0 * t76 - 0.1 * t151 + (c_a2_q1 * t166 - a2_q1_dot * s_a2_q1 * t41)
+        + (c_a1_q1 * t171 - a1_q1_dot * s_a1_q1 * t54) + 0.25 * (-t101 + t117)
+        - (a2_q1_dot * c_a2_q1 * t40 + s_a2_q1 * t165)
+        - (a1_q1_dot * c_a1_q1 * t53 + s_a1_q1 * t170);
+    c[0] = (c_yaw * t150 - yaw_dot * s_yaw * t65)
+        - (yaw_dot * c_yaw * t64 + s_yaw * t154);
+    c[1] = (c_yaw * t154 - yaw_dot * s_yaw * t64)
+        + (yaw_dot * c_yaw * t65 + s_yaw * t150);
+    c[2] = (-t69 - t68 - t67 - t66)
+        + ((c_roll * t153 - roll_dot * s_roll * t62)
+            + (roll_dot * c_roll * t63 + s_roll * t152));
+    c[3] = -(c_yaw * (y_dot * t65 - x_dot * t64) - s_yaw * (y_dot * t64 + x_dot * t65))
+        + ((c_roll * c_pitch * t161 - roll_dot * s_roll * c_pitch * t60
+            - c_roll * pitch_dot * s_pitch * t60)
+            + (roll_dot * c_roll * p_pitch + s_roll * t172)
+            - (c_roll * pitch_dot * c_pitch * t61 + c_roll * s_pitch * t173
+                - roll_dot * s_roll * s_pitch * t61));
+    c[4] = -(c_roll * (z_dot * t63 + yaw_dot * p_pitch - t1 * t62)
+        - s_roll
+            * (yaw_dot * c_pitch * t60 + z_dot * t62 + t1 * t63
+                - yaw_dot * s_pitch * t61))
+        + (-0.1 * s_roll * c_pitch * t70 - s_roll * s_pitch * t71
+            + 0.5 * c_roll * (-t69 + t68 - t67 + t66))
+        + ((pitch_dot * c_pitch * t60 + s_pitch * t161)
+            + (c_pitch * t173 - pitch_dot * s_pitch * t61));
+    c[5] = -(c_pitch * (t0 * t58 + roll_dot * t60 - t2 * t59 - yaw_dot * c_roll * t61)
+        - s_pitch * (t2 * t58 + t0 * t59 + yaw_dot * c_roll * t60 + roll_dot * t61))
+        + (c_roll * c_pitch * t71 - 0.1 * c_roll * s_pitch * t70) + t172;
+    c[6] = -(c_a1_q1 * (t8 * t52 + w_platform_y * t54 - t7 * t51 - w_platform_x * t53)
+        - s_a1_q1 * (t8 * t51 + t7 * t52 + w_platform_y * t53 + w_platform_x * t54))
+        + t160;
+    c[7] = -(c_a1_q2
+        * (t9 * t46 + w_a1_q1_x * t50 - v_a1_q1_z * t47 - w_a1_q1_z * s_a1_q3 * t45)
+        - s_a1_q2
+            * (v_a1_q1_z * t46 + t9 * t47 + w_a1_q1_z * t50 + w_a1_q1_x * s_a1_q3 * t45))
+        + t169;
+    c[8] = -(c_a1_q3
+        * (w_a1_q2_x * t45 + 50.0 * v_a1_q2_x * t19 - 50.0 * t10 * v_a1_q3_x)
+        - s_a1_q3 * (w_a1_q2_z * t45 + 50.0 * t10 * t19 + 50.0 * v_a1_q2_x * v_a1_q3_x))
+        + t168;
+    c[9] = -(c_a2_q1 * (t8 * t39 + w_platform_y * t41 - t11 * t38 - w_platform_x * t40)
+        - s_a2_q1 * (t8 * t38 + t11 * t39 + w_platform_y * t40 + w_platform_x * t41))
+        + t157;
+    c[10] = -(c_a2_q2
+        * (t12 * t33 + w_a2_q1_x * t37 - v_a2_q1_z * t34 - w_a2_q1_z * s_a2_q3 * t32)
+        - s_a2_q2
+            * (v_a2_q1_z * t33 + t12 * t34 + w_a2_q1_z * t37
+                + w_a2_q1_x * s_a2_q3 * t32)) + t164;
+    c[11] = -(c_a2_q3
+        * (w_a2_q2_x * t32 + 50.0 * v_a2_q2_x * t25 - 50.0 * t13 * v_a2_q3_x)
+        - s_a2_q3 * (w_a2_q2_z * t32 + 50.0 * t13 * t25 + 50.0 * v_a2_q2_x * v_a2_q3_x))
+        + t163;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -1315,10 +1060,10 @@ pub fn gravity_terms(
     let s_a2_q2 = sin(a2_q2);
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
-    let t5 = 180000.0 * (-z - t0 + t1 + t2 + h_rear_right + 0.5);
-    let t6 = 180000.0 * (-z - t0 - t1 + t2 + h_rear_left + 0.5);
-    let t7 = 180000.0 * (-z + t0 + t1 + t2 + h_front_right + 0.5);
-    let t8 = 180000.0 * (-z + t0 - t1 + t2 + h_front_left + 0.5);
+    let t5 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
+    let t6 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
+    let t7 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
+    let t8 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
     let t9 = -25.0 * c_a2_q3 - 75.0;
     let t10 = 25.0 * s_a2_q2 * s_a2_q3 + c_a2_q2 * t9;
     let t11 = -25.0 * c_a1_q3 - 75.0;
@@ -1342,12 +1087,12 @@ pub fn gravity_terms(
             * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
                 + 9.81 * c_roll * s_a2_q2 * t9 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
                 + 9.81 * c_roll * s_a1_q2 * t11 + 0.1 * c_roll * t13);
-    g[6] = -9.81 * s_roll * c_a1_q1 * t12 - 9.81 * c_roll * s_pitch * s_a1_q1 * t12;
+    g[6] = -9.81 * s_roll * c_a1_q1 * t12 - 9.81 * s_a1_q1 * c_roll * s_pitch * t12;
     g[7] = c_a1_q2 * (25.0 * t3 * s_a1_q3 + 9.81 * c_roll * c_pitch * t11)
         - s_a1_q2 * (t3 * t11 - 245.25 * c_roll * c_pitch * s_a1_q3);
     g[8] = 25.0 * (t3 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2) * s_a1_q3
         + 25.0 * (t3 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * c_a1_q3;
-    g[9] = -9.81 * s_roll * c_a2_q1 * t10 - 9.81 * c_roll * s_pitch * s_a2_q1 * t10;
+    g[9] = -9.81 * s_roll * c_a2_q1 * t10 - 9.81 * s_a2_q1 * c_roll * s_pitch * t10;
     g[10] = c_a2_q2 * (25.0 * t4 * s_a2_q3 + 9.81 * c_roll * c_pitch * t9)
         - s_a2_q2 * (t4 * t9 - 245.25 * c_roll * c_pitch * s_a2_q3);
     g[11] = 25.0 * (t4 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2) * s_a2_q3
@@ -1405,121 +1150,97 @@ pub fn kinetic_energy(_p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let t2 = t1 * c_roll;
-    let t3 = z_dot * s_roll;
-    let v_platform_y = t2 + t3;
-    let t4 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = t1 * c_roll + z_dot * s_roll;
+    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let t5 = roll_dot * s_pitch;
-    let t6 = yaw_dot * c_roll * c_pitch;
-    let w_platform_z = t5 + t6;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t7 = t0 * c_pitch;
-    let t8 = t4 * s_pitch;
-    let v_platform_x = t7 - t8;
-    let t9 = t0 * s_pitch;
-    let t10 = t4 * c_pitch;
-    let v_platform_z = t9 + t10;
-    let t11 = 0.1 * w_platform_y;
-    let t12 = 0.25 * w_platform_z;
-    let t13 = 0.25 * w_platform_x;
-    let t14 = 0.5 * w_platform_y;
-    let t15 = t7 - t8 + t11 - t12;
-    let t16 = t2 + t3 + 0.5 * w_platform_z - 0.1 * w_platform_x;
-    let v_a1_q1_z = t9 + t10 + t13 - t14;
+    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
+    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
+    let t3 = 0.1 * w_platform_y;
+    let t4 = 0.25 * w_platform_z;
+    let t5 = 0.25 * w_platform_x;
+    let t6 = 0.5 * w_platform_y;
+    let t7 = v_platform_x + (-t4 + t3);
+    let t8 = v_platform_y + (-0.1 * w_platform_x + 0.5 * w_platform_z);
+    let v_a1_q1_z = v_platform_z + (t5 - t6);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
-    let t17 = w_platform_x * c_a1_q1;
-    let t18 = w_platform_y * s_a1_q1;
-    let w_a1_q1_x = t17 + t18;
-    let t19 = w_platform_y * c_a1_q1;
-    let t20 = w_platform_x * s_a1_q1;
-    let w_a1_q1_y = t19 - t20;
-    let w_a1_q1_z = t5 + t6 + a1_q1_dot;
-    let t21 = t15 * c_a1_q1;
-    let t22 = t16 * s_a1_q1;
-    let t23 = t16 * c_a1_q1;
-    let t24 = t15 * s_a1_q1;
+    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let v_a1_q1_x = t7 * c_a1_q1 + t8 * s_a1_q1;
+    let v_a1_q1_y = t8 * c_a1_q1 - t7 * s_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
-    let t25 = w_a1_q1_x * s_a1_q2;
-    let t26 = w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_z = t25 + t26;
-    let w_a1_q2_y = t19 - t20 + a1_q2_dot;
-    let t27 = t19 - t20 + t21 + t22;
-    let v_a1_q2_x = c_a1_q2 * t27 - v_a1_q1_z * s_a1_q2;
-    let t28 = s_a1_q2 * t27;
-    let t29 = v_a1_q1_z * c_a1_q2;
+    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t9 = w_a1_q1_y + v_a1_q1_x;
+    let v_a1_q2_y = -w_a1_q1_x + v_a1_q1_y;
+    let v_a1_q2_x = c_a1_q2 * t9 - v_a1_q1_z * s_a1_q2;
+    let v_a1_q2_z = s_a1_q2 * t9 + v_a1_q1_z * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_z = (w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2) * s_a1_q3
         + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = t19 - t20 + a1_q2_dot + a1_q3_dot;
-    let t30 = -t19 + t20 - a1_q2_dot + t28 + t29;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t30;
-    let t31 = t7 - t8 + t11 + t12;
-    let v_a2_q1_z = t9 + t10 - t13 - t14;
+    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+    let t10 = -w_a1_q2_y + v_a1_q2_z;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t10;
+    let t11 = v_platform_x + (t4 + t3);
+    let v_a2_q1_z = v_platform_z + (-t5 - t6);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t32 = w_platform_x * c_a2_q1;
-    let t33 = w_platform_y * s_a2_q1;
-    let w_a2_q1_x = t32 + t33;
-    let t34 = w_platform_y * c_a2_q1;
-    let t35 = w_platform_x * s_a2_q1;
-    let w_a2_q1_y = t34 - t35;
-    let w_a2_q1_z = t5 + t6 + a2_q1_dot;
-    let t36 = t31 * c_a2_q1;
-    let t37 = t16 * s_a2_q1;
-    let t38 = t16 * c_a2_q1;
-    let t39 = t31 * s_a2_q1;
+    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let v_a2_q1_x = t11 * c_a2_q1 + t8 * s_a2_q1;
+    let v_a2_q1_y = t8 * c_a2_q1 - t11 * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
-    let t40 = w_a2_q1_x * s_a2_q2;
-    let t41 = w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_z = t40 + t41;
-    let w_a2_q2_y = t34 - t35 + a2_q2_dot;
-    let t42 = t34 - t35 + t36 + t37;
-    let v_a2_q2_x = c_a2_q2 * t42 - v_a2_q1_z * s_a2_q2;
-    let t43 = s_a2_q2 * t42;
-    let t44 = v_a2_q1_z * c_a2_q2;
+    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t12 = w_a2_q1_y + v_a2_q1_x;
+    let v_a2_q2_y = -w_a2_q1_x + v_a2_q1_y;
+    let v_a2_q2_x = c_a2_q2 * t12 - v_a2_q1_z * s_a2_q2;
+    let v_a2_q2_z = s_a2_q2 * t12 + v_a2_q1_z * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_z = (w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2) * s_a2_q3
         + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = t34 - t35 + a2_q2_dot + a2_q3_dot;
-    let t45 = -t34 + t35 - a2_q2_dot + t43 + t44;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t45;
-    let t46 = 0.5 * w_a1_q1_y + t21 + t22;
-    let t47 = -0.5 * w_a1_q1_x + t23 - t24;
-    let t48 = -t17 - t18 + t23 - t24 + 0.5 * w_a1_q2_z;
-    let t49 = -0.5 * w_a1_q2_y + t28 + t29;
-    let t50 = -t17 - t18 + t23 - t24 + t25 + t26 + 0.5 * w_a1_q3_z;
-    let t51 = -0.5 * w_a1_q3_y + v_a1_q2_x * s_a1_q3 + c_a1_q3 * t30;
-    let t52 = 0.5 * w_a2_q1_y + t36 + t37;
-    let t53 = -0.5 * w_a2_q1_x + t38 - t39;
-    let t54 = -t32 - t33 + t38 - t39 + 0.5 * w_a2_q2_z;
-    let t55 = -0.5 * w_a2_q2_y + t43 + t44;
-    let t56 = -t32 - t33 + t38 - t39 + t40 + t41 + 0.5 * w_a2_q3_z;
-    let t57 = -0.5 * w_a2_q3_y + v_a2_q2_x * s_a2_q3 + c_a2_q3 * t45;
+    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+    let t13 = -w_a2_q2_y + v_a2_q2_z;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t13;
+    let t14 = 0.5 * w_a1_q1_y + v_a1_q1_x;
+    let t15 = -0.5 * w_a1_q1_x + v_a1_q1_y;
+    let t16 = 0.5 * w_a1_q2_z + v_a1_q2_y;
+    let t17 = -0.5 * w_a1_q2_y + v_a1_q2_z;
+    let t18 = 0.5 * w_a1_q3_z + (w_a1_q2_z + v_a1_q2_y);
+    let t19 = -0.5 * w_a1_q3_y + (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t10);
+    let t20 = 0.5 * w_a2_q1_y + v_a2_q1_x;
+    let t21 = -0.5 * w_a2_q1_x + v_a2_q1_y;
+    let t22 = 0.5 * w_a2_q2_z + v_a2_q2_y;
+    let t23 = -0.5 * w_a2_q2_y + v_a2_q2_z;
+    let t24 = 0.5 * w_a2_q3_z + (w_a2_q2_z + v_a2_q2_y);
+    let t25 = -0.5 * w_a2_q3_y + (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t13);
     1500.0
         * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
             + v_platform_z * v_platform_z)
         + 0.5
             * (270.0 * w_platform_x * w_platform_x + 1050.0 * w_platform_y * w_platform_y
                 + 1300.0 * w_platform_z * w_platform_z)
-        + 40.0 * (t46 * t46 + t47 * t47 + v_a1_q1_z * v_a1_q1_z)
+        + 40.0 * (t14 * t14 + t15 * t15 + v_a1_q1_z * v_a1_q1_z)
         + 0.5 * (8.0 * w_a1_q1_x * w_a1_q1_x + 8.0 * w_a1_q1_y * w_a1_q1_y)
-        + 25.0 * (v_a1_q2_x * v_a1_q2_x + t48 * t48 + t49 * t49)
+        + 25.0 * (v_a1_q2_x * v_a1_q2_x + t16 * t16 + t17 * t17)
         + 0.5 * (5.0 * w_a1_q2_y * w_a1_q2_y + 5.0 * w_a1_q2_z * w_a1_q2_z)
-        + 25.0 * (v_a1_q3_x * v_a1_q3_x + t50 * t50 + t51 * t51)
+        + 25.0 * (v_a1_q3_x * v_a1_q3_x + t18 * t18 + t19 * t19)
         + 0.5 * (5.0 * w_a1_q3_y * w_a1_q3_y + 5.0 * w_a1_q3_z * w_a1_q3_z)
-        + 40.0 * (t52 * t52 + t53 * t53 + v_a2_q1_z * v_a2_q1_z)
+        + 40.0 * (t20 * t20 + t21 * t21 + v_a2_q1_z * v_a2_q1_z)
         + 0.5 * (8.0 * w_a2_q1_x * w_a2_q1_x + 8.0 * w_a2_q1_y * w_a2_q1_y)
-        + 25.0 * (v_a2_q2_x * v_a2_q2_x + t54 * t54 + t55 * t55)
+        + 25.0 * (v_a2_q2_x * v_a2_q2_x + t22 * t22 + t23 * t23)
         + 0.5 * (5.0 * w_a2_q2_y * w_a2_q2_y + 5.0 * w_a2_q2_z * w_a2_q2_z)
-        + 25.0 * (v_a2_q3_x * v_a2_q3_x + t56 * t56 + t57 * t57)
+        + 25.0 * (v_a2_q3_x * v_a2_q3_x + t24 * t24 + t25 * t25)
         + 0.5 * (5.0 * w_a2_q3_y * w_a2_q3_y + 5.0 * w_a2_q3_z * w_a2_q3_z)
 }
 
@@ -1550,50 +1271,47 @@ pub fn potential_energy(_p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f
     let t4 = 2.4525 * s_roll;
     let t5 = 0.9810000000000001 * c_roll * c_pitch;
     let t6 = 9.81 * z;
+    let t7 = -t6 + (-t4 + t3 - t5);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
-    let t7 = 9.81 * c_roll * s_pitch * c_a1_q1 - 9.81 * s_roll * s_a1_q1;
+    let t8 = 9.81 * c_roll * s_pitch * c_a1_q1 - 9.81 * s_roll * s_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
-    let t8 = t7 * c_a1_q2;
-    let t9 = 9.81 * c_roll * c_pitch * s_a1_q2;
-    let t10 = t8 + t9;
-    let t11 = 9.81 * c_roll * c_pitch;
+    let t9 = t8 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2;
+    let t10 = 9.81 * c_roll * c_pitch;
+    let t11 = -t10 + t7;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
+    let t12 = -t6 + (t4 + t3 - t5);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t12 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
+    let t13 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
-    let t13 = t12 * c_a2_q2;
-    let t14 = 9.81 * c_roll * c_pitch * s_a2_q2;
-    let t15 = t13 + t14;
+    let t14 = t13 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2;
+    let t15 = -t10 + t12;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
-    let deflection_front_left = -z + t0 - t1 + t2 + h_front_left + 0.5;
-    let deflection_front_right = -z + t0 + t1 + t2 + h_front_right + 0.5;
-    let deflection_rear_left = -z - t0 - t1 + t2 + h_rear_left + 0.5;
-    let deflection_rear_right = -z - t0 + t1 + t2 + h_rear_right + 0.5;
+    let deflection_front_left = -(z + (t1 - t0 - t2)) + h_front_left + 0.5;
+    let deflection_front_right = -(z + (-t1 - t0 - t2)) + h_front_right + 0.5;
+    let deflection_rear_left = -(z + (t1 + t0 - t2)) + h_rear_left + 0.5;
+    let deflection_rear_right = -(z + (-t1 + t0 - t2)) + h_rear_right + 0.5;
     let t16 = 4.905 * c_roll * c_pitch;
-    90000.0 * deflection_front_left * deflection_front_left
+    (90000.0 * deflection_front_left * deflection_front_left
         + 90000.0 * deflection_front_right * deflection_front_right
         + 90000.0 * deflection_rear_left * deflection_rear_left
-        + 90000.0 * deflection_rear_right * deflection_rear_right + 29430.0 * z
-        - 80.0 * (-t16 + t3 - t4 - t5 - t6)
-        - 50.0 * (t3 - t4 - t5 - t6 + 0.5 * t10 - t11)
-        - 50.0
-            * (t3 - t4 - t5 - t6 + t8 + t9 - t11
-                + 0.5
-                    * (t10 * c_a1_q3
-                        - (t7 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * s_a1_q3))
-        - 80.0 * (-t16 + t3 + t4 - t5 - t6)
-        - 50.0 * (t3 + t4 - t5 - t6 - t11 + 0.5 * t15)
-        - 50.0
-            * (t3 + t4 - t5 - t6 - t11 + t13 + t14
-                + 0.5
-                    * (t15 * c_a2_q3
-                        - (t12 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * s_a2_q3))
+        + 90000.0 * deflection_rear_right * deflection_rear_right)
+        + (29430.0 * z - 80.0 * (-t16 + t7) - 50.0 * (0.5 * t9 + t11)
+            - 50.0
+                * (0.5
+                    * (t9 * c_a1_q3
+                        - (t8 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * s_a1_q3)
+                    + (t9 + t11)) - 80.0 * (-t16 + t12) - 50.0 * (0.5 * t14 + t15)
+            - 50.0
+                * (0.5
+                    * (t14 * c_a2_q3
+                        - (t13 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * s_a2_q3)
+                    + (t14 + t15)))
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -1617,15 +1335,13 @@ pub fn dissipation(
     let s_roll = sin(roll);
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t0 = c_roll * pitch_dot * c_pitch;
-    let t1 = roll_dot * s_roll * s_pitch;
-    let t2 = 0.5 * roll_dot * c_roll;
-    let t3 = 0.1 * roll_dot * s_roll * c_pitch;
-    let t4 = 0.1 * c_roll * pitch_dot * s_pitch;
-    let deflection_rate_front_left = -z_dot + hd_front_left + t0 - t1 - t2 - t3 - t4;
-    let deflection_rate_front_right = -z_dot + hd_front_right + t0 - t1 + t2 - t3 - t4;
-    let deflection_rate_rear_left = -z_dot + hd_rear_left - t0 + t1 - t2 - t3 - t4;
-    let deflection_rate_rear_right = -z_dot + hd_rear_right - t0 + t1 + t2 - t3 - t4;
+    let t0 = 0.5 * roll_dot * c_roll;
+    let t1 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t2 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let deflection_rate_front_left = hd_front_left - (z_dot + (t0 - t1 - t2));
+    let deflection_rate_front_right = hd_front_right - (z_dot + (-t0 - t1 - t2));
+    let deflection_rate_rear_left = hd_rear_left - (z_dot + (t0 + t1 - t2));
+    let deflection_rate_rear_right = hd_rear_right - (z_dot + (-t0 + t1 - t2));
     4500.0 * deflection_rate_front_left * deflection_rate_front_left
         + 4500.0 * deflection_rate_front_right * deflection_rate_front_right
         + 4500.0 * deflection_rate_rear_left * deflection_rate_rear_left
@@ -1681,1046 +1397,799 @@ pub fn dynamics_terms(
     let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let t2 = t1 * c_roll;
-    let t3 = z_dot * s_roll;
-    let t4 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = t1 * c_roll + z_dot * s_roll;
+    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t5 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t6 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t7 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t8 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
-    let t9 = c_roll * s_pitch;
+    let t3 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t4 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t5 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t6 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let t7 = c_roll * s_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let t10 = roll_dot * s_pitch;
-    let t11 = yaw_dot * c_roll * c_pitch;
-    let w_platform_z = t10 + t11;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t12 = t0 * c_pitch;
-    let t13 = t4 * s_pitch;
-    let t14 = t0 * s_pitch;
-    let t15 = t4 * c_pitch;
-    let t16 = 0.5 * s_roll;
-    let t17 = 0.1 * c_roll * c_pitch;
-    let t18 = 0.1 * w_platform_y;
-    let t19 = 0.25 * w_platform_z;
-    let t20 = 0.25 * w_platform_x;
-    let t21 = 0.5 * w_platform_y;
-    let t22 = t12 - t13 + t18 - t19;
-    let t23 = t2 + t3 + 0.5 * w_platform_z - 0.1 * w_platform_x;
-    let v_a1_q1_z = t14 + t15 + t20 - t21;
+    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
+    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
+    let t8 = 0.5 * s_roll;
+    let t9 = 0.1 * c_roll * c_pitch;
+    let t10 = 0.1 * w_platform_y;
+    let t11 = 0.25 * w_platform_z;
+    let t12 = 0.25 * w_platform_x;
+    let t13 = 0.5 * w_platform_y;
+    let t14 = v_platform_x + (-t11 + t10);
+    let t15 = v_platform_y + (-0.1 * w_platform_x + 0.5 * w_platform_z);
+    let v_a1_q1_z = v_platform_z + (t12 - t13);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
-    let t24 = w_platform_x * c_a1_q1;
-    let t25 = w_platform_y * s_a1_q1;
-    let w_a1_q1_x = t24 + t25;
-    let t26 = w_platform_y * c_a1_q1;
-    let t27 = w_platform_x * s_a1_q1;
-    let w_a1_q1_y = t26 - t27;
-    let w_a1_q1_z = t10 + t11 + a1_q1_dot;
-    let t28 = t22 * c_a1_q1;
-    let t29 = t23 * s_a1_q1;
-    let t30 = t23 * c_a1_q1;
-    let t31 = t22 * s_a1_q1;
-    let t32 = c_roll * s_pitch * c_a1_q1;
-    let t33 = s_roll * s_a1_q1;
-    let t34 = 9.81 * c_roll * s_pitch * c_a1_q1 - 9.81 * s_roll * s_a1_q1;
-    let t35 = c_roll * s_pitch * s_a1_q1;
-    let t36 = s_roll * c_a1_q1;
-    let t37 = -t32 + t33;
-    let t38 = t35 + t36;
+    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let v_a1_q1_x = t14 * c_a1_q1 + t15 * s_a1_q1;
+    let v_a1_q1_y = t15 * c_a1_q1 - t14 * s_a1_q1;
+    let t16 = c_roll * s_pitch * c_a1_q1;
+    let t17 = 9.81 * t16 - 9.81 * s_roll * s_a1_q1;
+    let t18 = -t16 + s_roll * s_a1_q1;
+    let t19 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let t39 = w_a1_q1_x * s_a1_q2;
-    let t40 = w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_z = t39 + t40;
-    let w_a1_q2_y = t26 - t27 + a1_q2_dot;
-    let t41 = t26 - t27 + t28 + t29;
-    let v_a1_q2_x = c_a1_q2 * t41 - v_a1_q1_z * s_a1_q2;
-    let t42 = s_a1_q2 * t41;
-    let t43 = v_a1_q1_z * c_a1_q2;
-    let t44 = c_roll * c_pitch * c_a1_q2;
-    let t45 = -c_roll * c_pitch * s_a1_q2 + t37 * c_a1_q2;
-    let t46 = t37 * s_a1_q2;
-    let t47 = t44 + t46;
+    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t20 = w_a1_q1_y + v_a1_q1_x;
+    let v_a1_q2_y = -w_a1_q1_x + v_a1_q1_y;
+    let v_a1_q2_x = c_a1_q2 * t20 - v_a1_q1_z * s_a1_q2;
+    let v_a1_q2_z = s_a1_q2 * t20 + v_a1_q1_z * c_a1_q2;
+    let t21 = c_roll * c_pitch * s_a1_q2;
+    let t22 = c_roll * c_pitch * c_a1_q2;
+    let t23 = -t21 + t18 * c_a1_q2;
+    let t24 = t22 + t18 * s_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = t26 - t27 + a1_q2_dot + a1_q3_dot;
-    let t48 = -t26 + t27 - a1_q2_dot + t42 + t43;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t48;
-    let t49 = t45 * c_a1_q3 - t47 * s_a1_q3;
-    let t50 = t45 * s_a1_q3 + t47 * c_a1_q3;
-    let t51 = t12 - t13 + t18 + t19;
-    let v_a2_q1_z = t14 + t15 - t20 - t21;
+    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+    let t25 = -w_a1_q2_y + v_a1_q2_z;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t25;
+    let t26 = t23 * c_a1_q3 - t24 * s_a1_q3;
+    let t27 = t23 * s_a1_q3 + t24 * c_a1_q3;
+    let t28 = v_platform_x + (t11 + t10);
+    let v_a2_q1_z = v_platform_z + (-t12 - t13);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t52 = w_platform_x * c_a2_q1;
-    let t53 = w_platform_y * s_a2_q1;
-    let w_a2_q1_x = t52 + t53;
-    let t54 = w_platform_y * c_a2_q1;
-    let t55 = w_platform_x * s_a2_q1;
-    let w_a2_q1_y = t54 - t55;
-    let w_a2_q1_z = t10 + t11 + a2_q1_dot;
-    let t56 = t51 * c_a2_q1;
-    let t57 = t23 * s_a2_q1;
-    let t58 = t23 * c_a2_q1;
-    let t59 = t51 * s_a2_q1;
-    let t60 = c_roll * s_pitch * c_a2_q1;
-    let t61 = s_roll * s_a2_q1;
-    let t62 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
-    let t63 = c_roll * s_pitch * s_a2_q1;
-    let t64 = s_roll * c_a2_q1;
-    let t65 = -t60 + t61;
-    let t66 = t63 + t64;
+    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let v_a2_q1_x = t28 * c_a2_q1 + t15 * s_a2_q1;
+    let v_a2_q1_y = t15 * c_a2_q1 - t28 * s_a2_q1;
+    let t29 = c_roll * s_pitch * c_a2_q1;
+    let t30 = 9.81 * t29 - 9.81 * s_roll * s_a2_q1;
+    let t31 = -t29 + s_roll * s_a2_q1;
+    let t32 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let t67 = w_a2_q1_x * s_a2_q2;
-    let t68 = w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_z = t67 + t68;
-    let w_a2_q2_y = t54 - t55 + a2_q2_dot;
-    let t69 = t54 - t55 + t56 + t57;
-    let v_a2_q2_x = c_a2_q2 * t69 - v_a2_q1_z * s_a2_q2;
-    let t70 = s_a2_q2 * t69;
-    let t71 = v_a2_q1_z * c_a2_q2;
-    let t72 = c_roll * c_pitch * c_a2_q2;
-    let t73 = -c_roll * c_pitch * s_a2_q2 + t65 * c_a2_q2;
-    let t74 = t65 * s_a2_q2;
-    let t75 = t72 + t74;
+    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t33 = w_a2_q1_y + v_a2_q1_x;
+    let v_a2_q2_y = -w_a2_q1_x + v_a2_q1_y;
+    let v_a2_q2_x = c_a2_q2 * t33 - v_a2_q1_z * s_a2_q2;
+    let v_a2_q2_z = s_a2_q2 * t33 + v_a2_q1_z * c_a2_q2;
+    let t34 = c_roll * c_pitch * s_a2_q2;
+    let t35 = c_roll * c_pitch * c_a2_q2;
+    let t36 = -t34 + t31 * c_a2_q2;
+    let t37 = t35 + t31 * s_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = t54 - t55 + a2_q2_dot + a2_q3_dot;
-    let t76 = -t54 + t55 - a2_q2_dot + t70 + t71;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t76;
-    let t77 = t73 * c_a2_q3 - t75 * s_a2_q3;
-    let t78 = t73 * s_a2_q3 + t75 * c_a2_q3;
-    let t79 = 0.5 * w_a1_q1_y + t28 + t29;
-    let t80 = -0.5 * w_a1_q1_x + t30 - t31;
-    let t81 = -t24 - t25 + t30 - t31 + 0.5 * w_a1_q2_z;
-    let t82 = -0.5 * w_a1_q2_y + t42 + t43;
-    let t83 = -t24 - t25 + t30 - t31 + t39 + t40 + 0.5 * w_a1_q3_z;
-    let t84 = -0.5 * w_a1_q3_y + v_a1_q2_x * s_a1_q3 + c_a1_q3 * t48;
-    let t85 = 0.5 * w_a2_q1_y + t56 + t57;
-    let t86 = -0.5 * w_a2_q1_x + t58 - t59;
-    let t87 = -t52 - t53 + t58 - t59 + 0.5 * w_a2_q2_z;
-    let t88 = -0.5 * w_a2_q2_y + t70 + t71;
-    let t89 = -t52 - t53 + t58 - t59 + t67 + t68 + 0.5 * w_a2_q3_z;
-    let t90 = -0.5 * w_a2_q3_y + v_a2_q2_x * s_a2_q3 + c_a2_q3 * t76;
-    let t91 = c_roll * pitch_dot * c_pitch;
-    let t92 = roll_dot * s_roll * s_pitch;
-    let t93 = 0.5 * roll_dot * c_roll;
-    let t94 = 0.1 * roll_dot * s_roll * c_pitch;
-    let t95 = 0.1 * c_roll * pitch_dot * s_pitch;
-    let t96 = 5.0 * w_a2_q3_y;
-    let t97 = 50.0 * t89;
-    let t98 = 5.0 * w_a2_q2_y;
-    let t99 = 50.0 * t87;
-    let t100 = 8.0 * w_a2_q1_y;
-    let t101 = 80.0 * v_a2_q1_z;
-    let t102 = 80.0 * t86;
-    let t103 = 40.0 * t85;
-    let t104 = 5.0 * w_a1_q3_y;
-    let t105 = 50.0 * t83;
-    let t106 = 5.0 * w_a1_q2_y;
-    let t107 = 50.0 * t81;
-    let t108 = 8.0 * w_a1_q1_y;
-    let t109 = 80.0 * v_a1_q1_z;
-    let t110 = 80.0 * t80;
-    let t111 = 40.0 * t79;
-    let t112 = 270.0 * w_platform_x;
-    let t113 = 3000.0 * (t12 - t13);
-    let t114 = 50.0 * c_a2_q3 * t90;
-    let t115 = 50.0 * s_a2_q3 * v_a2_q3_x;
-    let t116 = 25.0 * t90;
-    let t117 = 5.0 * w_a2_q3_z + 25.0 * t89;
-    let t118 = 50.0 * t88 + t114 - t115;
-    let t119 = c_a2_q2 * t118;
-    let t120 = s_a2_q2 * t118;
-    let t121 = 50.0 * v_a2_q2_x + 50.0 * s_a2_q3 * t90 + 50.0 * c_a2_q3 * v_a2_q3_x;
-    let t122 = c_a2_q2 * t121;
-    let t123 = 25.0 * t88;
-    let t124 = t97 + 5.0 * w_a2_q2_z + 25.0 * t87 + c_a2_q3 * t117;
-    let t125 = -t102 - t99 - t97;
-    let t126 = s_a2_q1 * t125;
-    let t127 = t102 + t99 + t97;
-    let t128 = c_a2_q1 * t127;
-    let t129 = 80.0 * t85 + t120 + t122;
-    let t130 = s_a2_q1 * t129;
-    let t131 = c_a2_q1 * t129;
-    let t132 = t114 - t115 - (t96 - t116) - (t120 + t122) - (t98 - t123) - (t100 + t103);
-    let t133 = s_a2_q1 * t132;
-    let t134 = t96 + t98 + t100 + t103 - (t114 - t115) - t116 + t120 + t122 - t123;
-    let t135 = -t99 - t97 + 8.0 * w_a2_q1_x + s_a2_q2 * t124 + c_a2_q2 * s_a2_q3 * t117
-        - 40.0 * t86;
-    let t136 = c_a2_q1 * t135;
-    let t137 = s_a2_q2 * t121;
-    let t138 = t101 + t119 - t137;
-    let t139 = 50.0 * c_a1_q3 * t84;
-    let t140 = 50.0 * s_a1_q3 * v_a1_q3_x;
-    let t141 = 25.0 * t84;
-    let t142 = 5.0 * w_a1_q3_z + 25.0 * t83;
-    let t143 = 50.0 * t82 + t139 - t140;
-    let t144 = c_a1_q2 * t143;
-    let t145 = s_a1_q2 * t143;
-    let t146 = 50.0 * v_a1_q2_x + 50.0 * s_a1_q3 * t84 + 50.0 * c_a1_q3 * v_a1_q3_x;
-    let t147 = c_a1_q2 * t146;
-    let t148 = 25.0 * t82;
-    let t149 = t105 + 5.0 * w_a1_q2_z + 25.0 * t81 + c_a1_q3 * t142;
-    let t150 = -t110 - t107 - t105;
-    let t151 = s_a1_q1 * t150;
-    let t152 = t110 + t107 + t105;
-    let t153 = c_a1_q1 * t152;
-    let t154 = 80.0 * t79 + t145 + t147;
-    let t155 = s_a1_q1 * t154;
-    let t156 = c_a1_q1 * t154;
-    let t157 = t139 - t140 - (t104 - t141) - (t145 + t147) - (t106 - t148)
-        - (t108 + t111);
-    let t158 = s_a1_q1 * t157;
-    let t159 = t104 + t106 + t108 + t111 - (t139 - t140) - t141 + t145 + t147 - t148;
-    let t160 = -t107 - t105 + 8.0 * w_a1_q1_x + s_a1_q2 * t149 + c_a1_q2 * s_a1_q3 * t142
-        - 40.0 * t80;
-    let t161 = c_a1_q1 * t160;
-    let t162 = s_a1_q2 * t146;
-    let t163 = t128 + t130 + t153 + t155;
-    let t164 = t151 + t156;
-    let t165 = 0.25 * (t109 - t138 + t144 - t162);
-    let t166 = 3000.0 * (t14 + t15) + t101 + t109 + t119 - t137 + t144 - t162;
-    let t167 = -t113 - (t126 + t131) - t164;
-    let t168 = t113 + t126 + t131 + t151 + t156;
-    let p_pitch = 1050.0 * w_platform_y + c_a2_q1 * t134 + s_a2_q1 * t135
-        + c_a1_q1 * t159 + s_a1_q1 * t160 + 0.5 * (-t138 - (t109 + t144 - t162))
-        + 0.1 * (t126 + t131 + t151 + t156);
-    let t169 = 1300.0 * w_platform_z + c_a2_q2 * t124 - s_a2_q2 * s_a2_q3 * t117
-        + c_a1_q2 * t149 - s_a1_q2 * s_a1_q3 * t142 + 0.5 * t163
-        + 0.25 * (t126 + t131 - t164);
-    let t170 = 0.1 * t163;
-    let t171 = t112 + t133 + t136 + t158 + t161 - t170 + t165;
-    let t172 = t112 + t133 + t136 + t158 + t161 + t165 - t170;
-    let t173 = c_pitch * t166 + s_pitch * t167;
-    let t174 = 3000.0 * (t2 + t3) + t128 + t130 + t153 + t155;
-    let t175 = c_roll * t174 - s_roll * t173;
-    let t176 = s_pitch * t166 + c_pitch * t168;
-    let t177 = t5 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t178 = s_a2_q2 * t177 + t6 * c_a2_q2;
-    let t179 = c_a2_q2 * t177 - t6 * s_a2_q2;
-    let t180 = s_a2_q3 * t179 + c_a2_q3 * t178;
-    let t181 = c_a2_q3 * t179 - s_a2_q3 * t178;
-    let t182 = 50.0 * t178 + 50.0 * c_a2_q3 * t180 - 50.0 * s_a2_q3 * t181;
-    let t183 = 50.0 * t179 + 50.0 * s_a2_q3 * t180 + 50.0 * c_a2_q3 * t181;
-    let t184 = t5 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t185 = s_a1_q2 * t184 + t6 * c_a1_q2;
-    let t186 = c_a1_q2 * t184 - t6 * s_a1_q2;
-    let t187 = s_a1_q3 * t186 + c_a1_q3 * t185;
-    let t188 = c_a1_q3 * t186 - s_a1_q3 * t185;
-    let t189 = 50.0 * t185 + 50.0 * c_a1_q3 * t187 - 50.0 * s_a1_q3 * t188;
-    let t190 = 50.0 * t186 + 50.0 * s_a1_q3 * t187 + 50.0 * c_a1_q3 * t188;
-    let t191 = 3160.0 * t6 + c_a2_q2 * t182 - s_a2_q2 * t183 + c_a1_q2 * t189
-        - s_a1_q2 * t190;
-    let t192 = 3000.0 * t5;
-    let t193 = -s_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
-    let t194 = 80.0 * t177 + s_a2_q2 * t182 + c_a2_q2 * t183;
-    let t195 = c_a2_q1 * t194;
-    let t196 = -s_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
-    let t197 = 80.0 * t184 + s_a1_q2 * t189 + c_a1_q2 * t190;
-    let t198 = c_a1_q1 * t197;
-    let t199 = 180.0 * s_a2_q1 * t193;
-    let t200 = 180.0 * s_a1_q1 * t196;
-    let t201 = t7 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t202 = s_a2_q2 * t201 + t8 * c_a2_q2;
-    let t203 = c_a2_q2 * t201 - t8 * s_a2_q2;
-    let t204 = s_a2_q3 * t203 + c_a2_q3 * t202;
-    let t205 = c_a2_q3 * t203 - s_a2_q3 * t202;
-    let t206 = 50.0 * t202 + 50.0 * c_a2_q3 * t204 - 50.0 * s_a2_q3 * t205;
-    let t207 = 50.0 * t203 + 50.0 * s_a2_q3 * t204 + 50.0 * c_a2_q3 * t205;
-    let t208 = t7 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t209 = s_a1_q2 * t208 + t8 * c_a1_q2;
-    let t210 = c_a1_q2 * t208 - t8 * s_a1_q2;
-    let t211 = s_a1_q3 * t210 + c_a1_q3 * t209;
-    let t212 = c_a1_q3 * t210 - s_a1_q3 * t209;
-    let t213 = 50.0 * t209 + 50.0 * c_a1_q3 * t211 - 50.0 * s_a1_q3 * t212;
-    let t214 = 50.0 * t210 + 50.0 * s_a1_q3 * t211 + 50.0 * c_a1_q3 * t212;
-    let t215 = 3160.0 * t8 + c_a2_q2 * t206 - s_a2_q2 * t207 + c_a1_q2 * t213
-        - s_a1_q2 * t214;
-    let t216 = 3000.0 * t7;
-    let t217 = c_yaw * c_roll * c_a2_q1 - t7 * s_a2_q1;
-    let t218 = 80.0 * t201 + s_a2_q2 * t206 + c_a2_q2 * t207;
-    let t219 = c_a2_q1 * t218;
-    let t220 = c_yaw * c_roll * c_a1_q1 - t7 * s_a1_q1;
-    let t221 = 80.0 * t208 + s_a1_q2 * t213 + c_a1_q2 * t214;
-    let t222 = c_a1_q1 * t221;
-    let t223 = 180.0 * s_a2_q1 * t217;
-    let t224 = 180.0 * s_a1_q1 * t220;
-    let t225 = s_pitch * t215 + c_pitch * (t216 - t223 + t219 - t224 + t222);
-    let t226 = c_roll
-        * (3000.0 * c_yaw * c_roll + 180.0 * c_a2_q1 * t217 + s_a2_q1 * t218
-            + 180.0 * c_a1_q1 * t220 + s_a1_q1 * t221)
-        - s_roll * (c_pitch * t215 + s_pitch * (-t216 - t219 - t222 + t223 + t224));
-    let t227 = 50.0 * t75 + 50.0 * c_a2_q3 * t78 - 50.0 * s_a2_q3 * t77;
-    let t228 = 50.0 * t73 + 50.0 * s_a2_q3 * t78 + 50.0 * c_a2_q3 * t77;
-    let t229 = 50.0 * t47 + 50.0 * c_a1_q3 * t50 - 50.0 * s_a1_q3 * t49;
-    let t230 = 50.0 * t45 + 50.0 * s_a1_q3 * t50 + 50.0 * c_a1_q3 * t49;
-    let t231 = 3160.0 * c_roll * c_pitch + c_a2_q2 * t227 - s_a2_q2 * t228
-        + c_a1_q2 * t229 - s_a1_q2 * t230;
-    let t232 = 80.0 * t65 + s_a2_q2 * t227 + c_a2_q2 * t228;
-    let t233 = c_a2_q1 * t232;
-    let t234 = 80.0 * t37 + s_a1_q2 * t229 + c_a1_q2 * t230;
-    let t235 = c_a1_q1 * t234;
-    let t236 = 3000.0 * c_roll * s_pitch;
-    let t237 = 180.0 * s_a2_q1 * t66;
-    let t238 = 180.0 * s_a1_q1 * t38;
-    let t239 = s_pitch * t231 + c_pitch * (-t236 - t237 + t233 - t238 + t235);
-    let t240 = 3000.0 * s_roll + 180.0 * c_a2_q1 * t66 + s_a2_q1 * t232
-        + 180.0 * c_a1_q1 * t38 + s_a1_q1 * t234;
-    let t241 = c_pitch * t231 + s_pitch * (t236 - t233 - t235 + t237 + t238);
-    let t242 = c_roll * t240 - s_roll * t241;
-    let t243 = 0.25 * c_roll * s_pitch;
-    let t244 = -t16 + t243;
-    let t245 = 80.0 * t244;
-    let t246 = -t16 - t243;
-    let t247 = 80.0 * t246;
-    let t248 = 0.5 * t66;
-    let t249 = 0.1 * s_roll;
-    let t250 = 0.25 * c_roll * c_pitch;
-    let t251 = t249 + t250;
-    let t252 = c_a2_q1 * t251;
-    let t253 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
-    let t254 = s_a2_q1 * t253;
-    let t255 = t63 + t64 + t252 + t254;
-    let t256 = s_a2_q2 * t255;
-    let t257 = c_a2_q2 * t244;
-    let t258 = -t248 + t256 + t257;
-    let t259 = c_a2_q2 * t255 - s_a2_q2 * t244;
-    let t260 = -t63 - t64 + t256 + t257;
-    let t261 = -t248 + s_a2_q3 * t259 + c_a2_q3 * t260;
-    let t262 = 50.0 * c_a2_q3 * t261;
-    let t263 = c_a2_q3 * t259 - s_a2_q3 * t260;
-    let t264 = 50.0 * s_a2_q3 * t263;
-    let t265 = 50.0 * t258 + t262 - t264;
-    let t266 = c_a2_q2 * t265;
-    let t267 = 50.0 * t259 + 50.0 * s_a2_q3 * t261 + 50.0 * c_a2_q3 * t263;
-    let t268 = s_a2_q2 * t267;
-    let t269 = 0.5 * t38;
-    let t270 = t249 - t250;
-    let t271 = c_a1_q1 * t270;
-    let t272 = s_a1_q1 * t253;
-    let t273 = t35 + t36 + t271 + t272;
-    let t274 = s_a1_q2 * t273;
-    let t275 = c_a1_q2 * t246;
-    let t276 = -t269 + t274 + t275;
-    let t277 = c_a1_q2 * t273 - s_a1_q2 * t246;
-    let t278 = -t35 - t36 + t274 + t275;
-    let t279 = -t269 + s_a1_q3 * t277 + c_a1_q3 * t278;
-    let t280 = 50.0 * c_a1_q3 * t279;
-    let t281 = c_a1_q3 * t277 - s_a1_q3 * t278;
-    let t282 = 50.0 * s_a1_q3 * t281;
-    let t283 = 50.0 * t276 + t280 - t282;
-    let t284 = c_a1_q2 * t283;
-    let t285 = 50.0 * t277 + 50.0 * s_a1_q3 * t279 + 50.0 * c_a1_q3 * t281;
-    let t286 = s_a1_q2 * t285;
-    let t287 = t245 + t247 + t266 - t268 + t284 - t286;
-    let t288 = c_a2_q1 * t253;
-    let t289 = s_a2_q1 * t251;
-    let t290 = -0.5 * t65 + t288 - t289;
-    let t291 = 80.0 * t290;
-    let t292 = t60 - t61 + 0.5 * t75 + t288 - t289;
-    let t293 = 50.0 * t292;
-    let t294 = t60 - t61 + t72 + t74 + 0.5 * t78 + t288 - t289;
-    let t295 = 50.0 * t294;
-    let t296 = s_a2_q1 * (-t291 - t293 - t295);
-    let t297 = t248 + t252 + t254;
-    let t298 = s_a2_q2 * t265;
-    let t299 = c_a2_q2 * t267;
-    let t300 = 80.0 * t297 + t298 + t299;
-    let t301 = c_a2_q1 * t300;
-    let t302 = c_a1_q1 * t253;
-    let t303 = s_a1_q1 * t270;
-    let t304 = -0.5 * t37 + t302 - t303;
-    let t305 = 80.0 * t304;
-    let t306 = t32 - t33 + 0.5 * t47 + t302 - t303;
-    let t307 = 50.0 * t306;
-    let t308 = t32 - t33 + t44 + t46 + 0.5 * t50 + t302 - t303;
-    let t309 = 50.0 * t308;
-    let t310 = s_a1_q1 * (-t305 - t307 - t309);
-    let t311 = t269 + t271 + t272;
-    let t312 = s_a1_q2 * t283;
-    let t313 = c_a1_q2 * t285;
-    let t314 = 80.0 * t311 + t312 + t313;
-    let t315 = c_a1_q1 * t314;
-    let t316 = t296 + t301 + t310 + t315;
-    let t317 = s_pitch * t287 + c_pitch * t316;
-    let t318 = c_a2_q1 * (t291 + t293 + t295) + s_a2_q1 * t300
-        + c_a1_q1 * (t305 + t307 + t309) + s_a1_q1 * t314;
-    let t319 = c_pitch * t287 + s_pitch * (-t296 - t301 - t310 - t315);
-    let t320 = c_roll * t318 - s_roll * t319;
-    let t321 = 5.0 * t78 + 25.0 * t294;
-    let t322 = 5.0 * t75 + 25.0 * t292 + t295 + c_a2_q3 * t321;
-    let t323 = 5.0 * t50 + 25.0 * t308;
-    let t324 = 5.0 * t47 + 25.0 * t306 + t309 + c_a1_q3 * t323;
-    let t325 = 40.0 * t297;
-    let t326 = 25.0 * t261;
-    let t327 = 25.0 * t258;
-    let t328 = 8.0 * t65 - 40.0 * t290 - t293 - t295 + s_a2_q2 * t322
-        + c_a2_q2 * s_a2_q3 * t321;
-    let t329 = 40.0 * t311;
-    let t330 = 25.0 * t279;
-    let t331 = 25.0 * t276;
-    let t332 = 8.0 * t37 - 40.0 * t304 - t307 - t309 + s_a1_q2 * t324
-        + c_a1_q2 * s_a1_q3 * t323;
-    let t333 = 20.0 * c_pitch;
-    let t334 = c_pitch * s_a2_q1;
-    let t335 = 0.25 * s_pitch * c_a2_q1;
-    let t336 = -0.1 * c_pitch + 0.5 * s_pitch;
-    let t337 = s_a2_q1 * t336;
-    let t338 = -t334 + t335 + t337;
-    let t339 = s_a2_q2 * t338;
-    let t340 = 0.5 * c_pitch * s_a2_q1;
-    let t341 = 0.25 * c_pitch * c_a2_q2;
-    let t342 = t340 + t339 - t341;
-    let t343 = c_a2_q2 * t338 + 0.25 * c_pitch * s_a2_q2;
-    let t344 = t334 + t339 - t341;
-    let t345 = t340 + s_a2_q3 * t343 + c_a2_q3 * t344;
-    let t346 = 50.0 * c_a2_q3 * t345;
-    let t347 = c_a2_q3 * t343 - s_a2_q3 * t344;
-    let t348 = 50.0 * s_a2_q3 * t347;
-    let t349 = 50.0 * t342 + t346 - t348;
-    let t350 = c_a2_q2 * t349;
-    let t351 = 50.0 * t343 + 50.0 * s_a2_q3 * t345 + 50.0 * c_a2_q3 * t347;
-    let t352 = s_a2_q2 * t351;
-    let t353 = c_pitch * s_a1_q1;
-    let t354 = s_a1_q1 * t336;
-    let t355 = 0.25 * s_pitch * c_a1_q1;
-    let t356 = -t353 - t355 + t354;
-    let t357 = s_a1_q2 * t356;
-    let t358 = 0.25 * c_pitch * c_a1_q2;
-    let t359 = 0.5 * c_pitch * s_a1_q1;
-    let t360 = t359 + t357 + t358;
-    let t361 = c_a1_q2 * t356 - 0.25 * c_pitch * s_a1_q2;
-    let t362 = t353 + t357 + t358;
-    let t363 = t359 + s_a1_q3 * t361 + c_a1_q3 * t362;
-    let t364 = 50.0 * c_a1_q3 * t363;
-    let t365 = c_a1_q3 * t361 - s_a1_q3 * t362;
-    let t366 = 50.0 * s_a1_q3 * t365;
-    let t367 = 50.0 * t360 + t364 - t366;
-    let t368 = c_a1_q2 * t367;
-    let t369 = 50.0 * t361 + 50.0 * s_a1_q3 * t363 + 50.0 * c_a1_q3 * t365;
-    let t370 = s_a1_q2 * t369;
-    let t371 = t350 - t352 + t368 - t370;
-    let t372 = c_pitch * c_a2_q1;
-    let t373 = c_a2_q1 * t336;
-    let t374 = 0.25 * s_pitch * s_a2_q1;
-    let t375 = -0.5 * c_pitch * c_a2_q1 + t373 - t374;
-    let t376 = 80.0 * t375;
-    let t377 = c_pitch * c_a2_q1 * s_a2_q2;
-    let t378 = s_pitch * c_a2_q2;
-    let t379 = t377 + t378;
-    let t380 = -t372 + t373 - t374 + 0.5 * t379;
-    let t381 = 50.0 * t380;
-    let t382 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t379;
-    let t383 = -t372 + t373 - t374 + t377 + t378 + 0.5 * t382;
-    let t384 = 50.0 * t383;
-    let t385 = s_a2_q1 * (-t376 - t381 - t384);
-    let t386 = -t340 + t335 + t337;
-    let t387 = s_a2_q2 * t349;
-    let t388 = c_a2_q2 * t351;
-    let t389 = 80.0 * t386 + t387 + t388;
-    let t390 = c_a2_q1 * t389;
-    let t391 = c_pitch * c_a1_q1;
-    let t392 = c_a1_q1 * t336;
-    let t393 = 0.25 * s_pitch * s_a1_q1;
-    let t394 = -0.5 * c_pitch * c_a1_q1 + t392 + t393;
-    let t395 = 80.0 * t394;
-    let t396 = c_pitch * c_a1_q1 * s_a1_q2;
-    let t397 = s_pitch * c_a1_q2;
-    let t398 = t396 + t397;
-    let t399 = -t391 + t392 + t393 + 0.5 * t398;
-    let t400 = 50.0 * t399;
-    let t401 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t398;
-    let t402 = -t391 + t392 + t393 + t396 + t397 + 0.5 * t401;
-    let t403 = 50.0 * t402;
-    let t404 = s_a1_q1 * (-t395 - t400 - t403);
-    let t405 = -t359 - t355 + t354;
-    let t406 = s_a1_q2 * t367;
-    let t407 = c_a1_q2 * t369;
-    let t408 = 80.0 * t405 + t406 + t407;
-    let t409 = c_a1_q1 * t408;
-    let t410 = t385 + t390 + t404 + t409;
-    let t411 = s_pitch * t371 + c_pitch * t410;
-    let t412 = c_a2_q1 * (t376 + t381 + t384) + s_a2_q1 * t389
-        + c_a1_q1 * (t395 + t400 + t403) + s_a1_q1 * t408;
-    let t413 = c_pitch * t371 + s_pitch * (-t385 - t390 - t404 - t409);
-    let t414 = c_roll * t412 - s_roll * t413;
-    let t415 = 5.0 * t382 + 25.0 * t383;
-    let t416 = 5.0 * t379 + 25.0 * t380 + t384 + c_a2_q3 * t415;
-    let t417 = 5.0 * t401 + 25.0 * t402;
-    let t418 = 5.0 * t398 + 25.0 * t399 + t403 + c_a1_q3 * t417;
-    let t419 = 1300.0 * s_pitch + 0.5 * t412 + c_a2_q2 * t416 - s_a2_q2 * s_a2_q3 * t415
-        + c_a1_q2 * t418 - s_a1_q2 * s_a1_q3 * t417 + 0.25 * (t385 + t390 - t404 - t409);
-    let t420 = 40.0 * t386;
-    let t421 = 25.0 * t345;
-    let t422 = 25.0 * t342;
-    let t423 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t375 - t381 - t384 + s_a2_q2 * t416
-        + c_a2_q2 * s_a2_q3 * t415;
-    let t424 = 40.0 * t405;
-    let t425 = 25.0 * t363;
-    let t426 = 25.0 * t360;
-    let t427 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t394 - t400 - t403 + s_a1_q2 * t418
-        + c_a1_q2 * s_a1_q3 * t417;
-    let t428 = 270.0 * c_pitch - 0.1 * t412
-        + s_a2_q1
-            * (t346 - t348 - t387 - t388 - t420 + t421 + t422 + 10.0 * c_pitch * s_a2_q1
-                + 8.0 * c_pitch * s_a2_q1) + c_a2_q1 * t423
-        + s_a1_q1
-            * (t364 - t366 - t406 - t407 - t424 + t425 + t426 + 10.0 * c_pitch * s_a1_q1
-                + 8.0 * c_pitch * s_a1_q1) + c_a1_q1 * t427
-        + 0.25 * (t333 + t333 - t350 + t352 + t368 - t370);
-    let t429 = 0.5 * c_a2_q1;
-    let t430 = 1.1 * c_a2_q1 * s_a2_q2;
-    let t431 = 0.5 * c_a2_q2;
-    let t432 = -t429 - t431 + t430;
-    let t433 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
-    let t434 = -c_a2_q1 - t431 + t430;
-    let t435 = -t429 + s_a2_q3 * t433 + c_a2_q3 * t434;
-    let t436 = 50.0 * c_a2_q3 * t435;
-    let t437 = c_a2_q3 * t433 - s_a2_q3 * t434;
-    let t438 = 50.0 * s_a2_q3 * t437;
-    let t439 = 50.0 * t432 + t436 - t438;
-    let t440 = c_a2_q2 * t439;
-    let t441 = 50.0 * t433 + 50.0 * s_a2_q3 * t435 + 50.0 * c_a2_q3 * t437;
-    let t442 = s_a2_q2 * t441;
-    let t443 = 0.5 * c_a1_q1;
-    let t444 = 1.1 * c_a1_q1 * s_a1_q2;
-    let t445 = 0.5 * c_a1_q2;
-    let t446 = -t443 - t445 + t444;
-    let t447 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
-    let t448 = -c_a1_q1 - t445 + t444;
-    let t449 = -t443 + s_a1_q3 * t447 + c_a1_q3 * t448;
-    let t450 = 50.0 * c_a1_q3 * t449;
-    let t451 = c_a1_q3 * t447 - s_a1_q3 * t448;
-    let t452 = 50.0 * s_a1_q3 * t451;
-    let t453 = 50.0 * t446 + t450 - t452;
-    let t454 = c_a1_q2 * t453;
-    let t455 = 50.0 * t447 + 50.0 * s_a1_q3 * t449 + 50.0 * c_a1_q3 * t451;
-    let t456 = s_a1_q2 * t455;
-    let t457 = t440 - t442 + t454 - t456 - 80.0;
-    let t458 = 1.1 * s_a2_q1;
-    let t459 = -t458 + 0.5 * s_a2_q1 * s_a2_q2;
-    let t460 = 50.0 * t459;
-    let t461 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t462 = -t458 + s_a2_q1 * s_a2_q2 + 0.5 * t461;
-    let t463 = 50.0 * t462;
-    let t464 = 48.0 * s_a2_q1;
-    let t465 = s_a2_q1 * (t464 - t460 - t463);
-    let t466 = s_a2_q2 * t439;
-    let t467 = c_a2_q2 * t441;
-    let t468 = 48.0 * c_a2_q1 + t466 + t467;
-    let t469 = c_a2_q1 * t468;
-    let t470 = 1.1 * s_a1_q1;
-    let t471 = -t470 + 0.5 * s_a1_q1 * s_a1_q2;
-    let t472 = 50.0 * t471;
-    let t473 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t474 = -t470 + s_a1_q1 * s_a1_q2 + 0.5 * t473;
-    let t475 = 50.0 * t474;
-    let t476 = 48.0 * s_a1_q1;
-    let t477 = s_a1_q1 * (t476 - t472 - t475);
-    let t478 = s_a1_q2 * t453;
-    let t479 = c_a1_q2 * t455;
-    let t480 = 48.0 * c_a1_q1 + t478 + t479;
-    let t481 = c_a1_q1 * t480;
-    let t482 = t465 + t469 + t477 + t481;
-    let t483 = s_pitch * t457 + c_pitch * t482;
-    let t484 = c_a2_q1 * (-t464 + t460 + t463) + s_a2_q1 * t468
-        + c_a1_q1 * (-t476 + t472 + t475) + s_a1_q1 * t480;
-    let t485 = c_pitch * t457 + s_pitch * (-t465 - t469 - t477 - t481);
-    let t486 = c_roll * t484 - s_roll * t485;
-    let t487 = 5.0 * t461 + 25.0 * t462;
-    let t488 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t459 + t463 + c_a2_q3 * t487;
-    let t489 = 5.0 * t473 + 25.0 * t474;
-    let t490 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t471 + t475 + c_a1_q3 * t489;
-    let t491 = 0.5 * t484 + c_a2_q2 * t488 - s_a2_q2 * s_a2_q3 * t487 + c_a1_q2 * t490
-        - s_a1_q2 * s_a1_q3 * t489 + 0.25 * (t465 + t469 - t477 - t481);
-    let t492 = 25.0 * t435;
-    let t493 = 25.0 * t432;
-    let t494 = 32.0 * s_a2_q1 - t460 - t463 + s_a2_q2 * t488 + c_a2_q2 * s_a2_q3 * t487;
-    let t495 = 25.0 * t449;
-    let t496 = 25.0 * t446;
-    let t497 = 32.0 * s_a1_q1 - t472 - t475 + s_a1_q2 * t490 + c_a1_q2 * s_a1_q3 * t489;
-    let t498 = 0.1 * t482
-        + c_a2_q1 * (42.0 * c_a2_q1 - t493 - t492 - t436 + t438 + t466 + t467)
-        + s_a2_q1 * t494
-        + c_a1_q1 * (42.0 * c_a1_q1 - t496 - t495 - t450 + t452 + t478 + t479)
-        + s_a1_q1 * t497 + 0.5 * (-t440 + t442 - t454 + t456 + 80.0) + 1050.0;
-    let t499 = -0.1 * t484
-        + s_a2_q1
-            * (-32.0 * c_a2_q1 + t436 - t438 - t466 - t467 - 10.0 * c_a2_q1 + t492
-                + t493) + c_a2_q1 * t494
-        + s_a1_q1
-            * (-32.0 * c_a1_q1 + t450 - t452 - t478 - t479 - 10.0 * c_a1_q1 + t495
-                + t496) + c_a1_q1 * t497 + 0.25 * (-t440 + t442 + t454 - t456);
-    let t500 = 25.0 * c_a1_q2;
-    let t501 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t502 = c_a1_q2 + 0.5 * t501;
+    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+    let t38 = -w_a2_q2_y + v_a2_q2_z;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t38;
+    let t39 = t36 * c_a2_q3 - t37 * s_a2_q3;
+    let t40 = t36 * s_a2_q3 + t37 * c_a2_q3;
+    let t41 = 0.5 * w_a1_q1_y + v_a1_q1_x;
+    let t42 = -0.5 * w_a1_q1_x + v_a1_q1_y;
+    let t43 = 0.5 * w_a1_q2_z + v_a1_q2_y;
+    let t44 = -0.5 * w_a1_q2_y + v_a1_q2_z;
+    let t45 = 0.5 * w_a1_q3_z + (w_a1_q2_z + v_a1_q2_y);
+    let t46 = -0.5 * w_a1_q3_y + (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t25);
+    let t47 = 0.5 * w_a2_q1_y + v_a2_q1_x;
+    let t48 = -0.5 * w_a2_q1_x + v_a2_q1_y;
+    let t49 = 0.5 * w_a2_q2_z + v_a2_q2_y;
+    let t50 = -0.5 * w_a2_q2_y + v_a2_q2_z;
+    let t51 = 0.5 * w_a2_q3_z + (w_a2_q2_z + v_a2_q2_y);
+    let t52 = -0.5 * w_a2_q3_y + (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t38);
+    let t53 = 0.5 * roll_dot * c_roll;
+    let t54 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t55 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t56 = 50.0 * t51;
+    let t57 = 50.0 * t45;
+    let t58 = 50.0 * c_a2_q3 * t52 - 50.0 * s_a2_q3 * v_a2_q3_x;
+    let t59 = 5.0 * w_a2_q3_z + 25.0 * t51;
+    let t60 = 50.0 * t50 + t58;
+    let t61 = 50.0 * v_a2_q2_x + 50.0 * s_a2_q3 * t52 + 50.0 * c_a2_q3 * v_a2_q3_x;
+    let t62 = 50.0 * t49 + t56;
+    let t63 = s_a2_q2 * t60 + c_a2_q2 * t61;
+    let t64 = 5.0 * w_a2_q2_z + 25.0 * t49 + t56 + c_a2_q3 * t59;
+    let t65 = 80.0 * t48 + t62;
+    let t66 = 80.0 * t47 + t63;
+    let t67 = 8.0 * w_a2_q1_y + 40.0 * t47 + t63
+        + (5.0 * w_a2_q2_y - 25.0 * t50 - t58 + (5.0 * w_a2_q3_y - 25.0 * t52));
+    let t68 = 8.0 * w_a2_q1_x - 40.0 * t48 - t62 + s_a2_q2 * t64
+        + c_a2_q2 * s_a2_q3 * t59;
+    let t69 = 80.0 * v_a2_q1_z + c_a2_q2 * t60 - s_a2_q2 * t61;
+    let t70 = c_a2_q1 * t66 - s_a2_q1 * t65;
+    let t71 = 50.0 * c_a1_q3 * t46 - 50.0 * s_a1_q3 * v_a1_q3_x;
+    let t72 = 5.0 * w_a1_q3_z + 25.0 * t45;
+    let t73 = 50.0 * t44 + t71;
+    let t74 = 50.0 * v_a1_q2_x + 50.0 * s_a1_q3 * t46 + 50.0 * c_a1_q3 * v_a1_q3_x;
+    let t75 = 50.0 * t43 + t57;
+    let t76 = s_a1_q2 * t73 + c_a1_q2 * t74;
+    let t77 = 5.0 * w_a1_q2_z + 25.0 * t43 + t57 + c_a1_q3 * t72;
+    let t78 = 80.0 * t42 + t75;
+    let t79 = 80.0 * t41 + t76;
+    let t80 = 8.0 * w_a1_q1_y + 40.0 * t41 + t76
+        + (5.0 * w_a1_q2_y - 25.0 * t44 - t71 + (5.0 * w_a1_q3_y - 25.0 * t46));
+    let t81 = 8.0 * w_a1_q1_x - 40.0 * t42 - t75 + s_a1_q2 * t77
+        + c_a1_q2 * s_a1_q3 * t72;
+    let t82 = 80.0 * v_a1_q1_z + c_a1_q2 * t73 - s_a1_q2 * t74;
+    let t83 = c_a2_q1 * t65 + s_a2_q1 * t66 + c_a1_q1 * t78 + s_a1_q1 * t79;
+    let t84 = c_a1_q1 * t79 - s_a1_q1 * t78;
+    let t85 = 3000.0 * v_platform_z + t69 + t82;
+    let t86 = 3000.0 * v_platform_x + t70 + t84;
+    let p_pitch = 1050.0 * w_platform_y + c_a2_q1 * t67 + s_a2_q1 * t68 + c_a1_q1 * t80
+        + s_a1_q1 * t81 + 0.5 * (-t69 - t82) + 0.1 * (t70 + t84);
+    let t87 = 1300.0 * w_platform_z + (c_a2_q2 * t64 - s_a2_q2 * s_a2_q3 * t59)
+        + (c_a1_q2 * t77 - s_a1_q2 * s_a1_q3 * t72) + 0.5 * t83 + 0.25 * (t70 - t84);
+    let t88 = 270.0 * w_platform_x + c_a2_q1 * t68 + c_a1_q1 * t81 - 0.1 * t83
+        + 0.25 * (-t69 + t82) - s_a2_q1 * t67 - s_a1_q1 * t80;
+    let t89 = c_pitch * t85 - s_pitch * t86;
+    let t90 = 3000.0 * v_platform_y + t83;
+    let t91 = c_roll * t90 - s_roll * t89;
+    let t92 = s_pitch * t85 + c_pitch * t86;
+    let t93 = 80.0 * t4;
+    let t94 = t3 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t95 = s_a2_q2 * t94 + t4 * c_a2_q2;
+    let t96 = c_a2_q2 * t94 - t4 * s_a2_q2;
+    let t97 = s_a2_q3 * t96 + c_a2_q3 * t95;
+    let t98 = c_a2_q3 * t96 - s_a2_q3 * t95;
+    let t99 = 50.0 * t95 + (50.0 * c_a2_q3 * t97 - 50.0 * s_a2_q3 * t98);
+    let t100 = 50.0 * t96 + 50.0 * s_a2_q3 * t97 + 50.0 * c_a2_q3 * t98;
+    let t101 = t3 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t102 = s_a1_q2 * t101 + t4 * c_a1_q2;
+    let t103 = c_a1_q2 * t101 - t4 * s_a1_q2;
+    let t104 = s_a1_q3 * t103 + c_a1_q3 * t102;
+    let t105 = c_a1_q3 * t103 - s_a1_q3 * t102;
+    let t106 = 50.0 * t102 + (50.0 * c_a1_q3 * t104 - 50.0 * s_a1_q3 * t105);
+    let t107 = 50.0 * t103 + 50.0 * s_a1_q3 * t104 + 50.0 * c_a1_q3 * t105;
+    let t108 = 3000.0 * t4 + (t93 + c_a2_q2 * t99 - s_a2_q2 * t100)
+        + (t93 + c_a1_q2 * t106 - s_a1_q2 * t107);
+    let t109 = 80.0 * t94 + (s_a2_q2 * t99 + c_a2_q2 * t100);
+    let t110 = -s_yaw * c_roll * c_a2_q1 - t3 * s_a2_q1;
+    let t111 = 80.0 * t101 + (s_a1_q2 * t106 + c_a1_q2 * t107);
+    let t112 = -s_yaw * c_roll * c_a1_q1 - t3 * s_a1_q1;
+    let t113 = 3000.0 * t3 + (c_a2_q1 * t109 - 180.0 * s_a2_q1 * t110)
+        + (c_a1_q1 * t111 - 180.0 * s_a1_q1 * t112);
+    let t114 = 80.0 * t6;
+    let t115 = t5 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t116 = s_a2_q2 * t115 + t6 * c_a2_q2;
+    let t117 = c_a2_q2 * t115 - t6 * s_a2_q2;
+    let t118 = s_a2_q3 * t117 + c_a2_q3 * t116;
+    let t119 = c_a2_q3 * t117 - s_a2_q3 * t116;
+    let t120 = 50.0 * t116 + (50.0 * c_a2_q3 * t118 - 50.0 * s_a2_q3 * t119);
+    let t121 = 50.0 * t117 + 50.0 * s_a2_q3 * t118 + 50.0 * c_a2_q3 * t119;
+    let t122 = t5 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t123 = s_a1_q2 * t122 + t6 * c_a1_q2;
+    let t124 = c_a1_q2 * t122 - t6 * s_a1_q2;
+    let t125 = s_a1_q3 * t124 + c_a1_q3 * t123;
+    let t126 = c_a1_q3 * t124 - s_a1_q3 * t123;
+    let t127 = 50.0 * t123 + (50.0 * c_a1_q3 * t125 - 50.0 * s_a1_q3 * t126);
+    let t128 = 50.0 * t124 + 50.0 * s_a1_q3 * t125 + 50.0 * c_a1_q3 * t126;
+    let t129 = 3000.0 * t6 + (t114 + c_a2_q2 * t120 - s_a2_q2 * t121)
+        + (t114 + c_a1_q2 * t127 - s_a1_q2 * t128);
+    let t130 = 80.0 * t115 + (s_a2_q2 * t120 + c_a2_q2 * t121);
+    let t131 = c_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
+    let t132 = 80.0 * t122 + (s_a1_q2 * t127 + c_a1_q2 * t128);
+    let t133 = c_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
+    let t134 = 3000.0 * t5 + (c_a2_q1 * t130 - 180.0 * s_a2_q1 * t131)
+        + (c_a1_q1 * t132 - 180.0 * s_a1_q1 * t133);
+    let t135 = s_pitch * t129 + c_pitch * t134;
+    let t136 = c_roll
+        * (3000.0 * c_yaw * c_roll
+            + (180.0 * c_a2_q1 * t131 + s_a2_q1 * t130 + 180.0 * c_a1_q1 * t133
+                + s_a1_q1 * t132)) - s_roll * (c_pitch * t129 - s_pitch * t134);
+    let t137 = 80.0 * c_roll * c_pitch;
+    let t138 = 50.0 * t37 + (50.0 * c_a2_q3 * t40 - 50.0 * s_a2_q3 * t39);
+    let t139 = 50.0 * t36 + 50.0 * s_a2_q3 * t40 + 50.0 * c_a2_q3 * t39;
+    let t140 = 50.0 * t24 + (50.0 * c_a1_q3 * t27 - 50.0 * s_a1_q3 * t26);
+    let t141 = 50.0 * t23 + 50.0 * s_a1_q3 * t27 + 50.0 * c_a1_q3 * t26;
+    let t142 = 3000.0 * c_roll * c_pitch + (t137 + c_a2_q2 * t138 - s_a2_q2 * t139)
+        + (t137 + c_a1_q2 * t140 - s_a1_q2 * t141);
+    let t143 = 80.0 * t31 + (s_a2_q2 * t138 + c_a2_q2 * t139);
+    let t144 = 80.0 * t18 + (s_a1_q2 * t140 + c_a1_q2 * t141);
+    let t145 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t143 - 180.0 * s_a2_q1 * t32)
+        + (c_a1_q1 * t144 - 180.0 * s_a1_q1 * t19);
+    let t146 = s_pitch * t142 + c_pitch * t145;
+    let t147 = 3000.0 * s_roll
+        + (180.0 * c_a2_q1 * t32 + s_a2_q1 * t143 + 180.0 * c_a1_q1 * t19
+            + s_a1_q1 * t144);
+    let t148 = c_pitch * t142 - s_pitch * t145;
+    let t149 = c_roll * t147 - s_roll * t148;
+    let t150 = 0.25 * c_roll * s_pitch;
+    let t151 = -t8 + t150;
+    let t152 = 0.5 * t32;
+    let t153 = 0.25 * c_roll * c_pitch;
+    let t154 = 0.1 * s_roll;
+    let t155 = t154 + t153;
+    let t156 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
+    let t157 = c_a2_q1 * t155 + s_a2_q1 * t156;
+    let t158 = t32 + t157;
+    let t159 = s_a2_q2 * t158 + c_a2_q2 * t151;
+    let t160 = -t152 + t159;
+    let t161 = c_a2_q2 * t158 - s_a2_q2 * t151;
+    let t162 = -t32 + t159;
+    let t163 = -t152 + (s_a2_q3 * t161 + c_a2_q3 * t162);
+    let t164 = c_a2_q3 * t161 - s_a2_q3 * t162;
+    let t165 = 50.0 * c_a2_q3 * t163 - 50.0 * s_a2_q3 * t164;
+    let t166 = 50.0 * t160 + t165;
+    let t167 = 50.0 * t161 + 50.0 * s_a2_q3 * t163 + 50.0 * c_a2_q3 * t164;
+    let t168 = 80.0 * t151 + c_a2_q2 * t166 - s_a2_q2 * t167;
+    let t169 = -t8 - t150;
+    let t170 = 0.5 * t19;
+    let t171 = t154 - t153;
+    let t172 = c_a1_q1 * t171 + s_a1_q1 * t156;
+    let t173 = t19 + t172;
+    let t174 = s_a1_q2 * t173 + c_a1_q2 * t169;
+    let t175 = -t170 + t174;
+    let t176 = c_a1_q2 * t173 - s_a1_q2 * t169;
+    let t177 = -t19 + t174;
+    let t178 = -t170 + (s_a1_q3 * t176 + c_a1_q3 * t177);
+    let t179 = c_a1_q3 * t176 - s_a1_q3 * t177;
+    let t180 = 50.0 * c_a1_q3 * t178 - 50.0 * s_a1_q3 * t179;
+    let t181 = 50.0 * t175 + t180;
+    let t182 = 50.0 * t176 + 50.0 * s_a1_q3 * t178 + 50.0 * c_a1_q3 * t179;
+    let t183 = 80.0 * t169 + c_a1_q2 * t181 - s_a1_q2 * t182;
+    let t184 = t168 + t183;
+    let t185 = t152 + t157;
+    let t186 = s_a2_q2 * t166 + c_a2_q2 * t167;
+    let t187 = 80.0 * t185 + t186;
+    let t188 = c_a2_q1 * t156 - s_a2_q1 * t155;
+    let t189 = -0.5 * t31 + t188;
+    let t190 = -t31 + t188;
+    let t191 = 0.5 * t37 + t190;
+    let t192 = 0.5 * t40 + (t37 + t190);
+    let t193 = 50.0 * t192;
+    let t194 = 50.0 * t191 + t193;
+    let t195 = 80.0 * t189 + t194;
+    let t196 = c_a2_q1 * t187 - s_a2_q1 * t195;
+    let t197 = t170 + t172;
+    let t198 = s_a1_q2 * t181 + c_a1_q2 * t182;
+    let t199 = 80.0 * t197 + t198;
+    let t200 = c_a1_q1 * t156 - s_a1_q1 * t171;
+    let t201 = -0.5 * t18 + t200;
+    let t202 = -t18 + t200;
+    let t203 = 0.5 * t24 + t202;
+    let t204 = 0.5 * t27 + (t24 + t202);
+    let t205 = 50.0 * t204;
+    let t206 = 50.0 * t203 + t205;
+    let t207 = 80.0 * t201 + t206;
+    let t208 = c_a1_q1 * t199 - s_a1_q1 * t207;
+    let t209 = t196 + t208;
+    let t210 = s_pitch * t184 + c_pitch * t209;
+    let t211 = c_a2_q1 * t195 + s_a2_q1 * t187 + c_a1_q1 * t207 + s_a1_q1 * t199;
+    let t212 = c_pitch * t184 - s_pitch * t209;
+    let t213 = c_roll * t211 - s_roll * t212;
+    let t214 = 5.0 * t40 + 25.0 * t192;
+    let t215 = 5.0 * t37 + 25.0 * t191 + t193 + c_a2_q3 * t214;
+    let t216 = 5.0 * t27 + 25.0 * t204;
+    let t217 = 5.0 * t24 + 25.0 * t203 + t205 + c_a1_q3 * t216;
+    let t218 = 5.0 * t32;
+    let t219 = 8.0 * t32 + 40.0 * t185 + t186
+        + (t218 - 25.0 * t160 - t165 + (t218 - 25.0 * t163));
+    let t220 = 8.0 * t31 - 40.0 * t189 - t194 + s_a2_q2 * t215
+        + c_a2_q2 * s_a2_q3 * t214;
+    let t221 = 5.0 * t19;
+    let t222 = 8.0 * t19 + 40.0 * t197 + t198
+        + (t221 - 25.0 * t175 - t180 + (t221 - 25.0 * t178));
+    let t223 = 8.0 * t18 - 40.0 * t201 - t206 + s_a1_q2 * t217
+        + c_a1_q2 * s_a1_q3 * t216;
+    let t224 = c_pitch * s_a2_q1;
+    let t225 = -0.1 * c_pitch + 0.5 * s_pitch;
+    let t226 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t225;
+    let t227 = -t224 + t226;
+    let t228 = s_a2_q2 * t227 - 0.25 * c_pitch * c_a2_q2;
+    let t229 = 0.5 * c_pitch * s_a2_q1;
+    let t230 = t229 + t228;
+    let t231 = c_a2_q2 * t227 + 0.25 * c_pitch * s_a2_q2;
+    let t232 = t224 + t228;
+    let t233 = t229 + (s_a2_q3 * t231 + c_a2_q3 * t232);
+    let t234 = c_a2_q3 * t231 - s_a2_q3 * t232;
+    let t235 = 50.0 * c_a2_q3 * t233 - 50.0 * s_a2_q3 * t234;
+    let t236 = 50.0 * t230 + t235;
+    let t237 = 50.0 * t231 + 50.0 * s_a2_q3 * t233 + 50.0 * c_a2_q3 * t234;
+    let t238 = 20.0 * c_pitch;
+    let t239 = -t238 + c_a2_q2 * t236 - s_a2_q2 * t237;
+    let t240 = c_pitch * s_a1_q1;
+    let t241 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t225;
+    let t242 = -t240 + t241;
+    let t243 = s_a1_q2 * t242 + 0.25 * c_pitch * c_a1_q2;
+    let t244 = 0.5 * c_pitch * s_a1_q1;
+    let t245 = t244 + t243;
+    let t246 = c_a1_q2 * t242 - 0.25 * c_pitch * s_a1_q2;
+    let t247 = t240 + t243;
+    let t248 = t244 + (s_a1_q3 * t246 + c_a1_q3 * t247);
+    let t249 = c_a1_q3 * t246 - s_a1_q3 * t247;
+    let t250 = 50.0 * c_a1_q3 * t248 - 50.0 * s_a1_q3 * t249;
+    let t251 = 50.0 * t245 + t250;
+    let t252 = 50.0 * t246 + 50.0 * s_a1_q3 * t248 + 50.0 * c_a1_q3 * t249;
+    let t253 = t238 + c_a1_q2 * t251 - s_a1_q2 * t252;
+    let t254 = t239 + t253;
+    let t255 = -t229 + t226;
+    let t256 = s_a2_q2 * t236 + c_a2_q2 * t237;
+    let t257 = 80.0 * t255 + t256;
+    let t258 = c_a2_q1 * t225 - 0.25 * s_pitch * s_a2_q1;
+    let t259 = -0.5 * c_pitch * c_a2_q1 + t258;
+    let t260 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t261 = -c_pitch * c_a2_q1 + t258;
+    let t262 = 0.5 * t260 + t261;
+    let t263 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t260;
+    let t264 = 0.5 * t263 + (t260 + t261);
+    let t265 = 50.0 * t264;
+    let t266 = 50.0 * t262 + t265;
+    let t267 = 80.0 * t259 + t266;
+    let t268 = c_a2_q1 * t257 - s_a2_q1 * t267;
+    let t269 = -t244 + t241;
+    let t270 = s_a1_q2 * t251 + c_a1_q2 * t252;
+    let t271 = 80.0 * t269 + t270;
+    let t272 = c_a1_q1 * t225 + 0.25 * s_pitch * s_a1_q1;
+    let t273 = -0.5 * c_pitch * c_a1_q1 + t272;
+    let t274 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t275 = -c_pitch * c_a1_q1 + t272;
+    let t276 = 0.5 * t274 + t275;
+    let t277 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t274;
+    let t278 = 0.5 * t277 + (t274 + t275);
+    let t279 = 50.0 * t278;
+    let t280 = 50.0 * t276 + t279;
+    let t281 = 80.0 * t273 + t280;
+    let t282 = c_a1_q1 * t271 - s_a1_q1 * t281;
+    let t283 = t268 + t282;
+    let t284 = s_pitch * t254 + c_pitch * t283;
+    let t285 = c_a2_q1 * t267 + s_a2_q1 * t257 + c_a1_q1 * t281 + s_a1_q1 * t271;
+    let t286 = c_pitch * t254 - s_pitch * t283;
+    let t287 = c_roll * t285 - s_roll * t286;
+    let t288 = 5.0 * t263 + 25.0 * t264;
+    let t289 = 5.0 * t260 + 25.0 * t262 + t265 + c_a2_q3 * t288;
+    let t290 = 5.0 * t277 + 25.0 * t278;
+    let t291 = 5.0 * t274 + 25.0 * t276 + t279 + c_a1_q3 * t290;
+    let t292 = 1300.0 * s_pitch + 0.5 * t285
+        + (c_a2_q2 * t289 - s_a2_q2 * s_a2_q3 * t288)
+        + (c_a1_q2 * t291 - s_a1_q2 * s_a1_q3 * t290) + 0.25 * (t268 - t282);
+    let t293 = 5.0 * c_pitch * s_a2_q1;
+    let t294 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t255 + t256
+        + (-t293 - 25.0 * t230 - t235 + (-t293 - 25.0 * t233));
+    let t295 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t259 - t266 + s_a2_q2 * t289
+        + c_a2_q2 * s_a2_q3 * t288;
+    let t296 = 5.0 * c_pitch * s_a1_q1;
+    let t297 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t269 + t270
+        + (-t296 - 25.0 * t245 - t250 + (-t296 - 25.0 * t248));
+    let t298 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t273 - t280 + s_a1_q2 * t291
+        + c_a1_q2 * s_a1_q3 * t290;
+    let t299 = 270.0 * c_pitch - 0.1 * t285 + c_a2_q1 * t295 + c_a1_q1 * t298
+        + 0.25 * (-t239 + t253) - s_a2_q1 * t294 - s_a1_q1 * t297;
+    let t300 = 0.5 * c_a2_q1;
+    let t301 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
+    let t302 = -t300 + t301;
+    let t303 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
+    let t304 = -c_a2_q1 + t301;
+    let t305 = -t300 + (s_a2_q3 * t303 + c_a2_q3 * t304);
+    let t306 = c_a2_q3 * t303 - s_a2_q3 * t304;
+    let t307 = 50.0 * c_a2_q3 * t305 - 50.0 * s_a2_q3 * t306;
+    let t308 = 50.0 * t302 + t307;
+    let t309 = 50.0 * t303 + 50.0 * s_a2_q3 * t305 + 50.0 * c_a2_q3 * t306;
+    let t310 = c_a2_q2 * t308 - s_a2_q2 * t309 - 40.0;
+    let t311 = 0.5 * c_a1_q1;
+    let t312 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
+    let t313 = -t311 + t312;
+    let t314 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
+    let t315 = -c_a1_q1 + t312;
+    let t316 = -t311 + (s_a1_q3 * t314 + c_a1_q3 * t315);
+    let t317 = c_a1_q3 * t314 - s_a1_q3 * t315;
+    let t318 = 50.0 * c_a1_q3 * t316 - 50.0 * s_a1_q3 * t317;
+    let t319 = 50.0 * t313 + t318;
+    let t320 = 50.0 * t314 + 50.0 * s_a1_q3 * t316 + 50.0 * c_a1_q3 * t317;
+    let t321 = c_a1_q2 * t319 - s_a1_q2 * t320 - 40.0;
+    let t322 = t310 + t321;
+    let t323 = s_a2_q2 * t308 + c_a2_q2 * t309;
+    let t324 = 48.0 * c_a2_q1 + t323;
+    let t325 = 1.1 * s_a2_q1;
+    let t326 = -t325 + 0.5 * s_a2_q1 * s_a2_q2;
+    let t327 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t328 = 0.5 * t327 + (-t325 + s_a2_q1 * s_a2_q2);
+    let t329 = 50.0 * t328;
+    let t330 = 50.0 * t326 + t329;
+    let t331 = -48.0 * s_a2_q1 + t330;
+    let t332 = c_a2_q1 * t324 - s_a2_q1 * t331;
+    let t333 = s_a1_q2 * t319 + c_a1_q2 * t320;
+    let t334 = 48.0 * c_a1_q1 + t333;
+    let t335 = 1.1 * s_a1_q1;
+    let t336 = -t335 + 0.5 * s_a1_q1 * s_a1_q2;
+    let t337 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t338 = 0.5 * t337 + (-t335 + s_a1_q1 * s_a1_q2);
+    let t339 = 50.0 * t338;
+    let t340 = 50.0 * t336 + t339;
+    let t341 = -48.0 * s_a1_q1 + t340;
+    let t342 = c_a1_q1 * t334 - s_a1_q1 * t341;
+    let t343 = t332 + t342;
+    let t344 = s_pitch * t322 + c_pitch * t343;
+    let t345 = c_a2_q1 * t331 + s_a2_q1 * t324 + c_a1_q1 * t341 + s_a1_q1 * t334;
+    let t346 = c_pitch * t322 - s_pitch * t343;
+    let t347 = c_roll * t345 - s_roll * t346;
+    let t348 = 5.0 * t327 + 25.0 * t328;
+    let t349 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t326 + t329 + c_a2_q3 * t348;
+    let t350 = 5.0 * t337 + 25.0 * t338;
+    let t351 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t336 + t339 + c_a1_q3 * t350;
+    let t352 = 0.5 * t345 + (c_a2_q2 * t349 - s_a2_q2 * s_a2_q3 * t348)
+        + (c_a1_q2 * t351 - s_a1_q2 * s_a1_q3 * t350) + 0.25 * (t332 - t342);
+    let t353 = 5.0 * c_a2_q1;
+    let t354 = 32.0 * c_a2_q1 + t323
+        + (t353 - 25.0 * t302 - t307 + (t353 - 25.0 * t305));
+    let t355 = 32.0 * s_a2_q1 - t330 + s_a2_q2 * t349 + c_a2_q2 * s_a2_q3 * t348;
+    let t356 = 5.0 * c_a1_q1;
+    let t357 = 32.0 * c_a1_q1 + t333
+        + (t356 - 25.0 * t313 - t318 + (t356 - 25.0 * t316));
+    let t358 = 32.0 * s_a1_q1 - t340 + s_a1_q2 * t351 + c_a1_q2 * s_a1_q3 * t350;
+    let t359 = 0.1 * t343 + c_a2_q1 * t354 + s_a2_q1 * t355 + c_a1_q1 * t357
+        + s_a1_q1 * t358 + 0.5 * (-t310 - t321) + 1050.0;
+    let t360 = -0.1 * t345 + c_a2_q1 * t355 + c_a1_q1 * t358 + 0.25 * (-t310 + t321)
+        - s_a2_q1 * t354 - s_a1_q1 * t357;
+    let t361 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t362 = c_a1_q2 + 0.5 * t361;
+    let t363 = 50.0 * t362;
+    let t364 = 25.0 * c_a1_q2 + t363;
+    let t365 = c_pitch * s_a1_q1 * t364;
+    let t366 = s_pitch * s_a1_q1 * t364;
+    let t367 = c_roll * c_a1_q1 * t364 - s_roll * t366;
+    let t368 = 5.0 * t361 + 25.0 * t362;
+    let t369 = 17.5 * c_a1_q2 + t363 + c_a1_q3 * t368;
+    let t370 = c_a1_q2 * t369 - s_a1_q2 * s_a1_q3 * t368;
+    let t371 = 0.25 * s_a1_q1 * t364 + 0.5 * c_a1_q1 * t364 + t370;
+    let t372 = -t364 + s_a1_q2 * t369 + c_a1_q2 * s_a1_q3 * t368;
+    let t373 = -0.1 * s_a1_q1 * t364 + s_a1_q1 * t372;
+    let t374 = -0.1 * c_a1_q1 * t364 + c_a1_q1 * t372;
+    let t375 = -c_a1_q3 - 0.5;
+    let t376 = 50.0 * c_a1_q3 * t375 - 50.0 * s_a1_q3 * s_a1_q3;
+    let t377 = t376 - 25.0;
+    let t378 = 50.0 * s_a1_q3 * t375 + 50.0 * c_a1_q3 * s_a1_q3;
+    let t379 = c_a1_q2 * t377 - s_a1_q2 * t378;
+    let t380 = s_a1_q2 * t377 + c_a1_q2 * t378;
+    let t381 = s_pitch * t379 + c_pitch * c_a1_q1 * t380;
+    let t382 = c_pitch * t379 - s_pitch * c_a1_q1 * t380;
+    let t383 = c_roll * s_a1_q1 * t380 - s_roll * t382;
+    let t384 = -0.25 * c_a1_q1 * t380 + 0.5 * s_a1_q1 * t380;
+    let t385 = -t376 - 25.0 * t375 + 22.5;
+    let t386 = t380 + t385;
+    let t387 = -0.5 * t379 + 0.1 * c_a1_q1 * t380 + c_a1_q1 * t386;
+    let t388 = 0.25 * t379 - 0.1 * s_a1_q1 * t380 - s_a1_q1 * t386;
+    let t389 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t390 = t389 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t391 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t392 = s_pitch * t390 + c_pitch * c_a1_q1 * t391;
+    let t393 = c_pitch * t390 - s_pitch * c_a1_q1 * t391;
+    let t394 = c_roll * s_a1_q1 * t391 - s_roll * t393;
+    let t395 = -0.25 * c_a1_q1 * t391 + 0.5 * s_a1_q1 * t391;
+    let t396 = 25.0 * c_a1_q3;
+    let t397 = t391 + t396 + 17.5;
+    let t398 = -0.5 * t390 + 0.1 * c_a1_q1 * t391 + c_a1_q1 * t397;
+    let t399 = 0.25 * t390 - 0.1 * s_a1_q1 * t391 - s_a1_q1 * t397;
+    let t400 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t401 = c_a2_q2 + 0.5 * t400;
+    let t402 = 50.0 * t401;
+    let t403 = 25.0 * c_a2_q2 + t402;
+    let t404 = c_pitch * s_a2_q1 * t403;
+    let t405 = s_pitch * s_a2_q1 * t403;
+    let t406 = c_roll * c_a2_q1 * t403 - s_roll * t405;
+    let t407 = 5.0 * t400 + 25.0 * t401;
+    let t408 = 17.5 * c_a2_q2 + t402 + c_a2_q3 * t407;
+    let t409 = c_a2_q2 * t408 - s_a2_q2 * s_a2_q3 * t407;
+    let t410 = -0.25 * s_a2_q1 * t403 + 0.5 * c_a2_q1 * t403 + t409;
+    let t411 = -t403 + s_a2_q2 * t408 + c_a2_q2 * s_a2_q3 * t407;
+    let t412 = -0.1 * s_a2_q1 * t403 + s_a2_q1 * t411;
+    let t413 = -0.1 * c_a2_q1 * t403 + c_a2_q1 * t411;
+    let t414 = -c_a2_q3 - 0.5;
+    let t415 = 50.0 * c_a2_q3 * t414 - 50.0 * s_a2_q3 * s_a2_q3;
+    let t416 = t415 - 25.0;
+    let t417 = 50.0 * s_a2_q3 * t414 + 50.0 * c_a2_q3 * s_a2_q3;
+    let t418 = c_a2_q2 * t416 - s_a2_q2 * t417;
+    let t419 = s_a2_q2 * t416 + c_a2_q2 * t417;
+    let t420 = s_pitch * t418 + c_pitch * c_a2_q1 * t419;
+    let t421 = c_pitch * t418 - s_pitch * c_a2_q1 * t419;
+    let t422 = c_roll * s_a2_q1 * t419 - s_roll * t421;
+    let t423 = 0.25 * c_a2_q1 * t419 + 0.5 * s_a2_q1 * t419;
+    let t424 = -t415 - 25.0 * t414 + 22.5;
+    let t425 = t419 + t424;
+    let t426 = -0.5 * t418 + 0.1 * c_a2_q1 * t419 + c_a2_q1 * t425;
+    let t427 = -0.25 * t418 - 0.1 * s_a2_q1 * t419 - s_a2_q1 * t425;
+    let t428 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t429 = t428 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t430 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t431 = s_pitch * t429 + c_pitch * c_a2_q1 * t430;
+    let t432 = c_pitch * t429 - s_pitch * c_a2_q1 * t430;
+    let t433 = c_roll * s_a2_q1 * t430 - s_roll * t432;
+    let t434 = 0.25 * c_a2_q1 * t430 + 0.5 * s_a2_q1 * t430;
+    let t435 = 25.0 * c_a2_q3;
+    let t436 = t430 + t435 + 17.5;
+    let t437 = -0.5 * t429 + 0.1 * c_a2_q1 * t430 + c_a2_q1 * t436;
+    let t438 = -0.25 * t429 - 0.1 * s_a2_q1 * t430 - s_a2_q1 * t436;
+    let t439 = 9000.0 * (hd_rear_right - (z_dot + (-t53 + t54 - t55)));
+    let t440 = 9000.0 * (hd_rear_left - (z_dot + (t53 + t54 - t55)));
+    let t441 = 9000.0 * (hd_front_right - (z_dot + (-t53 - t54 - t55)));
+    let t442 = 9000.0 * (hd_front_left - (z_dot + (t53 - t54 - t55)));
+    let t443 = t442 + t441 + t440 + t439;
+    let t444 = t442 + t441 - t440 - t439;
+    let t445 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
+    let t446 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
+    let t447 = -z_dot * roll_dot * s_roll - (s_roll * t446 + t1 * roll_dot * c_roll);
+    let t448 = (s_pitch * t445 + t0 * pitch_dot * c_pitch)
+        + (c_pitch * t447 - t2 * pitch_dot * s_pitch);
+    let t449 = -roll_dot * pitch_dot * s_pitch
+        - (yaw_dot * c_roll * pitch_dot * c_pitch
+            - yaw_dot * roll_dot * s_roll * s_pitch);
+    let t450 = 0.25 * t449;
+    let t451 = yaw_dot * roll_dot * c_roll;
+    let t452 = 0.5 * t451;
+    let t453 = t448 + (-t450 - t452);
+    let t454 = (c_a2_q1 * t451 - w_platform_y * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t449 + w_platform_x * a2_q1_dot * c_a2_q1);
+    let t455 = 0.5 * t454;
+    let t456 = (c_pitch * t445 - t0 * pitch_dot * s_pitch)
+        - (s_pitch * t447 + t2 * pitch_dot * c_pitch);
+    let t457 = roll_dot * pitch_dot * c_pitch
+        + (-yaw_dot * roll_dot * s_roll * c_pitch
+            - yaw_dot * c_roll * pitch_dot * s_pitch);
+    let t458 = 0.25 * t457;
+    let t459 = 0.1 * t451;
+    let t460 = t456 + (t459 + t458);
+    let t461 = (c_roll * t446 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
+    let t462 = t461 + (-0.1 * t449 + 0.5 * t457);
+    let t463 = (c_a2_q1 * t460 - t28 * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t462 + t15 * a2_q1_dot * c_a2_q1);
+    let t464 = t454 + t463;
+    let t465 = (a2_q2_dot * c_a2_q2 * t33 + s_a2_q2 * t464)
+        + (c_a2_q2 * t453 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t466 = -t455 + t465;
+    let t467 = (c_a2_q2 * t464 - a2_q2_dot * s_a2_q2 * t33)
+        - (s_a2_q2 * t453 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
+    let t468 = -t454 + t465;
+    let t469 = -t455
+        + ((s_a2_q3 * t467 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
+            + (c_a2_q3 * t468 - a2_q3_dot * s_a2_q3 * t38));
+    let t470 = (c_a2_q3 * t467 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
+        - (a2_q3_dot * c_a2_q3 * t38 + s_a2_q3 * t468);
+    let t471 = (-50.0 * a2_q3_dot * s_a2_q3 * t52 + 50.0 * c_a2_q3 * t469)
+        - (50.0 * a2_q3_dot * c_a2_q3 * v_a2_q3_x + 50.0 * s_a2_q3 * t470);
+    let t472 = 50.0 * t466 + t471;
+    let t473 = 50.0 * t467 + (50.0 * a2_q3_dot * c_a2_q3 * t52 + 50.0 * s_a2_q3 * t469)
+        + (-50.0 * a2_q3_dot * s_a2_q3 * v_a2_q3_x + 50.0 * c_a2_q3 * t470);
+    let t474 = 80.0 * t453 + (c_a2_q2 * t472 - a2_q2_dot * s_a2_q2 * t60)
+        - (a2_q2_dot * c_a2_q2 * t61 + s_a2_q2 * t473);
+    let t475 = t448 + (t450 - t452);
+    let t476 = (c_a1_q1 * t451 - w_platform_y * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t449 + w_platform_x * a1_q1_dot * c_a1_q1);
+    let t477 = 0.5 * t476;
+    let t478 = t456 + (t459 - t458);
+    let t479 = (c_a1_q1 * t478 - t14 * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t462 + t15 * a1_q1_dot * c_a1_q1);
+    let t480 = t476 + t479;
+    let t481 = (a1_q2_dot * c_a1_q2 * t20 + s_a1_q2 * t480)
+        + (c_a1_q2 * t475 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t482 = -t477 + t481;
+    let t483 = (c_a1_q2 * t480 - a1_q2_dot * s_a1_q2 * t20)
+        - (s_a1_q2 * t475 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
+    let t484 = -t476 + t481;
+    let t485 = -t477
+        + ((s_a1_q3 * t483 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
+            + (c_a1_q3 * t484 - a1_q3_dot * s_a1_q3 * t25));
+    let t486 = (c_a1_q3 * t483 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
+        - (a1_q3_dot * c_a1_q3 * t25 + s_a1_q3 * t484);
+    let t487 = (-50.0 * a1_q3_dot * s_a1_q3 * t46 + 50.0 * c_a1_q3 * t485)
+        - (50.0 * a1_q3_dot * c_a1_q3 * v_a1_q3_x + 50.0 * s_a1_q3 * t486);
+    let t488 = 50.0 * t482 + t487;
+    let t489 = 50.0 * t483 + (50.0 * a1_q3_dot * c_a1_q3 * t46 + 50.0 * s_a1_q3 * t485)
+        + (-50.0 * a1_q3_dot * s_a1_q3 * v_a1_q3_x + 50.0 * c_a1_q3 * t486);
+    let t490 = 80.0 * t475 + (c_a1_q2 * t488 - a1_q2_dot * s_a1_q2 * t73)
+        - (a1_q2_dot * c_a1_q2 * t74 + s_a1_q2 * t489);
+    let t491 = 3000.0 * t448 + t474 + t490;
+    let t492 = t455 + t463;
+    let t493 = (a2_q2_dot * c_a2_q2 * t60 + s_a2_q2 * t472)
+        + (c_a2_q2 * t473 - a2_q2_dot * s_a2_q2 * t61);
+    let t494 = 80.0 * t492 + t493;
+    let t495 = (c_a2_q1 * t449 - w_platform_x * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t451 + w_platform_y * a2_q1_dot * c_a2_q1);
+    let t496 = (c_a2_q1 * t462 - t15 * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t460 + t28 * a2_q1_dot * c_a2_q1);
+    let t497 = -0.5 * t495 + t496;
+    let t498 = (s_a2_q2 * t495 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
+        + (c_a2_q2 * t457 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t499 = -t495 + t496;
+    let t500 = 0.5 * t498 + t499;
+    let t501 = (s_a2_q3
+        * ((c_a2_q2 * t495 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
+            - (s_a2_q2 * t457 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
+        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
+        + (c_a2_q3 * t498 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
+    let t502 = 0.5 * t501 + (t498 + t499);
     let t503 = 50.0 * t502;
-    let t504 = -t500 - t503;
-    let t505 = t500 + t503;
-    let t506 = c_roll * c_a1_q1 * t505 + s_roll * s_pitch * s_a1_q1 * t504;
-    let t507 = 5.0 * t501 + 25.0 * t502;
-    let t508 = 17.5 * c_a1_q2 + t503 + c_a1_q3 * t507;
-    let t509 = c_a1_q2 * t508;
-    let t510 = s_a1_q2 * s_a1_q3 * t507;
-    let t511 = -0.25 * s_a1_q1 * t504 + 0.5 * c_a1_q1 * t505 + t509 - t510;
-    let t512 = -t500 - t503 + s_a1_q2 * t508 + c_a1_q2 * s_a1_q3 * t507;
-    let t513 = 0.1 * s_a1_q1 * t504 + s_a1_q1 * t512;
-    let t514 = -0.1 * c_a1_q1 * t505 + c_a1_q1 * t512;
-    let t515 = -c_a1_q3 - 0.5;
-    let t516 = 50.0 * c_a1_q3 * t515;
-    let t517 = 50.0 * s_a1_q3 * s_a1_q3;
-    let t518 = t516 - t517 - 25.0;
-    let t519 = c_a1_q2 * t518;
-    let t520 = 50.0 * s_a1_q3 * t515 + 50.0 * c_a1_q3 * s_a1_q3;
-    let t521 = s_a1_q2 * t520;
-    let t522 = t519 - t521;
-    let t523 = s_a1_q2 * t518;
-    let t524 = c_a1_q2 * t520;
-    let t525 = t523 + t524;
-    let t526 = s_pitch * t522 + c_pitch * c_a1_q1 * t525;
-    let t527 = c_pitch * t522 - s_pitch * c_a1_q1 * t525;
-    let t528 = c_roll * s_a1_q1 * t525 - s_roll * t527;
-    let t529 = -0.25 * c_a1_q1 * t525 + 0.5 * s_a1_q1 * t525;
-    let t530 = 25.0 * t515;
-    let t531 = 0.1 * c_a1_q1 * t525
-        + c_a1_q1 * (-t530 - t516 + t517 + t523 + t524 + 22.5) + 0.5 * (-t519 + t521);
-    let t532 = 0.25 * t522 - 0.1 * s_a1_q1 * t525
-        + s_a1_q1 * (t516 - t517 - t523 - t524 + t530 - 22.5);
-    let t533 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t534 = 25.0 * c_a1_q2 * c_a1_q3;
-    let t535 = t533 - t534;
-    let t536 = 25.0 * c_a1_q2 * s_a1_q3;
-    let t537 = 25.0 * s_a1_q2 * c_a1_q3;
-    let t538 = -t536 - t537;
-    let t539 = s_pitch * t535 + c_pitch * c_a1_q1 * t538;
-    let t540 = c_pitch * t535 - s_pitch * c_a1_q1 * t538;
-    let t541 = c_roll * s_a1_q1 * t538 - s_roll * t540;
-    let t542 = -0.25 * c_a1_q1 * t538 + 0.5 * s_a1_q1 * t538;
-    let t543 = 25.0 * c_a1_q3;
-    let t544 = 0.1 * c_a1_q1 * t538 + c_a1_q1 * (t543 - t536 - t537 + 17.5)
-        + 0.5 * (-t533 + t534);
-    let t545 = 0.25 * t535 - 0.1 * s_a1_q1 * t538
-        + s_a1_q1 * (-t543 + t536 + t537 - 17.5);
-    let t546 = 25.0 * c_a2_q2;
-    let t547 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t548 = c_a2_q2 + 0.5 * t547;
-    let t549 = 50.0 * t548;
-    let t550 = -t546 - t549;
-    let t551 = t546 + t549;
-    let t552 = c_roll * c_a2_q1 * t551 + s_roll * s_pitch * s_a2_q1 * t550;
-    let t553 = 5.0 * t547 + 25.0 * t548;
-    let t554 = 17.5 * c_a2_q2 + t549 + c_a2_q3 * t553;
-    let t555 = c_a2_q2 * t554;
-    let t556 = s_a2_q2 * s_a2_q3 * t553;
-    let t557 = 0.25 * s_a2_q1 * t550 + 0.5 * c_a2_q1 * t551 + t555 - t556;
-    let t558 = -t546 - t549 + s_a2_q2 * t554 + c_a2_q2 * s_a2_q3 * t553;
-    let t559 = 0.1 * s_a2_q1 * t550 + s_a2_q1 * t558;
-    let t560 = -0.1 * c_a2_q1 * t551 + c_a2_q1 * t558;
-    let t561 = -c_a2_q3 - 0.5;
-    let t562 = 50.0 * c_a2_q3 * t561;
-    let t563 = 50.0 * s_a2_q3 * s_a2_q3;
-    let t564 = t562 - t563 - 25.0;
-    let t565 = c_a2_q2 * t564;
-    let t566 = 50.0 * s_a2_q3 * t561 + 50.0 * c_a2_q3 * s_a2_q3;
-    let t567 = s_a2_q2 * t566;
-    let t568 = t565 - t567;
-    let t569 = s_a2_q2 * t564;
-    let t570 = c_a2_q2 * t566;
-    let t571 = t569 + t570;
-    let t572 = s_pitch * t568 + c_pitch * c_a2_q1 * t571;
-    let t573 = c_pitch * t568 - s_pitch * c_a2_q1 * t571;
-    let t574 = c_roll * s_a2_q1 * t571 - s_roll * t573;
-    let t575 = 0.25 * c_a2_q1 * t571 + 0.5 * s_a2_q1 * t571;
-    let t576 = 25.0 * t561;
-    let t577 = -t565 + t567;
-    let t578 = 0.1 * c_a2_q1 * t571
-        + c_a2_q1 * (-t576 - t562 + t563 + t569 + t570 + 22.5) + 0.5 * t577;
-    let t579 = -0.1 * s_a2_q1 * t571 + 0.25 * t577
-        + s_a2_q1 * (t562 - t563 - t569 - t570 + t576 - 22.5);
-    let t580 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t581 = 25.0 * c_a2_q2 * c_a2_q3;
-    let t582 = t580 - t581;
-    let t583 = 25.0 * c_a2_q2 * s_a2_q3;
-    let t584 = 25.0 * s_a2_q2 * c_a2_q3;
-    let t585 = -t583 - t584;
-    let t586 = s_pitch * t582 + c_pitch * c_a2_q1 * t585;
-    let t587 = c_pitch * t582 - s_pitch * c_a2_q1 * t585;
-    let t588 = c_roll * s_a2_q1 * t585 - s_roll * t587;
-    let t589 = 0.25 * c_a2_q1 * t585 + 0.5 * s_a2_q1 * t585;
-    let t590 = 25.0 * c_a2_q3;
-    let t591 = -t580 + t581;
-    let t592 = 0.1 * c_a2_q1 * t585 + c_a2_q1 * (t590 - t583 - t584 + 17.5) + 0.5 * t591;
-    let t593 = -0.1 * s_a2_q1 * t585 + 0.25 * t591
-        + s_a2_q1 * (-t590 + t583 + t584 - 17.5);
-    let t594 = 9000.0 * (-z_dot + hd_rear_right - t91 + t92 + t93 - t94 - t95);
-    let t595 = 9000.0 * (-z_dot + hd_rear_left - t91 + t92 - t93 - t94 - t95);
-    let t596 = 9000.0 * (-z_dot + hd_front_right + t91 - t92 + t93 - t94 - t95);
-    let t597 = 9000.0 * (-z_dot + hd_front_left + t91 - t92 - t93 - t94 - t95);
-    let t598 = -t597 - t596 - t595 - t594;
-    let t599 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t600 = s_pitch * t599;
-    let t601 = t0 * pitch_dot * c_pitch;
-    let t602 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t603 = -z_dot * roll_dot * s_roll - s_roll * t602 - t1 * roll_dot * c_roll;
-    let t604 = c_pitch * t603;
-    let t605 = t4 * pitch_dot * s_pitch;
-    let t606 = -roll_dot * pitch_dot * s_pitch - yaw_dot * c_roll * pitch_dot * c_pitch
-        + yaw_dot * roll_dot * s_roll * s_pitch;
-    let t607 = 0.25 * t606;
-    let t608 = 0.5 * yaw_dot * roll_dot * c_roll;
-    let t609 = t600 + t601 + t604 - t605 - t607 - t608;
-    let t610 = 80.0 * t609;
-    let t611 = t600 + t601 + t604 - t605 + t607 - t608;
-    let t612 = 80.0 * t611;
-    let t613 = yaw_dot * roll_dot * c_roll * c_a2_q1;
-    let t614 = w_platform_y * a2_q1_dot * s_a2_q1;
-    let t615 = s_a2_q1 * t606;
-    let t616 = w_platform_x * a2_q1_dot * c_a2_q1;
-    let t617 = t613 - t614 - t615 - t616;
-    let t618 = 0.5 * t617;
-    let t619 = a2_q2_dot * c_a2_q2 * t69;
-    let t620 = c_pitch * t599;
-    let t621 = t0 * pitch_dot * s_pitch;
-    let t622 = s_pitch * t603;
-    let t623 = t4 * pitch_dot * c_pitch;
-    let t624 = 0.1 * yaw_dot * roll_dot * c_roll;
-    let t625 = roll_dot * pitch_dot * c_pitch - yaw_dot * roll_dot * s_roll * c_pitch
-        - yaw_dot * c_roll * pitch_dot * s_pitch;
-    let t626 = 0.25 * t625;
-    let t627 = t624 + t620 - t621 - t622 - t623 + t626;
-    let t628 = c_a2_q1 * t627;
-    let t629 = t51 * a2_q1_dot * s_a2_q1;
-    let t630 = c_roll * t602;
-    let t631 = t1 * roll_dot * s_roll;
-    let t632 = z_dot * roll_dot * c_roll;
-    let t633 = -0.1 * t606 + 0.5 * t625 + t630 - t631 + t632;
-    let t634 = s_a2_q1 * t633;
-    let t635 = t23 * a2_q1_dot * c_a2_q1;
-    let t636 = t613 - t614 - t615 - t616 + t628 - t629 + t634 + t635;
-    let t637 = s_a2_q2 * t636;
-    let t638 = c_a2_q2 * t609;
-    let t639 = v_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t640 = -t618 + t619 + t637 + t638 - t639;
-    let t641 = c_a2_q2 * t636 - a2_q2_dot * s_a2_q2 * t69 - s_a2_q2 * t609
-        - v_a2_q1_z * a2_q2_dot * c_a2_q2;
-    let t642 = -t613 + t614 + t615 + t616 + t619 + t637 + t638 - t639;
-    let t643 = -t618 + s_a2_q3 * t641 + v_a2_q2_x * a2_q3_dot * c_a2_q3 + c_a2_q3 * t642
-        - a2_q3_dot * s_a2_q3 * t76;
-    let t644 = 50.0 * c_a2_q3 * t643;
-    let t645 = 50.0 * a2_q3_dot * s_a2_q3 * t90;
-    let t646 = 50.0 * a2_q3_dot * c_a2_q3 * v_a2_q3_x;
-    let t647 = c_a2_q3 * t641 - v_a2_q2_x * a2_q3_dot * s_a2_q3
-        - a2_q3_dot * c_a2_q3 * t76 - s_a2_q3 * t642;
-    let t648 = 50.0 * s_a2_q3 * t647;
-    let t649 = 50.0 * t640 + t644 - t645 - t646 - t648;
-    let t650 = c_a2_q2 * t649;
-    let t651 = a2_q2_dot * s_a2_q2 * t118;
-    let t652 = a2_q2_dot * c_a2_q2 * t121;
-    let t653 = 50.0 * t641 + 50.0 * a2_q3_dot * c_a2_q3 * t90 + 50.0 * s_a2_q3 * t643
-        + 50.0 * c_a2_q3 * t647 - 50.0 * a2_q3_dot * s_a2_q3 * v_a2_q3_x;
-    let t654 = s_a2_q2 * t653;
-    let t655 = yaw_dot * roll_dot * c_roll * c_a1_q1;
-    let t656 = w_platform_y * a1_q1_dot * s_a1_q1;
-    let t657 = s_a1_q1 * t606;
-    let t658 = w_platform_x * a1_q1_dot * c_a1_q1;
-    let t659 = t655 - t656 - t657 - t658;
-    let t660 = 0.5 * t659;
-    let t661 = a1_q2_dot * c_a1_q2 * t41;
-    let t662 = t624 + t620 - t621 - t622 - t623 - t626;
-    let t663 = c_a1_q1 * t662;
-    let t664 = t22 * a1_q1_dot * s_a1_q1;
-    let t665 = s_a1_q1 * t633;
-    let t666 = t23 * a1_q1_dot * c_a1_q1;
-    let t667 = t655 - t656 - t657 - t658 + t663 - t664 + t665 + t666;
-    let t668 = s_a1_q2 * t667;
-    let t669 = c_a1_q2 * t611;
-    let t670 = v_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t671 = -t660 + t661 + t668 + t669 - t670;
-    let t672 = c_a1_q2 * t667 - a1_q2_dot * s_a1_q2 * t41 - s_a1_q2 * t611
-        - v_a1_q1_z * a1_q2_dot * c_a1_q2;
-    let t673 = -t655 + t656 + t657 + t658 + t661 + t668 + t669 - t670;
-    let t674 = -t660 + s_a1_q3 * t672 + v_a1_q2_x * a1_q3_dot * c_a1_q3 + c_a1_q3 * t673
-        - a1_q3_dot * s_a1_q3 * t48;
-    let t675 = 50.0 * c_a1_q3 * t674;
-    let t676 = 50.0 * a1_q3_dot * s_a1_q3 * t84;
-    let t677 = 50.0 * a1_q3_dot * c_a1_q3 * v_a1_q3_x;
-    let t678 = c_a1_q3 * t672 - v_a1_q2_x * a1_q3_dot * s_a1_q3
-        - a1_q3_dot * c_a1_q3 * t48 - s_a1_q3 * t673;
-    let t679 = 50.0 * s_a1_q3 * t678;
-    let t680 = 50.0 * t671 + t675 - t676 - t677 - t679;
-    let t681 = c_a1_q2 * t680;
-    let t682 = a1_q2_dot * s_a1_q2 * t143;
-    let t683 = a1_q2_dot * c_a1_q2 * t146;
-    let t684 = 50.0 * t672 + 50.0 * a1_q3_dot * c_a1_q3 * t84 + 50.0 * s_a1_q3 * t674
-        + 50.0 * c_a1_q3 * t678 - 50.0 * a1_q3_dot * s_a1_q3 * v_a1_q3_x;
-    let t685 = s_a1_q2 * t684;
-    let t686 = 3000.0 * (t600 + t601 + t604 - t605) + t610 + t612 + t650 - t651 - t652
-        - t654 + t681 - t682 - t683 - t685;
-    let t687 = 3000.0 * (t620 - t621 - t622 - t623);
-    let t688 = a2_q1_dot * c_a2_q1 * t125;
-    let t689 = c_a2_q1 * t606;
-    let t690 = w_platform_x * a2_q1_dot * s_a2_q1;
-    let t691 = yaw_dot * roll_dot * c_roll * s_a2_q1;
-    let t692 = w_platform_y * a2_q1_dot * c_a2_q1;
-    let t693 = t689 - t690 + t691 + t692;
-    let t694 = c_a2_q1 * t633;
-    let t695 = t23 * a2_q1_dot * s_a2_q1;
-    let t696 = s_a2_q1 * t627;
-    let t697 = t51 * a2_q1_dot * c_a2_q1;
-    let t698 = -0.5 * t693 + t694 - t695 - t696 - t697;
-    let t699 = 80.0 * t698;
-    let t700 = s_a2_q2 * t693;
-    let t701 = w_a2_q1_x * a2_q2_dot * c_a2_q2;
-    let t702 = c_a2_q2 * t625;
-    let t703 = w_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t704 = t700 + t701 + t702 - t703;
-    let t705 = -t689 + t690 - t691 - t692 + t694 - t695 - t696 - t697 + 0.5 * t704;
-    let t706 = 50.0 * t705;
-    let t707 = s_a2_q3
-        * (c_a2_q2 * t693 - w_a2_q1_x * a2_q2_dot * s_a2_q2 - s_a2_q2 * t625
-            - w_a2_q1_z * a2_q2_dot * c_a2_q2) + w_a2_q2_x * a2_q3_dot * c_a2_q3
-        + c_a2_q3 * t704 - w_a2_q2_z * a2_q3_dot * s_a2_q3;
-    let t708 = -t689 + t690 - t691 - t692 + t694 - t695 - t696 - t697 + t700 + t701
-        + t702 - t703 + 0.5 * t707;
-    let t709 = 50.0 * t708;
-    let t710 = s_a2_q1 * (-t699 - t706 - t709);
-    let t711 = t618 + t628 - t629 + t634 + t635;
-    let t712 = a2_q2_dot * c_a2_q2 * t118;
-    let t713 = s_a2_q2 * t649;
-    let t714 = c_a2_q2 * t653;
-    let t715 = a2_q2_dot * s_a2_q2 * t121;
-    let t716 = 80.0 * t711 + t712 + t713 + t714 - t715;
-    let t717 = c_a2_q1 * t716;
-    let t718 = a2_q1_dot * s_a2_q1 * t129;
-    let t719 = a1_q1_dot * c_a1_q1 * t150;
-    let t720 = c_a1_q1 * t606;
-    let t721 = w_platform_x * a1_q1_dot * s_a1_q1;
-    let t722 = yaw_dot * roll_dot * c_roll * s_a1_q1;
-    let t723 = w_platform_y * a1_q1_dot * c_a1_q1;
-    let t724 = t720 - t721 + t722 + t723;
-    let t725 = c_a1_q1 * t633;
-    let t726 = t23 * a1_q1_dot * s_a1_q1;
-    let t727 = s_a1_q1 * t662;
-    let t728 = t22 * a1_q1_dot * c_a1_q1;
-    let t729 = -0.5 * t724 + t725 - t726 - t727 - t728;
-    let t730 = 80.0 * t729;
-    let t731 = s_a1_q2 * t724;
-    let t732 = w_a1_q1_x * a1_q2_dot * c_a1_q2;
-    let t733 = c_a1_q2 * t625;
-    let t734 = w_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t735 = t731 + t732 + t733 - t734;
-    let t736 = -t720 + t721 - t722 - t723 + t725 - t726 - t727 - t728 + 0.5 * t735;
-    let t737 = 50.0 * t736;
-    let t738 = s_a1_q3
-        * (c_a1_q2 * t724 - w_a1_q1_x * a1_q2_dot * s_a1_q2 - s_a1_q2 * t625
-            - w_a1_q1_z * a1_q2_dot * c_a1_q2) + w_a1_q2_x * a1_q3_dot * c_a1_q3
-        + c_a1_q3 * t735 - w_a1_q2_z * a1_q3_dot * s_a1_q3;
-    let t739 = -t720 + t721 - t722 - t723 + t725 - t726 - t727 - t728 + t731 + t732
-        + t733 - t734 + 0.5 * t738;
-    let t740 = 50.0 * t739;
-    let t741 = s_a1_q1 * (-t730 - t737 - t740);
-    let t742 = t660 + t663 - t664 + t665 + t666;
-    let t743 = a1_q2_dot * c_a1_q2 * t143;
-    let t744 = s_a1_q2 * t680;
-    let t745 = c_a1_q2 * t684;
-    let t746 = a1_q2_dot * s_a1_q2 * t146;
-    let t747 = 80.0 * t742 + t743 + t744 + t745 - t746;
-    let t748 = c_a1_q1 * t747;
-    let t749 = a1_q1_dot * s_a1_q1 * t154;
-    let t750 = pitch_dot * c_pitch * t166 + s_pitch * t686
-        + c_pitch * (t687 + t688 + t710 + t717 - t718 + t719 + t741 + t748 - t749)
-        - pitch_dot * s_pitch * t168;
-    let t751 = c_a2_q1 * (t699 + t706 + t709);
-    let t752 = a2_q1_dot * s_a2_q1 * t127;
-    let t753 = a2_q1_dot * c_a2_q1 * t129;
-    let t754 = s_a2_q1 * t716;
-    let t755 = c_a1_q1 * (t730 + t737 + t740);
-    let t756 = a1_q1_dot * s_a1_q1 * t152;
-    let t757 = a1_q1_dot * c_a1_q1 * t154;
-    let t758 = s_a1_q1 * t747;
-    let t759 = 3000.0 * (t630 - t631 + t632) + t751 - t752 + t753 + t754 + t755 - t756
-        + t757 + t758;
-    let t760 = c_pitch * t686 - pitch_dot * s_pitch * t166 + pitch_dot * c_pitch * t167
-        + s_pitch * (-t687 - t688 - t710 - t717 + t718 - t719 - t741 - t748 + t749);
-    let t761 = c_roll * t759 - roll_dot * s_roll * t174 - roll_dot * c_roll * t173
-        - s_roll * t760;
-    let t762 = 5.0 * t707 + 25.0 * t708;
-    let t763 = 5.0 * t704 + 25.0 * t705 + t709 + c_a2_q3 * t762
-        - a2_q3_dot * s_a2_q3 * t117;
-    let t764 = c_a2_q2 * t763;
-    let t765 = a2_q2_dot * s_a2_q2 * t124;
-    let t766 = a2_q2_dot * c_a2_q2 * s_a2_q3 * t117;
-    let t767 = s_a2_q2 * a2_q3_dot * c_a2_q3 * t117;
-    let t768 = s_a2_q2 * s_a2_q3 * t762;
-    let t769 = 5.0 * t738 + 25.0 * t739;
-    let t770 = 5.0 * t735 + 25.0 * t736 + t740 + c_a1_q3 * t769
-        - a1_q3_dot * s_a1_q3 * t142;
-    let t771 = c_a1_q2 * t770;
-    let t772 = a1_q2_dot * s_a1_q2 * t149;
-    let t773 = a1_q2_dot * c_a1_q2 * s_a1_q3 * t142;
-    let t774 = s_a1_q2 * a1_q3_dot * c_a1_q3 * t142;
-    let t775 = s_a1_q2 * s_a1_q3 * t769;
-    let t776 = t751 - t752 + t753 + t754 + t755 - t756 + t757 + t758;
-    let t777 = 1300.0 * t625 + t764 - t765 - t766 - t767 - t768 + t771 - t772 - t773
-        - t774 - t775 + 0.5 * t776
-        + 0.25 * (t688 + t710 + t717 - t718 - t719 - t741 - t748 + t749);
-    let t778 = 1050.0 * yaw_dot * roll_dot * c_roll;
-    let t779 = 40.0 * t711;
-    let t780 = 25.0 * t643;
-    let t781 = 25.0 * t640;
-    let t782 = c_a2_q1
-        * (18.0 * t617 - t781 - t780 - t644 + t645 + t646 + t648 + t779 + t712 + t713
-            + t714 - t715);
-    let t783 = a2_q1_dot * s_a2_q1 * t134;
-    let t784 = a2_q1_dot * c_a2_q1 * t135;
-    let t785 = 8.0 * t693 - 40.0 * t698 - t706 - t709 + a2_q2_dot * c_a2_q2 * t124
-        + s_a2_q2 * t763 + c_a2_q2 * a2_q3_dot * c_a2_q3 * t117
-        + c_a2_q2 * s_a2_q3 * t762 - a2_q2_dot * s_a2_q2 * s_a2_q3 * t117;
-    let t786 = s_a2_q1 * t785;
-    let t787 = 40.0 * t742;
-    let t788 = 25.0 * t674;
-    let t789 = 25.0 * t671;
-    let t790 = c_a1_q1
-        * (18.0 * t659 - t789 - t788 - t675 + t676 + t677 + t679 + t787 + t743 + t744
-            + t745 - t746);
-    let t791 = a1_q1_dot * s_a1_q1 * t159;
-    let t792 = a1_q1_dot * c_a1_q1 * t160;
-    let t793 = 8.0 * t724 - 40.0 * t729 - t737 - t740 + a1_q2_dot * c_a1_q2 * t149
-        + s_a1_q2 * t770 + c_a1_q2 * a1_q3_dot * c_a1_q3 * t142
-        + c_a1_q2 * s_a1_q3 * t769 - a1_q2_dot * s_a1_q2 * s_a1_q3 * t142;
-    let t794 = s_a1_q1 * t793;
-    let t795 = 0.5
-        * (-t610 - t612 - t650 + t651 + t652 + t654 - t681 + t682 + t683 + t685);
-    let t796 = 0.1 * (t688 + t710 + t717 - t718 + t719 + t741 + t748 - t749);
-    let t797 = 10.0 * t617;
-    let t798 = 10.0 * t659;
-    let t799 = 270.0 * t606 - 0.1 * t776 + a2_q1_dot * c_a2_q1 * t132
-        + s_a2_q1
-            * (t644 - t645 - t646 - t648 - t712 - t713 - t714 + t715 - t797 - 8.0 * t617
-                - t779 + t780 + t781) + c_a2_q1 * t785 - a2_q1_dot * s_a2_q1 * t135
-        + a1_q1_dot * c_a1_q1 * t157
-        + s_a1_q1
-            * (t675 - t676 - t677 - t679 - t743 - t744 - t745 + t746 - t798 - 8.0 * t659
-                - t787 + t788 + t789) + c_a1_q1 * t793 - a1_q1_dot * s_a1_q1 * t160
-        + 0.25 * (-t610 + t612 - t650 + t651 + t652 + t654 + t681 - t682 - t683 - t685);
-    let t800 = 180000.0 * (-z - t9 + t16 + t17 + h_rear_right + 0.5);
-    let t801 = 180000.0 * (-z - t9 - t16 + t17 + h_rear_left + 0.5);
-    let t802 = 180000.0 * (-z + t9 + t16 + t17 + h_front_right + 0.5);
-    let t803 = 180000.0 * (-z + t9 - t16 + t17 + h_front_left + 0.5);
-    let t804 = -t590 - 75.0;
-    let t805 = t580 + c_a2_q2 * t804;
-    let t806 = -t543 - 75.0;
-    let t807 = t533 + c_a1_q2 * t806;
-    let t808 = t803 + t802 + t801 + t800;
-    let t809 = t803 + t802 - t801 - t800;
+    let t504 = 50.0 * t500 + t503;
+    let t505 = 80.0 * t497 + t504;
+    let t506 = (c_a2_q1 * t494 - a2_q1_dot * s_a2_q1 * t66)
+        - (a2_q1_dot * c_a2_q1 * t65 + s_a2_q1 * t505);
+    let t507 = t477 + t479;
+    let t508 = (a1_q2_dot * c_a1_q2 * t73 + s_a1_q2 * t488)
+        + (c_a1_q2 * t489 - a1_q2_dot * s_a1_q2 * t74);
+    let t509 = 80.0 * t507 + t508;
+    let t510 = (c_a1_q1 * t449 - w_platform_x * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t451 + w_platform_y * a1_q1_dot * c_a1_q1);
+    let t511 = (c_a1_q1 * t462 - t15 * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t478 + t14 * a1_q1_dot * c_a1_q1);
+    let t512 = -0.5 * t510 + t511;
+    let t513 = (s_a1_q2 * t510 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
+        + (c_a1_q2 * t457 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t514 = -t510 + t511;
+    let t515 = 0.5 * t513 + t514;
+    let t516 = (s_a1_q3
+        * ((c_a1_q2 * t510 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
+            - (s_a1_q2 * t457 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
+        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
+        + (c_a1_q3 * t513 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
+    let t517 = 0.5 * t516 + (t513 + t514);
+    let t518 = 50.0 * t517;
+    let t519 = 50.0 * t515 + t518;
+    let t520 = 80.0 * t512 + t519;
+    let t521 = (c_a1_q1 * t509 - a1_q1_dot * s_a1_q1 * t79)
+        - (a1_q1_dot * c_a1_q1 * t78 + s_a1_q1 * t520);
+    let t522 = 3000.0 * t456 + t506 + t521;
+    let t523 = (pitch_dot * c_pitch * t85 + s_pitch * t491)
+        + (c_pitch * t522 - pitch_dot * s_pitch * t86);
+    let t524 = (c_a2_q1 * t505 - a2_q1_dot * s_a2_q1 * t65)
+        + (a2_q1_dot * c_a2_q1 * t66 + s_a2_q1 * t494)
+        + (c_a1_q1 * t520 - a1_q1_dot * s_a1_q1 * t78)
+        + (a1_q1_dot * c_a1_q1 * t79 + s_a1_q1 * t509);
+    let t525 = 3000.0 * t461 + t524;
+    let t526 = (c_pitch * t491 - pitch_dot * s_pitch * t85)
+        - (pitch_dot * c_pitch * t86 + s_pitch * t522);
+    let t527 = (c_roll * t525 - roll_dot * s_roll * t90)
+        - (roll_dot * c_roll * t89 + s_roll * t526);
+    let t528 = 5.0 * t501 + 25.0 * t502;
+    let t529 = 5.0 * t498 + 25.0 * t500 + t503
+        + (c_a2_q3 * t528 - a2_q3_dot * s_a2_q3 * t59);
+    let t530 = (c_a2_q2 * t529 - a2_q2_dot * s_a2_q2 * t64)
+        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t59 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t59
+            + s_a2_q2 * s_a2_q3 * t528);
+    let t531 = 5.0 * t516 + 25.0 * t517;
+    let t532 = 5.0 * t513 + 25.0 * t515 + t518
+        + (c_a1_q3 * t531 - a1_q3_dot * s_a1_q3 * t72);
+    let t533 = (c_a1_q2 * t532 - a1_q2_dot * s_a1_q2 * t77)
+        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t72 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t72
+            + s_a1_q2 * s_a1_q3 * t531);
+    let t534 = 1300.0 * t457 + 0.5 * t524 + t530 + t533 + 0.25 * (t506 - t521);
+    let t535 = 5.0 * t454;
+    let t536 = t535 - 25.0 * t469;
+    let t537 = t535 - 25.0 * t466 - t471 + t536;
+    let t538 = 8.0 * t454 + 40.0 * t492 + t493 + t537;
+    let t539 = 8.0 * t495 - 40.0 * t497 - t504
+        + (a2_q2_dot * c_a2_q2 * t64 + s_a2_q2 * t529)
+        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t59 + c_a2_q2 * s_a2_q3 * t528
+            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t59);
+    let t540 = 5.0 * t476;
+    let t541 = t540 - 25.0 * t485;
+    let t542 = t540 - 25.0 * t482 - t487 + t541;
+    let t543 = 8.0 * t476 + 40.0 * t507 + t508 + t542;
+    let t544 = 8.0 * t510 - 40.0 * t512 - t519
+        + (a1_q2_dot * c_a1_q2 * t77 + s_a1_q2 * t532)
+        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t72 + c_a1_q2 * s_a1_q3 * t531
+            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t72);
+    let t545 = 1050.0 * t451 + (c_a2_q1 * t538 - a2_q1_dot * s_a2_q1 * t67)
+        + (a2_q1_dot * c_a2_q1 * t68 + s_a2_q1 * t539)
+        + (c_a1_q1 * t543 - a1_q1_dot * s_a1_q1 * t80)
+        + (a1_q1_dot * c_a1_q1 * t81 + s_a1_q1 * t544) + 0.5 * (-t474 - t490)
+        + 0.1 * (t506 + t521);
+    let t546 = 270.0 * t449 - 0.1 * t524 + (c_a2_q1 * t539 - a2_q1_dot * s_a2_q1 * t68)
+        + (c_a1_q1 * t544 - a1_q1_dot * s_a1_q1 * t81) + 0.25 * (-t474 + t490)
+        - (a2_q1_dot * c_a2_q1 * t67 + s_a2_q1 * t538)
+        - (a1_q1_dot * c_a1_q1 * t80 + s_a1_q1 * t543);
+    let t547 = 180000.0 * (-(z + (-t8 + t7 - t9)) + h_rear_right + 0.5);
+    let t548 = 180000.0 * (-(z + (t8 + t7 - t9)) + h_rear_left + 0.5);
+    let t549 = 180000.0 * (-(z + (-t8 - t7 - t9)) + h_front_right + 0.5);
+    let t550 = 180000.0 * (-(z + (t8 - t7 - t9)) + h_front_left + 0.5);
+    let t551 = -t435 - 75.0;
+    let t552 = t428 + c_a2_q2 * t551;
+    let t553 = -t396 - 75.0;
+    let t554 = t389 + c_a1_q2 * t553;
+    let t555 = t550 + t549 + t548 + t547;
+    let t556 = t550 + t549 - t548 - t547;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = c_yaw * (s_pitch * t191 + c_pitch * (t192 - t199 + t195 - t200 + t198))
+    h[0][0] = c_yaw * (s_pitch * t108 + c_pitch * t113)
         - s_yaw
             * (c_roll
-                * (-3000.0 * s_yaw * c_roll + 180.0 * c_a2_q1 * t193 + s_a2_q1 * t194
-                    + 180.0 * c_a1_q1 * t196 + s_a1_q1 * t197)
-                - s_roll
-                    * (c_pitch * t191 + s_pitch * (-t192 - t195 - t198 + t199 + t200)));
-    h[0][1] = c_yaw * t225 - s_yaw * t226;
-    h[0][2] = c_yaw * t239 - s_yaw * t242;
-    h[0][3] = c_yaw * t317 - s_yaw * t320;
-    h[0][4] = c_yaw * t411 - s_yaw * t414;
-    h[0][5] = c_yaw * t483 - s_yaw * t486;
-    h[0][6] = c_yaw * c_pitch * s_a1_q1 * t504 - s_yaw * t506;
-    h[0][7] = c_yaw * t526 - s_yaw * t528;
-    h[0][8] = c_yaw * t539 - s_yaw * t541;
-    h[0][9] = c_yaw * c_pitch * s_a2_q1 * t550 - s_yaw * t552;
-    h[0][10] = c_yaw * t572 - s_yaw * t574;
-    h[0][11] = c_yaw * t586 - s_yaw * t588;
-    h[1][1] = c_yaw * t226 + s_yaw * t225;
-    h[1][2] = c_yaw * t242 + s_yaw * t239;
-    h[1][3] = c_yaw * t320 + s_yaw * t317;
-    h[1][4] = c_yaw * t414 + s_yaw * t411;
-    h[1][5] = c_yaw * t486 + s_yaw * t483;
-    h[1][6] = c_yaw * t506 + s_yaw * c_pitch * s_a1_q1 * t504;
-    h[1][7] = c_yaw * t528 + s_yaw * t526;
-    h[1][8] = c_yaw * t541 + s_yaw * t539;
-    h[1][9] = c_yaw * t552 + s_yaw * c_pitch * s_a2_q1 * t550;
-    h[1][10] = c_yaw * t574 + s_yaw * t572;
-    h[1][11] = c_yaw * t588 + s_yaw * t586;
-    h[2][2] = c_roll * t241 + s_roll * t240;
-    h[2][3] = c_roll * t319 + s_roll * t318;
-    h[2][4] = c_roll * t413 + s_roll * t412;
-    h[2][5] = c_roll * t485 + s_roll * t484;
-    h[2][6] = -c_roll * s_pitch * s_a1_q1 * t504 + s_roll * c_a1_q1 * t505;
-    h[2][7] = c_roll * t527 + s_roll * s_a1_q1 * t525;
-    h[2][8] = c_roll * t540 + s_roll * s_a1_q1 * t538;
-    h[2][9] = -c_roll * s_pitch * s_a2_q1 * t550 + s_roll * c_a2_q1 * t551;
-    h[2][10] = c_roll * t573 + s_roll * s_a2_q1 * t571;
-    h[2][11] = c_roll * t587 + s_roll * s_a2_q1 * t585;
+                * (-3000.0 * s_yaw * c_roll
+                    + (180.0 * c_a2_q1 * t110 + s_a2_q1 * t109 + 180.0 * c_a1_q1 * t112
+                        + s_a1_q1 * t111)) - s_roll * (c_pitch * t108 - s_pitch * t113));
+    h[0][1] = c_yaw * t135 - s_yaw * t136;
+    h[0][2] = c_yaw * t146 - s_yaw * t149;
+    h[0][3] = c_yaw * t210 - s_yaw * t213;
+    h[0][4] = c_yaw * t284 - s_yaw * t287;
+    h[0][5] = c_yaw * t344 - s_yaw * t347;
+    h[0][6] = -c_yaw * t365 - s_yaw * t367;
+    h[0][7] = c_yaw * t381 - s_yaw * t383;
+    h[0][8] = c_yaw * t392 - s_yaw * t394;
+    h[0][9] = -c_yaw * t404 - s_yaw * t406;
+    h[0][10] = c_yaw * t420 - s_yaw * t422;
+    h[0][11] = c_yaw * t431 - s_yaw * t433;
+    h[1][1] = c_yaw * t136 + s_yaw * t135;
+    h[1][2] = c_yaw * t149 + s_yaw * t146;
+    h[1][3] = c_yaw * t213 + s_yaw * t210;
+    h[1][4] = c_yaw * t287 + s_yaw * t284;
+    h[1][5] = c_yaw * t347 + s_yaw * t344;
+    h[1][6] = c_yaw * t367 - s_yaw * t365;
+    h[1][7] = c_yaw * t383 + s_yaw * t381;
+    h[1][8] = c_yaw * t394 + s_yaw * t392;
+    h[1][9] = c_yaw * t406 - s_yaw * t404;
+    h[1][10] = c_yaw * t422 + s_yaw * t420;
+    h[1][11] = c_yaw * t433 + s_yaw * t431;
+    h[2][2] = c_roll * t148 + s_roll * t147;
+    h[2][3] = c_roll * t212 + s_roll * t211;
+    h[2][4] = c_roll * t286 + s_roll * t285;
+    h[2][5] = c_roll * t346 + s_roll * t345;
+    h[2][6] = c_roll * t366 + s_roll * c_a1_q1 * t364;
+    h[2][7] = c_roll * t382 + s_roll * s_a1_q1 * t380;
+    h[2][8] = c_roll * t393 + s_roll * s_a1_q1 * t391;
+    h[2][9] = c_roll * t405 + s_roll * c_a2_q1 * t403;
+    h[2][10] = c_roll * t421 + s_roll * s_a2_q1 * t419;
+    h[2][11] = c_roll * t432 + s_roll * s_a2_q1 * t430;
     h[3][3] = c_roll * c_pitch
-        * (1300.0 * c_roll * c_pitch + 0.5 * t318 + c_a2_q2 * t322
-            - s_a2_q2 * s_a2_q3 * t321 + c_a1_q2 * t324 - s_a1_q2 * s_a1_q3 * t323
-            + 0.25 * (t296 + t301 - t310 - t315))
+        * (1300.0 * c_roll * c_pitch + 0.5 * t211
+            + (c_a2_q2 * t215 - s_a2_q2 * s_a2_q3 * t214)
+            + (c_a1_q2 * t217 - s_a1_q2 * s_a1_q3 * t216) + 0.25 * (t196 - t208))
         + s_roll
-            * (1050.0 * s_roll + 0.1 * t316
-                + c_a2_q1 * (18.0 * t66 - t327 - t326 - t262 + t264 + t325 + t298 + t299)
-                + s_a2_q1 * t328
-                + c_a1_q1 * (18.0 * t38 - t331 - t330 - t280 + t282 + t329 + t312 + t313)
-                + s_a1_q1 * t332 + 0.5 * (-t245 - t247 - t266 + t268 - t284 + t286))
+            * (1050.0 * s_roll + 0.1 * t209 + c_a2_q1 * t219 + s_a2_q1 * t220
+                + c_a1_q1 * t222 + s_a1_q1 * t223 + 0.5 * (-t168 - t183))
         - c_roll * s_pitch
-            * (-270.0 * c_roll * s_pitch - 0.1 * t318
-                + s_a2_q1
-                    * (t262 - t264 - t298 - t299 - 10.0 * t66 - 8.0 * t66 - t325 + t326
-                        + t327) + c_a2_q1 * t328
-                + s_a1_q1
-                    * (t280 - t282 - t312 - t313 - 10.0 * t38 - 8.0 * t38 - t329 + t330
-                        + t331) + c_a1_q1 * t332
-                + 0.25 * (-t245 + t247 - t266 + t268 + t284 - t286));
-    h[3][4] = c_roll * c_pitch * t419
+            * (-270.0 * c_roll * s_pitch - 0.1 * t211 + c_a2_q1 * t220 + c_a1_q1 * t223
+                + 0.25 * (-t168 + t183) - s_a2_q1 * t219 - s_a1_q1 * t222);
+    h[3][4] = c_roll * c_pitch * t292
         + s_roll
-            * (0.1 * t410
-                + c_a2_q1
-                    * (-18.0 * c_pitch * s_a2_q1 - t422 - t421 - t346 + t348 + t420
-                        + t387 + t388) + s_a2_q1 * t423
-                + c_a1_q1
-                    * (-18.0 * c_pitch * s_a1_q1 - t426 - t425 - t364 + t366 + t424
-                        + t406 + t407) + s_a1_q1 * t427
-                + 0.5 * (-t350 + t352 - t368 + t370)) - c_roll * s_pitch * t428;
-    h[3][5] = c_roll * c_pitch * t491 + s_roll * t498 - c_roll * s_pitch * t499;
-    h[3][6] = c_roll * c_pitch * t511 + s_roll * t513 - c_roll * s_pitch * t514;
-    h[3][7] = c_roll * c_pitch * t529 + s_roll * t531 - c_roll * s_pitch * t532;
-    h[3][8] = c_roll * c_pitch * t542 + s_roll * t544 - c_roll * s_pitch * t545;
-    h[3][9] = c_roll * c_pitch * t557 + s_roll * t559 - c_roll * s_pitch * t560;
-    h[3][10] = c_roll * c_pitch * t575 + s_roll * t578 - c_roll * s_pitch * t579;
-    h[3][11] = c_roll * c_pitch * t589 + s_roll * t592 - c_roll * s_pitch * t593;
-    h[4][4] = s_pitch * t419 + c_pitch * t428;
-    h[4][5] = s_pitch * t491 + c_pitch * t499;
-    h[4][6] = s_pitch * t511 + c_pitch * t514;
-    h[4][7] = s_pitch * t529 + c_pitch * t532;
-    h[4][8] = s_pitch * t542 + c_pitch * t545;
-    h[4][9] = s_pitch * t557 + c_pitch * t560;
-    h[4][10] = s_pitch * t575 + c_pitch * t579;
-    h[4][11] = s_pitch * t589 + c_pitch * t593;
-    h[5][5] = t498;
-    h[5][6] = t513;
-    h[5][7] = t531;
-    h[5][8] = t544;
-    h[5][9] = t559;
-    h[5][10] = t578;
-    h[5][11] = t592;
-    h[6][6] = t509 - t510;
-    h[7][7] = -t530 - t516 + t517 + 22.5;
-    h[7][8] = t543 + 17.5;
+            * (0.1 * t283 + c_a2_q1 * t294 + s_a2_q1 * t295 + c_a1_q1 * t297
+                + s_a1_q1 * t298 + 0.5 * (-t239 - t253)) - c_roll * s_pitch * t299;
+    h[3][5] = c_roll * c_pitch * t352 + s_roll * t359 - c_roll * s_pitch * t360;
+    h[3][6] = c_roll * c_pitch * t371 + s_roll * t373 - c_roll * s_pitch * t374;
+    h[3][7] = c_roll * c_pitch * t384 + s_roll * t387 - c_roll * s_pitch * t388;
+    h[3][8] = c_roll * c_pitch * t395 + s_roll * t398 - c_roll * s_pitch * t399;
+    h[3][9] = c_roll * c_pitch * t410 + s_roll * t412 - c_roll * s_pitch * t413;
+    h[3][10] = c_roll * c_pitch * t423 + s_roll * t426 - c_roll * s_pitch * t427;
+    h[3][11] = c_roll * c_pitch * t434 + s_roll * t437 - c_roll * s_pitch * t438;
+    h[4][4] = s_pitch * t292 + c_pitch * t299;
+    h[4][5] = s_pitch * t352 + c_pitch * t360;
+    h[4][6] = s_pitch * t371 + c_pitch * t374;
+    h[4][7] = s_pitch * t384 + c_pitch * t388;
+    h[4][8] = s_pitch * t395 + c_pitch * t399;
+    h[4][9] = s_pitch * t410 + c_pitch * t413;
+    h[4][10] = s_pitch * t423 + c_pitch * t427;
+    h[4][11] = s_pitch * t434 + c_pitch * t438;
+    h[5][5] = t359;
+    h[5][6] = t373;
+    h[5][7] = t387;
+    h[5][8] = t398;
+    h[5][9] = t412;
+    h[5][10] = t426;
+    h[5][11] = t437;
+    h[6][6] = t370;
+    h[7][7] = t385;
+    h[7][8] = t396 + 17.5;
     h[8][8] = 17.5;
-    h[9][9] = t555 - t556;
-    h[10][10] = -t576 - t562 + t563 + 22.5;
-    h[10][11] = t590 + 17.5;
+    h[9][9] = t409;
+    h[10][10] = t424;
+    h[10][11] = t435 + 17.5;
     h[11][11] = 17.5;
     h[1][0] = h[0][1];
     h[2][0] = h[0][2];
@@ -2775,84 +2244,82 @@ pub fn dynamics_terms(
     h[11][5] = h[5][11];
     h[8][7] = h[7][8];
     h[11][10] = h[10][11];
-    c[0] = c_yaw * t750 - yaw_dot * s_yaw * t176 - yaw_dot * c_yaw * t175 - s_yaw * t761;
-    c[1] = c_yaw * t761 - yaw_dot * s_yaw * t175 + yaw_dot * c_yaw * t176 + s_yaw * t750;
-    c[2] = -t594 - t595 - t596 - t597 + c_roll * t760 - roll_dot * s_roll * t173
-        + roll_dot * c_roll * t174 + s_roll * t759;
-    c[3] = -c_yaw * (y_dot * t176 - x_dot * t175) + s_yaw * (y_dot * t175 + x_dot * t176)
-        + c_roll * c_pitch * t777 - roll_dot * s_roll * c_pitch * t169
-        - c_roll * pitch_dot * s_pitch * t169 + roll_dot * c_roll * p_pitch
-        + s_roll
-            * (t778 + t782 - t783 + t784 + t786 + t790 - t791 + t792 + t794 + t795
-                + t796) - c_roll * pitch_dot * c_pitch * t171 - c_roll * s_pitch * t799
-        + roll_dot * s_roll * s_pitch * t171;
-    c[4] = -c_roll * (z_dot * t174 + yaw_dot * p_pitch - t1 * t173)
-        + s_roll
-            * (yaw_dot * c_pitch * t169 + z_dot * t173 + t1 * t174
-                - yaw_dot * s_pitch * t171) + 0.1 * s_roll * c_pitch * t598
-        + 0.5 * c_roll * (-t597 + t596 - t595 + t594)
-        + s_roll * s_pitch * (-t597 - t596 + t595 + t594) + pitch_dot * c_pitch * t169
-        + s_pitch * t777 + c_pitch * t799 - pitch_dot * s_pitch * t172;
-    c[5] = -c_pitch * (t0 * t166 + t4 * t167 + roll_dot * t169 - yaw_dot * c_roll * t171)
-        + s_pitch * (t4 * t166 + t0 * t168 + yaw_dot * c_roll * t169 + roll_dot * t172)
-        + 0.1 * c_roll * s_pitch * t598 + c_roll * c_pitch * (t597 + t596 - t595 - t594)
-        + t778 + t782 - t783 + t784 + t786 + t790 - t791 + t792 + t794 + t795 + t796;
-    c[6] = -c_a1_q1
-        * (t22 * t150 + t23 * t154 + w_platform_x * t157 + w_platform_y * t160)
-        + s_a1_q1 * (t23 * t152 + t22 * t154 + w_platform_y * t159 + w_platform_x * t160)
-        + t771 - t772 - t773 - t774 - t775;
-    c[7] = -c_a1_q2
-        * (t41 * t143 + w_a1_q1_x * t149 - v_a1_q1_z * t146 - w_a1_q1_z * s_a1_q3 * t142)
-        + s_a1_q2
-            * (v_a1_q1_z * t143 + t41 * t146 + w_a1_q1_z * t149
-                + w_a1_q1_x * s_a1_q3 * t142) - t675 + t676 + t677 + t679 - t788 - t789
-        + t798;
-    c[8] = -c_a1_q3
-        * (w_a1_q2_x * t142 + 50.0 * v_a1_q2_x * t84 - 50.0 * t48 * v_a1_q3_x)
-        + s_a1_q3 * (w_a1_q2_z * t142 + 50.0 * t48 * t84 + 50.0 * v_a1_q2_x * v_a1_q3_x)
-        + 5.0 * t659 - t788;
-    c[9] = -c_a2_q1
-        * (t51 * t125 + t23 * t129 + w_platform_x * t132 + w_platform_y * t135)
-        + s_a2_q1 * (t23 * t127 + t51 * t129 + w_platform_y * t134 + w_platform_x * t135)
-        + t764 - t765 - t766 - t767 - t768;
-    c[10] = -c_a2_q2
-        * (t69 * t118 + w_a2_q1_x * t124 - v_a2_q1_z * t121 - w_a2_q1_z * s_a2_q3 * t117)
-        + s_a2_q2
-            * (v_a2_q1_z * t118 + t69 * t121 + w_a2_q1_z * t124
-                + w_a2_q1_x * s_a2_q3 * t117) - t644 + t645 + t646 + t648 - t780 - t781
-        + t797;
-    c[11] = -c_a2_q3
-        * (w_a2_q2_x * t117 + 50.0 * v_a2_q2_x * t90 - 50.0 * t76 * v_a2_q3_x)
-        + s_a2_q3 * (w_a2_q2_z * t117 + 50.0 * t76 * t90 + 50.0 * v_a2_q2_x * v_a2_q3_x)
-        + 5.0 * t617 - t780;
-    *g = [0.0; DOF];
-    g[2] = -t803 - t802 - t801 - t800 + 32961.6;
-    g[4] = c_roll
-        * (0.5 * (-t803 + t802 - t801 + t800) - 9.81 * s_a2_q1 * t805
-            - 9.81 * s_a1_q1 * t807)
+    c[0] = (c_yaw * t523 - yaw_dot * s_yaw * t92)
+        - (yaw_dot * c_yaw * t91 + s_yaw * t527);
+    c[1] = (c_yaw * t527 - yaw_dot * s_yaw * t91)
+        + (yaw_dot * c_yaw * t92 + s_yaw * t523);
+    c[2] = (-t442 - t441 - t440 - t439)
+        + ((c_roll * t526 - roll_dot * s_roll * t89)
+            + (roll_dot * c_roll * t90 + s_roll * t525));
+    c[3] = -(c_yaw * (y_dot * t92 - x_dot * t91) - s_yaw * (y_dot * t91 + x_dot * t92))
+        + ((c_roll * c_pitch * t534 - roll_dot * s_roll * c_pitch * t87
+            - c_roll * pitch_dot * s_pitch * t87)
+            + (roll_dot * c_roll * p_pitch + s_roll * t545)
+            - (c_roll * pitch_dot * c_pitch * t88 + c_roll * s_pitch * t546
+                - roll_dot * s_roll * s_pitch * t88));
+    c[4] = -(c_roll * (z_dot * t90 + yaw_dot * p_pitch - t1 * t89)
         - s_roll
-            * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t809
-                - 245.25 * c_pitch * c_a2_q2 * s_a2_q3 + 9.81 * c_pitch * s_a2_q2 * t804
-                + 9.81 * s_pitch * c_a2_q1 * t805 - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                + 9.81 * c_pitch * s_a1_q2 * t806 + 9.81 * s_pitch * c_a1_q1 * t807
-                + 0.1 * c_pitch * t808);
+            * (yaw_dot * c_pitch * t87 + z_dot * t89 + t1 * t90
+                - yaw_dot * s_pitch * t88))
+        + (-0.1 * s_roll * c_pitch * t443 - s_roll * s_pitch * t444
+            + 0.5 * c_roll * (-t442 + t441 - t440 + t439))
+        + ((pitch_dot * c_pitch * t87 + s_pitch * t534)
+            + (c_pitch * t546 - pitch_dot * s_pitch * t88));
+    c[5] = -(c_pitch * (t0 * t85 + roll_dot * t87 - t2 * t86 - yaw_dot * c_roll * t88)
+        - s_pitch * (t2 * t85 + t0 * t86 + yaw_dot * c_roll * t87 + roll_dot * t88))
+        + (c_roll * c_pitch * t444 - 0.1 * c_roll * s_pitch * t443) + t545;
+    c[6] = -(c_a1_q1 * (t15 * t79 + w_platform_y * t81 - t14 * t78 - w_platform_x * t80)
+        - s_a1_q1 * (t15 * t78 + t14 * t79 + w_platform_y * t80 + w_platform_x * t81))
+        + t533;
+    c[7] = -(c_a1_q2
+        * (t20 * t73 + w_a1_q1_x * t77 - v_a1_q1_z * t74 - w_a1_q1_z * s_a1_q3 * t72)
+        - s_a1_q2
+            * (v_a1_q1_z * t73 + t20 * t74 + w_a1_q1_z * t77
+                + w_a1_q1_x * s_a1_q3 * t72)) + t542;
+    c[8] = -(c_a1_q3
+        * (w_a1_q2_x * t72 + 50.0 * v_a1_q2_x * t46 - 50.0 * t25 * v_a1_q3_x)
+        - s_a1_q3 * (w_a1_q2_z * t72 + 50.0 * t25 * t46 + 50.0 * v_a1_q2_x * v_a1_q3_x))
+        + t541;
+    c[9] = -(c_a2_q1 * (t15 * t66 + w_platform_y * t68 - t28 * t65 - w_platform_x * t67)
+        - s_a2_q1 * (t15 * t65 + t28 * t66 + w_platform_y * t67 + w_platform_x * t68))
+        + t530;
+    c[10] = -(c_a2_q2
+        * (t33 * t60 + w_a2_q1_x * t64 - v_a2_q1_z * t61 - w_a2_q1_z * s_a2_q3 * t59)
+        - s_a2_q2
+            * (v_a2_q1_z * t60 + t33 * t61 + w_a2_q1_z * t64
+                + w_a2_q1_x * s_a2_q3 * t59)) + t537;
+    c[11] = -(c_a2_q3
+        * (w_a2_q2_x * t59 + 50.0 * v_a2_q2_x * t52 - 50.0 * t38 * v_a2_q3_x)
+        - s_a2_q3 * (w_a2_q2_z * t59 + 50.0 * t38 * t52 + 50.0 * v_a2_q2_x * v_a2_q3_x))
+        + t536;
+    *g = [0.0; DOF];
+    g[2] = -t550 - t549 - t548 - t547 + 32961.6;
+    g[4] = c_roll
+        * (0.5 * (-t550 + t549 - t548 + t547) - 9.81 * s_a2_q1 * t552
+            - 9.81 * s_a1_q1 * t554)
+        - s_roll
+            * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t556
+                - 245.25 * c_pitch * c_a2_q2 * s_a2_q3 + 9.81 * c_pitch * s_a2_q2 * t551
+                + 9.81 * s_pitch * c_a2_q1 * t552 - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
+                + 9.81 * c_pitch * s_a1_q2 * t553 + 9.81 * s_pitch * c_a1_q1 * t554
+                + 0.1 * c_pitch * t555);
     g[5] = c_pitch
-        * (-1765.8000000000002 * c_roll + c_roll * t809 + 9.81 * c_roll * c_a2_q1 * t805
-            + 9.81 * c_roll * c_a1_q1 * t807)
+        * (-1765.8000000000002 * c_roll + c_roll * t556 + 9.81 * c_roll * c_a2_q1 * t552
+            + 9.81 * c_roll * c_a1_q1 * t554)
         - s_pitch
             * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                + 9.81 * c_roll * s_a2_q2 * t804 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                + 9.81 * c_roll * s_a1_q2 * t806 + 0.1 * c_roll * t808);
-    g[6] = -9.81 * s_roll * c_a1_q1 * t807 - 9.81 * c_roll * s_pitch * s_a1_q1 * t807;
-    g[7] = c_a1_q2 * (25.0 * t34 * s_a1_q3 + 9.81 * c_roll * c_pitch * t806)
-        - s_a1_q2 * (t34 * t806 - 245.25 * c_roll * c_pitch * s_a1_q3);
-    g[8] = 25.0 * (t34 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2) * s_a1_q3
-        + 25.0 * (t34 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * c_a1_q3;
-    g[9] = -9.81 * s_roll * c_a2_q1 * t805 - 9.81 * c_roll * s_pitch * s_a2_q1 * t805;
-    g[10] = c_a2_q2 * (25.0 * t62 * s_a2_q3 + 9.81 * c_roll * c_pitch * t804)
-        - s_a2_q2 * (t62 * t804 - 245.25 * c_roll * c_pitch * s_a2_q3);
-    g[11] = 25.0 * (t62 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2) * s_a2_q3
-        + 25.0 * (t62 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * c_a2_q3;
+                + 9.81 * c_roll * s_a2_q2 * t551 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
+                + 9.81 * c_roll * s_a1_q2 * t553 + 0.1 * c_roll * t555);
+    g[6] = -9.81 * s_roll * c_a1_q1 * t554 - 9.81 * s_a1_q1 * c_roll * s_pitch * t554;
+    g[7] = c_a1_q2 * (25.0 * t17 * s_a1_q3 + 9.81 * c_roll * c_pitch * t553)
+        - s_a1_q2 * (t17 * t553 - 245.25 * c_roll * c_pitch * s_a1_q3);
+    g[8] = 25.0 * (t17 * c_a1_q2 + 9.81 * t21) * s_a1_q3
+        + 25.0 * (t17 * s_a1_q2 - 9.81 * t22) * c_a1_q3;
+    g[9] = -9.81 * s_roll * c_a2_q1 * t552 - 9.81 * s_a2_q1 * c_roll * s_pitch * t552;
+    g[10] = c_a2_q2 * (25.0 * t30 * s_a2_q3 + 9.81 * c_roll * c_pitch * t551)
+        - s_a2_q2 * (t30 * t551 - 245.25 * c_roll * c_pitch * s_a2_q3);
+    g[11] = 25.0 * (t30 * c_a2_q2 + 9.81 * t34) * s_a2_q3
+        + 25.0 * (t30 * s_a2_q2 - 9.81 * t35) * c_a2_q3;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -2914,1144 +2381,895 @@ pub fn inverse_dynamics(
     let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let t2 = t1 * c_roll;
-    let t3 = z_dot * s_roll;
-    let t4 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = t1 * c_roll + z_dot * s_roll;
+    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t5 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t6 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t7 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t8 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
-    let t9 = c_roll * s_pitch;
+    let t3 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t4 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t5 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t6 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let t7 = c_roll * s_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let t10 = roll_dot * s_pitch;
-    let t11 = yaw_dot * c_roll * c_pitch;
-    let w_platform_z = t10 + t11;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t12 = t0 * c_pitch;
-    let t13 = t4 * s_pitch;
-    let t14 = t0 * s_pitch;
-    let t15 = t4 * c_pitch;
-    let t16 = 0.5 * s_roll;
-    let t17 = 0.1 * c_roll * c_pitch;
-    let t18 = 0.1 * w_platform_y;
-    let t19 = 0.25 * w_platform_z;
-    let t20 = 0.25 * w_platform_x;
-    let t21 = 0.5 * w_platform_y;
-    let t22 = t12 - t13 + t18 - t19;
-    let t23 = t2 + t3 + 0.5 * w_platform_z - 0.1 * w_platform_x;
-    let v_a1_q1_z = t14 + t15 + t20 - t21;
+    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
+    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
+    let t8 = 0.5 * s_roll;
+    let t9 = 0.1 * c_roll * c_pitch;
+    let t10 = 0.1 * w_platform_y;
+    let t11 = 0.25 * w_platform_z;
+    let t12 = 0.25 * w_platform_x;
+    let t13 = 0.5 * w_platform_y;
+    let t14 = v_platform_x + (-t11 + t10);
+    let t15 = v_platform_y + (-0.1 * w_platform_x + 0.5 * w_platform_z);
+    let v_a1_q1_z = v_platform_z + (t12 - t13);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
-    let t24 = w_platform_x * c_a1_q1;
-    let t25 = w_platform_y * s_a1_q1;
-    let w_a1_q1_x = t24 + t25;
-    let t26 = w_platform_y * c_a1_q1;
-    let t27 = w_platform_x * s_a1_q1;
-    let w_a1_q1_y = t26 - t27;
-    let w_a1_q1_z = t10 + t11 + a1_q1_dot;
-    let t28 = t22 * c_a1_q1;
-    let t29 = t23 * s_a1_q1;
-    let t30 = t23 * c_a1_q1;
-    let t31 = t22 * s_a1_q1;
-    let t32 = c_roll * s_pitch * c_a1_q1;
-    let t33 = s_roll * s_a1_q1;
-    let t34 = 9.81 * c_roll * s_pitch * c_a1_q1 - 9.81 * s_roll * s_a1_q1;
-    let t35 = c_roll * s_pitch * s_a1_q1;
-    let t36 = s_roll * c_a1_q1;
-    let t37 = -t32 + t33;
-    let t38 = t35 + t36;
+    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let v_a1_q1_x = t14 * c_a1_q1 + t15 * s_a1_q1;
+    let v_a1_q1_y = t15 * c_a1_q1 - t14 * s_a1_q1;
+    let t16 = c_roll * s_pitch * c_a1_q1;
+    let t17 = 9.81 * t16 - 9.81 * s_roll * s_a1_q1;
+    let t18 = -t16 + s_roll * s_a1_q1;
+    let t19 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let t39 = w_a1_q1_x * s_a1_q2;
-    let t40 = w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_z = t39 + t40;
-    let w_a1_q2_y = t26 - t27 + a1_q2_dot;
-    let t41 = t26 - t27 + t28 + t29;
-    let v_a1_q2_x = c_a1_q2 * t41 - v_a1_q1_z * s_a1_q2;
-    let t42 = s_a1_q2 * t41;
-    let t43 = v_a1_q1_z * c_a1_q2;
-    let t44 = c_roll * c_pitch * c_a1_q2;
-    let t45 = -c_roll * c_pitch * s_a1_q2 + t37 * c_a1_q2;
-    let t46 = t37 * s_a1_q2;
-    let t47 = t44 + t46;
+    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t20 = w_a1_q1_y + v_a1_q1_x;
+    let v_a1_q2_y = -w_a1_q1_x + v_a1_q1_y;
+    let v_a1_q2_x = c_a1_q2 * t20 - v_a1_q1_z * s_a1_q2;
+    let v_a1_q2_z = s_a1_q2 * t20 + v_a1_q1_z * c_a1_q2;
+    let t21 = c_roll * c_pitch * s_a1_q2;
+    let t22 = c_roll * c_pitch * c_a1_q2;
+    let t23 = -t21 + t18 * c_a1_q2;
+    let t24 = t22 + t18 * s_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = t26 - t27 + a1_q2_dot + a1_q3_dot;
-    let t48 = -t26 + t27 - a1_q2_dot + t42 + t43;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t48;
-    let t49 = t45 * c_a1_q3 - t47 * s_a1_q3;
-    let t50 = t45 * s_a1_q3 + t47 * c_a1_q3;
-    let t51 = t12 - t13 + t18 + t19;
-    let v_a2_q1_z = t14 + t15 - t20 - t21;
+    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+    let t25 = -w_a1_q2_y + v_a1_q2_z;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t25;
+    let t26 = t23 * c_a1_q3 - t24 * s_a1_q3;
+    let t27 = t23 * s_a1_q3 + t24 * c_a1_q3;
+    let t28 = v_platform_x + (t11 + t10);
+    let v_a2_q1_z = v_platform_z + (-t12 - t13);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t52 = w_platform_x * c_a2_q1;
-    let t53 = w_platform_y * s_a2_q1;
-    let w_a2_q1_x = t52 + t53;
-    let t54 = w_platform_y * c_a2_q1;
-    let t55 = w_platform_x * s_a2_q1;
-    let w_a2_q1_y = t54 - t55;
-    let w_a2_q1_z = t10 + t11 + a2_q1_dot;
-    let t56 = t51 * c_a2_q1;
-    let t57 = t23 * s_a2_q1;
-    let t58 = t23 * c_a2_q1;
-    let t59 = t51 * s_a2_q1;
-    let t60 = c_roll * s_pitch * c_a2_q1;
-    let t61 = s_roll * s_a2_q1;
-    let t62 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
-    let t63 = c_roll * s_pitch * s_a2_q1;
-    let t64 = s_roll * c_a2_q1;
-    let t65 = -t60 + t61;
-    let t66 = t63 + t64;
+    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let v_a2_q1_x = t28 * c_a2_q1 + t15 * s_a2_q1;
+    let v_a2_q1_y = t15 * c_a2_q1 - t28 * s_a2_q1;
+    let t29 = c_roll * s_pitch * c_a2_q1;
+    let t30 = 9.81 * t29 - 9.81 * s_roll * s_a2_q1;
+    let t31 = -t29 + s_roll * s_a2_q1;
+    let t32 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let t67 = w_a2_q1_x * s_a2_q2;
-    let t68 = w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_z = t67 + t68;
-    let w_a2_q2_y = t54 - t55 + a2_q2_dot;
-    let t69 = t54 - t55 + t56 + t57;
-    let v_a2_q2_x = c_a2_q2 * t69 - v_a2_q1_z * s_a2_q2;
-    let t70 = s_a2_q2 * t69;
-    let t71 = v_a2_q1_z * c_a2_q2;
-    let t72 = c_roll * c_pitch * c_a2_q2;
-    let t73 = -c_roll * c_pitch * s_a2_q2 + t65 * c_a2_q2;
-    let t74 = t65 * s_a2_q2;
-    let t75 = t72 + t74;
+    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t33 = w_a2_q1_y + v_a2_q1_x;
+    let v_a2_q2_y = -w_a2_q1_x + v_a2_q1_y;
+    let v_a2_q2_x = c_a2_q2 * t33 - v_a2_q1_z * s_a2_q2;
+    let v_a2_q2_z = s_a2_q2 * t33 + v_a2_q1_z * c_a2_q2;
+    let t34 = c_roll * c_pitch * s_a2_q2;
+    let t35 = c_roll * c_pitch * c_a2_q2;
+    let t36 = -t34 + t31 * c_a2_q2;
+    let t37 = t35 + t31 * s_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = t54 - t55 + a2_q2_dot + a2_q3_dot;
-    let t76 = -t54 + t55 - a2_q2_dot + t70 + t71;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t76;
-    let t77 = t73 * c_a2_q3 - t75 * s_a2_q3;
-    let t78 = t73 * s_a2_q3 + t75 * c_a2_q3;
-    let t79 = 0.5 * w_a1_q1_y + t28 + t29;
-    let t80 = -0.5 * w_a1_q1_x + t30 - t31;
-    let t81 = -t24 - t25 + t30 - t31 + 0.5 * w_a1_q2_z;
-    let t82 = -0.5 * w_a1_q2_y + t42 + t43;
-    let t83 = -t24 - t25 + t30 - t31 + t39 + t40 + 0.5 * w_a1_q3_z;
-    let t84 = -0.5 * w_a1_q3_y + v_a1_q2_x * s_a1_q3 + c_a1_q3 * t48;
-    let t85 = 0.5 * w_a2_q1_y + t56 + t57;
-    let t86 = -0.5 * w_a2_q1_x + t58 - t59;
-    let t87 = -t52 - t53 + t58 - t59 + 0.5 * w_a2_q2_z;
-    let t88 = -0.5 * w_a2_q2_y + t70 + t71;
-    let t89 = -t52 - t53 + t58 - t59 + t67 + t68 + 0.5 * w_a2_q3_z;
-    let t90 = -0.5 * w_a2_q3_y + v_a2_q2_x * s_a2_q3 + c_a2_q3 * t76;
-    let t91 = c_roll * pitch_dot * c_pitch;
-    let t92 = roll_dot * s_roll * s_pitch;
-    let t93 = 0.5 * roll_dot * c_roll;
-    let t94 = 0.1 * roll_dot * s_roll * c_pitch;
-    let t95 = 0.1 * c_roll * pitch_dot * s_pitch;
-    let t96 = 5.0 * w_a2_q3_y;
-    let t97 = 50.0 * t89;
-    let t98 = 5.0 * w_a2_q2_y;
-    let t99 = 50.0 * t87;
-    let t100 = 8.0 * w_a2_q1_y;
-    let t101 = 80.0 * v_a2_q1_z;
-    let t102 = 80.0 * t86;
-    let t103 = 40.0 * t85;
-    let t104 = 5.0 * w_a1_q3_y;
-    let t105 = 50.0 * t83;
-    let t106 = 5.0 * w_a1_q2_y;
-    let t107 = 50.0 * t81;
-    let t108 = 8.0 * w_a1_q1_y;
-    let t109 = 80.0 * v_a1_q1_z;
-    let t110 = 80.0 * t80;
-    let t111 = 40.0 * t79;
-    let t112 = 270.0 * w_platform_x;
-    let t113 = 3000.0 * (t12 - t13);
-    let t114 = 50.0 * c_a2_q3 * t90;
-    let t115 = 50.0 * s_a2_q3 * v_a2_q3_x;
-    let t116 = 25.0 * t90;
-    let t117 = 5.0 * w_a2_q3_z + 25.0 * t89;
-    let t118 = 50.0 * t88 + t114 - t115;
-    let t119 = c_a2_q2 * t118;
-    let t120 = s_a2_q2 * t118;
-    let t121 = 50.0 * v_a2_q2_x + 50.0 * s_a2_q3 * t90 + 50.0 * c_a2_q3 * v_a2_q3_x;
-    let t122 = c_a2_q2 * t121;
-    let t123 = 25.0 * t88;
-    let t124 = t97 + 5.0 * w_a2_q2_z + 25.0 * t87 + c_a2_q3 * t117;
-    let t125 = -t102 - t99 - t97;
-    let t126 = s_a2_q1 * t125;
-    let t127 = t102 + t99 + t97;
-    let t128 = c_a2_q1 * t127;
-    let t129 = 80.0 * t85 + t120 + t122;
-    let t130 = s_a2_q1 * t129;
-    let t131 = c_a2_q1 * t129;
-    let t132 = t114 - t115 - (t96 - t116) - (t120 + t122) - (t98 - t123) - (t100 + t103);
-    let t133 = s_a2_q1 * t132;
-    let t134 = t96 + t98 + t100 + t103 - (t114 - t115) - t116 + t120 + t122 - t123;
-    let t135 = -t99 - t97 + 8.0 * w_a2_q1_x + s_a2_q2 * t124 + c_a2_q2 * s_a2_q3 * t117
-        - 40.0 * t86;
-    let t136 = c_a2_q1 * t135;
-    let t137 = s_a2_q2 * t121;
-    let t138 = t101 + t119 - t137;
-    let t139 = 50.0 * c_a1_q3 * t84;
-    let t140 = 50.0 * s_a1_q3 * v_a1_q3_x;
-    let t141 = 25.0 * t84;
-    let t142 = 5.0 * w_a1_q3_z + 25.0 * t83;
-    let t143 = 50.0 * t82 + t139 - t140;
-    let t144 = c_a1_q2 * t143;
-    let t145 = s_a1_q2 * t143;
-    let t146 = 50.0 * v_a1_q2_x + 50.0 * s_a1_q3 * t84 + 50.0 * c_a1_q3 * v_a1_q3_x;
-    let t147 = c_a1_q2 * t146;
-    let t148 = 25.0 * t82;
-    let t149 = t105 + 5.0 * w_a1_q2_z + 25.0 * t81 + c_a1_q3 * t142;
-    let t150 = -t110 - t107 - t105;
-    let t151 = s_a1_q1 * t150;
-    let t152 = t110 + t107 + t105;
-    let t153 = c_a1_q1 * t152;
-    let t154 = 80.0 * t79 + t145 + t147;
-    let t155 = s_a1_q1 * t154;
-    let t156 = c_a1_q1 * t154;
-    let t157 = t139 - t140 - (t104 - t141) - (t145 + t147) - (t106 - t148)
-        - (t108 + t111);
-    let t158 = s_a1_q1 * t157;
-    let t159 = t104 + t106 + t108 + t111 - (t139 - t140) - t141 + t145 + t147 - t148;
-    let t160 = -t107 - t105 + 8.0 * w_a1_q1_x + s_a1_q2 * t149 + c_a1_q2 * s_a1_q3 * t142
-        - 40.0 * t80;
-    let t161 = c_a1_q1 * t160;
-    let t162 = s_a1_q2 * t146;
-    let t163 = t128 + t130 + t153 + t155;
-    let t164 = t151 + t156;
-    let t165 = 0.25 * (t109 - t138 + t144 - t162);
-    let t166 = 3000.0 * (t14 + t15) + t101 + t109 + t119 - t137 + t144 - t162;
-    let t167 = -t113 - (t126 + t131) - t164;
-    let t168 = t113 + t126 + t131 + t151 + t156;
-    let p_pitch = 1050.0 * w_platform_y + c_a2_q1 * t134 + s_a2_q1 * t135
-        + c_a1_q1 * t159 + s_a1_q1 * t160 + 0.5 * (-t138 - (t109 + t144 - t162))
-        + 0.1 * (t126 + t131 + t151 + t156);
-    let t169 = 1300.0 * w_platform_z + c_a2_q2 * t124 - s_a2_q2 * s_a2_q3 * t117
-        + c_a1_q2 * t149 - s_a1_q2 * s_a1_q3 * t142 + 0.5 * t163
-        + 0.25 * (t126 + t131 - t164);
-    let t170 = 0.1 * t163;
-    let t171 = t112 + t133 + t136 + t158 + t161 - t170 + t165;
-    let t172 = t112 + t133 + t136 + t158 + t161 + t165 - t170;
-    let t173 = c_pitch * t166 + s_pitch * t167;
-    let t174 = 3000.0 * (t2 + t3) + t128 + t130 + t153 + t155;
-    let t175 = c_roll * t174 - s_roll * t173;
-    let t176 = s_pitch * t166 + c_pitch * t168;
-    let t177 = t5 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t178 = s_a2_q2 * t177 + t6 * c_a2_q2;
-    let t179 = c_a2_q2 * t177 - t6 * s_a2_q2;
-    let t180 = s_a2_q3 * t179 + c_a2_q3 * t178;
-    let t181 = c_a2_q3 * t179 - s_a2_q3 * t178;
-    let t182 = 50.0 * t178 + 50.0 * c_a2_q3 * t180 - 50.0 * s_a2_q3 * t181;
-    let t183 = 50.0 * t179 + 50.0 * s_a2_q3 * t180 + 50.0 * c_a2_q3 * t181;
-    let t184 = t5 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t185 = s_a1_q2 * t184 + t6 * c_a1_q2;
-    let t186 = c_a1_q2 * t184 - t6 * s_a1_q2;
-    let t187 = s_a1_q3 * t186 + c_a1_q3 * t185;
-    let t188 = c_a1_q3 * t186 - s_a1_q3 * t185;
-    let t189 = 50.0 * t185 + 50.0 * c_a1_q3 * t187 - 50.0 * s_a1_q3 * t188;
-    let t190 = 50.0 * t186 + 50.0 * s_a1_q3 * t187 + 50.0 * c_a1_q3 * t188;
-    let t191 = 3160.0 * t6 + c_a2_q2 * t182 - s_a2_q2 * t183 + c_a1_q2 * t189
-        - s_a1_q2 * t190;
-    let t192 = 3000.0 * t5;
-    let t193 = -s_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
-    let t194 = 80.0 * t177 + s_a2_q2 * t182 + c_a2_q2 * t183;
-    let t195 = c_a2_q1 * t194;
-    let t196 = -s_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
-    let t197 = 80.0 * t184 + s_a1_q2 * t189 + c_a1_q2 * t190;
-    let t198 = c_a1_q1 * t197;
-    let t199 = 180.0 * s_a2_q1 * t193;
-    let t200 = 180.0 * s_a1_q1 * t196;
-    let t201 = t7 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t202 = s_a2_q2 * t201 + t8 * c_a2_q2;
-    let t203 = c_a2_q2 * t201 - t8 * s_a2_q2;
-    let t204 = s_a2_q3 * t203 + c_a2_q3 * t202;
-    let t205 = c_a2_q3 * t203 - s_a2_q3 * t202;
-    let t206 = 50.0 * t202 + 50.0 * c_a2_q3 * t204 - 50.0 * s_a2_q3 * t205;
-    let t207 = 50.0 * t203 + 50.0 * s_a2_q3 * t204 + 50.0 * c_a2_q3 * t205;
-    let t208 = t7 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t209 = s_a1_q2 * t208 + t8 * c_a1_q2;
-    let t210 = c_a1_q2 * t208 - t8 * s_a1_q2;
-    let t211 = s_a1_q3 * t210 + c_a1_q3 * t209;
-    let t212 = c_a1_q3 * t210 - s_a1_q3 * t209;
-    let t213 = 50.0 * t209 + 50.0 * c_a1_q3 * t211 - 50.0 * s_a1_q3 * t212;
-    let t214 = 50.0 * t210 + 50.0 * s_a1_q3 * t211 + 50.0 * c_a1_q3 * t212;
-    let t215 = 3160.0 * t8 + c_a2_q2 * t206 - s_a2_q2 * t207 + c_a1_q2 * t213
-        - s_a1_q2 * t214;
-    let t216 = 3000.0 * t7;
-    let t217 = c_yaw * c_roll * c_a2_q1 - t7 * s_a2_q1;
-    let t218 = 80.0 * t201 + s_a2_q2 * t206 + c_a2_q2 * t207;
-    let t219 = c_a2_q1 * t218;
-    let t220 = c_yaw * c_roll * c_a1_q1 - t7 * s_a1_q1;
-    let t221 = 80.0 * t208 + s_a1_q2 * t213 + c_a1_q2 * t214;
-    let t222 = c_a1_q1 * t221;
-    let t223 = 180.0 * s_a2_q1 * t217;
-    let t224 = 180.0 * s_a1_q1 * t220;
-    let t225 = s_pitch * t215 + c_pitch * (t216 - t223 + t219 - t224 + t222);
-    let t226 = c_roll
-        * (3000.0 * c_yaw * c_roll + 180.0 * c_a2_q1 * t217 + s_a2_q1 * t218
-            + 180.0 * c_a1_q1 * t220 + s_a1_q1 * t221)
-        - s_roll * (c_pitch * t215 + s_pitch * (-t216 - t219 - t222 + t223 + t224));
-    let t227 = c_yaw * t225 - s_yaw * t226;
-    let t228 = 50.0 * t75 + 50.0 * c_a2_q3 * t78 - 50.0 * s_a2_q3 * t77;
-    let t229 = 50.0 * t73 + 50.0 * s_a2_q3 * t78 + 50.0 * c_a2_q3 * t77;
-    let t230 = 50.0 * t47 + 50.0 * c_a1_q3 * t50 - 50.0 * s_a1_q3 * t49;
-    let t231 = 50.0 * t45 + 50.0 * s_a1_q3 * t50 + 50.0 * c_a1_q3 * t49;
-    let t232 = 3160.0 * c_roll * c_pitch + c_a2_q2 * t228 - s_a2_q2 * t229
-        + c_a1_q2 * t230 - s_a1_q2 * t231;
-    let t233 = 80.0 * t65 + s_a2_q2 * t228 + c_a2_q2 * t229;
-    let t234 = c_a2_q1 * t233;
-    let t235 = 80.0 * t37 + s_a1_q2 * t230 + c_a1_q2 * t231;
-    let t236 = c_a1_q1 * t235;
-    let t237 = 3000.0 * c_roll * s_pitch;
-    let t238 = 180.0 * s_a2_q1 * t66;
-    let t239 = 180.0 * s_a1_q1 * t38;
-    let t240 = s_pitch * t232 + c_pitch * (-t237 - t238 + t234 - t239 + t236);
-    let t241 = 3000.0 * s_roll + 180.0 * c_a2_q1 * t66 + s_a2_q1 * t233
-        + 180.0 * c_a1_q1 * t38 + s_a1_q1 * t235;
-    let t242 = c_pitch * t232 + s_pitch * (t237 - t234 - t236 + t238 + t239);
-    let t243 = c_roll * t241 - s_roll * t242;
-    let t244 = c_yaw * t240 - s_yaw * t243;
-    let t245 = c_yaw * t243 + s_yaw * t240;
-    let t246 = 0.25 * c_roll * s_pitch;
-    let t247 = -t16 + t246;
-    let t248 = 80.0 * t247;
-    let t249 = -t16 - t246;
-    let t250 = 80.0 * t249;
-    let t251 = 0.5 * t66;
-    let t252 = 0.1 * s_roll;
-    let t253 = 0.25 * c_roll * c_pitch;
-    let t254 = t252 + t253;
-    let t255 = c_a2_q1 * t254;
-    let t256 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
-    let t257 = s_a2_q1 * t256;
-    let t258 = t63 + t64 + t255 + t257;
-    let t259 = s_a2_q2 * t258;
-    let t260 = c_a2_q2 * t247;
-    let t261 = -t251 + t259 + t260;
-    let t262 = c_a2_q2 * t258 - s_a2_q2 * t247;
-    let t263 = -t63 - t64 + t259 + t260;
-    let t264 = -t251 + s_a2_q3 * t262 + c_a2_q3 * t263;
-    let t265 = 50.0 * c_a2_q3 * t264;
-    let t266 = c_a2_q3 * t262 - s_a2_q3 * t263;
-    let t267 = 50.0 * s_a2_q3 * t266;
-    let t268 = 50.0 * t261 + t265 - t267;
-    let t269 = c_a2_q2 * t268;
-    let t270 = 50.0 * t262 + 50.0 * s_a2_q3 * t264 + 50.0 * c_a2_q3 * t266;
-    let t271 = s_a2_q2 * t270;
-    let t272 = 0.5 * t38;
-    let t273 = t252 - t253;
-    let t274 = c_a1_q1 * t273;
-    let t275 = s_a1_q1 * t256;
-    let t276 = t35 + t36 + t274 + t275;
-    let t277 = s_a1_q2 * t276;
-    let t278 = c_a1_q2 * t249;
-    let t279 = -t272 + t277 + t278;
-    let t280 = c_a1_q2 * t276 - s_a1_q2 * t249;
-    let t281 = -t35 - t36 + t277 + t278;
-    let t282 = -t272 + s_a1_q3 * t280 + c_a1_q3 * t281;
-    let t283 = 50.0 * c_a1_q3 * t282;
-    let t284 = c_a1_q3 * t280 - s_a1_q3 * t281;
-    let t285 = 50.0 * s_a1_q3 * t284;
-    let t286 = 50.0 * t279 + t283 - t285;
-    let t287 = c_a1_q2 * t286;
-    let t288 = 50.0 * t280 + 50.0 * s_a1_q3 * t282 + 50.0 * c_a1_q3 * t284;
-    let t289 = s_a1_q2 * t288;
-    let t290 = t248 + t250 + t269 - t271 + t287 - t289;
-    let t291 = c_a2_q1 * t256;
-    let t292 = s_a2_q1 * t254;
-    let t293 = -0.5 * t65 + t291 - t292;
-    let t294 = 80.0 * t293;
-    let t295 = t60 - t61 + 0.5 * t75 + t291 - t292;
-    let t296 = 50.0 * t295;
-    let t297 = t60 - t61 + t72 + t74 + 0.5 * t78 + t291 - t292;
-    let t298 = 50.0 * t297;
-    let t299 = s_a2_q1 * (-t294 - t296 - t298);
-    let t300 = t251 + t255 + t257;
-    let t301 = s_a2_q2 * t268;
-    let t302 = c_a2_q2 * t270;
-    let t303 = 80.0 * t300 + t301 + t302;
-    let t304 = c_a2_q1 * t303;
-    let t305 = c_a1_q1 * t256;
-    let t306 = s_a1_q1 * t273;
-    let t307 = -0.5 * t37 + t305 - t306;
-    let t308 = 80.0 * t307;
-    let t309 = t32 - t33 + 0.5 * t47 + t305 - t306;
-    let t310 = 50.0 * t309;
-    let t311 = t32 - t33 + t44 + t46 + 0.5 * t50 + t305 - t306;
-    let t312 = 50.0 * t311;
-    let t313 = s_a1_q1 * (-t308 - t310 - t312);
-    let t314 = t272 + t274 + t275;
-    let t315 = s_a1_q2 * t286;
-    let t316 = c_a1_q2 * t288;
-    let t317 = 80.0 * t314 + t315 + t316;
-    let t318 = c_a1_q1 * t317;
-    let t319 = t299 + t304 + t313 + t318;
-    let t320 = s_pitch * t290 + c_pitch * t319;
-    let t321 = c_a2_q1 * (t294 + t296 + t298) + s_a2_q1 * t303
-        + c_a1_q1 * (t308 + t310 + t312) + s_a1_q1 * t317;
-    let t322 = c_pitch * t290 + s_pitch * (-t299 - t304 - t313 - t318);
-    let t323 = c_roll * t321 - s_roll * t322;
-    let t324 = c_yaw * t320 - s_yaw * t323;
-    let t325 = c_yaw * t323 + s_yaw * t320;
-    let t326 = c_roll * t322 + s_roll * t321;
-    let t327 = 5.0 * t78 + 25.0 * t297;
-    let t328 = 5.0 * t75 + 25.0 * t295 + t298 + c_a2_q3 * t327;
-    let t329 = 5.0 * t50 + 25.0 * t311;
-    let t330 = 5.0 * t47 + 25.0 * t309 + t312 + c_a1_q3 * t329;
-    let t331 = 40.0 * t300;
-    let t332 = 25.0 * t264;
-    let t333 = 25.0 * t261;
-    let t334 = 8.0 * t65 - 40.0 * t293 - t296 - t298 + s_a2_q2 * t328
-        + c_a2_q2 * s_a2_q3 * t327;
-    let t335 = 40.0 * t314;
-    let t336 = 25.0 * t282;
-    let t337 = 25.0 * t279;
-    let t338 = 8.0 * t37 - 40.0 * t307 - t310 - t312 + s_a1_q2 * t330
-        + c_a1_q2 * s_a1_q3 * t329;
-    let t339 = 20.0 * c_pitch;
-    let t340 = c_pitch * s_a2_q1;
-    let t341 = 0.25 * s_pitch * c_a2_q1;
-    let t342 = -0.1 * c_pitch + 0.5 * s_pitch;
-    let t343 = s_a2_q1 * t342;
-    let t344 = -t340 + t341 + t343;
-    let t345 = s_a2_q2 * t344;
-    let t346 = 0.5 * c_pitch * s_a2_q1;
-    let t347 = 0.25 * c_pitch * c_a2_q2;
-    let t348 = t346 + t345 - t347;
-    let t349 = c_a2_q2 * t344 + 0.25 * c_pitch * s_a2_q2;
-    let t350 = t340 + t345 - t347;
-    let t351 = t346 + s_a2_q3 * t349 + c_a2_q3 * t350;
-    let t352 = 50.0 * c_a2_q3 * t351;
-    let t353 = c_a2_q3 * t349 - s_a2_q3 * t350;
-    let t354 = 50.0 * s_a2_q3 * t353;
-    let t355 = 50.0 * t348 + t352 - t354;
-    let t356 = c_a2_q2 * t355;
-    let t357 = 50.0 * t349 + 50.0 * s_a2_q3 * t351 + 50.0 * c_a2_q3 * t353;
-    let t358 = s_a2_q2 * t357;
-    let t359 = c_pitch * s_a1_q1;
-    let t360 = s_a1_q1 * t342;
-    let t361 = 0.25 * s_pitch * c_a1_q1;
-    let t362 = -t359 - t361 + t360;
-    let t363 = s_a1_q2 * t362;
-    let t364 = 0.25 * c_pitch * c_a1_q2;
-    let t365 = 0.5 * c_pitch * s_a1_q1;
-    let t366 = t365 + t363 + t364;
-    let t367 = c_a1_q2 * t362 - 0.25 * c_pitch * s_a1_q2;
-    let t368 = t359 + t363 + t364;
-    let t369 = t365 + s_a1_q3 * t367 + c_a1_q3 * t368;
-    let t370 = 50.0 * c_a1_q3 * t369;
-    let t371 = c_a1_q3 * t367 - s_a1_q3 * t368;
-    let t372 = 50.0 * s_a1_q3 * t371;
-    let t373 = 50.0 * t366 + t370 - t372;
-    let t374 = c_a1_q2 * t373;
-    let t375 = 50.0 * t367 + 50.0 * s_a1_q3 * t369 + 50.0 * c_a1_q3 * t371;
-    let t376 = s_a1_q2 * t375;
-    let t377 = t356 - t358 + t374 - t376;
-    let t378 = c_pitch * c_a2_q1;
-    let t379 = c_a2_q1 * t342;
-    let t380 = 0.25 * s_pitch * s_a2_q1;
-    let t381 = -0.5 * c_pitch * c_a2_q1 + t379 - t380;
-    let t382 = 80.0 * t381;
-    let t383 = c_pitch * c_a2_q1 * s_a2_q2;
-    let t384 = s_pitch * c_a2_q2;
-    let t385 = t383 + t384;
-    let t386 = -t378 + t379 - t380 + 0.5 * t385;
-    let t387 = 50.0 * t386;
-    let t388 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t385;
-    let t389 = -t378 + t379 - t380 + t383 + t384 + 0.5 * t388;
-    let t390 = 50.0 * t389;
-    let t391 = s_a2_q1 * (-t382 - t387 - t390);
-    let t392 = -t346 + t341 + t343;
-    let t393 = s_a2_q2 * t355;
-    let t394 = c_a2_q2 * t357;
-    let t395 = 80.0 * t392 + t393 + t394;
-    let t396 = c_a2_q1 * t395;
-    let t397 = c_pitch * c_a1_q1;
-    let t398 = c_a1_q1 * t342;
-    let t399 = 0.25 * s_pitch * s_a1_q1;
-    let t400 = -0.5 * c_pitch * c_a1_q1 + t398 + t399;
-    let t401 = 80.0 * t400;
-    let t402 = c_pitch * c_a1_q1 * s_a1_q2;
-    let t403 = s_pitch * c_a1_q2;
-    let t404 = t402 + t403;
-    let t405 = -t397 + t398 + t399 + 0.5 * t404;
-    let t406 = 50.0 * t405;
-    let t407 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t404;
-    let t408 = -t397 + t398 + t399 + t402 + t403 + 0.5 * t407;
-    let t409 = 50.0 * t408;
-    let t410 = s_a1_q1 * (-t401 - t406 - t409);
-    let t411 = -t365 - t361 + t360;
-    let t412 = s_a1_q2 * t373;
-    let t413 = c_a1_q2 * t375;
-    let t414 = 80.0 * t411 + t412 + t413;
-    let t415 = c_a1_q1 * t414;
-    let t416 = t391 + t396 + t410 + t415;
-    let t417 = s_pitch * t377 + c_pitch * t416;
-    let t418 = c_a2_q1 * (t382 + t387 + t390) + s_a2_q1 * t395
-        + c_a1_q1 * (t401 + t406 + t409) + s_a1_q1 * t414;
-    let t419 = c_pitch * t377 + s_pitch * (-t391 - t396 - t410 - t415);
-    let t420 = c_roll * t418 - s_roll * t419;
-    let t421 = c_yaw * t417 - s_yaw * t420;
-    let t422 = c_yaw * t420 + s_yaw * t417;
-    let t423 = c_roll * t419 + s_roll * t418;
-    let t424 = 5.0 * t388 + 25.0 * t389;
-    let t425 = 5.0 * t385 + 25.0 * t386 + t390 + c_a2_q3 * t424;
-    let t426 = 5.0 * t407 + 25.0 * t408;
-    let t427 = 5.0 * t404 + 25.0 * t405 + t409 + c_a1_q3 * t426;
-    let t428 = 1300.0 * s_pitch + 0.5 * t418 + c_a2_q2 * t425 - s_a2_q2 * s_a2_q3 * t424
-        + c_a1_q2 * t427 - s_a1_q2 * s_a1_q3 * t426 + 0.25 * (t391 + t396 - t410 - t415);
-    let t429 = 40.0 * t392;
-    let t430 = 25.0 * t351;
-    let t431 = 25.0 * t348;
-    let t432 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t381 - t387 - t390 + s_a2_q2 * t425
-        + c_a2_q2 * s_a2_q3 * t424;
-    let t433 = 40.0 * t411;
-    let t434 = 25.0 * t369;
-    let t435 = 25.0 * t366;
-    let t436 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t400 - t406 - t409 + s_a1_q2 * t427
-        + c_a1_q2 * s_a1_q3 * t426;
-    let t437 = 270.0 * c_pitch - 0.1 * t418
-        + s_a2_q1
-            * (t352 - t354 - t393 - t394 - t429 + t430 + t431 + 10.0 * c_pitch * s_a2_q1
-                + 8.0 * c_pitch * s_a2_q1) + c_a2_q1 * t432
-        + s_a1_q1
-            * (t370 - t372 - t412 - t413 - t433 + t434 + t435 + 10.0 * c_pitch * s_a1_q1
-                + 8.0 * c_pitch * s_a1_q1) + c_a1_q1 * t436
-        + 0.25 * (t339 + t339 - t356 + t358 + t374 - t376);
-    let t438 = c_roll * c_pitch * t428
+    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+    let t38 = -w_a2_q2_y + v_a2_q2_z;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t38;
+    let t39 = t36 * c_a2_q3 - t37 * s_a2_q3;
+    let t40 = t36 * s_a2_q3 + t37 * c_a2_q3;
+    let t41 = 0.5 * w_a1_q1_y + v_a1_q1_x;
+    let t42 = -0.5 * w_a1_q1_x + v_a1_q1_y;
+    let t43 = 0.5 * w_a1_q2_z + v_a1_q2_y;
+    let t44 = -0.5 * w_a1_q2_y + v_a1_q2_z;
+    let t45 = 0.5 * w_a1_q3_z + (w_a1_q2_z + v_a1_q2_y);
+    let t46 = -0.5 * w_a1_q3_y + (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t25);
+    let t47 = 0.5 * w_a2_q1_y + v_a2_q1_x;
+    let t48 = -0.5 * w_a2_q1_x + v_a2_q1_y;
+    let t49 = 0.5 * w_a2_q2_z + v_a2_q2_y;
+    let t50 = -0.5 * w_a2_q2_y + v_a2_q2_z;
+    let t51 = 0.5 * w_a2_q3_z + (w_a2_q2_z + v_a2_q2_y);
+    let t52 = -0.5 * w_a2_q3_y + (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t38);
+    let t53 = 0.5 * roll_dot * c_roll;
+    let t54 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t55 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t56 = 50.0 * t51;
+    let t57 = 50.0 * t45;
+    let t58 = 50.0 * c_a2_q3 * t52 - 50.0 * s_a2_q3 * v_a2_q3_x;
+    let t59 = 5.0 * w_a2_q3_z + 25.0 * t51;
+    let t60 = 50.0 * t50 + t58;
+    let t61 = 50.0 * v_a2_q2_x + 50.0 * s_a2_q3 * t52 + 50.0 * c_a2_q3 * v_a2_q3_x;
+    let t62 = 50.0 * t49 + t56;
+    let t63 = s_a2_q2 * t60 + c_a2_q2 * t61;
+    let t64 = 5.0 * w_a2_q2_z + 25.0 * t49 + t56 + c_a2_q3 * t59;
+    let t65 = 80.0 * t48 + t62;
+    let t66 = 80.0 * t47 + t63;
+    let t67 = 8.0 * w_a2_q1_y + 40.0 * t47 + t63
+        + (5.0 * w_a2_q2_y - 25.0 * t50 - t58 + (5.0 * w_a2_q3_y - 25.0 * t52));
+    let t68 = 8.0 * w_a2_q1_x - 40.0 * t48 - t62 + s_a2_q2 * t64
+        + c_a2_q2 * s_a2_q3 * t59;
+    let t69 = 80.0 * v_a2_q1_z + c_a2_q2 * t60 - s_a2_q2 * t61;
+    let t70 = c_a2_q1 * t66 - s_a2_q1 * t65;
+    let t71 = 50.0 * c_a1_q3 * t46 - 50.0 * s_a1_q3 * v_a1_q3_x;
+    let t72 = 5.0 * w_a1_q3_z + 25.0 * t45;
+    let t73 = 50.0 * t44 + t71;
+    let t74 = 50.0 * v_a1_q2_x + 50.0 * s_a1_q3 * t46 + 50.0 * c_a1_q3 * v_a1_q3_x;
+    let t75 = 50.0 * t43 + t57;
+    let t76 = s_a1_q2 * t73 + c_a1_q2 * t74;
+    let t77 = 5.0 * w_a1_q2_z + 25.0 * t43 + t57 + c_a1_q3 * t72;
+    let t78 = 80.0 * t42 + t75;
+    let t79 = 80.0 * t41 + t76;
+    let t80 = 8.0 * w_a1_q1_y + 40.0 * t41 + t76
+        + (5.0 * w_a1_q2_y - 25.0 * t44 - t71 + (5.0 * w_a1_q3_y - 25.0 * t46));
+    let t81 = 8.0 * w_a1_q1_x - 40.0 * t42 - t75 + s_a1_q2 * t77
+        + c_a1_q2 * s_a1_q3 * t72;
+    let t82 = 80.0 * v_a1_q1_z + c_a1_q2 * t73 - s_a1_q2 * t74;
+    let t83 = c_a2_q1 * t65 + s_a2_q1 * t66 + c_a1_q1 * t78 + s_a1_q1 * t79;
+    let t84 = c_a1_q1 * t79 - s_a1_q1 * t78;
+    let t85 = 3000.0 * v_platform_z + t69 + t82;
+    let t86 = 3000.0 * v_platform_x + t70 + t84;
+    let p_pitch = 1050.0 * w_platform_y + c_a2_q1 * t67 + s_a2_q1 * t68 + c_a1_q1 * t80
+        + s_a1_q1 * t81 + 0.5 * (-t69 - t82) + 0.1 * (t70 + t84);
+    let t87 = 1300.0 * w_platform_z + (c_a2_q2 * t64 - s_a2_q2 * s_a2_q3 * t59)
+        + (c_a1_q2 * t77 - s_a1_q2 * s_a1_q3 * t72) + 0.5 * t83 + 0.25 * (t70 - t84);
+    let t88 = 270.0 * w_platform_x + c_a2_q1 * t68 + c_a1_q1 * t81 - 0.1 * t83
+        + 0.25 * (-t69 + t82) - s_a2_q1 * t67 - s_a1_q1 * t80;
+    let t89 = c_pitch * t85 - s_pitch * t86;
+    let t90 = 3000.0 * v_platform_y + t83;
+    let t91 = c_roll * t90 - s_roll * t89;
+    let t92 = s_pitch * t85 + c_pitch * t86;
+    let t93 = 80.0 * t4;
+    let t94 = t3 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t95 = s_a2_q2 * t94 + t4 * c_a2_q2;
+    let t96 = c_a2_q2 * t94 - t4 * s_a2_q2;
+    let t97 = s_a2_q3 * t96 + c_a2_q3 * t95;
+    let t98 = c_a2_q3 * t96 - s_a2_q3 * t95;
+    let t99 = 50.0 * t95 + (50.0 * c_a2_q3 * t97 - 50.0 * s_a2_q3 * t98);
+    let t100 = 50.0 * t96 + 50.0 * s_a2_q3 * t97 + 50.0 * c_a2_q3 * t98;
+    let t101 = t3 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t102 = s_a1_q2 * t101 + t4 * c_a1_q2;
+    let t103 = c_a1_q2 * t101 - t4 * s_a1_q2;
+    let t104 = s_a1_q3 * t103 + c_a1_q3 * t102;
+    let t105 = c_a1_q3 * t103 - s_a1_q3 * t102;
+    let t106 = 50.0 * t102 + (50.0 * c_a1_q3 * t104 - 50.0 * s_a1_q3 * t105);
+    let t107 = 50.0 * t103 + 50.0 * s_a1_q3 * t104 + 50.0 * c_a1_q3 * t105;
+    let t108 = 3000.0 * t4 + (t93 + c_a2_q2 * t99 - s_a2_q2 * t100)
+        + (t93 + c_a1_q2 * t106 - s_a1_q2 * t107);
+    let t109 = 80.0 * t94 + (s_a2_q2 * t99 + c_a2_q2 * t100);
+    let t110 = -s_yaw * c_roll * c_a2_q1 - t3 * s_a2_q1;
+    let t111 = 80.0 * t101 + (s_a1_q2 * t106 + c_a1_q2 * t107);
+    let t112 = -s_yaw * c_roll * c_a1_q1 - t3 * s_a1_q1;
+    let t113 = 3000.0 * t3 + (c_a2_q1 * t109 - 180.0 * s_a2_q1 * t110)
+        + (c_a1_q1 * t111 - 180.0 * s_a1_q1 * t112);
+    let t114 = 80.0 * t6;
+    let t115 = t5 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t116 = s_a2_q2 * t115 + t6 * c_a2_q2;
+    let t117 = c_a2_q2 * t115 - t6 * s_a2_q2;
+    let t118 = s_a2_q3 * t117 + c_a2_q3 * t116;
+    let t119 = c_a2_q3 * t117 - s_a2_q3 * t116;
+    let t120 = 50.0 * t116 + (50.0 * c_a2_q3 * t118 - 50.0 * s_a2_q3 * t119);
+    let t121 = 50.0 * t117 + 50.0 * s_a2_q3 * t118 + 50.0 * c_a2_q3 * t119;
+    let t122 = t5 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t123 = s_a1_q2 * t122 + t6 * c_a1_q2;
+    let t124 = c_a1_q2 * t122 - t6 * s_a1_q2;
+    let t125 = s_a1_q3 * t124 + c_a1_q3 * t123;
+    let t126 = c_a1_q3 * t124 - s_a1_q3 * t123;
+    let t127 = 50.0 * t123 + (50.0 * c_a1_q3 * t125 - 50.0 * s_a1_q3 * t126);
+    let t128 = 50.0 * t124 + 50.0 * s_a1_q3 * t125 + 50.0 * c_a1_q3 * t126;
+    let t129 = 3000.0 * t6 + (t114 + c_a2_q2 * t120 - s_a2_q2 * t121)
+        + (t114 + c_a1_q2 * t127 - s_a1_q2 * t128);
+    let t130 = 80.0 * t115 + (s_a2_q2 * t120 + c_a2_q2 * t121);
+    let t131 = c_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
+    let t132 = 80.0 * t122 + (s_a1_q2 * t127 + c_a1_q2 * t128);
+    let t133 = c_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
+    let t134 = 3000.0 * t5 + (c_a2_q1 * t130 - 180.0 * s_a2_q1 * t131)
+        + (c_a1_q1 * t132 - 180.0 * s_a1_q1 * t133);
+    let t135 = s_pitch * t129 + c_pitch * t134;
+    let t136 = c_roll
+        * (3000.0 * c_yaw * c_roll
+            + (180.0 * c_a2_q1 * t131 + s_a2_q1 * t130 + 180.0 * c_a1_q1 * t133
+                + s_a1_q1 * t132)) - s_roll * (c_pitch * t129 - s_pitch * t134);
+    let t137 = c_yaw * t135 - s_yaw * t136;
+    let t138 = 80.0 * c_roll * c_pitch;
+    let t139 = 50.0 * t37 + (50.0 * c_a2_q3 * t40 - 50.0 * s_a2_q3 * t39);
+    let t140 = 50.0 * t36 + 50.0 * s_a2_q3 * t40 + 50.0 * c_a2_q3 * t39;
+    let t141 = 50.0 * t24 + (50.0 * c_a1_q3 * t27 - 50.0 * s_a1_q3 * t26);
+    let t142 = 50.0 * t23 + 50.0 * s_a1_q3 * t27 + 50.0 * c_a1_q3 * t26;
+    let t143 = 3000.0 * c_roll * c_pitch + (t138 + c_a2_q2 * t139 - s_a2_q2 * t140)
+        + (t138 + c_a1_q2 * t141 - s_a1_q2 * t142);
+    let t144 = 80.0 * t31 + (s_a2_q2 * t139 + c_a2_q2 * t140);
+    let t145 = 80.0 * t18 + (s_a1_q2 * t141 + c_a1_q2 * t142);
+    let t146 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t144 - 180.0 * s_a2_q1 * t32)
+        + (c_a1_q1 * t145 - 180.0 * s_a1_q1 * t19);
+    let t147 = s_pitch * t143 + c_pitch * t146;
+    let t148 = 3000.0 * s_roll
+        + (180.0 * c_a2_q1 * t32 + s_a2_q1 * t144 + 180.0 * c_a1_q1 * t19
+            + s_a1_q1 * t145);
+    let t149 = c_pitch * t143 - s_pitch * t146;
+    let t150 = c_roll * t148 - s_roll * t149;
+    let t151 = c_yaw * t147 - s_yaw * t150;
+    let t152 = c_yaw * t150 + s_yaw * t147;
+    let t153 = 0.25 * c_roll * s_pitch;
+    let t154 = -t8 + t153;
+    let t155 = 0.5 * t32;
+    let t156 = 0.25 * c_roll * c_pitch;
+    let t157 = 0.1 * s_roll;
+    let t158 = t157 + t156;
+    let t159 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
+    let t160 = c_a2_q1 * t158 + s_a2_q1 * t159;
+    let t161 = t32 + t160;
+    let t162 = s_a2_q2 * t161 + c_a2_q2 * t154;
+    let t163 = -t155 + t162;
+    let t164 = c_a2_q2 * t161 - s_a2_q2 * t154;
+    let t165 = -t32 + t162;
+    let t166 = -t155 + (s_a2_q3 * t164 + c_a2_q3 * t165);
+    let t167 = c_a2_q3 * t164 - s_a2_q3 * t165;
+    let t168 = 50.0 * c_a2_q3 * t166 - 50.0 * s_a2_q3 * t167;
+    let t169 = 50.0 * t163 + t168;
+    let t170 = 50.0 * t164 + 50.0 * s_a2_q3 * t166 + 50.0 * c_a2_q3 * t167;
+    let t171 = 80.0 * t154 + c_a2_q2 * t169 - s_a2_q2 * t170;
+    let t172 = -t8 - t153;
+    let t173 = 0.5 * t19;
+    let t174 = t157 - t156;
+    let t175 = c_a1_q1 * t174 + s_a1_q1 * t159;
+    let t176 = t19 + t175;
+    let t177 = s_a1_q2 * t176 + c_a1_q2 * t172;
+    let t178 = -t173 + t177;
+    let t179 = c_a1_q2 * t176 - s_a1_q2 * t172;
+    let t180 = -t19 + t177;
+    let t181 = -t173 + (s_a1_q3 * t179 + c_a1_q3 * t180);
+    let t182 = c_a1_q3 * t179 - s_a1_q3 * t180;
+    let t183 = 50.0 * c_a1_q3 * t181 - 50.0 * s_a1_q3 * t182;
+    let t184 = 50.0 * t178 + t183;
+    let t185 = 50.0 * t179 + 50.0 * s_a1_q3 * t181 + 50.0 * c_a1_q3 * t182;
+    let t186 = 80.0 * t172 + c_a1_q2 * t184 - s_a1_q2 * t185;
+    let t187 = t171 + t186;
+    let t188 = t155 + t160;
+    let t189 = s_a2_q2 * t169 + c_a2_q2 * t170;
+    let t190 = 80.0 * t188 + t189;
+    let t191 = c_a2_q1 * t159 - s_a2_q1 * t158;
+    let t192 = -0.5 * t31 + t191;
+    let t193 = -t31 + t191;
+    let t194 = 0.5 * t37 + t193;
+    let t195 = 0.5 * t40 + (t37 + t193);
+    let t196 = 50.0 * t195;
+    let t197 = 50.0 * t194 + t196;
+    let t198 = 80.0 * t192 + t197;
+    let t199 = c_a2_q1 * t190 - s_a2_q1 * t198;
+    let t200 = t173 + t175;
+    let t201 = s_a1_q2 * t184 + c_a1_q2 * t185;
+    let t202 = 80.0 * t200 + t201;
+    let t203 = c_a1_q1 * t159 - s_a1_q1 * t174;
+    let t204 = -0.5 * t18 + t203;
+    let t205 = -t18 + t203;
+    let t206 = 0.5 * t24 + t205;
+    let t207 = 0.5 * t27 + (t24 + t205);
+    let t208 = 50.0 * t207;
+    let t209 = 50.0 * t206 + t208;
+    let t210 = 80.0 * t204 + t209;
+    let t211 = c_a1_q1 * t202 - s_a1_q1 * t210;
+    let t212 = t199 + t211;
+    let t213 = s_pitch * t187 + c_pitch * t212;
+    let t214 = c_a2_q1 * t198 + s_a2_q1 * t190 + c_a1_q1 * t210 + s_a1_q1 * t202;
+    let t215 = c_pitch * t187 - s_pitch * t212;
+    let t216 = c_roll * t214 - s_roll * t215;
+    let t217 = c_yaw * t213 - s_yaw * t216;
+    let t218 = c_yaw * t216 + s_yaw * t213;
+    let t219 = c_roll * t215 + s_roll * t214;
+    let t220 = 5.0 * t40 + 25.0 * t195;
+    let t221 = 5.0 * t37 + 25.0 * t194 + t196 + c_a2_q3 * t220;
+    let t222 = 5.0 * t27 + 25.0 * t207;
+    let t223 = 5.0 * t24 + 25.0 * t206 + t208 + c_a1_q3 * t222;
+    let t224 = 5.0 * t32;
+    let t225 = 8.0 * t32 + 40.0 * t188 + t189
+        + (t224 - 25.0 * t163 - t168 + (t224 - 25.0 * t166));
+    let t226 = 8.0 * t31 - 40.0 * t192 - t197 + s_a2_q2 * t221
+        + c_a2_q2 * s_a2_q3 * t220;
+    let t227 = 5.0 * t19;
+    let t228 = 8.0 * t19 + 40.0 * t200 + t201
+        + (t227 - 25.0 * t178 - t183 + (t227 - 25.0 * t181));
+    let t229 = 8.0 * t18 - 40.0 * t204 - t209 + s_a1_q2 * t223
+        + c_a1_q2 * s_a1_q3 * t222;
+    let t230 = c_pitch * s_a2_q1;
+    let t231 = -0.1 * c_pitch + 0.5 * s_pitch;
+    let t232 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t231;
+    let t233 = -t230 + t232;
+    let t234 = s_a2_q2 * t233 - 0.25 * c_pitch * c_a2_q2;
+    let t235 = 0.5 * c_pitch * s_a2_q1;
+    let t236 = t235 + t234;
+    let t237 = c_a2_q2 * t233 + 0.25 * c_pitch * s_a2_q2;
+    let t238 = t230 + t234;
+    let t239 = t235 + (s_a2_q3 * t237 + c_a2_q3 * t238);
+    let t240 = c_a2_q3 * t237 - s_a2_q3 * t238;
+    let t241 = 50.0 * c_a2_q3 * t239 - 50.0 * s_a2_q3 * t240;
+    let t242 = 50.0 * t236 + t241;
+    let t243 = 50.0 * t237 + 50.0 * s_a2_q3 * t239 + 50.0 * c_a2_q3 * t240;
+    let t244 = 20.0 * c_pitch;
+    let t245 = -t244 + c_a2_q2 * t242 - s_a2_q2 * t243;
+    let t246 = c_pitch * s_a1_q1;
+    let t247 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t231;
+    let t248 = -t246 + t247;
+    let t249 = s_a1_q2 * t248 + 0.25 * c_pitch * c_a1_q2;
+    let t250 = 0.5 * c_pitch * s_a1_q1;
+    let t251 = t250 + t249;
+    let t252 = c_a1_q2 * t248 - 0.25 * c_pitch * s_a1_q2;
+    let t253 = t246 + t249;
+    let t254 = t250 + (s_a1_q3 * t252 + c_a1_q3 * t253);
+    let t255 = c_a1_q3 * t252 - s_a1_q3 * t253;
+    let t256 = 50.0 * c_a1_q3 * t254 - 50.0 * s_a1_q3 * t255;
+    let t257 = 50.0 * t251 + t256;
+    let t258 = 50.0 * t252 + 50.0 * s_a1_q3 * t254 + 50.0 * c_a1_q3 * t255;
+    let t259 = t244 + c_a1_q2 * t257 - s_a1_q2 * t258;
+    let t260 = t245 + t259;
+    let t261 = -t235 + t232;
+    let t262 = s_a2_q2 * t242 + c_a2_q2 * t243;
+    let t263 = 80.0 * t261 + t262;
+    let t264 = c_a2_q1 * t231 - 0.25 * s_pitch * s_a2_q1;
+    let t265 = -0.5 * c_pitch * c_a2_q1 + t264;
+    let t266 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t267 = -c_pitch * c_a2_q1 + t264;
+    let t268 = 0.5 * t266 + t267;
+    let t269 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t266;
+    let t270 = 0.5 * t269 + (t266 + t267);
+    let t271 = 50.0 * t270;
+    let t272 = 50.0 * t268 + t271;
+    let t273 = 80.0 * t265 + t272;
+    let t274 = c_a2_q1 * t263 - s_a2_q1 * t273;
+    let t275 = -t250 + t247;
+    let t276 = s_a1_q2 * t257 + c_a1_q2 * t258;
+    let t277 = 80.0 * t275 + t276;
+    let t278 = c_a1_q1 * t231 + 0.25 * s_pitch * s_a1_q1;
+    let t279 = -0.5 * c_pitch * c_a1_q1 + t278;
+    let t280 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t281 = -c_pitch * c_a1_q1 + t278;
+    let t282 = 0.5 * t280 + t281;
+    let t283 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t280;
+    let t284 = 0.5 * t283 + (t280 + t281);
+    let t285 = 50.0 * t284;
+    let t286 = 50.0 * t282 + t285;
+    let t287 = 80.0 * t279 + t286;
+    let t288 = c_a1_q1 * t277 - s_a1_q1 * t287;
+    let t289 = t274 + t288;
+    let t290 = s_pitch * t260 + c_pitch * t289;
+    let t291 = c_a2_q1 * t273 + s_a2_q1 * t263 + c_a1_q1 * t287 + s_a1_q1 * t277;
+    let t292 = c_pitch * t260 - s_pitch * t289;
+    let t293 = c_roll * t291 - s_roll * t292;
+    let t294 = c_yaw * t290 - s_yaw * t293;
+    let t295 = c_yaw * t293 + s_yaw * t290;
+    let t296 = c_roll * t292 + s_roll * t291;
+    let t297 = 5.0 * t269 + 25.0 * t270;
+    let t298 = 5.0 * t266 + 25.0 * t268 + t271 + c_a2_q3 * t297;
+    let t299 = 5.0 * t283 + 25.0 * t284;
+    let t300 = 5.0 * t280 + 25.0 * t282 + t285 + c_a1_q3 * t299;
+    let t301 = 1300.0 * s_pitch + 0.5 * t291
+        + (c_a2_q2 * t298 - s_a2_q2 * s_a2_q3 * t297)
+        + (c_a1_q2 * t300 - s_a1_q2 * s_a1_q3 * t299) + 0.25 * (t274 - t288);
+    let t302 = 5.0 * c_pitch * s_a2_q1;
+    let t303 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t261 + t262
+        + (-t302 - 25.0 * t236 - t241 + (-t302 - 25.0 * t239));
+    let t304 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t265 - t272 + s_a2_q2 * t298
+        + c_a2_q2 * s_a2_q3 * t297;
+    let t305 = 5.0 * c_pitch * s_a1_q1;
+    let t306 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t275 + t276
+        + (-t305 - 25.0 * t251 - t256 + (-t305 - 25.0 * t254));
+    let t307 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t279 - t286 + s_a1_q2 * t300
+        + c_a1_q2 * s_a1_q3 * t299;
+    let t308 = 270.0 * c_pitch - 0.1 * t291 + c_a2_q1 * t304 + c_a1_q1 * t307
+        + 0.25 * (-t245 + t259) - s_a2_q1 * t303 - s_a1_q1 * t306;
+    let t309 = c_roll * c_pitch * t301
         + s_roll
-            * (0.1 * t416
-                + c_a2_q1
-                    * (-18.0 * c_pitch * s_a2_q1 - t431 - t430 - t352 + t354 + t429
-                        + t393 + t394) + s_a2_q1 * t432
-                + c_a1_q1
-                    * (-18.0 * c_pitch * s_a1_q1 - t435 - t434 - t370 + t372 + t433
-                        + t412 + t413) + s_a1_q1 * t436
-                + 0.5 * (-t356 + t358 - t374 + t376)) - c_roll * s_pitch * t437;
-    let t439 = 0.5 * c_a2_q1;
-    let t440 = 1.1 * c_a2_q1 * s_a2_q2;
-    let t441 = 0.5 * c_a2_q2;
-    let t442 = -t439 - t441 + t440;
-    let t443 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
-    let t444 = -c_a2_q1 - t441 + t440;
-    let t445 = -t439 + s_a2_q3 * t443 + c_a2_q3 * t444;
-    let t446 = 50.0 * c_a2_q3 * t445;
-    let t447 = c_a2_q3 * t443 - s_a2_q3 * t444;
-    let t448 = 50.0 * s_a2_q3 * t447;
-    let t449 = 50.0 * t442 + t446 - t448;
-    let t450 = c_a2_q2 * t449;
-    let t451 = 50.0 * t443 + 50.0 * s_a2_q3 * t445 + 50.0 * c_a2_q3 * t447;
-    let t452 = s_a2_q2 * t451;
-    let t453 = 0.5 * c_a1_q1;
-    let t454 = 1.1 * c_a1_q1 * s_a1_q2;
-    let t455 = 0.5 * c_a1_q2;
-    let t456 = -t453 - t455 + t454;
-    let t457 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
-    let t458 = -c_a1_q1 - t455 + t454;
-    let t459 = -t453 + s_a1_q3 * t457 + c_a1_q3 * t458;
-    let t460 = 50.0 * c_a1_q3 * t459;
-    let t461 = c_a1_q3 * t457 - s_a1_q3 * t458;
-    let t462 = 50.0 * s_a1_q3 * t461;
-    let t463 = 50.0 * t456 + t460 - t462;
-    let t464 = c_a1_q2 * t463;
-    let t465 = 50.0 * t457 + 50.0 * s_a1_q3 * t459 + 50.0 * c_a1_q3 * t461;
-    let t466 = s_a1_q2 * t465;
-    let t467 = t450 - t452 + t464 - t466 - 80.0;
-    let t468 = 1.1 * s_a2_q1;
-    let t469 = -t468 + 0.5 * s_a2_q1 * s_a2_q2;
-    let t470 = 50.0 * t469;
-    let t471 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t472 = -t468 + s_a2_q1 * s_a2_q2 + 0.5 * t471;
-    let t473 = 50.0 * t472;
-    let t474 = 48.0 * s_a2_q1;
-    let t475 = s_a2_q1 * (t474 - t470 - t473);
-    let t476 = s_a2_q2 * t449;
-    let t477 = c_a2_q2 * t451;
-    let t478 = 48.0 * c_a2_q1 + t476 + t477;
-    let t479 = c_a2_q1 * t478;
-    let t480 = 1.1 * s_a1_q1;
-    let t481 = -t480 + 0.5 * s_a1_q1 * s_a1_q2;
-    let t482 = 50.0 * t481;
-    let t483 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t484 = -t480 + s_a1_q1 * s_a1_q2 + 0.5 * t483;
-    let t485 = 50.0 * t484;
-    let t486 = 48.0 * s_a1_q1;
-    let t487 = s_a1_q1 * (t486 - t482 - t485);
-    let t488 = s_a1_q2 * t463;
-    let t489 = c_a1_q2 * t465;
-    let t490 = 48.0 * c_a1_q1 + t488 + t489;
-    let t491 = c_a1_q1 * t490;
-    let t492 = t475 + t479 + t487 + t491;
-    let t493 = s_pitch * t467 + c_pitch * t492;
-    let t494 = c_a2_q1 * (-t474 + t470 + t473) + s_a2_q1 * t478
-        + c_a1_q1 * (-t486 + t482 + t485) + s_a1_q1 * t490;
-    let t495 = c_pitch * t467 + s_pitch * (-t475 - t479 - t487 - t491);
-    let t496 = c_roll * t494 - s_roll * t495;
-    let t497 = c_yaw * t493 - s_yaw * t496;
-    let t498 = c_yaw * t496 + s_yaw * t493;
-    let t499 = c_roll * t495 + s_roll * t494;
-    let t500 = 5.0 * t471 + 25.0 * t472;
-    let t501 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t469 + t473 + c_a2_q3 * t500;
-    let t502 = 5.0 * t483 + 25.0 * t484;
-    let t503 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t481 + t485 + c_a1_q3 * t502;
-    let t504 = 0.5 * t494 + c_a2_q2 * t501 - s_a2_q2 * s_a2_q3 * t500 + c_a1_q2 * t503
-        - s_a1_q2 * s_a1_q3 * t502 + 0.25 * (t475 + t479 - t487 - t491);
-    let t505 = 25.0 * t445;
-    let t506 = 25.0 * t442;
-    let t507 = 32.0 * s_a2_q1 - t470 - t473 + s_a2_q2 * t501 + c_a2_q2 * s_a2_q3 * t500;
-    let t508 = 25.0 * t459;
-    let t509 = 25.0 * t456;
-    let t510 = 32.0 * s_a1_q1 - t482 - t485 + s_a1_q2 * t503 + c_a1_q2 * s_a1_q3 * t502;
-    let t511 = 0.1 * t492
-        + c_a2_q1 * (42.0 * c_a2_q1 - t506 - t505 - t446 + t448 + t476 + t477)
-        + s_a2_q1 * t507
-        + c_a1_q1 * (42.0 * c_a1_q1 - t509 - t508 - t460 + t462 + t488 + t489)
-        + s_a1_q1 * t510 + 0.5 * (-t450 + t452 - t464 + t466 + 80.0) + 1050.0;
-    let t512 = -0.1 * t494
-        + s_a2_q1
-            * (-32.0 * c_a2_q1 + t446 - t448 - t476 - t477 - 10.0 * c_a2_q1 + t505
-                + t506) + c_a2_q1 * t507
-        + s_a1_q1
-            * (-32.0 * c_a1_q1 + t460 - t462 - t488 - t489 - 10.0 * c_a1_q1 + t508
-                + t509) + c_a1_q1 * t510 + 0.25 * (-t450 + t452 + t464 - t466);
-    let t513 = c_roll * c_pitch * t504 + s_roll * t511 - c_roll * s_pitch * t512;
-    let t514 = s_pitch * t504 + c_pitch * t512;
-    let t515 = 25.0 * c_a1_q2;
-    let t516 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t517 = c_a1_q2 + 0.5 * t516;
-    let t518 = 50.0 * t517;
-    let t519 = -t515 - t518;
-    let t520 = t515 + t518;
-    let t521 = c_roll * c_a1_q1 * t520 + s_roll * s_pitch * s_a1_q1 * t519;
-    let t522 = c_yaw * c_pitch * s_a1_q1 * t519 - s_yaw * t521;
-    let t523 = c_yaw * t521 + s_yaw * c_pitch * s_a1_q1 * t519;
-    let t524 = -c_roll * s_pitch * s_a1_q1 * t519 + s_roll * c_a1_q1 * t520;
-    let t525 = 5.0 * t516 + 25.0 * t517;
-    let t526 = 17.5 * c_a1_q2 + t518 + c_a1_q3 * t525;
-    let t527 = c_a1_q2 * t526;
-    let t528 = s_a1_q2 * s_a1_q3 * t525;
-    let t529 = -0.25 * s_a1_q1 * t519 + 0.5 * c_a1_q1 * t520 + t527 - t528;
-    let t530 = -t515 - t518 + s_a1_q2 * t526 + c_a1_q2 * s_a1_q3 * t525;
-    let t531 = 0.1 * s_a1_q1 * t519 + s_a1_q1 * t530;
-    let t532 = -0.1 * c_a1_q1 * t520 + c_a1_q1 * t530;
-    let t533 = c_roll * c_pitch * t529 + s_roll * t531 - c_roll * s_pitch * t532;
-    let t534 = s_pitch * t529 + c_pitch * t532;
-    let t535 = -c_a1_q3 - 0.5;
-    let t536 = 50.0 * c_a1_q3 * t535;
-    let t537 = 50.0 * s_a1_q3 * s_a1_q3;
-    let t538 = t536 - t537 - 25.0;
-    let t539 = c_a1_q2 * t538;
-    let t540 = 50.0 * s_a1_q3 * t535 + 50.0 * c_a1_q3 * s_a1_q3;
-    let t541 = s_a1_q2 * t540;
-    let t542 = t539 - t541;
-    let t543 = s_a1_q2 * t538;
-    let t544 = c_a1_q2 * t540;
-    let t545 = t543 + t544;
-    let t546 = s_pitch * t542 + c_pitch * c_a1_q1 * t545;
-    let t547 = c_pitch * t542 - s_pitch * c_a1_q1 * t545;
-    let t548 = c_roll * s_a1_q1 * t545 - s_roll * t547;
-    let t549 = c_yaw * t546 - s_yaw * t548;
-    let t550 = c_yaw * t548 + s_yaw * t546;
-    let t551 = c_roll * t547 + s_roll * s_a1_q1 * t545;
-    let t552 = -0.25 * c_a1_q1 * t545 + 0.5 * s_a1_q1 * t545;
-    let t553 = 25.0 * t535;
-    let t554 = 0.1 * c_a1_q1 * t545
-        + c_a1_q1 * (-t553 - t536 + t537 + t543 + t544 + 22.5) + 0.5 * (-t539 + t541);
-    let t555 = 0.25 * t542 - 0.1 * s_a1_q1 * t545
-        + s_a1_q1 * (t536 - t537 - t543 - t544 + t553 - 22.5);
-    let t556 = c_roll * c_pitch * t552 + s_roll * t554 - c_roll * s_pitch * t555;
-    let t557 = s_pitch * t552 + c_pitch * t555;
-    let t558 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t559 = 25.0 * c_a1_q2 * c_a1_q3;
-    let t560 = t558 - t559;
-    let t561 = 25.0 * c_a1_q2 * s_a1_q3;
-    let t562 = 25.0 * s_a1_q2 * c_a1_q3;
-    let t563 = -t561 - t562;
-    let t564 = s_pitch * t560 + c_pitch * c_a1_q1 * t563;
-    let t565 = c_pitch * t560 - s_pitch * c_a1_q1 * t563;
-    let t566 = c_roll * s_a1_q1 * t563 - s_roll * t565;
-    let t567 = c_yaw * t564 - s_yaw * t566;
-    let t568 = c_yaw * t566 + s_yaw * t564;
-    let t569 = c_roll * t565 + s_roll * s_a1_q1 * t563;
-    let t570 = -0.25 * c_a1_q1 * t563 + 0.5 * s_a1_q1 * t563;
-    let t571 = 25.0 * c_a1_q3;
-    let t572 = 0.1 * c_a1_q1 * t563 + c_a1_q1 * (t571 - t561 - t562 + 17.5)
-        + 0.5 * (-t558 + t559);
-    let t573 = 0.25 * t560 - 0.1 * s_a1_q1 * t563
-        + s_a1_q1 * (-t571 + t561 + t562 - 17.5);
-    let t574 = c_roll * c_pitch * t570 + s_roll * t572 - c_roll * s_pitch * t573;
-    let t575 = s_pitch * t570 + c_pitch * t573;
-    let t576 = t571 + 17.5;
-    let t577 = 25.0 * c_a2_q2;
-    let t578 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t579 = c_a2_q2 + 0.5 * t578;
-    let t580 = 50.0 * t579;
-    let t581 = -t577 - t580;
-    let t582 = t577 + t580;
-    let t583 = c_roll * c_a2_q1 * t582 + s_roll * s_pitch * s_a2_q1 * t581;
-    let t584 = c_yaw * c_pitch * s_a2_q1 * t581 - s_yaw * t583;
-    let t585 = c_yaw * t583 + s_yaw * c_pitch * s_a2_q1 * t581;
-    let t586 = -c_roll * s_pitch * s_a2_q1 * t581 + s_roll * c_a2_q1 * t582;
-    let t587 = 5.0 * t578 + 25.0 * t579;
-    let t588 = 17.5 * c_a2_q2 + t580 + c_a2_q3 * t587;
-    let t589 = c_a2_q2 * t588;
-    let t590 = s_a2_q2 * s_a2_q3 * t587;
-    let t591 = 0.25 * s_a2_q1 * t581 + 0.5 * c_a2_q1 * t582 + t589 - t590;
-    let t592 = -t577 - t580 + s_a2_q2 * t588 + c_a2_q2 * s_a2_q3 * t587;
-    let t593 = 0.1 * s_a2_q1 * t581 + s_a2_q1 * t592;
-    let t594 = -0.1 * c_a2_q1 * t582 + c_a2_q1 * t592;
-    let t595 = c_roll * c_pitch * t591 + s_roll * t593 - c_roll * s_pitch * t594;
-    let t596 = s_pitch * t591 + c_pitch * t594;
-    let t597 = -c_a2_q3 - 0.5;
-    let t598 = 50.0 * c_a2_q3 * t597;
-    let t599 = 50.0 * s_a2_q3 * s_a2_q3;
-    let t600 = t598 - t599 - 25.0;
-    let t601 = c_a2_q2 * t600;
-    let t602 = 50.0 * s_a2_q3 * t597 + 50.0 * c_a2_q3 * s_a2_q3;
-    let t603 = s_a2_q2 * t602;
-    let t604 = t601 - t603;
-    let t605 = s_a2_q2 * t600;
-    let t606 = c_a2_q2 * t602;
-    let t607 = t605 + t606;
-    let t608 = s_pitch * t604 + c_pitch * c_a2_q1 * t607;
-    let t609 = c_pitch * t604 - s_pitch * c_a2_q1 * t607;
-    let t610 = c_roll * s_a2_q1 * t607 - s_roll * t609;
-    let t611 = c_yaw * t608 - s_yaw * t610;
-    let t612 = c_yaw * t610 + s_yaw * t608;
-    let t613 = c_roll * t609 + s_roll * s_a2_q1 * t607;
-    let t614 = 0.25 * c_a2_q1 * t607 + 0.5 * s_a2_q1 * t607;
-    let t615 = 25.0 * t597;
-    let t616 = -t601 + t603;
-    let t617 = 0.1 * c_a2_q1 * t607
-        + c_a2_q1 * (-t615 - t598 + t599 + t605 + t606 + 22.5) + 0.5 * t616;
-    let t618 = -0.1 * s_a2_q1 * t607 + 0.25 * t616
-        + s_a2_q1 * (t598 - t599 - t605 - t606 + t615 - 22.5);
-    let t619 = c_roll * c_pitch * t614 + s_roll * t617 - c_roll * s_pitch * t618;
-    let t620 = s_pitch * t614 + c_pitch * t618;
-    let t621 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t622 = 25.0 * c_a2_q2 * c_a2_q3;
-    let t623 = t621 - t622;
-    let t624 = 25.0 * c_a2_q2 * s_a2_q3;
-    let t625 = 25.0 * s_a2_q2 * c_a2_q3;
-    let t626 = -t624 - t625;
-    let t627 = s_pitch * t623 + c_pitch * c_a2_q1 * t626;
-    let t628 = c_pitch * t623 - s_pitch * c_a2_q1 * t626;
-    let t629 = c_roll * s_a2_q1 * t626 - s_roll * t628;
-    let t630 = c_yaw * t627 - s_yaw * t629;
-    let t631 = c_yaw * t629 + s_yaw * t627;
-    let t632 = c_roll * t628 + s_roll * s_a2_q1 * t626;
-    let t633 = 0.25 * c_a2_q1 * t626 + 0.5 * s_a2_q1 * t626;
-    let t634 = 25.0 * c_a2_q3;
-    let t635 = -t621 + t622;
-    let t636 = 0.1 * c_a2_q1 * t626 + c_a2_q1 * (t634 - t624 - t625 + 17.5) + 0.5 * t635;
-    let t637 = -0.1 * s_a2_q1 * t626 + 0.25 * t635
-        + s_a2_q1 * (-t634 + t624 + t625 - 17.5);
-    let t638 = c_roll * c_pitch * t633 + s_roll * t636 - c_roll * s_pitch * t637;
-    let t639 = s_pitch * t633 + c_pitch * t637;
-    let t640 = t634 + 17.5;
-    let t641 = 9000.0 * (-z_dot + hd_rear_right - t91 + t92 + t93 - t94 - t95);
-    let t642 = 9000.0 * (-z_dot + hd_rear_left - t91 + t92 - t93 - t94 - t95);
-    let t643 = 9000.0 * (-z_dot + hd_front_right + t91 - t92 + t93 - t94 - t95);
-    let t644 = 9000.0 * (-z_dot + hd_front_left + t91 - t92 - t93 - t94 - t95);
-    let t645 = -t644 - t643 - t642 - t641;
-    let t646 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t647 = s_pitch * t646;
-    let t648 = t0 * pitch_dot * c_pitch;
-    let t649 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t650 = -z_dot * roll_dot * s_roll - s_roll * t649 - t1 * roll_dot * c_roll;
-    let t651 = c_pitch * t650;
-    let t652 = t4 * pitch_dot * s_pitch;
-    let t653 = -roll_dot * pitch_dot * s_pitch - yaw_dot * c_roll * pitch_dot * c_pitch
-        + yaw_dot * roll_dot * s_roll * s_pitch;
-    let t654 = 0.25 * t653;
-    let t655 = 0.5 * yaw_dot * roll_dot * c_roll;
-    let t656 = t647 + t648 + t651 - t652 - t654 - t655;
-    let t657 = 80.0 * t656;
-    let t658 = t647 + t648 + t651 - t652 + t654 - t655;
-    let t659 = 80.0 * t658;
-    let t660 = yaw_dot * roll_dot * c_roll * c_a2_q1;
-    let t661 = w_platform_y * a2_q1_dot * s_a2_q1;
-    let t662 = s_a2_q1 * t653;
-    let t663 = w_platform_x * a2_q1_dot * c_a2_q1;
-    let t664 = t660 - t661 - t662 - t663;
-    let t665 = 0.5 * t664;
-    let t666 = a2_q2_dot * c_a2_q2 * t69;
-    let t667 = c_pitch * t646;
-    let t668 = t0 * pitch_dot * s_pitch;
-    let t669 = s_pitch * t650;
-    let t670 = t4 * pitch_dot * c_pitch;
-    let t671 = 0.1 * yaw_dot * roll_dot * c_roll;
-    let t672 = roll_dot * pitch_dot * c_pitch - yaw_dot * roll_dot * s_roll * c_pitch
-        - yaw_dot * c_roll * pitch_dot * s_pitch;
-    let t673 = 0.25 * t672;
-    let t674 = t671 + t667 - t668 - t669 - t670 + t673;
-    let t675 = c_a2_q1 * t674;
-    let t676 = t51 * a2_q1_dot * s_a2_q1;
-    let t677 = c_roll * t649;
-    let t678 = t1 * roll_dot * s_roll;
-    let t679 = z_dot * roll_dot * c_roll;
-    let t680 = -0.1 * t653 + 0.5 * t672 + t677 - t678 + t679;
-    let t681 = s_a2_q1 * t680;
-    let t682 = t23 * a2_q1_dot * c_a2_q1;
-    let t683 = t660 - t661 - t662 - t663 + t675 - t676 + t681 + t682;
-    let t684 = s_a2_q2 * t683;
-    let t685 = c_a2_q2 * t656;
-    let t686 = v_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t687 = -t665 + t666 + t684 + t685 - t686;
-    let t688 = c_a2_q2 * t683 - a2_q2_dot * s_a2_q2 * t69 - s_a2_q2 * t656
-        - v_a2_q1_z * a2_q2_dot * c_a2_q2;
-    let t689 = -t660 + t661 + t662 + t663 + t666 + t684 + t685 - t686;
-    let t690 = -t665 + s_a2_q3 * t688 + v_a2_q2_x * a2_q3_dot * c_a2_q3 + c_a2_q3 * t689
-        - a2_q3_dot * s_a2_q3 * t76;
-    let t691 = 50.0 * c_a2_q3 * t690;
-    let t692 = 50.0 * a2_q3_dot * s_a2_q3 * t90;
-    let t693 = 50.0 * a2_q3_dot * c_a2_q3 * v_a2_q3_x;
-    let t694 = c_a2_q3 * t688 - v_a2_q2_x * a2_q3_dot * s_a2_q3
-        - a2_q3_dot * c_a2_q3 * t76 - s_a2_q3 * t689;
-    let t695 = 50.0 * s_a2_q3 * t694;
-    let t696 = 50.0 * t687 + t691 - t692 - t693 - t695;
-    let t697 = c_a2_q2 * t696;
-    let t698 = a2_q2_dot * s_a2_q2 * t118;
-    let t699 = a2_q2_dot * c_a2_q2 * t121;
-    let t700 = 50.0 * t688 + 50.0 * a2_q3_dot * c_a2_q3 * t90 + 50.0 * s_a2_q3 * t690
-        + 50.0 * c_a2_q3 * t694 - 50.0 * a2_q3_dot * s_a2_q3 * v_a2_q3_x;
-    let t701 = s_a2_q2 * t700;
-    let t702 = yaw_dot * roll_dot * c_roll * c_a1_q1;
-    let t703 = w_platform_y * a1_q1_dot * s_a1_q1;
-    let t704 = s_a1_q1 * t653;
-    let t705 = w_platform_x * a1_q1_dot * c_a1_q1;
-    let t706 = t702 - t703 - t704 - t705;
-    let t707 = 0.5 * t706;
-    let t708 = a1_q2_dot * c_a1_q2 * t41;
-    let t709 = t671 + t667 - t668 - t669 - t670 - t673;
-    let t710 = c_a1_q1 * t709;
-    let t711 = t22 * a1_q1_dot * s_a1_q1;
-    let t712 = s_a1_q1 * t680;
-    let t713 = t23 * a1_q1_dot * c_a1_q1;
-    let t714 = t702 - t703 - t704 - t705 + t710 - t711 + t712 + t713;
-    let t715 = s_a1_q2 * t714;
-    let t716 = c_a1_q2 * t658;
-    let t717 = v_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t718 = -t707 + t708 + t715 + t716 - t717;
-    let t719 = c_a1_q2 * t714 - a1_q2_dot * s_a1_q2 * t41 - s_a1_q2 * t658
-        - v_a1_q1_z * a1_q2_dot * c_a1_q2;
-    let t720 = -t702 + t703 + t704 + t705 + t708 + t715 + t716 - t717;
-    let t721 = -t707 + s_a1_q3 * t719 + v_a1_q2_x * a1_q3_dot * c_a1_q3 + c_a1_q3 * t720
-        - a1_q3_dot * s_a1_q3 * t48;
-    let t722 = 50.0 * c_a1_q3 * t721;
-    let t723 = 50.0 * a1_q3_dot * s_a1_q3 * t84;
-    let t724 = 50.0 * a1_q3_dot * c_a1_q3 * v_a1_q3_x;
-    let t725 = c_a1_q3 * t719 - v_a1_q2_x * a1_q3_dot * s_a1_q3
-        - a1_q3_dot * c_a1_q3 * t48 - s_a1_q3 * t720;
-    let t726 = 50.0 * s_a1_q3 * t725;
-    let t727 = 50.0 * t718 + t722 - t723 - t724 - t726;
-    let t728 = c_a1_q2 * t727;
-    let t729 = a1_q2_dot * s_a1_q2 * t143;
-    let t730 = a1_q2_dot * c_a1_q2 * t146;
-    let t731 = 50.0 * t719 + 50.0 * a1_q3_dot * c_a1_q3 * t84 + 50.0 * s_a1_q3 * t721
-        + 50.0 * c_a1_q3 * t725 - 50.0 * a1_q3_dot * s_a1_q3 * v_a1_q3_x;
-    let t732 = s_a1_q2 * t731;
-    let t733 = 3000.0 * (t647 + t648 + t651 - t652) + t657 + t659 + t697 - t698 - t699
-        - t701 + t728 - t729 - t730 - t732;
-    let t734 = 3000.0 * (t667 - t668 - t669 - t670);
-    let t735 = a2_q1_dot * c_a2_q1 * t125;
-    let t736 = c_a2_q1 * t653;
-    let t737 = w_platform_x * a2_q1_dot * s_a2_q1;
-    let t738 = yaw_dot * roll_dot * c_roll * s_a2_q1;
-    let t739 = w_platform_y * a2_q1_dot * c_a2_q1;
-    let t740 = t736 - t737 + t738 + t739;
-    let t741 = c_a2_q1 * t680;
-    let t742 = t23 * a2_q1_dot * s_a2_q1;
-    let t743 = s_a2_q1 * t674;
-    let t744 = t51 * a2_q1_dot * c_a2_q1;
-    let t745 = -0.5 * t740 + t741 - t742 - t743 - t744;
-    let t746 = 80.0 * t745;
-    let t747 = s_a2_q2 * t740;
-    let t748 = w_a2_q1_x * a2_q2_dot * c_a2_q2;
-    let t749 = c_a2_q2 * t672;
-    let t750 = w_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t751 = t747 + t748 + t749 - t750;
-    let t752 = -t736 + t737 - t738 - t739 + t741 - t742 - t743 - t744 + 0.5 * t751;
-    let t753 = 50.0 * t752;
-    let t754 = s_a2_q3
-        * (c_a2_q2 * t740 - w_a2_q1_x * a2_q2_dot * s_a2_q2 - s_a2_q2 * t672
-            - w_a2_q1_z * a2_q2_dot * c_a2_q2) + w_a2_q2_x * a2_q3_dot * c_a2_q3
-        + c_a2_q3 * t751 - w_a2_q2_z * a2_q3_dot * s_a2_q3;
-    let t755 = -t736 + t737 - t738 - t739 + t741 - t742 - t743 - t744 + t747 + t748
-        + t749 - t750 + 0.5 * t754;
-    let t756 = 50.0 * t755;
-    let t757 = s_a2_q1 * (-t746 - t753 - t756);
-    let t758 = t665 + t675 - t676 + t681 + t682;
-    let t759 = a2_q2_dot * c_a2_q2 * t118;
-    let t760 = s_a2_q2 * t696;
-    let t761 = c_a2_q2 * t700;
-    let t762 = a2_q2_dot * s_a2_q2 * t121;
-    let t763 = 80.0 * t758 + t759 + t760 + t761 - t762;
-    let t764 = c_a2_q1 * t763;
-    let t765 = a2_q1_dot * s_a2_q1 * t129;
-    let t766 = a1_q1_dot * c_a1_q1 * t150;
-    let t767 = c_a1_q1 * t653;
-    let t768 = w_platform_x * a1_q1_dot * s_a1_q1;
-    let t769 = yaw_dot * roll_dot * c_roll * s_a1_q1;
-    let t770 = w_platform_y * a1_q1_dot * c_a1_q1;
-    let t771 = t767 - t768 + t769 + t770;
-    let t772 = c_a1_q1 * t680;
-    let t773 = t23 * a1_q1_dot * s_a1_q1;
-    let t774 = s_a1_q1 * t709;
-    let t775 = t22 * a1_q1_dot * c_a1_q1;
-    let t776 = -0.5 * t771 + t772 - t773 - t774 - t775;
-    let t777 = 80.0 * t776;
-    let t778 = s_a1_q2 * t771;
-    let t779 = w_a1_q1_x * a1_q2_dot * c_a1_q2;
-    let t780 = c_a1_q2 * t672;
-    let t781 = w_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t782 = t778 + t779 + t780 - t781;
-    let t783 = -t767 + t768 - t769 - t770 + t772 - t773 - t774 - t775 + 0.5 * t782;
-    let t784 = 50.0 * t783;
-    let t785 = s_a1_q3
-        * (c_a1_q2 * t771 - w_a1_q1_x * a1_q2_dot * s_a1_q2 - s_a1_q2 * t672
-            - w_a1_q1_z * a1_q2_dot * c_a1_q2) + w_a1_q2_x * a1_q3_dot * c_a1_q3
-        + c_a1_q3 * t782 - w_a1_q2_z * a1_q3_dot * s_a1_q3;
-    let t786 = -t767 + t768 - t769 - t770 + t772 - t773 - t774 - t775 + t778 + t779
-        + t780 - t781 + 0.5 * t785;
-    let t787 = 50.0 * t786;
-    let t788 = s_a1_q1 * (-t777 - t784 - t787);
-    let t789 = t707 + t710 - t711 + t712 + t713;
-    let t790 = a1_q2_dot * c_a1_q2 * t143;
-    let t791 = s_a1_q2 * t727;
-    let t792 = c_a1_q2 * t731;
-    let t793 = a1_q2_dot * s_a1_q2 * t146;
-    let t794 = 80.0 * t789 + t790 + t791 + t792 - t793;
-    let t795 = c_a1_q1 * t794;
-    let t796 = a1_q1_dot * s_a1_q1 * t154;
-    let t797 = pitch_dot * c_pitch * t166 + s_pitch * t733
-        + c_pitch * (t734 + t735 + t757 + t764 - t765 + t766 + t788 + t795 - t796)
-        - pitch_dot * s_pitch * t168;
-    let t798 = c_a2_q1 * (t746 + t753 + t756);
-    let t799 = a2_q1_dot * s_a2_q1 * t127;
-    let t800 = a2_q1_dot * c_a2_q1 * t129;
-    let t801 = s_a2_q1 * t763;
-    let t802 = c_a1_q1 * (t777 + t784 + t787);
-    let t803 = a1_q1_dot * s_a1_q1 * t152;
-    let t804 = a1_q1_dot * c_a1_q1 * t154;
-    let t805 = s_a1_q1 * t794;
-    let t806 = 3000.0 * (t677 - t678 + t679) + t798 - t799 + t800 + t801 + t802 - t803
-        + t804 + t805;
-    let t807 = c_pitch * t733 - pitch_dot * s_pitch * t166 + pitch_dot * c_pitch * t167
-        + s_pitch * (-t734 - t735 - t757 - t764 + t765 - t766 - t788 - t795 + t796);
-    let t808 = c_roll * t806 - roll_dot * s_roll * t174 - roll_dot * c_roll * t173
-        - s_roll * t807;
-    let t809 = 5.0 * t754 + 25.0 * t755;
-    let t810 = 5.0 * t751 + 25.0 * t752 + t756 + c_a2_q3 * t809
-        - a2_q3_dot * s_a2_q3 * t117;
-    let t811 = c_a2_q2 * t810;
-    let t812 = a2_q2_dot * s_a2_q2 * t124;
-    let t813 = a2_q2_dot * c_a2_q2 * s_a2_q3 * t117;
-    let t814 = s_a2_q2 * a2_q3_dot * c_a2_q3 * t117;
-    let t815 = s_a2_q2 * s_a2_q3 * t809;
-    let t816 = 5.0 * t785 + 25.0 * t786;
-    let t817 = 5.0 * t782 + 25.0 * t783 + t787 + c_a1_q3 * t816
-        - a1_q3_dot * s_a1_q3 * t142;
-    let t818 = c_a1_q2 * t817;
-    let t819 = a1_q2_dot * s_a1_q2 * t149;
-    let t820 = a1_q2_dot * c_a1_q2 * s_a1_q3 * t142;
-    let t821 = s_a1_q2 * a1_q3_dot * c_a1_q3 * t142;
-    let t822 = s_a1_q2 * s_a1_q3 * t816;
-    let t823 = t798 - t799 + t800 + t801 + t802 - t803 + t804 + t805;
-    let t824 = 1300.0 * t672 + t811 - t812 - t813 - t814 - t815 + t818 - t819 - t820
-        - t821 - t822 + 0.5 * t823
-        + 0.25 * (t735 + t757 + t764 - t765 - t766 - t788 - t795 + t796);
-    let t825 = 1050.0 * yaw_dot * roll_dot * c_roll;
-    let t826 = 40.0 * t758;
-    let t827 = 25.0 * t690;
-    let t828 = 25.0 * t687;
-    let t829 = c_a2_q1
-        * (18.0 * t664 - t828 - t827 - t691 + t692 + t693 + t695 + t826 + t759 + t760
-            + t761 - t762);
-    let t830 = a2_q1_dot * s_a2_q1 * t134;
-    let t831 = a2_q1_dot * c_a2_q1 * t135;
-    let t832 = 8.0 * t740 - 40.0 * t745 - t753 - t756 + a2_q2_dot * c_a2_q2 * t124
-        + s_a2_q2 * t810 + c_a2_q2 * a2_q3_dot * c_a2_q3 * t117
-        + c_a2_q2 * s_a2_q3 * t809 - a2_q2_dot * s_a2_q2 * s_a2_q3 * t117;
-    let t833 = s_a2_q1 * t832;
-    let t834 = 40.0 * t789;
-    let t835 = 25.0 * t721;
-    let t836 = 25.0 * t718;
-    let t837 = c_a1_q1
-        * (18.0 * t706 - t836 - t835 - t722 + t723 + t724 + t726 + t834 + t790 + t791
-            + t792 - t793);
-    let t838 = a1_q1_dot * s_a1_q1 * t159;
-    let t839 = a1_q1_dot * c_a1_q1 * t160;
-    let t840 = 8.0 * t771 - 40.0 * t776 - t784 - t787 + a1_q2_dot * c_a1_q2 * t149
-        + s_a1_q2 * t817 + c_a1_q2 * a1_q3_dot * c_a1_q3 * t142
-        + c_a1_q2 * s_a1_q3 * t816 - a1_q2_dot * s_a1_q2 * s_a1_q3 * t142;
-    let t841 = s_a1_q1 * t840;
-    let t842 = 0.5
-        * (-t657 - t659 - t697 + t698 + t699 + t701 - t728 + t729 + t730 + t732);
-    let t843 = 0.1 * (t735 + t757 + t764 - t765 + t766 + t788 + t795 - t796);
-    let t844 = 10.0 * t664;
-    let t845 = 10.0 * t706;
-    let t846 = 270.0 * t653 - 0.1 * t823 + a2_q1_dot * c_a2_q1 * t132
-        + s_a2_q1
-            * (t691 - t692 - t693 - t695 - t759 - t760 - t761 + t762 - t844 - 8.0 * t664
-                - t826 + t827 + t828) + c_a2_q1 * t832 - a2_q1_dot * s_a2_q1 * t135
-        + a1_q1_dot * c_a1_q1 * t157
-        + s_a1_q1
-            * (t722 - t723 - t724 - t726 - t790 - t791 - t792 + t793 - t845 - 8.0 * t706
-                - t834 + t835 + t836) + c_a1_q1 * t840 - a1_q1_dot * s_a1_q1 * t160
-        + 0.25 * (-t657 + t659 - t697 + t698 + t699 + t701 + t728 - t729 - t730 - t732);
-    let t847 = 180000.0 * (-z - t9 + t16 + t17 + h_rear_right + 0.5);
-    let t848 = 180000.0 * (-z - t9 - t16 + t17 + h_rear_left + 0.5);
-    let t849 = 180000.0 * (-z + t9 + t16 + t17 + h_front_right + 0.5);
-    let t850 = 180000.0 * (-z + t9 - t16 + t17 + h_front_left + 0.5);
-    let t851 = -t634 - 75.0;
-    let t852 = t621 + c_a2_q2 * t851;
-    let t853 = -t571 - 75.0;
-    let t854 = t558 + c_a1_q2 * t853;
-    let t855 = t850 + t849 + t848 + t847;
-    let t856 = t850 + t849 - t848 - t847;
-    tau[0] = c_yaw * t797 - yaw_dot * s_yaw * t176 - yaw_dot * c_yaw * t175
-        - s_yaw * t808
-        + (c_yaw * (s_pitch * t191 + c_pitch * (t192 - t199 + t195 - t200 + t198))
+            * (0.1 * t289 + c_a2_q1 * t303 + s_a2_q1 * t304 + c_a1_q1 * t306
+                + s_a1_q1 * t307 + 0.5 * (-t245 - t259)) - c_roll * s_pitch * t308;
+    let t310 = 0.5 * c_a2_q1;
+    let t311 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
+    let t312 = -t310 + t311;
+    let t313 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
+    let t314 = -c_a2_q1 + t311;
+    let t315 = -t310 + (s_a2_q3 * t313 + c_a2_q3 * t314);
+    let t316 = c_a2_q3 * t313 - s_a2_q3 * t314;
+    let t317 = 50.0 * c_a2_q3 * t315 - 50.0 * s_a2_q3 * t316;
+    let t318 = 50.0 * t312 + t317;
+    let t319 = 50.0 * t313 + 50.0 * s_a2_q3 * t315 + 50.0 * c_a2_q3 * t316;
+    let t320 = c_a2_q2 * t318 - s_a2_q2 * t319 - 40.0;
+    let t321 = 0.5 * c_a1_q1;
+    let t322 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
+    let t323 = -t321 + t322;
+    let t324 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
+    let t325 = -c_a1_q1 + t322;
+    let t326 = -t321 + (s_a1_q3 * t324 + c_a1_q3 * t325);
+    let t327 = c_a1_q3 * t324 - s_a1_q3 * t325;
+    let t328 = 50.0 * c_a1_q3 * t326 - 50.0 * s_a1_q3 * t327;
+    let t329 = 50.0 * t323 + t328;
+    let t330 = 50.0 * t324 + 50.0 * s_a1_q3 * t326 + 50.0 * c_a1_q3 * t327;
+    let t331 = c_a1_q2 * t329 - s_a1_q2 * t330 - 40.0;
+    let t332 = t320 + t331;
+    let t333 = s_a2_q2 * t318 + c_a2_q2 * t319;
+    let t334 = 48.0 * c_a2_q1 + t333;
+    let t335 = 1.1 * s_a2_q1;
+    let t336 = -t335 + 0.5 * s_a2_q1 * s_a2_q2;
+    let t337 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t338 = 0.5 * t337 + (-t335 + s_a2_q1 * s_a2_q2);
+    let t339 = 50.0 * t338;
+    let t340 = 50.0 * t336 + t339;
+    let t341 = -48.0 * s_a2_q1 + t340;
+    let t342 = c_a2_q1 * t334 - s_a2_q1 * t341;
+    let t343 = s_a1_q2 * t329 + c_a1_q2 * t330;
+    let t344 = 48.0 * c_a1_q1 + t343;
+    let t345 = 1.1 * s_a1_q1;
+    let t346 = -t345 + 0.5 * s_a1_q1 * s_a1_q2;
+    let t347 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t348 = 0.5 * t347 + (-t345 + s_a1_q1 * s_a1_q2);
+    let t349 = 50.0 * t348;
+    let t350 = 50.0 * t346 + t349;
+    let t351 = -48.0 * s_a1_q1 + t350;
+    let t352 = c_a1_q1 * t344 - s_a1_q1 * t351;
+    let t353 = t342 + t352;
+    let t354 = s_pitch * t332 + c_pitch * t353;
+    let t355 = c_a2_q1 * t341 + s_a2_q1 * t334 + c_a1_q1 * t351 + s_a1_q1 * t344;
+    let t356 = c_pitch * t332 - s_pitch * t353;
+    let t357 = c_roll * t355 - s_roll * t356;
+    let t358 = c_yaw * t354 - s_yaw * t357;
+    let t359 = c_yaw * t357 + s_yaw * t354;
+    let t360 = c_roll * t356 + s_roll * t355;
+    let t361 = 5.0 * t337 + 25.0 * t338;
+    let t362 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t336 + t339 + c_a2_q3 * t361;
+    let t363 = 5.0 * t347 + 25.0 * t348;
+    let t364 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t346 + t349 + c_a1_q3 * t363;
+    let t365 = 0.5 * t355 + (c_a2_q2 * t362 - s_a2_q2 * s_a2_q3 * t361)
+        + (c_a1_q2 * t364 - s_a1_q2 * s_a1_q3 * t363) + 0.25 * (t342 - t352);
+    let t366 = 5.0 * c_a2_q1;
+    let t367 = 32.0 * c_a2_q1 + t333
+        + (t366 - 25.0 * t312 - t317 + (t366 - 25.0 * t315));
+    let t368 = 32.0 * s_a2_q1 - t340 + s_a2_q2 * t362 + c_a2_q2 * s_a2_q3 * t361;
+    let t369 = 5.0 * c_a1_q1;
+    let t370 = 32.0 * c_a1_q1 + t343
+        + (t369 - 25.0 * t323 - t328 + (t369 - 25.0 * t326));
+    let t371 = 32.0 * s_a1_q1 - t350 + s_a1_q2 * t364 + c_a1_q2 * s_a1_q3 * t363;
+    let t372 = 0.1 * t353 + c_a2_q1 * t367 + s_a2_q1 * t368 + c_a1_q1 * t370
+        + s_a1_q1 * t371 + 0.5 * (-t320 - t331) + 1050.0;
+    let t373 = -0.1 * t355 + c_a2_q1 * t368 + c_a1_q1 * t371 + 0.25 * (-t320 + t331)
+        - s_a2_q1 * t367 - s_a1_q1 * t370;
+    let t374 = c_roll * c_pitch * t365 + s_roll * t372 - c_roll * s_pitch * t373;
+    let t375 = s_pitch * t365 + c_pitch * t373;
+    let t376 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t377 = c_a1_q2 + 0.5 * t376;
+    let t378 = 50.0 * t377;
+    let t379 = 25.0 * c_a1_q2 + t378;
+    let t380 = c_pitch * s_a1_q1 * t379;
+    let t381 = s_pitch * s_a1_q1 * t379;
+    let t382 = c_roll * c_a1_q1 * t379 - s_roll * t381;
+    let t383 = -c_yaw * t380 - s_yaw * t382;
+    let t384 = c_yaw * t382 - s_yaw * t380;
+    let t385 = c_roll * t381 + s_roll * c_a1_q1 * t379;
+    let t386 = 5.0 * t376 + 25.0 * t377;
+    let t387 = 17.5 * c_a1_q2 + t378 + c_a1_q3 * t386;
+    let t388 = c_a1_q2 * t387 - s_a1_q2 * s_a1_q3 * t386;
+    let t389 = 0.25 * s_a1_q1 * t379 + 0.5 * c_a1_q1 * t379 + t388;
+    let t390 = -t379 + s_a1_q2 * t387 + c_a1_q2 * s_a1_q3 * t386;
+    let t391 = -0.1 * s_a1_q1 * t379 + s_a1_q1 * t390;
+    let t392 = -0.1 * c_a1_q1 * t379 + c_a1_q1 * t390;
+    let t393 = c_roll * c_pitch * t389 + s_roll * t391 - c_roll * s_pitch * t392;
+    let t394 = s_pitch * t389 + c_pitch * t392;
+    let t395 = -c_a1_q3 - 0.5;
+    let t396 = 50.0 * c_a1_q3 * t395 - 50.0 * s_a1_q3 * s_a1_q3;
+    let t397 = t396 - 25.0;
+    let t398 = 50.0 * s_a1_q3 * t395 + 50.0 * c_a1_q3 * s_a1_q3;
+    let t399 = c_a1_q2 * t397 - s_a1_q2 * t398;
+    let t400 = s_a1_q2 * t397 + c_a1_q2 * t398;
+    let t401 = s_pitch * t399 + c_pitch * c_a1_q1 * t400;
+    let t402 = c_pitch * t399 - s_pitch * c_a1_q1 * t400;
+    let t403 = c_roll * s_a1_q1 * t400 - s_roll * t402;
+    let t404 = c_yaw * t401 - s_yaw * t403;
+    let t405 = c_yaw * t403 + s_yaw * t401;
+    let t406 = c_roll * t402 + s_roll * s_a1_q1 * t400;
+    let t407 = -0.25 * c_a1_q1 * t400 + 0.5 * s_a1_q1 * t400;
+    let t408 = -t396 - 25.0 * t395 + 22.5;
+    let t409 = t400 + t408;
+    let t410 = -0.5 * t399 + 0.1 * c_a1_q1 * t400 + c_a1_q1 * t409;
+    let t411 = 0.25 * t399 - 0.1 * s_a1_q1 * t400 - s_a1_q1 * t409;
+    let t412 = c_roll * c_pitch * t407 + s_roll * t410 - c_roll * s_pitch * t411;
+    let t413 = s_pitch * t407 + c_pitch * t411;
+    let t414 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t415 = t414 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t416 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t417 = s_pitch * t415 + c_pitch * c_a1_q1 * t416;
+    let t418 = c_pitch * t415 - s_pitch * c_a1_q1 * t416;
+    let t419 = c_roll * s_a1_q1 * t416 - s_roll * t418;
+    let t420 = c_yaw * t417 - s_yaw * t419;
+    let t421 = c_yaw * t419 + s_yaw * t417;
+    let t422 = c_roll * t418 + s_roll * s_a1_q1 * t416;
+    let t423 = -0.25 * c_a1_q1 * t416 + 0.5 * s_a1_q1 * t416;
+    let t424 = 25.0 * c_a1_q3;
+    let t425 = t424 + 17.5;
+    let t426 = t416 + t424 + 17.5;
+    let t427 = -0.5 * t415 + 0.1 * c_a1_q1 * t416 + c_a1_q1 * t426;
+    let t428 = 0.25 * t415 - 0.1 * s_a1_q1 * t416 - s_a1_q1 * t426;
+    let t429 = c_roll * c_pitch * t423 + s_roll * t427 - c_roll * s_pitch * t428;
+    let t430 = s_pitch * t423 + c_pitch * t428;
+    let t431 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t432 = c_a2_q2 + 0.5 * t431;
+    let t433 = 50.0 * t432;
+    let t434 = 25.0 * c_a2_q2 + t433;
+    let t435 = c_pitch * s_a2_q1 * t434;
+    let t436 = s_pitch * s_a2_q1 * t434;
+    let t437 = c_roll * c_a2_q1 * t434 - s_roll * t436;
+    let t438 = -c_yaw * t435 - s_yaw * t437;
+    let t439 = c_yaw * t437 - s_yaw * t435;
+    let t440 = c_roll * t436 + s_roll * c_a2_q1 * t434;
+    let t441 = 5.0 * t431 + 25.0 * t432;
+    let t442 = 17.5 * c_a2_q2 + t433 + c_a2_q3 * t441;
+    let t443 = c_a2_q2 * t442 - s_a2_q2 * s_a2_q3 * t441;
+    let t444 = -0.25 * s_a2_q1 * t434 + 0.5 * c_a2_q1 * t434 + t443;
+    let t445 = -t434 + s_a2_q2 * t442 + c_a2_q2 * s_a2_q3 * t441;
+    let t446 = -0.1 * s_a2_q1 * t434 + s_a2_q1 * t445;
+    let t447 = -0.1 * c_a2_q1 * t434 + c_a2_q1 * t445;
+    let t448 = c_roll * c_pitch * t444 + s_roll * t446 - c_roll * s_pitch * t447;
+    let t449 = s_pitch * t444 + c_pitch * t447;
+    let t450 = -c_a2_q3 - 0.5;
+    let t451 = 50.0 * c_a2_q3 * t450 - 50.0 * s_a2_q3 * s_a2_q3;
+    let t452 = t451 - 25.0;
+    let t453 = 50.0 * s_a2_q3 * t450 + 50.0 * c_a2_q3 * s_a2_q3;
+    let t454 = c_a2_q2 * t452 - s_a2_q2 * t453;
+    let t455 = s_a2_q2 * t452 + c_a2_q2 * t453;
+    let t456 = s_pitch * t454 + c_pitch * c_a2_q1 * t455;
+    let t457 = c_pitch * t454 - s_pitch * c_a2_q1 * t455;
+    let t458 = c_roll * s_a2_q1 * t455 - s_roll * t457;
+    let t459 = c_yaw * t456 - s_yaw * t458;
+    let t460 = c_yaw * t458 + s_yaw * t456;
+    let t461 = c_roll * t457 + s_roll * s_a2_q1 * t455;
+    let t462 = 0.25 * c_a2_q1 * t455 + 0.5 * s_a2_q1 * t455;
+    let t463 = -t451 - 25.0 * t450 + 22.5;
+    let t464 = t455 + t463;
+    let t465 = -0.5 * t454 + 0.1 * c_a2_q1 * t455 + c_a2_q1 * t464;
+    let t466 = -0.25 * t454 - 0.1 * s_a2_q1 * t455 - s_a2_q1 * t464;
+    let t467 = c_roll * c_pitch * t462 + s_roll * t465 - c_roll * s_pitch * t466;
+    let t468 = s_pitch * t462 + c_pitch * t466;
+    let t469 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t470 = t469 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t471 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t472 = s_pitch * t470 + c_pitch * c_a2_q1 * t471;
+    let t473 = c_pitch * t470 - s_pitch * c_a2_q1 * t471;
+    let t474 = c_roll * s_a2_q1 * t471 - s_roll * t473;
+    let t475 = c_yaw * t472 - s_yaw * t474;
+    let t476 = c_yaw * t474 + s_yaw * t472;
+    let t477 = c_roll * t473 + s_roll * s_a2_q1 * t471;
+    let t478 = 0.25 * c_a2_q1 * t471 + 0.5 * s_a2_q1 * t471;
+    let t479 = 25.0 * c_a2_q3;
+    let t480 = t479 + 17.5;
+    let t481 = t471 + t479 + 17.5;
+    let t482 = -0.5 * t470 + 0.1 * c_a2_q1 * t471 + c_a2_q1 * t481;
+    let t483 = -0.25 * t470 - 0.1 * s_a2_q1 * t471 - s_a2_q1 * t481;
+    let t484 = c_roll * c_pitch * t478 + s_roll * t482 - c_roll * s_pitch * t483;
+    let t485 = s_pitch * t478 + c_pitch * t483;
+    let t486 = 9000.0 * (hd_rear_right - (z_dot + (-t53 + t54 - t55)));
+    let t487 = 9000.0 * (hd_rear_left - (z_dot + (t53 + t54 - t55)));
+    let t488 = 9000.0 * (hd_front_right - (z_dot + (-t53 - t54 - t55)));
+    let t489 = 9000.0 * (hd_front_left - (z_dot + (t53 - t54 - t55)));
+    let t490 = t489 + t488 + t487 + t486;
+    let t491 = t489 + t488 - t487 - t486;
+    let t492 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
+    let t493 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
+    let t494 = -z_dot * roll_dot * s_roll - (s_roll * t493 + t1 * roll_dot * c_roll);
+    let t495 = (s_pitch * t492 + t0 * pitch_dot * c_pitch)
+        + (c_pitch * t494 - t2 * pitch_dot * s_pitch);
+    let t496 = -roll_dot * pitch_dot * s_pitch
+        - (yaw_dot * c_roll * pitch_dot * c_pitch
+            - yaw_dot * roll_dot * s_roll * s_pitch);
+    let t497 = 0.25 * t496;
+    let t498 = yaw_dot * roll_dot * c_roll;
+    let t499 = 0.5 * t498;
+    let t500 = t495 + (-t497 - t499);
+    let t501 = (c_a2_q1 * t498 - w_platform_y * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t496 + w_platform_x * a2_q1_dot * c_a2_q1);
+    let t502 = 0.5 * t501;
+    let t503 = (c_pitch * t492 - t0 * pitch_dot * s_pitch)
+        - (s_pitch * t494 + t2 * pitch_dot * c_pitch);
+    let t504 = roll_dot * pitch_dot * c_pitch
+        + (-yaw_dot * roll_dot * s_roll * c_pitch
+            - yaw_dot * c_roll * pitch_dot * s_pitch);
+    let t505 = 0.25 * t504;
+    let t506 = 0.1 * t498;
+    let t507 = t503 + (t506 + t505);
+    let t508 = (c_roll * t493 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
+    let t509 = t508 + (-0.1 * t496 + 0.5 * t504);
+    let t510 = (c_a2_q1 * t507 - t28 * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t509 + t15 * a2_q1_dot * c_a2_q1);
+    let t511 = t501 + t510;
+    let t512 = (a2_q2_dot * c_a2_q2 * t33 + s_a2_q2 * t511)
+        + (c_a2_q2 * t500 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t513 = -t502 + t512;
+    let t514 = (c_a2_q2 * t511 - a2_q2_dot * s_a2_q2 * t33)
+        - (s_a2_q2 * t500 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
+    let t515 = -t501 + t512;
+    let t516 = -t502
+        + ((s_a2_q3 * t514 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
+            + (c_a2_q3 * t515 - a2_q3_dot * s_a2_q3 * t38));
+    let t517 = (c_a2_q3 * t514 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
+        - (a2_q3_dot * c_a2_q3 * t38 + s_a2_q3 * t515);
+    let t518 = (-50.0 * a2_q3_dot * s_a2_q3 * t52 + 50.0 * c_a2_q3 * t516)
+        - (50.0 * a2_q3_dot * c_a2_q3 * v_a2_q3_x + 50.0 * s_a2_q3 * t517);
+    let t519 = 50.0 * t513 + t518;
+    let t520 = 50.0 * t514 + (50.0 * a2_q3_dot * c_a2_q3 * t52 + 50.0 * s_a2_q3 * t516)
+        + (-50.0 * a2_q3_dot * s_a2_q3 * v_a2_q3_x + 50.0 * c_a2_q3 * t517);
+    let t521 = 80.0 * t500 + (c_a2_q2 * t519 - a2_q2_dot * s_a2_q2 * t60)
+        - (a2_q2_dot * c_a2_q2 * t61 + s_a2_q2 * t520);
+    let t522 = t495 + (t497 - t499);
+    let t523 = (c_a1_q1 * t498 - w_platform_y * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t496 + w_platform_x * a1_q1_dot * c_a1_q1);
+    let t524 = 0.5 * t523;
+    let t525 = t503 + (t506 - t505);
+    let t526 = (c_a1_q1 * t525 - t14 * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t509 + t15 * a1_q1_dot * c_a1_q1);
+    let t527 = t523 + t526;
+    let t528 = (a1_q2_dot * c_a1_q2 * t20 + s_a1_q2 * t527)
+        + (c_a1_q2 * t522 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t529 = -t524 + t528;
+    let t530 = (c_a1_q2 * t527 - a1_q2_dot * s_a1_q2 * t20)
+        - (s_a1_q2 * t522 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
+    let t531 = -t523 + t528;
+    let t532 = -t524
+        + ((s_a1_q3 * t530 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
+            + (c_a1_q3 * t531 - a1_q3_dot * s_a1_q3 * t25));
+    let t533 = (c_a1_q3 * t530 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
+        - (a1_q3_dot * c_a1_q3 * t25 + s_a1_q3 * t531);
+    let t534 = (-50.0 * a1_q3_dot * s_a1_q3 * t46 + 50.0 * c_a1_q3 * t532)
+        - (50.0 * a1_q3_dot * c_a1_q3 * v_a1_q3_x + 50.0 * s_a1_q3 * t533);
+    let t535 = 50.0 * t529 + t534;
+    let t536 = 50.0 * t530 + (50.0 * a1_q3_dot * c_a1_q3 * t46 + 50.0 * s_a1_q3 * t532)
+        + (-50.0 * a1_q3_dot * s_a1_q3 * v_a1_q3_x + 50.0 * c_a1_q3 * t533);
+    let t537 = 80.0 * t522 + (c_a1_q2 * t535 - a1_q2_dot * s_a1_q2 * t73)
+        - (a1_q2_dot * c_a1_q2 * t74 + s_a1_q2 * t536);
+    let t538 = 3000.0 * t495 + t521 + t537;
+    let t539 = t502 + t510;
+    let t540 = (a2_q2_dot * c_a2_q2 * t60 + s_a2_q2 * t519)
+        + (c_a2_q2 * t520 - a2_q2_dot * s_a2_q2 * t61);
+    let t541 = 80.0 * t539 + t540;
+    let t542 = (c_a2_q1 * t496 - w_platform_x * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t498 + w_platform_y * a2_q1_dot * c_a2_q1);
+    let t543 = (c_a2_q1 * t509 - t15 * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t507 + t28 * a2_q1_dot * c_a2_q1);
+    let t544 = -0.5 * t542 + t543;
+    let t545 = (s_a2_q2 * t542 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
+        + (c_a2_q2 * t504 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t546 = -t542 + t543;
+    let t547 = 0.5 * t545 + t546;
+    let t548 = (s_a2_q3
+        * ((c_a2_q2 * t542 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
+            - (s_a2_q2 * t504 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
+        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
+        + (c_a2_q3 * t545 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
+    let t549 = 0.5 * t548 + (t545 + t546);
+    let t550 = 50.0 * t549;
+    let t551 = 50.0 * t547 + t550;
+    let t552 = 80.0 * t544 + t551;
+    let t553 = (c_a2_q1 * t541 - a2_q1_dot * s_a2_q1 * t66)
+        - (a2_q1_dot * c_a2_q1 * t65 + s_a2_q1 * t552);
+    let t554 = t524 + t526;
+    let t555 = (a1_q2_dot * c_a1_q2 * t73 + s_a1_q2 * t535)
+        + (c_a1_q2 * t536 - a1_q2_dot * s_a1_q2 * t74);
+    let t556 = 80.0 * t554 + t555;
+    let t557 = (c_a1_q1 * t496 - w_platform_x * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t498 + w_platform_y * a1_q1_dot * c_a1_q1);
+    let t558 = (c_a1_q1 * t509 - t15 * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t525 + t14 * a1_q1_dot * c_a1_q1);
+    let t559 = -0.5 * t557 + t558;
+    let t560 = (s_a1_q2 * t557 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
+        + (c_a1_q2 * t504 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t561 = -t557 + t558;
+    let t562 = 0.5 * t560 + t561;
+    let t563 = (s_a1_q3
+        * ((c_a1_q2 * t557 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
+            - (s_a1_q2 * t504 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
+        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
+        + (c_a1_q3 * t560 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
+    let t564 = 0.5 * t563 + (t560 + t561);
+    let t565 = 50.0 * t564;
+    let t566 = 50.0 * t562 + t565;
+    let t567 = 80.0 * t559 + t566;
+    let t568 = (c_a1_q1 * t556 - a1_q1_dot * s_a1_q1 * t79)
+        - (a1_q1_dot * c_a1_q1 * t78 + s_a1_q1 * t567);
+    let t569 = 3000.0 * t503 + t553 + t568;
+    let t570 = (pitch_dot * c_pitch * t85 + s_pitch * t538)
+        + (c_pitch * t569 - pitch_dot * s_pitch * t86);
+    let t571 = (c_a2_q1 * t552 - a2_q1_dot * s_a2_q1 * t65)
+        + (a2_q1_dot * c_a2_q1 * t66 + s_a2_q1 * t541)
+        + (c_a1_q1 * t567 - a1_q1_dot * s_a1_q1 * t78)
+        + (a1_q1_dot * c_a1_q1 * t79 + s_a1_q1 * t556);
+    let t572 = 3000.0 * t508 + t571;
+    let t573 = (c_pitch * t538 - pitch_dot * s_pitch * t85)
+        - (pitch_dot * c_pitch * t86 + s_pitch * t569);
+    let t574 = (c_roll * t572 - roll_dot * s_roll * t90)
+        - (roll_dot * c_roll * t89 + s_roll * t573);
+    let t575 = 5.0 * t548 + 25.0 * t549;
+    let t576 = 5.0 * t545 + 25.0 * t547 + t550
+        + (c_a2_q3 * t575 - a2_q3_dot * s_a2_q3 * t59);
+    let t577 = (c_a2_q2 * t576 - a2_q2_dot * s_a2_q2 * t64)
+        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t59 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t59
+            + s_a2_q2 * s_a2_q3 * t575);
+    let t578 = 5.0 * t563 + 25.0 * t564;
+    let t579 = 5.0 * t560 + 25.0 * t562 + t565
+        + (c_a1_q3 * t578 - a1_q3_dot * s_a1_q3 * t72);
+    let t580 = (c_a1_q2 * t579 - a1_q2_dot * s_a1_q2 * t77)
+        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t72 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t72
+            + s_a1_q2 * s_a1_q3 * t578);
+    let t581 = 1300.0 * t504 + 0.5 * t571 + t577 + t580 + 0.25 * (t553 - t568);
+    let t582 = 5.0 * t501;
+    let t583 = t582 - 25.0 * t516;
+    let t584 = t582 - 25.0 * t513 - t518 + t583;
+    let t585 = 8.0 * t501 + 40.0 * t539 + t540 + t584;
+    let t586 = 8.0 * t542 - 40.0 * t544 - t551
+        + (a2_q2_dot * c_a2_q2 * t64 + s_a2_q2 * t576)
+        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t59 + c_a2_q2 * s_a2_q3 * t575
+            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t59);
+    let t587 = 5.0 * t523;
+    let t588 = t587 - 25.0 * t532;
+    let t589 = t587 - 25.0 * t529 - t534 + t588;
+    let t590 = 8.0 * t523 + 40.0 * t554 + t555 + t589;
+    let t591 = 8.0 * t557 - 40.0 * t559 - t566
+        + (a1_q2_dot * c_a1_q2 * t77 + s_a1_q2 * t579)
+        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t72 + c_a1_q2 * s_a1_q3 * t578
+            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t72);
+    let t592 = 1050.0 * t498 + (c_a2_q1 * t585 - a2_q1_dot * s_a2_q1 * t67)
+        + (a2_q1_dot * c_a2_q1 * t68 + s_a2_q1 * t586)
+        + (c_a1_q1 * t590 - a1_q1_dot * s_a1_q1 * t80)
+        + (a1_q1_dot * c_a1_q1 * t81 + s_a1_q1 * t591) + 0.5 * (-t521 - t537)
+        + 0.1 * (t553 + t568);
+    let t593 = 270.0 * t496 - 0.1 * t571 + (c_a2_q1 * t586 - a2_q1_dot * s_a2_q1 * t68)
+        + (c_a1_q1 * t591 - a1_q1_dot * s_a1_q1 * t81) + 0.25 * (-t521 + t537)
+        - (a2_q1_dot * c_a2_q1 * t67 + s_a2_q1 * t585)
+        - (a1_q1_dot * c_a1_q1 * t80 + s_a1_q1 * t590);
+    let t594 = 180000.0 * (-(z + (-t8 + t7 - t9)) + h_rear_right + 0.5);
+    let t595 = 180000.0 * (-(z + (t8 + t7 - t9)) + h_rear_left + 0.5);
+    let t596 = 180000.0 * (-(z + (-t8 - t7 - t9)) + h_front_right + 0.5);
+    let t597 = 180000.0 * (-(z + (t8 - t7 - t9)) + h_front_left + 0.5);
+    let t598 = -t479 - 75.0;
+    let t599 = t469 + c_a2_q2 * t598;
+    let t600 = -t424 - 75.0;
+    let t601 = t414 + c_a1_q2 * t600;
+    let t602 = t597 + t596 + t595 + t594;
+    let t603 = t597 + t596 - t595 - t594;
+    tau[0] = ((c_yaw * t570 - yaw_dot * s_yaw * t92)
+        - (yaw_dot * c_yaw * t91 + s_yaw * t574))
+        + (c_yaw * (s_pitch * t108 + c_pitch * t113)
             - s_yaw
                 * (c_roll
-                    * (-3000.0 * s_yaw * c_roll + 180.0 * c_a2_q1 * t193 + s_a2_q1 * t194
-                        + 180.0 * c_a1_q1 * t196 + s_a1_q1 * t197)
-                    - s_roll
-                        * (c_pitch * t191
-                            + s_pitch * (-t192 - t195 - t198 + t199 + t200)))) * x_ddot
-        + t227 * y_ddot + t244 * z_ddot + t324 * yaw_ddot + t421 * roll_ddot
-        + t497 * pitch_ddot + t522 * a1_q1_ddot + t549 * a1_q2_ddot + t567 * a1_q3_ddot
-        + t584 * a2_q1_ddot + t611 * a2_q2_ddot + t630 * a2_q3_ddot;
-    tau[1] = c_yaw * t808 - yaw_dot * s_yaw * t175 + yaw_dot * c_yaw * t176
-        + s_yaw * t797 + t227 * x_ddot + (c_yaw * t226 + s_yaw * t225) * y_ddot
-        + t245 * z_ddot + t325 * yaw_ddot + t422 * roll_ddot + t498 * pitch_ddot
-        + t523 * a1_q1_ddot + t550 * a1_q2_ddot + t568 * a1_q3_ddot + t585 * a2_q1_ddot
-        + t612 * a2_q2_ddot + t631 * a2_q3_ddot;
-    tau[2] = -t641 - t642 - t643 - t644 + c_roll * t807 - roll_dot * s_roll * t173
-        + roll_dot * c_roll * t174 + s_roll * t806 - t847 - t848 - t849 - t850
-        + t244 * x_ddot + t245 * y_ddot + (c_roll * t242 + s_roll * t241) * z_ddot
-        + t326 * yaw_ddot + t423 * roll_ddot + t499 * pitch_ddot + t524 * a1_q1_ddot
-        + t551 * a1_q2_ddot + t569 * a1_q3_ddot + t586 * a2_q1_ddot + t613 * a2_q2_ddot
-        + t632 * a2_q3_ddot + 32961.6;
-    tau[3] = -c_yaw * (y_dot * t176 - x_dot * t175)
-        + s_yaw * (y_dot * t175 + x_dot * t176) + c_roll * c_pitch * t824
-        - roll_dot * s_roll * c_pitch * t169 - c_roll * pitch_dot * s_pitch * t169
-        + roll_dot * c_roll * p_pitch
-        + s_roll
-            * (t825 + t829 - t830 + t831 + t833 + t837 - t838 + t839 + t841 + t842
-                + t843) - c_roll * pitch_dot * c_pitch * t171 - c_roll * s_pitch * t846
-        + roll_dot * s_roll * s_pitch * t171 + t324 * x_ddot + t325 * y_ddot
-        + t326 * z_ddot
+                    * (-3000.0 * s_yaw * c_roll
+                        + (180.0 * c_a2_q1 * t110 + s_a2_q1 * t109
+                            + 180.0 * c_a1_q1 * t112 + s_a1_q1 * t111))
+                    - s_roll * (c_pitch * t108 - s_pitch * t113))) * x_ddot
+        + t137 * y_ddot + t151 * z_ddot + t217 * yaw_ddot + t294 * roll_ddot
+        + t358 * pitch_ddot + t383 * a1_q1_ddot + t404 * a1_q2_ddot + t420 * a1_q3_ddot
+        + t438 * a2_q1_ddot + t459 * a2_q2_ddot + t475 * a2_q3_ddot;
+    tau[1] = ((c_yaw * t574 - yaw_dot * s_yaw * t91)
+        + (yaw_dot * c_yaw * t92 + s_yaw * t570)) + t137 * x_ddot
+        + (c_yaw * t136 + s_yaw * t135) * y_ddot + t152 * z_ddot + t218 * yaw_ddot
+        + t295 * roll_ddot + t359 * pitch_ddot + t384 * a1_q1_ddot + t405 * a1_q2_ddot
+        + t421 * a1_q3_ddot + t439 * a2_q1_ddot + t460 * a2_q2_ddot + t476 * a2_q3_ddot;
+    tau[2] = ((-t489 - t488 - t487 - t486)
+        + ((c_roll * t573 - roll_dot * s_roll * t89)
+            + (roll_dot * c_roll * t90 + s_roll * t572)))
+        + (-t597 - t596 - t595 - t594 + 32961.6) + t151 * x_ddot + t152 * y_ddot
+        + (c_roll * t149 + s_roll * t148) * z_ddot + t219 * yaw_ddot + t296 * roll_ddot
+        + t360 * pitch_ddot + t385 * a1_q1_ddot + t406 * a1_q2_ddot + t422 * a1_q3_ddot
+        + t440 * a2_q1_ddot + t461 * a2_q2_ddot + t477 * a2_q3_ddot;
+    tau[3] = (-(c_yaw * (y_dot * t92 - x_dot * t91)
+        - s_yaw * (y_dot * t91 + x_dot * t92))
+        + ((c_roll * c_pitch * t581 - roll_dot * s_roll * c_pitch * t87
+            - c_roll * pitch_dot * s_pitch * t87)
+            + (roll_dot * c_roll * p_pitch + s_roll * t592)
+            - (c_roll * pitch_dot * c_pitch * t88 + c_roll * s_pitch * t593
+                - roll_dot * s_roll * s_pitch * t88))) + t217 * x_ddot + t218 * y_ddot
+        + t219 * z_ddot
         + (c_roll * c_pitch
-            * (1300.0 * c_roll * c_pitch + 0.5 * t321 + c_a2_q2 * t328
-                - s_a2_q2 * s_a2_q3 * t327 + c_a1_q2 * t330 - s_a1_q2 * s_a1_q3 * t329
-                + 0.25 * (t299 + t304 - t313 - t318))
+            * (1300.0 * c_roll * c_pitch + 0.5 * t214
+                + (c_a2_q2 * t221 - s_a2_q2 * s_a2_q3 * t220)
+                + (c_a1_q2 * t223 - s_a1_q2 * s_a1_q3 * t222) + 0.25 * (t199 - t211))
             + s_roll
-                * (1050.0 * s_roll + 0.1 * t319
-                    + c_a2_q1
-                        * (18.0 * t66 - t333 - t332 - t265 + t267 + t331 + t301 + t302)
-                    + s_a2_q1 * t334
-                    + c_a1_q1
-                        * (18.0 * t38 - t337 - t336 - t283 + t285 + t335 + t315 + t316)
-                    + s_a1_q1 * t338 + 0.5 * (-t248 - t250 - t269 + t271 - t287 + t289))
+                * (1050.0 * s_roll + 0.1 * t212 + c_a2_q1 * t225 + s_a2_q1 * t226
+                    + c_a1_q1 * t228 + s_a1_q1 * t229 + 0.5 * (-t171 - t186))
             - c_roll * s_pitch
-                * (-270.0 * c_roll * s_pitch - 0.1 * t321
-                    + s_a2_q1
-                        * (t265 - t267 - t301 - t302 - 10.0 * t66 - 8.0 * t66 - t331
-                            + t332 + t333) + c_a2_q1 * t334
-                    + s_a1_q1
-                        * (t283 - t285 - t315 - t316 - 10.0 * t38 - 8.0 * t38 - t335
-                            + t336 + t337) + c_a1_q1 * t338
-                    + 0.25 * (-t248 + t250 - t269 + t271 + t287 - t289))) * yaw_ddot
-        + t438 * roll_ddot + t513 * pitch_ddot + t533 * a1_q1_ddot + t556 * a1_q2_ddot
-        + t574 * a1_q3_ddot + t595 * a2_q1_ddot + t619 * a2_q2_ddot + t638 * a2_q3_ddot;
-    tau[4] = -c_roll * (z_dot * t174 + yaw_dot * p_pitch - t1 * t173)
-        + s_roll
-            * (yaw_dot * c_pitch * t169 + z_dot * t173 + t1 * t174
-                - yaw_dot * s_pitch * t171) + 0.1 * s_roll * c_pitch * t645
-        + 0.5 * c_roll * (-t644 + t643 - t642 + t641)
-        + s_roll * s_pitch * (-t644 - t643 + t642 + t641) + pitch_dot * c_pitch * t169
-        + s_pitch * t824 + c_pitch * t846 - pitch_dot * s_pitch * t172
-        + c_roll
-            * (0.5 * (-t850 + t849 - t848 + t847) - 9.81 * s_a2_q1 * t852
-                - 9.81 * s_a1_q1 * t854)
+                * (-270.0 * c_roll * s_pitch - 0.1 * t214 + c_a2_q1 * t226
+                    + c_a1_q1 * t229 + 0.25 * (-t171 + t186) - s_a2_q1 * t225
+                    - s_a1_q1 * t228)) * yaw_ddot + t309 * roll_ddot + t374 * pitch_ddot
+        + t393 * a1_q1_ddot + t412 * a1_q2_ddot + t429 * a1_q3_ddot + t448 * a2_q1_ddot
+        + t467 * a2_q2_ddot + t484 * a2_q3_ddot;
+    tau[4] = (-(c_roll * (z_dot * t90 + yaw_dot * p_pitch - t1 * t89)
         - s_roll
-            * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t856
-                - 245.25 * c_pitch * c_a2_q2 * s_a2_q3 + 9.81 * c_pitch * s_a2_q2 * t851
-                + 9.81 * s_pitch * c_a2_q1 * t852 - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                + 9.81 * c_pitch * s_a1_q2 * t853 + 9.81 * s_pitch * c_a1_q1 * t854
-                + 0.1 * c_pitch * t855) + t421 * x_ddot + t422 * y_ddot + t423 * z_ddot
-        + t438 * yaw_ddot + (s_pitch * t428 + c_pitch * t437) * roll_ddot
-        + t514 * pitch_ddot + t534 * a1_q1_ddot + t557 * a1_q2_ddot + t575 * a1_q3_ddot
-        + t596 * a2_q1_ddot + t620 * a2_q2_ddot + t639 * a2_q3_ddot;
-    tau[5] = -c_pitch
-        * (t0 * t166 + t4 * t167 + roll_dot * t169 - yaw_dot * c_roll * t171)
-        + s_pitch * (t4 * t166 + t0 * t168 + yaw_dot * c_roll * t169 + roll_dot * t172)
-        + 0.1 * c_roll * s_pitch * t645 + c_roll * c_pitch * (t644 + t643 - t642 - t641)
-        + t825 + t829 - t830 + t831 + t833 + t837 - t838 + t839 + t841 + t842 + t843
-        + c_pitch
-            * (-1765.8000000000002 * c_roll + c_roll * t856
-                + 9.81 * c_roll * c_a2_q1 * t852 + 9.81 * c_roll * c_a1_q1 * t854)
-        - s_pitch
-            * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                + 9.81 * c_roll * s_a2_q2 * t851 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                + 9.81 * c_roll * s_a1_q2 * t853 + 0.1 * c_roll * t855) + t497 * x_ddot
-        + t498 * y_ddot + t499 * z_ddot + t513 * yaw_ddot + t514 * roll_ddot
-        + t511 * pitch_ddot + t531 * a1_q1_ddot + t554 * a1_q2_ddot + t572 * a1_q3_ddot
-        + t593 * a2_q1_ddot + t617 * a2_q2_ddot + t636 * a2_q3_ddot;
-    tau[6] = -c_a1_q1
-        * (t22 * t150 + t23 * t154 + w_platform_x * t157 + w_platform_y * t160)
-        + s_a1_q1 * (t23 * t152 + t22 * t154 + w_platform_y * t159 + w_platform_x * t160)
-        + t818 - t819 - t820 - t821 - t822 - 9.81 * s_roll * c_a1_q1 * t854
-        - 9.81 * c_roll * s_pitch * s_a1_q1 * t854 + t522 * x_ddot + t523 * y_ddot
-        + t524 * z_ddot + t533 * yaw_ddot + t534 * roll_ddot + t531 * pitch_ddot
-        + (t527 - t528) * a1_q1_ddot;
-    tau[7] = -c_a1_q2
-        * (t41 * t143 + w_a1_q1_x * t149 - v_a1_q1_z * t146 - w_a1_q1_z * s_a1_q3 * t142)
-        + s_a1_q2
-            * (v_a1_q1_z * t143 + t41 * t146 + w_a1_q1_z * t149
-                + w_a1_q1_x * s_a1_q3 * t142) - t722 + t723 + t724 + t726 - t835 - t836
-        + t845 + c_a1_q2 * (25.0 * t34 * s_a1_q3 + 9.81 * c_roll * c_pitch * t853)
-        - s_a1_q2 * (t34 * t853 - 245.25 * c_roll * c_pitch * s_a1_q3) + t549 * x_ddot
-        + t550 * y_ddot + t551 * z_ddot + t556 * yaw_ddot + t557 * roll_ddot
-        + t554 * pitch_ddot + (-t553 - t536 + t537 + 22.5) * a1_q2_ddot
-        + t576 * a1_q3_ddot;
-    tau[8] = -c_a1_q3
-        * (w_a1_q2_x * t142 + 50.0 * v_a1_q2_x * t84 - 50.0 * t48 * v_a1_q3_x)
-        + s_a1_q3 * (w_a1_q2_z * t142 + 50.0 * t48 * t84 + 50.0 * v_a1_q2_x * v_a1_q3_x)
-        + 5.0 * t706 - t835
-        + 25.0 * (t34 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * c_a1_q3
-        + 25.0 * (t34 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2) * s_a1_q3
-        + 17.5 * a1_q3_ddot + t567 * x_ddot + t568 * y_ddot + t569 * z_ddot
-        + t574 * yaw_ddot + t575 * roll_ddot + t572 * pitch_ddot + t576 * a1_q2_ddot;
-    tau[9] = -c_a2_q1
-        * (t51 * t125 + t23 * t129 + w_platform_x * t132 + w_platform_y * t135)
-        + s_a2_q1 * (t23 * t127 + t51 * t129 + w_platform_y * t134 + w_platform_x * t135)
-        + t811 - t812 - t813 - t814 - t815 - 9.81 * s_roll * c_a2_q1 * t852
-        - 9.81 * c_roll * s_pitch * s_a2_q1 * t852 + t584 * x_ddot + t585 * y_ddot
-        + t586 * z_ddot + t595 * yaw_ddot + t596 * roll_ddot + t593 * pitch_ddot
-        + (t589 - t590) * a2_q1_ddot;
-    tau[10] = -c_a2_q2
-        * (t69 * t118 + w_a2_q1_x * t124 - v_a2_q1_z * t121 - w_a2_q1_z * s_a2_q3 * t117)
-        + s_a2_q2
-            * (v_a2_q1_z * t118 + t69 * t121 + w_a2_q1_z * t124
-                + w_a2_q1_x * s_a2_q3 * t117) - t691 + t692 + t693 + t695 - t827 - t828
-        + t844 + c_a2_q2 * (25.0 * t62 * s_a2_q3 + 9.81 * c_roll * c_pitch * t851)
-        - s_a2_q2 * (t62 * t851 - 245.25 * c_roll * c_pitch * s_a2_q3) + t611 * x_ddot
-        + t612 * y_ddot + t613 * z_ddot + t619 * yaw_ddot + t620 * roll_ddot
-        + t617 * pitch_ddot + (-t615 - t598 + t599 + 22.5) * a2_q2_ddot
-        + t640 * a2_q3_ddot;
-    tau[11] = -c_a2_q3
-        * (w_a2_q2_x * t117 + 50.0 * v_a2_q2_x * t90 - 50.0 * t76 * v_a2_q3_x)
-        + s_a2_q3 * (w_a2_q2_z * t117 + 50.0 * t76 * t90 + 50.0 * v_a2_q2_x * v_a2_q3_x)
-        + 5.0 * t664 - t827
-        + 25.0 * (t62 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * c_a2_q3
-        + 25.0 * (t62 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2) * s_a2_q3
-        + 17.5 * a2_q3_ddot + t630 * x_ddot + t631 * y_ddot + t632 * z_ddot
-        + t638 * yaw_ddot + t639 * roll_ddot + t636 * pitch_ddot + t640 * a2_q2_ddot;
+            * (yaw_dot * c_pitch * t87 + z_dot * t89 + t1 * t90
+                - yaw_dot * s_pitch * t88))
+        + (-0.1 * s_roll * c_pitch * t490 - s_roll * s_pitch * t491
+            + 0.5 * c_roll * (-t489 + t488 - t487 + t486))
+        + ((pitch_dot * c_pitch * t87 + s_pitch * t581)
+            + (c_pitch * t593 - pitch_dot * s_pitch * t88)))
+        + (c_roll
+            * (0.5 * (-t597 + t596 - t595 + t594) - 9.81 * s_a2_q1 * t599
+                - 9.81 * s_a1_q1 * t601)
+            - s_roll
+                * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t603
+                    - 245.25 * c_pitch * c_a2_q2 * s_a2_q3
+                    + 9.81 * c_pitch * s_a2_q2 * t598 + 9.81 * s_pitch * c_a2_q1 * t599
+                    - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
+                    + 9.81 * c_pitch * s_a1_q2 * t600 + 9.81 * s_pitch * c_a1_q1 * t601
+                    + 0.1 * c_pitch * t602)) + t294 * x_ddot + t295 * y_ddot
+        + t296 * z_ddot + t309 * yaw_ddot + (s_pitch * t301 + c_pitch * t308) * roll_ddot
+        + t375 * pitch_ddot + t394 * a1_q1_ddot + t413 * a1_q2_ddot + t430 * a1_q3_ddot
+        + t449 * a2_q1_ddot + t468 * a2_q2_ddot + t485 * a2_q3_ddot;
+    tau[5] = (-(c_pitch * (t0 * t85 + roll_dot * t87 - t2 * t86 - yaw_dot * c_roll * t88)
+        - s_pitch * (t2 * t85 + t0 * t86 + yaw_dot * c_roll * t87 + roll_dot * t88))
+        + (c_roll * c_pitch * t491 - 0.1 * c_roll * s_pitch * t490) + t592)
+        + (c_pitch
+            * (-1765.8000000000002 * c_roll + c_roll * t603
+                + 9.81 * c_roll * c_a2_q1 * t599 + 9.81 * c_roll * c_a1_q1 * t601)
+            - s_pitch
+                * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
+                    + 9.81 * c_roll * s_a2_q2 * t598
+                    - 245.25 * c_roll * c_a1_q2 * s_a1_q3
+                    + 9.81 * c_roll * s_a1_q2 * t600 + 0.1 * c_roll * t602))
+        + t358 * x_ddot + t359 * y_ddot + t360 * z_ddot + t374 * yaw_ddot
+        + t375 * roll_ddot + t372 * pitch_ddot + t391 * a1_q1_ddot + t410 * a1_q2_ddot
+        + t427 * a1_q3_ddot + t446 * a2_q1_ddot + t465 * a2_q2_ddot + t482 * a2_q3_ddot;
+    tau[6] = (-(c_a1_q1
+        * (t15 * t79 + w_platform_y * t81 - t14 * t78 - w_platform_x * t80)
+        - s_a1_q1 * (t15 * t78 + t14 * t79 + w_platform_y * t80 + w_platform_x * t81))
+        + t580)
+        + (-9.81 * s_roll * c_a1_q1 * t601 - 9.81 * s_a1_q1 * c_roll * s_pitch * t601)
+        + t383 * x_ddot + t384 * y_ddot + t385 * z_ddot + t393 * yaw_ddot
+        + t394 * roll_ddot + t391 * pitch_ddot + t388 * a1_q1_ddot;
+    tau[7] = (-(c_a1_q2
+        * (t20 * t73 + w_a1_q1_x * t77 - v_a1_q1_z * t74 - w_a1_q1_z * s_a1_q3 * t72)
+        - s_a1_q2
+            * (v_a1_q1_z * t73 + t20 * t74 + w_a1_q1_z * t77
+                + w_a1_q1_x * s_a1_q3 * t72)) + t589)
+        + (c_a1_q2 * (25.0 * t17 * s_a1_q3 + 9.81 * c_roll * c_pitch * t600)
+            - s_a1_q2 * (t17 * t600 - 245.25 * c_roll * c_pitch * s_a1_q3))
+        + t404 * x_ddot + t405 * y_ddot + t406 * z_ddot + t412 * yaw_ddot
+        + t413 * roll_ddot + t410 * pitch_ddot + t408 * a1_q2_ddot + t425 * a1_q3_ddot;
+    tau[8] = (-(c_a1_q3
+        * (w_a1_q2_x * t72 + 50.0 * v_a1_q2_x * t46 - 50.0 * t25 * v_a1_q3_x)
+        - s_a1_q3 * (w_a1_q2_z * t72 + 50.0 * t25 * t46 + 50.0 * v_a1_q2_x * v_a1_q3_x))
+        + t588)
+        + (25.0 * (t17 * c_a1_q2 + 9.81 * t21) * s_a1_q3
+            + 25.0 * (t17 * s_a1_q2 - 9.81 * t22) * c_a1_q3) + 17.5 * a1_q3_ddot
+        + t420 * x_ddot + t421 * y_ddot + t422 * z_ddot + t429 * yaw_ddot
+        + t430 * roll_ddot + t427 * pitch_ddot + t425 * a1_q2_ddot;
+    tau[9] = (-(c_a2_q1
+        * (t15 * t66 + w_platform_y * t68 - t28 * t65 - w_platform_x * t67)
+        - s_a2_q1 * (t15 * t65 + t28 * t66 + w_platform_y * t67 + w_platform_x * t68))
+        + t577)
+        + (-9.81 * s_roll * c_a2_q1 * t599 - 9.81 * s_a2_q1 * c_roll * s_pitch * t599)
+        + t438 * x_ddot + t439 * y_ddot + t440 * z_ddot + t448 * yaw_ddot
+        + t449 * roll_ddot + t446 * pitch_ddot + t443 * a2_q1_ddot;
+    tau[10] = (-(c_a2_q2
+        * (t33 * t60 + w_a2_q1_x * t64 - v_a2_q1_z * t61 - w_a2_q1_z * s_a2_q3 * t59)
+        - s_a2_q2
+            * (v_a2_q1_z * t60 + t33 * t61 + w_a2_q1_z * t64
+                + w_a2_q1_x * s_a2_q3 * t59)) + t584)
+        + (c_a2_q2 * (25.0 * t30 * s_a2_q3 + 9.81 * c_roll * c_pitch * t598)
+            - s_a2_q2 * (t30 * t598 - 245.25 * c_roll * c_pitch * s_a2_q3))
+        + t459 * x_ddot + t460 * y_ddot + t461 * z_ddot + t467 * yaw_ddot
+        + t468 * roll_ddot + t465 * pitch_ddot + t463 * a2_q2_ddot + t480 * a2_q3_ddot;
+    tau[11] = (-(c_a2_q3
+        * (w_a2_q2_x * t59 + 50.0 * v_a2_q2_x * t52 - 50.0 * t38 * v_a2_q3_x)
+        - s_a2_q3 * (w_a2_q2_z * t59 + 50.0 * t38 * t52 + 50.0 * v_a2_q2_x * v_a2_q3_x))
+        + t583)
+        + (25.0 * (t30 * c_a2_q2 + 9.81 * t34) * s_a2_q3
+            + 25.0 * (t30 * s_a2_q2 - 9.81 * t35) * c_a2_q3) + 17.5 * a2_q3_ddot
+        + t475 * x_ddot + t476 * y_ddot + t477 * z_ddot + t484 * yaw_ddot
+        + t485 * roll_ddot + t482 * pitch_ddot + t480 * a2_q2_ddot;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -4113,1046 +3331,798 @@ pub fn forward_dynamics(
     let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let t2 = t1 * c_roll;
-    let t3 = z_dot * s_roll;
-    let t4 = z_dot * c_roll - t1 * s_roll;
+    let v_platform_y = t1 * c_roll + z_dot * s_roll;
+    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t5 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t6 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t7 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t8 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
-    let t9 = c_roll * s_pitch;
+    let t3 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t4 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t5 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t6 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let t7 = c_roll * s_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let t10 = roll_dot * s_pitch;
-    let t11 = yaw_dot * c_roll * c_pitch;
-    let w_platform_z = t10 + t11;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t12 = t0 * c_pitch;
-    let t13 = t4 * s_pitch;
-    let t14 = t0 * s_pitch;
-    let t15 = t4 * c_pitch;
-    let t16 = 0.5 * s_roll;
-    let t17 = 0.1 * c_roll * c_pitch;
-    let t18 = 0.1 * w_platform_y;
-    let t19 = 0.25 * w_platform_z;
-    let t20 = 0.25 * w_platform_x;
-    let t21 = 0.5 * w_platform_y;
-    let t22 = t12 - t13 + t18 - t19;
-    let t23 = t2 + t3 + 0.5 * w_platform_z - 0.1 * w_platform_x;
-    let v_a1_q1_z = t14 + t15 + t20 - t21;
+    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
+    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
+    let t8 = 0.5 * s_roll;
+    let t9 = 0.1 * c_roll * c_pitch;
+    let t10 = 0.1 * w_platform_y;
+    let t11 = 0.25 * w_platform_z;
+    let t12 = 0.25 * w_platform_x;
+    let t13 = 0.5 * w_platform_y;
+    let t14 = v_platform_x + (-t11 + t10);
+    let t15 = v_platform_y + (-0.1 * w_platform_x + 0.5 * w_platform_z);
+    let v_a1_q1_z = v_platform_z + (t12 - t13);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
-    let t24 = w_platform_x * c_a1_q1;
-    let t25 = w_platform_y * s_a1_q1;
-    let w_a1_q1_x = t24 + t25;
-    let t26 = w_platform_y * c_a1_q1;
-    let t27 = w_platform_x * s_a1_q1;
-    let w_a1_q1_y = t26 - t27;
-    let w_a1_q1_z = t10 + t11 + a1_q1_dot;
-    let t28 = t22 * c_a1_q1;
-    let t29 = t23 * s_a1_q1;
-    let t30 = t23 * c_a1_q1;
-    let t31 = t22 * s_a1_q1;
-    let t32 = c_roll * s_pitch * c_a1_q1;
-    let t33 = s_roll * s_a1_q1;
-    let t34 = 9.81 * c_roll * s_pitch * c_a1_q1 - 9.81 * s_roll * s_a1_q1;
-    let t35 = c_roll * s_pitch * s_a1_q1;
-    let t36 = s_roll * c_a1_q1;
-    let t37 = -t32 + t33;
-    let t38 = t35 + t36;
+    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let v_a1_q1_x = t14 * c_a1_q1 + t15 * s_a1_q1;
+    let v_a1_q1_y = t15 * c_a1_q1 - t14 * s_a1_q1;
+    let t16 = c_roll * s_pitch * c_a1_q1;
+    let t17 = 9.81 * t16 - 9.81 * s_roll * s_a1_q1;
+    let t18 = -t16 + s_roll * s_a1_q1;
+    let t19 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let t39 = w_a1_q1_x * s_a1_q2;
-    let t40 = w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_z = t39 + t40;
-    let w_a1_q2_y = t26 - t27 + a1_q2_dot;
-    let t41 = t26 - t27 + t28 + t29;
-    let v_a1_q2_x = c_a1_q2 * t41 - v_a1_q1_z * s_a1_q2;
-    let t42 = s_a1_q2 * t41;
-    let t43 = v_a1_q1_z * c_a1_q2;
-    let t44 = c_roll * c_pitch * c_a1_q2;
-    let t45 = -c_roll * c_pitch * s_a1_q2 + t37 * c_a1_q2;
-    let t46 = t37 * s_a1_q2;
-    let t47 = t44 + t46;
+    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t20 = w_a1_q1_y + v_a1_q1_x;
+    let v_a1_q2_y = -w_a1_q1_x + v_a1_q1_y;
+    let v_a1_q2_x = c_a1_q2 * t20 - v_a1_q1_z * s_a1_q2;
+    let v_a1_q2_z = s_a1_q2 * t20 + v_a1_q1_z * c_a1_q2;
+    let t21 = c_roll * c_pitch * s_a1_q2;
+    let t22 = c_roll * c_pitch * c_a1_q2;
+    let t23 = -t21 + t18 * c_a1_q2;
+    let t24 = t22 + t18 * s_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = t26 - t27 + a1_q2_dot + a1_q3_dot;
-    let t48 = -t26 + t27 - a1_q2_dot + t42 + t43;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t48;
-    let t49 = t45 * c_a1_q3 - t47 * s_a1_q3;
-    let t50 = t45 * s_a1_q3 + t47 * c_a1_q3;
-    let t51 = t12 - t13 + t18 + t19;
-    let v_a2_q1_z = t14 + t15 - t20 - t21;
+    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+    let t25 = -w_a1_q2_y + v_a1_q2_z;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t25;
+    let t26 = t23 * c_a1_q3 - t24 * s_a1_q3;
+    let t27 = t23 * s_a1_q3 + t24 * c_a1_q3;
+    let t28 = v_platform_x + (t11 + t10);
+    let v_a2_q1_z = v_platform_z + (-t12 - t13);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t52 = w_platform_x * c_a2_q1;
-    let t53 = w_platform_y * s_a2_q1;
-    let w_a2_q1_x = t52 + t53;
-    let t54 = w_platform_y * c_a2_q1;
-    let t55 = w_platform_x * s_a2_q1;
-    let w_a2_q1_y = t54 - t55;
-    let w_a2_q1_z = t10 + t11 + a2_q1_dot;
-    let t56 = t51 * c_a2_q1;
-    let t57 = t23 * s_a2_q1;
-    let t58 = t23 * c_a2_q1;
-    let t59 = t51 * s_a2_q1;
-    let t60 = c_roll * s_pitch * c_a2_q1;
-    let t61 = s_roll * s_a2_q1;
-    let t62 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
-    let t63 = c_roll * s_pitch * s_a2_q1;
-    let t64 = s_roll * c_a2_q1;
-    let t65 = -t60 + t61;
-    let t66 = t63 + t64;
+    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let v_a2_q1_x = t28 * c_a2_q1 + t15 * s_a2_q1;
+    let v_a2_q1_y = t15 * c_a2_q1 - t28 * s_a2_q1;
+    let t29 = c_roll * s_pitch * c_a2_q1;
+    let t30 = 9.81 * t29 - 9.81 * s_roll * s_a2_q1;
+    let t31 = -t29 + s_roll * s_a2_q1;
+    let t32 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let t67 = w_a2_q1_x * s_a2_q2;
-    let t68 = w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_z = t67 + t68;
-    let w_a2_q2_y = t54 - t55 + a2_q2_dot;
-    let t69 = t54 - t55 + t56 + t57;
-    let v_a2_q2_x = c_a2_q2 * t69 - v_a2_q1_z * s_a2_q2;
-    let t70 = s_a2_q2 * t69;
-    let t71 = v_a2_q1_z * c_a2_q2;
-    let t72 = c_roll * c_pitch * c_a2_q2;
-    let t73 = -c_roll * c_pitch * s_a2_q2 + t65 * c_a2_q2;
-    let t74 = t65 * s_a2_q2;
-    let t75 = t72 + t74;
+    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t33 = w_a2_q1_y + v_a2_q1_x;
+    let v_a2_q2_y = -w_a2_q1_x + v_a2_q1_y;
+    let v_a2_q2_x = c_a2_q2 * t33 - v_a2_q1_z * s_a2_q2;
+    let v_a2_q2_z = s_a2_q2 * t33 + v_a2_q1_z * c_a2_q2;
+    let t34 = c_roll * c_pitch * s_a2_q2;
+    let t35 = c_roll * c_pitch * c_a2_q2;
+    let t36 = -t34 + t31 * c_a2_q2;
+    let t37 = t35 + t31 * s_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = t54 - t55 + a2_q2_dot + a2_q3_dot;
-    let t76 = -t54 + t55 - a2_q2_dot + t70 + t71;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t76;
-    let t77 = t73 * c_a2_q3 - t75 * s_a2_q3;
-    let t78 = t73 * s_a2_q3 + t75 * c_a2_q3;
-    let t79 = 0.5 * w_a1_q1_y + t28 + t29;
-    let t80 = -0.5 * w_a1_q1_x + t30 - t31;
-    let t81 = -t24 - t25 + t30 - t31 + 0.5 * w_a1_q2_z;
-    let t82 = -0.5 * w_a1_q2_y + t42 + t43;
-    let t83 = -t24 - t25 + t30 - t31 + t39 + t40 + 0.5 * w_a1_q3_z;
-    let t84 = -0.5 * w_a1_q3_y + v_a1_q2_x * s_a1_q3 + c_a1_q3 * t48;
-    let t85 = 0.5 * w_a2_q1_y + t56 + t57;
-    let t86 = -0.5 * w_a2_q1_x + t58 - t59;
-    let t87 = -t52 - t53 + t58 - t59 + 0.5 * w_a2_q2_z;
-    let t88 = -0.5 * w_a2_q2_y + t70 + t71;
-    let t89 = -t52 - t53 + t58 - t59 + t67 + t68 + 0.5 * w_a2_q3_z;
-    let t90 = -0.5 * w_a2_q3_y + v_a2_q2_x * s_a2_q3 + c_a2_q3 * t76;
-    let t91 = c_roll * pitch_dot * c_pitch;
-    let t92 = roll_dot * s_roll * s_pitch;
-    let t93 = 0.5 * roll_dot * c_roll;
-    let t94 = 0.1 * roll_dot * s_roll * c_pitch;
-    let t95 = 0.1 * c_roll * pitch_dot * s_pitch;
-    let t96 = 5.0 * w_a2_q3_y;
-    let t97 = 50.0 * t89;
-    let t98 = 5.0 * w_a2_q2_y;
-    let t99 = 50.0 * t87;
-    let t100 = 8.0 * w_a2_q1_y;
-    let t101 = 80.0 * v_a2_q1_z;
-    let t102 = 80.0 * t86;
-    let t103 = 40.0 * t85;
-    let t104 = 5.0 * w_a1_q3_y;
-    let t105 = 50.0 * t83;
-    let t106 = 5.0 * w_a1_q2_y;
-    let t107 = 50.0 * t81;
-    let t108 = 8.0 * w_a1_q1_y;
-    let t109 = 80.0 * v_a1_q1_z;
-    let t110 = 80.0 * t80;
-    let t111 = 40.0 * t79;
-    let t112 = 270.0 * w_platform_x;
-    let t113 = 3000.0 * (t12 - t13);
-    let t114 = 50.0 * c_a2_q3 * t90;
-    let t115 = 50.0 * s_a2_q3 * v_a2_q3_x;
-    let t116 = 25.0 * t90;
-    let t117 = 5.0 * w_a2_q3_z + 25.0 * t89;
-    let t118 = 50.0 * t88 + t114 - t115;
-    let t119 = c_a2_q2 * t118;
-    let t120 = s_a2_q2 * t118;
-    let t121 = 50.0 * v_a2_q2_x + 50.0 * s_a2_q3 * t90 + 50.0 * c_a2_q3 * v_a2_q3_x;
-    let t122 = c_a2_q2 * t121;
-    let t123 = 25.0 * t88;
-    let t124 = t97 + 5.0 * w_a2_q2_z + 25.0 * t87 + c_a2_q3 * t117;
-    let t125 = -t102 - t99 - t97;
-    let t126 = s_a2_q1 * t125;
-    let t127 = t102 + t99 + t97;
-    let t128 = c_a2_q1 * t127;
-    let t129 = 80.0 * t85 + t120 + t122;
-    let t130 = s_a2_q1 * t129;
-    let t131 = c_a2_q1 * t129;
-    let t132 = t114 - t115 - (t96 - t116) - (t120 + t122) - (t98 - t123) - (t100 + t103);
-    let t133 = s_a2_q1 * t132;
-    let t134 = t96 + t98 + t100 + t103 - (t114 - t115) - t116 + t120 + t122 - t123;
-    let t135 = -t99 - t97 + 8.0 * w_a2_q1_x + s_a2_q2 * t124 + c_a2_q2 * s_a2_q3 * t117
-        - 40.0 * t86;
-    let t136 = c_a2_q1 * t135;
-    let t137 = s_a2_q2 * t121;
-    let t138 = t101 + t119 - t137;
-    let t139 = 50.0 * c_a1_q3 * t84;
-    let t140 = 50.0 * s_a1_q3 * v_a1_q3_x;
-    let t141 = 25.0 * t84;
-    let t142 = 5.0 * w_a1_q3_z + 25.0 * t83;
-    let t143 = 50.0 * t82 + t139 - t140;
-    let t144 = c_a1_q2 * t143;
-    let t145 = s_a1_q2 * t143;
-    let t146 = 50.0 * v_a1_q2_x + 50.0 * s_a1_q3 * t84 + 50.0 * c_a1_q3 * v_a1_q3_x;
-    let t147 = c_a1_q2 * t146;
-    let t148 = 25.0 * t82;
-    let t149 = t105 + 5.0 * w_a1_q2_z + 25.0 * t81 + c_a1_q3 * t142;
-    let t150 = -t110 - t107 - t105;
-    let t151 = s_a1_q1 * t150;
-    let t152 = t110 + t107 + t105;
-    let t153 = c_a1_q1 * t152;
-    let t154 = 80.0 * t79 + t145 + t147;
-    let t155 = s_a1_q1 * t154;
-    let t156 = c_a1_q1 * t154;
-    let t157 = t139 - t140 - (t104 - t141) - (t145 + t147) - (t106 - t148)
-        - (t108 + t111);
-    let t158 = s_a1_q1 * t157;
-    let t159 = t104 + t106 + t108 + t111 - (t139 - t140) - t141 + t145 + t147 - t148;
-    let t160 = -t107 - t105 + 8.0 * w_a1_q1_x + s_a1_q2 * t149 + c_a1_q2 * s_a1_q3 * t142
-        - 40.0 * t80;
-    let t161 = c_a1_q1 * t160;
-    let t162 = s_a1_q2 * t146;
-    let t163 = t128 + t130 + t153 + t155;
-    let t164 = t151 + t156;
-    let t165 = 0.25 * (t109 - t138 + t144 - t162);
-    let t166 = 3000.0 * (t14 + t15) + t101 + t109 + t119 - t137 + t144 - t162;
-    let t167 = -t113 - (t126 + t131) - t164;
-    let t168 = t113 + t126 + t131 + t151 + t156;
-    let p_pitch = 1050.0 * w_platform_y + c_a2_q1 * t134 + s_a2_q1 * t135
-        + c_a1_q1 * t159 + s_a1_q1 * t160 + 0.5 * (-t138 - (t109 + t144 - t162))
-        + 0.1 * (t126 + t131 + t151 + t156);
-    let t169 = 1300.0 * w_platform_z + c_a2_q2 * t124 - s_a2_q2 * s_a2_q3 * t117
-        + c_a1_q2 * t149 - s_a1_q2 * s_a1_q3 * t142 + 0.5 * t163
-        + 0.25 * (t126 + t131 - t164);
-    let t170 = 0.1 * t163;
-    let t171 = t112 + t133 + t136 + t158 + t161 - t170 + t165;
-    let t172 = t112 + t133 + t136 + t158 + t161 + t165 - t170;
-    let t173 = c_pitch * t166 + s_pitch * t167;
-    let t174 = 3000.0 * (t2 + t3) + t128 + t130 + t153 + t155;
-    let t175 = c_roll * t174 - s_roll * t173;
-    let t176 = s_pitch * t166 + c_pitch * t168;
-    let t177 = t5 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t178 = s_a2_q2 * t177 + t6 * c_a2_q2;
-    let t179 = c_a2_q2 * t177 - t6 * s_a2_q2;
-    let t180 = s_a2_q3 * t179 + c_a2_q3 * t178;
-    let t181 = c_a2_q3 * t179 - s_a2_q3 * t178;
-    let t182 = 50.0 * t178 + 50.0 * c_a2_q3 * t180 - 50.0 * s_a2_q3 * t181;
-    let t183 = 50.0 * t179 + 50.0 * s_a2_q3 * t180 + 50.0 * c_a2_q3 * t181;
-    let t184 = t5 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t185 = s_a1_q2 * t184 + t6 * c_a1_q2;
-    let t186 = c_a1_q2 * t184 - t6 * s_a1_q2;
-    let t187 = s_a1_q3 * t186 + c_a1_q3 * t185;
-    let t188 = c_a1_q3 * t186 - s_a1_q3 * t185;
-    let t189 = 50.0 * t185 + 50.0 * c_a1_q3 * t187 - 50.0 * s_a1_q3 * t188;
-    let t190 = 50.0 * t186 + 50.0 * s_a1_q3 * t187 + 50.0 * c_a1_q3 * t188;
-    let t191 = 3160.0 * t6 + c_a2_q2 * t182 - s_a2_q2 * t183 + c_a1_q2 * t189
-        - s_a1_q2 * t190;
-    let t192 = 3000.0 * t5;
-    let t193 = -s_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
-    let t194 = 80.0 * t177 + s_a2_q2 * t182 + c_a2_q2 * t183;
-    let t195 = c_a2_q1 * t194;
-    let t196 = -s_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
-    let t197 = 80.0 * t184 + s_a1_q2 * t189 + c_a1_q2 * t190;
-    let t198 = c_a1_q1 * t197;
-    let t199 = 180.0 * s_a2_q1 * t193;
-    let t200 = 180.0 * s_a1_q1 * t196;
-    let t201 = t7 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t202 = s_a2_q2 * t201 + t8 * c_a2_q2;
-    let t203 = c_a2_q2 * t201 - t8 * s_a2_q2;
-    let t204 = s_a2_q3 * t203 + c_a2_q3 * t202;
-    let t205 = c_a2_q3 * t203 - s_a2_q3 * t202;
-    let t206 = 50.0 * t202 + 50.0 * c_a2_q3 * t204 - 50.0 * s_a2_q3 * t205;
-    let t207 = 50.0 * t203 + 50.0 * s_a2_q3 * t204 + 50.0 * c_a2_q3 * t205;
-    let t208 = t7 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t209 = s_a1_q2 * t208 + t8 * c_a1_q2;
-    let t210 = c_a1_q2 * t208 - t8 * s_a1_q2;
-    let t211 = s_a1_q3 * t210 + c_a1_q3 * t209;
-    let t212 = c_a1_q3 * t210 - s_a1_q3 * t209;
-    let t213 = 50.0 * t209 + 50.0 * c_a1_q3 * t211 - 50.0 * s_a1_q3 * t212;
-    let t214 = 50.0 * t210 + 50.0 * s_a1_q3 * t211 + 50.0 * c_a1_q3 * t212;
-    let t215 = 3160.0 * t8 + c_a2_q2 * t206 - s_a2_q2 * t207 + c_a1_q2 * t213
-        - s_a1_q2 * t214;
-    let t216 = 3000.0 * t7;
-    let t217 = c_yaw * c_roll * c_a2_q1 - t7 * s_a2_q1;
-    let t218 = 80.0 * t201 + s_a2_q2 * t206 + c_a2_q2 * t207;
-    let t219 = c_a2_q1 * t218;
-    let t220 = c_yaw * c_roll * c_a1_q1 - t7 * s_a1_q1;
-    let t221 = 80.0 * t208 + s_a1_q2 * t213 + c_a1_q2 * t214;
-    let t222 = c_a1_q1 * t221;
-    let t223 = 180.0 * s_a2_q1 * t217;
-    let t224 = 180.0 * s_a1_q1 * t220;
-    let t225 = s_pitch * t215 + c_pitch * (t216 - t223 + t219 - t224 + t222);
-    let t226 = c_roll
-        * (3000.0 * c_yaw * c_roll + 180.0 * c_a2_q1 * t217 + s_a2_q1 * t218
-            + 180.0 * c_a1_q1 * t220 + s_a1_q1 * t221)
-        - s_roll * (c_pitch * t215 + s_pitch * (-t216 - t219 - t222 + t223 + t224));
-    let t227 = 50.0 * t75 + 50.0 * c_a2_q3 * t78 - 50.0 * s_a2_q3 * t77;
-    let t228 = 50.0 * t73 + 50.0 * s_a2_q3 * t78 + 50.0 * c_a2_q3 * t77;
-    let t229 = 50.0 * t47 + 50.0 * c_a1_q3 * t50 - 50.0 * s_a1_q3 * t49;
-    let t230 = 50.0 * t45 + 50.0 * s_a1_q3 * t50 + 50.0 * c_a1_q3 * t49;
-    let t231 = 3160.0 * c_roll * c_pitch + c_a2_q2 * t227 - s_a2_q2 * t228
-        + c_a1_q2 * t229 - s_a1_q2 * t230;
-    let t232 = 80.0 * t65 + s_a2_q2 * t227 + c_a2_q2 * t228;
-    let t233 = c_a2_q1 * t232;
-    let t234 = 80.0 * t37 + s_a1_q2 * t229 + c_a1_q2 * t230;
-    let t235 = c_a1_q1 * t234;
-    let t236 = 3000.0 * c_roll * s_pitch;
-    let t237 = 180.0 * s_a2_q1 * t66;
-    let t238 = 180.0 * s_a1_q1 * t38;
-    let t239 = s_pitch * t231 + c_pitch * (-t236 - t237 + t233 - t238 + t235);
-    let t240 = 3000.0 * s_roll + 180.0 * c_a2_q1 * t66 + s_a2_q1 * t232
-        + 180.0 * c_a1_q1 * t38 + s_a1_q1 * t234;
-    let t241 = c_pitch * t231 + s_pitch * (t236 - t233 - t235 + t237 + t238);
-    let t242 = c_roll * t240 - s_roll * t241;
-    let t243 = 0.25 * c_roll * s_pitch;
-    let t244 = -t16 + t243;
-    let t245 = 80.0 * t244;
-    let t246 = -t16 - t243;
-    let t247 = 80.0 * t246;
-    let t248 = 0.5 * t66;
-    let t249 = 0.1 * s_roll;
-    let t250 = 0.25 * c_roll * c_pitch;
-    let t251 = t249 + t250;
-    let t252 = c_a2_q1 * t251;
-    let t253 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
-    let t254 = s_a2_q1 * t253;
-    let t255 = t63 + t64 + t252 + t254;
-    let t256 = s_a2_q2 * t255;
-    let t257 = c_a2_q2 * t244;
-    let t258 = -t248 + t256 + t257;
-    let t259 = c_a2_q2 * t255 - s_a2_q2 * t244;
-    let t260 = -t63 - t64 + t256 + t257;
-    let t261 = -t248 + s_a2_q3 * t259 + c_a2_q3 * t260;
-    let t262 = 50.0 * c_a2_q3 * t261;
-    let t263 = c_a2_q3 * t259 - s_a2_q3 * t260;
-    let t264 = 50.0 * s_a2_q3 * t263;
-    let t265 = 50.0 * t258 + t262 - t264;
-    let t266 = c_a2_q2 * t265;
-    let t267 = 50.0 * t259 + 50.0 * s_a2_q3 * t261 + 50.0 * c_a2_q3 * t263;
-    let t268 = s_a2_q2 * t267;
-    let t269 = 0.5 * t38;
-    let t270 = t249 - t250;
-    let t271 = c_a1_q1 * t270;
-    let t272 = s_a1_q1 * t253;
-    let t273 = t35 + t36 + t271 + t272;
-    let t274 = s_a1_q2 * t273;
-    let t275 = c_a1_q2 * t246;
-    let t276 = -t269 + t274 + t275;
-    let t277 = c_a1_q2 * t273 - s_a1_q2 * t246;
-    let t278 = -t35 - t36 + t274 + t275;
-    let t279 = -t269 + s_a1_q3 * t277 + c_a1_q3 * t278;
-    let t280 = 50.0 * c_a1_q3 * t279;
-    let t281 = c_a1_q3 * t277 - s_a1_q3 * t278;
-    let t282 = 50.0 * s_a1_q3 * t281;
-    let t283 = 50.0 * t276 + t280 - t282;
-    let t284 = c_a1_q2 * t283;
-    let t285 = 50.0 * t277 + 50.0 * s_a1_q3 * t279 + 50.0 * c_a1_q3 * t281;
-    let t286 = s_a1_q2 * t285;
-    let t287 = t245 + t247 + t266 - t268 + t284 - t286;
-    let t288 = c_a2_q1 * t253;
-    let t289 = s_a2_q1 * t251;
-    let t290 = -0.5 * t65 + t288 - t289;
-    let t291 = 80.0 * t290;
-    let t292 = t60 - t61 + 0.5 * t75 + t288 - t289;
-    let t293 = 50.0 * t292;
-    let t294 = t60 - t61 + t72 + t74 + 0.5 * t78 + t288 - t289;
-    let t295 = 50.0 * t294;
-    let t296 = s_a2_q1 * (-t291 - t293 - t295);
-    let t297 = t248 + t252 + t254;
-    let t298 = s_a2_q2 * t265;
-    let t299 = c_a2_q2 * t267;
-    let t300 = 80.0 * t297 + t298 + t299;
-    let t301 = c_a2_q1 * t300;
-    let t302 = c_a1_q1 * t253;
-    let t303 = s_a1_q1 * t270;
-    let t304 = -0.5 * t37 + t302 - t303;
-    let t305 = 80.0 * t304;
-    let t306 = t32 - t33 + 0.5 * t47 + t302 - t303;
-    let t307 = 50.0 * t306;
-    let t308 = t32 - t33 + t44 + t46 + 0.5 * t50 + t302 - t303;
-    let t309 = 50.0 * t308;
-    let t310 = s_a1_q1 * (-t305 - t307 - t309);
-    let t311 = t269 + t271 + t272;
-    let t312 = s_a1_q2 * t283;
-    let t313 = c_a1_q2 * t285;
-    let t314 = 80.0 * t311 + t312 + t313;
-    let t315 = c_a1_q1 * t314;
-    let t316 = t296 + t301 + t310 + t315;
-    let t317 = s_pitch * t287 + c_pitch * t316;
-    let t318 = c_a2_q1 * (t291 + t293 + t295) + s_a2_q1 * t300
-        + c_a1_q1 * (t305 + t307 + t309) + s_a1_q1 * t314;
-    let t319 = c_pitch * t287 + s_pitch * (-t296 - t301 - t310 - t315);
-    let t320 = c_roll * t318 - s_roll * t319;
-    let t321 = 5.0 * t78 + 25.0 * t294;
-    let t322 = 5.0 * t75 + 25.0 * t292 + t295 + c_a2_q3 * t321;
-    let t323 = 5.0 * t50 + 25.0 * t308;
-    let t324 = 5.0 * t47 + 25.0 * t306 + t309 + c_a1_q3 * t323;
-    let t325 = 40.0 * t297;
-    let t326 = 25.0 * t261;
-    let t327 = 25.0 * t258;
-    let t328 = 8.0 * t65 - 40.0 * t290 - t293 - t295 + s_a2_q2 * t322
-        + c_a2_q2 * s_a2_q3 * t321;
-    let t329 = 40.0 * t311;
-    let t330 = 25.0 * t279;
-    let t331 = 25.0 * t276;
-    let t332 = 8.0 * t37 - 40.0 * t304 - t307 - t309 + s_a1_q2 * t324
-        + c_a1_q2 * s_a1_q3 * t323;
-    let t333 = 20.0 * c_pitch;
-    let t334 = c_pitch * s_a2_q1;
-    let t335 = 0.25 * s_pitch * c_a2_q1;
-    let t336 = -0.1 * c_pitch + 0.5 * s_pitch;
-    let t337 = s_a2_q1 * t336;
-    let t338 = -t334 + t335 + t337;
-    let t339 = s_a2_q2 * t338;
-    let t340 = 0.5 * c_pitch * s_a2_q1;
-    let t341 = 0.25 * c_pitch * c_a2_q2;
-    let t342 = t340 + t339 - t341;
-    let t343 = c_a2_q2 * t338 + 0.25 * c_pitch * s_a2_q2;
-    let t344 = t334 + t339 - t341;
-    let t345 = t340 + s_a2_q3 * t343 + c_a2_q3 * t344;
-    let t346 = 50.0 * c_a2_q3 * t345;
-    let t347 = c_a2_q3 * t343 - s_a2_q3 * t344;
-    let t348 = 50.0 * s_a2_q3 * t347;
-    let t349 = 50.0 * t342 + t346 - t348;
-    let t350 = c_a2_q2 * t349;
-    let t351 = 50.0 * t343 + 50.0 * s_a2_q3 * t345 + 50.0 * c_a2_q3 * t347;
-    let t352 = s_a2_q2 * t351;
-    let t353 = c_pitch * s_a1_q1;
-    let t354 = s_a1_q1 * t336;
-    let t355 = 0.25 * s_pitch * c_a1_q1;
-    let t356 = -t353 - t355 + t354;
-    let t357 = s_a1_q2 * t356;
-    let t358 = 0.25 * c_pitch * c_a1_q2;
-    let t359 = 0.5 * c_pitch * s_a1_q1;
-    let t360 = t359 + t357 + t358;
-    let t361 = c_a1_q2 * t356 - 0.25 * c_pitch * s_a1_q2;
-    let t362 = t353 + t357 + t358;
-    let t363 = t359 + s_a1_q3 * t361 + c_a1_q3 * t362;
-    let t364 = 50.0 * c_a1_q3 * t363;
-    let t365 = c_a1_q3 * t361 - s_a1_q3 * t362;
-    let t366 = 50.0 * s_a1_q3 * t365;
-    let t367 = 50.0 * t360 + t364 - t366;
-    let t368 = c_a1_q2 * t367;
-    let t369 = 50.0 * t361 + 50.0 * s_a1_q3 * t363 + 50.0 * c_a1_q3 * t365;
-    let t370 = s_a1_q2 * t369;
-    let t371 = t350 - t352 + t368 - t370;
-    let t372 = c_pitch * c_a2_q1;
-    let t373 = c_a2_q1 * t336;
-    let t374 = 0.25 * s_pitch * s_a2_q1;
-    let t375 = -0.5 * c_pitch * c_a2_q1 + t373 - t374;
-    let t376 = 80.0 * t375;
-    let t377 = c_pitch * c_a2_q1 * s_a2_q2;
-    let t378 = s_pitch * c_a2_q2;
-    let t379 = t377 + t378;
-    let t380 = -t372 + t373 - t374 + 0.5 * t379;
-    let t381 = 50.0 * t380;
-    let t382 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t379;
-    let t383 = -t372 + t373 - t374 + t377 + t378 + 0.5 * t382;
-    let t384 = 50.0 * t383;
-    let t385 = s_a2_q1 * (-t376 - t381 - t384);
-    let t386 = -t340 + t335 + t337;
-    let t387 = s_a2_q2 * t349;
-    let t388 = c_a2_q2 * t351;
-    let t389 = 80.0 * t386 + t387 + t388;
-    let t390 = c_a2_q1 * t389;
-    let t391 = c_pitch * c_a1_q1;
-    let t392 = c_a1_q1 * t336;
-    let t393 = 0.25 * s_pitch * s_a1_q1;
-    let t394 = -0.5 * c_pitch * c_a1_q1 + t392 + t393;
-    let t395 = 80.0 * t394;
-    let t396 = c_pitch * c_a1_q1 * s_a1_q2;
-    let t397 = s_pitch * c_a1_q2;
-    let t398 = t396 + t397;
-    let t399 = -t391 + t392 + t393 + 0.5 * t398;
-    let t400 = 50.0 * t399;
-    let t401 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t398;
-    let t402 = -t391 + t392 + t393 + t396 + t397 + 0.5 * t401;
-    let t403 = 50.0 * t402;
-    let t404 = s_a1_q1 * (-t395 - t400 - t403);
-    let t405 = -t359 - t355 + t354;
-    let t406 = s_a1_q2 * t367;
-    let t407 = c_a1_q2 * t369;
-    let t408 = 80.0 * t405 + t406 + t407;
-    let t409 = c_a1_q1 * t408;
-    let t410 = t385 + t390 + t404 + t409;
-    let t411 = s_pitch * t371 + c_pitch * t410;
-    let t412 = c_a2_q1 * (t376 + t381 + t384) + s_a2_q1 * t389
-        + c_a1_q1 * (t395 + t400 + t403) + s_a1_q1 * t408;
-    let t413 = c_pitch * t371 + s_pitch * (-t385 - t390 - t404 - t409);
-    let t414 = c_roll * t412 - s_roll * t413;
-    let t415 = 5.0 * t382 + 25.0 * t383;
-    let t416 = 5.0 * t379 + 25.0 * t380 + t384 + c_a2_q3 * t415;
-    let t417 = 5.0 * t401 + 25.0 * t402;
-    let t418 = 5.0 * t398 + 25.0 * t399 + t403 + c_a1_q3 * t417;
-    let t419 = 1300.0 * s_pitch + 0.5 * t412 + c_a2_q2 * t416 - s_a2_q2 * s_a2_q3 * t415
-        + c_a1_q2 * t418 - s_a1_q2 * s_a1_q3 * t417 + 0.25 * (t385 + t390 - t404 - t409);
-    let t420 = 40.0 * t386;
-    let t421 = 25.0 * t345;
-    let t422 = 25.0 * t342;
-    let t423 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t375 - t381 - t384 + s_a2_q2 * t416
-        + c_a2_q2 * s_a2_q3 * t415;
-    let t424 = 40.0 * t405;
-    let t425 = 25.0 * t363;
-    let t426 = 25.0 * t360;
-    let t427 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t394 - t400 - t403 + s_a1_q2 * t418
-        + c_a1_q2 * s_a1_q3 * t417;
-    let t428 = 270.0 * c_pitch - 0.1 * t412
-        + s_a2_q1
-            * (t346 - t348 - t387 - t388 - t420 + t421 + t422 + 10.0 * c_pitch * s_a2_q1
-                + 8.0 * c_pitch * s_a2_q1) + c_a2_q1 * t423
-        + s_a1_q1
-            * (t364 - t366 - t406 - t407 - t424 + t425 + t426 + 10.0 * c_pitch * s_a1_q1
-                + 8.0 * c_pitch * s_a1_q1) + c_a1_q1 * t427
-        + 0.25 * (t333 + t333 - t350 + t352 + t368 - t370);
-    let t429 = 0.5 * c_a2_q1;
-    let t430 = 1.1 * c_a2_q1 * s_a2_q2;
-    let t431 = 0.5 * c_a2_q2;
-    let t432 = -t429 - t431 + t430;
-    let t433 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
-    let t434 = -c_a2_q1 - t431 + t430;
-    let t435 = -t429 + s_a2_q3 * t433 + c_a2_q3 * t434;
-    let t436 = 50.0 * c_a2_q3 * t435;
-    let t437 = c_a2_q3 * t433 - s_a2_q3 * t434;
-    let t438 = 50.0 * s_a2_q3 * t437;
-    let t439 = 50.0 * t432 + t436 - t438;
-    let t440 = c_a2_q2 * t439;
-    let t441 = 50.0 * t433 + 50.0 * s_a2_q3 * t435 + 50.0 * c_a2_q3 * t437;
-    let t442 = s_a2_q2 * t441;
-    let t443 = 0.5 * c_a1_q1;
-    let t444 = 1.1 * c_a1_q1 * s_a1_q2;
-    let t445 = 0.5 * c_a1_q2;
-    let t446 = -t443 - t445 + t444;
-    let t447 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
-    let t448 = -c_a1_q1 - t445 + t444;
-    let t449 = -t443 + s_a1_q3 * t447 + c_a1_q3 * t448;
-    let t450 = 50.0 * c_a1_q3 * t449;
-    let t451 = c_a1_q3 * t447 - s_a1_q3 * t448;
-    let t452 = 50.0 * s_a1_q3 * t451;
-    let t453 = 50.0 * t446 + t450 - t452;
-    let t454 = c_a1_q2 * t453;
-    let t455 = 50.0 * t447 + 50.0 * s_a1_q3 * t449 + 50.0 * c_a1_q3 * t451;
-    let t456 = s_a1_q2 * t455;
-    let t457 = t440 - t442 + t454 - t456 - 80.0;
-    let t458 = 1.1 * s_a2_q1;
-    let t459 = -t458 + 0.5 * s_a2_q1 * s_a2_q2;
-    let t460 = 50.0 * t459;
-    let t461 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t462 = -t458 + s_a2_q1 * s_a2_q2 + 0.5 * t461;
-    let t463 = 50.0 * t462;
-    let t464 = 48.0 * s_a2_q1;
-    let t465 = s_a2_q1 * (t464 - t460 - t463);
-    let t466 = s_a2_q2 * t439;
-    let t467 = c_a2_q2 * t441;
-    let t468 = 48.0 * c_a2_q1 + t466 + t467;
-    let t469 = c_a2_q1 * t468;
-    let t470 = 1.1 * s_a1_q1;
-    let t471 = -t470 + 0.5 * s_a1_q1 * s_a1_q2;
-    let t472 = 50.0 * t471;
-    let t473 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t474 = -t470 + s_a1_q1 * s_a1_q2 + 0.5 * t473;
-    let t475 = 50.0 * t474;
-    let t476 = 48.0 * s_a1_q1;
-    let t477 = s_a1_q1 * (t476 - t472 - t475);
-    let t478 = s_a1_q2 * t453;
-    let t479 = c_a1_q2 * t455;
-    let t480 = 48.0 * c_a1_q1 + t478 + t479;
-    let t481 = c_a1_q1 * t480;
-    let t482 = t465 + t469 + t477 + t481;
-    let t483 = s_pitch * t457 + c_pitch * t482;
-    let t484 = c_a2_q1 * (-t464 + t460 + t463) + s_a2_q1 * t468
-        + c_a1_q1 * (-t476 + t472 + t475) + s_a1_q1 * t480;
-    let t485 = c_pitch * t457 + s_pitch * (-t465 - t469 - t477 - t481);
-    let t486 = c_roll * t484 - s_roll * t485;
-    let t487 = 5.0 * t461 + 25.0 * t462;
-    let t488 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t459 + t463 + c_a2_q3 * t487;
-    let t489 = 5.0 * t473 + 25.0 * t474;
-    let t490 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t471 + t475 + c_a1_q3 * t489;
-    let t491 = 0.5 * t484 + c_a2_q2 * t488 - s_a2_q2 * s_a2_q3 * t487 + c_a1_q2 * t490
-        - s_a1_q2 * s_a1_q3 * t489 + 0.25 * (t465 + t469 - t477 - t481);
-    let t492 = 25.0 * t435;
-    let t493 = 25.0 * t432;
-    let t494 = 32.0 * s_a2_q1 - t460 - t463 + s_a2_q2 * t488 + c_a2_q2 * s_a2_q3 * t487;
-    let t495 = 25.0 * t449;
-    let t496 = 25.0 * t446;
-    let t497 = 32.0 * s_a1_q1 - t472 - t475 + s_a1_q2 * t490 + c_a1_q2 * s_a1_q3 * t489;
-    let t498 = 0.1 * t482
-        + c_a2_q1 * (42.0 * c_a2_q1 - t493 - t492 - t436 + t438 + t466 + t467)
-        + s_a2_q1 * t494
-        + c_a1_q1 * (42.0 * c_a1_q1 - t496 - t495 - t450 + t452 + t478 + t479)
-        + s_a1_q1 * t497 + 0.5 * (-t440 + t442 - t454 + t456 + 80.0) + 1050.0;
-    let t499 = -0.1 * t484
-        + s_a2_q1
-            * (-32.0 * c_a2_q1 + t436 - t438 - t466 - t467 - 10.0 * c_a2_q1 + t492
-                + t493) + c_a2_q1 * t494
-        + s_a1_q1
-            * (-32.0 * c_a1_q1 + t450 - t452 - t478 - t479 - 10.0 * c_a1_q1 + t495
-                + t496) + c_a1_q1 * t497 + 0.25 * (-t440 + t442 + t454 - t456);
-    let t500 = 25.0 * c_a1_q2;
-    let t501 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t502 = c_a1_q2 + 0.5 * t501;
+    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+    let t38 = -w_a2_q2_y + v_a2_q2_z;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t38;
+    let t39 = t36 * c_a2_q3 - t37 * s_a2_q3;
+    let t40 = t36 * s_a2_q3 + t37 * c_a2_q3;
+    let t41 = 0.5 * w_a1_q1_y + v_a1_q1_x;
+    let t42 = -0.5 * w_a1_q1_x + v_a1_q1_y;
+    let t43 = 0.5 * w_a1_q2_z + v_a1_q2_y;
+    let t44 = -0.5 * w_a1_q2_y + v_a1_q2_z;
+    let t45 = 0.5 * w_a1_q3_z + (w_a1_q2_z + v_a1_q2_y);
+    let t46 = -0.5 * w_a1_q3_y + (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t25);
+    let t47 = 0.5 * w_a2_q1_y + v_a2_q1_x;
+    let t48 = -0.5 * w_a2_q1_x + v_a2_q1_y;
+    let t49 = 0.5 * w_a2_q2_z + v_a2_q2_y;
+    let t50 = -0.5 * w_a2_q2_y + v_a2_q2_z;
+    let t51 = 0.5 * w_a2_q3_z + (w_a2_q2_z + v_a2_q2_y);
+    let t52 = -0.5 * w_a2_q3_y + (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t38);
+    let t53 = 0.5 * roll_dot * c_roll;
+    let t54 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t55 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t56 = 50.0 * t51;
+    let t57 = 50.0 * t45;
+    let t58 = 50.0 * c_a2_q3 * t52 - 50.0 * s_a2_q3 * v_a2_q3_x;
+    let t59 = 5.0 * w_a2_q3_z + 25.0 * t51;
+    let t60 = 50.0 * t50 + t58;
+    let t61 = 50.0 * v_a2_q2_x + 50.0 * s_a2_q3 * t52 + 50.0 * c_a2_q3 * v_a2_q3_x;
+    let t62 = 50.0 * t49 + t56;
+    let t63 = s_a2_q2 * t60 + c_a2_q2 * t61;
+    let t64 = 5.0 * w_a2_q2_z + 25.0 * t49 + t56 + c_a2_q3 * t59;
+    let t65 = 80.0 * t48 + t62;
+    let t66 = 80.0 * t47 + t63;
+    let t67 = 8.0 * w_a2_q1_y + 40.0 * t47 + t63
+        + (5.0 * w_a2_q2_y - 25.0 * t50 - t58 + (5.0 * w_a2_q3_y - 25.0 * t52));
+    let t68 = 8.0 * w_a2_q1_x - 40.0 * t48 - t62 + s_a2_q2 * t64
+        + c_a2_q2 * s_a2_q3 * t59;
+    let t69 = 80.0 * v_a2_q1_z + c_a2_q2 * t60 - s_a2_q2 * t61;
+    let t70 = c_a2_q1 * t66 - s_a2_q1 * t65;
+    let t71 = 50.0 * c_a1_q3 * t46 - 50.0 * s_a1_q3 * v_a1_q3_x;
+    let t72 = 5.0 * w_a1_q3_z + 25.0 * t45;
+    let t73 = 50.0 * t44 + t71;
+    let t74 = 50.0 * v_a1_q2_x + 50.0 * s_a1_q3 * t46 + 50.0 * c_a1_q3 * v_a1_q3_x;
+    let t75 = 50.0 * t43 + t57;
+    let t76 = s_a1_q2 * t73 + c_a1_q2 * t74;
+    let t77 = 5.0 * w_a1_q2_z + 25.0 * t43 + t57 + c_a1_q3 * t72;
+    let t78 = 80.0 * t42 + t75;
+    let t79 = 80.0 * t41 + t76;
+    let t80 = 8.0 * w_a1_q1_y + 40.0 * t41 + t76
+        + (5.0 * w_a1_q2_y - 25.0 * t44 - t71 + (5.0 * w_a1_q3_y - 25.0 * t46));
+    let t81 = 8.0 * w_a1_q1_x - 40.0 * t42 - t75 + s_a1_q2 * t77
+        + c_a1_q2 * s_a1_q3 * t72;
+    let t82 = 80.0 * v_a1_q1_z + c_a1_q2 * t73 - s_a1_q2 * t74;
+    let t83 = c_a2_q1 * t65 + s_a2_q1 * t66 + c_a1_q1 * t78 + s_a1_q1 * t79;
+    let t84 = c_a1_q1 * t79 - s_a1_q1 * t78;
+    let t85 = 3000.0 * v_platform_z + t69 + t82;
+    let t86 = 3000.0 * v_platform_x + t70 + t84;
+    let p_pitch = 1050.0 * w_platform_y + c_a2_q1 * t67 + s_a2_q1 * t68 + c_a1_q1 * t80
+        + s_a1_q1 * t81 + 0.5 * (-t69 - t82) + 0.1 * (t70 + t84);
+    let t87 = 1300.0 * w_platform_z + (c_a2_q2 * t64 - s_a2_q2 * s_a2_q3 * t59)
+        + (c_a1_q2 * t77 - s_a1_q2 * s_a1_q3 * t72) + 0.5 * t83 + 0.25 * (t70 - t84);
+    let t88 = 270.0 * w_platform_x + c_a2_q1 * t68 + c_a1_q1 * t81 - 0.1 * t83
+        + 0.25 * (-t69 + t82) - s_a2_q1 * t67 - s_a1_q1 * t80;
+    let t89 = c_pitch * t85 - s_pitch * t86;
+    let t90 = 3000.0 * v_platform_y + t83;
+    let t91 = c_roll * t90 - s_roll * t89;
+    let t92 = s_pitch * t85 + c_pitch * t86;
+    let t93 = 80.0 * t4;
+    let t94 = t3 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t95 = s_a2_q2 * t94 + t4 * c_a2_q2;
+    let t96 = c_a2_q2 * t94 - t4 * s_a2_q2;
+    let t97 = s_a2_q3 * t96 + c_a2_q3 * t95;
+    let t98 = c_a2_q3 * t96 - s_a2_q3 * t95;
+    let t99 = 50.0 * t95 + (50.0 * c_a2_q3 * t97 - 50.0 * s_a2_q3 * t98);
+    let t100 = 50.0 * t96 + 50.0 * s_a2_q3 * t97 + 50.0 * c_a2_q3 * t98;
+    let t101 = t3 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t102 = s_a1_q2 * t101 + t4 * c_a1_q2;
+    let t103 = c_a1_q2 * t101 - t4 * s_a1_q2;
+    let t104 = s_a1_q3 * t103 + c_a1_q3 * t102;
+    let t105 = c_a1_q3 * t103 - s_a1_q3 * t102;
+    let t106 = 50.0 * t102 + (50.0 * c_a1_q3 * t104 - 50.0 * s_a1_q3 * t105);
+    let t107 = 50.0 * t103 + 50.0 * s_a1_q3 * t104 + 50.0 * c_a1_q3 * t105;
+    let t108 = 3000.0 * t4 + (t93 + c_a2_q2 * t99 - s_a2_q2 * t100)
+        + (t93 + c_a1_q2 * t106 - s_a1_q2 * t107);
+    let t109 = 80.0 * t94 + (s_a2_q2 * t99 + c_a2_q2 * t100);
+    let t110 = -s_yaw * c_roll * c_a2_q1 - t3 * s_a2_q1;
+    let t111 = 80.0 * t101 + (s_a1_q2 * t106 + c_a1_q2 * t107);
+    let t112 = -s_yaw * c_roll * c_a1_q1 - t3 * s_a1_q1;
+    let t113 = 3000.0 * t3 + (c_a2_q1 * t109 - 180.0 * s_a2_q1 * t110)
+        + (c_a1_q1 * t111 - 180.0 * s_a1_q1 * t112);
+    let t114 = 80.0 * t6;
+    let t115 = t5 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t116 = s_a2_q2 * t115 + t6 * c_a2_q2;
+    let t117 = c_a2_q2 * t115 - t6 * s_a2_q2;
+    let t118 = s_a2_q3 * t117 + c_a2_q3 * t116;
+    let t119 = c_a2_q3 * t117 - s_a2_q3 * t116;
+    let t120 = 50.0 * t116 + (50.0 * c_a2_q3 * t118 - 50.0 * s_a2_q3 * t119);
+    let t121 = 50.0 * t117 + 50.0 * s_a2_q3 * t118 + 50.0 * c_a2_q3 * t119;
+    let t122 = t5 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t123 = s_a1_q2 * t122 + t6 * c_a1_q2;
+    let t124 = c_a1_q2 * t122 - t6 * s_a1_q2;
+    let t125 = s_a1_q3 * t124 + c_a1_q3 * t123;
+    let t126 = c_a1_q3 * t124 - s_a1_q3 * t123;
+    let t127 = 50.0 * t123 + (50.0 * c_a1_q3 * t125 - 50.0 * s_a1_q3 * t126);
+    let t128 = 50.0 * t124 + 50.0 * s_a1_q3 * t125 + 50.0 * c_a1_q3 * t126;
+    let t129 = 3000.0 * t6 + (t114 + c_a2_q2 * t120 - s_a2_q2 * t121)
+        + (t114 + c_a1_q2 * t127 - s_a1_q2 * t128);
+    let t130 = 80.0 * t115 + (s_a2_q2 * t120 + c_a2_q2 * t121);
+    let t131 = c_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
+    let t132 = 80.0 * t122 + (s_a1_q2 * t127 + c_a1_q2 * t128);
+    let t133 = c_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
+    let t134 = 3000.0 * t5 + (c_a2_q1 * t130 - 180.0 * s_a2_q1 * t131)
+        + (c_a1_q1 * t132 - 180.0 * s_a1_q1 * t133);
+    let t135 = s_pitch * t129 + c_pitch * t134;
+    let t136 = c_roll
+        * (3000.0 * c_yaw * c_roll
+            + (180.0 * c_a2_q1 * t131 + s_a2_q1 * t130 + 180.0 * c_a1_q1 * t133
+                + s_a1_q1 * t132)) - s_roll * (c_pitch * t129 - s_pitch * t134);
+    let t137 = 80.0 * c_roll * c_pitch;
+    let t138 = 50.0 * t37 + (50.0 * c_a2_q3 * t40 - 50.0 * s_a2_q3 * t39);
+    let t139 = 50.0 * t36 + 50.0 * s_a2_q3 * t40 + 50.0 * c_a2_q3 * t39;
+    let t140 = 50.0 * t24 + (50.0 * c_a1_q3 * t27 - 50.0 * s_a1_q3 * t26);
+    let t141 = 50.0 * t23 + 50.0 * s_a1_q3 * t27 + 50.0 * c_a1_q3 * t26;
+    let t142 = 3000.0 * c_roll * c_pitch + (t137 + c_a2_q2 * t138 - s_a2_q2 * t139)
+        + (t137 + c_a1_q2 * t140 - s_a1_q2 * t141);
+    let t143 = 80.0 * t31 + (s_a2_q2 * t138 + c_a2_q2 * t139);
+    let t144 = 80.0 * t18 + (s_a1_q2 * t140 + c_a1_q2 * t141);
+    let t145 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t143 - 180.0 * s_a2_q1 * t32)
+        + (c_a1_q1 * t144 - 180.0 * s_a1_q1 * t19);
+    let t146 = s_pitch * t142 + c_pitch * t145;
+    let t147 = 3000.0 * s_roll
+        + (180.0 * c_a2_q1 * t32 + s_a2_q1 * t143 + 180.0 * c_a1_q1 * t19
+            + s_a1_q1 * t144);
+    let t148 = c_pitch * t142 - s_pitch * t145;
+    let t149 = c_roll * t147 - s_roll * t148;
+    let t150 = 0.25 * c_roll * s_pitch;
+    let t151 = -t8 + t150;
+    let t152 = 0.5 * t32;
+    let t153 = 0.25 * c_roll * c_pitch;
+    let t154 = 0.1 * s_roll;
+    let t155 = t154 + t153;
+    let t156 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
+    let t157 = c_a2_q1 * t155 + s_a2_q1 * t156;
+    let t158 = t32 + t157;
+    let t159 = s_a2_q2 * t158 + c_a2_q2 * t151;
+    let t160 = -t152 + t159;
+    let t161 = c_a2_q2 * t158 - s_a2_q2 * t151;
+    let t162 = -t32 + t159;
+    let t163 = -t152 + (s_a2_q3 * t161 + c_a2_q3 * t162);
+    let t164 = c_a2_q3 * t161 - s_a2_q3 * t162;
+    let t165 = 50.0 * c_a2_q3 * t163 - 50.0 * s_a2_q3 * t164;
+    let t166 = 50.0 * t160 + t165;
+    let t167 = 50.0 * t161 + 50.0 * s_a2_q3 * t163 + 50.0 * c_a2_q3 * t164;
+    let t168 = 80.0 * t151 + c_a2_q2 * t166 - s_a2_q2 * t167;
+    let t169 = -t8 - t150;
+    let t170 = 0.5 * t19;
+    let t171 = t154 - t153;
+    let t172 = c_a1_q1 * t171 + s_a1_q1 * t156;
+    let t173 = t19 + t172;
+    let t174 = s_a1_q2 * t173 + c_a1_q2 * t169;
+    let t175 = -t170 + t174;
+    let t176 = c_a1_q2 * t173 - s_a1_q2 * t169;
+    let t177 = -t19 + t174;
+    let t178 = -t170 + (s_a1_q3 * t176 + c_a1_q3 * t177);
+    let t179 = c_a1_q3 * t176 - s_a1_q3 * t177;
+    let t180 = 50.0 * c_a1_q3 * t178 - 50.0 * s_a1_q3 * t179;
+    let t181 = 50.0 * t175 + t180;
+    let t182 = 50.0 * t176 + 50.0 * s_a1_q3 * t178 + 50.0 * c_a1_q3 * t179;
+    let t183 = 80.0 * t169 + c_a1_q2 * t181 - s_a1_q2 * t182;
+    let t184 = t168 + t183;
+    let t185 = t152 + t157;
+    let t186 = s_a2_q2 * t166 + c_a2_q2 * t167;
+    let t187 = 80.0 * t185 + t186;
+    let t188 = c_a2_q1 * t156 - s_a2_q1 * t155;
+    let t189 = -0.5 * t31 + t188;
+    let t190 = -t31 + t188;
+    let t191 = 0.5 * t37 + t190;
+    let t192 = 0.5 * t40 + (t37 + t190);
+    let t193 = 50.0 * t192;
+    let t194 = 50.0 * t191 + t193;
+    let t195 = 80.0 * t189 + t194;
+    let t196 = c_a2_q1 * t187 - s_a2_q1 * t195;
+    let t197 = t170 + t172;
+    let t198 = s_a1_q2 * t181 + c_a1_q2 * t182;
+    let t199 = 80.0 * t197 + t198;
+    let t200 = c_a1_q1 * t156 - s_a1_q1 * t171;
+    let t201 = -0.5 * t18 + t200;
+    let t202 = -t18 + t200;
+    let t203 = 0.5 * t24 + t202;
+    let t204 = 0.5 * t27 + (t24 + t202);
+    let t205 = 50.0 * t204;
+    let t206 = 50.0 * t203 + t205;
+    let t207 = 80.0 * t201 + t206;
+    let t208 = c_a1_q1 * t199 - s_a1_q1 * t207;
+    let t209 = t196 + t208;
+    let t210 = s_pitch * t184 + c_pitch * t209;
+    let t211 = c_a2_q1 * t195 + s_a2_q1 * t187 + c_a1_q1 * t207 + s_a1_q1 * t199;
+    let t212 = c_pitch * t184 - s_pitch * t209;
+    let t213 = c_roll * t211 - s_roll * t212;
+    let t214 = 5.0 * t40 + 25.0 * t192;
+    let t215 = 5.0 * t37 + 25.0 * t191 + t193 + c_a2_q3 * t214;
+    let t216 = 5.0 * t27 + 25.0 * t204;
+    let t217 = 5.0 * t24 + 25.0 * t203 + t205 + c_a1_q3 * t216;
+    let t218 = 5.0 * t32;
+    let t219 = 8.0 * t32 + 40.0 * t185 + t186
+        + (t218 - 25.0 * t160 - t165 + (t218 - 25.0 * t163));
+    let t220 = 8.0 * t31 - 40.0 * t189 - t194 + s_a2_q2 * t215
+        + c_a2_q2 * s_a2_q3 * t214;
+    let t221 = 5.0 * t19;
+    let t222 = 8.0 * t19 + 40.0 * t197 + t198
+        + (t221 - 25.0 * t175 - t180 + (t221 - 25.0 * t178));
+    let t223 = 8.0 * t18 - 40.0 * t201 - t206 + s_a1_q2 * t217
+        + c_a1_q2 * s_a1_q3 * t216;
+    let t224 = c_pitch * s_a2_q1;
+    let t225 = -0.1 * c_pitch + 0.5 * s_pitch;
+    let t226 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t225;
+    let t227 = -t224 + t226;
+    let t228 = s_a2_q2 * t227 - 0.25 * c_pitch * c_a2_q2;
+    let t229 = 0.5 * c_pitch * s_a2_q1;
+    let t230 = t229 + t228;
+    let t231 = c_a2_q2 * t227 + 0.25 * c_pitch * s_a2_q2;
+    let t232 = t224 + t228;
+    let t233 = t229 + (s_a2_q3 * t231 + c_a2_q3 * t232);
+    let t234 = c_a2_q3 * t231 - s_a2_q3 * t232;
+    let t235 = 50.0 * c_a2_q3 * t233 - 50.0 * s_a2_q3 * t234;
+    let t236 = 50.0 * t230 + t235;
+    let t237 = 50.0 * t231 + 50.0 * s_a2_q3 * t233 + 50.0 * c_a2_q3 * t234;
+    let t238 = 20.0 * c_pitch;
+    let t239 = -t238 + c_a2_q2 * t236 - s_a2_q2 * t237;
+    let t240 = c_pitch * s_a1_q1;
+    let t241 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t225;
+    let t242 = -t240 + t241;
+    let t243 = s_a1_q2 * t242 + 0.25 * c_pitch * c_a1_q2;
+    let t244 = 0.5 * c_pitch * s_a1_q1;
+    let t245 = t244 + t243;
+    let t246 = c_a1_q2 * t242 - 0.25 * c_pitch * s_a1_q2;
+    let t247 = t240 + t243;
+    let t248 = t244 + (s_a1_q3 * t246 + c_a1_q3 * t247);
+    let t249 = c_a1_q3 * t246 - s_a1_q3 * t247;
+    let t250 = 50.0 * c_a1_q3 * t248 - 50.0 * s_a1_q3 * t249;
+    let t251 = 50.0 * t245 + t250;
+    let t252 = 50.0 * t246 + 50.0 * s_a1_q3 * t248 + 50.0 * c_a1_q3 * t249;
+    let t253 = t238 + c_a1_q2 * t251 - s_a1_q2 * t252;
+    let t254 = t239 + t253;
+    let t255 = -t229 + t226;
+    let t256 = s_a2_q2 * t236 + c_a2_q2 * t237;
+    let t257 = 80.0 * t255 + t256;
+    let t258 = c_a2_q1 * t225 - 0.25 * s_pitch * s_a2_q1;
+    let t259 = -0.5 * c_pitch * c_a2_q1 + t258;
+    let t260 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t261 = -c_pitch * c_a2_q1 + t258;
+    let t262 = 0.5 * t260 + t261;
+    let t263 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t260;
+    let t264 = 0.5 * t263 + (t260 + t261);
+    let t265 = 50.0 * t264;
+    let t266 = 50.0 * t262 + t265;
+    let t267 = 80.0 * t259 + t266;
+    let t268 = c_a2_q1 * t257 - s_a2_q1 * t267;
+    let t269 = -t244 + t241;
+    let t270 = s_a1_q2 * t251 + c_a1_q2 * t252;
+    let t271 = 80.0 * t269 + t270;
+    let t272 = c_a1_q1 * t225 + 0.25 * s_pitch * s_a1_q1;
+    let t273 = -0.5 * c_pitch * c_a1_q1 + t272;
+    let t274 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t275 = -c_pitch * c_a1_q1 + t272;
+    let t276 = 0.5 * t274 + t275;
+    let t277 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t274;
+    let t278 = 0.5 * t277 + (t274 + t275);
+    let t279 = 50.0 * t278;
+    let t280 = 50.0 * t276 + t279;
+    let t281 = 80.0 * t273 + t280;
+    let t282 = c_a1_q1 * t271 - s_a1_q1 * t281;
+    let t283 = t268 + t282;
+    let t284 = s_pitch * t254 + c_pitch * t283;
+    let t285 = c_a2_q1 * t267 + s_a2_q1 * t257 + c_a1_q1 * t281 + s_a1_q1 * t271;
+    let t286 = c_pitch * t254 - s_pitch * t283;
+    let t287 = c_roll * t285 - s_roll * t286;
+    let t288 = 5.0 * t263 + 25.0 * t264;
+    let t289 = 5.0 * t260 + 25.0 * t262 + t265 + c_a2_q3 * t288;
+    let t290 = 5.0 * t277 + 25.0 * t278;
+    let t291 = 5.0 * t274 + 25.0 * t276 + t279 + c_a1_q3 * t290;
+    let t292 = 1300.0 * s_pitch + 0.5 * t285
+        + (c_a2_q2 * t289 - s_a2_q2 * s_a2_q3 * t288)
+        + (c_a1_q2 * t291 - s_a1_q2 * s_a1_q3 * t290) + 0.25 * (t268 - t282);
+    let t293 = 5.0 * c_pitch * s_a2_q1;
+    let t294 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t255 + t256
+        + (-t293 - 25.0 * t230 - t235 + (-t293 - 25.0 * t233));
+    let t295 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t259 - t266 + s_a2_q2 * t289
+        + c_a2_q2 * s_a2_q3 * t288;
+    let t296 = 5.0 * c_pitch * s_a1_q1;
+    let t297 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t269 + t270
+        + (-t296 - 25.0 * t245 - t250 + (-t296 - 25.0 * t248));
+    let t298 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t273 - t280 + s_a1_q2 * t291
+        + c_a1_q2 * s_a1_q3 * t290;
+    let t299 = 270.0 * c_pitch - 0.1 * t285 + c_a2_q1 * t295 + c_a1_q1 * t298
+        + 0.25 * (-t239 + t253) - s_a2_q1 * t294 - s_a1_q1 * t297;
+    let t300 = 0.5 * c_a2_q1;
+    let t301 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
+    let t302 = -t300 + t301;
+    let t303 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
+    let t304 = -c_a2_q1 + t301;
+    let t305 = -t300 + (s_a2_q3 * t303 + c_a2_q3 * t304);
+    let t306 = c_a2_q3 * t303 - s_a2_q3 * t304;
+    let t307 = 50.0 * c_a2_q3 * t305 - 50.0 * s_a2_q3 * t306;
+    let t308 = 50.0 * t302 + t307;
+    let t309 = 50.0 * t303 + 50.0 * s_a2_q3 * t305 + 50.0 * c_a2_q3 * t306;
+    let t310 = c_a2_q2 * t308 - s_a2_q2 * t309 - 40.0;
+    let t311 = 0.5 * c_a1_q1;
+    let t312 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
+    let t313 = -t311 + t312;
+    let t314 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
+    let t315 = -c_a1_q1 + t312;
+    let t316 = -t311 + (s_a1_q3 * t314 + c_a1_q3 * t315);
+    let t317 = c_a1_q3 * t314 - s_a1_q3 * t315;
+    let t318 = 50.0 * c_a1_q3 * t316 - 50.0 * s_a1_q3 * t317;
+    let t319 = 50.0 * t313 + t318;
+    let t320 = 50.0 * t314 + 50.0 * s_a1_q3 * t316 + 50.0 * c_a1_q3 * t317;
+    let t321 = c_a1_q2 * t319 - s_a1_q2 * t320 - 40.0;
+    let t322 = t310 + t321;
+    let t323 = s_a2_q2 * t308 + c_a2_q2 * t309;
+    let t324 = 48.0 * c_a2_q1 + t323;
+    let t325 = 1.1 * s_a2_q1;
+    let t326 = -t325 + 0.5 * s_a2_q1 * s_a2_q2;
+    let t327 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t328 = 0.5 * t327 + (-t325 + s_a2_q1 * s_a2_q2);
+    let t329 = 50.0 * t328;
+    let t330 = 50.0 * t326 + t329;
+    let t331 = -48.0 * s_a2_q1 + t330;
+    let t332 = c_a2_q1 * t324 - s_a2_q1 * t331;
+    let t333 = s_a1_q2 * t319 + c_a1_q2 * t320;
+    let t334 = 48.0 * c_a1_q1 + t333;
+    let t335 = 1.1 * s_a1_q1;
+    let t336 = -t335 + 0.5 * s_a1_q1 * s_a1_q2;
+    let t337 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t338 = 0.5 * t337 + (-t335 + s_a1_q1 * s_a1_q2);
+    let t339 = 50.0 * t338;
+    let t340 = 50.0 * t336 + t339;
+    let t341 = -48.0 * s_a1_q1 + t340;
+    let t342 = c_a1_q1 * t334 - s_a1_q1 * t341;
+    let t343 = t332 + t342;
+    let t344 = s_pitch * t322 + c_pitch * t343;
+    let t345 = c_a2_q1 * t331 + s_a2_q1 * t324 + c_a1_q1 * t341 + s_a1_q1 * t334;
+    let t346 = c_pitch * t322 - s_pitch * t343;
+    let t347 = c_roll * t345 - s_roll * t346;
+    let t348 = 5.0 * t327 + 25.0 * t328;
+    let t349 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t326 + t329 + c_a2_q3 * t348;
+    let t350 = 5.0 * t337 + 25.0 * t338;
+    let t351 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t336 + t339 + c_a1_q3 * t350;
+    let t352 = 0.5 * t345 + (c_a2_q2 * t349 - s_a2_q2 * s_a2_q3 * t348)
+        + (c_a1_q2 * t351 - s_a1_q2 * s_a1_q3 * t350) + 0.25 * (t332 - t342);
+    let t353 = 5.0 * c_a2_q1;
+    let t354 = 32.0 * c_a2_q1 + t323
+        + (t353 - 25.0 * t302 - t307 + (t353 - 25.0 * t305));
+    let t355 = 32.0 * s_a2_q1 - t330 + s_a2_q2 * t349 + c_a2_q2 * s_a2_q3 * t348;
+    let t356 = 5.0 * c_a1_q1;
+    let t357 = 32.0 * c_a1_q1 + t333
+        + (t356 - 25.0 * t313 - t318 + (t356 - 25.0 * t316));
+    let t358 = 32.0 * s_a1_q1 - t340 + s_a1_q2 * t351 + c_a1_q2 * s_a1_q3 * t350;
+    let t359 = 0.1 * t343 + c_a2_q1 * t354 + s_a2_q1 * t355 + c_a1_q1 * t357
+        + s_a1_q1 * t358 + 0.5 * (-t310 - t321) + 1050.0;
+    let t360 = -0.1 * t345 + c_a2_q1 * t355 + c_a1_q1 * t358 + 0.25 * (-t310 + t321)
+        - s_a2_q1 * t354 - s_a1_q1 * t357;
+    let t361 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t362 = c_a1_q2 + 0.5 * t361;
+    let t363 = 50.0 * t362;
+    let t364 = 25.0 * c_a1_q2 + t363;
+    let t365 = c_pitch * s_a1_q1 * t364;
+    let t366 = s_pitch * s_a1_q1 * t364;
+    let t367 = c_roll * c_a1_q1 * t364 - s_roll * t366;
+    let t368 = 5.0 * t361 + 25.0 * t362;
+    let t369 = 17.5 * c_a1_q2 + t363 + c_a1_q3 * t368;
+    let t370 = c_a1_q2 * t369 - s_a1_q2 * s_a1_q3 * t368;
+    let t371 = 0.25 * s_a1_q1 * t364 + 0.5 * c_a1_q1 * t364 + t370;
+    let t372 = -t364 + s_a1_q2 * t369 + c_a1_q2 * s_a1_q3 * t368;
+    let t373 = -0.1 * s_a1_q1 * t364 + s_a1_q1 * t372;
+    let t374 = -0.1 * c_a1_q1 * t364 + c_a1_q1 * t372;
+    let t375 = -c_a1_q3 - 0.5;
+    let t376 = 50.0 * c_a1_q3 * t375 - 50.0 * s_a1_q3 * s_a1_q3;
+    let t377 = t376 - 25.0;
+    let t378 = 50.0 * s_a1_q3 * t375 + 50.0 * c_a1_q3 * s_a1_q3;
+    let t379 = c_a1_q2 * t377 - s_a1_q2 * t378;
+    let t380 = s_a1_q2 * t377 + c_a1_q2 * t378;
+    let t381 = s_pitch * t379 + c_pitch * c_a1_q1 * t380;
+    let t382 = c_pitch * t379 - s_pitch * c_a1_q1 * t380;
+    let t383 = c_roll * s_a1_q1 * t380 - s_roll * t382;
+    let t384 = -0.25 * c_a1_q1 * t380 + 0.5 * s_a1_q1 * t380;
+    let t385 = -t376 - 25.0 * t375 + 22.5;
+    let t386 = t380 + t385;
+    let t387 = -0.5 * t379 + 0.1 * c_a1_q1 * t380 + c_a1_q1 * t386;
+    let t388 = 0.25 * t379 - 0.1 * s_a1_q1 * t380 - s_a1_q1 * t386;
+    let t389 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t390 = t389 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t391 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t392 = s_pitch * t390 + c_pitch * c_a1_q1 * t391;
+    let t393 = c_pitch * t390 - s_pitch * c_a1_q1 * t391;
+    let t394 = c_roll * s_a1_q1 * t391 - s_roll * t393;
+    let t395 = -0.25 * c_a1_q1 * t391 + 0.5 * s_a1_q1 * t391;
+    let t396 = 25.0 * c_a1_q3;
+    let t397 = t391 + t396 + 17.5;
+    let t398 = -0.5 * t390 + 0.1 * c_a1_q1 * t391 + c_a1_q1 * t397;
+    let t399 = 0.25 * t390 - 0.1 * s_a1_q1 * t391 - s_a1_q1 * t397;
+    let t400 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t401 = c_a2_q2 + 0.5 * t400;
+    let t402 = 50.0 * t401;
+    let t403 = 25.0 * c_a2_q2 + t402;
+    let t404 = c_pitch * s_a2_q1 * t403;
+    let t405 = s_pitch * s_a2_q1 * t403;
+    let t406 = c_roll * c_a2_q1 * t403 - s_roll * t405;
+    let t407 = 5.0 * t400 + 25.0 * t401;
+    let t408 = 17.5 * c_a2_q2 + t402 + c_a2_q3 * t407;
+    let t409 = c_a2_q2 * t408 - s_a2_q2 * s_a2_q3 * t407;
+    let t410 = -0.25 * s_a2_q1 * t403 + 0.5 * c_a2_q1 * t403 + t409;
+    let t411 = -t403 + s_a2_q2 * t408 + c_a2_q2 * s_a2_q3 * t407;
+    let t412 = -0.1 * s_a2_q1 * t403 + s_a2_q1 * t411;
+    let t413 = -0.1 * c_a2_q1 * t403 + c_a2_q1 * t411;
+    let t414 = -c_a2_q3 - 0.5;
+    let t415 = 50.0 * c_a2_q3 * t414 - 50.0 * s_a2_q3 * s_a2_q3;
+    let t416 = t415 - 25.0;
+    let t417 = 50.0 * s_a2_q3 * t414 + 50.0 * c_a2_q3 * s_a2_q3;
+    let t418 = c_a2_q2 * t416 - s_a2_q2 * t417;
+    let t419 = s_a2_q2 * t416 + c_a2_q2 * t417;
+    let t420 = s_pitch * t418 + c_pitch * c_a2_q1 * t419;
+    let t421 = c_pitch * t418 - s_pitch * c_a2_q1 * t419;
+    let t422 = c_roll * s_a2_q1 * t419 - s_roll * t421;
+    let t423 = 0.25 * c_a2_q1 * t419 + 0.5 * s_a2_q1 * t419;
+    let t424 = -t415 - 25.0 * t414 + 22.5;
+    let t425 = t419 + t424;
+    let t426 = -0.5 * t418 + 0.1 * c_a2_q1 * t419 + c_a2_q1 * t425;
+    let t427 = -0.25 * t418 - 0.1 * s_a2_q1 * t419 - s_a2_q1 * t425;
+    let t428 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t429 = t428 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t430 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t431 = s_pitch * t429 + c_pitch * c_a2_q1 * t430;
+    let t432 = c_pitch * t429 - s_pitch * c_a2_q1 * t430;
+    let t433 = c_roll * s_a2_q1 * t430 - s_roll * t432;
+    let t434 = 0.25 * c_a2_q1 * t430 + 0.5 * s_a2_q1 * t430;
+    let t435 = 25.0 * c_a2_q3;
+    let t436 = t430 + t435 + 17.5;
+    let t437 = -0.5 * t429 + 0.1 * c_a2_q1 * t430 + c_a2_q1 * t436;
+    let t438 = -0.25 * t429 - 0.1 * s_a2_q1 * t430 - s_a2_q1 * t436;
+    let t439 = 9000.0 * (hd_rear_right - (z_dot + (-t53 + t54 - t55)));
+    let t440 = 9000.0 * (hd_rear_left - (z_dot + (t53 + t54 - t55)));
+    let t441 = 9000.0 * (hd_front_right - (z_dot + (-t53 - t54 - t55)));
+    let t442 = 9000.0 * (hd_front_left - (z_dot + (t53 - t54 - t55)));
+    let t443 = t442 + t441 + t440 + t439;
+    let t444 = t442 + t441 - t440 - t439;
+    let t445 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
+    let t446 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
+    let t447 = -z_dot * roll_dot * s_roll - (s_roll * t446 + t1 * roll_dot * c_roll);
+    let t448 = (s_pitch * t445 + t0 * pitch_dot * c_pitch)
+        + (c_pitch * t447 - t2 * pitch_dot * s_pitch);
+    let t449 = -roll_dot * pitch_dot * s_pitch
+        - (yaw_dot * c_roll * pitch_dot * c_pitch
+            - yaw_dot * roll_dot * s_roll * s_pitch);
+    let t450 = 0.25 * t449;
+    let t451 = yaw_dot * roll_dot * c_roll;
+    let t452 = 0.5 * t451;
+    let t453 = t448 + (-t450 - t452);
+    let t454 = (c_a2_q1 * t451 - w_platform_y * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t449 + w_platform_x * a2_q1_dot * c_a2_q1);
+    let t455 = 0.5 * t454;
+    let t456 = (c_pitch * t445 - t0 * pitch_dot * s_pitch)
+        - (s_pitch * t447 + t2 * pitch_dot * c_pitch);
+    let t457 = roll_dot * pitch_dot * c_pitch
+        + (-yaw_dot * roll_dot * s_roll * c_pitch
+            - yaw_dot * c_roll * pitch_dot * s_pitch);
+    let t458 = 0.25 * t457;
+    let t459 = 0.1 * t451;
+    let t460 = t456 + (t459 + t458);
+    let t461 = (c_roll * t446 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
+    let t462 = t461 + (-0.1 * t449 + 0.5 * t457);
+    let t463 = (c_a2_q1 * t460 - t28 * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t462 + t15 * a2_q1_dot * c_a2_q1);
+    let t464 = t454 + t463;
+    let t465 = (a2_q2_dot * c_a2_q2 * t33 + s_a2_q2 * t464)
+        + (c_a2_q2 * t453 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t466 = -t455 + t465;
+    let t467 = (c_a2_q2 * t464 - a2_q2_dot * s_a2_q2 * t33)
+        - (s_a2_q2 * t453 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
+    let t468 = -t454 + t465;
+    let t469 = -t455
+        + ((s_a2_q3 * t467 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
+            + (c_a2_q3 * t468 - a2_q3_dot * s_a2_q3 * t38));
+    let t470 = (c_a2_q3 * t467 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
+        - (a2_q3_dot * c_a2_q3 * t38 + s_a2_q3 * t468);
+    let t471 = (-50.0 * a2_q3_dot * s_a2_q3 * t52 + 50.0 * c_a2_q3 * t469)
+        - (50.0 * a2_q3_dot * c_a2_q3 * v_a2_q3_x + 50.0 * s_a2_q3 * t470);
+    let t472 = 50.0 * t466 + t471;
+    let t473 = 50.0 * t467 + (50.0 * a2_q3_dot * c_a2_q3 * t52 + 50.0 * s_a2_q3 * t469)
+        + (-50.0 * a2_q3_dot * s_a2_q3 * v_a2_q3_x + 50.0 * c_a2_q3 * t470);
+    let t474 = 80.0 * t453 + (c_a2_q2 * t472 - a2_q2_dot * s_a2_q2 * t60)
+        - (a2_q2_dot * c_a2_q2 * t61 + s_a2_q2 * t473);
+    let t475 = t448 + (t450 - t452);
+    let t476 = (c_a1_q1 * t451 - w_platform_y * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t449 + w_platform_x * a1_q1_dot * c_a1_q1);
+    let t477 = 0.5 * t476;
+    let t478 = t456 + (t459 - t458);
+    let t479 = (c_a1_q1 * t478 - t14 * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t462 + t15 * a1_q1_dot * c_a1_q1);
+    let t480 = t476 + t479;
+    let t481 = (a1_q2_dot * c_a1_q2 * t20 + s_a1_q2 * t480)
+        + (c_a1_q2 * t475 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t482 = -t477 + t481;
+    let t483 = (c_a1_q2 * t480 - a1_q2_dot * s_a1_q2 * t20)
+        - (s_a1_q2 * t475 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
+    let t484 = -t476 + t481;
+    let t485 = -t477
+        + ((s_a1_q3 * t483 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
+            + (c_a1_q3 * t484 - a1_q3_dot * s_a1_q3 * t25));
+    let t486 = (c_a1_q3 * t483 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
+        - (a1_q3_dot * c_a1_q3 * t25 + s_a1_q3 * t484);
+    let t487 = (-50.0 * a1_q3_dot * s_a1_q3 * t46 + 50.0 * c_a1_q3 * t485)
+        - (50.0 * a1_q3_dot * c_a1_q3 * v_a1_q3_x + 50.0 * s_a1_q3 * t486);
+    let t488 = 50.0 * t482 + t487;
+    let t489 = 50.0 * t483 + (50.0 * a1_q3_dot * c_a1_q3 * t46 + 50.0 * s_a1_q3 * t485)
+        + (-50.0 * a1_q3_dot * s_a1_q3 * v_a1_q3_x + 50.0 * c_a1_q3 * t486);
+    let t490 = 80.0 * t475 + (c_a1_q2 * t488 - a1_q2_dot * s_a1_q2 * t73)
+        - (a1_q2_dot * c_a1_q2 * t74 + s_a1_q2 * t489);
+    let t491 = 3000.0 * t448 + t474 + t490;
+    let t492 = t455 + t463;
+    let t493 = (a2_q2_dot * c_a2_q2 * t60 + s_a2_q2 * t472)
+        + (c_a2_q2 * t473 - a2_q2_dot * s_a2_q2 * t61);
+    let t494 = 80.0 * t492 + t493;
+    let t495 = (c_a2_q1 * t449 - w_platform_x * a2_q1_dot * s_a2_q1)
+        + (s_a2_q1 * t451 + w_platform_y * a2_q1_dot * c_a2_q1);
+    let t496 = (c_a2_q1 * t462 - t15 * a2_q1_dot * s_a2_q1)
+        - (s_a2_q1 * t460 + t28 * a2_q1_dot * c_a2_q1);
+    let t497 = -0.5 * t495 + t496;
+    let t498 = (s_a2_q2 * t495 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
+        + (c_a2_q2 * t457 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
+    let t499 = -t495 + t496;
+    let t500 = 0.5 * t498 + t499;
+    let t501 = (s_a2_q3
+        * ((c_a2_q2 * t495 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
+            - (s_a2_q2 * t457 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
+        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
+        + (c_a2_q3 * t498 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
+    let t502 = 0.5 * t501 + (t498 + t499);
     let t503 = 50.0 * t502;
-    let t504 = -t500 - t503;
-    let t505 = t500 + t503;
-    let t506 = c_roll * c_a1_q1 * t505 + s_roll * s_pitch * s_a1_q1 * t504;
-    let t507 = 5.0 * t501 + 25.0 * t502;
-    let t508 = 17.5 * c_a1_q2 + t503 + c_a1_q3 * t507;
-    let t509 = c_a1_q2 * t508;
-    let t510 = s_a1_q2 * s_a1_q3 * t507;
-    let t511 = -0.25 * s_a1_q1 * t504 + 0.5 * c_a1_q1 * t505 + t509 - t510;
-    let t512 = -t500 - t503 + s_a1_q2 * t508 + c_a1_q2 * s_a1_q3 * t507;
-    let t513 = 0.1 * s_a1_q1 * t504 + s_a1_q1 * t512;
-    let t514 = -0.1 * c_a1_q1 * t505 + c_a1_q1 * t512;
-    let t515 = -c_a1_q3 - 0.5;
-    let t516 = 50.0 * c_a1_q3 * t515;
-    let t517 = 50.0 * s_a1_q3 * s_a1_q3;
-    let t518 = t516 - t517 - 25.0;
-    let t519 = c_a1_q2 * t518;
-    let t520 = 50.0 * s_a1_q3 * t515 + 50.0 * c_a1_q3 * s_a1_q3;
-    let t521 = s_a1_q2 * t520;
-    let t522 = t519 - t521;
-    let t523 = s_a1_q2 * t518;
-    let t524 = c_a1_q2 * t520;
-    let t525 = t523 + t524;
-    let t526 = s_pitch * t522 + c_pitch * c_a1_q1 * t525;
-    let t527 = c_pitch * t522 - s_pitch * c_a1_q1 * t525;
-    let t528 = c_roll * s_a1_q1 * t525 - s_roll * t527;
-    let t529 = -0.25 * c_a1_q1 * t525 + 0.5 * s_a1_q1 * t525;
-    let t530 = 25.0 * t515;
-    let t531 = 0.1 * c_a1_q1 * t525
-        + c_a1_q1 * (-t530 - t516 + t517 + t523 + t524 + 22.5) + 0.5 * (-t519 + t521);
-    let t532 = 0.25 * t522 - 0.1 * s_a1_q1 * t525
-        + s_a1_q1 * (t516 - t517 - t523 - t524 + t530 - 22.5);
-    let t533 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t534 = 25.0 * c_a1_q2 * c_a1_q3;
-    let t535 = t533 - t534;
-    let t536 = 25.0 * c_a1_q2 * s_a1_q3;
-    let t537 = 25.0 * s_a1_q2 * c_a1_q3;
-    let t538 = -t536 - t537;
-    let t539 = s_pitch * t535 + c_pitch * c_a1_q1 * t538;
-    let t540 = c_pitch * t535 - s_pitch * c_a1_q1 * t538;
-    let t541 = c_roll * s_a1_q1 * t538 - s_roll * t540;
-    let t542 = -0.25 * c_a1_q1 * t538 + 0.5 * s_a1_q1 * t538;
-    let t543 = 25.0 * c_a1_q3;
-    let t544 = 0.1 * c_a1_q1 * t538 + c_a1_q1 * (t543 - t536 - t537 + 17.5)
-        + 0.5 * (-t533 + t534);
-    let t545 = 0.25 * t535 - 0.1 * s_a1_q1 * t538
-        + s_a1_q1 * (-t543 + t536 + t537 - 17.5);
-    let t546 = 25.0 * c_a2_q2;
-    let t547 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t548 = c_a2_q2 + 0.5 * t547;
-    let t549 = 50.0 * t548;
-    let t550 = -t546 - t549;
-    let t551 = t546 + t549;
-    let t552 = c_roll * c_a2_q1 * t551 + s_roll * s_pitch * s_a2_q1 * t550;
-    let t553 = 5.0 * t547 + 25.0 * t548;
-    let t554 = 17.5 * c_a2_q2 + t549 + c_a2_q3 * t553;
-    let t555 = c_a2_q2 * t554;
-    let t556 = s_a2_q2 * s_a2_q3 * t553;
-    let t557 = 0.25 * s_a2_q1 * t550 + 0.5 * c_a2_q1 * t551 + t555 - t556;
-    let t558 = -t546 - t549 + s_a2_q2 * t554 + c_a2_q2 * s_a2_q3 * t553;
-    let t559 = 0.1 * s_a2_q1 * t550 + s_a2_q1 * t558;
-    let t560 = -0.1 * c_a2_q1 * t551 + c_a2_q1 * t558;
-    let t561 = -c_a2_q3 - 0.5;
-    let t562 = 50.0 * c_a2_q3 * t561;
-    let t563 = 50.0 * s_a2_q3 * s_a2_q3;
-    let t564 = t562 - t563 - 25.0;
-    let t565 = c_a2_q2 * t564;
-    let t566 = 50.0 * s_a2_q3 * t561 + 50.0 * c_a2_q3 * s_a2_q3;
-    let t567 = s_a2_q2 * t566;
-    let t568 = t565 - t567;
-    let t569 = s_a2_q2 * t564;
-    let t570 = c_a2_q2 * t566;
-    let t571 = t569 + t570;
-    let t572 = s_pitch * t568 + c_pitch * c_a2_q1 * t571;
-    let t573 = c_pitch * t568 - s_pitch * c_a2_q1 * t571;
-    let t574 = c_roll * s_a2_q1 * t571 - s_roll * t573;
-    let t575 = 0.25 * c_a2_q1 * t571 + 0.5 * s_a2_q1 * t571;
-    let t576 = 25.0 * t561;
-    let t577 = -t565 + t567;
-    let t578 = 0.1 * c_a2_q1 * t571
-        + c_a2_q1 * (-t576 - t562 + t563 + t569 + t570 + 22.5) + 0.5 * t577;
-    let t579 = -0.1 * s_a2_q1 * t571 + 0.25 * t577
-        + s_a2_q1 * (t562 - t563 - t569 - t570 + t576 - 22.5);
-    let t580 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t581 = 25.0 * c_a2_q2 * c_a2_q3;
-    let t582 = t580 - t581;
-    let t583 = 25.0 * c_a2_q2 * s_a2_q3;
-    let t584 = 25.0 * s_a2_q2 * c_a2_q3;
-    let t585 = -t583 - t584;
-    let t586 = s_pitch * t582 + c_pitch * c_a2_q1 * t585;
-    let t587 = c_pitch * t582 - s_pitch * c_a2_q1 * t585;
-    let t588 = c_roll * s_a2_q1 * t585 - s_roll * t587;
-    let t589 = 0.25 * c_a2_q1 * t585 + 0.5 * s_a2_q1 * t585;
-    let t590 = 25.0 * c_a2_q3;
-    let t591 = -t580 + t581;
-    let t592 = 0.1 * c_a2_q1 * t585 + c_a2_q1 * (t590 - t583 - t584 + 17.5) + 0.5 * t591;
-    let t593 = -0.1 * s_a2_q1 * t585 + 0.25 * t591
-        + s_a2_q1 * (-t590 + t583 + t584 - 17.5);
-    let t594 = 9000.0 * (-z_dot + hd_rear_right - t91 + t92 + t93 - t94 - t95);
-    let t595 = 9000.0 * (-z_dot + hd_rear_left - t91 + t92 - t93 - t94 - t95);
-    let t596 = 9000.0 * (-z_dot + hd_front_right + t91 - t92 + t93 - t94 - t95);
-    let t597 = 9000.0 * (-z_dot + hd_front_left + t91 - t92 - t93 - t94 - t95);
-    let t598 = -t597 - t596 - t595 - t594;
-    let t599 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t600 = s_pitch * t599;
-    let t601 = t0 * pitch_dot * c_pitch;
-    let t602 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t603 = -z_dot * roll_dot * s_roll - s_roll * t602 - t1 * roll_dot * c_roll;
-    let t604 = c_pitch * t603;
-    let t605 = t4 * pitch_dot * s_pitch;
-    let t606 = -roll_dot * pitch_dot * s_pitch - yaw_dot * c_roll * pitch_dot * c_pitch
-        + yaw_dot * roll_dot * s_roll * s_pitch;
-    let t607 = 0.25 * t606;
-    let t608 = 0.5 * yaw_dot * roll_dot * c_roll;
-    let t609 = t600 + t601 + t604 - t605 - t607 - t608;
-    let t610 = 80.0 * t609;
-    let t611 = t600 + t601 + t604 - t605 + t607 - t608;
-    let t612 = 80.0 * t611;
-    let t613 = yaw_dot * roll_dot * c_roll * c_a2_q1;
-    let t614 = w_platform_y * a2_q1_dot * s_a2_q1;
-    let t615 = s_a2_q1 * t606;
-    let t616 = w_platform_x * a2_q1_dot * c_a2_q1;
-    let t617 = t613 - t614 - t615 - t616;
-    let t618 = 0.5 * t617;
-    let t619 = a2_q2_dot * c_a2_q2 * t69;
-    let t620 = c_pitch * t599;
-    let t621 = t0 * pitch_dot * s_pitch;
-    let t622 = s_pitch * t603;
-    let t623 = t4 * pitch_dot * c_pitch;
-    let t624 = 0.1 * yaw_dot * roll_dot * c_roll;
-    let t625 = roll_dot * pitch_dot * c_pitch - yaw_dot * roll_dot * s_roll * c_pitch
-        - yaw_dot * c_roll * pitch_dot * s_pitch;
-    let t626 = 0.25 * t625;
-    let t627 = t624 + t620 - t621 - t622 - t623 + t626;
-    let t628 = c_a2_q1 * t627;
-    let t629 = t51 * a2_q1_dot * s_a2_q1;
-    let t630 = c_roll * t602;
-    let t631 = t1 * roll_dot * s_roll;
-    let t632 = z_dot * roll_dot * c_roll;
-    let t633 = -0.1 * t606 + 0.5 * t625 + t630 - t631 + t632;
-    let t634 = s_a2_q1 * t633;
-    let t635 = t23 * a2_q1_dot * c_a2_q1;
-    let t636 = t613 - t614 - t615 - t616 + t628 - t629 + t634 + t635;
-    let t637 = s_a2_q2 * t636;
-    let t638 = c_a2_q2 * t609;
-    let t639 = v_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t640 = -t618 + t619 + t637 + t638 - t639;
-    let t641 = c_a2_q2 * t636 - a2_q2_dot * s_a2_q2 * t69 - s_a2_q2 * t609
-        - v_a2_q1_z * a2_q2_dot * c_a2_q2;
-    let t642 = -t613 + t614 + t615 + t616 + t619 + t637 + t638 - t639;
-    let t643 = -t618 + s_a2_q3 * t641 + v_a2_q2_x * a2_q3_dot * c_a2_q3 + c_a2_q3 * t642
-        - a2_q3_dot * s_a2_q3 * t76;
-    let t644 = 50.0 * c_a2_q3 * t643;
-    let t645 = 50.0 * a2_q3_dot * s_a2_q3 * t90;
-    let t646 = 50.0 * a2_q3_dot * c_a2_q3 * v_a2_q3_x;
-    let t647 = c_a2_q3 * t641 - v_a2_q2_x * a2_q3_dot * s_a2_q3
-        - a2_q3_dot * c_a2_q3 * t76 - s_a2_q3 * t642;
-    let t648 = 50.0 * s_a2_q3 * t647;
-    let t649 = 50.0 * t640 + t644 - t645 - t646 - t648;
-    let t650 = c_a2_q2 * t649;
-    let t651 = a2_q2_dot * s_a2_q2 * t118;
-    let t652 = a2_q2_dot * c_a2_q2 * t121;
-    let t653 = 50.0 * t641 + 50.0 * a2_q3_dot * c_a2_q3 * t90 + 50.0 * s_a2_q3 * t643
-        + 50.0 * c_a2_q3 * t647 - 50.0 * a2_q3_dot * s_a2_q3 * v_a2_q3_x;
-    let t654 = s_a2_q2 * t653;
-    let t655 = yaw_dot * roll_dot * c_roll * c_a1_q1;
-    let t656 = w_platform_y * a1_q1_dot * s_a1_q1;
-    let t657 = s_a1_q1 * t606;
-    let t658 = w_platform_x * a1_q1_dot * c_a1_q1;
-    let t659 = t655 - t656 - t657 - t658;
-    let t660 = 0.5 * t659;
-    let t661 = a1_q2_dot * c_a1_q2 * t41;
-    let t662 = t624 + t620 - t621 - t622 - t623 - t626;
-    let t663 = c_a1_q1 * t662;
-    let t664 = t22 * a1_q1_dot * s_a1_q1;
-    let t665 = s_a1_q1 * t633;
-    let t666 = t23 * a1_q1_dot * c_a1_q1;
-    let t667 = t655 - t656 - t657 - t658 + t663 - t664 + t665 + t666;
-    let t668 = s_a1_q2 * t667;
-    let t669 = c_a1_q2 * t611;
-    let t670 = v_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t671 = -t660 + t661 + t668 + t669 - t670;
-    let t672 = c_a1_q2 * t667 - a1_q2_dot * s_a1_q2 * t41 - s_a1_q2 * t611
-        - v_a1_q1_z * a1_q2_dot * c_a1_q2;
-    let t673 = -t655 + t656 + t657 + t658 + t661 + t668 + t669 - t670;
-    let t674 = -t660 + s_a1_q3 * t672 + v_a1_q2_x * a1_q3_dot * c_a1_q3 + c_a1_q3 * t673
-        - a1_q3_dot * s_a1_q3 * t48;
-    let t675 = 50.0 * c_a1_q3 * t674;
-    let t676 = 50.0 * a1_q3_dot * s_a1_q3 * t84;
-    let t677 = 50.0 * a1_q3_dot * c_a1_q3 * v_a1_q3_x;
-    let t678 = c_a1_q3 * t672 - v_a1_q2_x * a1_q3_dot * s_a1_q3
-        - a1_q3_dot * c_a1_q3 * t48 - s_a1_q3 * t673;
-    let t679 = 50.0 * s_a1_q3 * t678;
-    let t680 = 50.0 * t671 + t675 - t676 - t677 - t679;
-    let t681 = c_a1_q2 * t680;
-    let t682 = a1_q2_dot * s_a1_q2 * t143;
-    let t683 = a1_q2_dot * c_a1_q2 * t146;
-    let t684 = 50.0 * t672 + 50.0 * a1_q3_dot * c_a1_q3 * t84 + 50.0 * s_a1_q3 * t674
-        + 50.0 * c_a1_q3 * t678 - 50.0 * a1_q3_dot * s_a1_q3 * v_a1_q3_x;
-    let t685 = s_a1_q2 * t684;
-    let t686 = 3000.0 * (t600 + t601 + t604 - t605) + t610 + t612 + t650 - t651 - t652
-        - t654 + t681 - t682 - t683 - t685;
-    let t687 = 3000.0 * (t620 - t621 - t622 - t623);
-    let t688 = a2_q1_dot * c_a2_q1 * t125;
-    let t689 = c_a2_q1 * t606;
-    let t690 = w_platform_x * a2_q1_dot * s_a2_q1;
-    let t691 = yaw_dot * roll_dot * c_roll * s_a2_q1;
-    let t692 = w_platform_y * a2_q1_dot * c_a2_q1;
-    let t693 = t689 - t690 + t691 + t692;
-    let t694 = c_a2_q1 * t633;
-    let t695 = t23 * a2_q1_dot * s_a2_q1;
-    let t696 = s_a2_q1 * t627;
-    let t697 = t51 * a2_q1_dot * c_a2_q1;
-    let t698 = -0.5 * t693 + t694 - t695 - t696 - t697;
-    let t699 = 80.0 * t698;
-    let t700 = s_a2_q2 * t693;
-    let t701 = w_a2_q1_x * a2_q2_dot * c_a2_q2;
-    let t702 = c_a2_q2 * t625;
-    let t703 = w_a2_q1_z * a2_q2_dot * s_a2_q2;
-    let t704 = t700 + t701 + t702 - t703;
-    let t705 = -t689 + t690 - t691 - t692 + t694 - t695 - t696 - t697 + 0.5 * t704;
-    let t706 = 50.0 * t705;
-    let t707 = s_a2_q3
-        * (c_a2_q2 * t693 - w_a2_q1_x * a2_q2_dot * s_a2_q2 - s_a2_q2 * t625
-            - w_a2_q1_z * a2_q2_dot * c_a2_q2) + w_a2_q2_x * a2_q3_dot * c_a2_q3
-        + c_a2_q3 * t704 - w_a2_q2_z * a2_q3_dot * s_a2_q3;
-    let t708 = -t689 + t690 - t691 - t692 + t694 - t695 - t696 - t697 + t700 + t701
-        + t702 - t703 + 0.5 * t707;
-    let t709 = 50.0 * t708;
-    let t710 = s_a2_q1 * (-t699 - t706 - t709);
-    let t711 = t618 + t628 - t629 + t634 + t635;
-    let t712 = a2_q2_dot * c_a2_q2 * t118;
-    let t713 = s_a2_q2 * t649;
-    let t714 = c_a2_q2 * t653;
-    let t715 = a2_q2_dot * s_a2_q2 * t121;
-    let t716 = 80.0 * t711 + t712 + t713 + t714 - t715;
-    let t717 = c_a2_q1 * t716;
-    let t718 = a2_q1_dot * s_a2_q1 * t129;
-    let t719 = a1_q1_dot * c_a1_q1 * t150;
-    let t720 = c_a1_q1 * t606;
-    let t721 = w_platform_x * a1_q1_dot * s_a1_q1;
-    let t722 = yaw_dot * roll_dot * c_roll * s_a1_q1;
-    let t723 = w_platform_y * a1_q1_dot * c_a1_q1;
-    let t724 = t720 - t721 + t722 + t723;
-    let t725 = c_a1_q1 * t633;
-    let t726 = t23 * a1_q1_dot * s_a1_q1;
-    let t727 = s_a1_q1 * t662;
-    let t728 = t22 * a1_q1_dot * c_a1_q1;
-    let t729 = -0.5 * t724 + t725 - t726 - t727 - t728;
-    let t730 = 80.0 * t729;
-    let t731 = s_a1_q2 * t724;
-    let t732 = w_a1_q1_x * a1_q2_dot * c_a1_q2;
-    let t733 = c_a1_q2 * t625;
-    let t734 = w_a1_q1_z * a1_q2_dot * s_a1_q2;
-    let t735 = t731 + t732 + t733 - t734;
-    let t736 = -t720 + t721 - t722 - t723 + t725 - t726 - t727 - t728 + 0.5 * t735;
-    let t737 = 50.0 * t736;
-    let t738 = s_a1_q3
-        * (c_a1_q2 * t724 - w_a1_q1_x * a1_q2_dot * s_a1_q2 - s_a1_q2 * t625
-            - w_a1_q1_z * a1_q2_dot * c_a1_q2) + w_a1_q2_x * a1_q3_dot * c_a1_q3
-        + c_a1_q3 * t735 - w_a1_q2_z * a1_q3_dot * s_a1_q3;
-    let t739 = -t720 + t721 - t722 - t723 + t725 - t726 - t727 - t728 + t731 + t732
-        + t733 - t734 + 0.5 * t738;
-    let t740 = 50.0 * t739;
-    let t741 = s_a1_q1 * (-t730 - t737 - t740);
-    let t742 = t660 + t663 - t664 + t665 + t666;
-    let t743 = a1_q2_dot * c_a1_q2 * t143;
-    let t744 = s_a1_q2 * t680;
-    let t745 = c_a1_q2 * t684;
-    let t746 = a1_q2_dot * s_a1_q2 * t146;
-    let t747 = 80.0 * t742 + t743 + t744 + t745 - t746;
-    let t748 = c_a1_q1 * t747;
-    let t749 = a1_q1_dot * s_a1_q1 * t154;
-    let t750 = pitch_dot * c_pitch * t166 + s_pitch * t686
-        + c_pitch * (t687 + t688 + t710 + t717 - t718 + t719 + t741 + t748 - t749)
-        - pitch_dot * s_pitch * t168;
-    let t751 = c_a2_q1 * (t699 + t706 + t709);
-    let t752 = a2_q1_dot * s_a2_q1 * t127;
-    let t753 = a2_q1_dot * c_a2_q1 * t129;
-    let t754 = s_a2_q1 * t716;
-    let t755 = c_a1_q1 * (t730 + t737 + t740);
-    let t756 = a1_q1_dot * s_a1_q1 * t152;
-    let t757 = a1_q1_dot * c_a1_q1 * t154;
-    let t758 = s_a1_q1 * t747;
-    let t759 = 3000.0 * (t630 - t631 + t632) + t751 - t752 + t753 + t754 + t755 - t756
-        + t757 + t758;
-    let t760 = c_pitch * t686 - pitch_dot * s_pitch * t166 + pitch_dot * c_pitch * t167
-        + s_pitch * (-t687 - t688 - t710 - t717 + t718 - t719 - t741 - t748 + t749);
-    let t761 = c_roll * t759 - roll_dot * s_roll * t174 - roll_dot * c_roll * t173
-        - s_roll * t760;
-    let t762 = 5.0 * t707 + 25.0 * t708;
-    let t763 = 5.0 * t704 + 25.0 * t705 + t709 + c_a2_q3 * t762
-        - a2_q3_dot * s_a2_q3 * t117;
-    let t764 = c_a2_q2 * t763;
-    let t765 = a2_q2_dot * s_a2_q2 * t124;
-    let t766 = a2_q2_dot * c_a2_q2 * s_a2_q3 * t117;
-    let t767 = s_a2_q2 * a2_q3_dot * c_a2_q3 * t117;
-    let t768 = s_a2_q2 * s_a2_q3 * t762;
-    let t769 = 5.0 * t738 + 25.0 * t739;
-    let t770 = 5.0 * t735 + 25.0 * t736 + t740 + c_a1_q3 * t769
-        - a1_q3_dot * s_a1_q3 * t142;
-    let t771 = c_a1_q2 * t770;
-    let t772 = a1_q2_dot * s_a1_q2 * t149;
-    let t773 = a1_q2_dot * c_a1_q2 * s_a1_q3 * t142;
-    let t774 = s_a1_q2 * a1_q3_dot * c_a1_q3 * t142;
-    let t775 = s_a1_q2 * s_a1_q3 * t769;
-    let t776 = t751 - t752 + t753 + t754 + t755 - t756 + t757 + t758;
-    let t777 = 1300.0 * t625 + t764 - t765 - t766 - t767 - t768 + t771 - t772 - t773
-        - t774 - t775 + 0.5 * t776
-        + 0.25 * (t688 + t710 + t717 - t718 - t719 - t741 - t748 + t749);
-    let t778 = 1050.0 * yaw_dot * roll_dot * c_roll;
-    let t779 = 40.0 * t711;
-    let t780 = 25.0 * t643;
-    let t781 = 25.0 * t640;
-    let t782 = c_a2_q1
-        * (18.0 * t617 - t781 - t780 - t644 + t645 + t646 + t648 + t779 + t712 + t713
-            + t714 - t715);
-    let t783 = a2_q1_dot * s_a2_q1 * t134;
-    let t784 = a2_q1_dot * c_a2_q1 * t135;
-    let t785 = 8.0 * t693 - 40.0 * t698 - t706 - t709 + a2_q2_dot * c_a2_q2 * t124
-        + s_a2_q2 * t763 + c_a2_q2 * a2_q3_dot * c_a2_q3 * t117
-        + c_a2_q2 * s_a2_q3 * t762 - a2_q2_dot * s_a2_q2 * s_a2_q3 * t117;
-    let t786 = s_a2_q1 * t785;
-    let t787 = 40.0 * t742;
-    let t788 = 25.0 * t674;
-    let t789 = 25.0 * t671;
-    let t790 = c_a1_q1
-        * (18.0 * t659 - t789 - t788 - t675 + t676 + t677 + t679 + t787 + t743 + t744
-            + t745 - t746);
-    let t791 = a1_q1_dot * s_a1_q1 * t159;
-    let t792 = a1_q1_dot * c_a1_q1 * t160;
-    let t793 = 8.0 * t724 - 40.0 * t729 - t737 - t740 + a1_q2_dot * c_a1_q2 * t149
-        + s_a1_q2 * t770 + c_a1_q2 * a1_q3_dot * c_a1_q3 * t142
-        + c_a1_q2 * s_a1_q3 * t769 - a1_q2_dot * s_a1_q2 * s_a1_q3 * t142;
-    let t794 = s_a1_q1 * t793;
-    let t795 = 0.5
-        * (-t610 - t612 - t650 + t651 + t652 + t654 - t681 + t682 + t683 + t685);
-    let t796 = 0.1 * (t688 + t710 + t717 - t718 + t719 + t741 + t748 - t749);
-    let t797 = 10.0 * t617;
-    let t798 = 10.0 * t659;
-    let t799 = 270.0 * t606 - 0.1 * t776 + a2_q1_dot * c_a2_q1 * t132
-        + s_a2_q1
-            * (t644 - t645 - t646 - t648 - t712 - t713 - t714 + t715 - t797 - 8.0 * t617
-                - t779 + t780 + t781) + c_a2_q1 * t785 - a2_q1_dot * s_a2_q1 * t135
-        + a1_q1_dot * c_a1_q1 * t157
-        + s_a1_q1
-            * (t675 - t676 - t677 - t679 - t743 - t744 - t745 + t746 - t798 - 8.0 * t659
-                - t787 + t788 + t789) + c_a1_q1 * t793 - a1_q1_dot * s_a1_q1 * t160
-        + 0.25 * (-t610 + t612 - t650 + t651 + t652 + t654 + t681 - t682 - t683 - t685);
-    let t800 = 180000.0 * (-z - t9 + t16 + t17 + h_rear_right + 0.5);
-    let t801 = 180000.0 * (-z - t9 - t16 + t17 + h_rear_left + 0.5);
-    let t802 = 180000.0 * (-z + t9 + t16 + t17 + h_front_right + 0.5);
-    let t803 = 180000.0 * (-z + t9 - t16 + t17 + h_front_left + 0.5);
-    let t804 = -t590 - 75.0;
-    let t805 = t580 + c_a2_q2 * t804;
-    let t806 = -t543 - 75.0;
-    let t807 = t533 + c_a1_q2 * t806;
-    let t808 = t803 + t802 + t801 + t800;
-    let t809 = t803 + t802 - t801 - t800;
-    let mut h_0_0 = c_yaw
-        * (s_pitch * t191 + c_pitch * (t192 - t199 + t195 - t200 + t198))
+    let t504 = 50.0 * t500 + t503;
+    let t505 = 80.0 * t497 + t504;
+    let t506 = (c_a2_q1 * t494 - a2_q1_dot * s_a2_q1 * t66)
+        - (a2_q1_dot * c_a2_q1 * t65 + s_a2_q1 * t505);
+    let t507 = t477 + t479;
+    let t508 = (a1_q2_dot * c_a1_q2 * t73 + s_a1_q2 * t488)
+        + (c_a1_q2 * t489 - a1_q2_dot * s_a1_q2 * t74);
+    let t509 = 80.0 * t507 + t508;
+    let t510 = (c_a1_q1 * t449 - w_platform_x * a1_q1_dot * s_a1_q1)
+        + (s_a1_q1 * t451 + w_platform_y * a1_q1_dot * c_a1_q1);
+    let t511 = (c_a1_q1 * t462 - t15 * a1_q1_dot * s_a1_q1)
+        - (s_a1_q1 * t478 + t14 * a1_q1_dot * c_a1_q1);
+    let t512 = -0.5 * t510 + t511;
+    let t513 = (s_a1_q2 * t510 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
+        + (c_a1_q2 * t457 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
+    let t514 = -t510 + t511;
+    let t515 = 0.5 * t513 + t514;
+    let t516 = (s_a1_q3
+        * ((c_a1_q2 * t510 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
+            - (s_a1_q2 * t457 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
+        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
+        + (c_a1_q3 * t513 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
+    let t517 = 0.5 * t516 + (t513 + t514);
+    let t518 = 50.0 * t517;
+    let t519 = 50.0 * t515 + t518;
+    let t520 = 80.0 * t512 + t519;
+    let t521 = (c_a1_q1 * t509 - a1_q1_dot * s_a1_q1 * t79)
+        - (a1_q1_dot * c_a1_q1 * t78 + s_a1_q1 * t520);
+    let t522 = 3000.0 * t456 + t506 + t521;
+    let t523 = (pitch_dot * c_pitch * t85 + s_pitch * t491)
+        + (c_pitch * t522 - pitch_dot * s_pitch * t86);
+    let t524 = (c_a2_q1 * t505 - a2_q1_dot * s_a2_q1 * t65)
+        + (a2_q1_dot * c_a2_q1 * t66 + s_a2_q1 * t494)
+        + (c_a1_q1 * t520 - a1_q1_dot * s_a1_q1 * t78)
+        + (a1_q1_dot * c_a1_q1 * t79 + s_a1_q1 * t509);
+    let t525 = 3000.0 * t461 + t524;
+    let t526 = (c_pitch * t491 - pitch_dot * s_pitch * t85)
+        - (pitch_dot * c_pitch * t86 + s_pitch * t522);
+    let t527 = (c_roll * t525 - roll_dot * s_roll * t90)
+        - (roll_dot * c_roll * t89 + s_roll * t526);
+    let t528 = 5.0 * t501 + 25.0 * t502;
+    let t529 = 5.0 * t498 + 25.0 * t500 + t503
+        + (c_a2_q3 * t528 - a2_q3_dot * s_a2_q3 * t59);
+    let t530 = (c_a2_q2 * t529 - a2_q2_dot * s_a2_q2 * t64)
+        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t59 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t59
+            + s_a2_q2 * s_a2_q3 * t528);
+    let t531 = 5.0 * t516 + 25.0 * t517;
+    let t532 = 5.0 * t513 + 25.0 * t515 + t518
+        + (c_a1_q3 * t531 - a1_q3_dot * s_a1_q3 * t72);
+    let t533 = (c_a1_q2 * t532 - a1_q2_dot * s_a1_q2 * t77)
+        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t72 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t72
+            + s_a1_q2 * s_a1_q3 * t531);
+    let t534 = 1300.0 * t457 + 0.5 * t524 + t530 + t533 + 0.25 * (t506 - t521);
+    let t535 = 5.0 * t454;
+    let t536 = t535 - 25.0 * t469;
+    let t537 = t535 - 25.0 * t466 - t471 + t536;
+    let t538 = 8.0 * t454 + 40.0 * t492 + t493 + t537;
+    let t539 = 8.0 * t495 - 40.0 * t497 - t504
+        + (a2_q2_dot * c_a2_q2 * t64 + s_a2_q2 * t529)
+        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t59 + c_a2_q2 * s_a2_q3 * t528
+            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t59);
+    let t540 = 5.0 * t476;
+    let t541 = t540 - 25.0 * t485;
+    let t542 = t540 - 25.0 * t482 - t487 + t541;
+    let t543 = 8.0 * t476 + 40.0 * t507 + t508 + t542;
+    let t544 = 8.0 * t510 - 40.0 * t512 - t519
+        + (a1_q2_dot * c_a1_q2 * t77 + s_a1_q2 * t532)
+        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t72 + c_a1_q2 * s_a1_q3 * t531
+            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t72);
+    let t545 = 1050.0 * t451 + (c_a2_q1 * t538 - a2_q1_dot * s_a2_q1 * t67)
+        + (a2_q1_dot * c_a2_q1 * t68 + s_a2_q1 * t539)
+        + (c_a1_q1 * t543 - a1_q1_dot * s_a1_q1 * t80)
+        + (a1_q1_dot * c_a1_q1 * t81 + s_a1_q1 * t544) + 0.5 * (-t474 - t490)
+        + 0.1 * (t506 + t521);
+    let t546 = 270.0 * t449 - 0.1 * t524 + (c_a2_q1 * t539 - a2_q1_dot * s_a2_q1 * t68)
+        + (c_a1_q1 * t544 - a1_q1_dot * s_a1_q1 * t81) + 0.25 * (-t474 + t490)
+        - (a2_q1_dot * c_a2_q1 * t67 + s_a2_q1 * t538)
+        - (a1_q1_dot * c_a1_q1 * t80 + s_a1_q1 * t543);
+    let t547 = 180000.0 * (-(z + (-t8 + t7 - t9)) + h_rear_right + 0.5);
+    let t548 = 180000.0 * (-(z + (t8 + t7 - t9)) + h_rear_left + 0.5);
+    let t549 = 180000.0 * (-(z + (-t8 - t7 - t9)) + h_front_right + 0.5);
+    let t550 = 180000.0 * (-(z + (t8 - t7 - t9)) + h_front_left + 0.5);
+    let t551 = -t435 - 75.0;
+    let t552 = t428 + c_a2_q2 * t551;
+    let t553 = -t396 - 75.0;
+    let t554 = t389 + c_a1_q2 * t553;
+    let t555 = t550 + t549 + t548 + t547;
+    let t556 = t550 + t549 - t548 - t547;
+    let mut h_0_0 = c_yaw * (s_pitch * t108 + c_pitch * t113)
         - s_yaw
             * (c_roll
-                * (-3000.0 * s_yaw * c_roll + 180.0 * c_a2_q1 * t193 + s_a2_q1 * t194
-                    + 180.0 * c_a1_q1 * t196 + s_a1_q1 * t197)
-                - s_roll
-                    * (c_pitch * t191 + s_pitch * (-t192 - t195 - t198 + t199 + t200)));
-    let mut h_1_0 = c_yaw * t225 - s_yaw * t226;
-    let mut h_1_1 = c_yaw * t226 + s_yaw * t225;
-    let mut h_2_0 = c_yaw * t239 - s_yaw * t242;
-    let mut h_2_1 = c_yaw * t242 + s_yaw * t239;
-    let mut h_2_2 = c_roll * t241 + s_roll * t240;
-    let mut h_3_0 = c_yaw * t317 - s_yaw * t320;
-    let mut h_3_1 = c_yaw * t320 + s_yaw * t317;
-    let mut h_3_2 = c_roll * t319 + s_roll * t318;
+                * (-3000.0 * s_yaw * c_roll
+                    + (180.0 * c_a2_q1 * t110 + s_a2_q1 * t109 + 180.0 * c_a1_q1 * t112
+                        + s_a1_q1 * t111)) - s_roll * (c_pitch * t108 - s_pitch * t113));
+    let mut h_1_0 = c_yaw * t135 - s_yaw * t136;
+    let mut h_1_1 = c_yaw * t136 + s_yaw * t135;
+    let mut h_2_0 = c_yaw * t146 - s_yaw * t149;
+    let mut h_2_1 = c_yaw * t149 + s_yaw * t146;
+    let mut h_2_2 = c_roll * t148 + s_roll * t147;
+    let mut h_3_0 = c_yaw * t210 - s_yaw * t213;
+    let mut h_3_1 = c_yaw * t213 + s_yaw * t210;
+    let mut h_3_2 = c_roll * t212 + s_roll * t211;
     let mut h_3_3 = c_roll * c_pitch
-        * (1300.0 * c_roll * c_pitch + 0.5 * t318 + c_a2_q2 * t322
-            - s_a2_q2 * s_a2_q3 * t321 + c_a1_q2 * t324 - s_a1_q2 * s_a1_q3 * t323
-            + 0.25 * (t296 + t301 - t310 - t315))
+        * (1300.0 * c_roll * c_pitch + 0.5 * t211
+            + (c_a2_q2 * t215 - s_a2_q2 * s_a2_q3 * t214)
+            + (c_a1_q2 * t217 - s_a1_q2 * s_a1_q3 * t216) + 0.25 * (t196 - t208))
         + s_roll
-            * (1050.0 * s_roll + 0.1 * t316
-                + c_a2_q1 * (18.0 * t66 - t327 - t326 - t262 + t264 + t325 + t298 + t299)
-                + s_a2_q1 * t328
-                + c_a1_q1 * (18.0 * t38 - t331 - t330 - t280 + t282 + t329 + t312 + t313)
-                + s_a1_q1 * t332 + 0.5 * (-t245 - t247 - t266 + t268 - t284 + t286))
+            * (1050.0 * s_roll + 0.1 * t209 + c_a2_q1 * t219 + s_a2_q1 * t220
+                + c_a1_q1 * t222 + s_a1_q1 * t223 + 0.5 * (-t168 - t183))
         - c_roll * s_pitch
-            * (-270.0 * c_roll * s_pitch - 0.1 * t318
-                + s_a2_q1
-                    * (t262 - t264 - t298 - t299 - 10.0 * t66 - 8.0 * t66 - t325 + t326
-                        + t327) + c_a2_q1 * t328
-                + s_a1_q1
-                    * (t280 - t282 - t312 - t313 - 10.0 * t38 - 8.0 * t38 - t329 + t330
-                        + t331) + c_a1_q1 * t332
-                + 0.25 * (-t245 + t247 - t266 + t268 + t284 - t286));
-    let mut h_4_0 = c_yaw * t411 - s_yaw * t414;
-    let mut h_4_1 = c_yaw * t414 + s_yaw * t411;
-    let mut h_4_2 = c_roll * t413 + s_roll * t412;
-    let mut h_4_3 = c_roll * c_pitch * t419
+            * (-270.0 * c_roll * s_pitch - 0.1 * t211 + c_a2_q1 * t220 + c_a1_q1 * t223
+                + 0.25 * (-t168 + t183) - s_a2_q1 * t219 - s_a1_q1 * t222);
+    let mut h_4_0 = c_yaw * t284 - s_yaw * t287;
+    let mut h_4_1 = c_yaw * t287 + s_yaw * t284;
+    let mut h_4_2 = c_roll * t286 + s_roll * t285;
+    let mut h_4_3 = c_roll * c_pitch * t292
         + s_roll
-            * (0.1 * t410
-                + c_a2_q1
-                    * (-18.0 * c_pitch * s_a2_q1 - t422 - t421 - t346 + t348 + t420
-                        + t387 + t388) + s_a2_q1 * t423
-                + c_a1_q1
-                    * (-18.0 * c_pitch * s_a1_q1 - t426 - t425 - t364 + t366 + t424
-                        + t406 + t407) + s_a1_q1 * t427
-                + 0.5 * (-t350 + t352 - t368 + t370)) - c_roll * s_pitch * t428;
-    let mut h_4_4 = s_pitch * t419 + c_pitch * t428;
-    let mut h_5_0 = c_yaw * t483 - s_yaw * t486;
-    let mut h_5_1 = c_yaw * t486 + s_yaw * t483;
-    let mut h_5_2 = c_roll * t485 + s_roll * t484;
-    let mut h_5_3 = c_roll * c_pitch * t491 + s_roll * t498 - c_roll * s_pitch * t499;
-    let mut h_5_4 = s_pitch * t491 + c_pitch * t499;
-    let mut h_5_5 = t498;
-    let h_6_0 = c_yaw * c_pitch * s_a1_q1 * t504 - s_yaw * t506;
-    let h_6_1 = c_yaw * t506 + s_yaw * c_pitch * s_a1_q1 * t504;
-    let h_6_2 = -c_roll * s_pitch * s_a1_q1 * t504 + s_roll * c_a1_q1 * t505;
-    let h_6_3 = c_roll * c_pitch * t511 + s_roll * t513 - c_roll * s_pitch * t514;
-    let h_6_4 = s_pitch * t511 + c_pitch * t514;
-    let h_6_5 = t513;
-    let h_6_6 = t509 - t510;
-    let mut h_7_0 = c_yaw * t526 - s_yaw * t528;
-    let mut h_7_1 = c_yaw * t528 + s_yaw * t526;
-    let mut h_7_2 = c_roll * t527 + s_roll * s_a1_q1 * t525;
-    let mut h_7_3 = c_roll * c_pitch * t529 + s_roll * t531 - c_roll * s_pitch * t532;
-    let mut h_7_4 = s_pitch * t529 + c_pitch * t532;
-    let mut h_7_5 = t531;
-    let mut h_7_7 = -t530 - t516 + t517 + 22.5;
-    let h_8_0 = c_yaw * t539 - s_yaw * t541;
-    let h_8_1 = c_yaw * t541 + s_yaw * t539;
-    let h_8_2 = c_roll * t540 + s_roll * s_a1_q1 * t538;
-    let h_8_3 = c_roll * c_pitch * t542 + s_roll * t544 - c_roll * s_pitch * t545;
-    let h_8_4 = s_pitch * t542 + c_pitch * t545;
-    let h_8_5 = t544;
-    let h_8_7 = t543 + 17.5;
+            * (0.1 * t283 + c_a2_q1 * t294 + s_a2_q1 * t295 + c_a1_q1 * t297
+                + s_a1_q1 * t298 + 0.5 * (-t239 - t253)) - c_roll * s_pitch * t299;
+    let mut h_4_4 = s_pitch * t292 + c_pitch * t299;
+    let mut h_5_0 = c_yaw * t344 - s_yaw * t347;
+    let mut h_5_1 = c_yaw * t347 + s_yaw * t344;
+    let mut h_5_2 = c_roll * t346 + s_roll * t345;
+    let mut h_5_3 = c_roll * c_pitch * t352 + s_roll * t359 - c_roll * s_pitch * t360;
+    let mut h_5_4 = s_pitch * t352 + c_pitch * t360;
+    let mut h_5_5 = t359;
+    let h_6_0 = -c_yaw * t365 - s_yaw * t367;
+    let h_6_1 = c_yaw * t367 - s_yaw * t365;
+    let h_6_2 = c_roll * t366 + s_roll * c_a1_q1 * t364;
+    let h_6_3 = c_roll * c_pitch * t371 + s_roll * t373 - c_roll * s_pitch * t374;
+    let h_6_4 = s_pitch * t371 + c_pitch * t374;
+    let h_6_5 = t373;
+    let h_6_6 = t370;
+    let mut h_7_0 = c_yaw * t381 - s_yaw * t383;
+    let mut h_7_1 = c_yaw * t383 + s_yaw * t381;
+    let mut h_7_2 = c_roll * t382 + s_roll * s_a1_q1 * t380;
+    let mut h_7_3 = c_roll * c_pitch * t384 + s_roll * t387 - c_roll * s_pitch * t388;
+    let mut h_7_4 = s_pitch * t384 + c_pitch * t388;
+    let mut h_7_5 = t387;
+    let mut h_7_7 = t385;
+    let h_8_0 = c_yaw * t392 - s_yaw * t394;
+    let h_8_1 = c_yaw * t394 + s_yaw * t392;
+    let h_8_2 = c_roll * t393 + s_roll * s_a1_q1 * t391;
+    let h_8_3 = c_roll * c_pitch * t395 + s_roll * t398 - c_roll * s_pitch * t399;
+    let h_8_4 = s_pitch * t395 + c_pitch * t399;
+    let h_8_5 = t398;
+    let h_8_7 = t396 + 17.5;
     let h_8_8 = 17.5;
-    let h_9_0 = c_yaw * c_pitch * s_a2_q1 * t550 - s_yaw * t552;
-    let h_9_1 = c_yaw * t552 + s_yaw * c_pitch * s_a2_q1 * t550;
-    let h_9_2 = -c_roll * s_pitch * s_a2_q1 * t550 + s_roll * c_a2_q1 * t551;
-    let h_9_3 = c_roll * c_pitch * t557 + s_roll * t559 - c_roll * s_pitch * t560;
-    let h_9_4 = s_pitch * t557 + c_pitch * t560;
-    let h_9_5 = t559;
-    let h_9_9 = t555 - t556;
-    let mut h_10_0 = c_yaw * t572 - s_yaw * t574;
-    let mut h_10_1 = c_yaw * t574 + s_yaw * t572;
-    let mut h_10_2 = c_roll * t573 + s_roll * s_a2_q1 * t571;
-    let mut h_10_3 = c_roll * c_pitch * t575 + s_roll * t578 - c_roll * s_pitch * t579;
-    let mut h_10_4 = s_pitch * t575 + c_pitch * t579;
-    let mut h_10_5 = t578;
-    let mut h_10_10 = -t576 - t562 + t563 + 22.5;
-    let h_11_0 = c_yaw * t586 - s_yaw * t588;
-    let h_11_1 = c_yaw * t588 + s_yaw * t586;
-    let h_11_2 = c_roll * t587 + s_roll * s_a2_q1 * t585;
-    let h_11_3 = c_roll * c_pitch * t589 + s_roll * t592 - c_roll * s_pitch * t593;
-    let h_11_4 = s_pitch * t589 + c_pitch * t593;
-    let h_11_5 = t592;
-    let h_11_10 = t590 + 17.5;
+    let h_9_0 = -c_yaw * t404 - s_yaw * t406;
+    let h_9_1 = c_yaw * t406 - s_yaw * t404;
+    let h_9_2 = c_roll * t405 + s_roll * c_a2_q1 * t403;
+    let h_9_3 = c_roll * c_pitch * t410 + s_roll * t412 - c_roll * s_pitch * t413;
+    let h_9_4 = s_pitch * t410 + c_pitch * t413;
+    let h_9_5 = t412;
+    let h_9_9 = t409;
+    let mut h_10_0 = c_yaw * t420 - s_yaw * t422;
+    let mut h_10_1 = c_yaw * t422 + s_yaw * t420;
+    let mut h_10_2 = c_roll * t421 + s_roll * s_a2_q1 * t419;
+    let mut h_10_3 = c_roll * c_pitch * t423 + s_roll * t426 - c_roll * s_pitch * t427;
+    let mut h_10_4 = s_pitch * t423 + c_pitch * t427;
+    let mut h_10_5 = t426;
+    let mut h_10_10 = t424;
+    let h_11_0 = c_yaw * t431 - s_yaw * t433;
+    let h_11_1 = c_yaw * t433 + s_yaw * t431;
+    let h_11_2 = c_roll * t432 + s_roll * s_a2_q1 * t430;
+    let h_11_3 = c_roll * c_pitch * t434 + s_roll * t437 - c_roll * s_pitch * t438;
+    let h_11_4 = s_pitch * t434 + c_pitch * t438;
+    let h_11_5 = t437;
+    let h_11_10 = t435 + 17.5;
     let h_11_11 = 17.5;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
@@ -5394,87 +4364,89 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -c_yaw * t750 + yaw_dot * s_yaw * t176 + yaw_dot * c_yaw * t175
-        + s_yaw * t761 + tau_x;
-    let mut x_1 = -c_yaw * t761 + yaw_dot * s_yaw * t175 - yaw_dot * c_yaw * t176
-        - s_yaw * t750 + tau_y;
-    let mut x_2 = t594 + t595 + t596 + t597 - c_roll * t760 + roll_dot * s_roll * t173
-        - roll_dot * c_roll * t174 - s_roll * t759 + t800 + t801 + t802 + t803 + tau_z
-        - 32961.6;
-    let mut x_3 = c_yaw * (y_dot * t176 - x_dot * t175)
-        - s_yaw * (y_dot * t175 + x_dot * t176) - c_roll * c_pitch * t777
-        + roll_dot * s_roll * c_pitch * t169 + c_roll * pitch_dot * s_pitch * t169
-        - roll_dot * c_roll * p_pitch
+    let mut x_0 = -((c_yaw * t523 - yaw_dot * s_yaw * t92)
+        - (yaw_dot * c_yaw * t91 + s_yaw * t527)) + tau_x;
+    let mut x_1 = -((c_yaw * t527 - yaw_dot * s_yaw * t91)
+        + (yaw_dot * c_yaw * t92 + s_yaw * t523)) + tau_y;
+    let mut x_2 = -((-t442 - t441 - t440 - t439)
+        + ((c_roll * t526 - roll_dot * s_roll * t89)
+            + (roll_dot * c_roll * t90 + s_roll * t525)))
+        - (-t550 - t549 - t548 - t547 + 32961.6) + tau_z;
+    let mut x_3 = -(-(c_yaw * (y_dot * t92 - x_dot * t91)
+        - s_yaw * (y_dot * t91 + x_dot * t92))
+        + ((c_roll * c_pitch * t534 - roll_dot * s_roll * c_pitch * t87
+            - c_roll * pitch_dot * s_pitch * t87)
+            + (roll_dot * c_roll * p_pitch + s_roll * t545)
+            - (c_roll * pitch_dot * c_pitch * t88 + c_roll * s_pitch * t546
+                - roll_dot * s_roll * s_pitch * t88))) + tau_yaw;
+    let mut x_4 = -(-(c_roll * (z_dot * t90 + yaw_dot * p_pitch - t1 * t89)
         - s_roll
-            * (t778 + t782 - t783 + t784 + t786 + t790 - t791 + t792 + t794 + t795
-                + t796) + c_roll * pitch_dot * c_pitch * t171 + c_roll * s_pitch * t799
-        - roll_dot * s_roll * s_pitch * t171 + tau_yaw;
-    let mut x_4 = c_roll * (z_dot * t174 + yaw_dot * p_pitch - t1 * t173)
-        - s_roll
-            * (yaw_dot * c_pitch * t169 + z_dot * t173 + t1 * t174
-                - yaw_dot * s_pitch * t171) - 0.1 * s_roll * c_pitch * t598
-        - 0.5 * c_roll * (-t597 + t596 - t595 + t594)
-        - s_roll * s_pitch * (-t597 - t596 + t595 + t594) - pitch_dot * c_pitch * t169
-        - s_pitch * t777 - c_pitch * t799 + pitch_dot * s_pitch * t172
-        - c_roll
-            * (0.5 * (-t803 + t802 - t801 + t800) - 9.81 * s_a2_q1 * t805
-                - 9.81 * s_a1_q1 * t807)
-        + s_roll
-            * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t809
-                - 245.25 * c_pitch * c_a2_q2 * s_a2_q3 + 9.81 * c_pitch * s_a2_q2 * t804
-                + 9.81 * s_pitch * c_a2_q1 * t805 - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                + 9.81 * c_pitch * s_a1_q2 * t806 + 9.81 * s_pitch * c_a1_q1 * t807
-                + 0.1 * c_pitch * t808) + tau_roll;
-    let mut x_5 = c_pitch
-        * (t0 * t166 + t4 * t167 + roll_dot * t169 - yaw_dot * c_roll * t171)
-        - s_pitch * (t4 * t166 + t0 * t168 + yaw_dot * c_roll * t169 + roll_dot * t172)
-        - 0.1 * c_roll * s_pitch * t598 - c_roll * c_pitch * (t597 + t596 - t595 - t594)
-        - t778 - t782 + t783 - t784 - t786 - t790 + t791 - t792 - t794 - t795 - t796
-        - c_pitch
-            * (-1765.8000000000002 * c_roll + c_roll * t809
-                + 9.81 * c_roll * c_a2_q1 * t805 + 9.81 * c_roll * c_a1_q1 * t807)
-        + s_pitch
-            * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                + 9.81 * c_roll * s_a2_q2 * t804 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                + 9.81 * c_roll * s_a1_q2 * t806 + 0.1 * c_roll * t808) + tau_pitch;
-    let mut x_6 = c_a1_q1
-        * (t22 * t150 + t23 * t154 + w_platform_x * t157 + w_platform_y * t160)
-        - s_a1_q1 * (t23 * t152 + t22 * t154 + w_platform_y * t159 + w_platform_x * t160)
-        - t771 + t772 + t773 + t774 + t775 + 9.81 * s_roll * c_a1_q1 * t807
-        + 9.81 * c_roll * s_pitch * s_a1_q1 * t807 + tau_a1_q1;
-    let mut x_7 = c_a1_q2
-        * (t41 * t143 + w_a1_q1_x * t149 - v_a1_q1_z * t146 - w_a1_q1_z * s_a1_q3 * t142)
+            * (yaw_dot * c_pitch * t87 + z_dot * t89 + t1 * t90
+                - yaw_dot * s_pitch * t88))
+        + (-0.1 * s_roll * c_pitch * t443 - s_roll * s_pitch * t444
+            + 0.5 * c_roll * (-t442 + t441 - t440 + t439))
+        + ((pitch_dot * c_pitch * t87 + s_pitch * t534)
+            + (c_pitch * t546 - pitch_dot * s_pitch * t88)))
+        - (c_roll
+            * (0.5 * (-t550 + t549 - t548 + t547) - 9.81 * s_a2_q1 * t552
+                - 9.81 * s_a1_q1 * t554)
+            - s_roll
+                * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t556
+                    - 245.25 * c_pitch * c_a2_q2 * s_a2_q3
+                    + 9.81 * c_pitch * s_a2_q2 * t551 + 9.81 * s_pitch * c_a2_q1 * t552
+                    - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
+                    + 9.81 * c_pitch * s_a1_q2 * t553 + 9.81 * s_pitch * c_a1_q1 * t554
+                    + 0.1 * c_pitch * t555)) + tau_roll;
+    let mut x_5 = -(-(c_pitch
+        * (t0 * t85 + roll_dot * t87 - t2 * t86 - yaw_dot * c_roll * t88)
+        - s_pitch * (t2 * t85 + t0 * t86 + yaw_dot * c_roll * t87 + roll_dot * t88))
+        + (c_roll * c_pitch * t444 - 0.1 * c_roll * s_pitch * t443) + t545)
+        - (c_pitch
+            * (-1765.8000000000002 * c_roll + c_roll * t556
+                + 9.81 * c_roll * c_a2_q1 * t552 + 9.81 * c_roll * c_a1_q1 * t554)
+            - s_pitch
+                * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
+                    + 9.81 * c_roll * s_a2_q2 * t551
+                    - 245.25 * c_roll * c_a1_q2 * s_a1_q3
+                    + 9.81 * c_roll * s_a1_q2 * t553 + 0.1 * c_roll * t555)) + tau_pitch;
+    let mut x_6 = -(-(c_a1_q1
+        * (t15 * t79 + w_platform_y * t81 - t14 * t78 - w_platform_x * t80)
+        - s_a1_q1 * (t15 * t78 + t14 * t79 + w_platform_y * t80 + w_platform_x * t81))
+        + t533)
+        - (-9.81 * s_roll * c_a1_q1 * t554 - 9.81 * s_a1_q1 * c_roll * s_pitch * t554)
+        + tau_a1_q1;
+    let mut x_7 = -(-(c_a1_q2
+        * (t20 * t73 + w_a1_q1_x * t77 - v_a1_q1_z * t74 - w_a1_q1_z * s_a1_q3 * t72)
         - s_a1_q2
-            * (v_a1_q1_z * t143 + t41 * t146 + w_a1_q1_z * t149
-                + w_a1_q1_x * s_a1_q3 * t142) + t675 - t676 - t677 - t679 + t788 + t789
-        - t798 - c_a1_q2 * (25.0 * t34 * s_a1_q3 + 9.81 * c_roll * c_pitch * t806)
-        + s_a1_q2 * (t34 * t806 - 245.25 * c_roll * c_pitch * s_a1_q3) + tau_a1_q2;
-    let mut x_8 = c_a1_q3
-        * (w_a1_q2_x * t142 + 50.0 * v_a1_q2_x * t84 - 50.0 * t48 * v_a1_q3_x)
-        - s_a1_q3 * (w_a1_q2_z * t142 + 50.0 * t48 * t84 + 50.0 * v_a1_q2_x * v_a1_q3_x)
-        - 5.0 * t659 + t788
-        - 25.0 * (t34 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * c_a1_q3
-        - 25.0 * (t34 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2) * s_a1_q3
-        + tau_a1_q3;
-    let mut x_9 = c_a2_q1
-        * (t51 * t125 + t23 * t129 + w_platform_x * t132 + w_platform_y * t135)
-        - s_a2_q1 * (t23 * t127 + t51 * t129 + w_platform_y * t134 + w_platform_x * t135)
-        - t764 + t765 + t766 + t767 + t768 + 9.81 * s_roll * c_a2_q1 * t805
-        + 9.81 * c_roll * s_pitch * s_a2_q1 * t805 + tau_a2_q1;
-    let mut x_10 = c_a2_q2
-        * (t69 * t118 + w_a2_q1_x * t124 - v_a2_q1_z * t121 - w_a2_q1_z * s_a2_q3 * t117)
+            * (v_a1_q1_z * t73 + t20 * t74 + w_a1_q1_z * t77
+                + w_a1_q1_x * s_a1_q3 * t72)) + t542)
+        - (c_a1_q2 * (25.0 * t17 * s_a1_q3 + 9.81 * c_roll * c_pitch * t553)
+            - s_a1_q2 * (t17 * t553 - 245.25 * c_roll * c_pitch * s_a1_q3)) + tau_a1_q2;
+    let mut x_8 = -(-(c_a1_q3
+        * (w_a1_q2_x * t72 + 50.0 * v_a1_q2_x * t46 - 50.0 * t25 * v_a1_q3_x)
+        - s_a1_q3 * (w_a1_q2_z * t72 + 50.0 * t25 * t46 + 50.0 * v_a1_q2_x * v_a1_q3_x))
+        + t541)
+        - (25.0 * (t17 * c_a1_q2 + 9.81 * t21) * s_a1_q3
+            + 25.0 * (t17 * s_a1_q2 - 9.81 * t22) * c_a1_q3) + tau_a1_q3;
+    let mut x_9 = -(-(c_a2_q1
+        * (t15 * t66 + w_platform_y * t68 - t28 * t65 - w_platform_x * t67)
+        - s_a2_q1 * (t15 * t65 + t28 * t66 + w_platform_y * t67 + w_platform_x * t68))
+        + t530)
+        - (-9.81 * s_roll * c_a2_q1 * t552 - 9.81 * s_a2_q1 * c_roll * s_pitch * t552)
+        + tau_a2_q1;
+    let mut x_10 = -(-(c_a2_q2
+        * (t33 * t60 + w_a2_q1_x * t64 - v_a2_q1_z * t61 - w_a2_q1_z * s_a2_q3 * t59)
         - s_a2_q2
-            * (v_a2_q1_z * t118 + t69 * t121 + w_a2_q1_z * t124
-                + w_a2_q1_x * s_a2_q3 * t117) + t644 - t645 - t646 - t648 + t780 + t781
-        - t797 - c_a2_q2 * (25.0 * t62 * s_a2_q3 + 9.81 * c_roll * c_pitch * t804)
-        + s_a2_q2 * (t62 * t804 - 245.25 * c_roll * c_pitch * s_a2_q3) + tau_a2_q2;
-    let mut x_11 = c_a2_q3
-        * (w_a2_q2_x * t117 + 50.0 * v_a2_q2_x * t90 - 50.0 * t76 * v_a2_q3_x)
-        - s_a2_q3 * (w_a2_q2_z * t117 + 50.0 * t76 * t90 + 50.0 * v_a2_q2_x * v_a2_q3_x)
-        - 5.0 * t617 + t780
-        - 25.0 * (t62 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * c_a2_q3
-        - 25.0 * (t62 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2) * s_a2_q3
-        + tau_a2_q3;
+            * (v_a2_q1_z * t60 + t33 * t61 + w_a2_q1_z * t64
+                + w_a2_q1_x * s_a2_q3 * t59)) + t537)
+        - (c_a2_q2 * (25.0 * t30 * s_a2_q3 + 9.81 * c_roll * c_pitch * t551)
+            - s_a2_q2 * (t30 * t551 - 245.25 * c_roll * c_pitch * s_a2_q3)) + tau_a2_q2;
+    let mut x_11 = -(-(c_a2_q3
+        * (w_a2_q2_x * t59 + 50.0 * v_a2_q2_x * t52 - 50.0 * t38 * v_a2_q3_x)
+        - s_a2_q3 * (w_a2_q2_z * t59 + 50.0 * t38 * t52 + 50.0 * v_a2_q2_x * v_a2_q3_x))
+        + t536)
+        - (25.0 * (t30 * c_a2_q2 + 9.81 * t34) * s_a2_q3
+            + 25.0 * (t30 * s_a2_q2 - 9.81 * t35) * c_a2_q3) + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
     x_4 -= l_11_4 * x_11;
