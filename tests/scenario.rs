@@ -2,8 +2,8 @@
 
 use generated::models::two_puma::{self, TwoPuma};
 use generated::runtime::{Applied, Integrator, Road, Simulator, State};
-use sim::run::{self as simulation, Report};
-use sim::scenario::Scenario;
+use lab::run::{self as simulation, Report};
+use lab::scenario::Scenario;
 
 fn run_file(path: &str) -> Report {
     let root = verification::root();

@@ -5,10 +5,9 @@
 //!   written unless every model succeeded, and each file is replaced by a rename.
 //! - `cargo xtask gen --check` writes nothing and fails when a checked-in file is stale.
 //! - `cargo xtask bench` times the generated code against Pinocchio in C++ on the same model.
+//! - `cargo xtask scaling` runs the scaling study into docs/scaling.md.
 //! - `cargo xtask sim MODEL SCENARIO` simulates a scenario on a generated model and writes a CSV
 //!   and plots.
-
-mod bench;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -40,6 +39,9 @@ enum Command {
     },
     /// Benchmark the generated code against Pinocchio (C++) on models/two_puma.toml.
     Bench,
+    /// The scaling study: generator time, operation counts and evaluation time from one arm of
+    /// two links to four arms of six; writes docs/scaling.md.
+    Scaling,
     /// Simulate a scenario on a generated model; write a CSV and plots.
     Sim {
         /// The model file (its generated code must be fresh).
@@ -70,12 +72,19 @@ fn run(cli: Cli) -> Result<ExitCode> {
             check: true,
         } if models.is_empty() => check_all(&root),
         Command::Gen { models, check } => generate(&root, &models, check),
-        Command::Bench => bench::run(&root).map(|()| ExitCode::SUCCESS),
+        Command::Bench => run_lab("bench", &[]),
+        Command::Scaling => run_lab("scaling", &[]),
         Command::Sim {
             model,
             scenario,
             out,
-        } => simulate(&model, &scenario, out),
+        } => {
+            let mut args = vec![model.into_os_string(), scenario.into_os_string()];
+            if let Some(out) = out {
+                args.extend(["--out".into(), out.into_os_string()]);
+            }
+            run_lab("sim", &args)
+        }
     }
 }
 
@@ -153,19 +162,24 @@ fn generate(root: &Path, models: &[PathBuf], check: bool) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Runs the `sim` package, which links the generated models (see xtask/Cargo.toml for why it is
-/// a separate process).
-fn simulate(model: &Path, scenario: &Path, out: Option<PathBuf>) -> Result<ExitCode> {
+/// Runs a binary of the `lab` package, which links the generated models (see xtask/Cargo.toml
+/// for why it is a separate process).
+fn run_lab(binary: &str, args: &[std::ffi::OsString]) -> Result<ExitCode> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let mut command = std::process::Command::new(cargo);
-    command
-        .args(["run", "--quiet", "--release", "--package", "sim", "--"])
-        .arg(model)
-        .arg(scenario);
-    if let Some(out) = out {
-        command.arg("--out").arg(out);
-    }
-    let status = command.status().context("running the sim package")?;
+    let status = std::process::Command::new(cargo)
+        .args([
+            "run",
+            "--quiet",
+            "--release",
+            "--package",
+            "lab",
+            "--bin",
+            binary,
+            "--",
+        ])
+        .args(args)
+        .status()
+        .with_context(|| format!("running `{binary}` of the lab package"))?;
     Ok(if status.success() {
         ExitCode::SUCCESS
     } else {

@@ -16,7 +16,7 @@ use codegen::model::{JointKind, Model};
 
 const PIN: &str = "pin==4.1.0";
 const EIGEN: &str = "cmeel-eigen==3.4.1";
-const SOURCE: &str = "xtask/bench/pinocchio_bench.cpp";
+const SOURCE: &str = "xtask/lab/bench/pinocchio_bench.cpp";
 
 /// Runs both benchmarks on models/two_puma.toml and prints the table.
 pub fn run(root: &Path) -> Result<()> {

@@ -55,7 +55,7 @@ fn simulate(
     }
     let scenario_file = cwd.join(scenario_path);
     let display = workspace::display_path(root, &scenario_file);
-    let scenario = sim::scenario::Scenario::load(&scenario_file, &display)?;
+    let scenario = lab::scenario::Scenario::load(&scenario_file, &display)?;
     if scenario.model() != generated.model.name {
         anyhow::bail!(
             "{display} is a scenario for `{}`, not for `{}`",
@@ -64,7 +64,7 @@ fn simulate(
         );
     }
     let base = scenario_file.parent().unwrap_or(root).to_path_buf();
-    let report = sim::run::run(&scenario, &base, true)?;
+    let report = lab::run::run(&scenario, &base, true)?;
     let stem = scenario_file
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -74,7 +74,7 @@ fn simulate(
         .unwrap_or_else(|| root.join("target/sim").join(stem));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     write_atomically(&out.join("trajectory.csv"), &report.csv())?;
-    let plots = sim::run::plot_report(&report, &generated.model, &out)?;
+    let plots = lab::run::plot_report(&report, &generated.model, &out)?;
     summarize(&report, &generated.model);
     println!("wrote {}", out.join("trajectory.csv").display());
     for p in plots {
@@ -83,7 +83,7 @@ fn simulate(
     Ok(())
 }
 
-fn summarize(report: &sim::run::Report, model: &codegen::Model) {
+fn summarize(report: &lab::run::Report, model: &codegen::Model) {
     println!(
         "simulated {} samples in {:.1} ms ({} integrator steps)",
         report.rows.len(),

@@ -1,0 +1,9 @@
+//! The commands of `cargo xtask` that need the generated models: scenario files and simulation
+//! runs (`sim`), benchmarks against Pinocchio (`bench`) and the scaling study (`scaling`), with
+//! their plots. The workspace tests use it to run scenarios exactly as the command does.
+
+pub mod bench;
+pub mod family;
+pub mod plot;
+pub mod run;
+pub mod scenario;
