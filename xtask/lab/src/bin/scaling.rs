@@ -1,19 +1,288 @@
-fn main() {
-    for (arms, links) in [(1, 2), (1, 3), (2, 3), (2, 6), (4, 6)] {
-        let text = lab::family::model_text(arms, links);
-        let t = std::time::Instant::now();
-        let g = codegen::generate(&text, "family.toml").unwrap_or_else(|e| panic!("{e}"));
-        let ops: Vec<String> = g
-            .functions
-            .iter()
-            .map(|f| format!("{}={}", f.name, f.ops.arithmetic()))
-            .collect();
-        println!(
-            "{arms}x{links} N={} {:?} nodes={} {}",
-            g.model.dof(),
-            t.elapsed(),
-            g.nodes,
-            ops.join(" ")
-        );
+//! `cargo xtask scaling`: how generation and evaluation grow with the number of coordinates,
+//! from one arm of two links to four arms of six on the paper's platform. Writes
+//! docs/scaling.md and docs/figures/scaling.png.
+//!
+//! Generator time is measured in-process (median of five runs). Evaluation time needs the
+//! family's code compiled: it is written into a scratch crate under target/scaling, built for
+//! this CPU and timed like generated/benches/side_by_side.rs; Pinocchio's times come from the
+//! binary `cargo xtask bench` builds (skipped when it has not been built).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use lab::family::model_text;
+use lab::plot::{Series, line_plot};
+
+/// `(arms, links)`, in increasing N.
+const FAMILY: [(usize, usize); 9] = [(1, 2), (1, 3), (2, 2), (1, 6), (2, 3), (4, 3), (2, 6), (3, 6), (4, 6)];
+
+struct Member {
+    name: String,
+    dof: usize,
+    generator: Duration,
+    stages: codegen::Timings,
+    ops: Vec<(&'static str, usize)>,
+    source: String,
+    description: String,
+}
+
+fn main() -> ExitCode {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = root.canonicalize().unwrap_or(root);
+    match run(&root) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
     }
 }
+
+fn run(root: &Path) -> Result<()> {
+    let members: Vec<Member> = FAMILY.iter().map(|&(a, l)| measure(a, l)).collect::<Result<_>>()?;
+    let ours = evaluate_ours(root, &members)?;
+    let pinocchio = evaluate_pinocchio(root, &members)?;
+    let report = report(&members, &ours, pinocchio.as_deref());
+    std::fs::write(root.join("docs/scaling.md"), report)?;
+    plot(root, &members, &ours, pinocchio.as_deref())?;
+    println!("wrote docs/scaling.md and docs/figures/scaling.png");
+    Ok(())
+}
+
+fn measure(arms: usize, links: usize) -> Result<Member> {
+    let text = model_text(arms, links);
+    let mut runs = Vec::new();
+    for _ in 0..5 {
+        let start = Instant::now();
+        let generated = codegen::generate(&text, "family.toml")?;
+        runs.push((start.elapsed(), generated));
+    }
+    runs.sort_by_key(|r| r.0);
+    let (generator, generated) = runs.swap_remove(2);
+    eprintln!("{}: N = {}, generated in {:.1} ms", generated.model.name, generated.model.dof(), generator.as_secs_f64() * 1e3);
+    Ok(Member {
+        name: generated.model.name.clone(),
+        dof: generated.model.dof(),
+        generator,
+        stages: generated.timings,
+        ops: generated.functions.iter().map(|f| (f.name, f.ops.arithmetic())).collect(),
+        description: lab::bench::describe(&generated.model),
+        source: generated.source,
+    })
+}
+
+/// Times of the family's generated code: `(member, function) -> ns`.
+fn evaluate_ours(root: &Path, members: &[Member]) -> Result<Vec<(String, f64)>> {
+    let dir = root.join("target/scaling/eval");
+    std::fs::create_dir_all(dir.join("src"))?;
+    let generated = root.join("generated");
+    std::fs::write(
+        dir.join("Cargo.toml"),
+        format!(
+            "[package]\nname = \"scaling-eval\"\nversion = \"0.0.0\"\nedition = \"2024\"\n\n[dependencies]\ngenerated = {{ path = {:?} }}\n\n[workspace]\n\n[profile.release]\ncodegen-units = 16\n",
+            generated.display().to_string()
+        ),
+    )?;
+    let mut main = String::from(
+        "mod trig {\n    pub fn sin(x: f64) -> f64 { x.sin() }\n    pub fn cos(x: f64) -> f64 { x.cos() }\n}\n",
+    );
+    main.push_str(TIMING);
+    let mut calls = String::new();
+    for m in members {
+        let source = m
+            .source
+            .replace("crate::math::", "crate::trig::")
+            .replace("crate::Dynamics", "generated::Dynamics")
+            .replace("crate::Parameters", "generated::Parameters")
+            .replace("#![doc", "#![allow(clippy::all, unused)]\n#![doc");
+        std::fs::write(dir.join(format!("src/{}.rs", m.name)), source)?;
+        let _ = writeln!(main, "mod {};", m.name);
+        let ty = codegen::emit::camel_case(&m.name);
+        let _ = writeln!(calls, "    time::<{0}::{ty}, {{ {0}::DOF }}, {{ {0}::CORNERS }}>(\"{0}\");", m.name);
+    }
+    let _ = write!(main, "\nfn main() {{\n{calls}}}\n");
+    std::fs::write(dir.join("src/main.rs"), main)?;
+    eprintln!("building the family's generated code (this takes a while)");
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let status = Command::new(cargo)
+        .current_dir(&dir)
+        .env("RUSTFLAGS", "-C target-cpu=native")
+        .env("CARGO_TARGET_DIR", root.join("target/scaling/target"))
+        .args(["build", "--release", "--quiet"])
+        .status()?;
+    if !status.success() {
+        bail!("building target/scaling/eval failed");
+    }
+    let binary = root.join("target/scaling/target/release/scaling-eval");
+    parse(&pinned(&binary, &[])?)
+}
+
+/// Pinocchio's crba + nonLinearEffects and aba on each member (chain base), if built.
+fn evaluate_pinocchio(root: &Path, members: &[Member]) -> Result<Option<Vec<(String, f64)>>> {
+    let binary = root.join("target/bench/pinocchio_bench");
+    if !binary.exists() {
+        eprintln!("no {}: run `cargo xtask bench` first for Pinocchio's columns", binary.display());
+        return Ok(None);
+    }
+    let mut out = Vec::new();
+    for m in members {
+        let path = root.join(format!("target/scaling/{}.txt", m.name));
+        std::fs::write(&path, &m.description)?;
+        for (name, ns) in parse(&pinned(&binary, &[path.to_str().unwrap_or_default(), "chain"])?)? {
+            out.push((format!("{}/{name}", m.name), ns));
+        }
+    }
+    Ok(Some(out))
+}
+
+fn pinned(binary: &PathBuf, args: &[&str]) -> Result<String> {
+    let output = match Command::new("taskset").arg("-c").arg("1").arg(binary).args(args).output() {
+        Ok(o) if o.status.success() => o,
+        _ => Command::new(binary).args(args).output().with_context(|| format!("running {}", binary.display()))?,
+    };
+    Ok(String::from_utf8(output.stdout)?)
+}
+
+fn parse(text: &str) -> Result<Vec<(String, f64)>> {
+    text.lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let (name, ns) = l.rsplit_once(' ').with_context(|| format!("unexpected line `{l}`"))?;
+            Ok((name.to_string(), ns.parse()?))
+        })
+        .collect()
+}
+
+fn lookup(list: &[(String, f64)], key: &str) -> Option<f64> {
+    list.iter().find(|(n, _)| n == key).map(|(_, v)| *v)
+}
+
+fn ops_of(m: &Member, function: &str) -> usize {
+    m.ops.iter().find(|(n, _)| *n == function).map_or(0, |(_, o)| *o)
+}
+
+/// The least-squares slope of `ln y` against `ln N`: the growth exponent.
+fn exponent(points: &[(f64, f64)]) -> f64 {
+    let n = points.len() as f64;
+    let (lx, ly): (Vec<f64>, Vec<f64>) = points.iter().map(|&(x, y)| (x.ln(), y.ln())).unzip();
+    let (mx, my) = (lx.iter().sum::<f64>() / n, ly.iter().sum::<f64>() / n);
+    let cov: f64 = lx.iter().zip(&ly).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let var: f64 = lx.iter().map(|x| (x - mx) * (x - mx)).sum();
+    cov / var
+}
+
+fn report(members: &[Member], ours: &[(String, f64)], pinocchio: Option<&[(String, f64)]>) -> String {
+    let mut out = String::from(
+        "# Scaling study\n\nMade by `cargo xtask scaling` (after `cargo xtask bench`, which builds Pinocchio's side); do not edit by hand.\n\nThe family: the paper's platform, suspension and road inputs carrying `arms` arms of `links` revolute links each\n(waist about z, shoulder and elbow about y, then wrist joints alternating x and y); `N = 6 + arms × links`.\nGenerator time is in-process, release build, median of five runs. Operation counts are additions, multiplications and\ndivisions of the generated functions (parameters as run-time fields). Evaluation times are medians per call on one\ncore, both sides compiled for this CPU; Pinocchio's base is a chain of six joints (our coordinates).\n\n",
+    );
+    out.push_str("| model | N | generator (ms) | parse / derive / emit (ms) | ops H | ops C | ops G | ops H+C+G fused | ops forward dyn. | H+C+G (ns) | Pinocchio crba+nle (ns) | ratio | forward dyn. (ns) | Pinocchio aba (ns) | ratio |\n");
+    out.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    for m in members {
+        let fused = lookup(ours, &format!("{}/h_c_g_fused", m.name)).unwrap_or(f64::NAN);
+        let fd = lookup(ours, &format!("{}/forward_dynamics", m.name)).unwrap_or(f64::NAN);
+        let (pc, pa) = match pinocchio {
+            Some(p) => (lookup(p, &format!("{}/crba_nle", m.name)).unwrap_or(f64::NAN), lookup(p, &format!("{}/aba", m.name)).unwrap_or(f64::NAN)),
+            None => (f64::NAN, f64::NAN),
+        };
+        let _ = writeln!(
+            out,
+            "| {} | {} | {:.1} | {:.1} / {:.1} / {:.1} | {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.0} | {:.0} | {:.2} |",
+            m.name,
+            m.dof,
+            ms(m.generator),
+            ms(m.stages.parse),
+            ms(m.stages.derive),
+            ms(m.stages.emit),
+            ops_of(m, "mass_matrix"),
+            ops_of(m, "velocity_terms"),
+            ops_of(m, "gravity_terms"),
+            ops_of(m, "dynamics_terms"),
+            ops_of(m, "forward_dynamics"),
+            fused,
+            pc,
+            fused / pc,
+            fd,
+            pa,
+            fd / pa
+        );
+    }
+    let growth = |f: &dyn Fn(&Member) -> f64| exponent(&members.iter().map(|m| (m.dof as f64, f(m))).collect::<Vec<_>>());
+    let _ = write!(
+        out,
+        "\nGrowth exponents (least-squares slope of log y against log N over the family):\n\n- generator time: N^{:.2}\n- operations of H + C + G (fused): N^{:.2}; of H alone: N^{:.2}; of C: N^{:.2}; of the forward dynamics: N^{:.2}\n- evaluation time of H + C + G: N^{:.2}; of the forward dynamics: N^{:.2}\n",
+        growth(&|m| ms(m.generator)),
+        growth(&|m| ops_of(m, "dynamics_terms") as f64),
+        growth(&|m| ops_of(m, "mass_matrix") as f64),
+        growth(&|m| ops_of(m, "velocity_terms") as f64),
+        growth(&|m| ops_of(m, "forward_dynamics") as f64),
+        growth(&|m| lookup(ours, &format!("{}/h_c_g_fused", m.name)).unwrap_or(f64::NAN)),
+        growth(&|m| lookup(ours, &format!("{}/forward_dynamics", m.name)).unwrap_or(f64::NAN)),
+    );
+    if pinocchio.is_none() {
+        out.push_str("\nPinocchio's columns are empty: `cargo xtask bench` had not built its binary.\n");
+    }
+    out.push_str("\n![operations and times against N](figures/scaling.png)\n");
+    out
+}
+
+fn plot(root: &Path, members: &[Member], ours: &[(String, f64)], pinocchio: Option<&[(String, f64)]>) -> Result<()> {
+    let points = |f: &dyn Fn(&Member) -> f64| members.iter().map(|m| ((m.dof as f64).log10(), f(m).log10())).collect::<Vec<_>>();
+    let mut series = vec![
+        Series { label: "ops of H + C + G", points: points(&|m| ops_of(m, "dynamics_terms") as f64) },
+        Series { label: "ops of the forward dynamics", points: points(&|m| ops_of(m, "forward_dynamics") as f64) },
+        Series { label: "H + C + G time (ns)", points: points(&|m| lookup(ours, &format!("{}/h_c_g_fused", m.name)).unwrap_or(1.0)) },
+        Series { label: "generator time (µs)", points: points(&|m| m.generator.as_secs_f64() * 1e6) },
+    ];
+    if let Some(p) = pinocchio {
+        let crba_nle = points(&|m| lookup(p, &format!("{}/crba_nle", m.name)).unwrap_or(1.0));
+        series.push(Series { label: "Pinocchio crba + nle time (ns)", points: crba_nle });
+    }
+    line_plot(&root.join("docs/figures/scaling.png"), "Growth with the number of coordinates N", "log10 N", "log10 of the value", &series)
+}
+
+/// The timing harness of the scratch crate, the same method as side_by_side.rs.
+const TIMING: &str = r#"
+use std::hint::black_box;
+use std::time::Instant;
+use generated::Dynamics;
+
+fn median_ns(mut f: impl FnMut(usize)) -> f64 {
+    let (batch, repetitions) = (1000, 31);
+    for i in 0..batch { f(i); }
+    let mut times: Vec<f64> = (0..repetitions).map(|_| {
+        let start = Instant::now();
+        for i in 0..batch { f(i); }
+        start.elapsed().as_nanos() as f64 / batch as f64
+    }).collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+fn time<M: Dynamics<N, R>, const N: usize, const R: usize>(label: &str) {
+    let p = M::Params::default();
+    let states: Vec<([f64; N], [f64; N])> = (0..16).map(|k| {
+        let x = k as f64;
+        (std::array::from_fn(|i| 0.3 * (x + i as f64).sin() + if i == 2 { 0.55 } else { 0.0 }),
+         std::array::from_fn(|i| (0.7 * x + i as f64).cos()))
+    }).collect();
+    let (road, rate) = ([0.01; R], [0.1; R]);
+    let (mut h, mut c, mut g, mut out) = ([[0.0; N]; N], [0.0; N], [0.0; N], [0.0; N]);
+    let tau = [10.0; N];
+    let fused = median_ns(|i| {
+        let (q, qd) = &states[i % 16];
+        M::dynamics_terms(black_box(&p), black_box(q), black_box(qd), black_box(&road), black_box(&rate), &mut h, &mut c, &mut g);
+        black_box((&h, &c, &g));
+    });
+    println!("{label}/h_c_g_fused {fused:.1}");
+    let fd = median_ns(|i| {
+        let (q, qd) = &states[i % 16];
+        M::forward_dynamics(black_box(&p), black_box(q), black_box(qd), black_box(&tau), black_box(&road), black_box(&rate), &mut out);
+        black_box(&out);
+    });
+    println!("{label}/forward_dynamics {fd:.1}");
+}
+"#;
