@@ -12,9 +12,12 @@ use generated::Dynamics;
 use generated::models::{two_puma, two_puma_baked};
 use generated::runtime::{Applied, Integrator, Road, Simulator, State, Stepper, Trajectory};
 
+/// Coordinates, speeds, road heights and road rates.
+type Inputs = ([f64; 12], [f64; 12], [f64; 4], [f64; 4]);
+
 /// A few states away from singularities, cycled through so no call sees the same input twice
 /// in a row.
-fn states() -> Vec<([f64; 12], [f64; 12], [f64; 4], [f64; 4])> {
+fn states() -> Vec<Inputs> {
     (0..16)
         .map(|k| {
             let x = k as f64;

@@ -24,6 +24,8 @@ compile_error!("enable the feature `std` or `libm`: the generated code needs sin
 
 mod dynamics;
 mod math;
+// Generated files are formatted by the generator (prettyplease); rustfmt would make them stale.
+#[rustfmt::skip]
 pub mod models;
 #[cfg(feature = "runtime")]
 pub mod runtime;

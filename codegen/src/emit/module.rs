@@ -114,18 +114,27 @@ impl Context<'_> {
         } else {
             "Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field."
         });
+        // With no field, `Default` is derived (clippy asks for it); otherwise it holds the values.
+        let (derive_default, default_impl) = if fields.is_empty() {
+            (quote!(Default,), quote!())
+        } else {
+            let default_impl = quote! {
+                impl Default for Params {
+                    fn default() -> Self {
+                        Params { #(#fields: #values,)* }
+                    }
+                }
+            };
+            (quote!(), default_impl)
+        };
         quote! {
             #struct_doc
-            #[derive(Clone, Copy, Debug, PartialEq)]
+            #[derive(Clone, Copy, Debug, #derive_default PartialEq)]
             pub struct Params {
                 #(#docs pub #fields: f64,)*
             }
 
-            impl Default for Params {
-                fn default() -> Self {
-                    Params { #(#fields: #values,)* }
-                }
-            }
+            #default_impl
 
             #parameters_impl
         }

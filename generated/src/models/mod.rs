@@ -2,25 +2,14 @@
 
 //! The generated models, one module per model file in `models/`.
 
-#[rustfmt::skip]
 pub mod cart_pole;
-#[rustfmt::skip]
 pub mod double_pendulum;
-#[rustfmt::skip]
 pub mod pendulum;
-#[rustfmt::skip]
 pub mod two_puma;
-#[rustfmt::skip]
 pub mod two_puma_baked;
 
 /// Names of every generated model.
-pub const MODEL_NAMES: &[&str] = &[
-    "cart_pole",
-    "double_pendulum",
-    "pendulum",
-    "two_puma",
-    "two_puma_baked",
-];
+pub const MODEL_NAMES: &[&str] = &["cart_pole", "double_pendulum", "pendulum", "two_puma", "two_puma_baked"];
 
 /// Calls `visitor` with the type of the model named `name`; `None` when there is none.
 pub fn visit<V: crate::ModelVisitor>(name: &str, visitor: V) -> Option<V::Output> {

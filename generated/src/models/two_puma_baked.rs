@@ -51,14 +51,8 @@ pub const CORNER_NAMES: [&str; CORNERS] = [
 ];
 
 /// Model parameters: none at run time, every value is baked into the code (`bake_parameters = true`).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Params {}
-impl Default for Params {
-    fn default() -> Self {
-        Params {}
-    }
-}
-
 impl crate::Parameters for Params {
     const NAMES: &'static [&'static str] = &[];
     fn get(&self, _name: &str) -> Option<f64> {

@@ -17,7 +17,17 @@ use lab::family::model_text;
 use lab::plot::{Series, line_plot};
 
 /// `(arms, links)`, in increasing N.
-const FAMILY: [(usize, usize); 9] = [(1, 2), (1, 3), (2, 2), (1, 6), (2, 3), (4, 3), (2, 6), (3, 6), (4, 6)];
+const FAMILY: [(usize, usize); 9] = [
+    (1, 2),
+    (1, 3),
+    (2, 2),
+    (1, 6),
+    (2, 3),
+    (4, 3),
+    (2, 6),
+    (3, 6),
+    (4, 6),
+];
 
 struct Member {
     name: String,
@@ -42,7 +52,10 @@ fn main() -> ExitCode {
 }
 
 fn run(root: &Path) -> Result<()> {
-    let members: Vec<Member> = FAMILY.iter().map(|&(a, l)| measure(a, l)).collect::<Result<_>>()?;
+    let members: Vec<Member> = FAMILY
+        .iter()
+        .map(|&(a, l)| measure(a, l))
+        .collect::<Result<_>>()?;
     let ours = evaluate_ours(root, &members)?;
     let pinocchio = evaluate_pinocchio(root, &members)?;
     let report = report(&members, &ours, pinocchio.as_deref());
@@ -62,13 +75,22 @@ fn measure(arms: usize, links: usize) -> Result<Member> {
     }
     runs.sort_by_key(|r| r.0);
     let (generator, generated) = runs.swap_remove(2);
-    eprintln!("{}: N = {}, generated in {:.1} ms", generated.model.name, generated.model.dof(), generator.as_secs_f64() * 1e3);
+    eprintln!(
+        "{}: N = {}, generated in {:.1} ms",
+        generated.model.name,
+        generated.model.dof(),
+        generator.as_secs_f64() * 1e3
+    );
     Ok(Member {
         name: generated.model.name.clone(),
         dof: generated.model.dof(),
         generator,
         stages: generated.timings,
-        ops: generated.functions.iter().map(|f| (f.name, f.ops.arithmetic())).collect(),
+        ops: generated
+            .functions
+            .iter()
+            .map(|f| (f.name, f.ops.arithmetic()))
+            .collect(),
         description: lab::bench::describe(&generated.model),
         source: generated.source,
     })
@@ -101,7 +123,11 @@ fn evaluate_ours(root: &Path, members: &[Member]) -> Result<Vec<(String, f64)>> 
         std::fs::write(dir.join(format!("src/{}.rs", m.name)), source)?;
         let _ = writeln!(main, "mod {};", m.name);
         let ty = codegen::emit::camel_case(&m.name);
-        let _ = writeln!(calls, "    time::<{0}::{ty}, {{ {0}::DOF }}, {{ {0}::CORNERS }}>(\"{0}\");", m.name);
+        let _ = writeln!(
+            calls,
+            "    time::<{0}::{ty}, {{ {0}::DOF }}, {{ {0}::CORNERS }}>(\"{0}\");",
+            m.name
+        );
     }
     let _ = write!(main, "\nfn main() {{\n{calls}}}\n");
     std::fs::write(dir.join("src/main.rs"), main)?;
@@ -124,14 +150,20 @@ fn evaluate_ours(root: &Path, members: &[Member]) -> Result<Vec<(String, f64)>> 
 fn evaluate_pinocchio(root: &Path, members: &[Member]) -> Result<Option<Vec<(String, f64)>>> {
     let binary = root.join("target/bench/pinocchio_bench");
     if !binary.exists() {
-        eprintln!("no {}: run `cargo xtask bench` first for Pinocchio's columns", binary.display());
+        eprintln!(
+            "no {}: run `cargo xtask bench` first for Pinocchio's columns",
+            binary.display()
+        );
         return Ok(None);
     }
     let mut out = Vec::new();
     for m in members {
         let path = root.join(format!("target/scaling/{}.txt", m.name));
         std::fs::write(&path, &m.description)?;
-        for (name, ns) in parse(&pinned(&binary, &[path.to_str().unwrap_or_default(), "chain"])?)? {
+        for (name, ns) in parse(&pinned(
+            &binary,
+            &[path.to_str().unwrap_or_default(), "chain"],
+        )?)? {
             out.push((format!("{}/{name}", m.name), ns));
         }
     }
@@ -139,9 +171,18 @@ fn evaluate_pinocchio(root: &Path, members: &[Member]) -> Result<Option<Vec<(Str
 }
 
 fn pinned(binary: &PathBuf, args: &[&str]) -> Result<String> {
-    let output = match Command::new("taskset").arg("-c").arg("1").arg(binary).args(args).output() {
+    let output = match Command::new("taskset")
+        .arg("-c")
+        .arg("1")
+        .arg(binary)
+        .args(args)
+        .output()
+    {
         Ok(o) if o.status.success() => o,
-        _ => Command::new(binary).args(args).output().with_context(|| format!("running {}", binary.display()))?,
+        _ => Command::new(binary)
+            .args(args)
+            .output()
+            .with_context(|| format!("running {}", binary.display()))?,
     };
     Ok(String::from_utf8(output.stdout)?)
 }
@@ -150,7 +191,9 @@ fn parse(text: &str) -> Result<Vec<(String, f64)>> {
     text.lines()
         .filter(|l| !l.trim().is_empty())
         .map(|l| {
-            let (name, ns) = l.rsplit_once(' ').with_context(|| format!("unexpected line `{l}`"))?;
+            let (name, ns) = l
+                .rsplit_once(' ')
+                .with_context(|| format!("unexpected line `{l}`"))?;
             Ok((name.to_string(), ns.parse()?))
         })
         .collect()
@@ -161,7 +204,10 @@ fn lookup(list: &[(String, f64)], key: &str) -> Option<f64> {
 }
 
 fn ops_of(m: &Member, function: &str) -> usize {
-    m.ops.iter().find(|(n, _)| *n == function).map_or(0, |(_, o)| *o)
+    m.ops
+        .iter()
+        .find(|(n, _)| *n == function)
+        .map_or(0, |(_, o)| *o)
 }
 
 /// The least-squares slope of `ln y` against `ln N`: the growth exponent.
@@ -174,7 +220,11 @@ fn exponent(points: &[(f64, f64)]) -> f64 {
     cov / var
 }
 
-fn report(members: &[Member], ours: &[(String, f64)], pinocchio: Option<&[(String, f64)]>) -> String {
+fn report(
+    members: &[Member],
+    ours: &[(String, f64)],
+    pinocchio: Option<&[(String, f64)]>,
+) -> String {
     let mut out = String::from(
         "# Scaling study\n\nMade by `cargo xtask scaling` (after `cargo xtask bench`, which builds Pinocchio's side); do not edit by hand.\n\nThe family: the paper's platform, suspension and road inputs carrying `arms` arms of `links` revolute links each\n(waist about z, shoulder and elbow about y, then wrist joints alternating x and y); `N = 6 + arms × links`.\nGenerator time is in-process, release build, median of five runs. Operation counts are additions, multiplications and\ndivisions of the generated functions (parameters as run-time fields). Evaluation times are medians per call on one\ncore, both sides compiled for this CPU; Pinocchio's base is a chain of six joints (our coordinates).\n\n",
     );
@@ -185,7 +235,10 @@ fn report(members: &[Member], ours: &[(String, f64)], pinocchio: Option<&[(Strin
         let fused = lookup(ours, &format!("{}/h_c_g_fused", m.name)).unwrap_or(f64::NAN);
         let fd = lookup(ours, &format!("{}/forward_dynamics", m.name)).unwrap_or(f64::NAN);
         let (pc, pa) = match pinocchio {
-            Some(p) => (lookup(p, &format!("{}/crba_nle", m.name)).unwrap_or(f64::NAN), lookup(p, &format!("{}/aba", m.name)).unwrap_or(f64::NAN)),
+            Some(p) => (
+                lookup(p, &format!("{}/crba_nle", m.name)).unwrap_or(f64::NAN),
+                lookup(p, &format!("{}/aba", m.name)).unwrap_or(f64::NAN),
+            ),
             None => (f64::NAN, f64::NAN),
         };
         let _ = writeln!(
@@ -210,7 +263,14 @@ fn report(members: &[Member], ours: &[(String, f64)], pinocchio: Option<&[(Strin
             fd / pa
         );
     }
-    let growth = |f: &dyn Fn(&Member) -> f64| exponent(&members.iter().map(|m| (m.dof as f64, f(m))).collect::<Vec<_>>());
+    let growth = |f: &dyn Fn(&Member) -> f64| {
+        exponent(
+            &members
+                .iter()
+                .map(|m| (m.dof as f64, f(m)))
+                .collect::<Vec<_>>(),
+        )
+    };
     let _ = write!(
         out,
         "\nGrowth exponents (least-squares slope of log y against log N over the family):\n\n- generator time: N^{:.2}\n- operations of H + C + G (fused): N^{:.2}; of H alone: N^{:.2}; of C: N^{:.2}; of the forward dynamics: N^{:.2}\n- evaluation time of H + C + G: N^{:.2}; of the forward dynamics: N^{:.2}\n",
@@ -223,25 +283,58 @@ fn report(members: &[Member], ours: &[(String, f64)], pinocchio: Option<&[(Strin
         growth(&|m| lookup(ours, &format!("{}/forward_dynamics", m.name)).unwrap_or(f64::NAN)),
     );
     if pinocchio.is_none() {
-        out.push_str("\nPinocchio's columns are empty: `cargo xtask bench` had not built its binary.\n");
+        out.push_str(
+            "\nPinocchio's columns are empty: `cargo xtask bench` had not built its binary.\n",
+        );
     }
     out.push_str("\n![operations and times against N](figures/scaling.png)\n");
     out
 }
 
-fn plot(root: &Path, members: &[Member], ours: &[(String, f64)], pinocchio: Option<&[(String, f64)]>) -> Result<()> {
-    let points = |f: &dyn Fn(&Member) -> f64| members.iter().map(|m| ((m.dof as f64).log10(), f(m).log10())).collect::<Vec<_>>();
+fn plot(
+    root: &Path,
+    members: &[Member],
+    ours: &[(String, f64)],
+    pinocchio: Option<&[(String, f64)]>,
+) -> Result<()> {
+    let points = |f: &dyn Fn(&Member) -> f64| {
+        members
+            .iter()
+            .map(|m| ((m.dof as f64).log10(), f(m).log10()))
+            .collect::<Vec<_>>()
+    };
     let mut series = vec![
-        Series { label: "ops of H + C + G", points: points(&|m| ops_of(m, "dynamics_terms") as f64) },
-        Series { label: "ops of the forward dynamics", points: points(&|m| ops_of(m, "forward_dynamics") as f64) },
-        Series { label: "H + C + G time (ns)", points: points(&|m| lookup(ours, &format!("{}/h_c_g_fused", m.name)).unwrap_or(1.0)) },
-        Series { label: "generator time (µs)", points: points(&|m| m.generator.as_secs_f64() * 1e6) },
+        Series {
+            label: "ops of H + C + G",
+            points: points(&|m| ops_of(m, "dynamics_terms") as f64),
+        },
+        Series {
+            label: "ops of the forward dynamics",
+            points: points(&|m| ops_of(m, "forward_dynamics") as f64),
+        },
+        Series {
+            label: "H + C + G time (ns)",
+            points: points(&|m| lookup(ours, &format!("{}/h_c_g_fused", m.name)).unwrap_or(1.0)),
+        },
+        Series {
+            label: "generator time (µs)",
+            points: points(&|m| m.generator.as_secs_f64() * 1e6),
+        },
     ];
     if let Some(p) = pinocchio {
         let crba_nle = points(&|m| lookup(p, &format!("{}/crba_nle", m.name)).unwrap_or(1.0));
-        series.push(Series { label: "Pinocchio crba + nle time (ns)", points: crba_nle });
+        series.push(Series {
+            label: "Pinocchio crba + nle time (ns)",
+            points: crba_nle,
+        });
     }
-    line_plot(&root.join("docs/figures/scaling.png"), "Growth with the number of coordinates N", "log10 N", "log10 of the value", &series)
+    line_plot(
+        &root.join("docs/figures/scaling.png"),
+        "Growth with the number of coordinates N",
+        "log10 N",
+        "log10 of the value",
+        &series,
+    )
 }
 
 /// The timing harness of the scratch crate, the same method as side_by_side.rs.
