@@ -6,6 +6,7 @@
 //! frames and velocities as expressions of the symbolic engine [`expr`], [`lagrange`] forms the
 //! energies and differentiates them with [`diff`], and [`emit`] writes the Rust source.
 
+pub mod diagnostic;
 pub mod diff;
 pub mod emit;
 pub mod expr;
@@ -32,6 +33,29 @@ pub enum Error {
     /// The generator produced invalid Rust (a bug).
     #[error(transparent)]
     Emit(#[from] emit::EmitError),
+}
+
+impl miette::Diagnostic for Error {
+    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        match self {
+            Error::Model(e) => e.help(),
+            Error::Emit(_) => None,
+        }
+    }
+
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        match self {
+            Error::Model(e) => e.source_code(),
+            Error::Emit(_) => None,
+        }
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        match self {
+            Error::Model(e) => e.labels(),
+            Error::Emit(_) => None,
+        }
+    }
 }
 
 /// Wall time of each stage of one generation.

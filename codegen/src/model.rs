@@ -10,6 +10,8 @@ use std::path::Path;
 use serde::Deserialize;
 use toml::Spanned;
 
+use crate::diagnostic::SourceError;
+
 /// A 3-vector of numbers from the model file.
 pub type Vec3 = [f64; 3];
 /// A 3x3 matrix of numbers from the model file, row-major.
@@ -30,6 +32,9 @@ pub struct Model {
     pub corners: Vec<Corner>,
     /// The arms, each a serial chain mounted on the platform (or the fixed base).
     pub arms: Vec<Arm>,
+    /// What was accepted but changed, as `path:line:column: message` (a joint axis that was
+    /// not of unit length and was normalized).
+    pub warnings: Vec<String>,
 }
 
 /// The platform: a rigid body with six coordinates, CM position then Euler angles (paper eq. 3).
@@ -171,18 +176,32 @@ pub enum ModelError {
         /// Why.
         source: std::io::Error,
     },
-    /// The file is not a valid model.
-    #[error("{path}:{line}:{column}: {message}")]
-    Invalid {
-        /// The file.
-        path: String,
-        /// 1-based line of the offending value.
-        line: usize,
-        /// 1-based column of the offending value.
-        column: usize,
-        /// What is wrong and what is expected.
-        message: String,
-    },
+    /// The file is not a valid model: where, and what is wrong.
+    #[error(transparent)]
+    Invalid(Box<SourceError>),
+}
+
+impl miette::Diagnostic for ModelError {
+    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        match self {
+            ModelError::Invalid(e) => e.help(),
+            ModelError::Read { .. } => None,
+        }
+    }
+
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        match self {
+            ModelError::Invalid(e) => e.source_code(),
+            ModelError::Read { .. } => None,
+        }
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        match self {
+            ModelError::Invalid(e) => e.labels(),
+            ModelError::Read { .. } => None,
+        }
+    }
 }
 
 /// Reads and validates a model file.
@@ -198,18 +217,19 @@ pub fn load(path: &Path) -> Result<Model, ModelError> {
 /// Parses and validates model text; `path` only labels the errors.
 pub fn parse(text: &str, path: &str) -> Result<Model, ModelError> {
     let located = |span: Range<usize>, message: String| {
-        let (line, column) = line_column(text, span.start);
-        ModelError::Invalid {
-            path: path.to_string(),
-            line,
-            column,
-            message,
-        }
+        ModelError::Invalid(Box::new(SourceError::new(text, path, span, message)))
     };
     let raw: RawModel = toml::from_str(text)
         .map_err(|e| located(e.span().unwrap_or(0..0), e.message().trim_end().to_string()))?;
-    raw.validate()
-        .map_err(|Located { span, message }| located(span, message))
+    let mut notes = Vec::new();
+    let mut model = raw
+        .validate(&mut notes)
+        .map_err(|Located { span, message }| located(span, message))?;
+    model.warnings = notes
+        .into_iter()
+        .map(|Located { span, message }| SourceError::new(text, path, span, message).to_string())
+        .collect();
+    Ok(model)
 }
 
 /// An error located at the first line of `text` that starts with `key =` (or at the start).
@@ -227,21 +247,8 @@ pub fn located_at_key(text: &str, path: &str, key: &str, message: String) -> Mod
                 .is_some_and(|r| r.trim_start().starts_with('='))
         })
         .map_or(0, |(start, _)| start);
-    let (line, column) = line_column(text, offset);
-    ModelError::Invalid {
-        path: path.to_string(),
-        line,
-        column,
-        message,
-    }
-}
-
-/// The 1-based line and column (in characters) of a byte offset of `text`.
-pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, column)
+    let end = text[offset..].find('\n').map_or(text.len(), |n| offset + n);
+    ModelError::Invalid(Box::new(SourceError::new(text, path, offset..end, message)))
 }
 
 /// A validation failure at a byte span of the source.
@@ -325,7 +332,7 @@ struct RawLink {
 }
 
 impl RawModel {
-    fn validate(self) -> Result<Model, Located> {
+    fn validate(self, warnings: &mut Vec<Located>) -> Result<Model, Located> {
         let name = identifier(&self.name, "model name")?;
         let gravity = finite_vec(&self.gravity, "gravity")?;
         let platform = self.platform.map(RawPlatform::validate).transpose()?;
@@ -350,7 +357,7 @@ impl RawModel {
         let mut arm_names: Vec<String> = Vec::new();
         for raw in self.arms {
             let span = raw.name.span();
-            let arm = raw.validate()?;
+            let arm = raw.validate(warnings)?;
             if arm_names.contains(&arm.name) {
                 return fail(span, format!("arm name `{}` is used twice", arm.name));
             }
@@ -364,6 +371,7 @@ impl RawModel {
             platform,
             corners,
             arms,
+            warnings: Vec::new(),
         };
         let names = model.coordinate_names();
         if names.is_empty() {
@@ -428,7 +436,7 @@ impl RawCorner {
 }
 
 impl RawArm {
-    fn validate(self) -> Result<Arm, Located> {
+    fn validate(self, warnings: &mut Vec<Located>) -> Result<Arm, Located> {
         let name = identifier(&self.name, "arm name")?;
         let mount = finite_vec(&self.mount, "mount point")?;
         let mount_rotation = rotation(self.mount_rpy.as_ref())?;
@@ -440,7 +448,7 @@ impl RawArm {
         let mut joints: Vec<Joint> = Vec::with_capacity(raw_joints.len());
         for raw in raw_joints {
             let span = raw.name.span();
-            let joint = raw.validate()?;
+            let joint = raw.validate(warnings)?;
             if joints.iter().any(|j| j.name == joint.name) {
                 return fail(
                     span,
@@ -459,7 +467,7 @@ impl RawArm {
 }
 
 impl RawJoint {
-    fn validate(self) -> Result<Joint, Located> {
+    fn validate(self, warnings: &mut Vec<Located>) -> Result<Joint, Located> {
         let kind = match self.kind.get_ref().as_str() {
             "revolute" => JointKind::Revolute,
             "prismatic" => JointKind::Prismatic,
@@ -477,6 +485,15 @@ impl RawJoint {
                 self.axis.span(),
                 "the joint axis must not be the zero vector",
             );
+        }
+        if (length - 1.0).abs() > 1e-12 {
+            let unit = axis.map(|a| a / length);
+            warnings.push(Located {
+                span: self.axis.span(),
+                message: format!(
+                    "the joint axis {axis:?} is not of unit length; normalized to {unit:?}"
+                ),
+            });
         }
         Ok(Joint {
             name: identifier(&self.name, "joint name")?,
@@ -577,10 +594,27 @@ fn inertia(value: &Spanned<Mat3>) -> Result<Mat3, Located> {
             );
         }
     }
-    if (0..3).any(|i| m[i][i] < 0.0) {
+    // Principal moments: not negative, and each at most the sum of the other two (a rigid
+    // body's mass sits at distances that make I_a + I_b >= I_c).
+    let matrix = nalgebra::Matrix3::from_fn(|i, j| m[i][j]);
+    let mut moments: Vec<f64> = matrix.symmetric_eigenvalues().iter().copied().collect();
+    moments.sort_by(f64::total_cmp);
+    let tolerance = 1e-9 * moments.iter().map(|x| x.abs()).sum::<f64>();
+    if moments[0] < -tolerance {
         return fail(
             value.span(),
-            "the principal moments of inertia must not be negative",
+            format!(
+                "the inertia matrix is not positive semi-definite: its principal moments are {moments:?}"
+            ),
+        );
+    }
+    if moments[0] + moments[1] < moments[2] - tolerance {
+        return fail(
+            value.span(),
+            format!(
+                "the principal moments {moments:?} break the triangle inequality ({} + {} < {}): no rigid body has this inertia",
+                moments[0], moments[1], moments[2]
+            ),
         );
     }
     Ok(m)

@@ -36,6 +36,9 @@ enum Command {
         /// Write nothing; fail if a checked-in generated file differs from what would be written.
         #[arg(long)]
         check: bool,
+        /// Overwrite generated files even when they were edited by hand.
+        #[arg(long)]
+        force: bool,
     },
     /// Benchmark the generated code against Pinocchio (C++) on models/two_puma.toml.
     Bench,
@@ -58,9 +61,17 @@ fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            report_error(e);
             ExitCode::FAILURE
         }
+    }
+}
+
+/// A model error as a source snippet with the span marked (miette), anything else as text.
+fn report_error(e: anyhow::Error) {
+    match e.downcast::<codegen::Error>() {
+        Ok(model_error) => eprintln!("{:?}", miette::Report::new(model_error)),
+        Err(e) => eprintln!("error: {e:#}"),
     }
 }
 
@@ -70,8 +81,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Gen {
             models,
             check: true,
+            ..
         } if models.is_empty() => check_all(&root),
-        Command::Gen { models, check } => generate(&root, &models, check),
+        Command::Gen {
+            models,
+            check,
+            force,
+        } => generate(&root, &models, Mode { check, force }),
         Command::Bench => run_lab("bench", &[]),
         Command::Scaling => run_lab("scaling", &[]),
         Command::Sim {
@@ -108,7 +124,17 @@ fn check_all(root: &Path) -> Result<ExitCode> {
     Ok(ExitCode::FAILURE)
 }
 
-fn generate(root: &Path, models: &[PathBuf], check: bool) -> Result<ExitCode> {
+/// What `gen` may do to the files.
+#[derive(Clone, Copy)]
+struct Mode {
+    /// Write nothing, report stale files.
+    check: bool,
+    /// Overwrite files edited by hand.
+    force: bool,
+}
+
+fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
+    let Mode { check, force } = mode;
     let files = if models.is_empty() {
         workspace::model_files(root).context("listing models/")?
     } else {
@@ -122,6 +148,9 @@ fn generate(root: &Path, models: &[PathBuf], check: bool) -> Result<ExitCode> {
     for file in &files {
         let start = Instant::now();
         let generated = workspace::generate_file(root, file)?;
+        for warning in &generated.model.warnings {
+            eprintln!("warning: {warning}");
+        }
         report(&generated, start.elapsed());
         outputs.push((
             format!("{GENERATED_DIR}/{}", generated.file_name),
@@ -139,6 +168,28 @@ fn generate(root: &Path, models: &[PathBuf], check: bool) -> Result<ExitCode> {
         .collect();
     let index = workspace::module_index(&names);
     outputs.push((format!("{GENERATED_DIR}/mod.rs"), index));
+    // A generated file edited by hand is not overwritten without --force: nothing a user has
+    // written is lost silently.
+    if !check && !force {
+        let edited: Vec<&String> = outputs
+            .iter()
+            .map(|(path, _)| path)
+            .filter(|path| {
+                std::fs::read_to_string(root.join(path))
+                    .is_ok_and(|old| workspace::edited_by_hand(&old))
+            })
+            .collect();
+        if !edited.is_empty() {
+            for path in &edited {
+                eprintln!(
+                    "{path} was edited by hand: its content no longer matches the hash in its header"
+                );
+            }
+            anyhow::bail!(
+                "nothing was written; move the edits into the model file or the generator, or pass --force to overwrite them"
+            );
+        }
+    }
     let mut stale = false;
     for (path, content) in &outputs {
         let target = root.join(path);
@@ -230,6 +281,10 @@ mod tests {
     use super::*;
 
     const PENDULUM: &str = include_str!("../../models/pendulum.toml");
+    const WRITE: Mode = Mode {
+        check: false,
+        force: false,
+    };
 
     /// A scratch workspace with a models/ and a generated/ folder, removed on drop.
     struct Scratch(PathBuf);
@@ -270,15 +325,16 @@ mod tests {
                 .replace("pendulum", "broken")
                 .replace("mass = 2.0", "mass = nan"),
         );
-        s.write("generated/src/models/pendulum.rs", "old");
-        s.write("generated/src/models/mod.rs", "old index");
-        let err = generate(&s.0, &[good.clone(), bad], false)
+        let old = codegen::workspace::seal("// old\n", "old body\n");
+        s.write("generated/src/models/pendulum.rs", &old);
+        s.write("generated/src/models/mod.rs", &old);
+        let err = generate(&s.0, &[good.clone(), bad], WRITE)
             .unwrap_err()
             .to_string();
         assert!(err.contains("models/broken.toml:16:"), "{err}");
         assert!(err.contains("link mass must be a finite number"), "{err}");
-        assert_eq!(s.read("generated/src/models/pendulum.rs"), "old");
-        assert_eq!(s.read("generated/src/models/mod.rs"), "old index");
+        assert_eq!(s.read("generated/src/models/pendulum.rs"), old);
+        assert_eq!(s.read("generated/src/models/mod.rs"), old);
         let leftovers: Vec<_> = std::fs::read_dir(s.0.join(GENERATED_DIR))
             .unwrap()
             .filter_map(|e| e.ok())
@@ -293,7 +349,7 @@ mod tests {
         let good = s.write("models/pendulum.toml", PENDULUM);
         s.write("models/broken.toml", "not a model");
         assert_eq!(
-            generate(&s.0, std::slice::from_ref(&good), false).unwrap(),
+            generate(&s.0, std::slice::from_ref(&good), WRITE).unwrap(),
             ExitCode::SUCCESS
         );
         assert!(
@@ -306,9 +362,66 @@ mod tests {
             "{index}"
         );
         assert_eq!(
-            generate(&s.0, &[good], true).unwrap(),
+            generate(
+                &s.0,
+                &[good],
+                Mode {
+                    check: true,
+                    force: false
+                }
+            )
+            .unwrap(),
             ExitCode::SUCCESS,
             "fresh after writing"
         );
+    }
+}
+
+#[cfg(test)]
+mod hand_edits {
+    use super::*;
+
+    #[test]
+    fn a_hand_edited_file_is_kept_unless_forced() {
+        let dir = std::env::temp_dir().join(format!("xtask-edited-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("models")).unwrap();
+        std::fs::create_dir_all(dir.join(GENERATED_DIR)).unwrap();
+        let model = dir.join("models/pendulum.toml");
+        std::fs::write(&model, include_str!("../../models/pendulum.toml")).unwrap();
+        let write = Mode {
+            check: false,
+            force: false,
+        };
+        generate(&dir, std::slice::from_ref(&model), write).unwrap();
+        let target = dir.join(GENERATED_DIR).join("pendulum.rs");
+        let edited = std::fs::read_to_string(&target)
+            .unwrap()
+            .replace("pub fn mass_matrix", "pub fn my_mass_matrix");
+        std::fs::write(&target, &edited).unwrap();
+        let err = generate(&dir, std::slice::from_ref(&model), write)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("--force"), "{err}");
+        assert_eq!(
+            std::fs::read_to_string(&target).unwrap(),
+            edited,
+            "the edit survives"
+        );
+        generate(
+            &dir,
+            std::slice::from_ref(&model),
+            Mode {
+                check: false,
+                force: true,
+            },
+        )
+        .unwrap();
+        assert!(
+            !std::fs::read_to_string(&target)
+                .unwrap()
+                .contains("my_mass_matrix")
+        );
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -105,7 +105,7 @@ pub fn emit(
         .collect();
     let banner = banner(model, derivation, command_path, model_hash, &functions);
     Ok(Emitted {
-        source: format!("{banner}\n{body}"),
+        source: crate::workspace::seal(&banner, &format!("\n{body}")),
         functions,
     })
 }

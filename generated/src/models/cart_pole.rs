@@ -15,6 +15,7 @@
 //   dynamics_terms         8 add    34 mul   0 div   2 sin/cos
 //   inverse_dynamics      13 add    38 mul   0 div   2 sin/cos
 //   forward_dynamics      14 add    40 mul   2 div   2 sin/cos
+// Content sha256: 5ff44aa6095b18f3a17b0f8ea660f9aa71faf0805a8199a6017503000ebc23e1
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};

@@ -15,6 +15,7 @@
 //   dynamics_terms        20 add    66 mul   0 div   4 sin/cos
 //   inverse_dynamics      26 add    70 mul   0 div   4 sin/cos
 //   forward_dynamics      27 add    72 mul   2 div   4 sin/cos
+// Content sha256: a7e8c09fc27d94060bcbe846d7a8c7e5440d9cdc96d155b55744ffa0c4b8da9c
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};

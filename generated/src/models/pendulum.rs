@@ -15,6 +15,7 @@
 //   dynamics_terms         1 add     5 mul   0 div   1 sin/cos
 //   inverse_dynamics       2 add     6 mul   0 div   1 sin/cos
 //   forward_dynamics       2 add     6 mul   1 div   1 sin/cos
+// Content sha256: 1d47f6494ee74c425583c3ce4c5ad544cef0ccad4ddd8406a9cadcaded2300e0
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};

@@ -15,6 +15,7 @@
 //   dynamics_terms      1278 add  2404 mul   0 div  18 sin/cos
 //   inverse_dynamics    1405 add  2522 mul   0 div  18 sin/cos
 //   forward_dynamics    1580 add  2750 mul  12 div  18 sin/cos
+// Content sha256: e2017838aca6e5da96fbe7a8ee534f94b44ea7a98f018a0f6970131b61fa51b4
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};

@@ -15,6 +15,7 @@
 //   dynamics_terms      1201 add  1951 mul   0 div  18 sin/cos
 //   inverse_dynamics    1328 add  2069 mul   0 div  18 sin/cos
 //   forward_dynamics    1503 add  2297 mul  12 div  18 sin/cos
+// Content sha256: 9f7e7f0b6970a96293bf8990e5ab9ae8de2cc326cbbfbca3aeaf03a81e967f0b
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};

@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 use std::ops::Range;
 use std::path::Path;
 
+use codegen::diagnostic::SourceError;
 use generated::runtime::{Integrator, Road, Trajectory};
 use serde::Deserialize;
 use toml::Spanned;
@@ -23,18 +24,32 @@ pub enum ScenarioError {
         /// Why.
         source: std::io::Error,
     },
-    /// The file is not a valid scenario.
-    #[error("{path}:{line}:{column}: {message}")]
-    Invalid {
-        /// The file.
-        path: String,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// What is wrong.
-        message: String,
-    },
+    /// The file is not a valid scenario: where, and what is wrong.
+    #[error(transparent)]
+    Invalid(Box<SourceError>),
+}
+
+impl miette::Diagnostic for ScenarioError {
+    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
+        match self {
+            ScenarioError::Invalid(e) => e.help(),
+            ScenarioError::Read { .. } => None,
+        }
+    }
+
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        match self {
+            ScenarioError::Invalid(e) => e.source_code(),
+            ScenarioError::Read { .. } => None,
+        }
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        match self {
+            ScenarioError::Invalid(e) => e.labels(),
+            ScenarioError::Read { .. } => None,
+        }
+    }
 }
 
 /// A parsed scenario.
@@ -528,11 +543,5 @@ fn read_table(path: &Path) -> Result<(Vec<f64>, Vec<f64>), String> {
 }
 
 fn locate(text: &str, path: &str, span: Range<usize>, message: String) -> ScenarioError {
-    let (line, column) = codegen::model::line_column(text, span.start);
-    ScenarioError::Invalid {
-        path: path.to_string(),
-        line,
-        column,
-        message,
-    }
+    ScenarioError::Invalid(Box::new(SourceError::new(text, path, span, message)))
 }

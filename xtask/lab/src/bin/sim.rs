@@ -23,6 +23,11 @@ struct Cli {
     out: Option<PathBuf>,
 }
 
+fn report(report: miette::Report) -> ExitCode {
+    eprintln!("{report:?}");
+    ExitCode::FAILURE
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -30,8 +35,18 @@ fn main() -> ExitCode {
     match simulate(&root, &cli.model, &cli.scenario, cli.out) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            // Model and scenario errors as a source snippet with the span marked.
+            let e = match e.downcast::<codegen::Error>() {
+                Ok(model_error) => return report(miette::Report::new(model_error)),
+                Err(e) => e,
+            };
+            match e.downcast::<lab::scenario::ScenarioError>() {
+                Ok(scenario_error) => report(miette::Report::new(scenario_error)),
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    ExitCode::FAILURE
+                }
+            }
         }
     }
 }

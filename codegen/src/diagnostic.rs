@@ -1,0 +1,122 @@
+//! Errors located in a source file, rendered the way good Rust tools do it: `path:line:column:
+//! message` as text, and with [`miette`] a snippet of the file with the span marked and a hint.
+
+use std::fmt;
+use std::ops::Range;
+
+use miette::{LabeledSpan, NamedSource, SourceCode};
+
+/// What is wrong at one place of one file.
+#[derive(Debug)]
+pub struct SourceError {
+    /// The file, as the user named it.
+    pub path: String,
+    /// 1-based line of the offending value.
+    pub line: usize,
+    /// 1-based column of the offending value.
+    pub column: usize,
+    /// What is wrong and what is expected.
+    pub message: String,
+    /// A hint, such as the nearest valid key to an unknown one.
+    pub help: Option<String>,
+    source: NamedSource<String>,
+    span: Range<usize>,
+}
+
+impl SourceError {
+    /// An error at byte `span` of `text`, the contents of `path`.
+    pub fn new(
+        text: &str,
+        path: &str,
+        span: Range<usize>,
+        message: impl Into<String>,
+    ) -> SourceError {
+        let message = message.into();
+        let start = span.start.min(text.len());
+        let end = span.end.clamp(start, text.len());
+        let (line, column) = line_column(text, start);
+        SourceError {
+            path: path.to_string(),
+            line,
+            column,
+            help: suggestion(&message),
+            message,
+            source: NamedSource::new(path, text.to_string()),
+            span: start..end,
+        }
+    }
+}
+
+impl fmt::Display for SourceError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: {}",
+            self.path, self.line, self.column, self.message
+        )
+    }
+}
+
+impl std::error::Error for SourceError {}
+
+impl miette::Diagnostic for SourceError {
+    fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        self.help
+            .as_ref()
+            .map(|h| Box::new(h) as Box<dyn fmt::Display>)
+    }
+
+    fn source_code(&self) -> Option<&dyn SourceCode> {
+        Some(&self.source)
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
+        let label = LabeledSpan::new_with_span(Some("here".into()), self.span.clone());
+        Some(Box::new(std::iter::once(label)))
+    }
+}
+
+/// The 1-based line and column (in characters) of a byte offset of `text`.
+pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
+/// For serde's "unknown field `x`, expected one of `a`, `b`" (and unknown variants): the
+/// nearest expected name, when one is close.
+fn suggestion(message: &str) -> Option<String> {
+    let rest = message
+        .strip_prefix("unknown field `")
+        .or_else(|| message.strip_prefix("unknown variant `"))?;
+    let (unknown, expected) = rest.split_once('`')?;
+    let candidates: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    let (best, distance) = candidates
+        .iter()
+        .map(|c| (*c, strsim::levenshtein(unknown, c)))
+        .min_by_key(|&(_, d)| d)?;
+    (distance <= unknown.len().max(3) / 2 + 1).then(|| format!("did you mean `{best}`?"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_nearest_key_is_suggested() {
+        let m = "unknown field `dampin`, expected one of `name`, `point`, `stiffness`, `damping`, `free_length`";
+        assert_eq!(suggestion(m).as_deref(), Some("did you mean `damping`?"));
+        let m = "unknown field `colour`, expected one of `name`, `point`";
+        assert_eq!(suggestion(m), None, "nothing close: no suggestion");
+        let m = "unknown variant `revolut`, expected `revolute` or `prismatic`";
+        assert_eq!(suggestion(m).as_deref(), Some("did you mean `revolute`?"));
+    }
+
+    #[test]
+    fn positions_are_one_based_characters() {
+        assert_eq!(line_column("ab\ncdé\nf", 0), (1, 1));
+        assert_eq!(line_column("ab\ncdé\nf", 3), (2, 1));
+        assert_eq!(line_column("ab\ncdé\nf", 8), (3, 1));
+    }
+}
