@@ -153,7 +153,7 @@ impl Arena {
 
     /// The numeric constant `x`. `x` must be finite: the model is validated before derivation.
     pub fn constant(&mut self, x: f64) -> Id {
-        debug_assert!(x.is_finite(), "non-finite constant {x}");
+        // Folding can overflow; emission refuses such a graph (see `has_non_finite`).
         self.intern(Node::Const(bits(x)))
     }
 
@@ -380,6 +380,19 @@ impl Arena {
             Some(x) => self.constant(x.cos()),
             None => self.intern(Node::Cos(a)),
         }
+    }
+
+    /// Whether any constant or coefficient of the arena is not finite (a value overflowed while
+    /// folding constants); such a graph cannot be written as Rust literals.
+    pub fn has_non_finite(&self) -> bool {
+        self.nodes.iter().any(|n| match n {
+            Node::Const(b) => !value(*b).is_finite(),
+            Node::Sum { constant, terms } => {
+                !value(*constant).is_finite() || terms.iter().any(|&(_, c)| !value(c).is_finite())
+            }
+            Node::Product { coefficient, .. } => !value(*coefficient).is_finite(),
+            _ => false,
+        })
     }
 
     /// The operands of a node, in id order.

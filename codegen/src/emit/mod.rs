@@ -72,7 +72,7 @@ pub struct Emitted {
 
 /// Failure to produce valid Rust; a bug in the generator, never a user error.
 #[derive(Debug, thiserror::Error)]
-#[error("the generator produced Rust that does not parse ({0}); please report this as a bug")]
+#[error("cannot emit the model: {0}")]
 pub struct EmitError(String);
 
 /// Emits the module for `model`; `command_path` is the model file's path as the banner shows it,
@@ -83,6 +83,11 @@ pub fn emit(
     command_path: &str,
     model_hash: &str,
 ) -> Result<Emitted, EmitError> {
+    if derivation.arena.has_non_finite() {
+        return Err(EmitError(
+            "a value of the model overflows to a number that is not finite once folded; use smaller values or keep parameters as run-time fields".into(),
+        ));
+    }
     let context = Context::new(model, derivation);
     let mut items = Vec::new();
     let mut ops = Vec::new();
@@ -93,7 +98,11 @@ pub fn emit(
     }
     let uses_trig = ops.iter().any(|(_, o)| o.trig > 0);
     let module = context.module(model, derivation, &items, uses_trig);
-    let file: syn::File = syn::parse2(module).map_err(|e| EmitError(e.to_string()))?;
+    let file: syn::File = syn::parse2(module).map_err(|e| {
+        EmitError(format!(
+            "the generator produced Rust that does not parse ({e}); please report this as a bug"
+        ))
+    })?;
     let body = separate_items(&prettyplease::unparse(&file));
     let functions: Vec<FunctionReport> = ops
         .into_iter()
