@@ -256,3 +256,36 @@ fn the_joint_torques_are_the_inverse_dynamics_of_the_simulated_motion() {
         "joint torques differ from the inverse dynamics by {relative:e} of the largest"
     );
 }
+
+#[test]
+fn the_runtime_stops_at_the_euler_singularity_with_a_clear_error() {
+    let mut sim = free_platform(9e3);
+    let mut state = lively_start();
+    // Roll (the middle angle of z-x-y) just short of pi/2.
+    state.q[4] = std::f64::consts::FRAC_PI_2 - 1e-4;
+    let err = sim.evaluate(0.0, &state).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            generated::runtime::SimError::EulerSingularity { angle: "roll", .. }
+        ),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("`roll`"), "{err}");
+    // Rolling at 10 rad/s from 1.45 rad reaches it within the run, which stops there.
+    let mut start = lively_start();
+    (start.q[4], start.qd[4]) = (1.45, 10.0);
+    let result = sim.run(
+        Integrator::Rk4 { step: 1e-4 },
+        0.0,
+        start,
+        1.0,
+        0.01,
+        |_| {},
+    );
+    let err = result.unwrap_err();
+    assert!(
+        matches!(err, generated::runtime::SimError::EulerSingularity { .. }),
+        "{err:?}"
+    );
+}

@@ -32,6 +32,10 @@ pub trait Dynamics<const N: usize, const R: usize> {
     /// Platform Jacobian `J_b` (paper eq. 32): platform CM velocity and angular velocity, both in
     /// the inertial frame, as `J_b qd`.
     fn platform_jacobian(p: &Self::Params, q: &[f64; N], jb: &mut [[f64; N]; 6]);
+    /// How far the platform's Euler angles are from their singularity: `|cos|` (Tait-Bryan
+    /// orders) or `|sin|` (proper Euler orders) of the middle angle; 0 at the singularity, where
+    /// `H` loses rank; always 1 on a fixed base.
+    fn euler_singularity_margin(q: &[f64; N]) -> f64;
     /// Kinetic energy `T(q, qd)`.
     fn kinetic_energy(p: &Self::Params, q: &[f64; N], qd: &[f64; N]) -> f64;
     /// Potential energy `U(q)` of gravity and springs.

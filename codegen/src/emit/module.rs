@@ -33,6 +33,7 @@ impl Context<'_> {
             quote!()
         };
         let signatures = trait_methods();
+        let singularity = euler_singularity(model);
         let name = &model.name;
         quote! {
             #![doc = #module_doc]
@@ -55,6 +56,8 @@ impl Context<'_> {
             pub struct #model_type;
 
             #(#functions)*
+
+            #singularity
 
             impl Dynamics<DOF, CORNERS> for #model_type {
                 type Params = Params;
@@ -141,6 +144,48 @@ impl Context<'_> {
     }
 }
 
+/// `euler_singularity_margin`: how far the platform's Euler angles are from their singularity.
+fn euler_singularity(model: &Model) -> TokenStream {
+    let (body, doc_text) = match &model.platform {
+        None => (
+            quote!(1.0),
+            "Always 1: a fixed base has no Euler angles.".to_string(),
+        ),
+        Some(p) => {
+            let [a, _, c] = p.euler_order.0;
+            let middle = &p.coordinate_names[4];
+            if a == c {
+                (
+                    quote!(sin(q[4]).abs()),
+                    format!(
+                        "`|sin({middle})|`: the order is a proper Euler sequence, singular where the middle angle `{middle}` is 0 or π; there the Euler rates cannot describe every angular velocity and `H` loses rank."
+                    ),
+                )
+            } else {
+                (
+                    quote!(cos(q[4]).abs()),
+                    format!(
+                        "`|cos({middle})|`: the order is a Tait-Bryan sequence, singular where the middle angle `{middle}` is ±π/2; there the Euler rates cannot describe every angular velocity and `H` loses rank."
+                    ),
+                )
+            }
+        }
+    };
+    let doc = doc(&doc_text);
+    let q = if model.platform.is_some() {
+        quote!(q)
+    } else {
+        quote!(_q)
+    };
+    quote! {
+        #doc
+        #[inline]
+        pub fn euler_singularity_margin(#q: &[f64; DOF]) -> f64 {
+            #body
+        }
+    }
+}
+
 /// The trait's methods, each delegating to the module's function of the same name.
 fn trait_methods() -> TokenStream {
     quote! {
@@ -155,6 +200,9 @@ fn trait_methods() -> TokenStream {
         }
         fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
             platform_jacobian(p, q, jb)
+        }
+        fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
+            euler_singularity_margin(q)
         }
         fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
             kinetic_energy(p, q, qd)

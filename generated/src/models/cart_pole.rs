@@ -15,7 +15,7 @@
 //   dynamics_terms         8 add    34 mul   0 div   2 sin/cos
 //   inverse_dynamics      13 add    38 mul   0 div   2 sin/cos
 //   forward_dynamics      14 add    40 mul   2 div   2 sin/cos
-// Content sha256: 5ff44aa6095b18f3a17b0f8ea660f9aa71faf0805a8199a6017503000ebc23e1
+// Content sha256: 4328cb8d4a2bcdab77eb58789ab821d085e8bf3580d23d8f34a3a3f325b2a2b1
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -333,6 +333,12 @@ pub fn forward_dynamics(
     qdd[1] = x_1;
 }
 
+/// Always 1: a fixed base has no Euler angles.
+#[inline]
+pub fn euler_singularity_margin(_q: &[f64; DOF]) -> f64 {
+    1.0
+}
+
 impl Dynamics<DOF, CORNERS> for CartPole {
     type Params = Params;
     const NAME: &'static str = "cart_pole";
@@ -360,6 +366,9 @@ impl Dynamics<DOF, CORNERS> for CartPole {
     }
     fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
         platform_jacobian(p, q, jb)
+    }
+    fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
+        euler_singularity_margin(q)
     }
     fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
         kinetic_energy(p, q, qd)

@@ -15,7 +15,7 @@
 //   dynamics_terms        20 add    66 mul   0 div   4 sin/cos
 //   inverse_dynamics      26 add    70 mul   0 div   4 sin/cos
 //   forward_dynamics      27 add    72 mul   2 div   4 sin/cos
-// Content sha256: a7e8c09fc27d94060bcbe846d7a8c7e5440d9cdc96d155b55744ffa0c4b8da9c
+// Content sha256: c042a42166a01aae2b1f383b75dc3dd0c022f4dc69653a9d40fa5cfc43e8fc32
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -406,6 +406,12 @@ pub fn forward_dynamics(
     qdd[1] = x_1;
 }
 
+/// Always 1: a fixed base has no Euler angles.
+#[inline]
+pub fn euler_singularity_margin(_q: &[f64; DOF]) -> f64 {
+    1.0
+}
+
 impl Dynamics<DOF, CORNERS> for DoublePendulum {
     type Params = Params;
     const NAME: &'static str = "double_pendulum";
@@ -433,6 +439,9 @@ impl Dynamics<DOF, CORNERS> for DoublePendulum {
     }
     fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
         platform_jacobian(p, q, jb)
+    }
+    fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
+        euler_singularity_margin(q)
     }
     fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
         kinetic_energy(p, q, qd)

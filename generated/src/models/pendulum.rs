@@ -15,7 +15,7 @@
 //   dynamics_terms         1 add     5 mul   0 div   1 sin/cos
 //   inverse_dynamics       2 add     6 mul   0 div   1 sin/cos
 //   forward_dynamics       2 add     6 mul   1 div   1 sin/cos
-// Content sha256: 1d47f6494ee74c425583c3ce4c5ad544cef0ccad4ddd8406a9cadcaded2300e0
+// Content sha256: 83ef5653b6b3a64df0b1d54c63d185fbc8ccfb9c99be579085499245f1503095
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -225,6 +225,12 @@ pub fn forward_dynamics(
     qdd[0] = x_0;
 }
 
+/// Always 1: a fixed base has no Euler angles.
+#[inline]
+pub fn euler_singularity_margin(_q: &[f64; DOF]) -> f64 {
+    1.0
+}
+
 impl Dynamics<DOF, CORNERS> for Pendulum {
     type Params = Params;
     const NAME: &'static str = "pendulum";
@@ -252,6 +258,9 @@ impl Dynamics<DOF, CORNERS> for Pendulum {
     }
     fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
         platform_jacobian(p, q, jb)
+    }
+    fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
+        euler_singularity_margin(q)
     }
     fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
         kinetic_energy(p, q, qd)

@@ -15,7 +15,7 @@
 //   dynamics_terms      1278 add  2404 mul   0 div  18 sin/cos
 //   inverse_dynamics    1405 add  2522 mul   0 div  18 sin/cos
 //   forward_dynamics    1580 add  2750 mul  12 div  18 sin/cos
-// Content sha256: e2017838aca6e5da96fbe7a8ee534f94b44ea7a98f018a0f6970131b61fa51b4
+// Content sha256: 1228ffae0fd509775416e03a65e94a738bef52545e422a9f9c8a3ed98dca18a1
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -5805,6 +5805,12 @@ pub fn forward_dynamics(
     qdd[11] = x_11;
 }
 
+/// `|cos(roll)|`: the order is a Tait-Bryan sequence, singular where the middle angle `roll` is ±π/2; there the Euler rates cannot describe every angular velocity and `H` loses rank.
+#[inline]
+pub fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
+    cos(q[4]).abs()
+}
+
 impl Dynamics<DOF, CORNERS> for TwoPuma {
     type Params = Params;
     const NAME: &'static str = "two_puma";
@@ -5832,6 +5838,9 @@ impl Dynamics<DOF, CORNERS> for TwoPuma {
     }
     fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
         platform_jacobian(p, q, jb)
+    }
+    fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
+        euler_singularity_margin(q)
     }
     fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
         kinetic_energy(p, q, qd)

@@ -15,7 +15,7 @@
 //   dynamics_terms      1201 add  1951 mul   0 div  18 sin/cos
 //   inverse_dynamics    1328 add  2069 mul   0 div  18 sin/cos
 //   forward_dynamics    1503 add  2297 mul  12 div  18 sin/cos
-// Content sha256: 9f7e7f0b6970a96293bf8990e5ab9ae8de2cc326cbbfbca3aeaf03a81e967f0b
+// Content sha256: 2046b458063135d78d95131a64e2231c9ad3470211923d0f9d3603d69ece0fd2
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -4574,6 +4574,12 @@ pub fn forward_dynamics(
     qdd[11] = x_11;
 }
 
+/// `|cos(roll)|`: the order is a Tait-Bryan sequence, singular where the middle angle `roll` is ±π/2; there the Euler rates cannot describe every angular velocity and `H` loses rank.
+#[inline]
+pub fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
+    cos(q[4]).abs()
+}
+
 impl Dynamics<DOF, CORNERS> for TwoPumaBaked {
     type Params = Params;
     const NAME: &'static str = "two_puma_baked";
@@ -4601,6 +4607,9 @@ impl Dynamics<DOF, CORNERS> for TwoPumaBaked {
     }
     fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
         platform_jacobian(p, q, jb)
+    }
+    fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
+        euler_singularity_margin(q)
     }
     fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
         kinetic_energy(p, q, qd)

@@ -26,6 +26,10 @@ pub use linear::solve;
 pub use road::Road;
 pub use trajectory::Trajectory;
 
+/// Below this `euler_singularity_margin` (|cos| or |sin| of the middle angle, about 0.06°
+/// from the singularity) a run stops: H is then too ill-conditioned to trust.
+pub const SINGULARITY_MARGIN: f64 = 1e-3;
+
 /// Positions and speeds of all coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct State<const N: usize> {
@@ -62,6 +66,17 @@ pub enum SimError {
         /// Time, s.
         t: f64,
     },
+    /// The platform's middle Euler angle reached its singularity (see
+    /// [`Dynamics::euler_singularity_margin`]): the Euler rates no longer describe every angular
+    /// velocity and the mass matrix loses rank.
+    EulerSingularity {
+        /// Time, s.
+        t: f64,
+        /// Name of the middle Euler angle.
+        angle: &'static str,
+        /// Its value, rad.
+        value: f64,
+    },
     /// A state, force or acceleration is not finite.
     NotFinite {
         /// Time, s.
@@ -79,6 +94,10 @@ impl fmt::Display for SimError {
             SimError::NotFinite { t } => write!(
                 f,
                 "at t = {t} s the state or its acceleration is not finite"
+            ),
+            SimError::EulerSingularity { t, angle, value } => write!(
+                f,
+                "at t = {t} s the platform's middle Euler angle `{angle}` reached {value} rad, the singularity of its Euler order: the simulation stops before the mass matrix loses rank (choose an Euler order whose singularity this motion does not reach)"
             ),
         }
     }
@@ -160,6 +179,13 @@ where
     pub fn evaluate(&mut self, t: f64, state: &State<N>) -> Result<Evaluation<N>, SimError> {
         let mut state = *state;
         self.enforce(t, &mut state);
+        if M::euler_singularity_margin(&state.q) < SINGULARITY_MARGIN {
+            return Err(SimError::EulerSingularity {
+                t,
+                angle: M::COORDINATES[4.min(N - 1)],
+                value: state.q[4.min(N - 1)],
+            });
+        }
         let (road, road_rate) = self.road_at(t);
         if self.prescribed.iter().all(Option::is_none) {
             return self.evaluate_free(t, &state, &road, &road_rate);
