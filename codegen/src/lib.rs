@@ -14,6 +14,7 @@ pub mod kinematics;
 pub mod lagrange;
 pub mod model;
 pub mod params;
+pub mod urdf;
 pub mod vector;
 pub mod workspace;
 
@@ -89,8 +90,13 @@ pub struct Generated {
 /// Generates the module for the model text `text`; `path` is the model file's path relative to
 /// the workspace root, as the banner and the error messages show it.
 pub fn generate(text: &str, path: &str) -> Result<Generated, Error> {
+    generate_in(text, path, std::path::Path::new("."))
+}
+
+/// [`generate`], looking up the URDF files the model names relative to `dir` (its folder).
+pub fn generate_in(text: &str, path: &str, dir: &std::path::Path) -> Result<Generated, Error> {
     let start = Instant::now();
-    let model = model::parse(text, path)?;
+    let model = model::parse_in(text, path, dir)?;
     let parsed = Instant::now();
     let derivation = lagrange::derive(&model);
     let derived = Instant::now();

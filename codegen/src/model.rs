@@ -211,11 +211,18 @@ pub fn load(path: &Path) -> Result<Model, ModelError> {
         path: display.clone(),
         source,
     })?;
-    parse(&text, &display)
+    parse_in(&text, &display, path.parent().unwrap_or(Path::new(".")))
 }
 
-/// Parses and validates model text; `path` only labels the errors.
+/// Parses and validates model text; `path` only labels the errors, and URDF files are looked
+/// up relative to the current directory.
 pub fn parse(text: &str, path: &str) -> Result<Model, ModelError> {
+    parse_in(text, path, Path::new("."))
+}
+
+/// Parses and validates model text, looking up the URDF files it names relative to `dir` (the
+/// model file's folder).
+pub fn parse_in(text: &str, path: &str, dir: &Path) -> Result<Model, ModelError> {
     let located = |span: Range<usize>, message: String| {
         ModelError::Invalid(Box::new(SourceError::new(text, path, span, message)))
     };
@@ -223,7 +230,7 @@ pub fn parse(text: &str, path: &str) -> Result<Model, ModelError> {
         .map_err(|e| located(e.span().unwrap_or(0..0), e.message().trim_end().to_string()))?;
     let mut notes = Vec::new();
     let mut model = raw
-        .validate(&mut notes)
+        .validate(&mut notes, dir)
         .map_err(|Located { span, message }| located(span, message))?;
     model.warnings = notes
         .into_iter()
@@ -307,8 +314,19 @@ struct RawArm {
     mount: Spanned<Vec3>,
     #[serde(default)]
     mount_rpy: Option<Spanned<Vec3>>,
-    #[serde(rename = "joint")]
-    joints: Spanned<Vec<RawJoint>>,
+    #[serde(default, rename = "joint")]
+    joints: Option<Spanned<Vec<RawJoint>>>,
+    #[serde(default)]
+    urdf: Option<Spanned<RawUrdf>>,
+}
+
+/// An arm taken from a URDF file: the chain from link `base` to link `tip`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawUrdf {
+    file: String,
+    base: String,
+    tip: String,
 }
 
 #[derive(Deserialize)]
@@ -332,7 +350,7 @@ struct RawLink {
 }
 
 impl RawModel {
-    fn validate(self, warnings: &mut Vec<Located>) -> Result<Model, Located> {
+    fn validate(self, warnings: &mut Vec<Located>, dir: &Path) -> Result<Model, Located> {
         let name = identifier(&self.name, "model name")?;
         let gravity = finite_vec(&self.gravity, "gravity")?;
         let platform = self.platform.map(RawPlatform::validate).transpose()?;
@@ -357,7 +375,7 @@ impl RawModel {
         let mut arm_names: Vec<String> = Vec::new();
         for raw in self.arms {
             let span = raw.name.span();
-            let arm = raw.validate(warnings)?;
+            let arm = raw.validate(warnings, dir)?;
             if arm_names.contains(&arm.name) {
                 return fail(span, format!("arm name `{}` is used twice", arm.name));
             }
@@ -436,27 +454,28 @@ impl RawCorner {
 }
 
 impl RawArm {
-    fn validate(self, warnings: &mut Vec<Located>) -> Result<Arm, Located> {
+    fn validate(self, warnings: &mut Vec<Located>, dir: &Path) -> Result<Arm, Located> {
         let name = identifier(&self.name, "arm name")?;
         let mount = finite_vec(&self.mount, "mount point")?;
         let mount_rotation = rotation(self.mount_rpy.as_ref())?;
-        let span = self.joints.span();
-        let raw_joints = self.joints.into_inner();
-        if raw_joints.is_empty() {
-            return fail(span, format!("arm `{name}` has no joints"));
-        }
-        let mut joints: Vec<Joint> = Vec::with_capacity(raw_joints.len());
-        for raw in raw_joints {
-            let span = raw.name.span();
-            let joint = raw.validate(warnings)?;
-            if joints.iter().any(|j| j.name == joint.name) {
+        let joints = match (self.joints, self.urdf) {
+            (Some(joints), None) => toml_joints(&name, joints, warnings)?,
+            (None, Some(urdf)) => urdf_joints(urdf, dir, warnings)?,
+            (Some(joints), Some(_)) => {
                 return fail(
-                    span,
-                    format!("joint name `{}` is used twice in arm `{name}`", joint.name),
+                    joints.span(),
+                    format!(
+                        "arm `{name}` has both [[arm.joint]] tables and a `urdf` key; give one"
+                    ),
                 );
             }
-            joints.push(joint);
-        }
+            (None, None) => {
+                return fail(
+                    self.name.span(),
+                    format!("arm `{name}` has no joints: add [[arm.joint]] tables or a `urdf` key"),
+                );
+            }
+        };
         Ok(Arm {
             name,
             mount,
@@ -464,6 +483,64 @@ impl RawArm {
             joints,
         })
     }
+}
+
+/// The joints an arm lists in the model file.
+fn toml_joints(
+    arm: &str,
+    joints: Spanned<Vec<RawJoint>>,
+    warnings: &mut Vec<Located>,
+) -> Result<Vec<Joint>, Located> {
+    let span = joints.span();
+    let raw_joints = joints.into_inner();
+    if raw_joints.is_empty() {
+        return fail(span, format!("arm `{arm}` has no joints"));
+    }
+    let mut out: Vec<Joint> = Vec::with_capacity(raw_joints.len());
+    for raw in raw_joints {
+        let span = raw.name.span();
+        let joint = raw.validate(warnings)?;
+        if out.iter().any(|j| j.name == joint.name) {
+            return fail(
+                span,
+                format!("joint name `{}` is used twice in arm `{arm}`", joint.name),
+            );
+        }
+        out.push(joint);
+    }
+    Ok(out)
+}
+
+/// The joints of the URDF chain an arm names, validated like the model file's own.
+fn urdf_joints(
+    urdf: Spanned<RawUrdf>,
+    dir: &Path,
+    warnings: &mut Vec<Located>,
+) -> Result<Vec<Joint>, Located> {
+    let span = urdf.span();
+    let RawUrdf { file, base, tip } = urdf.into_inner();
+    let chain = crate::urdf::chain(&dir.join(&file), &base, &tip)
+        .or_else(|message| fail(span.clone(), message))?;
+    warnings.extend(chain.warnings.into_iter().map(|message| Located {
+        span: span.clone(),
+        message,
+    }));
+    let mut names: Vec<&str> = Vec::new();
+    for joint in &chain.joints {
+        check_identifier(&joint.name, span.clone(), "URDF joint name")?;
+        if names.contains(&joint.name.as_str()) {
+            return fail(
+                span,
+                format!(
+                    "joint name `{}` is used twice in the URDF chain",
+                    joint.name
+                ),
+            );
+        }
+        names.push(&joint.name);
+        check_inertia(&joint.link.inertia, span.clone())?;
+    }
+    Ok(chain.joints)
 }
 
 impl RawJoint {
@@ -576,17 +653,24 @@ fn finite_vec(value: &Spanned<Vec3>, what: &str) -> Result<Vec3, Located> {
 }
 
 fn inertia(value: &Spanned<Mat3>) -> Result<Mat3, Located> {
-    let m = *value.get_ref();
+    check_inertia(value.get_ref(), value.span())?;
+    Ok(*value.get_ref())
+}
+
+/// A physically possible inertia matrix: finite, symmetric, principal moments not negative and
+/// obeying the triangle inequality.
+fn check_inertia(m: &Mat3, span: Range<usize>) -> Result<(), Located> {
+    let m = *m;
     if m.iter().flatten().any(|v| !v.is_finite()) {
         return fail(
-            value.span(),
+            span.clone(),
             "every inertia component must be a finite number",
         );
     }
     for (i, j) in [(0, 1), (0, 2), (1, 2)] {
         if m[i][j] != m[j][i] {
             return fail(
-                value.span(),
+                span.clone(),
                 format!(
                     "the inertia matrix must be symmetric: entry [{i}][{j}] is {} but [{j}][{i}] is {}",
                     m[i][j], m[j][i]
@@ -602,7 +686,7 @@ fn inertia(value: &Spanned<Mat3>) -> Result<Mat3, Located> {
     let tolerance = 1e-9 * moments.iter().map(|x| x.abs()).sum::<f64>();
     if moments[0] < -tolerance {
         return fail(
-            value.span(),
+            span.clone(),
             format!(
                 "the inertia matrix is not positive semi-definite: its principal moments are {moments:?}"
             ),
@@ -610,14 +694,14 @@ fn inertia(value: &Spanned<Mat3>) -> Result<Mat3, Located> {
     }
     if moments[0] + moments[1] < moments[2] - tolerance {
         return fail(
-            value.span(),
+            span.clone(),
             format!(
                 "the principal moments {moments:?} break the triangle inequality ({} + {} < {}): no rigid body has this inertia",
                 moments[0], moments[1], moments[2]
             ),
         );
     }
-    Ok(m)
+    Ok(())
 }
 
 fn euler_order(value: &Spanned<String>) -> Result<EulerOrder, Located> {

@@ -47,7 +47,7 @@ pub fn generate_file(root: &Path, file: &Path) -> Result<Generated, Error> {
         path: path.clone(),
         source,
     })?;
-    let generated = crate::generate(&text, &path)?;
+    let generated = crate::generate_in(&text, &path, file.parent().unwrap_or(root))?;
     let stem = file
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
