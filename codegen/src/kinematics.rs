@@ -57,6 +57,44 @@ pub struct Kinematics {
     /// `[Ṙ_b; ω_b] = J_b qd` (paper eq. 32): rows are the CM velocity and the angular velocity of
     /// the platform, both in the inertial frame; N columns. All zero on a fixed base.
     pub platform_jacobian: Vec<Vec<Id>>,
+    /// The frames in tree order (parents first). The root is the inertial frame (fixed base) or
+    /// the frame translated to the platform's CM, whose force components in inertial axes are
+    /// the generalized forces of coordinates 0, 1, 2.
+    pub tree: Vec<TreeFrame>,
+    /// Whether the root is the platform's translated frame (coordinates 0, 1, 2 move it).
+    pub floating: bool,
+}
+
+/// One frame of the kinematic tree, for the recursive (Newton–Euler) terms: how it hangs from
+/// its parent, the joint that moves it, its angular velocity and the body it carries.
+#[derive(Clone, Debug)]
+pub struct TreeFrame {
+    /// The parent frame's index in [`Kinematics::tree`]; `None` for the root.
+    pub parent: Option<usize>,
+    /// Rotation of this frame's axes into the parent's.
+    pub rotation: Matrix,
+    /// This frame's origin in the parent frame.
+    pub offset: Vector,
+    /// The joint between parent and this frame, if any.
+    pub joint: Option<TreeJoint>,
+    /// Angular velocity of this frame, in its own axes.
+    pub omega: Vector,
+    /// The body this frame carries, an index into [`Kinematics::bodies`].
+    pub body: Option<usize>,
+}
+
+/// A joint of the kinematic tree.
+#[derive(Clone, Debug)]
+pub struct TreeJoint {
+    /// Its generalized coordinate.
+    pub coordinate: usize,
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Unit axis in the child frame (for a prismatic joint, also its direction in the parent
+    /// frame is `slide`).
+    pub axis: Vector,
+    /// Direction of a prismatic joint's motion in the parent frame.
+    pub slide: Vector,
 }
 
 /// A rigid motion from a parent frame to a child frame, with the joint's contribution to the
@@ -121,6 +159,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
     let zero = arena.zero();
     let mut platform_jacobian = vec![vec![zero; n]; 6];
     let mut next_coordinate = 0;
+    let mut tree = Vec::new();
     let base = match &model.platform {
         Some(platform) => {
             let frame = platform_frame(
@@ -128,7 +167,10 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
                 gravity,
                 platform.euler_order.0,
                 &mut platform_jacobian,
+                &mut tree,
             );
+            let last = tree.len() - 1;
+            tree[last].body = Some(0);
             frame.hint(arena, "platform");
             next_coordinate = 6;
             bodies.push(Body {
@@ -157,8 +199,13 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             }
             frame
         }
-        None => fixed_frame(arena, gravity),
+        None => {
+            let root = fixed_frame(arena, gravity);
+            tree.push(root_frame(arena));
+            root
+        }
     };
+    let base_index = tree.len() - 1;
     for arm in &model.arms {
         let doc = format!("mount point of arm `{}` in the platform frame, m", arm.name);
         let mount = Step {
@@ -168,6 +215,14 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             linear_rate: vector::zero_vector(arena),
         };
         let mut frame = base.child(arena, &mount);
+        tree.push(TreeFrame {
+            parent: Some(base_index),
+            rotation: mount.rotation,
+            offset: mount.offset,
+            joint: None,
+            omega: frame.omega,
+            body: None,
+        });
         for joint in &arm.joints {
             let name = format!("{}_{}", arm.name, joint.name);
             let q = arena.symbol(Symbol::Coordinate(next_coordinate));
@@ -177,6 +232,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             let origin = params.vector(arena, &format!("{name}_origin"), joint.origin, &origin_doc);
             let fixed = vector::constant_matrix(arena, joint.origin_rotation);
             let axis = vector::constant_vector(arena, joint.axis);
+            let mut slide = vector::zero_vector(arena);
             let step = match joint.kind {
                 JointKind::Revolute => {
                     let turn = vector::axis_rotation(arena, joint.axis, q);
@@ -189,6 +245,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
                 }
                 JointKind::Prismatic => {
                     let slide_parent = vector::mul_vector(arena, &fixed, &axis);
+                    slide = slide_parent;
                     let slide = vector::scale(arena, q, &slide_parent);
                     Step {
                         rotation: fixed,
@@ -200,6 +257,19 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             };
             frame = frame.child(arena, &step);
             frame.hint(arena, &name);
+            tree.push(TreeFrame {
+                parent: Some(tree.len() - 1),
+                rotation: step.rotation,
+                offset: step.offset,
+                joint: Some(TreeJoint {
+                    coordinate: next_coordinate - 1,
+                    kind: joint.kind,
+                    axis,
+                    slide,
+                }),
+                omega: frame.omega,
+                body: Some(bodies.len()),
+            });
             let link = &joint.link;
             bodies.push(Body {
                 name: name.clone(),
@@ -229,6 +299,20 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
         bodies,
         corner_heights,
         platform_jacobian,
+        tree,
+        floating: model.platform.is_some(),
+    }
+}
+
+/// The root of the tree: no parent, no motion of its own.
+fn root_frame(arena: &mut Arena) -> TreeFrame {
+    TreeFrame {
+        parent: None,
+        rotation: vector::constant_matrix(arena, crate::model::IDENTITY),
+        offset: vector::zero_vector(arena),
+        joint: None,
+        omega: vector::zero_vector(arena),
+        body: None,
     }
 }
 
@@ -252,7 +336,9 @@ fn platform_frame(
     gravity: Vector,
     order: [Axis; 3],
     jacobian: &mut [Vec<Id>],
+    tree: &mut Vec<TreeFrame>,
 ) -> Frame {
+    tree.push(root_frame(arena));
     let position: Vector = [0, 1, 2].map(|i| arena.symbol(Symbol::Coordinate(i)));
     let rates: Vector = [0, 1, 2].map(|i| arena.symbol(Symbol::Speed(i)));
     let one = arena.one();
@@ -285,6 +371,19 @@ fn platform_frame(
             linear_rate: vector::zero_vector(arena),
         };
         frame = frame.child(arena, &step);
+        tree.push(TreeFrame {
+            parent: Some(tree.len() - 1),
+            rotation: step.rotation,
+            offset: step.offset,
+            joint: Some(TreeJoint {
+                coordinate: 3 + k,
+                kind: JointKind::Revolute,
+                axis: unit,
+                slide: vector::zero_vector(arena),
+            }),
+            omega: frame.omega,
+            body: None,
+        });
     }
     frame
 }

@@ -31,6 +31,9 @@ pub struct Derivation {
     pub mass_matrix: Vec<Vec<Id>>,
     /// Velocity terms C = C1 qd + C2 including the dampers (paper eqs 35-37).
     pub velocity_terms: Vec<Id>,
+    /// The same velocity terms by differentiating `T` through Lagrange's equation; equal to
+    /// `velocity_terms`, kept to check the recursion against.
+    pub lagrangian_velocity_terms: Vec<Id>,
     /// Gravity and spring terms G (paper eq. 38).
     pub gravity_terms: Vec<Id>,
     /// Platform Jacobian J_b, 6 x N (paper eq. 32).
@@ -73,12 +76,15 @@ pub fn derive(model: &Model) -> Derivation {
     let mass_matrix = mass_matrix(&mut arena, momenta);
     let mut along_motion = motion_tangent(&mut arena, n, kin.corner_heights.len());
     let dd_dqd = gradient(&mut arena, dissipation, &speeds);
-    let velocity_terms: Vec<Id> = (0..n)
+    // C by differentiating T (kept as a cross-check of the recursion, which is what is emitted).
+    let lagrangian_velocity_terms: Vec<Id> = (0..n)
         .map(|i| {
             let dp_dt = along_motion.apply(&mut arena, momenta[i]);
             arena.linear_combination(&[(dp_dt, 1.0), (dt_dq[i], -1.0), (dd_dqd[i], 1.0)])
         })
         .collect();
+    let rigid = crate::newton_euler::velocity_terms(&mut arena, &kin, n);
+    let velocity_terms: Vec<Id> = (0..n).map(|i| arena.add(rigid[i], dd_dqd[i])).collect();
     let gravity_terms: Vec<Id> = gradient(&mut arena, potential_energy, &coordinates);
     let (inverse_dynamics, forward_rhs) =
         equations_of_motion(&mut arena, &mass_matrix, &velocity_terms, &gravity_terms);
@@ -89,6 +95,7 @@ pub fn derive(model: &Model) -> Derivation {
         corners: kin.corner_heights.len(),
         mass_matrix,
         velocity_terms,
+        lagrangian_velocity_terms,
         gravity_terms,
         platform_jacobian: kin.platform_jacobian,
         kinetic_energy,

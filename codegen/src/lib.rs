@@ -13,6 +13,7 @@ pub mod expr;
 pub mod kinematics;
 pub mod lagrange;
 pub mod model;
+pub mod newton_euler;
 pub mod params;
 pub mod urdf;
 pub mod vector;

@@ -106,3 +106,30 @@ fn baked_code_reads_no_parameter() {
         "baking must not add operations"
     );
 }
+
+#[test]
+fn the_newton_euler_velocity_terms_equal_the_differentiated_lagrangian() {
+    for model in [
+        two_puma(),
+        Model {
+            platform: None,
+            corners: Vec::new(),
+            ..two_puma()
+        },
+    ] {
+        let d = derive(&model);
+        let n = d.dof;
+        for k in 0..5 {
+            let q: Vec<f64> = (0..n).map(|i| 0.4 * ((k * n + i) as f64).sin()).collect();
+            let qd: Vec<f64> = (0..n).map(|i| 1.3 * ((k + 2 * i) as f64).cos()).collect();
+            for i in 0..n {
+                let a = eval(&d, d.velocity_terms[i], &q, &qd);
+                let b = eval(&d, d.lagrangian_velocity_terms[i], &q, &qd);
+                assert!(
+                    (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
+                    "C[{i}]: recursion {a}, Lagrangian {b}"
+                );
+            }
+        }
+    }
+}

@@ -6,16 +6,16 @@
 // Parameters: 9 fields of `Params`, structural zeros folded
 // Operation counts:
 //   mass_matrix            3 add     8 mul   0 div   2 sin/cos
-//   velocity_terms         5 add    23 mul   0 div   2 sin/cos
+//   velocity_terms         0 add     4 mul   0 div   1 sin/cos
 //   gravity_terms          0 add     3 mul   0 div   1 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
 //   kinetic_energy         4 add    14 mul   0 div   2 sin/cos
 //   potential_energy       0 add     3 mul   0 div   1 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms         8 add    34 mul   0 div   2 sin/cos
-//   inverse_dynamics      13 add    38 mul   0 div   2 sin/cos
-//   forward_dynamics      14 add    40 mul   2 div   2 sin/cos
-// Content sha256: 4328cb8d4a2bcdab77eb58789ab821d085e8bf3580d23d8f34a3a3f325b2a2b1
+//   dynamics_terms         3 add    15 mul   0 div   2 sin/cos
+//   inverse_dynamics       7 add    19 mul   0 div   2 sin/cos
+//   forward_dynamics       8 add    21 mul   2 div   2 sin/cos
+// Content sha256: 11af4d4e642da15bca16ba711d0b38bee71ae27e80221c9c7eb2fcd4276a44a7
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -143,19 +143,11 @@ pub fn velocity_terms(
     c: &mut [f64; DOF],
 ) {
     let cart_theta = q[1];
-    let cart_x_dot = qd[0];
     let cart_theta_dot = qd[1];
-    let c_cart_theta = cos(cart_theta);
     let s_cart_theta = sin(cart_theta);
-    let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
-    let t1 = cart_x_dot * cart_theta_dot * s_cart_theta;
-    c[0] = 2.0 * cart_theta_dot * c_cart_theta * cart_x_dot * s_cart_theta
-        * p.cart_theta_mass
-        + (-cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0
-            - c_cart_theta * p.cart_theta_mass * t1);
-    c[1] = -(c_cart_theta * cart_x_dot * cart_x_dot * s_cart_theta * p.cart_theta_mass
-        - s_cart_theta * cart_x_dot * p.cart_theta_mass * t0)
-        - p.cart_theta_mass * p.cart_theta_com_z * t1;
+    *c = [0.0; DOF];
+    c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
+        * p.cart_theta_com_z;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -226,25 +218,18 @@ pub fn dynamics_terms(
     g: &mut [f64; DOF],
 ) {
     let cart_theta = q[1];
-    let cart_x_dot = qd[0];
     let cart_theta_dot = qd[1];
     let c_cart_theta = cos(cart_theta);
     let s_cart_theta = sin(cart_theta);
-    let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
-    let t1 = cart_x_dot * cart_theta_dot * s_cart_theta;
     h[0][0] = p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
         + c_cart_theta * c_cart_theta * p.cart_theta_mass;
     h[0][1] = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
     h[1][1] = p.cart_theta_inertia_yy
         + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
     h[1][0] = h[0][1];
-    c[0] = 2.0 * cart_theta_dot * c_cart_theta * cart_x_dot * s_cart_theta
-        * p.cart_theta_mass
-        + (-cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0
-            - c_cart_theta * p.cart_theta_mass * t1);
-    c[1] = -(c_cart_theta * cart_x_dot * cart_x_dot * s_cart_theta * p.cart_theta_mass
-        - s_cart_theta * cart_x_dot * p.cart_theta_mass * t0)
-        - p.cart_theta_mass * p.cart_theta_com_z * t1;
+    *c = [0.0; DOF];
+    c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
+        * p.cart_theta_com_z;
     *g = [0.0; DOF];
     g[1] = s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z;
 }
@@ -261,27 +246,19 @@ pub fn inverse_dynamics(
     tau: &mut [f64; DOF],
 ) {
     let cart_theta = q[1];
-    let cart_x_dot = qd[0];
     let cart_theta_dot = qd[1];
     let cart_x_ddot = qdd[0];
     let cart_theta_ddot = qdd[1];
     let c_cart_theta = cos(cart_theta);
     let s_cart_theta = sin(cart_theta);
-    let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
-    let t1 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
-    let t2 = cart_x_dot * cart_theta_dot * s_cart_theta;
-    tau[0] = (2.0 * cart_theta_dot * c_cart_theta * cart_x_dot * s_cart_theta
-        * p.cart_theta_mass
-        + (-cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0
-            - c_cart_theta * p.cart_theta_mass * t2))
+    let t0 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
+    tau[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
+        * p.cart_theta_com_z
         + (p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
             + c_cart_theta * c_cart_theta * p.cart_theta_mass) * cart_x_ddot
-        + t1 * cart_theta_ddot;
-    tau[1] = (-(c_cart_theta * cart_x_dot * cart_x_dot * s_cart_theta * p.cart_theta_mass
-        - s_cart_theta * cart_x_dot * p.cart_theta_mass * t0)
-        - p.cart_theta_mass * p.cart_theta_com_z * t2)
-        + s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z
-        + t1 * cart_x_ddot
+        + t0 * cart_theta_ddot;
+    tau[1] = s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z
+        + t0 * cart_x_ddot
         + (p.cart_theta_inertia_yy
             + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z)
             * cart_theta_ddot;
@@ -299,14 +276,11 @@ pub fn forward_dynamics(
     qdd: &mut [f64; DOF],
 ) {
     let cart_theta = q[1];
-    let cart_x_dot = qd[0];
     let cart_theta_dot = qd[1];
     let tau_cart_x = tau[0];
     let tau_cart_theta = tau[1];
     let c_cart_theta = cos(cart_theta);
     let s_cart_theta = sin(cart_theta);
-    let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
-    let t1 = cart_x_dot * cart_theta_dot * s_cart_theta;
     let mut h_0_0 = p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
         + c_cart_theta * c_cart_theta * p.cart_theta_mass;
     let h_1_0 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
@@ -316,14 +290,9 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(2.0 * cart_theta_dot * c_cart_theta * cart_x_dot * s_cart_theta
-        * p.cart_theta_mass
-        + (-cart_theta_dot * s_cart_theta * p.cart_theta_mass * t0
-            - c_cart_theta * p.cart_theta_mass * t1)) + tau_cart_x;
-    let mut x_1 = -(-(c_cart_theta * cart_x_dot * cart_x_dot * s_cart_theta
-        * p.cart_theta_mass - s_cart_theta * cart_x_dot * p.cart_theta_mass * t0)
-        - p.cart_theta_mass * p.cart_theta_com_z * t1)
-        - s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z
+    let mut x_0 = s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
+        * p.cart_theta_com_z + tau_cart_x;
+    let mut x_1 = -s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z
         + tau_cart_theta;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;

@@ -6,16 +6,16 @@
 // Parameters: 63 fields of `Params`, structural zeros folded
 // Operation counts:
 //   mass_matrix          649 add  1255 mul   0 div  18 sin/cos
-//   velocity_terms       539 add   979 mul   0 div  18 sin/cos
+//   velocity_terms       309 add   574 mul   0 div  18 sin/cos
 //   gravity_terms         90 add   184 mul   0 div  16 sin/cos
 //   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
 //   kinetic_energy       104 add   167 mul   0 div  18 sin/cos
 //   potential_energy      54 add    81 mul   0 div  16 sin/cos
 //   dissipation           27 add    68 mul   0 div   4 sin/cos
-//   dynamics_terms      1278 add  2404 mul   0 div  18 sin/cos
-//   inverse_dynamics    1405 add  2522 mul   0 div  18 sin/cos
-//   forward_dynamics    1580 add  2750 mul  12 div  18 sin/cos
-// Content sha256: 1228ffae0fd509775416e03a65e94a738bef52545e422a9f9c8a3ed98dca18a1
+//   dynamics_terms      1048 add  1999 mul   0 div  18 sin/cos
+//   inverse_dynamics    1175 add  2117 mul   0 div  18 sin/cos
+//   forward_dynamics    1350 add  2345 mul  12 div  18 sin/cos
+// Content sha256: b3e51426f7e17b62f69bf7741d3552d5795f19beeb82d400747f73353277a2df
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -1109,8 +1109,6 @@ pub fn velocity_terms(
     let a2_q1 = q[9];
     let a2_q2 = q[10];
     let a2_q3 = q[11];
-    let x_dot = qd[0];
-    let y_dot = qd[1];
     let z_dot = qd[2];
     let yaw_dot = qd[3];
     let roll_dot = qd[4];
@@ -1127,83 +1125,49 @@ pub fn velocity_terms(
     let hd_rear_right = road_rate[3];
     let c_yaw = cos(yaw);
     let s_yaw = sin(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
-    let t3 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
-    let t4 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
-    let v_a1_q1_z = v_platform_z
-        + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
+    let t0 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t1 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t2 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let v_a1_q1_x = t3 * c_a1_q1 + t4 * s_a1_q1;
-    let v_a1_q1_y = t4 * c_a1_q1 - t3 * s_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t5 = v_a1_q1_x + w_a1_q1_y * p.a1_q2_origin_z;
-    let v_a1_q2_y = v_a1_q1_y - w_a1_q1_x * p.a1_q2_origin_z;
-    let v_a1_q2_x = c_a1_q2 * t5 - v_a1_q1_z * s_a1_q2;
-    let v_a1_q2_z = s_a1_q2 * t5 + v_a1_q1_z * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
+    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t6 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t6;
-    let t7 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
-    let t8 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
-    let v_a2_q1_z = v_platform_z
-        + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
+    let t3 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t4 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t5 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let v_a2_q1_x = t7 * c_a2_q1 + t8 * s_a2_q1;
-    let v_a2_q1_y = t8 * c_a2_q1 - t7 * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t9 = v_a2_q1_x + w_a2_q1_y * p.a2_q2_origin_z;
-    let v_a2_q2_y = v_a2_q1_y - w_a2_q1_x * p.a2_q2_origin_z;
-    let v_a2_q2_x = c_a2_q2 * t9 - v_a2_q1_z * s_a2_q2;
-    let v_a2_q2_z = s_a2_q2 * t9 + v_a2_q1_z * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
+    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t10 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t10;
-    let t11 = v_a1_q1_x + w_a1_q1_y * p.a1_q1_com_z;
-    let t12 = v_a1_q1_y - w_a1_q1_x * p.a1_q1_com_z;
-    let t13 = v_a1_q2_y + w_a1_q2_z * p.a1_q2_com_x;
-    let t14 = v_a1_q2_z - w_a1_q2_y * p.a1_q2_com_x;
-    let t15 = (v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q3_z * p.a1_q3_com_x;
-    let t16 = (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t6) - w_a1_q3_y * p.a1_q3_com_x;
-    let t17 = v_a2_q1_x + w_a2_q1_y * p.a2_q1_com_z;
-    let t18 = v_a2_q1_y - w_a2_q1_x * p.a2_q1_com_z;
-    let t19 = v_a2_q2_y + w_a2_q2_z * p.a2_q2_com_x;
-    let t20 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
-    let t21 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
-    let t22 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t10) - w_a2_q3_y * p.a2_q3_com_x;
     let deflection_rate_front_left = hd_front_left
         - (z_dot
             + (roll_dot * c_roll * p.front_left_point_y
@@ -1232,330 +1196,236 @@ pub fn velocity_terms(
                     - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
                 - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
                     - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t23 = c_a2_q3 * p.a2_q3_mass * t22 - s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t24 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t21;
-    let t25 = p.a2_q2_mass * t20 + t23;
-    let t26 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t22
-        + c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t27 = p.a2_q3_mass * t21 + p.a2_q2_mass * t19;
-    let t28 = s_a2_q2 * t25 + c_a2_q2 * t26;
-    let t29 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t19
-        + p.a2_q3_origin_x * p.a2_q3_mass * t21 + c_a2_q3 * t24;
-    let t30 = p.a2_q1_mass * t18 + t27;
-    let t31 = p.a2_q1_mass * t17 + t28;
-    let t32 = w_a2_q1_y * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t17
-        + p.a2_q2_origin_z * t28
-        + (w_a2_q2_y * p.a2_q2_inertia_yy
-            + (w_a2_q3_y * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t22)
-            - p.a2_q2_mass * p.a2_q2_com_x * t20 - p.a2_q3_origin_x * t23);
-    let t33 = w_a2_q1_x * p.a2_q1_inertia_xx + s_a2_q2 * t29 + c_a2_q2 * s_a2_q3 * t24
-        - p.a2_q1_mass * p.a2_q1_com_z * t18 - p.a2_q2_origin_z * t27;
-    let t34 = v_a2_q1_z * p.a2_q1_mass + c_a2_q2 * t25 - s_a2_q2 * t26;
-    let t35 = c_a2_q1 * t30 + s_a2_q1 * t31;
-    let t36 = c_a2_q1 * t31 - s_a2_q1 * t30;
-    let t37 = c_a1_q3 * p.a1_q3_mass * t16 - s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t38 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t15;
-    let t39 = p.a1_q2_mass * t14 + t37;
-    let t40 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t16
-        + c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t41 = p.a1_q3_mass * t15 + p.a1_q2_mass * t13;
-    let t42 = s_a1_q2 * t39 + c_a1_q2 * t40;
-    let t43 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t13
-        + p.a1_q3_origin_x * p.a1_q3_mass * t15 + c_a1_q3 * t38;
-    let t44 = p.a1_q1_mass * t12 + t41;
-    let t45 = p.a1_q1_mass * t11 + t42;
-    let t46 = w_a1_q1_y * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t11
-        + p.a1_q2_origin_z * t42
-        + (w_a1_q2_y * p.a1_q2_inertia_yy
-            + (w_a1_q3_y * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t16)
-            - p.a1_q2_mass * p.a1_q2_com_x * t14 - p.a1_q3_origin_x * t37);
-    let t47 = w_a1_q1_x * p.a1_q1_inertia_xx + s_a1_q2 * t43 + c_a1_q2 * s_a1_q3 * t38
-        - p.a1_q1_mass * p.a1_q1_com_z * t12 - p.a1_q2_origin_z * t41;
-    let t48 = v_a1_q1_z * p.a1_q1_mass + c_a1_q2 * t39 - s_a1_q2 * t40;
-    let t49 = c_a1_q1 * t44 + s_a1_q1 * t45;
-    let t50 = c_a1_q1 * t45 - s_a1_q1 * t44;
-    let t51 = v_platform_z * p.platform_mass + t34 + t48;
-    let t52 = v_platform_x * p.platform_mass + t36 + t50;
-    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t32 + s_a2_q1 * t33
-        + p.a2_mount_z * t36 + c_a1_q1 * t46 + s_a1_q1 * t47 + p.a1_mount_z * t50
-        - p.a2_mount_x * t34 - p.a1_mount_x * t48;
-    let t53 = w_platform_z * p.platform_inertia_zz
-        + (c_a2_q2 * t29 - s_a2_q2 * s_a2_q3 * t24) + p.a2_mount_x * t35
-        + (c_a1_q2 * t43 - s_a1_q2 * s_a1_q3 * t38) + p.a1_mount_x * t49
-        - p.a2_mount_y * t36 - p.a1_mount_y * t50;
-    let t54 = w_platform_x * p.platform_inertia_xx + c_a2_q1 * t33 + p.a2_mount_y * t34
-        + c_a1_q1 * t47 + p.a1_mount_y * t48 - s_a2_q1 * t32 - p.a2_mount_z * t35
-        - s_a1_q1 * t46 - p.a1_mount_z * t49;
-    let t55 = c_pitch * t51 - s_pitch * t52;
-    let t56 = v_platform_y * p.platform_mass + t35 + t49;
-    let t57 = c_roll * t56 - s_roll * t55;
-    let t58 = s_pitch * t51 + c_pitch * t52;
-    let t59 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t60 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t61 = -z_dot * roll_dot * s_roll - (s_roll * t60 + t1 * roll_dot * c_roll);
-    let t62 = (s_pitch * t59 + t0 * pitch_dot * c_pitch)
-        + (c_pitch * t61 - t2 * pitch_dot * s_pitch);
-    let t63 = -roll_dot * pitch_dot * s_pitch
-        - (yaw_dot * c_roll * pitch_dot * c_pitch
-            - yaw_dot * roll_dot * s_roll * s_pitch);
-    let t64 = yaw_dot * roll_dot * c_roll;
-    let t65 = t62 + (p.a2_mount_y * t63 - p.a2_mount_x * t64);
-    let t66 = (c_pitch * t59 - t0 * pitch_dot * s_pitch)
-        - (s_pitch * t61 + t2 * pitch_dot * c_pitch);
-    let t67 = roll_dot * pitch_dot * c_pitch
-        + (-yaw_dot * roll_dot * s_roll * c_pitch
-            - yaw_dot * c_roll * pitch_dot * s_pitch);
-    let t68 = t66 + (p.a2_mount_z * t64 - p.a2_mount_y * t67);
-    let t69 = (c_roll * t60 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
-    let t70 = t69 + (p.a2_mount_x * t67 - p.a2_mount_z * t63);
-    let t71 = (c_a2_q1 * t68 - t7 * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t70 + t8 * a2_q1_dot * c_a2_q1);
-    let t72 = (c_a2_q1 * t64 - w_platform_y * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t63 + w_platform_x * a2_q1_dot * c_a2_q1);
-    let t73 = t71 + p.a2_q2_origin_z * t72;
-    let t74 = (a2_q2_dot * c_a2_q2 * t9 + s_a2_q2 * t73)
-        + (c_a2_q2 * t65 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t75 = t74 - p.a2_q2_com_x * t72;
-    let t76 = (c_a2_q2 * t73 - a2_q2_dot * s_a2_q2 * t9)
-        - (s_a2_q2 * t65 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
-    let t77 = t74 - p.a2_q3_origin_x * t72;
-    let t78 = ((s_a2_q3 * t76 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
-        + (c_a2_q3 * t77 - a2_q3_dot * s_a2_q3 * t10)) - p.a2_q3_com_x * t72;
-    let t79 = (c_a2_q3 * t76 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
-        - (a2_q3_dot * c_a2_q3 * t10 + s_a2_q3 * t77);
-    let t80 = (c_a2_q3 * p.a2_q3_mass * t78 - a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t22)
-        - (a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass
-            + s_a2_q3 * p.a2_q3_mass * t79);
-    let t81 = p.a2_q2_mass * t75 + t80;
-    let t82 = p.a2_q2_mass * t76
-        + (a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t22 + s_a2_q3 * p.a2_q3_mass * t78)
-        + (c_a2_q3 * p.a2_q3_mass * t79
-            - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass);
-    let t83 = p.a2_q1_mass * t65 + (c_a2_q2 * t81 - a2_q2_dot * s_a2_q2 * t25)
-        - (a2_q2_dot * c_a2_q2 * t26 + s_a2_q2 * t82);
-    let t84 = t62 + (p.a1_mount_y * t63 - p.a1_mount_x * t64);
-    let t85 = t66 + (p.a1_mount_z * t64 - p.a1_mount_y * t67);
-    let t86 = t69 + (p.a1_mount_x * t67 - p.a1_mount_z * t63);
-    let t87 = (c_a1_q1 * t85 - t3 * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t86 + t4 * a1_q1_dot * c_a1_q1);
-    let t88 = (c_a1_q1 * t64 - w_platform_y * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t63 + w_platform_x * a1_q1_dot * c_a1_q1);
-    let t89 = t87 + p.a1_q2_origin_z * t88;
-    let t90 = (a1_q2_dot * c_a1_q2 * t5 + s_a1_q2 * t89)
-        + (c_a1_q2 * t84 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t91 = t90 - p.a1_q2_com_x * t88;
-    let t92 = (c_a1_q2 * t89 - a1_q2_dot * s_a1_q2 * t5)
-        - (s_a1_q2 * t84 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
-    let t93 = t90 - p.a1_q3_origin_x * t88;
-    let t94 = ((s_a1_q3 * t92 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
-        + (c_a1_q3 * t93 - a1_q3_dot * s_a1_q3 * t6)) - p.a1_q3_com_x * t88;
-    let t95 = (c_a1_q3 * t92 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
-        - (a1_q3_dot * c_a1_q3 * t6 + s_a1_q3 * t93);
-    let t96 = (c_a1_q3 * p.a1_q3_mass * t94 - a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t16)
-        - (a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass
-            + s_a1_q3 * p.a1_q3_mass * t95);
-    let t97 = p.a1_q2_mass * t91 + t96;
-    let t98 = p.a1_q2_mass * t92
-        + (a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t16 + s_a1_q3 * p.a1_q3_mass * t94)
-        + (c_a1_q3 * p.a1_q3_mass * t95
-            - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass);
-    let t99 = p.a1_q1_mass * t84 + (c_a1_q2 * t97 - a1_q2_dot * s_a1_q2 * t39)
-        - (a1_q2_dot * c_a1_q2 * t40 + s_a1_q2 * t98);
-    let t100 = p.platform_mass * t62 + t83 + t99;
-    let t101 = t71 + p.a2_q1_com_z * t72;
-    let t102 = (a2_q2_dot * c_a2_q2 * t25 + s_a2_q2 * t81)
-        + (c_a2_q2 * t82 - a2_q2_dot * s_a2_q2 * t26);
-    let t103 = p.a2_q1_mass * t101 + t102;
-    let t104 = (c_a2_q1 * t70 - t8 * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t68 + t7 * a2_q1_dot * c_a2_q1);
-    let t105 = (c_a2_q1 * t63 - w_platform_x * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t64 + w_platform_y * a2_q1_dot * c_a2_q1);
-    let t106 = t104 - p.a2_q1_com_z * t105;
-    let t107 = t104 - p.a2_q2_origin_z * t105;
-    let t108 = (s_a2_q2 * t105 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
-        + (c_a2_q2 * t67 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t109 = (s_a2_q3
-        * ((c_a2_q2 * t105 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
-            - (s_a2_q2 * t67 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
-        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
-        + (c_a2_q3 * t108 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
-    let t110 = (t107 + p.a2_q3_origin_x * t108) + p.a2_q3_com_x * t109;
-    let t111 = t107 + p.a2_q2_com_x * t108;
-    let t112 = p.a2_q3_mass * t110 + p.a2_q2_mass * t111;
-    let t113 = p.a2_q1_mass * t106 + t112;
-    let t114 = (c_a2_q1 * t103 - a2_q1_dot * s_a2_q1 * t31)
-        - (a2_q1_dot * c_a2_q1 * t30 + s_a2_q1 * t113);
-    let t115 = t87 + p.a1_q1_com_z * t88;
-    let t116 = (a1_q2_dot * c_a1_q2 * t39 + s_a1_q2 * t97)
-        + (c_a1_q2 * t98 - a1_q2_dot * s_a1_q2 * t40);
-    let t117 = p.a1_q1_mass * t115 + t116;
-    let t118 = (c_a1_q1 * t86 - t4 * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t85 + t3 * a1_q1_dot * c_a1_q1);
-    let t119 = (c_a1_q1 * t63 - w_platform_x * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t64 + w_platform_y * a1_q1_dot * c_a1_q1);
-    let t120 = t118 - p.a1_q1_com_z * t119;
-    let t121 = t118 - p.a1_q2_origin_z * t119;
-    let t122 = (s_a1_q2 * t119 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
-        + (c_a1_q2 * t67 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t123 = (s_a1_q3
-        * ((c_a1_q2 * t119 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
-            - (s_a1_q2 * t67 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
-        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
-        + (c_a1_q3 * t122 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
-    let t124 = (t121 + p.a1_q3_origin_x * t122) + p.a1_q3_com_x * t123;
-    let t125 = t121 + p.a1_q2_com_x * t122;
-    let t126 = p.a1_q3_mass * t124 + p.a1_q2_mass * t125;
-    let t127 = p.a1_q1_mass * t120 + t126;
-    let t128 = (c_a1_q1 * t117 - a1_q1_dot * s_a1_q1 * t45)
-        - (a1_q1_dot * c_a1_q1 * t44 + s_a1_q1 * t127);
-    let t129 = p.platform_mass * t66 + t114 + t128;
-    let t130 = (pitch_dot * c_pitch * t51 + s_pitch * t100)
-        + (c_pitch * t129 - pitch_dot * s_pitch * t52);
-    let t131 = (c_a2_q1 * t113 - a2_q1_dot * s_a2_q1 * t30)
-        + (a2_q1_dot * c_a2_q1 * t31 + s_a2_q1 * t103);
-    let t132 = (c_a1_q1 * t127 - a1_q1_dot * s_a1_q1 * t44)
-        + (a1_q1_dot * c_a1_q1 * t45 + s_a1_q1 * t117);
-    let t133 = p.platform_mass * t69 + t131 + t132;
-    let t134 = (c_pitch * t100 - pitch_dot * s_pitch * t51)
-        - (pitch_dot * c_pitch * t52 + s_pitch * t129);
-    let t135 = (c_roll * t133 - roll_dot * s_roll * t56)
-        - (roll_dot * c_roll * t55 + s_roll * t134);
-    let t136 = p.a2_q3_inertia_zz * t109 + p.a2_q3_mass * p.a2_q3_com_x * t110;
-    let t137 = p.a2_q2_inertia_zz * t108 + p.a2_q2_mass * p.a2_q2_com_x * t111
-        + p.a2_q3_origin_x * p.a2_q3_mass * t110
-        + (c_a2_q3 * t136 - a2_q3_dot * s_a2_q3 * t24);
-    let t138 = (c_a2_q2 * t137 - a2_q2_dot * s_a2_q2 * t29)
-        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t24 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t24
-            + s_a2_q2 * s_a2_q3 * t136);
-    let t139 = p.a1_q3_inertia_zz * t123 + p.a1_q3_mass * p.a1_q3_com_x * t124;
-    let t140 = p.a1_q2_inertia_zz * t122 + p.a1_q2_mass * p.a1_q2_com_x * t125
-        + p.a1_q3_origin_x * p.a1_q3_mass * t124
-        + (c_a1_q3 * t139 - a1_q3_dot * s_a1_q3 * t38);
-    let t141 = (c_a1_q2 * t140 - a1_q2_dot * s_a1_q2 * t43)
-        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t38 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t38
-            + s_a1_q2 * s_a1_q3 * t139);
-    let t142 = p.platform_inertia_zz * t67 + t138 + p.a2_mount_x * t131 + t141
-        + p.a1_mount_x * t132 - p.a2_mount_y * t114 - p.a1_mount_y * t128;
-    let t143 = p.a2_q3_inertia_yy * t72 - p.a2_q3_mass * p.a2_q3_com_x * t78;
-    let t144 = p.a2_q2_inertia_yy * t72 + t143 - p.a2_q2_mass * p.a2_q2_com_x * t75
-        - p.a2_q3_origin_x * t80;
-    let t145 = p.a2_q1_inertia_yy * t72 + p.a2_q1_mass * p.a2_q1_com_z * t101
-        + p.a2_q2_origin_z * t102 + t144;
-    let t146 = p.a2_q1_inertia_xx * t105 + (a2_q2_dot * c_a2_q2 * t29 + s_a2_q2 * t137)
-        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t24 + c_a2_q2 * s_a2_q3 * t136
-            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t24) - p.a2_q1_mass * p.a2_q1_com_z * t106
-        - p.a2_q2_origin_z * t112;
-    let t147 = p.a1_q3_inertia_yy * t88 - p.a1_q3_mass * p.a1_q3_com_x * t94;
-    let t148 = p.a1_q2_inertia_yy * t88 + t147 - p.a1_q2_mass * p.a1_q2_com_x * t91
-        - p.a1_q3_origin_x * t96;
-    let t149 = p.a1_q1_inertia_yy * t88 + p.a1_q1_mass * p.a1_q1_com_z * t115
-        + p.a1_q2_origin_z * t116 + t148;
-    let t150 = p.a1_q1_inertia_xx * t119 + (a1_q2_dot * c_a1_q2 * t43 + s_a1_q2 * t140)
-        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t38 + c_a1_q2 * s_a1_q3 * t139
-            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t38) - p.a1_q1_mass * p.a1_q1_com_z * t120
-        - p.a1_q2_origin_z * t126;
-    let t151 = p.platform_inertia_yy * t64 + (c_a2_q1 * t145 - a2_q1_dot * s_a2_q1 * t32)
-        + (a2_q1_dot * c_a2_q1 * t33 + s_a2_q1 * t146) + p.a2_mount_z * t114
-        + (c_a1_q1 * t149 - a1_q1_dot * s_a1_q1 * t46)
-        + (a1_q1_dot * c_a1_q1 * t47 + s_a1_q1 * t150) + p.a1_mount_z * t128
-        - p.a2_mount_x * t83 - p.a1_mount_x * t99;
-    let t152 = p.platform_inertia_xx * t63 + (c_a2_q1 * t146 - a2_q1_dot * s_a2_q1 * t33)
-        + p.a2_mount_y * t83 + (c_a1_q1 * t150 - a1_q1_dot * s_a1_q1 * t47)
-        + p.a1_mount_y * t99 - (a2_q1_dot * c_a2_q1 * t32 + s_a2_q1 * t145)
-        - p.a2_mount_z * t131 - (a1_q1_dot * c_a1_q1 * t46 + s_a1_q1 * t149)
-        - p.a1_mount_z * t132;
-    c[0] = (c_yaw * t130 - yaw_dot * s_yaw * t58)
-        - (yaw_dot * c_yaw * t57 + s_yaw * t135);
-    c[1] = (c_yaw * t135 - yaw_dot * s_yaw * t57)
-        + (yaw_dot * c_yaw * t58 + s_yaw * t130);
+    let t6 = yaw_dot * roll_dot * c_roll;
+    let t7 = yaw_dot * roll_dot * s_roll;
+    let t8 = s_pitch * t7 - pitch_dot * w_platform_z;
+    let t9 = -c_pitch * t7 + pitch_dot * w_platform_x;
+    let t10 = (p.a1_mount_z * t6 - p.a1_mount_y * t9)
+        + (w_platform_y * t2 - w_platform_z * t1);
+    let t11 = (p.a1_mount_x * t9 - p.a1_mount_z * t8)
+        + (w_platform_z * t0 - w_platform_x * t2);
+    let t12 = (-p.a1_mount_x * t6 + p.a1_mount_y * t8)
+        + (w_platform_x * t1 - w_platform_y * t0);
+    let t13 = (s_a1_q1 * t6 + c_a1_q1 * t8) + a1_q1_dot * w_a1_q1_y;
+    let t14 = (c_a1_q1 * t6 - s_a1_q1 * t8) - a1_q1_dot * w_a1_q1_x;
+    let t15 = c_a1_q1 * t10 + s_a1_q1 * t11;
+    let t16 = c_a1_q1 * t11 - s_a1_q1 * t10;
+    let t17 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t15 + p.a1_q2_origin_z * t14);
+    let t18 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t16 - p.a1_q2_origin_z * t13);
+    let t19 = t12
+        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
+            - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
+    let t20 = (s_a1_q2 * t13 + c_a1_q2 * t9) + a1_q2_dot * w_a1_q2_x;
+    let t21 = c_a1_q2 * t17 - s_a1_q2 * t19;
+    let t22 = s_a1_q2 * t17 + c_a1_q2 * t19;
+    let t23 = t21
+        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
+            - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
+    let t24 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t22 - p.a1_q3_origin_x * t14);
+    let t25 = (s_a1_q3 * ((c_a1_q2 * t13 - s_a1_q2 * t9) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t20) + a1_q3_dot * w_a1_q3_x;
+    let t26 = (p.a2_mount_z * t6 - p.a2_mount_y * t9)
+        + (w_platform_y * t5 - w_platform_z * t4);
+    let t27 = (p.a2_mount_x * t9 - p.a2_mount_z * t8)
+        + (w_platform_z * t3 - w_platform_x * t5);
+    let t28 = (-p.a2_mount_x * t6 + p.a2_mount_y * t8)
+        + (w_platform_x * t4 - w_platform_y * t3);
+    let t29 = (s_a2_q1 * t6 + c_a2_q1 * t8) + a2_q1_dot * w_a2_q1_y;
+    let t30 = (c_a2_q1 * t6 - s_a2_q1 * t8) - a2_q1_dot * w_a2_q1_x;
+    let t31 = c_a2_q1 * t26 + s_a2_q1 * t27;
+    let t32 = c_a2_q1 * t27 - s_a2_q1 * t26;
+    let t33 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t31 + p.a2_q2_origin_z * t30);
+    let t34 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t32 - p.a2_q2_origin_z * t29);
+    let t35 = t28
+        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
+            - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
+    let t36 = (s_a2_q2 * t29 + c_a2_q2 * t9) + a2_q2_dot * w_a2_q2_x;
+    let t37 = c_a2_q2 * t33 - s_a2_q2 * t35;
+    let t38 = s_a2_q2 * t33 + c_a2_q2 * t35;
+    let t39 = t37
+        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
+            - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
+    let t40 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t38 - p.a2_q3_origin_x * t30);
+    let t41 = (s_a2_q3 * ((c_a2_q2 * t29 - s_a2_q2 * t9) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t36) + a2_q3_dot * w_a2_q3_x;
+    let t42 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t15 + p.a1_q1_com_z * t14);
+    let t43 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t16 - p.a1_q1_com_z * t13);
+    let t44 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t18 + p.a1_q2_com_x * t20);
+    let t45 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t22 - p.a1_q2_com_x * t14);
+    let t46 = (c_a1_q3 * t23 - s_a1_q3 * t24)
+        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
+            - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
+    let t47 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t18 + p.a1_q3_origin_x * t20))
+            + p.a1_q3_com_x * t25);
+    let t48 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t23 + c_a1_q3 * t24) - p.a1_q3_com_x * t14);
+    let t49 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+        - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t50 = -p.a1_q3_mass * p.a1_q3_com_x * t48
+        + (p.a1_q3_inertia_yy * t14 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
+    let t51 = p.a1_q3_mass * p.a1_q3_com_x * t47
+        + (p.a1_q3_inertia_zz * t25 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
+    let t52 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t31 + p.a2_q1_com_z * t30);
+    let t53 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t32 - p.a2_q1_com_z * t29);
+    let t54 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t34 + p.a2_q2_com_x * t36);
+    let t55 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t38 - p.a2_q2_com_x * t30);
+    let t56 = (c_a2_q3 * t39 - s_a2_q3 * t40)
+        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
+            - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
+    let t57 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t34 + p.a2_q3_origin_x * t36))
+            + p.a2_q3_com_x * t41);
+    let t58 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t39 + c_a2_q3 * t40) - p.a2_q3_com_x * t30);
+    let t59 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+        - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t60 = -p.a2_q3_mass * p.a2_q3_com_x * t58
+        + (p.a2_q3_inertia_yy * t30 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
+    let t61 = p.a2_q3_mass * p.a2_q3_com_x * t57
+        + (p.a2_q3_inertia_zz * t41 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
+    let t62 = c_a2_q3 * p.a2_q3_mass * t58 - s_a2_q3 * p.a2_q3_mass * t56;
+    let t63 = p.a2_q2_mass
+        * (t37
+            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
+                - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
+        + (c_a2_q3 * p.a2_q3_mass * t56 + s_a2_q3 * p.a2_q3_mass * t58);
+    let t64 = p.a2_q2_mass * t54 + p.a2_q3_mass * t57;
+    let t65 = p.a2_q2_mass * t55 + t62;
+    let t66 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy) + (c_a2_q3 * t59 + s_a2_q3 * t61);
+    let t67 = (-p.a2_q2_mass * p.a2_q2_com_x * t55
+        + (p.a2_q2_inertia_yy * t30 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+        + (t60 - p.a2_q3_origin_x * t62);
+    let t68 = (p.a2_q2_mass * p.a2_q2_com_x * t54
+        + (p.a2_q2_inertia_zz * t36 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+        + ((c_a2_q3 * t61 - s_a2_q3 * t59) + p.a2_q3_origin_x * p.a2_q3_mass * t57);
+    let t69 = c_a2_q2 * t63 + s_a2_q2 * t65;
+    let t70 = p.a2_q1_mass * t52 + t69;
+    let t71 = p.a2_q1_mass * t53 + t64;
+    let t72 = p.a2_q1_mass
+        * (t28
+            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
+                - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
+        + (c_a2_q2 * t65 - s_a2_q2 * t63);
+    let t73 = (-p.a2_q1_mass * p.a2_q1_com_z * t53
+        + (p.a2_q1_inertia_xx * t29 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+        + ((c_a2_q2 * t66 + s_a2_q2 * t68) - p.a2_q2_origin_z * t64);
+    let t74 = (p.a2_q1_mass * p.a2_q1_com_z * t52
+        + (p.a2_q1_inertia_yy * t30 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+        + (t67 + p.a2_q2_origin_z * t69);
+    let t75 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx) + (c_a2_q2 * t68 - s_a2_q2 * t66);
+    let t76 = c_a2_q1 * t70 - s_a2_q1 * t71;
+    let t77 = s_a2_q1 * t70 + c_a2_q1 * t71;
+    let t78 = c_a1_q3 * p.a1_q3_mass * t48 - s_a1_q3 * p.a1_q3_mass * t46;
+    let t79 = p.a1_q2_mass
+        * (t21
+            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
+                - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
+        + (c_a1_q3 * p.a1_q3_mass * t46 + s_a1_q3 * p.a1_q3_mass * t48);
+    let t80 = p.a1_q2_mass * t44 + p.a1_q3_mass * t47;
+    let t81 = p.a1_q2_mass * t45 + t78;
+    let t82 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy) + (c_a1_q3 * t49 + s_a1_q3 * t51);
+    let t83 = (-p.a1_q2_mass * p.a1_q2_com_x * t45
+        + (p.a1_q2_inertia_yy * t14 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+        + (t50 - p.a1_q3_origin_x * t78);
+    let t84 = (p.a1_q2_mass * p.a1_q2_com_x * t44
+        + (p.a1_q2_inertia_zz * t20 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+        + ((c_a1_q3 * t51 - s_a1_q3 * t49) + p.a1_q3_origin_x * p.a1_q3_mass * t47);
+    let t85 = c_a1_q2 * t79 + s_a1_q2 * t81;
+    let t86 = p.a1_q1_mass * t42 + t85;
+    let t87 = p.a1_q1_mass * t43 + t80;
+    let t88 = p.a1_q1_mass
+        * (t12
+            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
+                - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
+        + (c_a1_q2 * t81 - s_a1_q2 * t79);
+    let t89 = (-p.a1_q1_mass * p.a1_q1_com_z * t43
+        + (p.a1_q1_inertia_xx * t13 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+        + ((c_a1_q2 * t82 + s_a1_q2 * t84) - p.a1_q2_origin_z * t80);
+    let t90 = (p.a1_q1_mass * p.a1_q1_com_z * t42
+        + (p.a1_q1_inertia_yy * t14 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+        + (t83 + p.a1_q2_origin_z * t85);
+    let t91 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx) + (c_a1_q2 * t84 - s_a1_q2 * t82);
+    let t92 = c_a1_q1 * t86 - s_a1_q1 * t87;
+    let t93 = s_a1_q1 * t86 + c_a1_q1 * t87;
+    let t94 = t76 + t92;
+    let t95 = t77 + t93;
+    let t96 = t72 + t88;
+    let t97 = ((p.platform_inertia_xx * t8
+        + (w_platform_z * w_platform_y * p.platform_inertia_zz
+            - w_platform_z * w_platform_y * p.platform_inertia_yy))
+        + ((c_a2_q1 * t73 - s_a2_q1 * t74) + (p.a2_mount_y * t72 - p.a2_mount_z * t77)))
+        + ((c_a1_q1 * t89 - s_a1_q1 * t90) + (p.a1_mount_y * t88 - p.a1_mount_z * t93));
+    let t98 = ((p.platform_inertia_yy * t6
+        + (w_platform_x * w_platform_z * p.platform_inertia_xx
+            - w_platform_x * w_platform_z * p.platform_inertia_zz))
+        + ((s_a2_q1 * t73 + c_a2_q1 * t74) + (p.a2_mount_z * t76 - p.a2_mount_x * t72)))
+        + ((s_a1_q1 * t89 + c_a1_q1 * t90) + (p.a1_mount_z * t92 - p.a1_mount_x * t88));
+    let t99 = ((p.platform_inertia_zz * t9
+        + (w_platform_x * w_platform_y * p.platform_inertia_yy
+            - w_platform_x * w_platform_y * p.platform_inertia_xx))
+        + (t75 + (p.a2_mount_x * t77 - p.a2_mount_y * t76)))
+        + (t91 + (p.a1_mount_x * t93 - p.a1_mount_y * t92));
+    let t100 = c_pitch * t94 + s_pitch * t96;
+    let t101 = c_pitch * t96 - s_pitch * t94;
+    let t102 = c_roll * t95 - s_roll * t101;
+    c[0] = c_yaw * t100 - s_yaw * t102;
+    c[1] = s_yaw * t100 + c_yaw * t102;
     c[2] = (-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
         - p.front_left_damping * deflection_rate_front_left)
-        + ((c_roll * t134 - roll_dot * s_roll * t55)
-            + (roll_dot * c_roll * t56 + s_roll * t133));
-    c[3] = -(c_yaw * (y_dot * t58 - x_dot * t57) - s_yaw * (y_dot * t57 + x_dot * t58))
-        + ((c_roll * c_pitch * t142 - roll_dot * s_roll * c_pitch * t53
-            - c_roll * pitch_dot * s_pitch * t53)
-            + (roll_dot * c_roll * p_pitch + s_roll * t151)
-            - (c_roll * pitch_dot * c_pitch * t54 + c_roll * s_pitch * t152
-                - roll_dot * s_roll * s_pitch * t54));
-    c[4] = -(c_roll * (z_dot * t56 + yaw_dot * p_pitch - t1 * t55)
-        - s_roll
-            * (yaw_dot * c_pitch * t53 + z_dot * t55 + t1 * t56
-                - yaw_dot * s_pitch * t54))
-        + (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
-            * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
-                * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
-                * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
-                * p.front_left_point_z
-            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
-                * p.rear_right_point_x
-            - c_roll * p.rear_right_point_y * p.rear_right_damping
-                * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
-                * p.rear_left_point_x
-            - c_roll * p.rear_left_point_y * p.rear_left_damping
-                * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
-                * p.front_right_point_x
-            - c_roll * p.front_right_point_y * p.front_right_damping
-                * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
-                * p.front_left_point_x
-            - c_roll * p.front_left_point_y * p.front_left_damping
-                * deflection_rate_front_left)
-        + ((pitch_dot * c_pitch * t53 + s_pitch * t142)
-            + (c_pitch * t152 - pitch_dot * s_pitch * t54));
-    c[5] = -(c_pitch * (t0 * t51 + roll_dot * t53 - t2 * t52 - yaw_dot * c_roll * t54)
-        - s_pitch * (t2 * t51 + t0 * t52 + yaw_dot * c_roll * t53 + roll_dot * t54))
-        + (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
+        + (s_roll * t95 + c_roll * t101);
+    c[3] = s_roll * t98 + c_roll * (c_pitch * t99 - s_pitch * t97);
+    c[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
+        * p.rear_right_point_z
+        + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
+            * p.rear_left_point_z
+        + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
+            * p.front_right_point_z
+        + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
+            * p.front_left_point_z
+        - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
             * p.rear_right_point_x
-            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
-                * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
-                * p.rear_left_point_x
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
-                * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
-                * p.front_right_point_x
-            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
-                * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
-                * p.front_left_point_x
-            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-                * p.front_left_point_z) + t151;
-    c[6] = -(c_a1_q1 * (t4 * t45 + w_platform_y * t47 - t3 * t44 - w_platform_x * t46)
-        - s_a1_q1 * (t4 * t44 + t3 * t45 + w_platform_y * t46 + w_platform_x * t47))
-        + t141;
-    c[7] = -(c_a1_q2
-        * (t5 * t39 + w_a1_q1_x * t43 - v_a1_q1_z * t40 - w_a1_q1_z * s_a1_q3 * t38)
-        - s_a1_q2
-            * (v_a1_q1_z * t39 + t5 * t40 + w_a1_q1_z * t43 + w_a1_q1_x * s_a1_q3 * t38))
-        + t148;
-    c[8] = -(c_a1_q3
-        * (v_a1_q2_x * p.a1_q3_mass * t16 + w_a1_q2_x * t38
-            - t6 * v_a1_q3_x * p.a1_q3_mass)
-        - s_a1_q3
-            * (t6 * p.a1_q3_mass * t16 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
-                + w_a1_q2_z * t38)) + t147;
-    c[9] = -(c_a2_q1 * (t8 * t31 + w_platform_y * t33 - t7 * t30 - w_platform_x * t32)
-        - s_a2_q1 * (t8 * t30 + t7 * t31 + w_platform_y * t32 + w_platform_x * t33))
-        + t138;
-    c[10] = -(c_a2_q2
-        * (t9 * t25 + w_a2_q1_x * t29 - v_a2_q1_z * t26 - w_a2_q1_z * s_a2_q3 * t24)
-        - s_a2_q2
-            * (v_a2_q1_z * t25 + t9 * t26 + w_a2_q1_z * t29 + w_a2_q1_x * s_a2_q3 * t24))
-        + t144;
-    c[11] = -(c_a2_q3
-        * (v_a2_q2_x * p.a2_q3_mass * t22 + w_a2_q2_x * t24
-            - t10 * v_a2_q3_x * p.a2_q3_mass)
-        - s_a2_q3
-            * (t10 * p.a2_q3_mass * t22 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
-                + w_a2_q2_z * t24)) + t143;
+        - c_roll * p.rear_right_point_y * p.rear_right_damping
+            * deflection_rate_rear_right
+        - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
+            * p.rear_left_point_x
+        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+        - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
+            * p.front_right_point_x
+        - c_roll * p.front_right_point_y * p.front_right_damping
+            * deflection_rate_front_right
+        - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
+            * p.front_left_point_x
+        - c_roll * p.front_left_point_y * p.front_left_damping
+            * deflection_rate_front_left) + (c_pitch * t97 + s_pitch * t99);
+    c[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
+        * p.rear_right_point_x
+        + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
+            * p.rear_right_point_z
+        + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
+            * p.rear_left_point_x
+        + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
+            * p.rear_left_point_z
+        + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
+            * p.front_right_point_x
+        + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
+            * p.front_right_point_z
+        + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
+            * p.front_left_point_x
+        + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
+            * p.front_left_point_z) + t98;
+    c[6] = t91;
+    c[7] = t83;
+    c[8] = t50;
+    c[9] = t75;
+    c[10] = t67;
+    c[11] = t60;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -2005,8 +1875,6 @@ pub fn dynamics_terms(
     let a2_q1 = q[9];
     let a2_q2 = q[10];
     let a2_q3 = q[11];
-    let x_dot = qd[0];
-    let y_dot = qd[1];
     let z_dot = qd[2];
     let yaw_dot = qd[3];
     let roll_dot = qd[4];
@@ -2027,103 +1895,69 @@ pub fn dynamics_terms(
     let hd_rear_right = road_rate[3];
     let c_yaw = cos(yaw);
     let s_yaw = sin(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t3 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t4 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t5 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t6 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
-    let t7 = p.gravity_z * c_roll * s_pitch;
-    let t8 = p.gravity_z * c_roll * c_pitch;
-    let t9 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
-    let t10 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
-    let v_a1_q1_z = v_platform_z
-        + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
+    let t4 = p.gravity_z * c_roll * s_pitch;
+    let t5 = p.gravity_z * c_roll * c_pitch;
+    let t6 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t7 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t8 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let v_a1_q1_x = t9 * c_a1_q1 + t10 * s_a1_q1;
-    let v_a1_q1_y = t10 * c_a1_q1 - t9 * s_a1_q1;
-    let t11 = p.gravity_z * s_roll * s_a1_q1 - t7 * c_a1_q1;
-    let t12 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
-    let t13 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t9 = p.gravity_z * s_roll * s_a1_q1 - t4 * c_a1_q1;
+    let t10 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
+    let t11 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t14 = v_a1_q1_x + w_a1_q1_y * p.a1_q2_origin_z;
-    let v_a1_q2_y = v_a1_q1_y - w_a1_q1_x * p.a1_q2_origin_z;
-    let v_a1_q2_x = c_a1_q2 * t14 - v_a1_q1_z * s_a1_q2;
-    let v_a1_q2_z = s_a1_q2 * t14 + v_a1_q1_z * c_a1_q2;
-    let t15 = t12 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
-    let t16 = t12 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
+    let t12 = t10 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
+    let t13 = t10 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
+    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t17 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t17;
-    let t18 = t15 * c_a1_q3 - t16 * s_a1_q3;
-    let t19 = t15 * s_a1_q3 + t16 * c_a1_q3;
-    let t20 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
-    let t21 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
-    let v_a2_q1_z = v_platform_z
-        + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
+    let t14 = t12 * c_a1_q3 - t13 * s_a1_q3;
+    let t15 = t12 * s_a1_q3 + t13 * c_a1_q3;
+    let t16 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t17 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t18 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let v_a2_q1_x = t20 * c_a2_q1 + t21 * s_a2_q1;
-    let v_a2_q1_y = t21 * c_a2_q1 - t20 * s_a2_q1;
-    let t22 = p.gravity_z * s_roll * s_a2_q1 - t7 * c_a2_q1;
-    let t23 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
-    let t24 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t19 = p.gravity_z * s_roll * s_a2_q1 - t4 * c_a2_q1;
+    let t20 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
+    let t21 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t25 = v_a2_q1_x + w_a2_q1_y * p.a2_q2_origin_z;
-    let v_a2_q2_y = v_a2_q1_y - w_a2_q1_x * p.a2_q2_origin_z;
-    let v_a2_q2_x = c_a2_q2 * t25 - v_a2_q1_z * s_a2_q2;
-    let v_a2_q2_z = s_a2_q2 * t25 + v_a2_q1_z * c_a2_q2;
-    let t26 = t23 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
-    let t27 = t23 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
+    let t22 = t20 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
+    let t23 = t20 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
+    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t28 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t28;
-    let t29 = t26 * c_a2_q3 - t27 * s_a2_q3;
-    let t30 = t26 * s_a2_q3 + t27 * c_a2_q3;
-    let t31 = v_a1_q1_x + w_a1_q1_y * p.a1_q1_com_z;
-    let t32 = v_a1_q1_y - w_a1_q1_x * p.a1_q1_com_z;
-    let t33 = v_a1_q2_y + w_a1_q2_z * p.a1_q2_com_x;
-    let t34 = v_a1_q2_z - w_a1_q2_y * p.a1_q2_com_x;
-    let t35 = (v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q3_z * p.a1_q3_com_x;
-    let t36 = (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t17) - w_a1_q3_y * p.a1_q3_com_x;
-    let t37 = v_a2_q1_x + w_a2_q1_y * p.a2_q1_com_z;
-    let t38 = v_a2_q1_y - w_a2_q1_x * p.a2_q1_com_z;
-    let t39 = v_a2_q2_y + w_a2_q2_z * p.a2_q2_com_x;
-    let t40 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
-    let t41 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
-    let t42 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t28) - w_a2_q3_y * p.a2_q3_com_x;
+    let t24 = t22 * c_a2_q3 - t23 * s_a2_q3;
+    let t25 = t22 * s_a2_q3 + t23 * c_a2_q3;
     let deflection_front_left = -(z
         + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
             - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
@@ -2168,788 +2002,745 @@ pub fn dynamics_terms(
                     - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
                 - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
                     - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t43 = c_a2_q3 * p.a2_q3_mass * t42 - s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t44 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t41;
-    let t45 = p.a2_q2_mass * t40 + t43;
-    let t46 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t42
-        + c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t47 = p.a2_q3_mass * t41 + p.a2_q2_mass * t39;
-    let t48 = s_a2_q2 * t45 + c_a2_q2 * t46;
-    let t49 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t39
-        + p.a2_q3_origin_x * p.a2_q3_mass * t41 + c_a2_q3 * t44;
-    let t50 = p.a2_q1_mass * t38 + t47;
-    let t51 = p.a2_q1_mass * t37 + t48;
-    let t52 = w_a2_q1_y * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t37
-        + p.a2_q2_origin_z * t48
-        + (w_a2_q2_y * p.a2_q2_inertia_yy
-            + (w_a2_q3_y * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t42)
-            - p.a2_q2_mass * p.a2_q2_com_x * t40 - p.a2_q3_origin_x * t43);
-    let t53 = w_a2_q1_x * p.a2_q1_inertia_xx + s_a2_q2 * t49 + c_a2_q2 * s_a2_q3 * t44
-        - p.a2_q1_mass * p.a2_q1_com_z * t38 - p.a2_q2_origin_z * t47;
-    let t54 = v_a2_q1_z * p.a2_q1_mass + c_a2_q2 * t45 - s_a2_q2 * t46;
-    let t55 = c_a2_q1 * t50 + s_a2_q1 * t51;
-    let t56 = c_a2_q1 * t51 - s_a2_q1 * t50;
-    let t57 = c_a1_q3 * p.a1_q3_mass * t36 - s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t58 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t35;
-    let t59 = p.a1_q2_mass * t34 + t57;
-    let t60 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t36
-        + c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t61 = p.a1_q3_mass * t35 + p.a1_q2_mass * t33;
-    let t62 = s_a1_q2 * t59 + c_a1_q2 * t60;
-    let t63 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t33
-        + p.a1_q3_origin_x * p.a1_q3_mass * t35 + c_a1_q3 * t58;
-    let t64 = p.a1_q1_mass * t32 + t61;
-    let t65 = p.a1_q1_mass * t31 + t62;
-    let t66 = w_a1_q1_y * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t31
-        + p.a1_q2_origin_z * t62
-        + (w_a1_q2_y * p.a1_q2_inertia_yy
-            + (w_a1_q3_y * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t36)
-            - p.a1_q2_mass * p.a1_q2_com_x * t34 - p.a1_q3_origin_x * t57);
-    let t67 = w_a1_q1_x * p.a1_q1_inertia_xx + s_a1_q2 * t63 + c_a1_q2 * s_a1_q3 * t58
-        - p.a1_q1_mass * p.a1_q1_com_z * t32 - p.a1_q2_origin_z * t61;
-    let t68 = v_a1_q1_z * p.a1_q1_mass + c_a1_q2 * t59 - s_a1_q2 * t60;
-    let t69 = c_a1_q1 * t64 + s_a1_q1 * t65;
-    let t70 = c_a1_q1 * t65 - s_a1_q1 * t64;
-    let t71 = v_platform_z * p.platform_mass + t54 + t68;
-    let t72 = v_platform_x * p.platform_mass + t56 + t70;
-    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t52 + s_a2_q1 * t53
-        + p.a2_mount_z * t56 + c_a1_q1 * t66 + s_a1_q1 * t67 + p.a1_mount_z * t70
-        - p.a2_mount_x * t54 - p.a1_mount_x * t68;
-    let t73 = w_platform_z * p.platform_inertia_zz
-        + (c_a2_q2 * t49 - s_a2_q2 * s_a2_q3 * t44) + p.a2_mount_x * t55
-        + (c_a1_q2 * t63 - s_a1_q2 * s_a1_q3 * t58) + p.a1_mount_x * t69
-        - p.a2_mount_y * t56 - p.a1_mount_y * t70;
-    let t74 = w_platform_x * p.platform_inertia_xx + c_a2_q1 * t53 + p.a2_mount_y * t54
-        + c_a1_q1 * t67 + p.a1_mount_y * t68 - s_a2_q1 * t52 - p.a2_mount_z * t55
-        - s_a1_q1 * t66 - p.a1_mount_z * t69;
-    let t75 = c_pitch * t71 - s_pitch * t72;
-    let t76 = v_platform_y * p.platform_mass + t55 + t69;
-    let t77 = c_roll * t76 - s_roll * t75;
-    let t78 = s_pitch * t71 + c_pitch * t72;
-    let t79 = t3 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t80 = s_a2_q2 * t79 + t4 * c_a2_q2;
-    let t81 = c_a2_q2 * t79 - t4 * s_a2_q2;
-    let t82 = s_a2_q3 * t81 + c_a2_q3 * t80;
-    let t83 = c_a2_q3 * t81 - s_a2_q3 * t80;
-    let t84 = p.a2_q2_mass * t80
-        + (c_a2_q3 * p.a2_q3_mass * t82 - s_a2_q3 * p.a2_q3_mass * t83);
-    let t85 = p.a2_q2_mass * t81 + s_a2_q3 * p.a2_q3_mass * t82
-        + c_a2_q3 * p.a2_q3_mass * t83;
-    let t86 = t3 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t87 = s_a1_q2 * t86 + t4 * c_a1_q2;
-    let t88 = c_a1_q2 * t86 - t4 * s_a1_q2;
-    let t89 = s_a1_q3 * t88 + c_a1_q3 * t87;
-    let t90 = c_a1_q3 * t88 - s_a1_q3 * t87;
-    let t91 = p.a1_q2_mass * t87
-        + (c_a1_q3 * p.a1_q3_mass * t89 - s_a1_q3 * p.a1_q3_mass * t90);
-    let t92 = p.a1_q2_mass * t88 + s_a1_q3 * p.a1_q3_mass * t89
-        + c_a1_q3 * p.a1_q3_mass * t90;
-    let t93 = t4 * p.platform_mass + (t4 * p.a2_q1_mass + c_a2_q2 * t84 - s_a2_q2 * t85)
-        + (t4 * p.a1_q1_mass + c_a1_q2 * t91 - s_a1_q2 * t92);
-    let t94 = p.a2_q1_mass * t79 + (s_a2_q2 * t84 + c_a2_q2 * t85);
-    let t95 = -s_yaw * c_roll * c_a2_q1 - t3 * s_a2_q1;
-    let t96 = p.a2_q1_mass * t95 + (p.a2_q3_mass * t95 + p.a2_q2_mass * t95);
-    let t97 = p.a1_q1_mass * t86 + (s_a1_q2 * t91 + c_a1_q2 * t92);
-    let t98 = -s_yaw * c_roll * c_a1_q1 - t3 * s_a1_q1;
-    let t99 = p.a1_q1_mass * t98 + (p.a1_q3_mass * t98 + p.a1_q2_mass * t98);
-    let t100 = t3 * p.platform_mass + (c_a2_q1 * t94 - s_a2_q1 * t96)
-        + (c_a1_q1 * t97 - s_a1_q1 * t99);
-    let t101 = t5 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t102 = s_a2_q2 * t101 + t6 * c_a2_q2;
-    let t103 = c_a2_q2 * t101 - t6 * s_a2_q2;
-    let t104 = s_a2_q3 * t103 + c_a2_q3 * t102;
-    let t105 = c_a2_q3 * t103 - s_a2_q3 * t102;
-    let t106 = p.a2_q2_mass * t102
-        + (c_a2_q3 * p.a2_q3_mass * t104 - s_a2_q3 * p.a2_q3_mass * t105);
-    let t107 = p.a2_q2_mass * t103 + s_a2_q3 * p.a2_q3_mass * t104
-        + c_a2_q3 * p.a2_q3_mass * t105;
-    let t108 = t5 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t109 = s_a1_q2 * t108 + t6 * c_a1_q2;
-    let t110 = c_a1_q2 * t108 - t6 * s_a1_q2;
-    let t111 = s_a1_q3 * t110 + c_a1_q3 * t109;
-    let t112 = c_a1_q3 * t110 - s_a1_q3 * t109;
-    let t113 = p.a1_q2_mass * t109
-        + (c_a1_q3 * p.a1_q3_mass * t111 - s_a1_q3 * p.a1_q3_mass * t112);
-    let t114 = p.a1_q2_mass * t110 + s_a1_q3 * p.a1_q3_mass * t111
-        + c_a1_q3 * p.a1_q3_mass * t112;
-    let t115 = t6 * p.platform_mass
-        + (t6 * p.a2_q1_mass + c_a2_q2 * t106 - s_a2_q2 * t107)
-        + (t6 * p.a1_q1_mass + c_a1_q2 * t113 - s_a1_q2 * t114);
-    let t116 = p.a2_q1_mass * t101 + (s_a2_q2 * t106 + c_a2_q2 * t107);
-    let t117 = c_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
-    let t118 = p.a2_q1_mass * t117 + (p.a2_q3_mass * t117 + p.a2_q2_mass * t117);
-    let t119 = p.a1_q1_mass * t108 + (s_a1_q2 * t113 + c_a1_q2 * t114);
-    let t120 = c_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
-    let t121 = p.a1_q1_mass * t120 + (p.a1_q3_mass * t120 + p.a1_q2_mass * t120);
-    let t122 = t5 * p.platform_mass + (c_a2_q1 * t116 - s_a2_q1 * t118)
-        + (c_a1_q1 * t119 - s_a1_q1 * t121);
-    let t123 = s_pitch * t115 + c_pitch * t122;
-    let t124 = c_roll
-        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t118 + s_a2_q1 * t116)
-            + (c_a1_q1 * t121 + s_a1_q1 * t119))
-        - s_roll * (c_pitch * t115 - s_pitch * t122);
-    let t125 = t27 * p.a2_q2_mass
-        + (c_a2_q3 * t30 * p.a2_q3_mass - s_a2_q3 * t29 * p.a2_q3_mass);
-    let t126 = t26 * p.a2_q2_mass + s_a2_q3 * t30 * p.a2_q3_mass
-        + c_a2_q3 * t29 * p.a2_q3_mass;
-    let t127 = t16 * p.a1_q2_mass
-        + (c_a1_q3 * t19 * p.a1_q3_mass - s_a1_q3 * t18 * p.a1_q3_mass);
-    let t128 = t15 * p.a1_q2_mass + s_a1_q3 * t19 * p.a1_q3_mass
-        + c_a1_q3 * t18 * p.a1_q3_mass;
-    let t129 = c_roll * c_pitch * p.platform_mass
-        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t125 - s_a2_q2 * t126)
-        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t127 - s_a1_q2 * t128);
-    let t130 = t23 * p.a2_q1_mass + (s_a2_q2 * t125 + c_a2_q2 * t126);
-    let t131 = t24 * p.a2_q1_mass + (t24 * p.a2_q3_mass + t24 * p.a2_q2_mass);
-    let t132 = t12 * p.a1_q1_mass + (s_a1_q2 * t127 + c_a1_q2 * t128);
-    let t133 = t13 * p.a1_q1_mass + (t13 * p.a1_q3_mass + t13 * p.a1_q2_mass);
-    let t134 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t130 - s_a2_q1 * t131)
-        + (c_a1_q1 * t132 - s_a1_q1 * t133);
-    let t135 = s_pitch * t129 + c_pitch * t134;
-    let t136 = s_roll * p.platform_mass + (c_a2_q1 * t131 + s_a2_q1 * t130)
-        + (c_a1_q1 * t133 + s_a1_q1 * t132);
-    let t137 = c_pitch * t129 - s_pitch * t134;
-    let t138 = c_roll * t136 - s_roll * t137;
-    let t139 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t140 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t141 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t142 = c_a2_q1 * t140 + s_a2_q1 * t141;
-    let t143 = t142 + t24 * p.a2_q2_origin_z;
-    let t144 = s_a2_q2 * t143 + c_a2_q2 * t139;
-    let t145 = t144 - t24 * p.a2_q2_com_x;
-    let t146 = c_a2_q2 * t143 - s_a2_q2 * t139;
-    let t147 = t144 - t24 * p.a2_q3_origin_x;
-    let t148 = (s_a2_q3 * t146 + c_a2_q3 * t147) - t24 * p.a2_q3_com_x;
-    let t149 = c_a2_q3 * t146 - s_a2_q3 * t147;
-    let t150 = c_a2_q3 * p.a2_q3_mass * t148 - s_a2_q3 * p.a2_q3_mass * t149;
-    let t151 = p.a2_q2_mass * t145 + t150;
-    let t152 = p.a2_q2_mass * t146 + s_a2_q3 * p.a2_q3_mass * t148
-        + c_a2_q3 * p.a2_q3_mass * t149;
-    let t153 = p.a2_q1_mass * t139 + c_a2_q2 * t151 - s_a2_q2 * t152;
-    let t154 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t155 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t156 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t157 = c_a1_q1 * t155 + s_a1_q1 * t156;
-    let t158 = t157 + t13 * p.a1_q2_origin_z;
-    let t159 = s_a1_q2 * t158 + c_a1_q2 * t154;
-    let t160 = t159 - t13 * p.a1_q2_com_x;
-    let t161 = c_a1_q2 * t158 - s_a1_q2 * t154;
-    let t162 = t159 - t13 * p.a1_q3_origin_x;
-    let t163 = (s_a1_q3 * t161 + c_a1_q3 * t162) - t13 * p.a1_q3_com_x;
-    let t164 = c_a1_q3 * t161 - s_a1_q3 * t162;
-    let t165 = c_a1_q3 * p.a1_q3_mass * t163 - s_a1_q3 * p.a1_q3_mass * t164;
-    let t166 = p.a1_q2_mass * t160 + t165;
-    let t167 = p.a1_q2_mass * t161 + s_a1_q3 * p.a1_q3_mass * t163
-        + c_a1_q3 * p.a1_q3_mass * t164;
-    let t168 = p.a1_q1_mass * t154 + c_a1_q2 * t166 - s_a1_q2 * t167;
-    let t169 = t153 + t168;
-    let t170 = t142 + t24 * p.a2_q1_com_z;
-    let t171 = s_a2_q2 * t151 + c_a2_q2 * t152;
-    let t172 = p.a2_q1_mass * t170 + t171;
-    let t173 = c_a2_q1 * t141 - s_a2_q1 * t140;
-    let t174 = t173 - t23 * p.a2_q1_com_z;
-    let t175 = t173 - t23 * p.a2_q2_origin_z;
-    let t176 = (t175 + t27 * p.a2_q3_origin_x) + t30 * p.a2_q3_com_x;
-    let t177 = t175 + t27 * p.a2_q2_com_x;
-    let t178 = p.a2_q3_mass * t176 + p.a2_q2_mass * t177;
-    let t179 = p.a2_q1_mass * t174 + t178;
-    let t180 = c_a2_q1 * t172 - s_a2_q1 * t179;
-    let t181 = t157 + t13 * p.a1_q1_com_z;
-    let t182 = s_a1_q2 * t166 + c_a1_q2 * t167;
-    let t183 = p.a1_q1_mass * t181 + t182;
-    let t184 = c_a1_q1 * t156 - s_a1_q1 * t155;
-    let t185 = t184 - t12 * p.a1_q1_com_z;
-    let t186 = t184 - t12 * p.a1_q2_origin_z;
-    let t187 = (t186 + t16 * p.a1_q3_origin_x) + t19 * p.a1_q3_com_x;
-    let t188 = t186 + t16 * p.a1_q2_com_x;
-    let t189 = p.a1_q3_mass * t187 + p.a1_q2_mass * t188;
-    let t190 = p.a1_q1_mass * t185 + t189;
-    let t191 = c_a1_q1 * t183 - s_a1_q1 * t190;
-    let t192 = t180 + t191;
-    let t193 = s_pitch * t169 + c_pitch * t192;
-    let t194 = c_a2_q1 * t179 + s_a2_q1 * t172;
-    let t195 = c_a1_q1 * t190 + s_a1_q1 * t183;
-    let t196 = t194 + t195;
-    let t197 = c_pitch * t169 - s_pitch * t192;
-    let t198 = c_roll * t196 - s_roll * t197;
-    let t199 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t200 = t30 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t176;
-    let t201 = t27 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t177
-        + p.a2_q3_origin_x * p.a2_q3_mass * t176 + c_a2_q3 * t200;
-    let t202 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t203 = t19 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t187;
-    let t204 = t16 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t188
-        + p.a1_q3_origin_x * p.a1_q3_mass * t187 + c_a1_q3 * t203;
-    let t205 = t24 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t170
-        + p.a2_q2_origin_z * t171
-        + (t24 * p.a2_q2_inertia_yy
-            + (t24 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t148)
-            - p.a2_q2_mass * p.a2_q2_com_x * t145 - p.a2_q3_origin_x * t150);
-    let t206 = t23 * p.a2_q1_inertia_xx + s_a2_q2 * t201 + c_a2_q2 * s_a2_q3 * t200
-        - p.a2_q1_mass * p.a2_q1_com_z * t174 - p.a2_q2_origin_z * t178;
-    let t207 = t13 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t181
-        + p.a1_q2_origin_z * t182
-        + (t13 * p.a1_q2_inertia_yy
-            + (t13 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t163)
-            - p.a1_q2_mass * p.a1_q2_com_x * t160 - p.a1_q3_origin_x * t165);
-    let t208 = t12 * p.a1_q1_inertia_xx + s_a1_q2 * t204 + c_a1_q2 * s_a1_q3 * t203
-        - p.a1_q1_mass * p.a1_q1_com_z * t185 - p.a1_q2_origin_z * t189;
-    let t209 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t210 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t209;
-    let t211 = t210 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
-    let t212 = s_a2_q2 * t211 + c_pitch * p.a2_mount_y * c_a2_q2;
-    let t213 = t212 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
-    let t214 = c_a2_q2 * t211 - c_pitch * p.a2_mount_y * s_a2_q2;
-    let t215 = t212 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
-    let t216 = (s_a2_q3 * t214 + c_a2_q3 * t215) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
-    let t217 = c_a2_q3 * t214 - s_a2_q3 * t215;
-    let t218 = c_a2_q3 * p.a2_q3_mass * t216 - s_a2_q3 * p.a2_q3_mass * t217;
-    let t219 = p.a2_q2_mass * t213 + t218;
-    let t220 = p.a2_q2_mass * t214 + s_a2_q3 * p.a2_q3_mass * t216
-        + c_a2_q3 * p.a2_q3_mass * t217;
-    let t221 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t219 - s_a2_q2 * t220;
-    let t222 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t223 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t222;
-    let t224 = t223 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
-    let t225 = s_a1_q2 * t224 + c_pitch * p.a1_mount_y * c_a1_q2;
-    let t226 = t225 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
-    let t227 = c_a1_q2 * t224 - c_pitch * p.a1_mount_y * s_a1_q2;
-    let t228 = t225 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
-    let t229 = (s_a1_q3 * t227 + c_a1_q3 * t228) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
-    let t230 = c_a1_q3 * t227 - s_a1_q3 * t228;
-    let t231 = c_a1_q3 * p.a1_q3_mass * t229 - s_a1_q3 * p.a1_q3_mass * t230;
-    let t232 = p.a1_q2_mass * t226 + t231;
-    let t233 = p.a1_q2_mass * t227 + s_a1_q3 * p.a1_q3_mass * t229
-        + c_a1_q3 * p.a1_q3_mass * t230;
-    let t234 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t232 - s_a1_q2 * t233;
-    let t235 = t221 + t234;
-    let t236 = t210 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
-    let t237 = s_a2_q2 * t219 + c_a2_q2 * t220;
-    let t238 = p.a2_q1_mass * t236 + t237;
-    let t239 = c_a2_q1 * t209 + s_pitch * p.a2_mount_y * s_a2_q1;
-    let t240 = t239 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
-    let t241 = t239 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
-    let t242 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t243 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t242;
-    let t244 = (t241 + p.a2_q3_origin_x * t242) + p.a2_q3_com_x * t243;
-    let t245 = t241 + p.a2_q2_com_x * t242;
-    let t246 = p.a2_q3_mass * t244 + p.a2_q2_mass * t245;
-    let t247 = p.a2_q1_mass * t240 + t246;
-    let t248 = c_a2_q1 * t238 - s_a2_q1 * t247;
-    let t249 = t223 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
-    let t250 = s_a1_q2 * t232 + c_a1_q2 * t233;
-    let t251 = p.a1_q1_mass * t249 + t250;
-    let t252 = c_a1_q1 * t222 + s_pitch * p.a1_mount_y * s_a1_q1;
-    let t253 = t252 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
-    let t254 = t252 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
-    let t255 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t256 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t255;
-    let t257 = (t254 + p.a1_q3_origin_x * t255) + p.a1_q3_com_x * t256;
-    let t258 = t254 + p.a1_q2_com_x * t255;
-    let t259 = p.a1_q3_mass * t257 + p.a1_q2_mass * t258;
-    let t260 = p.a1_q1_mass * t253 + t259;
-    let t261 = c_a1_q1 * t251 - s_a1_q1 * t260;
-    let t262 = t248 + t261;
-    let t263 = s_pitch * t235 + c_pitch * t262;
-    let t264 = c_a2_q1 * t247 + s_a2_q1 * t238;
-    let t265 = c_a1_q1 * t260 + s_a1_q1 * t251;
-    let t266 = t264 + t265;
-    let t267 = c_pitch * t235 - s_pitch * t262;
-    let t268 = c_roll * t266 - s_roll * t267;
-    let t269 = p.a2_q3_inertia_zz * t243 + p.a2_q3_mass * p.a2_q3_com_x * t244;
-    let t270 = p.a2_q2_inertia_zz * t242 + p.a2_q2_mass * p.a2_q2_com_x * t245
-        + p.a2_q3_origin_x * p.a2_q3_mass * t244 + c_a2_q3 * t269;
-    let t271 = p.a1_q3_inertia_zz * t256 + p.a1_q3_mass * p.a1_q3_com_x * t257;
-    let t272 = p.a1_q2_inertia_zz * t255 + p.a1_q2_mass * p.a1_q2_com_x * t258
-        + p.a1_q3_origin_x * p.a1_q3_mass * t257 + c_a1_q3 * t271;
-    let t273 = s_pitch * p.platform_inertia_zz
-        + (c_a2_q2 * t270 - s_a2_q2 * s_a2_q3 * t269) + p.a2_mount_x * t264
-        + (c_a1_q2 * t272 - s_a1_q2 * s_a1_q3 * t271) + p.a1_mount_x * t265
-        - p.a2_mount_y * t248 - p.a1_mount_y * t261;
-    let t274 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
-        + p.a2_q1_mass * p.a2_q1_com_z * t236 + p.a2_q2_origin_z * t237
+    let t26 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t27 = s_a2_q2 * t26 + t1 * c_a2_q2;
+    let t28 = c_a2_q2 * t26 - t1 * s_a2_q2;
+    let t29 = s_a2_q3 * t28 + c_a2_q3 * t27;
+    let t30 = c_a2_q3 * t28 - s_a2_q3 * t27;
+    let t31 = p.a2_q2_mass * t27
+        + (c_a2_q3 * p.a2_q3_mass * t29 - s_a2_q3 * p.a2_q3_mass * t30);
+    let t32 = p.a2_q2_mass * t28 + s_a2_q3 * p.a2_q3_mass * t29
+        + c_a2_q3 * p.a2_q3_mass * t30;
+    let t33 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t34 = s_a1_q2 * t33 + t1 * c_a1_q2;
+    let t35 = c_a1_q2 * t33 - t1 * s_a1_q2;
+    let t36 = s_a1_q3 * t35 + c_a1_q3 * t34;
+    let t37 = c_a1_q3 * t35 - s_a1_q3 * t34;
+    let t38 = p.a1_q2_mass * t34
+        + (c_a1_q3 * p.a1_q3_mass * t36 - s_a1_q3 * p.a1_q3_mass * t37);
+    let t39 = p.a1_q2_mass * t35 + s_a1_q3 * p.a1_q3_mass * t36
+        + c_a1_q3 * p.a1_q3_mass * t37;
+    let t40 = t1 * p.platform_mass + (t1 * p.a2_q1_mass + c_a2_q2 * t31 - s_a2_q2 * t32)
+        + (t1 * p.a1_q1_mass + c_a1_q2 * t38 - s_a1_q2 * t39);
+    let t41 = p.a2_q1_mass * t26 + (s_a2_q2 * t31 + c_a2_q2 * t32);
+    let t42 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
+    let t43 = p.a2_q1_mass * t42 + (p.a2_q3_mass * t42 + p.a2_q2_mass * t42);
+    let t44 = p.a1_q1_mass * t33 + (s_a1_q2 * t38 + c_a1_q2 * t39);
+    let t45 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
+    let t46 = p.a1_q1_mass * t45 + (p.a1_q3_mass * t45 + p.a1_q2_mass * t45);
+    let t47 = t0 * p.platform_mass + (c_a2_q1 * t41 - s_a2_q1 * t43)
+        + (c_a1_q1 * t44 - s_a1_q1 * t46);
+    let t48 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t49 = s_a2_q2 * t48 + t3 * c_a2_q2;
+    let t50 = c_a2_q2 * t48 - t3 * s_a2_q2;
+    let t51 = s_a2_q3 * t50 + c_a2_q3 * t49;
+    let t52 = c_a2_q3 * t50 - s_a2_q3 * t49;
+    let t53 = p.a2_q2_mass * t49
+        + (c_a2_q3 * p.a2_q3_mass * t51 - s_a2_q3 * p.a2_q3_mass * t52);
+    let t54 = p.a2_q2_mass * t50 + s_a2_q3 * p.a2_q3_mass * t51
+        + c_a2_q3 * p.a2_q3_mass * t52;
+    let t55 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t56 = s_a1_q2 * t55 + t3 * c_a1_q2;
+    let t57 = c_a1_q2 * t55 - t3 * s_a1_q2;
+    let t58 = s_a1_q3 * t57 + c_a1_q3 * t56;
+    let t59 = c_a1_q3 * t57 - s_a1_q3 * t56;
+    let t60 = p.a1_q2_mass * t56
+        + (c_a1_q3 * p.a1_q3_mass * t58 - s_a1_q3 * p.a1_q3_mass * t59);
+    let t61 = p.a1_q2_mass * t57 + s_a1_q3 * p.a1_q3_mass * t58
+        + c_a1_q3 * p.a1_q3_mass * t59;
+    let t62 = t3 * p.platform_mass + (t3 * p.a2_q1_mass + c_a2_q2 * t53 - s_a2_q2 * t54)
+        + (t3 * p.a1_q1_mass + c_a1_q2 * t60 - s_a1_q2 * t61);
+    let t63 = p.a2_q1_mass * t48 + (s_a2_q2 * t53 + c_a2_q2 * t54);
+    let t64 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
+    let t65 = p.a2_q1_mass * t64 + (p.a2_q3_mass * t64 + p.a2_q2_mass * t64);
+    let t66 = p.a1_q1_mass * t55 + (s_a1_q2 * t60 + c_a1_q2 * t61);
+    let t67 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
+    let t68 = p.a1_q1_mass * t67 + (p.a1_q3_mass * t67 + p.a1_q2_mass * t67);
+    let t69 = t2 * p.platform_mass + (c_a2_q1 * t63 - s_a2_q1 * t65)
+        + (c_a1_q1 * t66 - s_a1_q1 * t68);
+    let t70 = s_pitch * t62 + c_pitch * t69;
+    let t71 = c_roll
+        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t65 + s_a2_q1 * t63)
+            + (c_a1_q1 * t68 + s_a1_q1 * t66))
+        - s_roll * (c_pitch * t62 - s_pitch * t69);
+    let t72 = t23 * p.a2_q2_mass
+        + (c_a2_q3 * t25 * p.a2_q3_mass - s_a2_q3 * t24 * p.a2_q3_mass);
+    let t73 = t22 * p.a2_q2_mass + s_a2_q3 * t25 * p.a2_q3_mass
+        + c_a2_q3 * t24 * p.a2_q3_mass;
+    let t74 = t13 * p.a1_q2_mass
+        + (c_a1_q3 * t15 * p.a1_q3_mass - s_a1_q3 * t14 * p.a1_q3_mass);
+    let t75 = t12 * p.a1_q2_mass + s_a1_q3 * t15 * p.a1_q3_mass
+        + c_a1_q3 * t14 * p.a1_q3_mass;
+    let t76 = c_roll * c_pitch * p.platform_mass
+        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t72 - s_a2_q2 * t73)
+        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t74 - s_a1_q2 * t75);
+    let t77 = t20 * p.a2_q1_mass + (s_a2_q2 * t72 + c_a2_q2 * t73);
+    let t78 = t21 * p.a2_q1_mass + (t21 * p.a2_q3_mass + t21 * p.a2_q2_mass);
+    let t79 = t10 * p.a1_q1_mass + (s_a1_q2 * t74 + c_a1_q2 * t75);
+    let t80 = t11 * p.a1_q1_mass + (t11 * p.a1_q3_mass + t11 * p.a1_q2_mass);
+    let t81 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t77 - s_a2_q1 * t78)
+        + (c_a1_q1 * t79 - s_a1_q1 * t80);
+    let t82 = s_pitch * t76 + c_pitch * t81;
+    let t83 = s_roll * p.platform_mass + (c_a2_q1 * t78 + s_a2_q1 * t77)
+        + (c_a1_q1 * t80 + s_a1_q1 * t79);
+    let t84 = c_pitch * t76 - s_pitch * t81;
+    let t85 = c_roll * t83 - s_roll * t84;
+    let t86 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
+    let t87 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
+    let t88 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
+    let t89 = c_a2_q1 * t87 + s_a2_q1 * t88;
+    let t90 = t89 + t21 * p.a2_q2_origin_z;
+    let t91 = s_a2_q2 * t90 + c_a2_q2 * t86;
+    let t92 = t91 - t21 * p.a2_q2_com_x;
+    let t93 = c_a2_q2 * t90 - s_a2_q2 * t86;
+    let t94 = t91 - t21 * p.a2_q3_origin_x;
+    let t95 = (s_a2_q3 * t93 + c_a2_q3 * t94) - t21 * p.a2_q3_com_x;
+    let t96 = c_a2_q3 * t93 - s_a2_q3 * t94;
+    let t97 = c_a2_q3 * p.a2_q3_mass * t95 - s_a2_q3 * p.a2_q3_mass * t96;
+    let t98 = p.a2_q2_mass * t92 + t97;
+    let t99 = p.a2_q2_mass * t93 + s_a2_q3 * p.a2_q3_mass * t95
+        + c_a2_q3 * p.a2_q3_mass * t96;
+    let t100 = p.a2_q1_mass * t86 + c_a2_q2 * t98 - s_a2_q2 * t99;
+    let t101 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
+    let t102 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
+    let t103 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
+    let t104 = c_a1_q1 * t102 + s_a1_q1 * t103;
+    let t105 = t104 + t11 * p.a1_q2_origin_z;
+    let t106 = s_a1_q2 * t105 + c_a1_q2 * t101;
+    let t107 = t106 - t11 * p.a1_q2_com_x;
+    let t108 = c_a1_q2 * t105 - s_a1_q2 * t101;
+    let t109 = t106 - t11 * p.a1_q3_origin_x;
+    let t110 = (s_a1_q3 * t108 + c_a1_q3 * t109) - t11 * p.a1_q3_com_x;
+    let t111 = c_a1_q3 * t108 - s_a1_q3 * t109;
+    let t112 = c_a1_q3 * p.a1_q3_mass * t110 - s_a1_q3 * p.a1_q3_mass * t111;
+    let t113 = p.a1_q2_mass * t107 + t112;
+    let t114 = p.a1_q2_mass * t108 + s_a1_q3 * p.a1_q3_mass * t110
+        + c_a1_q3 * p.a1_q3_mass * t111;
+    let t115 = p.a1_q1_mass * t101 + c_a1_q2 * t113 - s_a1_q2 * t114;
+    let t116 = t100 + t115;
+    let t117 = t89 + t21 * p.a2_q1_com_z;
+    let t118 = s_a2_q2 * t98 + c_a2_q2 * t99;
+    let t119 = p.a2_q1_mass * t117 + t118;
+    let t120 = c_a2_q1 * t88 - s_a2_q1 * t87;
+    let t121 = t120 - t20 * p.a2_q1_com_z;
+    let t122 = t120 - t20 * p.a2_q2_origin_z;
+    let t123 = (t122 + t23 * p.a2_q3_origin_x) + t25 * p.a2_q3_com_x;
+    let t124 = t122 + t23 * p.a2_q2_com_x;
+    let t125 = p.a2_q3_mass * t123 + p.a2_q2_mass * t124;
+    let t126 = p.a2_q1_mass * t121 + t125;
+    let t127 = c_a2_q1 * t119 - s_a2_q1 * t126;
+    let t128 = t104 + t11 * p.a1_q1_com_z;
+    let t129 = s_a1_q2 * t113 + c_a1_q2 * t114;
+    let t130 = p.a1_q1_mass * t128 + t129;
+    let t131 = c_a1_q1 * t103 - s_a1_q1 * t102;
+    let t132 = t131 - t10 * p.a1_q1_com_z;
+    let t133 = t131 - t10 * p.a1_q2_origin_z;
+    let t134 = (t133 + t13 * p.a1_q3_origin_x) + t15 * p.a1_q3_com_x;
+    let t135 = t133 + t13 * p.a1_q2_com_x;
+    let t136 = p.a1_q3_mass * t134 + p.a1_q2_mass * t135;
+    let t137 = p.a1_q1_mass * t132 + t136;
+    let t138 = c_a1_q1 * t130 - s_a1_q1 * t137;
+    let t139 = t127 + t138;
+    let t140 = s_pitch * t116 + c_pitch * t139;
+    let t141 = c_a2_q1 * t126 + s_a2_q1 * t119;
+    let t142 = c_a1_q1 * t137 + s_a1_q1 * t130;
+    let t143 = t141 + t142;
+    let t144 = c_pitch * t116 - s_pitch * t139;
+    let t145 = c_roll * t143 - s_roll * t144;
+    let t146 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t147 = t25 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t123;
+    let t148 = t23 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t124
+        + p.a2_q3_origin_x * p.a2_q3_mass * t123 + c_a2_q3 * t147;
+    let t149 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t150 = t15 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t134;
+    let t151 = t13 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t135
+        + p.a1_q3_origin_x * p.a1_q3_mass * t134 + c_a1_q3 * t150;
+    let t152 = t21 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t117
+        + p.a2_q2_origin_z * t118
+        + (t21 * p.a2_q2_inertia_yy
+            + (t21 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t95)
+            - p.a2_q2_mass * p.a2_q2_com_x * t92 - p.a2_q3_origin_x * t97);
+    let t153 = t20 * p.a2_q1_inertia_xx + s_a2_q2 * t148 + c_a2_q2 * s_a2_q3 * t147
+        - p.a2_q1_mass * p.a2_q1_com_z * t121 - p.a2_q2_origin_z * t125;
+    let t154 = t11 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t128
+        + p.a1_q2_origin_z * t129
+        + (t11 * p.a1_q2_inertia_yy
+            + (t11 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t110)
+            - p.a1_q2_mass * p.a1_q2_com_x * t107 - p.a1_q3_origin_x * t112);
+    let t155 = t10 * p.a1_q1_inertia_xx + s_a1_q2 * t151 + c_a1_q2 * s_a1_q3 * t150
+        - p.a1_q1_mass * p.a1_q1_com_z * t132 - p.a1_q2_origin_z * t136;
+    let t156 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t157 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t156;
+    let t158 = t157 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
+    let t159 = s_a2_q2 * t158 + c_pitch * p.a2_mount_y * c_a2_q2;
+    let t160 = t159 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
+    let t161 = c_a2_q2 * t158 - c_pitch * p.a2_mount_y * s_a2_q2;
+    let t162 = t159 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
+    let t163 = (s_a2_q3 * t161 + c_a2_q3 * t162) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
+    let t164 = c_a2_q3 * t161 - s_a2_q3 * t162;
+    let t165 = c_a2_q3 * p.a2_q3_mass * t163 - s_a2_q3 * p.a2_q3_mass * t164;
+    let t166 = p.a2_q2_mass * t160 + t165;
+    let t167 = p.a2_q2_mass * t161 + s_a2_q3 * p.a2_q3_mass * t163
+        + c_a2_q3 * p.a2_q3_mass * t164;
+    let t168 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t166 - s_a2_q2 * t167;
+    let t169 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t170 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t169;
+    let t171 = t170 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
+    let t172 = s_a1_q2 * t171 + c_pitch * p.a1_mount_y * c_a1_q2;
+    let t173 = t172 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
+    let t174 = c_a1_q2 * t171 - c_pitch * p.a1_mount_y * s_a1_q2;
+    let t175 = t172 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
+    let t176 = (s_a1_q3 * t174 + c_a1_q3 * t175) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
+    let t177 = c_a1_q3 * t174 - s_a1_q3 * t175;
+    let t178 = c_a1_q3 * p.a1_q3_mass * t176 - s_a1_q3 * p.a1_q3_mass * t177;
+    let t179 = p.a1_q2_mass * t173 + t178;
+    let t180 = p.a1_q2_mass * t174 + s_a1_q3 * p.a1_q3_mass * t176
+        + c_a1_q3 * p.a1_q3_mass * t177;
+    let t181 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t179 - s_a1_q2 * t180;
+    let t182 = t168 + t181;
+    let t183 = t157 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
+    let t184 = s_a2_q2 * t166 + c_a2_q2 * t167;
+    let t185 = p.a2_q1_mass * t183 + t184;
+    let t186 = c_a2_q1 * t156 + s_pitch * p.a2_mount_y * s_a2_q1;
+    let t187 = t186 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
+    let t188 = t186 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
+    let t189 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t190 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t189;
+    let t191 = (t188 + p.a2_q3_origin_x * t189) + p.a2_q3_com_x * t190;
+    let t192 = t188 + p.a2_q2_com_x * t189;
+    let t193 = p.a2_q3_mass * t191 + p.a2_q2_mass * t192;
+    let t194 = p.a2_q1_mass * t187 + t193;
+    let t195 = c_a2_q1 * t185 - s_a2_q1 * t194;
+    let t196 = t170 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
+    let t197 = s_a1_q2 * t179 + c_a1_q2 * t180;
+    let t198 = p.a1_q1_mass * t196 + t197;
+    let t199 = c_a1_q1 * t169 + s_pitch * p.a1_mount_y * s_a1_q1;
+    let t200 = t199 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
+    let t201 = t199 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
+    let t202 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t203 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t202;
+    let t204 = (t201 + p.a1_q3_origin_x * t202) + p.a1_q3_com_x * t203;
+    let t205 = t201 + p.a1_q2_com_x * t202;
+    let t206 = p.a1_q3_mass * t204 + p.a1_q2_mass * t205;
+    let t207 = p.a1_q1_mass * t200 + t206;
+    let t208 = c_a1_q1 * t198 - s_a1_q1 * t207;
+    let t209 = t195 + t208;
+    let t210 = s_pitch * t182 + c_pitch * t209;
+    let t211 = c_a2_q1 * t194 + s_a2_q1 * t185;
+    let t212 = c_a1_q1 * t207 + s_a1_q1 * t198;
+    let t213 = t211 + t212;
+    let t214 = c_pitch * t182 - s_pitch * t209;
+    let t215 = c_roll * t213 - s_roll * t214;
+    let t216 = p.a2_q3_inertia_zz * t190 + p.a2_q3_mass * p.a2_q3_com_x * t191;
+    let t217 = p.a2_q2_inertia_zz * t189 + p.a2_q2_mass * p.a2_q2_com_x * t192
+        + p.a2_q3_origin_x * p.a2_q3_mass * t191 + c_a2_q3 * t216;
+    let t218 = p.a1_q3_inertia_zz * t203 + p.a1_q3_mass * p.a1_q3_com_x * t204;
+    let t219 = p.a1_q2_inertia_zz * t202 + p.a1_q2_mass * p.a1_q2_com_x * t205
+        + p.a1_q3_origin_x * p.a1_q3_mass * t204 + c_a1_q3 * t218;
+    let t220 = s_pitch * p.platform_inertia_zz
+        + (c_a2_q2 * t217 - s_a2_q2 * s_a2_q3 * t216) + p.a2_mount_x * t211
+        + (c_a1_q2 * t219 - s_a1_q2 * s_a1_q3 * t218) + p.a1_mount_x * t212
+        - p.a2_mount_y * t195 - p.a1_mount_y * t208;
+    let t221 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
+        + p.a2_q1_mass * p.a2_q1_com_z * t183 + p.a2_q2_origin_z * t184
         + (-c_pitch * s_a2_q1 * p.a2_q2_inertia_yy
             + (-c_pitch * s_a2_q1 * p.a2_q3_inertia_yy
-                - p.a2_q3_mass * p.a2_q3_com_x * t216)
-            - p.a2_q2_mass * p.a2_q2_com_x * t213 - p.a2_q3_origin_x * t218);
-    let t275 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t270
-        + c_a2_q2 * s_a2_q3 * t269 - p.a2_q1_mass * p.a2_q1_com_z * t240
-        - p.a2_q2_origin_z * t246;
-    let t276 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
-        + p.a1_q1_mass * p.a1_q1_com_z * t249 + p.a1_q2_origin_z * t250
+                - p.a2_q3_mass * p.a2_q3_com_x * t163)
+            - p.a2_q2_mass * p.a2_q2_com_x * t160 - p.a2_q3_origin_x * t165);
+    let t222 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t217
+        + c_a2_q2 * s_a2_q3 * t216 - p.a2_q1_mass * p.a2_q1_com_z * t187
+        - p.a2_q2_origin_z * t193;
+    let t223 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
+        + p.a1_q1_mass * p.a1_q1_com_z * t196 + p.a1_q2_origin_z * t197
         + (-c_pitch * s_a1_q1 * p.a1_q2_inertia_yy
             + (-c_pitch * s_a1_q1 * p.a1_q3_inertia_yy
-                - p.a1_q3_mass * p.a1_q3_com_x * t229)
-            - p.a1_q2_mass * p.a1_q2_com_x * t226 - p.a1_q3_origin_x * t231);
-    let t277 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t272
-        + c_a1_q2 * s_a1_q3 * t271 - p.a1_q1_mass * p.a1_q1_com_z * t253
-        - p.a1_q2_origin_z * t259;
-    let t278 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t275 + p.a2_mount_y * t221
-        + c_a1_q1 * t277 + p.a1_mount_y * t234 - s_a2_q1 * t274 - p.a2_mount_z * t264
-        - s_a1_q1 * t276 - p.a1_mount_z * t265;
-    let t279 = p.a2_mount_z * c_a2_q1;
-    let t280 = t279 + c_a2_q1 * p.a2_q2_origin_z;
-    let t281 = s_a2_q2 * t280 - p.a2_mount_x * c_a2_q2;
-    let t282 = t281 - c_a2_q1 * p.a2_q2_com_x;
-    let t283 = c_a2_q2 * t280 + p.a2_mount_x * s_a2_q2;
-    let t284 = t281 - c_a2_q1 * p.a2_q3_origin_x;
-    let t285 = (s_a2_q3 * t283 + c_a2_q3 * t284) - c_a2_q1 * p.a2_q3_com_x;
-    let t286 = c_a2_q3 * t283 - s_a2_q3 * t284;
-    let t287 = c_a2_q3 * p.a2_q3_mass * t285 - s_a2_q3 * p.a2_q3_mass * t286;
-    let t288 = p.a2_q2_mass * t282 + t287;
-    let t289 = p.a2_q2_mass * t283 + s_a2_q3 * p.a2_q3_mass * t285
-        + c_a2_q3 * p.a2_q3_mass * t286;
-    let t290 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t288 - s_a2_q2 * t289;
-    let t291 = p.a1_mount_z * c_a1_q1;
-    let t292 = t291 + c_a1_q1 * p.a1_q2_origin_z;
-    let t293 = s_a1_q2 * t292 - p.a1_mount_x * c_a1_q2;
-    let t294 = t293 - c_a1_q1 * p.a1_q2_com_x;
-    let t295 = c_a1_q2 * t292 + p.a1_mount_x * s_a1_q2;
-    let t296 = t293 - c_a1_q1 * p.a1_q3_origin_x;
-    let t297 = (s_a1_q3 * t295 + c_a1_q3 * t296) - c_a1_q1 * p.a1_q3_com_x;
-    let t298 = c_a1_q3 * t295 - s_a1_q3 * t296;
-    let t299 = c_a1_q3 * p.a1_q3_mass * t297 - s_a1_q3 * p.a1_q3_mass * t298;
-    let t300 = p.a1_q2_mass * t294 + t299;
-    let t301 = p.a1_q2_mass * t295 + s_a1_q3 * p.a1_q3_mass * t297
-        + c_a1_q3 * p.a1_q3_mass * t298;
-    let t302 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t300 - s_a1_q2 * t301;
-    let t303 = t290 + t302;
-    let t304 = t279 + c_a2_q1 * p.a2_q1_com_z;
-    let t305 = s_a2_q2 * t288 + c_a2_q2 * t289;
-    let t306 = p.a2_q1_mass * t304 + t305;
-    let t307 = p.a2_mount_z * s_a2_q1;
-    let t308 = -t307 - s_a2_q1 * p.a2_q1_com_z;
-    let t309 = -t307 - s_a2_q1 * p.a2_q2_origin_z;
-    let t310 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t311 = (t309 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t310;
-    let t312 = t309 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
-    let t313 = p.a2_q3_mass * t311 + p.a2_q2_mass * t312;
-    let t314 = p.a2_q1_mass * t308 + t313;
-    let t315 = c_a2_q1 * t306 - s_a2_q1 * t314;
-    let t316 = t291 + c_a1_q1 * p.a1_q1_com_z;
-    let t317 = s_a1_q2 * t300 + c_a1_q2 * t301;
-    let t318 = p.a1_q1_mass * t316 + t317;
-    let t319 = p.a1_mount_z * s_a1_q1;
-    let t320 = -t319 - s_a1_q1 * p.a1_q1_com_z;
-    let t321 = -t319 - s_a1_q1 * p.a1_q2_origin_z;
-    let t322 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t323 = (t321 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t322;
-    let t324 = t321 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
-    let t325 = p.a1_q3_mass * t323 + p.a1_q2_mass * t324;
-    let t326 = p.a1_q1_mass * t320 + t325;
-    let t327 = c_a1_q1 * t318 - s_a1_q1 * t326;
-    let t328 = t315 + t327;
-    let t329 = s_pitch * t303 + c_pitch * t328;
-    let t330 = c_a2_q1 * t314 + s_a2_q1 * t306;
-    let t331 = c_a1_q1 * t326 + s_a1_q1 * t318;
-    let t332 = t330 + t331;
-    let t333 = c_pitch * t303 - s_pitch * t328;
-    let t334 = c_roll * t332 - s_roll * t333;
-    let t335 = p.a2_q3_inertia_zz * t310 + p.a2_q3_mass * p.a2_q3_com_x * t311;
-    let t336 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
-        + p.a2_q2_mass * p.a2_q2_com_x * t312 + p.a2_q3_origin_x * p.a2_q3_mass * t311
-        + c_a2_q3 * t335;
-    let t337 = p.a1_q3_inertia_zz * t322 + p.a1_q3_mass * p.a1_q3_com_x * t323;
-    let t338 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
-        + p.a1_q2_mass * p.a1_q2_com_x * t324 + p.a1_q3_origin_x * p.a1_q3_mass * t323
-        + c_a1_q3 * t337;
-    let t339 = (c_a2_q2 * t336 - s_a2_q2 * s_a2_q3 * t335) + p.a2_mount_x * t330
-        + (c_a1_q2 * t338 - s_a1_q2 * s_a1_q3 * t337) + p.a1_mount_x * t331
-        - p.a2_mount_y * t315 - p.a1_mount_y * t327;
-    let t340 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t304
-        + p.a2_q2_origin_z * t305
+                - p.a1_q3_mass * p.a1_q3_com_x * t176)
+            - p.a1_q2_mass * p.a1_q2_com_x * t173 - p.a1_q3_origin_x * t178);
+    let t224 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t219
+        + c_a1_q2 * s_a1_q3 * t218 - p.a1_q1_mass * p.a1_q1_com_z * t200
+        - p.a1_q2_origin_z * t206;
+    let t225 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t222 + p.a2_mount_y * t168
+        + c_a1_q1 * t224 + p.a1_mount_y * t181 - s_a2_q1 * t221 - p.a2_mount_z * t211
+        - s_a1_q1 * t223 - p.a1_mount_z * t212;
+    let t226 = p.a2_mount_z * c_a2_q1;
+    let t227 = t226 + c_a2_q1 * p.a2_q2_origin_z;
+    let t228 = s_a2_q2 * t227 - p.a2_mount_x * c_a2_q2;
+    let t229 = t228 - c_a2_q1 * p.a2_q2_com_x;
+    let t230 = c_a2_q2 * t227 + p.a2_mount_x * s_a2_q2;
+    let t231 = t228 - c_a2_q1 * p.a2_q3_origin_x;
+    let t232 = (s_a2_q3 * t230 + c_a2_q3 * t231) - c_a2_q1 * p.a2_q3_com_x;
+    let t233 = c_a2_q3 * t230 - s_a2_q3 * t231;
+    let t234 = c_a2_q3 * p.a2_q3_mass * t232 - s_a2_q3 * p.a2_q3_mass * t233;
+    let t235 = p.a2_q2_mass * t229 + t234;
+    let t236 = p.a2_q2_mass * t230 + s_a2_q3 * p.a2_q3_mass * t232
+        + c_a2_q3 * p.a2_q3_mass * t233;
+    let t237 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t235 - s_a2_q2 * t236;
+    let t238 = p.a1_mount_z * c_a1_q1;
+    let t239 = t238 + c_a1_q1 * p.a1_q2_origin_z;
+    let t240 = s_a1_q2 * t239 - p.a1_mount_x * c_a1_q2;
+    let t241 = t240 - c_a1_q1 * p.a1_q2_com_x;
+    let t242 = c_a1_q2 * t239 + p.a1_mount_x * s_a1_q2;
+    let t243 = t240 - c_a1_q1 * p.a1_q3_origin_x;
+    let t244 = (s_a1_q3 * t242 + c_a1_q3 * t243) - c_a1_q1 * p.a1_q3_com_x;
+    let t245 = c_a1_q3 * t242 - s_a1_q3 * t243;
+    let t246 = c_a1_q3 * p.a1_q3_mass * t244 - s_a1_q3 * p.a1_q3_mass * t245;
+    let t247 = p.a1_q2_mass * t241 + t246;
+    let t248 = p.a1_q2_mass * t242 + s_a1_q3 * p.a1_q3_mass * t244
+        + c_a1_q3 * p.a1_q3_mass * t245;
+    let t249 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t247 - s_a1_q2 * t248;
+    let t250 = t237 + t249;
+    let t251 = t226 + c_a2_q1 * p.a2_q1_com_z;
+    let t252 = s_a2_q2 * t235 + c_a2_q2 * t236;
+    let t253 = p.a2_q1_mass * t251 + t252;
+    let t254 = p.a2_mount_z * s_a2_q1;
+    let t255 = -t254 - s_a2_q1 * p.a2_q1_com_z;
+    let t256 = -t254 - s_a2_q1 * p.a2_q2_origin_z;
+    let t257 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t258 = (t256 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t257;
+    let t259 = t256 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
+    let t260 = p.a2_q3_mass * t258 + p.a2_q2_mass * t259;
+    let t261 = p.a2_q1_mass * t255 + t260;
+    let t262 = c_a2_q1 * t253 - s_a2_q1 * t261;
+    let t263 = t238 + c_a1_q1 * p.a1_q1_com_z;
+    let t264 = s_a1_q2 * t247 + c_a1_q2 * t248;
+    let t265 = p.a1_q1_mass * t263 + t264;
+    let t266 = p.a1_mount_z * s_a1_q1;
+    let t267 = -t266 - s_a1_q1 * p.a1_q1_com_z;
+    let t268 = -t266 - s_a1_q1 * p.a1_q2_origin_z;
+    let t269 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t270 = (t268 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t269;
+    let t271 = t268 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
+    let t272 = p.a1_q3_mass * t270 + p.a1_q2_mass * t271;
+    let t273 = p.a1_q1_mass * t267 + t272;
+    let t274 = c_a1_q1 * t265 - s_a1_q1 * t273;
+    let t275 = t262 + t274;
+    let t276 = s_pitch * t250 + c_pitch * t275;
+    let t277 = c_a2_q1 * t261 + s_a2_q1 * t253;
+    let t278 = c_a1_q1 * t273 + s_a1_q1 * t265;
+    let t279 = t277 + t278;
+    let t280 = c_pitch * t250 - s_pitch * t275;
+    let t281 = c_roll * t279 - s_roll * t280;
+    let t282 = p.a2_q3_inertia_zz * t257 + p.a2_q3_mass * p.a2_q3_com_x * t258;
+    let t283 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
+        + p.a2_q2_mass * p.a2_q2_com_x * t259 + p.a2_q3_origin_x * p.a2_q3_mass * t258
+        + c_a2_q3 * t282;
+    let t284 = p.a1_q3_inertia_zz * t269 + p.a1_q3_mass * p.a1_q3_com_x * t270;
+    let t285 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
+        + p.a1_q2_mass * p.a1_q2_com_x * t271 + p.a1_q3_origin_x * p.a1_q3_mass * t270
+        + c_a1_q3 * t284;
+    let t286 = (c_a2_q2 * t283 - s_a2_q2 * s_a2_q3 * t282) + p.a2_mount_x * t277
+        + (c_a1_q2 * t285 - s_a1_q2 * s_a1_q3 * t284) + p.a1_mount_x * t278
+        - p.a2_mount_y * t262 - p.a1_mount_y * t274;
+    let t287 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t251
+        + p.a2_q2_origin_z * t252
         + (c_a2_q1 * p.a2_q2_inertia_yy
-            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t285)
-            - p.a2_q2_mass * p.a2_q2_com_x * t282 - p.a2_q3_origin_x * t287);
-    let t341 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t336 + c_a2_q2 * s_a2_q3 * t335
-        - p.a2_q1_mass * p.a2_q1_com_z * t308 - p.a2_q2_origin_z * t313;
-    let t342 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t316
-        + p.a1_q2_origin_z * t317
+            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t232)
+            - p.a2_q2_mass * p.a2_q2_com_x * t229 - p.a2_q3_origin_x * t234);
+    let t288 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t283 + c_a2_q2 * s_a2_q3 * t282
+        - p.a2_q1_mass * p.a2_q1_com_z * t255 - p.a2_q2_origin_z * t260;
+    let t289 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t263
+        + p.a1_q2_origin_z * t264
         + (c_a1_q1 * p.a1_q2_inertia_yy
-            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t297)
-            - p.a1_q2_mass * p.a1_q2_com_x * t294 - p.a1_q3_origin_x * t299);
-    let t343 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t338 + c_a1_q2 * s_a1_q3 * t337
-        - p.a1_q1_mass * p.a1_q1_com_z * t320 - p.a1_q2_origin_z * t325;
-    let t344 = p.platform_inertia_yy + c_a2_q1 * t340 + s_a2_q1 * t341
-        + p.a2_mount_z * t315 + c_a1_q1 * t342 + s_a1_q1 * t343 + p.a1_mount_z * t327
-        - p.a2_mount_x * t290 - p.a1_mount_x * t302;
-    let t345 = c_a2_q1 * t341 + p.a2_mount_y * t290 + c_a1_q1 * t343
-        + p.a1_mount_y * t302 - s_a2_q1 * t340 - p.a2_mount_z * t330 - s_a1_q1 * t342
-        - p.a1_mount_z * t331;
-    let t346 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t347 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t346;
-    let t348 = p.a1_q3_mass * t347 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
-    let t349 = c_pitch * s_a1_q1 * t348;
-    let t350 = s_pitch * s_a1_q1 * t348;
-    let t351 = c_roll * c_a1_q1 * t348 - s_roll * t350;
-    let t352 = p.a1_q3_inertia_zz * t346 + p.a1_q3_mass * p.a1_q3_com_x * t347;
-    let t353 = c_a1_q2 * p.a1_q2_inertia_zz
+            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t244)
+            - p.a1_q2_mass * p.a1_q2_com_x * t241 - p.a1_q3_origin_x * t246);
+    let t290 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t285 + c_a1_q2 * s_a1_q3 * t284
+        - p.a1_q1_mass * p.a1_q1_com_z * t267 - p.a1_q2_origin_z * t272;
+    let t291 = p.platform_inertia_yy + c_a2_q1 * t287 + s_a2_q1 * t288
+        + p.a2_mount_z * t262 + c_a1_q1 * t289 + s_a1_q1 * t290 + p.a1_mount_z * t274
+        - p.a2_mount_x * t237 - p.a1_mount_x * t249;
+    let t292 = c_a2_q1 * t288 + p.a2_mount_y * t237 + c_a1_q1 * t290
+        + p.a1_mount_y * t249 - s_a2_q1 * t287 - p.a2_mount_z * t277 - s_a1_q1 * t289
+        - p.a1_mount_z * t278;
+    let t293 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t294 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t293;
+    let t295 = p.a1_q3_mass * t294 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
+    let t296 = c_pitch * s_a1_q1 * t295;
+    let t297 = s_pitch * s_a1_q1 * t295;
+    let t298 = c_roll * c_a1_q1 * t295 - s_roll * t297;
+    let t299 = p.a1_q3_inertia_zz * t293 + p.a1_q3_mass * p.a1_q3_com_x * t294;
+    let t300 = c_a1_q2 * p.a1_q2_inertia_zz
         + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + p.a1_q3_origin_x * p.a1_q3_mass * t347 + c_a1_q3 * t352;
-    let t354 = c_a1_q2 * t353 - s_a1_q2 * s_a1_q3 * t352;
-    let t355 = t354 + p.a1_mount_x * c_a1_q1 * t348 + p.a1_mount_y * s_a1_q1 * t348;
-    let t356 = s_a1_q2 * t353 + c_a1_q2 * s_a1_q3 * t352 - p.a1_q2_origin_z * t348;
-    let t357 = s_a1_q1 * t356 - p.a1_mount_z * s_a1_q1 * t348;
-    let t358 = c_a1_q1 * t356 - p.a1_mount_z * c_a1_q1 * t348;
-    let t359 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
-    let t360 = c_a1_q3 * p.a1_q3_mass * t359
+        + p.a1_q3_origin_x * p.a1_q3_mass * t294 + c_a1_q3 * t299;
+    let t301 = c_a1_q2 * t300 - s_a1_q2 * s_a1_q3 * t299;
+    let t302 = t301 + p.a1_mount_x * c_a1_q1 * t295 + p.a1_mount_y * s_a1_q1 * t295;
+    let t303 = s_a1_q2 * t300 + c_a1_q2 * s_a1_q3 * t299 - p.a1_q2_origin_z * t295;
+    let t304 = s_a1_q1 * t303 - p.a1_mount_z * s_a1_q1 * t295;
+    let t305 = c_a1_q1 * t303 - p.a1_mount_z * c_a1_q1 * t295;
+    let t306 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
+    let t307 = c_a1_q3 * p.a1_q3_mass * t306
         - p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t361 = -t202 + t360;
-    let t362 = s_a1_q3 * p.a1_q3_mass * t359
+    let t308 = -t149 + t307;
+    let t309 = s_a1_q3 * p.a1_q3_mass * t306
         + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t363 = c_a1_q2 * t361 - s_a1_q2 * t362;
-    let t364 = s_a1_q2 * t361 + c_a1_q2 * t362;
-    let t365 = s_pitch * t363 + c_pitch * c_a1_q1 * t364;
-    let t366 = c_pitch * t363 - s_pitch * c_a1_q1 * t364;
-    let t367 = c_roll * s_a1_q1 * t364 - s_roll * t366;
-    let t368 = p.a1_mount_x * s_a1_q1 * t364 - p.a1_mount_y * c_a1_q1 * t364;
-    let t369 = p.a1_q2_inertia_yy
-        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t359)
-        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t360;
-    let t370 = p.a1_q2_origin_z * t364 + t369;
-    let t371 = c_a1_q1 * t370 + p.a1_mount_z * c_a1_q1 * t364 - p.a1_mount_x * t363;
-    let t372 = p.a1_mount_y * t363 - s_a1_q1 * t370 - p.a1_mount_z * s_a1_q1 * t364;
-    let t373 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t374 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t375 = s_a1_q2 * t374;
-    let t376 = -c_a1_q2 * t373 + t375;
-    let t377 = c_a1_q2 * t374;
-    let t378 = -s_a1_q2 * t373 - t377;
-    let t379 = s_pitch * t376 + c_pitch * c_a1_q1 * t378;
-    let t380 = c_pitch * t376 - s_pitch * c_a1_q1 * t378;
-    let t381 = c_roll * s_a1_q1 * t378 - s_roll * t380;
-    let t382 = p.a1_mount_x * s_a1_q1 * t378 - p.a1_mount_y * c_a1_q1 * t378;
-    let t383 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t384 = t383 + p.a1_q3_origin_x * t373;
-    let t385 = p.a1_q2_origin_z * t378 + t384;
-    let t386 = c_a1_q1 * t385 + p.a1_mount_z * c_a1_q1 * t378 - p.a1_mount_x * t376;
-    let t387 = p.a1_mount_y * t376 - s_a1_q1 * t385 - p.a1_mount_z * s_a1_q1 * t378;
-    let t388 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t389 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t388;
-    let t390 = p.a2_q3_mass * t389 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
-    let t391 = c_pitch * s_a2_q1 * t390;
-    let t392 = s_pitch * s_a2_q1 * t390;
-    let t393 = c_roll * c_a2_q1 * t390 - s_roll * t392;
-    let t394 = p.a2_q3_inertia_zz * t388 + p.a2_q3_mass * p.a2_q3_com_x * t389;
-    let t395 = c_a2_q2 * p.a2_q2_inertia_zz
+    let t310 = c_a1_q2 * t308 - s_a1_q2 * t309;
+    let t311 = s_a1_q2 * t308 + c_a1_q2 * t309;
+    let t312 = s_pitch * t310 + c_pitch * c_a1_q1 * t311;
+    let t313 = c_pitch * t310 - s_pitch * c_a1_q1 * t311;
+    let t314 = c_roll * s_a1_q1 * t311 - s_roll * t313;
+    let t315 = p.a1_mount_x * s_a1_q1 * t311 - p.a1_mount_y * c_a1_q1 * t311;
+    let t316 = p.a1_q2_inertia_yy
+        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t306)
+        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t307;
+    let t317 = p.a1_q2_origin_z * t311 + t316;
+    let t318 = c_a1_q1 * t317 + p.a1_mount_z * c_a1_q1 * t311 - p.a1_mount_x * t310;
+    let t319 = p.a1_mount_y * t310 - s_a1_q1 * t317 - p.a1_mount_z * s_a1_q1 * t311;
+    let t320 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t321 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t322 = s_a1_q2 * t321;
+    let t323 = -c_a1_q2 * t320 + t322;
+    let t324 = c_a1_q2 * t321;
+    let t325 = -s_a1_q2 * t320 - t324;
+    let t326 = s_pitch * t323 + c_pitch * c_a1_q1 * t325;
+    let t327 = c_pitch * t323 - s_pitch * c_a1_q1 * t325;
+    let t328 = c_roll * s_a1_q1 * t325 - s_roll * t327;
+    let t329 = p.a1_mount_x * s_a1_q1 * t325 - p.a1_mount_y * c_a1_q1 * t325;
+    let t330 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t331 = t330 + p.a1_q3_origin_x * t320;
+    let t332 = p.a1_q2_origin_z * t325 + t331;
+    let t333 = c_a1_q1 * t332 + p.a1_mount_z * c_a1_q1 * t325 - p.a1_mount_x * t323;
+    let t334 = p.a1_mount_y * t323 - s_a1_q1 * t332 - p.a1_mount_z * s_a1_q1 * t325;
+    let t335 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t336 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t335;
+    let t337 = p.a2_q3_mass * t336 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
+    let t338 = c_pitch * s_a2_q1 * t337;
+    let t339 = s_pitch * s_a2_q1 * t337;
+    let t340 = c_roll * c_a2_q1 * t337 - s_roll * t339;
+    let t341 = p.a2_q3_inertia_zz * t335 + p.a2_q3_mass * p.a2_q3_com_x * t336;
+    let t342 = c_a2_q2 * p.a2_q2_inertia_zz
         + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + p.a2_q3_origin_x * p.a2_q3_mass * t389 + c_a2_q3 * t394;
-    let t396 = c_a2_q2 * t395 - s_a2_q2 * s_a2_q3 * t394;
-    let t397 = t396 + p.a2_mount_x * c_a2_q1 * t390 + p.a2_mount_y * s_a2_q1 * t390;
-    let t398 = s_a2_q2 * t395 + c_a2_q2 * s_a2_q3 * t394 - p.a2_q2_origin_z * t390;
-    let t399 = s_a2_q1 * t398 - p.a2_mount_z * s_a2_q1 * t390;
-    let t400 = c_a2_q1 * t398 - p.a2_mount_z * c_a2_q1 * t390;
-    let t401 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
-    let t402 = c_a2_q3 * p.a2_q3_mass * t401
+        + p.a2_q3_origin_x * p.a2_q3_mass * t336 + c_a2_q3 * t341;
+    let t343 = c_a2_q2 * t342 - s_a2_q2 * s_a2_q3 * t341;
+    let t344 = t343 + p.a2_mount_x * c_a2_q1 * t337 + p.a2_mount_y * s_a2_q1 * t337;
+    let t345 = s_a2_q2 * t342 + c_a2_q2 * s_a2_q3 * t341 - p.a2_q2_origin_z * t337;
+    let t346 = s_a2_q1 * t345 - p.a2_mount_z * s_a2_q1 * t337;
+    let t347 = c_a2_q1 * t345 - p.a2_mount_z * c_a2_q1 * t337;
+    let t348 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
+    let t349 = c_a2_q3 * p.a2_q3_mass * t348
         - p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t403 = -t199 + t402;
-    let t404 = s_a2_q3 * p.a2_q3_mass * t401
+    let t350 = -t146 + t349;
+    let t351 = s_a2_q3 * p.a2_q3_mass * t348
         + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t405 = c_a2_q2 * t403 - s_a2_q2 * t404;
-    let t406 = s_a2_q2 * t403 + c_a2_q2 * t404;
-    let t407 = s_pitch * t405 + c_pitch * c_a2_q1 * t406;
-    let t408 = c_pitch * t405 - s_pitch * c_a2_q1 * t406;
-    let t409 = c_roll * s_a2_q1 * t406 - s_roll * t408;
-    let t410 = p.a2_mount_x * s_a2_q1 * t406 - p.a2_mount_y * c_a2_q1 * t406;
-    let t411 = p.a2_q2_inertia_yy
-        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t401)
-        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t402;
-    let t412 = p.a2_q2_origin_z * t406 + t411;
-    let t413 = c_a2_q1 * t412 + p.a2_mount_z * c_a2_q1 * t406 - p.a2_mount_x * t405;
-    let t414 = p.a2_mount_y * t405 - s_a2_q1 * t412 - p.a2_mount_z * s_a2_q1 * t406;
-    let t415 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t416 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t417 = s_a2_q2 * t416;
-    let t418 = -c_a2_q2 * t415 + t417;
-    let t419 = c_a2_q2 * t416;
-    let t420 = -s_a2_q2 * t415 - t419;
-    let t421 = s_pitch * t418 + c_pitch * c_a2_q1 * t420;
-    let t422 = c_pitch * t418 - s_pitch * c_a2_q1 * t420;
-    let t423 = c_roll * s_a2_q1 * t420 - s_roll * t422;
-    let t424 = p.a2_mount_x * s_a2_q1 * t420 - p.a2_mount_y * c_a2_q1 * t420;
-    let t425 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t426 = t425 + p.a2_q3_origin_x * t415;
-    let t427 = p.a2_q2_origin_z * t420 + t426;
-    let t428 = c_a2_q1 * t427 + p.a2_mount_z * c_a2_q1 * t420 - p.a2_mount_x * t418;
-    let t429 = p.a2_mount_y * t418 - s_a2_q1 * t427 - p.a2_mount_z * s_a2_q1 * t420;
-    let t430 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t431 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t432 = -z_dot * roll_dot * s_roll - (s_roll * t431 + t1 * roll_dot * c_roll);
-    let t433 = (s_pitch * t430 + t0 * pitch_dot * c_pitch)
-        + (c_pitch * t432 - t2 * pitch_dot * s_pitch);
-    let t434 = -roll_dot * pitch_dot * s_pitch
-        - (yaw_dot * c_roll * pitch_dot * c_pitch
-            - yaw_dot * roll_dot * s_roll * s_pitch);
-    let t435 = yaw_dot * roll_dot * c_roll;
-    let t436 = t433 + (p.a2_mount_y * t434 - p.a2_mount_x * t435);
-    let t437 = (c_pitch * t430 - t0 * pitch_dot * s_pitch)
-        - (s_pitch * t432 + t2 * pitch_dot * c_pitch);
-    let t438 = roll_dot * pitch_dot * c_pitch
-        + (-yaw_dot * roll_dot * s_roll * c_pitch
-            - yaw_dot * c_roll * pitch_dot * s_pitch);
-    let t439 = t437 + (p.a2_mount_z * t435 - p.a2_mount_y * t438);
-    let t440 = (c_roll * t431 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
-    let t441 = t440 + (p.a2_mount_x * t438 - p.a2_mount_z * t434);
-    let t442 = (c_a2_q1 * t439 - t20 * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t441 + t21 * a2_q1_dot * c_a2_q1);
-    let t443 = (c_a2_q1 * t435 - w_platform_y * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t434 + w_platform_x * a2_q1_dot * c_a2_q1);
-    let t444 = t442 + p.a2_q2_origin_z * t443;
-    let t445 = (a2_q2_dot * c_a2_q2 * t25 + s_a2_q2 * t444)
-        + (c_a2_q2 * t436 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t446 = t445 - p.a2_q2_com_x * t443;
-    let t447 = (c_a2_q2 * t444 - a2_q2_dot * s_a2_q2 * t25)
-        - (s_a2_q2 * t436 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
-    let t448 = t445 - p.a2_q3_origin_x * t443;
-    let t449 = ((s_a2_q3 * t447 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
-        + (c_a2_q3 * t448 - a2_q3_dot * s_a2_q3 * t28)) - p.a2_q3_com_x * t443;
-    let t450 = (c_a2_q3 * t447 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
-        - (a2_q3_dot * c_a2_q3 * t28 + s_a2_q3 * t448);
-    let t451 = (c_a2_q3 * p.a2_q3_mass * t449 - a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t42)
-        - (a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass
-            + s_a2_q3 * p.a2_q3_mass * t450);
-    let t452 = p.a2_q2_mass * t446 + t451;
-    let t453 = p.a2_q2_mass * t447
-        + (a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t42 + s_a2_q3 * p.a2_q3_mass * t449)
-        + (c_a2_q3 * p.a2_q3_mass * t450
-            - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass);
-    let t454 = p.a2_q1_mass * t436 + (c_a2_q2 * t452 - a2_q2_dot * s_a2_q2 * t45)
-        - (a2_q2_dot * c_a2_q2 * t46 + s_a2_q2 * t453);
-    let t455 = t433 + (p.a1_mount_y * t434 - p.a1_mount_x * t435);
-    let t456 = t437 + (p.a1_mount_z * t435 - p.a1_mount_y * t438);
-    let t457 = t440 + (p.a1_mount_x * t438 - p.a1_mount_z * t434);
-    let t458 = (c_a1_q1 * t456 - t9 * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t457 + t10 * a1_q1_dot * c_a1_q1);
-    let t459 = (c_a1_q1 * t435 - w_platform_y * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t434 + w_platform_x * a1_q1_dot * c_a1_q1);
-    let t460 = t458 + p.a1_q2_origin_z * t459;
-    let t461 = (a1_q2_dot * c_a1_q2 * t14 + s_a1_q2 * t460)
-        + (c_a1_q2 * t455 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t462 = t461 - p.a1_q2_com_x * t459;
-    let t463 = (c_a1_q2 * t460 - a1_q2_dot * s_a1_q2 * t14)
-        - (s_a1_q2 * t455 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
-    let t464 = t461 - p.a1_q3_origin_x * t459;
-    let t465 = ((s_a1_q3 * t463 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
-        + (c_a1_q3 * t464 - a1_q3_dot * s_a1_q3 * t17)) - p.a1_q3_com_x * t459;
-    let t466 = (c_a1_q3 * t463 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
-        - (a1_q3_dot * c_a1_q3 * t17 + s_a1_q3 * t464);
-    let t467 = (c_a1_q3 * p.a1_q3_mass * t465 - a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t36)
-        - (a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass
-            + s_a1_q3 * p.a1_q3_mass * t466);
-    let t468 = p.a1_q2_mass * t462 + t467;
-    let t469 = p.a1_q2_mass * t463
-        + (a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t36 + s_a1_q3 * p.a1_q3_mass * t465)
-        + (c_a1_q3 * p.a1_q3_mass * t466
-            - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass);
-    let t470 = p.a1_q1_mass * t455 + (c_a1_q2 * t468 - a1_q2_dot * s_a1_q2 * t59)
-        - (a1_q2_dot * c_a1_q2 * t60 + s_a1_q2 * t469);
-    let t471 = p.platform_mass * t433 + t454 + t470;
-    let t472 = t442 + p.a2_q1_com_z * t443;
-    let t473 = (a2_q2_dot * c_a2_q2 * t45 + s_a2_q2 * t452)
-        + (c_a2_q2 * t453 - a2_q2_dot * s_a2_q2 * t46);
-    let t474 = p.a2_q1_mass * t472 + t473;
-    let t475 = (c_a2_q1 * t441 - t21 * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t439 + t20 * a2_q1_dot * c_a2_q1);
-    let t476 = (c_a2_q1 * t434 - w_platform_x * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t435 + w_platform_y * a2_q1_dot * c_a2_q1);
-    let t477 = t475 - p.a2_q1_com_z * t476;
-    let t478 = t475 - p.a2_q2_origin_z * t476;
-    let t479 = (s_a2_q2 * t476 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
-        + (c_a2_q2 * t438 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t480 = (s_a2_q3
-        * ((c_a2_q2 * t476 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
-            - (s_a2_q2 * t438 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
-        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
-        + (c_a2_q3 * t479 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
-    let t481 = (t478 + p.a2_q3_origin_x * t479) + p.a2_q3_com_x * t480;
-    let t482 = t478 + p.a2_q2_com_x * t479;
-    let t483 = p.a2_q3_mass * t481 + p.a2_q2_mass * t482;
-    let t484 = p.a2_q1_mass * t477 + t483;
-    let t485 = (c_a2_q1 * t474 - a2_q1_dot * s_a2_q1 * t51)
-        - (a2_q1_dot * c_a2_q1 * t50 + s_a2_q1 * t484);
-    let t486 = t458 + p.a1_q1_com_z * t459;
-    let t487 = (a1_q2_dot * c_a1_q2 * t59 + s_a1_q2 * t468)
-        + (c_a1_q2 * t469 - a1_q2_dot * s_a1_q2 * t60);
-    let t488 = p.a1_q1_mass * t486 + t487;
-    let t489 = (c_a1_q1 * t457 - t10 * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t456 + t9 * a1_q1_dot * c_a1_q1);
-    let t490 = (c_a1_q1 * t434 - w_platform_x * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t435 + w_platform_y * a1_q1_dot * c_a1_q1);
-    let t491 = t489 - p.a1_q1_com_z * t490;
-    let t492 = t489 - p.a1_q2_origin_z * t490;
-    let t493 = (s_a1_q2 * t490 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
-        + (c_a1_q2 * t438 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t494 = (s_a1_q3
-        * ((c_a1_q2 * t490 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
-            - (s_a1_q2 * t438 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
-        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
-        + (c_a1_q3 * t493 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
-    let t495 = (t492 + p.a1_q3_origin_x * t493) + p.a1_q3_com_x * t494;
-    let t496 = t492 + p.a1_q2_com_x * t493;
-    let t497 = p.a1_q3_mass * t495 + p.a1_q2_mass * t496;
-    let t498 = p.a1_q1_mass * t491 + t497;
-    let t499 = (c_a1_q1 * t488 - a1_q1_dot * s_a1_q1 * t65)
-        - (a1_q1_dot * c_a1_q1 * t64 + s_a1_q1 * t498);
-    let t500 = p.platform_mass * t437 + t485 + t499;
-    let t501 = (pitch_dot * c_pitch * t71 + s_pitch * t471)
-        + (c_pitch * t500 - pitch_dot * s_pitch * t72);
-    let t502 = (c_a2_q1 * t484 - a2_q1_dot * s_a2_q1 * t50)
-        + (a2_q1_dot * c_a2_q1 * t51 + s_a2_q1 * t474);
-    let t503 = (c_a1_q1 * t498 - a1_q1_dot * s_a1_q1 * t64)
-        + (a1_q1_dot * c_a1_q1 * t65 + s_a1_q1 * t488);
-    let t504 = p.platform_mass * t440 + t502 + t503;
-    let t505 = (c_pitch * t471 - pitch_dot * s_pitch * t71)
-        - (pitch_dot * c_pitch * t72 + s_pitch * t500);
-    let t506 = (c_roll * t504 - roll_dot * s_roll * t76)
-        - (roll_dot * c_roll * t75 + s_roll * t505);
-    let t507 = p.a2_q3_inertia_zz * t480 + p.a2_q3_mass * p.a2_q3_com_x * t481;
-    let t508 = p.a2_q2_inertia_zz * t479 + p.a2_q2_mass * p.a2_q2_com_x * t482
-        + p.a2_q3_origin_x * p.a2_q3_mass * t481
-        + (c_a2_q3 * t507 - a2_q3_dot * s_a2_q3 * t44);
-    let t509 = (c_a2_q2 * t508 - a2_q2_dot * s_a2_q2 * t49)
-        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t44 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t44
-            + s_a2_q2 * s_a2_q3 * t507);
-    let t510 = p.a1_q3_inertia_zz * t494 + p.a1_q3_mass * p.a1_q3_com_x * t495;
-    let t511 = p.a1_q2_inertia_zz * t493 + p.a1_q2_mass * p.a1_q2_com_x * t496
-        + p.a1_q3_origin_x * p.a1_q3_mass * t495
-        + (c_a1_q3 * t510 - a1_q3_dot * s_a1_q3 * t58);
-    let t512 = (c_a1_q2 * t511 - a1_q2_dot * s_a1_q2 * t63)
-        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t58 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t58
-            + s_a1_q2 * s_a1_q3 * t510);
-    let t513 = p.platform_inertia_zz * t438 + t509 + p.a2_mount_x * t502 + t512
-        + p.a1_mount_x * t503 - p.a2_mount_y * t485 - p.a1_mount_y * t499;
-    let t514 = p.a2_q3_inertia_yy * t443 - p.a2_q3_mass * p.a2_q3_com_x * t449;
-    let t515 = p.a2_q2_inertia_yy * t443 + t514 - p.a2_q2_mass * p.a2_q2_com_x * t446
-        - p.a2_q3_origin_x * t451;
-    let t516 = p.a2_q1_inertia_yy * t443 + p.a2_q1_mass * p.a2_q1_com_z * t472
-        + p.a2_q2_origin_z * t473 + t515;
-    let t517 = p.a2_q1_inertia_xx * t476 + (a2_q2_dot * c_a2_q2 * t49 + s_a2_q2 * t508)
-        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t44 + c_a2_q2 * s_a2_q3 * t507
-            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t44) - p.a2_q1_mass * p.a2_q1_com_z * t477
-        - p.a2_q2_origin_z * t483;
-    let t518 = p.a1_q3_inertia_yy * t459 - p.a1_q3_mass * p.a1_q3_com_x * t465;
-    let t519 = p.a1_q2_inertia_yy * t459 + t518 - p.a1_q2_mass * p.a1_q2_com_x * t462
-        - p.a1_q3_origin_x * t467;
-    let t520 = p.a1_q1_inertia_yy * t459 + p.a1_q1_mass * p.a1_q1_com_z * t486
-        + p.a1_q2_origin_z * t487 + t519;
-    let t521 = p.a1_q1_inertia_xx * t490 + (a1_q2_dot * c_a1_q2 * t63 + s_a1_q2 * t511)
-        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t58 + c_a1_q2 * s_a1_q3 * t510
-            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t58) - p.a1_q1_mass * p.a1_q1_com_z * t491
-        - p.a1_q2_origin_z * t497;
-    let t522 = p.platform_inertia_yy * t435
-        + (c_a2_q1 * t516 - a2_q1_dot * s_a2_q1 * t52)
-        + (a2_q1_dot * c_a2_q1 * t53 + s_a2_q1 * t517) + p.a2_mount_z * t485
-        + (c_a1_q1 * t520 - a1_q1_dot * s_a1_q1 * t66)
-        + (a1_q1_dot * c_a1_q1 * t67 + s_a1_q1 * t521) + p.a1_mount_z * t499
-        - p.a2_mount_x * t454 - p.a1_mount_x * t470;
-    let t523 = p.platform_inertia_xx * t434
-        + (c_a2_q1 * t517 - a2_q1_dot * s_a2_q1 * t53) + p.a2_mount_y * t454
-        + (c_a1_q1 * t521 - a1_q1_dot * s_a1_q1 * t67) + p.a1_mount_y * t470
-        - (a2_q1_dot * c_a2_q1 * t52 + s_a2_q1 * t516) - p.a2_mount_z * t502
-        - (a1_q1_dot * c_a1_q1 * t66 + s_a1_q1 * t520) - p.a1_mount_z * t503;
-    let t524 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t525 = -t199 - p.a2_q3_origin_x * p.a2_q3_mass - t415;
-    let t526 = t417 + c_a2_q2 * t525;
-    let t527 = -p.a2_q1_mass + t524;
-    let t528 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t529 = -t202 - p.a1_q3_origin_x * p.a1_q3_mass - t373;
-    let t530 = t375 + c_a1_q2 * t529;
-    let t531 = -p.a1_q1_mass + t528;
-    let t532 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + t377 + t419
-        + p.a2_q2_origin_z * t524 + p.a2_mount_z * t527 + p.a1_q2_origin_z * t528
-        + p.a1_mount_z * t531 - s_a2_q2 * t525 - s_a1_q2 * t529;
-    let t533 = -c_a2_q1 * t526 - p.a2_mount_x * t527 - c_a1_q1 * t530
-        - p.a1_mount_x * t531;
+    let t352 = c_a2_q2 * t350 - s_a2_q2 * t351;
+    let t353 = s_a2_q2 * t350 + c_a2_q2 * t351;
+    let t354 = s_pitch * t352 + c_pitch * c_a2_q1 * t353;
+    let t355 = c_pitch * t352 - s_pitch * c_a2_q1 * t353;
+    let t356 = c_roll * s_a2_q1 * t353 - s_roll * t355;
+    let t357 = p.a2_mount_x * s_a2_q1 * t353 - p.a2_mount_y * c_a2_q1 * t353;
+    let t358 = p.a2_q2_inertia_yy
+        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t348)
+        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t349;
+    let t359 = p.a2_q2_origin_z * t353 + t358;
+    let t360 = c_a2_q1 * t359 + p.a2_mount_z * c_a2_q1 * t353 - p.a2_mount_x * t352;
+    let t361 = p.a2_mount_y * t352 - s_a2_q1 * t359 - p.a2_mount_z * s_a2_q1 * t353;
+    let t362 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t363 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t364 = s_a2_q2 * t363;
+    let t365 = -c_a2_q2 * t362 + t364;
+    let t366 = c_a2_q2 * t363;
+    let t367 = -s_a2_q2 * t362 - t366;
+    let t368 = s_pitch * t365 + c_pitch * c_a2_q1 * t367;
+    let t369 = c_pitch * t365 - s_pitch * c_a2_q1 * t367;
+    let t370 = c_roll * s_a2_q1 * t367 - s_roll * t369;
+    let t371 = p.a2_mount_x * s_a2_q1 * t367 - p.a2_mount_y * c_a2_q1 * t367;
+    let t372 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t373 = t372 + p.a2_q3_origin_x * t362;
+    let t374 = p.a2_q2_origin_z * t367 + t373;
+    let t375 = c_a2_q1 * t374 + p.a2_mount_z * c_a2_q1 * t367 - p.a2_mount_x * t365;
+    let t376 = p.a2_mount_y * t365 - s_a2_q1 * t374 - p.a2_mount_z * s_a2_q1 * t367;
+    let t377 = yaw_dot * roll_dot * c_roll;
+    let t378 = yaw_dot * roll_dot * s_roll;
+    let t379 = s_pitch * t378 - pitch_dot * w_platform_z;
+    let t380 = -c_pitch * t378 + pitch_dot * w_platform_x;
+    let t381 = (p.a1_mount_z * t377 - p.a1_mount_y * t380)
+        + (w_platform_y * t8 - w_platform_z * t7);
+    let t382 = (p.a1_mount_x * t380 - p.a1_mount_z * t379)
+        + (w_platform_z * t6 - w_platform_x * t8);
+    let t383 = (-p.a1_mount_x * t377 + p.a1_mount_y * t379)
+        + (w_platform_x * t7 - w_platform_y * t6);
+    let t384 = (s_a1_q1 * t377 + c_a1_q1 * t379) + a1_q1_dot * w_a1_q1_y;
+    let t385 = (c_a1_q1 * t377 - s_a1_q1 * t379) - a1_q1_dot * w_a1_q1_x;
+    let t386 = c_a1_q1 * t381 + s_a1_q1 * t382;
+    let t387 = c_a1_q1 * t382 - s_a1_q1 * t381;
+    let t388 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
+        + (t386 + p.a1_q2_origin_z * t385);
+    let t389 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
+        + (t387 - p.a1_q2_origin_z * t384);
+    let t390 = t383
+        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
+            - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
+    let t391 = (s_a1_q2 * t384 + c_a1_q2 * t380) + a1_q2_dot * w_a1_q2_x;
+    let t392 = c_a1_q2 * t388 - s_a1_q2 * t390;
+    let t393 = s_a1_q2 * t388 + c_a1_q2 * t390;
+    let t394 = t392
+        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
+            - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
+    let t395 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
+        + (t393 - p.a1_q3_origin_x * t385);
+    let t396 = (s_a1_q3 * ((c_a1_q2 * t384 - s_a1_q2 * t380) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t391) + a1_q3_dot * w_a1_q3_x;
+    let t397 = (p.a2_mount_z * t377 - p.a2_mount_y * t380)
+        + (w_platform_y * t18 - w_platform_z * t17);
+    let t398 = (p.a2_mount_x * t380 - p.a2_mount_z * t379)
+        + (w_platform_z * t16 - w_platform_x * t18);
+    let t399 = (-p.a2_mount_x * t377 + p.a2_mount_y * t379)
+        + (w_platform_x * t17 - w_platform_y * t16);
+    let t400 = (s_a2_q1 * t377 + c_a2_q1 * t379) + a2_q1_dot * w_a2_q1_y;
+    let t401 = (c_a2_q1 * t377 - s_a2_q1 * t379) - a2_q1_dot * w_a2_q1_x;
+    let t402 = c_a2_q1 * t397 + s_a2_q1 * t398;
+    let t403 = c_a2_q1 * t398 - s_a2_q1 * t397;
+    let t404 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
+        + (t402 + p.a2_q2_origin_z * t401);
+    let t405 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
+        + (t403 - p.a2_q2_origin_z * t400);
+    let t406 = t399
+        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
+            - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
+    let t407 = (s_a2_q2 * t400 + c_a2_q2 * t380) + a2_q2_dot * w_a2_q2_x;
+    let t408 = c_a2_q2 * t404 - s_a2_q2 * t406;
+    let t409 = s_a2_q2 * t404 + c_a2_q2 * t406;
+    let t410 = t408
+        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
+            - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
+    let t411 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
+        + (t409 - p.a2_q3_origin_x * t401);
+    let t412 = (s_a2_q3 * ((c_a2_q2 * t400 - s_a2_q2 * t380) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t407) + a2_q3_dot * w_a2_q3_x;
+    let t413 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t386 + p.a1_q1_com_z * t385);
+    let t414 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t387 - p.a1_q1_com_z * t384);
+    let t415 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t389 + p.a1_q2_com_x * t391);
+    let t416 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t393 - p.a1_q2_com_x * t385);
+    let t417 = (c_a1_q3 * t394 - s_a1_q3 * t395)
+        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
+            - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
+    let t418 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t389 + p.a1_q3_origin_x * t391))
+            + p.a1_q3_com_x * t396);
+    let t419 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t394 + c_a1_q3 * t395) - p.a1_q3_com_x * t385);
+    let t420 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+        - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t421 = -p.a1_q3_mass * p.a1_q3_com_x * t419
+        + (p.a1_q3_inertia_yy * t385 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
+    let t422 = p.a1_q3_mass * p.a1_q3_com_x * t418
+        + (p.a1_q3_inertia_zz * t396 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
+    let t423 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t402 + p.a2_q1_com_z * t401);
+    let t424 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t403 - p.a2_q1_com_z * t400);
+    let t425 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t405 + p.a2_q2_com_x * t407);
+    let t426 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t409 - p.a2_q2_com_x * t401);
+    let t427 = (c_a2_q3 * t410 - s_a2_q3 * t411)
+        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
+            - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
+    let t428 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t405 + p.a2_q3_origin_x * t407))
+            + p.a2_q3_com_x * t412);
+    let t429 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t410 + c_a2_q3 * t411) - p.a2_q3_com_x * t401);
+    let t430 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+        - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t431 = -p.a2_q3_mass * p.a2_q3_com_x * t429
+        + (p.a2_q3_inertia_yy * t401 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
+    let t432 = p.a2_q3_mass * p.a2_q3_com_x * t428
+        + (p.a2_q3_inertia_zz * t412 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
+    let t433 = c_a2_q3 * p.a2_q3_mass * t429 - s_a2_q3 * p.a2_q3_mass * t427;
+    let t434 = p.a2_q2_mass
+        * (t408
+            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
+                - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
+        + (c_a2_q3 * p.a2_q3_mass * t427 + s_a2_q3 * p.a2_q3_mass * t429);
+    let t435 = p.a2_q2_mass * t425 + p.a2_q3_mass * t428;
+    let t436 = p.a2_q2_mass * t426 + t433;
+    let t437 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
+        + (c_a2_q3 * t430 + s_a2_q3 * t432);
+    let t438 = (-p.a2_q2_mass * p.a2_q2_com_x * t426
+        + (p.a2_q2_inertia_yy * t401 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+        + (t431 - p.a2_q3_origin_x * t433);
+    let t439 = (p.a2_q2_mass * p.a2_q2_com_x * t425
+        + (p.a2_q2_inertia_zz * t407 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+        + ((c_a2_q3 * t432 - s_a2_q3 * t430) + p.a2_q3_origin_x * p.a2_q3_mass * t428);
+    let t440 = c_a2_q2 * t434 + s_a2_q2 * t436;
+    let t441 = p.a2_q1_mass * t423 + t440;
+    let t442 = p.a2_q1_mass * t424 + t435;
+    let t443 = p.a2_q1_mass
+        * (t399
+            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
+                - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
+        + (c_a2_q2 * t436 - s_a2_q2 * t434);
+    let t444 = (-p.a2_q1_mass * p.a2_q1_com_z * t424
+        + (p.a2_q1_inertia_xx * t400 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+        + ((c_a2_q2 * t437 + s_a2_q2 * t439) - p.a2_q2_origin_z * t435);
+    let t445 = (p.a2_q1_mass * p.a2_q1_com_z * t423
+        + (p.a2_q1_inertia_yy * t401 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+        + (t438 + p.a2_q2_origin_z * t440);
+    let t446 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
+        + (c_a2_q2 * t439 - s_a2_q2 * t437);
+    let t447 = c_a2_q1 * t441 - s_a2_q1 * t442;
+    let t448 = s_a2_q1 * t441 + c_a2_q1 * t442;
+    let t449 = c_a1_q3 * p.a1_q3_mass * t419 - s_a1_q3 * p.a1_q3_mass * t417;
+    let t450 = p.a1_q2_mass
+        * (t392
+            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
+                - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
+        + (c_a1_q3 * p.a1_q3_mass * t417 + s_a1_q3 * p.a1_q3_mass * t419);
+    let t451 = p.a1_q2_mass * t415 + p.a1_q3_mass * t418;
+    let t452 = p.a1_q2_mass * t416 + t449;
+    let t453 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
+        + (c_a1_q3 * t420 + s_a1_q3 * t422);
+    let t454 = (-p.a1_q2_mass * p.a1_q2_com_x * t416
+        + (p.a1_q2_inertia_yy * t385 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+        + (t421 - p.a1_q3_origin_x * t449);
+    let t455 = (p.a1_q2_mass * p.a1_q2_com_x * t415
+        + (p.a1_q2_inertia_zz * t391 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+        + ((c_a1_q3 * t422 - s_a1_q3 * t420) + p.a1_q3_origin_x * p.a1_q3_mass * t418);
+    let t456 = c_a1_q2 * t450 + s_a1_q2 * t452;
+    let t457 = p.a1_q1_mass * t413 + t456;
+    let t458 = p.a1_q1_mass * t414 + t451;
+    let t459 = p.a1_q1_mass
+        * (t383
+            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
+                - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
+        + (c_a1_q2 * t452 - s_a1_q2 * t450);
+    let t460 = (-p.a1_q1_mass * p.a1_q1_com_z * t414
+        + (p.a1_q1_inertia_xx * t384 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+        + ((c_a1_q2 * t453 + s_a1_q2 * t455) - p.a1_q2_origin_z * t451);
+    let t461 = (p.a1_q1_mass * p.a1_q1_com_z * t413
+        + (p.a1_q1_inertia_yy * t385 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+        + (t454 + p.a1_q2_origin_z * t456);
+    let t462 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
+        + (c_a1_q2 * t455 - s_a1_q2 * t453);
+    let t463 = c_a1_q1 * t457 - s_a1_q1 * t458;
+    let t464 = s_a1_q1 * t457 + c_a1_q1 * t458;
+    let t465 = t447 + t463;
+    let t466 = t448 + t464;
+    let t467 = t443 + t459;
+    let t468 = ((p.platform_inertia_xx * t379
+        + (w_platform_z * w_platform_y * p.platform_inertia_zz
+            - w_platform_z * w_platform_y * p.platform_inertia_yy))
+        + ((c_a2_q1 * t444 - s_a2_q1 * t445)
+            + (p.a2_mount_y * t443 - p.a2_mount_z * t448)))
+        + ((c_a1_q1 * t460 - s_a1_q1 * t461)
+            + (p.a1_mount_y * t459 - p.a1_mount_z * t464));
+    let t469 = ((p.platform_inertia_yy * t377
+        + (w_platform_x * w_platform_z * p.platform_inertia_xx
+            - w_platform_x * w_platform_z * p.platform_inertia_zz))
+        + ((s_a2_q1 * t444 + c_a2_q1 * t445)
+            + (p.a2_mount_z * t447 - p.a2_mount_x * t443)))
+        + ((s_a1_q1 * t460 + c_a1_q1 * t461)
+            + (p.a1_mount_z * t463 - p.a1_mount_x * t459));
+    let t470 = ((p.platform_inertia_zz * t380
+        + (w_platform_x * w_platform_y * p.platform_inertia_yy
+            - w_platform_x * w_platform_y * p.platform_inertia_xx))
+        + (t446 + (p.a2_mount_x * t448 - p.a2_mount_y * t447)))
+        + (t462 + (p.a1_mount_x * t464 - p.a1_mount_y * t463));
+    let t471 = c_pitch * t465 + s_pitch * t467;
+    let t472 = c_pitch * t467 - s_pitch * t465;
+    let t473 = c_roll * t466 - s_roll * t472;
+    let t474 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t475 = -t146 - p.a2_q3_origin_x * p.a2_q3_mass - t362;
+    let t476 = t364 + c_a2_q2 * t475;
+    let t477 = -p.a2_q1_mass + t474;
+    let t478 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t479 = -t149 - p.a1_q3_origin_x * p.a1_q3_mass - t320;
+    let t480 = t322 + c_a1_q2 * t479;
+    let t481 = -p.a1_q1_mass + t478;
+    let t482 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + t324 + t366
+        + p.a2_q2_origin_z * t474 + p.a2_mount_z * t477 + p.a1_q2_origin_z * t478
+        + p.a1_mount_z * t481 - s_a2_q2 * t475 - s_a1_q2 * t479;
+    let t483 = -c_a2_q1 * t476 - p.a2_mount_x * t477 - c_a1_q1 * t480
+        - p.a1_mount_x * t481;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = c_yaw * (s_pitch * t93 + c_pitch * t100)
+    h[0][0] = c_yaw * (s_pitch * t40 + c_pitch * t47)
         - s_yaw
             * (c_roll
-                * (-s_yaw * c_roll * p.platform_mass + (c_a2_q1 * t96 + s_a2_q1 * t94)
-                    + (c_a1_q1 * t99 + s_a1_q1 * t97))
-                - s_roll * (c_pitch * t93 - s_pitch * t100));
-    h[0][1] = c_yaw * t123 - s_yaw * t124;
-    h[0][2] = c_yaw * t135 - s_yaw * t138;
-    h[0][3] = c_yaw * t193 - s_yaw * t198;
-    h[0][4] = c_yaw * t263 - s_yaw * t268;
-    h[0][5] = c_yaw * t329 - s_yaw * t334;
-    h[0][6] = -c_yaw * t349 - s_yaw * t351;
-    h[0][7] = c_yaw * t365 - s_yaw * t367;
-    h[0][8] = c_yaw * t379 - s_yaw * t381;
-    h[0][9] = -c_yaw * t391 - s_yaw * t393;
-    h[0][10] = c_yaw * t407 - s_yaw * t409;
-    h[0][11] = c_yaw * t421 - s_yaw * t423;
-    h[1][1] = c_yaw * t124 + s_yaw * t123;
-    h[1][2] = c_yaw * t138 + s_yaw * t135;
-    h[1][3] = c_yaw * t198 + s_yaw * t193;
-    h[1][4] = c_yaw * t268 + s_yaw * t263;
-    h[1][5] = c_yaw * t334 + s_yaw * t329;
-    h[1][6] = c_yaw * t351 - s_yaw * t349;
-    h[1][7] = c_yaw * t367 + s_yaw * t365;
-    h[1][8] = c_yaw * t381 + s_yaw * t379;
-    h[1][9] = c_yaw * t393 - s_yaw * t391;
-    h[1][10] = c_yaw * t409 + s_yaw * t407;
-    h[1][11] = c_yaw * t423 + s_yaw * t421;
-    h[2][2] = c_roll * t137 + s_roll * t136;
-    h[2][3] = c_roll * t197 + s_roll * t196;
-    h[2][4] = c_roll * t267 + s_roll * t266;
-    h[2][5] = c_roll * t333 + s_roll * t332;
-    h[2][6] = c_roll * t350 + s_roll * c_a1_q1 * t348;
-    h[2][7] = c_roll * t366 + s_roll * s_a1_q1 * t364;
-    h[2][8] = c_roll * t380 + s_roll * s_a1_q1 * t378;
-    h[2][9] = c_roll * t392 + s_roll * c_a2_q1 * t390;
-    h[2][10] = c_roll * t408 + s_roll * s_a2_q1 * t406;
-    h[2][11] = c_roll * t422 + s_roll * s_a2_q1 * t420;
+                * (-s_yaw * c_roll * p.platform_mass + (c_a2_q1 * t43 + s_a2_q1 * t41)
+                    + (c_a1_q1 * t46 + s_a1_q1 * t44))
+                - s_roll * (c_pitch * t40 - s_pitch * t47));
+    h[0][1] = c_yaw * t70 - s_yaw * t71;
+    h[0][2] = c_yaw * t82 - s_yaw * t85;
+    h[0][3] = c_yaw * t140 - s_yaw * t145;
+    h[0][4] = c_yaw * t210 - s_yaw * t215;
+    h[0][5] = c_yaw * t276 - s_yaw * t281;
+    h[0][6] = -c_yaw * t296 - s_yaw * t298;
+    h[0][7] = c_yaw * t312 - s_yaw * t314;
+    h[0][8] = c_yaw * t326 - s_yaw * t328;
+    h[0][9] = -c_yaw * t338 - s_yaw * t340;
+    h[0][10] = c_yaw * t354 - s_yaw * t356;
+    h[0][11] = c_yaw * t368 - s_yaw * t370;
+    h[1][1] = c_yaw * t71 + s_yaw * t70;
+    h[1][2] = c_yaw * t85 + s_yaw * t82;
+    h[1][3] = c_yaw * t145 + s_yaw * t140;
+    h[1][4] = c_yaw * t215 + s_yaw * t210;
+    h[1][5] = c_yaw * t281 + s_yaw * t276;
+    h[1][6] = c_yaw * t298 - s_yaw * t296;
+    h[1][7] = c_yaw * t314 + s_yaw * t312;
+    h[1][8] = c_yaw * t328 + s_yaw * t326;
+    h[1][9] = c_yaw * t340 - s_yaw * t338;
+    h[1][10] = c_yaw * t356 + s_yaw * t354;
+    h[1][11] = c_yaw * t370 + s_yaw * t368;
+    h[2][2] = c_roll * t84 + s_roll * t83;
+    h[2][3] = c_roll * t144 + s_roll * t143;
+    h[2][4] = c_roll * t214 + s_roll * t213;
+    h[2][5] = c_roll * t280 + s_roll * t279;
+    h[2][6] = c_roll * t297 + s_roll * c_a1_q1 * t295;
+    h[2][7] = c_roll * t313 + s_roll * s_a1_q1 * t311;
+    h[2][8] = c_roll * t327 + s_roll * s_a1_q1 * t325;
+    h[2][9] = c_roll * t339 + s_roll * c_a2_q1 * t337;
+    h[2][10] = c_roll * t355 + s_roll * s_a2_q1 * t353;
+    h[2][11] = c_roll * t369 + s_roll * s_a2_q1 * t367;
     h[3][3] = c_roll * c_pitch
         * (c_roll * c_pitch * p.platform_inertia_zz
-            + (c_a2_q2 * t201 - s_a2_q2 * s_a2_q3 * t200) + p.a2_mount_x * t194
-            + (c_a1_q2 * t204 - s_a1_q2 * s_a1_q3 * t203) + p.a1_mount_x * t195
-            - p.a2_mount_y * t180 - p.a1_mount_y * t191)
+            + (c_a2_q2 * t148 - s_a2_q2 * s_a2_q3 * t147) + p.a2_mount_x * t141
+            + (c_a1_q2 * t151 - s_a1_q2 * s_a1_q3 * t150) + p.a1_mount_x * t142
+            - p.a2_mount_y * t127 - p.a1_mount_y * t138)
         + s_roll
-            * (s_roll * p.platform_inertia_yy + c_a2_q1 * t205 + s_a2_q1 * t206
-                + p.a2_mount_z * t180 + c_a1_q1 * t207 + s_a1_q1 * t208
-                + p.a1_mount_z * t191 - p.a2_mount_x * t153 - p.a1_mount_x * t168)
+            * (s_roll * p.platform_inertia_yy + c_a2_q1 * t152 + s_a2_q1 * t153
+                + p.a2_mount_z * t127 + c_a1_q1 * t154 + s_a1_q1 * t155
+                + p.a1_mount_z * t138 - p.a2_mount_x * t100 - p.a1_mount_x * t115)
         - c_roll * s_pitch
-            * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t206
-                + p.a2_mount_y * t153 + c_a1_q1 * t208 + p.a1_mount_y * t168
-                - s_a2_q1 * t205 - p.a2_mount_z * t194 - s_a1_q1 * t207
-                - p.a1_mount_z * t195);
-    h[3][4] = c_roll * c_pitch * t273
+            * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t153
+                + p.a2_mount_y * t100 + c_a1_q1 * t155 + p.a1_mount_y * t115
+                - s_a2_q1 * t152 - p.a2_mount_z * t141 - s_a1_q1 * t154
+                - p.a1_mount_z * t142);
+    h[3][4] = c_roll * c_pitch * t220
         + s_roll
-            * (c_a2_q1 * t274 + s_a2_q1 * t275 + p.a2_mount_z * t248 + c_a1_q1 * t276
-                + s_a1_q1 * t277 + p.a1_mount_z * t261 - p.a2_mount_x * t221
-                - p.a1_mount_x * t234) - c_roll * s_pitch * t278;
-    h[3][5] = c_roll * c_pitch * t339 + s_roll * t344 - c_roll * s_pitch * t345;
-    h[3][6] = c_roll * c_pitch * t355 + s_roll * t357 - c_roll * s_pitch * t358;
-    h[3][7] = c_roll * c_pitch * t368 + s_roll * t371 - c_roll * s_pitch * t372;
-    h[3][8] = c_roll * c_pitch * t382 + s_roll * t386 - c_roll * s_pitch * t387;
-    h[3][9] = c_roll * c_pitch * t397 + s_roll * t399 - c_roll * s_pitch * t400;
-    h[3][10] = c_roll * c_pitch * t410 + s_roll * t413 - c_roll * s_pitch * t414;
-    h[3][11] = c_roll * c_pitch * t424 + s_roll * t428 - c_roll * s_pitch * t429;
-    h[4][4] = s_pitch * t273 + c_pitch * t278;
-    h[4][5] = s_pitch * t339 + c_pitch * t345;
-    h[4][6] = s_pitch * t355 + c_pitch * t358;
-    h[4][7] = s_pitch * t368 + c_pitch * t372;
-    h[4][8] = s_pitch * t382 + c_pitch * t387;
-    h[4][9] = s_pitch * t397 + c_pitch * t400;
-    h[4][10] = s_pitch * t410 + c_pitch * t414;
-    h[4][11] = s_pitch * t424 + c_pitch * t429;
-    h[5][5] = t344;
-    h[5][6] = t357;
-    h[5][7] = t371;
-    h[5][8] = t386;
-    h[5][9] = t399;
-    h[5][10] = t413;
-    h[5][11] = t428;
-    h[6][6] = t354;
-    h[7][7] = t369;
-    h[7][8] = t384;
-    h[8][8] = t383;
-    h[9][9] = t396;
-    h[10][10] = t411;
-    h[10][11] = t426;
-    h[11][11] = t425;
+            * (c_a2_q1 * t221 + s_a2_q1 * t222 + p.a2_mount_z * t195 + c_a1_q1 * t223
+                + s_a1_q1 * t224 + p.a1_mount_z * t208 - p.a2_mount_x * t168
+                - p.a1_mount_x * t181) - c_roll * s_pitch * t225;
+    h[3][5] = c_roll * c_pitch * t286 + s_roll * t291 - c_roll * s_pitch * t292;
+    h[3][6] = c_roll * c_pitch * t302 + s_roll * t304 - c_roll * s_pitch * t305;
+    h[3][7] = c_roll * c_pitch * t315 + s_roll * t318 - c_roll * s_pitch * t319;
+    h[3][8] = c_roll * c_pitch * t329 + s_roll * t333 - c_roll * s_pitch * t334;
+    h[3][9] = c_roll * c_pitch * t344 + s_roll * t346 - c_roll * s_pitch * t347;
+    h[3][10] = c_roll * c_pitch * t357 + s_roll * t360 - c_roll * s_pitch * t361;
+    h[3][11] = c_roll * c_pitch * t371 + s_roll * t375 - c_roll * s_pitch * t376;
+    h[4][4] = s_pitch * t220 + c_pitch * t225;
+    h[4][5] = s_pitch * t286 + c_pitch * t292;
+    h[4][6] = s_pitch * t302 + c_pitch * t305;
+    h[4][7] = s_pitch * t315 + c_pitch * t319;
+    h[4][8] = s_pitch * t329 + c_pitch * t334;
+    h[4][9] = s_pitch * t344 + c_pitch * t347;
+    h[4][10] = s_pitch * t357 + c_pitch * t361;
+    h[4][11] = s_pitch * t371 + c_pitch * t376;
+    h[5][5] = t291;
+    h[5][6] = t304;
+    h[5][7] = t318;
+    h[5][8] = t333;
+    h[5][9] = t346;
+    h[5][10] = t360;
+    h[5][11] = t375;
+    h[6][6] = t301;
+    h[7][7] = t316;
+    h[7][8] = t331;
+    h[8][8] = t330;
+    h[9][9] = t343;
+    h[10][10] = t358;
+    h[10][11] = t373;
+    h[11][11] = t372;
     h[1][0] = h[0][1];
     h[2][0] = h[0][2];
     h[3][0] = h[0][3];
@@ -3003,107 +2794,68 @@ pub fn dynamics_terms(
     h[11][5] = h[5][11];
     h[8][7] = h[7][8];
     h[11][10] = h[10][11];
-    c[0] = (c_yaw * t501 - yaw_dot * s_yaw * t78)
-        - (yaw_dot * c_yaw * t77 + s_yaw * t506);
-    c[1] = (c_yaw * t506 - yaw_dot * s_yaw * t77)
-        + (yaw_dot * c_yaw * t78 + s_yaw * t501);
+    c[0] = c_yaw * t471 - s_yaw * t473;
+    c[1] = s_yaw * t471 + c_yaw * t473;
     c[2] = (-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
         - p.front_left_damping * deflection_rate_front_left)
-        + ((c_roll * t505 - roll_dot * s_roll * t75)
-            + (roll_dot * c_roll * t76 + s_roll * t504));
-    c[3] = -(c_yaw * (y_dot * t78 - x_dot * t77) - s_yaw * (y_dot * t77 + x_dot * t78))
-        + ((c_roll * c_pitch * t513 - roll_dot * s_roll * c_pitch * t73
-            - c_roll * pitch_dot * s_pitch * t73)
-            + (roll_dot * c_roll * p_pitch + s_roll * t522)
-            - (c_roll * pitch_dot * c_pitch * t74 + c_roll * s_pitch * t523
-                - roll_dot * s_roll * s_pitch * t74));
-    c[4] = -(c_roll * (z_dot * t76 + yaw_dot * p_pitch - t1 * t75)
-        - s_roll
-            * (yaw_dot * c_pitch * t73 + z_dot * t75 + t1 * t76
-                - yaw_dot * s_pitch * t74))
-        + (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
-            * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
-                * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
-                * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
-                * p.front_left_point_z
-            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
-                * p.rear_right_point_x
-            - c_roll * p.rear_right_point_y * p.rear_right_damping
-                * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
-                * p.rear_left_point_x
-            - c_roll * p.rear_left_point_y * p.rear_left_damping
-                * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
-                * p.front_right_point_x
-            - c_roll * p.front_right_point_y * p.front_right_damping
-                * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
-                * p.front_left_point_x
-            - c_roll * p.front_left_point_y * p.front_left_damping
-                * deflection_rate_front_left)
-        + ((pitch_dot * c_pitch * t73 + s_pitch * t513)
-            + (c_pitch * t523 - pitch_dot * s_pitch * t74));
-    c[5] = -(c_pitch * (t0 * t71 + roll_dot * t73 - t2 * t72 - yaw_dot * c_roll * t74)
-        - s_pitch * (t2 * t71 + t0 * t72 + yaw_dot * c_roll * t73 + roll_dot * t74))
-        + (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
+        + (s_roll * t466 + c_roll * t472);
+    c[3] = s_roll * t469 + c_roll * (c_pitch * t470 - s_pitch * t468);
+    c[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
+        * p.rear_right_point_z
+        + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
+            * p.rear_left_point_z
+        + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
+            * p.front_right_point_z
+        + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
+            * p.front_left_point_z
+        - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
             * p.rear_right_point_x
-            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
-                * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
-                * p.rear_left_point_x
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
-                * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
-                * p.front_right_point_x
-            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
-                * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
-                * p.front_left_point_x
-            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-                * p.front_left_point_z) + t522;
-    c[6] = -(c_a1_q1 * (t10 * t65 + w_platform_y * t67 - t9 * t64 - w_platform_x * t66)
-        - s_a1_q1 * (t10 * t64 + t9 * t65 + w_platform_y * t66 + w_platform_x * t67))
-        + t512;
-    c[7] = -(c_a1_q2
-        * (t14 * t59 + w_a1_q1_x * t63 - v_a1_q1_z * t60 - w_a1_q1_z * s_a1_q3 * t58)
-        - s_a1_q2
-            * (v_a1_q1_z * t59 + t14 * t60 + w_a1_q1_z * t63
-                + w_a1_q1_x * s_a1_q3 * t58)) + t519;
-    c[8] = -(c_a1_q3
-        * (v_a1_q2_x * p.a1_q3_mass * t36 + w_a1_q2_x * t58
-            - t17 * v_a1_q3_x * p.a1_q3_mass)
-        - s_a1_q3
-            * (t17 * p.a1_q3_mass * t36 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
-                + w_a1_q2_z * t58)) + t518;
-    c[9] = -(c_a2_q1 * (t21 * t51 + w_platform_y * t53 - t20 * t50 - w_platform_x * t52)
-        - s_a2_q1 * (t21 * t50 + t20 * t51 + w_platform_y * t52 + w_platform_x * t53))
-        + t509;
-    c[10] = -(c_a2_q2
-        * (t25 * t45 + w_a2_q1_x * t49 - v_a2_q1_z * t46 - w_a2_q1_z * s_a2_q3 * t44)
-        - s_a2_q2
-            * (v_a2_q1_z * t45 + t25 * t46 + w_a2_q1_z * t49
-                + w_a2_q1_x * s_a2_q3 * t44)) + t515;
-    c[11] = -(c_a2_q3
-        * (v_a2_q2_x * p.a2_q3_mass * t42 + w_a2_q2_x * t44
-            - t28 * v_a2_q3_x * p.a2_q3_mass)
-        - s_a2_q3
-            * (t28 * p.a2_q3_mass * t42 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
-                + w_a2_q2_z * t44)) + t514;
+        - c_roll * p.rear_right_point_y * p.rear_right_damping
+            * deflection_rate_rear_right
+        - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
+            * p.rear_left_point_x
+        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+        - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
+            * p.front_right_point_x
+        - c_roll * p.front_right_point_y * p.front_right_damping
+            * deflection_rate_front_right
+        - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
+            * p.front_left_point_x
+        - c_roll * p.front_left_point_y * p.front_left_damping
+            * deflection_rate_front_left) + (c_pitch * t468 + s_pitch * t470);
+    c[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
+        * p.rear_right_point_x
+        + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
+            * p.rear_right_point_z
+        + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
+            * p.rear_left_point_x
+        + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
+            * p.rear_left_point_z
+        + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
+            * p.front_right_point_x
+        + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
+            * p.front_right_point_z
+        + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
+            * p.front_left_point_x
+        + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
+            * p.front_left_point_z) + t469;
+    c[6] = t462;
+    c[7] = t454;
+    c[8] = t421;
+    c[9] = t446;
+    c[10] = t438;
+    c[11] = t431;
     *g = [0.0; DOF];
     g[2] = -p.gravity_z * p.platform_mass
         - p.rear_right_stiffness * deflection_rear_right
         - p.rear_left_stiffness * deflection_rear_left
         - p.front_right_stiffness * deflection_front_right
-        - p.front_left_stiffness * deflection_front_left + p.gravity_z * (t527 + t531);
+        - p.front_left_stiffness * deflection_front_left + p.gravity_z * (t477 + t481);
     g[4] = c_roll
-        * (p.gravity_z * s_a2_q1 * t526 + p.gravity_z * p.a2_mount_y * t527
-            + p.gravity_z * s_a1_q1 * t530 + p.gravity_z * p.a1_mount_y * t531
+        * (p.gravity_z * s_a2_q1 * t476 + p.gravity_z * p.a2_mount_y * t477
+            + p.gravity_z * s_a1_q1 * t480 + p.gravity_z * p.a1_mount_y * t481
             - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
             - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
             - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
@@ -3116,8 +2868,8 @@ pub fn dynamics_terms(
                 + s_pitch * p.front_right_point_x * p.front_right_stiffness
                     * deflection_front_right
                 + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left + p.gravity_z * c_pitch * t532
-                + p.gravity_z * s_pitch * t533
+                    * deflection_front_left + p.gravity_z * c_pitch * t482
+                + p.gravity_z * s_pitch * t483
                 - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
                     * deflection_rear_right
                 - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
@@ -3132,9 +2884,9 @@ pub fn dynamics_terms(
             + c_roll * p.front_right_point_x * p.front_right_stiffness
                 * deflection_front_right
             + c_roll * p.front_left_point_x * p.front_left_stiffness
-                * deflection_front_left + p.gravity_z * c_roll * t533)
+                * deflection_front_left + p.gravity_z * c_roll * t483)
         - s_pitch
-            * (p.gravity_z * c_roll * t532
+            * (p.gravity_z * c_roll * t482
                 - c_roll * p.rear_right_point_z * p.rear_right_stiffness
                     * deflection_rear_right
                 - c_roll * p.rear_left_point_z * p.rear_left_stiffness
@@ -3143,14 +2895,14 @@ pub fn dynamics_terms(
                     * deflection_front_right
                 - c_roll * p.front_left_point_z * p.front_left_stiffness
                     * deflection_front_left);
-    g[6] = c_a1_q1 * p.gravity_z * s_roll * t530 + t7 * s_a1_q1 * t530;
-    g[7] = c_a1_q2 * (t11 * t374 - t8 * t529) - s_a1_q2 * (t8 * t374 + t11 * t529);
-    g[8] = c_a1_q3 * (t11 * s_a1_q2 + t8 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
-        + s_a1_q3 * (t11 * c_a1_q2 - t8 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x;
-    g[9] = c_a2_q1 * p.gravity_z * s_roll * t526 + t7 * s_a2_q1 * t526;
-    g[10] = c_a2_q2 * (t22 * t416 - t8 * t525) - s_a2_q2 * (t8 * t416 + t22 * t525);
-    g[11] = c_a2_q3 * (t22 * s_a2_q2 + t8 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
-        + s_a2_q3 * (t22 * c_a2_q2 - t8 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x;
+    g[6] = c_a1_q1 * p.gravity_z * s_roll * t480 + t4 * s_a1_q1 * t480;
+    g[7] = c_a1_q2 * (t9 * t321 - t5 * t479) - s_a1_q2 * (t5 * t321 + t9 * t479);
+    g[8] = c_a1_q3 * (t9 * s_a1_q2 + t5 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
+        + s_a1_q3 * (t9 * c_a1_q2 - t5 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x;
+    g[9] = c_a2_q1 * p.gravity_z * s_roll * t476 + t4 * s_a2_q1 * t476;
+    g[10] = c_a2_q2 * (t19 * t363 - t5 * t475) - s_a2_q2 * (t5 * t363 + t19 * t475);
+    g[11] = c_a2_q3 * (t19 * s_a2_q2 + t5 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
+        + s_a2_q3 * (t19 * c_a2_q2 - t5 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -3174,8 +2926,6 @@ pub fn inverse_dynamics(
     let a2_q1 = q[9];
     let a2_q2 = q[10];
     let a2_q3 = q[11];
-    let x_dot = qd[0];
-    let y_dot = qd[1];
     let z_dot = qd[2];
     let yaw_dot = qd[3];
     let roll_dot = qd[4];
@@ -3208,103 +2958,69 @@ pub fn inverse_dynamics(
     let a2_q3_ddot = qdd[11];
     let c_yaw = cos(yaw);
     let s_yaw = sin(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t3 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t4 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t5 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t6 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
-    let t7 = p.gravity_z * c_roll * s_pitch;
-    let t8 = p.gravity_z * c_roll * c_pitch;
-    let t9 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
-    let t10 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
-    let v_a1_q1_z = v_platform_z
-        + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
+    let t4 = p.gravity_z * c_roll * s_pitch;
+    let t5 = p.gravity_z * c_roll * c_pitch;
+    let t6 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t7 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t8 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let v_a1_q1_x = t9 * c_a1_q1 + t10 * s_a1_q1;
-    let v_a1_q1_y = t10 * c_a1_q1 - t9 * s_a1_q1;
-    let t11 = p.gravity_z * s_roll * s_a1_q1 - t7 * c_a1_q1;
-    let t12 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
-    let t13 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t9 = p.gravity_z * s_roll * s_a1_q1 - t4 * c_a1_q1;
+    let t10 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
+    let t11 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t14 = v_a1_q1_x + w_a1_q1_y * p.a1_q2_origin_z;
-    let v_a1_q2_y = v_a1_q1_y - w_a1_q1_x * p.a1_q2_origin_z;
-    let v_a1_q2_x = c_a1_q2 * t14 - v_a1_q1_z * s_a1_q2;
-    let v_a1_q2_z = s_a1_q2 * t14 + v_a1_q1_z * c_a1_q2;
-    let t15 = t12 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
-    let t16 = t12 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
+    let t12 = t10 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
+    let t13 = t10 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
+    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t17 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t17;
-    let t18 = t15 * c_a1_q3 - t16 * s_a1_q3;
-    let t19 = t15 * s_a1_q3 + t16 * c_a1_q3;
-    let t20 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
-    let t21 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
-    let v_a2_q1_z = v_platform_z
-        + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
+    let t14 = t12 * c_a1_q3 - t13 * s_a1_q3;
+    let t15 = t12 * s_a1_q3 + t13 * c_a1_q3;
+    let t16 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t17 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t18 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let v_a2_q1_x = t20 * c_a2_q1 + t21 * s_a2_q1;
-    let v_a2_q1_y = t21 * c_a2_q1 - t20 * s_a2_q1;
-    let t22 = p.gravity_z * s_roll * s_a2_q1 - t7 * c_a2_q1;
-    let t23 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
-    let t24 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t19 = p.gravity_z * s_roll * s_a2_q1 - t4 * c_a2_q1;
+    let t20 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
+    let t21 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t25 = v_a2_q1_x + w_a2_q1_y * p.a2_q2_origin_z;
-    let v_a2_q2_y = v_a2_q1_y - w_a2_q1_x * p.a2_q2_origin_z;
-    let v_a2_q2_x = c_a2_q2 * t25 - v_a2_q1_z * s_a2_q2;
-    let v_a2_q2_z = s_a2_q2 * t25 + v_a2_q1_z * c_a2_q2;
-    let t26 = t23 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
-    let t27 = t23 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
+    let t22 = t20 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
+    let t23 = t20 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
+    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t28 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t28;
-    let t29 = t26 * c_a2_q3 - t27 * s_a2_q3;
-    let t30 = t26 * s_a2_q3 + t27 * c_a2_q3;
-    let t31 = v_a1_q1_x + w_a1_q1_y * p.a1_q1_com_z;
-    let t32 = v_a1_q1_y - w_a1_q1_x * p.a1_q1_com_z;
-    let t33 = v_a1_q2_y + w_a1_q2_z * p.a1_q2_com_x;
-    let t34 = v_a1_q2_z - w_a1_q2_y * p.a1_q2_com_x;
-    let t35 = (v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q3_z * p.a1_q3_com_x;
-    let t36 = (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t17) - w_a1_q3_y * p.a1_q3_com_x;
-    let t37 = v_a2_q1_x + w_a2_q1_y * p.a2_q1_com_z;
-    let t38 = v_a2_q1_y - w_a2_q1_x * p.a2_q1_com_z;
-    let t39 = v_a2_q2_y + w_a2_q2_z * p.a2_q2_com_x;
-    let t40 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
-    let t41 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
-    let t42 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t28) - w_a2_q3_y * p.a2_q3_com_x;
+    let t24 = t22 * c_a2_q3 - t23 * s_a2_q3;
+    let t25 = t22 * s_a2_q3 + t23 * c_a2_q3;
     let deflection_front_left = -(z
         + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
             - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
@@ -3349,838 +3065,779 @@ pub fn inverse_dynamics(
                     - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
                 - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
                     - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t43 = c_a2_q3 * p.a2_q3_mass * t42 - s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t44 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t41;
-    let t45 = p.a2_q2_mass * t40 + t43;
-    let t46 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t42
-        + c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t47 = p.a2_q3_mass * t41 + p.a2_q2_mass * t39;
-    let t48 = s_a2_q2 * t45 + c_a2_q2 * t46;
-    let t49 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t39
-        + p.a2_q3_origin_x * p.a2_q3_mass * t41 + c_a2_q3 * t44;
-    let t50 = p.a2_q1_mass * t38 + t47;
-    let t51 = p.a2_q1_mass * t37 + t48;
-    let t52 = w_a2_q1_y * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t37
-        + p.a2_q2_origin_z * t48
-        + (w_a2_q2_y * p.a2_q2_inertia_yy
-            + (w_a2_q3_y * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t42)
-            - p.a2_q2_mass * p.a2_q2_com_x * t40 - p.a2_q3_origin_x * t43);
-    let t53 = w_a2_q1_x * p.a2_q1_inertia_xx + s_a2_q2 * t49 + c_a2_q2 * s_a2_q3 * t44
-        - p.a2_q1_mass * p.a2_q1_com_z * t38 - p.a2_q2_origin_z * t47;
-    let t54 = v_a2_q1_z * p.a2_q1_mass + c_a2_q2 * t45 - s_a2_q2 * t46;
-    let t55 = c_a2_q1 * t50 + s_a2_q1 * t51;
-    let t56 = c_a2_q1 * t51 - s_a2_q1 * t50;
-    let t57 = c_a1_q3 * p.a1_q3_mass * t36 - s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t58 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t35;
-    let t59 = p.a1_q2_mass * t34 + t57;
-    let t60 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t36
-        + c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t61 = p.a1_q3_mass * t35 + p.a1_q2_mass * t33;
-    let t62 = s_a1_q2 * t59 + c_a1_q2 * t60;
-    let t63 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t33
-        + p.a1_q3_origin_x * p.a1_q3_mass * t35 + c_a1_q3 * t58;
-    let t64 = p.a1_q1_mass * t32 + t61;
-    let t65 = p.a1_q1_mass * t31 + t62;
-    let t66 = w_a1_q1_y * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t31
-        + p.a1_q2_origin_z * t62
-        + (w_a1_q2_y * p.a1_q2_inertia_yy
-            + (w_a1_q3_y * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t36)
-            - p.a1_q2_mass * p.a1_q2_com_x * t34 - p.a1_q3_origin_x * t57);
-    let t67 = w_a1_q1_x * p.a1_q1_inertia_xx + s_a1_q2 * t63 + c_a1_q2 * s_a1_q3 * t58
-        - p.a1_q1_mass * p.a1_q1_com_z * t32 - p.a1_q2_origin_z * t61;
-    let t68 = v_a1_q1_z * p.a1_q1_mass + c_a1_q2 * t59 - s_a1_q2 * t60;
-    let t69 = c_a1_q1 * t64 + s_a1_q1 * t65;
-    let t70 = c_a1_q1 * t65 - s_a1_q1 * t64;
-    let t71 = v_platform_z * p.platform_mass + t54 + t68;
-    let t72 = v_platform_x * p.platform_mass + t56 + t70;
-    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t52 + s_a2_q1 * t53
-        + p.a2_mount_z * t56 + c_a1_q1 * t66 + s_a1_q1 * t67 + p.a1_mount_z * t70
-        - p.a2_mount_x * t54 - p.a1_mount_x * t68;
-    let t73 = w_platform_z * p.platform_inertia_zz
-        + (c_a2_q2 * t49 - s_a2_q2 * s_a2_q3 * t44) + p.a2_mount_x * t55
-        + (c_a1_q2 * t63 - s_a1_q2 * s_a1_q3 * t58) + p.a1_mount_x * t69
-        - p.a2_mount_y * t56 - p.a1_mount_y * t70;
-    let t74 = w_platform_x * p.platform_inertia_xx + c_a2_q1 * t53 + p.a2_mount_y * t54
-        + c_a1_q1 * t67 + p.a1_mount_y * t68 - s_a2_q1 * t52 - p.a2_mount_z * t55
-        - s_a1_q1 * t66 - p.a1_mount_z * t69;
-    let t75 = c_pitch * t71 - s_pitch * t72;
-    let t76 = v_platform_y * p.platform_mass + t55 + t69;
-    let t77 = c_roll * t76 - s_roll * t75;
-    let t78 = s_pitch * t71 + c_pitch * t72;
-    let t79 = t3 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t80 = s_a2_q2 * t79 + t4 * c_a2_q2;
-    let t81 = c_a2_q2 * t79 - t4 * s_a2_q2;
-    let t82 = s_a2_q3 * t81 + c_a2_q3 * t80;
-    let t83 = c_a2_q3 * t81 - s_a2_q3 * t80;
-    let t84 = p.a2_q2_mass * t80
-        + (c_a2_q3 * p.a2_q3_mass * t82 - s_a2_q3 * p.a2_q3_mass * t83);
-    let t85 = p.a2_q2_mass * t81 + s_a2_q3 * p.a2_q3_mass * t82
-        + c_a2_q3 * p.a2_q3_mass * t83;
-    let t86 = t3 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t87 = s_a1_q2 * t86 + t4 * c_a1_q2;
-    let t88 = c_a1_q2 * t86 - t4 * s_a1_q2;
-    let t89 = s_a1_q3 * t88 + c_a1_q3 * t87;
-    let t90 = c_a1_q3 * t88 - s_a1_q3 * t87;
-    let t91 = p.a1_q2_mass * t87
-        + (c_a1_q3 * p.a1_q3_mass * t89 - s_a1_q3 * p.a1_q3_mass * t90);
-    let t92 = p.a1_q2_mass * t88 + s_a1_q3 * p.a1_q3_mass * t89
-        + c_a1_q3 * p.a1_q3_mass * t90;
-    let t93 = t4 * p.platform_mass + (t4 * p.a2_q1_mass + c_a2_q2 * t84 - s_a2_q2 * t85)
-        + (t4 * p.a1_q1_mass + c_a1_q2 * t91 - s_a1_q2 * t92);
-    let t94 = p.a2_q1_mass * t79 + (s_a2_q2 * t84 + c_a2_q2 * t85);
-    let t95 = -s_yaw * c_roll * c_a2_q1 - t3 * s_a2_q1;
-    let t96 = p.a2_q1_mass * t95 + (p.a2_q3_mass * t95 + p.a2_q2_mass * t95);
-    let t97 = p.a1_q1_mass * t86 + (s_a1_q2 * t91 + c_a1_q2 * t92);
-    let t98 = -s_yaw * c_roll * c_a1_q1 - t3 * s_a1_q1;
-    let t99 = p.a1_q1_mass * t98 + (p.a1_q3_mass * t98 + p.a1_q2_mass * t98);
-    let t100 = t3 * p.platform_mass + (c_a2_q1 * t94 - s_a2_q1 * t96)
-        + (c_a1_q1 * t97 - s_a1_q1 * t99);
-    let t101 = t5 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t102 = s_a2_q2 * t101 + t6 * c_a2_q2;
-    let t103 = c_a2_q2 * t101 - t6 * s_a2_q2;
-    let t104 = s_a2_q3 * t103 + c_a2_q3 * t102;
-    let t105 = c_a2_q3 * t103 - s_a2_q3 * t102;
-    let t106 = p.a2_q2_mass * t102
-        + (c_a2_q3 * p.a2_q3_mass * t104 - s_a2_q3 * p.a2_q3_mass * t105);
-    let t107 = p.a2_q2_mass * t103 + s_a2_q3 * p.a2_q3_mass * t104
-        + c_a2_q3 * p.a2_q3_mass * t105;
-    let t108 = t5 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t109 = s_a1_q2 * t108 + t6 * c_a1_q2;
-    let t110 = c_a1_q2 * t108 - t6 * s_a1_q2;
-    let t111 = s_a1_q3 * t110 + c_a1_q3 * t109;
-    let t112 = c_a1_q3 * t110 - s_a1_q3 * t109;
-    let t113 = p.a1_q2_mass * t109
-        + (c_a1_q3 * p.a1_q3_mass * t111 - s_a1_q3 * p.a1_q3_mass * t112);
-    let t114 = p.a1_q2_mass * t110 + s_a1_q3 * p.a1_q3_mass * t111
-        + c_a1_q3 * p.a1_q3_mass * t112;
-    let t115 = t6 * p.platform_mass
-        + (t6 * p.a2_q1_mass + c_a2_q2 * t106 - s_a2_q2 * t107)
-        + (t6 * p.a1_q1_mass + c_a1_q2 * t113 - s_a1_q2 * t114);
-    let t116 = p.a2_q1_mass * t101 + (s_a2_q2 * t106 + c_a2_q2 * t107);
-    let t117 = c_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
-    let t118 = p.a2_q1_mass * t117 + (p.a2_q3_mass * t117 + p.a2_q2_mass * t117);
-    let t119 = p.a1_q1_mass * t108 + (s_a1_q2 * t113 + c_a1_q2 * t114);
-    let t120 = c_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
-    let t121 = p.a1_q1_mass * t120 + (p.a1_q3_mass * t120 + p.a1_q2_mass * t120);
-    let t122 = t5 * p.platform_mass + (c_a2_q1 * t116 - s_a2_q1 * t118)
-        + (c_a1_q1 * t119 - s_a1_q1 * t121);
-    let t123 = s_pitch * t115 + c_pitch * t122;
-    let t124 = c_roll
-        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t118 + s_a2_q1 * t116)
-            + (c_a1_q1 * t121 + s_a1_q1 * t119))
-        - s_roll * (c_pitch * t115 - s_pitch * t122);
-    let t125 = c_yaw * t123 - s_yaw * t124;
-    let t126 = t27 * p.a2_q2_mass
-        + (c_a2_q3 * t30 * p.a2_q3_mass - s_a2_q3 * t29 * p.a2_q3_mass);
-    let t127 = t26 * p.a2_q2_mass + s_a2_q3 * t30 * p.a2_q3_mass
-        + c_a2_q3 * t29 * p.a2_q3_mass;
-    let t128 = t16 * p.a1_q2_mass
-        + (c_a1_q3 * t19 * p.a1_q3_mass - s_a1_q3 * t18 * p.a1_q3_mass);
-    let t129 = t15 * p.a1_q2_mass + s_a1_q3 * t19 * p.a1_q3_mass
-        + c_a1_q3 * t18 * p.a1_q3_mass;
-    let t130 = c_roll * c_pitch * p.platform_mass
-        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t126 - s_a2_q2 * t127)
-        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t128 - s_a1_q2 * t129);
-    let t131 = t23 * p.a2_q1_mass + (s_a2_q2 * t126 + c_a2_q2 * t127);
-    let t132 = t24 * p.a2_q1_mass + (t24 * p.a2_q3_mass + t24 * p.a2_q2_mass);
-    let t133 = t12 * p.a1_q1_mass + (s_a1_q2 * t128 + c_a1_q2 * t129);
-    let t134 = t13 * p.a1_q1_mass + (t13 * p.a1_q3_mass + t13 * p.a1_q2_mass);
-    let t135 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t131 - s_a2_q1 * t132)
-        + (c_a1_q1 * t133 - s_a1_q1 * t134);
-    let t136 = s_pitch * t130 + c_pitch * t135;
-    let t137 = s_roll * p.platform_mass + (c_a2_q1 * t132 + s_a2_q1 * t131)
-        + (c_a1_q1 * t134 + s_a1_q1 * t133);
-    let t138 = c_pitch * t130 - s_pitch * t135;
-    let t139 = c_roll * t137 - s_roll * t138;
-    let t140 = c_yaw * t136 - s_yaw * t139;
-    let t141 = c_yaw * t139 + s_yaw * t136;
-    let t142 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t143 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t144 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t145 = c_a2_q1 * t143 + s_a2_q1 * t144;
-    let t146 = t145 + t24 * p.a2_q2_origin_z;
-    let t147 = s_a2_q2 * t146 + c_a2_q2 * t142;
-    let t148 = t147 - t24 * p.a2_q2_com_x;
-    let t149 = c_a2_q2 * t146 - s_a2_q2 * t142;
-    let t150 = t147 - t24 * p.a2_q3_origin_x;
-    let t151 = (s_a2_q3 * t149 + c_a2_q3 * t150) - t24 * p.a2_q3_com_x;
-    let t152 = c_a2_q3 * t149 - s_a2_q3 * t150;
-    let t153 = c_a2_q3 * p.a2_q3_mass * t151 - s_a2_q3 * p.a2_q3_mass * t152;
-    let t154 = p.a2_q2_mass * t148 + t153;
-    let t155 = p.a2_q2_mass * t149 + s_a2_q3 * p.a2_q3_mass * t151
-        + c_a2_q3 * p.a2_q3_mass * t152;
-    let t156 = p.a2_q1_mass * t142 + c_a2_q2 * t154 - s_a2_q2 * t155;
-    let t157 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t158 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t159 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t160 = c_a1_q1 * t158 + s_a1_q1 * t159;
-    let t161 = t160 + t13 * p.a1_q2_origin_z;
-    let t162 = s_a1_q2 * t161 + c_a1_q2 * t157;
-    let t163 = t162 - t13 * p.a1_q2_com_x;
-    let t164 = c_a1_q2 * t161 - s_a1_q2 * t157;
-    let t165 = t162 - t13 * p.a1_q3_origin_x;
-    let t166 = (s_a1_q3 * t164 + c_a1_q3 * t165) - t13 * p.a1_q3_com_x;
-    let t167 = c_a1_q3 * t164 - s_a1_q3 * t165;
-    let t168 = c_a1_q3 * p.a1_q3_mass * t166 - s_a1_q3 * p.a1_q3_mass * t167;
-    let t169 = p.a1_q2_mass * t163 + t168;
-    let t170 = p.a1_q2_mass * t164 + s_a1_q3 * p.a1_q3_mass * t166
-        + c_a1_q3 * p.a1_q3_mass * t167;
-    let t171 = p.a1_q1_mass * t157 + c_a1_q2 * t169 - s_a1_q2 * t170;
-    let t172 = t156 + t171;
-    let t173 = t145 + t24 * p.a2_q1_com_z;
-    let t174 = s_a2_q2 * t154 + c_a2_q2 * t155;
-    let t175 = p.a2_q1_mass * t173 + t174;
-    let t176 = c_a2_q1 * t144 - s_a2_q1 * t143;
-    let t177 = t176 - t23 * p.a2_q1_com_z;
-    let t178 = t176 - t23 * p.a2_q2_origin_z;
-    let t179 = (t178 + t27 * p.a2_q3_origin_x) + t30 * p.a2_q3_com_x;
-    let t180 = t178 + t27 * p.a2_q2_com_x;
-    let t181 = p.a2_q3_mass * t179 + p.a2_q2_mass * t180;
-    let t182 = p.a2_q1_mass * t177 + t181;
-    let t183 = c_a2_q1 * t175 - s_a2_q1 * t182;
-    let t184 = t160 + t13 * p.a1_q1_com_z;
-    let t185 = s_a1_q2 * t169 + c_a1_q2 * t170;
-    let t186 = p.a1_q1_mass * t184 + t185;
-    let t187 = c_a1_q1 * t159 - s_a1_q1 * t158;
-    let t188 = t187 - t12 * p.a1_q1_com_z;
-    let t189 = t187 - t12 * p.a1_q2_origin_z;
-    let t190 = (t189 + t16 * p.a1_q3_origin_x) + t19 * p.a1_q3_com_x;
-    let t191 = t189 + t16 * p.a1_q2_com_x;
-    let t192 = p.a1_q3_mass * t190 + p.a1_q2_mass * t191;
-    let t193 = p.a1_q1_mass * t188 + t192;
-    let t194 = c_a1_q1 * t186 - s_a1_q1 * t193;
-    let t195 = t183 + t194;
-    let t196 = s_pitch * t172 + c_pitch * t195;
-    let t197 = c_a2_q1 * t182 + s_a2_q1 * t175;
-    let t198 = c_a1_q1 * t193 + s_a1_q1 * t186;
-    let t199 = t197 + t198;
-    let t200 = c_pitch * t172 - s_pitch * t195;
-    let t201 = c_roll * t199 - s_roll * t200;
-    let t202 = c_yaw * t196 - s_yaw * t201;
-    let t203 = c_yaw * t201 + s_yaw * t196;
-    let t204 = c_roll * t200 + s_roll * t199;
-    let t205 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t206 = t30 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t179;
-    let t207 = t27 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t180
-        + p.a2_q3_origin_x * p.a2_q3_mass * t179 + c_a2_q3 * t206;
-    let t208 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t209 = t19 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t190;
-    let t210 = t16 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t191
-        + p.a1_q3_origin_x * p.a1_q3_mass * t190 + c_a1_q3 * t209;
-    let t211 = t24 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t173
-        + p.a2_q2_origin_z * t174
-        + (t24 * p.a2_q2_inertia_yy
-            + (t24 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t151)
-            - p.a2_q2_mass * p.a2_q2_com_x * t148 - p.a2_q3_origin_x * t153);
-    let t212 = t23 * p.a2_q1_inertia_xx + s_a2_q2 * t207 + c_a2_q2 * s_a2_q3 * t206
-        - p.a2_q1_mass * p.a2_q1_com_z * t177 - p.a2_q2_origin_z * t181;
-    let t213 = t13 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t184
-        + p.a1_q2_origin_z * t185
-        + (t13 * p.a1_q2_inertia_yy
-            + (t13 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t166)
-            - p.a1_q2_mass * p.a1_q2_com_x * t163 - p.a1_q3_origin_x * t168);
-    let t214 = t12 * p.a1_q1_inertia_xx + s_a1_q2 * t210 + c_a1_q2 * s_a1_q3 * t209
-        - p.a1_q1_mass * p.a1_q1_com_z * t188 - p.a1_q2_origin_z * t192;
-    let t215 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t216 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t215;
-    let t217 = t216 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
-    let t218 = s_a2_q2 * t217 + c_pitch * p.a2_mount_y * c_a2_q2;
-    let t219 = t218 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
-    let t220 = c_a2_q2 * t217 - c_pitch * p.a2_mount_y * s_a2_q2;
-    let t221 = t218 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
-    let t222 = (s_a2_q3 * t220 + c_a2_q3 * t221) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
-    let t223 = c_a2_q3 * t220 - s_a2_q3 * t221;
-    let t224 = c_a2_q3 * p.a2_q3_mass * t222 - s_a2_q3 * p.a2_q3_mass * t223;
-    let t225 = p.a2_q2_mass * t219 + t224;
-    let t226 = p.a2_q2_mass * t220 + s_a2_q3 * p.a2_q3_mass * t222
-        + c_a2_q3 * p.a2_q3_mass * t223;
-    let t227 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t225 - s_a2_q2 * t226;
-    let t228 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t229 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t228;
-    let t230 = t229 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
-    let t231 = s_a1_q2 * t230 + c_pitch * p.a1_mount_y * c_a1_q2;
-    let t232 = t231 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
-    let t233 = c_a1_q2 * t230 - c_pitch * p.a1_mount_y * s_a1_q2;
-    let t234 = t231 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
-    let t235 = (s_a1_q3 * t233 + c_a1_q3 * t234) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
-    let t236 = c_a1_q3 * t233 - s_a1_q3 * t234;
-    let t237 = c_a1_q3 * p.a1_q3_mass * t235 - s_a1_q3 * p.a1_q3_mass * t236;
-    let t238 = p.a1_q2_mass * t232 + t237;
-    let t239 = p.a1_q2_mass * t233 + s_a1_q3 * p.a1_q3_mass * t235
-        + c_a1_q3 * p.a1_q3_mass * t236;
-    let t240 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t238 - s_a1_q2 * t239;
-    let t241 = t227 + t240;
-    let t242 = t216 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
-    let t243 = s_a2_q2 * t225 + c_a2_q2 * t226;
-    let t244 = p.a2_q1_mass * t242 + t243;
-    let t245 = c_a2_q1 * t215 + s_pitch * p.a2_mount_y * s_a2_q1;
-    let t246 = t245 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
-    let t247 = t245 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
-    let t248 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t249 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t248;
-    let t250 = (t247 + p.a2_q3_origin_x * t248) + p.a2_q3_com_x * t249;
-    let t251 = t247 + p.a2_q2_com_x * t248;
-    let t252 = p.a2_q3_mass * t250 + p.a2_q2_mass * t251;
-    let t253 = p.a2_q1_mass * t246 + t252;
-    let t254 = c_a2_q1 * t244 - s_a2_q1 * t253;
-    let t255 = t229 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
-    let t256 = s_a1_q2 * t238 + c_a1_q2 * t239;
-    let t257 = p.a1_q1_mass * t255 + t256;
-    let t258 = c_a1_q1 * t228 + s_pitch * p.a1_mount_y * s_a1_q1;
-    let t259 = t258 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
-    let t260 = t258 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
-    let t261 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t262 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t261;
-    let t263 = (t260 + p.a1_q3_origin_x * t261) + p.a1_q3_com_x * t262;
-    let t264 = t260 + p.a1_q2_com_x * t261;
-    let t265 = p.a1_q3_mass * t263 + p.a1_q2_mass * t264;
-    let t266 = p.a1_q1_mass * t259 + t265;
-    let t267 = c_a1_q1 * t257 - s_a1_q1 * t266;
-    let t268 = t254 + t267;
-    let t269 = s_pitch * t241 + c_pitch * t268;
-    let t270 = c_a2_q1 * t253 + s_a2_q1 * t244;
-    let t271 = c_a1_q1 * t266 + s_a1_q1 * t257;
-    let t272 = t270 + t271;
-    let t273 = c_pitch * t241 - s_pitch * t268;
-    let t274 = c_roll * t272 - s_roll * t273;
-    let t275 = c_yaw * t269 - s_yaw * t274;
-    let t276 = c_yaw * t274 + s_yaw * t269;
-    let t277 = c_roll * t273 + s_roll * t272;
-    let t278 = p.a2_q3_inertia_zz * t249 + p.a2_q3_mass * p.a2_q3_com_x * t250;
-    let t279 = p.a2_q2_inertia_zz * t248 + p.a2_q2_mass * p.a2_q2_com_x * t251
-        + p.a2_q3_origin_x * p.a2_q3_mass * t250 + c_a2_q3 * t278;
-    let t280 = p.a1_q3_inertia_zz * t262 + p.a1_q3_mass * p.a1_q3_com_x * t263;
-    let t281 = p.a1_q2_inertia_zz * t261 + p.a1_q2_mass * p.a1_q2_com_x * t264
-        + p.a1_q3_origin_x * p.a1_q3_mass * t263 + c_a1_q3 * t280;
-    let t282 = s_pitch * p.platform_inertia_zz
-        + (c_a2_q2 * t279 - s_a2_q2 * s_a2_q3 * t278) + p.a2_mount_x * t270
-        + (c_a1_q2 * t281 - s_a1_q2 * s_a1_q3 * t280) + p.a1_mount_x * t271
-        - p.a2_mount_y * t254 - p.a1_mount_y * t267;
-    let t283 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
-        + p.a2_q1_mass * p.a2_q1_com_z * t242 + p.a2_q2_origin_z * t243
+    let t26 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t27 = s_a2_q2 * t26 + t1 * c_a2_q2;
+    let t28 = c_a2_q2 * t26 - t1 * s_a2_q2;
+    let t29 = s_a2_q3 * t28 + c_a2_q3 * t27;
+    let t30 = c_a2_q3 * t28 - s_a2_q3 * t27;
+    let t31 = p.a2_q2_mass * t27
+        + (c_a2_q3 * p.a2_q3_mass * t29 - s_a2_q3 * p.a2_q3_mass * t30);
+    let t32 = p.a2_q2_mass * t28 + s_a2_q3 * p.a2_q3_mass * t29
+        + c_a2_q3 * p.a2_q3_mass * t30;
+    let t33 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t34 = s_a1_q2 * t33 + t1 * c_a1_q2;
+    let t35 = c_a1_q2 * t33 - t1 * s_a1_q2;
+    let t36 = s_a1_q3 * t35 + c_a1_q3 * t34;
+    let t37 = c_a1_q3 * t35 - s_a1_q3 * t34;
+    let t38 = p.a1_q2_mass * t34
+        + (c_a1_q3 * p.a1_q3_mass * t36 - s_a1_q3 * p.a1_q3_mass * t37);
+    let t39 = p.a1_q2_mass * t35 + s_a1_q3 * p.a1_q3_mass * t36
+        + c_a1_q3 * p.a1_q3_mass * t37;
+    let t40 = t1 * p.platform_mass + (t1 * p.a2_q1_mass + c_a2_q2 * t31 - s_a2_q2 * t32)
+        + (t1 * p.a1_q1_mass + c_a1_q2 * t38 - s_a1_q2 * t39);
+    let t41 = p.a2_q1_mass * t26 + (s_a2_q2 * t31 + c_a2_q2 * t32);
+    let t42 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
+    let t43 = p.a2_q1_mass * t42 + (p.a2_q3_mass * t42 + p.a2_q2_mass * t42);
+    let t44 = p.a1_q1_mass * t33 + (s_a1_q2 * t38 + c_a1_q2 * t39);
+    let t45 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
+    let t46 = p.a1_q1_mass * t45 + (p.a1_q3_mass * t45 + p.a1_q2_mass * t45);
+    let t47 = t0 * p.platform_mass + (c_a2_q1 * t41 - s_a2_q1 * t43)
+        + (c_a1_q1 * t44 - s_a1_q1 * t46);
+    let t48 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t49 = s_a2_q2 * t48 + t3 * c_a2_q2;
+    let t50 = c_a2_q2 * t48 - t3 * s_a2_q2;
+    let t51 = s_a2_q3 * t50 + c_a2_q3 * t49;
+    let t52 = c_a2_q3 * t50 - s_a2_q3 * t49;
+    let t53 = p.a2_q2_mass * t49
+        + (c_a2_q3 * p.a2_q3_mass * t51 - s_a2_q3 * p.a2_q3_mass * t52);
+    let t54 = p.a2_q2_mass * t50 + s_a2_q3 * p.a2_q3_mass * t51
+        + c_a2_q3 * p.a2_q3_mass * t52;
+    let t55 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t56 = s_a1_q2 * t55 + t3 * c_a1_q2;
+    let t57 = c_a1_q2 * t55 - t3 * s_a1_q2;
+    let t58 = s_a1_q3 * t57 + c_a1_q3 * t56;
+    let t59 = c_a1_q3 * t57 - s_a1_q3 * t56;
+    let t60 = p.a1_q2_mass * t56
+        + (c_a1_q3 * p.a1_q3_mass * t58 - s_a1_q3 * p.a1_q3_mass * t59);
+    let t61 = p.a1_q2_mass * t57 + s_a1_q3 * p.a1_q3_mass * t58
+        + c_a1_q3 * p.a1_q3_mass * t59;
+    let t62 = t3 * p.platform_mass + (t3 * p.a2_q1_mass + c_a2_q2 * t53 - s_a2_q2 * t54)
+        + (t3 * p.a1_q1_mass + c_a1_q2 * t60 - s_a1_q2 * t61);
+    let t63 = p.a2_q1_mass * t48 + (s_a2_q2 * t53 + c_a2_q2 * t54);
+    let t64 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
+    let t65 = p.a2_q1_mass * t64 + (p.a2_q3_mass * t64 + p.a2_q2_mass * t64);
+    let t66 = p.a1_q1_mass * t55 + (s_a1_q2 * t60 + c_a1_q2 * t61);
+    let t67 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
+    let t68 = p.a1_q1_mass * t67 + (p.a1_q3_mass * t67 + p.a1_q2_mass * t67);
+    let t69 = t2 * p.platform_mass + (c_a2_q1 * t63 - s_a2_q1 * t65)
+        + (c_a1_q1 * t66 - s_a1_q1 * t68);
+    let t70 = s_pitch * t62 + c_pitch * t69;
+    let t71 = c_roll
+        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t65 + s_a2_q1 * t63)
+            + (c_a1_q1 * t68 + s_a1_q1 * t66))
+        - s_roll * (c_pitch * t62 - s_pitch * t69);
+    let t72 = c_yaw * t70 - s_yaw * t71;
+    let t73 = t23 * p.a2_q2_mass
+        + (c_a2_q3 * t25 * p.a2_q3_mass - s_a2_q3 * t24 * p.a2_q3_mass);
+    let t74 = t22 * p.a2_q2_mass + s_a2_q3 * t25 * p.a2_q3_mass
+        + c_a2_q3 * t24 * p.a2_q3_mass;
+    let t75 = t13 * p.a1_q2_mass
+        + (c_a1_q3 * t15 * p.a1_q3_mass - s_a1_q3 * t14 * p.a1_q3_mass);
+    let t76 = t12 * p.a1_q2_mass + s_a1_q3 * t15 * p.a1_q3_mass
+        + c_a1_q3 * t14 * p.a1_q3_mass;
+    let t77 = c_roll * c_pitch * p.platform_mass
+        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t73 - s_a2_q2 * t74)
+        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t75 - s_a1_q2 * t76);
+    let t78 = t20 * p.a2_q1_mass + (s_a2_q2 * t73 + c_a2_q2 * t74);
+    let t79 = t21 * p.a2_q1_mass + (t21 * p.a2_q3_mass + t21 * p.a2_q2_mass);
+    let t80 = t10 * p.a1_q1_mass + (s_a1_q2 * t75 + c_a1_q2 * t76);
+    let t81 = t11 * p.a1_q1_mass + (t11 * p.a1_q3_mass + t11 * p.a1_q2_mass);
+    let t82 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t78 - s_a2_q1 * t79)
+        + (c_a1_q1 * t80 - s_a1_q1 * t81);
+    let t83 = s_pitch * t77 + c_pitch * t82;
+    let t84 = s_roll * p.platform_mass + (c_a2_q1 * t79 + s_a2_q1 * t78)
+        + (c_a1_q1 * t81 + s_a1_q1 * t80);
+    let t85 = c_pitch * t77 - s_pitch * t82;
+    let t86 = c_roll * t84 - s_roll * t85;
+    let t87 = c_yaw * t83 - s_yaw * t86;
+    let t88 = c_yaw * t86 + s_yaw * t83;
+    let t89 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
+    let t90 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
+    let t91 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
+    let t92 = c_a2_q1 * t90 + s_a2_q1 * t91;
+    let t93 = t92 + t21 * p.a2_q2_origin_z;
+    let t94 = s_a2_q2 * t93 + c_a2_q2 * t89;
+    let t95 = t94 - t21 * p.a2_q2_com_x;
+    let t96 = c_a2_q2 * t93 - s_a2_q2 * t89;
+    let t97 = t94 - t21 * p.a2_q3_origin_x;
+    let t98 = (s_a2_q3 * t96 + c_a2_q3 * t97) - t21 * p.a2_q3_com_x;
+    let t99 = c_a2_q3 * t96 - s_a2_q3 * t97;
+    let t100 = c_a2_q3 * p.a2_q3_mass * t98 - s_a2_q3 * p.a2_q3_mass * t99;
+    let t101 = p.a2_q2_mass * t95 + t100;
+    let t102 = p.a2_q2_mass * t96 + s_a2_q3 * p.a2_q3_mass * t98
+        + c_a2_q3 * p.a2_q3_mass * t99;
+    let t103 = p.a2_q1_mass * t89 + c_a2_q2 * t101 - s_a2_q2 * t102;
+    let t104 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
+    let t105 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
+    let t106 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
+    let t107 = c_a1_q1 * t105 + s_a1_q1 * t106;
+    let t108 = t107 + t11 * p.a1_q2_origin_z;
+    let t109 = s_a1_q2 * t108 + c_a1_q2 * t104;
+    let t110 = t109 - t11 * p.a1_q2_com_x;
+    let t111 = c_a1_q2 * t108 - s_a1_q2 * t104;
+    let t112 = t109 - t11 * p.a1_q3_origin_x;
+    let t113 = (s_a1_q3 * t111 + c_a1_q3 * t112) - t11 * p.a1_q3_com_x;
+    let t114 = c_a1_q3 * t111 - s_a1_q3 * t112;
+    let t115 = c_a1_q3 * p.a1_q3_mass * t113 - s_a1_q3 * p.a1_q3_mass * t114;
+    let t116 = p.a1_q2_mass * t110 + t115;
+    let t117 = p.a1_q2_mass * t111 + s_a1_q3 * p.a1_q3_mass * t113
+        + c_a1_q3 * p.a1_q3_mass * t114;
+    let t118 = p.a1_q1_mass * t104 + c_a1_q2 * t116 - s_a1_q2 * t117;
+    let t119 = t103 + t118;
+    let t120 = t92 + t21 * p.a2_q1_com_z;
+    let t121 = s_a2_q2 * t101 + c_a2_q2 * t102;
+    let t122 = p.a2_q1_mass * t120 + t121;
+    let t123 = c_a2_q1 * t91 - s_a2_q1 * t90;
+    let t124 = t123 - t20 * p.a2_q1_com_z;
+    let t125 = t123 - t20 * p.a2_q2_origin_z;
+    let t126 = (t125 + t23 * p.a2_q3_origin_x) + t25 * p.a2_q3_com_x;
+    let t127 = t125 + t23 * p.a2_q2_com_x;
+    let t128 = p.a2_q3_mass * t126 + p.a2_q2_mass * t127;
+    let t129 = p.a2_q1_mass * t124 + t128;
+    let t130 = c_a2_q1 * t122 - s_a2_q1 * t129;
+    let t131 = t107 + t11 * p.a1_q1_com_z;
+    let t132 = s_a1_q2 * t116 + c_a1_q2 * t117;
+    let t133 = p.a1_q1_mass * t131 + t132;
+    let t134 = c_a1_q1 * t106 - s_a1_q1 * t105;
+    let t135 = t134 - t10 * p.a1_q1_com_z;
+    let t136 = t134 - t10 * p.a1_q2_origin_z;
+    let t137 = (t136 + t13 * p.a1_q3_origin_x) + t15 * p.a1_q3_com_x;
+    let t138 = t136 + t13 * p.a1_q2_com_x;
+    let t139 = p.a1_q3_mass * t137 + p.a1_q2_mass * t138;
+    let t140 = p.a1_q1_mass * t135 + t139;
+    let t141 = c_a1_q1 * t133 - s_a1_q1 * t140;
+    let t142 = t130 + t141;
+    let t143 = s_pitch * t119 + c_pitch * t142;
+    let t144 = c_a2_q1 * t129 + s_a2_q1 * t122;
+    let t145 = c_a1_q1 * t140 + s_a1_q1 * t133;
+    let t146 = t144 + t145;
+    let t147 = c_pitch * t119 - s_pitch * t142;
+    let t148 = c_roll * t146 - s_roll * t147;
+    let t149 = c_yaw * t143 - s_yaw * t148;
+    let t150 = c_yaw * t148 + s_yaw * t143;
+    let t151 = c_roll * t147 + s_roll * t146;
+    let t152 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t153 = t25 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t126;
+    let t154 = t23 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t127
+        + p.a2_q3_origin_x * p.a2_q3_mass * t126 + c_a2_q3 * t153;
+    let t155 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t156 = t15 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t137;
+    let t157 = t13 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t138
+        + p.a1_q3_origin_x * p.a1_q3_mass * t137 + c_a1_q3 * t156;
+    let t158 = t21 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t120
+        + p.a2_q2_origin_z * t121
+        + (t21 * p.a2_q2_inertia_yy
+            + (t21 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t98)
+            - p.a2_q2_mass * p.a2_q2_com_x * t95 - p.a2_q3_origin_x * t100);
+    let t159 = t20 * p.a2_q1_inertia_xx + s_a2_q2 * t154 + c_a2_q2 * s_a2_q3 * t153
+        - p.a2_q1_mass * p.a2_q1_com_z * t124 - p.a2_q2_origin_z * t128;
+    let t160 = t11 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t131
+        + p.a1_q2_origin_z * t132
+        + (t11 * p.a1_q2_inertia_yy
+            + (t11 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t113)
+            - p.a1_q2_mass * p.a1_q2_com_x * t110 - p.a1_q3_origin_x * t115);
+    let t161 = t10 * p.a1_q1_inertia_xx + s_a1_q2 * t157 + c_a1_q2 * s_a1_q3 * t156
+        - p.a1_q1_mass * p.a1_q1_com_z * t135 - p.a1_q2_origin_z * t139;
+    let t162 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t163 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t162;
+    let t164 = t163 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
+    let t165 = s_a2_q2 * t164 + c_pitch * p.a2_mount_y * c_a2_q2;
+    let t166 = t165 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
+    let t167 = c_a2_q2 * t164 - c_pitch * p.a2_mount_y * s_a2_q2;
+    let t168 = t165 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
+    let t169 = (s_a2_q3 * t167 + c_a2_q3 * t168) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
+    let t170 = c_a2_q3 * t167 - s_a2_q3 * t168;
+    let t171 = c_a2_q3 * p.a2_q3_mass * t169 - s_a2_q3 * p.a2_q3_mass * t170;
+    let t172 = p.a2_q2_mass * t166 + t171;
+    let t173 = p.a2_q2_mass * t167 + s_a2_q3 * p.a2_q3_mass * t169
+        + c_a2_q3 * p.a2_q3_mass * t170;
+    let t174 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t172 - s_a2_q2 * t173;
+    let t175 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t176 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t175;
+    let t177 = t176 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
+    let t178 = s_a1_q2 * t177 + c_pitch * p.a1_mount_y * c_a1_q2;
+    let t179 = t178 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
+    let t180 = c_a1_q2 * t177 - c_pitch * p.a1_mount_y * s_a1_q2;
+    let t181 = t178 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
+    let t182 = (s_a1_q3 * t180 + c_a1_q3 * t181) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
+    let t183 = c_a1_q3 * t180 - s_a1_q3 * t181;
+    let t184 = c_a1_q3 * p.a1_q3_mass * t182 - s_a1_q3 * p.a1_q3_mass * t183;
+    let t185 = p.a1_q2_mass * t179 + t184;
+    let t186 = p.a1_q2_mass * t180 + s_a1_q3 * p.a1_q3_mass * t182
+        + c_a1_q3 * p.a1_q3_mass * t183;
+    let t187 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t185 - s_a1_q2 * t186;
+    let t188 = t174 + t187;
+    let t189 = t163 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
+    let t190 = s_a2_q2 * t172 + c_a2_q2 * t173;
+    let t191 = p.a2_q1_mass * t189 + t190;
+    let t192 = c_a2_q1 * t162 + s_pitch * p.a2_mount_y * s_a2_q1;
+    let t193 = t192 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
+    let t194 = t192 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
+    let t195 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t196 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t195;
+    let t197 = (t194 + p.a2_q3_origin_x * t195) + p.a2_q3_com_x * t196;
+    let t198 = t194 + p.a2_q2_com_x * t195;
+    let t199 = p.a2_q3_mass * t197 + p.a2_q2_mass * t198;
+    let t200 = p.a2_q1_mass * t193 + t199;
+    let t201 = c_a2_q1 * t191 - s_a2_q1 * t200;
+    let t202 = t176 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
+    let t203 = s_a1_q2 * t185 + c_a1_q2 * t186;
+    let t204 = p.a1_q1_mass * t202 + t203;
+    let t205 = c_a1_q1 * t175 + s_pitch * p.a1_mount_y * s_a1_q1;
+    let t206 = t205 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
+    let t207 = t205 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
+    let t208 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t209 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t208;
+    let t210 = (t207 + p.a1_q3_origin_x * t208) + p.a1_q3_com_x * t209;
+    let t211 = t207 + p.a1_q2_com_x * t208;
+    let t212 = p.a1_q3_mass * t210 + p.a1_q2_mass * t211;
+    let t213 = p.a1_q1_mass * t206 + t212;
+    let t214 = c_a1_q1 * t204 - s_a1_q1 * t213;
+    let t215 = t201 + t214;
+    let t216 = s_pitch * t188 + c_pitch * t215;
+    let t217 = c_a2_q1 * t200 + s_a2_q1 * t191;
+    let t218 = c_a1_q1 * t213 + s_a1_q1 * t204;
+    let t219 = t217 + t218;
+    let t220 = c_pitch * t188 - s_pitch * t215;
+    let t221 = c_roll * t219 - s_roll * t220;
+    let t222 = c_yaw * t216 - s_yaw * t221;
+    let t223 = c_yaw * t221 + s_yaw * t216;
+    let t224 = c_roll * t220 + s_roll * t219;
+    let t225 = p.a2_q3_inertia_zz * t196 + p.a2_q3_mass * p.a2_q3_com_x * t197;
+    let t226 = p.a2_q2_inertia_zz * t195 + p.a2_q2_mass * p.a2_q2_com_x * t198
+        + p.a2_q3_origin_x * p.a2_q3_mass * t197 + c_a2_q3 * t225;
+    let t227 = p.a1_q3_inertia_zz * t209 + p.a1_q3_mass * p.a1_q3_com_x * t210;
+    let t228 = p.a1_q2_inertia_zz * t208 + p.a1_q2_mass * p.a1_q2_com_x * t211
+        + p.a1_q3_origin_x * p.a1_q3_mass * t210 + c_a1_q3 * t227;
+    let t229 = s_pitch * p.platform_inertia_zz
+        + (c_a2_q2 * t226 - s_a2_q2 * s_a2_q3 * t225) + p.a2_mount_x * t217
+        + (c_a1_q2 * t228 - s_a1_q2 * s_a1_q3 * t227) + p.a1_mount_x * t218
+        - p.a2_mount_y * t201 - p.a1_mount_y * t214;
+    let t230 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
+        + p.a2_q1_mass * p.a2_q1_com_z * t189 + p.a2_q2_origin_z * t190
         + (-c_pitch * s_a2_q1 * p.a2_q2_inertia_yy
             + (-c_pitch * s_a2_q1 * p.a2_q3_inertia_yy
-                - p.a2_q3_mass * p.a2_q3_com_x * t222)
-            - p.a2_q2_mass * p.a2_q2_com_x * t219 - p.a2_q3_origin_x * t224);
-    let t284 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t279
-        + c_a2_q2 * s_a2_q3 * t278 - p.a2_q1_mass * p.a2_q1_com_z * t246
-        - p.a2_q2_origin_z * t252;
-    let t285 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
-        + p.a1_q1_mass * p.a1_q1_com_z * t255 + p.a1_q2_origin_z * t256
+                - p.a2_q3_mass * p.a2_q3_com_x * t169)
+            - p.a2_q2_mass * p.a2_q2_com_x * t166 - p.a2_q3_origin_x * t171);
+    let t231 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t226
+        + c_a2_q2 * s_a2_q3 * t225 - p.a2_q1_mass * p.a2_q1_com_z * t193
+        - p.a2_q2_origin_z * t199;
+    let t232 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
+        + p.a1_q1_mass * p.a1_q1_com_z * t202 + p.a1_q2_origin_z * t203
         + (-c_pitch * s_a1_q1 * p.a1_q2_inertia_yy
             + (-c_pitch * s_a1_q1 * p.a1_q3_inertia_yy
-                - p.a1_q3_mass * p.a1_q3_com_x * t235)
-            - p.a1_q2_mass * p.a1_q2_com_x * t232 - p.a1_q3_origin_x * t237);
-    let t286 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t281
-        + c_a1_q2 * s_a1_q3 * t280 - p.a1_q1_mass * p.a1_q1_com_z * t259
-        - p.a1_q2_origin_z * t265;
-    let t287 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t284 + p.a2_mount_y * t227
-        + c_a1_q1 * t286 + p.a1_mount_y * t240 - s_a2_q1 * t283 - p.a2_mount_z * t270
-        - s_a1_q1 * t285 - p.a1_mount_z * t271;
-    let t288 = c_roll * c_pitch * t282
+                - p.a1_q3_mass * p.a1_q3_com_x * t182)
+            - p.a1_q2_mass * p.a1_q2_com_x * t179 - p.a1_q3_origin_x * t184);
+    let t233 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t228
+        + c_a1_q2 * s_a1_q3 * t227 - p.a1_q1_mass * p.a1_q1_com_z * t206
+        - p.a1_q2_origin_z * t212;
+    let t234 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t231 + p.a2_mount_y * t174
+        + c_a1_q1 * t233 + p.a1_mount_y * t187 - s_a2_q1 * t230 - p.a2_mount_z * t217
+        - s_a1_q1 * t232 - p.a1_mount_z * t218;
+    let t235 = c_roll * c_pitch * t229
         + s_roll
-            * (c_a2_q1 * t283 + s_a2_q1 * t284 + p.a2_mount_z * t254 + c_a1_q1 * t285
-                + s_a1_q1 * t286 + p.a1_mount_z * t267 - p.a2_mount_x * t227
-                - p.a1_mount_x * t240) - c_roll * s_pitch * t287;
-    let t289 = p.a2_mount_z * c_a2_q1;
-    let t290 = t289 + c_a2_q1 * p.a2_q2_origin_z;
-    let t291 = s_a2_q2 * t290 - p.a2_mount_x * c_a2_q2;
-    let t292 = t291 - c_a2_q1 * p.a2_q2_com_x;
-    let t293 = c_a2_q2 * t290 + p.a2_mount_x * s_a2_q2;
-    let t294 = t291 - c_a2_q1 * p.a2_q3_origin_x;
-    let t295 = (s_a2_q3 * t293 + c_a2_q3 * t294) - c_a2_q1 * p.a2_q3_com_x;
-    let t296 = c_a2_q3 * t293 - s_a2_q3 * t294;
-    let t297 = c_a2_q3 * p.a2_q3_mass * t295 - s_a2_q3 * p.a2_q3_mass * t296;
-    let t298 = p.a2_q2_mass * t292 + t297;
-    let t299 = p.a2_q2_mass * t293 + s_a2_q3 * p.a2_q3_mass * t295
-        + c_a2_q3 * p.a2_q3_mass * t296;
-    let t300 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t298 - s_a2_q2 * t299;
-    let t301 = p.a1_mount_z * c_a1_q1;
-    let t302 = t301 + c_a1_q1 * p.a1_q2_origin_z;
-    let t303 = s_a1_q2 * t302 - p.a1_mount_x * c_a1_q2;
-    let t304 = t303 - c_a1_q1 * p.a1_q2_com_x;
-    let t305 = c_a1_q2 * t302 + p.a1_mount_x * s_a1_q2;
-    let t306 = t303 - c_a1_q1 * p.a1_q3_origin_x;
-    let t307 = (s_a1_q3 * t305 + c_a1_q3 * t306) - c_a1_q1 * p.a1_q3_com_x;
-    let t308 = c_a1_q3 * t305 - s_a1_q3 * t306;
-    let t309 = c_a1_q3 * p.a1_q3_mass * t307 - s_a1_q3 * p.a1_q3_mass * t308;
-    let t310 = p.a1_q2_mass * t304 + t309;
-    let t311 = p.a1_q2_mass * t305 + s_a1_q3 * p.a1_q3_mass * t307
-        + c_a1_q3 * p.a1_q3_mass * t308;
-    let t312 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t310 - s_a1_q2 * t311;
-    let t313 = t300 + t312;
-    let t314 = t289 + c_a2_q1 * p.a2_q1_com_z;
-    let t315 = s_a2_q2 * t298 + c_a2_q2 * t299;
-    let t316 = p.a2_q1_mass * t314 + t315;
-    let t317 = p.a2_mount_z * s_a2_q1;
-    let t318 = -t317 - s_a2_q1 * p.a2_q1_com_z;
-    let t319 = -t317 - s_a2_q1 * p.a2_q2_origin_z;
-    let t320 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t321 = (t319 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t320;
-    let t322 = t319 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
-    let t323 = p.a2_q3_mass * t321 + p.a2_q2_mass * t322;
-    let t324 = p.a2_q1_mass * t318 + t323;
-    let t325 = c_a2_q1 * t316 - s_a2_q1 * t324;
-    let t326 = t301 + c_a1_q1 * p.a1_q1_com_z;
-    let t327 = s_a1_q2 * t310 + c_a1_q2 * t311;
-    let t328 = p.a1_q1_mass * t326 + t327;
-    let t329 = p.a1_mount_z * s_a1_q1;
-    let t330 = -t329 - s_a1_q1 * p.a1_q1_com_z;
-    let t331 = -t329 - s_a1_q1 * p.a1_q2_origin_z;
-    let t332 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t333 = (t331 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t332;
-    let t334 = t331 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
-    let t335 = p.a1_q3_mass * t333 + p.a1_q2_mass * t334;
-    let t336 = p.a1_q1_mass * t330 + t335;
-    let t337 = c_a1_q1 * t328 - s_a1_q1 * t336;
-    let t338 = t325 + t337;
-    let t339 = s_pitch * t313 + c_pitch * t338;
-    let t340 = c_a2_q1 * t324 + s_a2_q1 * t316;
-    let t341 = c_a1_q1 * t336 + s_a1_q1 * t328;
-    let t342 = t340 + t341;
-    let t343 = c_pitch * t313 - s_pitch * t338;
-    let t344 = c_roll * t342 - s_roll * t343;
-    let t345 = c_yaw * t339 - s_yaw * t344;
-    let t346 = c_yaw * t344 + s_yaw * t339;
-    let t347 = c_roll * t343 + s_roll * t342;
-    let t348 = p.a2_q3_inertia_zz * t320 + p.a2_q3_mass * p.a2_q3_com_x * t321;
-    let t349 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
-        + p.a2_q2_mass * p.a2_q2_com_x * t322 + p.a2_q3_origin_x * p.a2_q3_mass * t321
-        + c_a2_q3 * t348;
-    let t350 = p.a1_q3_inertia_zz * t332 + p.a1_q3_mass * p.a1_q3_com_x * t333;
-    let t351 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
-        + p.a1_q2_mass * p.a1_q2_com_x * t334 + p.a1_q3_origin_x * p.a1_q3_mass * t333
-        + c_a1_q3 * t350;
-    let t352 = (c_a2_q2 * t349 - s_a2_q2 * s_a2_q3 * t348) + p.a2_mount_x * t340
-        + (c_a1_q2 * t351 - s_a1_q2 * s_a1_q3 * t350) + p.a1_mount_x * t341
-        - p.a2_mount_y * t325 - p.a1_mount_y * t337;
-    let t353 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t314
-        + p.a2_q2_origin_z * t315
+            * (c_a2_q1 * t230 + s_a2_q1 * t231 + p.a2_mount_z * t201 + c_a1_q1 * t232
+                + s_a1_q1 * t233 + p.a1_mount_z * t214 - p.a2_mount_x * t174
+                - p.a1_mount_x * t187) - c_roll * s_pitch * t234;
+    let t236 = p.a2_mount_z * c_a2_q1;
+    let t237 = t236 + c_a2_q1 * p.a2_q2_origin_z;
+    let t238 = s_a2_q2 * t237 - p.a2_mount_x * c_a2_q2;
+    let t239 = t238 - c_a2_q1 * p.a2_q2_com_x;
+    let t240 = c_a2_q2 * t237 + p.a2_mount_x * s_a2_q2;
+    let t241 = t238 - c_a2_q1 * p.a2_q3_origin_x;
+    let t242 = (s_a2_q3 * t240 + c_a2_q3 * t241) - c_a2_q1 * p.a2_q3_com_x;
+    let t243 = c_a2_q3 * t240 - s_a2_q3 * t241;
+    let t244 = c_a2_q3 * p.a2_q3_mass * t242 - s_a2_q3 * p.a2_q3_mass * t243;
+    let t245 = p.a2_q2_mass * t239 + t244;
+    let t246 = p.a2_q2_mass * t240 + s_a2_q3 * p.a2_q3_mass * t242
+        + c_a2_q3 * p.a2_q3_mass * t243;
+    let t247 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t245 - s_a2_q2 * t246;
+    let t248 = p.a1_mount_z * c_a1_q1;
+    let t249 = t248 + c_a1_q1 * p.a1_q2_origin_z;
+    let t250 = s_a1_q2 * t249 - p.a1_mount_x * c_a1_q2;
+    let t251 = t250 - c_a1_q1 * p.a1_q2_com_x;
+    let t252 = c_a1_q2 * t249 + p.a1_mount_x * s_a1_q2;
+    let t253 = t250 - c_a1_q1 * p.a1_q3_origin_x;
+    let t254 = (s_a1_q3 * t252 + c_a1_q3 * t253) - c_a1_q1 * p.a1_q3_com_x;
+    let t255 = c_a1_q3 * t252 - s_a1_q3 * t253;
+    let t256 = c_a1_q3 * p.a1_q3_mass * t254 - s_a1_q3 * p.a1_q3_mass * t255;
+    let t257 = p.a1_q2_mass * t251 + t256;
+    let t258 = p.a1_q2_mass * t252 + s_a1_q3 * p.a1_q3_mass * t254
+        + c_a1_q3 * p.a1_q3_mass * t255;
+    let t259 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t257 - s_a1_q2 * t258;
+    let t260 = t247 + t259;
+    let t261 = t236 + c_a2_q1 * p.a2_q1_com_z;
+    let t262 = s_a2_q2 * t245 + c_a2_q2 * t246;
+    let t263 = p.a2_q1_mass * t261 + t262;
+    let t264 = p.a2_mount_z * s_a2_q1;
+    let t265 = -t264 - s_a2_q1 * p.a2_q1_com_z;
+    let t266 = -t264 - s_a2_q1 * p.a2_q2_origin_z;
+    let t267 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t268 = (t266 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t267;
+    let t269 = t266 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
+    let t270 = p.a2_q3_mass * t268 + p.a2_q2_mass * t269;
+    let t271 = p.a2_q1_mass * t265 + t270;
+    let t272 = c_a2_q1 * t263 - s_a2_q1 * t271;
+    let t273 = t248 + c_a1_q1 * p.a1_q1_com_z;
+    let t274 = s_a1_q2 * t257 + c_a1_q2 * t258;
+    let t275 = p.a1_q1_mass * t273 + t274;
+    let t276 = p.a1_mount_z * s_a1_q1;
+    let t277 = -t276 - s_a1_q1 * p.a1_q1_com_z;
+    let t278 = -t276 - s_a1_q1 * p.a1_q2_origin_z;
+    let t279 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t280 = (t278 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t279;
+    let t281 = t278 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
+    let t282 = p.a1_q3_mass * t280 + p.a1_q2_mass * t281;
+    let t283 = p.a1_q1_mass * t277 + t282;
+    let t284 = c_a1_q1 * t275 - s_a1_q1 * t283;
+    let t285 = t272 + t284;
+    let t286 = s_pitch * t260 + c_pitch * t285;
+    let t287 = c_a2_q1 * t271 + s_a2_q1 * t263;
+    let t288 = c_a1_q1 * t283 + s_a1_q1 * t275;
+    let t289 = t287 + t288;
+    let t290 = c_pitch * t260 - s_pitch * t285;
+    let t291 = c_roll * t289 - s_roll * t290;
+    let t292 = c_yaw * t286 - s_yaw * t291;
+    let t293 = c_yaw * t291 + s_yaw * t286;
+    let t294 = c_roll * t290 + s_roll * t289;
+    let t295 = p.a2_q3_inertia_zz * t267 + p.a2_q3_mass * p.a2_q3_com_x * t268;
+    let t296 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
+        + p.a2_q2_mass * p.a2_q2_com_x * t269 + p.a2_q3_origin_x * p.a2_q3_mass * t268
+        + c_a2_q3 * t295;
+    let t297 = p.a1_q3_inertia_zz * t279 + p.a1_q3_mass * p.a1_q3_com_x * t280;
+    let t298 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
+        + p.a1_q2_mass * p.a1_q2_com_x * t281 + p.a1_q3_origin_x * p.a1_q3_mass * t280
+        + c_a1_q3 * t297;
+    let t299 = (c_a2_q2 * t296 - s_a2_q2 * s_a2_q3 * t295) + p.a2_mount_x * t287
+        + (c_a1_q2 * t298 - s_a1_q2 * s_a1_q3 * t297) + p.a1_mount_x * t288
+        - p.a2_mount_y * t272 - p.a1_mount_y * t284;
+    let t300 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t261
+        + p.a2_q2_origin_z * t262
         + (c_a2_q1 * p.a2_q2_inertia_yy
-            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t295)
-            - p.a2_q2_mass * p.a2_q2_com_x * t292 - p.a2_q3_origin_x * t297);
-    let t354 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t349 + c_a2_q2 * s_a2_q3 * t348
-        - p.a2_q1_mass * p.a2_q1_com_z * t318 - p.a2_q2_origin_z * t323;
-    let t355 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t326
-        + p.a1_q2_origin_z * t327
+            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t242)
+            - p.a2_q2_mass * p.a2_q2_com_x * t239 - p.a2_q3_origin_x * t244);
+    let t301 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t296 + c_a2_q2 * s_a2_q3 * t295
+        - p.a2_q1_mass * p.a2_q1_com_z * t265 - p.a2_q2_origin_z * t270;
+    let t302 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t273
+        + p.a1_q2_origin_z * t274
         + (c_a1_q1 * p.a1_q2_inertia_yy
-            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t307)
-            - p.a1_q2_mass * p.a1_q2_com_x * t304 - p.a1_q3_origin_x * t309);
-    let t356 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t351 + c_a1_q2 * s_a1_q3 * t350
-        - p.a1_q1_mass * p.a1_q1_com_z * t330 - p.a1_q2_origin_z * t335;
-    let t357 = p.platform_inertia_yy + c_a2_q1 * t353 + s_a2_q1 * t354
-        + p.a2_mount_z * t325 + c_a1_q1 * t355 + s_a1_q1 * t356 + p.a1_mount_z * t337
-        - p.a2_mount_x * t300 - p.a1_mount_x * t312;
-    let t358 = c_a2_q1 * t354 + p.a2_mount_y * t300 + c_a1_q1 * t356
-        + p.a1_mount_y * t312 - s_a2_q1 * t353 - p.a2_mount_z * t340 - s_a1_q1 * t355
-        - p.a1_mount_z * t341;
-    let t359 = c_roll * c_pitch * t352 + s_roll * t357 - c_roll * s_pitch * t358;
-    let t360 = s_pitch * t352 + c_pitch * t358;
-    let t361 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t362 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t361;
-    let t363 = p.a1_q3_mass * t362 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
-    let t364 = c_pitch * s_a1_q1 * t363;
-    let t365 = s_pitch * s_a1_q1 * t363;
-    let t366 = c_roll * c_a1_q1 * t363 - s_roll * t365;
-    let t367 = -c_yaw * t364 - s_yaw * t366;
-    let t368 = c_yaw * t366 - s_yaw * t364;
-    let t369 = c_roll * t365 + s_roll * c_a1_q1 * t363;
-    let t370 = p.a1_q3_inertia_zz * t361 + p.a1_q3_mass * p.a1_q3_com_x * t362;
-    let t371 = c_a1_q2 * p.a1_q2_inertia_zz
+            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t254)
+            - p.a1_q2_mass * p.a1_q2_com_x * t251 - p.a1_q3_origin_x * t256);
+    let t303 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t298 + c_a1_q2 * s_a1_q3 * t297
+        - p.a1_q1_mass * p.a1_q1_com_z * t277 - p.a1_q2_origin_z * t282;
+    let t304 = p.platform_inertia_yy + c_a2_q1 * t300 + s_a2_q1 * t301
+        + p.a2_mount_z * t272 + c_a1_q1 * t302 + s_a1_q1 * t303 + p.a1_mount_z * t284
+        - p.a2_mount_x * t247 - p.a1_mount_x * t259;
+    let t305 = c_a2_q1 * t301 + p.a2_mount_y * t247 + c_a1_q1 * t303
+        + p.a1_mount_y * t259 - s_a2_q1 * t300 - p.a2_mount_z * t287 - s_a1_q1 * t302
+        - p.a1_mount_z * t288;
+    let t306 = c_roll * c_pitch * t299 + s_roll * t304 - c_roll * s_pitch * t305;
+    let t307 = s_pitch * t299 + c_pitch * t305;
+    let t308 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t309 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t308;
+    let t310 = p.a1_q3_mass * t309 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
+    let t311 = c_pitch * s_a1_q1 * t310;
+    let t312 = s_pitch * s_a1_q1 * t310;
+    let t313 = c_roll * c_a1_q1 * t310 - s_roll * t312;
+    let t314 = -c_yaw * t311 - s_yaw * t313;
+    let t315 = c_yaw * t313 - s_yaw * t311;
+    let t316 = c_roll * t312 + s_roll * c_a1_q1 * t310;
+    let t317 = p.a1_q3_inertia_zz * t308 + p.a1_q3_mass * p.a1_q3_com_x * t309;
+    let t318 = c_a1_q2 * p.a1_q2_inertia_zz
         + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + p.a1_q3_origin_x * p.a1_q3_mass * t362 + c_a1_q3 * t370;
-    let t372 = c_a1_q2 * t371 - s_a1_q2 * s_a1_q3 * t370;
-    let t373 = t372 + p.a1_mount_x * c_a1_q1 * t363 + p.a1_mount_y * s_a1_q1 * t363;
-    let t374 = s_a1_q2 * t371 + c_a1_q2 * s_a1_q3 * t370 - p.a1_q2_origin_z * t363;
-    let t375 = s_a1_q1 * t374 - p.a1_mount_z * s_a1_q1 * t363;
-    let t376 = c_a1_q1 * t374 - p.a1_mount_z * c_a1_q1 * t363;
-    let t377 = c_roll * c_pitch * t373 + s_roll * t375 - c_roll * s_pitch * t376;
-    let t378 = s_pitch * t373 + c_pitch * t376;
-    let t379 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
-    let t380 = c_a1_q3 * p.a1_q3_mass * t379
+        + p.a1_q3_origin_x * p.a1_q3_mass * t309 + c_a1_q3 * t317;
+    let t319 = c_a1_q2 * t318 - s_a1_q2 * s_a1_q3 * t317;
+    let t320 = t319 + p.a1_mount_x * c_a1_q1 * t310 + p.a1_mount_y * s_a1_q1 * t310;
+    let t321 = s_a1_q2 * t318 + c_a1_q2 * s_a1_q3 * t317 - p.a1_q2_origin_z * t310;
+    let t322 = s_a1_q1 * t321 - p.a1_mount_z * s_a1_q1 * t310;
+    let t323 = c_a1_q1 * t321 - p.a1_mount_z * c_a1_q1 * t310;
+    let t324 = c_roll * c_pitch * t320 + s_roll * t322 - c_roll * s_pitch * t323;
+    let t325 = s_pitch * t320 + c_pitch * t323;
+    let t326 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
+    let t327 = c_a1_q3 * p.a1_q3_mass * t326
         - p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t381 = -t208 + t380;
-    let t382 = s_a1_q3 * p.a1_q3_mass * t379
+    let t328 = -t155 + t327;
+    let t329 = s_a1_q3 * p.a1_q3_mass * t326
         + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t383 = c_a1_q2 * t381 - s_a1_q2 * t382;
-    let t384 = s_a1_q2 * t381 + c_a1_q2 * t382;
-    let t385 = s_pitch * t383 + c_pitch * c_a1_q1 * t384;
-    let t386 = c_pitch * t383 - s_pitch * c_a1_q1 * t384;
-    let t387 = c_roll * s_a1_q1 * t384 - s_roll * t386;
-    let t388 = c_yaw * t385 - s_yaw * t387;
-    let t389 = c_yaw * t387 + s_yaw * t385;
-    let t390 = c_roll * t386 + s_roll * s_a1_q1 * t384;
-    let t391 = p.a1_mount_x * s_a1_q1 * t384 - p.a1_mount_y * c_a1_q1 * t384;
-    let t392 = p.a1_q2_inertia_yy
-        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t379)
-        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t380;
-    let t393 = p.a1_q2_origin_z * t384 + t392;
-    let t394 = c_a1_q1 * t393 + p.a1_mount_z * c_a1_q1 * t384 - p.a1_mount_x * t383;
-    let t395 = p.a1_mount_y * t383 - s_a1_q1 * t393 - p.a1_mount_z * s_a1_q1 * t384;
-    let t396 = c_roll * c_pitch * t391 + s_roll * t394 - c_roll * s_pitch * t395;
-    let t397 = s_pitch * t391 + c_pitch * t395;
-    let t398 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t399 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t400 = s_a1_q2 * t399;
-    let t401 = -c_a1_q2 * t398 + t400;
-    let t402 = c_a1_q2 * t399;
-    let t403 = -s_a1_q2 * t398 - t402;
-    let t404 = s_pitch * t401 + c_pitch * c_a1_q1 * t403;
-    let t405 = c_pitch * t401 - s_pitch * c_a1_q1 * t403;
-    let t406 = c_roll * s_a1_q1 * t403 - s_roll * t405;
-    let t407 = c_yaw * t404 - s_yaw * t406;
-    let t408 = c_yaw * t406 + s_yaw * t404;
-    let t409 = c_roll * t405 + s_roll * s_a1_q1 * t403;
-    let t410 = p.a1_mount_x * s_a1_q1 * t403 - p.a1_mount_y * c_a1_q1 * t403;
-    let t411 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t412 = t411 + p.a1_q3_origin_x * t398;
-    let t413 = p.a1_q2_origin_z * t403 + t412;
-    let t414 = c_a1_q1 * t413 + p.a1_mount_z * c_a1_q1 * t403 - p.a1_mount_x * t401;
-    let t415 = p.a1_mount_y * t401 - s_a1_q1 * t413 - p.a1_mount_z * s_a1_q1 * t403;
-    let t416 = c_roll * c_pitch * t410 + s_roll * t414 - c_roll * s_pitch * t415;
-    let t417 = s_pitch * t410 + c_pitch * t415;
-    let t418 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t419 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t418;
-    let t420 = p.a2_q3_mass * t419 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
-    let t421 = c_pitch * s_a2_q1 * t420;
-    let t422 = s_pitch * s_a2_q1 * t420;
-    let t423 = c_roll * c_a2_q1 * t420 - s_roll * t422;
-    let t424 = -c_yaw * t421 - s_yaw * t423;
-    let t425 = c_yaw * t423 - s_yaw * t421;
-    let t426 = c_roll * t422 + s_roll * c_a2_q1 * t420;
-    let t427 = p.a2_q3_inertia_zz * t418 + p.a2_q3_mass * p.a2_q3_com_x * t419;
-    let t428 = c_a2_q2 * p.a2_q2_inertia_zz
+    let t330 = c_a1_q2 * t328 - s_a1_q2 * t329;
+    let t331 = s_a1_q2 * t328 + c_a1_q2 * t329;
+    let t332 = s_pitch * t330 + c_pitch * c_a1_q1 * t331;
+    let t333 = c_pitch * t330 - s_pitch * c_a1_q1 * t331;
+    let t334 = c_roll * s_a1_q1 * t331 - s_roll * t333;
+    let t335 = c_yaw * t332 - s_yaw * t334;
+    let t336 = c_yaw * t334 + s_yaw * t332;
+    let t337 = c_roll * t333 + s_roll * s_a1_q1 * t331;
+    let t338 = p.a1_mount_x * s_a1_q1 * t331 - p.a1_mount_y * c_a1_q1 * t331;
+    let t339 = p.a1_q2_inertia_yy
+        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t326)
+        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t327;
+    let t340 = p.a1_q2_origin_z * t331 + t339;
+    let t341 = c_a1_q1 * t340 + p.a1_mount_z * c_a1_q1 * t331 - p.a1_mount_x * t330;
+    let t342 = p.a1_mount_y * t330 - s_a1_q1 * t340 - p.a1_mount_z * s_a1_q1 * t331;
+    let t343 = c_roll * c_pitch * t338 + s_roll * t341 - c_roll * s_pitch * t342;
+    let t344 = s_pitch * t338 + c_pitch * t342;
+    let t345 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t346 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t347 = s_a1_q2 * t346;
+    let t348 = -c_a1_q2 * t345 + t347;
+    let t349 = c_a1_q2 * t346;
+    let t350 = -s_a1_q2 * t345 - t349;
+    let t351 = s_pitch * t348 + c_pitch * c_a1_q1 * t350;
+    let t352 = c_pitch * t348 - s_pitch * c_a1_q1 * t350;
+    let t353 = c_roll * s_a1_q1 * t350 - s_roll * t352;
+    let t354 = c_yaw * t351 - s_yaw * t353;
+    let t355 = c_yaw * t353 + s_yaw * t351;
+    let t356 = c_roll * t352 + s_roll * s_a1_q1 * t350;
+    let t357 = p.a1_mount_x * s_a1_q1 * t350 - p.a1_mount_y * c_a1_q1 * t350;
+    let t358 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t359 = t358 + p.a1_q3_origin_x * t345;
+    let t360 = p.a1_q2_origin_z * t350 + t359;
+    let t361 = c_a1_q1 * t360 + p.a1_mount_z * c_a1_q1 * t350 - p.a1_mount_x * t348;
+    let t362 = p.a1_mount_y * t348 - s_a1_q1 * t360 - p.a1_mount_z * s_a1_q1 * t350;
+    let t363 = c_roll * c_pitch * t357 + s_roll * t361 - c_roll * s_pitch * t362;
+    let t364 = s_pitch * t357 + c_pitch * t362;
+    let t365 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t366 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t365;
+    let t367 = p.a2_q3_mass * t366 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
+    let t368 = c_pitch * s_a2_q1 * t367;
+    let t369 = s_pitch * s_a2_q1 * t367;
+    let t370 = c_roll * c_a2_q1 * t367 - s_roll * t369;
+    let t371 = -c_yaw * t368 - s_yaw * t370;
+    let t372 = c_yaw * t370 - s_yaw * t368;
+    let t373 = c_roll * t369 + s_roll * c_a2_q1 * t367;
+    let t374 = p.a2_q3_inertia_zz * t365 + p.a2_q3_mass * p.a2_q3_com_x * t366;
+    let t375 = c_a2_q2 * p.a2_q2_inertia_zz
         + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + p.a2_q3_origin_x * p.a2_q3_mass * t419 + c_a2_q3 * t427;
-    let t429 = c_a2_q2 * t428 - s_a2_q2 * s_a2_q3 * t427;
-    let t430 = t429 + p.a2_mount_x * c_a2_q1 * t420 + p.a2_mount_y * s_a2_q1 * t420;
-    let t431 = s_a2_q2 * t428 + c_a2_q2 * s_a2_q3 * t427 - p.a2_q2_origin_z * t420;
-    let t432 = s_a2_q1 * t431 - p.a2_mount_z * s_a2_q1 * t420;
-    let t433 = c_a2_q1 * t431 - p.a2_mount_z * c_a2_q1 * t420;
-    let t434 = c_roll * c_pitch * t430 + s_roll * t432 - c_roll * s_pitch * t433;
-    let t435 = s_pitch * t430 + c_pitch * t433;
-    let t436 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
-    let t437 = c_a2_q3 * p.a2_q3_mass * t436
+        + p.a2_q3_origin_x * p.a2_q3_mass * t366 + c_a2_q3 * t374;
+    let t376 = c_a2_q2 * t375 - s_a2_q2 * s_a2_q3 * t374;
+    let t377 = t376 + p.a2_mount_x * c_a2_q1 * t367 + p.a2_mount_y * s_a2_q1 * t367;
+    let t378 = s_a2_q2 * t375 + c_a2_q2 * s_a2_q3 * t374 - p.a2_q2_origin_z * t367;
+    let t379 = s_a2_q1 * t378 - p.a2_mount_z * s_a2_q1 * t367;
+    let t380 = c_a2_q1 * t378 - p.a2_mount_z * c_a2_q1 * t367;
+    let t381 = c_roll * c_pitch * t377 + s_roll * t379 - c_roll * s_pitch * t380;
+    let t382 = s_pitch * t377 + c_pitch * t380;
+    let t383 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
+    let t384 = c_a2_q3 * p.a2_q3_mass * t383
         - p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t438 = -t205 + t437;
-    let t439 = s_a2_q3 * p.a2_q3_mass * t436
+    let t385 = -t152 + t384;
+    let t386 = s_a2_q3 * p.a2_q3_mass * t383
         + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t440 = c_a2_q2 * t438 - s_a2_q2 * t439;
-    let t441 = s_a2_q2 * t438 + c_a2_q2 * t439;
-    let t442 = s_pitch * t440 + c_pitch * c_a2_q1 * t441;
-    let t443 = c_pitch * t440 - s_pitch * c_a2_q1 * t441;
-    let t444 = c_roll * s_a2_q1 * t441 - s_roll * t443;
-    let t445 = c_yaw * t442 - s_yaw * t444;
-    let t446 = c_yaw * t444 + s_yaw * t442;
-    let t447 = c_roll * t443 + s_roll * s_a2_q1 * t441;
-    let t448 = p.a2_mount_x * s_a2_q1 * t441 - p.a2_mount_y * c_a2_q1 * t441;
-    let t449 = p.a2_q2_inertia_yy
-        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t436)
-        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t437;
-    let t450 = p.a2_q2_origin_z * t441 + t449;
-    let t451 = c_a2_q1 * t450 + p.a2_mount_z * c_a2_q1 * t441 - p.a2_mount_x * t440;
-    let t452 = p.a2_mount_y * t440 - s_a2_q1 * t450 - p.a2_mount_z * s_a2_q1 * t441;
-    let t453 = c_roll * c_pitch * t448 + s_roll * t451 - c_roll * s_pitch * t452;
-    let t454 = s_pitch * t448 + c_pitch * t452;
-    let t455 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t456 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t457 = s_a2_q2 * t456;
-    let t458 = -c_a2_q2 * t455 + t457;
-    let t459 = c_a2_q2 * t456;
-    let t460 = -s_a2_q2 * t455 - t459;
-    let t461 = s_pitch * t458 + c_pitch * c_a2_q1 * t460;
-    let t462 = c_pitch * t458 - s_pitch * c_a2_q1 * t460;
-    let t463 = c_roll * s_a2_q1 * t460 - s_roll * t462;
-    let t464 = c_yaw * t461 - s_yaw * t463;
-    let t465 = c_yaw * t463 + s_yaw * t461;
-    let t466 = c_roll * t462 + s_roll * s_a2_q1 * t460;
-    let t467 = p.a2_mount_x * s_a2_q1 * t460 - p.a2_mount_y * c_a2_q1 * t460;
-    let t468 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t469 = t468 + p.a2_q3_origin_x * t455;
-    let t470 = p.a2_q2_origin_z * t460 + t469;
-    let t471 = c_a2_q1 * t470 + p.a2_mount_z * c_a2_q1 * t460 - p.a2_mount_x * t458;
-    let t472 = p.a2_mount_y * t458 - s_a2_q1 * t470 - p.a2_mount_z * s_a2_q1 * t460;
-    let t473 = c_roll * c_pitch * t467 + s_roll * t471 - c_roll * s_pitch * t472;
-    let t474 = s_pitch * t467 + c_pitch * t472;
-    let t475 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t476 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t477 = -z_dot * roll_dot * s_roll - (s_roll * t476 + t1 * roll_dot * c_roll);
-    let t478 = (s_pitch * t475 + t0 * pitch_dot * c_pitch)
-        + (c_pitch * t477 - t2 * pitch_dot * s_pitch);
-    let t479 = -roll_dot * pitch_dot * s_pitch
-        - (yaw_dot * c_roll * pitch_dot * c_pitch
-            - yaw_dot * roll_dot * s_roll * s_pitch);
-    let t480 = yaw_dot * roll_dot * c_roll;
-    let t481 = t478 + (p.a2_mount_y * t479 - p.a2_mount_x * t480);
-    let t482 = (c_pitch * t475 - t0 * pitch_dot * s_pitch)
-        - (s_pitch * t477 + t2 * pitch_dot * c_pitch);
-    let t483 = roll_dot * pitch_dot * c_pitch
-        + (-yaw_dot * roll_dot * s_roll * c_pitch
-            - yaw_dot * c_roll * pitch_dot * s_pitch);
-    let t484 = t482 + (p.a2_mount_z * t480 - p.a2_mount_y * t483);
-    let t485 = (c_roll * t476 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
-    let t486 = t485 + (p.a2_mount_x * t483 - p.a2_mount_z * t479);
-    let t487 = (c_a2_q1 * t484 - t20 * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t486 + t21 * a2_q1_dot * c_a2_q1);
-    let t488 = (c_a2_q1 * t480 - w_platform_y * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t479 + w_platform_x * a2_q1_dot * c_a2_q1);
-    let t489 = t487 + p.a2_q2_origin_z * t488;
-    let t490 = (a2_q2_dot * c_a2_q2 * t25 + s_a2_q2 * t489)
-        + (c_a2_q2 * t481 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t491 = t490 - p.a2_q2_com_x * t488;
-    let t492 = (c_a2_q2 * t489 - a2_q2_dot * s_a2_q2 * t25)
-        - (s_a2_q2 * t481 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
-    let t493 = t490 - p.a2_q3_origin_x * t488;
-    let t494 = ((s_a2_q3 * t492 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
-        + (c_a2_q3 * t493 - a2_q3_dot * s_a2_q3 * t28)) - p.a2_q3_com_x * t488;
-    let t495 = (c_a2_q3 * t492 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
-        - (a2_q3_dot * c_a2_q3 * t28 + s_a2_q3 * t493);
-    let t496 = (c_a2_q3 * p.a2_q3_mass * t494 - a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t42)
-        - (a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass
-            + s_a2_q3 * p.a2_q3_mass * t495);
-    let t497 = p.a2_q2_mass * t491 + t496;
-    let t498 = p.a2_q2_mass * t492
-        + (a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t42 + s_a2_q3 * p.a2_q3_mass * t494)
-        + (c_a2_q3 * p.a2_q3_mass * t495
-            - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass);
-    let t499 = p.a2_q1_mass * t481 + (c_a2_q2 * t497 - a2_q2_dot * s_a2_q2 * t45)
-        - (a2_q2_dot * c_a2_q2 * t46 + s_a2_q2 * t498);
-    let t500 = t478 + (p.a1_mount_y * t479 - p.a1_mount_x * t480);
-    let t501 = t482 + (p.a1_mount_z * t480 - p.a1_mount_y * t483);
-    let t502 = t485 + (p.a1_mount_x * t483 - p.a1_mount_z * t479);
-    let t503 = (c_a1_q1 * t501 - t9 * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t502 + t10 * a1_q1_dot * c_a1_q1);
-    let t504 = (c_a1_q1 * t480 - w_platform_y * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t479 + w_platform_x * a1_q1_dot * c_a1_q1);
-    let t505 = t503 + p.a1_q2_origin_z * t504;
-    let t506 = (a1_q2_dot * c_a1_q2 * t14 + s_a1_q2 * t505)
-        + (c_a1_q2 * t500 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t507 = t506 - p.a1_q2_com_x * t504;
-    let t508 = (c_a1_q2 * t505 - a1_q2_dot * s_a1_q2 * t14)
-        - (s_a1_q2 * t500 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
-    let t509 = t506 - p.a1_q3_origin_x * t504;
-    let t510 = ((s_a1_q3 * t508 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
-        + (c_a1_q3 * t509 - a1_q3_dot * s_a1_q3 * t17)) - p.a1_q3_com_x * t504;
-    let t511 = (c_a1_q3 * t508 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
-        - (a1_q3_dot * c_a1_q3 * t17 + s_a1_q3 * t509);
-    let t512 = (c_a1_q3 * p.a1_q3_mass * t510 - a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t36)
-        - (a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass
-            + s_a1_q3 * p.a1_q3_mass * t511);
-    let t513 = p.a1_q2_mass * t507 + t512;
-    let t514 = p.a1_q2_mass * t508
-        + (a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t36 + s_a1_q3 * p.a1_q3_mass * t510)
-        + (c_a1_q3 * p.a1_q3_mass * t511
-            - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass);
-    let t515 = p.a1_q1_mass * t500 + (c_a1_q2 * t513 - a1_q2_dot * s_a1_q2 * t59)
-        - (a1_q2_dot * c_a1_q2 * t60 + s_a1_q2 * t514);
-    let t516 = p.platform_mass * t478 + t499 + t515;
-    let t517 = t487 + p.a2_q1_com_z * t488;
-    let t518 = (a2_q2_dot * c_a2_q2 * t45 + s_a2_q2 * t497)
-        + (c_a2_q2 * t498 - a2_q2_dot * s_a2_q2 * t46);
-    let t519 = p.a2_q1_mass * t517 + t518;
-    let t520 = (c_a2_q1 * t486 - t21 * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t484 + t20 * a2_q1_dot * c_a2_q1);
-    let t521 = (c_a2_q1 * t479 - w_platform_x * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t480 + w_platform_y * a2_q1_dot * c_a2_q1);
-    let t522 = t520 - p.a2_q1_com_z * t521;
-    let t523 = t520 - p.a2_q2_origin_z * t521;
-    let t524 = (s_a2_q2 * t521 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
-        + (c_a2_q2 * t483 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t525 = (s_a2_q3
-        * ((c_a2_q2 * t521 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
-            - (s_a2_q2 * t483 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
-        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
-        + (c_a2_q3 * t524 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
-    let t526 = (t523 + p.a2_q3_origin_x * t524) + p.a2_q3_com_x * t525;
-    let t527 = t523 + p.a2_q2_com_x * t524;
-    let t528 = p.a2_q3_mass * t526 + p.a2_q2_mass * t527;
-    let t529 = p.a2_q1_mass * t522 + t528;
-    let t530 = (c_a2_q1 * t519 - a2_q1_dot * s_a2_q1 * t51)
-        - (a2_q1_dot * c_a2_q1 * t50 + s_a2_q1 * t529);
-    let t531 = t503 + p.a1_q1_com_z * t504;
-    let t532 = (a1_q2_dot * c_a1_q2 * t59 + s_a1_q2 * t513)
-        + (c_a1_q2 * t514 - a1_q2_dot * s_a1_q2 * t60);
-    let t533 = p.a1_q1_mass * t531 + t532;
-    let t534 = (c_a1_q1 * t502 - t10 * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t501 + t9 * a1_q1_dot * c_a1_q1);
-    let t535 = (c_a1_q1 * t479 - w_platform_x * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t480 + w_platform_y * a1_q1_dot * c_a1_q1);
-    let t536 = t534 - p.a1_q1_com_z * t535;
-    let t537 = t534 - p.a1_q2_origin_z * t535;
-    let t538 = (s_a1_q2 * t535 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
-        + (c_a1_q2 * t483 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t539 = (s_a1_q3
-        * ((c_a1_q2 * t535 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
-            - (s_a1_q2 * t483 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
-        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
-        + (c_a1_q3 * t538 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
-    let t540 = (t537 + p.a1_q3_origin_x * t538) + p.a1_q3_com_x * t539;
-    let t541 = t537 + p.a1_q2_com_x * t538;
-    let t542 = p.a1_q3_mass * t540 + p.a1_q2_mass * t541;
-    let t543 = p.a1_q1_mass * t536 + t542;
-    let t544 = (c_a1_q1 * t533 - a1_q1_dot * s_a1_q1 * t65)
-        - (a1_q1_dot * c_a1_q1 * t64 + s_a1_q1 * t543);
-    let t545 = p.platform_mass * t482 + t530 + t544;
-    let t546 = (pitch_dot * c_pitch * t71 + s_pitch * t516)
-        + (c_pitch * t545 - pitch_dot * s_pitch * t72);
-    let t547 = (c_a2_q1 * t529 - a2_q1_dot * s_a2_q1 * t50)
-        + (a2_q1_dot * c_a2_q1 * t51 + s_a2_q1 * t519);
-    let t548 = (c_a1_q1 * t543 - a1_q1_dot * s_a1_q1 * t64)
-        + (a1_q1_dot * c_a1_q1 * t65 + s_a1_q1 * t533);
-    let t549 = p.platform_mass * t485 + t547 + t548;
-    let t550 = (c_pitch * t516 - pitch_dot * s_pitch * t71)
-        - (pitch_dot * c_pitch * t72 + s_pitch * t545);
-    let t551 = (c_roll * t549 - roll_dot * s_roll * t76)
-        - (roll_dot * c_roll * t75 + s_roll * t550);
-    let t552 = p.a2_q3_inertia_zz * t525 + p.a2_q3_mass * p.a2_q3_com_x * t526;
-    let t553 = p.a2_q2_inertia_zz * t524 + p.a2_q2_mass * p.a2_q2_com_x * t527
-        + p.a2_q3_origin_x * p.a2_q3_mass * t526
-        + (c_a2_q3 * t552 - a2_q3_dot * s_a2_q3 * t44);
-    let t554 = (c_a2_q2 * t553 - a2_q2_dot * s_a2_q2 * t49)
-        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t44 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t44
-            + s_a2_q2 * s_a2_q3 * t552);
-    let t555 = p.a1_q3_inertia_zz * t539 + p.a1_q3_mass * p.a1_q3_com_x * t540;
-    let t556 = p.a1_q2_inertia_zz * t538 + p.a1_q2_mass * p.a1_q2_com_x * t541
-        + p.a1_q3_origin_x * p.a1_q3_mass * t540
-        + (c_a1_q3 * t555 - a1_q3_dot * s_a1_q3 * t58);
-    let t557 = (c_a1_q2 * t556 - a1_q2_dot * s_a1_q2 * t63)
-        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t58 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t58
-            + s_a1_q2 * s_a1_q3 * t555);
-    let t558 = p.platform_inertia_zz * t483 + t554 + p.a2_mount_x * t547 + t557
-        + p.a1_mount_x * t548 - p.a2_mount_y * t530 - p.a1_mount_y * t544;
-    let t559 = p.a2_q3_inertia_yy * t488 - p.a2_q3_mass * p.a2_q3_com_x * t494;
-    let t560 = p.a2_q2_inertia_yy * t488 + t559 - p.a2_q2_mass * p.a2_q2_com_x * t491
-        - p.a2_q3_origin_x * t496;
-    let t561 = p.a2_q1_inertia_yy * t488 + p.a2_q1_mass * p.a2_q1_com_z * t517
-        + p.a2_q2_origin_z * t518 + t560;
-    let t562 = p.a2_q1_inertia_xx * t521 + (a2_q2_dot * c_a2_q2 * t49 + s_a2_q2 * t553)
-        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t44 + c_a2_q2 * s_a2_q3 * t552
-            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t44) - p.a2_q1_mass * p.a2_q1_com_z * t522
-        - p.a2_q2_origin_z * t528;
-    let t563 = p.a1_q3_inertia_yy * t504 - p.a1_q3_mass * p.a1_q3_com_x * t510;
-    let t564 = p.a1_q2_inertia_yy * t504 + t563 - p.a1_q2_mass * p.a1_q2_com_x * t507
-        - p.a1_q3_origin_x * t512;
-    let t565 = p.a1_q1_inertia_yy * t504 + p.a1_q1_mass * p.a1_q1_com_z * t531
-        + p.a1_q2_origin_z * t532 + t564;
-    let t566 = p.a1_q1_inertia_xx * t535 + (a1_q2_dot * c_a1_q2 * t63 + s_a1_q2 * t556)
-        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t58 + c_a1_q2 * s_a1_q3 * t555
-            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t58) - p.a1_q1_mass * p.a1_q1_com_z * t536
-        - p.a1_q2_origin_z * t542;
-    let t567 = p.platform_inertia_yy * t480
-        + (c_a2_q1 * t561 - a2_q1_dot * s_a2_q1 * t52)
-        + (a2_q1_dot * c_a2_q1 * t53 + s_a2_q1 * t562) + p.a2_mount_z * t530
-        + (c_a1_q1 * t565 - a1_q1_dot * s_a1_q1 * t66)
-        + (a1_q1_dot * c_a1_q1 * t67 + s_a1_q1 * t566) + p.a1_mount_z * t544
-        - p.a2_mount_x * t499 - p.a1_mount_x * t515;
-    let t568 = p.platform_inertia_xx * t479
-        + (c_a2_q1 * t562 - a2_q1_dot * s_a2_q1 * t53) + p.a2_mount_y * t499
-        + (c_a1_q1 * t566 - a1_q1_dot * s_a1_q1 * t67) + p.a1_mount_y * t515
-        - (a2_q1_dot * c_a2_q1 * t52 + s_a2_q1 * t561) - p.a2_mount_z * t547
-        - (a1_q1_dot * c_a1_q1 * t66 + s_a1_q1 * t565) - p.a1_mount_z * t548;
-    let t569 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t570 = -t205 - p.a2_q3_origin_x * p.a2_q3_mass - t455;
-    let t571 = t457 + c_a2_q2 * t570;
-    let t572 = -p.a2_q1_mass + t569;
-    let t573 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t574 = -t208 - p.a1_q3_origin_x * p.a1_q3_mass - t398;
-    let t575 = t400 + c_a1_q2 * t574;
-    let t576 = -p.a1_q1_mass + t573;
-    let t577 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + t402 + t459
-        + p.a2_q2_origin_z * t569 + p.a2_mount_z * t572 + p.a1_q2_origin_z * t573
-        + p.a1_mount_z * t576 - s_a2_q2 * t570 - s_a1_q2 * t574;
-    let t578 = -c_a2_q1 * t571 - p.a2_mount_x * t572 - c_a1_q1 * t575
-        - p.a1_mount_x * t576;
-    tau[0] = ((c_yaw * t546 - yaw_dot * s_yaw * t78)
-        - (yaw_dot * c_yaw * t77 + s_yaw * t551))
-        + (c_yaw * (s_pitch * t93 + c_pitch * t100)
+    let t387 = c_a2_q2 * t385 - s_a2_q2 * t386;
+    let t388 = s_a2_q2 * t385 + c_a2_q2 * t386;
+    let t389 = s_pitch * t387 + c_pitch * c_a2_q1 * t388;
+    let t390 = c_pitch * t387 - s_pitch * c_a2_q1 * t388;
+    let t391 = c_roll * s_a2_q1 * t388 - s_roll * t390;
+    let t392 = c_yaw * t389 - s_yaw * t391;
+    let t393 = c_yaw * t391 + s_yaw * t389;
+    let t394 = c_roll * t390 + s_roll * s_a2_q1 * t388;
+    let t395 = p.a2_mount_x * s_a2_q1 * t388 - p.a2_mount_y * c_a2_q1 * t388;
+    let t396 = p.a2_q2_inertia_yy
+        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t383)
+        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t384;
+    let t397 = p.a2_q2_origin_z * t388 + t396;
+    let t398 = c_a2_q1 * t397 + p.a2_mount_z * c_a2_q1 * t388 - p.a2_mount_x * t387;
+    let t399 = p.a2_mount_y * t387 - s_a2_q1 * t397 - p.a2_mount_z * s_a2_q1 * t388;
+    let t400 = c_roll * c_pitch * t395 + s_roll * t398 - c_roll * s_pitch * t399;
+    let t401 = s_pitch * t395 + c_pitch * t399;
+    let t402 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t403 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t404 = s_a2_q2 * t403;
+    let t405 = -c_a2_q2 * t402 + t404;
+    let t406 = c_a2_q2 * t403;
+    let t407 = -s_a2_q2 * t402 - t406;
+    let t408 = s_pitch * t405 + c_pitch * c_a2_q1 * t407;
+    let t409 = c_pitch * t405 - s_pitch * c_a2_q1 * t407;
+    let t410 = c_roll * s_a2_q1 * t407 - s_roll * t409;
+    let t411 = c_yaw * t408 - s_yaw * t410;
+    let t412 = c_yaw * t410 + s_yaw * t408;
+    let t413 = c_roll * t409 + s_roll * s_a2_q1 * t407;
+    let t414 = p.a2_mount_x * s_a2_q1 * t407 - p.a2_mount_y * c_a2_q1 * t407;
+    let t415 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t416 = t415 + p.a2_q3_origin_x * t402;
+    let t417 = p.a2_q2_origin_z * t407 + t416;
+    let t418 = c_a2_q1 * t417 + p.a2_mount_z * c_a2_q1 * t407 - p.a2_mount_x * t405;
+    let t419 = p.a2_mount_y * t405 - s_a2_q1 * t417 - p.a2_mount_z * s_a2_q1 * t407;
+    let t420 = c_roll * c_pitch * t414 + s_roll * t418 - c_roll * s_pitch * t419;
+    let t421 = s_pitch * t414 + c_pitch * t419;
+    let t422 = yaw_dot * roll_dot * c_roll;
+    let t423 = yaw_dot * roll_dot * s_roll;
+    let t424 = s_pitch * t423 - pitch_dot * w_platform_z;
+    let t425 = -c_pitch * t423 + pitch_dot * w_platform_x;
+    let t426 = (p.a1_mount_z * t422 - p.a1_mount_y * t425)
+        + (w_platform_y * t8 - w_platform_z * t7);
+    let t427 = (p.a1_mount_x * t425 - p.a1_mount_z * t424)
+        + (w_platform_z * t6 - w_platform_x * t8);
+    let t428 = (-p.a1_mount_x * t422 + p.a1_mount_y * t424)
+        + (w_platform_x * t7 - w_platform_y * t6);
+    let t429 = (s_a1_q1 * t422 + c_a1_q1 * t424) + a1_q1_dot * w_a1_q1_y;
+    let t430 = (c_a1_q1 * t422 - s_a1_q1 * t424) - a1_q1_dot * w_a1_q1_x;
+    let t431 = c_a1_q1 * t426 + s_a1_q1 * t427;
+    let t432 = c_a1_q1 * t427 - s_a1_q1 * t426;
+    let t433 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
+        + (t431 + p.a1_q2_origin_z * t430);
+    let t434 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
+        + (t432 - p.a1_q2_origin_z * t429);
+    let t435 = t428
+        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
+            - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
+    let t436 = (s_a1_q2 * t429 + c_a1_q2 * t425) + a1_q2_dot * w_a1_q2_x;
+    let t437 = c_a1_q2 * t433 - s_a1_q2 * t435;
+    let t438 = s_a1_q2 * t433 + c_a1_q2 * t435;
+    let t439 = t437
+        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
+            - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
+    let t440 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
+        + (t438 - p.a1_q3_origin_x * t430);
+    let t441 = (s_a1_q3 * ((c_a1_q2 * t429 - s_a1_q2 * t425) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t436) + a1_q3_dot * w_a1_q3_x;
+    let t442 = (p.a2_mount_z * t422 - p.a2_mount_y * t425)
+        + (w_platform_y * t18 - w_platform_z * t17);
+    let t443 = (p.a2_mount_x * t425 - p.a2_mount_z * t424)
+        + (w_platform_z * t16 - w_platform_x * t18);
+    let t444 = (-p.a2_mount_x * t422 + p.a2_mount_y * t424)
+        + (w_platform_x * t17 - w_platform_y * t16);
+    let t445 = (s_a2_q1 * t422 + c_a2_q1 * t424) + a2_q1_dot * w_a2_q1_y;
+    let t446 = (c_a2_q1 * t422 - s_a2_q1 * t424) - a2_q1_dot * w_a2_q1_x;
+    let t447 = c_a2_q1 * t442 + s_a2_q1 * t443;
+    let t448 = c_a2_q1 * t443 - s_a2_q1 * t442;
+    let t449 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
+        + (t447 + p.a2_q2_origin_z * t446);
+    let t450 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
+        + (t448 - p.a2_q2_origin_z * t445);
+    let t451 = t444
+        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
+            - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
+    let t452 = (s_a2_q2 * t445 + c_a2_q2 * t425) + a2_q2_dot * w_a2_q2_x;
+    let t453 = c_a2_q2 * t449 - s_a2_q2 * t451;
+    let t454 = s_a2_q2 * t449 + c_a2_q2 * t451;
+    let t455 = t453
+        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
+            - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
+    let t456 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
+        + (t454 - p.a2_q3_origin_x * t446);
+    let t457 = (s_a2_q3 * ((c_a2_q2 * t445 - s_a2_q2 * t425) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t452) + a2_q3_dot * w_a2_q3_x;
+    let t458 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t431 + p.a1_q1_com_z * t430);
+    let t459 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t432 - p.a1_q1_com_z * t429);
+    let t460 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t434 + p.a1_q2_com_x * t436);
+    let t461 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t438 - p.a1_q2_com_x * t430);
+    let t462 = (c_a1_q3 * t439 - s_a1_q3 * t440)
+        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
+            - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
+    let t463 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t434 + p.a1_q3_origin_x * t436))
+            + p.a1_q3_com_x * t441);
+    let t464 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t439 + c_a1_q3 * t440) - p.a1_q3_com_x * t430);
+    let t465 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+        - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t466 = -p.a1_q3_mass * p.a1_q3_com_x * t464
+        + (p.a1_q3_inertia_yy * t430 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
+    let t467 = p.a1_q3_mass * p.a1_q3_com_x * t463
+        + (p.a1_q3_inertia_zz * t441 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
+    let t468 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t447 + p.a2_q1_com_z * t446);
+    let t469 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t448 - p.a2_q1_com_z * t445);
+    let t470 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t450 + p.a2_q2_com_x * t452);
+    let t471 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t454 - p.a2_q2_com_x * t446);
+    let t472 = (c_a2_q3 * t455 - s_a2_q3 * t456)
+        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
+            - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
+    let t473 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t450 + p.a2_q3_origin_x * t452))
+            + p.a2_q3_com_x * t457);
+    let t474 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t455 + c_a2_q3 * t456) - p.a2_q3_com_x * t446);
+    let t475 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+        - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t476 = -p.a2_q3_mass * p.a2_q3_com_x * t474
+        + (p.a2_q3_inertia_yy * t446 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
+    let t477 = p.a2_q3_mass * p.a2_q3_com_x * t473
+        + (p.a2_q3_inertia_zz * t457 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
+    let t478 = c_a2_q3 * p.a2_q3_mass * t474 - s_a2_q3 * p.a2_q3_mass * t472;
+    let t479 = p.a2_q2_mass
+        * (t453
+            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
+                - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
+        + (c_a2_q3 * p.a2_q3_mass * t472 + s_a2_q3 * p.a2_q3_mass * t474);
+    let t480 = p.a2_q2_mass * t470 + p.a2_q3_mass * t473;
+    let t481 = p.a2_q2_mass * t471 + t478;
+    let t482 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
+        + (c_a2_q3 * t475 + s_a2_q3 * t477);
+    let t483 = (-p.a2_q2_mass * p.a2_q2_com_x * t471
+        + (p.a2_q2_inertia_yy * t446 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+        + (t476 - p.a2_q3_origin_x * t478);
+    let t484 = (p.a2_q2_mass * p.a2_q2_com_x * t470
+        + (p.a2_q2_inertia_zz * t452 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+        + ((c_a2_q3 * t477 - s_a2_q3 * t475) + p.a2_q3_origin_x * p.a2_q3_mass * t473);
+    let t485 = c_a2_q2 * t479 + s_a2_q2 * t481;
+    let t486 = p.a2_q1_mass * t468 + t485;
+    let t487 = p.a2_q1_mass * t469 + t480;
+    let t488 = p.a2_q1_mass
+        * (t444
+            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
+                - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
+        + (c_a2_q2 * t481 - s_a2_q2 * t479);
+    let t489 = (-p.a2_q1_mass * p.a2_q1_com_z * t469
+        + (p.a2_q1_inertia_xx * t445 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+        + ((c_a2_q2 * t482 + s_a2_q2 * t484) - p.a2_q2_origin_z * t480);
+    let t490 = (p.a2_q1_mass * p.a2_q1_com_z * t468
+        + (p.a2_q1_inertia_yy * t446 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+        + (t483 + p.a2_q2_origin_z * t485);
+    let t491 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
+        + (c_a2_q2 * t484 - s_a2_q2 * t482);
+    let t492 = c_a2_q1 * t486 - s_a2_q1 * t487;
+    let t493 = s_a2_q1 * t486 + c_a2_q1 * t487;
+    let t494 = c_a1_q3 * p.a1_q3_mass * t464 - s_a1_q3 * p.a1_q3_mass * t462;
+    let t495 = p.a1_q2_mass
+        * (t437
+            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
+                - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
+        + (c_a1_q3 * p.a1_q3_mass * t462 + s_a1_q3 * p.a1_q3_mass * t464);
+    let t496 = p.a1_q2_mass * t460 + p.a1_q3_mass * t463;
+    let t497 = p.a1_q2_mass * t461 + t494;
+    let t498 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
+        + (c_a1_q3 * t465 + s_a1_q3 * t467);
+    let t499 = (-p.a1_q2_mass * p.a1_q2_com_x * t461
+        + (p.a1_q2_inertia_yy * t430 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+        + (t466 - p.a1_q3_origin_x * t494);
+    let t500 = (p.a1_q2_mass * p.a1_q2_com_x * t460
+        + (p.a1_q2_inertia_zz * t436 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+        + ((c_a1_q3 * t467 - s_a1_q3 * t465) + p.a1_q3_origin_x * p.a1_q3_mass * t463);
+    let t501 = c_a1_q2 * t495 + s_a1_q2 * t497;
+    let t502 = p.a1_q1_mass * t458 + t501;
+    let t503 = p.a1_q1_mass * t459 + t496;
+    let t504 = p.a1_q1_mass
+        * (t428
+            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
+                - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
+        + (c_a1_q2 * t497 - s_a1_q2 * t495);
+    let t505 = (-p.a1_q1_mass * p.a1_q1_com_z * t459
+        + (p.a1_q1_inertia_xx * t429 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+        + ((c_a1_q2 * t498 + s_a1_q2 * t500) - p.a1_q2_origin_z * t496);
+    let t506 = (p.a1_q1_mass * p.a1_q1_com_z * t458
+        + (p.a1_q1_inertia_yy * t430 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+        + (t499 + p.a1_q2_origin_z * t501);
+    let t507 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
+        + (c_a1_q2 * t500 - s_a1_q2 * t498);
+    let t508 = c_a1_q1 * t502 - s_a1_q1 * t503;
+    let t509 = s_a1_q1 * t502 + c_a1_q1 * t503;
+    let t510 = t492 + t508;
+    let t511 = t493 + t509;
+    let t512 = t488 + t504;
+    let t513 = ((p.platform_inertia_xx * t424
+        + (w_platform_z * w_platform_y * p.platform_inertia_zz
+            - w_platform_z * w_platform_y * p.platform_inertia_yy))
+        + ((c_a2_q1 * t489 - s_a2_q1 * t490)
+            + (p.a2_mount_y * t488 - p.a2_mount_z * t493)))
+        + ((c_a1_q1 * t505 - s_a1_q1 * t506)
+            + (p.a1_mount_y * t504 - p.a1_mount_z * t509));
+    let t514 = ((p.platform_inertia_yy * t422
+        + (w_platform_x * w_platform_z * p.platform_inertia_xx
+            - w_platform_x * w_platform_z * p.platform_inertia_zz))
+        + ((s_a2_q1 * t489 + c_a2_q1 * t490)
+            + (p.a2_mount_z * t492 - p.a2_mount_x * t488)))
+        + ((s_a1_q1 * t505 + c_a1_q1 * t506)
+            + (p.a1_mount_z * t508 - p.a1_mount_x * t504));
+    let t515 = ((p.platform_inertia_zz * t425
+        + (w_platform_x * w_platform_y * p.platform_inertia_yy
+            - w_platform_x * w_platform_y * p.platform_inertia_xx))
+        + (t491 + (p.a2_mount_x * t493 - p.a2_mount_y * t492)))
+        + (t507 + (p.a1_mount_x * t509 - p.a1_mount_y * t508));
+    let t516 = c_pitch * t510 + s_pitch * t512;
+    let t517 = c_pitch * t512 - s_pitch * t510;
+    let t518 = c_roll * t511 - s_roll * t517;
+    let t519 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t520 = -t152 - p.a2_q3_origin_x * p.a2_q3_mass - t402;
+    let t521 = t404 + c_a2_q2 * t520;
+    let t522 = -p.a2_q1_mass + t519;
+    let t523 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t524 = -t155 - p.a1_q3_origin_x * p.a1_q3_mass - t345;
+    let t525 = t347 + c_a1_q2 * t524;
+    let t526 = -p.a1_q1_mass + t523;
+    let t527 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + t349 + t406
+        + p.a2_q2_origin_z * t519 + p.a2_mount_z * t522 + p.a1_q2_origin_z * t523
+        + p.a1_mount_z * t526 - s_a2_q2 * t520 - s_a1_q2 * t524;
+    let t528 = -c_a2_q1 * t521 - p.a2_mount_x * t522 - c_a1_q1 * t525
+        - p.a1_mount_x * t526;
+    tau[0] = (c_yaw * t516 - s_yaw * t518)
+        + (c_yaw * (s_pitch * t40 + c_pitch * t47)
             - s_yaw
                 * (c_roll
                     * (-s_yaw * c_roll * p.platform_mass
-                        + (c_a2_q1 * t96 + s_a2_q1 * t94)
-                        + (c_a1_q1 * t99 + s_a1_q1 * t97))
-                    - s_roll * (c_pitch * t93 - s_pitch * t100))) * x_ddot
-        + t125 * y_ddot + t140 * z_ddot + t202 * yaw_ddot + t275 * roll_ddot
-        + t345 * pitch_ddot + t367 * a1_q1_ddot + t388 * a1_q2_ddot + t407 * a1_q3_ddot
-        + t424 * a2_q1_ddot + t445 * a2_q2_ddot + t464 * a2_q3_ddot;
-    tau[1] = ((c_yaw * t551 - yaw_dot * s_yaw * t77)
-        + (yaw_dot * c_yaw * t78 + s_yaw * t546)) + t125 * x_ddot
-        + (c_yaw * t124 + s_yaw * t123) * y_ddot + t141 * z_ddot + t203 * yaw_ddot
-        + t276 * roll_ddot + t346 * pitch_ddot + t368 * a1_q1_ddot + t389 * a1_q2_ddot
-        + t408 * a1_q3_ddot + t425 * a2_q1_ddot + t446 * a2_q2_ddot + t465 * a2_q3_ddot;
+                        + (c_a2_q1 * t43 + s_a2_q1 * t41)
+                        + (c_a1_q1 * t46 + s_a1_q1 * t44))
+                    - s_roll * (c_pitch * t40 - s_pitch * t47))) * x_ddot + t72 * y_ddot
+        + t87 * z_ddot + t149 * yaw_ddot + t222 * roll_ddot + t292 * pitch_ddot
+        + t314 * a1_q1_ddot + t335 * a1_q2_ddot + t354 * a1_q3_ddot + t371 * a2_q1_ddot
+        + t392 * a2_q2_ddot + t411 * a2_q3_ddot;
+    tau[1] = (s_yaw * t516 + c_yaw * t518) + t72 * x_ddot
+        + (c_yaw * t71 + s_yaw * t70) * y_ddot + t88 * z_ddot + t150 * yaw_ddot
+        + t223 * roll_ddot + t293 * pitch_ddot + t315 * a1_q1_ddot + t336 * a1_q2_ddot
+        + t355 * a1_q3_ddot + t372 * a2_q1_ddot + t393 * a2_q2_ddot + t412 * a2_q3_ddot;
     tau[2] = ((-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
         - p.front_left_damping * deflection_rate_front_left)
-        + ((c_roll * t550 - roll_dot * s_roll * t75)
-            + (roll_dot * c_roll * t76 + s_roll * t549)))
+        + (s_roll * t511 + c_roll * t517))
         + (-p.gravity_z * p.platform_mass
             - p.rear_right_stiffness * deflection_rear_right
             - p.rear_left_stiffness * deflection_rear_left
             - p.front_right_stiffness * deflection_front_right
             - p.front_left_stiffness * deflection_front_left
-            + p.gravity_z * (t572 + t576)) + t140 * x_ddot + t141 * y_ddot
-        + (c_roll * t138 + s_roll * t137) * z_ddot + t204 * yaw_ddot + t277 * roll_ddot
-        + t347 * pitch_ddot + t369 * a1_q1_ddot + t390 * a1_q2_ddot + t409 * a1_q3_ddot
-        + t426 * a2_q1_ddot + t447 * a2_q2_ddot + t466 * a2_q3_ddot;
-    tau[3] = (-(c_yaw * (y_dot * t78 - x_dot * t77)
-        - s_yaw * (y_dot * t77 + x_dot * t78))
-        + ((c_roll * c_pitch * t558 - roll_dot * s_roll * c_pitch * t73
-            - c_roll * pitch_dot * s_pitch * t73)
-            + (roll_dot * c_roll * p_pitch + s_roll * t567)
-            - (c_roll * pitch_dot * c_pitch * t74 + c_roll * s_pitch * t568
-                - roll_dot * s_roll * s_pitch * t74))) + t202 * x_ddot + t203 * y_ddot
-        + t204 * z_ddot
+            + p.gravity_z * (t522 + t526)) + t87 * x_ddot + t88 * y_ddot
+        + (c_roll * t85 + s_roll * t84) * z_ddot + t151 * yaw_ddot + t224 * roll_ddot
+        + t294 * pitch_ddot + t316 * a1_q1_ddot + t337 * a1_q2_ddot + t356 * a1_q3_ddot
+        + t373 * a2_q1_ddot + t394 * a2_q2_ddot + t413 * a2_q3_ddot;
+    tau[3] = (s_roll * t514 + c_roll * (c_pitch * t515 - s_pitch * t513)) + t149 * x_ddot
+        + t150 * y_ddot + t151 * z_ddot
         + (c_roll * c_pitch
             * (c_roll * c_pitch * p.platform_inertia_zz
-                + (c_a2_q2 * t207 - s_a2_q2 * s_a2_q3 * t206) + p.a2_mount_x * t197
-                + (c_a1_q2 * t210 - s_a1_q2 * s_a1_q3 * t209) + p.a1_mount_x * t198
-                - p.a2_mount_y * t183 - p.a1_mount_y * t194)
+                + (c_a2_q2 * t154 - s_a2_q2 * s_a2_q3 * t153) + p.a2_mount_x * t144
+                + (c_a1_q2 * t157 - s_a1_q2 * s_a1_q3 * t156) + p.a1_mount_x * t145
+                - p.a2_mount_y * t130 - p.a1_mount_y * t141)
             + s_roll
-                * (s_roll * p.platform_inertia_yy + c_a2_q1 * t211 + s_a2_q1 * t212
-                    + p.a2_mount_z * t183 + c_a1_q1 * t213 + s_a1_q1 * t214
-                    + p.a1_mount_z * t194 - p.a2_mount_x * t156 - p.a1_mount_x * t171)
+                * (s_roll * p.platform_inertia_yy + c_a2_q1 * t158 + s_a2_q1 * t159
+                    + p.a2_mount_z * t130 + c_a1_q1 * t160 + s_a1_q1 * t161
+                    + p.a1_mount_z * t141 - p.a2_mount_x * t103 - p.a1_mount_x * t118)
             - c_roll * s_pitch
-                * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t212
-                    + p.a2_mount_y * t156 + c_a1_q1 * t214 + p.a1_mount_y * t171
-                    - s_a2_q1 * t211 - p.a2_mount_z * t197 - s_a1_q1 * t213
-                    - p.a1_mount_z * t198)) * yaw_ddot + t288 * roll_ddot
-        + t359 * pitch_ddot + t377 * a1_q1_ddot + t396 * a1_q2_ddot + t416 * a1_q3_ddot
-        + t434 * a2_q1_ddot + t453 * a2_q2_ddot + t473 * a2_q3_ddot;
-    tau[4] = (-(c_roll * (z_dot * t76 + yaw_dot * p_pitch - t1 * t75)
-        - s_roll
-            * (yaw_dot * c_pitch * t73 + z_dot * t75 + t1 * t76
-                - yaw_dot * s_pitch * t74))
-        + (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
-            * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
-                * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
-                * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
-                * p.front_left_point_z
-            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
-                * p.rear_right_point_x
-            - c_roll * p.rear_right_point_y * p.rear_right_damping
-                * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
-                * p.rear_left_point_x
-            - c_roll * p.rear_left_point_y * p.rear_left_damping
-                * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
-                * p.front_right_point_x
-            - c_roll * p.front_right_point_y * p.front_right_damping
-                * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
-                * p.front_left_point_x
-            - c_roll * p.front_left_point_y * p.front_left_damping
-                * deflection_rate_front_left)
-        + ((pitch_dot * c_pitch * t73 + s_pitch * t558)
-            + (c_pitch * t568 - pitch_dot * s_pitch * t74)))
+                * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t159
+                    + p.a2_mount_y * t103 + c_a1_q1 * t161 + p.a1_mount_y * t118
+                    - s_a2_q1 * t158 - p.a2_mount_z * t144 - s_a1_q1 * t160
+                    - p.a1_mount_z * t145)) * yaw_ddot + t235 * roll_ddot
+        + t306 * pitch_ddot + t324 * a1_q1_ddot + t343 * a1_q2_ddot + t363 * a1_q3_ddot
+        + t381 * a2_q1_ddot + t400 * a2_q2_ddot + t420 * a2_q3_ddot;
+    tau[4] = ((p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
+        * p.rear_right_point_z
+        + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
+            * p.rear_left_point_z
+        + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
+            * p.front_right_point_z
+        + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
+            * p.front_left_point_z
+        - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
+            * p.rear_right_point_x
+        - c_roll * p.rear_right_point_y * p.rear_right_damping
+            * deflection_rate_rear_right
+        - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
+            * p.rear_left_point_x
+        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+        - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
+            * p.front_right_point_x
+        - c_roll * p.front_right_point_y * p.front_right_damping
+            * deflection_rate_front_right
+        - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
+            * p.front_left_point_x
+        - c_roll * p.front_left_point_y * p.front_left_damping
+            * deflection_rate_front_left) + (c_pitch * t513 + s_pitch * t515))
         + (c_roll
-            * (p.gravity_z * s_a2_q1 * t571 + p.gravity_z * p.a2_mount_y * t572
-                + p.gravity_z * s_a1_q1 * t575 + p.gravity_z * p.a1_mount_y * t576
+            * (p.gravity_z * s_a2_q1 * t521 + p.gravity_z * p.a2_mount_y * t522
+                + p.gravity_z * s_a1_q1 * t525 + p.gravity_z * p.a1_mount_y * t526
                 - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
                 - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
                 - p.front_right_point_y * p.front_right_stiffness
@@ -4194,8 +3851,8 @@ pub fn inverse_dynamics(
                     + s_pitch * p.front_right_point_x * p.front_right_stiffness
                         * deflection_front_right
                     + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                        * deflection_front_left + p.gravity_z * c_pitch * t577
-                    + p.gravity_z * s_pitch * t578
+                        * deflection_front_left + p.gravity_z * c_pitch * t527
+                    + p.gravity_z * s_pitch * t528
                     - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
                         * deflection_rear_right
                     - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
@@ -4203,28 +3860,26 @@ pub fn inverse_dynamics(
                     - c_pitch * p.front_right_point_z * p.front_right_stiffness
                         * deflection_front_right
                     - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left)) + t275 * x_ddot + t276 * y_ddot
-        + t277 * z_ddot + t288 * yaw_ddot + (s_pitch * t282 + c_pitch * t287) * roll_ddot
-        + t360 * pitch_ddot + t378 * a1_q1_ddot + t397 * a1_q2_ddot + t417 * a1_q3_ddot
-        + t435 * a2_q1_ddot + t454 * a2_q2_ddot + t474 * a2_q3_ddot;
-    tau[5] = (-(c_pitch * (t0 * t71 + roll_dot * t73 - t2 * t72 - yaw_dot * c_roll * t74)
-        - s_pitch * (t2 * t71 + t0 * t72 + yaw_dot * c_roll * t73 + roll_dot * t74))
-        + (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
-            * p.rear_right_point_x
-            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
-                * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
-                * p.rear_left_point_x
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
-                * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
-                * p.front_right_point_x
-            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
-                * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
-                * p.front_left_point_x
-            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-                * p.front_left_point_z) + t567)
+                        * deflection_front_left)) + t222 * x_ddot + t223 * y_ddot
+        + t224 * z_ddot + t235 * yaw_ddot + (s_pitch * t229 + c_pitch * t234) * roll_ddot
+        + t307 * pitch_ddot + t325 * a1_q1_ddot + t344 * a1_q2_ddot + t364 * a1_q3_ddot
+        + t382 * a2_q1_ddot + t401 * a2_q2_ddot + t421 * a2_q3_ddot;
+    tau[5] = ((p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
+        * p.rear_right_point_x
+        + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
+            * p.rear_right_point_z
+        + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
+            * p.rear_left_point_x
+        + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
+            * p.rear_left_point_z
+        + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
+            * p.front_right_point_x
+        + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
+            * p.front_right_point_z
+        + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
+            * p.front_left_point_x
+        + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
+            * p.front_left_point_z) + t514)
         + (c_pitch
             * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
                 * deflection_rear_right
@@ -4233,9 +3888,9 @@ pub fn inverse_dynamics(
                 + c_roll * p.front_right_point_x * p.front_right_stiffness
                     * deflection_front_right
                 + c_roll * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left + p.gravity_z * c_roll * t578)
+                    * deflection_front_left + p.gravity_z * c_roll * t528)
             - s_pitch
-                * (p.gravity_z * c_roll * t577
+                * (p.gravity_z * c_roll * t527
                     - c_roll * p.rear_right_point_z * p.rear_right_stiffness
                         * deflection_rear_right
                     - c_roll * p.rear_left_point_z * p.rear_left_stiffness
@@ -4243,58 +3898,34 @@ pub fn inverse_dynamics(
                     - c_roll * p.front_right_point_z * p.front_right_stiffness
                         * deflection_front_right
                     - c_roll * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left)) + t345 * x_ddot + t346 * y_ddot
-        + t347 * z_ddot + t359 * yaw_ddot + t360 * roll_ddot + t357 * pitch_ddot
-        + t375 * a1_q1_ddot + t394 * a1_q2_ddot + t414 * a1_q3_ddot + t432 * a2_q1_ddot
-        + t451 * a2_q2_ddot + t471 * a2_q3_ddot;
-    tau[6] = (-(c_a1_q1
-        * (t10 * t65 + w_platform_y * t67 - t9 * t64 - w_platform_x * t66)
-        - s_a1_q1 * (t10 * t64 + t9 * t65 + w_platform_y * t66 + w_platform_x * t67))
-        + t557) + (c_a1_q1 * p.gravity_z * s_roll * t575 + t7 * s_a1_q1 * t575)
-        + t367 * x_ddot + t368 * y_ddot + t369 * z_ddot + t377 * yaw_ddot
-        + t378 * roll_ddot + t375 * pitch_ddot + t372 * a1_q1_ddot;
-    tau[7] = (-(c_a1_q2
-        * (t14 * t59 + w_a1_q1_x * t63 - v_a1_q1_z * t60 - w_a1_q1_z * s_a1_q3 * t58)
-        - s_a1_q2
-            * (v_a1_q1_z * t59 + t14 * t60 + w_a1_q1_z * t63
-                + w_a1_q1_x * s_a1_q3 * t58)) + t564)
-        + (c_a1_q2 * (t11 * t399 - t8 * t574) - s_a1_q2 * (t8 * t399 + t11 * t574))
-        + t388 * x_ddot + t389 * y_ddot + t390 * z_ddot + t396 * yaw_ddot
-        + t397 * roll_ddot + t394 * pitch_ddot + t392 * a1_q2_ddot + t412 * a1_q3_ddot;
-    tau[8] = (-(c_a1_q3
-        * (v_a1_q2_x * p.a1_q3_mass * t36 + w_a1_q2_x * t58
-            - t17 * v_a1_q3_x * p.a1_q3_mass)
-        - s_a1_q3
-            * (t17 * p.a1_q3_mass * t36 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
-                + w_a1_q2_z * t58)) + t563)
-        + (c_a1_q3 * (t11 * s_a1_q2 + t8 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
-            + s_a1_q3 * (t11 * c_a1_q2 - t8 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x)
-        + t407 * x_ddot + t408 * y_ddot + t409 * z_ddot + t416 * yaw_ddot
-        + t417 * roll_ddot + t414 * pitch_ddot + t412 * a1_q2_ddot + t411 * a1_q3_ddot;
-    tau[9] = (-(c_a2_q1
-        * (t21 * t51 + w_platform_y * t53 - t20 * t50 - w_platform_x * t52)
-        - s_a2_q1 * (t21 * t50 + t20 * t51 + w_platform_y * t52 + w_platform_x * t53))
-        + t554) + (c_a2_q1 * p.gravity_z * s_roll * t571 + t7 * s_a2_q1 * t571)
-        + t424 * x_ddot + t425 * y_ddot + t426 * z_ddot + t434 * yaw_ddot
-        + t435 * roll_ddot + t432 * pitch_ddot + t429 * a2_q1_ddot;
-    tau[10] = (-(c_a2_q2
-        * (t25 * t45 + w_a2_q1_x * t49 - v_a2_q1_z * t46 - w_a2_q1_z * s_a2_q3 * t44)
-        - s_a2_q2
-            * (v_a2_q1_z * t45 + t25 * t46 + w_a2_q1_z * t49
-                + w_a2_q1_x * s_a2_q3 * t44)) + t560)
-        + (c_a2_q2 * (t22 * t456 - t8 * t570) - s_a2_q2 * (t8 * t456 + t22 * t570))
-        + t445 * x_ddot + t446 * y_ddot + t447 * z_ddot + t453 * yaw_ddot
-        + t454 * roll_ddot + t451 * pitch_ddot + t449 * a2_q2_ddot + t469 * a2_q3_ddot;
-    tau[11] = (-(c_a2_q3
-        * (v_a2_q2_x * p.a2_q3_mass * t42 + w_a2_q2_x * t44
-            - t28 * v_a2_q3_x * p.a2_q3_mass)
-        - s_a2_q3
-            * (t28 * p.a2_q3_mass * t42 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
-                + w_a2_q2_z * t44)) + t559)
-        + (c_a2_q3 * (t22 * s_a2_q2 + t8 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
-            + s_a2_q3 * (t22 * c_a2_q2 - t8 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x)
-        + t464 * x_ddot + t465 * y_ddot + t466 * z_ddot + t473 * yaw_ddot
-        + t474 * roll_ddot + t471 * pitch_ddot + t469 * a2_q2_ddot + t468 * a2_q3_ddot;
+                        * deflection_front_left)) + t292 * x_ddot + t293 * y_ddot
+        + t294 * z_ddot + t306 * yaw_ddot + t307 * roll_ddot + t304 * pitch_ddot
+        + t322 * a1_q1_ddot + t341 * a1_q2_ddot + t361 * a1_q3_ddot + t379 * a2_q1_ddot
+        + t398 * a2_q2_ddot + t418 * a2_q3_ddot;
+    tau[6] = t507 + (c_a1_q1 * p.gravity_z * s_roll * t525 + t4 * s_a1_q1 * t525)
+        + t314 * x_ddot + t315 * y_ddot + t316 * z_ddot + t324 * yaw_ddot
+        + t325 * roll_ddot + t322 * pitch_ddot + t319 * a1_q1_ddot;
+    tau[7] = t499
+        + (c_a1_q2 * (t9 * t346 - t5 * t524) - s_a1_q2 * (t5 * t346 + t9 * t524))
+        + t335 * x_ddot + t336 * y_ddot + t337 * z_ddot + t343 * yaw_ddot
+        + t344 * roll_ddot + t341 * pitch_ddot + t339 * a1_q2_ddot + t359 * a1_q3_ddot;
+    tau[8] = t466
+        + (c_a1_q3 * (t9 * s_a1_q2 + t5 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
+            + s_a1_q3 * (t9 * c_a1_q2 - t5 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x)
+        + t354 * x_ddot + t355 * y_ddot + t356 * z_ddot + t363 * yaw_ddot
+        + t364 * roll_ddot + t361 * pitch_ddot + t359 * a1_q2_ddot + t358 * a1_q3_ddot;
+    tau[9] = t491 + (c_a2_q1 * p.gravity_z * s_roll * t521 + t4 * s_a2_q1 * t521)
+        + t371 * x_ddot + t372 * y_ddot + t373 * z_ddot + t381 * yaw_ddot
+        + t382 * roll_ddot + t379 * pitch_ddot + t376 * a2_q1_ddot;
+    tau[10] = t483
+        + (c_a2_q2 * (t19 * t403 - t5 * t520) - s_a2_q2 * (t5 * t403 + t19 * t520))
+        + t392 * x_ddot + t393 * y_ddot + t394 * z_ddot + t400 * yaw_ddot
+        + t401 * roll_ddot + t398 * pitch_ddot + t396 * a2_q2_ddot + t416 * a2_q3_ddot;
+    tau[11] = t476
+        + (c_a2_q3 * (t19 * s_a2_q2 + t5 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
+            + s_a2_q3 * (t19 * c_a2_q2 - t5 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x)
+        + t411 * x_ddot + t412 * y_ddot + t413 * z_ddot + t420 * yaw_ddot
+        + t421 * roll_ddot + t418 * pitch_ddot + t416 * a2_q2_ddot + t415 * a2_q3_ddot;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -4318,8 +3949,6 @@ pub fn forward_dynamics(
     let a2_q1 = q[9];
     let a2_q2 = q[10];
     let a2_q3 = q[11];
-    let x_dot = qd[0];
-    let y_dot = qd[1];
     let z_dot = qd[2];
     let yaw_dot = qd[3];
     let roll_dot = qd[4];
@@ -4352,103 +3981,69 @@ pub fn forward_dynamics(
     let tau_a2_q3 = tau[11];
     let c_yaw = cos(yaw);
     let s_yaw = sin(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t3 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t4 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t5 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t6 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
-    let t7 = p.gravity_z * c_roll * s_pitch;
-    let t8 = p.gravity_z * c_roll * c_pitch;
-    let t9 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
-    let t10 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
-    let v_a1_q1_z = v_platform_z
-        + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
+    let t4 = p.gravity_z * c_roll * s_pitch;
+    let t5 = p.gravity_z * c_roll * c_pitch;
+    let t6 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t7 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t8 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let v_a1_q1_x = t9 * c_a1_q1 + t10 * s_a1_q1;
-    let v_a1_q1_y = t10 * c_a1_q1 - t9 * s_a1_q1;
-    let t11 = p.gravity_z * s_roll * s_a1_q1 - t7 * c_a1_q1;
-    let t12 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
-    let t13 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t9 = p.gravity_z * s_roll * s_a1_q1 - t4 * c_a1_q1;
+    let t10 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
+    let t11 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t14 = v_a1_q1_x + w_a1_q1_y * p.a1_q2_origin_z;
-    let v_a1_q2_y = v_a1_q1_y - w_a1_q1_x * p.a1_q2_origin_z;
-    let v_a1_q2_x = c_a1_q2 * t14 - v_a1_q1_z * s_a1_q2;
-    let v_a1_q2_z = s_a1_q2 * t14 + v_a1_q1_z * c_a1_q2;
-    let t15 = t12 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
-    let t16 = t12 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
+    let t12 = t10 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
+    let t13 = t10 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
+    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t17 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t17;
-    let t18 = t15 * c_a1_q3 - t16 * s_a1_q3;
-    let t19 = t15 * s_a1_q3 + t16 * c_a1_q3;
-    let t20 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
-    let t21 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
-    let v_a2_q1_z = v_platform_z
-        + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
+    let t14 = t12 * c_a1_q3 - t13 * s_a1_q3;
+    let t15 = t12 * s_a1_q3 + t13 * c_a1_q3;
+    let t16 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t17 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t18 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let v_a2_q1_x = t20 * c_a2_q1 + t21 * s_a2_q1;
-    let v_a2_q1_y = t21 * c_a2_q1 - t20 * s_a2_q1;
-    let t22 = p.gravity_z * s_roll * s_a2_q1 - t7 * c_a2_q1;
-    let t23 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
-    let t24 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t19 = p.gravity_z * s_roll * s_a2_q1 - t4 * c_a2_q1;
+    let t20 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
+    let t21 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t25 = v_a2_q1_x + w_a2_q1_y * p.a2_q2_origin_z;
-    let v_a2_q2_y = v_a2_q1_y - w_a2_q1_x * p.a2_q2_origin_z;
-    let v_a2_q2_x = c_a2_q2 * t25 - v_a2_q1_z * s_a2_q2;
-    let v_a2_q2_z = s_a2_q2 * t25 + v_a2_q1_z * c_a2_q2;
-    let t26 = t23 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
-    let t27 = t23 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
+    let t22 = t20 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
+    let t23 = t20 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
+    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t28 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t28;
-    let t29 = t26 * c_a2_q3 - t27 * s_a2_q3;
-    let t30 = t26 * s_a2_q3 + t27 * c_a2_q3;
-    let t31 = v_a1_q1_x + w_a1_q1_y * p.a1_q1_com_z;
-    let t32 = v_a1_q1_y - w_a1_q1_x * p.a1_q1_com_z;
-    let t33 = v_a1_q2_y + w_a1_q2_z * p.a1_q2_com_x;
-    let t34 = v_a1_q2_z - w_a1_q2_y * p.a1_q2_com_x;
-    let t35 = (v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q3_z * p.a1_q3_com_x;
-    let t36 = (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t17) - w_a1_q3_y * p.a1_q3_com_x;
-    let t37 = v_a2_q1_x + w_a2_q1_y * p.a2_q1_com_z;
-    let t38 = v_a2_q1_y - w_a2_q1_x * p.a2_q1_com_z;
-    let t39 = v_a2_q2_y + w_a2_q2_z * p.a2_q2_com_x;
-    let t40 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
-    let t41 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
-    let t42 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t28) - w_a2_q3_y * p.a2_q3_com_x;
+    let t24 = t22 * c_a2_q3 - t23 * s_a2_q3;
+    let t25 = t22 * s_a2_q3 + t23 * c_a2_q3;
     let deflection_front_left = -(z
         + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
             - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
@@ -4493,787 +4088,744 @@ pub fn forward_dynamics(
                     - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
                 - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
                     - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t43 = c_a2_q3 * p.a2_q3_mass * t42 - s_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t44 = w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t41;
-    let t45 = p.a2_q2_mass * t40 + t43;
-    let t46 = v_a2_q2_x * p.a2_q2_mass + s_a2_q3 * p.a2_q3_mass * t42
-        + c_a2_q3 * v_a2_q3_x * p.a2_q3_mass;
-    let t47 = p.a2_q3_mass * t41 + p.a2_q2_mass * t39;
-    let t48 = s_a2_q2 * t45 + c_a2_q2 * t46;
-    let t49 = w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t39
-        + p.a2_q3_origin_x * p.a2_q3_mass * t41 + c_a2_q3 * t44;
-    let t50 = p.a2_q1_mass * t38 + t47;
-    let t51 = p.a2_q1_mass * t37 + t48;
-    let t52 = w_a2_q1_y * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t37
-        + p.a2_q2_origin_z * t48
-        + (w_a2_q2_y * p.a2_q2_inertia_yy
-            + (w_a2_q3_y * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t42)
-            - p.a2_q2_mass * p.a2_q2_com_x * t40 - p.a2_q3_origin_x * t43);
-    let t53 = w_a2_q1_x * p.a2_q1_inertia_xx + s_a2_q2 * t49 + c_a2_q2 * s_a2_q3 * t44
-        - p.a2_q1_mass * p.a2_q1_com_z * t38 - p.a2_q2_origin_z * t47;
-    let t54 = v_a2_q1_z * p.a2_q1_mass + c_a2_q2 * t45 - s_a2_q2 * t46;
-    let t55 = c_a2_q1 * t50 + s_a2_q1 * t51;
-    let t56 = c_a2_q1 * t51 - s_a2_q1 * t50;
-    let t57 = c_a1_q3 * p.a1_q3_mass * t36 - s_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t58 = w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t35;
-    let t59 = p.a1_q2_mass * t34 + t57;
-    let t60 = v_a1_q2_x * p.a1_q2_mass + s_a1_q3 * p.a1_q3_mass * t36
-        + c_a1_q3 * v_a1_q3_x * p.a1_q3_mass;
-    let t61 = p.a1_q3_mass * t35 + p.a1_q2_mass * t33;
-    let t62 = s_a1_q2 * t59 + c_a1_q2 * t60;
-    let t63 = w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t33
-        + p.a1_q3_origin_x * p.a1_q3_mass * t35 + c_a1_q3 * t58;
-    let t64 = p.a1_q1_mass * t32 + t61;
-    let t65 = p.a1_q1_mass * t31 + t62;
-    let t66 = w_a1_q1_y * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t31
-        + p.a1_q2_origin_z * t62
-        + (w_a1_q2_y * p.a1_q2_inertia_yy
-            + (w_a1_q3_y * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t36)
-            - p.a1_q2_mass * p.a1_q2_com_x * t34 - p.a1_q3_origin_x * t57);
-    let t67 = w_a1_q1_x * p.a1_q1_inertia_xx + s_a1_q2 * t63 + c_a1_q2 * s_a1_q3 * t58
-        - p.a1_q1_mass * p.a1_q1_com_z * t32 - p.a1_q2_origin_z * t61;
-    let t68 = v_a1_q1_z * p.a1_q1_mass + c_a1_q2 * t59 - s_a1_q2 * t60;
-    let t69 = c_a1_q1 * t64 + s_a1_q1 * t65;
-    let t70 = c_a1_q1 * t65 - s_a1_q1 * t64;
-    let t71 = v_platform_z * p.platform_mass + t54 + t68;
-    let t72 = v_platform_x * p.platform_mass + t56 + t70;
-    let p_pitch = w_platform_y * p.platform_inertia_yy + c_a2_q1 * t52 + s_a2_q1 * t53
-        + p.a2_mount_z * t56 + c_a1_q1 * t66 + s_a1_q1 * t67 + p.a1_mount_z * t70
-        - p.a2_mount_x * t54 - p.a1_mount_x * t68;
-    let t73 = w_platform_z * p.platform_inertia_zz
-        + (c_a2_q2 * t49 - s_a2_q2 * s_a2_q3 * t44) + p.a2_mount_x * t55
-        + (c_a1_q2 * t63 - s_a1_q2 * s_a1_q3 * t58) + p.a1_mount_x * t69
-        - p.a2_mount_y * t56 - p.a1_mount_y * t70;
-    let t74 = w_platform_x * p.platform_inertia_xx + c_a2_q1 * t53 + p.a2_mount_y * t54
-        + c_a1_q1 * t67 + p.a1_mount_y * t68 - s_a2_q1 * t52 - p.a2_mount_z * t55
-        - s_a1_q1 * t66 - p.a1_mount_z * t69;
-    let t75 = c_pitch * t71 - s_pitch * t72;
-    let t76 = v_platform_y * p.platform_mass + t55 + t69;
-    let t77 = c_roll * t76 - s_roll * t75;
-    let t78 = s_pitch * t71 + c_pitch * t72;
-    let t79 = t3 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t80 = s_a2_q2 * t79 + t4 * c_a2_q2;
-    let t81 = c_a2_q2 * t79 - t4 * s_a2_q2;
-    let t82 = s_a2_q3 * t81 + c_a2_q3 * t80;
-    let t83 = c_a2_q3 * t81 - s_a2_q3 * t80;
-    let t84 = p.a2_q2_mass * t80
-        + (c_a2_q3 * p.a2_q3_mass * t82 - s_a2_q3 * p.a2_q3_mass * t83);
-    let t85 = p.a2_q2_mass * t81 + s_a2_q3 * p.a2_q3_mass * t82
-        + c_a2_q3 * p.a2_q3_mass * t83;
-    let t86 = t3 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t87 = s_a1_q2 * t86 + t4 * c_a1_q2;
-    let t88 = c_a1_q2 * t86 - t4 * s_a1_q2;
-    let t89 = s_a1_q3 * t88 + c_a1_q3 * t87;
-    let t90 = c_a1_q3 * t88 - s_a1_q3 * t87;
-    let t91 = p.a1_q2_mass * t87
-        + (c_a1_q3 * p.a1_q3_mass * t89 - s_a1_q3 * p.a1_q3_mass * t90);
-    let t92 = p.a1_q2_mass * t88 + s_a1_q3 * p.a1_q3_mass * t89
-        + c_a1_q3 * p.a1_q3_mass * t90;
-    let t93 = t4 * p.platform_mass + (t4 * p.a2_q1_mass + c_a2_q2 * t84 - s_a2_q2 * t85)
-        + (t4 * p.a1_q1_mass + c_a1_q2 * t91 - s_a1_q2 * t92);
-    let t94 = p.a2_q1_mass * t79 + (s_a2_q2 * t84 + c_a2_q2 * t85);
-    let t95 = -s_yaw * c_roll * c_a2_q1 - t3 * s_a2_q1;
-    let t96 = p.a2_q1_mass * t95 + (p.a2_q3_mass * t95 + p.a2_q2_mass * t95);
-    let t97 = p.a1_q1_mass * t86 + (s_a1_q2 * t91 + c_a1_q2 * t92);
-    let t98 = -s_yaw * c_roll * c_a1_q1 - t3 * s_a1_q1;
-    let t99 = p.a1_q1_mass * t98 + (p.a1_q3_mass * t98 + p.a1_q2_mass * t98);
-    let t100 = t3 * p.platform_mass + (c_a2_q1 * t94 - s_a2_q1 * t96)
-        + (c_a1_q1 * t97 - s_a1_q1 * t99);
-    let t101 = t5 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t102 = s_a2_q2 * t101 + t6 * c_a2_q2;
-    let t103 = c_a2_q2 * t101 - t6 * s_a2_q2;
-    let t104 = s_a2_q3 * t103 + c_a2_q3 * t102;
-    let t105 = c_a2_q3 * t103 - s_a2_q3 * t102;
-    let t106 = p.a2_q2_mass * t102
-        + (c_a2_q3 * p.a2_q3_mass * t104 - s_a2_q3 * p.a2_q3_mass * t105);
-    let t107 = p.a2_q2_mass * t103 + s_a2_q3 * p.a2_q3_mass * t104
-        + c_a2_q3 * p.a2_q3_mass * t105;
-    let t108 = t5 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t109 = s_a1_q2 * t108 + t6 * c_a1_q2;
-    let t110 = c_a1_q2 * t108 - t6 * s_a1_q2;
-    let t111 = s_a1_q3 * t110 + c_a1_q3 * t109;
-    let t112 = c_a1_q3 * t110 - s_a1_q3 * t109;
-    let t113 = p.a1_q2_mass * t109
-        + (c_a1_q3 * p.a1_q3_mass * t111 - s_a1_q3 * p.a1_q3_mass * t112);
-    let t114 = p.a1_q2_mass * t110 + s_a1_q3 * p.a1_q3_mass * t111
-        + c_a1_q3 * p.a1_q3_mass * t112;
-    let t115 = t6 * p.platform_mass
-        + (t6 * p.a2_q1_mass + c_a2_q2 * t106 - s_a2_q2 * t107)
-        + (t6 * p.a1_q1_mass + c_a1_q2 * t113 - s_a1_q2 * t114);
-    let t116 = p.a2_q1_mass * t101 + (s_a2_q2 * t106 + c_a2_q2 * t107);
-    let t117 = c_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
-    let t118 = p.a2_q1_mass * t117 + (p.a2_q3_mass * t117 + p.a2_q2_mass * t117);
-    let t119 = p.a1_q1_mass * t108 + (s_a1_q2 * t113 + c_a1_q2 * t114);
-    let t120 = c_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
-    let t121 = p.a1_q1_mass * t120 + (p.a1_q3_mass * t120 + p.a1_q2_mass * t120);
-    let t122 = t5 * p.platform_mass + (c_a2_q1 * t116 - s_a2_q1 * t118)
-        + (c_a1_q1 * t119 - s_a1_q1 * t121);
-    let t123 = s_pitch * t115 + c_pitch * t122;
-    let t124 = c_roll
-        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t118 + s_a2_q1 * t116)
-            + (c_a1_q1 * t121 + s_a1_q1 * t119))
-        - s_roll * (c_pitch * t115 - s_pitch * t122);
-    let t125 = t27 * p.a2_q2_mass
-        + (c_a2_q3 * t30 * p.a2_q3_mass - s_a2_q3 * t29 * p.a2_q3_mass);
-    let t126 = t26 * p.a2_q2_mass + s_a2_q3 * t30 * p.a2_q3_mass
-        + c_a2_q3 * t29 * p.a2_q3_mass;
-    let t127 = t16 * p.a1_q2_mass
-        + (c_a1_q3 * t19 * p.a1_q3_mass - s_a1_q3 * t18 * p.a1_q3_mass);
-    let t128 = t15 * p.a1_q2_mass + s_a1_q3 * t19 * p.a1_q3_mass
-        + c_a1_q3 * t18 * p.a1_q3_mass;
-    let t129 = c_roll * c_pitch * p.platform_mass
-        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t125 - s_a2_q2 * t126)
-        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t127 - s_a1_q2 * t128);
-    let t130 = t23 * p.a2_q1_mass + (s_a2_q2 * t125 + c_a2_q2 * t126);
-    let t131 = t24 * p.a2_q1_mass + (t24 * p.a2_q3_mass + t24 * p.a2_q2_mass);
-    let t132 = t12 * p.a1_q1_mass + (s_a1_q2 * t127 + c_a1_q2 * t128);
-    let t133 = t13 * p.a1_q1_mass + (t13 * p.a1_q3_mass + t13 * p.a1_q2_mass);
-    let t134 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t130 - s_a2_q1 * t131)
-        + (c_a1_q1 * t132 - s_a1_q1 * t133);
-    let t135 = s_pitch * t129 + c_pitch * t134;
-    let t136 = s_roll * p.platform_mass + (c_a2_q1 * t131 + s_a2_q1 * t130)
-        + (c_a1_q1 * t133 + s_a1_q1 * t132);
-    let t137 = c_pitch * t129 - s_pitch * t134;
-    let t138 = c_roll * t136 - s_roll * t137;
-    let t139 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t140 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t141 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t142 = c_a2_q1 * t140 + s_a2_q1 * t141;
-    let t143 = t142 + t24 * p.a2_q2_origin_z;
-    let t144 = s_a2_q2 * t143 + c_a2_q2 * t139;
-    let t145 = t144 - t24 * p.a2_q2_com_x;
-    let t146 = c_a2_q2 * t143 - s_a2_q2 * t139;
-    let t147 = t144 - t24 * p.a2_q3_origin_x;
-    let t148 = (s_a2_q3 * t146 + c_a2_q3 * t147) - t24 * p.a2_q3_com_x;
-    let t149 = c_a2_q3 * t146 - s_a2_q3 * t147;
-    let t150 = c_a2_q3 * p.a2_q3_mass * t148 - s_a2_q3 * p.a2_q3_mass * t149;
-    let t151 = p.a2_q2_mass * t145 + t150;
-    let t152 = p.a2_q2_mass * t146 + s_a2_q3 * p.a2_q3_mass * t148
-        + c_a2_q3 * p.a2_q3_mass * t149;
-    let t153 = p.a2_q1_mass * t139 + c_a2_q2 * t151 - s_a2_q2 * t152;
-    let t154 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t155 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t156 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t157 = c_a1_q1 * t155 + s_a1_q1 * t156;
-    let t158 = t157 + t13 * p.a1_q2_origin_z;
-    let t159 = s_a1_q2 * t158 + c_a1_q2 * t154;
-    let t160 = t159 - t13 * p.a1_q2_com_x;
-    let t161 = c_a1_q2 * t158 - s_a1_q2 * t154;
-    let t162 = t159 - t13 * p.a1_q3_origin_x;
-    let t163 = (s_a1_q3 * t161 + c_a1_q3 * t162) - t13 * p.a1_q3_com_x;
-    let t164 = c_a1_q3 * t161 - s_a1_q3 * t162;
-    let t165 = c_a1_q3 * p.a1_q3_mass * t163 - s_a1_q3 * p.a1_q3_mass * t164;
-    let t166 = p.a1_q2_mass * t160 + t165;
-    let t167 = p.a1_q2_mass * t161 + s_a1_q3 * p.a1_q3_mass * t163
-        + c_a1_q3 * p.a1_q3_mass * t164;
-    let t168 = p.a1_q1_mass * t154 + c_a1_q2 * t166 - s_a1_q2 * t167;
-    let t169 = t153 + t168;
-    let t170 = t142 + t24 * p.a2_q1_com_z;
-    let t171 = s_a2_q2 * t151 + c_a2_q2 * t152;
-    let t172 = p.a2_q1_mass * t170 + t171;
-    let t173 = c_a2_q1 * t141 - s_a2_q1 * t140;
-    let t174 = t173 - t23 * p.a2_q1_com_z;
-    let t175 = t173 - t23 * p.a2_q2_origin_z;
-    let t176 = (t175 + t27 * p.a2_q3_origin_x) + t30 * p.a2_q3_com_x;
-    let t177 = t175 + t27 * p.a2_q2_com_x;
-    let t178 = p.a2_q3_mass * t176 + p.a2_q2_mass * t177;
-    let t179 = p.a2_q1_mass * t174 + t178;
-    let t180 = c_a2_q1 * t172 - s_a2_q1 * t179;
-    let t181 = t157 + t13 * p.a1_q1_com_z;
-    let t182 = s_a1_q2 * t166 + c_a1_q2 * t167;
-    let t183 = p.a1_q1_mass * t181 + t182;
-    let t184 = c_a1_q1 * t156 - s_a1_q1 * t155;
-    let t185 = t184 - t12 * p.a1_q1_com_z;
-    let t186 = t184 - t12 * p.a1_q2_origin_z;
-    let t187 = (t186 + t16 * p.a1_q3_origin_x) + t19 * p.a1_q3_com_x;
-    let t188 = t186 + t16 * p.a1_q2_com_x;
-    let t189 = p.a1_q3_mass * t187 + p.a1_q2_mass * t188;
-    let t190 = p.a1_q1_mass * t185 + t189;
-    let t191 = c_a1_q1 * t183 - s_a1_q1 * t190;
-    let t192 = t180 + t191;
-    let t193 = s_pitch * t169 + c_pitch * t192;
-    let t194 = c_a2_q1 * t179 + s_a2_q1 * t172;
-    let t195 = c_a1_q1 * t190 + s_a1_q1 * t183;
-    let t196 = t194 + t195;
-    let t197 = c_pitch * t169 - s_pitch * t192;
-    let t198 = c_roll * t196 - s_roll * t197;
-    let t199 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t200 = t30 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t176;
-    let t201 = t27 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t177
-        + p.a2_q3_origin_x * p.a2_q3_mass * t176 + c_a2_q3 * t200;
-    let t202 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t203 = t19 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t187;
-    let t204 = t16 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t188
-        + p.a1_q3_origin_x * p.a1_q3_mass * t187 + c_a1_q3 * t203;
-    let t205 = t24 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t170
-        + p.a2_q2_origin_z * t171
-        + (t24 * p.a2_q2_inertia_yy
-            + (t24 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t148)
-            - p.a2_q2_mass * p.a2_q2_com_x * t145 - p.a2_q3_origin_x * t150);
-    let t206 = t23 * p.a2_q1_inertia_xx + s_a2_q2 * t201 + c_a2_q2 * s_a2_q3 * t200
-        - p.a2_q1_mass * p.a2_q1_com_z * t174 - p.a2_q2_origin_z * t178;
-    let t207 = t13 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t181
-        + p.a1_q2_origin_z * t182
-        + (t13 * p.a1_q2_inertia_yy
-            + (t13 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t163)
-            - p.a1_q2_mass * p.a1_q2_com_x * t160 - p.a1_q3_origin_x * t165);
-    let t208 = t12 * p.a1_q1_inertia_xx + s_a1_q2 * t204 + c_a1_q2 * s_a1_q3 * t203
-        - p.a1_q1_mass * p.a1_q1_com_z * t185 - p.a1_q2_origin_z * t189;
-    let t209 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t210 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t209;
-    let t211 = t210 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
-    let t212 = s_a2_q2 * t211 + c_pitch * p.a2_mount_y * c_a2_q2;
-    let t213 = t212 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
-    let t214 = c_a2_q2 * t211 - c_pitch * p.a2_mount_y * s_a2_q2;
-    let t215 = t212 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
-    let t216 = (s_a2_q3 * t214 + c_a2_q3 * t215) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
-    let t217 = c_a2_q3 * t214 - s_a2_q3 * t215;
-    let t218 = c_a2_q3 * p.a2_q3_mass * t216 - s_a2_q3 * p.a2_q3_mass * t217;
-    let t219 = p.a2_q2_mass * t213 + t218;
-    let t220 = p.a2_q2_mass * t214 + s_a2_q3 * p.a2_q3_mass * t216
-        + c_a2_q3 * p.a2_q3_mass * t217;
-    let t221 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t219 - s_a2_q2 * t220;
-    let t222 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t223 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t222;
-    let t224 = t223 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
-    let t225 = s_a1_q2 * t224 + c_pitch * p.a1_mount_y * c_a1_q2;
-    let t226 = t225 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
-    let t227 = c_a1_q2 * t224 - c_pitch * p.a1_mount_y * s_a1_q2;
-    let t228 = t225 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
-    let t229 = (s_a1_q3 * t227 + c_a1_q3 * t228) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
-    let t230 = c_a1_q3 * t227 - s_a1_q3 * t228;
-    let t231 = c_a1_q3 * p.a1_q3_mass * t229 - s_a1_q3 * p.a1_q3_mass * t230;
-    let t232 = p.a1_q2_mass * t226 + t231;
-    let t233 = p.a1_q2_mass * t227 + s_a1_q3 * p.a1_q3_mass * t229
-        + c_a1_q3 * p.a1_q3_mass * t230;
-    let t234 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t232 - s_a1_q2 * t233;
-    let t235 = t221 + t234;
-    let t236 = t210 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
-    let t237 = s_a2_q2 * t219 + c_a2_q2 * t220;
-    let t238 = p.a2_q1_mass * t236 + t237;
-    let t239 = c_a2_q1 * t209 + s_pitch * p.a2_mount_y * s_a2_q1;
-    let t240 = t239 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
-    let t241 = t239 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
-    let t242 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t243 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t242;
-    let t244 = (t241 + p.a2_q3_origin_x * t242) + p.a2_q3_com_x * t243;
-    let t245 = t241 + p.a2_q2_com_x * t242;
-    let t246 = p.a2_q3_mass * t244 + p.a2_q2_mass * t245;
-    let t247 = p.a2_q1_mass * t240 + t246;
-    let t248 = c_a2_q1 * t238 - s_a2_q1 * t247;
-    let t249 = t223 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
-    let t250 = s_a1_q2 * t232 + c_a1_q2 * t233;
-    let t251 = p.a1_q1_mass * t249 + t250;
-    let t252 = c_a1_q1 * t222 + s_pitch * p.a1_mount_y * s_a1_q1;
-    let t253 = t252 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
-    let t254 = t252 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
-    let t255 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t256 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t255;
-    let t257 = (t254 + p.a1_q3_origin_x * t255) + p.a1_q3_com_x * t256;
-    let t258 = t254 + p.a1_q2_com_x * t255;
-    let t259 = p.a1_q3_mass * t257 + p.a1_q2_mass * t258;
-    let t260 = p.a1_q1_mass * t253 + t259;
-    let t261 = c_a1_q1 * t251 - s_a1_q1 * t260;
-    let t262 = t248 + t261;
-    let t263 = s_pitch * t235 + c_pitch * t262;
-    let t264 = c_a2_q1 * t247 + s_a2_q1 * t238;
-    let t265 = c_a1_q1 * t260 + s_a1_q1 * t251;
-    let t266 = t264 + t265;
-    let t267 = c_pitch * t235 - s_pitch * t262;
-    let t268 = c_roll * t266 - s_roll * t267;
-    let t269 = p.a2_q3_inertia_zz * t243 + p.a2_q3_mass * p.a2_q3_com_x * t244;
-    let t270 = p.a2_q2_inertia_zz * t242 + p.a2_q2_mass * p.a2_q2_com_x * t245
-        + p.a2_q3_origin_x * p.a2_q3_mass * t244 + c_a2_q3 * t269;
-    let t271 = p.a1_q3_inertia_zz * t256 + p.a1_q3_mass * p.a1_q3_com_x * t257;
-    let t272 = p.a1_q2_inertia_zz * t255 + p.a1_q2_mass * p.a1_q2_com_x * t258
-        + p.a1_q3_origin_x * p.a1_q3_mass * t257 + c_a1_q3 * t271;
-    let t273 = s_pitch * p.platform_inertia_zz
-        + (c_a2_q2 * t270 - s_a2_q2 * s_a2_q3 * t269) + p.a2_mount_x * t264
-        + (c_a1_q2 * t272 - s_a1_q2 * s_a1_q3 * t271) + p.a1_mount_x * t265
-        - p.a2_mount_y * t248 - p.a1_mount_y * t261;
-    let t274 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
-        + p.a2_q1_mass * p.a2_q1_com_z * t236 + p.a2_q2_origin_z * t237
+    let t26 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t27 = s_a2_q2 * t26 + t1 * c_a2_q2;
+    let t28 = c_a2_q2 * t26 - t1 * s_a2_q2;
+    let t29 = s_a2_q3 * t28 + c_a2_q3 * t27;
+    let t30 = c_a2_q3 * t28 - s_a2_q3 * t27;
+    let t31 = p.a2_q2_mass * t27
+        + (c_a2_q3 * p.a2_q3_mass * t29 - s_a2_q3 * p.a2_q3_mass * t30);
+    let t32 = p.a2_q2_mass * t28 + s_a2_q3 * p.a2_q3_mass * t29
+        + c_a2_q3 * p.a2_q3_mass * t30;
+    let t33 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t34 = s_a1_q2 * t33 + t1 * c_a1_q2;
+    let t35 = c_a1_q2 * t33 - t1 * s_a1_q2;
+    let t36 = s_a1_q3 * t35 + c_a1_q3 * t34;
+    let t37 = c_a1_q3 * t35 - s_a1_q3 * t34;
+    let t38 = p.a1_q2_mass * t34
+        + (c_a1_q3 * p.a1_q3_mass * t36 - s_a1_q3 * p.a1_q3_mass * t37);
+    let t39 = p.a1_q2_mass * t35 + s_a1_q3 * p.a1_q3_mass * t36
+        + c_a1_q3 * p.a1_q3_mass * t37;
+    let t40 = t1 * p.platform_mass + (t1 * p.a2_q1_mass + c_a2_q2 * t31 - s_a2_q2 * t32)
+        + (t1 * p.a1_q1_mass + c_a1_q2 * t38 - s_a1_q2 * t39);
+    let t41 = p.a2_q1_mass * t26 + (s_a2_q2 * t31 + c_a2_q2 * t32);
+    let t42 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
+    let t43 = p.a2_q1_mass * t42 + (p.a2_q3_mass * t42 + p.a2_q2_mass * t42);
+    let t44 = p.a1_q1_mass * t33 + (s_a1_q2 * t38 + c_a1_q2 * t39);
+    let t45 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
+    let t46 = p.a1_q1_mass * t45 + (p.a1_q3_mass * t45 + p.a1_q2_mass * t45);
+    let t47 = t0 * p.platform_mass + (c_a2_q1 * t41 - s_a2_q1 * t43)
+        + (c_a1_q1 * t44 - s_a1_q1 * t46);
+    let t48 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t49 = s_a2_q2 * t48 + t3 * c_a2_q2;
+    let t50 = c_a2_q2 * t48 - t3 * s_a2_q2;
+    let t51 = s_a2_q3 * t50 + c_a2_q3 * t49;
+    let t52 = c_a2_q3 * t50 - s_a2_q3 * t49;
+    let t53 = p.a2_q2_mass * t49
+        + (c_a2_q3 * p.a2_q3_mass * t51 - s_a2_q3 * p.a2_q3_mass * t52);
+    let t54 = p.a2_q2_mass * t50 + s_a2_q3 * p.a2_q3_mass * t51
+        + c_a2_q3 * p.a2_q3_mass * t52;
+    let t55 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t56 = s_a1_q2 * t55 + t3 * c_a1_q2;
+    let t57 = c_a1_q2 * t55 - t3 * s_a1_q2;
+    let t58 = s_a1_q3 * t57 + c_a1_q3 * t56;
+    let t59 = c_a1_q3 * t57 - s_a1_q3 * t56;
+    let t60 = p.a1_q2_mass * t56
+        + (c_a1_q3 * p.a1_q3_mass * t58 - s_a1_q3 * p.a1_q3_mass * t59);
+    let t61 = p.a1_q2_mass * t57 + s_a1_q3 * p.a1_q3_mass * t58
+        + c_a1_q3 * p.a1_q3_mass * t59;
+    let t62 = t3 * p.platform_mass + (t3 * p.a2_q1_mass + c_a2_q2 * t53 - s_a2_q2 * t54)
+        + (t3 * p.a1_q1_mass + c_a1_q2 * t60 - s_a1_q2 * t61);
+    let t63 = p.a2_q1_mass * t48 + (s_a2_q2 * t53 + c_a2_q2 * t54);
+    let t64 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
+    let t65 = p.a2_q1_mass * t64 + (p.a2_q3_mass * t64 + p.a2_q2_mass * t64);
+    let t66 = p.a1_q1_mass * t55 + (s_a1_q2 * t60 + c_a1_q2 * t61);
+    let t67 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
+    let t68 = p.a1_q1_mass * t67 + (p.a1_q3_mass * t67 + p.a1_q2_mass * t67);
+    let t69 = t2 * p.platform_mass + (c_a2_q1 * t63 - s_a2_q1 * t65)
+        + (c_a1_q1 * t66 - s_a1_q1 * t68);
+    let t70 = s_pitch * t62 + c_pitch * t69;
+    let t71 = c_roll
+        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t65 + s_a2_q1 * t63)
+            + (c_a1_q1 * t68 + s_a1_q1 * t66))
+        - s_roll * (c_pitch * t62 - s_pitch * t69);
+    let t72 = t23 * p.a2_q2_mass
+        + (c_a2_q3 * t25 * p.a2_q3_mass - s_a2_q3 * t24 * p.a2_q3_mass);
+    let t73 = t22 * p.a2_q2_mass + s_a2_q3 * t25 * p.a2_q3_mass
+        + c_a2_q3 * t24 * p.a2_q3_mass;
+    let t74 = t13 * p.a1_q2_mass
+        + (c_a1_q3 * t15 * p.a1_q3_mass - s_a1_q3 * t14 * p.a1_q3_mass);
+    let t75 = t12 * p.a1_q2_mass + s_a1_q3 * t15 * p.a1_q3_mass
+        + c_a1_q3 * t14 * p.a1_q3_mass;
+    let t76 = c_roll * c_pitch * p.platform_mass
+        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t72 - s_a2_q2 * t73)
+        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t74 - s_a1_q2 * t75);
+    let t77 = t20 * p.a2_q1_mass + (s_a2_q2 * t72 + c_a2_q2 * t73);
+    let t78 = t21 * p.a2_q1_mass + (t21 * p.a2_q3_mass + t21 * p.a2_q2_mass);
+    let t79 = t10 * p.a1_q1_mass + (s_a1_q2 * t74 + c_a1_q2 * t75);
+    let t80 = t11 * p.a1_q1_mass + (t11 * p.a1_q3_mass + t11 * p.a1_q2_mass);
+    let t81 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t77 - s_a2_q1 * t78)
+        + (c_a1_q1 * t79 - s_a1_q1 * t80);
+    let t82 = s_pitch * t76 + c_pitch * t81;
+    let t83 = s_roll * p.platform_mass + (c_a2_q1 * t78 + s_a2_q1 * t77)
+        + (c_a1_q1 * t80 + s_a1_q1 * t79);
+    let t84 = c_pitch * t76 - s_pitch * t81;
+    let t85 = c_roll * t83 - s_roll * t84;
+    let t86 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
+    let t87 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
+    let t88 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
+    let t89 = c_a2_q1 * t87 + s_a2_q1 * t88;
+    let t90 = t89 + t21 * p.a2_q2_origin_z;
+    let t91 = s_a2_q2 * t90 + c_a2_q2 * t86;
+    let t92 = t91 - t21 * p.a2_q2_com_x;
+    let t93 = c_a2_q2 * t90 - s_a2_q2 * t86;
+    let t94 = t91 - t21 * p.a2_q3_origin_x;
+    let t95 = (s_a2_q3 * t93 + c_a2_q3 * t94) - t21 * p.a2_q3_com_x;
+    let t96 = c_a2_q3 * t93 - s_a2_q3 * t94;
+    let t97 = c_a2_q3 * p.a2_q3_mass * t95 - s_a2_q3 * p.a2_q3_mass * t96;
+    let t98 = p.a2_q2_mass * t92 + t97;
+    let t99 = p.a2_q2_mass * t93 + s_a2_q3 * p.a2_q3_mass * t95
+        + c_a2_q3 * p.a2_q3_mass * t96;
+    let t100 = p.a2_q1_mass * t86 + c_a2_q2 * t98 - s_a2_q2 * t99;
+    let t101 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
+    let t102 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
+    let t103 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
+    let t104 = c_a1_q1 * t102 + s_a1_q1 * t103;
+    let t105 = t104 + t11 * p.a1_q2_origin_z;
+    let t106 = s_a1_q2 * t105 + c_a1_q2 * t101;
+    let t107 = t106 - t11 * p.a1_q2_com_x;
+    let t108 = c_a1_q2 * t105 - s_a1_q2 * t101;
+    let t109 = t106 - t11 * p.a1_q3_origin_x;
+    let t110 = (s_a1_q3 * t108 + c_a1_q3 * t109) - t11 * p.a1_q3_com_x;
+    let t111 = c_a1_q3 * t108 - s_a1_q3 * t109;
+    let t112 = c_a1_q3 * p.a1_q3_mass * t110 - s_a1_q3 * p.a1_q3_mass * t111;
+    let t113 = p.a1_q2_mass * t107 + t112;
+    let t114 = p.a1_q2_mass * t108 + s_a1_q3 * p.a1_q3_mass * t110
+        + c_a1_q3 * p.a1_q3_mass * t111;
+    let t115 = p.a1_q1_mass * t101 + c_a1_q2 * t113 - s_a1_q2 * t114;
+    let t116 = t100 + t115;
+    let t117 = t89 + t21 * p.a2_q1_com_z;
+    let t118 = s_a2_q2 * t98 + c_a2_q2 * t99;
+    let t119 = p.a2_q1_mass * t117 + t118;
+    let t120 = c_a2_q1 * t88 - s_a2_q1 * t87;
+    let t121 = t120 - t20 * p.a2_q1_com_z;
+    let t122 = t120 - t20 * p.a2_q2_origin_z;
+    let t123 = (t122 + t23 * p.a2_q3_origin_x) + t25 * p.a2_q3_com_x;
+    let t124 = t122 + t23 * p.a2_q2_com_x;
+    let t125 = p.a2_q3_mass * t123 + p.a2_q2_mass * t124;
+    let t126 = p.a2_q1_mass * t121 + t125;
+    let t127 = c_a2_q1 * t119 - s_a2_q1 * t126;
+    let t128 = t104 + t11 * p.a1_q1_com_z;
+    let t129 = s_a1_q2 * t113 + c_a1_q2 * t114;
+    let t130 = p.a1_q1_mass * t128 + t129;
+    let t131 = c_a1_q1 * t103 - s_a1_q1 * t102;
+    let t132 = t131 - t10 * p.a1_q1_com_z;
+    let t133 = t131 - t10 * p.a1_q2_origin_z;
+    let t134 = (t133 + t13 * p.a1_q3_origin_x) + t15 * p.a1_q3_com_x;
+    let t135 = t133 + t13 * p.a1_q2_com_x;
+    let t136 = p.a1_q3_mass * t134 + p.a1_q2_mass * t135;
+    let t137 = p.a1_q1_mass * t132 + t136;
+    let t138 = c_a1_q1 * t130 - s_a1_q1 * t137;
+    let t139 = t127 + t138;
+    let t140 = s_pitch * t116 + c_pitch * t139;
+    let t141 = c_a2_q1 * t126 + s_a2_q1 * t119;
+    let t142 = c_a1_q1 * t137 + s_a1_q1 * t130;
+    let t143 = t141 + t142;
+    let t144 = c_pitch * t116 - s_pitch * t139;
+    let t145 = c_roll * t143 - s_roll * t144;
+    let t146 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t147 = t25 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t123;
+    let t148 = t23 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t124
+        + p.a2_q3_origin_x * p.a2_q3_mass * t123 + c_a2_q3 * t147;
+    let t149 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t150 = t15 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t134;
+    let t151 = t13 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t135
+        + p.a1_q3_origin_x * p.a1_q3_mass * t134 + c_a1_q3 * t150;
+    let t152 = t21 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t117
+        + p.a2_q2_origin_z * t118
+        + (t21 * p.a2_q2_inertia_yy
+            + (t21 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t95)
+            - p.a2_q2_mass * p.a2_q2_com_x * t92 - p.a2_q3_origin_x * t97);
+    let t153 = t20 * p.a2_q1_inertia_xx + s_a2_q2 * t148 + c_a2_q2 * s_a2_q3 * t147
+        - p.a2_q1_mass * p.a2_q1_com_z * t121 - p.a2_q2_origin_z * t125;
+    let t154 = t11 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t128
+        + p.a1_q2_origin_z * t129
+        + (t11 * p.a1_q2_inertia_yy
+            + (t11 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t110)
+            - p.a1_q2_mass * p.a1_q2_com_x * t107 - p.a1_q3_origin_x * t112);
+    let t155 = t10 * p.a1_q1_inertia_xx + s_a1_q2 * t151 + c_a1_q2 * s_a1_q3 * t150
+        - p.a1_q1_mass * p.a1_q1_com_z * t132 - p.a1_q2_origin_z * t136;
+    let t156 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t157 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t156;
+    let t158 = t157 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
+    let t159 = s_a2_q2 * t158 + c_pitch * p.a2_mount_y * c_a2_q2;
+    let t160 = t159 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
+    let t161 = c_a2_q2 * t158 - c_pitch * p.a2_mount_y * s_a2_q2;
+    let t162 = t159 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
+    let t163 = (s_a2_q3 * t161 + c_a2_q3 * t162) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
+    let t164 = c_a2_q3 * t161 - s_a2_q3 * t162;
+    let t165 = c_a2_q3 * p.a2_q3_mass * t163 - s_a2_q3 * p.a2_q3_mass * t164;
+    let t166 = p.a2_q2_mass * t160 + t165;
+    let t167 = p.a2_q2_mass * t161 + s_a2_q3 * p.a2_q3_mass * t163
+        + c_a2_q3 * p.a2_q3_mass * t164;
+    let t168 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t166 - s_a2_q2 * t167;
+    let t169 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t170 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t169;
+    let t171 = t170 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
+    let t172 = s_a1_q2 * t171 + c_pitch * p.a1_mount_y * c_a1_q2;
+    let t173 = t172 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
+    let t174 = c_a1_q2 * t171 - c_pitch * p.a1_mount_y * s_a1_q2;
+    let t175 = t172 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
+    let t176 = (s_a1_q3 * t174 + c_a1_q3 * t175) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
+    let t177 = c_a1_q3 * t174 - s_a1_q3 * t175;
+    let t178 = c_a1_q3 * p.a1_q3_mass * t176 - s_a1_q3 * p.a1_q3_mass * t177;
+    let t179 = p.a1_q2_mass * t173 + t178;
+    let t180 = p.a1_q2_mass * t174 + s_a1_q3 * p.a1_q3_mass * t176
+        + c_a1_q3 * p.a1_q3_mass * t177;
+    let t181 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t179 - s_a1_q2 * t180;
+    let t182 = t168 + t181;
+    let t183 = t157 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
+    let t184 = s_a2_q2 * t166 + c_a2_q2 * t167;
+    let t185 = p.a2_q1_mass * t183 + t184;
+    let t186 = c_a2_q1 * t156 + s_pitch * p.a2_mount_y * s_a2_q1;
+    let t187 = t186 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
+    let t188 = t186 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
+    let t189 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t190 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t189;
+    let t191 = (t188 + p.a2_q3_origin_x * t189) + p.a2_q3_com_x * t190;
+    let t192 = t188 + p.a2_q2_com_x * t189;
+    let t193 = p.a2_q3_mass * t191 + p.a2_q2_mass * t192;
+    let t194 = p.a2_q1_mass * t187 + t193;
+    let t195 = c_a2_q1 * t185 - s_a2_q1 * t194;
+    let t196 = t170 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
+    let t197 = s_a1_q2 * t179 + c_a1_q2 * t180;
+    let t198 = p.a1_q1_mass * t196 + t197;
+    let t199 = c_a1_q1 * t169 + s_pitch * p.a1_mount_y * s_a1_q1;
+    let t200 = t199 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
+    let t201 = t199 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
+    let t202 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t203 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t202;
+    let t204 = (t201 + p.a1_q3_origin_x * t202) + p.a1_q3_com_x * t203;
+    let t205 = t201 + p.a1_q2_com_x * t202;
+    let t206 = p.a1_q3_mass * t204 + p.a1_q2_mass * t205;
+    let t207 = p.a1_q1_mass * t200 + t206;
+    let t208 = c_a1_q1 * t198 - s_a1_q1 * t207;
+    let t209 = t195 + t208;
+    let t210 = s_pitch * t182 + c_pitch * t209;
+    let t211 = c_a2_q1 * t194 + s_a2_q1 * t185;
+    let t212 = c_a1_q1 * t207 + s_a1_q1 * t198;
+    let t213 = t211 + t212;
+    let t214 = c_pitch * t182 - s_pitch * t209;
+    let t215 = c_roll * t213 - s_roll * t214;
+    let t216 = p.a2_q3_inertia_zz * t190 + p.a2_q3_mass * p.a2_q3_com_x * t191;
+    let t217 = p.a2_q2_inertia_zz * t189 + p.a2_q2_mass * p.a2_q2_com_x * t192
+        + p.a2_q3_origin_x * p.a2_q3_mass * t191 + c_a2_q3 * t216;
+    let t218 = p.a1_q3_inertia_zz * t203 + p.a1_q3_mass * p.a1_q3_com_x * t204;
+    let t219 = p.a1_q2_inertia_zz * t202 + p.a1_q2_mass * p.a1_q2_com_x * t205
+        + p.a1_q3_origin_x * p.a1_q3_mass * t204 + c_a1_q3 * t218;
+    let t220 = s_pitch * p.platform_inertia_zz
+        + (c_a2_q2 * t217 - s_a2_q2 * s_a2_q3 * t216) + p.a2_mount_x * t211
+        + (c_a1_q2 * t219 - s_a1_q2 * s_a1_q3 * t218) + p.a1_mount_x * t212
+        - p.a2_mount_y * t195 - p.a1_mount_y * t208;
+    let t221 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
+        + p.a2_q1_mass * p.a2_q1_com_z * t183 + p.a2_q2_origin_z * t184
         + (-c_pitch * s_a2_q1 * p.a2_q2_inertia_yy
             + (-c_pitch * s_a2_q1 * p.a2_q3_inertia_yy
-                - p.a2_q3_mass * p.a2_q3_com_x * t216)
-            - p.a2_q2_mass * p.a2_q2_com_x * t213 - p.a2_q3_origin_x * t218);
-    let t275 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t270
-        + c_a2_q2 * s_a2_q3 * t269 - p.a2_q1_mass * p.a2_q1_com_z * t240
-        - p.a2_q2_origin_z * t246;
-    let t276 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
-        + p.a1_q1_mass * p.a1_q1_com_z * t249 + p.a1_q2_origin_z * t250
+                - p.a2_q3_mass * p.a2_q3_com_x * t163)
+            - p.a2_q2_mass * p.a2_q2_com_x * t160 - p.a2_q3_origin_x * t165);
+    let t222 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t217
+        + c_a2_q2 * s_a2_q3 * t216 - p.a2_q1_mass * p.a2_q1_com_z * t187
+        - p.a2_q2_origin_z * t193;
+    let t223 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
+        + p.a1_q1_mass * p.a1_q1_com_z * t196 + p.a1_q2_origin_z * t197
         + (-c_pitch * s_a1_q1 * p.a1_q2_inertia_yy
             + (-c_pitch * s_a1_q1 * p.a1_q3_inertia_yy
-                - p.a1_q3_mass * p.a1_q3_com_x * t229)
-            - p.a1_q2_mass * p.a1_q2_com_x * t226 - p.a1_q3_origin_x * t231);
-    let t277 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t272
-        + c_a1_q2 * s_a1_q3 * t271 - p.a1_q1_mass * p.a1_q1_com_z * t253
-        - p.a1_q2_origin_z * t259;
-    let t278 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t275 + p.a2_mount_y * t221
-        + c_a1_q1 * t277 + p.a1_mount_y * t234 - s_a2_q1 * t274 - p.a2_mount_z * t264
-        - s_a1_q1 * t276 - p.a1_mount_z * t265;
-    let t279 = p.a2_mount_z * c_a2_q1;
-    let t280 = t279 + c_a2_q1 * p.a2_q2_origin_z;
-    let t281 = s_a2_q2 * t280 - p.a2_mount_x * c_a2_q2;
-    let t282 = t281 - c_a2_q1 * p.a2_q2_com_x;
-    let t283 = c_a2_q2 * t280 + p.a2_mount_x * s_a2_q2;
-    let t284 = t281 - c_a2_q1 * p.a2_q3_origin_x;
-    let t285 = (s_a2_q3 * t283 + c_a2_q3 * t284) - c_a2_q1 * p.a2_q3_com_x;
-    let t286 = c_a2_q3 * t283 - s_a2_q3 * t284;
-    let t287 = c_a2_q3 * p.a2_q3_mass * t285 - s_a2_q3 * p.a2_q3_mass * t286;
-    let t288 = p.a2_q2_mass * t282 + t287;
-    let t289 = p.a2_q2_mass * t283 + s_a2_q3 * p.a2_q3_mass * t285
-        + c_a2_q3 * p.a2_q3_mass * t286;
-    let t290 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t288 - s_a2_q2 * t289;
-    let t291 = p.a1_mount_z * c_a1_q1;
-    let t292 = t291 + c_a1_q1 * p.a1_q2_origin_z;
-    let t293 = s_a1_q2 * t292 - p.a1_mount_x * c_a1_q2;
-    let t294 = t293 - c_a1_q1 * p.a1_q2_com_x;
-    let t295 = c_a1_q2 * t292 + p.a1_mount_x * s_a1_q2;
-    let t296 = t293 - c_a1_q1 * p.a1_q3_origin_x;
-    let t297 = (s_a1_q3 * t295 + c_a1_q3 * t296) - c_a1_q1 * p.a1_q3_com_x;
-    let t298 = c_a1_q3 * t295 - s_a1_q3 * t296;
-    let t299 = c_a1_q3 * p.a1_q3_mass * t297 - s_a1_q3 * p.a1_q3_mass * t298;
-    let t300 = p.a1_q2_mass * t294 + t299;
-    let t301 = p.a1_q2_mass * t295 + s_a1_q3 * p.a1_q3_mass * t297
-        + c_a1_q3 * p.a1_q3_mass * t298;
-    let t302 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t300 - s_a1_q2 * t301;
-    let t303 = t290 + t302;
-    let t304 = t279 + c_a2_q1 * p.a2_q1_com_z;
-    let t305 = s_a2_q2 * t288 + c_a2_q2 * t289;
-    let t306 = p.a2_q1_mass * t304 + t305;
-    let t307 = p.a2_mount_z * s_a2_q1;
-    let t308 = -t307 - s_a2_q1 * p.a2_q1_com_z;
-    let t309 = -t307 - s_a2_q1 * p.a2_q2_origin_z;
-    let t310 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t311 = (t309 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t310;
-    let t312 = t309 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
-    let t313 = p.a2_q3_mass * t311 + p.a2_q2_mass * t312;
-    let t314 = p.a2_q1_mass * t308 + t313;
-    let t315 = c_a2_q1 * t306 - s_a2_q1 * t314;
-    let t316 = t291 + c_a1_q1 * p.a1_q1_com_z;
-    let t317 = s_a1_q2 * t300 + c_a1_q2 * t301;
-    let t318 = p.a1_q1_mass * t316 + t317;
-    let t319 = p.a1_mount_z * s_a1_q1;
-    let t320 = -t319 - s_a1_q1 * p.a1_q1_com_z;
-    let t321 = -t319 - s_a1_q1 * p.a1_q2_origin_z;
-    let t322 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t323 = (t321 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t322;
-    let t324 = t321 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
-    let t325 = p.a1_q3_mass * t323 + p.a1_q2_mass * t324;
-    let t326 = p.a1_q1_mass * t320 + t325;
-    let t327 = c_a1_q1 * t318 - s_a1_q1 * t326;
-    let t328 = t315 + t327;
-    let t329 = s_pitch * t303 + c_pitch * t328;
-    let t330 = c_a2_q1 * t314 + s_a2_q1 * t306;
-    let t331 = c_a1_q1 * t326 + s_a1_q1 * t318;
-    let t332 = t330 + t331;
-    let t333 = c_pitch * t303 - s_pitch * t328;
-    let t334 = c_roll * t332 - s_roll * t333;
-    let t335 = p.a2_q3_inertia_zz * t310 + p.a2_q3_mass * p.a2_q3_com_x * t311;
-    let t336 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
-        + p.a2_q2_mass * p.a2_q2_com_x * t312 + p.a2_q3_origin_x * p.a2_q3_mass * t311
-        + c_a2_q3 * t335;
-    let t337 = p.a1_q3_inertia_zz * t322 + p.a1_q3_mass * p.a1_q3_com_x * t323;
-    let t338 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
-        + p.a1_q2_mass * p.a1_q2_com_x * t324 + p.a1_q3_origin_x * p.a1_q3_mass * t323
-        + c_a1_q3 * t337;
-    let t339 = (c_a2_q2 * t336 - s_a2_q2 * s_a2_q3 * t335) + p.a2_mount_x * t330
-        + (c_a1_q2 * t338 - s_a1_q2 * s_a1_q3 * t337) + p.a1_mount_x * t331
-        - p.a2_mount_y * t315 - p.a1_mount_y * t327;
-    let t340 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t304
-        + p.a2_q2_origin_z * t305
+                - p.a1_q3_mass * p.a1_q3_com_x * t176)
+            - p.a1_q2_mass * p.a1_q2_com_x * t173 - p.a1_q3_origin_x * t178);
+    let t224 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t219
+        + c_a1_q2 * s_a1_q3 * t218 - p.a1_q1_mass * p.a1_q1_com_z * t200
+        - p.a1_q2_origin_z * t206;
+    let t225 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t222 + p.a2_mount_y * t168
+        + c_a1_q1 * t224 + p.a1_mount_y * t181 - s_a2_q1 * t221 - p.a2_mount_z * t211
+        - s_a1_q1 * t223 - p.a1_mount_z * t212;
+    let t226 = p.a2_mount_z * c_a2_q1;
+    let t227 = t226 + c_a2_q1 * p.a2_q2_origin_z;
+    let t228 = s_a2_q2 * t227 - p.a2_mount_x * c_a2_q2;
+    let t229 = t228 - c_a2_q1 * p.a2_q2_com_x;
+    let t230 = c_a2_q2 * t227 + p.a2_mount_x * s_a2_q2;
+    let t231 = t228 - c_a2_q1 * p.a2_q3_origin_x;
+    let t232 = (s_a2_q3 * t230 + c_a2_q3 * t231) - c_a2_q1 * p.a2_q3_com_x;
+    let t233 = c_a2_q3 * t230 - s_a2_q3 * t231;
+    let t234 = c_a2_q3 * p.a2_q3_mass * t232 - s_a2_q3 * p.a2_q3_mass * t233;
+    let t235 = p.a2_q2_mass * t229 + t234;
+    let t236 = p.a2_q2_mass * t230 + s_a2_q3 * p.a2_q3_mass * t232
+        + c_a2_q3 * p.a2_q3_mass * t233;
+    let t237 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t235 - s_a2_q2 * t236;
+    let t238 = p.a1_mount_z * c_a1_q1;
+    let t239 = t238 + c_a1_q1 * p.a1_q2_origin_z;
+    let t240 = s_a1_q2 * t239 - p.a1_mount_x * c_a1_q2;
+    let t241 = t240 - c_a1_q1 * p.a1_q2_com_x;
+    let t242 = c_a1_q2 * t239 + p.a1_mount_x * s_a1_q2;
+    let t243 = t240 - c_a1_q1 * p.a1_q3_origin_x;
+    let t244 = (s_a1_q3 * t242 + c_a1_q3 * t243) - c_a1_q1 * p.a1_q3_com_x;
+    let t245 = c_a1_q3 * t242 - s_a1_q3 * t243;
+    let t246 = c_a1_q3 * p.a1_q3_mass * t244 - s_a1_q3 * p.a1_q3_mass * t245;
+    let t247 = p.a1_q2_mass * t241 + t246;
+    let t248 = p.a1_q2_mass * t242 + s_a1_q3 * p.a1_q3_mass * t244
+        + c_a1_q3 * p.a1_q3_mass * t245;
+    let t249 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t247 - s_a1_q2 * t248;
+    let t250 = t237 + t249;
+    let t251 = t226 + c_a2_q1 * p.a2_q1_com_z;
+    let t252 = s_a2_q2 * t235 + c_a2_q2 * t236;
+    let t253 = p.a2_q1_mass * t251 + t252;
+    let t254 = p.a2_mount_z * s_a2_q1;
+    let t255 = -t254 - s_a2_q1 * p.a2_q1_com_z;
+    let t256 = -t254 - s_a2_q1 * p.a2_q2_origin_z;
+    let t257 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t258 = (t256 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t257;
+    let t259 = t256 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
+    let t260 = p.a2_q3_mass * t258 + p.a2_q2_mass * t259;
+    let t261 = p.a2_q1_mass * t255 + t260;
+    let t262 = c_a2_q1 * t253 - s_a2_q1 * t261;
+    let t263 = t238 + c_a1_q1 * p.a1_q1_com_z;
+    let t264 = s_a1_q2 * t247 + c_a1_q2 * t248;
+    let t265 = p.a1_q1_mass * t263 + t264;
+    let t266 = p.a1_mount_z * s_a1_q1;
+    let t267 = -t266 - s_a1_q1 * p.a1_q1_com_z;
+    let t268 = -t266 - s_a1_q1 * p.a1_q2_origin_z;
+    let t269 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t270 = (t268 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t269;
+    let t271 = t268 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
+    let t272 = p.a1_q3_mass * t270 + p.a1_q2_mass * t271;
+    let t273 = p.a1_q1_mass * t267 + t272;
+    let t274 = c_a1_q1 * t265 - s_a1_q1 * t273;
+    let t275 = t262 + t274;
+    let t276 = s_pitch * t250 + c_pitch * t275;
+    let t277 = c_a2_q1 * t261 + s_a2_q1 * t253;
+    let t278 = c_a1_q1 * t273 + s_a1_q1 * t265;
+    let t279 = t277 + t278;
+    let t280 = c_pitch * t250 - s_pitch * t275;
+    let t281 = c_roll * t279 - s_roll * t280;
+    let t282 = p.a2_q3_inertia_zz * t257 + p.a2_q3_mass * p.a2_q3_com_x * t258;
+    let t283 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
+        + p.a2_q2_mass * p.a2_q2_com_x * t259 + p.a2_q3_origin_x * p.a2_q3_mass * t258
+        + c_a2_q3 * t282;
+    let t284 = p.a1_q3_inertia_zz * t269 + p.a1_q3_mass * p.a1_q3_com_x * t270;
+    let t285 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
+        + p.a1_q2_mass * p.a1_q2_com_x * t271 + p.a1_q3_origin_x * p.a1_q3_mass * t270
+        + c_a1_q3 * t284;
+    let t286 = (c_a2_q2 * t283 - s_a2_q2 * s_a2_q3 * t282) + p.a2_mount_x * t277
+        + (c_a1_q2 * t285 - s_a1_q2 * s_a1_q3 * t284) + p.a1_mount_x * t278
+        - p.a2_mount_y * t262 - p.a1_mount_y * t274;
+    let t287 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t251
+        + p.a2_q2_origin_z * t252
         + (c_a2_q1 * p.a2_q2_inertia_yy
-            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t285)
-            - p.a2_q2_mass * p.a2_q2_com_x * t282 - p.a2_q3_origin_x * t287);
-    let t341 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t336 + c_a2_q2 * s_a2_q3 * t335
-        - p.a2_q1_mass * p.a2_q1_com_z * t308 - p.a2_q2_origin_z * t313;
-    let t342 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t316
-        + p.a1_q2_origin_z * t317
+            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t232)
+            - p.a2_q2_mass * p.a2_q2_com_x * t229 - p.a2_q3_origin_x * t234);
+    let t288 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t283 + c_a2_q2 * s_a2_q3 * t282
+        - p.a2_q1_mass * p.a2_q1_com_z * t255 - p.a2_q2_origin_z * t260;
+    let t289 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t263
+        + p.a1_q2_origin_z * t264
         + (c_a1_q1 * p.a1_q2_inertia_yy
-            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t297)
-            - p.a1_q2_mass * p.a1_q2_com_x * t294 - p.a1_q3_origin_x * t299);
-    let t343 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t338 + c_a1_q2 * s_a1_q3 * t337
-        - p.a1_q1_mass * p.a1_q1_com_z * t320 - p.a1_q2_origin_z * t325;
-    let t344 = p.platform_inertia_yy + c_a2_q1 * t340 + s_a2_q1 * t341
-        + p.a2_mount_z * t315 + c_a1_q1 * t342 + s_a1_q1 * t343 + p.a1_mount_z * t327
-        - p.a2_mount_x * t290 - p.a1_mount_x * t302;
-    let t345 = c_a2_q1 * t341 + p.a2_mount_y * t290 + c_a1_q1 * t343
-        + p.a1_mount_y * t302 - s_a2_q1 * t340 - p.a2_mount_z * t330 - s_a1_q1 * t342
-        - p.a1_mount_z * t331;
-    let t346 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t347 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t346;
-    let t348 = p.a1_q3_mass * t347 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
-    let t349 = c_pitch * s_a1_q1 * t348;
-    let t350 = s_pitch * s_a1_q1 * t348;
-    let t351 = c_roll * c_a1_q1 * t348 - s_roll * t350;
-    let t352 = p.a1_q3_inertia_zz * t346 + p.a1_q3_mass * p.a1_q3_com_x * t347;
-    let t353 = c_a1_q2 * p.a1_q2_inertia_zz
+            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t244)
+            - p.a1_q2_mass * p.a1_q2_com_x * t241 - p.a1_q3_origin_x * t246);
+    let t290 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t285 + c_a1_q2 * s_a1_q3 * t284
+        - p.a1_q1_mass * p.a1_q1_com_z * t267 - p.a1_q2_origin_z * t272;
+    let t291 = p.platform_inertia_yy + c_a2_q1 * t287 + s_a2_q1 * t288
+        + p.a2_mount_z * t262 + c_a1_q1 * t289 + s_a1_q1 * t290 + p.a1_mount_z * t274
+        - p.a2_mount_x * t237 - p.a1_mount_x * t249;
+    let t292 = c_a2_q1 * t288 + p.a2_mount_y * t237 + c_a1_q1 * t290
+        + p.a1_mount_y * t249 - s_a2_q1 * t287 - p.a2_mount_z * t277 - s_a1_q1 * t289
+        - p.a1_mount_z * t278;
+    let t293 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t294 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t293;
+    let t295 = p.a1_q3_mass * t294 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
+    let t296 = c_pitch * s_a1_q1 * t295;
+    let t297 = s_pitch * s_a1_q1 * t295;
+    let t298 = c_roll * c_a1_q1 * t295 - s_roll * t297;
+    let t299 = p.a1_q3_inertia_zz * t293 + p.a1_q3_mass * p.a1_q3_com_x * t294;
+    let t300 = c_a1_q2 * p.a1_q2_inertia_zz
         + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + p.a1_q3_origin_x * p.a1_q3_mass * t347 + c_a1_q3 * t352;
-    let t354 = c_a1_q2 * t353 - s_a1_q2 * s_a1_q3 * t352;
-    let t355 = t354 + p.a1_mount_x * c_a1_q1 * t348 + p.a1_mount_y * s_a1_q1 * t348;
-    let t356 = s_a1_q2 * t353 + c_a1_q2 * s_a1_q3 * t352 - p.a1_q2_origin_z * t348;
-    let t357 = s_a1_q1 * t356 - p.a1_mount_z * s_a1_q1 * t348;
-    let t358 = c_a1_q1 * t356 - p.a1_mount_z * c_a1_q1 * t348;
-    let t359 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
-    let t360 = c_a1_q3 * p.a1_q3_mass * t359
+        + p.a1_q3_origin_x * p.a1_q3_mass * t294 + c_a1_q3 * t299;
+    let t301 = c_a1_q2 * t300 - s_a1_q2 * s_a1_q3 * t299;
+    let t302 = t301 + p.a1_mount_x * c_a1_q1 * t295 + p.a1_mount_y * s_a1_q1 * t295;
+    let t303 = s_a1_q2 * t300 + c_a1_q2 * s_a1_q3 * t299 - p.a1_q2_origin_z * t295;
+    let t304 = s_a1_q1 * t303 - p.a1_mount_z * s_a1_q1 * t295;
+    let t305 = c_a1_q1 * t303 - p.a1_mount_z * c_a1_q1 * t295;
+    let t306 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
+    let t307 = c_a1_q3 * p.a1_q3_mass * t306
         - p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t361 = -t202 + t360;
-    let t362 = s_a1_q3 * p.a1_q3_mass * t359
+    let t308 = -t149 + t307;
+    let t309 = s_a1_q3 * p.a1_q3_mass * t306
         + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t363 = c_a1_q2 * t361 - s_a1_q2 * t362;
-    let t364 = s_a1_q2 * t361 + c_a1_q2 * t362;
-    let t365 = s_pitch * t363 + c_pitch * c_a1_q1 * t364;
-    let t366 = c_pitch * t363 - s_pitch * c_a1_q1 * t364;
-    let t367 = c_roll * s_a1_q1 * t364 - s_roll * t366;
-    let t368 = p.a1_mount_x * s_a1_q1 * t364 - p.a1_mount_y * c_a1_q1 * t364;
-    let t369 = p.a1_q2_inertia_yy
-        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t359)
-        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t360;
-    let t370 = p.a1_q2_origin_z * t364 + t369;
-    let t371 = c_a1_q1 * t370 + p.a1_mount_z * c_a1_q1 * t364 - p.a1_mount_x * t363;
-    let t372 = p.a1_mount_y * t363 - s_a1_q1 * t370 - p.a1_mount_z * s_a1_q1 * t364;
-    let t373 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t374 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t375 = s_a1_q2 * t374;
-    let t376 = -c_a1_q2 * t373 + t375;
-    let t377 = c_a1_q2 * t374;
-    let t378 = -s_a1_q2 * t373 - t377;
-    let t379 = s_pitch * t376 + c_pitch * c_a1_q1 * t378;
-    let t380 = c_pitch * t376 - s_pitch * c_a1_q1 * t378;
-    let t381 = c_roll * s_a1_q1 * t378 - s_roll * t380;
-    let t382 = p.a1_mount_x * s_a1_q1 * t378 - p.a1_mount_y * c_a1_q1 * t378;
-    let t383 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t384 = t383 + p.a1_q3_origin_x * t373;
-    let t385 = p.a1_q2_origin_z * t378 + t384;
-    let t386 = c_a1_q1 * t385 + p.a1_mount_z * c_a1_q1 * t378 - p.a1_mount_x * t376;
-    let t387 = p.a1_mount_y * t376 - s_a1_q1 * t385 - p.a1_mount_z * s_a1_q1 * t378;
-    let t388 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t389 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t388;
-    let t390 = p.a2_q3_mass * t389 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
-    let t391 = c_pitch * s_a2_q1 * t390;
-    let t392 = s_pitch * s_a2_q1 * t390;
-    let t393 = c_roll * c_a2_q1 * t390 - s_roll * t392;
-    let t394 = p.a2_q3_inertia_zz * t388 + p.a2_q3_mass * p.a2_q3_com_x * t389;
-    let t395 = c_a2_q2 * p.a2_q2_inertia_zz
+    let t310 = c_a1_q2 * t308 - s_a1_q2 * t309;
+    let t311 = s_a1_q2 * t308 + c_a1_q2 * t309;
+    let t312 = s_pitch * t310 + c_pitch * c_a1_q1 * t311;
+    let t313 = c_pitch * t310 - s_pitch * c_a1_q1 * t311;
+    let t314 = c_roll * s_a1_q1 * t311 - s_roll * t313;
+    let t315 = p.a1_mount_x * s_a1_q1 * t311 - p.a1_mount_y * c_a1_q1 * t311;
+    let t316 = p.a1_q2_inertia_yy
+        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t306)
+        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t307;
+    let t317 = p.a1_q2_origin_z * t311 + t316;
+    let t318 = c_a1_q1 * t317 + p.a1_mount_z * c_a1_q1 * t311 - p.a1_mount_x * t310;
+    let t319 = p.a1_mount_y * t310 - s_a1_q1 * t317 - p.a1_mount_z * s_a1_q1 * t311;
+    let t320 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t321 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t322 = s_a1_q2 * t321;
+    let t323 = -c_a1_q2 * t320 + t322;
+    let t324 = c_a1_q2 * t321;
+    let t325 = -s_a1_q2 * t320 - t324;
+    let t326 = s_pitch * t323 + c_pitch * c_a1_q1 * t325;
+    let t327 = c_pitch * t323 - s_pitch * c_a1_q1 * t325;
+    let t328 = c_roll * s_a1_q1 * t325 - s_roll * t327;
+    let t329 = p.a1_mount_x * s_a1_q1 * t325 - p.a1_mount_y * c_a1_q1 * t325;
+    let t330 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t331 = t330 + p.a1_q3_origin_x * t320;
+    let t332 = p.a1_q2_origin_z * t325 + t331;
+    let t333 = c_a1_q1 * t332 + p.a1_mount_z * c_a1_q1 * t325 - p.a1_mount_x * t323;
+    let t334 = p.a1_mount_y * t323 - s_a1_q1 * t332 - p.a1_mount_z * s_a1_q1 * t325;
+    let t335 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t336 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t335;
+    let t337 = p.a2_q3_mass * t336 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
+    let t338 = c_pitch * s_a2_q1 * t337;
+    let t339 = s_pitch * s_a2_q1 * t337;
+    let t340 = c_roll * c_a2_q1 * t337 - s_roll * t339;
+    let t341 = p.a2_q3_inertia_zz * t335 + p.a2_q3_mass * p.a2_q3_com_x * t336;
+    let t342 = c_a2_q2 * p.a2_q2_inertia_zz
         + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + p.a2_q3_origin_x * p.a2_q3_mass * t389 + c_a2_q3 * t394;
-    let t396 = c_a2_q2 * t395 - s_a2_q2 * s_a2_q3 * t394;
-    let t397 = t396 + p.a2_mount_x * c_a2_q1 * t390 + p.a2_mount_y * s_a2_q1 * t390;
-    let t398 = s_a2_q2 * t395 + c_a2_q2 * s_a2_q3 * t394 - p.a2_q2_origin_z * t390;
-    let t399 = s_a2_q1 * t398 - p.a2_mount_z * s_a2_q1 * t390;
-    let t400 = c_a2_q1 * t398 - p.a2_mount_z * c_a2_q1 * t390;
-    let t401 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
-    let t402 = c_a2_q3 * p.a2_q3_mass * t401
+        + p.a2_q3_origin_x * p.a2_q3_mass * t336 + c_a2_q3 * t341;
+    let t343 = c_a2_q2 * t342 - s_a2_q2 * s_a2_q3 * t341;
+    let t344 = t343 + p.a2_mount_x * c_a2_q1 * t337 + p.a2_mount_y * s_a2_q1 * t337;
+    let t345 = s_a2_q2 * t342 + c_a2_q2 * s_a2_q3 * t341 - p.a2_q2_origin_z * t337;
+    let t346 = s_a2_q1 * t345 - p.a2_mount_z * s_a2_q1 * t337;
+    let t347 = c_a2_q1 * t345 - p.a2_mount_z * c_a2_q1 * t337;
+    let t348 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
+    let t349 = c_a2_q3 * p.a2_q3_mass * t348
         - p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t403 = -t199 + t402;
-    let t404 = s_a2_q3 * p.a2_q3_mass * t401
+    let t350 = -t146 + t349;
+    let t351 = s_a2_q3 * p.a2_q3_mass * t348
         + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t405 = c_a2_q2 * t403 - s_a2_q2 * t404;
-    let t406 = s_a2_q2 * t403 + c_a2_q2 * t404;
-    let t407 = s_pitch * t405 + c_pitch * c_a2_q1 * t406;
-    let t408 = c_pitch * t405 - s_pitch * c_a2_q1 * t406;
-    let t409 = c_roll * s_a2_q1 * t406 - s_roll * t408;
-    let t410 = p.a2_mount_x * s_a2_q1 * t406 - p.a2_mount_y * c_a2_q1 * t406;
-    let t411 = p.a2_q2_inertia_yy
-        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t401)
-        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t402;
-    let t412 = p.a2_q2_origin_z * t406 + t411;
-    let t413 = c_a2_q1 * t412 + p.a2_mount_z * c_a2_q1 * t406 - p.a2_mount_x * t405;
-    let t414 = p.a2_mount_y * t405 - s_a2_q1 * t412 - p.a2_mount_z * s_a2_q1 * t406;
-    let t415 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t416 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t417 = s_a2_q2 * t416;
-    let t418 = -c_a2_q2 * t415 + t417;
-    let t419 = c_a2_q2 * t416;
-    let t420 = -s_a2_q2 * t415 - t419;
-    let t421 = s_pitch * t418 + c_pitch * c_a2_q1 * t420;
-    let t422 = c_pitch * t418 - s_pitch * c_a2_q1 * t420;
-    let t423 = c_roll * s_a2_q1 * t420 - s_roll * t422;
-    let t424 = p.a2_mount_x * s_a2_q1 * t420 - p.a2_mount_y * c_a2_q1 * t420;
-    let t425 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t426 = t425 + p.a2_q3_origin_x * t415;
-    let t427 = p.a2_q2_origin_z * t420 + t426;
-    let t428 = c_a2_q1 * t427 + p.a2_mount_z * c_a2_q1 * t420 - p.a2_mount_x * t418;
-    let t429 = p.a2_mount_y * t418 - s_a2_q1 * t427 - p.a2_mount_z * s_a2_q1 * t420;
-    let t430 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t431 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t432 = -z_dot * roll_dot * s_roll - (s_roll * t431 + t1 * roll_dot * c_roll);
-    let t433 = (s_pitch * t430 + t0 * pitch_dot * c_pitch)
-        + (c_pitch * t432 - t2 * pitch_dot * s_pitch);
-    let t434 = -roll_dot * pitch_dot * s_pitch
-        - (yaw_dot * c_roll * pitch_dot * c_pitch
-            - yaw_dot * roll_dot * s_roll * s_pitch);
-    let t435 = yaw_dot * roll_dot * c_roll;
-    let t436 = t433 + (p.a2_mount_y * t434 - p.a2_mount_x * t435);
-    let t437 = (c_pitch * t430 - t0 * pitch_dot * s_pitch)
-        - (s_pitch * t432 + t2 * pitch_dot * c_pitch);
-    let t438 = roll_dot * pitch_dot * c_pitch
-        + (-yaw_dot * roll_dot * s_roll * c_pitch
-            - yaw_dot * c_roll * pitch_dot * s_pitch);
-    let t439 = t437 + (p.a2_mount_z * t435 - p.a2_mount_y * t438);
-    let t440 = (c_roll * t431 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
-    let t441 = t440 + (p.a2_mount_x * t438 - p.a2_mount_z * t434);
-    let t442 = (c_a2_q1 * t439 - t20 * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t441 + t21 * a2_q1_dot * c_a2_q1);
-    let t443 = (c_a2_q1 * t435 - w_platform_y * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t434 + w_platform_x * a2_q1_dot * c_a2_q1);
-    let t444 = t442 + p.a2_q2_origin_z * t443;
-    let t445 = (a2_q2_dot * c_a2_q2 * t25 + s_a2_q2 * t444)
-        + (c_a2_q2 * t436 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t446 = t445 - p.a2_q2_com_x * t443;
-    let t447 = (c_a2_q2 * t444 - a2_q2_dot * s_a2_q2 * t25)
-        - (s_a2_q2 * t436 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
-    let t448 = t445 - p.a2_q3_origin_x * t443;
-    let t449 = ((s_a2_q3 * t447 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
-        + (c_a2_q3 * t448 - a2_q3_dot * s_a2_q3 * t28)) - p.a2_q3_com_x * t443;
-    let t450 = (c_a2_q3 * t447 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
-        - (a2_q3_dot * c_a2_q3 * t28 + s_a2_q3 * t448);
-    let t451 = (c_a2_q3 * p.a2_q3_mass * t449 - a2_q3_dot * s_a2_q3 * p.a2_q3_mass * t42)
-        - (a2_q3_dot * c_a2_q3 * v_a2_q3_x * p.a2_q3_mass
-            + s_a2_q3 * p.a2_q3_mass * t450);
-    let t452 = p.a2_q2_mass * t446 + t451;
-    let t453 = p.a2_q2_mass * t447
-        + (a2_q3_dot * c_a2_q3 * p.a2_q3_mass * t42 + s_a2_q3 * p.a2_q3_mass * t449)
-        + (c_a2_q3 * p.a2_q3_mass * t450
-            - a2_q3_dot * s_a2_q3 * v_a2_q3_x * p.a2_q3_mass);
-    let t454 = p.a2_q1_mass * t436 + (c_a2_q2 * t452 - a2_q2_dot * s_a2_q2 * t45)
-        - (a2_q2_dot * c_a2_q2 * t46 + s_a2_q2 * t453);
-    let t455 = t433 + (p.a1_mount_y * t434 - p.a1_mount_x * t435);
-    let t456 = t437 + (p.a1_mount_z * t435 - p.a1_mount_y * t438);
-    let t457 = t440 + (p.a1_mount_x * t438 - p.a1_mount_z * t434);
-    let t458 = (c_a1_q1 * t456 - t9 * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t457 + t10 * a1_q1_dot * c_a1_q1);
-    let t459 = (c_a1_q1 * t435 - w_platform_y * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t434 + w_platform_x * a1_q1_dot * c_a1_q1);
-    let t460 = t458 + p.a1_q2_origin_z * t459;
-    let t461 = (a1_q2_dot * c_a1_q2 * t14 + s_a1_q2 * t460)
-        + (c_a1_q2 * t455 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t462 = t461 - p.a1_q2_com_x * t459;
-    let t463 = (c_a1_q2 * t460 - a1_q2_dot * s_a1_q2 * t14)
-        - (s_a1_q2 * t455 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
-    let t464 = t461 - p.a1_q3_origin_x * t459;
-    let t465 = ((s_a1_q3 * t463 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
-        + (c_a1_q3 * t464 - a1_q3_dot * s_a1_q3 * t17)) - p.a1_q3_com_x * t459;
-    let t466 = (c_a1_q3 * t463 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
-        - (a1_q3_dot * c_a1_q3 * t17 + s_a1_q3 * t464);
-    let t467 = (c_a1_q3 * p.a1_q3_mass * t465 - a1_q3_dot * s_a1_q3 * p.a1_q3_mass * t36)
-        - (a1_q3_dot * c_a1_q3 * v_a1_q3_x * p.a1_q3_mass
-            + s_a1_q3 * p.a1_q3_mass * t466);
-    let t468 = p.a1_q2_mass * t462 + t467;
-    let t469 = p.a1_q2_mass * t463
-        + (a1_q3_dot * c_a1_q3 * p.a1_q3_mass * t36 + s_a1_q3 * p.a1_q3_mass * t465)
-        + (c_a1_q3 * p.a1_q3_mass * t466
-            - a1_q3_dot * s_a1_q3 * v_a1_q3_x * p.a1_q3_mass);
-    let t470 = p.a1_q1_mass * t455 + (c_a1_q2 * t468 - a1_q2_dot * s_a1_q2 * t59)
-        - (a1_q2_dot * c_a1_q2 * t60 + s_a1_q2 * t469);
-    let t471 = p.platform_mass * t433 + t454 + t470;
-    let t472 = t442 + p.a2_q1_com_z * t443;
-    let t473 = (a2_q2_dot * c_a2_q2 * t45 + s_a2_q2 * t452)
-        + (c_a2_q2 * t453 - a2_q2_dot * s_a2_q2 * t46);
-    let t474 = p.a2_q1_mass * t472 + t473;
-    let t475 = (c_a2_q1 * t441 - t21 * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t439 + t20 * a2_q1_dot * c_a2_q1);
-    let t476 = (c_a2_q1 * t434 - w_platform_x * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t435 + w_platform_y * a2_q1_dot * c_a2_q1);
-    let t477 = t475 - p.a2_q1_com_z * t476;
-    let t478 = t475 - p.a2_q2_origin_z * t476;
-    let t479 = (s_a2_q2 * t476 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
-        + (c_a2_q2 * t438 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t480 = (s_a2_q3
-        * ((c_a2_q2 * t476 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
-            - (s_a2_q2 * t438 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
-        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
-        + (c_a2_q3 * t479 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
-    let t481 = (t478 + p.a2_q3_origin_x * t479) + p.a2_q3_com_x * t480;
-    let t482 = t478 + p.a2_q2_com_x * t479;
-    let t483 = p.a2_q3_mass * t481 + p.a2_q2_mass * t482;
-    let t484 = p.a2_q1_mass * t477 + t483;
-    let t485 = (c_a2_q1 * t474 - a2_q1_dot * s_a2_q1 * t51)
-        - (a2_q1_dot * c_a2_q1 * t50 + s_a2_q1 * t484);
-    let t486 = t458 + p.a1_q1_com_z * t459;
-    let t487 = (a1_q2_dot * c_a1_q2 * t59 + s_a1_q2 * t468)
-        + (c_a1_q2 * t469 - a1_q2_dot * s_a1_q2 * t60);
-    let t488 = p.a1_q1_mass * t486 + t487;
-    let t489 = (c_a1_q1 * t457 - t10 * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t456 + t9 * a1_q1_dot * c_a1_q1);
-    let t490 = (c_a1_q1 * t434 - w_platform_x * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t435 + w_platform_y * a1_q1_dot * c_a1_q1);
-    let t491 = t489 - p.a1_q1_com_z * t490;
-    let t492 = t489 - p.a1_q2_origin_z * t490;
-    let t493 = (s_a1_q2 * t490 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
-        + (c_a1_q2 * t438 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t494 = (s_a1_q3
-        * ((c_a1_q2 * t490 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
-            - (s_a1_q2 * t438 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
-        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
-        + (c_a1_q3 * t493 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
-    let t495 = (t492 + p.a1_q3_origin_x * t493) + p.a1_q3_com_x * t494;
-    let t496 = t492 + p.a1_q2_com_x * t493;
-    let t497 = p.a1_q3_mass * t495 + p.a1_q2_mass * t496;
-    let t498 = p.a1_q1_mass * t491 + t497;
-    let t499 = (c_a1_q1 * t488 - a1_q1_dot * s_a1_q1 * t65)
-        - (a1_q1_dot * c_a1_q1 * t64 + s_a1_q1 * t498);
-    let t500 = p.platform_mass * t437 + t485 + t499;
-    let t501 = (pitch_dot * c_pitch * t71 + s_pitch * t471)
-        + (c_pitch * t500 - pitch_dot * s_pitch * t72);
-    let t502 = (c_a2_q1 * t484 - a2_q1_dot * s_a2_q1 * t50)
-        + (a2_q1_dot * c_a2_q1 * t51 + s_a2_q1 * t474);
-    let t503 = (c_a1_q1 * t498 - a1_q1_dot * s_a1_q1 * t64)
-        + (a1_q1_dot * c_a1_q1 * t65 + s_a1_q1 * t488);
-    let t504 = p.platform_mass * t440 + t502 + t503;
-    let t505 = (c_pitch * t471 - pitch_dot * s_pitch * t71)
-        - (pitch_dot * c_pitch * t72 + s_pitch * t500);
-    let t506 = (c_roll * t504 - roll_dot * s_roll * t76)
-        - (roll_dot * c_roll * t75 + s_roll * t505);
-    let t507 = p.a2_q3_inertia_zz * t480 + p.a2_q3_mass * p.a2_q3_com_x * t481;
-    let t508 = p.a2_q2_inertia_zz * t479 + p.a2_q2_mass * p.a2_q2_com_x * t482
-        + p.a2_q3_origin_x * p.a2_q3_mass * t481
-        + (c_a2_q3 * t507 - a2_q3_dot * s_a2_q3 * t44);
-    let t509 = (c_a2_q2 * t508 - a2_q2_dot * s_a2_q2 * t49)
-        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t44 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t44
-            + s_a2_q2 * s_a2_q3 * t507);
-    let t510 = p.a1_q3_inertia_zz * t494 + p.a1_q3_mass * p.a1_q3_com_x * t495;
-    let t511 = p.a1_q2_inertia_zz * t493 + p.a1_q2_mass * p.a1_q2_com_x * t496
-        + p.a1_q3_origin_x * p.a1_q3_mass * t495
-        + (c_a1_q3 * t510 - a1_q3_dot * s_a1_q3 * t58);
-    let t512 = (c_a1_q2 * t511 - a1_q2_dot * s_a1_q2 * t63)
-        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t58 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t58
-            + s_a1_q2 * s_a1_q3 * t510);
-    let t513 = p.platform_inertia_zz * t438 + t509 + p.a2_mount_x * t502 + t512
-        + p.a1_mount_x * t503 - p.a2_mount_y * t485 - p.a1_mount_y * t499;
-    let t514 = p.a2_q3_inertia_yy * t443 - p.a2_q3_mass * p.a2_q3_com_x * t449;
-    let t515 = p.a2_q2_inertia_yy * t443 + t514 - p.a2_q2_mass * p.a2_q2_com_x * t446
-        - p.a2_q3_origin_x * t451;
-    let t516 = p.a2_q1_inertia_yy * t443 + p.a2_q1_mass * p.a2_q1_com_z * t472
-        + p.a2_q2_origin_z * t473 + t515;
-    let t517 = p.a2_q1_inertia_xx * t476 + (a2_q2_dot * c_a2_q2 * t49 + s_a2_q2 * t508)
-        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t44 + c_a2_q2 * s_a2_q3 * t507
-            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t44) - p.a2_q1_mass * p.a2_q1_com_z * t477
-        - p.a2_q2_origin_z * t483;
-    let t518 = p.a1_q3_inertia_yy * t459 - p.a1_q3_mass * p.a1_q3_com_x * t465;
-    let t519 = p.a1_q2_inertia_yy * t459 + t518 - p.a1_q2_mass * p.a1_q2_com_x * t462
-        - p.a1_q3_origin_x * t467;
-    let t520 = p.a1_q1_inertia_yy * t459 + p.a1_q1_mass * p.a1_q1_com_z * t486
-        + p.a1_q2_origin_z * t487 + t519;
-    let t521 = p.a1_q1_inertia_xx * t490 + (a1_q2_dot * c_a1_q2 * t63 + s_a1_q2 * t511)
-        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t58 + c_a1_q2 * s_a1_q3 * t510
-            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t58) - p.a1_q1_mass * p.a1_q1_com_z * t491
-        - p.a1_q2_origin_z * t497;
-    let t522 = p.platform_inertia_yy * t435
-        + (c_a2_q1 * t516 - a2_q1_dot * s_a2_q1 * t52)
-        + (a2_q1_dot * c_a2_q1 * t53 + s_a2_q1 * t517) + p.a2_mount_z * t485
-        + (c_a1_q1 * t520 - a1_q1_dot * s_a1_q1 * t66)
-        + (a1_q1_dot * c_a1_q1 * t67 + s_a1_q1 * t521) + p.a1_mount_z * t499
-        - p.a2_mount_x * t454 - p.a1_mount_x * t470;
-    let t523 = p.platform_inertia_xx * t434
-        + (c_a2_q1 * t517 - a2_q1_dot * s_a2_q1 * t53) + p.a2_mount_y * t454
-        + (c_a1_q1 * t521 - a1_q1_dot * s_a1_q1 * t67) + p.a1_mount_y * t470
-        - (a2_q1_dot * c_a2_q1 * t52 + s_a2_q1 * t516) - p.a2_mount_z * t502
-        - (a1_q1_dot * c_a1_q1 * t66 + s_a1_q1 * t520) - p.a1_mount_z * t503;
-    let t524 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t525 = -t199 - p.a2_q3_origin_x * p.a2_q3_mass - t415;
-    let t526 = t417 + c_a2_q2 * t525;
-    let t527 = -p.a2_q1_mass + t524;
-    let t528 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t529 = -t202 - p.a1_q3_origin_x * p.a1_q3_mass - t373;
-    let t530 = t375 + c_a1_q2 * t529;
-    let t531 = -p.a1_q1_mass + t528;
-    let t532 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + t377 + t419
-        + p.a2_q2_origin_z * t524 + p.a2_mount_z * t527 + p.a1_q2_origin_z * t528
-        + p.a1_mount_z * t531 - s_a2_q2 * t525 - s_a1_q2 * t529;
-    let t533 = -c_a2_q1 * t526 - p.a2_mount_x * t527 - c_a1_q1 * t530
-        - p.a1_mount_x * t531;
-    let mut h_0_0 = c_yaw * (s_pitch * t93 + c_pitch * t100)
+    let t352 = c_a2_q2 * t350 - s_a2_q2 * t351;
+    let t353 = s_a2_q2 * t350 + c_a2_q2 * t351;
+    let t354 = s_pitch * t352 + c_pitch * c_a2_q1 * t353;
+    let t355 = c_pitch * t352 - s_pitch * c_a2_q1 * t353;
+    let t356 = c_roll * s_a2_q1 * t353 - s_roll * t355;
+    let t357 = p.a2_mount_x * s_a2_q1 * t353 - p.a2_mount_y * c_a2_q1 * t353;
+    let t358 = p.a2_q2_inertia_yy
+        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t348)
+        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t349;
+    let t359 = p.a2_q2_origin_z * t353 + t358;
+    let t360 = c_a2_q1 * t359 + p.a2_mount_z * c_a2_q1 * t353 - p.a2_mount_x * t352;
+    let t361 = p.a2_mount_y * t352 - s_a2_q1 * t359 - p.a2_mount_z * s_a2_q1 * t353;
+    let t362 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t363 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t364 = s_a2_q2 * t363;
+    let t365 = -c_a2_q2 * t362 + t364;
+    let t366 = c_a2_q2 * t363;
+    let t367 = -s_a2_q2 * t362 - t366;
+    let t368 = s_pitch * t365 + c_pitch * c_a2_q1 * t367;
+    let t369 = c_pitch * t365 - s_pitch * c_a2_q1 * t367;
+    let t370 = c_roll * s_a2_q1 * t367 - s_roll * t369;
+    let t371 = p.a2_mount_x * s_a2_q1 * t367 - p.a2_mount_y * c_a2_q1 * t367;
+    let t372 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t373 = t372 + p.a2_q3_origin_x * t362;
+    let t374 = p.a2_q2_origin_z * t367 + t373;
+    let t375 = c_a2_q1 * t374 + p.a2_mount_z * c_a2_q1 * t367 - p.a2_mount_x * t365;
+    let t376 = p.a2_mount_y * t365 - s_a2_q1 * t374 - p.a2_mount_z * s_a2_q1 * t367;
+    let t377 = yaw_dot * roll_dot * c_roll;
+    let t378 = yaw_dot * roll_dot * s_roll;
+    let t379 = s_pitch * t378 - pitch_dot * w_platform_z;
+    let t380 = -c_pitch * t378 + pitch_dot * w_platform_x;
+    let t381 = (p.a1_mount_z * t377 - p.a1_mount_y * t380)
+        + (w_platform_y * t8 - w_platform_z * t7);
+    let t382 = (p.a1_mount_x * t380 - p.a1_mount_z * t379)
+        + (w_platform_z * t6 - w_platform_x * t8);
+    let t383 = (-p.a1_mount_x * t377 + p.a1_mount_y * t379)
+        + (w_platform_x * t7 - w_platform_y * t6);
+    let t384 = (s_a1_q1 * t377 + c_a1_q1 * t379) + a1_q1_dot * w_a1_q1_y;
+    let t385 = (c_a1_q1 * t377 - s_a1_q1 * t379) - a1_q1_dot * w_a1_q1_x;
+    let t386 = c_a1_q1 * t381 + s_a1_q1 * t382;
+    let t387 = c_a1_q1 * t382 - s_a1_q1 * t381;
+    let t388 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
+        + (t386 + p.a1_q2_origin_z * t385);
+    let t389 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
+        + (t387 - p.a1_q2_origin_z * t384);
+    let t390 = t383
+        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
+            - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
+    let t391 = (s_a1_q2 * t384 + c_a1_q2 * t380) + a1_q2_dot * w_a1_q2_x;
+    let t392 = c_a1_q2 * t388 - s_a1_q2 * t390;
+    let t393 = s_a1_q2 * t388 + c_a1_q2 * t390;
+    let t394 = t392
+        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
+            - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
+    let t395 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
+        + (t393 - p.a1_q3_origin_x * t385);
+    let t396 = (s_a1_q3 * ((c_a1_q2 * t384 - s_a1_q2 * t380) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t391) + a1_q3_dot * w_a1_q3_x;
+    let t397 = (p.a2_mount_z * t377 - p.a2_mount_y * t380)
+        + (w_platform_y * t18 - w_platform_z * t17);
+    let t398 = (p.a2_mount_x * t380 - p.a2_mount_z * t379)
+        + (w_platform_z * t16 - w_platform_x * t18);
+    let t399 = (-p.a2_mount_x * t377 + p.a2_mount_y * t379)
+        + (w_platform_x * t17 - w_platform_y * t16);
+    let t400 = (s_a2_q1 * t377 + c_a2_q1 * t379) + a2_q1_dot * w_a2_q1_y;
+    let t401 = (c_a2_q1 * t377 - s_a2_q1 * t379) - a2_q1_dot * w_a2_q1_x;
+    let t402 = c_a2_q1 * t397 + s_a2_q1 * t398;
+    let t403 = c_a2_q1 * t398 - s_a2_q1 * t397;
+    let t404 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
+        + (t402 + p.a2_q2_origin_z * t401);
+    let t405 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
+        + (t403 - p.a2_q2_origin_z * t400);
+    let t406 = t399
+        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
+            - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
+    let t407 = (s_a2_q2 * t400 + c_a2_q2 * t380) + a2_q2_dot * w_a2_q2_x;
+    let t408 = c_a2_q2 * t404 - s_a2_q2 * t406;
+    let t409 = s_a2_q2 * t404 + c_a2_q2 * t406;
+    let t410 = t408
+        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
+            - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
+    let t411 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
+        + (t409 - p.a2_q3_origin_x * t401);
+    let t412 = (s_a2_q3 * ((c_a2_q2 * t400 - s_a2_q2 * t380) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t407) + a2_q3_dot * w_a2_q3_x;
+    let t413 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t386 + p.a1_q1_com_z * t385);
+    let t414 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t387 - p.a1_q1_com_z * t384);
+    let t415 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t389 + p.a1_q2_com_x * t391);
+    let t416 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t393 - p.a1_q2_com_x * t385);
+    let t417 = (c_a1_q3 * t394 - s_a1_q3 * t395)
+        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
+            - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
+    let t418 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t389 + p.a1_q3_origin_x * t391))
+            + p.a1_q3_com_x * t396);
+    let t419 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t394 + c_a1_q3 * t395) - p.a1_q3_com_x * t385);
+    let t420 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+        - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t421 = -p.a1_q3_mass * p.a1_q3_com_x * t419
+        + (p.a1_q3_inertia_yy * t385 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
+    let t422 = p.a1_q3_mass * p.a1_q3_com_x * t418
+        + (p.a1_q3_inertia_zz * t396 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
+    let t423 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t402 + p.a2_q1_com_z * t401);
+    let t424 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t403 - p.a2_q1_com_z * t400);
+    let t425 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t405 + p.a2_q2_com_x * t407);
+    let t426 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t409 - p.a2_q2_com_x * t401);
+    let t427 = (c_a2_q3 * t410 - s_a2_q3 * t411)
+        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
+            - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
+    let t428 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t405 + p.a2_q3_origin_x * t407))
+            + p.a2_q3_com_x * t412);
+    let t429 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t410 + c_a2_q3 * t411) - p.a2_q3_com_x * t401);
+    let t430 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+        - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t431 = -p.a2_q3_mass * p.a2_q3_com_x * t429
+        + (p.a2_q3_inertia_yy * t401 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
+    let t432 = p.a2_q3_mass * p.a2_q3_com_x * t428
+        + (p.a2_q3_inertia_zz * t412 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
+    let t433 = c_a2_q3 * p.a2_q3_mass * t429 - s_a2_q3 * p.a2_q3_mass * t427;
+    let t434 = p.a2_q2_mass
+        * (t408
+            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
+                - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
+        + (c_a2_q3 * p.a2_q3_mass * t427 + s_a2_q3 * p.a2_q3_mass * t429);
+    let t435 = p.a2_q2_mass * t425 + p.a2_q3_mass * t428;
+    let t436 = p.a2_q2_mass * t426 + t433;
+    let t437 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
+        + (c_a2_q3 * t430 + s_a2_q3 * t432);
+    let t438 = (-p.a2_q2_mass * p.a2_q2_com_x * t426
+        + (p.a2_q2_inertia_yy * t401 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+        + (t431 - p.a2_q3_origin_x * t433);
+    let t439 = (p.a2_q2_mass * p.a2_q2_com_x * t425
+        + (p.a2_q2_inertia_zz * t407 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+        + ((c_a2_q3 * t432 - s_a2_q3 * t430) + p.a2_q3_origin_x * p.a2_q3_mass * t428);
+    let t440 = c_a2_q2 * t434 + s_a2_q2 * t436;
+    let t441 = p.a2_q1_mass * t423 + t440;
+    let t442 = p.a2_q1_mass * t424 + t435;
+    let t443 = p.a2_q1_mass
+        * (t399
+            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
+                - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
+        + (c_a2_q2 * t436 - s_a2_q2 * t434);
+    let t444 = (-p.a2_q1_mass * p.a2_q1_com_z * t424
+        + (p.a2_q1_inertia_xx * t400 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+        + ((c_a2_q2 * t437 + s_a2_q2 * t439) - p.a2_q2_origin_z * t435);
+    let t445 = (p.a2_q1_mass * p.a2_q1_com_z * t423
+        + (p.a2_q1_inertia_yy * t401 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+        + (t438 + p.a2_q2_origin_z * t440);
+    let t446 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
+        + (c_a2_q2 * t439 - s_a2_q2 * t437);
+    let t447 = c_a2_q1 * t441 - s_a2_q1 * t442;
+    let t448 = s_a2_q1 * t441 + c_a2_q1 * t442;
+    let t449 = c_a1_q3 * p.a1_q3_mass * t419 - s_a1_q3 * p.a1_q3_mass * t417;
+    let t450 = p.a1_q2_mass
+        * (t392
+            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
+                - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
+        + (c_a1_q3 * p.a1_q3_mass * t417 + s_a1_q3 * p.a1_q3_mass * t419);
+    let t451 = p.a1_q2_mass * t415 + p.a1_q3_mass * t418;
+    let t452 = p.a1_q2_mass * t416 + t449;
+    let t453 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
+        + (c_a1_q3 * t420 + s_a1_q3 * t422);
+    let t454 = (-p.a1_q2_mass * p.a1_q2_com_x * t416
+        + (p.a1_q2_inertia_yy * t385 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+        + (t421 - p.a1_q3_origin_x * t449);
+    let t455 = (p.a1_q2_mass * p.a1_q2_com_x * t415
+        + (p.a1_q2_inertia_zz * t391 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+        + ((c_a1_q3 * t422 - s_a1_q3 * t420) + p.a1_q3_origin_x * p.a1_q3_mass * t418);
+    let t456 = c_a1_q2 * t450 + s_a1_q2 * t452;
+    let t457 = p.a1_q1_mass * t413 + t456;
+    let t458 = p.a1_q1_mass * t414 + t451;
+    let t459 = p.a1_q1_mass
+        * (t383
+            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
+                - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
+        + (c_a1_q2 * t452 - s_a1_q2 * t450);
+    let t460 = (-p.a1_q1_mass * p.a1_q1_com_z * t414
+        + (p.a1_q1_inertia_xx * t384 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+        + ((c_a1_q2 * t453 + s_a1_q2 * t455) - p.a1_q2_origin_z * t451);
+    let t461 = (p.a1_q1_mass * p.a1_q1_com_z * t413
+        + (p.a1_q1_inertia_yy * t385 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+        + (t454 + p.a1_q2_origin_z * t456);
+    let t462 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
+        + (c_a1_q2 * t455 - s_a1_q2 * t453);
+    let t463 = c_a1_q1 * t457 - s_a1_q1 * t458;
+    let t464 = s_a1_q1 * t457 + c_a1_q1 * t458;
+    let t465 = t447 + t463;
+    let t466 = t448 + t464;
+    let t467 = t443 + t459;
+    let t468 = ((p.platform_inertia_xx * t379
+        + (w_platform_z * w_platform_y * p.platform_inertia_zz
+            - w_platform_z * w_platform_y * p.platform_inertia_yy))
+        + ((c_a2_q1 * t444 - s_a2_q1 * t445)
+            + (p.a2_mount_y * t443 - p.a2_mount_z * t448)))
+        + ((c_a1_q1 * t460 - s_a1_q1 * t461)
+            + (p.a1_mount_y * t459 - p.a1_mount_z * t464));
+    let t469 = ((p.platform_inertia_yy * t377
+        + (w_platform_x * w_platform_z * p.platform_inertia_xx
+            - w_platform_x * w_platform_z * p.platform_inertia_zz))
+        + ((s_a2_q1 * t444 + c_a2_q1 * t445)
+            + (p.a2_mount_z * t447 - p.a2_mount_x * t443)))
+        + ((s_a1_q1 * t460 + c_a1_q1 * t461)
+            + (p.a1_mount_z * t463 - p.a1_mount_x * t459));
+    let t470 = ((p.platform_inertia_zz * t380
+        + (w_platform_x * w_platform_y * p.platform_inertia_yy
+            - w_platform_x * w_platform_y * p.platform_inertia_xx))
+        + (t446 + (p.a2_mount_x * t448 - p.a2_mount_y * t447)))
+        + (t462 + (p.a1_mount_x * t464 - p.a1_mount_y * t463));
+    let t471 = c_pitch * t465 + s_pitch * t467;
+    let t472 = c_pitch * t467 - s_pitch * t465;
+    let t473 = c_roll * t466 - s_roll * t472;
+    let t474 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t475 = -t146 - p.a2_q3_origin_x * p.a2_q3_mass - t362;
+    let t476 = t364 + c_a2_q2 * t475;
+    let t477 = -p.a2_q1_mass + t474;
+    let t478 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t479 = -t149 - p.a1_q3_origin_x * p.a1_q3_mass - t320;
+    let t480 = t322 + c_a1_q2 * t479;
+    let t481 = -p.a1_q1_mass + t478;
+    let t482 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + t324 + t366
+        + p.a2_q2_origin_z * t474 + p.a2_mount_z * t477 + p.a1_q2_origin_z * t478
+        + p.a1_mount_z * t481 - s_a2_q2 * t475 - s_a1_q2 * t479;
+    let t483 = -c_a2_q1 * t476 - p.a2_mount_x * t477 - c_a1_q1 * t480
+        - p.a1_mount_x * t481;
+    let mut h_0_0 = c_yaw * (s_pitch * t40 + c_pitch * t47)
         - s_yaw
             * (c_roll
-                * (-s_yaw * c_roll * p.platform_mass + (c_a2_q1 * t96 + s_a2_q1 * t94)
-                    + (c_a1_q1 * t99 + s_a1_q1 * t97))
-                - s_roll * (c_pitch * t93 - s_pitch * t100));
-    let mut h_1_0 = c_yaw * t123 - s_yaw * t124;
-    let mut h_1_1 = c_yaw * t124 + s_yaw * t123;
-    let mut h_2_0 = c_yaw * t135 - s_yaw * t138;
-    let mut h_2_1 = c_yaw * t138 + s_yaw * t135;
-    let mut h_2_2 = c_roll * t137 + s_roll * t136;
-    let mut h_3_0 = c_yaw * t193 - s_yaw * t198;
-    let mut h_3_1 = c_yaw * t198 + s_yaw * t193;
-    let mut h_3_2 = c_roll * t197 + s_roll * t196;
+                * (-s_yaw * c_roll * p.platform_mass + (c_a2_q1 * t43 + s_a2_q1 * t41)
+                    + (c_a1_q1 * t46 + s_a1_q1 * t44))
+                - s_roll * (c_pitch * t40 - s_pitch * t47));
+    let mut h_1_0 = c_yaw * t70 - s_yaw * t71;
+    let mut h_1_1 = c_yaw * t71 + s_yaw * t70;
+    let mut h_2_0 = c_yaw * t82 - s_yaw * t85;
+    let mut h_2_1 = c_yaw * t85 + s_yaw * t82;
+    let mut h_2_2 = c_roll * t84 + s_roll * t83;
+    let mut h_3_0 = c_yaw * t140 - s_yaw * t145;
+    let mut h_3_1 = c_yaw * t145 + s_yaw * t140;
+    let mut h_3_2 = c_roll * t144 + s_roll * t143;
     let mut h_3_3 = c_roll * c_pitch
         * (c_roll * c_pitch * p.platform_inertia_zz
-            + (c_a2_q2 * t201 - s_a2_q2 * s_a2_q3 * t200) + p.a2_mount_x * t194
-            + (c_a1_q2 * t204 - s_a1_q2 * s_a1_q3 * t203) + p.a1_mount_x * t195
-            - p.a2_mount_y * t180 - p.a1_mount_y * t191)
+            + (c_a2_q2 * t148 - s_a2_q2 * s_a2_q3 * t147) + p.a2_mount_x * t141
+            + (c_a1_q2 * t151 - s_a1_q2 * s_a1_q3 * t150) + p.a1_mount_x * t142
+            - p.a2_mount_y * t127 - p.a1_mount_y * t138)
         + s_roll
-            * (s_roll * p.platform_inertia_yy + c_a2_q1 * t205 + s_a2_q1 * t206
-                + p.a2_mount_z * t180 + c_a1_q1 * t207 + s_a1_q1 * t208
-                + p.a1_mount_z * t191 - p.a2_mount_x * t153 - p.a1_mount_x * t168)
+            * (s_roll * p.platform_inertia_yy + c_a2_q1 * t152 + s_a2_q1 * t153
+                + p.a2_mount_z * t127 + c_a1_q1 * t154 + s_a1_q1 * t155
+                + p.a1_mount_z * t138 - p.a2_mount_x * t100 - p.a1_mount_x * t115)
         - c_roll * s_pitch
-            * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t206
-                + p.a2_mount_y * t153 + c_a1_q1 * t208 + p.a1_mount_y * t168
-                - s_a2_q1 * t205 - p.a2_mount_z * t194 - s_a1_q1 * t207
-                - p.a1_mount_z * t195);
-    let mut h_4_0 = c_yaw * t263 - s_yaw * t268;
-    let mut h_4_1 = c_yaw * t268 + s_yaw * t263;
-    let mut h_4_2 = c_roll * t267 + s_roll * t266;
-    let mut h_4_3 = c_roll * c_pitch * t273
+            * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t153
+                + p.a2_mount_y * t100 + c_a1_q1 * t155 + p.a1_mount_y * t115
+                - s_a2_q1 * t152 - p.a2_mount_z * t141 - s_a1_q1 * t154
+                - p.a1_mount_z * t142);
+    let mut h_4_0 = c_yaw * t210 - s_yaw * t215;
+    let mut h_4_1 = c_yaw * t215 + s_yaw * t210;
+    let mut h_4_2 = c_roll * t214 + s_roll * t213;
+    let mut h_4_3 = c_roll * c_pitch * t220
         + s_roll
-            * (c_a2_q1 * t274 + s_a2_q1 * t275 + p.a2_mount_z * t248 + c_a1_q1 * t276
-                + s_a1_q1 * t277 + p.a1_mount_z * t261 - p.a2_mount_x * t221
-                - p.a1_mount_x * t234) - c_roll * s_pitch * t278;
-    let mut h_4_4 = s_pitch * t273 + c_pitch * t278;
-    let mut h_5_0 = c_yaw * t329 - s_yaw * t334;
-    let mut h_5_1 = c_yaw * t334 + s_yaw * t329;
-    let mut h_5_2 = c_roll * t333 + s_roll * t332;
-    let mut h_5_3 = c_roll * c_pitch * t339 + s_roll * t344 - c_roll * s_pitch * t345;
-    let mut h_5_4 = s_pitch * t339 + c_pitch * t345;
-    let mut h_5_5 = t344;
-    let h_6_0 = -c_yaw * t349 - s_yaw * t351;
-    let h_6_1 = c_yaw * t351 - s_yaw * t349;
-    let h_6_2 = c_roll * t350 + s_roll * c_a1_q1 * t348;
-    let h_6_3 = c_roll * c_pitch * t355 + s_roll * t357 - c_roll * s_pitch * t358;
-    let h_6_4 = s_pitch * t355 + c_pitch * t358;
-    let h_6_5 = t357;
-    let h_6_6 = t354;
-    let mut h_7_0 = c_yaw * t365 - s_yaw * t367;
-    let mut h_7_1 = c_yaw * t367 + s_yaw * t365;
-    let mut h_7_2 = c_roll * t366 + s_roll * s_a1_q1 * t364;
-    let mut h_7_3 = c_roll * c_pitch * t368 + s_roll * t371 - c_roll * s_pitch * t372;
-    let mut h_7_4 = s_pitch * t368 + c_pitch * t372;
-    let mut h_7_5 = t371;
-    let mut h_7_7 = t369;
-    let h_8_0 = c_yaw * t379 - s_yaw * t381;
-    let h_8_1 = c_yaw * t381 + s_yaw * t379;
-    let h_8_2 = c_roll * t380 + s_roll * s_a1_q1 * t378;
-    let h_8_3 = c_roll * c_pitch * t382 + s_roll * t386 - c_roll * s_pitch * t387;
-    let h_8_4 = s_pitch * t382 + c_pitch * t387;
-    let h_8_5 = t386;
-    let h_8_7 = t384;
-    let h_8_8 = t383;
-    let h_9_0 = -c_yaw * t391 - s_yaw * t393;
-    let h_9_1 = c_yaw * t393 - s_yaw * t391;
-    let h_9_2 = c_roll * t392 + s_roll * c_a2_q1 * t390;
-    let h_9_3 = c_roll * c_pitch * t397 + s_roll * t399 - c_roll * s_pitch * t400;
-    let h_9_4 = s_pitch * t397 + c_pitch * t400;
-    let h_9_5 = t399;
-    let h_9_9 = t396;
-    let mut h_10_0 = c_yaw * t407 - s_yaw * t409;
-    let mut h_10_1 = c_yaw * t409 + s_yaw * t407;
-    let mut h_10_2 = c_roll * t408 + s_roll * s_a2_q1 * t406;
-    let mut h_10_3 = c_roll * c_pitch * t410 + s_roll * t413 - c_roll * s_pitch * t414;
-    let mut h_10_4 = s_pitch * t410 + c_pitch * t414;
-    let mut h_10_5 = t413;
-    let mut h_10_10 = t411;
-    let h_11_0 = c_yaw * t421 - s_yaw * t423;
-    let h_11_1 = c_yaw * t423 + s_yaw * t421;
-    let h_11_2 = c_roll * t422 + s_roll * s_a2_q1 * t420;
-    let h_11_3 = c_roll * c_pitch * t424 + s_roll * t428 - c_roll * s_pitch * t429;
-    let h_11_4 = s_pitch * t424 + c_pitch * t429;
-    let h_11_5 = t428;
-    let h_11_10 = t426;
-    let h_11_11 = t425;
+            * (c_a2_q1 * t221 + s_a2_q1 * t222 + p.a2_mount_z * t195 + c_a1_q1 * t223
+                + s_a1_q1 * t224 + p.a1_mount_z * t208 - p.a2_mount_x * t168
+                - p.a1_mount_x * t181) - c_roll * s_pitch * t225;
+    let mut h_4_4 = s_pitch * t220 + c_pitch * t225;
+    let mut h_5_0 = c_yaw * t276 - s_yaw * t281;
+    let mut h_5_1 = c_yaw * t281 + s_yaw * t276;
+    let mut h_5_2 = c_roll * t280 + s_roll * t279;
+    let mut h_5_3 = c_roll * c_pitch * t286 + s_roll * t291 - c_roll * s_pitch * t292;
+    let mut h_5_4 = s_pitch * t286 + c_pitch * t292;
+    let mut h_5_5 = t291;
+    let h_6_0 = -c_yaw * t296 - s_yaw * t298;
+    let h_6_1 = c_yaw * t298 - s_yaw * t296;
+    let h_6_2 = c_roll * t297 + s_roll * c_a1_q1 * t295;
+    let h_6_3 = c_roll * c_pitch * t302 + s_roll * t304 - c_roll * s_pitch * t305;
+    let h_6_4 = s_pitch * t302 + c_pitch * t305;
+    let h_6_5 = t304;
+    let h_6_6 = t301;
+    let mut h_7_0 = c_yaw * t312 - s_yaw * t314;
+    let mut h_7_1 = c_yaw * t314 + s_yaw * t312;
+    let mut h_7_2 = c_roll * t313 + s_roll * s_a1_q1 * t311;
+    let mut h_7_3 = c_roll * c_pitch * t315 + s_roll * t318 - c_roll * s_pitch * t319;
+    let mut h_7_4 = s_pitch * t315 + c_pitch * t319;
+    let mut h_7_5 = t318;
+    let mut h_7_7 = t316;
+    let h_8_0 = c_yaw * t326 - s_yaw * t328;
+    let h_8_1 = c_yaw * t328 + s_yaw * t326;
+    let h_8_2 = c_roll * t327 + s_roll * s_a1_q1 * t325;
+    let h_8_3 = c_roll * c_pitch * t329 + s_roll * t333 - c_roll * s_pitch * t334;
+    let h_8_4 = s_pitch * t329 + c_pitch * t334;
+    let h_8_5 = t333;
+    let h_8_7 = t331;
+    let h_8_8 = t330;
+    let h_9_0 = -c_yaw * t338 - s_yaw * t340;
+    let h_9_1 = c_yaw * t340 - s_yaw * t338;
+    let h_9_2 = c_roll * t339 + s_roll * c_a2_q1 * t337;
+    let h_9_3 = c_roll * c_pitch * t344 + s_roll * t346 - c_roll * s_pitch * t347;
+    let h_9_4 = s_pitch * t344 + c_pitch * t347;
+    let h_9_5 = t346;
+    let h_9_9 = t343;
+    let mut h_10_0 = c_yaw * t354 - s_yaw * t356;
+    let mut h_10_1 = c_yaw * t356 + s_yaw * t354;
+    let mut h_10_2 = c_roll * t355 + s_roll * s_a2_q1 * t353;
+    let mut h_10_3 = c_roll * c_pitch * t357 + s_roll * t360 - c_roll * s_pitch * t361;
+    let mut h_10_4 = s_pitch * t357 + c_pitch * t361;
+    let mut h_10_5 = t360;
+    let mut h_10_10 = t358;
+    let h_11_0 = c_yaw * t368 - s_yaw * t370;
+    let h_11_1 = c_yaw * t370 + s_yaw * t368;
+    let h_11_2 = c_roll * t369 + s_roll * s_a2_q1 * t367;
+    let h_11_3 = c_roll * c_pitch * t371 + s_roll * t375 - c_roll * s_pitch * t376;
+    let h_11_4 = s_pitch * t371 + c_pitch * t376;
+    let h_11_5 = t375;
+    let h_11_10 = t373;
+    let h_11_11 = t372;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 -= l_11_10 * h_11_10;
@@ -5514,62 +5066,47 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -((c_yaw * t501 - yaw_dot * s_yaw * t78)
-        - (yaw_dot * c_yaw * t77 + s_yaw * t506)) + tau_x;
-    let mut x_1 = -((c_yaw * t506 - yaw_dot * s_yaw * t77)
-        + (yaw_dot * c_yaw * t78 + s_yaw * t501)) + tau_y;
+    let mut x_0 = -(c_yaw * t471 - s_yaw * t473) + tau_x;
+    let mut x_1 = -(s_yaw * t471 + c_yaw * t473) + tau_y;
     let mut x_2 = -((-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
         - p.front_left_damping * deflection_rate_front_left)
-        + ((c_roll * t505 - roll_dot * s_roll * t75)
-            + (roll_dot * c_roll * t76 + s_roll * t504)))
+        + (s_roll * t466 + c_roll * t472))
         - (-p.gravity_z * p.platform_mass
             - p.rear_right_stiffness * deflection_rear_right
             - p.rear_left_stiffness * deflection_rear_left
             - p.front_right_stiffness * deflection_front_right
             - p.front_left_stiffness * deflection_front_left
-            + p.gravity_z * (t527 + t531)) + tau_z;
-    let mut x_3 = -(-(c_yaw * (y_dot * t78 - x_dot * t77)
-        - s_yaw * (y_dot * t77 + x_dot * t78))
-        + ((c_roll * c_pitch * t513 - roll_dot * s_roll * c_pitch * t73
-            - c_roll * pitch_dot * s_pitch * t73)
-            + (roll_dot * c_roll * p_pitch + s_roll * t522)
-            - (c_roll * pitch_dot * c_pitch * t74 + c_roll * s_pitch * t523
-                - roll_dot * s_roll * s_pitch * t74))) + tau_yaw;
-    let mut x_4 = -(-(c_roll * (z_dot * t76 + yaw_dot * p_pitch - t1 * t75)
-        - s_roll
-            * (yaw_dot * c_pitch * t73 + z_dot * t75 + t1 * t76
-                - yaw_dot * s_pitch * t74))
-        + (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
-            * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
-                * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
-                * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
-                * p.front_left_point_z
-            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
-                * p.rear_right_point_x
-            - c_roll * p.rear_right_point_y * p.rear_right_damping
-                * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
-                * p.rear_left_point_x
-            - c_roll * p.rear_left_point_y * p.rear_left_damping
-                * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
-                * p.front_right_point_x
-            - c_roll * p.front_right_point_y * p.front_right_damping
-                * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
-                * p.front_left_point_x
-            - c_roll * p.front_left_point_y * p.front_left_damping
-                * deflection_rate_front_left)
-        + ((pitch_dot * c_pitch * t73 + s_pitch * t513)
-            + (c_pitch * t523 - pitch_dot * s_pitch * t74)))
+            + p.gravity_z * (t477 + t481)) + tau_z;
+    let mut x_3 = -(s_roll * t469 + c_roll * (c_pitch * t470 - s_pitch * t468))
+        + tau_yaw;
+    let mut x_4 = -((p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
+        * p.rear_right_point_z
+        + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
+            * p.rear_left_point_z
+        + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
+            * p.front_right_point_z
+        + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
+            * p.front_left_point_z
+        - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
+            * p.rear_right_point_x
+        - c_roll * p.rear_right_point_y * p.rear_right_damping
+            * deflection_rate_rear_right
+        - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
+            * p.rear_left_point_x
+        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+        - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
+            * p.front_right_point_x
+        - c_roll * p.front_right_point_y * p.front_right_damping
+            * deflection_rate_front_right
+        - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
+            * p.front_left_point_x
+        - c_roll * p.front_left_point_y * p.front_left_damping
+            * deflection_rate_front_left) + (c_pitch * t468 + s_pitch * t470))
         - (c_roll
-            * (p.gravity_z * s_a2_q1 * t526 + p.gravity_z * p.a2_mount_y * t527
-                + p.gravity_z * s_a1_q1 * t530 + p.gravity_z * p.a1_mount_y * t531
+            * (p.gravity_z * s_a2_q1 * t476 + p.gravity_z * p.a2_mount_y * t477
+                + p.gravity_z * s_a1_q1 * t480 + p.gravity_z * p.a1_mount_y * t481
                 - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
                 - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
                 - p.front_right_point_y * p.front_right_stiffness
@@ -5583,8 +5120,8 @@ pub fn forward_dynamics(
                     + s_pitch * p.front_right_point_x * p.front_right_stiffness
                         * deflection_front_right
                     + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                        * deflection_front_left + p.gravity_z * c_pitch * t532
-                    + p.gravity_z * s_pitch * t533
+                        * deflection_front_left + p.gravity_z * c_pitch * t482
+                    + p.gravity_z * s_pitch * t483
                     - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
                         * deflection_rear_right
                     - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
@@ -5593,25 +5130,22 @@ pub fn forward_dynamics(
                         * deflection_front_right
                     - c_pitch * p.front_left_point_z * p.front_left_stiffness
                         * deflection_front_left)) + tau_roll;
-    let mut x_5 = -(-(c_pitch
-        * (t0 * t71 + roll_dot * t73 - t2 * t72 - yaw_dot * c_roll * t74)
-        - s_pitch * (t2 * t71 + t0 * t72 + yaw_dot * c_roll * t73 + roll_dot * t74))
-        + (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
-            * p.rear_right_point_x
-            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
-                * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
-                * p.rear_left_point_x
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
-                * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
-                * p.front_right_point_x
-            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
-                * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
-                * p.front_left_point_x
-            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-                * p.front_left_point_z) + t522)
+    let mut x_5 = -((p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
+        * p.rear_right_point_x
+        + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
+            * p.rear_right_point_z
+        + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
+            * p.rear_left_point_x
+        + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
+            * p.rear_left_point_z
+        + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
+            * p.front_right_point_x
+        + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
+            * p.front_right_point_z
+        + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
+            * p.front_left_point_x
+        + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
+            * p.front_left_point_z) + t469)
         - (c_pitch
             * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
                 * deflection_rear_right
@@ -5620,9 +5154,9 @@ pub fn forward_dynamics(
                 + c_roll * p.front_right_point_x * p.front_right_stiffness
                     * deflection_front_right
                 + c_roll * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left + p.gravity_z * c_roll * t533)
+                    * deflection_front_left + p.gravity_z * c_roll * t483)
             - s_pitch
-                * (p.gravity_z * c_roll * t532
+                * (p.gravity_z * c_roll * t482
                     - c_roll * p.rear_right_point_z * p.rear_right_stiffness
                         * deflection_rear_right
                     - c_roll * p.rear_left_point_z * p.rear_left_stiffness
@@ -5631,47 +5165,23 @@ pub fn forward_dynamics(
                         * deflection_front_right
                     - c_roll * p.front_left_point_z * p.front_left_stiffness
                         * deflection_front_left)) + tau_pitch;
-    let mut x_6 = -(-(c_a1_q1
-        * (t10 * t65 + w_platform_y * t67 - t9 * t64 - w_platform_x * t66)
-        - s_a1_q1 * (t10 * t64 + t9 * t65 + w_platform_y * t66 + w_platform_x * t67))
-        + t512) - (c_a1_q1 * p.gravity_z * s_roll * t530 + t7 * s_a1_q1 * t530)
+    let mut x_6 = -t462 - (c_a1_q1 * p.gravity_z * s_roll * t480 + t4 * s_a1_q1 * t480)
         + tau_a1_q1;
-    let mut x_7 = -(-(c_a1_q2
-        * (t14 * t59 + w_a1_q1_x * t63 - v_a1_q1_z * t60 - w_a1_q1_z * s_a1_q3 * t58)
-        - s_a1_q2
-            * (v_a1_q1_z * t59 + t14 * t60 + w_a1_q1_z * t63
-                + w_a1_q1_x * s_a1_q3 * t58)) + t519)
-        - (c_a1_q2 * (t11 * t374 - t8 * t529) - s_a1_q2 * (t8 * t374 + t11 * t529))
+    let mut x_7 = -t454
+        - (c_a1_q2 * (t9 * t321 - t5 * t479) - s_a1_q2 * (t5 * t321 + t9 * t479))
         + tau_a1_q2;
-    let mut x_8 = -(-(c_a1_q3
-        * (v_a1_q2_x * p.a1_q3_mass * t36 + w_a1_q2_x * t58
-            - t17 * v_a1_q3_x * p.a1_q3_mass)
-        - s_a1_q3
-            * (t17 * p.a1_q3_mass * t36 + v_a1_q2_x * v_a1_q3_x * p.a1_q3_mass
-                + w_a1_q2_z * t58)) + t518)
-        - (c_a1_q3 * (t11 * s_a1_q2 + t8 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
-            + s_a1_q3 * (t11 * c_a1_q2 - t8 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x)
+    let mut x_8 = -t421
+        - (c_a1_q3 * (t9 * s_a1_q2 + t5 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
+            + s_a1_q3 * (t9 * c_a1_q2 - t5 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x)
         + tau_a1_q3;
-    let mut x_9 = -(-(c_a2_q1
-        * (t21 * t51 + w_platform_y * t53 - t20 * t50 - w_platform_x * t52)
-        - s_a2_q1 * (t21 * t50 + t20 * t51 + w_platform_y * t52 + w_platform_x * t53))
-        + t509) - (c_a2_q1 * p.gravity_z * s_roll * t526 + t7 * s_a2_q1 * t526)
+    let mut x_9 = -t446 - (c_a2_q1 * p.gravity_z * s_roll * t476 + t4 * s_a2_q1 * t476)
         + tau_a2_q1;
-    let mut x_10 = -(-(c_a2_q2
-        * (t25 * t45 + w_a2_q1_x * t49 - v_a2_q1_z * t46 - w_a2_q1_z * s_a2_q3 * t44)
-        - s_a2_q2
-            * (v_a2_q1_z * t45 + t25 * t46 + w_a2_q1_z * t49
-                + w_a2_q1_x * s_a2_q3 * t44)) + t515)
-        - (c_a2_q2 * (t22 * t416 - t8 * t525) - s_a2_q2 * (t8 * t416 + t22 * t525))
+    let mut x_10 = -t438
+        - (c_a2_q2 * (t19 * t363 - t5 * t475) - s_a2_q2 * (t5 * t363 + t19 * t475))
         + tau_a2_q2;
-    let mut x_11 = -(-(c_a2_q3
-        * (v_a2_q2_x * p.a2_q3_mass * t42 + w_a2_q2_x * t44
-            - t28 * v_a2_q3_x * p.a2_q3_mass)
-        - s_a2_q3
-            * (t28 * p.a2_q3_mass * t42 + v_a2_q2_x * v_a2_q3_x * p.a2_q3_mass
-                + w_a2_q2_z * t44)) + t514)
-        - (c_a2_q3 * (t22 * s_a2_q2 + t8 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
-            + s_a2_q3 * (t22 * c_a2_q2 - t8 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x)
+    let mut x_11 = -t431
+        - (c_a2_q3 * (t19 * s_a2_q2 + t5 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
+            + s_a2_q3 * (t19 * c_a2_q2 - t5 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x)
         + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;

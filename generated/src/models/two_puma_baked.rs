@@ -6,16 +6,16 @@
 // Parameters: baked in as constants (bake_parameters = true)
 // Operation counts:
 //   mass_matrix          608 add  1048 mul   0 div  18 sin/cos
-//   velocity_terms       519 add   781 mul   0 div  18 sin/cos
+//   velocity_terms       278 add   368 mul   0 div  18 sin/cos
 //   gravity_terms         74 add   141 mul   0 div  16 sin/cos
 //   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
 //   kinetic_energy       102 add   146 mul   0 div  18 sin/cos
 //   potential_energy      54 add    63 mul   0 div  16 sin/cos
 //   dissipation           21 add    20 mul   0 div   4 sin/cos
-//   dynamics_terms      1201 add  1951 mul   0 div  18 sin/cos
-//   inverse_dynamics    1328 add  2069 mul   0 div  18 sin/cos
-//   forward_dynamics    1503 add  2297 mul  12 div  18 sin/cos
-// Content sha256: 2046b458063135d78d95131a64e2231c9ad3470211923d0f9d3603d69ece0fd2
+//   dynamics_terms       960 add  1538 mul   0 div  18 sin/cos
+//   inverse_dynamics    1087 add  1656 mul   0 div  18 sin/cos
+//   forward_dynamics    1262 add  1884 mul  12 div  18 sin/cos
+// Content sha256: 8f97b627d7fc5433b1b72b2d5d52b7c842718d4feed9eeb67fbbaf301ccda5c1
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -642,8 +642,6 @@ pub fn velocity_terms(
     let a2_q1 = q[9];
     let a2_q2 = q[10];
     let a2_q3 = q[11];
-    let x_dot = qd[0];
-    let y_dot = qd[1];
     let z_dot = qd[2];
     let yaw_dot = qd[3];
     let roll_dot = qd[4];
@@ -660,357 +658,201 @@ pub fn velocity_terms(
     let hd_rear_right = road_rate[3];
     let c_yaw = cos(yaw);
     let s_yaw = sin(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
-    let t3 = 0.1 * w_platform_y;
-    let t4 = 0.25 * w_platform_z;
-    let t5 = 0.25 * w_platform_x;
-    let t6 = 0.5 * w_platform_y;
-    let t7 = v_platform_x + (-t4 + t3);
-    let t8 = v_platform_y + (-0.1 * w_platform_x + 0.5 * w_platform_z);
-    let v_a1_q1_z = v_platform_z + (t5 - t6);
+    let t0 = 0.1 * w_platform_y;
+    let t1 = 0.25 * w_platform_z;
+    let t2 = -t1 + t0;
+    let t3 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+    let t4 = 0.25 * w_platform_x;
+    let t5 = 0.5 * w_platform_y;
+    let t6 = t4 - t5;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let v_a1_q1_x = t7 * c_a1_q1 + t8 * s_a1_q1;
-    let v_a1_q1_y = t8 * c_a1_q1 - t7 * s_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t9 = w_a1_q1_y + v_a1_q1_x;
-    let v_a1_q2_y = -w_a1_q1_x + v_a1_q1_y;
-    let v_a1_q2_x = c_a1_q2 * t9 - v_a1_q1_z * s_a1_q2;
-    let v_a1_q2_z = s_a1_q2 * t9 + v_a1_q1_z * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
+    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t10 = -w_a1_q2_y + v_a1_q2_z;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t10;
-    let t11 = v_platform_x + (t4 + t3);
-    let v_a2_q1_z = v_platform_z + (-t5 - t6);
+    let t7 = t1 + t0;
+    let t8 = -t4 - t5;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let v_a2_q1_x = t11 * c_a2_q1 + t8 * s_a2_q1;
-    let v_a2_q1_y = t8 * c_a2_q1 - t11 * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t12 = w_a2_q1_y + v_a2_q1_x;
-    let v_a2_q2_y = -w_a2_q1_x + v_a2_q1_y;
-    let v_a2_q2_x = c_a2_q2 * t12 - v_a2_q1_z * s_a2_q2;
-    let v_a2_q2_z = s_a2_q2 * t12 + v_a2_q1_z * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
+    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t13 = -w_a2_q2_y + v_a2_q2_z;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t13;
-    let t14 = 0.5 * w_a1_q1_y + v_a1_q1_x;
-    let t15 = -0.5 * w_a1_q1_x + v_a1_q1_y;
-    let t16 = 0.5 * w_a1_q2_z + v_a1_q2_y;
-    let t17 = -0.5 * w_a1_q2_y + v_a1_q2_z;
-    let t18 = 0.5 * w_a1_q3_z + (w_a1_q2_z + v_a1_q2_y);
-    let t19 = -0.5 * w_a1_q3_y + (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t10);
-    let t20 = 0.5 * w_a2_q1_y + v_a2_q1_x;
-    let t21 = -0.5 * w_a2_q1_x + v_a2_q1_y;
-    let t22 = 0.5 * w_a2_q2_z + v_a2_q2_y;
-    let t23 = -0.5 * w_a2_q2_y + v_a2_q2_z;
-    let t24 = 0.5 * w_a2_q3_z + (w_a2_q2_z + v_a2_q2_y);
-    let t25 = -0.5 * w_a2_q3_y + (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t13);
-    let t26 = 0.5 * roll_dot * c_roll;
-    let t27 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
-    let t28 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
-    let t29 = 50.0 * t24;
-    let t30 = 50.0 * t18;
-    let t31 = 50.0 * c_a2_q3 * t25 - 50.0 * s_a2_q3 * v_a2_q3_x;
-    let t32 = 5.0 * w_a2_q3_z + 25.0 * t24;
-    let t33 = 50.0 * t23 + t31;
-    let t34 = 50.0 * v_a2_q2_x + 50.0 * s_a2_q3 * t25 + 50.0 * c_a2_q3 * v_a2_q3_x;
-    let t35 = 50.0 * t22 + t29;
-    let t36 = s_a2_q2 * t33 + c_a2_q2 * t34;
-    let t37 = 5.0 * w_a2_q2_z + 25.0 * t22 + t29 + c_a2_q3 * t32;
-    let t38 = 80.0 * t21 + t35;
-    let t39 = 80.0 * t20 + t36;
-    let t40 = 8.0 * w_a2_q1_y + 40.0 * t20 + t36
-        + (5.0 * w_a2_q2_y - 25.0 * t23 - t31 + (5.0 * w_a2_q3_y - 25.0 * t25));
-    let t41 = 8.0 * w_a2_q1_x - 40.0 * t21 - t35 + s_a2_q2 * t37
-        + c_a2_q2 * s_a2_q3 * t32;
-    let t42 = 80.0 * v_a2_q1_z + c_a2_q2 * t33 - s_a2_q2 * t34;
-    let t43 = c_a2_q1 * t39 - s_a2_q1 * t38;
-    let t44 = 50.0 * c_a1_q3 * t19 - 50.0 * s_a1_q3 * v_a1_q3_x;
-    let t45 = 5.0 * w_a1_q3_z + 25.0 * t18;
-    let t46 = 50.0 * t17 + t44;
-    let t47 = 50.0 * v_a1_q2_x + 50.0 * s_a1_q3 * t19 + 50.0 * c_a1_q3 * v_a1_q3_x;
-    let t48 = 50.0 * t16 + t30;
-    let t49 = s_a1_q2 * t46 + c_a1_q2 * t47;
-    let t50 = 5.0 * w_a1_q2_z + 25.0 * t16 + t30 + c_a1_q3 * t45;
-    let t51 = 80.0 * t15 + t48;
-    let t52 = 80.0 * t14 + t49;
-    let t53 = 8.0 * w_a1_q1_y + 40.0 * t14 + t49
-        + (5.0 * w_a1_q2_y - 25.0 * t17 - t44 + (5.0 * w_a1_q3_y - 25.0 * t19));
-    let t54 = 8.0 * w_a1_q1_x - 40.0 * t15 - t48 + s_a1_q2 * t50
-        + c_a1_q2 * s_a1_q3 * t45;
-    let t55 = 80.0 * v_a1_q1_z + c_a1_q2 * t46 - s_a1_q2 * t47;
-    let t56 = c_a2_q1 * t38 + s_a2_q1 * t39 + c_a1_q1 * t51 + s_a1_q1 * t52;
-    let t57 = c_a1_q1 * t52 - s_a1_q1 * t51;
-    let t58 = 3000.0 * v_platform_z + t42 + t55;
-    let t59 = 3000.0 * v_platform_x + t43 + t57;
-    let p_pitch = 1050.0 * w_platform_y + c_a2_q1 * t40 + s_a2_q1 * t41 + c_a1_q1 * t53
-        + s_a1_q1 * t54 + 0.5 * (-t42 - t55) + 0.1 * (t43 + t57);
-    let t60 = 1300.0 * w_platform_z + (c_a2_q2 * t37 - s_a2_q2 * s_a2_q3 * t32)
-        + (c_a1_q2 * t50 - s_a1_q2 * s_a1_q3 * t45) + 0.5 * t56 + 0.25 * (t43 - t57);
-    let t61 = 270.0 * w_platform_x + c_a2_q1 * t41 + c_a1_q1 * t54 - 0.1 * t56
-        + 0.25 * (-t42 + t55) - s_a2_q1 * t40 - s_a1_q1 * t53;
-    let t62 = c_pitch * t58 - s_pitch * t59;
-    let t63 = 3000.0 * v_platform_y + t56;
-    let t64 = c_roll * t63 - s_roll * t62;
-    let t65 = s_pitch * t58 + c_pitch * t59;
-    let t66 = 9000.0 * (hd_rear_right - (z_dot + (-t26 + t27 - t28)));
-    let t67 = 9000.0 * (hd_rear_left - (z_dot + (t26 + t27 - t28)));
-    let t68 = 9000.0 * (hd_front_right - (z_dot + (-t26 - t27 - t28)));
-    let t69 = 9000.0 * (hd_front_left - (z_dot + (t26 - t27 - t28)));
-    let t70 = t69 + t68 + t67 + t66;
-    let t71 = t69 + t68 - t67 - t66;
-    let t72 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t73 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t74 = -z_dot * roll_dot * s_roll - (s_roll * t73 + t1 * roll_dot * c_roll);
-    let t75 = (s_pitch * t72 + t0 * pitch_dot * c_pitch)
-        + (c_pitch * t74 - t2 * pitch_dot * s_pitch);
-    let t76 = -roll_dot * pitch_dot * s_pitch
-        - (yaw_dot * c_roll * pitch_dot * c_pitch
-            - yaw_dot * roll_dot * s_roll * s_pitch);
-    let t77 = 0.25 * t76;
-    let t78 = yaw_dot * roll_dot * c_roll;
-    let t79 = 0.5 * t78;
-    let t80 = t75 + (-t77 - t79);
-    let t81 = (c_a2_q1 * t78 - w_platform_y * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t76 + w_platform_x * a2_q1_dot * c_a2_q1);
-    let t82 = 0.5 * t81;
-    let t83 = (c_pitch * t72 - t0 * pitch_dot * s_pitch)
-        - (s_pitch * t74 + t2 * pitch_dot * c_pitch);
-    let t84 = roll_dot * pitch_dot * c_pitch
-        + (-yaw_dot * roll_dot * s_roll * c_pitch
-            - yaw_dot * c_roll * pitch_dot * s_pitch);
-    let t85 = 0.25 * t84;
-    let t86 = 0.1 * t78;
-    let t87 = t83 + (t86 + t85);
-    let t88 = (c_roll * t73 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
-    let t89 = t88 + (-0.1 * t76 + 0.5 * t84);
-    let t90 = (c_a2_q1 * t87 - t11 * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t89 + t8 * a2_q1_dot * c_a2_q1);
-    let t91 = t81 + t90;
-    let t92 = (a2_q2_dot * c_a2_q2 * t12 + s_a2_q2 * t91)
-        + (c_a2_q2 * t80 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t93 = -t82 + t92;
-    let t94 = (c_a2_q2 * t91 - a2_q2_dot * s_a2_q2 * t12)
-        - (s_a2_q2 * t80 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
-    let t95 = -t81 + t92;
-    let t96 = -t82
-        + ((s_a2_q3 * t94 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
-            + (c_a2_q3 * t95 - a2_q3_dot * s_a2_q3 * t13));
-    let t97 = (c_a2_q3 * t94 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
-        - (a2_q3_dot * c_a2_q3 * t13 + s_a2_q3 * t95);
-    let t98 = (-50.0 * a2_q3_dot * s_a2_q3 * t25 + 50.0 * c_a2_q3 * t96)
-        - (50.0 * a2_q3_dot * c_a2_q3 * v_a2_q3_x + 50.0 * s_a2_q3 * t97);
-    let t99 = 50.0 * t93 + t98;
-    let t100 = 50.0 * t94 + (50.0 * a2_q3_dot * c_a2_q3 * t25 + 50.0 * s_a2_q3 * t96)
-        + (-50.0 * a2_q3_dot * s_a2_q3 * v_a2_q3_x + 50.0 * c_a2_q3 * t97);
-    let t101 = 80.0 * t80 + (c_a2_q2 * t99 - a2_q2_dot * s_a2_q2 * t33)
-        - (a2_q2_dot * c_a2_q2 * t34 + s_a2_q2 * t100);
-    let t102 = t75 + (t77 - t79);
-    let t103 = (c_a1_q1 * t78 - w_platform_y * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t76 + w_platform_x * a1_q1_dot * c_a1_q1);
-    let t104 = 0.5 * t103;
-    let t105 = t83 + (t86 - t85);
-    let t106 = (c_a1_q1 * t105 - t7 * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t89 + t8 * a1_q1_dot * c_a1_q1);
-    let t107 = t103 + t106;
-    let t108 = (a1_q2_dot * c_a1_q2 * t9 + s_a1_q2 * t107)
-        + (c_a1_q2 * t102 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t109 = -t104 + t108;
-    let t110 = (c_a1_q2 * t107 - a1_q2_dot * s_a1_q2 * t9)
-        - (s_a1_q2 * t102 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
-    let t111 = -t103 + t108;
-    let t112 = -t104
-        + ((s_a1_q3 * t110 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
-            + (c_a1_q3 * t111 - a1_q3_dot * s_a1_q3 * t10));
-    let t113 = (c_a1_q3 * t110 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
-        - (a1_q3_dot * c_a1_q3 * t10 + s_a1_q3 * t111);
-    let t114 = (-50.0 * a1_q3_dot * s_a1_q3 * t19 + 50.0 * c_a1_q3 * t112)
-        - (50.0 * a1_q3_dot * c_a1_q3 * v_a1_q3_x + 50.0 * s_a1_q3 * t113);
-    let t115 = 50.0 * t109 + t114;
-    let t116 = 50.0 * t110 + (50.0 * a1_q3_dot * c_a1_q3 * t19 + 50.0 * s_a1_q3 * t112)
-        + (-50.0 * a1_q3_dot * s_a1_q3 * v_a1_q3_x + 50.0 * c_a1_q3 * t113);
-    let t117 = 80.0 * t102 + (c_a1_q2 * t115 - a1_q2_dot * s_a1_q2 * t46)
-        - (a1_q2_dot * c_a1_q2 * t47 + s_a1_q2 * t116);
-    let t118 = 3000.0 * t75 + t101 + t117;
-    let t119 = t82 + t90;
-    let t120 = (a2_q2_dot * c_a2_q2 * t33 + s_a2_q2 * t99)
-        + (c_a2_q2 * t100 - a2_q2_dot * s_a2_q2 * t34);
-    let t121 = 80.0 * t119 + t120;
-    let t122 = (c_a2_q1 * t76 - w_platform_x * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t78 + w_platform_y * a2_q1_dot * c_a2_q1);
-    let t123 = (c_a2_q1 * t89 - t8 * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t87 + t11 * a2_q1_dot * c_a2_q1);
-    let t124 = -0.5 * t122 + t123;
-    let t125 = (s_a2_q2 * t122 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
-        + (c_a2_q2 * t84 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t126 = -t122 + t123;
-    let t127 = 0.5 * t125 + t126;
-    let t128 = (s_a2_q3
-        * ((c_a2_q2 * t122 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
-            - (s_a2_q2 * t84 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
-        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
-        + (c_a2_q3 * t125 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
-    let t129 = 0.5 * t128 + (t125 + t126);
-    let t130 = 50.0 * t129;
-    let t131 = 50.0 * t127 + t130;
-    let t132 = 80.0 * t124 + t131;
-    let t133 = (c_a2_q1 * t121 - a2_q1_dot * s_a2_q1 * t39)
-        - (a2_q1_dot * c_a2_q1 * t38 + s_a2_q1 * t132);
-    let t134 = t104 + t106;
-    let t135 = (a1_q2_dot * c_a1_q2 * t46 + s_a1_q2 * t115)
-        + (c_a1_q2 * t116 - a1_q2_dot * s_a1_q2 * t47);
-    let t136 = 80.0 * t134 + t135;
-    let t137 = (c_a1_q1 * t76 - w_platform_x * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t78 + w_platform_y * a1_q1_dot * c_a1_q1);
-    let t138 = (c_a1_q1 * t89 - t8 * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t105 + t7 * a1_q1_dot * c_a1_q1);
-    let t139 = -0.5 * t137 + t138;
-    let t140 = (s_a1_q2 * t137 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
-        + (c_a1_q2 * t84 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t141 = -t137 + t138;
-    let t142 = 0.5 * t140 + t141;
-    let t143 = (s_a1_q3
-        * ((c_a1_q2 * t137 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
-            - (s_a1_q2 * t84 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
-        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
-        + (c_a1_q3 * t140 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
-    let t144 = 0.5 * t143 + (t140 + t141);
-    let t145 = 50.0 * t144;
-    let t146 = 50.0 * t142 + t145;
-    let t147 = 80.0 * t139 + t146;
-    let t148 = (c_a1_q1 * t136 - a1_q1_dot * s_a1_q1 * t52)
-        - (a1_q1_dot * c_a1_q1 * t51 + s_a1_q1 * t147);
-    let t149 = 3000.0 * t83 + t133 + t148;
-    let t150 = (pitch_dot * c_pitch * t58 + s_pitch * t118)
-        + (c_pitch * t149 - pitch_dot * s_pitch * t59);
-    let t151 = (c_a2_q1 * t132 - a2_q1_dot * s_a2_q1 * t38)
-        + (a2_q1_dot * c_a2_q1 * t39 + s_a2_q1 * t121)
-        + (c_a1_q1 * t147 - a1_q1_dot * s_a1_q1 * t51)
-        + (a1_q1_dot * c_a1_q1 * t52 + s_a1_q1 * t136);
-    let t152 = 3000.0 * t88 + t151;
-    let t153 = (c_pitch * t118 - pitch_dot * s_pitch * t58)
-        - (pitch_dot * c_pitch * t59 + s_pitch * t149);
-    let t154 = (c_roll * t152 - roll_dot * s_roll * t63)
-        - (roll_dot * c_roll * t62 + s_roll * t153);
-    let t155 = 5.0 * t128 + 25.0 * t129;
-    let t156 = 5.0 * t125 + 25.0 * t127 + t130
-        + (c_a2_q3 * t155 - a2_q3_dot * s_a2_q3 * t32);
-    let t157 = (c_a2_q2 * t156 - a2_q2_dot * s_a2_q2 * t37)
-        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t32 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t32
-            + s_a2_q2 * s_a2_q3 * t155);
-    let t158 = 5.0 * t143 + 25.0 * t144;
-    let t159 = 5.0 * t140 + 25.0 * t142 + t145
-        + (c_a1_q3 * t158 - a1_q3_dot * s_a1_q3 * t45);
-    let t160 = (c_a1_q2 * t159 - a1_q2_dot * s_a1_q2 * t50)
-        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t45 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t45
-            + s_a1_q2 * s_a1_q3 * t158);
-    let t161 = 1300.0 * t84 + 0.5 * t151 + t157 + t160 + 0.25 * (t133 - t148);
-    let t162 = 5.0 * t81;
-    let t163 = t162 - 25.0 * t96;
-    let t164 = t162 - 25.0 * t93 - t98 + t163;
-    let t165 = 8.0 * t81 + 40.0 * t119 + t120 + t164;
-    let t166 = 8.0 * t122 - 40.0 * t124 - t131
-        + (a2_q2_dot * c_a2_q2 * t37 + s_a2_q2 * t156)
-        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t32 + c_a2_q2 * s_a2_q3 * t155
-            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t32);
-    let t167 = 5.0 * t103;
-    let t168 = t167 - 25.0 * t112;
-    let t169 = t167 - 25.0 * t109 - t114 + t168;
-    let t170 = 8.0 * t103 + 40.0 * t134 + t135 + t169;
-    let t171 = 8.0 * t137 - 40.0 * t139 - t146
-        + (a1_q2_dot * c_a1_q2 * t50 + s_a1_q2 * t159)
-        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t45 + c_a1_q2 * s_a1_q3 * t158
-            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t45);
-    let t172 = 1050.0 * t78 + (c_a2_q1 * t165 - a2_q1_dot * s_a2_q1 * t40)
-        + (a2_q1_dot * c_a2_q1 * t41 + s_a2_q1 * t166)
-        + (c_a1_q1 * t170 - a1_q1_dot * s_a1_q1 * t53)
-        + (a1_q1_dot * c_a1_q1 * t54 + s_a1_q1 * t171) + 0.5 * (-t101 - t117)
-        + 0.1 * (t133 + t148);
-    let t173 = 270.0 * t76 - 0.1 * t151 + (c_a2_q1 * t166 - a2_q1_dot * s_a2_q1 * t41)
-        + (c_a1_q1 * t171 - a1_q1_dot * s_a1_q1 * t54) + 0.25 * (-t101 + t117)
-        - (a2_q1_dot * c_a2_q1 * t40 + s_a2_q1 * t165)
-        - (a1_q1_dot * c_a1_q1 * t53 + s_a1_q1 * t170);
-    c[0] = (c_yaw * t150 - yaw_dot * s_yaw * t65)
-        - (yaw_dot * c_yaw * t64 + s_yaw * t154);
-    c[1] = (c_yaw * t154 - yaw_dot * s_yaw * t64)
-        + (yaw_dot * c_yaw * t65 + s_yaw * t150);
-    c[2] = (-t69 - t68 - t67 - t66)
-        + ((c_roll * t153 - roll_dot * s_roll * t62)
-            + (roll_dot * c_roll * t63 + s_roll * t152));
-    c[3] = -(c_yaw * (y_dot * t65 - x_dot * t64) - s_yaw * (y_dot * t64 + x_dot * t65))
-        + ((c_roll * c_pitch * t161 - roll_dot * s_roll * c_pitch * t60
-            - c_roll * pitch_dot * s_pitch * t60)
-            + (roll_dot * c_roll * p_pitch + s_roll * t172)
-            - (c_roll * pitch_dot * c_pitch * t61 + c_roll * s_pitch * t173
-                - roll_dot * s_roll * s_pitch * t61));
-    c[4] = -(c_roll * (z_dot * t63 + yaw_dot * p_pitch - t1 * t62)
-        - s_roll
-            * (yaw_dot * c_pitch * t60 + z_dot * t62 + t1 * t63
-                - yaw_dot * s_pitch * t61))
-        + (-0.1 * s_roll * c_pitch * t70 - s_roll * s_pitch * t71
-            + 0.5 * c_roll * (-t69 + t68 - t67 + t66))
-        + ((pitch_dot * c_pitch * t60 + s_pitch * t161)
-            + (c_pitch * t173 - pitch_dot * s_pitch * t61));
-    c[5] = -(c_pitch * (t0 * t58 + roll_dot * t60 - t2 * t59 - yaw_dot * c_roll * t61)
-        - s_pitch * (t2 * t58 + t0 * t59 + yaw_dot * c_roll * t60 + roll_dot * t61))
-        + (c_roll * c_pitch * t71 - 0.1 * c_roll * s_pitch * t70) + t172;
-    c[6] = -(c_a1_q1 * (t8 * t52 + w_platform_y * t54 - t7 * t51 - w_platform_x * t53)
-        - s_a1_q1 * (t8 * t51 + t7 * t52 + w_platform_y * t53 + w_platform_x * t54))
-        + t160;
-    c[7] = -(c_a1_q2
-        * (t9 * t46 + w_a1_q1_x * t50 - v_a1_q1_z * t47 - w_a1_q1_z * s_a1_q3 * t45)
-        - s_a1_q2
-            * (v_a1_q1_z * t46 + t9 * t47 + w_a1_q1_z * t50 + w_a1_q1_x * s_a1_q3 * t45))
-        + t169;
-    c[8] = -(c_a1_q3
-        * (w_a1_q2_x * t45 + 50.0 * v_a1_q2_x * t19 - 50.0 * t10 * v_a1_q3_x)
-        - s_a1_q3 * (w_a1_q2_z * t45 + 50.0 * t10 * t19 + 50.0 * v_a1_q2_x * v_a1_q3_x))
-        + t168;
-    c[9] = -(c_a2_q1 * (t8 * t39 + w_platform_y * t41 - t11 * t38 - w_platform_x * t40)
-        - s_a2_q1 * (t8 * t38 + t11 * t39 + w_platform_y * t40 + w_platform_x * t41))
-        + t157;
-    c[10] = -(c_a2_q2
-        * (t12 * t33 + w_a2_q1_x * t37 - v_a2_q1_z * t34 - w_a2_q1_z * s_a2_q3 * t32)
-        - s_a2_q2
-            * (v_a2_q1_z * t33 + t12 * t34 + w_a2_q1_z * t37
-                + w_a2_q1_x * s_a2_q3 * t32)) + t164;
-    c[11] = -(c_a2_q3
-        * (w_a2_q2_x * t32 + 50.0 * v_a2_q2_x * t25 - 50.0 * t13 * v_a2_q3_x)
-        - s_a2_q3 * (w_a2_q2_z * t32 + 50.0 * t13 * t25 + 50.0 * v_a2_q2_x * v_a2_q3_x))
-        + t163;
+    let t9 = 0.5 * roll_dot * c_roll;
+    let t10 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t11 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t12 = 9000.0 * (hd_rear_right - (z_dot + (-t9 + t10 - t11)));
+    let t13 = 9000.0 * (hd_rear_left - (z_dot + (t9 + t10 - t11)));
+    let t14 = 9000.0 * (hd_front_right - (z_dot + (-t9 - t10 - t11)));
+    let t15 = 9000.0 * (hd_front_left - (z_dot + (t9 - t10 - t11)));
+    let t16 = t15 + t14 + t13 + t12;
+    let t17 = t15 + t14 - t13 - t12;
+    let t18 = yaw_dot * roll_dot * c_roll;
+    let t19 = 0.5 * t18;
+    let t20 = 0.1 * t18;
+    let t21 = yaw_dot * roll_dot * s_roll;
+    let t22 = s_pitch * t21 - pitch_dot * w_platform_z;
+    let t23 = -c_pitch * t21 + pitch_dot * w_platform_x;
+    let t24 = 0.25 * t23;
+    let t25 = -0.1 * t22 + 0.5 * t23;
+    let t26 = 0.25 * t22;
+    let t27 = w_platform_z * t3;
+    let t28 = w_platform_x * t3;
+    let t29 = (t20 - t24) + (w_platform_y * t6 - t27);
+    let t30 = t25 + (w_platform_z * t2 - w_platform_x * t6);
+    let t31 = (-t19 + t26) + (t28 - w_platform_y * t2);
+    let t32 = (s_a1_q1 * t18 + c_a1_q1 * t22) + a1_q1_dot * w_a1_q1_y;
+    let t33 = (c_a1_q1 * t18 - s_a1_q1 * t22) - a1_q1_dot * w_a1_q1_x;
+    let t34 = c_a1_q1 * t29 + s_a1_q1 * t30;
+    let t35 = c_a1_q1 * t30 - s_a1_q1 * t29;
+    let t36 = w_a1_q1_x * w_a1_q1_z + (t33 + t34);
+    let t37 = w_a1_q1_y * w_a1_q1_z + (-t32 + t35);
+    let t38 = t31 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
+    let t39 = (s_a1_q2 * t32 + c_a1_q2 * t23) + a1_q2_dot * w_a1_q2_x;
+    let t40 = c_a1_q2 * t36 - s_a1_q2 * t38;
+    let t41 = s_a1_q2 * t36 + c_a1_q2 * t38;
+    let t42 = t40 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
+    let t43 = w_a1_q2_x * w_a1_q2_z + (-t33 + t41);
+    let t44 = (s_a1_q3 * ((c_a1_q2 * t32 - s_a1_q2 * t23) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t39) + a1_q3_dot * w_a1_q3_x;
+    let t45 = (t20 + t24) + (-t27 + w_platform_y * t8);
+    let t46 = t25 + (w_platform_z * t7 - w_platform_x * t8);
+    let t47 = (-t19 - t26) + (t28 - w_platform_y * t7);
+    let t48 = (s_a2_q1 * t18 + c_a2_q1 * t22) + a2_q1_dot * w_a2_q1_y;
+    let t49 = (c_a2_q1 * t18 - s_a2_q1 * t22) - a2_q1_dot * w_a2_q1_x;
+    let t50 = c_a2_q1 * t45 + s_a2_q1 * t46;
+    let t51 = c_a2_q1 * t46 - s_a2_q1 * t45;
+    let t52 = w_a2_q1_x * w_a2_q1_z + (t49 + t50);
+    let t53 = w_a2_q1_y * w_a2_q1_z + (-t48 + t51);
+    let t54 = t47 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
+    let t55 = (s_a2_q2 * t48 + c_a2_q2 * t23) + a2_q2_dot * w_a2_q2_x;
+    let t56 = c_a2_q2 * t52 - s_a2_q2 * t54;
+    let t57 = s_a2_q2 * t52 + c_a2_q2 * t54;
+    let t58 = t56 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
+    let t59 = w_a2_q2_x * w_a2_q2_z + (-t49 + t57);
+    let t60 = (s_a2_q3 * ((c_a2_q2 * t48 - s_a2_q2 * t23) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t55) + a2_q3_dot * w_a2_q3_x;
+    let t61 = 0.5 * t33;
+    let t62 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t61 + t34);
+    let t63 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t32 + t35);
+    let t64 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t37 + 0.5 * t39);
+    let t65 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t61 + t41);
+    let t66 = 5.0 * t33;
+    let t67 = (c_a1_q3 * t42 - s_a1_q3 * t43)
+        + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
+    let t68 = 0.5 * w_a1_q3_x * w_a1_q3_y
+        + ((w_a1_q2_x * w_a1_q2_y + (t37 + t39)) + 0.5 * t44);
+    let t69 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t61 + (s_a1_q3 * t42 + c_a1_q3 * t43));
+    let t70 = 50.0 * t68;
+    let t71 = -25.0 * t69 + (t66 - 5.0 * w_a1_q3_x * w_a1_q3_z);
+    let t72 = 25.0 * t68 + (5.0 * t44 + 5.0 * w_a1_q3_x * w_a1_q3_y);
+    let t73 = 0.5 * t49;
+    let t74 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t73 + t50);
+    let t75 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t48 + t51);
+    let t76 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t53 + 0.5 * t55);
+    let t77 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t73 + t57);
+    let t78 = 5.0 * t49;
+    let t79 = (c_a2_q3 * t58 - s_a2_q3 * t59)
+        + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
+    let t80 = 0.5 * w_a2_q3_x * w_a2_q3_y
+        + ((w_a2_q2_x * w_a2_q2_y + (t53 + t55)) + 0.5 * t60);
+    let t81 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t73 + (s_a2_q3 * t58 + c_a2_q3 * t59));
+    let t82 = 50.0 * t80;
+    let t83 = -25.0 * t81 + (t78 - 5.0 * w_a2_q3_x * w_a2_q3_z);
+    let t84 = 25.0 * t80 + (5.0 * t60 + 5.0 * w_a2_q3_x * w_a2_q3_y);
+    let t85 = -50.0 * s_a2_q3 * t79 + 50.0 * c_a2_q3 * t81;
+    let t86 = 50.0 * (t56 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
+        + (50.0 * c_a2_q3 * t79 + 50.0 * s_a2_q3 * t81);
+    let t87 = 50.0 * t76 + t82;
+    let t88 = 50.0 * t77 + t85;
+    let t89 = (-25.0 * t77 + (t78 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t83 - t85);
+    let t90 = (25.0 * t76 + (5.0 * t55 + 5.0 * w_a2_q2_x * w_a2_q2_y))
+        + (t82 + c_a2_q3 * t84);
+    let t91 = c_a2_q2 * t86 + s_a2_q2 * t88;
+    let t92 = c_a2_q2 * t90 - s_a2_q2 * s_a2_q3 * t84;
+    let t93 = 80.0 * t74 + t91;
+    let t94 = 80.0 * t75 + t87;
+    let t95 = 80.0 * (t47 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
+        + (c_a2_q2 * t88 - s_a2_q2 * t86);
+    let t96 = (-40.0 * t75 + (8.0 * t48 - 8.0 * w_a2_q1_y * w_a2_q1_z))
+        + (-t87 + (c_a2_q2 * s_a2_q3 * t84 + s_a2_q2 * t90));
+    let t97 = (40.0 * t74 + (8.0 * t49 + 8.0 * w_a2_q1_x * w_a2_q1_z)) + (t89 + t91);
+    let t98 = c_a2_q1 * t93 - s_a2_q1 * t94;
+    let t99 = s_a2_q1 * t93 + c_a2_q1 * t94;
+    let t100 = -50.0 * s_a1_q3 * t67 + 50.0 * c_a1_q3 * t69;
+    let t101 = 50.0
+        * (t40 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+        + (50.0 * c_a1_q3 * t67 + 50.0 * s_a1_q3 * t69);
+    let t102 = 50.0 * t64 + t70;
+    let t103 = 50.0 * t65 + t100;
+    let t104 = (-25.0 * t65 + (t66 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t71 - t100);
+    let t105 = (25.0 * t64 + (5.0 * t39 + 5.0 * w_a1_q2_x * w_a1_q2_y))
+        + (t70 + c_a1_q3 * t72);
+    let t106 = c_a1_q2 * t101 + s_a1_q2 * t103;
+    let t107 = c_a1_q2 * t105 - s_a1_q2 * s_a1_q3 * t72;
+    let t108 = 80.0 * t62 + t106;
+    let t109 = 80.0 * t63 + t102;
+    let t110 = 80.0
+        * (t31 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+        + (c_a1_q2 * t103 - s_a1_q2 * t101);
+    let t111 = (-40.0 * t63 + (8.0 * t32 - 8.0 * w_a1_q1_y * w_a1_q1_z))
+        + (-t102 + (c_a1_q2 * s_a1_q3 * t72 + s_a1_q2 * t105));
+    let t112 = (40.0 * t62 + (8.0 * t33 + 8.0 * w_a1_q1_x * w_a1_q1_z)) + (t104 + t106);
+    let t113 = c_a1_q1 * t108 - s_a1_q1 * t109;
+    let t114 = s_a1_q1 * t108 + c_a1_q1 * t109;
+    let t115 = t98 + t113;
+    let t116 = t99 + t114;
+    let t117 = t95 + t110;
+    let t118 = ((270.0 * t22 + 250.0 * w_platform_z * w_platform_y)
+        + ((c_a2_q1 * t96 - s_a2_q1 * t97) + (-0.25 * t95 - 0.1 * t99)))
+        + ((c_a1_q1 * t111 - s_a1_q1 * t112) + (0.25 * t110 - 0.1 * t114));
+    let t119 = ((1050.0 * t18 - 1030.0 * w_platform_x * w_platform_z)
+        + ((s_a2_q1 * t96 + c_a2_q1 * t97) + (-0.5 * t95 + 0.1 * t98)))
+        + ((s_a1_q1 * t111 + c_a1_q1 * t112) + (-0.5 * t110 + 0.1 * t113));
+    let t120 = ((1300.0 * t23 + 780.0 * w_platform_x * w_platform_y)
+        + (t92 + (0.25 * t98 + 0.5 * t99))) + (t107 + (-0.25 * t113 + 0.5 * t114));
+    let t121 = c_pitch * t115 + s_pitch * t117;
+    let t122 = c_pitch * t117 - s_pitch * t115;
+    let t123 = c_roll * t116 - s_roll * t122;
+    c[0] = c_yaw * t121 - s_yaw * t123;
+    c[1] = s_yaw * t121 + c_yaw * t123;
+    c[2] = (-t15 - t14 - t13 - t12) + (s_roll * t116 + c_roll * t122);
+    c[3] = s_roll * t119 + c_roll * (c_pitch * t120 - s_pitch * t118);
+    c[4] = (-0.1 * s_roll * c_pitch * t16 - s_roll * s_pitch * t17
+        + 0.5 * c_roll * (-t15 + t14 - t13 + t12)) + (c_pitch * t118 + s_pitch * t120);
+    c[5] = (c_roll * c_pitch * t17 - 0.1 * c_roll * s_pitch * t16) + t119;
+    c[6] = t107;
+    c[7] = t104;
+    c[8] = t71;
+    c[9] = t92;
+    c[10] = t89;
+    c[11] = t83;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -1366,8 +1208,6 @@ pub fn dynamics_terms(
     let a2_q1 = q[9];
     let a2_q2 = q[10];
     let a2_q3 = q[11];
-    let x_dot = qd[0];
-    let y_dot = qd[1];
     let z_dot = qd[2];
     let yaw_dot = qd[3];
     let roll_dot = qd[4];
@@ -1388,803 +1228,686 @@ pub fn dynamics_terms(
     let hd_rear_right = road_rate[3];
     let c_yaw = cos(yaw);
     let s_yaw = sin(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t3 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t4 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t5 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t6 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
-    let t7 = c_roll * s_pitch;
+    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let t4 = c_roll * s_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
-    let t8 = 0.5 * s_roll;
-    let t9 = 0.1 * c_roll * c_pitch;
-    let t10 = 0.1 * w_platform_y;
-    let t11 = 0.25 * w_platform_z;
-    let t12 = 0.25 * w_platform_x;
-    let t13 = 0.5 * w_platform_y;
-    let t14 = v_platform_x + (-t11 + t10);
-    let t15 = v_platform_y + (-0.1 * w_platform_x + 0.5 * w_platform_z);
-    let v_a1_q1_z = v_platform_z + (t12 - t13);
+    let t5 = 0.5 * s_roll;
+    let t6 = 0.1 * c_roll * c_pitch;
+    let t7 = 0.1 * w_platform_y;
+    let t8 = 0.25 * w_platform_z;
+    let t9 = -t8 + t7;
+    let t10 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+    let t11 = 0.25 * w_platform_x;
+    let t12 = 0.5 * w_platform_y;
+    let t13 = t11 - t12;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let v_a1_q1_x = t14 * c_a1_q1 + t15 * s_a1_q1;
-    let v_a1_q1_y = t15 * c_a1_q1 - t14 * s_a1_q1;
-    let t16 = c_roll * s_pitch * c_a1_q1;
-    let t17 = 9.81 * t16 - 9.81 * s_roll * s_a1_q1;
-    let t18 = -t16 + s_roll * s_a1_q1;
-    let t19 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t14 = c_roll * s_pitch * c_a1_q1;
+    let t15 = 9.81 * t14 - 9.81 * s_roll * s_a1_q1;
+    let t16 = -t14 + s_roll * s_a1_q1;
+    let t17 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t20 = w_a1_q1_y + v_a1_q1_x;
-    let v_a1_q2_y = -w_a1_q1_x + v_a1_q1_y;
-    let v_a1_q2_x = c_a1_q2 * t20 - v_a1_q1_z * s_a1_q2;
-    let v_a1_q2_z = s_a1_q2 * t20 + v_a1_q1_z * c_a1_q2;
-    let t21 = c_roll * c_pitch * s_a1_q2;
-    let t22 = c_roll * c_pitch * c_a1_q2;
-    let t23 = -t21 + t18 * c_a1_q2;
-    let t24 = t22 + t18 * s_a1_q2;
+    let t18 = c_roll * c_pitch * s_a1_q2;
+    let t19 = c_roll * c_pitch * c_a1_q2;
+    let t20 = -t18 + t16 * c_a1_q2;
+    let t21 = t19 + t16 * s_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
+    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t25 = -w_a1_q2_y + v_a1_q2_z;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t25;
-    let t26 = t23 * c_a1_q3 - t24 * s_a1_q3;
-    let t27 = t23 * s_a1_q3 + t24 * c_a1_q3;
-    let t28 = v_platform_x + (t11 + t10);
-    let v_a2_q1_z = v_platform_z + (-t12 - t13);
+    let t22 = t20 * c_a1_q3 - t21 * s_a1_q3;
+    let t23 = t20 * s_a1_q3 + t21 * c_a1_q3;
+    let t24 = t8 + t7;
+    let t25 = -t11 - t12;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let v_a2_q1_x = t28 * c_a2_q1 + t15 * s_a2_q1;
-    let v_a2_q1_y = t15 * c_a2_q1 - t28 * s_a2_q1;
-    let t29 = c_roll * s_pitch * c_a2_q1;
-    let t30 = 9.81 * t29 - 9.81 * s_roll * s_a2_q1;
-    let t31 = -t29 + s_roll * s_a2_q1;
-    let t32 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t26 = c_roll * s_pitch * c_a2_q1;
+    let t27 = 9.81 * t26 - 9.81 * s_roll * s_a2_q1;
+    let t28 = -t26 + s_roll * s_a2_q1;
+    let t29 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t33 = w_a2_q1_y + v_a2_q1_x;
-    let v_a2_q2_y = -w_a2_q1_x + v_a2_q1_y;
-    let v_a2_q2_x = c_a2_q2 * t33 - v_a2_q1_z * s_a2_q2;
-    let v_a2_q2_z = s_a2_q2 * t33 + v_a2_q1_z * c_a2_q2;
-    let t34 = c_roll * c_pitch * s_a2_q2;
-    let t35 = c_roll * c_pitch * c_a2_q2;
-    let t36 = -t34 + t31 * c_a2_q2;
-    let t37 = t35 + t31 * s_a2_q2;
+    let t30 = c_roll * c_pitch * s_a2_q2;
+    let t31 = c_roll * c_pitch * c_a2_q2;
+    let t32 = -t30 + t28 * c_a2_q2;
+    let t33 = t31 + t28 * s_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
+    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t38 = -w_a2_q2_y + v_a2_q2_z;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t38;
-    let t39 = t36 * c_a2_q3 - t37 * s_a2_q3;
-    let t40 = t36 * s_a2_q3 + t37 * c_a2_q3;
-    let t41 = 0.5 * w_a1_q1_y + v_a1_q1_x;
-    let t42 = -0.5 * w_a1_q1_x + v_a1_q1_y;
-    let t43 = 0.5 * w_a1_q2_z + v_a1_q2_y;
-    let t44 = -0.5 * w_a1_q2_y + v_a1_q2_z;
-    let t45 = 0.5 * w_a1_q3_z + (w_a1_q2_z + v_a1_q2_y);
-    let t46 = -0.5 * w_a1_q3_y + (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t25);
-    let t47 = 0.5 * w_a2_q1_y + v_a2_q1_x;
-    let t48 = -0.5 * w_a2_q1_x + v_a2_q1_y;
-    let t49 = 0.5 * w_a2_q2_z + v_a2_q2_y;
-    let t50 = -0.5 * w_a2_q2_y + v_a2_q2_z;
-    let t51 = 0.5 * w_a2_q3_z + (w_a2_q2_z + v_a2_q2_y);
-    let t52 = -0.5 * w_a2_q3_y + (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t38);
-    let t53 = 0.5 * roll_dot * c_roll;
-    let t54 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
-    let t55 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
-    let t56 = 50.0 * t51;
-    let t57 = 50.0 * t45;
-    let t58 = 50.0 * c_a2_q3 * t52 - 50.0 * s_a2_q3 * v_a2_q3_x;
-    let t59 = 5.0 * w_a2_q3_z + 25.0 * t51;
-    let t60 = 50.0 * t50 + t58;
-    let t61 = 50.0 * v_a2_q2_x + 50.0 * s_a2_q3 * t52 + 50.0 * c_a2_q3 * v_a2_q3_x;
-    let t62 = 50.0 * t49 + t56;
-    let t63 = s_a2_q2 * t60 + c_a2_q2 * t61;
-    let t64 = 5.0 * w_a2_q2_z + 25.0 * t49 + t56 + c_a2_q3 * t59;
-    let t65 = 80.0 * t48 + t62;
-    let t66 = 80.0 * t47 + t63;
-    let t67 = 8.0 * w_a2_q1_y + 40.0 * t47 + t63
-        + (5.0 * w_a2_q2_y - 25.0 * t50 - t58 + (5.0 * w_a2_q3_y - 25.0 * t52));
-    let t68 = 8.0 * w_a2_q1_x - 40.0 * t48 - t62 + s_a2_q2 * t64
-        + c_a2_q2 * s_a2_q3 * t59;
-    let t69 = 80.0 * v_a2_q1_z + c_a2_q2 * t60 - s_a2_q2 * t61;
-    let t70 = c_a2_q1 * t66 - s_a2_q1 * t65;
-    let t71 = 50.0 * c_a1_q3 * t46 - 50.0 * s_a1_q3 * v_a1_q3_x;
-    let t72 = 5.0 * w_a1_q3_z + 25.0 * t45;
-    let t73 = 50.0 * t44 + t71;
-    let t74 = 50.0 * v_a1_q2_x + 50.0 * s_a1_q3 * t46 + 50.0 * c_a1_q3 * v_a1_q3_x;
-    let t75 = 50.0 * t43 + t57;
-    let t76 = s_a1_q2 * t73 + c_a1_q2 * t74;
-    let t77 = 5.0 * w_a1_q2_z + 25.0 * t43 + t57 + c_a1_q3 * t72;
-    let t78 = 80.0 * t42 + t75;
-    let t79 = 80.0 * t41 + t76;
-    let t80 = 8.0 * w_a1_q1_y + 40.0 * t41 + t76
-        + (5.0 * w_a1_q2_y - 25.0 * t44 - t71 + (5.0 * w_a1_q3_y - 25.0 * t46));
-    let t81 = 8.0 * w_a1_q1_x - 40.0 * t42 - t75 + s_a1_q2 * t77
-        + c_a1_q2 * s_a1_q3 * t72;
-    let t82 = 80.0 * v_a1_q1_z + c_a1_q2 * t73 - s_a1_q2 * t74;
-    let t83 = c_a2_q1 * t65 + s_a2_q1 * t66 + c_a1_q1 * t78 + s_a1_q1 * t79;
-    let t84 = c_a1_q1 * t79 - s_a1_q1 * t78;
-    let t85 = 3000.0 * v_platform_z + t69 + t82;
-    let t86 = 3000.0 * v_platform_x + t70 + t84;
-    let p_pitch = 1050.0 * w_platform_y + c_a2_q1 * t67 + s_a2_q1 * t68 + c_a1_q1 * t80
-        + s_a1_q1 * t81 + 0.5 * (-t69 - t82) + 0.1 * (t70 + t84);
-    let t87 = 1300.0 * w_platform_z + (c_a2_q2 * t64 - s_a2_q2 * s_a2_q3 * t59)
-        + (c_a1_q2 * t77 - s_a1_q2 * s_a1_q3 * t72) + 0.5 * t83 + 0.25 * (t70 - t84);
-    let t88 = 270.0 * w_platform_x + c_a2_q1 * t68 + c_a1_q1 * t81 - 0.1 * t83
-        + 0.25 * (-t69 + t82) - s_a2_q1 * t67 - s_a1_q1 * t80;
-    let t89 = c_pitch * t85 - s_pitch * t86;
-    let t90 = 3000.0 * v_platform_y + t83;
-    let t91 = c_roll * t90 - s_roll * t89;
-    let t92 = s_pitch * t85 + c_pitch * t86;
-    let t93 = 80.0 * t4;
-    let t94 = t3 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t95 = s_a2_q2 * t94 + t4 * c_a2_q2;
-    let t96 = c_a2_q2 * t94 - t4 * s_a2_q2;
-    let t97 = s_a2_q3 * t96 + c_a2_q3 * t95;
-    let t98 = c_a2_q3 * t96 - s_a2_q3 * t95;
-    let t99 = 50.0 * t95 + (50.0 * c_a2_q3 * t97 - 50.0 * s_a2_q3 * t98);
-    let t100 = 50.0 * t96 + 50.0 * s_a2_q3 * t97 + 50.0 * c_a2_q3 * t98;
-    let t101 = t3 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t102 = s_a1_q2 * t101 + t4 * c_a1_q2;
-    let t103 = c_a1_q2 * t101 - t4 * s_a1_q2;
-    let t104 = s_a1_q3 * t103 + c_a1_q3 * t102;
-    let t105 = c_a1_q3 * t103 - s_a1_q3 * t102;
-    let t106 = 50.0 * t102 + (50.0 * c_a1_q3 * t104 - 50.0 * s_a1_q3 * t105);
-    let t107 = 50.0 * t103 + 50.0 * s_a1_q3 * t104 + 50.0 * c_a1_q3 * t105;
-    let t108 = 3000.0 * t4 + (t93 + c_a2_q2 * t99 - s_a2_q2 * t100)
-        + (t93 + c_a1_q2 * t106 - s_a1_q2 * t107);
-    let t109 = 80.0 * t94 + (s_a2_q2 * t99 + c_a2_q2 * t100);
-    let t110 = -s_yaw * c_roll * c_a2_q1 - t3 * s_a2_q1;
-    let t111 = 80.0 * t101 + (s_a1_q2 * t106 + c_a1_q2 * t107);
-    let t112 = -s_yaw * c_roll * c_a1_q1 - t3 * s_a1_q1;
-    let t113 = 3000.0 * t3 + (c_a2_q1 * t109 - 180.0 * s_a2_q1 * t110)
-        + (c_a1_q1 * t111 - 180.0 * s_a1_q1 * t112);
-    let t114 = 80.0 * t6;
-    let t115 = t5 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t116 = s_a2_q2 * t115 + t6 * c_a2_q2;
-    let t117 = c_a2_q2 * t115 - t6 * s_a2_q2;
-    let t118 = s_a2_q3 * t117 + c_a2_q3 * t116;
-    let t119 = c_a2_q3 * t117 - s_a2_q3 * t116;
-    let t120 = 50.0 * t116 + (50.0 * c_a2_q3 * t118 - 50.0 * s_a2_q3 * t119);
-    let t121 = 50.0 * t117 + 50.0 * s_a2_q3 * t118 + 50.0 * c_a2_q3 * t119;
-    let t122 = t5 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t123 = s_a1_q2 * t122 + t6 * c_a1_q2;
-    let t124 = c_a1_q2 * t122 - t6 * s_a1_q2;
-    let t125 = s_a1_q3 * t124 + c_a1_q3 * t123;
-    let t126 = c_a1_q3 * t124 - s_a1_q3 * t123;
-    let t127 = 50.0 * t123 + (50.0 * c_a1_q3 * t125 - 50.0 * s_a1_q3 * t126);
-    let t128 = 50.0 * t124 + 50.0 * s_a1_q3 * t125 + 50.0 * c_a1_q3 * t126;
-    let t129 = 3000.0 * t6 + (t114 + c_a2_q2 * t120 - s_a2_q2 * t121)
-        + (t114 + c_a1_q2 * t127 - s_a1_q2 * t128);
-    let t130 = 80.0 * t115 + (s_a2_q2 * t120 + c_a2_q2 * t121);
-    let t131 = c_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
-    let t132 = 80.0 * t122 + (s_a1_q2 * t127 + c_a1_q2 * t128);
-    let t133 = c_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
-    let t134 = 3000.0 * t5 + (c_a2_q1 * t130 - 180.0 * s_a2_q1 * t131)
-        + (c_a1_q1 * t132 - 180.0 * s_a1_q1 * t133);
-    let t135 = s_pitch * t129 + c_pitch * t134;
-    let t136 = c_roll
+    let t34 = t32 * c_a2_q3 - t33 * s_a2_q3;
+    let t35 = t32 * s_a2_q3 + t33 * c_a2_q3;
+    let t36 = 0.5 * roll_dot * c_roll;
+    let t37 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t38 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t39 = 80.0 * t1;
+    let t40 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t41 = s_a2_q2 * t40 + t1 * c_a2_q2;
+    let t42 = c_a2_q2 * t40 - t1 * s_a2_q2;
+    let t43 = s_a2_q3 * t42 + c_a2_q3 * t41;
+    let t44 = c_a2_q3 * t42 - s_a2_q3 * t41;
+    let t45 = 50.0 * t41 + (50.0 * c_a2_q3 * t43 - 50.0 * s_a2_q3 * t44);
+    let t46 = 50.0 * t42 + 50.0 * s_a2_q3 * t43 + 50.0 * c_a2_q3 * t44;
+    let t47 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t48 = s_a1_q2 * t47 + t1 * c_a1_q2;
+    let t49 = c_a1_q2 * t47 - t1 * s_a1_q2;
+    let t50 = s_a1_q3 * t49 + c_a1_q3 * t48;
+    let t51 = c_a1_q3 * t49 - s_a1_q3 * t48;
+    let t52 = 50.0 * t48 + (50.0 * c_a1_q3 * t50 - 50.0 * s_a1_q3 * t51);
+    let t53 = 50.0 * t49 + 50.0 * s_a1_q3 * t50 + 50.0 * c_a1_q3 * t51;
+    let t54 = 3000.0 * t1 + (t39 + c_a2_q2 * t45 - s_a2_q2 * t46)
+        + (t39 + c_a1_q2 * t52 - s_a1_q2 * t53);
+    let t55 = 80.0 * t40 + (s_a2_q2 * t45 + c_a2_q2 * t46);
+    let t56 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
+    let t57 = 80.0 * t47 + (s_a1_q2 * t52 + c_a1_q2 * t53);
+    let t58 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
+    let t59 = 3000.0 * t0 + (c_a2_q1 * t55 - 180.0 * s_a2_q1 * t56)
+        + (c_a1_q1 * t57 - 180.0 * s_a1_q1 * t58);
+    let t60 = 80.0 * t3;
+    let t61 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t62 = s_a2_q2 * t61 + t3 * c_a2_q2;
+    let t63 = c_a2_q2 * t61 - t3 * s_a2_q2;
+    let t64 = s_a2_q3 * t63 + c_a2_q3 * t62;
+    let t65 = c_a2_q3 * t63 - s_a2_q3 * t62;
+    let t66 = 50.0 * t62 + (50.0 * c_a2_q3 * t64 - 50.0 * s_a2_q3 * t65);
+    let t67 = 50.0 * t63 + 50.0 * s_a2_q3 * t64 + 50.0 * c_a2_q3 * t65;
+    let t68 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t69 = s_a1_q2 * t68 + t3 * c_a1_q2;
+    let t70 = c_a1_q2 * t68 - t3 * s_a1_q2;
+    let t71 = s_a1_q3 * t70 + c_a1_q3 * t69;
+    let t72 = c_a1_q3 * t70 - s_a1_q3 * t69;
+    let t73 = 50.0 * t69 + (50.0 * c_a1_q3 * t71 - 50.0 * s_a1_q3 * t72);
+    let t74 = 50.0 * t70 + 50.0 * s_a1_q3 * t71 + 50.0 * c_a1_q3 * t72;
+    let t75 = 3000.0 * t3 + (t60 + c_a2_q2 * t66 - s_a2_q2 * t67)
+        + (t60 + c_a1_q2 * t73 - s_a1_q2 * t74);
+    let t76 = 80.0 * t61 + (s_a2_q2 * t66 + c_a2_q2 * t67);
+    let t77 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
+    let t78 = 80.0 * t68 + (s_a1_q2 * t73 + c_a1_q2 * t74);
+    let t79 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
+    let t80 = 3000.0 * t2 + (c_a2_q1 * t76 - 180.0 * s_a2_q1 * t77)
+        + (c_a1_q1 * t78 - 180.0 * s_a1_q1 * t79);
+    let t81 = s_pitch * t75 + c_pitch * t80;
+    let t82 = c_roll
         * (3000.0 * c_yaw * c_roll
-            + (180.0 * c_a2_q1 * t131 + s_a2_q1 * t130 + 180.0 * c_a1_q1 * t133
-                + s_a1_q1 * t132)) - s_roll * (c_pitch * t129 - s_pitch * t134);
-    let t137 = 80.0 * c_roll * c_pitch;
-    let t138 = 50.0 * t37 + (50.0 * c_a2_q3 * t40 - 50.0 * s_a2_q3 * t39);
-    let t139 = 50.0 * t36 + 50.0 * s_a2_q3 * t40 + 50.0 * c_a2_q3 * t39;
-    let t140 = 50.0 * t24 + (50.0 * c_a1_q3 * t27 - 50.0 * s_a1_q3 * t26);
-    let t141 = 50.0 * t23 + 50.0 * s_a1_q3 * t27 + 50.0 * c_a1_q3 * t26;
-    let t142 = 3000.0 * c_roll * c_pitch + (t137 + c_a2_q2 * t138 - s_a2_q2 * t139)
-        + (t137 + c_a1_q2 * t140 - s_a1_q2 * t141);
-    let t143 = 80.0 * t31 + (s_a2_q2 * t138 + c_a2_q2 * t139);
-    let t144 = 80.0 * t18 + (s_a1_q2 * t140 + c_a1_q2 * t141);
-    let t145 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t143 - 180.0 * s_a2_q1 * t32)
-        + (c_a1_q1 * t144 - 180.0 * s_a1_q1 * t19);
-    let t146 = s_pitch * t142 + c_pitch * t145;
-    let t147 = 3000.0 * s_roll
-        + (180.0 * c_a2_q1 * t32 + s_a2_q1 * t143 + 180.0 * c_a1_q1 * t19
-            + s_a1_q1 * t144);
-    let t148 = c_pitch * t142 - s_pitch * t145;
-    let t149 = c_roll * t147 - s_roll * t148;
-    let t150 = 0.25 * c_roll * s_pitch;
-    let t151 = -t8 + t150;
-    let t152 = 0.5 * t32;
-    let t153 = 0.25 * c_roll * c_pitch;
-    let t154 = 0.1 * s_roll;
-    let t155 = t154 + t153;
-    let t156 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
-    let t157 = c_a2_q1 * t155 + s_a2_q1 * t156;
-    let t158 = t32 + t157;
-    let t159 = s_a2_q2 * t158 + c_a2_q2 * t151;
-    let t160 = -t152 + t159;
-    let t161 = c_a2_q2 * t158 - s_a2_q2 * t151;
-    let t162 = -t32 + t159;
-    let t163 = -t152 + (s_a2_q3 * t161 + c_a2_q3 * t162);
-    let t164 = c_a2_q3 * t161 - s_a2_q3 * t162;
-    let t165 = 50.0 * c_a2_q3 * t163 - 50.0 * s_a2_q3 * t164;
-    let t166 = 50.0 * t160 + t165;
-    let t167 = 50.0 * t161 + 50.0 * s_a2_q3 * t163 + 50.0 * c_a2_q3 * t164;
-    let t168 = 80.0 * t151 + c_a2_q2 * t166 - s_a2_q2 * t167;
-    let t169 = -t8 - t150;
-    let t170 = 0.5 * t19;
-    let t171 = t154 - t153;
-    let t172 = c_a1_q1 * t171 + s_a1_q1 * t156;
-    let t173 = t19 + t172;
-    let t174 = s_a1_q2 * t173 + c_a1_q2 * t169;
-    let t175 = -t170 + t174;
-    let t176 = c_a1_q2 * t173 - s_a1_q2 * t169;
-    let t177 = -t19 + t174;
-    let t178 = -t170 + (s_a1_q3 * t176 + c_a1_q3 * t177);
-    let t179 = c_a1_q3 * t176 - s_a1_q3 * t177;
-    let t180 = 50.0 * c_a1_q3 * t178 - 50.0 * s_a1_q3 * t179;
-    let t181 = 50.0 * t175 + t180;
-    let t182 = 50.0 * t176 + 50.0 * s_a1_q3 * t178 + 50.0 * c_a1_q3 * t179;
-    let t183 = 80.0 * t169 + c_a1_q2 * t181 - s_a1_q2 * t182;
-    let t184 = t168 + t183;
-    let t185 = t152 + t157;
-    let t186 = s_a2_q2 * t166 + c_a2_q2 * t167;
-    let t187 = 80.0 * t185 + t186;
-    let t188 = c_a2_q1 * t156 - s_a2_q1 * t155;
-    let t189 = -0.5 * t31 + t188;
-    let t190 = -t31 + t188;
-    let t191 = 0.5 * t37 + t190;
-    let t192 = 0.5 * t40 + (t37 + t190);
-    let t193 = 50.0 * t192;
-    let t194 = 50.0 * t191 + t193;
-    let t195 = 80.0 * t189 + t194;
-    let t196 = c_a2_q1 * t187 - s_a2_q1 * t195;
-    let t197 = t170 + t172;
-    let t198 = s_a1_q2 * t181 + c_a1_q2 * t182;
-    let t199 = 80.0 * t197 + t198;
-    let t200 = c_a1_q1 * t156 - s_a1_q1 * t171;
-    let t201 = -0.5 * t18 + t200;
-    let t202 = -t18 + t200;
-    let t203 = 0.5 * t24 + t202;
-    let t204 = 0.5 * t27 + (t24 + t202);
-    let t205 = 50.0 * t204;
-    let t206 = 50.0 * t203 + t205;
-    let t207 = 80.0 * t201 + t206;
-    let t208 = c_a1_q1 * t199 - s_a1_q1 * t207;
-    let t209 = t196 + t208;
-    let t210 = s_pitch * t184 + c_pitch * t209;
-    let t211 = c_a2_q1 * t195 + s_a2_q1 * t187 + c_a1_q1 * t207 + s_a1_q1 * t199;
-    let t212 = c_pitch * t184 - s_pitch * t209;
-    let t213 = c_roll * t211 - s_roll * t212;
-    let t214 = 5.0 * t40 + 25.0 * t192;
-    let t215 = 5.0 * t37 + 25.0 * t191 + t193 + c_a2_q3 * t214;
-    let t216 = 5.0 * t27 + 25.0 * t204;
-    let t217 = 5.0 * t24 + 25.0 * t203 + t205 + c_a1_q3 * t216;
-    let t218 = 5.0 * t32;
-    let t219 = 8.0 * t32 + 40.0 * t185 + t186
-        + (t218 - 25.0 * t160 - t165 + (t218 - 25.0 * t163));
-    let t220 = 8.0 * t31 - 40.0 * t189 - t194 + s_a2_q2 * t215
-        + c_a2_q2 * s_a2_q3 * t214;
-    let t221 = 5.0 * t19;
-    let t222 = 8.0 * t19 + 40.0 * t197 + t198
-        + (t221 - 25.0 * t175 - t180 + (t221 - 25.0 * t178));
-    let t223 = 8.0 * t18 - 40.0 * t201 - t206 + s_a1_q2 * t217
-        + c_a1_q2 * s_a1_q3 * t216;
-    let t224 = c_pitch * s_a2_q1;
-    let t225 = -0.1 * c_pitch + 0.5 * s_pitch;
-    let t226 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t225;
-    let t227 = -t224 + t226;
-    let t228 = s_a2_q2 * t227 - 0.25 * c_pitch * c_a2_q2;
-    let t229 = 0.5 * c_pitch * s_a2_q1;
-    let t230 = t229 + t228;
-    let t231 = c_a2_q2 * t227 + 0.25 * c_pitch * s_a2_q2;
-    let t232 = t224 + t228;
-    let t233 = t229 + (s_a2_q3 * t231 + c_a2_q3 * t232);
-    let t234 = c_a2_q3 * t231 - s_a2_q3 * t232;
-    let t235 = 50.0 * c_a2_q3 * t233 - 50.0 * s_a2_q3 * t234;
-    let t236 = 50.0 * t230 + t235;
-    let t237 = 50.0 * t231 + 50.0 * s_a2_q3 * t233 + 50.0 * c_a2_q3 * t234;
-    let t238 = 20.0 * c_pitch;
-    let t239 = -t238 + c_a2_q2 * t236 - s_a2_q2 * t237;
-    let t240 = c_pitch * s_a1_q1;
-    let t241 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t225;
-    let t242 = -t240 + t241;
-    let t243 = s_a1_q2 * t242 + 0.25 * c_pitch * c_a1_q2;
-    let t244 = 0.5 * c_pitch * s_a1_q1;
-    let t245 = t244 + t243;
-    let t246 = c_a1_q2 * t242 - 0.25 * c_pitch * s_a1_q2;
-    let t247 = t240 + t243;
-    let t248 = t244 + (s_a1_q3 * t246 + c_a1_q3 * t247);
-    let t249 = c_a1_q3 * t246 - s_a1_q3 * t247;
-    let t250 = 50.0 * c_a1_q3 * t248 - 50.0 * s_a1_q3 * t249;
-    let t251 = 50.0 * t245 + t250;
-    let t252 = 50.0 * t246 + 50.0 * s_a1_q3 * t248 + 50.0 * c_a1_q3 * t249;
-    let t253 = t238 + c_a1_q2 * t251 - s_a1_q2 * t252;
-    let t254 = t239 + t253;
-    let t255 = -t229 + t226;
-    let t256 = s_a2_q2 * t236 + c_a2_q2 * t237;
-    let t257 = 80.0 * t255 + t256;
-    let t258 = c_a2_q1 * t225 - 0.25 * s_pitch * s_a2_q1;
-    let t259 = -0.5 * c_pitch * c_a2_q1 + t258;
-    let t260 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t261 = -c_pitch * c_a2_q1 + t258;
-    let t262 = 0.5 * t260 + t261;
-    let t263 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t260;
-    let t264 = 0.5 * t263 + (t260 + t261);
-    let t265 = 50.0 * t264;
-    let t266 = 50.0 * t262 + t265;
-    let t267 = 80.0 * t259 + t266;
-    let t268 = c_a2_q1 * t257 - s_a2_q1 * t267;
-    let t269 = -t244 + t241;
-    let t270 = s_a1_q2 * t251 + c_a1_q2 * t252;
-    let t271 = 80.0 * t269 + t270;
-    let t272 = c_a1_q1 * t225 + 0.25 * s_pitch * s_a1_q1;
-    let t273 = -0.5 * c_pitch * c_a1_q1 + t272;
-    let t274 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t275 = -c_pitch * c_a1_q1 + t272;
-    let t276 = 0.5 * t274 + t275;
-    let t277 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t274;
-    let t278 = 0.5 * t277 + (t274 + t275);
-    let t279 = 50.0 * t278;
-    let t280 = 50.0 * t276 + t279;
-    let t281 = 80.0 * t273 + t280;
-    let t282 = c_a1_q1 * t271 - s_a1_q1 * t281;
-    let t283 = t268 + t282;
-    let t284 = s_pitch * t254 + c_pitch * t283;
-    let t285 = c_a2_q1 * t267 + s_a2_q1 * t257 + c_a1_q1 * t281 + s_a1_q1 * t271;
-    let t286 = c_pitch * t254 - s_pitch * t283;
-    let t287 = c_roll * t285 - s_roll * t286;
-    let t288 = 5.0 * t263 + 25.0 * t264;
-    let t289 = 5.0 * t260 + 25.0 * t262 + t265 + c_a2_q3 * t288;
-    let t290 = 5.0 * t277 + 25.0 * t278;
-    let t291 = 5.0 * t274 + 25.0 * t276 + t279 + c_a1_q3 * t290;
-    let t292 = 1300.0 * s_pitch + 0.5 * t285
-        + (c_a2_q2 * t289 - s_a2_q2 * s_a2_q3 * t288)
-        + (c_a1_q2 * t291 - s_a1_q2 * s_a1_q3 * t290) + 0.25 * (t268 - t282);
-    let t293 = 5.0 * c_pitch * s_a2_q1;
-    let t294 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t255 + t256
-        + (-t293 - 25.0 * t230 - t235 + (-t293 - 25.0 * t233));
-    let t295 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t259 - t266 + s_a2_q2 * t289
-        + c_a2_q2 * s_a2_q3 * t288;
-    let t296 = 5.0 * c_pitch * s_a1_q1;
-    let t297 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t269 + t270
-        + (-t296 - 25.0 * t245 - t250 + (-t296 - 25.0 * t248));
-    let t298 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t273 - t280 + s_a1_q2 * t291
-        + c_a1_q2 * s_a1_q3 * t290;
-    let t299 = 270.0 * c_pitch - 0.1 * t285 + c_a2_q1 * t295 + c_a1_q1 * t298
-        + 0.25 * (-t239 + t253) - s_a2_q1 * t294 - s_a1_q1 * t297;
-    let t300 = 0.5 * c_a2_q1;
-    let t301 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
-    let t302 = -t300 + t301;
-    let t303 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
-    let t304 = -c_a2_q1 + t301;
-    let t305 = -t300 + (s_a2_q3 * t303 + c_a2_q3 * t304);
-    let t306 = c_a2_q3 * t303 - s_a2_q3 * t304;
-    let t307 = 50.0 * c_a2_q3 * t305 - 50.0 * s_a2_q3 * t306;
-    let t308 = 50.0 * t302 + t307;
-    let t309 = 50.0 * t303 + 50.0 * s_a2_q3 * t305 + 50.0 * c_a2_q3 * t306;
-    let t310 = c_a2_q2 * t308 - s_a2_q2 * t309 - 40.0;
-    let t311 = 0.5 * c_a1_q1;
-    let t312 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
-    let t313 = -t311 + t312;
-    let t314 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
-    let t315 = -c_a1_q1 + t312;
-    let t316 = -t311 + (s_a1_q3 * t314 + c_a1_q3 * t315);
-    let t317 = c_a1_q3 * t314 - s_a1_q3 * t315;
-    let t318 = 50.0 * c_a1_q3 * t316 - 50.0 * s_a1_q3 * t317;
-    let t319 = 50.0 * t313 + t318;
-    let t320 = 50.0 * t314 + 50.0 * s_a1_q3 * t316 + 50.0 * c_a1_q3 * t317;
-    let t321 = c_a1_q2 * t319 - s_a1_q2 * t320 - 40.0;
-    let t322 = t310 + t321;
-    let t323 = s_a2_q2 * t308 + c_a2_q2 * t309;
-    let t324 = 48.0 * c_a2_q1 + t323;
-    let t325 = 1.1 * s_a2_q1;
-    let t326 = -t325 + 0.5 * s_a2_q1 * s_a2_q2;
-    let t327 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t328 = 0.5 * t327 + (-t325 + s_a2_q1 * s_a2_q2);
-    let t329 = 50.0 * t328;
-    let t330 = 50.0 * t326 + t329;
-    let t331 = -48.0 * s_a2_q1 + t330;
-    let t332 = c_a2_q1 * t324 - s_a2_q1 * t331;
-    let t333 = s_a1_q2 * t319 + c_a1_q2 * t320;
-    let t334 = 48.0 * c_a1_q1 + t333;
-    let t335 = 1.1 * s_a1_q1;
-    let t336 = -t335 + 0.5 * s_a1_q1 * s_a1_q2;
-    let t337 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t338 = 0.5 * t337 + (-t335 + s_a1_q1 * s_a1_q2);
-    let t339 = 50.0 * t338;
-    let t340 = 50.0 * t336 + t339;
-    let t341 = -48.0 * s_a1_q1 + t340;
-    let t342 = c_a1_q1 * t334 - s_a1_q1 * t341;
-    let t343 = t332 + t342;
-    let t344 = s_pitch * t322 + c_pitch * t343;
-    let t345 = c_a2_q1 * t331 + s_a2_q1 * t324 + c_a1_q1 * t341 + s_a1_q1 * t334;
-    let t346 = c_pitch * t322 - s_pitch * t343;
-    let t347 = c_roll * t345 - s_roll * t346;
-    let t348 = 5.0 * t327 + 25.0 * t328;
-    let t349 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t326 + t329 + c_a2_q3 * t348;
-    let t350 = 5.0 * t337 + 25.0 * t338;
-    let t351 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t336 + t339 + c_a1_q3 * t350;
-    let t352 = 0.5 * t345 + (c_a2_q2 * t349 - s_a2_q2 * s_a2_q3 * t348)
-        + (c_a1_q2 * t351 - s_a1_q2 * s_a1_q3 * t350) + 0.25 * (t332 - t342);
-    let t353 = 5.0 * c_a2_q1;
-    let t354 = 32.0 * c_a2_q1 + t323
-        + (t353 - 25.0 * t302 - t307 + (t353 - 25.0 * t305));
-    let t355 = 32.0 * s_a2_q1 - t330 + s_a2_q2 * t349 + c_a2_q2 * s_a2_q3 * t348;
-    let t356 = 5.0 * c_a1_q1;
-    let t357 = 32.0 * c_a1_q1 + t333
-        + (t356 - 25.0 * t313 - t318 + (t356 - 25.0 * t316));
-    let t358 = 32.0 * s_a1_q1 - t340 + s_a1_q2 * t351 + c_a1_q2 * s_a1_q3 * t350;
-    let t359 = 0.1 * t343 + c_a2_q1 * t354 + s_a2_q1 * t355 + c_a1_q1 * t357
-        + s_a1_q1 * t358 + 0.5 * (-t310 - t321) + 1050.0;
-    let t360 = -0.1 * t345 + c_a2_q1 * t355 + c_a1_q1 * t358 + 0.25 * (-t310 + t321)
-        - s_a2_q1 * t354 - s_a1_q1 * t357;
-    let t361 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t362 = c_a1_q2 + 0.5 * t361;
-    let t363 = 50.0 * t362;
-    let t364 = 25.0 * c_a1_q2 + t363;
-    let t365 = c_pitch * s_a1_q1 * t364;
-    let t366 = s_pitch * s_a1_q1 * t364;
-    let t367 = c_roll * c_a1_q1 * t364 - s_roll * t366;
-    let t368 = 5.0 * t361 + 25.0 * t362;
-    let t369 = 17.5 * c_a1_q2 + t363 + c_a1_q3 * t368;
-    let t370 = c_a1_q2 * t369 - s_a1_q2 * s_a1_q3 * t368;
-    let t371 = 0.25 * s_a1_q1 * t364 + 0.5 * c_a1_q1 * t364 + t370;
-    let t372 = -t364 + s_a1_q2 * t369 + c_a1_q2 * s_a1_q3 * t368;
-    let t373 = -0.1 * s_a1_q1 * t364 + s_a1_q1 * t372;
-    let t374 = -0.1 * c_a1_q1 * t364 + c_a1_q1 * t372;
-    let t375 = -c_a1_q3 - 0.5;
-    let t376 = 50.0 * c_a1_q3 * t375 - 50.0 * s_a1_q3 * s_a1_q3;
-    let t377 = t376 - 25.0;
-    let t378 = 50.0 * s_a1_q3 * t375 + 50.0 * c_a1_q3 * s_a1_q3;
-    let t379 = c_a1_q2 * t377 - s_a1_q2 * t378;
-    let t380 = s_a1_q2 * t377 + c_a1_q2 * t378;
-    let t381 = s_pitch * t379 + c_pitch * c_a1_q1 * t380;
-    let t382 = c_pitch * t379 - s_pitch * c_a1_q1 * t380;
-    let t383 = c_roll * s_a1_q1 * t380 - s_roll * t382;
-    let t384 = -0.25 * c_a1_q1 * t380 + 0.5 * s_a1_q1 * t380;
-    let t385 = -t376 - 25.0 * t375 + 22.5;
-    let t386 = t380 + t385;
-    let t387 = -0.5 * t379 + 0.1 * c_a1_q1 * t380 + c_a1_q1 * t386;
-    let t388 = 0.25 * t379 - 0.1 * s_a1_q1 * t380 - s_a1_q1 * t386;
-    let t389 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t390 = t389 - 25.0 * c_a1_q2 * c_a1_q3;
-    let t391 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
-    let t392 = s_pitch * t390 + c_pitch * c_a1_q1 * t391;
-    let t393 = c_pitch * t390 - s_pitch * c_a1_q1 * t391;
-    let t394 = c_roll * s_a1_q1 * t391 - s_roll * t393;
-    let t395 = -0.25 * c_a1_q1 * t391 + 0.5 * s_a1_q1 * t391;
-    let t396 = 25.0 * c_a1_q3;
-    let t397 = t391 + t396 + 17.5;
-    let t398 = -0.5 * t390 + 0.1 * c_a1_q1 * t391 + c_a1_q1 * t397;
-    let t399 = 0.25 * t390 - 0.1 * s_a1_q1 * t391 - s_a1_q1 * t397;
-    let t400 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t401 = c_a2_q2 + 0.5 * t400;
-    let t402 = 50.0 * t401;
-    let t403 = 25.0 * c_a2_q2 + t402;
-    let t404 = c_pitch * s_a2_q1 * t403;
-    let t405 = s_pitch * s_a2_q1 * t403;
-    let t406 = c_roll * c_a2_q1 * t403 - s_roll * t405;
-    let t407 = 5.0 * t400 + 25.0 * t401;
-    let t408 = 17.5 * c_a2_q2 + t402 + c_a2_q3 * t407;
-    let t409 = c_a2_q2 * t408 - s_a2_q2 * s_a2_q3 * t407;
-    let t410 = -0.25 * s_a2_q1 * t403 + 0.5 * c_a2_q1 * t403 + t409;
-    let t411 = -t403 + s_a2_q2 * t408 + c_a2_q2 * s_a2_q3 * t407;
-    let t412 = -0.1 * s_a2_q1 * t403 + s_a2_q1 * t411;
-    let t413 = -0.1 * c_a2_q1 * t403 + c_a2_q1 * t411;
-    let t414 = -c_a2_q3 - 0.5;
-    let t415 = 50.0 * c_a2_q3 * t414 - 50.0 * s_a2_q3 * s_a2_q3;
-    let t416 = t415 - 25.0;
-    let t417 = 50.0 * s_a2_q3 * t414 + 50.0 * c_a2_q3 * s_a2_q3;
-    let t418 = c_a2_q2 * t416 - s_a2_q2 * t417;
-    let t419 = s_a2_q2 * t416 + c_a2_q2 * t417;
-    let t420 = s_pitch * t418 + c_pitch * c_a2_q1 * t419;
-    let t421 = c_pitch * t418 - s_pitch * c_a2_q1 * t419;
-    let t422 = c_roll * s_a2_q1 * t419 - s_roll * t421;
-    let t423 = 0.25 * c_a2_q1 * t419 + 0.5 * s_a2_q1 * t419;
-    let t424 = -t415 - 25.0 * t414 + 22.5;
-    let t425 = t419 + t424;
-    let t426 = -0.5 * t418 + 0.1 * c_a2_q1 * t419 + c_a2_q1 * t425;
-    let t427 = -0.25 * t418 - 0.1 * s_a2_q1 * t419 - s_a2_q1 * t425;
-    let t428 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t429 = t428 - 25.0 * c_a2_q2 * c_a2_q3;
-    let t430 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
-    let t431 = s_pitch * t429 + c_pitch * c_a2_q1 * t430;
-    let t432 = c_pitch * t429 - s_pitch * c_a2_q1 * t430;
-    let t433 = c_roll * s_a2_q1 * t430 - s_roll * t432;
-    let t434 = 0.25 * c_a2_q1 * t430 + 0.5 * s_a2_q1 * t430;
-    let t435 = 25.0 * c_a2_q3;
-    let t436 = t430 + t435 + 17.5;
-    let t437 = -0.5 * t429 + 0.1 * c_a2_q1 * t430 + c_a2_q1 * t436;
-    let t438 = -0.25 * t429 - 0.1 * s_a2_q1 * t430 - s_a2_q1 * t436;
-    let t439 = 9000.0 * (hd_rear_right - (z_dot + (-t53 + t54 - t55)));
-    let t440 = 9000.0 * (hd_rear_left - (z_dot + (t53 + t54 - t55)));
-    let t441 = 9000.0 * (hd_front_right - (z_dot + (-t53 - t54 - t55)));
-    let t442 = 9000.0 * (hd_front_left - (z_dot + (t53 - t54 - t55)));
-    let t443 = t442 + t441 + t440 + t439;
-    let t444 = t442 + t441 - t440 - t439;
-    let t445 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t446 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t447 = -z_dot * roll_dot * s_roll - (s_roll * t446 + t1 * roll_dot * c_roll);
-    let t448 = (s_pitch * t445 + t0 * pitch_dot * c_pitch)
-        + (c_pitch * t447 - t2 * pitch_dot * s_pitch);
-    let t449 = -roll_dot * pitch_dot * s_pitch
-        - (yaw_dot * c_roll * pitch_dot * c_pitch
-            - yaw_dot * roll_dot * s_roll * s_pitch);
-    let t450 = 0.25 * t449;
-    let t451 = yaw_dot * roll_dot * c_roll;
-    let t452 = 0.5 * t451;
-    let t453 = t448 + (-t450 - t452);
-    let t454 = (c_a2_q1 * t451 - w_platform_y * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t449 + w_platform_x * a2_q1_dot * c_a2_q1);
-    let t455 = 0.5 * t454;
-    let t456 = (c_pitch * t445 - t0 * pitch_dot * s_pitch)
-        - (s_pitch * t447 + t2 * pitch_dot * c_pitch);
-    let t457 = roll_dot * pitch_dot * c_pitch
-        + (-yaw_dot * roll_dot * s_roll * c_pitch
-            - yaw_dot * c_roll * pitch_dot * s_pitch);
-    let t458 = 0.25 * t457;
-    let t459 = 0.1 * t451;
-    let t460 = t456 + (t459 + t458);
-    let t461 = (c_roll * t446 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
-    let t462 = t461 + (-0.1 * t449 + 0.5 * t457);
-    let t463 = (c_a2_q1 * t460 - t28 * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t462 + t15 * a2_q1_dot * c_a2_q1);
-    let t464 = t454 + t463;
-    let t465 = (a2_q2_dot * c_a2_q2 * t33 + s_a2_q2 * t464)
-        + (c_a2_q2 * t453 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t466 = -t455 + t465;
-    let t467 = (c_a2_q2 * t464 - a2_q2_dot * s_a2_q2 * t33)
-        - (s_a2_q2 * t453 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
-    let t468 = -t454 + t465;
-    let t469 = -t455
-        + ((s_a2_q3 * t467 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
-            + (c_a2_q3 * t468 - a2_q3_dot * s_a2_q3 * t38));
-    let t470 = (c_a2_q3 * t467 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
-        - (a2_q3_dot * c_a2_q3 * t38 + s_a2_q3 * t468);
-    let t471 = (-50.0 * a2_q3_dot * s_a2_q3 * t52 + 50.0 * c_a2_q3 * t469)
-        - (50.0 * a2_q3_dot * c_a2_q3 * v_a2_q3_x + 50.0 * s_a2_q3 * t470);
-    let t472 = 50.0 * t466 + t471;
-    let t473 = 50.0 * t467 + (50.0 * a2_q3_dot * c_a2_q3 * t52 + 50.0 * s_a2_q3 * t469)
-        + (-50.0 * a2_q3_dot * s_a2_q3 * v_a2_q3_x + 50.0 * c_a2_q3 * t470);
-    let t474 = 80.0 * t453 + (c_a2_q2 * t472 - a2_q2_dot * s_a2_q2 * t60)
-        - (a2_q2_dot * c_a2_q2 * t61 + s_a2_q2 * t473);
-    let t475 = t448 + (t450 - t452);
-    let t476 = (c_a1_q1 * t451 - w_platform_y * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t449 + w_platform_x * a1_q1_dot * c_a1_q1);
-    let t477 = 0.5 * t476;
-    let t478 = t456 + (t459 - t458);
-    let t479 = (c_a1_q1 * t478 - t14 * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t462 + t15 * a1_q1_dot * c_a1_q1);
-    let t480 = t476 + t479;
-    let t481 = (a1_q2_dot * c_a1_q2 * t20 + s_a1_q2 * t480)
-        + (c_a1_q2 * t475 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t482 = -t477 + t481;
-    let t483 = (c_a1_q2 * t480 - a1_q2_dot * s_a1_q2 * t20)
-        - (s_a1_q2 * t475 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
-    let t484 = -t476 + t481;
-    let t485 = -t477
-        + ((s_a1_q3 * t483 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
-            + (c_a1_q3 * t484 - a1_q3_dot * s_a1_q3 * t25));
-    let t486 = (c_a1_q3 * t483 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
-        - (a1_q3_dot * c_a1_q3 * t25 + s_a1_q3 * t484);
-    let t487 = (-50.0 * a1_q3_dot * s_a1_q3 * t46 + 50.0 * c_a1_q3 * t485)
-        - (50.0 * a1_q3_dot * c_a1_q3 * v_a1_q3_x + 50.0 * s_a1_q3 * t486);
-    let t488 = 50.0 * t482 + t487;
-    let t489 = 50.0 * t483 + (50.0 * a1_q3_dot * c_a1_q3 * t46 + 50.0 * s_a1_q3 * t485)
-        + (-50.0 * a1_q3_dot * s_a1_q3 * v_a1_q3_x + 50.0 * c_a1_q3 * t486);
-    let t490 = 80.0 * t475 + (c_a1_q2 * t488 - a1_q2_dot * s_a1_q2 * t73)
-        - (a1_q2_dot * c_a1_q2 * t74 + s_a1_q2 * t489);
-    let t491 = 3000.0 * t448 + t474 + t490;
-    let t492 = t455 + t463;
-    let t493 = (a2_q2_dot * c_a2_q2 * t60 + s_a2_q2 * t472)
-        + (c_a2_q2 * t473 - a2_q2_dot * s_a2_q2 * t61);
-    let t494 = 80.0 * t492 + t493;
-    let t495 = (c_a2_q1 * t449 - w_platform_x * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t451 + w_platform_y * a2_q1_dot * c_a2_q1);
-    let t496 = (c_a2_q1 * t462 - t15 * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t460 + t28 * a2_q1_dot * c_a2_q1);
-    let t497 = -0.5 * t495 + t496;
-    let t498 = (s_a2_q2 * t495 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
-        + (c_a2_q2 * t457 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t499 = -t495 + t496;
-    let t500 = 0.5 * t498 + t499;
-    let t501 = (s_a2_q3
-        * ((c_a2_q2 * t495 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
-            - (s_a2_q2 * t457 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
-        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
-        + (c_a2_q3 * t498 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
-    let t502 = 0.5 * t501 + (t498 + t499);
-    let t503 = 50.0 * t502;
-    let t504 = 50.0 * t500 + t503;
-    let t505 = 80.0 * t497 + t504;
-    let t506 = (c_a2_q1 * t494 - a2_q1_dot * s_a2_q1 * t66)
-        - (a2_q1_dot * c_a2_q1 * t65 + s_a2_q1 * t505);
-    let t507 = t477 + t479;
-    let t508 = (a1_q2_dot * c_a1_q2 * t73 + s_a1_q2 * t488)
-        + (c_a1_q2 * t489 - a1_q2_dot * s_a1_q2 * t74);
-    let t509 = 80.0 * t507 + t508;
-    let t510 = (c_a1_q1 * t449 - w_platform_x * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t451 + w_platform_y * a1_q1_dot * c_a1_q1);
-    let t511 = (c_a1_q1 * t462 - t15 * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t478 + t14 * a1_q1_dot * c_a1_q1);
-    let t512 = -0.5 * t510 + t511;
-    let t513 = (s_a1_q2 * t510 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
-        + (c_a1_q2 * t457 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t514 = -t510 + t511;
-    let t515 = 0.5 * t513 + t514;
-    let t516 = (s_a1_q3
-        * ((c_a1_q2 * t510 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
-            - (s_a1_q2 * t457 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
-        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
-        + (c_a1_q3 * t513 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
-    let t517 = 0.5 * t516 + (t513 + t514);
-    let t518 = 50.0 * t517;
-    let t519 = 50.0 * t515 + t518;
-    let t520 = 80.0 * t512 + t519;
-    let t521 = (c_a1_q1 * t509 - a1_q1_dot * s_a1_q1 * t79)
-        - (a1_q1_dot * c_a1_q1 * t78 + s_a1_q1 * t520);
-    let t522 = 3000.0 * t456 + t506 + t521;
-    let t523 = (pitch_dot * c_pitch * t85 + s_pitch * t491)
-        + (c_pitch * t522 - pitch_dot * s_pitch * t86);
-    let t524 = (c_a2_q1 * t505 - a2_q1_dot * s_a2_q1 * t65)
-        + (a2_q1_dot * c_a2_q1 * t66 + s_a2_q1 * t494)
-        + (c_a1_q1 * t520 - a1_q1_dot * s_a1_q1 * t78)
-        + (a1_q1_dot * c_a1_q1 * t79 + s_a1_q1 * t509);
-    let t525 = 3000.0 * t461 + t524;
-    let t526 = (c_pitch * t491 - pitch_dot * s_pitch * t85)
-        - (pitch_dot * c_pitch * t86 + s_pitch * t522);
-    let t527 = (c_roll * t525 - roll_dot * s_roll * t90)
-        - (roll_dot * c_roll * t89 + s_roll * t526);
-    let t528 = 5.0 * t501 + 25.0 * t502;
-    let t529 = 5.0 * t498 + 25.0 * t500 + t503
-        + (c_a2_q3 * t528 - a2_q3_dot * s_a2_q3 * t59);
-    let t530 = (c_a2_q2 * t529 - a2_q2_dot * s_a2_q2 * t64)
-        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t59 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t59
-            + s_a2_q2 * s_a2_q3 * t528);
-    let t531 = 5.0 * t516 + 25.0 * t517;
-    let t532 = 5.0 * t513 + 25.0 * t515 + t518
-        + (c_a1_q3 * t531 - a1_q3_dot * s_a1_q3 * t72);
-    let t533 = (c_a1_q2 * t532 - a1_q2_dot * s_a1_q2 * t77)
-        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t72 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t72
-            + s_a1_q2 * s_a1_q3 * t531);
-    let t534 = 1300.0 * t457 + 0.5 * t524 + t530 + t533 + 0.25 * (t506 - t521);
-    let t535 = 5.0 * t454;
-    let t536 = t535 - 25.0 * t469;
-    let t537 = t535 - 25.0 * t466 - t471 + t536;
-    let t538 = 8.0 * t454 + 40.0 * t492 + t493 + t537;
-    let t539 = 8.0 * t495 - 40.0 * t497 - t504
-        + (a2_q2_dot * c_a2_q2 * t64 + s_a2_q2 * t529)
-        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t59 + c_a2_q2 * s_a2_q3 * t528
-            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t59);
-    let t540 = 5.0 * t476;
-    let t541 = t540 - 25.0 * t485;
-    let t542 = t540 - 25.0 * t482 - t487 + t541;
-    let t543 = 8.0 * t476 + 40.0 * t507 + t508 + t542;
-    let t544 = 8.0 * t510 - 40.0 * t512 - t519
-        + (a1_q2_dot * c_a1_q2 * t77 + s_a1_q2 * t532)
-        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t72 + c_a1_q2 * s_a1_q3 * t531
-            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t72);
-    let t545 = 1050.0 * t451 + (c_a2_q1 * t538 - a2_q1_dot * s_a2_q1 * t67)
-        + (a2_q1_dot * c_a2_q1 * t68 + s_a2_q1 * t539)
-        + (c_a1_q1 * t543 - a1_q1_dot * s_a1_q1 * t80)
-        + (a1_q1_dot * c_a1_q1 * t81 + s_a1_q1 * t544) + 0.5 * (-t474 - t490)
-        + 0.1 * (t506 + t521);
-    let t546 = 270.0 * t449 - 0.1 * t524 + (c_a2_q1 * t539 - a2_q1_dot * s_a2_q1 * t68)
-        + (c_a1_q1 * t544 - a1_q1_dot * s_a1_q1 * t81) + 0.25 * (-t474 + t490)
-        - (a2_q1_dot * c_a2_q1 * t67 + s_a2_q1 * t538)
-        - (a1_q1_dot * c_a1_q1 * t80 + s_a1_q1 * t543);
-    let t547 = 180000.0 * (-(z + (-t8 + t7 - t9)) + h_rear_right + 0.5);
-    let t548 = 180000.0 * (-(z + (t8 + t7 - t9)) + h_rear_left + 0.5);
-    let t549 = 180000.0 * (-(z + (-t8 - t7 - t9)) + h_front_right + 0.5);
-    let t550 = 180000.0 * (-(z + (t8 - t7 - t9)) + h_front_left + 0.5);
-    let t551 = -t435 - 75.0;
-    let t552 = t428 + c_a2_q2 * t551;
-    let t553 = -t396 - 75.0;
-    let t554 = t389 + c_a1_q2 * t553;
-    let t555 = t550 + t549 + t548 + t547;
-    let t556 = t550 + t549 - t548 - t547;
+            + (180.0 * c_a2_q1 * t77 + s_a2_q1 * t76 + 180.0 * c_a1_q1 * t79
+                + s_a1_q1 * t78)) - s_roll * (c_pitch * t75 - s_pitch * t80);
+    let t83 = 80.0 * c_roll * c_pitch;
+    let t84 = 50.0 * t33 + (50.0 * c_a2_q3 * t35 - 50.0 * s_a2_q3 * t34);
+    let t85 = 50.0 * t32 + 50.0 * s_a2_q3 * t35 + 50.0 * c_a2_q3 * t34;
+    let t86 = 50.0 * t21 + (50.0 * c_a1_q3 * t23 - 50.0 * s_a1_q3 * t22);
+    let t87 = 50.0 * t20 + 50.0 * s_a1_q3 * t23 + 50.0 * c_a1_q3 * t22;
+    let t88 = 3000.0 * c_roll * c_pitch + (t83 + c_a2_q2 * t84 - s_a2_q2 * t85)
+        + (t83 + c_a1_q2 * t86 - s_a1_q2 * t87);
+    let t89 = 80.0 * t28 + (s_a2_q2 * t84 + c_a2_q2 * t85);
+    let t90 = 80.0 * t16 + (s_a1_q2 * t86 + c_a1_q2 * t87);
+    let t91 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t89 - 180.0 * s_a2_q1 * t29)
+        + (c_a1_q1 * t90 - 180.0 * s_a1_q1 * t17);
+    let t92 = s_pitch * t88 + c_pitch * t91;
+    let t93 = 3000.0 * s_roll
+        + (180.0 * c_a2_q1 * t29 + s_a2_q1 * t89 + 180.0 * c_a1_q1 * t17
+            + s_a1_q1 * t90);
+    let t94 = c_pitch * t88 - s_pitch * t91;
+    let t95 = c_roll * t93 - s_roll * t94;
+    let t96 = 0.25 * c_roll * s_pitch;
+    let t97 = -t5 + t96;
+    let t98 = 0.5 * t29;
+    let t99 = 0.25 * c_roll * c_pitch;
+    let t100 = 0.1 * s_roll;
+    let t101 = t100 + t99;
+    let t102 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
+    let t103 = c_a2_q1 * t101 + s_a2_q1 * t102;
+    let t104 = t29 + t103;
+    let t105 = s_a2_q2 * t104 + c_a2_q2 * t97;
+    let t106 = -t98 + t105;
+    let t107 = c_a2_q2 * t104 - s_a2_q2 * t97;
+    let t108 = -t29 + t105;
+    let t109 = -t98 + (s_a2_q3 * t107 + c_a2_q3 * t108);
+    let t110 = c_a2_q3 * t107 - s_a2_q3 * t108;
+    let t111 = 50.0 * c_a2_q3 * t109 - 50.0 * s_a2_q3 * t110;
+    let t112 = 50.0 * t106 + t111;
+    let t113 = 50.0 * t107 + 50.0 * s_a2_q3 * t109 + 50.0 * c_a2_q3 * t110;
+    let t114 = 80.0 * t97 + c_a2_q2 * t112 - s_a2_q2 * t113;
+    let t115 = -t5 - t96;
+    let t116 = 0.5 * t17;
+    let t117 = t100 - t99;
+    let t118 = c_a1_q1 * t117 + s_a1_q1 * t102;
+    let t119 = t17 + t118;
+    let t120 = s_a1_q2 * t119 + c_a1_q2 * t115;
+    let t121 = -t116 + t120;
+    let t122 = c_a1_q2 * t119 - s_a1_q2 * t115;
+    let t123 = -t17 + t120;
+    let t124 = -t116 + (s_a1_q3 * t122 + c_a1_q3 * t123);
+    let t125 = c_a1_q3 * t122 - s_a1_q3 * t123;
+    let t126 = 50.0 * c_a1_q3 * t124 - 50.0 * s_a1_q3 * t125;
+    let t127 = 50.0 * t121 + t126;
+    let t128 = 50.0 * t122 + 50.0 * s_a1_q3 * t124 + 50.0 * c_a1_q3 * t125;
+    let t129 = 80.0 * t115 + c_a1_q2 * t127 - s_a1_q2 * t128;
+    let t130 = t114 + t129;
+    let t131 = t98 + t103;
+    let t132 = s_a2_q2 * t112 + c_a2_q2 * t113;
+    let t133 = 80.0 * t131 + t132;
+    let t134 = c_a2_q1 * t102 - s_a2_q1 * t101;
+    let t135 = -0.5 * t28 + t134;
+    let t136 = -t28 + t134;
+    let t137 = 0.5 * t33 + t136;
+    let t138 = 0.5 * t35 + (t33 + t136);
+    let t139 = 50.0 * t138;
+    let t140 = 50.0 * t137 + t139;
+    let t141 = 80.0 * t135 + t140;
+    let t142 = c_a2_q1 * t133 - s_a2_q1 * t141;
+    let t143 = t116 + t118;
+    let t144 = s_a1_q2 * t127 + c_a1_q2 * t128;
+    let t145 = 80.0 * t143 + t144;
+    let t146 = c_a1_q1 * t102 - s_a1_q1 * t117;
+    let t147 = -0.5 * t16 + t146;
+    let t148 = -t16 + t146;
+    let t149 = 0.5 * t21 + t148;
+    let t150 = 0.5 * t23 + (t21 + t148);
+    let t151 = 50.0 * t150;
+    let t152 = 50.0 * t149 + t151;
+    let t153 = 80.0 * t147 + t152;
+    let t154 = c_a1_q1 * t145 - s_a1_q1 * t153;
+    let t155 = t142 + t154;
+    let t156 = s_pitch * t130 + c_pitch * t155;
+    let t157 = c_a2_q1 * t141 + s_a2_q1 * t133 + c_a1_q1 * t153 + s_a1_q1 * t145;
+    let t158 = c_pitch * t130 - s_pitch * t155;
+    let t159 = c_roll * t157 - s_roll * t158;
+    let t160 = 5.0 * t35 + 25.0 * t138;
+    let t161 = 5.0 * t33 + 25.0 * t137 + t139 + c_a2_q3 * t160;
+    let t162 = 5.0 * t23 + 25.0 * t150;
+    let t163 = 5.0 * t21 + 25.0 * t149 + t151 + c_a1_q3 * t162;
+    let t164 = 5.0 * t29;
+    let t165 = 8.0 * t29 + 40.0 * t131 + t132
+        + (t164 - 25.0 * t106 - t111 + (t164 - 25.0 * t109));
+    let t166 = 8.0 * t28 - 40.0 * t135 - t140 + s_a2_q2 * t161
+        + c_a2_q2 * s_a2_q3 * t160;
+    let t167 = 5.0 * t17;
+    let t168 = 8.0 * t17 + 40.0 * t143 + t144
+        + (t167 - 25.0 * t121 - t126 + (t167 - 25.0 * t124));
+    let t169 = 8.0 * t16 - 40.0 * t147 - t152 + s_a1_q2 * t163
+        + c_a1_q2 * s_a1_q3 * t162;
+    let t170 = c_pitch * s_a2_q1;
+    let t171 = -0.1 * c_pitch + 0.5 * s_pitch;
+    let t172 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t171;
+    let t173 = -t170 + t172;
+    let t174 = s_a2_q2 * t173 - 0.25 * c_pitch * c_a2_q2;
+    let t175 = 0.5 * c_pitch * s_a2_q1;
+    let t176 = t175 + t174;
+    let t177 = c_a2_q2 * t173 + 0.25 * c_pitch * s_a2_q2;
+    let t178 = t170 + t174;
+    let t179 = t175 + (s_a2_q3 * t177 + c_a2_q3 * t178);
+    let t180 = c_a2_q3 * t177 - s_a2_q3 * t178;
+    let t181 = 50.0 * c_a2_q3 * t179 - 50.0 * s_a2_q3 * t180;
+    let t182 = 50.0 * t176 + t181;
+    let t183 = 50.0 * t177 + 50.0 * s_a2_q3 * t179 + 50.0 * c_a2_q3 * t180;
+    let t184 = 20.0 * c_pitch;
+    let t185 = -t184 + c_a2_q2 * t182 - s_a2_q2 * t183;
+    let t186 = c_pitch * s_a1_q1;
+    let t187 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t171;
+    let t188 = -t186 + t187;
+    let t189 = s_a1_q2 * t188 + 0.25 * c_pitch * c_a1_q2;
+    let t190 = 0.5 * c_pitch * s_a1_q1;
+    let t191 = t190 + t189;
+    let t192 = c_a1_q2 * t188 - 0.25 * c_pitch * s_a1_q2;
+    let t193 = t186 + t189;
+    let t194 = t190 + (s_a1_q3 * t192 + c_a1_q3 * t193);
+    let t195 = c_a1_q3 * t192 - s_a1_q3 * t193;
+    let t196 = 50.0 * c_a1_q3 * t194 - 50.0 * s_a1_q3 * t195;
+    let t197 = 50.0 * t191 + t196;
+    let t198 = 50.0 * t192 + 50.0 * s_a1_q3 * t194 + 50.0 * c_a1_q3 * t195;
+    let t199 = t184 + c_a1_q2 * t197 - s_a1_q2 * t198;
+    let t200 = t185 + t199;
+    let t201 = -t175 + t172;
+    let t202 = s_a2_q2 * t182 + c_a2_q2 * t183;
+    let t203 = 80.0 * t201 + t202;
+    let t204 = c_a2_q1 * t171 - 0.25 * s_pitch * s_a2_q1;
+    let t205 = -0.5 * c_pitch * c_a2_q1 + t204;
+    let t206 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t207 = -c_pitch * c_a2_q1 + t204;
+    let t208 = 0.5 * t206 + t207;
+    let t209 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t206;
+    let t210 = 0.5 * t209 + (t206 + t207);
+    let t211 = 50.0 * t210;
+    let t212 = 50.0 * t208 + t211;
+    let t213 = 80.0 * t205 + t212;
+    let t214 = c_a2_q1 * t203 - s_a2_q1 * t213;
+    let t215 = -t190 + t187;
+    let t216 = s_a1_q2 * t197 + c_a1_q2 * t198;
+    let t217 = 80.0 * t215 + t216;
+    let t218 = c_a1_q1 * t171 + 0.25 * s_pitch * s_a1_q1;
+    let t219 = -0.5 * c_pitch * c_a1_q1 + t218;
+    let t220 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t221 = -c_pitch * c_a1_q1 + t218;
+    let t222 = 0.5 * t220 + t221;
+    let t223 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t220;
+    let t224 = 0.5 * t223 + (t220 + t221);
+    let t225 = 50.0 * t224;
+    let t226 = 50.0 * t222 + t225;
+    let t227 = 80.0 * t219 + t226;
+    let t228 = c_a1_q1 * t217 - s_a1_q1 * t227;
+    let t229 = t214 + t228;
+    let t230 = s_pitch * t200 + c_pitch * t229;
+    let t231 = c_a2_q1 * t213 + s_a2_q1 * t203 + c_a1_q1 * t227 + s_a1_q1 * t217;
+    let t232 = c_pitch * t200 - s_pitch * t229;
+    let t233 = c_roll * t231 - s_roll * t232;
+    let t234 = 5.0 * t209 + 25.0 * t210;
+    let t235 = 5.0 * t206 + 25.0 * t208 + t211 + c_a2_q3 * t234;
+    let t236 = 5.0 * t223 + 25.0 * t224;
+    let t237 = 5.0 * t220 + 25.0 * t222 + t225 + c_a1_q3 * t236;
+    let t238 = 1300.0 * s_pitch + 0.5 * t231
+        + (c_a2_q2 * t235 - s_a2_q2 * s_a2_q3 * t234)
+        + (c_a1_q2 * t237 - s_a1_q2 * s_a1_q3 * t236) + 0.25 * (t214 - t228);
+    let t239 = 5.0 * c_pitch * s_a2_q1;
+    let t240 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t201 + t202
+        + (-t239 - 25.0 * t176 - t181 + (-t239 - 25.0 * t179));
+    let t241 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t205 - t212 + s_a2_q2 * t235
+        + c_a2_q2 * s_a2_q3 * t234;
+    let t242 = 5.0 * c_pitch * s_a1_q1;
+    let t243 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t215 + t216
+        + (-t242 - 25.0 * t191 - t196 + (-t242 - 25.0 * t194));
+    let t244 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t219 - t226 + s_a1_q2 * t237
+        + c_a1_q2 * s_a1_q3 * t236;
+    let t245 = 270.0 * c_pitch - 0.1 * t231 + c_a2_q1 * t241 + c_a1_q1 * t244
+        + 0.25 * (-t185 + t199) - s_a2_q1 * t240 - s_a1_q1 * t243;
+    let t246 = 0.5 * c_a2_q1;
+    let t247 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
+    let t248 = -t246 + t247;
+    let t249 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
+    let t250 = -c_a2_q1 + t247;
+    let t251 = -t246 + (s_a2_q3 * t249 + c_a2_q3 * t250);
+    let t252 = c_a2_q3 * t249 - s_a2_q3 * t250;
+    let t253 = 50.0 * c_a2_q3 * t251 - 50.0 * s_a2_q3 * t252;
+    let t254 = 50.0 * t248 + t253;
+    let t255 = 50.0 * t249 + 50.0 * s_a2_q3 * t251 + 50.0 * c_a2_q3 * t252;
+    let t256 = c_a2_q2 * t254 - s_a2_q2 * t255 - 40.0;
+    let t257 = 0.5 * c_a1_q1;
+    let t258 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
+    let t259 = -t257 + t258;
+    let t260 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
+    let t261 = -c_a1_q1 + t258;
+    let t262 = -t257 + (s_a1_q3 * t260 + c_a1_q3 * t261);
+    let t263 = c_a1_q3 * t260 - s_a1_q3 * t261;
+    let t264 = 50.0 * c_a1_q3 * t262 - 50.0 * s_a1_q3 * t263;
+    let t265 = 50.0 * t259 + t264;
+    let t266 = 50.0 * t260 + 50.0 * s_a1_q3 * t262 + 50.0 * c_a1_q3 * t263;
+    let t267 = c_a1_q2 * t265 - s_a1_q2 * t266 - 40.0;
+    let t268 = t256 + t267;
+    let t269 = s_a2_q2 * t254 + c_a2_q2 * t255;
+    let t270 = 48.0 * c_a2_q1 + t269;
+    let t271 = 1.1 * s_a2_q1;
+    let t272 = -t271 + 0.5 * s_a2_q1 * s_a2_q2;
+    let t273 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t274 = 0.5 * t273 + (-t271 + s_a2_q1 * s_a2_q2);
+    let t275 = 50.0 * t274;
+    let t276 = 50.0 * t272 + t275;
+    let t277 = -48.0 * s_a2_q1 + t276;
+    let t278 = c_a2_q1 * t270 - s_a2_q1 * t277;
+    let t279 = s_a1_q2 * t265 + c_a1_q2 * t266;
+    let t280 = 48.0 * c_a1_q1 + t279;
+    let t281 = 1.1 * s_a1_q1;
+    let t282 = -t281 + 0.5 * s_a1_q1 * s_a1_q2;
+    let t283 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t284 = 0.5 * t283 + (-t281 + s_a1_q1 * s_a1_q2);
+    let t285 = 50.0 * t284;
+    let t286 = 50.0 * t282 + t285;
+    let t287 = -48.0 * s_a1_q1 + t286;
+    let t288 = c_a1_q1 * t280 - s_a1_q1 * t287;
+    let t289 = t278 + t288;
+    let t290 = s_pitch * t268 + c_pitch * t289;
+    let t291 = c_a2_q1 * t277 + s_a2_q1 * t270 + c_a1_q1 * t287 + s_a1_q1 * t280;
+    let t292 = c_pitch * t268 - s_pitch * t289;
+    let t293 = c_roll * t291 - s_roll * t292;
+    let t294 = 5.0 * t273 + 25.0 * t274;
+    let t295 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t272 + t275 + c_a2_q3 * t294;
+    let t296 = 5.0 * t283 + 25.0 * t284;
+    let t297 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t282 + t285 + c_a1_q3 * t296;
+    let t298 = 0.5 * t291 + (c_a2_q2 * t295 - s_a2_q2 * s_a2_q3 * t294)
+        + (c_a1_q2 * t297 - s_a1_q2 * s_a1_q3 * t296) + 0.25 * (t278 - t288);
+    let t299 = 5.0 * c_a2_q1;
+    let t300 = 32.0 * c_a2_q1 + t269
+        + (t299 - 25.0 * t248 - t253 + (t299 - 25.0 * t251));
+    let t301 = 32.0 * s_a2_q1 - t276 + s_a2_q2 * t295 + c_a2_q2 * s_a2_q3 * t294;
+    let t302 = 5.0 * c_a1_q1;
+    let t303 = 32.0 * c_a1_q1 + t279
+        + (t302 - 25.0 * t259 - t264 + (t302 - 25.0 * t262));
+    let t304 = 32.0 * s_a1_q1 - t286 + s_a1_q2 * t297 + c_a1_q2 * s_a1_q3 * t296;
+    let t305 = 0.1 * t289 + c_a2_q1 * t300 + s_a2_q1 * t301 + c_a1_q1 * t303
+        + s_a1_q1 * t304 + 0.5 * (-t256 - t267) + 1050.0;
+    let t306 = -0.1 * t291 + c_a2_q1 * t301 + c_a1_q1 * t304 + 0.25 * (-t256 + t267)
+        - s_a2_q1 * t300 - s_a1_q1 * t303;
+    let t307 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t308 = c_a1_q2 + 0.5 * t307;
+    let t309 = 50.0 * t308;
+    let t310 = 25.0 * c_a1_q2 + t309;
+    let t311 = c_pitch * s_a1_q1 * t310;
+    let t312 = s_pitch * s_a1_q1 * t310;
+    let t313 = c_roll * c_a1_q1 * t310 - s_roll * t312;
+    let t314 = 5.0 * t307 + 25.0 * t308;
+    let t315 = 17.5 * c_a1_q2 + t309 + c_a1_q3 * t314;
+    let t316 = c_a1_q2 * t315 - s_a1_q2 * s_a1_q3 * t314;
+    let t317 = 0.25 * s_a1_q1 * t310 + 0.5 * c_a1_q1 * t310 + t316;
+    let t318 = -t310 + s_a1_q2 * t315 + c_a1_q2 * s_a1_q3 * t314;
+    let t319 = -0.1 * s_a1_q1 * t310 + s_a1_q1 * t318;
+    let t320 = -0.1 * c_a1_q1 * t310 + c_a1_q1 * t318;
+    let t321 = -c_a1_q3 - 0.5;
+    let t322 = 50.0 * c_a1_q3 * t321 - 50.0 * s_a1_q3 * s_a1_q3;
+    let t323 = t322 - 25.0;
+    let t324 = 50.0 * s_a1_q3 * t321 + 50.0 * c_a1_q3 * s_a1_q3;
+    let t325 = c_a1_q2 * t323 - s_a1_q2 * t324;
+    let t326 = s_a1_q2 * t323 + c_a1_q2 * t324;
+    let t327 = s_pitch * t325 + c_pitch * c_a1_q1 * t326;
+    let t328 = c_pitch * t325 - s_pitch * c_a1_q1 * t326;
+    let t329 = c_roll * s_a1_q1 * t326 - s_roll * t328;
+    let t330 = -0.25 * c_a1_q1 * t326 + 0.5 * s_a1_q1 * t326;
+    let t331 = -t322 - 25.0 * t321 + 22.5;
+    let t332 = t326 + t331;
+    let t333 = -0.5 * t325 + 0.1 * c_a1_q1 * t326 + c_a1_q1 * t332;
+    let t334 = 0.25 * t325 - 0.1 * s_a1_q1 * t326 - s_a1_q1 * t332;
+    let t335 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t336 = t335 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t337 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t338 = s_pitch * t336 + c_pitch * c_a1_q1 * t337;
+    let t339 = c_pitch * t336 - s_pitch * c_a1_q1 * t337;
+    let t340 = c_roll * s_a1_q1 * t337 - s_roll * t339;
+    let t341 = -0.25 * c_a1_q1 * t337 + 0.5 * s_a1_q1 * t337;
+    let t342 = 25.0 * c_a1_q3;
+    let t343 = t337 + t342 + 17.5;
+    let t344 = -0.5 * t336 + 0.1 * c_a1_q1 * t337 + c_a1_q1 * t343;
+    let t345 = 0.25 * t336 - 0.1 * s_a1_q1 * t337 - s_a1_q1 * t343;
+    let t346 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t347 = c_a2_q2 + 0.5 * t346;
+    let t348 = 50.0 * t347;
+    let t349 = 25.0 * c_a2_q2 + t348;
+    let t350 = c_pitch * s_a2_q1 * t349;
+    let t351 = s_pitch * s_a2_q1 * t349;
+    let t352 = c_roll * c_a2_q1 * t349 - s_roll * t351;
+    let t353 = 5.0 * t346 + 25.0 * t347;
+    let t354 = 17.5 * c_a2_q2 + t348 + c_a2_q3 * t353;
+    let t355 = c_a2_q2 * t354 - s_a2_q2 * s_a2_q3 * t353;
+    let t356 = -0.25 * s_a2_q1 * t349 + 0.5 * c_a2_q1 * t349 + t355;
+    let t357 = -t349 + s_a2_q2 * t354 + c_a2_q2 * s_a2_q3 * t353;
+    let t358 = -0.1 * s_a2_q1 * t349 + s_a2_q1 * t357;
+    let t359 = -0.1 * c_a2_q1 * t349 + c_a2_q1 * t357;
+    let t360 = -c_a2_q3 - 0.5;
+    let t361 = 50.0 * c_a2_q3 * t360 - 50.0 * s_a2_q3 * s_a2_q3;
+    let t362 = t361 - 25.0;
+    let t363 = 50.0 * s_a2_q3 * t360 + 50.0 * c_a2_q3 * s_a2_q3;
+    let t364 = c_a2_q2 * t362 - s_a2_q2 * t363;
+    let t365 = s_a2_q2 * t362 + c_a2_q2 * t363;
+    let t366 = s_pitch * t364 + c_pitch * c_a2_q1 * t365;
+    let t367 = c_pitch * t364 - s_pitch * c_a2_q1 * t365;
+    let t368 = c_roll * s_a2_q1 * t365 - s_roll * t367;
+    let t369 = 0.25 * c_a2_q1 * t365 + 0.5 * s_a2_q1 * t365;
+    let t370 = -t361 - 25.0 * t360 + 22.5;
+    let t371 = t365 + t370;
+    let t372 = -0.5 * t364 + 0.1 * c_a2_q1 * t365 + c_a2_q1 * t371;
+    let t373 = -0.25 * t364 - 0.1 * s_a2_q1 * t365 - s_a2_q1 * t371;
+    let t374 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t375 = t374 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t376 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t377 = s_pitch * t375 + c_pitch * c_a2_q1 * t376;
+    let t378 = c_pitch * t375 - s_pitch * c_a2_q1 * t376;
+    let t379 = c_roll * s_a2_q1 * t376 - s_roll * t378;
+    let t380 = 0.25 * c_a2_q1 * t376 + 0.5 * s_a2_q1 * t376;
+    let t381 = 25.0 * c_a2_q3;
+    let t382 = t376 + t381 + 17.5;
+    let t383 = -0.5 * t375 + 0.1 * c_a2_q1 * t376 + c_a2_q1 * t382;
+    let t384 = -0.25 * t375 - 0.1 * s_a2_q1 * t376 - s_a2_q1 * t382;
+    let t385 = 9000.0 * (hd_rear_right - (z_dot + (-t36 + t37 - t38)));
+    let t386 = 9000.0 * (hd_rear_left - (z_dot + (t36 + t37 - t38)));
+    let t387 = 9000.0 * (hd_front_right - (z_dot + (-t36 - t37 - t38)));
+    let t388 = 9000.0 * (hd_front_left - (z_dot + (t36 - t37 - t38)));
+    let t389 = t388 + t387 + t386 + t385;
+    let t390 = t388 + t387 - t386 - t385;
+    let t391 = yaw_dot * roll_dot * c_roll;
+    let t392 = 0.5 * t391;
+    let t393 = 0.1 * t391;
+    let t394 = yaw_dot * roll_dot * s_roll;
+    let t395 = s_pitch * t394 - pitch_dot * w_platform_z;
+    let t396 = -c_pitch * t394 + pitch_dot * w_platform_x;
+    let t397 = 0.25 * t396;
+    let t398 = -0.1 * t395 + 0.5 * t396;
+    let t399 = 0.25 * t395;
+    let t400 = w_platform_z * t10;
+    let t401 = w_platform_x * t10;
+    let t402 = (t393 - t397) + (w_platform_y * t13 - t400);
+    let t403 = t398 + (w_platform_z * t9 - w_platform_x * t13);
+    let t404 = (-t392 + t399) + (t401 - w_platform_y * t9);
+    let t405 = (s_a1_q1 * t391 + c_a1_q1 * t395) + a1_q1_dot * w_a1_q1_y;
+    let t406 = (c_a1_q1 * t391 - s_a1_q1 * t395) - a1_q1_dot * w_a1_q1_x;
+    let t407 = c_a1_q1 * t402 + s_a1_q1 * t403;
+    let t408 = c_a1_q1 * t403 - s_a1_q1 * t402;
+    let t409 = w_a1_q1_x * w_a1_q1_z + (t406 + t407);
+    let t410 = w_a1_q1_y * w_a1_q1_z + (-t405 + t408);
+    let t411 = t404 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
+    let t412 = (s_a1_q2 * t405 + c_a1_q2 * t396) + a1_q2_dot * w_a1_q2_x;
+    let t413 = c_a1_q2 * t409 - s_a1_q2 * t411;
+    let t414 = s_a1_q2 * t409 + c_a1_q2 * t411;
+    let t415 = t413 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
+    let t416 = w_a1_q2_x * w_a1_q2_z + (-t406 + t414);
+    let t417 = (s_a1_q3 * ((c_a1_q2 * t405 - s_a1_q2 * t396) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t412) + a1_q3_dot * w_a1_q3_x;
+    let t418 = (t393 + t397) + (-t400 + w_platform_y * t25);
+    let t419 = t398 + (w_platform_z * t24 - w_platform_x * t25);
+    let t420 = (-t392 - t399) + (t401 - w_platform_y * t24);
+    let t421 = (s_a2_q1 * t391 + c_a2_q1 * t395) + a2_q1_dot * w_a2_q1_y;
+    let t422 = (c_a2_q1 * t391 - s_a2_q1 * t395) - a2_q1_dot * w_a2_q1_x;
+    let t423 = c_a2_q1 * t418 + s_a2_q1 * t419;
+    let t424 = c_a2_q1 * t419 - s_a2_q1 * t418;
+    let t425 = w_a2_q1_x * w_a2_q1_z + (t422 + t423);
+    let t426 = w_a2_q1_y * w_a2_q1_z + (-t421 + t424);
+    let t427 = t420 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
+    let t428 = (s_a2_q2 * t421 + c_a2_q2 * t396) + a2_q2_dot * w_a2_q2_x;
+    let t429 = c_a2_q2 * t425 - s_a2_q2 * t427;
+    let t430 = s_a2_q2 * t425 + c_a2_q2 * t427;
+    let t431 = t429 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
+    let t432 = w_a2_q2_x * w_a2_q2_z + (-t422 + t430);
+    let t433 = (s_a2_q3 * ((c_a2_q2 * t421 - s_a2_q2 * t396) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t428) + a2_q3_dot * w_a2_q3_x;
+    let t434 = 0.5 * t406;
+    let t435 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t434 + t407);
+    let t436 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t405 + t408);
+    let t437 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t410 + 0.5 * t412);
+    let t438 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t434 + t414);
+    let t439 = 5.0 * t406;
+    let t440 = (c_a1_q3 * t415 - s_a1_q3 * t416)
+        + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
+    let t441 = 0.5 * w_a1_q3_x * w_a1_q3_y
+        + ((w_a1_q2_x * w_a1_q2_y + (t410 + t412)) + 0.5 * t417);
+    let t442 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t434 + (s_a1_q3 * t415 + c_a1_q3 * t416));
+    let t443 = 50.0 * t441;
+    let t444 = -25.0 * t442 + (t439 - 5.0 * w_a1_q3_x * w_a1_q3_z);
+    let t445 = 25.0 * t441 + (5.0 * t417 + 5.0 * w_a1_q3_x * w_a1_q3_y);
+    let t446 = 0.5 * t422;
+    let t447 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t446 + t423);
+    let t448 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t421 + t424);
+    let t449 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t426 + 0.5 * t428);
+    let t450 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t446 + t430);
+    let t451 = 5.0 * t422;
+    let t452 = (c_a2_q3 * t431 - s_a2_q3 * t432)
+        + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
+    let t453 = 0.5 * w_a2_q3_x * w_a2_q3_y
+        + ((w_a2_q2_x * w_a2_q2_y + (t426 + t428)) + 0.5 * t433);
+    let t454 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t446 + (s_a2_q3 * t431 + c_a2_q3 * t432));
+    let t455 = 50.0 * t453;
+    let t456 = -25.0 * t454 + (t451 - 5.0 * w_a2_q3_x * w_a2_q3_z);
+    let t457 = 25.0 * t453 + (5.0 * t433 + 5.0 * w_a2_q3_x * w_a2_q3_y);
+    let t458 = -50.0 * s_a2_q3 * t452 + 50.0 * c_a2_q3 * t454;
+    let t459 = 50.0
+        * (t429 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
+        + (50.0 * c_a2_q3 * t452 + 50.0 * s_a2_q3 * t454);
+    let t460 = 50.0 * t449 + t455;
+    let t461 = 50.0 * t450 + t458;
+    let t462 = (-25.0 * t450 + (t451 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t456 - t458);
+    let t463 = (25.0 * t449 + (5.0 * t428 + 5.0 * w_a2_q2_x * w_a2_q2_y))
+        + (t455 + c_a2_q3 * t457);
+    let t464 = c_a2_q2 * t459 + s_a2_q2 * t461;
+    let t465 = c_a2_q2 * t463 - s_a2_q2 * s_a2_q3 * t457;
+    let t466 = 80.0 * t447 + t464;
+    let t467 = 80.0 * t448 + t460;
+    let t468 = 80.0
+        * (t420 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
+        + (c_a2_q2 * t461 - s_a2_q2 * t459);
+    let t469 = (-40.0 * t448 + (8.0 * t421 - 8.0 * w_a2_q1_y * w_a2_q1_z))
+        + (-t460 + (c_a2_q2 * s_a2_q3 * t457 + s_a2_q2 * t463));
+    let t470 = (40.0 * t447 + (8.0 * t422 + 8.0 * w_a2_q1_x * w_a2_q1_z))
+        + (t462 + t464);
+    let t471 = c_a2_q1 * t466 - s_a2_q1 * t467;
+    let t472 = s_a2_q1 * t466 + c_a2_q1 * t467;
+    let t473 = -50.0 * s_a1_q3 * t440 + 50.0 * c_a1_q3 * t442;
+    let t474 = 50.0
+        * (t413 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+        + (50.0 * c_a1_q3 * t440 + 50.0 * s_a1_q3 * t442);
+    let t475 = 50.0 * t437 + t443;
+    let t476 = 50.0 * t438 + t473;
+    let t477 = (-25.0 * t438 + (t439 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t444 - t473);
+    let t478 = (25.0 * t437 + (5.0 * t412 + 5.0 * w_a1_q2_x * w_a1_q2_y))
+        + (t443 + c_a1_q3 * t445);
+    let t479 = c_a1_q2 * t474 + s_a1_q2 * t476;
+    let t480 = c_a1_q2 * t478 - s_a1_q2 * s_a1_q3 * t445;
+    let t481 = 80.0 * t435 + t479;
+    let t482 = 80.0 * t436 + t475;
+    let t483 = 80.0
+        * (t404 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+        + (c_a1_q2 * t476 - s_a1_q2 * t474);
+    let t484 = (-40.0 * t436 + (8.0 * t405 - 8.0 * w_a1_q1_y * w_a1_q1_z))
+        + (-t475 + (c_a1_q2 * s_a1_q3 * t445 + s_a1_q2 * t478));
+    let t485 = (40.0 * t435 + (8.0 * t406 + 8.0 * w_a1_q1_x * w_a1_q1_z))
+        + (t477 + t479);
+    let t486 = c_a1_q1 * t481 - s_a1_q1 * t482;
+    let t487 = s_a1_q1 * t481 + c_a1_q1 * t482;
+    let t488 = t471 + t486;
+    let t489 = t472 + t487;
+    let t490 = t468 + t483;
+    let t491 = ((270.0 * t395 + 250.0 * w_platform_z * w_platform_y)
+        + ((c_a2_q1 * t469 - s_a2_q1 * t470) + (-0.25 * t468 - 0.1 * t472)))
+        + ((c_a1_q1 * t484 - s_a1_q1 * t485) + (0.25 * t483 - 0.1 * t487));
+    let t492 = ((1050.0 * t391 - 1030.0 * w_platform_x * w_platform_z)
+        + ((s_a2_q1 * t469 + c_a2_q1 * t470) + (-0.5 * t468 + 0.1 * t471)))
+        + ((s_a1_q1 * t484 + c_a1_q1 * t485) + (-0.5 * t483 + 0.1 * t486));
+    let t493 = ((1300.0 * t396 + 780.0 * w_platform_x * w_platform_y)
+        + (t465 + (0.25 * t471 + 0.5 * t472))) + (t480 + (-0.25 * t486 + 0.5 * t487));
+    let t494 = c_pitch * t488 + s_pitch * t490;
+    let t495 = c_pitch * t490 - s_pitch * t488;
+    let t496 = c_roll * t489 - s_roll * t495;
+    let t497 = 180000.0 * (-(z + (-t5 + t4 - t6)) + h_rear_right + 0.5);
+    let t498 = 180000.0 * (-(z + (t5 + t4 - t6)) + h_rear_left + 0.5);
+    let t499 = 180000.0 * (-(z + (-t5 - t4 - t6)) + h_front_right + 0.5);
+    let t500 = 180000.0 * (-(z + (t5 - t4 - t6)) + h_front_left + 0.5);
+    let t501 = -t381 - 75.0;
+    let t502 = t374 + c_a2_q2 * t501;
+    let t503 = -t342 - 75.0;
+    let t504 = t335 + c_a1_q2 * t503;
+    let t505 = t500 + t499 + t498 + t497;
+    let t506 = t500 + t499 - t498 - t497;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = c_yaw * (s_pitch * t108 + c_pitch * t113)
+    h[0][0] = c_yaw * (s_pitch * t54 + c_pitch * t59)
         - s_yaw
             * (c_roll
                 * (-3000.0 * s_yaw * c_roll
-                    + (180.0 * c_a2_q1 * t110 + s_a2_q1 * t109 + 180.0 * c_a1_q1 * t112
-                        + s_a1_q1 * t111)) - s_roll * (c_pitch * t108 - s_pitch * t113));
-    h[0][1] = c_yaw * t135 - s_yaw * t136;
-    h[0][2] = c_yaw * t146 - s_yaw * t149;
-    h[0][3] = c_yaw * t210 - s_yaw * t213;
-    h[0][4] = c_yaw * t284 - s_yaw * t287;
-    h[0][5] = c_yaw * t344 - s_yaw * t347;
-    h[0][6] = -c_yaw * t365 - s_yaw * t367;
-    h[0][7] = c_yaw * t381 - s_yaw * t383;
-    h[0][8] = c_yaw * t392 - s_yaw * t394;
-    h[0][9] = -c_yaw * t404 - s_yaw * t406;
-    h[0][10] = c_yaw * t420 - s_yaw * t422;
-    h[0][11] = c_yaw * t431 - s_yaw * t433;
-    h[1][1] = c_yaw * t136 + s_yaw * t135;
-    h[1][2] = c_yaw * t149 + s_yaw * t146;
-    h[1][3] = c_yaw * t213 + s_yaw * t210;
-    h[1][4] = c_yaw * t287 + s_yaw * t284;
-    h[1][5] = c_yaw * t347 + s_yaw * t344;
-    h[1][6] = c_yaw * t367 - s_yaw * t365;
-    h[1][7] = c_yaw * t383 + s_yaw * t381;
-    h[1][8] = c_yaw * t394 + s_yaw * t392;
-    h[1][9] = c_yaw * t406 - s_yaw * t404;
-    h[1][10] = c_yaw * t422 + s_yaw * t420;
-    h[1][11] = c_yaw * t433 + s_yaw * t431;
-    h[2][2] = c_roll * t148 + s_roll * t147;
-    h[2][3] = c_roll * t212 + s_roll * t211;
-    h[2][4] = c_roll * t286 + s_roll * t285;
-    h[2][5] = c_roll * t346 + s_roll * t345;
-    h[2][6] = c_roll * t366 + s_roll * c_a1_q1 * t364;
-    h[2][7] = c_roll * t382 + s_roll * s_a1_q1 * t380;
-    h[2][8] = c_roll * t393 + s_roll * s_a1_q1 * t391;
-    h[2][9] = c_roll * t405 + s_roll * c_a2_q1 * t403;
-    h[2][10] = c_roll * t421 + s_roll * s_a2_q1 * t419;
-    h[2][11] = c_roll * t432 + s_roll * s_a2_q1 * t430;
+                    + (180.0 * c_a2_q1 * t56 + s_a2_q1 * t55 + 180.0 * c_a1_q1 * t58
+                        + s_a1_q1 * t57)) - s_roll * (c_pitch * t54 - s_pitch * t59));
+    h[0][1] = c_yaw * t81 - s_yaw * t82;
+    h[0][2] = c_yaw * t92 - s_yaw * t95;
+    h[0][3] = c_yaw * t156 - s_yaw * t159;
+    h[0][4] = c_yaw * t230 - s_yaw * t233;
+    h[0][5] = c_yaw * t290 - s_yaw * t293;
+    h[0][6] = -c_yaw * t311 - s_yaw * t313;
+    h[0][7] = c_yaw * t327 - s_yaw * t329;
+    h[0][8] = c_yaw * t338 - s_yaw * t340;
+    h[0][9] = -c_yaw * t350 - s_yaw * t352;
+    h[0][10] = c_yaw * t366 - s_yaw * t368;
+    h[0][11] = c_yaw * t377 - s_yaw * t379;
+    h[1][1] = c_yaw * t82 + s_yaw * t81;
+    h[1][2] = c_yaw * t95 + s_yaw * t92;
+    h[1][3] = c_yaw * t159 + s_yaw * t156;
+    h[1][4] = c_yaw * t233 + s_yaw * t230;
+    h[1][5] = c_yaw * t293 + s_yaw * t290;
+    h[1][6] = c_yaw * t313 - s_yaw * t311;
+    h[1][7] = c_yaw * t329 + s_yaw * t327;
+    h[1][8] = c_yaw * t340 + s_yaw * t338;
+    h[1][9] = c_yaw * t352 - s_yaw * t350;
+    h[1][10] = c_yaw * t368 + s_yaw * t366;
+    h[1][11] = c_yaw * t379 + s_yaw * t377;
+    h[2][2] = c_roll * t94 + s_roll * t93;
+    h[2][3] = c_roll * t158 + s_roll * t157;
+    h[2][4] = c_roll * t232 + s_roll * t231;
+    h[2][5] = c_roll * t292 + s_roll * t291;
+    h[2][6] = c_roll * t312 + s_roll * c_a1_q1 * t310;
+    h[2][7] = c_roll * t328 + s_roll * s_a1_q1 * t326;
+    h[2][8] = c_roll * t339 + s_roll * s_a1_q1 * t337;
+    h[2][9] = c_roll * t351 + s_roll * c_a2_q1 * t349;
+    h[2][10] = c_roll * t367 + s_roll * s_a2_q1 * t365;
+    h[2][11] = c_roll * t378 + s_roll * s_a2_q1 * t376;
     h[3][3] = c_roll * c_pitch
-        * (1300.0 * c_roll * c_pitch + 0.5 * t211
-            + (c_a2_q2 * t215 - s_a2_q2 * s_a2_q3 * t214)
-            + (c_a1_q2 * t217 - s_a1_q2 * s_a1_q3 * t216) + 0.25 * (t196 - t208))
+        * (1300.0 * c_roll * c_pitch + 0.5 * t157
+            + (c_a2_q2 * t161 - s_a2_q2 * s_a2_q3 * t160)
+            + (c_a1_q2 * t163 - s_a1_q2 * s_a1_q3 * t162) + 0.25 * (t142 - t154))
         + s_roll
-            * (1050.0 * s_roll + 0.1 * t209 + c_a2_q1 * t219 + s_a2_q1 * t220
-                + c_a1_q1 * t222 + s_a1_q1 * t223 + 0.5 * (-t168 - t183))
+            * (1050.0 * s_roll + 0.1 * t155 + c_a2_q1 * t165 + s_a2_q1 * t166
+                + c_a1_q1 * t168 + s_a1_q1 * t169 + 0.5 * (-t114 - t129))
         - c_roll * s_pitch
-            * (-270.0 * c_roll * s_pitch - 0.1 * t211 + c_a2_q1 * t220 + c_a1_q1 * t223
-                + 0.25 * (-t168 + t183) - s_a2_q1 * t219 - s_a1_q1 * t222);
-    h[3][4] = c_roll * c_pitch * t292
+            * (-270.0 * c_roll * s_pitch - 0.1 * t157 + c_a2_q1 * t166 + c_a1_q1 * t169
+                + 0.25 * (-t114 + t129) - s_a2_q1 * t165 - s_a1_q1 * t168);
+    h[3][4] = c_roll * c_pitch * t238
         + s_roll
-            * (0.1 * t283 + c_a2_q1 * t294 + s_a2_q1 * t295 + c_a1_q1 * t297
-                + s_a1_q1 * t298 + 0.5 * (-t239 - t253)) - c_roll * s_pitch * t299;
-    h[3][5] = c_roll * c_pitch * t352 + s_roll * t359 - c_roll * s_pitch * t360;
-    h[3][6] = c_roll * c_pitch * t371 + s_roll * t373 - c_roll * s_pitch * t374;
-    h[3][7] = c_roll * c_pitch * t384 + s_roll * t387 - c_roll * s_pitch * t388;
-    h[3][8] = c_roll * c_pitch * t395 + s_roll * t398 - c_roll * s_pitch * t399;
-    h[3][9] = c_roll * c_pitch * t410 + s_roll * t412 - c_roll * s_pitch * t413;
-    h[3][10] = c_roll * c_pitch * t423 + s_roll * t426 - c_roll * s_pitch * t427;
-    h[3][11] = c_roll * c_pitch * t434 + s_roll * t437 - c_roll * s_pitch * t438;
-    h[4][4] = s_pitch * t292 + c_pitch * t299;
-    h[4][5] = s_pitch * t352 + c_pitch * t360;
-    h[4][6] = s_pitch * t371 + c_pitch * t374;
-    h[4][7] = s_pitch * t384 + c_pitch * t388;
-    h[4][8] = s_pitch * t395 + c_pitch * t399;
-    h[4][9] = s_pitch * t410 + c_pitch * t413;
-    h[4][10] = s_pitch * t423 + c_pitch * t427;
-    h[4][11] = s_pitch * t434 + c_pitch * t438;
-    h[5][5] = t359;
-    h[5][6] = t373;
-    h[5][7] = t387;
-    h[5][8] = t398;
-    h[5][9] = t412;
-    h[5][10] = t426;
-    h[5][11] = t437;
-    h[6][6] = t370;
-    h[7][7] = t385;
-    h[7][8] = t396 + 17.5;
+            * (0.1 * t229 + c_a2_q1 * t240 + s_a2_q1 * t241 + c_a1_q1 * t243
+                + s_a1_q1 * t244 + 0.5 * (-t185 - t199)) - c_roll * s_pitch * t245;
+    h[3][5] = c_roll * c_pitch * t298 + s_roll * t305 - c_roll * s_pitch * t306;
+    h[3][6] = c_roll * c_pitch * t317 + s_roll * t319 - c_roll * s_pitch * t320;
+    h[3][7] = c_roll * c_pitch * t330 + s_roll * t333 - c_roll * s_pitch * t334;
+    h[3][8] = c_roll * c_pitch * t341 + s_roll * t344 - c_roll * s_pitch * t345;
+    h[3][9] = c_roll * c_pitch * t356 + s_roll * t358 - c_roll * s_pitch * t359;
+    h[3][10] = c_roll * c_pitch * t369 + s_roll * t372 - c_roll * s_pitch * t373;
+    h[3][11] = c_roll * c_pitch * t380 + s_roll * t383 - c_roll * s_pitch * t384;
+    h[4][4] = s_pitch * t238 + c_pitch * t245;
+    h[4][5] = s_pitch * t298 + c_pitch * t306;
+    h[4][6] = s_pitch * t317 + c_pitch * t320;
+    h[4][7] = s_pitch * t330 + c_pitch * t334;
+    h[4][8] = s_pitch * t341 + c_pitch * t345;
+    h[4][9] = s_pitch * t356 + c_pitch * t359;
+    h[4][10] = s_pitch * t369 + c_pitch * t373;
+    h[4][11] = s_pitch * t380 + c_pitch * t384;
+    h[5][5] = t305;
+    h[5][6] = t319;
+    h[5][7] = t333;
+    h[5][8] = t344;
+    h[5][9] = t358;
+    h[5][10] = t372;
+    h[5][11] = t383;
+    h[6][6] = t316;
+    h[7][7] = t331;
+    h[7][8] = t342 + 17.5;
     h[8][8] = 17.5;
-    h[9][9] = t409;
-    h[10][10] = t424;
-    h[10][11] = t435 + 17.5;
+    h[9][9] = t355;
+    h[10][10] = t370;
+    h[10][11] = t381 + 17.5;
     h[11][11] = 17.5;
     h[1][0] = h[0][1];
     h[2][0] = h[0][2];
@@ -2239,82 +1962,48 @@ pub fn dynamics_terms(
     h[11][5] = h[5][11];
     h[8][7] = h[7][8];
     h[11][10] = h[10][11];
-    c[0] = (c_yaw * t523 - yaw_dot * s_yaw * t92)
-        - (yaw_dot * c_yaw * t91 + s_yaw * t527);
-    c[1] = (c_yaw * t527 - yaw_dot * s_yaw * t91)
-        + (yaw_dot * c_yaw * t92 + s_yaw * t523);
-    c[2] = (-t442 - t441 - t440 - t439)
-        + ((c_roll * t526 - roll_dot * s_roll * t89)
-            + (roll_dot * c_roll * t90 + s_roll * t525));
-    c[3] = -(c_yaw * (y_dot * t92 - x_dot * t91) - s_yaw * (y_dot * t91 + x_dot * t92))
-        + ((c_roll * c_pitch * t534 - roll_dot * s_roll * c_pitch * t87
-            - c_roll * pitch_dot * s_pitch * t87)
-            + (roll_dot * c_roll * p_pitch + s_roll * t545)
-            - (c_roll * pitch_dot * c_pitch * t88 + c_roll * s_pitch * t546
-                - roll_dot * s_roll * s_pitch * t88));
-    c[4] = -(c_roll * (z_dot * t90 + yaw_dot * p_pitch - t1 * t89)
-        - s_roll
-            * (yaw_dot * c_pitch * t87 + z_dot * t89 + t1 * t90
-                - yaw_dot * s_pitch * t88))
-        + (-0.1 * s_roll * c_pitch * t443 - s_roll * s_pitch * t444
-            + 0.5 * c_roll * (-t442 + t441 - t440 + t439))
-        + ((pitch_dot * c_pitch * t87 + s_pitch * t534)
-            + (c_pitch * t546 - pitch_dot * s_pitch * t88));
-    c[5] = -(c_pitch * (t0 * t85 + roll_dot * t87 - t2 * t86 - yaw_dot * c_roll * t88)
-        - s_pitch * (t2 * t85 + t0 * t86 + yaw_dot * c_roll * t87 + roll_dot * t88))
-        + (c_roll * c_pitch * t444 - 0.1 * c_roll * s_pitch * t443) + t545;
-    c[6] = -(c_a1_q1 * (t15 * t79 + w_platform_y * t81 - t14 * t78 - w_platform_x * t80)
-        - s_a1_q1 * (t15 * t78 + t14 * t79 + w_platform_y * t80 + w_platform_x * t81))
-        + t533;
-    c[7] = -(c_a1_q2
-        * (t20 * t73 + w_a1_q1_x * t77 - v_a1_q1_z * t74 - w_a1_q1_z * s_a1_q3 * t72)
-        - s_a1_q2
-            * (v_a1_q1_z * t73 + t20 * t74 + w_a1_q1_z * t77
-                + w_a1_q1_x * s_a1_q3 * t72)) + t542;
-    c[8] = -(c_a1_q3
-        * (w_a1_q2_x * t72 + 50.0 * v_a1_q2_x * t46 - 50.0 * t25 * v_a1_q3_x)
-        - s_a1_q3 * (w_a1_q2_z * t72 + 50.0 * t25 * t46 + 50.0 * v_a1_q2_x * v_a1_q3_x))
-        + t541;
-    c[9] = -(c_a2_q1 * (t15 * t66 + w_platform_y * t68 - t28 * t65 - w_platform_x * t67)
-        - s_a2_q1 * (t15 * t65 + t28 * t66 + w_platform_y * t67 + w_platform_x * t68))
-        + t530;
-    c[10] = -(c_a2_q2
-        * (t33 * t60 + w_a2_q1_x * t64 - v_a2_q1_z * t61 - w_a2_q1_z * s_a2_q3 * t59)
-        - s_a2_q2
-            * (v_a2_q1_z * t60 + t33 * t61 + w_a2_q1_z * t64
-                + w_a2_q1_x * s_a2_q3 * t59)) + t537;
-    c[11] = -(c_a2_q3
-        * (w_a2_q2_x * t59 + 50.0 * v_a2_q2_x * t52 - 50.0 * t38 * v_a2_q3_x)
-        - s_a2_q3 * (w_a2_q2_z * t59 + 50.0 * t38 * t52 + 50.0 * v_a2_q2_x * v_a2_q3_x))
-        + t536;
+    c[0] = c_yaw * t494 - s_yaw * t496;
+    c[1] = s_yaw * t494 + c_yaw * t496;
+    c[2] = (-t388 - t387 - t386 - t385) + (s_roll * t489 + c_roll * t495);
+    c[3] = s_roll * t492 + c_roll * (c_pitch * t493 - s_pitch * t491);
+    c[4] = (-0.1 * s_roll * c_pitch * t389 - s_roll * s_pitch * t390
+        + 0.5 * c_roll * (-t388 + t387 - t386 + t385))
+        + (c_pitch * t491 + s_pitch * t493);
+    c[5] = (c_roll * c_pitch * t390 - 0.1 * c_roll * s_pitch * t389) + t492;
+    c[6] = t480;
+    c[7] = t477;
+    c[8] = t444;
+    c[9] = t465;
+    c[10] = t462;
+    c[11] = t456;
     *g = [0.0; DOF];
-    g[2] = -t550 - t549 - t548 - t547 + 32961.6;
+    g[2] = -t500 - t499 - t498 - t497 + 32961.6;
     g[4] = c_roll
-        * (0.5 * (-t550 + t549 - t548 + t547) - 9.81 * s_a2_q1 * t552
-            - 9.81 * s_a1_q1 * t554)
+        * (0.5 * (-t500 + t499 - t498 + t497) - 9.81 * s_a2_q1 * t502
+            - 9.81 * s_a1_q1 * t504)
         - s_roll
-            * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t556
-                - 245.25 * c_pitch * c_a2_q2 * s_a2_q3 + 9.81 * c_pitch * s_a2_q2 * t551
-                + 9.81 * s_pitch * c_a2_q1 * t552 - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                + 9.81 * c_pitch * s_a1_q2 * t553 + 9.81 * s_pitch * c_a1_q1 * t554
-                + 0.1 * c_pitch * t555);
+            * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t506
+                - 245.25 * c_pitch * c_a2_q2 * s_a2_q3 + 9.81 * c_pitch * s_a2_q2 * t501
+                + 9.81 * s_pitch * c_a2_q1 * t502 - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
+                + 9.81 * c_pitch * s_a1_q2 * t503 + 9.81 * s_pitch * c_a1_q1 * t504
+                + 0.1 * c_pitch * t505);
     g[5] = c_pitch
-        * (-1765.8000000000002 * c_roll + c_roll * t556 + 9.81 * c_roll * c_a2_q1 * t552
-            + 9.81 * c_roll * c_a1_q1 * t554)
+        * (-1765.8000000000002 * c_roll + c_roll * t506 + 9.81 * c_roll * c_a2_q1 * t502
+            + 9.81 * c_roll * c_a1_q1 * t504)
         - s_pitch
             * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                + 9.81 * c_roll * s_a2_q2 * t551 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                + 9.81 * c_roll * s_a1_q2 * t553 + 0.1 * c_roll * t555);
-    g[6] = -9.81 * s_roll * c_a1_q1 * t554 - 9.81 * s_a1_q1 * c_roll * s_pitch * t554;
-    g[7] = c_a1_q2 * (25.0 * t17 * s_a1_q3 + 9.81 * c_roll * c_pitch * t553)
-        - s_a1_q2 * (t17 * t553 - 245.25 * c_roll * c_pitch * s_a1_q3);
-    g[8] = 25.0 * (t17 * c_a1_q2 + 9.81 * t21) * s_a1_q3
-        + 25.0 * (t17 * s_a1_q2 - 9.81 * t22) * c_a1_q3;
-    g[9] = -9.81 * s_roll * c_a2_q1 * t552 - 9.81 * s_a2_q1 * c_roll * s_pitch * t552;
-    g[10] = c_a2_q2 * (25.0 * t30 * s_a2_q3 + 9.81 * c_roll * c_pitch * t551)
-        - s_a2_q2 * (t30 * t551 - 245.25 * c_roll * c_pitch * s_a2_q3);
-    g[11] = 25.0 * (t30 * c_a2_q2 + 9.81 * t34) * s_a2_q3
-        + 25.0 * (t30 * s_a2_q2 - 9.81 * t35) * c_a2_q3;
+                + 9.81 * c_roll * s_a2_q2 * t501 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
+                + 9.81 * c_roll * s_a1_q2 * t503 + 0.1 * c_roll * t505);
+    g[6] = -9.81 * s_roll * c_a1_q1 * t504 - 9.81 * s_a1_q1 * c_roll * s_pitch * t504;
+    g[7] = c_a1_q2 * (25.0 * t15 * s_a1_q3 + 9.81 * c_roll * c_pitch * t503)
+        - s_a1_q2 * (t15 * t503 - 245.25 * c_roll * c_pitch * s_a1_q3);
+    g[8] = 25.0 * (t15 * c_a1_q2 + 9.81 * t18) * s_a1_q3
+        + 25.0 * (t15 * s_a1_q2 - 9.81 * t19) * c_a1_q3;
+    g[9] = -9.81 * s_roll * c_a2_q1 * t502 - 9.81 * s_a2_q1 * c_roll * s_pitch * t502;
+    g[10] = c_a2_q2 * (25.0 * t27 * s_a2_q3 + 9.81 * c_roll * c_pitch * t501)
+        - s_a2_q2 * (t27 * t501 - 245.25 * c_roll * c_pitch * s_a2_q3);
+    g[11] = 25.0 * (t27 * c_a2_q2 + 9.81 * t30) * s_a2_q3
+        + 25.0 * (t27 * s_a2_q2 - 9.81 * t31) * c_a2_q3;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -2338,8 +2027,6 @@ pub fn inverse_dynamics(
     let a2_q1 = q[9];
     let a2_q2 = q[10];
     let a2_q3 = q[11];
-    let x_dot = qd[0];
-    let y_dot = qd[1];
     let z_dot = qd[2];
     let yaw_dot = qd[3];
     let roll_dot = qd[4];
@@ -2372,899 +2059,745 @@ pub fn inverse_dynamics(
     let a2_q3_ddot = qdd[11];
     let c_yaw = cos(yaw);
     let s_yaw = sin(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t3 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t4 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t5 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t6 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
-    let t7 = c_roll * s_pitch;
+    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let t4 = c_roll * s_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
-    let t8 = 0.5 * s_roll;
-    let t9 = 0.1 * c_roll * c_pitch;
-    let t10 = 0.1 * w_platform_y;
-    let t11 = 0.25 * w_platform_z;
-    let t12 = 0.25 * w_platform_x;
-    let t13 = 0.5 * w_platform_y;
-    let t14 = v_platform_x + (-t11 + t10);
-    let t15 = v_platform_y + (-0.1 * w_platform_x + 0.5 * w_platform_z);
-    let v_a1_q1_z = v_platform_z + (t12 - t13);
+    let t5 = 0.5 * s_roll;
+    let t6 = 0.1 * c_roll * c_pitch;
+    let t7 = 0.1 * w_platform_y;
+    let t8 = 0.25 * w_platform_z;
+    let t9 = -t8 + t7;
+    let t10 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+    let t11 = 0.25 * w_platform_x;
+    let t12 = 0.5 * w_platform_y;
+    let t13 = t11 - t12;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let v_a1_q1_x = t14 * c_a1_q1 + t15 * s_a1_q1;
-    let v_a1_q1_y = t15 * c_a1_q1 - t14 * s_a1_q1;
-    let t16 = c_roll * s_pitch * c_a1_q1;
-    let t17 = 9.81 * t16 - 9.81 * s_roll * s_a1_q1;
-    let t18 = -t16 + s_roll * s_a1_q1;
-    let t19 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t14 = c_roll * s_pitch * c_a1_q1;
+    let t15 = 9.81 * t14 - 9.81 * s_roll * s_a1_q1;
+    let t16 = -t14 + s_roll * s_a1_q1;
+    let t17 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t20 = w_a1_q1_y + v_a1_q1_x;
-    let v_a1_q2_y = -w_a1_q1_x + v_a1_q1_y;
-    let v_a1_q2_x = c_a1_q2 * t20 - v_a1_q1_z * s_a1_q2;
-    let v_a1_q2_z = s_a1_q2 * t20 + v_a1_q1_z * c_a1_q2;
-    let t21 = c_roll * c_pitch * s_a1_q2;
-    let t22 = c_roll * c_pitch * c_a1_q2;
-    let t23 = -t21 + t18 * c_a1_q2;
-    let t24 = t22 + t18 * s_a1_q2;
+    let t18 = c_roll * c_pitch * s_a1_q2;
+    let t19 = c_roll * c_pitch * c_a1_q2;
+    let t20 = -t18 + t16 * c_a1_q2;
+    let t21 = t19 + t16 * s_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
+    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t25 = -w_a1_q2_y + v_a1_q2_z;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t25;
-    let t26 = t23 * c_a1_q3 - t24 * s_a1_q3;
-    let t27 = t23 * s_a1_q3 + t24 * c_a1_q3;
-    let t28 = v_platform_x + (t11 + t10);
-    let v_a2_q1_z = v_platform_z + (-t12 - t13);
+    let t22 = t20 * c_a1_q3 - t21 * s_a1_q3;
+    let t23 = t20 * s_a1_q3 + t21 * c_a1_q3;
+    let t24 = t8 + t7;
+    let t25 = -t11 - t12;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let v_a2_q1_x = t28 * c_a2_q1 + t15 * s_a2_q1;
-    let v_a2_q1_y = t15 * c_a2_q1 - t28 * s_a2_q1;
-    let t29 = c_roll * s_pitch * c_a2_q1;
-    let t30 = 9.81 * t29 - 9.81 * s_roll * s_a2_q1;
-    let t31 = -t29 + s_roll * s_a2_q1;
-    let t32 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t26 = c_roll * s_pitch * c_a2_q1;
+    let t27 = 9.81 * t26 - 9.81 * s_roll * s_a2_q1;
+    let t28 = -t26 + s_roll * s_a2_q1;
+    let t29 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t33 = w_a2_q1_y + v_a2_q1_x;
-    let v_a2_q2_y = -w_a2_q1_x + v_a2_q1_y;
-    let v_a2_q2_x = c_a2_q2 * t33 - v_a2_q1_z * s_a2_q2;
-    let v_a2_q2_z = s_a2_q2 * t33 + v_a2_q1_z * c_a2_q2;
-    let t34 = c_roll * c_pitch * s_a2_q2;
-    let t35 = c_roll * c_pitch * c_a2_q2;
-    let t36 = -t34 + t31 * c_a2_q2;
-    let t37 = t35 + t31 * s_a2_q2;
+    let t30 = c_roll * c_pitch * s_a2_q2;
+    let t31 = c_roll * c_pitch * c_a2_q2;
+    let t32 = -t30 + t28 * c_a2_q2;
+    let t33 = t31 + t28 * s_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
+    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t38 = -w_a2_q2_y + v_a2_q2_z;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t38;
-    let t39 = t36 * c_a2_q3 - t37 * s_a2_q3;
-    let t40 = t36 * s_a2_q3 + t37 * c_a2_q3;
-    let t41 = 0.5 * w_a1_q1_y + v_a1_q1_x;
-    let t42 = -0.5 * w_a1_q1_x + v_a1_q1_y;
-    let t43 = 0.5 * w_a1_q2_z + v_a1_q2_y;
-    let t44 = -0.5 * w_a1_q2_y + v_a1_q2_z;
-    let t45 = 0.5 * w_a1_q3_z + (w_a1_q2_z + v_a1_q2_y);
-    let t46 = -0.5 * w_a1_q3_y + (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t25);
-    let t47 = 0.5 * w_a2_q1_y + v_a2_q1_x;
-    let t48 = -0.5 * w_a2_q1_x + v_a2_q1_y;
-    let t49 = 0.5 * w_a2_q2_z + v_a2_q2_y;
-    let t50 = -0.5 * w_a2_q2_y + v_a2_q2_z;
-    let t51 = 0.5 * w_a2_q3_z + (w_a2_q2_z + v_a2_q2_y);
-    let t52 = -0.5 * w_a2_q3_y + (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t38);
-    let t53 = 0.5 * roll_dot * c_roll;
-    let t54 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
-    let t55 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
-    let t56 = 50.0 * t51;
-    let t57 = 50.0 * t45;
-    let t58 = 50.0 * c_a2_q3 * t52 - 50.0 * s_a2_q3 * v_a2_q3_x;
-    let t59 = 5.0 * w_a2_q3_z + 25.0 * t51;
-    let t60 = 50.0 * t50 + t58;
-    let t61 = 50.0 * v_a2_q2_x + 50.0 * s_a2_q3 * t52 + 50.0 * c_a2_q3 * v_a2_q3_x;
-    let t62 = 50.0 * t49 + t56;
-    let t63 = s_a2_q2 * t60 + c_a2_q2 * t61;
-    let t64 = 5.0 * w_a2_q2_z + 25.0 * t49 + t56 + c_a2_q3 * t59;
-    let t65 = 80.0 * t48 + t62;
-    let t66 = 80.0 * t47 + t63;
-    let t67 = 8.0 * w_a2_q1_y + 40.0 * t47 + t63
-        + (5.0 * w_a2_q2_y - 25.0 * t50 - t58 + (5.0 * w_a2_q3_y - 25.0 * t52));
-    let t68 = 8.0 * w_a2_q1_x - 40.0 * t48 - t62 + s_a2_q2 * t64
-        + c_a2_q2 * s_a2_q3 * t59;
-    let t69 = 80.0 * v_a2_q1_z + c_a2_q2 * t60 - s_a2_q2 * t61;
-    let t70 = c_a2_q1 * t66 - s_a2_q1 * t65;
-    let t71 = 50.0 * c_a1_q3 * t46 - 50.0 * s_a1_q3 * v_a1_q3_x;
-    let t72 = 5.0 * w_a1_q3_z + 25.0 * t45;
-    let t73 = 50.0 * t44 + t71;
-    let t74 = 50.0 * v_a1_q2_x + 50.0 * s_a1_q3 * t46 + 50.0 * c_a1_q3 * v_a1_q3_x;
-    let t75 = 50.0 * t43 + t57;
-    let t76 = s_a1_q2 * t73 + c_a1_q2 * t74;
-    let t77 = 5.0 * w_a1_q2_z + 25.0 * t43 + t57 + c_a1_q3 * t72;
-    let t78 = 80.0 * t42 + t75;
-    let t79 = 80.0 * t41 + t76;
-    let t80 = 8.0 * w_a1_q1_y + 40.0 * t41 + t76
-        + (5.0 * w_a1_q2_y - 25.0 * t44 - t71 + (5.0 * w_a1_q3_y - 25.0 * t46));
-    let t81 = 8.0 * w_a1_q1_x - 40.0 * t42 - t75 + s_a1_q2 * t77
-        + c_a1_q2 * s_a1_q3 * t72;
-    let t82 = 80.0 * v_a1_q1_z + c_a1_q2 * t73 - s_a1_q2 * t74;
-    let t83 = c_a2_q1 * t65 + s_a2_q1 * t66 + c_a1_q1 * t78 + s_a1_q1 * t79;
-    let t84 = c_a1_q1 * t79 - s_a1_q1 * t78;
-    let t85 = 3000.0 * v_platform_z + t69 + t82;
-    let t86 = 3000.0 * v_platform_x + t70 + t84;
-    let p_pitch = 1050.0 * w_platform_y + c_a2_q1 * t67 + s_a2_q1 * t68 + c_a1_q1 * t80
-        + s_a1_q1 * t81 + 0.5 * (-t69 - t82) + 0.1 * (t70 + t84);
-    let t87 = 1300.0 * w_platform_z + (c_a2_q2 * t64 - s_a2_q2 * s_a2_q3 * t59)
-        + (c_a1_q2 * t77 - s_a1_q2 * s_a1_q3 * t72) + 0.5 * t83 + 0.25 * (t70 - t84);
-    let t88 = 270.0 * w_platform_x + c_a2_q1 * t68 + c_a1_q1 * t81 - 0.1 * t83
-        + 0.25 * (-t69 + t82) - s_a2_q1 * t67 - s_a1_q1 * t80;
-    let t89 = c_pitch * t85 - s_pitch * t86;
-    let t90 = 3000.0 * v_platform_y + t83;
-    let t91 = c_roll * t90 - s_roll * t89;
-    let t92 = s_pitch * t85 + c_pitch * t86;
-    let t93 = 80.0 * t4;
-    let t94 = t3 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t95 = s_a2_q2 * t94 + t4 * c_a2_q2;
-    let t96 = c_a2_q2 * t94 - t4 * s_a2_q2;
-    let t97 = s_a2_q3 * t96 + c_a2_q3 * t95;
-    let t98 = c_a2_q3 * t96 - s_a2_q3 * t95;
-    let t99 = 50.0 * t95 + (50.0 * c_a2_q3 * t97 - 50.0 * s_a2_q3 * t98);
-    let t100 = 50.0 * t96 + 50.0 * s_a2_q3 * t97 + 50.0 * c_a2_q3 * t98;
-    let t101 = t3 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t102 = s_a1_q2 * t101 + t4 * c_a1_q2;
-    let t103 = c_a1_q2 * t101 - t4 * s_a1_q2;
-    let t104 = s_a1_q3 * t103 + c_a1_q3 * t102;
-    let t105 = c_a1_q3 * t103 - s_a1_q3 * t102;
-    let t106 = 50.0 * t102 + (50.0 * c_a1_q3 * t104 - 50.0 * s_a1_q3 * t105);
-    let t107 = 50.0 * t103 + 50.0 * s_a1_q3 * t104 + 50.0 * c_a1_q3 * t105;
-    let t108 = 3000.0 * t4 + (t93 + c_a2_q2 * t99 - s_a2_q2 * t100)
-        + (t93 + c_a1_q2 * t106 - s_a1_q2 * t107);
-    let t109 = 80.0 * t94 + (s_a2_q2 * t99 + c_a2_q2 * t100);
-    let t110 = -s_yaw * c_roll * c_a2_q1 - t3 * s_a2_q1;
-    let t111 = 80.0 * t101 + (s_a1_q2 * t106 + c_a1_q2 * t107);
-    let t112 = -s_yaw * c_roll * c_a1_q1 - t3 * s_a1_q1;
-    let t113 = 3000.0 * t3 + (c_a2_q1 * t109 - 180.0 * s_a2_q1 * t110)
-        + (c_a1_q1 * t111 - 180.0 * s_a1_q1 * t112);
-    let t114 = 80.0 * t6;
-    let t115 = t5 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t116 = s_a2_q2 * t115 + t6 * c_a2_q2;
-    let t117 = c_a2_q2 * t115 - t6 * s_a2_q2;
-    let t118 = s_a2_q3 * t117 + c_a2_q3 * t116;
-    let t119 = c_a2_q3 * t117 - s_a2_q3 * t116;
-    let t120 = 50.0 * t116 + (50.0 * c_a2_q3 * t118 - 50.0 * s_a2_q3 * t119);
-    let t121 = 50.0 * t117 + 50.0 * s_a2_q3 * t118 + 50.0 * c_a2_q3 * t119;
-    let t122 = t5 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t123 = s_a1_q2 * t122 + t6 * c_a1_q2;
-    let t124 = c_a1_q2 * t122 - t6 * s_a1_q2;
-    let t125 = s_a1_q3 * t124 + c_a1_q3 * t123;
-    let t126 = c_a1_q3 * t124 - s_a1_q3 * t123;
-    let t127 = 50.0 * t123 + (50.0 * c_a1_q3 * t125 - 50.0 * s_a1_q3 * t126);
-    let t128 = 50.0 * t124 + 50.0 * s_a1_q3 * t125 + 50.0 * c_a1_q3 * t126;
-    let t129 = 3000.0 * t6 + (t114 + c_a2_q2 * t120 - s_a2_q2 * t121)
-        + (t114 + c_a1_q2 * t127 - s_a1_q2 * t128);
-    let t130 = 80.0 * t115 + (s_a2_q2 * t120 + c_a2_q2 * t121);
-    let t131 = c_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
-    let t132 = 80.0 * t122 + (s_a1_q2 * t127 + c_a1_q2 * t128);
-    let t133 = c_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
-    let t134 = 3000.0 * t5 + (c_a2_q1 * t130 - 180.0 * s_a2_q1 * t131)
-        + (c_a1_q1 * t132 - 180.0 * s_a1_q1 * t133);
-    let t135 = s_pitch * t129 + c_pitch * t134;
-    let t136 = c_roll
+    let t34 = t32 * c_a2_q3 - t33 * s_a2_q3;
+    let t35 = t32 * s_a2_q3 + t33 * c_a2_q3;
+    let t36 = 0.5 * roll_dot * c_roll;
+    let t37 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t38 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t39 = 80.0 * t1;
+    let t40 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t41 = s_a2_q2 * t40 + t1 * c_a2_q2;
+    let t42 = c_a2_q2 * t40 - t1 * s_a2_q2;
+    let t43 = s_a2_q3 * t42 + c_a2_q3 * t41;
+    let t44 = c_a2_q3 * t42 - s_a2_q3 * t41;
+    let t45 = 50.0 * t41 + (50.0 * c_a2_q3 * t43 - 50.0 * s_a2_q3 * t44);
+    let t46 = 50.0 * t42 + 50.0 * s_a2_q3 * t43 + 50.0 * c_a2_q3 * t44;
+    let t47 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t48 = s_a1_q2 * t47 + t1 * c_a1_q2;
+    let t49 = c_a1_q2 * t47 - t1 * s_a1_q2;
+    let t50 = s_a1_q3 * t49 + c_a1_q3 * t48;
+    let t51 = c_a1_q3 * t49 - s_a1_q3 * t48;
+    let t52 = 50.0 * t48 + (50.0 * c_a1_q3 * t50 - 50.0 * s_a1_q3 * t51);
+    let t53 = 50.0 * t49 + 50.0 * s_a1_q3 * t50 + 50.0 * c_a1_q3 * t51;
+    let t54 = 3000.0 * t1 + (t39 + c_a2_q2 * t45 - s_a2_q2 * t46)
+        + (t39 + c_a1_q2 * t52 - s_a1_q2 * t53);
+    let t55 = 80.0 * t40 + (s_a2_q2 * t45 + c_a2_q2 * t46);
+    let t56 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
+    let t57 = 80.0 * t47 + (s_a1_q2 * t52 + c_a1_q2 * t53);
+    let t58 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
+    let t59 = 3000.0 * t0 + (c_a2_q1 * t55 - 180.0 * s_a2_q1 * t56)
+        + (c_a1_q1 * t57 - 180.0 * s_a1_q1 * t58);
+    let t60 = 80.0 * t3;
+    let t61 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t62 = s_a2_q2 * t61 + t3 * c_a2_q2;
+    let t63 = c_a2_q2 * t61 - t3 * s_a2_q2;
+    let t64 = s_a2_q3 * t63 + c_a2_q3 * t62;
+    let t65 = c_a2_q3 * t63 - s_a2_q3 * t62;
+    let t66 = 50.0 * t62 + (50.0 * c_a2_q3 * t64 - 50.0 * s_a2_q3 * t65);
+    let t67 = 50.0 * t63 + 50.0 * s_a2_q3 * t64 + 50.0 * c_a2_q3 * t65;
+    let t68 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t69 = s_a1_q2 * t68 + t3 * c_a1_q2;
+    let t70 = c_a1_q2 * t68 - t3 * s_a1_q2;
+    let t71 = s_a1_q3 * t70 + c_a1_q3 * t69;
+    let t72 = c_a1_q3 * t70 - s_a1_q3 * t69;
+    let t73 = 50.0 * t69 + (50.0 * c_a1_q3 * t71 - 50.0 * s_a1_q3 * t72);
+    let t74 = 50.0 * t70 + 50.0 * s_a1_q3 * t71 + 50.0 * c_a1_q3 * t72;
+    let t75 = 3000.0 * t3 + (t60 + c_a2_q2 * t66 - s_a2_q2 * t67)
+        + (t60 + c_a1_q2 * t73 - s_a1_q2 * t74);
+    let t76 = 80.0 * t61 + (s_a2_q2 * t66 + c_a2_q2 * t67);
+    let t77 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
+    let t78 = 80.0 * t68 + (s_a1_q2 * t73 + c_a1_q2 * t74);
+    let t79 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
+    let t80 = 3000.0 * t2 + (c_a2_q1 * t76 - 180.0 * s_a2_q1 * t77)
+        + (c_a1_q1 * t78 - 180.0 * s_a1_q1 * t79);
+    let t81 = s_pitch * t75 + c_pitch * t80;
+    let t82 = c_roll
         * (3000.0 * c_yaw * c_roll
-            + (180.0 * c_a2_q1 * t131 + s_a2_q1 * t130 + 180.0 * c_a1_q1 * t133
-                + s_a1_q1 * t132)) - s_roll * (c_pitch * t129 - s_pitch * t134);
-    let t137 = c_yaw * t135 - s_yaw * t136;
-    let t138 = 80.0 * c_roll * c_pitch;
-    let t139 = 50.0 * t37 + (50.0 * c_a2_q3 * t40 - 50.0 * s_a2_q3 * t39);
-    let t140 = 50.0 * t36 + 50.0 * s_a2_q3 * t40 + 50.0 * c_a2_q3 * t39;
-    let t141 = 50.0 * t24 + (50.0 * c_a1_q3 * t27 - 50.0 * s_a1_q3 * t26);
-    let t142 = 50.0 * t23 + 50.0 * s_a1_q3 * t27 + 50.0 * c_a1_q3 * t26;
-    let t143 = 3000.0 * c_roll * c_pitch + (t138 + c_a2_q2 * t139 - s_a2_q2 * t140)
-        + (t138 + c_a1_q2 * t141 - s_a1_q2 * t142);
-    let t144 = 80.0 * t31 + (s_a2_q2 * t139 + c_a2_q2 * t140);
-    let t145 = 80.0 * t18 + (s_a1_q2 * t141 + c_a1_q2 * t142);
-    let t146 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t144 - 180.0 * s_a2_q1 * t32)
-        + (c_a1_q1 * t145 - 180.0 * s_a1_q1 * t19);
-    let t147 = s_pitch * t143 + c_pitch * t146;
-    let t148 = 3000.0 * s_roll
-        + (180.0 * c_a2_q1 * t32 + s_a2_q1 * t144 + 180.0 * c_a1_q1 * t19
-            + s_a1_q1 * t145);
-    let t149 = c_pitch * t143 - s_pitch * t146;
-    let t150 = c_roll * t148 - s_roll * t149;
-    let t151 = c_yaw * t147 - s_yaw * t150;
-    let t152 = c_yaw * t150 + s_yaw * t147;
-    let t153 = 0.25 * c_roll * s_pitch;
-    let t154 = -t8 + t153;
-    let t155 = 0.5 * t32;
-    let t156 = 0.25 * c_roll * c_pitch;
-    let t157 = 0.1 * s_roll;
-    let t158 = t157 + t156;
-    let t159 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
-    let t160 = c_a2_q1 * t158 + s_a2_q1 * t159;
-    let t161 = t32 + t160;
-    let t162 = s_a2_q2 * t161 + c_a2_q2 * t154;
-    let t163 = -t155 + t162;
-    let t164 = c_a2_q2 * t161 - s_a2_q2 * t154;
-    let t165 = -t32 + t162;
-    let t166 = -t155 + (s_a2_q3 * t164 + c_a2_q3 * t165);
-    let t167 = c_a2_q3 * t164 - s_a2_q3 * t165;
-    let t168 = 50.0 * c_a2_q3 * t166 - 50.0 * s_a2_q3 * t167;
-    let t169 = 50.0 * t163 + t168;
-    let t170 = 50.0 * t164 + 50.0 * s_a2_q3 * t166 + 50.0 * c_a2_q3 * t167;
-    let t171 = 80.0 * t154 + c_a2_q2 * t169 - s_a2_q2 * t170;
-    let t172 = -t8 - t153;
-    let t173 = 0.5 * t19;
-    let t174 = t157 - t156;
-    let t175 = c_a1_q1 * t174 + s_a1_q1 * t159;
-    let t176 = t19 + t175;
-    let t177 = s_a1_q2 * t176 + c_a1_q2 * t172;
-    let t178 = -t173 + t177;
-    let t179 = c_a1_q2 * t176 - s_a1_q2 * t172;
-    let t180 = -t19 + t177;
-    let t181 = -t173 + (s_a1_q3 * t179 + c_a1_q3 * t180);
-    let t182 = c_a1_q3 * t179 - s_a1_q3 * t180;
-    let t183 = 50.0 * c_a1_q3 * t181 - 50.0 * s_a1_q3 * t182;
-    let t184 = 50.0 * t178 + t183;
-    let t185 = 50.0 * t179 + 50.0 * s_a1_q3 * t181 + 50.0 * c_a1_q3 * t182;
-    let t186 = 80.0 * t172 + c_a1_q2 * t184 - s_a1_q2 * t185;
-    let t187 = t171 + t186;
-    let t188 = t155 + t160;
-    let t189 = s_a2_q2 * t169 + c_a2_q2 * t170;
-    let t190 = 80.0 * t188 + t189;
-    let t191 = c_a2_q1 * t159 - s_a2_q1 * t158;
-    let t192 = -0.5 * t31 + t191;
-    let t193 = -t31 + t191;
-    let t194 = 0.5 * t37 + t193;
-    let t195 = 0.5 * t40 + (t37 + t193);
-    let t196 = 50.0 * t195;
-    let t197 = 50.0 * t194 + t196;
-    let t198 = 80.0 * t192 + t197;
-    let t199 = c_a2_q1 * t190 - s_a2_q1 * t198;
-    let t200 = t173 + t175;
-    let t201 = s_a1_q2 * t184 + c_a1_q2 * t185;
-    let t202 = 80.0 * t200 + t201;
-    let t203 = c_a1_q1 * t159 - s_a1_q1 * t174;
-    let t204 = -0.5 * t18 + t203;
-    let t205 = -t18 + t203;
-    let t206 = 0.5 * t24 + t205;
-    let t207 = 0.5 * t27 + (t24 + t205);
-    let t208 = 50.0 * t207;
-    let t209 = 50.0 * t206 + t208;
-    let t210 = 80.0 * t204 + t209;
-    let t211 = c_a1_q1 * t202 - s_a1_q1 * t210;
-    let t212 = t199 + t211;
-    let t213 = s_pitch * t187 + c_pitch * t212;
-    let t214 = c_a2_q1 * t198 + s_a2_q1 * t190 + c_a1_q1 * t210 + s_a1_q1 * t202;
-    let t215 = c_pitch * t187 - s_pitch * t212;
-    let t216 = c_roll * t214 - s_roll * t215;
-    let t217 = c_yaw * t213 - s_yaw * t216;
-    let t218 = c_yaw * t216 + s_yaw * t213;
-    let t219 = c_roll * t215 + s_roll * t214;
-    let t220 = 5.0 * t40 + 25.0 * t195;
-    let t221 = 5.0 * t37 + 25.0 * t194 + t196 + c_a2_q3 * t220;
-    let t222 = 5.0 * t27 + 25.0 * t207;
-    let t223 = 5.0 * t24 + 25.0 * t206 + t208 + c_a1_q3 * t222;
-    let t224 = 5.0 * t32;
-    let t225 = 8.0 * t32 + 40.0 * t188 + t189
-        + (t224 - 25.0 * t163 - t168 + (t224 - 25.0 * t166));
-    let t226 = 8.0 * t31 - 40.0 * t192 - t197 + s_a2_q2 * t221
-        + c_a2_q2 * s_a2_q3 * t220;
-    let t227 = 5.0 * t19;
-    let t228 = 8.0 * t19 + 40.0 * t200 + t201
-        + (t227 - 25.0 * t178 - t183 + (t227 - 25.0 * t181));
-    let t229 = 8.0 * t18 - 40.0 * t204 - t209 + s_a1_q2 * t223
-        + c_a1_q2 * s_a1_q3 * t222;
-    let t230 = c_pitch * s_a2_q1;
-    let t231 = -0.1 * c_pitch + 0.5 * s_pitch;
-    let t232 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t231;
-    let t233 = -t230 + t232;
-    let t234 = s_a2_q2 * t233 - 0.25 * c_pitch * c_a2_q2;
-    let t235 = 0.5 * c_pitch * s_a2_q1;
-    let t236 = t235 + t234;
-    let t237 = c_a2_q2 * t233 + 0.25 * c_pitch * s_a2_q2;
-    let t238 = t230 + t234;
-    let t239 = t235 + (s_a2_q3 * t237 + c_a2_q3 * t238);
-    let t240 = c_a2_q3 * t237 - s_a2_q3 * t238;
-    let t241 = 50.0 * c_a2_q3 * t239 - 50.0 * s_a2_q3 * t240;
-    let t242 = 50.0 * t236 + t241;
-    let t243 = 50.0 * t237 + 50.0 * s_a2_q3 * t239 + 50.0 * c_a2_q3 * t240;
-    let t244 = 20.0 * c_pitch;
-    let t245 = -t244 + c_a2_q2 * t242 - s_a2_q2 * t243;
-    let t246 = c_pitch * s_a1_q1;
-    let t247 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t231;
-    let t248 = -t246 + t247;
-    let t249 = s_a1_q2 * t248 + 0.25 * c_pitch * c_a1_q2;
-    let t250 = 0.5 * c_pitch * s_a1_q1;
-    let t251 = t250 + t249;
-    let t252 = c_a1_q2 * t248 - 0.25 * c_pitch * s_a1_q2;
-    let t253 = t246 + t249;
-    let t254 = t250 + (s_a1_q3 * t252 + c_a1_q3 * t253);
-    let t255 = c_a1_q3 * t252 - s_a1_q3 * t253;
-    let t256 = 50.0 * c_a1_q3 * t254 - 50.0 * s_a1_q3 * t255;
-    let t257 = 50.0 * t251 + t256;
-    let t258 = 50.0 * t252 + 50.0 * s_a1_q3 * t254 + 50.0 * c_a1_q3 * t255;
-    let t259 = t244 + c_a1_q2 * t257 - s_a1_q2 * t258;
-    let t260 = t245 + t259;
-    let t261 = -t235 + t232;
-    let t262 = s_a2_q2 * t242 + c_a2_q2 * t243;
-    let t263 = 80.0 * t261 + t262;
-    let t264 = c_a2_q1 * t231 - 0.25 * s_pitch * s_a2_q1;
-    let t265 = -0.5 * c_pitch * c_a2_q1 + t264;
-    let t266 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t267 = -c_pitch * c_a2_q1 + t264;
-    let t268 = 0.5 * t266 + t267;
-    let t269 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t266;
-    let t270 = 0.5 * t269 + (t266 + t267);
-    let t271 = 50.0 * t270;
-    let t272 = 50.0 * t268 + t271;
-    let t273 = 80.0 * t265 + t272;
-    let t274 = c_a2_q1 * t263 - s_a2_q1 * t273;
-    let t275 = -t250 + t247;
-    let t276 = s_a1_q2 * t257 + c_a1_q2 * t258;
-    let t277 = 80.0 * t275 + t276;
-    let t278 = c_a1_q1 * t231 + 0.25 * s_pitch * s_a1_q1;
-    let t279 = -0.5 * c_pitch * c_a1_q1 + t278;
-    let t280 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t281 = -c_pitch * c_a1_q1 + t278;
-    let t282 = 0.5 * t280 + t281;
-    let t283 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t280;
-    let t284 = 0.5 * t283 + (t280 + t281);
+            + (180.0 * c_a2_q1 * t77 + s_a2_q1 * t76 + 180.0 * c_a1_q1 * t79
+                + s_a1_q1 * t78)) - s_roll * (c_pitch * t75 - s_pitch * t80);
+    let t83 = c_yaw * t81 - s_yaw * t82;
+    let t84 = 80.0 * c_roll * c_pitch;
+    let t85 = 50.0 * t33 + (50.0 * c_a2_q3 * t35 - 50.0 * s_a2_q3 * t34);
+    let t86 = 50.0 * t32 + 50.0 * s_a2_q3 * t35 + 50.0 * c_a2_q3 * t34;
+    let t87 = 50.0 * t21 + (50.0 * c_a1_q3 * t23 - 50.0 * s_a1_q3 * t22);
+    let t88 = 50.0 * t20 + 50.0 * s_a1_q3 * t23 + 50.0 * c_a1_q3 * t22;
+    let t89 = 3000.0 * c_roll * c_pitch + (t84 + c_a2_q2 * t85 - s_a2_q2 * t86)
+        + (t84 + c_a1_q2 * t87 - s_a1_q2 * t88);
+    let t90 = 80.0 * t28 + (s_a2_q2 * t85 + c_a2_q2 * t86);
+    let t91 = 80.0 * t16 + (s_a1_q2 * t87 + c_a1_q2 * t88);
+    let t92 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t90 - 180.0 * s_a2_q1 * t29)
+        + (c_a1_q1 * t91 - 180.0 * s_a1_q1 * t17);
+    let t93 = s_pitch * t89 + c_pitch * t92;
+    let t94 = 3000.0 * s_roll
+        + (180.0 * c_a2_q1 * t29 + s_a2_q1 * t90 + 180.0 * c_a1_q1 * t17
+            + s_a1_q1 * t91);
+    let t95 = c_pitch * t89 - s_pitch * t92;
+    let t96 = c_roll * t94 - s_roll * t95;
+    let t97 = c_yaw * t93 - s_yaw * t96;
+    let t98 = c_yaw * t96 + s_yaw * t93;
+    let t99 = 0.25 * c_roll * s_pitch;
+    let t100 = -t5 + t99;
+    let t101 = 0.5 * t29;
+    let t102 = 0.25 * c_roll * c_pitch;
+    let t103 = 0.1 * s_roll;
+    let t104 = t103 + t102;
+    let t105 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
+    let t106 = c_a2_q1 * t104 + s_a2_q1 * t105;
+    let t107 = t29 + t106;
+    let t108 = s_a2_q2 * t107 + c_a2_q2 * t100;
+    let t109 = -t101 + t108;
+    let t110 = c_a2_q2 * t107 - s_a2_q2 * t100;
+    let t111 = -t29 + t108;
+    let t112 = -t101 + (s_a2_q3 * t110 + c_a2_q3 * t111);
+    let t113 = c_a2_q3 * t110 - s_a2_q3 * t111;
+    let t114 = 50.0 * c_a2_q3 * t112 - 50.0 * s_a2_q3 * t113;
+    let t115 = 50.0 * t109 + t114;
+    let t116 = 50.0 * t110 + 50.0 * s_a2_q3 * t112 + 50.0 * c_a2_q3 * t113;
+    let t117 = 80.0 * t100 + c_a2_q2 * t115 - s_a2_q2 * t116;
+    let t118 = -t5 - t99;
+    let t119 = 0.5 * t17;
+    let t120 = t103 - t102;
+    let t121 = c_a1_q1 * t120 + s_a1_q1 * t105;
+    let t122 = t17 + t121;
+    let t123 = s_a1_q2 * t122 + c_a1_q2 * t118;
+    let t124 = -t119 + t123;
+    let t125 = c_a1_q2 * t122 - s_a1_q2 * t118;
+    let t126 = -t17 + t123;
+    let t127 = -t119 + (s_a1_q3 * t125 + c_a1_q3 * t126);
+    let t128 = c_a1_q3 * t125 - s_a1_q3 * t126;
+    let t129 = 50.0 * c_a1_q3 * t127 - 50.0 * s_a1_q3 * t128;
+    let t130 = 50.0 * t124 + t129;
+    let t131 = 50.0 * t125 + 50.0 * s_a1_q3 * t127 + 50.0 * c_a1_q3 * t128;
+    let t132 = 80.0 * t118 + c_a1_q2 * t130 - s_a1_q2 * t131;
+    let t133 = t117 + t132;
+    let t134 = t101 + t106;
+    let t135 = s_a2_q2 * t115 + c_a2_q2 * t116;
+    let t136 = 80.0 * t134 + t135;
+    let t137 = c_a2_q1 * t105 - s_a2_q1 * t104;
+    let t138 = -0.5 * t28 + t137;
+    let t139 = -t28 + t137;
+    let t140 = 0.5 * t33 + t139;
+    let t141 = 0.5 * t35 + (t33 + t139);
+    let t142 = 50.0 * t141;
+    let t143 = 50.0 * t140 + t142;
+    let t144 = 80.0 * t138 + t143;
+    let t145 = c_a2_q1 * t136 - s_a2_q1 * t144;
+    let t146 = t119 + t121;
+    let t147 = s_a1_q2 * t130 + c_a1_q2 * t131;
+    let t148 = 80.0 * t146 + t147;
+    let t149 = c_a1_q1 * t105 - s_a1_q1 * t120;
+    let t150 = -0.5 * t16 + t149;
+    let t151 = -t16 + t149;
+    let t152 = 0.5 * t21 + t151;
+    let t153 = 0.5 * t23 + (t21 + t151);
+    let t154 = 50.0 * t153;
+    let t155 = 50.0 * t152 + t154;
+    let t156 = 80.0 * t150 + t155;
+    let t157 = c_a1_q1 * t148 - s_a1_q1 * t156;
+    let t158 = t145 + t157;
+    let t159 = s_pitch * t133 + c_pitch * t158;
+    let t160 = c_a2_q1 * t144 + s_a2_q1 * t136 + c_a1_q1 * t156 + s_a1_q1 * t148;
+    let t161 = c_pitch * t133 - s_pitch * t158;
+    let t162 = c_roll * t160 - s_roll * t161;
+    let t163 = c_yaw * t159 - s_yaw * t162;
+    let t164 = c_yaw * t162 + s_yaw * t159;
+    let t165 = c_roll * t161 + s_roll * t160;
+    let t166 = 5.0 * t35 + 25.0 * t141;
+    let t167 = 5.0 * t33 + 25.0 * t140 + t142 + c_a2_q3 * t166;
+    let t168 = 5.0 * t23 + 25.0 * t153;
+    let t169 = 5.0 * t21 + 25.0 * t152 + t154 + c_a1_q3 * t168;
+    let t170 = 5.0 * t29;
+    let t171 = 8.0 * t29 + 40.0 * t134 + t135
+        + (t170 - 25.0 * t109 - t114 + (t170 - 25.0 * t112));
+    let t172 = 8.0 * t28 - 40.0 * t138 - t143 + s_a2_q2 * t167
+        + c_a2_q2 * s_a2_q3 * t166;
+    let t173 = 5.0 * t17;
+    let t174 = 8.0 * t17 + 40.0 * t146 + t147
+        + (t173 - 25.0 * t124 - t129 + (t173 - 25.0 * t127));
+    let t175 = 8.0 * t16 - 40.0 * t150 - t155 + s_a1_q2 * t169
+        + c_a1_q2 * s_a1_q3 * t168;
+    let t176 = c_pitch * s_a2_q1;
+    let t177 = -0.1 * c_pitch + 0.5 * s_pitch;
+    let t178 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t177;
+    let t179 = -t176 + t178;
+    let t180 = s_a2_q2 * t179 - 0.25 * c_pitch * c_a2_q2;
+    let t181 = 0.5 * c_pitch * s_a2_q1;
+    let t182 = t181 + t180;
+    let t183 = c_a2_q2 * t179 + 0.25 * c_pitch * s_a2_q2;
+    let t184 = t176 + t180;
+    let t185 = t181 + (s_a2_q3 * t183 + c_a2_q3 * t184);
+    let t186 = c_a2_q3 * t183 - s_a2_q3 * t184;
+    let t187 = 50.0 * c_a2_q3 * t185 - 50.0 * s_a2_q3 * t186;
+    let t188 = 50.0 * t182 + t187;
+    let t189 = 50.0 * t183 + 50.0 * s_a2_q3 * t185 + 50.0 * c_a2_q3 * t186;
+    let t190 = 20.0 * c_pitch;
+    let t191 = -t190 + c_a2_q2 * t188 - s_a2_q2 * t189;
+    let t192 = c_pitch * s_a1_q1;
+    let t193 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t177;
+    let t194 = -t192 + t193;
+    let t195 = s_a1_q2 * t194 + 0.25 * c_pitch * c_a1_q2;
+    let t196 = 0.5 * c_pitch * s_a1_q1;
+    let t197 = t196 + t195;
+    let t198 = c_a1_q2 * t194 - 0.25 * c_pitch * s_a1_q2;
+    let t199 = t192 + t195;
+    let t200 = t196 + (s_a1_q3 * t198 + c_a1_q3 * t199);
+    let t201 = c_a1_q3 * t198 - s_a1_q3 * t199;
+    let t202 = 50.0 * c_a1_q3 * t200 - 50.0 * s_a1_q3 * t201;
+    let t203 = 50.0 * t197 + t202;
+    let t204 = 50.0 * t198 + 50.0 * s_a1_q3 * t200 + 50.0 * c_a1_q3 * t201;
+    let t205 = t190 + c_a1_q2 * t203 - s_a1_q2 * t204;
+    let t206 = t191 + t205;
+    let t207 = -t181 + t178;
+    let t208 = s_a2_q2 * t188 + c_a2_q2 * t189;
+    let t209 = 80.0 * t207 + t208;
+    let t210 = c_a2_q1 * t177 - 0.25 * s_pitch * s_a2_q1;
+    let t211 = -0.5 * c_pitch * c_a2_q1 + t210;
+    let t212 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t213 = -c_pitch * c_a2_q1 + t210;
+    let t214 = 0.5 * t212 + t213;
+    let t215 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t212;
+    let t216 = 0.5 * t215 + (t212 + t213);
+    let t217 = 50.0 * t216;
+    let t218 = 50.0 * t214 + t217;
+    let t219 = 80.0 * t211 + t218;
+    let t220 = c_a2_q1 * t209 - s_a2_q1 * t219;
+    let t221 = -t196 + t193;
+    let t222 = s_a1_q2 * t203 + c_a1_q2 * t204;
+    let t223 = 80.0 * t221 + t222;
+    let t224 = c_a1_q1 * t177 + 0.25 * s_pitch * s_a1_q1;
+    let t225 = -0.5 * c_pitch * c_a1_q1 + t224;
+    let t226 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t227 = -c_pitch * c_a1_q1 + t224;
+    let t228 = 0.5 * t226 + t227;
+    let t229 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t226;
+    let t230 = 0.5 * t229 + (t226 + t227);
+    let t231 = 50.0 * t230;
+    let t232 = 50.0 * t228 + t231;
+    let t233 = 80.0 * t225 + t232;
+    let t234 = c_a1_q1 * t223 - s_a1_q1 * t233;
+    let t235 = t220 + t234;
+    let t236 = s_pitch * t206 + c_pitch * t235;
+    let t237 = c_a2_q1 * t219 + s_a2_q1 * t209 + c_a1_q1 * t233 + s_a1_q1 * t223;
+    let t238 = c_pitch * t206 - s_pitch * t235;
+    let t239 = c_roll * t237 - s_roll * t238;
+    let t240 = c_yaw * t236 - s_yaw * t239;
+    let t241 = c_yaw * t239 + s_yaw * t236;
+    let t242 = c_roll * t238 + s_roll * t237;
+    let t243 = 5.0 * t215 + 25.0 * t216;
+    let t244 = 5.0 * t212 + 25.0 * t214 + t217 + c_a2_q3 * t243;
+    let t245 = 5.0 * t229 + 25.0 * t230;
+    let t246 = 5.0 * t226 + 25.0 * t228 + t231 + c_a1_q3 * t245;
+    let t247 = 1300.0 * s_pitch + 0.5 * t237
+        + (c_a2_q2 * t244 - s_a2_q2 * s_a2_q3 * t243)
+        + (c_a1_q2 * t246 - s_a1_q2 * s_a1_q3 * t245) + 0.25 * (t220 - t234);
+    let t248 = 5.0 * c_pitch * s_a2_q1;
+    let t249 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t207 + t208
+        + (-t248 - 25.0 * t182 - t187 + (-t248 - 25.0 * t185));
+    let t250 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t211 - t218 + s_a2_q2 * t244
+        + c_a2_q2 * s_a2_q3 * t243;
+    let t251 = 5.0 * c_pitch * s_a1_q1;
+    let t252 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t221 + t222
+        + (-t251 - 25.0 * t197 - t202 + (-t251 - 25.0 * t200));
+    let t253 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t225 - t232 + s_a1_q2 * t246
+        + c_a1_q2 * s_a1_q3 * t245;
+    let t254 = 270.0 * c_pitch - 0.1 * t237 + c_a2_q1 * t250 + c_a1_q1 * t253
+        + 0.25 * (-t191 + t205) - s_a2_q1 * t249 - s_a1_q1 * t252;
+    let t255 = c_roll * c_pitch * t247
+        + s_roll
+            * (0.1 * t235 + c_a2_q1 * t249 + s_a2_q1 * t250 + c_a1_q1 * t252
+                + s_a1_q1 * t253 + 0.5 * (-t191 - t205)) - c_roll * s_pitch * t254;
+    let t256 = 0.5 * c_a2_q1;
+    let t257 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
+    let t258 = -t256 + t257;
+    let t259 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
+    let t260 = -c_a2_q1 + t257;
+    let t261 = -t256 + (s_a2_q3 * t259 + c_a2_q3 * t260);
+    let t262 = c_a2_q3 * t259 - s_a2_q3 * t260;
+    let t263 = 50.0 * c_a2_q3 * t261 - 50.0 * s_a2_q3 * t262;
+    let t264 = 50.0 * t258 + t263;
+    let t265 = 50.0 * t259 + 50.0 * s_a2_q3 * t261 + 50.0 * c_a2_q3 * t262;
+    let t266 = c_a2_q2 * t264 - s_a2_q2 * t265 - 40.0;
+    let t267 = 0.5 * c_a1_q1;
+    let t268 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
+    let t269 = -t267 + t268;
+    let t270 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
+    let t271 = -c_a1_q1 + t268;
+    let t272 = -t267 + (s_a1_q3 * t270 + c_a1_q3 * t271);
+    let t273 = c_a1_q3 * t270 - s_a1_q3 * t271;
+    let t274 = 50.0 * c_a1_q3 * t272 - 50.0 * s_a1_q3 * t273;
+    let t275 = 50.0 * t269 + t274;
+    let t276 = 50.0 * t270 + 50.0 * s_a1_q3 * t272 + 50.0 * c_a1_q3 * t273;
+    let t277 = c_a1_q2 * t275 - s_a1_q2 * t276 - 40.0;
+    let t278 = t266 + t277;
+    let t279 = s_a2_q2 * t264 + c_a2_q2 * t265;
+    let t280 = 48.0 * c_a2_q1 + t279;
+    let t281 = 1.1 * s_a2_q1;
+    let t282 = -t281 + 0.5 * s_a2_q1 * s_a2_q2;
+    let t283 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t284 = 0.5 * t283 + (-t281 + s_a2_q1 * s_a2_q2);
     let t285 = 50.0 * t284;
     let t286 = 50.0 * t282 + t285;
-    let t287 = 80.0 * t279 + t286;
-    let t288 = c_a1_q1 * t277 - s_a1_q1 * t287;
-    let t289 = t274 + t288;
-    let t290 = s_pitch * t260 + c_pitch * t289;
-    let t291 = c_a2_q1 * t273 + s_a2_q1 * t263 + c_a1_q1 * t287 + s_a1_q1 * t277;
-    let t292 = c_pitch * t260 - s_pitch * t289;
-    let t293 = c_roll * t291 - s_roll * t292;
-    let t294 = c_yaw * t290 - s_yaw * t293;
-    let t295 = c_yaw * t293 + s_yaw * t290;
-    let t296 = c_roll * t292 + s_roll * t291;
-    let t297 = 5.0 * t269 + 25.0 * t270;
-    let t298 = 5.0 * t266 + 25.0 * t268 + t271 + c_a2_q3 * t297;
-    let t299 = 5.0 * t283 + 25.0 * t284;
-    let t300 = 5.0 * t280 + 25.0 * t282 + t285 + c_a1_q3 * t299;
-    let t301 = 1300.0 * s_pitch + 0.5 * t291
-        + (c_a2_q2 * t298 - s_a2_q2 * s_a2_q3 * t297)
-        + (c_a1_q2 * t300 - s_a1_q2 * s_a1_q3 * t299) + 0.25 * (t274 - t288);
-    let t302 = 5.0 * c_pitch * s_a2_q1;
-    let t303 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t261 + t262
-        + (-t302 - 25.0 * t236 - t241 + (-t302 - 25.0 * t239));
-    let t304 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t265 - t272 + s_a2_q2 * t298
-        + c_a2_q2 * s_a2_q3 * t297;
-    let t305 = 5.0 * c_pitch * s_a1_q1;
-    let t306 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t275 + t276
-        + (-t305 - 25.0 * t251 - t256 + (-t305 - 25.0 * t254));
-    let t307 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t279 - t286 + s_a1_q2 * t300
-        + c_a1_q2 * s_a1_q3 * t299;
-    let t308 = 270.0 * c_pitch - 0.1 * t291 + c_a2_q1 * t304 + c_a1_q1 * t307
-        + 0.25 * (-t245 + t259) - s_a2_q1 * t303 - s_a1_q1 * t306;
-    let t309 = c_roll * c_pitch * t301
-        + s_roll
-            * (0.1 * t289 + c_a2_q1 * t303 + s_a2_q1 * t304 + c_a1_q1 * t306
-                + s_a1_q1 * t307 + 0.5 * (-t245 - t259)) - c_roll * s_pitch * t308;
-    let t310 = 0.5 * c_a2_q1;
-    let t311 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
-    let t312 = -t310 + t311;
-    let t313 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
-    let t314 = -c_a2_q1 + t311;
-    let t315 = -t310 + (s_a2_q3 * t313 + c_a2_q3 * t314);
-    let t316 = c_a2_q3 * t313 - s_a2_q3 * t314;
-    let t317 = 50.0 * c_a2_q3 * t315 - 50.0 * s_a2_q3 * t316;
-    let t318 = 50.0 * t312 + t317;
-    let t319 = 50.0 * t313 + 50.0 * s_a2_q3 * t315 + 50.0 * c_a2_q3 * t316;
-    let t320 = c_a2_q2 * t318 - s_a2_q2 * t319 - 40.0;
-    let t321 = 0.5 * c_a1_q1;
-    let t322 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
-    let t323 = -t321 + t322;
-    let t324 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
-    let t325 = -c_a1_q1 + t322;
-    let t326 = -t321 + (s_a1_q3 * t324 + c_a1_q3 * t325);
-    let t327 = c_a1_q3 * t324 - s_a1_q3 * t325;
-    let t328 = 50.0 * c_a1_q3 * t326 - 50.0 * s_a1_q3 * t327;
-    let t329 = 50.0 * t323 + t328;
-    let t330 = 50.0 * t324 + 50.0 * s_a1_q3 * t326 + 50.0 * c_a1_q3 * t327;
-    let t331 = c_a1_q2 * t329 - s_a1_q2 * t330 - 40.0;
-    let t332 = t320 + t331;
-    let t333 = s_a2_q2 * t318 + c_a2_q2 * t319;
-    let t334 = 48.0 * c_a2_q1 + t333;
-    let t335 = 1.1 * s_a2_q1;
-    let t336 = -t335 + 0.5 * s_a2_q1 * s_a2_q2;
-    let t337 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t338 = 0.5 * t337 + (-t335 + s_a2_q1 * s_a2_q2);
-    let t339 = 50.0 * t338;
-    let t340 = 50.0 * t336 + t339;
-    let t341 = -48.0 * s_a2_q1 + t340;
-    let t342 = c_a2_q1 * t334 - s_a2_q1 * t341;
-    let t343 = s_a1_q2 * t329 + c_a1_q2 * t330;
-    let t344 = 48.0 * c_a1_q1 + t343;
-    let t345 = 1.1 * s_a1_q1;
-    let t346 = -t345 + 0.5 * s_a1_q1 * s_a1_q2;
-    let t347 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t348 = 0.5 * t347 + (-t345 + s_a1_q1 * s_a1_q2);
-    let t349 = 50.0 * t348;
-    let t350 = 50.0 * t346 + t349;
-    let t351 = -48.0 * s_a1_q1 + t350;
-    let t352 = c_a1_q1 * t344 - s_a1_q1 * t351;
-    let t353 = t342 + t352;
-    let t354 = s_pitch * t332 + c_pitch * t353;
-    let t355 = c_a2_q1 * t341 + s_a2_q1 * t334 + c_a1_q1 * t351 + s_a1_q1 * t344;
-    let t356 = c_pitch * t332 - s_pitch * t353;
-    let t357 = c_roll * t355 - s_roll * t356;
-    let t358 = c_yaw * t354 - s_yaw * t357;
-    let t359 = c_yaw * t357 + s_yaw * t354;
-    let t360 = c_roll * t356 + s_roll * t355;
-    let t361 = 5.0 * t337 + 25.0 * t338;
-    let t362 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t336 + t339 + c_a2_q3 * t361;
-    let t363 = 5.0 * t347 + 25.0 * t348;
-    let t364 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t346 + t349 + c_a1_q3 * t363;
-    let t365 = 0.5 * t355 + (c_a2_q2 * t362 - s_a2_q2 * s_a2_q3 * t361)
-        + (c_a1_q2 * t364 - s_a1_q2 * s_a1_q3 * t363) + 0.25 * (t342 - t352);
-    let t366 = 5.0 * c_a2_q1;
-    let t367 = 32.0 * c_a2_q1 + t333
-        + (t366 - 25.0 * t312 - t317 + (t366 - 25.0 * t315));
-    let t368 = 32.0 * s_a2_q1 - t340 + s_a2_q2 * t362 + c_a2_q2 * s_a2_q3 * t361;
-    let t369 = 5.0 * c_a1_q1;
-    let t370 = 32.0 * c_a1_q1 + t343
-        + (t369 - 25.0 * t323 - t328 + (t369 - 25.0 * t326));
-    let t371 = 32.0 * s_a1_q1 - t350 + s_a1_q2 * t364 + c_a1_q2 * s_a1_q3 * t363;
-    let t372 = 0.1 * t353 + c_a2_q1 * t367 + s_a2_q1 * t368 + c_a1_q1 * t370
-        + s_a1_q1 * t371 + 0.5 * (-t320 - t331) + 1050.0;
-    let t373 = -0.1 * t355 + c_a2_q1 * t368 + c_a1_q1 * t371 + 0.25 * (-t320 + t331)
-        - s_a2_q1 * t367 - s_a1_q1 * t370;
-    let t374 = c_roll * c_pitch * t365 + s_roll * t372 - c_roll * s_pitch * t373;
-    let t375 = s_pitch * t365 + c_pitch * t373;
-    let t376 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t377 = c_a1_q2 + 0.5 * t376;
-    let t378 = 50.0 * t377;
-    let t379 = 25.0 * c_a1_q2 + t378;
-    let t380 = c_pitch * s_a1_q1 * t379;
-    let t381 = s_pitch * s_a1_q1 * t379;
-    let t382 = c_roll * c_a1_q1 * t379 - s_roll * t381;
-    let t383 = -c_yaw * t380 - s_yaw * t382;
-    let t384 = c_yaw * t382 - s_yaw * t380;
-    let t385 = c_roll * t381 + s_roll * c_a1_q1 * t379;
-    let t386 = 5.0 * t376 + 25.0 * t377;
-    let t387 = 17.5 * c_a1_q2 + t378 + c_a1_q3 * t386;
-    let t388 = c_a1_q2 * t387 - s_a1_q2 * s_a1_q3 * t386;
-    let t389 = 0.25 * s_a1_q1 * t379 + 0.5 * c_a1_q1 * t379 + t388;
-    let t390 = -t379 + s_a1_q2 * t387 + c_a1_q2 * s_a1_q3 * t386;
-    let t391 = -0.1 * s_a1_q1 * t379 + s_a1_q1 * t390;
-    let t392 = -0.1 * c_a1_q1 * t379 + c_a1_q1 * t390;
-    let t393 = c_roll * c_pitch * t389 + s_roll * t391 - c_roll * s_pitch * t392;
-    let t394 = s_pitch * t389 + c_pitch * t392;
-    let t395 = -c_a1_q3 - 0.5;
-    let t396 = 50.0 * c_a1_q3 * t395 - 50.0 * s_a1_q3 * s_a1_q3;
-    let t397 = t396 - 25.0;
-    let t398 = 50.0 * s_a1_q3 * t395 + 50.0 * c_a1_q3 * s_a1_q3;
-    let t399 = c_a1_q2 * t397 - s_a1_q2 * t398;
-    let t400 = s_a1_q2 * t397 + c_a1_q2 * t398;
-    let t401 = s_pitch * t399 + c_pitch * c_a1_q1 * t400;
-    let t402 = c_pitch * t399 - s_pitch * c_a1_q1 * t400;
-    let t403 = c_roll * s_a1_q1 * t400 - s_roll * t402;
-    let t404 = c_yaw * t401 - s_yaw * t403;
-    let t405 = c_yaw * t403 + s_yaw * t401;
-    let t406 = c_roll * t402 + s_roll * s_a1_q1 * t400;
-    let t407 = -0.25 * c_a1_q1 * t400 + 0.5 * s_a1_q1 * t400;
-    let t408 = -t396 - 25.0 * t395 + 22.5;
-    let t409 = t400 + t408;
-    let t410 = -0.5 * t399 + 0.1 * c_a1_q1 * t400 + c_a1_q1 * t409;
-    let t411 = 0.25 * t399 - 0.1 * s_a1_q1 * t400 - s_a1_q1 * t409;
-    let t412 = c_roll * c_pitch * t407 + s_roll * t410 - c_roll * s_pitch * t411;
-    let t413 = s_pitch * t407 + c_pitch * t411;
-    let t414 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t415 = t414 - 25.0 * c_a1_q2 * c_a1_q3;
-    let t416 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
-    let t417 = s_pitch * t415 + c_pitch * c_a1_q1 * t416;
-    let t418 = c_pitch * t415 - s_pitch * c_a1_q1 * t416;
-    let t419 = c_roll * s_a1_q1 * t416 - s_roll * t418;
-    let t420 = c_yaw * t417 - s_yaw * t419;
-    let t421 = c_yaw * t419 + s_yaw * t417;
-    let t422 = c_roll * t418 + s_roll * s_a1_q1 * t416;
-    let t423 = -0.25 * c_a1_q1 * t416 + 0.5 * s_a1_q1 * t416;
-    let t424 = 25.0 * c_a1_q3;
-    let t425 = t424 + 17.5;
-    let t426 = t416 + t424 + 17.5;
-    let t427 = -0.5 * t415 + 0.1 * c_a1_q1 * t416 + c_a1_q1 * t426;
-    let t428 = 0.25 * t415 - 0.1 * s_a1_q1 * t416 - s_a1_q1 * t426;
-    let t429 = c_roll * c_pitch * t423 + s_roll * t427 - c_roll * s_pitch * t428;
-    let t430 = s_pitch * t423 + c_pitch * t428;
-    let t431 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t432 = c_a2_q2 + 0.5 * t431;
-    let t433 = 50.0 * t432;
-    let t434 = 25.0 * c_a2_q2 + t433;
-    let t435 = c_pitch * s_a2_q1 * t434;
-    let t436 = s_pitch * s_a2_q1 * t434;
-    let t437 = c_roll * c_a2_q1 * t434 - s_roll * t436;
-    let t438 = -c_yaw * t435 - s_yaw * t437;
-    let t439 = c_yaw * t437 - s_yaw * t435;
-    let t440 = c_roll * t436 + s_roll * c_a2_q1 * t434;
-    let t441 = 5.0 * t431 + 25.0 * t432;
-    let t442 = 17.5 * c_a2_q2 + t433 + c_a2_q3 * t441;
-    let t443 = c_a2_q2 * t442 - s_a2_q2 * s_a2_q3 * t441;
-    let t444 = -0.25 * s_a2_q1 * t434 + 0.5 * c_a2_q1 * t434 + t443;
-    let t445 = -t434 + s_a2_q2 * t442 + c_a2_q2 * s_a2_q3 * t441;
-    let t446 = -0.1 * s_a2_q1 * t434 + s_a2_q1 * t445;
-    let t447 = -0.1 * c_a2_q1 * t434 + c_a2_q1 * t445;
-    let t448 = c_roll * c_pitch * t444 + s_roll * t446 - c_roll * s_pitch * t447;
-    let t449 = s_pitch * t444 + c_pitch * t447;
-    let t450 = -c_a2_q3 - 0.5;
-    let t451 = 50.0 * c_a2_q3 * t450 - 50.0 * s_a2_q3 * s_a2_q3;
-    let t452 = t451 - 25.0;
-    let t453 = 50.0 * s_a2_q3 * t450 + 50.0 * c_a2_q3 * s_a2_q3;
-    let t454 = c_a2_q2 * t452 - s_a2_q2 * t453;
-    let t455 = s_a2_q2 * t452 + c_a2_q2 * t453;
-    let t456 = s_pitch * t454 + c_pitch * c_a2_q1 * t455;
-    let t457 = c_pitch * t454 - s_pitch * c_a2_q1 * t455;
-    let t458 = c_roll * s_a2_q1 * t455 - s_roll * t457;
-    let t459 = c_yaw * t456 - s_yaw * t458;
-    let t460 = c_yaw * t458 + s_yaw * t456;
-    let t461 = c_roll * t457 + s_roll * s_a2_q1 * t455;
-    let t462 = 0.25 * c_a2_q1 * t455 + 0.5 * s_a2_q1 * t455;
-    let t463 = -t451 - 25.0 * t450 + 22.5;
-    let t464 = t455 + t463;
-    let t465 = -0.5 * t454 + 0.1 * c_a2_q1 * t455 + c_a2_q1 * t464;
-    let t466 = -0.25 * t454 - 0.1 * s_a2_q1 * t455 - s_a2_q1 * t464;
-    let t467 = c_roll * c_pitch * t462 + s_roll * t465 - c_roll * s_pitch * t466;
-    let t468 = s_pitch * t462 + c_pitch * t466;
-    let t469 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t470 = t469 - 25.0 * c_a2_q2 * c_a2_q3;
-    let t471 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
-    let t472 = s_pitch * t470 + c_pitch * c_a2_q1 * t471;
-    let t473 = c_pitch * t470 - s_pitch * c_a2_q1 * t471;
-    let t474 = c_roll * s_a2_q1 * t471 - s_roll * t473;
-    let t475 = c_yaw * t472 - s_yaw * t474;
-    let t476 = c_yaw * t474 + s_yaw * t472;
-    let t477 = c_roll * t473 + s_roll * s_a2_q1 * t471;
-    let t478 = 0.25 * c_a2_q1 * t471 + 0.5 * s_a2_q1 * t471;
-    let t479 = 25.0 * c_a2_q3;
-    let t480 = t479 + 17.5;
-    let t481 = t471 + t479 + 17.5;
-    let t482 = -0.5 * t470 + 0.1 * c_a2_q1 * t471 + c_a2_q1 * t481;
-    let t483 = -0.25 * t470 - 0.1 * s_a2_q1 * t471 - s_a2_q1 * t481;
-    let t484 = c_roll * c_pitch * t478 + s_roll * t482 - c_roll * s_pitch * t483;
-    let t485 = s_pitch * t478 + c_pitch * t483;
-    let t486 = 9000.0 * (hd_rear_right - (z_dot + (-t53 + t54 - t55)));
-    let t487 = 9000.0 * (hd_rear_left - (z_dot + (t53 + t54 - t55)));
-    let t488 = 9000.0 * (hd_front_right - (z_dot + (-t53 - t54 - t55)));
-    let t489 = 9000.0 * (hd_front_left - (z_dot + (t53 - t54 - t55)));
-    let t490 = t489 + t488 + t487 + t486;
-    let t491 = t489 + t488 - t487 - t486;
-    let t492 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t493 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t494 = -z_dot * roll_dot * s_roll - (s_roll * t493 + t1 * roll_dot * c_roll);
-    let t495 = (s_pitch * t492 + t0 * pitch_dot * c_pitch)
-        + (c_pitch * t494 - t2 * pitch_dot * s_pitch);
-    let t496 = -roll_dot * pitch_dot * s_pitch
-        - (yaw_dot * c_roll * pitch_dot * c_pitch
-            - yaw_dot * roll_dot * s_roll * s_pitch);
-    let t497 = 0.25 * t496;
-    let t498 = yaw_dot * roll_dot * c_roll;
-    let t499 = 0.5 * t498;
-    let t500 = t495 + (-t497 - t499);
-    let t501 = (c_a2_q1 * t498 - w_platform_y * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t496 + w_platform_x * a2_q1_dot * c_a2_q1);
-    let t502 = 0.5 * t501;
-    let t503 = (c_pitch * t492 - t0 * pitch_dot * s_pitch)
-        - (s_pitch * t494 + t2 * pitch_dot * c_pitch);
-    let t504 = roll_dot * pitch_dot * c_pitch
-        + (-yaw_dot * roll_dot * s_roll * c_pitch
-            - yaw_dot * c_roll * pitch_dot * s_pitch);
-    let t505 = 0.25 * t504;
-    let t506 = 0.1 * t498;
-    let t507 = t503 + (t506 + t505);
-    let t508 = (c_roll * t493 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
-    let t509 = t508 + (-0.1 * t496 + 0.5 * t504);
-    let t510 = (c_a2_q1 * t507 - t28 * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t509 + t15 * a2_q1_dot * c_a2_q1);
-    let t511 = t501 + t510;
-    let t512 = (a2_q2_dot * c_a2_q2 * t33 + s_a2_q2 * t511)
-        + (c_a2_q2 * t500 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t513 = -t502 + t512;
-    let t514 = (c_a2_q2 * t511 - a2_q2_dot * s_a2_q2 * t33)
-        - (s_a2_q2 * t500 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
-    let t515 = -t501 + t512;
-    let t516 = -t502
-        + ((s_a2_q3 * t514 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
-            + (c_a2_q3 * t515 - a2_q3_dot * s_a2_q3 * t38));
-    let t517 = (c_a2_q3 * t514 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
-        - (a2_q3_dot * c_a2_q3 * t38 + s_a2_q3 * t515);
-    let t518 = (-50.0 * a2_q3_dot * s_a2_q3 * t52 + 50.0 * c_a2_q3 * t516)
-        - (50.0 * a2_q3_dot * c_a2_q3 * v_a2_q3_x + 50.0 * s_a2_q3 * t517);
-    let t519 = 50.0 * t513 + t518;
-    let t520 = 50.0 * t514 + (50.0 * a2_q3_dot * c_a2_q3 * t52 + 50.0 * s_a2_q3 * t516)
-        + (-50.0 * a2_q3_dot * s_a2_q3 * v_a2_q3_x + 50.0 * c_a2_q3 * t517);
-    let t521 = 80.0 * t500 + (c_a2_q2 * t519 - a2_q2_dot * s_a2_q2 * t60)
-        - (a2_q2_dot * c_a2_q2 * t61 + s_a2_q2 * t520);
-    let t522 = t495 + (t497 - t499);
-    let t523 = (c_a1_q1 * t498 - w_platform_y * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t496 + w_platform_x * a1_q1_dot * c_a1_q1);
-    let t524 = 0.5 * t523;
-    let t525 = t503 + (t506 - t505);
-    let t526 = (c_a1_q1 * t525 - t14 * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t509 + t15 * a1_q1_dot * c_a1_q1);
-    let t527 = t523 + t526;
-    let t528 = (a1_q2_dot * c_a1_q2 * t20 + s_a1_q2 * t527)
-        + (c_a1_q2 * t522 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t529 = -t524 + t528;
-    let t530 = (c_a1_q2 * t527 - a1_q2_dot * s_a1_q2 * t20)
-        - (s_a1_q2 * t522 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
-    let t531 = -t523 + t528;
-    let t532 = -t524
-        + ((s_a1_q3 * t530 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
-            + (c_a1_q3 * t531 - a1_q3_dot * s_a1_q3 * t25));
-    let t533 = (c_a1_q3 * t530 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
-        - (a1_q3_dot * c_a1_q3 * t25 + s_a1_q3 * t531);
-    let t534 = (-50.0 * a1_q3_dot * s_a1_q3 * t46 + 50.0 * c_a1_q3 * t532)
-        - (50.0 * a1_q3_dot * c_a1_q3 * v_a1_q3_x + 50.0 * s_a1_q3 * t533);
-    let t535 = 50.0 * t529 + t534;
-    let t536 = 50.0 * t530 + (50.0 * a1_q3_dot * c_a1_q3 * t46 + 50.0 * s_a1_q3 * t532)
-        + (-50.0 * a1_q3_dot * s_a1_q3 * v_a1_q3_x + 50.0 * c_a1_q3 * t533);
-    let t537 = 80.0 * t522 + (c_a1_q2 * t535 - a1_q2_dot * s_a1_q2 * t73)
-        - (a1_q2_dot * c_a1_q2 * t74 + s_a1_q2 * t536);
-    let t538 = 3000.0 * t495 + t521 + t537;
-    let t539 = t502 + t510;
-    let t540 = (a2_q2_dot * c_a2_q2 * t60 + s_a2_q2 * t519)
-        + (c_a2_q2 * t520 - a2_q2_dot * s_a2_q2 * t61);
-    let t541 = 80.0 * t539 + t540;
-    let t542 = (c_a2_q1 * t496 - w_platform_x * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t498 + w_platform_y * a2_q1_dot * c_a2_q1);
-    let t543 = (c_a2_q1 * t509 - t15 * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t507 + t28 * a2_q1_dot * c_a2_q1);
-    let t544 = -0.5 * t542 + t543;
-    let t545 = (s_a2_q2 * t542 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
-        + (c_a2_q2 * t504 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t546 = -t542 + t543;
-    let t547 = 0.5 * t545 + t546;
-    let t548 = (s_a2_q3
-        * ((c_a2_q2 * t542 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
-            - (s_a2_q2 * t504 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
-        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
-        + (c_a2_q3 * t545 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
-    let t549 = 0.5 * t548 + (t545 + t546);
-    let t550 = 50.0 * t549;
-    let t551 = 50.0 * t547 + t550;
-    let t552 = 80.0 * t544 + t551;
-    let t553 = (c_a2_q1 * t541 - a2_q1_dot * s_a2_q1 * t66)
-        - (a2_q1_dot * c_a2_q1 * t65 + s_a2_q1 * t552);
-    let t554 = t524 + t526;
-    let t555 = (a1_q2_dot * c_a1_q2 * t73 + s_a1_q2 * t535)
-        + (c_a1_q2 * t536 - a1_q2_dot * s_a1_q2 * t74);
-    let t556 = 80.0 * t554 + t555;
-    let t557 = (c_a1_q1 * t496 - w_platform_x * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t498 + w_platform_y * a1_q1_dot * c_a1_q1);
-    let t558 = (c_a1_q1 * t509 - t15 * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t525 + t14 * a1_q1_dot * c_a1_q1);
-    let t559 = -0.5 * t557 + t558;
-    let t560 = (s_a1_q2 * t557 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
-        + (c_a1_q2 * t504 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t561 = -t557 + t558;
-    let t562 = 0.5 * t560 + t561;
-    let t563 = (s_a1_q3
-        * ((c_a1_q2 * t557 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
-            - (s_a1_q2 * t504 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
-        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
-        + (c_a1_q3 * t560 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
-    let t564 = 0.5 * t563 + (t560 + t561);
-    let t565 = 50.0 * t564;
-    let t566 = 50.0 * t562 + t565;
-    let t567 = 80.0 * t559 + t566;
-    let t568 = (c_a1_q1 * t556 - a1_q1_dot * s_a1_q1 * t79)
-        - (a1_q1_dot * c_a1_q1 * t78 + s_a1_q1 * t567);
-    let t569 = 3000.0 * t503 + t553 + t568;
-    let t570 = (pitch_dot * c_pitch * t85 + s_pitch * t538)
-        + (c_pitch * t569 - pitch_dot * s_pitch * t86);
-    let t571 = (c_a2_q1 * t552 - a2_q1_dot * s_a2_q1 * t65)
-        + (a2_q1_dot * c_a2_q1 * t66 + s_a2_q1 * t541)
-        + (c_a1_q1 * t567 - a1_q1_dot * s_a1_q1 * t78)
-        + (a1_q1_dot * c_a1_q1 * t79 + s_a1_q1 * t556);
-    let t572 = 3000.0 * t508 + t571;
-    let t573 = (c_pitch * t538 - pitch_dot * s_pitch * t85)
-        - (pitch_dot * c_pitch * t86 + s_pitch * t569);
-    let t574 = (c_roll * t572 - roll_dot * s_roll * t90)
-        - (roll_dot * c_roll * t89 + s_roll * t573);
-    let t575 = 5.0 * t548 + 25.0 * t549;
-    let t576 = 5.0 * t545 + 25.0 * t547 + t550
-        + (c_a2_q3 * t575 - a2_q3_dot * s_a2_q3 * t59);
-    let t577 = (c_a2_q2 * t576 - a2_q2_dot * s_a2_q2 * t64)
-        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t59 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t59
-            + s_a2_q2 * s_a2_q3 * t575);
-    let t578 = 5.0 * t563 + 25.0 * t564;
-    let t579 = 5.0 * t560 + 25.0 * t562 + t565
-        + (c_a1_q3 * t578 - a1_q3_dot * s_a1_q3 * t72);
-    let t580 = (c_a1_q2 * t579 - a1_q2_dot * s_a1_q2 * t77)
-        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t72 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t72
-            + s_a1_q2 * s_a1_q3 * t578);
-    let t581 = 1300.0 * t504 + 0.5 * t571 + t577 + t580 + 0.25 * (t553 - t568);
-    let t582 = 5.0 * t501;
-    let t583 = t582 - 25.0 * t516;
-    let t584 = t582 - 25.0 * t513 - t518 + t583;
-    let t585 = 8.0 * t501 + 40.0 * t539 + t540 + t584;
-    let t586 = 8.0 * t542 - 40.0 * t544 - t551
-        + (a2_q2_dot * c_a2_q2 * t64 + s_a2_q2 * t576)
-        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t59 + c_a2_q2 * s_a2_q3 * t575
-            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t59);
-    let t587 = 5.0 * t523;
-    let t588 = t587 - 25.0 * t532;
-    let t589 = t587 - 25.0 * t529 - t534 + t588;
-    let t590 = 8.0 * t523 + 40.0 * t554 + t555 + t589;
-    let t591 = 8.0 * t557 - 40.0 * t559 - t566
-        + (a1_q2_dot * c_a1_q2 * t77 + s_a1_q2 * t579)
-        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t72 + c_a1_q2 * s_a1_q3 * t578
-            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t72);
-    let t592 = 1050.0 * t498 + (c_a2_q1 * t585 - a2_q1_dot * s_a2_q1 * t67)
-        + (a2_q1_dot * c_a2_q1 * t68 + s_a2_q1 * t586)
-        + (c_a1_q1 * t590 - a1_q1_dot * s_a1_q1 * t80)
-        + (a1_q1_dot * c_a1_q1 * t81 + s_a1_q1 * t591) + 0.5 * (-t521 - t537)
-        + 0.1 * (t553 + t568);
-    let t593 = 270.0 * t496 - 0.1 * t571 + (c_a2_q1 * t586 - a2_q1_dot * s_a2_q1 * t68)
-        + (c_a1_q1 * t591 - a1_q1_dot * s_a1_q1 * t81) + 0.25 * (-t521 + t537)
-        - (a2_q1_dot * c_a2_q1 * t67 + s_a2_q1 * t585)
-        - (a1_q1_dot * c_a1_q1 * t80 + s_a1_q1 * t590);
-    let t594 = 180000.0 * (-(z + (-t8 + t7 - t9)) + h_rear_right + 0.5);
-    let t595 = 180000.0 * (-(z + (t8 + t7 - t9)) + h_rear_left + 0.5);
-    let t596 = 180000.0 * (-(z + (-t8 - t7 - t9)) + h_front_right + 0.5);
-    let t597 = 180000.0 * (-(z + (t8 - t7 - t9)) + h_front_left + 0.5);
-    let t598 = -t479 - 75.0;
-    let t599 = t469 + c_a2_q2 * t598;
-    let t600 = -t424 - 75.0;
-    let t601 = t414 + c_a1_q2 * t600;
-    let t602 = t597 + t596 + t595 + t594;
-    let t603 = t597 + t596 - t595 - t594;
-    tau[0] = ((c_yaw * t570 - yaw_dot * s_yaw * t92)
-        - (yaw_dot * c_yaw * t91 + s_yaw * t574))
-        + (c_yaw * (s_pitch * t108 + c_pitch * t113)
+    let t287 = -48.0 * s_a2_q1 + t286;
+    let t288 = c_a2_q1 * t280 - s_a2_q1 * t287;
+    let t289 = s_a1_q2 * t275 + c_a1_q2 * t276;
+    let t290 = 48.0 * c_a1_q1 + t289;
+    let t291 = 1.1 * s_a1_q1;
+    let t292 = -t291 + 0.5 * s_a1_q1 * s_a1_q2;
+    let t293 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t294 = 0.5 * t293 + (-t291 + s_a1_q1 * s_a1_q2);
+    let t295 = 50.0 * t294;
+    let t296 = 50.0 * t292 + t295;
+    let t297 = -48.0 * s_a1_q1 + t296;
+    let t298 = c_a1_q1 * t290 - s_a1_q1 * t297;
+    let t299 = t288 + t298;
+    let t300 = s_pitch * t278 + c_pitch * t299;
+    let t301 = c_a2_q1 * t287 + s_a2_q1 * t280 + c_a1_q1 * t297 + s_a1_q1 * t290;
+    let t302 = c_pitch * t278 - s_pitch * t299;
+    let t303 = c_roll * t301 - s_roll * t302;
+    let t304 = c_yaw * t300 - s_yaw * t303;
+    let t305 = c_yaw * t303 + s_yaw * t300;
+    let t306 = c_roll * t302 + s_roll * t301;
+    let t307 = 5.0 * t283 + 25.0 * t284;
+    let t308 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t282 + t285 + c_a2_q3 * t307;
+    let t309 = 5.0 * t293 + 25.0 * t294;
+    let t310 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t292 + t295 + c_a1_q3 * t309;
+    let t311 = 0.5 * t301 + (c_a2_q2 * t308 - s_a2_q2 * s_a2_q3 * t307)
+        + (c_a1_q2 * t310 - s_a1_q2 * s_a1_q3 * t309) + 0.25 * (t288 - t298);
+    let t312 = 5.0 * c_a2_q1;
+    let t313 = 32.0 * c_a2_q1 + t279
+        + (t312 - 25.0 * t258 - t263 + (t312 - 25.0 * t261));
+    let t314 = 32.0 * s_a2_q1 - t286 + s_a2_q2 * t308 + c_a2_q2 * s_a2_q3 * t307;
+    let t315 = 5.0 * c_a1_q1;
+    let t316 = 32.0 * c_a1_q1 + t289
+        + (t315 - 25.0 * t269 - t274 + (t315 - 25.0 * t272));
+    let t317 = 32.0 * s_a1_q1 - t296 + s_a1_q2 * t310 + c_a1_q2 * s_a1_q3 * t309;
+    let t318 = 0.1 * t299 + c_a2_q1 * t313 + s_a2_q1 * t314 + c_a1_q1 * t316
+        + s_a1_q1 * t317 + 0.5 * (-t266 - t277) + 1050.0;
+    let t319 = -0.1 * t301 + c_a2_q1 * t314 + c_a1_q1 * t317 + 0.25 * (-t266 + t277)
+        - s_a2_q1 * t313 - s_a1_q1 * t316;
+    let t320 = c_roll * c_pitch * t311 + s_roll * t318 - c_roll * s_pitch * t319;
+    let t321 = s_pitch * t311 + c_pitch * t319;
+    let t322 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t323 = c_a1_q2 + 0.5 * t322;
+    let t324 = 50.0 * t323;
+    let t325 = 25.0 * c_a1_q2 + t324;
+    let t326 = c_pitch * s_a1_q1 * t325;
+    let t327 = s_pitch * s_a1_q1 * t325;
+    let t328 = c_roll * c_a1_q1 * t325 - s_roll * t327;
+    let t329 = -c_yaw * t326 - s_yaw * t328;
+    let t330 = c_yaw * t328 - s_yaw * t326;
+    let t331 = c_roll * t327 + s_roll * c_a1_q1 * t325;
+    let t332 = 5.0 * t322 + 25.0 * t323;
+    let t333 = 17.5 * c_a1_q2 + t324 + c_a1_q3 * t332;
+    let t334 = c_a1_q2 * t333 - s_a1_q2 * s_a1_q3 * t332;
+    let t335 = 0.25 * s_a1_q1 * t325 + 0.5 * c_a1_q1 * t325 + t334;
+    let t336 = -t325 + s_a1_q2 * t333 + c_a1_q2 * s_a1_q3 * t332;
+    let t337 = -0.1 * s_a1_q1 * t325 + s_a1_q1 * t336;
+    let t338 = -0.1 * c_a1_q1 * t325 + c_a1_q1 * t336;
+    let t339 = c_roll * c_pitch * t335 + s_roll * t337 - c_roll * s_pitch * t338;
+    let t340 = s_pitch * t335 + c_pitch * t338;
+    let t341 = -c_a1_q3 - 0.5;
+    let t342 = 50.0 * c_a1_q3 * t341 - 50.0 * s_a1_q3 * s_a1_q3;
+    let t343 = t342 - 25.0;
+    let t344 = 50.0 * s_a1_q3 * t341 + 50.0 * c_a1_q3 * s_a1_q3;
+    let t345 = c_a1_q2 * t343 - s_a1_q2 * t344;
+    let t346 = s_a1_q2 * t343 + c_a1_q2 * t344;
+    let t347 = s_pitch * t345 + c_pitch * c_a1_q1 * t346;
+    let t348 = c_pitch * t345 - s_pitch * c_a1_q1 * t346;
+    let t349 = c_roll * s_a1_q1 * t346 - s_roll * t348;
+    let t350 = c_yaw * t347 - s_yaw * t349;
+    let t351 = c_yaw * t349 + s_yaw * t347;
+    let t352 = c_roll * t348 + s_roll * s_a1_q1 * t346;
+    let t353 = -0.25 * c_a1_q1 * t346 + 0.5 * s_a1_q1 * t346;
+    let t354 = -t342 - 25.0 * t341 + 22.5;
+    let t355 = t346 + t354;
+    let t356 = -0.5 * t345 + 0.1 * c_a1_q1 * t346 + c_a1_q1 * t355;
+    let t357 = 0.25 * t345 - 0.1 * s_a1_q1 * t346 - s_a1_q1 * t355;
+    let t358 = c_roll * c_pitch * t353 + s_roll * t356 - c_roll * s_pitch * t357;
+    let t359 = s_pitch * t353 + c_pitch * t357;
+    let t360 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t361 = t360 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t362 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t363 = s_pitch * t361 + c_pitch * c_a1_q1 * t362;
+    let t364 = c_pitch * t361 - s_pitch * c_a1_q1 * t362;
+    let t365 = c_roll * s_a1_q1 * t362 - s_roll * t364;
+    let t366 = c_yaw * t363 - s_yaw * t365;
+    let t367 = c_yaw * t365 + s_yaw * t363;
+    let t368 = c_roll * t364 + s_roll * s_a1_q1 * t362;
+    let t369 = -0.25 * c_a1_q1 * t362 + 0.5 * s_a1_q1 * t362;
+    let t370 = 25.0 * c_a1_q3;
+    let t371 = t370 + 17.5;
+    let t372 = t362 + t370 + 17.5;
+    let t373 = -0.5 * t361 + 0.1 * c_a1_q1 * t362 + c_a1_q1 * t372;
+    let t374 = 0.25 * t361 - 0.1 * s_a1_q1 * t362 - s_a1_q1 * t372;
+    let t375 = c_roll * c_pitch * t369 + s_roll * t373 - c_roll * s_pitch * t374;
+    let t376 = s_pitch * t369 + c_pitch * t374;
+    let t377 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t378 = c_a2_q2 + 0.5 * t377;
+    let t379 = 50.0 * t378;
+    let t380 = 25.0 * c_a2_q2 + t379;
+    let t381 = c_pitch * s_a2_q1 * t380;
+    let t382 = s_pitch * s_a2_q1 * t380;
+    let t383 = c_roll * c_a2_q1 * t380 - s_roll * t382;
+    let t384 = -c_yaw * t381 - s_yaw * t383;
+    let t385 = c_yaw * t383 - s_yaw * t381;
+    let t386 = c_roll * t382 + s_roll * c_a2_q1 * t380;
+    let t387 = 5.0 * t377 + 25.0 * t378;
+    let t388 = 17.5 * c_a2_q2 + t379 + c_a2_q3 * t387;
+    let t389 = c_a2_q2 * t388 - s_a2_q2 * s_a2_q3 * t387;
+    let t390 = -0.25 * s_a2_q1 * t380 + 0.5 * c_a2_q1 * t380 + t389;
+    let t391 = -t380 + s_a2_q2 * t388 + c_a2_q2 * s_a2_q3 * t387;
+    let t392 = -0.1 * s_a2_q1 * t380 + s_a2_q1 * t391;
+    let t393 = -0.1 * c_a2_q1 * t380 + c_a2_q1 * t391;
+    let t394 = c_roll * c_pitch * t390 + s_roll * t392 - c_roll * s_pitch * t393;
+    let t395 = s_pitch * t390 + c_pitch * t393;
+    let t396 = -c_a2_q3 - 0.5;
+    let t397 = 50.0 * c_a2_q3 * t396 - 50.0 * s_a2_q3 * s_a2_q3;
+    let t398 = t397 - 25.0;
+    let t399 = 50.0 * s_a2_q3 * t396 + 50.0 * c_a2_q3 * s_a2_q3;
+    let t400 = c_a2_q2 * t398 - s_a2_q2 * t399;
+    let t401 = s_a2_q2 * t398 + c_a2_q2 * t399;
+    let t402 = s_pitch * t400 + c_pitch * c_a2_q1 * t401;
+    let t403 = c_pitch * t400 - s_pitch * c_a2_q1 * t401;
+    let t404 = c_roll * s_a2_q1 * t401 - s_roll * t403;
+    let t405 = c_yaw * t402 - s_yaw * t404;
+    let t406 = c_yaw * t404 + s_yaw * t402;
+    let t407 = c_roll * t403 + s_roll * s_a2_q1 * t401;
+    let t408 = 0.25 * c_a2_q1 * t401 + 0.5 * s_a2_q1 * t401;
+    let t409 = -t397 - 25.0 * t396 + 22.5;
+    let t410 = t401 + t409;
+    let t411 = -0.5 * t400 + 0.1 * c_a2_q1 * t401 + c_a2_q1 * t410;
+    let t412 = -0.25 * t400 - 0.1 * s_a2_q1 * t401 - s_a2_q1 * t410;
+    let t413 = c_roll * c_pitch * t408 + s_roll * t411 - c_roll * s_pitch * t412;
+    let t414 = s_pitch * t408 + c_pitch * t412;
+    let t415 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t416 = t415 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t417 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t418 = s_pitch * t416 + c_pitch * c_a2_q1 * t417;
+    let t419 = c_pitch * t416 - s_pitch * c_a2_q1 * t417;
+    let t420 = c_roll * s_a2_q1 * t417 - s_roll * t419;
+    let t421 = c_yaw * t418 - s_yaw * t420;
+    let t422 = c_yaw * t420 + s_yaw * t418;
+    let t423 = c_roll * t419 + s_roll * s_a2_q1 * t417;
+    let t424 = 0.25 * c_a2_q1 * t417 + 0.5 * s_a2_q1 * t417;
+    let t425 = 25.0 * c_a2_q3;
+    let t426 = t425 + 17.5;
+    let t427 = t417 + t425 + 17.5;
+    let t428 = -0.5 * t416 + 0.1 * c_a2_q1 * t417 + c_a2_q1 * t427;
+    let t429 = -0.25 * t416 - 0.1 * s_a2_q1 * t417 - s_a2_q1 * t427;
+    let t430 = c_roll * c_pitch * t424 + s_roll * t428 - c_roll * s_pitch * t429;
+    let t431 = s_pitch * t424 + c_pitch * t429;
+    let t432 = 9000.0 * (hd_rear_right - (z_dot + (-t36 + t37 - t38)));
+    let t433 = 9000.0 * (hd_rear_left - (z_dot + (t36 + t37 - t38)));
+    let t434 = 9000.0 * (hd_front_right - (z_dot + (-t36 - t37 - t38)));
+    let t435 = 9000.0 * (hd_front_left - (z_dot + (t36 - t37 - t38)));
+    let t436 = t435 + t434 + t433 + t432;
+    let t437 = t435 + t434 - t433 - t432;
+    let t438 = yaw_dot * roll_dot * c_roll;
+    let t439 = 0.5 * t438;
+    let t440 = 0.1 * t438;
+    let t441 = yaw_dot * roll_dot * s_roll;
+    let t442 = s_pitch * t441 - pitch_dot * w_platform_z;
+    let t443 = -c_pitch * t441 + pitch_dot * w_platform_x;
+    let t444 = 0.25 * t443;
+    let t445 = -0.1 * t442 + 0.5 * t443;
+    let t446 = 0.25 * t442;
+    let t447 = w_platform_z * t10;
+    let t448 = w_platform_x * t10;
+    let t449 = (t440 - t444) + (w_platform_y * t13 - t447);
+    let t450 = t445 + (w_platform_z * t9 - w_platform_x * t13);
+    let t451 = (-t439 + t446) + (t448 - w_platform_y * t9);
+    let t452 = (s_a1_q1 * t438 + c_a1_q1 * t442) + a1_q1_dot * w_a1_q1_y;
+    let t453 = (c_a1_q1 * t438 - s_a1_q1 * t442) - a1_q1_dot * w_a1_q1_x;
+    let t454 = c_a1_q1 * t449 + s_a1_q1 * t450;
+    let t455 = c_a1_q1 * t450 - s_a1_q1 * t449;
+    let t456 = w_a1_q1_x * w_a1_q1_z + (t453 + t454);
+    let t457 = w_a1_q1_y * w_a1_q1_z + (-t452 + t455);
+    let t458 = t451 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
+    let t459 = (s_a1_q2 * t452 + c_a1_q2 * t443) + a1_q2_dot * w_a1_q2_x;
+    let t460 = c_a1_q2 * t456 - s_a1_q2 * t458;
+    let t461 = s_a1_q2 * t456 + c_a1_q2 * t458;
+    let t462 = t460 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
+    let t463 = w_a1_q2_x * w_a1_q2_z + (-t453 + t461);
+    let t464 = (s_a1_q3 * ((c_a1_q2 * t452 - s_a1_q2 * t443) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t459) + a1_q3_dot * w_a1_q3_x;
+    let t465 = (t440 + t444) + (-t447 + w_platform_y * t25);
+    let t466 = t445 + (w_platform_z * t24 - w_platform_x * t25);
+    let t467 = (-t439 - t446) + (t448 - w_platform_y * t24);
+    let t468 = (s_a2_q1 * t438 + c_a2_q1 * t442) + a2_q1_dot * w_a2_q1_y;
+    let t469 = (c_a2_q1 * t438 - s_a2_q1 * t442) - a2_q1_dot * w_a2_q1_x;
+    let t470 = c_a2_q1 * t465 + s_a2_q1 * t466;
+    let t471 = c_a2_q1 * t466 - s_a2_q1 * t465;
+    let t472 = w_a2_q1_x * w_a2_q1_z + (t469 + t470);
+    let t473 = w_a2_q1_y * w_a2_q1_z + (-t468 + t471);
+    let t474 = t467 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
+    let t475 = (s_a2_q2 * t468 + c_a2_q2 * t443) + a2_q2_dot * w_a2_q2_x;
+    let t476 = c_a2_q2 * t472 - s_a2_q2 * t474;
+    let t477 = s_a2_q2 * t472 + c_a2_q2 * t474;
+    let t478 = t476 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
+    let t479 = w_a2_q2_x * w_a2_q2_z + (-t469 + t477);
+    let t480 = (s_a2_q3 * ((c_a2_q2 * t468 - s_a2_q2 * t443) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t475) + a2_q3_dot * w_a2_q3_x;
+    let t481 = 0.5 * t453;
+    let t482 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t481 + t454);
+    let t483 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t452 + t455);
+    let t484 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t457 + 0.5 * t459);
+    let t485 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t481 + t461);
+    let t486 = 5.0 * t453;
+    let t487 = (c_a1_q3 * t462 - s_a1_q3 * t463)
+        + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
+    let t488 = 0.5 * w_a1_q3_x * w_a1_q3_y
+        + ((w_a1_q2_x * w_a1_q2_y + (t457 + t459)) + 0.5 * t464);
+    let t489 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t481 + (s_a1_q3 * t462 + c_a1_q3 * t463));
+    let t490 = 50.0 * t488;
+    let t491 = -25.0 * t489 + (t486 - 5.0 * w_a1_q3_x * w_a1_q3_z);
+    let t492 = 25.0 * t488 + (5.0 * t464 + 5.0 * w_a1_q3_x * w_a1_q3_y);
+    let t493 = 0.5 * t469;
+    let t494 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t493 + t470);
+    let t495 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t468 + t471);
+    let t496 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t473 + 0.5 * t475);
+    let t497 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t493 + t477);
+    let t498 = 5.0 * t469;
+    let t499 = (c_a2_q3 * t478 - s_a2_q3 * t479)
+        + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
+    let t500 = 0.5 * w_a2_q3_x * w_a2_q3_y
+        + ((w_a2_q2_x * w_a2_q2_y + (t473 + t475)) + 0.5 * t480);
+    let t501 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t493 + (s_a2_q3 * t478 + c_a2_q3 * t479));
+    let t502 = 50.0 * t500;
+    let t503 = -25.0 * t501 + (t498 - 5.0 * w_a2_q3_x * w_a2_q3_z);
+    let t504 = 25.0 * t500 + (5.0 * t480 + 5.0 * w_a2_q3_x * w_a2_q3_y);
+    let t505 = -50.0 * s_a2_q3 * t499 + 50.0 * c_a2_q3 * t501;
+    let t506 = 50.0
+        * (t476 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
+        + (50.0 * c_a2_q3 * t499 + 50.0 * s_a2_q3 * t501);
+    let t507 = 50.0 * t496 + t502;
+    let t508 = 50.0 * t497 + t505;
+    let t509 = (-25.0 * t497 + (t498 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t503 - t505);
+    let t510 = (25.0 * t496 + (5.0 * t475 + 5.0 * w_a2_q2_x * w_a2_q2_y))
+        + (t502 + c_a2_q3 * t504);
+    let t511 = c_a2_q2 * t506 + s_a2_q2 * t508;
+    let t512 = c_a2_q2 * t510 - s_a2_q2 * s_a2_q3 * t504;
+    let t513 = 80.0 * t494 + t511;
+    let t514 = 80.0 * t495 + t507;
+    let t515 = 80.0
+        * (t467 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
+        + (c_a2_q2 * t508 - s_a2_q2 * t506);
+    let t516 = (-40.0 * t495 + (8.0 * t468 - 8.0 * w_a2_q1_y * w_a2_q1_z))
+        + (-t507 + (c_a2_q2 * s_a2_q3 * t504 + s_a2_q2 * t510));
+    let t517 = (40.0 * t494 + (8.0 * t469 + 8.0 * w_a2_q1_x * w_a2_q1_z))
+        + (t509 + t511);
+    let t518 = c_a2_q1 * t513 - s_a2_q1 * t514;
+    let t519 = s_a2_q1 * t513 + c_a2_q1 * t514;
+    let t520 = -50.0 * s_a1_q3 * t487 + 50.0 * c_a1_q3 * t489;
+    let t521 = 50.0
+        * (t460 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+        + (50.0 * c_a1_q3 * t487 + 50.0 * s_a1_q3 * t489);
+    let t522 = 50.0 * t484 + t490;
+    let t523 = 50.0 * t485 + t520;
+    let t524 = (-25.0 * t485 + (t486 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t491 - t520);
+    let t525 = (25.0 * t484 + (5.0 * t459 + 5.0 * w_a1_q2_x * w_a1_q2_y))
+        + (t490 + c_a1_q3 * t492);
+    let t526 = c_a1_q2 * t521 + s_a1_q2 * t523;
+    let t527 = c_a1_q2 * t525 - s_a1_q2 * s_a1_q3 * t492;
+    let t528 = 80.0 * t482 + t526;
+    let t529 = 80.0 * t483 + t522;
+    let t530 = 80.0
+        * (t451 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+        + (c_a1_q2 * t523 - s_a1_q2 * t521);
+    let t531 = (-40.0 * t483 + (8.0 * t452 - 8.0 * w_a1_q1_y * w_a1_q1_z))
+        + (-t522 + (c_a1_q2 * s_a1_q3 * t492 + s_a1_q2 * t525));
+    let t532 = (40.0 * t482 + (8.0 * t453 + 8.0 * w_a1_q1_x * w_a1_q1_z))
+        + (t524 + t526);
+    let t533 = c_a1_q1 * t528 - s_a1_q1 * t529;
+    let t534 = s_a1_q1 * t528 + c_a1_q1 * t529;
+    let t535 = t518 + t533;
+    let t536 = t519 + t534;
+    let t537 = t515 + t530;
+    let t538 = ((270.0 * t442 + 250.0 * w_platform_z * w_platform_y)
+        + ((c_a2_q1 * t516 - s_a2_q1 * t517) + (-0.25 * t515 - 0.1 * t519)))
+        + ((c_a1_q1 * t531 - s_a1_q1 * t532) + (0.25 * t530 - 0.1 * t534));
+    let t539 = ((1050.0 * t438 - 1030.0 * w_platform_x * w_platform_z)
+        + ((s_a2_q1 * t516 + c_a2_q1 * t517) + (-0.5 * t515 + 0.1 * t518)))
+        + ((s_a1_q1 * t531 + c_a1_q1 * t532) + (-0.5 * t530 + 0.1 * t533));
+    let t540 = ((1300.0 * t443 + 780.0 * w_platform_x * w_platform_y)
+        + (t512 + (0.25 * t518 + 0.5 * t519))) + (t527 + (-0.25 * t533 + 0.5 * t534));
+    let t541 = c_pitch * t535 + s_pitch * t537;
+    let t542 = c_pitch * t537 - s_pitch * t535;
+    let t543 = c_roll * t536 - s_roll * t542;
+    let t544 = 180000.0 * (-(z + (-t5 + t4 - t6)) + h_rear_right + 0.5);
+    let t545 = 180000.0 * (-(z + (t5 + t4 - t6)) + h_rear_left + 0.5);
+    let t546 = 180000.0 * (-(z + (-t5 - t4 - t6)) + h_front_right + 0.5);
+    let t547 = 180000.0 * (-(z + (t5 - t4 - t6)) + h_front_left + 0.5);
+    let t548 = -t425 - 75.0;
+    let t549 = t415 + c_a2_q2 * t548;
+    let t550 = -t370 - 75.0;
+    let t551 = t360 + c_a1_q2 * t550;
+    let t552 = t547 + t546 + t545 + t544;
+    let t553 = t547 + t546 - t545 - t544;
+    tau[0] = (c_yaw * t541 - s_yaw * t543)
+        + (c_yaw * (s_pitch * t54 + c_pitch * t59)
             - s_yaw
                 * (c_roll
                     * (-3000.0 * s_yaw * c_roll
-                        + (180.0 * c_a2_q1 * t110 + s_a2_q1 * t109
-                            + 180.0 * c_a1_q1 * t112 + s_a1_q1 * t111))
-                    - s_roll * (c_pitch * t108 - s_pitch * t113))) * x_ddot
-        + t137 * y_ddot + t151 * z_ddot + t217 * yaw_ddot + t294 * roll_ddot
-        + t358 * pitch_ddot + t383 * a1_q1_ddot + t404 * a1_q2_ddot + t420 * a1_q3_ddot
-        + t438 * a2_q1_ddot + t459 * a2_q2_ddot + t475 * a2_q3_ddot;
-    tau[1] = ((c_yaw * t574 - yaw_dot * s_yaw * t91)
-        + (yaw_dot * c_yaw * t92 + s_yaw * t570)) + t137 * x_ddot
-        + (c_yaw * t136 + s_yaw * t135) * y_ddot + t152 * z_ddot + t218 * yaw_ddot
-        + t295 * roll_ddot + t359 * pitch_ddot + t384 * a1_q1_ddot + t405 * a1_q2_ddot
-        + t421 * a1_q3_ddot + t439 * a2_q1_ddot + t460 * a2_q2_ddot + t476 * a2_q3_ddot;
-    tau[2] = ((-t489 - t488 - t487 - t486)
-        + ((c_roll * t573 - roll_dot * s_roll * t89)
-            + (roll_dot * c_roll * t90 + s_roll * t572)))
-        + (-t597 - t596 - t595 - t594 + 32961.6) + t151 * x_ddot + t152 * y_ddot
-        + (c_roll * t149 + s_roll * t148) * z_ddot + t219 * yaw_ddot + t296 * roll_ddot
-        + t360 * pitch_ddot + t385 * a1_q1_ddot + t406 * a1_q2_ddot + t422 * a1_q3_ddot
-        + t440 * a2_q1_ddot + t461 * a2_q2_ddot + t477 * a2_q3_ddot;
-    tau[3] = (-(c_yaw * (y_dot * t92 - x_dot * t91)
-        - s_yaw * (y_dot * t91 + x_dot * t92))
-        + ((c_roll * c_pitch * t581 - roll_dot * s_roll * c_pitch * t87
-            - c_roll * pitch_dot * s_pitch * t87)
-            + (roll_dot * c_roll * p_pitch + s_roll * t592)
-            - (c_roll * pitch_dot * c_pitch * t88 + c_roll * s_pitch * t593
-                - roll_dot * s_roll * s_pitch * t88))) + t217 * x_ddot + t218 * y_ddot
-        + t219 * z_ddot
+                        + (180.0 * c_a2_q1 * t56 + s_a2_q1 * t55 + 180.0 * c_a1_q1 * t58
+                            + s_a1_q1 * t57))
+                    - s_roll * (c_pitch * t54 - s_pitch * t59))) * x_ddot + t83 * y_ddot
+        + t97 * z_ddot + t163 * yaw_ddot + t240 * roll_ddot + t304 * pitch_ddot
+        + t329 * a1_q1_ddot + t350 * a1_q2_ddot + t366 * a1_q3_ddot + t384 * a2_q1_ddot
+        + t405 * a2_q2_ddot + t421 * a2_q3_ddot;
+    tau[1] = (s_yaw * t541 + c_yaw * t543) + t83 * x_ddot
+        + (c_yaw * t82 + s_yaw * t81) * y_ddot + t98 * z_ddot + t164 * yaw_ddot
+        + t241 * roll_ddot + t305 * pitch_ddot + t330 * a1_q1_ddot + t351 * a1_q2_ddot
+        + t367 * a1_q3_ddot + t385 * a2_q1_ddot + t406 * a2_q2_ddot + t422 * a2_q3_ddot;
+    tau[2] = ((-t435 - t434 - t433 - t432) + (s_roll * t536 + c_roll * t542))
+        + (-t547 - t546 - t545 - t544 + 32961.6) + t97 * x_ddot + t98 * y_ddot
+        + (c_roll * t95 + s_roll * t94) * z_ddot + t165 * yaw_ddot + t242 * roll_ddot
+        + t306 * pitch_ddot + t331 * a1_q1_ddot + t352 * a1_q2_ddot + t368 * a1_q3_ddot
+        + t386 * a2_q1_ddot + t407 * a2_q2_ddot + t423 * a2_q3_ddot;
+    tau[3] = (s_roll * t539 + c_roll * (c_pitch * t540 - s_pitch * t538)) + t163 * x_ddot
+        + t164 * y_ddot + t165 * z_ddot
         + (c_roll * c_pitch
-            * (1300.0 * c_roll * c_pitch + 0.5 * t214
-                + (c_a2_q2 * t221 - s_a2_q2 * s_a2_q3 * t220)
-                + (c_a1_q2 * t223 - s_a1_q2 * s_a1_q3 * t222) + 0.25 * (t199 - t211))
+            * (1300.0 * c_roll * c_pitch + 0.5 * t160
+                + (c_a2_q2 * t167 - s_a2_q2 * s_a2_q3 * t166)
+                + (c_a1_q2 * t169 - s_a1_q2 * s_a1_q3 * t168) + 0.25 * (t145 - t157))
             + s_roll
-                * (1050.0 * s_roll + 0.1 * t212 + c_a2_q1 * t225 + s_a2_q1 * t226
-                    + c_a1_q1 * t228 + s_a1_q1 * t229 + 0.5 * (-t171 - t186))
+                * (1050.0 * s_roll + 0.1 * t158 + c_a2_q1 * t171 + s_a2_q1 * t172
+                    + c_a1_q1 * t174 + s_a1_q1 * t175 + 0.5 * (-t117 - t132))
             - c_roll * s_pitch
-                * (-270.0 * c_roll * s_pitch - 0.1 * t214 + c_a2_q1 * t226
-                    + c_a1_q1 * t229 + 0.25 * (-t171 + t186) - s_a2_q1 * t225
-                    - s_a1_q1 * t228)) * yaw_ddot + t309 * roll_ddot + t374 * pitch_ddot
-        + t393 * a1_q1_ddot + t412 * a1_q2_ddot + t429 * a1_q3_ddot + t448 * a2_q1_ddot
-        + t467 * a2_q2_ddot + t484 * a2_q3_ddot;
-    tau[4] = (-(c_roll * (z_dot * t90 + yaw_dot * p_pitch - t1 * t89)
-        - s_roll
-            * (yaw_dot * c_pitch * t87 + z_dot * t89 + t1 * t90
-                - yaw_dot * s_pitch * t88))
-        + (-0.1 * s_roll * c_pitch * t490 - s_roll * s_pitch * t491
-            + 0.5 * c_roll * (-t489 + t488 - t487 + t486))
-        + ((pitch_dot * c_pitch * t87 + s_pitch * t581)
-            + (c_pitch * t593 - pitch_dot * s_pitch * t88)))
+                * (-270.0 * c_roll * s_pitch - 0.1 * t160 + c_a2_q1 * t172
+                    + c_a1_q1 * t175 + 0.25 * (-t117 + t132) - s_a2_q1 * t171
+                    - s_a1_q1 * t174)) * yaw_ddot + t255 * roll_ddot + t320 * pitch_ddot
+        + t339 * a1_q1_ddot + t358 * a1_q2_ddot + t375 * a1_q3_ddot + t394 * a2_q1_ddot
+        + t413 * a2_q2_ddot + t430 * a2_q3_ddot;
+    tau[4] = ((-0.1 * s_roll * c_pitch * t436 - s_roll * s_pitch * t437
+        + 0.5 * c_roll * (-t435 + t434 - t433 + t432))
+        + (c_pitch * t538 + s_pitch * t540))
         + (c_roll
-            * (0.5 * (-t597 + t596 - t595 + t594) - 9.81 * s_a2_q1 * t599
-                - 9.81 * s_a1_q1 * t601)
+            * (0.5 * (-t547 + t546 - t545 + t544) - 9.81 * s_a2_q1 * t549
+                - 9.81 * s_a1_q1 * t551)
             - s_roll
-                * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t603
+                * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t553
                     - 245.25 * c_pitch * c_a2_q2 * s_a2_q3
-                    + 9.81 * c_pitch * s_a2_q2 * t598 + 9.81 * s_pitch * c_a2_q1 * t599
+                    + 9.81 * c_pitch * s_a2_q2 * t548 + 9.81 * s_pitch * c_a2_q1 * t549
                     - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                    + 9.81 * c_pitch * s_a1_q2 * t600 + 9.81 * s_pitch * c_a1_q1 * t601
-                    + 0.1 * c_pitch * t602)) + t294 * x_ddot + t295 * y_ddot
-        + t296 * z_ddot + t309 * yaw_ddot + (s_pitch * t301 + c_pitch * t308) * roll_ddot
-        + t375 * pitch_ddot + t394 * a1_q1_ddot + t413 * a1_q2_ddot + t430 * a1_q3_ddot
-        + t449 * a2_q1_ddot + t468 * a2_q2_ddot + t485 * a2_q3_ddot;
-    tau[5] = (-(c_pitch * (t0 * t85 + roll_dot * t87 - t2 * t86 - yaw_dot * c_roll * t88)
-        - s_pitch * (t2 * t85 + t0 * t86 + yaw_dot * c_roll * t87 + roll_dot * t88))
-        + (c_roll * c_pitch * t491 - 0.1 * c_roll * s_pitch * t490) + t592)
+                    + 9.81 * c_pitch * s_a1_q2 * t550 + 9.81 * s_pitch * c_a1_q1 * t551
+                    + 0.1 * c_pitch * t552)) + t240 * x_ddot + t241 * y_ddot
+        + t242 * z_ddot + t255 * yaw_ddot + (s_pitch * t247 + c_pitch * t254) * roll_ddot
+        + t321 * pitch_ddot + t340 * a1_q1_ddot + t359 * a1_q2_ddot + t376 * a1_q3_ddot
+        + t395 * a2_q1_ddot + t414 * a2_q2_ddot + t431 * a2_q3_ddot;
+    tau[5] = ((c_roll * c_pitch * t437 - 0.1 * c_roll * s_pitch * t436) + t539)
         + (c_pitch
-            * (-1765.8000000000002 * c_roll + c_roll * t603
-                + 9.81 * c_roll * c_a2_q1 * t599 + 9.81 * c_roll * c_a1_q1 * t601)
+            * (-1765.8000000000002 * c_roll + c_roll * t553
+                + 9.81 * c_roll * c_a2_q1 * t549 + 9.81 * c_roll * c_a1_q1 * t551)
             - s_pitch
                 * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                    + 9.81 * c_roll * s_a2_q2 * t598
+                    + 9.81 * c_roll * s_a2_q2 * t548
                     - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                    + 9.81 * c_roll * s_a1_q2 * t600 + 0.1 * c_roll * t602))
-        + t358 * x_ddot + t359 * y_ddot + t360 * z_ddot + t374 * yaw_ddot
-        + t375 * roll_ddot + t372 * pitch_ddot + t391 * a1_q1_ddot + t410 * a1_q2_ddot
-        + t427 * a1_q3_ddot + t446 * a2_q1_ddot + t465 * a2_q2_ddot + t482 * a2_q3_ddot;
-    tau[6] = (-(c_a1_q1
-        * (t15 * t79 + w_platform_y * t81 - t14 * t78 - w_platform_x * t80)
-        - s_a1_q1 * (t15 * t78 + t14 * t79 + w_platform_y * t80 + w_platform_x * t81))
-        + t580)
-        + (-9.81 * s_roll * c_a1_q1 * t601 - 9.81 * s_a1_q1 * c_roll * s_pitch * t601)
-        + t383 * x_ddot + t384 * y_ddot + t385 * z_ddot + t393 * yaw_ddot
-        + t394 * roll_ddot + t391 * pitch_ddot + t388 * a1_q1_ddot;
-    tau[7] = (-(c_a1_q2
-        * (t20 * t73 + w_a1_q1_x * t77 - v_a1_q1_z * t74 - w_a1_q1_z * s_a1_q3 * t72)
-        - s_a1_q2
-            * (v_a1_q1_z * t73 + t20 * t74 + w_a1_q1_z * t77
-                + w_a1_q1_x * s_a1_q3 * t72)) + t589)
-        + (c_a1_q2 * (25.0 * t17 * s_a1_q3 + 9.81 * c_roll * c_pitch * t600)
-            - s_a1_q2 * (t17 * t600 - 245.25 * c_roll * c_pitch * s_a1_q3))
-        + t404 * x_ddot + t405 * y_ddot + t406 * z_ddot + t412 * yaw_ddot
-        + t413 * roll_ddot + t410 * pitch_ddot + t408 * a1_q2_ddot + t425 * a1_q3_ddot;
-    tau[8] = (-(c_a1_q3
-        * (w_a1_q2_x * t72 + 50.0 * v_a1_q2_x * t46 - 50.0 * t25 * v_a1_q3_x)
-        - s_a1_q3 * (w_a1_q2_z * t72 + 50.0 * t25 * t46 + 50.0 * v_a1_q2_x * v_a1_q3_x))
-        + t588)
-        + (25.0 * (t17 * c_a1_q2 + 9.81 * t21) * s_a1_q3
-            + 25.0 * (t17 * s_a1_q2 - 9.81 * t22) * c_a1_q3) + 17.5 * a1_q3_ddot
-        + t420 * x_ddot + t421 * y_ddot + t422 * z_ddot + t429 * yaw_ddot
-        + t430 * roll_ddot + t427 * pitch_ddot + t425 * a1_q2_ddot;
-    tau[9] = (-(c_a2_q1
-        * (t15 * t66 + w_platform_y * t68 - t28 * t65 - w_platform_x * t67)
-        - s_a2_q1 * (t15 * t65 + t28 * t66 + w_platform_y * t67 + w_platform_x * t68))
-        + t577)
-        + (-9.81 * s_roll * c_a2_q1 * t599 - 9.81 * s_a2_q1 * c_roll * s_pitch * t599)
-        + t438 * x_ddot + t439 * y_ddot + t440 * z_ddot + t448 * yaw_ddot
-        + t449 * roll_ddot + t446 * pitch_ddot + t443 * a2_q1_ddot;
-    tau[10] = (-(c_a2_q2
-        * (t33 * t60 + w_a2_q1_x * t64 - v_a2_q1_z * t61 - w_a2_q1_z * s_a2_q3 * t59)
-        - s_a2_q2
-            * (v_a2_q1_z * t60 + t33 * t61 + w_a2_q1_z * t64
-                + w_a2_q1_x * s_a2_q3 * t59)) + t584)
-        + (c_a2_q2 * (25.0 * t30 * s_a2_q3 + 9.81 * c_roll * c_pitch * t598)
-            - s_a2_q2 * (t30 * t598 - 245.25 * c_roll * c_pitch * s_a2_q3))
-        + t459 * x_ddot + t460 * y_ddot + t461 * z_ddot + t467 * yaw_ddot
-        + t468 * roll_ddot + t465 * pitch_ddot + t463 * a2_q2_ddot + t480 * a2_q3_ddot;
-    tau[11] = (-(c_a2_q3
-        * (w_a2_q2_x * t59 + 50.0 * v_a2_q2_x * t52 - 50.0 * t38 * v_a2_q3_x)
-        - s_a2_q3 * (w_a2_q2_z * t59 + 50.0 * t38 * t52 + 50.0 * v_a2_q2_x * v_a2_q3_x))
-        + t583)
-        + (25.0 * (t30 * c_a2_q2 + 9.81 * t34) * s_a2_q3
-            + 25.0 * (t30 * s_a2_q2 - 9.81 * t35) * c_a2_q3) + 17.5 * a2_q3_ddot
-        + t475 * x_ddot + t476 * y_ddot + t477 * z_ddot + t484 * yaw_ddot
-        + t485 * roll_ddot + t482 * pitch_ddot + t480 * a2_q2_ddot;
+                    + 9.81 * c_roll * s_a1_q2 * t550 + 0.1 * c_roll * t552))
+        + t304 * x_ddot + t305 * y_ddot + t306 * z_ddot + t320 * yaw_ddot
+        + t321 * roll_ddot + t318 * pitch_ddot + t337 * a1_q1_ddot + t356 * a1_q2_ddot
+        + t373 * a1_q3_ddot + t392 * a2_q1_ddot + t411 * a2_q2_ddot + t428 * a2_q3_ddot;
+    tau[6] = t527
+        + (-9.81 * s_roll * c_a1_q1 * t551 - 9.81 * s_a1_q1 * c_roll * s_pitch * t551)
+        + t329 * x_ddot + t330 * y_ddot + t331 * z_ddot + t339 * yaw_ddot
+        + t340 * roll_ddot + t337 * pitch_ddot + t334 * a1_q1_ddot;
+    tau[7] = t524
+        + (c_a1_q2 * (25.0 * t15 * s_a1_q3 + 9.81 * c_roll * c_pitch * t550)
+            - s_a1_q2 * (t15 * t550 - 245.25 * c_roll * c_pitch * s_a1_q3))
+        + t350 * x_ddot + t351 * y_ddot + t352 * z_ddot + t358 * yaw_ddot
+        + t359 * roll_ddot + t356 * pitch_ddot + t354 * a1_q2_ddot + t371 * a1_q3_ddot;
+    tau[8] = t491
+        + (25.0 * (t15 * c_a1_q2 + 9.81 * t18) * s_a1_q3
+            + 25.0 * (t15 * s_a1_q2 - 9.81 * t19) * c_a1_q3) + 17.5 * a1_q3_ddot
+        + t366 * x_ddot + t367 * y_ddot + t368 * z_ddot + t375 * yaw_ddot
+        + t376 * roll_ddot + t373 * pitch_ddot + t371 * a1_q2_ddot;
+    tau[9] = t512
+        + (-9.81 * s_roll * c_a2_q1 * t549 - 9.81 * s_a2_q1 * c_roll * s_pitch * t549)
+        + t384 * x_ddot + t385 * y_ddot + t386 * z_ddot + t394 * yaw_ddot
+        + t395 * roll_ddot + t392 * pitch_ddot + t389 * a2_q1_ddot;
+    tau[10] = t509
+        + (c_a2_q2 * (25.0 * t27 * s_a2_q3 + 9.81 * c_roll * c_pitch * t548)
+            - s_a2_q2 * (t27 * t548 - 245.25 * c_roll * c_pitch * s_a2_q3))
+        + t405 * x_ddot + t406 * y_ddot + t407 * z_ddot + t413 * yaw_ddot
+        + t414 * roll_ddot + t411 * pitch_ddot + t409 * a2_q2_ddot + t426 * a2_q3_ddot;
+    tau[11] = t503
+        + (25.0 * (t27 * c_a2_q2 + 9.81 * t30) * s_a2_q3
+            + 25.0 * (t27 * s_a2_q2 - 9.81 * t31) * c_a2_q3) + 17.5 * a2_q3_ddot
+        + t421 * x_ddot + t422 * y_ddot + t423 * z_ddot + t430 * yaw_ddot
+        + t431 * roll_ddot + t428 * pitch_ddot + t426 * a2_q2_ddot;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -3288,8 +2821,6 @@ pub fn forward_dynamics(
     let a2_q1 = q[9];
     let a2_q2 = q[10];
     let a2_q3 = q[11];
-    let x_dot = qd[0];
-    let y_dot = qd[1];
     let z_dot = qd[2];
     let yaw_dot = qd[3];
     let roll_dot = qd[4];
@@ -3322,802 +2853,685 @@ pub fn forward_dynamics(
     let tau_a2_q3 = tau[11];
     let c_yaw = cos(yaw);
     let s_yaw = sin(yaw);
-    let t0 = x_dot * c_yaw + y_dot * s_yaw;
-    let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let c_roll = cos(roll);
     let s_roll = sin(roll);
-    let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t2 = z_dot * c_roll - t1 * s_roll;
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t3 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t4 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t5 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t6 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
-    let t7 = c_roll * s_pitch;
+    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
+    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
+    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
+    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
+    let t4 = c_roll * s_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
-    let t8 = 0.5 * s_roll;
-    let t9 = 0.1 * c_roll * c_pitch;
-    let t10 = 0.1 * w_platform_y;
-    let t11 = 0.25 * w_platform_z;
-    let t12 = 0.25 * w_platform_x;
-    let t13 = 0.5 * w_platform_y;
-    let t14 = v_platform_x + (-t11 + t10);
-    let t15 = v_platform_y + (-0.1 * w_platform_x + 0.5 * w_platform_z);
-    let v_a1_q1_z = v_platform_z + (t12 - t13);
+    let t5 = 0.5 * s_roll;
+    let t6 = 0.1 * c_roll * c_pitch;
+    let t7 = 0.1 * w_platform_y;
+    let t8 = 0.25 * w_platform_z;
+    let t9 = -t8 + t7;
+    let t10 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+    let t11 = 0.25 * w_platform_x;
+    let t12 = 0.5 * w_platform_y;
+    let t13 = t11 - t12;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let v_a1_q1_x = t14 * c_a1_q1 + t15 * s_a1_q1;
-    let v_a1_q1_y = t15 * c_a1_q1 - t14 * s_a1_q1;
-    let t16 = c_roll * s_pitch * c_a1_q1;
-    let t17 = 9.81 * t16 - 9.81 * s_roll * s_a1_q1;
-    let t18 = -t16 + s_roll * s_a1_q1;
-    let t19 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t14 = c_roll * s_pitch * c_a1_q1;
+    let t15 = 9.81 * t14 - 9.81 * s_roll * s_a1_q1;
+    let t16 = -t14 + s_roll * s_a1_q1;
+    let t17 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t20 = w_a1_q1_y + v_a1_q1_x;
-    let v_a1_q2_y = -w_a1_q1_x + v_a1_q1_y;
-    let v_a1_q2_x = c_a1_q2 * t20 - v_a1_q1_z * s_a1_q2;
-    let v_a1_q2_z = s_a1_q2 * t20 + v_a1_q1_z * c_a1_q2;
-    let t21 = c_roll * c_pitch * s_a1_q2;
-    let t22 = c_roll * c_pitch * c_a1_q2;
-    let t23 = -t21 + t18 * c_a1_q2;
-    let t24 = t22 + t18 * s_a1_q2;
+    let t18 = c_roll * c_pitch * s_a1_q2;
+    let t19 = c_roll * c_pitch * c_a1_q2;
+    let t20 = -t18 + t16 * c_a1_q2;
+    let t21 = t19 + t16 * s_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
+    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t25 = -w_a1_q2_y + v_a1_q2_z;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t25;
-    let t26 = t23 * c_a1_q3 - t24 * s_a1_q3;
-    let t27 = t23 * s_a1_q3 + t24 * c_a1_q3;
-    let t28 = v_platform_x + (t11 + t10);
-    let v_a2_q1_z = v_platform_z + (-t12 - t13);
+    let t22 = t20 * c_a1_q3 - t21 * s_a1_q3;
+    let t23 = t20 * s_a1_q3 + t21 * c_a1_q3;
+    let t24 = t8 + t7;
+    let t25 = -t11 - t12;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let v_a2_q1_x = t28 * c_a2_q1 + t15 * s_a2_q1;
-    let v_a2_q1_y = t15 * c_a2_q1 - t28 * s_a2_q1;
-    let t29 = c_roll * s_pitch * c_a2_q1;
-    let t30 = 9.81 * t29 - 9.81 * s_roll * s_a2_q1;
-    let t31 = -t29 + s_roll * s_a2_q1;
-    let t32 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t26 = c_roll * s_pitch * c_a2_q1;
+    let t27 = 9.81 * t26 - 9.81 * s_roll * s_a2_q1;
+    let t28 = -t26 + s_roll * s_a2_q1;
+    let t29 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t33 = w_a2_q1_y + v_a2_q1_x;
-    let v_a2_q2_y = -w_a2_q1_x + v_a2_q1_y;
-    let v_a2_q2_x = c_a2_q2 * t33 - v_a2_q1_z * s_a2_q2;
-    let v_a2_q2_z = s_a2_q2 * t33 + v_a2_q1_z * c_a2_q2;
-    let t34 = c_roll * c_pitch * s_a2_q2;
-    let t35 = c_roll * c_pitch * c_a2_q2;
-    let t36 = -t34 + t31 * c_a2_q2;
-    let t37 = t35 + t31 * s_a2_q2;
+    let t30 = c_roll * c_pitch * s_a2_q2;
+    let t31 = c_roll * c_pitch * c_a2_q2;
+    let t32 = -t30 + t28 * c_a2_q2;
+    let t33 = t31 + t28 * s_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
+    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t38 = -w_a2_q2_y + v_a2_q2_z;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t38;
-    let t39 = t36 * c_a2_q3 - t37 * s_a2_q3;
-    let t40 = t36 * s_a2_q3 + t37 * c_a2_q3;
-    let t41 = 0.5 * w_a1_q1_y + v_a1_q1_x;
-    let t42 = -0.5 * w_a1_q1_x + v_a1_q1_y;
-    let t43 = 0.5 * w_a1_q2_z + v_a1_q2_y;
-    let t44 = -0.5 * w_a1_q2_y + v_a1_q2_z;
-    let t45 = 0.5 * w_a1_q3_z + (w_a1_q2_z + v_a1_q2_y);
-    let t46 = -0.5 * w_a1_q3_y + (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t25);
-    let t47 = 0.5 * w_a2_q1_y + v_a2_q1_x;
-    let t48 = -0.5 * w_a2_q1_x + v_a2_q1_y;
-    let t49 = 0.5 * w_a2_q2_z + v_a2_q2_y;
-    let t50 = -0.5 * w_a2_q2_y + v_a2_q2_z;
-    let t51 = 0.5 * w_a2_q3_z + (w_a2_q2_z + v_a2_q2_y);
-    let t52 = -0.5 * w_a2_q3_y + (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t38);
-    let t53 = 0.5 * roll_dot * c_roll;
-    let t54 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
-    let t55 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
-    let t56 = 50.0 * t51;
-    let t57 = 50.0 * t45;
-    let t58 = 50.0 * c_a2_q3 * t52 - 50.0 * s_a2_q3 * v_a2_q3_x;
-    let t59 = 5.0 * w_a2_q3_z + 25.0 * t51;
-    let t60 = 50.0 * t50 + t58;
-    let t61 = 50.0 * v_a2_q2_x + 50.0 * s_a2_q3 * t52 + 50.0 * c_a2_q3 * v_a2_q3_x;
-    let t62 = 50.0 * t49 + t56;
-    let t63 = s_a2_q2 * t60 + c_a2_q2 * t61;
-    let t64 = 5.0 * w_a2_q2_z + 25.0 * t49 + t56 + c_a2_q3 * t59;
-    let t65 = 80.0 * t48 + t62;
-    let t66 = 80.0 * t47 + t63;
-    let t67 = 8.0 * w_a2_q1_y + 40.0 * t47 + t63
-        + (5.0 * w_a2_q2_y - 25.0 * t50 - t58 + (5.0 * w_a2_q3_y - 25.0 * t52));
-    let t68 = 8.0 * w_a2_q1_x - 40.0 * t48 - t62 + s_a2_q2 * t64
-        + c_a2_q2 * s_a2_q3 * t59;
-    let t69 = 80.0 * v_a2_q1_z + c_a2_q2 * t60 - s_a2_q2 * t61;
-    let t70 = c_a2_q1 * t66 - s_a2_q1 * t65;
-    let t71 = 50.0 * c_a1_q3 * t46 - 50.0 * s_a1_q3 * v_a1_q3_x;
-    let t72 = 5.0 * w_a1_q3_z + 25.0 * t45;
-    let t73 = 50.0 * t44 + t71;
-    let t74 = 50.0 * v_a1_q2_x + 50.0 * s_a1_q3 * t46 + 50.0 * c_a1_q3 * v_a1_q3_x;
-    let t75 = 50.0 * t43 + t57;
-    let t76 = s_a1_q2 * t73 + c_a1_q2 * t74;
-    let t77 = 5.0 * w_a1_q2_z + 25.0 * t43 + t57 + c_a1_q3 * t72;
-    let t78 = 80.0 * t42 + t75;
-    let t79 = 80.0 * t41 + t76;
-    let t80 = 8.0 * w_a1_q1_y + 40.0 * t41 + t76
-        + (5.0 * w_a1_q2_y - 25.0 * t44 - t71 + (5.0 * w_a1_q3_y - 25.0 * t46));
-    let t81 = 8.0 * w_a1_q1_x - 40.0 * t42 - t75 + s_a1_q2 * t77
-        + c_a1_q2 * s_a1_q3 * t72;
-    let t82 = 80.0 * v_a1_q1_z + c_a1_q2 * t73 - s_a1_q2 * t74;
-    let t83 = c_a2_q1 * t65 + s_a2_q1 * t66 + c_a1_q1 * t78 + s_a1_q1 * t79;
-    let t84 = c_a1_q1 * t79 - s_a1_q1 * t78;
-    let t85 = 3000.0 * v_platform_z + t69 + t82;
-    let t86 = 3000.0 * v_platform_x + t70 + t84;
-    let p_pitch = 1050.0 * w_platform_y + c_a2_q1 * t67 + s_a2_q1 * t68 + c_a1_q1 * t80
-        + s_a1_q1 * t81 + 0.5 * (-t69 - t82) + 0.1 * (t70 + t84);
-    let t87 = 1300.0 * w_platform_z + (c_a2_q2 * t64 - s_a2_q2 * s_a2_q3 * t59)
-        + (c_a1_q2 * t77 - s_a1_q2 * s_a1_q3 * t72) + 0.5 * t83 + 0.25 * (t70 - t84);
-    let t88 = 270.0 * w_platform_x + c_a2_q1 * t68 + c_a1_q1 * t81 - 0.1 * t83
-        + 0.25 * (-t69 + t82) - s_a2_q1 * t67 - s_a1_q1 * t80;
-    let t89 = c_pitch * t85 - s_pitch * t86;
-    let t90 = 3000.0 * v_platform_y + t83;
-    let t91 = c_roll * t90 - s_roll * t89;
-    let t92 = s_pitch * t85 + c_pitch * t86;
-    let t93 = 80.0 * t4;
-    let t94 = t3 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t95 = s_a2_q2 * t94 + t4 * c_a2_q2;
-    let t96 = c_a2_q2 * t94 - t4 * s_a2_q2;
-    let t97 = s_a2_q3 * t96 + c_a2_q3 * t95;
-    let t98 = c_a2_q3 * t96 - s_a2_q3 * t95;
-    let t99 = 50.0 * t95 + (50.0 * c_a2_q3 * t97 - 50.0 * s_a2_q3 * t98);
-    let t100 = 50.0 * t96 + 50.0 * s_a2_q3 * t97 + 50.0 * c_a2_q3 * t98;
-    let t101 = t3 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t102 = s_a1_q2 * t101 + t4 * c_a1_q2;
-    let t103 = c_a1_q2 * t101 - t4 * s_a1_q2;
-    let t104 = s_a1_q3 * t103 + c_a1_q3 * t102;
-    let t105 = c_a1_q3 * t103 - s_a1_q3 * t102;
-    let t106 = 50.0 * t102 + (50.0 * c_a1_q3 * t104 - 50.0 * s_a1_q3 * t105);
-    let t107 = 50.0 * t103 + 50.0 * s_a1_q3 * t104 + 50.0 * c_a1_q3 * t105;
-    let t108 = 3000.0 * t4 + (t93 + c_a2_q2 * t99 - s_a2_q2 * t100)
-        + (t93 + c_a1_q2 * t106 - s_a1_q2 * t107);
-    let t109 = 80.0 * t94 + (s_a2_q2 * t99 + c_a2_q2 * t100);
-    let t110 = -s_yaw * c_roll * c_a2_q1 - t3 * s_a2_q1;
-    let t111 = 80.0 * t101 + (s_a1_q2 * t106 + c_a1_q2 * t107);
-    let t112 = -s_yaw * c_roll * c_a1_q1 - t3 * s_a1_q1;
-    let t113 = 3000.0 * t3 + (c_a2_q1 * t109 - 180.0 * s_a2_q1 * t110)
-        + (c_a1_q1 * t111 - 180.0 * s_a1_q1 * t112);
-    let t114 = 80.0 * t6;
-    let t115 = t5 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t116 = s_a2_q2 * t115 + t6 * c_a2_q2;
-    let t117 = c_a2_q2 * t115 - t6 * s_a2_q2;
-    let t118 = s_a2_q3 * t117 + c_a2_q3 * t116;
-    let t119 = c_a2_q3 * t117 - s_a2_q3 * t116;
-    let t120 = 50.0 * t116 + (50.0 * c_a2_q3 * t118 - 50.0 * s_a2_q3 * t119);
-    let t121 = 50.0 * t117 + 50.0 * s_a2_q3 * t118 + 50.0 * c_a2_q3 * t119;
-    let t122 = t5 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t123 = s_a1_q2 * t122 + t6 * c_a1_q2;
-    let t124 = c_a1_q2 * t122 - t6 * s_a1_q2;
-    let t125 = s_a1_q3 * t124 + c_a1_q3 * t123;
-    let t126 = c_a1_q3 * t124 - s_a1_q3 * t123;
-    let t127 = 50.0 * t123 + (50.0 * c_a1_q3 * t125 - 50.0 * s_a1_q3 * t126);
-    let t128 = 50.0 * t124 + 50.0 * s_a1_q3 * t125 + 50.0 * c_a1_q3 * t126;
-    let t129 = 3000.0 * t6 + (t114 + c_a2_q2 * t120 - s_a2_q2 * t121)
-        + (t114 + c_a1_q2 * t127 - s_a1_q2 * t128);
-    let t130 = 80.0 * t115 + (s_a2_q2 * t120 + c_a2_q2 * t121);
-    let t131 = c_yaw * c_roll * c_a2_q1 - t5 * s_a2_q1;
-    let t132 = 80.0 * t122 + (s_a1_q2 * t127 + c_a1_q2 * t128);
-    let t133 = c_yaw * c_roll * c_a1_q1 - t5 * s_a1_q1;
-    let t134 = 3000.0 * t5 + (c_a2_q1 * t130 - 180.0 * s_a2_q1 * t131)
-        + (c_a1_q1 * t132 - 180.0 * s_a1_q1 * t133);
-    let t135 = s_pitch * t129 + c_pitch * t134;
-    let t136 = c_roll
+    let t34 = t32 * c_a2_q3 - t33 * s_a2_q3;
+    let t35 = t32 * s_a2_q3 + t33 * c_a2_q3;
+    let t36 = 0.5 * roll_dot * c_roll;
+    let t37 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t38 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t39 = 80.0 * t1;
+    let t40 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
+    let t41 = s_a2_q2 * t40 + t1 * c_a2_q2;
+    let t42 = c_a2_q2 * t40 - t1 * s_a2_q2;
+    let t43 = s_a2_q3 * t42 + c_a2_q3 * t41;
+    let t44 = c_a2_q3 * t42 - s_a2_q3 * t41;
+    let t45 = 50.0 * t41 + (50.0 * c_a2_q3 * t43 - 50.0 * s_a2_q3 * t44);
+    let t46 = 50.0 * t42 + 50.0 * s_a2_q3 * t43 + 50.0 * c_a2_q3 * t44;
+    let t47 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
+    let t48 = s_a1_q2 * t47 + t1 * c_a1_q2;
+    let t49 = c_a1_q2 * t47 - t1 * s_a1_q2;
+    let t50 = s_a1_q3 * t49 + c_a1_q3 * t48;
+    let t51 = c_a1_q3 * t49 - s_a1_q3 * t48;
+    let t52 = 50.0 * t48 + (50.0 * c_a1_q3 * t50 - 50.0 * s_a1_q3 * t51);
+    let t53 = 50.0 * t49 + 50.0 * s_a1_q3 * t50 + 50.0 * c_a1_q3 * t51;
+    let t54 = 3000.0 * t1 + (t39 + c_a2_q2 * t45 - s_a2_q2 * t46)
+        + (t39 + c_a1_q2 * t52 - s_a1_q2 * t53);
+    let t55 = 80.0 * t40 + (s_a2_q2 * t45 + c_a2_q2 * t46);
+    let t56 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
+    let t57 = 80.0 * t47 + (s_a1_q2 * t52 + c_a1_q2 * t53);
+    let t58 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
+    let t59 = 3000.0 * t0 + (c_a2_q1 * t55 - 180.0 * s_a2_q1 * t56)
+        + (c_a1_q1 * t57 - 180.0 * s_a1_q1 * t58);
+    let t60 = 80.0 * t3;
+    let t61 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
+    let t62 = s_a2_q2 * t61 + t3 * c_a2_q2;
+    let t63 = c_a2_q2 * t61 - t3 * s_a2_q2;
+    let t64 = s_a2_q3 * t63 + c_a2_q3 * t62;
+    let t65 = c_a2_q3 * t63 - s_a2_q3 * t62;
+    let t66 = 50.0 * t62 + (50.0 * c_a2_q3 * t64 - 50.0 * s_a2_q3 * t65);
+    let t67 = 50.0 * t63 + 50.0 * s_a2_q3 * t64 + 50.0 * c_a2_q3 * t65;
+    let t68 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
+    let t69 = s_a1_q2 * t68 + t3 * c_a1_q2;
+    let t70 = c_a1_q2 * t68 - t3 * s_a1_q2;
+    let t71 = s_a1_q3 * t70 + c_a1_q3 * t69;
+    let t72 = c_a1_q3 * t70 - s_a1_q3 * t69;
+    let t73 = 50.0 * t69 + (50.0 * c_a1_q3 * t71 - 50.0 * s_a1_q3 * t72);
+    let t74 = 50.0 * t70 + 50.0 * s_a1_q3 * t71 + 50.0 * c_a1_q3 * t72;
+    let t75 = 3000.0 * t3 + (t60 + c_a2_q2 * t66 - s_a2_q2 * t67)
+        + (t60 + c_a1_q2 * t73 - s_a1_q2 * t74);
+    let t76 = 80.0 * t61 + (s_a2_q2 * t66 + c_a2_q2 * t67);
+    let t77 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
+    let t78 = 80.0 * t68 + (s_a1_q2 * t73 + c_a1_q2 * t74);
+    let t79 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
+    let t80 = 3000.0 * t2 + (c_a2_q1 * t76 - 180.0 * s_a2_q1 * t77)
+        + (c_a1_q1 * t78 - 180.0 * s_a1_q1 * t79);
+    let t81 = s_pitch * t75 + c_pitch * t80;
+    let t82 = c_roll
         * (3000.0 * c_yaw * c_roll
-            + (180.0 * c_a2_q1 * t131 + s_a2_q1 * t130 + 180.0 * c_a1_q1 * t133
-                + s_a1_q1 * t132)) - s_roll * (c_pitch * t129 - s_pitch * t134);
-    let t137 = 80.0 * c_roll * c_pitch;
-    let t138 = 50.0 * t37 + (50.0 * c_a2_q3 * t40 - 50.0 * s_a2_q3 * t39);
-    let t139 = 50.0 * t36 + 50.0 * s_a2_q3 * t40 + 50.0 * c_a2_q3 * t39;
-    let t140 = 50.0 * t24 + (50.0 * c_a1_q3 * t27 - 50.0 * s_a1_q3 * t26);
-    let t141 = 50.0 * t23 + 50.0 * s_a1_q3 * t27 + 50.0 * c_a1_q3 * t26;
-    let t142 = 3000.0 * c_roll * c_pitch + (t137 + c_a2_q2 * t138 - s_a2_q2 * t139)
-        + (t137 + c_a1_q2 * t140 - s_a1_q2 * t141);
-    let t143 = 80.0 * t31 + (s_a2_q2 * t138 + c_a2_q2 * t139);
-    let t144 = 80.0 * t18 + (s_a1_q2 * t140 + c_a1_q2 * t141);
-    let t145 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t143 - 180.0 * s_a2_q1 * t32)
-        + (c_a1_q1 * t144 - 180.0 * s_a1_q1 * t19);
-    let t146 = s_pitch * t142 + c_pitch * t145;
-    let t147 = 3000.0 * s_roll
-        + (180.0 * c_a2_q1 * t32 + s_a2_q1 * t143 + 180.0 * c_a1_q1 * t19
-            + s_a1_q1 * t144);
-    let t148 = c_pitch * t142 - s_pitch * t145;
-    let t149 = c_roll * t147 - s_roll * t148;
-    let t150 = 0.25 * c_roll * s_pitch;
-    let t151 = -t8 + t150;
-    let t152 = 0.5 * t32;
-    let t153 = 0.25 * c_roll * c_pitch;
-    let t154 = 0.1 * s_roll;
-    let t155 = t154 + t153;
-    let t156 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
-    let t157 = c_a2_q1 * t155 + s_a2_q1 * t156;
-    let t158 = t32 + t157;
-    let t159 = s_a2_q2 * t158 + c_a2_q2 * t151;
-    let t160 = -t152 + t159;
-    let t161 = c_a2_q2 * t158 - s_a2_q2 * t151;
-    let t162 = -t32 + t159;
-    let t163 = -t152 + (s_a2_q3 * t161 + c_a2_q3 * t162);
-    let t164 = c_a2_q3 * t161 - s_a2_q3 * t162;
-    let t165 = 50.0 * c_a2_q3 * t163 - 50.0 * s_a2_q3 * t164;
-    let t166 = 50.0 * t160 + t165;
-    let t167 = 50.0 * t161 + 50.0 * s_a2_q3 * t163 + 50.0 * c_a2_q3 * t164;
-    let t168 = 80.0 * t151 + c_a2_q2 * t166 - s_a2_q2 * t167;
-    let t169 = -t8 - t150;
-    let t170 = 0.5 * t19;
-    let t171 = t154 - t153;
-    let t172 = c_a1_q1 * t171 + s_a1_q1 * t156;
-    let t173 = t19 + t172;
-    let t174 = s_a1_q2 * t173 + c_a1_q2 * t169;
-    let t175 = -t170 + t174;
-    let t176 = c_a1_q2 * t173 - s_a1_q2 * t169;
-    let t177 = -t19 + t174;
-    let t178 = -t170 + (s_a1_q3 * t176 + c_a1_q3 * t177);
-    let t179 = c_a1_q3 * t176 - s_a1_q3 * t177;
-    let t180 = 50.0 * c_a1_q3 * t178 - 50.0 * s_a1_q3 * t179;
-    let t181 = 50.0 * t175 + t180;
-    let t182 = 50.0 * t176 + 50.0 * s_a1_q3 * t178 + 50.0 * c_a1_q3 * t179;
-    let t183 = 80.0 * t169 + c_a1_q2 * t181 - s_a1_q2 * t182;
-    let t184 = t168 + t183;
-    let t185 = t152 + t157;
-    let t186 = s_a2_q2 * t166 + c_a2_q2 * t167;
-    let t187 = 80.0 * t185 + t186;
-    let t188 = c_a2_q1 * t156 - s_a2_q1 * t155;
-    let t189 = -0.5 * t31 + t188;
-    let t190 = -t31 + t188;
-    let t191 = 0.5 * t37 + t190;
-    let t192 = 0.5 * t40 + (t37 + t190);
-    let t193 = 50.0 * t192;
-    let t194 = 50.0 * t191 + t193;
-    let t195 = 80.0 * t189 + t194;
-    let t196 = c_a2_q1 * t187 - s_a2_q1 * t195;
-    let t197 = t170 + t172;
-    let t198 = s_a1_q2 * t181 + c_a1_q2 * t182;
-    let t199 = 80.0 * t197 + t198;
-    let t200 = c_a1_q1 * t156 - s_a1_q1 * t171;
-    let t201 = -0.5 * t18 + t200;
-    let t202 = -t18 + t200;
-    let t203 = 0.5 * t24 + t202;
-    let t204 = 0.5 * t27 + (t24 + t202);
-    let t205 = 50.0 * t204;
-    let t206 = 50.0 * t203 + t205;
-    let t207 = 80.0 * t201 + t206;
-    let t208 = c_a1_q1 * t199 - s_a1_q1 * t207;
-    let t209 = t196 + t208;
-    let t210 = s_pitch * t184 + c_pitch * t209;
-    let t211 = c_a2_q1 * t195 + s_a2_q1 * t187 + c_a1_q1 * t207 + s_a1_q1 * t199;
-    let t212 = c_pitch * t184 - s_pitch * t209;
-    let t213 = c_roll * t211 - s_roll * t212;
-    let t214 = 5.0 * t40 + 25.0 * t192;
-    let t215 = 5.0 * t37 + 25.0 * t191 + t193 + c_a2_q3 * t214;
-    let t216 = 5.0 * t27 + 25.0 * t204;
-    let t217 = 5.0 * t24 + 25.0 * t203 + t205 + c_a1_q3 * t216;
-    let t218 = 5.0 * t32;
-    let t219 = 8.0 * t32 + 40.0 * t185 + t186
-        + (t218 - 25.0 * t160 - t165 + (t218 - 25.0 * t163));
-    let t220 = 8.0 * t31 - 40.0 * t189 - t194 + s_a2_q2 * t215
-        + c_a2_q2 * s_a2_q3 * t214;
-    let t221 = 5.0 * t19;
-    let t222 = 8.0 * t19 + 40.0 * t197 + t198
-        + (t221 - 25.0 * t175 - t180 + (t221 - 25.0 * t178));
-    let t223 = 8.0 * t18 - 40.0 * t201 - t206 + s_a1_q2 * t217
-        + c_a1_q2 * s_a1_q3 * t216;
-    let t224 = c_pitch * s_a2_q1;
-    let t225 = -0.1 * c_pitch + 0.5 * s_pitch;
-    let t226 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t225;
-    let t227 = -t224 + t226;
-    let t228 = s_a2_q2 * t227 - 0.25 * c_pitch * c_a2_q2;
-    let t229 = 0.5 * c_pitch * s_a2_q1;
-    let t230 = t229 + t228;
-    let t231 = c_a2_q2 * t227 + 0.25 * c_pitch * s_a2_q2;
-    let t232 = t224 + t228;
-    let t233 = t229 + (s_a2_q3 * t231 + c_a2_q3 * t232);
-    let t234 = c_a2_q3 * t231 - s_a2_q3 * t232;
-    let t235 = 50.0 * c_a2_q3 * t233 - 50.0 * s_a2_q3 * t234;
-    let t236 = 50.0 * t230 + t235;
-    let t237 = 50.0 * t231 + 50.0 * s_a2_q3 * t233 + 50.0 * c_a2_q3 * t234;
-    let t238 = 20.0 * c_pitch;
-    let t239 = -t238 + c_a2_q2 * t236 - s_a2_q2 * t237;
-    let t240 = c_pitch * s_a1_q1;
-    let t241 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t225;
-    let t242 = -t240 + t241;
-    let t243 = s_a1_q2 * t242 + 0.25 * c_pitch * c_a1_q2;
-    let t244 = 0.5 * c_pitch * s_a1_q1;
-    let t245 = t244 + t243;
-    let t246 = c_a1_q2 * t242 - 0.25 * c_pitch * s_a1_q2;
-    let t247 = t240 + t243;
-    let t248 = t244 + (s_a1_q3 * t246 + c_a1_q3 * t247);
-    let t249 = c_a1_q3 * t246 - s_a1_q3 * t247;
-    let t250 = 50.0 * c_a1_q3 * t248 - 50.0 * s_a1_q3 * t249;
-    let t251 = 50.0 * t245 + t250;
-    let t252 = 50.0 * t246 + 50.0 * s_a1_q3 * t248 + 50.0 * c_a1_q3 * t249;
-    let t253 = t238 + c_a1_q2 * t251 - s_a1_q2 * t252;
-    let t254 = t239 + t253;
-    let t255 = -t229 + t226;
-    let t256 = s_a2_q2 * t236 + c_a2_q2 * t237;
-    let t257 = 80.0 * t255 + t256;
-    let t258 = c_a2_q1 * t225 - 0.25 * s_pitch * s_a2_q1;
-    let t259 = -0.5 * c_pitch * c_a2_q1 + t258;
-    let t260 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t261 = -c_pitch * c_a2_q1 + t258;
-    let t262 = 0.5 * t260 + t261;
-    let t263 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t260;
-    let t264 = 0.5 * t263 + (t260 + t261);
-    let t265 = 50.0 * t264;
-    let t266 = 50.0 * t262 + t265;
-    let t267 = 80.0 * t259 + t266;
-    let t268 = c_a2_q1 * t257 - s_a2_q1 * t267;
-    let t269 = -t244 + t241;
-    let t270 = s_a1_q2 * t251 + c_a1_q2 * t252;
-    let t271 = 80.0 * t269 + t270;
-    let t272 = c_a1_q1 * t225 + 0.25 * s_pitch * s_a1_q1;
-    let t273 = -0.5 * c_pitch * c_a1_q1 + t272;
-    let t274 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t275 = -c_pitch * c_a1_q1 + t272;
-    let t276 = 0.5 * t274 + t275;
-    let t277 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t274;
-    let t278 = 0.5 * t277 + (t274 + t275);
-    let t279 = 50.0 * t278;
-    let t280 = 50.0 * t276 + t279;
-    let t281 = 80.0 * t273 + t280;
-    let t282 = c_a1_q1 * t271 - s_a1_q1 * t281;
-    let t283 = t268 + t282;
-    let t284 = s_pitch * t254 + c_pitch * t283;
-    let t285 = c_a2_q1 * t267 + s_a2_q1 * t257 + c_a1_q1 * t281 + s_a1_q1 * t271;
-    let t286 = c_pitch * t254 - s_pitch * t283;
-    let t287 = c_roll * t285 - s_roll * t286;
-    let t288 = 5.0 * t263 + 25.0 * t264;
-    let t289 = 5.0 * t260 + 25.0 * t262 + t265 + c_a2_q3 * t288;
-    let t290 = 5.0 * t277 + 25.0 * t278;
-    let t291 = 5.0 * t274 + 25.0 * t276 + t279 + c_a1_q3 * t290;
-    let t292 = 1300.0 * s_pitch + 0.5 * t285
-        + (c_a2_q2 * t289 - s_a2_q2 * s_a2_q3 * t288)
-        + (c_a1_q2 * t291 - s_a1_q2 * s_a1_q3 * t290) + 0.25 * (t268 - t282);
-    let t293 = 5.0 * c_pitch * s_a2_q1;
-    let t294 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t255 + t256
-        + (-t293 - 25.0 * t230 - t235 + (-t293 - 25.0 * t233));
-    let t295 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t259 - t266 + s_a2_q2 * t289
-        + c_a2_q2 * s_a2_q3 * t288;
-    let t296 = 5.0 * c_pitch * s_a1_q1;
-    let t297 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t269 + t270
-        + (-t296 - 25.0 * t245 - t250 + (-t296 - 25.0 * t248));
-    let t298 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t273 - t280 + s_a1_q2 * t291
-        + c_a1_q2 * s_a1_q3 * t290;
-    let t299 = 270.0 * c_pitch - 0.1 * t285 + c_a2_q1 * t295 + c_a1_q1 * t298
-        + 0.25 * (-t239 + t253) - s_a2_q1 * t294 - s_a1_q1 * t297;
-    let t300 = 0.5 * c_a2_q1;
-    let t301 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
-    let t302 = -t300 + t301;
-    let t303 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
-    let t304 = -c_a2_q1 + t301;
-    let t305 = -t300 + (s_a2_q3 * t303 + c_a2_q3 * t304);
-    let t306 = c_a2_q3 * t303 - s_a2_q3 * t304;
-    let t307 = 50.0 * c_a2_q3 * t305 - 50.0 * s_a2_q3 * t306;
-    let t308 = 50.0 * t302 + t307;
-    let t309 = 50.0 * t303 + 50.0 * s_a2_q3 * t305 + 50.0 * c_a2_q3 * t306;
-    let t310 = c_a2_q2 * t308 - s_a2_q2 * t309 - 40.0;
-    let t311 = 0.5 * c_a1_q1;
-    let t312 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
-    let t313 = -t311 + t312;
-    let t314 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
-    let t315 = -c_a1_q1 + t312;
-    let t316 = -t311 + (s_a1_q3 * t314 + c_a1_q3 * t315);
-    let t317 = c_a1_q3 * t314 - s_a1_q3 * t315;
-    let t318 = 50.0 * c_a1_q3 * t316 - 50.0 * s_a1_q3 * t317;
-    let t319 = 50.0 * t313 + t318;
-    let t320 = 50.0 * t314 + 50.0 * s_a1_q3 * t316 + 50.0 * c_a1_q3 * t317;
-    let t321 = c_a1_q2 * t319 - s_a1_q2 * t320 - 40.0;
-    let t322 = t310 + t321;
-    let t323 = s_a2_q2 * t308 + c_a2_q2 * t309;
-    let t324 = 48.0 * c_a2_q1 + t323;
-    let t325 = 1.1 * s_a2_q1;
-    let t326 = -t325 + 0.5 * s_a2_q1 * s_a2_q2;
-    let t327 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t328 = 0.5 * t327 + (-t325 + s_a2_q1 * s_a2_q2);
-    let t329 = 50.0 * t328;
-    let t330 = 50.0 * t326 + t329;
-    let t331 = -48.0 * s_a2_q1 + t330;
-    let t332 = c_a2_q1 * t324 - s_a2_q1 * t331;
-    let t333 = s_a1_q2 * t319 + c_a1_q2 * t320;
-    let t334 = 48.0 * c_a1_q1 + t333;
-    let t335 = 1.1 * s_a1_q1;
-    let t336 = -t335 + 0.5 * s_a1_q1 * s_a1_q2;
-    let t337 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t338 = 0.5 * t337 + (-t335 + s_a1_q1 * s_a1_q2);
-    let t339 = 50.0 * t338;
-    let t340 = 50.0 * t336 + t339;
-    let t341 = -48.0 * s_a1_q1 + t340;
-    let t342 = c_a1_q1 * t334 - s_a1_q1 * t341;
-    let t343 = t332 + t342;
-    let t344 = s_pitch * t322 + c_pitch * t343;
-    let t345 = c_a2_q1 * t331 + s_a2_q1 * t324 + c_a1_q1 * t341 + s_a1_q1 * t334;
-    let t346 = c_pitch * t322 - s_pitch * t343;
-    let t347 = c_roll * t345 - s_roll * t346;
-    let t348 = 5.0 * t327 + 25.0 * t328;
-    let t349 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t326 + t329 + c_a2_q3 * t348;
-    let t350 = 5.0 * t337 + 25.0 * t338;
-    let t351 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t336 + t339 + c_a1_q3 * t350;
-    let t352 = 0.5 * t345 + (c_a2_q2 * t349 - s_a2_q2 * s_a2_q3 * t348)
-        + (c_a1_q2 * t351 - s_a1_q2 * s_a1_q3 * t350) + 0.25 * (t332 - t342);
-    let t353 = 5.0 * c_a2_q1;
-    let t354 = 32.0 * c_a2_q1 + t323
-        + (t353 - 25.0 * t302 - t307 + (t353 - 25.0 * t305));
-    let t355 = 32.0 * s_a2_q1 - t330 + s_a2_q2 * t349 + c_a2_q2 * s_a2_q3 * t348;
-    let t356 = 5.0 * c_a1_q1;
-    let t357 = 32.0 * c_a1_q1 + t333
-        + (t356 - 25.0 * t313 - t318 + (t356 - 25.0 * t316));
-    let t358 = 32.0 * s_a1_q1 - t340 + s_a1_q2 * t351 + c_a1_q2 * s_a1_q3 * t350;
-    let t359 = 0.1 * t343 + c_a2_q1 * t354 + s_a2_q1 * t355 + c_a1_q1 * t357
-        + s_a1_q1 * t358 + 0.5 * (-t310 - t321) + 1050.0;
-    let t360 = -0.1 * t345 + c_a2_q1 * t355 + c_a1_q1 * t358 + 0.25 * (-t310 + t321)
-        - s_a2_q1 * t354 - s_a1_q1 * t357;
-    let t361 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t362 = c_a1_q2 + 0.5 * t361;
-    let t363 = 50.0 * t362;
-    let t364 = 25.0 * c_a1_q2 + t363;
-    let t365 = c_pitch * s_a1_q1 * t364;
-    let t366 = s_pitch * s_a1_q1 * t364;
-    let t367 = c_roll * c_a1_q1 * t364 - s_roll * t366;
-    let t368 = 5.0 * t361 + 25.0 * t362;
-    let t369 = 17.5 * c_a1_q2 + t363 + c_a1_q3 * t368;
-    let t370 = c_a1_q2 * t369 - s_a1_q2 * s_a1_q3 * t368;
-    let t371 = 0.25 * s_a1_q1 * t364 + 0.5 * c_a1_q1 * t364 + t370;
-    let t372 = -t364 + s_a1_q2 * t369 + c_a1_q2 * s_a1_q3 * t368;
-    let t373 = -0.1 * s_a1_q1 * t364 + s_a1_q1 * t372;
-    let t374 = -0.1 * c_a1_q1 * t364 + c_a1_q1 * t372;
-    let t375 = -c_a1_q3 - 0.5;
-    let t376 = 50.0 * c_a1_q3 * t375 - 50.0 * s_a1_q3 * s_a1_q3;
-    let t377 = t376 - 25.0;
-    let t378 = 50.0 * s_a1_q3 * t375 + 50.0 * c_a1_q3 * s_a1_q3;
-    let t379 = c_a1_q2 * t377 - s_a1_q2 * t378;
-    let t380 = s_a1_q2 * t377 + c_a1_q2 * t378;
-    let t381 = s_pitch * t379 + c_pitch * c_a1_q1 * t380;
-    let t382 = c_pitch * t379 - s_pitch * c_a1_q1 * t380;
-    let t383 = c_roll * s_a1_q1 * t380 - s_roll * t382;
-    let t384 = -0.25 * c_a1_q1 * t380 + 0.5 * s_a1_q1 * t380;
-    let t385 = -t376 - 25.0 * t375 + 22.5;
-    let t386 = t380 + t385;
-    let t387 = -0.5 * t379 + 0.1 * c_a1_q1 * t380 + c_a1_q1 * t386;
-    let t388 = 0.25 * t379 - 0.1 * s_a1_q1 * t380 - s_a1_q1 * t386;
-    let t389 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t390 = t389 - 25.0 * c_a1_q2 * c_a1_q3;
-    let t391 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
-    let t392 = s_pitch * t390 + c_pitch * c_a1_q1 * t391;
-    let t393 = c_pitch * t390 - s_pitch * c_a1_q1 * t391;
-    let t394 = c_roll * s_a1_q1 * t391 - s_roll * t393;
-    let t395 = -0.25 * c_a1_q1 * t391 + 0.5 * s_a1_q1 * t391;
-    let t396 = 25.0 * c_a1_q3;
-    let t397 = t391 + t396 + 17.5;
-    let t398 = -0.5 * t390 + 0.1 * c_a1_q1 * t391 + c_a1_q1 * t397;
-    let t399 = 0.25 * t390 - 0.1 * s_a1_q1 * t391 - s_a1_q1 * t397;
-    let t400 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t401 = c_a2_q2 + 0.5 * t400;
-    let t402 = 50.0 * t401;
-    let t403 = 25.0 * c_a2_q2 + t402;
-    let t404 = c_pitch * s_a2_q1 * t403;
-    let t405 = s_pitch * s_a2_q1 * t403;
-    let t406 = c_roll * c_a2_q1 * t403 - s_roll * t405;
-    let t407 = 5.0 * t400 + 25.0 * t401;
-    let t408 = 17.5 * c_a2_q2 + t402 + c_a2_q3 * t407;
-    let t409 = c_a2_q2 * t408 - s_a2_q2 * s_a2_q3 * t407;
-    let t410 = -0.25 * s_a2_q1 * t403 + 0.5 * c_a2_q1 * t403 + t409;
-    let t411 = -t403 + s_a2_q2 * t408 + c_a2_q2 * s_a2_q3 * t407;
-    let t412 = -0.1 * s_a2_q1 * t403 + s_a2_q1 * t411;
-    let t413 = -0.1 * c_a2_q1 * t403 + c_a2_q1 * t411;
-    let t414 = -c_a2_q3 - 0.5;
-    let t415 = 50.0 * c_a2_q3 * t414 - 50.0 * s_a2_q3 * s_a2_q3;
-    let t416 = t415 - 25.0;
-    let t417 = 50.0 * s_a2_q3 * t414 + 50.0 * c_a2_q3 * s_a2_q3;
-    let t418 = c_a2_q2 * t416 - s_a2_q2 * t417;
-    let t419 = s_a2_q2 * t416 + c_a2_q2 * t417;
-    let t420 = s_pitch * t418 + c_pitch * c_a2_q1 * t419;
-    let t421 = c_pitch * t418 - s_pitch * c_a2_q1 * t419;
-    let t422 = c_roll * s_a2_q1 * t419 - s_roll * t421;
-    let t423 = 0.25 * c_a2_q1 * t419 + 0.5 * s_a2_q1 * t419;
-    let t424 = -t415 - 25.0 * t414 + 22.5;
-    let t425 = t419 + t424;
-    let t426 = -0.5 * t418 + 0.1 * c_a2_q1 * t419 + c_a2_q1 * t425;
-    let t427 = -0.25 * t418 - 0.1 * s_a2_q1 * t419 - s_a2_q1 * t425;
-    let t428 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t429 = t428 - 25.0 * c_a2_q2 * c_a2_q3;
-    let t430 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
-    let t431 = s_pitch * t429 + c_pitch * c_a2_q1 * t430;
-    let t432 = c_pitch * t429 - s_pitch * c_a2_q1 * t430;
-    let t433 = c_roll * s_a2_q1 * t430 - s_roll * t432;
-    let t434 = 0.25 * c_a2_q1 * t430 + 0.5 * s_a2_q1 * t430;
-    let t435 = 25.0 * c_a2_q3;
-    let t436 = t430 + t435 + 17.5;
-    let t437 = -0.5 * t429 + 0.1 * c_a2_q1 * t430 + c_a2_q1 * t436;
-    let t438 = -0.25 * t429 - 0.1 * s_a2_q1 * t430 - s_a2_q1 * t436;
-    let t439 = 9000.0 * (hd_rear_right - (z_dot + (-t53 + t54 - t55)));
-    let t440 = 9000.0 * (hd_rear_left - (z_dot + (t53 + t54 - t55)));
-    let t441 = 9000.0 * (hd_front_right - (z_dot + (-t53 - t54 - t55)));
-    let t442 = 9000.0 * (hd_front_left - (z_dot + (t53 - t54 - t55)));
-    let t443 = t442 + t441 + t440 + t439;
-    let t444 = t442 + t441 - t440 - t439;
-    let t445 = -x_dot * yaw_dot * s_yaw + y_dot * yaw_dot * c_yaw;
-    let t446 = -y_dot * yaw_dot * s_yaw - x_dot * yaw_dot * c_yaw;
-    let t447 = -z_dot * roll_dot * s_roll - (s_roll * t446 + t1 * roll_dot * c_roll);
-    let t448 = (s_pitch * t445 + t0 * pitch_dot * c_pitch)
-        + (c_pitch * t447 - t2 * pitch_dot * s_pitch);
-    let t449 = -roll_dot * pitch_dot * s_pitch
-        - (yaw_dot * c_roll * pitch_dot * c_pitch
-            - yaw_dot * roll_dot * s_roll * s_pitch);
-    let t450 = 0.25 * t449;
-    let t451 = yaw_dot * roll_dot * c_roll;
-    let t452 = 0.5 * t451;
-    let t453 = t448 + (-t450 - t452);
-    let t454 = (c_a2_q1 * t451 - w_platform_y * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t449 + w_platform_x * a2_q1_dot * c_a2_q1);
-    let t455 = 0.5 * t454;
-    let t456 = (c_pitch * t445 - t0 * pitch_dot * s_pitch)
-        - (s_pitch * t447 + t2 * pitch_dot * c_pitch);
-    let t457 = roll_dot * pitch_dot * c_pitch
-        + (-yaw_dot * roll_dot * s_roll * c_pitch
-            - yaw_dot * c_roll * pitch_dot * s_pitch);
-    let t458 = 0.25 * t457;
-    let t459 = 0.1 * t451;
-    let t460 = t456 + (t459 + t458);
-    let t461 = (c_roll * t446 - t1 * roll_dot * s_roll) + z_dot * roll_dot * c_roll;
-    let t462 = t461 + (-0.1 * t449 + 0.5 * t457);
-    let t463 = (c_a2_q1 * t460 - t28 * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t462 + t15 * a2_q1_dot * c_a2_q1);
-    let t464 = t454 + t463;
-    let t465 = (a2_q2_dot * c_a2_q2 * t33 + s_a2_q2 * t464)
-        + (c_a2_q2 * t453 - v_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t466 = -t455 + t465;
-    let t467 = (c_a2_q2 * t464 - a2_q2_dot * s_a2_q2 * t33)
-        - (s_a2_q2 * t453 + v_a2_q1_z * a2_q2_dot * c_a2_q2);
-    let t468 = -t454 + t465;
-    let t469 = -t455
-        + ((s_a2_q3 * t467 + v_a2_q2_x * a2_q3_dot * c_a2_q3)
-            + (c_a2_q3 * t468 - a2_q3_dot * s_a2_q3 * t38));
-    let t470 = (c_a2_q3 * t467 - v_a2_q2_x * a2_q3_dot * s_a2_q3)
-        - (a2_q3_dot * c_a2_q3 * t38 + s_a2_q3 * t468);
-    let t471 = (-50.0 * a2_q3_dot * s_a2_q3 * t52 + 50.0 * c_a2_q3 * t469)
-        - (50.0 * a2_q3_dot * c_a2_q3 * v_a2_q3_x + 50.0 * s_a2_q3 * t470);
-    let t472 = 50.0 * t466 + t471;
-    let t473 = 50.0 * t467 + (50.0 * a2_q3_dot * c_a2_q3 * t52 + 50.0 * s_a2_q3 * t469)
-        + (-50.0 * a2_q3_dot * s_a2_q3 * v_a2_q3_x + 50.0 * c_a2_q3 * t470);
-    let t474 = 80.0 * t453 + (c_a2_q2 * t472 - a2_q2_dot * s_a2_q2 * t60)
-        - (a2_q2_dot * c_a2_q2 * t61 + s_a2_q2 * t473);
-    let t475 = t448 + (t450 - t452);
-    let t476 = (c_a1_q1 * t451 - w_platform_y * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t449 + w_platform_x * a1_q1_dot * c_a1_q1);
-    let t477 = 0.5 * t476;
-    let t478 = t456 + (t459 - t458);
-    let t479 = (c_a1_q1 * t478 - t14 * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t462 + t15 * a1_q1_dot * c_a1_q1);
-    let t480 = t476 + t479;
-    let t481 = (a1_q2_dot * c_a1_q2 * t20 + s_a1_q2 * t480)
-        + (c_a1_q2 * t475 - v_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t482 = -t477 + t481;
-    let t483 = (c_a1_q2 * t480 - a1_q2_dot * s_a1_q2 * t20)
-        - (s_a1_q2 * t475 + v_a1_q1_z * a1_q2_dot * c_a1_q2);
-    let t484 = -t476 + t481;
-    let t485 = -t477
-        + ((s_a1_q3 * t483 + v_a1_q2_x * a1_q3_dot * c_a1_q3)
-            + (c_a1_q3 * t484 - a1_q3_dot * s_a1_q3 * t25));
-    let t486 = (c_a1_q3 * t483 - v_a1_q2_x * a1_q3_dot * s_a1_q3)
-        - (a1_q3_dot * c_a1_q3 * t25 + s_a1_q3 * t484);
-    let t487 = (-50.0 * a1_q3_dot * s_a1_q3 * t46 + 50.0 * c_a1_q3 * t485)
-        - (50.0 * a1_q3_dot * c_a1_q3 * v_a1_q3_x + 50.0 * s_a1_q3 * t486);
-    let t488 = 50.0 * t482 + t487;
-    let t489 = 50.0 * t483 + (50.0 * a1_q3_dot * c_a1_q3 * t46 + 50.0 * s_a1_q3 * t485)
-        + (-50.0 * a1_q3_dot * s_a1_q3 * v_a1_q3_x + 50.0 * c_a1_q3 * t486);
-    let t490 = 80.0 * t475 + (c_a1_q2 * t488 - a1_q2_dot * s_a1_q2 * t73)
-        - (a1_q2_dot * c_a1_q2 * t74 + s_a1_q2 * t489);
-    let t491 = 3000.0 * t448 + t474 + t490;
-    let t492 = t455 + t463;
-    let t493 = (a2_q2_dot * c_a2_q2 * t60 + s_a2_q2 * t472)
-        + (c_a2_q2 * t473 - a2_q2_dot * s_a2_q2 * t61);
-    let t494 = 80.0 * t492 + t493;
-    let t495 = (c_a2_q1 * t449 - w_platform_x * a2_q1_dot * s_a2_q1)
-        + (s_a2_q1 * t451 + w_platform_y * a2_q1_dot * c_a2_q1);
-    let t496 = (c_a2_q1 * t462 - t15 * a2_q1_dot * s_a2_q1)
-        - (s_a2_q1 * t460 + t28 * a2_q1_dot * c_a2_q1);
-    let t497 = -0.5 * t495 + t496;
-    let t498 = (s_a2_q2 * t495 + w_a2_q1_x * a2_q2_dot * c_a2_q2)
-        + (c_a2_q2 * t457 - w_a2_q1_z * a2_q2_dot * s_a2_q2);
-    let t499 = -t495 + t496;
-    let t500 = 0.5 * t498 + t499;
-    let t501 = (s_a2_q3
-        * ((c_a2_q2 * t495 - w_a2_q1_x * a2_q2_dot * s_a2_q2)
-            - (s_a2_q2 * t457 + w_a2_q1_z * a2_q2_dot * c_a2_q2))
-        + w_a2_q2_x * a2_q3_dot * c_a2_q3)
-        + (c_a2_q3 * t498 - w_a2_q2_z * a2_q3_dot * s_a2_q3);
-    let t502 = 0.5 * t501 + (t498 + t499);
-    let t503 = 50.0 * t502;
-    let t504 = 50.0 * t500 + t503;
-    let t505 = 80.0 * t497 + t504;
-    let t506 = (c_a2_q1 * t494 - a2_q1_dot * s_a2_q1 * t66)
-        - (a2_q1_dot * c_a2_q1 * t65 + s_a2_q1 * t505);
-    let t507 = t477 + t479;
-    let t508 = (a1_q2_dot * c_a1_q2 * t73 + s_a1_q2 * t488)
-        + (c_a1_q2 * t489 - a1_q2_dot * s_a1_q2 * t74);
-    let t509 = 80.0 * t507 + t508;
-    let t510 = (c_a1_q1 * t449 - w_platform_x * a1_q1_dot * s_a1_q1)
-        + (s_a1_q1 * t451 + w_platform_y * a1_q1_dot * c_a1_q1);
-    let t511 = (c_a1_q1 * t462 - t15 * a1_q1_dot * s_a1_q1)
-        - (s_a1_q1 * t478 + t14 * a1_q1_dot * c_a1_q1);
-    let t512 = -0.5 * t510 + t511;
-    let t513 = (s_a1_q2 * t510 + w_a1_q1_x * a1_q2_dot * c_a1_q2)
-        + (c_a1_q2 * t457 - w_a1_q1_z * a1_q2_dot * s_a1_q2);
-    let t514 = -t510 + t511;
-    let t515 = 0.5 * t513 + t514;
-    let t516 = (s_a1_q3
-        * ((c_a1_q2 * t510 - w_a1_q1_x * a1_q2_dot * s_a1_q2)
-            - (s_a1_q2 * t457 + w_a1_q1_z * a1_q2_dot * c_a1_q2))
-        + w_a1_q2_x * a1_q3_dot * c_a1_q3)
-        + (c_a1_q3 * t513 - w_a1_q2_z * a1_q3_dot * s_a1_q3);
-    let t517 = 0.5 * t516 + (t513 + t514);
-    let t518 = 50.0 * t517;
-    let t519 = 50.0 * t515 + t518;
-    let t520 = 80.0 * t512 + t519;
-    let t521 = (c_a1_q1 * t509 - a1_q1_dot * s_a1_q1 * t79)
-        - (a1_q1_dot * c_a1_q1 * t78 + s_a1_q1 * t520);
-    let t522 = 3000.0 * t456 + t506 + t521;
-    let t523 = (pitch_dot * c_pitch * t85 + s_pitch * t491)
-        + (c_pitch * t522 - pitch_dot * s_pitch * t86);
-    let t524 = (c_a2_q1 * t505 - a2_q1_dot * s_a2_q1 * t65)
-        + (a2_q1_dot * c_a2_q1 * t66 + s_a2_q1 * t494)
-        + (c_a1_q1 * t520 - a1_q1_dot * s_a1_q1 * t78)
-        + (a1_q1_dot * c_a1_q1 * t79 + s_a1_q1 * t509);
-    let t525 = 3000.0 * t461 + t524;
-    let t526 = (c_pitch * t491 - pitch_dot * s_pitch * t85)
-        - (pitch_dot * c_pitch * t86 + s_pitch * t522);
-    let t527 = (c_roll * t525 - roll_dot * s_roll * t90)
-        - (roll_dot * c_roll * t89 + s_roll * t526);
-    let t528 = 5.0 * t501 + 25.0 * t502;
-    let t529 = 5.0 * t498 + 25.0 * t500 + t503
-        + (c_a2_q3 * t528 - a2_q3_dot * s_a2_q3 * t59);
-    let t530 = (c_a2_q2 * t529 - a2_q2_dot * s_a2_q2 * t64)
-        - (a2_q2_dot * c_a2_q2 * s_a2_q3 * t59 + s_a2_q2 * a2_q3_dot * c_a2_q3 * t59
-            + s_a2_q2 * s_a2_q3 * t528);
-    let t531 = 5.0 * t516 + 25.0 * t517;
-    let t532 = 5.0 * t513 + 25.0 * t515 + t518
-        + (c_a1_q3 * t531 - a1_q3_dot * s_a1_q3 * t72);
-    let t533 = (c_a1_q2 * t532 - a1_q2_dot * s_a1_q2 * t77)
-        - (a1_q2_dot * c_a1_q2 * s_a1_q3 * t72 + s_a1_q2 * a1_q3_dot * c_a1_q3 * t72
-            + s_a1_q2 * s_a1_q3 * t531);
-    let t534 = 1300.0 * t457 + 0.5 * t524 + t530 + t533 + 0.25 * (t506 - t521);
-    let t535 = 5.0 * t454;
-    let t536 = t535 - 25.0 * t469;
-    let t537 = t535 - 25.0 * t466 - t471 + t536;
-    let t538 = 8.0 * t454 + 40.0 * t492 + t493 + t537;
-    let t539 = 8.0 * t495 - 40.0 * t497 - t504
-        + (a2_q2_dot * c_a2_q2 * t64 + s_a2_q2 * t529)
-        + (c_a2_q2 * a2_q3_dot * c_a2_q3 * t59 + c_a2_q2 * s_a2_q3 * t528
-            - a2_q2_dot * s_a2_q2 * s_a2_q3 * t59);
-    let t540 = 5.0 * t476;
-    let t541 = t540 - 25.0 * t485;
-    let t542 = t540 - 25.0 * t482 - t487 + t541;
-    let t543 = 8.0 * t476 + 40.0 * t507 + t508 + t542;
-    let t544 = 8.0 * t510 - 40.0 * t512 - t519
-        + (a1_q2_dot * c_a1_q2 * t77 + s_a1_q2 * t532)
-        + (c_a1_q2 * a1_q3_dot * c_a1_q3 * t72 + c_a1_q2 * s_a1_q3 * t531
-            - a1_q2_dot * s_a1_q2 * s_a1_q3 * t72);
-    let t545 = 1050.0 * t451 + (c_a2_q1 * t538 - a2_q1_dot * s_a2_q1 * t67)
-        + (a2_q1_dot * c_a2_q1 * t68 + s_a2_q1 * t539)
-        + (c_a1_q1 * t543 - a1_q1_dot * s_a1_q1 * t80)
-        + (a1_q1_dot * c_a1_q1 * t81 + s_a1_q1 * t544) + 0.5 * (-t474 - t490)
-        + 0.1 * (t506 + t521);
-    let t546 = 270.0 * t449 - 0.1 * t524 + (c_a2_q1 * t539 - a2_q1_dot * s_a2_q1 * t68)
-        + (c_a1_q1 * t544 - a1_q1_dot * s_a1_q1 * t81) + 0.25 * (-t474 + t490)
-        - (a2_q1_dot * c_a2_q1 * t67 + s_a2_q1 * t538)
-        - (a1_q1_dot * c_a1_q1 * t80 + s_a1_q1 * t543);
-    let t547 = 180000.0 * (-(z + (-t8 + t7 - t9)) + h_rear_right + 0.5);
-    let t548 = 180000.0 * (-(z + (t8 + t7 - t9)) + h_rear_left + 0.5);
-    let t549 = 180000.0 * (-(z + (-t8 - t7 - t9)) + h_front_right + 0.5);
-    let t550 = 180000.0 * (-(z + (t8 - t7 - t9)) + h_front_left + 0.5);
-    let t551 = -t435 - 75.0;
-    let t552 = t428 + c_a2_q2 * t551;
-    let t553 = -t396 - 75.0;
-    let t554 = t389 + c_a1_q2 * t553;
-    let t555 = t550 + t549 + t548 + t547;
-    let t556 = t550 + t549 - t548 - t547;
-    let mut h_0_0 = c_yaw * (s_pitch * t108 + c_pitch * t113)
+            + (180.0 * c_a2_q1 * t77 + s_a2_q1 * t76 + 180.0 * c_a1_q1 * t79
+                + s_a1_q1 * t78)) - s_roll * (c_pitch * t75 - s_pitch * t80);
+    let t83 = 80.0 * c_roll * c_pitch;
+    let t84 = 50.0 * t33 + (50.0 * c_a2_q3 * t35 - 50.0 * s_a2_q3 * t34);
+    let t85 = 50.0 * t32 + 50.0 * s_a2_q3 * t35 + 50.0 * c_a2_q3 * t34;
+    let t86 = 50.0 * t21 + (50.0 * c_a1_q3 * t23 - 50.0 * s_a1_q3 * t22);
+    let t87 = 50.0 * t20 + 50.0 * s_a1_q3 * t23 + 50.0 * c_a1_q3 * t22;
+    let t88 = 3000.0 * c_roll * c_pitch + (t83 + c_a2_q2 * t84 - s_a2_q2 * t85)
+        + (t83 + c_a1_q2 * t86 - s_a1_q2 * t87);
+    let t89 = 80.0 * t28 + (s_a2_q2 * t84 + c_a2_q2 * t85);
+    let t90 = 80.0 * t16 + (s_a1_q2 * t86 + c_a1_q2 * t87);
+    let t91 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t89 - 180.0 * s_a2_q1 * t29)
+        + (c_a1_q1 * t90 - 180.0 * s_a1_q1 * t17);
+    let t92 = s_pitch * t88 + c_pitch * t91;
+    let t93 = 3000.0 * s_roll
+        + (180.0 * c_a2_q1 * t29 + s_a2_q1 * t89 + 180.0 * c_a1_q1 * t17
+            + s_a1_q1 * t90);
+    let t94 = c_pitch * t88 - s_pitch * t91;
+    let t95 = c_roll * t93 - s_roll * t94;
+    let t96 = 0.25 * c_roll * s_pitch;
+    let t97 = -t5 + t96;
+    let t98 = 0.5 * t29;
+    let t99 = 0.25 * c_roll * c_pitch;
+    let t100 = 0.1 * s_roll;
+    let t101 = t100 + t99;
+    let t102 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
+    let t103 = c_a2_q1 * t101 + s_a2_q1 * t102;
+    let t104 = t29 + t103;
+    let t105 = s_a2_q2 * t104 + c_a2_q2 * t97;
+    let t106 = -t98 + t105;
+    let t107 = c_a2_q2 * t104 - s_a2_q2 * t97;
+    let t108 = -t29 + t105;
+    let t109 = -t98 + (s_a2_q3 * t107 + c_a2_q3 * t108);
+    let t110 = c_a2_q3 * t107 - s_a2_q3 * t108;
+    let t111 = 50.0 * c_a2_q3 * t109 - 50.0 * s_a2_q3 * t110;
+    let t112 = 50.0 * t106 + t111;
+    let t113 = 50.0 * t107 + 50.0 * s_a2_q3 * t109 + 50.0 * c_a2_q3 * t110;
+    let t114 = 80.0 * t97 + c_a2_q2 * t112 - s_a2_q2 * t113;
+    let t115 = -t5 - t96;
+    let t116 = 0.5 * t17;
+    let t117 = t100 - t99;
+    let t118 = c_a1_q1 * t117 + s_a1_q1 * t102;
+    let t119 = t17 + t118;
+    let t120 = s_a1_q2 * t119 + c_a1_q2 * t115;
+    let t121 = -t116 + t120;
+    let t122 = c_a1_q2 * t119 - s_a1_q2 * t115;
+    let t123 = -t17 + t120;
+    let t124 = -t116 + (s_a1_q3 * t122 + c_a1_q3 * t123);
+    let t125 = c_a1_q3 * t122 - s_a1_q3 * t123;
+    let t126 = 50.0 * c_a1_q3 * t124 - 50.0 * s_a1_q3 * t125;
+    let t127 = 50.0 * t121 + t126;
+    let t128 = 50.0 * t122 + 50.0 * s_a1_q3 * t124 + 50.0 * c_a1_q3 * t125;
+    let t129 = 80.0 * t115 + c_a1_q2 * t127 - s_a1_q2 * t128;
+    let t130 = t114 + t129;
+    let t131 = t98 + t103;
+    let t132 = s_a2_q2 * t112 + c_a2_q2 * t113;
+    let t133 = 80.0 * t131 + t132;
+    let t134 = c_a2_q1 * t102 - s_a2_q1 * t101;
+    let t135 = -0.5 * t28 + t134;
+    let t136 = -t28 + t134;
+    let t137 = 0.5 * t33 + t136;
+    let t138 = 0.5 * t35 + (t33 + t136);
+    let t139 = 50.0 * t138;
+    let t140 = 50.0 * t137 + t139;
+    let t141 = 80.0 * t135 + t140;
+    let t142 = c_a2_q1 * t133 - s_a2_q1 * t141;
+    let t143 = t116 + t118;
+    let t144 = s_a1_q2 * t127 + c_a1_q2 * t128;
+    let t145 = 80.0 * t143 + t144;
+    let t146 = c_a1_q1 * t102 - s_a1_q1 * t117;
+    let t147 = -0.5 * t16 + t146;
+    let t148 = -t16 + t146;
+    let t149 = 0.5 * t21 + t148;
+    let t150 = 0.5 * t23 + (t21 + t148);
+    let t151 = 50.0 * t150;
+    let t152 = 50.0 * t149 + t151;
+    let t153 = 80.0 * t147 + t152;
+    let t154 = c_a1_q1 * t145 - s_a1_q1 * t153;
+    let t155 = t142 + t154;
+    let t156 = s_pitch * t130 + c_pitch * t155;
+    let t157 = c_a2_q1 * t141 + s_a2_q1 * t133 + c_a1_q1 * t153 + s_a1_q1 * t145;
+    let t158 = c_pitch * t130 - s_pitch * t155;
+    let t159 = c_roll * t157 - s_roll * t158;
+    let t160 = 5.0 * t35 + 25.0 * t138;
+    let t161 = 5.0 * t33 + 25.0 * t137 + t139 + c_a2_q3 * t160;
+    let t162 = 5.0 * t23 + 25.0 * t150;
+    let t163 = 5.0 * t21 + 25.0 * t149 + t151 + c_a1_q3 * t162;
+    let t164 = 5.0 * t29;
+    let t165 = 8.0 * t29 + 40.0 * t131 + t132
+        + (t164 - 25.0 * t106 - t111 + (t164 - 25.0 * t109));
+    let t166 = 8.0 * t28 - 40.0 * t135 - t140 + s_a2_q2 * t161
+        + c_a2_q2 * s_a2_q3 * t160;
+    let t167 = 5.0 * t17;
+    let t168 = 8.0 * t17 + 40.0 * t143 + t144
+        + (t167 - 25.0 * t121 - t126 + (t167 - 25.0 * t124));
+    let t169 = 8.0 * t16 - 40.0 * t147 - t152 + s_a1_q2 * t163
+        + c_a1_q2 * s_a1_q3 * t162;
+    let t170 = c_pitch * s_a2_q1;
+    let t171 = -0.1 * c_pitch + 0.5 * s_pitch;
+    let t172 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t171;
+    let t173 = -t170 + t172;
+    let t174 = s_a2_q2 * t173 - 0.25 * c_pitch * c_a2_q2;
+    let t175 = 0.5 * c_pitch * s_a2_q1;
+    let t176 = t175 + t174;
+    let t177 = c_a2_q2 * t173 + 0.25 * c_pitch * s_a2_q2;
+    let t178 = t170 + t174;
+    let t179 = t175 + (s_a2_q3 * t177 + c_a2_q3 * t178);
+    let t180 = c_a2_q3 * t177 - s_a2_q3 * t178;
+    let t181 = 50.0 * c_a2_q3 * t179 - 50.0 * s_a2_q3 * t180;
+    let t182 = 50.0 * t176 + t181;
+    let t183 = 50.0 * t177 + 50.0 * s_a2_q3 * t179 + 50.0 * c_a2_q3 * t180;
+    let t184 = 20.0 * c_pitch;
+    let t185 = -t184 + c_a2_q2 * t182 - s_a2_q2 * t183;
+    let t186 = c_pitch * s_a1_q1;
+    let t187 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t171;
+    let t188 = -t186 + t187;
+    let t189 = s_a1_q2 * t188 + 0.25 * c_pitch * c_a1_q2;
+    let t190 = 0.5 * c_pitch * s_a1_q1;
+    let t191 = t190 + t189;
+    let t192 = c_a1_q2 * t188 - 0.25 * c_pitch * s_a1_q2;
+    let t193 = t186 + t189;
+    let t194 = t190 + (s_a1_q3 * t192 + c_a1_q3 * t193);
+    let t195 = c_a1_q3 * t192 - s_a1_q3 * t193;
+    let t196 = 50.0 * c_a1_q3 * t194 - 50.0 * s_a1_q3 * t195;
+    let t197 = 50.0 * t191 + t196;
+    let t198 = 50.0 * t192 + 50.0 * s_a1_q3 * t194 + 50.0 * c_a1_q3 * t195;
+    let t199 = t184 + c_a1_q2 * t197 - s_a1_q2 * t198;
+    let t200 = t185 + t199;
+    let t201 = -t175 + t172;
+    let t202 = s_a2_q2 * t182 + c_a2_q2 * t183;
+    let t203 = 80.0 * t201 + t202;
+    let t204 = c_a2_q1 * t171 - 0.25 * s_pitch * s_a2_q1;
+    let t205 = -0.5 * c_pitch * c_a2_q1 + t204;
+    let t206 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
+    let t207 = -c_pitch * c_a2_q1 + t204;
+    let t208 = 0.5 * t206 + t207;
+    let t209 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
+        + c_a2_q3 * t206;
+    let t210 = 0.5 * t209 + (t206 + t207);
+    let t211 = 50.0 * t210;
+    let t212 = 50.0 * t208 + t211;
+    let t213 = 80.0 * t205 + t212;
+    let t214 = c_a2_q1 * t203 - s_a2_q1 * t213;
+    let t215 = -t190 + t187;
+    let t216 = s_a1_q2 * t197 + c_a1_q2 * t198;
+    let t217 = 80.0 * t215 + t216;
+    let t218 = c_a1_q1 * t171 + 0.25 * s_pitch * s_a1_q1;
+    let t219 = -0.5 * c_pitch * c_a1_q1 + t218;
+    let t220 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
+    let t221 = -c_pitch * c_a1_q1 + t218;
+    let t222 = 0.5 * t220 + t221;
+    let t223 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
+        + c_a1_q3 * t220;
+    let t224 = 0.5 * t223 + (t220 + t221);
+    let t225 = 50.0 * t224;
+    let t226 = 50.0 * t222 + t225;
+    let t227 = 80.0 * t219 + t226;
+    let t228 = c_a1_q1 * t217 - s_a1_q1 * t227;
+    let t229 = t214 + t228;
+    let t230 = s_pitch * t200 + c_pitch * t229;
+    let t231 = c_a2_q1 * t213 + s_a2_q1 * t203 + c_a1_q1 * t227 + s_a1_q1 * t217;
+    let t232 = c_pitch * t200 - s_pitch * t229;
+    let t233 = c_roll * t231 - s_roll * t232;
+    let t234 = 5.0 * t209 + 25.0 * t210;
+    let t235 = 5.0 * t206 + 25.0 * t208 + t211 + c_a2_q3 * t234;
+    let t236 = 5.0 * t223 + 25.0 * t224;
+    let t237 = 5.0 * t220 + 25.0 * t222 + t225 + c_a1_q3 * t236;
+    let t238 = 1300.0 * s_pitch + 0.5 * t231
+        + (c_a2_q2 * t235 - s_a2_q2 * s_a2_q3 * t234)
+        + (c_a1_q2 * t237 - s_a1_q2 * s_a1_q3 * t236) + 0.25 * (t214 - t228);
+    let t239 = 5.0 * c_pitch * s_a2_q1;
+    let t240 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t201 + t202
+        + (-t239 - 25.0 * t176 - t181 + (-t239 - 25.0 * t179));
+    let t241 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t205 - t212 + s_a2_q2 * t235
+        + c_a2_q2 * s_a2_q3 * t234;
+    let t242 = 5.0 * c_pitch * s_a1_q1;
+    let t243 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t215 + t216
+        + (-t242 - 25.0 * t191 - t196 + (-t242 - 25.0 * t194));
+    let t244 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t219 - t226 + s_a1_q2 * t237
+        + c_a1_q2 * s_a1_q3 * t236;
+    let t245 = 270.0 * c_pitch - 0.1 * t231 + c_a2_q1 * t241 + c_a1_q1 * t244
+        + 0.25 * (-t185 + t199) - s_a2_q1 * t240 - s_a1_q1 * t243;
+    let t246 = 0.5 * c_a2_q1;
+    let t247 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
+    let t248 = -t246 + t247;
+    let t249 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
+    let t250 = -c_a2_q1 + t247;
+    let t251 = -t246 + (s_a2_q3 * t249 + c_a2_q3 * t250);
+    let t252 = c_a2_q3 * t249 - s_a2_q3 * t250;
+    let t253 = 50.0 * c_a2_q3 * t251 - 50.0 * s_a2_q3 * t252;
+    let t254 = 50.0 * t248 + t253;
+    let t255 = 50.0 * t249 + 50.0 * s_a2_q3 * t251 + 50.0 * c_a2_q3 * t252;
+    let t256 = c_a2_q2 * t254 - s_a2_q2 * t255 - 40.0;
+    let t257 = 0.5 * c_a1_q1;
+    let t258 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
+    let t259 = -t257 + t258;
+    let t260 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
+    let t261 = -c_a1_q1 + t258;
+    let t262 = -t257 + (s_a1_q3 * t260 + c_a1_q3 * t261);
+    let t263 = c_a1_q3 * t260 - s_a1_q3 * t261;
+    let t264 = 50.0 * c_a1_q3 * t262 - 50.0 * s_a1_q3 * t263;
+    let t265 = 50.0 * t259 + t264;
+    let t266 = 50.0 * t260 + 50.0 * s_a1_q3 * t262 + 50.0 * c_a1_q3 * t263;
+    let t267 = c_a1_q2 * t265 - s_a1_q2 * t266 - 40.0;
+    let t268 = t256 + t267;
+    let t269 = s_a2_q2 * t254 + c_a2_q2 * t255;
+    let t270 = 48.0 * c_a2_q1 + t269;
+    let t271 = 1.1 * s_a2_q1;
+    let t272 = -t271 + 0.5 * s_a2_q1 * s_a2_q2;
+    let t273 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
+    let t274 = 0.5 * t273 + (-t271 + s_a2_q1 * s_a2_q2);
+    let t275 = 50.0 * t274;
+    let t276 = 50.0 * t272 + t275;
+    let t277 = -48.0 * s_a2_q1 + t276;
+    let t278 = c_a2_q1 * t270 - s_a2_q1 * t277;
+    let t279 = s_a1_q2 * t265 + c_a1_q2 * t266;
+    let t280 = 48.0 * c_a1_q1 + t279;
+    let t281 = 1.1 * s_a1_q1;
+    let t282 = -t281 + 0.5 * s_a1_q1 * s_a1_q2;
+    let t283 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
+    let t284 = 0.5 * t283 + (-t281 + s_a1_q1 * s_a1_q2);
+    let t285 = 50.0 * t284;
+    let t286 = 50.0 * t282 + t285;
+    let t287 = -48.0 * s_a1_q1 + t286;
+    let t288 = c_a1_q1 * t280 - s_a1_q1 * t287;
+    let t289 = t278 + t288;
+    let t290 = s_pitch * t268 + c_pitch * t289;
+    let t291 = c_a2_q1 * t277 + s_a2_q1 * t270 + c_a1_q1 * t287 + s_a1_q1 * t280;
+    let t292 = c_pitch * t268 - s_pitch * t289;
+    let t293 = c_roll * t291 - s_roll * t292;
+    let t294 = 5.0 * t273 + 25.0 * t274;
+    let t295 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t272 + t275 + c_a2_q3 * t294;
+    let t296 = 5.0 * t283 + 25.0 * t284;
+    let t297 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t282 + t285 + c_a1_q3 * t296;
+    let t298 = 0.5 * t291 + (c_a2_q2 * t295 - s_a2_q2 * s_a2_q3 * t294)
+        + (c_a1_q2 * t297 - s_a1_q2 * s_a1_q3 * t296) + 0.25 * (t278 - t288);
+    let t299 = 5.0 * c_a2_q1;
+    let t300 = 32.0 * c_a2_q1 + t269
+        + (t299 - 25.0 * t248 - t253 + (t299 - 25.0 * t251));
+    let t301 = 32.0 * s_a2_q1 - t276 + s_a2_q2 * t295 + c_a2_q2 * s_a2_q3 * t294;
+    let t302 = 5.0 * c_a1_q1;
+    let t303 = 32.0 * c_a1_q1 + t279
+        + (t302 - 25.0 * t259 - t264 + (t302 - 25.0 * t262));
+    let t304 = 32.0 * s_a1_q1 - t286 + s_a1_q2 * t297 + c_a1_q2 * s_a1_q3 * t296;
+    let t305 = 0.1 * t289 + c_a2_q1 * t300 + s_a2_q1 * t301 + c_a1_q1 * t303
+        + s_a1_q1 * t304 + 0.5 * (-t256 - t267) + 1050.0;
+    let t306 = -0.1 * t291 + c_a2_q1 * t301 + c_a1_q1 * t304 + 0.25 * (-t256 + t267)
+        - s_a2_q1 * t300 - s_a1_q1 * t303;
+    let t307 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
+    let t308 = c_a1_q2 + 0.5 * t307;
+    let t309 = 50.0 * t308;
+    let t310 = 25.0 * c_a1_q2 + t309;
+    let t311 = c_pitch * s_a1_q1 * t310;
+    let t312 = s_pitch * s_a1_q1 * t310;
+    let t313 = c_roll * c_a1_q1 * t310 - s_roll * t312;
+    let t314 = 5.0 * t307 + 25.0 * t308;
+    let t315 = 17.5 * c_a1_q2 + t309 + c_a1_q3 * t314;
+    let t316 = c_a1_q2 * t315 - s_a1_q2 * s_a1_q3 * t314;
+    let t317 = 0.25 * s_a1_q1 * t310 + 0.5 * c_a1_q1 * t310 + t316;
+    let t318 = -t310 + s_a1_q2 * t315 + c_a1_q2 * s_a1_q3 * t314;
+    let t319 = -0.1 * s_a1_q1 * t310 + s_a1_q1 * t318;
+    let t320 = -0.1 * c_a1_q1 * t310 + c_a1_q1 * t318;
+    let t321 = -c_a1_q3 - 0.5;
+    let t322 = 50.0 * c_a1_q3 * t321 - 50.0 * s_a1_q3 * s_a1_q3;
+    let t323 = t322 - 25.0;
+    let t324 = 50.0 * s_a1_q3 * t321 + 50.0 * c_a1_q3 * s_a1_q3;
+    let t325 = c_a1_q2 * t323 - s_a1_q2 * t324;
+    let t326 = s_a1_q2 * t323 + c_a1_q2 * t324;
+    let t327 = s_pitch * t325 + c_pitch * c_a1_q1 * t326;
+    let t328 = c_pitch * t325 - s_pitch * c_a1_q1 * t326;
+    let t329 = c_roll * s_a1_q1 * t326 - s_roll * t328;
+    let t330 = -0.25 * c_a1_q1 * t326 + 0.5 * s_a1_q1 * t326;
+    let t331 = -t322 - 25.0 * t321 + 22.5;
+    let t332 = t326 + t331;
+    let t333 = -0.5 * t325 + 0.1 * c_a1_q1 * t326 + c_a1_q1 * t332;
+    let t334 = 0.25 * t325 - 0.1 * s_a1_q1 * t326 - s_a1_q1 * t332;
+    let t335 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t336 = t335 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t337 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t338 = s_pitch * t336 + c_pitch * c_a1_q1 * t337;
+    let t339 = c_pitch * t336 - s_pitch * c_a1_q1 * t337;
+    let t340 = c_roll * s_a1_q1 * t337 - s_roll * t339;
+    let t341 = -0.25 * c_a1_q1 * t337 + 0.5 * s_a1_q1 * t337;
+    let t342 = 25.0 * c_a1_q3;
+    let t343 = t337 + t342 + 17.5;
+    let t344 = -0.5 * t336 + 0.1 * c_a1_q1 * t337 + c_a1_q1 * t343;
+    let t345 = 0.25 * t336 - 0.1 * s_a1_q1 * t337 - s_a1_q1 * t343;
+    let t346 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t347 = c_a2_q2 + 0.5 * t346;
+    let t348 = 50.0 * t347;
+    let t349 = 25.0 * c_a2_q2 + t348;
+    let t350 = c_pitch * s_a2_q1 * t349;
+    let t351 = s_pitch * s_a2_q1 * t349;
+    let t352 = c_roll * c_a2_q1 * t349 - s_roll * t351;
+    let t353 = 5.0 * t346 + 25.0 * t347;
+    let t354 = 17.5 * c_a2_q2 + t348 + c_a2_q3 * t353;
+    let t355 = c_a2_q2 * t354 - s_a2_q2 * s_a2_q3 * t353;
+    let t356 = -0.25 * s_a2_q1 * t349 + 0.5 * c_a2_q1 * t349 + t355;
+    let t357 = -t349 + s_a2_q2 * t354 + c_a2_q2 * s_a2_q3 * t353;
+    let t358 = -0.1 * s_a2_q1 * t349 + s_a2_q1 * t357;
+    let t359 = -0.1 * c_a2_q1 * t349 + c_a2_q1 * t357;
+    let t360 = -c_a2_q3 - 0.5;
+    let t361 = 50.0 * c_a2_q3 * t360 - 50.0 * s_a2_q3 * s_a2_q3;
+    let t362 = t361 - 25.0;
+    let t363 = 50.0 * s_a2_q3 * t360 + 50.0 * c_a2_q3 * s_a2_q3;
+    let t364 = c_a2_q2 * t362 - s_a2_q2 * t363;
+    let t365 = s_a2_q2 * t362 + c_a2_q2 * t363;
+    let t366 = s_pitch * t364 + c_pitch * c_a2_q1 * t365;
+    let t367 = c_pitch * t364 - s_pitch * c_a2_q1 * t365;
+    let t368 = c_roll * s_a2_q1 * t365 - s_roll * t367;
+    let t369 = 0.25 * c_a2_q1 * t365 + 0.5 * s_a2_q1 * t365;
+    let t370 = -t361 - 25.0 * t360 + 22.5;
+    let t371 = t365 + t370;
+    let t372 = -0.5 * t364 + 0.1 * c_a2_q1 * t365 + c_a2_q1 * t371;
+    let t373 = -0.25 * t364 - 0.1 * s_a2_q1 * t365 - s_a2_q1 * t371;
+    let t374 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t375 = t374 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t376 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t377 = s_pitch * t375 + c_pitch * c_a2_q1 * t376;
+    let t378 = c_pitch * t375 - s_pitch * c_a2_q1 * t376;
+    let t379 = c_roll * s_a2_q1 * t376 - s_roll * t378;
+    let t380 = 0.25 * c_a2_q1 * t376 + 0.5 * s_a2_q1 * t376;
+    let t381 = 25.0 * c_a2_q3;
+    let t382 = t376 + t381 + 17.5;
+    let t383 = -0.5 * t375 + 0.1 * c_a2_q1 * t376 + c_a2_q1 * t382;
+    let t384 = -0.25 * t375 - 0.1 * s_a2_q1 * t376 - s_a2_q1 * t382;
+    let t385 = 9000.0 * (hd_rear_right - (z_dot + (-t36 + t37 - t38)));
+    let t386 = 9000.0 * (hd_rear_left - (z_dot + (t36 + t37 - t38)));
+    let t387 = 9000.0 * (hd_front_right - (z_dot + (-t36 - t37 - t38)));
+    let t388 = 9000.0 * (hd_front_left - (z_dot + (t36 - t37 - t38)));
+    let t389 = t388 + t387 + t386 + t385;
+    let t390 = t388 + t387 - t386 - t385;
+    let t391 = yaw_dot * roll_dot * c_roll;
+    let t392 = 0.5 * t391;
+    let t393 = 0.1 * t391;
+    let t394 = yaw_dot * roll_dot * s_roll;
+    let t395 = s_pitch * t394 - pitch_dot * w_platform_z;
+    let t396 = -c_pitch * t394 + pitch_dot * w_platform_x;
+    let t397 = 0.25 * t396;
+    let t398 = -0.1 * t395 + 0.5 * t396;
+    let t399 = 0.25 * t395;
+    let t400 = w_platform_z * t10;
+    let t401 = w_platform_x * t10;
+    let t402 = (t393 - t397) + (w_platform_y * t13 - t400);
+    let t403 = t398 + (w_platform_z * t9 - w_platform_x * t13);
+    let t404 = (-t392 + t399) + (t401 - w_platform_y * t9);
+    let t405 = (s_a1_q1 * t391 + c_a1_q1 * t395) + a1_q1_dot * w_a1_q1_y;
+    let t406 = (c_a1_q1 * t391 - s_a1_q1 * t395) - a1_q1_dot * w_a1_q1_x;
+    let t407 = c_a1_q1 * t402 + s_a1_q1 * t403;
+    let t408 = c_a1_q1 * t403 - s_a1_q1 * t402;
+    let t409 = w_a1_q1_x * w_a1_q1_z + (t406 + t407);
+    let t410 = w_a1_q1_y * w_a1_q1_z + (-t405 + t408);
+    let t411 = t404 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
+    let t412 = (s_a1_q2 * t405 + c_a1_q2 * t396) + a1_q2_dot * w_a1_q2_x;
+    let t413 = c_a1_q2 * t409 - s_a1_q2 * t411;
+    let t414 = s_a1_q2 * t409 + c_a1_q2 * t411;
+    let t415 = t413 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
+    let t416 = w_a1_q2_x * w_a1_q2_z + (-t406 + t414);
+    let t417 = (s_a1_q3 * ((c_a1_q2 * t405 - s_a1_q2 * t396) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t412) + a1_q3_dot * w_a1_q3_x;
+    let t418 = (t393 + t397) + (-t400 + w_platform_y * t25);
+    let t419 = t398 + (w_platform_z * t24 - w_platform_x * t25);
+    let t420 = (-t392 - t399) + (t401 - w_platform_y * t24);
+    let t421 = (s_a2_q1 * t391 + c_a2_q1 * t395) + a2_q1_dot * w_a2_q1_y;
+    let t422 = (c_a2_q1 * t391 - s_a2_q1 * t395) - a2_q1_dot * w_a2_q1_x;
+    let t423 = c_a2_q1 * t418 + s_a2_q1 * t419;
+    let t424 = c_a2_q1 * t419 - s_a2_q1 * t418;
+    let t425 = w_a2_q1_x * w_a2_q1_z + (t422 + t423);
+    let t426 = w_a2_q1_y * w_a2_q1_z + (-t421 + t424);
+    let t427 = t420 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
+    let t428 = (s_a2_q2 * t421 + c_a2_q2 * t396) + a2_q2_dot * w_a2_q2_x;
+    let t429 = c_a2_q2 * t425 - s_a2_q2 * t427;
+    let t430 = s_a2_q2 * t425 + c_a2_q2 * t427;
+    let t431 = t429 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
+    let t432 = w_a2_q2_x * w_a2_q2_z + (-t422 + t430);
+    let t433 = (s_a2_q3 * ((c_a2_q2 * t421 - s_a2_q2 * t396) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t428) + a2_q3_dot * w_a2_q3_x;
+    let t434 = 0.5 * t406;
+    let t435 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t434 + t407);
+    let t436 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t405 + t408);
+    let t437 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t410 + 0.5 * t412);
+    let t438 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t434 + t414);
+    let t439 = 5.0 * t406;
+    let t440 = (c_a1_q3 * t415 - s_a1_q3 * t416)
+        + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
+    let t441 = 0.5 * w_a1_q3_x * w_a1_q3_y
+        + ((w_a1_q2_x * w_a1_q2_y + (t410 + t412)) + 0.5 * t417);
+    let t442 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t434 + (s_a1_q3 * t415 + c_a1_q3 * t416));
+    let t443 = 50.0 * t441;
+    let t444 = -25.0 * t442 + (t439 - 5.0 * w_a1_q3_x * w_a1_q3_z);
+    let t445 = 25.0 * t441 + (5.0 * t417 + 5.0 * w_a1_q3_x * w_a1_q3_y);
+    let t446 = 0.5 * t422;
+    let t447 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t446 + t423);
+    let t448 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t421 + t424);
+    let t449 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t426 + 0.5 * t428);
+    let t450 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t446 + t430);
+    let t451 = 5.0 * t422;
+    let t452 = (c_a2_q3 * t431 - s_a2_q3 * t432)
+        + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
+    let t453 = 0.5 * w_a2_q3_x * w_a2_q3_y
+        + ((w_a2_q2_x * w_a2_q2_y + (t426 + t428)) + 0.5 * t433);
+    let t454 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t446 + (s_a2_q3 * t431 + c_a2_q3 * t432));
+    let t455 = 50.0 * t453;
+    let t456 = -25.0 * t454 + (t451 - 5.0 * w_a2_q3_x * w_a2_q3_z);
+    let t457 = 25.0 * t453 + (5.0 * t433 + 5.0 * w_a2_q3_x * w_a2_q3_y);
+    let t458 = -50.0 * s_a2_q3 * t452 + 50.0 * c_a2_q3 * t454;
+    let t459 = 50.0
+        * (t429 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
+        + (50.0 * c_a2_q3 * t452 + 50.0 * s_a2_q3 * t454);
+    let t460 = 50.0 * t449 + t455;
+    let t461 = 50.0 * t450 + t458;
+    let t462 = (-25.0 * t450 + (t451 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t456 - t458);
+    let t463 = (25.0 * t449 + (5.0 * t428 + 5.0 * w_a2_q2_x * w_a2_q2_y))
+        + (t455 + c_a2_q3 * t457);
+    let t464 = c_a2_q2 * t459 + s_a2_q2 * t461;
+    let t465 = c_a2_q2 * t463 - s_a2_q2 * s_a2_q3 * t457;
+    let t466 = 80.0 * t447 + t464;
+    let t467 = 80.0 * t448 + t460;
+    let t468 = 80.0
+        * (t420 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
+        + (c_a2_q2 * t461 - s_a2_q2 * t459);
+    let t469 = (-40.0 * t448 + (8.0 * t421 - 8.0 * w_a2_q1_y * w_a2_q1_z))
+        + (-t460 + (c_a2_q2 * s_a2_q3 * t457 + s_a2_q2 * t463));
+    let t470 = (40.0 * t447 + (8.0 * t422 + 8.0 * w_a2_q1_x * w_a2_q1_z))
+        + (t462 + t464);
+    let t471 = c_a2_q1 * t466 - s_a2_q1 * t467;
+    let t472 = s_a2_q1 * t466 + c_a2_q1 * t467;
+    let t473 = -50.0 * s_a1_q3 * t440 + 50.0 * c_a1_q3 * t442;
+    let t474 = 50.0
+        * (t413 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+        + (50.0 * c_a1_q3 * t440 + 50.0 * s_a1_q3 * t442);
+    let t475 = 50.0 * t437 + t443;
+    let t476 = 50.0 * t438 + t473;
+    let t477 = (-25.0 * t438 + (t439 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t444 - t473);
+    let t478 = (25.0 * t437 + (5.0 * t412 + 5.0 * w_a1_q2_x * w_a1_q2_y))
+        + (t443 + c_a1_q3 * t445);
+    let t479 = c_a1_q2 * t474 + s_a1_q2 * t476;
+    let t480 = c_a1_q2 * t478 - s_a1_q2 * s_a1_q3 * t445;
+    let t481 = 80.0 * t435 + t479;
+    let t482 = 80.0 * t436 + t475;
+    let t483 = 80.0
+        * (t404 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+        + (c_a1_q2 * t476 - s_a1_q2 * t474);
+    let t484 = (-40.0 * t436 + (8.0 * t405 - 8.0 * w_a1_q1_y * w_a1_q1_z))
+        + (-t475 + (c_a1_q2 * s_a1_q3 * t445 + s_a1_q2 * t478));
+    let t485 = (40.0 * t435 + (8.0 * t406 + 8.0 * w_a1_q1_x * w_a1_q1_z))
+        + (t477 + t479);
+    let t486 = c_a1_q1 * t481 - s_a1_q1 * t482;
+    let t487 = s_a1_q1 * t481 + c_a1_q1 * t482;
+    let t488 = t471 + t486;
+    let t489 = t472 + t487;
+    let t490 = t468 + t483;
+    let t491 = ((270.0 * t395 + 250.0 * w_platform_z * w_platform_y)
+        + ((c_a2_q1 * t469 - s_a2_q1 * t470) + (-0.25 * t468 - 0.1 * t472)))
+        + ((c_a1_q1 * t484 - s_a1_q1 * t485) + (0.25 * t483 - 0.1 * t487));
+    let t492 = ((1050.0 * t391 - 1030.0 * w_platform_x * w_platform_z)
+        + ((s_a2_q1 * t469 + c_a2_q1 * t470) + (-0.5 * t468 + 0.1 * t471)))
+        + ((s_a1_q1 * t484 + c_a1_q1 * t485) + (-0.5 * t483 + 0.1 * t486));
+    let t493 = ((1300.0 * t396 + 780.0 * w_platform_x * w_platform_y)
+        + (t465 + (0.25 * t471 + 0.5 * t472))) + (t480 + (-0.25 * t486 + 0.5 * t487));
+    let t494 = c_pitch * t488 + s_pitch * t490;
+    let t495 = c_pitch * t490 - s_pitch * t488;
+    let t496 = c_roll * t489 - s_roll * t495;
+    let t497 = 180000.0 * (-(z + (-t5 + t4 - t6)) + h_rear_right + 0.5);
+    let t498 = 180000.0 * (-(z + (t5 + t4 - t6)) + h_rear_left + 0.5);
+    let t499 = 180000.0 * (-(z + (-t5 - t4 - t6)) + h_front_right + 0.5);
+    let t500 = 180000.0 * (-(z + (t5 - t4 - t6)) + h_front_left + 0.5);
+    let t501 = -t381 - 75.0;
+    let t502 = t374 + c_a2_q2 * t501;
+    let t503 = -t342 - 75.0;
+    let t504 = t335 + c_a1_q2 * t503;
+    let t505 = t500 + t499 + t498 + t497;
+    let t506 = t500 + t499 - t498 - t497;
+    let mut h_0_0 = c_yaw * (s_pitch * t54 + c_pitch * t59)
         - s_yaw
             * (c_roll
                 * (-3000.0 * s_yaw * c_roll
-                    + (180.0 * c_a2_q1 * t110 + s_a2_q1 * t109 + 180.0 * c_a1_q1 * t112
-                        + s_a1_q1 * t111)) - s_roll * (c_pitch * t108 - s_pitch * t113));
-    let mut h_1_0 = c_yaw * t135 - s_yaw * t136;
-    let mut h_1_1 = c_yaw * t136 + s_yaw * t135;
-    let mut h_2_0 = c_yaw * t146 - s_yaw * t149;
-    let mut h_2_1 = c_yaw * t149 + s_yaw * t146;
-    let mut h_2_2 = c_roll * t148 + s_roll * t147;
-    let mut h_3_0 = c_yaw * t210 - s_yaw * t213;
-    let mut h_3_1 = c_yaw * t213 + s_yaw * t210;
-    let mut h_3_2 = c_roll * t212 + s_roll * t211;
+                    + (180.0 * c_a2_q1 * t56 + s_a2_q1 * t55 + 180.0 * c_a1_q1 * t58
+                        + s_a1_q1 * t57)) - s_roll * (c_pitch * t54 - s_pitch * t59));
+    let mut h_1_0 = c_yaw * t81 - s_yaw * t82;
+    let mut h_1_1 = c_yaw * t82 + s_yaw * t81;
+    let mut h_2_0 = c_yaw * t92 - s_yaw * t95;
+    let mut h_2_1 = c_yaw * t95 + s_yaw * t92;
+    let mut h_2_2 = c_roll * t94 + s_roll * t93;
+    let mut h_3_0 = c_yaw * t156 - s_yaw * t159;
+    let mut h_3_1 = c_yaw * t159 + s_yaw * t156;
+    let mut h_3_2 = c_roll * t158 + s_roll * t157;
     let mut h_3_3 = c_roll * c_pitch
-        * (1300.0 * c_roll * c_pitch + 0.5 * t211
-            + (c_a2_q2 * t215 - s_a2_q2 * s_a2_q3 * t214)
-            + (c_a1_q2 * t217 - s_a1_q2 * s_a1_q3 * t216) + 0.25 * (t196 - t208))
+        * (1300.0 * c_roll * c_pitch + 0.5 * t157
+            + (c_a2_q2 * t161 - s_a2_q2 * s_a2_q3 * t160)
+            + (c_a1_q2 * t163 - s_a1_q2 * s_a1_q3 * t162) + 0.25 * (t142 - t154))
         + s_roll
-            * (1050.0 * s_roll + 0.1 * t209 + c_a2_q1 * t219 + s_a2_q1 * t220
-                + c_a1_q1 * t222 + s_a1_q1 * t223 + 0.5 * (-t168 - t183))
+            * (1050.0 * s_roll + 0.1 * t155 + c_a2_q1 * t165 + s_a2_q1 * t166
+                + c_a1_q1 * t168 + s_a1_q1 * t169 + 0.5 * (-t114 - t129))
         - c_roll * s_pitch
-            * (-270.0 * c_roll * s_pitch - 0.1 * t211 + c_a2_q1 * t220 + c_a1_q1 * t223
-                + 0.25 * (-t168 + t183) - s_a2_q1 * t219 - s_a1_q1 * t222);
-    let mut h_4_0 = c_yaw * t284 - s_yaw * t287;
-    let mut h_4_1 = c_yaw * t287 + s_yaw * t284;
-    let mut h_4_2 = c_roll * t286 + s_roll * t285;
-    let mut h_4_3 = c_roll * c_pitch * t292
+            * (-270.0 * c_roll * s_pitch - 0.1 * t157 + c_a2_q1 * t166 + c_a1_q1 * t169
+                + 0.25 * (-t114 + t129) - s_a2_q1 * t165 - s_a1_q1 * t168);
+    let mut h_4_0 = c_yaw * t230 - s_yaw * t233;
+    let mut h_4_1 = c_yaw * t233 + s_yaw * t230;
+    let mut h_4_2 = c_roll * t232 + s_roll * t231;
+    let mut h_4_3 = c_roll * c_pitch * t238
         + s_roll
-            * (0.1 * t283 + c_a2_q1 * t294 + s_a2_q1 * t295 + c_a1_q1 * t297
-                + s_a1_q1 * t298 + 0.5 * (-t239 - t253)) - c_roll * s_pitch * t299;
-    let mut h_4_4 = s_pitch * t292 + c_pitch * t299;
-    let mut h_5_0 = c_yaw * t344 - s_yaw * t347;
-    let mut h_5_1 = c_yaw * t347 + s_yaw * t344;
-    let mut h_5_2 = c_roll * t346 + s_roll * t345;
-    let mut h_5_3 = c_roll * c_pitch * t352 + s_roll * t359 - c_roll * s_pitch * t360;
-    let mut h_5_4 = s_pitch * t352 + c_pitch * t360;
-    let mut h_5_5 = t359;
-    let h_6_0 = -c_yaw * t365 - s_yaw * t367;
-    let h_6_1 = c_yaw * t367 - s_yaw * t365;
-    let h_6_2 = c_roll * t366 + s_roll * c_a1_q1 * t364;
-    let h_6_3 = c_roll * c_pitch * t371 + s_roll * t373 - c_roll * s_pitch * t374;
-    let h_6_4 = s_pitch * t371 + c_pitch * t374;
-    let h_6_5 = t373;
-    let h_6_6 = t370;
-    let mut h_7_0 = c_yaw * t381 - s_yaw * t383;
-    let mut h_7_1 = c_yaw * t383 + s_yaw * t381;
-    let mut h_7_2 = c_roll * t382 + s_roll * s_a1_q1 * t380;
-    let mut h_7_3 = c_roll * c_pitch * t384 + s_roll * t387 - c_roll * s_pitch * t388;
-    let mut h_7_4 = s_pitch * t384 + c_pitch * t388;
-    let mut h_7_5 = t387;
-    let mut h_7_7 = t385;
-    let h_8_0 = c_yaw * t392 - s_yaw * t394;
-    let h_8_1 = c_yaw * t394 + s_yaw * t392;
-    let h_8_2 = c_roll * t393 + s_roll * s_a1_q1 * t391;
-    let h_8_3 = c_roll * c_pitch * t395 + s_roll * t398 - c_roll * s_pitch * t399;
-    let h_8_4 = s_pitch * t395 + c_pitch * t399;
-    let h_8_5 = t398;
-    let h_8_7 = t396 + 17.5;
+            * (0.1 * t229 + c_a2_q1 * t240 + s_a2_q1 * t241 + c_a1_q1 * t243
+                + s_a1_q1 * t244 + 0.5 * (-t185 - t199)) - c_roll * s_pitch * t245;
+    let mut h_4_4 = s_pitch * t238 + c_pitch * t245;
+    let mut h_5_0 = c_yaw * t290 - s_yaw * t293;
+    let mut h_5_1 = c_yaw * t293 + s_yaw * t290;
+    let mut h_5_2 = c_roll * t292 + s_roll * t291;
+    let mut h_5_3 = c_roll * c_pitch * t298 + s_roll * t305 - c_roll * s_pitch * t306;
+    let mut h_5_4 = s_pitch * t298 + c_pitch * t306;
+    let mut h_5_5 = t305;
+    let h_6_0 = -c_yaw * t311 - s_yaw * t313;
+    let h_6_1 = c_yaw * t313 - s_yaw * t311;
+    let h_6_2 = c_roll * t312 + s_roll * c_a1_q1 * t310;
+    let h_6_3 = c_roll * c_pitch * t317 + s_roll * t319 - c_roll * s_pitch * t320;
+    let h_6_4 = s_pitch * t317 + c_pitch * t320;
+    let h_6_5 = t319;
+    let h_6_6 = t316;
+    let mut h_7_0 = c_yaw * t327 - s_yaw * t329;
+    let mut h_7_1 = c_yaw * t329 + s_yaw * t327;
+    let mut h_7_2 = c_roll * t328 + s_roll * s_a1_q1 * t326;
+    let mut h_7_3 = c_roll * c_pitch * t330 + s_roll * t333 - c_roll * s_pitch * t334;
+    let mut h_7_4 = s_pitch * t330 + c_pitch * t334;
+    let mut h_7_5 = t333;
+    let mut h_7_7 = t331;
+    let h_8_0 = c_yaw * t338 - s_yaw * t340;
+    let h_8_1 = c_yaw * t340 + s_yaw * t338;
+    let h_8_2 = c_roll * t339 + s_roll * s_a1_q1 * t337;
+    let h_8_3 = c_roll * c_pitch * t341 + s_roll * t344 - c_roll * s_pitch * t345;
+    let h_8_4 = s_pitch * t341 + c_pitch * t345;
+    let h_8_5 = t344;
+    let h_8_7 = t342 + 17.5;
     let h_8_8 = 17.5;
-    let h_9_0 = -c_yaw * t404 - s_yaw * t406;
-    let h_9_1 = c_yaw * t406 - s_yaw * t404;
-    let h_9_2 = c_roll * t405 + s_roll * c_a2_q1 * t403;
-    let h_9_3 = c_roll * c_pitch * t410 + s_roll * t412 - c_roll * s_pitch * t413;
-    let h_9_4 = s_pitch * t410 + c_pitch * t413;
-    let h_9_5 = t412;
-    let h_9_9 = t409;
-    let mut h_10_0 = c_yaw * t420 - s_yaw * t422;
-    let mut h_10_1 = c_yaw * t422 + s_yaw * t420;
-    let mut h_10_2 = c_roll * t421 + s_roll * s_a2_q1 * t419;
-    let mut h_10_3 = c_roll * c_pitch * t423 + s_roll * t426 - c_roll * s_pitch * t427;
-    let mut h_10_4 = s_pitch * t423 + c_pitch * t427;
-    let mut h_10_5 = t426;
-    let mut h_10_10 = t424;
-    let h_11_0 = c_yaw * t431 - s_yaw * t433;
-    let h_11_1 = c_yaw * t433 + s_yaw * t431;
-    let h_11_2 = c_roll * t432 + s_roll * s_a2_q1 * t430;
-    let h_11_3 = c_roll * c_pitch * t434 + s_roll * t437 - c_roll * s_pitch * t438;
-    let h_11_4 = s_pitch * t434 + c_pitch * t438;
-    let h_11_5 = t437;
-    let h_11_10 = t435 + 17.5;
+    let h_9_0 = -c_yaw * t350 - s_yaw * t352;
+    let h_9_1 = c_yaw * t352 - s_yaw * t350;
+    let h_9_2 = c_roll * t351 + s_roll * c_a2_q1 * t349;
+    let h_9_3 = c_roll * c_pitch * t356 + s_roll * t358 - c_roll * s_pitch * t359;
+    let h_9_4 = s_pitch * t356 + c_pitch * t359;
+    let h_9_5 = t358;
+    let h_9_9 = t355;
+    let mut h_10_0 = c_yaw * t366 - s_yaw * t368;
+    let mut h_10_1 = c_yaw * t368 + s_yaw * t366;
+    let mut h_10_2 = c_roll * t367 + s_roll * s_a2_q1 * t365;
+    let mut h_10_3 = c_roll * c_pitch * t369 + s_roll * t372 - c_roll * s_pitch * t373;
+    let mut h_10_4 = s_pitch * t369 + c_pitch * t373;
+    let mut h_10_5 = t372;
+    let mut h_10_10 = t370;
+    let h_11_0 = c_yaw * t377 - s_yaw * t379;
+    let h_11_1 = c_yaw * t379 + s_yaw * t377;
+    let h_11_2 = c_roll * t378 + s_roll * s_a2_q1 * t376;
+    let h_11_3 = c_roll * c_pitch * t380 + s_roll * t383 - c_roll * s_pitch * t384;
+    let h_11_4 = s_pitch * t380 + c_pitch * t384;
+    let h_11_5 = t383;
+    let h_11_10 = t381 + 17.5;
     let h_11_11 = 17.5;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
@@ -4359,89 +3773,52 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -((c_yaw * t523 - yaw_dot * s_yaw * t92)
-        - (yaw_dot * c_yaw * t91 + s_yaw * t527)) + tau_x;
-    let mut x_1 = -((c_yaw * t527 - yaw_dot * s_yaw * t91)
-        + (yaw_dot * c_yaw * t92 + s_yaw * t523)) + tau_y;
-    let mut x_2 = -((-t442 - t441 - t440 - t439)
-        + ((c_roll * t526 - roll_dot * s_roll * t89)
-            + (roll_dot * c_roll * t90 + s_roll * t525)))
-        - (-t550 - t549 - t548 - t547 + 32961.6) + tau_z;
-    let mut x_3 = -(-(c_yaw * (y_dot * t92 - x_dot * t91)
-        - s_yaw * (y_dot * t91 + x_dot * t92))
-        + ((c_roll * c_pitch * t534 - roll_dot * s_roll * c_pitch * t87
-            - c_roll * pitch_dot * s_pitch * t87)
-            + (roll_dot * c_roll * p_pitch + s_roll * t545)
-            - (c_roll * pitch_dot * c_pitch * t88 + c_roll * s_pitch * t546
-                - roll_dot * s_roll * s_pitch * t88))) + tau_yaw;
-    let mut x_4 = -(-(c_roll * (z_dot * t90 + yaw_dot * p_pitch - t1 * t89)
-        - s_roll
-            * (yaw_dot * c_pitch * t87 + z_dot * t89 + t1 * t90
-                - yaw_dot * s_pitch * t88))
-        + (-0.1 * s_roll * c_pitch * t443 - s_roll * s_pitch * t444
-            + 0.5 * c_roll * (-t442 + t441 - t440 + t439))
-        + ((pitch_dot * c_pitch * t87 + s_pitch * t534)
-            + (c_pitch * t546 - pitch_dot * s_pitch * t88)))
+    let mut x_0 = -(c_yaw * t494 - s_yaw * t496) + tau_x;
+    let mut x_1 = -(s_yaw * t494 + c_yaw * t496) + tau_y;
+    let mut x_2 = -((-t388 - t387 - t386 - t385) + (s_roll * t489 + c_roll * t495))
+        - (-t500 - t499 - t498 - t497 + 32961.6) + tau_z;
+    let mut x_3 = -(s_roll * t492 + c_roll * (c_pitch * t493 - s_pitch * t491))
+        + tau_yaw;
+    let mut x_4 = -((-0.1 * s_roll * c_pitch * t389 - s_roll * s_pitch * t390
+        + 0.5 * c_roll * (-t388 + t387 - t386 + t385))
+        + (c_pitch * t491 + s_pitch * t493))
         - (c_roll
-            * (0.5 * (-t550 + t549 - t548 + t547) - 9.81 * s_a2_q1 * t552
-                - 9.81 * s_a1_q1 * t554)
+            * (0.5 * (-t500 + t499 - t498 + t497) - 9.81 * s_a2_q1 * t502
+                - 9.81 * s_a1_q1 * t504)
             - s_roll
-                * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t556
+                * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t506
                     - 245.25 * c_pitch * c_a2_q2 * s_a2_q3
-                    + 9.81 * c_pitch * s_a2_q2 * t551 + 9.81 * s_pitch * c_a2_q1 * t552
+                    + 9.81 * c_pitch * s_a2_q2 * t501 + 9.81 * s_pitch * c_a2_q1 * t502
                     - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                    + 9.81 * c_pitch * s_a1_q2 * t553 + 9.81 * s_pitch * c_a1_q1 * t554
-                    + 0.1 * c_pitch * t555)) + tau_roll;
-    let mut x_5 = -(-(c_pitch
-        * (t0 * t85 + roll_dot * t87 - t2 * t86 - yaw_dot * c_roll * t88)
-        - s_pitch * (t2 * t85 + t0 * t86 + yaw_dot * c_roll * t87 + roll_dot * t88))
-        + (c_roll * c_pitch * t444 - 0.1 * c_roll * s_pitch * t443) + t545)
+                    + 9.81 * c_pitch * s_a1_q2 * t503 + 9.81 * s_pitch * c_a1_q1 * t504
+                    + 0.1 * c_pitch * t505)) + tau_roll;
+    let mut x_5 = -((c_roll * c_pitch * t390 - 0.1 * c_roll * s_pitch * t389) + t492)
         - (c_pitch
-            * (-1765.8000000000002 * c_roll + c_roll * t556
-                + 9.81 * c_roll * c_a2_q1 * t552 + 9.81 * c_roll * c_a1_q1 * t554)
+            * (-1765.8000000000002 * c_roll + c_roll * t506
+                + 9.81 * c_roll * c_a2_q1 * t502 + 9.81 * c_roll * c_a1_q1 * t504)
             - s_pitch
                 * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                    + 9.81 * c_roll * s_a2_q2 * t551
+                    + 9.81 * c_roll * s_a2_q2 * t501
                     - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                    + 9.81 * c_roll * s_a1_q2 * t553 + 0.1 * c_roll * t555)) + tau_pitch;
-    let mut x_6 = -(-(c_a1_q1
-        * (t15 * t79 + w_platform_y * t81 - t14 * t78 - w_platform_x * t80)
-        - s_a1_q1 * (t15 * t78 + t14 * t79 + w_platform_y * t80 + w_platform_x * t81))
-        + t533)
-        - (-9.81 * s_roll * c_a1_q1 * t554 - 9.81 * s_a1_q1 * c_roll * s_pitch * t554)
+                    + 9.81 * c_roll * s_a1_q2 * t503 + 0.1 * c_roll * t505)) + tau_pitch;
+    let mut x_6 = -t480
+        - (-9.81 * s_roll * c_a1_q1 * t504 - 9.81 * s_a1_q1 * c_roll * s_pitch * t504)
         + tau_a1_q1;
-    let mut x_7 = -(-(c_a1_q2
-        * (t20 * t73 + w_a1_q1_x * t77 - v_a1_q1_z * t74 - w_a1_q1_z * s_a1_q3 * t72)
-        - s_a1_q2
-            * (v_a1_q1_z * t73 + t20 * t74 + w_a1_q1_z * t77
-                + w_a1_q1_x * s_a1_q3 * t72)) + t542)
-        - (c_a1_q2 * (25.0 * t17 * s_a1_q3 + 9.81 * c_roll * c_pitch * t553)
-            - s_a1_q2 * (t17 * t553 - 245.25 * c_roll * c_pitch * s_a1_q3)) + tau_a1_q2;
-    let mut x_8 = -(-(c_a1_q3
-        * (w_a1_q2_x * t72 + 50.0 * v_a1_q2_x * t46 - 50.0 * t25 * v_a1_q3_x)
-        - s_a1_q3 * (w_a1_q2_z * t72 + 50.0 * t25 * t46 + 50.0 * v_a1_q2_x * v_a1_q3_x))
-        + t541)
-        - (25.0 * (t17 * c_a1_q2 + 9.81 * t21) * s_a1_q3
-            + 25.0 * (t17 * s_a1_q2 - 9.81 * t22) * c_a1_q3) + tau_a1_q3;
-    let mut x_9 = -(-(c_a2_q1
-        * (t15 * t66 + w_platform_y * t68 - t28 * t65 - w_platform_x * t67)
-        - s_a2_q1 * (t15 * t65 + t28 * t66 + w_platform_y * t67 + w_platform_x * t68))
-        + t530)
-        - (-9.81 * s_roll * c_a2_q1 * t552 - 9.81 * s_a2_q1 * c_roll * s_pitch * t552)
+    let mut x_7 = -t477
+        - (c_a1_q2 * (25.0 * t15 * s_a1_q3 + 9.81 * c_roll * c_pitch * t503)
+            - s_a1_q2 * (t15 * t503 - 245.25 * c_roll * c_pitch * s_a1_q3)) + tau_a1_q2;
+    let mut x_8 = -t444
+        - (25.0 * (t15 * c_a1_q2 + 9.81 * t18) * s_a1_q3
+            + 25.0 * (t15 * s_a1_q2 - 9.81 * t19) * c_a1_q3) + tau_a1_q3;
+    let mut x_9 = -t465
+        - (-9.81 * s_roll * c_a2_q1 * t502 - 9.81 * s_a2_q1 * c_roll * s_pitch * t502)
         + tau_a2_q1;
-    let mut x_10 = -(-(c_a2_q2
-        * (t33 * t60 + w_a2_q1_x * t64 - v_a2_q1_z * t61 - w_a2_q1_z * s_a2_q3 * t59)
-        - s_a2_q2
-            * (v_a2_q1_z * t60 + t33 * t61 + w_a2_q1_z * t64
-                + w_a2_q1_x * s_a2_q3 * t59)) + t537)
-        - (c_a2_q2 * (25.0 * t30 * s_a2_q3 + 9.81 * c_roll * c_pitch * t551)
-            - s_a2_q2 * (t30 * t551 - 245.25 * c_roll * c_pitch * s_a2_q3)) + tau_a2_q2;
-    let mut x_11 = -(-(c_a2_q3
-        * (w_a2_q2_x * t59 + 50.0 * v_a2_q2_x * t52 - 50.0 * t38 * v_a2_q3_x)
-        - s_a2_q3 * (w_a2_q2_z * t59 + 50.0 * t38 * t52 + 50.0 * v_a2_q2_x * v_a2_q3_x))
-        + t536)
-        - (25.0 * (t30 * c_a2_q2 + 9.81 * t34) * s_a2_q3
-            + 25.0 * (t30 * s_a2_q2 - 9.81 * t35) * c_a2_q3) + tau_a2_q3;
+    let mut x_10 = -t462
+        - (c_a2_q2 * (25.0 * t27 * s_a2_q3 + 9.81 * c_roll * c_pitch * t501)
+            - s_a2_q2 * (t27 * t501 - 245.25 * c_roll * c_pitch * s_a2_q3)) + tau_a2_q2;
+    let mut x_11 = -t456
+        - (25.0 * (t27 * c_a2_q2 + 9.81 * t30) * s_a2_q3
+            + 25.0 * (t27 * s_a2_q2 - 9.81 * t31) * c_a2_q3) + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
     x_4 -= l_11_4 * x_11;

@@ -1,0 +1,127 @@
+//! The velocity terms by the recursive Newton–Euler equations, in each frame's own axes.
+//!
+//! Lagrange's `C_i = d/dt ∂T/∂qd_i - ∂T/∂q_i` (with `qdd = 0`) is, for a tree of one-degree-of-
+//! freedom joints, the force each joint transmits when every acceleration is zero and gravity is
+//! off: accelerations outwards from the root, the bodies' inertial forces, then forces inwards,
+//! each joint taking its axis' component. The recursion keeps every intermediate shared, which
+//! the differentiated Lagrangian does not: measured on two_puma, C costs a fraction of the
+//! operations. The two derivations are checked against each other and against Pinocchio.
+
+use crate::expr::{Arena, Id, Symbol};
+use crate::kinematics::{Kinematics, TreeFrame};
+use crate::model::JointKind;
+use crate::vector::{self, Vector};
+
+/// `C(q, qd)` without the dampers: the joint forces of the motion with `qdd = 0` and no gravity.
+pub fn velocity_terms(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Id> {
+    let tree = &kin.tree;
+    let zero = vector::zero_vector(arena);
+    // Outwards: angular acceleration and acceleration of each frame's origin, own axes.
+    let mut alpha: Vec<Vector> = Vec::with_capacity(tree.len());
+    let mut accel: Vec<Vector> = Vec::with_capacity(tree.len());
+    for frame in tree {
+        let (a, l) = match frame.parent {
+            None => (zero, zero),
+            Some(p) => outward(arena, frame, &tree[p], &alpha[p], &accel[p]),
+        };
+        alpha.push(a);
+        accel.push(l);
+    }
+    // Inwards: force and moment (about the frame origin) each frame passes to its parent.
+    let mut force: Vec<Vector> = vec![zero; tree.len()];
+    let mut moment: Vec<Vector> = vec![zero; tree.len()];
+    for (i, frame) in tree.iter().enumerate() {
+        if let Some(b) = frame.body {
+            let body = &kin.bodies[b];
+            let (f, n) = inertial_wrench(arena, body, &frame.omega, &alpha[i], &accel[i]);
+            force[i] = f;
+            moment[i] = n;
+        }
+    }
+    let mut tau: Vec<Id> = vec![arena.zero(); dof];
+    for i in (0..tree.len()).rev() {
+        let frame = &tree[i];
+        if let Some(joint) = &frame.joint {
+            let along = match joint.kind {
+                JointKind::Revolute => &moment[i],
+                JointKind::Prismatic => &force[i],
+            };
+            tau[joint.coordinate] = vector::dot(arena, &joint.axis, along);
+        }
+        let Some(p) = frame.parent else { continue };
+        let f = vector::mul_vector(arena, &frame.rotation, &force[i]);
+        let n = vector::mul_vector(arena, &frame.rotation, &moment[i]);
+        let lever = vector::cross(arena, &frame.offset, &f);
+        let n = vector::add(arena, &n, &lever);
+        force[p] = vector::add(arena, &force[p], &f);
+        moment[p] = vector::add(arena, &moment[p], &n);
+    }
+    // The root of a platform is translated with the CM: its force in inertial axes is the
+    // generalized force of x, y and z.
+    if kin.floating {
+        tau[..3].copy_from_slice(&force[0]);
+    }
+    tau
+}
+
+/// The child's angular acceleration and origin acceleration from its parent's, with `qdd = 0`.
+fn outward(
+    arena: &mut Arena,
+    frame: &TreeFrame,
+    parent: &TreeFrame,
+    alpha_p: &Vector,
+    accel_p: &Vector,
+) -> (Vector, Vector) {
+    let r = &frame.rotation;
+    let swept = vector::cross(arena, alpha_p, &frame.offset);
+    let whirl_inner = vector::cross(arena, &parent.omega, &frame.offset);
+    let whirl = vector::cross(arena, &parent.omega, &whirl_inner);
+    let mut linear = vector::add(arena, accel_p, &swept);
+    linear = vector::add(arena, &linear, &whirl);
+    let mut angular = vector::transpose_mul_vector(arena, r, alpha_p);
+    match &frame.joint {
+        Some(joint) if joint.kind == JointKind::Revolute => {
+            // d/dt of (Rᵀ ω_p + qd k) in the turning frame: (Rᵀ ω_p) × qd k.
+            let rate = arena.symbol(Symbol::Speed(joint.coordinate));
+            let carried = vector::transpose_mul_vector(arena, r, &parent.omega);
+            let spin = vector::scale(arena, rate, &joint.axis);
+            let gyro = vector::cross(arena, &carried, &spin);
+            angular = vector::add(arena, &angular, &gyro);
+        }
+        Some(joint) => {
+            // A sliding joint adds the Coriolis acceleration 2 ω_p × (qd · slide).
+            let rate = arena.symbol(Symbol::Speed(joint.coordinate));
+            let slide = vector::scale(arena, rate, &joint.slide);
+            let coriolis = vector::cross(arena, &parent.omega, &slide);
+            let twice = coriolis.map(|c| arena.scale(c, 2.0));
+            linear = vector::add(arena, &linear, &twice);
+        }
+        None => {}
+    }
+    (angular, vector::transpose_mul_vector(arena, r, &linear))
+}
+
+/// The body's inertial force `m a_c` and its moment about the frame origin,
+/// `I α + ω × I ω + c × m a_c`, in the body frame.
+fn inertial_wrench(
+    arena: &mut Arena,
+    body: &crate::kinematics::Body,
+    omega: &Vector,
+    alpha: &Vector,
+    accel: &Vector,
+) -> (Vector, Vector) {
+    let c = &body.com;
+    let tangential = vector::cross(arena, alpha, c);
+    let inner = vector::cross(arena, omega, c);
+    let centripetal = vector::cross(arena, omega, &inner);
+    let mut a_com = vector::add(arena, accel, &tangential);
+    a_com = vector::add(arena, &a_com, &centripetal);
+    let force = vector::scale(arena, body.mass, &a_com);
+    let i_alpha = vector::mul_vector(arena, &body.inertia, alpha);
+    let i_omega = vector::mul_vector(arena, &body.inertia, omega);
+    let gyro = vector::cross(arena, omega, &i_omega);
+    let lever = vector::cross(arena, c, &force);
+    let mut moment = vector::add(arena, &i_alpha, &gyro);
+    moment = vector::add(arena, &moment, &lever);
+    (force, moment)
+}
