@@ -29,6 +29,9 @@ pub struct Derivation {
     pub corners: usize,
     /// Mass matrix H (paper eq. 34), N x N, symmetric: `[i][j]` and `[j][i]` are the same node.
     pub mass_matrix: Vec<Vec<Id>>,
+    /// The same mass matrix as the Hessian of `T` in `qd`, kept to check the composite-body
+    /// recursion against.
+    pub lagrangian_mass_matrix: Vec<Vec<Id>>,
     /// Velocity terms C = C1 qd + C2 including the dampers (paper eqs 35-37).
     pub velocity_terms: Vec<Id>,
     /// The same velocity terms by differentiating `T` through Lagrange's equation; equal to
@@ -73,7 +76,9 @@ pub fn derive(model: &Model) -> Derivation {
         arena.hint(*p, format!("p_{name}"));
     }
 
-    let mass_matrix = mass_matrix(&mut arena, momenta);
+    // H by differentiating the momenta (kept as a cross-check), and by composite bodies (emitted).
+    let lagrangian_mass_matrix = mass_matrix(&mut arena, momenta);
+    let mass_matrix = crate::composite::mass_matrix(&mut arena, &kin, n);
     let mut along_motion = motion_tangent(&mut arena, n, kin.corner_heights.len());
     let dd_dqd = gradient(&mut arena, dissipation, &speeds);
     // C by differentiating T (kept as a cross-check of the recursion, which is what is emitted).
@@ -94,6 +99,7 @@ pub fn derive(model: &Model) -> Derivation {
         dof: n,
         corners: kin.corner_heights.len(),
         mass_matrix,
+        lagrangian_mass_matrix,
         velocity_terms,
         lagrangian_velocity_terms,
         gravity_terms,

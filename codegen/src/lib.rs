@@ -6,6 +6,7 @@
 //! frames and velocities as expressions of the symbolic engine [`expr`], [`lagrange`] forms the
 //! energies and differentiates them with [`diff`], and [`emit`] writes the Rust source.
 
+pub mod composite;
 pub mod diagnostic;
 pub mod diff;
 pub mod emit;

@@ -133,3 +133,33 @@ fn the_newton_euler_velocity_terms_equal_the_differentiated_lagrangian() {
         }
     }
 }
+
+#[test]
+fn the_composite_body_mass_matrix_equals_the_hessian_of_the_kinetic_energy() {
+    for model in [
+        two_puma(),
+        Model {
+            platform: None,
+            corners: Vec::new(),
+            ..two_puma()
+        },
+    ] {
+        let d = derive(&model);
+        let n = d.dof;
+        for k in 0..5 {
+            let q: Vec<f64> = (0..n)
+                .map(|i| 0.7 * ((3 * k * n + i) as f64).cos())
+                .collect();
+            for i in 0..n {
+                for j in 0..n {
+                    let a = eval(&d, d.mass_matrix[i][j], &q, &q);
+                    let b = eval(&d, d.lagrangian_mass_matrix[i][j], &q, &q);
+                    assert!(
+                        (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
+                        "H[{i}][{j}]: composite {a}, Lagrangian {b}"
+                    );
+                }
+            }
+        }
+    }
+}

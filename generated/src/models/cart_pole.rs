@@ -5,17 +5,17 @@
 // Road corners (R = 0): none
 // Parameters: 9 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix            3 add     8 mul   0 div   2 sin/cos
+//   mass_matrix            2 add     4 mul   0 div   1 sin/cos
 //   velocity_terms         0 add     4 mul   0 div   1 sin/cos
 //   gravity_terms          0 add     3 mul   0 div   1 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
 //   kinetic_energy         4 add    14 mul   0 div   2 sin/cos
 //   potential_energy       0 add     3 mul   0 div   1 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms         3 add    15 mul   0 div   2 sin/cos
-//   inverse_dynamics       7 add    19 mul   0 div   2 sin/cos
-//   forward_dynamics       8 add    21 mul   2 div   2 sin/cos
-// Content sha256: 11af4d4e642da15bca16ba711d0b38bee71ae27e80221c9c7eb2fcd4276a44a7
+//   dynamics_terms         2 add    11 mul   0 div   2 sin/cos
+//   inverse_dynamics       6 add    15 mul   0 div   2 sin/cos
+//   forward_dynamics       7 add    17 mul   2 div   2 sin/cos
+// Content sha256: 38c536bcfe9f5dc2e33dce0172f0b5de2ee5c9be2b53eab97bd224aacd87b13b
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -124,9 +124,7 @@ pub struct CartPole;
 pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let cart_theta = q[1];
     let c_cart_theta = cos(cart_theta);
-    let s_cart_theta = sin(cart_theta);
-    h[0][0] = p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
-        + c_cart_theta * c_cart_theta * p.cart_theta_mass;
+    h[0][0] = p.cart_x_mass + p.cart_theta_mass;
     h[0][1] = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
     h[1][1] = p.cart_theta_inertia_yy
         + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
@@ -221,8 +219,7 @@ pub fn dynamics_terms(
     let cart_theta_dot = qd[1];
     let c_cart_theta = cos(cart_theta);
     let s_cart_theta = sin(cart_theta);
-    h[0][0] = p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
-        + c_cart_theta * c_cart_theta * p.cart_theta_mass;
+    h[0][0] = p.cart_x_mass + p.cart_theta_mass;
     h[0][1] = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
     h[1][1] = p.cart_theta_inertia_yy
         + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
@@ -253,9 +250,7 @@ pub fn inverse_dynamics(
     let s_cart_theta = sin(cart_theta);
     let t0 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
     tau[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
-        * p.cart_theta_com_z
-        + (p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
-            + c_cart_theta * c_cart_theta * p.cart_theta_mass) * cart_x_ddot
+        * p.cart_theta_com_z + (p.cart_x_mass + p.cart_theta_mass) * cart_x_ddot
         + t0 * cart_theta_ddot;
     tau[1] = s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z
         + t0 * cart_x_ddot
@@ -281,8 +276,7 @@ pub fn forward_dynamics(
     let tau_cart_theta = tau[1];
     let c_cart_theta = cos(cart_theta);
     let s_cart_theta = sin(cart_theta);
-    let mut h_0_0 = p.cart_x_mass + s_cart_theta * s_cart_theta * p.cart_theta_mass
-        + c_cart_theta * c_cart_theta * p.cart_theta_mass;
+    let mut h_0_0 = p.cart_x_mass + p.cart_theta_mass;
     let h_1_0 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
     let h_1_1 = p.cart_theta_inertia_yy
         + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;

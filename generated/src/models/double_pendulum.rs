@@ -5,17 +5,17 @@
 // Road corners (R = 0): none
 // Parameters: 10 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix            8 add    15 mul   0 div   2 sin/cos
+//   mass_matrix            6 add    11 mul   0 div   1 sin/cos
 //   velocity_terms         4 add    15 mul   0 div   2 sin/cos
 //   gravity_terms          4 add    20 mul   0 div   4 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
 //   kinetic_energy         6 add    20 mul   0 div   2 sin/cos
 //   potential_energy       3 add    11 mul   0 div   4 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms        16 add    50 mul   0 div   4 sin/cos
-//   inverse_dynamics      22 add    54 mul   0 div   4 sin/cos
-//   forward_dynamics      23 add    56 mul   2 div   4 sin/cos
-// Content sha256: 04211009dac11880509f1a15d7be5c1e3939ead264e337884ab7778a006ef0fa
+//   dynamics_terms        14 add    46 mul   0 div   4 sin/cos
+//   inverse_dynamics      20 add    50 mul   0 div   4 sin/cos
+//   forward_dynamics      21 add    52 mul   2 div   4 sin/cos
+// Content sha256: 079b0a4ee99497a94a971f167afedd6ccf776d05157e30300aed2e415fbc89bf
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -130,15 +130,13 @@ pub struct DoublePendulum;
 pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let arm_q2 = q[1];
     let c_arm_q2 = cos(arm_q2);
-    let s_arm_q2 = sin(arm_q2);
-    let t0 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
-    let t1 = p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass;
-    let t2 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    h[0][0] = p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
-        + p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass
-        + (p.arm_q2_inertia_yy - p.arm_q2_mass * p.arm_q2_com_x * t0) - t0 * t1;
-    h[0][1] = t2 + p.arm_q2_com_x * t1;
-    h[1][1] = t2;
+    let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
+    let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
+        + (t0 + 2.0 * p.arm_q2_origin_x * t1
+            + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    h[0][1] = t0 + p.arm_q2_origin_x * t1;
+    h[1][1] = t0;
     h[1][0] = h[0][1];
 }
 
@@ -263,24 +261,23 @@ pub fn dynamics_terms(
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
-    let t0 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
-    let t1 = p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass;
-    let t2 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t3 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t4 = p.arm_q2_mass * p.arm_q2_com_x * t3;
-    h[0][0] = p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
-        + p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass
-        + (p.arm_q2_inertia_yy - p.arm_q2_mass * p.arm_q2_com_x * t0) - t0 * t1;
-    h[0][1] = t2 + p.arm_q2_com_x * t1;
-    h[1][1] = t2;
+    let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
+    let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    let t2 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
+    let t3 = p.arm_q2_mass * p.arm_q2_com_x * t2;
+    h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
+        + (t0 + 2.0 * p.arm_q2_origin_x * t1
+            + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    h[0][1] = t0 + p.arm_q2_origin_x * t1;
+    h[1][1] = t0;
     h[1][0] = h[0][1];
-    c[0] = t4
+    c[0] = t3
         - p.arm_q2_origin_x
             * (-s_arm_q2 * p.arm_q2_mass
                 * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                - c_arm_q2 * p.arm_q2_mass * t3);
-    c[1] = t4;
+                - c_arm_q2 * p.arm_q2_mass * t2);
+    c[1] = t3;
     g[0] = c_arm_q1
         * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
             + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
@@ -312,31 +309,30 @@ pub fn inverse_dynamics(
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
-    let t0 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
-    let t1 = p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass;
-    let t2 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t3 = t2 + p.arm_q2_com_x * t1;
-    let t4 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t5 = p.arm_q2_mass * p.arm_q2_com_x * t4;
-    tau[0] = (t5
+    let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
+    let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    let t2 = t0 + p.arm_q2_origin_x * t1;
+    let t3 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
+    let t4 = p.arm_q2_mass * p.arm_q2_com_x * t3;
+    tau[0] = (t4
         - p.arm_q2_origin_x
             * (-s_arm_q2 * p.arm_q2_mass
                 * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                - c_arm_q2 * p.arm_q2_mass * t4))
+                - c_arm_q2 * p.arm_q2_mass * t3))
         + (c_arm_q1
             * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
                 + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
                 + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
             - s_arm_q1 * p.gravity_z * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
-        + (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
-            + p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass
-            + (p.arm_q2_inertia_yy - p.arm_q2_mass * p.arm_q2_com_x * t0) - t0 * t1)
-            * arm_q1_ddot + t3 * arm_q2_ddot;
-    tau[1] = t5
+        + ((p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
+            + (t0 + 2.0 * p.arm_q2_origin_x * t1
+                + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass)) * arm_q1_ddot
+        + t2 * arm_q2_ddot;
+    tau[1] = t4
         + (c_arm_q2 * p.gravity_z * c_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x
             - s_arm_q2 * p.gravity_z * s_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x)
-        + t3 * arm_q1_ddot + t2 * arm_q2_ddot;
+        + t2 * arm_q1_ddot + t0 * arm_q2_ddot;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -361,33 +357,33 @@ pub fn forward_dynamics(
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
-    let t0 = -p.arm_q2_com_x - p.arm_q2_origin_x * c_arm_q2;
-    let t1 = p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass;
-    let t2 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t3 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t4 = p.arm_q2_mass * p.arm_q2_com_x * t3;
-    let mut h_0_0 = p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
-        + p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_origin_x * s_arm_q2 * p.arm_q2_mass
-        + (p.arm_q2_inertia_yy - p.arm_q2_mass * p.arm_q2_com_x * t0) - t0 * t1;
-    let h_1_0 = t2 + p.arm_q2_com_x * t1;
-    let h_1_1 = t2;
+    let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
+    let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    let t2 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
+    let t3 = p.arm_q2_mass * p.arm_q2_com_x * t2;
+    let mut h_0_0 = (p.arm_q1_inertia_yy
+        + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
+        + (t0 + 2.0 * p.arm_q2_origin_x * t1
+            + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    let h_1_0 = t0 + p.arm_q2_origin_x * t1;
+    let h_1_1 = t0;
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(t4
+    let mut x_0 = -(t3
         - p.arm_q2_origin_x
             * (-s_arm_q2 * p.arm_q2_mass
                 * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                - c_arm_q2 * p.arm_q2_mass * t3))
+                - c_arm_q2 * p.arm_q2_mass * t2))
         - (c_arm_q1
             * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
                 + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
                 + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
             - s_arm_q1 * p.gravity_z * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
         + tau_arm_q1;
-    let mut x_1 = -t4
+    let mut x_1 = -t3
         - (c_arm_q2 * p.gravity_z * c_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x
             - s_arm_q2 * p.gravity_z * s_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x)
         + tau_arm_q2;

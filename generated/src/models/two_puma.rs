@@ -5,17 +5,17 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 63 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix          649 add  1255 mul   0 div  18 sin/cos
+//   mass_matrix          258 add   437 mul   0 div  18 sin/cos
 //   velocity_terms       309 add   574 mul   0 div  18 sin/cos
 //   gravity_terms         90 add   184 mul   0 div  16 sin/cos
 //   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
 //   kinetic_energy       104 add   167 mul   0 div  18 sin/cos
 //   potential_energy      54 add    81 mul   0 div  16 sin/cos
 //   dissipation           27 add    68 mul   0 div   4 sin/cos
-//   dynamics_terms      1048 add  1999 mul   0 div  18 sin/cos
-//   inverse_dynamics    1175 add  2117 mul   0 div  18 sin/cos
-//   forward_dynamics    1350 add  2345 mul  12 div  18 sin/cos
-// Content sha256: b3e51426f7e17b62f69bf7741d3552d5795f19beeb82d400747f73353277a2df
+//   dynamics_terms       657 add  1177 mul   0 div  18 sin/cos
+//   inverse_dynamics     776 add  1290 mul   0 div  18 sin/cos
+//   forward_dynamics     959 add  1523 mul  12 div  18 sin/cos
+// Content sha256: 15f02e675fa3626059b917120bbe3ca154886dafd0955059244c8f89a9a0ad8c
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -479,565 +479,262 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let s_roll = sin(roll);
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
-    let t4 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
-    let t5 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
-    let t6 = t4 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
-    let t7 = t4 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
-    let t8 = t6 * c_a1_q3 - t7 * s_a1_q3;
-    let t9 = t6 * s_a1_q3 + t7 * c_a1_q3;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t10 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
-    let t11 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
-    let t12 = t10 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
-    let t13 = t10 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
-    let t14 = t12 * c_a2_q3 - t13 * s_a2_q3;
-    let t15 = t12 * s_a2_q3 + t13 * c_a2_q3;
-    let t16 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t17 = s_a2_q2 * t16 + t1 * c_a2_q2;
-    let t18 = c_a2_q2 * t16 - t1 * s_a2_q2;
-    let t19 = s_a2_q3 * t18 + c_a2_q3 * t17;
-    let t20 = c_a2_q3 * t18 - s_a2_q3 * t17;
-    let t21 = p.a2_q2_mass * t17
-        + (c_a2_q3 * p.a2_q3_mass * t19 - s_a2_q3 * p.a2_q3_mass * t20);
-    let t22 = p.a2_q2_mass * t18 + s_a2_q3 * p.a2_q3_mass * t19
-        + c_a2_q3 * p.a2_q3_mass * t20;
-    let t23 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t24 = s_a1_q2 * t23 + t1 * c_a1_q2;
-    let t25 = c_a1_q2 * t23 - t1 * s_a1_q2;
-    let t26 = s_a1_q3 * t25 + c_a1_q3 * t24;
-    let t27 = c_a1_q3 * t25 - s_a1_q3 * t24;
-    let t28 = p.a1_q2_mass * t24
-        + (c_a1_q3 * p.a1_q3_mass * t26 - s_a1_q3 * p.a1_q3_mass * t27);
-    let t29 = p.a1_q2_mass * t25 + s_a1_q3 * p.a1_q3_mass * t26
-        + c_a1_q3 * p.a1_q3_mass * t27;
-    let t30 = t1 * p.platform_mass + (t1 * p.a2_q1_mass + c_a2_q2 * t21 - s_a2_q2 * t22)
-        + (t1 * p.a1_q1_mass + c_a1_q2 * t28 - s_a1_q2 * t29);
-    let t31 = p.a2_q1_mass * t16 + (s_a2_q2 * t21 + c_a2_q2 * t22);
-    let t32 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
-    let t33 = p.a2_q1_mass * t32 + (p.a2_q3_mass * t32 + p.a2_q2_mass * t32);
-    let t34 = p.a1_q1_mass * t23 + (s_a1_q2 * t28 + c_a1_q2 * t29);
-    let t35 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
-    let t36 = p.a1_q1_mass * t35 + (p.a1_q3_mass * t35 + p.a1_q2_mass * t35);
-    let t37 = t0 * p.platform_mass + (c_a2_q1 * t31 - s_a2_q1 * t33)
-        + (c_a1_q1 * t34 - s_a1_q1 * t36);
-    let t38 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t39 = s_a2_q2 * t38 + t3 * c_a2_q2;
-    let t40 = c_a2_q2 * t38 - t3 * s_a2_q2;
-    let t41 = s_a2_q3 * t40 + c_a2_q3 * t39;
-    let t42 = c_a2_q3 * t40 - s_a2_q3 * t39;
-    let t43 = p.a2_q2_mass * t39
-        + (c_a2_q3 * p.a2_q3_mass * t41 - s_a2_q3 * p.a2_q3_mass * t42);
-    let t44 = p.a2_q2_mass * t40 + s_a2_q3 * p.a2_q3_mass * t41
-        + c_a2_q3 * p.a2_q3_mass * t42;
-    let t45 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t46 = s_a1_q2 * t45 + t3 * c_a1_q2;
-    let t47 = c_a1_q2 * t45 - t3 * s_a1_q2;
-    let t48 = s_a1_q3 * t47 + c_a1_q3 * t46;
-    let t49 = c_a1_q3 * t47 - s_a1_q3 * t46;
-    let t50 = p.a1_q2_mass * t46
-        + (c_a1_q3 * p.a1_q3_mass * t48 - s_a1_q3 * p.a1_q3_mass * t49);
-    let t51 = p.a1_q2_mass * t47 + s_a1_q3 * p.a1_q3_mass * t48
-        + c_a1_q3 * p.a1_q3_mass * t49;
-    let t52 = t3 * p.platform_mass + (t3 * p.a2_q1_mass + c_a2_q2 * t43 - s_a2_q2 * t44)
-        + (t3 * p.a1_q1_mass + c_a1_q2 * t50 - s_a1_q2 * t51);
-    let t53 = p.a2_q1_mass * t38 + (s_a2_q2 * t43 + c_a2_q2 * t44);
-    let t54 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
-    let t55 = p.a2_q1_mass * t54 + (p.a2_q3_mass * t54 + p.a2_q2_mass * t54);
-    let t56 = p.a1_q1_mass * t45 + (s_a1_q2 * t50 + c_a1_q2 * t51);
-    let t57 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
-    let t58 = p.a1_q1_mass * t57 + (p.a1_q3_mass * t57 + p.a1_q2_mass * t57);
-    let t59 = t2 * p.platform_mass + (c_a2_q1 * t53 - s_a2_q1 * t55)
-        + (c_a1_q1 * t56 - s_a1_q1 * t58);
-    let t60 = s_pitch * t52 + c_pitch * t59;
-    let t61 = c_roll
-        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t55 + s_a2_q1 * t53)
-            + (c_a1_q1 * t58 + s_a1_q1 * t56))
-        - s_roll * (c_pitch * t52 - s_pitch * t59);
-    let t62 = t13 * p.a2_q2_mass
-        + (c_a2_q3 * t15 * p.a2_q3_mass - s_a2_q3 * t14 * p.a2_q3_mass);
-    let t63 = t12 * p.a2_q2_mass + s_a2_q3 * t15 * p.a2_q3_mass
-        + c_a2_q3 * t14 * p.a2_q3_mass;
-    let t64 = t7 * p.a1_q2_mass
-        + (c_a1_q3 * t9 * p.a1_q3_mass - s_a1_q3 * t8 * p.a1_q3_mass);
-    let t65 = t6 * p.a1_q2_mass + s_a1_q3 * t9 * p.a1_q3_mass
-        + c_a1_q3 * t8 * p.a1_q3_mass;
-    let t66 = c_roll * c_pitch * p.platform_mass
-        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t62 - s_a2_q2 * t63)
-        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t64 - s_a1_q2 * t65);
-    let t67 = t10 * p.a2_q1_mass + (s_a2_q2 * t62 + c_a2_q2 * t63);
-    let t68 = t11 * p.a2_q1_mass + (t11 * p.a2_q3_mass + t11 * p.a2_q2_mass);
-    let t69 = t4 * p.a1_q1_mass + (s_a1_q2 * t64 + c_a1_q2 * t65);
-    let t70 = t5 * p.a1_q1_mass + (t5 * p.a1_q3_mass + t5 * p.a1_q2_mass);
-    let t71 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t67 - s_a2_q1 * t68)
-        + (c_a1_q1 * t69 - s_a1_q1 * t70);
-    let t72 = s_pitch * t66 + c_pitch * t71;
-    let t73 = s_roll * p.platform_mass + (c_a2_q1 * t68 + s_a2_q1 * t67)
-        + (c_a1_q1 * t70 + s_a1_q1 * t69);
-    let t74 = c_pitch * t66 - s_pitch * t71;
-    let t75 = c_roll * t73 - s_roll * t74;
-    let t76 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t77 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t78 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t79 = c_a2_q1 * t77 + s_a2_q1 * t78;
-    let t80 = t79 + t11 * p.a2_q2_origin_z;
-    let t81 = s_a2_q2 * t80 + c_a2_q2 * t76;
-    let t82 = t81 - t11 * p.a2_q2_com_x;
-    let t83 = c_a2_q2 * t80 - s_a2_q2 * t76;
-    let t84 = t81 - t11 * p.a2_q3_origin_x;
-    let t85 = (s_a2_q3 * t83 + c_a2_q3 * t84) - t11 * p.a2_q3_com_x;
-    let t86 = c_a2_q3 * t83 - s_a2_q3 * t84;
-    let t87 = c_a2_q3 * p.a2_q3_mass * t85 - s_a2_q3 * p.a2_q3_mass * t86;
-    let t88 = p.a2_q2_mass * t82 + t87;
-    let t89 = p.a2_q2_mass * t83 + s_a2_q3 * p.a2_q3_mass * t85
-        + c_a2_q3 * p.a2_q3_mass * t86;
-    let t90 = p.a2_q1_mass * t76 + c_a2_q2 * t88 - s_a2_q2 * t89;
-    let t91 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t92 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t93 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t94 = c_a1_q1 * t92 + s_a1_q1 * t93;
-    let t95 = t94 + t5 * p.a1_q2_origin_z;
-    let t96 = s_a1_q2 * t95 + c_a1_q2 * t91;
-    let t97 = t96 - t5 * p.a1_q2_com_x;
-    let t98 = c_a1_q2 * t95 - s_a1_q2 * t91;
-    let t99 = t96 - t5 * p.a1_q3_origin_x;
-    let t100 = (s_a1_q3 * t98 + c_a1_q3 * t99) - t5 * p.a1_q3_com_x;
-    let t101 = c_a1_q3 * t98 - s_a1_q3 * t99;
-    let t102 = c_a1_q3 * p.a1_q3_mass * t100 - s_a1_q3 * p.a1_q3_mass * t101;
-    let t103 = p.a1_q2_mass * t97 + t102;
-    let t104 = p.a1_q2_mass * t98 + s_a1_q3 * p.a1_q3_mass * t100
-        + c_a1_q3 * p.a1_q3_mass * t101;
-    let t105 = p.a1_q1_mass * t91 + c_a1_q2 * t103 - s_a1_q2 * t104;
-    let t106 = t90 + t105;
-    let t107 = t79 + t11 * p.a2_q1_com_z;
-    let t108 = s_a2_q2 * t88 + c_a2_q2 * t89;
-    let t109 = p.a2_q1_mass * t107 + t108;
-    let t110 = c_a2_q1 * t78 - s_a2_q1 * t77;
-    let t111 = t110 - t10 * p.a2_q1_com_z;
-    let t112 = t110 - t10 * p.a2_q2_origin_z;
-    let t113 = (t112 + t13 * p.a2_q3_origin_x) + t15 * p.a2_q3_com_x;
-    let t114 = t112 + t13 * p.a2_q2_com_x;
-    let t115 = p.a2_q3_mass * t113 + p.a2_q2_mass * t114;
-    let t116 = p.a2_q1_mass * t111 + t115;
-    let t117 = c_a2_q1 * t109 - s_a2_q1 * t116;
-    let t118 = t94 + t5 * p.a1_q1_com_z;
-    let t119 = s_a1_q2 * t103 + c_a1_q2 * t104;
-    let t120 = p.a1_q1_mass * t118 + t119;
-    let t121 = c_a1_q1 * t93 - s_a1_q1 * t92;
-    let t122 = t121 - t4 * p.a1_q1_com_z;
-    let t123 = t121 - t4 * p.a1_q2_origin_z;
-    let t124 = (t123 + t7 * p.a1_q3_origin_x) + t9 * p.a1_q3_com_x;
-    let t125 = t123 + t7 * p.a1_q2_com_x;
-    let t126 = p.a1_q3_mass * t124 + p.a1_q2_mass * t125;
-    let t127 = p.a1_q1_mass * t122 + t126;
-    let t128 = c_a1_q1 * t120 - s_a1_q1 * t127;
-    let t129 = t117 + t128;
-    let t130 = s_pitch * t106 + c_pitch * t129;
-    let t131 = c_a2_q1 * t116 + s_a2_q1 * t109;
-    let t132 = c_a1_q1 * t127 + s_a1_q1 * t120;
-    let t133 = t131 + t132;
-    let t134 = c_pitch * t106 - s_pitch * t129;
-    let t135 = c_roll * t133 - s_roll * t134;
-    let t136 = t15 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t113;
-    let t137 = t13 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t114
-        + p.a2_q3_origin_x * p.a2_q3_mass * t113 + c_a2_q3 * t136;
-    let t138 = t9 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t124;
-    let t139 = t7 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t125
-        + p.a1_q3_origin_x * p.a1_q3_mass * t124 + c_a1_q3 * t138;
-    let t140 = t11 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t107
-        + p.a2_q2_origin_z * t108
-        + (t11 * p.a2_q2_inertia_yy
-            + (t11 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t85)
-            - p.a2_q2_mass * p.a2_q2_com_x * t82 - p.a2_q3_origin_x * t87);
-    let t141 = t10 * p.a2_q1_inertia_xx + s_a2_q2 * t137 + c_a2_q2 * s_a2_q3 * t136
-        - p.a2_q1_mass * p.a2_q1_com_z * t111 - p.a2_q2_origin_z * t115;
-    let t142 = t5 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t118
-        + p.a1_q2_origin_z * t119
-        + (t5 * p.a1_q2_inertia_yy
-            + (t5 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t100)
-            - p.a1_q2_mass * p.a1_q2_com_x * t97 - p.a1_q3_origin_x * t102);
-    let t143 = t4 * p.a1_q1_inertia_xx + s_a1_q2 * t139 + c_a1_q2 * s_a1_q3 * t138
-        - p.a1_q1_mass * p.a1_q1_com_z * t122 - p.a1_q2_origin_z * t126;
-    let t144 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t145 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t144;
-    let t146 = t145 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
-    let t147 = s_a2_q2 * t146 + c_pitch * p.a2_mount_y * c_a2_q2;
-    let t148 = t147 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
-    let t149 = c_a2_q2 * t146 - c_pitch * p.a2_mount_y * s_a2_q2;
-    let t150 = t147 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
-    let t151 = (s_a2_q3 * t149 + c_a2_q3 * t150) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
-    let t152 = c_a2_q3 * t149 - s_a2_q3 * t150;
-    let t153 = c_a2_q3 * p.a2_q3_mass * t151 - s_a2_q3 * p.a2_q3_mass * t152;
-    let t154 = p.a2_q2_mass * t148 + t153;
-    let t155 = p.a2_q2_mass * t149 + s_a2_q3 * p.a2_q3_mass * t151
-        + c_a2_q3 * p.a2_q3_mass * t152;
-    let t156 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t154 - s_a2_q2 * t155;
-    let t157 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t158 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t157;
-    let t159 = t158 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
-    let t160 = s_a1_q2 * t159 + c_pitch * p.a1_mount_y * c_a1_q2;
-    let t161 = t160 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
-    let t162 = c_a1_q2 * t159 - c_pitch * p.a1_mount_y * s_a1_q2;
-    let t163 = t160 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
-    let t164 = (s_a1_q3 * t162 + c_a1_q3 * t163) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
-    let t165 = c_a1_q3 * t162 - s_a1_q3 * t163;
-    let t166 = c_a1_q3 * p.a1_q3_mass * t164 - s_a1_q3 * p.a1_q3_mass * t165;
-    let t167 = p.a1_q2_mass * t161 + t166;
-    let t168 = p.a1_q2_mass * t162 + s_a1_q3 * p.a1_q3_mass * t164
-        + c_a1_q3 * p.a1_q3_mass * t165;
-    let t169 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t167 - s_a1_q2 * t168;
-    let t170 = t156 + t169;
-    let t171 = t145 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
-    let t172 = s_a2_q2 * t154 + c_a2_q2 * t155;
-    let t173 = p.a2_q1_mass * t171 + t172;
-    let t174 = c_a2_q1 * t144 + s_pitch * p.a2_mount_y * s_a2_q1;
-    let t175 = t174 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
-    let t176 = t174 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
-    let t177 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t178 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t177;
-    let t179 = (t176 + p.a2_q3_origin_x * t177) + p.a2_q3_com_x * t178;
-    let t180 = t176 + p.a2_q2_com_x * t177;
-    let t181 = p.a2_q3_mass * t179 + p.a2_q2_mass * t180;
-    let t182 = p.a2_q1_mass * t175 + t181;
-    let t183 = c_a2_q1 * t173 - s_a2_q1 * t182;
-    let t184 = t158 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
-    let t185 = s_a1_q2 * t167 + c_a1_q2 * t168;
-    let t186 = p.a1_q1_mass * t184 + t185;
-    let t187 = c_a1_q1 * t157 + s_pitch * p.a1_mount_y * s_a1_q1;
-    let t188 = t187 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
-    let t189 = t187 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
-    let t190 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t191 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t190;
-    let t192 = (t189 + p.a1_q3_origin_x * t190) + p.a1_q3_com_x * t191;
-    let t193 = t189 + p.a1_q2_com_x * t190;
-    let t194 = p.a1_q3_mass * t192 + p.a1_q2_mass * t193;
-    let t195 = p.a1_q1_mass * t188 + t194;
-    let t196 = c_a1_q1 * t186 - s_a1_q1 * t195;
-    let t197 = t183 + t196;
-    let t198 = s_pitch * t170 + c_pitch * t197;
-    let t199 = c_a2_q1 * t182 + s_a2_q1 * t173;
-    let t200 = c_a1_q1 * t195 + s_a1_q1 * t186;
-    let t201 = t199 + t200;
-    let t202 = c_pitch * t170 - s_pitch * t197;
-    let t203 = c_roll * t201 - s_roll * t202;
-    let t204 = p.a2_q3_inertia_zz * t178 + p.a2_q3_mass * p.a2_q3_com_x * t179;
-    let t205 = p.a2_q2_inertia_zz * t177 + p.a2_q2_mass * p.a2_q2_com_x * t180
-        + p.a2_q3_origin_x * p.a2_q3_mass * t179 + c_a2_q3 * t204;
-    let t206 = p.a1_q3_inertia_zz * t191 + p.a1_q3_mass * p.a1_q3_com_x * t192;
-    let t207 = p.a1_q2_inertia_zz * t190 + p.a1_q2_mass * p.a1_q2_com_x * t193
-        + p.a1_q3_origin_x * p.a1_q3_mass * t192 + c_a1_q3 * t206;
-    let t208 = s_pitch * p.platform_inertia_zz
-        + (c_a2_q2 * t205 - s_a2_q2 * s_a2_q3 * t204) + p.a2_mount_x * t199
-        + (c_a1_q2 * t207 - s_a1_q2 * s_a1_q3 * t206) + p.a1_mount_x * t200
-        - p.a2_mount_y * t183 - p.a1_mount_y * t196;
-    let t209 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
-        + p.a2_q1_mass * p.a2_q1_com_z * t171 + p.a2_q2_origin_z * t172
-        + (-c_pitch * s_a2_q1 * p.a2_q2_inertia_yy
-            + (-c_pitch * s_a2_q1 * p.a2_q3_inertia_yy
-                - p.a2_q3_mass * p.a2_q3_com_x * t151)
-            - p.a2_q2_mass * p.a2_q2_com_x * t148 - p.a2_q3_origin_x * t153);
-    let t210 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t205
-        + c_a2_q2 * s_a2_q3 * t204 - p.a2_q1_mass * p.a2_q1_com_z * t175
-        - p.a2_q2_origin_z * t181;
-    let t211 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
-        + p.a1_q1_mass * p.a1_q1_com_z * t184 + p.a1_q2_origin_z * t185
-        + (-c_pitch * s_a1_q1 * p.a1_q2_inertia_yy
-            + (-c_pitch * s_a1_q1 * p.a1_q3_inertia_yy
-                - p.a1_q3_mass * p.a1_q3_com_x * t164)
-            - p.a1_q2_mass * p.a1_q2_com_x * t161 - p.a1_q3_origin_x * t166);
-    let t212 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t207
-        + c_a1_q2 * s_a1_q3 * t206 - p.a1_q1_mass * p.a1_q1_com_z * t188
-        - p.a1_q2_origin_z * t194;
-    let t213 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t210 + p.a2_mount_y * t156
-        + c_a1_q1 * t212 + p.a1_mount_y * t169 - s_a2_q1 * t209 - p.a2_mount_z * t199
-        - s_a1_q1 * t211 - p.a1_mount_z * t200;
-    let t214 = p.a2_mount_z * c_a2_q1;
-    let t215 = t214 + c_a2_q1 * p.a2_q2_origin_z;
-    let t216 = s_a2_q2 * t215 - p.a2_mount_x * c_a2_q2;
-    let t217 = t216 - c_a2_q1 * p.a2_q2_com_x;
-    let t218 = c_a2_q2 * t215 + p.a2_mount_x * s_a2_q2;
-    let t219 = t216 - c_a2_q1 * p.a2_q3_origin_x;
-    let t220 = (s_a2_q3 * t218 + c_a2_q3 * t219) - c_a2_q1 * p.a2_q3_com_x;
-    let t221 = c_a2_q3 * t218 - s_a2_q3 * t219;
-    let t222 = c_a2_q3 * p.a2_q3_mass * t220 - s_a2_q3 * p.a2_q3_mass * t221;
-    let t223 = p.a2_q2_mass * t217 + t222;
-    let t224 = p.a2_q2_mass * t218 + s_a2_q3 * p.a2_q3_mass * t220
-        + c_a2_q3 * p.a2_q3_mass * t221;
-    let t225 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t223 - s_a2_q2 * t224;
-    let t226 = p.a1_mount_z * c_a1_q1;
-    let t227 = t226 + c_a1_q1 * p.a1_q2_origin_z;
-    let t228 = s_a1_q2 * t227 - p.a1_mount_x * c_a1_q2;
-    let t229 = t228 - c_a1_q1 * p.a1_q2_com_x;
-    let t230 = c_a1_q2 * t227 + p.a1_mount_x * s_a1_q2;
-    let t231 = t228 - c_a1_q1 * p.a1_q3_origin_x;
-    let t232 = (s_a1_q3 * t230 + c_a1_q3 * t231) - c_a1_q1 * p.a1_q3_com_x;
-    let t233 = c_a1_q3 * t230 - s_a1_q3 * t231;
-    let t234 = c_a1_q3 * p.a1_q3_mass * t232 - s_a1_q3 * p.a1_q3_mass * t233;
-    let t235 = p.a1_q2_mass * t229 + t234;
-    let t236 = p.a1_q2_mass * t230 + s_a1_q3 * p.a1_q3_mass * t232
-        + c_a1_q3 * p.a1_q3_mass * t233;
-    let t237 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t235 - s_a1_q2 * t236;
-    let t238 = t225 + t237;
-    let t239 = t214 + c_a2_q1 * p.a2_q1_com_z;
-    let t240 = s_a2_q2 * t223 + c_a2_q2 * t224;
-    let t241 = p.a2_q1_mass * t239 + t240;
-    let t242 = p.a2_mount_z * s_a2_q1;
-    let t243 = -t242 - s_a2_q1 * p.a2_q1_com_z;
-    let t244 = -t242 - s_a2_q1 * p.a2_q2_origin_z;
-    let t245 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t246 = (t244 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t245;
-    let t247 = t244 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
-    let t248 = p.a2_q3_mass * t246 + p.a2_q2_mass * t247;
-    let t249 = p.a2_q1_mass * t243 + t248;
-    let t250 = c_a2_q1 * t241 - s_a2_q1 * t249;
-    let t251 = t226 + c_a1_q1 * p.a1_q1_com_z;
-    let t252 = s_a1_q2 * t235 + c_a1_q2 * t236;
-    let t253 = p.a1_q1_mass * t251 + t252;
-    let t254 = p.a1_mount_z * s_a1_q1;
-    let t255 = -t254 - s_a1_q1 * p.a1_q1_com_z;
-    let t256 = -t254 - s_a1_q1 * p.a1_q2_origin_z;
-    let t257 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t258 = (t256 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t257;
-    let t259 = t256 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
-    let t260 = p.a1_q3_mass * t258 + p.a1_q2_mass * t259;
-    let t261 = p.a1_q1_mass * t255 + t260;
-    let t262 = c_a1_q1 * t253 - s_a1_q1 * t261;
-    let t263 = t250 + t262;
-    let t264 = s_pitch * t238 + c_pitch * t263;
-    let t265 = c_a2_q1 * t249 + s_a2_q1 * t241;
-    let t266 = c_a1_q1 * t261 + s_a1_q1 * t253;
-    let t267 = t265 + t266;
-    let t268 = c_pitch * t238 - s_pitch * t263;
-    let t269 = c_roll * t267 - s_roll * t268;
-    let t270 = p.a2_q3_inertia_zz * t245 + p.a2_q3_mass * p.a2_q3_com_x * t246;
-    let t271 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
-        + p.a2_q2_mass * p.a2_q2_com_x * t247 + p.a2_q3_origin_x * p.a2_q3_mass * t246
-        + c_a2_q3 * t270;
-    let t272 = p.a1_q3_inertia_zz * t257 + p.a1_q3_mass * p.a1_q3_com_x * t258;
-    let t273 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
-        + p.a1_q2_mass * p.a1_q2_com_x * t259 + p.a1_q3_origin_x * p.a1_q3_mass * t258
-        + c_a1_q3 * t272;
-    let t274 = (c_a2_q2 * t271 - s_a2_q2 * s_a2_q3 * t270) + p.a2_mount_x * t265
-        + (c_a1_q2 * t273 - s_a1_q2 * s_a1_q3 * t272) + p.a1_mount_x * t266
-        - p.a2_mount_y * t250 - p.a1_mount_y * t262;
-    let t275 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t239
-        + p.a2_q2_origin_z * t240
-        + (c_a2_q1 * p.a2_q2_inertia_yy
-            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t220)
-            - p.a2_q2_mass * p.a2_q2_com_x * t217 - p.a2_q3_origin_x * t222);
-    let t276 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t271 + c_a2_q2 * s_a2_q3 * t270
-        - p.a2_q1_mass * p.a2_q1_com_z * t243 - p.a2_q2_origin_z * t248;
-    let t277 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t251
-        + p.a1_q2_origin_z * t252
-        + (c_a1_q1 * p.a1_q2_inertia_yy
-            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t232)
-            - p.a1_q2_mass * p.a1_q2_com_x * t229 - p.a1_q3_origin_x * t234);
-    let t278 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t273 + c_a1_q2 * s_a1_q3 * t272
-        - p.a1_q1_mass * p.a1_q1_com_z * t255 - p.a1_q2_origin_z * t260;
-    let t279 = p.platform_inertia_yy + c_a2_q1 * t275 + s_a2_q1 * t276
-        + p.a2_mount_z * t250 + c_a1_q1 * t277 + s_a1_q1 * t278 + p.a1_mount_z * t262
-        - p.a2_mount_x * t225 - p.a1_mount_x * t237;
-    let t280 = c_a2_q1 * t276 + p.a2_mount_y * t225 + c_a1_q1 * t278
-        + p.a1_mount_y * t237 - s_a2_q1 * t275 - p.a2_mount_z * t265 - s_a1_q1 * t277
-        - p.a1_mount_z * t266;
-    let t281 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t282 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t281;
-    let t283 = p.a1_q3_mass * t282 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
-    let t284 = c_pitch * s_a1_q1 * t283;
-    let t285 = s_pitch * s_a1_q1 * t283;
-    let t286 = c_roll * c_a1_q1 * t283 - s_roll * t285;
-    let t287 = p.a1_q3_inertia_zz * t281 + p.a1_q3_mass * p.a1_q3_com_x * t282;
-    let t288 = c_a1_q2 * p.a1_q2_inertia_zz
-        + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + p.a1_q3_origin_x * p.a1_q3_mass * t282 + c_a1_q3 * t287;
-    let t289 = c_a1_q2 * t288 - s_a1_q2 * s_a1_q3 * t287;
-    let t290 = t289 + p.a1_mount_x * c_a1_q1 * t283 + p.a1_mount_y * s_a1_q1 * t283;
-    let t291 = s_a1_q2 * t288 + c_a1_q2 * s_a1_q3 * t287 - p.a1_q2_origin_z * t283;
-    let t292 = s_a1_q1 * t291 - p.a1_mount_z * s_a1_q1 * t283;
-    let t293 = c_a1_q1 * t291 - p.a1_mount_z * c_a1_q1 * t283;
-    let t294 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
-    let t295 = c_a1_q3 * p.a1_q3_mass * t294
-        - p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t296 = -p.a1_q2_mass * p.a1_q2_com_x + t295;
-    let t297 = s_a1_q3 * p.a1_q3_mass * t294
-        + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t298 = c_a1_q2 * t296 - s_a1_q2 * t297;
-    let t299 = s_a1_q2 * t296 + c_a1_q2 * t297;
-    let t300 = s_pitch * t298 + c_pitch * c_a1_q1 * t299;
-    let t301 = c_pitch * t298 - s_pitch * c_a1_q1 * t299;
-    let t302 = c_roll * s_a1_q1 * t299 - s_roll * t301;
-    let t303 = p.a1_mount_x * s_a1_q1 * t299 - p.a1_mount_y * c_a1_q1 * t299;
-    let t304 = p.a1_q2_inertia_yy
-        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t294)
-        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t295;
-    let t305 = p.a1_q2_origin_z * t299 + t304;
-    let t306 = c_a1_q1 * t305 + p.a1_mount_z * c_a1_q1 * t299 - p.a1_mount_x * t298;
-    let t307 = p.a1_mount_y * t298 - s_a1_q1 * t305 - p.a1_mount_z * s_a1_q1 * t299;
-    let t308 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t309 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t310 = -c_a1_q2 * t308 + s_a1_q2 * t309;
-    let t311 = -s_a1_q2 * t308 - c_a1_q2 * t309;
-    let t312 = s_pitch * t310 + c_pitch * c_a1_q1 * t311;
-    let t313 = c_pitch * t310 - s_pitch * c_a1_q1 * t311;
-    let t314 = c_roll * s_a1_q1 * t311 - s_roll * t313;
-    let t315 = p.a1_mount_x * s_a1_q1 * t311 - p.a1_mount_y * c_a1_q1 * t311;
-    let t316 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t317 = t316 + p.a1_q3_origin_x * t308;
-    let t318 = p.a1_q2_origin_z * t311 + t317;
-    let t319 = c_a1_q1 * t318 + p.a1_mount_z * c_a1_q1 * t311 - p.a1_mount_x * t310;
-    let t320 = p.a1_mount_y * t310 - s_a1_q1 * t318 - p.a1_mount_z * s_a1_q1 * t311;
-    let t321 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t322 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t321;
-    let t323 = p.a2_q3_mass * t322 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
-    let t324 = c_pitch * s_a2_q1 * t323;
-    let t325 = s_pitch * s_a2_q1 * t323;
-    let t326 = c_roll * c_a2_q1 * t323 - s_roll * t325;
-    let t327 = p.a2_q3_inertia_zz * t321 + p.a2_q3_mass * p.a2_q3_com_x * t322;
-    let t328 = c_a2_q2 * p.a2_q2_inertia_zz
-        + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + p.a2_q3_origin_x * p.a2_q3_mass * t322 + c_a2_q3 * t327;
-    let t329 = c_a2_q2 * t328 - s_a2_q2 * s_a2_q3 * t327;
-    let t330 = t329 + p.a2_mount_x * c_a2_q1 * t323 + p.a2_mount_y * s_a2_q1 * t323;
-    let t331 = s_a2_q2 * t328 + c_a2_q2 * s_a2_q3 * t327 - p.a2_q2_origin_z * t323;
-    let t332 = s_a2_q1 * t331 - p.a2_mount_z * s_a2_q1 * t323;
-    let t333 = c_a2_q1 * t331 - p.a2_mount_z * c_a2_q1 * t323;
-    let t334 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
-    let t335 = c_a2_q3 * p.a2_q3_mass * t334
-        - p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t336 = -p.a2_q2_mass * p.a2_q2_com_x + t335;
-    let t337 = s_a2_q3 * p.a2_q3_mass * t334
-        + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t338 = c_a2_q2 * t336 - s_a2_q2 * t337;
-    let t339 = s_a2_q2 * t336 + c_a2_q2 * t337;
-    let t340 = s_pitch * t338 + c_pitch * c_a2_q1 * t339;
-    let t341 = c_pitch * t338 - s_pitch * c_a2_q1 * t339;
-    let t342 = c_roll * s_a2_q1 * t339 - s_roll * t341;
-    let t343 = p.a2_mount_x * s_a2_q1 * t339 - p.a2_mount_y * c_a2_q1 * t339;
-    let t344 = p.a2_q2_inertia_yy
-        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t334)
-        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t335;
-    let t345 = p.a2_q2_origin_z * t339 + t344;
-    let t346 = c_a2_q1 * t345 + p.a2_mount_z * c_a2_q1 * t339 - p.a2_mount_x * t338;
-    let t347 = p.a2_mount_y * t338 - s_a2_q1 * t345 - p.a2_mount_z * s_a2_q1 * t339;
-    let t348 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t349 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t350 = -c_a2_q2 * t348 + s_a2_q2 * t349;
-    let t351 = -s_a2_q2 * t348 - c_a2_q2 * t349;
-    let t352 = s_pitch * t350 + c_pitch * c_a2_q1 * t351;
-    let t353 = c_pitch * t350 - s_pitch * c_a2_q1 * t351;
-    let t354 = c_roll * s_a2_q1 * t351 - s_roll * t353;
-    let t355 = p.a2_mount_x * s_a2_q1 * t351 - p.a2_mount_y * c_a2_q1 * t351;
-    let t356 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t357 = t356 + p.a2_q3_origin_x * t348;
-    let t358 = p.a2_q2_origin_z * t351 + t357;
-    let t359 = c_a2_q1 * t358 + p.a2_mount_z * c_a2_q1 * t351 - p.a2_mount_x * t350;
-    let t360 = p.a2_mount_y * t350 - s_a2_q1 * t358 - p.a2_mount_z * s_a2_q1 * t351;
+    let t0 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
+    let t1 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t2 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t3 = s_a1_q2 * t2;
+    let t4 = -c_a1_q2 * t1 + t3;
+    let t5 = c_a1_q2 * t2;
+    let t6 = -s_a1_q2 * t1 - t5;
+    let t7 = s_pitch * t4 + c_pitch * c_a1_q1 * t6;
+    let t8 = c_pitch * t4 - s_pitch * c_a1_q1 * t6;
+    let t9 = c_roll * s_a1_q1 * t6 - s_roll * t8;
+    let t10 = p.a1_mount_x * s_a1_q1 * t6 - p.a1_mount_y * c_a1_q1 * t6;
+    let t11 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t12 = p.a1_q3_inertia_yy + t11;
+    let t13 = t12 + p.a1_q3_origin_x * t1;
+    let t14 = p.a1_q2_origin_z * t6 + t13;
+    let t15 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t16 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t17 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t18 = s_a2_q2 * t17;
+    let t19 = -c_a2_q2 * t16 + t18;
+    let t20 = c_a2_q2 * t17;
+    let t21 = -s_a2_q2 * t16 - t20;
+    let t22 = s_pitch * t19 + c_pitch * c_a2_q1 * t21;
+    let t23 = c_pitch * t19 - s_pitch * c_a2_q1 * t21;
+    let t24 = c_roll * s_a2_q1 * t21 - s_roll * t23;
+    let t25 = p.a2_mount_x * s_a2_q1 * t21 - p.a2_mount_y * c_a2_q1 * t21;
+    let t26 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t27 = p.a2_q3_inertia_yy + t26;
+    let t28 = t27 + p.a2_q3_origin_x * t16;
+    let t29 = p.a2_q2_origin_z * t21 + t28;
+    let t30 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
+    let t31 = p.a1_q3_inertia_zz + t11;
+    let t32 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
+    let t33 = p.a2_q3_inertia_zz + t26;
+    let t34 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
+    let t35 = c_a2_q3 * s_a2_q3 * t33 + p.a2_q3_origin_x * t17;
+    let t36 = 2.0 * p.a2_q3_origin_x * t16;
+    let t37 = (p.a2_q2_inertia_yy + t15) + (t27 + t36 + t34);
+    let t38 = (p.a2_q2_inertia_zz + t15) + (t36 + c_a2_q3 * c_a2_q3 * t33 + t34);
+    let t39 = p.a2_q2_mass + p.a2_q3_mass;
+    let t40 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t16);
+    let t41 = c_a2_q2 * t40;
+    let t42 = -t18 + t41;
+    let t43 = -t20 - s_a2_q2 * t40;
+    let t44 = s_a2_q2 * t35;
+    let t45 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t33 + t44;
+    let t46 = c_a2_q2 * t35;
+    let t47 = t46 + s_a2_q2 * t38;
+    let t48 = c_a2_q2 * (-t44 + c_a2_q2 * t38)
+        - s_a2_q2 * (t46 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t33);
+    let t49 = p.a2_q2_origin_z * p.a2_q2_origin_z * t39;
+    let t50 = 2.0 * p.a2_q2_origin_z * t43;
+    let t51 = (c_a2_q2 * t47 - s_a2_q2 * t45) - p.a2_q2_origin_z * t42;
+    let t52 = (p.a2_q1_inertia_xx + t32) + ((c_a2_q2 * t45 + s_a2_q2 * t47) + t50 + t49);
+    let t53 = (p.a2_q1_inertia_yy + t32) + (t37 + t50 + t49);
+    let t54 = p.a2_q1_mass + t39;
+    let t55 = p.a2_q1_mass * p.a2_q1_com_z + (t43 + p.a2_q2_origin_z * t39);
+    let t56 = c_a2_q1 * t51;
+    let t57 = s_a2_q1 * t51;
+    let t58 = p.a2_mount_x * c_a2_q1 * t42;
+    let t59 = p.a2_mount_y * s_a2_q1 * t42;
+    let t60 = t54
+        * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+            + p.a2_mount_z * p.a2_mount_z);
+    let t61 = 2.0 * (t58 + t59 + p.a2_mount_z * t55);
+    let t62 = p.a2_mount_z * c_a2_q1 * t42;
+    let t63 = p.a2_mount_z * s_a2_q1 * t42;
+    let t64 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
+    let t65 = c_a1_q3 * s_a1_q3 * t31 + p.a1_q3_origin_x * t2;
+    let t66 = 2.0 * p.a1_q3_origin_x * t1;
+    let t67 = (p.a1_q2_inertia_yy + t0) + (t12 + t66 + t64);
+    let t68 = (p.a1_q2_inertia_zz + t0) + (t66 + c_a1_q3 * c_a1_q3 * t31 + t64);
+    let t69 = p.a1_q2_mass + p.a1_q3_mass;
+    let t70 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t1);
+    let t71 = c_a1_q2 * t70;
+    let t72 = -t3 + t71;
+    let t73 = -t5 - s_a1_q2 * t70;
+    let t74 = s_a1_q2 * t65;
+    let t75 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t31 + t74;
+    let t76 = c_a1_q2 * t65;
+    let t77 = t76 + s_a1_q2 * t68;
+    let t78 = c_a1_q2 * (-t74 + c_a1_q2 * t68)
+        - s_a1_q2 * (t76 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t31);
+    let t79 = p.a1_q2_origin_z * p.a1_q2_origin_z * t69;
+    let t80 = 2.0 * p.a1_q2_origin_z * t73;
+    let t81 = (c_a1_q2 * t77 - s_a1_q2 * t75) - p.a1_q2_origin_z * t72;
+    let t82 = (p.a1_q1_inertia_xx + t30) + ((c_a1_q2 * t75 + s_a1_q2 * t77) + t80 + t79);
+    let t83 = (p.a1_q1_inertia_yy + t30) + (t67 + t80 + t79);
+    let t84 = p.a1_q1_mass + t69;
+    let t85 = p.a1_q1_mass * p.a1_q1_com_z + (t73 + p.a1_q2_origin_z * t69);
+    let t86 = c_a1_q1 * t81;
+    let t87 = s_a1_q1 * t81;
+    let t88 = p.a1_mount_x * c_a1_q1 * t72;
+    let t89 = p.a1_mount_y * s_a1_q1 * t72;
+    let t90 = t84
+        * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+            + p.a1_mount_z * p.a1_mount_z);
+    let t91 = 2.0 * (t88 + t89 + p.a1_mount_z * t85);
+    let t92 = p.a1_mount_z * c_a1_q1 * t72;
+    let t93 = p.a1_mount_z * s_a1_q1 * t72;
+    let t94 = (p.platform_inertia_xx
+        + ((c_a2_q1 * c_a2_q1 * t52 + s_a2_q1 * s_a2_q1 * t53) - 2.0 * t58 + t61
+            - p.a2_mount_x * p.a2_mount_x * t54 + t60))
+        + ((c_a1_q1 * c_a1_q1 * t82 + s_a1_q1 * s_a1_q1 * t83) - 2.0 * t88 + t91
+            - p.a1_mount_x * p.a1_mount_x * t84 + t90);
+    let t95 = ((c_a2_q1 * s_a2_q1 * t52 - c_a2_q1 * s_a2_q1 * t53)
+        - p.a2_mount_x * p.a2_mount_y * t54 - p.a2_mount_x * s_a2_q1 * t42
+        - p.a2_mount_y * c_a2_q1 * t42)
+        + ((c_a1_q1 * s_a1_q1 * t82 - c_a1_q1 * s_a1_q1 * t83)
+            - p.a1_mount_x * p.a1_mount_y * t84 - p.a1_mount_x * s_a1_q1 * t72
+            - p.a1_mount_y * c_a1_q1 * t72);
+    let t96 = (t56 - p.a2_mount_x * p.a2_mount_z * t54 - p.a2_mount_x * t55 - t62)
+        + (t86 - p.a1_mount_x * p.a1_mount_z * t84 - p.a1_mount_x * t85 - t92);
+    let t97 = (p.platform_inertia_yy
+        + ((s_a2_q1 * s_a2_q1 * t52 + c_a2_q1 * c_a2_q1 * t53) - 2.0 * t59 + t61 + t60
+            - p.a2_mount_y * p.a2_mount_y * t54))
+        + ((s_a1_q1 * s_a1_q1 * t82 + c_a1_q1 * c_a1_q1 * t83) - 2.0 * t89 + t91 + t90
+            - p.a1_mount_y * p.a1_mount_y * t84);
+    let t98 = (t57 - p.a2_mount_y * p.a2_mount_z * t54 - p.a2_mount_y * t55 - t63)
+        + (t87 - p.a1_mount_y * p.a1_mount_z * t84 - p.a1_mount_y * t85 - t93);
+    let t99 = (p.platform_inertia_zz
+        + (t48 - 2.0 * p.a2_mount_z * t55 + t61 + t60
+            - p.a2_mount_z * p.a2_mount_z * t54))
+        + (t78 - 2.0 * p.a1_mount_z * t85 + t91 + t90
+            - p.a1_mount_z * p.a1_mount_z * t84);
+    let t100 = (p.platform_mass + t54) + t84;
+    let t101 = (c_a2_q1 * t42 + p.a2_mount_x * t54)
+        + (c_a1_q1 * t72 + p.a1_mount_x * t84);
+    let t102 = (s_a2_q1 * t42 + p.a2_mount_y * t54)
+        + (s_a1_q1 * t72 + p.a1_mount_y * t84);
+    let t103 = (t55 + p.a2_mount_z * t54) + (t85 + p.a1_mount_z * t84);
+    let t104 = c_pitch * t101;
+    let t105 = s_pitch * t103;
+    let t106 = t104 + t105;
+    let t107 = c_pitch * t103 - s_pitch * t101;
+    let t108 = s_pitch * t96;
+    let t109 = c_pitch * t94 + t108;
+    let t110 = c_pitch * t95 + s_pitch * t98;
+    let t111 = c_pitch * t96;
+    let t112 = t111 + s_pitch * t99;
+    let t113 = c_pitch * t98 - s_pitch * t95;
+    let t114 = c_roll * t102 - s_roll * t107;
+    let t115 = c_roll * t113 + s_roll * t97;
+    let t116 = -s_roll * t102 - c_roll * t107;
+    let t117 = -t104 - t105;
+    let t118 = t86 - t92;
+    let t119 = t87 - t93;
+    let t120 = t78 + (t88 + t89);
+    let t121 = c_pitch * s_a1_q1 * t72;
+    let t122 = s_pitch * s_a1_q1 * t72;
+    let t123 = c_roll * c_a1_q1 * t72 - s_roll * t122;
+    let t124 = t3 - t71;
+    let t125 = t67 + p.a1_q2_origin_z * t73;
+    let t126 = p.a1_mount_x * s_a1_q1 * t73 - p.a1_mount_y * c_a1_q1 * t73;
+    let t127 = -s_a1_q1 * t125 + (p.a1_mount_y * t124 - p.a1_mount_z * s_a1_q1 * t73);
+    let t128 = c_a1_q1 * t125 + (p.a1_mount_z * c_a1_q1 * t73 - p.a1_mount_x * t124);
+    let t129 = c_pitch * c_a1_q1 * t73 + s_pitch * t124;
+    let t130 = c_pitch * t124 - s_pitch * c_a1_q1 * t73;
+    let t131 = c_roll * s_a1_q1 * t73 - s_roll * t130;
+    let t132 = -s_a1_q1 * t14 + (p.a1_mount_y * t4 - p.a1_mount_z * s_a1_q1 * t6);
+    let t133 = c_a1_q1 * t14 + (p.a1_mount_z * c_a1_q1 * t6 - p.a1_mount_x * t4);
+    let t134 = t56 - t62;
+    let t135 = t57 - t63;
+    let t136 = t48 + (t58 + t59);
+    let t137 = c_pitch * s_a2_q1 * t42;
+    let t138 = s_pitch * s_a2_q1 * t42;
+    let t139 = c_roll * c_a2_q1 * t42 - s_roll * t138;
+    let t140 = t18 - t41;
+    let t141 = t37 + p.a2_q2_origin_z * t43;
+    let t142 = p.a2_mount_x * s_a2_q1 * t43 - p.a2_mount_y * c_a2_q1 * t43;
+    let t143 = -s_a2_q1 * t141 + (p.a2_mount_y * t140 - p.a2_mount_z * s_a2_q1 * t43);
+    let t144 = c_a2_q1 * t141 + (p.a2_mount_z * c_a2_q1 * t43 - p.a2_mount_x * t140);
+    let t145 = c_pitch * c_a2_q1 * t43 + s_pitch * t140;
+    let t146 = c_pitch * t140 - s_pitch * c_a2_q1 * t43;
+    let t147 = c_roll * s_a2_q1 * t43 - s_roll * t146;
+    let t148 = -s_a2_q1 * t29 + (p.a2_mount_y * t19 - p.a2_mount_z * s_a2_q1 * t21);
+    let t149 = c_a2_q1 * t29 + (p.a2_mount_z * c_a2_q1 * t21 - p.a2_mount_x * t19);
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = c_yaw * (s_pitch * t30 + c_pitch * t37)
-        - s_yaw
-            * (c_roll
-                * (-s_yaw * c_roll * p.platform_mass + (c_a2_q1 * t33 + s_a2_q1 * t31)
-                    + (c_a1_q1 * t36 + s_a1_q1 * t34))
-                - s_roll * (c_pitch * t30 - s_pitch * t37));
-    h[0][1] = c_yaw * t60 - s_yaw * t61;
-    h[0][2] = c_yaw * t72 - s_yaw * t75;
-    h[0][3] = c_yaw * t130 - s_yaw * t135;
-    h[0][4] = c_yaw * t198 - s_yaw * t203;
-    h[0][5] = c_yaw * t264 - s_yaw * t269;
-    h[0][6] = -c_yaw * t284 - s_yaw * t286;
-    h[0][7] = c_yaw * t300 - s_yaw * t302;
-    h[0][8] = c_yaw * t312 - s_yaw * t314;
-    h[0][9] = -c_yaw * t324 - s_yaw * t326;
-    h[0][10] = c_yaw * t340 - s_yaw * t342;
-    h[0][11] = c_yaw * t352 - s_yaw * t354;
-    h[1][1] = c_yaw * t61 + s_yaw * t60;
-    h[1][2] = c_yaw * t75 + s_yaw * t72;
-    h[1][3] = c_yaw * t135 + s_yaw * t130;
-    h[1][4] = c_yaw * t203 + s_yaw * t198;
-    h[1][5] = c_yaw * t269 + s_yaw * t264;
-    h[1][6] = c_yaw * t286 - s_yaw * t284;
-    h[1][7] = c_yaw * t302 + s_yaw * t300;
-    h[1][8] = c_yaw * t314 + s_yaw * t312;
-    h[1][9] = c_yaw * t326 - s_yaw * t324;
-    h[1][10] = c_yaw * t342 + s_yaw * t340;
-    h[1][11] = c_yaw * t354 + s_yaw * t352;
-    h[2][2] = c_roll * t74 + s_roll * t73;
-    h[2][3] = c_roll * t134 + s_roll * t133;
-    h[2][4] = c_roll * t202 + s_roll * t201;
-    h[2][5] = c_roll * t268 + s_roll * t267;
-    h[2][6] = c_roll * t285 + s_roll * c_a1_q1 * t283;
-    h[2][7] = c_roll * t301 + s_roll * s_a1_q1 * t299;
-    h[2][8] = c_roll * t313 + s_roll * s_a1_q1 * t311;
-    h[2][9] = c_roll * t325 + s_roll * c_a2_q1 * t323;
-    h[2][10] = c_roll * t341 + s_roll * s_a2_q1 * t339;
-    h[2][11] = c_roll * t353 + s_roll * s_a2_q1 * t351;
-    h[3][3] = c_roll * c_pitch
-        * (c_roll * c_pitch * p.platform_inertia_zz
-            + (c_a2_q2 * t137 - s_a2_q2 * s_a2_q3 * t136) + p.a2_mount_x * t131
-            + (c_a1_q2 * t139 - s_a1_q2 * s_a1_q3 * t138) + p.a1_mount_x * t132
-            - p.a2_mount_y * t117 - p.a1_mount_y * t128)
-        + s_roll
-            * (s_roll * p.platform_inertia_yy + c_a2_q1 * t140 + s_a2_q1 * t141
-                + p.a2_mount_z * t117 + c_a1_q1 * t142 + s_a1_q1 * t143
-                + p.a1_mount_z * t128 - p.a2_mount_x * t90 - p.a1_mount_x * t105)
-        - c_roll * s_pitch
-            * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t141
-                + p.a2_mount_y * t90 + c_a1_q1 * t143 + p.a1_mount_y * t105
-                - s_a2_q1 * t140 - p.a2_mount_z * t131 - s_a1_q1 * t142
-                - p.a1_mount_z * t132);
-    h[3][4] = c_roll * c_pitch * t208
-        + s_roll
-            * (c_a2_q1 * t209 + s_a2_q1 * t210 + p.a2_mount_z * t183 + c_a1_q1 * t211
-                + s_a1_q1 * t212 + p.a1_mount_z * t196 - p.a2_mount_x * t156
-                - p.a1_mount_x * t169) - c_roll * s_pitch * t213;
-    h[3][5] = c_roll * c_pitch * t274 + s_roll * t279 - c_roll * s_pitch * t280;
-    h[3][6] = c_roll * c_pitch * t290 + s_roll * t292 - c_roll * s_pitch * t293;
-    h[3][7] = c_roll * c_pitch * t303 + s_roll * t306 - c_roll * s_pitch * t307;
-    h[3][8] = c_roll * c_pitch * t315 + s_roll * t319 - c_roll * s_pitch * t320;
-    h[3][9] = c_roll * c_pitch * t330 + s_roll * t332 - c_roll * s_pitch * t333;
-    h[3][10] = c_roll * c_pitch * t343 + s_roll * t346 - c_roll * s_pitch * t347;
-    h[3][11] = c_roll * c_pitch * t355 + s_roll * t359 - c_roll * s_pitch * t360;
-    h[4][4] = s_pitch * t208 + c_pitch * t213;
-    h[4][5] = s_pitch * t274 + c_pitch * t280;
-    h[4][6] = s_pitch * t290 + c_pitch * t293;
-    h[4][7] = s_pitch * t303 + c_pitch * t307;
-    h[4][8] = s_pitch * t315 + c_pitch * t320;
-    h[4][9] = s_pitch * t330 + c_pitch * t333;
-    h[4][10] = s_pitch * t343 + c_pitch * t347;
-    h[4][11] = s_pitch * t355 + c_pitch * t360;
-    h[5][5] = t279;
-    h[5][6] = t292;
-    h[5][7] = t306;
-    h[5][8] = t319;
-    h[5][9] = t332;
-    h[5][10] = t346;
-    h[5][11] = t359;
-    h[6][6] = t289;
-    h[7][7] = t304;
-    h[7][8] = t317;
-    h[8][8] = t316;
-    h[9][9] = t329;
-    h[10][10] = t344;
-    h[10][11] = t357;
-    h[11][11] = t356;
-    h[1][0] = h[0][1];
-    h[2][0] = h[0][2];
+    h[0][0] = t100;
+    h[0][3] = -s_yaw * t106 - c_yaw * t114;
+    h[0][4] = -s_yaw * t116;
+    h[0][5] = c_yaw * t107 + s_yaw * s_roll * t117;
+    h[0][6] = -c_yaw * t121 - s_yaw * t123;
+    h[0][7] = c_yaw * t129 - s_yaw * t131;
+    h[0][8] = c_yaw * t7 - s_yaw * t9;
+    h[0][9] = -c_yaw * t137 - s_yaw * t139;
+    h[0][10] = c_yaw * t145 - s_yaw * t147;
+    h[0][11] = c_yaw * t22 - s_yaw * t24;
+    h[1][1] = t100;
+    h[1][3] = c_yaw * t106 - s_yaw * t114;
+    h[1][4] = c_yaw * t116;
+    h[1][5] = s_yaw * t107 - c_yaw * s_roll * t117;
+    h[1][6] = c_yaw * t123 - s_yaw * t121;
+    h[1][7] = s_yaw * t129 + c_yaw * t131;
+    h[1][8] = c_yaw * t9 + s_yaw * t7;
+    h[1][9] = c_yaw * t139 - s_yaw * t137;
+    h[1][10] = s_yaw * t145 + c_yaw * t147;
+    h[1][11] = c_yaw * t24 + s_yaw * t22;
+    h[2][2] = t100;
+    h[2][4] = t114;
+    h[2][5] = c_roll * t117;
+    h[2][6] = s_roll * c_a1_q1 * t72 + c_roll * t122;
+    h[2][7] = s_roll * s_a1_q1 * t73 + c_roll * t130;
+    h[2][8] = c_roll * t8 + s_roll * s_a1_q1 * t6;
+    h[2][9] = s_roll * c_a2_q1 * t42 + c_roll * t138;
+    h[2][10] = s_roll * s_a2_q1 * t43 + c_roll * t146;
+    h[2][11] = c_roll * t23 + s_roll * s_a2_q1 * t21;
+    h[3][3] = s_roll * t115
+        + c_roll
+            * (s_roll * t113
+                + c_roll
+                    * (c_pitch * (-t108 + c_pitch * t99)
+                        - s_pitch * (t111 - s_pitch * t94)));
+    h[3][4] = s_roll * t110 + c_roll * (c_pitch * t112 - s_pitch * t109);
+    h[3][5] = t115;
+    h[3][6] = s_roll * t119 + c_roll * (c_pitch * t120 - s_pitch * t118);
+    h[3][7] = s_roll * t128 + c_roll * (c_pitch * t126 - s_pitch * t127);
+    h[3][8] = s_roll * t133 + c_roll * (c_pitch * t10 - s_pitch * t132);
+    h[3][9] = s_roll * t135 + c_roll * (c_pitch * t136 - s_pitch * t134);
+    h[3][10] = s_roll * t144 + c_roll * (c_pitch * t142 - s_pitch * t143);
+    h[3][11] = s_roll * t149 + c_roll * (c_pitch * t25 - s_pitch * t148);
+    h[4][4] = c_pitch * t109 + s_pitch * t112;
+    h[4][5] = t110;
+    h[4][6] = c_pitch * t118 + s_pitch * t120;
+    h[4][7] = c_pitch * t127 + s_pitch * t126;
+    h[4][8] = s_pitch * t10 + c_pitch * t132;
+    h[4][9] = c_pitch * t134 + s_pitch * t136;
+    h[4][10] = c_pitch * t143 + s_pitch * t142;
+    h[4][11] = s_pitch * t25 + c_pitch * t148;
+    h[5][5] = t97;
+    h[5][6] = t119;
+    h[5][7] = t128;
+    h[5][8] = t133;
+    h[5][9] = t135;
+    h[5][10] = t144;
+    h[5][11] = t149;
+    h[6][6] = t78;
+    h[7][7] = t67;
+    h[7][8] = t13;
+    h[8][8] = t12;
+    h[9][9] = t48;
+    h[10][10] = t37;
+    h[10][11] = t28;
+    h[11][11] = t27;
     h[3][0] = h[0][3];
     h[4][0] = h[0][4];
     h[5][0] = h[0][5];
@@ -1047,7 +744,6 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[9][0] = h[0][9];
     h[10][0] = h[0][10];
     h[11][0] = h[0][11];
-    h[2][1] = h[1][2];
     h[3][1] = h[1][3];
     h[4][1] = h[1][4];
     h[5][1] = h[1][5];
@@ -1057,7 +753,6 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[9][1] = h[1][9];
     h[10][1] = h[1][10];
     h[11][1] = h[1][11];
-    h[3][2] = h[2][3];
     h[4][2] = h[2][4];
     h[5][2] = h[2][5];
     h[6][2] = h[2][6];
@@ -1899,65 +1594,49 @@ pub fn dynamics_terms(
     let s_roll = sin(roll);
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t4 = p.gravity_z * c_roll * s_pitch;
-    let t5 = p.gravity_z * c_roll * c_pitch;
-    let t6 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t7 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t8 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t0 = p.gravity_z * c_roll * s_pitch;
+    let t1 = p.gravity_z * c_roll * c_pitch;
+    let t2 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t3 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t4 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t9 = p.gravity_z * s_roll * s_a1_q1 - t4 * c_a1_q1;
-    let t10 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
-    let t11 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t5 = p.gravity_z * s_roll * s_a1_q1 - t0 * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t12 = t10 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
-    let t13 = t10 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t14 = t12 * c_a1_q3 - t13 * s_a1_q3;
-    let t15 = t12 * s_a1_q3 + t13 * c_a1_q3;
-    let t16 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t17 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t18 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t6 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t7 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t8 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t19 = p.gravity_z * s_roll * s_a2_q1 - t4 * c_a2_q1;
-    let t20 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
-    let t21 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t9 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t22 = t20 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
-    let t23 = t20 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t24 = t22 * c_a2_q3 - t23 * s_a2_q3;
-    let t25 = t22 * s_a2_q3 + t23 * c_a2_q3;
     let deflection_front_left = -(z
         + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
             - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
@@ -2002,747 +1681,460 @@ pub fn dynamics_terms(
                     - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
                 - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
                     - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t26 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t27 = s_a2_q2 * t26 + t1 * c_a2_q2;
-    let t28 = c_a2_q2 * t26 - t1 * s_a2_q2;
-    let t29 = s_a2_q3 * t28 + c_a2_q3 * t27;
-    let t30 = c_a2_q3 * t28 - s_a2_q3 * t27;
-    let t31 = p.a2_q2_mass * t27
-        + (c_a2_q3 * p.a2_q3_mass * t29 - s_a2_q3 * p.a2_q3_mass * t30);
-    let t32 = p.a2_q2_mass * t28 + s_a2_q3 * p.a2_q3_mass * t29
-        + c_a2_q3 * p.a2_q3_mass * t30;
-    let t33 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t34 = s_a1_q2 * t33 + t1 * c_a1_q2;
-    let t35 = c_a1_q2 * t33 - t1 * s_a1_q2;
-    let t36 = s_a1_q3 * t35 + c_a1_q3 * t34;
-    let t37 = c_a1_q3 * t35 - s_a1_q3 * t34;
-    let t38 = p.a1_q2_mass * t34
-        + (c_a1_q3 * p.a1_q3_mass * t36 - s_a1_q3 * p.a1_q3_mass * t37);
-    let t39 = p.a1_q2_mass * t35 + s_a1_q3 * p.a1_q3_mass * t36
-        + c_a1_q3 * p.a1_q3_mass * t37;
-    let t40 = t1 * p.platform_mass + (t1 * p.a2_q1_mass + c_a2_q2 * t31 - s_a2_q2 * t32)
-        + (t1 * p.a1_q1_mass + c_a1_q2 * t38 - s_a1_q2 * t39);
-    let t41 = p.a2_q1_mass * t26 + (s_a2_q2 * t31 + c_a2_q2 * t32);
-    let t42 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
-    let t43 = p.a2_q1_mass * t42 + (p.a2_q3_mass * t42 + p.a2_q2_mass * t42);
-    let t44 = p.a1_q1_mass * t33 + (s_a1_q2 * t38 + c_a1_q2 * t39);
-    let t45 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
-    let t46 = p.a1_q1_mass * t45 + (p.a1_q3_mass * t45 + p.a1_q2_mass * t45);
-    let t47 = t0 * p.platform_mass + (c_a2_q1 * t41 - s_a2_q1 * t43)
-        + (c_a1_q1 * t44 - s_a1_q1 * t46);
-    let t48 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t49 = s_a2_q2 * t48 + t3 * c_a2_q2;
-    let t50 = c_a2_q2 * t48 - t3 * s_a2_q2;
-    let t51 = s_a2_q3 * t50 + c_a2_q3 * t49;
-    let t52 = c_a2_q3 * t50 - s_a2_q3 * t49;
-    let t53 = p.a2_q2_mass * t49
-        + (c_a2_q3 * p.a2_q3_mass * t51 - s_a2_q3 * p.a2_q3_mass * t52);
-    let t54 = p.a2_q2_mass * t50 + s_a2_q3 * p.a2_q3_mass * t51
-        + c_a2_q3 * p.a2_q3_mass * t52;
-    let t55 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t56 = s_a1_q2 * t55 + t3 * c_a1_q2;
-    let t57 = c_a1_q2 * t55 - t3 * s_a1_q2;
-    let t58 = s_a1_q3 * t57 + c_a1_q3 * t56;
-    let t59 = c_a1_q3 * t57 - s_a1_q3 * t56;
-    let t60 = p.a1_q2_mass * t56
-        + (c_a1_q3 * p.a1_q3_mass * t58 - s_a1_q3 * p.a1_q3_mass * t59);
-    let t61 = p.a1_q2_mass * t57 + s_a1_q3 * p.a1_q3_mass * t58
-        + c_a1_q3 * p.a1_q3_mass * t59;
-    let t62 = t3 * p.platform_mass + (t3 * p.a2_q1_mass + c_a2_q2 * t53 - s_a2_q2 * t54)
-        + (t3 * p.a1_q1_mass + c_a1_q2 * t60 - s_a1_q2 * t61);
-    let t63 = p.a2_q1_mass * t48 + (s_a2_q2 * t53 + c_a2_q2 * t54);
-    let t64 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
-    let t65 = p.a2_q1_mass * t64 + (p.a2_q3_mass * t64 + p.a2_q2_mass * t64);
-    let t66 = p.a1_q1_mass * t55 + (s_a1_q2 * t60 + c_a1_q2 * t61);
-    let t67 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
-    let t68 = p.a1_q1_mass * t67 + (p.a1_q3_mass * t67 + p.a1_q2_mass * t67);
-    let t69 = t2 * p.platform_mass + (c_a2_q1 * t63 - s_a2_q1 * t65)
-        + (c_a1_q1 * t66 - s_a1_q1 * t68);
-    let t70 = s_pitch * t62 + c_pitch * t69;
-    let t71 = c_roll
-        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t65 + s_a2_q1 * t63)
-            + (c_a1_q1 * t68 + s_a1_q1 * t66))
-        - s_roll * (c_pitch * t62 - s_pitch * t69);
-    let t72 = t23 * p.a2_q2_mass
-        + (c_a2_q3 * t25 * p.a2_q3_mass - s_a2_q3 * t24 * p.a2_q3_mass);
-    let t73 = t22 * p.a2_q2_mass + s_a2_q3 * t25 * p.a2_q3_mass
-        + c_a2_q3 * t24 * p.a2_q3_mass;
-    let t74 = t13 * p.a1_q2_mass
-        + (c_a1_q3 * t15 * p.a1_q3_mass - s_a1_q3 * t14 * p.a1_q3_mass);
-    let t75 = t12 * p.a1_q2_mass + s_a1_q3 * t15 * p.a1_q3_mass
-        + c_a1_q3 * t14 * p.a1_q3_mass;
-    let t76 = c_roll * c_pitch * p.platform_mass
-        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t72 - s_a2_q2 * t73)
-        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t74 - s_a1_q2 * t75);
-    let t77 = t20 * p.a2_q1_mass + (s_a2_q2 * t72 + c_a2_q2 * t73);
-    let t78 = t21 * p.a2_q1_mass + (t21 * p.a2_q3_mass + t21 * p.a2_q2_mass);
-    let t79 = t10 * p.a1_q1_mass + (s_a1_q2 * t74 + c_a1_q2 * t75);
-    let t80 = t11 * p.a1_q1_mass + (t11 * p.a1_q3_mass + t11 * p.a1_q2_mass);
-    let t81 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t77 - s_a2_q1 * t78)
-        + (c_a1_q1 * t79 - s_a1_q1 * t80);
-    let t82 = s_pitch * t76 + c_pitch * t81;
-    let t83 = s_roll * p.platform_mass + (c_a2_q1 * t78 + s_a2_q1 * t77)
-        + (c_a1_q1 * t80 + s_a1_q1 * t79);
-    let t84 = c_pitch * t76 - s_pitch * t81;
-    let t85 = c_roll * t83 - s_roll * t84;
-    let t86 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t87 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t88 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t89 = c_a2_q1 * t87 + s_a2_q1 * t88;
-    let t90 = t89 + t21 * p.a2_q2_origin_z;
-    let t91 = s_a2_q2 * t90 + c_a2_q2 * t86;
-    let t92 = t91 - t21 * p.a2_q2_com_x;
-    let t93 = c_a2_q2 * t90 - s_a2_q2 * t86;
-    let t94 = t91 - t21 * p.a2_q3_origin_x;
-    let t95 = (s_a2_q3 * t93 + c_a2_q3 * t94) - t21 * p.a2_q3_com_x;
-    let t96 = c_a2_q3 * t93 - s_a2_q3 * t94;
-    let t97 = c_a2_q3 * p.a2_q3_mass * t95 - s_a2_q3 * p.a2_q3_mass * t96;
-    let t98 = p.a2_q2_mass * t92 + t97;
-    let t99 = p.a2_q2_mass * t93 + s_a2_q3 * p.a2_q3_mass * t95
-        + c_a2_q3 * p.a2_q3_mass * t96;
-    let t100 = p.a2_q1_mass * t86 + c_a2_q2 * t98 - s_a2_q2 * t99;
-    let t101 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t102 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t103 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t104 = c_a1_q1 * t102 + s_a1_q1 * t103;
-    let t105 = t104 + t11 * p.a1_q2_origin_z;
-    let t106 = s_a1_q2 * t105 + c_a1_q2 * t101;
-    let t107 = t106 - t11 * p.a1_q2_com_x;
-    let t108 = c_a1_q2 * t105 - s_a1_q2 * t101;
-    let t109 = t106 - t11 * p.a1_q3_origin_x;
-    let t110 = (s_a1_q3 * t108 + c_a1_q3 * t109) - t11 * p.a1_q3_com_x;
-    let t111 = c_a1_q3 * t108 - s_a1_q3 * t109;
-    let t112 = c_a1_q3 * p.a1_q3_mass * t110 - s_a1_q3 * p.a1_q3_mass * t111;
-    let t113 = p.a1_q2_mass * t107 + t112;
-    let t114 = p.a1_q2_mass * t108 + s_a1_q3 * p.a1_q3_mass * t110
-        + c_a1_q3 * p.a1_q3_mass * t111;
-    let t115 = p.a1_q1_mass * t101 + c_a1_q2 * t113 - s_a1_q2 * t114;
-    let t116 = t100 + t115;
-    let t117 = t89 + t21 * p.a2_q1_com_z;
-    let t118 = s_a2_q2 * t98 + c_a2_q2 * t99;
-    let t119 = p.a2_q1_mass * t117 + t118;
-    let t120 = c_a2_q1 * t88 - s_a2_q1 * t87;
-    let t121 = t120 - t20 * p.a2_q1_com_z;
-    let t122 = t120 - t20 * p.a2_q2_origin_z;
-    let t123 = (t122 + t23 * p.a2_q3_origin_x) + t25 * p.a2_q3_com_x;
-    let t124 = t122 + t23 * p.a2_q2_com_x;
-    let t125 = p.a2_q3_mass * t123 + p.a2_q2_mass * t124;
-    let t126 = p.a2_q1_mass * t121 + t125;
-    let t127 = c_a2_q1 * t119 - s_a2_q1 * t126;
-    let t128 = t104 + t11 * p.a1_q1_com_z;
-    let t129 = s_a1_q2 * t113 + c_a1_q2 * t114;
-    let t130 = p.a1_q1_mass * t128 + t129;
-    let t131 = c_a1_q1 * t103 - s_a1_q1 * t102;
-    let t132 = t131 - t10 * p.a1_q1_com_z;
-    let t133 = t131 - t10 * p.a1_q2_origin_z;
-    let t134 = (t133 + t13 * p.a1_q3_origin_x) + t15 * p.a1_q3_com_x;
-    let t135 = t133 + t13 * p.a1_q2_com_x;
-    let t136 = p.a1_q3_mass * t134 + p.a1_q2_mass * t135;
-    let t137 = p.a1_q1_mass * t132 + t136;
-    let t138 = c_a1_q1 * t130 - s_a1_q1 * t137;
-    let t139 = t127 + t138;
-    let t140 = s_pitch * t116 + c_pitch * t139;
-    let t141 = c_a2_q1 * t126 + s_a2_q1 * t119;
-    let t142 = c_a1_q1 * t137 + s_a1_q1 * t130;
-    let t143 = t141 + t142;
-    let t144 = c_pitch * t116 - s_pitch * t139;
-    let t145 = c_roll * t143 - s_roll * t144;
-    let t146 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t147 = t25 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t123;
-    let t148 = t23 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t124
-        + p.a2_q3_origin_x * p.a2_q3_mass * t123 + c_a2_q3 * t147;
-    let t149 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t150 = t15 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t134;
-    let t151 = t13 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t135
-        + p.a1_q3_origin_x * p.a1_q3_mass * t134 + c_a1_q3 * t150;
-    let t152 = t21 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t117
-        + p.a2_q2_origin_z * t118
-        + (t21 * p.a2_q2_inertia_yy
-            + (t21 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t95)
-            - p.a2_q2_mass * p.a2_q2_com_x * t92 - p.a2_q3_origin_x * t97);
-    let t153 = t20 * p.a2_q1_inertia_xx + s_a2_q2 * t148 + c_a2_q2 * s_a2_q3 * t147
-        - p.a2_q1_mass * p.a2_q1_com_z * t121 - p.a2_q2_origin_z * t125;
-    let t154 = t11 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t128
-        + p.a1_q2_origin_z * t129
-        + (t11 * p.a1_q2_inertia_yy
-            + (t11 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t110)
-            - p.a1_q2_mass * p.a1_q2_com_x * t107 - p.a1_q3_origin_x * t112);
-    let t155 = t10 * p.a1_q1_inertia_xx + s_a1_q2 * t151 + c_a1_q2 * s_a1_q3 * t150
-        - p.a1_q1_mass * p.a1_q1_com_z * t132 - p.a1_q2_origin_z * t136;
-    let t156 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t157 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t156;
-    let t158 = t157 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
-    let t159 = s_a2_q2 * t158 + c_pitch * p.a2_mount_y * c_a2_q2;
-    let t160 = t159 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
-    let t161 = c_a2_q2 * t158 - c_pitch * p.a2_mount_y * s_a2_q2;
-    let t162 = t159 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
-    let t163 = (s_a2_q3 * t161 + c_a2_q3 * t162) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
-    let t164 = c_a2_q3 * t161 - s_a2_q3 * t162;
-    let t165 = c_a2_q3 * p.a2_q3_mass * t163 - s_a2_q3 * p.a2_q3_mass * t164;
-    let t166 = p.a2_q2_mass * t160 + t165;
-    let t167 = p.a2_q2_mass * t161 + s_a2_q3 * p.a2_q3_mass * t163
-        + c_a2_q3 * p.a2_q3_mass * t164;
-    let t168 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t166 - s_a2_q2 * t167;
-    let t169 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t170 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t169;
-    let t171 = t170 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
-    let t172 = s_a1_q2 * t171 + c_pitch * p.a1_mount_y * c_a1_q2;
-    let t173 = t172 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
-    let t174 = c_a1_q2 * t171 - c_pitch * p.a1_mount_y * s_a1_q2;
-    let t175 = t172 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
-    let t176 = (s_a1_q3 * t174 + c_a1_q3 * t175) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
-    let t177 = c_a1_q3 * t174 - s_a1_q3 * t175;
-    let t178 = c_a1_q3 * p.a1_q3_mass * t176 - s_a1_q3 * p.a1_q3_mass * t177;
-    let t179 = p.a1_q2_mass * t173 + t178;
-    let t180 = p.a1_q2_mass * t174 + s_a1_q3 * p.a1_q3_mass * t176
-        + c_a1_q3 * p.a1_q3_mass * t177;
-    let t181 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t179 - s_a1_q2 * t180;
-    let t182 = t168 + t181;
-    let t183 = t157 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
-    let t184 = s_a2_q2 * t166 + c_a2_q2 * t167;
-    let t185 = p.a2_q1_mass * t183 + t184;
-    let t186 = c_a2_q1 * t156 + s_pitch * p.a2_mount_y * s_a2_q1;
-    let t187 = t186 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
-    let t188 = t186 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
-    let t189 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t190 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t189;
-    let t191 = (t188 + p.a2_q3_origin_x * t189) + p.a2_q3_com_x * t190;
-    let t192 = t188 + p.a2_q2_com_x * t189;
-    let t193 = p.a2_q3_mass * t191 + p.a2_q2_mass * t192;
-    let t194 = p.a2_q1_mass * t187 + t193;
-    let t195 = c_a2_q1 * t185 - s_a2_q1 * t194;
-    let t196 = t170 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
-    let t197 = s_a1_q2 * t179 + c_a1_q2 * t180;
-    let t198 = p.a1_q1_mass * t196 + t197;
-    let t199 = c_a1_q1 * t169 + s_pitch * p.a1_mount_y * s_a1_q1;
-    let t200 = t199 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
-    let t201 = t199 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
-    let t202 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t203 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t202;
-    let t204 = (t201 + p.a1_q3_origin_x * t202) + p.a1_q3_com_x * t203;
-    let t205 = t201 + p.a1_q2_com_x * t202;
-    let t206 = p.a1_q3_mass * t204 + p.a1_q2_mass * t205;
-    let t207 = p.a1_q1_mass * t200 + t206;
-    let t208 = c_a1_q1 * t198 - s_a1_q1 * t207;
-    let t209 = t195 + t208;
-    let t210 = s_pitch * t182 + c_pitch * t209;
-    let t211 = c_a2_q1 * t194 + s_a2_q1 * t185;
-    let t212 = c_a1_q1 * t207 + s_a1_q1 * t198;
-    let t213 = t211 + t212;
-    let t214 = c_pitch * t182 - s_pitch * t209;
-    let t215 = c_roll * t213 - s_roll * t214;
-    let t216 = p.a2_q3_inertia_zz * t190 + p.a2_q3_mass * p.a2_q3_com_x * t191;
-    let t217 = p.a2_q2_inertia_zz * t189 + p.a2_q2_mass * p.a2_q2_com_x * t192
-        + p.a2_q3_origin_x * p.a2_q3_mass * t191 + c_a2_q3 * t216;
-    let t218 = p.a1_q3_inertia_zz * t203 + p.a1_q3_mass * p.a1_q3_com_x * t204;
-    let t219 = p.a1_q2_inertia_zz * t202 + p.a1_q2_mass * p.a1_q2_com_x * t205
-        + p.a1_q3_origin_x * p.a1_q3_mass * t204 + c_a1_q3 * t218;
-    let t220 = s_pitch * p.platform_inertia_zz
-        + (c_a2_q2 * t217 - s_a2_q2 * s_a2_q3 * t216) + p.a2_mount_x * t211
-        + (c_a1_q2 * t219 - s_a1_q2 * s_a1_q3 * t218) + p.a1_mount_x * t212
-        - p.a2_mount_y * t195 - p.a1_mount_y * t208;
-    let t221 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
-        + p.a2_q1_mass * p.a2_q1_com_z * t183 + p.a2_q2_origin_z * t184
-        + (-c_pitch * s_a2_q1 * p.a2_q2_inertia_yy
-            + (-c_pitch * s_a2_q1 * p.a2_q3_inertia_yy
-                - p.a2_q3_mass * p.a2_q3_com_x * t163)
-            - p.a2_q2_mass * p.a2_q2_com_x * t160 - p.a2_q3_origin_x * t165);
-    let t222 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t217
-        + c_a2_q2 * s_a2_q3 * t216 - p.a2_q1_mass * p.a2_q1_com_z * t187
-        - p.a2_q2_origin_z * t193;
-    let t223 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
-        + p.a1_q1_mass * p.a1_q1_com_z * t196 + p.a1_q2_origin_z * t197
-        + (-c_pitch * s_a1_q1 * p.a1_q2_inertia_yy
-            + (-c_pitch * s_a1_q1 * p.a1_q3_inertia_yy
-                - p.a1_q3_mass * p.a1_q3_com_x * t176)
-            - p.a1_q2_mass * p.a1_q2_com_x * t173 - p.a1_q3_origin_x * t178);
-    let t224 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t219
-        + c_a1_q2 * s_a1_q3 * t218 - p.a1_q1_mass * p.a1_q1_com_z * t200
-        - p.a1_q2_origin_z * t206;
-    let t225 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t222 + p.a2_mount_y * t168
-        + c_a1_q1 * t224 + p.a1_mount_y * t181 - s_a2_q1 * t221 - p.a2_mount_z * t211
-        - s_a1_q1 * t223 - p.a1_mount_z * t212;
-    let t226 = p.a2_mount_z * c_a2_q1;
-    let t227 = t226 + c_a2_q1 * p.a2_q2_origin_z;
-    let t228 = s_a2_q2 * t227 - p.a2_mount_x * c_a2_q2;
-    let t229 = t228 - c_a2_q1 * p.a2_q2_com_x;
-    let t230 = c_a2_q2 * t227 + p.a2_mount_x * s_a2_q2;
-    let t231 = t228 - c_a2_q1 * p.a2_q3_origin_x;
-    let t232 = (s_a2_q3 * t230 + c_a2_q3 * t231) - c_a2_q1 * p.a2_q3_com_x;
-    let t233 = c_a2_q3 * t230 - s_a2_q3 * t231;
-    let t234 = c_a2_q3 * p.a2_q3_mass * t232 - s_a2_q3 * p.a2_q3_mass * t233;
-    let t235 = p.a2_q2_mass * t229 + t234;
-    let t236 = p.a2_q2_mass * t230 + s_a2_q3 * p.a2_q3_mass * t232
-        + c_a2_q3 * p.a2_q3_mass * t233;
-    let t237 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t235 - s_a2_q2 * t236;
-    let t238 = p.a1_mount_z * c_a1_q1;
-    let t239 = t238 + c_a1_q1 * p.a1_q2_origin_z;
-    let t240 = s_a1_q2 * t239 - p.a1_mount_x * c_a1_q2;
-    let t241 = t240 - c_a1_q1 * p.a1_q2_com_x;
-    let t242 = c_a1_q2 * t239 + p.a1_mount_x * s_a1_q2;
-    let t243 = t240 - c_a1_q1 * p.a1_q3_origin_x;
-    let t244 = (s_a1_q3 * t242 + c_a1_q3 * t243) - c_a1_q1 * p.a1_q3_com_x;
-    let t245 = c_a1_q3 * t242 - s_a1_q3 * t243;
-    let t246 = c_a1_q3 * p.a1_q3_mass * t244 - s_a1_q3 * p.a1_q3_mass * t245;
-    let t247 = p.a1_q2_mass * t241 + t246;
-    let t248 = p.a1_q2_mass * t242 + s_a1_q3 * p.a1_q3_mass * t244
-        + c_a1_q3 * p.a1_q3_mass * t245;
-    let t249 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t247 - s_a1_q2 * t248;
-    let t250 = t237 + t249;
-    let t251 = t226 + c_a2_q1 * p.a2_q1_com_z;
-    let t252 = s_a2_q2 * t235 + c_a2_q2 * t236;
-    let t253 = p.a2_q1_mass * t251 + t252;
-    let t254 = p.a2_mount_z * s_a2_q1;
-    let t255 = -t254 - s_a2_q1 * p.a2_q1_com_z;
-    let t256 = -t254 - s_a2_q1 * p.a2_q2_origin_z;
-    let t257 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t258 = (t256 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t257;
-    let t259 = t256 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
-    let t260 = p.a2_q3_mass * t258 + p.a2_q2_mass * t259;
-    let t261 = p.a2_q1_mass * t255 + t260;
-    let t262 = c_a2_q1 * t253 - s_a2_q1 * t261;
-    let t263 = t238 + c_a1_q1 * p.a1_q1_com_z;
-    let t264 = s_a1_q2 * t247 + c_a1_q2 * t248;
-    let t265 = p.a1_q1_mass * t263 + t264;
-    let t266 = p.a1_mount_z * s_a1_q1;
-    let t267 = -t266 - s_a1_q1 * p.a1_q1_com_z;
-    let t268 = -t266 - s_a1_q1 * p.a1_q2_origin_z;
-    let t269 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t270 = (t268 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t269;
-    let t271 = t268 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
-    let t272 = p.a1_q3_mass * t270 + p.a1_q2_mass * t271;
-    let t273 = p.a1_q1_mass * t267 + t272;
-    let t274 = c_a1_q1 * t265 - s_a1_q1 * t273;
-    let t275 = t262 + t274;
-    let t276 = s_pitch * t250 + c_pitch * t275;
-    let t277 = c_a2_q1 * t261 + s_a2_q1 * t253;
-    let t278 = c_a1_q1 * t273 + s_a1_q1 * t265;
-    let t279 = t277 + t278;
-    let t280 = c_pitch * t250 - s_pitch * t275;
-    let t281 = c_roll * t279 - s_roll * t280;
-    let t282 = p.a2_q3_inertia_zz * t257 + p.a2_q3_mass * p.a2_q3_com_x * t258;
-    let t283 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
-        + p.a2_q2_mass * p.a2_q2_com_x * t259 + p.a2_q3_origin_x * p.a2_q3_mass * t258
-        + c_a2_q3 * t282;
-    let t284 = p.a1_q3_inertia_zz * t269 + p.a1_q3_mass * p.a1_q3_com_x * t270;
-    let t285 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
-        + p.a1_q2_mass * p.a1_q2_com_x * t271 + p.a1_q3_origin_x * p.a1_q3_mass * t270
-        + c_a1_q3 * t284;
-    let t286 = (c_a2_q2 * t283 - s_a2_q2 * s_a2_q3 * t282) + p.a2_mount_x * t277
-        + (c_a1_q2 * t285 - s_a1_q2 * s_a1_q3 * t284) + p.a1_mount_x * t278
-        - p.a2_mount_y * t262 - p.a1_mount_y * t274;
-    let t287 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t251
-        + p.a2_q2_origin_z * t252
-        + (c_a2_q1 * p.a2_q2_inertia_yy
-            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t232)
-            - p.a2_q2_mass * p.a2_q2_com_x * t229 - p.a2_q3_origin_x * t234);
-    let t288 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t283 + c_a2_q2 * s_a2_q3 * t282
-        - p.a2_q1_mass * p.a2_q1_com_z * t255 - p.a2_q2_origin_z * t260;
-    let t289 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t263
-        + p.a1_q2_origin_z * t264
-        + (c_a1_q1 * p.a1_q2_inertia_yy
-            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t244)
-            - p.a1_q2_mass * p.a1_q2_com_x * t241 - p.a1_q3_origin_x * t246);
-    let t290 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t285 + c_a1_q2 * s_a1_q3 * t284
-        - p.a1_q1_mass * p.a1_q1_com_z * t267 - p.a1_q2_origin_z * t272;
-    let t291 = p.platform_inertia_yy + c_a2_q1 * t287 + s_a2_q1 * t288
-        + p.a2_mount_z * t262 + c_a1_q1 * t289 + s_a1_q1 * t290 + p.a1_mount_z * t274
-        - p.a2_mount_x * t237 - p.a1_mount_x * t249;
-    let t292 = c_a2_q1 * t288 + p.a2_mount_y * t237 + c_a1_q1 * t290
-        + p.a1_mount_y * t249 - s_a2_q1 * t287 - p.a2_mount_z * t277 - s_a1_q1 * t289
-        - p.a1_mount_z * t278;
-    let t293 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t294 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t293;
-    let t295 = p.a1_q3_mass * t294 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
-    let t296 = c_pitch * s_a1_q1 * t295;
-    let t297 = s_pitch * s_a1_q1 * t295;
-    let t298 = c_roll * c_a1_q1 * t295 - s_roll * t297;
-    let t299 = p.a1_q3_inertia_zz * t293 + p.a1_q3_mass * p.a1_q3_com_x * t294;
-    let t300 = c_a1_q2 * p.a1_q2_inertia_zz
-        + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + p.a1_q3_origin_x * p.a1_q3_mass * t294 + c_a1_q3 * t299;
-    let t301 = c_a1_q2 * t300 - s_a1_q2 * s_a1_q3 * t299;
-    let t302 = t301 + p.a1_mount_x * c_a1_q1 * t295 + p.a1_mount_y * s_a1_q1 * t295;
-    let t303 = s_a1_q2 * t300 + c_a1_q2 * s_a1_q3 * t299 - p.a1_q2_origin_z * t295;
-    let t304 = s_a1_q1 * t303 - p.a1_mount_z * s_a1_q1 * t295;
-    let t305 = c_a1_q1 * t303 - p.a1_mount_z * c_a1_q1 * t295;
-    let t306 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
-    let t307 = c_a1_q3 * p.a1_q3_mass * t306
-        - p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t308 = -t149 + t307;
-    let t309 = s_a1_q3 * p.a1_q3_mass * t306
-        + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t310 = c_a1_q2 * t308 - s_a1_q2 * t309;
-    let t311 = s_a1_q2 * t308 + c_a1_q2 * t309;
-    let t312 = s_pitch * t310 + c_pitch * c_a1_q1 * t311;
-    let t313 = c_pitch * t310 - s_pitch * c_a1_q1 * t311;
-    let t314 = c_roll * s_a1_q1 * t311 - s_roll * t313;
-    let t315 = p.a1_mount_x * s_a1_q1 * t311 - p.a1_mount_y * c_a1_q1 * t311;
-    let t316 = p.a1_q2_inertia_yy
-        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t306)
-        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t307;
-    let t317 = p.a1_q2_origin_z * t311 + t316;
-    let t318 = c_a1_q1 * t317 + p.a1_mount_z * c_a1_q1 * t311 - p.a1_mount_x * t310;
-    let t319 = p.a1_mount_y * t310 - s_a1_q1 * t317 - p.a1_mount_z * s_a1_q1 * t311;
-    let t320 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t321 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t322 = s_a1_q2 * t321;
-    let t323 = -c_a1_q2 * t320 + t322;
-    let t324 = c_a1_q2 * t321;
-    let t325 = -s_a1_q2 * t320 - t324;
-    let t326 = s_pitch * t323 + c_pitch * c_a1_q1 * t325;
-    let t327 = c_pitch * t323 - s_pitch * c_a1_q1 * t325;
-    let t328 = c_roll * s_a1_q1 * t325 - s_roll * t327;
-    let t329 = p.a1_mount_x * s_a1_q1 * t325 - p.a1_mount_y * c_a1_q1 * t325;
-    let t330 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t331 = t330 + p.a1_q3_origin_x * t320;
-    let t332 = p.a1_q2_origin_z * t325 + t331;
-    let t333 = c_a1_q1 * t332 + p.a1_mount_z * c_a1_q1 * t325 - p.a1_mount_x * t323;
-    let t334 = p.a1_mount_y * t323 - s_a1_q1 * t332 - p.a1_mount_z * s_a1_q1 * t325;
-    let t335 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t336 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t335;
-    let t337 = p.a2_q3_mass * t336 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
-    let t338 = c_pitch * s_a2_q1 * t337;
-    let t339 = s_pitch * s_a2_q1 * t337;
-    let t340 = c_roll * c_a2_q1 * t337 - s_roll * t339;
-    let t341 = p.a2_q3_inertia_zz * t335 + p.a2_q3_mass * p.a2_q3_com_x * t336;
-    let t342 = c_a2_q2 * p.a2_q2_inertia_zz
-        + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + p.a2_q3_origin_x * p.a2_q3_mass * t336 + c_a2_q3 * t341;
-    let t343 = c_a2_q2 * t342 - s_a2_q2 * s_a2_q3 * t341;
-    let t344 = t343 + p.a2_mount_x * c_a2_q1 * t337 + p.a2_mount_y * s_a2_q1 * t337;
-    let t345 = s_a2_q2 * t342 + c_a2_q2 * s_a2_q3 * t341 - p.a2_q2_origin_z * t337;
-    let t346 = s_a2_q1 * t345 - p.a2_mount_z * s_a2_q1 * t337;
-    let t347 = c_a2_q1 * t345 - p.a2_mount_z * c_a2_q1 * t337;
-    let t348 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
-    let t349 = c_a2_q3 * p.a2_q3_mass * t348
-        - p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t350 = -t146 + t349;
-    let t351 = s_a2_q3 * p.a2_q3_mass * t348
-        + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t352 = c_a2_q2 * t350 - s_a2_q2 * t351;
-    let t353 = s_a2_q2 * t350 + c_a2_q2 * t351;
-    let t354 = s_pitch * t352 + c_pitch * c_a2_q1 * t353;
-    let t355 = c_pitch * t352 - s_pitch * c_a2_q1 * t353;
-    let t356 = c_roll * s_a2_q1 * t353 - s_roll * t355;
-    let t357 = p.a2_mount_x * s_a2_q1 * t353 - p.a2_mount_y * c_a2_q1 * t353;
-    let t358 = p.a2_q2_inertia_yy
-        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t348)
-        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t349;
-    let t359 = p.a2_q2_origin_z * t353 + t358;
-    let t360 = c_a2_q1 * t359 + p.a2_mount_z * c_a2_q1 * t353 - p.a2_mount_x * t352;
-    let t361 = p.a2_mount_y * t352 - s_a2_q1 * t359 - p.a2_mount_z * s_a2_q1 * t353;
-    let t362 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t363 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t364 = s_a2_q2 * t363;
-    let t365 = -c_a2_q2 * t362 + t364;
-    let t366 = c_a2_q2 * t363;
-    let t367 = -s_a2_q2 * t362 - t366;
-    let t368 = s_pitch * t365 + c_pitch * c_a2_q1 * t367;
-    let t369 = c_pitch * t365 - s_pitch * c_a2_q1 * t367;
-    let t370 = c_roll * s_a2_q1 * t367 - s_roll * t369;
-    let t371 = p.a2_mount_x * s_a2_q1 * t367 - p.a2_mount_y * c_a2_q1 * t367;
-    let t372 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t373 = t372 + p.a2_q3_origin_x * t362;
-    let t374 = p.a2_q2_origin_z * t367 + t373;
-    let t375 = c_a2_q1 * t374 + p.a2_mount_z * c_a2_q1 * t367 - p.a2_mount_x * t365;
-    let t376 = p.a2_mount_y * t365 - s_a2_q1 * t374 - p.a2_mount_z * s_a2_q1 * t367;
-    let t377 = yaw_dot * roll_dot * c_roll;
-    let t378 = yaw_dot * roll_dot * s_roll;
-    let t379 = s_pitch * t378 - pitch_dot * w_platform_z;
-    let t380 = -c_pitch * t378 + pitch_dot * w_platform_x;
-    let t381 = (p.a1_mount_z * t377 - p.a1_mount_y * t380)
-        + (w_platform_y * t8 - w_platform_z * t7);
-    let t382 = (p.a1_mount_x * t380 - p.a1_mount_z * t379)
-        + (w_platform_z * t6 - w_platform_x * t8);
-    let t383 = (-p.a1_mount_x * t377 + p.a1_mount_y * t379)
-        + (w_platform_x * t7 - w_platform_y * t6);
-    let t384 = (s_a1_q1 * t377 + c_a1_q1 * t379) + a1_q1_dot * w_a1_q1_y;
-    let t385 = (c_a1_q1 * t377 - s_a1_q1 * t379) - a1_q1_dot * w_a1_q1_x;
-    let t386 = c_a1_q1 * t381 + s_a1_q1 * t382;
-    let t387 = c_a1_q1 * t382 - s_a1_q1 * t381;
-    let t388 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
-        + (t386 + p.a1_q2_origin_z * t385);
-    let t389 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
-        + (t387 - p.a1_q2_origin_z * t384);
-    let t390 = t383
+    let t10 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t11 = p.a2_q3_origin_x * p.a2_q3_mass;
+    let t12 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t13 = p.a1_q3_origin_x * p.a1_q3_mass;
+    let t14 = p.a2_q1_mass * p.a2_q1_com_z;
+    let t15 = p.a1_q1_mass * p.a1_q1_com_z;
+    let t16 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
+    let t17 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t18 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t19 = s_a1_q2 * t18;
+    let t20 = -c_a1_q2 * t17 + t19;
+    let t21 = c_a1_q2 * t18;
+    let t22 = -s_a1_q2 * t17 - t21;
+    let t23 = s_pitch * t20 + c_pitch * c_a1_q1 * t22;
+    let t24 = c_pitch * t20 - s_pitch * c_a1_q1 * t22;
+    let t25 = c_roll * s_a1_q1 * t22 - s_roll * t24;
+    let t26 = p.a1_mount_x * s_a1_q1 * t22 - p.a1_mount_y * c_a1_q1 * t22;
+    let t27 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t28 = p.a1_q3_inertia_yy + t27;
+    let t29 = t28 + p.a1_q3_origin_x * t17;
+    let t30 = p.a1_q2_origin_z * t22 + t29;
+    let t31 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t32 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t33 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t34 = s_a2_q2 * t33;
+    let t35 = -c_a2_q2 * t32 + t34;
+    let t36 = c_a2_q2 * t33;
+    let t37 = -s_a2_q2 * t32 - t36;
+    let t38 = s_pitch * t35 + c_pitch * c_a2_q1 * t37;
+    let t39 = c_pitch * t35 - s_pitch * c_a2_q1 * t37;
+    let t40 = c_roll * s_a2_q1 * t37 - s_roll * t39;
+    let t41 = p.a2_mount_x * s_a2_q1 * t37 - p.a2_mount_y * c_a2_q1 * t37;
+    let t42 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t43 = p.a2_q3_inertia_yy + t42;
+    let t44 = t43 + p.a2_q3_origin_x * t32;
+    let t45 = p.a2_q2_origin_z * t37 + t44;
+    let t46 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
+    let t47 = p.a1_q3_inertia_zz + t27;
+    let t48 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
+    let t49 = p.a2_q3_inertia_zz + t42;
+    let t50 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
+    let t51 = c_a2_q3 * s_a2_q3 * t49 + p.a2_q3_origin_x * t33;
+    let t52 = 2.0 * p.a2_q3_origin_x * t32;
+    let t53 = (p.a2_q2_inertia_yy + t31) + (t43 + t52 + t50);
+    let t54 = (p.a2_q2_inertia_zz + t31) + (t52 + c_a2_q3 * c_a2_q3 * t49 + t50);
+    let t55 = p.a2_q2_mass + p.a2_q3_mass;
+    let t56 = t10 + (t11 + t32);
+    let t57 = c_a2_q2 * t56;
+    let t58 = -t34 + t57;
+    let t59 = -t36 - s_a2_q2 * t56;
+    let t60 = s_a2_q2 * t51;
+    let t61 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t49 + t60;
+    let t62 = c_a2_q2 * t51;
+    let t63 = t62 + s_a2_q2 * t54;
+    let t64 = c_a2_q2 * (-t60 + c_a2_q2 * t54)
+        - s_a2_q2 * (t62 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t49);
+    let t65 = p.a2_q2_origin_z * p.a2_q2_origin_z * t55;
+    let t66 = 2.0 * p.a2_q2_origin_z * t59;
+    let t67 = (c_a2_q2 * t63 - s_a2_q2 * t61) - p.a2_q2_origin_z * t58;
+    let t68 = (p.a2_q1_inertia_xx + t48) + ((c_a2_q2 * t61 + s_a2_q2 * t63) + t66 + t65);
+    let t69 = (p.a2_q1_inertia_yy + t48) + (t53 + t66 + t65);
+    let t70 = p.a2_q1_mass + t55;
+    let t71 = t14 + (t59 + p.a2_q2_origin_z * t55);
+    let t72 = c_a2_q1 * t67;
+    let t73 = s_a2_q1 * t67;
+    let t74 = p.a2_mount_x * c_a2_q1 * t58;
+    let t75 = p.a2_mount_y * s_a2_q1 * t58;
+    let t76 = t70
+        * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+            + p.a2_mount_z * p.a2_mount_z);
+    let t77 = 2.0 * (t74 + t75 + p.a2_mount_z * t71);
+    let t78 = p.a2_mount_z * c_a2_q1 * t58;
+    let t79 = p.a2_mount_z * s_a2_q1 * t58;
+    let t80 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
+    let t81 = c_a1_q3 * s_a1_q3 * t47 + p.a1_q3_origin_x * t18;
+    let t82 = 2.0 * p.a1_q3_origin_x * t17;
+    let t83 = (p.a1_q2_inertia_yy + t16) + (t28 + t82 + t80);
+    let t84 = (p.a1_q2_inertia_zz + t16) + (t82 + c_a1_q3 * c_a1_q3 * t47 + t80);
+    let t85 = p.a1_q2_mass + p.a1_q3_mass;
+    let t86 = t12 + (t13 + t17);
+    let t87 = c_a1_q2 * t86;
+    let t88 = -t19 + t87;
+    let t89 = -t21 - s_a1_q2 * t86;
+    let t90 = s_a1_q2 * t81;
+    let t91 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t47 + t90;
+    let t92 = c_a1_q2 * t81;
+    let t93 = t92 + s_a1_q2 * t84;
+    let t94 = c_a1_q2 * (-t90 + c_a1_q2 * t84)
+        - s_a1_q2 * (t92 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t47);
+    let t95 = p.a1_q2_origin_z * p.a1_q2_origin_z * t85;
+    let t96 = 2.0 * p.a1_q2_origin_z * t89;
+    let t97 = (c_a1_q2 * t93 - s_a1_q2 * t91) - p.a1_q2_origin_z * t88;
+    let t98 = (p.a1_q1_inertia_xx + t46) + ((c_a1_q2 * t91 + s_a1_q2 * t93) + t96 + t95);
+    let t99 = (p.a1_q1_inertia_yy + t46) + (t83 + t96 + t95);
+    let t100 = p.a1_q1_mass + t85;
+    let t101 = t15 + (t89 + p.a1_q2_origin_z * t85);
+    let t102 = c_a1_q1 * t97;
+    let t103 = s_a1_q1 * t97;
+    let t104 = p.a1_mount_x * c_a1_q1 * t88;
+    let t105 = p.a1_mount_y * s_a1_q1 * t88;
+    let t106 = t100
+        * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+            + p.a1_mount_z * p.a1_mount_z);
+    let t107 = 2.0 * (t104 + t105 + p.a1_mount_z * t101);
+    let t108 = p.a1_mount_z * c_a1_q1 * t88;
+    let t109 = p.a1_mount_z * s_a1_q1 * t88;
+    let t110 = (p.platform_inertia_xx
+        + ((c_a2_q1 * c_a2_q1 * t68 + s_a2_q1 * s_a2_q1 * t69) - 2.0 * t74 + t77
+            - p.a2_mount_x * p.a2_mount_x * t70 + t76))
+        + ((c_a1_q1 * c_a1_q1 * t98 + s_a1_q1 * s_a1_q1 * t99) - 2.0 * t104 + t107
+            - p.a1_mount_x * p.a1_mount_x * t100 + t106);
+    let t111 = ((c_a2_q1 * s_a2_q1 * t68 - c_a2_q1 * s_a2_q1 * t69)
+        - p.a2_mount_x * p.a2_mount_y * t70 - p.a2_mount_x * s_a2_q1 * t58
+        - p.a2_mount_y * c_a2_q1 * t58)
+        + ((c_a1_q1 * s_a1_q1 * t98 - c_a1_q1 * s_a1_q1 * t99)
+            - p.a1_mount_x * p.a1_mount_y * t100 - p.a1_mount_x * s_a1_q1 * t88
+            - p.a1_mount_y * c_a1_q1 * t88);
+    let t112 = (t72 - p.a2_mount_x * p.a2_mount_z * t70 - p.a2_mount_x * t71 - t78)
+        + (t102 - p.a1_mount_x * p.a1_mount_z * t100 - p.a1_mount_x * t101 - t108);
+    let t113 = (p.platform_inertia_yy
+        + ((s_a2_q1 * s_a2_q1 * t68 + c_a2_q1 * c_a2_q1 * t69) - 2.0 * t75 + t77 + t76
+            - p.a2_mount_y * p.a2_mount_y * t70))
+        + ((s_a1_q1 * s_a1_q1 * t98 + c_a1_q1 * c_a1_q1 * t99) - 2.0 * t105 + t107 + t106
+            - p.a1_mount_y * p.a1_mount_y * t100);
+    let t114 = (t73 - p.a2_mount_y * p.a2_mount_z * t70 - p.a2_mount_y * t71 - t79)
+        + (t103 - p.a1_mount_y * p.a1_mount_z * t100 - p.a1_mount_y * t101 - t109);
+    let t115 = (p.platform_inertia_zz
+        + (t64 - 2.0 * p.a2_mount_z * t71 + t77 + t76
+            - p.a2_mount_z * p.a2_mount_z * t70))
+        + (t94 - 2.0 * p.a1_mount_z * t101 + t107 + t106
+            - p.a1_mount_z * p.a1_mount_z * t100);
+    let t116 = (p.platform_mass + t70) + t100;
+    let t117 = (c_a2_q1 * t58 + p.a2_mount_x * t70)
+        + (c_a1_q1 * t88 + p.a1_mount_x * t100);
+    let t118 = (s_a2_q1 * t58 + p.a2_mount_y * t70)
+        + (s_a1_q1 * t88 + p.a1_mount_y * t100);
+    let t119 = (t71 + p.a2_mount_z * t70) + (t101 + p.a1_mount_z * t100);
+    let t120 = c_pitch * t117;
+    let t121 = s_pitch * t119;
+    let t122 = t120 + t121;
+    let t123 = c_pitch * t119 - s_pitch * t117;
+    let t124 = s_pitch * t112;
+    let t125 = c_pitch * t110 + t124;
+    let t126 = c_pitch * t111 + s_pitch * t114;
+    let t127 = c_pitch * t112;
+    let t128 = t127 + s_pitch * t115;
+    let t129 = c_pitch * t114 - s_pitch * t111;
+    let t130 = c_roll * t118 - s_roll * t123;
+    let t131 = c_roll * t129 + s_roll * t113;
+    let t132 = -s_roll * t118 - c_roll * t123;
+    let t133 = -t120 - t121;
+    let t134 = t102 - t108;
+    let t135 = t103 - t109;
+    let t136 = t94 + (t104 + t105);
+    let t137 = c_pitch * s_a1_q1 * t88;
+    let t138 = s_pitch * s_a1_q1 * t88;
+    let t139 = c_roll * c_a1_q1 * t88 - s_roll * t138;
+    let t140 = t19 - t87;
+    let t141 = t83 + p.a1_q2_origin_z * t89;
+    let t142 = p.a1_mount_x * s_a1_q1 * t89 - p.a1_mount_y * c_a1_q1 * t89;
+    let t143 = -s_a1_q1 * t141 + (p.a1_mount_y * t140 - p.a1_mount_z * s_a1_q1 * t89);
+    let t144 = c_a1_q1 * t141 + (p.a1_mount_z * c_a1_q1 * t89 - p.a1_mount_x * t140);
+    let t145 = c_pitch * c_a1_q1 * t89 + s_pitch * t140;
+    let t146 = c_pitch * t140 - s_pitch * c_a1_q1 * t89;
+    let t147 = c_roll * s_a1_q1 * t89 - s_roll * t146;
+    let t148 = -s_a1_q1 * t30 + (p.a1_mount_y * t20 - p.a1_mount_z * s_a1_q1 * t22);
+    let t149 = c_a1_q1 * t30 + (p.a1_mount_z * c_a1_q1 * t22 - p.a1_mount_x * t20);
+    let t150 = t72 - t78;
+    let t151 = t73 - t79;
+    let t152 = t64 + (t74 + t75);
+    let t153 = c_pitch * s_a2_q1 * t58;
+    let t154 = s_pitch * s_a2_q1 * t58;
+    let t155 = c_roll * c_a2_q1 * t58 - s_roll * t154;
+    let t156 = t34 - t57;
+    let t157 = t53 + p.a2_q2_origin_z * t59;
+    let t158 = p.a2_mount_x * s_a2_q1 * t59 - p.a2_mount_y * c_a2_q1 * t59;
+    let t159 = -s_a2_q1 * t157 + (p.a2_mount_y * t156 - p.a2_mount_z * s_a2_q1 * t59);
+    let t160 = c_a2_q1 * t157 + (p.a2_mount_z * c_a2_q1 * t59 - p.a2_mount_x * t156);
+    let t161 = c_pitch * c_a2_q1 * t59 + s_pitch * t156;
+    let t162 = c_pitch * t156 - s_pitch * c_a2_q1 * t59;
+    let t163 = c_roll * s_a2_q1 * t59 - s_roll * t162;
+    let t164 = -s_a2_q1 * t45 + (p.a2_mount_y * t35 - p.a2_mount_z * s_a2_q1 * t37);
+    let t165 = c_a2_q1 * t45 + (p.a2_mount_z * c_a2_q1 * t37 - p.a2_mount_x * t35);
+    let t166 = yaw_dot * roll_dot * c_roll;
+    let t167 = yaw_dot * roll_dot * s_roll;
+    let t168 = s_pitch * t167 - pitch_dot * w_platform_z;
+    let t169 = -c_pitch * t167 + pitch_dot * w_platform_x;
+    let t170 = (p.a1_mount_z * t166 - p.a1_mount_y * t169)
+        + (w_platform_y * t4 - w_platform_z * t3);
+    let t171 = (p.a1_mount_x * t169 - p.a1_mount_z * t168)
+        + (w_platform_z * t2 - w_platform_x * t4);
+    let t172 = (-p.a1_mount_x * t166 + p.a1_mount_y * t168)
+        + (w_platform_x * t3 - w_platform_y * t2);
+    let t173 = (s_a1_q1 * t166 + c_a1_q1 * t168) + a1_q1_dot * w_a1_q1_y;
+    let t174 = (c_a1_q1 * t166 - s_a1_q1 * t168) - a1_q1_dot * w_a1_q1_x;
+    let t175 = c_a1_q1 * t170 + s_a1_q1 * t171;
+    let t176 = c_a1_q1 * t171 - s_a1_q1 * t170;
+    let t177 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
+        + (t175 + p.a1_q2_origin_z * t174);
+    let t178 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
+        + (t176 - p.a1_q2_origin_z * t173);
+    let t179 = t172
         + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
             - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
-    let t391 = (s_a1_q2 * t384 + c_a1_q2 * t380) + a1_q2_dot * w_a1_q2_x;
-    let t392 = c_a1_q2 * t388 - s_a1_q2 * t390;
-    let t393 = s_a1_q2 * t388 + c_a1_q2 * t390;
-    let t394 = t392
+    let t180 = (s_a1_q2 * t173 + c_a1_q2 * t169) + a1_q2_dot * w_a1_q2_x;
+    let t181 = c_a1_q2 * t177 - s_a1_q2 * t179;
+    let t182 = s_a1_q2 * t177 + c_a1_q2 * t179;
+    let t183 = t181
         + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
             - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t395 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
-        + (t393 - p.a1_q3_origin_x * t385);
-    let t396 = (s_a1_q3 * ((c_a1_q2 * t384 - s_a1_q2 * t380) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t391) + a1_q3_dot * w_a1_q3_x;
-    let t397 = (p.a2_mount_z * t377 - p.a2_mount_y * t380)
-        + (w_platform_y * t18 - w_platform_z * t17);
-    let t398 = (p.a2_mount_x * t380 - p.a2_mount_z * t379)
-        + (w_platform_z * t16 - w_platform_x * t18);
-    let t399 = (-p.a2_mount_x * t377 + p.a2_mount_y * t379)
-        + (w_platform_x * t17 - w_platform_y * t16);
-    let t400 = (s_a2_q1 * t377 + c_a2_q1 * t379) + a2_q1_dot * w_a2_q1_y;
-    let t401 = (c_a2_q1 * t377 - s_a2_q1 * t379) - a2_q1_dot * w_a2_q1_x;
-    let t402 = c_a2_q1 * t397 + s_a2_q1 * t398;
-    let t403 = c_a2_q1 * t398 - s_a2_q1 * t397;
-    let t404 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
-        + (t402 + p.a2_q2_origin_z * t401);
-    let t405 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
-        + (t403 - p.a2_q2_origin_z * t400);
-    let t406 = t399
+    let t184 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
+        + (t182 - p.a1_q3_origin_x * t174);
+    let t185 = (s_a1_q3 * ((c_a1_q2 * t173 - s_a1_q2 * t169) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t180) + a1_q3_dot * w_a1_q3_x;
+    let t186 = (p.a2_mount_z * t166 - p.a2_mount_y * t169)
+        + (w_platform_y * t8 - w_platform_z * t7);
+    let t187 = (p.a2_mount_x * t169 - p.a2_mount_z * t168)
+        + (w_platform_z * t6 - w_platform_x * t8);
+    let t188 = (-p.a2_mount_x * t166 + p.a2_mount_y * t168)
+        + (w_platform_x * t7 - w_platform_y * t6);
+    let t189 = (s_a2_q1 * t166 + c_a2_q1 * t168) + a2_q1_dot * w_a2_q1_y;
+    let t190 = (c_a2_q1 * t166 - s_a2_q1 * t168) - a2_q1_dot * w_a2_q1_x;
+    let t191 = c_a2_q1 * t186 + s_a2_q1 * t187;
+    let t192 = c_a2_q1 * t187 - s_a2_q1 * t186;
+    let t193 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
+        + (t191 + p.a2_q2_origin_z * t190);
+    let t194 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
+        + (t192 - p.a2_q2_origin_z * t189);
+    let t195 = t188
         + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
             - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
-    let t407 = (s_a2_q2 * t400 + c_a2_q2 * t380) + a2_q2_dot * w_a2_q2_x;
-    let t408 = c_a2_q2 * t404 - s_a2_q2 * t406;
-    let t409 = s_a2_q2 * t404 + c_a2_q2 * t406;
-    let t410 = t408
+    let t196 = (s_a2_q2 * t189 + c_a2_q2 * t169) + a2_q2_dot * w_a2_q2_x;
+    let t197 = c_a2_q2 * t193 - s_a2_q2 * t195;
+    let t198 = s_a2_q2 * t193 + c_a2_q2 * t195;
+    let t199 = t197
         + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
             - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t411 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
-        + (t409 - p.a2_q3_origin_x * t401);
-    let t412 = (s_a2_q3 * ((c_a2_q2 * t400 - s_a2_q2 * t380) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t407) + a2_q3_dot * w_a2_q3_x;
-    let t413 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t386 + p.a1_q1_com_z * t385);
-    let t414 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t387 - p.a1_q1_com_z * t384);
-    let t415 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t389 + p.a1_q2_com_x * t391);
-    let t416 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t393 - p.a1_q2_com_x * t385);
-    let t417 = (c_a1_q3 * t394 - s_a1_q3 * t395)
+    let t200 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
+        + (t198 - p.a2_q3_origin_x * t190);
+    let t201 = (s_a2_q3 * ((c_a2_q2 * t189 - s_a2_q2 * t169) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t196) + a2_q3_dot * w_a2_q3_x;
+    let t202 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t175 + p.a1_q1_com_z * t174);
+    let t203 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t176 - p.a1_q1_com_z * t173);
+    let t204 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t178 + p.a1_q2_com_x * t180);
+    let t205 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t182 - p.a1_q2_com_x * t174);
+    let t206 = (c_a1_q3 * t183 - s_a1_q3 * t184)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
             - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t418 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t389 + p.a1_q3_origin_x * t391))
-            + p.a1_q3_com_x * t396);
-    let t419 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t394 + c_a1_q3 * t395) - p.a1_q3_com_x * t385);
-    let t420 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+    let t207 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t178 + p.a1_q3_origin_x * t180))
+            + p.a1_q3_com_x * t185);
+    let t208 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t183 + c_a1_q3 * t184) - p.a1_q3_com_x * t174);
+    let t209 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
         - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t421 = -p.a1_q3_mass * p.a1_q3_com_x * t419
-        + (p.a1_q3_inertia_yy * t385 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
-    let t422 = p.a1_q3_mass * p.a1_q3_com_x * t418
-        + (p.a1_q3_inertia_zz * t396 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
-    let t423 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t402 + p.a2_q1_com_z * t401);
-    let t424 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t403 - p.a2_q1_com_z * t400);
-    let t425 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t405 + p.a2_q2_com_x * t407);
-    let t426 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t409 - p.a2_q2_com_x * t401);
-    let t427 = (c_a2_q3 * t410 - s_a2_q3 * t411)
+    let t210 = -p.a1_q3_mass * p.a1_q3_com_x * t208
+        + (p.a1_q3_inertia_yy * t174 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
+    let t211 = p.a1_q3_mass * p.a1_q3_com_x * t207
+        + (p.a1_q3_inertia_zz * t185 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
+    let t212 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t191 + p.a2_q1_com_z * t190);
+    let t213 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t192 - p.a2_q1_com_z * t189);
+    let t214 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t194 + p.a2_q2_com_x * t196);
+    let t215 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t198 - p.a2_q2_com_x * t190);
+    let t216 = (c_a2_q3 * t199 - s_a2_q3 * t200)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
             - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t428 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t405 + p.a2_q3_origin_x * t407))
-            + p.a2_q3_com_x * t412);
-    let t429 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t410 + c_a2_q3 * t411) - p.a2_q3_com_x * t401);
-    let t430 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+    let t217 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t194 + p.a2_q3_origin_x * t196))
+            + p.a2_q3_com_x * t201);
+    let t218 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t199 + c_a2_q3 * t200) - p.a2_q3_com_x * t190);
+    let t219 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
         - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t431 = -p.a2_q3_mass * p.a2_q3_com_x * t429
-        + (p.a2_q3_inertia_yy * t401 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
-    let t432 = p.a2_q3_mass * p.a2_q3_com_x * t428
-        + (p.a2_q3_inertia_zz * t412 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
-    let t433 = c_a2_q3 * p.a2_q3_mass * t429 - s_a2_q3 * p.a2_q3_mass * t427;
-    let t434 = p.a2_q2_mass
-        * (t408
+    let t220 = -p.a2_q3_mass * p.a2_q3_com_x * t218
+        + (p.a2_q3_inertia_yy * t190 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
+    let t221 = p.a2_q3_mass * p.a2_q3_com_x * t217
+        + (p.a2_q3_inertia_zz * t201 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
+    let t222 = c_a2_q3 * p.a2_q3_mass * t218 - s_a2_q3 * p.a2_q3_mass * t216;
+    let t223 = p.a2_q2_mass
+        * (t197
             + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
                 - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
-        + (c_a2_q3 * p.a2_q3_mass * t427 + s_a2_q3 * p.a2_q3_mass * t429);
-    let t435 = p.a2_q2_mass * t425 + p.a2_q3_mass * t428;
-    let t436 = p.a2_q2_mass * t426 + t433;
-    let t437 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        + (c_a2_q3 * p.a2_q3_mass * t216 + s_a2_q3 * p.a2_q3_mass * t218);
+    let t224 = p.a2_q2_mass * t214 + p.a2_q3_mass * t217;
+    let t225 = p.a2_q2_mass * t215 + t222;
+    let t226 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
         - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t430 + s_a2_q3 * t432);
-    let t438 = (-p.a2_q2_mass * p.a2_q2_com_x * t426
-        + (p.a2_q2_inertia_yy * t401 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
-        + (t431 - p.a2_q3_origin_x * t433);
-    let t439 = (p.a2_q2_mass * p.a2_q2_com_x * t425
-        + (p.a2_q2_inertia_zz * t407 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
-        + ((c_a2_q3 * t432 - s_a2_q3 * t430) + p.a2_q3_origin_x * p.a2_q3_mass * t428);
-    let t440 = c_a2_q2 * t434 + s_a2_q2 * t436;
-    let t441 = p.a2_q1_mass * t423 + t440;
-    let t442 = p.a2_q1_mass * t424 + t435;
-    let t443 = p.a2_q1_mass
-        * (t399
+        + (c_a2_q3 * t219 + s_a2_q3 * t221);
+    let t227 = (-p.a2_q2_mass * p.a2_q2_com_x * t215
+        + (p.a2_q2_inertia_yy * t190 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+        + (t220 - p.a2_q3_origin_x * t222);
+    let t228 = (p.a2_q2_mass * p.a2_q2_com_x * t214
+        + (p.a2_q2_inertia_zz * t196 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+        + ((c_a2_q3 * t221 - s_a2_q3 * t219) + p.a2_q3_origin_x * p.a2_q3_mass * t217);
+    let t229 = c_a2_q2 * t223 + s_a2_q2 * t225;
+    let t230 = p.a2_q1_mass * t212 + t229;
+    let t231 = p.a2_q1_mass * t213 + t224;
+    let t232 = p.a2_q1_mass
+        * (t188
             + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
                 - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t436 - s_a2_q2 * t434);
-    let t444 = (-p.a2_q1_mass * p.a2_q1_com_z * t424
-        + (p.a2_q1_inertia_xx * t400 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
-        + ((c_a2_q2 * t437 + s_a2_q2 * t439) - p.a2_q2_origin_z * t435);
-    let t445 = (p.a2_q1_mass * p.a2_q1_com_z * t423
-        + (p.a2_q1_inertia_yy * t401 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
-        + (t438 + p.a2_q2_origin_z * t440);
-    let t446 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        + (c_a2_q2 * t225 - s_a2_q2 * t223);
+    let t233 = (-p.a2_q1_mass * p.a2_q1_com_z * t213
+        + (p.a2_q1_inertia_xx * t189 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+        + ((c_a2_q2 * t226 + s_a2_q2 * t228) - p.a2_q2_origin_z * t224);
+    let t234 = (p.a2_q1_mass * p.a2_q1_com_z * t212
+        + (p.a2_q1_inertia_yy * t190 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+        + (t227 + p.a2_q2_origin_z * t229);
+    let t235 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
         - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t439 - s_a2_q2 * t437);
-    let t447 = c_a2_q1 * t441 - s_a2_q1 * t442;
-    let t448 = s_a2_q1 * t441 + c_a2_q1 * t442;
-    let t449 = c_a1_q3 * p.a1_q3_mass * t419 - s_a1_q3 * p.a1_q3_mass * t417;
-    let t450 = p.a1_q2_mass
-        * (t392
+        + (c_a2_q2 * t228 - s_a2_q2 * t226);
+    let t236 = c_a2_q1 * t230 - s_a2_q1 * t231;
+    let t237 = s_a2_q1 * t230 + c_a2_q1 * t231;
+    let t238 = c_a1_q3 * p.a1_q3_mass * t208 - s_a1_q3 * p.a1_q3_mass * t206;
+    let t239 = p.a1_q2_mass
+        * (t181
             + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
                 - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
-        + (c_a1_q3 * p.a1_q3_mass * t417 + s_a1_q3 * p.a1_q3_mass * t419);
-    let t451 = p.a1_q2_mass * t415 + p.a1_q3_mass * t418;
-    let t452 = p.a1_q2_mass * t416 + t449;
-    let t453 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        + (c_a1_q3 * p.a1_q3_mass * t206 + s_a1_q3 * p.a1_q3_mass * t208);
+    let t240 = p.a1_q2_mass * t204 + p.a1_q3_mass * t207;
+    let t241 = p.a1_q2_mass * t205 + t238;
+    let t242 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
         - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t420 + s_a1_q3 * t422);
-    let t454 = (-p.a1_q2_mass * p.a1_q2_com_x * t416
-        + (p.a1_q2_inertia_yy * t385 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
-        + (t421 - p.a1_q3_origin_x * t449);
-    let t455 = (p.a1_q2_mass * p.a1_q2_com_x * t415
-        + (p.a1_q2_inertia_zz * t391 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
-        + ((c_a1_q3 * t422 - s_a1_q3 * t420) + p.a1_q3_origin_x * p.a1_q3_mass * t418);
-    let t456 = c_a1_q2 * t450 + s_a1_q2 * t452;
-    let t457 = p.a1_q1_mass * t413 + t456;
-    let t458 = p.a1_q1_mass * t414 + t451;
-    let t459 = p.a1_q1_mass
-        * (t383
+        + (c_a1_q3 * t209 + s_a1_q3 * t211);
+    let t243 = (-p.a1_q2_mass * p.a1_q2_com_x * t205
+        + (p.a1_q2_inertia_yy * t174 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+        + (t210 - p.a1_q3_origin_x * t238);
+    let t244 = (p.a1_q2_mass * p.a1_q2_com_x * t204
+        + (p.a1_q2_inertia_zz * t180 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+        + ((c_a1_q3 * t211 - s_a1_q3 * t209) + p.a1_q3_origin_x * p.a1_q3_mass * t207);
+    let t245 = c_a1_q2 * t239 + s_a1_q2 * t241;
+    let t246 = p.a1_q1_mass * t202 + t245;
+    let t247 = p.a1_q1_mass * t203 + t240;
+    let t248 = p.a1_q1_mass
+        * (t172
             + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
                 - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t452 - s_a1_q2 * t450);
-    let t460 = (-p.a1_q1_mass * p.a1_q1_com_z * t414
-        + (p.a1_q1_inertia_xx * t384 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
-        + ((c_a1_q2 * t453 + s_a1_q2 * t455) - p.a1_q2_origin_z * t451);
-    let t461 = (p.a1_q1_mass * p.a1_q1_com_z * t413
-        + (p.a1_q1_inertia_yy * t385 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
-        + (t454 + p.a1_q2_origin_z * t456);
-    let t462 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        + (c_a1_q2 * t241 - s_a1_q2 * t239);
+    let t249 = (-p.a1_q1_mass * p.a1_q1_com_z * t203
+        + (p.a1_q1_inertia_xx * t173 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+        + ((c_a1_q2 * t242 + s_a1_q2 * t244) - p.a1_q2_origin_z * t240);
+    let t250 = (p.a1_q1_mass * p.a1_q1_com_z * t202
+        + (p.a1_q1_inertia_yy * t174 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+        + (t243 + p.a1_q2_origin_z * t245);
+    let t251 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
         - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t455 - s_a1_q2 * t453);
-    let t463 = c_a1_q1 * t457 - s_a1_q1 * t458;
-    let t464 = s_a1_q1 * t457 + c_a1_q1 * t458;
-    let t465 = t447 + t463;
-    let t466 = t448 + t464;
-    let t467 = t443 + t459;
-    let t468 = ((p.platform_inertia_xx * t379
+        + (c_a1_q2 * t244 - s_a1_q2 * t242);
+    let t252 = c_a1_q1 * t246 - s_a1_q1 * t247;
+    let t253 = s_a1_q1 * t246 + c_a1_q1 * t247;
+    let t254 = t236 + t252;
+    let t255 = t237 + t253;
+    let t256 = t232 + t248;
+    let t257 = ((p.platform_inertia_xx * t168
         + (w_platform_z * w_platform_y * p.platform_inertia_zz
             - w_platform_z * w_platform_y * p.platform_inertia_yy))
-        + ((c_a2_q1 * t444 - s_a2_q1 * t445)
-            + (p.a2_mount_y * t443 - p.a2_mount_z * t448)))
-        + ((c_a1_q1 * t460 - s_a1_q1 * t461)
-            + (p.a1_mount_y * t459 - p.a1_mount_z * t464));
-    let t469 = ((p.platform_inertia_yy * t377
+        + ((c_a2_q1 * t233 - s_a2_q1 * t234)
+            + (p.a2_mount_y * t232 - p.a2_mount_z * t237)))
+        + ((c_a1_q1 * t249 - s_a1_q1 * t250)
+            + (p.a1_mount_y * t248 - p.a1_mount_z * t253));
+    let t258 = ((p.platform_inertia_yy * t166
         + (w_platform_x * w_platform_z * p.platform_inertia_xx
             - w_platform_x * w_platform_z * p.platform_inertia_zz))
-        + ((s_a2_q1 * t444 + c_a2_q1 * t445)
-            + (p.a2_mount_z * t447 - p.a2_mount_x * t443)))
-        + ((s_a1_q1 * t460 + c_a1_q1 * t461)
-            + (p.a1_mount_z * t463 - p.a1_mount_x * t459));
-    let t470 = ((p.platform_inertia_zz * t380
+        + ((s_a2_q1 * t233 + c_a2_q1 * t234)
+            + (p.a2_mount_z * t236 - p.a2_mount_x * t232)))
+        + ((s_a1_q1 * t249 + c_a1_q1 * t250)
+            + (p.a1_mount_z * t252 - p.a1_mount_x * t248));
+    let t259 = ((p.platform_inertia_zz * t169
         + (w_platform_x * w_platform_y * p.platform_inertia_yy
             - w_platform_x * w_platform_y * p.platform_inertia_xx))
-        + (t446 + (p.a2_mount_x * t448 - p.a2_mount_y * t447)))
-        + (t462 + (p.a1_mount_x * t464 - p.a1_mount_y * t463));
-    let t471 = c_pitch * t465 + s_pitch * t467;
-    let t472 = c_pitch * t467 - s_pitch * t465;
-    let t473 = c_roll * t466 - s_roll * t472;
-    let t474 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t475 = -t146 - p.a2_q3_origin_x * p.a2_q3_mass - t362;
-    let t476 = t364 + c_a2_q2 * t475;
-    let t477 = -p.a2_q1_mass + t474;
-    let t478 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t479 = -t149 - p.a1_q3_origin_x * p.a1_q3_mass - t320;
-    let t480 = t322 + c_a1_q2 * t479;
-    let t481 = -p.a1_q1_mass + t478;
-    let t482 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + t324 + t366
-        + p.a2_q2_origin_z * t474 + p.a2_mount_z * t477 + p.a1_q2_origin_z * t478
-        + p.a1_mount_z * t481 - s_a2_q2 * t475 - s_a1_q2 * t479;
-    let t483 = -c_a2_q1 * t476 - p.a2_mount_x * t477 - c_a1_q1 * t480
-        - p.a1_mount_x * t481;
+        + (t235 + (p.a2_mount_x * t237 - p.a2_mount_y * t236)))
+        + (t251 + (p.a1_mount_x * t253 - p.a1_mount_y * t252));
+    let t260 = c_pitch * t254 + s_pitch * t256;
+    let t261 = c_pitch * t256 - s_pitch * t254;
+    let t262 = c_roll * t255 - s_roll * t261;
+    let t263 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t264 = -t10 - t11 - t32;
+    let t265 = t34 + c_a2_q2 * t264;
+    let t266 = -p.a2_q1_mass + t263;
+    let t267 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t268 = -t12 - t13 - t17;
+    let t269 = t19 + c_a1_q2 * t268;
+    let t270 = -p.a1_q1_mass + t267;
+    let t271 = -t14 - t15 + t21 + t36 + p.a2_q2_origin_z * t263 + p.a2_mount_z * t266
+        + p.a1_q2_origin_z * t267 + p.a1_mount_z * t270 - s_a2_q2 * t264
+        - s_a1_q2 * t268;
+    let t272 = -c_a2_q1 * t265 - p.a2_mount_x * t266 - c_a1_q1 * t269
+        - p.a1_mount_x * t270;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = c_yaw * (s_pitch * t40 + c_pitch * t47)
-        - s_yaw
-            * (c_roll
-                * (-s_yaw * c_roll * p.platform_mass + (c_a2_q1 * t43 + s_a2_q1 * t41)
-                    + (c_a1_q1 * t46 + s_a1_q1 * t44))
-                - s_roll * (c_pitch * t40 - s_pitch * t47));
-    h[0][1] = c_yaw * t70 - s_yaw * t71;
-    h[0][2] = c_yaw * t82 - s_yaw * t85;
-    h[0][3] = c_yaw * t140 - s_yaw * t145;
-    h[0][4] = c_yaw * t210 - s_yaw * t215;
-    h[0][5] = c_yaw * t276 - s_yaw * t281;
-    h[0][6] = -c_yaw * t296 - s_yaw * t298;
-    h[0][7] = c_yaw * t312 - s_yaw * t314;
-    h[0][8] = c_yaw * t326 - s_yaw * t328;
-    h[0][9] = -c_yaw * t338 - s_yaw * t340;
-    h[0][10] = c_yaw * t354 - s_yaw * t356;
-    h[0][11] = c_yaw * t368 - s_yaw * t370;
-    h[1][1] = c_yaw * t71 + s_yaw * t70;
-    h[1][2] = c_yaw * t85 + s_yaw * t82;
-    h[1][3] = c_yaw * t145 + s_yaw * t140;
-    h[1][4] = c_yaw * t215 + s_yaw * t210;
-    h[1][5] = c_yaw * t281 + s_yaw * t276;
-    h[1][6] = c_yaw * t298 - s_yaw * t296;
-    h[1][7] = c_yaw * t314 + s_yaw * t312;
-    h[1][8] = c_yaw * t328 + s_yaw * t326;
-    h[1][9] = c_yaw * t340 - s_yaw * t338;
-    h[1][10] = c_yaw * t356 + s_yaw * t354;
-    h[1][11] = c_yaw * t370 + s_yaw * t368;
-    h[2][2] = c_roll * t84 + s_roll * t83;
-    h[2][3] = c_roll * t144 + s_roll * t143;
-    h[2][4] = c_roll * t214 + s_roll * t213;
-    h[2][5] = c_roll * t280 + s_roll * t279;
-    h[2][6] = c_roll * t297 + s_roll * c_a1_q1 * t295;
-    h[2][7] = c_roll * t313 + s_roll * s_a1_q1 * t311;
-    h[2][8] = c_roll * t327 + s_roll * s_a1_q1 * t325;
-    h[2][9] = c_roll * t339 + s_roll * c_a2_q1 * t337;
-    h[2][10] = c_roll * t355 + s_roll * s_a2_q1 * t353;
-    h[2][11] = c_roll * t369 + s_roll * s_a2_q1 * t367;
-    h[3][3] = c_roll * c_pitch
-        * (c_roll * c_pitch * p.platform_inertia_zz
-            + (c_a2_q2 * t148 - s_a2_q2 * s_a2_q3 * t147) + p.a2_mount_x * t141
-            + (c_a1_q2 * t151 - s_a1_q2 * s_a1_q3 * t150) + p.a1_mount_x * t142
-            - p.a2_mount_y * t127 - p.a1_mount_y * t138)
-        + s_roll
-            * (s_roll * p.platform_inertia_yy + c_a2_q1 * t152 + s_a2_q1 * t153
-                + p.a2_mount_z * t127 + c_a1_q1 * t154 + s_a1_q1 * t155
-                + p.a1_mount_z * t138 - p.a2_mount_x * t100 - p.a1_mount_x * t115)
-        - c_roll * s_pitch
-            * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t153
-                + p.a2_mount_y * t100 + c_a1_q1 * t155 + p.a1_mount_y * t115
-                - s_a2_q1 * t152 - p.a2_mount_z * t141 - s_a1_q1 * t154
-                - p.a1_mount_z * t142);
-    h[3][4] = c_roll * c_pitch * t220
-        + s_roll
-            * (c_a2_q1 * t221 + s_a2_q1 * t222 + p.a2_mount_z * t195 + c_a1_q1 * t223
-                + s_a1_q1 * t224 + p.a1_mount_z * t208 - p.a2_mount_x * t168
-                - p.a1_mount_x * t181) - c_roll * s_pitch * t225;
-    h[3][5] = c_roll * c_pitch * t286 + s_roll * t291 - c_roll * s_pitch * t292;
-    h[3][6] = c_roll * c_pitch * t302 + s_roll * t304 - c_roll * s_pitch * t305;
-    h[3][7] = c_roll * c_pitch * t315 + s_roll * t318 - c_roll * s_pitch * t319;
-    h[3][8] = c_roll * c_pitch * t329 + s_roll * t333 - c_roll * s_pitch * t334;
-    h[3][9] = c_roll * c_pitch * t344 + s_roll * t346 - c_roll * s_pitch * t347;
-    h[3][10] = c_roll * c_pitch * t357 + s_roll * t360 - c_roll * s_pitch * t361;
-    h[3][11] = c_roll * c_pitch * t371 + s_roll * t375 - c_roll * s_pitch * t376;
-    h[4][4] = s_pitch * t220 + c_pitch * t225;
-    h[4][5] = s_pitch * t286 + c_pitch * t292;
-    h[4][6] = s_pitch * t302 + c_pitch * t305;
-    h[4][7] = s_pitch * t315 + c_pitch * t319;
-    h[4][8] = s_pitch * t329 + c_pitch * t334;
-    h[4][9] = s_pitch * t344 + c_pitch * t347;
-    h[4][10] = s_pitch * t357 + c_pitch * t361;
-    h[4][11] = s_pitch * t371 + c_pitch * t376;
-    h[5][5] = t291;
-    h[5][6] = t304;
-    h[5][7] = t318;
-    h[5][8] = t333;
-    h[5][9] = t346;
-    h[5][10] = t360;
-    h[5][11] = t375;
-    h[6][6] = t301;
-    h[7][7] = t316;
-    h[7][8] = t331;
-    h[8][8] = t330;
-    h[9][9] = t343;
-    h[10][10] = t358;
-    h[10][11] = t373;
-    h[11][11] = t372;
-    h[1][0] = h[0][1];
-    h[2][0] = h[0][2];
+    h[0][0] = t116;
+    h[0][3] = -s_yaw * t122 - c_yaw * t130;
+    h[0][4] = -s_yaw * t132;
+    h[0][5] = c_yaw * t123 + s_yaw * s_roll * t133;
+    h[0][6] = -c_yaw * t137 - s_yaw * t139;
+    h[0][7] = c_yaw * t145 - s_yaw * t147;
+    h[0][8] = c_yaw * t23 - s_yaw * t25;
+    h[0][9] = -c_yaw * t153 - s_yaw * t155;
+    h[0][10] = c_yaw * t161 - s_yaw * t163;
+    h[0][11] = c_yaw * t38 - s_yaw * t40;
+    h[1][1] = t116;
+    h[1][3] = c_yaw * t122 - s_yaw * t130;
+    h[1][4] = c_yaw * t132;
+    h[1][5] = s_yaw * t123 - c_yaw * s_roll * t133;
+    h[1][6] = c_yaw * t139 - s_yaw * t137;
+    h[1][7] = s_yaw * t145 + c_yaw * t147;
+    h[1][8] = c_yaw * t25 + s_yaw * t23;
+    h[1][9] = c_yaw * t155 - s_yaw * t153;
+    h[1][10] = s_yaw * t161 + c_yaw * t163;
+    h[1][11] = c_yaw * t40 + s_yaw * t38;
+    h[2][2] = t116;
+    h[2][4] = t130;
+    h[2][5] = c_roll * t133;
+    h[2][6] = s_roll * c_a1_q1 * t88 + c_roll * t138;
+    h[2][7] = s_roll * s_a1_q1 * t89 + c_roll * t146;
+    h[2][8] = c_roll * t24 + s_roll * s_a1_q1 * t22;
+    h[2][9] = s_roll * c_a2_q1 * t58 + c_roll * t154;
+    h[2][10] = s_roll * s_a2_q1 * t59 + c_roll * t162;
+    h[2][11] = c_roll * t39 + s_roll * s_a2_q1 * t37;
+    h[3][3] = s_roll * t131
+        + c_roll
+            * (s_roll * t129
+                + c_roll
+                    * (c_pitch * (-t124 + c_pitch * t115)
+                        - s_pitch * (t127 - s_pitch * t110)));
+    h[3][4] = s_roll * t126 + c_roll * (c_pitch * t128 - s_pitch * t125);
+    h[3][5] = t131;
+    h[3][6] = s_roll * t135 + c_roll * (c_pitch * t136 - s_pitch * t134);
+    h[3][7] = s_roll * t144 + c_roll * (c_pitch * t142 - s_pitch * t143);
+    h[3][8] = s_roll * t149 + c_roll * (c_pitch * t26 - s_pitch * t148);
+    h[3][9] = s_roll * t151 + c_roll * (c_pitch * t152 - s_pitch * t150);
+    h[3][10] = s_roll * t160 + c_roll * (c_pitch * t158 - s_pitch * t159);
+    h[3][11] = s_roll * t165 + c_roll * (c_pitch * t41 - s_pitch * t164);
+    h[4][4] = c_pitch * t125 + s_pitch * t128;
+    h[4][5] = t126;
+    h[4][6] = c_pitch * t134 + s_pitch * t136;
+    h[4][7] = c_pitch * t143 + s_pitch * t142;
+    h[4][8] = s_pitch * t26 + c_pitch * t148;
+    h[4][9] = c_pitch * t150 + s_pitch * t152;
+    h[4][10] = c_pitch * t159 + s_pitch * t158;
+    h[4][11] = s_pitch * t41 + c_pitch * t164;
+    h[5][5] = t113;
+    h[5][6] = t135;
+    h[5][7] = t144;
+    h[5][8] = t149;
+    h[5][9] = t151;
+    h[5][10] = t160;
+    h[5][11] = t165;
+    h[6][6] = t94;
+    h[7][7] = t83;
+    h[7][8] = t29;
+    h[8][8] = t28;
+    h[9][9] = t64;
+    h[10][10] = t53;
+    h[10][11] = t44;
+    h[11][11] = t43;
     h[3][0] = h[0][3];
     h[4][0] = h[0][4];
     h[5][0] = h[0][5];
@@ -2752,7 +2144,6 @@ pub fn dynamics_terms(
     h[9][0] = h[0][9];
     h[10][0] = h[0][10];
     h[11][0] = h[0][11];
-    h[2][1] = h[1][2];
     h[3][1] = h[1][3];
     h[4][1] = h[1][4];
     h[5][1] = h[1][5];
@@ -2762,7 +2153,6 @@ pub fn dynamics_terms(
     h[9][1] = h[1][9];
     h[10][1] = h[1][10];
     h[11][1] = h[1][11];
-    h[3][2] = h[2][3];
     h[4][2] = h[2][4];
     h[5][2] = h[2][5];
     h[6][2] = h[2][6];
@@ -2794,14 +2184,14 @@ pub fn dynamics_terms(
     h[11][5] = h[5][11];
     h[8][7] = h[7][8];
     h[11][10] = h[10][11];
-    c[0] = c_yaw * t471 - s_yaw * t473;
-    c[1] = s_yaw * t471 + c_yaw * t473;
+    c[0] = c_yaw * t260 - s_yaw * t262;
+    c[1] = s_yaw * t260 + c_yaw * t262;
     c[2] = (-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
         - p.front_left_damping * deflection_rate_front_left)
-        + (s_roll * t466 + c_roll * t472);
-    c[3] = s_roll * t469 + c_roll * (c_pitch * t470 - s_pitch * t468);
+        + (s_roll * t255 + c_roll * t261);
+    c[3] = s_roll * t258 + c_roll * (c_pitch * t259 - s_pitch * t257);
     c[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
         * p.rear_right_point_z
         + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
@@ -2824,7 +2214,7 @@ pub fn dynamics_terms(
         - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
             * p.front_left_point_x
         - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left) + (c_pitch * t468 + s_pitch * t470);
+            * deflection_rate_front_left) + (c_pitch * t257 + s_pitch * t259);
     c[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
         * p.rear_right_point_x
         + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
@@ -2840,22 +2230,22 @@ pub fn dynamics_terms(
         + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
             * p.front_left_point_x
         + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-            * p.front_left_point_z) + t469;
-    c[6] = t462;
-    c[7] = t454;
-    c[8] = t421;
-    c[9] = t446;
-    c[10] = t438;
-    c[11] = t431;
+            * p.front_left_point_z) + t258;
+    c[6] = t251;
+    c[7] = t243;
+    c[8] = t210;
+    c[9] = t235;
+    c[10] = t227;
+    c[11] = t220;
     *g = [0.0; DOF];
     g[2] = -p.gravity_z * p.platform_mass
         - p.rear_right_stiffness * deflection_rear_right
         - p.rear_left_stiffness * deflection_rear_left
         - p.front_right_stiffness * deflection_front_right
-        - p.front_left_stiffness * deflection_front_left + p.gravity_z * (t477 + t481);
+        - p.front_left_stiffness * deflection_front_left + p.gravity_z * (t266 + t270);
     g[4] = c_roll
-        * (p.gravity_z * s_a2_q1 * t476 + p.gravity_z * p.a2_mount_y * t477
-            + p.gravity_z * s_a1_q1 * t480 + p.gravity_z * p.a1_mount_y * t481
+        * (p.gravity_z * s_a2_q1 * t265 + p.gravity_z * p.a2_mount_y * t266
+            + p.gravity_z * s_a1_q1 * t269 + p.gravity_z * p.a1_mount_y * t270
             - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
             - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
             - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
@@ -2868,8 +2258,8 @@ pub fn dynamics_terms(
                 + s_pitch * p.front_right_point_x * p.front_right_stiffness
                     * deflection_front_right
                 + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left + p.gravity_z * c_pitch * t482
-                + p.gravity_z * s_pitch * t483
+                    * deflection_front_left + p.gravity_z * c_pitch * t271
+                + p.gravity_z * s_pitch * t272
                 - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
                     * deflection_rear_right
                 - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
@@ -2884,9 +2274,9 @@ pub fn dynamics_terms(
             + c_roll * p.front_right_point_x * p.front_right_stiffness
                 * deflection_front_right
             + c_roll * p.front_left_point_x * p.front_left_stiffness
-                * deflection_front_left + p.gravity_z * c_roll * t483)
+                * deflection_front_left + p.gravity_z * c_roll * t272)
         - s_pitch
-            * (p.gravity_z * c_roll * t482
+            * (p.gravity_z * c_roll * t271
                 - c_roll * p.rear_right_point_z * p.rear_right_stiffness
                     * deflection_rear_right
                 - c_roll * p.rear_left_point_z * p.rear_left_stiffness
@@ -2895,14 +2285,14 @@ pub fn dynamics_terms(
                     * deflection_front_right
                 - c_roll * p.front_left_point_z * p.front_left_stiffness
                     * deflection_front_left);
-    g[6] = c_a1_q1 * p.gravity_z * s_roll * t480 + t4 * s_a1_q1 * t480;
-    g[7] = c_a1_q2 * (t9 * t321 - t5 * t479) - s_a1_q2 * (t5 * t321 + t9 * t479);
-    g[8] = c_a1_q3 * (t9 * s_a1_q2 + t5 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
-        + s_a1_q3 * (t9 * c_a1_q2 - t5 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x;
-    g[9] = c_a2_q1 * p.gravity_z * s_roll * t476 + t4 * s_a2_q1 * t476;
-    g[10] = c_a2_q2 * (t19 * t363 - t5 * t475) - s_a2_q2 * (t5 * t363 + t19 * t475);
-    g[11] = c_a2_q3 * (t19 * s_a2_q2 + t5 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
-        + s_a2_q3 * (t19 * c_a2_q2 - t5 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x;
+    g[6] = c_a1_q1 * p.gravity_z * s_roll * t269 + t0 * s_a1_q1 * t269;
+    g[7] = c_a1_q2 * (t5 * t18 - t1 * t268) - s_a1_q2 * (t1 * t18 + t5 * t268);
+    g[8] = c_a1_q3 * (t5 * s_a1_q2 + t1 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
+        + s_a1_q3 * (t5 * c_a1_q2 - t1 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x;
+    g[9] = c_a2_q1 * p.gravity_z * s_roll * t265 + t0 * s_a2_q1 * t265;
+    g[10] = c_a2_q2 * (t9 * t33 - t1 * t264) - s_a2_q2 * (t1 * t33 + t9 * t264);
+    g[11] = c_a2_q3 * (t9 * s_a2_q2 + t1 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
+        + s_a2_q3 * (t9 * c_a2_q2 - t1 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -2962,65 +2352,49 @@ pub fn inverse_dynamics(
     let s_roll = sin(roll);
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t4 = p.gravity_z * c_roll * s_pitch;
-    let t5 = p.gravity_z * c_roll * c_pitch;
-    let t6 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t7 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t8 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t0 = p.gravity_z * c_roll * s_pitch;
+    let t1 = p.gravity_z * c_roll * c_pitch;
+    let t2 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t3 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t4 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t9 = p.gravity_z * s_roll * s_a1_q1 - t4 * c_a1_q1;
-    let t10 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
-    let t11 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t5 = p.gravity_z * s_roll * s_a1_q1 - t0 * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t12 = t10 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
-    let t13 = t10 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t14 = t12 * c_a1_q3 - t13 * s_a1_q3;
-    let t15 = t12 * s_a1_q3 + t13 * c_a1_q3;
-    let t16 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t17 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t18 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t6 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t7 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t8 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t19 = p.gravity_z * s_roll * s_a2_q1 - t4 * c_a2_q1;
-    let t20 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
-    let t21 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t9 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t22 = t20 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
-    let t23 = t20 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t24 = t22 * c_a2_q3 - t23 * s_a2_q3;
-    let t25 = t22 * s_a2_q3 + t23 * c_a2_q3;
     let deflection_front_left = -(z
         + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
             - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
@@ -3065,753 +2439,460 @@ pub fn inverse_dynamics(
                     - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
                 - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
                     - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t26 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t27 = s_a2_q2 * t26 + t1 * c_a2_q2;
-    let t28 = c_a2_q2 * t26 - t1 * s_a2_q2;
-    let t29 = s_a2_q3 * t28 + c_a2_q3 * t27;
-    let t30 = c_a2_q3 * t28 - s_a2_q3 * t27;
-    let t31 = p.a2_q2_mass * t27
-        + (c_a2_q3 * p.a2_q3_mass * t29 - s_a2_q3 * p.a2_q3_mass * t30);
-    let t32 = p.a2_q2_mass * t28 + s_a2_q3 * p.a2_q3_mass * t29
-        + c_a2_q3 * p.a2_q3_mass * t30;
-    let t33 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t34 = s_a1_q2 * t33 + t1 * c_a1_q2;
-    let t35 = c_a1_q2 * t33 - t1 * s_a1_q2;
-    let t36 = s_a1_q3 * t35 + c_a1_q3 * t34;
-    let t37 = c_a1_q3 * t35 - s_a1_q3 * t34;
-    let t38 = p.a1_q2_mass * t34
-        + (c_a1_q3 * p.a1_q3_mass * t36 - s_a1_q3 * p.a1_q3_mass * t37);
-    let t39 = p.a1_q2_mass * t35 + s_a1_q3 * p.a1_q3_mass * t36
-        + c_a1_q3 * p.a1_q3_mass * t37;
-    let t40 = t1 * p.platform_mass + (t1 * p.a2_q1_mass + c_a2_q2 * t31 - s_a2_q2 * t32)
-        + (t1 * p.a1_q1_mass + c_a1_q2 * t38 - s_a1_q2 * t39);
-    let t41 = p.a2_q1_mass * t26 + (s_a2_q2 * t31 + c_a2_q2 * t32);
-    let t42 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
-    let t43 = p.a2_q1_mass * t42 + (p.a2_q3_mass * t42 + p.a2_q2_mass * t42);
-    let t44 = p.a1_q1_mass * t33 + (s_a1_q2 * t38 + c_a1_q2 * t39);
-    let t45 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
-    let t46 = p.a1_q1_mass * t45 + (p.a1_q3_mass * t45 + p.a1_q2_mass * t45);
-    let t47 = t0 * p.platform_mass + (c_a2_q1 * t41 - s_a2_q1 * t43)
-        + (c_a1_q1 * t44 - s_a1_q1 * t46);
-    let t48 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t49 = s_a2_q2 * t48 + t3 * c_a2_q2;
-    let t50 = c_a2_q2 * t48 - t3 * s_a2_q2;
-    let t51 = s_a2_q3 * t50 + c_a2_q3 * t49;
-    let t52 = c_a2_q3 * t50 - s_a2_q3 * t49;
-    let t53 = p.a2_q2_mass * t49
-        + (c_a2_q3 * p.a2_q3_mass * t51 - s_a2_q3 * p.a2_q3_mass * t52);
-    let t54 = p.a2_q2_mass * t50 + s_a2_q3 * p.a2_q3_mass * t51
-        + c_a2_q3 * p.a2_q3_mass * t52;
-    let t55 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t56 = s_a1_q2 * t55 + t3 * c_a1_q2;
-    let t57 = c_a1_q2 * t55 - t3 * s_a1_q2;
-    let t58 = s_a1_q3 * t57 + c_a1_q3 * t56;
-    let t59 = c_a1_q3 * t57 - s_a1_q3 * t56;
-    let t60 = p.a1_q2_mass * t56
-        + (c_a1_q3 * p.a1_q3_mass * t58 - s_a1_q3 * p.a1_q3_mass * t59);
-    let t61 = p.a1_q2_mass * t57 + s_a1_q3 * p.a1_q3_mass * t58
-        + c_a1_q3 * p.a1_q3_mass * t59;
-    let t62 = t3 * p.platform_mass + (t3 * p.a2_q1_mass + c_a2_q2 * t53 - s_a2_q2 * t54)
-        + (t3 * p.a1_q1_mass + c_a1_q2 * t60 - s_a1_q2 * t61);
-    let t63 = p.a2_q1_mass * t48 + (s_a2_q2 * t53 + c_a2_q2 * t54);
-    let t64 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
-    let t65 = p.a2_q1_mass * t64 + (p.a2_q3_mass * t64 + p.a2_q2_mass * t64);
-    let t66 = p.a1_q1_mass * t55 + (s_a1_q2 * t60 + c_a1_q2 * t61);
-    let t67 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
-    let t68 = p.a1_q1_mass * t67 + (p.a1_q3_mass * t67 + p.a1_q2_mass * t67);
-    let t69 = t2 * p.platform_mass + (c_a2_q1 * t63 - s_a2_q1 * t65)
-        + (c_a1_q1 * t66 - s_a1_q1 * t68);
-    let t70 = s_pitch * t62 + c_pitch * t69;
-    let t71 = c_roll
-        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t65 + s_a2_q1 * t63)
-            + (c_a1_q1 * t68 + s_a1_q1 * t66))
-        - s_roll * (c_pitch * t62 - s_pitch * t69);
-    let t72 = c_yaw * t70 - s_yaw * t71;
-    let t73 = t23 * p.a2_q2_mass
-        + (c_a2_q3 * t25 * p.a2_q3_mass - s_a2_q3 * t24 * p.a2_q3_mass);
-    let t74 = t22 * p.a2_q2_mass + s_a2_q3 * t25 * p.a2_q3_mass
-        + c_a2_q3 * t24 * p.a2_q3_mass;
-    let t75 = t13 * p.a1_q2_mass
-        + (c_a1_q3 * t15 * p.a1_q3_mass - s_a1_q3 * t14 * p.a1_q3_mass);
-    let t76 = t12 * p.a1_q2_mass + s_a1_q3 * t15 * p.a1_q3_mass
-        + c_a1_q3 * t14 * p.a1_q3_mass;
-    let t77 = c_roll * c_pitch * p.platform_mass
-        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t73 - s_a2_q2 * t74)
-        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t75 - s_a1_q2 * t76);
-    let t78 = t20 * p.a2_q1_mass + (s_a2_q2 * t73 + c_a2_q2 * t74);
-    let t79 = t21 * p.a2_q1_mass + (t21 * p.a2_q3_mass + t21 * p.a2_q2_mass);
-    let t80 = t10 * p.a1_q1_mass + (s_a1_q2 * t75 + c_a1_q2 * t76);
-    let t81 = t11 * p.a1_q1_mass + (t11 * p.a1_q3_mass + t11 * p.a1_q2_mass);
-    let t82 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t78 - s_a2_q1 * t79)
-        + (c_a1_q1 * t80 - s_a1_q1 * t81);
-    let t83 = s_pitch * t77 + c_pitch * t82;
-    let t84 = s_roll * p.platform_mass + (c_a2_q1 * t79 + s_a2_q1 * t78)
-        + (c_a1_q1 * t81 + s_a1_q1 * t80);
-    let t85 = c_pitch * t77 - s_pitch * t82;
-    let t86 = c_roll * t84 - s_roll * t85;
-    let t87 = c_yaw * t83 - s_yaw * t86;
-    let t88 = c_yaw * t86 + s_yaw * t83;
-    let t89 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t90 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t91 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t92 = c_a2_q1 * t90 + s_a2_q1 * t91;
-    let t93 = t92 + t21 * p.a2_q2_origin_z;
-    let t94 = s_a2_q2 * t93 + c_a2_q2 * t89;
-    let t95 = t94 - t21 * p.a2_q2_com_x;
-    let t96 = c_a2_q2 * t93 - s_a2_q2 * t89;
-    let t97 = t94 - t21 * p.a2_q3_origin_x;
-    let t98 = (s_a2_q3 * t96 + c_a2_q3 * t97) - t21 * p.a2_q3_com_x;
-    let t99 = c_a2_q3 * t96 - s_a2_q3 * t97;
-    let t100 = c_a2_q3 * p.a2_q3_mass * t98 - s_a2_q3 * p.a2_q3_mass * t99;
-    let t101 = p.a2_q2_mass * t95 + t100;
-    let t102 = p.a2_q2_mass * t96 + s_a2_q3 * p.a2_q3_mass * t98
-        + c_a2_q3 * p.a2_q3_mass * t99;
-    let t103 = p.a2_q1_mass * t89 + c_a2_q2 * t101 - s_a2_q2 * t102;
-    let t104 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t105 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t106 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t107 = c_a1_q1 * t105 + s_a1_q1 * t106;
-    let t108 = t107 + t11 * p.a1_q2_origin_z;
-    let t109 = s_a1_q2 * t108 + c_a1_q2 * t104;
-    let t110 = t109 - t11 * p.a1_q2_com_x;
-    let t111 = c_a1_q2 * t108 - s_a1_q2 * t104;
-    let t112 = t109 - t11 * p.a1_q3_origin_x;
-    let t113 = (s_a1_q3 * t111 + c_a1_q3 * t112) - t11 * p.a1_q3_com_x;
-    let t114 = c_a1_q3 * t111 - s_a1_q3 * t112;
-    let t115 = c_a1_q3 * p.a1_q3_mass * t113 - s_a1_q3 * p.a1_q3_mass * t114;
-    let t116 = p.a1_q2_mass * t110 + t115;
-    let t117 = p.a1_q2_mass * t111 + s_a1_q3 * p.a1_q3_mass * t113
-        + c_a1_q3 * p.a1_q3_mass * t114;
-    let t118 = p.a1_q1_mass * t104 + c_a1_q2 * t116 - s_a1_q2 * t117;
-    let t119 = t103 + t118;
-    let t120 = t92 + t21 * p.a2_q1_com_z;
-    let t121 = s_a2_q2 * t101 + c_a2_q2 * t102;
-    let t122 = p.a2_q1_mass * t120 + t121;
-    let t123 = c_a2_q1 * t91 - s_a2_q1 * t90;
-    let t124 = t123 - t20 * p.a2_q1_com_z;
-    let t125 = t123 - t20 * p.a2_q2_origin_z;
-    let t126 = (t125 + t23 * p.a2_q3_origin_x) + t25 * p.a2_q3_com_x;
-    let t127 = t125 + t23 * p.a2_q2_com_x;
-    let t128 = p.a2_q3_mass * t126 + p.a2_q2_mass * t127;
-    let t129 = p.a2_q1_mass * t124 + t128;
-    let t130 = c_a2_q1 * t122 - s_a2_q1 * t129;
-    let t131 = t107 + t11 * p.a1_q1_com_z;
-    let t132 = s_a1_q2 * t116 + c_a1_q2 * t117;
-    let t133 = p.a1_q1_mass * t131 + t132;
-    let t134 = c_a1_q1 * t106 - s_a1_q1 * t105;
-    let t135 = t134 - t10 * p.a1_q1_com_z;
-    let t136 = t134 - t10 * p.a1_q2_origin_z;
-    let t137 = (t136 + t13 * p.a1_q3_origin_x) + t15 * p.a1_q3_com_x;
-    let t138 = t136 + t13 * p.a1_q2_com_x;
-    let t139 = p.a1_q3_mass * t137 + p.a1_q2_mass * t138;
-    let t140 = p.a1_q1_mass * t135 + t139;
-    let t141 = c_a1_q1 * t133 - s_a1_q1 * t140;
-    let t142 = t130 + t141;
-    let t143 = s_pitch * t119 + c_pitch * t142;
-    let t144 = c_a2_q1 * t129 + s_a2_q1 * t122;
-    let t145 = c_a1_q1 * t140 + s_a1_q1 * t133;
-    let t146 = t144 + t145;
-    let t147 = c_pitch * t119 - s_pitch * t142;
-    let t148 = c_roll * t146 - s_roll * t147;
-    let t149 = c_yaw * t143 - s_yaw * t148;
-    let t150 = c_yaw * t148 + s_yaw * t143;
-    let t151 = c_roll * t147 + s_roll * t146;
-    let t152 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t153 = t25 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t126;
-    let t154 = t23 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t127
-        + p.a2_q3_origin_x * p.a2_q3_mass * t126 + c_a2_q3 * t153;
-    let t155 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t156 = t15 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t137;
-    let t157 = t13 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t138
-        + p.a1_q3_origin_x * p.a1_q3_mass * t137 + c_a1_q3 * t156;
-    let t158 = t21 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t120
-        + p.a2_q2_origin_z * t121
-        + (t21 * p.a2_q2_inertia_yy
-            + (t21 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t98)
-            - p.a2_q2_mass * p.a2_q2_com_x * t95 - p.a2_q3_origin_x * t100);
-    let t159 = t20 * p.a2_q1_inertia_xx + s_a2_q2 * t154 + c_a2_q2 * s_a2_q3 * t153
-        - p.a2_q1_mass * p.a2_q1_com_z * t124 - p.a2_q2_origin_z * t128;
-    let t160 = t11 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t131
-        + p.a1_q2_origin_z * t132
-        + (t11 * p.a1_q2_inertia_yy
-            + (t11 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t113)
-            - p.a1_q2_mass * p.a1_q2_com_x * t110 - p.a1_q3_origin_x * t115);
-    let t161 = t10 * p.a1_q1_inertia_xx + s_a1_q2 * t157 + c_a1_q2 * s_a1_q3 * t156
-        - p.a1_q1_mass * p.a1_q1_com_z * t135 - p.a1_q2_origin_z * t139;
-    let t162 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t163 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t162;
-    let t164 = t163 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
-    let t165 = s_a2_q2 * t164 + c_pitch * p.a2_mount_y * c_a2_q2;
-    let t166 = t165 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
-    let t167 = c_a2_q2 * t164 - c_pitch * p.a2_mount_y * s_a2_q2;
-    let t168 = t165 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
-    let t169 = (s_a2_q3 * t167 + c_a2_q3 * t168) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
-    let t170 = c_a2_q3 * t167 - s_a2_q3 * t168;
-    let t171 = c_a2_q3 * p.a2_q3_mass * t169 - s_a2_q3 * p.a2_q3_mass * t170;
-    let t172 = p.a2_q2_mass * t166 + t171;
-    let t173 = p.a2_q2_mass * t167 + s_a2_q3 * p.a2_q3_mass * t169
-        + c_a2_q3 * p.a2_q3_mass * t170;
-    let t174 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t172 - s_a2_q2 * t173;
-    let t175 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t176 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t175;
-    let t177 = t176 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
-    let t178 = s_a1_q2 * t177 + c_pitch * p.a1_mount_y * c_a1_q2;
-    let t179 = t178 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
-    let t180 = c_a1_q2 * t177 - c_pitch * p.a1_mount_y * s_a1_q2;
-    let t181 = t178 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
-    let t182 = (s_a1_q3 * t180 + c_a1_q3 * t181) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
-    let t183 = c_a1_q3 * t180 - s_a1_q3 * t181;
-    let t184 = c_a1_q3 * p.a1_q3_mass * t182 - s_a1_q3 * p.a1_q3_mass * t183;
-    let t185 = p.a1_q2_mass * t179 + t184;
-    let t186 = p.a1_q2_mass * t180 + s_a1_q3 * p.a1_q3_mass * t182
-        + c_a1_q3 * p.a1_q3_mass * t183;
-    let t187 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t185 - s_a1_q2 * t186;
-    let t188 = t174 + t187;
-    let t189 = t163 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
-    let t190 = s_a2_q2 * t172 + c_a2_q2 * t173;
-    let t191 = p.a2_q1_mass * t189 + t190;
-    let t192 = c_a2_q1 * t162 + s_pitch * p.a2_mount_y * s_a2_q1;
-    let t193 = t192 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
-    let t194 = t192 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
-    let t195 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t196 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t195;
-    let t197 = (t194 + p.a2_q3_origin_x * t195) + p.a2_q3_com_x * t196;
-    let t198 = t194 + p.a2_q2_com_x * t195;
-    let t199 = p.a2_q3_mass * t197 + p.a2_q2_mass * t198;
-    let t200 = p.a2_q1_mass * t193 + t199;
-    let t201 = c_a2_q1 * t191 - s_a2_q1 * t200;
-    let t202 = t176 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
-    let t203 = s_a1_q2 * t185 + c_a1_q2 * t186;
-    let t204 = p.a1_q1_mass * t202 + t203;
-    let t205 = c_a1_q1 * t175 + s_pitch * p.a1_mount_y * s_a1_q1;
-    let t206 = t205 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
-    let t207 = t205 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
-    let t208 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t209 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t208;
-    let t210 = (t207 + p.a1_q3_origin_x * t208) + p.a1_q3_com_x * t209;
-    let t211 = t207 + p.a1_q2_com_x * t208;
-    let t212 = p.a1_q3_mass * t210 + p.a1_q2_mass * t211;
-    let t213 = p.a1_q1_mass * t206 + t212;
-    let t214 = c_a1_q1 * t204 - s_a1_q1 * t213;
-    let t215 = t201 + t214;
-    let t216 = s_pitch * t188 + c_pitch * t215;
-    let t217 = c_a2_q1 * t200 + s_a2_q1 * t191;
-    let t218 = c_a1_q1 * t213 + s_a1_q1 * t204;
-    let t219 = t217 + t218;
-    let t220 = c_pitch * t188 - s_pitch * t215;
-    let t221 = c_roll * t219 - s_roll * t220;
-    let t222 = c_yaw * t216 - s_yaw * t221;
-    let t223 = c_yaw * t221 + s_yaw * t216;
-    let t224 = c_roll * t220 + s_roll * t219;
-    let t225 = p.a2_q3_inertia_zz * t196 + p.a2_q3_mass * p.a2_q3_com_x * t197;
-    let t226 = p.a2_q2_inertia_zz * t195 + p.a2_q2_mass * p.a2_q2_com_x * t198
-        + p.a2_q3_origin_x * p.a2_q3_mass * t197 + c_a2_q3 * t225;
-    let t227 = p.a1_q3_inertia_zz * t209 + p.a1_q3_mass * p.a1_q3_com_x * t210;
-    let t228 = p.a1_q2_inertia_zz * t208 + p.a1_q2_mass * p.a1_q2_com_x * t211
-        + p.a1_q3_origin_x * p.a1_q3_mass * t210 + c_a1_q3 * t227;
-    let t229 = s_pitch * p.platform_inertia_zz
-        + (c_a2_q2 * t226 - s_a2_q2 * s_a2_q3 * t225) + p.a2_mount_x * t217
-        + (c_a1_q2 * t228 - s_a1_q2 * s_a1_q3 * t227) + p.a1_mount_x * t218
-        - p.a2_mount_y * t201 - p.a1_mount_y * t214;
-    let t230 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
-        + p.a2_q1_mass * p.a2_q1_com_z * t189 + p.a2_q2_origin_z * t190
-        + (-c_pitch * s_a2_q1 * p.a2_q2_inertia_yy
-            + (-c_pitch * s_a2_q1 * p.a2_q3_inertia_yy
-                - p.a2_q3_mass * p.a2_q3_com_x * t169)
-            - p.a2_q2_mass * p.a2_q2_com_x * t166 - p.a2_q3_origin_x * t171);
-    let t231 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t226
-        + c_a2_q2 * s_a2_q3 * t225 - p.a2_q1_mass * p.a2_q1_com_z * t193
-        - p.a2_q2_origin_z * t199;
-    let t232 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
-        + p.a1_q1_mass * p.a1_q1_com_z * t202 + p.a1_q2_origin_z * t203
-        + (-c_pitch * s_a1_q1 * p.a1_q2_inertia_yy
-            + (-c_pitch * s_a1_q1 * p.a1_q3_inertia_yy
-                - p.a1_q3_mass * p.a1_q3_com_x * t182)
-            - p.a1_q2_mass * p.a1_q2_com_x * t179 - p.a1_q3_origin_x * t184);
-    let t233 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t228
-        + c_a1_q2 * s_a1_q3 * t227 - p.a1_q1_mass * p.a1_q1_com_z * t206
-        - p.a1_q2_origin_z * t212;
-    let t234 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t231 + p.a2_mount_y * t174
-        + c_a1_q1 * t233 + p.a1_mount_y * t187 - s_a2_q1 * t230 - p.a2_mount_z * t217
-        - s_a1_q1 * t232 - p.a1_mount_z * t218;
-    let t235 = c_roll * c_pitch * t229
-        + s_roll
-            * (c_a2_q1 * t230 + s_a2_q1 * t231 + p.a2_mount_z * t201 + c_a1_q1 * t232
-                + s_a1_q1 * t233 + p.a1_mount_z * t214 - p.a2_mount_x * t174
-                - p.a1_mount_x * t187) - c_roll * s_pitch * t234;
-    let t236 = p.a2_mount_z * c_a2_q1;
-    let t237 = t236 + c_a2_q1 * p.a2_q2_origin_z;
-    let t238 = s_a2_q2 * t237 - p.a2_mount_x * c_a2_q2;
-    let t239 = t238 - c_a2_q1 * p.a2_q2_com_x;
-    let t240 = c_a2_q2 * t237 + p.a2_mount_x * s_a2_q2;
-    let t241 = t238 - c_a2_q1 * p.a2_q3_origin_x;
-    let t242 = (s_a2_q3 * t240 + c_a2_q3 * t241) - c_a2_q1 * p.a2_q3_com_x;
-    let t243 = c_a2_q3 * t240 - s_a2_q3 * t241;
-    let t244 = c_a2_q3 * p.a2_q3_mass * t242 - s_a2_q3 * p.a2_q3_mass * t243;
-    let t245 = p.a2_q2_mass * t239 + t244;
-    let t246 = p.a2_q2_mass * t240 + s_a2_q3 * p.a2_q3_mass * t242
-        + c_a2_q3 * p.a2_q3_mass * t243;
-    let t247 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t245 - s_a2_q2 * t246;
-    let t248 = p.a1_mount_z * c_a1_q1;
-    let t249 = t248 + c_a1_q1 * p.a1_q2_origin_z;
-    let t250 = s_a1_q2 * t249 - p.a1_mount_x * c_a1_q2;
-    let t251 = t250 - c_a1_q1 * p.a1_q2_com_x;
-    let t252 = c_a1_q2 * t249 + p.a1_mount_x * s_a1_q2;
-    let t253 = t250 - c_a1_q1 * p.a1_q3_origin_x;
-    let t254 = (s_a1_q3 * t252 + c_a1_q3 * t253) - c_a1_q1 * p.a1_q3_com_x;
-    let t255 = c_a1_q3 * t252 - s_a1_q3 * t253;
-    let t256 = c_a1_q3 * p.a1_q3_mass * t254 - s_a1_q3 * p.a1_q3_mass * t255;
-    let t257 = p.a1_q2_mass * t251 + t256;
-    let t258 = p.a1_q2_mass * t252 + s_a1_q3 * p.a1_q3_mass * t254
-        + c_a1_q3 * p.a1_q3_mass * t255;
-    let t259 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t257 - s_a1_q2 * t258;
-    let t260 = t247 + t259;
-    let t261 = t236 + c_a2_q1 * p.a2_q1_com_z;
-    let t262 = s_a2_q2 * t245 + c_a2_q2 * t246;
-    let t263 = p.a2_q1_mass * t261 + t262;
-    let t264 = p.a2_mount_z * s_a2_q1;
-    let t265 = -t264 - s_a2_q1 * p.a2_q1_com_z;
-    let t266 = -t264 - s_a2_q1 * p.a2_q2_origin_z;
-    let t267 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t268 = (t266 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t267;
-    let t269 = t266 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
-    let t270 = p.a2_q3_mass * t268 + p.a2_q2_mass * t269;
-    let t271 = p.a2_q1_mass * t265 + t270;
-    let t272 = c_a2_q1 * t263 - s_a2_q1 * t271;
-    let t273 = t248 + c_a1_q1 * p.a1_q1_com_z;
-    let t274 = s_a1_q2 * t257 + c_a1_q2 * t258;
-    let t275 = p.a1_q1_mass * t273 + t274;
-    let t276 = p.a1_mount_z * s_a1_q1;
-    let t277 = -t276 - s_a1_q1 * p.a1_q1_com_z;
-    let t278 = -t276 - s_a1_q1 * p.a1_q2_origin_z;
-    let t279 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t280 = (t278 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t279;
-    let t281 = t278 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
-    let t282 = p.a1_q3_mass * t280 + p.a1_q2_mass * t281;
-    let t283 = p.a1_q1_mass * t277 + t282;
-    let t284 = c_a1_q1 * t275 - s_a1_q1 * t283;
-    let t285 = t272 + t284;
-    let t286 = s_pitch * t260 + c_pitch * t285;
-    let t287 = c_a2_q1 * t271 + s_a2_q1 * t263;
-    let t288 = c_a1_q1 * t283 + s_a1_q1 * t275;
-    let t289 = t287 + t288;
-    let t290 = c_pitch * t260 - s_pitch * t285;
-    let t291 = c_roll * t289 - s_roll * t290;
-    let t292 = c_yaw * t286 - s_yaw * t291;
-    let t293 = c_yaw * t291 + s_yaw * t286;
-    let t294 = c_roll * t290 + s_roll * t289;
-    let t295 = p.a2_q3_inertia_zz * t267 + p.a2_q3_mass * p.a2_q3_com_x * t268;
-    let t296 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
-        + p.a2_q2_mass * p.a2_q2_com_x * t269 + p.a2_q3_origin_x * p.a2_q3_mass * t268
-        + c_a2_q3 * t295;
-    let t297 = p.a1_q3_inertia_zz * t279 + p.a1_q3_mass * p.a1_q3_com_x * t280;
-    let t298 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
-        + p.a1_q2_mass * p.a1_q2_com_x * t281 + p.a1_q3_origin_x * p.a1_q3_mass * t280
-        + c_a1_q3 * t297;
-    let t299 = (c_a2_q2 * t296 - s_a2_q2 * s_a2_q3 * t295) + p.a2_mount_x * t287
-        + (c_a1_q2 * t298 - s_a1_q2 * s_a1_q3 * t297) + p.a1_mount_x * t288
-        - p.a2_mount_y * t272 - p.a1_mount_y * t284;
-    let t300 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t261
-        + p.a2_q2_origin_z * t262
-        + (c_a2_q1 * p.a2_q2_inertia_yy
-            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t242)
-            - p.a2_q2_mass * p.a2_q2_com_x * t239 - p.a2_q3_origin_x * t244);
-    let t301 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t296 + c_a2_q2 * s_a2_q3 * t295
-        - p.a2_q1_mass * p.a2_q1_com_z * t265 - p.a2_q2_origin_z * t270;
-    let t302 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t273
-        + p.a1_q2_origin_z * t274
-        + (c_a1_q1 * p.a1_q2_inertia_yy
-            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t254)
-            - p.a1_q2_mass * p.a1_q2_com_x * t251 - p.a1_q3_origin_x * t256);
-    let t303 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t298 + c_a1_q2 * s_a1_q3 * t297
-        - p.a1_q1_mass * p.a1_q1_com_z * t277 - p.a1_q2_origin_z * t282;
-    let t304 = p.platform_inertia_yy + c_a2_q1 * t300 + s_a2_q1 * t301
-        + p.a2_mount_z * t272 + c_a1_q1 * t302 + s_a1_q1 * t303 + p.a1_mount_z * t284
-        - p.a2_mount_x * t247 - p.a1_mount_x * t259;
-    let t305 = c_a2_q1 * t301 + p.a2_mount_y * t247 + c_a1_q1 * t303
-        + p.a1_mount_y * t259 - s_a2_q1 * t300 - p.a2_mount_z * t287 - s_a1_q1 * t302
-        - p.a1_mount_z * t288;
-    let t306 = c_roll * c_pitch * t299 + s_roll * t304 - c_roll * s_pitch * t305;
-    let t307 = s_pitch * t299 + c_pitch * t305;
-    let t308 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t309 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t308;
-    let t310 = p.a1_q3_mass * t309 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
-    let t311 = c_pitch * s_a1_q1 * t310;
-    let t312 = s_pitch * s_a1_q1 * t310;
-    let t313 = c_roll * c_a1_q1 * t310 - s_roll * t312;
-    let t314 = -c_yaw * t311 - s_yaw * t313;
-    let t315 = c_yaw * t313 - s_yaw * t311;
-    let t316 = c_roll * t312 + s_roll * c_a1_q1 * t310;
-    let t317 = p.a1_q3_inertia_zz * t308 + p.a1_q3_mass * p.a1_q3_com_x * t309;
-    let t318 = c_a1_q2 * p.a1_q2_inertia_zz
-        + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + p.a1_q3_origin_x * p.a1_q3_mass * t309 + c_a1_q3 * t317;
-    let t319 = c_a1_q2 * t318 - s_a1_q2 * s_a1_q3 * t317;
-    let t320 = t319 + p.a1_mount_x * c_a1_q1 * t310 + p.a1_mount_y * s_a1_q1 * t310;
-    let t321 = s_a1_q2 * t318 + c_a1_q2 * s_a1_q3 * t317 - p.a1_q2_origin_z * t310;
-    let t322 = s_a1_q1 * t321 - p.a1_mount_z * s_a1_q1 * t310;
-    let t323 = c_a1_q1 * t321 - p.a1_mount_z * c_a1_q1 * t310;
-    let t324 = c_roll * c_pitch * t320 + s_roll * t322 - c_roll * s_pitch * t323;
-    let t325 = s_pitch * t320 + c_pitch * t323;
-    let t326 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
-    let t327 = c_a1_q3 * p.a1_q3_mass * t326
-        - p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t328 = -t155 + t327;
-    let t329 = s_a1_q3 * p.a1_q3_mass * t326
-        + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t330 = c_a1_q2 * t328 - s_a1_q2 * t329;
-    let t331 = s_a1_q2 * t328 + c_a1_q2 * t329;
-    let t332 = s_pitch * t330 + c_pitch * c_a1_q1 * t331;
-    let t333 = c_pitch * t330 - s_pitch * c_a1_q1 * t331;
-    let t334 = c_roll * s_a1_q1 * t331 - s_roll * t333;
-    let t335 = c_yaw * t332 - s_yaw * t334;
-    let t336 = c_yaw * t334 + s_yaw * t332;
-    let t337 = c_roll * t333 + s_roll * s_a1_q1 * t331;
-    let t338 = p.a1_mount_x * s_a1_q1 * t331 - p.a1_mount_y * c_a1_q1 * t331;
-    let t339 = p.a1_q2_inertia_yy
-        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t326)
-        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t327;
-    let t340 = p.a1_q2_origin_z * t331 + t339;
-    let t341 = c_a1_q1 * t340 + p.a1_mount_z * c_a1_q1 * t331 - p.a1_mount_x * t330;
-    let t342 = p.a1_mount_y * t330 - s_a1_q1 * t340 - p.a1_mount_z * s_a1_q1 * t331;
-    let t343 = c_roll * c_pitch * t338 + s_roll * t341 - c_roll * s_pitch * t342;
-    let t344 = s_pitch * t338 + c_pitch * t342;
-    let t345 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t346 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t347 = s_a1_q2 * t346;
-    let t348 = -c_a1_q2 * t345 + t347;
-    let t349 = c_a1_q2 * t346;
-    let t350 = -s_a1_q2 * t345 - t349;
-    let t351 = s_pitch * t348 + c_pitch * c_a1_q1 * t350;
-    let t352 = c_pitch * t348 - s_pitch * c_a1_q1 * t350;
-    let t353 = c_roll * s_a1_q1 * t350 - s_roll * t352;
-    let t354 = c_yaw * t351 - s_yaw * t353;
-    let t355 = c_yaw * t353 + s_yaw * t351;
-    let t356 = c_roll * t352 + s_roll * s_a1_q1 * t350;
-    let t357 = p.a1_mount_x * s_a1_q1 * t350 - p.a1_mount_y * c_a1_q1 * t350;
-    let t358 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t359 = t358 + p.a1_q3_origin_x * t345;
-    let t360 = p.a1_q2_origin_z * t350 + t359;
-    let t361 = c_a1_q1 * t360 + p.a1_mount_z * c_a1_q1 * t350 - p.a1_mount_x * t348;
-    let t362 = p.a1_mount_y * t348 - s_a1_q1 * t360 - p.a1_mount_z * s_a1_q1 * t350;
-    let t363 = c_roll * c_pitch * t357 + s_roll * t361 - c_roll * s_pitch * t362;
-    let t364 = s_pitch * t357 + c_pitch * t362;
-    let t365 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t366 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t365;
-    let t367 = p.a2_q3_mass * t366 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
-    let t368 = c_pitch * s_a2_q1 * t367;
-    let t369 = s_pitch * s_a2_q1 * t367;
-    let t370 = c_roll * c_a2_q1 * t367 - s_roll * t369;
-    let t371 = -c_yaw * t368 - s_yaw * t370;
-    let t372 = c_yaw * t370 - s_yaw * t368;
-    let t373 = c_roll * t369 + s_roll * c_a2_q1 * t367;
-    let t374 = p.a2_q3_inertia_zz * t365 + p.a2_q3_mass * p.a2_q3_com_x * t366;
-    let t375 = c_a2_q2 * p.a2_q2_inertia_zz
-        + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + p.a2_q3_origin_x * p.a2_q3_mass * t366 + c_a2_q3 * t374;
-    let t376 = c_a2_q2 * t375 - s_a2_q2 * s_a2_q3 * t374;
-    let t377 = t376 + p.a2_mount_x * c_a2_q1 * t367 + p.a2_mount_y * s_a2_q1 * t367;
-    let t378 = s_a2_q2 * t375 + c_a2_q2 * s_a2_q3 * t374 - p.a2_q2_origin_z * t367;
-    let t379 = s_a2_q1 * t378 - p.a2_mount_z * s_a2_q1 * t367;
-    let t380 = c_a2_q1 * t378 - p.a2_mount_z * c_a2_q1 * t367;
-    let t381 = c_roll * c_pitch * t377 + s_roll * t379 - c_roll * s_pitch * t380;
-    let t382 = s_pitch * t377 + c_pitch * t380;
-    let t383 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
-    let t384 = c_a2_q3 * p.a2_q3_mass * t383
-        - p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t385 = -t152 + t384;
-    let t386 = s_a2_q3 * p.a2_q3_mass * t383
-        + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t387 = c_a2_q2 * t385 - s_a2_q2 * t386;
-    let t388 = s_a2_q2 * t385 + c_a2_q2 * t386;
-    let t389 = s_pitch * t387 + c_pitch * c_a2_q1 * t388;
-    let t390 = c_pitch * t387 - s_pitch * c_a2_q1 * t388;
-    let t391 = c_roll * s_a2_q1 * t388 - s_roll * t390;
-    let t392 = c_yaw * t389 - s_yaw * t391;
-    let t393 = c_yaw * t391 + s_yaw * t389;
-    let t394 = c_roll * t390 + s_roll * s_a2_q1 * t388;
-    let t395 = p.a2_mount_x * s_a2_q1 * t388 - p.a2_mount_y * c_a2_q1 * t388;
-    let t396 = p.a2_q2_inertia_yy
-        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t383)
-        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t384;
-    let t397 = p.a2_q2_origin_z * t388 + t396;
-    let t398 = c_a2_q1 * t397 + p.a2_mount_z * c_a2_q1 * t388 - p.a2_mount_x * t387;
-    let t399 = p.a2_mount_y * t387 - s_a2_q1 * t397 - p.a2_mount_z * s_a2_q1 * t388;
-    let t400 = c_roll * c_pitch * t395 + s_roll * t398 - c_roll * s_pitch * t399;
-    let t401 = s_pitch * t395 + c_pitch * t399;
-    let t402 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t403 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t404 = s_a2_q2 * t403;
-    let t405 = -c_a2_q2 * t402 + t404;
-    let t406 = c_a2_q2 * t403;
-    let t407 = -s_a2_q2 * t402 - t406;
-    let t408 = s_pitch * t405 + c_pitch * c_a2_q1 * t407;
-    let t409 = c_pitch * t405 - s_pitch * c_a2_q1 * t407;
-    let t410 = c_roll * s_a2_q1 * t407 - s_roll * t409;
-    let t411 = c_yaw * t408 - s_yaw * t410;
-    let t412 = c_yaw * t410 + s_yaw * t408;
-    let t413 = c_roll * t409 + s_roll * s_a2_q1 * t407;
-    let t414 = p.a2_mount_x * s_a2_q1 * t407 - p.a2_mount_y * c_a2_q1 * t407;
-    let t415 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t416 = t415 + p.a2_q3_origin_x * t402;
-    let t417 = p.a2_q2_origin_z * t407 + t416;
-    let t418 = c_a2_q1 * t417 + p.a2_mount_z * c_a2_q1 * t407 - p.a2_mount_x * t405;
-    let t419 = p.a2_mount_y * t405 - s_a2_q1 * t417 - p.a2_mount_z * s_a2_q1 * t407;
-    let t420 = c_roll * c_pitch * t414 + s_roll * t418 - c_roll * s_pitch * t419;
-    let t421 = s_pitch * t414 + c_pitch * t419;
-    let t422 = yaw_dot * roll_dot * c_roll;
-    let t423 = yaw_dot * roll_dot * s_roll;
-    let t424 = s_pitch * t423 - pitch_dot * w_platform_z;
-    let t425 = -c_pitch * t423 + pitch_dot * w_platform_x;
-    let t426 = (p.a1_mount_z * t422 - p.a1_mount_y * t425)
-        + (w_platform_y * t8 - w_platform_z * t7);
-    let t427 = (p.a1_mount_x * t425 - p.a1_mount_z * t424)
-        + (w_platform_z * t6 - w_platform_x * t8);
-    let t428 = (-p.a1_mount_x * t422 + p.a1_mount_y * t424)
-        + (w_platform_x * t7 - w_platform_y * t6);
-    let t429 = (s_a1_q1 * t422 + c_a1_q1 * t424) + a1_q1_dot * w_a1_q1_y;
-    let t430 = (c_a1_q1 * t422 - s_a1_q1 * t424) - a1_q1_dot * w_a1_q1_x;
-    let t431 = c_a1_q1 * t426 + s_a1_q1 * t427;
-    let t432 = c_a1_q1 * t427 - s_a1_q1 * t426;
-    let t433 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
-        + (t431 + p.a1_q2_origin_z * t430);
-    let t434 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
-        + (t432 - p.a1_q2_origin_z * t429);
-    let t435 = t428
+    let t10 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t11 = p.a2_q3_origin_x * p.a2_q3_mass;
+    let t12 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t13 = p.a1_q3_origin_x * p.a1_q3_mass;
+    let t14 = p.a2_q1_mass * p.a2_q1_com_z;
+    let t15 = p.a1_q1_mass * p.a1_q1_com_z;
+    let t16 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
+    let t17 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t18 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t19 = s_a1_q2 * t18;
+    let t20 = -c_a1_q2 * t17 + t19;
+    let t21 = c_a1_q2 * t18;
+    let t22 = -s_a1_q2 * t17 - t21;
+    let t23 = s_pitch * t20 + c_pitch * c_a1_q1 * t22;
+    let t24 = c_pitch * t20 - s_pitch * c_a1_q1 * t22;
+    let t25 = c_roll * s_a1_q1 * t22 - s_roll * t24;
+    let t26 = c_yaw * t23 - s_yaw * t25;
+    let t27 = c_yaw * t25 + s_yaw * t23;
+    let t28 = c_roll * t24 + s_roll * s_a1_q1 * t22;
+    let t29 = p.a1_mount_x * s_a1_q1 * t22 - p.a1_mount_y * c_a1_q1 * t22;
+    let t30 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t31 = p.a1_q3_inertia_yy + t30;
+    let t32 = t31 + p.a1_q3_origin_x * t17;
+    let t33 = p.a1_q2_origin_z * t22 + t32;
+    let t34 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t35 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t36 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t37 = s_a2_q2 * t36;
+    let t38 = -c_a2_q2 * t35 + t37;
+    let t39 = c_a2_q2 * t36;
+    let t40 = -s_a2_q2 * t35 - t39;
+    let t41 = s_pitch * t38 + c_pitch * c_a2_q1 * t40;
+    let t42 = c_pitch * t38 - s_pitch * c_a2_q1 * t40;
+    let t43 = c_roll * s_a2_q1 * t40 - s_roll * t42;
+    let t44 = c_yaw * t41 - s_yaw * t43;
+    let t45 = c_yaw * t43 + s_yaw * t41;
+    let t46 = c_roll * t42 + s_roll * s_a2_q1 * t40;
+    let t47 = p.a2_mount_x * s_a2_q1 * t40 - p.a2_mount_y * c_a2_q1 * t40;
+    let t48 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t49 = p.a2_q3_inertia_yy + t48;
+    let t50 = t49 + p.a2_q3_origin_x * t35;
+    let t51 = p.a2_q2_origin_z * t40 + t50;
+    let t52 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
+    let t53 = p.a1_q3_inertia_zz + t30;
+    let t54 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
+    let t55 = p.a2_q3_inertia_zz + t48;
+    let t56 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
+    let t57 = c_a2_q3 * s_a2_q3 * t55 + p.a2_q3_origin_x * t36;
+    let t58 = 2.0 * p.a2_q3_origin_x * t35;
+    let t59 = (p.a2_q2_inertia_yy + t34) + (t49 + t58 + t56);
+    let t60 = (p.a2_q2_inertia_zz + t34) + (t58 + c_a2_q3 * c_a2_q3 * t55 + t56);
+    let t61 = p.a2_q2_mass + p.a2_q3_mass;
+    let t62 = t10 + (t11 + t35);
+    let t63 = c_a2_q2 * t62;
+    let t64 = -t37 + t63;
+    let t65 = -t39 - s_a2_q2 * t62;
+    let t66 = s_a2_q2 * t57;
+    let t67 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t55 + t66;
+    let t68 = c_a2_q2 * t57;
+    let t69 = t68 + s_a2_q2 * t60;
+    let t70 = c_a2_q2 * (-t66 + c_a2_q2 * t60)
+        - s_a2_q2 * (t68 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t55);
+    let t71 = p.a2_q2_origin_z * p.a2_q2_origin_z * t61;
+    let t72 = 2.0 * p.a2_q2_origin_z * t65;
+    let t73 = (c_a2_q2 * t69 - s_a2_q2 * t67) - p.a2_q2_origin_z * t64;
+    let t74 = (p.a2_q1_inertia_xx + t54) + ((c_a2_q2 * t67 + s_a2_q2 * t69) + t72 + t71);
+    let t75 = (p.a2_q1_inertia_yy + t54) + (t59 + t72 + t71);
+    let t76 = p.a2_q1_mass + t61;
+    let t77 = t14 + (t65 + p.a2_q2_origin_z * t61);
+    let t78 = c_a2_q1 * t73;
+    let t79 = s_a2_q1 * t73;
+    let t80 = p.a2_mount_x * c_a2_q1 * t64;
+    let t81 = p.a2_mount_y * s_a2_q1 * t64;
+    let t82 = t76
+        * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+            + p.a2_mount_z * p.a2_mount_z);
+    let t83 = 2.0 * (t80 + t81 + p.a2_mount_z * t77);
+    let t84 = p.a2_mount_z * c_a2_q1 * t64;
+    let t85 = p.a2_mount_z * s_a2_q1 * t64;
+    let t86 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
+    let t87 = c_a1_q3 * s_a1_q3 * t53 + p.a1_q3_origin_x * t18;
+    let t88 = 2.0 * p.a1_q3_origin_x * t17;
+    let t89 = (p.a1_q2_inertia_yy + t16) + (t31 + t88 + t86);
+    let t90 = (p.a1_q2_inertia_zz + t16) + (t88 + c_a1_q3 * c_a1_q3 * t53 + t86);
+    let t91 = p.a1_q2_mass + p.a1_q3_mass;
+    let t92 = t12 + (t13 + t17);
+    let t93 = c_a1_q2 * t92;
+    let t94 = -t19 + t93;
+    let t95 = -t21 - s_a1_q2 * t92;
+    let t96 = s_a1_q2 * t87;
+    let t97 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t53 + t96;
+    let t98 = c_a1_q2 * t87;
+    let t99 = t98 + s_a1_q2 * t90;
+    let t100 = c_a1_q2 * (-t96 + c_a1_q2 * t90)
+        - s_a1_q2 * (t98 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t53);
+    let t101 = p.a1_q2_origin_z * p.a1_q2_origin_z * t91;
+    let t102 = 2.0 * p.a1_q2_origin_z * t95;
+    let t103 = (c_a1_q2 * t99 - s_a1_q2 * t97) - p.a1_q2_origin_z * t94;
+    let t104 = (p.a1_q1_inertia_xx + t52)
+        + ((c_a1_q2 * t97 + s_a1_q2 * t99) + t102 + t101);
+    let t105 = (p.a1_q1_inertia_yy + t52) + (t89 + t102 + t101);
+    let t106 = p.a1_q1_mass + t91;
+    let t107 = t15 + (t95 + p.a1_q2_origin_z * t91);
+    let t108 = c_a1_q1 * t103;
+    let t109 = s_a1_q1 * t103;
+    let t110 = p.a1_mount_x * c_a1_q1 * t94;
+    let t111 = p.a1_mount_y * s_a1_q1 * t94;
+    let t112 = t106
+        * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+            + p.a1_mount_z * p.a1_mount_z);
+    let t113 = 2.0 * (t110 + t111 + p.a1_mount_z * t107);
+    let t114 = p.a1_mount_z * c_a1_q1 * t94;
+    let t115 = p.a1_mount_z * s_a1_q1 * t94;
+    let t116 = (p.platform_inertia_xx
+        + ((c_a2_q1 * c_a2_q1 * t74 + s_a2_q1 * s_a2_q1 * t75) - 2.0 * t80 + t83
+            - p.a2_mount_x * p.a2_mount_x * t76 + t82))
+        + ((c_a1_q1 * c_a1_q1 * t104 + s_a1_q1 * s_a1_q1 * t105) - 2.0 * t110 + t113
+            - p.a1_mount_x * p.a1_mount_x * t106 + t112);
+    let t117 = ((c_a2_q1 * s_a2_q1 * t74 - c_a2_q1 * s_a2_q1 * t75)
+        - p.a2_mount_x * p.a2_mount_y * t76 - p.a2_mount_x * s_a2_q1 * t64
+        - p.a2_mount_y * c_a2_q1 * t64)
+        + ((c_a1_q1 * s_a1_q1 * t104 - c_a1_q1 * s_a1_q1 * t105)
+            - p.a1_mount_x * p.a1_mount_y * t106 - p.a1_mount_x * s_a1_q1 * t94
+            - p.a1_mount_y * c_a1_q1 * t94);
+    let t118 = (t78 - p.a2_mount_x * p.a2_mount_z * t76 - p.a2_mount_x * t77 - t84)
+        + (t108 - p.a1_mount_x * p.a1_mount_z * t106 - p.a1_mount_x * t107 - t114);
+    let t119 = (p.platform_inertia_yy
+        + ((s_a2_q1 * s_a2_q1 * t74 + c_a2_q1 * c_a2_q1 * t75) - 2.0 * t81 + t83 + t82
+            - p.a2_mount_y * p.a2_mount_y * t76))
+        + ((s_a1_q1 * s_a1_q1 * t104 + c_a1_q1 * c_a1_q1 * t105) - 2.0 * t111 + t113
+            + t112 - p.a1_mount_y * p.a1_mount_y * t106);
+    let t120 = (t79 - p.a2_mount_y * p.a2_mount_z * t76 - p.a2_mount_y * t77 - t85)
+        + (t109 - p.a1_mount_y * p.a1_mount_z * t106 - p.a1_mount_y * t107 - t115);
+    let t121 = (p.platform_inertia_zz
+        + (t70 - 2.0 * p.a2_mount_z * t77 + t83 + t82
+            - p.a2_mount_z * p.a2_mount_z * t76))
+        + (t100 - 2.0 * p.a1_mount_z * t107 + t113 + t112
+            - p.a1_mount_z * p.a1_mount_z * t106);
+    let t122 = (p.platform_mass + t76) + t106;
+    let t123 = (c_a2_q1 * t64 + p.a2_mount_x * t76)
+        + (c_a1_q1 * t94 + p.a1_mount_x * t106);
+    let t124 = (s_a2_q1 * t64 + p.a2_mount_y * t76)
+        + (s_a1_q1 * t94 + p.a1_mount_y * t106);
+    let t125 = (t77 + p.a2_mount_z * t76) + (t107 + p.a1_mount_z * t106);
+    let t126 = c_pitch * t123;
+    let t127 = s_pitch * t125;
+    let t128 = t126 + t127;
+    let t129 = c_pitch * t125 - s_pitch * t123;
+    let t130 = s_pitch * t118;
+    let t131 = c_pitch * t116 + t130;
+    let t132 = c_pitch * t117 + s_pitch * t120;
+    let t133 = c_pitch * t118;
+    let t134 = t133 + s_pitch * t121;
+    let t135 = c_pitch * t120 - s_pitch * t117;
+    let t136 = c_roll * t124 - s_roll * t129;
+    let t137 = s_roll * t132 + c_roll * (c_pitch * t134 - s_pitch * t131);
+    let t138 = c_roll * t135 + s_roll * t119;
+    let t139 = c_yaw * t128 - s_yaw * t136;
+    let t140 = -s_yaw * t128 - c_yaw * t136;
+    let t141 = -s_roll * t124 - c_roll * t129;
+    let t142 = -t126 - t127;
+    let t143 = c_yaw * t129 + s_yaw * s_roll * t142;
+    let t144 = s_yaw * t129 - c_yaw * s_roll * t142;
+    let t145 = t108 - t114;
+    let t146 = t109 - t115;
+    let t147 = t100 + (t110 + t111);
+    let t148 = c_pitch * s_a1_q1 * t94;
+    let t149 = s_pitch * s_a1_q1 * t94;
+    let t150 = c_pitch * t145 + s_pitch * t147;
+    let t151 = c_roll * c_a1_q1 * t94 - s_roll * t149;
+    let t152 = s_roll * c_a1_q1 * t94 + c_roll * t149;
+    let t153 = s_roll * t146 + c_roll * (c_pitch * t147 - s_pitch * t145);
+    let t154 = -c_yaw * t148 - s_yaw * t151;
+    let t155 = c_yaw * t151 - s_yaw * t148;
+    let t156 = t19 - t93;
+    let t157 = t89 + p.a1_q2_origin_z * t95;
+    let t158 = p.a1_mount_x * s_a1_q1 * t95 - p.a1_mount_y * c_a1_q1 * t95;
+    let t159 = -s_a1_q1 * t157 + (p.a1_mount_y * t156 - p.a1_mount_z * s_a1_q1 * t95);
+    let t160 = c_a1_q1 * t157 + (p.a1_mount_z * c_a1_q1 * t95 - p.a1_mount_x * t156);
+    let t161 = c_pitch * c_a1_q1 * t95 + s_pitch * t156;
+    let t162 = c_pitch * t156 - s_pitch * c_a1_q1 * t95;
+    let t163 = c_pitch * t159 + s_pitch * t158;
+    let t164 = c_roll * s_a1_q1 * t95 - s_roll * t162;
+    let t165 = s_roll * s_a1_q1 * t95 + c_roll * t162;
+    let t166 = s_roll * t160 + c_roll * (c_pitch * t158 - s_pitch * t159);
+    let t167 = c_yaw * t161 - s_yaw * t164;
+    let t168 = s_yaw * t161 + c_yaw * t164;
+    let t169 = -s_a1_q1 * t33 + (p.a1_mount_y * t20 - p.a1_mount_z * s_a1_q1 * t22);
+    let t170 = c_a1_q1 * t33 + (p.a1_mount_z * c_a1_q1 * t22 - p.a1_mount_x * t20);
+    let t171 = s_pitch * t29 + c_pitch * t169;
+    let t172 = s_roll * t170 + c_roll * (c_pitch * t29 - s_pitch * t169);
+    let t173 = t78 - t84;
+    let t174 = t79 - t85;
+    let t175 = t70 + (t80 + t81);
+    let t176 = c_pitch * s_a2_q1 * t64;
+    let t177 = s_pitch * s_a2_q1 * t64;
+    let t178 = c_pitch * t173 + s_pitch * t175;
+    let t179 = c_roll * c_a2_q1 * t64 - s_roll * t177;
+    let t180 = s_roll * c_a2_q1 * t64 + c_roll * t177;
+    let t181 = s_roll * t174 + c_roll * (c_pitch * t175 - s_pitch * t173);
+    let t182 = -c_yaw * t176 - s_yaw * t179;
+    let t183 = c_yaw * t179 - s_yaw * t176;
+    let t184 = t37 - t63;
+    let t185 = t59 + p.a2_q2_origin_z * t65;
+    let t186 = p.a2_mount_x * s_a2_q1 * t65 - p.a2_mount_y * c_a2_q1 * t65;
+    let t187 = -s_a2_q1 * t185 + (p.a2_mount_y * t184 - p.a2_mount_z * s_a2_q1 * t65);
+    let t188 = c_a2_q1 * t185 + (p.a2_mount_z * c_a2_q1 * t65 - p.a2_mount_x * t184);
+    let t189 = c_pitch * c_a2_q1 * t65 + s_pitch * t184;
+    let t190 = c_pitch * t184 - s_pitch * c_a2_q1 * t65;
+    let t191 = c_pitch * t187 + s_pitch * t186;
+    let t192 = c_roll * s_a2_q1 * t65 - s_roll * t190;
+    let t193 = s_roll * s_a2_q1 * t65 + c_roll * t190;
+    let t194 = s_roll * t188 + c_roll * (c_pitch * t186 - s_pitch * t187);
+    let t195 = c_yaw * t189 - s_yaw * t192;
+    let t196 = s_yaw * t189 + c_yaw * t192;
+    let t197 = -s_a2_q1 * t51 + (p.a2_mount_y * t38 - p.a2_mount_z * s_a2_q1 * t40);
+    let t198 = c_a2_q1 * t51 + (p.a2_mount_z * c_a2_q1 * t40 - p.a2_mount_x * t38);
+    let t199 = s_pitch * t47 + c_pitch * t197;
+    let t200 = s_roll * t198 + c_roll * (c_pitch * t47 - s_pitch * t197);
+    let t201 = yaw_dot * roll_dot * c_roll;
+    let t202 = yaw_dot * roll_dot * s_roll;
+    let t203 = s_pitch * t202 - pitch_dot * w_platform_z;
+    let t204 = -c_pitch * t202 + pitch_dot * w_platform_x;
+    let t205 = (p.a1_mount_z * t201 - p.a1_mount_y * t204)
+        + (w_platform_y * t4 - w_platform_z * t3);
+    let t206 = (p.a1_mount_x * t204 - p.a1_mount_z * t203)
+        + (w_platform_z * t2 - w_platform_x * t4);
+    let t207 = (-p.a1_mount_x * t201 + p.a1_mount_y * t203)
+        + (w_platform_x * t3 - w_platform_y * t2);
+    let t208 = (s_a1_q1 * t201 + c_a1_q1 * t203) + a1_q1_dot * w_a1_q1_y;
+    let t209 = (c_a1_q1 * t201 - s_a1_q1 * t203) - a1_q1_dot * w_a1_q1_x;
+    let t210 = c_a1_q1 * t205 + s_a1_q1 * t206;
+    let t211 = c_a1_q1 * t206 - s_a1_q1 * t205;
+    let t212 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
+        + (t210 + p.a1_q2_origin_z * t209);
+    let t213 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
+        + (t211 - p.a1_q2_origin_z * t208);
+    let t214 = t207
         + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
             - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
-    let t436 = (s_a1_q2 * t429 + c_a1_q2 * t425) + a1_q2_dot * w_a1_q2_x;
-    let t437 = c_a1_q2 * t433 - s_a1_q2 * t435;
-    let t438 = s_a1_q2 * t433 + c_a1_q2 * t435;
-    let t439 = t437
+    let t215 = (s_a1_q2 * t208 + c_a1_q2 * t204) + a1_q2_dot * w_a1_q2_x;
+    let t216 = c_a1_q2 * t212 - s_a1_q2 * t214;
+    let t217 = s_a1_q2 * t212 + c_a1_q2 * t214;
+    let t218 = t216
         + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
             - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t440 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
-        + (t438 - p.a1_q3_origin_x * t430);
-    let t441 = (s_a1_q3 * ((c_a1_q2 * t429 - s_a1_q2 * t425) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t436) + a1_q3_dot * w_a1_q3_x;
-    let t442 = (p.a2_mount_z * t422 - p.a2_mount_y * t425)
-        + (w_platform_y * t18 - w_platform_z * t17);
-    let t443 = (p.a2_mount_x * t425 - p.a2_mount_z * t424)
-        + (w_platform_z * t16 - w_platform_x * t18);
-    let t444 = (-p.a2_mount_x * t422 + p.a2_mount_y * t424)
-        + (w_platform_x * t17 - w_platform_y * t16);
-    let t445 = (s_a2_q1 * t422 + c_a2_q1 * t424) + a2_q1_dot * w_a2_q1_y;
-    let t446 = (c_a2_q1 * t422 - s_a2_q1 * t424) - a2_q1_dot * w_a2_q1_x;
-    let t447 = c_a2_q1 * t442 + s_a2_q1 * t443;
-    let t448 = c_a2_q1 * t443 - s_a2_q1 * t442;
-    let t449 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
-        + (t447 + p.a2_q2_origin_z * t446);
-    let t450 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
-        + (t448 - p.a2_q2_origin_z * t445);
-    let t451 = t444
+    let t219 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
+        + (t217 - p.a1_q3_origin_x * t209);
+    let t220 = (s_a1_q3 * ((c_a1_q2 * t208 - s_a1_q2 * t204) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t215) + a1_q3_dot * w_a1_q3_x;
+    let t221 = (p.a2_mount_z * t201 - p.a2_mount_y * t204)
+        + (w_platform_y * t8 - w_platform_z * t7);
+    let t222 = (p.a2_mount_x * t204 - p.a2_mount_z * t203)
+        + (w_platform_z * t6 - w_platform_x * t8);
+    let t223 = (-p.a2_mount_x * t201 + p.a2_mount_y * t203)
+        + (w_platform_x * t7 - w_platform_y * t6);
+    let t224 = (s_a2_q1 * t201 + c_a2_q1 * t203) + a2_q1_dot * w_a2_q1_y;
+    let t225 = (c_a2_q1 * t201 - s_a2_q1 * t203) - a2_q1_dot * w_a2_q1_x;
+    let t226 = c_a2_q1 * t221 + s_a2_q1 * t222;
+    let t227 = c_a2_q1 * t222 - s_a2_q1 * t221;
+    let t228 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
+        + (t226 + p.a2_q2_origin_z * t225);
+    let t229 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
+        + (t227 - p.a2_q2_origin_z * t224);
+    let t230 = t223
         + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
             - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
-    let t452 = (s_a2_q2 * t445 + c_a2_q2 * t425) + a2_q2_dot * w_a2_q2_x;
-    let t453 = c_a2_q2 * t449 - s_a2_q2 * t451;
-    let t454 = s_a2_q2 * t449 + c_a2_q2 * t451;
-    let t455 = t453
+    let t231 = (s_a2_q2 * t224 + c_a2_q2 * t204) + a2_q2_dot * w_a2_q2_x;
+    let t232 = c_a2_q2 * t228 - s_a2_q2 * t230;
+    let t233 = s_a2_q2 * t228 + c_a2_q2 * t230;
+    let t234 = t232
         + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
             - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t456 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
-        + (t454 - p.a2_q3_origin_x * t446);
-    let t457 = (s_a2_q3 * ((c_a2_q2 * t445 - s_a2_q2 * t425) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t452) + a2_q3_dot * w_a2_q3_x;
-    let t458 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t431 + p.a1_q1_com_z * t430);
-    let t459 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t432 - p.a1_q1_com_z * t429);
-    let t460 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t434 + p.a1_q2_com_x * t436);
-    let t461 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t438 - p.a1_q2_com_x * t430);
-    let t462 = (c_a1_q3 * t439 - s_a1_q3 * t440)
+    let t235 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
+        + (t233 - p.a2_q3_origin_x * t225);
+    let t236 = (s_a2_q3 * ((c_a2_q2 * t224 - s_a2_q2 * t204) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t231) + a2_q3_dot * w_a2_q3_x;
+    let t237 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t210 + p.a1_q1_com_z * t209);
+    let t238 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t211 - p.a1_q1_com_z * t208);
+    let t239 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t213 + p.a1_q2_com_x * t215);
+    let t240 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t217 - p.a1_q2_com_x * t209);
+    let t241 = (c_a1_q3 * t218 - s_a1_q3 * t219)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
             - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t463 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t434 + p.a1_q3_origin_x * t436))
-            + p.a1_q3_com_x * t441);
-    let t464 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t439 + c_a1_q3 * t440) - p.a1_q3_com_x * t430);
-    let t465 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+    let t242 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t213 + p.a1_q3_origin_x * t215))
+            + p.a1_q3_com_x * t220);
+    let t243 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t218 + c_a1_q3 * t219) - p.a1_q3_com_x * t209);
+    let t244 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
         - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t466 = -p.a1_q3_mass * p.a1_q3_com_x * t464
-        + (p.a1_q3_inertia_yy * t430 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
-    let t467 = p.a1_q3_mass * p.a1_q3_com_x * t463
-        + (p.a1_q3_inertia_zz * t441 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
-    let t468 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t447 + p.a2_q1_com_z * t446);
-    let t469 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t448 - p.a2_q1_com_z * t445);
-    let t470 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t450 + p.a2_q2_com_x * t452);
-    let t471 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t454 - p.a2_q2_com_x * t446);
-    let t472 = (c_a2_q3 * t455 - s_a2_q3 * t456)
+    let t245 = -p.a1_q3_mass * p.a1_q3_com_x * t243
+        + (p.a1_q3_inertia_yy * t209 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
+    let t246 = p.a1_q3_mass * p.a1_q3_com_x * t242
+        + (p.a1_q3_inertia_zz * t220 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
+    let t247 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t226 + p.a2_q1_com_z * t225);
+    let t248 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t227 - p.a2_q1_com_z * t224);
+    let t249 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t229 + p.a2_q2_com_x * t231);
+    let t250 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t233 - p.a2_q2_com_x * t225);
+    let t251 = (c_a2_q3 * t234 - s_a2_q3 * t235)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
             - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t473 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t450 + p.a2_q3_origin_x * t452))
-            + p.a2_q3_com_x * t457);
-    let t474 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t455 + c_a2_q3 * t456) - p.a2_q3_com_x * t446);
-    let t475 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+    let t252 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t229 + p.a2_q3_origin_x * t231))
+            + p.a2_q3_com_x * t236);
+    let t253 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t234 + c_a2_q3 * t235) - p.a2_q3_com_x * t225);
+    let t254 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
         - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t476 = -p.a2_q3_mass * p.a2_q3_com_x * t474
-        + (p.a2_q3_inertia_yy * t446 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
-    let t477 = p.a2_q3_mass * p.a2_q3_com_x * t473
-        + (p.a2_q3_inertia_zz * t457 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
-    let t478 = c_a2_q3 * p.a2_q3_mass * t474 - s_a2_q3 * p.a2_q3_mass * t472;
-    let t479 = p.a2_q2_mass
-        * (t453
+    let t255 = -p.a2_q3_mass * p.a2_q3_com_x * t253
+        + (p.a2_q3_inertia_yy * t225 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
+    let t256 = p.a2_q3_mass * p.a2_q3_com_x * t252
+        + (p.a2_q3_inertia_zz * t236 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
+    let t257 = c_a2_q3 * p.a2_q3_mass * t253 - s_a2_q3 * p.a2_q3_mass * t251;
+    let t258 = p.a2_q2_mass
+        * (t232
             + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
                 - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
-        + (c_a2_q3 * p.a2_q3_mass * t472 + s_a2_q3 * p.a2_q3_mass * t474);
-    let t480 = p.a2_q2_mass * t470 + p.a2_q3_mass * t473;
-    let t481 = p.a2_q2_mass * t471 + t478;
-    let t482 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        + (c_a2_q3 * p.a2_q3_mass * t251 + s_a2_q3 * p.a2_q3_mass * t253);
+    let t259 = p.a2_q2_mass * t249 + p.a2_q3_mass * t252;
+    let t260 = p.a2_q2_mass * t250 + t257;
+    let t261 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
         - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t475 + s_a2_q3 * t477);
-    let t483 = (-p.a2_q2_mass * p.a2_q2_com_x * t471
-        + (p.a2_q2_inertia_yy * t446 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
-        + (t476 - p.a2_q3_origin_x * t478);
-    let t484 = (p.a2_q2_mass * p.a2_q2_com_x * t470
-        + (p.a2_q2_inertia_zz * t452 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
-        + ((c_a2_q3 * t477 - s_a2_q3 * t475) + p.a2_q3_origin_x * p.a2_q3_mass * t473);
-    let t485 = c_a2_q2 * t479 + s_a2_q2 * t481;
-    let t486 = p.a2_q1_mass * t468 + t485;
-    let t487 = p.a2_q1_mass * t469 + t480;
-    let t488 = p.a2_q1_mass
-        * (t444
+        + (c_a2_q3 * t254 + s_a2_q3 * t256);
+    let t262 = (-p.a2_q2_mass * p.a2_q2_com_x * t250
+        + (p.a2_q2_inertia_yy * t225 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+        + (t255 - p.a2_q3_origin_x * t257);
+    let t263 = (p.a2_q2_mass * p.a2_q2_com_x * t249
+        + (p.a2_q2_inertia_zz * t231 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+        + ((c_a2_q3 * t256 - s_a2_q3 * t254) + p.a2_q3_origin_x * p.a2_q3_mass * t252);
+    let t264 = c_a2_q2 * t258 + s_a2_q2 * t260;
+    let t265 = p.a2_q1_mass * t247 + t264;
+    let t266 = p.a2_q1_mass * t248 + t259;
+    let t267 = p.a2_q1_mass
+        * (t223
             + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
                 - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t481 - s_a2_q2 * t479);
-    let t489 = (-p.a2_q1_mass * p.a2_q1_com_z * t469
-        + (p.a2_q1_inertia_xx * t445 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
-        + ((c_a2_q2 * t482 + s_a2_q2 * t484) - p.a2_q2_origin_z * t480);
-    let t490 = (p.a2_q1_mass * p.a2_q1_com_z * t468
-        + (p.a2_q1_inertia_yy * t446 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
-        + (t483 + p.a2_q2_origin_z * t485);
-    let t491 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        + (c_a2_q2 * t260 - s_a2_q2 * t258);
+    let t268 = (-p.a2_q1_mass * p.a2_q1_com_z * t248
+        + (p.a2_q1_inertia_xx * t224 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+        + ((c_a2_q2 * t261 + s_a2_q2 * t263) - p.a2_q2_origin_z * t259);
+    let t269 = (p.a2_q1_mass * p.a2_q1_com_z * t247
+        + (p.a2_q1_inertia_yy * t225 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+        + (t262 + p.a2_q2_origin_z * t264);
+    let t270 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
         - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t484 - s_a2_q2 * t482);
-    let t492 = c_a2_q1 * t486 - s_a2_q1 * t487;
-    let t493 = s_a2_q1 * t486 + c_a2_q1 * t487;
-    let t494 = c_a1_q3 * p.a1_q3_mass * t464 - s_a1_q3 * p.a1_q3_mass * t462;
-    let t495 = p.a1_q2_mass
-        * (t437
+        + (c_a2_q2 * t263 - s_a2_q2 * t261);
+    let t271 = c_a2_q1 * t265 - s_a2_q1 * t266;
+    let t272 = s_a2_q1 * t265 + c_a2_q1 * t266;
+    let t273 = c_a1_q3 * p.a1_q3_mass * t243 - s_a1_q3 * p.a1_q3_mass * t241;
+    let t274 = p.a1_q2_mass
+        * (t216
             + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
                 - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
-        + (c_a1_q3 * p.a1_q3_mass * t462 + s_a1_q3 * p.a1_q3_mass * t464);
-    let t496 = p.a1_q2_mass * t460 + p.a1_q3_mass * t463;
-    let t497 = p.a1_q2_mass * t461 + t494;
-    let t498 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        + (c_a1_q3 * p.a1_q3_mass * t241 + s_a1_q3 * p.a1_q3_mass * t243);
+    let t275 = p.a1_q2_mass * t239 + p.a1_q3_mass * t242;
+    let t276 = p.a1_q2_mass * t240 + t273;
+    let t277 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
         - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t465 + s_a1_q3 * t467);
-    let t499 = (-p.a1_q2_mass * p.a1_q2_com_x * t461
-        + (p.a1_q2_inertia_yy * t430 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
-        + (t466 - p.a1_q3_origin_x * t494);
-    let t500 = (p.a1_q2_mass * p.a1_q2_com_x * t460
-        + (p.a1_q2_inertia_zz * t436 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
-        + ((c_a1_q3 * t467 - s_a1_q3 * t465) + p.a1_q3_origin_x * p.a1_q3_mass * t463);
-    let t501 = c_a1_q2 * t495 + s_a1_q2 * t497;
-    let t502 = p.a1_q1_mass * t458 + t501;
-    let t503 = p.a1_q1_mass * t459 + t496;
-    let t504 = p.a1_q1_mass
-        * (t428
+        + (c_a1_q3 * t244 + s_a1_q3 * t246);
+    let t278 = (-p.a1_q2_mass * p.a1_q2_com_x * t240
+        + (p.a1_q2_inertia_yy * t209 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+        + (t245 - p.a1_q3_origin_x * t273);
+    let t279 = (p.a1_q2_mass * p.a1_q2_com_x * t239
+        + (p.a1_q2_inertia_zz * t215 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+        + ((c_a1_q3 * t246 - s_a1_q3 * t244) + p.a1_q3_origin_x * p.a1_q3_mass * t242);
+    let t280 = c_a1_q2 * t274 + s_a1_q2 * t276;
+    let t281 = p.a1_q1_mass * t237 + t280;
+    let t282 = p.a1_q1_mass * t238 + t275;
+    let t283 = p.a1_q1_mass
+        * (t207
             + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
                 - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t497 - s_a1_q2 * t495);
-    let t505 = (-p.a1_q1_mass * p.a1_q1_com_z * t459
-        + (p.a1_q1_inertia_xx * t429 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
-        + ((c_a1_q2 * t498 + s_a1_q2 * t500) - p.a1_q2_origin_z * t496);
-    let t506 = (p.a1_q1_mass * p.a1_q1_com_z * t458
-        + (p.a1_q1_inertia_yy * t430 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
-        + (t499 + p.a1_q2_origin_z * t501);
-    let t507 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        + (c_a1_q2 * t276 - s_a1_q2 * t274);
+    let t284 = (-p.a1_q1_mass * p.a1_q1_com_z * t238
+        + (p.a1_q1_inertia_xx * t208 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+        + ((c_a1_q2 * t277 + s_a1_q2 * t279) - p.a1_q2_origin_z * t275);
+    let t285 = (p.a1_q1_mass * p.a1_q1_com_z * t237
+        + (p.a1_q1_inertia_yy * t209 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+        + (t278 + p.a1_q2_origin_z * t280);
+    let t286 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
         - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t500 - s_a1_q2 * t498);
-    let t508 = c_a1_q1 * t502 - s_a1_q1 * t503;
-    let t509 = s_a1_q1 * t502 + c_a1_q1 * t503;
-    let t510 = t492 + t508;
-    let t511 = t493 + t509;
-    let t512 = t488 + t504;
-    let t513 = ((p.platform_inertia_xx * t424
+        + (c_a1_q2 * t279 - s_a1_q2 * t277);
+    let t287 = c_a1_q1 * t281 - s_a1_q1 * t282;
+    let t288 = s_a1_q1 * t281 + c_a1_q1 * t282;
+    let t289 = t271 + t287;
+    let t290 = t272 + t288;
+    let t291 = t267 + t283;
+    let t292 = ((p.platform_inertia_xx * t203
         + (w_platform_z * w_platform_y * p.platform_inertia_zz
             - w_platform_z * w_platform_y * p.platform_inertia_yy))
-        + ((c_a2_q1 * t489 - s_a2_q1 * t490)
-            + (p.a2_mount_y * t488 - p.a2_mount_z * t493)))
-        + ((c_a1_q1 * t505 - s_a1_q1 * t506)
-            + (p.a1_mount_y * t504 - p.a1_mount_z * t509));
-    let t514 = ((p.platform_inertia_yy * t422
+        + ((c_a2_q1 * t268 - s_a2_q1 * t269)
+            + (p.a2_mount_y * t267 - p.a2_mount_z * t272)))
+        + ((c_a1_q1 * t284 - s_a1_q1 * t285)
+            + (p.a1_mount_y * t283 - p.a1_mount_z * t288));
+    let t293 = ((p.platform_inertia_yy * t201
         + (w_platform_x * w_platform_z * p.platform_inertia_xx
             - w_platform_x * w_platform_z * p.platform_inertia_zz))
-        + ((s_a2_q1 * t489 + c_a2_q1 * t490)
-            + (p.a2_mount_z * t492 - p.a2_mount_x * t488)))
-        + ((s_a1_q1 * t505 + c_a1_q1 * t506)
-            + (p.a1_mount_z * t508 - p.a1_mount_x * t504));
-    let t515 = ((p.platform_inertia_zz * t425
+        + ((s_a2_q1 * t268 + c_a2_q1 * t269)
+            + (p.a2_mount_z * t271 - p.a2_mount_x * t267)))
+        + ((s_a1_q1 * t284 + c_a1_q1 * t285)
+            + (p.a1_mount_z * t287 - p.a1_mount_x * t283));
+    let t294 = ((p.platform_inertia_zz * t204
         + (w_platform_x * w_platform_y * p.platform_inertia_yy
             - w_platform_x * w_platform_y * p.platform_inertia_xx))
-        + (t491 + (p.a2_mount_x * t493 - p.a2_mount_y * t492)))
-        + (t507 + (p.a1_mount_x * t509 - p.a1_mount_y * t508));
-    let t516 = c_pitch * t510 + s_pitch * t512;
-    let t517 = c_pitch * t512 - s_pitch * t510;
-    let t518 = c_roll * t511 - s_roll * t517;
-    let t519 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t520 = -t152 - p.a2_q3_origin_x * p.a2_q3_mass - t402;
-    let t521 = t404 + c_a2_q2 * t520;
-    let t522 = -p.a2_q1_mass + t519;
-    let t523 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t524 = -t155 - p.a1_q3_origin_x * p.a1_q3_mass - t345;
-    let t525 = t347 + c_a1_q2 * t524;
-    let t526 = -p.a1_q1_mass + t523;
-    let t527 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + t349 + t406
-        + p.a2_q2_origin_z * t519 + p.a2_mount_z * t522 + p.a1_q2_origin_z * t523
-        + p.a1_mount_z * t526 - s_a2_q2 * t520 - s_a1_q2 * t524;
-    let t528 = -c_a2_q1 * t521 - p.a2_mount_x * t522 - c_a1_q1 * t525
-        - p.a1_mount_x * t526;
-    tau[0] = (c_yaw * t516 - s_yaw * t518)
-        + (c_yaw * (s_pitch * t40 + c_pitch * t47)
-            - s_yaw
-                * (c_roll
-                    * (-s_yaw * c_roll * p.platform_mass
-                        + (c_a2_q1 * t43 + s_a2_q1 * t41)
-                        + (c_a1_q1 * t46 + s_a1_q1 * t44))
-                    - s_roll * (c_pitch * t40 - s_pitch * t47))) * x_ddot + t72 * y_ddot
-        + t87 * z_ddot + t149 * yaw_ddot + t222 * roll_ddot + t292 * pitch_ddot
-        + t314 * a1_q1_ddot + t335 * a1_q2_ddot + t354 * a1_q3_ddot + t371 * a2_q1_ddot
-        + t392 * a2_q2_ddot + t411 * a2_q3_ddot;
-    tau[1] = (s_yaw * t516 + c_yaw * t518) + t72 * x_ddot
-        + (c_yaw * t71 + s_yaw * t70) * y_ddot + t88 * z_ddot + t150 * yaw_ddot
-        + t223 * roll_ddot + t293 * pitch_ddot + t315 * a1_q1_ddot + t336 * a1_q2_ddot
-        + t355 * a1_q3_ddot + t372 * a2_q1_ddot + t393 * a2_q2_ddot + t412 * a2_q3_ddot;
+        + (t270 + (p.a2_mount_x * t272 - p.a2_mount_y * t271)))
+        + (t286 + (p.a1_mount_x * t288 - p.a1_mount_y * t287));
+    let t295 = c_pitch * t289 + s_pitch * t291;
+    let t296 = c_pitch * t291 - s_pitch * t289;
+    let t297 = c_roll * t290 - s_roll * t296;
+    let t298 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t299 = -t10 - t11 - t35;
+    let t300 = t37 + c_a2_q2 * t299;
+    let t301 = -p.a2_q1_mass + t298;
+    let t302 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t303 = -t12 - t13 - t17;
+    let t304 = t19 + c_a1_q2 * t303;
+    let t305 = -p.a1_q1_mass + t302;
+    let t306 = -t14 - t15 + t21 + t39 + p.a2_q2_origin_z * t298 + p.a2_mount_z * t301
+        + p.a1_q2_origin_z * t302 + p.a1_mount_z * t305 - s_a2_q2 * t299
+        - s_a1_q2 * t303;
+    let t307 = -c_a2_q1 * t300 - p.a2_mount_x * t301 - c_a1_q1 * t304
+        - p.a1_mount_x * t305;
+    tau[0] = (c_yaw * t295 - s_yaw * t297) + t122 * x_ddot + t140 * yaw_ddot
+        + t143 * pitch_ddot + t154 * a1_q1_ddot + t167 * a1_q2_ddot + t26 * a1_q3_ddot
+        + t182 * a2_q1_ddot + t195 * a2_q2_ddot + t44 * a2_q3_ddot
+        - s_yaw * t141 * roll_ddot;
+    tau[1] = (s_yaw * t295 + c_yaw * t297) + t122 * y_ddot + t139 * yaw_ddot
+        + c_yaw * t141 * roll_ddot + t144 * pitch_ddot + t155 * a1_q1_ddot
+        + t168 * a1_q2_ddot + t27 * a1_q3_ddot + t183 * a2_q1_ddot + t196 * a2_q2_ddot
+        + t45 * a2_q3_ddot;
     tau[2] = ((-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
         - p.front_left_damping * deflection_rate_front_left)
-        + (s_roll * t511 + c_roll * t517))
+        + (s_roll * t290 + c_roll * t296))
         + (-p.gravity_z * p.platform_mass
             - p.rear_right_stiffness * deflection_rear_right
             - p.rear_left_stiffness * deflection_rear_left
             - p.front_right_stiffness * deflection_front_right
             - p.front_left_stiffness * deflection_front_left
-            + p.gravity_z * (t522 + t526)) + t87 * x_ddot + t88 * y_ddot
-        + (c_roll * t85 + s_roll * t84) * z_ddot + t151 * yaw_ddot + t224 * roll_ddot
-        + t294 * pitch_ddot + t316 * a1_q1_ddot + t337 * a1_q2_ddot + t356 * a1_q3_ddot
-        + t373 * a2_q1_ddot + t394 * a2_q2_ddot + t413 * a2_q3_ddot;
-    tau[3] = (s_roll * t514 + c_roll * (c_pitch * t515 - s_pitch * t513)) + t149 * x_ddot
-        + t150 * y_ddot + t151 * z_ddot
-        + (c_roll * c_pitch
-            * (c_roll * c_pitch * p.platform_inertia_zz
-                + (c_a2_q2 * t154 - s_a2_q2 * s_a2_q3 * t153) + p.a2_mount_x * t144
-                + (c_a1_q2 * t157 - s_a1_q2 * s_a1_q3 * t156) + p.a1_mount_x * t145
-                - p.a2_mount_y * t130 - p.a1_mount_y * t141)
-            + s_roll
-                * (s_roll * p.platform_inertia_yy + c_a2_q1 * t158 + s_a2_q1 * t159
-                    + p.a2_mount_z * t130 + c_a1_q1 * t160 + s_a1_q1 * t161
-                    + p.a1_mount_z * t141 - p.a2_mount_x * t103 - p.a1_mount_x * t118)
-            - c_roll * s_pitch
-                * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t159
-                    + p.a2_mount_y * t103 + c_a1_q1 * t161 + p.a1_mount_y * t118
-                    - s_a2_q1 * t158 - p.a2_mount_z * t144 - s_a1_q1 * t160
-                    - p.a1_mount_z * t145)) * yaw_ddot + t235 * roll_ddot
-        + t306 * pitch_ddot + t324 * a1_q1_ddot + t343 * a1_q2_ddot + t363 * a1_q3_ddot
-        + t381 * a2_q1_ddot + t400 * a2_q2_ddot + t420 * a2_q3_ddot;
+            + p.gravity_z * (t301 + t305)) + t122 * z_ddot + t136 * roll_ddot
+        + c_roll * t142 * pitch_ddot + t152 * a1_q1_ddot + t165 * a1_q2_ddot
+        + t28 * a1_q3_ddot + t180 * a2_q1_ddot + t193 * a2_q2_ddot + t46 * a2_q3_ddot;
+    tau[3] = (s_roll * t293 + c_roll * (c_pitch * t294 - s_pitch * t292)) + t140 * x_ddot
+        + t139 * y_ddot
+        + (s_roll * t138
+            + c_roll
+                * (s_roll * t135
+                    + c_roll
+                        * (c_pitch * (-t130 + c_pitch * t121)
+                            - s_pitch * (t133 - s_pitch * t116)))) * yaw_ddot
+        + t137 * roll_ddot + t138 * pitch_ddot + t153 * a1_q1_ddot + t166 * a1_q2_ddot
+        + t172 * a1_q3_ddot + t181 * a2_q1_ddot + t194 * a2_q2_ddot + t200 * a2_q3_ddot;
     tau[4] = ((p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
         * p.rear_right_point_z
         + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
@@ -3834,10 +2915,10 @@ pub fn inverse_dynamics(
         - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
             * p.front_left_point_x
         - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left) + (c_pitch * t513 + s_pitch * t515))
+            * deflection_rate_front_left) + (c_pitch * t292 + s_pitch * t294))
         + (c_roll
-            * (p.gravity_z * s_a2_q1 * t521 + p.gravity_z * p.a2_mount_y * t522
-                + p.gravity_z * s_a1_q1 * t525 + p.gravity_z * p.a1_mount_y * t526
+            * (p.gravity_z * s_a2_q1 * t300 + p.gravity_z * p.a2_mount_y * t301
+                + p.gravity_z * s_a1_q1 * t304 + p.gravity_z * p.a1_mount_y * t305
                 - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
                 - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
                 - p.front_right_point_y * p.front_right_stiffness
@@ -3851,8 +2932,8 @@ pub fn inverse_dynamics(
                     + s_pitch * p.front_right_point_x * p.front_right_stiffness
                         * deflection_front_right
                     + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                        * deflection_front_left + p.gravity_z * c_pitch * t527
-                    + p.gravity_z * s_pitch * t528
+                        * deflection_front_left + p.gravity_z * c_pitch * t306
+                    + p.gravity_z * s_pitch * t307
                     - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
                         * deflection_rear_right
                     - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
@@ -3860,10 +2941,11 @@ pub fn inverse_dynamics(
                     - c_pitch * p.front_right_point_z * p.front_right_stiffness
                         * deflection_front_right
                     - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left)) + t222 * x_ddot + t223 * y_ddot
-        + t224 * z_ddot + t235 * yaw_ddot + (s_pitch * t229 + c_pitch * t234) * roll_ddot
-        + t307 * pitch_ddot + t325 * a1_q1_ddot + t344 * a1_q2_ddot + t364 * a1_q3_ddot
-        + t382 * a2_q1_ddot + t401 * a2_q2_ddot + t421 * a2_q3_ddot;
+                        * deflection_front_left)) + c_yaw * t141 * y_ddot + t136 * z_ddot
+        + t137 * yaw_ddot + (c_pitch * t131 + s_pitch * t134) * roll_ddot
+        + t132 * pitch_ddot + t150 * a1_q1_ddot + t163 * a1_q2_ddot + t171 * a1_q3_ddot
+        + t178 * a2_q1_ddot + t191 * a2_q2_ddot + t199 * a2_q3_ddot
+        - s_yaw * t141 * x_ddot;
     tau[5] = ((p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
         * p.rear_right_point_x
         + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
@@ -3879,7 +2961,7 @@ pub fn inverse_dynamics(
         + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
             * p.front_left_point_x
         + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-            * p.front_left_point_z) + t514)
+            * p.front_left_point_z) + t293)
         + (c_pitch
             * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
                 * deflection_rear_right
@@ -3888,9 +2970,9 @@ pub fn inverse_dynamics(
                 + c_roll * p.front_right_point_x * p.front_right_stiffness
                     * deflection_front_right
                 + c_roll * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left + p.gravity_z * c_roll * t528)
+                    * deflection_front_left + p.gravity_z * c_roll * t307)
             - s_pitch
-                * (p.gravity_z * c_roll * t527
+                * (p.gravity_z * c_roll * t306
                     - c_roll * p.rear_right_point_z * p.rear_right_stiffness
                         * deflection_rear_right
                     - c_roll * p.rear_left_point_z * p.rear_left_stiffness
@@ -3898,34 +2980,33 @@ pub fn inverse_dynamics(
                     - c_roll * p.front_right_point_z * p.front_right_stiffness
                         * deflection_front_right
                     - c_roll * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left)) + t292 * x_ddot + t293 * y_ddot
-        + t294 * z_ddot + t306 * yaw_ddot + t307 * roll_ddot + t304 * pitch_ddot
-        + t322 * a1_q1_ddot + t341 * a1_q2_ddot + t361 * a1_q3_ddot + t379 * a2_q1_ddot
-        + t398 * a2_q2_ddot + t418 * a2_q3_ddot;
-    tau[6] = t507 + (c_a1_q1 * p.gravity_z * s_roll * t525 + t4 * s_a1_q1 * t525)
-        + t314 * x_ddot + t315 * y_ddot + t316 * z_ddot + t324 * yaw_ddot
-        + t325 * roll_ddot + t322 * pitch_ddot + t319 * a1_q1_ddot;
-    tau[7] = t499
-        + (c_a1_q2 * (t9 * t346 - t5 * t524) - s_a1_q2 * (t5 * t346 + t9 * t524))
-        + t335 * x_ddot + t336 * y_ddot + t337 * z_ddot + t343 * yaw_ddot
-        + t344 * roll_ddot + t341 * pitch_ddot + t339 * a1_q2_ddot + t359 * a1_q3_ddot;
-    tau[8] = t466
-        + (c_a1_q3 * (t9 * s_a1_q2 + t5 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
-            + s_a1_q3 * (t9 * c_a1_q2 - t5 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x)
-        + t354 * x_ddot + t355 * y_ddot + t356 * z_ddot + t363 * yaw_ddot
-        + t364 * roll_ddot + t361 * pitch_ddot + t359 * a1_q2_ddot + t358 * a1_q3_ddot;
-    tau[9] = t491 + (c_a2_q1 * p.gravity_z * s_roll * t521 + t4 * s_a2_q1 * t521)
-        + t371 * x_ddot + t372 * y_ddot + t373 * z_ddot + t381 * yaw_ddot
-        + t382 * roll_ddot + t379 * pitch_ddot + t376 * a2_q1_ddot;
-    tau[10] = t483
-        + (c_a2_q2 * (t19 * t403 - t5 * t520) - s_a2_q2 * (t5 * t403 + t19 * t520))
-        + t392 * x_ddot + t393 * y_ddot + t394 * z_ddot + t400 * yaw_ddot
-        + t401 * roll_ddot + t398 * pitch_ddot + t396 * a2_q2_ddot + t416 * a2_q3_ddot;
-    tau[11] = t476
-        + (c_a2_q3 * (t19 * s_a2_q2 + t5 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
-            + s_a2_q3 * (t19 * c_a2_q2 - t5 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x)
-        + t411 * x_ddot + t412 * y_ddot + t413 * z_ddot + t420 * yaw_ddot
-        + t421 * roll_ddot + t418 * pitch_ddot + t416 * a2_q2_ddot + t415 * a2_q3_ddot;
+                        * deflection_front_left)) + t143 * x_ddot + t144 * y_ddot
+        + c_roll * t142 * z_ddot + t138 * yaw_ddot + t132 * roll_ddot + t119 * pitch_ddot
+        + t146 * a1_q1_ddot + t160 * a1_q2_ddot + t170 * a1_q3_ddot + t174 * a2_q1_ddot
+        + t188 * a2_q2_ddot + t198 * a2_q3_ddot;
+    tau[6] = t286 + (c_a1_q1 * p.gravity_z * s_roll * t304 + t0 * s_a1_q1 * t304)
+        + t154 * x_ddot + t155 * y_ddot + t152 * z_ddot + t153 * yaw_ddot
+        + t150 * roll_ddot + t146 * pitch_ddot + t100 * a1_q1_ddot;
+    tau[7] = t278 + (c_a1_q2 * (t5 * t18 - t1 * t303) - s_a1_q2 * (t1 * t18 + t5 * t303))
+        + t167 * x_ddot + t168 * y_ddot + t165 * z_ddot + t166 * yaw_ddot
+        + t163 * roll_ddot + t160 * pitch_ddot + t89 * a1_q2_ddot + t32 * a1_q3_ddot;
+    tau[8] = t245
+        + (c_a1_q3 * (t5 * s_a1_q2 + t1 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
+            + s_a1_q3 * (t5 * c_a1_q2 - t1 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x)
+        + t26 * x_ddot + t27 * y_ddot + t28 * z_ddot + t172 * yaw_ddot + t171 * roll_ddot
+        + t170 * pitch_ddot + t32 * a1_q2_ddot + t31 * a1_q3_ddot;
+    tau[9] = t270 + (c_a2_q1 * p.gravity_z * s_roll * t300 + t0 * s_a2_q1 * t300)
+        + t182 * x_ddot + t183 * y_ddot + t180 * z_ddot + t181 * yaw_ddot
+        + t178 * roll_ddot + t174 * pitch_ddot + t70 * a2_q1_ddot;
+    tau[10] = t262
+        + (c_a2_q2 * (t9 * t36 - t1 * t299) - s_a2_q2 * (t1 * t36 + t9 * t299))
+        + t195 * x_ddot + t196 * y_ddot + t193 * z_ddot + t194 * yaw_ddot
+        + t191 * roll_ddot + t188 * pitch_ddot + t59 * a2_q2_ddot + t50 * a2_q3_ddot;
+    tau[11] = t255
+        + (c_a2_q3 * (t9 * s_a2_q2 + t1 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
+            + s_a2_q3 * (t9 * c_a2_q2 - t1 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x)
+        + t44 * x_ddot + t45 * y_ddot + t46 * z_ddot + t200 * yaw_ddot + t199 * roll_ddot
+        + t198 * pitch_ddot + t50 * a2_q2_ddot + t49 * a2_q3_ddot;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -3985,65 +3066,49 @@ pub fn forward_dynamics(
     let s_roll = sin(roll);
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t4 = p.gravity_z * c_roll * s_pitch;
-    let t5 = p.gravity_z * c_roll * c_pitch;
-    let t6 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t7 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t8 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t0 = p.gravity_z * c_roll * s_pitch;
+    let t1 = p.gravity_z * c_roll * c_pitch;
+    let t2 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t3 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t4 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t9 = p.gravity_z * s_roll * s_a1_q1 - t4 * c_a1_q1;
-    let t10 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
-    let t11 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t5 = p.gravity_z * s_roll * s_a1_q1 - t0 * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t12 = t10 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
-    let t13 = t10 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t14 = t12 * c_a1_q3 - t13 * s_a1_q3;
-    let t15 = t12 * s_a1_q3 + t13 * c_a1_q3;
-    let t16 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t17 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t18 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t6 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t7 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t8 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t19 = p.gravity_z * s_roll * s_a2_q1 - t4 * c_a2_q1;
-    let t20 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
-    let t21 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t9 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t22 = t20 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
-    let t23 = t20 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t24 = t22 * c_a2_q3 - t23 * s_a2_q3;
-    let t25 = t22 * s_a2_q3 + t23 * c_a2_q3;
     let deflection_front_left = -(z
         + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
             - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
@@ -4088,744 +3153,463 @@ pub fn forward_dynamics(
                     - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
                 - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
                     - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t26 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t27 = s_a2_q2 * t26 + t1 * c_a2_q2;
-    let t28 = c_a2_q2 * t26 - t1 * s_a2_q2;
-    let t29 = s_a2_q3 * t28 + c_a2_q3 * t27;
-    let t30 = c_a2_q3 * t28 - s_a2_q3 * t27;
-    let t31 = p.a2_q2_mass * t27
-        + (c_a2_q3 * p.a2_q3_mass * t29 - s_a2_q3 * p.a2_q3_mass * t30);
-    let t32 = p.a2_q2_mass * t28 + s_a2_q3 * p.a2_q3_mass * t29
-        + c_a2_q3 * p.a2_q3_mass * t30;
-    let t33 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t34 = s_a1_q2 * t33 + t1 * c_a1_q2;
-    let t35 = c_a1_q2 * t33 - t1 * s_a1_q2;
-    let t36 = s_a1_q3 * t35 + c_a1_q3 * t34;
-    let t37 = c_a1_q3 * t35 - s_a1_q3 * t34;
-    let t38 = p.a1_q2_mass * t34
-        + (c_a1_q3 * p.a1_q3_mass * t36 - s_a1_q3 * p.a1_q3_mass * t37);
-    let t39 = p.a1_q2_mass * t35 + s_a1_q3 * p.a1_q3_mass * t36
-        + c_a1_q3 * p.a1_q3_mass * t37;
-    let t40 = t1 * p.platform_mass + (t1 * p.a2_q1_mass + c_a2_q2 * t31 - s_a2_q2 * t32)
-        + (t1 * p.a1_q1_mass + c_a1_q2 * t38 - s_a1_q2 * t39);
-    let t41 = p.a2_q1_mass * t26 + (s_a2_q2 * t31 + c_a2_q2 * t32);
-    let t42 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
-    let t43 = p.a2_q1_mass * t42 + (p.a2_q3_mass * t42 + p.a2_q2_mass * t42);
-    let t44 = p.a1_q1_mass * t33 + (s_a1_q2 * t38 + c_a1_q2 * t39);
-    let t45 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
-    let t46 = p.a1_q1_mass * t45 + (p.a1_q3_mass * t45 + p.a1_q2_mass * t45);
-    let t47 = t0 * p.platform_mass + (c_a2_q1 * t41 - s_a2_q1 * t43)
-        + (c_a1_q1 * t44 - s_a1_q1 * t46);
-    let t48 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t49 = s_a2_q2 * t48 + t3 * c_a2_q2;
-    let t50 = c_a2_q2 * t48 - t3 * s_a2_q2;
-    let t51 = s_a2_q3 * t50 + c_a2_q3 * t49;
-    let t52 = c_a2_q3 * t50 - s_a2_q3 * t49;
-    let t53 = p.a2_q2_mass * t49
-        + (c_a2_q3 * p.a2_q3_mass * t51 - s_a2_q3 * p.a2_q3_mass * t52);
-    let t54 = p.a2_q2_mass * t50 + s_a2_q3 * p.a2_q3_mass * t51
-        + c_a2_q3 * p.a2_q3_mass * t52;
-    let t55 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t56 = s_a1_q2 * t55 + t3 * c_a1_q2;
-    let t57 = c_a1_q2 * t55 - t3 * s_a1_q2;
-    let t58 = s_a1_q3 * t57 + c_a1_q3 * t56;
-    let t59 = c_a1_q3 * t57 - s_a1_q3 * t56;
-    let t60 = p.a1_q2_mass * t56
-        + (c_a1_q3 * p.a1_q3_mass * t58 - s_a1_q3 * p.a1_q3_mass * t59);
-    let t61 = p.a1_q2_mass * t57 + s_a1_q3 * p.a1_q3_mass * t58
-        + c_a1_q3 * p.a1_q3_mass * t59;
-    let t62 = t3 * p.platform_mass + (t3 * p.a2_q1_mass + c_a2_q2 * t53 - s_a2_q2 * t54)
-        + (t3 * p.a1_q1_mass + c_a1_q2 * t60 - s_a1_q2 * t61);
-    let t63 = p.a2_q1_mass * t48 + (s_a2_q2 * t53 + c_a2_q2 * t54);
-    let t64 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
-    let t65 = p.a2_q1_mass * t64 + (p.a2_q3_mass * t64 + p.a2_q2_mass * t64);
-    let t66 = p.a1_q1_mass * t55 + (s_a1_q2 * t60 + c_a1_q2 * t61);
-    let t67 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
-    let t68 = p.a1_q1_mass * t67 + (p.a1_q3_mass * t67 + p.a1_q2_mass * t67);
-    let t69 = t2 * p.platform_mass + (c_a2_q1 * t63 - s_a2_q1 * t65)
-        + (c_a1_q1 * t66 - s_a1_q1 * t68);
-    let t70 = s_pitch * t62 + c_pitch * t69;
-    let t71 = c_roll
-        * (c_yaw * c_roll * p.platform_mass + (c_a2_q1 * t65 + s_a2_q1 * t63)
-            + (c_a1_q1 * t68 + s_a1_q1 * t66))
-        - s_roll * (c_pitch * t62 - s_pitch * t69);
-    let t72 = t23 * p.a2_q2_mass
-        + (c_a2_q3 * t25 * p.a2_q3_mass - s_a2_q3 * t24 * p.a2_q3_mass);
-    let t73 = t22 * p.a2_q2_mass + s_a2_q3 * t25 * p.a2_q3_mass
-        + c_a2_q3 * t24 * p.a2_q3_mass;
-    let t74 = t13 * p.a1_q2_mass
-        + (c_a1_q3 * t15 * p.a1_q3_mass - s_a1_q3 * t14 * p.a1_q3_mass);
-    let t75 = t12 * p.a1_q2_mass + s_a1_q3 * t15 * p.a1_q3_mass
-        + c_a1_q3 * t14 * p.a1_q3_mass;
-    let t76 = c_roll * c_pitch * p.platform_mass
-        + (c_roll * c_pitch * p.a2_q1_mass + c_a2_q2 * t72 - s_a2_q2 * t73)
-        + (c_roll * c_pitch * p.a1_q1_mass + c_a1_q2 * t74 - s_a1_q2 * t75);
-    let t77 = t20 * p.a2_q1_mass + (s_a2_q2 * t72 + c_a2_q2 * t73);
-    let t78 = t21 * p.a2_q1_mass + (t21 * p.a2_q3_mass + t21 * p.a2_q2_mass);
-    let t79 = t10 * p.a1_q1_mass + (s_a1_q2 * t74 + c_a1_q2 * t75);
-    let t80 = t11 * p.a1_q1_mass + (t11 * p.a1_q3_mass + t11 * p.a1_q2_mass);
-    let t81 = -c_roll * s_pitch * p.platform_mass + (c_a2_q1 * t77 - s_a2_q1 * t78)
-        + (c_a1_q1 * t79 - s_a1_q1 * t80);
-    let t82 = s_pitch * t76 + c_pitch * t81;
-    let t83 = s_roll * p.platform_mass + (c_a2_q1 * t78 + s_a2_q1 * t77)
-        + (c_a1_q1 * t80 + s_a1_q1 * t79);
-    let t84 = c_pitch * t76 - s_pitch * t81;
-    let t85 = c_roll * t83 - s_roll * t84;
-    let t86 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t87 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t88 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t89 = c_a2_q1 * t87 + s_a2_q1 * t88;
-    let t90 = t89 + t21 * p.a2_q2_origin_z;
-    let t91 = s_a2_q2 * t90 + c_a2_q2 * t86;
-    let t92 = t91 - t21 * p.a2_q2_com_x;
-    let t93 = c_a2_q2 * t90 - s_a2_q2 * t86;
-    let t94 = t91 - t21 * p.a2_q3_origin_x;
-    let t95 = (s_a2_q3 * t93 + c_a2_q3 * t94) - t21 * p.a2_q3_com_x;
-    let t96 = c_a2_q3 * t93 - s_a2_q3 * t94;
-    let t97 = c_a2_q3 * p.a2_q3_mass * t95 - s_a2_q3 * p.a2_q3_mass * t96;
-    let t98 = p.a2_q2_mass * t92 + t97;
-    let t99 = p.a2_q2_mass * t93 + s_a2_q3 * p.a2_q3_mass * t95
-        + c_a2_q3 * p.a2_q3_mass * t96;
-    let t100 = p.a2_q1_mass * t86 + c_a2_q2 * t98 - s_a2_q2 * t99;
-    let t101 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t102 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t103 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t104 = c_a1_q1 * t102 + s_a1_q1 * t103;
-    let t105 = t104 + t11 * p.a1_q2_origin_z;
-    let t106 = s_a1_q2 * t105 + c_a1_q2 * t101;
-    let t107 = t106 - t11 * p.a1_q2_com_x;
-    let t108 = c_a1_q2 * t105 - s_a1_q2 * t101;
-    let t109 = t106 - t11 * p.a1_q3_origin_x;
-    let t110 = (s_a1_q3 * t108 + c_a1_q3 * t109) - t11 * p.a1_q3_com_x;
-    let t111 = c_a1_q3 * t108 - s_a1_q3 * t109;
-    let t112 = c_a1_q3 * p.a1_q3_mass * t110 - s_a1_q3 * p.a1_q3_mass * t111;
-    let t113 = p.a1_q2_mass * t107 + t112;
-    let t114 = p.a1_q2_mass * t108 + s_a1_q3 * p.a1_q3_mass * t110
-        + c_a1_q3 * p.a1_q3_mass * t111;
-    let t115 = p.a1_q1_mass * t101 + c_a1_q2 * t113 - s_a1_q2 * t114;
-    let t116 = t100 + t115;
-    let t117 = t89 + t21 * p.a2_q1_com_z;
-    let t118 = s_a2_q2 * t98 + c_a2_q2 * t99;
-    let t119 = p.a2_q1_mass * t117 + t118;
-    let t120 = c_a2_q1 * t88 - s_a2_q1 * t87;
-    let t121 = t120 - t20 * p.a2_q1_com_z;
-    let t122 = t120 - t20 * p.a2_q2_origin_z;
-    let t123 = (t122 + t23 * p.a2_q3_origin_x) + t25 * p.a2_q3_com_x;
-    let t124 = t122 + t23 * p.a2_q2_com_x;
-    let t125 = p.a2_q3_mass * t123 + p.a2_q2_mass * t124;
-    let t126 = p.a2_q1_mass * t121 + t125;
-    let t127 = c_a2_q1 * t119 - s_a2_q1 * t126;
-    let t128 = t104 + t11 * p.a1_q1_com_z;
-    let t129 = s_a1_q2 * t113 + c_a1_q2 * t114;
-    let t130 = p.a1_q1_mass * t128 + t129;
-    let t131 = c_a1_q1 * t103 - s_a1_q1 * t102;
-    let t132 = t131 - t10 * p.a1_q1_com_z;
-    let t133 = t131 - t10 * p.a1_q2_origin_z;
-    let t134 = (t133 + t13 * p.a1_q3_origin_x) + t15 * p.a1_q3_com_x;
-    let t135 = t133 + t13 * p.a1_q2_com_x;
-    let t136 = p.a1_q3_mass * t134 + p.a1_q2_mass * t135;
-    let t137 = p.a1_q1_mass * t132 + t136;
-    let t138 = c_a1_q1 * t130 - s_a1_q1 * t137;
-    let t139 = t127 + t138;
-    let t140 = s_pitch * t116 + c_pitch * t139;
-    let t141 = c_a2_q1 * t126 + s_a2_q1 * t119;
-    let t142 = c_a1_q1 * t137 + s_a1_q1 * t130;
-    let t143 = t141 + t142;
-    let t144 = c_pitch * t116 - s_pitch * t139;
-    let t145 = c_roll * t143 - s_roll * t144;
-    let t146 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t147 = t25 * p.a2_q3_inertia_zz + p.a2_q3_mass * p.a2_q3_com_x * t123;
-    let t148 = t23 * p.a2_q2_inertia_zz + p.a2_q2_mass * p.a2_q2_com_x * t124
-        + p.a2_q3_origin_x * p.a2_q3_mass * t123 + c_a2_q3 * t147;
-    let t149 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t150 = t15 * p.a1_q3_inertia_zz + p.a1_q3_mass * p.a1_q3_com_x * t134;
-    let t151 = t13 * p.a1_q2_inertia_zz + p.a1_q2_mass * p.a1_q2_com_x * t135
-        + p.a1_q3_origin_x * p.a1_q3_mass * t134 + c_a1_q3 * t150;
-    let t152 = t21 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t117
-        + p.a2_q2_origin_z * t118
-        + (t21 * p.a2_q2_inertia_yy
-            + (t21 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t95)
-            - p.a2_q2_mass * p.a2_q2_com_x * t92 - p.a2_q3_origin_x * t97);
-    let t153 = t20 * p.a2_q1_inertia_xx + s_a2_q2 * t148 + c_a2_q2 * s_a2_q3 * t147
-        - p.a2_q1_mass * p.a2_q1_com_z * t121 - p.a2_q2_origin_z * t125;
-    let t154 = t11 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t128
-        + p.a1_q2_origin_z * t129
-        + (t11 * p.a1_q2_inertia_yy
-            + (t11 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t110)
-            - p.a1_q2_mass * p.a1_q2_com_x * t107 - p.a1_q3_origin_x * t112);
-    let t155 = t10 * p.a1_q1_inertia_xx + s_a1_q2 * t151 + c_a1_q2 * s_a1_q3 * t150
-        - p.a1_q1_mass * p.a1_q1_com_z * t132 - p.a1_q2_origin_z * t136;
-    let t156 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t157 = -s_pitch * p.a2_mount_y * c_a2_q1 + s_a2_q1 * t156;
-    let t158 = t157 - c_pitch * s_a2_q1 * p.a2_q2_origin_z;
-    let t159 = s_a2_q2 * t158 + c_pitch * p.a2_mount_y * c_a2_q2;
-    let t160 = t159 + c_pitch * s_a2_q1 * p.a2_q2_com_x;
-    let t161 = c_a2_q2 * t158 - c_pitch * p.a2_mount_y * s_a2_q2;
-    let t162 = t159 + c_pitch * s_a2_q1 * p.a2_q3_origin_x;
-    let t163 = (s_a2_q3 * t161 + c_a2_q3 * t162) + c_pitch * s_a2_q1 * p.a2_q3_com_x;
-    let t164 = c_a2_q3 * t161 - s_a2_q3 * t162;
-    let t165 = c_a2_q3 * p.a2_q3_mass * t163 - s_a2_q3 * p.a2_q3_mass * t164;
-    let t166 = p.a2_q2_mass * t160 + t165;
-    let t167 = p.a2_q2_mass * t161 + s_a2_q3 * p.a2_q3_mass * t163
-        + c_a2_q3 * p.a2_q3_mass * t164;
-    let t168 = c_pitch * p.a2_mount_y * p.a2_q1_mass + c_a2_q2 * t166 - s_a2_q2 * t167;
-    let t169 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t170 = -s_pitch * p.a1_mount_y * c_a1_q1 + s_a1_q1 * t169;
-    let t171 = t170 - c_pitch * s_a1_q1 * p.a1_q2_origin_z;
-    let t172 = s_a1_q2 * t171 + c_pitch * p.a1_mount_y * c_a1_q2;
-    let t173 = t172 + c_pitch * s_a1_q1 * p.a1_q2_com_x;
-    let t174 = c_a1_q2 * t171 - c_pitch * p.a1_mount_y * s_a1_q2;
-    let t175 = t172 + c_pitch * s_a1_q1 * p.a1_q3_origin_x;
-    let t176 = (s_a1_q3 * t174 + c_a1_q3 * t175) + c_pitch * s_a1_q1 * p.a1_q3_com_x;
-    let t177 = c_a1_q3 * t174 - s_a1_q3 * t175;
-    let t178 = c_a1_q3 * p.a1_q3_mass * t176 - s_a1_q3 * p.a1_q3_mass * t177;
-    let t179 = p.a1_q2_mass * t173 + t178;
-    let t180 = p.a1_q2_mass * t174 + s_a1_q3 * p.a1_q3_mass * t176
-        + c_a1_q3 * p.a1_q3_mass * t177;
-    let t181 = c_pitch * p.a1_mount_y * p.a1_q1_mass + c_a1_q2 * t179 - s_a1_q2 * t180;
-    let t182 = t168 + t181;
-    let t183 = t157 - c_pitch * s_a2_q1 * p.a2_q1_com_z;
-    let t184 = s_a2_q2 * t166 + c_a2_q2 * t167;
-    let t185 = p.a2_q1_mass * t183 + t184;
-    let t186 = c_a2_q1 * t156 + s_pitch * p.a2_mount_y * s_a2_q1;
-    let t187 = t186 - c_pitch * c_a2_q1 * p.a2_q1_com_z;
-    let t188 = t186 - c_pitch * c_a2_q1 * p.a2_q2_origin_z;
-    let t189 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t190 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t189;
-    let t191 = (t188 + p.a2_q3_origin_x * t189) + p.a2_q3_com_x * t190;
-    let t192 = t188 + p.a2_q2_com_x * t189;
-    let t193 = p.a2_q3_mass * t191 + p.a2_q2_mass * t192;
-    let t194 = p.a2_q1_mass * t187 + t193;
-    let t195 = c_a2_q1 * t185 - s_a2_q1 * t194;
-    let t196 = t170 - c_pitch * s_a1_q1 * p.a1_q1_com_z;
-    let t197 = s_a1_q2 * t179 + c_a1_q2 * t180;
-    let t198 = p.a1_q1_mass * t196 + t197;
-    let t199 = c_a1_q1 * t169 + s_pitch * p.a1_mount_y * s_a1_q1;
-    let t200 = t199 - c_pitch * c_a1_q1 * p.a1_q1_com_z;
-    let t201 = t199 - c_pitch * c_a1_q1 * p.a1_q2_origin_z;
-    let t202 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t203 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t202;
-    let t204 = (t201 + p.a1_q3_origin_x * t202) + p.a1_q3_com_x * t203;
-    let t205 = t201 + p.a1_q2_com_x * t202;
-    let t206 = p.a1_q3_mass * t204 + p.a1_q2_mass * t205;
-    let t207 = p.a1_q1_mass * t200 + t206;
-    let t208 = c_a1_q1 * t198 - s_a1_q1 * t207;
-    let t209 = t195 + t208;
-    let t210 = s_pitch * t182 + c_pitch * t209;
-    let t211 = c_a2_q1 * t194 + s_a2_q1 * t185;
-    let t212 = c_a1_q1 * t207 + s_a1_q1 * t198;
-    let t213 = t211 + t212;
-    let t214 = c_pitch * t182 - s_pitch * t209;
-    let t215 = c_roll * t213 - s_roll * t214;
-    let t216 = p.a2_q3_inertia_zz * t190 + p.a2_q3_mass * p.a2_q3_com_x * t191;
-    let t217 = p.a2_q2_inertia_zz * t189 + p.a2_q2_mass * p.a2_q2_com_x * t192
-        + p.a2_q3_origin_x * p.a2_q3_mass * t191 + c_a2_q3 * t216;
-    let t218 = p.a1_q3_inertia_zz * t203 + p.a1_q3_mass * p.a1_q3_com_x * t204;
-    let t219 = p.a1_q2_inertia_zz * t202 + p.a1_q2_mass * p.a1_q2_com_x * t205
-        + p.a1_q3_origin_x * p.a1_q3_mass * t204 + c_a1_q3 * t218;
-    let t220 = s_pitch * p.platform_inertia_zz
-        + (c_a2_q2 * t217 - s_a2_q2 * s_a2_q3 * t216) + p.a2_mount_x * t211
-        + (c_a1_q2 * t219 - s_a1_q2 * s_a1_q3 * t218) + p.a1_mount_x * t212
-        - p.a2_mount_y * t195 - p.a1_mount_y * t208;
-    let t221 = -c_pitch * s_a2_q1 * p.a2_q1_inertia_yy
-        + p.a2_q1_mass * p.a2_q1_com_z * t183 + p.a2_q2_origin_z * t184
-        + (-c_pitch * s_a2_q1 * p.a2_q2_inertia_yy
-            + (-c_pitch * s_a2_q1 * p.a2_q3_inertia_yy
-                - p.a2_q3_mass * p.a2_q3_com_x * t163)
-            - p.a2_q2_mass * p.a2_q2_com_x * t160 - p.a2_q3_origin_x * t165);
-    let t222 = c_pitch * c_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t217
-        + c_a2_q2 * s_a2_q3 * t216 - p.a2_q1_mass * p.a2_q1_com_z * t187
-        - p.a2_q2_origin_z * t193;
-    let t223 = -c_pitch * s_a1_q1 * p.a1_q1_inertia_yy
-        + p.a1_q1_mass * p.a1_q1_com_z * t196 + p.a1_q2_origin_z * t197
-        + (-c_pitch * s_a1_q1 * p.a1_q2_inertia_yy
-            + (-c_pitch * s_a1_q1 * p.a1_q3_inertia_yy
-                - p.a1_q3_mass * p.a1_q3_com_x * t176)
-            - p.a1_q2_mass * p.a1_q2_com_x * t173 - p.a1_q3_origin_x * t178);
-    let t224 = c_pitch * c_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t219
-        + c_a1_q2 * s_a1_q3 * t218 - p.a1_q1_mass * p.a1_q1_com_z * t200
-        - p.a1_q2_origin_z * t206;
-    let t225 = c_pitch * p.platform_inertia_xx + c_a2_q1 * t222 + p.a2_mount_y * t168
-        + c_a1_q1 * t224 + p.a1_mount_y * t181 - s_a2_q1 * t221 - p.a2_mount_z * t211
-        - s_a1_q1 * t223 - p.a1_mount_z * t212;
-    let t226 = p.a2_mount_z * c_a2_q1;
-    let t227 = t226 + c_a2_q1 * p.a2_q2_origin_z;
-    let t228 = s_a2_q2 * t227 - p.a2_mount_x * c_a2_q2;
-    let t229 = t228 - c_a2_q1 * p.a2_q2_com_x;
-    let t230 = c_a2_q2 * t227 + p.a2_mount_x * s_a2_q2;
-    let t231 = t228 - c_a2_q1 * p.a2_q3_origin_x;
-    let t232 = (s_a2_q3 * t230 + c_a2_q3 * t231) - c_a2_q1 * p.a2_q3_com_x;
-    let t233 = c_a2_q3 * t230 - s_a2_q3 * t231;
-    let t234 = c_a2_q3 * p.a2_q3_mass * t232 - s_a2_q3 * p.a2_q3_mass * t233;
-    let t235 = p.a2_q2_mass * t229 + t234;
-    let t236 = p.a2_q2_mass * t230 + s_a2_q3 * p.a2_q3_mass * t232
-        + c_a2_q3 * p.a2_q3_mass * t233;
-    let t237 = -p.a2_mount_x * p.a2_q1_mass + c_a2_q2 * t235 - s_a2_q2 * t236;
-    let t238 = p.a1_mount_z * c_a1_q1;
-    let t239 = t238 + c_a1_q1 * p.a1_q2_origin_z;
-    let t240 = s_a1_q2 * t239 - p.a1_mount_x * c_a1_q2;
-    let t241 = t240 - c_a1_q1 * p.a1_q2_com_x;
-    let t242 = c_a1_q2 * t239 + p.a1_mount_x * s_a1_q2;
-    let t243 = t240 - c_a1_q1 * p.a1_q3_origin_x;
-    let t244 = (s_a1_q3 * t242 + c_a1_q3 * t243) - c_a1_q1 * p.a1_q3_com_x;
-    let t245 = c_a1_q3 * t242 - s_a1_q3 * t243;
-    let t246 = c_a1_q3 * p.a1_q3_mass * t244 - s_a1_q3 * p.a1_q3_mass * t245;
-    let t247 = p.a1_q2_mass * t241 + t246;
-    let t248 = p.a1_q2_mass * t242 + s_a1_q3 * p.a1_q3_mass * t244
-        + c_a1_q3 * p.a1_q3_mass * t245;
-    let t249 = -p.a1_mount_x * p.a1_q1_mass + c_a1_q2 * t247 - s_a1_q2 * t248;
-    let t250 = t237 + t249;
-    let t251 = t226 + c_a2_q1 * p.a2_q1_com_z;
-    let t252 = s_a2_q2 * t235 + c_a2_q2 * t236;
-    let t253 = p.a2_q1_mass * t251 + t252;
-    let t254 = p.a2_mount_z * s_a2_q1;
-    let t255 = -t254 - s_a2_q1 * p.a2_q1_com_z;
-    let t256 = -t254 - s_a2_q1 * p.a2_q2_origin_z;
-    let t257 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t258 = (t256 + s_a2_q1 * s_a2_q2 * p.a2_q3_origin_x) + p.a2_q3_com_x * t257;
-    let t259 = t256 + s_a2_q1 * s_a2_q2 * p.a2_q2_com_x;
-    let t260 = p.a2_q3_mass * t258 + p.a2_q2_mass * t259;
-    let t261 = p.a2_q1_mass * t255 + t260;
-    let t262 = c_a2_q1 * t253 - s_a2_q1 * t261;
-    let t263 = t238 + c_a1_q1 * p.a1_q1_com_z;
-    let t264 = s_a1_q2 * t247 + c_a1_q2 * t248;
-    let t265 = p.a1_q1_mass * t263 + t264;
-    let t266 = p.a1_mount_z * s_a1_q1;
-    let t267 = -t266 - s_a1_q1 * p.a1_q1_com_z;
-    let t268 = -t266 - s_a1_q1 * p.a1_q2_origin_z;
-    let t269 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t270 = (t268 + s_a1_q1 * s_a1_q2 * p.a1_q3_origin_x) + p.a1_q3_com_x * t269;
-    let t271 = t268 + s_a1_q1 * s_a1_q2 * p.a1_q2_com_x;
-    let t272 = p.a1_q3_mass * t270 + p.a1_q2_mass * t271;
-    let t273 = p.a1_q1_mass * t267 + t272;
-    let t274 = c_a1_q1 * t265 - s_a1_q1 * t273;
-    let t275 = t262 + t274;
-    let t276 = s_pitch * t250 + c_pitch * t275;
-    let t277 = c_a2_q1 * t261 + s_a2_q1 * t253;
-    let t278 = c_a1_q1 * t273 + s_a1_q1 * t265;
-    let t279 = t277 + t278;
-    let t280 = c_pitch * t250 - s_pitch * t275;
-    let t281 = c_roll * t279 - s_roll * t280;
-    let t282 = p.a2_q3_inertia_zz * t257 + p.a2_q3_mass * p.a2_q3_com_x * t258;
-    let t283 = s_a2_q1 * s_a2_q2 * p.a2_q2_inertia_zz
-        + p.a2_q2_mass * p.a2_q2_com_x * t259 + p.a2_q3_origin_x * p.a2_q3_mass * t258
-        + c_a2_q3 * t282;
-    let t284 = p.a1_q3_inertia_zz * t269 + p.a1_q3_mass * p.a1_q3_com_x * t270;
-    let t285 = s_a1_q1 * s_a1_q2 * p.a1_q2_inertia_zz
-        + p.a1_q2_mass * p.a1_q2_com_x * t271 + p.a1_q3_origin_x * p.a1_q3_mass * t270
-        + c_a1_q3 * t284;
-    let t286 = (c_a2_q2 * t283 - s_a2_q2 * s_a2_q3 * t282) + p.a2_mount_x * t277
-        + (c_a1_q2 * t285 - s_a1_q2 * s_a1_q3 * t284) + p.a1_mount_x * t278
-        - p.a2_mount_y * t262 - p.a1_mount_y * t274;
-    let t287 = c_a2_q1 * p.a2_q1_inertia_yy + p.a2_q1_mass * p.a2_q1_com_z * t251
-        + p.a2_q2_origin_z * t252
-        + (c_a2_q1 * p.a2_q2_inertia_yy
-            + (c_a2_q1 * p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t232)
-            - p.a2_q2_mass * p.a2_q2_com_x * t229 - p.a2_q3_origin_x * t234);
-    let t288 = s_a2_q1 * p.a2_q1_inertia_xx + s_a2_q2 * t283 + c_a2_q2 * s_a2_q3 * t282
-        - p.a2_q1_mass * p.a2_q1_com_z * t255 - p.a2_q2_origin_z * t260;
-    let t289 = c_a1_q1 * p.a1_q1_inertia_yy + p.a1_q1_mass * p.a1_q1_com_z * t263
-        + p.a1_q2_origin_z * t264
-        + (c_a1_q1 * p.a1_q2_inertia_yy
-            + (c_a1_q1 * p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t244)
-            - p.a1_q2_mass * p.a1_q2_com_x * t241 - p.a1_q3_origin_x * t246);
-    let t290 = s_a1_q1 * p.a1_q1_inertia_xx + s_a1_q2 * t285 + c_a1_q2 * s_a1_q3 * t284
-        - p.a1_q1_mass * p.a1_q1_com_z * t267 - p.a1_q2_origin_z * t272;
-    let t291 = p.platform_inertia_yy + c_a2_q1 * t287 + s_a2_q1 * t288
-        + p.a2_mount_z * t262 + c_a1_q1 * t289 + s_a1_q1 * t290 + p.a1_mount_z * t274
-        - p.a2_mount_x * t237 - p.a1_mount_x * t249;
-    let t292 = c_a2_q1 * t288 + p.a2_mount_y * t237 + c_a1_q1 * t290
-        + p.a1_mount_y * t249 - s_a2_q1 * t287 - p.a2_mount_z * t277 - s_a1_q1 * t289
-        - p.a1_mount_z * t278;
-    let t293 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t294 = c_a1_q2 * p.a1_q3_origin_x + p.a1_q3_com_x * t293;
-    let t295 = p.a1_q3_mass * t294 + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x;
-    let t296 = c_pitch * s_a1_q1 * t295;
-    let t297 = s_pitch * s_a1_q1 * t295;
-    let t298 = c_roll * c_a1_q1 * t295 - s_roll * t297;
-    let t299 = p.a1_q3_inertia_zz * t293 + p.a1_q3_mass * p.a1_q3_com_x * t294;
-    let t300 = c_a1_q2 * p.a1_q2_inertia_zz
-        + c_a1_q2 * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + p.a1_q3_origin_x * p.a1_q3_mass * t294 + c_a1_q3 * t299;
-    let t301 = c_a1_q2 * t300 - s_a1_q2 * s_a1_q3 * t299;
-    let t302 = t301 + p.a1_mount_x * c_a1_q1 * t295 + p.a1_mount_y * s_a1_q1 * t295;
-    let t303 = s_a1_q2 * t300 + c_a1_q2 * s_a1_q3 * t299 - p.a1_q2_origin_z * t295;
-    let t304 = s_a1_q1 * t303 - p.a1_mount_z * s_a1_q1 * t295;
-    let t305 = c_a1_q1 * t303 - p.a1_mount_z * c_a1_q1 * t295;
-    let t306 = -p.a1_q3_com_x - p.a1_q3_origin_x * c_a1_q3;
-    let t307 = c_a1_q3 * p.a1_q3_mass * t306
-        - p.a1_q3_origin_x * s_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t308 = -t149 + t307;
-    let t309 = s_a1_q3 * p.a1_q3_mass * t306
-        + p.a1_q3_origin_x * c_a1_q3 * s_a1_q3 * p.a1_q3_mass;
-    let t310 = c_a1_q2 * t308 - s_a1_q2 * t309;
-    let t311 = s_a1_q2 * t308 + c_a1_q2 * t309;
-    let t312 = s_pitch * t310 + c_pitch * c_a1_q1 * t311;
-    let t313 = c_pitch * t310 - s_pitch * c_a1_q1 * t311;
-    let t314 = c_roll * s_a1_q1 * t311 - s_roll * t313;
-    let t315 = p.a1_mount_x * s_a1_q1 * t311 - p.a1_mount_y * c_a1_q1 * t311;
-    let t316 = p.a1_q2_inertia_yy
-        + (p.a1_q3_inertia_yy - p.a1_q3_mass * p.a1_q3_com_x * t306)
-        + p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x - p.a1_q3_origin_x * t307;
-    let t317 = p.a1_q2_origin_z * t311 + t316;
-    let t318 = c_a1_q1 * t317 + p.a1_mount_z * c_a1_q1 * t311 - p.a1_mount_x * t310;
-    let t319 = p.a1_mount_y * t310 - s_a1_q1 * t317 - p.a1_mount_z * s_a1_q1 * t311;
-    let t320 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t321 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t322 = s_a1_q2 * t321;
-    let t323 = -c_a1_q2 * t320 + t322;
-    let t324 = c_a1_q2 * t321;
-    let t325 = -s_a1_q2 * t320 - t324;
-    let t326 = s_pitch * t323 + c_pitch * c_a1_q1 * t325;
-    let t327 = c_pitch * t323 - s_pitch * c_a1_q1 * t325;
-    let t328 = c_roll * s_a1_q1 * t325 - s_roll * t327;
-    let t329 = p.a1_mount_x * s_a1_q1 * t325 - p.a1_mount_y * c_a1_q1 * t325;
-    let t330 = p.a1_q3_inertia_yy + p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t331 = t330 + p.a1_q3_origin_x * t320;
-    let t332 = p.a1_q2_origin_z * t325 + t331;
-    let t333 = c_a1_q1 * t332 + p.a1_mount_z * c_a1_q1 * t325 - p.a1_mount_x * t323;
-    let t334 = p.a1_mount_y * t323 - s_a1_q1 * t332 - p.a1_mount_z * s_a1_q1 * t325;
-    let t335 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t336 = c_a2_q2 * p.a2_q3_origin_x + p.a2_q3_com_x * t335;
-    let t337 = p.a2_q3_mass * t336 + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x;
-    let t338 = c_pitch * s_a2_q1 * t337;
-    let t339 = s_pitch * s_a2_q1 * t337;
-    let t340 = c_roll * c_a2_q1 * t337 - s_roll * t339;
-    let t341 = p.a2_q3_inertia_zz * t335 + p.a2_q3_mass * p.a2_q3_com_x * t336;
-    let t342 = c_a2_q2 * p.a2_q2_inertia_zz
-        + c_a2_q2 * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + p.a2_q3_origin_x * p.a2_q3_mass * t336 + c_a2_q3 * t341;
-    let t343 = c_a2_q2 * t342 - s_a2_q2 * s_a2_q3 * t341;
-    let t344 = t343 + p.a2_mount_x * c_a2_q1 * t337 + p.a2_mount_y * s_a2_q1 * t337;
-    let t345 = s_a2_q2 * t342 + c_a2_q2 * s_a2_q3 * t341 - p.a2_q2_origin_z * t337;
-    let t346 = s_a2_q1 * t345 - p.a2_mount_z * s_a2_q1 * t337;
-    let t347 = c_a2_q1 * t345 - p.a2_mount_z * c_a2_q1 * t337;
-    let t348 = -p.a2_q3_com_x - p.a2_q3_origin_x * c_a2_q3;
-    let t349 = c_a2_q3 * p.a2_q3_mass * t348
-        - p.a2_q3_origin_x * s_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t350 = -t146 + t349;
-    let t351 = s_a2_q3 * p.a2_q3_mass * t348
-        + p.a2_q3_origin_x * c_a2_q3 * s_a2_q3 * p.a2_q3_mass;
-    let t352 = c_a2_q2 * t350 - s_a2_q2 * t351;
-    let t353 = s_a2_q2 * t350 + c_a2_q2 * t351;
-    let t354 = s_pitch * t352 + c_pitch * c_a2_q1 * t353;
-    let t355 = c_pitch * t352 - s_pitch * c_a2_q1 * t353;
-    let t356 = c_roll * s_a2_q1 * t353 - s_roll * t355;
-    let t357 = p.a2_mount_x * s_a2_q1 * t353 - p.a2_mount_y * c_a2_q1 * t353;
-    let t358 = p.a2_q2_inertia_yy
-        + (p.a2_q3_inertia_yy - p.a2_q3_mass * p.a2_q3_com_x * t348)
-        + p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x - p.a2_q3_origin_x * t349;
-    let t359 = p.a2_q2_origin_z * t353 + t358;
-    let t360 = c_a2_q1 * t359 + p.a2_mount_z * c_a2_q1 * t353 - p.a2_mount_x * t352;
-    let t361 = p.a2_mount_y * t352 - s_a2_q1 * t359 - p.a2_mount_z * s_a2_q1 * t353;
-    let t362 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t363 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t364 = s_a2_q2 * t363;
-    let t365 = -c_a2_q2 * t362 + t364;
-    let t366 = c_a2_q2 * t363;
-    let t367 = -s_a2_q2 * t362 - t366;
-    let t368 = s_pitch * t365 + c_pitch * c_a2_q1 * t367;
-    let t369 = c_pitch * t365 - s_pitch * c_a2_q1 * t367;
-    let t370 = c_roll * s_a2_q1 * t367 - s_roll * t369;
-    let t371 = p.a2_mount_x * s_a2_q1 * t367 - p.a2_mount_y * c_a2_q1 * t367;
-    let t372 = p.a2_q3_inertia_yy + p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t373 = t372 + p.a2_q3_origin_x * t362;
-    let t374 = p.a2_q2_origin_z * t367 + t373;
-    let t375 = c_a2_q1 * t374 + p.a2_mount_z * c_a2_q1 * t367 - p.a2_mount_x * t365;
-    let t376 = p.a2_mount_y * t365 - s_a2_q1 * t374 - p.a2_mount_z * s_a2_q1 * t367;
-    let t377 = yaw_dot * roll_dot * c_roll;
-    let t378 = yaw_dot * roll_dot * s_roll;
-    let t379 = s_pitch * t378 - pitch_dot * w_platform_z;
-    let t380 = -c_pitch * t378 + pitch_dot * w_platform_x;
-    let t381 = (p.a1_mount_z * t377 - p.a1_mount_y * t380)
-        + (w_platform_y * t8 - w_platform_z * t7);
-    let t382 = (p.a1_mount_x * t380 - p.a1_mount_z * t379)
-        + (w_platform_z * t6 - w_platform_x * t8);
-    let t383 = (-p.a1_mount_x * t377 + p.a1_mount_y * t379)
-        + (w_platform_x * t7 - w_platform_y * t6);
-    let t384 = (s_a1_q1 * t377 + c_a1_q1 * t379) + a1_q1_dot * w_a1_q1_y;
-    let t385 = (c_a1_q1 * t377 - s_a1_q1 * t379) - a1_q1_dot * w_a1_q1_x;
-    let t386 = c_a1_q1 * t381 + s_a1_q1 * t382;
-    let t387 = c_a1_q1 * t382 - s_a1_q1 * t381;
-    let t388 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
-        + (t386 + p.a1_q2_origin_z * t385);
-    let t389 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
-        + (t387 - p.a1_q2_origin_z * t384);
-    let t390 = t383
+    let t10 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t11 = p.a2_q3_origin_x * p.a2_q3_mass;
+    let t12 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t13 = p.a1_q3_origin_x * p.a1_q3_mass;
+    let t14 = p.a2_q1_mass * p.a2_q1_com_z;
+    let t15 = p.a1_q1_mass * p.a1_q1_com_z;
+    let t16 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
+    let t17 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t18 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t19 = s_a1_q2 * t18;
+    let t20 = -c_a1_q2 * t17 + t19;
+    let t21 = c_a1_q2 * t18;
+    let t22 = -s_a1_q2 * t17 - t21;
+    let t23 = s_pitch * t20 + c_pitch * c_a1_q1 * t22;
+    let t24 = c_pitch * t20 - s_pitch * c_a1_q1 * t22;
+    let t25 = c_roll * s_a1_q1 * t22 - s_roll * t24;
+    let t26 = p.a1_mount_x * s_a1_q1 * t22 - p.a1_mount_y * c_a1_q1 * t22;
+    let t27 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t28 = p.a1_q3_inertia_yy + t27;
+    let t29 = t28 + p.a1_q3_origin_x * t17;
+    let t30 = p.a1_q2_origin_z * t22 + t29;
+    let t31 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t32 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t33 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t34 = s_a2_q2 * t33;
+    let t35 = -c_a2_q2 * t32 + t34;
+    let t36 = c_a2_q2 * t33;
+    let t37 = -s_a2_q2 * t32 - t36;
+    let t38 = s_pitch * t35 + c_pitch * c_a2_q1 * t37;
+    let t39 = c_pitch * t35 - s_pitch * c_a2_q1 * t37;
+    let t40 = c_roll * s_a2_q1 * t37 - s_roll * t39;
+    let t41 = p.a2_mount_x * s_a2_q1 * t37 - p.a2_mount_y * c_a2_q1 * t37;
+    let t42 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t43 = p.a2_q3_inertia_yy + t42;
+    let t44 = t43 + p.a2_q3_origin_x * t32;
+    let t45 = p.a2_q2_origin_z * t37 + t44;
+    let t46 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
+    let t47 = p.a1_q3_inertia_zz + t27;
+    let t48 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
+    let t49 = p.a2_q3_inertia_zz + t42;
+    let t50 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
+    let t51 = c_a2_q3 * s_a2_q3 * t49 + p.a2_q3_origin_x * t33;
+    let t52 = 2.0 * p.a2_q3_origin_x * t32;
+    let t53 = (p.a2_q2_inertia_yy + t31) + (t43 + t52 + t50);
+    let t54 = (p.a2_q2_inertia_zz + t31) + (t52 + c_a2_q3 * c_a2_q3 * t49 + t50);
+    let t55 = p.a2_q2_mass + p.a2_q3_mass;
+    let t56 = t10 + (t11 + t32);
+    let t57 = c_a2_q2 * t56;
+    let t58 = -t34 + t57;
+    let t59 = -t36 - s_a2_q2 * t56;
+    let t60 = s_a2_q2 * t51;
+    let t61 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t49 + t60;
+    let t62 = c_a2_q2 * t51;
+    let t63 = t62 + s_a2_q2 * t54;
+    let t64 = c_a2_q2 * (-t60 + c_a2_q2 * t54)
+        - s_a2_q2 * (t62 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t49);
+    let t65 = p.a2_q2_origin_z * p.a2_q2_origin_z * t55;
+    let t66 = 2.0 * p.a2_q2_origin_z * t59;
+    let t67 = (c_a2_q2 * t63 - s_a2_q2 * t61) - p.a2_q2_origin_z * t58;
+    let t68 = (p.a2_q1_inertia_xx + t48) + ((c_a2_q2 * t61 + s_a2_q2 * t63) + t66 + t65);
+    let t69 = (p.a2_q1_inertia_yy + t48) + (t53 + t66 + t65);
+    let t70 = p.a2_q1_mass + t55;
+    let t71 = t14 + (t59 + p.a2_q2_origin_z * t55);
+    let t72 = c_a2_q1 * t67;
+    let t73 = s_a2_q1 * t67;
+    let t74 = p.a2_mount_x * c_a2_q1 * t58;
+    let t75 = p.a2_mount_y * s_a2_q1 * t58;
+    let t76 = t70
+        * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+            + p.a2_mount_z * p.a2_mount_z);
+    let t77 = 2.0 * (t74 + t75 + p.a2_mount_z * t71);
+    let t78 = p.a2_mount_z * c_a2_q1 * t58;
+    let t79 = p.a2_mount_z * s_a2_q1 * t58;
+    let t80 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
+    let t81 = c_a1_q3 * s_a1_q3 * t47 + p.a1_q3_origin_x * t18;
+    let t82 = 2.0 * p.a1_q3_origin_x * t17;
+    let t83 = (p.a1_q2_inertia_yy + t16) + (t28 + t82 + t80);
+    let t84 = (p.a1_q2_inertia_zz + t16) + (t82 + c_a1_q3 * c_a1_q3 * t47 + t80);
+    let t85 = p.a1_q2_mass + p.a1_q3_mass;
+    let t86 = t12 + (t13 + t17);
+    let t87 = c_a1_q2 * t86;
+    let t88 = -t19 + t87;
+    let t89 = -t21 - s_a1_q2 * t86;
+    let t90 = s_a1_q2 * t81;
+    let t91 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t47 + t90;
+    let t92 = c_a1_q2 * t81;
+    let t93 = t92 + s_a1_q2 * t84;
+    let t94 = c_a1_q2 * (-t90 + c_a1_q2 * t84)
+        - s_a1_q2 * (t92 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t47);
+    let t95 = p.a1_q2_origin_z * p.a1_q2_origin_z * t85;
+    let t96 = 2.0 * p.a1_q2_origin_z * t89;
+    let t97 = (c_a1_q2 * t93 - s_a1_q2 * t91) - p.a1_q2_origin_z * t88;
+    let t98 = (p.a1_q1_inertia_xx + t46) + ((c_a1_q2 * t91 + s_a1_q2 * t93) + t96 + t95);
+    let t99 = (p.a1_q1_inertia_yy + t46) + (t83 + t96 + t95);
+    let t100 = p.a1_q1_mass + t85;
+    let t101 = t15 + (t89 + p.a1_q2_origin_z * t85);
+    let t102 = c_a1_q1 * t97;
+    let t103 = s_a1_q1 * t97;
+    let t104 = p.a1_mount_x * c_a1_q1 * t88;
+    let t105 = p.a1_mount_y * s_a1_q1 * t88;
+    let t106 = t100
+        * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+            + p.a1_mount_z * p.a1_mount_z);
+    let t107 = 2.0 * (t104 + t105 + p.a1_mount_z * t101);
+    let t108 = p.a1_mount_z * c_a1_q1 * t88;
+    let t109 = p.a1_mount_z * s_a1_q1 * t88;
+    let t110 = (p.platform_inertia_xx
+        + ((c_a2_q1 * c_a2_q1 * t68 + s_a2_q1 * s_a2_q1 * t69) - 2.0 * t74 + t77
+            - p.a2_mount_x * p.a2_mount_x * t70 + t76))
+        + ((c_a1_q1 * c_a1_q1 * t98 + s_a1_q1 * s_a1_q1 * t99) - 2.0 * t104 + t107
+            - p.a1_mount_x * p.a1_mount_x * t100 + t106);
+    let t111 = ((c_a2_q1 * s_a2_q1 * t68 - c_a2_q1 * s_a2_q1 * t69)
+        - p.a2_mount_x * p.a2_mount_y * t70 - p.a2_mount_x * s_a2_q1 * t58
+        - p.a2_mount_y * c_a2_q1 * t58)
+        + ((c_a1_q1 * s_a1_q1 * t98 - c_a1_q1 * s_a1_q1 * t99)
+            - p.a1_mount_x * p.a1_mount_y * t100 - p.a1_mount_x * s_a1_q1 * t88
+            - p.a1_mount_y * c_a1_q1 * t88);
+    let t112 = (t72 - p.a2_mount_x * p.a2_mount_z * t70 - p.a2_mount_x * t71 - t78)
+        + (t102 - p.a1_mount_x * p.a1_mount_z * t100 - p.a1_mount_x * t101 - t108);
+    let t113 = (p.platform_inertia_yy
+        + ((s_a2_q1 * s_a2_q1 * t68 + c_a2_q1 * c_a2_q1 * t69) - 2.0 * t75 + t77 + t76
+            - p.a2_mount_y * p.a2_mount_y * t70))
+        + ((s_a1_q1 * s_a1_q1 * t98 + c_a1_q1 * c_a1_q1 * t99) - 2.0 * t105 + t107 + t106
+            - p.a1_mount_y * p.a1_mount_y * t100);
+    let t114 = (t73 - p.a2_mount_y * p.a2_mount_z * t70 - p.a2_mount_y * t71 - t79)
+        + (t103 - p.a1_mount_y * p.a1_mount_z * t100 - p.a1_mount_y * t101 - t109);
+    let t115 = (p.platform_inertia_zz
+        + (t64 - 2.0 * p.a2_mount_z * t71 + t77 + t76
+            - p.a2_mount_z * p.a2_mount_z * t70))
+        + (t94 - 2.0 * p.a1_mount_z * t101 + t107 + t106
+            - p.a1_mount_z * p.a1_mount_z * t100);
+    let t116 = (p.platform_mass + t70) + t100;
+    let t117 = (c_a2_q1 * t58 + p.a2_mount_x * t70)
+        + (c_a1_q1 * t88 + p.a1_mount_x * t100);
+    let t118 = (s_a2_q1 * t58 + p.a2_mount_y * t70)
+        + (s_a1_q1 * t88 + p.a1_mount_y * t100);
+    let t119 = (t71 + p.a2_mount_z * t70) + (t101 + p.a1_mount_z * t100);
+    let t120 = c_pitch * t117;
+    let t121 = s_pitch * t119;
+    let t122 = t120 + t121;
+    let t123 = c_pitch * t119 - s_pitch * t117;
+    let t124 = s_pitch * t112;
+    let t125 = c_pitch * t110 + t124;
+    let t126 = c_pitch * t111 + s_pitch * t114;
+    let t127 = c_pitch * t112;
+    let t128 = t127 + s_pitch * t115;
+    let t129 = c_pitch * t114 - s_pitch * t111;
+    let t130 = c_roll * t118 - s_roll * t123;
+    let t131 = c_roll * t129 + s_roll * t113;
+    let t132 = -s_roll * t118 - c_roll * t123;
+    let t133 = -t120 - t121;
+    let t134 = t102 - t108;
+    let t135 = t103 - t109;
+    let t136 = t94 + (t104 + t105);
+    let t137 = c_pitch * s_a1_q1 * t88;
+    let t138 = s_pitch * s_a1_q1 * t88;
+    let t139 = c_roll * c_a1_q1 * t88 - s_roll * t138;
+    let t140 = t19 - t87;
+    let t141 = t83 + p.a1_q2_origin_z * t89;
+    let t142 = p.a1_mount_x * s_a1_q1 * t89 - p.a1_mount_y * c_a1_q1 * t89;
+    let t143 = -s_a1_q1 * t141 + (p.a1_mount_y * t140 - p.a1_mount_z * s_a1_q1 * t89);
+    let t144 = c_a1_q1 * t141 + (p.a1_mount_z * c_a1_q1 * t89 - p.a1_mount_x * t140);
+    let t145 = c_pitch * c_a1_q1 * t89 + s_pitch * t140;
+    let t146 = c_pitch * t140 - s_pitch * c_a1_q1 * t89;
+    let t147 = c_roll * s_a1_q1 * t89 - s_roll * t146;
+    let t148 = -s_a1_q1 * t30 + (p.a1_mount_y * t20 - p.a1_mount_z * s_a1_q1 * t22);
+    let t149 = c_a1_q1 * t30 + (p.a1_mount_z * c_a1_q1 * t22 - p.a1_mount_x * t20);
+    let t150 = t72 - t78;
+    let t151 = t73 - t79;
+    let t152 = t64 + (t74 + t75);
+    let t153 = c_pitch * s_a2_q1 * t58;
+    let t154 = s_pitch * s_a2_q1 * t58;
+    let t155 = c_roll * c_a2_q1 * t58 - s_roll * t154;
+    let t156 = t34 - t57;
+    let t157 = t53 + p.a2_q2_origin_z * t59;
+    let t158 = p.a2_mount_x * s_a2_q1 * t59 - p.a2_mount_y * c_a2_q1 * t59;
+    let t159 = -s_a2_q1 * t157 + (p.a2_mount_y * t156 - p.a2_mount_z * s_a2_q1 * t59);
+    let t160 = c_a2_q1 * t157 + (p.a2_mount_z * c_a2_q1 * t59 - p.a2_mount_x * t156);
+    let t161 = c_pitch * c_a2_q1 * t59 + s_pitch * t156;
+    let t162 = c_pitch * t156 - s_pitch * c_a2_q1 * t59;
+    let t163 = c_roll * s_a2_q1 * t59 - s_roll * t162;
+    let t164 = -s_a2_q1 * t45 + (p.a2_mount_y * t35 - p.a2_mount_z * s_a2_q1 * t37);
+    let t165 = c_a2_q1 * t45 + (p.a2_mount_z * c_a2_q1 * t37 - p.a2_mount_x * t35);
+    let t166 = yaw_dot * roll_dot * c_roll;
+    let t167 = yaw_dot * roll_dot * s_roll;
+    let t168 = s_pitch * t167 - pitch_dot * w_platform_z;
+    let t169 = -c_pitch * t167 + pitch_dot * w_platform_x;
+    let t170 = (p.a1_mount_z * t166 - p.a1_mount_y * t169)
+        + (w_platform_y * t4 - w_platform_z * t3);
+    let t171 = (p.a1_mount_x * t169 - p.a1_mount_z * t168)
+        + (w_platform_z * t2 - w_platform_x * t4);
+    let t172 = (-p.a1_mount_x * t166 + p.a1_mount_y * t168)
+        + (w_platform_x * t3 - w_platform_y * t2);
+    let t173 = (s_a1_q1 * t166 + c_a1_q1 * t168) + a1_q1_dot * w_a1_q1_y;
+    let t174 = (c_a1_q1 * t166 - s_a1_q1 * t168) - a1_q1_dot * w_a1_q1_x;
+    let t175 = c_a1_q1 * t170 + s_a1_q1 * t171;
+    let t176 = c_a1_q1 * t171 - s_a1_q1 * t170;
+    let t177 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
+        + (t175 + p.a1_q2_origin_z * t174);
+    let t178 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
+        + (t176 - p.a1_q2_origin_z * t173);
+    let t179 = t172
         + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
             - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
-    let t391 = (s_a1_q2 * t384 + c_a1_q2 * t380) + a1_q2_dot * w_a1_q2_x;
-    let t392 = c_a1_q2 * t388 - s_a1_q2 * t390;
-    let t393 = s_a1_q2 * t388 + c_a1_q2 * t390;
-    let t394 = t392
+    let t180 = (s_a1_q2 * t173 + c_a1_q2 * t169) + a1_q2_dot * w_a1_q2_x;
+    let t181 = c_a1_q2 * t177 - s_a1_q2 * t179;
+    let t182 = s_a1_q2 * t177 + c_a1_q2 * t179;
+    let t183 = t181
         + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
             - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t395 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
-        + (t393 - p.a1_q3_origin_x * t385);
-    let t396 = (s_a1_q3 * ((c_a1_q2 * t384 - s_a1_q2 * t380) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t391) + a1_q3_dot * w_a1_q3_x;
-    let t397 = (p.a2_mount_z * t377 - p.a2_mount_y * t380)
-        + (w_platform_y * t18 - w_platform_z * t17);
-    let t398 = (p.a2_mount_x * t380 - p.a2_mount_z * t379)
-        + (w_platform_z * t16 - w_platform_x * t18);
-    let t399 = (-p.a2_mount_x * t377 + p.a2_mount_y * t379)
-        + (w_platform_x * t17 - w_platform_y * t16);
-    let t400 = (s_a2_q1 * t377 + c_a2_q1 * t379) + a2_q1_dot * w_a2_q1_y;
-    let t401 = (c_a2_q1 * t377 - s_a2_q1 * t379) - a2_q1_dot * w_a2_q1_x;
-    let t402 = c_a2_q1 * t397 + s_a2_q1 * t398;
-    let t403 = c_a2_q1 * t398 - s_a2_q1 * t397;
-    let t404 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
-        + (t402 + p.a2_q2_origin_z * t401);
-    let t405 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
-        + (t403 - p.a2_q2_origin_z * t400);
-    let t406 = t399
+    let t184 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
+        + (t182 - p.a1_q3_origin_x * t174);
+    let t185 = (s_a1_q3 * ((c_a1_q2 * t173 - s_a1_q2 * t169) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t180) + a1_q3_dot * w_a1_q3_x;
+    let t186 = (p.a2_mount_z * t166 - p.a2_mount_y * t169)
+        + (w_platform_y * t8 - w_platform_z * t7);
+    let t187 = (p.a2_mount_x * t169 - p.a2_mount_z * t168)
+        + (w_platform_z * t6 - w_platform_x * t8);
+    let t188 = (-p.a2_mount_x * t166 + p.a2_mount_y * t168)
+        + (w_platform_x * t7 - w_platform_y * t6);
+    let t189 = (s_a2_q1 * t166 + c_a2_q1 * t168) + a2_q1_dot * w_a2_q1_y;
+    let t190 = (c_a2_q1 * t166 - s_a2_q1 * t168) - a2_q1_dot * w_a2_q1_x;
+    let t191 = c_a2_q1 * t186 + s_a2_q1 * t187;
+    let t192 = c_a2_q1 * t187 - s_a2_q1 * t186;
+    let t193 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
+        + (t191 + p.a2_q2_origin_z * t190);
+    let t194 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
+        + (t192 - p.a2_q2_origin_z * t189);
+    let t195 = t188
         + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
             - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
-    let t407 = (s_a2_q2 * t400 + c_a2_q2 * t380) + a2_q2_dot * w_a2_q2_x;
-    let t408 = c_a2_q2 * t404 - s_a2_q2 * t406;
-    let t409 = s_a2_q2 * t404 + c_a2_q2 * t406;
-    let t410 = t408
+    let t196 = (s_a2_q2 * t189 + c_a2_q2 * t169) + a2_q2_dot * w_a2_q2_x;
+    let t197 = c_a2_q2 * t193 - s_a2_q2 * t195;
+    let t198 = s_a2_q2 * t193 + c_a2_q2 * t195;
+    let t199 = t197
         + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
             - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t411 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
-        + (t409 - p.a2_q3_origin_x * t401);
-    let t412 = (s_a2_q3 * ((c_a2_q2 * t400 - s_a2_q2 * t380) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t407) + a2_q3_dot * w_a2_q3_x;
-    let t413 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t386 + p.a1_q1_com_z * t385);
-    let t414 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t387 - p.a1_q1_com_z * t384);
-    let t415 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t389 + p.a1_q2_com_x * t391);
-    let t416 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t393 - p.a1_q2_com_x * t385);
-    let t417 = (c_a1_q3 * t394 - s_a1_q3 * t395)
+    let t200 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
+        + (t198 - p.a2_q3_origin_x * t190);
+    let t201 = (s_a2_q3 * ((c_a2_q2 * t189 - s_a2_q2 * t169) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t196) + a2_q3_dot * w_a2_q3_x;
+    let t202 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t175 + p.a1_q1_com_z * t174);
+    let t203 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t176 - p.a1_q1_com_z * t173);
+    let t204 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t178 + p.a1_q2_com_x * t180);
+    let t205 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t182 - p.a1_q2_com_x * t174);
+    let t206 = (c_a1_q3 * t183 - s_a1_q3 * t184)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
             - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t418 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t389 + p.a1_q3_origin_x * t391))
-            + p.a1_q3_com_x * t396);
-    let t419 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t394 + c_a1_q3 * t395) - p.a1_q3_com_x * t385);
-    let t420 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+    let t207 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t178 + p.a1_q3_origin_x * t180))
+            + p.a1_q3_com_x * t185);
+    let t208 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t183 + c_a1_q3 * t184) - p.a1_q3_com_x * t174);
+    let t209 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
         - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t421 = -p.a1_q3_mass * p.a1_q3_com_x * t419
-        + (p.a1_q3_inertia_yy * t385 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
-    let t422 = p.a1_q3_mass * p.a1_q3_com_x * t418
-        + (p.a1_q3_inertia_zz * t396 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
-    let t423 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t402 + p.a2_q1_com_z * t401);
-    let t424 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t403 - p.a2_q1_com_z * t400);
-    let t425 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t405 + p.a2_q2_com_x * t407);
-    let t426 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t409 - p.a2_q2_com_x * t401);
-    let t427 = (c_a2_q3 * t410 - s_a2_q3 * t411)
+    let t210 = -p.a1_q3_mass * p.a1_q3_com_x * t208
+        + (p.a1_q3_inertia_yy * t174 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
+    let t211 = p.a1_q3_mass * p.a1_q3_com_x * t207
+        + (p.a1_q3_inertia_zz * t185 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
+    let t212 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t191 + p.a2_q1_com_z * t190);
+    let t213 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t192 - p.a2_q1_com_z * t189);
+    let t214 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t194 + p.a2_q2_com_x * t196);
+    let t215 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t198 - p.a2_q2_com_x * t190);
+    let t216 = (c_a2_q3 * t199 - s_a2_q3 * t200)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
             - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t428 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t405 + p.a2_q3_origin_x * t407))
-            + p.a2_q3_com_x * t412);
-    let t429 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t410 + c_a2_q3 * t411) - p.a2_q3_com_x * t401);
-    let t430 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+    let t217 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t194 + p.a2_q3_origin_x * t196))
+            + p.a2_q3_com_x * t201);
+    let t218 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t199 + c_a2_q3 * t200) - p.a2_q3_com_x * t190);
+    let t219 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
         - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t431 = -p.a2_q3_mass * p.a2_q3_com_x * t429
-        + (p.a2_q3_inertia_yy * t401 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
-    let t432 = p.a2_q3_mass * p.a2_q3_com_x * t428
-        + (p.a2_q3_inertia_zz * t412 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
-    let t433 = c_a2_q3 * p.a2_q3_mass * t429 - s_a2_q3 * p.a2_q3_mass * t427;
-    let t434 = p.a2_q2_mass
-        * (t408
+    let t220 = -p.a2_q3_mass * p.a2_q3_com_x * t218
+        + (p.a2_q3_inertia_yy * t190 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
+    let t221 = p.a2_q3_mass * p.a2_q3_com_x * t217
+        + (p.a2_q3_inertia_zz * t201 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
+    let t222 = c_a2_q3 * p.a2_q3_mass * t218 - s_a2_q3 * p.a2_q3_mass * t216;
+    let t223 = p.a2_q2_mass
+        * (t197
             + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
                 - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
-        + (c_a2_q3 * p.a2_q3_mass * t427 + s_a2_q3 * p.a2_q3_mass * t429);
-    let t435 = p.a2_q2_mass * t425 + p.a2_q3_mass * t428;
-    let t436 = p.a2_q2_mass * t426 + t433;
-    let t437 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        + (c_a2_q3 * p.a2_q3_mass * t216 + s_a2_q3 * p.a2_q3_mass * t218);
+    let t224 = p.a2_q2_mass * t214 + p.a2_q3_mass * t217;
+    let t225 = p.a2_q2_mass * t215 + t222;
+    let t226 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
         - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t430 + s_a2_q3 * t432);
-    let t438 = (-p.a2_q2_mass * p.a2_q2_com_x * t426
-        + (p.a2_q2_inertia_yy * t401 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
-        + (t431 - p.a2_q3_origin_x * t433);
-    let t439 = (p.a2_q2_mass * p.a2_q2_com_x * t425
-        + (p.a2_q2_inertia_zz * t407 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
-        + ((c_a2_q3 * t432 - s_a2_q3 * t430) + p.a2_q3_origin_x * p.a2_q3_mass * t428);
-    let t440 = c_a2_q2 * t434 + s_a2_q2 * t436;
-    let t441 = p.a2_q1_mass * t423 + t440;
-    let t442 = p.a2_q1_mass * t424 + t435;
-    let t443 = p.a2_q1_mass
-        * (t399
+        + (c_a2_q3 * t219 + s_a2_q3 * t221);
+    let t227 = (-p.a2_q2_mass * p.a2_q2_com_x * t215
+        + (p.a2_q2_inertia_yy * t190 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+        + (t220 - p.a2_q3_origin_x * t222);
+    let t228 = (p.a2_q2_mass * p.a2_q2_com_x * t214
+        + (p.a2_q2_inertia_zz * t196 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+        + ((c_a2_q3 * t221 - s_a2_q3 * t219) + p.a2_q3_origin_x * p.a2_q3_mass * t217);
+    let t229 = c_a2_q2 * t223 + s_a2_q2 * t225;
+    let t230 = p.a2_q1_mass * t212 + t229;
+    let t231 = p.a2_q1_mass * t213 + t224;
+    let t232 = p.a2_q1_mass
+        * (t188
             + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
                 - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t436 - s_a2_q2 * t434);
-    let t444 = (-p.a2_q1_mass * p.a2_q1_com_z * t424
-        + (p.a2_q1_inertia_xx * t400 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
-        + ((c_a2_q2 * t437 + s_a2_q2 * t439) - p.a2_q2_origin_z * t435);
-    let t445 = (p.a2_q1_mass * p.a2_q1_com_z * t423
-        + (p.a2_q1_inertia_yy * t401 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
-        + (t438 + p.a2_q2_origin_z * t440);
-    let t446 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        + (c_a2_q2 * t225 - s_a2_q2 * t223);
+    let t233 = (-p.a2_q1_mass * p.a2_q1_com_z * t213
+        + (p.a2_q1_inertia_xx * t189 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+        + ((c_a2_q2 * t226 + s_a2_q2 * t228) - p.a2_q2_origin_z * t224);
+    let t234 = (p.a2_q1_mass * p.a2_q1_com_z * t212
+        + (p.a2_q1_inertia_yy * t190 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+        + (t227 + p.a2_q2_origin_z * t229);
+    let t235 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
         - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t439 - s_a2_q2 * t437);
-    let t447 = c_a2_q1 * t441 - s_a2_q1 * t442;
-    let t448 = s_a2_q1 * t441 + c_a2_q1 * t442;
-    let t449 = c_a1_q3 * p.a1_q3_mass * t419 - s_a1_q3 * p.a1_q3_mass * t417;
-    let t450 = p.a1_q2_mass
-        * (t392
+        + (c_a2_q2 * t228 - s_a2_q2 * t226);
+    let t236 = c_a2_q1 * t230 - s_a2_q1 * t231;
+    let t237 = s_a2_q1 * t230 + c_a2_q1 * t231;
+    let t238 = c_a1_q3 * p.a1_q3_mass * t208 - s_a1_q3 * p.a1_q3_mass * t206;
+    let t239 = p.a1_q2_mass
+        * (t181
             + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
                 - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
-        + (c_a1_q3 * p.a1_q3_mass * t417 + s_a1_q3 * p.a1_q3_mass * t419);
-    let t451 = p.a1_q2_mass * t415 + p.a1_q3_mass * t418;
-    let t452 = p.a1_q2_mass * t416 + t449;
-    let t453 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        + (c_a1_q3 * p.a1_q3_mass * t206 + s_a1_q3 * p.a1_q3_mass * t208);
+    let t240 = p.a1_q2_mass * t204 + p.a1_q3_mass * t207;
+    let t241 = p.a1_q2_mass * t205 + t238;
+    let t242 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
         - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t420 + s_a1_q3 * t422);
-    let t454 = (-p.a1_q2_mass * p.a1_q2_com_x * t416
-        + (p.a1_q2_inertia_yy * t385 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
-        + (t421 - p.a1_q3_origin_x * t449);
-    let t455 = (p.a1_q2_mass * p.a1_q2_com_x * t415
-        + (p.a1_q2_inertia_zz * t391 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
-        + ((c_a1_q3 * t422 - s_a1_q3 * t420) + p.a1_q3_origin_x * p.a1_q3_mass * t418);
-    let t456 = c_a1_q2 * t450 + s_a1_q2 * t452;
-    let t457 = p.a1_q1_mass * t413 + t456;
-    let t458 = p.a1_q1_mass * t414 + t451;
-    let t459 = p.a1_q1_mass
-        * (t383
+        + (c_a1_q3 * t209 + s_a1_q3 * t211);
+    let t243 = (-p.a1_q2_mass * p.a1_q2_com_x * t205
+        + (p.a1_q2_inertia_yy * t174 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+        + (t210 - p.a1_q3_origin_x * t238);
+    let t244 = (p.a1_q2_mass * p.a1_q2_com_x * t204
+        + (p.a1_q2_inertia_zz * t180 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+        + ((c_a1_q3 * t211 - s_a1_q3 * t209) + p.a1_q3_origin_x * p.a1_q3_mass * t207);
+    let t245 = c_a1_q2 * t239 + s_a1_q2 * t241;
+    let t246 = p.a1_q1_mass * t202 + t245;
+    let t247 = p.a1_q1_mass * t203 + t240;
+    let t248 = p.a1_q1_mass
+        * (t172
             + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
                 - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t452 - s_a1_q2 * t450);
-    let t460 = (-p.a1_q1_mass * p.a1_q1_com_z * t414
-        + (p.a1_q1_inertia_xx * t384 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
-        + ((c_a1_q2 * t453 + s_a1_q2 * t455) - p.a1_q2_origin_z * t451);
-    let t461 = (p.a1_q1_mass * p.a1_q1_com_z * t413
-        + (p.a1_q1_inertia_yy * t385 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
-        + (t454 + p.a1_q2_origin_z * t456);
-    let t462 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        + (c_a1_q2 * t241 - s_a1_q2 * t239);
+    let t249 = (-p.a1_q1_mass * p.a1_q1_com_z * t203
+        + (p.a1_q1_inertia_xx * t173 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+        + ((c_a1_q2 * t242 + s_a1_q2 * t244) - p.a1_q2_origin_z * t240);
+    let t250 = (p.a1_q1_mass * p.a1_q1_com_z * t202
+        + (p.a1_q1_inertia_yy * t174 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+        + (t243 + p.a1_q2_origin_z * t245);
+    let t251 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
         - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t455 - s_a1_q2 * t453);
-    let t463 = c_a1_q1 * t457 - s_a1_q1 * t458;
-    let t464 = s_a1_q1 * t457 + c_a1_q1 * t458;
-    let t465 = t447 + t463;
-    let t466 = t448 + t464;
-    let t467 = t443 + t459;
-    let t468 = ((p.platform_inertia_xx * t379
+        + (c_a1_q2 * t244 - s_a1_q2 * t242);
+    let t252 = c_a1_q1 * t246 - s_a1_q1 * t247;
+    let t253 = s_a1_q1 * t246 + c_a1_q1 * t247;
+    let t254 = t236 + t252;
+    let t255 = t237 + t253;
+    let t256 = t232 + t248;
+    let t257 = ((p.platform_inertia_xx * t168
         + (w_platform_z * w_platform_y * p.platform_inertia_zz
             - w_platform_z * w_platform_y * p.platform_inertia_yy))
-        + ((c_a2_q1 * t444 - s_a2_q1 * t445)
-            + (p.a2_mount_y * t443 - p.a2_mount_z * t448)))
-        + ((c_a1_q1 * t460 - s_a1_q1 * t461)
-            + (p.a1_mount_y * t459 - p.a1_mount_z * t464));
-    let t469 = ((p.platform_inertia_yy * t377
+        + ((c_a2_q1 * t233 - s_a2_q1 * t234)
+            + (p.a2_mount_y * t232 - p.a2_mount_z * t237)))
+        + ((c_a1_q1 * t249 - s_a1_q1 * t250)
+            + (p.a1_mount_y * t248 - p.a1_mount_z * t253));
+    let t258 = ((p.platform_inertia_yy * t166
         + (w_platform_x * w_platform_z * p.platform_inertia_xx
             - w_platform_x * w_platform_z * p.platform_inertia_zz))
-        + ((s_a2_q1 * t444 + c_a2_q1 * t445)
-            + (p.a2_mount_z * t447 - p.a2_mount_x * t443)))
-        + ((s_a1_q1 * t460 + c_a1_q1 * t461)
-            + (p.a1_mount_z * t463 - p.a1_mount_x * t459));
-    let t470 = ((p.platform_inertia_zz * t380
+        + ((s_a2_q1 * t233 + c_a2_q1 * t234)
+            + (p.a2_mount_z * t236 - p.a2_mount_x * t232)))
+        + ((s_a1_q1 * t249 + c_a1_q1 * t250)
+            + (p.a1_mount_z * t252 - p.a1_mount_x * t248));
+    let t259 = ((p.platform_inertia_zz * t169
         + (w_platform_x * w_platform_y * p.platform_inertia_yy
             - w_platform_x * w_platform_y * p.platform_inertia_xx))
-        + (t446 + (p.a2_mount_x * t448 - p.a2_mount_y * t447)))
-        + (t462 + (p.a1_mount_x * t464 - p.a1_mount_y * t463));
-    let t471 = c_pitch * t465 + s_pitch * t467;
-    let t472 = c_pitch * t467 - s_pitch * t465;
-    let t473 = c_roll * t466 - s_roll * t472;
-    let t474 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t475 = -t146 - p.a2_q3_origin_x * p.a2_q3_mass - t362;
-    let t476 = t364 + c_a2_q2 * t475;
-    let t477 = -p.a2_q1_mass + t474;
-    let t478 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t479 = -t149 - p.a1_q3_origin_x * p.a1_q3_mass - t320;
-    let t480 = t322 + c_a1_q2 * t479;
-    let t481 = -p.a1_q1_mass + t478;
-    let t482 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + t324 + t366
-        + p.a2_q2_origin_z * t474 + p.a2_mount_z * t477 + p.a1_q2_origin_z * t478
-        + p.a1_mount_z * t481 - s_a2_q2 * t475 - s_a1_q2 * t479;
-    let t483 = -c_a2_q1 * t476 - p.a2_mount_x * t477 - c_a1_q1 * t480
-        - p.a1_mount_x * t481;
-    let mut h_0_0 = c_yaw * (s_pitch * t40 + c_pitch * t47)
-        - s_yaw
-            * (c_roll
-                * (-s_yaw * c_roll * p.platform_mass + (c_a2_q1 * t43 + s_a2_q1 * t41)
-                    + (c_a1_q1 * t46 + s_a1_q1 * t44))
-                - s_roll * (c_pitch * t40 - s_pitch * t47));
-    let mut h_1_0 = c_yaw * t70 - s_yaw * t71;
-    let mut h_1_1 = c_yaw * t71 + s_yaw * t70;
-    let mut h_2_0 = c_yaw * t82 - s_yaw * t85;
-    let mut h_2_1 = c_yaw * t85 + s_yaw * t82;
-    let mut h_2_2 = c_roll * t84 + s_roll * t83;
-    let mut h_3_0 = c_yaw * t140 - s_yaw * t145;
-    let mut h_3_1 = c_yaw * t145 + s_yaw * t140;
-    let mut h_3_2 = c_roll * t144 + s_roll * t143;
-    let mut h_3_3 = c_roll * c_pitch
-        * (c_roll * c_pitch * p.platform_inertia_zz
-            + (c_a2_q2 * t148 - s_a2_q2 * s_a2_q3 * t147) + p.a2_mount_x * t141
-            + (c_a1_q2 * t151 - s_a1_q2 * s_a1_q3 * t150) + p.a1_mount_x * t142
-            - p.a2_mount_y * t127 - p.a1_mount_y * t138)
-        + s_roll
-            * (s_roll * p.platform_inertia_yy + c_a2_q1 * t152 + s_a2_q1 * t153
-                + p.a2_mount_z * t127 + c_a1_q1 * t154 + s_a1_q1 * t155
-                + p.a1_mount_z * t138 - p.a2_mount_x * t100 - p.a1_mount_x * t115)
-        - c_roll * s_pitch
-            * (-c_roll * s_pitch * p.platform_inertia_xx + c_a2_q1 * t153
-                + p.a2_mount_y * t100 + c_a1_q1 * t155 + p.a1_mount_y * t115
-                - s_a2_q1 * t152 - p.a2_mount_z * t141 - s_a1_q1 * t154
-                - p.a1_mount_z * t142);
-    let mut h_4_0 = c_yaw * t210 - s_yaw * t215;
-    let mut h_4_1 = c_yaw * t215 + s_yaw * t210;
-    let mut h_4_2 = c_roll * t214 + s_roll * t213;
-    let mut h_4_3 = c_roll * c_pitch * t220
-        + s_roll
-            * (c_a2_q1 * t221 + s_a2_q1 * t222 + p.a2_mount_z * t195 + c_a1_q1 * t223
-                + s_a1_q1 * t224 + p.a1_mount_z * t208 - p.a2_mount_x * t168
-                - p.a1_mount_x * t181) - c_roll * s_pitch * t225;
-    let mut h_4_4 = s_pitch * t220 + c_pitch * t225;
-    let mut h_5_0 = c_yaw * t276 - s_yaw * t281;
-    let mut h_5_1 = c_yaw * t281 + s_yaw * t276;
-    let mut h_5_2 = c_roll * t280 + s_roll * t279;
-    let mut h_5_3 = c_roll * c_pitch * t286 + s_roll * t291 - c_roll * s_pitch * t292;
-    let mut h_5_4 = s_pitch * t286 + c_pitch * t292;
-    let mut h_5_5 = t291;
-    let h_6_0 = -c_yaw * t296 - s_yaw * t298;
-    let h_6_1 = c_yaw * t298 - s_yaw * t296;
-    let h_6_2 = c_roll * t297 + s_roll * c_a1_q1 * t295;
-    let h_6_3 = c_roll * c_pitch * t302 + s_roll * t304 - c_roll * s_pitch * t305;
-    let h_6_4 = s_pitch * t302 + c_pitch * t305;
-    let h_6_5 = t304;
-    let h_6_6 = t301;
-    let mut h_7_0 = c_yaw * t312 - s_yaw * t314;
-    let mut h_7_1 = c_yaw * t314 + s_yaw * t312;
-    let mut h_7_2 = c_roll * t313 + s_roll * s_a1_q1 * t311;
-    let mut h_7_3 = c_roll * c_pitch * t315 + s_roll * t318 - c_roll * s_pitch * t319;
-    let mut h_7_4 = s_pitch * t315 + c_pitch * t319;
-    let mut h_7_5 = t318;
-    let mut h_7_7 = t316;
-    let h_8_0 = c_yaw * t326 - s_yaw * t328;
-    let h_8_1 = c_yaw * t328 + s_yaw * t326;
-    let h_8_2 = c_roll * t327 + s_roll * s_a1_q1 * t325;
-    let h_8_3 = c_roll * c_pitch * t329 + s_roll * t333 - c_roll * s_pitch * t334;
-    let h_8_4 = s_pitch * t329 + c_pitch * t334;
-    let h_8_5 = t333;
-    let h_8_7 = t331;
-    let h_8_8 = t330;
-    let h_9_0 = -c_yaw * t338 - s_yaw * t340;
-    let h_9_1 = c_yaw * t340 - s_yaw * t338;
-    let h_9_2 = c_roll * t339 + s_roll * c_a2_q1 * t337;
-    let h_9_3 = c_roll * c_pitch * t344 + s_roll * t346 - c_roll * s_pitch * t347;
-    let h_9_4 = s_pitch * t344 + c_pitch * t347;
-    let h_9_5 = t346;
-    let h_9_9 = t343;
-    let mut h_10_0 = c_yaw * t354 - s_yaw * t356;
-    let mut h_10_1 = c_yaw * t356 + s_yaw * t354;
-    let mut h_10_2 = c_roll * t355 + s_roll * s_a2_q1 * t353;
-    let mut h_10_3 = c_roll * c_pitch * t357 + s_roll * t360 - c_roll * s_pitch * t361;
-    let mut h_10_4 = s_pitch * t357 + c_pitch * t361;
-    let mut h_10_5 = t360;
-    let mut h_10_10 = t358;
-    let h_11_0 = c_yaw * t368 - s_yaw * t370;
-    let h_11_1 = c_yaw * t370 + s_yaw * t368;
-    let h_11_2 = c_roll * t369 + s_roll * s_a2_q1 * t367;
-    let h_11_3 = c_roll * c_pitch * t371 + s_roll * t375 - c_roll * s_pitch * t376;
-    let h_11_4 = s_pitch * t371 + c_pitch * t376;
-    let h_11_5 = t375;
-    let h_11_10 = t373;
-    let h_11_11 = t372;
+        + (t235 + (p.a2_mount_x * t237 - p.a2_mount_y * t236)))
+        + (t251 + (p.a1_mount_x * t253 - p.a1_mount_y * t252));
+    let t260 = c_pitch * t254 + s_pitch * t256;
+    let t261 = c_pitch * t256 - s_pitch * t254;
+    let t262 = c_roll * t255 - s_roll * t261;
+    let t263 = -p.a2_q2_mass - p.a2_q3_mass;
+    let t264 = -t10 - t11 - t32;
+    let t265 = t34 + c_a2_q2 * t264;
+    let t266 = -p.a2_q1_mass + t263;
+    let t267 = -p.a1_q2_mass - p.a1_q3_mass;
+    let t268 = -t12 - t13 - t17;
+    let t269 = t19 + c_a1_q2 * t268;
+    let t270 = -p.a1_q1_mass + t267;
+    let t271 = -t14 - t15 + t21 + t36 + p.a2_q2_origin_z * t263 + p.a2_mount_z * t266
+        + p.a1_q2_origin_z * t267 + p.a1_mount_z * t270 - s_a2_q2 * t264
+        - s_a1_q2 * t268;
+    let t272 = -c_a2_q1 * t265 - p.a2_mount_x * t266 - c_a1_q1 * t269
+        - p.a1_mount_x * t270;
+    let mut h_0_0 = t116;
+    let mut h_1_0 = 0.0;
+    let mut h_1_1 = t116;
+    let mut h_2_0 = 0.0;
+    let mut h_2_1 = 0.0;
+    let mut h_2_2 = t116;
+    let mut h_3_0 = -s_yaw * t122 - c_yaw * t130;
+    let mut h_3_1 = c_yaw * t122 - s_yaw * t130;
+    let mut h_3_2 = 0.0;
+    let mut h_3_3 = s_roll * t131
+        + c_roll
+            * (s_roll * t129
+                + c_roll
+                    * (c_pitch * (-t124 + c_pitch * t115)
+                        - s_pitch * (t127 - s_pitch * t110)));
+    let mut h_4_0 = -s_yaw * t132;
+    let mut h_4_1 = c_yaw * t132;
+    let mut h_4_2 = t130;
+    let mut h_4_3 = s_roll * t126 + c_roll * (c_pitch * t128 - s_pitch * t125);
+    let mut h_4_4 = c_pitch * t125 + s_pitch * t128;
+    let mut h_5_0 = c_yaw * t123 + s_yaw * s_roll * t133;
+    let mut h_5_1 = s_yaw * t123 - c_yaw * s_roll * t133;
+    let mut h_5_2 = c_roll * t133;
+    let mut h_5_3 = t131;
+    let mut h_5_4 = t126;
+    let mut h_5_5 = t113;
+    let h_6_0 = -c_yaw * t137 - s_yaw * t139;
+    let h_6_1 = c_yaw * t139 - s_yaw * t137;
+    let h_6_2 = s_roll * c_a1_q1 * t88 + c_roll * t138;
+    let h_6_3 = s_roll * t135 + c_roll * (c_pitch * t136 - s_pitch * t134);
+    let h_6_4 = c_pitch * t134 + s_pitch * t136;
+    let h_6_5 = t135;
+    let h_6_6 = t94;
+    let mut h_7_0 = c_yaw * t145 - s_yaw * t147;
+    let mut h_7_1 = s_yaw * t145 + c_yaw * t147;
+    let mut h_7_2 = s_roll * s_a1_q1 * t89 + c_roll * t146;
+    let mut h_7_3 = s_roll * t144 + c_roll * (c_pitch * t142 - s_pitch * t143);
+    let mut h_7_4 = c_pitch * t143 + s_pitch * t142;
+    let mut h_7_5 = t144;
+    let mut h_7_7 = t83;
+    let h_8_0 = c_yaw * t23 - s_yaw * t25;
+    let h_8_1 = c_yaw * t25 + s_yaw * t23;
+    let h_8_2 = c_roll * t24 + s_roll * s_a1_q1 * t22;
+    let h_8_3 = s_roll * t149 + c_roll * (c_pitch * t26 - s_pitch * t148);
+    let h_8_4 = s_pitch * t26 + c_pitch * t148;
+    let h_8_5 = t149;
+    let h_8_7 = t29;
+    let h_8_8 = t28;
+    let h_9_0 = -c_yaw * t153 - s_yaw * t155;
+    let h_9_1 = c_yaw * t155 - s_yaw * t153;
+    let h_9_2 = s_roll * c_a2_q1 * t58 + c_roll * t154;
+    let h_9_3 = s_roll * t151 + c_roll * (c_pitch * t152 - s_pitch * t150);
+    let h_9_4 = c_pitch * t150 + s_pitch * t152;
+    let h_9_5 = t151;
+    let h_9_9 = t64;
+    let mut h_10_0 = c_yaw * t161 - s_yaw * t163;
+    let mut h_10_1 = s_yaw * t161 + c_yaw * t163;
+    let mut h_10_2 = s_roll * s_a2_q1 * t59 + c_roll * t162;
+    let mut h_10_3 = s_roll * t160 + c_roll * (c_pitch * t158 - s_pitch * t159);
+    let mut h_10_4 = c_pitch * t159 + s_pitch * t158;
+    let mut h_10_5 = t160;
+    let mut h_10_10 = t53;
+    let h_11_0 = c_yaw * t38 - s_yaw * t40;
+    let h_11_1 = c_yaw * t40 + s_yaw * t38;
+    let h_11_2 = c_roll * t39 + s_roll * s_a2_q1 * t37;
+    let h_11_3 = s_roll * t165 + c_roll * (c_pitch * t41 - s_pitch * t164);
+    let h_11_4 = s_pitch * t41 + c_pitch * t164;
+    let h_11_5 = t165;
+    let h_11_10 = t44;
+    let h_11_11 = t43;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 -= l_11_10 * h_11_10;
@@ -5066,20 +3850,20 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t471 - s_yaw * t473) + tau_x;
-    let mut x_1 = -(s_yaw * t471 + c_yaw * t473) + tau_y;
+    let mut x_0 = -(c_yaw * t260 - s_yaw * t262) + tau_x;
+    let mut x_1 = -(s_yaw * t260 + c_yaw * t262) + tau_y;
     let mut x_2 = -((-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
         - p.front_left_damping * deflection_rate_front_left)
-        + (s_roll * t466 + c_roll * t472))
+        + (s_roll * t255 + c_roll * t261))
         - (-p.gravity_z * p.platform_mass
             - p.rear_right_stiffness * deflection_rear_right
             - p.rear_left_stiffness * deflection_rear_left
             - p.front_right_stiffness * deflection_front_right
             - p.front_left_stiffness * deflection_front_left
-            + p.gravity_z * (t477 + t481)) + tau_z;
-    let mut x_3 = -(s_roll * t469 + c_roll * (c_pitch * t470 - s_pitch * t468))
+            + p.gravity_z * (t266 + t270)) + tau_z;
+    let mut x_3 = -(s_roll * t258 + c_roll * (c_pitch * t259 - s_pitch * t257))
         + tau_yaw;
     let mut x_4 = -((p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
         * p.rear_right_point_z
@@ -5103,10 +3887,10 @@ pub fn forward_dynamics(
         - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
             * p.front_left_point_x
         - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left) + (c_pitch * t468 + s_pitch * t470))
+            * deflection_rate_front_left) + (c_pitch * t257 + s_pitch * t259))
         - (c_roll
-            * (p.gravity_z * s_a2_q1 * t476 + p.gravity_z * p.a2_mount_y * t477
-                + p.gravity_z * s_a1_q1 * t480 + p.gravity_z * p.a1_mount_y * t481
+            * (p.gravity_z * s_a2_q1 * t265 + p.gravity_z * p.a2_mount_y * t266
+                + p.gravity_z * s_a1_q1 * t269 + p.gravity_z * p.a1_mount_y * t270
                 - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
                 - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
                 - p.front_right_point_y * p.front_right_stiffness
@@ -5120,8 +3904,8 @@ pub fn forward_dynamics(
                     + s_pitch * p.front_right_point_x * p.front_right_stiffness
                         * deflection_front_right
                     + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                        * deflection_front_left + p.gravity_z * c_pitch * t482
-                    + p.gravity_z * s_pitch * t483
+                        * deflection_front_left + p.gravity_z * c_pitch * t271
+                    + p.gravity_z * s_pitch * t272
                     - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
                         * deflection_rear_right
                     - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
@@ -5145,7 +3929,7 @@ pub fn forward_dynamics(
         + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
             * p.front_left_point_x
         + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-            * p.front_left_point_z) + t469)
+            * p.front_left_point_z) + t258)
         - (c_pitch
             * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
                 * deflection_rear_right
@@ -5154,9 +3938,9 @@ pub fn forward_dynamics(
                 + c_roll * p.front_right_point_x * p.front_right_stiffness
                     * deflection_front_right
                 + c_roll * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left + p.gravity_z * c_roll * t483)
+                    * deflection_front_left + p.gravity_z * c_roll * t272)
             - s_pitch
-                * (p.gravity_z * c_roll * t482
+                * (p.gravity_z * c_roll * t271
                     - c_roll * p.rear_right_point_z * p.rear_right_stiffness
                         * deflection_rear_right
                     - c_roll * p.rear_left_point_z * p.rear_left_stiffness
@@ -5165,23 +3949,23 @@ pub fn forward_dynamics(
                         * deflection_front_right
                     - c_roll * p.front_left_point_z * p.front_left_stiffness
                         * deflection_front_left)) + tau_pitch;
-    let mut x_6 = -t462 - (c_a1_q1 * p.gravity_z * s_roll * t480 + t4 * s_a1_q1 * t480)
+    let mut x_6 = -t251 - (c_a1_q1 * p.gravity_z * s_roll * t269 + t0 * s_a1_q1 * t269)
         + tau_a1_q1;
-    let mut x_7 = -t454
-        - (c_a1_q2 * (t9 * t321 - t5 * t479) - s_a1_q2 * (t5 * t321 + t9 * t479))
+    let mut x_7 = -t243
+        - (c_a1_q2 * (t5 * t18 - t1 * t268) - s_a1_q2 * (t1 * t18 + t5 * t268))
         + tau_a1_q2;
-    let mut x_8 = -t421
-        - (c_a1_q3 * (t9 * s_a1_q2 + t5 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
-            + s_a1_q3 * (t9 * c_a1_q2 - t5 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x)
+    let mut x_8 = -t210
+        - (c_a1_q3 * (t5 * s_a1_q2 + t1 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
+            + s_a1_q3 * (t5 * c_a1_q2 - t1 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x)
         + tau_a1_q3;
-    let mut x_9 = -t446 - (c_a2_q1 * p.gravity_z * s_roll * t476 + t4 * s_a2_q1 * t476)
+    let mut x_9 = -t235 - (c_a2_q1 * p.gravity_z * s_roll * t265 + t0 * s_a2_q1 * t265)
         + tau_a2_q1;
-    let mut x_10 = -t438
-        - (c_a2_q2 * (t19 * t363 - t5 * t475) - s_a2_q2 * (t5 * t363 + t19 * t475))
+    let mut x_10 = -t227
+        - (c_a2_q2 * (t9 * t33 - t1 * t264) - s_a2_q2 * (t1 * t33 + t9 * t264))
         + tau_a2_q2;
-    let mut x_11 = -t431
-        - (c_a2_q3 * (t19 * s_a2_q2 + t5 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
-            + s_a2_q3 * (t19 * c_a2_q2 - t5 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x)
+    let mut x_11 = -t220
+        - (c_a2_q3 * (t9 * s_a2_q2 + t1 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
+            + s_a2_q3 * (t9 * c_a2_q2 - t1 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x)
         + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;

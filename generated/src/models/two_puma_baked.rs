@@ -5,17 +5,17 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: baked in as constants (bake_parameters = true)
 // Operation counts:
-//   mass_matrix          608 add  1048 mul   0 div  18 sin/cos
+//   mass_matrix          226 add   359 mul   0 div  18 sin/cos
 //   velocity_terms       278 add   368 mul   0 div  18 sin/cos
 //   gravity_terms         74 add   141 mul   0 div  16 sin/cos
 //   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
 //   kinetic_energy       102 add   146 mul   0 div  18 sin/cos
 //   potential_energy      54 add    63 mul   0 div  16 sin/cos
 //   dissipation           21 add    20 mul   0 div   4 sin/cos
-//   dynamics_terms       960 add  1538 mul   0 div  18 sin/cos
-//   inverse_dynamics    1087 add  1656 mul   0 div  18 sin/cos
-//   forward_dynamics    1262 add  1884 mul  12 div  18 sin/cos
-// Content sha256: 8f97b627d7fc5433b1b72b2d5d52b7c842718d4feed9eeb67fbbaf301ccda5c1
+//   dynamics_terms       574 add   860 mul   0 div  18 sin/cos
+//   inverse_dynamics     693 add   973 mul   0 div  18 sin/cos
+//   forward_dynamics     876 add  1206 mul  12 div  18 sin/cos
+// Content sha256: 8508c361f4569a733625958f2a13190688c883adb35f167ff6bd861abb7a3093
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -86,491 +86,226 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let s_roll = sin(roll);
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
-    let t4 = 0.5 * s_roll;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
-    let t5 = -c_roll * s_pitch * c_a1_q1 + s_roll * s_a1_q1;
-    let t6 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
-    let t7 = -c_roll * c_pitch * s_a1_q2 + t5 * c_a1_q2;
-    let t8 = c_roll * c_pitch * c_a1_q2 + t5 * s_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
-    let t9 = t7 * c_a1_q3 - t8 * s_a1_q3;
-    let t10 = t7 * s_a1_q3 + t8 * c_a1_q3;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t11 = -c_roll * s_pitch * c_a2_q1 + s_roll * s_a2_q1;
-    let t12 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
-    let t13 = -c_roll * c_pitch * s_a2_q2 + t11 * c_a2_q2;
-    let t14 = c_roll * c_pitch * c_a2_q2 + t11 * s_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
-    let t15 = t13 * c_a2_q3 - t14 * s_a2_q3;
-    let t16 = t13 * s_a2_q3 + t14 * c_a2_q3;
-    let t17 = 80.0 * t1;
-    let t18 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t19 = s_a2_q2 * t18 + t1 * c_a2_q2;
-    let t20 = c_a2_q2 * t18 - t1 * s_a2_q2;
-    let t21 = s_a2_q3 * t20 + c_a2_q3 * t19;
-    let t22 = c_a2_q3 * t20 - s_a2_q3 * t19;
-    let t23 = 50.0 * t19 + (50.0 * c_a2_q3 * t21 - 50.0 * s_a2_q3 * t22);
-    let t24 = 50.0 * t20 + 50.0 * s_a2_q3 * t21 + 50.0 * c_a2_q3 * t22;
-    let t25 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t26 = s_a1_q2 * t25 + t1 * c_a1_q2;
-    let t27 = c_a1_q2 * t25 - t1 * s_a1_q2;
-    let t28 = s_a1_q3 * t27 + c_a1_q3 * t26;
-    let t29 = c_a1_q3 * t27 - s_a1_q3 * t26;
-    let t30 = 50.0 * t26 + (50.0 * c_a1_q3 * t28 - 50.0 * s_a1_q3 * t29);
-    let t31 = 50.0 * t27 + 50.0 * s_a1_q3 * t28 + 50.0 * c_a1_q3 * t29;
-    let t32 = 3000.0 * t1 + (t17 + c_a2_q2 * t23 - s_a2_q2 * t24)
-        + (t17 + c_a1_q2 * t30 - s_a1_q2 * t31);
-    let t33 = 80.0 * t18 + (s_a2_q2 * t23 + c_a2_q2 * t24);
-    let t34 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
-    let t35 = 80.0 * t25 + (s_a1_q2 * t30 + c_a1_q2 * t31);
-    let t36 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
-    let t37 = 3000.0 * t0 + (c_a2_q1 * t33 - 180.0 * s_a2_q1 * t34)
-        + (c_a1_q1 * t35 - 180.0 * s_a1_q1 * t36);
-    let t38 = 80.0 * t3;
-    let t39 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t40 = s_a2_q2 * t39 + t3 * c_a2_q2;
-    let t41 = c_a2_q2 * t39 - t3 * s_a2_q2;
-    let t42 = s_a2_q3 * t41 + c_a2_q3 * t40;
-    let t43 = c_a2_q3 * t41 - s_a2_q3 * t40;
-    let t44 = 50.0 * t40 + (50.0 * c_a2_q3 * t42 - 50.0 * s_a2_q3 * t43);
-    let t45 = 50.0 * t41 + 50.0 * s_a2_q3 * t42 + 50.0 * c_a2_q3 * t43;
-    let t46 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t47 = s_a1_q2 * t46 + t3 * c_a1_q2;
-    let t48 = c_a1_q2 * t46 - t3 * s_a1_q2;
-    let t49 = s_a1_q3 * t48 + c_a1_q3 * t47;
-    let t50 = c_a1_q3 * t48 - s_a1_q3 * t47;
-    let t51 = 50.0 * t47 + (50.0 * c_a1_q3 * t49 - 50.0 * s_a1_q3 * t50);
-    let t52 = 50.0 * t48 + 50.0 * s_a1_q3 * t49 + 50.0 * c_a1_q3 * t50;
-    let t53 = 3000.0 * t3 + (t38 + c_a2_q2 * t44 - s_a2_q2 * t45)
-        + (t38 + c_a1_q2 * t51 - s_a1_q2 * t52);
-    let t54 = 80.0 * t39 + (s_a2_q2 * t44 + c_a2_q2 * t45);
-    let t55 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
-    let t56 = 80.0 * t46 + (s_a1_q2 * t51 + c_a1_q2 * t52);
-    let t57 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
-    let t58 = 3000.0 * t2 + (c_a2_q1 * t54 - 180.0 * s_a2_q1 * t55)
-        + (c_a1_q1 * t56 - 180.0 * s_a1_q1 * t57);
-    let t59 = s_pitch * t53 + c_pitch * t58;
-    let t60 = c_roll
-        * (3000.0 * c_yaw * c_roll
-            + (180.0 * c_a2_q1 * t55 + s_a2_q1 * t54 + 180.0 * c_a1_q1 * t57
-                + s_a1_q1 * t56)) - s_roll * (c_pitch * t53 - s_pitch * t58);
-    let t61 = 80.0 * c_roll * c_pitch;
-    let t62 = 50.0 * t14 + (50.0 * c_a2_q3 * t16 - 50.0 * s_a2_q3 * t15);
-    let t63 = 50.0 * t13 + 50.0 * s_a2_q3 * t16 + 50.0 * c_a2_q3 * t15;
-    let t64 = 50.0 * t8 + (50.0 * c_a1_q3 * t10 - 50.0 * s_a1_q3 * t9);
-    let t65 = 50.0 * t7 + 50.0 * s_a1_q3 * t10 + 50.0 * c_a1_q3 * t9;
-    let t66 = 3000.0 * c_roll * c_pitch + (t61 + c_a2_q2 * t62 - s_a2_q2 * t63)
-        + (t61 + c_a1_q2 * t64 - s_a1_q2 * t65);
-    let t67 = 80.0 * t11 + (s_a2_q2 * t62 + c_a2_q2 * t63);
-    let t68 = 80.0 * t5 + (s_a1_q2 * t64 + c_a1_q2 * t65);
-    let t69 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t67 - 180.0 * s_a2_q1 * t12)
-        + (c_a1_q1 * t68 - 180.0 * s_a1_q1 * t6);
-    let t70 = s_pitch * t66 + c_pitch * t69;
-    let t71 = 3000.0 * s_roll
-        + (180.0 * c_a2_q1 * t12 + s_a2_q1 * t67 + 180.0 * c_a1_q1 * t6 + s_a1_q1 * t68);
-    let t72 = c_pitch * t66 - s_pitch * t69;
-    let t73 = c_roll * t71 - s_roll * t72;
-    let t74 = 0.25 * c_roll * s_pitch;
-    let t75 = -t4 + t74;
-    let t76 = 0.5 * t12;
-    let t77 = 0.25 * c_roll * c_pitch;
-    let t78 = 0.1 * s_roll;
-    let t79 = t78 + t77;
-    let t80 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
-    let t81 = c_a2_q1 * t79 + s_a2_q1 * t80;
-    let t82 = t12 + t81;
-    let t83 = s_a2_q2 * t82 + c_a2_q2 * t75;
-    let t84 = -t76 + t83;
-    let t85 = c_a2_q2 * t82 - s_a2_q2 * t75;
-    let t86 = -t12 + t83;
-    let t87 = -t76 + (s_a2_q3 * t85 + c_a2_q3 * t86);
-    let t88 = c_a2_q3 * t85 - s_a2_q3 * t86;
-    let t89 = 50.0 * c_a2_q3 * t87 - 50.0 * s_a2_q3 * t88;
-    let t90 = 50.0 * t84 + t89;
-    let t91 = 50.0 * t85 + 50.0 * s_a2_q3 * t87 + 50.0 * c_a2_q3 * t88;
-    let t92 = 80.0 * t75 + c_a2_q2 * t90 - s_a2_q2 * t91;
-    let t93 = -t4 - t74;
-    let t94 = 0.5 * t6;
-    let t95 = t78 - t77;
-    let t96 = c_a1_q1 * t95 + s_a1_q1 * t80;
-    let t97 = t6 + t96;
-    let t98 = s_a1_q2 * t97 + c_a1_q2 * t93;
-    let t99 = -t94 + t98;
-    let t100 = c_a1_q2 * t97 - s_a1_q2 * t93;
-    let t101 = -t6 + t98;
-    let t102 = -t94 + (s_a1_q3 * t100 + c_a1_q3 * t101);
-    let t103 = c_a1_q3 * t100 - s_a1_q3 * t101;
-    let t104 = 50.0 * c_a1_q3 * t102 - 50.0 * s_a1_q3 * t103;
-    let t105 = 50.0 * t99 + t104;
-    let t106 = 50.0 * t100 + 50.0 * s_a1_q3 * t102 + 50.0 * c_a1_q3 * t103;
-    let t107 = 80.0 * t93 + c_a1_q2 * t105 - s_a1_q2 * t106;
-    let t108 = t92 + t107;
-    let t109 = t76 + t81;
-    let t110 = s_a2_q2 * t90 + c_a2_q2 * t91;
-    let t111 = 80.0 * t109 + t110;
-    let t112 = c_a2_q1 * t80 - s_a2_q1 * t79;
-    let t113 = -0.5 * t11 + t112;
-    let t114 = -t11 + t112;
-    let t115 = 0.5 * t14 + t114;
-    let t116 = 0.5 * t16 + (t14 + t114);
-    let t117 = 50.0 * t116;
-    let t118 = 50.0 * t115 + t117;
-    let t119 = 80.0 * t113 + t118;
-    let t120 = c_a2_q1 * t111 - s_a2_q1 * t119;
-    let t121 = t94 + t96;
-    let t122 = s_a1_q2 * t105 + c_a1_q2 * t106;
-    let t123 = 80.0 * t121 + t122;
-    let t124 = c_a1_q1 * t80 - s_a1_q1 * t95;
-    let t125 = -0.5 * t5 + t124;
-    let t126 = -t5 + t124;
-    let t127 = 0.5 * t8 + t126;
-    let t128 = 0.5 * t10 + (t8 + t126);
-    let t129 = 50.0 * t128;
-    let t130 = 50.0 * t127 + t129;
-    let t131 = 80.0 * t125 + t130;
-    let t132 = c_a1_q1 * t123 - s_a1_q1 * t131;
-    let t133 = t120 + t132;
-    let t134 = s_pitch * t108 + c_pitch * t133;
-    let t135 = c_a2_q1 * t119 + s_a2_q1 * t111 + c_a1_q1 * t131 + s_a1_q1 * t123;
-    let t136 = c_pitch * t108 - s_pitch * t133;
-    let t137 = c_roll * t135 - s_roll * t136;
-    let t138 = 5.0 * t16 + 25.0 * t116;
-    let t139 = 5.0 * t14 + 25.0 * t115 + t117 + c_a2_q3 * t138;
-    let t140 = 5.0 * t10 + 25.0 * t128;
-    let t141 = 5.0 * t8 + 25.0 * t127 + t129 + c_a1_q3 * t140;
-    let t142 = 5.0 * t12;
-    let t143 = 8.0 * t12 + 40.0 * t109 + t110
-        + (t142 - 25.0 * t84 - t89 + (t142 - 25.0 * t87));
-    let t144 = 8.0 * t11 - 40.0 * t113 - t118 + s_a2_q2 * t139
-        + c_a2_q2 * s_a2_q3 * t138;
-    let t145 = 5.0 * t6;
-    let t146 = 8.0 * t6 + 40.0 * t121 + t122
-        + (t145 - 25.0 * t99 - t104 + (t145 - 25.0 * t102));
-    let t147 = 8.0 * t5 - 40.0 * t125 - t130 + s_a1_q2 * t141 + c_a1_q2 * s_a1_q3 * t140;
-    let t148 = c_pitch * s_a2_q1;
-    let t149 = -0.1 * c_pitch + 0.5 * s_pitch;
-    let t150 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t149;
-    let t151 = -t148 + t150;
-    let t152 = s_a2_q2 * t151 - 0.25 * c_pitch * c_a2_q2;
-    let t153 = 0.5 * c_pitch * s_a2_q1;
-    let t154 = t153 + t152;
-    let t155 = c_a2_q2 * t151 + 0.25 * c_pitch * s_a2_q2;
-    let t156 = t148 + t152;
-    let t157 = t153 + (s_a2_q3 * t155 + c_a2_q3 * t156);
-    let t158 = c_a2_q3 * t155 - s_a2_q3 * t156;
-    let t159 = 50.0 * c_a2_q3 * t157 - 50.0 * s_a2_q3 * t158;
-    let t160 = 50.0 * t154 + t159;
-    let t161 = 50.0 * t155 + 50.0 * s_a2_q3 * t157 + 50.0 * c_a2_q3 * t158;
-    let t162 = 20.0 * c_pitch;
-    let t163 = -t162 + c_a2_q2 * t160 - s_a2_q2 * t161;
-    let t164 = c_pitch * s_a1_q1;
-    let t165 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t149;
-    let t166 = -t164 + t165;
-    let t167 = s_a1_q2 * t166 + 0.25 * c_pitch * c_a1_q2;
-    let t168 = 0.5 * c_pitch * s_a1_q1;
-    let t169 = t168 + t167;
-    let t170 = c_a1_q2 * t166 - 0.25 * c_pitch * s_a1_q2;
-    let t171 = t164 + t167;
-    let t172 = t168 + (s_a1_q3 * t170 + c_a1_q3 * t171);
-    let t173 = c_a1_q3 * t170 - s_a1_q3 * t171;
-    let t174 = 50.0 * c_a1_q3 * t172 - 50.0 * s_a1_q3 * t173;
-    let t175 = 50.0 * t169 + t174;
-    let t176 = 50.0 * t170 + 50.0 * s_a1_q3 * t172 + 50.0 * c_a1_q3 * t173;
-    let t177 = t162 + c_a1_q2 * t175 - s_a1_q2 * t176;
-    let t178 = t163 + t177;
-    let t179 = -t153 + t150;
-    let t180 = s_a2_q2 * t160 + c_a2_q2 * t161;
-    let t181 = 80.0 * t179 + t180;
-    let t182 = c_a2_q1 * t149 - 0.25 * s_pitch * s_a2_q1;
-    let t183 = -0.5 * c_pitch * c_a2_q1 + t182;
-    let t184 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t185 = -c_pitch * c_a2_q1 + t182;
-    let t186 = 0.5 * t184 + t185;
-    let t187 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t184;
-    let t188 = 0.5 * t187 + (t184 + t185);
-    let t189 = 50.0 * t188;
-    let t190 = 50.0 * t186 + t189;
-    let t191 = 80.0 * t183 + t190;
-    let t192 = c_a2_q1 * t181 - s_a2_q1 * t191;
-    let t193 = -t168 + t165;
-    let t194 = s_a1_q2 * t175 + c_a1_q2 * t176;
-    let t195 = 80.0 * t193 + t194;
-    let t196 = c_a1_q1 * t149 + 0.25 * s_pitch * s_a1_q1;
-    let t197 = -0.5 * c_pitch * c_a1_q1 + t196;
-    let t198 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t199 = -c_pitch * c_a1_q1 + t196;
-    let t200 = 0.5 * t198 + t199;
-    let t201 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t198;
-    let t202 = 0.5 * t201 + (t198 + t199);
-    let t203 = 50.0 * t202;
-    let t204 = 50.0 * t200 + t203;
-    let t205 = 80.0 * t197 + t204;
-    let t206 = c_a1_q1 * t195 - s_a1_q1 * t205;
-    let t207 = t192 + t206;
-    let t208 = s_pitch * t178 + c_pitch * t207;
-    let t209 = c_a2_q1 * t191 + s_a2_q1 * t181 + c_a1_q1 * t205 + s_a1_q1 * t195;
-    let t210 = c_pitch * t178 - s_pitch * t207;
-    let t211 = c_roll * t209 - s_roll * t210;
-    let t212 = 5.0 * t187 + 25.0 * t188;
-    let t213 = 5.0 * t184 + 25.0 * t186 + t189 + c_a2_q3 * t212;
-    let t214 = 5.0 * t201 + 25.0 * t202;
-    let t215 = 5.0 * t198 + 25.0 * t200 + t203 + c_a1_q3 * t214;
-    let t216 = 1300.0 * s_pitch + 0.5 * t209
-        + (c_a2_q2 * t213 - s_a2_q2 * s_a2_q3 * t212)
-        + (c_a1_q2 * t215 - s_a1_q2 * s_a1_q3 * t214) + 0.25 * (t192 - t206);
-    let t217 = 5.0 * c_pitch * s_a2_q1;
-    let t218 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t179 + t180
-        + (-t217 - 25.0 * t154 - t159 + (-t217 - 25.0 * t157));
-    let t219 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t183 - t190 + s_a2_q2 * t213
-        + c_a2_q2 * s_a2_q3 * t212;
-    let t220 = 5.0 * c_pitch * s_a1_q1;
-    let t221 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t193 + t194
-        + (-t220 - 25.0 * t169 - t174 + (-t220 - 25.0 * t172));
-    let t222 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t197 - t204 + s_a1_q2 * t215
-        + c_a1_q2 * s_a1_q3 * t214;
-    let t223 = 270.0 * c_pitch - 0.1 * t209 + c_a2_q1 * t219 + c_a1_q1 * t222
-        + 0.25 * (-t163 + t177) - s_a2_q1 * t218 - s_a1_q1 * t221;
-    let t224 = 0.5 * c_a2_q1;
-    let t225 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
-    let t226 = -t224 + t225;
-    let t227 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
-    let t228 = -c_a2_q1 + t225;
-    let t229 = -t224 + (s_a2_q3 * t227 + c_a2_q3 * t228);
-    let t230 = c_a2_q3 * t227 - s_a2_q3 * t228;
-    let t231 = 50.0 * c_a2_q3 * t229 - 50.0 * s_a2_q3 * t230;
-    let t232 = 50.0 * t226 + t231;
-    let t233 = 50.0 * t227 + 50.0 * s_a2_q3 * t229 + 50.0 * c_a2_q3 * t230;
-    let t234 = c_a2_q2 * t232 - s_a2_q2 * t233 - 40.0;
-    let t235 = 0.5 * c_a1_q1;
-    let t236 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
-    let t237 = -t235 + t236;
-    let t238 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
-    let t239 = -c_a1_q1 + t236;
-    let t240 = -t235 + (s_a1_q3 * t238 + c_a1_q3 * t239);
-    let t241 = c_a1_q3 * t238 - s_a1_q3 * t239;
-    let t242 = 50.0 * c_a1_q3 * t240 - 50.0 * s_a1_q3 * t241;
-    let t243 = 50.0 * t237 + t242;
-    let t244 = 50.0 * t238 + 50.0 * s_a1_q3 * t240 + 50.0 * c_a1_q3 * t241;
-    let t245 = c_a1_q2 * t243 - s_a1_q2 * t244 - 40.0;
-    let t246 = t234 + t245;
-    let t247 = s_a2_q2 * t232 + c_a2_q2 * t233;
-    let t248 = 48.0 * c_a2_q1 + t247;
-    let t249 = 1.1 * s_a2_q1;
-    let t250 = -t249 + 0.5 * s_a2_q1 * s_a2_q2;
-    let t251 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t252 = 0.5 * t251 + (-t249 + s_a2_q1 * s_a2_q2);
-    let t253 = 50.0 * t252;
-    let t254 = 50.0 * t250 + t253;
-    let t255 = -48.0 * s_a2_q1 + t254;
-    let t256 = c_a2_q1 * t248 - s_a2_q1 * t255;
-    let t257 = s_a1_q2 * t243 + c_a1_q2 * t244;
-    let t258 = 48.0 * c_a1_q1 + t257;
-    let t259 = 1.1 * s_a1_q1;
-    let t260 = -t259 + 0.5 * s_a1_q1 * s_a1_q2;
-    let t261 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t262 = 0.5 * t261 + (-t259 + s_a1_q1 * s_a1_q2);
-    let t263 = 50.0 * t262;
-    let t264 = 50.0 * t260 + t263;
-    let t265 = -48.0 * s_a1_q1 + t264;
-    let t266 = c_a1_q1 * t258 - s_a1_q1 * t265;
-    let t267 = t256 + t266;
-    let t268 = s_pitch * t246 + c_pitch * t267;
-    let t269 = c_a2_q1 * t255 + s_a2_q1 * t248 + c_a1_q1 * t265 + s_a1_q1 * t258;
-    let t270 = c_pitch * t246 - s_pitch * t267;
-    let t271 = c_roll * t269 - s_roll * t270;
-    let t272 = 5.0 * t251 + 25.0 * t252;
-    let t273 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t250 + t253 + c_a2_q3 * t272;
-    let t274 = 5.0 * t261 + 25.0 * t262;
-    let t275 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t260 + t263 + c_a1_q3 * t274;
-    let t276 = 0.5 * t269 + (c_a2_q2 * t273 - s_a2_q2 * s_a2_q3 * t272)
-        + (c_a1_q2 * t275 - s_a1_q2 * s_a1_q3 * t274) + 0.25 * (t256 - t266);
-    let t277 = 5.0 * c_a2_q1;
-    let t278 = 32.0 * c_a2_q1 + t247
-        + (t277 - 25.0 * t226 - t231 + (t277 - 25.0 * t229));
-    let t279 = 32.0 * s_a2_q1 - t254 + s_a2_q2 * t273 + c_a2_q2 * s_a2_q3 * t272;
-    let t280 = 5.0 * c_a1_q1;
-    let t281 = 32.0 * c_a1_q1 + t257
-        + (t280 - 25.0 * t237 - t242 + (t280 - 25.0 * t240));
-    let t282 = 32.0 * s_a1_q1 - t264 + s_a1_q2 * t275 + c_a1_q2 * s_a1_q3 * t274;
-    let t283 = 0.1 * t267 + c_a2_q1 * t278 + s_a2_q1 * t279 + c_a1_q1 * t281
-        + s_a1_q1 * t282 + 0.5 * (-t234 - t245) + 1050.0;
-    let t284 = -0.1 * t269 + c_a2_q1 * t279 + c_a1_q1 * t282 + 0.25 * (-t234 + t245)
-        - s_a2_q1 * t278 - s_a1_q1 * t281;
-    let t285 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t286 = c_a1_q2 + 0.5 * t285;
-    let t287 = 50.0 * t286;
-    let t288 = 25.0 * c_a1_q2 + t287;
-    let t289 = c_pitch * s_a1_q1 * t288;
-    let t290 = s_pitch * s_a1_q1 * t288;
-    let t291 = c_roll * c_a1_q1 * t288 - s_roll * t290;
-    let t292 = 5.0 * t285 + 25.0 * t286;
-    let t293 = 17.5 * c_a1_q2 + t287 + c_a1_q3 * t292;
-    let t294 = c_a1_q2 * t293 - s_a1_q2 * s_a1_q3 * t292;
-    let t295 = 0.25 * s_a1_q1 * t288 + 0.5 * c_a1_q1 * t288 + t294;
-    let t296 = -t288 + s_a1_q2 * t293 + c_a1_q2 * s_a1_q3 * t292;
-    let t297 = -0.1 * s_a1_q1 * t288 + s_a1_q1 * t296;
-    let t298 = -0.1 * c_a1_q1 * t288 + c_a1_q1 * t296;
-    let t299 = -c_a1_q3 - 0.5;
-    let t300 = 50.0 * c_a1_q3 * t299 - 50.0 * s_a1_q3 * s_a1_q3;
-    let t301 = t300 - 25.0;
-    let t302 = 50.0 * s_a1_q3 * t299 + 50.0 * c_a1_q3 * s_a1_q3;
-    let t303 = c_a1_q2 * t301 - s_a1_q2 * t302;
-    let t304 = s_a1_q2 * t301 + c_a1_q2 * t302;
-    let t305 = s_pitch * t303 + c_pitch * c_a1_q1 * t304;
-    let t306 = c_pitch * t303 - s_pitch * c_a1_q1 * t304;
-    let t307 = c_roll * s_a1_q1 * t304 - s_roll * t306;
-    let t308 = -0.25 * c_a1_q1 * t304 + 0.5 * s_a1_q1 * t304;
-    let t309 = -t300 - 25.0 * t299 + 22.5;
-    let t310 = t304 + t309;
-    let t311 = -0.5 * t303 + 0.1 * c_a1_q1 * t304 + c_a1_q1 * t310;
-    let t312 = 0.25 * t303 - 0.1 * s_a1_q1 * t304 - s_a1_q1 * t310;
-    let t313 = 25.0 * s_a1_q2 * s_a1_q3 - 25.0 * c_a1_q2 * c_a1_q3;
-    let t314 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
-    let t315 = s_pitch * t313 + c_pitch * c_a1_q1 * t314;
-    let t316 = c_pitch * t313 - s_pitch * c_a1_q1 * t314;
-    let t317 = c_roll * s_a1_q1 * t314 - s_roll * t316;
-    let t318 = -0.25 * c_a1_q1 * t314 + 0.5 * s_a1_q1 * t314;
-    let t319 = 25.0 * c_a1_q3;
-    let t320 = t314 + t319 + 17.5;
-    let t321 = -0.5 * t313 + 0.1 * c_a1_q1 * t314 + c_a1_q1 * t320;
-    let t322 = 0.25 * t313 - 0.1 * s_a1_q1 * t314 - s_a1_q1 * t320;
-    let t323 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t324 = c_a2_q2 + 0.5 * t323;
-    let t325 = 50.0 * t324;
-    let t326 = 25.0 * c_a2_q2 + t325;
-    let t327 = c_pitch * s_a2_q1 * t326;
-    let t328 = s_pitch * s_a2_q1 * t326;
-    let t329 = c_roll * c_a2_q1 * t326 - s_roll * t328;
-    let t330 = 5.0 * t323 + 25.0 * t324;
-    let t331 = 17.5 * c_a2_q2 + t325 + c_a2_q3 * t330;
-    let t332 = c_a2_q2 * t331 - s_a2_q2 * s_a2_q3 * t330;
-    let t333 = -0.25 * s_a2_q1 * t326 + 0.5 * c_a2_q1 * t326 + t332;
-    let t334 = -t326 + s_a2_q2 * t331 + c_a2_q2 * s_a2_q3 * t330;
-    let t335 = -0.1 * s_a2_q1 * t326 + s_a2_q1 * t334;
-    let t336 = -0.1 * c_a2_q1 * t326 + c_a2_q1 * t334;
-    let t337 = -c_a2_q3 - 0.5;
-    let t338 = 50.0 * c_a2_q3 * t337 - 50.0 * s_a2_q3 * s_a2_q3;
-    let t339 = t338 - 25.0;
-    let t340 = 50.0 * s_a2_q3 * t337 + 50.0 * c_a2_q3 * s_a2_q3;
-    let t341 = c_a2_q2 * t339 - s_a2_q2 * t340;
-    let t342 = s_a2_q2 * t339 + c_a2_q2 * t340;
-    let t343 = s_pitch * t341 + c_pitch * c_a2_q1 * t342;
-    let t344 = c_pitch * t341 - s_pitch * c_a2_q1 * t342;
-    let t345 = c_roll * s_a2_q1 * t342 - s_roll * t344;
-    let t346 = 0.25 * c_a2_q1 * t342 + 0.5 * s_a2_q1 * t342;
-    let t347 = -t338 - 25.0 * t337 + 22.5;
-    let t348 = t342 + t347;
-    let t349 = -0.5 * t341 + 0.1 * c_a2_q1 * t342 + c_a2_q1 * t348;
-    let t350 = -0.25 * t341 - 0.1 * s_a2_q1 * t342 - s_a2_q1 * t348;
-    let t351 = 25.0 * s_a2_q2 * s_a2_q3 - 25.0 * c_a2_q2 * c_a2_q3;
-    let t352 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
-    let t353 = s_pitch * t351 + c_pitch * c_a2_q1 * t352;
-    let t354 = c_pitch * t351 - s_pitch * c_a2_q1 * t352;
-    let t355 = c_roll * s_a2_q1 * t352 - s_roll * t354;
-    let t356 = 0.25 * c_a2_q1 * t352 + 0.5 * s_a2_q1 * t352;
-    let t357 = 25.0 * c_a2_q3;
-    let t358 = t352 + t357 + 17.5;
-    let t359 = -0.5 * t351 + 0.1 * c_a2_q1 * t352 + c_a2_q1 * t358;
-    let t360 = -0.25 * t351 - 0.1 * s_a2_q1 * t352 - s_a2_q1 * t358;
+    let t0 = 50.0 * c_a2_q3;
+    let t1 = 50.0 * c_a1_q3;
+    let t2 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t3 = t2 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t4 = 25.0 * c_a1_q2 * s_a1_q3;
+    let t5 = -t4 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t6 = s_pitch * t3 + c_pitch * c_a1_q1 * t5;
+    let t7 = c_pitch * t3 - s_pitch * c_a1_q1 * t5;
+    let t8 = c_roll * s_a1_q1 * t5 - s_roll * t7;
+    let t9 = -0.25 * c_a1_q1 * t5 + 0.5 * s_a1_q1 * t5;
+    let t10 = 25.0 * c_a1_q3;
+    let t11 = t5 + t10 + 17.5;
+    let t12 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t13 = t12 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t14 = 25.0 * c_a2_q2 * s_a2_q3;
+    let t15 = -t14 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t16 = s_pitch * t13 + c_pitch * c_a2_q1 * t15;
+    let t17 = c_pitch * t13 - s_pitch * c_a2_q1 * t15;
+    let t18 = c_roll * s_a2_q1 * t15 - s_roll * t17;
+    let t19 = 0.25 * c_a2_q1 * t15 + 0.5 * s_a2_q1 * t15;
+    let t20 = 25.0 * c_a2_q3;
+    let t21 = t15 + t20 + 17.5;
+    let t22 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
+    let t23 = (t0 + 17.5 * c_a2_q3 * c_a2_q3 + 50.0) + 17.5;
+    let t24 = t20 + 75.0;
+    let t25 = -t12 + c_a2_q2 * t24;
+    let t26 = -t14 - s_a2_q2 * t24;
+    let t27 = s_a2_q2 * t22;
+    let t28 = t27 + 17.5 * c_a2_q2 * s_a2_q3 * s_a2_q3;
+    let t29 = c_a2_q2 * t22;
+    let t30 = t29 + s_a2_q2 * t23;
+    let t31 = c_a2_q2 * (-t27 + c_a2_q2 * t23)
+        - s_a2_q2 * (t29 - 17.5 * s_a2_q2 * s_a2_q3 * s_a2_q3);
+    let t32 = 2.0 * t26;
+    let t33 = -t25 + (c_a2_q2 * t30 - s_a2_q2 * t28);
+    let t34 = (t32 + (c_a2_q2 * t28 + s_a2_q2 * t30) + 100.0) + 28.0;
+    let t35 = (t0 + t32 + 185.0) + 28.0;
+    let t36 = t26 + 140.0;
+    let t37 = c_a2_q1 * t25;
+    let t38 = c_a2_q1 * t33;
+    let t39 = s_a2_q1 * t33;
+    let t40 = 0.5 * c_a2_q1 * t25;
+    let t41 = 0.25 * s_a2_q1 * t25;
+    let t42 = 2.0 * (0.1 * t36 + t40 - t41);
+    let t43 = 0.5 * s_a2_q1 * t25;
+    let t44 = 0.1 * c_a2_q1 * t25;
+    let t45 = 0.1 * s_a2_q1 * t25;
+    let t46 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
+    let t47 = (t1 + 17.5 * c_a1_q3 * c_a1_q3 + 50.0) + 17.5;
+    let t48 = t10 + 75.0;
+    let t49 = -t2 + c_a1_q2 * t48;
+    let t50 = -t4 - s_a1_q2 * t48;
+    let t51 = s_a1_q2 * t46;
+    let t52 = t51 + 17.5 * c_a1_q2 * s_a1_q3 * s_a1_q3;
+    let t53 = c_a1_q2 * t46;
+    let t54 = t53 + s_a1_q2 * t47;
+    let t55 = c_a1_q2 * (-t51 + c_a1_q2 * t47)
+        - s_a1_q2 * (t53 - 17.5 * s_a1_q2 * s_a1_q3 * s_a1_q3);
+    let t56 = 2.0 * t50;
+    let t57 = -t49 + (c_a1_q2 * t54 - s_a1_q2 * t52);
+    let t58 = (t56 + (c_a1_q2 * t52 + s_a1_q2 * t54) + 100.0) + 28.0;
+    let t59 = (t1 + t56 + 185.0) + 28.0;
+    let t60 = t50 + 140.0;
+    let t61 = c_a1_q1 * t49;
+    let t62 = c_a1_q1 * t57;
+    let t63 = s_a1_q1 * t57;
+    let t64 = 0.5 * c_a1_q1 * t49;
+    let t65 = 0.25 * s_a1_q1 * t49;
+    let t66 = 2.0 * (0.1 * t60 + t64 + t65);
+    let t67 = 0.5 * s_a1_q1 * t49;
+    let t68 = 0.1 * c_a1_q1 * t49;
+    let t69 = 0.1 * s_a1_q1 * t49;
+    let t70 = (-t37 + (c_a2_q1 * c_a2_q1 * t34 + s_a2_q1 * s_a2_q1 * t35) + t42
+        + 13.050000000000004)
+        + (-t61 + (c_a1_q1 * c_a1_q1 * t58 + s_a1_q1 * s_a1_q1 * t59) + t66
+            + 13.050000000000004) + 270.0;
+    let t71 = (0.25 * c_a2_q1 * t25 - t43
+        + (c_a2_q1 * s_a2_q1 * t34 - c_a2_q1 * s_a2_q1 * t35) + 22.5)
+        + (-0.25 * c_a1_q1 * t49 - t67
+            + (c_a1_q1 * s_a1_q1 * t58 - c_a1_q1 * s_a1_q1 * t59) - 22.5);
+    let t72 = (-0.5 * t36 - t44 + t38 - 9.0) + (-0.5 * t60 - t68 + t62 - 9.0);
+    let t73 = (t43 + (s_a2_q1 * s_a2_q1 * t34 + c_a2_q1 * c_a2_q1 * t35) + t42
+        + 46.800000000000004)
+        + (-t67 + (s_a1_q1 * s_a1_q1 * t58 + c_a1_q1 * c_a1_q1 * t59) + t66
+            + 46.800000000000004) + 1050.0;
+    let t74 = (0.25 * t36 - t45 + t39 + 4.5) + (-0.25 * t60 - t69 + t63 - 4.5);
+    let t75 = (t31 - 0.2 * t36 + t42 + 56.25000000000001)
+        + (t55 - 0.2 * t60 + t66 + 56.25000000000001) + 1300.0;
+    let t76 = t37 + t61 + 180.0;
+    let t77 = s_a2_q1 * t25 + s_a1_q1 * t49;
+    let t78 = t26 + t50 + 316.0;
+    let t79 = c_pitch * t76;
+    let t80 = s_pitch * t78;
+    let t81 = t79 + t80;
+    let t82 = c_pitch * t78 - s_pitch * t76;
+    let t83 = s_pitch * t72;
+    let t84 = c_pitch * t70 + t83;
+    let t85 = c_pitch * t71 + s_pitch * t74;
+    let t86 = c_pitch * t72;
+    let t87 = t86 + s_pitch * t75;
+    let t88 = c_pitch * t74 - s_pitch * t71;
+    let t89 = c_roll * t77 - s_roll * t82;
+    let t90 = c_roll * t88 + s_roll * t73;
+    let t91 = -s_roll * t77 - c_roll * t82;
+    let t92 = -t79 - t80;
+    let t93 = -t68 + t62;
+    let t94 = -t69 + t63;
+    let t95 = t55 + (t64 + t65);
+    let t96 = c_pitch * s_a1_q1 * t49;
+    let t97 = s_pitch * s_a1_q1 * t49;
+    let t98 = c_roll * c_a1_q1 * t49 - s_roll * t97;
+    let t99 = -t10 - 75.0;
+    let t100 = -t4 + s_a1_q2 * t99;
+    let t101 = t2 + c_a1_q2 * t99;
+    let t102 = t1 + t100 + 85.0;
+    let t103 = -0.25 * c_a1_q1 * t100 + 0.5 * s_a1_q1 * t100;
+    let t104 = -s_a1_q1 * t102 + (0.25 * t101 - 0.1 * s_a1_q1 * t100);
+    let t105 = c_a1_q1 * t102 + (-0.5 * t101 + 0.1 * c_a1_q1 * t100);
+    let t106 = c_pitch * c_a1_q1 * t100 + s_pitch * t101;
+    let t107 = c_pitch * t101 - s_pitch * c_a1_q1 * t100;
+    let t108 = c_roll * s_a1_q1 * t100 - s_roll * t107;
+    let t109 = -s_a1_q1 * t11 + (0.25 * t3 - 0.1 * s_a1_q1 * t5);
+    let t110 = c_a1_q1 * t11 + (-0.5 * t3 + 0.1 * c_a1_q1 * t5);
+    let t111 = -t44 + t38;
+    let t112 = -t45 + t39;
+    let t113 = t31 + (t40 - t41);
+    let t114 = c_pitch * s_a2_q1 * t25;
+    let t115 = s_pitch * s_a2_q1 * t25;
+    let t116 = c_roll * c_a2_q1 * t25 - s_roll * t115;
+    let t117 = -t20 - 75.0;
+    let t118 = -t14 + s_a2_q2 * t117;
+    let t119 = t12 + c_a2_q2 * t117;
+    let t120 = t0 + t118 + 85.0;
+    let t121 = 0.25 * c_a2_q1 * t118 + 0.5 * s_a2_q1 * t118;
+    let t122 = -s_a2_q1 * t120 + (-0.25 * t119 - 0.1 * s_a2_q1 * t118);
+    let t123 = c_a2_q1 * t120 + (-0.5 * t119 + 0.1 * c_a2_q1 * t118);
+    let t124 = c_pitch * c_a2_q1 * t118 + s_pitch * t119;
+    let t125 = c_pitch * t119 - s_pitch * c_a2_q1 * t118;
+    let t126 = c_roll * s_a2_q1 * t118 - s_roll * t125;
+    let t127 = -s_a2_q1 * t21 + (-0.25 * t13 - 0.1 * s_a2_q1 * t15);
+    let t128 = c_a2_q1 * t21 + (-0.5 * t13 + 0.1 * c_a2_q1 * t15);
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = c_yaw * (s_pitch * t32 + c_pitch * t37)
-        - s_yaw
-            * (c_roll
-                * (-3000.0 * s_yaw * c_roll
-                    + (180.0 * c_a2_q1 * t34 + s_a2_q1 * t33 + 180.0 * c_a1_q1 * t36
-                        + s_a1_q1 * t35)) - s_roll * (c_pitch * t32 - s_pitch * t37));
-    h[0][1] = c_yaw * t59 - s_yaw * t60;
-    h[0][2] = c_yaw * t70 - s_yaw * t73;
-    h[0][3] = c_yaw * t134 - s_yaw * t137;
-    h[0][4] = c_yaw * t208 - s_yaw * t211;
-    h[0][5] = c_yaw * t268 - s_yaw * t271;
-    h[0][6] = -c_yaw * t289 - s_yaw * t291;
-    h[0][7] = c_yaw * t305 - s_yaw * t307;
-    h[0][8] = c_yaw * t315 - s_yaw * t317;
-    h[0][9] = -c_yaw * t327 - s_yaw * t329;
-    h[0][10] = c_yaw * t343 - s_yaw * t345;
-    h[0][11] = c_yaw * t353 - s_yaw * t355;
-    h[1][1] = c_yaw * t60 + s_yaw * t59;
-    h[1][2] = c_yaw * t73 + s_yaw * t70;
-    h[1][3] = c_yaw * t137 + s_yaw * t134;
-    h[1][4] = c_yaw * t211 + s_yaw * t208;
-    h[1][5] = c_yaw * t271 + s_yaw * t268;
-    h[1][6] = c_yaw * t291 - s_yaw * t289;
-    h[1][7] = c_yaw * t307 + s_yaw * t305;
-    h[1][8] = c_yaw * t317 + s_yaw * t315;
-    h[1][9] = c_yaw * t329 - s_yaw * t327;
-    h[1][10] = c_yaw * t345 + s_yaw * t343;
-    h[1][11] = c_yaw * t355 + s_yaw * t353;
-    h[2][2] = c_roll * t72 + s_roll * t71;
-    h[2][3] = c_roll * t136 + s_roll * t135;
-    h[2][4] = c_roll * t210 + s_roll * t209;
-    h[2][5] = c_roll * t270 + s_roll * t269;
-    h[2][6] = c_roll * t290 + s_roll * c_a1_q1 * t288;
-    h[2][7] = c_roll * t306 + s_roll * s_a1_q1 * t304;
-    h[2][8] = c_roll * t316 + s_roll * s_a1_q1 * t314;
-    h[2][9] = c_roll * t328 + s_roll * c_a2_q1 * t326;
-    h[2][10] = c_roll * t344 + s_roll * s_a2_q1 * t342;
-    h[2][11] = c_roll * t354 + s_roll * s_a2_q1 * t352;
-    h[3][3] = c_roll * c_pitch
-        * (1300.0 * c_roll * c_pitch + 0.5 * t135
-            + (c_a2_q2 * t139 - s_a2_q2 * s_a2_q3 * t138)
-            + (c_a1_q2 * t141 - s_a1_q2 * s_a1_q3 * t140) + 0.25 * (t120 - t132))
-        + s_roll
-            * (1050.0 * s_roll + 0.1 * t133 + c_a2_q1 * t143 + s_a2_q1 * t144
-                + c_a1_q1 * t146 + s_a1_q1 * t147 + 0.5 * (-t92 - t107))
-        - c_roll * s_pitch
-            * (-270.0 * c_roll * s_pitch - 0.1 * t135 + c_a2_q1 * t144 + c_a1_q1 * t147
-                + 0.25 * (-t92 + t107) - s_a2_q1 * t143 - s_a1_q1 * t146);
-    h[3][4] = c_roll * c_pitch * t216
-        + s_roll
-            * (0.1 * t207 + c_a2_q1 * t218 + s_a2_q1 * t219 + c_a1_q1 * t221
-                + s_a1_q1 * t222 + 0.5 * (-t163 - t177)) - c_roll * s_pitch * t223;
-    h[3][5] = c_roll * c_pitch * t276 + s_roll * t283 - c_roll * s_pitch * t284;
-    h[3][6] = c_roll * c_pitch * t295 + s_roll * t297 - c_roll * s_pitch * t298;
-    h[3][7] = c_roll * c_pitch * t308 + s_roll * t311 - c_roll * s_pitch * t312;
-    h[3][8] = c_roll * c_pitch * t318 + s_roll * t321 - c_roll * s_pitch * t322;
-    h[3][9] = c_roll * c_pitch * t333 + s_roll * t335 - c_roll * s_pitch * t336;
-    h[3][10] = c_roll * c_pitch * t346 + s_roll * t349 - c_roll * s_pitch * t350;
-    h[3][11] = c_roll * c_pitch * t356 + s_roll * t359 - c_roll * s_pitch * t360;
-    h[4][4] = s_pitch * t216 + c_pitch * t223;
-    h[4][5] = s_pitch * t276 + c_pitch * t284;
-    h[4][6] = s_pitch * t295 + c_pitch * t298;
-    h[4][7] = s_pitch * t308 + c_pitch * t312;
-    h[4][8] = s_pitch * t318 + c_pitch * t322;
-    h[4][9] = s_pitch * t333 + c_pitch * t336;
-    h[4][10] = s_pitch * t346 + c_pitch * t350;
-    h[4][11] = s_pitch * t356 + c_pitch * t360;
-    h[5][5] = t283;
-    h[5][6] = t297;
-    h[5][7] = t311;
-    h[5][8] = t321;
-    h[5][9] = t335;
-    h[5][10] = t349;
-    h[5][11] = t359;
-    h[6][6] = t294;
-    h[7][7] = t309;
-    h[7][8] = t319 + 17.5;
+    h[0][0] = 3360.0;
+    h[0][3] = -s_yaw * t81 - c_yaw * t89;
+    h[0][4] = -s_yaw * t91;
+    h[0][5] = c_yaw * t82 + s_yaw * s_roll * t92;
+    h[0][6] = -c_yaw * t96 - s_yaw * t98;
+    h[0][7] = c_yaw * t106 - s_yaw * t108;
+    h[0][8] = c_yaw * t6 - s_yaw * t8;
+    h[0][9] = -c_yaw * t114 - s_yaw * t116;
+    h[0][10] = c_yaw * t124 - s_yaw * t126;
+    h[0][11] = c_yaw * t16 - s_yaw * t18;
+    h[1][1] = 3360.0;
+    h[1][3] = c_yaw * t81 - s_yaw * t89;
+    h[1][4] = c_yaw * t91;
+    h[1][5] = s_yaw * t82 - c_yaw * s_roll * t92;
+    h[1][6] = c_yaw * t98 - s_yaw * t96;
+    h[1][7] = s_yaw * t106 + c_yaw * t108;
+    h[1][8] = c_yaw * t8 + s_yaw * t6;
+    h[1][9] = c_yaw * t116 - s_yaw * t114;
+    h[1][10] = s_yaw * t124 + c_yaw * t126;
+    h[1][11] = c_yaw * t18 + s_yaw * t16;
+    h[2][2] = 3360.0;
+    h[2][4] = t89;
+    h[2][5] = c_roll * t92;
+    h[2][6] = s_roll * c_a1_q1 * t49 + c_roll * t97;
+    h[2][7] = s_roll * s_a1_q1 * t100 + c_roll * t107;
+    h[2][8] = c_roll * t7 + s_roll * s_a1_q1 * t5;
+    h[2][9] = s_roll * c_a2_q1 * t25 + c_roll * t115;
+    h[2][10] = s_roll * s_a2_q1 * t118 + c_roll * t125;
+    h[2][11] = c_roll * t17 + s_roll * s_a2_q1 * t15;
+    h[3][3] = s_roll * t90
+        + c_roll
+            * (s_roll * t88
+                + c_roll
+                    * (c_pitch * (-t83 + c_pitch * t75)
+                        - s_pitch * (t86 - s_pitch * t70)));
+    h[3][4] = s_roll * t85 + c_roll * (c_pitch * t87 - s_pitch * t84);
+    h[3][5] = t90;
+    h[3][6] = s_roll * t94 + c_roll * (c_pitch * t95 - s_pitch * t93);
+    h[3][7] = s_roll * t105 + c_roll * (c_pitch * t103 - s_pitch * t104);
+    h[3][8] = s_roll * t110 + c_roll * (c_pitch * t9 - s_pitch * t109);
+    h[3][9] = s_roll * t112 + c_roll * (c_pitch * t113 - s_pitch * t111);
+    h[3][10] = s_roll * t123 + c_roll * (c_pitch * t121 - s_pitch * t122);
+    h[3][11] = s_roll * t128 + c_roll * (c_pitch * t19 - s_pitch * t127);
+    h[4][4] = c_pitch * t84 + s_pitch * t87;
+    h[4][5] = t85;
+    h[4][6] = c_pitch * t93 + s_pitch * t95;
+    h[4][7] = c_pitch * t104 + s_pitch * t103;
+    h[4][8] = s_pitch * t9 + c_pitch * t109;
+    h[4][9] = c_pitch * t111 + s_pitch * t113;
+    h[4][10] = c_pitch * t122 + s_pitch * t121;
+    h[4][11] = s_pitch * t19 + c_pitch * t127;
+    h[5][5] = t73;
+    h[5][6] = t94;
+    h[5][7] = t105;
+    h[5][8] = t110;
+    h[5][9] = t112;
+    h[5][10] = t123;
+    h[5][11] = t128;
+    h[6][6] = t55;
+    h[7][7] = t1 + 85.0;
+    h[7][8] = t10 + 17.5;
     h[8][8] = 17.5;
-    h[9][9] = t332;
-    h[10][10] = t347;
-    h[10][11] = t357 + 17.5;
+    h[9][9] = t31;
+    h[10][10] = t0 + 85.0;
+    h[10][11] = t20 + 17.5;
     h[11][11] = 17.5;
-    h[1][0] = h[0][1];
-    h[2][0] = h[0][2];
     h[3][0] = h[0][3];
     h[4][0] = h[0][4];
     h[5][0] = h[0][5];
@@ -580,7 +315,6 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[9][0] = h[0][9];
     h[10][0] = h[0][10];
     h[11][0] = h[0][11];
-    h[2][1] = h[1][2];
     h[3][1] = h[1][3];
     h[4][1] = h[1][4];
     h[5][1] = h[1][5];
@@ -590,7 +324,6 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[9][1] = h[1][9];
     h[10][1] = h[1][10];
     h[11][1] = h[1][11];
-    h[3][2] = h[2][3];
     h[4][2] = h[2][4];
     h[5][2] = h[2][5];
     h[6][2] = h[2][6];
@@ -897,41 +630,41 @@ pub fn gravity_terms(
     let s_a2_q2 = sin(a2_q2);
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
-    let t5 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
-    let t6 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
-    let t7 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
-    let t8 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
-    let t9 = -25.0 * c_a2_q3 - 75.0;
-    let t10 = 25.0 * s_a2_q2 * s_a2_q3 + c_a2_q2 * t9;
-    let t11 = -25.0 * c_a1_q3 - 75.0;
-    let t12 = 25.0 * s_a1_q2 * s_a1_q3 + c_a1_q2 * t11;
-    let t13 = t8 + t7 + t6 + t5;
-    let t14 = t8 + t7 - t6 - t5;
+    let t5 = -25.0 * c_a1_q3 - 75.0;
+    let t6 = 25.0 * s_a1_q2 * s_a1_q3 + c_a1_q2 * t5;
+    let t7 = -25.0 * c_a2_q3 - 75.0;
+    let t8 = 25.0 * s_a2_q2 * s_a2_q3 + c_a2_q2 * t7;
+    let t9 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
+    let t10 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
+    let t11 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
+    let t12 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
+    let t13 = t12 + t11 + t10 + t9;
+    let t14 = t12 + t11 - t10 - t9;
     *g = [0.0; DOF];
-    g[2] = -t8 - t7 - t6 - t5 + 32961.6;
+    g[2] = -t12 - t11 - t10 - t9 + 32961.6;
     g[4] = c_roll
-        * (0.5 * (-t8 + t7 - t6 + t5) - 9.81 * s_a2_q1 * t10 - 9.81 * s_a1_q1 * t12)
+        * (0.5 * (-t12 + t11 - t10 + t9) - 9.81 * s_a2_q1 * t8 - 9.81 * s_a1_q1 * t6)
         - s_roll
             * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t14
-                - 245.25 * c_pitch * c_a2_q2 * s_a2_q3 + 9.81 * c_pitch * s_a2_q2 * t9
-                + 9.81 * s_pitch * c_a2_q1 * t10 - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                + 9.81 * c_pitch * s_a1_q2 * t11 + 9.81 * s_pitch * c_a1_q1 * t12
+                - 245.25 * c_pitch * c_a2_q2 * s_a2_q3 + 9.81 * c_pitch * s_a2_q2 * t7
+                + 9.81 * s_pitch * c_a2_q1 * t8 - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
+                + 9.81 * c_pitch * s_a1_q2 * t5 + 9.81 * s_pitch * c_a1_q1 * t6
                 + 0.1 * c_pitch * t13);
     g[5] = c_pitch
-        * (-1765.8000000000002 * c_roll + c_roll * t14 + 9.81 * c_roll * c_a2_q1 * t10
-            + 9.81 * c_roll * c_a1_q1 * t12)
+        * (-1765.8000000000002 * c_roll + c_roll * t14 + 9.81 * c_roll * c_a2_q1 * t8
+            + 9.81 * c_roll * c_a1_q1 * t6)
         - s_pitch
             * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                + 9.81 * c_roll * s_a2_q2 * t9 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                + 9.81 * c_roll * s_a1_q2 * t11 + 0.1 * c_roll * t13);
-    g[6] = -9.81 * s_roll * c_a1_q1 * t12 - 9.81 * s_a1_q1 * c_roll * s_pitch * t12;
-    g[7] = c_a1_q2 * (25.0 * t3 * s_a1_q3 + 9.81 * c_roll * c_pitch * t11)
-        - s_a1_q2 * (t3 * t11 - 245.25 * c_roll * c_pitch * s_a1_q3);
+                + 9.81 * c_roll * s_a2_q2 * t7 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
+                + 9.81 * c_roll * s_a1_q2 * t5 + 0.1 * c_roll * t13);
+    g[6] = -9.81 * s_roll * c_a1_q1 * t6 - 9.81 * s_a1_q1 * c_roll * s_pitch * t6;
+    g[7] = c_a1_q2 * (25.0 * t3 * s_a1_q3 + 9.81 * c_roll * c_pitch * t5)
+        - s_a1_q2 * (t3 * t5 - 245.25 * c_roll * c_pitch * s_a1_q3);
     g[8] = 25.0 * (t3 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2) * s_a1_q3
         + 25.0 * (t3 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * c_a1_q3;
-    g[9] = -9.81 * s_roll * c_a2_q1 * t10 - 9.81 * s_a2_q1 * c_roll * s_pitch * t10;
-    g[10] = c_a2_q2 * (25.0 * t4 * s_a2_q3 + 9.81 * c_roll * c_pitch * t9)
-        - s_a2_q2 * (t4 * t9 - 245.25 * c_roll * c_pitch * s_a2_q3);
+    g[9] = -9.81 * s_roll * c_a2_q1 * t8 - 9.81 * s_a2_q1 * c_roll * s_pitch * t8;
+    g[10] = c_a2_q2 * (25.0 * t4 * s_a2_q3 + 9.81 * c_roll * c_pitch * t7)
+        - s_a2_q2 * (t4 * t7 - 245.25 * c_roll * c_pitch * s_a2_q3);
     g[11] = 25.0 * (t4 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2) * s_a2_q3
         + 25.0 * (t4 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * c_a2_q3;
 }
@@ -1232,685 +965,407 @@ pub fn dynamics_terms(
     let s_roll = sin(roll);
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
-    let t4 = c_roll * s_pitch;
+    let t0 = c_roll * s_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t5 = 0.5 * s_roll;
-    let t6 = 0.1 * c_roll * c_pitch;
-    let t7 = 0.1 * w_platform_y;
-    let t8 = 0.25 * w_platform_z;
-    let t9 = -t8 + t7;
-    let t10 = -0.1 * w_platform_x + 0.5 * w_platform_z;
-    let t11 = 0.25 * w_platform_x;
-    let t12 = 0.5 * w_platform_y;
-    let t13 = t11 - t12;
+    let t1 = 0.5 * s_roll;
+    let t2 = 0.1 * c_roll * c_pitch;
+    let t3 = 0.1 * w_platform_y;
+    let t4 = 0.25 * w_platform_z;
+    let t5 = -t4 + t3;
+    let t6 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+    let t7 = 0.25 * w_platform_x;
+    let t8 = 0.5 * w_platform_y;
+    let t9 = t7 - t8;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t14 = c_roll * s_pitch * c_a1_q1;
-    let t15 = 9.81 * t14 - 9.81 * s_roll * s_a1_q1;
-    let t16 = -t14 + s_roll * s_a1_q1;
-    let t17 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t10 = 9.81 * c_roll * s_pitch * c_a1_q1 - 9.81 * s_roll * s_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t18 = c_roll * c_pitch * s_a1_q2;
-    let t19 = c_roll * c_pitch * c_a1_q2;
-    let t20 = -t18 + t16 * c_a1_q2;
-    let t21 = t19 + t16 * s_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t22 = t20 * c_a1_q3 - t21 * s_a1_q3;
-    let t23 = t20 * s_a1_q3 + t21 * c_a1_q3;
-    let t24 = t8 + t7;
-    let t25 = -t11 - t12;
+    let t11 = t4 + t3;
+    let t12 = -t7 - t8;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t26 = c_roll * s_pitch * c_a2_q1;
-    let t27 = 9.81 * t26 - 9.81 * s_roll * s_a2_q1;
-    let t28 = -t26 + s_roll * s_a2_q1;
-    let t29 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t13 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t30 = c_roll * c_pitch * s_a2_q2;
-    let t31 = c_roll * c_pitch * c_a2_q2;
-    let t32 = -t30 + t28 * c_a2_q2;
-    let t33 = t31 + t28 * s_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t34 = t32 * c_a2_q3 - t33 * s_a2_q3;
-    let t35 = t32 * s_a2_q3 + t33 * c_a2_q3;
-    let t36 = 0.5 * roll_dot * c_roll;
-    let t37 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
-    let t38 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
-    let t39 = 80.0 * t1;
-    let t40 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t41 = s_a2_q2 * t40 + t1 * c_a2_q2;
-    let t42 = c_a2_q2 * t40 - t1 * s_a2_q2;
-    let t43 = s_a2_q3 * t42 + c_a2_q3 * t41;
-    let t44 = c_a2_q3 * t42 - s_a2_q3 * t41;
-    let t45 = 50.0 * t41 + (50.0 * c_a2_q3 * t43 - 50.0 * s_a2_q3 * t44);
-    let t46 = 50.0 * t42 + 50.0 * s_a2_q3 * t43 + 50.0 * c_a2_q3 * t44;
-    let t47 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t48 = s_a1_q2 * t47 + t1 * c_a1_q2;
-    let t49 = c_a1_q2 * t47 - t1 * s_a1_q2;
-    let t50 = s_a1_q3 * t49 + c_a1_q3 * t48;
-    let t51 = c_a1_q3 * t49 - s_a1_q3 * t48;
-    let t52 = 50.0 * t48 + (50.0 * c_a1_q3 * t50 - 50.0 * s_a1_q3 * t51);
-    let t53 = 50.0 * t49 + 50.0 * s_a1_q3 * t50 + 50.0 * c_a1_q3 * t51;
-    let t54 = 3000.0 * t1 + (t39 + c_a2_q2 * t45 - s_a2_q2 * t46)
-        + (t39 + c_a1_q2 * t52 - s_a1_q2 * t53);
-    let t55 = 80.0 * t40 + (s_a2_q2 * t45 + c_a2_q2 * t46);
-    let t56 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
-    let t57 = 80.0 * t47 + (s_a1_q2 * t52 + c_a1_q2 * t53);
-    let t58 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
-    let t59 = 3000.0 * t0 + (c_a2_q1 * t55 - 180.0 * s_a2_q1 * t56)
-        + (c_a1_q1 * t57 - 180.0 * s_a1_q1 * t58);
-    let t60 = 80.0 * t3;
-    let t61 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t62 = s_a2_q2 * t61 + t3 * c_a2_q2;
-    let t63 = c_a2_q2 * t61 - t3 * s_a2_q2;
-    let t64 = s_a2_q3 * t63 + c_a2_q3 * t62;
-    let t65 = c_a2_q3 * t63 - s_a2_q3 * t62;
-    let t66 = 50.0 * t62 + (50.0 * c_a2_q3 * t64 - 50.0 * s_a2_q3 * t65);
-    let t67 = 50.0 * t63 + 50.0 * s_a2_q3 * t64 + 50.0 * c_a2_q3 * t65;
-    let t68 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t69 = s_a1_q2 * t68 + t3 * c_a1_q2;
-    let t70 = c_a1_q2 * t68 - t3 * s_a1_q2;
-    let t71 = s_a1_q3 * t70 + c_a1_q3 * t69;
-    let t72 = c_a1_q3 * t70 - s_a1_q3 * t69;
-    let t73 = 50.0 * t69 + (50.0 * c_a1_q3 * t71 - 50.0 * s_a1_q3 * t72);
-    let t74 = 50.0 * t70 + 50.0 * s_a1_q3 * t71 + 50.0 * c_a1_q3 * t72;
-    let t75 = 3000.0 * t3 + (t60 + c_a2_q2 * t66 - s_a2_q2 * t67)
-        + (t60 + c_a1_q2 * t73 - s_a1_q2 * t74);
-    let t76 = 80.0 * t61 + (s_a2_q2 * t66 + c_a2_q2 * t67);
-    let t77 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
-    let t78 = 80.0 * t68 + (s_a1_q2 * t73 + c_a1_q2 * t74);
-    let t79 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
-    let t80 = 3000.0 * t2 + (c_a2_q1 * t76 - 180.0 * s_a2_q1 * t77)
-        + (c_a1_q1 * t78 - 180.0 * s_a1_q1 * t79);
-    let t81 = s_pitch * t75 + c_pitch * t80;
-    let t82 = c_roll
-        * (3000.0 * c_yaw * c_roll
-            + (180.0 * c_a2_q1 * t77 + s_a2_q1 * t76 + 180.0 * c_a1_q1 * t79
-                + s_a1_q1 * t78)) - s_roll * (c_pitch * t75 - s_pitch * t80);
-    let t83 = 80.0 * c_roll * c_pitch;
-    let t84 = 50.0 * t33 + (50.0 * c_a2_q3 * t35 - 50.0 * s_a2_q3 * t34);
-    let t85 = 50.0 * t32 + 50.0 * s_a2_q3 * t35 + 50.0 * c_a2_q3 * t34;
-    let t86 = 50.0 * t21 + (50.0 * c_a1_q3 * t23 - 50.0 * s_a1_q3 * t22);
-    let t87 = 50.0 * t20 + 50.0 * s_a1_q3 * t23 + 50.0 * c_a1_q3 * t22;
-    let t88 = 3000.0 * c_roll * c_pitch + (t83 + c_a2_q2 * t84 - s_a2_q2 * t85)
-        + (t83 + c_a1_q2 * t86 - s_a1_q2 * t87);
-    let t89 = 80.0 * t28 + (s_a2_q2 * t84 + c_a2_q2 * t85);
-    let t90 = 80.0 * t16 + (s_a1_q2 * t86 + c_a1_q2 * t87);
-    let t91 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t89 - 180.0 * s_a2_q1 * t29)
-        + (c_a1_q1 * t90 - 180.0 * s_a1_q1 * t17);
-    let t92 = s_pitch * t88 + c_pitch * t91;
-    let t93 = 3000.0 * s_roll
-        + (180.0 * c_a2_q1 * t29 + s_a2_q1 * t89 + 180.0 * c_a1_q1 * t17
-            + s_a1_q1 * t90);
-    let t94 = c_pitch * t88 - s_pitch * t91;
-    let t95 = c_roll * t93 - s_roll * t94;
-    let t96 = 0.25 * c_roll * s_pitch;
-    let t97 = -t5 + t96;
-    let t98 = 0.5 * t29;
-    let t99 = 0.25 * c_roll * c_pitch;
-    let t100 = 0.1 * s_roll;
-    let t101 = t100 + t99;
-    let t102 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
-    let t103 = c_a2_q1 * t101 + s_a2_q1 * t102;
-    let t104 = t29 + t103;
-    let t105 = s_a2_q2 * t104 + c_a2_q2 * t97;
-    let t106 = -t98 + t105;
-    let t107 = c_a2_q2 * t104 - s_a2_q2 * t97;
-    let t108 = -t29 + t105;
-    let t109 = -t98 + (s_a2_q3 * t107 + c_a2_q3 * t108);
-    let t110 = c_a2_q3 * t107 - s_a2_q3 * t108;
-    let t111 = 50.0 * c_a2_q3 * t109 - 50.0 * s_a2_q3 * t110;
-    let t112 = 50.0 * t106 + t111;
-    let t113 = 50.0 * t107 + 50.0 * s_a2_q3 * t109 + 50.0 * c_a2_q3 * t110;
-    let t114 = 80.0 * t97 + c_a2_q2 * t112 - s_a2_q2 * t113;
-    let t115 = -t5 - t96;
-    let t116 = 0.5 * t17;
-    let t117 = t100 - t99;
-    let t118 = c_a1_q1 * t117 + s_a1_q1 * t102;
-    let t119 = t17 + t118;
-    let t120 = s_a1_q2 * t119 + c_a1_q2 * t115;
-    let t121 = -t116 + t120;
-    let t122 = c_a1_q2 * t119 - s_a1_q2 * t115;
-    let t123 = -t17 + t120;
-    let t124 = -t116 + (s_a1_q3 * t122 + c_a1_q3 * t123);
-    let t125 = c_a1_q3 * t122 - s_a1_q3 * t123;
-    let t126 = 50.0 * c_a1_q3 * t124 - 50.0 * s_a1_q3 * t125;
-    let t127 = 50.0 * t121 + t126;
-    let t128 = 50.0 * t122 + 50.0 * s_a1_q3 * t124 + 50.0 * c_a1_q3 * t125;
-    let t129 = 80.0 * t115 + c_a1_q2 * t127 - s_a1_q2 * t128;
-    let t130 = t114 + t129;
-    let t131 = t98 + t103;
-    let t132 = s_a2_q2 * t112 + c_a2_q2 * t113;
-    let t133 = 80.0 * t131 + t132;
-    let t134 = c_a2_q1 * t102 - s_a2_q1 * t101;
-    let t135 = -0.5 * t28 + t134;
-    let t136 = -t28 + t134;
-    let t137 = 0.5 * t33 + t136;
-    let t138 = 0.5 * t35 + (t33 + t136);
-    let t139 = 50.0 * t138;
-    let t140 = 50.0 * t137 + t139;
-    let t141 = 80.0 * t135 + t140;
-    let t142 = c_a2_q1 * t133 - s_a2_q1 * t141;
-    let t143 = t116 + t118;
-    let t144 = s_a1_q2 * t127 + c_a1_q2 * t128;
-    let t145 = 80.0 * t143 + t144;
-    let t146 = c_a1_q1 * t102 - s_a1_q1 * t117;
-    let t147 = -0.5 * t16 + t146;
-    let t148 = -t16 + t146;
-    let t149 = 0.5 * t21 + t148;
-    let t150 = 0.5 * t23 + (t21 + t148);
-    let t151 = 50.0 * t150;
-    let t152 = 50.0 * t149 + t151;
-    let t153 = 80.0 * t147 + t152;
-    let t154 = c_a1_q1 * t145 - s_a1_q1 * t153;
-    let t155 = t142 + t154;
-    let t156 = s_pitch * t130 + c_pitch * t155;
-    let t157 = c_a2_q1 * t141 + s_a2_q1 * t133 + c_a1_q1 * t153 + s_a1_q1 * t145;
-    let t158 = c_pitch * t130 - s_pitch * t155;
-    let t159 = c_roll * t157 - s_roll * t158;
-    let t160 = 5.0 * t35 + 25.0 * t138;
-    let t161 = 5.0 * t33 + 25.0 * t137 + t139 + c_a2_q3 * t160;
-    let t162 = 5.0 * t23 + 25.0 * t150;
-    let t163 = 5.0 * t21 + 25.0 * t149 + t151 + c_a1_q3 * t162;
-    let t164 = 5.0 * t29;
-    let t165 = 8.0 * t29 + 40.0 * t131 + t132
-        + (t164 - 25.0 * t106 - t111 + (t164 - 25.0 * t109));
-    let t166 = 8.0 * t28 - 40.0 * t135 - t140 + s_a2_q2 * t161
-        + c_a2_q2 * s_a2_q3 * t160;
-    let t167 = 5.0 * t17;
-    let t168 = 8.0 * t17 + 40.0 * t143 + t144
-        + (t167 - 25.0 * t121 - t126 + (t167 - 25.0 * t124));
-    let t169 = 8.0 * t16 - 40.0 * t147 - t152 + s_a1_q2 * t163
-        + c_a1_q2 * s_a1_q3 * t162;
-    let t170 = c_pitch * s_a2_q1;
-    let t171 = -0.1 * c_pitch + 0.5 * s_pitch;
-    let t172 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t171;
-    let t173 = -t170 + t172;
-    let t174 = s_a2_q2 * t173 - 0.25 * c_pitch * c_a2_q2;
-    let t175 = 0.5 * c_pitch * s_a2_q1;
-    let t176 = t175 + t174;
-    let t177 = c_a2_q2 * t173 + 0.25 * c_pitch * s_a2_q2;
-    let t178 = t170 + t174;
-    let t179 = t175 + (s_a2_q3 * t177 + c_a2_q3 * t178);
-    let t180 = c_a2_q3 * t177 - s_a2_q3 * t178;
-    let t181 = 50.0 * c_a2_q3 * t179 - 50.0 * s_a2_q3 * t180;
-    let t182 = 50.0 * t176 + t181;
-    let t183 = 50.0 * t177 + 50.0 * s_a2_q3 * t179 + 50.0 * c_a2_q3 * t180;
-    let t184 = 20.0 * c_pitch;
-    let t185 = -t184 + c_a2_q2 * t182 - s_a2_q2 * t183;
-    let t186 = c_pitch * s_a1_q1;
-    let t187 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t171;
-    let t188 = -t186 + t187;
-    let t189 = s_a1_q2 * t188 + 0.25 * c_pitch * c_a1_q2;
-    let t190 = 0.5 * c_pitch * s_a1_q1;
-    let t191 = t190 + t189;
-    let t192 = c_a1_q2 * t188 - 0.25 * c_pitch * s_a1_q2;
-    let t193 = t186 + t189;
-    let t194 = t190 + (s_a1_q3 * t192 + c_a1_q3 * t193);
-    let t195 = c_a1_q3 * t192 - s_a1_q3 * t193;
-    let t196 = 50.0 * c_a1_q3 * t194 - 50.0 * s_a1_q3 * t195;
-    let t197 = 50.0 * t191 + t196;
-    let t198 = 50.0 * t192 + 50.0 * s_a1_q3 * t194 + 50.0 * c_a1_q3 * t195;
-    let t199 = t184 + c_a1_q2 * t197 - s_a1_q2 * t198;
-    let t200 = t185 + t199;
-    let t201 = -t175 + t172;
-    let t202 = s_a2_q2 * t182 + c_a2_q2 * t183;
-    let t203 = 80.0 * t201 + t202;
-    let t204 = c_a2_q1 * t171 - 0.25 * s_pitch * s_a2_q1;
-    let t205 = -0.5 * c_pitch * c_a2_q1 + t204;
-    let t206 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t207 = -c_pitch * c_a2_q1 + t204;
-    let t208 = 0.5 * t206 + t207;
-    let t209 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t206;
-    let t210 = 0.5 * t209 + (t206 + t207);
-    let t211 = 50.0 * t210;
-    let t212 = 50.0 * t208 + t211;
-    let t213 = 80.0 * t205 + t212;
-    let t214 = c_a2_q1 * t203 - s_a2_q1 * t213;
-    let t215 = -t190 + t187;
-    let t216 = s_a1_q2 * t197 + c_a1_q2 * t198;
-    let t217 = 80.0 * t215 + t216;
-    let t218 = c_a1_q1 * t171 + 0.25 * s_pitch * s_a1_q1;
-    let t219 = -0.5 * c_pitch * c_a1_q1 + t218;
-    let t220 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t221 = -c_pitch * c_a1_q1 + t218;
-    let t222 = 0.5 * t220 + t221;
-    let t223 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t220;
-    let t224 = 0.5 * t223 + (t220 + t221);
-    let t225 = 50.0 * t224;
-    let t226 = 50.0 * t222 + t225;
-    let t227 = 80.0 * t219 + t226;
-    let t228 = c_a1_q1 * t217 - s_a1_q1 * t227;
-    let t229 = t214 + t228;
-    let t230 = s_pitch * t200 + c_pitch * t229;
-    let t231 = c_a2_q1 * t213 + s_a2_q1 * t203 + c_a1_q1 * t227 + s_a1_q1 * t217;
-    let t232 = c_pitch * t200 - s_pitch * t229;
-    let t233 = c_roll * t231 - s_roll * t232;
-    let t234 = 5.0 * t209 + 25.0 * t210;
-    let t235 = 5.0 * t206 + 25.0 * t208 + t211 + c_a2_q3 * t234;
-    let t236 = 5.0 * t223 + 25.0 * t224;
-    let t237 = 5.0 * t220 + 25.0 * t222 + t225 + c_a1_q3 * t236;
-    let t238 = 1300.0 * s_pitch + 0.5 * t231
-        + (c_a2_q2 * t235 - s_a2_q2 * s_a2_q3 * t234)
-        + (c_a1_q2 * t237 - s_a1_q2 * s_a1_q3 * t236) + 0.25 * (t214 - t228);
-    let t239 = 5.0 * c_pitch * s_a2_q1;
-    let t240 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t201 + t202
-        + (-t239 - 25.0 * t176 - t181 + (-t239 - 25.0 * t179));
-    let t241 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t205 - t212 + s_a2_q2 * t235
-        + c_a2_q2 * s_a2_q3 * t234;
-    let t242 = 5.0 * c_pitch * s_a1_q1;
-    let t243 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t215 + t216
-        + (-t242 - 25.0 * t191 - t196 + (-t242 - 25.0 * t194));
-    let t244 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t219 - t226 + s_a1_q2 * t237
-        + c_a1_q2 * s_a1_q3 * t236;
-    let t245 = 270.0 * c_pitch - 0.1 * t231 + c_a2_q1 * t241 + c_a1_q1 * t244
-        + 0.25 * (-t185 + t199) - s_a2_q1 * t240 - s_a1_q1 * t243;
-    let t246 = 0.5 * c_a2_q1;
-    let t247 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
-    let t248 = -t246 + t247;
-    let t249 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
-    let t250 = -c_a2_q1 + t247;
-    let t251 = -t246 + (s_a2_q3 * t249 + c_a2_q3 * t250);
-    let t252 = c_a2_q3 * t249 - s_a2_q3 * t250;
-    let t253 = 50.0 * c_a2_q3 * t251 - 50.0 * s_a2_q3 * t252;
-    let t254 = 50.0 * t248 + t253;
-    let t255 = 50.0 * t249 + 50.0 * s_a2_q3 * t251 + 50.0 * c_a2_q3 * t252;
-    let t256 = c_a2_q2 * t254 - s_a2_q2 * t255 - 40.0;
-    let t257 = 0.5 * c_a1_q1;
-    let t258 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
-    let t259 = -t257 + t258;
-    let t260 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
-    let t261 = -c_a1_q1 + t258;
-    let t262 = -t257 + (s_a1_q3 * t260 + c_a1_q3 * t261);
-    let t263 = c_a1_q3 * t260 - s_a1_q3 * t261;
-    let t264 = 50.0 * c_a1_q3 * t262 - 50.0 * s_a1_q3 * t263;
-    let t265 = 50.0 * t259 + t264;
-    let t266 = 50.0 * t260 + 50.0 * s_a1_q3 * t262 + 50.0 * c_a1_q3 * t263;
-    let t267 = c_a1_q2 * t265 - s_a1_q2 * t266 - 40.0;
-    let t268 = t256 + t267;
-    let t269 = s_a2_q2 * t254 + c_a2_q2 * t255;
-    let t270 = 48.0 * c_a2_q1 + t269;
-    let t271 = 1.1 * s_a2_q1;
-    let t272 = -t271 + 0.5 * s_a2_q1 * s_a2_q2;
-    let t273 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t274 = 0.5 * t273 + (-t271 + s_a2_q1 * s_a2_q2);
-    let t275 = 50.0 * t274;
-    let t276 = 50.0 * t272 + t275;
-    let t277 = -48.0 * s_a2_q1 + t276;
-    let t278 = c_a2_q1 * t270 - s_a2_q1 * t277;
-    let t279 = s_a1_q2 * t265 + c_a1_q2 * t266;
-    let t280 = 48.0 * c_a1_q1 + t279;
-    let t281 = 1.1 * s_a1_q1;
-    let t282 = -t281 + 0.5 * s_a1_q1 * s_a1_q2;
-    let t283 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t284 = 0.5 * t283 + (-t281 + s_a1_q1 * s_a1_q2);
-    let t285 = 50.0 * t284;
-    let t286 = 50.0 * t282 + t285;
-    let t287 = -48.0 * s_a1_q1 + t286;
-    let t288 = c_a1_q1 * t280 - s_a1_q1 * t287;
-    let t289 = t278 + t288;
-    let t290 = s_pitch * t268 + c_pitch * t289;
-    let t291 = c_a2_q1 * t277 + s_a2_q1 * t270 + c_a1_q1 * t287 + s_a1_q1 * t280;
-    let t292 = c_pitch * t268 - s_pitch * t289;
-    let t293 = c_roll * t291 - s_roll * t292;
-    let t294 = 5.0 * t273 + 25.0 * t274;
-    let t295 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t272 + t275 + c_a2_q3 * t294;
-    let t296 = 5.0 * t283 + 25.0 * t284;
-    let t297 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t282 + t285 + c_a1_q3 * t296;
-    let t298 = 0.5 * t291 + (c_a2_q2 * t295 - s_a2_q2 * s_a2_q3 * t294)
-        + (c_a1_q2 * t297 - s_a1_q2 * s_a1_q3 * t296) + 0.25 * (t278 - t288);
-    let t299 = 5.0 * c_a2_q1;
-    let t300 = 32.0 * c_a2_q1 + t269
-        + (t299 - 25.0 * t248 - t253 + (t299 - 25.0 * t251));
-    let t301 = 32.0 * s_a2_q1 - t276 + s_a2_q2 * t295 + c_a2_q2 * s_a2_q3 * t294;
-    let t302 = 5.0 * c_a1_q1;
-    let t303 = 32.0 * c_a1_q1 + t279
-        + (t302 - 25.0 * t259 - t264 + (t302 - 25.0 * t262));
-    let t304 = 32.0 * s_a1_q1 - t286 + s_a1_q2 * t297 + c_a1_q2 * s_a1_q3 * t296;
-    let t305 = 0.1 * t289 + c_a2_q1 * t300 + s_a2_q1 * t301 + c_a1_q1 * t303
-        + s_a1_q1 * t304 + 0.5 * (-t256 - t267) + 1050.0;
-    let t306 = -0.1 * t291 + c_a2_q1 * t301 + c_a1_q1 * t304 + 0.25 * (-t256 + t267)
-        - s_a2_q1 * t300 - s_a1_q1 * t303;
-    let t307 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t308 = c_a1_q2 + 0.5 * t307;
-    let t309 = 50.0 * t308;
-    let t310 = 25.0 * c_a1_q2 + t309;
-    let t311 = c_pitch * s_a1_q1 * t310;
-    let t312 = s_pitch * s_a1_q1 * t310;
-    let t313 = c_roll * c_a1_q1 * t310 - s_roll * t312;
-    let t314 = 5.0 * t307 + 25.0 * t308;
-    let t315 = 17.5 * c_a1_q2 + t309 + c_a1_q3 * t314;
-    let t316 = c_a1_q2 * t315 - s_a1_q2 * s_a1_q3 * t314;
-    let t317 = 0.25 * s_a1_q1 * t310 + 0.5 * c_a1_q1 * t310 + t316;
-    let t318 = -t310 + s_a1_q2 * t315 + c_a1_q2 * s_a1_q3 * t314;
-    let t319 = -0.1 * s_a1_q1 * t310 + s_a1_q1 * t318;
-    let t320 = -0.1 * c_a1_q1 * t310 + c_a1_q1 * t318;
-    let t321 = -c_a1_q3 - 0.5;
-    let t322 = 50.0 * c_a1_q3 * t321 - 50.0 * s_a1_q3 * s_a1_q3;
-    let t323 = t322 - 25.0;
-    let t324 = 50.0 * s_a1_q3 * t321 + 50.0 * c_a1_q3 * s_a1_q3;
-    let t325 = c_a1_q2 * t323 - s_a1_q2 * t324;
-    let t326 = s_a1_q2 * t323 + c_a1_q2 * t324;
-    let t327 = s_pitch * t325 + c_pitch * c_a1_q1 * t326;
-    let t328 = c_pitch * t325 - s_pitch * c_a1_q1 * t326;
-    let t329 = c_roll * s_a1_q1 * t326 - s_roll * t328;
-    let t330 = -0.25 * c_a1_q1 * t326 + 0.5 * s_a1_q1 * t326;
-    let t331 = -t322 - 25.0 * t321 + 22.5;
-    let t332 = t326 + t331;
-    let t333 = -0.5 * t325 + 0.1 * c_a1_q1 * t326 + c_a1_q1 * t332;
-    let t334 = 0.25 * t325 - 0.1 * s_a1_q1 * t326 - s_a1_q1 * t332;
-    let t335 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t336 = t335 - 25.0 * c_a1_q2 * c_a1_q3;
-    let t337 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
-    let t338 = s_pitch * t336 + c_pitch * c_a1_q1 * t337;
-    let t339 = c_pitch * t336 - s_pitch * c_a1_q1 * t337;
-    let t340 = c_roll * s_a1_q1 * t337 - s_roll * t339;
-    let t341 = -0.25 * c_a1_q1 * t337 + 0.5 * s_a1_q1 * t337;
-    let t342 = 25.0 * c_a1_q3;
-    let t343 = t337 + t342 + 17.5;
-    let t344 = -0.5 * t336 + 0.1 * c_a1_q1 * t337 + c_a1_q1 * t343;
-    let t345 = 0.25 * t336 - 0.1 * s_a1_q1 * t337 - s_a1_q1 * t343;
-    let t346 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t347 = c_a2_q2 + 0.5 * t346;
-    let t348 = 50.0 * t347;
-    let t349 = 25.0 * c_a2_q2 + t348;
-    let t350 = c_pitch * s_a2_q1 * t349;
-    let t351 = s_pitch * s_a2_q1 * t349;
-    let t352 = c_roll * c_a2_q1 * t349 - s_roll * t351;
-    let t353 = 5.0 * t346 + 25.0 * t347;
-    let t354 = 17.5 * c_a2_q2 + t348 + c_a2_q3 * t353;
-    let t355 = c_a2_q2 * t354 - s_a2_q2 * s_a2_q3 * t353;
-    let t356 = -0.25 * s_a2_q1 * t349 + 0.5 * c_a2_q1 * t349 + t355;
-    let t357 = -t349 + s_a2_q2 * t354 + c_a2_q2 * s_a2_q3 * t353;
-    let t358 = -0.1 * s_a2_q1 * t349 + s_a2_q1 * t357;
-    let t359 = -0.1 * c_a2_q1 * t349 + c_a2_q1 * t357;
-    let t360 = -c_a2_q3 - 0.5;
-    let t361 = 50.0 * c_a2_q3 * t360 - 50.0 * s_a2_q3 * s_a2_q3;
-    let t362 = t361 - 25.0;
-    let t363 = 50.0 * s_a2_q3 * t360 + 50.0 * c_a2_q3 * s_a2_q3;
-    let t364 = c_a2_q2 * t362 - s_a2_q2 * t363;
-    let t365 = s_a2_q2 * t362 + c_a2_q2 * t363;
-    let t366 = s_pitch * t364 + c_pitch * c_a2_q1 * t365;
-    let t367 = c_pitch * t364 - s_pitch * c_a2_q1 * t365;
-    let t368 = c_roll * s_a2_q1 * t365 - s_roll * t367;
-    let t369 = 0.25 * c_a2_q1 * t365 + 0.5 * s_a2_q1 * t365;
-    let t370 = -t361 - 25.0 * t360 + 22.5;
-    let t371 = t365 + t370;
-    let t372 = -0.5 * t364 + 0.1 * c_a2_q1 * t365 + c_a2_q1 * t371;
-    let t373 = -0.25 * t364 - 0.1 * s_a2_q1 * t365 - s_a2_q1 * t371;
-    let t374 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t375 = t374 - 25.0 * c_a2_q2 * c_a2_q3;
-    let t376 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
-    let t377 = s_pitch * t375 + c_pitch * c_a2_q1 * t376;
-    let t378 = c_pitch * t375 - s_pitch * c_a2_q1 * t376;
-    let t379 = c_roll * s_a2_q1 * t376 - s_roll * t378;
-    let t380 = 0.25 * c_a2_q1 * t376 + 0.5 * s_a2_q1 * t376;
-    let t381 = 25.0 * c_a2_q3;
-    let t382 = t376 + t381 + 17.5;
-    let t383 = -0.5 * t375 + 0.1 * c_a2_q1 * t376 + c_a2_q1 * t382;
-    let t384 = -0.25 * t375 - 0.1 * s_a2_q1 * t376 - s_a2_q1 * t382;
-    let t385 = 9000.0 * (hd_rear_right - (z_dot + (-t36 + t37 - t38)));
-    let t386 = 9000.0 * (hd_rear_left - (z_dot + (t36 + t37 - t38)));
-    let t387 = 9000.0 * (hd_front_right - (z_dot + (-t36 - t37 - t38)));
-    let t388 = 9000.0 * (hd_front_left - (z_dot + (t36 - t37 - t38)));
-    let t389 = t388 + t387 + t386 + t385;
-    let t390 = t388 + t387 - t386 - t385;
-    let t391 = yaw_dot * roll_dot * c_roll;
-    let t392 = 0.5 * t391;
-    let t393 = 0.1 * t391;
-    let t394 = yaw_dot * roll_dot * s_roll;
-    let t395 = s_pitch * t394 - pitch_dot * w_platform_z;
-    let t396 = -c_pitch * t394 + pitch_dot * w_platform_x;
-    let t397 = 0.25 * t396;
-    let t398 = -0.1 * t395 + 0.5 * t396;
-    let t399 = 0.25 * t395;
-    let t400 = w_platform_z * t10;
-    let t401 = w_platform_x * t10;
-    let t402 = (t393 - t397) + (w_platform_y * t13 - t400);
-    let t403 = t398 + (w_platform_z * t9 - w_platform_x * t13);
-    let t404 = (-t392 + t399) + (t401 - w_platform_y * t9);
-    let t405 = (s_a1_q1 * t391 + c_a1_q1 * t395) + a1_q1_dot * w_a1_q1_y;
-    let t406 = (c_a1_q1 * t391 - s_a1_q1 * t395) - a1_q1_dot * w_a1_q1_x;
-    let t407 = c_a1_q1 * t402 + s_a1_q1 * t403;
-    let t408 = c_a1_q1 * t403 - s_a1_q1 * t402;
-    let t409 = w_a1_q1_x * w_a1_q1_z + (t406 + t407);
-    let t410 = w_a1_q1_y * w_a1_q1_z + (-t405 + t408);
-    let t411 = t404 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
-    let t412 = (s_a1_q2 * t405 + c_a1_q2 * t396) + a1_q2_dot * w_a1_q2_x;
-    let t413 = c_a1_q2 * t409 - s_a1_q2 * t411;
-    let t414 = s_a1_q2 * t409 + c_a1_q2 * t411;
-    let t415 = t413 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
-    let t416 = w_a1_q2_x * w_a1_q2_z + (-t406 + t414);
-    let t417 = (s_a1_q3 * ((c_a1_q2 * t405 - s_a1_q2 * t396) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t412) + a1_q3_dot * w_a1_q3_x;
-    let t418 = (t393 + t397) + (-t400 + w_platform_y * t25);
-    let t419 = t398 + (w_platform_z * t24 - w_platform_x * t25);
-    let t420 = (-t392 - t399) + (t401 - w_platform_y * t24);
-    let t421 = (s_a2_q1 * t391 + c_a2_q1 * t395) + a2_q1_dot * w_a2_q1_y;
-    let t422 = (c_a2_q1 * t391 - s_a2_q1 * t395) - a2_q1_dot * w_a2_q1_x;
-    let t423 = c_a2_q1 * t418 + s_a2_q1 * t419;
-    let t424 = c_a2_q1 * t419 - s_a2_q1 * t418;
-    let t425 = w_a2_q1_x * w_a2_q1_z + (t422 + t423);
-    let t426 = w_a2_q1_y * w_a2_q1_z + (-t421 + t424);
-    let t427 = t420 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
-    let t428 = (s_a2_q2 * t421 + c_a2_q2 * t396) + a2_q2_dot * w_a2_q2_x;
-    let t429 = c_a2_q2 * t425 - s_a2_q2 * t427;
-    let t430 = s_a2_q2 * t425 + c_a2_q2 * t427;
-    let t431 = t429 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
-    let t432 = w_a2_q2_x * w_a2_q2_z + (-t422 + t430);
-    let t433 = (s_a2_q3 * ((c_a2_q2 * t421 - s_a2_q2 * t396) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t428) + a2_q3_dot * w_a2_q3_x;
-    let t434 = 0.5 * t406;
-    let t435 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t434 + t407);
-    let t436 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t405 + t408);
-    let t437 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t410 + 0.5 * t412);
-    let t438 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t434 + t414);
-    let t439 = 5.0 * t406;
-    let t440 = (c_a1_q3 * t415 - s_a1_q3 * t416)
+    let t14 = 0.5 * roll_dot * c_roll;
+    let t15 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t16 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t17 = 50.0 * c_a2_q3;
+    let t18 = 50.0 * c_a1_q3;
+    let t19 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t20 = t19 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t21 = 25.0 * c_a1_q2 * s_a1_q3;
+    let t22 = -t21 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t23 = s_pitch * t20 + c_pitch * c_a1_q1 * t22;
+    let t24 = c_pitch * t20 - s_pitch * c_a1_q1 * t22;
+    let t25 = c_roll * s_a1_q1 * t22 - s_roll * t24;
+    let t26 = -0.25 * c_a1_q1 * t22 + 0.5 * s_a1_q1 * t22;
+    let t27 = 25.0 * c_a1_q3;
+    let t28 = t22 + t27 + 17.5;
+    let t29 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t30 = t29 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t31 = 25.0 * c_a2_q2 * s_a2_q3;
+    let t32 = -t31 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t33 = s_pitch * t30 + c_pitch * c_a2_q1 * t32;
+    let t34 = c_pitch * t30 - s_pitch * c_a2_q1 * t32;
+    let t35 = c_roll * s_a2_q1 * t32 - s_roll * t34;
+    let t36 = 0.25 * c_a2_q1 * t32 + 0.5 * s_a2_q1 * t32;
+    let t37 = 25.0 * c_a2_q3;
+    let t38 = t32 + t37 + 17.5;
+    let t39 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
+    let t40 = (t17 + 17.5 * c_a2_q3 * c_a2_q3 + 50.0) + 17.5;
+    let t41 = t37 + 75.0;
+    let t42 = -t29 + c_a2_q2 * t41;
+    let t43 = -t31 - s_a2_q2 * t41;
+    let t44 = s_a2_q2 * t39;
+    let t45 = t44 + 17.5 * c_a2_q2 * s_a2_q3 * s_a2_q3;
+    let t46 = c_a2_q2 * t39;
+    let t47 = t46 + s_a2_q2 * t40;
+    let t48 = c_a2_q2 * (-t44 + c_a2_q2 * t40)
+        - s_a2_q2 * (t46 - 17.5 * s_a2_q2 * s_a2_q3 * s_a2_q3);
+    let t49 = 2.0 * t43;
+    let t50 = -t42 + (c_a2_q2 * t47 - s_a2_q2 * t45);
+    let t51 = (t49 + (c_a2_q2 * t45 + s_a2_q2 * t47) + 100.0) + 28.0;
+    let t52 = (t17 + t49 + 185.0) + 28.0;
+    let t53 = t43 + 140.0;
+    let t54 = c_a2_q1 * t42;
+    let t55 = c_a2_q1 * t50;
+    let t56 = s_a2_q1 * t50;
+    let t57 = 0.5 * c_a2_q1 * t42;
+    let t58 = 0.25 * s_a2_q1 * t42;
+    let t59 = 2.0 * (0.1 * t53 + t57 - t58);
+    let t60 = 0.5 * s_a2_q1 * t42;
+    let t61 = 0.1 * c_a2_q1 * t42;
+    let t62 = 0.1 * s_a2_q1 * t42;
+    let t63 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
+    let t64 = (t18 + 17.5 * c_a1_q3 * c_a1_q3 + 50.0) + 17.5;
+    let t65 = t27 + 75.0;
+    let t66 = -t19 + c_a1_q2 * t65;
+    let t67 = -t21 - s_a1_q2 * t65;
+    let t68 = s_a1_q2 * t63;
+    let t69 = t68 + 17.5 * c_a1_q2 * s_a1_q3 * s_a1_q3;
+    let t70 = c_a1_q2 * t63;
+    let t71 = t70 + s_a1_q2 * t64;
+    let t72 = c_a1_q2 * (-t68 + c_a1_q2 * t64)
+        - s_a1_q2 * (t70 - 17.5 * s_a1_q2 * s_a1_q3 * s_a1_q3);
+    let t73 = 2.0 * t67;
+    let t74 = -t66 + (c_a1_q2 * t71 - s_a1_q2 * t69);
+    let t75 = (t73 + (c_a1_q2 * t69 + s_a1_q2 * t71) + 100.0) + 28.0;
+    let t76 = (t18 + t73 + 185.0) + 28.0;
+    let t77 = t67 + 140.0;
+    let t78 = c_a1_q1 * t66;
+    let t79 = c_a1_q1 * t74;
+    let t80 = s_a1_q1 * t74;
+    let t81 = 0.5 * c_a1_q1 * t66;
+    let t82 = 0.25 * s_a1_q1 * t66;
+    let t83 = 2.0 * (0.1 * t77 + t81 + t82);
+    let t84 = 0.5 * s_a1_q1 * t66;
+    let t85 = 0.1 * c_a1_q1 * t66;
+    let t86 = 0.1 * s_a1_q1 * t66;
+    let t87 = (-t54 + (c_a2_q1 * c_a2_q1 * t51 + s_a2_q1 * s_a2_q1 * t52) + t59
+        + 13.050000000000004)
+        + (-t78 + (c_a1_q1 * c_a1_q1 * t75 + s_a1_q1 * s_a1_q1 * t76) + t83
+            + 13.050000000000004) + 270.0;
+    let t88 = (0.25 * c_a2_q1 * t42 - t60
+        + (c_a2_q1 * s_a2_q1 * t51 - c_a2_q1 * s_a2_q1 * t52) + 22.5)
+        + (-0.25 * c_a1_q1 * t66 - t84
+            + (c_a1_q1 * s_a1_q1 * t75 - c_a1_q1 * s_a1_q1 * t76) - 22.5);
+    let t89 = (-0.5 * t53 - t61 + t55 - 9.0) + (-0.5 * t77 - t85 + t79 - 9.0);
+    let t90 = (t60 + (s_a2_q1 * s_a2_q1 * t51 + c_a2_q1 * c_a2_q1 * t52) + t59
+        + 46.800000000000004)
+        + (-t84 + (s_a1_q1 * s_a1_q1 * t75 + c_a1_q1 * c_a1_q1 * t76) + t83
+            + 46.800000000000004) + 1050.0;
+    let t91 = (0.25 * t53 - t62 + t56 + 4.5) + (-0.25 * t77 - t86 + t80 - 4.5);
+    let t92 = (t48 - 0.2 * t53 + t59 + 56.25000000000001)
+        + (t72 - 0.2 * t77 + t83 + 56.25000000000001) + 1300.0;
+    let t93 = t54 + t78 + 180.0;
+    let t94 = s_a2_q1 * t42 + s_a1_q1 * t66;
+    let t95 = t43 + t67 + 316.0;
+    let t96 = c_pitch * t93;
+    let t97 = s_pitch * t95;
+    let t98 = t96 + t97;
+    let t99 = c_pitch * t95 - s_pitch * t93;
+    let t100 = s_pitch * t89;
+    let t101 = c_pitch * t87 + t100;
+    let t102 = c_pitch * t88 + s_pitch * t91;
+    let t103 = c_pitch * t89;
+    let t104 = t103 + s_pitch * t92;
+    let t105 = c_pitch * t91 - s_pitch * t88;
+    let t106 = c_roll * t94 - s_roll * t99;
+    let t107 = c_roll * t105 + s_roll * t90;
+    let t108 = -s_roll * t94 - c_roll * t99;
+    let t109 = -t96 - t97;
+    let t110 = -t85 + t79;
+    let t111 = -t86 + t80;
+    let t112 = t72 + (t81 + t82);
+    let t113 = c_pitch * s_a1_q1 * t66;
+    let t114 = s_pitch * s_a1_q1 * t66;
+    let t115 = c_roll * c_a1_q1 * t66 - s_roll * t114;
+    let t116 = -t27 - 75.0;
+    let t117 = -t21 + s_a1_q2 * t116;
+    let t118 = t19 + c_a1_q2 * t116;
+    let t119 = t18 + t117 + 85.0;
+    let t120 = -0.25 * c_a1_q1 * t117 + 0.5 * s_a1_q1 * t117;
+    let t121 = -s_a1_q1 * t119 + (0.25 * t118 - 0.1 * s_a1_q1 * t117);
+    let t122 = c_a1_q1 * t119 + (-0.5 * t118 + 0.1 * c_a1_q1 * t117);
+    let t123 = c_pitch * c_a1_q1 * t117 + s_pitch * t118;
+    let t124 = c_pitch * t118 - s_pitch * c_a1_q1 * t117;
+    let t125 = c_roll * s_a1_q1 * t117 - s_roll * t124;
+    let t126 = -s_a1_q1 * t28 + (0.25 * t20 - 0.1 * s_a1_q1 * t22);
+    let t127 = c_a1_q1 * t28 + (-0.5 * t20 + 0.1 * c_a1_q1 * t22);
+    let t128 = -t61 + t55;
+    let t129 = -t62 + t56;
+    let t130 = t48 + (t57 - t58);
+    let t131 = c_pitch * s_a2_q1 * t42;
+    let t132 = s_pitch * s_a2_q1 * t42;
+    let t133 = c_roll * c_a2_q1 * t42 - s_roll * t132;
+    let t134 = -t37 - 75.0;
+    let t135 = -t31 + s_a2_q2 * t134;
+    let t136 = t29 + c_a2_q2 * t134;
+    let t137 = t17 + t135 + 85.0;
+    let t138 = 0.25 * c_a2_q1 * t135 + 0.5 * s_a2_q1 * t135;
+    let t139 = -s_a2_q1 * t137 + (-0.25 * t136 - 0.1 * s_a2_q1 * t135);
+    let t140 = c_a2_q1 * t137 + (-0.5 * t136 + 0.1 * c_a2_q1 * t135);
+    let t141 = c_pitch * c_a2_q1 * t135 + s_pitch * t136;
+    let t142 = c_pitch * t136 - s_pitch * c_a2_q1 * t135;
+    let t143 = c_roll * s_a2_q1 * t135 - s_roll * t142;
+    let t144 = -s_a2_q1 * t38 + (-0.25 * t30 - 0.1 * s_a2_q1 * t32);
+    let t145 = c_a2_q1 * t38 + (-0.5 * t30 + 0.1 * c_a2_q1 * t32);
+    let t146 = 9000.0 * (hd_rear_right - (z_dot + (-t14 + t15 - t16)));
+    let t147 = 9000.0 * (hd_rear_left - (z_dot + (t14 + t15 - t16)));
+    let t148 = 9000.0 * (hd_front_right - (z_dot + (-t14 - t15 - t16)));
+    let t149 = 9000.0 * (hd_front_left - (z_dot + (t14 - t15 - t16)));
+    let t150 = t149 + t148 + t147 + t146;
+    let t151 = t149 + t148 - t147 - t146;
+    let t152 = yaw_dot * roll_dot * c_roll;
+    let t153 = 0.5 * t152;
+    let t154 = 0.1 * t152;
+    let t155 = yaw_dot * roll_dot * s_roll;
+    let t156 = s_pitch * t155 - pitch_dot * w_platform_z;
+    let t157 = -c_pitch * t155 + pitch_dot * w_platform_x;
+    let t158 = 0.25 * t157;
+    let t159 = -0.1 * t156 + 0.5 * t157;
+    let t160 = 0.25 * t156;
+    let t161 = w_platform_z * t6;
+    let t162 = w_platform_x * t6;
+    let t163 = (t154 - t158) + (w_platform_y * t9 - t161);
+    let t164 = t159 + (w_platform_z * t5 - w_platform_x * t9);
+    let t165 = (-t153 + t160) + (t162 - w_platform_y * t5);
+    let t166 = (s_a1_q1 * t152 + c_a1_q1 * t156) + a1_q1_dot * w_a1_q1_y;
+    let t167 = (c_a1_q1 * t152 - s_a1_q1 * t156) - a1_q1_dot * w_a1_q1_x;
+    let t168 = c_a1_q1 * t163 + s_a1_q1 * t164;
+    let t169 = c_a1_q1 * t164 - s_a1_q1 * t163;
+    let t170 = w_a1_q1_x * w_a1_q1_z + (t167 + t168);
+    let t171 = w_a1_q1_y * w_a1_q1_z + (-t166 + t169);
+    let t172 = t165 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
+    let t173 = (s_a1_q2 * t166 + c_a1_q2 * t157) + a1_q2_dot * w_a1_q2_x;
+    let t174 = c_a1_q2 * t170 - s_a1_q2 * t172;
+    let t175 = s_a1_q2 * t170 + c_a1_q2 * t172;
+    let t176 = t174 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
+    let t177 = w_a1_q2_x * w_a1_q2_z + (-t167 + t175);
+    let t178 = (s_a1_q3 * ((c_a1_q2 * t166 - s_a1_q2 * t157) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t173) + a1_q3_dot * w_a1_q3_x;
+    let t179 = (t154 + t158) + (-t161 + w_platform_y * t12);
+    let t180 = t159 + (w_platform_z * t11 - w_platform_x * t12);
+    let t181 = (-t153 - t160) + (t162 - w_platform_y * t11);
+    let t182 = (s_a2_q1 * t152 + c_a2_q1 * t156) + a2_q1_dot * w_a2_q1_y;
+    let t183 = (c_a2_q1 * t152 - s_a2_q1 * t156) - a2_q1_dot * w_a2_q1_x;
+    let t184 = c_a2_q1 * t179 + s_a2_q1 * t180;
+    let t185 = c_a2_q1 * t180 - s_a2_q1 * t179;
+    let t186 = w_a2_q1_x * w_a2_q1_z + (t183 + t184);
+    let t187 = w_a2_q1_y * w_a2_q1_z + (-t182 + t185);
+    let t188 = t181 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
+    let t189 = (s_a2_q2 * t182 + c_a2_q2 * t157) + a2_q2_dot * w_a2_q2_x;
+    let t190 = c_a2_q2 * t186 - s_a2_q2 * t188;
+    let t191 = s_a2_q2 * t186 + c_a2_q2 * t188;
+    let t192 = t190 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
+    let t193 = w_a2_q2_x * w_a2_q2_z + (-t183 + t191);
+    let t194 = (s_a2_q3 * ((c_a2_q2 * t182 - s_a2_q2 * t157) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t189) + a2_q3_dot * w_a2_q3_x;
+    let t195 = 0.5 * t167;
+    let t196 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t195 + t168);
+    let t197 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t166 + t169);
+    let t198 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t171 + 0.5 * t173);
+    let t199 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t195 + t175);
+    let t200 = 5.0 * t167;
+    let t201 = (c_a1_q3 * t176 - s_a1_q3 * t177)
         + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
-    let t441 = 0.5 * w_a1_q3_x * w_a1_q3_y
-        + ((w_a1_q2_x * w_a1_q2_y + (t410 + t412)) + 0.5 * t417);
-    let t442 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t434 + (s_a1_q3 * t415 + c_a1_q3 * t416));
-    let t443 = 50.0 * t441;
-    let t444 = -25.0 * t442 + (t439 - 5.0 * w_a1_q3_x * w_a1_q3_z);
-    let t445 = 25.0 * t441 + (5.0 * t417 + 5.0 * w_a1_q3_x * w_a1_q3_y);
-    let t446 = 0.5 * t422;
-    let t447 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t446 + t423);
-    let t448 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t421 + t424);
-    let t449 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t426 + 0.5 * t428);
-    let t450 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t446 + t430);
-    let t451 = 5.0 * t422;
-    let t452 = (c_a2_q3 * t431 - s_a2_q3 * t432)
+    let t202 = 0.5 * w_a1_q3_x * w_a1_q3_y
+        + ((w_a1_q2_x * w_a1_q2_y + (t171 + t173)) + 0.5 * t178);
+    let t203 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t195 + (s_a1_q3 * t176 + c_a1_q3 * t177));
+    let t204 = 50.0 * t202;
+    let t205 = -25.0 * t203 + (t200 - 5.0 * w_a1_q3_x * w_a1_q3_z);
+    let t206 = 25.0 * t202 + (5.0 * t178 + 5.0 * w_a1_q3_x * w_a1_q3_y);
+    let t207 = 0.5 * t183;
+    let t208 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t207 + t184);
+    let t209 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t182 + t185);
+    let t210 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t187 + 0.5 * t189);
+    let t211 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t207 + t191);
+    let t212 = 5.0 * t183;
+    let t213 = (c_a2_q3 * t192 - s_a2_q3 * t193)
         + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
-    let t453 = 0.5 * w_a2_q3_x * w_a2_q3_y
-        + ((w_a2_q2_x * w_a2_q2_y + (t426 + t428)) + 0.5 * t433);
-    let t454 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t446 + (s_a2_q3 * t431 + c_a2_q3 * t432));
-    let t455 = 50.0 * t453;
-    let t456 = -25.0 * t454 + (t451 - 5.0 * w_a2_q3_x * w_a2_q3_z);
-    let t457 = 25.0 * t453 + (5.0 * t433 + 5.0 * w_a2_q3_x * w_a2_q3_y);
-    let t458 = -50.0 * s_a2_q3 * t452 + 50.0 * c_a2_q3 * t454;
-    let t459 = 50.0
-        * (t429 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
-        + (50.0 * c_a2_q3 * t452 + 50.0 * s_a2_q3 * t454);
-    let t460 = 50.0 * t449 + t455;
-    let t461 = 50.0 * t450 + t458;
-    let t462 = (-25.0 * t450 + (t451 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t456 - t458);
-    let t463 = (25.0 * t449 + (5.0 * t428 + 5.0 * w_a2_q2_x * w_a2_q2_y))
-        + (t455 + c_a2_q3 * t457);
-    let t464 = c_a2_q2 * t459 + s_a2_q2 * t461;
-    let t465 = c_a2_q2 * t463 - s_a2_q2 * s_a2_q3 * t457;
-    let t466 = 80.0 * t447 + t464;
-    let t467 = 80.0 * t448 + t460;
-    let t468 = 80.0
-        * (t420 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
-        + (c_a2_q2 * t461 - s_a2_q2 * t459);
-    let t469 = (-40.0 * t448 + (8.0 * t421 - 8.0 * w_a2_q1_y * w_a2_q1_z))
-        + (-t460 + (c_a2_q2 * s_a2_q3 * t457 + s_a2_q2 * t463));
-    let t470 = (40.0 * t447 + (8.0 * t422 + 8.0 * w_a2_q1_x * w_a2_q1_z))
-        + (t462 + t464);
-    let t471 = c_a2_q1 * t466 - s_a2_q1 * t467;
-    let t472 = s_a2_q1 * t466 + c_a2_q1 * t467;
-    let t473 = -50.0 * s_a1_q3 * t440 + 50.0 * c_a1_q3 * t442;
-    let t474 = 50.0
-        * (t413 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
-        + (50.0 * c_a1_q3 * t440 + 50.0 * s_a1_q3 * t442);
-    let t475 = 50.0 * t437 + t443;
-    let t476 = 50.0 * t438 + t473;
-    let t477 = (-25.0 * t438 + (t439 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t444 - t473);
-    let t478 = (25.0 * t437 + (5.0 * t412 + 5.0 * w_a1_q2_x * w_a1_q2_y))
-        + (t443 + c_a1_q3 * t445);
-    let t479 = c_a1_q2 * t474 + s_a1_q2 * t476;
-    let t480 = c_a1_q2 * t478 - s_a1_q2 * s_a1_q3 * t445;
-    let t481 = 80.0 * t435 + t479;
-    let t482 = 80.0 * t436 + t475;
-    let t483 = 80.0
-        * (t404 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
-        + (c_a1_q2 * t476 - s_a1_q2 * t474);
-    let t484 = (-40.0 * t436 + (8.0 * t405 - 8.0 * w_a1_q1_y * w_a1_q1_z))
-        + (-t475 + (c_a1_q2 * s_a1_q3 * t445 + s_a1_q2 * t478));
-    let t485 = (40.0 * t435 + (8.0 * t406 + 8.0 * w_a1_q1_x * w_a1_q1_z))
-        + (t477 + t479);
-    let t486 = c_a1_q1 * t481 - s_a1_q1 * t482;
-    let t487 = s_a1_q1 * t481 + c_a1_q1 * t482;
-    let t488 = t471 + t486;
-    let t489 = t472 + t487;
-    let t490 = t468 + t483;
-    let t491 = ((270.0 * t395 + 250.0 * w_platform_z * w_platform_y)
-        + ((c_a2_q1 * t469 - s_a2_q1 * t470) + (-0.25 * t468 - 0.1 * t472)))
-        + ((c_a1_q1 * t484 - s_a1_q1 * t485) + (0.25 * t483 - 0.1 * t487));
-    let t492 = ((1050.0 * t391 - 1030.0 * w_platform_x * w_platform_z)
-        + ((s_a2_q1 * t469 + c_a2_q1 * t470) + (-0.5 * t468 + 0.1 * t471)))
-        + ((s_a1_q1 * t484 + c_a1_q1 * t485) + (-0.5 * t483 + 0.1 * t486));
-    let t493 = ((1300.0 * t396 + 780.0 * w_platform_x * w_platform_y)
-        + (t465 + (0.25 * t471 + 0.5 * t472))) + (t480 + (-0.25 * t486 + 0.5 * t487));
-    let t494 = c_pitch * t488 + s_pitch * t490;
-    let t495 = c_pitch * t490 - s_pitch * t488;
-    let t496 = c_roll * t489 - s_roll * t495;
-    let t497 = 180000.0 * (-(z + (-t5 + t4 - t6)) + h_rear_right + 0.5);
-    let t498 = 180000.0 * (-(z + (t5 + t4 - t6)) + h_rear_left + 0.5);
-    let t499 = 180000.0 * (-(z + (-t5 - t4 - t6)) + h_front_right + 0.5);
-    let t500 = 180000.0 * (-(z + (t5 - t4 - t6)) + h_front_left + 0.5);
-    let t501 = -t381 - 75.0;
-    let t502 = t374 + c_a2_q2 * t501;
-    let t503 = -t342 - 75.0;
-    let t504 = t335 + c_a1_q2 * t503;
-    let t505 = t500 + t499 + t498 + t497;
-    let t506 = t500 + t499 - t498 - t497;
+    let t214 = 0.5 * w_a2_q3_x * w_a2_q3_y
+        + ((w_a2_q2_x * w_a2_q2_y + (t187 + t189)) + 0.5 * t194);
+    let t215 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t207 + (s_a2_q3 * t192 + c_a2_q3 * t193));
+    let t216 = 50.0 * t214;
+    let t217 = -25.0 * t215 + (t212 - 5.0 * w_a2_q3_x * w_a2_q3_z);
+    let t218 = 25.0 * t214 + (5.0 * t194 + 5.0 * w_a2_q3_x * w_a2_q3_y);
+    let t219 = -50.0 * s_a2_q3 * t213 + 50.0 * c_a2_q3 * t215;
+    let t220 = 50.0
+        * (t190 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
+        + (50.0 * c_a2_q3 * t213 + 50.0 * s_a2_q3 * t215);
+    let t221 = 50.0 * t210 + t216;
+    let t222 = 50.0 * t211 + t219;
+    let t223 = (-25.0 * t211 + (t212 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t217 - t219);
+    let t224 = (25.0 * t210 + (5.0 * t189 + 5.0 * w_a2_q2_x * w_a2_q2_y))
+        + (t216 + c_a2_q3 * t218);
+    let t225 = c_a2_q2 * t220 + s_a2_q2 * t222;
+    let t226 = c_a2_q2 * t224 - s_a2_q2 * s_a2_q3 * t218;
+    let t227 = 80.0 * t208 + t225;
+    let t228 = 80.0 * t209 + t221;
+    let t229 = 80.0
+        * (t181 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
+        + (c_a2_q2 * t222 - s_a2_q2 * t220);
+    let t230 = (-40.0 * t209 + (8.0 * t182 - 8.0 * w_a2_q1_y * w_a2_q1_z))
+        + (-t221 + (c_a2_q2 * s_a2_q3 * t218 + s_a2_q2 * t224));
+    let t231 = (40.0 * t208 + (8.0 * t183 + 8.0 * w_a2_q1_x * w_a2_q1_z))
+        + (t223 + t225);
+    let t232 = c_a2_q1 * t227 - s_a2_q1 * t228;
+    let t233 = s_a2_q1 * t227 + c_a2_q1 * t228;
+    let t234 = -50.0 * s_a1_q3 * t201 + 50.0 * c_a1_q3 * t203;
+    let t235 = 50.0
+        * (t174 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+        + (50.0 * c_a1_q3 * t201 + 50.0 * s_a1_q3 * t203);
+    let t236 = 50.0 * t198 + t204;
+    let t237 = 50.0 * t199 + t234;
+    let t238 = (-25.0 * t199 + (t200 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t205 - t234);
+    let t239 = (25.0 * t198 + (5.0 * t173 + 5.0 * w_a1_q2_x * w_a1_q2_y))
+        + (t204 + c_a1_q3 * t206);
+    let t240 = c_a1_q2 * t235 + s_a1_q2 * t237;
+    let t241 = c_a1_q2 * t239 - s_a1_q2 * s_a1_q3 * t206;
+    let t242 = 80.0 * t196 + t240;
+    let t243 = 80.0 * t197 + t236;
+    let t244 = 80.0
+        * (t165 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+        + (c_a1_q2 * t237 - s_a1_q2 * t235);
+    let t245 = (-40.0 * t197 + (8.0 * t166 - 8.0 * w_a1_q1_y * w_a1_q1_z))
+        + (-t236 + (c_a1_q2 * s_a1_q3 * t206 + s_a1_q2 * t239));
+    let t246 = (40.0 * t196 + (8.0 * t167 + 8.0 * w_a1_q1_x * w_a1_q1_z))
+        + (t238 + t240);
+    let t247 = c_a1_q1 * t242 - s_a1_q1 * t243;
+    let t248 = s_a1_q1 * t242 + c_a1_q1 * t243;
+    let t249 = t232 + t247;
+    let t250 = t233 + t248;
+    let t251 = t229 + t244;
+    let t252 = ((270.0 * t156 + 250.0 * w_platform_z * w_platform_y)
+        + ((c_a2_q1 * t230 - s_a2_q1 * t231) + (-0.25 * t229 - 0.1 * t233)))
+        + ((c_a1_q1 * t245 - s_a1_q1 * t246) + (0.25 * t244 - 0.1 * t248));
+    let t253 = ((1050.0 * t152 - 1030.0 * w_platform_x * w_platform_z)
+        + ((s_a2_q1 * t230 + c_a2_q1 * t231) + (-0.5 * t229 + 0.1 * t232)))
+        + ((s_a1_q1 * t245 + c_a1_q1 * t246) + (-0.5 * t244 + 0.1 * t247));
+    let t254 = ((1300.0 * t157 + 780.0 * w_platform_x * w_platform_y)
+        + (t226 + (0.25 * t232 + 0.5 * t233))) + (t241 + (-0.25 * t247 + 0.5 * t248));
+    let t255 = c_pitch * t249 + s_pitch * t251;
+    let t256 = c_pitch * t251 - s_pitch * t249;
+    let t257 = c_roll * t250 - s_roll * t256;
+    let t258 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
+    let t259 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
+    let t260 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
+    let t261 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
+    let t262 = t261 + t260 + t259 + t258;
+    let t263 = t261 + t260 - t259 - t258;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = c_yaw * (s_pitch * t54 + c_pitch * t59)
-        - s_yaw
-            * (c_roll
-                * (-3000.0 * s_yaw * c_roll
-                    + (180.0 * c_a2_q1 * t56 + s_a2_q1 * t55 + 180.0 * c_a1_q1 * t58
-                        + s_a1_q1 * t57)) - s_roll * (c_pitch * t54 - s_pitch * t59));
-    h[0][1] = c_yaw * t81 - s_yaw * t82;
-    h[0][2] = c_yaw * t92 - s_yaw * t95;
-    h[0][3] = c_yaw * t156 - s_yaw * t159;
-    h[0][4] = c_yaw * t230 - s_yaw * t233;
-    h[0][5] = c_yaw * t290 - s_yaw * t293;
-    h[0][6] = -c_yaw * t311 - s_yaw * t313;
-    h[0][7] = c_yaw * t327 - s_yaw * t329;
-    h[0][8] = c_yaw * t338 - s_yaw * t340;
-    h[0][9] = -c_yaw * t350 - s_yaw * t352;
-    h[0][10] = c_yaw * t366 - s_yaw * t368;
-    h[0][11] = c_yaw * t377 - s_yaw * t379;
-    h[1][1] = c_yaw * t82 + s_yaw * t81;
-    h[1][2] = c_yaw * t95 + s_yaw * t92;
-    h[1][3] = c_yaw * t159 + s_yaw * t156;
-    h[1][4] = c_yaw * t233 + s_yaw * t230;
-    h[1][5] = c_yaw * t293 + s_yaw * t290;
-    h[1][6] = c_yaw * t313 - s_yaw * t311;
-    h[1][7] = c_yaw * t329 + s_yaw * t327;
-    h[1][8] = c_yaw * t340 + s_yaw * t338;
-    h[1][9] = c_yaw * t352 - s_yaw * t350;
-    h[1][10] = c_yaw * t368 + s_yaw * t366;
-    h[1][11] = c_yaw * t379 + s_yaw * t377;
-    h[2][2] = c_roll * t94 + s_roll * t93;
-    h[2][3] = c_roll * t158 + s_roll * t157;
-    h[2][4] = c_roll * t232 + s_roll * t231;
-    h[2][5] = c_roll * t292 + s_roll * t291;
-    h[2][6] = c_roll * t312 + s_roll * c_a1_q1 * t310;
-    h[2][7] = c_roll * t328 + s_roll * s_a1_q1 * t326;
-    h[2][8] = c_roll * t339 + s_roll * s_a1_q1 * t337;
-    h[2][9] = c_roll * t351 + s_roll * c_a2_q1 * t349;
-    h[2][10] = c_roll * t367 + s_roll * s_a2_q1 * t365;
-    h[2][11] = c_roll * t378 + s_roll * s_a2_q1 * t376;
-    h[3][3] = c_roll * c_pitch
-        * (1300.0 * c_roll * c_pitch + 0.5 * t157
-            + (c_a2_q2 * t161 - s_a2_q2 * s_a2_q3 * t160)
-            + (c_a1_q2 * t163 - s_a1_q2 * s_a1_q3 * t162) + 0.25 * (t142 - t154))
-        + s_roll
-            * (1050.0 * s_roll + 0.1 * t155 + c_a2_q1 * t165 + s_a2_q1 * t166
-                + c_a1_q1 * t168 + s_a1_q1 * t169 + 0.5 * (-t114 - t129))
-        - c_roll * s_pitch
-            * (-270.0 * c_roll * s_pitch - 0.1 * t157 + c_a2_q1 * t166 + c_a1_q1 * t169
-                + 0.25 * (-t114 + t129) - s_a2_q1 * t165 - s_a1_q1 * t168);
-    h[3][4] = c_roll * c_pitch * t238
-        + s_roll
-            * (0.1 * t229 + c_a2_q1 * t240 + s_a2_q1 * t241 + c_a1_q1 * t243
-                + s_a1_q1 * t244 + 0.5 * (-t185 - t199)) - c_roll * s_pitch * t245;
-    h[3][5] = c_roll * c_pitch * t298 + s_roll * t305 - c_roll * s_pitch * t306;
-    h[3][6] = c_roll * c_pitch * t317 + s_roll * t319 - c_roll * s_pitch * t320;
-    h[3][7] = c_roll * c_pitch * t330 + s_roll * t333 - c_roll * s_pitch * t334;
-    h[3][8] = c_roll * c_pitch * t341 + s_roll * t344 - c_roll * s_pitch * t345;
-    h[3][9] = c_roll * c_pitch * t356 + s_roll * t358 - c_roll * s_pitch * t359;
-    h[3][10] = c_roll * c_pitch * t369 + s_roll * t372 - c_roll * s_pitch * t373;
-    h[3][11] = c_roll * c_pitch * t380 + s_roll * t383 - c_roll * s_pitch * t384;
-    h[4][4] = s_pitch * t238 + c_pitch * t245;
-    h[4][5] = s_pitch * t298 + c_pitch * t306;
-    h[4][6] = s_pitch * t317 + c_pitch * t320;
-    h[4][7] = s_pitch * t330 + c_pitch * t334;
-    h[4][8] = s_pitch * t341 + c_pitch * t345;
-    h[4][9] = s_pitch * t356 + c_pitch * t359;
-    h[4][10] = s_pitch * t369 + c_pitch * t373;
-    h[4][11] = s_pitch * t380 + c_pitch * t384;
-    h[5][5] = t305;
-    h[5][6] = t319;
-    h[5][7] = t333;
-    h[5][8] = t344;
-    h[5][9] = t358;
-    h[5][10] = t372;
-    h[5][11] = t383;
-    h[6][6] = t316;
-    h[7][7] = t331;
-    h[7][8] = t342 + 17.5;
+    h[0][0] = 3360.0;
+    h[0][3] = -s_yaw * t98 - c_yaw * t106;
+    h[0][4] = -s_yaw * t108;
+    h[0][5] = c_yaw * t99 + s_yaw * s_roll * t109;
+    h[0][6] = -c_yaw * t113 - s_yaw * t115;
+    h[0][7] = c_yaw * t123 - s_yaw * t125;
+    h[0][8] = c_yaw * t23 - s_yaw * t25;
+    h[0][9] = -c_yaw * t131 - s_yaw * t133;
+    h[0][10] = c_yaw * t141 - s_yaw * t143;
+    h[0][11] = c_yaw * t33 - s_yaw * t35;
+    h[1][1] = 3360.0;
+    h[1][3] = c_yaw * t98 - s_yaw * t106;
+    h[1][4] = c_yaw * t108;
+    h[1][5] = s_yaw * t99 - c_yaw * s_roll * t109;
+    h[1][6] = c_yaw * t115 - s_yaw * t113;
+    h[1][7] = s_yaw * t123 + c_yaw * t125;
+    h[1][8] = c_yaw * t25 + s_yaw * t23;
+    h[1][9] = c_yaw * t133 - s_yaw * t131;
+    h[1][10] = s_yaw * t141 + c_yaw * t143;
+    h[1][11] = c_yaw * t35 + s_yaw * t33;
+    h[2][2] = 3360.0;
+    h[2][4] = t106;
+    h[2][5] = c_roll * t109;
+    h[2][6] = s_roll * c_a1_q1 * t66 + c_roll * t114;
+    h[2][7] = s_roll * s_a1_q1 * t117 + c_roll * t124;
+    h[2][8] = c_roll * t24 + s_roll * s_a1_q1 * t22;
+    h[2][9] = s_roll * c_a2_q1 * t42 + c_roll * t132;
+    h[2][10] = s_roll * s_a2_q1 * t135 + c_roll * t142;
+    h[2][11] = c_roll * t34 + s_roll * s_a2_q1 * t32;
+    h[3][3] = s_roll * t107
+        + c_roll
+            * (s_roll * t105
+                + c_roll
+                    * (c_pitch * (-t100 + c_pitch * t92)
+                        - s_pitch * (t103 - s_pitch * t87)));
+    h[3][4] = s_roll * t102 + c_roll * (c_pitch * t104 - s_pitch * t101);
+    h[3][5] = t107;
+    h[3][6] = s_roll * t111 + c_roll * (c_pitch * t112 - s_pitch * t110);
+    h[3][7] = s_roll * t122 + c_roll * (c_pitch * t120 - s_pitch * t121);
+    h[3][8] = s_roll * t127 + c_roll * (c_pitch * t26 - s_pitch * t126);
+    h[3][9] = s_roll * t129 + c_roll * (c_pitch * t130 - s_pitch * t128);
+    h[3][10] = s_roll * t140 + c_roll * (c_pitch * t138 - s_pitch * t139);
+    h[3][11] = s_roll * t145 + c_roll * (c_pitch * t36 - s_pitch * t144);
+    h[4][4] = c_pitch * t101 + s_pitch * t104;
+    h[4][5] = t102;
+    h[4][6] = c_pitch * t110 + s_pitch * t112;
+    h[4][7] = c_pitch * t121 + s_pitch * t120;
+    h[4][8] = s_pitch * t26 + c_pitch * t126;
+    h[4][9] = c_pitch * t128 + s_pitch * t130;
+    h[4][10] = c_pitch * t139 + s_pitch * t138;
+    h[4][11] = s_pitch * t36 + c_pitch * t144;
+    h[5][5] = t90;
+    h[5][6] = t111;
+    h[5][7] = t122;
+    h[5][8] = t127;
+    h[5][9] = t129;
+    h[5][10] = t140;
+    h[5][11] = t145;
+    h[6][6] = t72;
+    h[7][7] = t18 + 85.0;
+    h[7][8] = t27 + 17.5;
     h[8][8] = 17.5;
-    h[9][9] = t355;
-    h[10][10] = t370;
-    h[10][11] = t381 + 17.5;
+    h[9][9] = t48;
+    h[10][10] = t17 + 85.0;
+    h[10][11] = t37 + 17.5;
     h[11][11] = 17.5;
-    h[1][0] = h[0][1];
-    h[2][0] = h[0][2];
     h[3][0] = h[0][3];
     h[4][0] = h[0][4];
     h[5][0] = h[0][5];
@@ -1920,7 +1375,6 @@ pub fn dynamics_terms(
     h[9][0] = h[0][9];
     h[10][0] = h[0][10];
     h[11][0] = h[0][11];
-    h[2][1] = h[1][2];
     h[3][1] = h[1][3];
     h[4][1] = h[1][4];
     h[5][1] = h[1][5];
@@ -1930,7 +1384,6 @@ pub fn dynamics_terms(
     h[9][1] = h[1][9];
     h[10][1] = h[1][10];
     h[11][1] = h[1][11];
-    h[3][2] = h[2][3];
     h[4][2] = h[2][4];
     h[5][2] = h[2][5];
     h[6][2] = h[2][6];
@@ -1962,48 +1415,48 @@ pub fn dynamics_terms(
     h[11][5] = h[5][11];
     h[8][7] = h[7][8];
     h[11][10] = h[10][11];
-    c[0] = c_yaw * t494 - s_yaw * t496;
-    c[1] = s_yaw * t494 + c_yaw * t496;
-    c[2] = (-t388 - t387 - t386 - t385) + (s_roll * t489 + c_roll * t495);
-    c[3] = s_roll * t492 + c_roll * (c_pitch * t493 - s_pitch * t491);
-    c[4] = (-0.1 * s_roll * c_pitch * t389 - s_roll * s_pitch * t390
-        + 0.5 * c_roll * (-t388 + t387 - t386 + t385))
-        + (c_pitch * t491 + s_pitch * t493);
-    c[5] = (c_roll * c_pitch * t390 - 0.1 * c_roll * s_pitch * t389) + t492;
-    c[6] = t480;
-    c[7] = t477;
-    c[8] = t444;
-    c[9] = t465;
-    c[10] = t462;
-    c[11] = t456;
+    c[0] = c_yaw * t255 - s_yaw * t257;
+    c[1] = s_yaw * t255 + c_yaw * t257;
+    c[2] = (-t149 - t148 - t147 - t146) + (s_roll * t250 + c_roll * t256);
+    c[3] = s_roll * t253 + c_roll * (c_pitch * t254 - s_pitch * t252);
+    c[4] = (-0.1 * s_roll * c_pitch * t150 - s_roll * s_pitch * t151
+        + 0.5 * c_roll * (-t149 + t148 - t147 + t146))
+        + (c_pitch * t252 + s_pitch * t254);
+    c[5] = (c_roll * c_pitch * t151 - 0.1 * c_roll * s_pitch * t150) + t253;
+    c[6] = t241;
+    c[7] = t238;
+    c[8] = t205;
+    c[9] = t226;
+    c[10] = t223;
+    c[11] = t217;
     *g = [0.0; DOF];
-    g[2] = -t500 - t499 - t498 - t497 + 32961.6;
+    g[2] = -t261 - t260 - t259 - t258 + 32961.6;
     g[4] = c_roll
-        * (0.5 * (-t500 + t499 - t498 + t497) - 9.81 * s_a2_q1 * t502
-            - 9.81 * s_a1_q1 * t504)
+        * (0.5 * (-t261 + t260 - t259 + t258) - 9.81 * s_a2_q1 * t136
+            - 9.81 * s_a1_q1 * t118)
         - s_roll
-            * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t506
-                - 245.25 * c_pitch * c_a2_q2 * s_a2_q3 + 9.81 * c_pitch * s_a2_q2 * t501
-                + 9.81 * s_pitch * c_a2_q1 * t502 - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                + 9.81 * c_pitch * s_a1_q2 * t503 + 9.81 * s_pitch * c_a1_q1 * t504
-                + 0.1 * c_pitch * t505);
+            * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t263
+                - 245.25 * c_pitch * c_a2_q2 * s_a2_q3 + 9.81 * c_pitch * s_a2_q2 * t134
+                + 9.81 * s_pitch * c_a2_q1 * t136 - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
+                + 9.81 * c_pitch * s_a1_q2 * t116 + 9.81 * s_pitch * c_a1_q1 * t118
+                + 0.1 * c_pitch * t262);
     g[5] = c_pitch
-        * (-1765.8000000000002 * c_roll + c_roll * t506 + 9.81 * c_roll * c_a2_q1 * t502
-            + 9.81 * c_roll * c_a1_q1 * t504)
+        * (-1765.8000000000002 * c_roll + c_roll * t263 + 9.81 * c_roll * c_a2_q1 * t136
+            + 9.81 * c_roll * c_a1_q1 * t118)
         - s_pitch
             * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                + 9.81 * c_roll * s_a2_q2 * t501 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                + 9.81 * c_roll * s_a1_q2 * t503 + 0.1 * c_roll * t505);
-    g[6] = -9.81 * s_roll * c_a1_q1 * t504 - 9.81 * s_a1_q1 * c_roll * s_pitch * t504;
-    g[7] = c_a1_q2 * (25.0 * t15 * s_a1_q3 + 9.81 * c_roll * c_pitch * t503)
-        - s_a1_q2 * (t15 * t503 - 245.25 * c_roll * c_pitch * s_a1_q3);
-    g[8] = 25.0 * (t15 * c_a1_q2 + 9.81 * t18) * s_a1_q3
-        + 25.0 * (t15 * s_a1_q2 - 9.81 * t19) * c_a1_q3;
-    g[9] = -9.81 * s_roll * c_a2_q1 * t502 - 9.81 * s_a2_q1 * c_roll * s_pitch * t502;
-    g[10] = c_a2_q2 * (25.0 * t27 * s_a2_q3 + 9.81 * c_roll * c_pitch * t501)
-        - s_a2_q2 * (t27 * t501 - 245.25 * c_roll * c_pitch * s_a2_q3);
-    g[11] = 25.0 * (t27 * c_a2_q2 + 9.81 * t30) * s_a2_q3
-        + 25.0 * (t27 * s_a2_q2 - 9.81 * t31) * c_a2_q3;
+                + 9.81 * c_roll * s_a2_q2 * t134 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
+                + 9.81 * c_roll * s_a1_q2 * t116 + 0.1 * c_roll * t262);
+    g[6] = -9.81 * s_roll * c_a1_q1 * t118 - 9.81 * s_a1_q1 * c_roll * s_pitch * t118;
+    g[7] = c_a1_q2 * (25.0 * t10 * s_a1_q3 + 9.81 * c_roll * c_pitch * t116)
+        - s_a1_q2 * (t10 * t116 - 245.25 * c_roll * c_pitch * s_a1_q3);
+    g[8] = 25.0 * (t10 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2) * s_a1_q3
+        + 25.0 * (t10 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * c_a1_q3;
+    g[9] = -9.81 * s_roll * c_a2_q1 * t136 - 9.81 * s_a2_q1 * c_roll * s_pitch * t136;
+    g[10] = c_a2_q2 * (25.0 * t13 * s_a2_q3 + 9.81 * c_roll * c_pitch * t134)
+        - s_a2_q2 * (t13 * t134 - 245.25 * c_roll * c_pitch * s_a2_q3);
+    g[11] = 25.0 * (t13 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2) * s_a2_q3
+        + 25.0 * (t13 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * c_a2_q3;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -2063,741 +1516,458 @@ pub fn inverse_dynamics(
     let s_roll = sin(roll);
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
-    let t4 = c_roll * s_pitch;
+    let t0 = c_roll * s_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t5 = 0.5 * s_roll;
-    let t6 = 0.1 * c_roll * c_pitch;
-    let t7 = 0.1 * w_platform_y;
-    let t8 = 0.25 * w_platform_z;
-    let t9 = -t8 + t7;
-    let t10 = -0.1 * w_platform_x + 0.5 * w_platform_z;
-    let t11 = 0.25 * w_platform_x;
-    let t12 = 0.5 * w_platform_y;
-    let t13 = t11 - t12;
+    let t1 = 0.5 * s_roll;
+    let t2 = 0.1 * c_roll * c_pitch;
+    let t3 = 0.1 * w_platform_y;
+    let t4 = 0.25 * w_platform_z;
+    let t5 = -t4 + t3;
+    let t6 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+    let t7 = 0.25 * w_platform_x;
+    let t8 = 0.5 * w_platform_y;
+    let t9 = t7 - t8;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t14 = c_roll * s_pitch * c_a1_q1;
-    let t15 = 9.81 * t14 - 9.81 * s_roll * s_a1_q1;
-    let t16 = -t14 + s_roll * s_a1_q1;
-    let t17 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t10 = 9.81 * c_roll * s_pitch * c_a1_q1 - 9.81 * s_roll * s_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t18 = c_roll * c_pitch * s_a1_q2;
-    let t19 = c_roll * c_pitch * c_a1_q2;
-    let t20 = -t18 + t16 * c_a1_q2;
-    let t21 = t19 + t16 * s_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t22 = t20 * c_a1_q3 - t21 * s_a1_q3;
-    let t23 = t20 * s_a1_q3 + t21 * c_a1_q3;
-    let t24 = t8 + t7;
-    let t25 = -t11 - t12;
+    let t11 = t4 + t3;
+    let t12 = -t7 - t8;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t26 = c_roll * s_pitch * c_a2_q1;
-    let t27 = 9.81 * t26 - 9.81 * s_roll * s_a2_q1;
-    let t28 = -t26 + s_roll * s_a2_q1;
-    let t29 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t13 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t30 = c_roll * c_pitch * s_a2_q2;
-    let t31 = c_roll * c_pitch * c_a2_q2;
-    let t32 = -t30 + t28 * c_a2_q2;
-    let t33 = t31 + t28 * s_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t34 = t32 * c_a2_q3 - t33 * s_a2_q3;
-    let t35 = t32 * s_a2_q3 + t33 * c_a2_q3;
-    let t36 = 0.5 * roll_dot * c_roll;
-    let t37 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
-    let t38 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
-    let t39 = 80.0 * t1;
-    let t40 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t41 = s_a2_q2 * t40 + t1 * c_a2_q2;
-    let t42 = c_a2_q2 * t40 - t1 * s_a2_q2;
-    let t43 = s_a2_q3 * t42 + c_a2_q3 * t41;
-    let t44 = c_a2_q3 * t42 - s_a2_q3 * t41;
-    let t45 = 50.0 * t41 + (50.0 * c_a2_q3 * t43 - 50.0 * s_a2_q3 * t44);
-    let t46 = 50.0 * t42 + 50.0 * s_a2_q3 * t43 + 50.0 * c_a2_q3 * t44;
-    let t47 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t48 = s_a1_q2 * t47 + t1 * c_a1_q2;
-    let t49 = c_a1_q2 * t47 - t1 * s_a1_q2;
-    let t50 = s_a1_q3 * t49 + c_a1_q3 * t48;
-    let t51 = c_a1_q3 * t49 - s_a1_q3 * t48;
-    let t52 = 50.0 * t48 + (50.0 * c_a1_q3 * t50 - 50.0 * s_a1_q3 * t51);
-    let t53 = 50.0 * t49 + 50.0 * s_a1_q3 * t50 + 50.0 * c_a1_q3 * t51;
-    let t54 = 3000.0 * t1 + (t39 + c_a2_q2 * t45 - s_a2_q2 * t46)
-        + (t39 + c_a1_q2 * t52 - s_a1_q2 * t53);
-    let t55 = 80.0 * t40 + (s_a2_q2 * t45 + c_a2_q2 * t46);
-    let t56 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
-    let t57 = 80.0 * t47 + (s_a1_q2 * t52 + c_a1_q2 * t53);
-    let t58 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
-    let t59 = 3000.0 * t0 + (c_a2_q1 * t55 - 180.0 * s_a2_q1 * t56)
-        + (c_a1_q1 * t57 - 180.0 * s_a1_q1 * t58);
-    let t60 = 80.0 * t3;
-    let t61 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t62 = s_a2_q2 * t61 + t3 * c_a2_q2;
-    let t63 = c_a2_q2 * t61 - t3 * s_a2_q2;
-    let t64 = s_a2_q3 * t63 + c_a2_q3 * t62;
-    let t65 = c_a2_q3 * t63 - s_a2_q3 * t62;
-    let t66 = 50.0 * t62 + (50.0 * c_a2_q3 * t64 - 50.0 * s_a2_q3 * t65);
-    let t67 = 50.0 * t63 + 50.0 * s_a2_q3 * t64 + 50.0 * c_a2_q3 * t65;
-    let t68 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t69 = s_a1_q2 * t68 + t3 * c_a1_q2;
-    let t70 = c_a1_q2 * t68 - t3 * s_a1_q2;
-    let t71 = s_a1_q3 * t70 + c_a1_q3 * t69;
-    let t72 = c_a1_q3 * t70 - s_a1_q3 * t69;
-    let t73 = 50.0 * t69 + (50.0 * c_a1_q3 * t71 - 50.0 * s_a1_q3 * t72);
-    let t74 = 50.0 * t70 + 50.0 * s_a1_q3 * t71 + 50.0 * c_a1_q3 * t72;
-    let t75 = 3000.0 * t3 + (t60 + c_a2_q2 * t66 - s_a2_q2 * t67)
-        + (t60 + c_a1_q2 * t73 - s_a1_q2 * t74);
-    let t76 = 80.0 * t61 + (s_a2_q2 * t66 + c_a2_q2 * t67);
-    let t77 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
-    let t78 = 80.0 * t68 + (s_a1_q2 * t73 + c_a1_q2 * t74);
-    let t79 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
-    let t80 = 3000.0 * t2 + (c_a2_q1 * t76 - 180.0 * s_a2_q1 * t77)
-        + (c_a1_q1 * t78 - 180.0 * s_a1_q1 * t79);
-    let t81 = s_pitch * t75 + c_pitch * t80;
-    let t82 = c_roll
-        * (3000.0 * c_yaw * c_roll
-            + (180.0 * c_a2_q1 * t77 + s_a2_q1 * t76 + 180.0 * c_a1_q1 * t79
-                + s_a1_q1 * t78)) - s_roll * (c_pitch * t75 - s_pitch * t80);
-    let t83 = c_yaw * t81 - s_yaw * t82;
-    let t84 = 80.0 * c_roll * c_pitch;
-    let t85 = 50.0 * t33 + (50.0 * c_a2_q3 * t35 - 50.0 * s_a2_q3 * t34);
-    let t86 = 50.0 * t32 + 50.0 * s_a2_q3 * t35 + 50.0 * c_a2_q3 * t34;
-    let t87 = 50.0 * t21 + (50.0 * c_a1_q3 * t23 - 50.0 * s_a1_q3 * t22);
-    let t88 = 50.0 * t20 + 50.0 * s_a1_q3 * t23 + 50.0 * c_a1_q3 * t22;
-    let t89 = 3000.0 * c_roll * c_pitch + (t84 + c_a2_q2 * t85 - s_a2_q2 * t86)
-        + (t84 + c_a1_q2 * t87 - s_a1_q2 * t88);
-    let t90 = 80.0 * t28 + (s_a2_q2 * t85 + c_a2_q2 * t86);
-    let t91 = 80.0 * t16 + (s_a1_q2 * t87 + c_a1_q2 * t88);
-    let t92 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t90 - 180.0 * s_a2_q1 * t29)
-        + (c_a1_q1 * t91 - 180.0 * s_a1_q1 * t17);
-    let t93 = s_pitch * t89 + c_pitch * t92;
-    let t94 = 3000.0 * s_roll
-        + (180.0 * c_a2_q1 * t29 + s_a2_q1 * t90 + 180.0 * c_a1_q1 * t17
-            + s_a1_q1 * t91);
-    let t95 = c_pitch * t89 - s_pitch * t92;
-    let t96 = c_roll * t94 - s_roll * t95;
-    let t97 = c_yaw * t93 - s_yaw * t96;
-    let t98 = c_yaw * t96 + s_yaw * t93;
-    let t99 = 0.25 * c_roll * s_pitch;
-    let t100 = -t5 + t99;
-    let t101 = 0.5 * t29;
-    let t102 = 0.25 * c_roll * c_pitch;
-    let t103 = 0.1 * s_roll;
-    let t104 = t103 + t102;
-    let t105 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
-    let t106 = c_a2_q1 * t104 + s_a2_q1 * t105;
-    let t107 = t29 + t106;
-    let t108 = s_a2_q2 * t107 + c_a2_q2 * t100;
-    let t109 = -t101 + t108;
-    let t110 = c_a2_q2 * t107 - s_a2_q2 * t100;
-    let t111 = -t29 + t108;
-    let t112 = -t101 + (s_a2_q3 * t110 + c_a2_q3 * t111);
-    let t113 = c_a2_q3 * t110 - s_a2_q3 * t111;
-    let t114 = 50.0 * c_a2_q3 * t112 - 50.0 * s_a2_q3 * t113;
-    let t115 = 50.0 * t109 + t114;
-    let t116 = 50.0 * t110 + 50.0 * s_a2_q3 * t112 + 50.0 * c_a2_q3 * t113;
-    let t117 = 80.0 * t100 + c_a2_q2 * t115 - s_a2_q2 * t116;
-    let t118 = -t5 - t99;
-    let t119 = 0.5 * t17;
-    let t120 = t103 - t102;
-    let t121 = c_a1_q1 * t120 + s_a1_q1 * t105;
-    let t122 = t17 + t121;
-    let t123 = s_a1_q2 * t122 + c_a1_q2 * t118;
-    let t124 = -t119 + t123;
-    let t125 = c_a1_q2 * t122 - s_a1_q2 * t118;
-    let t126 = -t17 + t123;
-    let t127 = -t119 + (s_a1_q3 * t125 + c_a1_q3 * t126);
-    let t128 = c_a1_q3 * t125 - s_a1_q3 * t126;
-    let t129 = 50.0 * c_a1_q3 * t127 - 50.0 * s_a1_q3 * t128;
-    let t130 = 50.0 * t124 + t129;
-    let t131 = 50.0 * t125 + 50.0 * s_a1_q3 * t127 + 50.0 * c_a1_q3 * t128;
-    let t132 = 80.0 * t118 + c_a1_q2 * t130 - s_a1_q2 * t131;
-    let t133 = t117 + t132;
-    let t134 = t101 + t106;
-    let t135 = s_a2_q2 * t115 + c_a2_q2 * t116;
-    let t136 = 80.0 * t134 + t135;
-    let t137 = c_a2_q1 * t105 - s_a2_q1 * t104;
-    let t138 = -0.5 * t28 + t137;
-    let t139 = -t28 + t137;
-    let t140 = 0.5 * t33 + t139;
-    let t141 = 0.5 * t35 + (t33 + t139);
-    let t142 = 50.0 * t141;
-    let t143 = 50.0 * t140 + t142;
-    let t144 = 80.0 * t138 + t143;
-    let t145 = c_a2_q1 * t136 - s_a2_q1 * t144;
-    let t146 = t119 + t121;
-    let t147 = s_a1_q2 * t130 + c_a1_q2 * t131;
-    let t148 = 80.0 * t146 + t147;
-    let t149 = c_a1_q1 * t105 - s_a1_q1 * t120;
-    let t150 = -0.5 * t16 + t149;
-    let t151 = -t16 + t149;
-    let t152 = 0.5 * t21 + t151;
-    let t153 = 0.5 * t23 + (t21 + t151);
-    let t154 = 50.0 * t153;
-    let t155 = 50.0 * t152 + t154;
-    let t156 = 80.0 * t150 + t155;
-    let t157 = c_a1_q1 * t148 - s_a1_q1 * t156;
-    let t158 = t145 + t157;
-    let t159 = s_pitch * t133 + c_pitch * t158;
-    let t160 = c_a2_q1 * t144 + s_a2_q1 * t136 + c_a1_q1 * t156 + s_a1_q1 * t148;
-    let t161 = c_pitch * t133 - s_pitch * t158;
-    let t162 = c_roll * t160 - s_roll * t161;
-    let t163 = c_yaw * t159 - s_yaw * t162;
-    let t164 = c_yaw * t162 + s_yaw * t159;
-    let t165 = c_roll * t161 + s_roll * t160;
-    let t166 = 5.0 * t35 + 25.0 * t141;
-    let t167 = 5.0 * t33 + 25.0 * t140 + t142 + c_a2_q3 * t166;
-    let t168 = 5.0 * t23 + 25.0 * t153;
-    let t169 = 5.0 * t21 + 25.0 * t152 + t154 + c_a1_q3 * t168;
-    let t170 = 5.0 * t29;
-    let t171 = 8.0 * t29 + 40.0 * t134 + t135
-        + (t170 - 25.0 * t109 - t114 + (t170 - 25.0 * t112));
-    let t172 = 8.0 * t28 - 40.0 * t138 - t143 + s_a2_q2 * t167
-        + c_a2_q2 * s_a2_q3 * t166;
-    let t173 = 5.0 * t17;
-    let t174 = 8.0 * t17 + 40.0 * t146 + t147
-        + (t173 - 25.0 * t124 - t129 + (t173 - 25.0 * t127));
-    let t175 = 8.0 * t16 - 40.0 * t150 - t155 + s_a1_q2 * t169
-        + c_a1_q2 * s_a1_q3 * t168;
-    let t176 = c_pitch * s_a2_q1;
-    let t177 = -0.1 * c_pitch + 0.5 * s_pitch;
-    let t178 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t177;
-    let t179 = -t176 + t178;
-    let t180 = s_a2_q2 * t179 - 0.25 * c_pitch * c_a2_q2;
-    let t181 = 0.5 * c_pitch * s_a2_q1;
-    let t182 = t181 + t180;
-    let t183 = c_a2_q2 * t179 + 0.25 * c_pitch * s_a2_q2;
-    let t184 = t176 + t180;
-    let t185 = t181 + (s_a2_q3 * t183 + c_a2_q3 * t184);
-    let t186 = c_a2_q3 * t183 - s_a2_q3 * t184;
-    let t187 = 50.0 * c_a2_q3 * t185 - 50.0 * s_a2_q3 * t186;
-    let t188 = 50.0 * t182 + t187;
-    let t189 = 50.0 * t183 + 50.0 * s_a2_q3 * t185 + 50.0 * c_a2_q3 * t186;
-    let t190 = 20.0 * c_pitch;
-    let t191 = -t190 + c_a2_q2 * t188 - s_a2_q2 * t189;
-    let t192 = c_pitch * s_a1_q1;
-    let t193 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t177;
-    let t194 = -t192 + t193;
-    let t195 = s_a1_q2 * t194 + 0.25 * c_pitch * c_a1_q2;
-    let t196 = 0.5 * c_pitch * s_a1_q1;
-    let t197 = t196 + t195;
-    let t198 = c_a1_q2 * t194 - 0.25 * c_pitch * s_a1_q2;
-    let t199 = t192 + t195;
-    let t200 = t196 + (s_a1_q3 * t198 + c_a1_q3 * t199);
-    let t201 = c_a1_q3 * t198 - s_a1_q3 * t199;
-    let t202 = 50.0 * c_a1_q3 * t200 - 50.0 * s_a1_q3 * t201;
-    let t203 = 50.0 * t197 + t202;
-    let t204 = 50.0 * t198 + 50.0 * s_a1_q3 * t200 + 50.0 * c_a1_q3 * t201;
-    let t205 = t190 + c_a1_q2 * t203 - s_a1_q2 * t204;
-    let t206 = t191 + t205;
-    let t207 = -t181 + t178;
-    let t208 = s_a2_q2 * t188 + c_a2_q2 * t189;
-    let t209 = 80.0 * t207 + t208;
-    let t210 = c_a2_q1 * t177 - 0.25 * s_pitch * s_a2_q1;
-    let t211 = -0.5 * c_pitch * c_a2_q1 + t210;
-    let t212 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t213 = -c_pitch * c_a2_q1 + t210;
-    let t214 = 0.5 * t212 + t213;
-    let t215 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t212;
-    let t216 = 0.5 * t215 + (t212 + t213);
-    let t217 = 50.0 * t216;
-    let t218 = 50.0 * t214 + t217;
-    let t219 = 80.0 * t211 + t218;
-    let t220 = c_a2_q1 * t209 - s_a2_q1 * t219;
-    let t221 = -t196 + t193;
-    let t222 = s_a1_q2 * t203 + c_a1_q2 * t204;
-    let t223 = 80.0 * t221 + t222;
-    let t224 = c_a1_q1 * t177 + 0.25 * s_pitch * s_a1_q1;
-    let t225 = -0.5 * c_pitch * c_a1_q1 + t224;
-    let t226 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t227 = -c_pitch * c_a1_q1 + t224;
-    let t228 = 0.5 * t226 + t227;
-    let t229 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t226;
-    let t230 = 0.5 * t229 + (t226 + t227);
-    let t231 = 50.0 * t230;
-    let t232 = 50.0 * t228 + t231;
-    let t233 = 80.0 * t225 + t232;
-    let t234 = c_a1_q1 * t223 - s_a1_q1 * t233;
-    let t235 = t220 + t234;
-    let t236 = s_pitch * t206 + c_pitch * t235;
-    let t237 = c_a2_q1 * t219 + s_a2_q1 * t209 + c_a1_q1 * t233 + s_a1_q1 * t223;
-    let t238 = c_pitch * t206 - s_pitch * t235;
-    let t239 = c_roll * t237 - s_roll * t238;
-    let t240 = c_yaw * t236 - s_yaw * t239;
-    let t241 = c_yaw * t239 + s_yaw * t236;
-    let t242 = c_roll * t238 + s_roll * t237;
-    let t243 = 5.0 * t215 + 25.0 * t216;
-    let t244 = 5.0 * t212 + 25.0 * t214 + t217 + c_a2_q3 * t243;
-    let t245 = 5.0 * t229 + 25.0 * t230;
-    let t246 = 5.0 * t226 + 25.0 * t228 + t231 + c_a1_q3 * t245;
-    let t247 = 1300.0 * s_pitch + 0.5 * t237
-        + (c_a2_q2 * t244 - s_a2_q2 * s_a2_q3 * t243)
-        + (c_a1_q2 * t246 - s_a1_q2 * s_a1_q3 * t245) + 0.25 * (t220 - t234);
-    let t248 = 5.0 * c_pitch * s_a2_q1;
-    let t249 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t207 + t208
-        + (-t248 - 25.0 * t182 - t187 + (-t248 - 25.0 * t185));
-    let t250 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t211 - t218 + s_a2_q2 * t244
-        + c_a2_q2 * s_a2_q3 * t243;
-    let t251 = 5.0 * c_pitch * s_a1_q1;
-    let t252 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t221 + t222
-        + (-t251 - 25.0 * t197 - t202 + (-t251 - 25.0 * t200));
-    let t253 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t225 - t232 + s_a1_q2 * t246
-        + c_a1_q2 * s_a1_q3 * t245;
-    let t254 = 270.0 * c_pitch - 0.1 * t237 + c_a2_q1 * t250 + c_a1_q1 * t253
-        + 0.25 * (-t191 + t205) - s_a2_q1 * t249 - s_a1_q1 * t252;
-    let t255 = c_roll * c_pitch * t247
-        + s_roll
-            * (0.1 * t235 + c_a2_q1 * t249 + s_a2_q1 * t250 + c_a1_q1 * t252
-                + s_a1_q1 * t253 + 0.5 * (-t191 - t205)) - c_roll * s_pitch * t254;
-    let t256 = 0.5 * c_a2_q1;
-    let t257 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
-    let t258 = -t256 + t257;
-    let t259 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
-    let t260 = -c_a2_q1 + t257;
-    let t261 = -t256 + (s_a2_q3 * t259 + c_a2_q3 * t260);
-    let t262 = c_a2_q3 * t259 - s_a2_q3 * t260;
-    let t263 = 50.0 * c_a2_q3 * t261 - 50.0 * s_a2_q3 * t262;
-    let t264 = 50.0 * t258 + t263;
-    let t265 = 50.0 * t259 + 50.0 * s_a2_q3 * t261 + 50.0 * c_a2_q3 * t262;
-    let t266 = c_a2_q2 * t264 - s_a2_q2 * t265 - 40.0;
-    let t267 = 0.5 * c_a1_q1;
-    let t268 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
-    let t269 = -t267 + t268;
-    let t270 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
-    let t271 = -c_a1_q1 + t268;
-    let t272 = -t267 + (s_a1_q3 * t270 + c_a1_q3 * t271);
-    let t273 = c_a1_q3 * t270 - s_a1_q3 * t271;
-    let t274 = 50.0 * c_a1_q3 * t272 - 50.0 * s_a1_q3 * t273;
-    let t275 = 50.0 * t269 + t274;
-    let t276 = 50.0 * t270 + 50.0 * s_a1_q3 * t272 + 50.0 * c_a1_q3 * t273;
-    let t277 = c_a1_q2 * t275 - s_a1_q2 * t276 - 40.0;
-    let t278 = t266 + t277;
-    let t279 = s_a2_q2 * t264 + c_a2_q2 * t265;
-    let t280 = 48.0 * c_a2_q1 + t279;
-    let t281 = 1.1 * s_a2_q1;
-    let t282 = -t281 + 0.5 * s_a2_q1 * s_a2_q2;
-    let t283 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t284 = 0.5 * t283 + (-t281 + s_a2_q1 * s_a2_q2);
-    let t285 = 50.0 * t284;
-    let t286 = 50.0 * t282 + t285;
-    let t287 = -48.0 * s_a2_q1 + t286;
-    let t288 = c_a2_q1 * t280 - s_a2_q1 * t287;
-    let t289 = s_a1_q2 * t275 + c_a1_q2 * t276;
-    let t290 = 48.0 * c_a1_q1 + t289;
-    let t291 = 1.1 * s_a1_q1;
-    let t292 = -t291 + 0.5 * s_a1_q1 * s_a1_q2;
-    let t293 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t294 = 0.5 * t293 + (-t291 + s_a1_q1 * s_a1_q2);
-    let t295 = 50.0 * t294;
-    let t296 = 50.0 * t292 + t295;
-    let t297 = -48.0 * s_a1_q1 + t296;
-    let t298 = c_a1_q1 * t290 - s_a1_q1 * t297;
-    let t299 = t288 + t298;
-    let t300 = s_pitch * t278 + c_pitch * t299;
-    let t301 = c_a2_q1 * t287 + s_a2_q1 * t280 + c_a1_q1 * t297 + s_a1_q1 * t290;
-    let t302 = c_pitch * t278 - s_pitch * t299;
-    let t303 = c_roll * t301 - s_roll * t302;
-    let t304 = c_yaw * t300 - s_yaw * t303;
-    let t305 = c_yaw * t303 + s_yaw * t300;
-    let t306 = c_roll * t302 + s_roll * t301;
-    let t307 = 5.0 * t283 + 25.0 * t284;
-    let t308 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t282 + t285 + c_a2_q3 * t307;
-    let t309 = 5.0 * t293 + 25.0 * t294;
-    let t310 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t292 + t295 + c_a1_q3 * t309;
-    let t311 = 0.5 * t301 + (c_a2_q2 * t308 - s_a2_q2 * s_a2_q3 * t307)
-        + (c_a1_q2 * t310 - s_a1_q2 * s_a1_q3 * t309) + 0.25 * (t288 - t298);
-    let t312 = 5.0 * c_a2_q1;
-    let t313 = 32.0 * c_a2_q1 + t279
-        + (t312 - 25.0 * t258 - t263 + (t312 - 25.0 * t261));
-    let t314 = 32.0 * s_a2_q1 - t286 + s_a2_q2 * t308 + c_a2_q2 * s_a2_q3 * t307;
-    let t315 = 5.0 * c_a1_q1;
-    let t316 = 32.0 * c_a1_q1 + t289
-        + (t315 - 25.0 * t269 - t274 + (t315 - 25.0 * t272));
-    let t317 = 32.0 * s_a1_q1 - t296 + s_a1_q2 * t310 + c_a1_q2 * s_a1_q3 * t309;
-    let t318 = 0.1 * t299 + c_a2_q1 * t313 + s_a2_q1 * t314 + c_a1_q1 * t316
-        + s_a1_q1 * t317 + 0.5 * (-t266 - t277) + 1050.0;
-    let t319 = -0.1 * t301 + c_a2_q1 * t314 + c_a1_q1 * t317 + 0.25 * (-t266 + t277)
-        - s_a2_q1 * t313 - s_a1_q1 * t316;
-    let t320 = c_roll * c_pitch * t311 + s_roll * t318 - c_roll * s_pitch * t319;
-    let t321 = s_pitch * t311 + c_pitch * t319;
-    let t322 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t323 = c_a1_q2 + 0.5 * t322;
-    let t324 = 50.0 * t323;
-    let t325 = 25.0 * c_a1_q2 + t324;
-    let t326 = c_pitch * s_a1_q1 * t325;
-    let t327 = s_pitch * s_a1_q1 * t325;
-    let t328 = c_roll * c_a1_q1 * t325 - s_roll * t327;
-    let t329 = -c_yaw * t326 - s_yaw * t328;
-    let t330 = c_yaw * t328 - s_yaw * t326;
-    let t331 = c_roll * t327 + s_roll * c_a1_q1 * t325;
-    let t332 = 5.0 * t322 + 25.0 * t323;
-    let t333 = 17.5 * c_a1_q2 + t324 + c_a1_q3 * t332;
-    let t334 = c_a1_q2 * t333 - s_a1_q2 * s_a1_q3 * t332;
-    let t335 = 0.25 * s_a1_q1 * t325 + 0.5 * c_a1_q1 * t325 + t334;
-    let t336 = -t325 + s_a1_q2 * t333 + c_a1_q2 * s_a1_q3 * t332;
-    let t337 = -0.1 * s_a1_q1 * t325 + s_a1_q1 * t336;
-    let t338 = -0.1 * c_a1_q1 * t325 + c_a1_q1 * t336;
-    let t339 = c_roll * c_pitch * t335 + s_roll * t337 - c_roll * s_pitch * t338;
-    let t340 = s_pitch * t335 + c_pitch * t338;
-    let t341 = -c_a1_q3 - 0.5;
-    let t342 = 50.0 * c_a1_q3 * t341 - 50.0 * s_a1_q3 * s_a1_q3;
-    let t343 = t342 - 25.0;
-    let t344 = 50.0 * s_a1_q3 * t341 + 50.0 * c_a1_q3 * s_a1_q3;
-    let t345 = c_a1_q2 * t343 - s_a1_q2 * t344;
-    let t346 = s_a1_q2 * t343 + c_a1_q2 * t344;
-    let t347 = s_pitch * t345 + c_pitch * c_a1_q1 * t346;
-    let t348 = c_pitch * t345 - s_pitch * c_a1_q1 * t346;
-    let t349 = c_roll * s_a1_q1 * t346 - s_roll * t348;
-    let t350 = c_yaw * t347 - s_yaw * t349;
-    let t351 = c_yaw * t349 + s_yaw * t347;
-    let t352 = c_roll * t348 + s_roll * s_a1_q1 * t346;
-    let t353 = -0.25 * c_a1_q1 * t346 + 0.5 * s_a1_q1 * t346;
-    let t354 = -t342 - 25.0 * t341 + 22.5;
-    let t355 = t346 + t354;
-    let t356 = -0.5 * t345 + 0.1 * c_a1_q1 * t346 + c_a1_q1 * t355;
-    let t357 = 0.25 * t345 - 0.1 * s_a1_q1 * t346 - s_a1_q1 * t355;
-    let t358 = c_roll * c_pitch * t353 + s_roll * t356 - c_roll * s_pitch * t357;
-    let t359 = s_pitch * t353 + c_pitch * t357;
-    let t360 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t361 = t360 - 25.0 * c_a1_q2 * c_a1_q3;
-    let t362 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
-    let t363 = s_pitch * t361 + c_pitch * c_a1_q1 * t362;
-    let t364 = c_pitch * t361 - s_pitch * c_a1_q1 * t362;
-    let t365 = c_roll * s_a1_q1 * t362 - s_roll * t364;
-    let t366 = c_yaw * t363 - s_yaw * t365;
-    let t367 = c_yaw * t365 + s_yaw * t363;
-    let t368 = c_roll * t364 + s_roll * s_a1_q1 * t362;
-    let t369 = -0.25 * c_a1_q1 * t362 + 0.5 * s_a1_q1 * t362;
-    let t370 = 25.0 * c_a1_q3;
-    let t371 = t370 + 17.5;
-    let t372 = t362 + t370 + 17.5;
-    let t373 = -0.5 * t361 + 0.1 * c_a1_q1 * t362 + c_a1_q1 * t372;
-    let t374 = 0.25 * t361 - 0.1 * s_a1_q1 * t362 - s_a1_q1 * t372;
-    let t375 = c_roll * c_pitch * t369 + s_roll * t373 - c_roll * s_pitch * t374;
-    let t376 = s_pitch * t369 + c_pitch * t374;
-    let t377 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t378 = c_a2_q2 + 0.5 * t377;
-    let t379 = 50.0 * t378;
-    let t380 = 25.0 * c_a2_q2 + t379;
-    let t381 = c_pitch * s_a2_q1 * t380;
-    let t382 = s_pitch * s_a2_q1 * t380;
-    let t383 = c_roll * c_a2_q1 * t380 - s_roll * t382;
-    let t384 = -c_yaw * t381 - s_yaw * t383;
-    let t385 = c_yaw * t383 - s_yaw * t381;
-    let t386 = c_roll * t382 + s_roll * c_a2_q1 * t380;
-    let t387 = 5.0 * t377 + 25.0 * t378;
-    let t388 = 17.5 * c_a2_q2 + t379 + c_a2_q3 * t387;
-    let t389 = c_a2_q2 * t388 - s_a2_q2 * s_a2_q3 * t387;
-    let t390 = -0.25 * s_a2_q1 * t380 + 0.5 * c_a2_q1 * t380 + t389;
-    let t391 = -t380 + s_a2_q2 * t388 + c_a2_q2 * s_a2_q3 * t387;
-    let t392 = -0.1 * s_a2_q1 * t380 + s_a2_q1 * t391;
-    let t393 = -0.1 * c_a2_q1 * t380 + c_a2_q1 * t391;
-    let t394 = c_roll * c_pitch * t390 + s_roll * t392 - c_roll * s_pitch * t393;
-    let t395 = s_pitch * t390 + c_pitch * t393;
-    let t396 = -c_a2_q3 - 0.5;
-    let t397 = 50.0 * c_a2_q3 * t396 - 50.0 * s_a2_q3 * s_a2_q3;
-    let t398 = t397 - 25.0;
-    let t399 = 50.0 * s_a2_q3 * t396 + 50.0 * c_a2_q3 * s_a2_q3;
-    let t400 = c_a2_q2 * t398 - s_a2_q2 * t399;
-    let t401 = s_a2_q2 * t398 + c_a2_q2 * t399;
-    let t402 = s_pitch * t400 + c_pitch * c_a2_q1 * t401;
-    let t403 = c_pitch * t400 - s_pitch * c_a2_q1 * t401;
-    let t404 = c_roll * s_a2_q1 * t401 - s_roll * t403;
-    let t405 = c_yaw * t402 - s_yaw * t404;
-    let t406 = c_yaw * t404 + s_yaw * t402;
-    let t407 = c_roll * t403 + s_roll * s_a2_q1 * t401;
-    let t408 = 0.25 * c_a2_q1 * t401 + 0.5 * s_a2_q1 * t401;
-    let t409 = -t397 - 25.0 * t396 + 22.5;
-    let t410 = t401 + t409;
-    let t411 = -0.5 * t400 + 0.1 * c_a2_q1 * t401 + c_a2_q1 * t410;
-    let t412 = -0.25 * t400 - 0.1 * s_a2_q1 * t401 - s_a2_q1 * t410;
-    let t413 = c_roll * c_pitch * t408 + s_roll * t411 - c_roll * s_pitch * t412;
-    let t414 = s_pitch * t408 + c_pitch * t412;
-    let t415 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t416 = t415 - 25.0 * c_a2_q2 * c_a2_q3;
-    let t417 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
-    let t418 = s_pitch * t416 + c_pitch * c_a2_q1 * t417;
-    let t419 = c_pitch * t416 - s_pitch * c_a2_q1 * t417;
-    let t420 = c_roll * s_a2_q1 * t417 - s_roll * t419;
-    let t421 = c_yaw * t418 - s_yaw * t420;
-    let t422 = c_yaw * t420 + s_yaw * t418;
-    let t423 = c_roll * t419 + s_roll * s_a2_q1 * t417;
-    let t424 = 0.25 * c_a2_q1 * t417 + 0.5 * s_a2_q1 * t417;
-    let t425 = 25.0 * c_a2_q3;
-    let t426 = t425 + 17.5;
-    let t427 = t417 + t425 + 17.5;
-    let t428 = -0.5 * t416 + 0.1 * c_a2_q1 * t417 + c_a2_q1 * t427;
-    let t429 = -0.25 * t416 - 0.1 * s_a2_q1 * t417 - s_a2_q1 * t427;
-    let t430 = c_roll * c_pitch * t424 + s_roll * t428 - c_roll * s_pitch * t429;
-    let t431 = s_pitch * t424 + c_pitch * t429;
-    let t432 = 9000.0 * (hd_rear_right - (z_dot + (-t36 + t37 - t38)));
-    let t433 = 9000.0 * (hd_rear_left - (z_dot + (t36 + t37 - t38)));
-    let t434 = 9000.0 * (hd_front_right - (z_dot + (-t36 - t37 - t38)));
-    let t435 = 9000.0 * (hd_front_left - (z_dot + (t36 - t37 - t38)));
-    let t436 = t435 + t434 + t433 + t432;
-    let t437 = t435 + t434 - t433 - t432;
-    let t438 = yaw_dot * roll_dot * c_roll;
-    let t439 = 0.5 * t438;
-    let t440 = 0.1 * t438;
-    let t441 = yaw_dot * roll_dot * s_roll;
-    let t442 = s_pitch * t441 - pitch_dot * w_platform_z;
-    let t443 = -c_pitch * t441 + pitch_dot * w_platform_x;
-    let t444 = 0.25 * t443;
-    let t445 = -0.1 * t442 + 0.5 * t443;
-    let t446 = 0.25 * t442;
-    let t447 = w_platform_z * t10;
-    let t448 = w_platform_x * t10;
-    let t449 = (t440 - t444) + (w_platform_y * t13 - t447);
-    let t450 = t445 + (w_platform_z * t9 - w_platform_x * t13);
-    let t451 = (-t439 + t446) + (t448 - w_platform_y * t9);
-    let t452 = (s_a1_q1 * t438 + c_a1_q1 * t442) + a1_q1_dot * w_a1_q1_y;
-    let t453 = (c_a1_q1 * t438 - s_a1_q1 * t442) - a1_q1_dot * w_a1_q1_x;
-    let t454 = c_a1_q1 * t449 + s_a1_q1 * t450;
-    let t455 = c_a1_q1 * t450 - s_a1_q1 * t449;
-    let t456 = w_a1_q1_x * w_a1_q1_z + (t453 + t454);
-    let t457 = w_a1_q1_y * w_a1_q1_z + (-t452 + t455);
-    let t458 = t451 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
-    let t459 = (s_a1_q2 * t452 + c_a1_q2 * t443) + a1_q2_dot * w_a1_q2_x;
-    let t460 = c_a1_q2 * t456 - s_a1_q2 * t458;
-    let t461 = s_a1_q2 * t456 + c_a1_q2 * t458;
-    let t462 = t460 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
-    let t463 = w_a1_q2_x * w_a1_q2_z + (-t453 + t461);
-    let t464 = (s_a1_q3 * ((c_a1_q2 * t452 - s_a1_q2 * t443) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t459) + a1_q3_dot * w_a1_q3_x;
-    let t465 = (t440 + t444) + (-t447 + w_platform_y * t25);
-    let t466 = t445 + (w_platform_z * t24 - w_platform_x * t25);
-    let t467 = (-t439 - t446) + (t448 - w_platform_y * t24);
-    let t468 = (s_a2_q1 * t438 + c_a2_q1 * t442) + a2_q1_dot * w_a2_q1_y;
-    let t469 = (c_a2_q1 * t438 - s_a2_q1 * t442) - a2_q1_dot * w_a2_q1_x;
-    let t470 = c_a2_q1 * t465 + s_a2_q1 * t466;
-    let t471 = c_a2_q1 * t466 - s_a2_q1 * t465;
-    let t472 = w_a2_q1_x * w_a2_q1_z + (t469 + t470);
-    let t473 = w_a2_q1_y * w_a2_q1_z + (-t468 + t471);
-    let t474 = t467 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
-    let t475 = (s_a2_q2 * t468 + c_a2_q2 * t443) + a2_q2_dot * w_a2_q2_x;
-    let t476 = c_a2_q2 * t472 - s_a2_q2 * t474;
-    let t477 = s_a2_q2 * t472 + c_a2_q2 * t474;
-    let t478 = t476 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
-    let t479 = w_a2_q2_x * w_a2_q2_z + (-t469 + t477);
-    let t480 = (s_a2_q3 * ((c_a2_q2 * t468 - s_a2_q2 * t443) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t475) + a2_q3_dot * w_a2_q3_x;
-    let t481 = 0.5 * t453;
-    let t482 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t481 + t454);
-    let t483 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t452 + t455);
-    let t484 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t457 + 0.5 * t459);
-    let t485 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t481 + t461);
-    let t486 = 5.0 * t453;
-    let t487 = (c_a1_q3 * t462 - s_a1_q3 * t463)
+    let t14 = 0.5 * roll_dot * c_roll;
+    let t15 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t16 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t17 = 50.0 * c_a2_q3;
+    let t18 = 50.0 * c_a1_q3;
+    let t19 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t20 = t19 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t21 = 25.0 * c_a1_q2 * s_a1_q3;
+    let t22 = -t21 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t23 = s_pitch * t20 + c_pitch * c_a1_q1 * t22;
+    let t24 = c_pitch * t20 - s_pitch * c_a1_q1 * t22;
+    let t25 = c_roll * s_a1_q1 * t22 - s_roll * t24;
+    let t26 = c_yaw * t23 - s_yaw * t25;
+    let t27 = c_yaw * t25 + s_yaw * t23;
+    let t28 = c_roll * t24 + s_roll * s_a1_q1 * t22;
+    let t29 = -0.25 * c_a1_q1 * t22 + 0.5 * s_a1_q1 * t22;
+    let t30 = 25.0 * c_a1_q3;
+    let t31 = t30 + 17.5;
+    let t32 = t22 + t30 + 17.5;
+    let t33 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t34 = t33 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t35 = 25.0 * c_a2_q2 * s_a2_q3;
+    let t36 = -t35 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t37 = s_pitch * t34 + c_pitch * c_a2_q1 * t36;
+    let t38 = c_pitch * t34 - s_pitch * c_a2_q1 * t36;
+    let t39 = c_roll * s_a2_q1 * t36 - s_roll * t38;
+    let t40 = c_yaw * t37 - s_yaw * t39;
+    let t41 = c_yaw * t39 + s_yaw * t37;
+    let t42 = c_roll * t38 + s_roll * s_a2_q1 * t36;
+    let t43 = 0.25 * c_a2_q1 * t36 + 0.5 * s_a2_q1 * t36;
+    let t44 = 25.0 * c_a2_q3;
+    let t45 = t44 + 17.5;
+    let t46 = t36 + t44 + 17.5;
+    let t47 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
+    let t48 = (t17 + 17.5 * c_a2_q3 * c_a2_q3 + 50.0) + 17.5;
+    let t49 = t44 + 75.0;
+    let t50 = -t33 + c_a2_q2 * t49;
+    let t51 = -t35 - s_a2_q2 * t49;
+    let t52 = s_a2_q2 * t47;
+    let t53 = t52 + 17.5 * c_a2_q2 * s_a2_q3 * s_a2_q3;
+    let t54 = c_a2_q2 * t47;
+    let t55 = t54 + s_a2_q2 * t48;
+    let t56 = c_a2_q2 * (-t52 + c_a2_q2 * t48)
+        - s_a2_q2 * (t54 - 17.5 * s_a2_q2 * s_a2_q3 * s_a2_q3);
+    let t57 = 2.0 * t51;
+    let t58 = -t50 + (c_a2_q2 * t55 - s_a2_q2 * t53);
+    let t59 = (t57 + (c_a2_q2 * t53 + s_a2_q2 * t55) + 100.0) + 28.0;
+    let t60 = (t17 + t57 + 185.0) + 28.0;
+    let t61 = t51 + 140.0;
+    let t62 = c_a2_q1 * t50;
+    let t63 = c_a2_q1 * t58;
+    let t64 = s_a2_q1 * t58;
+    let t65 = 0.5 * c_a2_q1 * t50;
+    let t66 = 0.25 * s_a2_q1 * t50;
+    let t67 = 2.0 * (0.1 * t61 + t65 - t66);
+    let t68 = 0.5 * s_a2_q1 * t50;
+    let t69 = 0.1 * c_a2_q1 * t50;
+    let t70 = 0.1 * s_a2_q1 * t50;
+    let t71 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
+    let t72 = (t18 + 17.5 * c_a1_q3 * c_a1_q3 + 50.0) + 17.5;
+    let t73 = t30 + 75.0;
+    let t74 = -t19 + c_a1_q2 * t73;
+    let t75 = -t21 - s_a1_q2 * t73;
+    let t76 = s_a1_q2 * t71;
+    let t77 = t76 + 17.5 * c_a1_q2 * s_a1_q3 * s_a1_q3;
+    let t78 = c_a1_q2 * t71;
+    let t79 = t78 + s_a1_q2 * t72;
+    let t80 = c_a1_q2 * (-t76 + c_a1_q2 * t72)
+        - s_a1_q2 * (t78 - 17.5 * s_a1_q2 * s_a1_q3 * s_a1_q3);
+    let t81 = 2.0 * t75;
+    let t82 = -t74 + (c_a1_q2 * t79 - s_a1_q2 * t77);
+    let t83 = (t81 + (c_a1_q2 * t77 + s_a1_q2 * t79) + 100.0) + 28.0;
+    let t84 = (t18 + t81 + 185.0) + 28.0;
+    let t85 = t75 + 140.0;
+    let t86 = c_a1_q1 * t74;
+    let t87 = c_a1_q1 * t82;
+    let t88 = s_a1_q1 * t82;
+    let t89 = 0.5 * c_a1_q1 * t74;
+    let t90 = 0.25 * s_a1_q1 * t74;
+    let t91 = 2.0 * (0.1 * t85 + t89 + t90);
+    let t92 = 0.5 * s_a1_q1 * t74;
+    let t93 = 0.1 * c_a1_q1 * t74;
+    let t94 = 0.1 * s_a1_q1 * t74;
+    let t95 = (-t62 + (c_a2_q1 * c_a2_q1 * t59 + s_a2_q1 * s_a2_q1 * t60) + t67
+        + 13.050000000000004)
+        + (-t86 + (c_a1_q1 * c_a1_q1 * t83 + s_a1_q1 * s_a1_q1 * t84) + t91
+            + 13.050000000000004) + 270.0;
+    let t96 = (0.25 * c_a2_q1 * t50 - t68
+        + (c_a2_q1 * s_a2_q1 * t59 - c_a2_q1 * s_a2_q1 * t60) + 22.5)
+        + (-0.25 * c_a1_q1 * t74 - t92
+            + (c_a1_q1 * s_a1_q1 * t83 - c_a1_q1 * s_a1_q1 * t84) - 22.5);
+    let t97 = (-0.5 * t61 - t69 + t63 - 9.0) + (-0.5 * t85 - t93 + t87 - 9.0);
+    let t98 = (t68 + (s_a2_q1 * s_a2_q1 * t59 + c_a2_q1 * c_a2_q1 * t60) + t67
+        + 46.800000000000004)
+        + (-t92 + (s_a1_q1 * s_a1_q1 * t83 + c_a1_q1 * c_a1_q1 * t84) + t91
+            + 46.800000000000004) + 1050.0;
+    let t99 = (0.25 * t61 - t70 + t64 + 4.5) + (-0.25 * t85 - t94 + t88 - 4.5);
+    let t100 = (t56 - 0.2 * t61 + t67 + 56.25000000000001)
+        + (t80 - 0.2 * t85 + t91 + 56.25000000000001) + 1300.0;
+    let t101 = t62 + t86 + 180.0;
+    let t102 = s_a2_q1 * t50 + s_a1_q1 * t74;
+    let t103 = t51 + t75 + 316.0;
+    let t104 = c_pitch * t101;
+    let t105 = s_pitch * t103;
+    let t106 = t104 + t105;
+    let t107 = c_pitch * t103 - s_pitch * t101;
+    let t108 = s_pitch * t97;
+    let t109 = c_pitch * t95 + t108;
+    let t110 = c_pitch * t96 + s_pitch * t99;
+    let t111 = c_pitch * t97;
+    let t112 = t111 + s_pitch * t100;
+    let t113 = c_pitch * t99 - s_pitch * t96;
+    let t114 = c_roll * t102 - s_roll * t107;
+    let t115 = s_roll * t110 + c_roll * (c_pitch * t112 - s_pitch * t109);
+    let t116 = c_roll * t113 + s_roll * t98;
+    let t117 = c_yaw * t106 - s_yaw * t114;
+    let t118 = -s_yaw * t106 - c_yaw * t114;
+    let t119 = -s_roll * t102 - c_roll * t107;
+    let t120 = -t104 - t105;
+    let t121 = c_yaw * t107 + s_yaw * s_roll * t120;
+    let t122 = s_yaw * t107 - c_yaw * s_roll * t120;
+    let t123 = -t93 + t87;
+    let t124 = -t94 + t88;
+    let t125 = t80 + (t89 + t90);
+    let t126 = c_pitch * s_a1_q1 * t74;
+    let t127 = s_pitch * s_a1_q1 * t74;
+    let t128 = c_pitch * t123 + s_pitch * t125;
+    let t129 = c_roll * c_a1_q1 * t74 - s_roll * t127;
+    let t130 = s_roll * c_a1_q1 * t74 + c_roll * t127;
+    let t131 = s_roll * t124 + c_roll * (c_pitch * t125 - s_pitch * t123);
+    let t132 = -c_yaw * t126 - s_yaw * t129;
+    let t133 = c_yaw * t129 - s_yaw * t126;
+    let t134 = -t30 - 75.0;
+    let t135 = -t21 + s_a1_q2 * t134;
+    let t136 = t19 + c_a1_q2 * t134;
+    let t137 = t18 + t135 + 85.0;
+    let t138 = -0.25 * c_a1_q1 * t135 + 0.5 * s_a1_q1 * t135;
+    let t139 = -s_a1_q1 * t137 + (0.25 * t136 - 0.1 * s_a1_q1 * t135);
+    let t140 = c_a1_q1 * t137 + (-0.5 * t136 + 0.1 * c_a1_q1 * t135);
+    let t141 = c_pitch * c_a1_q1 * t135 + s_pitch * t136;
+    let t142 = c_pitch * t136 - s_pitch * c_a1_q1 * t135;
+    let t143 = c_pitch * t139 + s_pitch * t138;
+    let t144 = c_roll * s_a1_q1 * t135 - s_roll * t142;
+    let t145 = s_roll * s_a1_q1 * t135 + c_roll * t142;
+    let t146 = s_roll * t140 + c_roll * (c_pitch * t138 - s_pitch * t139);
+    let t147 = c_yaw * t141 - s_yaw * t144;
+    let t148 = s_yaw * t141 + c_yaw * t144;
+    let t149 = -s_a1_q1 * t32 + (0.25 * t20 - 0.1 * s_a1_q1 * t22);
+    let t150 = c_a1_q1 * t32 + (-0.5 * t20 + 0.1 * c_a1_q1 * t22);
+    let t151 = s_pitch * t29 + c_pitch * t149;
+    let t152 = s_roll * t150 + c_roll * (c_pitch * t29 - s_pitch * t149);
+    let t153 = -t69 + t63;
+    let t154 = -t70 + t64;
+    let t155 = t56 + (t65 - t66);
+    let t156 = c_pitch * s_a2_q1 * t50;
+    let t157 = s_pitch * s_a2_q1 * t50;
+    let t158 = c_pitch * t153 + s_pitch * t155;
+    let t159 = c_roll * c_a2_q1 * t50 - s_roll * t157;
+    let t160 = s_roll * c_a2_q1 * t50 + c_roll * t157;
+    let t161 = s_roll * t154 + c_roll * (c_pitch * t155 - s_pitch * t153);
+    let t162 = -c_yaw * t156 - s_yaw * t159;
+    let t163 = c_yaw * t159 - s_yaw * t156;
+    let t164 = -t44 - 75.0;
+    let t165 = -t35 + s_a2_q2 * t164;
+    let t166 = t33 + c_a2_q2 * t164;
+    let t167 = t17 + t165 + 85.0;
+    let t168 = 0.25 * c_a2_q1 * t165 + 0.5 * s_a2_q1 * t165;
+    let t169 = -s_a2_q1 * t167 + (-0.25 * t166 - 0.1 * s_a2_q1 * t165);
+    let t170 = c_a2_q1 * t167 + (-0.5 * t166 + 0.1 * c_a2_q1 * t165);
+    let t171 = c_pitch * c_a2_q1 * t165 + s_pitch * t166;
+    let t172 = c_pitch * t166 - s_pitch * c_a2_q1 * t165;
+    let t173 = c_pitch * t169 + s_pitch * t168;
+    let t174 = c_roll * s_a2_q1 * t165 - s_roll * t172;
+    let t175 = s_roll * s_a2_q1 * t165 + c_roll * t172;
+    let t176 = s_roll * t170 + c_roll * (c_pitch * t168 - s_pitch * t169);
+    let t177 = c_yaw * t171 - s_yaw * t174;
+    let t178 = s_yaw * t171 + c_yaw * t174;
+    let t179 = -s_a2_q1 * t46 + (-0.25 * t34 - 0.1 * s_a2_q1 * t36);
+    let t180 = c_a2_q1 * t46 + (-0.5 * t34 + 0.1 * c_a2_q1 * t36);
+    let t181 = s_pitch * t43 + c_pitch * t179;
+    let t182 = s_roll * t180 + c_roll * (c_pitch * t43 - s_pitch * t179);
+    let t183 = 9000.0 * (hd_rear_right - (z_dot + (-t14 + t15 - t16)));
+    let t184 = 9000.0 * (hd_rear_left - (z_dot + (t14 + t15 - t16)));
+    let t185 = 9000.0 * (hd_front_right - (z_dot + (-t14 - t15 - t16)));
+    let t186 = 9000.0 * (hd_front_left - (z_dot + (t14 - t15 - t16)));
+    let t187 = t186 + t185 + t184 + t183;
+    let t188 = t186 + t185 - t184 - t183;
+    let t189 = yaw_dot * roll_dot * c_roll;
+    let t190 = 0.5 * t189;
+    let t191 = 0.1 * t189;
+    let t192 = yaw_dot * roll_dot * s_roll;
+    let t193 = s_pitch * t192 - pitch_dot * w_platform_z;
+    let t194 = -c_pitch * t192 + pitch_dot * w_platform_x;
+    let t195 = 0.25 * t194;
+    let t196 = -0.1 * t193 + 0.5 * t194;
+    let t197 = 0.25 * t193;
+    let t198 = w_platform_z * t6;
+    let t199 = w_platform_x * t6;
+    let t200 = (t191 - t195) + (w_platform_y * t9 - t198);
+    let t201 = t196 + (w_platform_z * t5 - w_platform_x * t9);
+    let t202 = (-t190 + t197) + (t199 - w_platform_y * t5);
+    let t203 = (s_a1_q1 * t189 + c_a1_q1 * t193) + a1_q1_dot * w_a1_q1_y;
+    let t204 = (c_a1_q1 * t189 - s_a1_q1 * t193) - a1_q1_dot * w_a1_q1_x;
+    let t205 = c_a1_q1 * t200 + s_a1_q1 * t201;
+    let t206 = c_a1_q1 * t201 - s_a1_q1 * t200;
+    let t207 = w_a1_q1_x * w_a1_q1_z + (t204 + t205);
+    let t208 = w_a1_q1_y * w_a1_q1_z + (-t203 + t206);
+    let t209 = t202 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
+    let t210 = (s_a1_q2 * t203 + c_a1_q2 * t194) + a1_q2_dot * w_a1_q2_x;
+    let t211 = c_a1_q2 * t207 - s_a1_q2 * t209;
+    let t212 = s_a1_q2 * t207 + c_a1_q2 * t209;
+    let t213 = t211 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
+    let t214 = w_a1_q2_x * w_a1_q2_z + (-t204 + t212);
+    let t215 = (s_a1_q3 * ((c_a1_q2 * t203 - s_a1_q2 * t194) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t210) + a1_q3_dot * w_a1_q3_x;
+    let t216 = (t191 + t195) + (-t198 + w_platform_y * t12);
+    let t217 = t196 + (w_platform_z * t11 - w_platform_x * t12);
+    let t218 = (-t190 - t197) + (t199 - w_platform_y * t11);
+    let t219 = (s_a2_q1 * t189 + c_a2_q1 * t193) + a2_q1_dot * w_a2_q1_y;
+    let t220 = (c_a2_q1 * t189 - s_a2_q1 * t193) - a2_q1_dot * w_a2_q1_x;
+    let t221 = c_a2_q1 * t216 + s_a2_q1 * t217;
+    let t222 = c_a2_q1 * t217 - s_a2_q1 * t216;
+    let t223 = w_a2_q1_x * w_a2_q1_z + (t220 + t221);
+    let t224 = w_a2_q1_y * w_a2_q1_z + (-t219 + t222);
+    let t225 = t218 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
+    let t226 = (s_a2_q2 * t219 + c_a2_q2 * t194) + a2_q2_dot * w_a2_q2_x;
+    let t227 = c_a2_q2 * t223 - s_a2_q2 * t225;
+    let t228 = s_a2_q2 * t223 + c_a2_q2 * t225;
+    let t229 = t227 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
+    let t230 = w_a2_q2_x * w_a2_q2_z + (-t220 + t228);
+    let t231 = (s_a2_q3 * ((c_a2_q2 * t219 - s_a2_q2 * t194) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t226) + a2_q3_dot * w_a2_q3_x;
+    let t232 = 0.5 * t204;
+    let t233 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t232 + t205);
+    let t234 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t203 + t206);
+    let t235 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t208 + 0.5 * t210);
+    let t236 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t232 + t212);
+    let t237 = 5.0 * t204;
+    let t238 = (c_a1_q3 * t213 - s_a1_q3 * t214)
         + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
-    let t488 = 0.5 * w_a1_q3_x * w_a1_q3_y
-        + ((w_a1_q2_x * w_a1_q2_y + (t457 + t459)) + 0.5 * t464);
-    let t489 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t481 + (s_a1_q3 * t462 + c_a1_q3 * t463));
-    let t490 = 50.0 * t488;
-    let t491 = -25.0 * t489 + (t486 - 5.0 * w_a1_q3_x * w_a1_q3_z);
-    let t492 = 25.0 * t488 + (5.0 * t464 + 5.0 * w_a1_q3_x * w_a1_q3_y);
-    let t493 = 0.5 * t469;
-    let t494 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t493 + t470);
-    let t495 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t468 + t471);
-    let t496 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t473 + 0.5 * t475);
-    let t497 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t493 + t477);
-    let t498 = 5.0 * t469;
-    let t499 = (c_a2_q3 * t478 - s_a2_q3 * t479)
+    let t239 = 0.5 * w_a1_q3_x * w_a1_q3_y
+        + ((w_a1_q2_x * w_a1_q2_y + (t208 + t210)) + 0.5 * t215);
+    let t240 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t232 + (s_a1_q3 * t213 + c_a1_q3 * t214));
+    let t241 = 50.0 * t239;
+    let t242 = -25.0 * t240 + (t237 - 5.0 * w_a1_q3_x * w_a1_q3_z);
+    let t243 = 25.0 * t239 + (5.0 * t215 + 5.0 * w_a1_q3_x * w_a1_q3_y);
+    let t244 = 0.5 * t220;
+    let t245 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t244 + t221);
+    let t246 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t219 + t222);
+    let t247 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t224 + 0.5 * t226);
+    let t248 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t244 + t228);
+    let t249 = 5.0 * t220;
+    let t250 = (c_a2_q3 * t229 - s_a2_q3 * t230)
         + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
-    let t500 = 0.5 * w_a2_q3_x * w_a2_q3_y
-        + ((w_a2_q2_x * w_a2_q2_y + (t473 + t475)) + 0.5 * t480);
-    let t501 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t493 + (s_a2_q3 * t478 + c_a2_q3 * t479));
-    let t502 = 50.0 * t500;
-    let t503 = -25.0 * t501 + (t498 - 5.0 * w_a2_q3_x * w_a2_q3_z);
-    let t504 = 25.0 * t500 + (5.0 * t480 + 5.0 * w_a2_q3_x * w_a2_q3_y);
-    let t505 = -50.0 * s_a2_q3 * t499 + 50.0 * c_a2_q3 * t501;
-    let t506 = 50.0
-        * (t476 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
-        + (50.0 * c_a2_q3 * t499 + 50.0 * s_a2_q3 * t501);
-    let t507 = 50.0 * t496 + t502;
-    let t508 = 50.0 * t497 + t505;
-    let t509 = (-25.0 * t497 + (t498 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t503 - t505);
-    let t510 = (25.0 * t496 + (5.0 * t475 + 5.0 * w_a2_q2_x * w_a2_q2_y))
-        + (t502 + c_a2_q3 * t504);
-    let t511 = c_a2_q2 * t506 + s_a2_q2 * t508;
-    let t512 = c_a2_q2 * t510 - s_a2_q2 * s_a2_q3 * t504;
-    let t513 = 80.0 * t494 + t511;
-    let t514 = 80.0 * t495 + t507;
-    let t515 = 80.0
-        * (t467 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
-        + (c_a2_q2 * t508 - s_a2_q2 * t506);
-    let t516 = (-40.0 * t495 + (8.0 * t468 - 8.0 * w_a2_q1_y * w_a2_q1_z))
-        + (-t507 + (c_a2_q2 * s_a2_q3 * t504 + s_a2_q2 * t510));
-    let t517 = (40.0 * t494 + (8.0 * t469 + 8.0 * w_a2_q1_x * w_a2_q1_z))
-        + (t509 + t511);
-    let t518 = c_a2_q1 * t513 - s_a2_q1 * t514;
-    let t519 = s_a2_q1 * t513 + c_a2_q1 * t514;
-    let t520 = -50.0 * s_a1_q3 * t487 + 50.0 * c_a1_q3 * t489;
-    let t521 = 50.0
-        * (t460 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
-        + (50.0 * c_a1_q3 * t487 + 50.0 * s_a1_q3 * t489);
-    let t522 = 50.0 * t484 + t490;
-    let t523 = 50.0 * t485 + t520;
-    let t524 = (-25.0 * t485 + (t486 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t491 - t520);
-    let t525 = (25.0 * t484 + (5.0 * t459 + 5.0 * w_a1_q2_x * w_a1_q2_y))
-        + (t490 + c_a1_q3 * t492);
-    let t526 = c_a1_q2 * t521 + s_a1_q2 * t523;
-    let t527 = c_a1_q2 * t525 - s_a1_q2 * s_a1_q3 * t492;
-    let t528 = 80.0 * t482 + t526;
-    let t529 = 80.0 * t483 + t522;
-    let t530 = 80.0
-        * (t451 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
-        + (c_a1_q2 * t523 - s_a1_q2 * t521);
-    let t531 = (-40.0 * t483 + (8.0 * t452 - 8.0 * w_a1_q1_y * w_a1_q1_z))
-        + (-t522 + (c_a1_q2 * s_a1_q3 * t492 + s_a1_q2 * t525));
-    let t532 = (40.0 * t482 + (8.0 * t453 + 8.0 * w_a1_q1_x * w_a1_q1_z))
-        + (t524 + t526);
-    let t533 = c_a1_q1 * t528 - s_a1_q1 * t529;
-    let t534 = s_a1_q1 * t528 + c_a1_q1 * t529;
-    let t535 = t518 + t533;
-    let t536 = t519 + t534;
-    let t537 = t515 + t530;
-    let t538 = ((270.0 * t442 + 250.0 * w_platform_z * w_platform_y)
-        + ((c_a2_q1 * t516 - s_a2_q1 * t517) + (-0.25 * t515 - 0.1 * t519)))
-        + ((c_a1_q1 * t531 - s_a1_q1 * t532) + (0.25 * t530 - 0.1 * t534));
-    let t539 = ((1050.0 * t438 - 1030.0 * w_platform_x * w_platform_z)
-        + ((s_a2_q1 * t516 + c_a2_q1 * t517) + (-0.5 * t515 + 0.1 * t518)))
-        + ((s_a1_q1 * t531 + c_a1_q1 * t532) + (-0.5 * t530 + 0.1 * t533));
-    let t540 = ((1300.0 * t443 + 780.0 * w_platform_x * w_platform_y)
-        + (t512 + (0.25 * t518 + 0.5 * t519))) + (t527 + (-0.25 * t533 + 0.5 * t534));
-    let t541 = c_pitch * t535 + s_pitch * t537;
-    let t542 = c_pitch * t537 - s_pitch * t535;
-    let t543 = c_roll * t536 - s_roll * t542;
-    let t544 = 180000.0 * (-(z + (-t5 + t4 - t6)) + h_rear_right + 0.5);
-    let t545 = 180000.0 * (-(z + (t5 + t4 - t6)) + h_rear_left + 0.5);
-    let t546 = 180000.0 * (-(z + (-t5 - t4 - t6)) + h_front_right + 0.5);
-    let t547 = 180000.0 * (-(z + (t5 - t4 - t6)) + h_front_left + 0.5);
-    let t548 = -t425 - 75.0;
-    let t549 = t415 + c_a2_q2 * t548;
-    let t550 = -t370 - 75.0;
-    let t551 = t360 + c_a1_q2 * t550;
-    let t552 = t547 + t546 + t545 + t544;
-    let t553 = t547 + t546 - t545 - t544;
-    tau[0] = (c_yaw * t541 - s_yaw * t543)
-        + (c_yaw * (s_pitch * t54 + c_pitch * t59)
-            - s_yaw
-                * (c_roll
-                    * (-3000.0 * s_yaw * c_roll
-                        + (180.0 * c_a2_q1 * t56 + s_a2_q1 * t55 + 180.0 * c_a1_q1 * t58
-                            + s_a1_q1 * t57))
-                    - s_roll * (c_pitch * t54 - s_pitch * t59))) * x_ddot + t83 * y_ddot
-        + t97 * z_ddot + t163 * yaw_ddot + t240 * roll_ddot + t304 * pitch_ddot
-        + t329 * a1_q1_ddot + t350 * a1_q2_ddot + t366 * a1_q3_ddot + t384 * a2_q1_ddot
-        + t405 * a2_q2_ddot + t421 * a2_q3_ddot;
-    tau[1] = (s_yaw * t541 + c_yaw * t543) + t83 * x_ddot
-        + (c_yaw * t82 + s_yaw * t81) * y_ddot + t98 * z_ddot + t164 * yaw_ddot
-        + t241 * roll_ddot + t305 * pitch_ddot + t330 * a1_q1_ddot + t351 * a1_q2_ddot
-        + t367 * a1_q3_ddot + t385 * a2_q1_ddot + t406 * a2_q2_ddot + t422 * a2_q3_ddot;
-    tau[2] = ((-t435 - t434 - t433 - t432) + (s_roll * t536 + c_roll * t542))
-        + (-t547 - t546 - t545 - t544 + 32961.6) + t97 * x_ddot + t98 * y_ddot
-        + (c_roll * t95 + s_roll * t94) * z_ddot + t165 * yaw_ddot + t242 * roll_ddot
-        + t306 * pitch_ddot + t331 * a1_q1_ddot + t352 * a1_q2_ddot + t368 * a1_q3_ddot
-        + t386 * a2_q1_ddot + t407 * a2_q2_ddot + t423 * a2_q3_ddot;
-    tau[3] = (s_roll * t539 + c_roll * (c_pitch * t540 - s_pitch * t538)) + t163 * x_ddot
-        + t164 * y_ddot + t165 * z_ddot
-        + (c_roll * c_pitch
-            * (1300.0 * c_roll * c_pitch + 0.5 * t160
-                + (c_a2_q2 * t167 - s_a2_q2 * s_a2_q3 * t166)
-                + (c_a1_q2 * t169 - s_a1_q2 * s_a1_q3 * t168) + 0.25 * (t145 - t157))
-            + s_roll
-                * (1050.0 * s_roll + 0.1 * t158 + c_a2_q1 * t171 + s_a2_q1 * t172
-                    + c_a1_q1 * t174 + s_a1_q1 * t175 + 0.5 * (-t117 - t132))
-            - c_roll * s_pitch
-                * (-270.0 * c_roll * s_pitch - 0.1 * t160 + c_a2_q1 * t172
-                    + c_a1_q1 * t175 + 0.25 * (-t117 + t132) - s_a2_q1 * t171
-                    - s_a1_q1 * t174)) * yaw_ddot + t255 * roll_ddot + t320 * pitch_ddot
-        + t339 * a1_q1_ddot + t358 * a1_q2_ddot + t375 * a1_q3_ddot + t394 * a2_q1_ddot
-        + t413 * a2_q2_ddot + t430 * a2_q3_ddot;
-    tau[4] = ((-0.1 * s_roll * c_pitch * t436 - s_roll * s_pitch * t437
-        + 0.5 * c_roll * (-t435 + t434 - t433 + t432))
-        + (c_pitch * t538 + s_pitch * t540))
+    let t251 = 0.5 * w_a2_q3_x * w_a2_q3_y
+        + ((w_a2_q2_x * w_a2_q2_y + (t224 + t226)) + 0.5 * t231);
+    let t252 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t244 + (s_a2_q3 * t229 + c_a2_q3 * t230));
+    let t253 = 50.0 * t251;
+    let t254 = -25.0 * t252 + (t249 - 5.0 * w_a2_q3_x * w_a2_q3_z);
+    let t255 = 25.0 * t251 + (5.0 * t231 + 5.0 * w_a2_q3_x * w_a2_q3_y);
+    let t256 = -50.0 * s_a2_q3 * t250 + 50.0 * c_a2_q3 * t252;
+    let t257 = 50.0
+        * (t227 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
+        + (50.0 * c_a2_q3 * t250 + 50.0 * s_a2_q3 * t252);
+    let t258 = 50.0 * t247 + t253;
+    let t259 = 50.0 * t248 + t256;
+    let t260 = (-25.0 * t248 + (t249 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t254 - t256);
+    let t261 = (25.0 * t247 + (5.0 * t226 + 5.0 * w_a2_q2_x * w_a2_q2_y))
+        + (t253 + c_a2_q3 * t255);
+    let t262 = c_a2_q2 * t257 + s_a2_q2 * t259;
+    let t263 = c_a2_q2 * t261 - s_a2_q2 * s_a2_q3 * t255;
+    let t264 = 80.0 * t245 + t262;
+    let t265 = 80.0 * t246 + t258;
+    let t266 = 80.0
+        * (t218 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
+        + (c_a2_q2 * t259 - s_a2_q2 * t257);
+    let t267 = (-40.0 * t246 + (8.0 * t219 - 8.0 * w_a2_q1_y * w_a2_q1_z))
+        + (-t258 + (c_a2_q2 * s_a2_q3 * t255 + s_a2_q2 * t261));
+    let t268 = (40.0 * t245 + (8.0 * t220 + 8.0 * w_a2_q1_x * w_a2_q1_z))
+        + (t260 + t262);
+    let t269 = c_a2_q1 * t264 - s_a2_q1 * t265;
+    let t270 = s_a2_q1 * t264 + c_a2_q1 * t265;
+    let t271 = -50.0 * s_a1_q3 * t238 + 50.0 * c_a1_q3 * t240;
+    let t272 = 50.0
+        * (t211 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+        + (50.0 * c_a1_q3 * t238 + 50.0 * s_a1_q3 * t240);
+    let t273 = 50.0 * t235 + t241;
+    let t274 = 50.0 * t236 + t271;
+    let t275 = (-25.0 * t236 + (t237 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t242 - t271);
+    let t276 = (25.0 * t235 + (5.0 * t210 + 5.0 * w_a1_q2_x * w_a1_q2_y))
+        + (t241 + c_a1_q3 * t243);
+    let t277 = c_a1_q2 * t272 + s_a1_q2 * t274;
+    let t278 = c_a1_q2 * t276 - s_a1_q2 * s_a1_q3 * t243;
+    let t279 = 80.0 * t233 + t277;
+    let t280 = 80.0 * t234 + t273;
+    let t281 = 80.0
+        * (t202 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+        + (c_a1_q2 * t274 - s_a1_q2 * t272);
+    let t282 = (-40.0 * t234 + (8.0 * t203 - 8.0 * w_a1_q1_y * w_a1_q1_z))
+        + (-t273 + (c_a1_q2 * s_a1_q3 * t243 + s_a1_q2 * t276));
+    let t283 = (40.0 * t233 + (8.0 * t204 + 8.0 * w_a1_q1_x * w_a1_q1_z))
+        + (t275 + t277);
+    let t284 = c_a1_q1 * t279 - s_a1_q1 * t280;
+    let t285 = s_a1_q1 * t279 + c_a1_q1 * t280;
+    let t286 = t269 + t284;
+    let t287 = t270 + t285;
+    let t288 = t266 + t281;
+    let t289 = ((270.0 * t193 + 250.0 * w_platform_z * w_platform_y)
+        + ((c_a2_q1 * t267 - s_a2_q1 * t268) + (-0.25 * t266 - 0.1 * t270)))
+        + ((c_a1_q1 * t282 - s_a1_q1 * t283) + (0.25 * t281 - 0.1 * t285));
+    let t290 = ((1050.0 * t189 - 1030.0 * w_platform_x * w_platform_z)
+        + ((s_a2_q1 * t267 + c_a2_q1 * t268) + (-0.5 * t266 + 0.1 * t269)))
+        + ((s_a1_q1 * t282 + c_a1_q1 * t283) + (-0.5 * t281 + 0.1 * t284));
+    let t291 = ((1300.0 * t194 + 780.0 * w_platform_x * w_platform_y)
+        + (t263 + (0.25 * t269 + 0.5 * t270))) + (t278 + (-0.25 * t284 + 0.5 * t285));
+    let t292 = c_pitch * t286 + s_pitch * t288;
+    let t293 = c_pitch * t288 - s_pitch * t286;
+    let t294 = c_roll * t287 - s_roll * t293;
+    let t295 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
+    let t296 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
+    let t297 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
+    let t298 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
+    let t299 = t298 + t297 + t296 + t295;
+    let t300 = t298 + t297 - t296 - t295;
+    tau[0] = (c_yaw * t292 - s_yaw * t294) + 3360.0 * x_ddot + t118 * yaw_ddot
+        + t121 * pitch_ddot + t132 * a1_q1_ddot + t147 * a1_q2_ddot + t26 * a1_q3_ddot
+        + t162 * a2_q1_ddot + t177 * a2_q2_ddot + t40 * a2_q3_ddot
+        - s_yaw * t119 * roll_ddot;
+    tau[1] = (s_yaw * t292 + c_yaw * t294) + 3360.0 * y_ddot + t117 * yaw_ddot
+        + c_yaw * t119 * roll_ddot + t122 * pitch_ddot + t133 * a1_q1_ddot
+        + t148 * a1_q2_ddot + t27 * a1_q3_ddot + t163 * a2_q1_ddot + t178 * a2_q2_ddot
+        + t41 * a2_q3_ddot;
+    tau[2] = ((-t186 - t185 - t184 - t183) + (s_roll * t287 + c_roll * t293))
+        + (-t298 - t297 - t296 - t295 + 32961.6) + 3360.0 * z_ddot + t114 * roll_ddot
+        + c_roll * t120 * pitch_ddot + t130 * a1_q1_ddot + t145 * a1_q2_ddot
+        + t28 * a1_q3_ddot + t160 * a2_q1_ddot + t175 * a2_q2_ddot + t42 * a2_q3_ddot;
+    tau[3] = (s_roll * t290 + c_roll * (c_pitch * t291 - s_pitch * t289)) + t118 * x_ddot
+        + t117 * y_ddot
+        + (s_roll * t116
+            + c_roll
+                * (s_roll * t113
+                    + c_roll
+                        * (c_pitch * (-t108 + c_pitch * t100)
+                            - s_pitch * (t111 - s_pitch * t95)))) * yaw_ddot
+        + t115 * roll_ddot + t116 * pitch_ddot + t131 * a1_q1_ddot + t146 * a1_q2_ddot
+        + t152 * a1_q3_ddot + t161 * a2_q1_ddot + t176 * a2_q2_ddot + t182 * a2_q3_ddot;
+    tau[4] = ((-0.1 * s_roll * c_pitch * t187 - s_roll * s_pitch * t188
+        + 0.5 * c_roll * (-t186 + t185 - t184 + t183))
+        + (c_pitch * t289 + s_pitch * t291))
         + (c_roll
-            * (0.5 * (-t547 + t546 - t545 + t544) - 9.81 * s_a2_q1 * t549
-                - 9.81 * s_a1_q1 * t551)
+            * (0.5 * (-t298 + t297 - t296 + t295) - 9.81 * s_a2_q1 * t166
+                - 9.81 * s_a1_q1 * t136)
             - s_roll
-                * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t553
+                * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t300
                     - 245.25 * c_pitch * c_a2_q2 * s_a2_q3
-                    + 9.81 * c_pitch * s_a2_q2 * t548 + 9.81 * s_pitch * c_a2_q1 * t549
+                    + 9.81 * c_pitch * s_a2_q2 * t164 + 9.81 * s_pitch * c_a2_q1 * t166
                     - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                    + 9.81 * c_pitch * s_a1_q2 * t550 + 9.81 * s_pitch * c_a1_q1 * t551
-                    + 0.1 * c_pitch * t552)) + t240 * x_ddot + t241 * y_ddot
-        + t242 * z_ddot + t255 * yaw_ddot + (s_pitch * t247 + c_pitch * t254) * roll_ddot
-        + t321 * pitch_ddot + t340 * a1_q1_ddot + t359 * a1_q2_ddot + t376 * a1_q3_ddot
-        + t395 * a2_q1_ddot + t414 * a2_q2_ddot + t431 * a2_q3_ddot;
-    tau[5] = ((c_roll * c_pitch * t437 - 0.1 * c_roll * s_pitch * t436) + t539)
+                    + 9.81 * c_pitch * s_a1_q2 * t134 + 9.81 * s_pitch * c_a1_q1 * t136
+                    + 0.1 * c_pitch * t299)) + c_yaw * t119 * y_ddot + t114 * z_ddot
+        + t115 * yaw_ddot + (c_pitch * t109 + s_pitch * t112) * roll_ddot
+        + t110 * pitch_ddot + t128 * a1_q1_ddot + t143 * a1_q2_ddot + t151 * a1_q3_ddot
+        + t158 * a2_q1_ddot + t173 * a2_q2_ddot + t181 * a2_q3_ddot
+        - s_yaw * t119 * x_ddot;
+    tau[5] = ((c_roll * c_pitch * t188 - 0.1 * c_roll * s_pitch * t187) + t290)
         + (c_pitch
-            * (-1765.8000000000002 * c_roll + c_roll * t553
-                + 9.81 * c_roll * c_a2_q1 * t549 + 9.81 * c_roll * c_a1_q1 * t551)
+            * (-1765.8000000000002 * c_roll + c_roll * t300
+                + 9.81 * c_roll * c_a2_q1 * t166 + 9.81 * c_roll * c_a1_q1 * t136)
             - s_pitch
                 * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                    + 9.81 * c_roll * s_a2_q2 * t548
+                    + 9.81 * c_roll * s_a2_q2 * t164
                     - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                    + 9.81 * c_roll * s_a1_q2 * t550 + 0.1 * c_roll * t552))
-        + t304 * x_ddot + t305 * y_ddot + t306 * z_ddot + t320 * yaw_ddot
-        + t321 * roll_ddot + t318 * pitch_ddot + t337 * a1_q1_ddot + t356 * a1_q2_ddot
-        + t373 * a1_q3_ddot + t392 * a2_q1_ddot + t411 * a2_q2_ddot + t428 * a2_q3_ddot;
-    tau[6] = t527
-        + (-9.81 * s_roll * c_a1_q1 * t551 - 9.81 * s_a1_q1 * c_roll * s_pitch * t551)
-        + t329 * x_ddot + t330 * y_ddot + t331 * z_ddot + t339 * yaw_ddot
-        + t340 * roll_ddot + t337 * pitch_ddot + t334 * a1_q1_ddot;
-    tau[7] = t524
-        + (c_a1_q2 * (25.0 * t15 * s_a1_q3 + 9.81 * c_roll * c_pitch * t550)
-            - s_a1_q2 * (t15 * t550 - 245.25 * c_roll * c_pitch * s_a1_q3))
-        + t350 * x_ddot + t351 * y_ddot + t352 * z_ddot + t358 * yaw_ddot
-        + t359 * roll_ddot + t356 * pitch_ddot + t354 * a1_q2_ddot + t371 * a1_q3_ddot;
-    tau[8] = t491
-        + (25.0 * (t15 * c_a1_q2 + 9.81 * t18) * s_a1_q3
-            + 25.0 * (t15 * s_a1_q2 - 9.81 * t19) * c_a1_q3) + 17.5 * a1_q3_ddot
-        + t366 * x_ddot + t367 * y_ddot + t368 * z_ddot + t375 * yaw_ddot
-        + t376 * roll_ddot + t373 * pitch_ddot + t371 * a1_q2_ddot;
-    tau[9] = t512
-        + (-9.81 * s_roll * c_a2_q1 * t549 - 9.81 * s_a2_q1 * c_roll * s_pitch * t549)
-        + t384 * x_ddot + t385 * y_ddot + t386 * z_ddot + t394 * yaw_ddot
-        + t395 * roll_ddot + t392 * pitch_ddot + t389 * a2_q1_ddot;
-    tau[10] = t509
-        + (c_a2_q2 * (25.0 * t27 * s_a2_q3 + 9.81 * c_roll * c_pitch * t548)
-            - s_a2_q2 * (t27 * t548 - 245.25 * c_roll * c_pitch * s_a2_q3))
-        + t405 * x_ddot + t406 * y_ddot + t407 * z_ddot + t413 * yaw_ddot
-        + t414 * roll_ddot + t411 * pitch_ddot + t409 * a2_q2_ddot + t426 * a2_q3_ddot;
-    tau[11] = t503
-        + (25.0 * (t27 * c_a2_q2 + 9.81 * t30) * s_a2_q3
-            + 25.0 * (t27 * s_a2_q2 - 9.81 * t31) * c_a2_q3) + 17.5 * a2_q3_ddot
-        + t421 * x_ddot + t422 * y_ddot + t423 * z_ddot + t430 * yaw_ddot
-        + t431 * roll_ddot + t428 * pitch_ddot + t426 * a2_q2_ddot;
+                    + 9.81 * c_roll * s_a1_q2 * t134 + 0.1 * c_roll * t299))
+        + t121 * x_ddot + t122 * y_ddot + c_roll * t120 * z_ddot + t116 * yaw_ddot
+        + t110 * roll_ddot + t98 * pitch_ddot + t124 * a1_q1_ddot + t140 * a1_q2_ddot
+        + t150 * a1_q3_ddot + t154 * a2_q1_ddot + t170 * a2_q2_ddot + t180 * a2_q3_ddot;
+    tau[6] = t278
+        + (-9.81 * s_roll * c_a1_q1 * t136 - 9.81 * s_a1_q1 * c_roll * s_pitch * t136)
+        + t132 * x_ddot + t133 * y_ddot + t130 * z_ddot + t131 * yaw_ddot
+        + t128 * roll_ddot + t124 * pitch_ddot + t80 * a1_q1_ddot;
+    tau[7] = t275
+        + (c_a1_q2 * (25.0 * t10 * s_a1_q3 + 9.81 * c_roll * c_pitch * t134)
+            - s_a1_q2 * (t10 * t134 - 245.25 * c_roll * c_pitch * s_a1_q3))
+        + t147 * x_ddot + t148 * y_ddot + t145 * z_ddot + t146 * yaw_ddot
+        + t143 * roll_ddot + t140 * pitch_ddot + (t18 + 85.0) * a1_q2_ddot
+        + t31 * a1_q3_ddot;
+    tau[8] = t242
+        + (25.0 * (t10 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2) * s_a1_q3
+            + 25.0 * (t10 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * c_a1_q3)
+        + 17.5 * a1_q3_ddot + t26 * x_ddot + t27 * y_ddot + t28 * z_ddot
+        + t152 * yaw_ddot + t151 * roll_ddot + t150 * pitch_ddot + t31 * a1_q2_ddot;
+    tau[9] = t263
+        + (-9.81 * s_roll * c_a2_q1 * t166 - 9.81 * s_a2_q1 * c_roll * s_pitch * t166)
+        + t162 * x_ddot + t163 * y_ddot + t160 * z_ddot + t161 * yaw_ddot
+        + t158 * roll_ddot + t154 * pitch_ddot + t56 * a2_q1_ddot;
+    tau[10] = t260
+        + (c_a2_q2 * (25.0 * t13 * s_a2_q3 + 9.81 * c_roll * c_pitch * t164)
+            - s_a2_q2 * (t13 * t164 - 245.25 * c_roll * c_pitch * s_a2_q3))
+        + t177 * x_ddot + t178 * y_ddot + t175 * z_ddot + t176 * yaw_ddot
+        + t173 * roll_ddot + t170 * pitch_ddot + (t17 + 85.0) * a2_q2_ddot
+        + t45 * a2_q3_ddot;
+    tau[11] = t254
+        + (25.0 * (t13 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2) * s_a2_q3
+            + 25.0 * (t13 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * c_a2_q3)
+        + 17.5 * a2_q3_ddot + t40 * x_ddot + t41 * y_ddot + t42 * z_ddot
+        + t182 * yaw_ddot + t181 * roll_ddot + t180 * pitch_ddot + t45 * a2_q2_ddot;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -2857,681 +2027,409 @@ pub fn forward_dynamics(
     let s_roll = sin(roll);
     let c_pitch = cos(pitch);
     let s_pitch = sin(pitch);
-    let t0 = c_yaw * c_pitch - s_yaw * s_roll * s_pitch;
-    let t1 = c_yaw * s_pitch + s_yaw * s_roll * c_pitch;
-    let t2 = s_yaw * c_pitch + c_yaw * s_roll * s_pitch;
-    let t3 = s_yaw * s_pitch - c_yaw * s_roll * c_pitch;
-    let t4 = c_roll * s_pitch;
+    let t0 = c_roll * s_pitch;
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t5 = 0.5 * s_roll;
-    let t6 = 0.1 * c_roll * c_pitch;
-    let t7 = 0.1 * w_platform_y;
-    let t8 = 0.25 * w_platform_z;
-    let t9 = -t8 + t7;
-    let t10 = -0.1 * w_platform_x + 0.5 * w_platform_z;
-    let t11 = 0.25 * w_platform_x;
-    let t12 = 0.5 * w_platform_y;
-    let t13 = t11 - t12;
+    let t1 = 0.5 * s_roll;
+    let t2 = 0.1 * c_roll * c_pitch;
+    let t3 = 0.1 * w_platform_y;
+    let t4 = 0.25 * w_platform_z;
+    let t5 = -t4 + t3;
+    let t6 = -0.1 * w_platform_x + 0.5 * w_platform_z;
+    let t7 = 0.25 * w_platform_x;
+    let t8 = 0.5 * w_platform_y;
+    let t9 = t7 - t8;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t14 = c_roll * s_pitch * c_a1_q1;
-    let t15 = 9.81 * t14 - 9.81 * s_roll * s_a1_q1;
-    let t16 = -t14 + s_roll * s_a1_q1;
-    let t17 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t10 = 9.81 * c_roll * s_pitch * c_a1_q1 - 9.81 * s_roll * s_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t18 = c_roll * c_pitch * s_a1_q2;
-    let t19 = c_roll * c_pitch * c_a1_q2;
-    let t20 = -t18 + t16 * c_a1_q2;
-    let t21 = t19 + t16 * s_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t22 = t20 * c_a1_q3 - t21 * s_a1_q3;
-    let t23 = t20 * s_a1_q3 + t21 * c_a1_q3;
-    let t24 = t8 + t7;
-    let t25 = -t11 - t12;
+    let t11 = t4 + t3;
+    let t12 = -t7 - t8;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t26 = c_roll * s_pitch * c_a2_q1;
-    let t27 = 9.81 * t26 - 9.81 * s_roll * s_a2_q1;
-    let t28 = -t26 + s_roll * s_a2_q1;
-    let t29 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t13 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t30 = c_roll * c_pitch * s_a2_q2;
-    let t31 = c_roll * c_pitch * c_a2_q2;
-    let t32 = -t30 + t28 * c_a2_q2;
-    let t33 = t31 + t28 * s_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t34 = t32 * c_a2_q3 - t33 * s_a2_q3;
-    let t35 = t32 * s_a2_q3 + t33 * c_a2_q3;
-    let t36 = 0.5 * roll_dot * c_roll;
-    let t37 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
-    let t38 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
-    let t39 = 80.0 * t1;
-    let t40 = t0 * c_a2_q1 - s_yaw * c_roll * s_a2_q1;
-    let t41 = s_a2_q2 * t40 + t1 * c_a2_q2;
-    let t42 = c_a2_q2 * t40 - t1 * s_a2_q2;
-    let t43 = s_a2_q3 * t42 + c_a2_q3 * t41;
-    let t44 = c_a2_q3 * t42 - s_a2_q3 * t41;
-    let t45 = 50.0 * t41 + (50.0 * c_a2_q3 * t43 - 50.0 * s_a2_q3 * t44);
-    let t46 = 50.0 * t42 + 50.0 * s_a2_q3 * t43 + 50.0 * c_a2_q3 * t44;
-    let t47 = t0 * c_a1_q1 - s_yaw * c_roll * s_a1_q1;
-    let t48 = s_a1_q2 * t47 + t1 * c_a1_q2;
-    let t49 = c_a1_q2 * t47 - t1 * s_a1_q2;
-    let t50 = s_a1_q3 * t49 + c_a1_q3 * t48;
-    let t51 = c_a1_q3 * t49 - s_a1_q3 * t48;
-    let t52 = 50.0 * t48 + (50.0 * c_a1_q3 * t50 - 50.0 * s_a1_q3 * t51);
-    let t53 = 50.0 * t49 + 50.0 * s_a1_q3 * t50 + 50.0 * c_a1_q3 * t51;
-    let t54 = 3000.0 * t1 + (t39 + c_a2_q2 * t45 - s_a2_q2 * t46)
-        + (t39 + c_a1_q2 * t52 - s_a1_q2 * t53);
-    let t55 = 80.0 * t40 + (s_a2_q2 * t45 + c_a2_q2 * t46);
-    let t56 = -s_yaw * c_roll * c_a2_q1 - t0 * s_a2_q1;
-    let t57 = 80.0 * t47 + (s_a1_q2 * t52 + c_a1_q2 * t53);
-    let t58 = -s_yaw * c_roll * c_a1_q1 - t0 * s_a1_q1;
-    let t59 = 3000.0 * t0 + (c_a2_q1 * t55 - 180.0 * s_a2_q1 * t56)
-        + (c_a1_q1 * t57 - 180.0 * s_a1_q1 * t58);
-    let t60 = 80.0 * t3;
-    let t61 = t2 * c_a2_q1 + c_yaw * c_roll * s_a2_q1;
-    let t62 = s_a2_q2 * t61 + t3 * c_a2_q2;
-    let t63 = c_a2_q2 * t61 - t3 * s_a2_q2;
-    let t64 = s_a2_q3 * t63 + c_a2_q3 * t62;
-    let t65 = c_a2_q3 * t63 - s_a2_q3 * t62;
-    let t66 = 50.0 * t62 + (50.0 * c_a2_q3 * t64 - 50.0 * s_a2_q3 * t65);
-    let t67 = 50.0 * t63 + 50.0 * s_a2_q3 * t64 + 50.0 * c_a2_q3 * t65;
-    let t68 = t2 * c_a1_q1 + c_yaw * c_roll * s_a1_q1;
-    let t69 = s_a1_q2 * t68 + t3 * c_a1_q2;
-    let t70 = c_a1_q2 * t68 - t3 * s_a1_q2;
-    let t71 = s_a1_q3 * t70 + c_a1_q3 * t69;
-    let t72 = c_a1_q3 * t70 - s_a1_q3 * t69;
-    let t73 = 50.0 * t69 + (50.0 * c_a1_q3 * t71 - 50.0 * s_a1_q3 * t72);
-    let t74 = 50.0 * t70 + 50.0 * s_a1_q3 * t71 + 50.0 * c_a1_q3 * t72;
-    let t75 = 3000.0 * t3 + (t60 + c_a2_q2 * t66 - s_a2_q2 * t67)
-        + (t60 + c_a1_q2 * t73 - s_a1_q2 * t74);
-    let t76 = 80.0 * t61 + (s_a2_q2 * t66 + c_a2_q2 * t67);
-    let t77 = c_yaw * c_roll * c_a2_q1 - t2 * s_a2_q1;
-    let t78 = 80.0 * t68 + (s_a1_q2 * t73 + c_a1_q2 * t74);
-    let t79 = c_yaw * c_roll * c_a1_q1 - t2 * s_a1_q1;
-    let t80 = 3000.0 * t2 + (c_a2_q1 * t76 - 180.0 * s_a2_q1 * t77)
-        + (c_a1_q1 * t78 - 180.0 * s_a1_q1 * t79);
-    let t81 = s_pitch * t75 + c_pitch * t80;
-    let t82 = c_roll
-        * (3000.0 * c_yaw * c_roll
-            + (180.0 * c_a2_q1 * t77 + s_a2_q1 * t76 + 180.0 * c_a1_q1 * t79
-                + s_a1_q1 * t78)) - s_roll * (c_pitch * t75 - s_pitch * t80);
-    let t83 = 80.0 * c_roll * c_pitch;
-    let t84 = 50.0 * t33 + (50.0 * c_a2_q3 * t35 - 50.0 * s_a2_q3 * t34);
-    let t85 = 50.0 * t32 + 50.0 * s_a2_q3 * t35 + 50.0 * c_a2_q3 * t34;
-    let t86 = 50.0 * t21 + (50.0 * c_a1_q3 * t23 - 50.0 * s_a1_q3 * t22);
-    let t87 = 50.0 * t20 + 50.0 * s_a1_q3 * t23 + 50.0 * c_a1_q3 * t22;
-    let t88 = 3000.0 * c_roll * c_pitch + (t83 + c_a2_q2 * t84 - s_a2_q2 * t85)
-        + (t83 + c_a1_q2 * t86 - s_a1_q2 * t87);
-    let t89 = 80.0 * t28 + (s_a2_q2 * t84 + c_a2_q2 * t85);
-    let t90 = 80.0 * t16 + (s_a1_q2 * t86 + c_a1_q2 * t87);
-    let t91 = -3000.0 * c_roll * s_pitch + (c_a2_q1 * t89 - 180.0 * s_a2_q1 * t29)
-        + (c_a1_q1 * t90 - 180.0 * s_a1_q1 * t17);
-    let t92 = s_pitch * t88 + c_pitch * t91;
-    let t93 = 3000.0 * s_roll
-        + (180.0 * c_a2_q1 * t29 + s_a2_q1 * t89 + 180.0 * c_a1_q1 * t17
-            + s_a1_q1 * t90);
-    let t94 = c_pitch * t88 - s_pitch * t91;
-    let t95 = c_roll * t93 - s_roll * t94;
-    let t96 = 0.25 * c_roll * s_pitch;
-    let t97 = -t5 + t96;
-    let t98 = 0.5 * t29;
-    let t99 = 0.25 * c_roll * c_pitch;
-    let t100 = 0.1 * s_roll;
-    let t101 = t100 + t99;
-    let t102 = 0.1 * c_roll * s_pitch + 0.5 * c_roll * c_pitch;
-    let t103 = c_a2_q1 * t101 + s_a2_q1 * t102;
-    let t104 = t29 + t103;
-    let t105 = s_a2_q2 * t104 + c_a2_q2 * t97;
-    let t106 = -t98 + t105;
-    let t107 = c_a2_q2 * t104 - s_a2_q2 * t97;
-    let t108 = -t29 + t105;
-    let t109 = -t98 + (s_a2_q3 * t107 + c_a2_q3 * t108);
-    let t110 = c_a2_q3 * t107 - s_a2_q3 * t108;
-    let t111 = 50.0 * c_a2_q3 * t109 - 50.0 * s_a2_q3 * t110;
-    let t112 = 50.0 * t106 + t111;
-    let t113 = 50.0 * t107 + 50.0 * s_a2_q3 * t109 + 50.0 * c_a2_q3 * t110;
-    let t114 = 80.0 * t97 + c_a2_q2 * t112 - s_a2_q2 * t113;
-    let t115 = -t5 - t96;
-    let t116 = 0.5 * t17;
-    let t117 = t100 - t99;
-    let t118 = c_a1_q1 * t117 + s_a1_q1 * t102;
-    let t119 = t17 + t118;
-    let t120 = s_a1_q2 * t119 + c_a1_q2 * t115;
-    let t121 = -t116 + t120;
-    let t122 = c_a1_q2 * t119 - s_a1_q2 * t115;
-    let t123 = -t17 + t120;
-    let t124 = -t116 + (s_a1_q3 * t122 + c_a1_q3 * t123);
-    let t125 = c_a1_q3 * t122 - s_a1_q3 * t123;
-    let t126 = 50.0 * c_a1_q3 * t124 - 50.0 * s_a1_q3 * t125;
-    let t127 = 50.0 * t121 + t126;
-    let t128 = 50.0 * t122 + 50.0 * s_a1_q3 * t124 + 50.0 * c_a1_q3 * t125;
-    let t129 = 80.0 * t115 + c_a1_q2 * t127 - s_a1_q2 * t128;
-    let t130 = t114 + t129;
-    let t131 = t98 + t103;
-    let t132 = s_a2_q2 * t112 + c_a2_q2 * t113;
-    let t133 = 80.0 * t131 + t132;
-    let t134 = c_a2_q1 * t102 - s_a2_q1 * t101;
-    let t135 = -0.5 * t28 + t134;
-    let t136 = -t28 + t134;
-    let t137 = 0.5 * t33 + t136;
-    let t138 = 0.5 * t35 + (t33 + t136);
-    let t139 = 50.0 * t138;
-    let t140 = 50.0 * t137 + t139;
-    let t141 = 80.0 * t135 + t140;
-    let t142 = c_a2_q1 * t133 - s_a2_q1 * t141;
-    let t143 = t116 + t118;
-    let t144 = s_a1_q2 * t127 + c_a1_q2 * t128;
-    let t145 = 80.0 * t143 + t144;
-    let t146 = c_a1_q1 * t102 - s_a1_q1 * t117;
-    let t147 = -0.5 * t16 + t146;
-    let t148 = -t16 + t146;
-    let t149 = 0.5 * t21 + t148;
-    let t150 = 0.5 * t23 + (t21 + t148);
-    let t151 = 50.0 * t150;
-    let t152 = 50.0 * t149 + t151;
-    let t153 = 80.0 * t147 + t152;
-    let t154 = c_a1_q1 * t145 - s_a1_q1 * t153;
-    let t155 = t142 + t154;
-    let t156 = s_pitch * t130 + c_pitch * t155;
-    let t157 = c_a2_q1 * t141 + s_a2_q1 * t133 + c_a1_q1 * t153 + s_a1_q1 * t145;
-    let t158 = c_pitch * t130 - s_pitch * t155;
-    let t159 = c_roll * t157 - s_roll * t158;
-    let t160 = 5.0 * t35 + 25.0 * t138;
-    let t161 = 5.0 * t33 + 25.0 * t137 + t139 + c_a2_q3 * t160;
-    let t162 = 5.0 * t23 + 25.0 * t150;
-    let t163 = 5.0 * t21 + 25.0 * t149 + t151 + c_a1_q3 * t162;
-    let t164 = 5.0 * t29;
-    let t165 = 8.0 * t29 + 40.0 * t131 + t132
-        + (t164 - 25.0 * t106 - t111 + (t164 - 25.0 * t109));
-    let t166 = 8.0 * t28 - 40.0 * t135 - t140 + s_a2_q2 * t161
-        + c_a2_q2 * s_a2_q3 * t160;
-    let t167 = 5.0 * t17;
-    let t168 = 8.0 * t17 + 40.0 * t143 + t144
-        + (t167 - 25.0 * t121 - t126 + (t167 - 25.0 * t124));
-    let t169 = 8.0 * t16 - 40.0 * t147 - t152 + s_a1_q2 * t163
-        + c_a1_q2 * s_a1_q3 * t162;
-    let t170 = c_pitch * s_a2_q1;
-    let t171 = -0.1 * c_pitch + 0.5 * s_pitch;
-    let t172 = 0.25 * s_pitch * c_a2_q1 + s_a2_q1 * t171;
-    let t173 = -t170 + t172;
-    let t174 = s_a2_q2 * t173 - 0.25 * c_pitch * c_a2_q2;
-    let t175 = 0.5 * c_pitch * s_a2_q1;
-    let t176 = t175 + t174;
-    let t177 = c_a2_q2 * t173 + 0.25 * c_pitch * s_a2_q2;
-    let t178 = t170 + t174;
-    let t179 = t175 + (s_a2_q3 * t177 + c_a2_q3 * t178);
-    let t180 = c_a2_q3 * t177 - s_a2_q3 * t178;
-    let t181 = 50.0 * c_a2_q3 * t179 - 50.0 * s_a2_q3 * t180;
-    let t182 = 50.0 * t176 + t181;
-    let t183 = 50.0 * t177 + 50.0 * s_a2_q3 * t179 + 50.0 * c_a2_q3 * t180;
-    let t184 = 20.0 * c_pitch;
-    let t185 = -t184 + c_a2_q2 * t182 - s_a2_q2 * t183;
-    let t186 = c_pitch * s_a1_q1;
-    let t187 = -0.25 * s_pitch * c_a1_q1 + s_a1_q1 * t171;
-    let t188 = -t186 + t187;
-    let t189 = s_a1_q2 * t188 + 0.25 * c_pitch * c_a1_q2;
-    let t190 = 0.5 * c_pitch * s_a1_q1;
-    let t191 = t190 + t189;
-    let t192 = c_a1_q2 * t188 - 0.25 * c_pitch * s_a1_q2;
-    let t193 = t186 + t189;
-    let t194 = t190 + (s_a1_q3 * t192 + c_a1_q3 * t193);
-    let t195 = c_a1_q3 * t192 - s_a1_q3 * t193;
-    let t196 = 50.0 * c_a1_q3 * t194 - 50.0 * s_a1_q3 * t195;
-    let t197 = 50.0 * t191 + t196;
-    let t198 = 50.0 * t192 + 50.0 * s_a1_q3 * t194 + 50.0 * c_a1_q3 * t195;
-    let t199 = t184 + c_a1_q2 * t197 - s_a1_q2 * t198;
-    let t200 = t185 + t199;
-    let t201 = -t175 + t172;
-    let t202 = s_a2_q2 * t182 + c_a2_q2 * t183;
-    let t203 = 80.0 * t201 + t202;
-    let t204 = c_a2_q1 * t171 - 0.25 * s_pitch * s_a2_q1;
-    let t205 = -0.5 * c_pitch * c_a2_q1 + t204;
-    let t206 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t207 = -c_pitch * c_a2_q1 + t204;
-    let t208 = 0.5 * t206 + t207;
-    let t209 = s_a2_q3 * (c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2)
-        + c_a2_q3 * t206;
-    let t210 = 0.5 * t209 + (t206 + t207);
-    let t211 = 50.0 * t210;
-    let t212 = 50.0 * t208 + t211;
-    let t213 = 80.0 * t205 + t212;
-    let t214 = c_a2_q1 * t203 - s_a2_q1 * t213;
-    let t215 = -t190 + t187;
-    let t216 = s_a1_q2 * t197 + c_a1_q2 * t198;
-    let t217 = 80.0 * t215 + t216;
-    let t218 = c_a1_q1 * t171 + 0.25 * s_pitch * s_a1_q1;
-    let t219 = -0.5 * c_pitch * c_a1_q1 + t218;
-    let t220 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t221 = -c_pitch * c_a1_q1 + t218;
-    let t222 = 0.5 * t220 + t221;
-    let t223 = s_a1_q3 * (c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2)
-        + c_a1_q3 * t220;
-    let t224 = 0.5 * t223 + (t220 + t221);
-    let t225 = 50.0 * t224;
-    let t226 = 50.0 * t222 + t225;
-    let t227 = 80.0 * t219 + t226;
-    let t228 = c_a1_q1 * t217 - s_a1_q1 * t227;
-    let t229 = t214 + t228;
-    let t230 = s_pitch * t200 + c_pitch * t229;
-    let t231 = c_a2_q1 * t213 + s_a2_q1 * t203 + c_a1_q1 * t227 + s_a1_q1 * t217;
-    let t232 = c_pitch * t200 - s_pitch * t229;
-    let t233 = c_roll * t231 - s_roll * t232;
-    let t234 = 5.0 * t209 + 25.0 * t210;
-    let t235 = 5.0 * t206 + 25.0 * t208 + t211 + c_a2_q3 * t234;
-    let t236 = 5.0 * t223 + 25.0 * t224;
-    let t237 = 5.0 * t220 + 25.0 * t222 + t225 + c_a1_q3 * t236;
-    let t238 = 1300.0 * s_pitch + 0.5 * t231
-        + (c_a2_q2 * t235 - s_a2_q2 * s_a2_q3 * t234)
-        + (c_a1_q2 * t237 - s_a1_q2 * s_a1_q3 * t236) + 0.25 * (t214 - t228);
-    let t239 = 5.0 * c_pitch * s_a2_q1;
-    let t240 = -8.0 * c_pitch * s_a2_q1 + 40.0 * t201 + t202
-        + (-t239 - 25.0 * t176 - t181 + (-t239 - 25.0 * t179));
-    let t241 = 8.0 * c_pitch * c_a2_q1 - 40.0 * t205 - t212 + s_a2_q2 * t235
-        + c_a2_q2 * s_a2_q3 * t234;
-    let t242 = 5.0 * c_pitch * s_a1_q1;
-    let t243 = -8.0 * c_pitch * s_a1_q1 + 40.0 * t215 + t216
-        + (-t242 - 25.0 * t191 - t196 + (-t242 - 25.0 * t194));
-    let t244 = 8.0 * c_pitch * c_a1_q1 - 40.0 * t219 - t226 + s_a1_q2 * t237
-        + c_a1_q2 * s_a1_q3 * t236;
-    let t245 = 270.0 * c_pitch - 0.1 * t231 + c_a2_q1 * t241 + c_a1_q1 * t244
-        + 0.25 * (-t185 + t199) - s_a2_q1 * t240 - s_a1_q1 * t243;
-    let t246 = 0.5 * c_a2_q1;
-    let t247 = -0.5 * c_a2_q2 + 1.1 * c_a2_q1 * s_a2_q2;
-    let t248 = -t246 + t247;
-    let t249 = 0.5 * s_a2_q2 + 1.1 * c_a2_q1 * c_a2_q2;
-    let t250 = -c_a2_q1 + t247;
-    let t251 = -t246 + (s_a2_q3 * t249 + c_a2_q3 * t250);
-    let t252 = c_a2_q3 * t249 - s_a2_q3 * t250;
-    let t253 = 50.0 * c_a2_q3 * t251 - 50.0 * s_a2_q3 * t252;
-    let t254 = 50.0 * t248 + t253;
-    let t255 = 50.0 * t249 + 50.0 * s_a2_q3 * t251 + 50.0 * c_a2_q3 * t252;
-    let t256 = c_a2_q2 * t254 - s_a2_q2 * t255 - 40.0;
-    let t257 = 0.5 * c_a1_q1;
-    let t258 = -0.5 * c_a1_q2 + 1.1 * c_a1_q1 * s_a1_q2;
-    let t259 = -t257 + t258;
-    let t260 = 0.5 * s_a1_q2 + 1.1 * c_a1_q1 * c_a1_q2;
-    let t261 = -c_a1_q1 + t258;
-    let t262 = -t257 + (s_a1_q3 * t260 + c_a1_q3 * t261);
-    let t263 = c_a1_q3 * t260 - s_a1_q3 * t261;
-    let t264 = 50.0 * c_a1_q3 * t262 - 50.0 * s_a1_q3 * t263;
-    let t265 = 50.0 * t259 + t264;
-    let t266 = 50.0 * t260 + 50.0 * s_a1_q3 * t262 + 50.0 * c_a1_q3 * t263;
-    let t267 = c_a1_q2 * t265 - s_a1_q2 * t266 - 40.0;
-    let t268 = t256 + t267;
-    let t269 = s_a2_q2 * t254 + c_a2_q2 * t255;
-    let t270 = 48.0 * c_a2_q1 + t269;
-    let t271 = 1.1 * s_a2_q1;
-    let t272 = -t271 + 0.5 * s_a2_q1 * s_a2_q2;
-    let t273 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t274 = 0.5 * t273 + (-t271 + s_a2_q1 * s_a2_q2);
-    let t275 = 50.0 * t274;
-    let t276 = 50.0 * t272 + t275;
-    let t277 = -48.0 * s_a2_q1 + t276;
-    let t278 = c_a2_q1 * t270 - s_a2_q1 * t277;
-    let t279 = s_a1_q2 * t265 + c_a1_q2 * t266;
-    let t280 = 48.0 * c_a1_q1 + t279;
-    let t281 = 1.1 * s_a1_q1;
-    let t282 = -t281 + 0.5 * s_a1_q1 * s_a1_q2;
-    let t283 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t284 = 0.5 * t283 + (-t281 + s_a1_q1 * s_a1_q2);
-    let t285 = 50.0 * t284;
-    let t286 = 50.0 * t282 + t285;
-    let t287 = -48.0 * s_a1_q1 + t286;
-    let t288 = c_a1_q1 * t280 - s_a1_q1 * t287;
-    let t289 = t278 + t288;
-    let t290 = s_pitch * t268 + c_pitch * t289;
-    let t291 = c_a2_q1 * t277 + s_a2_q1 * t270 + c_a1_q1 * t287 + s_a1_q1 * t280;
-    let t292 = c_pitch * t268 - s_pitch * t289;
-    let t293 = c_roll * t291 - s_roll * t292;
-    let t294 = 5.0 * t273 + 25.0 * t274;
-    let t295 = 5.0 * s_a2_q1 * s_a2_q2 + 25.0 * t272 + t275 + c_a2_q3 * t294;
-    let t296 = 5.0 * t283 + 25.0 * t284;
-    let t297 = 5.0 * s_a1_q1 * s_a1_q2 + 25.0 * t282 + t285 + c_a1_q3 * t296;
-    let t298 = 0.5 * t291 + (c_a2_q2 * t295 - s_a2_q2 * s_a2_q3 * t294)
-        + (c_a1_q2 * t297 - s_a1_q2 * s_a1_q3 * t296) + 0.25 * (t278 - t288);
-    let t299 = 5.0 * c_a2_q1;
-    let t300 = 32.0 * c_a2_q1 + t269
-        + (t299 - 25.0 * t248 - t253 + (t299 - 25.0 * t251));
-    let t301 = 32.0 * s_a2_q1 - t276 + s_a2_q2 * t295 + c_a2_q2 * s_a2_q3 * t294;
-    let t302 = 5.0 * c_a1_q1;
-    let t303 = 32.0 * c_a1_q1 + t279
-        + (t302 - 25.0 * t259 - t264 + (t302 - 25.0 * t262));
-    let t304 = 32.0 * s_a1_q1 - t286 + s_a1_q2 * t297 + c_a1_q2 * s_a1_q3 * t296;
-    let t305 = 0.1 * t289 + c_a2_q1 * t300 + s_a2_q1 * t301 + c_a1_q1 * t303
-        + s_a1_q1 * t304 + 0.5 * (-t256 - t267) + 1050.0;
-    let t306 = -0.1 * t291 + c_a2_q1 * t301 + c_a1_q1 * t304 + 0.25 * (-t256 + t267)
-        - s_a2_q1 * t300 - s_a1_q1 * t303;
-    let t307 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t308 = c_a1_q2 + 0.5 * t307;
-    let t309 = 50.0 * t308;
-    let t310 = 25.0 * c_a1_q2 + t309;
-    let t311 = c_pitch * s_a1_q1 * t310;
-    let t312 = s_pitch * s_a1_q1 * t310;
-    let t313 = c_roll * c_a1_q1 * t310 - s_roll * t312;
-    let t314 = 5.0 * t307 + 25.0 * t308;
-    let t315 = 17.5 * c_a1_q2 + t309 + c_a1_q3 * t314;
-    let t316 = c_a1_q2 * t315 - s_a1_q2 * s_a1_q3 * t314;
-    let t317 = 0.25 * s_a1_q1 * t310 + 0.5 * c_a1_q1 * t310 + t316;
-    let t318 = -t310 + s_a1_q2 * t315 + c_a1_q2 * s_a1_q3 * t314;
-    let t319 = -0.1 * s_a1_q1 * t310 + s_a1_q1 * t318;
-    let t320 = -0.1 * c_a1_q1 * t310 + c_a1_q1 * t318;
-    let t321 = -c_a1_q3 - 0.5;
-    let t322 = 50.0 * c_a1_q3 * t321 - 50.0 * s_a1_q3 * s_a1_q3;
-    let t323 = t322 - 25.0;
-    let t324 = 50.0 * s_a1_q3 * t321 + 50.0 * c_a1_q3 * s_a1_q3;
-    let t325 = c_a1_q2 * t323 - s_a1_q2 * t324;
-    let t326 = s_a1_q2 * t323 + c_a1_q2 * t324;
-    let t327 = s_pitch * t325 + c_pitch * c_a1_q1 * t326;
-    let t328 = c_pitch * t325 - s_pitch * c_a1_q1 * t326;
-    let t329 = c_roll * s_a1_q1 * t326 - s_roll * t328;
-    let t330 = -0.25 * c_a1_q1 * t326 + 0.5 * s_a1_q1 * t326;
-    let t331 = -t322 - 25.0 * t321 + 22.5;
-    let t332 = t326 + t331;
-    let t333 = -0.5 * t325 + 0.1 * c_a1_q1 * t326 + c_a1_q1 * t332;
-    let t334 = 0.25 * t325 - 0.1 * s_a1_q1 * t326 - s_a1_q1 * t332;
-    let t335 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t336 = t335 - 25.0 * c_a1_q2 * c_a1_q3;
-    let t337 = -25.0 * c_a1_q2 * s_a1_q3 - 25.0 * s_a1_q2 * c_a1_q3;
-    let t338 = s_pitch * t336 + c_pitch * c_a1_q1 * t337;
-    let t339 = c_pitch * t336 - s_pitch * c_a1_q1 * t337;
-    let t340 = c_roll * s_a1_q1 * t337 - s_roll * t339;
-    let t341 = -0.25 * c_a1_q1 * t337 + 0.5 * s_a1_q1 * t337;
-    let t342 = 25.0 * c_a1_q3;
-    let t343 = t337 + t342 + 17.5;
-    let t344 = -0.5 * t336 + 0.1 * c_a1_q1 * t337 + c_a1_q1 * t343;
-    let t345 = 0.25 * t336 - 0.1 * s_a1_q1 * t337 - s_a1_q1 * t343;
-    let t346 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t347 = c_a2_q2 + 0.5 * t346;
-    let t348 = 50.0 * t347;
-    let t349 = 25.0 * c_a2_q2 + t348;
-    let t350 = c_pitch * s_a2_q1 * t349;
-    let t351 = s_pitch * s_a2_q1 * t349;
-    let t352 = c_roll * c_a2_q1 * t349 - s_roll * t351;
-    let t353 = 5.0 * t346 + 25.0 * t347;
-    let t354 = 17.5 * c_a2_q2 + t348 + c_a2_q3 * t353;
-    let t355 = c_a2_q2 * t354 - s_a2_q2 * s_a2_q3 * t353;
-    let t356 = -0.25 * s_a2_q1 * t349 + 0.5 * c_a2_q1 * t349 + t355;
-    let t357 = -t349 + s_a2_q2 * t354 + c_a2_q2 * s_a2_q3 * t353;
-    let t358 = -0.1 * s_a2_q1 * t349 + s_a2_q1 * t357;
-    let t359 = -0.1 * c_a2_q1 * t349 + c_a2_q1 * t357;
-    let t360 = -c_a2_q3 - 0.5;
-    let t361 = 50.0 * c_a2_q3 * t360 - 50.0 * s_a2_q3 * s_a2_q3;
-    let t362 = t361 - 25.0;
-    let t363 = 50.0 * s_a2_q3 * t360 + 50.0 * c_a2_q3 * s_a2_q3;
-    let t364 = c_a2_q2 * t362 - s_a2_q2 * t363;
-    let t365 = s_a2_q2 * t362 + c_a2_q2 * t363;
-    let t366 = s_pitch * t364 + c_pitch * c_a2_q1 * t365;
-    let t367 = c_pitch * t364 - s_pitch * c_a2_q1 * t365;
-    let t368 = c_roll * s_a2_q1 * t365 - s_roll * t367;
-    let t369 = 0.25 * c_a2_q1 * t365 + 0.5 * s_a2_q1 * t365;
-    let t370 = -t361 - 25.0 * t360 + 22.5;
-    let t371 = t365 + t370;
-    let t372 = -0.5 * t364 + 0.1 * c_a2_q1 * t365 + c_a2_q1 * t371;
-    let t373 = -0.25 * t364 - 0.1 * s_a2_q1 * t365 - s_a2_q1 * t371;
-    let t374 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t375 = t374 - 25.0 * c_a2_q2 * c_a2_q3;
-    let t376 = -25.0 * c_a2_q2 * s_a2_q3 - 25.0 * s_a2_q2 * c_a2_q3;
-    let t377 = s_pitch * t375 + c_pitch * c_a2_q1 * t376;
-    let t378 = c_pitch * t375 - s_pitch * c_a2_q1 * t376;
-    let t379 = c_roll * s_a2_q1 * t376 - s_roll * t378;
-    let t380 = 0.25 * c_a2_q1 * t376 + 0.5 * s_a2_q1 * t376;
-    let t381 = 25.0 * c_a2_q3;
-    let t382 = t376 + t381 + 17.5;
-    let t383 = -0.5 * t375 + 0.1 * c_a2_q1 * t376 + c_a2_q1 * t382;
-    let t384 = -0.25 * t375 - 0.1 * s_a2_q1 * t376 - s_a2_q1 * t382;
-    let t385 = 9000.0 * (hd_rear_right - (z_dot + (-t36 + t37 - t38)));
-    let t386 = 9000.0 * (hd_rear_left - (z_dot + (t36 + t37 - t38)));
-    let t387 = 9000.0 * (hd_front_right - (z_dot + (-t36 - t37 - t38)));
-    let t388 = 9000.0 * (hd_front_left - (z_dot + (t36 - t37 - t38)));
-    let t389 = t388 + t387 + t386 + t385;
-    let t390 = t388 + t387 - t386 - t385;
-    let t391 = yaw_dot * roll_dot * c_roll;
-    let t392 = 0.5 * t391;
-    let t393 = 0.1 * t391;
-    let t394 = yaw_dot * roll_dot * s_roll;
-    let t395 = s_pitch * t394 - pitch_dot * w_platform_z;
-    let t396 = -c_pitch * t394 + pitch_dot * w_platform_x;
-    let t397 = 0.25 * t396;
-    let t398 = -0.1 * t395 + 0.5 * t396;
-    let t399 = 0.25 * t395;
-    let t400 = w_platform_z * t10;
-    let t401 = w_platform_x * t10;
-    let t402 = (t393 - t397) + (w_platform_y * t13 - t400);
-    let t403 = t398 + (w_platform_z * t9 - w_platform_x * t13);
-    let t404 = (-t392 + t399) + (t401 - w_platform_y * t9);
-    let t405 = (s_a1_q1 * t391 + c_a1_q1 * t395) + a1_q1_dot * w_a1_q1_y;
-    let t406 = (c_a1_q1 * t391 - s_a1_q1 * t395) - a1_q1_dot * w_a1_q1_x;
-    let t407 = c_a1_q1 * t402 + s_a1_q1 * t403;
-    let t408 = c_a1_q1 * t403 - s_a1_q1 * t402;
-    let t409 = w_a1_q1_x * w_a1_q1_z + (t406 + t407);
-    let t410 = w_a1_q1_y * w_a1_q1_z + (-t405 + t408);
-    let t411 = t404 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
-    let t412 = (s_a1_q2 * t405 + c_a1_q2 * t396) + a1_q2_dot * w_a1_q2_x;
-    let t413 = c_a1_q2 * t409 - s_a1_q2 * t411;
-    let t414 = s_a1_q2 * t409 + c_a1_q2 * t411;
-    let t415 = t413 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
-    let t416 = w_a1_q2_x * w_a1_q2_z + (-t406 + t414);
-    let t417 = (s_a1_q3 * ((c_a1_q2 * t405 - s_a1_q2 * t396) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t412) + a1_q3_dot * w_a1_q3_x;
-    let t418 = (t393 + t397) + (-t400 + w_platform_y * t25);
-    let t419 = t398 + (w_platform_z * t24 - w_platform_x * t25);
-    let t420 = (-t392 - t399) + (t401 - w_platform_y * t24);
-    let t421 = (s_a2_q1 * t391 + c_a2_q1 * t395) + a2_q1_dot * w_a2_q1_y;
-    let t422 = (c_a2_q1 * t391 - s_a2_q1 * t395) - a2_q1_dot * w_a2_q1_x;
-    let t423 = c_a2_q1 * t418 + s_a2_q1 * t419;
-    let t424 = c_a2_q1 * t419 - s_a2_q1 * t418;
-    let t425 = w_a2_q1_x * w_a2_q1_z + (t422 + t423);
-    let t426 = w_a2_q1_y * w_a2_q1_z + (-t421 + t424);
-    let t427 = t420 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
-    let t428 = (s_a2_q2 * t421 + c_a2_q2 * t396) + a2_q2_dot * w_a2_q2_x;
-    let t429 = c_a2_q2 * t425 - s_a2_q2 * t427;
-    let t430 = s_a2_q2 * t425 + c_a2_q2 * t427;
-    let t431 = t429 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
-    let t432 = w_a2_q2_x * w_a2_q2_z + (-t422 + t430);
-    let t433 = (s_a2_q3 * ((c_a2_q2 * t421 - s_a2_q2 * t396) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t428) + a2_q3_dot * w_a2_q3_x;
-    let t434 = 0.5 * t406;
-    let t435 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t434 + t407);
-    let t436 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t405 + t408);
-    let t437 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t410 + 0.5 * t412);
-    let t438 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t434 + t414);
-    let t439 = 5.0 * t406;
-    let t440 = (c_a1_q3 * t415 - s_a1_q3 * t416)
+    let t14 = 0.5 * roll_dot * c_roll;
+    let t15 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t16 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t17 = 50.0 * c_a2_q3;
+    let t18 = 50.0 * c_a1_q3;
+    let t19 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t20 = t19 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t21 = 25.0 * c_a1_q2 * s_a1_q3;
+    let t22 = -t21 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t23 = s_pitch * t20 + c_pitch * c_a1_q1 * t22;
+    let t24 = c_pitch * t20 - s_pitch * c_a1_q1 * t22;
+    let t25 = c_roll * s_a1_q1 * t22 - s_roll * t24;
+    let t26 = -0.25 * c_a1_q1 * t22 + 0.5 * s_a1_q1 * t22;
+    let t27 = 25.0 * c_a1_q3;
+    let t28 = t22 + t27 + 17.5;
+    let t29 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t30 = t29 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t31 = 25.0 * c_a2_q2 * s_a2_q3;
+    let t32 = -t31 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t33 = s_pitch * t30 + c_pitch * c_a2_q1 * t32;
+    let t34 = c_pitch * t30 - s_pitch * c_a2_q1 * t32;
+    let t35 = c_roll * s_a2_q1 * t32 - s_roll * t34;
+    let t36 = 0.25 * c_a2_q1 * t32 + 0.5 * s_a2_q1 * t32;
+    let t37 = 25.0 * c_a2_q3;
+    let t38 = t32 + t37 + 17.5;
+    let t39 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
+    let t40 = (t17 + 17.5 * c_a2_q3 * c_a2_q3 + 50.0) + 17.5;
+    let t41 = t37 + 75.0;
+    let t42 = -t29 + c_a2_q2 * t41;
+    let t43 = -t31 - s_a2_q2 * t41;
+    let t44 = s_a2_q2 * t39;
+    let t45 = t44 + 17.5 * c_a2_q2 * s_a2_q3 * s_a2_q3;
+    let t46 = c_a2_q2 * t39;
+    let t47 = t46 + s_a2_q2 * t40;
+    let t48 = c_a2_q2 * (-t44 + c_a2_q2 * t40)
+        - s_a2_q2 * (t46 - 17.5 * s_a2_q2 * s_a2_q3 * s_a2_q3);
+    let t49 = 2.0 * t43;
+    let t50 = -t42 + (c_a2_q2 * t47 - s_a2_q2 * t45);
+    let t51 = (t49 + (c_a2_q2 * t45 + s_a2_q2 * t47) + 100.0) + 28.0;
+    let t52 = (t17 + t49 + 185.0) + 28.0;
+    let t53 = t43 + 140.0;
+    let t54 = c_a2_q1 * t42;
+    let t55 = c_a2_q1 * t50;
+    let t56 = s_a2_q1 * t50;
+    let t57 = 0.5 * c_a2_q1 * t42;
+    let t58 = 0.25 * s_a2_q1 * t42;
+    let t59 = 2.0 * (0.1 * t53 + t57 - t58);
+    let t60 = 0.5 * s_a2_q1 * t42;
+    let t61 = 0.1 * c_a2_q1 * t42;
+    let t62 = 0.1 * s_a2_q1 * t42;
+    let t63 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
+    let t64 = (t18 + 17.5 * c_a1_q3 * c_a1_q3 + 50.0) + 17.5;
+    let t65 = t27 + 75.0;
+    let t66 = -t19 + c_a1_q2 * t65;
+    let t67 = -t21 - s_a1_q2 * t65;
+    let t68 = s_a1_q2 * t63;
+    let t69 = t68 + 17.5 * c_a1_q2 * s_a1_q3 * s_a1_q3;
+    let t70 = c_a1_q2 * t63;
+    let t71 = t70 + s_a1_q2 * t64;
+    let t72 = c_a1_q2 * (-t68 + c_a1_q2 * t64)
+        - s_a1_q2 * (t70 - 17.5 * s_a1_q2 * s_a1_q3 * s_a1_q3);
+    let t73 = 2.0 * t67;
+    let t74 = -t66 + (c_a1_q2 * t71 - s_a1_q2 * t69);
+    let t75 = (t73 + (c_a1_q2 * t69 + s_a1_q2 * t71) + 100.0) + 28.0;
+    let t76 = (t18 + t73 + 185.0) + 28.0;
+    let t77 = t67 + 140.0;
+    let t78 = c_a1_q1 * t66;
+    let t79 = c_a1_q1 * t74;
+    let t80 = s_a1_q1 * t74;
+    let t81 = 0.5 * c_a1_q1 * t66;
+    let t82 = 0.25 * s_a1_q1 * t66;
+    let t83 = 2.0 * (0.1 * t77 + t81 + t82);
+    let t84 = 0.5 * s_a1_q1 * t66;
+    let t85 = 0.1 * c_a1_q1 * t66;
+    let t86 = 0.1 * s_a1_q1 * t66;
+    let t87 = (-t54 + (c_a2_q1 * c_a2_q1 * t51 + s_a2_q1 * s_a2_q1 * t52) + t59
+        + 13.050000000000004)
+        + (-t78 + (c_a1_q1 * c_a1_q1 * t75 + s_a1_q1 * s_a1_q1 * t76) + t83
+            + 13.050000000000004) + 270.0;
+    let t88 = (0.25 * c_a2_q1 * t42 - t60
+        + (c_a2_q1 * s_a2_q1 * t51 - c_a2_q1 * s_a2_q1 * t52) + 22.5)
+        + (-0.25 * c_a1_q1 * t66 - t84
+            + (c_a1_q1 * s_a1_q1 * t75 - c_a1_q1 * s_a1_q1 * t76) - 22.5);
+    let t89 = (-0.5 * t53 - t61 + t55 - 9.0) + (-0.5 * t77 - t85 + t79 - 9.0);
+    let t90 = (t60 + (s_a2_q1 * s_a2_q1 * t51 + c_a2_q1 * c_a2_q1 * t52) + t59
+        + 46.800000000000004)
+        + (-t84 + (s_a1_q1 * s_a1_q1 * t75 + c_a1_q1 * c_a1_q1 * t76) + t83
+            + 46.800000000000004) + 1050.0;
+    let t91 = (0.25 * t53 - t62 + t56 + 4.5) + (-0.25 * t77 - t86 + t80 - 4.5);
+    let t92 = (t48 - 0.2 * t53 + t59 + 56.25000000000001)
+        + (t72 - 0.2 * t77 + t83 + 56.25000000000001) + 1300.0;
+    let t93 = t54 + t78 + 180.0;
+    let t94 = s_a2_q1 * t42 + s_a1_q1 * t66;
+    let t95 = t43 + t67 + 316.0;
+    let t96 = c_pitch * t93;
+    let t97 = s_pitch * t95;
+    let t98 = t96 + t97;
+    let t99 = c_pitch * t95 - s_pitch * t93;
+    let t100 = s_pitch * t89;
+    let t101 = c_pitch * t87 + t100;
+    let t102 = c_pitch * t88 + s_pitch * t91;
+    let t103 = c_pitch * t89;
+    let t104 = t103 + s_pitch * t92;
+    let t105 = c_pitch * t91 - s_pitch * t88;
+    let t106 = c_roll * t94 - s_roll * t99;
+    let t107 = c_roll * t105 + s_roll * t90;
+    let t108 = -s_roll * t94 - c_roll * t99;
+    let t109 = -t96 - t97;
+    let t110 = -t85 + t79;
+    let t111 = -t86 + t80;
+    let t112 = t72 + (t81 + t82);
+    let t113 = c_pitch * s_a1_q1 * t66;
+    let t114 = s_pitch * s_a1_q1 * t66;
+    let t115 = c_roll * c_a1_q1 * t66 - s_roll * t114;
+    let t116 = -t27 - 75.0;
+    let t117 = -t21 + s_a1_q2 * t116;
+    let t118 = t19 + c_a1_q2 * t116;
+    let t119 = t18 + t117 + 85.0;
+    let t120 = -0.25 * c_a1_q1 * t117 + 0.5 * s_a1_q1 * t117;
+    let t121 = -s_a1_q1 * t119 + (0.25 * t118 - 0.1 * s_a1_q1 * t117);
+    let t122 = c_a1_q1 * t119 + (-0.5 * t118 + 0.1 * c_a1_q1 * t117);
+    let t123 = c_pitch * c_a1_q1 * t117 + s_pitch * t118;
+    let t124 = c_pitch * t118 - s_pitch * c_a1_q1 * t117;
+    let t125 = c_roll * s_a1_q1 * t117 - s_roll * t124;
+    let t126 = -s_a1_q1 * t28 + (0.25 * t20 - 0.1 * s_a1_q1 * t22);
+    let t127 = c_a1_q1 * t28 + (-0.5 * t20 + 0.1 * c_a1_q1 * t22);
+    let t128 = -t61 + t55;
+    let t129 = -t62 + t56;
+    let t130 = t48 + (t57 - t58);
+    let t131 = c_pitch * s_a2_q1 * t42;
+    let t132 = s_pitch * s_a2_q1 * t42;
+    let t133 = c_roll * c_a2_q1 * t42 - s_roll * t132;
+    let t134 = -t37 - 75.0;
+    let t135 = -t31 + s_a2_q2 * t134;
+    let t136 = t29 + c_a2_q2 * t134;
+    let t137 = t17 + t135 + 85.0;
+    let t138 = 0.25 * c_a2_q1 * t135 + 0.5 * s_a2_q1 * t135;
+    let t139 = -s_a2_q1 * t137 + (-0.25 * t136 - 0.1 * s_a2_q1 * t135);
+    let t140 = c_a2_q1 * t137 + (-0.5 * t136 + 0.1 * c_a2_q1 * t135);
+    let t141 = c_pitch * c_a2_q1 * t135 + s_pitch * t136;
+    let t142 = c_pitch * t136 - s_pitch * c_a2_q1 * t135;
+    let t143 = c_roll * s_a2_q1 * t135 - s_roll * t142;
+    let t144 = -s_a2_q1 * t38 + (-0.25 * t30 - 0.1 * s_a2_q1 * t32);
+    let t145 = c_a2_q1 * t38 + (-0.5 * t30 + 0.1 * c_a2_q1 * t32);
+    let t146 = 9000.0 * (hd_rear_right - (z_dot + (-t14 + t15 - t16)));
+    let t147 = 9000.0 * (hd_rear_left - (z_dot + (t14 + t15 - t16)));
+    let t148 = 9000.0 * (hd_front_right - (z_dot + (-t14 - t15 - t16)));
+    let t149 = 9000.0 * (hd_front_left - (z_dot + (t14 - t15 - t16)));
+    let t150 = t149 + t148 + t147 + t146;
+    let t151 = t149 + t148 - t147 - t146;
+    let t152 = yaw_dot * roll_dot * c_roll;
+    let t153 = 0.5 * t152;
+    let t154 = 0.1 * t152;
+    let t155 = yaw_dot * roll_dot * s_roll;
+    let t156 = s_pitch * t155 - pitch_dot * w_platform_z;
+    let t157 = -c_pitch * t155 + pitch_dot * w_platform_x;
+    let t158 = 0.25 * t157;
+    let t159 = -0.1 * t156 + 0.5 * t157;
+    let t160 = 0.25 * t156;
+    let t161 = w_platform_z * t6;
+    let t162 = w_platform_x * t6;
+    let t163 = (t154 - t158) + (w_platform_y * t9 - t161);
+    let t164 = t159 + (w_platform_z * t5 - w_platform_x * t9);
+    let t165 = (-t153 + t160) + (t162 - w_platform_y * t5);
+    let t166 = (s_a1_q1 * t152 + c_a1_q1 * t156) + a1_q1_dot * w_a1_q1_y;
+    let t167 = (c_a1_q1 * t152 - s_a1_q1 * t156) - a1_q1_dot * w_a1_q1_x;
+    let t168 = c_a1_q1 * t163 + s_a1_q1 * t164;
+    let t169 = c_a1_q1 * t164 - s_a1_q1 * t163;
+    let t170 = w_a1_q1_x * w_a1_q1_z + (t167 + t168);
+    let t171 = w_a1_q1_y * w_a1_q1_z + (-t166 + t169);
+    let t172 = t165 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
+    let t173 = (s_a1_q2 * t166 + c_a1_q2 * t157) + a1_q2_dot * w_a1_q2_x;
+    let t174 = c_a1_q2 * t170 - s_a1_q2 * t172;
+    let t175 = s_a1_q2 * t170 + c_a1_q2 * t172;
+    let t176 = t174 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
+    let t177 = w_a1_q2_x * w_a1_q2_z + (-t167 + t175);
+    let t178 = (s_a1_q3 * ((c_a1_q2 * t166 - s_a1_q2 * t157) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t173) + a1_q3_dot * w_a1_q3_x;
+    let t179 = (t154 + t158) + (-t161 + w_platform_y * t12);
+    let t180 = t159 + (w_platform_z * t11 - w_platform_x * t12);
+    let t181 = (-t153 - t160) + (t162 - w_platform_y * t11);
+    let t182 = (s_a2_q1 * t152 + c_a2_q1 * t156) + a2_q1_dot * w_a2_q1_y;
+    let t183 = (c_a2_q1 * t152 - s_a2_q1 * t156) - a2_q1_dot * w_a2_q1_x;
+    let t184 = c_a2_q1 * t179 + s_a2_q1 * t180;
+    let t185 = c_a2_q1 * t180 - s_a2_q1 * t179;
+    let t186 = w_a2_q1_x * w_a2_q1_z + (t183 + t184);
+    let t187 = w_a2_q1_y * w_a2_q1_z + (-t182 + t185);
+    let t188 = t181 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
+    let t189 = (s_a2_q2 * t182 + c_a2_q2 * t157) + a2_q2_dot * w_a2_q2_x;
+    let t190 = c_a2_q2 * t186 - s_a2_q2 * t188;
+    let t191 = s_a2_q2 * t186 + c_a2_q2 * t188;
+    let t192 = t190 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
+    let t193 = w_a2_q2_x * w_a2_q2_z + (-t183 + t191);
+    let t194 = (s_a2_q3 * ((c_a2_q2 * t182 - s_a2_q2 * t157) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t189) + a2_q3_dot * w_a2_q3_x;
+    let t195 = 0.5 * t167;
+    let t196 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t195 + t168);
+    let t197 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t166 + t169);
+    let t198 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t171 + 0.5 * t173);
+    let t199 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t195 + t175);
+    let t200 = 5.0 * t167;
+    let t201 = (c_a1_q3 * t176 - s_a1_q3 * t177)
         + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
-    let t441 = 0.5 * w_a1_q3_x * w_a1_q3_y
-        + ((w_a1_q2_x * w_a1_q2_y + (t410 + t412)) + 0.5 * t417);
-    let t442 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t434 + (s_a1_q3 * t415 + c_a1_q3 * t416));
-    let t443 = 50.0 * t441;
-    let t444 = -25.0 * t442 + (t439 - 5.0 * w_a1_q3_x * w_a1_q3_z);
-    let t445 = 25.0 * t441 + (5.0 * t417 + 5.0 * w_a1_q3_x * w_a1_q3_y);
-    let t446 = 0.5 * t422;
-    let t447 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t446 + t423);
-    let t448 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t421 + t424);
-    let t449 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t426 + 0.5 * t428);
-    let t450 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t446 + t430);
-    let t451 = 5.0 * t422;
-    let t452 = (c_a2_q3 * t431 - s_a2_q3 * t432)
+    let t202 = 0.5 * w_a1_q3_x * w_a1_q3_y
+        + ((w_a1_q2_x * w_a1_q2_y + (t171 + t173)) + 0.5 * t178);
+    let t203 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t195 + (s_a1_q3 * t176 + c_a1_q3 * t177));
+    let t204 = 50.0 * t202;
+    let t205 = -25.0 * t203 + (t200 - 5.0 * w_a1_q3_x * w_a1_q3_z);
+    let t206 = 25.0 * t202 + (5.0 * t178 + 5.0 * w_a1_q3_x * w_a1_q3_y);
+    let t207 = 0.5 * t183;
+    let t208 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t207 + t184);
+    let t209 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t182 + t185);
+    let t210 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t187 + 0.5 * t189);
+    let t211 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t207 + t191);
+    let t212 = 5.0 * t183;
+    let t213 = (c_a2_q3 * t192 - s_a2_q3 * t193)
         + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
-    let t453 = 0.5 * w_a2_q3_x * w_a2_q3_y
-        + ((w_a2_q2_x * w_a2_q2_y + (t426 + t428)) + 0.5 * t433);
-    let t454 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t446 + (s_a2_q3 * t431 + c_a2_q3 * t432));
-    let t455 = 50.0 * t453;
-    let t456 = -25.0 * t454 + (t451 - 5.0 * w_a2_q3_x * w_a2_q3_z);
-    let t457 = 25.0 * t453 + (5.0 * t433 + 5.0 * w_a2_q3_x * w_a2_q3_y);
-    let t458 = -50.0 * s_a2_q3 * t452 + 50.0 * c_a2_q3 * t454;
-    let t459 = 50.0
-        * (t429 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
-        + (50.0 * c_a2_q3 * t452 + 50.0 * s_a2_q3 * t454);
-    let t460 = 50.0 * t449 + t455;
-    let t461 = 50.0 * t450 + t458;
-    let t462 = (-25.0 * t450 + (t451 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t456 - t458);
-    let t463 = (25.0 * t449 + (5.0 * t428 + 5.0 * w_a2_q2_x * w_a2_q2_y))
-        + (t455 + c_a2_q3 * t457);
-    let t464 = c_a2_q2 * t459 + s_a2_q2 * t461;
-    let t465 = c_a2_q2 * t463 - s_a2_q2 * s_a2_q3 * t457;
-    let t466 = 80.0 * t447 + t464;
-    let t467 = 80.0 * t448 + t460;
-    let t468 = 80.0
-        * (t420 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
-        + (c_a2_q2 * t461 - s_a2_q2 * t459);
-    let t469 = (-40.0 * t448 + (8.0 * t421 - 8.0 * w_a2_q1_y * w_a2_q1_z))
-        + (-t460 + (c_a2_q2 * s_a2_q3 * t457 + s_a2_q2 * t463));
-    let t470 = (40.0 * t447 + (8.0 * t422 + 8.0 * w_a2_q1_x * w_a2_q1_z))
-        + (t462 + t464);
-    let t471 = c_a2_q1 * t466 - s_a2_q1 * t467;
-    let t472 = s_a2_q1 * t466 + c_a2_q1 * t467;
-    let t473 = -50.0 * s_a1_q3 * t440 + 50.0 * c_a1_q3 * t442;
-    let t474 = 50.0
-        * (t413 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
-        + (50.0 * c_a1_q3 * t440 + 50.0 * s_a1_q3 * t442);
-    let t475 = 50.0 * t437 + t443;
-    let t476 = 50.0 * t438 + t473;
-    let t477 = (-25.0 * t438 + (t439 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t444 - t473);
-    let t478 = (25.0 * t437 + (5.0 * t412 + 5.0 * w_a1_q2_x * w_a1_q2_y))
-        + (t443 + c_a1_q3 * t445);
-    let t479 = c_a1_q2 * t474 + s_a1_q2 * t476;
-    let t480 = c_a1_q2 * t478 - s_a1_q2 * s_a1_q3 * t445;
-    let t481 = 80.0 * t435 + t479;
-    let t482 = 80.0 * t436 + t475;
-    let t483 = 80.0
-        * (t404 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
-        + (c_a1_q2 * t476 - s_a1_q2 * t474);
-    let t484 = (-40.0 * t436 + (8.0 * t405 - 8.0 * w_a1_q1_y * w_a1_q1_z))
-        + (-t475 + (c_a1_q2 * s_a1_q3 * t445 + s_a1_q2 * t478));
-    let t485 = (40.0 * t435 + (8.0 * t406 + 8.0 * w_a1_q1_x * w_a1_q1_z))
-        + (t477 + t479);
-    let t486 = c_a1_q1 * t481 - s_a1_q1 * t482;
-    let t487 = s_a1_q1 * t481 + c_a1_q1 * t482;
-    let t488 = t471 + t486;
-    let t489 = t472 + t487;
-    let t490 = t468 + t483;
-    let t491 = ((270.0 * t395 + 250.0 * w_platform_z * w_platform_y)
-        + ((c_a2_q1 * t469 - s_a2_q1 * t470) + (-0.25 * t468 - 0.1 * t472)))
-        + ((c_a1_q1 * t484 - s_a1_q1 * t485) + (0.25 * t483 - 0.1 * t487));
-    let t492 = ((1050.0 * t391 - 1030.0 * w_platform_x * w_platform_z)
-        + ((s_a2_q1 * t469 + c_a2_q1 * t470) + (-0.5 * t468 + 0.1 * t471)))
-        + ((s_a1_q1 * t484 + c_a1_q1 * t485) + (-0.5 * t483 + 0.1 * t486));
-    let t493 = ((1300.0 * t396 + 780.0 * w_platform_x * w_platform_y)
-        + (t465 + (0.25 * t471 + 0.5 * t472))) + (t480 + (-0.25 * t486 + 0.5 * t487));
-    let t494 = c_pitch * t488 + s_pitch * t490;
-    let t495 = c_pitch * t490 - s_pitch * t488;
-    let t496 = c_roll * t489 - s_roll * t495;
-    let t497 = 180000.0 * (-(z + (-t5 + t4 - t6)) + h_rear_right + 0.5);
-    let t498 = 180000.0 * (-(z + (t5 + t4 - t6)) + h_rear_left + 0.5);
-    let t499 = 180000.0 * (-(z + (-t5 - t4 - t6)) + h_front_right + 0.5);
-    let t500 = 180000.0 * (-(z + (t5 - t4 - t6)) + h_front_left + 0.5);
-    let t501 = -t381 - 75.0;
-    let t502 = t374 + c_a2_q2 * t501;
-    let t503 = -t342 - 75.0;
-    let t504 = t335 + c_a1_q2 * t503;
-    let t505 = t500 + t499 + t498 + t497;
-    let t506 = t500 + t499 - t498 - t497;
-    let mut h_0_0 = c_yaw * (s_pitch * t54 + c_pitch * t59)
-        - s_yaw
-            * (c_roll
-                * (-3000.0 * s_yaw * c_roll
-                    + (180.0 * c_a2_q1 * t56 + s_a2_q1 * t55 + 180.0 * c_a1_q1 * t58
-                        + s_a1_q1 * t57)) - s_roll * (c_pitch * t54 - s_pitch * t59));
-    let mut h_1_0 = c_yaw * t81 - s_yaw * t82;
-    let mut h_1_1 = c_yaw * t82 + s_yaw * t81;
-    let mut h_2_0 = c_yaw * t92 - s_yaw * t95;
-    let mut h_2_1 = c_yaw * t95 + s_yaw * t92;
-    let mut h_2_2 = c_roll * t94 + s_roll * t93;
-    let mut h_3_0 = c_yaw * t156 - s_yaw * t159;
-    let mut h_3_1 = c_yaw * t159 + s_yaw * t156;
-    let mut h_3_2 = c_roll * t158 + s_roll * t157;
-    let mut h_3_3 = c_roll * c_pitch
-        * (1300.0 * c_roll * c_pitch + 0.5 * t157
-            + (c_a2_q2 * t161 - s_a2_q2 * s_a2_q3 * t160)
-            + (c_a1_q2 * t163 - s_a1_q2 * s_a1_q3 * t162) + 0.25 * (t142 - t154))
-        + s_roll
-            * (1050.0 * s_roll + 0.1 * t155 + c_a2_q1 * t165 + s_a2_q1 * t166
-                + c_a1_q1 * t168 + s_a1_q1 * t169 + 0.5 * (-t114 - t129))
-        - c_roll * s_pitch
-            * (-270.0 * c_roll * s_pitch - 0.1 * t157 + c_a2_q1 * t166 + c_a1_q1 * t169
-                + 0.25 * (-t114 + t129) - s_a2_q1 * t165 - s_a1_q1 * t168);
-    let mut h_4_0 = c_yaw * t230 - s_yaw * t233;
-    let mut h_4_1 = c_yaw * t233 + s_yaw * t230;
-    let mut h_4_2 = c_roll * t232 + s_roll * t231;
-    let mut h_4_3 = c_roll * c_pitch * t238
-        + s_roll
-            * (0.1 * t229 + c_a2_q1 * t240 + s_a2_q1 * t241 + c_a1_q1 * t243
-                + s_a1_q1 * t244 + 0.5 * (-t185 - t199)) - c_roll * s_pitch * t245;
-    let mut h_4_4 = s_pitch * t238 + c_pitch * t245;
-    let mut h_5_0 = c_yaw * t290 - s_yaw * t293;
-    let mut h_5_1 = c_yaw * t293 + s_yaw * t290;
-    let mut h_5_2 = c_roll * t292 + s_roll * t291;
-    let mut h_5_3 = c_roll * c_pitch * t298 + s_roll * t305 - c_roll * s_pitch * t306;
-    let mut h_5_4 = s_pitch * t298 + c_pitch * t306;
-    let mut h_5_5 = t305;
-    let h_6_0 = -c_yaw * t311 - s_yaw * t313;
-    let h_6_1 = c_yaw * t313 - s_yaw * t311;
-    let h_6_2 = c_roll * t312 + s_roll * c_a1_q1 * t310;
-    let h_6_3 = c_roll * c_pitch * t317 + s_roll * t319 - c_roll * s_pitch * t320;
-    let h_6_4 = s_pitch * t317 + c_pitch * t320;
-    let h_6_5 = t319;
-    let h_6_6 = t316;
-    let mut h_7_0 = c_yaw * t327 - s_yaw * t329;
-    let mut h_7_1 = c_yaw * t329 + s_yaw * t327;
-    let mut h_7_2 = c_roll * t328 + s_roll * s_a1_q1 * t326;
-    let mut h_7_3 = c_roll * c_pitch * t330 + s_roll * t333 - c_roll * s_pitch * t334;
-    let mut h_7_4 = s_pitch * t330 + c_pitch * t334;
-    let mut h_7_5 = t333;
-    let mut h_7_7 = t331;
-    let h_8_0 = c_yaw * t338 - s_yaw * t340;
-    let h_8_1 = c_yaw * t340 + s_yaw * t338;
-    let h_8_2 = c_roll * t339 + s_roll * s_a1_q1 * t337;
-    let h_8_3 = c_roll * c_pitch * t341 + s_roll * t344 - c_roll * s_pitch * t345;
-    let h_8_4 = s_pitch * t341 + c_pitch * t345;
-    let h_8_5 = t344;
-    let h_8_7 = t342 + 17.5;
+    let t214 = 0.5 * w_a2_q3_x * w_a2_q3_y
+        + ((w_a2_q2_x * w_a2_q2_y + (t187 + t189)) + 0.5 * t194);
+    let t215 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t207 + (s_a2_q3 * t192 + c_a2_q3 * t193));
+    let t216 = 50.0 * t214;
+    let t217 = -25.0 * t215 + (t212 - 5.0 * w_a2_q3_x * w_a2_q3_z);
+    let t218 = 25.0 * t214 + (5.0 * t194 + 5.0 * w_a2_q3_x * w_a2_q3_y);
+    let t219 = -50.0 * s_a2_q3 * t213 + 50.0 * c_a2_q3 * t215;
+    let t220 = 50.0
+        * (t190 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
+        + (50.0 * c_a2_q3 * t213 + 50.0 * s_a2_q3 * t215);
+    let t221 = 50.0 * t210 + t216;
+    let t222 = 50.0 * t211 + t219;
+    let t223 = (-25.0 * t211 + (t212 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t217 - t219);
+    let t224 = (25.0 * t210 + (5.0 * t189 + 5.0 * w_a2_q2_x * w_a2_q2_y))
+        + (t216 + c_a2_q3 * t218);
+    let t225 = c_a2_q2 * t220 + s_a2_q2 * t222;
+    let t226 = c_a2_q2 * t224 - s_a2_q2 * s_a2_q3 * t218;
+    let t227 = 80.0 * t208 + t225;
+    let t228 = 80.0 * t209 + t221;
+    let t229 = 80.0
+        * (t181 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
+        + (c_a2_q2 * t222 - s_a2_q2 * t220);
+    let t230 = (-40.0 * t209 + (8.0 * t182 - 8.0 * w_a2_q1_y * w_a2_q1_z))
+        + (-t221 + (c_a2_q2 * s_a2_q3 * t218 + s_a2_q2 * t224));
+    let t231 = (40.0 * t208 + (8.0 * t183 + 8.0 * w_a2_q1_x * w_a2_q1_z))
+        + (t223 + t225);
+    let t232 = c_a2_q1 * t227 - s_a2_q1 * t228;
+    let t233 = s_a2_q1 * t227 + c_a2_q1 * t228;
+    let t234 = -50.0 * s_a1_q3 * t201 + 50.0 * c_a1_q3 * t203;
+    let t235 = 50.0
+        * (t174 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+        + (50.0 * c_a1_q3 * t201 + 50.0 * s_a1_q3 * t203);
+    let t236 = 50.0 * t198 + t204;
+    let t237 = 50.0 * t199 + t234;
+    let t238 = (-25.0 * t199 + (t200 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t205 - t234);
+    let t239 = (25.0 * t198 + (5.0 * t173 + 5.0 * w_a1_q2_x * w_a1_q2_y))
+        + (t204 + c_a1_q3 * t206);
+    let t240 = c_a1_q2 * t235 + s_a1_q2 * t237;
+    let t241 = c_a1_q2 * t239 - s_a1_q2 * s_a1_q3 * t206;
+    let t242 = 80.0 * t196 + t240;
+    let t243 = 80.0 * t197 + t236;
+    let t244 = 80.0
+        * (t165 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+        + (c_a1_q2 * t237 - s_a1_q2 * t235);
+    let t245 = (-40.0 * t197 + (8.0 * t166 - 8.0 * w_a1_q1_y * w_a1_q1_z))
+        + (-t236 + (c_a1_q2 * s_a1_q3 * t206 + s_a1_q2 * t239));
+    let t246 = (40.0 * t196 + (8.0 * t167 + 8.0 * w_a1_q1_x * w_a1_q1_z))
+        + (t238 + t240);
+    let t247 = c_a1_q1 * t242 - s_a1_q1 * t243;
+    let t248 = s_a1_q1 * t242 + c_a1_q1 * t243;
+    let t249 = t232 + t247;
+    let t250 = t233 + t248;
+    let t251 = t229 + t244;
+    let t252 = ((270.0 * t156 + 250.0 * w_platform_z * w_platform_y)
+        + ((c_a2_q1 * t230 - s_a2_q1 * t231) + (-0.25 * t229 - 0.1 * t233)))
+        + ((c_a1_q1 * t245 - s_a1_q1 * t246) + (0.25 * t244 - 0.1 * t248));
+    let t253 = ((1050.0 * t152 - 1030.0 * w_platform_x * w_platform_z)
+        + ((s_a2_q1 * t230 + c_a2_q1 * t231) + (-0.5 * t229 + 0.1 * t232)))
+        + ((s_a1_q1 * t245 + c_a1_q1 * t246) + (-0.5 * t244 + 0.1 * t247));
+    let t254 = ((1300.0 * t157 + 780.0 * w_platform_x * w_platform_y)
+        + (t226 + (0.25 * t232 + 0.5 * t233))) + (t241 + (-0.25 * t247 + 0.5 * t248));
+    let t255 = c_pitch * t249 + s_pitch * t251;
+    let t256 = c_pitch * t251 - s_pitch * t249;
+    let t257 = c_roll * t250 - s_roll * t256;
+    let t258 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
+    let t259 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
+    let t260 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
+    let t261 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
+    let t262 = t261 + t260 + t259 + t258;
+    let t263 = t261 + t260 - t259 - t258;
+    let mut h_0_0 = 3360.0;
+    let mut h_1_0 = 0.0;
+    let mut h_1_1 = 3360.0;
+    let mut h_2_0 = 0.0;
+    let mut h_2_1 = 0.0;
+    let mut h_2_2 = 3360.0;
+    let mut h_3_0 = -s_yaw * t98 - c_yaw * t106;
+    let mut h_3_1 = c_yaw * t98 - s_yaw * t106;
+    let mut h_3_2 = 0.0;
+    let mut h_3_3 = s_roll * t107
+        + c_roll
+            * (s_roll * t105
+                + c_roll
+                    * (c_pitch * (-t100 + c_pitch * t92)
+                        - s_pitch * (t103 - s_pitch * t87)));
+    let mut h_4_0 = -s_yaw * t108;
+    let mut h_4_1 = c_yaw * t108;
+    let mut h_4_2 = t106;
+    let mut h_4_3 = s_roll * t102 + c_roll * (c_pitch * t104 - s_pitch * t101);
+    let mut h_4_4 = c_pitch * t101 + s_pitch * t104;
+    let mut h_5_0 = c_yaw * t99 + s_yaw * s_roll * t109;
+    let mut h_5_1 = s_yaw * t99 - c_yaw * s_roll * t109;
+    let mut h_5_2 = c_roll * t109;
+    let mut h_5_3 = t107;
+    let mut h_5_4 = t102;
+    let mut h_5_5 = t90;
+    let h_6_0 = -c_yaw * t113 - s_yaw * t115;
+    let h_6_1 = c_yaw * t115 - s_yaw * t113;
+    let h_6_2 = s_roll * c_a1_q1 * t66 + c_roll * t114;
+    let h_6_3 = s_roll * t111 + c_roll * (c_pitch * t112 - s_pitch * t110);
+    let h_6_4 = c_pitch * t110 + s_pitch * t112;
+    let h_6_5 = t111;
+    let h_6_6 = t72;
+    let mut h_7_0 = c_yaw * t123 - s_yaw * t125;
+    let mut h_7_1 = s_yaw * t123 + c_yaw * t125;
+    let mut h_7_2 = s_roll * s_a1_q1 * t117 + c_roll * t124;
+    let mut h_7_3 = s_roll * t122 + c_roll * (c_pitch * t120 - s_pitch * t121);
+    let mut h_7_4 = c_pitch * t121 + s_pitch * t120;
+    let mut h_7_5 = t122;
+    let mut h_7_7 = t18 + 85.0;
+    let h_8_0 = c_yaw * t23 - s_yaw * t25;
+    let h_8_1 = c_yaw * t25 + s_yaw * t23;
+    let h_8_2 = c_roll * t24 + s_roll * s_a1_q1 * t22;
+    let h_8_3 = s_roll * t127 + c_roll * (c_pitch * t26 - s_pitch * t126);
+    let h_8_4 = s_pitch * t26 + c_pitch * t126;
+    let h_8_5 = t127;
+    let h_8_7 = t27 + 17.5;
     let h_8_8 = 17.5;
-    let h_9_0 = -c_yaw * t350 - s_yaw * t352;
-    let h_9_1 = c_yaw * t352 - s_yaw * t350;
-    let h_9_2 = c_roll * t351 + s_roll * c_a2_q1 * t349;
-    let h_9_3 = c_roll * c_pitch * t356 + s_roll * t358 - c_roll * s_pitch * t359;
-    let h_9_4 = s_pitch * t356 + c_pitch * t359;
-    let h_9_5 = t358;
-    let h_9_9 = t355;
-    let mut h_10_0 = c_yaw * t366 - s_yaw * t368;
-    let mut h_10_1 = c_yaw * t368 + s_yaw * t366;
-    let mut h_10_2 = c_roll * t367 + s_roll * s_a2_q1 * t365;
-    let mut h_10_3 = c_roll * c_pitch * t369 + s_roll * t372 - c_roll * s_pitch * t373;
-    let mut h_10_4 = s_pitch * t369 + c_pitch * t373;
-    let mut h_10_5 = t372;
-    let mut h_10_10 = t370;
-    let h_11_0 = c_yaw * t377 - s_yaw * t379;
-    let h_11_1 = c_yaw * t379 + s_yaw * t377;
-    let h_11_2 = c_roll * t378 + s_roll * s_a2_q1 * t376;
-    let h_11_3 = c_roll * c_pitch * t380 + s_roll * t383 - c_roll * s_pitch * t384;
-    let h_11_4 = s_pitch * t380 + c_pitch * t384;
-    let h_11_5 = t383;
-    let h_11_10 = t381 + 17.5;
+    let h_9_0 = -c_yaw * t131 - s_yaw * t133;
+    let h_9_1 = c_yaw * t133 - s_yaw * t131;
+    let h_9_2 = s_roll * c_a2_q1 * t42 + c_roll * t132;
+    let h_9_3 = s_roll * t129 + c_roll * (c_pitch * t130 - s_pitch * t128);
+    let h_9_4 = c_pitch * t128 + s_pitch * t130;
+    let h_9_5 = t129;
+    let h_9_9 = t48;
+    let mut h_10_0 = c_yaw * t141 - s_yaw * t143;
+    let mut h_10_1 = s_yaw * t141 + c_yaw * t143;
+    let mut h_10_2 = s_roll * s_a2_q1 * t135 + c_roll * t142;
+    let mut h_10_3 = s_roll * t140 + c_roll * (c_pitch * t138 - s_pitch * t139);
+    let mut h_10_4 = c_pitch * t139 + s_pitch * t138;
+    let mut h_10_5 = t140;
+    let mut h_10_10 = t17 + 85.0;
+    let h_11_0 = c_yaw * t33 - s_yaw * t35;
+    let h_11_1 = c_yaw * t35 + s_yaw * t33;
+    let h_11_2 = c_roll * t34 + s_roll * s_a2_q1 * t32;
+    let h_11_3 = s_roll * t145 + c_roll * (c_pitch * t36 - s_pitch * t144);
+    let h_11_4 = s_pitch * t36 + c_pitch * t144;
+    let h_11_5 = t145;
+    let h_11_10 = t37 + 17.5;
     let h_11_11 = 17.5;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
@@ -3773,52 +2671,54 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t494 - s_yaw * t496) + tau_x;
-    let mut x_1 = -(s_yaw * t494 + c_yaw * t496) + tau_y;
-    let mut x_2 = -((-t388 - t387 - t386 - t385) + (s_roll * t489 + c_roll * t495))
-        - (-t500 - t499 - t498 - t497 + 32961.6) + tau_z;
-    let mut x_3 = -(s_roll * t492 + c_roll * (c_pitch * t493 - s_pitch * t491))
+    let mut x_0 = -(c_yaw * t255 - s_yaw * t257) + tau_x;
+    let mut x_1 = -(s_yaw * t255 + c_yaw * t257) + tau_y;
+    let mut x_2 = -((-t149 - t148 - t147 - t146) + (s_roll * t250 + c_roll * t256))
+        - (-t261 - t260 - t259 - t258 + 32961.6) + tau_z;
+    let mut x_3 = -(s_roll * t253 + c_roll * (c_pitch * t254 - s_pitch * t252))
         + tau_yaw;
-    let mut x_4 = -((-0.1 * s_roll * c_pitch * t389 - s_roll * s_pitch * t390
-        + 0.5 * c_roll * (-t388 + t387 - t386 + t385))
-        + (c_pitch * t491 + s_pitch * t493))
+    let mut x_4 = -((-0.1 * s_roll * c_pitch * t150 - s_roll * s_pitch * t151
+        + 0.5 * c_roll * (-t149 + t148 - t147 + t146))
+        + (c_pitch * t252 + s_pitch * t254))
         - (c_roll
-            * (0.5 * (-t500 + t499 - t498 + t497) - 9.81 * s_a2_q1 * t502
-                - 9.81 * s_a1_q1 * t504)
+            * (0.5 * (-t261 + t260 - t259 + t258) - 9.81 * s_a2_q1 * t136
+                - 9.81 * s_a1_q1 * t118)
             - s_roll
-                * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t506
+                * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t263
                     - 245.25 * c_pitch * c_a2_q2 * s_a2_q3
-                    + 9.81 * c_pitch * s_a2_q2 * t501 + 9.81 * s_pitch * c_a2_q1 * t502
+                    + 9.81 * c_pitch * s_a2_q2 * t134 + 9.81 * s_pitch * c_a2_q1 * t136
                     - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                    + 9.81 * c_pitch * s_a1_q2 * t503 + 9.81 * s_pitch * c_a1_q1 * t504
-                    + 0.1 * c_pitch * t505)) + tau_roll;
-    let mut x_5 = -((c_roll * c_pitch * t390 - 0.1 * c_roll * s_pitch * t389) + t492)
+                    + 9.81 * c_pitch * s_a1_q2 * t116 + 9.81 * s_pitch * c_a1_q1 * t118
+                    + 0.1 * c_pitch * t262)) + tau_roll;
+    let mut x_5 = -((c_roll * c_pitch * t151 - 0.1 * c_roll * s_pitch * t150) + t253)
         - (c_pitch
-            * (-1765.8000000000002 * c_roll + c_roll * t506
-                + 9.81 * c_roll * c_a2_q1 * t502 + 9.81 * c_roll * c_a1_q1 * t504)
+            * (-1765.8000000000002 * c_roll + c_roll * t263
+                + 9.81 * c_roll * c_a2_q1 * t136 + 9.81 * c_roll * c_a1_q1 * t118)
             - s_pitch
                 * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                    + 9.81 * c_roll * s_a2_q2 * t501
+                    + 9.81 * c_roll * s_a2_q2 * t134
                     - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                    + 9.81 * c_roll * s_a1_q2 * t503 + 0.1 * c_roll * t505)) + tau_pitch;
-    let mut x_6 = -t480
-        - (-9.81 * s_roll * c_a1_q1 * t504 - 9.81 * s_a1_q1 * c_roll * s_pitch * t504)
+                    + 9.81 * c_roll * s_a1_q2 * t116 + 0.1 * c_roll * t262)) + tau_pitch;
+    let mut x_6 = -t241
+        - (-9.81 * s_roll * c_a1_q1 * t118 - 9.81 * s_a1_q1 * c_roll * s_pitch * t118)
         + tau_a1_q1;
-    let mut x_7 = -t477
-        - (c_a1_q2 * (25.0 * t15 * s_a1_q3 + 9.81 * c_roll * c_pitch * t503)
-            - s_a1_q2 * (t15 * t503 - 245.25 * c_roll * c_pitch * s_a1_q3)) + tau_a1_q2;
-    let mut x_8 = -t444
-        - (25.0 * (t15 * c_a1_q2 + 9.81 * t18) * s_a1_q3
-            + 25.0 * (t15 * s_a1_q2 - 9.81 * t19) * c_a1_q3) + tau_a1_q3;
-    let mut x_9 = -t465
-        - (-9.81 * s_roll * c_a2_q1 * t502 - 9.81 * s_a2_q1 * c_roll * s_pitch * t502)
+    let mut x_7 = -t238
+        - (c_a1_q2 * (25.0 * t10 * s_a1_q3 + 9.81 * c_roll * c_pitch * t116)
+            - s_a1_q2 * (t10 * t116 - 245.25 * c_roll * c_pitch * s_a1_q3)) + tau_a1_q2;
+    let mut x_8 = -t205
+        - (25.0 * (t10 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2) * s_a1_q3
+            + 25.0 * (t10 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * c_a1_q3)
+        + tau_a1_q3;
+    let mut x_9 = -t226
+        - (-9.81 * s_roll * c_a2_q1 * t136 - 9.81 * s_a2_q1 * c_roll * s_pitch * t136)
         + tau_a2_q1;
-    let mut x_10 = -t462
-        - (c_a2_q2 * (25.0 * t27 * s_a2_q3 + 9.81 * c_roll * c_pitch * t501)
-            - s_a2_q2 * (t27 * t501 - 245.25 * c_roll * c_pitch * s_a2_q3)) + tau_a2_q2;
-    let mut x_11 = -t456
-        - (25.0 * (t27 * c_a2_q2 + 9.81 * t30) * s_a2_q3
-            + 25.0 * (t27 * s_a2_q2 - 9.81 * t31) * c_a2_q3) + tau_a2_q3;
+    let mut x_10 = -t223
+        - (c_a2_q2 * (25.0 * t13 * s_a2_q3 + 9.81 * c_roll * c_pitch * t134)
+            - s_a2_q2 * (t13 * t134 - 245.25 * c_roll * c_pitch * s_a2_q3)) + tau_a2_q2;
+    let mut x_11 = -t217
+        - (25.0 * (t13 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2) * s_a2_q3
+            + 25.0 * (t13 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * c_a2_q3)
+        + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
     x_4 -= l_11_4 * x_11;

@@ -1,0 +1,180 @@
+//! The mass matrix from composite rigid bodies, in each frame's own axes.
+//!
+//! `H_ij = ∂²T/∂qd_i∂qd_j` (paper eq. 34) is, for a tree of one-degree-of-freedom joints, the
+//! component along joint `j`'s axis of the momentum that a unit rate of joint `i` gives the
+//! composite body of everything outboard of `i`. Each frame's composite (mass, first moment,
+//! rotational inertia about its origin) is accumulated once from the leaves inwards; each joint's
+//! momentum is then carried towards the root, and every joint it passes reads its entry. This
+//! shares what the differentiated kinetic energy computes once per column, and is checked
+//! against it and against Pinocchio.
+
+use crate::expr::{Arena, Id};
+use crate::kinematics::Kinematics;
+use crate::model::JointKind;
+use crate::vector::{self, Matrix, Vector};
+
+/// Mass, first moment `m c` and rotational inertia about the frame origin, in the frame's axes.
+#[derive(Clone, Copy)]
+struct Composite {
+    mass: Id,
+    moment: Vector,
+    inertia: Matrix,
+}
+
+/// `H(q)`, N x N, symmetric (`[i][j]` and `[j][i]` the same node).
+pub fn mass_matrix(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Vec<Id>> {
+    let tree = &kin.tree;
+    let zero = arena.zero();
+    let empty = Composite {
+        mass: zero,
+        moment: [zero; 3],
+        inertia: [[zero; 3]; 3],
+    };
+    let mut composite: Vec<Composite> = tree
+        .iter()
+        .map(|f| f.body.map_or(empty, |b| body(arena, &kin.bodies[b])))
+        .collect();
+    for i in (1..tree.len()).rev() {
+        let Some(p) = tree[i].parent else { continue };
+        let moved = carry(arena, &composite[i], &tree[i].rotation, &tree[i].offset);
+        composite[p] = add(arena, &composite[p], &moved);
+    }
+    let mut h = vec![vec![zero; dof]; dof];
+    let mut set = |i: usize, j: usize, value: Id| {
+        h[i][j] = value;
+        h[j][i] = value;
+    };
+    for (i, frame) in tree.iter().enumerate() {
+        let Some(joint) = &frame.joint else { continue };
+        let c = &composite[i];
+        // The momentum (force f, moment n about the origin) of the composite moving with a unit
+        // rate of this joint.
+        let (mut f, mut n) = match joint.kind {
+            JointKind::Revolute => (
+                vector::cross(arena, &joint.axis, &c.moment),
+                vector::mul_vector(arena, &c.inertia, &joint.axis),
+            ),
+            JointKind::Prismatic => (
+                vector::scale(arena, c.mass, &joint.axis),
+                vector::cross(arena, &c.moment, &joint.axis),
+            ),
+        };
+        let along = |arena: &mut Arena, kind: JointKind, axis: &Vector, f: &Vector, n: &Vector| {
+            match kind {
+                JointKind::Revolute => vector::dot(arena, axis, n),
+                JointKind::Prismatic => vector::dot(arena, axis, f),
+            }
+        };
+        set(
+            joint.coordinate,
+            joint.coordinate,
+            along(arena, joint.kind, &joint.axis, &f, &n),
+        );
+        let mut k = i;
+        while let Some(p) = tree[k].parent {
+            f = vector::mul_vector(arena, &tree[k].rotation, &f);
+            n = vector::mul_vector(arena, &tree[k].rotation, &n);
+            let lever = vector::cross(arena, &tree[k].offset, &f);
+            n = vector::add(arena, &n, &lever);
+            if let Some(ancestor) = &tree[p].joint {
+                let entry = along(arena, ancestor.kind, &ancestor.axis, &f, &n);
+                set(ancestor.coordinate, joint.coordinate, entry);
+            }
+            k = p;
+        }
+        if kin.floating {
+            // The platform's translations move the root along the inertial axes.
+            for (a, &component) in f.iter().enumerate() {
+                set(a, joint.coordinate, component);
+            }
+        }
+    }
+    if kin.floating {
+        for a in 0..3 {
+            set(a, a, composite[0].mass);
+        }
+    }
+    h
+}
+
+/// A body's composite about its frame origin: `J = I_c + m (|c|² E - c cᵀ)`.
+fn body(arena: &mut Arena, b: &crate::kinematics::Body) -> Composite {
+    let moment = vector::scale(arena, b.mass, &b.com);
+    let zero = arena.zero();
+    let inertia = shift(arena, &b.inertia, b.mass, &b.com, &[zero; 3]);
+    Composite {
+        mass: b.mass,
+        moment,
+        inertia,
+    }
+}
+
+/// A child's composite in its parent's axes, about the parent's origin.
+fn carry(arena: &mut Arena, c: &Composite, rotation: &Matrix, offset: &Vector) -> Composite {
+    let moment_rotated = vector::mul_vector(arena, rotation, &c.moment);
+    let rotated = rotate(arena, rotation, &c.inertia);
+    let inertia = shift(arena, &rotated, c.mass, offset, &moment_rotated);
+    let carried = vector::scale(arena, c.mass, offset);
+    Composite {
+        mass: c.mass,
+        moment: vector::add(arena, &moment_rotated, &carried),
+        inertia,
+    }
+}
+
+/// The parallel-axis theorem for a composite of mass `m` whose first moment about its own
+/// origin is `h`, moved by `r`: `J + m (|r|² E - r rᵀ) + 2 (r·h) E - r hᵀ - h rᵀ`.
+fn shift(arena: &mut Arena, j: &Matrix, m: Id, r: &Vector, h: &Vector) -> Matrix {
+    let r2 = vector::dot(arena, r, r);
+    let rh = vector::dot(arena, r, h);
+    let mut out = *j;
+    for a in 0..3 {
+        for b in a..3 {
+            let mut terms = vec![(j[a][b], 1.0)];
+            let rr = arena.mul(r[a], r[b]);
+            let m_rr = arena.mul(m, rr);
+            terms.push((m_rr, -1.0));
+            let cross_ab = arena.mul(r[a], h[b]);
+            let cross_ba = arena.mul(h[a], r[b]);
+            terms.push((cross_ab, -1.0));
+            terms.push((cross_ba, -1.0));
+            if a == b {
+                let m_r2 = arena.mul(m, r2);
+                terms.push((m_r2, 1.0));
+                terms.push((rh, 2.0));
+            }
+            let entry = arena.linear_combination(&terms);
+            out[a][b] = entry;
+            out[b][a] = entry;
+        }
+    }
+    out
+}
+
+/// `R J Rᵀ`.
+fn rotate(arena: &mut Arena, r: &Matrix, j: &Matrix) -> Matrix {
+    let rj = vector::mul_matrix(arena, r, j);
+    let mut out = *j;
+    for a in 0..3 {
+        for b in a..3 {
+            let entry = vector::dot(arena, &rj[a], &r[b]);
+            out[a][b] = entry;
+            out[b][a] = entry;
+        }
+    }
+    out
+}
+
+fn add(arena: &mut Arena, a: &Composite, b: &Composite) -> Composite {
+    let mut inertia = a.inertia;
+    for i in 0..3 {
+        for k in 0..3 {
+            inertia[i][k] = arena.add(a.inertia[i][k], b.inertia[i][k]);
+        }
+    }
+    Composite {
+        mass: arena.add(a.mass, b.mass),
+        moment: vector::add(arena, &a.moment, &b.moment),
+        inertia,
+    }
+}
