@@ -21,8 +21,8 @@ struct Composite {
     inertia: Matrix,
 }
 
-/// `H(q)`, N x N, symmetric (`[i][j]` and `[j][i]` the same node).
-pub fn mass_matrix(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Vec<Id>> {
+/// The composite of every frame's subtree, from the leaves inwards.
+fn composites(arena: &mut Arena, kin: &Kinematics) -> Vec<Composite> {
     let tree = &kin.tree;
     let zero = arena.zero();
     let empty = Composite {
@@ -39,6 +39,44 @@ pub fn mass_matrix(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Vec<I
         let moved = carry(arena, &composite[i], &tree[i].rotation, &tree[i].offset);
         composite[p] = add(arena, &composite[p], &moved);
     }
+    composite
+}
+
+/// The gravity part of `G` (paper eq. 38) from composite masses and first moments: a revolute
+/// joint feels `-k · (h × g)`, a prismatic one `-m k · g`, the platform's translations `-M g`,
+/// with `g` in the joint frame's axes.
+pub fn gravity_terms(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Id> {
+    let composite = composites(arena, kin);
+    let mut g = vec![arena.zero(); dof];
+    for (i, frame) in kin.tree.iter().enumerate() {
+        let Some(joint) = &frame.joint else { continue };
+        let c = &composite[i];
+        let term = match joint.kind {
+            JointKind::Revolute => {
+                let torque = vector::cross(arena, &c.moment, &frame.gravity);
+                vector::dot(arena, &joint.axis, &torque)
+            }
+            JointKind::Prismatic => {
+                let along = vector::dot(arena, &joint.axis, &frame.gravity);
+                arena.mul(c.mass, along)
+            }
+        };
+        g[joint.coordinate] = arena.neg(term);
+    }
+    if kin.floating {
+        for a in 0..3 {
+            let weight = arena.mul(composite[0].mass, kin.tree[0].gravity[a]);
+            g[a] = arena.neg(weight);
+        }
+    }
+    g
+}
+
+/// `H(q)`, N x N, symmetric (`[i][j]` and `[j][i]` the same node).
+pub fn mass_matrix(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Vec<Id>> {
+    let tree = &kin.tree;
+    let zero = arena.zero();
+    let composite = composites(arena, kin);
     let mut h = vec![vec![zero; dof]; dof];
     let mut set = |i: usize, j: usize, value: Id| {
         h[i][j] = value;

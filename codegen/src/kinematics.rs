@@ -81,6 +81,8 @@ pub struct TreeFrame {
     pub omega: Vector,
     /// The body this frame carries, an index into [`Kinematics::bodies`].
     pub body: Option<usize>,
+    /// Gravity in this frame's axes (`Rᵀ g`).
+    pub gravity: Vector,
 }
 
 /// A joint of the kinematic tree.
@@ -201,7 +203,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
         }
         None => {
             let root = fixed_frame(arena, gravity);
-            tree.push(root_frame(arena));
+            tree.push(root_frame(arena, gravity));
             root
         }
     };
@@ -222,6 +224,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             joint: None,
             omega: frame.omega,
             body: None,
+            gravity: frame.gravity_row,
         });
         for joint in &arm.joints {
             let name = format!("{}_{}", arm.name, joint.name);
@@ -269,6 +272,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
                 }),
                 omega: frame.omega,
                 body: Some(bodies.len()),
+                gravity: frame.gravity_row,
             });
             let link = &joint.link;
             bodies.push(Body {
@@ -304,8 +308,8 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
     }
 }
 
-/// The root of the tree: no parent, no motion of its own.
-fn root_frame(arena: &mut Arena) -> TreeFrame {
+/// The root of the tree: no parent, no motion of its own, inertial axes.
+fn root_frame(arena: &mut Arena, gravity: Vector) -> TreeFrame {
     TreeFrame {
         parent: None,
         rotation: vector::constant_matrix(arena, crate::model::IDENTITY),
@@ -313,6 +317,7 @@ fn root_frame(arena: &mut Arena) -> TreeFrame {
         joint: None,
         omega: vector::zero_vector(arena),
         body: None,
+        gravity,
     }
 }
 
@@ -338,7 +343,7 @@ fn platform_frame(
     jacobian: &mut [Vec<Id>],
     tree: &mut Vec<TreeFrame>,
 ) -> Frame {
-    tree.push(root_frame(arena));
+    tree.push(root_frame(arena, gravity));
     let position: Vector = [0, 1, 2].map(|i| arena.symbol(Symbol::Coordinate(i)));
     let rates: Vector = [0, 1, 2].map(|i| arena.symbol(Symbol::Speed(i)));
     let one = arena.one();
@@ -383,6 +388,7 @@ fn platform_frame(
             }),
             omega: frame.omega,
             body: None,
+            gravity: frame.gravity_row,
         });
     }
     frame

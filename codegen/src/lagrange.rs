@@ -90,7 +90,12 @@ pub fn derive(model: &Model) -> Derivation {
         .collect();
     let rigid = crate::newton_euler::velocity_terms(&mut arena, &kin, n);
     let velocity_terms: Vec<Id> = (0..n).map(|i| arena.add(rigid[i], dd_dqd[i])).collect();
-    let gravity_terms: Vec<Id> = gradient(&mut arena, potential_energy, &coordinates);
+    // G: gravity from composite masses and first moments, the springs from their potential.
+    let gravity = crate::composite::gravity_terms(&mut arena, &kin, n);
+    let springs_gradient = gradient(&mut arena, springs.potential, &coordinates);
+    let gravity_terms: Vec<Id> = (0..n)
+        .map(|i| arena.add(gravity[i], springs_gradient[i]))
+        .collect();
     let (inverse_dynamics, forward_rhs) =
         equations_of_motion(&mut arena, &mass_matrix, &velocity_terms, &gravity_terms);
     Derivation {

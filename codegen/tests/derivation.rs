@@ -163,3 +163,34 @@ fn the_composite_body_mass_matrix_equals_the_hessian_of_the_kinetic_energy() {
         }
     }
 }
+
+#[test]
+fn the_composite_gravity_terms_equal_the_gradient_of_the_potential() {
+    use codegen::diff::gradient;
+    for model in [
+        two_puma(),
+        Model {
+            platform: None,
+            corners: Vec::new(),
+            ..two_puma()
+        },
+    ] {
+        let mut d = derive(&model);
+        let n = d.dof;
+        let wrt: Vec<Symbol> = (0..n).map(Symbol::Coordinate).collect();
+        let from_energy = gradient(&mut d.arena, d.potential_energy, &wrt);
+        for k in 0..5 {
+            let q: Vec<f64> = (0..n)
+                .map(|i| 0.9 * ((5 * k + 3 * i) as f64).sin())
+                .collect();
+            for i in 0..n {
+                let a = eval(&d, d.gravity_terms[i], &q, &q);
+                let b = eval(&d, from_energy[i], &q, &q);
+                assert!(
+                    (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
+                    "G[{i}]: composite {a}, dU/dq {b}"
+                );
+            }
+        }
+    }
+}

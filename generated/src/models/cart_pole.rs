@@ -15,7 +15,7 @@
 //   dynamics_terms         2 add    11 mul   0 div   2 sin/cos
 //   inverse_dynamics       6 add    15 mul   0 div   2 sin/cos
 //   forward_dynamics       7 add    17 mul   2 div   2 sin/cos
-// Content sha256: 38c536bcfe9f5dc2e33dce0172f0b5de2ee5c9be2b53eab97bd224aacd87b13b
+// Content sha256: 721dc91a898f58b6f1e5bfddfcc2e3d2d5a67a3c74d2c7e72d02a3028649f51e
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -159,7 +159,7 @@ pub fn gravity_terms(
     let cart_theta = q[1];
     let s_cart_theta = sin(cart_theta);
     *g = [0.0; DOF];
-    g[1] = s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z;
+    g[1] = p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -228,7 +228,7 @@ pub fn dynamics_terms(
     c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
         * p.cart_theta_com_z;
     *g = [0.0; DOF];
-    g[1] = s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z;
+    g[1] = p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -252,7 +252,7 @@ pub fn inverse_dynamics(
     tau[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
         * p.cart_theta_com_z + (p.cart_x_mass + p.cart_theta_mass) * cart_x_ddot
         + t0 * cart_theta_ddot;
-    tau[1] = s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z
+    tau[1] = p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z
         + t0 * cart_x_ddot
         + (p.cart_theta_inertia_yy
             + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z)
@@ -286,7 +286,7 @@ pub fn forward_dynamics(
     let inv_d_0 = 1.0 / h_0_0;
     let mut x_0 = s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
         * p.cart_theta_com_z + tau_cart_x;
-    let mut x_1 = -s_cart_theta * p.gravity_z * p.cart_theta_mass * p.cart_theta_com_z
+    let mut x_1 = -p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z
         + tau_cart_theta;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;

@@ -7,15 +7,15 @@
 // Operation counts:
 //   mass_matrix            6 add    11 mul   0 div   1 sin/cos
 //   velocity_terms         4 add    15 mul   0 div   2 sin/cos
-//   gravity_terms          4 add    20 mul   0 div   4 sin/cos
+//   gravity_terms          4 add    16 mul   0 div   4 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
 //   kinetic_energy         6 add    20 mul   0 div   2 sin/cos
 //   potential_energy       3 add    11 mul   0 div   4 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms        14 add    46 mul   0 div   4 sin/cos
-//   inverse_dynamics      20 add    50 mul   0 div   4 sin/cos
-//   forward_dynamics      21 add    52 mul   2 div   4 sin/cos
-// Content sha256: 079b0a4ee99497a94a971f167afedd6ccf776d05157e30300aed2e415fbc89bf
+//   dynamics_terms        14 add    40 mul   0 div   4 sin/cos
+//   inverse_dynamics      20 add    44 mul   0 div   4 sin/cos
+//   forward_dynamics      21 add    46 mul   2 div   4 sin/cos
+// Content sha256: 96cbb6a89e29d18ad9c90242abc4327e2e3c0b1a656aa8bc7ec0d36dd92ae13f
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -180,13 +180,13 @@ pub fn gravity_terms(
     let s_arm_q1 = sin(arm_q1);
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
-    g[0] = c_arm_q1
-        * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
-            + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
-            + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
-        - s_arm_q1 * p.gravity_z * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    g[1] = c_arm_q2 * p.gravity_z * c_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x
-        - s_arm_q2 * p.gravity_z * s_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x;
+    g[0] = -(p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
+        - p.gravity_z * c_arm_q1
+            * (p.arm_q1_mass * p.arm_q1_com_x
+                + (c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
+                    + p.arm_q2_origin_x * p.arm_q2_mass)));
+    g[1] = (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2)
+        * p.arm_q2_mass * p.arm_q2_com_x;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -278,13 +278,12 @@ pub fn dynamics_terms(
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
                 - c_arm_q2 * p.arm_q2_mass * t2);
     c[1] = t3;
-    g[0] = c_arm_q1
-        * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
-            + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
-            + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
-        - s_arm_q1 * p.gravity_z * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    g[1] = c_arm_q2 * p.gravity_z * c_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x
-        - s_arm_q2 * p.gravity_z * s_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x;
+    g[0] = -(p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
+        - p.gravity_z * c_arm_q1
+            * (p.arm_q1_mass * p.arm_q1_com_x
+                + (t1 + p.arm_q2_origin_x * p.arm_q2_mass)));
+    g[1] = (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2)
+        * p.arm_q2_mass * p.arm_q2_com_x;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -320,19 +319,17 @@ pub fn inverse_dynamics(
                 * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
                 - c_arm_q2 * p.arm_q2_mass * t3))
-        + (c_arm_q1
-            * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
-                + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
-                + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
-            - s_arm_q1 * p.gravity_z * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
+        - (p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
+            - p.gravity_z * c_arm_q1
+                * (p.arm_q1_mass * p.arm_q1_com_x
+                    + (t1 + p.arm_q2_origin_x * p.arm_q2_mass)))
         + ((p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
             + (t0 + 2.0 * p.arm_q2_origin_x * t1
                 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass)) * arm_q1_ddot
         + t2 * arm_q2_ddot;
     tau[1] = t4
-        + (c_arm_q2 * p.gravity_z * c_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x
-            - s_arm_q2 * p.gravity_z * s_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x)
-        + t2 * arm_q1_ddot + t0 * arm_q2_ddot;
+        + (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2)
+            * p.arm_q2_mass * p.arm_q2_com_x + t2 * arm_q1_ddot + t0 * arm_q2_ddot;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -377,16 +374,13 @@ pub fn forward_dynamics(
                 * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
                 - c_arm_q2 * p.arm_q2_mass * t2))
-        - (c_arm_q1
-            * (p.gravity_z * p.arm_q1_mass * p.arm_q1_com_x
-                + p.gravity_z * p.arm_q2_origin_x * p.arm_q2_mass
-                + p.gravity_z * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
-            - s_arm_q1 * p.gravity_z * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x)
-        + tau_arm_q1;
+        + (p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
+            - p.gravity_z * c_arm_q1
+                * (p.arm_q1_mass * p.arm_q1_com_x
+                    + (t1 + p.arm_q2_origin_x * p.arm_q2_mass))) + tau_arm_q1;
     let mut x_1 = -t3
-        - (c_arm_q2 * p.gravity_z * c_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x
-            - s_arm_q2 * p.gravity_z * s_arm_q1 * p.arm_q2_mass * p.arm_q2_com_x)
-        + tau_arm_q2;
+        - (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2)
+            * p.arm_q2_mass * p.arm_q2_com_x + tau_arm_q2;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;

@@ -15,7 +15,7 @@
 //   dynamics_terms         1 add     5 mul   0 div   1 sin/cos
 //   inverse_dynamics       2 add     6 mul   0 div   1 sin/cos
 //   forward_dynamics       2 add     6 mul   1 div   1 sin/cos
-// Content sha256: 83ef5653b6b3a64df0b1d54c63d185fbc8ccfb9c99be579085499245f1503095
+// Content sha256: 3a6e615aa96845775c488c37c031a467bc10632d7a6c8fd75323b31b289b9c46
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -129,7 +129,7 @@ pub fn gravity_terms(
 ) {
     let arm_q = q[0];
     let c_arm_q = cos(arm_q);
-    g[0] = c_arm_q * p.gravity_z * p.arm_q_mass * p.arm_q_com_x;
+    g[0] = p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -182,7 +182,7 @@ pub fn dynamics_terms(
     let c_arm_q = cos(arm_q);
     h[0][0] = p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x;
     *c = [0.0; DOF];
-    g[0] = c_arm_q * p.gravity_z * p.arm_q_mass * p.arm_q_com_x;
+    g[0] = p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -199,7 +199,7 @@ pub fn inverse_dynamics(
     let arm_q = q[0];
     let arm_q_ddot = qdd[0];
     let c_arm_q = cos(arm_q);
-    tau[0] = c_arm_q * p.gravity_z * p.arm_q_mass * p.arm_q_com_x
+    tau[0] = p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x
         + (p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x)
             * arm_q_ddot;
 }
@@ -220,7 +220,7 @@ pub fn forward_dynamics(
     let c_arm_q = cos(arm_q);
     let h_0_0 = p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -c_arm_q * p.gravity_z * p.arm_q_mass * p.arm_q_com_x + tau_arm_q;
+    let mut x_0 = -p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x + tau_arm_q;
     x_0 *= inv_d_0;
     qdd[0] = x_0;
 }

@@ -7,15 +7,15 @@
 // Operation counts:
 //   mass_matrix          258 add   437 mul   0 div  18 sin/cos
 //   velocity_terms       309 add   574 mul   0 div  18 sin/cos
-//   gravity_terms         90 add   184 mul   0 div  16 sin/cos
+//   gravity_terms         86 add   165 mul   0 div  16 sin/cos
 //   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
 //   kinetic_energy       104 add   167 mul   0 div  18 sin/cos
 //   potential_energy      54 add    81 mul   0 div  16 sin/cos
 //   dissipation           27 add    68 mul   0 div   4 sin/cos
-//   dynamics_terms       657 add  1177 mul   0 div  18 sin/cos
-//   inverse_dynamics     776 add  1290 mul   0 div  18 sin/cos
-//   forward_dynamics     959 add  1523 mul  12 div  18 sin/cos
-// Content sha256: 15f02e675fa3626059b917120bbe3ca154886dafd0955059244c8f89a9a0ad8c
+//   dynamics_terms       625 add  1140 mul   0 div  18 sin/cos
+//   inverse_dynamics     744 add  1253 mul   0 div  18 sin/cos
+//   forward_dynamics     927 add  1486 mul  12 div  18 sin/cos
+// Content sha256: b46049355863a146db5cfea4000303c4d675bcdbd403526eb02eadce36b14d1e
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -1155,13 +1155,17 @@ pub fn gravity_terms(
     let t2 = p.gravity_z * s_roll * s_a1_q1 - t0 * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
+    let t3 = t2 * c_a1_q2 - t1 * s_a1_q2;
+    let t4 = t2 * s_a1_q2 + t1 * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t3 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
+    let t5 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
+    let t6 = t5 * c_a2_q2 - t1 * s_a2_q2;
+    let t7 = t5 * s_a2_q2 + t1 * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let deflection_front_left = -(z
@@ -1180,78 +1184,83 @@ pub fn gravity_terms(
         + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
             - c_roll * s_pitch * p.rear_right_point_x)) + p.rear_right_free_length
         + h_rear_right;
-    let t4 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t5 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t6 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t7 = -p.a2_q2_mass * p.a2_q2_com_x - p.a2_q3_origin_x * p.a2_q3_mass
-        - c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t8 = s_a2_q2 * t5 + c_a2_q2 * t7;
-    let t9 = -p.a2_q1_mass + t6;
-    let t10 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t11 = -p.a1_q2_mass * p.a1_q2_com_x - p.a1_q3_origin_x * p.a1_q3_mass
-        - c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t12 = s_a1_q2 * t4 + c_a1_q2 * t11;
-    let t13 = -p.a1_q1_mass + t10;
-    let t14 = -p.a2_q1_mass * p.a2_q1_com_z - p.a1_q1_mass * p.a1_q1_com_z + c_a1_q2 * t4
-        + c_a2_q2 * t5 + p.a2_q2_origin_z * t6 + p.a2_mount_z * t9
-        + p.a1_q2_origin_z * t10 + p.a1_mount_z * t13 - s_a2_q2 * t7 - s_a1_q2 * t11;
-    let t15 = -c_a2_q1 * t8 - p.a2_mount_x * t9 - c_a1_q1 * t12 - p.a1_mount_x * t13;
+    let t8 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t9 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t10 = p.a2_q2_mass + p.a2_q3_mass;
+    let t11 = p.a2_q2_mass * p.a2_q2_com_x
+        + (p.a2_q3_origin_x * p.a2_q3_mass + c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x);
+    let t12 = -s_a2_q2 * t9 + c_a2_q2 * t11;
+    let t13 = p.a2_q1_mass + t10;
+    let t14 = p.a1_q2_mass + p.a1_q3_mass;
+    let t15 = p.a1_q2_mass * p.a1_q2_com_x
+        + (p.a1_q3_origin_x * p.a1_q3_mass + c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x);
+    let t16 = -s_a1_q2 * t8 + c_a1_q2 * t15;
+    let t17 = p.a1_q1_mass + t14;
+    let t18 = (c_a2_q1 * t12 + p.a2_mount_x * t13)
+        + (c_a1_q1 * t16 + p.a1_mount_x * t17);
+    let t19 = ((p.a2_q1_mass * p.a2_q1_com_z
+        + ((-c_a2_q2 * t9 - s_a2_q2 * t11) + p.a2_q2_origin_z * t10))
+        + p.a2_mount_z * t13)
+        + ((p.a1_q1_mass * p.a1_q1_com_z
+            + ((-c_a1_q2 * t8 - s_a1_q2 * t15) + p.a1_q2_origin_z * t14))
+            + p.a1_mount_z * t17);
     *g = [0.0; DOF];
-    g[2] = -p.gravity_z * p.platform_mass
-        - p.rear_right_stiffness * deflection_rear_right
-        - p.rear_left_stiffness * deflection_rear_left
-        - p.front_right_stiffness * deflection_front_right
-        - p.front_left_stiffness * deflection_front_left + p.gravity_z * (t9 + t13);
-    g[4] = c_roll
-        * (p.gravity_z * s_a2_q1 * t8 + p.gravity_z * p.a2_mount_y * t9
-            + p.gravity_z * s_a1_q1 * t12 + p.gravity_z * p.a1_mount_y * t13
-            - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-            - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-            - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
-            - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-        - s_roll
-            * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+    g[2] = -p.gravity_z * ((p.platform_mass + t13) + t17)
+        + (-p.rear_right_stiffness * deflection_rear_right
+            - p.rear_left_stiffness * deflection_rear_left
+            - p.front_right_stiffness * deflection_front_right
+            - p.front_left_stiffness * deflection_front_left);
+    g[4] = -(p.gravity_z * c_roll
+        * ((s_a2_q1 * t12 + p.a2_mount_y * t13) + (s_a1_q1 * t16 + p.a1_mount_y * t17))
+        - p.gravity_z * s_roll * (c_pitch * t19 - s_pitch * t18))
+        + (c_roll
+            * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+                - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
+                - p.front_right_point_y * p.front_right_stiffness
+                    * deflection_front_right
+                - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
+            - s_roll
+                * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+                    * deflection_rear_right
+                    + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
+                        * deflection_rear_left
+                    + s_pitch * p.front_right_point_x * p.front_right_stiffness
+                        * deflection_front_right
+                    + s_pitch * p.front_left_point_x * p.front_left_stiffness
+                        * deflection_front_left
+                    - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                        * deflection_rear_right
+                    - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
+                        * deflection_rear_left
+                    - c_pitch * p.front_right_point_z * p.front_right_stiffness
+                        * deflection_front_right
+                    - c_pitch * p.front_left_point_z * p.front_left_stiffness
+                        * deflection_front_left));
+    g[5] = -(-t1 * t18 - t0 * t19)
+        + (c_pitch
+            * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
                 * deflection_rear_right
-                + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
+                + c_roll * p.rear_left_point_x * p.rear_left_stiffness
                     * deflection_rear_left
-                + s_pitch * p.front_right_point_x * p.front_right_stiffness
+                + c_roll * p.front_right_point_x * p.front_right_stiffness
                     * deflection_front_right
-                + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left + p.gravity_z * c_pitch * t14
-                + p.gravity_z * s_pitch * t15
-                - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                + c_roll * p.front_left_point_x * p.front_left_stiffness
+                    * deflection_front_left)
+            - s_pitch
+                * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness
                     * deflection_rear_right
-                - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
-                    * deflection_rear_left
-                - c_pitch * p.front_right_point_z * p.front_right_stiffness
-                    * deflection_front_right
-                - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                    * deflection_front_left);
-    g[5] = c_pitch
-        * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-            + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-            + c_roll * p.front_right_point_x * p.front_right_stiffness
-                * deflection_front_right
-            + c_roll * p.front_left_point_x * p.front_left_stiffness
-                * deflection_front_left + p.gravity_z * c_roll * t15)
-        - s_pitch
-            * (p.gravity_z * c_roll * t14
-                - c_roll * p.rear_right_point_z * p.rear_right_stiffness
-                    * deflection_rear_right
-                - c_roll * p.rear_left_point_z * p.rear_left_stiffness
-                    * deflection_rear_left
-                - c_roll * p.front_right_point_z * p.front_right_stiffness
-                    * deflection_front_right
-                - c_roll * p.front_left_point_z * p.front_left_stiffness
-                    * deflection_front_left);
-    g[6] = c_a1_q1 * p.gravity_z * s_roll * t12 + t0 * s_a1_q1 * t12;
-    g[7] = c_a1_q2 * (t2 * t4 - t1 * t11) - s_a1_q2 * (t1 * t4 + t2 * t11);
-    g[8] = c_a1_q3 * (t2 * s_a1_q2 + t1 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
-        + s_a1_q3 * (t2 * c_a1_q2 - t1 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x;
-    g[9] = c_a2_q1 * p.gravity_z * s_roll * t8 + t0 * s_a2_q1 * t8;
-    g[10] = c_a2_q2 * (t3 * t5 - t1 * t7) - s_a2_q2 * (t1 * t5 + t3 * t7);
-    g[11] = c_a2_q3 * (t3 * s_a2_q2 + t1 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
-        + s_a2_q3 * (t3 * c_a2_q2 - t1 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x;
+                    - c_roll * p.rear_left_point_z * p.rear_left_stiffness
+                        * deflection_rear_left
+                    - c_roll * p.front_right_point_z * p.front_right_stiffness
+                        * deflection_front_right
+                    - c_roll * p.front_left_point_z * p.front_left_stiffness
+                        * deflection_front_left));
+    g[6] = -(t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t16;
+    g[7] = -(-t4 * t15 - t3 * t8);
+    g[8] = (t3 * s_a1_q3 + t4 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x;
+    g[9] = -(t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t12;
+    g[10] = -(-t7 * t11 - t6 * t9);
+    g[11] = (t6 * s_a2_q3 + t7 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -1613,25 +1622,29 @@ pub fn dynamics_terms(
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t6 = t5 * c_a1_q2 - t1 * s_a1_q2;
+    let t7 = t5 * s_a1_q2 + t1 * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t6 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t7 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t8 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t8 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t9 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t10 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t9 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
+    let t11 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t12 = t11 * c_a2_q2 - t1 * s_a2_q2;
+    let t13 = t11 * s_a2_q2 + t1 * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
@@ -1681,460 +1694,441 @@ pub fn dynamics_terms(
                     - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
                 - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
                     - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t10 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t11 = p.a2_q3_origin_x * p.a2_q3_mass;
-    let t12 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t13 = p.a1_q3_origin_x * p.a1_q3_mass;
-    let t14 = p.a2_q1_mass * p.a2_q1_com_z;
-    let t15 = p.a1_q1_mass * p.a1_q1_com_z;
-    let t16 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t17 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t18 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t19 = s_a1_q2 * t18;
-    let t20 = -c_a1_q2 * t17 + t19;
-    let t21 = c_a1_q2 * t18;
-    let t22 = -s_a1_q2 * t17 - t21;
-    let t23 = s_pitch * t20 + c_pitch * c_a1_q1 * t22;
-    let t24 = c_pitch * t20 - s_pitch * c_a1_q1 * t22;
-    let t25 = c_roll * s_a1_q1 * t22 - s_roll * t24;
-    let t26 = p.a1_mount_x * s_a1_q1 * t22 - p.a1_mount_y * c_a1_q1 * t22;
-    let t27 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t28 = p.a1_q3_inertia_yy + t27;
-    let t29 = t28 + p.a1_q3_origin_x * t17;
-    let t30 = p.a1_q2_origin_z * t22 + t29;
-    let t31 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t32 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t33 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t34 = s_a2_q2 * t33;
-    let t35 = -c_a2_q2 * t32 + t34;
-    let t36 = c_a2_q2 * t33;
-    let t37 = -s_a2_q2 * t32 - t36;
-    let t38 = s_pitch * t35 + c_pitch * c_a2_q1 * t37;
-    let t39 = c_pitch * t35 - s_pitch * c_a2_q1 * t37;
-    let t40 = c_roll * s_a2_q1 * t37 - s_roll * t39;
-    let t41 = p.a2_mount_x * s_a2_q1 * t37 - p.a2_mount_y * c_a2_q1 * t37;
-    let t42 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t43 = p.a2_q3_inertia_yy + t42;
-    let t44 = t43 + p.a2_q3_origin_x * t32;
-    let t45 = p.a2_q2_origin_z * t37 + t44;
-    let t46 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t47 = p.a1_q3_inertia_zz + t27;
-    let t48 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t49 = p.a2_q3_inertia_zz + t42;
-    let t50 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t51 = c_a2_q3 * s_a2_q3 * t49 + p.a2_q3_origin_x * t33;
-    let t52 = 2.0 * p.a2_q3_origin_x * t32;
-    let t53 = (p.a2_q2_inertia_yy + t31) + (t43 + t52 + t50);
-    let t54 = (p.a2_q2_inertia_zz + t31) + (t52 + c_a2_q3 * c_a2_q3 * t49 + t50);
-    let t55 = p.a2_q2_mass + p.a2_q3_mass;
-    let t56 = t10 + (t11 + t32);
-    let t57 = c_a2_q2 * t56;
-    let t58 = -t34 + t57;
-    let t59 = -t36 - s_a2_q2 * t56;
-    let t60 = s_a2_q2 * t51;
-    let t61 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t49 + t60;
-    let t62 = c_a2_q2 * t51;
-    let t63 = t62 + s_a2_q2 * t54;
-    let t64 = c_a2_q2 * (-t60 + c_a2_q2 * t54)
-        - s_a2_q2 * (t62 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t49);
-    let t65 = p.a2_q2_origin_z * p.a2_q2_origin_z * t55;
-    let t66 = 2.0 * p.a2_q2_origin_z * t59;
-    let t67 = (c_a2_q2 * t63 - s_a2_q2 * t61) - p.a2_q2_origin_z * t58;
-    let t68 = (p.a2_q1_inertia_xx + t48) + ((c_a2_q2 * t61 + s_a2_q2 * t63) + t66 + t65);
-    let t69 = (p.a2_q1_inertia_yy + t48) + (t53 + t66 + t65);
-    let t70 = p.a2_q1_mass + t55;
-    let t71 = t14 + (t59 + p.a2_q2_origin_z * t55);
-    let t72 = c_a2_q1 * t67;
-    let t73 = s_a2_q1 * t67;
-    let t74 = p.a2_mount_x * c_a2_q1 * t58;
-    let t75 = p.a2_mount_y * s_a2_q1 * t58;
-    let t76 = t70
+    let t14 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
+    let t15 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t16 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t17 = s_a1_q2 * t16;
+    let t18 = -c_a1_q2 * t15 + t17;
+    let t19 = c_a1_q2 * t16;
+    let t20 = -s_a1_q2 * t15 - t19;
+    let t21 = s_pitch * t18 + c_pitch * c_a1_q1 * t20;
+    let t22 = c_pitch * t18 - s_pitch * c_a1_q1 * t20;
+    let t23 = c_roll * s_a1_q1 * t20 - s_roll * t22;
+    let t24 = p.a1_mount_x * s_a1_q1 * t20 - p.a1_mount_y * c_a1_q1 * t20;
+    let t25 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t26 = p.a1_q3_inertia_yy + t25;
+    let t27 = t26 + p.a1_q3_origin_x * t15;
+    let t28 = p.a1_q2_origin_z * t20 + t27;
+    let t29 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t30 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t31 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t32 = s_a2_q2 * t31;
+    let t33 = -c_a2_q2 * t30 + t32;
+    let t34 = c_a2_q2 * t31;
+    let t35 = -s_a2_q2 * t30 - t34;
+    let t36 = s_pitch * t33 + c_pitch * c_a2_q1 * t35;
+    let t37 = c_pitch * t33 - s_pitch * c_a2_q1 * t35;
+    let t38 = c_roll * s_a2_q1 * t35 - s_roll * t37;
+    let t39 = p.a2_mount_x * s_a2_q1 * t35 - p.a2_mount_y * c_a2_q1 * t35;
+    let t40 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t41 = p.a2_q3_inertia_yy + t40;
+    let t42 = t41 + p.a2_q3_origin_x * t30;
+    let t43 = p.a2_q2_origin_z * t35 + t42;
+    let t44 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
+    let t45 = p.a1_q3_inertia_zz + t25;
+    let t46 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
+    let t47 = p.a2_q3_inertia_zz + t40;
+    let t48 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
+    let t49 = c_a2_q3 * s_a2_q3 * t47 + p.a2_q3_origin_x * t31;
+    let t50 = 2.0 * p.a2_q3_origin_x * t30;
+    let t51 = (p.a2_q2_inertia_yy + t29) + (t41 + t50 + t48);
+    let t52 = (p.a2_q2_inertia_zz + t29) + (t50 + c_a2_q3 * c_a2_q3 * t47 + t48);
+    let t53 = p.a2_q2_mass + p.a2_q3_mass;
+    let t54 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t30);
+    let t55 = c_a2_q2 * t54;
+    let t56 = -t32 + t55;
+    let t57 = -t34 - s_a2_q2 * t54;
+    let t58 = s_a2_q2 * t49;
+    let t59 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t47 + t58;
+    let t60 = c_a2_q2 * t49;
+    let t61 = t60 + s_a2_q2 * t52;
+    let t62 = c_a2_q2 * (-t58 + c_a2_q2 * t52)
+        - s_a2_q2 * (t60 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t47);
+    let t63 = p.a2_q2_origin_z * p.a2_q2_origin_z * t53;
+    let t64 = 2.0 * p.a2_q2_origin_z * t57;
+    let t65 = (c_a2_q2 * t61 - s_a2_q2 * t59) - p.a2_q2_origin_z * t56;
+    let t66 = (p.a2_q1_inertia_xx + t46) + ((c_a2_q2 * t59 + s_a2_q2 * t61) + t64 + t63);
+    let t67 = (p.a2_q1_inertia_yy + t46) + (t51 + t64 + t63);
+    let t68 = p.a2_q1_mass + t53;
+    let t69 = p.a2_q1_mass * p.a2_q1_com_z + (t57 + p.a2_q2_origin_z * t53);
+    let t70 = c_a2_q1 * t65;
+    let t71 = s_a2_q1 * t65;
+    let t72 = p.a2_mount_x * c_a2_q1 * t56;
+    let t73 = p.a2_mount_y * s_a2_q1 * t56;
+    let t74 = t68
         * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
-    let t77 = 2.0 * (t74 + t75 + p.a2_mount_z * t71);
-    let t78 = p.a2_mount_z * c_a2_q1 * t58;
-    let t79 = p.a2_mount_z * s_a2_q1 * t58;
-    let t80 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t81 = c_a1_q3 * s_a1_q3 * t47 + p.a1_q3_origin_x * t18;
-    let t82 = 2.0 * p.a1_q3_origin_x * t17;
-    let t83 = (p.a1_q2_inertia_yy + t16) + (t28 + t82 + t80);
-    let t84 = (p.a1_q2_inertia_zz + t16) + (t82 + c_a1_q3 * c_a1_q3 * t47 + t80);
-    let t85 = p.a1_q2_mass + p.a1_q3_mass;
-    let t86 = t12 + (t13 + t17);
-    let t87 = c_a1_q2 * t86;
-    let t88 = -t19 + t87;
-    let t89 = -t21 - s_a1_q2 * t86;
-    let t90 = s_a1_q2 * t81;
-    let t91 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t47 + t90;
-    let t92 = c_a1_q2 * t81;
-    let t93 = t92 + s_a1_q2 * t84;
-    let t94 = c_a1_q2 * (-t90 + c_a1_q2 * t84)
-        - s_a1_q2 * (t92 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t47);
-    let t95 = p.a1_q2_origin_z * p.a1_q2_origin_z * t85;
-    let t96 = 2.0 * p.a1_q2_origin_z * t89;
-    let t97 = (c_a1_q2 * t93 - s_a1_q2 * t91) - p.a1_q2_origin_z * t88;
-    let t98 = (p.a1_q1_inertia_xx + t46) + ((c_a1_q2 * t91 + s_a1_q2 * t93) + t96 + t95);
-    let t99 = (p.a1_q1_inertia_yy + t46) + (t83 + t96 + t95);
-    let t100 = p.a1_q1_mass + t85;
-    let t101 = t15 + (t89 + p.a1_q2_origin_z * t85);
-    let t102 = c_a1_q1 * t97;
-    let t103 = s_a1_q1 * t97;
-    let t104 = p.a1_mount_x * c_a1_q1 * t88;
-    let t105 = p.a1_mount_y * s_a1_q1 * t88;
-    let t106 = t100
+    let t75 = 2.0 * (t72 + t73 + p.a2_mount_z * t69);
+    let t76 = p.a2_mount_z * c_a2_q1 * t56;
+    let t77 = p.a2_mount_z * s_a2_q1 * t56;
+    let t78 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
+    let t79 = c_a1_q3 * s_a1_q3 * t45 + p.a1_q3_origin_x * t16;
+    let t80 = 2.0 * p.a1_q3_origin_x * t15;
+    let t81 = (p.a1_q2_inertia_yy + t14) + (t26 + t80 + t78);
+    let t82 = (p.a1_q2_inertia_zz + t14) + (t80 + c_a1_q3 * c_a1_q3 * t45 + t78);
+    let t83 = p.a1_q2_mass + p.a1_q3_mass;
+    let t84 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t15);
+    let t85 = c_a1_q2 * t84;
+    let t86 = -t17 + t85;
+    let t87 = -t19 - s_a1_q2 * t84;
+    let t88 = s_a1_q2 * t79;
+    let t89 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t45 + t88;
+    let t90 = c_a1_q2 * t79;
+    let t91 = t90 + s_a1_q2 * t82;
+    let t92 = c_a1_q2 * (-t88 + c_a1_q2 * t82)
+        - s_a1_q2 * (t90 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t45);
+    let t93 = p.a1_q2_origin_z * p.a1_q2_origin_z * t83;
+    let t94 = 2.0 * p.a1_q2_origin_z * t87;
+    let t95 = (c_a1_q2 * t91 - s_a1_q2 * t89) - p.a1_q2_origin_z * t86;
+    let t96 = (p.a1_q1_inertia_xx + t44) + ((c_a1_q2 * t89 + s_a1_q2 * t91) + t94 + t93);
+    let t97 = (p.a1_q1_inertia_yy + t44) + (t81 + t94 + t93);
+    let t98 = p.a1_q1_mass + t83;
+    let t99 = p.a1_q1_mass * p.a1_q1_com_z + (t87 + p.a1_q2_origin_z * t83);
+    let t100 = c_a1_q1 * t95;
+    let t101 = s_a1_q1 * t95;
+    let t102 = p.a1_mount_x * c_a1_q1 * t86;
+    let t103 = p.a1_mount_y * s_a1_q1 * t86;
+    let t104 = t98
         * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
-    let t107 = 2.0 * (t104 + t105 + p.a1_mount_z * t101);
-    let t108 = p.a1_mount_z * c_a1_q1 * t88;
-    let t109 = p.a1_mount_z * s_a1_q1 * t88;
-    let t110 = (p.platform_inertia_xx
-        + ((c_a2_q1 * c_a2_q1 * t68 + s_a2_q1 * s_a2_q1 * t69) - 2.0 * t74 + t77
-            - p.a2_mount_x * p.a2_mount_x * t70 + t76))
-        + ((c_a1_q1 * c_a1_q1 * t98 + s_a1_q1 * s_a1_q1 * t99) - 2.0 * t104 + t107
-            - p.a1_mount_x * p.a1_mount_x * t100 + t106);
-    let t111 = ((c_a2_q1 * s_a2_q1 * t68 - c_a2_q1 * s_a2_q1 * t69)
-        - p.a2_mount_x * p.a2_mount_y * t70 - p.a2_mount_x * s_a2_q1 * t58
-        - p.a2_mount_y * c_a2_q1 * t58)
-        + ((c_a1_q1 * s_a1_q1 * t98 - c_a1_q1 * s_a1_q1 * t99)
-            - p.a1_mount_x * p.a1_mount_y * t100 - p.a1_mount_x * s_a1_q1 * t88
-            - p.a1_mount_y * c_a1_q1 * t88);
-    let t112 = (t72 - p.a2_mount_x * p.a2_mount_z * t70 - p.a2_mount_x * t71 - t78)
-        + (t102 - p.a1_mount_x * p.a1_mount_z * t100 - p.a1_mount_x * t101 - t108);
-    let t113 = (p.platform_inertia_yy
-        + ((s_a2_q1 * s_a2_q1 * t68 + c_a2_q1 * c_a2_q1 * t69) - 2.0 * t75 + t77 + t76
-            - p.a2_mount_y * p.a2_mount_y * t70))
-        + ((s_a1_q1 * s_a1_q1 * t98 + c_a1_q1 * c_a1_q1 * t99) - 2.0 * t105 + t107 + t106
-            - p.a1_mount_y * p.a1_mount_y * t100);
-    let t114 = (t73 - p.a2_mount_y * p.a2_mount_z * t70 - p.a2_mount_y * t71 - t79)
-        + (t103 - p.a1_mount_y * p.a1_mount_z * t100 - p.a1_mount_y * t101 - t109);
-    let t115 = (p.platform_inertia_zz
-        + (t64 - 2.0 * p.a2_mount_z * t71 + t77 + t76
-            - p.a2_mount_z * p.a2_mount_z * t70))
-        + (t94 - 2.0 * p.a1_mount_z * t101 + t107 + t106
-            - p.a1_mount_z * p.a1_mount_z * t100);
-    let t116 = (p.platform_mass + t70) + t100;
-    let t117 = (c_a2_q1 * t58 + p.a2_mount_x * t70)
-        + (c_a1_q1 * t88 + p.a1_mount_x * t100);
-    let t118 = (s_a2_q1 * t58 + p.a2_mount_y * t70)
-        + (s_a1_q1 * t88 + p.a1_mount_y * t100);
-    let t119 = (t71 + p.a2_mount_z * t70) + (t101 + p.a1_mount_z * t100);
-    let t120 = c_pitch * t117;
-    let t121 = s_pitch * t119;
-    let t122 = t120 + t121;
-    let t123 = c_pitch * t119 - s_pitch * t117;
-    let t124 = s_pitch * t112;
-    let t125 = c_pitch * t110 + t124;
-    let t126 = c_pitch * t111 + s_pitch * t114;
-    let t127 = c_pitch * t112;
-    let t128 = t127 + s_pitch * t115;
-    let t129 = c_pitch * t114 - s_pitch * t111;
-    let t130 = c_roll * t118 - s_roll * t123;
-    let t131 = c_roll * t129 + s_roll * t113;
-    let t132 = -s_roll * t118 - c_roll * t123;
-    let t133 = -t120 - t121;
-    let t134 = t102 - t108;
-    let t135 = t103 - t109;
-    let t136 = t94 + (t104 + t105);
-    let t137 = c_pitch * s_a1_q1 * t88;
-    let t138 = s_pitch * s_a1_q1 * t88;
-    let t139 = c_roll * c_a1_q1 * t88 - s_roll * t138;
-    let t140 = t19 - t87;
-    let t141 = t83 + p.a1_q2_origin_z * t89;
-    let t142 = p.a1_mount_x * s_a1_q1 * t89 - p.a1_mount_y * c_a1_q1 * t89;
-    let t143 = -s_a1_q1 * t141 + (p.a1_mount_y * t140 - p.a1_mount_z * s_a1_q1 * t89);
-    let t144 = c_a1_q1 * t141 + (p.a1_mount_z * c_a1_q1 * t89 - p.a1_mount_x * t140);
-    let t145 = c_pitch * c_a1_q1 * t89 + s_pitch * t140;
-    let t146 = c_pitch * t140 - s_pitch * c_a1_q1 * t89;
-    let t147 = c_roll * s_a1_q1 * t89 - s_roll * t146;
-    let t148 = -s_a1_q1 * t30 + (p.a1_mount_y * t20 - p.a1_mount_z * s_a1_q1 * t22);
-    let t149 = c_a1_q1 * t30 + (p.a1_mount_z * c_a1_q1 * t22 - p.a1_mount_x * t20);
-    let t150 = t72 - t78;
-    let t151 = t73 - t79;
-    let t152 = t64 + (t74 + t75);
-    let t153 = c_pitch * s_a2_q1 * t58;
-    let t154 = s_pitch * s_a2_q1 * t58;
-    let t155 = c_roll * c_a2_q1 * t58 - s_roll * t154;
-    let t156 = t34 - t57;
-    let t157 = t53 + p.a2_q2_origin_z * t59;
-    let t158 = p.a2_mount_x * s_a2_q1 * t59 - p.a2_mount_y * c_a2_q1 * t59;
-    let t159 = -s_a2_q1 * t157 + (p.a2_mount_y * t156 - p.a2_mount_z * s_a2_q1 * t59);
-    let t160 = c_a2_q1 * t157 + (p.a2_mount_z * c_a2_q1 * t59 - p.a2_mount_x * t156);
-    let t161 = c_pitch * c_a2_q1 * t59 + s_pitch * t156;
-    let t162 = c_pitch * t156 - s_pitch * c_a2_q1 * t59;
-    let t163 = c_roll * s_a2_q1 * t59 - s_roll * t162;
-    let t164 = -s_a2_q1 * t45 + (p.a2_mount_y * t35 - p.a2_mount_z * s_a2_q1 * t37);
-    let t165 = c_a2_q1 * t45 + (p.a2_mount_z * c_a2_q1 * t37 - p.a2_mount_x * t35);
-    let t166 = yaw_dot * roll_dot * c_roll;
-    let t167 = yaw_dot * roll_dot * s_roll;
-    let t168 = s_pitch * t167 - pitch_dot * w_platform_z;
-    let t169 = -c_pitch * t167 + pitch_dot * w_platform_x;
-    let t170 = (p.a1_mount_z * t166 - p.a1_mount_y * t169)
+    let t105 = 2.0 * (t102 + t103 + p.a1_mount_z * t99);
+    let t106 = p.a1_mount_z * c_a1_q1 * t86;
+    let t107 = p.a1_mount_z * s_a1_q1 * t86;
+    let t108 = (p.platform_inertia_xx
+        + ((c_a2_q1 * c_a2_q1 * t66 + s_a2_q1 * s_a2_q1 * t67) - 2.0 * t72 + t75
+            - p.a2_mount_x * p.a2_mount_x * t68 + t74))
+        + ((c_a1_q1 * c_a1_q1 * t96 + s_a1_q1 * s_a1_q1 * t97) - 2.0 * t102 + t105
+            - p.a1_mount_x * p.a1_mount_x * t98 + t104);
+    let t109 = ((c_a2_q1 * s_a2_q1 * t66 - c_a2_q1 * s_a2_q1 * t67)
+        - p.a2_mount_x * p.a2_mount_y * t68 - p.a2_mount_x * s_a2_q1 * t56
+        - p.a2_mount_y * c_a2_q1 * t56)
+        + ((c_a1_q1 * s_a1_q1 * t96 - c_a1_q1 * s_a1_q1 * t97)
+            - p.a1_mount_x * p.a1_mount_y * t98 - p.a1_mount_x * s_a1_q1 * t86
+            - p.a1_mount_y * c_a1_q1 * t86);
+    let t110 = (t70 - p.a2_mount_x * p.a2_mount_z * t68 - p.a2_mount_x * t69 - t76)
+        + (t100 - p.a1_mount_x * p.a1_mount_z * t98 - p.a1_mount_x * t99 - t106);
+    let t111 = (p.platform_inertia_yy
+        + ((s_a2_q1 * s_a2_q1 * t66 + c_a2_q1 * c_a2_q1 * t67) - 2.0 * t73 + t75 + t74
+            - p.a2_mount_y * p.a2_mount_y * t68))
+        + ((s_a1_q1 * s_a1_q1 * t96 + c_a1_q1 * c_a1_q1 * t97) - 2.0 * t103 + t105 + t104
+            - p.a1_mount_y * p.a1_mount_y * t98);
+    let t112 = (t71 - p.a2_mount_y * p.a2_mount_z * t68 - p.a2_mount_y * t69 - t77)
+        + (t101 - p.a1_mount_y * p.a1_mount_z * t98 - p.a1_mount_y * t99 - t107);
+    let t113 = (p.platform_inertia_zz
+        + (t62 - 2.0 * p.a2_mount_z * t69 + t75 + t74
+            - p.a2_mount_z * p.a2_mount_z * t68))
+        + (t92 - 2.0 * p.a1_mount_z * t99 + t105 + t104
+            - p.a1_mount_z * p.a1_mount_z * t98);
+    let t114 = (p.platform_mass + t68) + t98;
+    let t115 = (c_a2_q1 * t56 + p.a2_mount_x * t68)
+        + (c_a1_q1 * t86 + p.a1_mount_x * t98);
+    let t116 = (s_a2_q1 * t56 + p.a2_mount_y * t68)
+        + (s_a1_q1 * t86 + p.a1_mount_y * t98);
+    let t117 = (t69 + p.a2_mount_z * t68) + (t99 + p.a1_mount_z * t98);
+    let t118 = c_pitch * t115;
+    let t119 = s_pitch * t117;
+    let t120 = t118 + t119;
+    let t121 = c_pitch * t117 - s_pitch * t115;
+    let t122 = s_pitch * t110;
+    let t123 = c_pitch * t108 + t122;
+    let t124 = c_pitch * t109 + s_pitch * t112;
+    let t125 = c_pitch * t110;
+    let t126 = t125 + s_pitch * t113;
+    let t127 = c_pitch * t112 - s_pitch * t109;
+    let t128 = c_roll * t116 - s_roll * t121;
+    let t129 = c_roll * t127 + s_roll * t111;
+    let t130 = -s_roll * t116 - c_roll * t121;
+    let t131 = -t118 - t119;
+    let t132 = t100 - t106;
+    let t133 = t101 - t107;
+    let t134 = t92 + (t102 + t103);
+    let t135 = c_pitch * s_a1_q1 * t86;
+    let t136 = s_pitch * s_a1_q1 * t86;
+    let t137 = c_roll * c_a1_q1 * t86 - s_roll * t136;
+    let t138 = t17 - t85;
+    let t139 = t81 + p.a1_q2_origin_z * t87;
+    let t140 = p.a1_mount_x * s_a1_q1 * t87 - p.a1_mount_y * c_a1_q1 * t87;
+    let t141 = -s_a1_q1 * t139 + (p.a1_mount_y * t138 - p.a1_mount_z * s_a1_q1 * t87);
+    let t142 = c_a1_q1 * t139 + (p.a1_mount_z * c_a1_q1 * t87 - p.a1_mount_x * t138);
+    let t143 = c_pitch * c_a1_q1 * t87 + s_pitch * t138;
+    let t144 = c_pitch * t138 - s_pitch * c_a1_q1 * t87;
+    let t145 = c_roll * s_a1_q1 * t87 - s_roll * t144;
+    let t146 = -s_a1_q1 * t28 + (p.a1_mount_y * t18 - p.a1_mount_z * s_a1_q1 * t20);
+    let t147 = c_a1_q1 * t28 + (p.a1_mount_z * c_a1_q1 * t20 - p.a1_mount_x * t18);
+    let t148 = t70 - t76;
+    let t149 = t71 - t77;
+    let t150 = t62 + (t72 + t73);
+    let t151 = c_pitch * s_a2_q1 * t56;
+    let t152 = s_pitch * s_a2_q1 * t56;
+    let t153 = c_roll * c_a2_q1 * t56 - s_roll * t152;
+    let t154 = t32 - t55;
+    let t155 = t51 + p.a2_q2_origin_z * t57;
+    let t156 = p.a2_mount_x * s_a2_q1 * t57 - p.a2_mount_y * c_a2_q1 * t57;
+    let t157 = -s_a2_q1 * t155 + (p.a2_mount_y * t154 - p.a2_mount_z * s_a2_q1 * t57);
+    let t158 = c_a2_q1 * t155 + (p.a2_mount_z * c_a2_q1 * t57 - p.a2_mount_x * t154);
+    let t159 = c_pitch * c_a2_q1 * t57 + s_pitch * t154;
+    let t160 = c_pitch * t154 - s_pitch * c_a2_q1 * t57;
+    let t161 = c_roll * s_a2_q1 * t57 - s_roll * t160;
+    let t162 = -s_a2_q1 * t43 + (p.a2_mount_y * t33 - p.a2_mount_z * s_a2_q1 * t35);
+    let t163 = c_a2_q1 * t43 + (p.a2_mount_z * c_a2_q1 * t35 - p.a2_mount_x * t33);
+    let t164 = yaw_dot * roll_dot * c_roll;
+    let t165 = yaw_dot * roll_dot * s_roll;
+    let t166 = s_pitch * t165 - pitch_dot * w_platform_z;
+    let t167 = -c_pitch * t165 + pitch_dot * w_platform_x;
+    let t168 = (p.a1_mount_z * t164 - p.a1_mount_y * t167)
         + (w_platform_y * t4 - w_platform_z * t3);
-    let t171 = (p.a1_mount_x * t169 - p.a1_mount_z * t168)
+    let t169 = (p.a1_mount_x * t167 - p.a1_mount_z * t166)
         + (w_platform_z * t2 - w_platform_x * t4);
-    let t172 = (-p.a1_mount_x * t166 + p.a1_mount_y * t168)
+    let t170 = (-p.a1_mount_x * t164 + p.a1_mount_y * t166)
         + (w_platform_x * t3 - w_platform_y * t2);
-    let t173 = (s_a1_q1 * t166 + c_a1_q1 * t168) + a1_q1_dot * w_a1_q1_y;
-    let t174 = (c_a1_q1 * t166 - s_a1_q1 * t168) - a1_q1_dot * w_a1_q1_x;
-    let t175 = c_a1_q1 * t170 + s_a1_q1 * t171;
-    let t176 = c_a1_q1 * t171 - s_a1_q1 * t170;
-    let t177 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
-        + (t175 + p.a1_q2_origin_z * t174);
-    let t178 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
-        + (t176 - p.a1_q2_origin_z * t173);
-    let t179 = t172
+    let t171 = (s_a1_q1 * t164 + c_a1_q1 * t166) + a1_q1_dot * w_a1_q1_y;
+    let t172 = (c_a1_q1 * t164 - s_a1_q1 * t166) - a1_q1_dot * w_a1_q1_x;
+    let t173 = c_a1_q1 * t168 + s_a1_q1 * t169;
+    let t174 = c_a1_q1 * t169 - s_a1_q1 * t168;
+    let t175 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
+        + (t173 + p.a1_q2_origin_z * t172);
+    let t176 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
+        + (t174 - p.a1_q2_origin_z * t171);
+    let t177 = t170
         + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
             - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
-    let t180 = (s_a1_q2 * t173 + c_a1_q2 * t169) + a1_q2_dot * w_a1_q2_x;
-    let t181 = c_a1_q2 * t177 - s_a1_q2 * t179;
-    let t182 = s_a1_q2 * t177 + c_a1_q2 * t179;
-    let t183 = t181
+    let t178 = (s_a1_q2 * t171 + c_a1_q2 * t167) + a1_q2_dot * w_a1_q2_x;
+    let t179 = c_a1_q2 * t175 - s_a1_q2 * t177;
+    let t180 = s_a1_q2 * t175 + c_a1_q2 * t177;
+    let t181 = t179
         + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
             - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t184 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
-        + (t182 - p.a1_q3_origin_x * t174);
-    let t185 = (s_a1_q3 * ((c_a1_q2 * t173 - s_a1_q2 * t169) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t180) + a1_q3_dot * w_a1_q3_x;
-    let t186 = (p.a2_mount_z * t166 - p.a2_mount_y * t169)
-        + (w_platform_y * t8 - w_platform_z * t7);
-    let t187 = (p.a2_mount_x * t169 - p.a2_mount_z * t168)
-        + (w_platform_z * t6 - w_platform_x * t8);
-    let t188 = (-p.a2_mount_x * t166 + p.a2_mount_y * t168)
-        + (w_platform_x * t7 - w_platform_y * t6);
-    let t189 = (s_a2_q1 * t166 + c_a2_q1 * t168) + a2_q1_dot * w_a2_q1_y;
-    let t190 = (c_a2_q1 * t166 - s_a2_q1 * t168) - a2_q1_dot * w_a2_q1_x;
-    let t191 = c_a2_q1 * t186 + s_a2_q1 * t187;
-    let t192 = c_a2_q1 * t187 - s_a2_q1 * t186;
-    let t193 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
-        + (t191 + p.a2_q2_origin_z * t190);
-    let t194 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
-        + (t192 - p.a2_q2_origin_z * t189);
-    let t195 = t188
+    let t182 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
+        + (t180 - p.a1_q3_origin_x * t172);
+    let t183 = (s_a1_q3 * ((c_a1_q2 * t171 - s_a1_q2 * t167) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t178) + a1_q3_dot * w_a1_q3_x;
+    let t184 = (p.a2_mount_z * t164 - p.a2_mount_y * t167)
+        + (w_platform_y * t10 - w_platform_z * t9);
+    let t185 = (p.a2_mount_x * t167 - p.a2_mount_z * t166)
+        + (w_platform_z * t8 - w_platform_x * t10);
+    let t186 = (-p.a2_mount_x * t164 + p.a2_mount_y * t166)
+        + (w_platform_x * t9 - w_platform_y * t8);
+    let t187 = (s_a2_q1 * t164 + c_a2_q1 * t166) + a2_q1_dot * w_a2_q1_y;
+    let t188 = (c_a2_q1 * t164 - s_a2_q1 * t166) - a2_q1_dot * w_a2_q1_x;
+    let t189 = c_a2_q1 * t184 + s_a2_q1 * t185;
+    let t190 = c_a2_q1 * t185 - s_a2_q1 * t184;
+    let t191 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
+        + (t189 + p.a2_q2_origin_z * t188);
+    let t192 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
+        + (t190 - p.a2_q2_origin_z * t187);
+    let t193 = t186
         + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
             - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
-    let t196 = (s_a2_q2 * t189 + c_a2_q2 * t169) + a2_q2_dot * w_a2_q2_x;
-    let t197 = c_a2_q2 * t193 - s_a2_q2 * t195;
-    let t198 = s_a2_q2 * t193 + c_a2_q2 * t195;
-    let t199 = t197
+    let t194 = (s_a2_q2 * t187 + c_a2_q2 * t167) + a2_q2_dot * w_a2_q2_x;
+    let t195 = c_a2_q2 * t191 - s_a2_q2 * t193;
+    let t196 = s_a2_q2 * t191 + c_a2_q2 * t193;
+    let t197 = t195
         + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
             - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t200 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
-        + (t198 - p.a2_q3_origin_x * t190);
-    let t201 = (s_a2_q3 * ((c_a2_q2 * t189 - s_a2_q2 * t169) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t196) + a2_q3_dot * w_a2_q3_x;
-    let t202 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t175 + p.a1_q1_com_z * t174);
-    let t203 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t176 - p.a1_q1_com_z * t173);
-    let t204 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t178 + p.a1_q2_com_x * t180);
-    let t205 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t182 - p.a1_q2_com_x * t174);
-    let t206 = (c_a1_q3 * t183 - s_a1_q3 * t184)
+    let t198 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
+        + (t196 - p.a2_q3_origin_x * t188);
+    let t199 = (s_a2_q3 * ((c_a2_q2 * t187 - s_a2_q2 * t167) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t194) + a2_q3_dot * w_a2_q3_x;
+    let t200 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t173 + p.a1_q1_com_z * t172);
+    let t201 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t174 - p.a1_q1_com_z * t171);
+    let t202 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t176 + p.a1_q2_com_x * t178);
+    let t203 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t180 - p.a1_q2_com_x * t172);
+    let t204 = (c_a1_q3 * t181 - s_a1_q3 * t182)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
             - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t207 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t178 + p.a1_q3_origin_x * t180))
-            + p.a1_q3_com_x * t185);
-    let t208 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t183 + c_a1_q3 * t184) - p.a1_q3_com_x * t174);
-    let t209 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+    let t205 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t176 + p.a1_q3_origin_x * t178))
+            + p.a1_q3_com_x * t183);
+    let t206 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t181 + c_a1_q3 * t182) - p.a1_q3_com_x * t172);
+    let t207 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
         - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t210 = -p.a1_q3_mass * p.a1_q3_com_x * t208
-        + (p.a1_q3_inertia_yy * t174 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
-    let t211 = p.a1_q3_mass * p.a1_q3_com_x * t207
-        + (p.a1_q3_inertia_zz * t185 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
-    let t212 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t191 + p.a2_q1_com_z * t190);
-    let t213 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t192 - p.a2_q1_com_z * t189);
-    let t214 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t194 + p.a2_q2_com_x * t196);
-    let t215 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t198 - p.a2_q2_com_x * t190);
-    let t216 = (c_a2_q3 * t199 - s_a2_q3 * t200)
+    let t208 = -p.a1_q3_mass * p.a1_q3_com_x * t206
+        + (p.a1_q3_inertia_yy * t172 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
+    let t209 = p.a1_q3_mass * p.a1_q3_com_x * t205
+        + (p.a1_q3_inertia_zz * t183 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
+    let t210 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t189 + p.a2_q1_com_z * t188);
+    let t211 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t190 - p.a2_q1_com_z * t187);
+    let t212 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t192 + p.a2_q2_com_x * t194);
+    let t213 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t196 - p.a2_q2_com_x * t188);
+    let t214 = (c_a2_q3 * t197 - s_a2_q3 * t198)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
             - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t217 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t194 + p.a2_q3_origin_x * t196))
-            + p.a2_q3_com_x * t201);
-    let t218 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t199 + c_a2_q3 * t200) - p.a2_q3_com_x * t190);
-    let t219 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+    let t215 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t192 + p.a2_q3_origin_x * t194))
+            + p.a2_q3_com_x * t199);
+    let t216 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t197 + c_a2_q3 * t198) - p.a2_q3_com_x * t188);
+    let t217 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
         - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t220 = -p.a2_q3_mass * p.a2_q3_com_x * t218
-        + (p.a2_q3_inertia_yy * t190 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
-    let t221 = p.a2_q3_mass * p.a2_q3_com_x * t217
-        + (p.a2_q3_inertia_zz * t201 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
-    let t222 = c_a2_q3 * p.a2_q3_mass * t218 - s_a2_q3 * p.a2_q3_mass * t216;
-    let t223 = p.a2_q2_mass
-        * (t197
+    let t218 = -p.a2_q3_mass * p.a2_q3_com_x * t216
+        + (p.a2_q3_inertia_yy * t188 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
+    let t219 = p.a2_q3_mass * p.a2_q3_com_x * t215
+        + (p.a2_q3_inertia_zz * t199 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
+    let t220 = c_a2_q3 * p.a2_q3_mass * t216 - s_a2_q3 * p.a2_q3_mass * t214;
+    let t221 = p.a2_q2_mass
+        * (t195
             + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
                 - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
-        + (c_a2_q3 * p.a2_q3_mass * t216 + s_a2_q3 * p.a2_q3_mass * t218);
-    let t224 = p.a2_q2_mass * t214 + p.a2_q3_mass * t217;
-    let t225 = p.a2_q2_mass * t215 + t222;
-    let t226 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        + (c_a2_q3 * p.a2_q3_mass * t214 + s_a2_q3 * p.a2_q3_mass * t216);
+    let t222 = p.a2_q2_mass * t212 + p.a2_q3_mass * t215;
+    let t223 = p.a2_q2_mass * t213 + t220;
+    let t224 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
         - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t219 + s_a2_q3 * t221);
-    let t227 = (-p.a2_q2_mass * p.a2_q2_com_x * t215
-        + (p.a2_q2_inertia_yy * t190 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
-        + (t220 - p.a2_q3_origin_x * t222);
-    let t228 = (p.a2_q2_mass * p.a2_q2_com_x * t214
-        + (p.a2_q2_inertia_zz * t196 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
-        + ((c_a2_q3 * t221 - s_a2_q3 * t219) + p.a2_q3_origin_x * p.a2_q3_mass * t217);
-    let t229 = c_a2_q2 * t223 + s_a2_q2 * t225;
-    let t230 = p.a2_q1_mass * t212 + t229;
-    let t231 = p.a2_q1_mass * t213 + t224;
-    let t232 = p.a2_q1_mass
-        * (t188
+        + (c_a2_q3 * t217 + s_a2_q3 * t219);
+    let t225 = (-p.a2_q2_mass * p.a2_q2_com_x * t213
+        + (p.a2_q2_inertia_yy * t188 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+        + (t218 - p.a2_q3_origin_x * t220);
+    let t226 = (p.a2_q2_mass * p.a2_q2_com_x * t212
+        + (p.a2_q2_inertia_zz * t194 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+        + ((c_a2_q3 * t219 - s_a2_q3 * t217) + p.a2_q3_origin_x * p.a2_q3_mass * t215);
+    let t227 = c_a2_q2 * t221 + s_a2_q2 * t223;
+    let t228 = p.a2_q1_mass * t210 + t227;
+    let t229 = p.a2_q1_mass * t211 + t222;
+    let t230 = p.a2_q1_mass
+        * (t186
             + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
                 - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t225 - s_a2_q2 * t223);
-    let t233 = (-p.a2_q1_mass * p.a2_q1_com_z * t213
-        + (p.a2_q1_inertia_xx * t189 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
-        + ((c_a2_q2 * t226 + s_a2_q2 * t228) - p.a2_q2_origin_z * t224);
-    let t234 = (p.a2_q1_mass * p.a2_q1_com_z * t212
-        + (p.a2_q1_inertia_yy * t190 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
-        + (t227 + p.a2_q2_origin_z * t229);
-    let t235 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        + (c_a2_q2 * t223 - s_a2_q2 * t221);
+    let t231 = (-p.a2_q1_mass * p.a2_q1_com_z * t211
+        + (p.a2_q1_inertia_xx * t187 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+        + ((c_a2_q2 * t224 + s_a2_q2 * t226) - p.a2_q2_origin_z * t222);
+    let t232 = (p.a2_q1_mass * p.a2_q1_com_z * t210
+        + (p.a2_q1_inertia_yy * t188 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+        + (t225 + p.a2_q2_origin_z * t227);
+    let t233 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
         - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t228 - s_a2_q2 * t226);
-    let t236 = c_a2_q1 * t230 - s_a2_q1 * t231;
-    let t237 = s_a2_q1 * t230 + c_a2_q1 * t231;
-    let t238 = c_a1_q3 * p.a1_q3_mass * t208 - s_a1_q3 * p.a1_q3_mass * t206;
-    let t239 = p.a1_q2_mass
-        * (t181
+        + (c_a2_q2 * t226 - s_a2_q2 * t224);
+    let t234 = c_a2_q1 * t228 - s_a2_q1 * t229;
+    let t235 = s_a2_q1 * t228 + c_a2_q1 * t229;
+    let t236 = c_a1_q3 * p.a1_q3_mass * t206 - s_a1_q3 * p.a1_q3_mass * t204;
+    let t237 = p.a1_q2_mass
+        * (t179
             + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
                 - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
-        + (c_a1_q3 * p.a1_q3_mass * t206 + s_a1_q3 * p.a1_q3_mass * t208);
-    let t240 = p.a1_q2_mass * t204 + p.a1_q3_mass * t207;
-    let t241 = p.a1_q2_mass * t205 + t238;
-    let t242 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        + (c_a1_q3 * p.a1_q3_mass * t204 + s_a1_q3 * p.a1_q3_mass * t206);
+    let t238 = p.a1_q2_mass * t202 + p.a1_q3_mass * t205;
+    let t239 = p.a1_q2_mass * t203 + t236;
+    let t240 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
         - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t209 + s_a1_q3 * t211);
-    let t243 = (-p.a1_q2_mass * p.a1_q2_com_x * t205
-        + (p.a1_q2_inertia_yy * t174 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
-        + (t210 - p.a1_q3_origin_x * t238);
-    let t244 = (p.a1_q2_mass * p.a1_q2_com_x * t204
-        + (p.a1_q2_inertia_zz * t180 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
-        + ((c_a1_q3 * t211 - s_a1_q3 * t209) + p.a1_q3_origin_x * p.a1_q3_mass * t207);
-    let t245 = c_a1_q2 * t239 + s_a1_q2 * t241;
-    let t246 = p.a1_q1_mass * t202 + t245;
-    let t247 = p.a1_q1_mass * t203 + t240;
-    let t248 = p.a1_q1_mass
-        * (t172
+        + (c_a1_q3 * t207 + s_a1_q3 * t209);
+    let t241 = (-p.a1_q2_mass * p.a1_q2_com_x * t203
+        + (p.a1_q2_inertia_yy * t172 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+        + (t208 - p.a1_q3_origin_x * t236);
+    let t242 = (p.a1_q2_mass * p.a1_q2_com_x * t202
+        + (p.a1_q2_inertia_zz * t178 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+        + ((c_a1_q3 * t209 - s_a1_q3 * t207) + p.a1_q3_origin_x * p.a1_q3_mass * t205);
+    let t243 = c_a1_q2 * t237 + s_a1_q2 * t239;
+    let t244 = p.a1_q1_mass * t200 + t243;
+    let t245 = p.a1_q1_mass * t201 + t238;
+    let t246 = p.a1_q1_mass
+        * (t170
             + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
                 - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t241 - s_a1_q2 * t239);
-    let t249 = (-p.a1_q1_mass * p.a1_q1_com_z * t203
-        + (p.a1_q1_inertia_xx * t173 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
-        + ((c_a1_q2 * t242 + s_a1_q2 * t244) - p.a1_q2_origin_z * t240);
-    let t250 = (p.a1_q1_mass * p.a1_q1_com_z * t202
-        + (p.a1_q1_inertia_yy * t174 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
-        + (t243 + p.a1_q2_origin_z * t245);
-    let t251 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        + (c_a1_q2 * t239 - s_a1_q2 * t237);
+    let t247 = (-p.a1_q1_mass * p.a1_q1_com_z * t201
+        + (p.a1_q1_inertia_xx * t171 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+        + ((c_a1_q2 * t240 + s_a1_q2 * t242) - p.a1_q2_origin_z * t238);
+    let t248 = (p.a1_q1_mass * p.a1_q1_com_z * t200
+        + (p.a1_q1_inertia_yy * t172 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+        + (t241 + p.a1_q2_origin_z * t243);
+    let t249 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
         - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t244 - s_a1_q2 * t242);
-    let t252 = c_a1_q1 * t246 - s_a1_q1 * t247;
-    let t253 = s_a1_q1 * t246 + c_a1_q1 * t247;
-    let t254 = t236 + t252;
-    let t255 = t237 + t253;
-    let t256 = t232 + t248;
-    let t257 = ((p.platform_inertia_xx * t168
+        + (c_a1_q2 * t242 - s_a1_q2 * t240);
+    let t250 = c_a1_q1 * t244 - s_a1_q1 * t245;
+    let t251 = s_a1_q1 * t244 + c_a1_q1 * t245;
+    let t252 = t234 + t250;
+    let t253 = t235 + t251;
+    let t254 = t230 + t246;
+    let t255 = ((p.platform_inertia_xx * t166
         + (w_platform_z * w_platform_y * p.platform_inertia_zz
             - w_platform_z * w_platform_y * p.platform_inertia_yy))
-        + ((c_a2_q1 * t233 - s_a2_q1 * t234)
-            + (p.a2_mount_y * t232 - p.a2_mount_z * t237)))
-        + ((c_a1_q1 * t249 - s_a1_q1 * t250)
-            + (p.a1_mount_y * t248 - p.a1_mount_z * t253));
-    let t258 = ((p.platform_inertia_yy * t166
+        + ((c_a2_q1 * t231 - s_a2_q1 * t232)
+            + (p.a2_mount_y * t230 - p.a2_mount_z * t235)))
+        + ((c_a1_q1 * t247 - s_a1_q1 * t248)
+            + (p.a1_mount_y * t246 - p.a1_mount_z * t251));
+    let t256 = ((p.platform_inertia_yy * t164
         + (w_platform_x * w_platform_z * p.platform_inertia_xx
             - w_platform_x * w_platform_z * p.platform_inertia_zz))
-        + ((s_a2_q1 * t233 + c_a2_q1 * t234)
-            + (p.a2_mount_z * t236 - p.a2_mount_x * t232)))
-        + ((s_a1_q1 * t249 + c_a1_q1 * t250)
-            + (p.a1_mount_z * t252 - p.a1_mount_x * t248));
-    let t259 = ((p.platform_inertia_zz * t169
+        + ((s_a2_q1 * t231 + c_a2_q1 * t232)
+            + (p.a2_mount_z * t234 - p.a2_mount_x * t230)))
+        + ((s_a1_q1 * t247 + c_a1_q1 * t248)
+            + (p.a1_mount_z * t250 - p.a1_mount_x * t246));
+    let t257 = ((p.platform_inertia_zz * t167
         + (w_platform_x * w_platform_y * p.platform_inertia_yy
             - w_platform_x * w_platform_y * p.platform_inertia_xx))
-        + (t235 + (p.a2_mount_x * t237 - p.a2_mount_y * t236)))
-        + (t251 + (p.a1_mount_x * t253 - p.a1_mount_y * t252));
-    let t260 = c_pitch * t254 + s_pitch * t256;
-    let t261 = c_pitch * t256 - s_pitch * t254;
-    let t262 = c_roll * t255 - s_roll * t261;
-    let t263 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t264 = -t10 - t11 - t32;
-    let t265 = t34 + c_a2_q2 * t264;
-    let t266 = -p.a2_q1_mass + t263;
-    let t267 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t268 = -t12 - t13 - t17;
-    let t269 = t19 + c_a1_q2 * t268;
-    let t270 = -p.a1_q1_mass + t267;
-    let t271 = -t14 - t15 + t21 + t36 + p.a2_q2_origin_z * t263 + p.a2_mount_z * t266
-        + p.a1_q2_origin_z * t267 + p.a1_mount_z * t270 - s_a2_q2 * t264
-        - s_a1_q2 * t268;
-    let t272 = -c_a2_q1 * t265 - p.a2_mount_x * t266 - c_a1_q1 * t269
-        - p.a1_mount_x * t270;
+        + (t233 + (p.a2_mount_x * t235 - p.a2_mount_y * t234)))
+        + (t249 + (p.a1_mount_x * t251 - p.a1_mount_y * t250));
+    let t258 = c_pitch * t252 + s_pitch * t254;
+    let t259 = c_pitch * t254 - s_pitch * t252;
+    let t260 = c_roll * t253 - s_roll * t259;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = t116;
-    h[0][3] = -s_yaw * t122 - c_yaw * t130;
-    h[0][4] = -s_yaw * t132;
-    h[0][5] = c_yaw * t123 + s_yaw * s_roll * t133;
-    h[0][6] = -c_yaw * t137 - s_yaw * t139;
-    h[0][7] = c_yaw * t145 - s_yaw * t147;
-    h[0][8] = c_yaw * t23 - s_yaw * t25;
-    h[0][9] = -c_yaw * t153 - s_yaw * t155;
-    h[0][10] = c_yaw * t161 - s_yaw * t163;
-    h[0][11] = c_yaw * t38 - s_yaw * t40;
-    h[1][1] = t116;
-    h[1][3] = c_yaw * t122 - s_yaw * t130;
-    h[1][4] = c_yaw * t132;
-    h[1][5] = s_yaw * t123 - c_yaw * s_roll * t133;
-    h[1][6] = c_yaw * t139 - s_yaw * t137;
-    h[1][7] = s_yaw * t145 + c_yaw * t147;
-    h[1][8] = c_yaw * t25 + s_yaw * t23;
-    h[1][9] = c_yaw * t155 - s_yaw * t153;
-    h[1][10] = s_yaw * t161 + c_yaw * t163;
-    h[1][11] = c_yaw * t40 + s_yaw * t38;
-    h[2][2] = t116;
-    h[2][4] = t130;
-    h[2][5] = c_roll * t133;
-    h[2][6] = s_roll * c_a1_q1 * t88 + c_roll * t138;
-    h[2][7] = s_roll * s_a1_q1 * t89 + c_roll * t146;
-    h[2][8] = c_roll * t24 + s_roll * s_a1_q1 * t22;
-    h[2][9] = s_roll * c_a2_q1 * t58 + c_roll * t154;
-    h[2][10] = s_roll * s_a2_q1 * t59 + c_roll * t162;
-    h[2][11] = c_roll * t39 + s_roll * s_a2_q1 * t37;
-    h[3][3] = s_roll * t131
+    h[0][0] = t114;
+    h[0][3] = -s_yaw * t120 - c_yaw * t128;
+    h[0][4] = -s_yaw * t130;
+    h[0][5] = c_yaw * t121 + s_yaw * s_roll * t131;
+    h[0][6] = -c_yaw * t135 - s_yaw * t137;
+    h[0][7] = c_yaw * t143 - s_yaw * t145;
+    h[0][8] = c_yaw * t21 - s_yaw * t23;
+    h[0][9] = -c_yaw * t151 - s_yaw * t153;
+    h[0][10] = c_yaw * t159 - s_yaw * t161;
+    h[0][11] = c_yaw * t36 - s_yaw * t38;
+    h[1][1] = t114;
+    h[1][3] = c_yaw * t120 - s_yaw * t128;
+    h[1][4] = c_yaw * t130;
+    h[1][5] = s_yaw * t121 - c_yaw * s_roll * t131;
+    h[1][6] = c_yaw * t137 - s_yaw * t135;
+    h[1][7] = s_yaw * t143 + c_yaw * t145;
+    h[1][8] = c_yaw * t23 + s_yaw * t21;
+    h[1][9] = c_yaw * t153 - s_yaw * t151;
+    h[1][10] = s_yaw * t159 + c_yaw * t161;
+    h[1][11] = c_yaw * t38 + s_yaw * t36;
+    h[2][2] = t114;
+    h[2][4] = t128;
+    h[2][5] = c_roll * t131;
+    h[2][6] = s_roll * c_a1_q1 * t86 + c_roll * t136;
+    h[2][7] = s_roll * s_a1_q1 * t87 + c_roll * t144;
+    h[2][8] = c_roll * t22 + s_roll * s_a1_q1 * t20;
+    h[2][9] = s_roll * c_a2_q1 * t56 + c_roll * t152;
+    h[2][10] = s_roll * s_a2_q1 * t57 + c_roll * t160;
+    h[2][11] = c_roll * t37 + s_roll * s_a2_q1 * t35;
+    h[3][3] = s_roll * t129
         + c_roll
-            * (s_roll * t129
+            * (s_roll * t127
                 + c_roll
-                    * (c_pitch * (-t124 + c_pitch * t115)
-                        - s_pitch * (t127 - s_pitch * t110)));
-    h[3][4] = s_roll * t126 + c_roll * (c_pitch * t128 - s_pitch * t125);
-    h[3][5] = t131;
-    h[3][6] = s_roll * t135 + c_roll * (c_pitch * t136 - s_pitch * t134);
-    h[3][7] = s_roll * t144 + c_roll * (c_pitch * t142 - s_pitch * t143);
-    h[3][8] = s_roll * t149 + c_roll * (c_pitch * t26 - s_pitch * t148);
-    h[3][9] = s_roll * t151 + c_roll * (c_pitch * t152 - s_pitch * t150);
-    h[3][10] = s_roll * t160 + c_roll * (c_pitch * t158 - s_pitch * t159);
-    h[3][11] = s_roll * t165 + c_roll * (c_pitch * t41 - s_pitch * t164);
-    h[4][4] = c_pitch * t125 + s_pitch * t128;
-    h[4][5] = t126;
-    h[4][6] = c_pitch * t134 + s_pitch * t136;
-    h[4][7] = c_pitch * t143 + s_pitch * t142;
-    h[4][8] = s_pitch * t26 + c_pitch * t148;
-    h[4][9] = c_pitch * t150 + s_pitch * t152;
-    h[4][10] = c_pitch * t159 + s_pitch * t158;
-    h[4][11] = s_pitch * t41 + c_pitch * t164;
-    h[5][5] = t113;
-    h[5][6] = t135;
-    h[5][7] = t144;
-    h[5][8] = t149;
-    h[5][9] = t151;
-    h[5][10] = t160;
-    h[5][11] = t165;
-    h[6][6] = t94;
-    h[7][7] = t83;
-    h[7][8] = t29;
-    h[8][8] = t28;
-    h[9][9] = t64;
-    h[10][10] = t53;
-    h[10][11] = t44;
-    h[11][11] = t43;
+                    * (c_pitch * (-t122 + c_pitch * t113)
+                        - s_pitch * (t125 - s_pitch * t108)));
+    h[3][4] = s_roll * t124 + c_roll * (c_pitch * t126 - s_pitch * t123);
+    h[3][5] = t129;
+    h[3][6] = s_roll * t133 + c_roll * (c_pitch * t134 - s_pitch * t132);
+    h[3][7] = s_roll * t142 + c_roll * (c_pitch * t140 - s_pitch * t141);
+    h[3][8] = s_roll * t147 + c_roll * (c_pitch * t24 - s_pitch * t146);
+    h[3][9] = s_roll * t149 + c_roll * (c_pitch * t150 - s_pitch * t148);
+    h[3][10] = s_roll * t158 + c_roll * (c_pitch * t156 - s_pitch * t157);
+    h[3][11] = s_roll * t163 + c_roll * (c_pitch * t39 - s_pitch * t162);
+    h[4][4] = c_pitch * t123 + s_pitch * t126;
+    h[4][5] = t124;
+    h[4][6] = c_pitch * t132 + s_pitch * t134;
+    h[4][7] = c_pitch * t141 + s_pitch * t140;
+    h[4][8] = s_pitch * t24 + c_pitch * t146;
+    h[4][9] = c_pitch * t148 + s_pitch * t150;
+    h[4][10] = c_pitch * t157 + s_pitch * t156;
+    h[4][11] = s_pitch * t39 + c_pitch * t162;
+    h[5][5] = t111;
+    h[5][6] = t133;
+    h[5][7] = t142;
+    h[5][8] = t147;
+    h[5][9] = t149;
+    h[5][10] = t158;
+    h[5][11] = t163;
+    h[6][6] = t92;
+    h[7][7] = t81;
+    h[7][8] = t27;
+    h[8][8] = t26;
+    h[9][9] = t62;
+    h[10][10] = t51;
+    h[10][11] = t42;
+    h[11][11] = t41;
     h[3][0] = h[0][3];
     h[4][0] = h[0][4];
     h[5][0] = h[0][5];
@@ -2184,14 +2178,14 @@ pub fn dynamics_terms(
     h[11][5] = h[5][11];
     h[8][7] = h[7][8];
     h[11][10] = h[10][11];
-    c[0] = c_yaw * t260 - s_yaw * t262;
-    c[1] = s_yaw * t260 + c_yaw * t262;
+    c[0] = c_yaw * t258 - s_yaw * t260;
+    c[1] = s_yaw * t258 + c_yaw * t260;
     c[2] = (-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
         - p.front_left_damping * deflection_rate_front_left)
-        + (s_roll * t255 + c_roll * t261);
-    c[3] = s_roll * t258 + c_roll * (c_pitch * t259 - s_pitch * t257);
+        + (s_roll * t253 + c_roll * t259);
+    c[3] = s_roll * t256 + c_roll * (c_pitch * t257 - s_pitch * t255);
     c[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
         * p.rear_right_point_z
         + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
@@ -2214,7 +2208,7 @@ pub fn dynamics_terms(
         - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
             * p.front_left_point_x
         - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left) + (c_pitch * t257 + s_pitch * t259);
+            * deflection_rate_front_left) + (c_pitch * t255 + s_pitch * t257);
     c[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
         * p.rear_right_point_x
         + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
@@ -2230,69 +2224,68 @@ pub fn dynamics_terms(
         + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
             * p.front_left_point_x
         + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-            * p.front_left_point_z) + t258;
-    c[6] = t251;
-    c[7] = t243;
-    c[8] = t210;
-    c[9] = t235;
-    c[10] = t227;
-    c[11] = t220;
+            * p.front_left_point_z) + t256;
+    c[6] = t249;
+    c[7] = t241;
+    c[8] = t208;
+    c[9] = t233;
+    c[10] = t225;
+    c[11] = t218;
     *g = [0.0; DOF];
-    g[2] = -p.gravity_z * p.platform_mass
-        - p.rear_right_stiffness * deflection_rear_right
-        - p.rear_left_stiffness * deflection_rear_left
-        - p.front_right_stiffness * deflection_front_right
-        - p.front_left_stiffness * deflection_front_left + p.gravity_z * (t266 + t270);
-    g[4] = c_roll
-        * (p.gravity_z * s_a2_q1 * t265 + p.gravity_z * p.a2_mount_y * t266
-            + p.gravity_z * s_a1_q1 * t269 + p.gravity_z * p.a1_mount_y * t270
-            - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-            - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-            - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
-            - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-        - s_roll
-            * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+    g[2] = -p.gravity_z * t114
+        + (-p.rear_right_stiffness * deflection_rear_right
+            - p.rear_left_stiffness * deflection_rear_left
+            - p.front_right_stiffness * deflection_front_right
+            - p.front_left_stiffness * deflection_front_left);
+    g[4] = -(p.gravity_z * c_roll * t116 - p.gravity_z * s_roll * t121)
+        + (c_roll
+            * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+                - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
+                - p.front_right_point_y * p.front_right_stiffness
+                    * deflection_front_right
+                - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
+            - s_roll
+                * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+                    * deflection_rear_right
+                    + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
+                        * deflection_rear_left
+                    + s_pitch * p.front_right_point_x * p.front_right_stiffness
+                        * deflection_front_right
+                    + s_pitch * p.front_left_point_x * p.front_left_stiffness
+                        * deflection_front_left
+                    - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                        * deflection_rear_right
+                    - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
+                        * deflection_rear_left
+                    - c_pitch * p.front_right_point_z * p.front_right_stiffness
+                        * deflection_front_right
+                    - c_pitch * p.front_left_point_z * p.front_left_stiffness
+                        * deflection_front_left));
+    g[5] = -(-t1 * t115 - t0 * t117)
+        + (c_pitch
+            * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
                 * deflection_rear_right
-                + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
+                + c_roll * p.rear_left_point_x * p.rear_left_stiffness
                     * deflection_rear_left
-                + s_pitch * p.front_right_point_x * p.front_right_stiffness
+                + c_roll * p.front_right_point_x * p.front_right_stiffness
                     * deflection_front_right
-                + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left + p.gravity_z * c_pitch * t271
-                + p.gravity_z * s_pitch * t272
-                - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                + c_roll * p.front_left_point_x * p.front_left_stiffness
+                    * deflection_front_left)
+            - s_pitch
+                * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness
                     * deflection_rear_right
-                - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
-                    * deflection_rear_left
-                - c_pitch * p.front_right_point_z * p.front_right_stiffness
-                    * deflection_front_right
-                - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                    * deflection_front_left);
-    g[5] = c_pitch
-        * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-            + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-            + c_roll * p.front_right_point_x * p.front_right_stiffness
-                * deflection_front_right
-            + c_roll * p.front_left_point_x * p.front_left_stiffness
-                * deflection_front_left + p.gravity_z * c_roll * t272)
-        - s_pitch
-            * (p.gravity_z * c_roll * t271
-                - c_roll * p.rear_right_point_z * p.rear_right_stiffness
-                    * deflection_rear_right
-                - c_roll * p.rear_left_point_z * p.rear_left_stiffness
-                    * deflection_rear_left
-                - c_roll * p.front_right_point_z * p.front_right_stiffness
-                    * deflection_front_right
-                - c_roll * p.front_left_point_z * p.front_left_stiffness
-                    * deflection_front_left);
-    g[6] = c_a1_q1 * p.gravity_z * s_roll * t269 + t0 * s_a1_q1 * t269;
-    g[7] = c_a1_q2 * (t5 * t18 - t1 * t268) - s_a1_q2 * (t1 * t18 + t5 * t268);
-    g[8] = c_a1_q3 * (t5 * s_a1_q2 + t1 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
-        + s_a1_q3 * (t5 * c_a1_q2 - t1 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x;
-    g[9] = c_a2_q1 * p.gravity_z * s_roll * t265 + t0 * s_a2_q1 * t265;
-    g[10] = c_a2_q2 * (t9 * t33 - t1 * t264) - s_a2_q2 * (t1 * t33 + t9 * t264);
-    g[11] = c_a2_q3 * (t9 * s_a2_q2 + t1 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
-        + s_a2_q3 * (t9 * c_a2_q2 - t1 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x;
+                    - c_roll * p.rear_left_point_z * p.rear_left_stiffness
+                        * deflection_rear_left
+                    - c_roll * p.front_right_point_z * p.front_right_stiffness
+                        * deflection_front_right
+                    - c_roll * p.front_left_point_z * p.front_left_stiffness
+                        * deflection_front_left));
+    g[6] = -(t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t86;
+    g[7] = -(-t7 * t84 - t6 * t16);
+    g[8] = (t6 * s_a1_q3 + t7 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x;
+    g[9] = -(t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t56;
+    g[10] = -(-t13 * t54 - t12 * t31);
+    g[11] = (t12 * s_a2_q3 + t13 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -2371,25 +2364,29 @@ pub fn inverse_dynamics(
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t6 = t5 * c_a1_q2 - t1 * s_a1_q2;
+    let t7 = t5 * s_a1_q2 + t1 * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t6 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t7 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t8 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t8 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t9 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t10 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t9 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
+    let t11 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t12 = t11 * c_a2_q2 - t1 * s_a2_q2;
+    let t13 = t11 * s_a2_q2 + t1 * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
@@ -2439,460 +2436,441 @@ pub fn inverse_dynamics(
                     - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
                 - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
                     - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t10 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t11 = p.a2_q3_origin_x * p.a2_q3_mass;
-    let t12 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t13 = p.a1_q3_origin_x * p.a1_q3_mass;
-    let t14 = p.a2_q1_mass * p.a2_q1_com_z;
-    let t15 = p.a1_q1_mass * p.a1_q1_com_z;
-    let t16 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t17 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t18 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t19 = s_a1_q2 * t18;
-    let t20 = -c_a1_q2 * t17 + t19;
-    let t21 = c_a1_q2 * t18;
-    let t22 = -s_a1_q2 * t17 - t21;
-    let t23 = s_pitch * t20 + c_pitch * c_a1_q1 * t22;
-    let t24 = c_pitch * t20 - s_pitch * c_a1_q1 * t22;
-    let t25 = c_roll * s_a1_q1 * t22 - s_roll * t24;
-    let t26 = c_yaw * t23 - s_yaw * t25;
-    let t27 = c_yaw * t25 + s_yaw * t23;
-    let t28 = c_roll * t24 + s_roll * s_a1_q1 * t22;
-    let t29 = p.a1_mount_x * s_a1_q1 * t22 - p.a1_mount_y * c_a1_q1 * t22;
-    let t30 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t31 = p.a1_q3_inertia_yy + t30;
-    let t32 = t31 + p.a1_q3_origin_x * t17;
-    let t33 = p.a1_q2_origin_z * t22 + t32;
-    let t34 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t35 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t36 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t37 = s_a2_q2 * t36;
-    let t38 = -c_a2_q2 * t35 + t37;
-    let t39 = c_a2_q2 * t36;
-    let t40 = -s_a2_q2 * t35 - t39;
-    let t41 = s_pitch * t38 + c_pitch * c_a2_q1 * t40;
-    let t42 = c_pitch * t38 - s_pitch * c_a2_q1 * t40;
-    let t43 = c_roll * s_a2_q1 * t40 - s_roll * t42;
-    let t44 = c_yaw * t41 - s_yaw * t43;
-    let t45 = c_yaw * t43 + s_yaw * t41;
-    let t46 = c_roll * t42 + s_roll * s_a2_q1 * t40;
-    let t47 = p.a2_mount_x * s_a2_q1 * t40 - p.a2_mount_y * c_a2_q1 * t40;
-    let t48 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t49 = p.a2_q3_inertia_yy + t48;
-    let t50 = t49 + p.a2_q3_origin_x * t35;
-    let t51 = p.a2_q2_origin_z * t40 + t50;
-    let t52 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t53 = p.a1_q3_inertia_zz + t30;
-    let t54 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t55 = p.a2_q3_inertia_zz + t48;
-    let t56 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t57 = c_a2_q3 * s_a2_q3 * t55 + p.a2_q3_origin_x * t36;
-    let t58 = 2.0 * p.a2_q3_origin_x * t35;
-    let t59 = (p.a2_q2_inertia_yy + t34) + (t49 + t58 + t56);
-    let t60 = (p.a2_q2_inertia_zz + t34) + (t58 + c_a2_q3 * c_a2_q3 * t55 + t56);
-    let t61 = p.a2_q2_mass + p.a2_q3_mass;
-    let t62 = t10 + (t11 + t35);
-    let t63 = c_a2_q2 * t62;
-    let t64 = -t37 + t63;
-    let t65 = -t39 - s_a2_q2 * t62;
-    let t66 = s_a2_q2 * t57;
-    let t67 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t55 + t66;
-    let t68 = c_a2_q2 * t57;
-    let t69 = t68 + s_a2_q2 * t60;
-    let t70 = c_a2_q2 * (-t66 + c_a2_q2 * t60)
-        - s_a2_q2 * (t68 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t55);
-    let t71 = p.a2_q2_origin_z * p.a2_q2_origin_z * t61;
-    let t72 = 2.0 * p.a2_q2_origin_z * t65;
-    let t73 = (c_a2_q2 * t69 - s_a2_q2 * t67) - p.a2_q2_origin_z * t64;
-    let t74 = (p.a2_q1_inertia_xx + t54) + ((c_a2_q2 * t67 + s_a2_q2 * t69) + t72 + t71);
-    let t75 = (p.a2_q1_inertia_yy + t54) + (t59 + t72 + t71);
-    let t76 = p.a2_q1_mass + t61;
-    let t77 = t14 + (t65 + p.a2_q2_origin_z * t61);
-    let t78 = c_a2_q1 * t73;
-    let t79 = s_a2_q1 * t73;
-    let t80 = p.a2_mount_x * c_a2_q1 * t64;
-    let t81 = p.a2_mount_y * s_a2_q1 * t64;
-    let t82 = t76
+    let t14 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
+    let t15 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t16 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t17 = s_a1_q2 * t16;
+    let t18 = -c_a1_q2 * t15 + t17;
+    let t19 = c_a1_q2 * t16;
+    let t20 = -s_a1_q2 * t15 - t19;
+    let t21 = s_pitch * t18 + c_pitch * c_a1_q1 * t20;
+    let t22 = c_pitch * t18 - s_pitch * c_a1_q1 * t20;
+    let t23 = c_roll * s_a1_q1 * t20 - s_roll * t22;
+    let t24 = c_yaw * t21 - s_yaw * t23;
+    let t25 = c_yaw * t23 + s_yaw * t21;
+    let t26 = c_roll * t22 + s_roll * s_a1_q1 * t20;
+    let t27 = p.a1_mount_x * s_a1_q1 * t20 - p.a1_mount_y * c_a1_q1 * t20;
+    let t28 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t29 = p.a1_q3_inertia_yy + t28;
+    let t30 = t29 + p.a1_q3_origin_x * t15;
+    let t31 = p.a1_q2_origin_z * t20 + t30;
+    let t32 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t33 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t34 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t35 = s_a2_q2 * t34;
+    let t36 = -c_a2_q2 * t33 + t35;
+    let t37 = c_a2_q2 * t34;
+    let t38 = -s_a2_q2 * t33 - t37;
+    let t39 = s_pitch * t36 + c_pitch * c_a2_q1 * t38;
+    let t40 = c_pitch * t36 - s_pitch * c_a2_q1 * t38;
+    let t41 = c_roll * s_a2_q1 * t38 - s_roll * t40;
+    let t42 = c_yaw * t39 - s_yaw * t41;
+    let t43 = c_yaw * t41 + s_yaw * t39;
+    let t44 = c_roll * t40 + s_roll * s_a2_q1 * t38;
+    let t45 = p.a2_mount_x * s_a2_q1 * t38 - p.a2_mount_y * c_a2_q1 * t38;
+    let t46 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t47 = p.a2_q3_inertia_yy + t46;
+    let t48 = t47 + p.a2_q3_origin_x * t33;
+    let t49 = p.a2_q2_origin_z * t38 + t48;
+    let t50 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
+    let t51 = p.a1_q3_inertia_zz + t28;
+    let t52 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
+    let t53 = p.a2_q3_inertia_zz + t46;
+    let t54 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
+    let t55 = c_a2_q3 * s_a2_q3 * t53 + p.a2_q3_origin_x * t34;
+    let t56 = 2.0 * p.a2_q3_origin_x * t33;
+    let t57 = (p.a2_q2_inertia_yy + t32) + (t47 + t56 + t54);
+    let t58 = (p.a2_q2_inertia_zz + t32) + (t56 + c_a2_q3 * c_a2_q3 * t53 + t54);
+    let t59 = p.a2_q2_mass + p.a2_q3_mass;
+    let t60 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t33);
+    let t61 = c_a2_q2 * t60;
+    let t62 = -t35 + t61;
+    let t63 = -t37 - s_a2_q2 * t60;
+    let t64 = s_a2_q2 * t55;
+    let t65 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t53 + t64;
+    let t66 = c_a2_q2 * t55;
+    let t67 = t66 + s_a2_q2 * t58;
+    let t68 = c_a2_q2 * (-t64 + c_a2_q2 * t58)
+        - s_a2_q2 * (t66 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t53);
+    let t69 = p.a2_q2_origin_z * p.a2_q2_origin_z * t59;
+    let t70 = 2.0 * p.a2_q2_origin_z * t63;
+    let t71 = (c_a2_q2 * t67 - s_a2_q2 * t65) - p.a2_q2_origin_z * t62;
+    let t72 = (p.a2_q1_inertia_xx + t52) + ((c_a2_q2 * t65 + s_a2_q2 * t67) + t70 + t69);
+    let t73 = (p.a2_q1_inertia_yy + t52) + (t57 + t70 + t69);
+    let t74 = p.a2_q1_mass + t59;
+    let t75 = p.a2_q1_mass * p.a2_q1_com_z + (t63 + p.a2_q2_origin_z * t59);
+    let t76 = c_a2_q1 * t71;
+    let t77 = s_a2_q1 * t71;
+    let t78 = p.a2_mount_x * c_a2_q1 * t62;
+    let t79 = p.a2_mount_y * s_a2_q1 * t62;
+    let t80 = t74
         * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
-    let t83 = 2.0 * (t80 + t81 + p.a2_mount_z * t77);
-    let t84 = p.a2_mount_z * c_a2_q1 * t64;
-    let t85 = p.a2_mount_z * s_a2_q1 * t64;
-    let t86 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t87 = c_a1_q3 * s_a1_q3 * t53 + p.a1_q3_origin_x * t18;
-    let t88 = 2.0 * p.a1_q3_origin_x * t17;
-    let t89 = (p.a1_q2_inertia_yy + t16) + (t31 + t88 + t86);
-    let t90 = (p.a1_q2_inertia_zz + t16) + (t88 + c_a1_q3 * c_a1_q3 * t53 + t86);
-    let t91 = p.a1_q2_mass + p.a1_q3_mass;
-    let t92 = t12 + (t13 + t17);
-    let t93 = c_a1_q2 * t92;
-    let t94 = -t19 + t93;
-    let t95 = -t21 - s_a1_q2 * t92;
-    let t96 = s_a1_q2 * t87;
-    let t97 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t53 + t96;
-    let t98 = c_a1_q2 * t87;
-    let t99 = t98 + s_a1_q2 * t90;
-    let t100 = c_a1_q2 * (-t96 + c_a1_q2 * t90)
-        - s_a1_q2 * (t98 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t53);
-    let t101 = p.a1_q2_origin_z * p.a1_q2_origin_z * t91;
-    let t102 = 2.0 * p.a1_q2_origin_z * t95;
-    let t103 = (c_a1_q2 * t99 - s_a1_q2 * t97) - p.a1_q2_origin_z * t94;
-    let t104 = (p.a1_q1_inertia_xx + t52)
-        + ((c_a1_q2 * t97 + s_a1_q2 * t99) + t102 + t101);
-    let t105 = (p.a1_q1_inertia_yy + t52) + (t89 + t102 + t101);
-    let t106 = p.a1_q1_mass + t91;
-    let t107 = t15 + (t95 + p.a1_q2_origin_z * t91);
-    let t108 = c_a1_q1 * t103;
-    let t109 = s_a1_q1 * t103;
-    let t110 = p.a1_mount_x * c_a1_q1 * t94;
-    let t111 = p.a1_mount_y * s_a1_q1 * t94;
-    let t112 = t106
+    let t81 = 2.0 * (t78 + t79 + p.a2_mount_z * t75);
+    let t82 = p.a2_mount_z * c_a2_q1 * t62;
+    let t83 = p.a2_mount_z * s_a2_q1 * t62;
+    let t84 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
+    let t85 = c_a1_q3 * s_a1_q3 * t51 + p.a1_q3_origin_x * t16;
+    let t86 = 2.0 * p.a1_q3_origin_x * t15;
+    let t87 = (p.a1_q2_inertia_yy + t14) + (t29 + t86 + t84);
+    let t88 = (p.a1_q2_inertia_zz + t14) + (t86 + c_a1_q3 * c_a1_q3 * t51 + t84);
+    let t89 = p.a1_q2_mass + p.a1_q3_mass;
+    let t90 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t15);
+    let t91 = c_a1_q2 * t90;
+    let t92 = -t17 + t91;
+    let t93 = -t19 - s_a1_q2 * t90;
+    let t94 = s_a1_q2 * t85;
+    let t95 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t51 + t94;
+    let t96 = c_a1_q2 * t85;
+    let t97 = t96 + s_a1_q2 * t88;
+    let t98 = c_a1_q2 * (-t94 + c_a1_q2 * t88)
+        - s_a1_q2 * (t96 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t51);
+    let t99 = p.a1_q2_origin_z * p.a1_q2_origin_z * t89;
+    let t100 = 2.0 * p.a1_q2_origin_z * t93;
+    let t101 = (c_a1_q2 * t97 - s_a1_q2 * t95) - p.a1_q2_origin_z * t92;
+    let t102 = (p.a1_q1_inertia_xx + t50)
+        + ((c_a1_q2 * t95 + s_a1_q2 * t97) + t100 + t99);
+    let t103 = (p.a1_q1_inertia_yy + t50) + (t87 + t100 + t99);
+    let t104 = p.a1_q1_mass + t89;
+    let t105 = p.a1_q1_mass * p.a1_q1_com_z + (t93 + p.a1_q2_origin_z * t89);
+    let t106 = c_a1_q1 * t101;
+    let t107 = s_a1_q1 * t101;
+    let t108 = p.a1_mount_x * c_a1_q1 * t92;
+    let t109 = p.a1_mount_y * s_a1_q1 * t92;
+    let t110 = t104
         * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
-    let t113 = 2.0 * (t110 + t111 + p.a1_mount_z * t107);
-    let t114 = p.a1_mount_z * c_a1_q1 * t94;
-    let t115 = p.a1_mount_z * s_a1_q1 * t94;
-    let t116 = (p.platform_inertia_xx
-        + ((c_a2_q1 * c_a2_q1 * t74 + s_a2_q1 * s_a2_q1 * t75) - 2.0 * t80 + t83
-            - p.a2_mount_x * p.a2_mount_x * t76 + t82))
-        + ((c_a1_q1 * c_a1_q1 * t104 + s_a1_q1 * s_a1_q1 * t105) - 2.0 * t110 + t113
-            - p.a1_mount_x * p.a1_mount_x * t106 + t112);
-    let t117 = ((c_a2_q1 * s_a2_q1 * t74 - c_a2_q1 * s_a2_q1 * t75)
-        - p.a2_mount_x * p.a2_mount_y * t76 - p.a2_mount_x * s_a2_q1 * t64
-        - p.a2_mount_y * c_a2_q1 * t64)
-        + ((c_a1_q1 * s_a1_q1 * t104 - c_a1_q1 * s_a1_q1 * t105)
-            - p.a1_mount_x * p.a1_mount_y * t106 - p.a1_mount_x * s_a1_q1 * t94
-            - p.a1_mount_y * c_a1_q1 * t94);
-    let t118 = (t78 - p.a2_mount_x * p.a2_mount_z * t76 - p.a2_mount_x * t77 - t84)
-        + (t108 - p.a1_mount_x * p.a1_mount_z * t106 - p.a1_mount_x * t107 - t114);
-    let t119 = (p.platform_inertia_yy
-        + ((s_a2_q1 * s_a2_q1 * t74 + c_a2_q1 * c_a2_q1 * t75) - 2.0 * t81 + t83 + t82
-            - p.a2_mount_y * p.a2_mount_y * t76))
-        + ((s_a1_q1 * s_a1_q1 * t104 + c_a1_q1 * c_a1_q1 * t105) - 2.0 * t111 + t113
-            + t112 - p.a1_mount_y * p.a1_mount_y * t106);
-    let t120 = (t79 - p.a2_mount_y * p.a2_mount_z * t76 - p.a2_mount_y * t77 - t85)
-        + (t109 - p.a1_mount_y * p.a1_mount_z * t106 - p.a1_mount_y * t107 - t115);
-    let t121 = (p.platform_inertia_zz
-        + (t70 - 2.0 * p.a2_mount_z * t77 + t83 + t82
-            - p.a2_mount_z * p.a2_mount_z * t76))
-        + (t100 - 2.0 * p.a1_mount_z * t107 + t113 + t112
-            - p.a1_mount_z * p.a1_mount_z * t106);
-    let t122 = (p.platform_mass + t76) + t106;
-    let t123 = (c_a2_q1 * t64 + p.a2_mount_x * t76)
-        + (c_a1_q1 * t94 + p.a1_mount_x * t106);
-    let t124 = (s_a2_q1 * t64 + p.a2_mount_y * t76)
-        + (s_a1_q1 * t94 + p.a1_mount_y * t106);
-    let t125 = (t77 + p.a2_mount_z * t76) + (t107 + p.a1_mount_z * t106);
-    let t126 = c_pitch * t123;
-    let t127 = s_pitch * t125;
-    let t128 = t126 + t127;
-    let t129 = c_pitch * t125 - s_pitch * t123;
-    let t130 = s_pitch * t118;
-    let t131 = c_pitch * t116 + t130;
-    let t132 = c_pitch * t117 + s_pitch * t120;
-    let t133 = c_pitch * t118;
-    let t134 = t133 + s_pitch * t121;
-    let t135 = c_pitch * t120 - s_pitch * t117;
-    let t136 = c_roll * t124 - s_roll * t129;
-    let t137 = s_roll * t132 + c_roll * (c_pitch * t134 - s_pitch * t131);
-    let t138 = c_roll * t135 + s_roll * t119;
-    let t139 = c_yaw * t128 - s_yaw * t136;
-    let t140 = -s_yaw * t128 - c_yaw * t136;
-    let t141 = -s_roll * t124 - c_roll * t129;
-    let t142 = -t126 - t127;
-    let t143 = c_yaw * t129 + s_yaw * s_roll * t142;
-    let t144 = s_yaw * t129 - c_yaw * s_roll * t142;
-    let t145 = t108 - t114;
-    let t146 = t109 - t115;
-    let t147 = t100 + (t110 + t111);
-    let t148 = c_pitch * s_a1_q1 * t94;
-    let t149 = s_pitch * s_a1_q1 * t94;
-    let t150 = c_pitch * t145 + s_pitch * t147;
-    let t151 = c_roll * c_a1_q1 * t94 - s_roll * t149;
-    let t152 = s_roll * c_a1_q1 * t94 + c_roll * t149;
-    let t153 = s_roll * t146 + c_roll * (c_pitch * t147 - s_pitch * t145);
-    let t154 = -c_yaw * t148 - s_yaw * t151;
-    let t155 = c_yaw * t151 - s_yaw * t148;
-    let t156 = t19 - t93;
-    let t157 = t89 + p.a1_q2_origin_z * t95;
-    let t158 = p.a1_mount_x * s_a1_q1 * t95 - p.a1_mount_y * c_a1_q1 * t95;
-    let t159 = -s_a1_q1 * t157 + (p.a1_mount_y * t156 - p.a1_mount_z * s_a1_q1 * t95);
-    let t160 = c_a1_q1 * t157 + (p.a1_mount_z * c_a1_q1 * t95 - p.a1_mount_x * t156);
-    let t161 = c_pitch * c_a1_q1 * t95 + s_pitch * t156;
-    let t162 = c_pitch * t156 - s_pitch * c_a1_q1 * t95;
-    let t163 = c_pitch * t159 + s_pitch * t158;
-    let t164 = c_roll * s_a1_q1 * t95 - s_roll * t162;
-    let t165 = s_roll * s_a1_q1 * t95 + c_roll * t162;
-    let t166 = s_roll * t160 + c_roll * (c_pitch * t158 - s_pitch * t159);
-    let t167 = c_yaw * t161 - s_yaw * t164;
-    let t168 = s_yaw * t161 + c_yaw * t164;
-    let t169 = -s_a1_q1 * t33 + (p.a1_mount_y * t20 - p.a1_mount_z * s_a1_q1 * t22);
-    let t170 = c_a1_q1 * t33 + (p.a1_mount_z * c_a1_q1 * t22 - p.a1_mount_x * t20);
-    let t171 = s_pitch * t29 + c_pitch * t169;
-    let t172 = s_roll * t170 + c_roll * (c_pitch * t29 - s_pitch * t169);
-    let t173 = t78 - t84;
-    let t174 = t79 - t85;
-    let t175 = t70 + (t80 + t81);
-    let t176 = c_pitch * s_a2_q1 * t64;
-    let t177 = s_pitch * s_a2_q1 * t64;
-    let t178 = c_pitch * t173 + s_pitch * t175;
-    let t179 = c_roll * c_a2_q1 * t64 - s_roll * t177;
-    let t180 = s_roll * c_a2_q1 * t64 + c_roll * t177;
-    let t181 = s_roll * t174 + c_roll * (c_pitch * t175 - s_pitch * t173);
-    let t182 = -c_yaw * t176 - s_yaw * t179;
-    let t183 = c_yaw * t179 - s_yaw * t176;
-    let t184 = t37 - t63;
-    let t185 = t59 + p.a2_q2_origin_z * t65;
-    let t186 = p.a2_mount_x * s_a2_q1 * t65 - p.a2_mount_y * c_a2_q1 * t65;
-    let t187 = -s_a2_q1 * t185 + (p.a2_mount_y * t184 - p.a2_mount_z * s_a2_q1 * t65);
-    let t188 = c_a2_q1 * t185 + (p.a2_mount_z * c_a2_q1 * t65 - p.a2_mount_x * t184);
-    let t189 = c_pitch * c_a2_q1 * t65 + s_pitch * t184;
-    let t190 = c_pitch * t184 - s_pitch * c_a2_q1 * t65;
-    let t191 = c_pitch * t187 + s_pitch * t186;
-    let t192 = c_roll * s_a2_q1 * t65 - s_roll * t190;
-    let t193 = s_roll * s_a2_q1 * t65 + c_roll * t190;
-    let t194 = s_roll * t188 + c_roll * (c_pitch * t186 - s_pitch * t187);
-    let t195 = c_yaw * t189 - s_yaw * t192;
-    let t196 = s_yaw * t189 + c_yaw * t192;
-    let t197 = -s_a2_q1 * t51 + (p.a2_mount_y * t38 - p.a2_mount_z * s_a2_q1 * t40);
-    let t198 = c_a2_q1 * t51 + (p.a2_mount_z * c_a2_q1 * t40 - p.a2_mount_x * t38);
-    let t199 = s_pitch * t47 + c_pitch * t197;
-    let t200 = s_roll * t198 + c_roll * (c_pitch * t47 - s_pitch * t197);
-    let t201 = yaw_dot * roll_dot * c_roll;
-    let t202 = yaw_dot * roll_dot * s_roll;
-    let t203 = s_pitch * t202 - pitch_dot * w_platform_z;
-    let t204 = -c_pitch * t202 + pitch_dot * w_platform_x;
-    let t205 = (p.a1_mount_z * t201 - p.a1_mount_y * t204)
+    let t111 = 2.0 * (t108 + t109 + p.a1_mount_z * t105);
+    let t112 = p.a1_mount_z * c_a1_q1 * t92;
+    let t113 = p.a1_mount_z * s_a1_q1 * t92;
+    let t114 = (p.platform_inertia_xx
+        + ((c_a2_q1 * c_a2_q1 * t72 + s_a2_q1 * s_a2_q1 * t73) - 2.0 * t78 + t81
+            - p.a2_mount_x * p.a2_mount_x * t74 + t80))
+        + ((c_a1_q1 * c_a1_q1 * t102 + s_a1_q1 * s_a1_q1 * t103) - 2.0 * t108 + t111
+            - p.a1_mount_x * p.a1_mount_x * t104 + t110);
+    let t115 = ((c_a2_q1 * s_a2_q1 * t72 - c_a2_q1 * s_a2_q1 * t73)
+        - p.a2_mount_x * p.a2_mount_y * t74 - p.a2_mount_x * s_a2_q1 * t62
+        - p.a2_mount_y * c_a2_q1 * t62)
+        + ((c_a1_q1 * s_a1_q1 * t102 - c_a1_q1 * s_a1_q1 * t103)
+            - p.a1_mount_x * p.a1_mount_y * t104 - p.a1_mount_x * s_a1_q1 * t92
+            - p.a1_mount_y * c_a1_q1 * t92);
+    let t116 = (t76 - p.a2_mount_x * p.a2_mount_z * t74 - p.a2_mount_x * t75 - t82)
+        + (t106 - p.a1_mount_x * p.a1_mount_z * t104 - p.a1_mount_x * t105 - t112);
+    let t117 = (p.platform_inertia_yy
+        + ((s_a2_q1 * s_a2_q1 * t72 + c_a2_q1 * c_a2_q1 * t73) - 2.0 * t79 + t81 + t80
+            - p.a2_mount_y * p.a2_mount_y * t74))
+        + ((s_a1_q1 * s_a1_q1 * t102 + c_a1_q1 * c_a1_q1 * t103) - 2.0 * t109 + t111
+            + t110 - p.a1_mount_y * p.a1_mount_y * t104);
+    let t118 = (t77 - p.a2_mount_y * p.a2_mount_z * t74 - p.a2_mount_y * t75 - t83)
+        + (t107 - p.a1_mount_y * p.a1_mount_z * t104 - p.a1_mount_y * t105 - t113);
+    let t119 = (p.platform_inertia_zz
+        + (t68 - 2.0 * p.a2_mount_z * t75 + t81 + t80
+            - p.a2_mount_z * p.a2_mount_z * t74))
+        + (t98 - 2.0 * p.a1_mount_z * t105 + t111 + t110
+            - p.a1_mount_z * p.a1_mount_z * t104);
+    let t120 = (p.platform_mass + t74) + t104;
+    let t121 = (c_a2_q1 * t62 + p.a2_mount_x * t74)
+        + (c_a1_q1 * t92 + p.a1_mount_x * t104);
+    let t122 = (s_a2_q1 * t62 + p.a2_mount_y * t74)
+        + (s_a1_q1 * t92 + p.a1_mount_y * t104);
+    let t123 = (t75 + p.a2_mount_z * t74) + (t105 + p.a1_mount_z * t104);
+    let t124 = c_pitch * t121;
+    let t125 = s_pitch * t123;
+    let t126 = t124 + t125;
+    let t127 = c_pitch * t123 - s_pitch * t121;
+    let t128 = s_pitch * t116;
+    let t129 = c_pitch * t114 + t128;
+    let t130 = c_pitch * t115 + s_pitch * t118;
+    let t131 = c_pitch * t116;
+    let t132 = t131 + s_pitch * t119;
+    let t133 = c_pitch * t118 - s_pitch * t115;
+    let t134 = c_roll * t122 - s_roll * t127;
+    let t135 = s_roll * t130 + c_roll * (c_pitch * t132 - s_pitch * t129);
+    let t136 = c_roll * t133 + s_roll * t117;
+    let t137 = c_yaw * t126 - s_yaw * t134;
+    let t138 = -s_yaw * t126 - c_yaw * t134;
+    let t139 = -s_roll * t122 - c_roll * t127;
+    let t140 = -t124 - t125;
+    let t141 = c_yaw * t127 + s_yaw * s_roll * t140;
+    let t142 = s_yaw * t127 - c_yaw * s_roll * t140;
+    let t143 = t106 - t112;
+    let t144 = t107 - t113;
+    let t145 = t98 + (t108 + t109);
+    let t146 = c_pitch * s_a1_q1 * t92;
+    let t147 = s_pitch * s_a1_q1 * t92;
+    let t148 = c_pitch * t143 + s_pitch * t145;
+    let t149 = c_roll * c_a1_q1 * t92 - s_roll * t147;
+    let t150 = s_roll * c_a1_q1 * t92 + c_roll * t147;
+    let t151 = s_roll * t144 + c_roll * (c_pitch * t145 - s_pitch * t143);
+    let t152 = -c_yaw * t146 - s_yaw * t149;
+    let t153 = c_yaw * t149 - s_yaw * t146;
+    let t154 = t17 - t91;
+    let t155 = t87 + p.a1_q2_origin_z * t93;
+    let t156 = p.a1_mount_x * s_a1_q1 * t93 - p.a1_mount_y * c_a1_q1 * t93;
+    let t157 = -s_a1_q1 * t155 + (p.a1_mount_y * t154 - p.a1_mount_z * s_a1_q1 * t93);
+    let t158 = c_a1_q1 * t155 + (p.a1_mount_z * c_a1_q1 * t93 - p.a1_mount_x * t154);
+    let t159 = c_pitch * c_a1_q1 * t93 + s_pitch * t154;
+    let t160 = c_pitch * t154 - s_pitch * c_a1_q1 * t93;
+    let t161 = c_pitch * t157 + s_pitch * t156;
+    let t162 = c_roll * s_a1_q1 * t93 - s_roll * t160;
+    let t163 = s_roll * s_a1_q1 * t93 + c_roll * t160;
+    let t164 = s_roll * t158 + c_roll * (c_pitch * t156 - s_pitch * t157);
+    let t165 = c_yaw * t159 - s_yaw * t162;
+    let t166 = s_yaw * t159 + c_yaw * t162;
+    let t167 = -s_a1_q1 * t31 + (p.a1_mount_y * t18 - p.a1_mount_z * s_a1_q1 * t20);
+    let t168 = c_a1_q1 * t31 + (p.a1_mount_z * c_a1_q1 * t20 - p.a1_mount_x * t18);
+    let t169 = s_pitch * t27 + c_pitch * t167;
+    let t170 = s_roll * t168 + c_roll * (c_pitch * t27 - s_pitch * t167);
+    let t171 = t76 - t82;
+    let t172 = t77 - t83;
+    let t173 = t68 + (t78 + t79);
+    let t174 = c_pitch * s_a2_q1 * t62;
+    let t175 = s_pitch * s_a2_q1 * t62;
+    let t176 = c_pitch * t171 + s_pitch * t173;
+    let t177 = c_roll * c_a2_q1 * t62 - s_roll * t175;
+    let t178 = s_roll * c_a2_q1 * t62 + c_roll * t175;
+    let t179 = s_roll * t172 + c_roll * (c_pitch * t173 - s_pitch * t171);
+    let t180 = -c_yaw * t174 - s_yaw * t177;
+    let t181 = c_yaw * t177 - s_yaw * t174;
+    let t182 = t35 - t61;
+    let t183 = t57 + p.a2_q2_origin_z * t63;
+    let t184 = p.a2_mount_x * s_a2_q1 * t63 - p.a2_mount_y * c_a2_q1 * t63;
+    let t185 = -s_a2_q1 * t183 + (p.a2_mount_y * t182 - p.a2_mount_z * s_a2_q1 * t63);
+    let t186 = c_a2_q1 * t183 + (p.a2_mount_z * c_a2_q1 * t63 - p.a2_mount_x * t182);
+    let t187 = c_pitch * c_a2_q1 * t63 + s_pitch * t182;
+    let t188 = c_pitch * t182 - s_pitch * c_a2_q1 * t63;
+    let t189 = c_pitch * t185 + s_pitch * t184;
+    let t190 = c_roll * s_a2_q1 * t63 - s_roll * t188;
+    let t191 = s_roll * s_a2_q1 * t63 + c_roll * t188;
+    let t192 = s_roll * t186 + c_roll * (c_pitch * t184 - s_pitch * t185);
+    let t193 = c_yaw * t187 - s_yaw * t190;
+    let t194 = s_yaw * t187 + c_yaw * t190;
+    let t195 = -s_a2_q1 * t49 + (p.a2_mount_y * t36 - p.a2_mount_z * s_a2_q1 * t38);
+    let t196 = c_a2_q1 * t49 + (p.a2_mount_z * c_a2_q1 * t38 - p.a2_mount_x * t36);
+    let t197 = s_pitch * t45 + c_pitch * t195;
+    let t198 = s_roll * t196 + c_roll * (c_pitch * t45 - s_pitch * t195);
+    let t199 = yaw_dot * roll_dot * c_roll;
+    let t200 = yaw_dot * roll_dot * s_roll;
+    let t201 = s_pitch * t200 - pitch_dot * w_platform_z;
+    let t202 = -c_pitch * t200 + pitch_dot * w_platform_x;
+    let t203 = (p.a1_mount_z * t199 - p.a1_mount_y * t202)
         + (w_platform_y * t4 - w_platform_z * t3);
-    let t206 = (p.a1_mount_x * t204 - p.a1_mount_z * t203)
+    let t204 = (p.a1_mount_x * t202 - p.a1_mount_z * t201)
         + (w_platform_z * t2 - w_platform_x * t4);
-    let t207 = (-p.a1_mount_x * t201 + p.a1_mount_y * t203)
+    let t205 = (-p.a1_mount_x * t199 + p.a1_mount_y * t201)
         + (w_platform_x * t3 - w_platform_y * t2);
-    let t208 = (s_a1_q1 * t201 + c_a1_q1 * t203) + a1_q1_dot * w_a1_q1_y;
-    let t209 = (c_a1_q1 * t201 - s_a1_q1 * t203) - a1_q1_dot * w_a1_q1_x;
-    let t210 = c_a1_q1 * t205 + s_a1_q1 * t206;
-    let t211 = c_a1_q1 * t206 - s_a1_q1 * t205;
-    let t212 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
-        + (t210 + p.a1_q2_origin_z * t209);
-    let t213 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
-        + (t211 - p.a1_q2_origin_z * t208);
-    let t214 = t207
+    let t206 = (s_a1_q1 * t199 + c_a1_q1 * t201) + a1_q1_dot * w_a1_q1_y;
+    let t207 = (c_a1_q1 * t199 - s_a1_q1 * t201) - a1_q1_dot * w_a1_q1_x;
+    let t208 = c_a1_q1 * t203 + s_a1_q1 * t204;
+    let t209 = c_a1_q1 * t204 - s_a1_q1 * t203;
+    let t210 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
+        + (t208 + p.a1_q2_origin_z * t207);
+    let t211 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
+        + (t209 - p.a1_q2_origin_z * t206);
+    let t212 = t205
         + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
             - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
-    let t215 = (s_a1_q2 * t208 + c_a1_q2 * t204) + a1_q2_dot * w_a1_q2_x;
-    let t216 = c_a1_q2 * t212 - s_a1_q2 * t214;
-    let t217 = s_a1_q2 * t212 + c_a1_q2 * t214;
-    let t218 = t216
+    let t213 = (s_a1_q2 * t206 + c_a1_q2 * t202) + a1_q2_dot * w_a1_q2_x;
+    let t214 = c_a1_q2 * t210 - s_a1_q2 * t212;
+    let t215 = s_a1_q2 * t210 + c_a1_q2 * t212;
+    let t216 = t214
         + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
             - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t219 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
-        + (t217 - p.a1_q3_origin_x * t209);
-    let t220 = (s_a1_q3 * ((c_a1_q2 * t208 - s_a1_q2 * t204) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t215) + a1_q3_dot * w_a1_q3_x;
-    let t221 = (p.a2_mount_z * t201 - p.a2_mount_y * t204)
-        + (w_platform_y * t8 - w_platform_z * t7);
-    let t222 = (p.a2_mount_x * t204 - p.a2_mount_z * t203)
-        + (w_platform_z * t6 - w_platform_x * t8);
-    let t223 = (-p.a2_mount_x * t201 + p.a2_mount_y * t203)
-        + (w_platform_x * t7 - w_platform_y * t6);
-    let t224 = (s_a2_q1 * t201 + c_a2_q1 * t203) + a2_q1_dot * w_a2_q1_y;
-    let t225 = (c_a2_q1 * t201 - s_a2_q1 * t203) - a2_q1_dot * w_a2_q1_x;
-    let t226 = c_a2_q1 * t221 + s_a2_q1 * t222;
-    let t227 = c_a2_q1 * t222 - s_a2_q1 * t221;
-    let t228 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
-        + (t226 + p.a2_q2_origin_z * t225);
-    let t229 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
-        + (t227 - p.a2_q2_origin_z * t224);
-    let t230 = t223
+    let t217 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
+        + (t215 - p.a1_q3_origin_x * t207);
+    let t218 = (s_a1_q3 * ((c_a1_q2 * t206 - s_a1_q2 * t202) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t213) + a1_q3_dot * w_a1_q3_x;
+    let t219 = (p.a2_mount_z * t199 - p.a2_mount_y * t202)
+        + (w_platform_y * t10 - w_platform_z * t9);
+    let t220 = (p.a2_mount_x * t202 - p.a2_mount_z * t201)
+        + (w_platform_z * t8 - w_platform_x * t10);
+    let t221 = (-p.a2_mount_x * t199 + p.a2_mount_y * t201)
+        + (w_platform_x * t9 - w_platform_y * t8);
+    let t222 = (s_a2_q1 * t199 + c_a2_q1 * t201) + a2_q1_dot * w_a2_q1_y;
+    let t223 = (c_a2_q1 * t199 - s_a2_q1 * t201) - a2_q1_dot * w_a2_q1_x;
+    let t224 = c_a2_q1 * t219 + s_a2_q1 * t220;
+    let t225 = c_a2_q1 * t220 - s_a2_q1 * t219;
+    let t226 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
+        + (t224 + p.a2_q2_origin_z * t223);
+    let t227 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
+        + (t225 - p.a2_q2_origin_z * t222);
+    let t228 = t221
         + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
             - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
-    let t231 = (s_a2_q2 * t224 + c_a2_q2 * t204) + a2_q2_dot * w_a2_q2_x;
-    let t232 = c_a2_q2 * t228 - s_a2_q2 * t230;
-    let t233 = s_a2_q2 * t228 + c_a2_q2 * t230;
-    let t234 = t232
+    let t229 = (s_a2_q2 * t222 + c_a2_q2 * t202) + a2_q2_dot * w_a2_q2_x;
+    let t230 = c_a2_q2 * t226 - s_a2_q2 * t228;
+    let t231 = s_a2_q2 * t226 + c_a2_q2 * t228;
+    let t232 = t230
         + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
             - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t235 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
-        + (t233 - p.a2_q3_origin_x * t225);
-    let t236 = (s_a2_q3 * ((c_a2_q2 * t224 - s_a2_q2 * t204) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t231) + a2_q3_dot * w_a2_q3_x;
-    let t237 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t210 + p.a1_q1_com_z * t209);
-    let t238 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t211 - p.a1_q1_com_z * t208);
-    let t239 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t213 + p.a1_q2_com_x * t215);
-    let t240 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t217 - p.a1_q2_com_x * t209);
-    let t241 = (c_a1_q3 * t218 - s_a1_q3 * t219)
+    let t233 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
+        + (t231 - p.a2_q3_origin_x * t223);
+    let t234 = (s_a2_q3 * ((c_a2_q2 * t222 - s_a2_q2 * t202) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t229) + a2_q3_dot * w_a2_q3_x;
+    let t235 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t208 + p.a1_q1_com_z * t207);
+    let t236 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t209 - p.a1_q1_com_z * t206);
+    let t237 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t211 + p.a1_q2_com_x * t213);
+    let t238 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t215 - p.a1_q2_com_x * t207);
+    let t239 = (c_a1_q3 * t216 - s_a1_q3 * t217)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
             - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t242 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t213 + p.a1_q3_origin_x * t215))
-            + p.a1_q3_com_x * t220);
-    let t243 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t218 + c_a1_q3 * t219) - p.a1_q3_com_x * t209);
-    let t244 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+    let t240 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t211 + p.a1_q3_origin_x * t213))
+            + p.a1_q3_com_x * t218);
+    let t241 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t216 + c_a1_q3 * t217) - p.a1_q3_com_x * t207);
+    let t242 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
         - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t245 = -p.a1_q3_mass * p.a1_q3_com_x * t243
-        + (p.a1_q3_inertia_yy * t209 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
-    let t246 = p.a1_q3_mass * p.a1_q3_com_x * t242
-        + (p.a1_q3_inertia_zz * t220 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
-    let t247 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t226 + p.a2_q1_com_z * t225);
-    let t248 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t227 - p.a2_q1_com_z * t224);
-    let t249 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t229 + p.a2_q2_com_x * t231);
-    let t250 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t233 - p.a2_q2_com_x * t225);
-    let t251 = (c_a2_q3 * t234 - s_a2_q3 * t235)
+    let t243 = -p.a1_q3_mass * p.a1_q3_com_x * t241
+        + (p.a1_q3_inertia_yy * t207 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
+    let t244 = p.a1_q3_mass * p.a1_q3_com_x * t240
+        + (p.a1_q3_inertia_zz * t218 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
+    let t245 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t224 + p.a2_q1_com_z * t223);
+    let t246 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t225 - p.a2_q1_com_z * t222);
+    let t247 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t227 + p.a2_q2_com_x * t229);
+    let t248 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t231 - p.a2_q2_com_x * t223);
+    let t249 = (c_a2_q3 * t232 - s_a2_q3 * t233)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
             - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t252 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t229 + p.a2_q3_origin_x * t231))
-            + p.a2_q3_com_x * t236);
-    let t253 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t234 + c_a2_q3 * t235) - p.a2_q3_com_x * t225);
-    let t254 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+    let t250 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t227 + p.a2_q3_origin_x * t229))
+            + p.a2_q3_com_x * t234);
+    let t251 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t232 + c_a2_q3 * t233) - p.a2_q3_com_x * t223);
+    let t252 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
         - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t255 = -p.a2_q3_mass * p.a2_q3_com_x * t253
-        + (p.a2_q3_inertia_yy * t225 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
-    let t256 = p.a2_q3_mass * p.a2_q3_com_x * t252
-        + (p.a2_q3_inertia_zz * t236 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
-    let t257 = c_a2_q3 * p.a2_q3_mass * t253 - s_a2_q3 * p.a2_q3_mass * t251;
-    let t258 = p.a2_q2_mass
-        * (t232
+    let t253 = -p.a2_q3_mass * p.a2_q3_com_x * t251
+        + (p.a2_q3_inertia_yy * t223 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
+    let t254 = p.a2_q3_mass * p.a2_q3_com_x * t250
+        + (p.a2_q3_inertia_zz * t234 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
+    let t255 = c_a2_q3 * p.a2_q3_mass * t251 - s_a2_q3 * p.a2_q3_mass * t249;
+    let t256 = p.a2_q2_mass
+        * (t230
             + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
                 - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
-        + (c_a2_q3 * p.a2_q3_mass * t251 + s_a2_q3 * p.a2_q3_mass * t253);
-    let t259 = p.a2_q2_mass * t249 + p.a2_q3_mass * t252;
-    let t260 = p.a2_q2_mass * t250 + t257;
-    let t261 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        + (c_a2_q3 * p.a2_q3_mass * t249 + s_a2_q3 * p.a2_q3_mass * t251);
+    let t257 = p.a2_q2_mass * t247 + p.a2_q3_mass * t250;
+    let t258 = p.a2_q2_mass * t248 + t255;
+    let t259 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
         - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t254 + s_a2_q3 * t256);
-    let t262 = (-p.a2_q2_mass * p.a2_q2_com_x * t250
-        + (p.a2_q2_inertia_yy * t225 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
-        + (t255 - p.a2_q3_origin_x * t257);
-    let t263 = (p.a2_q2_mass * p.a2_q2_com_x * t249
-        + (p.a2_q2_inertia_zz * t231 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
-        + ((c_a2_q3 * t256 - s_a2_q3 * t254) + p.a2_q3_origin_x * p.a2_q3_mass * t252);
-    let t264 = c_a2_q2 * t258 + s_a2_q2 * t260;
-    let t265 = p.a2_q1_mass * t247 + t264;
-    let t266 = p.a2_q1_mass * t248 + t259;
-    let t267 = p.a2_q1_mass
-        * (t223
+        + (c_a2_q3 * t252 + s_a2_q3 * t254);
+    let t260 = (-p.a2_q2_mass * p.a2_q2_com_x * t248
+        + (p.a2_q2_inertia_yy * t223 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+        + (t253 - p.a2_q3_origin_x * t255);
+    let t261 = (p.a2_q2_mass * p.a2_q2_com_x * t247
+        + (p.a2_q2_inertia_zz * t229 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+        + ((c_a2_q3 * t254 - s_a2_q3 * t252) + p.a2_q3_origin_x * p.a2_q3_mass * t250);
+    let t262 = c_a2_q2 * t256 + s_a2_q2 * t258;
+    let t263 = p.a2_q1_mass * t245 + t262;
+    let t264 = p.a2_q1_mass * t246 + t257;
+    let t265 = p.a2_q1_mass
+        * (t221
             + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
                 - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t260 - s_a2_q2 * t258);
-    let t268 = (-p.a2_q1_mass * p.a2_q1_com_z * t248
-        + (p.a2_q1_inertia_xx * t224 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
-        + ((c_a2_q2 * t261 + s_a2_q2 * t263) - p.a2_q2_origin_z * t259);
-    let t269 = (p.a2_q1_mass * p.a2_q1_com_z * t247
-        + (p.a2_q1_inertia_yy * t225 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
-        + (t262 + p.a2_q2_origin_z * t264);
-    let t270 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        + (c_a2_q2 * t258 - s_a2_q2 * t256);
+    let t266 = (-p.a2_q1_mass * p.a2_q1_com_z * t246
+        + (p.a2_q1_inertia_xx * t222 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+        + ((c_a2_q2 * t259 + s_a2_q2 * t261) - p.a2_q2_origin_z * t257);
+    let t267 = (p.a2_q1_mass * p.a2_q1_com_z * t245
+        + (p.a2_q1_inertia_yy * t223 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+        + (t260 + p.a2_q2_origin_z * t262);
+    let t268 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
         - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t263 - s_a2_q2 * t261);
-    let t271 = c_a2_q1 * t265 - s_a2_q1 * t266;
-    let t272 = s_a2_q1 * t265 + c_a2_q1 * t266;
-    let t273 = c_a1_q3 * p.a1_q3_mass * t243 - s_a1_q3 * p.a1_q3_mass * t241;
-    let t274 = p.a1_q2_mass
-        * (t216
+        + (c_a2_q2 * t261 - s_a2_q2 * t259);
+    let t269 = c_a2_q1 * t263 - s_a2_q1 * t264;
+    let t270 = s_a2_q1 * t263 + c_a2_q1 * t264;
+    let t271 = c_a1_q3 * p.a1_q3_mass * t241 - s_a1_q3 * p.a1_q3_mass * t239;
+    let t272 = p.a1_q2_mass
+        * (t214
             + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
                 - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
-        + (c_a1_q3 * p.a1_q3_mass * t241 + s_a1_q3 * p.a1_q3_mass * t243);
-    let t275 = p.a1_q2_mass * t239 + p.a1_q3_mass * t242;
-    let t276 = p.a1_q2_mass * t240 + t273;
-    let t277 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        + (c_a1_q3 * p.a1_q3_mass * t239 + s_a1_q3 * p.a1_q3_mass * t241);
+    let t273 = p.a1_q2_mass * t237 + p.a1_q3_mass * t240;
+    let t274 = p.a1_q2_mass * t238 + t271;
+    let t275 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
         - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t244 + s_a1_q3 * t246);
-    let t278 = (-p.a1_q2_mass * p.a1_q2_com_x * t240
-        + (p.a1_q2_inertia_yy * t209 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
-        + (t245 - p.a1_q3_origin_x * t273);
-    let t279 = (p.a1_q2_mass * p.a1_q2_com_x * t239
-        + (p.a1_q2_inertia_zz * t215 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
-        + ((c_a1_q3 * t246 - s_a1_q3 * t244) + p.a1_q3_origin_x * p.a1_q3_mass * t242);
-    let t280 = c_a1_q2 * t274 + s_a1_q2 * t276;
-    let t281 = p.a1_q1_mass * t237 + t280;
-    let t282 = p.a1_q1_mass * t238 + t275;
-    let t283 = p.a1_q1_mass
-        * (t207
+        + (c_a1_q3 * t242 + s_a1_q3 * t244);
+    let t276 = (-p.a1_q2_mass * p.a1_q2_com_x * t238
+        + (p.a1_q2_inertia_yy * t207 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+        + (t243 - p.a1_q3_origin_x * t271);
+    let t277 = (p.a1_q2_mass * p.a1_q2_com_x * t237
+        + (p.a1_q2_inertia_zz * t213 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+        + ((c_a1_q3 * t244 - s_a1_q3 * t242) + p.a1_q3_origin_x * p.a1_q3_mass * t240);
+    let t278 = c_a1_q2 * t272 + s_a1_q2 * t274;
+    let t279 = p.a1_q1_mass * t235 + t278;
+    let t280 = p.a1_q1_mass * t236 + t273;
+    let t281 = p.a1_q1_mass
+        * (t205
             + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
                 - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t276 - s_a1_q2 * t274);
-    let t284 = (-p.a1_q1_mass * p.a1_q1_com_z * t238
-        + (p.a1_q1_inertia_xx * t208 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
-        + ((c_a1_q2 * t277 + s_a1_q2 * t279) - p.a1_q2_origin_z * t275);
-    let t285 = (p.a1_q1_mass * p.a1_q1_com_z * t237
-        + (p.a1_q1_inertia_yy * t209 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
-        + (t278 + p.a1_q2_origin_z * t280);
-    let t286 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        + (c_a1_q2 * t274 - s_a1_q2 * t272);
+    let t282 = (-p.a1_q1_mass * p.a1_q1_com_z * t236
+        + (p.a1_q1_inertia_xx * t206 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+        + ((c_a1_q2 * t275 + s_a1_q2 * t277) - p.a1_q2_origin_z * t273);
+    let t283 = (p.a1_q1_mass * p.a1_q1_com_z * t235
+        + (p.a1_q1_inertia_yy * t207 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+        + (t276 + p.a1_q2_origin_z * t278);
+    let t284 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
         - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t279 - s_a1_q2 * t277);
-    let t287 = c_a1_q1 * t281 - s_a1_q1 * t282;
-    let t288 = s_a1_q1 * t281 + c_a1_q1 * t282;
-    let t289 = t271 + t287;
-    let t290 = t272 + t288;
-    let t291 = t267 + t283;
-    let t292 = ((p.platform_inertia_xx * t203
+        + (c_a1_q2 * t277 - s_a1_q2 * t275);
+    let t285 = c_a1_q1 * t279 - s_a1_q1 * t280;
+    let t286 = s_a1_q1 * t279 + c_a1_q1 * t280;
+    let t287 = t269 + t285;
+    let t288 = t270 + t286;
+    let t289 = t265 + t281;
+    let t290 = ((p.platform_inertia_xx * t201
         + (w_platform_z * w_platform_y * p.platform_inertia_zz
             - w_platform_z * w_platform_y * p.platform_inertia_yy))
-        + ((c_a2_q1 * t268 - s_a2_q1 * t269)
-            + (p.a2_mount_y * t267 - p.a2_mount_z * t272)))
-        + ((c_a1_q1 * t284 - s_a1_q1 * t285)
-            + (p.a1_mount_y * t283 - p.a1_mount_z * t288));
-    let t293 = ((p.platform_inertia_yy * t201
+        + ((c_a2_q1 * t266 - s_a2_q1 * t267)
+            + (p.a2_mount_y * t265 - p.a2_mount_z * t270)))
+        + ((c_a1_q1 * t282 - s_a1_q1 * t283)
+            + (p.a1_mount_y * t281 - p.a1_mount_z * t286));
+    let t291 = ((p.platform_inertia_yy * t199
         + (w_platform_x * w_platform_z * p.platform_inertia_xx
             - w_platform_x * w_platform_z * p.platform_inertia_zz))
-        + ((s_a2_q1 * t268 + c_a2_q1 * t269)
-            + (p.a2_mount_z * t271 - p.a2_mount_x * t267)))
-        + ((s_a1_q1 * t284 + c_a1_q1 * t285)
-            + (p.a1_mount_z * t287 - p.a1_mount_x * t283));
-    let t294 = ((p.platform_inertia_zz * t204
+        + ((s_a2_q1 * t266 + c_a2_q1 * t267)
+            + (p.a2_mount_z * t269 - p.a2_mount_x * t265)))
+        + ((s_a1_q1 * t282 + c_a1_q1 * t283)
+            + (p.a1_mount_z * t285 - p.a1_mount_x * t281));
+    let t292 = ((p.platform_inertia_zz * t202
         + (w_platform_x * w_platform_y * p.platform_inertia_yy
             - w_platform_x * w_platform_y * p.platform_inertia_xx))
-        + (t270 + (p.a2_mount_x * t272 - p.a2_mount_y * t271)))
-        + (t286 + (p.a1_mount_x * t288 - p.a1_mount_y * t287));
-    let t295 = c_pitch * t289 + s_pitch * t291;
-    let t296 = c_pitch * t291 - s_pitch * t289;
-    let t297 = c_roll * t290 - s_roll * t296;
-    let t298 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t299 = -t10 - t11 - t35;
-    let t300 = t37 + c_a2_q2 * t299;
-    let t301 = -p.a2_q1_mass + t298;
-    let t302 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t303 = -t12 - t13 - t17;
-    let t304 = t19 + c_a1_q2 * t303;
-    let t305 = -p.a1_q1_mass + t302;
-    let t306 = -t14 - t15 + t21 + t39 + p.a2_q2_origin_z * t298 + p.a2_mount_z * t301
-        + p.a1_q2_origin_z * t302 + p.a1_mount_z * t305 - s_a2_q2 * t299
-        - s_a1_q2 * t303;
-    let t307 = -c_a2_q1 * t300 - p.a2_mount_x * t301 - c_a1_q1 * t304
-        - p.a1_mount_x * t305;
-    tau[0] = (c_yaw * t295 - s_yaw * t297) + t122 * x_ddot + t140 * yaw_ddot
-        + t143 * pitch_ddot + t154 * a1_q1_ddot + t167 * a1_q2_ddot + t26 * a1_q3_ddot
-        + t182 * a2_q1_ddot + t195 * a2_q2_ddot + t44 * a2_q3_ddot
-        - s_yaw * t141 * roll_ddot;
-    tau[1] = (s_yaw * t295 + c_yaw * t297) + t122 * y_ddot + t139 * yaw_ddot
-        + c_yaw * t141 * roll_ddot + t144 * pitch_ddot + t155 * a1_q1_ddot
-        + t168 * a1_q2_ddot + t27 * a1_q3_ddot + t183 * a2_q1_ddot + t196 * a2_q2_ddot
-        + t45 * a2_q3_ddot;
+        + (t268 + (p.a2_mount_x * t270 - p.a2_mount_y * t269)))
+        + (t284 + (p.a1_mount_x * t286 - p.a1_mount_y * t285));
+    let t293 = c_pitch * t287 + s_pitch * t289;
+    let t294 = c_pitch * t289 - s_pitch * t287;
+    let t295 = c_roll * t288 - s_roll * t294;
+    tau[0] = (c_yaw * t293 - s_yaw * t295) + t120 * x_ddot + t138 * yaw_ddot
+        + t141 * pitch_ddot + t152 * a1_q1_ddot + t165 * a1_q2_ddot + t24 * a1_q3_ddot
+        + t180 * a2_q1_ddot + t193 * a2_q2_ddot + t42 * a2_q3_ddot
+        - s_yaw * t139 * roll_ddot;
+    tau[1] = (s_yaw * t293 + c_yaw * t295) + t120 * y_ddot + t137 * yaw_ddot
+        + c_yaw * t139 * roll_ddot + t142 * pitch_ddot + t153 * a1_q1_ddot
+        + t166 * a1_q2_ddot + t25 * a1_q3_ddot + t181 * a2_q1_ddot + t194 * a2_q2_ddot
+        + t43 * a2_q3_ddot;
     tau[2] = ((-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
         - p.front_left_damping * deflection_rate_front_left)
-        + (s_roll * t290 + c_roll * t296))
-        + (-p.gravity_z * p.platform_mass
-            - p.rear_right_stiffness * deflection_rear_right
-            - p.rear_left_stiffness * deflection_rear_left
-            - p.front_right_stiffness * deflection_front_right
-            - p.front_left_stiffness * deflection_front_left
-            + p.gravity_z * (t301 + t305)) + t122 * z_ddot + t136 * roll_ddot
-        + c_roll * t142 * pitch_ddot + t152 * a1_q1_ddot + t165 * a1_q2_ddot
-        + t28 * a1_q3_ddot + t180 * a2_q1_ddot + t193 * a2_q2_ddot + t46 * a2_q3_ddot;
-    tau[3] = (s_roll * t293 + c_roll * (c_pitch * t294 - s_pitch * t292)) + t140 * x_ddot
-        + t139 * y_ddot
-        + (s_roll * t138
+        + (s_roll * t288 + c_roll * t294))
+        + (-p.gravity_z * t120
+            + (-p.rear_right_stiffness * deflection_rear_right
+                - p.rear_left_stiffness * deflection_rear_left
+                - p.front_right_stiffness * deflection_front_right
+                - p.front_left_stiffness * deflection_front_left)) + t120 * z_ddot
+        + t134 * roll_ddot + c_roll * t140 * pitch_ddot + t150 * a1_q1_ddot
+        + t163 * a1_q2_ddot + t26 * a1_q3_ddot + t178 * a2_q1_ddot + t191 * a2_q2_ddot
+        + t44 * a2_q3_ddot;
+    tau[3] = (s_roll * t291 + c_roll * (c_pitch * t292 - s_pitch * t290)) + t138 * x_ddot
+        + t137 * y_ddot
+        + (s_roll * t136
             + c_roll
-                * (s_roll * t135
+                * (s_roll * t133
                     + c_roll
-                        * (c_pitch * (-t130 + c_pitch * t121)
-                            - s_pitch * (t133 - s_pitch * t116)))) * yaw_ddot
-        + t137 * roll_ddot + t138 * pitch_ddot + t153 * a1_q1_ddot + t166 * a1_q2_ddot
-        + t172 * a1_q3_ddot + t181 * a2_q1_ddot + t194 * a2_q2_ddot + t200 * a2_q3_ddot;
+                        * (c_pitch * (-t128 + c_pitch * t119)
+                            - s_pitch * (t131 - s_pitch * t114)))) * yaw_ddot
+        + t135 * roll_ddot + t136 * pitch_ddot + t151 * a1_q1_ddot + t164 * a1_q2_ddot
+        + t170 * a1_q3_ddot + t179 * a2_q1_ddot + t192 * a2_q2_ddot + t198 * a2_q3_ddot;
     tau[4] = ((p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
         * p.rear_right_point_z
         + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
@@ -2915,37 +2893,36 @@ pub fn inverse_dynamics(
         - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
             * p.front_left_point_x
         - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left) + (c_pitch * t292 + s_pitch * t294))
-        + (c_roll
-            * (p.gravity_z * s_a2_q1 * t300 + p.gravity_z * p.a2_mount_y * t301
-                + p.gravity_z * s_a1_q1 * t304 + p.gravity_z * p.a1_mount_y * t305
-                - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-                - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-                - p.front_right_point_y * p.front_right_stiffness
-                    * deflection_front_right
-                - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-            - s_roll
-                * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
-                    * deflection_rear_right
-                    + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
-                        * deflection_rear_left
-                    + s_pitch * p.front_right_point_x * p.front_right_stiffness
+            * deflection_rate_front_left) + (c_pitch * t290 + s_pitch * t292))
+        + (-(p.gravity_z * c_roll * t122 - p.gravity_z * s_roll * t127)
+            + (c_roll
+                * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+                    - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
+                    - p.front_right_point_y * p.front_right_stiffness
                         * deflection_front_right
-                    + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                        * deflection_front_left + p.gravity_z * c_pitch * t306
-                    + p.gravity_z * s_pitch * t307
-                    - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                    - p.front_left_point_y * p.front_left_stiffness
+                        * deflection_front_left)
+                - s_roll
+                    * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
                         * deflection_rear_right
-                    - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
-                        * deflection_rear_left
-                    - c_pitch * p.front_right_point_z * p.front_right_stiffness
-                        * deflection_front_right
-                    - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left)) + c_yaw * t141 * y_ddot + t136 * z_ddot
-        + t137 * yaw_ddot + (c_pitch * t131 + s_pitch * t134) * roll_ddot
-        + t132 * pitch_ddot + t150 * a1_q1_ddot + t163 * a1_q2_ddot + t171 * a1_q3_ddot
-        + t178 * a2_q1_ddot + t191 * a2_q2_ddot + t199 * a2_q3_ddot
-        - s_yaw * t141 * x_ddot;
+                        + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
+                            * deflection_rear_left
+                        + s_pitch * p.front_right_point_x * p.front_right_stiffness
+                            * deflection_front_right
+                        + s_pitch * p.front_left_point_x * p.front_left_stiffness
+                            * deflection_front_left
+                        - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                            * deflection_rear_right
+                        - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
+                            * deflection_rear_left
+                        - c_pitch * p.front_right_point_z * p.front_right_stiffness
+                            * deflection_front_right
+                        - c_pitch * p.front_left_point_z * p.front_left_stiffness
+                            * deflection_front_left))) + c_yaw * t139 * y_ddot
+        + t134 * z_ddot + t135 * yaw_ddot + (c_pitch * t129 + s_pitch * t132) * roll_ddot
+        + t130 * pitch_ddot + t148 * a1_q1_ddot + t161 * a1_q2_ddot + t169 * a1_q3_ddot
+        + t176 * a2_q1_ddot + t189 * a2_q2_ddot + t197 * a2_q3_ddot
+        - s_yaw * t139 * x_ddot;
     tau[5] = ((p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
         * p.rear_right_point_x
         + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
@@ -2961,52 +2938,47 @@ pub fn inverse_dynamics(
         + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
             * p.front_left_point_x
         + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-            * p.front_left_point_z) + t293)
-        + (c_pitch
-            * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
-                * deflection_rear_right
-                + c_roll * p.rear_left_point_x * p.rear_left_stiffness
-                    * deflection_rear_left
-                + c_roll * p.front_right_point_x * p.front_right_stiffness
-                    * deflection_front_right
-                + c_roll * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left + p.gravity_z * c_roll * t307)
-            - s_pitch
-                * (p.gravity_z * c_roll * t306
-                    - c_roll * p.rear_right_point_z * p.rear_right_stiffness
-                        * deflection_rear_right
-                    - c_roll * p.rear_left_point_z * p.rear_left_stiffness
+            * p.front_left_point_z) + t291)
+        + (-(-t1 * t121 - t0 * t123)
+            + (c_pitch
+                * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
+                    * deflection_rear_right
+                    + c_roll * p.rear_left_point_x * p.rear_left_stiffness
                         * deflection_rear_left
-                    - c_roll * p.front_right_point_z * p.front_right_stiffness
+                    + c_roll * p.front_right_point_x * p.front_right_stiffness
                         * deflection_front_right
-                    - c_roll * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left)) + t143 * x_ddot + t144 * y_ddot
-        + c_roll * t142 * z_ddot + t138 * yaw_ddot + t132 * roll_ddot + t119 * pitch_ddot
-        + t146 * a1_q1_ddot + t160 * a1_q2_ddot + t170 * a1_q3_ddot + t174 * a2_q1_ddot
-        + t188 * a2_q2_ddot + t198 * a2_q3_ddot;
-    tau[6] = t286 + (c_a1_q1 * p.gravity_z * s_roll * t304 + t0 * s_a1_q1 * t304)
-        + t154 * x_ddot + t155 * y_ddot + t152 * z_ddot + t153 * yaw_ddot
-        + t150 * roll_ddot + t146 * pitch_ddot + t100 * a1_q1_ddot;
-    tau[7] = t278 + (c_a1_q2 * (t5 * t18 - t1 * t303) - s_a1_q2 * (t1 * t18 + t5 * t303))
-        + t167 * x_ddot + t168 * y_ddot + t165 * z_ddot + t166 * yaw_ddot
-        + t163 * roll_ddot + t160 * pitch_ddot + t89 * a1_q2_ddot + t32 * a1_q3_ddot;
-    tau[8] = t245
-        + (c_a1_q3 * (t5 * s_a1_q2 + t1 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
-            + s_a1_q3 * (t5 * c_a1_q2 - t1 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x)
-        + t26 * x_ddot + t27 * y_ddot + t28 * z_ddot + t172 * yaw_ddot + t171 * roll_ddot
-        + t170 * pitch_ddot + t32 * a1_q2_ddot + t31 * a1_q3_ddot;
-    tau[9] = t270 + (c_a2_q1 * p.gravity_z * s_roll * t300 + t0 * s_a2_q1 * t300)
-        + t182 * x_ddot + t183 * y_ddot + t180 * z_ddot + t181 * yaw_ddot
-        + t178 * roll_ddot + t174 * pitch_ddot + t70 * a2_q1_ddot;
-    tau[10] = t262
-        + (c_a2_q2 * (t9 * t36 - t1 * t299) - s_a2_q2 * (t1 * t36 + t9 * t299))
-        + t195 * x_ddot + t196 * y_ddot + t193 * z_ddot + t194 * yaw_ddot
-        + t191 * roll_ddot + t188 * pitch_ddot + t59 * a2_q2_ddot + t50 * a2_q3_ddot;
-    tau[11] = t255
-        + (c_a2_q3 * (t9 * s_a2_q2 + t1 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
-            + s_a2_q3 * (t9 * c_a2_q2 - t1 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x)
-        + t44 * x_ddot + t45 * y_ddot + t46 * z_ddot + t200 * yaw_ddot + t199 * roll_ddot
-        + t198 * pitch_ddot + t50 * a2_q2_ddot + t49 * a2_q3_ddot;
+                    + c_roll * p.front_left_point_x * p.front_left_stiffness
+                        * deflection_front_left)
+                - s_pitch
+                    * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness
+                        * deflection_rear_right
+                        - c_roll * p.rear_left_point_z * p.rear_left_stiffness
+                            * deflection_rear_left
+                        - c_roll * p.front_right_point_z * p.front_right_stiffness
+                            * deflection_front_right
+                        - c_roll * p.front_left_point_z * p.front_left_stiffness
+                            * deflection_front_left))) + t141 * x_ddot + t142 * y_ddot
+        + c_roll * t140 * z_ddot + t136 * yaw_ddot + t130 * roll_ddot + t117 * pitch_ddot
+        + t144 * a1_q1_ddot + t158 * a1_q2_ddot + t168 * a1_q3_ddot + t172 * a2_q1_ddot
+        + t186 * a2_q2_ddot + t196 * a2_q3_ddot;
+    tau[6] = t284 - (t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t92 + t152 * x_ddot
+        + t153 * y_ddot + t150 * z_ddot + t151 * yaw_ddot + t148 * roll_ddot
+        + t144 * pitch_ddot + t98 * a1_q1_ddot;
+    tau[7] = t276 - (-t7 * t90 - t6 * t16) + t165 * x_ddot + t166 * y_ddot
+        + t163 * z_ddot + t164 * yaw_ddot + t161 * roll_ddot + t158 * pitch_ddot
+        + t87 * a1_q2_ddot + t30 * a1_q3_ddot;
+    tau[8] = t243 + (t6 * s_a1_q3 + t7 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x
+        + t24 * x_ddot + t25 * y_ddot + t26 * z_ddot + t170 * yaw_ddot + t169 * roll_ddot
+        + t168 * pitch_ddot + t30 * a1_q2_ddot + t29 * a1_q3_ddot;
+    tau[9] = t268 - (t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t62 + t180 * x_ddot
+        + t181 * y_ddot + t178 * z_ddot + t179 * yaw_ddot + t176 * roll_ddot
+        + t172 * pitch_ddot + t68 * a2_q1_ddot;
+    tau[10] = t260 - (-t13 * t60 - t12 * t34) + t193 * x_ddot + t194 * y_ddot
+        + t191 * z_ddot + t192 * yaw_ddot + t189 * roll_ddot + t186 * pitch_ddot
+        + t57 * a2_q2_ddot + t48 * a2_q3_ddot;
+    tau[11] = t253 + (t12 * s_a2_q3 + t13 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x
+        + t42 * x_ddot + t43 * y_ddot + t44 * z_ddot + t198 * yaw_ddot + t197 * roll_ddot
+        + t196 * pitch_ddot + t48 * a2_q2_ddot + t47 * a2_q3_ddot;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -3085,25 +3057,29 @@ pub fn forward_dynamics(
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t6 = t5 * c_a1_q2 - t1 * s_a1_q2;
+    let t7 = t5 * s_a1_q2 + t1 * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t6 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t7 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t8 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t8 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t9 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t10 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t9 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
+    let t11 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t12 = t11 * c_a2_q2 - t1 * s_a2_q2;
+    let t13 = t11 * s_a2_q2 + t1 * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
@@ -3153,463 +3129,444 @@ pub fn forward_dynamics(
                     - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
                 - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
                     - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t10 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t11 = p.a2_q3_origin_x * p.a2_q3_mass;
-    let t12 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t13 = p.a1_q3_origin_x * p.a1_q3_mass;
-    let t14 = p.a2_q1_mass * p.a2_q1_com_z;
-    let t15 = p.a1_q1_mass * p.a1_q1_com_z;
-    let t16 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t17 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t18 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t19 = s_a1_q2 * t18;
-    let t20 = -c_a1_q2 * t17 + t19;
-    let t21 = c_a1_q2 * t18;
-    let t22 = -s_a1_q2 * t17 - t21;
-    let t23 = s_pitch * t20 + c_pitch * c_a1_q1 * t22;
-    let t24 = c_pitch * t20 - s_pitch * c_a1_q1 * t22;
-    let t25 = c_roll * s_a1_q1 * t22 - s_roll * t24;
-    let t26 = p.a1_mount_x * s_a1_q1 * t22 - p.a1_mount_y * c_a1_q1 * t22;
-    let t27 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t28 = p.a1_q3_inertia_yy + t27;
-    let t29 = t28 + p.a1_q3_origin_x * t17;
-    let t30 = p.a1_q2_origin_z * t22 + t29;
-    let t31 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t32 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t33 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t34 = s_a2_q2 * t33;
-    let t35 = -c_a2_q2 * t32 + t34;
-    let t36 = c_a2_q2 * t33;
-    let t37 = -s_a2_q2 * t32 - t36;
-    let t38 = s_pitch * t35 + c_pitch * c_a2_q1 * t37;
-    let t39 = c_pitch * t35 - s_pitch * c_a2_q1 * t37;
-    let t40 = c_roll * s_a2_q1 * t37 - s_roll * t39;
-    let t41 = p.a2_mount_x * s_a2_q1 * t37 - p.a2_mount_y * c_a2_q1 * t37;
-    let t42 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t43 = p.a2_q3_inertia_yy + t42;
-    let t44 = t43 + p.a2_q3_origin_x * t32;
-    let t45 = p.a2_q2_origin_z * t37 + t44;
-    let t46 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t47 = p.a1_q3_inertia_zz + t27;
-    let t48 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t49 = p.a2_q3_inertia_zz + t42;
-    let t50 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t51 = c_a2_q3 * s_a2_q3 * t49 + p.a2_q3_origin_x * t33;
-    let t52 = 2.0 * p.a2_q3_origin_x * t32;
-    let t53 = (p.a2_q2_inertia_yy + t31) + (t43 + t52 + t50);
-    let t54 = (p.a2_q2_inertia_zz + t31) + (t52 + c_a2_q3 * c_a2_q3 * t49 + t50);
-    let t55 = p.a2_q2_mass + p.a2_q3_mass;
-    let t56 = t10 + (t11 + t32);
-    let t57 = c_a2_q2 * t56;
-    let t58 = -t34 + t57;
-    let t59 = -t36 - s_a2_q2 * t56;
-    let t60 = s_a2_q2 * t51;
-    let t61 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t49 + t60;
-    let t62 = c_a2_q2 * t51;
-    let t63 = t62 + s_a2_q2 * t54;
-    let t64 = c_a2_q2 * (-t60 + c_a2_q2 * t54)
-        - s_a2_q2 * (t62 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t49);
-    let t65 = p.a2_q2_origin_z * p.a2_q2_origin_z * t55;
-    let t66 = 2.0 * p.a2_q2_origin_z * t59;
-    let t67 = (c_a2_q2 * t63 - s_a2_q2 * t61) - p.a2_q2_origin_z * t58;
-    let t68 = (p.a2_q1_inertia_xx + t48) + ((c_a2_q2 * t61 + s_a2_q2 * t63) + t66 + t65);
-    let t69 = (p.a2_q1_inertia_yy + t48) + (t53 + t66 + t65);
-    let t70 = p.a2_q1_mass + t55;
-    let t71 = t14 + (t59 + p.a2_q2_origin_z * t55);
-    let t72 = c_a2_q1 * t67;
-    let t73 = s_a2_q1 * t67;
-    let t74 = p.a2_mount_x * c_a2_q1 * t58;
-    let t75 = p.a2_mount_y * s_a2_q1 * t58;
-    let t76 = t70
+    let t14 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
+    let t15 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t16 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
+    let t17 = s_a1_q2 * t16;
+    let t18 = -c_a1_q2 * t15 + t17;
+    let t19 = c_a1_q2 * t16;
+    let t20 = -s_a1_q2 * t15 - t19;
+    let t21 = s_pitch * t18 + c_pitch * c_a1_q1 * t20;
+    let t22 = c_pitch * t18 - s_pitch * c_a1_q1 * t20;
+    let t23 = c_roll * s_a1_q1 * t20 - s_roll * t22;
+    let t24 = p.a1_mount_x * s_a1_q1 * t20 - p.a1_mount_y * c_a1_q1 * t20;
+    let t25 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t26 = p.a1_q3_inertia_yy + t25;
+    let t27 = t26 + p.a1_q3_origin_x * t15;
+    let t28 = p.a1_q2_origin_z * t20 + t27;
+    let t29 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t30 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t31 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t32 = s_a2_q2 * t31;
+    let t33 = -c_a2_q2 * t30 + t32;
+    let t34 = c_a2_q2 * t31;
+    let t35 = -s_a2_q2 * t30 - t34;
+    let t36 = s_pitch * t33 + c_pitch * c_a2_q1 * t35;
+    let t37 = c_pitch * t33 - s_pitch * c_a2_q1 * t35;
+    let t38 = c_roll * s_a2_q1 * t35 - s_roll * t37;
+    let t39 = p.a2_mount_x * s_a2_q1 * t35 - p.a2_mount_y * c_a2_q1 * t35;
+    let t40 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t41 = p.a2_q3_inertia_yy + t40;
+    let t42 = t41 + p.a2_q3_origin_x * t30;
+    let t43 = p.a2_q2_origin_z * t35 + t42;
+    let t44 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
+    let t45 = p.a1_q3_inertia_zz + t25;
+    let t46 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
+    let t47 = p.a2_q3_inertia_zz + t40;
+    let t48 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
+    let t49 = c_a2_q3 * s_a2_q3 * t47 + p.a2_q3_origin_x * t31;
+    let t50 = 2.0 * p.a2_q3_origin_x * t30;
+    let t51 = (p.a2_q2_inertia_yy + t29) + (t41 + t50 + t48);
+    let t52 = (p.a2_q2_inertia_zz + t29) + (t50 + c_a2_q3 * c_a2_q3 * t47 + t48);
+    let t53 = p.a2_q2_mass + p.a2_q3_mass;
+    let t54 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t30);
+    let t55 = c_a2_q2 * t54;
+    let t56 = -t32 + t55;
+    let t57 = -t34 - s_a2_q2 * t54;
+    let t58 = s_a2_q2 * t49;
+    let t59 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t47 + t58;
+    let t60 = c_a2_q2 * t49;
+    let t61 = t60 + s_a2_q2 * t52;
+    let t62 = c_a2_q2 * (-t58 + c_a2_q2 * t52)
+        - s_a2_q2 * (t60 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t47);
+    let t63 = p.a2_q2_origin_z * p.a2_q2_origin_z * t53;
+    let t64 = 2.0 * p.a2_q2_origin_z * t57;
+    let t65 = (c_a2_q2 * t61 - s_a2_q2 * t59) - p.a2_q2_origin_z * t56;
+    let t66 = (p.a2_q1_inertia_xx + t46) + ((c_a2_q2 * t59 + s_a2_q2 * t61) + t64 + t63);
+    let t67 = (p.a2_q1_inertia_yy + t46) + (t51 + t64 + t63);
+    let t68 = p.a2_q1_mass + t53;
+    let t69 = p.a2_q1_mass * p.a2_q1_com_z + (t57 + p.a2_q2_origin_z * t53);
+    let t70 = c_a2_q1 * t65;
+    let t71 = s_a2_q1 * t65;
+    let t72 = p.a2_mount_x * c_a2_q1 * t56;
+    let t73 = p.a2_mount_y * s_a2_q1 * t56;
+    let t74 = t68
         * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
-    let t77 = 2.0 * (t74 + t75 + p.a2_mount_z * t71);
-    let t78 = p.a2_mount_z * c_a2_q1 * t58;
-    let t79 = p.a2_mount_z * s_a2_q1 * t58;
-    let t80 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t81 = c_a1_q3 * s_a1_q3 * t47 + p.a1_q3_origin_x * t18;
-    let t82 = 2.0 * p.a1_q3_origin_x * t17;
-    let t83 = (p.a1_q2_inertia_yy + t16) + (t28 + t82 + t80);
-    let t84 = (p.a1_q2_inertia_zz + t16) + (t82 + c_a1_q3 * c_a1_q3 * t47 + t80);
-    let t85 = p.a1_q2_mass + p.a1_q3_mass;
-    let t86 = t12 + (t13 + t17);
-    let t87 = c_a1_q2 * t86;
-    let t88 = -t19 + t87;
-    let t89 = -t21 - s_a1_q2 * t86;
-    let t90 = s_a1_q2 * t81;
-    let t91 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t47 + t90;
-    let t92 = c_a1_q2 * t81;
-    let t93 = t92 + s_a1_q2 * t84;
-    let t94 = c_a1_q2 * (-t90 + c_a1_q2 * t84)
-        - s_a1_q2 * (t92 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t47);
-    let t95 = p.a1_q2_origin_z * p.a1_q2_origin_z * t85;
-    let t96 = 2.0 * p.a1_q2_origin_z * t89;
-    let t97 = (c_a1_q2 * t93 - s_a1_q2 * t91) - p.a1_q2_origin_z * t88;
-    let t98 = (p.a1_q1_inertia_xx + t46) + ((c_a1_q2 * t91 + s_a1_q2 * t93) + t96 + t95);
-    let t99 = (p.a1_q1_inertia_yy + t46) + (t83 + t96 + t95);
-    let t100 = p.a1_q1_mass + t85;
-    let t101 = t15 + (t89 + p.a1_q2_origin_z * t85);
-    let t102 = c_a1_q1 * t97;
-    let t103 = s_a1_q1 * t97;
-    let t104 = p.a1_mount_x * c_a1_q1 * t88;
-    let t105 = p.a1_mount_y * s_a1_q1 * t88;
-    let t106 = t100
+    let t75 = 2.0 * (t72 + t73 + p.a2_mount_z * t69);
+    let t76 = p.a2_mount_z * c_a2_q1 * t56;
+    let t77 = p.a2_mount_z * s_a2_q1 * t56;
+    let t78 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
+    let t79 = c_a1_q3 * s_a1_q3 * t45 + p.a1_q3_origin_x * t16;
+    let t80 = 2.0 * p.a1_q3_origin_x * t15;
+    let t81 = (p.a1_q2_inertia_yy + t14) + (t26 + t80 + t78);
+    let t82 = (p.a1_q2_inertia_zz + t14) + (t80 + c_a1_q3 * c_a1_q3 * t45 + t78);
+    let t83 = p.a1_q2_mass + p.a1_q3_mass;
+    let t84 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t15);
+    let t85 = c_a1_q2 * t84;
+    let t86 = -t17 + t85;
+    let t87 = -t19 - s_a1_q2 * t84;
+    let t88 = s_a1_q2 * t79;
+    let t89 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t45 + t88;
+    let t90 = c_a1_q2 * t79;
+    let t91 = t90 + s_a1_q2 * t82;
+    let t92 = c_a1_q2 * (-t88 + c_a1_q2 * t82)
+        - s_a1_q2 * (t90 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t45);
+    let t93 = p.a1_q2_origin_z * p.a1_q2_origin_z * t83;
+    let t94 = 2.0 * p.a1_q2_origin_z * t87;
+    let t95 = (c_a1_q2 * t91 - s_a1_q2 * t89) - p.a1_q2_origin_z * t86;
+    let t96 = (p.a1_q1_inertia_xx + t44) + ((c_a1_q2 * t89 + s_a1_q2 * t91) + t94 + t93);
+    let t97 = (p.a1_q1_inertia_yy + t44) + (t81 + t94 + t93);
+    let t98 = p.a1_q1_mass + t83;
+    let t99 = p.a1_q1_mass * p.a1_q1_com_z + (t87 + p.a1_q2_origin_z * t83);
+    let t100 = c_a1_q1 * t95;
+    let t101 = s_a1_q1 * t95;
+    let t102 = p.a1_mount_x * c_a1_q1 * t86;
+    let t103 = p.a1_mount_y * s_a1_q1 * t86;
+    let t104 = t98
         * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
-    let t107 = 2.0 * (t104 + t105 + p.a1_mount_z * t101);
-    let t108 = p.a1_mount_z * c_a1_q1 * t88;
-    let t109 = p.a1_mount_z * s_a1_q1 * t88;
-    let t110 = (p.platform_inertia_xx
-        + ((c_a2_q1 * c_a2_q1 * t68 + s_a2_q1 * s_a2_q1 * t69) - 2.0 * t74 + t77
-            - p.a2_mount_x * p.a2_mount_x * t70 + t76))
-        + ((c_a1_q1 * c_a1_q1 * t98 + s_a1_q1 * s_a1_q1 * t99) - 2.0 * t104 + t107
-            - p.a1_mount_x * p.a1_mount_x * t100 + t106);
-    let t111 = ((c_a2_q1 * s_a2_q1 * t68 - c_a2_q1 * s_a2_q1 * t69)
-        - p.a2_mount_x * p.a2_mount_y * t70 - p.a2_mount_x * s_a2_q1 * t58
-        - p.a2_mount_y * c_a2_q1 * t58)
-        + ((c_a1_q1 * s_a1_q1 * t98 - c_a1_q1 * s_a1_q1 * t99)
-            - p.a1_mount_x * p.a1_mount_y * t100 - p.a1_mount_x * s_a1_q1 * t88
-            - p.a1_mount_y * c_a1_q1 * t88);
-    let t112 = (t72 - p.a2_mount_x * p.a2_mount_z * t70 - p.a2_mount_x * t71 - t78)
-        + (t102 - p.a1_mount_x * p.a1_mount_z * t100 - p.a1_mount_x * t101 - t108);
-    let t113 = (p.platform_inertia_yy
-        + ((s_a2_q1 * s_a2_q1 * t68 + c_a2_q1 * c_a2_q1 * t69) - 2.0 * t75 + t77 + t76
-            - p.a2_mount_y * p.a2_mount_y * t70))
-        + ((s_a1_q1 * s_a1_q1 * t98 + c_a1_q1 * c_a1_q1 * t99) - 2.0 * t105 + t107 + t106
-            - p.a1_mount_y * p.a1_mount_y * t100);
-    let t114 = (t73 - p.a2_mount_y * p.a2_mount_z * t70 - p.a2_mount_y * t71 - t79)
-        + (t103 - p.a1_mount_y * p.a1_mount_z * t100 - p.a1_mount_y * t101 - t109);
-    let t115 = (p.platform_inertia_zz
-        + (t64 - 2.0 * p.a2_mount_z * t71 + t77 + t76
-            - p.a2_mount_z * p.a2_mount_z * t70))
-        + (t94 - 2.0 * p.a1_mount_z * t101 + t107 + t106
-            - p.a1_mount_z * p.a1_mount_z * t100);
-    let t116 = (p.platform_mass + t70) + t100;
-    let t117 = (c_a2_q1 * t58 + p.a2_mount_x * t70)
-        + (c_a1_q1 * t88 + p.a1_mount_x * t100);
-    let t118 = (s_a2_q1 * t58 + p.a2_mount_y * t70)
-        + (s_a1_q1 * t88 + p.a1_mount_y * t100);
-    let t119 = (t71 + p.a2_mount_z * t70) + (t101 + p.a1_mount_z * t100);
-    let t120 = c_pitch * t117;
-    let t121 = s_pitch * t119;
-    let t122 = t120 + t121;
-    let t123 = c_pitch * t119 - s_pitch * t117;
-    let t124 = s_pitch * t112;
-    let t125 = c_pitch * t110 + t124;
-    let t126 = c_pitch * t111 + s_pitch * t114;
-    let t127 = c_pitch * t112;
-    let t128 = t127 + s_pitch * t115;
-    let t129 = c_pitch * t114 - s_pitch * t111;
-    let t130 = c_roll * t118 - s_roll * t123;
-    let t131 = c_roll * t129 + s_roll * t113;
-    let t132 = -s_roll * t118 - c_roll * t123;
-    let t133 = -t120 - t121;
-    let t134 = t102 - t108;
-    let t135 = t103 - t109;
-    let t136 = t94 + (t104 + t105);
-    let t137 = c_pitch * s_a1_q1 * t88;
-    let t138 = s_pitch * s_a1_q1 * t88;
-    let t139 = c_roll * c_a1_q1 * t88 - s_roll * t138;
-    let t140 = t19 - t87;
-    let t141 = t83 + p.a1_q2_origin_z * t89;
-    let t142 = p.a1_mount_x * s_a1_q1 * t89 - p.a1_mount_y * c_a1_q1 * t89;
-    let t143 = -s_a1_q1 * t141 + (p.a1_mount_y * t140 - p.a1_mount_z * s_a1_q1 * t89);
-    let t144 = c_a1_q1 * t141 + (p.a1_mount_z * c_a1_q1 * t89 - p.a1_mount_x * t140);
-    let t145 = c_pitch * c_a1_q1 * t89 + s_pitch * t140;
-    let t146 = c_pitch * t140 - s_pitch * c_a1_q1 * t89;
-    let t147 = c_roll * s_a1_q1 * t89 - s_roll * t146;
-    let t148 = -s_a1_q1 * t30 + (p.a1_mount_y * t20 - p.a1_mount_z * s_a1_q1 * t22);
-    let t149 = c_a1_q1 * t30 + (p.a1_mount_z * c_a1_q1 * t22 - p.a1_mount_x * t20);
-    let t150 = t72 - t78;
-    let t151 = t73 - t79;
-    let t152 = t64 + (t74 + t75);
-    let t153 = c_pitch * s_a2_q1 * t58;
-    let t154 = s_pitch * s_a2_q1 * t58;
-    let t155 = c_roll * c_a2_q1 * t58 - s_roll * t154;
-    let t156 = t34 - t57;
-    let t157 = t53 + p.a2_q2_origin_z * t59;
-    let t158 = p.a2_mount_x * s_a2_q1 * t59 - p.a2_mount_y * c_a2_q1 * t59;
-    let t159 = -s_a2_q1 * t157 + (p.a2_mount_y * t156 - p.a2_mount_z * s_a2_q1 * t59);
-    let t160 = c_a2_q1 * t157 + (p.a2_mount_z * c_a2_q1 * t59 - p.a2_mount_x * t156);
-    let t161 = c_pitch * c_a2_q1 * t59 + s_pitch * t156;
-    let t162 = c_pitch * t156 - s_pitch * c_a2_q1 * t59;
-    let t163 = c_roll * s_a2_q1 * t59 - s_roll * t162;
-    let t164 = -s_a2_q1 * t45 + (p.a2_mount_y * t35 - p.a2_mount_z * s_a2_q1 * t37);
-    let t165 = c_a2_q1 * t45 + (p.a2_mount_z * c_a2_q1 * t37 - p.a2_mount_x * t35);
-    let t166 = yaw_dot * roll_dot * c_roll;
-    let t167 = yaw_dot * roll_dot * s_roll;
-    let t168 = s_pitch * t167 - pitch_dot * w_platform_z;
-    let t169 = -c_pitch * t167 + pitch_dot * w_platform_x;
-    let t170 = (p.a1_mount_z * t166 - p.a1_mount_y * t169)
+    let t105 = 2.0 * (t102 + t103 + p.a1_mount_z * t99);
+    let t106 = p.a1_mount_z * c_a1_q1 * t86;
+    let t107 = p.a1_mount_z * s_a1_q1 * t86;
+    let t108 = (p.platform_inertia_xx
+        + ((c_a2_q1 * c_a2_q1 * t66 + s_a2_q1 * s_a2_q1 * t67) - 2.0 * t72 + t75
+            - p.a2_mount_x * p.a2_mount_x * t68 + t74))
+        + ((c_a1_q1 * c_a1_q1 * t96 + s_a1_q1 * s_a1_q1 * t97) - 2.0 * t102 + t105
+            - p.a1_mount_x * p.a1_mount_x * t98 + t104);
+    let t109 = ((c_a2_q1 * s_a2_q1 * t66 - c_a2_q1 * s_a2_q1 * t67)
+        - p.a2_mount_x * p.a2_mount_y * t68 - p.a2_mount_x * s_a2_q1 * t56
+        - p.a2_mount_y * c_a2_q1 * t56)
+        + ((c_a1_q1 * s_a1_q1 * t96 - c_a1_q1 * s_a1_q1 * t97)
+            - p.a1_mount_x * p.a1_mount_y * t98 - p.a1_mount_x * s_a1_q1 * t86
+            - p.a1_mount_y * c_a1_q1 * t86);
+    let t110 = (t70 - p.a2_mount_x * p.a2_mount_z * t68 - p.a2_mount_x * t69 - t76)
+        + (t100 - p.a1_mount_x * p.a1_mount_z * t98 - p.a1_mount_x * t99 - t106);
+    let t111 = (p.platform_inertia_yy
+        + ((s_a2_q1 * s_a2_q1 * t66 + c_a2_q1 * c_a2_q1 * t67) - 2.0 * t73 + t75 + t74
+            - p.a2_mount_y * p.a2_mount_y * t68))
+        + ((s_a1_q1 * s_a1_q1 * t96 + c_a1_q1 * c_a1_q1 * t97) - 2.0 * t103 + t105 + t104
+            - p.a1_mount_y * p.a1_mount_y * t98);
+    let t112 = (t71 - p.a2_mount_y * p.a2_mount_z * t68 - p.a2_mount_y * t69 - t77)
+        + (t101 - p.a1_mount_y * p.a1_mount_z * t98 - p.a1_mount_y * t99 - t107);
+    let t113 = (p.platform_inertia_zz
+        + (t62 - 2.0 * p.a2_mount_z * t69 + t75 + t74
+            - p.a2_mount_z * p.a2_mount_z * t68))
+        + (t92 - 2.0 * p.a1_mount_z * t99 + t105 + t104
+            - p.a1_mount_z * p.a1_mount_z * t98);
+    let t114 = (p.platform_mass + t68) + t98;
+    let t115 = (c_a2_q1 * t56 + p.a2_mount_x * t68)
+        + (c_a1_q1 * t86 + p.a1_mount_x * t98);
+    let t116 = (s_a2_q1 * t56 + p.a2_mount_y * t68)
+        + (s_a1_q1 * t86 + p.a1_mount_y * t98);
+    let t117 = (t69 + p.a2_mount_z * t68) + (t99 + p.a1_mount_z * t98);
+    let t118 = c_pitch * t115;
+    let t119 = s_pitch * t117;
+    let t120 = t118 + t119;
+    let t121 = c_pitch * t117 - s_pitch * t115;
+    let t122 = s_pitch * t110;
+    let t123 = c_pitch * t108 + t122;
+    let t124 = c_pitch * t109 + s_pitch * t112;
+    let t125 = c_pitch * t110;
+    let t126 = t125 + s_pitch * t113;
+    let t127 = c_pitch * t112 - s_pitch * t109;
+    let t128 = c_roll * t116 - s_roll * t121;
+    let t129 = c_roll * t127 + s_roll * t111;
+    let t130 = -s_roll * t116 - c_roll * t121;
+    let t131 = -t118 - t119;
+    let t132 = t100 - t106;
+    let t133 = t101 - t107;
+    let t134 = t92 + (t102 + t103);
+    let t135 = c_pitch * s_a1_q1 * t86;
+    let t136 = s_pitch * s_a1_q1 * t86;
+    let t137 = c_roll * c_a1_q1 * t86 - s_roll * t136;
+    let t138 = t17 - t85;
+    let t139 = t81 + p.a1_q2_origin_z * t87;
+    let t140 = p.a1_mount_x * s_a1_q1 * t87 - p.a1_mount_y * c_a1_q1 * t87;
+    let t141 = -s_a1_q1 * t139 + (p.a1_mount_y * t138 - p.a1_mount_z * s_a1_q1 * t87);
+    let t142 = c_a1_q1 * t139 + (p.a1_mount_z * c_a1_q1 * t87 - p.a1_mount_x * t138);
+    let t143 = c_pitch * c_a1_q1 * t87 + s_pitch * t138;
+    let t144 = c_pitch * t138 - s_pitch * c_a1_q1 * t87;
+    let t145 = c_roll * s_a1_q1 * t87 - s_roll * t144;
+    let t146 = -s_a1_q1 * t28 + (p.a1_mount_y * t18 - p.a1_mount_z * s_a1_q1 * t20);
+    let t147 = c_a1_q1 * t28 + (p.a1_mount_z * c_a1_q1 * t20 - p.a1_mount_x * t18);
+    let t148 = t70 - t76;
+    let t149 = t71 - t77;
+    let t150 = t62 + (t72 + t73);
+    let t151 = c_pitch * s_a2_q1 * t56;
+    let t152 = s_pitch * s_a2_q1 * t56;
+    let t153 = c_roll * c_a2_q1 * t56 - s_roll * t152;
+    let t154 = t32 - t55;
+    let t155 = t51 + p.a2_q2_origin_z * t57;
+    let t156 = p.a2_mount_x * s_a2_q1 * t57 - p.a2_mount_y * c_a2_q1 * t57;
+    let t157 = -s_a2_q1 * t155 + (p.a2_mount_y * t154 - p.a2_mount_z * s_a2_q1 * t57);
+    let t158 = c_a2_q1 * t155 + (p.a2_mount_z * c_a2_q1 * t57 - p.a2_mount_x * t154);
+    let t159 = c_pitch * c_a2_q1 * t57 + s_pitch * t154;
+    let t160 = c_pitch * t154 - s_pitch * c_a2_q1 * t57;
+    let t161 = c_roll * s_a2_q1 * t57 - s_roll * t160;
+    let t162 = -s_a2_q1 * t43 + (p.a2_mount_y * t33 - p.a2_mount_z * s_a2_q1 * t35);
+    let t163 = c_a2_q1 * t43 + (p.a2_mount_z * c_a2_q1 * t35 - p.a2_mount_x * t33);
+    let t164 = yaw_dot * roll_dot * c_roll;
+    let t165 = yaw_dot * roll_dot * s_roll;
+    let t166 = s_pitch * t165 - pitch_dot * w_platform_z;
+    let t167 = -c_pitch * t165 + pitch_dot * w_platform_x;
+    let t168 = (p.a1_mount_z * t164 - p.a1_mount_y * t167)
         + (w_platform_y * t4 - w_platform_z * t3);
-    let t171 = (p.a1_mount_x * t169 - p.a1_mount_z * t168)
+    let t169 = (p.a1_mount_x * t167 - p.a1_mount_z * t166)
         + (w_platform_z * t2 - w_platform_x * t4);
-    let t172 = (-p.a1_mount_x * t166 + p.a1_mount_y * t168)
+    let t170 = (-p.a1_mount_x * t164 + p.a1_mount_y * t166)
         + (w_platform_x * t3 - w_platform_y * t2);
-    let t173 = (s_a1_q1 * t166 + c_a1_q1 * t168) + a1_q1_dot * w_a1_q1_y;
-    let t174 = (c_a1_q1 * t166 - s_a1_q1 * t168) - a1_q1_dot * w_a1_q1_x;
-    let t175 = c_a1_q1 * t170 + s_a1_q1 * t171;
-    let t176 = c_a1_q1 * t171 - s_a1_q1 * t170;
-    let t177 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
-        + (t175 + p.a1_q2_origin_z * t174);
-    let t178 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
-        + (t176 - p.a1_q2_origin_z * t173);
-    let t179 = t172
+    let t171 = (s_a1_q1 * t164 + c_a1_q1 * t166) + a1_q1_dot * w_a1_q1_y;
+    let t172 = (c_a1_q1 * t164 - s_a1_q1 * t166) - a1_q1_dot * w_a1_q1_x;
+    let t173 = c_a1_q1 * t168 + s_a1_q1 * t169;
+    let t174 = c_a1_q1 * t169 - s_a1_q1 * t168;
+    let t175 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
+        + (t173 + p.a1_q2_origin_z * t172);
+    let t176 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
+        + (t174 - p.a1_q2_origin_z * t171);
+    let t177 = t170
         + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
             - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
-    let t180 = (s_a1_q2 * t173 + c_a1_q2 * t169) + a1_q2_dot * w_a1_q2_x;
-    let t181 = c_a1_q2 * t177 - s_a1_q2 * t179;
-    let t182 = s_a1_q2 * t177 + c_a1_q2 * t179;
-    let t183 = t181
+    let t178 = (s_a1_q2 * t171 + c_a1_q2 * t167) + a1_q2_dot * w_a1_q2_x;
+    let t179 = c_a1_q2 * t175 - s_a1_q2 * t177;
+    let t180 = s_a1_q2 * t175 + c_a1_q2 * t177;
+    let t181 = t179
         + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
             - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t184 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
-        + (t182 - p.a1_q3_origin_x * t174);
-    let t185 = (s_a1_q3 * ((c_a1_q2 * t173 - s_a1_q2 * t169) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t180) + a1_q3_dot * w_a1_q3_x;
-    let t186 = (p.a2_mount_z * t166 - p.a2_mount_y * t169)
-        + (w_platform_y * t8 - w_platform_z * t7);
-    let t187 = (p.a2_mount_x * t169 - p.a2_mount_z * t168)
-        + (w_platform_z * t6 - w_platform_x * t8);
-    let t188 = (-p.a2_mount_x * t166 + p.a2_mount_y * t168)
-        + (w_platform_x * t7 - w_platform_y * t6);
-    let t189 = (s_a2_q1 * t166 + c_a2_q1 * t168) + a2_q1_dot * w_a2_q1_y;
-    let t190 = (c_a2_q1 * t166 - s_a2_q1 * t168) - a2_q1_dot * w_a2_q1_x;
-    let t191 = c_a2_q1 * t186 + s_a2_q1 * t187;
-    let t192 = c_a2_q1 * t187 - s_a2_q1 * t186;
-    let t193 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
-        + (t191 + p.a2_q2_origin_z * t190);
-    let t194 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
-        + (t192 - p.a2_q2_origin_z * t189);
-    let t195 = t188
+    let t182 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
+        + (t180 - p.a1_q3_origin_x * t172);
+    let t183 = (s_a1_q3 * ((c_a1_q2 * t171 - s_a1_q2 * t167) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t178) + a1_q3_dot * w_a1_q3_x;
+    let t184 = (p.a2_mount_z * t164 - p.a2_mount_y * t167)
+        + (w_platform_y * t10 - w_platform_z * t9);
+    let t185 = (p.a2_mount_x * t167 - p.a2_mount_z * t166)
+        + (w_platform_z * t8 - w_platform_x * t10);
+    let t186 = (-p.a2_mount_x * t164 + p.a2_mount_y * t166)
+        + (w_platform_x * t9 - w_platform_y * t8);
+    let t187 = (s_a2_q1 * t164 + c_a2_q1 * t166) + a2_q1_dot * w_a2_q1_y;
+    let t188 = (c_a2_q1 * t164 - s_a2_q1 * t166) - a2_q1_dot * w_a2_q1_x;
+    let t189 = c_a2_q1 * t184 + s_a2_q1 * t185;
+    let t190 = c_a2_q1 * t185 - s_a2_q1 * t184;
+    let t191 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
+        + (t189 + p.a2_q2_origin_z * t188);
+    let t192 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
+        + (t190 - p.a2_q2_origin_z * t187);
+    let t193 = t186
         + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
             - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
-    let t196 = (s_a2_q2 * t189 + c_a2_q2 * t169) + a2_q2_dot * w_a2_q2_x;
-    let t197 = c_a2_q2 * t193 - s_a2_q2 * t195;
-    let t198 = s_a2_q2 * t193 + c_a2_q2 * t195;
-    let t199 = t197
+    let t194 = (s_a2_q2 * t187 + c_a2_q2 * t167) + a2_q2_dot * w_a2_q2_x;
+    let t195 = c_a2_q2 * t191 - s_a2_q2 * t193;
+    let t196 = s_a2_q2 * t191 + c_a2_q2 * t193;
+    let t197 = t195
         + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
             - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t200 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
-        + (t198 - p.a2_q3_origin_x * t190);
-    let t201 = (s_a2_q3 * ((c_a2_q2 * t189 - s_a2_q2 * t169) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t196) + a2_q3_dot * w_a2_q3_x;
-    let t202 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t175 + p.a1_q1_com_z * t174);
-    let t203 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t176 - p.a1_q1_com_z * t173);
-    let t204 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t178 + p.a1_q2_com_x * t180);
-    let t205 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t182 - p.a1_q2_com_x * t174);
-    let t206 = (c_a1_q3 * t183 - s_a1_q3 * t184)
+    let t198 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
+        + (t196 - p.a2_q3_origin_x * t188);
+    let t199 = (s_a2_q3 * ((c_a2_q2 * t187 - s_a2_q2 * t167) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t194) + a2_q3_dot * w_a2_q3_x;
+    let t200 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t173 + p.a1_q1_com_z * t172);
+    let t201 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t174 - p.a1_q1_com_z * t171);
+    let t202 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t176 + p.a1_q2_com_x * t178);
+    let t203 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t180 - p.a1_q2_com_x * t172);
+    let t204 = (c_a1_q3 * t181 - s_a1_q3 * t182)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
             - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t207 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t178 + p.a1_q3_origin_x * t180))
-            + p.a1_q3_com_x * t185);
-    let t208 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t183 + c_a1_q3 * t184) - p.a1_q3_com_x * t174);
-    let t209 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+    let t205 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t176 + p.a1_q3_origin_x * t178))
+            + p.a1_q3_com_x * t183);
+    let t206 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t181 + c_a1_q3 * t182) - p.a1_q3_com_x * t172);
+    let t207 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
         - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t210 = -p.a1_q3_mass * p.a1_q3_com_x * t208
-        + (p.a1_q3_inertia_yy * t174 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
-    let t211 = p.a1_q3_mass * p.a1_q3_com_x * t207
-        + (p.a1_q3_inertia_zz * t185 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
-    let t212 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t191 + p.a2_q1_com_z * t190);
-    let t213 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t192 - p.a2_q1_com_z * t189);
-    let t214 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t194 + p.a2_q2_com_x * t196);
-    let t215 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t198 - p.a2_q2_com_x * t190);
-    let t216 = (c_a2_q3 * t199 - s_a2_q3 * t200)
+    let t208 = -p.a1_q3_mass * p.a1_q3_com_x * t206
+        + (p.a1_q3_inertia_yy * t172 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
+    let t209 = p.a1_q3_mass * p.a1_q3_com_x * t205
+        + (p.a1_q3_inertia_zz * t183 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
+    let t210 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t189 + p.a2_q1_com_z * t188);
+    let t211 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t190 - p.a2_q1_com_z * t187);
+    let t212 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t192 + p.a2_q2_com_x * t194);
+    let t213 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t196 - p.a2_q2_com_x * t188);
+    let t214 = (c_a2_q3 * t197 - s_a2_q3 * t198)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
             - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t217 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t194 + p.a2_q3_origin_x * t196))
-            + p.a2_q3_com_x * t201);
-    let t218 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t199 + c_a2_q3 * t200) - p.a2_q3_com_x * t190);
-    let t219 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+    let t215 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t192 + p.a2_q3_origin_x * t194))
+            + p.a2_q3_com_x * t199);
+    let t216 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t197 + c_a2_q3 * t198) - p.a2_q3_com_x * t188);
+    let t217 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
         - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t220 = -p.a2_q3_mass * p.a2_q3_com_x * t218
-        + (p.a2_q3_inertia_yy * t190 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
-    let t221 = p.a2_q3_mass * p.a2_q3_com_x * t217
-        + (p.a2_q3_inertia_zz * t201 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
-    let t222 = c_a2_q3 * p.a2_q3_mass * t218 - s_a2_q3 * p.a2_q3_mass * t216;
-    let t223 = p.a2_q2_mass
-        * (t197
+    let t218 = -p.a2_q3_mass * p.a2_q3_com_x * t216
+        + (p.a2_q3_inertia_yy * t188 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
+    let t219 = p.a2_q3_mass * p.a2_q3_com_x * t215
+        + (p.a2_q3_inertia_zz * t199 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
+    let t220 = c_a2_q3 * p.a2_q3_mass * t216 - s_a2_q3 * p.a2_q3_mass * t214;
+    let t221 = p.a2_q2_mass
+        * (t195
             + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
                 - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
-        + (c_a2_q3 * p.a2_q3_mass * t216 + s_a2_q3 * p.a2_q3_mass * t218);
-    let t224 = p.a2_q2_mass * t214 + p.a2_q3_mass * t217;
-    let t225 = p.a2_q2_mass * t215 + t222;
-    let t226 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        + (c_a2_q3 * p.a2_q3_mass * t214 + s_a2_q3 * p.a2_q3_mass * t216);
+    let t222 = p.a2_q2_mass * t212 + p.a2_q3_mass * t215;
+    let t223 = p.a2_q2_mass * t213 + t220;
+    let t224 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
         - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t219 + s_a2_q3 * t221);
-    let t227 = (-p.a2_q2_mass * p.a2_q2_com_x * t215
-        + (p.a2_q2_inertia_yy * t190 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
-        + (t220 - p.a2_q3_origin_x * t222);
-    let t228 = (p.a2_q2_mass * p.a2_q2_com_x * t214
-        + (p.a2_q2_inertia_zz * t196 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
-        + ((c_a2_q3 * t221 - s_a2_q3 * t219) + p.a2_q3_origin_x * p.a2_q3_mass * t217);
-    let t229 = c_a2_q2 * t223 + s_a2_q2 * t225;
-    let t230 = p.a2_q1_mass * t212 + t229;
-    let t231 = p.a2_q1_mass * t213 + t224;
-    let t232 = p.a2_q1_mass
-        * (t188
+        + (c_a2_q3 * t217 + s_a2_q3 * t219);
+    let t225 = (-p.a2_q2_mass * p.a2_q2_com_x * t213
+        + (p.a2_q2_inertia_yy * t188 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+        + (t218 - p.a2_q3_origin_x * t220);
+    let t226 = (p.a2_q2_mass * p.a2_q2_com_x * t212
+        + (p.a2_q2_inertia_zz * t194 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+        + ((c_a2_q3 * t219 - s_a2_q3 * t217) + p.a2_q3_origin_x * p.a2_q3_mass * t215);
+    let t227 = c_a2_q2 * t221 + s_a2_q2 * t223;
+    let t228 = p.a2_q1_mass * t210 + t227;
+    let t229 = p.a2_q1_mass * t211 + t222;
+    let t230 = p.a2_q1_mass
+        * (t186
             + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
                 - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t225 - s_a2_q2 * t223);
-    let t233 = (-p.a2_q1_mass * p.a2_q1_com_z * t213
-        + (p.a2_q1_inertia_xx * t189 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
-        + ((c_a2_q2 * t226 + s_a2_q2 * t228) - p.a2_q2_origin_z * t224);
-    let t234 = (p.a2_q1_mass * p.a2_q1_com_z * t212
-        + (p.a2_q1_inertia_yy * t190 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
-        + (t227 + p.a2_q2_origin_z * t229);
-    let t235 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        + (c_a2_q2 * t223 - s_a2_q2 * t221);
+    let t231 = (-p.a2_q1_mass * p.a2_q1_com_z * t211
+        + (p.a2_q1_inertia_xx * t187 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+        + ((c_a2_q2 * t224 + s_a2_q2 * t226) - p.a2_q2_origin_z * t222);
+    let t232 = (p.a2_q1_mass * p.a2_q1_com_z * t210
+        + (p.a2_q1_inertia_yy * t188 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+        + (t225 + p.a2_q2_origin_z * t227);
+    let t233 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
         - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t228 - s_a2_q2 * t226);
-    let t236 = c_a2_q1 * t230 - s_a2_q1 * t231;
-    let t237 = s_a2_q1 * t230 + c_a2_q1 * t231;
-    let t238 = c_a1_q3 * p.a1_q3_mass * t208 - s_a1_q3 * p.a1_q3_mass * t206;
-    let t239 = p.a1_q2_mass
-        * (t181
+        + (c_a2_q2 * t226 - s_a2_q2 * t224);
+    let t234 = c_a2_q1 * t228 - s_a2_q1 * t229;
+    let t235 = s_a2_q1 * t228 + c_a2_q1 * t229;
+    let t236 = c_a1_q3 * p.a1_q3_mass * t206 - s_a1_q3 * p.a1_q3_mass * t204;
+    let t237 = p.a1_q2_mass
+        * (t179
             + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
                 - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
-        + (c_a1_q3 * p.a1_q3_mass * t206 + s_a1_q3 * p.a1_q3_mass * t208);
-    let t240 = p.a1_q2_mass * t204 + p.a1_q3_mass * t207;
-    let t241 = p.a1_q2_mass * t205 + t238;
-    let t242 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        + (c_a1_q3 * p.a1_q3_mass * t204 + s_a1_q3 * p.a1_q3_mass * t206);
+    let t238 = p.a1_q2_mass * t202 + p.a1_q3_mass * t205;
+    let t239 = p.a1_q2_mass * t203 + t236;
+    let t240 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
         - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t209 + s_a1_q3 * t211);
-    let t243 = (-p.a1_q2_mass * p.a1_q2_com_x * t205
-        + (p.a1_q2_inertia_yy * t174 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
-        + (t210 - p.a1_q3_origin_x * t238);
-    let t244 = (p.a1_q2_mass * p.a1_q2_com_x * t204
-        + (p.a1_q2_inertia_zz * t180 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
-        + ((c_a1_q3 * t211 - s_a1_q3 * t209) + p.a1_q3_origin_x * p.a1_q3_mass * t207);
-    let t245 = c_a1_q2 * t239 + s_a1_q2 * t241;
-    let t246 = p.a1_q1_mass * t202 + t245;
-    let t247 = p.a1_q1_mass * t203 + t240;
-    let t248 = p.a1_q1_mass
-        * (t172
+        + (c_a1_q3 * t207 + s_a1_q3 * t209);
+    let t241 = (-p.a1_q2_mass * p.a1_q2_com_x * t203
+        + (p.a1_q2_inertia_yy * t172 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+        + (t208 - p.a1_q3_origin_x * t236);
+    let t242 = (p.a1_q2_mass * p.a1_q2_com_x * t202
+        + (p.a1_q2_inertia_zz * t178 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+        + ((c_a1_q3 * t209 - s_a1_q3 * t207) + p.a1_q3_origin_x * p.a1_q3_mass * t205);
+    let t243 = c_a1_q2 * t237 + s_a1_q2 * t239;
+    let t244 = p.a1_q1_mass * t200 + t243;
+    let t245 = p.a1_q1_mass * t201 + t238;
+    let t246 = p.a1_q1_mass
+        * (t170
             + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
                 - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t241 - s_a1_q2 * t239);
-    let t249 = (-p.a1_q1_mass * p.a1_q1_com_z * t203
-        + (p.a1_q1_inertia_xx * t173 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
-        + ((c_a1_q2 * t242 + s_a1_q2 * t244) - p.a1_q2_origin_z * t240);
-    let t250 = (p.a1_q1_mass * p.a1_q1_com_z * t202
-        + (p.a1_q1_inertia_yy * t174 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
-        + (t243 + p.a1_q2_origin_z * t245);
-    let t251 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        + (c_a1_q2 * t239 - s_a1_q2 * t237);
+    let t247 = (-p.a1_q1_mass * p.a1_q1_com_z * t201
+        + (p.a1_q1_inertia_xx * t171 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+        + ((c_a1_q2 * t240 + s_a1_q2 * t242) - p.a1_q2_origin_z * t238);
+    let t248 = (p.a1_q1_mass * p.a1_q1_com_z * t200
+        + (p.a1_q1_inertia_yy * t172 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+        + (t241 + p.a1_q2_origin_z * t243);
+    let t249 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
         - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t244 - s_a1_q2 * t242);
-    let t252 = c_a1_q1 * t246 - s_a1_q1 * t247;
-    let t253 = s_a1_q1 * t246 + c_a1_q1 * t247;
-    let t254 = t236 + t252;
-    let t255 = t237 + t253;
-    let t256 = t232 + t248;
-    let t257 = ((p.platform_inertia_xx * t168
+        + (c_a1_q2 * t242 - s_a1_q2 * t240);
+    let t250 = c_a1_q1 * t244 - s_a1_q1 * t245;
+    let t251 = s_a1_q1 * t244 + c_a1_q1 * t245;
+    let t252 = t234 + t250;
+    let t253 = t235 + t251;
+    let t254 = t230 + t246;
+    let t255 = ((p.platform_inertia_xx * t166
         + (w_platform_z * w_platform_y * p.platform_inertia_zz
             - w_platform_z * w_platform_y * p.platform_inertia_yy))
-        + ((c_a2_q1 * t233 - s_a2_q1 * t234)
-            + (p.a2_mount_y * t232 - p.a2_mount_z * t237)))
-        + ((c_a1_q1 * t249 - s_a1_q1 * t250)
-            + (p.a1_mount_y * t248 - p.a1_mount_z * t253));
-    let t258 = ((p.platform_inertia_yy * t166
+        + ((c_a2_q1 * t231 - s_a2_q1 * t232)
+            + (p.a2_mount_y * t230 - p.a2_mount_z * t235)))
+        + ((c_a1_q1 * t247 - s_a1_q1 * t248)
+            + (p.a1_mount_y * t246 - p.a1_mount_z * t251));
+    let t256 = ((p.platform_inertia_yy * t164
         + (w_platform_x * w_platform_z * p.platform_inertia_xx
             - w_platform_x * w_platform_z * p.platform_inertia_zz))
-        + ((s_a2_q1 * t233 + c_a2_q1 * t234)
-            + (p.a2_mount_z * t236 - p.a2_mount_x * t232)))
-        + ((s_a1_q1 * t249 + c_a1_q1 * t250)
-            + (p.a1_mount_z * t252 - p.a1_mount_x * t248));
-    let t259 = ((p.platform_inertia_zz * t169
+        + ((s_a2_q1 * t231 + c_a2_q1 * t232)
+            + (p.a2_mount_z * t234 - p.a2_mount_x * t230)))
+        + ((s_a1_q1 * t247 + c_a1_q1 * t248)
+            + (p.a1_mount_z * t250 - p.a1_mount_x * t246));
+    let t257 = ((p.platform_inertia_zz * t167
         + (w_platform_x * w_platform_y * p.platform_inertia_yy
             - w_platform_x * w_platform_y * p.platform_inertia_xx))
-        + (t235 + (p.a2_mount_x * t237 - p.a2_mount_y * t236)))
-        + (t251 + (p.a1_mount_x * t253 - p.a1_mount_y * t252));
-    let t260 = c_pitch * t254 + s_pitch * t256;
-    let t261 = c_pitch * t256 - s_pitch * t254;
-    let t262 = c_roll * t255 - s_roll * t261;
-    let t263 = -p.a2_q2_mass - p.a2_q3_mass;
-    let t264 = -t10 - t11 - t32;
-    let t265 = t34 + c_a2_q2 * t264;
-    let t266 = -p.a2_q1_mass + t263;
-    let t267 = -p.a1_q2_mass - p.a1_q3_mass;
-    let t268 = -t12 - t13 - t17;
-    let t269 = t19 + c_a1_q2 * t268;
-    let t270 = -p.a1_q1_mass + t267;
-    let t271 = -t14 - t15 + t21 + t36 + p.a2_q2_origin_z * t263 + p.a2_mount_z * t266
-        + p.a1_q2_origin_z * t267 + p.a1_mount_z * t270 - s_a2_q2 * t264
-        - s_a1_q2 * t268;
-    let t272 = -c_a2_q1 * t265 - p.a2_mount_x * t266 - c_a1_q1 * t269
-        - p.a1_mount_x * t270;
-    let mut h_0_0 = t116;
+        + (t233 + (p.a2_mount_x * t235 - p.a2_mount_y * t234)))
+        + (t249 + (p.a1_mount_x * t251 - p.a1_mount_y * t250));
+    let t258 = c_pitch * t252 + s_pitch * t254;
+    let t259 = c_pitch * t254 - s_pitch * t252;
+    let t260 = c_roll * t253 - s_roll * t259;
+    let mut h_0_0 = t114;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t116;
+    let mut h_1_1 = t114;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t116;
-    let mut h_3_0 = -s_yaw * t122 - c_yaw * t130;
-    let mut h_3_1 = c_yaw * t122 - s_yaw * t130;
+    let mut h_2_2 = t114;
+    let mut h_3_0 = -s_yaw * t120 - c_yaw * t128;
+    let mut h_3_1 = c_yaw * t120 - s_yaw * t128;
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t131
+    let mut h_3_3 = s_roll * t129
         + c_roll
-            * (s_roll * t129
+            * (s_roll * t127
                 + c_roll
-                    * (c_pitch * (-t124 + c_pitch * t115)
-                        - s_pitch * (t127 - s_pitch * t110)));
-    let mut h_4_0 = -s_yaw * t132;
-    let mut h_4_1 = c_yaw * t132;
-    let mut h_4_2 = t130;
-    let mut h_4_3 = s_roll * t126 + c_roll * (c_pitch * t128 - s_pitch * t125);
-    let mut h_4_4 = c_pitch * t125 + s_pitch * t128;
-    let mut h_5_0 = c_yaw * t123 + s_yaw * s_roll * t133;
-    let mut h_5_1 = s_yaw * t123 - c_yaw * s_roll * t133;
-    let mut h_5_2 = c_roll * t133;
-    let mut h_5_3 = t131;
-    let mut h_5_4 = t126;
-    let mut h_5_5 = t113;
-    let h_6_0 = -c_yaw * t137 - s_yaw * t139;
-    let h_6_1 = c_yaw * t139 - s_yaw * t137;
-    let h_6_2 = s_roll * c_a1_q1 * t88 + c_roll * t138;
-    let h_6_3 = s_roll * t135 + c_roll * (c_pitch * t136 - s_pitch * t134);
-    let h_6_4 = c_pitch * t134 + s_pitch * t136;
-    let h_6_5 = t135;
-    let h_6_6 = t94;
-    let mut h_7_0 = c_yaw * t145 - s_yaw * t147;
-    let mut h_7_1 = s_yaw * t145 + c_yaw * t147;
-    let mut h_7_2 = s_roll * s_a1_q1 * t89 + c_roll * t146;
-    let mut h_7_3 = s_roll * t144 + c_roll * (c_pitch * t142 - s_pitch * t143);
-    let mut h_7_4 = c_pitch * t143 + s_pitch * t142;
-    let mut h_7_5 = t144;
-    let mut h_7_7 = t83;
-    let h_8_0 = c_yaw * t23 - s_yaw * t25;
-    let h_8_1 = c_yaw * t25 + s_yaw * t23;
-    let h_8_2 = c_roll * t24 + s_roll * s_a1_q1 * t22;
-    let h_8_3 = s_roll * t149 + c_roll * (c_pitch * t26 - s_pitch * t148);
-    let h_8_4 = s_pitch * t26 + c_pitch * t148;
-    let h_8_5 = t149;
-    let h_8_7 = t29;
-    let h_8_8 = t28;
-    let h_9_0 = -c_yaw * t153 - s_yaw * t155;
-    let h_9_1 = c_yaw * t155 - s_yaw * t153;
-    let h_9_2 = s_roll * c_a2_q1 * t58 + c_roll * t154;
-    let h_9_3 = s_roll * t151 + c_roll * (c_pitch * t152 - s_pitch * t150);
-    let h_9_4 = c_pitch * t150 + s_pitch * t152;
-    let h_9_5 = t151;
-    let h_9_9 = t64;
-    let mut h_10_0 = c_yaw * t161 - s_yaw * t163;
-    let mut h_10_1 = s_yaw * t161 + c_yaw * t163;
-    let mut h_10_2 = s_roll * s_a2_q1 * t59 + c_roll * t162;
-    let mut h_10_3 = s_roll * t160 + c_roll * (c_pitch * t158 - s_pitch * t159);
-    let mut h_10_4 = c_pitch * t159 + s_pitch * t158;
-    let mut h_10_5 = t160;
-    let mut h_10_10 = t53;
-    let h_11_0 = c_yaw * t38 - s_yaw * t40;
-    let h_11_1 = c_yaw * t40 + s_yaw * t38;
-    let h_11_2 = c_roll * t39 + s_roll * s_a2_q1 * t37;
-    let h_11_3 = s_roll * t165 + c_roll * (c_pitch * t41 - s_pitch * t164);
-    let h_11_4 = s_pitch * t41 + c_pitch * t164;
-    let h_11_5 = t165;
-    let h_11_10 = t44;
-    let h_11_11 = t43;
+                    * (c_pitch * (-t122 + c_pitch * t113)
+                        - s_pitch * (t125 - s_pitch * t108)));
+    let mut h_4_0 = -s_yaw * t130;
+    let mut h_4_1 = c_yaw * t130;
+    let mut h_4_2 = t128;
+    let mut h_4_3 = s_roll * t124 + c_roll * (c_pitch * t126 - s_pitch * t123);
+    let mut h_4_4 = c_pitch * t123 + s_pitch * t126;
+    let mut h_5_0 = c_yaw * t121 + s_yaw * s_roll * t131;
+    let mut h_5_1 = s_yaw * t121 - c_yaw * s_roll * t131;
+    let mut h_5_2 = c_roll * t131;
+    let mut h_5_3 = t129;
+    let mut h_5_4 = t124;
+    let mut h_5_5 = t111;
+    let h_6_0 = -c_yaw * t135 - s_yaw * t137;
+    let h_6_1 = c_yaw * t137 - s_yaw * t135;
+    let h_6_2 = s_roll * c_a1_q1 * t86 + c_roll * t136;
+    let h_6_3 = s_roll * t133 + c_roll * (c_pitch * t134 - s_pitch * t132);
+    let h_6_4 = c_pitch * t132 + s_pitch * t134;
+    let h_6_5 = t133;
+    let h_6_6 = t92;
+    let mut h_7_0 = c_yaw * t143 - s_yaw * t145;
+    let mut h_7_1 = s_yaw * t143 + c_yaw * t145;
+    let mut h_7_2 = s_roll * s_a1_q1 * t87 + c_roll * t144;
+    let mut h_7_3 = s_roll * t142 + c_roll * (c_pitch * t140 - s_pitch * t141);
+    let mut h_7_4 = c_pitch * t141 + s_pitch * t140;
+    let mut h_7_5 = t142;
+    let mut h_7_7 = t81;
+    let h_8_0 = c_yaw * t21 - s_yaw * t23;
+    let h_8_1 = c_yaw * t23 + s_yaw * t21;
+    let h_8_2 = c_roll * t22 + s_roll * s_a1_q1 * t20;
+    let h_8_3 = s_roll * t147 + c_roll * (c_pitch * t24 - s_pitch * t146);
+    let h_8_4 = s_pitch * t24 + c_pitch * t146;
+    let h_8_5 = t147;
+    let h_8_7 = t27;
+    let h_8_8 = t26;
+    let h_9_0 = -c_yaw * t151 - s_yaw * t153;
+    let h_9_1 = c_yaw * t153 - s_yaw * t151;
+    let h_9_2 = s_roll * c_a2_q1 * t56 + c_roll * t152;
+    let h_9_3 = s_roll * t149 + c_roll * (c_pitch * t150 - s_pitch * t148);
+    let h_9_4 = c_pitch * t148 + s_pitch * t150;
+    let h_9_5 = t149;
+    let h_9_9 = t62;
+    let mut h_10_0 = c_yaw * t159 - s_yaw * t161;
+    let mut h_10_1 = s_yaw * t159 + c_yaw * t161;
+    let mut h_10_2 = s_roll * s_a2_q1 * t57 + c_roll * t160;
+    let mut h_10_3 = s_roll * t158 + c_roll * (c_pitch * t156 - s_pitch * t157);
+    let mut h_10_4 = c_pitch * t157 + s_pitch * t156;
+    let mut h_10_5 = t158;
+    let mut h_10_10 = t51;
+    let h_11_0 = c_yaw * t36 - s_yaw * t38;
+    let h_11_1 = c_yaw * t38 + s_yaw * t36;
+    let h_11_2 = c_roll * t37 + s_roll * s_a2_q1 * t35;
+    let h_11_3 = s_roll * t163 + c_roll * (c_pitch * t39 - s_pitch * t162);
+    let h_11_4 = s_pitch * t39 + c_pitch * t162;
+    let h_11_5 = t163;
+    let h_11_10 = t42;
+    let h_11_11 = t41;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 -= l_11_10 * h_11_10;
@@ -3850,20 +3807,19 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t260 - s_yaw * t262) + tau_x;
-    let mut x_1 = -(s_yaw * t260 + c_yaw * t262) + tau_y;
+    let mut x_0 = -(c_yaw * t258 - s_yaw * t260) + tau_x;
+    let mut x_1 = -(s_yaw * t258 + c_yaw * t260) + tau_y;
     let mut x_2 = -((-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
         - p.front_left_damping * deflection_rate_front_left)
-        + (s_roll * t255 + c_roll * t261))
-        - (-p.gravity_z * p.platform_mass
-            - p.rear_right_stiffness * deflection_rear_right
-            - p.rear_left_stiffness * deflection_rear_left
-            - p.front_right_stiffness * deflection_front_right
-            - p.front_left_stiffness * deflection_front_left
-            + p.gravity_z * (t266 + t270)) + tau_z;
-    let mut x_3 = -(s_roll * t258 + c_roll * (c_pitch * t259 - s_pitch * t257))
+        + (s_roll * t253 + c_roll * t259))
+        - (-p.gravity_z * t114
+            + (-p.rear_right_stiffness * deflection_rear_right
+                - p.rear_left_stiffness * deflection_rear_left
+                - p.front_right_stiffness * deflection_front_right
+                - p.front_left_stiffness * deflection_front_left)) + tau_z;
+    let mut x_3 = -(s_roll * t256 + c_roll * (c_pitch * t257 - s_pitch * t255))
         + tau_yaw;
     let mut x_4 = -((p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
         * p.rear_right_point_z
@@ -3887,33 +3843,32 @@ pub fn forward_dynamics(
         - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
             * p.front_left_point_x
         - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left) + (c_pitch * t257 + s_pitch * t259))
-        - (c_roll
-            * (p.gravity_z * s_a2_q1 * t265 + p.gravity_z * p.a2_mount_y * t266
-                + p.gravity_z * s_a1_q1 * t269 + p.gravity_z * p.a1_mount_y * t270
-                - p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-                - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-                - p.front_right_point_y * p.front_right_stiffness
-                    * deflection_front_right
-                - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-            - s_roll
-                * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
-                    * deflection_rear_right
-                    + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
-                        * deflection_rear_left
-                    + s_pitch * p.front_right_point_x * p.front_right_stiffness
+            * deflection_rate_front_left) + (c_pitch * t255 + s_pitch * t257))
+        - (-(p.gravity_z * c_roll * t116 - p.gravity_z * s_roll * t121)
+            + (c_roll
+                * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+                    - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
+                    - p.front_right_point_y * p.front_right_stiffness
                         * deflection_front_right
-                    + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                        * deflection_front_left + p.gravity_z * c_pitch * t271
-                    + p.gravity_z * s_pitch * t272
-                    - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                    - p.front_left_point_y * p.front_left_stiffness
+                        * deflection_front_left)
+                - s_roll
+                    * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
                         * deflection_rear_right
-                    - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
-                        * deflection_rear_left
-                    - c_pitch * p.front_right_point_z * p.front_right_stiffness
-                        * deflection_front_right
-                    - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left)) + tau_roll;
+                        + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
+                            * deflection_rear_left
+                        + s_pitch * p.front_right_point_x * p.front_right_stiffness
+                            * deflection_front_right
+                        + s_pitch * p.front_left_point_x * p.front_left_stiffness
+                            * deflection_front_left
+                        - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
+                            * deflection_rear_right
+                        - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
+                            * deflection_rear_left
+                        - c_pitch * p.front_right_point_z * p.front_right_stiffness
+                            * deflection_front_right
+                        - c_pitch * p.front_left_point_z * p.front_left_stiffness
+                            * deflection_front_left))) + tau_roll;
     let mut x_5 = -((p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
         * p.rear_right_point_x
         + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
@@ -3929,43 +3884,35 @@ pub fn forward_dynamics(
         + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
             * p.front_left_point_x
         + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-            * p.front_left_point_z) + t258)
-        - (c_pitch
-            * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
-                * deflection_rear_right
-                + c_roll * p.rear_left_point_x * p.rear_left_stiffness
-                    * deflection_rear_left
-                + c_roll * p.front_right_point_x * p.front_right_stiffness
-                    * deflection_front_right
-                + c_roll * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left + p.gravity_z * c_roll * t272)
-            - s_pitch
-                * (p.gravity_z * c_roll * t271
-                    - c_roll * p.rear_right_point_z * p.rear_right_stiffness
-                        * deflection_rear_right
-                    - c_roll * p.rear_left_point_z * p.rear_left_stiffness
+            * p.front_left_point_z) + t256)
+        - (-(-t1 * t115 - t0 * t117)
+            + (c_pitch
+                * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
+                    * deflection_rear_right
+                    + c_roll * p.rear_left_point_x * p.rear_left_stiffness
                         * deflection_rear_left
-                    - c_roll * p.front_right_point_z * p.front_right_stiffness
+                    + c_roll * p.front_right_point_x * p.front_right_stiffness
                         * deflection_front_right
-                    - c_roll * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left)) + tau_pitch;
-    let mut x_6 = -t251 - (c_a1_q1 * p.gravity_z * s_roll * t269 + t0 * s_a1_q1 * t269)
+                    + c_roll * p.front_left_point_x * p.front_left_stiffness
+                        * deflection_front_left)
+                - s_pitch
+                    * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness
+                        * deflection_rear_right
+                        - c_roll * p.rear_left_point_z * p.rear_left_stiffness
+                            * deflection_rear_left
+                        - c_roll * p.front_right_point_z * p.front_right_stiffness
+                            * deflection_front_right
+                        - c_roll * p.front_left_point_z * p.front_left_stiffness
+                            * deflection_front_left))) + tau_pitch;
+    let mut x_6 = -t249 + (t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t86
         + tau_a1_q1;
-    let mut x_7 = -t243
-        - (c_a1_q2 * (t5 * t18 - t1 * t268) - s_a1_q2 * (t1 * t18 + t5 * t268))
-        + tau_a1_q2;
-    let mut x_8 = -t210
-        - (c_a1_q3 * (t5 * s_a1_q2 + t1 * c_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x
-            + s_a1_q3 * (t5 * c_a1_q2 - t1 * s_a1_q2) * p.a1_q3_mass * p.a1_q3_com_x)
+    let mut x_7 = -t241 + (-t7 * t84 - t6 * t16) + tau_a1_q2;
+    let mut x_8 = -t208 - (t6 * s_a1_q3 + t7 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x
         + tau_a1_q3;
-    let mut x_9 = -t235 - (c_a2_q1 * p.gravity_z * s_roll * t265 + t0 * s_a2_q1 * t265)
+    let mut x_9 = -t233 + (t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t56
         + tau_a2_q1;
-    let mut x_10 = -t227
-        - (c_a2_q2 * (t9 * t33 - t1 * t264) - s_a2_q2 * (t1 * t33 + t9 * t264))
-        + tau_a2_q2;
-    let mut x_11 = -t220
-        - (c_a2_q3 * (t9 * s_a2_q2 + t1 * c_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x
-            + s_a2_q3 * (t9 * c_a2_q2 - t1 * s_a2_q2) * p.a2_q3_mass * p.a2_q3_com_x)
+    let mut x_10 = -t225 + (-t13 * t54 - t12 * t31) + tau_a2_q2;
+    let mut x_11 = -t218 - (t12 * s_a2_q3 + t13 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x
         + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;

@@ -7,15 +7,15 @@
 // Operation counts:
 //   mass_matrix          226 add   359 mul   0 div  18 sin/cos
 //   velocity_terms       278 add   368 mul   0 div  18 sin/cos
-//   gravity_terms         74 add   141 mul   0 div  16 sin/cos
+//   gravity_terms         64 add    99 mul   0 div  16 sin/cos
 //   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
 //   kinetic_energy       102 add   146 mul   0 div  18 sin/cos
 //   potential_energy      54 add    63 mul   0 div  16 sin/cos
 //   dissipation           21 add    20 mul   0 div   4 sin/cos
-//   dynamics_terms       574 add   860 mul   0 div  18 sin/cos
-//   inverse_dynamics     693 add   973 mul   0 div  18 sin/cos
-//   forward_dynamics     876 add  1206 mul  12 div  18 sin/cos
-// Content sha256: 8508c361f4569a733625958f2a13190688c883adb35f167ff6bd861abb7a3093
+//   dynamics_terms       556 add   806 mul   0 div  18 sin/cos
+//   inverse_dynamics     675 add   919 mul   0 div  18 sin/cos
+//   forward_dynamics     858 add  1152 mul  12 div  18 sin/cos
+// Content sha256: 7a1e7d5ee0fec229ffad31b46370a15a1f5adbb5c2ec6f99f54597863dc42593
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -621,52 +621,46 @@ pub fn gravity_terms(
     let t3 = 9.81 * c_roll * s_pitch * c_a1_q1 - 9.81 * s_roll * s_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
+    let t4 = t3 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2;
+    let t5 = t3 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
-    let t4 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
+    let t6 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
+    let t7 = t6 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2;
+    let t8 = t6 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
-    let t5 = -25.0 * c_a1_q3 - 75.0;
-    let t6 = 25.0 * s_a1_q2 * s_a1_q3 + c_a1_q2 * t5;
-    let t7 = -25.0 * c_a2_q3 - 75.0;
-    let t8 = 25.0 * s_a2_q2 * s_a2_q3 + c_a2_q2 * t7;
-    let t9 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
-    let t10 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
-    let t11 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
-    let t12 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
-    let t13 = t12 + t11 + t10 + t9;
-    let t14 = t12 + t11 - t10 - t9;
+    let t9 = 25.0 * c_a2_q3 + 75.0;
+    let t10 = -25.0 * s_a2_q2 * s_a2_q3 + c_a2_q2 * t9;
+    let t11 = 25.0 * c_a1_q3 + 75.0;
+    let t12 = -25.0 * s_a1_q2 * s_a1_q3 + c_a1_q2 * t11;
+    let t13 = c_a2_q1 * t10 + c_a1_q1 * t12 + 180.0;
+    let t14 = (-25.0 * c_a2_q2 * s_a2_q3 - s_a2_q2 * t9)
+        + (-25.0 * c_a1_q2 * s_a1_q3 - s_a1_q2 * t11) + 316.0;
+    let t15 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
+    let t16 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
+    let t17 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
+    let t18 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
+    let t19 = t18 + t17 + t16 + t15;
+    let t20 = t18 + t17 - t16 - t15;
     *g = [0.0; DOF];
-    g[2] = -t12 - t11 - t10 - t9 + 32961.6;
-    g[4] = c_roll
-        * (0.5 * (-t12 + t11 - t10 + t9) - 9.81 * s_a2_q1 * t8 - 9.81 * s_a1_q1 * t6)
-        - s_roll
-            * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t14
-                - 245.25 * c_pitch * c_a2_q2 * s_a2_q3 + 9.81 * c_pitch * s_a2_q2 * t7
-                + 9.81 * s_pitch * c_a2_q1 * t8 - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                + 9.81 * c_pitch * s_a1_q2 * t5 + 9.81 * s_pitch * c_a1_q1 * t6
-                + 0.1 * c_pitch * t13);
-    g[5] = c_pitch
-        * (-1765.8000000000002 * c_roll + c_roll * t14 + 9.81 * c_roll * c_a2_q1 * t8
-            + 9.81 * c_roll * c_a1_q1 * t6)
-        - s_pitch
-            * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                + 9.81 * c_roll * s_a2_q2 * t7 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                + 9.81 * c_roll * s_a1_q2 * t5 + 0.1 * c_roll * t13);
-    g[6] = -9.81 * s_roll * c_a1_q1 * t6 - 9.81 * s_a1_q1 * c_roll * s_pitch * t6;
-    g[7] = c_a1_q2 * (25.0 * t3 * s_a1_q3 + 9.81 * c_roll * c_pitch * t5)
-        - s_a1_q2 * (t3 * t5 - 245.25 * c_roll * c_pitch * s_a1_q3);
-    g[8] = 25.0 * (t3 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2) * s_a1_q3
-        + 25.0 * (t3 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * c_a1_q3;
-    g[9] = -9.81 * s_roll * c_a2_q1 * t8 - 9.81 * s_a2_q1 * c_roll * s_pitch * t8;
-    g[10] = c_a2_q2 * (25.0 * t4 * s_a2_q3 + 9.81 * c_roll * c_pitch * t7)
-        - s_a2_q2 * (t4 * t7 - 245.25 * c_roll * c_pitch * s_a2_q3);
-    g[11] = 25.0 * (t4 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2) * s_a2_q3
-        + 25.0 * (t4 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * c_a2_q3;
+    g[2] = (-t18 - t17 - t16 - t15) + 32961.6;
+    g[4] = -(-9.81 * c_roll * (s_a2_q1 * t10 + s_a1_q1 * t12)
+        + 9.81 * s_roll * (c_pitch * t14 - s_pitch * t13))
+        + (0.5 * c_roll * (-t18 + t17 - t16 + t15)
+            - s_roll * (s_pitch * t20 + 0.1 * c_pitch * t19));
+    g[5] = -(9.81 * c_roll * s_pitch * t14 + 9.81 * c_roll * c_pitch * t13)
+        + (c_roll * c_pitch * t20 - 0.1 * c_roll * s_pitch * t19);
+    g[6] = -(-9.81 * c_roll * s_pitch * s_a1_q1 - 9.81 * s_roll * c_a1_q1) * t12;
+    g[7] = -(-25.0 * t4 * s_a1_q3 - t5 * t11);
+    g[8] = 25.0 * (t4 * s_a1_q3 + t5 * c_a1_q3);
+    g[9] = -(-9.81 * c_roll * s_pitch * s_a2_q1 - 9.81 * s_roll * c_a2_q1) * t10;
+    g[10] = -(-25.0 * t7 * s_a2_q3 - t8 * t9);
+    g[11] = 25.0 * (t7 * s_a2_q3 + t8 * c_a2_q3);
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -989,382 +983,386 @@ pub fn dynamics_terms(
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t11 = t10 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2;
+    let t12 = t10 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t11 = t4 + t3;
-    let t12 = -t7 - t8;
+    let t13 = t4 + t3;
+    let t14 = -t7 - t8;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t13 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
+    let t15 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t16 = t15 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2;
+    let t17 = t15 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t14 = 0.5 * roll_dot * c_roll;
-    let t15 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
-    let t16 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
-    let t17 = 50.0 * c_a2_q3;
-    let t18 = 50.0 * c_a1_q3;
-    let t19 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t20 = t19 - 25.0 * c_a1_q2 * c_a1_q3;
-    let t21 = 25.0 * c_a1_q2 * s_a1_q3;
-    let t22 = -t21 - 25.0 * s_a1_q2 * c_a1_q3;
-    let t23 = s_pitch * t20 + c_pitch * c_a1_q1 * t22;
-    let t24 = c_pitch * t20 - s_pitch * c_a1_q1 * t22;
-    let t25 = c_roll * s_a1_q1 * t22 - s_roll * t24;
-    let t26 = -0.25 * c_a1_q1 * t22 + 0.5 * s_a1_q1 * t22;
-    let t27 = 25.0 * c_a1_q3;
-    let t28 = t22 + t27 + 17.5;
-    let t29 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t30 = t29 - 25.0 * c_a2_q2 * c_a2_q3;
-    let t31 = 25.0 * c_a2_q2 * s_a2_q3;
-    let t32 = -t31 - 25.0 * s_a2_q2 * c_a2_q3;
-    let t33 = s_pitch * t30 + c_pitch * c_a2_q1 * t32;
-    let t34 = c_pitch * t30 - s_pitch * c_a2_q1 * t32;
-    let t35 = c_roll * s_a2_q1 * t32 - s_roll * t34;
-    let t36 = 0.25 * c_a2_q1 * t32 + 0.5 * s_a2_q1 * t32;
-    let t37 = 25.0 * c_a2_q3;
-    let t38 = t32 + t37 + 17.5;
-    let t39 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
-    let t40 = (t17 + 17.5 * c_a2_q3 * c_a2_q3 + 50.0) + 17.5;
-    let t41 = t37 + 75.0;
-    let t42 = -t29 + c_a2_q2 * t41;
-    let t43 = -t31 - s_a2_q2 * t41;
-    let t44 = s_a2_q2 * t39;
-    let t45 = t44 + 17.5 * c_a2_q2 * s_a2_q3 * s_a2_q3;
-    let t46 = c_a2_q2 * t39;
-    let t47 = t46 + s_a2_q2 * t40;
-    let t48 = c_a2_q2 * (-t44 + c_a2_q2 * t40)
-        - s_a2_q2 * (t46 - 17.5 * s_a2_q2 * s_a2_q3 * s_a2_q3);
-    let t49 = 2.0 * t43;
-    let t50 = -t42 + (c_a2_q2 * t47 - s_a2_q2 * t45);
-    let t51 = (t49 + (c_a2_q2 * t45 + s_a2_q2 * t47) + 100.0) + 28.0;
-    let t52 = (t17 + t49 + 185.0) + 28.0;
-    let t53 = t43 + 140.0;
-    let t54 = c_a2_q1 * t42;
-    let t55 = c_a2_q1 * t50;
-    let t56 = s_a2_q1 * t50;
-    let t57 = 0.5 * c_a2_q1 * t42;
-    let t58 = 0.25 * s_a2_q1 * t42;
-    let t59 = 2.0 * (0.1 * t53 + t57 - t58);
-    let t60 = 0.5 * s_a2_q1 * t42;
-    let t61 = 0.1 * c_a2_q1 * t42;
-    let t62 = 0.1 * s_a2_q1 * t42;
-    let t63 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
-    let t64 = (t18 + 17.5 * c_a1_q3 * c_a1_q3 + 50.0) + 17.5;
-    let t65 = t27 + 75.0;
-    let t66 = -t19 + c_a1_q2 * t65;
-    let t67 = -t21 - s_a1_q2 * t65;
-    let t68 = s_a1_q2 * t63;
-    let t69 = t68 + 17.5 * c_a1_q2 * s_a1_q3 * s_a1_q3;
-    let t70 = c_a1_q2 * t63;
-    let t71 = t70 + s_a1_q2 * t64;
-    let t72 = c_a1_q2 * (-t68 + c_a1_q2 * t64)
-        - s_a1_q2 * (t70 - 17.5 * s_a1_q2 * s_a1_q3 * s_a1_q3);
-    let t73 = 2.0 * t67;
-    let t74 = -t66 + (c_a1_q2 * t71 - s_a1_q2 * t69);
-    let t75 = (t73 + (c_a1_q2 * t69 + s_a1_q2 * t71) + 100.0) + 28.0;
-    let t76 = (t18 + t73 + 185.0) + 28.0;
-    let t77 = t67 + 140.0;
-    let t78 = c_a1_q1 * t66;
-    let t79 = c_a1_q1 * t74;
-    let t80 = s_a1_q1 * t74;
-    let t81 = 0.5 * c_a1_q1 * t66;
-    let t82 = 0.25 * s_a1_q1 * t66;
-    let t83 = 2.0 * (0.1 * t77 + t81 + t82);
-    let t84 = 0.5 * s_a1_q1 * t66;
-    let t85 = 0.1 * c_a1_q1 * t66;
-    let t86 = 0.1 * s_a1_q1 * t66;
-    let t87 = (-t54 + (c_a2_q1 * c_a2_q1 * t51 + s_a2_q1 * s_a2_q1 * t52) + t59
+    let t18 = 0.5 * roll_dot * c_roll;
+    let t19 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t20 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t21 = 50.0 * c_a2_q3;
+    let t22 = 50.0 * c_a1_q3;
+    let t23 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t24 = t23 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t25 = 25.0 * c_a1_q2 * s_a1_q3;
+    let t26 = -t25 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t27 = s_pitch * t24 + c_pitch * c_a1_q1 * t26;
+    let t28 = c_pitch * t24 - s_pitch * c_a1_q1 * t26;
+    let t29 = c_roll * s_a1_q1 * t26 - s_roll * t28;
+    let t30 = -0.25 * c_a1_q1 * t26 + 0.5 * s_a1_q1 * t26;
+    let t31 = 25.0 * c_a1_q3;
+    let t32 = t26 + t31 + 17.5;
+    let t33 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t34 = t33 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t35 = 25.0 * c_a2_q2 * s_a2_q3;
+    let t36 = -t35 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t37 = s_pitch * t34 + c_pitch * c_a2_q1 * t36;
+    let t38 = c_pitch * t34 - s_pitch * c_a2_q1 * t36;
+    let t39 = c_roll * s_a2_q1 * t36 - s_roll * t38;
+    let t40 = 0.25 * c_a2_q1 * t36 + 0.5 * s_a2_q1 * t36;
+    let t41 = 25.0 * c_a2_q3;
+    let t42 = t36 + t41 + 17.5;
+    let t43 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
+    let t44 = (t21 + 17.5 * c_a2_q3 * c_a2_q3 + 50.0) + 17.5;
+    let t45 = t41 + 75.0;
+    let t46 = -t33 + c_a2_q2 * t45;
+    let t47 = -t35 - s_a2_q2 * t45;
+    let t48 = s_a2_q2 * t43;
+    let t49 = t48 + 17.5 * c_a2_q2 * s_a2_q3 * s_a2_q3;
+    let t50 = c_a2_q2 * t43;
+    let t51 = t50 + s_a2_q2 * t44;
+    let t52 = c_a2_q2 * (-t48 + c_a2_q2 * t44)
+        - s_a2_q2 * (t50 - 17.5 * s_a2_q2 * s_a2_q3 * s_a2_q3);
+    let t53 = 2.0 * t47;
+    let t54 = -t46 + (c_a2_q2 * t51 - s_a2_q2 * t49);
+    let t55 = (t53 + (c_a2_q2 * t49 + s_a2_q2 * t51) + 100.0) + 28.0;
+    let t56 = (t21 + t53 + 185.0) + 28.0;
+    let t57 = t47 + 140.0;
+    let t58 = c_a2_q1 * t46;
+    let t59 = c_a2_q1 * t54;
+    let t60 = s_a2_q1 * t54;
+    let t61 = 0.5 * c_a2_q1 * t46;
+    let t62 = 0.25 * s_a2_q1 * t46;
+    let t63 = 2.0 * (0.1 * t57 + t61 - t62);
+    let t64 = 0.5 * s_a2_q1 * t46;
+    let t65 = 0.1 * c_a2_q1 * t46;
+    let t66 = 0.1 * s_a2_q1 * t46;
+    let t67 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
+    let t68 = (t22 + 17.5 * c_a1_q3 * c_a1_q3 + 50.0) + 17.5;
+    let t69 = t31 + 75.0;
+    let t70 = -t23 + c_a1_q2 * t69;
+    let t71 = -t25 - s_a1_q2 * t69;
+    let t72 = s_a1_q2 * t67;
+    let t73 = t72 + 17.5 * c_a1_q2 * s_a1_q3 * s_a1_q3;
+    let t74 = c_a1_q2 * t67;
+    let t75 = t74 + s_a1_q2 * t68;
+    let t76 = c_a1_q2 * (-t72 + c_a1_q2 * t68)
+        - s_a1_q2 * (t74 - 17.5 * s_a1_q2 * s_a1_q3 * s_a1_q3);
+    let t77 = 2.0 * t71;
+    let t78 = -t70 + (c_a1_q2 * t75 - s_a1_q2 * t73);
+    let t79 = (t77 + (c_a1_q2 * t73 + s_a1_q2 * t75) + 100.0) + 28.0;
+    let t80 = (t22 + t77 + 185.0) + 28.0;
+    let t81 = t71 + 140.0;
+    let t82 = c_a1_q1 * t70;
+    let t83 = c_a1_q1 * t78;
+    let t84 = s_a1_q1 * t78;
+    let t85 = 0.5 * c_a1_q1 * t70;
+    let t86 = 0.25 * s_a1_q1 * t70;
+    let t87 = 2.0 * (0.1 * t81 + t85 + t86);
+    let t88 = 0.5 * s_a1_q1 * t70;
+    let t89 = 0.1 * c_a1_q1 * t70;
+    let t90 = 0.1 * s_a1_q1 * t70;
+    let t91 = (-t58 + (c_a2_q1 * c_a2_q1 * t55 + s_a2_q1 * s_a2_q1 * t56) + t63
         + 13.050000000000004)
-        + (-t78 + (c_a1_q1 * c_a1_q1 * t75 + s_a1_q1 * s_a1_q1 * t76) + t83
+        + (-t82 + (c_a1_q1 * c_a1_q1 * t79 + s_a1_q1 * s_a1_q1 * t80) + t87
             + 13.050000000000004) + 270.0;
-    let t88 = (0.25 * c_a2_q1 * t42 - t60
-        + (c_a2_q1 * s_a2_q1 * t51 - c_a2_q1 * s_a2_q1 * t52) + 22.5)
-        + (-0.25 * c_a1_q1 * t66 - t84
-            + (c_a1_q1 * s_a1_q1 * t75 - c_a1_q1 * s_a1_q1 * t76) - 22.5);
-    let t89 = (-0.5 * t53 - t61 + t55 - 9.0) + (-0.5 * t77 - t85 + t79 - 9.0);
-    let t90 = (t60 + (s_a2_q1 * s_a2_q1 * t51 + c_a2_q1 * c_a2_q1 * t52) + t59
+    let t92 = (0.25 * c_a2_q1 * t46 - t64
+        + (c_a2_q1 * s_a2_q1 * t55 - c_a2_q1 * s_a2_q1 * t56) + 22.5)
+        + (-0.25 * c_a1_q1 * t70 - t88
+            + (c_a1_q1 * s_a1_q1 * t79 - c_a1_q1 * s_a1_q1 * t80) - 22.5);
+    let t93 = (-0.5 * t57 - t65 + t59 - 9.0) + (-0.5 * t81 - t89 + t83 - 9.0);
+    let t94 = (t64 + (s_a2_q1 * s_a2_q1 * t55 + c_a2_q1 * c_a2_q1 * t56) + t63
         + 46.800000000000004)
-        + (-t84 + (s_a1_q1 * s_a1_q1 * t75 + c_a1_q1 * c_a1_q1 * t76) + t83
+        + (-t88 + (s_a1_q1 * s_a1_q1 * t79 + c_a1_q1 * c_a1_q1 * t80) + t87
             + 46.800000000000004) + 1050.0;
-    let t91 = (0.25 * t53 - t62 + t56 + 4.5) + (-0.25 * t77 - t86 + t80 - 4.5);
-    let t92 = (t48 - 0.2 * t53 + t59 + 56.25000000000001)
-        + (t72 - 0.2 * t77 + t83 + 56.25000000000001) + 1300.0;
-    let t93 = t54 + t78 + 180.0;
-    let t94 = s_a2_q1 * t42 + s_a1_q1 * t66;
-    let t95 = t43 + t67 + 316.0;
-    let t96 = c_pitch * t93;
-    let t97 = s_pitch * t95;
-    let t98 = t96 + t97;
-    let t99 = c_pitch * t95 - s_pitch * t93;
-    let t100 = s_pitch * t89;
-    let t101 = c_pitch * t87 + t100;
-    let t102 = c_pitch * t88 + s_pitch * t91;
-    let t103 = c_pitch * t89;
-    let t104 = t103 + s_pitch * t92;
-    let t105 = c_pitch * t91 - s_pitch * t88;
-    let t106 = c_roll * t94 - s_roll * t99;
-    let t107 = c_roll * t105 + s_roll * t90;
-    let t108 = -s_roll * t94 - c_roll * t99;
-    let t109 = -t96 - t97;
-    let t110 = -t85 + t79;
-    let t111 = -t86 + t80;
-    let t112 = t72 + (t81 + t82);
-    let t113 = c_pitch * s_a1_q1 * t66;
-    let t114 = s_pitch * s_a1_q1 * t66;
-    let t115 = c_roll * c_a1_q1 * t66 - s_roll * t114;
-    let t116 = -t27 - 75.0;
-    let t117 = -t21 + s_a1_q2 * t116;
-    let t118 = t19 + c_a1_q2 * t116;
-    let t119 = t18 + t117 + 85.0;
-    let t120 = -0.25 * c_a1_q1 * t117 + 0.5 * s_a1_q1 * t117;
-    let t121 = -s_a1_q1 * t119 + (0.25 * t118 - 0.1 * s_a1_q1 * t117);
-    let t122 = c_a1_q1 * t119 + (-0.5 * t118 + 0.1 * c_a1_q1 * t117);
-    let t123 = c_pitch * c_a1_q1 * t117 + s_pitch * t118;
-    let t124 = c_pitch * t118 - s_pitch * c_a1_q1 * t117;
-    let t125 = c_roll * s_a1_q1 * t117 - s_roll * t124;
-    let t126 = -s_a1_q1 * t28 + (0.25 * t20 - 0.1 * s_a1_q1 * t22);
-    let t127 = c_a1_q1 * t28 + (-0.5 * t20 + 0.1 * c_a1_q1 * t22);
-    let t128 = -t61 + t55;
-    let t129 = -t62 + t56;
-    let t130 = t48 + (t57 - t58);
-    let t131 = c_pitch * s_a2_q1 * t42;
-    let t132 = s_pitch * s_a2_q1 * t42;
-    let t133 = c_roll * c_a2_q1 * t42 - s_roll * t132;
-    let t134 = -t37 - 75.0;
-    let t135 = -t31 + s_a2_q2 * t134;
-    let t136 = t29 + c_a2_q2 * t134;
-    let t137 = t17 + t135 + 85.0;
-    let t138 = 0.25 * c_a2_q1 * t135 + 0.5 * s_a2_q1 * t135;
-    let t139 = -s_a2_q1 * t137 + (-0.25 * t136 - 0.1 * s_a2_q1 * t135);
-    let t140 = c_a2_q1 * t137 + (-0.5 * t136 + 0.1 * c_a2_q1 * t135);
-    let t141 = c_pitch * c_a2_q1 * t135 + s_pitch * t136;
-    let t142 = c_pitch * t136 - s_pitch * c_a2_q1 * t135;
-    let t143 = c_roll * s_a2_q1 * t135 - s_roll * t142;
-    let t144 = -s_a2_q1 * t38 + (-0.25 * t30 - 0.1 * s_a2_q1 * t32);
-    let t145 = c_a2_q1 * t38 + (-0.5 * t30 + 0.1 * c_a2_q1 * t32);
-    let t146 = 9000.0 * (hd_rear_right - (z_dot + (-t14 + t15 - t16)));
-    let t147 = 9000.0 * (hd_rear_left - (z_dot + (t14 + t15 - t16)));
-    let t148 = 9000.0 * (hd_front_right - (z_dot + (-t14 - t15 - t16)));
-    let t149 = 9000.0 * (hd_front_left - (z_dot + (t14 - t15 - t16)));
-    let t150 = t149 + t148 + t147 + t146;
-    let t151 = t149 + t148 - t147 - t146;
-    let t152 = yaw_dot * roll_dot * c_roll;
-    let t153 = 0.5 * t152;
-    let t154 = 0.1 * t152;
-    let t155 = yaw_dot * roll_dot * s_roll;
-    let t156 = s_pitch * t155 - pitch_dot * w_platform_z;
-    let t157 = -c_pitch * t155 + pitch_dot * w_platform_x;
-    let t158 = 0.25 * t157;
-    let t159 = -0.1 * t156 + 0.5 * t157;
-    let t160 = 0.25 * t156;
-    let t161 = w_platform_z * t6;
-    let t162 = w_platform_x * t6;
-    let t163 = (t154 - t158) + (w_platform_y * t9 - t161);
-    let t164 = t159 + (w_platform_z * t5 - w_platform_x * t9);
-    let t165 = (-t153 + t160) + (t162 - w_platform_y * t5);
-    let t166 = (s_a1_q1 * t152 + c_a1_q1 * t156) + a1_q1_dot * w_a1_q1_y;
-    let t167 = (c_a1_q1 * t152 - s_a1_q1 * t156) - a1_q1_dot * w_a1_q1_x;
-    let t168 = c_a1_q1 * t163 + s_a1_q1 * t164;
-    let t169 = c_a1_q1 * t164 - s_a1_q1 * t163;
-    let t170 = w_a1_q1_x * w_a1_q1_z + (t167 + t168);
-    let t171 = w_a1_q1_y * w_a1_q1_z + (-t166 + t169);
-    let t172 = t165 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
-    let t173 = (s_a1_q2 * t166 + c_a1_q2 * t157) + a1_q2_dot * w_a1_q2_x;
-    let t174 = c_a1_q2 * t170 - s_a1_q2 * t172;
-    let t175 = s_a1_q2 * t170 + c_a1_q2 * t172;
-    let t176 = t174 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
-    let t177 = w_a1_q2_x * w_a1_q2_z + (-t167 + t175);
-    let t178 = (s_a1_q3 * ((c_a1_q2 * t166 - s_a1_q2 * t157) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t173) + a1_q3_dot * w_a1_q3_x;
-    let t179 = (t154 + t158) + (-t161 + w_platform_y * t12);
-    let t180 = t159 + (w_platform_z * t11 - w_platform_x * t12);
-    let t181 = (-t153 - t160) + (t162 - w_platform_y * t11);
-    let t182 = (s_a2_q1 * t152 + c_a2_q1 * t156) + a2_q1_dot * w_a2_q1_y;
-    let t183 = (c_a2_q1 * t152 - s_a2_q1 * t156) - a2_q1_dot * w_a2_q1_x;
-    let t184 = c_a2_q1 * t179 + s_a2_q1 * t180;
-    let t185 = c_a2_q1 * t180 - s_a2_q1 * t179;
-    let t186 = w_a2_q1_x * w_a2_q1_z + (t183 + t184);
-    let t187 = w_a2_q1_y * w_a2_q1_z + (-t182 + t185);
-    let t188 = t181 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
-    let t189 = (s_a2_q2 * t182 + c_a2_q2 * t157) + a2_q2_dot * w_a2_q2_x;
-    let t190 = c_a2_q2 * t186 - s_a2_q2 * t188;
-    let t191 = s_a2_q2 * t186 + c_a2_q2 * t188;
-    let t192 = t190 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
-    let t193 = w_a2_q2_x * w_a2_q2_z + (-t183 + t191);
-    let t194 = (s_a2_q3 * ((c_a2_q2 * t182 - s_a2_q2 * t157) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t189) + a2_q3_dot * w_a2_q3_x;
-    let t195 = 0.5 * t167;
-    let t196 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t195 + t168);
-    let t197 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t166 + t169);
-    let t198 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t171 + 0.5 * t173);
-    let t199 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t195 + t175);
-    let t200 = 5.0 * t167;
-    let t201 = (c_a1_q3 * t176 - s_a1_q3 * t177)
+    let t95 = (0.25 * t57 - t66 + t60 + 4.5) + (-0.25 * t81 - t90 + t84 - 4.5);
+    let t96 = (t52 - 0.2 * t57 + t63 + 56.25000000000001)
+        + (t76 - 0.2 * t81 + t87 + 56.25000000000001) + 1300.0;
+    let t97 = t58 + t82 + 180.0;
+    let t98 = s_a2_q1 * t46 + s_a1_q1 * t70;
+    let t99 = t47 + t71 + 316.0;
+    let t100 = c_pitch * t97;
+    let t101 = s_pitch * t99;
+    let t102 = t100 + t101;
+    let t103 = c_pitch * t99 - s_pitch * t97;
+    let t104 = s_pitch * t93;
+    let t105 = c_pitch * t91 + t104;
+    let t106 = c_pitch * t92 + s_pitch * t95;
+    let t107 = c_pitch * t93;
+    let t108 = t107 + s_pitch * t96;
+    let t109 = c_pitch * t95 - s_pitch * t92;
+    let t110 = c_roll * t98 - s_roll * t103;
+    let t111 = c_roll * t109 + s_roll * t94;
+    let t112 = -s_roll * t98 - c_roll * t103;
+    let t113 = -t100 - t101;
+    let t114 = -t89 + t83;
+    let t115 = -t90 + t84;
+    let t116 = t76 + (t85 + t86);
+    let t117 = c_pitch * s_a1_q1 * t70;
+    let t118 = s_pitch * s_a1_q1 * t70;
+    let t119 = c_roll * c_a1_q1 * t70 - s_roll * t118;
+    let t120 = -t31 - 75.0;
+    let t121 = -t25 + s_a1_q2 * t120;
+    let t122 = t23 + c_a1_q2 * t120;
+    let t123 = t22 + t121 + 85.0;
+    let t124 = -0.25 * c_a1_q1 * t121 + 0.5 * s_a1_q1 * t121;
+    let t125 = -s_a1_q1 * t123 + (0.25 * t122 - 0.1 * s_a1_q1 * t121);
+    let t126 = c_a1_q1 * t123 + (-0.5 * t122 + 0.1 * c_a1_q1 * t121);
+    let t127 = c_pitch * c_a1_q1 * t121 + s_pitch * t122;
+    let t128 = c_pitch * t122 - s_pitch * c_a1_q1 * t121;
+    let t129 = c_roll * s_a1_q1 * t121 - s_roll * t128;
+    let t130 = -s_a1_q1 * t32 + (0.25 * t24 - 0.1 * s_a1_q1 * t26);
+    let t131 = c_a1_q1 * t32 + (-0.5 * t24 + 0.1 * c_a1_q1 * t26);
+    let t132 = -t65 + t59;
+    let t133 = -t66 + t60;
+    let t134 = t52 + (t61 - t62);
+    let t135 = c_pitch * s_a2_q1 * t46;
+    let t136 = s_pitch * s_a2_q1 * t46;
+    let t137 = c_roll * c_a2_q1 * t46 - s_roll * t136;
+    let t138 = -t41 - 75.0;
+    let t139 = -t35 + s_a2_q2 * t138;
+    let t140 = t33 + c_a2_q2 * t138;
+    let t141 = t21 + t139 + 85.0;
+    let t142 = 0.25 * c_a2_q1 * t139 + 0.5 * s_a2_q1 * t139;
+    let t143 = -s_a2_q1 * t141 + (-0.25 * t140 - 0.1 * s_a2_q1 * t139);
+    let t144 = c_a2_q1 * t141 + (-0.5 * t140 + 0.1 * c_a2_q1 * t139);
+    let t145 = c_pitch * c_a2_q1 * t139 + s_pitch * t140;
+    let t146 = c_pitch * t140 - s_pitch * c_a2_q1 * t139;
+    let t147 = c_roll * s_a2_q1 * t139 - s_roll * t146;
+    let t148 = -s_a2_q1 * t42 + (-0.25 * t34 - 0.1 * s_a2_q1 * t36);
+    let t149 = c_a2_q1 * t42 + (-0.5 * t34 + 0.1 * c_a2_q1 * t36);
+    let t150 = 9000.0 * (hd_rear_right - (z_dot + (-t18 + t19 - t20)));
+    let t151 = 9000.0 * (hd_rear_left - (z_dot + (t18 + t19 - t20)));
+    let t152 = 9000.0 * (hd_front_right - (z_dot + (-t18 - t19 - t20)));
+    let t153 = 9000.0 * (hd_front_left - (z_dot + (t18 - t19 - t20)));
+    let t154 = t153 + t152 + t151 + t150;
+    let t155 = t153 + t152 - t151 - t150;
+    let t156 = yaw_dot * roll_dot * c_roll;
+    let t157 = 0.5 * t156;
+    let t158 = 0.1 * t156;
+    let t159 = yaw_dot * roll_dot * s_roll;
+    let t160 = s_pitch * t159 - pitch_dot * w_platform_z;
+    let t161 = -c_pitch * t159 + pitch_dot * w_platform_x;
+    let t162 = 0.25 * t161;
+    let t163 = -0.1 * t160 + 0.5 * t161;
+    let t164 = 0.25 * t160;
+    let t165 = w_platform_z * t6;
+    let t166 = w_platform_x * t6;
+    let t167 = (t158 - t162) + (w_platform_y * t9 - t165);
+    let t168 = t163 + (w_platform_z * t5 - w_platform_x * t9);
+    let t169 = (-t157 + t164) + (t166 - w_platform_y * t5);
+    let t170 = (s_a1_q1 * t156 + c_a1_q1 * t160) + a1_q1_dot * w_a1_q1_y;
+    let t171 = (c_a1_q1 * t156 - s_a1_q1 * t160) - a1_q1_dot * w_a1_q1_x;
+    let t172 = c_a1_q1 * t167 + s_a1_q1 * t168;
+    let t173 = c_a1_q1 * t168 - s_a1_q1 * t167;
+    let t174 = w_a1_q1_x * w_a1_q1_z + (t171 + t172);
+    let t175 = w_a1_q1_y * w_a1_q1_z + (-t170 + t173);
+    let t176 = t169 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
+    let t177 = (s_a1_q2 * t170 + c_a1_q2 * t161) + a1_q2_dot * w_a1_q2_x;
+    let t178 = c_a1_q2 * t174 - s_a1_q2 * t176;
+    let t179 = s_a1_q2 * t174 + c_a1_q2 * t176;
+    let t180 = t178 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
+    let t181 = w_a1_q2_x * w_a1_q2_z + (-t171 + t179);
+    let t182 = (s_a1_q3 * ((c_a1_q2 * t170 - s_a1_q2 * t161) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t177) + a1_q3_dot * w_a1_q3_x;
+    let t183 = (t158 + t162) + (-t165 + w_platform_y * t14);
+    let t184 = t163 + (w_platform_z * t13 - w_platform_x * t14);
+    let t185 = (-t157 - t164) + (t166 - w_platform_y * t13);
+    let t186 = (s_a2_q1 * t156 + c_a2_q1 * t160) + a2_q1_dot * w_a2_q1_y;
+    let t187 = (c_a2_q1 * t156 - s_a2_q1 * t160) - a2_q1_dot * w_a2_q1_x;
+    let t188 = c_a2_q1 * t183 + s_a2_q1 * t184;
+    let t189 = c_a2_q1 * t184 - s_a2_q1 * t183;
+    let t190 = w_a2_q1_x * w_a2_q1_z + (t187 + t188);
+    let t191 = w_a2_q1_y * w_a2_q1_z + (-t186 + t189);
+    let t192 = t185 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
+    let t193 = (s_a2_q2 * t186 + c_a2_q2 * t161) + a2_q2_dot * w_a2_q2_x;
+    let t194 = c_a2_q2 * t190 - s_a2_q2 * t192;
+    let t195 = s_a2_q2 * t190 + c_a2_q2 * t192;
+    let t196 = t194 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
+    let t197 = w_a2_q2_x * w_a2_q2_z + (-t187 + t195);
+    let t198 = (s_a2_q3 * ((c_a2_q2 * t186 - s_a2_q2 * t161) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t193) + a2_q3_dot * w_a2_q3_x;
+    let t199 = 0.5 * t171;
+    let t200 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t199 + t172);
+    let t201 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t170 + t173);
+    let t202 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t175 + 0.5 * t177);
+    let t203 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t199 + t179);
+    let t204 = 5.0 * t171;
+    let t205 = (c_a1_q3 * t180 - s_a1_q3 * t181)
         + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
-    let t202 = 0.5 * w_a1_q3_x * w_a1_q3_y
-        + ((w_a1_q2_x * w_a1_q2_y + (t171 + t173)) + 0.5 * t178);
-    let t203 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t195 + (s_a1_q3 * t176 + c_a1_q3 * t177));
-    let t204 = 50.0 * t202;
-    let t205 = -25.0 * t203 + (t200 - 5.0 * w_a1_q3_x * w_a1_q3_z);
-    let t206 = 25.0 * t202 + (5.0 * t178 + 5.0 * w_a1_q3_x * w_a1_q3_y);
-    let t207 = 0.5 * t183;
-    let t208 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t207 + t184);
-    let t209 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t182 + t185);
-    let t210 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t187 + 0.5 * t189);
-    let t211 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t207 + t191);
-    let t212 = 5.0 * t183;
-    let t213 = (c_a2_q3 * t192 - s_a2_q3 * t193)
+    let t206 = 0.5 * w_a1_q3_x * w_a1_q3_y
+        + ((w_a1_q2_x * w_a1_q2_y + (t175 + t177)) + 0.5 * t182);
+    let t207 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t199 + (s_a1_q3 * t180 + c_a1_q3 * t181));
+    let t208 = 50.0 * t206;
+    let t209 = -25.0 * t207 + (t204 - 5.0 * w_a1_q3_x * w_a1_q3_z);
+    let t210 = 25.0 * t206 + (5.0 * t182 + 5.0 * w_a1_q3_x * w_a1_q3_y);
+    let t211 = 0.5 * t187;
+    let t212 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t211 + t188);
+    let t213 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t186 + t189);
+    let t214 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t191 + 0.5 * t193);
+    let t215 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t211 + t195);
+    let t216 = 5.0 * t187;
+    let t217 = (c_a2_q3 * t196 - s_a2_q3 * t197)
         + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
-    let t214 = 0.5 * w_a2_q3_x * w_a2_q3_y
-        + ((w_a2_q2_x * w_a2_q2_y + (t187 + t189)) + 0.5 * t194);
-    let t215 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t207 + (s_a2_q3 * t192 + c_a2_q3 * t193));
-    let t216 = 50.0 * t214;
-    let t217 = -25.0 * t215 + (t212 - 5.0 * w_a2_q3_x * w_a2_q3_z);
-    let t218 = 25.0 * t214 + (5.0 * t194 + 5.0 * w_a2_q3_x * w_a2_q3_y);
-    let t219 = -50.0 * s_a2_q3 * t213 + 50.0 * c_a2_q3 * t215;
-    let t220 = 50.0
-        * (t190 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
-        + (50.0 * c_a2_q3 * t213 + 50.0 * s_a2_q3 * t215);
-    let t221 = 50.0 * t210 + t216;
-    let t222 = 50.0 * t211 + t219;
-    let t223 = (-25.0 * t211 + (t212 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t217 - t219);
-    let t224 = (25.0 * t210 + (5.0 * t189 + 5.0 * w_a2_q2_x * w_a2_q2_y))
-        + (t216 + c_a2_q3 * t218);
-    let t225 = c_a2_q2 * t220 + s_a2_q2 * t222;
-    let t226 = c_a2_q2 * t224 - s_a2_q2 * s_a2_q3 * t218;
-    let t227 = 80.0 * t208 + t225;
-    let t228 = 80.0 * t209 + t221;
-    let t229 = 80.0
-        * (t181 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
-        + (c_a2_q2 * t222 - s_a2_q2 * t220);
-    let t230 = (-40.0 * t209 + (8.0 * t182 - 8.0 * w_a2_q1_y * w_a2_q1_z))
-        + (-t221 + (c_a2_q2 * s_a2_q3 * t218 + s_a2_q2 * t224));
-    let t231 = (40.0 * t208 + (8.0 * t183 + 8.0 * w_a2_q1_x * w_a2_q1_z))
-        + (t223 + t225);
-    let t232 = c_a2_q1 * t227 - s_a2_q1 * t228;
-    let t233 = s_a2_q1 * t227 + c_a2_q1 * t228;
-    let t234 = -50.0 * s_a1_q3 * t201 + 50.0 * c_a1_q3 * t203;
-    let t235 = 50.0
-        * (t174 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
-        + (50.0 * c_a1_q3 * t201 + 50.0 * s_a1_q3 * t203);
-    let t236 = 50.0 * t198 + t204;
-    let t237 = 50.0 * t199 + t234;
-    let t238 = (-25.0 * t199 + (t200 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t205 - t234);
-    let t239 = (25.0 * t198 + (5.0 * t173 + 5.0 * w_a1_q2_x * w_a1_q2_y))
-        + (t204 + c_a1_q3 * t206);
-    let t240 = c_a1_q2 * t235 + s_a1_q2 * t237;
-    let t241 = c_a1_q2 * t239 - s_a1_q2 * s_a1_q3 * t206;
-    let t242 = 80.0 * t196 + t240;
-    let t243 = 80.0 * t197 + t236;
-    let t244 = 80.0
-        * (t165 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
-        + (c_a1_q2 * t237 - s_a1_q2 * t235);
-    let t245 = (-40.0 * t197 + (8.0 * t166 - 8.0 * w_a1_q1_y * w_a1_q1_z))
-        + (-t236 + (c_a1_q2 * s_a1_q3 * t206 + s_a1_q2 * t239));
-    let t246 = (40.0 * t196 + (8.0 * t167 + 8.0 * w_a1_q1_x * w_a1_q1_z))
-        + (t238 + t240);
-    let t247 = c_a1_q1 * t242 - s_a1_q1 * t243;
-    let t248 = s_a1_q1 * t242 + c_a1_q1 * t243;
-    let t249 = t232 + t247;
-    let t250 = t233 + t248;
-    let t251 = t229 + t244;
-    let t252 = ((270.0 * t156 + 250.0 * w_platform_z * w_platform_y)
-        + ((c_a2_q1 * t230 - s_a2_q1 * t231) + (-0.25 * t229 - 0.1 * t233)))
-        + ((c_a1_q1 * t245 - s_a1_q1 * t246) + (0.25 * t244 - 0.1 * t248));
-    let t253 = ((1050.0 * t152 - 1030.0 * w_platform_x * w_platform_z)
-        + ((s_a2_q1 * t230 + c_a2_q1 * t231) + (-0.5 * t229 + 0.1 * t232)))
-        + ((s_a1_q1 * t245 + c_a1_q1 * t246) + (-0.5 * t244 + 0.1 * t247));
-    let t254 = ((1300.0 * t157 + 780.0 * w_platform_x * w_platform_y)
-        + (t226 + (0.25 * t232 + 0.5 * t233))) + (t241 + (-0.25 * t247 + 0.5 * t248));
-    let t255 = c_pitch * t249 + s_pitch * t251;
-    let t256 = c_pitch * t251 - s_pitch * t249;
-    let t257 = c_roll * t250 - s_roll * t256;
-    let t258 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
-    let t259 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
-    let t260 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
-    let t261 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
-    let t262 = t261 + t260 + t259 + t258;
-    let t263 = t261 + t260 - t259 - t258;
+    let t218 = 0.5 * w_a2_q3_x * w_a2_q3_y
+        + ((w_a2_q2_x * w_a2_q2_y + (t191 + t193)) + 0.5 * t198);
+    let t219 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t211 + (s_a2_q3 * t196 + c_a2_q3 * t197));
+    let t220 = 50.0 * t218;
+    let t221 = -25.0 * t219 + (t216 - 5.0 * w_a2_q3_x * w_a2_q3_z);
+    let t222 = 25.0 * t218 + (5.0 * t198 + 5.0 * w_a2_q3_x * w_a2_q3_y);
+    let t223 = -50.0 * s_a2_q3 * t217 + 50.0 * c_a2_q3 * t219;
+    let t224 = 50.0
+        * (t194 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
+        + (50.0 * c_a2_q3 * t217 + 50.0 * s_a2_q3 * t219);
+    let t225 = 50.0 * t214 + t220;
+    let t226 = 50.0 * t215 + t223;
+    let t227 = (-25.0 * t215 + (t216 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t221 - t223);
+    let t228 = (25.0 * t214 + (5.0 * t193 + 5.0 * w_a2_q2_x * w_a2_q2_y))
+        + (t220 + c_a2_q3 * t222);
+    let t229 = c_a2_q2 * t224 + s_a2_q2 * t226;
+    let t230 = c_a2_q2 * t228 - s_a2_q2 * s_a2_q3 * t222;
+    let t231 = 80.0 * t212 + t229;
+    let t232 = 80.0 * t213 + t225;
+    let t233 = 80.0
+        * (t185 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
+        + (c_a2_q2 * t226 - s_a2_q2 * t224);
+    let t234 = (-40.0 * t213 + (8.0 * t186 - 8.0 * w_a2_q1_y * w_a2_q1_z))
+        + (-t225 + (c_a2_q2 * s_a2_q3 * t222 + s_a2_q2 * t228));
+    let t235 = (40.0 * t212 + (8.0 * t187 + 8.0 * w_a2_q1_x * w_a2_q1_z))
+        + (t227 + t229);
+    let t236 = c_a2_q1 * t231 - s_a2_q1 * t232;
+    let t237 = s_a2_q1 * t231 + c_a2_q1 * t232;
+    let t238 = -50.0 * s_a1_q3 * t205 + 50.0 * c_a1_q3 * t207;
+    let t239 = 50.0
+        * (t178 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+        + (50.0 * c_a1_q3 * t205 + 50.0 * s_a1_q3 * t207);
+    let t240 = 50.0 * t202 + t208;
+    let t241 = 50.0 * t203 + t238;
+    let t242 = (-25.0 * t203 + (t204 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t209 - t238);
+    let t243 = (25.0 * t202 + (5.0 * t177 + 5.0 * w_a1_q2_x * w_a1_q2_y))
+        + (t208 + c_a1_q3 * t210);
+    let t244 = c_a1_q2 * t239 + s_a1_q2 * t241;
+    let t245 = c_a1_q2 * t243 - s_a1_q2 * s_a1_q3 * t210;
+    let t246 = 80.0 * t200 + t244;
+    let t247 = 80.0 * t201 + t240;
+    let t248 = 80.0
+        * (t169 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+        + (c_a1_q2 * t241 - s_a1_q2 * t239);
+    let t249 = (-40.0 * t201 + (8.0 * t170 - 8.0 * w_a1_q1_y * w_a1_q1_z))
+        + (-t240 + (c_a1_q2 * s_a1_q3 * t210 + s_a1_q2 * t243));
+    let t250 = (40.0 * t200 + (8.0 * t171 + 8.0 * w_a1_q1_x * w_a1_q1_z))
+        + (t242 + t244);
+    let t251 = c_a1_q1 * t246 - s_a1_q1 * t247;
+    let t252 = s_a1_q1 * t246 + c_a1_q1 * t247;
+    let t253 = t236 + t251;
+    let t254 = t237 + t252;
+    let t255 = t233 + t248;
+    let t256 = ((270.0 * t160 + 250.0 * w_platform_z * w_platform_y)
+        + ((c_a2_q1 * t234 - s_a2_q1 * t235) + (-0.25 * t233 - 0.1 * t237)))
+        + ((c_a1_q1 * t249 - s_a1_q1 * t250) + (0.25 * t248 - 0.1 * t252));
+    let t257 = ((1050.0 * t156 - 1030.0 * w_platform_x * w_platform_z)
+        + ((s_a2_q1 * t234 + c_a2_q1 * t235) + (-0.5 * t233 + 0.1 * t236)))
+        + ((s_a1_q1 * t249 + c_a1_q1 * t250) + (-0.5 * t248 + 0.1 * t251));
+    let t258 = ((1300.0 * t161 + 780.0 * w_platform_x * w_platform_y)
+        + (t230 + (0.25 * t236 + 0.5 * t237))) + (t245 + (-0.25 * t251 + 0.5 * t252));
+    let t259 = c_pitch * t253 + s_pitch * t255;
+    let t260 = c_pitch * t255 - s_pitch * t253;
+    let t261 = c_roll * t254 - s_roll * t260;
+    let t262 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
+    let t263 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
+    let t264 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
+    let t265 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
+    let t266 = t265 + t264 + t263 + t262;
+    let t267 = t265 + t264 - t263 - t262;
     *h = [[0.0; DOF]; DOF];
     h[0][0] = 3360.0;
-    h[0][3] = -s_yaw * t98 - c_yaw * t106;
-    h[0][4] = -s_yaw * t108;
-    h[0][5] = c_yaw * t99 + s_yaw * s_roll * t109;
-    h[0][6] = -c_yaw * t113 - s_yaw * t115;
-    h[0][7] = c_yaw * t123 - s_yaw * t125;
-    h[0][8] = c_yaw * t23 - s_yaw * t25;
-    h[0][9] = -c_yaw * t131 - s_yaw * t133;
-    h[0][10] = c_yaw * t141 - s_yaw * t143;
-    h[0][11] = c_yaw * t33 - s_yaw * t35;
+    h[0][3] = -s_yaw * t102 - c_yaw * t110;
+    h[0][4] = -s_yaw * t112;
+    h[0][5] = c_yaw * t103 + s_yaw * s_roll * t113;
+    h[0][6] = -c_yaw * t117 - s_yaw * t119;
+    h[0][7] = c_yaw * t127 - s_yaw * t129;
+    h[0][8] = c_yaw * t27 - s_yaw * t29;
+    h[0][9] = -c_yaw * t135 - s_yaw * t137;
+    h[0][10] = c_yaw * t145 - s_yaw * t147;
+    h[0][11] = c_yaw * t37 - s_yaw * t39;
     h[1][1] = 3360.0;
-    h[1][3] = c_yaw * t98 - s_yaw * t106;
-    h[1][4] = c_yaw * t108;
-    h[1][5] = s_yaw * t99 - c_yaw * s_roll * t109;
-    h[1][6] = c_yaw * t115 - s_yaw * t113;
-    h[1][7] = s_yaw * t123 + c_yaw * t125;
-    h[1][8] = c_yaw * t25 + s_yaw * t23;
-    h[1][9] = c_yaw * t133 - s_yaw * t131;
-    h[1][10] = s_yaw * t141 + c_yaw * t143;
-    h[1][11] = c_yaw * t35 + s_yaw * t33;
+    h[1][3] = c_yaw * t102 - s_yaw * t110;
+    h[1][4] = c_yaw * t112;
+    h[1][5] = s_yaw * t103 - c_yaw * s_roll * t113;
+    h[1][6] = c_yaw * t119 - s_yaw * t117;
+    h[1][7] = s_yaw * t127 + c_yaw * t129;
+    h[1][8] = c_yaw * t29 + s_yaw * t27;
+    h[1][9] = c_yaw * t137 - s_yaw * t135;
+    h[1][10] = s_yaw * t145 + c_yaw * t147;
+    h[1][11] = c_yaw * t39 + s_yaw * t37;
     h[2][2] = 3360.0;
-    h[2][4] = t106;
-    h[2][5] = c_roll * t109;
-    h[2][6] = s_roll * c_a1_q1 * t66 + c_roll * t114;
-    h[2][7] = s_roll * s_a1_q1 * t117 + c_roll * t124;
-    h[2][8] = c_roll * t24 + s_roll * s_a1_q1 * t22;
-    h[2][9] = s_roll * c_a2_q1 * t42 + c_roll * t132;
-    h[2][10] = s_roll * s_a2_q1 * t135 + c_roll * t142;
-    h[2][11] = c_roll * t34 + s_roll * s_a2_q1 * t32;
-    h[3][3] = s_roll * t107
+    h[2][4] = t110;
+    h[2][5] = c_roll * t113;
+    h[2][6] = s_roll * c_a1_q1 * t70 + c_roll * t118;
+    h[2][7] = s_roll * s_a1_q1 * t121 + c_roll * t128;
+    h[2][8] = c_roll * t28 + s_roll * s_a1_q1 * t26;
+    h[2][9] = s_roll * c_a2_q1 * t46 + c_roll * t136;
+    h[2][10] = s_roll * s_a2_q1 * t139 + c_roll * t146;
+    h[2][11] = c_roll * t38 + s_roll * s_a2_q1 * t36;
+    h[3][3] = s_roll * t111
         + c_roll
-            * (s_roll * t105
+            * (s_roll * t109
                 + c_roll
-                    * (c_pitch * (-t100 + c_pitch * t92)
-                        - s_pitch * (t103 - s_pitch * t87)));
-    h[3][4] = s_roll * t102 + c_roll * (c_pitch * t104 - s_pitch * t101);
-    h[3][5] = t107;
-    h[3][6] = s_roll * t111 + c_roll * (c_pitch * t112 - s_pitch * t110);
-    h[3][7] = s_roll * t122 + c_roll * (c_pitch * t120 - s_pitch * t121);
-    h[3][8] = s_roll * t127 + c_roll * (c_pitch * t26 - s_pitch * t126);
-    h[3][9] = s_roll * t129 + c_roll * (c_pitch * t130 - s_pitch * t128);
-    h[3][10] = s_roll * t140 + c_roll * (c_pitch * t138 - s_pitch * t139);
-    h[3][11] = s_roll * t145 + c_roll * (c_pitch * t36 - s_pitch * t144);
-    h[4][4] = c_pitch * t101 + s_pitch * t104;
-    h[4][5] = t102;
-    h[4][6] = c_pitch * t110 + s_pitch * t112;
-    h[4][7] = c_pitch * t121 + s_pitch * t120;
-    h[4][8] = s_pitch * t26 + c_pitch * t126;
-    h[4][9] = c_pitch * t128 + s_pitch * t130;
-    h[4][10] = c_pitch * t139 + s_pitch * t138;
-    h[4][11] = s_pitch * t36 + c_pitch * t144;
-    h[5][5] = t90;
-    h[5][6] = t111;
-    h[5][7] = t122;
-    h[5][8] = t127;
-    h[5][9] = t129;
-    h[5][10] = t140;
-    h[5][11] = t145;
-    h[6][6] = t72;
-    h[7][7] = t18 + 85.0;
-    h[7][8] = t27 + 17.5;
+                    * (c_pitch * (-t104 + c_pitch * t96)
+                        - s_pitch * (t107 - s_pitch * t91)));
+    h[3][4] = s_roll * t106 + c_roll * (c_pitch * t108 - s_pitch * t105);
+    h[3][5] = t111;
+    h[3][6] = s_roll * t115 + c_roll * (c_pitch * t116 - s_pitch * t114);
+    h[3][7] = s_roll * t126 + c_roll * (c_pitch * t124 - s_pitch * t125);
+    h[3][8] = s_roll * t131 + c_roll * (c_pitch * t30 - s_pitch * t130);
+    h[3][9] = s_roll * t133 + c_roll * (c_pitch * t134 - s_pitch * t132);
+    h[3][10] = s_roll * t144 + c_roll * (c_pitch * t142 - s_pitch * t143);
+    h[3][11] = s_roll * t149 + c_roll * (c_pitch * t40 - s_pitch * t148);
+    h[4][4] = c_pitch * t105 + s_pitch * t108;
+    h[4][5] = t106;
+    h[4][6] = c_pitch * t114 + s_pitch * t116;
+    h[4][7] = c_pitch * t125 + s_pitch * t124;
+    h[4][8] = s_pitch * t30 + c_pitch * t130;
+    h[4][9] = c_pitch * t132 + s_pitch * t134;
+    h[4][10] = c_pitch * t143 + s_pitch * t142;
+    h[4][11] = s_pitch * t40 + c_pitch * t148;
+    h[5][5] = t94;
+    h[5][6] = t115;
+    h[5][7] = t126;
+    h[5][8] = t131;
+    h[5][9] = t133;
+    h[5][10] = t144;
+    h[5][11] = t149;
+    h[6][6] = t76;
+    h[7][7] = t22 + 85.0;
+    h[7][8] = t31 + 17.5;
     h[8][8] = 17.5;
-    h[9][9] = t48;
-    h[10][10] = t17 + 85.0;
-    h[10][11] = t37 + 17.5;
+    h[9][9] = t52;
+    h[10][10] = t21 + 85.0;
+    h[10][11] = t41 + 17.5;
     h[11][11] = 17.5;
     h[3][0] = h[0][3];
     h[4][0] = h[0][4];
@@ -1415,48 +1413,33 @@ pub fn dynamics_terms(
     h[11][5] = h[5][11];
     h[8][7] = h[7][8];
     h[11][10] = h[10][11];
-    c[0] = c_yaw * t255 - s_yaw * t257;
-    c[1] = s_yaw * t255 + c_yaw * t257;
-    c[2] = (-t149 - t148 - t147 - t146) + (s_roll * t250 + c_roll * t256);
-    c[3] = s_roll * t253 + c_roll * (c_pitch * t254 - s_pitch * t252);
-    c[4] = (-0.1 * s_roll * c_pitch * t150 - s_roll * s_pitch * t151
-        + 0.5 * c_roll * (-t149 + t148 - t147 + t146))
-        + (c_pitch * t252 + s_pitch * t254);
-    c[5] = (c_roll * c_pitch * t151 - 0.1 * c_roll * s_pitch * t150) + t253;
-    c[6] = t241;
-    c[7] = t238;
-    c[8] = t205;
-    c[9] = t226;
-    c[10] = t223;
-    c[11] = t217;
+    c[0] = c_yaw * t259 - s_yaw * t261;
+    c[1] = s_yaw * t259 + c_yaw * t261;
+    c[2] = (-t153 - t152 - t151 - t150) + (s_roll * t254 + c_roll * t260);
+    c[3] = s_roll * t257 + c_roll * (c_pitch * t258 - s_pitch * t256);
+    c[4] = (-0.1 * s_roll * c_pitch * t154 - s_roll * s_pitch * t155
+        + 0.5 * c_roll * (-t153 + t152 - t151 + t150))
+        + (c_pitch * t256 + s_pitch * t258);
+    c[5] = (c_roll * c_pitch * t155 - 0.1 * c_roll * s_pitch * t154) + t257;
+    c[6] = t245;
+    c[7] = t242;
+    c[8] = t209;
+    c[9] = t230;
+    c[10] = t227;
+    c[11] = t221;
     *g = [0.0; DOF];
-    g[2] = -t261 - t260 - t259 - t258 + 32961.6;
-    g[4] = c_roll
-        * (0.5 * (-t261 + t260 - t259 + t258) - 9.81 * s_a2_q1 * t136
-            - 9.81 * s_a1_q1 * t118)
-        - s_roll
-            * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t263
-                - 245.25 * c_pitch * c_a2_q2 * s_a2_q3 + 9.81 * c_pitch * s_a2_q2 * t134
-                + 9.81 * s_pitch * c_a2_q1 * t136 - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                + 9.81 * c_pitch * s_a1_q2 * t116 + 9.81 * s_pitch * c_a1_q1 * t118
-                + 0.1 * c_pitch * t262);
-    g[5] = c_pitch
-        * (-1765.8000000000002 * c_roll + c_roll * t263 + 9.81 * c_roll * c_a2_q1 * t136
-            + 9.81 * c_roll * c_a1_q1 * t118)
-        - s_pitch
-            * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                + 9.81 * c_roll * s_a2_q2 * t134 - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                + 9.81 * c_roll * s_a1_q2 * t116 + 0.1 * c_roll * t262);
-    g[6] = -9.81 * s_roll * c_a1_q1 * t118 - 9.81 * s_a1_q1 * c_roll * s_pitch * t118;
-    g[7] = c_a1_q2 * (25.0 * t10 * s_a1_q3 + 9.81 * c_roll * c_pitch * t116)
-        - s_a1_q2 * (t10 * t116 - 245.25 * c_roll * c_pitch * s_a1_q3);
-    g[8] = 25.0 * (t10 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2) * s_a1_q3
-        + 25.0 * (t10 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * c_a1_q3;
-    g[9] = -9.81 * s_roll * c_a2_q1 * t136 - 9.81 * s_a2_q1 * c_roll * s_pitch * t136;
-    g[10] = c_a2_q2 * (25.0 * t13 * s_a2_q3 + 9.81 * c_roll * c_pitch * t134)
-        - s_a2_q2 * (t13 * t134 - 245.25 * c_roll * c_pitch * s_a2_q3);
-    g[11] = 25.0 * (t13 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2) * s_a2_q3
-        + 25.0 * (t13 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * c_a2_q3;
+    g[2] = (-t265 - t264 - t263 - t262) + 32961.6;
+    g[4] = -(-9.81 * c_roll * t98 + 9.81 * s_roll * t103)
+        + (0.5 * c_roll * (-t265 + t264 - t263 + t262)
+            - s_roll * (s_pitch * t267 + 0.1 * c_pitch * t266));
+    g[5] = -(9.81 * c_roll * s_pitch * t99 + 9.81 * c_roll * c_pitch * t97)
+        + (c_roll * c_pitch * t267 - 0.1 * c_roll * s_pitch * t266);
+    g[6] = -(-9.81 * c_roll * s_pitch * s_a1_q1 - 9.81 * s_roll * c_a1_q1) * t70;
+    g[7] = -(-25.0 * t11 * s_a1_q3 - t12 * t69);
+    g[8] = 25.0 * (t11 * s_a1_q3 + t12 * c_a1_q3);
+    g[9] = -(-9.81 * c_roll * s_pitch * s_a2_q1 - 9.81 * s_roll * c_a2_q1) * t46;
+    g[10] = -(-25.0 * t16 * s_a2_q3 - t17 * t45);
+    g[11] = 25.0 * (t16 * s_a2_q3 + t17 * c_a2_q3);
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -1540,434 +1523,414 @@ pub fn inverse_dynamics(
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t11 = t10 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2;
+    let t12 = t10 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t11 = t4 + t3;
-    let t12 = -t7 - t8;
+    let t13 = t4 + t3;
+    let t14 = -t7 - t8;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t13 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
+    let t15 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t16 = t15 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2;
+    let t17 = t15 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t14 = 0.5 * roll_dot * c_roll;
-    let t15 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
-    let t16 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
-    let t17 = 50.0 * c_a2_q3;
-    let t18 = 50.0 * c_a1_q3;
-    let t19 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t20 = t19 - 25.0 * c_a1_q2 * c_a1_q3;
-    let t21 = 25.0 * c_a1_q2 * s_a1_q3;
-    let t22 = -t21 - 25.0 * s_a1_q2 * c_a1_q3;
-    let t23 = s_pitch * t20 + c_pitch * c_a1_q1 * t22;
-    let t24 = c_pitch * t20 - s_pitch * c_a1_q1 * t22;
-    let t25 = c_roll * s_a1_q1 * t22 - s_roll * t24;
-    let t26 = c_yaw * t23 - s_yaw * t25;
-    let t27 = c_yaw * t25 + s_yaw * t23;
-    let t28 = c_roll * t24 + s_roll * s_a1_q1 * t22;
-    let t29 = -0.25 * c_a1_q1 * t22 + 0.5 * s_a1_q1 * t22;
-    let t30 = 25.0 * c_a1_q3;
-    let t31 = t30 + 17.5;
-    let t32 = t22 + t30 + 17.5;
-    let t33 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t34 = t33 - 25.0 * c_a2_q2 * c_a2_q3;
-    let t35 = 25.0 * c_a2_q2 * s_a2_q3;
-    let t36 = -t35 - 25.0 * s_a2_q2 * c_a2_q3;
-    let t37 = s_pitch * t34 + c_pitch * c_a2_q1 * t36;
-    let t38 = c_pitch * t34 - s_pitch * c_a2_q1 * t36;
-    let t39 = c_roll * s_a2_q1 * t36 - s_roll * t38;
-    let t40 = c_yaw * t37 - s_yaw * t39;
-    let t41 = c_yaw * t39 + s_yaw * t37;
-    let t42 = c_roll * t38 + s_roll * s_a2_q1 * t36;
-    let t43 = 0.25 * c_a2_q1 * t36 + 0.5 * s_a2_q1 * t36;
-    let t44 = 25.0 * c_a2_q3;
-    let t45 = t44 + 17.5;
-    let t46 = t36 + t44 + 17.5;
-    let t47 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
-    let t48 = (t17 + 17.5 * c_a2_q3 * c_a2_q3 + 50.0) + 17.5;
-    let t49 = t44 + 75.0;
-    let t50 = -t33 + c_a2_q2 * t49;
-    let t51 = -t35 - s_a2_q2 * t49;
-    let t52 = s_a2_q2 * t47;
-    let t53 = t52 + 17.5 * c_a2_q2 * s_a2_q3 * s_a2_q3;
-    let t54 = c_a2_q2 * t47;
-    let t55 = t54 + s_a2_q2 * t48;
-    let t56 = c_a2_q2 * (-t52 + c_a2_q2 * t48)
-        - s_a2_q2 * (t54 - 17.5 * s_a2_q2 * s_a2_q3 * s_a2_q3);
-    let t57 = 2.0 * t51;
-    let t58 = -t50 + (c_a2_q2 * t55 - s_a2_q2 * t53);
-    let t59 = (t57 + (c_a2_q2 * t53 + s_a2_q2 * t55) + 100.0) + 28.0;
-    let t60 = (t17 + t57 + 185.0) + 28.0;
-    let t61 = t51 + 140.0;
-    let t62 = c_a2_q1 * t50;
-    let t63 = c_a2_q1 * t58;
-    let t64 = s_a2_q1 * t58;
-    let t65 = 0.5 * c_a2_q1 * t50;
-    let t66 = 0.25 * s_a2_q1 * t50;
-    let t67 = 2.0 * (0.1 * t61 + t65 - t66);
-    let t68 = 0.5 * s_a2_q1 * t50;
-    let t69 = 0.1 * c_a2_q1 * t50;
-    let t70 = 0.1 * s_a2_q1 * t50;
-    let t71 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
-    let t72 = (t18 + 17.5 * c_a1_q3 * c_a1_q3 + 50.0) + 17.5;
-    let t73 = t30 + 75.0;
-    let t74 = -t19 + c_a1_q2 * t73;
-    let t75 = -t21 - s_a1_q2 * t73;
-    let t76 = s_a1_q2 * t71;
-    let t77 = t76 + 17.5 * c_a1_q2 * s_a1_q3 * s_a1_q3;
-    let t78 = c_a1_q2 * t71;
-    let t79 = t78 + s_a1_q2 * t72;
-    let t80 = c_a1_q2 * (-t76 + c_a1_q2 * t72)
-        - s_a1_q2 * (t78 - 17.5 * s_a1_q2 * s_a1_q3 * s_a1_q3);
-    let t81 = 2.0 * t75;
-    let t82 = -t74 + (c_a1_q2 * t79 - s_a1_q2 * t77);
-    let t83 = (t81 + (c_a1_q2 * t77 + s_a1_q2 * t79) + 100.0) + 28.0;
-    let t84 = (t18 + t81 + 185.0) + 28.0;
-    let t85 = t75 + 140.0;
-    let t86 = c_a1_q1 * t74;
-    let t87 = c_a1_q1 * t82;
-    let t88 = s_a1_q1 * t82;
-    let t89 = 0.5 * c_a1_q1 * t74;
-    let t90 = 0.25 * s_a1_q1 * t74;
-    let t91 = 2.0 * (0.1 * t85 + t89 + t90);
-    let t92 = 0.5 * s_a1_q1 * t74;
-    let t93 = 0.1 * c_a1_q1 * t74;
-    let t94 = 0.1 * s_a1_q1 * t74;
-    let t95 = (-t62 + (c_a2_q1 * c_a2_q1 * t59 + s_a2_q1 * s_a2_q1 * t60) + t67
+    let t18 = 0.5 * roll_dot * c_roll;
+    let t19 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t20 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t21 = 50.0 * c_a2_q3;
+    let t22 = 50.0 * c_a1_q3;
+    let t23 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t24 = t23 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t25 = 25.0 * c_a1_q2 * s_a1_q3;
+    let t26 = -t25 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t27 = s_pitch * t24 + c_pitch * c_a1_q1 * t26;
+    let t28 = c_pitch * t24 - s_pitch * c_a1_q1 * t26;
+    let t29 = c_roll * s_a1_q1 * t26 - s_roll * t28;
+    let t30 = c_yaw * t27 - s_yaw * t29;
+    let t31 = c_yaw * t29 + s_yaw * t27;
+    let t32 = c_roll * t28 + s_roll * s_a1_q1 * t26;
+    let t33 = -0.25 * c_a1_q1 * t26 + 0.5 * s_a1_q1 * t26;
+    let t34 = 25.0 * c_a1_q3;
+    let t35 = t34 + 17.5;
+    let t36 = t26 + t34 + 17.5;
+    let t37 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t38 = t37 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t39 = 25.0 * c_a2_q2 * s_a2_q3;
+    let t40 = -t39 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t41 = s_pitch * t38 + c_pitch * c_a2_q1 * t40;
+    let t42 = c_pitch * t38 - s_pitch * c_a2_q1 * t40;
+    let t43 = c_roll * s_a2_q1 * t40 - s_roll * t42;
+    let t44 = c_yaw * t41 - s_yaw * t43;
+    let t45 = c_yaw * t43 + s_yaw * t41;
+    let t46 = c_roll * t42 + s_roll * s_a2_q1 * t40;
+    let t47 = 0.25 * c_a2_q1 * t40 + 0.5 * s_a2_q1 * t40;
+    let t48 = 25.0 * c_a2_q3;
+    let t49 = t48 + 17.5;
+    let t50 = t40 + t48 + 17.5;
+    let t51 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
+    let t52 = (t21 + 17.5 * c_a2_q3 * c_a2_q3 + 50.0) + 17.5;
+    let t53 = t48 + 75.0;
+    let t54 = -t37 + c_a2_q2 * t53;
+    let t55 = -t39 - s_a2_q2 * t53;
+    let t56 = s_a2_q2 * t51;
+    let t57 = t56 + 17.5 * c_a2_q2 * s_a2_q3 * s_a2_q3;
+    let t58 = c_a2_q2 * t51;
+    let t59 = t58 + s_a2_q2 * t52;
+    let t60 = c_a2_q2 * (-t56 + c_a2_q2 * t52)
+        - s_a2_q2 * (t58 - 17.5 * s_a2_q2 * s_a2_q3 * s_a2_q3);
+    let t61 = 2.0 * t55;
+    let t62 = -t54 + (c_a2_q2 * t59 - s_a2_q2 * t57);
+    let t63 = (t61 + (c_a2_q2 * t57 + s_a2_q2 * t59) + 100.0) + 28.0;
+    let t64 = (t21 + t61 + 185.0) + 28.0;
+    let t65 = t55 + 140.0;
+    let t66 = c_a2_q1 * t54;
+    let t67 = c_a2_q1 * t62;
+    let t68 = s_a2_q1 * t62;
+    let t69 = 0.5 * c_a2_q1 * t54;
+    let t70 = 0.25 * s_a2_q1 * t54;
+    let t71 = 2.0 * (0.1 * t65 + t69 - t70);
+    let t72 = 0.5 * s_a2_q1 * t54;
+    let t73 = 0.1 * c_a2_q1 * t54;
+    let t74 = 0.1 * s_a2_q1 * t54;
+    let t75 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
+    let t76 = (t22 + 17.5 * c_a1_q3 * c_a1_q3 + 50.0) + 17.5;
+    let t77 = t34 + 75.0;
+    let t78 = -t23 + c_a1_q2 * t77;
+    let t79 = -t25 - s_a1_q2 * t77;
+    let t80 = s_a1_q2 * t75;
+    let t81 = t80 + 17.5 * c_a1_q2 * s_a1_q3 * s_a1_q3;
+    let t82 = c_a1_q2 * t75;
+    let t83 = t82 + s_a1_q2 * t76;
+    let t84 = c_a1_q2 * (-t80 + c_a1_q2 * t76)
+        - s_a1_q2 * (t82 - 17.5 * s_a1_q2 * s_a1_q3 * s_a1_q3);
+    let t85 = 2.0 * t79;
+    let t86 = -t78 + (c_a1_q2 * t83 - s_a1_q2 * t81);
+    let t87 = (t85 + (c_a1_q2 * t81 + s_a1_q2 * t83) + 100.0) + 28.0;
+    let t88 = (t22 + t85 + 185.0) + 28.0;
+    let t89 = t79 + 140.0;
+    let t90 = c_a1_q1 * t78;
+    let t91 = c_a1_q1 * t86;
+    let t92 = s_a1_q1 * t86;
+    let t93 = 0.5 * c_a1_q1 * t78;
+    let t94 = 0.25 * s_a1_q1 * t78;
+    let t95 = 2.0 * (0.1 * t89 + t93 + t94);
+    let t96 = 0.5 * s_a1_q1 * t78;
+    let t97 = 0.1 * c_a1_q1 * t78;
+    let t98 = 0.1 * s_a1_q1 * t78;
+    let t99 = (-t66 + (c_a2_q1 * c_a2_q1 * t63 + s_a2_q1 * s_a2_q1 * t64) + t71
         + 13.050000000000004)
-        + (-t86 + (c_a1_q1 * c_a1_q1 * t83 + s_a1_q1 * s_a1_q1 * t84) + t91
+        + (-t90 + (c_a1_q1 * c_a1_q1 * t87 + s_a1_q1 * s_a1_q1 * t88) + t95
             + 13.050000000000004) + 270.0;
-    let t96 = (0.25 * c_a2_q1 * t50 - t68
-        + (c_a2_q1 * s_a2_q1 * t59 - c_a2_q1 * s_a2_q1 * t60) + 22.5)
-        + (-0.25 * c_a1_q1 * t74 - t92
-            + (c_a1_q1 * s_a1_q1 * t83 - c_a1_q1 * s_a1_q1 * t84) - 22.5);
-    let t97 = (-0.5 * t61 - t69 + t63 - 9.0) + (-0.5 * t85 - t93 + t87 - 9.0);
-    let t98 = (t68 + (s_a2_q1 * s_a2_q1 * t59 + c_a2_q1 * c_a2_q1 * t60) + t67
+    let t100 = (0.25 * c_a2_q1 * t54 - t72
+        + (c_a2_q1 * s_a2_q1 * t63 - c_a2_q1 * s_a2_q1 * t64) + 22.5)
+        + (-0.25 * c_a1_q1 * t78 - t96
+            + (c_a1_q1 * s_a1_q1 * t87 - c_a1_q1 * s_a1_q1 * t88) - 22.5);
+    let t101 = (-0.5 * t65 - t73 + t67 - 9.0) + (-0.5 * t89 - t97 + t91 - 9.0);
+    let t102 = (t72 + (s_a2_q1 * s_a2_q1 * t63 + c_a2_q1 * c_a2_q1 * t64) + t71
         + 46.800000000000004)
-        + (-t92 + (s_a1_q1 * s_a1_q1 * t83 + c_a1_q1 * c_a1_q1 * t84) + t91
+        + (-t96 + (s_a1_q1 * s_a1_q1 * t87 + c_a1_q1 * c_a1_q1 * t88) + t95
             + 46.800000000000004) + 1050.0;
-    let t99 = (0.25 * t61 - t70 + t64 + 4.5) + (-0.25 * t85 - t94 + t88 - 4.5);
-    let t100 = (t56 - 0.2 * t61 + t67 + 56.25000000000001)
-        + (t80 - 0.2 * t85 + t91 + 56.25000000000001) + 1300.0;
-    let t101 = t62 + t86 + 180.0;
-    let t102 = s_a2_q1 * t50 + s_a1_q1 * t74;
-    let t103 = t51 + t75 + 316.0;
-    let t104 = c_pitch * t101;
-    let t105 = s_pitch * t103;
-    let t106 = t104 + t105;
-    let t107 = c_pitch * t103 - s_pitch * t101;
-    let t108 = s_pitch * t97;
-    let t109 = c_pitch * t95 + t108;
-    let t110 = c_pitch * t96 + s_pitch * t99;
-    let t111 = c_pitch * t97;
-    let t112 = t111 + s_pitch * t100;
-    let t113 = c_pitch * t99 - s_pitch * t96;
-    let t114 = c_roll * t102 - s_roll * t107;
-    let t115 = s_roll * t110 + c_roll * (c_pitch * t112 - s_pitch * t109);
-    let t116 = c_roll * t113 + s_roll * t98;
-    let t117 = c_yaw * t106 - s_yaw * t114;
-    let t118 = -s_yaw * t106 - c_yaw * t114;
-    let t119 = -s_roll * t102 - c_roll * t107;
-    let t120 = -t104 - t105;
-    let t121 = c_yaw * t107 + s_yaw * s_roll * t120;
-    let t122 = s_yaw * t107 - c_yaw * s_roll * t120;
-    let t123 = -t93 + t87;
-    let t124 = -t94 + t88;
-    let t125 = t80 + (t89 + t90);
-    let t126 = c_pitch * s_a1_q1 * t74;
-    let t127 = s_pitch * s_a1_q1 * t74;
-    let t128 = c_pitch * t123 + s_pitch * t125;
-    let t129 = c_roll * c_a1_q1 * t74 - s_roll * t127;
-    let t130 = s_roll * c_a1_q1 * t74 + c_roll * t127;
-    let t131 = s_roll * t124 + c_roll * (c_pitch * t125 - s_pitch * t123);
-    let t132 = -c_yaw * t126 - s_yaw * t129;
-    let t133 = c_yaw * t129 - s_yaw * t126;
-    let t134 = -t30 - 75.0;
-    let t135 = -t21 + s_a1_q2 * t134;
-    let t136 = t19 + c_a1_q2 * t134;
-    let t137 = t18 + t135 + 85.0;
-    let t138 = -0.25 * c_a1_q1 * t135 + 0.5 * s_a1_q1 * t135;
-    let t139 = -s_a1_q1 * t137 + (0.25 * t136 - 0.1 * s_a1_q1 * t135);
-    let t140 = c_a1_q1 * t137 + (-0.5 * t136 + 0.1 * c_a1_q1 * t135);
-    let t141 = c_pitch * c_a1_q1 * t135 + s_pitch * t136;
-    let t142 = c_pitch * t136 - s_pitch * c_a1_q1 * t135;
-    let t143 = c_pitch * t139 + s_pitch * t138;
-    let t144 = c_roll * s_a1_q1 * t135 - s_roll * t142;
-    let t145 = s_roll * s_a1_q1 * t135 + c_roll * t142;
-    let t146 = s_roll * t140 + c_roll * (c_pitch * t138 - s_pitch * t139);
-    let t147 = c_yaw * t141 - s_yaw * t144;
-    let t148 = s_yaw * t141 + c_yaw * t144;
-    let t149 = -s_a1_q1 * t32 + (0.25 * t20 - 0.1 * s_a1_q1 * t22);
-    let t150 = c_a1_q1 * t32 + (-0.5 * t20 + 0.1 * c_a1_q1 * t22);
-    let t151 = s_pitch * t29 + c_pitch * t149;
-    let t152 = s_roll * t150 + c_roll * (c_pitch * t29 - s_pitch * t149);
-    let t153 = -t69 + t63;
-    let t154 = -t70 + t64;
-    let t155 = t56 + (t65 - t66);
-    let t156 = c_pitch * s_a2_q1 * t50;
-    let t157 = s_pitch * s_a2_q1 * t50;
-    let t158 = c_pitch * t153 + s_pitch * t155;
-    let t159 = c_roll * c_a2_q1 * t50 - s_roll * t157;
-    let t160 = s_roll * c_a2_q1 * t50 + c_roll * t157;
-    let t161 = s_roll * t154 + c_roll * (c_pitch * t155 - s_pitch * t153);
-    let t162 = -c_yaw * t156 - s_yaw * t159;
-    let t163 = c_yaw * t159 - s_yaw * t156;
-    let t164 = -t44 - 75.0;
-    let t165 = -t35 + s_a2_q2 * t164;
-    let t166 = t33 + c_a2_q2 * t164;
-    let t167 = t17 + t165 + 85.0;
-    let t168 = 0.25 * c_a2_q1 * t165 + 0.5 * s_a2_q1 * t165;
-    let t169 = -s_a2_q1 * t167 + (-0.25 * t166 - 0.1 * s_a2_q1 * t165);
-    let t170 = c_a2_q1 * t167 + (-0.5 * t166 + 0.1 * c_a2_q1 * t165);
-    let t171 = c_pitch * c_a2_q1 * t165 + s_pitch * t166;
-    let t172 = c_pitch * t166 - s_pitch * c_a2_q1 * t165;
-    let t173 = c_pitch * t169 + s_pitch * t168;
-    let t174 = c_roll * s_a2_q1 * t165 - s_roll * t172;
-    let t175 = s_roll * s_a2_q1 * t165 + c_roll * t172;
-    let t176 = s_roll * t170 + c_roll * (c_pitch * t168 - s_pitch * t169);
-    let t177 = c_yaw * t171 - s_yaw * t174;
-    let t178 = s_yaw * t171 + c_yaw * t174;
-    let t179 = -s_a2_q1 * t46 + (-0.25 * t34 - 0.1 * s_a2_q1 * t36);
-    let t180 = c_a2_q1 * t46 + (-0.5 * t34 + 0.1 * c_a2_q1 * t36);
-    let t181 = s_pitch * t43 + c_pitch * t179;
-    let t182 = s_roll * t180 + c_roll * (c_pitch * t43 - s_pitch * t179);
-    let t183 = 9000.0 * (hd_rear_right - (z_dot + (-t14 + t15 - t16)));
-    let t184 = 9000.0 * (hd_rear_left - (z_dot + (t14 + t15 - t16)));
-    let t185 = 9000.0 * (hd_front_right - (z_dot + (-t14 - t15 - t16)));
-    let t186 = 9000.0 * (hd_front_left - (z_dot + (t14 - t15 - t16)));
-    let t187 = t186 + t185 + t184 + t183;
-    let t188 = t186 + t185 - t184 - t183;
-    let t189 = yaw_dot * roll_dot * c_roll;
-    let t190 = 0.5 * t189;
-    let t191 = 0.1 * t189;
-    let t192 = yaw_dot * roll_dot * s_roll;
-    let t193 = s_pitch * t192 - pitch_dot * w_platform_z;
-    let t194 = -c_pitch * t192 + pitch_dot * w_platform_x;
-    let t195 = 0.25 * t194;
-    let t196 = -0.1 * t193 + 0.5 * t194;
-    let t197 = 0.25 * t193;
-    let t198 = w_platform_z * t6;
-    let t199 = w_platform_x * t6;
-    let t200 = (t191 - t195) + (w_platform_y * t9 - t198);
-    let t201 = t196 + (w_platform_z * t5 - w_platform_x * t9);
-    let t202 = (-t190 + t197) + (t199 - w_platform_y * t5);
-    let t203 = (s_a1_q1 * t189 + c_a1_q1 * t193) + a1_q1_dot * w_a1_q1_y;
-    let t204 = (c_a1_q1 * t189 - s_a1_q1 * t193) - a1_q1_dot * w_a1_q1_x;
-    let t205 = c_a1_q1 * t200 + s_a1_q1 * t201;
-    let t206 = c_a1_q1 * t201 - s_a1_q1 * t200;
-    let t207 = w_a1_q1_x * w_a1_q1_z + (t204 + t205);
-    let t208 = w_a1_q1_y * w_a1_q1_z + (-t203 + t206);
-    let t209 = t202 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
-    let t210 = (s_a1_q2 * t203 + c_a1_q2 * t194) + a1_q2_dot * w_a1_q2_x;
-    let t211 = c_a1_q2 * t207 - s_a1_q2 * t209;
-    let t212 = s_a1_q2 * t207 + c_a1_q2 * t209;
-    let t213 = t211 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
-    let t214 = w_a1_q2_x * w_a1_q2_z + (-t204 + t212);
-    let t215 = (s_a1_q3 * ((c_a1_q2 * t203 - s_a1_q2 * t194) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t210) + a1_q3_dot * w_a1_q3_x;
-    let t216 = (t191 + t195) + (-t198 + w_platform_y * t12);
-    let t217 = t196 + (w_platform_z * t11 - w_platform_x * t12);
-    let t218 = (-t190 - t197) + (t199 - w_platform_y * t11);
-    let t219 = (s_a2_q1 * t189 + c_a2_q1 * t193) + a2_q1_dot * w_a2_q1_y;
-    let t220 = (c_a2_q1 * t189 - s_a2_q1 * t193) - a2_q1_dot * w_a2_q1_x;
-    let t221 = c_a2_q1 * t216 + s_a2_q1 * t217;
-    let t222 = c_a2_q1 * t217 - s_a2_q1 * t216;
-    let t223 = w_a2_q1_x * w_a2_q1_z + (t220 + t221);
-    let t224 = w_a2_q1_y * w_a2_q1_z + (-t219 + t222);
-    let t225 = t218 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
-    let t226 = (s_a2_q2 * t219 + c_a2_q2 * t194) + a2_q2_dot * w_a2_q2_x;
-    let t227 = c_a2_q2 * t223 - s_a2_q2 * t225;
-    let t228 = s_a2_q2 * t223 + c_a2_q2 * t225;
-    let t229 = t227 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
-    let t230 = w_a2_q2_x * w_a2_q2_z + (-t220 + t228);
-    let t231 = (s_a2_q3 * ((c_a2_q2 * t219 - s_a2_q2 * t194) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t226) + a2_q3_dot * w_a2_q3_x;
-    let t232 = 0.5 * t204;
-    let t233 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t232 + t205);
-    let t234 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t203 + t206);
-    let t235 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t208 + 0.5 * t210);
-    let t236 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t232 + t212);
-    let t237 = 5.0 * t204;
-    let t238 = (c_a1_q3 * t213 - s_a1_q3 * t214)
+    let t103 = (0.25 * t65 - t74 + t68 + 4.5) + (-0.25 * t89 - t98 + t92 - 4.5);
+    let t104 = (t60 - 0.2 * t65 + t71 + 56.25000000000001)
+        + (t84 - 0.2 * t89 + t95 + 56.25000000000001) + 1300.0;
+    let t105 = t66 + t90 + 180.0;
+    let t106 = s_a2_q1 * t54 + s_a1_q1 * t78;
+    let t107 = t55 + t79 + 316.0;
+    let t108 = c_pitch * t105;
+    let t109 = s_pitch * t107;
+    let t110 = t108 + t109;
+    let t111 = c_pitch * t107 - s_pitch * t105;
+    let t112 = s_pitch * t101;
+    let t113 = c_pitch * t99 + t112;
+    let t114 = c_pitch * t100 + s_pitch * t103;
+    let t115 = c_pitch * t101;
+    let t116 = t115 + s_pitch * t104;
+    let t117 = c_pitch * t103 - s_pitch * t100;
+    let t118 = c_roll * t106 - s_roll * t111;
+    let t119 = s_roll * t114 + c_roll * (c_pitch * t116 - s_pitch * t113);
+    let t120 = c_roll * t117 + s_roll * t102;
+    let t121 = c_yaw * t110 - s_yaw * t118;
+    let t122 = -s_yaw * t110 - c_yaw * t118;
+    let t123 = -s_roll * t106 - c_roll * t111;
+    let t124 = -t108 - t109;
+    let t125 = c_yaw * t111 + s_yaw * s_roll * t124;
+    let t126 = s_yaw * t111 - c_yaw * s_roll * t124;
+    let t127 = -t97 + t91;
+    let t128 = -t98 + t92;
+    let t129 = t84 + (t93 + t94);
+    let t130 = c_pitch * s_a1_q1 * t78;
+    let t131 = s_pitch * s_a1_q1 * t78;
+    let t132 = c_pitch * t127 + s_pitch * t129;
+    let t133 = c_roll * c_a1_q1 * t78 - s_roll * t131;
+    let t134 = s_roll * c_a1_q1 * t78 + c_roll * t131;
+    let t135 = s_roll * t128 + c_roll * (c_pitch * t129 - s_pitch * t127);
+    let t136 = -c_yaw * t130 - s_yaw * t133;
+    let t137 = c_yaw * t133 - s_yaw * t130;
+    let t138 = -t34 - 75.0;
+    let t139 = -t25 + s_a1_q2 * t138;
+    let t140 = t23 + c_a1_q2 * t138;
+    let t141 = t22 + t139 + 85.0;
+    let t142 = -0.25 * c_a1_q1 * t139 + 0.5 * s_a1_q1 * t139;
+    let t143 = -s_a1_q1 * t141 + (0.25 * t140 - 0.1 * s_a1_q1 * t139);
+    let t144 = c_a1_q1 * t141 + (-0.5 * t140 + 0.1 * c_a1_q1 * t139);
+    let t145 = c_pitch * c_a1_q1 * t139 + s_pitch * t140;
+    let t146 = c_pitch * t140 - s_pitch * c_a1_q1 * t139;
+    let t147 = c_pitch * t143 + s_pitch * t142;
+    let t148 = c_roll * s_a1_q1 * t139 - s_roll * t146;
+    let t149 = s_roll * s_a1_q1 * t139 + c_roll * t146;
+    let t150 = s_roll * t144 + c_roll * (c_pitch * t142 - s_pitch * t143);
+    let t151 = c_yaw * t145 - s_yaw * t148;
+    let t152 = s_yaw * t145 + c_yaw * t148;
+    let t153 = -s_a1_q1 * t36 + (0.25 * t24 - 0.1 * s_a1_q1 * t26);
+    let t154 = c_a1_q1 * t36 + (-0.5 * t24 + 0.1 * c_a1_q1 * t26);
+    let t155 = s_pitch * t33 + c_pitch * t153;
+    let t156 = s_roll * t154 + c_roll * (c_pitch * t33 - s_pitch * t153);
+    let t157 = -t73 + t67;
+    let t158 = -t74 + t68;
+    let t159 = t60 + (t69 - t70);
+    let t160 = c_pitch * s_a2_q1 * t54;
+    let t161 = s_pitch * s_a2_q1 * t54;
+    let t162 = c_pitch * t157 + s_pitch * t159;
+    let t163 = c_roll * c_a2_q1 * t54 - s_roll * t161;
+    let t164 = s_roll * c_a2_q1 * t54 + c_roll * t161;
+    let t165 = s_roll * t158 + c_roll * (c_pitch * t159 - s_pitch * t157);
+    let t166 = -c_yaw * t160 - s_yaw * t163;
+    let t167 = c_yaw * t163 - s_yaw * t160;
+    let t168 = -t48 - 75.0;
+    let t169 = -t39 + s_a2_q2 * t168;
+    let t170 = t37 + c_a2_q2 * t168;
+    let t171 = t21 + t169 + 85.0;
+    let t172 = 0.25 * c_a2_q1 * t169 + 0.5 * s_a2_q1 * t169;
+    let t173 = -s_a2_q1 * t171 + (-0.25 * t170 - 0.1 * s_a2_q1 * t169);
+    let t174 = c_a2_q1 * t171 + (-0.5 * t170 + 0.1 * c_a2_q1 * t169);
+    let t175 = c_pitch * c_a2_q1 * t169 + s_pitch * t170;
+    let t176 = c_pitch * t170 - s_pitch * c_a2_q1 * t169;
+    let t177 = c_pitch * t173 + s_pitch * t172;
+    let t178 = c_roll * s_a2_q1 * t169 - s_roll * t176;
+    let t179 = s_roll * s_a2_q1 * t169 + c_roll * t176;
+    let t180 = s_roll * t174 + c_roll * (c_pitch * t172 - s_pitch * t173);
+    let t181 = c_yaw * t175 - s_yaw * t178;
+    let t182 = s_yaw * t175 + c_yaw * t178;
+    let t183 = -s_a2_q1 * t50 + (-0.25 * t38 - 0.1 * s_a2_q1 * t40);
+    let t184 = c_a2_q1 * t50 + (-0.5 * t38 + 0.1 * c_a2_q1 * t40);
+    let t185 = s_pitch * t47 + c_pitch * t183;
+    let t186 = s_roll * t184 + c_roll * (c_pitch * t47 - s_pitch * t183);
+    let t187 = 9000.0 * (hd_rear_right - (z_dot + (-t18 + t19 - t20)));
+    let t188 = 9000.0 * (hd_rear_left - (z_dot + (t18 + t19 - t20)));
+    let t189 = 9000.0 * (hd_front_right - (z_dot + (-t18 - t19 - t20)));
+    let t190 = 9000.0 * (hd_front_left - (z_dot + (t18 - t19 - t20)));
+    let t191 = t190 + t189 + t188 + t187;
+    let t192 = t190 + t189 - t188 - t187;
+    let t193 = yaw_dot * roll_dot * c_roll;
+    let t194 = 0.5 * t193;
+    let t195 = 0.1 * t193;
+    let t196 = yaw_dot * roll_dot * s_roll;
+    let t197 = s_pitch * t196 - pitch_dot * w_platform_z;
+    let t198 = -c_pitch * t196 + pitch_dot * w_platform_x;
+    let t199 = 0.25 * t198;
+    let t200 = -0.1 * t197 + 0.5 * t198;
+    let t201 = 0.25 * t197;
+    let t202 = w_platform_z * t6;
+    let t203 = w_platform_x * t6;
+    let t204 = (t195 - t199) + (w_platform_y * t9 - t202);
+    let t205 = t200 + (w_platform_z * t5 - w_platform_x * t9);
+    let t206 = (-t194 + t201) + (t203 - w_platform_y * t5);
+    let t207 = (s_a1_q1 * t193 + c_a1_q1 * t197) + a1_q1_dot * w_a1_q1_y;
+    let t208 = (c_a1_q1 * t193 - s_a1_q1 * t197) - a1_q1_dot * w_a1_q1_x;
+    let t209 = c_a1_q1 * t204 + s_a1_q1 * t205;
+    let t210 = c_a1_q1 * t205 - s_a1_q1 * t204;
+    let t211 = w_a1_q1_x * w_a1_q1_z + (t208 + t209);
+    let t212 = w_a1_q1_y * w_a1_q1_z + (-t207 + t210);
+    let t213 = t206 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
+    let t214 = (s_a1_q2 * t207 + c_a1_q2 * t198) + a1_q2_dot * w_a1_q2_x;
+    let t215 = c_a1_q2 * t211 - s_a1_q2 * t213;
+    let t216 = s_a1_q2 * t211 + c_a1_q2 * t213;
+    let t217 = t215 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
+    let t218 = w_a1_q2_x * w_a1_q2_z + (-t208 + t216);
+    let t219 = (s_a1_q3 * ((c_a1_q2 * t207 - s_a1_q2 * t198) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t214) + a1_q3_dot * w_a1_q3_x;
+    let t220 = (t195 + t199) + (-t202 + w_platform_y * t14);
+    let t221 = t200 + (w_platform_z * t13 - w_platform_x * t14);
+    let t222 = (-t194 - t201) + (t203 - w_platform_y * t13);
+    let t223 = (s_a2_q1 * t193 + c_a2_q1 * t197) + a2_q1_dot * w_a2_q1_y;
+    let t224 = (c_a2_q1 * t193 - s_a2_q1 * t197) - a2_q1_dot * w_a2_q1_x;
+    let t225 = c_a2_q1 * t220 + s_a2_q1 * t221;
+    let t226 = c_a2_q1 * t221 - s_a2_q1 * t220;
+    let t227 = w_a2_q1_x * w_a2_q1_z + (t224 + t225);
+    let t228 = w_a2_q1_y * w_a2_q1_z + (-t223 + t226);
+    let t229 = t222 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
+    let t230 = (s_a2_q2 * t223 + c_a2_q2 * t198) + a2_q2_dot * w_a2_q2_x;
+    let t231 = c_a2_q2 * t227 - s_a2_q2 * t229;
+    let t232 = s_a2_q2 * t227 + c_a2_q2 * t229;
+    let t233 = t231 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
+    let t234 = w_a2_q2_x * w_a2_q2_z + (-t224 + t232);
+    let t235 = (s_a2_q3 * ((c_a2_q2 * t223 - s_a2_q2 * t198) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t230) + a2_q3_dot * w_a2_q3_x;
+    let t236 = 0.5 * t208;
+    let t237 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t236 + t209);
+    let t238 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t207 + t210);
+    let t239 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t212 + 0.5 * t214);
+    let t240 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t236 + t216);
+    let t241 = 5.0 * t208;
+    let t242 = (c_a1_q3 * t217 - s_a1_q3 * t218)
         + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
-    let t239 = 0.5 * w_a1_q3_x * w_a1_q3_y
-        + ((w_a1_q2_x * w_a1_q2_y + (t208 + t210)) + 0.5 * t215);
-    let t240 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t232 + (s_a1_q3 * t213 + c_a1_q3 * t214));
-    let t241 = 50.0 * t239;
-    let t242 = -25.0 * t240 + (t237 - 5.0 * w_a1_q3_x * w_a1_q3_z);
-    let t243 = 25.0 * t239 + (5.0 * t215 + 5.0 * w_a1_q3_x * w_a1_q3_y);
-    let t244 = 0.5 * t220;
-    let t245 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t244 + t221);
-    let t246 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t219 + t222);
-    let t247 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t224 + 0.5 * t226);
-    let t248 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t244 + t228);
-    let t249 = 5.0 * t220;
-    let t250 = (c_a2_q3 * t229 - s_a2_q3 * t230)
+    let t243 = 0.5 * w_a1_q3_x * w_a1_q3_y
+        + ((w_a1_q2_x * w_a1_q2_y + (t212 + t214)) + 0.5 * t219);
+    let t244 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t236 + (s_a1_q3 * t217 + c_a1_q3 * t218));
+    let t245 = 50.0 * t243;
+    let t246 = -25.0 * t244 + (t241 - 5.0 * w_a1_q3_x * w_a1_q3_z);
+    let t247 = 25.0 * t243 + (5.0 * t219 + 5.0 * w_a1_q3_x * w_a1_q3_y);
+    let t248 = 0.5 * t224;
+    let t249 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t248 + t225);
+    let t250 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t223 + t226);
+    let t251 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t228 + 0.5 * t230);
+    let t252 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t248 + t232);
+    let t253 = 5.0 * t224;
+    let t254 = (c_a2_q3 * t233 - s_a2_q3 * t234)
         + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
-    let t251 = 0.5 * w_a2_q3_x * w_a2_q3_y
-        + ((w_a2_q2_x * w_a2_q2_y + (t224 + t226)) + 0.5 * t231);
-    let t252 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t244 + (s_a2_q3 * t229 + c_a2_q3 * t230));
-    let t253 = 50.0 * t251;
-    let t254 = -25.0 * t252 + (t249 - 5.0 * w_a2_q3_x * w_a2_q3_z);
-    let t255 = 25.0 * t251 + (5.0 * t231 + 5.0 * w_a2_q3_x * w_a2_q3_y);
-    let t256 = -50.0 * s_a2_q3 * t250 + 50.0 * c_a2_q3 * t252;
-    let t257 = 50.0
-        * (t227 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
-        + (50.0 * c_a2_q3 * t250 + 50.0 * s_a2_q3 * t252);
-    let t258 = 50.0 * t247 + t253;
-    let t259 = 50.0 * t248 + t256;
-    let t260 = (-25.0 * t248 + (t249 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t254 - t256);
-    let t261 = (25.0 * t247 + (5.0 * t226 + 5.0 * w_a2_q2_x * w_a2_q2_y))
-        + (t253 + c_a2_q3 * t255);
-    let t262 = c_a2_q2 * t257 + s_a2_q2 * t259;
-    let t263 = c_a2_q2 * t261 - s_a2_q2 * s_a2_q3 * t255;
-    let t264 = 80.0 * t245 + t262;
-    let t265 = 80.0 * t246 + t258;
-    let t266 = 80.0
-        * (t218 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
-        + (c_a2_q2 * t259 - s_a2_q2 * t257);
-    let t267 = (-40.0 * t246 + (8.0 * t219 - 8.0 * w_a2_q1_y * w_a2_q1_z))
-        + (-t258 + (c_a2_q2 * s_a2_q3 * t255 + s_a2_q2 * t261));
-    let t268 = (40.0 * t245 + (8.0 * t220 + 8.0 * w_a2_q1_x * w_a2_q1_z))
-        + (t260 + t262);
-    let t269 = c_a2_q1 * t264 - s_a2_q1 * t265;
-    let t270 = s_a2_q1 * t264 + c_a2_q1 * t265;
-    let t271 = -50.0 * s_a1_q3 * t238 + 50.0 * c_a1_q3 * t240;
-    let t272 = 50.0
-        * (t211 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
-        + (50.0 * c_a1_q3 * t238 + 50.0 * s_a1_q3 * t240);
-    let t273 = 50.0 * t235 + t241;
-    let t274 = 50.0 * t236 + t271;
-    let t275 = (-25.0 * t236 + (t237 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t242 - t271);
-    let t276 = (25.0 * t235 + (5.0 * t210 + 5.0 * w_a1_q2_x * w_a1_q2_y))
-        + (t241 + c_a1_q3 * t243);
-    let t277 = c_a1_q2 * t272 + s_a1_q2 * t274;
-    let t278 = c_a1_q2 * t276 - s_a1_q2 * s_a1_q3 * t243;
-    let t279 = 80.0 * t233 + t277;
-    let t280 = 80.0 * t234 + t273;
-    let t281 = 80.0
-        * (t202 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
-        + (c_a1_q2 * t274 - s_a1_q2 * t272);
-    let t282 = (-40.0 * t234 + (8.0 * t203 - 8.0 * w_a1_q1_y * w_a1_q1_z))
-        + (-t273 + (c_a1_q2 * s_a1_q3 * t243 + s_a1_q2 * t276));
-    let t283 = (40.0 * t233 + (8.0 * t204 + 8.0 * w_a1_q1_x * w_a1_q1_z))
-        + (t275 + t277);
-    let t284 = c_a1_q1 * t279 - s_a1_q1 * t280;
-    let t285 = s_a1_q1 * t279 + c_a1_q1 * t280;
-    let t286 = t269 + t284;
-    let t287 = t270 + t285;
-    let t288 = t266 + t281;
-    let t289 = ((270.0 * t193 + 250.0 * w_platform_z * w_platform_y)
-        + ((c_a2_q1 * t267 - s_a2_q1 * t268) + (-0.25 * t266 - 0.1 * t270)))
-        + ((c_a1_q1 * t282 - s_a1_q1 * t283) + (0.25 * t281 - 0.1 * t285));
-    let t290 = ((1050.0 * t189 - 1030.0 * w_platform_x * w_platform_z)
-        + ((s_a2_q1 * t267 + c_a2_q1 * t268) + (-0.5 * t266 + 0.1 * t269)))
-        + ((s_a1_q1 * t282 + c_a1_q1 * t283) + (-0.5 * t281 + 0.1 * t284));
-    let t291 = ((1300.0 * t194 + 780.0 * w_platform_x * w_platform_y)
-        + (t263 + (0.25 * t269 + 0.5 * t270))) + (t278 + (-0.25 * t284 + 0.5 * t285));
-    let t292 = c_pitch * t286 + s_pitch * t288;
-    let t293 = c_pitch * t288 - s_pitch * t286;
-    let t294 = c_roll * t287 - s_roll * t293;
-    let t295 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
-    let t296 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
-    let t297 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
-    let t298 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
-    let t299 = t298 + t297 + t296 + t295;
-    let t300 = t298 + t297 - t296 - t295;
-    tau[0] = (c_yaw * t292 - s_yaw * t294) + 3360.0 * x_ddot + t118 * yaw_ddot
-        + t121 * pitch_ddot + t132 * a1_q1_ddot + t147 * a1_q2_ddot + t26 * a1_q3_ddot
-        + t162 * a2_q1_ddot + t177 * a2_q2_ddot + t40 * a2_q3_ddot
-        - s_yaw * t119 * roll_ddot;
-    tau[1] = (s_yaw * t292 + c_yaw * t294) + 3360.0 * y_ddot + t117 * yaw_ddot
-        + c_yaw * t119 * roll_ddot + t122 * pitch_ddot + t133 * a1_q1_ddot
-        + t148 * a1_q2_ddot + t27 * a1_q3_ddot + t163 * a2_q1_ddot + t178 * a2_q2_ddot
-        + t41 * a2_q3_ddot;
-    tau[2] = ((-t186 - t185 - t184 - t183) + (s_roll * t287 + c_roll * t293))
-        + (-t298 - t297 - t296 - t295 + 32961.6) + 3360.0 * z_ddot + t114 * roll_ddot
-        + c_roll * t120 * pitch_ddot + t130 * a1_q1_ddot + t145 * a1_q2_ddot
-        + t28 * a1_q3_ddot + t160 * a2_q1_ddot + t175 * a2_q2_ddot + t42 * a2_q3_ddot;
-    tau[3] = (s_roll * t290 + c_roll * (c_pitch * t291 - s_pitch * t289)) + t118 * x_ddot
-        + t117 * y_ddot
-        + (s_roll * t116
-            + c_roll
-                * (s_roll * t113
-                    + c_roll
-                        * (c_pitch * (-t108 + c_pitch * t100)
-                            - s_pitch * (t111 - s_pitch * t95)))) * yaw_ddot
-        + t115 * roll_ddot + t116 * pitch_ddot + t131 * a1_q1_ddot + t146 * a1_q2_ddot
-        + t152 * a1_q3_ddot + t161 * a2_q1_ddot + t176 * a2_q2_ddot + t182 * a2_q3_ddot;
-    tau[4] = ((-0.1 * s_roll * c_pitch * t187 - s_roll * s_pitch * t188
-        + 0.5 * c_roll * (-t186 + t185 - t184 + t183))
-        + (c_pitch * t289 + s_pitch * t291))
-        + (c_roll
-            * (0.5 * (-t298 + t297 - t296 + t295) - 9.81 * s_a2_q1 * t166
-                - 9.81 * s_a1_q1 * t136)
-            - s_roll
-                * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t300
-                    - 245.25 * c_pitch * c_a2_q2 * s_a2_q3
-                    + 9.81 * c_pitch * s_a2_q2 * t164 + 9.81 * s_pitch * c_a2_q1 * t166
-                    - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                    + 9.81 * c_pitch * s_a1_q2 * t134 + 9.81 * s_pitch * c_a1_q1 * t136
-                    + 0.1 * c_pitch * t299)) + c_yaw * t119 * y_ddot + t114 * z_ddot
-        + t115 * yaw_ddot + (c_pitch * t109 + s_pitch * t112) * roll_ddot
-        + t110 * pitch_ddot + t128 * a1_q1_ddot + t143 * a1_q2_ddot + t151 * a1_q3_ddot
-        + t158 * a2_q1_ddot + t173 * a2_q2_ddot + t181 * a2_q3_ddot
-        - s_yaw * t119 * x_ddot;
-    tau[5] = ((c_roll * c_pitch * t188 - 0.1 * c_roll * s_pitch * t187) + t290)
-        + (c_pitch
-            * (-1765.8000000000002 * c_roll + c_roll * t300
-                + 9.81 * c_roll * c_a2_q1 * t166 + 9.81 * c_roll * c_a1_q1 * t136)
-            - s_pitch
-                * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                    + 9.81 * c_roll * s_a2_q2 * t164
-                    - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                    + 9.81 * c_roll * s_a1_q2 * t134 + 0.1 * c_roll * t299))
-        + t121 * x_ddot + t122 * y_ddot + c_roll * t120 * z_ddot + t116 * yaw_ddot
-        + t110 * roll_ddot + t98 * pitch_ddot + t124 * a1_q1_ddot + t140 * a1_q2_ddot
-        + t150 * a1_q3_ddot + t154 * a2_q1_ddot + t170 * a2_q2_ddot + t180 * a2_q3_ddot;
-    tau[6] = t278
-        + (-9.81 * s_roll * c_a1_q1 * t136 - 9.81 * s_a1_q1 * c_roll * s_pitch * t136)
-        + t132 * x_ddot + t133 * y_ddot + t130 * z_ddot + t131 * yaw_ddot
-        + t128 * roll_ddot + t124 * pitch_ddot + t80 * a1_q1_ddot;
-    tau[7] = t275
-        + (c_a1_q2 * (25.0 * t10 * s_a1_q3 + 9.81 * c_roll * c_pitch * t134)
-            - s_a1_q2 * (t10 * t134 - 245.25 * c_roll * c_pitch * s_a1_q3))
-        + t147 * x_ddot + t148 * y_ddot + t145 * z_ddot + t146 * yaw_ddot
-        + t143 * roll_ddot + t140 * pitch_ddot + (t18 + 85.0) * a1_q2_ddot
-        + t31 * a1_q3_ddot;
-    tau[8] = t242
-        + (25.0 * (t10 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2) * s_a1_q3
-            + 25.0 * (t10 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * c_a1_q3)
-        + 17.5 * a1_q3_ddot + t26 * x_ddot + t27 * y_ddot + t28 * z_ddot
-        + t152 * yaw_ddot + t151 * roll_ddot + t150 * pitch_ddot + t31 * a1_q2_ddot;
-    tau[9] = t263
-        + (-9.81 * s_roll * c_a2_q1 * t166 - 9.81 * s_a2_q1 * c_roll * s_pitch * t166)
-        + t162 * x_ddot + t163 * y_ddot + t160 * z_ddot + t161 * yaw_ddot
-        + t158 * roll_ddot + t154 * pitch_ddot + t56 * a2_q1_ddot;
-    tau[10] = t260
-        + (c_a2_q2 * (25.0 * t13 * s_a2_q3 + 9.81 * c_roll * c_pitch * t164)
-            - s_a2_q2 * (t13 * t164 - 245.25 * c_roll * c_pitch * s_a2_q3))
-        + t177 * x_ddot + t178 * y_ddot + t175 * z_ddot + t176 * yaw_ddot
-        + t173 * roll_ddot + t170 * pitch_ddot + (t17 + 85.0) * a2_q2_ddot
+    let t255 = 0.5 * w_a2_q3_x * w_a2_q3_y
+        + ((w_a2_q2_x * w_a2_q2_y + (t228 + t230)) + 0.5 * t235);
+    let t256 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t248 + (s_a2_q3 * t233 + c_a2_q3 * t234));
+    let t257 = 50.0 * t255;
+    let t258 = -25.0 * t256 + (t253 - 5.0 * w_a2_q3_x * w_a2_q3_z);
+    let t259 = 25.0 * t255 + (5.0 * t235 + 5.0 * w_a2_q3_x * w_a2_q3_y);
+    let t260 = -50.0 * s_a2_q3 * t254 + 50.0 * c_a2_q3 * t256;
+    let t261 = 50.0
+        * (t231 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
+        + (50.0 * c_a2_q3 * t254 + 50.0 * s_a2_q3 * t256);
+    let t262 = 50.0 * t251 + t257;
+    let t263 = 50.0 * t252 + t260;
+    let t264 = (-25.0 * t252 + (t253 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t258 - t260);
+    let t265 = (25.0 * t251 + (5.0 * t230 + 5.0 * w_a2_q2_x * w_a2_q2_y))
+        + (t257 + c_a2_q3 * t259);
+    let t266 = c_a2_q2 * t261 + s_a2_q2 * t263;
+    let t267 = c_a2_q2 * t265 - s_a2_q2 * s_a2_q3 * t259;
+    let t268 = 80.0 * t249 + t266;
+    let t269 = 80.0 * t250 + t262;
+    let t270 = 80.0
+        * (t222 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
+        + (c_a2_q2 * t263 - s_a2_q2 * t261);
+    let t271 = (-40.0 * t250 + (8.0 * t223 - 8.0 * w_a2_q1_y * w_a2_q1_z))
+        + (-t262 + (c_a2_q2 * s_a2_q3 * t259 + s_a2_q2 * t265));
+    let t272 = (40.0 * t249 + (8.0 * t224 + 8.0 * w_a2_q1_x * w_a2_q1_z))
+        + (t264 + t266);
+    let t273 = c_a2_q1 * t268 - s_a2_q1 * t269;
+    let t274 = s_a2_q1 * t268 + c_a2_q1 * t269;
+    let t275 = -50.0 * s_a1_q3 * t242 + 50.0 * c_a1_q3 * t244;
+    let t276 = 50.0
+        * (t215 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+        + (50.0 * c_a1_q3 * t242 + 50.0 * s_a1_q3 * t244);
+    let t277 = 50.0 * t239 + t245;
+    let t278 = 50.0 * t240 + t275;
+    let t279 = (-25.0 * t240 + (t241 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t246 - t275);
+    let t280 = (25.0 * t239 + (5.0 * t214 + 5.0 * w_a1_q2_x * w_a1_q2_y))
+        + (t245 + c_a1_q3 * t247);
+    let t281 = c_a1_q2 * t276 + s_a1_q2 * t278;
+    let t282 = c_a1_q2 * t280 - s_a1_q2 * s_a1_q3 * t247;
+    let t283 = 80.0 * t237 + t281;
+    let t284 = 80.0 * t238 + t277;
+    let t285 = 80.0
+        * (t206 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+        + (c_a1_q2 * t278 - s_a1_q2 * t276);
+    let t286 = (-40.0 * t238 + (8.0 * t207 - 8.0 * w_a1_q1_y * w_a1_q1_z))
+        + (-t277 + (c_a1_q2 * s_a1_q3 * t247 + s_a1_q2 * t280));
+    let t287 = (40.0 * t237 + (8.0 * t208 + 8.0 * w_a1_q1_x * w_a1_q1_z))
+        + (t279 + t281);
+    let t288 = c_a1_q1 * t283 - s_a1_q1 * t284;
+    let t289 = s_a1_q1 * t283 + c_a1_q1 * t284;
+    let t290 = t273 + t288;
+    let t291 = t274 + t289;
+    let t292 = t270 + t285;
+    let t293 = ((270.0 * t197 + 250.0 * w_platform_z * w_platform_y)
+        + ((c_a2_q1 * t271 - s_a2_q1 * t272) + (-0.25 * t270 - 0.1 * t274)))
+        + ((c_a1_q1 * t286 - s_a1_q1 * t287) + (0.25 * t285 - 0.1 * t289));
+    let t294 = ((1050.0 * t193 - 1030.0 * w_platform_x * w_platform_z)
+        + ((s_a2_q1 * t271 + c_a2_q1 * t272) + (-0.5 * t270 + 0.1 * t273)))
+        + ((s_a1_q1 * t286 + c_a1_q1 * t287) + (-0.5 * t285 + 0.1 * t288));
+    let t295 = ((1300.0 * t198 + 780.0 * w_platform_x * w_platform_y)
+        + (t267 + (0.25 * t273 + 0.5 * t274))) + (t282 + (-0.25 * t288 + 0.5 * t289));
+    let t296 = c_pitch * t290 + s_pitch * t292;
+    let t297 = c_pitch * t292 - s_pitch * t290;
+    let t298 = c_roll * t291 - s_roll * t297;
+    let t299 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
+    let t300 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
+    let t301 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
+    let t302 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
+    let t303 = t302 + t301 + t300 + t299;
+    let t304 = t302 + t301 - t300 - t299;
+    tau[0] = (c_yaw * t296 - s_yaw * t298) + 3360.0 * x_ddot + t122 * yaw_ddot
+        + t125 * pitch_ddot + t136 * a1_q1_ddot + t151 * a1_q2_ddot + t30 * a1_q3_ddot
+        + t166 * a2_q1_ddot + t181 * a2_q2_ddot + t44 * a2_q3_ddot
+        - s_yaw * t123 * roll_ddot;
+    tau[1] = (s_yaw * t296 + c_yaw * t298) + 3360.0 * y_ddot + t121 * yaw_ddot
+        + c_yaw * t123 * roll_ddot + t126 * pitch_ddot + t137 * a1_q1_ddot
+        + t152 * a1_q2_ddot + t31 * a1_q3_ddot + t167 * a2_q1_ddot + t182 * a2_q2_ddot
         + t45 * a2_q3_ddot;
-    tau[11] = t254
-        + (25.0 * (t13 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2) * s_a2_q3
-            + 25.0 * (t13 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * c_a2_q3)
-        + 17.5 * a2_q3_ddot + t40 * x_ddot + t41 * y_ddot + t42 * z_ddot
-        + t182 * yaw_ddot + t181 * roll_ddot + t180 * pitch_ddot + t45 * a2_q2_ddot;
+    tau[2] = ((-t190 - t189 - t188 - t187) + (s_roll * t291 + c_roll * t297))
+        + (-t302 - t301 - t300 - t299) + 3360.0 * z_ddot + t118 * roll_ddot
+        + c_roll * t124 * pitch_ddot + t134 * a1_q1_ddot + t149 * a1_q2_ddot
+        + t32 * a1_q3_ddot + t164 * a2_q1_ddot + t179 * a2_q2_ddot + t46 * a2_q3_ddot
+        + 32961.6;
+    tau[3] = (s_roll * t294 + c_roll * (c_pitch * t295 - s_pitch * t293)) + t122 * x_ddot
+        + t121 * y_ddot
+        + (s_roll * t120
+            + c_roll
+                * (s_roll * t117
+                    + c_roll
+                        * (c_pitch * (-t112 + c_pitch * t104)
+                            - s_pitch * (t115 - s_pitch * t99)))) * yaw_ddot
+        + t119 * roll_ddot + t120 * pitch_ddot + t135 * a1_q1_ddot + t150 * a1_q2_ddot
+        + t156 * a1_q3_ddot + t165 * a2_q1_ddot + t180 * a2_q2_ddot + t186 * a2_q3_ddot;
+    tau[4] = ((-0.1 * s_roll * c_pitch * t191 - s_roll * s_pitch * t192
+        + 0.5 * c_roll * (-t190 + t189 - t188 + t187))
+        + (c_pitch * t293 + s_pitch * t295))
+        + (-(-9.81 * c_roll * t106 + 9.81 * s_roll * t111)
+            + (0.5 * c_roll * (-t302 + t301 - t300 + t299)
+                - s_roll * (s_pitch * t304 + 0.1 * c_pitch * t303)))
+        + c_yaw * t123 * y_ddot + t118 * z_ddot + t119 * yaw_ddot
+        + (c_pitch * t113 + s_pitch * t116) * roll_ddot + t114 * pitch_ddot
+        + t132 * a1_q1_ddot + t147 * a1_q2_ddot + t155 * a1_q3_ddot + t162 * a2_q1_ddot
+        + t177 * a2_q2_ddot + t185 * a2_q3_ddot - s_yaw * t123 * x_ddot;
+    tau[5] = ((c_roll * c_pitch * t192 - 0.1 * c_roll * s_pitch * t191) + t294)
+        + (-(9.81 * c_roll * s_pitch * t107 + 9.81 * c_roll * c_pitch * t105)
+            + (c_roll * c_pitch * t304 - 0.1 * c_roll * s_pitch * t303)) + t125 * x_ddot
+        + t126 * y_ddot + c_roll * t124 * z_ddot + t120 * yaw_ddot + t114 * roll_ddot
+        + t102 * pitch_ddot + t128 * a1_q1_ddot + t144 * a1_q2_ddot + t154 * a1_q3_ddot
+        + t158 * a2_q1_ddot + t174 * a2_q2_ddot + t184 * a2_q3_ddot;
+    tau[6] = t282 - (-9.81 * c_roll * s_pitch * s_a1_q1 - 9.81 * s_roll * c_a1_q1) * t78
+        + t136 * x_ddot + t137 * y_ddot + t134 * z_ddot + t135 * yaw_ddot
+        + t132 * roll_ddot + t128 * pitch_ddot + t84 * a1_q1_ddot;
+    tau[7] = t279 - (-25.0 * t11 * s_a1_q3 - t12 * t77) + t151 * x_ddot + t152 * y_ddot
+        + t149 * z_ddot + t150 * yaw_ddot + t147 * roll_ddot + t144 * pitch_ddot
+        + (t22 + 85.0) * a1_q2_ddot + t35 * a1_q3_ddot;
+    tau[8] = 25.0 * (t11 * s_a1_q3 + t12 * c_a1_q3) + t246 + 17.5 * a1_q3_ddot
+        + t30 * x_ddot + t31 * y_ddot + t32 * z_ddot + t156 * yaw_ddot + t155 * roll_ddot
+        + t154 * pitch_ddot + t35 * a1_q2_ddot;
+    tau[9] = t267 - (-9.81 * c_roll * s_pitch * s_a2_q1 - 9.81 * s_roll * c_a2_q1) * t54
+        + t166 * x_ddot + t167 * y_ddot + t164 * z_ddot + t165 * yaw_ddot
+        + t162 * roll_ddot + t158 * pitch_ddot + t60 * a2_q1_ddot;
+    tau[10] = t264 - (-25.0 * t16 * s_a2_q3 - t17 * t53) + t181 * x_ddot + t182 * y_ddot
+        + t179 * z_ddot + t180 * yaw_ddot + t177 * roll_ddot + t174 * pitch_ddot
+        + (t21 + 85.0) * a2_q2_ddot + t49 * a2_q3_ddot;
+    tau[11] = 25.0 * (t16 * s_a2_q3 + t17 * c_a2_q3) + t258 + 17.5 * a2_q3_ddot
+        + t44 * x_ddot + t45 * y_ddot + t46 * z_ddot + t186 * yaw_ddot + t185 * roll_ddot
+        + t184 * pitch_ddot + t49 * a2_q2_ddot;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -2051,385 +2014,389 @@ pub fn forward_dynamics(
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t11 = t10 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2;
+    let t12 = t10 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t11 = t4 + t3;
-    let t12 = -t7 - t8;
+    let t13 = t4 + t3;
+    let t14 = -t7 - t8;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t13 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
+    let t15 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t16 = t15 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2;
+    let t17 = t15 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t14 = 0.5 * roll_dot * c_roll;
-    let t15 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
-    let t16 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
-    let t17 = 50.0 * c_a2_q3;
-    let t18 = 50.0 * c_a1_q3;
-    let t19 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t20 = t19 - 25.0 * c_a1_q2 * c_a1_q3;
-    let t21 = 25.0 * c_a1_q2 * s_a1_q3;
-    let t22 = -t21 - 25.0 * s_a1_q2 * c_a1_q3;
-    let t23 = s_pitch * t20 + c_pitch * c_a1_q1 * t22;
-    let t24 = c_pitch * t20 - s_pitch * c_a1_q1 * t22;
-    let t25 = c_roll * s_a1_q1 * t22 - s_roll * t24;
-    let t26 = -0.25 * c_a1_q1 * t22 + 0.5 * s_a1_q1 * t22;
-    let t27 = 25.0 * c_a1_q3;
-    let t28 = t22 + t27 + 17.5;
-    let t29 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t30 = t29 - 25.0 * c_a2_q2 * c_a2_q3;
-    let t31 = 25.0 * c_a2_q2 * s_a2_q3;
-    let t32 = -t31 - 25.0 * s_a2_q2 * c_a2_q3;
-    let t33 = s_pitch * t30 + c_pitch * c_a2_q1 * t32;
-    let t34 = c_pitch * t30 - s_pitch * c_a2_q1 * t32;
-    let t35 = c_roll * s_a2_q1 * t32 - s_roll * t34;
-    let t36 = 0.25 * c_a2_q1 * t32 + 0.5 * s_a2_q1 * t32;
-    let t37 = 25.0 * c_a2_q3;
-    let t38 = t32 + t37 + 17.5;
-    let t39 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
-    let t40 = (t17 + 17.5 * c_a2_q3 * c_a2_q3 + 50.0) + 17.5;
-    let t41 = t37 + 75.0;
-    let t42 = -t29 + c_a2_q2 * t41;
-    let t43 = -t31 - s_a2_q2 * t41;
-    let t44 = s_a2_q2 * t39;
-    let t45 = t44 + 17.5 * c_a2_q2 * s_a2_q3 * s_a2_q3;
-    let t46 = c_a2_q2 * t39;
-    let t47 = t46 + s_a2_q2 * t40;
-    let t48 = c_a2_q2 * (-t44 + c_a2_q2 * t40)
-        - s_a2_q2 * (t46 - 17.5 * s_a2_q2 * s_a2_q3 * s_a2_q3);
-    let t49 = 2.0 * t43;
-    let t50 = -t42 + (c_a2_q2 * t47 - s_a2_q2 * t45);
-    let t51 = (t49 + (c_a2_q2 * t45 + s_a2_q2 * t47) + 100.0) + 28.0;
-    let t52 = (t17 + t49 + 185.0) + 28.0;
-    let t53 = t43 + 140.0;
-    let t54 = c_a2_q1 * t42;
-    let t55 = c_a2_q1 * t50;
-    let t56 = s_a2_q1 * t50;
-    let t57 = 0.5 * c_a2_q1 * t42;
-    let t58 = 0.25 * s_a2_q1 * t42;
-    let t59 = 2.0 * (0.1 * t53 + t57 - t58);
-    let t60 = 0.5 * s_a2_q1 * t42;
-    let t61 = 0.1 * c_a2_q1 * t42;
-    let t62 = 0.1 * s_a2_q1 * t42;
-    let t63 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
-    let t64 = (t18 + 17.5 * c_a1_q3 * c_a1_q3 + 50.0) + 17.5;
-    let t65 = t27 + 75.0;
-    let t66 = -t19 + c_a1_q2 * t65;
-    let t67 = -t21 - s_a1_q2 * t65;
-    let t68 = s_a1_q2 * t63;
-    let t69 = t68 + 17.5 * c_a1_q2 * s_a1_q3 * s_a1_q3;
-    let t70 = c_a1_q2 * t63;
-    let t71 = t70 + s_a1_q2 * t64;
-    let t72 = c_a1_q2 * (-t68 + c_a1_q2 * t64)
-        - s_a1_q2 * (t70 - 17.5 * s_a1_q2 * s_a1_q3 * s_a1_q3);
-    let t73 = 2.0 * t67;
-    let t74 = -t66 + (c_a1_q2 * t71 - s_a1_q2 * t69);
-    let t75 = (t73 + (c_a1_q2 * t69 + s_a1_q2 * t71) + 100.0) + 28.0;
-    let t76 = (t18 + t73 + 185.0) + 28.0;
-    let t77 = t67 + 140.0;
-    let t78 = c_a1_q1 * t66;
-    let t79 = c_a1_q1 * t74;
-    let t80 = s_a1_q1 * t74;
-    let t81 = 0.5 * c_a1_q1 * t66;
-    let t82 = 0.25 * s_a1_q1 * t66;
-    let t83 = 2.0 * (0.1 * t77 + t81 + t82);
-    let t84 = 0.5 * s_a1_q1 * t66;
-    let t85 = 0.1 * c_a1_q1 * t66;
-    let t86 = 0.1 * s_a1_q1 * t66;
-    let t87 = (-t54 + (c_a2_q1 * c_a2_q1 * t51 + s_a2_q1 * s_a2_q1 * t52) + t59
+    let t18 = 0.5 * roll_dot * c_roll;
+    let t19 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t20 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t21 = 50.0 * c_a2_q3;
+    let t22 = 50.0 * c_a1_q3;
+    let t23 = 25.0 * s_a1_q2 * s_a1_q3;
+    let t24 = t23 - 25.0 * c_a1_q2 * c_a1_q3;
+    let t25 = 25.0 * c_a1_q2 * s_a1_q3;
+    let t26 = -t25 - 25.0 * s_a1_q2 * c_a1_q3;
+    let t27 = s_pitch * t24 + c_pitch * c_a1_q1 * t26;
+    let t28 = c_pitch * t24 - s_pitch * c_a1_q1 * t26;
+    let t29 = c_roll * s_a1_q1 * t26 - s_roll * t28;
+    let t30 = -0.25 * c_a1_q1 * t26 + 0.5 * s_a1_q1 * t26;
+    let t31 = 25.0 * c_a1_q3;
+    let t32 = t26 + t31 + 17.5;
+    let t33 = 25.0 * s_a2_q2 * s_a2_q3;
+    let t34 = t33 - 25.0 * c_a2_q2 * c_a2_q3;
+    let t35 = 25.0 * c_a2_q2 * s_a2_q3;
+    let t36 = -t35 - 25.0 * s_a2_q2 * c_a2_q3;
+    let t37 = s_pitch * t34 + c_pitch * c_a2_q1 * t36;
+    let t38 = c_pitch * t34 - s_pitch * c_a2_q1 * t36;
+    let t39 = c_roll * s_a2_q1 * t36 - s_roll * t38;
+    let t40 = 0.25 * c_a2_q1 * t36 + 0.5 * s_a2_q1 * t36;
+    let t41 = 25.0 * c_a2_q3;
+    let t42 = t36 + t41 + 17.5;
+    let t43 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
+    let t44 = (t21 + 17.5 * c_a2_q3 * c_a2_q3 + 50.0) + 17.5;
+    let t45 = t41 + 75.0;
+    let t46 = -t33 + c_a2_q2 * t45;
+    let t47 = -t35 - s_a2_q2 * t45;
+    let t48 = s_a2_q2 * t43;
+    let t49 = t48 + 17.5 * c_a2_q2 * s_a2_q3 * s_a2_q3;
+    let t50 = c_a2_q2 * t43;
+    let t51 = t50 + s_a2_q2 * t44;
+    let t52 = c_a2_q2 * (-t48 + c_a2_q2 * t44)
+        - s_a2_q2 * (t50 - 17.5 * s_a2_q2 * s_a2_q3 * s_a2_q3);
+    let t53 = 2.0 * t47;
+    let t54 = -t46 + (c_a2_q2 * t51 - s_a2_q2 * t49);
+    let t55 = (t53 + (c_a2_q2 * t49 + s_a2_q2 * t51) + 100.0) + 28.0;
+    let t56 = (t21 + t53 + 185.0) + 28.0;
+    let t57 = t47 + 140.0;
+    let t58 = c_a2_q1 * t46;
+    let t59 = c_a2_q1 * t54;
+    let t60 = s_a2_q1 * t54;
+    let t61 = 0.5 * c_a2_q1 * t46;
+    let t62 = 0.25 * s_a2_q1 * t46;
+    let t63 = 2.0 * (0.1 * t57 + t61 - t62);
+    let t64 = 0.5 * s_a2_q1 * t46;
+    let t65 = 0.1 * c_a2_q1 * t46;
+    let t66 = 0.1 * s_a2_q1 * t46;
+    let t67 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
+    let t68 = (t22 + 17.5 * c_a1_q3 * c_a1_q3 + 50.0) + 17.5;
+    let t69 = t31 + 75.0;
+    let t70 = -t23 + c_a1_q2 * t69;
+    let t71 = -t25 - s_a1_q2 * t69;
+    let t72 = s_a1_q2 * t67;
+    let t73 = t72 + 17.5 * c_a1_q2 * s_a1_q3 * s_a1_q3;
+    let t74 = c_a1_q2 * t67;
+    let t75 = t74 + s_a1_q2 * t68;
+    let t76 = c_a1_q2 * (-t72 + c_a1_q2 * t68)
+        - s_a1_q2 * (t74 - 17.5 * s_a1_q2 * s_a1_q3 * s_a1_q3);
+    let t77 = 2.0 * t71;
+    let t78 = -t70 + (c_a1_q2 * t75 - s_a1_q2 * t73);
+    let t79 = (t77 + (c_a1_q2 * t73 + s_a1_q2 * t75) + 100.0) + 28.0;
+    let t80 = (t22 + t77 + 185.0) + 28.0;
+    let t81 = t71 + 140.0;
+    let t82 = c_a1_q1 * t70;
+    let t83 = c_a1_q1 * t78;
+    let t84 = s_a1_q1 * t78;
+    let t85 = 0.5 * c_a1_q1 * t70;
+    let t86 = 0.25 * s_a1_q1 * t70;
+    let t87 = 2.0 * (0.1 * t81 + t85 + t86);
+    let t88 = 0.5 * s_a1_q1 * t70;
+    let t89 = 0.1 * c_a1_q1 * t70;
+    let t90 = 0.1 * s_a1_q1 * t70;
+    let t91 = (-t58 + (c_a2_q1 * c_a2_q1 * t55 + s_a2_q1 * s_a2_q1 * t56) + t63
         + 13.050000000000004)
-        + (-t78 + (c_a1_q1 * c_a1_q1 * t75 + s_a1_q1 * s_a1_q1 * t76) + t83
+        + (-t82 + (c_a1_q1 * c_a1_q1 * t79 + s_a1_q1 * s_a1_q1 * t80) + t87
             + 13.050000000000004) + 270.0;
-    let t88 = (0.25 * c_a2_q1 * t42 - t60
-        + (c_a2_q1 * s_a2_q1 * t51 - c_a2_q1 * s_a2_q1 * t52) + 22.5)
-        + (-0.25 * c_a1_q1 * t66 - t84
-            + (c_a1_q1 * s_a1_q1 * t75 - c_a1_q1 * s_a1_q1 * t76) - 22.5);
-    let t89 = (-0.5 * t53 - t61 + t55 - 9.0) + (-0.5 * t77 - t85 + t79 - 9.0);
-    let t90 = (t60 + (s_a2_q1 * s_a2_q1 * t51 + c_a2_q1 * c_a2_q1 * t52) + t59
+    let t92 = (0.25 * c_a2_q1 * t46 - t64
+        + (c_a2_q1 * s_a2_q1 * t55 - c_a2_q1 * s_a2_q1 * t56) + 22.5)
+        + (-0.25 * c_a1_q1 * t70 - t88
+            + (c_a1_q1 * s_a1_q1 * t79 - c_a1_q1 * s_a1_q1 * t80) - 22.5);
+    let t93 = (-0.5 * t57 - t65 + t59 - 9.0) + (-0.5 * t81 - t89 + t83 - 9.0);
+    let t94 = (t64 + (s_a2_q1 * s_a2_q1 * t55 + c_a2_q1 * c_a2_q1 * t56) + t63
         + 46.800000000000004)
-        + (-t84 + (s_a1_q1 * s_a1_q1 * t75 + c_a1_q1 * c_a1_q1 * t76) + t83
+        + (-t88 + (s_a1_q1 * s_a1_q1 * t79 + c_a1_q1 * c_a1_q1 * t80) + t87
             + 46.800000000000004) + 1050.0;
-    let t91 = (0.25 * t53 - t62 + t56 + 4.5) + (-0.25 * t77 - t86 + t80 - 4.5);
-    let t92 = (t48 - 0.2 * t53 + t59 + 56.25000000000001)
-        + (t72 - 0.2 * t77 + t83 + 56.25000000000001) + 1300.0;
-    let t93 = t54 + t78 + 180.0;
-    let t94 = s_a2_q1 * t42 + s_a1_q1 * t66;
-    let t95 = t43 + t67 + 316.0;
-    let t96 = c_pitch * t93;
-    let t97 = s_pitch * t95;
-    let t98 = t96 + t97;
-    let t99 = c_pitch * t95 - s_pitch * t93;
-    let t100 = s_pitch * t89;
-    let t101 = c_pitch * t87 + t100;
-    let t102 = c_pitch * t88 + s_pitch * t91;
-    let t103 = c_pitch * t89;
-    let t104 = t103 + s_pitch * t92;
-    let t105 = c_pitch * t91 - s_pitch * t88;
-    let t106 = c_roll * t94 - s_roll * t99;
-    let t107 = c_roll * t105 + s_roll * t90;
-    let t108 = -s_roll * t94 - c_roll * t99;
-    let t109 = -t96 - t97;
-    let t110 = -t85 + t79;
-    let t111 = -t86 + t80;
-    let t112 = t72 + (t81 + t82);
-    let t113 = c_pitch * s_a1_q1 * t66;
-    let t114 = s_pitch * s_a1_q1 * t66;
-    let t115 = c_roll * c_a1_q1 * t66 - s_roll * t114;
-    let t116 = -t27 - 75.0;
-    let t117 = -t21 + s_a1_q2 * t116;
-    let t118 = t19 + c_a1_q2 * t116;
-    let t119 = t18 + t117 + 85.0;
-    let t120 = -0.25 * c_a1_q1 * t117 + 0.5 * s_a1_q1 * t117;
-    let t121 = -s_a1_q1 * t119 + (0.25 * t118 - 0.1 * s_a1_q1 * t117);
-    let t122 = c_a1_q1 * t119 + (-0.5 * t118 + 0.1 * c_a1_q1 * t117);
-    let t123 = c_pitch * c_a1_q1 * t117 + s_pitch * t118;
-    let t124 = c_pitch * t118 - s_pitch * c_a1_q1 * t117;
-    let t125 = c_roll * s_a1_q1 * t117 - s_roll * t124;
-    let t126 = -s_a1_q1 * t28 + (0.25 * t20 - 0.1 * s_a1_q1 * t22);
-    let t127 = c_a1_q1 * t28 + (-0.5 * t20 + 0.1 * c_a1_q1 * t22);
-    let t128 = -t61 + t55;
-    let t129 = -t62 + t56;
-    let t130 = t48 + (t57 - t58);
-    let t131 = c_pitch * s_a2_q1 * t42;
-    let t132 = s_pitch * s_a2_q1 * t42;
-    let t133 = c_roll * c_a2_q1 * t42 - s_roll * t132;
-    let t134 = -t37 - 75.0;
-    let t135 = -t31 + s_a2_q2 * t134;
-    let t136 = t29 + c_a2_q2 * t134;
-    let t137 = t17 + t135 + 85.0;
-    let t138 = 0.25 * c_a2_q1 * t135 + 0.5 * s_a2_q1 * t135;
-    let t139 = -s_a2_q1 * t137 + (-0.25 * t136 - 0.1 * s_a2_q1 * t135);
-    let t140 = c_a2_q1 * t137 + (-0.5 * t136 + 0.1 * c_a2_q1 * t135);
-    let t141 = c_pitch * c_a2_q1 * t135 + s_pitch * t136;
-    let t142 = c_pitch * t136 - s_pitch * c_a2_q1 * t135;
-    let t143 = c_roll * s_a2_q1 * t135 - s_roll * t142;
-    let t144 = -s_a2_q1 * t38 + (-0.25 * t30 - 0.1 * s_a2_q1 * t32);
-    let t145 = c_a2_q1 * t38 + (-0.5 * t30 + 0.1 * c_a2_q1 * t32);
-    let t146 = 9000.0 * (hd_rear_right - (z_dot + (-t14 + t15 - t16)));
-    let t147 = 9000.0 * (hd_rear_left - (z_dot + (t14 + t15 - t16)));
-    let t148 = 9000.0 * (hd_front_right - (z_dot + (-t14 - t15 - t16)));
-    let t149 = 9000.0 * (hd_front_left - (z_dot + (t14 - t15 - t16)));
-    let t150 = t149 + t148 + t147 + t146;
-    let t151 = t149 + t148 - t147 - t146;
-    let t152 = yaw_dot * roll_dot * c_roll;
-    let t153 = 0.5 * t152;
-    let t154 = 0.1 * t152;
-    let t155 = yaw_dot * roll_dot * s_roll;
-    let t156 = s_pitch * t155 - pitch_dot * w_platform_z;
-    let t157 = -c_pitch * t155 + pitch_dot * w_platform_x;
-    let t158 = 0.25 * t157;
-    let t159 = -0.1 * t156 + 0.5 * t157;
-    let t160 = 0.25 * t156;
-    let t161 = w_platform_z * t6;
-    let t162 = w_platform_x * t6;
-    let t163 = (t154 - t158) + (w_platform_y * t9 - t161);
-    let t164 = t159 + (w_platform_z * t5 - w_platform_x * t9);
-    let t165 = (-t153 + t160) + (t162 - w_platform_y * t5);
-    let t166 = (s_a1_q1 * t152 + c_a1_q1 * t156) + a1_q1_dot * w_a1_q1_y;
-    let t167 = (c_a1_q1 * t152 - s_a1_q1 * t156) - a1_q1_dot * w_a1_q1_x;
-    let t168 = c_a1_q1 * t163 + s_a1_q1 * t164;
-    let t169 = c_a1_q1 * t164 - s_a1_q1 * t163;
-    let t170 = w_a1_q1_x * w_a1_q1_z + (t167 + t168);
-    let t171 = w_a1_q1_y * w_a1_q1_z + (-t166 + t169);
-    let t172 = t165 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
-    let t173 = (s_a1_q2 * t166 + c_a1_q2 * t157) + a1_q2_dot * w_a1_q2_x;
-    let t174 = c_a1_q2 * t170 - s_a1_q2 * t172;
-    let t175 = s_a1_q2 * t170 + c_a1_q2 * t172;
-    let t176 = t174 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
-    let t177 = w_a1_q2_x * w_a1_q2_z + (-t167 + t175);
-    let t178 = (s_a1_q3 * ((c_a1_q2 * t166 - s_a1_q2 * t157) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t173) + a1_q3_dot * w_a1_q3_x;
-    let t179 = (t154 + t158) + (-t161 + w_platform_y * t12);
-    let t180 = t159 + (w_platform_z * t11 - w_platform_x * t12);
-    let t181 = (-t153 - t160) + (t162 - w_platform_y * t11);
-    let t182 = (s_a2_q1 * t152 + c_a2_q1 * t156) + a2_q1_dot * w_a2_q1_y;
-    let t183 = (c_a2_q1 * t152 - s_a2_q1 * t156) - a2_q1_dot * w_a2_q1_x;
-    let t184 = c_a2_q1 * t179 + s_a2_q1 * t180;
-    let t185 = c_a2_q1 * t180 - s_a2_q1 * t179;
-    let t186 = w_a2_q1_x * w_a2_q1_z + (t183 + t184);
-    let t187 = w_a2_q1_y * w_a2_q1_z + (-t182 + t185);
-    let t188 = t181 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
-    let t189 = (s_a2_q2 * t182 + c_a2_q2 * t157) + a2_q2_dot * w_a2_q2_x;
-    let t190 = c_a2_q2 * t186 - s_a2_q2 * t188;
-    let t191 = s_a2_q2 * t186 + c_a2_q2 * t188;
-    let t192 = t190 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
-    let t193 = w_a2_q2_x * w_a2_q2_z + (-t183 + t191);
-    let t194 = (s_a2_q3 * ((c_a2_q2 * t182 - s_a2_q2 * t157) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t189) + a2_q3_dot * w_a2_q3_x;
-    let t195 = 0.5 * t167;
-    let t196 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t195 + t168);
-    let t197 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t166 + t169);
-    let t198 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t171 + 0.5 * t173);
-    let t199 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t195 + t175);
-    let t200 = 5.0 * t167;
-    let t201 = (c_a1_q3 * t176 - s_a1_q3 * t177)
+    let t95 = (0.25 * t57 - t66 + t60 + 4.5) + (-0.25 * t81 - t90 + t84 - 4.5);
+    let t96 = (t52 - 0.2 * t57 + t63 + 56.25000000000001)
+        + (t76 - 0.2 * t81 + t87 + 56.25000000000001) + 1300.0;
+    let t97 = t58 + t82 + 180.0;
+    let t98 = s_a2_q1 * t46 + s_a1_q1 * t70;
+    let t99 = t47 + t71 + 316.0;
+    let t100 = c_pitch * t97;
+    let t101 = s_pitch * t99;
+    let t102 = t100 + t101;
+    let t103 = c_pitch * t99 - s_pitch * t97;
+    let t104 = s_pitch * t93;
+    let t105 = c_pitch * t91 + t104;
+    let t106 = c_pitch * t92 + s_pitch * t95;
+    let t107 = c_pitch * t93;
+    let t108 = t107 + s_pitch * t96;
+    let t109 = c_pitch * t95 - s_pitch * t92;
+    let t110 = c_roll * t98 - s_roll * t103;
+    let t111 = c_roll * t109 + s_roll * t94;
+    let t112 = -s_roll * t98 - c_roll * t103;
+    let t113 = -t100 - t101;
+    let t114 = -t89 + t83;
+    let t115 = -t90 + t84;
+    let t116 = t76 + (t85 + t86);
+    let t117 = c_pitch * s_a1_q1 * t70;
+    let t118 = s_pitch * s_a1_q1 * t70;
+    let t119 = c_roll * c_a1_q1 * t70 - s_roll * t118;
+    let t120 = -t31 - 75.0;
+    let t121 = -t25 + s_a1_q2 * t120;
+    let t122 = t23 + c_a1_q2 * t120;
+    let t123 = t22 + t121 + 85.0;
+    let t124 = -0.25 * c_a1_q1 * t121 + 0.5 * s_a1_q1 * t121;
+    let t125 = -s_a1_q1 * t123 + (0.25 * t122 - 0.1 * s_a1_q1 * t121);
+    let t126 = c_a1_q1 * t123 + (-0.5 * t122 + 0.1 * c_a1_q1 * t121);
+    let t127 = c_pitch * c_a1_q1 * t121 + s_pitch * t122;
+    let t128 = c_pitch * t122 - s_pitch * c_a1_q1 * t121;
+    let t129 = c_roll * s_a1_q1 * t121 - s_roll * t128;
+    let t130 = -s_a1_q1 * t32 + (0.25 * t24 - 0.1 * s_a1_q1 * t26);
+    let t131 = c_a1_q1 * t32 + (-0.5 * t24 + 0.1 * c_a1_q1 * t26);
+    let t132 = -t65 + t59;
+    let t133 = -t66 + t60;
+    let t134 = t52 + (t61 - t62);
+    let t135 = c_pitch * s_a2_q1 * t46;
+    let t136 = s_pitch * s_a2_q1 * t46;
+    let t137 = c_roll * c_a2_q1 * t46 - s_roll * t136;
+    let t138 = -t41 - 75.0;
+    let t139 = -t35 + s_a2_q2 * t138;
+    let t140 = t33 + c_a2_q2 * t138;
+    let t141 = t21 + t139 + 85.0;
+    let t142 = 0.25 * c_a2_q1 * t139 + 0.5 * s_a2_q1 * t139;
+    let t143 = -s_a2_q1 * t141 + (-0.25 * t140 - 0.1 * s_a2_q1 * t139);
+    let t144 = c_a2_q1 * t141 + (-0.5 * t140 + 0.1 * c_a2_q1 * t139);
+    let t145 = c_pitch * c_a2_q1 * t139 + s_pitch * t140;
+    let t146 = c_pitch * t140 - s_pitch * c_a2_q1 * t139;
+    let t147 = c_roll * s_a2_q1 * t139 - s_roll * t146;
+    let t148 = -s_a2_q1 * t42 + (-0.25 * t34 - 0.1 * s_a2_q1 * t36);
+    let t149 = c_a2_q1 * t42 + (-0.5 * t34 + 0.1 * c_a2_q1 * t36);
+    let t150 = 9000.0 * (hd_rear_right - (z_dot + (-t18 + t19 - t20)));
+    let t151 = 9000.0 * (hd_rear_left - (z_dot + (t18 + t19 - t20)));
+    let t152 = 9000.0 * (hd_front_right - (z_dot + (-t18 - t19 - t20)));
+    let t153 = 9000.0 * (hd_front_left - (z_dot + (t18 - t19 - t20)));
+    let t154 = t153 + t152 + t151 + t150;
+    let t155 = t153 + t152 - t151 - t150;
+    let t156 = yaw_dot * roll_dot * c_roll;
+    let t157 = 0.5 * t156;
+    let t158 = 0.1 * t156;
+    let t159 = yaw_dot * roll_dot * s_roll;
+    let t160 = s_pitch * t159 - pitch_dot * w_platform_z;
+    let t161 = -c_pitch * t159 + pitch_dot * w_platform_x;
+    let t162 = 0.25 * t161;
+    let t163 = -0.1 * t160 + 0.5 * t161;
+    let t164 = 0.25 * t160;
+    let t165 = w_platform_z * t6;
+    let t166 = w_platform_x * t6;
+    let t167 = (t158 - t162) + (w_platform_y * t9 - t165);
+    let t168 = t163 + (w_platform_z * t5 - w_platform_x * t9);
+    let t169 = (-t157 + t164) + (t166 - w_platform_y * t5);
+    let t170 = (s_a1_q1 * t156 + c_a1_q1 * t160) + a1_q1_dot * w_a1_q1_y;
+    let t171 = (c_a1_q1 * t156 - s_a1_q1 * t160) - a1_q1_dot * w_a1_q1_x;
+    let t172 = c_a1_q1 * t167 + s_a1_q1 * t168;
+    let t173 = c_a1_q1 * t168 - s_a1_q1 * t167;
+    let t174 = w_a1_q1_x * w_a1_q1_z + (t171 + t172);
+    let t175 = w_a1_q1_y * w_a1_q1_z + (-t170 + t173);
+    let t176 = t169 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
+    let t177 = (s_a1_q2 * t170 + c_a1_q2 * t161) + a1_q2_dot * w_a1_q2_x;
+    let t178 = c_a1_q2 * t174 - s_a1_q2 * t176;
+    let t179 = s_a1_q2 * t174 + c_a1_q2 * t176;
+    let t180 = t178 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
+    let t181 = w_a1_q2_x * w_a1_q2_z + (-t171 + t179);
+    let t182 = (s_a1_q3 * ((c_a1_q2 * t170 - s_a1_q2 * t161) - a1_q2_dot * w_a1_q2_z)
+        + c_a1_q3 * t177) + a1_q3_dot * w_a1_q3_x;
+    let t183 = (t158 + t162) + (-t165 + w_platform_y * t14);
+    let t184 = t163 + (w_platform_z * t13 - w_platform_x * t14);
+    let t185 = (-t157 - t164) + (t166 - w_platform_y * t13);
+    let t186 = (s_a2_q1 * t156 + c_a2_q1 * t160) + a2_q1_dot * w_a2_q1_y;
+    let t187 = (c_a2_q1 * t156 - s_a2_q1 * t160) - a2_q1_dot * w_a2_q1_x;
+    let t188 = c_a2_q1 * t183 + s_a2_q1 * t184;
+    let t189 = c_a2_q1 * t184 - s_a2_q1 * t183;
+    let t190 = w_a2_q1_x * w_a2_q1_z + (t187 + t188);
+    let t191 = w_a2_q1_y * w_a2_q1_z + (-t186 + t189);
+    let t192 = t185 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
+    let t193 = (s_a2_q2 * t186 + c_a2_q2 * t161) + a2_q2_dot * w_a2_q2_x;
+    let t194 = c_a2_q2 * t190 - s_a2_q2 * t192;
+    let t195 = s_a2_q2 * t190 + c_a2_q2 * t192;
+    let t196 = t194 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
+    let t197 = w_a2_q2_x * w_a2_q2_z + (-t187 + t195);
+    let t198 = (s_a2_q3 * ((c_a2_q2 * t186 - s_a2_q2 * t161) - a2_q2_dot * w_a2_q2_z)
+        + c_a2_q3 * t193) + a2_q3_dot * w_a2_q3_x;
+    let t199 = 0.5 * t171;
+    let t200 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t199 + t172);
+    let t201 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t170 + t173);
+    let t202 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t175 + 0.5 * t177);
+    let t203 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t199 + t179);
+    let t204 = 5.0 * t171;
+    let t205 = (c_a1_q3 * t180 - s_a1_q3 * t181)
         + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
-    let t202 = 0.5 * w_a1_q3_x * w_a1_q3_y
-        + ((w_a1_q2_x * w_a1_q2_y + (t171 + t173)) + 0.5 * t178);
-    let t203 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t195 + (s_a1_q3 * t176 + c_a1_q3 * t177));
-    let t204 = 50.0 * t202;
-    let t205 = -25.0 * t203 + (t200 - 5.0 * w_a1_q3_x * w_a1_q3_z);
-    let t206 = 25.0 * t202 + (5.0 * t178 + 5.0 * w_a1_q3_x * w_a1_q3_y);
-    let t207 = 0.5 * t183;
-    let t208 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t207 + t184);
-    let t209 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t182 + t185);
-    let t210 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t187 + 0.5 * t189);
-    let t211 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t207 + t191);
-    let t212 = 5.0 * t183;
-    let t213 = (c_a2_q3 * t192 - s_a2_q3 * t193)
+    let t206 = 0.5 * w_a1_q3_x * w_a1_q3_y
+        + ((w_a1_q2_x * w_a1_q2_y + (t175 + t177)) + 0.5 * t182);
+    let t207 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t199 + (s_a1_q3 * t180 + c_a1_q3 * t181));
+    let t208 = 50.0 * t206;
+    let t209 = -25.0 * t207 + (t204 - 5.0 * w_a1_q3_x * w_a1_q3_z);
+    let t210 = 25.0 * t206 + (5.0 * t182 + 5.0 * w_a1_q3_x * w_a1_q3_y);
+    let t211 = 0.5 * t187;
+    let t212 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t211 + t188);
+    let t213 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t186 + t189);
+    let t214 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t191 + 0.5 * t193);
+    let t215 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t211 + t195);
+    let t216 = 5.0 * t187;
+    let t217 = (c_a2_q3 * t196 - s_a2_q3 * t197)
         + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
-    let t214 = 0.5 * w_a2_q3_x * w_a2_q3_y
-        + ((w_a2_q2_x * w_a2_q2_y + (t187 + t189)) + 0.5 * t194);
-    let t215 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t207 + (s_a2_q3 * t192 + c_a2_q3 * t193));
-    let t216 = 50.0 * t214;
-    let t217 = -25.0 * t215 + (t212 - 5.0 * w_a2_q3_x * w_a2_q3_z);
-    let t218 = 25.0 * t214 + (5.0 * t194 + 5.0 * w_a2_q3_x * w_a2_q3_y);
-    let t219 = -50.0 * s_a2_q3 * t213 + 50.0 * c_a2_q3 * t215;
-    let t220 = 50.0
-        * (t190 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
-        + (50.0 * c_a2_q3 * t213 + 50.0 * s_a2_q3 * t215);
-    let t221 = 50.0 * t210 + t216;
-    let t222 = 50.0 * t211 + t219;
-    let t223 = (-25.0 * t211 + (t212 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t217 - t219);
-    let t224 = (25.0 * t210 + (5.0 * t189 + 5.0 * w_a2_q2_x * w_a2_q2_y))
-        + (t216 + c_a2_q3 * t218);
-    let t225 = c_a2_q2 * t220 + s_a2_q2 * t222;
-    let t226 = c_a2_q2 * t224 - s_a2_q2 * s_a2_q3 * t218;
-    let t227 = 80.0 * t208 + t225;
-    let t228 = 80.0 * t209 + t221;
-    let t229 = 80.0
-        * (t181 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
-        + (c_a2_q2 * t222 - s_a2_q2 * t220);
-    let t230 = (-40.0 * t209 + (8.0 * t182 - 8.0 * w_a2_q1_y * w_a2_q1_z))
-        + (-t221 + (c_a2_q2 * s_a2_q3 * t218 + s_a2_q2 * t224));
-    let t231 = (40.0 * t208 + (8.0 * t183 + 8.0 * w_a2_q1_x * w_a2_q1_z))
-        + (t223 + t225);
-    let t232 = c_a2_q1 * t227 - s_a2_q1 * t228;
-    let t233 = s_a2_q1 * t227 + c_a2_q1 * t228;
-    let t234 = -50.0 * s_a1_q3 * t201 + 50.0 * c_a1_q3 * t203;
-    let t235 = 50.0
-        * (t174 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
-        + (50.0 * c_a1_q3 * t201 + 50.0 * s_a1_q3 * t203);
-    let t236 = 50.0 * t198 + t204;
-    let t237 = 50.0 * t199 + t234;
-    let t238 = (-25.0 * t199 + (t200 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t205 - t234);
-    let t239 = (25.0 * t198 + (5.0 * t173 + 5.0 * w_a1_q2_x * w_a1_q2_y))
-        + (t204 + c_a1_q3 * t206);
-    let t240 = c_a1_q2 * t235 + s_a1_q2 * t237;
-    let t241 = c_a1_q2 * t239 - s_a1_q2 * s_a1_q3 * t206;
-    let t242 = 80.0 * t196 + t240;
-    let t243 = 80.0 * t197 + t236;
-    let t244 = 80.0
-        * (t165 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
-        + (c_a1_q2 * t237 - s_a1_q2 * t235);
-    let t245 = (-40.0 * t197 + (8.0 * t166 - 8.0 * w_a1_q1_y * w_a1_q1_z))
-        + (-t236 + (c_a1_q2 * s_a1_q3 * t206 + s_a1_q2 * t239));
-    let t246 = (40.0 * t196 + (8.0 * t167 + 8.0 * w_a1_q1_x * w_a1_q1_z))
-        + (t238 + t240);
-    let t247 = c_a1_q1 * t242 - s_a1_q1 * t243;
-    let t248 = s_a1_q1 * t242 + c_a1_q1 * t243;
-    let t249 = t232 + t247;
-    let t250 = t233 + t248;
-    let t251 = t229 + t244;
-    let t252 = ((270.0 * t156 + 250.0 * w_platform_z * w_platform_y)
-        + ((c_a2_q1 * t230 - s_a2_q1 * t231) + (-0.25 * t229 - 0.1 * t233)))
-        + ((c_a1_q1 * t245 - s_a1_q1 * t246) + (0.25 * t244 - 0.1 * t248));
-    let t253 = ((1050.0 * t152 - 1030.0 * w_platform_x * w_platform_z)
-        + ((s_a2_q1 * t230 + c_a2_q1 * t231) + (-0.5 * t229 + 0.1 * t232)))
-        + ((s_a1_q1 * t245 + c_a1_q1 * t246) + (-0.5 * t244 + 0.1 * t247));
-    let t254 = ((1300.0 * t157 + 780.0 * w_platform_x * w_platform_y)
-        + (t226 + (0.25 * t232 + 0.5 * t233))) + (t241 + (-0.25 * t247 + 0.5 * t248));
-    let t255 = c_pitch * t249 + s_pitch * t251;
-    let t256 = c_pitch * t251 - s_pitch * t249;
-    let t257 = c_roll * t250 - s_roll * t256;
-    let t258 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
-    let t259 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
-    let t260 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
-    let t261 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
-    let t262 = t261 + t260 + t259 + t258;
-    let t263 = t261 + t260 - t259 - t258;
+    let t218 = 0.5 * w_a2_q3_x * w_a2_q3_y
+        + ((w_a2_q2_x * w_a2_q2_y + (t191 + t193)) + 0.5 * t198);
+    let t219 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t211 + (s_a2_q3 * t196 + c_a2_q3 * t197));
+    let t220 = 50.0 * t218;
+    let t221 = -25.0 * t219 + (t216 - 5.0 * w_a2_q3_x * w_a2_q3_z);
+    let t222 = 25.0 * t218 + (5.0 * t198 + 5.0 * w_a2_q3_x * w_a2_q3_y);
+    let t223 = -50.0 * s_a2_q3 * t217 + 50.0 * c_a2_q3 * t219;
+    let t224 = 50.0
+        * (t194 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
+        + (50.0 * c_a2_q3 * t217 + 50.0 * s_a2_q3 * t219);
+    let t225 = 50.0 * t214 + t220;
+    let t226 = 50.0 * t215 + t223;
+    let t227 = (-25.0 * t215 + (t216 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t221 - t223);
+    let t228 = (25.0 * t214 + (5.0 * t193 + 5.0 * w_a2_q2_x * w_a2_q2_y))
+        + (t220 + c_a2_q3 * t222);
+    let t229 = c_a2_q2 * t224 + s_a2_q2 * t226;
+    let t230 = c_a2_q2 * t228 - s_a2_q2 * s_a2_q3 * t222;
+    let t231 = 80.0 * t212 + t229;
+    let t232 = 80.0 * t213 + t225;
+    let t233 = 80.0
+        * (t185 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
+        + (c_a2_q2 * t226 - s_a2_q2 * t224);
+    let t234 = (-40.0 * t213 + (8.0 * t186 - 8.0 * w_a2_q1_y * w_a2_q1_z))
+        + (-t225 + (c_a2_q2 * s_a2_q3 * t222 + s_a2_q2 * t228));
+    let t235 = (40.0 * t212 + (8.0 * t187 + 8.0 * w_a2_q1_x * w_a2_q1_z))
+        + (t227 + t229);
+    let t236 = c_a2_q1 * t231 - s_a2_q1 * t232;
+    let t237 = s_a2_q1 * t231 + c_a2_q1 * t232;
+    let t238 = -50.0 * s_a1_q3 * t205 + 50.0 * c_a1_q3 * t207;
+    let t239 = 50.0
+        * (t178 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+        + (50.0 * c_a1_q3 * t205 + 50.0 * s_a1_q3 * t207);
+    let t240 = 50.0 * t202 + t208;
+    let t241 = 50.0 * t203 + t238;
+    let t242 = (-25.0 * t203 + (t204 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t209 - t238);
+    let t243 = (25.0 * t202 + (5.0 * t177 + 5.0 * w_a1_q2_x * w_a1_q2_y))
+        + (t208 + c_a1_q3 * t210);
+    let t244 = c_a1_q2 * t239 + s_a1_q2 * t241;
+    let t245 = c_a1_q2 * t243 - s_a1_q2 * s_a1_q3 * t210;
+    let t246 = 80.0 * t200 + t244;
+    let t247 = 80.0 * t201 + t240;
+    let t248 = 80.0
+        * (t169 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+        + (c_a1_q2 * t241 - s_a1_q2 * t239);
+    let t249 = (-40.0 * t201 + (8.0 * t170 - 8.0 * w_a1_q1_y * w_a1_q1_z))
+        + (-t240 + (c_a1_q2 * s_a1_q3 * t210 + s_a1_q2 * t243));
+    let t250 = (40.0 * t200 + (8.0 * t171 + 8.0 * w_a1_q1_x * w_a1_q1_z))
+        + (t242 + t244);
+    let t251 = c_a1_q1 * t246 - s_a1_q1 * t247;
+    let t252 = s_a1_q1 * t246 + c_a1_q1 * t247;
+    let t253 = t236 + t251;
+    let t254 = t237 + t252;
+    let t255 = t233 + t248;
+    let t256 = ((270.0 * t160 + 250.0 * w_platform_z * w_platform_y)
+        + ((c_a2_q1 * t234 - s_a2_q1 * t235) + (-0.25 * t233 - 0.1 * t237)))
+        + ((c_a1_q1 * t249 - s_a1_q1 * t250) + (0.25 * t248 - 0.1 * t252));
+    let t257 = ((1050.0 * t156 - 1030.0 * w_platform_x * w_platform_z)
+        + ((s_a2_q1 * t234 + c_a2_q1 * t235) + (-0.5 * t233 + 0.1 * t236)))
+        + ((s_a1_q1 * t249 + c_a1_q1 * t250) + (-0.5 * t248 + 0.1 * t251));
+    let t258 = ((1300.0 * t161 + 780.0 * w_platform_x * w_platform_y)
+        + (t230 + (0.25 * t236 + 0.5 * t237))) + (t245 + (-0.25 * t251 + 0.5 * t252));
+    let t259 = c_pitch * t253 + s_pitch * t255;
+    let t260 = c_pitch * t255 - s_pitch * t253;
+    let t261 = c_roll * t254 - s_roll * t260;
+    let t262 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
+    let t263 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
+    let t264 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
+    let t265 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
+    let t266 = t265 + t264 + t263 + t262;
+    let t267 = t265 + t264 - t263 - t262;
     let mut h_0_0 = 3360.0;
     let mut h_1_0 = 0.0;
     let mut h_1_1 = 3360.0;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
     let mut h_2_2 = 3360.0;
-    let mut h_3_0 = -s_yaw * t98 - c_yaw * t106;
-    let mut h_3_1 = c_yaw * t98 - s_yaw * t106;
+    let mut h_3_0 = -s_yaw * t102 - c_yaw * t110;
+    let mut h_3_1 = c_yaw * t102 - s_yaw * t110;
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t107
+    let mut h_3_3 = s_roll * t111
         + c_roll
-            * (s_roll * t105
+            * (s_roll * t109
                 + c_roll
-                    * (c_pitch * (-t100 + c_pitch * t92)
-                        - s_pitch * (t103 - s_pitch * t87)));
-    let mut h_4_0 = -s_yaw * t108;
-    let mut h_4_1 = c_yaw * t108;
-    let mut h_4_2 = t106;
-    let mut h_4_3 = s_roll * t102 + c_roll * (c_pitch * t104 - s_pitch * t101);
-    let mut h_4_4 = c_pitch * t101 + s_pitch * t104;
-    let mut h_5_0 = c_yaw * t99 + s_yaw * s_roll * t109;
-    let mut h_5_1 = s_yaw * t99 - c_yaw * s_roll * t109;
-    let mut h_5_2 = c_roll * t109;
-    let mut h_5_3 = t107;
-    let mut h_5_4 = t102;
-    let mut h_5_5 = t90;
-    let h_6_0 = -c_yaw * t113 - s_yaw * t115;
-    let h_6_1 = c_yaw * t115 - s_yaw * t113;
-    let h_6_2 = s_roll * c_a1_q1 * t66 + c_roll * t114;
-    let h_6_3 = s_roll * t111 + c_roll * (c_pitch * t112 - s_pitch * t110);
-    let h_6_4 = c_pitch * t110 + s_pitch * t112;
-    let h_6_5 = t111;
-    let h_6_6 = t72;
-    let mut h_7_0 = c_yaw * t123 - s_yaw * t125;
-    let mut h_7_1 = s_yaw * t123 + c_yaw * t125;
-    let mut h_7_2 = s_roll * s_a1_q1 * t117 + c_roll * t124;
-    let mut h_7_3 = s_roll * t122 + c_roll * (c_pitch * t120 - s_pitch * t121);
-    let mut h_7_4 = c_pitch * t121 + s_pitch * t120;
-    let mut h_7_5 = t122;
-    let mut h_7_7 = t18 + 85.0;
-    let h_8_0 = c_yaw * t23 - s_yaw * t25;
-    let h_8_1 = c_yaw * t25 + s_yaw * t23;
-    let h_8_2 = c_roll * t24 + s_roll * s_a1_q1 * t22;
-    let h_8_3 = s_roll * t127 + c_roll * (c_pitch * t26 - s_pitch * t126);
-    let h_8_4 = s_pitch * t26 + c_pitch * t126;
-    let h_8_5 = t127;
-    let h_8_7 = t27 + 17.5;
+                    * (c_pitch * (-t104 + c_pitch * t96)
+                        - s_pitch * (t107 - s_pitch * t91)));
+    let mut h_4_0 = -s_yaw * t112;
+    let mut h_4_1 = c_yaw * t112;
+    let mut h_4_2 = t110;
+    let mut h_4_3 = s_roll * t106 + c_roll * (c_pitch * t108 - s_pitch * t105);
+    let mut h_4_4 = c_pitch * t105 + s_pitch * t108;
+    let mut h_5_0 = c_yaw * t103 + s_yaw * s_roll * t113;
+    let mut h_5_1 = s_yaw * t103 - c_yaw * s_roll * t113;
+    let mut h_5_2 = c_roll * t113;
+    let mut h_5_3 = t111;
+    let mut h_5_4 = t106;
+    let mut h_5_5 = t94;
+    let h_6_0 = -c_yaw * t117 - s_yaw * t119;
+    let h_6_1 = c_yaw * t119 - s_yaw * t117;
+    let h_6_2 = s_roll * c_a1_q1 * t70 + c_roll * t118;
+    let h_6_3 = s_roll * t115 + c_roll * (c_pitch * t116 - s_pitch * t114);
+    let h_6_4 = c_pitch * t114 + s_pitch * t116;
+    let h_6_5 = t115;
+    let h_6_6 = t76;
+    let mut h_7_0 = c_yaw * t127 - s_yaw * t129;
+    let mut h_7_1 = s_yaw * t127 + c_yaw * t129;
+    let mut h_7_2 = s_roll * s_a1_q1 * t121 + c_roll * t128;
+    let mut h_7_3 = s_roll * t126 + c_roll * (c_pitch * t124 - s_pitch * t125);
+    let mut h_7_4 = c_pitch * t125 + s_pitch * t124;
+    let mut h_7_5 = t126;
+    let mut h_7_7 = t22 + 85.0;
+    let h_8_0 = c_yaw * t27 - s_yaw * t29;
+    let h_8_1 = c_yaw * t29 + s_yaw * t27;
+    let h_8_2 = c_roll * t28 + s_roll * s_a1_q1 * t26;
+    let h_8_3 = s_roll * t131 + c_roll * (c_pitch * t30 - s_pitch * t130);
+    let h_8_4 = s_pitch * t30 + c_pitch * t130;
+    let h_8_5 = t131;
+    let h_8_7 = t31 + 17.5;
     let h_8_8 = 17.5;
-    let h_9_0 = -c_yaw * t131 - s_yaw * t133;
-    let h_9_1 = c_yaw * t133 - s_yaw * t131;
-    let h_9_2 = s_roll * c_a2_q1 * t42 + c_roll * t132;
-    let h_9_3 = s_roll * t129 + c_roll * (c_pitch * t130 - s_pitch * t128);
-    let h_9_4 = c_pitch * t128 + s_pitch * t130;
-    let h_9_5 = t129;
-    let h_9_9 = t48;
-    let mut h_10_0 = c_yaw * t141 - s_yaw * t143;
-    let mut h_10_1 = s_yaw * t141 + c_yaw * t143;
-    let mut h_10_2 = s_roll * s_a2_q1 * t135 + c_roll * t142;
-    let mut h_10_3 = s_roll * t140 + c_roll * (c_pitch * t138 - s_pitch * t139);
-    let mut h_10_4 = c_pitch * t139 + s_pitch * t138;
-    let mut h_10_5 = t140;
-    let mut h_10_10 = t17 + 85.0;
-    let h_11_0 = c_yaw * t33 - s_yaw * t35;
-    let h_11_1 = c_yaw * t35 + s_yaw * t33;
-    let h_11_2 = c_roll * t34 + s_roll * s_a2_q1 * t32;
-    let h_11_3 = s_roll * t145 + c_roll * (c_pitch * t36 - s_pitch * t144);
-    let h_11_4 = s_pitch * t36 + c_pitch * t144;
-    let h_11_5 = t145;
-    let h_11_10 = t37 + 17.5;
+    let h_9_0 = -c_yaw * t135 - s_yaw * t137;
+    let h_9_1 = c_yaw * t137 - s_yaw * t135;
+    let h_9_2 = s_roll * c_a2_q1 * t46 + c_roll * t136;
+    let h_9_3 = s_roll * t133 + c_roll * (c_pitch * t134 - s_pitch * t132);
+    let h_9_4 = c_pitch * t132 + s_pitch * t134;
+    let h_9_5 = t133;
+    let h_9_9 = t52;
+    let mut h_10_0 = c_yaw * t145 - s_yaw * t147;
+    let mut h_10_1 = s_yaw * t145 + c_yaw * t147;
+    let mut h_10_2 = s_roll * s_a2_q1 * t139 + c_roll * t146;
+    let mut h_10_3 = s_roll * t144 + c_roll * (c_pitch * t142 - s_pitch * t143);
+    let mut h_10_4 = c_pitch * t143 + s_pitch * t142;
+    let mut h_10_5 = t144;
+    let mut h_10_10 = t21 + 85.0;
+    let h_11_0 = c_yaw * t37 - s_yaw * t39;
+    let h_11_1 = c_yaw * t39 + s_yaw * t37;
+    let h_11_2 = c_roll * t38 + s_roll * s_a2_q1 * t36;
+    let h_11_3 = s_roll * t149 + c_roll * (c_pitch * t40 - s_pitch * t148);
+    let h_11_4 = s_pitch * t40 + c_pitch * t148;
+    let h_11_5 = t149;
+    let h_11_10 = t41 + 17.5;
     let h_11_11 = 17.5;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
@@ -2671,54 +2638,31 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t255 - s_yaw * t257) + tau_x;
-    let mut x_1 = -(s_yaw * t255 + c_yaw * t257) + tau_y;
-    let mut x_2 = -((-t149 - t148 - t147 - t146) + (s_roll * t250 + c_roll * t256))
-        - (-t261 - t260 - t259 - t258 + 32961.6) + tau_z;
-    let mut x_3 = -(s_roll * t253 + c_roll * (c_pitch * t254 - s_pitch * t252))
+    let mut x_0 = -(c_yaw * t259 - s_yaw * t261) + tau_x;
+    let mut x_1 = -(s_yaw * t259 + c_yaw * t261) + tau_y;
+    let mut x_2 = -((-t153 - t152 - t151 - t150) + (s_roll * t254 + c_roll * t260))
+        - (-t265 - t264 - t263 - t262) + tau_z - 32961.6;
+    let mut x_3 = -(s_roll * t257 + c_roll * (c_pitch * t258 - s_pitch * t256))
         + tau_yaw;
-    let mut x_4 = -((-0.1 * s_roll * c_pitch * t150 - s_roll * s_pitch * t151
-        + 0.5 * c_roll * (-t149 + t148 - t147 + t146))
-        + (c_pitch * t252 + s_pitch * t254))
-        - (c_roll
-            * (0.5 * (-t261 + t260 - t259 + t258) - 9.81 * s_a2_q1 * t136
-                - 9.81 * s_a1_q1 * t118)
-            - s_roll
-                * (3099.96 * c_pitch - 1765.8000000000002 * s_pitch + s_pitch * t263
-                    - 245.25 * c_pitch * c_a2_q2 * s_a2_q3
-                    + 9.81 * c_pitch * s_a2_q2 * t134 + 9.81 * s_pitch * c_a2_q1 * t136
-                    - 245.25 * c_pitch * c_a1_q2 * s_a1_q3
-                    + 9.81 * c_pitch * s_a1_q2 * t116 + 9.81 * s_pitch * c_a1_q1 * t118
-                    + 0.1 * c_pitch * t262)) + tau_roll;
-    let mut x_5 = -((c_roll * c_pitch * t151 - 0.1 * c_roll * s_pitch * t150) + t253)
-        - (c_pitch
-            * (-1765.8000000000002 * c_roll + c_roll * t263
-                + 9.81 * c_roll * c_a2_q1 * t136 + 9.81 * c_roll * c_a1_q1 * t118)
-            - s_pitch
-                * (3099.96 * c_roll - 245.25 * c_roll * c_a2_q2 * s_a2_q3
-                    + 9.81 * c_roll * s_a2_q2 * t134
-                    - 245.25 * c_roll * c_a1_q2 * s_a1_q3
-                    + 9.81 * c_roll * s_a1_q2 * t116 + 0.1 * c_roll * t262)) + tau_pitch;
-    let mut x_6 = -t241
-        - (-9.81 * s_roll * c_a1_q1 * t118 - 9.81 * s_a1_q1 * c_roll * s_pitch * t118)
+    let mut x_4 = -((-0.1 * s_roll * c_pitch * t154 - s_roll * s_pitch * t155
+        + 0.5 * c_roll * (-t153 + t152 - t151 + t150))
+        + (c_pitch * t256 + s_pitch * t258))
+        - (-(-9.81 * c_roll * t98 + 9.81 * s_roll * t103)
+            + (0.5 * c_roll * (-t265 + t264 - t263 + t262)
+                - s_roll * (s_pitch * t267 + 0.1 * c_pitch * t266))) + tau_roll;
+    let mut x_5 = -((c_roll * c_pitch * t155 - 0.1 * c_roll * s_pitch * t154) + t257)
+        - (-(9.81 * c_roll * s_pitch * t99 + 9.81 * c_roll * c_pitch * t97)
+            + (c_roll * c_pitch * t267 - 0.1 * c_roll * s_pitch * t266)) + tau_pitch;
+    let mut x_6 = -t245
+        + (-9.81 * c_roll * s_pitch * s_a1_q1 - 9.81 * s_roll * c_a1_q1) * t70
         + tau_a1_q1;
-    let mut x_7 = -t238
-        - (c_a1_q2 * (25.0 * t10 * s_a1_q3 + 9.81 * c_roll * c_pitch * t116)
-            - s_a1_q2 * (t10 * t116 - 245.25 * c_roll * c_pitch * s_a1_q3)) + tau_a1_q2;
-    let mut x_8 = -t205
-        - (25.0 * (t10 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2) * s_a1_q3
-            + 25.0 * (t10 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * c_a1_q3)
-        + tau_a1_q3;
-    let mut x_9 = -t226
-        - (-9.81 * s_roll * c_a2_q1 * t136 - 9.81 * s_a2_q1 * c_roll * s_pitch * t136)
+    let mut x_7 = -t242 + (-25.0 * t11 * s_a1_q3 - t12 * t69) + tau_a1_q2;
+    let mut x_8 = -25.0 * (t11 * s_a1_q3 + t12 * c_a1_q3) - t209 + tau_a1_q3;
+    let mut x_9 = -t230
+        + (-9.81 * c_roll * s_pitch * s_a2_q1 - 9.81 * s_roll * c_a2_q1) * t46
         + tau_a2_q1;
-    let mut x_10 = -t223
-        - (c_a2_q2 * (25.0 * t13 * s_a2_q3 + 9.81 * c_roll * c_pitch * t134)
-            - s_a2_q2 * (t13 * t134 - 245.25 * c_roll * c_pitch * s_a2_q3)) + tau_a2_q2;
-    let mut x_11 = -t217
-        - (25.0 * (t13 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2) * s_a2_q3
-            + 25.0 * (t13 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * c_a2_q3)
-        + tau_a2_q3;
+    let mut x_10 = -t227 + (-25.0 * t16 * s_a2_q3 - t17 * t45) + tau_a2_q2;
+    let mut x_11 = -25.0 * (t16 * s_a2_q3 + t17 * c_a2_q3) - t221 + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
     x_4 -= l_11_4 * x_11;
