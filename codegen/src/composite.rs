@@ -64,8 +64,8 @@ pub fn gravity_terms(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Id>
         g[joint.coordinate] = arena.neg(term);
     }
     if kin.floating {
-        for a in 0..3 {
-            let weight = arena.mul(composite[0].mass, kin.tree[0].gravity[a]);
+        for (a, &component) in kin.tree[0].gravity.iter().enumerate() {
+            let weight = arena.mul(composite[0].mass, component);
             g[a] = arena.neg(weight);
         }
     }
@@ -204,12 +204,7 @@ fn rotate(arena: &mut Arena, r: &Matrix, j: &Matrix) -> Matrix {
 }
 
 fn add(arena: &mut Arena, a: &Composite, b: &Composite) -> Composite {
-    let mut inertia = a.inertia;
-    for i in 0..3 {
-        for k in 0..3 {
-            inertia[i][k] = arena.add(a.inertia[i][k], b.inertia[i][k]);
-        }
-    }
+    let inertia = [0, 1, 2].map(|i| vector::add(arena, &a.inertia[i], &b.inertia[i]));
     Composite {
         mass: arena.add(a.mass, b.mass),
         moment: vector::add(arena, &a.moment, &b.moment),
