@@ -183,9 +183,9 @@ fn the_composite_gravity_terms_equal_the_gradient_of_the_potential() {
             let q: Vec<f64> = (0..n)
                 .map(|i| 0.9 * ((5 * k + 3 * i) as f64).sin())
                 .collect();
-            for i in 0..n {
+            for (i, &expected) in from_energy.iter().enumerate() {
                 let a = eval(&d, d.gravity_terms[i], &q, &q);
-                let b = eval(&d, from_energy[i], &q, &q);
+                let b = eval(&d, expected, &q, &q);
                 assert!(
                     (a - b).abs() <= 1e-9 * (1.0 + a.abs()),
                     "G[{i}]: composite {a}, dU/dq {b}"
