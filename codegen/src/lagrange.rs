@@ -1,13 +1,17 @@
 //! The energies of the system and Lagrange's equations (paper eqs 1 and 4-38).
 //!
 //! `T` (kinetic energy), `U` (gravity and springs) and `D` (Rayleigh dissipation of the
-//! dampers) are built from the kinematics; then
+//! dampers) are built from the kinematics and differentiated:
 //!
 //! - one reverse sweep over `T` gives every `∂T/∂q_i` and every momentum `p_i = ∂T/∂qd_i`;
-//! - `H_ij = ∂p_i/∂qd_j` (p is linear in qd), by forward differentiation;
-//! - `C_i = dp_i/dt|qdd=0 - ∂T/∂q_i + ∂D/∂qd_i`, the time derivative by one forward sweep
-//!   along the motion, memoized per node and shared by every `i`;
-//! - `G_i = ∂U/∂q_i`, by one reverse sweep over `U`.
+//!   `H_ij = ∂p_i/∂qd_j` and `C_i = dp_i/dt|qdd=0 - ∂T/∂q_i + ∂D/∂qd_i` follow (one memoized
+//!   forward sweep along the motion);
+//! - `∂D/∂qd` and the springs' `∂U/∂q` by reverse sweeps.
+//!
+//! What is emitted takes H from composite rigid bodies ([`crate::composite`]), the rigid part of
+//! C from the Newton–Euler recursion ([`crate::newton_euler`]) and G's gravity part from
+//! composite first moments: the same quantities with every intermediate shared. The
+//! differentiated versions stay in the [`Derivation`] as the cross-check the tests use.
 
 use crate::diff::{Tangent, gradient};
 use crate::expr::{Arena, Id, Symbol};

@@ -2,9 +2,11 @@
 //! its explicit equations of motion `H(q) qdd + C(q, qd) + G(q) = Q` (Eslamy & Moosavian 2011,
 //! eq. 33).
 //!
-//! The data flows one way: [`model`] parses and validates the model file, [`kinematics`] builds
-//! frames and velocities as expressions of the symbolic engine [`expr`], [`lagrange`] forms the
-//! energies and differentiates them with [`diff`], and [`emit`] writes the Rust source.
+//! The data flows one way: [`model`] parses and validates the model file (arms may come from
+//! [`urdf`]), [`kinematics`] builds frames and velocities as expressions of the symbolic engine
+//! [`expr`], [`lagrange`] forms the energies and differentiates them with [`diff`] (with
+//! [`composite`] and [`newton_euler`] giving H and C by the recursions that share the most), and
+//! [`emit`] writes the Rust source; [`workspace`] knows where files live and when they are stale.
 
 pub mod composite;
 pub mod diagnostic;

@@ -195,9 +195,9 @@ where
         let mut c = [0.0; N];
         let mut g = [0.0; N];
         let mut jb = [[0.0; N]; 6];
-        M::mass_matrix(p, &state.q, &mut h);
-        M::velocity_terms(p, &state.q, &state.qd, &road_rate, &mut c);
-        M::gravity_terms(p, &state.q, &road, &mut g);
+        M::dynamics_terms(
+            p, &state.q, &state.qd, &road, &road_rate, &mut h, &mut c, &mut g,
+        );
         M::platform_jacobian(p, &state.q, &mut jb);
         let applied = (self.forces)(t, &state);
         let q_applied = generalized_forces(&jb, &applied.joint, &applied.wrench);
