@@ -30,37 +30,15 @@ pub use emit::{FunctionReport, OpCount};
 pub use model::{Model, ModelError};
 
 /// Any failure of [`generate`].
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
 pub enum Error {
     /// The model file is wrong.
     #[error(transparent)]
+    #[diagnostic(transparent)]
     Model(#[from] ModelError),
-    /// The generator produced invalid Rust (a bug).
+    /// The model cannot be written as Rust.
     #[error(transparent)]
     Emit(#[from] emit::EmitError),
-}
-
-impl miette::Diagnostic for Error {
-    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
-        match self {
-            Error::Model(e) => e.help(),
-            Error::Emit(_) => None,
-        }
-    }
-
-    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
-        match self {
-            Error::Model(e) => e.source_code(),
-            Error::Emit(_) => None,
-        }
-    }
-
-    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
-        match self {
-            Error::Model(e) => e.labels(),
-            Error::Emit(_) => None,
-        }
-    }
 }
 
 /// Wall time of each stage of one generation.

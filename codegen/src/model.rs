@@ -166,7 +166,7 @@ impl Model {
 }
 
 /// An error in a model file, located where it can be located.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
 pub enum ModelError {
     /// The file could not be read.
     #[error("{path}: cannot read the model file: {source}")]
@@ -178,30 +178,8 @@ pub enum ModelError {
     },
     /// The file is not a valid model: where, and what is wrong.
     #[error(transparent)]
+    #[diagnostic(transparent)]
     Invalid(Box<SourceError>),
-}
-
-impl miette::Diagnostic for ModelError {
-    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
-        match self {
-            ModelError::Invalid(e) => e.help(),
-            ModelError::Read { .. } => None,
-        }
-    }
-
-    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
-        match self {
-            ModelError::Invalid(e) => e.source_code(),
-            ModelError::Read { .. } => None,
-        }
-    }
-
-    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
-        match self {
-            ModelError::Invalid(e) => e.labels(),
-            ModelError::Read { .. } => None,
-        }
-    }
 }
 
 /// Reads and validates a model file.

@@ -187,3 +187,17 @@ pub fn stale_files(root: &Path) -> Result<Vec<String>, Error> {
     }
     Ok(problems)
 }
+
+/// Writes a sibling temporary file and renames it over `target`, so a reader never sees a
+/// half-written file.
+pub fn write_atomically(target: &Path, content: &str) -> std::io::Result<()> {
+    let dir = target.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let temporary = dir.join(format!(".{name}.tmp"));
+    std::fs::write(&temporary, content)?;
+    std::fs::rename(&temporary, target)
+}

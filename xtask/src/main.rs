@@ -200,7 +200,8 @@ fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
                 stale = true;
             }
         } else if !fresh {
-            write_atomically(&target, content).with_context(|| format!("writing {path}"))?;
+            workspace::write_atomically(&target, content)
+                .with_context(|| format!("writing {path}"))?;
             println!("wrote {path}");
         } else {
             println!("unchanged {path}");
@@ -236,21 +237,6 @@ fn run_lab(binary: &str, args: &[std::ffi::OsString]) -> Result<ExitCode> {
     } else {
         ExitCode::FAILURE
     })
-}
-
-/// Writes a sibling temporary file and renames it over the target, so a reader never sees a
-/// half-written file.
-fn write_atomically(target: &Path, content: &str) -> Result<()> {
-    let dir = target.parent().context("target has a folder")?;
-    std::fs::create_dir_all(dir)?;
-    let name = target
-        .file_name()
-        .context("target has a name")?
-        .to_string_lossy();
-    let temporary = dir.join(format!(".{name}.tmp"));
-    std::fs::write(&temporary, content)?;
-    std::fs::rename(&temporary, target)?;
-    Ok(())
 }
 
 fn report(g: &codegen::Generated, total: std::time::Duration) {

@@ -70,8 +70,9 @@ pub struct Emitted {
     pub functions: Vec<FunctionReport>,
 }
 
-/// Failure to produce valid Rust; a bug in the generator, never a user error.
-#[derive(Debug, thiserror::Error)]
+/// The model cannot be written as Rust: a folded value overflowed, or (a generator bug) the
+/// output does not parse.
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
 #[error("cannot emit the model: {0}")]
 pub struct EmitError(String);
 

@@ -190,7 +190,7 @@ fn ours_binary(root: &Path) -> Result<PathBuf> {
 }
 
 /// Runs a benchmark binary on one core when `taskset` is available.
-fn run_pinned(binary: &Path, args: &[&str]) -> Result<String> {
+pub fn run_pinned(binary: &Path, args: &[&str]) -> Result<String> {
     let pinned = Command::new("taskset")
         .arg("-c")
         .arg("1")
@@ -225,7 +225,7 @@ fn check(command: &mut Command, what: &str) -> Result<()> {
 }
 
 /// `name nanoseconds` lines.
-fn parse(text: &str) -> Result<Vec<(String, f64)>> {
+pub fn parse(text: &str) -> Result<Vec<(String, f64)>> {
     text.lines()
         .filter(|l| !l.trim().is_empty())
         .map(|l| {

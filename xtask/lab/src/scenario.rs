@@ -14,7 +14,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 /// An error in a scenario file.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, thiserror::Error, miette::Diagnostic)]
 pub enum ScenarioError {
     /// The file could not be read.
     #[error("{path}: cannot read the scenario file: {source}")]
@@ -26,30 +26,8 @@ pub enum ScenarioError {
     },
     /// The file is not a valid scenario: where, and what is wrong.
     #[error(transparent)]
+    #[diagnostic(transparent)]
     Invalid(Box<SourceError>),
-}
-
-impl miette::Diagnostic for ScenarioError {
-    fn help<'a>(&'a self) -> Option<Box<dyn std::fmt::Display + 'a>> {
-        match self {
-            ScenarioError::Invalid(e) => e.help(),
-            ScenarioError::Read { .. } => None,
-        }
-    }
-
-    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
-        match self {
-            ScenarioError::Invalid(e) => e.source_code(),
-            ScenarioError::Read { .. } => None,
-        }
-    }
-
-    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
-        match self {
-            ScenarioError::Invalid(e) => e.labels(),
-            ScenarioError::Read { .. } => None,
-        }
-    }
 }
 
 /// A parsed scenario.

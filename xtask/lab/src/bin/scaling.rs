@@ -8,11 +8,12 @@
 //! binary `cargo xtask bench` builds (skipped when it has not been built).
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, ExitCode};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
+use lab::bench::{parse, run_pinned};
 use lab::family::model_text;
 use lab::plot::{Series, line_plot};
 
@@ -143,7 +144,7 @@ fn evaluate_ours(root: &Path, members: &[Member]) -> Result<Vec<(String, f64)>> 
         bail!("building target/scaling/eval failed");
     }
     let binary = root.join("target/scaling/target/release/scaling-eval");
-    parse(&pinned(&binary, &[])?)
+    parse(&run_pinned(&binary, &[])?)
 }
 
 /// Pinocchio's crba + nonLinearEffects and aba on each member (chain base), if built.
@@ -160,7 +161,7 @@ fn evaluate_pinocchio(root: &Path, members: &[Member]) -> Result<Option<Vec<(Str
     for m in members {
         let path = root.join(format!("target/scaling/{}.txt", m.name));
         std::fs::write(&path, &m.description)?;
-        for (name, ns) in parse(&pinned(
+        for (name, ns) in parse(&run_pinned(
             &binary,
             &[path.to_str().unwrap_or_default(), "chain"],
         )?)? {
@@ -168,35 +169,6 @@ fn evaluate_pinocchio(root: &Path, members: &[Member]) -> Result<Option<Vec<(Str
         }
     }
     Ok(Some(out))
-}
-
-fn pinned(binary: &PathBuf, args: &[&str]) -> Result<String> {
-    let output = match Command::new("taskset")
-        .arg("-c")
-        .arg("1")
-        .arg(binary)
-        .args(args)
-        .output()
-    {
-        Ok(o) if o.status.success() => o,
-        _ => Command::new(binary)
-            .args(args)
-            .output()
-            .with_context(|| format!("running {}", binary.display()))?,
-    };
-    Ok(String::from_utf8(output.stdout)?)
-}
-
-fn parse(text: &str) -> Result<Vec<(String, f64)>> {
-    text.lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let (name, ns) = l
-                .rsplit_once(' ')
-                .with_context(|| format!("unexpected line `{l}`"))?;
-            Ok((name.to_string(), ns.parse()?))
-        })
-        .collect()
 }
 
 fn lookup(list: &[(String, f64)], key: &str) -> Option<f64> {

@@ -88,7 +88,7 @@ fn simulate(
         .map(|o| cwd.join(o))
         .unwrap_or_else(|| root.join("target/sim").join(stem));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    write_atomically(&out.join("trajectory.csv"), &report.csv())?;
+    workspace::write_atomically(&out.join("trajectory.csv"), &report.csv())?;
     let plots = lab::run::plot_report(&report, &generated.model, &out)?;
     summarize(&report, &generated.model);
     println!("wrote {}", out.join("trajectory.csv").display());
@@ -123,17 +123,4 @@ fn summarize(report: &lab::run::Report, model: &codegen::Model) {
             }
         }
     }
-}
-
-/// Writes a sibling temporary file and renames it over the target.
-fn write_atomically(target: &Path, content: &str) -> Result<()> {
-    let dir = target.parent().context("target has a folder")?;
-    let name = target
-        .file_name()
-        .context("target has a name")?
-        .to_string_lossy();
-    let temporary = dir.join(format!(".{name}.tmp"));
-    std::fs::write(&temporary, content)?;
-    std::fs::rename(&temporary, target)?;
-    Ok(())
 }
