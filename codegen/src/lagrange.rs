@@ -29,6 +29,8 @@ pub struct Derivation {
     pub params: Parameters,
     /// Number of generalized coordinates.
     pub dof: usize,
+    /// Wall time of building the kinematics.
+    pub kinematics_time: std::time::Duration,
     /// Number of suspension corners (road inputs).
     pub corners: usize,
     /// Mass matrix H (paper eq. 34), N x N, symmetric: `[i][j]` and `[j][i]` are the same node.
@@ -62,7 +64,9 @@ pub struct Derivation {
 pub fn derive(model: &Model) -> Derivation {
     let mut arena = Arena::new();
     let mut params = Parameters::new(model.bake_parameters);
+    let start = std::time::Instant::now();
     let kin = kinematics::build(model, &mut arena, &mut params);
+    let kinematics_time = start.elapsed();
     let n = model.dof();
     let kinetic_energy = kinetic_energy(&mut arena, &kin.bodies);
     let springs = SpringTerms::build(model, &kin, &mut arena, &mut params);
@@ -106,6 +110,7 @@ pub fn derive(model: &Model) -> Derivation {
         arena,
         params,
         dof: n,
+        kinematics_time,
         corners: kin.corner_heights.len(),
         mass_matrix,
         lagrangian_mass_matrix,

@@ -46,10 +46,14 @@ pub enum Error {
 pub struct Timings {
     /// Parsing and validating the model file.
     pub parse: Duration,
-    /// Kinematics, energies and their derivatives.
+    /// Kinematics, energies, their derivatives and the recursions (`derive` in total).
     pub derive: Duration,
-    /// Scheduling, token generation and formatting.
+    /// Of `derive`: the kinematics alone.
+    pub kinematics: Duration,
+    /// Scheduling, token generation and formatting (`emit` in total).
     pub emit: Duration,
+    /// Of `emit`: re-parsing the tokens and formatting them with prettyplease.
+    pub format: Duration,
 }
 
 /// One generated module.
@@ -93,7 +97,9 @@ pub fn generate_in(text: &str, path: &str, dir: &std::path::Path) -> Result<Gene
         timings: Timings {
             parse: parsed - start,
             derive: derived - parsed,
+            kinematics: derivation.kinematics_time,
             emit: emitted_at - derived,
+            format: emitted.format_time,
         },
         model,
     })

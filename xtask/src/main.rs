@@ -241,15 +241,18 @@ fn run_lab(binary: &str, args: &[std::ffi::OsString]) -> Result<ExitCode> {
 
 fn report(g: &codegen::Generated, total: std::time::Duration) {
     let t = &g.timings;
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     println!(
-        "{}: {} coordinates, {} expression nodes; parse {:.1} ms, derive {:.1} ms, emit {:.1} ms, total {:.1} ms",
+        "{}: {} coordinates, {} expression nodes; parse {:.1} ms, kinematics {:.1} ms, derivation {:.1} ms, emission {:.1} ms, formatting {:.1} ms, total {:.1} ms",
         g.model.name,
         g.model.dof(),
         g.nodes,
-        t.parse.as_secs_f64() * 1e3,
-        t.derive.as_secs_f64() * 1e3,
-        t.emit.as_secs_f64() * 1e3,
-        total.as_secs_f64() * 1e3,
+        ms(t.parse),
+        ms(t.kinematics),
+        ms(t.derive.saturating_sub(t.kinematics)),
+        ms(t.emit.saturating_sub(t.format)),
+        ms(t.format),
+        ms(total),
     );
     for f in &g.functions {
         println!(

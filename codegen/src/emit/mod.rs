@@ -68,6 +68,8 @@ pub struct Emitted {
     pub source: String,
     /// One report per generated function, in file order.
     pub functions: Vec<FunctionReport>,
+    /// Wall time of re-parsing the tokens and formatting them.
+    pub format_time: std::time::Duration,
 }
 
 /// The model cannot be written as Rust: a folded value overflowed, or (a generator bug) the
@@ -99,12 +101,14 @@ pub fn emit(
     }
     let uses_trig = ops.iter().any(|(_, o)| o.trig > 0);
     let module = context.module(model, derivation, &items, uses_trig);
+    let format_start = std::time::Instant::now();
     let file: syn::File = syn::parse2(module).map_err(|e| {
         EmitError(format!(
             "the generator produced Rust that does not parse ({e}); please report this as a bug"
         ))
     })?;
     let body = separate_items(&prettyplease::unparse(&file));
+    let format_time = format_start.elapsed();
     let functions: Vec<FunctionReport> = ops
         .into_iter()
         .map(|(name, ops)| FunctionReport {
@@ -117,6 +121,7 @@ pub fn emit(
     Ok(Emitted {
         source: crate::workspace::seal(&banner, &format!("\n{body}")),
         functions,
+        format_time,
     })
 }
 

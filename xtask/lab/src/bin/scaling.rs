@@ -200,7 +200,7 @@ fn report(
     let mut out = String::from(
         "# Scaling study\n\nMade by `cargo xtask scaling` (after `cargo xtask bench`, which builds Pinocchio's side); do not edit by hand.\n\nThe family: the paper's platform, suspension and road inputs carrying `arms` arms of `links` revolute links each\n(waist about z, shoulder and elbow about y, then wrist joints alternating x and y); `N = 6 + arms × links`.\nGenerator time is in-process, release build, median of five runs. Operation counts are additions, multiplications and\ndivisions of the generated functions (parameters as run-time fields). Evaluation times are medians per call on one\ncore, both sides compiled for this CPU; Pinocchio's base is a chain of six joints (our coordinates).\n\n",
     );
-    out.push_str("| model | N | generator (ms) | parse / derive / emit (ms) | ops H | ops C | ops G | ops H+C+G fused | ops forward dyn. | H+C+G (ns) | Pinocchio crba+nle (ns) | ratio | forward dyn. (ns) | Pinocchio aba (ns) | ratio |\n");
+    out.push_str("| model | N | generator (ms) | parse / kinematics / derivation / emission / formatting (ms) | ops H | ops C | ops G | ops H+C+G fused | ops forward dyn. | H+C+G (ns) | Pinocchio crba+nle (ns) | ratio | forward dyn. (ns) | Pinocchio aba (ns) | ratio |\n");
     out.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     for m in members {
@@ -215,13 +215,15 @@ fn report(
         };
         let _ = writeln!(
             out,
-            "| {} | {} | {:.1} | {:.1} / {:.1} / {:.1} | {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.0} | {:.0} | {:.2} |",
+            "| {} | {} | {:.1} | {:.1} / {:.1} / {:.1} / {:.1} / {:.1} | {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.0} | {:.0} | {:.2} |",
             m.name,
             m.dof,
             ms(m.generator),
             ms(m.stages.parse),
-            ms(m.stages.derive),
-            ms(m.stages.emit),
+            ms(m.stages.kinematics),
+            ms(m.stages.derive.saturating_sub(m.stages.kinematics)),
+            ms(m.stages.emit.saturating_sub(m.stages.format)),
+            ms(m.stages.format),
             ops_of(m, "mass_matrix"),
             ops_of(m, "velocity_terms"),
             ops_of(m, "gravity_terms"),
