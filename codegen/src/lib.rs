@@ -8,6 +8,8 @@
 //! [`composite`] and [`newton_euler`] giving H and C by the recursions that share the most), and
 //! [`emit`] writes the Rust source; [`workspace`] knows where files live and when they are stale.
 
+#![warn(missing_docs)]
+
 pub mod composite;
 pub mod diagnostic;
 pub mod diff;

@@ -2,6 +2,8 @@
 //! runs (`sim`), benchmarks against Pinocchio (`bench`) and the scaling study (`scaling`), with
 //! their plots. The workspace tests use it to run scenarios exactly as the command does.
 
+#![warn(missing_docs)]
+
 pub mod bench;
 pub mod family;
 pub mod plot;
