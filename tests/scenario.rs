@@ -289,3 +289,20 @@ fn the_runtime_stops_at_the_euler_singularity_with_a_clear_error() {
         "{err:?}"
     );
 }
+
+#[test]
+fn a_run_with_a_zero_interval_is_refused() {
+    let mut sim = free_platform(9e3);
+    let result = sim.run(
+        Integrator::Rk4 { step: 1e-3 },
+        0.0,
+        lively_start(),
+        1.0,
+        0.0,
+        |_| {},
+    );
+    assert_eq!(
+        result.unwrap_err(),
+        generated::runtime::SimError::InvalidRun
+    );
+}

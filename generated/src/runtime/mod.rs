@@ -77,6 +77,8 @@ pub enum SimError {
         /// Its value, rad.
         value: f64,
     },
+    /// `run` was asked for a duration or an output interval that is not positive and finite.
+    InvalidRun,
     /// A state, force or acceleration is not finite.
     NotFinite {
         /// Time, s.
@@ -94,6 +96,10 @@ impl fmt::Display for SimError {
             SimError::NotFinite { t } => write!(
                 f,
                 "at t = {t} s the state or its acceleration is not finite"
+            ),
+            SimError::InvalidRun => write!(
+                f,
+                "a run needs a finite duration >= 0 and a finite output interval > 0"
             ),
             SimError::EulerSingularity { t, angle, value } => write!(
                 f,
@@ -316,6 +322,9 @@ where
         interval: f64,
         mut observe: impl FnMut(&Sample<N>),
     ) -> Result<Run<N>, SimError> {
+        if !(duration.is_finite() && duration >= 0.0 && interval.is_finite() && interval > 0.0) {
+            return Err(SimError::InvalidRun);
+        }
         let mut stepper = Stepper::new(integrator);
         let mut t = t0;
         let mut state = state;
