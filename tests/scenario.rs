@@ -306,3 +306,50 @@ fn a_run_with_a_zero_interval_is_refused() {
         generated::runtime::SimError::InvalidRun
     );
 }
+
+#[test]
+fn scenario_mistakes_are_located_and_hinted() {
+    let root = verification::root();
+    let text = std::fs::read_to_string(root.join("models/two_puma.paper.toml")).unwrap();
+    let cases = [
+        (
+            text.replace("a2_q3 = {", "a2_q4 = {"),
+            "the model has no coordinate `a2_q4`",
+            Some("did you mean `a2_q1`?"),
+        ),
+        (
+            text.replace("rear_right = {", "rear_rigth = {"),
+            "the model has no corner `rear_rigth`",
+            Some("did you mean `rear_right`?"),
+        ),
+        (
+            text.replace("duration = 5.0", "duration = -5.0"),
+            "duration must be positive, got -5",
+            None,
+        ),
+        (
+            text.replace("kind = \"adaptive\"", "kind = \"euler\""),
+            "unknown variant `euler`",
+            None,
+        ),
+    ];
+    for (broken, message, help) in cases {
+        let scenario = Scenario::parse(broken, "paper.toml");
+        let err = match scenario {
+            Err(e) => e,
+            Ok(s) => match simulation::run(&s, &root.join("models"), false) {
+                Err(e) => e
+                    .downcast::<lab::scenario::ScenarioError>()
+                    .expect("a scenario error"),
+                Ok(_) => panic!("accepted: {message}"),
+            },
+        };
+        let text = err.to_string();
+        assert!(
+            text.starts_with("paper.toml:") && text.contains(message),
+            "{text}"
+        );
+        let hint = miette::Diagnostic::help(&err).map(|h| h.to_string());
+        assert_eq!(hint.as_deref(), help, "{text}");
+    }
+}

@@ -47,6 +47,23 @@ impl SourceError {
     }
 }
 
+impl SourceError {
+    /// The same error with a hint.
+    pub fn with_help(mut self, help: impl Into<String>) -> SourceError {
+        self.help = Some(help.into());
+        self
+    }
+}
+
+/// The candidate nearest to `name` by edit distance, when it is close enough to be a typo.
+pub fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let (best, distance) = candidates
+        .into_iter()
+        .map(|c| (c, strsim::levenshtein(name, c)))
+        .min_by_key(|&(_, d)| d)?;
+    (distance <= name.len().max(3) / 2 + 1).then_some(best)
+}
+
 impl fmt::Display for SourceError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
@@ -91,12 +108,8 @@ fn suggestion(message: &str) -> Option<String> {
         .strip_prefix("unknown field `")
         .or_else(|| message.strip_prefix("unknown variant `"))?;
     let (unknown, expected) = rest.split_once('`')?;
-    let candidates: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
-    let (best, distance) = candidates
-        .iter()
-        .map(|c| (*c, strsim::levenshtein(unknown, c)))
-        .min_by_key(|&(_, d)| d)?;
-    (distance <= unknown.len().max(3) / 2 + 1).then(|| format!("did you mean `{best}`?"))
+    let candidates = expected.split('`').skip(1).step_by(2);
+    nearest(unknown, candidates).map(|best| format!("did you mean `{best}`?"))
 }
 
 #[cfg(test)]

@@ -246,6 +246,23 @@ impl Scenario {
         locate(&self.text, &self.path, span, message.into())
     }
 
+    /// An unknown name, with the nearest known one as a hint.
+    fn unknown(
+        &self,
+        span: Range<usize>,
+        message: String,
+        name: &str,
+        known: &[&str],
+    ) -> ScenarioError {
+        let error = SourceError::new(&self.text, &self.path, span, message);
+        match codegen::diagnostic::nearest(name, known.iter().copied()) {
+            Some(best) => {
+                ScenarioError::Invalid(Box::new(error.with_help(format!("did you mean `{best}`?"))))
+            }
+            None => ScenarioError::Invalid(Box::new(error)),
+        }
+    }
+
     /// Checks every name against the model's and builds the runtime's types; `base` is the
     /// folder relative table files are read from.
     pub fn resolve<const N: usize, const R: usize>(
@@ -285,13 +302,15 @@ impl Scenario {
                 .iter()
                 .position(|c| c == name.get_ref())
                 .ok_or_else(|| {
-                    self.error(
+                    self.unknown(
                         name.span(),
                         format!(
                             "the model has no coordinate `{}`; it has {}",
                             name.get_ref(),
                             coordinates.join(", ")
                         ),
+                        name.get_ref(),
+                        coordinates,
                     )
                 })
         };
@@ -335,9 +354,11 @@ impl Scenario {
         let mut overrides = Vec::new();
         for (name, value) in &raw.parameters {
             if !parameters.contains(&name.get_ref().as_str()) {
-                return Err(self.error(
+                return Err(self.unknown(
                     name.span(),
                     format!("the model has no parameter `{}`", name.get_ref()),
+                    name.get_ref(),
+                    parameters,
                 ));
             }
             overrides.push((name.get_ref().clone(), *value.get_ref()));
@@ -373,13 +394,15 @@ impl Scenario {
         let mut road: [Road; R] = std::array::from_fn(|_| Road::Flat);
         for (name, raw) in &self.raw.road {
             let Some(i) = corners.iter().position(|c| c == name.get_ref()) else {
-                return Err(self.error(
+                return Err(self.unknown(
                     name.span(),
                     format!(
                         "the model has no corner `{}`; it has {}",
                         name.get_ref(),
                         corners.join(", ")
                     ),
+                    name.get_ref(),
+                    corners,
                 ));
             };
             road[i] = match raw.get_ref().clone() {
