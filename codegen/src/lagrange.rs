@@ -53,7 +53,8 @@ pub struct Derivation {
     pub potential_energy: Id,
     /// Rayleigh dissipation function D of the dampers (paper eqs 17-20).
     pub dissipation: Id,
-    /// Inverse dynamics `τ = H qdd + C + G` in the accelerations `qdd` (symbols).
+    /// Inverse dynamics `τ = H qdd + C + G` in the accelerations `qdd` (symbols), by one
+    /// Newton–Euler pass with gravity plus the suspension's terms.
     pub inverse_dynamics: Vec<Id>,
     /// The right-hand side `τ - C - G` of the forward dynamics `H qdd = τ - C - G`, in the
     /// generalized forces `τ` (symbols).
@@ -104,8 +105,13 @@ pub fn derive(model: &Model) -> Derivation {
     let gravity_terms: Vec<Id> = (0..n)
         .map(|i| arena.add(gravity[i], springs_gradient[i]))
         .collect();
-    let (inverse_dynamics, forward_rhs) =
-        equations_of_motion(&mut arena, &mass_matrix, &velocity_terms, &gravity_terms);
+    let forward_rhs = forward_right_hand_side(&mut arena, &velocity_terms, &gravity_terms);
+    // Inverse dynamics by one Newton–Euler pass with the accelerations and gravity, plus the
+    // suspension's springs and dampers.
+    let rigid_inverse = crate::newton_euler::inverse_dynamics(&mut arena, &kin, n);
+    let inverse_dynamics: Vec<Id> = (0..n)
+        .map(|i| arena.sum(&[rigid_inverse[i], dd_dqd[i], springs_gradient[i]]))
+        .collect();
     Derivation {
         arena,
         params,
@@ -126,28 +132,14 @@ pub fn derive(model: &Model) -> Derivation {
     }
 }
 
-/// `τ = H qdd + C + G` and `τ - C - G` (paper eq. 33), in the symbols `qdd` and `τ`.
-fn equations_of_motion(arena: &mut Arena, h: &[Vec<Id>], c: &[Id], g: &[Id]) -> (Vec<Id>, Vec<Id>) {
-    let n = c.len();
-    let inverse = (0..n)
-        .map(|i| {
-            let mut terms: Vec<Id> = (0..n)
-                .map(|j| {
-                    let qdd = arena.symbol(Symbol::Acceleration(j));
-                    arena.mul(h[i][j], qdd)
-                })
-                .collect();
-            terms.extend([c[i], g[i]]);
-            arena.sum(&terms)
-        })
-        .collect();
-    let rhs = (0..n)
+/// The right-hand side `τ - C - G` of the forward dynamics (paper eq. 33), in the symbols `τ`.
+fn forward_right_hand_side(arena: &mut Arena, c: &[Id], g: &[Id]) -> Vec<Id> {
+    (0..c.len())
         .map(|i| {
             let tau = arena.symbol(Symbol::Force(i));
             arena.linear_combination(&[(tau, 1.0), (c[i], -1.0), (g[i], -1.0)])
         })
-        .collect();
-    (inverse, rhs)
+        .collect()
 }
 
 /// `T = Σ ½ m v_c·v_c + ½ ωᵀ I ω` with `v_c = v + ω × c`, all in each body's frame

@@ -14,6 +14,25 @@ use crate::vector::{self, Vector};
 
 /// `C(q, qd)` without the dampers: the joint forces of the motion with `qdd = 0` and no gravity.
 pub fn velocity_terms(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Id> {
+    joint_forces(arena, kin, dof, Load::VelocityOnly)
+}
+
+/// The rigid-body inverse dynamics `H qdd + C + G` without springs and dampers, in the
+/// acceleration symbols `qdd`, with gravity.
+pub fn inverse_dynamics(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Id> {
+    joint_forces(arena, kin, dof, Load::Full)
+}
+
+/// What the recursion includes besides the velocities.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Load {
+    /// `qdd = 0`, no gravity: the velocity terms.
+    VelocityOnly,
+    /// The accelerations `qdd` as symbols and gravity (as an upward acceleration of the root).
+    Full,
+}
+
+fn joint_forces(arena: &mut Arena, kin: &Kinematics, dof: usize, load: Load) -> Vec<Id> {
     let tree = &kin.tree;
     let zero = vector::zero_vector(arena);
     // Outwards: angular acceleration and acceleration of each frame's origin, own axes.
@@ -21,8 +40,8 @@ pub fn velocity_terms(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Id
     let mut accel: Vec<Vector> = Vec::with_capacity(tree.len());
     for frame in tree {
         let (a, l) = match frame.parent {
-            None => (zero, zero),
-            Some(p) => outward(arena, frame, &tree[p], &alpha[p], &accel[p]),
+            None => (zero, root_acceleration(arena, kin, load)),
+            Some(p) => outward(arena, frame, &tree[p], &alpha[p], &accel[p], load),
         };
         alpha.push(a);
         accel.push(l);
@@ -65,12 +84,31 @@ pub fn velocity_terms(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Id
 }
 
 /// The child's angular acceleration and origin acceleration from its parent's, with `qdd = 0`.
+/// The root's acceleration: `-g` (gravity as an upward acceleration of everything) plus the
+/// platform's translational accelerations, for the full load; zero for the velocity terms.
+fn root_acceleration(arena: &mut Arena, kin: &Kinematics, load: Load) -> Vector {
+    if load == Load::VelocityOnly {
+        return vector::zero_vector(arena);
+    }
+    let g = kin.tree[0].gravity;
+    [0, 1, 2].map(|i| {
+        let up = arena.neg(g[i]);
+        if kin.floating {
+            let qdd = arena.symbol(Symbol::Acceleration(i));
+            arena.add(up, qdd)
+        } else {
+            up
+        }
+    })
+}
+
 fn outward(
     arena: &mut Arena,
     frame: &TreeFrame,
     parent: &TreeFrame,
     alpha_p: &Vector,
     accel_p: &Vector,
+    load: Load,
 ) -> (Vector, Vector) {
     let r = &frame.rotation;
     let swept = vector::cross(arena, alpha_p, &frame.offset);
@@ -98,7 +136,16 @@ fn outward(
         }
         None => {}
     }
-    (angular, vector::transpose_mul_vector(arena, r, &linear))
+    let mut linear = vector::transpose_mul_vector(arena, r, &linear);
+    if let (Load::Full, Some(joint)) = (load, &frame.joint) {
+        let qdd = arena.symbol(Symbol::Acceleration(joint.coordinate));
+        let driven = vector::scale(arena, qdd, &joint.axis);
+        match joint.kind {
+            JointKind::Revolute => angular = vector::add(arena, &angular, &driven),
+            JointKind::Prismatic => linear = vector::add(arena, &linear, &driven),
+        }
+    }
+    (angular, linear)
 }
 
 /// The body's inertial force `m a_c` and its moment about the frame origin,

@@ -13,9 +13,9 @@
 //   potential_energy       0 add     3 mul   0 div   1 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
 //   dynamics_terms         2 add    11 mul   0 div   2 sin/cos
-//   inverse_dynamics       6 add    15 mul   0 div   2 sin/cos
+//   inverse_dynamics       7 add    15 mul   0 div   2 sin/cos
 //   forward_dynamics       7 add    17 mul   2 div   2 sin/cos
-// Content sha256: 721dc91a898f58b6f1e5bfddfcc2e3d2d5a67a3c74d2c7e72d02a3028649f51e
+// Content sha256: c0e2d359e7d00ad0f96a09002e65eaf8e620d3a960e312649da066c9f734c7fe
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -248,15 +248,15 @@ pub fn inverse_dynamics(
     let cart_theta_ddot = qdd[1];
     let c_cart_theta = cos(cart_theta);
     let s_cart_theta = sin(cart_theta);
-    let t0 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
-    tau[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
-        * p.cart_theta_com_z + (p.cart_x_mass + p.cart_theta_mass) * cart_x_ddot
-        + t0 * cart_theta_ddot;
-    tau[1] = p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z
-        + t0 * cart_x_ddot
-        + (p.cart_theta_inertia_yy
-            + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z)
-            * cart_theta_ddot;
+    let t0 = (p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot)
+        + p.cart_theta_com_z * cart_theta_ddot;
+    tau[0] = p.cart_x_mass * cart_x_ddot
+        + (c_cart_theta * p.cart_theta_mass * t0
+            + s_cart_theta * p.cart_theta_mass
+                * (-cart_theta_dot * cart_theta_dot * p.cart_theta_com_z
+                    + (-p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot)));
+    tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot
+        + p.cart_theta_mass * p.cart_theta_com_z * t0;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.

@@ -13,9 +13,9 @@
 //   potential_energy       3 add    11 mul   0 div   4 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
 //   dynamics_terms        14 add    40 mul   0 div   4 sin/cos
-//   inverse_dynamics      20 add    44 mul   0 div   4 sin/cos
+//   inverse_dynamics      14 add    24 mul   0 div   4 sin/cos
 //   forward_dynamics      21 add    46 mul   2 div   4 sin/cos
-// Content sha256: 96cbb6a89e29d18ad9c90242abc4327e2e3c0b1a656aa8bc7ec0d36dd92ae13f
+// Content sha256: 2f6b51275640f95e72e91219b7e992424152435b66f28a9f8fd5f600f277dba1
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -305,31 +305,24 @@ pub fn inverse_dynamics(
     let arm_q2_ddot = qdd[1];
     let c_arm_q1 = cos(arm_q1);
     let s_arm_q1 = sin(arm_q1);
+    let t0 = p.gravity_z * c_arm_q1;
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
-    let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    let t2 = t0 + p.arm_q2_origin_x * t1;
-    let t3 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t4 = p.arm_q2_mass * p.arm_q2_com_x * t3;
-    tau[0] = (t4
-        - p.arm_q2_origin_x
-            * (-s_arm_q2 * p.arm_q2_mass
-                * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
-                    - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                - c_arm_q2 * p.arm_q2_mass * t3))
-        - (p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
-            - p.gravity_z * c_arm_q1
-                * (p.arm_q1_mass * p.arm_q1_com_x
-                    + (t1 + p.arm_q2_origin_x * p.arm_q2_mass)))
-        + ((p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
-            + (t0 + 2.0 * p.arm_q2_origin_x * t1
-                + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass)) * arm_q1_ddot
-        + t2 * arm_q2_ddot;
-    tau[1] = t4
-        + (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2)
-            * p.arm_q2_mass * p.arm_q2_com_x + t2 * arm_q1_ddot + t0 * arm_q2_ddot;
+    let t1 = -t0 - p.arm_q2_origin_x * arm_q1_ddot;
+    let t2 = p.gravity_z * s_arm_q1 - arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x;
+    let t3 = arm_q1_ddot + arm_q2_ddot;
+    let t4 = (s_arm_q2 * t2 + c_arm_q2 * t1) - p.arm_q2_com_x * t3;
+    let t5 = p.arm_q2_inertia_yy * t3 - p.arm_q2_mass * p.arm_q2_com_x * t4;
+    tau[0] = (p.arm_q1_inertia_yy * arm_q1_ddot
+        - p.arm_q1_mass * p.arm_q1_com_x * (-t0 - p.arm_q1_com_x * arm_q1_ddot))
+        + (t5
+            - p.arm_q2_origin_x
+                * (c_arm_q2 * p.arm_q2_mass * t4
+                    - s_arm_q2 * p.arm_q2_mass
+                        * (-w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x
+                            + (c_arm_q2 * t2 - s_arm_q2 * t1))));
+    tau[1] = t5;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.

@@ -13,9 +13,9 @@
 //   potential_energy       0 add     3 mul   0 div   1 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
 //   dynamics_terms         1 add     5 mul   0 div   1 sin/cos
-//   inverse_dynamics       2 add     6 mul   0 div   1 sin/cos
+//   inverse_dynamics       2 add     5 mul   0 div   1 sin/cos
 //   forward_dynamics       2 add     6 mul   1 div   1 sin/cos
-// Content sha256: 3a6e615aa96845775c488c37c031a467bc10632d7a6c8fd75323b31b289b9c46
+// Content sha256: 07deb7dfeb4a6654bb03ce3063ae474a0c6c645923431338c753b0785da6c048
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -199,9 +199,9 @@ pub fn inverse_dynamics(
     let arm_q = q[0];
     let arm_q_ddot = qdd[0];
     let c_arm_q = cos(arm_q);
-    tau[0] = p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x
-        + (p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x)
-            * arm_q_ddot;
+    tau[0] = p.arm_q_inertia_yy * arm_q_ddot
+        - p.arm_q_mass * p.arm_q_com_x
+            * (-p.gravity_z * c_arm_q - p.arm_q_com_x * arm_q_ddot);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.

@@ -13,9 +13,9 @@
 //   potential_energy      54 add    81 mul   0 div  16 sin/cos
 //   dissipation           27 add    68 mul   0 div   4 sin/cos
 //   dynamics_terms       625 add  1140 mul   0 div  18 sin/cos
-//   inverse_dynamics     744 add  1253 mul   0 div  18 sin/cos
+//   inverse_dynamics     380 add   677 mul   0 div  18 sin/cos
 //   forward_dynamics     927 add  1486 mul  12 div  18 sin/cos
-// Content sha256: b46049355863a146db5cfea4000303c4d675bcdbd403526eb02eadce36b14d1e
+// Content sha256: 3f9a640678cb9acb43c2a87c9aa2b750cdfa329e1f4a9387351904470405c8f0
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -2348,45 +2348,37 @@ pub fn inverse_dynamics(
     let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
     let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t0 = p.gravity_z * c_roll * s_pitch;
-    let t1 = p.gravity_z * c_roll * c_pitch;
-    let t2 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t3 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t4 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t0 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t1 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t2 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t5 = p.gravity_z * s_roll * s_a1_q1 - t0 * c_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t6 = t5 * c_a1_q2 - t1 * s_a1_q2;
-    let t7 = t5 * s_a1_q2 + t1 * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t8 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t9 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t10 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t3 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t4 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t5 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t11 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t12 = t11 * c_a2_q2 - t1 * s_a2_q2;
-    let t13 = t11 * s_a2_q2 + t1 * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
@@ -2436,442 +2428,203 @@ pub fn inverse_dynamics(
                     - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
                 - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
                     - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t14 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t15 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t16 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t17 = s_a1_q2 * t16;
-    let t18 = -c_a1_q2 * t15 + t17;
-    let t19 = c_a1_q2 * t16;
-    let t20 = -s_a1_q2 * t15 - t19;
-    let t21 = s_pitch * t18 + c_pitch * c_a1_q1 * t20;
-    let t22 = c_pitch * t18 - s_pitch * c_a1_q1 * t20;
-    let t23 = c_roll * s_a1_q1 * t20 - s_roll * t22;
-    let t24 = c_yaw * t21 - s_yaw * t23;
-    let t25 = c_yaw * t23 + s_yaw * t21;
-    let t26 = c_roll * t22 + s_roll * s_a1_q1 * t20;
-    let t27 = p.a1_mount_x * s_a1_q1 * t20 - p.a1_mount_y * c_a1_q1 * t20;
-    let t28 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t29 = p.a1_q3_inertia_yy + t28;
-    let t30 = t29 + p.a1_q3_origin_x * t15;
-    let t31 = p.a1_q2_origin_z * t20 + t30;
-    let t32 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t33 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t34 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t35 = s_a2_q2 * t34;
-    let t36 = -c_a2_q2 * t33 + t35;
-    let t37 = c_a2_q2 * t34;
-    let t38 = -s_a2_q2 * t33 - t37;
-    let t39 = s_pitch * t36 + c_pitch * c_a2_q1 * t38;
-    let t40 = c_pitch * t36 - s_pitch * c_a2_q1 * t38;
-    let t41 = c_roll * s_a2_q1 * t38 - s_roll * t40;
-    let t42 = c_yaw * t39 - s_yaw * t41;
-    let t43 = c_yaw * t41 + s_yaw * t39;
-    let t44 = c_roll * t40 + s_roll * s_a2_q1 * t38;
-    let t45 = p.a2_mount_x * s_a2_q1 * t38 - p.a2_mount_y * c_a2_q1 * t38;
-    let t46 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t47 = p.a2_q3_inertia_yy + t46;
-    let t48 = t47 + p.a2_q3_origin_x * t33;
-    let t49 = p.a2_q2_origin_z * t38 + t48;
-    let t50 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t51 = p.a1_q3_inertia_zz + t28;
-    let t52 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t53 = p.a2_q3_inertia_zz + t46;
-    let t54 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t55 = c_a2_q3 * s_a2_q3 * t53 + p.a2_q3_origin_x * t34;
-    let t56 = 2.0 * p.a2_q3_origin_x * t33;
-    let t57 = (p.a2_q2_inertia_yy + t32) + (t47 + t56 + t54);
-    let t58 = (p.a2_q2_inertia_zz + t32) + (t56 + c_a2_q3 * c_a2_q3 * t53 + t54);
-    let t59 = p.a2_q2_mass + p.a2_q3_mass;
-    let t60 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t33);
-    let t61 = c_a2_q2 * t60;
-    let t62 = -t35 + t61;
-    let t63 = -t37 - s_a2_q2 * t60;
-    let t64 = s_a2_q2 * t55;
-    let t65 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t53 + t64;
-    let t66 = c_a2_q2 * t55;
-    let t67 = t66 + s_a2_q2 * t58;
-    let t68 = c_a2_q2 * (-t64 + c_a2_q2 * t58)
-        - s_a2_q2 * (t66 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t53);
-    let t69 = p.a2_q2_origin_z * p.a2_q2_origin_z * t59;
-    let t70 = 2.0 * p.a2_q2_origin_z * t63;
-    let t71 = (c_a2_q2 * t67 - s_a2_q2 * t65) - p.a2_q2_origin_z * t62;
-    let t72 = (p.a2_q1_inertia_xx + t52) + ((c_a2_q2 * t65 + s_a2_q2 * t67) + t70 + t69);
-    let t73 = (p.a2_q1_inertia_yy + t52) + (t57 + t70 + t69);
-    let t74 = p.a2_q1_mass + t59;
-    let t75 = p.a2_q1_mass * p.a2_q1_com_z + (t63 + p.a2_q2_origin_z * t59);
-    let t76 = c_a2_q1 * t71;
-    let t77 = s_a2_q1 * t71;
-    let t78 = p.a2_mount_x * c_a2_q1 * t62;
-    let t79 = p.a2_mount_y * s_a2_q1 * t62;
-    let t80 = t74
-        * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
-            + p.a2_mount_z * p.a2_mount_z);
-    let t81 = 2.0 * (t78 + t79 + p.a2_mount_z * t75);
-    let t82 = p.a2_mount_z * c_a2_q1 * t62;
-    let t83 = p.a2_mount_z * s_a2_q1 * t62;
-    let t84 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t85 = c_a1_q3 * s_a1_q3 * t51 + p.a1_q3_origin_x * t16;
-    let t86 = 2.0 * p.a1_q3_origin_x * t15;
-    let t87 = (p.a1_q2_inertia_yy + t14) + (t29 + t86 + t84);
-    let t88 = (p.a1_q2_inertia_zz + t14) + (t86 + c_a1_q3 * c_a1_q3 * t51 + t84);
-    let t89 = p.a1_q2_mass + p.a1_q3_mass;
-    let t90 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t15);
-    let t91 = c_a1_q2 * t90;
-    let t92 = -t17 + t91;
-    let t93 = -t19 - s_a1_q2 * t90;
-    let t94 = s_a1_q2 * t85;
-    let t95 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t51 + t94;
-    let t96 = c_a1_q2 * t85;
-    let t97 = t96 + s_a1_q2 * t88;
-    let t98 = c_a1_q2 * (-t94 + c_a1_q2 * t88)
-        - s_a1_q2 * (t96 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t51);
-    let t99 = p.a1_q2_origin_z * p.a1_q2_origin_z * t89;
-    let t100 = 2.0 * p.a1_q2_origin_z * t93;
-    let t101 = (c_a1_q2 * t97 - s_a1_q2 * t95) - p.a1_q2_origin_z * t92;
-    let t102 = (p.a1_q1_inertia_xx + t50)
-        + ((c_a1_q2 * t95 + s_a1_q2 * t97) + t100 + t99);
-    let t103 = (p.a1_q1_inertia_yy + t50) + (t87 + t100 + t99);
-    let t104 = p.a1_q1_mass + t89;
-    let t105 = p.a1_q1_mass * p.a1_q1_com_z + (t93 + p.a1_q2_origin_z * t89);
-    let t106 = c_a1_q1 * t101;
-    let t107 = s_a1_q1 * t101;
-    let t108 = p.a1_mount_x * c_a1_q1 * t92;
-    let t109 = p.a1_mount_y * s_a1_q1 * t92;
-    let t110 = t104
-        * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
-            + p.a1_mount_z * p.a1_mount_z);
-    let t111 = 2.0 * (t108 + t109 + p.a1_mount_z * t105);
-    let t112 = p.a1_mount_z * c_a1_q1 * t92;
-    let t113 = p.a1_mount_z * s_a1_q1 * t92;
-    let t114 = (p.platform_inertia_xx
-        + ((c_a2_q1 * c_a2_q1 * t72 + s_a2_q1 * s_a2_q1 * t73) - 2.0 * t78 + t81
-            - p.a2_mount_x * p.a2_mount_x * t74 + t80))
-        + ((c_a1_q1 * c_a1_q1 * t102 + s_a1_q1 * s_a1_q1 * t103) - 2.0 * t108 + t111
-            - p.a1_mount_x * p.a1_mount_x * t104 + t110);
-    let t115 = ((c_a2_q1 * s_a2_q1 * t72 - c_a2_q1 * s_a2_q1 * t73)
-        - p.a2_mount_x * p.a2_mount_y * t74 - p.a2_mount_x * s_a2_q1 * t62
-        - p.a2_mount_y * c_a2_q1 * t62)
-        + ((c_a1_q1 * s_a1_q1 * t102 - c_a1_q1 * s_a1_q1 * t103)
-            - p.a1_mount_x * p.a1_mount_y * t104 - p.a1_mount_x * s_a1_q1 * t92
-            - p.a1_mount_y * c_a1_q1 * t92);
-    let t116 = (t76 - p.a2_mount_x * p.a2_mount_z * t74 - p.a2_mount_x * t75 - t82)
-        + (t106 - p.a1_mount_x * p.a1_mount_z * t104 - p.a1_mount_x * t105 - t112);
-    let t117 = (p.platform_inertia_yy
-        + ((s_a2_q1 * s_a2_q1 * t72 + c_a2_q1 * c_a2_q1 * t73) - 2.0 * t79 + t81 + t80
-            - p.a2_mount_y * p.a2_mount_y * t74))
-        + ((s_a1_q1 * s_a1_q1 * t102 + c_a1_q1 * c_a1_q1 * t103) - 2.0 * t109 + t111
-            + t110 - p.a1_mount_y * p.a1_mount_y * t104);
-    let t118 = (t77 - p.a2_mount_y * p.a2_mount_z * t74 - p.a2_mount_y * t75 - t83)
-        + (t107 - p.a1_mount_y * p.a1_mount_z * t104 - p.a1_mount_y * t105 - t113);
-    let t119 = (p.platform_inertia_zz
-        + (t68 - 2.0 * p.a2_mount_z * t75 + t81 + t80
-            - p.a2_mount_z * p.a2_mount_z * t74))
-        + (t98 - 2.0 * p.a1_mount_z * t105 + t111 + t110
-            - p.a1_mount_z * p.a1_mount_z * t104);
-    let t120 = (p.platform_mass + t74) + t104;
-    let t121 = (c_a2_q1 * t62 + p.a2_mount_x * t74)
-        + (c_a1_q1 * t92 + p.a1_mount_x * t104);
-    let t122 = (s_a2_q1 * t62 + p.a2_mount_y * t74)
-        + (s_a1_q1 * t92 + p.a1_mount_y * t104);
-    let t123 = (t75 + p.a2_mount_z * t74) + (t105 + p.a1_mount_z * t104);
-    let t124 = c_pitch * t121;
-    let t125 = s_pitch * t123;
-    let t126 = t124 + t125;
-    let t127 = c_pitch * t123 - s_pitch * t121;
-    let t128 = s_pitch * t116;
-    let t129 = c_pitch * t114 + t128;
-    let t130 = c_pitch * t115 + s_pitch * t118;
-    let t131 = c_pitch * t116;
-    let t132 = t131 + s_pitch * t119;
-    let t133 = c_pitch * t118 - s_pitch * t115;
-    let t134 = c_roll * t122 - s_roll * t127;
-    let t135 = s_roll * t130 + c_roll * (c_pitch * t132 - s_pitch * t129);
-    let t136 = c_roll * t133 + s_roll * t117;
-    let t137 = c_yaw * t126 - s_yaw * t134;
-    let t138 = -s_yaw * t126 - c_yaw * t134;
-    let t139 = -s_roll * t122 - c_roll * t127;
-    let t140 = -t124 - t125;
-    let t141 = c_yaw * t127 + s_yaw * s_roll * t140;
-    let t142 = s_yaw * t127 - c_yaw * s_roll * t140;
-    let t143 = t106 - t112;
-    let t144 = t107 - t113;
-    let t145 = t98 + (t108 + t109);
-    let t146 = c_pitch * s_a1_q1 * t92;
-    let t147 = s_pitch * s_a1_q1 * t92;
-    let t148 = c_pitch * t143 + s_pitch * t145;
-    let t149 = c_roll * c_a1_q1 * t92 - s_roll * t147;
-    let t150 = s_roll * c_a1_q1 * t92 + c_roll * t147;
-    let t151 = s_roll * t144 + c_roll * (c_pitch * t145 - s_pitch * t143);
-    let t152 = -c_yaw * t146 - s_yaw * t149;
-    let t153 = c_yaw * t149 - s_yaw * t146;
-    let t154 = t17 - t91;
-    let t155 = t87 + p.a1_q2_origin_z * t93;
-    let t156 = p.a1_mount_x * s_a1_q1 * t93 - p.a1_mount_y * c_a1_q1 * t93;
-    let t157 = -s_a1_q1 * t155 + (p.a1_mount_y * t154 - p.a1_mount_z * s_a1_q1 * t93);
-    let t158 = c_a1_q1 * t155 + (p.a1_mount_z * c_a1_q1 * t93 - p.a1_mount_x * t154);
-    let t159 = c_pitch * c_a1_q1 * t93 + s_pitch * t154;
-    let t160 = c_pitch * t154 - s_pitch * c_a1_q1 * t93;
-    let t161 = c_pitch * t157 + s_pitch * t156;
-    let t162 = c_roll * s_a1_q1 * t93 - s_roll * t160;
-    let t163 = s_roll * s_a1_q1 * t93 + c_roll * t160;
-    let t164 = s_roll * t158 + c_roll * (c_pitch * t156 - s_pitch * t157);
-    let t165 = c_yaw * t159 - s_yaw * t162;
-    let t166 = s_yaw * t159 + c_yaw * t162;
-    let t167 = -s_a1_q1 * t31 + (p.a1_mount_y * t18 - p.a1_mount_z * s_a1_q1 * t20);
-    let t168 = c_a1_q1 * t31 + (p.a1_mount_z * c_a1_q1 * t20 - p.a1_mount_x * t18);
-    let t169 = s_pitch * t27 + c_pitch * t167;
-    let t170 = s_roll * t168 + c_roll * (c_pitch * t27 - s_pitch * t167);
-    let t171 = t76 - t82;
-    let t172 = t77 - t83;
-    let t173 = t68 + (t78 + t79);
-    let t174 = c_pitch * s_a2_q1 * t62;
-    let t175 = s_pitch * s_a2_q1 * t62;
-    let t176 = c_pitch * t171 + s_pitch * t173;
-    let t177 = c_roll * c_a2_q1 * t62 - s_roll * t175;
-    let t178 = s_roll * c_a2_q1 * t62 + c_roll * t175;
-    let t179 = s_roll * t172 + c_roll * (c_pitch * t173 - s_pitch * t171);
-    let t180 = -c_yaw * t174 - s_yaw * t177;
-    let t181 = c_yaw * t177 - s_yaw * t174;
-    let t182 = t35 - t61;
-    let t183 = t57 + p.a2_q2_origin_z * t63;
-    let t184 = p.a2_mount_x * s_a2_q1 * t63 - p.a2_mount_y * c_a2_q1 * t63;
-    let t185 = -s_a2_q1 * t183 + (p.a2_mount_y * t182 - p.a2_mount_z * s_a2_q1 * t63);
-    let t186 = c_a2_q1 * t183 + (p.a2_mount_z * c_a2_q1 * t63 - p.a2_mount_x * t182);
-    let t187 = c_pitch * c_a2_q1 * t63 + s_pitch * t182;
-    let t188 = c_pitch * t182 - s_pitch * c_a2_q1 * t63;
-    let t189 = c_pitch * t185 + s_pitch * t184;
-    let t190 = c_roll * s_a2_q1 * t63 - s_roll * t188;
-    let t191 = s_roll * s_a2_q1 * t63 + c_roll * t188;
-    let t192 = s_roll * t186 + c_roll * (c_pitch * t184 - s_pitch * t185);
-    let t193 = c_yaw * t187 - s_yaw * t190;
-    let t194 = s_yaw * t187 + c_yaw * t190;
-    let t195 = -s_a2_q1 * t49 + (p.a2_mount_y * t36 - p.a2_mount_z * s_a2_q1 * t38);
-    let t196 = c_a2_q1 * t49 + (p.a2_mount_z * c_a2_q1 * t38 - p.a2_mount_x * t36);
-    let t197 = s_pitch * t45 + c_pitch * t195;
-    let t198 = s_roll * t196 + c_roll * (c_pitch * t45 - s_pitch * t195);
-    let t199 = yaw_dot * roll_dot * c_roll;
-    let t200 = yaw_dot * roll_dot * s_roll;
-    let t201 = s_pitch * t200 - pitch_dot * w_platform_z;
-    let t202 = -c_pitch * t200 + pitch_dot * w_platform_x;
-    let t203 = (p.a1_mount_z * t199 - p.a1_mount_y * t202)
-        + (w_platform_y * t4 - w_platform_z * t3);
-    let t204 = (p.a1_mount_x * t202 - p.a1_mount_z * t201)
-        + (w_platform_z * t2 - w_platform_x * t4);
-    let t205 = (-p.a1_mount_x * t199 + p.a1_mount_y * t201)
-        + (w_platform_x * t3 - w_platform_y * t2);
-    let t206 = (s_a1_q1 * t199 + c_a1_q1 * t201) + a1_q1_dot * w_a1_q1_y;
-    let t207 = (c_a1_q1 * t199 - s_a1_q1 * t201) - a1_q1_dot * w_a1_q1_x;
-    let t208 = c_a1_q1 * t203 + s_a1_q1 * t204;
-    let t209 = c_a1_q1 * t204 - s_a1_q1 * t203;
-    let t210 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
-        + (t208 + p.a1_q2_origin_z * t207);
-    let t211 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
-        + (t209 - p.a1_q2_origin_z * t206);
-    let t212 = t205
-        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
-            - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
-    let t213 = (s_a1_q2 * t206 + c_a1_q2 * t202) + a1_q2_dot * w_a1_q2_x;
-    let t214 = c_a1_q2 * t210 - s_a1_q2 * t212;
-    let t215 = s_a1_q2 * t210 + c_a1_q2 * t212;
-    let t216 = t214
-        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
-            - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t217 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
-        + (t215 - p.a1_q3_origin_x * t207);
-    let t218 = (s_a1_q3 * ((c_a1_q2 * t206 - s_a1_q2 * t202) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t213) + a1_q3_dot * w_a1_q3_x;
-    let t219 = (p.a2_mount_z * t199 - p.a2_mount_y * t202)
-        + (w_platform_y * t10 - w_platform_z * t9);
-    let t220 = (p.a2_mount_x * t202 - p.a2_mount_z * t201)
-        + (w_platform_z * t8 - w_platform_x * t10);
-    let t221 = (-p.a2_mount_x * t199 + p.a2_mount_y * t201)
-        + (w_platform_x * t9 - w_platform_y * t8);
-    let t222 = (s_a2_q1 * t199 + c_a2_q1 * t201) + a2_q1_dot * w_a2_q1_y;
-    let t223 = (c_a2_q1 * t199 - s_a2_q1 * t201) - a2_q1_dot * w_a2_q1_x;
-    let t224 = c_a2_q1 * t219 + s_a2_q1 * t220;
-    let t225 = c_a2_q1 * t220 - s_a2_q1 * t219;
-    let t226 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
-        + (t224 + p.a2_q2_origin_z * t223);
-    let t227 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
-        + (t225 - p.a2_q2_origin_z * t222);
-    let t228 = t221
-        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
-            - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
-    let t229 = (s_a2_q2 * t222 + c_a2_q2 * t202) + a2_q2_dot * w_a2_q2_x;
-    let t230 = c_a2_q2 * t226 - s_a2_q2 * t228;
-    let t231 = s_a2_q2 * t226 + c_a2_q2 * t228;
-    let t232 = t230
-        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
-            - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t233 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
-        + (t231 - p.a2_q3_origin_x * t223);
-    let t234 = (s_a2_q3 * ((c_a2_q2 * t222 - s_a2_q2 * t202) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t229) + a2_q3_dot * w_a2_q3_x;
-    let t235 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t208 + p.a1_q1_com_z * t207);
-    let t236 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t209 - p.a1_q1_com_z * t206);
-    let t237 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t211 + p.a1_q2_com_x * t213);
-    let t238 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t215 - p.a1_q2_com_x * t207);
-    let t239 = (c_a1_q3 * t216 - s_a1_q3 * t217)
-        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
-            - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t240 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t211 + p.a1_q3_origin_x * t213))
-            + p.a1_q3_com_x * t218);
-    let t241 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t216 + c_a1_q3 * t217) - p.a1_q3_com_x * t207);
-    let t242 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+    let t6 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
         - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t243 = -p.a1_q3_mass * p.a1_q3_com_x * t241
-        + (p.a1_q3_inertia_yy * t207 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
-    let t244 = p.a1_q3_mass * p.a1_q3_com_x * t240
-        + (p.a1_q3_inertia_zz * t218 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
-    let t245 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t224 + p.a2_q1_com_z * t223);
-    let t246 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t225 - p.a2_q1_com_z * t222);
-    let t247 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t227 + p.a2_q2_com_x * t229);
-    let t248 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t231 - p.a2_q2_com_x * t223);
-    let t249 = (c_a2_q3 * t232 - s_a2_q3 * t233)
-        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
-            - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t250 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t227 + p.a2_q3_origin_x * t229))
-            + p.a2_q3_com_x * t234);
-    let t251 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t232 + c_a2_q3 * t233) - p.a2_q3_com_x * t223);
-    let t252 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+    let t7 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
         - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t253 = -p.a2_q3_mass * p.a2_q3_com_x * t251
-        + (p.a2_q3_inertia_yy * t223 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
-    let t254 = p.a2_q3_mass * p.a2_q3_com_x * t250
-        + (p.a2_q3_inertia_zz * t234 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
-    let t255 = c_a2_q3 * p.a2_q3_mass * t251 - s_a2_q3 * p.a2_q3_mass * t249;
-    let t256 = p.a2_q2_mass
-        * (t230
-            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
-                - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
-        + (c_a2_q3 * p.a2_q3_mass * t249 + s_a2_q3 * p.a2_q3_mass * t251);
-    let t257 = p.a2_q2_mass * t247 + p.a2_q3_mass * t250;
-    let t258 = p.a2_q2_mass * t248 + t255;
-    let t259 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
-        - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t252 + s_a2_q3 * t254);
-    let t260 = (-p.a2_q2_mass * p.a2_q2_com_x * t248
-        + (p.a2_q2_inertia_yy * t223 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
-        + (t253 - p.a2_q3_origin_x * t255);
-    let t261 = (p.a2_q2_mass * p.a2_q2_com_x * t247
-        + (p.a2_q2_inertia_zz * t229 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
-        + ((c_a2_q3 * t254 - s_a2_q3 * t252) + p.a2_q3_origin_x * p.a2_q3_mass * t250);
-    let t262 = c_a2_q2 * t256 + s_a2_q2 * t258;
-    let t263 = p.a2_q1_mass * t245 + t262;
-    let t264 = p.a2_q1_mass * t246 + t257;
-    let t265 = p.a2_q1_mass
-        * (t221
-            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
-                - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t258 - s_a2_q2 * t256);
-    let t266 = (-p.a2_q1_mass * p.a2_q1_com_z * t246
-        + (p.a2_q1_inertia_xx * t222 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
-        + ((c_a2_q2 * t259 + s_a2_q2 * t261) - p.a2_q2_origin_z * t257);
-    let t267 = (p.a2_q1_mass * p.a2_q1_com_z * t245
-        + (p.a2_q1_inertia_yy * t223 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
-        + (t260 + p.a2_q2_origin_z * t262);
-    let t268 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
-        - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t261 - s_a2_q2 * t259);
-    let t269 = c_a2_q1 * t263 - s_a2_q1 * t264;
-    let t270 = s_a2_q1 * t263 + c_a2_q1 * t264;
-    let t271 = c_a1_q3 * p.a1_q3_mass * t241 - s_a1_q3 * p.a1_q3_mass * t239;
-    let t272 = p.a1_q2_mass
-        * (t214
-            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
-                - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
-        + (c_a1_q3 * p.a1_q3_mass * t239 + s_a1_q3 * p.a1_q3_mass * t241);
-    let t273 = p.a1_q2_mass * t237 + p.a1_q3_mass * t240;
-    let t274 = p.a1_q2_mass * t238 + t271;
-    let t275 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
-        - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t242 + s_a1_q3 * t244);
-    let t276 = (-p.a1_q2_mass * p.a1_q2_com_x * t238
-        + (p.a1_q2_inertia_yy * t207 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
-        + (t243 - p.a1_q3_origin_x * t271);
-    let t277 = (p.a1_q2_mass * p.a1_q2_com_x * t237
-        + (p.a1_q2_inertia_zz * t213 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
-        + ((c_a1_q3 * t244 - s_a1_q3 * t242) + p.a1_q3_origin_x * p.a1_q3_mass * t240);
-    let t278 = c_a1_q2 * t272 + s_a1_q2 * t274;
-    let t279 = p.a1_q1_mass * t235 + t278;
-    let t280 = p.a1_q1_mass * t236 + t273;
-    let t281 = p.a1_q1_mass
-        * (t205
-            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
-                - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t274 - s_a1_q2 * t272);
-    let t282 = (-p.a1_q1_mass * p.a1_q1_com_z * t236
-        + (p.a1_q1_inertia_xx * t206 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
-        + ((c_a1_q2 * t275 + s_a1_q2 * t277) - p.a1_q2_origin_z * t273);
-    let t283 = (p.a1_q1_mass * p.a1_q1_com_z * t235
-        + (p.a1_q1_inertia_yy * t207 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
-        + (t276 + p.a1_q2_origin_z * t278);
-    let t284 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
-        - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t277 - s_a1_q2 * t275);
-    let t285 = c_a1_q1 * t279 - s_a1_q1 * t280;
-    let t286 = s_a1_q1 * t279 + c_a1_q1 * t280;
-    let t287 = t269 + t285;
-    let t288 = t270 + t286;
-    let t289 = t265 + t281;
-    let t290 = ((p.platform_inertia_xx * t201
-        + (w_platform_z * w_platform_y * p.platform_inertia_zz
-            - w_platform_z * w_platform_y * p.platform_inertia_yy))
-        + ((c_a2_q1 * t266 - s_a2_q1 * t267)
-            + (p.a2_mount_y * t265 - p.a2_mount_z * t270)))
-        + ((c_a1_q1 * t282 - s_a1_q1 * t283)
-            + (p.a1_mount_y * t281 - p.a1_mount_z * t286));
-    let t291 = ((p.platform_inertia_yy * t199
-        + (w_platform_x * w_platform_z * p.platform_inertia_xx
-            - w_platform_x * w_platform_z * p.platform_inertia_zz))
-        + ((s_a2_q1 * t266 + c_a2_q1 * t267)
-            + (p.a2_mount_z * t269 - p.a2_mount_x * t265)))
-        + ((s_a1_q1 * t282 + c_a1_q1 * t283)
-            + (p.a1_mount_z * t285 - p.a1_mount_x * t281));
-    let t292 = ((p.platform_inertia_zz * t202
-        + (w_platform_x * w_platform_y * p.platform_inertia_yy
-            - w_platform_x * w_platform_y * p.platform_inertia_xx))
-        + (t268 + (p.a2_mount_x * t270 - p.a2_mount_y * t269)))
-        + (t284 + (p.a1_mount_x * t286 - p.a1_mount_y * t285));
-    let t293 = c_pitch * t287 + s_pitch * t289;
-    let t294 = c_pitch * t289 - s_pitch * t287;
-    let t295 = c_roll * t288 - s_roll * t294;
-    tau[0] = (c_yaw * t293 - s_yaw * t295) + t120 * x_ddot + t138 * yaw_ddot
-        + t141 * pitch_ddot + t152 * a1_q1_ddot + t165 * a1_q2_ddot + t24 * a1_q3_ddot
-        + t180 * a2_q1_ddot + t193 * a2_q2_ddot + t42 * a2_q3_ddot
-        - s_yaw * t139 * roll_ddot;
-    tau[1] = (s_yaw * t293 + c_yaw * t295) + t120 * y_ddot + t137 * yaw_ddot
-        + c_yaw * t139 * roll_ddot + t142 * pitch_ddot + t153 * a1_q1_ddot
-        + t166 * a1_q2_ddot + t25 * a1_q3_ddot + t181 * a2_q1_ddot + t194 * a2_q2_ddot
-        + t43 * a2_q3_ddot;
-    tau[2] = ((-p.rear_right_damping * deflection_rate_rear_right
+    let t8 = -p.gravity_z + z_ddot;
+    let t9 = c_yaw * x_ddot + s_yaw * y_ddot;
+    let t10 = c_yaw * y_ddot - s_yaw * x_ddot;
+    let t11 = -yaw_dot * roll_dot * s_roll + c_roll * yaw_ddot;
+    let t12 = c_roll * t10 + s_roll * t8;
+    let t13 = c_roll * t8 - s_roll * t10;
+    let t14 = -pitch_dot * w_platform_z + (c_pitch * roll_ddot - s_pitch * t11);
+    let t15 = pitch_dot * w_platform_x + (s_pitch * roll_ddot + c_pitch * t11);
+    let t16 = c_pitch * t9 - s_pitch * t13;
+    let t17 = s_pitch * t9 + c_pitch * t13;
+    let t18 = (yaw_dot * roll_dot * c_roll + s_roll * yaw_ddot) + pitch_ddot;
+    let t19 = (w_platform_y * t2 - w_platform_z * t1)
+        + (t16 + (p.a1_mount_z * t18 - p.a1_mount_y * t15));
+    let t20 = (w_platform_z * t0 - w_platform_x * t2)
+        + (t12 + (p.a1_mount_x * t15 - p.a1_mount_z * t14));
+    let t21 = (w_platform_x * t1 - w_platform_y * t0)
+        + (t17 + (p.a1_mount_y * t14 - p.a1_mount_x * t18));
+    let t22 = a1_q1_dot * w_a1_q1_y + (c_a1_q1 * t14 + s_a1_q1 * t18);
+    let t23 = -a1_q1_dot * w_a1_q1_x + (c_a1_q1 * t18 - s_a1_q1 * t14);
+    let t24 = c_a1_q1 * t19 + s_a1_q1 * t20;
+    let t25 = c_a1_q1 * t20 - s_a1_q1 * t19;
+    let t26 = t15 + a1_q1_ddot;
+    let t27 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t24 + p.a1_q2_origin_z * t23);
+    let t28 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t25 - p.a1_q2_origin_z * t22);
+    let t29 = (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
+        - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z) + t21;
+    let t30 = a1_q2_dot * w_a1_q2_x + (s_a1_q2 * t22 + c_a1_q2 * t26);
+    let t31 = c_a1_q2 * t27 - s_a1_q2 * t29;
+    let t32 = s_a1_q2 * t27 + c_a1_q2 * t29;
+    let t33 = t23 + a1_q2_ddot;
+    let t34 = (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
+        - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x) + t31;
+    let t35 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t32 - p.a1_q3_origin_x * t33);
+    let t36 = a1_q3_dot * w_a1_q3_x
+        + (s_a1_q3 * (-a1_q2_dot * w_a1_q2_z + (c_a1_q2 * t22 - s_a1_q2 * t26))
+            + c_a1_q3 * t30);
+    let t37 = t33 + a1_q3_ddot;
+    let t38 = (w_platform_y * t5 - w_platform_z * t4)
+        + (t16 + (p.a2_mount_z * t18 - p.a2_mount_y * t15));
+    let t39 = (w_platform_z * t3 - w_platform_x * t5)
+        + (t12 + (p.a2_mount_x * t15 - p.a2_mount_z * t14));
+    let t40 = (w_platform_x * t4 - w_platform_y * t3)
+        + (t17 + (p.a2_mount_y * t14 - p.a2_mount_x * t18));
+    let t41 = a2_q1_dot * w_a2_q1_y + (c_a2_q1 * t14 + s_a2_q1 * t18);
+    let t42 = -a2_q1_dot * w_a2_q1_x + (c_a2_q1 * t18 - s_a2_q1 * t14);
+    let t43 = c_a2_q1 * t38 + s_a2_q1 * t39;
+    let t44 = c_a2_q1 * t39 - s_a2_q1 * t38;
+    let t45 = t15 + a2_q1_ddot;
+    let t46 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t43 + p.a2_q2_origin_z * t42);
+    let t47 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t44 - p.a2_q2_origin_z * t41);
+    let t48 = (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
+        - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z) + t40;
+    let t49 = a2_q2_dot * w_a2_q2_x + (s_a2_q2 * t41 + c_a2_q2 * t45);
+    let t50 = c_a2_q2 * t46 - s_a2_q2 * t48;
+    let t51 = s_a2_q2 * t46 + c_a2_q2 * t48;
+    let t52 = t42 + a2_q2_ddot;
+    let t53 = (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
+        - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x) + t50;
+    let t54 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t51 - p.a2_q3_origin_x * t52);
+    let t55 = a2_q3_dot * w_a2_q3_x
+        + (s_a2_q3 * (-a2_q2_dot * w_a2_q2_z + (c_a2_q2 * t41 - s_a2_q2 * t45))
+            + c_a2_q3 * t49);
+    let t56 = t52 + a2_q3_ddot;
+    let t57 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t24 + p.a1_q1_com_z * t23);
+    let t58 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t25 - p.a1_q1_com_z * t22);
+    let t59 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t28 + p.a1_q2_com_x * t30);
+    let t60 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t32 - p.a1_q2_com_x * t33);
+    let t61 = (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
+        - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x) + (c_a1_q3 * t34 - s_a1_q3 * t35);
+    let t62 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t28 + p.a1_q3_origin_x * t30))
+            + p.a1_q3_com_x * t36);
+    let t63 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t34 + c_a1_q3 * t35) - p.a1_q3_com_x * t37);
+    let t64 = -p.a1_q3_mass * p.a1_q3_com_x * t63
+        + (-w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_inertia_yy * t37);
+    let t65 = p.a1_q3_mass * p.a1_q3_com_x * t62
+        + (w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy + p.a1_q3_inertia_zz * t36);
+    let t66 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t43 + p.a2_q1_com_z * t42);
+    let t67 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t44 - p.a2_q1_com_z * t41);
+    let t68 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t47 + p.a2_q2_com_x * t49);
+    let t69 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t51 - p.a2_q2_com_x * t52);
+    let t70 = (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
+        - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x) + (c_a2_q3 * t53 - s_a2_q3 * t54);
+    let t71 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t47 + p.a2_q3_origin_x * t49))
+            + p.a2_q3_com_x * t55);
+    let t72 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t53 + c_a2_q3 * t54) - p.a2_q3_com_x * t56);
+    let t73 = -p.a2_q3_mass * p.a2_q3_com_x * t72
+        + (-w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_inertia_yy * t56);
+    let t74 = p.a2_q3_mass * p.a2_q3_com_x * t71
+        + (w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy + p.a2_q3_inertia_zz * t55);
+    let t75 = c_a2_q3 * p.a2_q3_mass * t72 - s_a2_q3 * p.a2_q3_mass * t70;
+    let t76 = p.a2_q2_mass
+        * ((-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
+            - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x) + t50)
+        + (c_a2_q3 * p.a2_q3_mass * t70 + s_a2_q3 * p.a2_q3_mass * t72);
+    let t77 = p.a2_q2_mass * t68 + p.a2_q3_mass * t71;
+    let t78 = p.a2_q2_mass * t69 + t75;
+    let t79 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy) + (c_a2_q3 * t7 + s_a2_q3 * t74);
+    let t80 = (-p.a2_q2_mass * p.a2_q2_com_x * t69
+        + (-w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_inertia_yy * t52))
+        + (t73 - p.a2_q3_origin_x * t75);
+    let t81 = (p.a2_q2_mass * p.a2_q2_com_x * t68
+        + (w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t49))
+        + ((-s_a2_q3 * t7 + c_a2_q3 * t74) + p.a2_q3_origin_x * p.a2_q3_mass * t71);
+    let t82 = c_a2_q2 * t76 + s_a2_q2 * t78;
+    let t83 = p.a2_q1_mass * t66 + t82;
+    let t84 = p.a2_q1_mass * t67 + t77;
+    let t85 = p.a2_q1_mass
+        * ((-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
+            - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z) + t40)
+        + (c_a2_q2 * t78 - s_a2_q2 * t76);
+    let t86 = (-p.a2_q1_mass * p.a2_q1_com_z * t67
+        + (-w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t41))
+        + ((c_a2_q2 * t79 + s_a2_q2 * t81) - p.a2_q2_origin_z * t77);
+    let t87 = (p.a2_q1_mass * p.a2_q1_com_z * t66
+        + (w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t42))
+        + (t80 + p.a2_q2_origin_z * t82);
+    let t88 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx) + (c_a2_q2 * t81 - s_a2_q2 * t79);
+    let t89 = c_a2_q1 * t83 - s_a2_q1 * t84;
+    let t90 = s_a2_q1 * t83 + c_a2_q1 * t84;
+    let t91 = c_a1_q3 * p.a1_q3_mass * t63 - s_a1_q3 * p.a1_q3_mass * t61;
+    let t92 = p.a1_q2_mass
+        * ((-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
+            - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x) + t31)
+        + (c_a1_q3 * p.a1_q3_mass * t61 + s_a1_q3 * p.a1_q3_mass * t63);
+    let t93 = p.a1_q2_mass * t59 + p.a1_q3_mass * t62;
+    let t94 = p.a1_q2_mass * t60 + t91;
+    let t95 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy) + (c_a1_q3 * t6 + s_a1_q3 * t65);
+    let t96 = (-p.a1_q2_mass * p.a1_q2_com_x * t60
+        + (-w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_inertia_yy * t33))
+        + (t64 - p.a1_q3_origin_x * t91);
+    let t97 = (p.a1_q2_mass * p.a1_q2_com_x * t59
+        + (w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t30))
+        + ((-s_a1_q3 * t6 + c_a1_q3 * t65) + p.a1_q3_origin_x * p.a1_q3_mass * t62);
+    let t98 = c_a1_q2 * t92 + s_a1_q2 * t94;
+    let t99 = p.a1_q1_mass * t57 + t98;
+    let t100 = p.a1_q1_mass * t58 + t93;
+    let t101 = p.a1_q1_mass
+        * ((-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
+            - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z) + t21)
+        + (c_a1_q2 * t94 - s_a1_q2 * t92);
+    let t102 = (-p.a1_q1_mass * p.a1_q1_com_z * t58
+        + (-w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t22))
+        + ((c_a1_q2 * t95 + s_a1_q2 * t97) - p.a1_q2_origin_z * t93);
+    let t103 = (p.a1_q1_mass * p.a1_q1_com_z * t57
+        + (w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t23))
+        + (t96 + p.a1_q2_origin_z * t98);
+    let t104 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx) + (c_a1_q2 * t97 - s_a1_q2 * t95);
+    let t105 = c_a1_q1 * t99 - s_a1_q1 * t100;
+    let t106 = s_a1_q1 * t99 + c_a1_q1 * t100;
+    let t107 = (p.platform_mass * t16 + t89) + t105;
+    let t108 = (p.platform_mass * t12 + t90) + t106;
+    let t109 = (p.platform_mass * t17 + t85) + t101;
+    let t110 = (((w_platform_z * w_platform_y * p.platform_inertia_zz
+        - w_platform_z * w_platform_y * p.platform_inertia_yy)
+        + p.platform_inertia_xx * t14)
+        + ((c_a2_q1 * t86 - s_a2_q1 * t87) + (p.a2_mount_y * t85 - p.a2_mount_z * t90)))
+        + ((c_a1_q1 * t102 - s_a1_q1 * t103)
+            + (p.a1_mount_y * t101 - p.a1_mount_z * t106));
+    let t111 = (((w_platform_x * w_platform_z * p.platform_inertia_xx
+        - w_platform_x * w_platform_z * p.platform_inertia_zz)
+        + p.platform_inertia_yy * t18)
+        + ((s_a2_q1 * t86 + c_a2_q1 * t87) + (p.a2_mount_z * t89 - p.a2_mount_x * t85)))
+        + ((s_a1_q1 * t102 + c_a1_q1 * t103)
+            + (p.a1_mount_z * t105 - p.a1_mount_x * t101));
+    let t112 = (((w_platform_x * w_platform_y * p.platform_inertia_yy
+        - w_platform_x * w_platform_y * p.platform_inertia_xx)
+        + p.platform_inertia_zz * t15)
+        + (t88 + (p.a2_mount_x * t90 - p.a2_mount_y * t89)))
+        + (t104 + (p.a1_mount_x * t106 - p.a1_mount_y * t105));
+    let t113 = c_pitch * t107 + s_pitch * t109;
+    let t114 = c_pitch * t109 - s_pitch * t107;
+    let t115 = c_roll * t108 - s_roll * t114;
+    tau[0] = c_yaw * t113 - s_yaw * t115;
+    tau[1] = s_yaw * t113 + c_yaw * t115;
+    tau[2] = (-p.rear_right_damping * deflection_rate_rear_right
         - p.rear_left_damping * deflection_rate_rear_left
         - p.front_right_damping * deflection_rate_front_right
         - p.front_left_damping * deflection_rate_front_left)
-        + (s_roll * t288 + c_roll * t294))
-        + (-p.gravity_z * t120
-            + (-p.rear_right_stiffness * deflection_rear_right
-                - p.rear_left_stiffness * deflection_rear_left
-                - p.front_right_stiffness * deflection_front_right
-                - p.front_left_stiffness * deflection_front_left)) + t120 * z_ddot
-        + t134 * roll_ddot + c_roll * t140 * pitch_ddot + t150 * a1_q1_ddot
-        + t163 * a1_q2_ddot + t26 * a1_q3_ddot + t178 * a2_q1_ddot + t191 * a2_q2_ddot
-        + t44 * a2_q3_ddot;
-    tau[3] = (s_roll * t291 + c_roll * (c_pitch * t292 - s_pitch * t290)) + t138 * x_ddot
-        + t137 * y_ddot
-        + (s_roll * t136
-            + c_roll
-                * (s_roll * t133
-                    + c_roll
-                        * (c_pitch * (-t128 + c_pitch * t119)
-                            - s_pitch * (t131 - s_pitch * t114)))) * yaw_ddot
-        + t135 * roll_ddot + t136 * pitch_ddot + t151 * a1_q1_ddot + t164 * a1_q2_ddot
-        + t170 * a1_q3_ddot + t179 * a2_q1_ddot + t192 * a2_q2_ddot + t198 * a2_q3_ddot;
-    tau[4] = ((p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
+        + (-p.rear_right_stiffness * deflection_rear_right
+            - p.rear_left_stiffness * deflection_rear_left
+            - p.front_right_stiffness * deflection_front_right
+            - p.front_left_stiffness * deflection_front_left)
+        + (s_roll * t108 + c_roll * t114);
+    tau[3] = s_roll * t111 + c_roll * (c_pitch * t112 - s_pitch * t110);
+    tau[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
         * p.rear_right_point_z
         + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
             * p.rear_left_point_z
@@ -2893,37 +2646,31 @@ pub fn inverse_dynamics(
         - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
             * p.front_left_point_x
         - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left) + (c_pitch * t290 + s_pitch * t292))
-        + (-(p.gravity_z * c_roll * t122 - p.gravity_z * s_roll * t127)
-            + (c_roll
-                * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-                    - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-                    - p.front_right_point_y * p.front_right_stiffness
+            * deflection_rate_front_left)
+        + (c_roll
+            * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+                - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
+                - p.front_right_point_y * p.front_right_stiffness
+                    * deflection_front_right
+                - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
+            - s_roll
+                * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+                    * deflection_rear_right
+                    + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
+                        * deflection_rear_left
+                    + s_pitch * p.front_right_point_x * p.front_right_stiffness
                         * deflection_front_right
-                    - p.front_left_point_y * p.front_left_stiffness
-                        * deflection_front_left)
-                - s_roll
-                    * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
+                    + s_pitch * p.front_left_point_x * p.front_left_stiffness
+                        * deflection_front_left
+                    - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
                         * deflection_rear_right
-                        + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
-                            * deflection_rear_left
-                        + s_pitch * p.front_right_point_x * p.front_right_stiffness
-                            * deflection_front_right
-                        + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                            * deflection_front_left
-                        - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
-                            * deflection_rear_right
-                        - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
-                            * deflection_rear_left
-                        - c_pitch * p.front_right_point_z * p.front_right_stiffness
-                            * deflection_front_right
-                        - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                            * deflection_front_left))) + c_yaw * t139 * y_ddot
-        + t134 * z_ddot + t135 * yaw_ddot + (c_pitch * t129 + s_pitch * t132) * roll_ddot
-        + t130 * pitch_ddot + t148 * a1_q1_ddot + t161 * a1_q2_ddot + t169 * a1_q3_ddot
-        + t176 * a2_q1_ddot + t189 * a2_q2_ddot + t197 * a2_q3_ddot
-        - s_yaw * t139 * x_ddot;
-    tau[5] = ((p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
+                    - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
+                        * deflection_rear_left
+                    - c_pitch * p.front_right_point_z * p.front_right_stiffness
+                        * deflection_front_right
+                    - c_pitch * p.front_left_point_z * p.front_left_stiffness
+                        * deflection_front_left)) + (c_pitch * t110 + s_pitch * t112);
+    tau[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
         * p.rear_right_point_x
         + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
             * p.rear_right_point_z
@@ -2938,47 +2685,31 @@ pub fn inverse_dynamics(
         + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
             * p.front_left_point_x
         + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-            * p.front_left_point_z) + t291)
-        + (-(-t1 * t121 - t0 * t123)
-            + (c_pitch
-                * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
+            * p.front_left_point_z)
+        + (c_pitch
+            * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
+                * deflection_rear_right
+                + c_roll * p.rear_left_point_x * p.rear_left_stiffness
+                    * deflection_rear_left
+                + c_roll * p.front_right_point_x * p.front_right_stiffness
+                    * deflection_front_right
+                + c_roll * p.front_left_point_x * p.front_left_stiffness
+                    * deflection_front_left)
+            - s_pitch
+                * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness
                     * deflection_rear_right
-                    + c_roll * p.rear_left_point_x * p.rear_left_stiffness
+                    - c_roll * p.rear_left_point_z * p.rear_left_stiffness
                         * deflection_rear_left
-                    + c_roll * p.front_right_point_x * p.front_right_stiffness
+                    - c_roll * p.front_right_point_z * p.front_right_stiffness
                         * deflection_front_right
-                    + c_roll * p.front_left_point_x * p.front_left_stiffness
-                        * deflection_front_left)
-                - s_pitch
-                    * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness
-                        * deflection_rear_right
-                        - c_roll * p.rear_left_point_z * p.rear_left_stiffness
-                            * deflection_rear_left
-                        - c_roll * p.front_right_point_z * p.front_right_stiffness
-                            * deflection_front_right
-                        - c_roll * p.front_left_point_z * p.front_left_stiffness
-                            * deflection_front_left))) + t141 * x_ddot + t142 * y_ddot
-        + c_roll * t140 * z_ddot + t136 * yaw_ddot + t130 * roll_ddot + t117 * pitch_ddot
-        + t144 * a1_q1_ddot + t158 * a1_q2_ddot + t168 * a1_q3_ddot + t172 * a2_q1_ddot
-        + t186 * a2_q2_ddot + t196 * a2_q3_ddot;
-    tau[6] = t284 - (t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t92 + t152 * x_ddot
-        + t153 * y_ddot + t150 * z_ddot + t151 * yaw_ddot + t148 * roll_ddot
-        + t144 * pitch_ddot + t98 * a1_q1_ddot;
-    tau[7] = t276 - (-t7 * t90 - t6 * t16) + t165 * x_ddot + t166 * y_ddot
-        + t163 * z_ddot + t164 * yaw_ddot + t161 * roll_ddot + t158 * pitch_ddot
-        + t87 * a1_q2_ddot + t30 * a1_q3_ddot;
-    tau[8] = t243 + (t6 * s_a1_q3 + t7 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x
-        + t24 * x_ddot + t25 * y_ddot + t26 * z_ddot + t170 * yaw_ddot + t169 * roll_ddot
-        + t168 * pitch_ddot + t30 * a1_q2_ddot + t29 * a1_q3_ddot;
-    tau[9] = t268 - (t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t62 + t180 * x_ddot
-        + t181 * y_ddot + t178 * z_ddot + t179 * yaw_ddot + t176 * roll_ddot
-        + t172 * pitch_ddot + t68 * a2_q1_ddot;
-    tau[10] = t260 - (-t13 * t60 - t12 * t34) + t193 * x_ddot + t194 * y_ddot
-        + t191 * z_ddot + t192 * yaw_ddot + t189 * roll_ddot + t186 * pitch_ddot
-        + t57 * a2_q2_ddot + t48 * a2_q3_ddot;
-    tau[11] = t253 + (t12 * s_a2_q3 + t13 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x
-        + t42 * x_ddot + t43 * y_ddot + t44 * z_ddot + t198 * yaw_ddot + t197 * roll_ddot
-        + t196 * pitch_ddot + t48 * a2_q2_ddot + t47 * a2_q3_ddot;
+                    - c_roll * p.front_left_point_z * p.front_left_stiffness
+                        * deflection_front_left)) + t111;
+    tau[6] = t104;
+    tau[7] = t96;
+    tau[8] = t64;
+    tau[9] = t88;
+    tau[10] = t80;
+    tau[11] = t73;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.

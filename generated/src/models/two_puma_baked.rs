@@ -13,9 +13,9 @@
 //   potential_energy      54 add    63 mul   0 div  16 sin/cos
 //   dissipation           21 add    20 mul   0 div   4 sin/cos
 //   dynamics_terms       556 add   806 mul   0 div  18 sin/cos
-//   inverse_dynamics     675 add   919 mul   0 div  18 sin/cos
+//   inverse_dynamics     342 add   412 mul   0 div  18 sin/cos
 //   forward_dynamics     858 add  1152 mul  12 div  18 sin/cos
-// Content sha256: 7a1e7d5ee0fec229ffad31b46370a15a1f5adbb5c2ec6f99f54597863dc42593
+// Content sha256: 9a230d2f2f94012d38078eb44b2931bdb06ec807ead7160798a91c046c90273f
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -1517,420 +1517,209 @@ pub fn inverse_dynamics(
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t10 = 9.81 * c_roll * s_pitch * c_a1_q1 - 9.81 * s_roll * s_a1_q1;
     let c_a1_q2 = cos(a1_q2);
     let s_a1_q2 = sin(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t11 = t10 * c_a1_q2 + 9.81 * c_roll * c_pitch * s_a1_q2;
-    let t12 = t10 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t13 = t4 + t3;
-    let t14 = -t7 - t8;
+    let t10 = t4 + t3;
+    let t11 = -t7 - t8;
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t15 = 9.81 * c_roll * s_pitch * c_a2_q1 - 9.81 * s_roll * s_a2_q1;
     let c_a2_q2 = cos(a2_q2);
     let s_a2_q2 = sin(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t16 = t15 * c_a2_q2 + 9.81 * c_roll * c_pitch * s_a2_q2;
-    let t17 = t15 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t18 = 0.5 * roll_dot * c_roll;
-    let t19 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
-    let t20 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
-    let t21 = 50.0 * c_a2_q3;
-    let t22 = 50.0 * c_a1_q3;
-    let t23 = 25.0 * s_a1_q2 * s_a1_q3;
-    let t24 = t23 - 25.0 * c_a1_q2 * c_a1_q3;
-    let t25 = 25.0 * c_a1_q2 * s_a1_q3;
-    let t26 = -t25 - 25.0 * s_a1_q2 * c_a1_q3;
-    let t27 = s_pitch * t24 + c_pitch * c_a1_q1 * t26;
-    let t28 = c_pitch * t24 - s_pitch * c_a1_q1 * t26;
-    let t29 = c_roll * s_a1_q1 * t26 - s_roll * t28;
-    let t30 = c_yaw * t27 - s_yaw * t29;
-    let t31 = c_yaw * t29 + s_yaw * t27;
-    let t32 = c_roll * t28 + s_roll * s_a1_q1 * t26;
-    let t33 = -0.25 * c_a1_q1 * t26 + 0.5 * s_a1_q1 * t26;
-    let t34 = 25.0 * c_a1_q3;
-    let t35 = t34 + 17.5;
-    let t36 = t26 + t34 + 17.5;
-    let t37 = 25.0 * s_a2_q2 * s_a2_q3;
-    let t38 = t37 - 25.0 * c_a2_q2 * c_a2_q3;
-    let t39 = 25.0 * c_a2_q2 * s_a2_q3;
-    let t40 = -t39 - 25.0 * s_a2_q2 * c_a2_q3;
-    let t41 = s_pitch * t38 + c_pitch * c_a2_q1 * t40;
-    let t42 = c_pitch * t38 - s_pitch * c_a2_q1 * t40;
-    let t43 = c_roll * s_a2_q1 * t40 - s_roll * t42;
-    let t44 = c_yaw * t41 - s_yaw * t43;
-    let t45 = c_yaw * t43 + s_yaw * t41;
-    let t46 = c_roll * t42 + s_roll * s_a2_q1 * t40;
-    let t47 = 0.25 * c_a2_q1 * t40 + 0.5 * s_a2_q1 * t40;
-    let t48 = 25.0 * c_a2_q3;
-    let t49 = t48 + 17.5;
-    let t50 = t40 + t48 + 17.5;
-    let t51 = 25.0 * s_a2_q3 + 17.5 * c_a2_q3 * s_a2_q3;
-    let t52 = (t21 + 17.5 * c_a2_q3 * c_a2_q3 + 50.0) + 17.5;
-    let t53 = t48 + 75.0;
-    let t54 = -t37 + c_a2_q2 * t53;
-    let t55 = -t39 - s_a2_q2 * t53;
-    let t56 = s_a2_q2 * t51;
-    let t57 = t56 + 17.5 * c_a2_q2 * s_a2_q3 * s_a2_q3;
-    let t58 = c_a2_q2 * t51;
-    let t59 = t58 + s_a2_q2 * t52;
-    let t60 = c_a2_q2 * (-t56 + c_a2_q2 * t52)
-        - s_a2_q2 * (t58 - 17.5 * s_a2_q2 * s_a2_q3 * s_a2_q3);
-    let t61 = 2.0 * t55;
-    let t62 = -t54 + (c_a2_q2 * t59 - s_a2_q2 * t57);
-    let t63 = (t61 + (c_a2_q2 * t57 + s_a2_q2 * t59) + 100.0) + 28.0;
-    let t64 = (t21 + t61 + 185.0) + 28.0;
-    let t65 = t55 + 140.0;
-    let t66 = c_a2_q1 * t54;
-    let t67 = c_a2_q1 * t62;
-    let t68 = s_a2_q1 * t62;
-    let t69 = 0.5 * c_a2_q1 * t54;
-    let t70 = 0.25 * s_a2_q1 * t54;
-    let t71 = 2.0 * (0.1 * t65 + t69 - t70);
-    let t72 = 0.5 * s_a2_q1 * t54;
-    let t73 = 0.1 * c_a2_q1 * t54;
-    let t74 = 0.1 * s_a2_q1 * t54;
-    let t75 = 25.0 * s_a1_q3 + 17.5 * c_a1_q3 * s_a1_q3;
-    let t76 = (t22 + 17.5 * c_a1_q3 * c_a1_q3 + 50.0) + 17.5;
-    let t77 = t34 + 75.0;
-    let t78 = -t23 + c_a1_q2 * t77;
-    let t79 = -t25 - s_a1_q2 * t77;
-    let t80 = s_a1_q2 * t75;
-    let t81 = t80 + 17.5 * c_a1_q2 * s_a1_q3 * s_a1_q3;
-    let t82 = c_a1_q2 * t75;
-    let t83 = t82 + s_a1_q2 * t76;
-    let t84 = c_a1_q2 * (-t80 + c_a1_q2 * t76)
-        - s_a1_q2 * (t82 - 17.5 * s_a1_q2 * s_a1_q3 * s_a1_q3);
-    let t85 = 2.0 * t79;
-    let t86 = -t78 + (c_a1_q2 * t83 - s_a1_q2 * t81);
-    let t87 = (t85 + (c_a1_q2 * t81 + s_a1_q2 * t83) + 100.0) + 28.0;
-    let t88 = (t22 + t85 + 185.0) + 28.0;
-    let t89 = t79 + 140.0;
-    let t90 = c_a1_q1 * t78;
-    let t91 = c_a1_q1 * t86;
-    let t92 = s_a1_q1 * t86;
-    let t93 = 0.5 * c_a1_q1 * t78;
-    let t94 = 0.25 * s_a1_q1 * t78;
-    let t95 = 2.0 * (0.1 * t89 + t93 + t94);
-    let t96 = 0.5 * s_a1_q1 * t78;
-    let t97 = 0.1 * c_a1_q1 * t78;
-    let t98 = 0.1 * s_a1_q1 * t78;
-    let t99 = (-t66 + (c_a2_q1 * c_a2_q1 * t63 + s_a2_q1 * s_a2_q1 * t64) + t71
-        + 13.050000000000004)
-        + (-t90 + (c_a1_q1 * c_a1_q1 * t87 + s_a1_q1 * s_a1_q1 * t88) + t95
-            + 13.050000000000004) + 270.0;
-    let t100 = (0.25 * c_a2_q1 * t54 - t72
-        + (c_a2_q1 * s_a2_q1 * t63 - c_a2_q1 * s_a2_q1 * t64) + 22.5)
-        + (-0.25 * c_a1_q1 * t78 - t96
-            + (c_a1_q1 * s_a1_q1 * t87 - c_a1_q1 * s_a1_q1 * t88) - 22.5);
-    let t101 = (-0.5 * t65 - t73 + t67 - 9.0) + (-0.5 * t89 - t97 + t91 - 9.0);
-    let t102 = (t72 + (s_a2_q1 * s_a2_q1 * t63 + c_a2_q1 * c_a2_q1 * t64) + t71
-        + 46.800000000000004)
-        + (-t96 + (s_a1_q1 * s_a1_q1 * t87 + c_a1_q1 * c_a1_q1 * t88) + t95
-            + 46.800000000000004) + 1050.0;
-    let t103 = (0.25 * t65 - t74 + t68 + 4.5) + (-0.25 * t89 - t98 + t92 - 4.5);
-    let t104 = (t60 - 0.2 * t65 + t71 + 56.25000000000001)
-        + (t84 - 0.2 * t89 + t95 + 56.25000000000001) + 1300.0;
-    let t105 = t66 + t90 + 180.0;
-    let t106 = s_a2_q1 * t54 + s_a1_q1 * t78;
-    let t107 = t55 + t79 + 316.0;
-    let t108 = c_pitch * t105;
-    let t109 = s_pitch * t107;
-    let t110 = t108 + t109;
-    let t111 = c_pitch * t107 - s_pitch * t105;
-    let t112 = s_pitch * t101;
-    let t113 = c_pitch * t99 + t112;
-    let t114 = c_pitch * t100 + s_pitch * t103;
-    let t115 = c_pitch * t101;
-    let t116 = t115 + s_pitch * t104;
-    let t117 = c_pitch * t103 - s_pitch * t100;
-    let t118 = c_roll * t106 - s_roll * t111;
-    let t119 = s_roll * t114 + c_roll * (c_pitch * t116 - s_pitch * t113);
-    let t120 = c_roll * t117 + s_roll * t102;
-    let t121 = c_yaw * t110 - s_yaw * t118;
-    let t122 = -s_yaw * t110 - c_yaw * t118;
-    let t123 = -s_roll * t106 - c_roll * t111;
-    let t124 = -t108 - t109;
-    let t125 = c_yaw * t111 + s_yaw * s_roll * t124;
-    let t126 = s_yaw * t111 - c_yaw * s_roll * t124;
-    let t127 = -t97 + t91;
-    let t128 = -t98 + t92;
-    let t129 = t84 + (t93 + t94);
-    let t130 = c_pitch * s_a1_q1 * t78;
-    let t131 = s_pitch * s_a1_q1 * t78;
-    let t132 = c_pitch * t127 + s_pitch * t129;
-    let t133 = c_roll * c_a1_q1 * t78 - s_roll * t131;
-    let t134 = s_roll * c_a1_q1 * t78 + c_roll * t131;
-    let t135 = s_roll * t128 + c_roll * (c_pitch * t129 - s_pitch * t127);
-    let t136 = -c_yaw * t130 - s_yaw * t133;
-    let t137 = c_yaw * t133 - s_yaw * t130;
-    let t138 = -t34 - 75.0;
-    let t139 = -t25 + s_a1_q2 * t138;
-    let t140 = t23 + c_a1_q2 * t138;
-    let t141 = t22 + t139 + 85.0;
-    let t142 = -0.25 * c_a1_q1 * t139 + 0.5 * s_a1_q1 * t139;
-    let t143 = -s_a1_q1 * t141 + (0.25 * t140 - 0.1 * s_a1_q1 * t139);
-    let t144 = c_a1_q1 * t141 + (-0.5 * t140 + 0.1 * c_a1_q1 * t139);
-    let t145 = c_pitch * c_a1_q1 * t139 + s_pitch * t140;
-    let t146 = c_pitch * t140 - s_pitch * c_a1_q1 * t139;
-    let t147 = c_pitch * t143 + s_pitch * t142;
-    let t148 = c_roll * s_a1_q1 * t139 - s_roll * t146;
-    let t149 = s_roll * s_a1_q1 * t139 + c_roll * t146;
-    let t150 = s_roll * t144 + c_roll * (c_pitch * t142 - s_pitch * t143);
-    let t151 = c_yaw * t145 - s_yaw * t148;
-    let t152 = s_yaw * t145 + c_yaw * t148;
-    let t153 = -s_a1_q1 * t36 + (0.25 * t24 - 0.1 * s_a1_q1 * t26);
-    let t154 = c_a1_q1 * t36 + (-0.5 * t24 + 0.1 * c_a1_q1 * t26);
-    let t155 = s_pitch * t33 + c_pitch * t153;
-    let t156 = s_roll * t154 + c_roll * (c_pitch * t33 - s_pitch * t153);
-    let t157 = -t73 + t67;
-    let t158 = -t74 + t68;
-    let t159 = t60 + (t69 - t70);
-    let t160 = c_pitch * s_a2_q1 * t54;
-    let t161 = s_pitch * s_a2_q1 * t54;
-    let t162 = c_pitch * t157 + s_pitch * t159;
-    let t163 = c_roll * c_a2_q1 * t54 - s_roll * t161;
-    let t164 = s_roll * c_a2_q1 * t54 + c_roll * t161;
-    let t165 = s_roll * t158 + c_roll * (c_pitch * t159 - s_pitch * t157);
-    let t166 = -c_yaw * t160 - s_yaw * t163;
-    let t167 = c_yaw * t163 - s_yaw * t160;
-    let t168 = -t48 - 75.0;
-    let t169 = -t39 + s_a2_q2 * t168;
-    let t170 = t37 + c_a2_q2 * t168;
-    let t171 = t21 + t169 + 85.0;
-    let t172 = 0.25 * c_a2_q1 * t169 + 0.5 * s_a2_q1 * t169;
-    let t173 = -s_a2_q1 * t171 + (-0.25 * t170 - 0.1 * s_a2_q1 * t169);
-    let t174 = c_a2_q1 * t171 + (-0.5 * t170 + 0.1 * c_a2_q1 * t169);
-    let t175 = c_pitch * c_a2_q1 * t169 + s_pitch * t170;
-    let t176 = c_pitch * t170 - s_pitch * c_a2_q1 * t169;
-    let t177 = c_pitch * t173 + s_pitch * t172;
-    let t178 = c_roll * s_a2_q1 * t169 - s_roll * t176;
-    let t179 = s_roll * s_a2_q1 * t169 + c_roll * t176;
-    let t180 = s_roll * t174 + c_roll * (c_pitch * t172 - s_pitch * t173);
-    let t181 = c_yaw * t175 - s_yaw * t178;
-    let t182 = s_yaw * t175 + c_yaw * t178;
-    let t183 = -s_a2_q1 * t50 + (-0.25 * t38 - 0.1 * s_a2_q1 * t40);
-    let t184 = c_a2_q1 * t50 + (-0.5 * t38 + 0.1 * c_a2_q1 * t40);
-    let t185 = s_pitch * t47 + c_pitch * t183;
-    let t186 = s_roll * t184 + c_roll * (c_pitch * t47 - s_pitch * t183);
-    let t187 = 9000.0 * (hd_rear_right - (z_dot + (-t18 + t19 - t20)));
-    let t188 = 9000.0 * (hd_rear_left - (z_dot + (t18 + t19 - t20)));
-    let t189 = 9000.0 * (hd_front_right - (z_dot + (-t18 - t19 - t20)));
-    let t190 = 9000.0 * (hd_front_left - (z_dot + (t18 - t19 - t20)));
-    let t191 = t190 + t189 + t188 + t187;
-    let t192 = t190 + t189 - t188 - t187;
-    let t193 = yaw_dot * roll_dot * c_roll;
-    let t194 = 0.5 * t193;
-    let t195 = 0.1 * t193;
-    let t196 = yaw_dot * roll_dot * s_roll;
-    let t197 = s_pitch * t196 - pitch_dot * w_platform_z;
-    let t198 = -c_pitch * t196 + pitch_dot * w_platform_x;
-    let t199 = 0.25 * t198;
-    let t200 = -0.1 * t197 + 0.5 * t198;
-    let t201 = 0.25 * t197;
-    let t202 = w_platform_z * t6;
-    let t203 = w_platform_x * t6;
-    let t204 = (t195 - t199) + (w_platform_y * t9 - t202);
-    let t205 = t200 + (w_platform_z * t5 - w_platform_x * t9);
-    let t206 = (-t194 + t201) + (t203 - w_platform_y * t5);
-    let t207 = (s_a1_q1 * t193 + c_a1_q1 * t197) + a1_q1_dot * w_a1_q1_y;
-    let t208 = (c_a1_q1 * t193 - s_a1_q1 * t197) - a1_q1_dot * w_a1_q1_x;
-    let t209 = c_a1_q1 * t204 + s_a1_q1 * t205;
-    let t210 = c_a1_q1 * t205 - s_a1_q1 * t204;
-    let t211 = w_a1_q1_x * w_a1_q1_z + (t208 + t209);
-    let t212 = w_a1_q1_y * w_a1_q1_z + (-t207 + t210);
-    let t213 = t206 + (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y);
-    let t214 = (s_a1_q2 * t207 + c_a1_q2 * t198) + a1_q2_dot * w_a1_q2_x;
-    let t215 = c_a1_q2 * t211 - s_a1_q2 * t213;
-    let t216 = s_a1_q2 * t211 + c_a1_q2 * t213;
-    let t217 = t215 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
-    let t218 = w_a1_q2_x * w_a1_q2_z + (-t208 + t216);
-    let t219 = (s_a1_q3 * ((c_a1_q2 * t207 - s_a1_q2 * t198) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t214) + a1_q3_dot * w_a1_q3_x;
-    let t220 = (t195 + t199) + (-t202 + w_platform_y * t14);
-    let t221 = t200 + (w_platform_z * t13 - w_platform_x * t14);
-    let t222 = (-t194 - t201) + (t203 - w_platform_y * t13);
-    let t223 = (s_a2_q1 * t193 + c_a2_q1 * t197) + a2_q1_dot * w_a2_q1_y;
-    let t224 = (c_a2_q1 * t193 - s_a2_q1 * t197) - a2_q1_dot * w_a2_q1_x;
-    let t225 = c_a2_q1 * t220 + s_a2_q1 * t221;
-    let t226 = c_a2_q1 * t221 - s_a2_q1 * t220;
-    let t227 = w_a2_q1_x * w_a2_q1_z + (t224 + t225);
-    let t228 = w_a2_q1_y * w_a2_q1_z + (-t223 + t226);
-    let t229 = t222 + (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y);
-    let t230 = (s_a2_q2 * t223 + c_a2_q2 * t198) + a2_q2_dot * w_a2_q2_x;
-    let t231 = c_a2_q2 * t227 - s_a2_q2 * t229;
-    let t232 = s_a2_q2 * t227 + c_a2_q2 * t229;
-    let t233 = t231 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
-    let t234 = w_a2_q2_x * w_a2_q2_z + (-t224 + t232);
-    let t235 = (s_a2_q3 * ((c_a2_q2 * t223 - s_a2_q2 * t198) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t230) + a2_q3_dot * w_a2_q3_x;
-    let t236 = 0.5 * t208;
-    let t237 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t236 + t209);
-    let t238 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t207 + t210);
-    let t239 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t212 + 0.5 * t214);
-    let t240 = 0.5 * w_a1_q2_x * w_a1_q2_z + (-t236 + t216);
-    let t241 = 5.0 * t208;
-    let t242 = (c_a1_q3 * t217 - s_a1_q3 * t218)
-        + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
-    let t243 = 0.5 * w_a1_q3_x * w_a1_q3_y
-        + ((w_a1_q2_x * w_a1_q2_y + (t212 + t214)) + 0.5 * t219);
-    let t244 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t236 + (s_a1_q3 * t217 + c_a1_q3 * t218));
-    let t245 = 50.0 * t243;
-    let t246 = -25.0 * t244 + (t241 - 5.0 * w_a1_q3_x * w_a1_q3_z);
-    let t247 = 25.0 * t243 + (5.0 * t219 + 5.0 * w_a1_q3_x * w_a1_q3_y);
-    let t248 = 0.5 * t224;
-    let t249 = 0.5 * w_a2_q1_x * w_a2_q1_z + (t248 + t225);
-    let t250 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t223 + t226);
-    let t251 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t228 + 0.5 * t230);
-    let t252 = 0.5 * w_a2_q2_x * w_a2_q2_z + (-t248 + t232);
-    let t253 = 5.0 * t224;
-    let t254 = (c_a2_q3 * t233 - s_a2_q3 * t234)
-        + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
-    let t255 = 0.5 * w_a2_q3_x * w_a2_q3_y
-        + ((w_a2_q2_x * w_a2_q2_y + (t228 + t230)) + 0.5 * t235);
-    let t256 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t248 + (s_a2_q3 * t233 + c_a2_q3 * t234));
-    let t257 = 50.0 * t255;
-    let t258 = -25.0 * t256 + (t253 - 5.0 * w_a2_q3_x * w_a2_q3_z);
-    let t259 = 25.0 * t255 + (5.0 * t235 + 5.0 * w_a2_q3_x * w_a2_q3_y);
-    let t260 = -50.0 * s_a2_q3 * t254 + 50.0 * c_a2_q3 * t256;
-    let t261 = 50.0
-        * (t231 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
-        + (50.0 * c_a2_q3 * t254 + 50.0 * s_a2_q3 * t256);
-    let t262 = 50.0 * t251 + t257;
-    let t263 = 50.0 * t252 + t260;
-    let t264 = (-25.0 * t252 + (t253 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t258 - t260);
-    let t265 = (25.0 * t251 + (5.0 * t230 + 5.0 * w_a2_q2_x * w_a2_q2_y))
-        + (t257 + c_a2_q3 * t259);
-    let t266 = c_a2_q2 * t261 + s_a2_q2 * t263;
-    let t267 = c_a2_q2 * t265 - s_a2_q2 * s_a2_q3 * t259;
-    let t268 = 80.0 * t249 + t266;
-    let t269 = 80.0 * t250 + t262;
-    let t270 = 80.0
-        * (t222 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
-        + (c_a2_q2 * t263 - s_a2_q2 * t261);
-    let t271 = (-40.0 * t250 + (8.0 * t223 - 8.0 * w_a2_q1_y * w_a2_q1_z))
-        + (-t262 + (c_a2_q2 * s_a2_q3 * t259 + s_a2_q2 * t265));
-    let t272 = (40.0 * t249 + (8.0 * t224 + 8.0 * w_a2_q1_x * w_a2_q1_z))
-        + (t264 + t266);
-    let t273 = c_a2_q1 * t268 - s_a2_q1 * t269;
-    let t274 = s_a2_q1 * t268 + c_a2_q1 * t269;
-    let t275 = -50.0 * s_a1_q3 * t242 + 50.0 * c_a1_q3 * t244;
-    let t276 = 50.0
-        * (t215 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
-        + (50.0 * c_a1_q3 * t242 + 50.0 * s_a1_q3 * t244);
-    let t277 = 50.0 * t239 + t245;
-    let t278 = 50.0 * t240 + t275;
-    let t279 = (-25.0 * t240 + (t241 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t246 - t275);
-    let t280 = (25.0 * t239 + (5.0 * t214 + 5.0 * w_a1_q2_x * w_a1_q2_y))
-        + (t245 + c_a1_q3 * t247);
-    let t281 = c_a1_q2 * t276 + s_a1_q2 * t278;
-    let t282 = c_a1_q2 * t280 - s_a1_q2 * s_a1_q3 * t247;
-    let t283 = 80.0 * t237 + t281;
-    let t284 = 80.0 * t238 + t277;
-    let t285 = 80.0
-        * (t206 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
-        + (c_a1_q2 * t278 - s_a1_q2 * t276);
-    let t286 = (-40.0 * t238 + (8.0 * t207 - 8.0 * w_a1_q1_y * w_a1_q1_z))
-        + (-t277 + (c_a1_q2 * s_a1_q3 * t247 + s_a1_q2 * t280));
-    let t287 = (40.0 * t237 + (8.0 * t208 + 8.0 * w_a1_q1_x * w_a1_q1_z))
-        + (t279 + t281);
-    let t288 = c_a1_q1 * t283 - s_a1_q1 * t284;
-    let t289 = s_a1_q1 * t283 + c_a1_q1 * t284;
-    let t290 = t273 + t288;
-    let t291 = t274 + t289;
-    let t292 = t270 + t285;
-    let t293 = ((270.0 * t197 + 250.0 * w_platform_z * w_platform_y)
-        + ((c_a2_q1 * t271 - s_a2_q1 * t272) + (-0.25 * t270 - 0.1 * t274)))
-        + ((c_a1_q1 * t286 - s_a1_q1 * t287) + (0.25 * t285 - 0.1 * t289));
-    let t294 = ((1050.0 * t193 - 1030.0 * w_platform_x * w_platform_z)
-        + ((s_a2_q1 * t271 + c_a2_q1 * t272) + (-0.5 * t270 + 0.1 * t273)))
-        + ((s_a1_q1 * t286 + c_a1_q1 * t287) + (-0.5 * t285 + 0.1 * t288));
-    let t295 = ((1300.0 * t198 + 780.0 * w_platform_x * w_platform_y)
-        + (t267 + (0.25 * t273 + 0.5 * t274))) + (t282 + (-0.25 * t288 + 0.5 * t289));
-    let t296 = c_pitch * t290 + s_pitch * t292;
-    let t297 = c_pitch * t292 - s_pitch * t290;
-    let t298 = c_roll * t291 - s_roll * t297;
-    let t299 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
-    let t300 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
-    let t301 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
-    let t302 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
-    let t303 = t302 + t301 + t300 + t299;
-    let t304 = t302 + t301 - t300 - t299;
-    tau[0] = (c_yaw * t296 - s_yaw * t298) + 3360.0 * x_ddot + t122 * yaw_ddot
-        + t125 * pitch_ddot + t136 * a1_q1_ddot + t151 * a1_q2_ddot + t30 * a1_q3_ddot
-        + t166 * a2_q1_ddot + t181 * a2_q2_ddot + t44 * a2_q3_ddot
-        - s_yaw * t123 * roll_ddot;
-    tau[1] = (s_yaw * t296 + c_yaw * t298) + 3360.0 * y_ddot + t121 * yaw_ddot
-        + c_yaw * t123 * roll_ddot + t126 * pitch_ddot + t137 * a1_q1_ddot
-        + t152 * a1_q2_ddot + t31 * a1_q3_ddot + t167 * a2_q1_ddot + t182 * a2_q2_ddot
-        + t45 * a2_q3_ddot;
-    tau[2] = ((-t190 - t189 - t188 - t187) + (s_roll * t291 + c_roll * t297))
-        + (-t302 - t301 - t300 - t299) + 3360.0 * z_ddot + t118 * roll_ddot
-        + c_roll * t124 * pitch_ddot + t134 * a1_q1_ddot + t149 * a1_q2_ddot
-        + t32 * a1_q3_ddot + t164 * a2_q1_ddot + t179 * a2_q2_ddot + t46 * a2_q3_ddot
-        + 32961.6;
-    tau[3] = (s_roll * t294 + c_roll * (c_pitch * t295 - s_pitch * t293)) + t122 * x_ddot
-        + t121 * y_ddot
-        + (s_roll * t120
-            + c_roll
-                * (s_roll * t117
-                    + c_roll
-                        * (c_pitch * (-t112 + c_pitch * t104)
-                            - s_pitch * (t115 - s_pitch * t99)))) * yaw_ddot
-        + t119 * roll_ddot + t120 * pitch_ddot + t135 * a1_q1_ddot + t150 * a1_q2_ddot
-        + t156 * a1_q3_ddot + t165 * a2_q1_ddot + t180 * a2_q2_ddot + t186 * a2_q3_ddot;
-    tau[4] = ((-0.1 * s_roll * c_pitch * t191 - s_roll * s_pitch * t192
-        + 0.5 * c_roll * (-t190 + t189 - t188 + t187))
-        + (c_pitch * t293 + s_pitch * t295))
-        + (-(-9.81 * c_roll * t106 + 9.81 * s_roll * t111)
-            + (0.5 * c_roll * (-t302 + t301 - t300 + t299)
-                - s_roll * (s_pitch * t304 + 0.1 * c_pitch * t303)))
-        + c_yaw * t123 * y_ddot + t118 * z_ddot + t119 * yaw_ddot
-        + (c_pitch * t113 + s_pitch * t116) * roll_ddot + t114 * pitch_ddot
-        + t132 * a1_q1_ddot + t147 * a1_q2_ddot + t155 * a1_q3_ddot + t162 * a2_q1_ddot
-        + t177 * a2_q2_ddot + t185 * a2_q3_ddot - s_yaw * t123 * x_ddot;
-    tau[5] = ((c_roll * c_pitch * t192 - 0.1 * c_roll * s_pitch * t191) + t294)
-        + (-(9.81 * c_roll * s_pitch * t107 + 9.81 * c_roll * c_pitch * t105)
-            + (c_roll * c_pitch * t304 - 0.1 * c_roll * s_pitch * t303)) + t125 * x_ddot
-        + t126 * y_ddot + c_roll * t124 * z_ddot + t120 * yaw_ddot + t114 * roll_ddot
-        + t102 * pitch_ddot + t128 * a1_q1_ddot + t144 * a1_q2_ddot + t154 * a1_q3_ddot
-        + t158 * a2_q1_ddot + t174 * a2_q2_ddot + t184 * a2_q3_ddot;
-    tau[6] = t282 - (-9.81 * c_roll * s_pitch * s_a1_q1 - 9.81 * s_roll * c_a1_q1) * t78
-        + t136 * x_ddot + t137 * y_ddot + t134 * z_ddot + t135 * yaw_ddot
-        + t132 * roll_ddot + t128 * pitch_ddot + t84 * a1_q1_ddot;
-    tau[7] = t279 - (-25.0 * t11 * s_a1_q3 - t12 * t77) + t151 * x_ddot + t152 * y_ddot
-        + t149 * z_ddot + t150 * yaw_ddot + t147 * roll_ddot + t144 * pitch_ddot
-        + (t22 + 85.0) * a1_q2_ddot + t35 * a1_q3_ddot;
-    tau[8] = 25.0 * (t11 * s_a1_q3 + t12 * c_a1_q3) + t246 + 17.5 * a1_q3_ddot
-        + t30 * x_ddot + t31 * y_ddot + t32 * z_ddot + t156 * yaw_ddot + t155 * roll_ddot
-        + t154 * pitch_ddot + t35 * a1_q2_ddot;
-    tau[9] = t267 - (-9.81 * c_roll * s_pitch * s_a2_q1 - 9.81 * s_roll * c_a2_q1) * t54
-        + t166 * x_ddot + t167 * y_ddot + t164 * z_ddot + t165 * yaw_ddot
-        + t162 * roll_ddot + t158 * pitch_ddot + t60 * a2_q1_ddot;
-    tau[10] = t264 - (-25.0 * t16 * s_a2_q3 - t17 * t53) + t181 * x_ddot + t182 * y_ddot
-        + t179 * z_ddot + t180 * yaw_ddot + t177 * roll_ddot + t174 * pitch_ddot
-        + (t21 + 85.0) * a2_q2_ddot + t49 * a2_q3_ddot;
-    tau[11] = 25.0 * (t16 * s_a2_q3 + t17 * c_a2_q3) + t258 + 17.5 * a2_q3_ddot
-        + t44 * x_ddot + t45 * y_ddot + t46 * z_ddot + t186 * yaw_ddot + t185 * roll_ddot
-        + t184 * pitch_ddot + t49 * a2_q2_ddot;
+    let t12 = 0.5 * roll_dot * c_roll;
+    let t13 = c_roll * pitch_dot * c_pitch - roll_dot * s_roll * s_pitch;
+    let t14 = -0.1 * roll_dot * s_roll * c_pitch - 0.1 * c_roll * pitch_dot * s_pitch;
+    let t15 = 9000.0 * (hd_rear_right - (z_dot + (-t12 + t13 - t14)));
+    let t16 = 9000.0 * (hd_rear_left - (z_dot + (t12 + t13 - t14)));
+    let t17 = 9000.0 * (hd_front_right - (z_dot + (-t12 - t13 - t14)));
+    let t18 = 9000.0 * (hd_front_left - (z_dot + (t12 - t13 - t14)));
+    let t19 = t18 + t17 + t16 + t15;
+    let t20 = t18 + t17 - t16 - t15;
+    let t21 = w_platform_z * t6;
+    let t22 = w_platform_x * t6;
+    let t23 = 180000.0 * (-(z + (-t1 + t0 - t2)) + h_rear_right + 0.5);
+    let t24 = 180000.0 * (-(z + (t1 + t0 - t2)) + h_rear_left + 0.5);
+    let t25 = 180000.0 * (-(z + (-t1 - t0 - t2)) + h_front_right + 0.5);
+    let t26 = 180000.0 * (-(z + (t1 - t0 - t2)) + h_front_left + 0.5);
+    let t27 = t26 + t25 + t24 + t23;
+    let t28 = t26 + t25 - t24 - t23;
+    let t29 = z_ddot + 9.81;
+    let t30 = c_yaw * x_ddot + s_yaw * y_ddot;
+    let t31 = c_yaw * y_ddot - s_yaw * x_ddot;
+    let t32 = -yaw_dot * roll_dot * s_roll + c_roll * yaw_ddot;
+    let t33 = c_roll * t31 + s_roll * t29;
+    let t34 = c_roll * t29 - s_roll * t31;
+    let t35 = -pitch_dot * w_platform_z + (c_pitch * roll_ddot - s_pitch * t32);
+    let t36 = pitch_dot * w_platform_x + (s_pitch * roll_ddot + c_pitch * t32);
+    let t37 = c_pitch * t30 - s_pitch * t34;
+    let t38 = s_pitch * t30 + c_pitch * t34;
+    let t39 = (yaw_dot * roll_dot * c_roll + s_roll * yaw_ddot) + pitch_ddot;
+    let t40 = 0.1 * t39;
+    let t41 = 0.25 * t36;
+    let t42 = 0.25 * t35;
+    let t43 = 0.5 * t39;
+    let t44 = t33 + (-0.1 * t35 + 0.5 * t36);
+    let t45 = (w_platform_y * t9 - t21) + (t37 + (-t41 + t40));
+    let t46 = (w_platform_z * t5 - w_platform_x * t9) + t44;
+    let t47 = (t22 - w_platform_y * t5) + (t38 + (t42 - t43));
+    let t48 = a1_q1_dot * w_a1_q1_y + (c_a1_q1 * t35 + s_a1_q1 * t39);
+    let t49 = -a1_q1_dot * w_a1_q1_x + (c_a1_q1 * t39 - s_a1_q1 * t35);
+    let t50 = c_a1_q1 * t45 + s_a1_q1 * t46;
+    let t51 = c_a1_q1 * t46 - s_a1_q1 * t45;
+    let t52 = t36 + a1_q1_ddot;
+    let t53 = w_a1_q1_x * w_a1_q1_z + (t49 + t50);
+    let t54 = w_a1_q1_y * w_a1_q1_z + (-t48 + t51);
+    let t55 = (-w_a1_q1_x * w_a1_q1_x - w_a1_q1_y * w_a1_q1_y) + t47;
+    let t56 = a1_q2_dot * w_a1_q2_x + (s_a1_q2 * t48 + c_a1_q2 * t52);
+    let t57 = c_a1_q2 * t53 - s_a1_q2 * t55;
+    let t58 = s_a1_q2 * t53 + c_a1_q2 * t55;
+    let t59 = t49 + a1_q2_ddot;
+    let t60 = (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z) + t57;
+    let t61 = w_a1_q2_x * w_a1_q2_z + (t58 - t59);
+    let t62 = a1_q3_dot * w_a1_q3_x
+        + (s_a1_q3 * (-a1_q2_dot * w_a1_q2_z + (c_a1_q2 * t48 - s_a1_q2 * t52))
+            + c_a1_q3 * t56);
+    let t63 = t59 + a1_q3_ddot;
+    let t64 = (-t21 + w_platform_y * t11) + (t37 + (t41 + t40));
+    let t65 = (w_platform_z * t10 - w_platform_x * t11) + t44;
+    let t66 = (t22 - w_platform_y * t10) + (t38 + (-t42 - t43));
+    let t67 = a2_q1_dot * w_a2_q1_y + (c_a2_q1 * t35 + s_a2_q1 * t39);
+    let t68 = -a2_q1_dot * w_a2_q1_x + (c_a2_q1 * t39 - s_a2_q1 * t35);
+    let t69 = c_a2_q1 * t64 + s_a2_q1 * t65;
+    let t70 = c_a2_q1 * t65 - s_a2_q1 * t64;
+    let t71 = t36 + a2_q1_ddot;
+    let t72 = w_a2_q1_x * w_a2_q1_z + (t68 + t69);
+    let t73 = w_a2_q1_y * w_a2_q1_z + (-t67 + t70);
+    let t74 = (-w_a2_q1_x * w_a2_q1_x - w_a2_q1_y * w_a2_q1_y) + t66;
+    let t75 = a2_q2_dot * w_a2_q2_x + (s_a2_q2 * t67 + c_a2_q2 * t71);
+    let t76 = c_a2_q2 * t72 - s_a2_q2 * t74;
+    let t77 = s_a2_q2 * t72 + c_a2_q2 * t74;
+    let t78 = t68 + a2_q2_ddot;
+    let t79 = (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z) + t76;
+    let t80 = w_a2_q2_x * w_a2_q2_z + (t77 - t78);
+    let t81 = a2_q3_dot * w_a2_q3_x
+        + (s_a2_q3 * (-a2_q2_dot * w_a2_q2_z + (c_a2_q2 * t67 - s_a2_q2 * t71))
+            + c_a2_q3 * t75);
+    let t82 = t78 + a2_q3_ddot;
+    let t83 = 0.5 * w_a1_q1_x * w_a1_q1_z + (0.5 * t49 + t50);
+    let t84 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t48 + t51);
+    let t85 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t54 + 0.5 * t56);
+    let t86 = 0.5 * w_a1_q2_x * w_a1_q2_z + (t58 - 0.5 * t59);
+    let t87 = (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z)
+        + (c_a1_q3 * t60 - s_a1_q3 * t61);
+    let t88 = 0.5 * w_a1_q3_x * w_a1_q3_y
+        + ((w_a1_q2_x * w_a1_q2_y + (t54 + t56)) + 0.5 * t62);
+    let t89 = 0.5 * w_a1_q3_x * w_a1_q3_z
+        + ((s_a1_q3 * t60 + c_a1_q3 * t61) - 0.5 * t63);
+    let t90 = 50.0 * t88;
+    let t91 = -25.0 * t89 + (-5.0 * w_a1_q3_x * w_a1_q3_z + 5.0 * t63);
+    let t92 = 25.0 * t88 + (5.0 * w_a1_q3_x * w_a1_q3_y + 5.0 * t62);
+    let t93 = 0.5 * w_a2_q1_x * w_a2_q1_z + (0.5 * t68 + t69);
+    let t94 = 0.5 * w_a2_q1_y * w_a2_q1_z + (-0.5 * t67 + t70);
+    let t95 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t73 + 0.5 * t75);
+    let t96 = 0.5 * w_a2_q2_x * w_a2_q2_z + (t77 - 0.5 * t78);
+    let t97 = (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z)
+        + (c_a2_q3 * t79 - s_a2_q3 * t80);
+    let t98 = 0.5 * w_a2_q3_x * w_a2_q3_y
+        + ((w_a2_q2_x * w_a2_q2_y + (t73 + t75)) + 0.5 * t81);
+    let t99 = 0.5 * w_a2_q3_x * w_a2_q3_z
+        + ((s_a2_q3 * t79 + c_a2_q3 * t80) - 0.5 * t82);
+    let t100 = 50.0 * t98;
+    let t101 = -25.0 * t99 + (-5.0 * w_a2_q3_x * w_a2_q3_z + 5.0 * t82);
+    let t102 = 25.0 * t98 + (5.0 * w_a2_q3_x * w_a2_q3_y + 5.0 * t81);
+    let t103 = -50.0 * s_a2_q3 * t97 + 50.0 * c_a2_q3 * t99;
+    let t104 = 50.0
+        * ((-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z) + t76)
+        + (50.0 * c_a2_q3 * t97 + 50.0 * s_a2_q3 * t99);
+    let t105 = 50.0 * t95 + t100;
+    let t106 = 50.0 * t96 + t103;
+    let t107 = (-25.0 * t96 + (-5.0 * w_a2_q2_x * w_a2_q2_z + 5.0 * t78))
+        + (t101 - t103);
+    let t108 = (25.0 * t95 + (5.0 * w_a2_q2_x * w_a2_q2_y + 5.0 * t75))
+        + (t100 + c_a2_q3 * t102);
+    let t109 = c_a2_q2 * t104 + s_a2_q2 * t106;
+    let t110 = c_a2_q2 * t108 - s_a2_q2 * s_a2_q3 * t102;
+    let t111 = 80.0 * t93 + t109;
+    let t112 = 80.0 * t94 + t105;
+    let t113 = 80.0
+        * ((-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y) + t66)
+        + (c_a2_q2 * t106 - s_a2_q2 * t104);
+    let t114 = (-40.0 * t94 + (-8.0 * w_a2_q1_y * w_a2_q1_z + 8.0 * t67))
+        + (-t105 + (c_a2_q2 * s_a2_q3 * t102 + s_a2_q2 * t108));
+    let t115 = (40.0 * t93 + (8.0 * w_a2_q1_x * w_a2_q1_z + 8.0 * t68)) + (t107 + t109);
+    let t116 = c_a2_q1 * t111 - s_a2_q1 * t112;
+    let t117 = s_a2_q1 * t111 + c_a2_q1 * t112;
+    let t118 = -50.0 * s_a1_q3 * t87 + 50.0 * c_a1_q3 * t89;
+    let t119 = 50.0
+        * ((-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z) + t57)
+        + (50.0 * c_a1_q3 * t87 + 50.0 * s_a1_q3 * t89);
+    let t120 = 50.0 * t85 + t90;
+    let t121 = 50.0 * t86 + t118;
+    let t122 = (-25.0 * t86 + (-5.0 * w_a1_q2_x * w_a1_q2_z + 5.0 * t59)) + (t91 - t118);
+    let t123 = (25.0 * t85 + (5.0 * w_a1_q2_x * w_a1_q2_y + 5.0 * t56))
+        + (t90 + c_a1_q3 * t92);
+    let t124 = c_a1_q2 * t119 + s_a1_q2 * t121;
+    let t125 = c_a1_q2 * t123 - s_a1_q2 * s_a1_q3 * t92;
+    let t126 = 80.0 * t83 + t124;
+    let t127 = 80.0 * t84 + t120;
+    let t128 = 80.0
+        * ((-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y) + t47)
+        + (c_a1_q2 * t121 - s_a1_q2 * t119);
+    let t129 = (-40.0 * t84 + (-8.0 * w_a1_q1_y * w_a1_q1_z + 8.0 * t48))
+        + (-t120 + (c_a1_q2 * s_a1_q3 * t92 + s_a1_q2 * t123));
+    let t130 = (40.0 * t83 + (8.0 * w_a1_q1_x * w_a1_q1_z + 8.0 * t49)) + (t122 + t124);
+    let t131 = c_a1_q1 * t126 - s_a1_q1 * t127;
+    let t132 = s_a1_q1 * t126 + c_a1_q1 * t127;
+    let t133 = (3000.0 * t37 + t116) + t131;
+    let t134 = (3000.0 * t33 + t117) + t132;
+    let t135 = (3000.0 * t38 + t113) + t128;
+    let t136 = ((250.0 * w_platform_z * w_platform_y + 270.0 * t35)
+        + ((c_a2_q1 * t114 - s_a2_q1 * t115) + (-0.25 * t113 - 0.1 * t117)))
+        + ((c_a1_q1 * t129 - s_a1_q1 * t130) + (0.25 * t128 - 0.1 * t132));
+    let t137 = ((-1030.0 * w_platform_x * w_platform_z + 1050.0 * t39)
+        + ((s_a2_q1 * t114 + c_a2_q1 * t115) + (-0.5 * t113 + 0.1 * t116)))
+        + ((s_a1_q1 * t129 + c_a1_q1 * t130) + (-0.5 * t128 + 0.1 * t131));
+    let t138 = ((780.0 * w_platform_x * w_platform_y + 1300.0 * t36)
+        + (t110 + (0.25 * t116 + 0.5 * t117))) + (t125 + (-0.25 * t131 + 0.5 * t132));
+    let t139 = c_pitch * t133 + s_pitch * t135;
+    let t140 = c_pitch * t135 - s_pitch * t133;
+    let t141 = c_roll * t134 - s_roll * t140;
+    tau[0] = c_yaw * t139 - s_yaw * t141;
+    tau[1] = s_yaw * t139 + c_yaw * t141;
+    tau[2] = (-t18 - t17 - t16 - t15) + (-t26 - t25 - t24 - t23)
+        + (s_roll * t134 + c_roll * t140);
+    tau[3] = s_roll * t137 + c_roll * (c_pitch * t138 - s_pitch * t136);
+    tau[4] = (-0.1 * s_roll * c_pitch * t19 - s_roll * s_pitch * t20
+        + 0.5 * c_roll * (-t18 + t17 - t16 + t15))
+        + (0.5 * c_roll * (-t26 + t25 - t24 + t23)
+            - s_roll * (s_pitch * t28 + 0.1 * c_pitch * t27))
+        + (c_pitch * t136 + s_pitch * t138);
+    tau[5] = (c_roll * c_pitch * t20 - 0.1 * c_roll * s_pitch * t19)
+        + (c_roll * c_pitch * t28 - 0.1 * c_roll * s_pitch * t27) + t137;
+    tau[6] = t125;
+    tau[7] = t122;
+    tau[8] = t91;
+    tau[9] = t110;
+    tau[10] = t107;
+    tau[11] = t101;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
