@@ -112,3 +112,104 @@ pub trait ModelVisitor {
     /// Called with the chosen model.
     fn visit<M: Dynamics<N, R>, const N: usize, const R: usize>(self) -> Self::Output;
 }
+
+/// Implements [`Dynamics`] for a generated model's type by delegating every method to the free
+/// function of the same name in the module that invokes it; every generated module ends with it,
+/// so the delegation is written once, here.
+#[macro_export]
+macro_rules! impl_dynamics {
+    ($model:ident, $name:literal) => {
+        impl $crate::Dynamics<DOF, CORNERS> for $model {
+            type Params = Params;
+            const NAME: &'static str = $name;
+            const COORDINATES: [&'static str; DOF] = COORDINATES;
+            const CORNER_NAMES: [&'static str; CORNERS] = CORNER_NAMES;
+
+            fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
+                mass_matrix(p, q, h)
+            }
+
+            fn velocity_terms(
+                p: &Params,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                road_rate: &[f64; CORNERS],
+                c: &mut [f64; DOF],
+            ) {
+                velocity_terms(p, q, qd, road_rate, c)
+            }
+
+            fn gravity_terms(
+                p: &Params,
+                q: &[f64; DOF],
+                road: &[f64; CORNERS],
+                g: &mut [f64; DOF],
+            ) {
+                gravity_terms(p, q, road, g)
+            }
+
+            fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
+                platform_jacobian(p, q, jb)
+            }
+
+            fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
+                euler_singularity_margin(q)
+            }
+
+            fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
+                kinetic_energy(p, q, qd)
+            }
+
+            fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f64 {
+                potential_energy(p, q, road)
+            }
+
+            fn dissipation(
+                p: &Params,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                road_rate: &[f64; CORNERS],
+            ) -> f64 {
+                dissipation(p, q, qd, road_rate)
+            }
+
+            #[allow(clippy::too_many_arguments)]
+            fn dynamics_terms(
+                p: &Params,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                road: &[f64; CORNERS],
+                road_rate: &[f64; CORNERS],
+                h: &mut [[f64; DOF]; DOF],
+                c: &mut [f64; DOF],
+                g: &mut [f64; DOF],
+            ) {
+                dynamics_terms(p, q, qd, road, road_rate, h, c, g)
+            }
+
+            fn inverse_dynamics(
+                p: &Params,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                qdd: &[f64; DOF],
+                road: &[f64; CORNERS],
+                road_rate: &[f64; CORNERS],
+                tau: &mut [f64; DOF],
+            ) {
+                inverse_dynamics(p, q, qd, qdd, road, road_rate, tau)
+            }
+
+            fn forward_dynamics(
+                p: &Params,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                tau: &[f64; DOF],
+                road: &[f64; CORNERS],
+                road_rate: &[f64; CORNERS],
+                qdd: &mut [f64; DOF],
+            ) {
+                forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
+            }
+        }
+    };
+}

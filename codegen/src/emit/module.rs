@@ -32,13 +32,11 @@ impl Context<'_> {
         } else {
             quote!()
         };
-        let signatures = trait_methods();
         let singularity = euler_singularity(model);
         let name = &model.name;
         quote! {
             #![doc = #module_doc]
             #trig_import
-            use crate::Dynamics;
 
             /// Number of generalized coordinates N.
             pub const DOF: usize = #dof;
@@ -51,7 +49,7 @@ impl Context<'_> {
 
             #params
 
-            /// The model as a type, for code generic over [`Dynamics`].
+            /// The model as a type, for code generic over [`crate::Dynamics`].
             #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
             pub struct #model_type;
 
@@ -59,13 +57,7 @@ impl Context<'_> {
 
             #singularity
 
-            impl Dynamics<DOF, CORNERS> for #model_type {
-                type Params = Params;
-                const NAME: &'static str = #name;
-                const COORDINATES: [&'static str; DOF] = COORDINATES;
-                const CORNER_NAMES: [&'static str; CORNERS] = CORNER_NAMES;
-                #signatures
-            }
+            crate::impl_dynamics!(#model_type, #name);
         }
     }
 
@@ -182,55 +174,6 @@ fn euler_singularity(model: &Model) -> TokenStream {
         #[inline]
         pub fn euler_singularity_margin(#q: &[f64; DOF]) -> f64 {
             #body
-        }
-    }
-}
-
-/// The trait's methods, each delegating to the module's function of the same name.
-fn trait_methods() -> TokenStream {
-    quote! {
-        fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
-            mass_matrix(p, q, h)
-        }
-        fn velocity_terms(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64; CORNERS], c: &mut [f64; DOF]) {
-            velocity_terms(p, q, qd, road_rate, c)
-        }
-        fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut [f64; DOF]) {
-            gravity_terms(p, q, road, g)
-        }
-        fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-            platform_jacobian(p, q, jb)
-        }
-        fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
-            euler_singularity_margin(q)
-        }
-        fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
-            kinetic_energy(p, q, qd)
-        }
-        fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f64 {
-            potential_energy(p, q, road)
-        }
-        fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64; CORNERS]) -> f64 {
-            dissipation(p, q, qd, road_rate)
-        }
-        #[allow(clippy::too_many_arguments)]
-        fn dynamics_terms(
-            p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road: &[f64; CORNERS], road_rate: &[f64; CORNERS],
-            h: &mut [[f64; DOF]; DOF], c: &mut [f64; DOF], g: &mut [f64; DOF],
-        ) {
-            dynamics_terms(p, q, qd, road, road_rate, h, c, g)
-        }
-        fn inverse_dynamics(
-            p: &Params, q: &[f64; DOF], qd: &[f64; DOF], qdd: &[f64; DOF], road: &[f64; CORNERS],
-            road_rate: &[f64; CORNERS], tau: &mut [f64; DOF],
-        ) {
-            inverse_dynamics(p, q, qd, qdd, road, road_rate, tau)
-        }
-        fn forward_dynamics(
-            p: &Params, q: &[f64; DOF], qd: &[f64; DOF], tau: &[f64; DOF], road: &[f64; CORNERS],
-            road_rate: &[f64; CORNERS], qdd: &mut [f64; DOF],
-        ) {
-            forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
         }
     }
 }

@@ -15,11 +15,10 @@
 //   dynamics_terms         2 add    11 mul   0 div   2 sin/cos
 //   inverse_dynamics       7 add    15 mul   0 div   2 sin/cos
 //   forward_dynamics       7 add    17 mul   2 div   2 sin/cos
-// Content sha256: c0e2d359e7d00ad0f96a09002e65eaf8e620d3a960e312649da066c9f734c7fe
+// Content sha256: 418b3ed272eda6fc9ea0817f89c28b42fbd831c00d8131ae54b925d16150639f
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
-use crate::Dynamics;
 
 /// Number of generalized coordinates N.
 pub const DOF: usize = 2;
@@ -115,7 +114,7 @@ impl crate::Parameters for Params {
     }
 }
 
-/// The model as a type, for code generic over [`Dynamics`].
+/// The model as a type, for code generic over [`crate::Dynamics`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct CartPole;
 
@@ -302,84 +301,4 @@ pub fn euler_singularity_margin(_q: &[f64; DOF]) -> f64 {
     1.0
 }
 
-impl Dynamics<DOF, CORNERS> for CartPole {
-    type Params = Params;
-    const NAME: &'static str = "cart_pole";
-    const COORDINATES: [&'static str; DOF] = COORDINATES;
-    const CORNER_NAMES: [&'static str; CORNERS] = CORNER_NAMES;
-    fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
-        mass_matrix(p, q, h)
-    }
-    fn velocity_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road_rate: &[f64; CORNERS],
-        c: &mut [f64; DOF],
-    ) {
-        velocity_terms(p, q, qd, road_rate, c)
-    }
-    fn gravity_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        road: &[f64; CORNERS],
-        g: &mut [f64; DOF],
-    ) {
-        gravity_terms(p, q, road, g)
-    }
-    fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-        platform_jacobian(p, q, jb)
-    }
-    fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
-        euler_singularity_margin(q)
-    }
-    fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
-        kinetic_energy(p, q, qd)
-    }
-    fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f64 {
-        potential_energy(p, q, road)
-    }
-    fn dissipation(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road_rate: &[f64; CORNERS],
-    ) -> f64 {
-        dissipation(p, q, qd, road_rate)
-    }
-    #[allow(clippy::too_many_arguments)]
-    fn dynamics_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        h: &mut [[f64; DOF]; DOF],
-        c: &mut [f64; DOF],
-        g: &mut [f64; DOF],
-    ) {
-        dynamics_terms(p, q, qd, road, road_rate, h, c, g)
-    }
-    fn inverse_dynamics(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        qdd: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        tau: &mut [f64; DOF],
-    ) {
-        inverse_dynamics(p, q, qd, qdd, road, road_rate, tau)
-    }
-    fn forward_dynamics(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        tau: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        qdd: &mut [f64; DOF],
-    ) {
-        forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
-    }
-}
+crate::impl_dynamics!(CartPole, "cart_pole");

@@ -15,11 +15,10 @@
 //   dynamics_terms        14 add    40 mul   0 div   4 sin/cos
 //   inverse_dynamics      14 add    24 mul   0 div   4 sin/cos
 //   forward_dynamics      21 add    46 mul   2 div   4 sin/cos
-// Content sha256: 2f6b51275640f95e72e91219b7e992424152435b66f28a9f8fd5f600f277dba1
+// Content sha256: 0384cdc04ccabbe588d1878ac9c725fe59f7e331528d3bf9259c8480d026fbfe
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
-use crate::Dynamics;
 
 /// Number of generalized coordinates N.
 pub const DOF: usize = 2;
@@ -121,7 +120,7 @@ impl crate::Parameters for Params {
     }
 }
 
-/// The model as a type, for code generic over [`Dynamics`].
+/// The model as a type, for code generic over [`crate::Dynamics`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct DoublePendulum;
 
@@ -388,84 +387,4 @@ pub fn euler_singularity_margin(_q: &[f64; DOF]) -> f64 {
     1.0
 }
 
-impl Dynamics<DOF, CORNERS> for DoublePendulum {
-    type Params = Params;
-    const NAME: &'static str = "double_pendulum";
-    const COORDINATES: [&'static str; DOF] = COORDINATES;
-    const CORNER_NAMES: [&'static str; CORNERS] = CORNER_NAMES;
-    fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
-        mass_matrix(p, q, h)
-    }
-    fn velocity_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road_rate: &[f64; CORNERS],
-        c: &mut [f64; DOF],
-    ) {
-        velocity_terms(p, q, qd, road_rate, c)
-    }
-    fn gravity_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        road: &[f64; CORNERS],
-        g: &mut [f64; DOF],
-    ) {
-        gravity_terms(p, q, road, g)
-    }
-    fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-        platform_jacobian(p, q, jb)
-    }
-    fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
-        euler_singularity_margin(q)
-    }
-    fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
-        kinetic_energy(p, q, qd)
-    }
-    fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f64 {
-        potential_energy(p, q, road)
-    }
-    fn dissipation(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road_rate: &[f64; CORNERS],
-    ) -> f64 {
-        dissipation(p, q, qd, road_rate)
-    }
-    #[allow(clippy::too_many_arguments)]
-    fn dynamics_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        h: &mut [[f64; DOF]; DOF],
-        c: &mut [f64; DOF],
-        g: &mut [f64; DOF],
-    ) {
-        dynamics_terms(p, q, qd, road, road_rate, h, c, g)
-    }
-    fn inverse_dynamics(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        qdd: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        tau: &mut [f64; DOF],
-    ) {
-        inverse_dynamics(p, q, qd, qdd, road, road_rate, tau)
-    }
-    fn forward_dynamics(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        tau: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        qdd: &mut [f64; DOF],
-    ) {
-        forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
-    }
-}
+crate::impl_dynamics!(DoublePendulum, "double_pendulum");

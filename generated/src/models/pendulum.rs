@@ -15,11 +15,10 @@
 //   dynamics_terms         1 add     5 mul   0 div   1 sin/cos
 //   inverse_dynamics       2 add     5 mul   0 div   1 sin/cos
 //   forward_dynamics       2 add     6 mul   1 div   1 sin/cos
-// Content sha256: 07deb7dfeb4a6654bb03ce3063ae474a0c6c645923431338c753b0785da6c048
+// Content sha256: 340521b3dbc09fb6e3f5f9209d96f00e206dc6001ef4162976e4866b2806c69f
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
-use crate::Dynamics;
 
 /// Number of generalized coordinates N.
 pub const DOF: usize = 1;
@@ -97,7 +96,7 @@ impl crate::Parameters for Params {
     }
 }
 
-/// The model as a type, for code generic over [`Dynamics`].
+/// The model as a type, for code generic over [`crate::Dynamics`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Pendulum;
 
@@ -231,84 +230,4 @@ pub fn euler_singularity_margin(_q: &[f64; DOF]) -> f64 {
     1.0
 }
 
-impl Dynamics<DOF, CORNERS> for Pendulum {
-    type Params = Params;
-    const NAME: &'static str = "pendulum";
-    const COORDINATES: [&'static str; DOF] = COORDINATES;
-    const CORNER_NAMES: [&'static str; CORNERS] = CORNER_NAMES;
-    fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
-        mass_matrix(p, q, h)
-    }
-    fn velocity_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road_rate: &[f64; CORNERS],
-        c: &mut [f64; DOF],
-    ) {
-        velocity_terms(p, q, qd, road_rate, c)
-    }
-    fn gravity_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        road: &[f64; CORNERS],
-        g: &mut [f64; DOF],
-    ) {
-        gravity_terms(p, q, road, g)
-    }
-    fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-        platform_jacobian(p, q, jb)
-    }
-    fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
-        euler_singularity_margin(q)
-    }
-    fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
-        kinetic_energy(p, q, qd)
-    }
-    fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f64 {
-        potential_energy(p, q, road)
-    }
-    fn dissipation(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road_rate: &[f64; CORNERS],
-    ) -> f64 {
-        dissipation(p, q, qd, road_rate)
-    }
-    #[allow(clippy::too_many_arguments)]
-    fn dynamics_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        h: &mut [[f64; DOF]; DOF],
-        c: &mut [f64; DOF],
-        g: &mut [f64; DOF],
-    ) {
-        dynamics_terms(p, q, qd, road, road_rate, h, c, g)
-    }
-    fn inverse_dynamics(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        qdd: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        tau: &mut [f64; DOF],
-    ) {
-        inverse_dynamics(p, q, qd, qdd, road, road_rate, tau)
-    }
-    fn forward_dynamics(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        tau: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        qdd: &mut [f64; DOF],
-    ) {
-        forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
-    }
-}
+crate::impl_dynamics!(Pendulum, "pendulum");

@@ -15,11 +15,10 @@
 //   dynamics_terms       625 add  1140 mul   0 div  18 sin/cos
 //   inverse_dynamics     380 add   677 mul   0 div  18 sin/cos
 //   forward_dynamics     927 add  1486 mul  12 div  18 sin/cos
-// Content sha256: 3f9a640678cb9acb43c2a87c9aa2b750cdfa329e1f4a9387351904470405c8f0
+// Content sha256: c07e02550a9e058606263fe1dd8dc0d4440ed814b7845801bc8755cbe18b7eb4
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
-use crate::Dynamics;
 
 /// Number of generalized coordinates N.
 pub const DOF: usize = 12;
@@ -457,7 +456,7 @@ impl crate::Parameters for Params {
     }
 }
 
-/// The model as a type, for code generic over [`Dynamics`].
+/// The model as a type, for code generic over [`crate::Dynamics`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TwoPuma;
 
@@ -3783,84 +3782,4 @@ pub fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
     cos(q[4]).abs()
 }
 
-impl Dynamics<DOF, CORNERS> for TwoPuma {
-    type Params = Params;
-    const NAME: &'static str = "two_puma";
-    const COORDINATES: [&'static str; DOF] = COORDINATES;
-    const CORNER_NAMES: [&'static str; CORNERS] = CORNER_NAMES;
-    fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
-        mass_matrix(p, q, h)
-    }
-    fn velocity_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road_rate: &[f64; CORNERS],
-        c: &mut [f64; DOF],
-    ) {
-        velocity_terms(p, q, qd, road_rate, c)
-    }
-    fn gravity_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        road: &[f64; CORNERS],
-        g: &mut [f64; DOF],
-    ) {
-        gravity_terms(p, q, road, g)
-    }
-    fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-        platform_jacobian(p, q, jb)
-    }
-    fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
-        euler_singularity_margin(q)
-    }
-    fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
-        kinetic_energy(p, q, qd)
-    }
-    fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f64 {
-        potential_energy(p, q, road)
-    }
-    fn dissipation(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road_rate: &[f64; CORNERS],
-    ) -> f64 {
-        dissipation(p, q, qd, road_rate)
-    }
-    #[allow(clippy::too_many_arguments)]
-    fn dynamics_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        h: &mut [[f64; DOF]; DOF],
-        c: &mut [f64; DOF],
-        g: &mut [f64; DOF],
-    ) {
-        dynamics_terms(p, q, qd, road, road_rate, h, c, g)
-    }
-    fn inverse_dynamics(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        qdd: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        tau: &mut [f64; DOF],
-    ) {
-        inverse_dynamics(p, q, qd, qdd, road, road_rate, tau)
-    }
-    fn forward_dynamics(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        tau: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        qdd: &mut [f64; DOF],
-    ) {
-        forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
-    }
-}
+crate::impl_dynamics!(TwoPuma, "two_puma");

@@ -15,11 +15,10 @@
 //   dynamics_terms       556 add   806 mul   0 div  18 sin/cos
 //   inverse_dynamics     342 add   412 mul   0 div  18 sin/cos
 //   forward_dynamics     858 add  1152 mul  12 div  18 sin/cos
-// Content sha256: 9a230d2f2f94012d38078eb44b2931bdb06ec807ead7160798a91c046c90273f
+// Content sha256: 02b7285778987e7e8ad5ccb7e5af3b5ed1e0d5767f6c080300d8d6c4d3a176fc
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
-use crate::Dynamics;
 
 /// Number of generalized coordinates N.
 pub const DOF: usize = 12;
@@ -64,7 +63,7 @@ impl crate::Parameters for Params {
     }
 }
 
-/// The model as a type, for code generic over [`Dynamics`].
+/// The model as a type, for code generic over [`crate::Dynamics`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TwoPumaBaked;
 
@@ -2590,84 +2589,4 @@ pub fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
     cos(q[4]).abs()
 }
 
-impl Dynamics<DOF, CORNERS> for TwoPumaBaked {
-    type Params = Params;
-    const NAME: &'static str = "two_puma_baked";
-    const COORDINATES: [&'static str; DOF] = COORDINATES;
-    const CORNER_NAMES: [&'static str; CORNERS] = CORNER_NAMES;
-    fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
-        mass_matrix(p, q, h)
-    }
-    fn velocity_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road_rate: &[f64; CORNERS],
-        c: &mut [f64; DOF],
-    ) {
-        velocity_terms(p, q, qd, road_rate, c)
-    }
-    fn gravity_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        road: &[f64; CORNERS],
-        g: &mut [f64; DOF],
-    ) {
-        gravity_terms(p, q, road, g)
-    }
-    fn platform_jacobian(p: &Params, q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-        platform_jacobian(p, q, jb)
-    }
-    fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
-        euler_singularity_margin(q)
-    }
-    fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
-        kinetic_energy(p, q, qd)
-    }
-    fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f64 {
-        potential_energy(p, q, road)
-    }
-    fn dissipation(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road_rate: &[f64; CORNERS],
-    ) -> f64 {
-        dissipation(p, q, qd, road_rate)
-    }
-    #[allow(clippy::too_many_arguments)]
-    fn dynamics_terms(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        h: &mut [[f64; DOF]; DOF],
-        c: &mut [f64; DOF],
-        g: &mut [f64; DOF],
-    ) {
-        dynamics_terms(p, q, qd, road, road_rate, h, c, g)
-    }
-    fn inverse_dynamics(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        qdd: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        tau: &mut [f64; DOF],
-    ) {
-        inverse_dynamics(p, q, qd, qdd, road, road_rate, tau)
-    }
-    fn forward_dynamics(
-        p: &Params,
-        q: &[f64; DOF],
-        qd: &[f64; DOF],
-        tau: &[f64; DOF],
-        road: &[f64; CORNERS],
-        road_rate: &[f64; CORNERS],
-        qdd: &mut [f64; DOF],
-    ) {
-        forward_dynamics(p, q, qd, tau, road, road_rate, qdd)
-    }
-}
+crate::impl_dynamics!(TwoPumaBaked, "two_puma_baked");
