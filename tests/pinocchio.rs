@@ -1,7 +1,7 @@
 //! The generated functions against Pinocchio's golden data (tests/reference/make_golden.py).
 
-use generated::Dynamics;
 use generated::models::{cart_pole, double_pendulum, pendulum, two_puma, two_puma_baked};
+use generated::{Dynamics, Linearization};
 use verification::{array, golden, relative_deviation};
 
 /// The largest normwise relative deviation per quantity, over every golden state of a model.
@@ -152,4 +152,85 @@ fn cart_pole_matches_pinocchio() {
     let d =
         deviation::<cart_pole::CartPole, { cart_pole::DOF }, { cart_pole::CORNERS }>("cart_pole");
     assert!(d.worst() < TOLERANCE, "{d:?}");
+}
+
+/// The generated derivatives against Pinocchio's computeRNEADerivatives and
+/// computeABADerivatives (plus the suspension's) on every golden state that has them; returns
+/// the largest normwise relative deviation of each of the six matrices.
+fn derivative_deviation<M: Linearization<N, R>, const N: usize, const R: usize>(
+    name: &str,
+) -> [f64; 6] {
+    let data = golden(name);
+    let p = M::Params::default();
+    let mut worst = [0.0f64; 6];
+    let mut states = 0;
+    for s in &data.states {
+        let Some(want) = &s.derivatives else {
+            continue;
+        };
+        states += 1;
+        let q: [f64; N] = array(&s.q, "q");
+        let qd: [f64; N] = array(&s.qd, "qd");
+        let qdd: [f64; N] = array(&s.qdd, "qdd");
+        let tau: [f64; N] = array(&s.tau, "tau");
+        let road: [f64; R] = array(&s.road, "road");
+        let road_rate: [f64; R] = array(&s.road_rate, "road_rate");
+        let mut id = ([0.0; N], [[0.0; N]; N], [[0.0; N]; N], [[0.0; N]; N]);
+        M::inverse_dynamics_derivatives(
+            &p, &q, &qd, &qdd, &road, &road_rate, &mut id.0, &mut id.1, &mut id.2, &mut id.3,
+        );
+        let mut fd = ([0.0; N], [[0.0; N]; N], [[0.0; N]; N], [[0.0; N]; N]);
+        M::forward_dynamics_derivatives(
+            &p, &q, &qd, &tau, &road, &road_rate, &mut fd.0, &mut fd.1, &mut fd.2, &mut fd.3,
+        );
+        let pairs = [
+            (&id.1, &want.dtau_dq),
+            (&id.2, &want.dtau_dqd),
+            (&id.3, &want.dtau_dqdd),
+            (&fd.1, &want.dqdd_dq),
+            (&fd.2, &want.dqdd_dqd),
+            (&fd.3, &want.dqdd_dtau),
+        ];
+        for (k, (got, want)) in pairs.into_iter().enumerate() {
+            worst[k] = worst[k].max(relative_deviation(got.as_flattened(), &want.concat()));
+        }
+    }
+    assert!(
+        states >= 20,
+        "{name}: only {states} golden states with derivatives"
+    );
+    println!(
+        "{name} derivatives vs {} ({states} states): dtau/dq {:.1e}, dtau/dqd {:.1e}, dtau/dqdd {:.1e}, dqdd/dq {:.1e}, dqdd/dqd {:.1e}, dqdd/dtau {:.1e}",
+        data.reference, worst[0], worst[1], worst[2], worst[3], worst[4], worst[5]
+    );
+    worst
+}
+
+/// The suspension's Hessian in the golden data comes from differences (error ~1e-13), so
+/// the derivatives get a little more room than the dynamics.
+const DERIVATIVE_TOLERANCE: f64 = 1e-9;
+
+#[test]
+fn derivatives_match_pinocchio() {
+    let all = [
+        derivative_deviation::<two_puma::TwoPuma, { two_puma::DOF }, { two_puma::CORNERS }>(
+            "two_puma",
+        ),
+        derivative_deviation::<
+            two_puma_baked::TwoPumaBaked,
+            { two_puma_baked::DOF },
+            { two_puma_baked::CORNERS },
+        >("two_puma_baked"),
+        derivative_deviation::<cart_pole::CartPole, { cart_pole::DOF }, { cart_pole::CORNERS }>(
+            "cart_pole",
+        ),
+        derivative_deviation::<
+            double_pendulum::DoublePendulum,
+            { double_pendulum::DOF },
+            { double_pendulum::CORNERS },
+        >("double_pendulum"),
+    ];
+    for worst in all {
+        assert!(worst.iter().all(|&w| w < DERIVATIVE_TOLERANCE), "{worst:?}");
+    }
 }

@@ -45,6 +45,28 @@ pub struct GoldenState {
     pub tau: Vec<f64>,
     /// `H⁻¹ (tau - C - G)` by Pinocchio's aba with the suspension.
     pub forward_dynamics: Vec<f64>,
+    /// The derivatives at this state, for the first states of models with `derivatives = true`.
+    #[serde(default)]
+    pub derivatives: Option<GoldenDerivatives>,
+}
+
+/// Partial derivatives of the inverse dynamics (at `qdd`) and the forward dynamics (at `tau`),
+/// by Pinocchio's computeRNEADerivatives and computeABADerivatives plus the suspension's.
+/// Row = output, column = input.
+#[derive(Deserialize)]
+pub struct GoldenDerivatives {
+    /// `∂tau/∂q`.
+    pub dtau_dq: Vec<Vec<f64>>,
+    /// `∂tau/∂qd`.
+    pub dtau_dqd: Vec<Vec<f64>>,
+    /// `∂tau/∂qdd = H`.
+    pub dtau_dqdd: Vec<Vec<f64>>,
+    /// `∂qdd/∂q`.
+    pub dqdd_dq: Vec<Vec<f64>>,
+    /// `∂qdd/∂qd`.
+    pub dqdd_dqd: Vec<Vec<f64>>,
+    /// `∂qdd/∂tau = H⁻¹`.
+    pub dqdd_dtau: Vec<Vec<f64>>,
 }
 
 /// A golden data file made by tests/reference/make_golden.py.

@@ -16,6 +16,7 @@
 use crate::diff::{Tangent, gradient};
 use crate::expr::{Arena, Id, Symbol};
 use crate::kinematics::{self, Body, Kinematics};
+use crate::linearization::{InverseDynamicsDerivatives, inverse_dynamics_derivatives};
 use crate::model::Model;
 use crate::params::Parameters;
 use crate::vector;
@@ -59,6 +60,8 @@ pub struct Derivation {
     /// The right-hand side `τ - C - G` of the forward dynamics `H qdd = τ - C - G`, in the
     /// generalized forces `τ` (symbols).
     pub forward_rhs: Vec<Id>,
+    /// `∂τ/∂q` and `∂τ/∂qd` of `inverse_dynamics`, when the model asks for derivatives.
+    pub derivatives: Option<InverseDynamicsDerivatives>,
 }
 
 /// Derives the equations of motion of a validated model.
@@ -112,6 +115,9 @@ pub fn derive(model: &Model) -> Derivation {
     let inverse_dynamics: Vec<Id> = (0..n)
         .map(|i| arena.sum(&[rigid_inverse[i], dd_dqd[i], springs_gradient[i]]))
         .collect();
+    let derivatives = model
+        .derivatives
+        .then(|| inverse_dynamics_derivatives(&mut arena, &inverse_dynamics));
     Derivation {
         arena,
         params,
@@ -129,6 +135,7 @@ pub fn derive(model: &Model) -> Derivation {
         dissipation,
         inverse_dynamics,
         forward_rhs,
+        derivatives,
     }
 }
 

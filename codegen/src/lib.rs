@@ -17,6 +17,7 @@ pub mod emit;
 pub mod expr;
 pub mod kinematics;
 pub mod lagrange;
+pub mod linearization;
 pub mod model;
 pub mod newton_euler;
 pub mod params;

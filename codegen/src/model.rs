@@ -26,6 +26,9 @@ pub struct Model {
     pub gravity: Vec3,
     /// Bake every parameter into the generated code as a constant, for the fastest code.
     pub bake_parameters: bool,
+    /// Also generate the partial derivatives of the inverse and forward dynamics and the
+    /// discrete-time linearization (`derivatives = true`), for model-predictive and LQR control.
+    pub derivatives: bool,
     /// The floating platform; `None` for arms on a fixed base (the inertial frame).
     pub platform: Option<Platform>,
     /// Suspension corners between the platform and the road (paper eqs 15-20).
@@ -259,6 +262,8 @@ struct RawModel {
     gravity: Spanned<Vec3>,
     #[serde(default)]
     bake_parameters: bool,
+    #[serde(default)]
+    derivatives: bool,
     platform: Option<RawPlatform>,
     #[serde(default, rename = "corner")]
     corners: Vec<RawCorner>,
@@ -364,6 +369,7 @@ impl RawModel {
             name,
             gravity,
             bake_parameters: self.bake_parameters,
+            derivatives: self.derivatives,
             platform,
             corners,
             arms,

@@ -10,6 +10,13 @@ Rigid-body terms come from Pinocchio (crba, nonLinearEffects, computeGeneralized
 springs and dampers are added from their definitions (paper eqs 15-18) through the Jacobians of
 the corner points.
 
+For models with `derivatives = true`, the first DERIVATIVE_STATES states also carry the partial
+derivatives of the inverse and forward dynamics: Pinocchio's computeRNEADerivatives and
+computeABADerivatives for the rigid body, plus the suspension's, written out from its
+generalized force s = -sum (k d + c d') g (g the gradient of a corner's height, Pinocchio's
+Jacobian row) with the Hessian of each corner's height from fourth-order differences of
+Pinocchio's Jacobian (error ~1e-13).
+
 Run from the workspace root:
     python3 -m venv .venv && .venv/bin/pip install -r tests/reference/requirements.txt
     .venv/bin/python tests/reference/make_golden.py
@@ -25,6 +32,7 @@ import pinocchio as pin
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 STATES = 120
+DERIVATIVE_STATES = 24
 SEED = 2011
 
 
@@ -127,6 +135,62 @@ def evaluate(model, data, base, corners, q, qd, road, road_rate):
     return H, C, G, Jb, T, U, D
 
 
+def corner_height_gradient(model, data, fid, q):
+    J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    return J[2].copy()
+
+
+def corner_height_hessian(model, data, fid, q, step=1e-3):
+    """Fourth-order central differences of the corner height's gradient (Pinocchio's Jacobian)."""
+    H = np.zeros((model.nv, model.nv))
+    for j in range(model.nv):
+        def at(s):
+            x = q.copy()
+            x[j] += s * step
+            return corner_height_gradient(model, data, fid, x)
+        H[:, j] = (8.0 * (at(1) - at(-1)) - (at(2) - at(-2))) / (12.0 * step)
+    return 0.5 * (H + H.T)
+
+
+def suspension(model, data, corners, q, qd, road, road_rate):
+    """The suspension's generalized force s (as it enters C + G) and its derivatives."""
+    s = np.zeros(model.nv)
+    ds_dq = np.zeros((model.nv, model.nv))
+    ds_dqd = np.zeros((model.nv, model.nv))
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    heights = [data.oMf[fid].translation[2] for fid, _ in corners]
+    for i, (fid, corner) in enumerate(corners):
+        k, c = corner["stiffness"], corner["damping"]
+        g = corner_height_gradient(model, data, fid, q)
+        Hz = corner_height_hessian(model, data, fid, q)
+        deflection = corner["free_length"] - (heights[i] - road[i])
+        rate = -(g @ qd - road_rate[i])
+        force = k * deflection + c * rate
+        s -= force * g
+        ds_dq += np.outer(g, k * g + c * (Hz @ qd)) - force * Hz
+        ds_dqd += c * np.outer(g, g)
+    return s, ds_dq, ds_dqd
+
+
+def derivatives(model, data, corners, q, qd, qdd, tau, road, road_rate):
+    """Partial derivatives of the inverse dynamics (at qdd) and the forward dynamics (at tau)."""
+    s, ds_dq, ds_dqd = suspension(model, data, corners, q, qd, road, road_rate)
+    # The returned arrays are views of buffers in `data` that the next call overwrites: copy.
+    dtau_dq, dtau_dv, M = (x.copy() for x in pin.computeRNEADerivatives(model, data, q, qd, qdd))
+    M = np.triu(M) + np.triu(M, 1).T
+    dqdd_dq, dqdd_dv, Minv = (x.copy() for x in pin.computeABADerivatives(model, data, q, qd, tau - s))
+    Minv = np.triu(Minv) + np.triu(Minv, 1).T
+    return {
+        "dtau_dq": (dtau_dq + ds_dq).tolist(),
+        "dtau_dqd": (dtau_dv + ds_dqd).tolist(),
+        "dtau_dqdd": M.tolist(),
+        "dqdd_dq": (dqdd_dq - Minv @ ds_dq).tolist(),
+        "dqdd_dqd": (dqdd_dv - Minv @ ds_dqd).tolist(),
+        "dqdd_dtau": Minv.tolist(),
+    }
+
+
 def main():
     out_dir = ROOT / "tests" / "golden"
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -145,14 +209,17 @@ def main():
             tau = rng.normal(0.0, 100.0, model.nv)
             rigid = pin.nonLinearEffects(model, data, q, qd)
             inverse, forward = dynamics(model, data, q, qd, qdd, tau, C + G - rigid)
-            states.append({
+            state = {
                 "q": q.tolist(), "qd": qd.tolist(), "road": road.tolist(), "road_rate": road_rate.tolist(),
                 "mass_matrix": H.tolist(), "velocity_terms": C.tolist(), "gravity_terms": G.tolist(),
                 "platform_jacobian": Jb.tolist(),
                 "kinetic_energy": T, "potential_energy": U, "dissipation": D,
                 "qdd": qdd.tolist(), "inverse_dynamics": inverse.tolist(),
                 "tau": tau.tolist(), "forward_dynamics": forward.tolist(),
-            })
+            }
+            if spec.get("derivatives") and len(states) < DERIVATIVE_STATES:
+                state["derivatives"] = derivatives(model, data, corners, q, qd, qdd, tau, road, road_rate)
+            states.append(state)
         golden = {
             "model": f"models/{path.name}",
             "reference": f"pinocchio {pin.__version__}",

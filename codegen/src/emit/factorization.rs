@@ -1,111 +1,177 @@
-//! Unrolled `H = Lᵀ D L` factorization and solve, skipping the structural zeros of `H`.
+//! Unrolled `H = Lᵀ D L` factorization and solves, skipping the structural zeros of `H`.
 //!
 //! Elimination runs from the last coordinate to the first (Featherstone's LTDL order). For a
 //! tree, whose coordinates are numbered parents before children, the entries a column's
 //! elimination touches are already non-zero, so nothing fills in and the arms of a platform
 //! never meet. The pattern is simulated at generation time, so any fill-in that does occur in
-//! another model is still handled.
+//! another model is still handled. A solve skips the entries of its right-hand side that are
+//! structurally zero, and whatever stays zero from them.
 
 use proc_macro2::{Ident, TokenStream};
 use quote::{format_ident, quote};
 
 use super::schedule::Schedule;
-use super::{Context, OpCount, index};
+use super::{Context, OpCount};
 use crate::expr::Id;
 
-/// Code that solves `matrix · out = rhs` for the symmetric `matrix`, with its operation count.
-pub(super) fn solve(
-    ctx: &Context,
-    schedule: &Schedule,
-    matrix: &[Vec<Id>],
-    rhs: &[Id],
-    out: &Ident,
-) -> (TokenStream, OpCount) {
-    let n = rhs.len();
-    let pattern = fill_pattern(ctx, matrix);
-    let mut ops = OpCount::default();
-    let mut code = Vec::new();
-    let h = |i: usize, j: usize| format_ident!("h_{}_{}", i.max(j), i.min(j));
-    let l = |k: usize, i: usize| format_ident!("l_{k}_{i}");
-    let x = |i: usize| format_ident!("x_{i}");
-    let inv_d = |k: usize| format_ident!("inv_d_{k}");
+/// The factors `L` and `D⁻¹` of a symmetric matrix, as the names the emitted code gives them.
+pub(super) struct Factorization {
+    /// `pattern[i][j]` (lower triangle, `j <= i`): non-zero in `H` or after fill-in.
+    pattern: Vec<Vec<bool>>,
+}
 
-    // The lower triangle, updated in place as columns are eliminated.
-    let updated = |i: usize, j: usize| (i + 1..n).any(|k| pattern[k][i] && pattern[k][j]);
-    for i in 0..n {
-        for j in 0..=i {
-            if !pattern[i][j] {
-                continue;
+impl Factorization {
+    /// Code that factors `matrix` into `l_k_i` and `inv_d_k`, with its operation count.
+    pub(super) fn emit(
+        ctx: &Context,
+        schedule: &Schedule,
+        matrix: &[Vec<Id>],
+    ) -> (Factorization, TokenStream, OpCount) {
+        let n = matrix.len();
+        let pattern = fill_pattern(ctx, matrix);
+        let mut ops = OpCount::default();
+        let mut code = Vec::new();
+        // The lower triangle, updated in place as columns are eliminated.
+        let updated = |i: usize, j: usize| (i + 1..n).any(|k| pattern[k][i] && pattern[k][j]);
+        for i in 0..n {
+            for j in 0..=i {
+                if !pattern[i][j] {
+                    continue;
+                }
+                let name = h(i, j);
+                let value = if ctx.arena.is_zero(matrix[i][j]) {
+                    quote!(0.0)
+                } else {
+                    schedule.expr(ctx, matrix[i][j])
+                };
+                code.push(if updated(i, j) {
+                    quote!(let mut #name = #value;)
+                } else {
+                    quote!(let #name = #value;)
+                });
             }
-            let name = h(i, j);
-            let value = if ctx.arena.is_zero(matrix[i][j]) {
-                quote!(0.0)
-            } else {
-                schedule.expr(ctx, matrix[i][j])
-            };
-            code.push(if updated(i, j) {
-                quote!(let mut #name = #value;)
-            } else {
-                quote!(let #name = #value;)
-            });
         }
-    }
-    for k in (0..n).rev() {
-        let (hkk, inv) = (h(k, k), inv_d(k));
-        code.push(quote!(let #inv = 1.0 / #hkk;));
-        ops.div += 1;
-        let ancestors: Vec<usize> = (0..k).rev().filter(|&i| pattern[k][i]).collect();
-        for &i in &ancestors {
-            let (lki, hki) = (l(k, i), h(k, i));
-            code.push(quote!(let #lki = #hki * #inv;));
-            ops.mul += 1;
-            for &j in ancestors.iter().filter(|&&j| j <= i) {
-                let (hij, hkj) = (h(i, j), h(k, j));
-                code.push(quote!(#hij -= #lki * #hkj;));
+        for k in (0..n).rev() {
+            let (hkk, inv) = (h(k, k), inv_d(k));
+            code.push(quote!(let #inv = 1.0 / #hkk;));
+            ops.div += 1;
+            let ancestors: Vec<usize> = (0..k).rev().filter(|&i| pattern[k][i]).collect();
+            for &i in &ancestors {
+                let (lki, hki) = (l(k, i), h(k, i));
+                code.push(quote!(let #lki = #hki * #inv;));
                 ops.mul += 1;
-                ops.add += 1;
+                for &j in ancestors.iter().filter(|&&j| j <= i) {
+                    let (hij, hkj) = (h(i, j), h(k, j));
+                    code.push(quote!(#hij -= #lki * #hkj;));
+                    ops.mul += 1;
+                    ops.add += 1;
+                }
             }
         }
+        (Factorization { pattern }, quote!(#(#code)*), ops)
     }
-    // Lᵀ D L x = b: back through Lᵀ, scale by D⁻¹, forward through L.
-    // Every x_i is scaled by D⁻¹ below, so every one is mutable.
-    for (i, &b) in rhs.iter().enumerate() {
-        let (name, value) = (
-            x(i),
-            if ctx.arena.is_zero(b) {
-                quote!(0.0)
-            } else {
-                schedule.expr(ctx, b)
-            },
-        );
-        code.push(quote!(let mut #name = #value;));
-    }
-    for k in (0..n).rev() {
-        for i in (0..k).rev().filter(|&i| pattern[k][i]) {
-            let (xi, xk, lki) = (x(i), x(k), l(k, i));
-            code.push(quote!(#xi -= #lki * #xk;));
-            ops.mul += 1;
-            ops.add += 1;
+
+    /// Code that solves `H x = rhs` with the factors and hands each `x_i` to `write`;
+    /// `rhs[i] = None` is a structural zero, and so is any `x_i` that only zeros reach, which
+    /// `write` is not called for.
+    pub(super) fn solve(
+        &self,
+        rhs: &[Option<TokenStream>],
+        write: impl Fn(usize, &Ident) -> TokenStream,
+    ) -> Solved {
+        let n = rhs.len();
+        let mut s = Solving {
+            code: Vec::new(),
+            non_zero: rhs.iter().map(Option::is_some).collect(),
+            ops: OpCount::default(),
+        };
+        // Every non-zero x_i is scaled by D⁻¹ below, so every one is mutable.
+        for (i, value) in rhs.iter().enumerate() {
+            if let Some(value) = value {
+                let xi = x(i);
+                s.code.push(quote!(let mut #xi = #value;));
+            }
+        }
+        // Lᵀ D L x = b: back through Lᵀ, scale by D⁻¹, forward through L.
+        // Whatever this sweep reaches is scaled below, so it is mutable.
+        for k in (0..n).rev() {
+            for i in (0..k).rev().filter(|&i| self.pattern[k][i]) {
+                if s.non_zero[k] {
+                    s.subtract(i, k, l(k, i), true);
+                }
+            }
+        }
+        for k in (0..n).filter(|&k| s.non_zero[k]) {
+            let (xk, inv) = (x(k), inv_d(k));
+            s.code.push(quote!(#xk *= #inv;));
+            s.ops.mul += 1;
+        }
+        for (k, row) in self.pattern.iter().enumerate() {
+            let sources: Vec<usize> = (0..k).filter(|&i| row[i] && s.non_zero[i]).collect();
+            for (m, &i) in sources.iter().enumerate() {
+                s.subtract(k, i, l(k, i), m + 1 < sources.len());
+            }
+        }
+        for k in (0..n).filter(|&k| s.non_zero[k]) {
+            s.code.push(write(k, &x(k)));
+        }
+        let code = &s.code;
+        Solved {
+            code: quote!(#(#code)*),
+            ops: s.ops,
+            has_zeros: s.non_zero.iter().any(|&nz| !nz),
         }
     }
-    for k in 0..n {
-        let (xk, inv) = (x(k), inv_d(k));
-        code.push(quote!(#xk *= #inv;));
-        ops.mul += 1;
-    }
-    for (k, row) in pattern.iter().enumerate() {
-        for i in (0..k).filter(|&i| row[i]) {
-            let (xk, xi, lki) = (x(k), x(i), l(k, i));
-            code.push(quote!(#xk -= #lki * #xi;));
-            ops.mul += 1;
-            ops.add += 1;
+}
+
+/// A solve's code.
+pub(super) struct Solved {
+    pub(super) code: TokenStream,
+    pub(super) ops: OpCount,
+    /// Whether some entry of the solution is a structural zero (never written).
+    pub(super) has_zeros: bool,
+}
+
+/// A solve being written: its statements and which `x_i` are not structurally zero.
+struct Solving {
+    code: Vec<TokenStream>,
+    non_zero: Vec<bool>,
+    ops: OpCount,
+}
+
+impl Solving {
+    /// `x_target -= l · x_source`, or its first value when `x_target` was still zero (mutable
+    /// when it changes again later).
+    fn subtract(&mut self, target: usize, source: usize, l: Ident, changes_later: bool) {
+        let (xt, xs) = (x(target), x(source));
+        if self.non_zero[target] {
+            self.code.push(quote!(#xt -= #l * #xs;));
+            self.ops.add += 1;
+        } else if changes_later {
+            self.code.push(quote!(let mut #xt = -#l * #xs;));
+            self.non_zero[target] = true;
+        } else {
+            self.code.push(quote!(let #xt = -#l * #xs;));
+            self.non_zero[target] = true;
         }
+        self.ops.mul += 1;
     }
-    for k in 0..n {
-        let (xk, kk) = (x(k), index(k));
-        code.push(quote!(#out[#kk] = #xk;));
-    }
-    (quote!(#(#code)*), ops)
+}
+
+fn h(i: usize, j: usize) -> Ident {
+    format_ident!("h_{}_{}", i.max(j), i.min(j))
+}
+
+fn l(k: usize, i: usize) -> Ident {
+    format_ident!("l_{k}_{i}")
+}
+
+fn x(i: usize) -> Ident {
+    format_ident!("x_{i}")
+}
+
+fn inv_d(k: usize) -> Ident {
+    format_ident!("inv_d_{k}")
 }
 
 /// `pattern[i][j]` (lower triangle, `j <= i`): whether the entry is non-zero in `H` or becomes

@@ -1,12 +1,14 @@
 //! What each generated function computes, takes and writes.
 
-use proc_macro2::{Literal, TokenStream};
+use proc_macro2::{Ident, TokenStream};
 use quote::{format_ident, quote};
 
-use super::schedule::Schedule;
+use super::factorization::Factorization;
+use super::schedule::{Schedule, add_ops};
 use super::{Context, OpCount, doc, index};
 use crate::expr::{Id, Symbol};
 use crate::lagrange::Derivation;
+use crate::linearization::InverseDynamicsDerivatives;
 
 /// Where the output of a function goes.
 pub(super) enum Output {
@@ -21,12 +23,32 @@ pub(super) enum Output {
         matrix: Vec<Vec<Id>>,
         rhs: Vec<Id>,
     },
-    /// `out[i][j] = ...`; a symmetric matrix has its lower half copied from the upper one.
+    /// `out[i][j] = ...`.
     Matrix {
         name: &'static str,
         rows: Vec<Vec<Id>>,
-        symmetric: bool,
+        shape: Shape,
     },
+    /// `qdd = H⁻¹ rhs`, then for each partial `∂τ/∂x` (expressions in the accelerations,
+    /// evaluated at that `qdd`) the matrix `-H⁻¹ ∂τ/∂x`, and `H⁻¹` itself: the forward
+    /// dynamics and its derivatives, all from one factorization.
+    LinearizedSolve {
+        matrix: Vec<Vec<Id>>,
+        rhs: Vec<Id>,
+        partials: Vec<(&'static str, Vec<Vec<Id>>)>,
+        inverse: &'static str,
+    },
+}
+
+/// The shape of a matrix output.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(super) enum Shape {
+    /// N x N and symmetric: the lower half is copied from the upper one.
+    Symmetric,
+    /// N x N.
+    Square,
+    /// 6 x N (the platform Jacobian).
+    SixRows,
 }
 
 impl Output {
@@ -41,15 +63,29 @@ impl Output {
                     .flat_map(|(i, row)| row[..=i].iter().copied());
                 lower.chain(rhs.iter().copied()).collect()
             }
-            Output::Matrix {
-                rows, symmetric, ..
-            } => rows
+            Output::LinearizedSolve {
+                matrix,
+                rhs,
+                partials,
+                ..
+            } => {
+                let lower = matrix
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(i, row)| row[..=i].iter().copied());
+                let partial_entries = partials.iter().flat_map(|(_, rows)| rows.iter().flatten());
+                lower
+                    .chain(rhs.iter().copied())
+                    .chain(partial_entries.copied())
+                    .collect()
+            }
+            Output::Matrix { rows, shape, .. } => rows
                 .iter()
                 .enumerate()
                 .flat_map(|(i, row)| {
                     row.iter()
                         .enumerate()
-                        .filter(move |(j, _)| !symmetric || *j >= i)
+                        .filter(move |(j, _)| *shape != Shape::Symmetric || *j >= i)
                         .map(|(_, &id)| id)
                 })
                 .collect(),
@@ -77,8 +113,8 @@ pub(super) struct FunctionSpec {
 
 /// The code that writes one output, and what else the signature needs for it.
 struct Written {
-    /// The `&mut` argument it writes through, if any.
-    argument: Option<TokenStream>,
+    /// The `&mut` arguments it writes through.
+    arguments: Vec<TokenStream>,
     /// Whether the function returns the value.
     returns: bool,
     code: TokenStream,
@@ -88,7 +124,7 @@ struct Written {
 
 pub(super) fn specs(d: &Derivation) -> Vec<FunctionSpec> {
     use Input::*;
-    vec![
+    let mut specs = vec![
         FunctionSpec {
             name: "mass_matrix",
             doc: "Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.",
@@ -96,7 +132,7 @@ pub(super) fn specs(d: &Derivation) -> Vec<FunctionSpec> {
             outputs: vec![Output::Matrix {
                 name: "h",
                 rows: d.mass_matrix.clone(),
-                symmetric: true,
+                shape: Shape::Symmetric,
             }],
         },
         FunctionSpec {
@@ -118,7 +154,7 @@ pub(super) fn specs(d: &Derivation) -> Vec<FunctionSpec> {
             outputs: vec![Output::Matrix {
                 name: "jb",
                 rows: d.platform_jacobian.clone(),
-                symmetric: false,
+                shape: Shape::SixRows,
             }],
         },
         FunctionSpec {
@@ -147,7 +183,7 @@ pub(super) fn specs(d: &Derivation) -> Vec<FunctionSpec> {
                 Output::Matrix {
                     name: "h",
                     rows: d.mass_matrix.clone(),
-                    symmetric: true,
+                    shape: Shape::Symmetric,
                 },
                 Output::Vector("c", d.velocity_terms.clone()),
                 Output::Vector("g", d.gravity_terms.clone()),
@@ -169,13 +205,69 @@ pub(super) fn specs(d: &Derivation) -> Vec<FunctionSpec> {
                 rhs: d.forward_rhs.clone(),
             }],
         },
+    ];
+    if let Some(derivatives) = &d.derivatives {
+        specs.extend(derivative_specs(d, derivatives));
+    }
+    specs
+}
+
+/// The derivatives of the inverse and forward dynamics, for models that ask for them.
+fn derivative_specs(d: &Derivation, derivatives: &InverseDynamicsDerivatives) -> [FunctionSpec; 2] {
+    use Input::*;
+    [
+        FunctionSpec {
+            name: "inverse_dynamics_derivatives",
+            doc: "Inverse dynamics `tau = H qdd + C + G` and its partial derivatives: `dtau_dq[i][j] = ∂tau_i/∂q_j`, `dtau_dqd[i][j] = ∂tau_i/∂qd_j` and `dtau_dqdd = H`, at the road inputs given (parameters of the linearization point, not differentiated). By forward-mode differentiation of the Newton–Euler recursion, sharing its intermediates.",
+            inputs: &[Coordinates, Speeds, Accelerations, Road, RoadRate],
+            outputs: vec![
+                Output::Vector("tau", d.inverse_dynamics.clone()),
+                Output::Matrix {
+                    name: "dtau_dq",
+                    rows: derivatives.wrt_coordinates.clone(),
+                    shape: Shape::Square,
+                },
+                Output::Matrix {
+                    name: "dtau_dqd",
+                    rows: derivatives.wrt_speeds.clone(),
+                    shape: Shape::Square,
+                },
+                Output::Matrix {
+                    name: "dtau_dqdd",
+                    rows: d.mass_matrix.clone(),
+                    shape: Shape::Symmetric,
+                },
+            ],
+        },
+        FunctionSpec {
+            name: "forward_dynamics_derivatives",
+            doc: "Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.",
+            inputs: &[Coordinates, Speeds, Forces, Road, RoadRate],
+            outputs: vec![Output::LinearizedSolve {
+                matrix: d.mass_matrix.clone(),
+                rhs: d.forward_rhs.clone(),
+                partials: vec![
+                    ("dqdd_dq", derivatives.wrt_coordinates.clone()),
+                    ("dqdd_dqd", derivatives.wrt_speeds.clone()),
+                ],
+                inverse: "dqdd_dtau",
+            }],
+        },
     ]
 }
 
 impl Context<'_> {
     pub(super) fn function(&self, spec: &FunctionSpec) -> (TokenStream, OpCount) {
         let roots: Vec<Id> = spec.outputs.iter().flat_map(Output::roots).collect();
-        let schedule = Schedule::new(self, roots);
+        let computes_accelerations = spec
+            .outputs
+            .iter()
+            .any(|o| matches!(o, Output::LinearizedSolve { .. }));
+        let schedule = if computes_accelerations {
+            Schedule::staged(self, roots)
+        } else {
+            Schedule::new(self, roots)
+        };
         let name = format_ident!("{}", spec.name);
         let doc = doc(spec.doc);
         let used_params = schedule
@@ -215,14 +307,12 @@ impl Context<'_> {
         let mut ops = schedule.ops;
         for output in &spec.outputs {
             let written = self.output(output, &schedule);
-            if let Some(out) = written.argument {
-                args.push(out);
-            }
+            args.extend(written.arguments);
             if written.returns {
                 ret = quote!(-> f64);
             }
             body.push(written.code);
-            ops = super::schedule::add_ops(ops, written.ops);
+            ops = add_ops(ops, written.ops);
         }
         // The fused function takes every input and output; that is its point.
         let allow = if args.len() > 7 {
@@ -248,7 +338,7 @@ impl Context<'_> {
             Output::Scalar(id) => {
                 let e = schedule.expr(self, *id);
                 Written {
-                    argument: None,
+                    arguments: Vec::new(),
                     returns: true,
                     code: e,
                     ops: OpCount::default(),
@@ -256,14 +346,22 @@ impl Context<'_> {
             }
             Output::Solve { name, matrix, rhs } => {
                 let out = format_ident!("{name}");
-                let (code, ops) = super::factorization::solve(self, schedule, matrix, rhs, &out);
+                let (factors, factor_code, factor_ops) =
+                    Factorization::emit(self, schedule, matrix);
+                let (solve_code, solve_ops) = self.vector_solve(&factors, schedule, rhs, &out);
                 Written {
-                    argument: Some(quote!(#out: &mut [f64; DOF])),
+                    arguments: vec![quote!(#out: &mut [f64; DOF])],
                     returns: false,
-                    code,
-                    ops,
+                    code: quote!(#factor_code #solve_code),
+                    ops: add_ops(factor_ops, solve_ops),
                 }
             }
+            Output::LinearizedSolve {
+                matrix,
+                rhs,
+                partials,
+                inverse,
+            } => self.linearized_solve(schedule, matrix, rhs, partials, inverse),
             Output::Vector(name, entries) => {
                 let out = format_ident!("{name}");
                 let mut statements = Vec::new();
@@ -278,23 +376,18 @@ impl Context<'_> {
                     }
                 }
                 Written {
-                    argument: Some(quote!(#out: &mut [f64; DOF])),
+                    arguments: vec![quote!(#out: &mut [f64; DOF])],
                     returns: false,
                     code: quote!(#(#statements)*),
                     ops: OpCount::default(),
                 }
             }
-            Output::Matrix {
-                name,
-                rows,
-                symmetric,
-            } => {
+            Output::Matrix { name, rows, shape } => {
+                let symmetric = *shape == Shape::Symmetric;
                 let out = format_ident!("{name}");
-                let row_count = Literal::usize_unsuffixed(rows.len());
-                let row_len = if *symmetric {
-                    quote!(DOF)
-                } else {
-                    quote!(#row_count)
+                let row_len = match shape {
+                    Shape::Symmetric | Shape::Square => quote!(DOF),
+                    Shape::SixRows => quote!(6),
                 };
                 let mut statements = Vec::new();
                 if rows.iter().flatten().any(|&id| self.arena.is_zero(id)) {
@@ -303,11 +396,11 @@ impl Context<'_> {
                 let mut mirrored = Vec::new();
                 for (i, row) in rows.iter().enumerate() {
                     for (j, &id) in row.iter().enumerate() {
-                        if self.arena.is_zero(id) || (*symmetric && j < i) {
+                        if self.arena.is_zero(id) || (symmetric && j < i) {
                             continue;
                         }
                         let e = schedule.expr(self, id);
-                        let mirror = *symmetric && j > i;
+                        let mirror = symmetric && j > i;
                         let (i, j) = (index(i), index(j));
                         statements.push(quote!(#out[#i][#j] = #e;));
                         if mirror {
@@ -316,12 +409,110 @@ impl Context<'_> {
                     }
                 }
                 Written {
-                    argument: Some(quote!(#out: &mut [[f64; DOF]; #row_len])),
+                    arguments: vec![quote!(#out: &mut [[f64; DOF]; #row_len])],
                     returns: false,
                     code: quote!(#(#statements)* #(#mirrored)*),
                     ops: OpCount::default(),
                 }
             }
+        }
+    }
+}
+
+impl Context<'_> {
+    /// `out = H⁻¹ rhs` with the factors of `H`.
+    fn vector_solve(
+        &self,
+        factors: &Factorization,
+        schedule: &Schedule,
+        rhs: &[Id],
+        out: &Ident,
+    ) -> (TokenStream, OpCount) {
+        let rhs: Vec<Option<TokenStream>> = rhs
+            .iter()
+            .map(|&b| (!self.arena.is_zero(b)).then(|| schedule.expr(self, b)))
+            .collect();
+        let solved = factors.solve(&rhs, |k, x| {
+            let k = index(k);
+            quote!(#out[#k] = #x;)
+        });
+        let code = solved.code;
+        let zero = if solved.has_zeros {
+            quote!(*#out = [0.0; DOF];)
+        } else {
+            quote!()
+        };
+        (quote!(#zero #code), solved.ops)
+    }
+
+    /// The forward dynamics and its derivatives (see [`Output::LinearizedSolve`]): one
+    /// factorization, one solve for `qdd`, then the partials evaluated at that `qdd` and one
+    /// solve per column that is not structurally zero.
+    fn linearized_solve(
+        &self,
+        schedule: &Schedule,
+        matrix: &[Vec<Id>],
+        rhs: &[Id],
+        partials: &[(&'static str, Vec<Vec<Id>>)],
+        inverse: &'static str,
+    ) -> Written {
+        let n = rhs.len();
+        let qdd = format_ident!("qdd");
+        let (factors, factor_code, mut ops) = Factorization::emit(self, schedule, matrix);
+        let (qdd_code, qdd_ops) = self.vector_solve(&factors, schedule, rhs, &qdd);
+        ops = add_ops(ops, qdd_ops);
+        let mut arguments = vec![quote!(#qdd: &mut [f64; DOF])];
+        let mut blocks = Vec::new();
+        let mut matrix_solve = |out: &Ident,
+                                column: &dyn Fn(usize) -> Vec<Option<TokenStream>>,
+                                negate: bool,
+                                blocks: &mut Vec<TokenStream>| {
+            blocks.push(quote!(*#out = [[0.0; DOF]; DOF];));
+            for j in 0..n {
+                let b = column(j);
+                if b.iter().all(Option::is_none) {
+                    continue;
+                }
+                let jj = index(j);
+                let sign = if negate { quote!(-) } else { quote!() };
+                let solved = factors.solve(&b, |i, x| {
+                    let i = index(i);
+                    quote!(#out[#i][#jj] = #sign #x;)
+                });
+                ops = add_ops(ops, solved.ops);
+                let code = solved.code;
+                blocks.push(quote!({ #code }));
+            }
+        };
+        for (name, rows) in partials {
+            let out = format_ident!("{name}");
+            arguments.push(quote!(#out: &mut [[f64; DOF]; DOF]));
+            let column = |j: usize| -> Vec<Option<TokenStream>> {
+                rows.iter()
+                    .map(|row| (!self.arena.is_zero(row[j])).then(|| schedule.expr(self, row[j])))
+                    .collect()
+            };
+            matrix_solve(&out, &column, true, &mut blocks);
+        }
+        let out = format_ident!("{inverse}");
+        arguments.push(quote!(#out: &mut [[f64; DOF]; DOF]));
+        let unit = |j: usize| -> Vec<Option<TokenStream>> {
+            (0..n).map(|i| (i == j).then(|| quote!(1.0))).collect()
+        };
+        matrix_solve(&out, &unit, false, &mut blocks);
+        let bindings = schedule.deferred_bindings(self);
+        let deferred = &schedule.deferred;
+        Written {
+            arguments,
+            returns: false,
+            code: quote! {
+                #factor_code
+                #qdd_code
+                #(#bindings)*
+                #(#deferred)*
+                #(#blocks)*
+            },
+            ops,
         }
     }
 }

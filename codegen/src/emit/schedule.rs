@@ -13,12 +13,28 @@ use crate::expr::{Arena, Id, Node, Symbol};
 pub(super) struct Schedule {
     pub(super) temporaries: HashMap<Id, proc_macro2::Ident>,
     pub(super) statements: Vec<TokenStream>,
+    /// Statements that need the accelerations, when those are computed inside the function
+    /// (after `statements`) rather than passed in.
+    pub(super) deferred: Vec<TokenStream>,
     pub(super) symbols: Vec<Symbol>,
+    /// Whether the accelerations are computed in the function, so bound late.
+    defer_accelerations: bool,
     pub(super) ops: OpCount,
 }
 
 impl Schedule {
+    /// The plan for `roots`, with the accelerations read from the input `qdd`.
     pub(super) fn new(ctx: &Context, roots: Vec<Id>) -> Schedule {
+        Schedule::plan(ctx, roots, false)
+    }
+
+    /// The plan for `roots` in two stages: what does not need the accelerations first, then,
+    /// once the function has computed them into `qdd`, the rest.
+    pub(super) fn staged(ctx: &Context, roots: Vec<Id>) -> Schedule {
+        Schedule::plan(ctx, roots, true)
+    }
+
+    fn plan(ctx: &Context, roots: Vec<Id>, defer_accelerations: bool) -> Schedule {
         let arena = ctx.arena;
         let reachable = reachable_from(arena, &roots);
         let mut uses: HashMap<Id, usize> = HashMap::new();
@@ -42,13 +58,22 @@ impl Schedule {
         let mut schedule = Schedule {
             temporaries: HashMap::new(),
             statements: Vec::new(),
+            deferred: Vec::new(),
             symbols: Vec::new(),
+            defer_accelerations,
             ops: OpCount::default(),
         };
         let mut taken: HashSet<String> = HashSet::new();
         let mut counter = 0;
+        // Nodes that need an acceleration; operands come before their users in id order.
+        let mut late: HashSet<Id> = HashSet::new();
         for &id in &reachable {
             let node = arena.node(id);
+            let needs_acceleration = matches!(node, Node::Symbol(Symbol::Acceleration(_)))
+                || arena.operands(id).iter().any(|op| late.contains(op));
+            if needs_acceleration {
+                late.insert(id);
+            }
             if let Node::Symbol(s) = node {
                 schedule.symbols.push(*s);
                 continue;
@@ -66,7 +91,12 @@ impl Schedule {
             let name = temporary_name(ctx, id, &mut taken, &mut counter);
             let ident = format_ident!("{name}");
             let value = schedule.inline(ctx, id);
-            schedule.statements.push(quote!(let #ident = #value;));
+            let statement = quote!(let #ident = #value;);
+            if defer_accelerations && needs_acceleration {
+                schedule.deferred.push(statement);
+            } else {
+                schedule.statements.push(statement);
+            }
             schedule.temporaries.insert(id, ident);
         }
         schedule.symbols.sort();
@@ -76,8 +106,20 @@ impl Schedule {
 
     /// `let` bindings that give every input element the function reads a readable name.
     pub(super) fn bindings(&self, ctx: &Context) -> Vec<TokenStream> {
+        self.bind(ctx, |s| {
+            !(self.defer_accelerations && matches!(s, Symbol::Acceleration(_)))
+        })
+    }
+
+    /// The bindings of the accelerations from `qdd`, for a staged plan once `qdd` is written.
+    pub(super) fn deferred_bindings(&self, ctx: &Context) -> Vec<TokenStream> {
+        self.bind(ctx, |s| matches!(s, Symbol::Acceleration(_)))
+    }
+
+    fn bind(&self, ctx: &Context, wanted: impl Fn(Symbol) -> bool) -> Vec<TokenStream> {
         self.symbols
             .iter()
+            .filter(|&&s| wanted(s))
             .filter_map(|&s| {
                 let name = format_ident!("{}", ctx.symbol_name(s));
                 let source = match s {
