@@ -1,19 +1,27 @@
 //! Evaluating the dynamics and stepping the integrators allocate nothing.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use generated::models::two_puma::{self, TwoPuma};
 use generated::runtime::{Applied, Integrator, Road, Simulator, State, Stepper, Trajectory};
 
-/// Counts every allocation of this test binary.
+/// Counts every allocation, per thread: the tests run side by side and the harness allocates
+/// on threads of its own.
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // `try_with`: a thread being torn down has no counter left, and is not under test.
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
         unsafe { System.alloc(layout) }
     }
 
@@ -85,12 +93,12 @@ fn a_step_allocates_nothing() {
         let mut state = State { q, qd };
         let mut t = 0.0;
         let mut stepper = Stepper::new(integrator);
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = allocations();
         for k in 1..=20 {
             sim.advance(&mut stepper, &mut t, &mut state, 0.01 * k as f64)
                 .unwrap();
         }
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        let after = allocations();
         assert!(stepper.steps() >= 20);
         assert_eq!(
             after - before,
@@ -99,4 +107,27 @@ fn a_step_allocates_nothing() {
             after - before
         );
     }
+}
+
+#[test]
+fn a_linearization_allocates_nothing() {
+    let p = two_puma::Params::default();
+    let mut q = [0.1; two_puma::DOF];
+    q[2] = 0.55;
+    let (qd, tau, road, rate) = ([0.3; 12], [5.0; 12], [0.01; 4], [0.1; 4]);
+    let mut next = [0.0; two_puma::STATES];
+    let mut a = [[0.0; two_puma::STATES]; two_puma::STATES];
+    let mut b = [[0.0; two_puma::DOF]; two_puma::STATES];
+    let mut out = [0.0; 12];
+    let (mut d1, mut d2, mut d3) = ([[0.0; 12]; 12], [[0.0; 12]; 12], [[0.0; 12]; 12]);
+    let before = allocations();
+    two_puma::discrete_linearization(
+        &p, &q, &qd, &tau, &road, &rate, 0.01, &mut next, &mut a, &mut b,
+    );
+    two_puma::inverse_dynamics_derivatives(
+        &p, &q, &qd, &tau, &road, &rate, &mut out, &mut d1, &mut d2, &mut d3,
+    );
+    let after = allocations();
+    assert_eq!(after - before, 0, "{} allocations", after - before);
+    assert!(a[0][0] == 1.0 && b[12][6] != 0.0);
 }

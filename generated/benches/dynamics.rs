@@ -8,7 +8,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use generated::Dynamics;
+use generated::Linearization;
 use generated::models::{two_puma, two_puma_baked};
 use generated::runtime::{Applied, Integrator, Road, Simulator, State, Stepper, Trajectory};
 
@@ -32,7 +32,7 @@ fn states() -> Vec<Inputs> {
         .collect()
 }
 
-fn bench_model<M: Dynamics<12, 4>>(c: &mut Criterion, label: &str) {
+fn bench_model<M: Linearization<12, 4>>(c: &mut Criterion, label: &str) {
     let p = M::Params::default();
     let states = states();
     let mut k = 0;
@@ -136,6 +136,48 @@ fn bench_model<M: Dynamics<12, 4>>(c: &mut Criterion, label: &str) {
                 &mut tau,
             );
             black_box(&tau);
+        })
+    });
+    group.bench_function("inverse_dynamics_derivatives", |b| {
+        let qdd = [0.5; 12];
+        let mut tau = [0.0; 12];
+        let (mut dq, mut dqd, mut dqdd) = ([[0.0; 12]; 12], [[0.0; 12]; 12], [[0.0; 12]; 12]);
+        b.iter(|| {
+            let (q, qd, road, rate) = next();
+            M::inverse_dynamics_derivatives(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&qdd),
+                black_box(road),
+                black_box(rate),
+                &mut tau,
+                &mut dq,
+                &mut dqd,
+                &mut dqdd,
+            );
+            black_box((&tau, &dq, &dqd, &dqdd));
+        })
+    });
+    group.bench_function("forward_dynamics_derivatives", |b| {
+        let tau = [10.0; 12];
+        let mut qdd = [0.0; 12];
+        let (mut dq, mut dqd, mut dtau) = ([[0.0; 12]; 12], [[0.0; 12]; 12], [[0.0; 12]; 12]);
+        b.iter(|| {
+            let (q, qd, road, rate) = next();
+            M::forward_dynamics_derivatives(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&tau),
+                black_box(road),
+                black_box(rate),
+                &mut qdd,
+                &mut dq,
+                &mut dqd,
+                &mut dtau,
+            );
+            black_box((&qdd, &dq, &dqd, &dtau));
         })
     });
     group.bench_function("rk4_step_paper_scenario", |b| {

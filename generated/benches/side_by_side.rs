@@ -5,7 +5,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use generated::Dynamics;
+use generated::Linearization;
 use generated::models::{two_puma, two_puma_baked};
 
 const STATES: usize = 16;
@@ -42,12 +42,13 @@ fn states() -> Vec<([f64; 12], [f64; 12])> {
         .collect()
 }
 
-fn time_model<M: Dynamics<12, 4>>(label: &str) {
+fn time_model<M: Linearization<12, 4>>(label: &str) {
     let p = M::Params::default();
     let s = states();
     let (road, rate) = ([0.01, -0.02, 0.015, 0.0], [0.1, 0.2, -0.1, 0.0]);
     let (mut h, mut c, mut g, mut out) = ([[0.0; 12]; 12], [0.0; 12], [0.0; 12], [0.0; 12]);
     let (tau, qdd) = ([10.0; 12], [0.5; 12]);
+    let (mut d1, mut d2, mut d3) = ([[0.0; 12]; 12], [[0.0; 12]; 12], [[0.0; 12]; 12]);
     let report = |name: &str, ns: f64| println!("{label}/{name} {ns:.1}");
     report(
         "mass_matrix",
@@ -134,6 +135,44 @@ fn time_model<M: Dynamics<12, 4>>(label: &str) {
                 &mut out,
             );
             black_box(&out);
+        }),
+    );
+    report(
+        "inverse_dynamics_derivatives",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            M::inverse_dynamics_derivatives(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&qdd),
+                black_box(&road),
+                black_box(&rate),
+                &mut out,
+                &mut d1,
+                &mut d2,
+                &mut d3,
+            );
+            black_box((&out, &d1, &d2, &d3));
+        }),
+    );
+    report(
+        "forward_dynamics_derivatives",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            M::forward_dynamics_derivatives(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                black_box(&tau),
+                black_box(&road),
+                black_box(&rate),
+                &mut out,
+                &mut d1,
+                &mut d2,
+                &mut d3,
+            );
+            black_box((&out, &d1, &d2, &d3));
         }),
     );
 }

@@ -5,13 +5,16 @@
 //
 //   pinocchio_bench MODEL.txt chain|freeflyer
 //
-// Prints "name nanoseconds" lines: crba, nle, crba_nle, aba, rnea.
+// Prints "name nanoseconds" lines: crba, nle, crba_nle, aba, rnea, rnea_derivatives,
+// aba_derivatives.
 
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/aba-derivatives.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -155,6 +158,14 @@ int main(int argc, char** argv) {
   }));
   report("aba", median_ns([&](int i) { aba(model, data, q[i % states], v[i % states], tau[i % states]); sink += data.ddq[0]; }));
   report("rnea", median_ns([&](int i) { rnea(model, data, q[i % states], v[i % states], a[i % states]); sink += data.tau[0]; }));
+  report("rnea_derivatives", median_ns([&](int i) {
+    computeRNEADerivatives(model, data, q[i % states], v[i % states], a[i % states]);
+    sink += data.dtau_dq(0, 0) + data.dtau_dv(0, 0) + data.M(0, 0);
+  }));
+  report("aba_derivatives", median_ns([&](int i) {
+    computeABADerivatives(model, data, q[i % states], v[i % states], tau[i % states]);
+    sink += data.ddq_dq(0, 0) + data.ddq_dv(0, 0) + data.Minv(0, 0);
+  }));
   std::fprintf(stderr, "nq = %d, nv = %d, checksum %g\n", model.nq, model.nv, sink);
   return 0;
 }

@@ -248,13 +248,31 @@ fn table(
             .map(|(_, v)| *v)
             .with_context(|| format!("no timing for `{name}`"))
     };
+    // (our row, our function, Pinocchio's function, as the table names it)
     let rows = [
-        ("H", "mass_matrix", "crba"),
-        ("C + G", "c_plus_g", "nle"),
-        ("H + C + G (fused)", "h_c_g_fused", "crba_nle"),
-        ("H + C + G (3 calls)", "h_c_g_separately", "crba_nle"),
-        ("forward dynamics", "forward_dynamics", "aba"),
-        ("inverse dynamics", "inverse_dynamics", "rnea"),
+        ("H", "mass_matrix", "crba", "crba"),
+        ("C + G", "c_plus_g", "nle", "nle"),
+        ("H + C + G (fused)", "h_c_g_fused", "crba_nle", "crba + nle"),
+        (
+            "H + C + G (3 calls)",
+            "h_c_g_separately",
+            "crba_nle",
+            "crba + nle",
+        ),
+        ("forward dynamics", "forward_dynamics", "aba", "aba"),
+        ("inverse dynamics", "inverse_dynamics", "rnea", "rnea"),
+        (
+            "ID derivatives",
+            "inverse_dynamics_derivatives",
+            "rnea_derivatives",
+            "RNEA derivatives",
+        ),
+        (
+            "FD derivatives",
+            "forward_dynamics_derivatives",
+            "aba_derivatives",
+            "ABA derivatives",
+        ),
     ];
     let mut out = String::new();
     let _ = writeln!(out, "two_puma, nanoseconds per call (median), one core");
@@ -263,14 +281,13 @@ fn table(
         "{:<20} {:>9} {:>9} | {:<16} {:>9} {:>7} {:>10} {:>7}",
         "ours", "runtime p", "baked", "Pinocchio", "chain", "ratio", "free-flyer", "ratio"
     );
-    for (label, ours_name, pin_name) in rows {
+    for (label, ours_name, pin_name, pin_label) in rows {
         let runtime = get(ours, &format!("runtime/{ours_name}"))?;
         let baked = get(ours, &format!("baked/{ours_name}"))?;
         let (c, f) = (get(chain, pin_name)?, get(free, pin_name)?);
         let _ = writeln!(
             out,
-            "{label:<20} {runtime:>9.0} {baked:>9.0} | {:<16} {c:>9.0} {:>7.3} {f:>10.0} {:>7.3}",
-            pin_name.replace('_', " + "),
+            "{label:<20} {runtime:>9.0} {baked:>9.0} | {pin_label:<16} {c:>9.0} {:>7.3} {f:>10.0} {:>7.3}",
             baked / c,
             baked / f
         );
