@@ -8,7 +8,8 @@
 //!
 //! Neither mode distributes products over sums, which is what keeps the result compact.
 
-use std::collections::HashMap;
+// FxHash: the keys are small integers and nodes, hashed millions of times per model.
+use rustc_hash::FxHashMap as HashMap;
 
 use crate::expr::{Arena, Id, Node, Symbol};
 
@@ -23,7 +24,7 @@ impl Tangent {
     pub fn new(seeds: impl IntoIterator<Item = (Symbol, Id)>) -> Self {
         Self {
             seeds: seeds.into_iter().collect(),
-            memo: HashMap::new(),
+            memo: HashMap::default(),
         }
     }
 
@@ -98,10 +99,10 @@ fn product_partial(arena: &mut Arena, coefficient: f64, factors: &[(Id, i32)], k
 pub fn gradient(arena: &mut Arena, root: Id, wrt: &[Symbol]) -> Vec<Id> {
     let reachable = reachable_from(arena, &[root]);
     let relevant = depends_on(arena, &reachable, wrt);
-    let mut contributions: HashMap<Id, Vec<Id>> = HashMap::new();
+    let mut contributions: HashMap<Id, Vec<Id>> = HashMap::default();
     let one = arena.one();
     contributions.insert(root, vec![one]);
-    let mut adjoint: HashMap<Id, Id> = HashMap::new();
+    let mut adjoint: HashMap<Id, Id> = HashMap::default();
     for &id in reachable.iter().rev() {
         if !relevant.contains_key(&id) {
             continue;
@@ -164,7 +165,7 @@ pub fn reachable_from(arena: &Arena, roots: &[Id]) -> Vec<Id> {
         if std::mem::replace(&mut seen[id.index()], true) {
             continue;
         }
-        stack.extend(arena.operands(id));
+        arena.for_each_operand(id, |op| stack.push(op));
     }
     (0..arena.len())
         .filter(|&i| seen[i])
@@ -175,7 +176,7 @@ pub fn reachable_from(arena: &Arena, roots: &[Id]) -> Vec<Id> {
 /// The subset of `nodes` (ascending ids) that depend on at least one symbol of `wrt`.
 fn depends_on(arena: &mut Arena, nodes: &[Id], wrt: &[Symbol]) -> HashMap<Id, ()> {
     let leaves: Vec<Id> = wrt.iter().map(|&s| arena.symbol(s)).collect();
-    let mut relevant: HashMap<Id, ()> = HashMap::new();
+    let mut relevant: HashMap<Id, ()> = HashMap::default();
     for &id in nodes {
         let hit =
             leaves.contains(&id) || arena.operands(id).iter().any(|o| relevant.contains_key(o));

@@ -15,7 +15,8 @@
 //!   order; a base is never a constant, and only small products are flattened into it;
 //! - zeros and ones vanish, so structural zeros propagate through every operation.
 
-use std::collections::HashMap;
+// FxHash: the keys are small integers and nodes, hashed millions of times per model.
+use rustc_hash::FxHashMap as HashMap;
 
 /// Handle of a node in an [`Arena`]. Smaller ids were built earlier.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -405,9 +406,19 @@ impl Arena {
         }
     }
 
+    /// Calls `f` with every operand of a node, in id order, without collecting them.
+    pub fn for_each_operand(&self, id: Id, mut f: impl FnMut(Id)) {
+        match self.node(id) {
+            Node::Const(_) | Node::Symbol(_) => {}
+            Node::Sum { terms, .. } => terms.iter().for_each(|&(t, _)| f(t)),
+            Node::Product { factors, .. } => factors.iter().for_each(|&(b, _)| f(b)),
+            Node::Sin(a) | Node::Cos(a) => f(*a),
+        }
+    }
+
     /// Evaluates `id` numerically, with `leaf` giving the value of every symbol.
     pub fn eval(&self, id: Id, leaf: &dyn Fn(Symbol) -> f64) -> f64 {
-        let mut cache: HashMap<Id, f64> = HashMap::new();
+        let mut cache: HashMap<Id, f64> = HashMap::default();
         self.eval_cached(id, leaf, &mut cache)
     }
 

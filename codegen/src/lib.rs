@@ -53,9 +53,10 @@ pub struct Timings {
     pub derive: Duration,
     /// Of `derive`: the kinematics alone.
     pub kinematics: Duration,
-    /// Scheduling, token generation and formatting (`emit` in total).
+    /// Scheduling, writing and formatting (`emit` in total).
     pub emit: Duration,
-    /// Of `emit`: re-parsing the tokens and formatting them with prettyplease.
+    /// Of `emit`: formatting the items around the functions with prettyplease and laying out
+    /// the file.
     pub format: Duration,
 }
 

@@ -7,10 +7,8 @@
 //! another model is still handled. A solve skips the entries of its right-hand side that are
 //! structurally zero, and whatever stays zero from them.
 
-use proc_macro2::{Ident, TokenStream};
-use quote::{format_ident, quote};
-
 use super::schedule::Schedule;
+use super::text::Statement;
 use super::{Context, OpCount};
 use crate::expr::Id;
 
@@ -26,7 +24,7 @@ impl Factorization {
         ctx: &Context,
         schedule: &Schedule,
         matrix: &[Vec<Id>],
-    ) -> (Factorization, TokenStream, OpCount) {
+    ) -> (Factorization, Vec<Statement>, OpCount) {
         let n = matrix.len();
         let pattern = fill_pattern(ctx, matrix);
         let mut ops = OpCount::default();
@@ -40,35 +38,33 @@ impl Factorization {
                 }
                 let name = h(i, j);
                 let value = if ctx.arena.is_zero(matrix[i][j]) {
-                    quote!(0.0)
+                    "0.0".to_string()
                 } else {
                     schedule.expr(ctx, matrix[i][j])
                 };
-                code.push(if updated(i, j) {
-                    quote!(let mut #name = #value;)
-                } else {
-                    quote!(let #name = #value;)
-                });
+                let mutable = if updated(i, j) { "mut " } else { "" };
+                code.push(format!("let {mutable}{name} = {value};"));
             }
         }
         for k in (0..n).rev() {
             let (hkk, inv) = (h(k, k), inv_d(k));
-            code.push(quote!(let #inv = 1.0 / #hkk;));
+            code.push(format!("let {inv} = 1.0 / {hkk};"));
             ops.div += 1;
             let ancestors: Vec<usize> = (0..k).rev().filter(|&i| pattern[k][i]).collect();
             for &i in &ancestors {
                 let (lki, hki) = (l(k, i), h(k, i));
-                code.push(quote!(let #lki = #hki * #inv;));
+                code.push(format!("let {lki} = {hki} * {inv};"));
                 ops.mul += 1;
                 for &j in ancestors.iter().filter(|&&j| j <= i) {
                     let (hij, hkj) = (h(i, j), h(k, j));
-                    code.push(quote!(#hij -= #lki * #hkj;));
+                    code.push(format!("{hij} -= {lki} * {hkj};"));
                     ops.mul += 1;
                     ops.add += 1;
                 }
             }
         }
-        (Factorization { pattern }, quote!(#(#code)*), ops)
+        let code = code.into_iter().map(Statement::Line).collect();
+        (Factorization { pattern }, code, ops)
     }
 
     /// Code that solves `H x = rhs` with the factors and hands each `x_i` to `write`;
@@ -76,8 +72,8 @@ impl Factorization {
     /// `write` is not called for.
     pub(super) fn solve(
         &self,
-        rhs: &[Option<TokenStream>],
-        write: impl Fn(usize, &Ident) -> TokenStream,
+        rhs: &[Option<String>],
+        write: impl Fn(usize, &str) -> String,
     ) -> Solved {
         let n = rhs.len();
         let mut s = Solving {
@@ -88,8 +84,7 @@ impl Factorization {
         // Every non-zero x_i is scaled by D⁻¹ below, so every one is mutable.
         for (i, value) in rhs.iter().enumerate() {
             if let Some(value) = value {
-                let xi = x(i);
-                s.code.push(quote!(let mut #xi = #value;));
+                s.code.push(format!("let mut {} = {value};", x(i)));
             }
         }
         // Lᵀ D L x = b: back through Lᵀ, scale by D⁻¹, forward through L.
@@ -102,8 +97,7 @@ impl Factorization {
             }
         }
         for k in (0..n).filter(|&k| s.non_zero[k]) {
-            let (xk, inv) = (x(k), inv_d(k));
-            s.code.push(quote!(#xk *= #inv;));
+            s.code.push(format!("{} *= {};", x(k), inv_d(k)));
             s.ops.mul += 1;
         }
         for (k, row) in self.pattern.iter().enumerate() {
@@ -115,9 +109,8 @@ impl Factorization {
         for k in (0..n).filter(|&k| s.non_zero[k]) {
             s.code.push(write(k, &x(k)));
         }
-        let code = &s.code;
         Solved {
-            code: quote!(#(#code)*),
+            code: s.code.into_iter().map(Statement::Line).collect(),
             ops: s.ops,
             has_zeros: s.non_zero.iter().any(|&nz| !nz),
         }
@@ -126,7 +119,7 @@ impl Factorization {
 
 /// A solve's code.
 pub(super) struct Solved {
-    pub(super) code: TokenStream,
+    pub(super) code: Vec<Statement>,
     pub(super) ops: OpCount,
     /// Whether some entry of the solution is a structural zero (never written).
     pub(super) has_zeros: bool,
@@ -134,7 +127,7 @@ pub(super) struct Solved {
 
 /// A solve being written: its statements and which `x_i` are not structurally zero.
 struct Solving {
-    code: Vec<TokenStream>,
+    code: Vec<String>,
     non_zero: Vec<bool>,
     ops: OpCount,
 }
@@ -142,36 +135,34 @@ struct Solving {
 impl Solving {
     /// `x_target -= l · x_source`, or its first value when `x_target` was still zero (mutable
     /// when it changes again later).
-    fn subtract(&mut self, target: usize, source: usize, l: Ident, changes_later: bool) {
+    fn subtract(&mut self, target: usize, source: usize, l: String, changes_later: bool) {
         let (xt, xs) = (x(target), x(source));
         if self.non_zero[target] {
-            self.code.push(quote!(#xt -= #l * #xs;));
+            self.code.push(format!("{xt} -= {l} * {xs};"));
             self.ops.add += 1;
-        } else if changes_later {
-            self.code.push(quote!(let mut #xt = -#l * #xs;));
-            self.non_zero[target] = true;
         } else {
-            self.code.push(quote!(let #xt = -#l * #xs;));
+            let mutable = if changes_later { "mut " } else { "" };
+            self.code.push(format!("let {mutable}{xt} = -{l} * {xs};"));
             self.non_zero[target] = true;
         }
         self.ops.mul += 1;
     }
 }
 
-fn h(i: usize, j: usize) -> Ident {
-    format_ident!("h_{}_{}", i.max(j), i.min(j))
+fn h(i: usize, j: usize) -> String {
+    format!("h_{}_{}", i.max(j), i.min(j))
 }
 
-fn l(k: usize, i: usize) -> Ident {
-    format_ident!("l_{k}_{i}")
+fn l(k: usize, i: usize) -> String {
+    format!("l_{k}_{i}")
 }
 
-fn x(i: usize) -> Ident {
-    format_ident!("x_{i}")
+fn x(i: usize) -> String {
+    format!("x_{i}")
 }
 
-fn inv_d(k: usize) -> Ident {
-    format_ident!("inv_d_{k}")
+fn inv_d(k: usize) -> String {
+    format!("inv_d_{k}")
 }
 
 /// `pattern[i][j]` (lower triangle, `j <= i`): whether the entry is non-zero in `H` or becomes

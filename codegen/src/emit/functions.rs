@@ -1,11 +1,9 @@
 //! What each generated function computes, takes and writes.
 
-use proc_macro2::{Ident, TokenStream};
-use quote::{format_ident, quote};
-
 use super::factorization::Factorization;
 use super::schedule::{Schedule, add_ops};
-use super::{Context, OpCount, doc, index};
+use super::text::{Statement, WIDTH, render};
+use super::{Context, OpCount};
 use crate::expr::{Id, Symbol};
 use crate::lagrange::Derivation;
 use crate::linearization::InverseDynamicsDerivatives;
@@ -114,10 +112,10 @@ pub(super) struct FunctionSpec {
 /// The code that writes one output, and what else the signature needs for it.
 struct Written {
     /// The `&mut` arguments it writes through.
-    arguments: Vec<TokenStream>,
+    arguments: Vec<String>,
     /// Whether the function returns the value.
     returns: bool,
-    code: TokenStream,
+    code: Vec<Statement>,
     /// Operations beyond those of the scheduled expressions (the factorization's).
     ops: OpCount,
 }
@@ -257,7 +255,8 @@ fn derivative_specs(d: &Derivation, derivatives: &InverseDynamicsDerivatives) ->
 }
 
 impl Context<'_> {
-    pub(super) fn function(&self, spec: &FunctionSpec) -> (TokenStream, OpCount) {
+    /// The function's source text, with its operation count.
+    pub(super) fn function(&self, spec: &FunctionSpec) -> (String, OpCount) {
         let roots: Vec<Id> = spec.outputs.iter().flat_map(Output::roots).collect();
         let computes_accelerations = spec
             .outputs
@@ -268,91 +267,85 @@ impl Context<'_> {
         } else {
             Schedule::new(self, roots)
         };
-        let name = format_ident!("{}", spec.name);
-        let doc = doc(spec.doc);
         let used_params = schedule
             .symbols
             .iter()
             .any(|s| matches!(s, Symbol::Param(_)));
-        let p = if used_params {
-            format_ident!("p")
-        } else {
-            format_ident!("_p")
-        };
-        let mut args = vec![quote!(#p: &Params)];
+        let p = if used_params { "p" } else { "_p" };
+        let mut args = vec![format!("{p}: &Params")];
         for input in spec.inputs {
             let (arg, ty) = match input {
-                Input::Coordinates => ("q", quote!([f64; DOF])),
-                Input::Speeds => ("qd", quote!([f64; DOF])),
-                Input::Accelerations => ("qdd", quote!([f64; DOF])),
-                Input::Forces => ("tau", quote!([f64; DOF])),
-                Input::Road => ("road", quote!([f64; CORNERS])),
-                Input::RoadRate => ("road_rate", quote!([f64; CORNERS])),
+                Input::Coordinates => ("q", "[f64; DOF]"),
+                Input::Speeds => ("qd", "[f64; DOF]"),
+                Input::Accelerations => ("qdd", "[f64; DOF]"),
+                Input::Forces => ("tau", "[f64; DOF]"),
+                Input::Road => ("road", "[f64; CORNERS]"),
+                Input::RoadRate => ("road_rate", "[f64; CORNERS]"),
             };
             let used = schedule
                 .symbols
                 .iter()
                 .any(|s| input_of(*s) == Some(*input));
-            let ident = if used {
-                format_ident!("{arg}")
-            } else {
-                format_ident!("_{arg}")
-            };
-            args.push(quote!(#ident: &#ty));
+            let unused = if used { "" } else { "_" };
+            args.push(format!("{unused}{arg}: &{ty}"));
         }
-        let bindings = schedule.bindings(self);
-        let temporaries = &schedule.statements;
-        let mut ret = quote!();
-        let mut body = Vec::new();
+        let mut body: Vec<Statement> = schedule
+            .bindings(self)
+            .into_iter()
+            .chain(schedule.statements.iter().cloned())
+            .map(Statement::Line)
+            .collect();
+        let mut returns = false;
         let mut ops = schedule.ops;
         for output in &spec.outputs {
             let written = self.output(output, &schedule);
             args.extend(written.arguments);
-            if written.returns {
-                ret = quote!(-> f64);
-            }
-            body.push(written.code);
+            returns |= written.returns;
+            body.extend(written.code);
             ops = add_ops(ops, written.ops);
         }
+        let mut out = String::new();
+        for line in spec.doc.lines() {
+            out.push_str(&format!("/// {line}\n"));
+        }
+        out.push_str("#[inline]\n");
         // The fused function takes every input and output; that is its point.
-        let allow = if args.len() > 7 {
-            quote!(#[allow(clippy::too_many_arguments)])
+        if args.len() > 7 {
+            out.push_str("#[allow(clippy::too_many_arguments)]\n");
+        }
+        let ret = if returns { " -> f64" } else { "" };
+        let one_line = format!("pub fn {}({}){ret} {{", spec.name, args.join(", "));
+        if one_line.len() <= WIDTH {
+            out.push_str(&one_line);
+            out.push('\n');
         } else {
-            quote!()
-        };
-        let tokens = quote! {
-            #doc
-            #[inline]
-            #allow
-            pub fn #name(#(#args),*) #ret {
-                #(#bindings)*
-                #(#temporaries)*
-                #(#body)*
+            out.push_str(&format!("pub fn {}(\n", spec.name));
+            for arg in &args {
+                out.push_str(&format!("    {arg},\n"));
             }
-        };
-        (tokens, ops)
+            out.push_str(&format!("){ret} {{\n"));
+        }
+        render(&mut out, &body, 1);
+        out.push_str("}\n");
+        (out, ops)
     }
 
     fn output(&self, output: &Output, schedule: &Schedule) -> Written {
         match output {
-            Output::Scalar(id) => {
-                let e = schedule.expr(self, *id);
-                Written {
-                    arguments: Vec::new(),
-                    returns: true,
-                    code: e,
-                    ops: OpCount::default(),
-                }
-            }
+            Output::Scalar(id) => Written {
+                arguments: Vec::new(),
+                returns: true,
+                code: vec![Statement::Line(schedule.expr(self, *id))],
+                ops: OpCount::default(),
+            },
             Output::Solve { name, matrix, rhs } => {
-                let out = format_ident!("{name}");
-                let (factors, factor_code, factor_ops) =
-                    Factorization::emit(self, schedule, matrix);
-                let (solve_code, solve_ops) = self.vector_solve(&factors, schedule, rhs, &out);
+                let (factors, mut code, factor_ops) = Factorization::emit(self, schedule, matrix);
+                let (solve_code, solve_ops) = self.vector_solve(&factors, schedule, rhs, name);
+                code.extend(solve_code);
                 Written {
-                    arguments: vec![quote!(#out: &mut [f64; DOF])],
+                    arguments: vec![format!("{name}: &mut [f64; DOF]")],
                     returns: false,
-                    code: quote!(#factor_code #solve_code),
+                    code,
                     ops: add_ops(factor_ops, solve_ops),
                 }
             }
@@ -363,35 +356,31 @@ impl Context<'_> {
                 inverse,
             } => self.linearized_solve(schedule, matrix, rhs, partials, inverse),
             Output::Vector(name, entries) => {
-                let out = format_ident!("{name}");
-                let mut statements = Vec::new();
+                let mut code = Vec::new();
                 if entries.iter().any(|&id| self.arena.is_zero(id)) {
-                    statements.push(quote!(*#out = [0.0; DOF];));
+                    code.push(format!("*{name} = [0.0; DOF];"));
                 }
                 for (i, &id) in entries.iter().enumerate() {
                     if !self.arena.is_zero(id) {
-                        let e = schedule.expr(self, id);
-                        let i = index(i);
-                        statements.push(quote!(#out[#i] = #e;));
+                        code.push(format!("{name}[{i}] = {};", schedule.expr(self, id)));
                     }
                 }
                 Written {
-                    arguments: vec![quote!(#out: &mut [f64; DOF])],
+                    arguments: vec![format!("{name}: &mut [f64; DOF]")],
                     returns: false,
-                    code: quote!(#(#statements)*),
+                    code: code.into_iter().map(Statement::Line).collect(),
                     ops: OpCount::default(),
                 }
             }
             Output::Matrix { name, rows, shape } => {
                 let symmetric = *shape == Shape::Symmetric;
-                let out = format_ident!("{name}");
                 let row_len = match shape {
-                    Shape::Symmetric | Shape::Square => quote!(DOF),
-                    Shape::SixRows => quote!(6),
+                    Shape::Symmetric | Shape::Square => "DOF",
+                    Shape::SixRows => "6",
                 };
-                let mut statements = Vec::new();
+                let mut code = Vec::new();
                 if rows.iter().flatten().any(|&id| self.arena.is_zero(id)) {
-                    statements.push(quote!(*#out = [[0.0; DOF]; #row_len];));
+                    code.push(format!("*{name} = [[0.0; DOF]; {row_len}];"));
                 }
                 let mut mirrored = Vec::new();
                 for (i, row) in rows.iter().enumerate() {
@@ -399,50 +388,42 @@ impl Context<'_> {
                         if self.arena.is_zero(id) || (symmetric && j < i) {
                             continue;
                         }
-                        let e = schedule.expr(self, id);
-                        let mirror = symmetric && j > i;
-                        let (i, j) = (index(i), index(j));
-                        statements.push(quote!(#out[#i][#j] = #e;));
-                        if mirror {
-                            mirrored.push(quote!(#out[#j][#i] = #out[#i][#j];));
+                        code.push(format!("{name}[{i}][{j}] = {};", schedule.expr(self, id)));
+                        if symmetric && j > i {
+                            mirrored.push(format!("{name}[{j}][{i}] = {name}[{i}][{j}];"));
                         }
                     }
                 }
+                code.extend(mirrored);
                 Written {
-                    arguments: vec![quote!(#out: &mut [[f64; DOF]; #row_len])],
+                    arguments: vec![format!("{name}: &mut [[f64; DOF]; {row_len}]")],
                     returns: false,
-                    code: quote!(#(#statements)* #(#mirrored)*),
+                    code: code.into_iter().map(Statement::Line).collect(),
                     ops: OpCount::default(),
                 }
             }
         }
     }
-}
 
-impl Context<'_> {
     /// `out = H⁻¹ rhs` with the factors of `H`.
     fn vector_solve(
         &self,
         factors: &Factorization,
         schedule: &Schedule,
         rhs: &[Id],
-        out: &Ident,
-    ) -> (TokenStream, OpCount) {
-        let rhs: Vec<Option<TokenStream>> = rhs
+        out: &str,
+    ) -> (Vec<Statement>, OpCount) {
+        let rhs: Vec<Option<String>> = rhs
             .iter()
             .map(|&b| (!self.arena.is_zero(b)).then(|| schedule.expr(self, b)))
             .collect();
-        let solved = factors.solve(&rhs, |k, x| {
-            let k = index(k);
-            quote!(#out[#k] = #x;)
-        });
-        let code = solved.code;
-        let zero = if solved.has_zeros {
-            quote!(*#out = [0.0; DOF];)
-        } else {
-            quote!()
-        };
-        (quote!(#zero #code), solved.ops)
+        let solved = factors.solve(&rhs, |k, x| format!("{out}[{k}] = {x};"));
+        let mut code = Vec::new();
+        if solved.has_zeros {
+            code.push(Statement::Line(format!("*{out} = [0.0; DOF];")));
+        }
+        code.extend(solved.code);
+        (code, solved.ops)
     }
 
     /// The forward dynamics and its derivatives (see [`Output::LinearizedSolve`]): one
@@ -457,61 +438,52 @@ impl Context<'_> {
         inverse: &'static str,
     ) -> Written {
         let n = rhs.len();
-        let qdd = format_ident!("qdd");
-        let (factors, factor_code, mut ops) = Factorization::emit(self, schedule, matrix);
-        let (qdd_code, qdd_ops) = self.vector_solve(&factors, schedule, rhs, &qdd);
+        let (factors, mut code, mut ops) = Factorization::emit(self, schedule, matrix);
+        let (qdd_code, qdd_ops) = self.vector_solve(&factors, schedule, rhs, "qdd");
+        code.extend(qdd_code);
         ops = add_ops(ops, qdd_ops);
-        let mut arguments = vec![quote!(#qdd: &mut [f64; DOF])];
-        let mut blocks = Vec::new();
-        let mut matrix_solve = |out: &Ident,
-                                column: &dyn Fn(usize) -> Vec<Option<TokenStream>>,
+        let lines = schedule
+            .deferred_bindings(self)
+            .into_iter()
+            .chain(schedule.deferred.iter().cloned());
+        code.extend(lines.map(Statement::Line));
+        let mut arguments = vec!["qdd: &mut [f64; DOF]".to_string()];
+        let mut matrix_solve = |out: &str,
+                                column: &dyn Fn(usize) -> Vec<Option<String>>,
                                 negate: bool,
-                                blocks: &mut Vec<TokenStream>| {
-            blocks.push(quote!(*#out = [[0.0; DOF]; DOF];));
+                                code: &mut Vec<Statement>| {
+            code.push(Statement::Line(format!("*{out} = [[0.0; DOF]; DOF];")));
+            let sign = if negate { "-" } else { "" };
             for j in 0..n {
                 let b = column(j);
                 if b.iter().all(Option::is_none) {
                     continue;
                 }
-                let jj = index(j);
-                let sign = if negate { quote!(-) } else { quote!() };
-                let solved = factors.solve(&b, |i, x| {
-                    let i = index(i);
-                    quote!(#out[#i][#jj] = #sign #x;)
-                });
+                let solved = factors.solve(&b, |i, x| format!("{out}[{i}][{j}] = {sign}{x};"));
                 ops = add_ops(ops, solved.ops);
-                let code = solved.code;
-                blocks.push(quote!({ #code }));
+                code.push(Statement::Block(solved.code));
             }
         };
         for (name, rows) in partials {
-            let out = format_ident!("{name}");
-            arguments.push(quote!(#out: &mut [[f64; DOF]; DOF]));
-            let column = |j: usize| -> Vec<Option<TokenStream>> {
+            arguments.push(format!("{name}: &mut [[f64; DOF]; DOF]"));
+            let column = |j: usize| -> Vec<Option<String>> {
                 rows.iter()
                     .map(|row| (!self.arena.is_zero(row[j])).then(|| schedule.expr(self, row[j])))
                     .collect()
             };
-            matrix_solve(&out, &column, true, &mut blocks);
+            matrix_solve(name, &column, true, &mut code);
         }
-        let out = format_ident!("{inverse}");
-        arguments.push(quote!(#out: &mut [[f64; DOF]; DOF]));
-        let unit = |j: usize| -> Vec<Option<TokenStream>> {
-            (0..n).map(|i| (i == j).then(|| quote!(1.0))).collect()
+        arguments.push(format!("{inverse}: &mut [[f64; DOF]; DOF]"));
+        let unit = |j: usize| -> Vec<Option<String>> {
+            (0..n)
+                .map(|i| (i == j).then(|| "1.0".to_string()))
+                .collect()
         };
-        matrix_solve(&out, &unit, false, &mut blocks);
-        let bindings = schedule.deferred_bindings(self);
-        let deferred = &schedule.deferred;
+        matrix_solve(inverse, &unit, false, &mut code);
         Written {
             arguments,
             returns: false,
-            code: quote! {
-                #factor_code
-                #qdd_code
-                #(#bindings)*
-                #(#deferred)*
-                #(#blocks)*
-            },
+            code,
             ops,
         }
     }

@@ -2,13 +2,17 @@
 //!
 //! Each function is scheduled on its own: the nodes its outputs need, in id order (a valid
 //! evaluation order, see [`crate::expr`]); a node used more than once becomes one `let`
-//! temporary, a node used once is written inline where it is used. Output is formatted
-//! in-process by prettyplease, so the same model gives the same bytes on every run.
+//! temporary, a node used once is written inline where it is used. The functions, most of the
+//! file, are written as text in their final layout ([`text`]); the few items around them
+//! (`Params`, constants, trait impls) are built as tokens and formatted by prettyplease. Both
+//! are in-process and deterministic: the same model gives the same bytes on every run.
+//! (Formatting everything through syn and prettyplease took two thirds of the generator's time.)
 
 mod factorization;
 mod functions;
 mod module;
 mod schedule;
+mod text;
 
 use std::fmt;
 
@@ -68,7 +72,7 @@ pub struct Emitted {
     pub source: String,
     /// One report per generated function, in file order.
     pub functions: Vec<FunctionReport>,
-    /// Wall time of re-parsing the tokens and formatting them.
+    /// Wall time of formatting the items around the functions and laying out the file.
     pub format_time: std::time::Duration,
 }
 
@@ -92,22 +96,21 @@ pub fn emit(
         ));
     }
     let context = Context::new(model, derivation);
-    let mut items = Vec::new();
+    let mut functions = String::new();
     let mut ops = Vec::new();
     for spec in specs(derivation) {
-        let (tokens, count) = context.function(&spec);
-        items.push(tokens);
+        let (text, count) = context.function(&spec);
+        functions.push_str(&text);
         ops.push((spec.name, count));
     }
     let uses_trig = ops.iter().any(|(_, o)| o.trig > 0);
-    let module = context.module(model, derivation, &items, uses_trig);
+    let (head, tail) = context.module(model, derivation, uses_trig);
     let format_start = std::time::Instant::now();
-    let file: syn::File = syn::parse2(module).map_err(|e| {
-        EmitError(format!(
-            "the generator produced Rust that does not parse ({e}); please report this as a bug"
-        ))
-    })?;
-    let body = separate_items(&prettyplease::unparse(&file));
+    let body = separate_items(&format!(
+        "{}{functions}{}",
+        format_items(head)?,
+        format_items(tail)?
+    ));
     let format_time = format_start.elapsed();
     let functions: Vec<FunctionReport> = ops
         .into_iter()
@@ -123,6 +126,16 @@ pub fn emit(
         functions,
         format_time,
     })
+}
+
+/// The items of `tokens` as prettyplease formats them.
+fn format_items(tokens: TokenStream) -> Result<String, EmitError> {
+    let file: syn::File = syn::parse2(tokens).map_err(|e| {
+        EmitError(format!(
+            "the generator produced Rust that does not parse ({e}); please report this as a bug"
+        ))
+    })?;
+    Ok(prettyplease::unparse(&file))
 }
 
 /// A blank line between top-level items, which prettyplease writes back to back.

@@ -8,13 +8,14 @@ use crate::lagrange::Derivation;
 use crate::model::Model;
 
 impl Context<'_> {
+    /// The items before the functions (documentation, imports, constants, `Params`, the model
+    /// type) and after them (the singularity margin and the trait impls).
     pub(super) fn module(
         &self,
         model: &Model,
         d: &Derivation,
-        functions: &[TokenStream],
         uses_trig: bool,
-    ) -> TokenStream {
+    ) -> (TokenStream, TokenStream) {
         let model_type = format_ident!("{}", camel_case(&model.name));
         let module_doc = format!(
             " Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `{}` (paper eq. 33), generated from its model file.",
@@ -39,7 +40,7 @@ impl Context<'_> {
             quote!()
         };
         let name = &model.name;
-        quote! {
+        let head = quote! {
             #![doc = #module_doc]
             #trig_import
 
@@ -57,15 +58,15 @@ impl Context<'_> {
             /// The model as a type, for code generic over [`crate::Dynamics`].
             #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
             pub struct #model_type;
-
-            #(#functions)*
-
+        };
+        let tail = quote! {
             #singularity
 
             crate::impl_dynamics!(#model_type, #name);
 
             #linearization
-        }
+        };
+        (head, tail)
     }
 
     fn params_struct(&self, model: &Model) -> TokenStream {

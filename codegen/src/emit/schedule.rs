@@ -1,21 +1,20 @@
 //! The evaluation plan of one function and the Rust expressions of its nodes.
 
-use std::collections::{HashMap, HashSet};
+// FxHash: the keys are small integers and nodes, hashed millions of times per model.
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 
-use proc_macro2::{Literal, TokenStream};
-use quote::{format_ident, quote};
-
-use super::{Context, OpCount, index, signed_literal};
+use super::text::{float, signed_float};
+use super::{Context, OpCount};
 use crate::diff::reachable_from;
 use crate::expr::{Arena, Id, Node, Symbol};
 
 /// The evaluation plan of one function: which nodes get temporaries, in which order.
 pub(super) struct Schedule {
-    pub(super) temporaries: HashMap<Id, proc_macro2::Ident>,
-    pub(super) statements: Vec<TokenStream>,
+    pub(super) temporaries: HashMap<Id, String>,
+    pub(super) statements: Vec<String>,
     /// Statements that need the accelerations, when those are computed inside the function
     /// (after `statements`) rather than passed in.
-    pub(super) deferred: Vec<TokenStream>,
+    pub(super) deferred: Vec<String>,
     pub(super) symbols: Vec<Symbol>,
     /// Whether the accelerations are computed in the function, so bound late.
     defer_accelerations: bool,
@@ -37,43 +36,39 @@ impl Schedule {
     fn plan(ctx: &Context, roots: Vec<Id>, defer_accelerations: bool) -> Schedule {
         let arena = ctx.arena;
         let reachable = reachable_from(arena, &roots);
-        let mut uses: HashMap<Id, usize> = HashMap::new();
-        let mut powered: HashSet<Id> = HashSet::new();
+        // Per node, by index: how often it is used, and whether it is raised to a power.
+        let mut uses = vec![0usize; arena.len()];
+        let mut powered = vec![false; arena.len()];
         for &id in &reachable {
-            for op in arena.operands(id) {
-                *uses.entry(op).or_default() += 1;
-            }
+            arena.for_each_operand(id, |op| uses[op.index()] += 1);
             if let Node::Product { factors, .. } = arena.node(id) {
-                powered.extend(
-                    factors
-                        .iter()
-                        .filter(|(_, e)| e.abs() >= 2)
-                        .map(|&(b, _)| b),
-                );
+                for &(b, e) in factors {
+                    if e.abs() >= 2 {
+                        powered[b.index()] = true;
+                    }
+                }
             }
         }
         for &r in &roots {
-            *uses.entry(r).or_default() += 1;
+            uses[r.index()] += 1;
         }
         let mut schedule = Schedule {
-            temporaries: HashMap::new(),
+            temporaries: HashMap::default(),
             statements: Vec::new(),
             deferred: Vec::new(),
             symbols: Vec::new(),
             defer_accelerations,
             ops: OpCount::default(),
         };
-        let mut taken: HashSet<String> = HashSet::new();
+        let mut taken: HashSet<String> = HashSet::default();
         let mut counter = 0;
         // Nodes that need an acceleration; operands come before their users in id order.
-        let mut late: HashSet<Id> = HashSet::new();
+        let mut late = vec![false; arena.len()];
         for &id in &reachable {
             let node = arena.node(id);
-            let needs_acceleration = matches!(node, Node::Symbol(Symbol::Acceleration(_)))
-                || arena.operands(id).iter().any(|op| late.contains(op));
-            if needs_acceleration {
-                late.insert(id);
-            }
+            let mut needs_acceleration = matches!(node, Node::Symbol(Symbol::Acceleration(_)));
+            arena.for_each_operand(id, |op| needs_acceleration |= late[op.index()]);
+            late[id.index()] = needs_acceleration;
             if let Node::Symbol(s) = node {
                 schedule.symbols.push(*s);
                 continue;
@@ -82,22 +77,21 @@ impl Schedule {
                 continue;
             }
             schedule.ops = add_ops(schedule.ops, count(arena, id));
-            let needs_temp = uses.get(&id).copied().unwrap_or(0) >= 2
-                || powered.contains(&id)
+            let needs_temp = uses[id.index()] >= 2
+                || powered[id.index()]
                 || matches!(node, Node::Sin(_) | Node::Cos(_));
             if !needs_temp {
                 continue;
             }
             let name = temporary_name(ctx, id, &mut taken, &mut counter);
-            let ident = format_ident!("{name}");
             let value = schedule.inline(ctx, id);
-            let statement = quote!(let #ident = #value;);
+            let statement = format!("let {name} = {value};");
             if defer_accelerations && needs_acceleration {
                 schedule.deferred.push(statement);
             } else {
                 schedule.statements.push(statement);
             }
-            schedule.temporaries.insert(id, ident);
+            schedule.temporaries.insert(id, name);
         }
         schedule.symbols.sort();
         schedule.symbols.dedup();
@@ -105,184 +99,166 @@ impl Schedule {
     }
 
     /// `let` bindings that give every input element the function reads a readable name.
-    pub(super) fn bindings(&self, ctx: &Context) -> Vec<TokenStream> {
+    pub(super) fn bindings(&self, ctx: &Context) -> Vec<String> {
         self.bind(ctx, |s| {
             !(self.defer_accelerations && matches!(s, Symbol::Acceleration(_)))
         })
     }
 
     /// The bindings of the accelerations from `qdd`, for a staged plan once `qdd` is written.
-    pub(super) fn deferred_bindings(&self, ctx: &Context) -> Vec<TokenStream> {
+    pub(super) fn deferred_bindings(&self, ctx: &Context) -> Vec<String> {
         self.bind(ctx, |s| matches!(s, Symbol::Acceleration(_)))
     }
 
-    fn bind(&self, ctx: &Context, wanted: impl Fn(Symbol) -> bool) -> Vec<TokenStream> {
+    fn bind(&self, ctx: &Context, wanted: impl Fn(Symbol) -> bool) -> Vec<String> {
         self.symbols
             .iter()
             .filter(|&&s| wanted(s))
             .filter_map(|&s| {
-                let name = format_ident!("{}", ctx.symbol_name(s));
                 let source = match s {
-                    Symbol::Coordinate(i) => {
-                        let i = index(i);
-                        quote!(q[#i])
-                    }
-                    Symbol::Speed(i) => {
-                        let i = index(i);
-                        quote!(qd[#i])
-                    }
-                    Symbol::Road(i) => {
-                        let i = index(i);
-                        quote!(road[#i])
-                    }
-                    Symbol::RoadRate(i) => {
-                        let i = index(i);
-                        quote!(road_rate[#i])
-                    }
-                    Symbol::Acceleration(i) => {
-                        let i = index(i);
-                        quote!(qdd[#i])
-                    }
-                    Symbol::Force(i) => {
-                        let i = index(i);
-                        quote!(tau[#i])
-                    }
+                    Symbol::Coordinate(i) => format!("q[{i}]"),
+                    Symbol::Speed(i) => format!("qd[{i}]"),
+                    Symbol::Road(i) => format!("road[{i}]"),
+                    Symbol::RoadRate(i) => format!("road_rate[{i}]"),
+                    Symbol::Acceleration(i) => format!("qdd[{i}]"),
+                    Symbol::Force(i) => format!("tau[{i}]"),
                     Symbol::Param(_) => return None,
                 };
-                Some(quote!(let #name = #source;))
+                Some(format!("let {} = {source};", ctx.symbol_name(s)))
             })
             .collect()
     }
 
     /// The expression for `id` where it is used: its temporary, its symbol, or the node inline.
-    pub(super) fn expr(&self, ctx: &Context, id: Id) -> TokenStream {
-        if let Some(ident) = self.temporaries.get(&id) {
-            return quote!(#ident);
+    pub(super) fn expr(&self, ctx: &Context, id: Id) -> String {
+        let mut out = String::new();
+        self.write_expr(ctx, id, &mut out);
+        out
+    }
+
+    fn write_expr(&self, ctx: &Context, id: Id, out: &mut String) {
+        if let Some(name) = self.temporaries.get(&id) {
+            out.push_str(name);
+            return;
         }
         match ctx.arena.node(id) {
-            Node::Const(b) => signed_literal(Arena::number(*b)),
-            Node::Symbol(_) => symbol_tokens(ctx, id),
-            _ => self.inline(ctx, id),
+            Node::Const(b) => out.push_str(&signed_float(Arena::number(*b))),
+            Node::Symbol(s) => {
+                if matches!(s, Symbol::Param(_)) {
+                    out.push_str("p.");
+                }
+                out.push_str(&ctx.symbol_name(*s));
+            }
+            _ => self.write_inline(ctx, id, out),
         }
     }
 
     /// The expression as an operand of `*` or `/`: sums get parentheses.
-    fn factor(&self, ctx: &Context, id: Id) -> TokenStream {
-        let e = self.expr(ctx, id);
+    fn write_factor(&self, ctx: &Context, id: Id, out: &mut String) {
         let is_inline_sum =
             !self.temporaries.contains_key(&id) && matches!(ctx.arena.node(id), Node::Sum { .. });
         let is_negative_constant = ctx.arena.as_constant(id).is_some_and(|x| x < 0.0);
         if is_inline_sum || is_negative_constant {
-            quote!((#e))
+            out.push('(');
+            self.write_expr(ctx, id, out);
+            out.push(')');
         } else {
-            e
+            self.write_expr(ctx, id, out);
         }
     }
 
     /// The node itself, written out once.
-    fn inline(&self, ctx: &Context, id: Id) -> TokenStream {
+    fn inline(&self, ctx: &Context, id: Id) -> String {
+        let mut out = String::new();
+        self.write_inline(ctx, id, &mut out);
+        out
+    }
+
+    fn write_inline(&self, ctx: &Context, id: Id, out: &mut String) {
         match ctx.arena.node(id) {
-            Node::Const(_) | Node::Symbol(_) => self.expr(ctx, id),
-            Node::Sin(a) => {
-                let a = self.expr(ctx, *a);
-                quote!(sin(#a))
-            }
-            Node::Cos(a) => {
-                let a = self.expr(ctx, *a);
-                quote!(cos(#a))
+            Node::Const(_) | Node::Symbol(_) => self.write_expr(ctx, id, out),
+            Node::Sin(a) | Node::Cos(a) => {
+                let name = if matches!(ctx.arena.node(id), Node::Sin(_)) {
+                    "sin("
+                } else {
+                    "cos("
+                };
+                out.push_str(name);
+                self.write_expr(ctx, *a, out);
+                out.push(')');
             }
             Node::Sum { constant, terms } => {
-                let mut out = TokenStream::new();
                 for (k, &(t, c)) in terms.iter().enumerate() {
                     let c = Arena::number(c);
-                    let magnitude = c.abs();
-                    let term = if magnitude == 1.0 {
-                        self.factor(ctx, t)
-                    } else {
-                        let lit = Literal::f64_unsuffixed(magnitude);
-                        let f = self.factor(ctx, t);
-                        quote!(#lit * #f)
-                    };
-                    out.extend(match (k == 0, c < 0.0) {
-                        (true, false) => term,
-                        (true, true) => quote!(-#term),
-                        (false, false) => quote!(+ #term),
-                        (false, true) => quote!(- #term),
+                    out.push_str(match (k == 0, c < 0.0) {
+                        (true, false) => "",
+                        (true, true) => "-",
+                        (false, false) => " + ",
+                        (false, true) => " - ",
                     });
+                    if c.abs() != 1.0 {
+                        out.push_str(&float(c.abs()));
+                        out.push_str(" * ");
+                    }
+                    self.write_factor(ctx, t, out);
                 }
                 let constant = Arena::number(*constant);
                 if constant != 0.0 {
-                    let lit = Literal::f64_unsuffixed(constant.abs());
-                    out.extend(if constant < 0.0 {
-                        quote!(- #lit)
-                    } else {
-                        quote!(+ #lit)
-                    });
+                    out.push_str(if constant < 0.0 { " - " } else { " + " });
+                    out.push_str(&float(constant.abs()));
                 }
-                out
             }
             Node::Product {
                 coefficient,
                 factors,
             } => {
                 let coefficient = Arena::number(*coefficient);
-                let mut numerator: Vec<TokenStream> = Vec::new();
-                if coefficient.abs() != 1.0 {
-                    let lit = Literal::f64_unsuffixed(coefficient.abs());
-                    numerator.push(quote!(#lit));
+                if coefficient < 0.0 {
+                    out.push('-');
                 }
-                let mut denominator: Vec<TokenStream> = Vec::new();
-                for &(base, e) in factors {
-                    let f = self.factor(ctx, base);
-                    let target = if e > 0 {
-                        &mut numerator
-                    } else {
-                        &mut denominator
-                    };
-                    for _ in 0..e.unsigned_abs() {
-                        target.push(f.clone());
+                let mut first = true;
+                let mut separator = |out: &mut String| {
+                    if !std::mem::take(&mut first) {
+                        out.push_str(" * ");
                     }
-                }
-                let num = join_product(&numerator);
-                let sign = if coefficient < 0.0 {
-                    quote!(-)
-                } else {
-                    quote!()
                 };
-                match denominator.len() {
-                    0 => quote!(#sign #num),
-                    1 => {
-                        let d = &denominator[0];
-                        quote!(#sign #num / #d)
+                if coefficient.abs() != 1.0 {
+                    separator(out);
+                    out.push_str(&float(coefficient.abs()));
+                }
+                for &(base, e) in factors.iter().filter(|f| f.1 > 0) {
+                    for _ in 0..e {
+                        separator(out);
+                        self.write_factor(ctx, base, out);
                     }
-                    _ => {
-                        let d = join_product(&denominator);
-                        quote!(#sign #num / (#d))
+                }
+                if first {
+                    out.push_str("1.0");
+                }
+                let denominator: Vec<(Id, i32)> =
+                    factors.iter().filter(|f| f.1 < 0).copied().collect();
+                let count: u32 = denominator.iter().map(|f| f.1.unsigned_abs()).sum();
+                if count == 0 {
+                    return;
+                }
+                out.push_str(" / ");
+                if count > 1 {
+                    out.push('(');
+                }
+                let mut first = true;
+                for (base, e) in denominator {
+                    for _ in 0..e.unsigned_abs() {
+                        if !std::mem::take(&mut first) {
+                            out.push_str(" * ");
+                        }
+                        self.write_factor(ctx, base, out);
                     }
+                }
+                if count > 1 {
+                    out.push(')');
                 }
             }
         }
-    }
-}
-
-/// `a * b * c`, or `1.0` for no factors.
-fn join_product(factors: &[TokenStream]) -> TokenStream {
-    if factors.is_empty() {
-        return quote!(1.0);
-    }
-    let first = &factors[0];
-    let rest = &factors[1..];
-    quote!(#first #(* #rest)*)
-}
-
-fn symbol_tokens(ctx: &Context, id: Id) -> TokenStream {
-    let Node::Symbol(s) = ctx.arena.node(id) else {
-        unreachable!("symbol_tokens on a non-symbol")
-    };
-    let name = format_ident!("{}", ctx.symbol_name(*s));
-    match s {
-        Symbol::Param(_) => quote!(p.#name),
-        _ => quote!(#name),
     }
 }
 

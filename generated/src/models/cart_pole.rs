@@ -17,7 +17,7 @@
 //   forward_dynamics       7 add    17 mul   2 div   2 sin/cos
 //   inverse_dynamics_derivatives    13 add    33 mul   0 div   2 sin/cos
 //   forward_dynamics_derivatives    18 add    50 mul   2 div   2 sin/cos
-// Content sha256: 1bad77425f6d27b682b8a496b3e6b5db916f2688e56211febb5f9413b0ea4e54
+// Content sha256: e14aee4092f6d8a1c5b495c9e5febe3e61979791484817b23f1acb51f48dd0b2
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -127,8 +127,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let c_cart_theta = cos(cart_theta);
     h[0][0] = p.cart_x_mass + p.cart_theta_mass;
     h[0][1] = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
-    h[1][1] = p.cart_theta_inertia_yy
-        + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
+    h[1][1] = p.cart_theta_inertia_yy + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
     h[1][0] = h[0][1];
 }
 
@@ -145,18 +144,12 @@ pub fn velocity_terms(
     let cart_theta_dot = qd[1];
     let s_cart_theta = sin(cart_theta);
     *c = [0.0; DOF];
-    c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
-        * p.cart_theta_com_z;
+    c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass * p.cart_theta_com_z;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
-pub fn gravity_terms(
-    p: &Params,
-    q: &[f64; DOF],
-    _road: &[f64; CORNERS],
-    g: &mut [f64; DOF],
-) {
+pub fn gravity_terms(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS], g: &mut [f64; DOF]) {
     let cart_theta = q[1];
     let s_cart_theta = sin(cart_theta);
     *g = [0.0; DOF];
@@ -180,8 +173,7 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
     0.5 * cart_theta_dot * cart_theta_dot * p.cart_theta_inertia_yy
         + 0.5 * cart_x_dot * cart_x_dot * p.cart_x_mass
-        + 0.5 * p.cart_theta_mass
-            * (t0 * t0 + cart_x_dot * cart_x_dot * s_cart_theta * s_cart_theta)
+        + 0.5 * p.cart_theta_mass * (t0 * t0 + cart_x_dot * cart_x_dot * s_cart_theta * s_cart_theta)
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -222,12 +214,10 @@ pub fn dynamics_terms(
     let s_cart_theta = sin(cart_theta);
     h[0][0] = p.cart_x_mass + p.cart_theta_mass;
     h[0][1] = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
-    h[1][1] = p.cart_theta_inertia_yy
-        + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
+    h[1][1] = p.cart_theta_inertia_yy + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
     h[1][0] = h[0][1];
     *c = [0.0; DOF];
-    c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
-        * p.cart_theta_com_z;
+    c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass * p.cart_theta_com_z;
     *g = [0.0; DOF];
     g[1] = p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
 }
@@ -253,9 +243,8 @@ pub fn inverse_dynamics(
         + p.cart_theta_com_z * cart_theta_ddot;
     tau[0] = p.cart_x_mass * cart_x_ddot
         + (c_cart_theta * p.cart_theta_mass * t0
-            + s_cart_theta * p.cart_theta_mass
-                * (-cart_theta_dot * cart_theta_dot * p.cart_theta_com_z
-                    + (-p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot)));
+                + s_cart_theta * p.cart_theta_mass * (-cart_theta_dot * cart_theta_dot * p.cart_theta_com_z
+                        + (-p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot)));
     tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot
         + p.cart_theta_mass * p.cart_theta_com_z * t0;
 }
@@ -285,8 +274,8 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
-        * p.cart_theta_com_z + tau_cart_x;
+    let mut x_0 = s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass * p.cart_theta_com_z
+        + tau_cart_x;
     let mut x_1 = -p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z
         + tau_cart_theta;
     x_0 -= l_1_0 * x_1;
@@ -325,19 +314,15 @@ pub fn inverse_dynamics_derivatives(
     let t4 = -cart_theta_dot * cart_theta_dot * p.cart_theta_com_z + (-t0 + t2);
     let t5 = t0 - t2;
     tau[0] = p.cart_x_mass * cart_x_ddot
-        + (c_cart_theta * p.cart_theta_mass * t3
-            + s_cart_theta * p.cart_theta_mass * t4);
+        + (c_cart_theta * p.cart_theta_mass * t3 + s_cart_theta * p.cart_theta_mass * t4);
     tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot
         + p.cart_theta_mass * p.cart_theta_com_z * t3;
     *dtau_dq = [[0.0; DOF]; DOF];
-    dtau_dq[0][1] = (-s_cart_theta * p.cart_theta_mass * t3
-        + c_cart_theta * p.cart_theta_mass * t5)
-        + (c_cart_theta * p.cart_theta_mass * t4
-            + s_cart_theta * p.cart_theta_mass * t1);
+    dtau_dq[0][1] = (-s_cart_theta * p.cart_theta_mass * t3 + c_cart_theta * p.cart_theta_mass * t5)
+        + (c_cart_theta * p.cart_theta_mass * t4 + s_cart_theta * p.cart_theta_mass * t1);
     dtau_dq[1][1] = p.cart_theta_mass * p.cart_theta_com_z * t5;
     *dtau_dqd = [[0.0; DOF]; DOF];
-    dtau_dqd[0][1] = -2.0 * cart_theta_dot * s_cart_theta * p.cart_theta_mass
-        * p.cart_theta_com_z;
+    dtau_dqd[0][1] = -2.0 * cart_theta_dot * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
     dtau_dqdd[0][0] = p.cart_x_mass + p.cart_theta_mass;
     dtau_dqdd[0][1] = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
     dtau_dqdd[1][1] = p.cart_theta_inertia_yy
@@ -375,8 +360,8 @@ pub fn forward_dynamics_derivatives(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass
-        * p.cart_theta_com_z + tau_cart_x;
+    let mut x_0 = s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass * p.cart_theta_com_z
+        + tau_cart_x;
     let mut x_1 = -p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z
         + tau_cart_theta;
     x_0 -= l_1_0 * x_1;
@@ -392,12 +377,12 @@ pub fn forward_dynamics_derivatives(
     let t3 = t0 - t2;
     *dqdd_dq = [[0.0; DOF]; DOF];
     {
-        let mut x_0 = (-s_cart_theta * p.cart_theta_mass
-            * (t1 + p.cart_theta_com_z * cart_theta_ddot)
-            + c_cart_theta * p.cart_theta_mass * t3)
-            + (c_cart_theta * p.cart_theta_mass
-                * (-cart_theta_dot * cart_theta_dot * p.cart_theta_com_z + (-t0 + t2))
-                + s_cart_theta * p.cart_theta_mass * t1);
+        let mut x_0 = (-s_cart_theta * p.cart_theta_mass * (t1
+                    + p.cart_theta_com_z * cart_theta_ddot)
+                + c_cart_theta * p.cart_theta_mass * t3)
+            + (c_cart_theta * p.cart_theta_mass * (-cart_theta_dot * cart_theta_dot * p.cart_theta_com_z
+                        + (-t0 + t2))
+                    + s_cart_theta * p.cart_theta_mass * t1);
         let mut x_1 = p.cart_theta_mass * p.cart_theta_com_z * t3;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
@@ -408,8 +393,7 @@ pub fn forward_dynamics_derivatives(
     }
     *dqdd_dqd = [[0.0; DOF]; DOF];
     {
-        let mut x_0 = -2.0 * cart_theta_dot * s_cart_theta * p.cart_theta_mass
-            * p.cart_theta_com_z;
+        let mut x_0 = -2.0 * cart_theta_dot * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
         x_0 *= inv_d_0;
         let x_1 = -l_1_0 * x_0;
         dqdd_dqd[0][1] = -x_0;

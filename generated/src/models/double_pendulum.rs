@@ -17,7 +17,7 @@
 //   forward_dynamics      21 add    46 mul   2 div   4 sin/cos
 //   inverse_dynamics_derivatives    33 add    85 mul   0 div   4 sin/cos
 //   forward_dynamics_derivatives    47 add   122 mul   2 div   4 sin/cos
-// Content sha256: f38c1746d12465c7c884f2c40e6c2d79d2b8271143a69290b7d69c875ca33a35
+// Content sha256: 0a364749e8bfc00c8f47136e64b243025c34667cf2716c73893517c5fa348128
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -135,7 +135,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
     h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
         + (t0 + 2.0 * p.arm_q2_origin_x * t1
-            + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+                + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
     h[0][1] = t0 + p.arm_q2_origin_x * t1;
     h[1][1] = t0;
     h[1][0] = h[0][1];
@@ -159,9 +159,7 @@ pub fn velocity_terms(
     let t0 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
     let t1 = p.arm_q2_mass * p.arm_q2_com_x * t0;
     c[0] = t1
-        - p.arm_q2_origin_x
-            * (-s_arm_q2 * p.arm_q2_mass
-                * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
+        - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
                 - c_arm_q2 * p.arm_q2_mass * t0);
     c[1] = t1;
@@ -169,12 +167,7 @@ pub fn velocity_terms(
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
-pub fn gravity_terms(
-    p: &Params,
-    q: &[f64; DOF],
-    _road: &[f64; CORNERS],
-    g: &mut [f64; DOF],
-) {
+pub fn gravity_terms(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS], g: &mut [f64; DOF]) {
     let arm_q1 = q[0];
     let arm_q2 = q[1];
     let c_arm_q1 = cos(arm_q1);
@@ -182,12 +175,10 @@ pub fn gravity_terms(
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
     g[0] = -(p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
-        - p.gravity_z * c_arm_q1
-            * (p.arm_q1_mass * p.arm_q1_com_x
-                + (c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
-                    + p.arm_q2_origin_x * p.arm_q2_mass)));
-    g[1] = (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2)
-        * p.arm_q2_mass * p.arm_q2_com_x;
+            - p.gravity_z * c_arm_q1 * (p.arm_q1_mass * p.arm_q1_com_x
+                    + (c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
+                            + p.arm_q2_origin_x * p.arm_q2_mass)));
+    g[1] = (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2) * p.arm_q2_mass * p.arm_q2_com_x;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -223,10 +214,8 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS]) -> f
     let c_arm_q2 = cos(arm_q2);
     let s_arm_q2 = sin(arm_q2);
     p.arm_q1_mass * p.gravity_z * s_arm_q1 * p.arm_q1_com_x
-        - p.arm_q2_mass
-            * (-p.gravity_z * s_arm_q1 * p.arm_q2_origin_x
-                + (-p.gravity_z * s_arm_q1 * c_arm_q2
-                    - p.gravity_z * c_arm_q1 * s_arm_q2) * p.arm_q2_com_x)
+        - p.arm_q2_mass * (-p.gravity_z * s_arm_q1 * p.arm_q2_origin_x
+                + (-p.gravity_z * s_arm_q1 * c_arm_q2 - p.gravity_z * c_arm_q1 * s_arm_q2) * p.arm_q2_com_x)
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -268,23 +257,19 @@ pub fn dynamics_terms(
     let t3 = p.arm_q2_mass * p.arm_q2_com_x * t2;
     h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
         + (t0 + 2.0 * p.arm_q2_origin_x * t1
-            + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+                + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
     h[0][1] = t0 + p.arm_q2_origin_x * t1;
     h[1][1] = t0;
     h[1][0] = h[0][1];
     c[0] = t3
-        - p.arm_q2_origin_x
-            * (-s_arm_q2 * p.arm_q2_mass
-                * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
+        - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
                 - c_arm_q2 * p.arm_q2_mass * t2);
     c[1] = t3;
     g[0] = -(p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
-        - p.gravity_z * c_arm_q1
-            * (p.arm_q1_mass * p.arm_q1_com_x
-                + (t1 + p.arm_q2_origin_x * p.arm_q2_mass)));
-    g[1] = (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2)
-        * p.arm_q2_mass * p.arm_q2_com_x;
+            - p.gravity_z * c_arm_q1 * (p.arm_q1_mass * p.arm_q1_com_x
+                    + (t1 + p.arm_q2_origin_x * p.arm_q2_mass)));
+    g[1] = (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2) * p.arm_q2_mass * p.arm_q2_com_x;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -316,13 +301,11 @@ pub fn inverse_dynamics(
     let t4 = (s_arm_q2 * t2 + c_arm_q2 * t1) - p.arm_q2_com_x * t3;
     let t5 = p.arm_q2_inertia_yy * t3 - p.arm_q2_mass * p.arm_q2_com_x * t4;
     tau[0] = (p.arm_q1_inertia_yy * arm_q1_ddot
-        - p.arm_q1_mass * p.arm_q1_com_x * (-t0 - p.arm_q1_com_x * arm_q1_ddot))
+            - p.arm_q1_mass * p.arm_q1_com_x * (-t0 - p.arm_q1_com_x * arm_q1_ddot))
         + (t5
-            - p.arm_q2_origin_x
-                * (c_arm_q2 * p.arm_q2_mass * t4
-                    - s_arm_q2 * p.arm_q2_mass
-                        * (-w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x
-                            + (c_arm_q2 * t2 - s_arm_q2 * t1))));
+                - p.arm_q2_origin_x * (c_arm_q2 * p.arm_q2_mass * t4
+                        - s_arm_q2 * p.arm_q2_mass * (-w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x
+                                + (c_arm_q2 * t2 - s_arm_q2 * t1))));
     tau[1] = t5;
 }
 
@@ -352,10 +335,9 @@ pub fn forward_dynamics(
     let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
     let t2 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
     let t3 = p.arm_q2_mass * p.arm_q2_com_x * t2;
-    let mut h_0_0 = (p.arm_q1_inertia_yy
-        + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
+    let mut h_0_0 = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
         + (t0 + 2.0 * p.arm_q2_origin_x * t1
-            + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+                + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
     let h_1_0 = t0 + p.arm_q2_origin_x * t1;
     let h_1_1 = t0;
     let inv_d_1 = 1.0 / h_1_1;
@@ -363,18 +345,16 @@ pub fn forward_dynamics(
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
     let mut x_0 = -(t3
-        - p.arm_q2_origin_x
-            * (-s_arm_q2 * p.arm_q2_mass
-                * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
-                    - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                - c_arm_q2 * p.arm_q2_mass * t2))
+            - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
+                        - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
+                    - c_arm_q2 * p.arm_q2_mass * t2))
         + (p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
-            - p.gravity_z * c_arm_q1
-                * (p.arm_q1_mass * p.arm_q1_com_x
-                    + (t1 + p.arm_q2_origin_x * p.arm_q2_mass))) + tau_arm_q1;
+                - p.gravity_z * c_arm_q1 * (p.arm_q1_mass * p.arm_q1_com_x
+                        + (t1 + p.arm_q2_origin_x * p.arm_q2_mass)))
+        + tau_arm_q1;
     let mut x_1 = -t3
-        - (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2)
-            * p.arm_q2_mass * p.arm_q2_com_x + tau_arm_q2;
+        - (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2) * p.arm_q2_mass * p.arm_q2_com_x
+        + tau_arm_q2;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
@@ -427,39 +407,31 @@ pub fn inverse_dynamics_derivatives(
     let t14 = p.arm_q2_mass * p.arm_q2_com_x * t5;
     let t15 = 2.0 * v_arm_q2_x * p.arm_q2_mass * p.arm_q2_com_x;
     tau[0] = (p.arm_q1_inertia_yy * arm_q1_ddot
-        - p.arm_q1_mass * p.arm_q1_com_x * (-t0 - p.arm_q1_com_x * arm_q1_ddot))
+            - p.arm_q1_mass * p.arm_q1_com_x * (-t0 - p.arm_q1_com_x * arm_q1_ddot))
         + (t11
-            - p.arm_q2_origin_x
-                * (c_arm_q2 * p.arm_q2_mass * t9 - s_arm_q2 * p.arm_q2_mass * t10));
+                - p.arm_q2_origin_x * (c_arm_q2 * p.arm_q2_mass * t9
+                        - s_arm_q2 * p.arm_q2_mass * t10));
     tau[1] = t11;
     dtau_dq[0][0] = -p.gravity_z * s_arm_q1 * p.arm_q1_mass * p.arm_q1_com_x
         + (-t13
-            - p.arm_q2_origin_x
-                * (c_arm_q2 * p.arm_q2_mass * t12
-                    - s_arm_q2
-                        * (p.gravity_z * c_arm_q1 * c_arm_q2
-                            - p.gravity_z * s_arm_q1 * s_arm_q2) * p.arm_q2_mass));
+                - p.arm_q2_origin_x * (c_arm_q2 * p.arm_q2_mass * t12
+                        - s_arm_q2 * (p.gravity_z * c_arm_q1 * c_arm_q2
+                                - p.gravity_z * s_arm_q1 * s_arm_q2) * p.arm_q2_mass));
     dtau_dq[0][1] = -t14
-        - p.arm_q2_origin_x
-            * ((-s_arm_q2 * p.arm_q2_mass * t9 + c_arm_q2 * p.arm_q2_mass * t5)
-                - (c_arm_q2 * p.arm_q2_mass * t10
-                    + s_arm_q2 * p.arm_q2_mass * (-t6 - t7)));
+        - p.arm_q2_origin_x * ((-s_arm_q2 * p.arm_q2_mass * t9 + c_arm_q2 * p.arm_q2_mass * t5)
+                - (c_arm_q2 * p.arm_q2_mass * t10 + s_arm_q2 * p.arm_q2_mass * (-t6 - t7)));
     dtau_dq[1][0] = -t13;
     dtau_dq[1][1] = -t14;
     *dtau_dqd = [[0.0; DOF]; DOF];
     dtau_dqd[0][0] = t15
-        - p.arm_q2_origin_x
-            * (-2.0 * c_arm_q2 * v_arm_q2_x * p.arm_q2_mass
-                - s_arm_q2 * p.arm_q2_mass
-                    * (-2.0 * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
+        - p.arm_q2_origin_x * (-2.0 * c_arm_q2 * v_arm_q2_x * p.arm_q2_mass
+                - s_arm_q2 * p.arm_q2_mass * (-2.0 * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
                         - 2.0 * w_arm_q2_y * p.arm_q2_com_x));
-    dtau_dqd[0][1] = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * p.arm_q2_mass
-        * p.arm_q2_com_x;
+    dtau_dqd[0][1] = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * p.arm_q2_mass * p.arm_q2_com_x;
     dtau_dqd[1][0] = t15;
-    dtau_dqdd[0][0] = (p.arm_q1_inertia_yy
-        + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
+    dtau_dqdd[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
         + (t1 + 2.0 * p.arm_q2_origin_x * t2
-            + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+                + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
     dtau_dqdd[0][1] = t1 + p.arm_q2_origin_x * t2;
     dtau_dqdd[1][1] = t1;
     dtau_dqdd[1][0] = dtau_dqdd[0][1];
@@ -503,10 +475,9 @@ pub fn forward_dynamics_derivatives(
     let t11 = p.gravity_z * s_arm_q1 * c_arm_q2 + p.gravity_z * c_arm_q1 * s_arm_q2;
     let t12 = p.arm_q2_mass * p.arm_q2_com_x * t11;
     let t14 = 2.0 * v_arm_q2_x * p.arm_q2_mass * p.arm_q2_com_x;
-    let mut h_0_0 = (p.arm_q1_inertia_yy
-        + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
+    let mut h_0_0 = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
         + (t1 + 2.0 * p.arm_q2_origin_x * t2
-            + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+                + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
     let h_1_0 = t1 + p.arm_q2_origin_x * t2;
     let h_1_1 = t1;
     let inv_d_1 = 1.0 / h_1_1;
@@ -514,14 +485,13 @@ pub fn forward_dynamics_derivatives(
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
     let mut x_0 = -(t5
-        - p.arm_q2_origin_x
-            * (-s_arm_q2 * p.arm_q2_mass
-                * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2 - t4)
-                - c_arm_q2 * p.arm_q2_mass * t3))
+            - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
+                        - t4)
+                    - c_arm_q2 * p.arm_q2_mass * t3))
         + (p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
-            - p.gravity_z * c_arm_q1
-                * (p.arm_q1_mass * p.arm_q1_com_x
-                    + (t2 + p.arm_q2_origin_x * p.arm_q2_mass))) + tau_arm_q1;
+                - p.gravity_z * c_arm_q1 * (p.arm_q1_mass * p.arm_q1_com_x
+                        + (t2 + p.arm_q2_origin_x * p.arm_q2_mass)))
+        + tau_arm_q1;
     let mut x_1 = -t5 - t0 * p.arm_q2_mass * p.arm_q2_com_x + tau_arm_q2;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;
@@ -539,8 +509,8 @@ pub fn forward_dynamics_derivatives(
     {
         let mut x_0 = -p.gravity_z * s_arm_q1 * p.arm_q1_mass * p.arm_q1_com_x
             + (-t12
-                - p.arm_q2_origin_x
-                    * (c_arm_q2 * p.arm_q2_mass * t11 - s_arm_q2 * t0 * p.arm_q2_mass));
+                    - p.arm_q2_origin_x * (c_arm_q2 * p.arm_q2_mass * t11
+                            - s_arm_q2 * t0 * p.arm_q2_mass));
         let mut x_1 = -t12;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
@@ -551,12 +521,11 @@ pub fn forward_dynamics_derivatives(
     }
     {
         let mut x_0 = -t13
-            - p.arm_q2_origin_x
-                * ((-s_arm_q2 * p.arm_q2_mass
-                    * ((t9 + t10) - p.arm_q2_com_x * (arm_q1_ddot + arm_q2_ddot))
-                    + c_arm_q2 * p.arm_q2_mass * t8)
+            - p.arm_q2_origin_x * ((-s_arm_q2 * p.arm_q2_mass * ((t9 + t10)
+                            - p.arm_q2_com_x * (arm_q1_ddot + arm_q2_ddot))
+                        + c_arm_q2 * p.arm_q2_mass * t8)
                     - (c_arm_q2 * p.arm_q2_mass * (-t4 + t8)
-                        + s_arm_q2 * p.arm_q2_mass * (-t9 - t10)));
+                            + s_arm_q2 * p.arm_q2_mass * (-t9 - t10)));
         let mut x_1 = -t13;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
@@ -568,10 +537,8 @@ pub fn forward_dynamics_derivatives(
     *dqdd_dqd = [[0.0; DOF]; DOF];
     {
         let mut x_0 = t14
-            - p.arm_q2_origin_x
-                * (-2.0 * c_arm_q2 * v_arm_q2_x * p.arm_q2_mass
-                    - s_arm_q2 * p.arm_q2_mass
-                        * (-2.0 * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
+            - p.arm_q2_origin_x * (-2.0 * c_arm_q2 * v_arm_q2_x * p.arm_q2_mass
+                    - s_arm_q2 * p.arm_q2_mass * (-2.0 * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
                             - 2.0 * w_arm_q2_y * p.arm_q2_com_x));
         let mut x_1 = t14;
         x_0 -= l_1_0 * x_1;
@@ -582,8 +549,7 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[1][0] = -x_1;
     }
     {
-        let mut x_0 = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * p.arm_q2_mass
-            * p.arm_q2_com_x;
+        let mut x_0 = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * p.arm_q2_mass * p.arm_q2_com_x;
         x_0 *= inv_d_0;
         let x_1 = -l_1_0 * x_0;
         dqdd_dqd[0][1] = -x_0;

@@ -15,7 +15,7 @@
 //   dynamics_terms         1 add     5 mul   0 div   1 sin/cos
 //   inverse_dynamics       2 add     5 mul   0 div   1 sin/cos
 //   forward_dynamics       2 add     6 mul   1 div   1 sin/cos
-// Content sha256: 340521b3dbc09fb6e3f5f9209d96f00e206dc6001ef4162976e4866b2806c69f
+// Content sha256: cdb8fec5bd9252aa557c9a3f61d44a99648daaa18989561ab261e73d832d7dfd
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -120,12 +120,7 @@ pub fn velocity_terms(
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
-pub fn gravity_terms(
-    p: &Params,
-    q: &[f64; DOF],
-    _road: &[f64; CORNERS],
-    g: &mut [f64; DOF],
-) {
+pub fn gravity_terms(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS], g: &mut [f64; DOF]) {
     let arm_q = q[0];
     let c_arm_q = cos(arm_q);
     g[0] = p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x;
@@ -199,8 +194,7 @@ pub fn inverse_dynamics(
     let arm_q_ddot = qdd[0];
     let c_arm_q = cos(arm_q);
     tau[0] = p.arm_q_inertia_yy * arm_q_ddot
-        - p.arm_q_mass * p.arm_q_com_x
-            * (-p.gravity_z * c_arm_q - p.arm_q_com_x * arm_q_ddot);
+        - p.arm_q_mass * p.arm_q_com_x * (-p.gravity_z * c_arm_q - p.arm_q_com_x * arm_q_ddot);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.

@@ -17,7 +17,7 @@
 //   forward_dynamics     927 add  1486 mul  12 div  18 sin/cos
 //   inverse_dynamics_derivatives  3323 add  6140 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  6268 add  9620 mul  12 div  18 sin/cos
-// Content sha256: b96c3146a25560cda2b7c9f5692f540584e12045b303f62634530a3eb0418fb3
+// Content sha256: 469a158f1bd2a499f1987fe7eab422bd1fda91544026f9a4786ef135ac2a3ed4
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -553,8 +553,7 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t57 = s_a2_q1 * t51;
     let t58 = p.a2_mount_x * c_a2_q1 * t42;
     let t59 = p.a2_mount_y * s_a2_q1 * t42;
-    let t60 = t54
-        * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+    let t60 = t54 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
     let t61 = 2.0 * (t58 + t59 + p.a2_mount_z * t55);
     let t62 = p.a2_mount_z * c_a2_q1 * t42;
@@ -586,42 +585,36 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t87 = s_a1_q1 * t81;
     let t88 = p.a1_mount_x * c_a1_q1 * t72;
     let t89 = p.a1_mount_y * s_a1_q1 * t72;
-    let t90 = t84
-        * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+    let t90 = t84 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
     let t91 = 2.0 * (t88 + t89 + p.a1_mount_z * t85);
     let t92 = p.a1_mount_z * c_a1_q1 * t72;
     let t93 = p.a1_mount_z * s_a1_q1 * t72;
     let t94 = (p.platform_inertia_xx
-        + ((c_a2_q1 * c_a2_q1 * t52 + s_a2_q1 * s_a2_q1 * t53) - 2.0 * t58 + t61
-            - p.a2_mount_x * p.a2_mount_x * t54 + t60))
+            + ((c_a2_q1 * c_a2_q1 * t52 + s_a2_q1 * s_a2_q1 * t53) - 2.0 * t58 + t61
+                    - p.a2_mount_x * p.a2_mount_x * t54 + t60))
         + ((c_a1_q1 * c_a1_q1 * t82 + s_a1_q1 * s_a1_q1 * t83) - 2.0 * t88 + t91
-            - p.a1_mount_x * p.a1_mount_x * t84 + t90);
+                - p.a1_mount_x * p.a1_mount_x * t84 + t90);
     let t95 = ((c_a2_q1 * s_a2_q1 * t52 - c_a2_q1 * s_a2_q1 * t53)
-        - p.a2_mount_x * p.a2_mount_y * t54 - p.a2_mount_x * s_a2_q1 * t42
-        - p.a2_mount_y * c_a2_q1 * t42)
-        + ((c_a1_q1 * s_a1_q1 * t82 - c_a1_q1 * s_a1_q1 * t83)
-            - p.a1_mount_x * p.a1_mount_y * t84 - p.a1_mount_x * s_a1_q1 * t72
-            - p.a1_mount_y * c_a1_q1 * t72);
+            - p.a2_mount_x * p.a2_mount_y * t54 - p.a2_mount_x * s_a2_q1 * t42
+            - p.a2_mount_y * c_a2_q1 * t42)
+        + ((c_a1_q1 * s_a1_q1 * t82 - c_a1_q1 * s_a1_q1 * t83) - p.a1_mount_x * p.a1_mount_y * t84
+                - p.a1_mount_x * s_a1_q1 * t72 - p.a1_mount_y * c_a1_q1 * t72);
     let t96 = (t56 - p.a2_mount_x * p.a2_mount_z * t54 - p.a2_mount_x * t55 - t62)
         + (t86 - p.a1_mount_x * p.a1_mount_z * t84 - p.a1_mount_x * t85 - t92);
     let t97 = (p.platform_inertia_yy
-        + ((s_a2_q1 * s_a2_q1 * t52 + c_a2_q1 * c_a2_q1 * t53) - 2.0 * t59 + t61 + t60
-            - p.a2_mount_y * p.a2_mount_y * t54))
+            + ((s_a2_q1 * s_a2_q1 * t52 + c_a2_q1 * c_a2_q1 * t53) - 2.0 * t59 + t61 + t60
+                    - p.a2_mount_y * p.a2_mount_y * t54))
         + ((s_a1_q1 * s_a1_q1 * t82 + c_a1_q1 * c_a1_q1 * t83) - 2.0 * t89 + t91 + t90
-            - p.a1_mount_y * p.a1_mount_y * t84);
+                - p.a1_mount_y * p.a1_mount_y * t84);
     let t98 = (t57 - p.a2_mount_y * p.a2_mount_z * t54 - p.a2_mount_y * t55 - t63)
         + (t87 - p.a1_mount_y * p.a1_mount_z * t84 - p.a1_mount_y * t85 - t93);
     let t99 = (p.platform_inertia_zz
-        + (t48 - 2.0 * p.a2_mount_z * t55 + t61 + t60
-            - p.a2_mount_z * p.a2_mount_z * t54))
-        + (t78 - 2.0 * p.a1_mount_z * t85 + t91 + t90
-            - p.a1_mount_z * p.a1_mount_z * t84);
+            + (t48 - 2.0 * p.a2_mount_z * t55 + t61 + t60 - p.a2_mount_z * p.a2_mount_z * t54))
+        + (t78 - 2.0 * p.a1_mount_z * t85 + t91 + t90 - p.a1_mount_z * p.a1_mount_z * t84);
     let t100 = (p.platform_mass + t54) + t84;
-    let t101 = (c_a2_q1 * t42 + p.a2_mount_x * t54)
-        + (c_a1_q1 * t72 + p.a1_mount_x * t84);
-    let t102 = (s_a2_q1 * t42 + p.a2_mount_y * t54)
-        + (s_a1_q1 * t72 + p.a1_mount_y * t84);
+    let t101 = (c_a2_q1 * t42 + p.a2_mount_x * t54) + (c_a1_q1 * t72 + p.a1_mount_x * t84);
+    let t102 = (s_a2_q1 * t42 + p.a2_mount_y * t54) + (s_a1_q1 * t72 + p.a1_mount_y * t84);
     let t103 = (t55 + p.a2_mount_z * t54) + (t85 + p.a1_mount_z * t84);
     let t104 = c_pitch * t101;
     let t105 = s_pitch * t103;
@@ -700,11 +693,8 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[2][10] = s_roll * s_a2_q1 * t43 + c_roll * t146;
     h[2][11] = c_roll * t23 + s_roll * s_a2_q1 * t21;
     h[3][3] = s_roll * t115
-        + c_roll
-            * (s_roll * t113
-                + c_roll
-                    * (c_pitch * (-t108 + c_pitch * t99)
-                        - s_pitch * (t111 - s_pitch * t94)));
+        + c_roll * (s_roll * t113
+                + c_roll * (c_pitch * (-t108 + c_pitch * t99) - s_pitch * (t111 - s_pitch * t94)));
     h[3][4] = s_roll * t110 + c_roll * (c_pitch * t112 - s_pitch * t109);
     h[3][5] = t115;
     h[3][6] = s_roll * t119 + c_roll * (c_pitch * t120 - s_pitch * t118);
@@ -866,42 +856,39 @@ pub fn velocity_terms(
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let deflection_rate_front_left = hd_front_left
         - (z_dot
-            + (roll_dot * c_roll * p.front_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+                + (roll_dot * c_roll * p.front_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
     let deflection_rate_front_right = hd_front_right
         - (z_dot
-            + (roll_dot * c_roll * p.front_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+                + (roll_dot * c_roll * p.front_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
     let deflection_rate_rear_left = hd_rear_left
         - (z_dot
-            + (roll_dot * c_roll * p.rear_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+                + (roll_dot * c_roll * p.rear_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
     let deflection_rate_rear_right = hd_rear_right
         - (z_dot
-            + (roll_dot * c_roll * p.rear_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
+                + (roll_dot * c_roll * p.rear_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
     let t6 = yaw_dot * roll_dot * c_roll;
     let t7 = yaw_dot * roll_dot * s_roll;
     let t8 = s_pitch * t7 - pitch_dot * w_platform_z;
     let t9 = -c_pitch * t7 + pitch_dot * w_platform_x;
-    let t10 = (p.a1_mount_z * t6 - p.a1_mount_y * t9)
-        + (w_platform_y * t2 - w_platform_z * t1);
-    let t11 = (p.a1_mount_x * t9 - p.a1_mount_z * t8)
-        + (w_platform_z * t0 - w_platform_x * t2);
-    let t12 = (-p.a1_mount_x * t6 + p.a1_mount_y * t8)
-        + (w_platform_x * t1 - w_platform_y * t0);
+    let t10 = (p.a1_mount_z * t6 - p.a1_mount_y * t9) + (w_platform_y * t2 - w_platform_z * t1);
+    let t11 = (p.a1_mount_x * t9 - p.a1_mount_z * t8) + (w_platform_z * t0 - w_platform_x * t2);
+    let t12 = (-p.a1_mount_x * t6 + p.a1_mount_y * t8) + (w_platform_x * t1 - w_platform_y * t0);
     let t13 = (s_a1_q1 * t6 + c_a1_q1 * t8) + a1_q1_dot * w_a1_q1_y;
     let t14 = (c_a1_q1 * t6 - s_a1_q1 * t8) - a1_q1_dot * w_a1_q1_x;
     let t15 = c_a1_q1 * t10 + s_a1_q1 * t11;
@@ -909,23 +896,18 @@ pub fn velocity_terms(
     let t17 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t15 + p.a1_q2_origin_z * t14);
     let t18 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t16 - p.a1_q2_origin_z * t13);
     let t19 = t12
-        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
-            - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
+        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
     let t20 = (s_a1_q2 * t13 + c_a1_q2 * t9) + a1_q2_dot * w_a1_q2_x;
     let t21 = c_a1_q2 * t17 - s_a1_q2 * t19;
     let t22 = s_a1_q2 * t17 + c_a1_q2 * t19;
     let t23 = t21
-        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
-            - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
+        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
     let t24 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t22 - p.a1_q3_origin_x * t14);
-    let t25 = (s_a1_q3 * ((c_a1_q2 * t13 - s_a1_q2 * t9) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t20) + a1_q3_dot * w_a1_q3_x;
-    let t26 = (p.a2_mount_z * t6 - p.a2_mount_y * t9)
-        + (w_platform_y * t5 - w_platform_z * t4);
-    let t27 = (p.a2_mount_x * t9 - p.a2_mount_z * t8)
-        + (w_platform_z * t3 - w_platform_x * t5);
-    let t28 = (-p.a2_mount_x * t6 + p.a2_mount_y * t8)
-        + (w_platform_x * t4 - w_platform_y * t3);
+    let t25 = (s_a1_q3 * ((c_a1_q2 * t13 - s_a1_q2 * t9) - a1_q2_dot * w_a1_q2_z) + c_a1_q3 * t20)
+        + a1_q3_dot * w_a1_q3_x;
+    let t26 = (p.a2_mount_z * t6 - p.a2_mount_y * t9) + (w_platform_y * t5 - w_platform_z * t4);
+    let t27 = (p.a2_mount_x * t9 - p.a2_mount_z * t8) + (w_platform_z * t3 - w_platform_x * t5);
+    let t28 = (-p.a2_mount_x * t6 + p.a2_mount_y * t8) + (w_platform_x * t4 - w_platform_y * t3);
     let t29 = (s_a2_q1 * t6 + c_a2_q1 * t8) + a2_q1_dot * w_a2_q1_y;
     let t30 = (c_a2_q1 * t6 - s_a2_q1 * t8) - a2_q1_dot * w_a2_q1_x;
     let t31 = c_a2_q1 * t26 + s_a2_q1 * t27;
@@ -933,27 +915,24 @@ pub fn velocity_terms(
     let t33 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t31 + p.a2_q2_origin_z * t30);
     let t34 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t32 - p.a2_q2_origin_z * t29);
     let t35 = t28
-        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
-            - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
+        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
     let t36 = (s_a2_q2 * t29 + c_a2_q2 * t9) + a2_q2_dot * w_a2_q2_x;
     let t37 = c_a2_q2 * t33 - s_a2_q2 * t35;
     let t38 = s_a2_q2 * t33 + c_a2_q2 * t35;
     let t39 = t37
-        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
-            - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
+        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
     let t40 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t38 - p.a2_q3_origin_x * t30);
-    let t41 = (s_a2_q3 * ((c_a2_q2 * t29 - s_a2_q2 * t9) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t36) + a2_q3_dot * w_a2_q3_x;
+    let t41 = (s_a2_q3 * ((c_a2_q2 * t29 - s_a2_q2 * t9) - a2_q2_dot * w_a2_q2_z) + c_a2_q3 * t36)
+        + a2_q3_dot * w_a2_q3_x;
     let t42 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t15 + p.a1_q1_com_z * t14);
     let t43 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t16 - p.a1_q1_com_z * t13);
     let t44 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t18 + p.a1_q2_com_x * t20);
     let t45 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t22 - p.a1_q2_com_x * t14);
     let t46 = (c_a1_q3 * t23 - s_a1_q3 * t24)
-        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
-            - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
+        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
     let t47 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
         + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t18 + p.a1_q3_origin_x * t20))
-            + p.a1_q3_com_x * t25);
+                + p.a1_q3_com_x * t25);
     let t48 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
         + ((s_a1_q3 * t23 + c_a1_q3 * t24) - p.a1_q3_com_x * t14);
     let t49 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
@@ -967,11 +946,10 @@ pub fn velocity_terms(
     let t54 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t34 + p.a2_q2_com_x * t36);
     let t55 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t38 - p.a2_q2_com_x * t30);
     let t56 = (c_a2_q3 * t39 - s_a2_q3 * t40)
-        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
-            - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
+        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
     let t57 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
         + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t34 + p.a2_q3_origin_x * t36))
-            + p.a2_q3_com_x * t41);
+                + p.a2_q3_com_x * t41);
     let t58 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
         + ((s_a2_q3 * t39 + c_a2_q3 * t40) - p.a2_q3_com_x * t30);
     let t59 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
@@ -981,90 +959,86 @@ pub fn velocity_terms(
     let t61 = p.a2_q3_mass * p.a2_q3_com_x * t57
         + (p.a2_q3_inertia_zz * t41 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
     let t62 = c_a2_q3 * p.a2_q3_mass * t58 - s_a2_q3 * p.a2_q3_mass * t56;
-    let t63 = p.a2_q2_mass
-        * (t37
-            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
-                - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
+    let t63 = p.a2_q2_mass * (t37
+            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
         + (c_a2_q3 * p.a2_q3_mass * t56 + s_a2_q3 * p.a2_q3_mass * t58);
     let t64 = p.a2_q2_mass * t54 + p.a2_q3_mass * t57;
     let t65 = p.a2_q2_mass * t55 + t62;
     let t66 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
-        - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy) + (c_a2_q3 * t59 + s_a2_q3 * t61);
+            - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
+        + (c_a2_q3 * t59 + s_a2_q3 * t61);
     let t67 = (-p.a2_q2_mass * p.a2_q2_com_x * t55
-        + (p.a2_q2_inertia_yy * t30 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+            + (p.a2_q2_inertia_yy * t30 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
         + (t60 - p.a2_q3_origin_x * t62);
     let t68 = (p.a2_q2_mass * p.a2_q2_com_x * t54
-        + (p.a2_q2_inertia_zz * t36 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+            + (p.a2_q2_inertia_zz * t36 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
         + ((c_a2_q3 * t61 - s_a2_q3 * t59) + p.a2_q3_origin_x * p.a2_q3_mass * t57);
     let t69 = c_a2_q2 * t63 + s_a2_q2 * t65;
     let t70 = p.a2_q1_mass * t52 + t69;
     let t71 = p.a2_q1_mass * t53 + t64;
-    let t72 = p.a2_q1_mass
-        * (t28
-            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
-                - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
+    let t72 = p.a2_q1_mass * (t28
+            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
         + (c_a2_q2 * t65 - s_a2_q2 * t63);
     let t73 = (-p.a2_q1_mass * p.a2_q1_com_z * t53
-        + (p.a2_q1_inertia_xx * t29 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+            + (p.a2_q1_inertia_xx * t29 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
         + ((c_a2_q2 * t66 + s_a2_q2 * t68) - p.a2_q2_origin_z * t64);
     let t74 = (p.a2_q1_mass * p.a2_q1_com_z * t52
-        + (p.a2_q1_inertia_yy * t30 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+            + (p.a2_q1_inertia_yy * t30 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
         + (t67 + p.a2_q2_origin_z * t69);
     let t75 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
-        - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx) + (c_a2_q2 * t68 - s_a2_q2 * t66);
+            - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
+        + (c_a2_q2 * t68 - s_a2_q2 * t66);
     let t76 = c_a2_q1 * t70 - s_a2_q1 * t71;
     let t77 = s_a2_q1 * t70 + c_a2_q1 * t71;
     let t78 = c_a1_q3 * p.a1_q3_mass * t48 - s_a1_q3 * p.a1_q3_mass * t46;
-    let t79 = p.a1_q2_mass
-        * (t21
-            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
-                - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
+    let t79 = p.a1_q2_mass * (t21
+            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
         + (c_a1_q3 * p.a1_q3_mass * t46 + s_a1_q3 * p.a1_q3_mass * t48);
     let t80 = p.a1_q2_mass * t44 + p.a1_q3_mass * t47;
     let t81 = p.a1_q2_mass * t45 + t78;
     let t82 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
-        - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy) + (c_a1_q3 * t49 + s_a1_q3 * t51);
+            - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
+        + (c_a1_q3 * t49 + s_a1_q3 * t51);
     let t83 = (-p.a1_q2_mass * p.a1_q2_com_x * t45
-        + (p.a1_q2_inertia_yy * t14 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+            + (p.a1_q2_inertia_yy * t14 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
         + (t50 - p.a1_q3_origin_x * t78);
     let t84 = (p.a1_q2_mass * p.a1_q2_com_x * t44
-        + (p.a1_q2_inertia_zz * t20 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+            + (p.a1_q2_inertia_zz * t20 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
         + ((c_a1_q3 * t51 - s_a1_q3 * t49) + p.a1_q3_origin_x * p.a1_q3_mass * t47);
     let t85 = c_a1_q2 * t79 + s_a1_q2 * t81;
     let t86 = p.a1_q1_mass * t42 + t85;
     let t87 = p.a1_q1_mass * t43 + t80;
-    let t88 = p.a1_q1_mass
-        * (t12
-            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
-                - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
+    let t88 = p.a1_q1_mass * (t12
+            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
         + (c_a1_q2 * t81 - s_a1_q2 * t79);
     let t89 = (-p.a1_q1_mass * p.a1_q1_com_z * t43
-        + (p.a1_q1_inertia_xx * t13 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+            + (p.a1_q1_inertia_xx * t13 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
         + ((c_a1_q2 * t82 + s_a1_q2 * t84) - p.a1_q2_origin_z * t80);
     let t90 = (p.a1_q1_mass * p.a1_q1_com_z * t42
-        + (p.a1_q1_inertia_yy * t14 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+            + (p.a1_q1_inertia_yy * t14 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
         + (t83 + p.a1_q2_origin_z * t85);
     let t91 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
-        - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx) + (c_a1_q2 * t84 - s_a1_q2 * t82);
+            - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
+        + (c_a1_q2 * t84 - s_a1_q2 * t82);
     let t92 = c_a1_q1 * t86 - s_a1_q1 * t87;
     let t93 = s_a1_q1 * t86 + c_a1_q1 * t87;
     let t94 = t76 + t92;
     let t95 = t77 + t93;
     let t96 = t72 + t88;
     let t97 = ((p.platform_inertia_xx * t8
-        + (w_platform_z * w_platform_y * p.platform_inertia_zz
-            - w_platform_z * w_platform_y * p.platform_inertia_yy))
-        + ((c_a2_q1 * t73 - s_a2_q1 * t74) + (p.a2_mount_y * t72 - p.a2_mount_z * t77)))
+                + (w_platform_z * w_platform_y * p.platform_inertia_zz
+                        - w_platform_z * w_platform_y * p.platform_inertia_yy))
+            + ((c_a2_q1 * t73 - s_a2_q1 * t74) + (p.a2_mount_y * t72 - p.a2_mount_z * t77)))
         + ((c_a1_q1 * t89 - s_a1_q1 * t90) + (p.a1_mount_y * t88 - p.a1_mount_z * t93));
     let t98 = ((p.platform_inertia_yy * t6
-        + (w_platform_x * w_platform_z * p.platform_inertia_xx
-            - w_platform_x * w_platform_z * p.platform_inertia_zz))
-        + ((s_a2_q1 * t73 + c_a2_q1 * t74) + (p.a2_mount_z * t76 - p.a2_mount_x * t72)))
+                + (w_platform_x * w_platform_z * p.platform_inertia_xx
+                        - w_platform_x * w_platform_z * p.platform_inertia_zz))
+            + ((s_a2_q1 * t73 + c_a2_q1 * t74) + (p.a2_mount_z * t76 - p.a2_mount_x * t72)))
         + ((s_a1_q1 * t89 + c_a1_q1 * t90) + (p.a1_mount_z * t92 - p.a1_mount_x * t88));
     let t99 = ((p.platform_inertia_zz * t9
-        + (w_platform_x * w_platform_y * p.platform_inertia_yy
-            - w_platform_x * w_platform_y * p.platform_inertia_xx))
-        + (t75 + (p.a2_mount_x * t77 - p.a2_mount_y * t76)))
+                + (w_platform_x * w_platform_y * p.platform_inertia_yy
+                        - w_platform_x * w_platform_y * p.platform_inertia_xx))
+            + (t75 + (p.a2_mount_x * t77 - p.a2_mount_y * t76)))
         + (t91 + (p.a1_mount_x * t93 - p.a1_mount_y * t92));
     let t100 = c_pitch * t94 + s_pitch * t96;
     let t101 = c_pitch * t96 - s_pitch * t94;
@@ -1072,50 +1046,33 @@ pub fn velocity_terms(
     c[0] = c_yaw * t100 - s_yaw * t102;
     c[1] = s_yaw * t100 + c_yaw * t102;
     c[2] = (-p.rear_right_damping * deflection_rate_rear_right
-        - p.rear_left_damping * deflection_rate_rear_left
-        - p.front_right_damping * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left)
+            - p.rear_left_damping * deflection_rate_rear_left
+            - p.front_right_damping * deflection_rate_front_right
+            - p.front_left_damping * deflection_rate_front_left)
         + (s_roll * t95 + c_roll * t101);
     c[3] = s_roll * t98 + c_roll * (c_pitch * t99 - s_pitch * t97);
-    c[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
-        * p.rear_right_point_z
-        + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
-            * p.rear_left_point_z
-        + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
-            * p.front_right_point_z
-        + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
-            * p.front_left_point_z
-        - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
-            * p.rear_right_point_x
-        - c_roll * p.rear_right_point_y * p.rear_right_damping
-            * deflection_rate_rear_right
-        - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
-            * p.rear_left_point_x
-        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-        - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
-            * p.front_right_point_x
-        - c_roll * p.front_right_point_y * p.front_right_damping
-            * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
-            * p.front_left_point_x
-        - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left) + (c_pitch * t97 + s_pitch * t99);
-    c[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
-        * p.rear_right_point_x
-        + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
-            * p.rear_right_point_z
-        + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
-            * p.rear_left_point_x
-        + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
-            * p.rear_left_point_z
-        + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
-            * p.front_right_point_x
-        + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
-            * p.front_right_point_z
-        + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
-            * p.front_left_point_x
-        + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-            * p.front_left_point_z) + t98;
+    c[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_z
+            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_x
+            - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
+            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_x
+            - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_x
+            - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
+            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_x
+            - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
+        + (c_pitch * t97 + s_pitch * t99);
+    c[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch * p.rear_right_point_x
+            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch * p.rear_left_point_x
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch * p.front_right_point_x
+            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch * p.front_left_point_x
+            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch * p.front_left_point_z)
+        + t98;
     c[6] = t91;
     c[7] = t83;
     c[8] = t50;
@@ -1126,12 +1083,7 @@ pub fn velocity_terms(
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
-pub fn gravity_terms(
-    p: &Params,
-    q: &[f64; DOF],
-    road: &[f64; CORNERS],
-    g: &mut [f64; DOF],
-) {
+pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut [f64; DOF]) {
     let z = q[2];
     let roll = q[4];
     let pitch = q[5];
@@ -1170,21 +1122,21 @@ pub fn gravity_terms(
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let deflection_front_left = -(z
-        + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
-            - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
-        + h_front_left;
+            + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
+                    - c_roll * s_pitch * p.front_left_point_x))
+        + p.front_left_free_length + h_front_left;
     let deflection_front_right = -(z
-        + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
-            - c_roll * s_pitch * p.front_right_point_x)) + p.front_right_free_length
-        + h_front_right;
+            + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
+                    - c_roll * s_pitch * p.front_right_point_x))
+        + p.front_right_free_length + h_front_right;
     let deflection_rear_left = -(z
-        + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
-            - c_roll * s_pitch * p.rear_left_point_x)) + p.rear_left_free_length
-        + h_rear_left;
+            + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
+                    - c_roll * s_pitch * p.rear_left_point_x))
+        + p.rear_left_free_length + h_rear_left;
     let deflection_rear_right = -(z
-        + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
-            - c_roll * s_pitch * p.rear_right_point_x)) + p.rear_right_free_length
-        + h_rear_right;
+            + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
+                    - c_roll * s_pitch * p.rear_right_point_x))
+        + p.rear_right_free_length + h_rear_right;
     let t8 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
     let t9 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
     let t10 = p.a2_q2_mass + p.a2_q3_mass;
@@ -1197,65 +1149,43 @@ pub fn gravity_terms(
         + (p.a1_q3_origin_x * p.a1_q3_mass + c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x);
     let t16 = -s_a1_q2 * t8 + c_a1_q2 * t15;
     let t17 = p.a1_q1_mass + t14;
-    let t18 = (c_a2_q1 * t12 + p.a2_mount_x * t13)
-        + (c_a1_q1 * t16 + p.a1_mount_x * t17);
+    let t18 = (c_a2_q1 * t12 + p.a2_mount_x * t13) + (c_a1_q1 * t16 + p.a1_mount_x * t17);
     let t19 = ((p.a2_q1_mass * p.a2_q1_com_z
-        + ((-c_a2_q2 * t9 - s_a2_q2 * t11) + p.a2_q2_origin_z * t10))
-        + p.a2_mount_z * t13)
+                + ((-c_a2_q2 * t9 - s_a2_q2 * t11) + p.a2_q2_origin_z * t10))
+            + p.a2_mount_z * t13)
         + ((p.a1_q1_mass * p.a1_q1_com_z
-            + ((-c_a1_q2 * t8 - s_a1_q2 * t15) + p.a1_q2_origin_z * t14))
-            + p.a1_mount_z * t17);
+                    + ((-c_a1_q2 * t8 - s_a1_q2 * t15) + p.a1_q2_origin_z * t14))
+                + p.a1_mount_z * t17);
     *g = [0.0; DOF];
     g[2] = -p.gravity_z * ((p.platform_mass + t13) + t17)
         + (-p.rear_right_stiffness * deflection_rear_right
-            - p.rear_left_stiffness * deflection_rear_left
-            - p.front_right_stiffness * deflection_front_right
-            - p.front_left_stiffness * deflection_front_left);
-    g[4] = -(p.gravity_z * c_roll
-        * ((s_a2_q1 * t12 + p.a2_mount_y * t13) + (s_a1_q1 * t16 + p.a1_mount_y * t17))
-        - p.gravity_z * s_roll * (c_pitch * t19 - s_pitch * t18))
-        + (c_roll
-            * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-                - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-                - p.front_right_point_y * p.front_right_stiffness
-                    * deflection_front_right
-                - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-            - s_roll
-                * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
-                    * deflection_rear_right
-                    + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
-                        * deflection_rear_left
-                    + s_pitch * p.front_right_point_x * p.front_right_stiffness
-                        * deflection_front_right
-                    + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                        * deflection_front_left
-                    - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
-                        * deflection_rear_right
-                    - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
-                        * deflection_rear_left
-                    - c_pitch * p.front_right_point_z * p.front_right_stiffness
-                        * deflection_front_right
-                    - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left));
+                - p.rear_left_stiffness * deflection_rear_left
+                - p.front_right_stiffness * deflection_front_right
+                - p.front_left_stiffness * deflection_front_left);
+    g[4] = -(p.gravity_z * c_roll * ((s_a2_q1 * t12 + p.a2_mount_y * t13)
+                + (s_a1_q1 * t16 + p.a1_mount_y * t17))
+            - p.gravity_z * s_roll * (c_pitch * t19 - s_pitch * t18))
+        + (c_roll * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+                    - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
+                    - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
+                    - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
+                - s_roll * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
+                        + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
+                        + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
+                        + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
+                        - c_pitch * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
+                        - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
+                        - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
+                        - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left));
     g[5] = -(-t1 * t18 - t0 * t19)
-        + (c_pitch
-            * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
-                * deflection_rear_right
-                + c_roll * p.rear_left_point_x * p.rear_left_stiffness
-                    * deflection_rear_left
-                + c_roll * p.front_right_point_x * p.front_right_stiffness
-                    * deflection_front_right
-                + c_roll * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left)
-            - s_pitch
-                * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness
-                    * deflection_rear_right
-                    - c_roll * p.rear_left_point_z * p.rear_left_stiffness
-                        * deflection_rear_left
-                    - c_roll * p.front_right_point_z * p.front_right_stiffness
-                        * deflection_front_right
-                    - c_roll * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left));
+        + (c_pitch * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
+                    + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
+                    + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
+                    + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left)
+                - s_pitch * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
+                        - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
+                        - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
+                        - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left));
     g[6] = -(t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t16;
     g[7] = -(-t4 * t15 - t3 * t8);
     g[8] = (t3 * s_a1_q3 + t4 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x;
@@ -1326,8 +1256,7 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let v_platform_z = t0 * s_pitch + t2 * c_pitch;
     let t3 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
     let t4 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
-    let v_a1_q1_z = v_platform_z
-        + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
+    let v_a1_q1_z = v_platform_z + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
@@ -1345,15 +1274,13 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let v_a1_q2_z = s_a1_q2 * t5 + v_a1_q1_z * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
-    let w_a1_q3_z = (w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2) * s_a1_q3
-        + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_z = (w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2) * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t6 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
     let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t6;
     let t7 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
     let t8 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
-    let v_a2_q1_z = v_platform_z
-        + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
+    let v_a2_q1_z = v_platform_z + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
@@ -1371,8 +1298,7 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let v_a2_q2_z = s_a2_q2 * t9 + v_a2_q1_z * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
-    let w_a2_q3_z = (w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2) * s_a2_q3
-        + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_z = (w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2) * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t10 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
     let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t10;
@@ -1388,30 +1314,22 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let t20 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
     let t21 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
     let t22 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t10) - w_a2_q3_y * p.a2_q3_com_x;
-    0.5
-        * (w_platform_x * w_platform_x * p.platform_inertia_xx
+    0.5 * (w_platform_x * w_platform_x * p.platform_inertia_xx
             + w_platform_y * w_platform_y * p.platform_inertia_yy
             + w_platform_z * w_platform_z * p.platform_inertia_zz)
-        + 0.5
-            * (w_a1_q1_x * w_a1_q1_x * p.a1_q1_inertia_xx
+        + 0.5 * (w_a1_q1_x * w_a1_q1_x * p.a1_q1_inertia_xx
                 + w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy)
-        + 0.5
-            * (w_a1_q2_y * w_a1_q2_y * p.a1_q2_inertia_yy
+        + 0.5 * (w_a1_q2_y * w_a1_q2_y * p.a1_q2_inertia_yy
                 + w_a1_q2_z * w_a1_q2_z * p.a1_q2_inertia_zz)
-        + 0.5
-            * (w_a1_q3_y * w_a1_q3_y * p.a1_q3_inertia_yy
+        + 0.5 * (w_a1_q3_y * w_a1_q3_y * p.a1_q3_inertia_yy
                 + w_a1_q3_z * w_a1_q3_z * p.a1_q3_inertia_zz)
-        + 0.5
-            * (w_a2_q1_x * w_a2_q1_x * p.a2_q1_inertia_xx
+        + 0.5 * (w_a2_q1_x * w_a2_q1_x * p.a2_q1_inertia_xx
                 + w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy)
-        + 0.5
-            * (w_a2_q2_y * w_a2_q2_y * p.a2_q2_inertia_yy
+        + 0.5 * (w_a2_q2_y * w_a2_q2_y * p.a2_q2_inertia_yy
                 + w_a2_q2_z * w_a2_q2_z * p.a2_q2_inertia_zz)
-        + 0.5
-            * (w_a2_q3_y * w_a2_q3_y * p.a2_q3_inertia_yy
+        + 0.5 * (w_a2_q3_y * w_a2_q3_y * p.a2_q3_inertia_yy
                 + w_a2_q3_z * w_a2_q3_z * p.a2_q3_inertia_zz)
-        + 0.5 * p.platform_mass
-            * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
+        + 0.5 * p.platform_mass * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
                 + v_platform_z * v_platform_z)
         + 0.5 * p.a1_q1_mass * (t11 * t11 + t12 * t12 + v_a1_q1_z * v_a1_q1_z)
         + 0.5 * p.a1_q2_mass * (v_a1_q2_x * v_a1_q2_x + t13 * t13 + t14 * t14)
@@ -1444,8 +1362,7 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
     let s_pitch = sin(pitch);
     let t1 = p.gravity_z * c_roll * s_pitch;
     let t2 = p.gravity_z * c_roll * c_pitch;
-    let t3 = t0
-        + (p.gravity_z * s_roll * p.a1_mount_y + t2 * p.a1_mount_z - t1 * p.a1_mount_x);
+    let t3 = t0 + (p.gravity_z * s_roll * p.a1_mount_y + t2 * p.a1_mount_z - t1 * p.a1_mount_x);
     let c_a1_q1 = cos(a1_q1);
     let s_a1_q1 = sin(a1_q1);
     let t4 = p.gravity_z * s_roll * s_a1_q1 - t1 * c_a1_q1;
@@ -1455,8 +1372,7 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
     let t6 = t3 + t2 * p.a1_q2_origin_z;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
-    let t7 = t0
-        + (p.gravity_z * s_roll * p.a2_mount_y + t2 * p.a2_mount_z - t1 * p.a2_mount_x);
+    let t7 = t0 + (p.gravity_z * s_roll * p.a2_mount_y + t2 * p.a2_mount_z - t1 * p.a2_mount_x);
     let c_a2_q1 = cos(a2_q1);
     let s_a2_q1 = sin(a2_q1);
     let t8 = p.gravity_z * s_roll * s_a2_q1 - t1 * c_a2_q1;
@@ -1467,46 +1383,38 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
     let deflection_front_left = -(z
-        + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
-            - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
-        + h_front_left;
+            + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
+                    - c_roll * s_pitch * p.front_left_point_x))
+        + p.front_left_free_length + h_front_left;
     let deflection_front_right = -(z
-        + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
-            - c_roll * s_pitch * p.front_right_point_x)) + p.front_right_free_length
-        + h_front_right;
+            + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
+                    - c_roll * s_pitch * p.front_right_point_x))
+        + p.front_right_free_length + h_front_right;
     let deflection_rear_left = -(z
-        + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
-            - c_roll * s_pitch * p.rear_left_point_x)) + p.rear_left_free_length
-        + h_rear_left;
+            + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
+                    - c_roll * s_pitch * p.rear_left_point_x))
+        + p.rear_left_free_length + h_rear_left;
     let deflection_rear_right = -(z
-        + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
-            - c_roll * s_pitch * p.rear_right_point_x)) + p.rear_right_free_length
-        + h_rear_right;
+            + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
+                    - c_roll * s_pitch * p.rear_right_point_x))
+        + p.rear_right_free_length + h_rear_right;
     (0.5 * p.front_left_stiffness * deflection_front_left * deflection_front_left
-        + 0.5 * p.front_right_stiffness * deflection_front_right * deflection_front_right
-        + 0.5 * p.rear_left_stiffness * deflection_rear_left * deflection_rear_left
-        + 0.5 * p.rear_right_stiffness * deflection_rear_right * deflection_rear_right)
+            + 0.5 * p.front_right_stiffness * deflection_front_right * deflection_front_right
+            + 0.5 * p.rear_left_stiffness * deflection_rear_left * deflection_rear_left
+            + 0.5 * p.rear_right_stiffness * deflection_rear_right * deflection_rear_right)
         + (-p.gravity_z * z * p.platform_mass - p.a1_q1_mass * (t3 + t2 * p.a1_q1_com_z)
-            - p.a1_q2_mass * (t6 + t5 * p.a1_q2_com_x)
-            - p.a1_q3_mass
-                * ((t6 + t5 * p.a1_q3_origin_x)
-                    + (t5 * c_a1_q3 - (t4 * s_a1_q2 + t2 * c_a1_q2) * s_a1_q3)
-                        * p.a1_q3_com_x) - p.a2_q1_mass * (t7 + t2 * p.a2_q1_com_z)
-            - p.a2_q2_mass * (t10 + t9 * p.a2_q2_com_x)
-            - p.a2_q3_mass
-                * ((t10 + t9 * p.a2_q3_origin_x)
-                    + (t9 * c_a2_q3 - (t8 * s_a2_q2 + t2 * c_a2_q2) * s_a2_q3)
-                        * p.a2_q3_com_x))
+                - p.a1_q2_mass * (t6 + t5 * p.a1_q2_com_x)
+                - p.a1_q3_mass * ((t6 + t5 * p.a1_q3_origin_x)
+                        + (t5 * c_a1_q3 - (t4 * s_a1_q2 + t2 * c_a1_q2) * s_a1_q3) * p.a1_q3_com_x)
+                - p.a2_q1_mass * (t7 + t2 * p.a2_q1_com_z)
+                - p.a2_q2_mass * (t10 + t9 * p.a2_q2_com_x)
+                - p.a2_q3_mass * ((t10 + t9 * p.a2_q3_origin_x)
+                        + (t9 * c_a2_q3 - (t8 * s_a2_q2 + t2 * c_a2_q2) * s_a2_q3) * p.a2_q3_com_x))
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
 #[inline]
-pub fn dissipation(
-    p: &Params,
-    q: &[f64; DOF],
-    qd: &[f64; DOF],
-    road_rate: &[f64; CORNERS],
-) -> f64 {
+pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64; CORNERS]) -> f64 {
     let roll = q[4];
     let pitch = q[5];
     let z_dot = qd[2];
@@ -1522,39 +1430,36 @@ pub fn dissipation(
     let s_pitch = sin(pitch);
     let deflection_rate_front_left = hd_front_left
         - (z_dot
-            + (roll_dot * c_roll * p.front_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+                + (roll_dot * c_roll * p.front_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
     let deflection_rate_front_right = hd_front_right
         - (z_dot
-            + (roll_dot * c_roll * p.front_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+                + (roll_dot * c_roll * p.front_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
     let deflection_rate_rear_left = hd_rear_left
         - (z_dot
-            + (roll_dot * c_roll * p.rear_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+                + (roll_dot * c_roll * p.rear_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
     let deflection_rate_rear_right = hd_rear_right
         - (z_dot
-            + (roll_dot * c_roll * p.rear_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
+                + (roll_dot * c_roll * p.rear_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
     0.5 * p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
-        + 0.5 * p.front_right_damping * deflection_rate_front_right
-            * deflection_rate_front_right
-        + 0.5 * p.rear_left_damping * deflection_rate_rear_left
-            * deflection_rate_rear_left
-        + 0.5 * p.rear_right_damping * deflection_rate_rear_right
-            * deflection_rate_rear_right
+        + 0.5 * p.front_right_damping * deflection_rate_front_right * deflection_rate_front_right
+        + 0.5 * p.rear_left_damping * deflection_rate_rear_left * deflection_rate_rear_left
+        + 0.5 * p.rear_right_damping * deflection_rate_rear_right * deflection_rate_rear_right
 }
 
 /// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
@@ -1652,49 +1557,49 @@ pub fn dynamics_terms(
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let deflection_front_left = -(z
-        + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
-            - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
-        + h_front_left;
+            + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
+                    - c_roll * s_pitch * p.front_left_point_x))
+        + p.front_left_free_length + h_front_left;
     let deflection_rate_front_left = hd_front_left
         - (z_dot
-            + (roll_dot * c_roll * p.front_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+                + (roll_dot * c_roll * p.front_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
     let deflection_front_right = -(z
-        + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
-            - c_roll * s_pitch * p.front_right_point_x)) + p.front_right_free_length
-        + h_front_right;
+            + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
+                    - c_roll * s_pitch * p.front_right_point_x))
+        + p.front_right_free_length + h_front_right;
     let deflection_rate_front_right = hd_front_right
         - (z_dot
-            + (roll_dot * c_roll * p.front_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+                + (roll_dot * c_roll * p.front_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
     let deflection_rear_left = -(z
-        + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
-            - c_roll * s_pitch * p.rear_left_point_x)) + p.rear_left_free_length
-        + h_rear_left;
+            + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
+                    - c_roll * s_pitch * p.rear_left_point_x))
+        + p.rear_left_free_length + h_rear_left;
     let deflection_rate_rear_left = hd_rear_left
         - (z_dot
-            + (roll_dot * c_roll * p.rear_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+                + (roll_dot * c_roll * p.rear_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
     let deflection_rear_right = -(z
-        + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
-            - c_roll * s_pitch * p.rear_right_point_x)) + p.rear_right_free_length
-        + h_rear_right;
+            + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
+                    - c_roll * s_pitch * p.rear_right_point_x))
+        + p.rear_right_free_length + h_rear_right;
     let deflection_rate_rear_right = hd_rear_right
         - (z_dot
-            + (roll_dot * c_roll * p.rear_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
+                + (roll_dot * c_roll * p.rear_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
     let t14 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
     let t15 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
     let t16 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
@@ -1756,8 +1661,7 @@ pub fn dynamics_terms(
     let t71 = s_a2_q1 * t65;
     let t72 = p.a2_mount_x * c_a2_q1 * t56;
     let t73 = p.a2_mount_y * s_a2_q1 * t56;
-    let t74 = t68
-        * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+    let t74 = t68 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
     let t75 = 2.0 * (t72 + t73 + p.a2_mount_z * t69);
     let t76 = p.a2_mount_z * c_a2_q1 * t56;
@@ -1789,42 +1693,36 @@ pub fn dynamics_terms(
     let t101 = s_a1_q1 * t95;
     let t102 = p.a1_mount_x * c_a1_q1 * t86;
     let t103 = p.a1_mount_y * s_a1_q1 * t86;
-    let t104 = t98
-        * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+    let t104 = t98 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
     let t105 = 2.0 * (t102 + t103 + p.a1_mount_z * t99);
     let t106 = p.a1_mount_z * c_a1_q1 * t86;
     let t107 = p.a1_mount_z * s_a1_q1 * t86;
     let t108 = (p.platform_inertia_xx
-        + ((c_a2_q1 * c_a2_q1 * t66 + s_a2_q1 * s_a2_q1 * t67) - 2.0 * t72 + t75
-            - p.a2_mount_x * p.a2_mount_x * t68 + t74))
+            + ((c_a2_q1 * c_a2_q1 * t66 + s_a2_q1 * s_a2_q1 * t67) - 2.0 * t72 + t75
+                    - p.a2_mount_x * p.a2_mount_x * t68 + t74))
         + ((c_a1_q1 * c_a1_q1 * t96 + s_a1_q1 * s_a1_q1 * t97) - 2.0 * t102 + t105
-            - p.a1_mount_x * p.a1_mount_x * t98 + t104);
+                - p.a1_mount_x * p.a1_mount_x * t98 + t104);
     let t109 = ((c_a2_q1 * s_a2_q1 * t66 - c_a2_q1 * s_a2_q1 * t67)
-        - p.a2_mount_x * p.a2_mount_y * t68 - p.a2_mount_x * s_a2_q1 * t56
-        - p.a2_mount_y * c_a2_q1 * t56)
-        + ((c_a1_q1 * s_a1_q1 * t96 - c_a1_q1 * s_a1_q1 * t97)
-            - p.a1_mount_x * p.a1_mount_y * t98 - p.a1_mount_x * s_a1_q1 * t86
-            - p.a1_mount_y * c_a1_q1 * t86);
+            - p.a2_mount_x * p.a2_mount_y * t68 - p.a2_mount_x * s_a2_q1 * t56
+            - p.a2_mount_y * c_a2_q1 * t56)
+        + ((c_a1_q1 * s_a1_q1 * t96 - c_a1_q1 * s_a1_q1 * t97) - p.a1_mount_x * p.a1_mount_y * t98
+                - p.a1_mount_x * s_a1_q1 * t86 - p.a1_mount_y * c_a1_q1 * t86);
     let t110 = (t70 - p.a2_mount_x * p.a2_mount_z * t68 - p.a2_mount_x * t69 - t76)
         + (t100 - p.a1_mount_x * p.a1_mount_z * t98 - p.a1_mount_x * t99 - t106);
     let t111 = (p.platform_inertia_yy
-        + ((s_a2_q1 * s_a2_q1 * t66 + c_a2_q1 * c_a2_q1 * t67) - 2.0 * t73 + t75 + t74
-            - p.a2_mount_y * p.a2_mount_y * t68))
+            + ((s_a2_q1 * s_a2_q1 * t66 + c_a2_q1 * c_a2_q1 * t67) - 2.0 * t73 + t75 + t74
+                    - p.a2_mount_y * p.a2_mount_y * t68))
         + ((s_a1_q1 * s_a1_q1 * t96 + c_a1_q1 * c_a1_q1 * t97) - 2.0 * t103 + t105 + t104
-            - p.a1_mount_y * p.a1_mount_y * t98);
+                - p.a1_mount_y * p.a1_mount_y * t98);
     let t112 = (t71 - p.a2_mount_y * p.a2_mount_z * t68 - p.a2_mount_y * t69 - t77)
         + (t101 - p.a1_mount_y * p.a1_mount_z * t98 - p.a1_mount_y * t99 - t107);
     let t113 = (p.platform_inertia_zz
-        + (t62 - 2.0 * p.a2_mount_z * t69 + t75 + t74
-            - p.a2_mount_z * p.a2_mount_z * t68))
-        + (t92 - 2.0 * p.a1_mount_z * t99 + t105 + t104
-            - p.a1_mount_z * p.a1_mount_z * t98);
+            + (t62 - 2.0 * p.a2_mount_z * t69 + t75 + t74 - p.a2_mount_z * p.a2_mount_z * t68))
+        + (t92 - 2.0 * p.a1_mount_z * t99 + t105 + t104 - p.a1_mount_z * p.a1_mount_z * t98);
     let t114 = (p.platform_mass + t68) + t98;
-    let t115 = (c_a2_q1 * t56 + p.a2_mount_x * t68)
-        + (c_a1_q1 * t86 + p.a1_mount_x * t98);
-    let t116 = (s_a2_q1 * t56 + p.a2_mount_y * t68)
-        + (s_a1_q1 * t86 + p.a1_mount_y * t98);
+    let t115 = (c_a2_q1 * t56 + p.a2_mount_x * t68) + (c_a1_q1 * t86 + p.a1_mount_x * t98);
+    let t116 = (s_a2_q1 * t56 + p.a2_mount_y * t68) + (s_a1_q1 * t86 + p.a1_mount_y * t98);
     let t117 = (t69 + p.a2_mount_z * t68) + (t99 + p.a1_mount_z * t98);
     let t118 = c_pitch * t115;
     let t119 = s_pitch * t117;
@@ -1886,23 +1784,19 @@ pub fn dynamics_terms(
     let t172 = (c_a1_q1 * t164 - s_a1_q1 * t166) - a1_q1_dot * w_a1_q1_x;
     let t173 = c_a1_q1 * t168 + s_a1_q1 * t169;
     let t174 = c_a1_q1 * t169 - s_a1_q1 * t168;
-    let t175 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
-        + (t173 + p.a1_q2_origin_z * t172);
-    let t176 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
-        + (t174 - p.a1_q2_origin_z * t171);
+    let t175 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t173 + p.a1_q2_origin_z * t172);
+    let t176 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t174 - p.a1_q2_origin_z * t171);
     let t177 = t170
-        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
-            - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
+        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
     let t178 = (s_a1_q2 * t171 + c_a1_q2 * t167) + a1_q2_dot * w_a1_q2_x;
     let t179 = c_a1_q2 * t175 - s_a1_q2 * t177;
     let t180 = s_a1_q2 * t175 + c_a1_q2 * t177;
     let t181 = t179
-        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
-            - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t182 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
-        + (t180 - p.a1_q3_origin_x * t172);
+        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
+    let t182 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t180 - p.a1_q3_origin_x * t172);
     let t183 = (s_a1_q3 * ((c_a1_q2 * t171 - s_a1_q2 * t167) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t178) + a1_q3_dot * w_a1_q3_x;
+            + c_a1_q3 * t178)
+        + a1_q3_dot * w_a1_q3_x;
     let t184 = (p.a2_mount_z * t164 - p.a2_mount_y * t167)
         + (w_platform_y * t10 - w_platform_z * t9);
     let t185 = (p.a2_mount_x * t167 - p.a2_mount_z * t166)
@@ -1913,33 +1807,28 @@ pub fn dynamics_terms(
     let t188 = (c_a2_q1 * t164 - s_a2_q1 * t166) - a2_q1_dot * w_a2_q1_x;
     let t189 = c_a2_q1 * t184 + s_a2_q1 * t185;
     let t190 = c_a2_q1 * t185 - s_a2_q1 * t184;
-    let t191 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
-        + (t189 + p.a2_q2_origin_z * t188);
-    let t192 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
-        + (t190 - p.a2_q2_origin_z * t187);
+    let t191 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t189 + p.a2_q2_origin_z * t188);
+    let t192 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t190 - p.a2_q2_origin_z * t187);
     let t193 = t186
-        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
-            - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
+        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
     let t194 = (s_a2_q2 * t187 + c_a2_q2 * t167) + a2_q2_dot * w_a2_q2_x;
     let t195 = c_a2_q2 * t191 - s_a2_q2 * t193;
     let t196 = s_a2_q2 * t191 + c_a2_q2 * t193;
     let t197 = t195
-        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
-            - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t198 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
-        + (t196 - p.a2_q3_origin_x * t188);
+        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
+    let t198 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t196 - p.a2_q3_origin_x * t188);
     let t199 = (s_a2_q3 * ((c_a2_q2 * t187 - s_a2_q2 * t167) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t194) + a2_q3_dot * w_a2_q3_x;
+            + c_a2_q3 * t194)
+        + a2_q3_dot * w_a2_q3_x;
     let t200 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t173 + p.a1_q1_com_z * t172);
     let t201 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t174 - p.a1_q1_com_z * t171);
     let t202 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t176 + p.a1_q2_com_x * t178);
     let t203 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t180 - p.a1_q2_com_x * t172);
     let t204 = (c_a1_q3 * t181 - s_a1_q3 * t182)
-        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
-            - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
+        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
     let t205 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
         + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t176 + p.a1_q3_origin_x * t178))
-            + p.a1_q3_com_x * t183);
+                + p.a1_q3_com_x * t183);
     let t206 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
         + ((s_a1_q3 * t181 + c_a1_q3 * t182) - p.a1_q3_com_x * t172);
     let t207 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
@@ -1953,11 +1842,10 @@ pub fn dynamics_terms(
     let t212 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t192 + p.a2_q2_com_x * t194);
     let t213 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t196 - p.a2_q2_com_x * t188);
     let t214 = (c_a2_q3 * t197 - s_a2_q3 * t198)
-        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
-            - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
+        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
     let t215 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
         + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t192 + p.a2_q3_origin_x * t194))
-            + p.a2_q3_com_x * t199);
+                + p.a2_q3_com_x * t199);
     let t216 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
         + ((s_a2_q3 * t197 + c_a2_q3 * t198) - p.a2_q3_com_x * t188);
     let t217 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
@@ -1967,74 +1855,66 @@ pub fn dynamics_terms(
     let t219 = p.a2_q3_mass * p.a2_q3_com_x * t215
         + (p.a2_q3_inertia_zz * t199 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
     let t220 = c_a2_q3 * p.a2_q3_mass * t216 - s_a2_q3 * p.a2_q3_mass * t214;
-    let t221 = p.a2_q2_mass
-        * (t195
-            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
-                - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
+    let t221 = p.a2_q2_mass * (t195
+            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
         + (c_a2_q3 * p.a2_q3_mass * t214 + s_a2_q3 * p.a2_q3_mass * t216);
     let t222 = p.a2_q2_mass * t212 + p.a2_q3_mass * t215;
     let t223 = p.a2_q2_mass * t213 + t220;
     let t224 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
-        - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
+            - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
         + (c_a2_q3 * t217 + s_a2_q3 * t219);
     let t225 = (-p.a2_q2_mass * p.a2_q2_com_x * t213
-        + (p.a2_q2_inertia_yy * t188 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+            + (p.a2_q2_inertia_yy * t188 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
         + (t218 - p.a2_q3_origin_x * t220);
     let t226 = (p.a2_q2_mass * p.a2_q2_com_x * t212
-        + (p.a2_q2_inertia_zz * t194 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+            + (p.a2_q2_inertia_zz * t194 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
         + ((c_a2_q3 * t219 - s_a2_q3 * t217) + p.a2_q3_origin_x * p.a2_q3_mass * t215);
     let t227 = c_a2_q2 * t221 + s_a2_q2 * t223;
     let t228 = p.a2_q1_mass * t210 + t227;
     let t229 = p.a2_q1_mass * t211 + t222;
-    let t230 = p.a2_q1_mass
-        * (t186
-            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
-                - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
+    let t230 = p.a2_q1_mass * (t186
+            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
         + (c_a2_q2 * t223 - s_a2_q2 * t221);
     let t231 = (-p.a2_q1_mass * p.a2_q1_com_z * t211
-        + (p.a2_q1_inertia_xx * t187 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+            + (p.a2_q1_inertia_xx * t187 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
         + ((c_a2_q2 * t224 + s_a2_q2 * t226) - p.a2_q2_origin_z * t222);
     let t232 = (p.a2_q1_mass * p.a2_q1_com_z * t210
-        + (p.a2_q1_inertia_yy * t188 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+            + (p.a2_q1_inertia_yy * t188 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
         + (t225 + p.a2_q2_origin_z * t227);
     let t233 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
-        - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
+            - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
         + (c_a2_q2 * t226 - s_a2_q2 * t224);
     let t234 = c_a2_q1 * t228 - s_a2_q1 * t229;
     let t235 = s_a2_q1 * t228 + c_a2_q1 * t229;
     let t236 = c_a1_q3 * p.a1_q3_mass * t206 - s_a1_q3 * p.a1_q3_mass * t204;
-    let t237 = p.a1_q2_mass
-        * (t179
-            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
-                - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
+    let t237 = p.a1_q2_mass * (t179
+            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
         + (c_a1_q3 * p.a1_q3_mass * t204 + s_a1_q3 * p.a1_q3_mass * t206);
     let t238 = p.a1_q2_mass * t202 + p.a1_q3_mass * t205;
     let t239 = p.a1_q2_mass * t203 + t236;
     let t240 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
-        - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
+            - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
         + (c_a1_q3 * t207 + s_a1_q3 * t209);
     let t241 = (-p.a1_q2_mass * p.a1_q2_com_x * t203
-        + (p.a1_q2_inertia_yy * t172 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+            + (p.a1_q2_inertia_yy * t172 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
         + (t208 - p.a1_q3_origin_x * t236);
     let t242 = (p.a1_q2_mass * p.a1_q2_com_x * t202
-        + (p.a1_q2_inertia_zz * t178 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+            + (p.a1_q2_inertia_zz * t178 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
         + ((c_a1_q3 * t209 - s_a1_q3 * t207) + p.a1_q3_origin_x * p.a1_q3_mass * t205);
     let t243 = c_a1_q2 * t237 + s_a1_q2 * t239;
     let t244 = p.a1_q1_mass * t200 + t243;
     let t245 = p.a1_q1_mass * t201 + t238;
-    let t246 = p.a1_q1_mass
-        * (t170
-            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
-                - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
+    let t246 = p.a1_q1_mass * (t170
+            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
         + (c_a1_q2 * t239 - s_a1_q2 * t237);
     let t247 = (-p.a1_q1_mass * p.a1_q1_com_z * t201
-        + (p.a1_q1_inertia_xx * t171 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+            + (p.a1_q1_inertia_xx * t171 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
         + ((c_a1_q2 * t240 + s_a1_q2 * t242) - p.a1_q2_origin_z * t238);
     let t248 = (p.a1_q1_mass * p.a1_q1_com_z * t200
-        + (p.a1_q1_inertia_yy * t172 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+            + (p.a1_q1_inertia_yy * t172 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
         + (t241 + p.a1_q2_origin_z * t243);
     let t249 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
-        - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
+            - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
         + (c_a1_q2 * t242 - s_a1_q2 * t240);
     let t250 = c_a1_q1 * t244 - s_a1_q1 * t245;
     let t251 = s_a1_q1 * t244 + c_a1_q1 * t245;
@@ -2042,23 +1922,19 @@ pub fn dynamics_terms(
     let t253 = t235 + t251;
     let t254 = t230 + t246;
     let t255 = ((p.platform_inertia_xx * t166
-        + (w_platform_z * w_platform_y * p.platform_inertia_zz
-            - w_platform_z * w_platform_y * p.platform_inertia_yy))
-        + ((c_a2_q1 * t231 - s_a2_q1 * t232)
-            + (p.a2_mount_y * t230 - p.a2_mount_z * t235)))
-        + ((c_a1_q1 * t247 - s_a1_q1 * t248)
-            + (p.a1_mount_y * t246 - p.a1_mount_z * t251));
+                + (w_platform_z * w_platform_y * p.platform_inertia_zz
+                        - w_platform_z * w_platform_y * p.platform_inertia_yy))
+            + ((c_a2_q1 * t231 - s_a2_q1 * t232) + (p.a2_mount_y * t230 - p.a2_mount_z * t235)))
+        + ((c_a1_q1 * t247 - s_a1_q1 * t248) + (p.a1_mount_y * t246 - p.a1_mount_z * t251));
     let t256 = ((p.platform_inertia_yy * t164
-        + (w_platform_x * w_platform_z * p.platform_inertia_xx
-            - w_platform_x * w_platform_z * p.platform_inertia_zz))
-        + ((s_a2_q1 * t231 + c_a2_q1 * t232)
-            + (p.a2_mount_z * t234 - p.a2_mount_x * t230)))
-        + ((s_a1_q1 * t247 + c_a1_q1 * t248)
-            + (p.a1_mount_z * t250 - p.a1_mount_x * t246));
+                + (w_platform_x * w_platform_z * p.platform_inertia_xx
+                        - w_platform_x * w_platform_z * p.platform_inertia_zz))
+            + ((s_a2_q1 * t231 + c_a2_q1 * t232) + (p.a2_mount_z * t234 - p.a2_mount_x * t230)))
+        + ((s_a1_q1 * t247 + c_a1_q1 * t248) + (p.a1_mount_z * t250 - p.a1_mount_x * t246));
     let t257 = ((p.platform_inertia_zz * t167
-        + (w_platform_x * w_platform_y * p.platform_inertia_yy
-            - w_platform_x * w_platform_y * p.platform_inertia_xx))
-        + (t233 + (p.a2_mount_x * t235 - p.a2_mount_y * t234)))
+                + (w_platform_x * w_platform_y * p.platform_inertia_yy
+                        - w_platform_x * w_platform_y * p.platform_inertia_xx))
+            + (t233 + (p.a2_mount_x * t235 - p.a2_mount_y * t234)))
         + (t249 + (p.a1_mount_x * t251 - p.a1_mount_y * t250));
     let t258 = c_pitch * t252 + s_pitch * t254;
     let t259 = c_pitch * t254 - s_pitch * t252;
@@ -2094,11 +1970,8 @@ pub fn dynamics_terms(
     h[2][10] = s_roll * s_a2_q1 * t57 + c_roll * t160;
     h[2][11] = c_roll * t37 + s_roll * s_a2_q1 * t35;
     h[3][3] = s_roll * t129
-        + c_roll
-            * (s_roll * t127
-                + c_roll
-                    * (c_pitch * (-t122 + c_pitch * t113)
-                        - s_pitch * (t125 - s_pitch * t108)));
+        + c_roll * (s_roll * t127
+                + c_roll * (c_pitch * (-t122 + c_pitch * t113) - s_pitch * (t125 - s_pitch * t108)));
     h[3][4] = s_roll * t124 + c_roll * (c_pitch * t126 - s_pitch * t123);
     h[3][5] = t129;
     h[3][6] = s_roll * t133 + c_roll * (c_pitch * t134 - s_pitch * t132);
@@ -2182,50 +2055,33 @@ pub fn dynamics_terms(
     c[0] = c_yaw * t258 - s_yaw * t260;
     c[1] = s_yaw * t258 + c_yaw * t260;
     c[2] = (-p.rear_right_damping * deflection_rate_rear_right
-        - p.rear_left_damping * deflection_rate_rear_left
-        - p.front_right_damping * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left)
+            - p.rear_left_damping * deflection_rate_rear_left
+            - p.front_right_damping * deflection_rate_front_right
+            - p.front_left_damping * deflection_rate_front_left)
         + (s_roll * t253 + c_roll * t259);
     c[3] = s_roll * t256 + c_roll * (c_pitch * t257 - s_pitch * t255);
-    c[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
-        * p.rear_right_point_z
-        + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
-            * p.rear_left_point_z
-        + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
-            * p.front_right_point_z
-        + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
-            * p.front_left_point_z
-        - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
-            * p.rear_right_point_x
-        - c_roll * p.rear_right_point_y * p.rear_right_damping
-            * deflection_rate_rear_right
-        - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
-            * p.rear_left_point_x
-        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-        - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
-            * p.front_right_point_x
-        - c_roll * p.front_right_point_y * p.front_right_damping
-            * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
-            * p.front_left_point_x
-        - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left) + (c_pitch * t255 + s_pitch * t257);
-    c[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
-        * p.rear_right_point_x
-        + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
-            * p.rear_right_point_z
-        + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
-            * p.rear_left_point_x
-        + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
-            * p.rear_left_point_z
-        + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
-            * p.front_right_point_x
-        + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
-            * p.front_right_point_z
-        + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
-            * p.front_left_point_x
-        + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-            * p.front_left_point_z) + t256;
+    c[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_z
+            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_x
+            - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
+            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_x
+            - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_x
+            - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
+            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_x
+            - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
+        + (c_pitch * t255 + s_pitch * t257);
+    c[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch * p.rear_right_point_x
+            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch * p.rear_left_point_x
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch * p.front_right_point_x
+            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch * p.front_left_point_x
+            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch * p.front_left_point_z)
+        + t256;
     c[6] = t249;
     c[7] = t241;
     c[8] = t208;
@@ -2235,52 +2091,31 @@ pub fn dynamics_terms(
     *g = [0.0; DOF];
     g[2] = -p.gravity_z * t114
         + (-p.rear_right_stiffness * deflection_rear_right
-            - p.rear_left_stiffness * deflection_rear_left
-            - p.front_right_stiffness * deflection_front_right
-            - p.front_left_stiffness * deflection_front_left);
+                - p.rear_left_stiffness * deflection_rear_left
+                - p.front_right_stiffness * deflection_front_right
+                - p.front_left_stiffness * deflection_front_left);
     g[4] = -(p.gravity_z * c_roll * t116 - p.gravity_z * s_roll * t121)
-        + (c_roll
-            * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-                - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-                - p.front_right_point_y * p.front_right_stiffness
-                    * deflection_front_right
-                - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-            - s_roll
-                * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
-                    * deflection_rear_right
-                    + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
-                        * deflection_rear_left
-                    + s_pitch * p.front_right_point_x * p.front_right_stiffness
-                        * deflection_front_right
-                    + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                        * deflection_front_left
-                    - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
-                        * deflection_rear_right
-                    - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
-                        * deflection_rear_left
-                    - c_pitch * p.front_right_point_z * p.front_right_stiffness
-                        * deflection_front_right
-                    - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left));
+        + (c_roll * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+                    - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
+                    - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
+                    - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
+                - s_roll * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
+                        + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
+                        + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
+                        + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
+                        - c_pitch * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
+                        - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
+                        - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
+                        - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left));
     g[5] = -(-t1 * t115 - t0 * t117)
-        + (c_pitch
-            * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
-                * deflection_rear_right
-                + c_roll * p.rear_left_point_x * p.rear_left_stiffness
-                    * deflection_rear_left
-                + c_roll * p.front_right_point_x * p.front_right_stiffness
-                    * deflection_front_right
-                + c_roll * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left)
-            - s_pitch
-                * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness
-                    * deflection_rear_right
-                    - c_roll * p.rear_left_point_z * p.rear_left_stiffness
-                        * deflection_rear_left
-                    - c_roll * p.front_right_point_z * p.front_right_stiffness
-                        * deflection_front_right
-                    - c_roll * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left));
+        + (c_pitch * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
+                    + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
+                    + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
+                    + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left)
+                - s_pitch * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
+                        - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
+                        - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
+                        - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left));
     g[6] = -(t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t86;
     g[7] = -(-t7 * t84 - t6 * t16);
     g[8] = (t6 * s_a1_q3 + t7 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x;
@@ -2386,49 +2221,49 @@ pub fn inverse_dynamics(
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let deflection_front_left = -(z
-        + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
-            - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
-        + h_front_left;
+            + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
+                    - c_roll * s_pitch * p.front_left_point_x))
+        + p.front_left_free_length + h_front_left;
     let deflection_rate_front_left = hd_front_left
         - (z_dot
-            + (roll_dot * c_roll * p.front_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+                + (roll_dot * c_roll * p.front_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
     let deflection_front_right = -(z
-        + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
-            - c_roll * s_pitch * p.front_right_point_x)) + p.front_right_free_length
-        + h_front_right;
+            + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
+                    - c_roll * s_pitch * p.front_right_point_x))
+        + p.front_right_free_length + h_front_right;
     let deflection_rate_front_right = hd_front_right
         - (z_dot
-            + (roll_dot * c_roll * p.front_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+                + (roll_dot * c_roll * p.front_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
     let deflection_rear_left = -(z
-        + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
-            - c_roll * s_pitch * p.rear_left_point_x)) + p.rear_left_free_length
-        + h_rear_left;
+            + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
+                    - c_roll * s_pitch * p.rear_left_point_x))
+        + p.rear_left_free_length + h_rear_left;
     let deflection_rate_rear_left = hd_rear_left
         - (z_dot
-            + (roll_dot * c_roll * p.rear_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+                + (roll_dot * c_roll * p.rear_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
     let deflection_rear_right = -(z
-        + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
-            - c_roll * s_pitch * p.rear_right_point_x)) + p.rear_right_free_length
-        + h_rear_right;
+            + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
+                    - c_roll * s_pitch * p.rear_right_point_x))
+        + p.rear_right_free_length + h_rear_right;
     let deflection_rate_rear_right = hd_rear_right
         - (z_dot
-            + (roll_dot * c_roll * p.rear_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
+                + (roll_dot * c_roll * p.rear_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
     let t6 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
         - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
     let t7 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
@@ -2457,18 +2292,17 @@ pub fn inverse_dynamics(
     let t26 = t15 + a1_q1_ddot;
     let t27 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t24 + p.a1_q2_origin_z * t23);
     let t28 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t25 - p.a1_q2_origin_z * t22);
-    let t29 = (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
-        - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z) + t21;
+    let t29 = (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z)
+        + t21;
     let t30 = a1_q2_dot * w_a1_q2_x + (s_a1_q2 * t22 + c_a1_q2 * t26);
     let t31 = c_a1_q2 * t27 - s_a1_q2 * t29;
     let t32 = s_a1_q2 * t27 + c_a1_q2 * t29;
     let t33 = t23 + a1_q2_ddot;
-    let t34 = (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
-        - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x) + t31;
+    let t34 = (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x)
+        + t31;
     let t35 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t32 - p.a1_q3_origin_x * t33);
     let t36 = a1_q3_dot * w_a1_q3_x
-        + (s_a1_q3 * (-a1_q2_dot * w_a1_q2_z + (c_a1_q2 * t22 - s_a1_q2 * t26))
-            + c_a1_q3 * t30);
+        + (s_a1_q3 * (-a1_q2_dot * w_a1_q2_z + (c_a1_q2 * t22 - s_a1_q2 * t26)) + c_a1_q3 * t30);
     let t37 = t33 + a1_q3_ddot;
     let t38 = (w_platform_y * t5 - w_platform_z * t4)
         + (t16 + (p.a2_mount_z * t18 - p.a2_mount_y * t15));
@@ -2483,28 +2317,27 @@ pub fn inverse_dynamics(
     let t45 = t15 + a2_q1_ddot;
     let t46 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t43 + p.a2_q2_origin_z * t42);
     let t47 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t44 - p.a2_q2_origin_z * t41);
-    let t48 = (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
-        - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z) + t40;
+    let t48 = (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z)
+        + t40;
     let t49 = a2_q2_dot * w_a2_q2_x + (s_a2_q2 * t41 + c_a2_q2 * t45);
     let t50 = c_a2_q2 * t46 - s_a2_q2 * t48;
     let t51 = s_a2_q2 * t46 + c_a2_q2 * t48;
     let t52 = t42 + a2_q2_ddot;
-    let t53 = (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
-        - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x) + t50;
+    let t53 = (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x)
+        + t50;
     let t54 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t51 - p.a2_q3_origin_x * t52);
     let t55 = a2_q3_dot * w_a2_q3_x
-        + (s_a2_q3 * (-a2_q2_dot * w_a2_q2_z + (c_a2_q2 * t41 - s_a2_q2 * t45))
-            + c_a2_q3 * t49);
+        + (s_a2_q3 * (-a2_q2_dot * w_a2_q2_z + (c_a2_q2 * t41 - s_a2_q2 * t45)) + c_a2_q3 * t49);
     let t56 = t52 + a2_q3_ddot;
     let t57 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t24 + p.a1_q1_com_z * t23);
     let t58 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t25 - p.a1_q1_com_z * t22);
     let t59 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t28 + p.a1_q2_com_x * t30);
     let t60 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t32 - p.a1_q2_com_x * t33);
-    let t61 = (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
-        - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x) + (c_a1_q3 * t34 - s_a1_q3 * t35);
+    let t61 = (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x)
+        + (c_a1_q3 * t34 - s_a1_q3 * t35);
     let t62 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
         + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t28 + p.a1_q3_origin_x * t30))
-            + p.a1_q3_com_x * t36);
+                + p.a1_q3_com_x * t36);
     let t63 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
         + ((s_a1_q3 * t34 + c_a1_q3 * t35) - p.a1_q3_com_x * t37);
     let t64 = -p.a1_q3_mass * p.a1_q3_com_x * t63
@@ -2515,11 +2348,11 @@ pub fn inverse_dynamics(
     let t67 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t44 - p.a2_q1_com_z * t41);
     let t68 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t47 + p.a2_q2_com_x * t49);
     let t69 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t51 - p.a2_q2_com_x * t52);
-    let t70 = (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
-        - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x) + (c_a2_q3 * t53 - s_a2_q3 * t54);
+    let t70 = (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x)
+        + (c_a2_q3 * t53 - s_a2_q3 * t54);
     let t71 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
         + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t47 + p.a2_q3_origin_x * t49))
-            + p.a2_q3_com_x * t55);
+                + p.a2_q3_com_x * t55);
     let t72 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
         + ((s_a2_q3 * t53 + c_a2_q3 * t54) - p.a2_q3_com_x * t56);
     let t73 = -p.a2_q3_mass * p.a2_q3_com_x * t72
@@ -2527,88 +2360,90 @@ pub fn inverse_dynamics(
     let t74 = p.a2_q3_mass * p.a2_q3_com_x * t71
         + (w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy + p.a2_q3_inertia_zz * t55);
     let t75 = c_a2_q3 * p.a2_q3_mass * t72 - s_a2_q3 * p.a2_q3_mass * t70;
-    let t76 = p.a2_q2_mass
-        * ((-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
-            - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x) + t50)
+    let t76 = p.a2_q2_mass * ((-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
+                - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x)
+            + t50)
         + (c_a2_q3 * p.a2_q3_mass * t70 + s_a2_q3 * p.a2_q3_mass * t72);
     let t77 = p.a2_q2_mass * t68 + p.a2_q3_mass * t71;
     let t78 = p.a2_q2_mass * t69 + t75;
     let t79 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
-        - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy) + (c_a2_q3 * t7 + s_a2_q3 * t74);
+            - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
+        + (c_a2_q3 * t7 + s_a2_q3 * t74);
     let t80 = (-p.a2_q2_mass * p.a2_q2_com_x * t69
-        + (-w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_inertia_yy * t52))
+            + (-w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_inertia_yy * t52))
         + (t73 - p.a2_q3_origin_x * t75);
     let t81 = (p.a2_q2_mass * p.a2_q2_com_x * t68
-        + (w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t49))
+            + (w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t49))
         + ((-s_a2_q3 * t7 + c_a2_q3 * t74) + p.a2_q3_origin_x * p.a2_q3_mass * t71);
     let t82 = c_a2_q2 * t76 + s_a2_q2 * t78;
     let t83 = p.a2_q1_mass * t66 + t82;
     let t84 = p.a2_q1_mass * t67 + t77;
-    let t85 = p.a2_q1_mass
-        * ((-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
-            - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z) + t40)
+    let t85 = p.a2_q1_mass * ((-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
+                - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z)
+            + t40)
         + (c_a2_q2 * t78 - s_a2_q2 * t76);
     let t86 = (-p.a2_q1_mass * p.a2_q1_com_z * t67
-        + (-w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t41))
+            + (-w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t41))
         + ((c_a2_q2 * t79 + s_a2_q2 * t81) - p.a2_q2_origin_z * t77);
     let t87 = (p.a2_q1_mass * p.a2_q1_com_z * t66
-        + (w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t42))
+            + (w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t42))
         + (t80 + p.a2_q2_origin_z * t82);
     let t88 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
-        - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx) + (c_a2_q2 * t81 - s_a2_q2 * t79);
+            - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
+        + (c_a2_q2 * t81 - s_a2_q2 * t79);
     let t89 = c_a2_q1 * t83 - s_a2_q1 * t84;
     let t90 = s_a2_q1 * t83 + c_a2_q1 * t84;
     let t91 = c_a1_q3 * p.a1_q3_mass * t63 - s_a1_q3 * p.a1_q3_mass * t61;
-    let t92 = p.a1_q2_mass
-        * ((-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
-            - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x) + t31)
+    let t92 = p.a1_q2_mass * ((-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
+                - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x)
+            + t31)
         + (c_a1_q3 * p.a1_q3_mass * t61 + s_a1_q3 * p.a1_q3_mass * t63);
     let t93 = p.a1_q2_mass * t59 + p.a1_q3_mass * t62;
     let t94 = p.a1_q2_mass * t60 + t91;
     let t95 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
-        - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy) + (c_a1_q3 * t6 + s_a1_q3 * t65);
+            - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
+        + (c_a1_q3 * t6 + s_a1_q3 * t65);
     let t96 = (-p.a1_q2_mass * p.a1_q2_com_x * t60
-        + (-w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_inertia_yy * t33))
+            + (-w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_inertia_yy * t33))
         + (t64 - p.a1_q3_origin_x * t91);
     let t97 = (p.a1_q2_mass * p.a1_q2_com_x * t59
-        + (w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t30))
+            + (w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t30))
         + ((-s_a1_q3 * t6 + c_a1_q3 * t65) + p.a1_q3_origin_x * p.a1_q3_mass * t62);
     let t98 = c_a1_q2 * t92 + s_a1_q2 * t94;
     let t99 = p.a1_q1_mass * t57 + t98;
     let t100 = p.a1_q1_mass * t58 + t93;
-    let t101 = p.a1_q1_mass
-        * ((-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
-            - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z) + t21)
+    let t101 = p.a1_q1_mass * ((-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
+                - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z)
+            + t21)
         + (c_a1_q2 * t94 - s_a1_q2 * t92);
     let t102 = (-p.a1_q1_mass * p.a1_q1_com_z * t58
-        + (-w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t22))
+            + (-w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t22))
         + ((c_a1_q2 * t95 + s_a1_q2 * t97) - p.a1_q2_origin_z * t93);
     let t103 = (p.a1_q1_mass * p.a1_q1_com_z * t57
-        + (w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t23))
+            + (w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t23))
         + (t96 + p.a1_q2_origin_z * t98);
     let t104 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
-        - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx) + (c_a1_q2 * t97 - s_a1_q2 * t95);
+            - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
+        + (c_a1_q2 * t97 - s_a1_q2 * t95);
     let t105 = c_a1_q1 * t99 - s_a1_q1 * t100;
     let t106 = s_a1_q1 * t99 + c_a1_q1 * t100;
     let t107 = (p.platform_mass * t16 + t89) + t105;
     let t108 = (p.platform_mass * t12 + t90) + t106;
     let t109 = (p.platform_mass * t17 + t85) + t101;
     let t110 = (((w_platform_z * w_platform_y * p.platform_inertia_zz
-        - w_platform_z * w_platform_y * p.platform_inertia_yy)
-        + p.platform_inertia_xx * t14)
-        + ((c_a2_q1 * t86 - s_a2_q1 * t87) + (p.a2_mount_y * t85 - p.a2_mount_z * t90)))
-        + ((c_a1_q1 * t102 - s_a1_q1 * t103)
-            + (p.a1_mount_y * t101 - p.a1_mount_z * t106));
+                    - w_platform_z * w_platform_y * p.platform_inertia_yy)
+                + p.platform_inertia_xx * t14)
+            + ((c_a2_q1 * t86 - s_a2_q1 * t87) + (p.a2_mount_y * t85 - p.a2_mount_z * t90)))
+        + ((c_a1_q1 * t102 - s_a1_q1 * t103) + (p.a1_mount_y * t101 - p.a1_mount_z * t106));
     let t111 = (((w_platform_x * w_platform_z * p.platform_inertia_xx
-        - w_platform_x * w_platform_z * p.platform_inertia_zz)
-        + p.platform_inertia_yy * t18)
-        + ((s_a2_q1 * t86 + c_a2_q1 * t87) + (p.a2_mount_z * t89 - p.a2_mount_x * t85)))
-        + ((s_a1_q1 * t102 + c_a1_q1 * t103)
-            + (p.a1_mount_z * t105 - p.a1_mount_x * t101));
+                    - w_platform_x * w_platform_z * p.platform_inertia_zz)
+                + p.platform_inertia_yy * t18)
+            + ((s_a2_q1 * t86 + c_a2_q1 * t87) + (p.a2_mount_z * t89 - p.a2_mount_x * t85)))
+        + ((s_a1_q1 * t102 + c_a1_q1 * t103) + (p.a1_mount_z * t105 - p.a1_mount_x * t101));
     let t112 = (((w_platform_x * w_platform_y * p.platform_inertia_yy
-        - w_platform_x * w_platform_y * p.platform_inertia_xx)
-        + p.platform_inertia_zz * t15)
-        + (t88 + (p.a2_mount_x * t90 - p.a2_mount_y * t89)))
+                    - w_platform_x * w_platform_y * p.platform_inertia_xx)
+                + p.platform_inertia_zz * t15)
+            + (t88 + (p.a2_mount_x * t90 - p.a2_mount_y * t89)))
         + (t104 + (p.a1_mount_x * t106 - p.a1_mount_y * t105));
     let t113 = c_pitch * t107 + s_pitch * t109;
     let t114 = c_pitch * t109 - s_pitch * t107;
@@ -2616,95 +2451,57 @@ pub fn inverse_dynamics(
     tau[0] = c_yaw * t113 - s_yaw * t115;
     tau[1] = s_yaw * t113 + c_yaw * t115;
     tau[2] = (-p.rear_right_damping * deflection_rate_rear_right
-        - p.rear_left_damping * deflection_rate_rear_left
-        - p.front_right_damping * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left)
+            - p.rear_left_damping * deflection_rate_rear_left
+            - p.front_right_damping * deflection_rate_front_right
+            - p.front_left_damping * deflection_rate_front_left)
         + (-p.rear_right_stiffness * deflection_rear_right
-            - p.rear_left_stiffness * deflection_rear_left
-            - p.front_right_stiffness * deflection_front_right
-            - p.front_left_stiffness * deflection_front_left)
+                - p.rear_left_stiffness * deflection_rear_left
+                - p.front_right_stiffness * deflection_front_right
+                - p.front_left_stiffness * deflection_front_left)
         + (s_roll * t108 + c_roll * t114);
     tau[3] = s_roll * t111 + c_roll * (c_pitch * t112 - s_pitch * t110);
-    tau[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
-        * p.rear_right_point_z
-        + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
-            * p.rear_left_point_z
-        + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
-            * p.front_right_point_z
-        + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
-            * p.front_left_point_z
-        - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
-            * p.rear_right_point_x
-        - c_roll * p.rear_right_point_y * p.rear_right_damping
-            * deflection_rate_rear_right
-        - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
-            * p.rear_left_point_x
-        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-        - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
-            * p.front_right_point_x
-        - c_roll * p.front_right_point_y * p.front_right_damping
-            * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
-            * p.front_left_point_x
-        - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left)
-        + (c_roll
-            * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-                - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-                - p.front_right_point_y * p.front_right_stiffness
-                    * deflection_front_right
-                - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-            - s_roll
-                * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
-                    * deflection_rear_right
-                    + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
-                        * deflection_rear_left
-                    + s_pitch * p.front_right_point_x * p.front_right_stiffness
-                        * deflection_front_right
-                    + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                        * deflection_front_left
-                    - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
-                        * deflection_rear_right
-                    - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
-                        * deflection_rear_left
-                    - c_pitch * p.front_right_point_z * p.front_right_stiffness
-                        * deflection_front_right
-                    - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left)) + (c_pitch * t110 + s_pitch * t112);
-    tau[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
-        * p.rear_right_point_x
-        + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
-            * p.rear_right_point_z
-        + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
-            * p.rear_left_point_x
-        + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
-            * p.rear_left_point_z
-        + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
-            * p.front_right_point_x
-        + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
-            * p.front_right_point_z
-        + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
-            * p.front_left_point_x
-        + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-            * p.front_left_point_z)
-        + (c_pitch
-            * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
-                * deflection_rear_right
-                + c_roll * p.rear_left_point_x * p.rear_left_stiffness
-                    * deflection_rear_left
-                + c_roll * p.front_right_point_x * p.front_right_stiffness
-                    * deflection_front_right
-                + c_roll * p.front_left_point_x * p.front_left_stiffness
-                    * deflection_front_left)
-            - s_pitch
-                * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness
-                    * deflection_rear_right
-                    - c_roll * p.rear_left_point_z * p.rear_left_stiffness
-                        * deflection_rear_left
-                    - c_roll * p.front_right_point_z * p.front_right_stiffness
-                        * deflection_front_right
-                    - c_roll * p.front_left_point_z * p.front_left_stiffness
-                        * deflection_front_left)) + t111;
+    tau[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_z
+            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_x
+            - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
+            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_x
+            - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_x
+            - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
+            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_x
+            - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
+        + (c_roll * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+                    - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
+                    - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
+                    - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
+                - s_roll * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
+                        + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
+                        + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
+                        + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
+                        - c_pitch * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
+                        - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
+                        - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
+                        - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left))
+        + (c_pitch * t110 + s_pitch * t112);
+    tau[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch * p.rear_right_point_x
+            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch * p.rear_right_point_z
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch * p.rear_left_point_x
+            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch * p.rear_left_point_z
+            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch * p.front_right_point_x
+            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch * p.front_right_point_z
+            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch * p.front_left_point_x
+            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch * p.front_left_point_z)
+        + (c_pitch * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
+                    + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
+                    + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
+                    + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left)
+                - s_pitch * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
+                        - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
+                        - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
+                        - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left))
+        + t111;
     tau[6] = t104;
     tau[7] = t96;
     tau[8] = t64;
@@ -2818,49 +2615,49 @@ pub fn forward_dynamics(
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let deflection_front_left = -(z
-        + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
-            - c_roll * s_pitch * p.front_left_point_x)) + p.front_left_free_length
-        + h_front_left;
+            + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
+                    - c_roll * s_pitch * p.front_left_point_x))
+        + p.front_left_free_length + h_front_left;
     let deflection_rate_front_left = hd_front_left
         - (z_dot
-            + (roll_dot * c_roll * p.front_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+                + (roll_dot * c_roll * p.front_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
     let deflection_front_right = -(z
-        + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
-            - c_roll * s_pitch * p.front_right_point_x)) + p.front_right_free_length
-        + h_front_right;
+            + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
+                    - c_roll * s_pitch * p.front_right_point_x))
+        + p.front_right_free_length + h_front_right;
     let deflection_rate_front_right = hd_front_right
         - (z_dot
-            + (roll_dot * c_roll * p.front_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+                + (roll_dot * c_roll * p.front_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
     let deflection_rear_left = -(z
-        + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
-            - c_roll * s_pitch * p.rear_left_point_x)) + p.rear_left_free_length
-        + h_rear_left;
+            + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
+                    - c_roll * s_pitch * p.rear_left_point_x))
+        + p.rear_left_free_length + h_rear_left;
     let deflection_rate_rear_left = hd_rear_left
         - (z_dot
-            + (roll_dot * c_roll * p.rear_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+                + (roll_dot * c_roll * p.rear_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
     let deflection_rear_right = -(z
-        + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
-            - c_roll * s_pitch * p.rear_right_point_x)) + p.rear_right_free_length
-        + h_rear_right;
+            + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
+                    - c_roll * s_pitch * p.rear_right_point_x))
+        + p.rear_right_free_length + h_rear_right;
     let deflection_rate_rear_right = hd_rear_right
         - (z_dot
-            + (roll_dot * c_roll * p.rear_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
+                + (roll_dot * c_roll * p.rear_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
     let t14 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
     let t15 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
     let t16 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
@@ -2922,8 +2719,7 @@ pub fn forward_dynamics(
     let t71 = s_a2_q1 * t65;
     let t72 = p.a2_mount_x * c_a2_q1 * t56;
     let t73 = p.a2_mount_y * s_a2_q1 * t56;
-    let t74 = t68
-        * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+    let t74 = t68 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
     let t75 = 2.0 * (t72 + t73 + p.a2_mount_z * t69);
     let t76 = p.a2_mount_z * c_a2_q1 * t56;
@@ -2955,42 +2751,36 @@ pub fn forward_dynamics(
     let t101 = s_a1_q1 * t95;
     let t102 = p.a1_mount_x * c_a1_q1 * t86;
     let t103 = p.a1_mount_y * s_a1_q1 * t86;
-    let t104 = t98
-        * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+    let t104 = t98 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
     let t105 = 2.0 * (t102 + t103 + p.a1_mount_z * t99);
     let t106 = p.a1_mount_z * c_a1_q1 * t86;
     let t107 = p.a1_mount_z * s_a1_q1 * t86;
     let t108 = (p.platform_inertia_xx
-        + ((c_a2_q1 * c_a2_q1 * t66 + s_a2_q1 * s_a2_q1 * t67) - 2.0 * t72 + t75
-            - p.a2_mount_x * p.a2_mount_x * t68 + t74))
+            + ((c_a2_q1 * c_a2_q1 * t66 + s_a2_q1 * s_a2_q1 * t67) - 2.0 * t72 + t75
+                    - p.a2_mount_x * p.a2_mount_x * t68 + t74))
         + ((c_a1_q1 * c_a1_q1 * t96 + s_a1_q1 * s_a1_q1 * t97) - 2.0 * t102 + t105
-            - p.a1_mount_x * p.a1_mount_x * t98 + t104);
+                - p.a1_mount_x * p.a1_mount_x * t98 + t104);
     let t109 = ((c_a2_q1 * s_a2_q1 * t66 - c_a2_q1 * s_a2_q1 * t67)
-        - p.a2_mount_x * p.a2_mount_y * t68 - p.a2_mount_x * s_a2_q1 * t56
-        - p.a2_mount_y * c_a2_q1 * t56)
-        + ((c_a1_q1 * s_a1_q1 * t96 - c_a1_q1 * s_a1_q1 * t97)
-            - p.a1_mount_x * p.a1_mount_y * t98 - p.a1_mount_x * s_a1_q1 * t86
-            - p.a1_mount_y * c_a1_q1 * t86);
+            - p.a2_mount_x * p.a2_mount_y * t68 - p.a2_mount_x * s_a2_q1 * t56
+            - p.a2_mount_y * c_a2_q1 * t56)
+        + ((c_a1_q1 * s_a1_q1 * t96 - c_a1_q1 * s_a1_q1 * t97) - p.a1_mount_x * p.a1_mount_y * t98
+                - p.a1_mount_x * s_a1_q1 * t86 - p.a1_mount_y * c_a1_q1 * t86);
     let t110 = (t70 - p.a2_mount_x * p.a2_mount_z * t68 - p.a2_mount_x * t69 - t76)
         + (t100 - p.a1_mount_x * p.a1_mount_z * t98 - p.a1_mount_x * t99 - t106);
     let t111 = (p.platform_inertia_yy
-        + ((s_a2_q1 * s_a2_q1 * t66 + c_a2_q1 * c_a2_q1 * t67) - 2.0 * t73 + t75 + t74
-            - p.a2_mount_y * p.a2_mount_y * t68))
+            + ((s_a2_q1 * s_a2_q1 * t66 + c_a2_q1 * c_a2_q1 * t67) - 2.0 * t73 + t75 + t74
+                    - p.a2_mount_y * p.a2_mount_y * t68))
         + ((s_a1_q1 * s_a1_q1 * t96 + c_a1_q1 * c_a1_q1 * t97) - 2.0 * t103 + t105 + t104
-            - p.a1_mount_y * p.a1_mount_y * t98);
+                - p.a1_mount_y * p.a1_mount_y * t98);
     let t112 = (t71 - p.a2_mount_y * p.a2_mount_z * t68 - p.a2_mount_y * t69 - t77)
         + (t101 - p.a1_mount_y * p.a1_mount_z * t98 - p.a1_mount_y * t99 - t107);
     let t113 = (p.platform_inertia_zz
-        + (t62 - 2.0 * p.a2_mount_z * t69 + t75 + t74
-            - p.a2_mount_z * p.a2_mount_z * t68))
-        + (t92 - 2.0 * p.a1_mount_z * t99 + t105 + t104
-            - p.a1_mount_z * p.a1_mount_z * t98);
+            + (t62 - 2.0 * p.a2_mount_z * t69 + t75 + t74 - p.a2_mount_z * p.a2_mount_z * t68))
+        + (t92 - 2.0 * p.a1_mount_z * t99 + t105 + t104 - p.a1_mount_z * p.a1_mount_z * t98);
     let t114 = (p.platform_mass + t68) + t98;
-    let t115 = (c_a2_q1 * t56 + p.a2_mount_x * t68)
-        + (c_a1_q1 * t86 + p.a1_mount_x * t98);
-    let t116 = (s_a2_q1 * t56 + p.a2_mount_y * t68)
-        + (s_a1_q1 * t86 + p.a1_mount_y * t98);
+    let t115 = (c_a2_q1 * t56 + p.a2_mount_x * t68) + (c_a1_q1 * t86 + p.a1_mount_x * t98);
+    let t116 = (s_a2_q1 * t56 + p.a2_mount_y * t68) + (s_a1_q1 * t86 + p.a1_mount_y * t98);
     let t117 = (t69 + p.a2_mount_z * t68) + (t99 + p.a1_mount_z * t98);
     let t118 = c_pitch * t115;
     let t119 = s_pitch * t117;
@@ -3052,23 +2842,19 @@ pub fn forward_dynamics(
     let t172 = (c_a1_q1 * t164 - s_a1_q1 * t166) - a1_q1_dot * w_a1_q1_x;
     let t173 = c_a1_q1 * t168 + s_a1_q1 * t169;
     let t174 = c_a1_q1 * t169 - s_a1_q1 * t168;
-    let t175 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
-        + (t173 + p.a1_q2_origin_z * t172);
-    let t176 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z
-        + (t174 - p.a1_q2_origin_z * t171);
+    let t175 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t173 + p.a1_q2_origin_z * t172);
+    let t176 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t174 - p.a1_q2_origin_z * t171);
     let t177 = t170
-        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
-            - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
+        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
     let t178 = (s_a1_q2 * t171 + c_a1_q2 * t167) + a1_q2_dot * w_a1_q2_x;
     let t179 = c_a1_q2 * t175 - s_a1_q2 * t177;
     let t180 = s_a1_q2 * t175 + c_a1_q2 * t177;
     let t181 = t179
-        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
-            - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t182 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x
-        + (t180 - p.a1_q3_origin_x * t172);
+        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
+    let t182 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t180 - p.a1_q3_origin_x * t172);
     let t183 = (s_a1_q3 * ((c_a1_q2 * t171 - s_a1_q2 * t167) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t178) + a1_q3_dot * w_a1_q3_x;
+            + c_a1_q3 * t178)
+        + a1_q3_dot * w_a1_q3_x;
     let t184 = (p.a2_mount_z * t164 - p.a2_mount_y * t167)
         + (w_platform_y * t10 - w_platform_z * t9);
     let t185 = (p.a2_mount_x * t167 - p.a2_mount_z * t166)
@@ -3079,33 +2865,28 @@ pub fn forward_dynamics(
     let t188 = (c_a2_q1 * t164 - s_a2_q1 * t166) - a2_q1_dot * w_a2_q1_x;
     let t189 = c_a2_q1 * t184 + s_a2_q1 * t185;
     let t190 = c_a2_q1 * t185 - s_a2_q1 * t184;
-    let t191 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
-        + (t189 + p.a2_q2_origin_z * t188);
-    let t192 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z
-        + (t190 - p.a2_q2_origin_z * t187);
+    let t191 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t189 + p.a2_q2_origin_z * t188);
+    let t192 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t190 - p.a2_q2_origin_z * t187);
     let t193 = t186
-        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
-            - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
+        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
     let t194 = (s_a2_q2 * t187 + c_a2_q2 * t167) + a2_q2_dot * w_a2_q2_x;
     let t195 = c_a2_q2 * t191 - s_a2_q2 * t193;
     let t196 = s_a2_q2 * t191 + c_a2_q2 * t193;
     let t197 = t195
-        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
-            - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t198 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x
-        + (t196 - p.a2_q3_origin_x * t188);
+        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
+    let t198 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t196 - p.a2_q3_origin_x * t188);
     let t199 = (s_a2_q3 * ((c_a2_q2 * t187 - s_a2_q2 * t167) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t194) + a2_q3_dot * w_a2_q3_x;
+            + c_a2_q3 * t194)
+        + a2_q3_dot * w_a2_q3_x;
     let t200 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t173 + p.a1_q1_com_z * t172);
     let t201 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t174 - p.a1_q1_com_z * t171);
     let t202 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t176 + p.a1_q2_com_x * t178);
     let t203 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t180 - p.a1_q2_com_x * t172);
     let t204 = (c_a1_q3 * t181 - s_a1_q3 * t182)
-        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
-            - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
+        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
     let t205 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
         + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t176 + p.a1_q3_origin_x * t178))
-            + p.a1_q3_com_x * t183);
+                + p.a1_q3_com_x * t183);
     let t206 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
         + ((s_a1_q3 * t181 + c_a1_q3 * t182) - p.a1_q3_com_x * t172);
     let t207 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
@@ -3119,11 +2900,10 @@ pub fn forward_dynamics(
     let t212 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t192 + p.a2_q2_com_x * t194);
     let t213 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t196 - p.a2_q2_com_x * t188);
     let t214 = (c_a2_q3 * t197 - s_a2_q3 * t198)
-        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
-            - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
+        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
     let t215 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
         + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t192 + p.a2_q3_origin_x * t194))
-            + p.a2_q3_com_x * t199);
+                + p.a2_q3_com_x * t199);
     let t216 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
         + ((s_a2_q3 * t197 + c_a2_q3 * t198) - p.a2_q3_com_x * t188);
     let t217 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
@@ -3133,74 +2913,66 @@ pub fn forward_dynamics(
     let t219 = p.a2_q3_mass * p.a2_q3_com_x * t215
         + (p.a2_q3_inertia_zz * t199 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
     let t220 = c_a2_q3 * p.a2_q3_mass * t216 - s_a2_q3 * p.a2_q3_mass * t214;
-    let t221 = p.a2_q2_mass
-        * (t195
-            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
-                - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
+    let t221 = p.a2_q2_mass * (t195
+            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
         + (c_a2_q3 * p.a2_q3_mass * t214 + s_a2_q3 * p.a2_q3_mass * t216);
     let t222 = p.a2_q2_mass * t212 + p.a2_q3_mass * t215;
     let t223 = p.a2_q2_mass * t213 + t220;
     let t224 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
-        - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
+            - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
         + (c_a2_q3 * t217 + s_a2_q3 * t219);
     let t225 = (-p.a2_q2_mass * p.a2_q2_com_x * t213
-        + (p.a2_q2_inertia_yy * t188 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+            + (p.a2_q2_inertia_yy * t188 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
         + (t218 - p.a2_q3_origin_x * t220);
     let t226 = (p.a2_q2_mass * p.a2_q2_com_x * t212
-        + (p.a2_q2_inertia_zz * t194 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+            + (p.a2_q2_inertia_zz * t194 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
         + ((c_a2_q3 * t219 - s_a2_q3 * t217) + p.a2_q3_origin_x * p.a2_q3_mass * t215);
     let t227 = c_a2_q2 * t221 + s_a2_q2 * t223;
     let t228 = p.a2_q1_mass * t210 + t227;
     let t229 = p.a2_q1_mass * t211 + t222;
-    let t230 = p.a2_q1_mass
-        * (t186
-            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
-                - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
+    let t230 = p.a2_q1_mass * (t186
+            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
         + (c_a2_q2 * t223 - s_a2_q2 * t221);
     let t231 = (-p.a2_q1_mass * p.a2_q1_com_z * t211
-        + (p.a2_q1_inertia_xx * t187 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+            + (p.a2_q1_inertia_xx * t187 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
         + ((c_a2_q2 * t224 + s_a2_q2 * t226) - p.a2_q2_origin_z * t222);
     let t232 = (p.a2_q1_mass * p.a2_q1_com_z * t210
-        + (p.a2_q1_inertia_yy * t188 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+            + (p.a2_q1_inertia_yy * t188 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
         + (t225 + p.a2_q2_origin_z * t227);
     let t233 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
-        - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
+            - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
         + (c_a2_q2 * t226 - s_a2_q2 * t224);
     let t234 = c_a2_q1 * t228 - s_a2_q1 * t229;
     let t235 = s_a2_q1 * t228 + c_a2_q1 * t229;
     let t236 = c_a1_q3 * p.a1_q3_mass * t206 - s_a1_q3 * p.a1_q3_mass * t204;
-    let t237 = p.a1_q2_mass
-        * (t179
-            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
-                - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
+    let t237 = p.a1_q2_mass * (t179
+            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
         + (c_a1_q3 * p.a1_q3_mass * t204 + s_a1_q3 * p.a1_q3_mass * t206);
     let t238 = p.a1_q2_mass * t202 + p.a1_q3_mass * t205;
     let t239 = p.a1_q2_mass * t203 + t236;
     let t240 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
-        - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
+            - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
         + (c_a1_q3 * t207 + s_a1_q3 * t209);
     let t241 = (-p.a1_q2_mass * p.a1_q2_com_x * t203
-        + (p.a1_q2_inertia_yy * t172 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+            + (p.a1_q2_inertia_yy * t172 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
         + (t208 - p.a1_q3_origin_x * t236);
     let t242 = (p.a1_q2_mass * p.a1_q2_com_x * t202
-        + (p.a1_q2_inertia_zz * t178 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+            + (p.a1_q2_inertia_zz * t178 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
         + ((c_a1_q3 * t209 - s_a1_q3 * t207) + p.a1_q3_origin_x * p.a1_q3_mass * t205);
     let t243 = c_a1_q2 * t237 + s_a1_q2 * t239;
     let t244 = p.a1_q1_mass * t200 + t243;
     let t245 = p.a1_q1_mass * t201 + t238;
-    let t246 = p.a1_q1_mass
-        * (t170
-            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
-                - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
+    let t246 = p.a1_q1_mass * (t170
+            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
         + (c_a1_q2 * t239 - s_a1_q2 * t237);
     let t247 = (-p.a1_q1_mass * p.a1_q1_com_z * t201
-        + (p.a1_q1_inertia_xx * t171 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+            + (p.a1_q1_inertia_xx * t171 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
         + ((c_a1_q2 * t240 + s_a1_q2 * t242) - p.a1_q2_origin_z * t238);
     let t248 = (p.a1_q1_mass * p.a1_q1_com_z * t200
-        + (p.a1_q1_inertia_yy * t172 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+            + (p.a1_q1_inertia_yy * t172 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
         + (t241 + p.a1_q2_origin_z * t243);
     let t249 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
-        - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
+            - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
         + (c_a1_q2 * t242 - s_a1_q2 * t240);
     let t250 = c_a1_q1 * t244 - s_a1_q1 * t245;
     let t251 = s_a1_q1 * t244 + c_a1_q1 * t245;
@@ -3208,23 +2980,19 @@ pub fn forward_dynamics(
     let t253 = t235 + t251;
     let t254 = t230 + t246;
     let t255 = ((p.platform_inertia_xx * t166
-        + (w_platform_z * w_platform_y * p.platform_inertia_zz
-            - w_platform_z * w_platform_y * p.platform_inertia_yy))
-        + ((c_a2_q1 * t231 - s_a2_q1 * t232)
-            + (p.a2_mount_y * t230 - p.a2_mount_z * t235)))
-        + ((c_a1_q1 * t247 - s_a1_q1 * t248)
-            + (p.a1_mount_y * t246 - p.a1_mount_z * t251));
+                + (w_platform_z * w_platform_y * p.platform_inertia_zz
+                        - w_platform_z * w_platform_y * p.platform_inertia_yy))
+            + ((c_a2_q1 * t231 - s_a2_q1 * t232) + (p.a2_mount_y * t230 - p.a2_mount_z * t235)))
+        + ((c_a1_q1 * t247 - s_a1_q1 * t248) + (p.a1_mount_y * t246 - p.a1_mount_z * t251));
     let t256 = ((p.platform_inertia_yy * t164
-        + (w_platform_x * w_platform_z * p.platform_inertia_xx
-            - w_platform_x * w_platform_z * p.platform_inertia_zz))
-        + ((s_a2_q1 * t231 + c_a2_q1 * t232)
-            + (p.a2_mount_z * t234 - p.a2_mount_x * t230)))
-        + ((s_a1_q1 * t247 + c_a1_q1 * t248)
-            + (p.a1_mount_z * t250 - p.a1_mount_x * t246));
+                + (w_platform_x * w_platform_z * p.platform_inertia_xx
+                        - w_platform_x * w_platform_z * p.platform_inertia_zz))
+            + ((s_a2_q1 * t231 + c_a2_q1 * t232) + (p.a2_mount_z * t234 - p.a2_mount_x * t230)))
+        + ((s_a1_q1 * t247 + c_a1_q1 * t248) + (p.a1_mount_z * t250 - p.a1_mount_x * t246));
     let t257 = ((p.platform_inertia_zz * t167
-        + (w_platform_x * w_platform_y * p.platform_inertia_yy
-            - w_platform_x * w_platform_y * p.platform_inertia_xx))
-        + (t233 + (p.a2_mount_x * t235 - p.a2_mount_y * t234)))
+                + (w_platform_x * w_platform_y * p.platform_inertia_yy
+                        - w_platform_x * w_platform_y * p.platform_inertia_xx))
+            + (t233 + (p.a2_mount_x * t235 - p.a2_mount_y * t234)))
         + (t249 + (p.a1_mount_x * t251 - p.a1_mount_y * t250));
     let t258 = c_pitch * t252 + s_pitch * t254;
     let t259 = c_pitch * t254 - s_pitch * t252;
@@ -3239,11 +3007,8 @@ pub fn forward_dynamics(
     let mut h_3_1 = c_yaw * t120 - s_yaw * t128;
     let mut h_3_2 = 0.0;
     let mut h_3_3 = s_roll * t129
-        + c_roll
-            * (s_roll * t127
-                + c_roll
-                    * (c_pitch * (-t122 + c_pitch * t113)
-                        - s_pitch * (t125 - s_pitch * t108)));
+        + c_roll * (s_roll * t127
+                + c_roll * (c_pitch * (-t122 + c_pitch * t113) - s_pitch * (t125 - s_pitch * t108)));
     let mut h_4_0 = -s_yaw * t130;
     let mut h_4_1 = c_yaw * t130;
     let mut h_4_2 = t128;
@@ -3542,107 +3307,67 @@ pub fn forward_dynamics(
     let mut x_0 = -(c_yaw * t258 - s_yaw * t260) + tau_x;
     let mut x_1 = -(s_yaw * t258 + c_yaw * t260) + tau_y;
     let mut x_2 = -((-p.rear_right_damping * deflection_rate_rear_right
-        - p.rear_left_damping * deflection_rate_rear_left
-        - p.front_right_damping * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left)
-        + (s_roll * t253 + c_roll * t259))
+                - p.rear_left_damping * deflection_rate_rear_left
+                - p.front_right_damping * deflection_rate_front_right
+                - p.front_left_damping * deflection_rate_front_left)
+            + (s_roll * t253 + c_roll * t259))
         - (-p.gravity_z * t114
-            + (-p.rear_right_stiffness * deflection_rear_right
-                - p.rear_left_stiffness * deflection_rear_left
-                - p.front_right_stiffness * deflection_front_right
-                - p.front_left_stiffness * deflection_front_left)) + tau_z;
-    let mut x_3 = -(s_roll * t256 + c_roll * (c_pitch * t257 - s_pitch * t255))
-        + tau_yaw;
-    let mut x_4 = -((p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
-        * p.rear_right_point_z
-        + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
-            * p.rear_left_point_z
-        + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
-            * p.front_right_point_z
-        + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
-            * p.front_left_point_z
-        - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
-            * p.rear_right_point_x
-        - c_roll * p.rear_right_point_y * p.rear_right_damping
-            * deflection_rate_rear_right
-        - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
-            * p.rear_left_point_x
-        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-        - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
-            * p.front_right_point_x
-        - c_roll * p.front_right_point_y * p.front_right_damping
-            * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
-            * p.front_left_point_x
-        - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left) + (c_pitch * t255 + s_pitch * t257))
+                + (-p.rear_right_stiffness * deflection_rear_right
+                        - p.rear_left_stiffness * deflection_rear_left
+                        - p.front_right_stiffness * deflection_front_right
+                        - p.front_left_stiffness * deflection_front_left))
+        + tau_z;
+    let mut x_3 = -(s_roll * t256 + c_roll * (c_pitch * t257 - s_pitch * t255)) + tau_yaw;
+    let mut x_4 = -((p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_z
+                + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_z
+                + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_z
+                + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_z
+                - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_x
+                - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
+                - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_x
+                - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+                - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_x
+                - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
+                - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_x
+                - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
+            + (c_pitch * t255 + s_pitch * t257))
         - (-(p.gravity_z * c_roll * t116 - p.gravity_z * s_roll * t121)
-            + (c_roll
-                * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-                    - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-                    - p.front_right_point_y * p.front_right_stiffness
-                        * deflection_front_right
-                    - p.front_left_point_y * p.front_left_stiffness
-                        * deflection_front_left)
-                - s_roll
-                    * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness
-                        * deflection_rear_right
-                        + s_pitch * p.rear_left_point_x * p.rear_left_stiffness
-                            * deflection_rear_left
-                        + s_pitch * p.front_right_point_x * p.front_right_stiffness
-                            * deflection_front_right
-                        + s_pitch * p.front_left_point_x * p.front_left_stiffness
-                            * deflection_front_left
-                        - c_pitch * p.rear_right_point_z * p.rear_right_stiffness
-                            * deflection_rear_right
-                        - c_pitch * p.rear_left_point_z * p.rear_left_stiffness
-                            * deflection_rear_left
-                        - c_pitch * p.front_right_point_z * p.front_right_stiffness
-                            * deflection_front_right
-                        - c_pitch * p.front_left_point_z * p.front_left_stiffness
-                            * deflection_front_left))) + tau_roll;
-    let mut x_5 = -((p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch
-        * p.rear_right_point_x
-        + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch
-            * p.rear_right_point_z
-        + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch
-            * p.rear_left_point_x
-        + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch
-            * p.rear_left_point_z
-        + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch
-            * p.front_right_point_x
-        + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch
-            * p.front_right_point_z
-        + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch
-            * p.front_left_point_x
-        + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch
-            * p.front_left_point_z) + t256)
+                + (c_roll * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+                            - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
+                            - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
+                            - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
+                        - s_roll * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
+                                + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
+                                + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
+                                + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
+                                - c_pitch * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
+                                - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
+                                - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
+                                - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left)))
+        + tau_roll;
+    let mut x_5 = -((p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch * p.rear_right_point_x
+                + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch * p.rear_right_point_z
+                + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch * p.rear_left_point_x
+                + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch * p.rear_left_point_z
+                + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch * p.front_right_point_x
+                + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch * p.front_right_point_z
+                + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch * p.front_left_point_x
+                + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch * p.front_left_point_z)
+            + t256)
         - (-(-t1 * t115 - t0 * t117)
-            + (c_pitch
-                * (c_roll * p.rear_right_point_x * p.rear_right_stiffness
-                    * deflection_rear_right
-                    + c_roll * p.rear_left_point_x * p.rear_left_stiffness
-                        * deflection_rear_left
-                    + c_roll * p.front_right_point_x * p.front_right_stiffness
-                        * deflection_front_right
-                    + c_roll * p.front_left_point_x * p.front_left_stiffness
-                        * deflection_front_left)
-                - s_pitch
-                    * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness
-                        * deflection_rear_right
-                        - c_roll * p.rear_left_point_z * p.rear_left_stiffness
-                            * deflection_rear_left
-                        - c_roll * p.front_right_point_z * p.front_right_stiffness
-                            * deflection_front_right
-                        - c_roll * p.front_left_point_z * p.front_left_stiffness
-                            * deflection_front_left))) + tau_pitch;
-    let mut x_6 = -t249 + (t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t86
-        + tau_a1_q1;
+                + (c_pitch * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
+                            + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
+                            + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
+                            + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left)
+                        - s_pitch * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
+                                - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
+                                - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
+                                - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left)))
+        + tau_pitch;
+    let mut x_6 = -t249 + (t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t86 + tau_a1_q1;
     let mut x_7 = -t241 + (-t7 * t84 - t6 * t16) + tau_a1_q2;
-    let mut x_8 = -t208 - (t6 * s_a1_q3 + t7 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x
-        + tau_a1_q3;
-    let mut x_9 = -t233 + (t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t56
-        + tau_a2_q1;
+    let mut x_8 = -t208 - (t6 * s_a1_q3 + t7 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x + tau_a1_q3;
+    let mut x_9 = -t233 + (t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t56 + tau_a2_q1;
     let mut x_10 = -t225 + (-t13 * t54 - t12 * t31) + tau_a2_q2;
     let mut x_11 = -t218 - (t12 * s_a2_q3 + t13 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x
         + tau_a2_q3;
@@ -3926,38 +3651,38 @@ pub fn inverse_dynamics_derivatives(
         + p.front_left_free_length + h_front_left;
     let deflection_rate_front_left = hd_front_left
         - (z_dot
-            + (roll_dot * c_roll * p.front_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+                + (roll_dot * c_roll * p.front_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
     let deflection_front_right = -(z + (s_roll * p.front_right_point_y + t4 - t5))
         + p.front_right_free_length + h_front_right;
     let deflection_rate_front_right = hd_front_right
         - (z_dot
-            + (roll_dot * c_roll * p.front_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+                + (roll_dot * c_roll * p.front_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
     let deflection_rear_left = -(z + (s_roll * p.rear_left_point_y + t6 - t7))
         + p.rear_left_free_length + h_rear_left;
     let deflection_rate_rear_left = hd_rear_left
         - (z_dot
-            + (roll_dot * c_roll * p.rear_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+                + (roll_dot * c_roll * p.rear_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
     let deflection_rear_right = -(z + (s_roll * p.rear_right_point_y + t8 - t9))
         + p.rear_right_free_length + h_rear_right;
     let deflection_rate_rear_right = hd_rear_right
         - (z_dot
-            + (roll_dot * c_roll * p.rear_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
+                + (roll_dot * c_roll * p.rear_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
     let t50 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
     let t51 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
     let t52 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
@@ -4029,8 +3754,7 @@ pub fn inverse_dynamics_derivatives(
     let t117 = p.a2_q2_origin_z * p.a2_q2_origin_z * t107;
     let t118 = 2.0 * p.a2_q2_origin_z * t111;
     let t119 = (c_a2_q2 * t115 - s_a2_q2 * t113) - p.a2_q2_origin_z * t110;
-    let t120 = (p.a2_q1_inertia_xx + t100)
-        + ((c_a2_q2 * t113 + s_a2_q2 * t115) + t118 + t117);
+    let t120 = (p.a2_q1_inertia_xx + t100) + ((c_a2_q2 * t113 + s_a2_q2 * t115) + t118 + t117);
     let t121 = (p.a2_q1_inertia_yy + t100) + (t105 + t118 + t117);
     let t122 = p.a2_q1_mass + t107;
     let t123 = p.a2_q1_mass * p.a2_q1_com_z + (t111 + p.a2_q2_origin_z * t107);
@@ -4038,8 +3762,7 @@ pub fn inverse_dynamics_derivatives(
     let t125 = s_a2_q1 * t119;
     let t126 = p.a2_mount_x * c_a2_q1 * t110;
     let t127 = p.a2_mount_y * s_a2_q1 * t110;
-    let t128 = t122
-        * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+    let t128 = t122 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
     let t129 = 2.0 * (t126 + t127 + p.a2_mount_z * t123);
     let t130 = p.a2_mount_z * c_a2_q1 * t110;
@@ -4063,8 +3786,7 @@ pub fn inverse_dynamics_derivatives(
     let t147 = p.a1_q2_origin_z * p.a1_q2_origin_z * t137;
     let t148 = 2.0 * p.a1_q2_origin_z * t141;
     let t149 = (c_a1_q2 * t145 - s_a1_q2 * t143) - p.a1_q2_origin_z * t140;
-    let t150 = (p.a1_q1_inertia_xx + t98)
-        + ((c_a1_q2 * t143 + s_a1_q2 * t145) + t148 + t147);
+    let t150 = (p.a1_q1_inertia_xx + t98) + ((c_a1_q2 * t143 + s_a1_q2 * t145) + t148 + t147);
     let t151 = (p.a1_q1_inertia_yy + t98) + (t135 + t148 + t147);
     let t152 = p.a1_q1_mass + t137;
     let t153 = p.a1_q1_mass * p.a1_q1_com_z + (t141 + p.a1_q2_origin_z * t137);
@@ -4072,42 +3794,37 @@ pub fn inverse_dynamics_derivatives(
     let t155 = s_a1_q1 * t149;
     let t156 = p.a1_mount_x * c_a1_q1 * t140;
     let t157 = p.a1_mount_y * s_a1_q1 * t140;
-    let t158 = t152
-        * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+    let t158 = t152 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
     let t159 = 2.0 * (t156 + t157 + p.a1_mount_z * t153);
     let t160 = p.a1_mount_z * c_a1_q1 * t140;
     let t161 = p.a1_mount_z * s_a1_q1 * t140;
     let t162 = (p.platform_inertia_xx
-        + ((c_a2_q1 * c_a2_q1 * t120 + s_a2_q1 * s_a2_q1 * t121) - 2.0 * t126 + t129
-            - p.a2_mount_x * p.a2_mount_x * t122 + t128))
+            + ((c_a2_q1 * c_a2_q1 * t120 + s_a2_q1 * s_a2_q1 * t121) - 2.0 * t126 + t129
+                    - p.a2_mount_x * p.a2_mount_x * t122 + t128))
         + ((c_a1_q1 * c_a1_q1 * t150 + s_a1_q1 * s_a1_q1 * t151) - 2.0 * t156 + t159
-            - p.a1_mount_x * p.a1_mount_x * t152 + t158);
+                - p.a1_mount_x * p.a1_mount_x * t152 + t158);
     let t163 = ((c_a2_q1 * s_a2_q1 * t120 - c_a2_q1 * s_a2_q1 * t121)
-        - p.a2_mount_x * p.a2_mount_y * t122 - p.a2_mount_x * s_a2_q1 * t110
-        - p.a2_mount_y * c_a2_q1 * t110)
+            - p.a2_mount_x * p.a2_mount_y * t122 - p.a2_mount_x * s_a2_q1 * t110
+            - p.a2_mount_y * c_a2_q1 * t110)
         + ((c_a1_q1 * s_a1_q1 * t150 - c_a1_q1 * s_a1_q1 * t151)
-            - p.a1_mount_x * p.a1_mount_y * t152 - p.a1_mount_x * s_a1_q1 * t140
-            - p.a1_mount_y * c_a1_q1 * t140);
+                - p.a1_mount_x * p.a1_mount_y * t152 - p.a1_mount_x * s_a1_q1 * t140
+                - p.a1_mount_y * c_a1_q1 * t140);
     let t164 = (t124 - p.a2_mount_x * p.a2_mount_z * t122 - p.a2_mount_x * t123 - t130)
         + (t154 - p.a1_mount_x * p.a1_mount_z * t152 - p.a1_mount_x * t153 - t160);
     let t165 = (p.platform_inertia_yy
-        + ((s_a2_q1 * s_a2_q1 * t120 + c_a2_q1 * c_a2_q1 * t121) - 2.0 * t127 + t129
-            + t128 - p.a2_mount_y * p.a2_mount_y * t122))
-        + ((s_a1_q1 * s_a1_q1 * t150 + c_a1_q1 * c_a1_q1 * t151) - 2.0 * t157 + t159
-            + t158 - p.a1_mount_y * p.a1_mount_y * t152);
+            + ((s_a2_q1 * s_a2_q1 * t120 + c_a2_q1 * c_a2_q1 * t121) - 2.0 * t127 + t129 + t128
+                    - p.a2_mount_y * p.a2_mount_y * t122))
+        + ((s_a1_q1 * s_a1_q1 * t150 + c_a1_q1 * c_a1_q1 * t151) - 2.0 * t157 + t159 + t158
+                - p.a1_mount_y * p.a1_mount_y * t152);
     let t166 = (t125 - p.a2_mount_y * p.a2_mount_z * t122 - p.a2_mount_y * t123 - t131)
         + (t155 - p.a1_mount_y * p.a1_mount_z * t152 - p.a1_mount_y * t153 - t161);
     let t167 = (p.platform_inertia_zz
-        + (t116 - 2.0 * p.a2_mount_z * t123 + t129 + t128
-            - p.a2_mount_z * p.a2_mount_z * t122))
-        + (t146 - 2.0 * p.a1_mount_z * t153 + t159 + t158
-            - p.a1_mount_z * p.a1_mount_z * t152);
+            + (t116 - 2.0 * p.a2_mount_z * t123 + t129 + t128 - p.a2_mount_z * p.a2_mount_z * t122))
+        + (t146 - 2.0 * p.a1_mount_z * t153 + t159 + t158 - p.a1_mount_z * p.a1_mount_z * t152);
     let t168 = (p.platform_mass + t122) + t152;
-    let t169 = (c_a2_q1 * t110 + p.a2_mount_x * t122)
-        + (c_a1_q1 * t140 + p.a1_mount_x * t152);
-    let t170 = (s_a2_q1 * t110 + p.a2_mount_y * t122)
-        + (s_a1_q1 * t140 + p.a1_mount_y * t152);
+    let t169 = (c_a2_q1 * t110 + p.a2_mount_x * t122) + (c_a1_q1 * t140 + p.a1_mount_x * t152);
+    let t170 = (s_a2_q1 * t110 + p.a2_mount_y * t122) + (s_a1_q1 * t140 + p.a1_mount_y * t152);
     let t171 = (t123 + p.a2_mount_z * t122) + (t153 + p.a1_mount_z * t152);
     let t172 = c_pitch * t169;
     let t173 = s_pitch * t171;
@@ -4202,34 +3919,26 @@ pub fn inverse_dynamics_derivatives(
     let t260 = s_a2_q3 * t257;
     let t261 = c_a1_q3 * t251;
     let t262 = s_a1_q3 * t251;
-    let t263 = c_roll * p.rear_right_point_x * p.rear_right_stiffness
-        * deflection_rear_right
+    let t263 = c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
         + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-        + c_roll * p.front_right_point_x * p.front_right_stiffness
-            * deflection_front_right
+        + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
         + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left;
-    let t264 = -c_roll * p.rear_right_point_z * p.rear_right_stiffness
-        * deflection_rear_right
+    let t264 = -c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
         - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-        - c_roll * p.front_right_point_z * p.front_right_stiffness
-            * deflection_front_right
+        - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
         - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
     let t265 = -p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
         - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
         - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
         - p.front_left_point_y * p.front_left_stiffness * deflection_front_left;
-    let t266 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness
-        * deflection_rear_right
+    let t266 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
         + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-        + s_pitch * p.front_right_point_x * p.front_right_stiffness
-            * deflection_front_right
+        + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
         + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
         - c_pitch * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
         - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-        - c_pitch * p.front_right_point_z * p.front_right_stiffness
-            * deflection_front_right
-        - c_pitch * p.front_left_point_z * p.front_left_stiffness
-            * deflection_front_left;
+        - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
+        - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
     let t267 = -p.gravity_z + z_ddot;
     let t268 = c_yaw * x_ddot;
     let t269 = s_yaw * y_ddot;
@@ -4255,8 +3964,7 @@ pub fn inverse_dynamics_derivatives(
         + (t283 + (p.a1_mount_z * t287 - p.a1_mount_y * t282));
     let t289 = (w_platform_z * t12 - w_platform_x * t16)
         + (t276 + (p.a1_mount_x * t282 - p.a1_mount_z * t281));
-    let t290 = (t236 - w_platform_y * t12)
-        + (t286 + (p.a1_mount_y * t281 - p.a1_mount_x * t287));
+    let t290 = (t236 - w_platform_y * t12) + (t286 + (p.a1_mount_y * t281 - p.a1_mount_x * t287));
     let t291 = c_a1_q1 * t281;
     let t292 = s_a1_q1 * t287;
     let t293 = c_a1_q1 * t287 - s_a1_q1 * t281;
@@ -4267,11 +3975,10 @@ pub fn inverse_dynamics_derivatives(
     let t298 = t296 + t297;
     let t299 = c_a1_q1 * t289 - s_a1_q1 * t288;
     let t300 = t282 + a1_q1_ddot;
-    let t301 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z
-        + (t298 + p.a1_q2_origin_z * t295);
+    let t301 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t298 + p.a1_q2_origin_z * t295);
     let t302 = t238 + (t299 - p.a1_q2_origin_z * t294);
-    let t303 = (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
-        - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z) + t290;
+    let t303 = (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z)
+        + t290;
     let t304 = c_a1_q2 * t294 - s_a1_q2 * t300;
     let t305 = s_a1_q2 * t294;
     let t306 = c_a1_q2 * t300;
@@ -4282,8 +3989,8 @@ pub fn inverse_dynamics_derivatives(
     let t311 = c_a1_q2 * t303;
     let t312 = t310 + t311;
     let t313 = t295 + a1_q2_ddot;
-    let t314 = (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
-        - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x) + t309;
+    let t314 = (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x)
+        + t309;
     let t315 = t240 + (t312 - p.a1_q3_origin_x * t313);
     let t316 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t307 + c_a1_q3 * t308);
     let t317 = c_a1_q3 * t314 - s_a1_q3 * t315;
@@ -4294,8 +4001,7 @@ pub fn inverse_dynamics_derivatives(
         + (t283 + (p.a2_mount_z * t287 - p.a2_mount_y * t282));
     let t322 = (w_platform_z * t32 - w_platform_x * t36)
         + (t276 + (p.a2_mount_x * t282 - p.a2_mount_z * t281));
-    let t323 = (t241 - w_platform_y * t32)
-        + (t286 + (p.a2_mount_y * t281 - p.a2_mount_x * t287));
+    let t323 = (t241 - w_platform_y * t32) + (t286 + (p.a2_mount_y * t281 - p.a2_mount_x * t287));
     let t324 = c_a2_q1 * t281;
     let t325 = s_a2_q1 * t287;
     let t326 = c_a2_q1 * t287 - s_a2_q1 * t281;
@@ -4306,11 +4012,10 @@ pub fn inverse_dynamics_derivatives(
     let t331 = t329 + t330;
     let t332 = c_a2_q1 * t322 - s_a2_q1 * t321;
     let t333 = t282 + a2_q1_ddot;
-    let t334 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z
-        + (t331 + p.a2_q2_origin_z * t328);
+    let t334 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t331 + p.a2_q2_origin_z * t328);
     let t335 = t243 + (t332 - p.a2_q2_origin_z * t327);
-    let t336 = (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
-        - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z) + t323;
+    let t336 = (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z)
+        + t323;
     let t337 = c_a2_q2 * t327 - s_a2_q2 * t333;
     let t338 = s_a2_q2 * t327;
     let t339 = c_a2_q2 * t333;
@@ -4321,8 +4026,8 @@ pub fn inverse_dynamics_derivatives(
     let t344 = c_a2_q2 * t336;
     let t345 = t343 + t344;
     let t346 = t328 + a2_q2_ddot;
-    let t347 = (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
-        - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x) + t342;
+    let t347 = (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x)
+        + t342;
     let t348 = t245 + (t345 - p.a2_q3_origin_x * t346);
     let t349 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t340 + c_a2_q3 * t341);
     let t350 = c_a2_q3 * t347 - s_a2_q3 * t348;
@@ -4334,11 +4039,11 @@ pub fn inverse_dynamics_derivatives(
     let t356 = t247 + (t299 - p.a1_q1_com_z * t294);
     let t357 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t302 + p.a1_q2_com_x * t308);
     let t358 = t248 + (t312 - p.a1_q2_com_x * t313);
-    let t359 = (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
-        - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x) + t317;
+    let t359 = (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x)
+        + t317;
     let t360 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
         + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t302 + p.a1_q3_origin_x * t308))
-            + p.a1_q3_com_x * t316);
+                + p.a1_q3_com_x * t316);
     let t361 = t250 + ((t318 + t319) - p.a1_q3_com_x * t320);
     let t362 = -p.a1_q3_mass * p.a1_q3_com_x * t361
         + (-w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_inertia_yy * t320);
@@ -4347,11 +4052,11 @@ pub fn inverse_dynamics_derivatives(
     let t365 = t253 + (t332 - p.a2_q1_com_z * t327);
     let t366 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t335 + p.a2_q2_com_x * t341);
     let t367 = t254 + (t345 - p.a2_q2_com_x * t346);
-    let t368 = (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
-        - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x) + t350;
+    let t368 = (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x)
+        + t350;
     let t369 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
         + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t335 + p.a2_q3_origin_x * t341))
-            + p.a2_q3_com_x * t349);
+                + p.a2_q3_com_x * t349);
     let t370 = t256 + ((t351 + t352) - p.a2_q3_com_x * t353);
     let t371 = -p.a2_q3_mass * p.a2_q3_com_x * t370
         + (-w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_inertia_yy * t353);
@@ -4363,15 +4068,17 @@ pub fn inverse_dynamics_derivatives(
     let t377 = t375 - t376;
     let t378 = s_a2_q3 * t372;
     let t379 = c_a2_q3 * t372;
-    let t380 = p.a2_q2_mass
-        * ((-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
-            - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x) + t342) + (t373 + t374);
+    let t380 = p.a2_q2_mass * ((-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
+                - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x)
+            + t342)
+        + (t373 + t374);
     let t381 = p.a2_q2_mass * t366 + p.a2_q3_mass * t369;
     let t382 = p.a2_q2_mass * t367 + t377;
     let t383 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
-        - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy) + (t259 + t378);
+            - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
+        + (t259 + t378);
     let t384 = (-p.a2_q2_mass * p.a2_q2_com_x * t367
-        + (-w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_inertia_yy * t346))
+            + (-w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_inertia_yy * t346))
         + (t371 - p.a2_q3_origin_x * t377);
     let t385 = (p.a2_q2_mass * p.a2_q2_com_x * t366 + (t255 + p.a2_q2_inertia_zz * t341))
         + ((-t260 + t379) + p.a2_q3_origin_x * p.a2_q3_mass * t369);
@@ -4386,17 +4093,19 @@ pub fn inverse_dynamics_derivatives(
     let t394 = s_a2_q2 * t383;
     let t395 = p.a2_q1_mass * t364 + t388;
     let t396 = p.a2_q1_mass * t365 + t381;
-    let t397 = p.a2_q1_mass
-        * ((-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
-            - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z) + t323) + (t389 - t390);
+    let t397 = p.a2_q1_mass * ((-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
+                - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z)
+            + t323)
+        + (t389 - t390);
     let t398 = (-p.a2_q1_mass * p.a2_q1_com_z * t365
-        + (-w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t327))
+            + (-w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t327))
         + ((t391 + t392) - p.a2_q2_origin_z * t381);
     let t399 = (p.a2_q1_mass * p.a2_q1_com_z * t364
-        + (w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t328))
+            + (w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t328))
         + (t384 + p.a2_q2_origin_z * t388);
     let t400 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
-        - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx) + (t393 - t394);
+            - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
+        + (t393 - t394);
     let t401 = c_a2_q1 * t395;
     let t402 = s_a2_q1 * t396;
     let t403 = t401 - t402;
@@ -4414,15 +4123,17 @@ pub fn inverse_dynamics_derivatives(
     let t415 = t413 - t414;
     let t416 = s_a1_q3 * t363;
     let t417 = c_a1_q3 * t363;
-    let t418 = p.a1_q2_mass
-        * ((-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
-            - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x) + t309) + (t411 + t412);
+    let t418 = p.a1_q2_mass * ((-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
+                - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x)
+            + t309)
+        + (t411 + t412);
     let t419 = p.a1_q2_mass * t357 + p.a1_q3_mass * t360;
     let t420 = p.a1_q2_mass * t358 + t415;
     let t421 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
-        - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy) + (t261 + t416);
+            - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
+        + (t261 + t416);
     let t422 = (-p.a1_q2_mass * p.a1_q2_com_x * t358
-        + (-w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_inertia_yy * t313))
+            + (-w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_inertia_yy * t313))
         + (t362 - p.a1_q3_origin_x * t415);
     let t423 = (p.a1_q2_mass * p.a1_q2_com_x * t357 + (t249 + p.a1_q2_inertia_zz * t308))
         + ((-t262 + t417) + p.a1_q3_origin_x * p.a1_q3_mass * t360);
@@ -4437,17 +4148,19 @@ pub fn inverse_dynamics_derivatives(
     let t432 = s_a1_q2 * t421;
     let t433 = p.a1_q1_mass * t355 + t426;
     let t434 = p.a1_q1_mass * t356 + t419;
-    let t435 = p.a1_q1_mass
-        * ((-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
-            - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z) + t290) + (t427 - t428);
+    let t435 = p.a1_q1_mass * ((-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
+                - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z)
+            + t290)
+        + (t427 - t428);
     let t436 = (-p.a1_q1_mass * p.a1_q1_com_z * t356
-        + (-w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t294))
+            + (-w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t294))
         + ((t429 + t430) - p.a1_q2_origin_z * t419);
     let t437 = (p.a1_q1_mass * p.a1_q1_com_z * t355
-        + (w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t295))
+            + (w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t295))
         + (t422 + p.a1_q2_origin_z * t426);
     let t438 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
-        - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx) + (t431 - t432);
+            - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
+        + (t431 - t432);
     let t439 = c_a1_q1 * t433;
     let t440 = s_a1_q1 * t434;
     let t441 = t439 - t440;
@@ -4462,18 +4175,18 @@ pub fn inverse_dynamics_derivatives(
     let t450 = (p.platform_mass * t276 + t406) + t444;
     let t451 = (p.platform_mass * t286 + t397) + t435;
     let t452 = (((w_platform_z * w_platform_y * p.platform_inertia_zz
-        - w_platform_z * w_platform_y * p.platform_inertia_yy)
-        + p.platform_inertia_xx * t281)
-        + ((t407 - t408) + (p.a2_mount_y * t397 - p.a2_mount_z * t406)))
+                    - w_platform_z * w_platform_y * p.platform_inertia_yy)
+                + p.platform_inertia_xx * t281)
+            + ((t407 - t408) + (p.a2_mount_y * t397 - p.a2_mount_z * t406)))
         + ((t445 - t446) + (p.a1_mount_y * t435 - p.a1_mount_z * t444));
     let t453 = (((w_platform_x * w_platform_z * p.platform_inertia_xx
-        - w_platform_x * w_platform_z * p.platform_inertia_zz)
-        + p.platform_inertia_yy * t287)
-        + ((t409 + t410) + (p.a2_mount_z * t403 - p.a2_mount_x * t397)))
+                    - w_platform_x * w_platform_z * p.platform_inertia_zz)
+                + p.platform_inertia_yy * t287)
+            + ((t409 + t410) + (p.a2_mount_z * t403 - p.a2_mount_x * t397)))
         + ((t447 + t448) + (p.a1_mount_z * t441 - p.a1_mount_x * t435));
     let t454 = (((t246 - w_platform_x * w_platform_y * p.platform_inertia_xx)
-        + p.platform_inertia_zz * t282)
-        + (t400 + (p.a2_mount_x * t406 - p.a2_mount_y * t403)))
+                + p.platform_inertia_zz * t282)
+            + (t400 + (p.a2_mount_x * t406 - p.a2_mount_y * t403)))
         + (t438 + (p.a1_mount_x * t444 - p.a1_mount_y * t441));
     let t455 = c_pitch * t449;
     let t456 = s_pitch * t451;
@@ -4570,18 +4283,14 @@ pub fn inverse_dynamics_derivatives(
     let t541 = p.a1_q3_mass * p.a1_q3_com_x * t512;
     let t542 = -p.a1_q2_mass * p.a1_q2_com_x * t510 + (-t541 - p.a1_q3_origin_x * t514);
     let t543 = p.a1_q1_mass * p.a1_q1_com_z * t508 + (t542 + p.a1_q2_origin_z * t516);
-    let t544 = ((s_a2_q1 * t534 + c_a2_q1 * t537)
-        + (p.a2_mount_z * t507 - p.a2_mount_x * t523))
-        + ((s_a1_q1 * t540 + c_a1_q1 * t543)
-            + (p.a1_mount_z * t521 - p.a1_mount_x * t524));
+    let t544 = ((s_a2_q1 * t534 + c_a2_q1 * t537) + (p.a2_mount_z * t507 - p.a2_mount_x * t523))
+        + ((s_a1_q1 * t540 + c_a1_q1 * t543) + (p.a1_mount_z * t521 - p.a1_mount_x * t524));
     let t545 = c_a2_q2 * t533 - s_a2_q2 * s_a2_q3 * t532;
     let t546 = c_a1_q2 * t539 - s_a1_q2 * s_a1_q3 * t538;
     let t547 = (t545 + (p.a2_mount_x * t527 - p.a2_mount_y * t507))
         + (t546 + (p.a1_mount_x * t528 - p.a1_mount_y * t521));
-    let t548 = ((c_a2_q1 * t534 - s_a2_q1 * t537)
-        + (p.a2_mount_y * t523 - p.a2_mount_z * t527))
-        + ((c_a1_q1 * t540 - s_a1_q1 * t543)
-            + (p.a1_mount_y * t524 - p.a1_mount_z * t528));
+    let t548 = ((c_a2_q1 * t534 - s_a2_q1 * t537) + (p.a2_mount_y * t523 - p.a2_mount_z * t527))
+        + ((c_a1_q1 * t540 - s_a1_q1 * t543) + (p.a1_mount_y * t524 - p.a1_mount_z * t528));
     let t549 = -t274 - t275;
     let t550 = s_pitch * t549;
     let t551 = yaw_dot * s_roll * s_pitch;
@@ -4593,8 +4302,7 @@ pub fn inverse_dynamics_derivatives(
     let t557 = -p.a2_mount_x * t554 - p.a2_mount_z * t551;
     let t558 = -t234 - t272;
     let t559 = pitch_dot * t551 + c_pitch * t558;
-    let t560 = ((yaw_dot * c_roll * t36 + w_platform_y * t556)
-        - (w_platform_z * t557 - t33 * t554))
+    let t560 = ((yaw_dot * c_roll * t36 + w_platform_y * t556) - (w_platform_z * t557 - t33 * t554))
         + (-t550 + (p.a2_mount_z * t273 - p.a2_mount_y * t559));
     let t561 = yaw_dot * c_roll * p.a2_mount_z;
     let t562 = t561 + p.a2_mount_y * t554;
@@ -4608,32 +4316,31 @@ pub fn inverse_dynamics_derivatives(
     let t568 = s_a2_q2 * t553 - c_a2_q2 * t554;
     let t569 = yaw_dot * c_roll * c_a2_q1;
     let t570 = t569 - s_a2_q1 * t551;
-    let t571 = (w_a2_q1_z * p.a2_q2_origin_z * t553
-        - w_a2_q1_x * p.a2_q2_origin_z * t554) + (t565 + p.a2_q2_origin_z * t566);
+    let t571 = (w_a2_q1_z * p.a2_q2_origin_z * t553 - w_a2_q1_x * p.a2_q2_origin_z * t554)
+        + (t565 + p.a2_q2_origin_z * t566);
     let t572 = c_pitch * t549;
-    let t573 = ((t33 * t551 + w_platform_x * t557)
-        - (yaw_dot * c_roll * t32 + w_platform_y * t562))
+    let t573 = ((t33 * t551 + w_platform_x * t557) - (yaw_dot * c_roll * t32 + w_platform_y * t562))
         + (t572 + (p.a2_mount_y * t563 - p.a2_mount_x * t273));
     let t574 = (-2.0 * w_a2_q1_y * p.a2_q2_origin_z * t570
-        - 2.0 * w_a2_q1_x * p.a2_q2_origin_z * t553) + t573;
+            - 2.0 * w_a2_q1_x * p.a2_q2_origin_z * t553)
+        + t573;
     let t575 = c_a2_q2 * t571 - s_a2_q2 * t574;
     let t576 = c_a2_q2 * t553 + s_a2_q2 * t554;
     let t577 = s_a2_q3 * t576 + c_a2_q3 * t568;
     let t578 = t575
-        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t568
-            - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t570);
+        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t568 - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t570);
     let t579 = s_a2_q2 * t571 + c_a2_q2 * t574;
-    let t580 = (w_a2_q2_z * p.a2_q3_origin_x * t576
-        + w_a2_q2_x * p.a2_q3_origin_x * t568) + (t579 - p.a2_q3_origin_x * t566);
-    let t581 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t577
-        - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t570) + (c_a2_q3 * t578 - s_a2_q3 * t580);
+    let t580 = (w_a2_q2_z * p.a2_q3_origin_x * t576 + w_a2_q2_x * p.a2_q3_origin_x * t568)
+        + (t579 - p.a2_q3_origin_x * t566);
+    let t581 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t577 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t570)
+        + (c_a2_q3 * t578 - s_a2_q3 * t580);
     let t582 = c_a2_q3 * t576 - s_a2_q3 * t568;
     let t583 = w_a2_q3_x * p.a2_q3_com_x;
     let t584 = (w_a2_q3_z * p.a2_q3_com_x * t582 + w_a2_q3_x * p.a2_q3_com_x * t577)
         + ((s_a2_q3 * t578 + c_a2_q3 * t580) - p.a2_q3_com_x * t566);
-    let t585 = p.a2_q2_mass
-        * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t568
-            - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t570) + t575)
+    let t585 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t568
+                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t570)
+            + t575)
         + (c_a2_q3 * p.a2_q3_mass * t581 + s_a2_q3 * p.a2_q3_mass * t584);
     let t586 = (w_a2_q2_z * p.a2_q2_com_x * t576 + w_a2_q2_x * p.a2_q2_com_x * t568)
         + (t579 - p.a2_q2_com_x * t566);
@@ -4645,17 +4352,17 @@ pub fn inverse_dynamics_derivatives(
     let t592 = a2_q1_dot * t570 + (c_a2_q1 * t563 + s_a2_q1 * t273);
     let t593 = (w_a2_q1_z * p.a2_q1_com_z * t570 - w_a2_q1_y * p.a2_q1_com_z * t554)
         + (t591 - p.a2_q1_com_z * t592);
-    let t594 = (w_a2_q1_z * p.a2_q2_origin_z * t570
-        - w_a2_q1_y * p.a2_q2_origin_z * t554) + (t591 - p.a2_q2_origin_z * t592);
+    let t594 = (w_a2_q1_z * p.a2_q2_origin_z * t570 - w_a2_q1_y * p.a2_q2_origin_z * t554)
+        + (t591 - p.a2_q2_origin_z * t592);
     let t595 = a2_q2_dot * t576 + (s_a2_q2 * t592 + c_a2_q2 * t559);
     let t596 = (w_a2_q2_y * p.a2_q2_com_x * t576 + w_a2_q2_x * p.a2_q2_com_x * t570)
         + (t594 + p.a2_q2_com_x * t595);
     let t597 = a2_q3_dot * t582
-        + (s_a2_q3 * (-a2_q2_dot * t568 + (c_a2_q2 * t592 - s_a2_q2 * t559))
-            + c_a2_q3 * t595);
+        + (s_a2_q3 * (-a2_q2_dot * t568 + (c_a2_q2 * t592 - s_a2_q2 * t559)) + c_a2_q3 * t595);
     let t598 = (w_a2_q3_y * p.a2_q3_com_x * t582 + w_a2_q3_x * p.a2_q3_com_x * t570)
         + (((w_a2_q2_y * p.a2_q3_origin_x * t576 + w_a2_q2_x * p.a2_q3_origin_x * t570)
-            + (t594 + p.a2_q3_origin_x * t595)) + p.a2_q3_com_x * t597);
+                    + (t594 + p.a2_q3_origin_x * t595))
+                + p.a2_q3_com_x * t597);
     let t599 = p.a2_q2_mass * t596 + p.a2_q3_mass * t598;
     let t600 = p.a2_q1_mass * t593 + t599;
     let t601 = c_a2_q1 * t590 - s_a2_q1 * t600;
@@ -4664,8 +4371,7 @@ pub fn inverse_dynamics_derivatives(
     let t604 = yaw_dot * c_roll * p.a1_mount_x;
     let t605 = p.a1_mount_y * t551 - t604;
     let t606 = -p.a1_mount_x * t554 - p.a1_mount_z * t551;
-    let t607 = ((yaw_dot * c_roll * t16 + w_platform_y * t605)
-        - (w_platform_z * t606 - t13 * t554))
+    let t607 = ((yaw_dot * c_roll * t16 + w_platform_y * t605) - (w_platform_z * t606 - t13 * t554))
         + (-t550 + (p.a1_mount_z * t273 - p.a1_mount_y * t559));
     let t608 = yaw_dot * c_roll * p.a1_mount_z;
     let t609 = t608 + p.a1_mount_y * t554;
@@ -4678,31 +4384,30 @@ pub fn inverse_dynamics_derivatives(
     let t614 = s_a1_q2 * t603 - c_a1_q2 * t554;
     let t615 = yaw_dot * c_roll * c_a1_q1;
     let t616 = t615 - s_a1_q1 * t551;
-    let t617 = (w_a1_q1_z * p.a1_q2_origin_z * t603
-        - w_a1_q1_x * p.a1_q2_origin_z * t554) + (t611 + p.a1_q2_origin_z * t612);
-    let t618 = ((t13 * t551 + w_platform_x * t606)
-        - (yaw_dot * c_roll * t12 + w_platform_y * t609))
+    let t617 = (w_a1_q1_z * p.a1_q2_origin_z * t603 - w_a1_q1_x * p.a1_q2_origin_z * t554)
+        + (t611 + p.a1_q2_origin_z * t612);
+    let t618 = ((t13 * t551 + w_platform_x * t606) - (yaw_dot * c_roll * t12 + w_platform_y * t609))
         + (t572 + (p.a1_mount_y * t563 - p.a1_mount_x * t273));
     let t619 = (-2.0 * w_a1_q1_y * p.a1_q2_origin_z * t616
-        - 2.0 * w_a1_q1_x * p.a1_q2_origin_z * t603) + t618;
+            - 2.0 * w_a1_q1_x * p.a1_q2_origin_z * t603)
+        + t618;
     let t620 = c_a1_q2 * t617 - s_a1_q2 * t619;
     let t621 = c_a1_q2 * t603 + s_a1_q2 * t554;
     let t622 = s_a1_q3 * t621 + c_a1_q3 * t614;
     let t623 = t620
-        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t614
-            - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t616);
+        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t614 - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t616);
     let t624 = s_a1_q2 * t617 + c_a1_q2 * t619;
-    let t625 = (w_a1_q2_z * p.a1_q3_origin_x * t621
-        + w_a1_q2_x * p.a1_q3_origin_x * t614) + (t624 - p.a1_q3_origin_x * t612);
-    let t626 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t622
-        - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t616) + (c_a1_q3 * t623 - s_a1_q3 * t625);
+    let t625 = (w_a1_q2_z * p.a1_q3_origin_x * t621 + w_a1_q2_x * p.a1_q3_origin_x * t614)
+        + (t624 - p.a1_q3_origin_x * t612);
+    let t626 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t622 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t616)
+        + (c_a1_q3 * t623 - s_a1_q3 * t625);
     let t627 = c_a1_q3 * t621 - s_a1_q3 * t614;
     let t628 = w_a1_q3_x * p.a1_q3_com_x;
     let t629 = (w_a1_q3_z * p.a1_q3_com_x * t627 + w_a1_q3_x * p.a1_q3_com_x * t622)
         + ((s_a1_q3 * t623 + c_a1_q3 * t625) - p.a1_q3_com_x * t612);
-    let t630 = p.a1_q2_mass
-        * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t614
-            - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t616) + t620)
+    let t630 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t614
+                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t616)
+            + t620)
         + (c_a1_q3 * p.a1_q3_mass * t626 + s_a1_q3 * p.a1_q3_mass * t629);
     let t631 = (w_a1_q2_z * p.a1_q2_com_x * t621 + w_a1_q2_x * p.a1_q2_com_x * t614)
         + (t624 - p.a1_q2_com_x * t612);
@@ -4714,30 +4419,26 @@ pub fn inverse_dynamics_derivatives(
     let t637 = a1_q1_dot * t616 + (c_a1_q1 * t563 + s_a1_q1 * t273);
     let t638 = (w_a1_q1_z * p.a1_q1_com_z * t616 - w_a1_q1_y * p.a1_q1_com_z * t554)
         + (t636 - p.a1_q1_com_z * t637);
-    let t639 = (w_a1_q1_z * p.a1_q2_origin_z * t616
-        - w_a1_q1_y * p.a1_q2_origin_z * t554) + (t636 - p.a1_q2_origin_z * t637);
+    let t639 = (w_a1_q1_z * p.a1_q2_origin_z * t616 - w_a1_q1_y * p.a1_q2_origin_z * t554)
+        + (t636 - p.a1_q2_origin_z * t637);
     let t640 = a1_q2_dot * t621 + (s_a1_q2 * t637 + c_a1_q2 * t559);
     let t641 = (w_a1_q2_y * p.a1_q2_com_x * t621 + w_a1_q2_x * p.a1_q2_com_x * t616)
         + (t639 + p.a1_q2_com_x * t640);
     let t642 = a1_q3_dot * t627
-        + (s_a1_q3 * (-a1_q2_dot * t614 + (c_a1_q2 * t637 - s_a1_q2 * t559))
-            + c_a1_q3 * t640);
+        + (s_a1_q3 * (-a1_q2_dot * t614 + (c_a1_q2 * t637 - s_a1_q2 * t559)) + c_a1_q3 * t640);
     let t643 = (w_a1_q3_y * p.a1_q3_com_x * t627 + w_a1_q3_x * p.a1_q3_com_x * t616)
         + (((w_a1_q2_y * p.a1_q3_origin_x * t621 + w_a1_q2_x * p.a1_q3_origin_x * t616)
-            + (t639 + p.a1_q3_origin_x * t640)) + p.a1_q3_com_x * t642);
+                    + (t639 + p.a1_q3_origin_x * t640))
+                + p.a1_q3_com_x * t642);
     let t644 = p.a1_q2_mass * t641 + p.a1_q3_mass * t643;
     let t645 = p.a1_q1_mass * t638 + t644;
     let t646 = c_a1_q1 * t635 - s_a1_q1 * t645;
     let t647 = (-s_pitch * p.platform_mass * t549 + t601) + t646;
-    let t648 = p.a2_q1_mass
-        * (t573
-            + (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t570
-                - 2.0 * w_a2_q1_x * p.a2_q1_com_z * t553))
+    let t648 = p.a2_q1_mass * (t573
+            + (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t570 - 2.0 * w_a2_q1_x * p.a2_q1_com_z * t553))
         + (c_a2_q2 * t588 - s_a2_q2 * t585);
-    let t649 = p.a1_q1_mass
-        * (t618
-            + (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t616
-                - 2.0 * w_a1_q1_x * p.a1_q1_com_z * t603))
+    let t649 = p.a1_q1_mass * (t618
+            + (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t616 - 2.0 * w_a1_q1_x * p.a1_q1_com_z * t603))
         + (c_a1_q2 * t633 - s_a1_q2 * t630);
     let t650 = (c_pitch * p.platform_mass * t549 + t648) + t649;
     let t651 = c_pitch * t647 + s_pitch * t650;
@@ -4748,125 +4449,109 @@ pub fn inverse_dynamics_derivatives(
     let t656 = (-t469 + c_roll * t654) - (t470 + s_roll * t655);
     let t657 = -roll_dot * s_roll * p.rear_right_point_y
         + (-c_roll * roll_dot * c_pitch * p.rear_right_point_z
-            + s_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                + s_roll * pitch_dot * s_pitch * p.rear_right_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.rear_right_point_x
-            - c_roll * roll_dot * s_pitch * p.rear_right_point_x);
+                - c_roll * roll_dot * s_pitch * p.rear_right_point_x);
     let t658 = -roll_dot * s_roll * p.rear_left_point_y
         + (-c_roll * roll_dot * c_pitch * p.rear_left_point_z
-            + s_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                + s_roll * pitch_dot * s_pitch * p.rear_left_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.rear_left_point_x
-            - c_roll * roll_dot * s_pitch * p.rear_left_point_x);
+                - c_roll * roll_dot * s_pitch * p.rear_left_point_x);
     let t659 = -roll_dot * s_roll * p.front_right_point_y
         + (-c_roll * roll_dot * c_pitch * p.front_right_point_z
-            + s_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                + s_roll * pitch_dot * s_pitch * p.front_right_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.front_right_point_x
-            - c_roll * roll_dot * s_pitch * p.front_right_point_x);
+                - c_roll * roll_dot * s_pitch * p.front_right_point_x);
     let t660 = -roll_dot * s_roll * p.front_left_point_y
         + (-c_roll * roll_dot * c_pitch * p.front_left_point_z
-            + s_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                + s_roll * pitch_dot * s_pitch * p.front_left_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.front_left_point_x
-            - c_roll * roll_dot * s_pitch * p.front_left_point_x);
+                - c_roll * roll_dot * s_pitch * p.front_left_point_x);
     let t661 = t218 - t221 + c_roll * p.rear_right_point_y;
     let t662 = t222 - t225 + c_roll * p.rear_left_point_y;
     let t663 = t226 - t229 + c_roll * p.front_right_point_y;
     let t664 = t230 - t233 + c_roll * p.front_left_point_y;
-    let t665 = (w_a2_q3_y * p.a2_q3_inertia_zz * t577
-        + w_a2_q3_z * p.a2_q3_inertia_zz * t570)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t577
-            + w_a2_q3_z * p.a2_q3_inertia_yy * t570);
+    let t665 = (w_a2_q3_y * p.a2_q3_inertia_zz * t577 + w_a2_q3_z * p.a2_q3_inertia_zz * t570)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t577 + w_a2_q3_z * p.a2_q3_inertia_yy * t570);
     let t666 = p.a2_q3_mass * p.a2_q3_com_x * t598
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t582
-            + w_a2_q3_x * p.a2_q3_inertia_yy * t570) + p.a2_q3_inertia_zz * t597);
-    let t667 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t568
-        + w_a2_q2_z * p.a2_q2_inertia_zz * t570)
-        - (w_a2_q2_y * p.a2_q2_inertia_yy * t568
-            + w_a2_q2_z * p.a2_q2_inertia_yy * t570))
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t582 + w_a2_q3_x * p.a2_q3_inertia_yy * t570)
+                + p.a2_q3_inertia_zz * t597);
+    let t667 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t568 + w_a2_q2_z * p.a2_q2_inertia_zz * t570)
+            - (w_a2_q2_y * p.a2_q2_inertia_yy * t568 + w_a2_q2_z * p.a2_q2_inertia_yy * t570))
         + (c_a2_q3 * t665 + s_a2_q3 * t666);
     let t668 = (p.a2_q2_mass * p.a2_q2_com_x * t596
-        + ((w_a2_q2_y * p.a2_q2_inertia_yy * t576
-            + w_a2_q2_x * p.a2_q2_inertia_yy * t570) + p.a2_q2_inertia_zz * t595))
+            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t576 + w_a2_q2_x * p.a2_q2_inertia_yy * t570)
+                    + p.a2_q2_inertia_zz * t595))
         + ((-s_a2_q3 * t665 + c_a2_q3 * t666) + p.a2_q3_origin_x * p.a2_q3_mass * t598);
     let t669 = (-p.a2_q1_mass * p.a2_q1_com_z * t593
-        + (-(w_a2_q1_z * p.a2_q1_inertia_yy * t570
-            - w_a2_q1_y * p.a2_q1_inertia_yy * t554) + p.a2_q1_inertia_xx * t592))
+            + (-(w_a2_q1_z * p.a2_q1_inertia_yy * t570 - w_a2_q1_y * p.a2_q1_inertia_yy * t554)
+                    + p.a2_q1_inertia_xx * t592))
         + ((c_a2_q2 * t667 + s_a2_q2 * t668) - p.a2_q2_origin_z * t599);
     let t670 = -p.a2_q3_mass * p.a2_q3_com_x * t584
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t582
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t577) + p.a2_q3_inertia_yy * t566);
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t582 + w_a2_q3_x * p.a2_q3_inertia_zz * t577)
+                + p.a2_q3_inertia_yy * t566);
     let t671 = (-p.a2_q2_mass * p.a2_q2_com_x * t586
-        + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t576
-            + w_a2_q2_x * p.a2_q2_inertia_zz * t568) + p.a2_q2_inertia_yy * t566))
+            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t576 + w_a2_q2_x * p.a2_q2_inertia_zz * t568)
+                    + p.a2_q2_inertia_yy * t566))
         + (t670 - p.a2_q3_origin_x * t587);
     let t672 = (p.a2_q1_mass * p.a2_q1_com_z * t567
-        + ((w_a2_q1_z * p.a2_q1_inertia_xx * t553
-            - w_a2_q1_x * p.a2_q1_inertia_xx * t554) + p.a2_q1_inertia_yy * t566))
+            + ((w_a2_q1_z * p.a2_q1_inertia_xx * t553 - w_a2_q1_x * p.a2_q1_inertia_xx * t554)
+                    + p.a2_q1_inertia_yy * t566))
         + (t671 + p.a2_q2_origin_z * t589);
-    let t673 = (w_a1_q3_y * p.a1_q3_inertia_zz * t622
-        + w_a1_q3_z * p.a1_q3_inertia_zz * t616)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t622
-            + w_a1_q3_z * p.a1_q3_inertia_yy * t616);
+    let t673 = (w_a1_q3_y * p.a1_q3_inertia_zz * t622 + w_a1_q3_z * p.a1_q3_inertia_zz * t616)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t622 + w_a1_q3_z * p.a1_q3_inertia_yy * t616);
     let t674 = p.a1_q3_mass * p.a1_q3_com_x * t643
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t627
-            + w_a1_q3_x * p.a1_q3_inertia_yy * t616) + p.a1_q3_inertia_zz * t642);
-    let t675 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t614
-        + w_a1_q2_z * p.a1_q2_inertia_zz * t616)
-        - (w_a1_q2_y * p.a1_q2_inertia_yy * t614
-            + w_a1_q2_z * p.a1_q2_inertia_yy * t616))
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t627 + w_a1_q3_x * p.a1_q3_inertia_yy * t616)
+                + p.a1_q3_inertia_zz * t642);
+    let t675 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t614 + w_a1_q2_z * p.a1_q2_inertia_zz * t616)
+            - (w_a1_q2_y * p.a1_q2_inertia_yy * t614 + w_a1_q2_z * p.a1_q2_inertia_yy * t616))
         + (c_a1_q3 * t673 + s_a1_q3 * t674);
     let t676 = (p.a1_q2_mass * p.a1_q2_com_x * t641
-        + ((w_a1_q2_y * p.a1_q2_inertia_yy * t621
-            + w_a1_q2_x * p.a1_q2_inertia_yy * t616) + p.a1_q2_inertia_zz * t640))
+            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t621 + w_a1_q2_x * p.a1_q2_inertia_yy * t616)
+                    + p.a1_q2_inertia_zz * t640))
         + ((-s_a1_q3 * t673 + c_a1_q3 * t674) + p.a1_q3_origin_x * p.a1_q3_mass * t643);
     let t677 = (-p.a1_q1_mass * p.a1_q1_com_z * t638
-        + (-(w_a1_q1_z * p.a1_q1_inertia_yy * t616
-            - w_a1_q1_y * p.a1_q1_inertia_yy * t554) + p.a1_q1_inertia_xx * t637))
+            + (-(w_a1_q1_z * p.a1_q1_inertia_yy * t616 - w_a1_q1_y * p.a1_q1_inertia_yy * t554)
+                    + p.a1_q1_inertia_xx * t637))
         + ((c_a1_q2 * t675 + s_a1_q2 * t676) - p.a1_q2_origin_z * t644);
     let t678 = -p.a1_q3_mass * p.a1_q3_com_x * t629
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t627
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t622) + p.a1_q3_inertia_yy * t612);
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t627 + w_a1_q3_x * p.a1_q3_inertia_zz * t622)
+                + p.a1_q3_inertia_yy * t612);
     let t679 = (-p.a1_q2_mass * p.a1_q2_com_x * t631
-        + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t621
-            + w_a1_q2_x * p.a1_q2_inertia_zz * t614) + p.a1_q2_inertia_yy * t612))
+            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t621 + w_a1_q2_x * p.a1_q2_inertia_zz * t614)
+                    + p.a1_q2_inertia_yy * t612))
         + (t678 - p.a1_q3_origin_x * t632);
     let t680 = (p.a1_q1_mass * p.a1_q1_com_z * t613
-        + ((w_a1_q1_z * p.a1_q1_inertia_xx * t603
-            - w_a1_q1_x * p.a1_q1_inertia_xx * t554) + p.a1_q1_inertia_yy * t612))
+            + ((w_a1_q1_z * p.a1_q1_inertia_xx * t603 - w_a1_q1_x * p.a1_q1_inertia_xx * t554)
+                    + p.a1_q1_inertia_yy * t612))
         + (t679 + p.a1_q2_origin_z * t634);
     let t681 = ((((w_platform_z * p.platform_inertia_xx * t551
-        - w_platform_x * p.platform_inertia_xx * t554)
-        - (w_platform_z * p.platform_inertia_zz * t551
-            - w_platform_x * p.platform_inertia_zz * t554))
-        + p.platform_inertia_yy * t273)
-        + ((s_a2_q1 * t669 + c_a2_q1 * t672)
-            + (p.a2_mount_z * t601 - p.a2_mount_x * t648)))
-        + ((s_a1_q1 * t677 + c_a1_q1 * t680)
-            + (p.a1_mount_z * t646 - p.a1_mount_x * t649));
-    let t682 = ((w_a2_q1_y * p.a2_q1_inertia_yy * t553
-        + w_a2_q1_x * p.a2_q1_inertia_yy * t570)
-        - (w_a2_q1_y * p.a2_q1_inertia_xx * t553
-            + w_a2_q1_x * p.a2_q1_inertia_xx * t570))
+                        - w_platform_x * p.platform_inertia_xx * t554)
+                    - (w_platform_z * p.platform_inertia_zz * t551
+                            - w_platform_x * p.platform_inertia_zz * t554))
+                + p.platform_inertia_yy * t273)
+            + ((s_a2_q1 * t669 + c_a2_q1 * t672) + (p.a2_mount_z * t601 - p.a2_mount_x * t648)))
+        + ((s_a1_q1 * t677 + c_a1_q1 * t680) + (p.a1_mount_z * t646 - p.a1_mount_x * t649));
+    let t682 = ((w_a2_q1_y * p.a2_q1_inertia_yy * t553 + w_a2_q1_x * p.a2_q1_inertia_yy * t570)
+            - (w_a2_q1_y * p.a2_q1_inertia_xx * t553 + w_a2_q1_x * p.a2_q1_inertia_xx * t570))
         + (c_a2_q2 * t668 - s_a2_q2 * t667);
-    let t683 = ((w_a1_q1_y * p.a1_q1_inertia_yy * t603
-        + w_a1_q1_x * p.a1_q1_inertia_yy * t616)
-        - (w_a1_q1_y * p.a1_q1_inertia_xx * t603
-            + w_a1_q1_x * p.a1_q1_inertia_xx * t616))
+    let t683 = ((w_a1_q1_y * p.a1_q1_inertia_yy * t603 + w_a1_q1_x * p.a1_q1_inertia_yy * t616)
+            - (w_a1_q1_y * p.a1_q1_inertia_xx * t603 + w_a1_q1_x * p.a1_q1_inertia_xx * t616))
         + (c_a1_q2 * t676 - s_a1_q2 * t675);
     let t684 = ((((w_platform_y * p.platform_inertia_yy * t551
-        + yaw_dot * c_roll * w_platform_x * p.platform_inertia_yy)
-        - (w_platform_y * p.platform_inertia_xx * t551
-            + yaw_dot * c_roll * w_platform_x * p.platform_inertia_xx))
-        + p.platform_inertia_zz * t559)
-        + (t682 + (p.a2_mount_x * t652 - p.a2_mount_y * t601)))
+                        + yaw_dot * c_roll * w_platform_x * p.platform_inertia_yy)
+                    - (w_platform_y * p.platform_inertia_xx * t551
+                            + yaw_dot * c_roll * w_platform_x * p.platform_inertia_xx))
+                + p.platform_inertia_zz * t559)
+            + (t682 + (p.a2_mount_x * t652 - p.a2_mount_y * t601)))
         + (t683 + (p.a1_mount_x * t653 - p.a1_mount_y * t646));
     let t685 = ((((yaw_dot * c_roll * w_platform_z * p.platform_inertia_zz
-        - w_platform_y * p.platform_inertia_zz * t554)
-        - (yaw_dot * c_roll * w_platform_z * p.platform_inertia_yy
-            - w_platform_y * p.platform_inertia_yy * t554))
-        + p.platform_inertia_xx * t563)
-        + ((c_a2_q1 * t669 - s_a2_q1 * t672)
-            + (p.a2_mount_y * t648 - p.a2_mount_z * t652)))
-        + ((c_a1_q1 * t677 - s_a1_q1 * t680)
-            + (p.a1_mount_y * t649 - p.a1_mount_z * t653));
+                        - w_platform_y * p.platform_inertia_zz * t554)
+                    - (yaw_dot * c_roll * w_platform_z * p.platform_inertia_yy
+                            - w_platform_y * p.platform_inertia_yy * t554))
+                + p.platform_inertia_xx * t563)
+            + ((c_a2_q1 * t669 - s_a2_q1 * t672) + (p.a2_mount_y * t648 - p.a2_mount_z * t652)))
+        + ((c_a1_q1 * t677 - s_a1_q1 * t680) + (p.a1_mount_y * t649 - p.a1_mount_z * t653));
     let t686 = t8 * p.rear_right_damping * deflection_rate_rear_right;
     let t687 = t6 * p.rear_left_damping * deflection_rate_rear_left;
     let t688 = t4 * p.front_right_damping * deflection_rate_front_right;
@@ -4879,22 +4564,14 @@ pub fn inverse_dynamics_derivatives(
     let t695 = c_roll * p.front_right_point_y * p.front_right_damping;
     let t696 = t3 * p.front_left_damping * deflection_rate_front_left;
     let t697 = c_roll * p.front_left_point_y * p.front_left_damping;
-    let t698 = p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
-        * p.rear_right_point_x;
-    let t699 = p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
-        * p.rear_right_point_z;
-    let t700 = p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
-        * p.rear_left_point_x;
-    let t701 = p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
-        * p.rear_left_point_z;
-    let t702 = p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
-        * p.front_right_point_x;
-    let t703 = p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
-        * p.front_right_point_z;
-    let t704 = p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
-        * p.front_left_point_x;
-    let t705 = p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
-        * p.front_left_point_z;
+    let t698 = p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_x;
+    let t699 = p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_z;
+    let t700 = p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_x;
+    let t701 = p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_z;
+    let t702 = p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_x;
+    let t703 = p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_z;
+    let t704 = p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_x;
+    let t705 = p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_z;
     let t706 = p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right;
     let t707 = p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left;
     let t708 = p.front_right_point_x * p.front_right_stiffness * deflection_front_right;
@@ -4912,40 +4589,42 @@ pub fn inverse_dynamics_derivatives(
         + (t714 - p.a2_mount_y * t718);
     let t720 = -t235 + (-t279 - t280);
     let t721 = ((w_platform_x * t32 - w_platform_x * w_platform_z * p.a2_mount_y)
-        - (t36 * t715 + w_platform_x * p.a2_mount_y * t715))
+            - (t36 * t715 + w_platform_x * p.a2_mount_y * t715))
         + (p.a2_mount_x * t718 - p.a2_mount_z * t720);
     let t722 = c_a2_q1 * t719 + s_a2_q1 * t721;
     let t723 = -a2_q1_dot * c_a2_q1 * t715 - s_a2_q1 * t720;
     let t724 = (c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t715
-        + w_platform_x * w_a2_q1_x * p.a2_q1_com_z) + (t722 + p.a2_q1_com_z * t723);
+            + w_platform_x * w_a2_q1_x * p.a2_q1_com_z)
+        + (t722 + p.a2_q1_com_z * t723);
     let t725 = w_platform_x * c_a2_q2;
     let t726 = c_a2_q1 * s_a2_q2 * t715 + t725;
     let t727 = (c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t715
-        + w_platform_x * w_a2_q1_x * p.a2_q2_origin_z)
+            + w_platform_x * w_a2_q1_x * p.a2_q2_origin_z)
         + (t722 + p.a2_q2_origin_z * t723);
-    let t728 = ((t33 * t715 + w_platform_x * t717)
-        + w_platform_x * w_platform_y * p.a2_mount_y) + (t283 + p.a2_mount_y * t720);
+    let t728 = ((t33 * t715 + w_platform_x * t717) + w_platform_x * w_platform_y * p.a2_mount_y)
+        + (t283 + p.a2_mount_y * t720);
     let t729 = (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z * t715
-        - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z * t715) + t728;
+            - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z * t715)
+        + t728;
     let t730 = c_a2_q2 * t727 - s_a2_q2 * t729;
     let t731 = w_platform_x * s_a2_q2;
     let t732 = c_a2_q1 * c_a2_q2 * t715 - t731;
     let t733 = s_a2_q3 * t732 + c_a2_q3 * t726;
     let t734 = t730
         + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t726
-            + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x * t715);
+                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x * t715);
     let t735 = s_a2_q2 * t727 + c_a2_q2 * t729;
-    let t736 = (w_a2_q2_z * p.a2_q3_origin_x * t732
-        + w_a2_q2_x * p.a2_q3_origin_x * t726) + (t735 - p.a2_q3_origin_x * t723);
+    let t736 = (w_a2_q2_z * p.a2_q3_origin_x * t732 + w_a2_q2_x * p.a2_q3_origin_x * t726)
+        + (t735 - p.a2_q3_origin_x * t723);
     let t737 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t733
-        + 2.0 * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x * t715)
+            + 2.0 * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x * t715)
         + (c_a2_q3 * t734 - s_a2_q3 * t736);
     let t738 = c_a2_q3 * t732 - s_a2_q3 * t726;
     let t739 = (w_a2_q3_z * p.a2_q3_com_x * t738 + w_a2_q3_x * p.a2_q3_com_x * t733)
         + ((s_a2_q3 * t734 + c_a2_q3 * t736) - p.a2_q3_com_x * t723);
-    let t740 = p.a2_q2_mass
-        * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t726
-            + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x * t715) + t730)
+    let t740 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t726
+                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x * t715)
+            + t730)
         + (c_a2_q3 * p.a2_q3_mass * t737 + s_a2_q3 * p.a2_q3_mass * t739);
     let t741 = (w_a2_q2_z * p.a2_q2_com_x * t732 + w_a2_q2_x * p.a2_q2_com_x * t726)
         + (t735 - p.a2_q2_com_x * t723);
@@ -4956,21 +4635,21 @@ pub fn inverse_dynamics_derivatives(
     let t746 = c_a2_q1 * t721 - s_a2_q1 * t719;
     let t747 = -a2_q1_dot * s_a2_q1 * t715 + c_a2_q1 * t720;
     let t748 = (w_platform_x * w_a2_q1_y * p.a2_q1_com_z
-        - s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t715) + (t746 - p.a2_q1_com_z * t747);
+            - s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t715)
+        + (t746 - p.a2_q1_com_z * t747);
     let t749 = (w_platform_x * w_a2_q1_y * p.a2_q2_origin_z
-        - s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t715)
+            - s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t715)
         + (t746 - p.a2_q2_origin_z * t747);
     let t750 = a2_q2_dot * t732 + (s_a2_q2 * t747 + c_a2_q2 * t718);
-    let t751 = (w_a2_q2_y * p.a2_q2_com_x * t732
-        - s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x * t715) + (t749 + p.a2_q2_com_x * t750);
+    let t751 = (w_a2_q2_y * p.a2_q2_com_x * t732 - s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x * t715)
+        + (t749 + p.a2_q2_com_x * t750);
     let t752 = a2_q3_dot * t738
-        + (s_a2_q3 * (-a2_q2_dot * t726 + (c_a2_q2 * t747 - s_a2_q2 * t718))
-            + c_a2_q3 * t750);
-    let t753 = (w_a2_q3_y * p.a2_q3_com_x * t738
-        - s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x * t715)
+        + (s_a2_q3 * (-a2_q2_dot * t726 + (c_a2_q2 * t747 - s_a2_q2 * t718)) + c_a2_q3 * t750);
+    let t753 = (w_a2_q3_y * p.a2_q3_com_x * t738 - s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x * t715)
         + (((w_a2_q2_y * p.a2_q3_origin_x * t732
-            - s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x * t715)
-            + (t749 + p.a2_q3_origin_x * t750)) + p.a2_q3_com_x * t752);
+                        - s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x * t715)
+                    + (t749 + p.a2_q3_origin_x * t750))
+                + p.a2_q3_com_x * t752);
     let t754 = p.a2_q2_mass * t751 + p.a2_q3_mass * t753;
     let t755 = p.a2_q1_mass * t748 + t754;
     let t756 = c_a2_q1 * t745 - s_a2_q1 * t755;
@@ -4979,40 +4658,42 @@ pub fn inverse_dynamics_derivatives(
     let t759 = (w_platform_y * p.a1_mount_y * t715 - (t236 + w_platform_z * t758))
         + (t714 - p.a1_mount_y * t718);
     let t760 = ((w_platform_x * t12 - w_platform_x * w_platform_z * p.a1_mount_y)
-        - (t16 * t715 + w_platform_x * p.a1_mount_y * t715))
+            - (t16 * t715 + w_platform_x * p.a1_mount_y * t715))
         + (p.a1_mount_x * t718 - p.a1_mount_z * t720);
     let t761 = c_a1_q1 * t759 + s_a1_q1 * t760;
     let t762 = -a1_q1_dot * c_a1_q1 * t715 - s_a1_q1 * t720;
     let t763 = (c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t715
-        + w_platform_x * w_a1_q1_x * p.a1_q1_com_z) + (t761 + p.a1_q1_com_z * t762);
+            + w_platform_x * w_a1_q1_x * p.a1_q1_com_z)
+        + (t761 + p.a1_q1_com_z * t762);
     let t764 = w_platform_x * c_a1_q2;
     let t765 = c_a1_q1 * s_a1_q2 * t715 + t764;
     let t766 = (c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t715
-        + w_platform_x * w_a1_q1_x * p.a1_q2_origin_z)
+            + w_platform_x * w_a1_q1_x * p.a1_q2_origin_z)
         + (t761 + p.a1_q2_origin_z * t762);
-    let t767 = ((t13 * t715 + w_platform_x * t758)
-        + w_platform_x * w_platform_y * p.a1_mount_y) + (t283 + p.a1_mount_y * t720);
+    let t767 = ((t13 * t715 + w_platform_x * t758) + w_platform_x * w_platform_y * p.a1_mount_y)
+        + (t283 + p.a1_mount_y * t720);
     let t768 = (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z * t715
-        - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z * t715) + t767;
+            - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z * t715)
+        + t767;
     let t769 = c_a1_q2 * t766 - s_a1_q2 * t768;
     let t770 = w_platform_x * s_a1_q2;
     let t771 = c_a1_q1 * c_a1_q2 * t715 - t770;
     let t772 = s_a1_q3 * t771 + c_a1_q3 * t765;
     let t773 = t769
         + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t765
-            + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x * t715);
+                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x * t715);
     let t774 = s_a1_q2 * t766 + c_a1_q2 * t768;
-    let t775 = (w_a1_q2_z * p.a1_q3_origin_x * t771
-        + w_a1_q2_x * p.a1_q3_origin_x * t765) + (t774 - p.a1_q3_origin_x * t762);
+    let t775 = (w_a1_q2_z * p.a1_q3_origin_x * t771 + w_a1_q2_x * p.a1_q3_origin_x * t765)
+        + (t774 - p.a1_q3_origin_x * t762);
     let t776 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t772
-        + 2.0 * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x * t715)
+            + 2.0 * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x * t715)
         + (c_a1_q3 * t773 - s_a1_q3 * t775);
     let t777 = c_a1_q3 * t771 - s_a1_q3 * t765;
     let t778 = (w_a1_q3_z * p.a1_q3_com_x * t777 + w_a1_q3_x * p.a1_q3_com_x * t772)
         + ((s_a1_q3 * t773 + c_a1_q3 * t775) - p.a1_q3_com_x * t762);
-    let t779 = p.a1_q2_mass
-        * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t765
-            + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x * t715) + t769)
+    let t779 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t765
+                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x * t715)
+            + t769)
         + (c_a1_q3 * p.a1_q3_mass * t776 + s_a1_q3 * p.a1_q3_mass * t778);
     let t780 = (w_a1_q2_z * p.a1_q2_com_x * t771 + w_a1_q2_x * p.a1_q2_com_x * t765)
         + (t774 - p.a1_q2_com_x * t762);
@@ -5023,34 +4704,32 @@ pub fn inverse_dynamics_derivatives(
     let t785 = c_a1_q1 * t760 - s_a1_q1 * t759;
     let t786 = -a1_q1_dot * s_a1_q1 * t715 + c_a1_q1 * t720;
     let t787 = (w_platform_x * w_a1_q1_y * p.a1_q1_com_z
-        - s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t715) + (t785 - p.a1_q1_com_z * t786);
+            - s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t715)
+        + (t785 - p.a1_q1_com_z * t786);
     let t788 = (w_platform_x * w_a1_q1_y * p.a1_q2_origin_z
-        - s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t715)
+            - s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t715)
         + (t785 - p.a1_q2_origin_z * t786);
     let t789 = a1_q2_dot * t771 + (s_a1_q2 * t786 + c_a1_q2 * t718);
-    let t790 = (w_a1_q2_y * p.a1_q2_com_x * t771
-        - s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x * t715) + (t788 + p.a1_q2_com_x * t789);
+    let t790 = (w_a1_q2_y * p.a1_q2_com_x * t771 - s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x * t715)
+        + (t788 + p.a1_q2_com_x * t789);
     let t791 = a1_q3_dot * t777
-        + (s_a1_q3 * (-a1_q2_dot * t765 + (c_a1_q2 * t786 - s_a1_q2 * t718))
-            + c_a1_q3 * t789);
-    let t792 = (w_a1_q3_y * p.a1_q3_com_x * t777
-        - s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x * t715)
+        + (s_a1_q3 * (-a1_q2_dot * t765 + (c_a1_q2 * t786 - s_a1_q2 * t718)) + c_a1_q3 * t789);
+    let t792 = (w_a1_q3_y * p.a1_q3_com_x * t777 - s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x * t715)
         + (((w_a1_q2_y * p.a1_q3_origin_x * t771
-            - s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x * t715)
-            + (t788 + p.a1_q3_origin_x * t789)) + p.a1_q3_com_x * t791);
+                        - s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x * t715)
+                    + (t788 + p.a1_q3_origin_x * t789))
+                + p.a1_q3_com_x * t791);
     let t793 = p.a1_q2_mass * t790 + p.a1_q3_mass * t792;
     let t794 = p.a1_q1_mass * t787 + t793;
     let t795 = c_a1_q1 * t784 - s_a1_q1 * t794;
     let t796 = (p.platform_mass * t714 + t756) + t795;
-    let t797 = p.a2_q1_mass
-        * (t728
+    let t797 = p.a2_q1_mass * (t728
             + (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z * t715
-                - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z * t715))
+                    - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z * t715))
         + (c_a2_q2 * t743 - s_a2_q2 * t740);
-    let t798 = p.a1_q1_mass
-        * (t767
+    let t798 = p.a1_q1_mass * (t767
             + (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z * t715
-                - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z * t715))
+                    - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z * t715))
         + (c_a1_q2 * t782 - s_a1_q2 * t779);
     let t799 = (t354 + t797) + t798;
     let t800 = (-t459 + c_pitch * t796) + (t458 + s_pitch * t799);
@@ -5060,121 +4739,118 @@ pub fn inverse_dynamics_derivatives(
     let t804 = (-t456 + c_pitch * t799) - (t455 + s_pitch * t796);
     let t805 = c_roll * t803 - s_roll * t804;
     let t806 = (s_pitch * roll_dot * s_roll * p.rear_right_point_z
-        - c_pitch * c_roll * pitch_dot * p.rear_right_point_z)
+            - c_pitch * c_roll * pitch_dot * p.rear_right_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.rear_right_point_x
-            - c_pitch * roll_dot * s_roll * p.rear_right_point_x);
+                - c_pitch * roll_dot * s_roll * p.rear_right_point_x);
     let t807 = (s_pitch * roll_dot * s_roll * p.rear_left_point_z
-        - c_pitch * c_roll * pitch_dot * p.rear_left_point_z)
+            - c_pitch * c_roll * pitch_dot * p.rear_left_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.rear_left_point_x
-            - c_pitch * roll_dot * s_roll * p.rear_left_point_x);
+                - c_pitch * roll_dot * s_roll * p.rear_left_point_x);
     let t808 = (s_pitch * roll_dot * s_roll * p.front_right_point_z
-        - c_pitch * c_roll * pitch_dot * p.front_right_point_z)
+            - c_pitch * c_roll * pitch_dot * p.front_right_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.front_right_point_x
-            - c_pitch * roll_dot * s_roll * p.front_right_point_x);
+                - c_pitch * roll_dot * s_roll * p.front_right_point_x);
     let t809 = (s_pitch * roll_dot * s_roll * p.front_left_point_z
-        - c_pitch * c_roll * pitch_dot * p.front_left_point_z)
+            - c_pitch * c_roll * pitch_dot * p.front_left_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.front_left_point_x
-            - c_pitch * roll_dot * s_roll * p.front_left_point_x);
+                - c_pitch * roll_dot * s_roll * p.front_left_point_x);
     let t810 = -t219 - t220;
     let t811 = -t223 - t224;
     let t812 = -t227 - t228;
     let t813 = -t231 - t232;
     let t814 = (w_a2_q3_y * p.a2_q3_inertia_zz * t733
-        - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz * t715)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t733
-            - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy * t715);
+            - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz * t715)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t733 - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy * t715);
     let t815 = p.a2_q3_mass * p.a2_q3_com_x * t753
         + ((w_a2_q3_y * p.a2_q3_inertia_yy * t738
-            - s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy * t715)
-            + p.a2_q3_inertia_zz * t752);
+                    - s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy * t715)
+                + p.a2_q3_inertia_zz * t752);
     let t816 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t726
-        - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz * t715)
-        - (w_a2_q2_y * p.a2_q2_inertia_yy * t726
-            - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy * t715))
+                - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz * t715)
+            - (w_a2_q2_y * p.a2_q2_inertia_yy * t726
+                    - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy * t715))
         + (c_a2_q3 * t814 + s_a2_q3 * t815);
     let t817 = (p.a2_q2_mass * p.a2_q2_com_x * t751
-        + ((w_a2_q2_y * p.a2_q2_inertia_yy * t732
-            - s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy * t715)
-            + p.a2_q2_inertia_zz * t750))
+            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t732
+                        - s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy * t715)
+                    + p.a2_q2_inertia_zz * t750))
         + ((-s_a2_q3 * t814 + c_a2_q3 * t815) + p.a2_q3_origin_x * p.a2_q3_mass * t753);
     let t818 = (-p.a2_q1_mass * p.a2_q1_com_z * t748
-        + (-(w_platform_x * w_a2_q1_y * p.a2_q1_inertia_yy
-            - s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy * t715)
-            + p.a2_q1_inertia_xx * t747))
+            + (-(w_platform_x * w_a2_q1_y * p.a2_q1_inertia_yy
+                        - s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy * t715)
+                    + p.a2_q1_inertia_xx * t747))
         + ((c_a2_q2 * t816 + s_a2_q2 * t817) - p.a2_q2_origin_z * t754);
     let t819 = -p.a2_q3_mass * p.a2_q3_com_x * t739
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t738
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t733) + p.a2_q3_inertia_yy * t723);
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t738 + w_a2_q3_x * p.a2_q3_inertia_zz * t733)
+                + p.a2_q3_inertia_yy * t723);
     let t820 = (-p.a2_q2_mass * p.a2_q2_com_x * t741
-        + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t732
-            + w_a2_q2_x * p.a2_q2_inertia_zz * t726) + p.a2_q2_inertia_yy * t723))
+            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t732 + w_a2_q2_x * p.a2_q2_inertia_zz * t726)
+                    + p.a2_q2_inertia_yy * t723))
         + (t819 - p.a2_q3_origin_x * t742);
     let t821 = (p.a2_q1_mass * p.a2_q1_com_z * t724
-        + ((c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx * t715
-            + w_platform_x * w_a2_q1_x * p.a2_q1_inertia_xx)
-            + p.a2_q1_inertia_yy * t723)) + (t820 + p.a2_q2_origin_z * t744);
+            + ((c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx * t715
+                        + w_platform_x * w_a2_q1_x * p.a2_q1_inertia_xx)
+                    + p.a2_q1_inertia_yy * t723))
+        + (t820 + p.a2_q2_origin_z * t744);
     let t822 = (w_a1_q3_y * p.a1_q3_inertia_zz * t772
-        - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz * t715)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t772
-            - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy * t715);
+            - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz * t715)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t772 - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy * t715);
     let t823 = p.a1_q3_mass * p.a1_q3_com_x * t792
         + ((w_a1_q3_y * p.a1_q3_inertia_yy * t777
-            - s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy * t715)
-            + p.a1_q3_inertia_zz * t791);
+                    - s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy * t715)
+                + p.a1_q3_inertia_zz * t791);
     let t824 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t765
-        - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz * t715)
-        - (w_a1_q2_y * p.a1_q2_inertia_yy * t765
-            - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy * t715))
+                - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz * t715)
+            - (w_a1_q2_y * p.a1_q2_inertia_yy * t765
+                    - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy * t715))
         + (c_a1_q3 * t822 + s_a1_q3 * t823);
     let t825 = (p.a1_q2_mass * p.a1_q2_com_x * t790
-        + ((w_a1_q2_y * p.a1_q2_inertia_yy * t771
-            - s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy * t715)
-            + p.a1_q2_inertia_zz * t789))
+            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t771
+                        - s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy * t715)
+                    + p.a1_q2_inertia_zz * t789))
         + ((-s_a1_q3 * t822 + c_a1_q3 * t823) + p.a1_q3_origin_x * p.a1_q3_mass * t792);
     let t826 = (-p.a1_q1_mass * p.a1_q1_com_z * t787
-        + (-(w_platform_x * w_a1_q1_y * p.a1_q1_inertia_yy
-            - s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy * t715)
-            + p.a1_q1_inertia_xx * t786))
+            + (-(w_platform_x * w_a1_q1_y * p.a1_q1_inertia_yy
+                        - s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy * t715)
+                    + p.a1_q1_inertia_xx * t786))
         + ((c_a1_q2 * t824 + s_a1_q2 * t825) - p.a1_q2_origin_z * t793);
     let t827 = -p.a1_q3_mass * p.a1_q3_com_x * t778
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t777
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t772) + p.a1_q3_inertia_yy * t762);
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t777 + w_a1_q3_x * p.a1_q3_inertia_zz * t772)
+                + p.a1_q3_inertia_yy * t762);
     let t828 = (-p.a1_q2_mass * p.a1_q2_com_x * t780
-        + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t771
-            + w_a1_q2_x * p.a1_q2_inertia_zz * t765) + p.a1_q2_inertia_yy * t762))
+            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t771 + w_a1_q2_x * p.a1_q2_inertia_zz * t765)
+                    + p.a1_q2_inertia_yy * t762))
         + (t827 - p.a1_q3_origin_x * t781);
     let t829 = (p.a1_q1_mass * p.a1_q1_com_z * t763
-        + ((c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx * t715
-            + w_platform_x * w_a1_q1_x * p.a1_q1_inertia_xx)
-            + p.a1_q1_inertia_yy * t762)) + (t828 + p.a1_q2_origin_z * t783);
+            + ((c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx * t715
+                        + w_platform_x * w_a1_q1_x * p.a1_q1_inertia_xx)
+                    + p.a1_q1_inertia_yy * t762))
+        + (t828 + p.a1_q2_origin_z * t783);
     let t830 = (((w_platform_x * w_platform_x * p.platform_inertia_xx
-        + w_platform_z * p.platform_inertia_xx * t715)
-        - (w_platform_z * p.platform_inertia_zz * t715
-            + w_platform_x * w_platform_x * p.platform_inertia_zz))
-        + ((s_a2_q1 * t818 + c_a2_q1 * t821)
-            + (p.a2_mount_z * t756 - p.a2_mount_x * t797)))
-        + ((s_a1_q1 * t826 + c_a1_q1 * t829)
-            + (p.a1_mount_z * t795 - p.a1_mount_x * t798));
+                    + w_platform_z * p.platform_inertia_xx * t715)
+                - (w_platform_z * p.platform_inertia_zz * t715
+                        + w_platform_x * w_platform_x * p.platform_inertia_zz))
+            + ((s_a2_q1 * t818 + c_a2_q1 * t821) + (p.a2_mount_z * t756 - p.a2_mount_x * t797)))
+        + ((s_a1_q1 * t826 + c_a1_q1 * t829) + (p.a1_mount_z * t795 - p.a1_mount_x * t798));
     let t831 = ((c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy * t715
-        - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy * t715)
-        - (c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx * t715
-            - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx * t715))
+                - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy * t715)
+            - (c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx * t715
+                    - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx * t715))
         + (c_a2_q2 * t817 - s_a2_q2 * t816);
     let t832 = ((c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy * t715
-        - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy * t715)
-        - (c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx * t715
-            - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx * t715))
+                - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy * t715)
+            - (c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx * t715
+                    - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx * t715))
         + (c_a1_q2 * t825 - s_a1_q2 * t824);
     let t833 = (((w_platform_y * p.platform_inertia_yy * t715
-        - w_platform_y * p.platform_inertia_xx * t715) + p.platform_inertia_zz * t718)
-        + (t831 + (p.a2_mount_x * t801 - p.a2_mount_y * t756)))
+                    - w_platform_y * p.platform_inertia_xx * t715)
+                + p.platform_inertia_zz * t718)
+            + (t831 + (p.a2_mount_x * t801 - p.a2_mount_y * t756)))
         + (t832 + (p.a1_mount_x * t802 - p.a1_mount_y * t795));
     let t834 = (((-t246 + w_platform_x * w_platform_y * p.platform_inertia_zz)
-        + p.platform_inertia_xx * t720)
-        + ((c_a2_q1 * t818 - s_a2_q1 * t821)
-            + (p.a2_mount_y * t797 - p.a2_mount_z * t801)))
-        + ((c_a1_q1 * t826 - s_a1_q1 * t829)
-            + (p.a1_mount_y * t798 - p.a1_mount_z * t802));
+                + p.platform_inertia_xx * t720)
+            + ((c_a2_q1 * t818 - s_a2_q1 * t821) + (p.a2_mount_y * t797 - p.a2_mount_z * t801)))
+        + ((c_a1_q1 * t826 - s_a1_q1 * t829) + (p.a1_mount_y * t798 - p.a1_mount_z * t802));
     let t835 = -t237 + (-t291 - t292);
     let t836 = t247 + (t299 + p.a1_q1_com_z * t835);
     let t837 = -t17 - t18;
@@ -5185,22 +4861,22 @@ pub fn inverse_dynamics_derivatives(
     let t841 = w_a1_q1_y * c_a1_q2 * s_a1_q3 + w_a1_q1_y * s_a1_q2 * c_a1_q3;
     let t842 = t840
         + (-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-            - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t837);
+                - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t837);
     let t843 = s_a1_q2 * t838 + c_a1_q2 * t839;
     let t844 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-        + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
+            + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
         + (t843 - p.a1_q3_origin_x * t835);
-    let t845 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t841
-        - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t837) + (c_a1_q3 * t842 - s_a1_q3 * t844);
+    let t845 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t841 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t837)
+        + (c_a1_q3 * t842 - s_a1_q3 * t844);
     let t846 = w_a1_q1_y * c_a1_q2 * c_a1_q3 - w_a1_q1_y * s_a1_q2 * s_a1_q3;
     let t847 = (w_a1_q3_z * p.a1_q3_com_x * t846 + w_a1_q3_x * p.a1_q3_com_x * t841)
         + ((s_a1_q3 * t842 + c_a1_q3 * t844) - p.a1_q3_com_x * t835);
-    let t848 = p.a1_q2_mass
-        * ((-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-            - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t837) + t840)
+    let t848 = p.a1_q2_mass * ((-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t837)
+            + t840)
         + (c_a1_q3 * p.a1_q3_mass * t845 + s_a1_q3 * p.a1_q3_mass * t847);
     let t849 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-        + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
+            + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
         + (t843 - p.a1_q2_com_x * t835);
     let t850 = c_a1_q3 * p.a1_q3_mass * t847 - s_a1_q3 * p.a1_q3_mass * t845;
     let t851 = p.a1_q2_mass * t849 + t850;
@@ -5211,61 +4887,58 @@ pub fn inverse_dynamics_derivatives(
     let t856 = w_a1_q1_z * p.a1_q1_com_z * t837 + (t854 - p.a1_q1_com_z * t855);
     let t857 = w_a1_q1_z * p.a1_q2_origin_z * t837 + (t854 - p.a1_q2_origin_z * t855);
     let t858 = w_a1_q1_y * a1_q2_dot * c_a1_q2 + s_a1_q2 * t855;
-    let t859 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x
-        + w_a1_q2_x * p.a1_q2_com_x * t837) + (t857 + p.a1_q2_com_x * t858);
+    let t859 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + w_a1_q2_x * p.a1_q2_com_x * t837)
+        + (t857 + p.a1_q2_com_x * t858);
     let t860 = a1_q3_dot * t846
-        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t855)
-            + c_a1_q3 * t858);
+        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t855) + c_a1_q3 * t858);
     let t861 = (w_a1_q3_y * p.a1_q3_com_x * t846 + w_a1_q3_x * p.a1_q3_com_x * t837)
         + (((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x
-            + w_a1_q2_x * p.a1_q3_origin_x * t837) + (t857 + p.a1_q3_origin_x * t858))
-            + p.a1_q3_com_x * t860);
+                        + w_a1_q2_x * p.a1_q3_origin_x * t837)
+                    + (t857 + p.a1_q3_origin_x * t858))
+                + p.a1_q3_com_x * t860);
     let t862 = p.a1_q2_mass * t859 + p.a1_q3_mass * t861;
     let t863 = p.a1_q1_mass * t856 + t862;
     let t864 = (-t442 + c_a1_q1 * t853) - (t443 + s_a1_q1 * t863);
-    let t865 = p.a1_q1_mass
-        * (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t837
+    let t865 = p.a1_q1_mass * (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t837
             - 2.0 * w_a1_q1_x * w_a1_q1_y * p.a1_q1_com_z)
         + (c_a1_q2 * t851 - s_a1_q2 * t848);
     let t866 = c_pitch * t864 + s_pitch * t865;
     let t867 = (t439 + s_a1_q1 * t853) + (-t440 + c_a1_q1 * t863);
     let t868 = c_pitch * t865 - s_pitch * t864;
     let t869 = c_roll * t867 - s_roll * t868;
-    let t870 = (w_a1_q3_y * p.a1_q3_inertia_zz * t841
-        + w_a1_q3_z * p.a1_q3_inertia_zz * t837)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t841
-            + w_a1_q3_z * p.a1_q3_inertia_yy * t837);
+    let t870 = (w_a1_q3_y * p.a1_q3_inertia_zz * t841 + w_a1_q3_z * p.a1_q3_inertia_zz * t837)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t841 + w_a1_q3_z * p.a1_q3_inertia_yy * t837);
     let t871 = p.a1_q3_mass * p.a1_q3_com_x * t861
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t846
-            + w_a1_q3_x * p.a1_q3_inertia_yy * t837) + p.a1_q3_inertia_zz * t860);
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t846 + w_a1_q3_x * p.a1_q3_inertia_yy * t837)
+                + p.a1_q3_inertia_zz * t860);
     let t872 = ((w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
-        + w_a1_q2_z * p.a1_q2_inertia_zz * t837)
-        - (w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-            + w_a1_q2_z * p.a1_q2_inertia_yy * t837))
+                + w_a1_q2_z * p.a1_q2_inertia_zz * t837)
+            - (w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
+                    + w_a1_q2_z * p.a1_q2_inertia_yy * t837))
         + (c_a1_q3 * t870 + s_a1_q3 * t871);
     let t873 = (p.a1_q2_mass * p.a1_q2_com_x * t859
-        + ((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-            + w_a1_q2_x * p.a1_q2_inertia_yy * t837) + p.a1_q2_inertia_zz * t858))
+            + ((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
+                        + w_a1_q2_x * p.a1_q2_inertia_yy * t837)
+                    + p.a1_q2_inertia_zz * t858))
         + ((-s_a1_q3 * t870 + c_a1_q3 * t871) + p.a1_q3_origin_x * p.a1_q3_mass * t861);
     let t874 = (-p.a1_q1_mass * p.a1_q1_com_z * t856
-        + (-w_a1_q1_z * p.a1_q1_inertia_yy * t837 + p.a1_q1_inertia_xx * t855))
+            + (-w_a1_q1_z * p.a1_q1_inertia_yy * t837 + p.a1_q1_inertia_xx * t855))
         + ((c_a1_q2 * t872 + s_a1_q2 * t873) - p.a1_q2_origin_z * t862);
     let t875 = -p.a1_q3_mass * p.a1_q3_com_x * t847
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t846
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t841) + p.a1_q3_inertia_yy * t835);
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t846 + w_a1_q3_x * p.a1_q3_inertia_zz * t841)
+                + p.a1_q3_inertia_yy * t835);
     let t876 = (-p.a1_q2_mass * p.a1_q2_com_x * t849
-        + (-(w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
-            + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
-            + p.a1_q2_inertia_yy * t835)) + (t875 - p.a1_q3_origin_x * t850);
+            + (-(w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
+                        + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
+                    + p.a1_q2_inertia_yy * t835))
+        + (t875 - p.a1_q3_origin_x * t850);
     let t877 = (p.a1_q1_mass * p.a1_q1_com_z * t836
-        + (w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t835))
+            + (w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t835))
         + (t876 + p.a1_q2_origin_z * t852);
     let t878 = ((t445 + s_a1_q1 * t874) + (-t446 + c_a1_q1 * t877))
         + (p.a1_mount_z * t864 - p.a1_mount_x * t865);
-    let t879 = ((w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy
-        + w_a1_q1_x * p.a1_q1_inertia_yy * t837)
-        - (w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_xx
-            + w_a1_q1_x * p.a1_q1_inertia_xx * t837))
+    let t879 = ((w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_x * p.a1_q1_inertia_yy * t837)
+            - (w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_xx + w_a1_q1_x * p.a1_q1_inertia_xx * t837))
         + (c_a1_q2 * t873 - s_a1_q2 * t872);
     let t880 = t879 + (p.a1_mount_x * t867 - p.a1_mount_y * t864);
     let t881 = ((-t447 + c_a1_q1 * t874) - (t448 + s_a1_q1 * t877))
@@ -5275,17 +4948,14 @@ pub fn inverse_dynamics_derivatives(
     let t884 = t25 + s_a1_q3 * t883;
     let t885 = -2.0 * t240 + t882;
     let t886 = t309
-        + (w_a1_q2_z * p.a1_q3_origin_x * t883
-            + w_a1_q2_x * w_a1_q2_x * p.a1_q3_origin_x);
-    let t887 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t884
-        + (c_a1_q3 * t885 - s_a1_q3 * t886);
+        + (w_a1_q2_z * p.a1_q3_origin_x * t883 + w_a1_q2_x * w_a1_q2_x * p.a1_q3_origin_x);
+    let t887 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t884 + (c_a1_q3 * t885 - s_a1_q3 * t886);
     let t888 = -t26 + c_a1_q3 * t883;
     let t889 = (w_a1_q3_z * p.a1_q3_com_x * t888 + w_a1_q3_x * p.a1_q3_com_x * t884)
         + (s_a1_q3 * t885 + c_a1_q3 * t886);
     let t890 = p.a1_q2_mass * (-2.0 * t248 + t882)
         + (c_a1_q3 * p.a1_q3_mass * t887 + s_a1_q3 * p.a1_q3_mass * t889);
-    let t891 = t309
-        + (w_a1_q2_z * p.a1_q2_com_x * t883 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_com_x);
+    let t891 = t309 + (w_a1_q2_z * p.a1_q2_com_x * t883 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_com_x);
     let t892 = c_a1_q3 * p.a1_q3_mass * t889 - s_a1_q3 * p.a1_q3_mass * t887;
     let t893 = p.a1_q2_mass * t891 + t892;
     let t894 = (-t428 + c_a1_q2 * t890) + (t427 + s_a1_q2 * t893);
@@ -5293,8 +4963,7 @@ pub fn inverse_dynamics_derivatives(
     let t896 = w_a1_q2_y * p.a1_q2_com_x * t883 + p.a1_q2_com_x * t895;
     let t897 = a1_q3_dot * t888 + (s_a1_q3 * (-t239 + (-t305 - t306)) + c_a1_q3 * t895);
     let t898 = w_a1_q3_y * p.a1_q3_com_x * t888
-        + ((w_a1_q2_y * p.a1_q3_origin_x * t883 + p.a1_q3_origin_x * t895)
-            + p.a1_q3_com_x * t897);
+        + ((w_a1_q2_y * p.a1_q3_origin_x * t883 + p.a1_q3_origin_x * t895) + p.a1_q3_com_x * t897);
     let t899 = p.a1_q2_mass * t896 + p.a1_q3_mass * t898;
     let t900 = c_a1_q1 * t894 - s_a1_q1 * t899;
     let t901 = (-t425 + c_a1_q2 * t893) - (t424 + s_a1_q2 * t890);
@@ -5302,39 +4971,30 @@ pub fn inverse_dynamics_derivatives(
     let t903 = s_a1_q1 * t894 + c_a1_q1 * t899;
     let t904 = c_pitch * t901 - s_pitch * t900;
     let t905 = c_roll * t903 - s_roll * t904;
-    let t906 = w_a1_q3_y * p.a1_q3_inertia_zz * t884
-        - w_a1_q3_y * p.a1_q3_inertia_yy * t884;
+    let t906 = w_a1_q3_y * p.a1_q3_inertia_zz * t884 - w_a1_q3_y * p.a1_q3_inertia_yy * t884;
     let t907 = p.a1_q3_mass * p.a1_q3_com_x * t898
         + (w_a1_q3_y * p.a1_q3_inertia_yy * t888 + p.a1_q3_inertia_zz * t897);
     let t908 = (-t249 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_zz)
         + (c_a1_q3 * t906 + s_a1_q3 * t907);
     let t909 = (p.a1_q2_mass * p.a1_q2_com_x * t896
-        + (w_a1_q2_y * p.a1_q2_inertia_yy * t883 + p.a1_q2_inertia_zz * t895))
+            + (w_a1_q2_y * p.a1_q2_inertia_yy * t883 + p.a1_q2_inertia_zz * t895))
         + ((-s_a1_q3 * t906 + c_a1_q3 * t907) + p.a1_q3_origin_x * p.a1_q3_mass * t898);
-    let t910 = ((-t432 + c_a1_q2 * t908) + (t431 + s_a1_q2 * t909))
-        - p.a1_q2_origin_z * t899;
+    let t910 = ((-t432 + c_a1_q2 * t908) + (t431 + s_a1_q2 * t909)) - p.a1_q2_origin_z * t899;
     let t911 = -p.a1_q3_mass * p.a1_q3_com_x * t889
-        - (w_a1_q3_z * p.a1_q3_inertia_zz * t888
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t884);
+        - (w_a1_q3_z * p.a1_q3_inertia_zz * t888 + w_a1_q3_x * p.a1_q3_inertia_zz * t884);
     let t912 = (-p.a1_q2_mass * p.a1_q2_com_x * t891
-        - (w_a1_q2_z * p.a1_q2_inertia_zz * t883
-            + w_a1_q2_x * w_a1_q2_x * p.a1_q2_inertia_zz))
+            - (w_a1_q2_z * p.a1_q2_inertia_zz * t883 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_inertia_zz))
         + (t911 - p.a1_q3_origin_x * t892);
     let t913 = t912 + p.a1_q2_origin_z * t894;
-    let t914 = (s_a1_q1 * t910 + c_a1_q1 * t913)
-        + (p.a1_mount_z * t900 - p.a1_mount_x * t901);
+    let t914 = (s_a1_q1 * t910 + c_a1_q1 * t913) + (p.a1_mount_z * t900 - p.a1_mount_x * t901);
     let t915 = (-t430 + c_a1_q2 * t909) - (t429 + s_a1_q2 * t908);
     let t916 = t915 + (p.a1_mount_x * t903 - p.a1_mount_y * t900);
-    let t917 = (c_a1_q1 * t910 - s_a1_q1 * t913)
-        + (p.a1_mount_y * t901 - p.a1_mount_z * t903);
+    let t917 = (c_a1_q1 * t910 - s_a1_q1 * t913) + (p.a1_mount_y * t901 - p.a1_mount_z * t903);
     let t918 = -2.0 * t250 + (-t318 - t319);
     let t919 = -t26 - t27;
-    let t920 = t317
-        + (w_a1_q3_z * p.a1_q3_com_x * t919 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_com_x);
-    let t921 = (-t414 + c_a1_q3 * p.a1_q3_mass * t918)
-        + (t413 + s_a1_q3 * p.a1_q3_mass * t920);
-    let t922 = (-t412 + c_a1_q3 * p.a1_q3_mass * t920)
-        - (t411 + s_a1_q3 * p.a1_q3_mass * t918);
+    let t920 = t317 + (w_a1_q3_z * p.a1_q3_com_x * t919 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_com_x);
+    let t921 = (-t414 + c_a1_q3 * p.a1_q3_mass * t918) + (t413 + s_a1_q3 * p.a1_q3_mass * t920);
+    let t922 = (-t412 + c_a1_q3 * p.a1_q3_mass * t920) - (t411 + s_a1_q3 * p.a1_q3_mass * t918);
     let t923 = c_a1_q2 * t921 + s_a1_q2 * t922;
     let t924 = (c_a1_q3 * t307 - s_a1_q3 * t308) + a1_q3_dot * t919;
     let t925 = w_a1_q3_y * p.a1_q3_com_x * t919 + p.a1_q3_com_x * t924;
@@ -5350,19 +5010,15 @@ pub fn inverse_dynamics_derivatives(
     let t934 = (-t262 + c_a1_q3 * t932) + (t417 + s_a1_q3 * t933);
     let t935 = (-(t261 + s_a1_q3 * t932) + (-t416 + c_a1_q3 * t933))
         + p.a1_q3_origin_x * p.a1_q3_mass * t925;
-    let t936 = (c_a1_q2 * t934 + s_a1_q2 * t935)
-        - p.a1_q2_origin_z * p.a1_q3_mass * t925;
+    let t936 = (c_a1_q2 * t934 + s_a1_q2 * t935) - p.a1_q2_origin_z * p.a1_q3_mass * t925;
     let t937 = -p.a1_q3_mass * p.a1_q3_com_x * t920
-        - (w_a1_q3_z * p.a1_q3_inertia_zz * t919
-            + w_a1_q3_x * w_a1_q3_x * p.a1_q3_inertia_zz);
+        - (w_a1_q3_z * p.a1_q3_inertia_zz * t919 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_inertia_zz);
     let t938 = t937 - p.a1_q3_origin_x * t922;
     let t939 = t938 + p.a1_q2_origin_z * t923;
-    let t940 = (s_a1_q1 * t936 + c_a1_q1 * t939)
-        + (p.a1_mount_z * t926 - p.a1_mount_x * t927);
+    let t940 = (s_a1_q1 * t936 + c_a1_q1 * t939) + (p.a1_mount_z * t926 - p.a1_mount_x * t927);
     let t941 = c_a1_q2 * t935 - s_a1_q2 * t934;
     let t942 = t941 + (p.a1_mount_x * t929 - p.a1_mount_y * t926);
-    let t943 = (c_a1_q1 * t936 - s_a1_q1 * t939)
-        + (p.a1_mount_y * t927 - p.a1_mount_z * t929);
+    let t943 = (c_a1_q1 * t936 - s_a1_q1 * t939) + (p.a1_mount_y * t927 - p.a1_mount_z * t929);
     let t944 = -t242 + (-t324 - t325);
     let t945 = t253 + (t332 + p.a2_q1_com_z * t944);
     let t946 = -t37 - t38;
@@ -5373,22 +5029,22 @@ pub fn inverse_dynamics_derivatives(
     let t950 = w_a2_q1_y * c_a2_q2 * s_a2_q3 + w_a2_q1_y * s_a2_q2 * c_a2_q3;
     let t951 = t949
         + (-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-            - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t946);
+                - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t946);
     let t952 = s_a2_q2 * t947 + c_a2_q2 * t948;
     let t953 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-        + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
+            + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
         + (t952 - p.a2_q3_origin_x * t944);
-    let t954 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t950
-        - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t946) + (c_a2_q3 * t951 - s_a2_q3 * t953);
+    let t954 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t950 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t946)
+        + (c_a2_q3 * t951 - s_a2_q3 * t953);
     let t955 = w_a2_q1_y * c_a2_q2 * c_a2_q3 - w_a2_q1_y * s_a2_q2 * s_a2_q3;
     let t956 = (w_a2_q3_z * p.a2_q3_com_x * t955 + w_a2_q3_x * p.a2_q3_com_x * t950)
         + ((s_a2_q3 * t951 + c_a2_q3 * t953) - p.a2_q3_com_x * t944);
-    let t957 = p.a2_q2_mass
-        * ((-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-            - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t946) + t949)
+    let t957 = p.a2_q2_mass * ((-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t946)
+            + t949)
         + (c_a2_q3 * p.a2_q3_mass * t954 + s_a2_q3 * p.a2_q3_mass * t956);
     let t958 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-        + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
+            + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
         + (t952 - p.a2_q2_com_x * t944);
     let t959 = c_a2_q3 * p.a2_q3_mass * t956 - s_a2_q3 * p.a2_q3_mass * t954;
     let t960 = p.a2_q2_mass * t958 + t959;
@@ -5399,61 +5055,58 @@ pub fn inverse_dynamics_derivatives(
     let t965 = w_a2_q1_z * p.a2_q1_com_z * t946 + (t963 - p.a2_q1_com_z * t964);
     let t966 = w_a2_q1_z * p.a2_q2_origin_z * t946 + (t963 - p.a2_q2_origin_z * t964);
     let t967 = w_a2_q1_y * a2_q2_dot * c_a2_q2 + s_a2_q2 * t964;
-    let t968 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x
-        + w_a2_q2_x * p.a2_q2_com_x * t946) + (t966 + p.a2_q2_com_x * t967);
+    let t968 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + w_a2_q2_x * p.a2_q2_com_x * t946)
+        + (t966 + p.a2_q2_com_x * t967);
     let t969 = a2_q3_dot * t955
-        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t964)
-            + c_a2_q3 * t967);
+        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t964) + c_a2_q3 * t967);
     let t970 = (w_a2_q3_y * p.a2_q3_com_x * t955 + w_a2_q3_x * p.a2_q3_com_x * t946)
         + (((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x
-            + w_a2_q2_x * p.a2_q3_origin_x * t946) + (t966 + p.a2_q3_origin_x * t967))
-            + p.a2_q3_com_x * t969);
+                        + w_a2_q2_x * p.a2_q3_origin_x * t946)
+                    + (t966 + p.a2_q3_origin_x * t967))
+                + p.a2_q3_com_x * t969);
     let t971 = p.a2_q2_mass * t968 + p.a2_q3_mass * t970;
     let t972 = p.a2_q1_mass * t965 + t971;
     let t973 = (-t404 + c_a2_q1 * t962) - (t405 + s_a2_q1 * t972);
-    let t974 = p.a2_q1_mass
-        * (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t946
+    let t974 = p.a2_q1_mass * (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t946
             - 2.0 * w_a2_q1_x * w_a2_q1_y * p.a2_q1_com_z)
         + (c_a2_q2 * t960 - s_a2_q2 * t957);
     let t975 = c_pitch * t973 + s_pitch * t974;
     let t976 = (t401 + s_a2_q1 * t962) + (-t402 + c_a2_q1 * t972);
     let t977 = c_pitch * t974 - s_pitch * t973;
     let t978 = c_roll * t976 - s_roll * t977;
-    let t979 = (w_a2_q3_y * p.a2_q3_inertia_zz * t950
-        + w_a2_q3_z * p.a2_q3_inertia_zz * t946)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t950
-            + w_a2_q3_z * p.a2_q3_inertia_yy * t946);
+    let t979 = (w_a2_q3_y * p.a2_q3_inertia_zz * t950 + w_a2_q3_z * p.a2_q3_inertia_zz * t946)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t950 + w_a2_q3_z * p.a2_q3_inertia_yy * t946);
     let t980 = p.a2_q3_mass * p.a2_q3_com_x * t970
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t955
-            + w_a2_q3_x * p.a2_q3_inertia_yy * t946) + p.a2_q3_inertia_zz * t969);
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t955 + w_a2_q3_x * p.a2_q3_inertia_yy * t946)
+                + p.a2_q3_inertia_zz * t969);
     let t981 = ((w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
-        + w_a2_q2_z * p.a2_q2_inertia_zz * t946)
-        - (w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-            + w_a2_q2_z * p.a2_q2_inertia_yy * t946))
+                + w_a2_q2_z * p.a2_q2_inertia_zz * t946)
+            - (w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
+                    + w_a2_q2_z * p.a2_q2_inertia_yy * t946))
         + (c_a2_q3 * t979 + s_a2_q3 * t980);
     let t982 = (p.a2_q2_mass * p.a2_q2_com_x * t968
-        + ((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-            + w_a2_q2_x * p.a2_q2_inertia_yy * t946) + p.a2_q2_inertia_zz * t967))
+            + ((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
+                        + w_a2_q2_x * p.a2_q2_inertia_yy * t946)
+                    + p.a2_q2_inertia_zz * t967))
         + ((-s_a2_q3 * t979 + c_a2_q3 * t980) + p.a2_q3_origin_x * p.a2_q3_mass * t970);
     let t983 = (-p.a2_q1_mass * p.a2_q1_com_z * t965
-        + (-w_a2_q1_z * p.a2_q1_inertia_yy * t946 + p.a2_q1_inertia_xx * t964))
+            + (-w_a2_q1_z * p.a2_q1_inertia_yy * t946 + p.a2_q1_inertia_xx * t964))
         + ((c_a2_q2 * t981 + s_a2_q2 * t982) - p.a2_q2_origin_z * t971);
     let t984 = -p.a2_q3_mass * p.a2_q3_com_x * t956
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t955
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t950) + p.a2_q3_inertia_yy * t944);
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t955 + w_a2_q3_x * p.a2_q3_inertia_zz * t950)
+                + p.a2_q3_inertia_yy * t944);
     let t985 = (-p.a2_q2_mass * p.a2_q2_com_x * t958
-        + (-(w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
-            + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
-            + p.a2_q2_inertia_yy * t944)) + (t984 - p.a2_q3_origin_x * t959);
+            + (-(w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
+                        + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
+                    + p.a2_q2_inertia_yy * t944))
+        + (t984 - p.a2_q3_origin_x * t959);
     let t986 = (p.a2_q1_mass * p.a2_q1_com_z * t945
-        + (w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t944))
+            + (w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t944))
         + (t985 + p.a2_q2_origin_z * t961);
     let t987 = ((t407 + s_a2_q1 * t983) + (-t408 + c_a2_q1 * t986))
         + (p.a2_mount_z * t973 - p.a2_mount_x * t974);
-    let t988 = ((w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy
-        + w_a2_q1_x * p.a2_q1_inertia_yy * t946)
-        - (w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_xx
-            + w_a2_q1_x * p.a2_q1_inertia_xx * t946))
+    let t988 = ((w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy + w_a2_q1_x * p.a2_q1_inertia_yy * t946)
+            - (w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_xx + w_a2_q1_x * p.a2_q1_inertia_xx * t946))
         + (c_a2_q2 * t982 - s_a2_q2 * t981);
     let t989 = t988 + (p.a2_mount_x * t976 - p.a2_mount_y * t973);
     let t990 = ((-t409 + c_a2_q1 * t983) - (t410 + s_a2_q1 * t986))
@@ -5463,27 +5116,22 @@ pub fn inverse_dynamics_derivatives(
     let t993 = t45 + s_a2_q3 * t992;
     let t994 = -2.0 * t245 + t991;
     let t995 = t342
-        + (w_a2_q2_z * p.a2_q3_origin_x * t992
-            + w_a2_q2_x * w_a2_q2_x * p.a2_q3_origin_x);
-    let t996 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t993
-        + (c_a2_q3 * t994 - s_a2_q3 * t995);
+        + (w_a2_q2_z * p.a2_q3_origin_x * t992 + w_a2_q2_x * w_a2_q2_x * p.a2_q3_origin_x);
+    let t996 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t993 + (c_a2_q3 * t994 - s_a2_q3 * t995);
     let t997 = -t46 + c_a2_q3 * t992;
     let t998 = (w_a2_q3_z * p.a2_q3_com_x * t997 + w_a2_q3_x * p.a2_q3_com_x * t993)
         + (s_a2_q3 * t994 + c_a2_q3 * t995);
     let t999 = p.a2_q2_mass * (-2.0 * t254 + t991)
         + (c_a2_q3 * p.a2_q3_mass * t996 + s_a2_q3 * p.a2_q3_mass * t998);
-    let t1000 = t342
-        + (w_a2_q2_z * p.a2_q2_com_x * t992 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_com_x);
+    let t1000 = t342 + (w_a2_q2_z * p.a2_q2_com_x * t992 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_com_x);
     let t1001 = c_a2_q3 * p.a2_q3_mass * t998 - s_a2_q3 * p.a2_q3_mass * t996;
     let t1002 = p.a2_q2_mass * t1000 + t1001;
     let t1003 = (-t390 + c_a2_q2 * t999) + (t389 + s_a2_q2 * t1002);
     let t1004 = t337 + a2_q2_dot * t992;
     let t1005 = w_a2_q2_y * p.a2_q2_com_x * t992 + p.a2_q2_com_x * t1004;
-    let t1006 = a2_q3_dot * t997
-        + (s_a2_q3 * (-t244 + (-t338 - t339)) + c_a2_q3 * t1004);
+    let t1006 = a2_q3_dot * t997 + (s_a2_q3 * (-t244 + (-t338 - t339)) + c_a2_q3 * t1004);
     let t1007 = w_a2_q3_y * p.a2_q3_com_x * t997
-        + ((w_a2_q2_y * p.a2_q3_origin_x * t992 + p.a2_q3_origin_x * t1004)
-            + p.a2_q3_com_x * t1006);
+        + ((w_a2_q2_y * p.a2_q3_origin_x * t992 + p.a2_q3_origin_x * t1004) + p.a2_q3_com_x * t1006);
     let t1008 = p.a2_q2_mass * t1005 + p.a2_q3_mass * t1007;
     let t1009 = c_a2_q1 * t1003 - s_a2_q1 * t1008;
     let t1010 = (-t387 + c_a2_q2 * t1002) - (t386 + s_a2_q2 * t999);
@@ -5491,40 +5139,30 @@ pub fn inverse_dynamics_derivatives(
     let t1012 = s_a2_q1 * t1003 + c_a2_q1 * t1008;
     let t1013 = c_pitch * t1010 - s_pitch * t1009;
     let t1014 = c_roll * t1012 - s_roll * t1013;
-    let t1015 = w_a2_q3_y * p.a2_q3_inertia_zz * t993
-        - w_a2_q3_y * p.a2_q3_inertia_yy * t993;
+    let t1015 = w_a2_q3_y * p.a2_q3_inertia_zz * t993 - w_a2_q3_y * p.a2_q3_inertia_yy * t993;
     let t1016 = p.a2_q3_mass * p.a2_q3_com_x * t1007
         + (w_a2_q3_y * p.a2_q3_inertia_yy * t997 + p.a2_q3_inertia_zz * t1006);
     let t1017 = (-t255 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_zz)
         + (c_a2_q3 * t1015 + s_a2_q3 * t1016);
     let t1018 = (p.a2_q2_mass * p.a2_q2_com_x * t1005
-        + (w_a2_q2_y * p.a2_q2_inertia_yy * t992 + p.a2_q2_inertia_zz * t1004))
-        + ((-s_a2_q3 * t1015 + c_a2_q3 * t1016)
-            + p.a2_q3_origin_x * p.a2_q3_mass * t1007);
-    let t1019 = ((-t394 + c_a2_q2 * t1017) + (t393 + s_a2_q2 * t1018))
-        - p.a2_q2_origin_z * t1008;
+            + (w_a2_q2_y * p.a2_q2_inertia_yy * t992 + p.a2_q2_inertia_zz * t1004))
+        + ((-s_a2_q3 * t1015 + c_a2_q3 * t1016) + p.a2_q3_origin_x * p.a2_q3_mass * t1007);
+    let t1019 = ((-t394 + c_a2_q2 * t1017) + (t393 + s_a2_q2 * t1018)) - p.a2_q2_origin_z * t1008;
     let t1020 = -p.a2_q3_mass * p.a2_q3_com_x * t998
-        - (w_a2_q3_z * p.a2_q3_inertia_zz * t997
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t993);
+        - (w_a2_q3_z * p.a2_q3_inertia_zz * t997 + w_a2_q3_x * p.a2_q3_inertia_zz * t993);
     let t1021 = (-p.a2_q2_mass * p.a2_q2_com_x * t1000
-        - (w_a2_q2_z * p.a2_q2_inertia_zz * t992
-            + w_a2_q2_x * w_a2_q2_x * p.a2_q2_inertia_zz))
+            - (w_a2_q2_z * p.a2_q2_inertia_zz * t992 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_inertia_zz))
         + (t1020 - p.a2_q3_origin_x * t1001);
     let t1022 = t1021 + p.a2_q2_origin_z * t1003;
-    let t1023 = (s_a2_q1 * t1019 + c_a2_q1 * t1022)
-        + (p.a2_mount_z * t1009 - p.a2_mount_x * t1010);
+    let t1023 = (s_a2_q1 * t1019 + c_a2_q1 * t1022) + (p.a2_mount_z * t1009 - p.a2_mount_x * t1010);
     let t1024 = (-t392 + c_a2_q2 * t1018) - (t391 + s_a2_q2 * t1017);
     let t1025 = t1024 + (p.a2_mount_x * t1012 - p.a2_mount_y * t1009);
-    let t1026 = (c_a2_q1 * t1019 - s_a2_q1 * t1022)
-        + (p.a2_mount_y * t1010 - p.a2_mount_z * t1012);
+    let t1026 = (c_a2_q1 * t1019 - s_a2_q1 * t1022) + (p.a2_mount_y * t1010 - p.a2_mount_z * t1012);
     let t1027 = -2.0 * t256 + (-t351 - t352);
     let t1028 = -t46 - t47;
-    let t1029 = t350
-        + (w_a2_q3_z * p.a2_q3_com_x * t1028 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_com_x);
-    let t1030 = (-t376 + c_a2_q3 * p.a2_q3_mass * t1027)
-        + (t375 + s_a2_q3 * p.a2_q3_mass * t1029);
-    let t1031 = (-t374 + c_a2_q3 * p.a2_q3_mass * t1029)
-        - (t373 + s_a2_q3 * p.a2_q3_mass * t1027);
+    let t1029 = t350 + (w_a2_q3_z * p.a2_q3_com_x * t1028 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_com_x);
+    let t1030 = (-t376 + c_a2_q3 * p.a2_q3_mass * t1027) + (t375 + s_a2_q3 * p.a2_q3_mass * t1029);
+    let t1031 = (-t374 + c_a2_q3 * p.a2_q3_mass * t1029) - (t373 + s_a2_q3 * p.a2_q3_mass * t1027);
     let t1032 = c_a2_q2 * t1030 + s_a2_q2 * t1031;
     let t1033 = (c_a2_q3 * t340 - s_a2_q3 * t341) + a2_q3_dot * t1028;
     let t1034 = w_a2_q3_y * p.a2_q3_com_x * t1028 + p.a2_q3_com_x * t1033;
@@ -5540,54 +5178,47 @@ pub fn inverse_dynamics_derivatives(
     let t1043 = (-t260 + c_a2_q3 * t1041) + (t379 + s_a2_q3 * t1042);
     let t1044 = (-(t259 + s_a2_q3 * t1041) + (-t378 + c_a2_q3 * t1042))
         + p.a2_q3_origin_x * p.a2_q3_mass * t1034;
-    let t1045 = (c_a2_q2 * t1043 + s_a2_q2 * t1044)
-        - p.a2_q2_origin_z * p.a2_q3_mass * t1034;
+    let t1045 = (c_a2_q2 * t1043 + s_a2_q2 * t1044) - p.a2_q2_origin_z * p.a2_q3_mass * t1034;
     let t1046 = -p.a2_q3_mass * p.a2_q3_com_x * t1029
-        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1028
-            + w_a2_q3_x * w_a2_q3_x * p.a2_q3_inertia_zz);
+        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1028 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_inertia_zz);
     let t1047 = t1046 - p.a2_q3_origin_x * t1031;
     let t1048 = t1047 + p.a2_q2_origin_z * t1032;
-    let t1049 = (s_a2_q1 * t1045 + c_a2_q1 * t1048)
-        + (p.a2_mount_z * t1035 - p.a2_mount_x * t1036);
+    let t1049 = (s_a2_q1 * t1045 + c_a2_q1 * t1048) + (p.a2_mount_z * t1035 - p.a2_mount_x * t1036);
     let t1050 = c_a2_q2 * t1044 - s_a2_q2 * t1043;
     let t1051 = t1050 + (p.a2_mount_x * t1038 - p.a2_mount_y * t1035);
-    let t1052 = (c_a2_q1 * t1045 - s_a2_q1 * t1048)
-        + (p.a2_mount_y * t1036 - p.a2_mount_z * t1038);
+    let t1052 = (c_a2_q1 * t1045 - s_a2_q1 * t1048) + (p.a2_mount_y * t1036 - p.a2_mount_z * t1038);
     let t1053 = -c_roll * pitch_dot * s_pitch - roll_dot * s_roll * c_pitch;
-    let t1054 = ((s_roll * t36 + w_platform_y * t50)
-        - (c_roll * c_pitch * t33 + w_platform_z * t52))
+    let t1054 = ((s_roll * t36 + w_platform_y * t50) - (c_roll * c_pitch * t33 + w_platform_z * t52))
         + (roll_dot * c_roll * p.a2_mount_z - p.a2_mount_y * t1053);
     let t1055 = roll_dot * s_roll * s_pitch - c_roll * pitch_dot * c_pitch;
     let t1056 = ((c_roll * c_pitch * t32 + w_platform_z * t51)
-        - (w_platform_x * t50 - c_roll * s_pitch * t36))
+            - (w_platform_x * t50 - c_roll * s_pitch * t36))
         + (p.a2_mount_x * t1053 - p.a2_mount_z * t1055);
     let t1057 = c_a2_q1 * t1054 + s_a2_q1 * t1056;
     let t1058 = -a2_q1_dot * t39 + (roll_dot * c_roll * c_a2_q1 - s_a2_q1 * t1055);
-    let t1059 = (w_a2_q1_z * t39 * p.a2_q1_com_z
-        + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_com_z)
+    let t1059 = (w_a2_q1_z * t39 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_com_z)
         + (t1057 + p.a2_q1_com_z * t1058);
     let t1060 = (w_a2_q1_z * t39 * p.a2_q2_origin_z
-        + c_roll * c_pitch * w_a2_q1_x * p.a2_q2_origin_z)
+            + c_roll * c_pitch * w_a2_q1_x * p.a2_q2_origin_z)
         + (t1057 + p.a2_q2_origin_z * t1058);
-    let t1061 = ((w_platform_x * t52 - c_roll * s_pitch * t33)
-        - (s_roll * t32 + w_platform_y * t51))
+    let t1061 = ((w_platform_x * t52 - c_roll * s_pitch * t33) - (s_roll * t32 + w_platform_y * t51))
         + (p.a2_mount_y * t1055 - roll_dot * c_roll * p.a2_mount_x);
     let t1062 = (-2.0 * w_a2_q1_y * t40 * p.a2_q2_origin_z
-        - 2.0 * w_a2_q1_x * t39 * p.a2_q2_origin_z) + t1061;
+            - 2.0 * w_a2_q1_x * t39 * p.a2_q2_origin_z)
+        + t1061;
     let t1063 = c_a2_q2 * t1060 - s_a2_q2 * t1062;
     let t1064 = t1063
-        + (-2.0 * w_a2_q2_z * t44 * p.a2_q3_origin_x
-            - 2.0 * t40 * w_a2_q2_y * p.a2_q3_origin_x);
+        + (-2.0 * w_a2_q2_z * t44 * p.a2_q3_origin_x - 2.0 * t40 * w_a2_q2_y * p.a2_q3_origin_x);
     let t1065 = s_a2_q2 * t1060 + c_a2_q2 * t1062;
     let t1066 = (w_a2_q2_z * t43 * p.a2_q3_origin_x + w_a2_q2_x * t44 * p.a2_q3_origin_x)
         + (t1065 - p.a2_q3_origin_x * t1058);
-    let t1067 = (-2.0 * w_a2_q3_z * t49 * p.a2_q3_com_x
-        - 2.0 * t40 * w_a2_q3_y * p.a2_q3_com_x) + (c_a2_q3 * t1064 - s_a2_q3 * t1066);
+    let t1067 = (-2.0 * w_a2_q3_z * t49 * p.a2_q3_com_x - 2.0 * t40 * w_a2_q3_y * p.a2_q3_com_x)
+        + (c_a2_q3 * t1064 - s_a2_q3 * t1066);
     let t1068 = (w_a2_q3_z * t48 * p.a2_q3_com_x + w_a2_q3_x * t49 * p.a2_q3_com_x)
         + ((s_a2_q3 * t1064 + c_a2_q3 * t1066) - p.a2_q3_com_x * t1058);
-    let t1069 = p.a2_q2_mass
-        * ((-2.0 * w_a2_q2_z * t44 * p.a2_q2_com_x
-            - 2.0 * t40 * w_a2_q2_y * p.a2_q2_com_x) + t1063)
+    let t1069 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * t44 * p.a2_q2_com_x
+                - 2.0 * t40 * w_a2_q2_y * p.a2_q2_com_x)
+            + t1063)
         + (c_a2_q3 * p.a2_q3_mass * t1067 + s_a2_q3 * p.a2_q3_mass * t1068);
     let t1070 = (w_a2_q2_z * t43 * p.a2_q2_com_x + w_a2_q2_x * t44 * p.a2_q2_com_x)
         + (t1065 - p.a2_q2_com_x * t1058);
@@ -5597,57 +5228,53 @@ pub fn inverse_dynamics_derivatives(
     let t1074 = p.a2_q1_mass * t1059 + t1073;
     let t1075 = c_a2_q1 * t1056 - s_a2_q1 * t1054;
     let t1076 = a2_q1_dot * t40 + (c_a2_q1 * t1055 + roll_dot * c_roll * s_a2_q1);
-    let t1077 = (w_a2_q1_z * t40 * p.a2_q1_com_z
-        + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_com_z)
+    let t1077 = (w_a2_q1_z * t40 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_com_z)
         + (t1075 - p.a2_q1_com_z * t1076);
     let t1078 = (w_a2_q1_z * t40 * p.a2_q2_origin_z
-        + c_roll * c_pitch * w_a2_q1_y * p.a2_q2_origin_z)
+            + c_roll * c_pitch * w_a2_q1_y * p.a2_q2_origin_z)
         + (t1075 - p.a2_q2_origin_z * t1076);
     let t1079 = a2_q2_dot * t43 + (s_a2_q2 * t1076 + c_a2_q2 * t1053);
     let t1080 = (w_a2_q2_y * t43 * p.a2_q2_com_x + t40 * w_a2_q2_x * p.a2_q2_com_x)
         + (t1078 + p.a2_q2_com_x * t1079);
     let t1081 = a2_q3_dot * t48
-        + (s_a2_q3 * (-a2_q2_dot * t44 + (c_a2_q2 * t1076 - s_a2_q2 * t1053))
-            + c_a2_q3 * t1079);
+        + (s_a2_q3 * (-a2_q2_dot * t44 + (c_a2_q2 * t1076 - s_a2_q2 * t1053)) + c_a2_q3 * t1079);
     let t1082 = (w_a2_q3_y * t48 * p.a2_q3_com_x + t40 * w_a2_q3_x * p.a2_q3_com_x)
         + (((w_a2_q2_y * t43 * p.a2_q3_origin_x + t40 * w_a2_q2_x * p.a2_q3_origin_x)
-            + (t1078 + p.a2_q3_origin_x * t1079)) + p.a2_q3_com_x * t1081);
+                    + (t1078 + p.a2_q3_origin_x * t1079))
+                + p.a2_q3_com_x * t1081);
     let t1083 = p.a2_q2_mass * t1080 + p.a2_q3_mass * t1082;
     let t1084 = p.a2_q1_mass * t1077 + t1083;
     let t1085 = c_a2_q1 * t1074 - s_a2_q1 * t1084;
-    let t1086 = ((s_roll * t16 + w_platform_y * t53)
-        - (c_roll * c_pitch * t13 + w_platform_z * t55))
+    let t1086 = ((s_roll * t16 + w_platform_y * t53) - (c_roll * c_pitch * t13 + w_platform_z * t55))
         + (roll_dot * c_roll * p.a1_mount_z - p.a1_mount_y * t1053);
     let t1087 = ((c_roll * c_pitch * t12 + w_platform_z * t54)
-        - (w_platform_x * t53 - c_roll * s_pitch * t16))
+            - (w_platform_x * t53 - c_roll * s_pitch * t16))
         + (p.a1_mount_x * t1053 - p.a1_mount_z * t1055);
     let t1088 = c_a1_q1 * t1086 + s_a1_q1 * t1087;
     let t1089 = -a1_q1_dot * t19 + (roll_dot * c_roll * c_a1_q1 - s_a1_q1 * t1055);
-    let t1090 = (w_a1_q1_z * t19 * p.a1_q1_com_z
-        + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_com_z)
+    let t1090 = (w_a1_q1_z * t19 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_com_z)
         + (t1088 + p.a1_q1_com_z * t1089);
     let t1091 = (w_a1_q1_z * t19 * p.a1_q2_origin_z
-        + c_roll * c_pitch * w_a1_q1_x * p.a1_q2_origin_z)
+            + c_roll * c_pitch * w_a1_q1_x * p.a1_q2_origin_z)
         + (t1088 + p.a1_q2_origin_z * t1089);
-    let t1092 = ((w_platform_x * t55 - c_roll * s_pitch * t13)
-        - (s_roll * t12 + w_platform_y * t54))
+    let t1092 = ((w_platform_x * t55 - c_roll * s_pitch * t13) - (s_roll * t12 + w_platform_y * t54))
         + (p.a1_mount_y * t1055 - roll_dot * c_roll * p.a1_mount_x);
     let t1093 = (-2.0 * w_a1_q1_y * t20 * p.a1_q2_origin_z
-        - 2.0 * w_a1_q1_x * t19 * p.a1_q2_origin_z) + t1092;
+            - 2.0 * w_a1_q1_x * t19 * p.a1_q2_origin_z)
+        + t1092;
     let t1094 = c_a1_q2 * t1091 - s_a1_q2 * t1093;
     let t1095 = t1094
-        + (-2.0 * w_a1_q2_z * t24 * p.a1_q3_origin_x
-            - 2.0 * t20 * w_a1_q2_y * p.a1_q3_origin_x);
+        + (-2.0 * w_a1_q2_z * t24 * p.a1_q3_origin_x - 2.0 * t20 * w_a1_q2_y * p.a1_q3_origin_x);
     let t1096 = s_a1_q2 * t1091 + c_a1_q2 * t1093;
     let t1097 = (w_a1_q2_z * t23 * p.a1_q3_origin_x + w_a1_q2_x * t24 * p.a1_q3_origin_x)
         + (t1096 - p.a1_q3_origin_x * t1089);
-    let t1098 = (-2.0 * w_a1_q3_z * t29 * p.a1_q3_com_x
-        - 2.0 * t20 * w_a1_q3_y * p.a1_q3_com_x) + (c_a1_q3 * t1095 - s_a1_q3 * t1097);
+    let t1098 = (-2.0 * w_a1_q3_z * t29 * p.a1_q3_com_x - 2.0 * t20 * w_a1_q3_y * p.a1_q3_com_x)
+        + (c_a1_q3 * t1095 - s_a1_q3 * t1097);
     let t1099 = (w_a1_q3_z * t28 * p.a1_q3_com_x + w_a1_q3_x * t29 * p.a1_q3_com_x)
         + ((s_a1_q3 * t1095 + c_a1_q3 * t1097) - p.a1_q3_com_x * t1089);
-    let t1100 = p.a1_q2_mass
-        * ((-2.0 * w_a1_q2_z * t24 * p.a1_q2_com_x
-            - 2.0 * t20 * w_a1_q2_y * p.a1_q2_com_x) + t1094)
+    let t1100 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * t24 * p.a1_q2_com_x
+                - 2.0 * t20 * w_a1_q2_y * p.a1_q2_com_x)
+            + t1094)
         + (c_a1_q3 * p.a1_q3_mass * t1098 + s_a1_q3 * p.a1_q3_mass * t1099);
     let t1101 = (w_a1_q2_z * t23 * p.a1_q2_com_x + w_a1_q2_x * t24 * p.a1_q2_com_x)
         + (t1096 - p.a1_q2_com_x * t1089);
@@ -5657,34 +5284,29 @@ pub fn inverse_dynamics_derivatives(
     let t1105 = p.a1_q1_mass * t1090 + t1104;
     let t1106 = c_a1_q1 * t1087 - s_a1_q1 * t1086;
     let t1107 = a1_q1_dot * t20 + (c_a1_q1 * t1055 + roll_dot * c_roll * s_a1_q1);
-    let t1108 = (w_a1_q1_z * t20 * p.a1_q1_com_z
-        + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_com_z)
+    let t1108 = (w_a1_q1_z * t20 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_com_z)
         + (t1106 - p.a1_q1_com_z * t1107);
     let t1109 = (w_a1_q1_z * t20 * p.a1_q2_origin_z
-        + c_roll * c_pitch * w_a1_q1_y * p.a1_q2_origin_z)
+            + c_roll * c_pitch * w_a1_q1_y * p.a1_q2_origin_z)
         + (t1106 - p.a1_q2_origin_z * t1107);
     let t1110 = a1_q2_dot * t23 + (s_a1_q2 * t1107 + c_a1_q2 * t1053);
     let t1111 = (w_a1_q2_y * t23 * p.a1_q2_com_x + t20 * w_a1_q2_x * p.a1_q2_com_x)
         + (t1109 + p.a1_q2_com_x * t1110);
     let t1112 = a1_q3_dot * t28
-        + (s_a1_q3 * (-a1_q2_dot * t24 + (c_a1_q2 * t1107 - s_a1_q2 * t1053))
-            + c_a1_q3 * t1110);
+        + (s_a1_q3 * (-a1_q2_dot * t24 + (c_a1_q2 * t1107 - s_a1_q2 * t1053)) + c_a1_q3 * t1110);
     let t1113 = (w_a1_q3_y * t28 * p.a1_q3_com_x + t20 * w_a1_q3_x * p.a1_q3_com_x)
         + (((w_a1_q2_y * t23 * p.a1_q3_origin_x + t20 * w_a1_q2_x * p.a1_q3_origin_x)
-            + (t1109 + p.a1_q3_origin_x * t1110)) + p.a1_q3_com_x * t1112);
+                    + (t1109 + p.a1_q3_origin_x * t1110))
+                + p.a1_q3_com_x * t1112);
     let t1114 = p.a1_q2_mass * t1111 + p.a1_q3_mass * t1113;
     let t1115 = p.a1_q1_mass * t1108 + t1114;
     let t1116 = c_a1_q1 * t1105 - s_a1_q1 * t1115;
     let t1117 = t1085 + t1116;
-    let t1118 = p.a2_q1_mass
-        * (t1061
-            + (-2.0 * w_a2_q1_y * t40 * p.a2_q1_com_z
-                - 2.0 * w_a2_q1_x * t39 * p.a2_q1_com_z))
+    let t1118 = p.a2_q1_mass * (t1061
+            + (-2.0 * w_a2_q1_y * t40 * p.a2_q1_com_z - 2.0 * w_a2_q1_x * t39 * p.a2_q1_com_z))
         + (c_a2_q2 * t1072 - s_a2_q2 * t1069);
-    let t1119 = p.a1_q1_mass
-        * (t1092
-            + (-2.0 * w_a1_q1_y * t20 * p.a1_q1_com_z
-                - 2.0 * w_a1_q1_x * t19 * p.a1_q1_com_z))
+    let t1119 = p.a1_q1_mass * (t1092
+            + (-2.0 * w_a1_q1_y * t20 * p.a1_q1_com_z - 2.0 * w_a1_q1_x * t19 * p.a1_q1_com_z))
         + (c_a1_q2 * t1103 - s_a1_q2 * t1100);
     let t1120 = t1118 + t1119;
     let t1121 = c_pitch * t1117 + s_pitch * t1120;
@@ -5693,132 +5315,126 @@ pub fn inverse_dynamics_derivatives(
     let t1124 = t1122 + t1123;
     let t1125 = c_pitch * t1120 - s_pitch * t1117;
     let t1126 = c_roll * t1124 - s_roll * t1125;
-    let t1127 = (w_a2_q3_y * t49 * p.a2_q3_inertia_zz
-        + t40 * w_a2_q3_z * p.a2_q3_inertia_zz)
+    let t1127 = (w_a2_q3_y * t49 * p.a2_q3_inertia_zz + t40 * w_a2_q3_z * p.a2_q3_inertia_zz)
         - (w_a2_q3_y * t49 * p.a2_q3_inertia_yy + t40 * w_a2_q3_z * p.a2_q3_inertia_yy);
     let t1128 = p.a2_q3_mass * p.a2_q3_com_x * t1082
         + ((w_a2_q3_y * t48 * p.a2_q3_inertia_yy + t40 * w_a2_q3_x * p.a2_q3_inertia_yy)
-            + p.a2_q3_inertia_zz * t1081);
-    let t1129 = ((w_a2_q2_y * t44 * p.a2_q2_inertia_zz
-        + t40 * w_a2_q2_z * p.a2_q2_inertia_zz)
-        - (w_a2_q2_y * t44 * p.a2_q2_inertia_yy + t40 * w_a2_q2_z * p.a2_q2_inertia_yy))
+                + p.a2_q3_inertia_zz * t1081);
+    let t1129 = ((w_a2_q2_y * t44 * p.a2_q2_inertia_zz + t40 * w_a2_q2_z * p.a2_q2_inertia_zz)
+            - (w_a2_q2_y * t44 * p.a2_q2_inertia_yy + t40 * w_a2_q2_z * p.a2_q2_inertia_yy))
         + (c_a2_q3 * t1127 + s_a2_q3 * t1128);
     let t1130 = (p.a2_q2_mass * p.a2_q2_com_x * t1080
-        + ((w_a2_q2_y * t43 * p.a2_q2_inertia_yy + t40 * w_a2_q2_x * p.a2_q2_inertia_yy)
-            + p.a2_q2_inertia_zz * t1079))
-        + ((-s_a2_q3 * t1127 + c_a2_q3 * t1128)
-            + p.a2_q3_origin_x * p.a2_q3_mass * t1082);
+            + ((w_a2_q2_y * t43 * p.a2_q2_inertia_yy + t40 * w_a2_q2_x * p.a2_q2_inertia_yy)
+                    + p.a2_q2_inertia_zz * t1079))
+        + ((-s_a2_q3 * t1127 + c_a2_q3 * t1128) + p.a2_q3_origin_x * p.a2_q3_mass * t1082);
     let t1131 = (-p.a2_q1_mass * p.a2_q1_com_z * t1077
-        + (-(w_a2_q1_z * t40 * p.a2_q1_inertia_yy
-            + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_inertia_yy)
-            + p.a2_q1_inertia_xx * t1076))
+            + (-(w_a2_q1_z * t40 * p.a2_q1_inertia_yy
+                        + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_inertia_yy)
+                    + p.a2_q1_inertia_xx * t1076))
         + ((c_a2_q2 * t1129 + s_a2_q2 * t1130) - p.a2_q2_origin_z * t1083);
     let t1132 = -p.a2_q3_mass * p.a2_q3_com_x * t1068
         + (-(w_a2_q3_z * t48 * p.a2_q3_inertia_zz + w_a2_q3_x * t49 * p.a2_q3_inertia_zz)
-            + p.a2_q3_inertia_yy * t1058);
+                + p.a2_q3_inertia_yy * t1058);
     let t1133 = (-p.a2_q2_mass * p.a2_q2_com_x * t1070
-        + (-(w_a2_q2_z * t43 * p.a2_q2_inertia_zz + w_a2_q2_x * t44 * p.a2_q2_inertia_zz)
-            + p.a2_q2_inertia_yy * t1058)) + (t1132 - p.a2_q3_origin_x * t1071);
+            + (-(w_a2_q2_z * t43 * p.a2_q2_inertia_zz + w_a2_q2_x * t44 * p.a2_q2_inertia_zz)
+                    + p.a2_q2_inertia_yy * t1058))
+        + (t1132 - p.a2_q3_origin_x * t1071);
     let t1134 = (p.a2_q1_mass * p.a2_q1_com_z * t1059
-        + ((w_a2_q1_z * t39 * p.a2_q1_inertia_xx
-            + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
-            + p.a2_q1_inertia_yy * t1058)) + (t1133 + p.a2_q2_origin_z * t1073);
-    let t1135 = (w_a1_q3_y * t29 * p.a1_q3_inertia_zz
-        + t20 * w_a1_q3_z * p.a1_q3_inertia_zz)
+            + ((w_a2_q1_z * t39 * p.a2_q1_inertia_xx
+                        + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
+                    + p.a2_q1_inertia_yy * t1058))
+        + (t1133 + p.a2_q2_origin_z * t1073);
+    let t1135 = (w_a1_q3_y * t29 * p.a1_q3_inertia_zz + t20 * w_a1_q3_z * p.a1_q3_inertia_zz)
         - (w_a1_q3_y * t29 * p.a1_q3_inertia_yy + t20 * w_a1_q3_z * p.a1_q3_inertia_yy);
     let t1136 = p.a1_q3_mass * p.a1_q3_com_x * t1113
         + ((w_a1_q3_y * t28 * p.a1_q3_inertia_yy + t20 * w_a1_q3_x * p.a1_q3_inertia_yy)
-            + p.a1_q3_inertia_zz * t1112);
-    let t1137 = ((w_a1_q2_y * t24 * p.a1_q2_inertia_zz
-        + t20 * w_a1_q2_z * p.a1_q2_inertia_zz)
-        - (w_a1_q2_y * t24 * p.a1_q2_inertia_yy + t20 * w_a1_q2_z * p.a1_q2_inertia_yy))
+                + p.a1_q3_inertia_zz * t1112);
+    let t1137 = ((w_a1_q2_y * t24 * p.a1_q2_inertia_zz + t20 * w_a1_q2_z * p.a1_q2_inertia_zz)
+            - (w_a1_q2_y * t24 * p.a1_q2_inertia_yy + t20 * w_a1_q2_z * p.a1_q2_inertia_yy))
         + (c_a1_q3 * t1135 + s_a1_q3 * t1136);
     let t1138 = (p.a1_q2_mass * p.a1_q2_com_x * t1111
-        + ((w_a1_q2_y * t23 * p.a1_q2_inertia_yy + t20 * w_a1_q2_x * p.a1_q2_inertia_yy)
-            + p.a1_q2_inertia_zz * t1110))
-        + ((-s_a1_q3 * t1135 + c_a1_q3 * t1136)
-            + p.a1_q3_origin_x * p.a1_q3_mass * t1113);
+            + ((w_a1_q2_y * t23 * p.a1_q2_inertia_yy + t20 * w_a1_q2_x * p.a1_q2_inertia_yy)
+                    + p.a1_q2_inertia_zz * t1110))
+        + ((-s_a1_q3 * t1135 + c_a1_q3 * t1136) + p.a1_q3_origin_x * p.a1_q3_mass * t1113);
     let t1139 = (-p.a1_q1_mass * p.a1_q1_com_z * t1108
-        + (-(w_a1_q1_z * t20 * p.a1_q1_inertia_yy
-            + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_inertia_yy)
-            + p.a1_q1_inertia_xx * t1107))
+            + (-(w_a1_q1_z * t20 * p.a1_q1_inertia_yy
+                        + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_inertia_yy)
+                    + p.a1_q1_inertia_xx * t1107))
         + ((c_a1_q2 * t1137 + s_a1_q2 * t1138) - p.a1_q2_origin_z * t1114);
     let t1140 = -p.a1_q3_mass * p.a1_q3_com_x * t1099
         + (-(w_a1_q3_z * t28 * p.a1_q3_inertia_zz + w_a1_q3_x * t29 * p.a1_q3_inertia_zz)
-            + p.a1_q3_inertia_yy * t1089);
+                + p.a1_q3_inertia_yy * t1089);
     let t1141 = (-p.a1_q2_mass * p.a1_q2_com_x * t1101
-        + (-(w_a1_q2_z * t23 * p.a1_q2_inertia_zz + w_a1_q2_x * t24 * p.a1_q2_inertia_zz)
-            + p.a1_q2_inertia_yy * t1089)) + (t1140 - p.a1_q3_origin_x * t1102);
+            + (-(w_a1_q2_z * t23 * p.a1_q2_inertia_zz + w_a1_q2_x * t24 * p.a1_q2_inertia_zz)
+                    + p.a1_q2_inertia_yy * t1089))
+        + (t1140 - p.a1_q3_origin_x * t1102);
     let t1142 = (p.a1_q1_mass * p.a1_q1_com_z * t1090
-        + ((w_a1_q1_z * t19 * p.a1_q1_inertia_xx
-            + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
-            + p.a1_q1_inertia_yy * t1089)) + (t1141 + p.a1_q2_origin_z * t1104);
+            + ((w_a1_q1_z * t19 * p.a1_q1_inertia_xx
+                        + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
+                    + p.a1_q1_inertia_yy * t1089))
+        + (t1141 + p.a1_q2_origin_z * t1104);
     let t1143 = ((((c_roll * c_pitch * w_platform_x * p.platform_inertia_xx
-        - c_roll * s_pitch * w_platform_z * p.platform_inertia_xx)
-        - (c_roll * c_pitch * w_platform_x * p.platform_inertia_zz
-            - c_roll * s_pitch * w_platform_z * p.platform_inertia_zz))
-        + roll_dot * c_roll * p.platform_inertia_yy)
-        + ((s_a2_q1 * t1131 + c_a2_q1 * t1134)
-            + (p.a2_mount_z * t1085 - p.a2_mount_x * t1118)))
-        + ((s_a1_q1 * t1139 + c_a1_q1 * t1142)
-            + (p.a1_mount_z * t1116 - p.a1_mount_x * t1119));
-    let t1144 = ((w_a2_q1_y * t39 * p.a2_q1_inertia_yy
-        + w_a2_q1_x * t40 * p.a2_q1_inertia_yy)
-        - (w_a2_q1_y * t39 * p.a2_q1_inertia_xx + w_a2_q1_x * t40 * p.a2_q1_inertia_xx))
+                        - c_roll * s_pitch * w_platform_z * p.platform_inertia_xx)
+                    - (c_roll * c_pitch * w_platform_x * p.platform_inertia_zz
+                            - c_roll * s_pitch * w_platform_z * p.platform_inertia_zz))
+                + roll_dot * c_roll * p.platform_inertia_yy)
+            + ((s_a2_q1 * t1131 + c_a2_q1 * t1134) + (p.a2_mount_z * t1085 - p.a2_mount_x * t1118)))
+        + ((s_a1_q1 * t1139 + c_a1_q1 * t1142) + (p.a1_mount_z * t1116 - p.a1_mount_x * t1119));
+    let t1144 = ((w_a2_q1_y * t39 * p.a2_q1_inertia_yy + w_a2_q1_x * t40 * p.a2_q1_inertia_yy)
+            - (w_a2_q1_y * t39 * p.a2_q1_inertia_xx + w_a2_q1_x * t40 * p.a2_q1_inertia_xx))
         + (c_a2_q2 * t1130 - s_a2_q2 * t1129);
-    let t1145 = ((w_a1_q1_y * t19 * p.a1_q1_inertia_yy
-        + w_a1_q1_x * t20 * p.a1_q1_inertia_yy)
-        - (w_a1_q1_y * t19 * p.a1_q1_inertia_xx + w_a1_q1_x * t20 * p.a1_q1_inertia_xx))
+    let t1145 = ((w_a1_q1_y * t19 * p.a1_q1_inertia_yy + w_a1_q1_x * t20 * p.a1_q1_inertia_yy)
+            - (w_a1_q1_y * t19 * p.a1_q1_inertia_xx + w_a1_q1_x * t20 * p.a1_q1_inertia_xx))
         + (c_a1_q2 * t1138 - s_a1_q2 * t1137);
     let t1146 = ((((s_roll * w_platform_x * p.platform_inertia_yy
-        - c_roll * s_pitch * w_platform_y * p.platform_inertia_yy)
-        - (s_roll * w_platform_x * p.platform_inertia_xx
-            - c_roll * s_pitch * w_platform_y * p.platform_inertia_xx))
-        + p.platform_inertia_zz * t1053)
-        + (t1144 + (p.a2_mount_x * t1122 - p.a2_mount_y * t1085)))
+                        - c_roll * s_pitch * w_platform_y * p.platform_inertia_yy)
+                    - (s_roll * w_platform_x * p.platform_inertia_xx
+                            - c_roll * s_pitch * w_platform_y * p.platform_inertia_xx))
+                + p.platform_inertia_zz * t1053)
+            + (t1144 + (p.a2_mount_x * t1122 - p.a2_mount_y * t1085)))
         + (t1145 + (p.a1_mount_x * t1123 - p.a1_mount_y * t1116));
     let t1147 = ((((c_roll * c_pitch * w_platform_y * p.platform_inertia_zz
-        + s_roll * w_platform_z * p.platform_inertia_zz)
-        - (c_roll * c_pitch * w_platform_y * p.platform_inertia_yy
-            + s_roll * w_platform_z * p.platform_inertia_yy))
-        + p.platform_inertia_xx * t1055)
-        + ((c_a2_q1 * t1131 - s_a2_q1 * t1134)
-            + (p.a2_mount_y * t1118 - p.a2_mount_z * t1122)))
-        + ((c_a1_q1 * t1139 - s_a1_q1 * t1142)
-            + (p.a1_mount_y * t1119 - p.a1_mount_z * t1123));
+                        + s_roll * w_platform_z * p.platform_inertia_zz)
+                    - (c_roll * c_pitch * w_platform_y * p.platform_inertia_yy
+                            + s_roll * w_platform_z * p.platform_inertia_yy))
+                + p.platform_inertia_xx * t1055)
+            + ((c_a2_q1 * t1131 - s_a2_q1 * t1134) + (p.a2_mount_y * t1118 - p.a2_mount_z * t1122)))
+        + ((c_a1_q1 * t1139 - s_a1_q1 * t1142) + (p.a1_mount_y * t1119 - p.a1_mount_z * t1123));
     let t1148 = pitch_dot * c_pitch - t554;
-    let t1149 = (c_pitch * w_platform_y * p.a2_mount_y
-        - (s_pitch * t33 + w_platform_z * t56)) + (t561 - p.a2_mount_y * t1148);
+    let t1149 = (c_pitch * w_platform_y * p.a2_mount_y - (s_pitch * t33 + w_platform_z * t56))
+        + (t561 - p.a2_mount_y * t1148);
     let t1150 = t551 - pitch_dot * s_pitch;
     let t1151 = ((s_pitch * t32 - s_pitch * w_platform_z * p.a2_mount_y)
-        - (c_pitch * t36 + c_pitch * w_platform_x * p.a2_mount_y))
+            - (c_pitch * t36 + c_pitch * w_platform_x * p.a2_mount_y))
         + (p.a2_mount_x * t1148 - p.a2_mount_z * t1150);
     let t1152 = c_a2_q1 * t1149 + s_a2_q1 * t1151;
     let t1153 = -c_pitch * a2_q1_dot * c_a2_q1 + (t569 - s_a2_q1 * t1150);
-    let t1154 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z
-        + s_pitch * w_a2_q1_x * p.a2_q1_com_z) + (t1152 + p.a2_q1_com_z * t1153);
+    let t1154 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + s_pitch * w_a2_q1_x * p.a2_q1_com_z)
+        + (t1152 + p.a2_q1_com_z * t1153);
     let t1155 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z
-        + s_pitch * w_a2_q1_x * p.a2_q2_origin_z) + (t1152 + p.a2_q2_origin_z * t1153);
-    let t1156 = ((c_pitch * t33 + w_platform_x * t56)
-        + s_pitch * w_platform_y * p.a2_mount_y) + (-t555 + p.a2_mount_y * t1150);
+            + s_pitch * w_a2_q1_x * p.a2_q2_origin_z)
+        + (t1152 + p.a2_q2_origin_z * t1153);
+    let t1156 = ((c_pitch * t33 + w_platform_x * t56) + s_pitch * w_platform_y * p.a2_mount_y)
+        + (-t555 + p.a2_mount_y * t1150);
     let t1157 = (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
-        - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z) + t1156;
+            - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z)
+        + t1156;
     let t1158 = c_a2_q2 * t1155 - s_a2_q2 * t1157;
     let t1159 = t1158
         + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t58
-            + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
+                + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
     let t1160 = s_a2_q2 * t1155 + c_a2_q2 * t1157;
     let t1161 = (w_a2_q2_z * p.a2_q3_origin_x * t59 + w_a2_q2_x * p.a2_q3_origin_x * t58)
         + (t1160 - p.a2_q3_origin_x * t1153);
     let t1162 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t60
-        + 2.0 * c_pitch * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
+            + 2.0 * c_pitch * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
         + (c_a2_q3 * t1159 - s_a2_q3 * t1161);
     let t1163 = c_a2_q3 * t59 - s_a2_q3 * t58;
     let t1164 = (w_a2_q3_z * p.a2_q3_com_x * t1163 + w_a2_q3_x * p.a2_q3_com_x * t60)
         + ((s_a2_q3 * t1159 + c_a2_q3 * t1161) - p.a2_q3_com_x * t1153);
-    let t1165 = p.a2_q2_mass
-        * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t58
-            + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x) + t1158)
+    let t1165 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t58
+                + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x)
+            + t1158)
         + (c_a2_q3 * p.a2_q3_mass * t1162 + s_a2_q3 * p.a2_q3_mass * t1164);
     let t1166 = (w_a2_q2_z * p.a2_q2_com_x * t59 + w_a2_q2_x * p.a2_q2_com_x * t58)
         + (t1160 - p.a2_q2_com_x * t1153);
@@ -5828,58 +5444,57 @@ pub fn inverse_dynamics_derivatives(
     let t1170 = p.a2_q1_mass * t1154 + t1169;
     let t1171 = c_a2_q1 * t1151 - s_a2_q1 * t1149;
     let t1172 = -c_pitch * a2_q1_dot * s_a2_q1 + (t552 + c_a2_q1 * t1150);
-    let t1173 = (s_pitch * w_a2_q1_y * p.a2_q1_com_z
-        - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z)
+    let t1173 = (s_pitch * w_a2_q1_y * p.a2_q1_com_z - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z)
         + (t1171 - p.a2_q1_com_z * t1172);
     let t1174 = (s_pitch * w_a2_q1_y * p.a2_q2_origin_z
-        - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z)
+            - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z)
         + (t1171 - p.a2_q2_origin_z * t1172);
     let t1175 = a2_q2_dot * t59 + (s_a2_q2 * t1172 + c_a2_q2 * t1148);
-    let t1176 = (w_a2_q2_y * p.a2_q2_com_x * t59
-        - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
+    let t1176 = (w_a2_q2_y * p.a2_q2_com_x * t59 - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
         + (t1174 + p.a2_q2_com_x * t1175);
     let t1177 = a2_q3_dot * t1163
-        + (s_a2_q3 * (-a2_q2_dot * t58 + (c_a2_q2 * t1172 - s_a2_q2 * t1148))
-            + c_a2_q3 * t1175);
-    let t1178 = (w_a2_q3_y * p.a2_q3_com_x * t1163
-        - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
+        + (s_a2_q3 * (-a2_q2_dot * t58 + (c_a2_q2 * t1172 - s_a2_q2 * t1148)) + c_a2_q3 * t1175);
+    let t1178 = (w_a2_q3_y * p.a2_q3_com_x * t1163 - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
         + (((w_a2_q2_y * p.a2_q3_origin_x * t59
-            - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
-            + (t1174 + p.a2_q3_origin_x * t1175)) + p.a2_q3_com_x * t1177);
+                        - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
+                    + (t1174 + p.a2_q3_origin_x * t1175))
+                + p.a2_q3_com_x * t1177);
     let t1179 = p.a2_q2_mass * t1176 + p.a2_q3_mass * t1178;
     let t1180 = p.a2_q1_mass * t1173 + t1179;
     let t1181 = c_a2_q1 * t1170 - s_a2_q1 * t1180;
-    let t1182 = (c_pitch * w_platform_y * p.a1_mount_y
-        - (s_pitch * t13 + w_platform_z * t57)) + (t608 - p.a1_mount_y * t1148);
+    let t1182 = (c_pitch * w_platform_y * p.a1_mount_y - (s_pitch * t13 + w_platform_z * t57))
+        + (t608 - p.a1_mount_y * t1148);
     let t1183 = ((s_pitch * t12 - s_pitch * w_platform_z * p.a1_mount_y)
-        - (c_pitch * t16 + c_pitch * w_platform_x * p.a1_mount_y))
+            - (c_pitch * t16 + c_pitch * w_platform_x * p.a1_mount_y))
         + (p.a1_mount_x * t1148 - p.a1_mount_z * t1150);
     let t1184 = c_a1_q1 * t1182 + s_a1_q1 * t1183;
     let t1185 = -c_pitch * a1_q1_dot * c_a1_q1 + (t615 - s_a1_q1 * t1150);
-    let t1186 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z
-        + s_pitch * w_a1_q1_x * p.a1_q1_com_z) + (t1184 + p.a1_q1_com_z * t1185);
+    let t1186 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + s_pitch * w_a1_q1_x * p.a1_q1_com_z)
+        + (t1184 + p.a1_q1_com_z * t1185);
     let t1187 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z
-        + s_pitch * w_a1_q1_x * p.a1_q2_origin_z) + (t1184 + p.a1_q2_origin_z * t1185);
-    let t1188 = ((c_pitch * t13 + w_platform_x * t57)
-        + s_pitch * w_platform_y * p.a1_mount_y) + (-t604 + p.a1_mount_y * t1150);
+            + s_pitch * w_a1_q1_x * p.a1_q2_origin_z)
+        + (t1184 + p.a1_q2_origin_z * t1185);
+    let t1188 = ((c_pitch * t13 + w_platform_x * t57) + s_pitch * w_platform_y * p.a1_mount_y)
+        + (-t604 + p.a1_mount_y * t1150);
     let t1189 = (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
-        - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z) + t1188;
+            - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z)
+        + t1188;
     let t1190 = c_a1_q2 * t1187 - s_a1_q2 * t1189;
     let t1191 = t1190
         + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t61
-            + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
+                + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
     let t1192 = s_a1_q2 * t1187 + c_a1_q2 * t1189;
     let t1193 = (w_a1_q2_z * p.a1_q3_origin_x * t62 + w_a1_q2_x * p.a1_q3_origin_x * t61)
         + (t1192 - p.a1_q3_origin_x * t1185);
     let t1194 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t63
-        + 2.0 * c_pitch * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
+            + 2.0 * c_pitch * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
         + (c_a1_q3 * t1191 - s_a1_q3 * t1193);
     let t1195 = c_a1_q3 * t62 - s_a1_q3 * t61;
     let t1196 = (w_a1_q3_z * p.a1_q3_com_x * t1195 + w_a1_q3_x * p.a1_q3_com_x * t63)
         + ((s_a1_q3 * t1191 + c_a1_q3 * t1193) - p.a1_q3_com_x * t1185);
-    let t1197 = p.a1_q2_mass
-        * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t61
-            + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x) + t1190)
+    let t1197 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t61
+                + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x)
+            + t1190)
         + (c_a1_q3 * p.a1_q3_mass * t1194 + s_a1_q3 * p.a1_q3_mass * t1196);
     let t1198 = (w_a1_q2_z * p.a1_q2_com_x * t62 + w_a1_q2_x * p.a1_q2_com_x * t61)
         + (t1192 - p.a1_q2_com_x * t1185);
@@ -5889,37 +5504,32 @@ pub fn inverse_dynamics_derivatives(
     let t1202 = p.a1_q1_mass * t1186 + t1201;
     let t1203 = c_a1_q1 * t1183 - s_a1_q1 * t1182;
     let t1204 = -c_pitch * a1_q1_dot * s_a1_q1 + (t602 + c_a1_q1 * t1150);
-    let t1205 = (s_pitch * w_a1_q1_y * p.a1_q1_com_z
-        - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z)
+    let t1205 = (s_pitch * w_a1_q1_y * p.a1_q1_com_z - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z)
         + (t1203 - p.a1_q1_com_z * t1204);
     let t1206 = (s_pitch * w_a1_q1_y * p.a1_q2_origin_z
-        - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z)
+            - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z)
         + (t1203 - p.a1_q2_origin_z * t1204);
     let t1207 = a1_q2_dot * t62 + (s_a1_q2 * t1204 + c_a1_q2 * t1148);
-    let t1208 = (w_a1_q2_y * p.a1_q2_com_x * t62
-        - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
+    let t1208 = (w_a1_q2_y * p.a1_q2_com_x * t62 - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
         + (t1206 + p.a1_q2_com_x * t1207);
     let t1209 = a1_q3_dot * t1195
-        + (s_a1_q3 * (-a1_q2_dot * t61 + (c_a1_q2 * t1204 - s_a1_q2 * t1148))
-            + c_a1_q3 * t1207);
-    let t1210 = (w_a1_q3_y * p.a1_q3_com_x * t1195
-        - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
+        + (s_a1_q3 * (-a1_q2_dot * t61 + (c_a1_q2 * t1204 - s_a1_q2 * t1148)) + c_a1_q3 * t1207);
+    let t1210 = (w_a1_q3_y * p.a1_q3_com_x * t1195 - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
         + (((w_a1_q2_y * p.a1_q3_origin_x * t62
-            - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
-            + (t1206 + p.a1_q3_origin_x * t1207)) + p.a1_q3_com_x * t1209);
+                        - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
+                    + (t1206 + p.a1_q3_origin_x * t1207))
+                + p.a1_q3_com_x * t1209);
     let t1211 = p.a1_q2_mass * t1208 + p.a1_q3_mass * t1210;
     let t1212 = p.a1_q1_mass * t1205 + t1211;
     let t1213 = c_a1_q1 * t1202 - s_a1_q1 * t1212;
     let t1214 = t1181 + t1213;
-    let t1215 = p.a2_q1_mass
-        * (t1156
+    let t1215 = p.a2_q1_mass * (t1156
             + (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z
-                - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
+                    - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
         + (c_a2_q2 * t1168 - s_a2_q2 * t1165);
-    let t1216 = p.a1_q1_mass
-        * (t1188
+    let t1216 = p.a1_q1_mass * (t1188
             + (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z
-                - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
+                    - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
         + (c_a1_q2 * t1200 - s_a1_q2 * t1197);
     let t1217 = t1215 + t1216;
     let t1218 = c_pitch * t1214 + s_pitch * t1217;
@@ -5929,134 +5539,131 @@ pub fn inverse_dynamics_derivatives(
     let t1222 = c_pitch * t1217 - s_pitch * t1214;
     let t1223 = c_roll * t1221 - s_roll * t1222;
     let t1224 = (w_a2_q3_y * p.a2_q3_inertia_zz * t60
-        - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
+            - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
         - (w_a2_q3_y * p.a2_q3_inertia_yy * t60
-            - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
+                - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
     let t1225 = p.a2_q3_mass * p.a2_q3_com_x * t1178
         + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1163
-            - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
-            + p.a2_q3_inertia_zz * t1177);
+                    - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
+                + p.a2_q3_inertia_zz * t1177);
     let t1226 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t58
-        - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
-        - (w_a2_q2_y * p.a2_q2_inertia_yy * t58
-            - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
+                - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
+            - (w_a2_q2_y * p.a2_q2_inertia_yy * t58
+                    - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
         + (c_a2_q3 * t1224 + s_a2_q3 * t1225);
     let t1227 = (p.a2_q2_mass * p.a2_q2_com_x * t1176
-        + ((w_a2_q2_y * p.a2_q2_inertia_yy * t59
-            - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
-            + p.a2_q2_inertia_zz * t1175))
-        + ((-s_a2_q3 * t1224 + c_a2_q3 * t1225)
-            + p.a2_q3_origin_x * p.a2_q3_mass * t1178);
+            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t59
+                        - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
+                    + p.a2_q2_inertia_zz * t1175))
+        + ((-s_a2_q3 * t1224 + c_a2_q3 * t1225) + p.a2_q3_origin_x * p.a2_q3_mass * t1178);
     let t1228 = (-p.a2_q1_mass * p.a2_q1_com_z * t1173
-        + (-(s_pitch * w_a2_q1_y * p.a2_q1_inertia_yy
-            - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy)
-            + p.a2_q1_inertia_xx * t1172))
+            + (-(s_pitch * w_a2_q1_y * p.a2_q1_inertia_yy
+                        - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy)
+                    + p.a2_q1_inertia_xx * t1172))
         + ((c_a2_q2 * t1226 + s_a2_q2 * t1227) - p.a2_q2_origin_z * t1179);
     let t1229 = -p.a2_q3_mass * p.a2_q3_com_x * t1164
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1163
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t60) + p.a2_q3_inertia_yy * t1153);
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1163 + w_a2_q3_x * p.a2_q3_inertia_zz * t60)
+                + p.a2_q3_inertia_yy * t1153);
     let t1230 = (-p.a2_q2_mass * p.a2_q2_com_x * t1166
-        + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t59 + w_a2_q2_x * p.a2_q2_inertia_zz * t58)
-            + p.a2_q2_inertia_yy * t1153)) + (t1229 - p.a2_q3_origin_x * t1167);
+            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t59 + w_a2_q2_x * p.a2_q2_inertia_zz * t58)
+                    + p.a2_q2_inertia_yy * t1153))
+        + (t1229 - p.a2_q3_origin_x * t1167);
     let t1231 = (p.a2_q1_mass * p.a2_q1_com_z * t1154
-        + ((c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx
-            + s_pitch * w_a2_q1_x * p.a2_q1_inertia_xx) + p.a2_q1_inertia_yy * t1153))
+            + ((c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx
+                        + s_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
+                    + p.a2_q1_inertia_yy * t1153))
         + (t1230 + p.a2_q2_origin_z * t1169);
     let t1232 = (w_a1_q3_y * p.a1_q3_inertia_zz * t63
-        - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
+            - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
         - (w_a1_q3_y * p.a1_q3_inertia_yy * t63
-            - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
+                - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
     let t1233 = p.a1_q3_mass * p.a1_q3_com_x * t1210
         + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1195
-            - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
-            + p.a1_q3_inertia_zz * t1209);
+                    - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
+                + p.a1_q3_inertia_zz * t1209);
     let t1234 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t61
-        - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
-        - (w_a1_q2_y * p.a1_q2_inertia_yy * t61
-            - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
+                - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
+            - (w_a1_q2_y * p.a1_q2_inertia_yy * t61
+                    - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
         + (c_a1_q3 * t1232 + s_a1_q3 * t1233);
     let t1235 = (p.a1_q2_mass * p.a1_q2_com_x * t1208
-        + ((w_a1_q2_y * p.a1_q2_inertia_yy * t62
-            - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
-            + p.a1_q2_inertia_zz * t1207))
-        + ((-s_a1_q3 * t1232 + c_a1_q3 * t1233)
-            + p.a1_q3_origin_x * p.a1_q3_mass * t1210);
+            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t62
+                        - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
+                    + p.a1_q2_inertia_zz * t1207))
+        + ((-s_a1_q3 * t1232 + c_a1_q3 * t1233) + p.a1_q3_origin_x * p.a1_q3_mass * t1210);
     let t1236 = (-p.a1_q1_mass * p.a1_q1_com_z * t1205
-        + (-(s_pitch * w_a1_q1_y * p.a1_q1_inertia_yy
-            - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy)
-            + p.a1_q1_inertia_xx * t1204))
+            + (-(s_pitch * w_a1_q1_y * p.a1_q1_inertia_yy
+                        - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy)
+                    + p.a1_q1_inertia_xx * t1204))
         + ((c_a1_q2 * t1234 + s_a1_q2 * t1235) - p.a1_q2_origin_z * t1211);
     let t1237 = -p.a1_q3_mass * p.a1_q3_com_x * t1196
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1195
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t63) + p.a1_q3_inertia_yy * t1185);
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1195 + w_a1_q3_x * p.a1_q3_inertia_zz * t63)
+                + p.a1_q3_inertia_yy * t1185);
     let t1238 = (-p.a1_q2_mass * p.a1_q2_com_x * t1198
-        + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t62 + w_a1_q2_x * p.a1_q2_inertia_zz * t61)
-            + p.a1_q2_inertia_yy * t1185)) + (t1237 - p.a1_q3_origin_x * t1199);
+            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t62 + w_a1_q2_x * p.a1_q2_inertia_zz * t61)
+                    + p.a1_q2_inertia_yy * t1185))
+        + (t1237 - p.a1_q3_origin_x * t1199);
     let t1239 = (p.a1_q1_mass * p.a1_q1_com_z * t1186
-        + ((c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx
-            + s_pitch * w_a1_q1_x * p.a1_q1_inertia_xx) + p.a1_q1_inertia_yy * t1185))
+            + ((c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx
+                        + s_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
+                    + p.a1_q1_inertia_yy * t1185))
         + (t1238 + p.a1_q2_origin_z * t1201);
     let t1240 = ((((c_pitch * w_platform_z * p.platform_inertia_xx
-        + s_pitch * w_platform_x * p.platform_inertia_xx)
-        - (c_pitch * w_platform_z * p.platform_inertia_zz
-            + s_pitch * w_platform_x * p.platform_inertia_zz))
-        + yaw_dot * c_roll * p.platform_inertia_yy)
-        + ((s_a2_q1 * t1228 + c_a2_q1 * t1231)
-            + (p.a2_mount_z * t1181 - p.a2_mount_x * t1215)))
-        + ((s_a1_q1 * t1236 + c_a1_q1 * t1239)
-            + (p.a1_mount_z * t1213 - p.a1_mount_x * t1216));
+                        + s_pitch * w_platform_x * p.platform_inertia_xx)
+                    - (c_pitch * w_platform_z * p.platform_inertia_zz
+                            + s_pitch * w_platform_x * p.platform_inertia_zz))
+                + yaw_dot * c_roll * p.platform_inertia_yy)
+            + ((s_a2_q1 * t1228 + c_a2_q1 * t1231) + (p.a2_mount_z * t1181 - p.a2_mount_x * t1215)))
+        + ((s_a1_q1 * t1236 + c_a1_q1 * t1239) + (p.a1_mount_z * t1213 - p.a1_mount_x * t1216));
     let t1241 = ((c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
-        - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
-        - (c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx
-            - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
+                - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
+            - (c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx
+                    - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
         + (c_a2_q2 * t1227 - s_a2_q2 * t1226);
     let t1242 = ((c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
-        - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
-        - (c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx
-            - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
+                - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
+            - (c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx
+                    - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
         + (c_a1_q2 * t1235 - s_a1_q2 * t1234);
     let t1243 = (((c_pitch * w_platform_y * p.platform_inertia_yy
-        - c_pitch * w_platform_y * p.platform_inertia_xx)
-        + p.platform_inertia_zz * t1148)
-        + (t1241 + (p.a2_mount_x * t1219 - p.a2_mount_y * t1181)))
+                    - c_pitch * w_platform_y * p.platform_inertia_xx)
+                + p.platform_inertia_zz * t1148)
+            + (t1241 + (p.a2_mount_x * t1219 - p.a2_mount_y * t1181)))
         + (t1242 + (p.a1_mount_x * t1220 - p.a1_mount_y * t1213));
     let t1244 = (((s_pitch * w_platform_y * p.platform_inertia_zz
-        - s_pitch * w_platform_y * p.platform_inertia_yy)
-        + p.platform_inertia_xx * t1150)
-        + ((c_a2_q1 * t1228 - s_a2_q1 * t1231)
-            + (p.a2_mount_y * t1215 - p.a2_mount_z * t1219)))
-        + ((c_a1_q1 * t1236 - s_a1_q1 * t1239)
-            + (p.a1_mount_y * t1216 - p.a1_mount_z * t1220));
+                    - s_pitch * w_platform_y * p.platform_inertia_yy)
+                + p.platform_inertia_xx * t1150)
+            + ((c_a2_q1 * t1228 - s_a2_q1 * t1231) + (p.a2_mount_y * t1215 - p.a2_mount_z * t1219)))
+        + ((c_a1_q1 * t1236 - s_a1_q1 * t1239) + (p.a1_mount_y * t1216 - p.a1_mount_z * t1220));
     let t1245 = -t34 + (-t35 + t36);
     let t1246 = t716 + w_platform_z * p.a2_mount_z;
     let t1247 = c_a2_q1 * t1245 + 2.0 * s_a2_q1 * t1246;
     let t1248 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
     let t1249 = s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1247 + p.a2_q1_com_z * t1248);
-    let t1250 = s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z
-        + (t1247 + p.a2_q2_origin_z * t1248);
+    let t1250 = s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1247 + p.a2_q2_origin_z * t1248);
     let t1251 = -t31 - (t30 + t32);
     let t1252 = (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
-        - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z) + t1251;
+            - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z)
+        + t1251;
     let t1253 = c_a2_q2 * t1250 - s_a2_q2 * t1252;
     let t1254 = t1253
         + (-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-            - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
+                - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
     let t1255 = s_a2_q2 * t1250 + c_a2_q2 * t1252;
     let t1256 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-        + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
+            + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
         + (t1255 - p.a2_q3_origin_x * t1248);
-    let t1257 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t64
-        - 2.0 * c_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
+    let t1257 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t64 - 2.0 * c_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
         + (c_a2_q3 * t1254 - s_a2_q3 * t1256);
     let t1258 = s_a2_q1 * c_a2_q2 * c_a2_q3 - s_a2_q1 * s_a2_q2 * s_a2_q3;
     let t1259 = (w_a2_q3_z * p.a2_q3_com_x * t1258 + w_a2_q3_x * p.a2_q3_com_x * t64)
         + ((s_a2_q3 * t1254 + c_a2_q3 * t1256) - p.a2_q3_com_x * t1248);
-    let t1260 = p.a2_q2_mass
-        * ((-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-            - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q2_com_x) + t1253)
+    let t1260 = p.a2_q2_mass * ((-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+                - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q2_com_x)
+            + t1253)
         + (c_a2_q3 * p.a2_q3_mass * t1257 + s_a2_q3 * p.a2_q3_mass * t1259);
     let t1261 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-        + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
+            + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
         + (t1255 - p.a2_q2_com_x * t1248);
     let t1262 = c_a2_q3 * p.a2_q3_mass * t1259 - s_a2_q3 * p.a2_q3_mass * t1257;
     let t1263 = p.a2_q2_mass * t1261 + t1262;
@@ -6065,18 +5672,17 @@ pub fn inverse_dynamics_derivatives(
     let t1266 = 2.0 * c_a2_q1 * t1246 - s_a2_q1 * t1245;
     let t1267 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
     let t1268 = c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1266 - p.a2_q1_com_z * t1267);
-    let t1269 = c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z
-        + (t1266 - p.a2_q2_origin_z * t1267);
+    let t1269 = c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1266 - p.a2_q2_origin_z * t1267);
     let t1270 = s_a2_q1 * a2_q2_dot * c_a2_q2 + (t725 + s_a2_q2 * t1267);
-    let t1271 = (s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x
-        + c_a2_q1 * w_a2_q2_x * p.a2_q2_com_x) + (t1269 + p.a2_q2_com_x * t1270);
+    let t1271 = (s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + c_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
+        + (t1269 + p.a2_q2_com_x * t1270);
     let t1272 = a2_q3_dot * t1258
-        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t731 + c_a2_q2 * t1267))
-            + c_a2_q3 * t1270);
+        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t731 + c_a2_q2 * t1267)) + c_a2_q3 * t1270);
     let t1273 = (w_a2_q3_y * p.a2_q3_com_x * t1258 + c_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
         + (((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x
-            + c_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
-            + (t1269 + p.a2_q3_origin_x * t1270)) + p.a2_q3_com_x * t1272);
+                        + c_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
+                    + (t1269 + p.a2_q3_origin_x * t1270))
+                + p.a2_q3_com_x * t1272);
     let t1274 = p.a2_q2_mass * t1271 + p.a2_q3_mass * t1273;
     let t1275 = p.a2_q1_mass * t1268 + t1274;
     let t1276 = c_a2_q1 * t1265 - s_a2_q1 * t1275;
@@ -6085,31 +5691,30 @@ pub fn inverse_dynamics_derivatives(
     let t1279 = c_a1_q1 * t1277 + 2.0 * s_a1_q1 * t1278;
     let t1280 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
     let t1281 = s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1279 + p.a1_q1_com_z * t1280);
-    let t1282 = s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z
-        + (t1279 + p.a1_q2_origin_z * t1280);
+    let t1282 = s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1279 + p.a1_q2_origin_z * t1280);
     let t1283 = -t11 - (t10 + t12);
     let t1284 = (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
-        - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z) + t1283;
+            - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z)
+        + t1283;
     let t1285 = c_a1_q2 * t1282 - s_a1_q2 * t1284;
     let t1286 = t1285
         + (-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-            - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
+                - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
     let t1287 = s_a1_q2 * t1282 + c_a1_q2 * t1284;
     let t1288 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-        + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
+            + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
         + (t1287 - p.a1_q3_origin_x * t1280);
-    let t1289 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t65
-        - 2.0 * c_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
+    let t1289 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t65 - 2.0 * c_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
         + (c_a1_q3 * t1286 - s_a1_q3 * t1288);
     let t1290 = s_a1_q1 * c_a1_q2 * c_a1_q3 - s_a1_q1 * s_a1_q2 * s_a1_q3;
     let t1291 = (w_a1_q3_z * p.a1_q3_com_x * t1290 + w_a1_q3_x * p.a1_q3_com_x * t65)
         + ((s_a1_q3 * t1286 + c_a1_q3 * t1288) - p.a1_q3_com_x * t1280);
-    let t1292 = p.a1_q2_mass
-        * ((-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-            - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q2_com_x) + t1285)
+    let t1292 = p.a1_q2_mass * ((-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+                - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q2_com_x)
+            + t1285)
         + (c_a1_q3 * p.a1_q3_mass * t1289 + s_a1_q3 * p.a1_q3_mass * t1291);
     let t1293 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-        + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
+            + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
         + (t1287 - p.a1_q2_com_x * t1280);
     let t1294 = c_a1_q3 * p.a1_q3_mass * t1291 - s_a1_q3 * p.a1_q3_mass * t1289;
     let t1295 = p.a1_q2_mass * t1293 + t1294;
@@ -6118,31 +5723,28 @@ pub fn inverse_dynamics_derivatives(
     let t1298 = 2.0 * c_a1_q1 * t1278 - s_a1_q1 * t1277;
     let t1299 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
     let t1300 = c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1298 - p.a1_q1_com_z * t1299);
-    let t1301 = c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z
-        + (t1298 - p.a1_q2_origin_z * t1299);
+    let t1301 = c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1298 - p.a1_q2_origin_z * t1299);
     let t1302 = s_a1_q1 * a1_q2_dot * c_a1_q2 + (t764 + s_a1_q2 * t1299);
-    let t1303 = (s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x
-        + c_a1_q1 * w_a1_q2_x * p.a1_q2_com_x) + (t1301 + p.a1_q2_com_x * t1302);
+    let t1303 = (s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + c_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
+        + (t1301 + p.a1_q2_com_x * t1302);
     let t1304 = a1_q3_dot * t1290
-        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t770 + c_a1_q2 * t1299))
-            + c_a1_q3 * t1302);
+        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t770 + c_a1_q2 * t1299)) + c_a1_q3 * t1302);
     let t1305 = (w_a1_q3_y * p.a1_q3_com_x * t1290 + c_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
         + (((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x
-            + c_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
-            + (t1301 + p.a1_q3_origin_x * t1302)) + p.a1_q3_com_x * t1304);
+                        + c_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
+                    + (t1301 + p.a1_q3_origin_x * t1302))
+                + p.a1_q3_com_x * t1304);
     let t1306 = p.a1_q2_mass * t1303 + p.a1_q3_mass * t1305;
     let t1307 = p.a1_q1_mass * t1300 + t1306;
     let t1308 = c_a1_q1 * t1297 - s_a1_q1 * t1307;
     let t1309 = t1276 + t1308;
-    let t1310 = p.a2_q1_mass
-        * (t1251
+    let t1310 = p.a2_q1_mass * (t1251
             + (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q1_com_z
-                - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
+                    - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
         + (c_a2_q2 * t1263 - s_a2_q2 * t1260);
-    let t1311 = p.a1_q1_mass
-        * (t1283
+    let t1311 = p.a1_q1_mass * (t1283
             + (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q1_com_z
-                - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
+                    - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
         + (c_a1_q2 * t1295 - s_a1_q2 * t1292);
     let t1312 = t1310 + t1311;
     let t1313 = c_pitch * t1309 + s_pitch * t1312;
@@ -6151,102 +5753,93 @@ pub fn inverse_dynamics_derivatives(
     let t1316 = t1314 + t1315;
     let t1317 = c_pitch * t1312 - s_pitch * t1309;
     let t1318 = c_roll * t1316 - s_roll * t1317;
-    let t1319 = (w_a2_q3_y * p.a2_q3_inertia_zz * t64
-        + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t64
-            + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
+    let t1319 = (w_a2_q3_y * p.a2_q3_inertia_zz * t64 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t64 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
     let t1320 = p.a2_q3_mass * p.a2_q3_com_x * t1273
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1258
-            + c_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy) + p.a2_q3_inertia_zz * t1272);
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1258 + c_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
+                + p.a2_q3_inertia_zz * t1272);
     let t1321 = ((s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
-        + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
-        - (s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-            + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
+                + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
+            - (s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
+                    + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
         + (c_a2_q3 * t1319 + s_a2_q3 * t1320);
     let t1322 = (p.a2_q2_mass * p.a2_q2_com_x * t1271
-        + ((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-            + c_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy) + p.a2_q2_inertia_zz * t1270))
-        + ((-s_a2_q3 * t1319 + c_a2_q3 * t1320)
-            + p.a2_q3_origin_x * p.a2_q3_mass * t1273);
+            + ((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
+                        + c_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
+                    + p.a2_q2_inertia_zz * t1270))
+        + ((-s_a2_q3 * t1319 + c_a2_q3 * t1320) + p.a2_q3_origin_x * p.a2_q3_mass * t1273);
     let t1323 = (-p.a2_q1_mass * p.a2_q1_com_z * t1268
-        + (-c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t1267))
+            + (-c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t1267))
         + ((c_a2_q2 * t1321 + s_a2_q2 * t1322) - p.a2_q2_origin_z * t1274);
     let t1324 = -p.a2_q3_mass * p.a2_q3_com_x * t1259
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1258
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t64) + p.a2_q3_inertia_yy * t1248);
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1258 + w_a2_q3_x * p.a2_q3_inertia_zz * t64)
+                + p.a2_q3_inertia_yy * t1248);
     let t1325 = (-p.a2_q2_mass * p.a2_q2_com_x * t1261
-        + (-(s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
-            + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
-            + p.a2_q2_inertia_yy * t1248)) + (t1324 - p.a2_q3_origin_x * t1262);
+            + (-(s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
+                        + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
+                    + p.a2_q2_inertia_yy * t1248))
+        + (t1324 - p.a2_q3_origin_x * t1262);
     let t1326 = (p.a2_q1_mass * p.a2_q1_com_z * t1249
-        + (s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1248))
+            + (s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1248))
         + (t1325 + p.a2_q2_origin_z * t1264);
-    let t1327 = (w_a1_q3_y * p.a1_q3_inertia_zz * t65
-        + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t65
-            + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
+    let t1327 = (w_a1_q3_y * p.a1_q3_inertia_zz * t65 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t65 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
     let t1328 = p.a1_q3_mass * p.a1_q3_com_x * t1305
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1290
-            + c_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy) + p.a1_q3_inertia_zz * t1304);
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1290 + c_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
+                + p.a1_q3_inertia_zz * t1304);
     let t1329 = ((s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
-        + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
-        - (s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-            + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
+                + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
+            - (s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
+                    + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
         + (c_a1_q3 * t1327 + s_a1_q3 * t1328);
     let t1330 = (p.a1_q2_mass * p.a1_q2_com_x * t1303
-        + ((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-            + c_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy) + p.a1_q2_inertia_zz * t1302))
-        + ((-s_a1_q3 * t1327 + c_a1_q3 * t1328)
-            + p.a1_q3_origin_x * p.a1_q3_mass * t1305);
+            + ((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
+                        + c_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
+                    + p.a1_q2_inertia_zz * t1302))
+        + ((-s_a1_q3 * t1327 + c_a1_q3 * t1328) + p.a1_q3_origin_x * p.a1_q3_mass * t1305);
     let t1331 = (-p.a1_q1_mass * p.a1_q1_com_z * t1300
-        + (-c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t1299))
+            + (-c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t1299))
         + ((c_a1_q2 * t1329 + s_a1_q2 * t1330) - p.a1_q2_origin_z * t1306);
     let t1332 = -p.a1_q3_mass * p.a1_q3_com_x * t1291
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1290
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t65) + p.a1_q3_inertia_yy * t1280);
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1290 + w_a1_q3_x * p.a1_q3_inertia_zz * t65)
+                + p.a1_q3_inertia_yy * t1280);
     let t1333 = (-p.a1_q2_mass * p.a1_q2_com_x * t1293
-        + (-(s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
-            + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
-            + p.a1_q2_inertia_yy * t1280)) + (t1332 - p.a1_q3_origin_x * t1294);
+            + (-(s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
+                        + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
+                    + p.a1_q2_inertia_yy * t1280))
+        + (t1332 - p.a1_q3_origin_x * t1294);
     let t1334 = (p.a1_q1_mass * p.a1_q1_com_z * t1281
-        + (s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t1280))
+            + (s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t1280))
         + (t1333 + p.a1_q2_origin_z * t1296);
-    let t1335 = ((s_a2_q1 * t1323 + c_a2_q1 * t1326)
-        + (p.a2_mount_z * t1276 - p.a2_mount_x * t1310))
-        + ((s_a1_q1 * t1331 + c_a1_q1 * t1334)
-            + (p.a1_mount_z * t1308 - p.a1_mount_x * t1311));
+    let t1335 = ((s_a2_q1 * t1323 + c_a2_q1 * t1326) + (p.a2_mount_z * t1276 - p.a2_mount_x * t1310))
+        + ((s_a1_q1 * t1331 + c_a1_q1 * t1334) + (p.a1_mount_z * t1308 - p.a1_mount_x * t1311));
     let t1336 = ((s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
-        + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
-        - (s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx
-            + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
+                + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
+            - (s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
         + (c_a2_q2 * t1322 - s_a2_q2 * t1321);
     let t1337 = ((s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
-        + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
-        - (s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx
-            + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
+                + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
+            - (s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
         + (c_a1_q2 * t1330 - s_a1_q2 * t1329);
     let t1338 = ((w_platform_x * p.platform_inertia_zz
-        + (-w_platform_x * p.platform_inertia_xx + w_platform_x * p.platform_inertia_yy))
-        + (t1336 + (p.a2_mount_x * t1314 - p.a2_mount_y * t1276)))
+                + (-w_platform_x * p.platform_inertia_xx + w_platform_x * p.platform_inertia_yy))
+            + (t1336 + (p.a2_mount_x * t1314 - p.a2_mount_y * t1276)))
         + (t1337 + (p.a1_mount_x * t1315 - p.a1_mount_y * t1308));
     let t1339 = ((-w_platform_z * p.platform_inertia_xx
-        + (w_platform_z * p.platform_inertia_zz - w_platform_z * p.platform_inertia_yy))
-        + ((c_a2_q1 * t1323 - s_a2_q1 * t1326)
-            + (p.a2_mount_y * t1310 - p.a2_mount_z * t1314)))
-        + ((c_a1_q1 * t1331 - s_a1_q1 * t1334)
-            + (p.a1_mount_y * t1311 - p.a1_mount_z * t1315));
+                + (w_platform_z * p.platform_inertia_zz - w_platform_z * p.platform_inertia_yy))
+            + ((c_a2_q1 * t1323 - s_a2_q1 * t1326) + (p.a2_mount_y * t1310 - p.a2_mount_z * t1314)))
+        + ((c_a1_q1 * t1331 - s_a1_q1 * t1334) + (p.a1_mount_y * t1311 - p.a1_mount_z * t1315));
     let t1340 = c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x;
-    let t1341 = (c_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x
-        - s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q1_x * p.a1_q3_origin_x;
-    let t1342 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t66
-        + (-2.0 * c_a1_q3 * t1340 - s_a1_q3 * t1341);
+    let t1341 = (c_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x - s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x)
+        + w_a1_q1_x * p.a1_q3_origin_x;
+    let t1342 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t66 + (-2.0 * c_a1_q3 * t1340 - s_a1_q3 * t1341);
     let t1343 = -c_a1_q2 * s_a1_q3 - s_a1_q2 * c_a1_q3;
     let t1344 = (w_a1_q3_z * p.a1_q3_com_x * t1343 + w_a1_q3_x * p.a1_q3_com_x * t66)
         + ((-2.0 * s_a1_q3 * t1340 + c_a1_q3 * t1341) + w_a1_q1_x * p.a1_q3_com_x);
     let t1345 = -2.0 * p.a1_q2_mass * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
         + (c_a1_q3 * p.a1_q3_mass * t1342 + s_a1_q3 * p.a1_q3_mass * t1344);
-    let t1346 = (c_a1_q2 * w_a1_q2_x * p.a1_q2_com_x
-        - s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x) + w_a1_q1_x * p.a1_q2_com_x;
+    let t1346 = (c_a1_q2 * w_a1_q2_x * p.a1_q2_com_x - s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x)
+        + w_a1_q1_x * p.a1_q2_com_x;
     let t1347 = c_a1_q3 * p.a1_q3_mass * t1344 - s_a1_q3 * p.a1_q3_mass * t1342;
     let t1348 = p.a1_q2_mass * t1346 + t1347;
     let t1349 = c_a1_q2 * t1345 + s_a1_q2 * t1348;
@@ -6256,7 +5849,7 @@ pub fn inverse_dynamics_derivatives(
         + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + w_a1_q1_y * c_a1_q2) + c_a1_q3 * t1350);
     let t1353 = w_a1_q3_y * p.a1_q3_com_x * t1343
         + ((-s_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x + p.a1_q3_origin_x * t1350)
-            + p.a1_q3_com_x * t1352);
+                + p.a1_q3_com_x * t1352);
     let t1354 = p.a1_q2_mass * t1351 + p.a1_q3_mass * t1353;
     let t1355 = c_a1_q1 * t1349 - s_a1_q1 * t1354;
     let t1356 = c_a1_q2 * t1348 - s_a1_q2 * t1345;
@@ -6264,36 +5857,31 @@ pub fn inverse_dynamics_derivatives(
     let t1358 = s_a1_q1 * t1349 + c_a1_q1 * t1354;
     let t1359 = c_pitch * t1356 - s_pitch * t1355;
     let t1360 = c_roll * t1358 - s_roll * t1359;
-    let t1361 = w_a1_q3_y * p.a1_q3_inertia_zz * t66
-        - w_a1_q3_y * p.a1_q3_inertia_yy * t66;
+    let t1361 = w_a1_q3_y * p.a1_q3_inertia_zz * t66 - w_a1_q3_y * p.a1_q3_inertia_yy * t66;
     let t1362 = p.a1_q3_mass * p.a1_q3_com_x * t1353
         + (w_a1_q3_y * p.a1_q3_inertia_yy * t1343 + p.a1_q3_inertia_zz * t1352);
-    let t1363 = (c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
-        - c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy)
+    let t1363 = (c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz - c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy)
         + (c_a1_q3 * t1361 + s_a1_q3 * t1362);
     let t1364 = (p.a1_q2_mass * p.a1_q2_com_x * t1351
-        + (-s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t1350))
-        + ((-s_a1_q3 * t1361 + c_a1_q3 * t1362)
-            + p.a1_q3_origin_x * p.a1_q3_mass * t1353);
+            + (-s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t1350))
+        + ((-s_a1_q3 * t1361 + c_a1_q3 * t1362) + p.a1_q3_origin_x * p.a1_q3_mass * t1353);
     let t1365 = (-w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_y * p.a1_q1_inertia_xx)
         + ((c_a1_q2 * t1363 + s_a1_q2 * t1364) - p.a1_q2_origin_z * t1354);
     let t1366 = -p.a1_q3_mass * p.a1_q3_com_x * t1344
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1343
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t66) - w_a1_q1_x * p.a1_q3_inertia_yy);
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1343 + w_a1_q3_x * p.a1_q3_inertia_zz * t66)
+                - w_a1_q1_x * p.a1_q3_inertia_yy);
     let t1367 = (-p.a1_q2_mass * p.a1_q2_com_x * t1346
-        + (-(c_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz
-            - s_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz)
-            - w_a1_q1_x * p.a1_q2_inertia_yy)) + (t1366 - p.a1_q3_origin_x * t1347);
+            + (-(c_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz
+                        - s_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz)
+                    - w_a1_q1_x * p.a1_q2_inertia_yy))
+        + (t1366 - p.a1_q3_origin_x * t1347);
     let t1368 = (w_a1_q1_x * p.a1_q1_inertia_xx - w_a1_q1_x * p.a1_q1_inertia_yy)
         + (t1367 + p.a1_q2_origin_z * t1349);
-    let t1369 = (s_a1_q1 * t1365 + c_a1_q1 * t1368)
-        + (p.a1_mount_z * t1355 - p.a1_mount_x * t1356);
+    let t1369 = (s_a1_q1 * t1365 + c_a1_q1 * t1368) + (p.a1_mount_z * t1355 - p.a1_mount_x * t1356);
     let t1370 = c_a1_q2 * t1364 - s_a1_q2 * t1363;
     let t1371 = t1370 + (p.a1_mount_x * t1358 - p.a1_mount_y * t1355);
-    let t1372 = (c_a1_q1 * t1365 - s_a1_q1 * t1368)
-        + (p.a1_mount_y * t1356 - p.a1_mount_z * t1358);
-    let t1373 = -2.0 * w_a1_q3_y * p.a1_q3_com_x
-        - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * c_a1_q3;
+    let t1372 = (c_a1_q1 * t1365 - s_a1_q1 * t1368) + (p.a1_mount_y * t1356 - p.a1_mount_z * t1358);
+    let t1373 = -2.0 * w_a1_q3_y * p.a1_q3_com_x - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * c_a1_q3;
     let t1374 = w_a1_q2_y * p.a1_q3_origin_x * s_a1_q3;
     let t1375 = -2.0 * w_a1_q2_y * p.a1_q2_mass * p.a1_q2_com_x
         + (c_a1_q3 * p.a1_q3_mass * t1373 - 2.0 * s_a1_q3 * p.a1_q3_mass * t1374);
@@ -6315,18 +5903,16 @@ pub fn inverse_dynamics_derivatives(
         + (t1387 + s_a1_q3 * t1389);
     let t1391 = s_a1_q3 * t1386;
     let t1392 = (2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + (w_a1_q2_x * p.a1_q2_inertia_yy + w_a1_q2_x * p.a1_q2_inertia_zz))
+            + (w_a1_q2_x * p.a1_q2_inertia_yy + w_a1_q2_x * p.a1_q2_inertia_zz))
         + ((-t1391 + c_a1_q3 * t1389) + p.a1_q3_origin_x * p.a1_q3_mass * t1378);
     let t1393 = (c_a1_q2 * t1390 + s_a1_q2 * t1392) - p.a1_q2_origin_z * t1379;
     let t1394 = 2.0 * p.a1_q3_mass * p.a1_q3_com_x * t1374;
     let t1395 = t1394 - p.a1_q3_origin_x * t1376;
     let t1396 = t1395 + p.a1_q2_origin_z * t1377;
-    let t1397 = (s_a1_q1 * t1393 + c_a1_q1 * t1396)
-        + (p.a1_mount_z * t1380 - p.a1_mount_x * t1381);
+    let t1397 = (s_a1_q1 * t1393 + c_a1_q1 * t1396) + (p.a1_mount_z * t1380 - p.a1_mount_x * t1381);
     let t1398 = c_a1_q2 * t1392 - s_a1_q2 * t1390;
     let t1399 = t1398 + (p.a1_mount_x * t1383 - p.a1_mount_y * t1380);
-    let t1400 = (c_a1_q1 * t1393 - s_a1_q1 * t1396)
-        + (p.a1_mount_y * t1381 - p.a1_mount_z * t1383);
+    let t1400 = (c_a1_q1 * t1393 - s_a1_q1 * t1396) + (p.a1_mount_y * t1381 - p.a1_mount_z * t1383);
     let t1401 = c_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
     let t1402 = s_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
     let t1403 = -2.0 * c_a1_q2 * t1401 + 2.0 * s_a1_q2 * t1402;
@@ -6343,24 +5929,21 @@ pub fn inverse_dynamics_derivatives(
         + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x;
     let t1414 = (c_a1_q2 * t1412 + s_a1_q2 * t1413) - 2.0 * p.a1_q2_origin_z * t1404;
     let t1415 = -2.0 * p.a1_q3_origin_x * t1402 + p.a1_q2_origin_z * t1403;
-    let t1416 = (s_a1_q1 * t1414 + c_a1_q1 * t1415)
-        + (p.a1_mount_z * t1405 - p.a1_mount_x * t1406);
+    let t1416 = (s_a1_q1 * t1414 + c_a1_q1 * t1415) + (p.a1_mount_z * t1405 - p.a1_mount_x * t1406);
     let t1417 = c_a1_q2 * t1413 - s_a1_q2 * t1412;
     let t1418 = t1417 + (p.a1_mount_x * t1408 - p.a1_mount_y * t1405);
-    let t1419 = (c_a1_q1 * t1414 - s_a1_q1 * t1415)
-        + (p.a1_mount_y * t1406 - p.a1_mount_z * t1408);
+    let t1419 = (c_a1_q1 * t1414 - s_a1_q1 * t1415) + (p.a1_mount_y * t1406 - p.a1_mount_z * t1408);
     let t1420 = c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x;
-    let t1421 = (c_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x
-        - s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q1_x * p.a2_q3_origin_x;
-    let t1422 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t82
-        + (-2.0 * c_a2_q3 * t1420 - s_a2_q3 * t1421);
+    let t1421 = (c_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x - s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x)
+        + w_a2_q1_x * p.a2_q3_origin_x;
+    let t1422 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t82 + (-2.0 * c_a2_q3 * t1420 - s_a2_q3 * t1421);
     let t1423 = -c_a2_q2 * s_a2_q3 - s_a2_q2 * c_a2_q3;
     let t1424 = (w_a2_q3_z * p.a2_q3_com_x * t1423 + w_a2_q3_x * p.a2_q3_com_x * t82)
         + ((-2.0 * s_a2_q3 * t1420 + c_a2_q3 * t1421) + w_a2_q1_x * p.a2_q3_com_x);
     let t1425 = -2.0 * p.a2_q2_mass * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
         + (c_a2_q3 * p.a2_q3_mass * t1422 + s_a2_q3 * p.a2_q3_mass * t1424);
-    let t1426 = (c_a2_q2 * w_a2_q2_x * p.a2_q2_com_x
-        - s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x) + w_a2_q1_x * p.a2_q2_com_x;
+    let t1426 = (c_a2_q2 * w_a2_q2_x * p.a2_q2_com_x - s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x)
+        + w_a2_q1_x * p.a2_q2_com_x;
     let t1427 = c_a2_q3 * p.a2_q3_mass * t1424 - s_a2_q3 * p.a2_q3_mass * t1422;
     let t1428 = p.a2_q2_mass * t1426 + t1427;
     let t1429 = c_a2_q2 * t1425 + s_a2_q2 * t1428;
@@ -6370,7 +5953,7 @@ pub fn inverse_dynamics_derivatives(
         + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + w_a2_q1_y * c_a2_q2) + c_a2_q3 * t1430);
     let t1433 = w_a2_q3_y * p.a2_q3_com_x * t1423
         + ((-s_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x + p.a2_q3_origin_x * t1430)
-            + p.a2_q3_com_x * t1432);
+                + p.a2_q3_com_x * t1432);
     let t1434 = p.a2_q2_mass * t1431 + p.a2_q3_mass * t1433;
     let t1435 = c_a2_q1 * t1429 - s_a2_q1 * t1434;
     let t1436 = c_a2_q2 * t1428 - s_a2_q2 * t1425;
@@ -6378,36 +5961,31 @@ pub fn inverse_dynamics_derivatives(
     let t1438 = s_a2_q1 * t1429 + c_a2_q1 * t1434;
     let t1439 = c_pitch * t1436 - s_pitch * t1435;
     let t1440 = c_roll * t1438 - s_roll * t1439;
-    let t1441 = w_a2_q3_y * p.a2_q3_inertia_zz * t82
-        - w_a2_q3_y * p.a2_q3_inertia_yy * t82;
+    let t1441 = w_a2_q3_y * p.a2_q3_inertia_zz * t82 - w_a2_q3_y * p.a2_q3_inertia_yy * t82;
     let t1442 = p.a2_q3_mass * p.a2_q3_com_x * t1433
         + (w_a2_q3_y * p.a2_q3_inertia_yy * t1423 + p.a2_q3_inertia_zz * t1432);
-    let t1443 = (c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
-        - c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy)
+    let t1443 = (c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz - c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy)
         + (c_a2_q3 * t1441 + s_a2_q3 * t1442);
     let t1444 = (p.a2_q2_mass * p.a2_q2_com_x * t1431
-        + (-s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t1430))
-        + ((-s_a2_q3 * t1441 + c_a2_q3 * t1442)
-            + p.a2_q3_origin_x * p.a2_q3_mass * t1433);
+            + (-s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t1430))
+        + ((-s_a2_q3 * t1441 + c_a2_q3 * t1442) + p.a2_q3_origin_x * p.a2_q3_mass * t1433);
     let t1445 = (-w_a2_q1_y * p.a2_q1_inertia_yy + w_a2_q1_y * p.a2_q1_inertia_xx)
         + ((c_a2_q2 * t1443 + s_a2_q2 * t1444) - p.a2_q2_origin_z * t1434);
     let t1446 = -p.a2_q3_mass * p.a2_q3_com_x * t1424
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1423
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t82) - w_a2_q1_x * p.a2_q3_inertia_yy);
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1423 + w_a2_q3_x * p.a2_q3_inertia_zz * t82)
+                - w_a2_q1_x * p.a2_q3_inertia_yy);
     let t1447 = (-p.a2_q2_mass * p.a2_q2_com_x * t1426
-        + (-(c_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz
-            - s_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz)
-            - w_a2_q1_x * p.a2_q2_inertia_yy)) + (t1446 - p.a2_q3_origin_x * t1427);
+            + (-(c_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz
+                        - s_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz)
+                    - w_a2_q1_x * p.a2_q2_inertia_yy))
+        + (t1446 - p.a2_q3_origin_x * t1427);
     let t1448 = (w_a2_q1_x * p.a2_q1_inertia_xx - w_a2_q1_x * p.a2_q1_inertia_yy)
         + (t1447 + p.a2_q2_origin_z * t1429);
-    let t1449 = (s_a2_q1 * t1445 + c_a2_q1 * t1448)
-        + (p.a2_mount_z * t1435 - p.a2_mount_x * t1436);
+    let t1449 = (s_a2_q1 * t1445 + c_a2_q1 * t1448) + (p.a2_mount_z * t1435 - p.a2_mount_x * t1436);
     let t1450 = c_a2_q2 * t1444 - s_a2_q2 * t1443;
     let t1451 = t1450 + (p.a2_mount_x * t1438 - p.a2_mount_y * t1435);
-    let t1452 = (c_a2_q1 * t1445 - s_a2_q1 * t1448)
-        + (p.a2_mount_y * t1436 - p.a2_mount_z * t1438);
-    let t1453 = -2.0 * w_a2_q3_y * p.a2_q3_com_x
-        - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * c_a2_q3;
+    let t1452 = (c_a2_q1 * t1445 - s_a2_q1 * t1448) + (p.a2_mount_y * t1436 - p.a2_mount_z * t1438);
+    let t1453 = -2.0 * w_a2_q3_y * p.a2_q3_com_x - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * c_a2_q3;
     let t1454 = w_a2_q2_y * p.a2_q3_origin_x * s_a2_q3;
     let t1455 = -2.0 * w_a2_q2_y * p.a2_q2_mass * p.a2_q2_com_x
         + (c_a2_q3 * p.a2_q3_mass * t1453 - 2.0 * s_a2_q3 * p.a2_q3_mass * t1454);
@@ -6429,18 +6007,16 @@ pub fn inverse_dynamics_derivatives(
         + (t1467 + s_a2_q3 * t1469);
     let t1471 = s_a2_q3 * t1466;
     let t1472 = (2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + (w_a2_q2_x * p.a2_q2_inertia_yy + w_a2_q2_x * p.a2_q2_inertia_zz))
+            + (w_a2_q2_x * p.a2_q2_inertia_yy + w_a2_q2_x * p.a2_q2_inertia_zz))
         + ((-t1471 + c_a2_q3 * t1469) + p.a2_q3_origin_x * p.a2_q3_mass * t1458);
     let t1473 = (c_a2_q2 * t1470 + s_a2_q2 * t1472) - p.a2_q2_origin_z * t1459;
     let t1474 = 2.0 * p.a2_q3_mass * p.a2_q3_com_x * t1454;
     let t1475 = t1474 - p.a2_q3_origin_x * t1456;
     let t1476 = t1475 + p.a2_q2_origin_z * t1457;
-    let t1477 = (s_a2_q1 * t1473 + c_a2_q1 * t1476)
-        + (p.a2_mount_z * t1460 - p.a2_mount_x * t1461);
+    let t1477 = (s_a2_q1 * t1473 + c_a2_q1 * t1476) + (p.a2_mount_z * t1460 - p.a2_mount_x * t1461);
     let t1478 = c_a2_q2 * t1472 - s_a2_q2 * t1470;
     let t1479 = t1478 + (p.a2_mount_x * t1463 - p.a2_mount_y * t1460);
-    let t1480 = (c_a2_q1 * t1473 - s_a2_q1 * t1476)
-        + (p.a2_mount_y * t1461 - p.a2_mount_z * t1463);
+    let t1480 = (c_a2_q1 * t1473 - s_a2_q1 * t1476) + (p.a2_mount_y * t1461 - p.a2_mount_z * t1463);
     let t1481 = c_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
     let t1482 = s_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
     let t1483 = -2.0 * c_a2_q2 * t1481 + 2.0 * s_a2_q2 * t1482;
@@ -6457,47 +6033,43 @@ pub fn inverse_dynamics_derivatives(
         + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x;
     let t1494 = (c_a2_q2 * t1492 + s_a2_q2 * t1493) - 2.0 * p.a2_q2_origin_z * t1484;
     let t1495 = -2.0 * p.a2_q3_origin_x * t1482 + p.a2_q2_origin_z * t1483;
-    let t1496 = (s_a2_q1 * t1494 + c_a2_q1 * t1495)
-        + (p.a2_mount_z * t1485 - p.a2_mount_x * t1486);
+    let t1496 = (s_a2_q1 * t1494 + c_a2_q1 * t1495) + (p.a2_mount_z * t1485 - p.a2_mount_x * t1486);
     let t1497 = c_a2_q2 * t1493 - s_a2_q2 * t1492;
     let t1498 = t1497 + (p.a2_mount_x * t1488 - p.a2_mount_y * t1485);
-    let t1499 = (c_a2_q1 * t1494 - s_a2_q1 * t1495)
-        + (p.a2_mount_y * t1486 - p.a2_mount_z * t1488);
+    let t1499 = (c_a2_q1 * t1494 - s_a2_q1 * t1495) + (p.a2_mount_y * t1486 - p.a2_mount_z * t1488);
     tau[0] = t471 - t472;
     tau[1] = t473 + t474;
     tau[2] = (-p.rear_right_damping * deflection_rate_rear_right
-        - p.rear_left_damping * deflection_rate_rear_left
-        - p.front_right_damping * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left)
+            - p.rear_left_damping * deflection_rate_rear_left
+            - p.front_right_damping * deflection_rate_front_right
+            - p.front_left_damping * deflection_rate_front_left)
         + (-p.rear_right_stiffness * deflection_rear_right
-            - p.rear_left_stiffness * deflection_rear_left
-            - p.front_right_stiffness * deflection_front_right
-            - p.front_left_stiffness * deflection_front_left) + (t469 + t470);
+                - p.rear_left_stiffness * deflection_rear_left
+                - p.front_right_stiffness * deflection_front_right
+                - p.front_left_stiffness * deflection_front_left)
+        + (t469 + t470);
     tau[3] = s_roll * t453 + c_roll * t465;
     tau[4] = (p.rear_right_damping * deflection_rate_rear_right * t221
-        + p.rear_left_damping * deflection_rate_rear_left * t225
-        + p.front_right_damping * deflection_rate_front_right * t229
-        + p.front_left_damping * deflection_rate_front_left * t233
-        - p.rear_right_damping * deflection_rate_rear_right * t218
-        - c_roll * p.rear_right_point_y * p.rear_right_damping
-            * deflection_rate_rear_right
-        - p.rear_left_damping * deflection_rate_rear_left * t222
-        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-        - p.front_right_damping * deflection_rate_front_right * t226
-        - c_roll * p.front_right_point_y * p.front_right_damping
-            * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left * t230
-        - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left) + (c_roll * t265 - s_roll * t266)
-        + (t461 + t462);
+            + p.rear_left_damping * deflection_rate_rear_left * t225
+            + p.front_right_damping * deflection_rate_front_right * t229
+            + p.front_left_damping * deflection_rate_front_left * t233
+            - p.rear_right_damping * deflection_rate_rear_right * t218
+            - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
+            - p.rear_left_damping * deflection_rate_rear_left * t222
+            - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+            - p.front_right_damping * deflection_rate_front_right * t226
+            - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
+            - p.front_left_damping * deflection_rate_front_left * t230
+            - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
+        + (c_roll * t265 - s_roll * t266) + (t461 + t462);
     tau[5] = (p.rear_right_damping * deflection_rate_rear_right * t219
-        + p.rear_right_damping * deflection_rate_rear_right * t220
-        + p.rear_left_damping * deflection_rate_rear_left * t223
-        + p.rear_left_damping * deflection_rate_rear_left * t224
-        + p.front_right_damping * deflection_rate_front_right * t227
-        + p.front_right_damping * deflection_rate_front_right * t228
-        + p.front_left_damping * deflection_rate_front_left * t231
-        + p.front_left_damping * deflection_rate_front_left * t232)
+            + p.rear_right_damping * deflection_rate_rear_right * t220
+            + p.rear_left_damping * deflection_rate_rear_left * t223
+            + p.rear_left_damping * deflection_rate_rear_left * t224
+            + p.front_right_damping * deflection_rate_front_right * t227
+            + p.front_right_damping * deflection_rate_front_right * t228
+            + p.front_left_damping * deflection_rate_front_left * t231
+            + p.front_left_damping * deflection_rate_front_left * t232)
         + (c_pitch * t263 - s_pitch * t264) + t453;
     tau[6] = t438;
     tau[7] = t422;
@@ -6524,18 +6096,18 @@ pub fn inverse_dynamics_derivatives(
     dtau_dq[1][9] = s_yaw * t975 + c_yaw * t978;
     dtau_dq[1][10] = s_yaw * t1011 + c_yaw * t1014;
     dtau_dq[1][11] = s_yaw * t1037 + c_yaw * t1040;
-    dtau_dq[2][2] = p.front_left_stiffness + p.front_right_stiffness
-        + p.rear_left_stiffness + p.rear_right_stiffness;
+    dtau_dq[2][2] = p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
+        + p.rear_right_stiffness;
     dtau_dq[2][3] = s_roll * t529 + c_roll * t530;
     dtau_dq[2][4] = (p.rear_right_damping * t657 + p.rear_left_damping * t658
-        + p.front_right_damping * t659 + p.front_left_damping * t660)
+            + p.front_right_damping * t659 + p.front_left_damping * t660)
         + (p.rear_right_stiffness * t661 + p.rear_left_stiffness * t662
-            + p.front_right_stiffness * t663 + p.front_left_stiffness * t664)
+                + p.front_right_stiffness * t663 + p.front_left_stiffness * t664)
         + ((t466 + s_roll * t654) + (-t467 + c_roll * t655));
     dtau_dq[2][5] = (p.rear_right_damping * t806 + p.rear_left_damping * t807
-        + p.front_right_damping * t808 + p.front_left_damping * t809)
+            + p.front_right_damping * t808 + p.front_left_damping * t809)
         + (p.rear_right_stiffness * t810 + p.rear_left_stiffness * t811
-            + p.front_right_stiffness * t812 + p.front_left_stiffness * t813)
+                + p.front_right_stiffness * t812 + p.front_left_stiffness * t813)
         + (s_roll * t803 + c_roll * t804);
     dtau_dq[2][6] = s_roll * t867 + c_roll * t868;
     dtau_dq[2][7] = s_roll * t903 + c_roll * t904;
@@ -6546,65 +6118,60 @@ pub fn inverse_dynamics_derivatives(
     dtau_dq[3][3] = s_roll * t544 + c_roll * (c_pitch * t547 - s_pitch * t548);
     dtau_dq[3][4] = (c_roll * t453 + s_roll * t681)
         + (-s_roll * t465 + c_roll * (c_pitch * t684 - s_pitch * t685));
-    dtau_dq[3][5] = s_roll * t830
-        + c_roll * ((-t462 + c_pitch * t833) - (t461 + s_pitch * t834));
+    dtau_dq[3][5] = s_roll * t830 + c_roll * ((-t462 + c_pitch * t833) - (t461 + s_pitch * t834));
     dtau_dq[3][6] = s_roll * t878 + c_roll * (c_pitch * t880 - s_pitch * t881);
     dtau_dq[3][7] = s_roll * t914 + c_roll * (c_pitch * t916 - s_pitch * t917);
     dtau_dq[3][8] = s_roll * t940 + c_roll * (c_pitch * t942 - s_pitch * t943);
     dtau_dq[3][9] = s_roll * t987 + c_roll * (c_pitch * t989 - s_pitch * t990);
     dtau_dq[3][10] = s_roll * t1023 + c_roll * (c_pitch * t1025 - s_pitch * t1026);
     dtau_dq[3][11] = s_roll * t1049 + c_roll * (c_pitch * t1051 - s_pitch * t1052);
-    dtau_dq[4][2] = c_roll
-        * (p.rear_right_point_y * p.rear_right_stiffness
+    dtau_dq[4][2] = c_roll * (p.rear_right_point_y * p.rear_right_stiffness
             + p.rear_left_point_y * p.rear_left_stiffness
             + p.front_right_point_y * p.front_right_stiffness
             + p.front_left_point_y * p.front_left_stiffness)
         - s_roll * (-t475 - t476 - t477 - t478 + t479 + t480 + t481 + t482);
     dtau_dq[4][3] = c_pitch * t548 + s_pitch * t547;
     dtau_dq[4][4] = ((t686 - p.rear_right_damping * t221 * t657)
-        + (t687 - p.rear_left_damping * t225 * t658)
-        + (t688 - p.front_right_damping * t229 * t659)
-        + (t689 - p.front_left_damping * t233 * t660)
-        - (t690 - p.rear_right_damping * t218 * t657)
-        - (-s_roll * p.rear_right_point_y * p.rear_right_damping
-            * deflection_rate_rear_right - t657 * t691)
-        - (t692 - p.rear_left_damping * t222 * t658)
-        - (-s_roll * p.rear_left_point_y * p.rear_left_damping
-            * deflection_rate_rear_left - t658 * t693)
-        - (t694 - p.front_right_damping * t226 * t659)
-        - (-s_roll * p.front_right_point_y * p.front_right_damping
-            * deflection_rate_front_right - t659 * t695)
-        - (t696 - p.front_left_damping * t230 * t660)
-        - (-s_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left - t660 * t697))
-        + ((c_roll
-            * (p.rear_right_point_y * p.rear_right_stiffness * t661
-                + p.rear_left_point_y * p.rear_left_stiffness * t662
-                + p.front_right_point_y * p.front_right_stiffness * t663
-                + p.front_left_point_y * p.front_left_stiffness * t664) - s_roll * t265)
-            - (c_roll * t266
-                + s_roll
-                    * (-t475 * t661 - t476 * t662 - t477 * t663 - t478 * t664
-                        + t479 * t661 + t480 * t662 + t481 * t663 + t482 * t664)))
+            + (t687 - p.rear_left_damping * t225 * t658)
+            + (t688 - p.front_right_damping * t229 * t659)
+            + (t689 - p.front_left_damping * t233 * t660)
+            - (t690 - p.rear_right_damping * t218 * t657)
+            - (-s_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
+                    - t657 * t691)
+            - (t692 - p.rear_left_damping * t222 * t658)
+            - (-s_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+                    - t658 * t693)
+            - (t694 - p.front_right_damping * t226 * t659)
+            - (-s_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
+                    - t659 * t695)
+            - (t696 - p.front_left_damping * t230 * t660)
+            - (-s_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left
+                    - t660 * t697))
+        + ((c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t661
+                        + p.rear_left_point_y * p.rear_left_stiffness * t662
+                        + p.front_right_point_y * p.front_right_stiffness * t663
+                        + p.front_left_point_y * p.front_left_stiffness * t664)
+                    - s_roll * t265)
+                - (c_roll * t266
+                        + s_roll * (-t475 * t661 - t476 * t662 - t477 * t663 - t478 * t664
+                                + t479 * t661 + t480 * t662 + t481 * t663 + t482 * t664)))
         + (c_pitch * t685 + s_pitch * t684);
     dtau_dq[4][5] = ((-t699 - p.rear_right_damping * t221 * t806)
-        + (-t701 - p.rear_left_damping * t225 * t807)
-        + (-t703 - p.front_right_damping * t229 * t808)
-        + (-t705 - p.front_left_damping * t233 * t809)
-        - (t698 - p.rear_right_damping * t218 * t806) + t691 * t806
-        - (t700 - p.rear_left_damping * t222 * t807) + t693 * t807
-        - (t702 - p.front_right_damping * t226 * t808) + t695 * t808
-        - (t704 - p.front_left_damping * t230 * t809) + t697 * t809)
-        + (c_roll
-            * (p.rear_right_point_y * p.rear_right_stiffness * t810
-                + p.rear_left_point_y * p.rear_left_stiffness * t811
-                + p.front_right_point_y * p.front_right_stiffness * t812
-                + p.front_left_point_y * p.front_left_stiffness * t813)
-            - s_roll
-                * ((c_pitch * t706 - t475 * t810) + (c_pitch * t707 - t476 * t811)
-                    + (c_pitch * t708 - t477 * t812) + (c_pitch * t709 - t478 * t813)
-                    - (-s_pitch * t710 - t479 * t810) - (-s_pitch * t711 - t480 * t811)
-                    - (-s_pitch * t712 - t481 * t812) - (-s_pitch * t713 - t482 * t813)))
+            + (-t701 - p.rear_left_damping * t225 * t807)
+            + (-t703 - p.front_right_damping * t229 * t808)
+            + (-t705 - p.front_left_damping * t233 * t809)
+            - (t698 - p.rear_right_damping * t218 * t806) + t691 * t806
+            - (t700 - p.rear_left_damping * t222 * t807) + t693 * t807
+            - (t702 - p.front_right_damping * t226 * t808) + t695 * t808
+            - (t704 - p.front_left_damping * t230 * t809) + t697 * t809)
+        + (c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t810
+                    + p.rear_left_point_y * p.rear_left_stiffness * t811
+                    + p.front_right_point_y * p.front_right_stiffness * t812
+                    + p.front_left_point_y * p.front_left_stiffness * t813)
+                - s_roll * ((c_pitch * t706 - t475 * t810) + (c_pitch * t707 - t476 * t811)
+                        + (c_pitch * t708 - t477 * t812) + (c_pitch * t709 - t478 * t813)
+                        - (-s_pitch * t710 - t479 * t810) - (-s_pitch * t711 - t480 * t811)
+                        - (-s_pitch * t712 - t481 * t812) - (-s_pitch * t713 - t482 * t813)))
         + ((-t464 + c_pitch * t834) + (t463 + s_pitch * t833));
     dtau_dq[4][6] = c_pitch * t881 + s_pitch * t880;
     dtau_dq[4][7] = c_pitch * t917 + s_pitch * t916;
@@ -6612,37 +6179,33 @@ pub fn inverse_dynamics_derivatives(
     dtau_dq[4][9] = c_pitch * t990 + s_pitch * t989;
     dtau_dq[4][10] = c_pitch * t1026 + s_pitch * t1025;
     dtau_dq[4][11] = c_pitch * t1052 + s_pitch * t1051;
-    dtau_dq[5][2] = c_pitch * (-t483 - t484 - t485 - t486)
-        - s_pitch * (t487 + t488 + t489 + t490);
+    dtau_dq[5][2] = c_pitch * (-t483 - t484 - t485 - t486) - s_pitch * (t487 + t488 + t489 + t490);
     dtau_dq[5][3] = t544;
     dtau_dq[5][4] = t681
         + ((-p.rear_right_damping * t219 * t657 - t698)
-            + (-p.rear_right_damping * t220 * t657 - t699)
-            + (-p.rear_left_damping * t223 * t658 - t700)
-            + (-p.rear_left_damping * t224 * t658 - t701)
-            + (-p.front_right_damping * t227 * t659 - t702)
-            + (-p.front_right_damping * t228 * t659 - t703)
-            + (-p.front_left_damping * t231 * t660 - t704)
-            + (-p.front_left_damping * t232 * t660 - t705))
-        + (c_pitch
-            * ((-s_roll * t706 - t483 * t661) + (-s_roll * t707 - t484 * t662)
-                + (-s_roll * t708 - t485 * t663) + (-s_roll * t709 - t486 * t664))
-            - s_pitch
-                * (-(-s_roll * t710 - t487 * t661) - (-s_roll * t711 - t488 * t662)
-                    - (-s_roll * t712 - t489 * t663) - (-s_roll * t713 - t490 * t664)));
+                + (-p.rear_right_damping * t220 * t657 - t699)
+                + (-p.rear_left_damping * t223 * t658 - t700)
+                + (-p.rear_left_damping * t224 * t658 - t701)
+                + (-p.front_right_damping * t227 * t659 - t702)
+                + (-p.front_right_damping * t228 * t659 - t703)
+                + (-p.front_left_damping * t231 * t660 - t704)
+                + (-p.front_left_damping * t232 * t660 - t705))
+        + (c_pitch * ((-s_roll * t706 - t483 * t661) + (-s_roll * t707 - t484 * t662)
+                    + (-s_roll * t708 - t485 * t663) + (-s_roll * t709 - t486 * t664))
+                - s_pitch * (-(-s_roll * t710 - t487 * t661) - (-s_roll * t711 - t488 * t662)
+                        - (-s_roll * t712 - t489 * t663) - (-s_roll * t713 - t490 * t664)));
     dtau_dq[5][5] = t830
         + ((-t690 - p.rear_right_damping * t219 * t806)
-            + (t686 - p.rear_right_damping * t220 * t806)
-            + (-t692 - p.rear_left_damping * t223 * t807)
-            + (t687 - p.rear_left_damping * t224 * t807)
-            + (-t694 - p.front_right_damping * t227 * t808)
-            + (t688 - p.front_right_damping * t228 * t808)
-            + (-t696 - p.front_left_damping * t231 * t809)
-            + (t689 - p.front_left_damping * t232 * t809))
-        + ((c_pitch * (-t483 * t810 - t484 * t811 - t485 * t812 - t486 * t813)
-            - s_pitch * t263)
-            - (c_pitch * t264
-                + s_pitch * (t487 * t810 + t488 * t811 + t489 * t812 + t490 * t813)));
+                + (t686 - p.rear_right_damping * t220 * t806)
+                + (-t692 - p.rear_left_damping * t223 * t807)
+                + (t687 - p.rear_left_damping * t224 * t807)
+                + (-t694 - p.front_right_damping * t227 * t808)
+                + (t688 - p.front_right_damping * t228 * t808)
+                + (-t696 - p.front_left_damping * t231 * t809)
+                + (t689 - p.front_left_damping * t232 * t809))
+        + ((c_pitch * (-t483 * t810 - t484 * t811 - t485 * t812 - t486 * t813) - s_pitch * t263)
+                - (c_pitch * t264
+                        + s_pitch * (t487 * t810 + t488 * t811 + t489 * t812 + t490 * t813)));
     dtau_dq[5][6] = t878;
     dtau_dq[5][7] = t914;
     dtau_dq[5][8] = t940;
@@ -6708,10 +6271,10 @@ pub fn inverse_dynamics_derivatives(
         + p.rear_right_damping;
     dtau_dqd[2][3] = s_roll * t1124 + c_roll * t1125;
     dtau_dqd[2][4] = (p.rear_right_damping * t661 + p.rear_left_damping * t662
-        + p.front_right_damping * t663 + p.front_left_damping * t664)
+            + p.front_right_damping * t663 + p.front_left_damping * t664)
         + (s_roll * t1221 + c_roll * t1222);
     dtau_dqd[2][5] = (p.rear_right_damping * t810 + p.rear_left_damping * t811
-        + p.front_right_damping * t812 + p.front_left_damping * t813)
+            + p.front_right_damping * t812 + p.front_left_damping * t813)
         + (s_roll * t1316 + c_roll * t1317);
     dtau_dqd[2][6] = s_roll * t1358 + c_roll * t1359;
     dtau_dqd[2][7] = s_roll * t1383 + c_roll * t1384;
@@ -6729,23 +6292,21 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqd[3][10] = s_roll * t1477 + c_roll * (c_pitch * t1479 - s_pitch * t1480);
     dtau_dqd[3][11] = s_roll * t1496 + c_roll * (c_pitch * t1498 - s_pitch * t1499);
     dtau_dqd[4][2] = -p.rear_right_damping * t221 - p.rear_left_damping * t225
-        - p.front_right_damping * t229 - p.front_left_damping * t233
-        + p.rear_right_damping * t218 + t691 + p.rear_left_damping * t222 + t693
-        + p.front_right_damping * t226 + t695 + p.front_left_damping * t230 + t697;
+        - p.front_right_damping * t229 - p.front_left_damping * t233 + p.rear_right_damping * t218
+        + t691 + p.rear_left_damping * t222 + t693 + p.front_right_damping * t226 + t695
+        + p.front_left_damping * t230 + t697;
     dtau_dqd[4][3] = c_pitch * t1147 + s_pitch * t1146;
-    dtau_dqd[4][4] = (-p.rear_right_damping * t221 * t661
-        - p.rear_left_damping * t225 * t662 - p.front_right_damping * t229 * t663
-        - p.front_left_damping * t233 * t664 + p.rear_right_damping * t218 * t661
-        + t661 * t691 + p.rear_left_damping * t222 * t662 + t662 * t693
-        + p.front_right_damping * t226 * t663 + t663 * t695
-        + p.front_left_damping * t230 * t664 + t664 * t697)
+    dtau_dqd[4][4] = (-p.rear_right_damping * t221 * t661 - p.rear_left_damping * t225 * t662
+            - p.front_right_damping * t229 * t663 - p.front_left_damping * t233 * t664
+            + p.rear_right_damping * t218 * t661 + t661 * t691 + p.rear_left_damping * t222 * t662
+            + t662 * t693 + p.front_right_damping * t226 * t663 + t663 * t695
+            + p.front_left_damping * t230 * t664 + t664 * t697)
         + (c_pitch * t1244 + s_pitch * t1243);
-    dtau_dqd[4][5] = (-p.rear_right_damping * t221 * t810
-        - p.rear_left_damping * t225 * t811 - p.front_right_damping * t229 * t812
-        - p.front_left_damping * t233 * t813 + p.rear_right_damping * t218 * t810
-        + t691 * t810 + p.rear_left_damping * t222 * t811 + t693 * t811
-        + p.front_right_damping * t226 * t812 + t695 * t812
-        + p.front_left_damping * t230 * t813 + t697 * t813)
+    dtau_dqd[4][5] = (-p.rear_right_damping * t221 * t810 - p.rear_left_damping * t225 * t811
+            - p.front_right_damping * t229 * t812 - p.front_left_damping * t233 * t813
+            + p.rear_right_damping * t218 * t810 + t691 * t810 + p.rear_left_damping * t222 * t811
+            + t693 * t811 + p.front_right_damping * t226 * t812 + t695 * t812
+            + p.front_left_damping * t230 * t813 + t697 * t813)
         + (c_pitch * t1339 + s_pitch * t1338);
     dtau_dqd[4][6] = c_pitch * t1372 + s_pitch * t1371;
     dtau_dqd[4][7] = c_pitch * t1400 + s_pitch * t1399;
@@ -6754,20 +6315,19 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqd[4][10] = c_pitch * t1480 + s_pitch * t1479;
     dtau_dqd[4][11] = c_pitch * t1499 + s_pitch * t1498;
     dtau_dqd[5][2] = -p.rear_right_damping * t219 - p.rear_right_damping * t220
-        - p.rear_left_damping * t223 - p.rear_left_damping * t224
-        - p.front_right_damping * t227 - p.front_right_damping * t228
-        - p.front_left_damping * t231 - p.front_left_damping * t232;
+        - p.rear_left_damping * t223 - p.rear_left_damping * t224 - p.front_right_damping * t227
+        - p.front_right_damping * t228 - p.front_left_damping * t231 - p.front_left_damping * t232;
     dtau_dqd[5][3] = t1143;
     dtau_dqd[5][4] = t1240
         + (-p.rear_right_damping * t219 * t661 - p.rear_right_damping * t220 * t661
-            - p.rear_left_damping * t223 * t662 - p.rear_left_damping * t224 * t662
-            - p.front_right_damping * t227 * t663 - p.front_right_damping * t228 * t663
-            - p.front_left_damping * t231 * t664 - p.front_left_damping * t232 * t664);
+                - p.rear_left_damping * t223 * t662 - p.rear_left_damping * t224 * t662
+                - p.front_right_damping * t227 * t663 - p.front_right_damping * t228 * t663
+                - p.front_left_damping * t231 * t664 - p.front_left_damping * t232 * t664);
     dtau_dqd[5][5] = t1335
         + (-p.rear_right_damping * t219 * t810 - p.rear_right_damping * t220 * t810
-            - p.rear_left_damping * t223 * t811 - p.rear_left_damping * t224 * t811
-            - p.front_right_damping * t227 * t812 - p.front_right_damping * t228 * t812
-            - p.front_left_damping * t231 * t813 - p.front_left_damping * t232 * t813);
+                - p.rear_left_damping * t223 * t811 - p.rear_left_damping * t224 * t811
+                - p.front_right_damping * t227 * t812 - p.front_right_damping * t228 * t812
+                - p.front_left_damping * t231 * t813 - p.front_left_damping * t232 * t813);
     dtau_dqd[5][6] = t1369;
     dtau_dqd[5][7] = t1397;
     dtau_dqd[5][8] = t1416;
@@ -6839,11 +6399,8 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqdd[2][10] = s_roll * s_a2_q1 * t111 + c_roll * t214;
     dtau_dqdd[2][11] = c_roll * t91 + s_roll * s_a2_q1 * t89;
     dtau_dqdd[3][3] = s_roll * t183
-        + c_roll
-            * (s_roll * t181
-                + c_roll
-                    * (c_pitch * (-t176 + c_pitch * t167)
-                        - s_pitch * (t179 - s_pitch * t162)));
+        + c_roll * (s_roll * t181
+                + c_roll * (c_pitch * (-t176 + c_pitch * t167) - s_pitch * (t179 - s_pitch * t162)));
     dtau_dqdd[3][4] = s_roll * t178 + c_roll * (c_pitch * t180 - s_pitch * t177);
     dtau_dqdd[3][5] = t183;
     dtau_dqdd[3][6] = s_roll * t187 + c_roll * (c_pitch * t188 - s_pitch * t186);
@@ -7082,38 +6639,38 @@ pub fn forward_dynamics_derivatives(
         + p.front_left_free_length + h_front_left;
     let deflection_rate_front_left = hd_front_left
         - (z_dot
-            + (roll_dot * c_roll * p.front_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+                + (roll_dot * c_roll * p.front_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
     let deflection_front_right = -(z + (s_roll * p.front_right_point_y + t6 - t7))
         + p.front_right_free_length + h_front_right;
     let deflection_rate_front_right = hd_front_right
         - (z_dot
-            + (roll_dot * c_roll * p.front_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+                + (roll_dot * c_roll * p.front_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
     let deflection_rear_left = -(z + (s_roll * p.rear_left_point_y + t8 - t9))
         + p.rear_left_free_length + h_rear_left;
     let deflection_rate_rear_left = hd_rear_left
         - (z_dot
-            + (roll_dot * c_roll * p.rear_left_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+                + (roll_dot * c_roll * p.rear_left_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
     let deflection_rear_right = -(z + (s_roll * p.rear_right_point_y + t10 - t11))
         + p.rear_right_free_length + h_rear_right;
     let deflection_rate_rear_right = hd_rear_right
         - (z_dot
-            + (roll_dot * c_roll * p.rear_right_point_y
-                + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                    - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                    - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
+                + (roll_dot * c_roll * p.rear_right_point_y
+                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
+                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
+                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
     let t58 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
     let t59 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
     let t60 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
@@ -7185,8 +6742,7 @@ pub fn forward_dynamics_derivatives(
     let t125 = p.a2_q2_origin_z * p.a2_q2_origin_z * t115;
     let t126 = 2.0 * p.a2_q2_origin_z * t119;
     let t127 = (c_a2_q2 * t123 - s_a2_q2 * t121) - p.a2_q2_origin_z * t118;
-    let t128 = (p.a2_q1_inertia_xx + t108)
-        + ((c_a2_q2 * t121 + s_a2_q2 * t123) + t126 + t125);
+    let t128 = (p.a2_q1_inertia_xx + t108) + ((c_a2_q2 * t121 + s_a2_q2 * t123) + t126 + t125);
     let t129 = (p.a2_q1_inertia_yy + t108) + (t113 + t126 + t125);
     let t130 = p.a2_q1_mass + t115;
     let t131 = p.a2_q1_mass * p.a2_q1_com_z + (t119 + p.a2_q2_origin_z * t115);
@@ -7194,8 +6750,7 @@ pub fn forward_dynamics_derivatives(
     let t133 = s_a2_q1 * t127;
     let t134 = p.a2_mount_x * c_a2_q1 * t118;
     let t135 = p.a2_mount_y * s_a2_q1 * t118;
-    let t136 = t130
-        * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+    let t136 = t130 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
     let t137 = 2.0 * (t134 + t135 + p.a2_mount_z * t131);
     let t138 = p.a2_mount_z * c_a2_q1 * t118;
@@ -7219,8 +6774,7 @@ pub fn forward_dynamics_derivatives(
     let t155 = p.a1_q2_origin_z * p.a1_q2_origin_z * t145;
     let t156 = 2.0 * p.a1_q2_origin_z * t149;
     let t157 = (c_a1_q2 * t153 - s_a1_q2 * t151) - p.a1_q2_origin_z * t148;
-    let t158 = (p.a1_q1_inertia_xx + t106)
-        + ((c_a1_q2 * t151 + s_a1_q2 * t153) + t156 + t155);
+    let t158 = (p.a1_q1_inertia_xx + t106) + ((c_a1_q2 * t151 + s_a1_q2 * t153) + t156 + t155);
     let t159 = (p.a1_q1_inertia_yy + t106) + (t143 + t156 + t155);
     let t160 = p.a1_q1_mass + t145;
     let t161 = p.a1_q1_mass * p.a1_q1_com_z + (t149 + p.a1_q2_origin_z * t145);
@@ -7228,42 +6782,37 @@ pub fn forward_dynamics_derivatives(
     let t163 = s_a1_q1 * t157;
     let t164 = p.a1_mount_x * c_a1_q1 * t148;
     let t165 = p.a1_mount_y * s_a1_q1 * t148;
-    let t166 = t160
-        * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+    let t166 = t160 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
     let t167 = 2.0 * (t164 + t165 + p.a1_mount_z * t161);
     let t168 = p.a1_mount_z * c_a1_q1 * t148;
     let t169 = p.a1_mount_z * s_a1_q1 * t148;
     let t170 = (p.platform_inertia_xx
-        + ((c_a2_q1 * c_a2_q1 * t128 + s_a2_q1 * s_a2_q1 * t129) - 2.0 * t134 + t137
-            - p.a2_mount_x * p.a2_mount_x * t130 + t136))
+            + ((c_a2_q1 * c_a2_q1 * t128 + s_a2_q1 * s_a2_q1 * t129) - 2.0 * t134 + t137
+                    - p.a2_mount_x * p.a2_mount_x * t130 + t136))
         + ((c_a1_q1 * c_a1_q1 * t158 + s_a1_q1 * s_a1_q1 * t159) - 2.0 * t164 + t167
-            - p.a1_mount_x * p.a1_mount_x * t160 + t166);
+                - p.a1_mount_x * p.a1_mount_x * t160 + t166);
     let t171 = ((c_a2_q1 * s_a2_q1 * t128 - c_a2_q1 * s_a2_q1 * t129)
-        - p.a2_mount_x * p.a2_mount_y * t130 - p.a2_mount_x * s_a2_q1 * t118
-        - p.a2_mount_y * c_a2_q1 * t118)
+            - p.a2_mount_x * p.a2_mount_y * t130 - p.a2_mount_x * s_a2_q1 * t118
+            - p.a2_mount_y * c_a2_q1 * t118)
         + ((c_a1_q1 * s_a1_q1 * t158 - c_a1_q1 * s_a1_q1 * t159)
-            - p.a1_mount_x * p.a1_mount_y * t160 - p.a1_mount_x * s_a1_q1 * t148
-            - p.a1_mount_y * c_a1_q1 * t148);
+                - p.a1_mount_x * p.a1_mount_y * t160 - p.a1_mount_x * s_a1_q1 * t148
+                - p.a1_mount_y * c_a1_q1 * t148);
     let t172 = (t132 - p.a2_mount_x * p.a2_mount_z * t130 - p.a2_mount_x * t131 - t138)
         + (t162 - p.a1_mount_x * p.a1_mount_z * t160 - p.a1_mount_x * t161 - t168);
     let t173 = (p.platform_inertia_yy
-        + ((s_a2_q1 * s_a2_q1 * t128 + c_a2_q1 * c_a2_q1 * t129) - 2.0 * t135 + t137
-            + t136 - p.a2_mount_y * p.a2_mount_y * t130))
-        + ((s_a1_q1 * s_a1_q1 * t158 + c_a1_q1 * c_a1_q1 * t159) - 2.0 * t165 + t167
-            + t166 - p.a1_mount_y * p.a1_mount_y * t160);
+            + ((s_a2_q1 * s_a2_q1 * t128 + c_a2_q1 * c_a2_q1 * t129) - 2.0 * t135 + t137 + t136
+                    - p.a2_mount_y * p.a2_mount_y * t130))
+        + ((s_a1_q1 * s_a1_q1 * t158 + c_a1_q1 * c_a1_q1 * t159) - 2.0 * t165 + t167 + t166
+                - p.a1_mount_y * p.a1_mount_y * t160);
     let t174 = (t133 - p.a2_mount_y * p.a2_mount_z * t130 - p.a2_mount_y * t131 - t139)
         + (t163 - p.a1_mount_y * p.a1_mount_z * t160 - p.a1_mount_y * t161 - t169);
     let t175 = (p.platform_inertia_zz
-        + (t124 - 2.0 * p.a2_mount_z * t131 + t137 + t136
-            - p.a2_mount_z * p.a2_mount_z * t130))
-        + (t154 - 2.0 * p.a1_mount_z * t161 + t167 + t166
-            - p.a1_mount_z * p.a1_mount_z * t160);
+            + (t124 - 2.0 * p.a2_mount_z * t131 + t137 + t136 - p.a2_mount_z * p.a2_mount_z * t130))
+        + (t154 - 2.0 * p.a1_mount_z * t161 + t167 + t166 - p.a1_mount_z * p.a1_mount_z * t160);
     let t176 = (p.platform_mass + t130) + t160;
-    let t177 = (c_a2_q1 * t118 + p.a2_mount_x * t130)
-        + (c_a1_q1 * t148 + p.a1_mount_x * t160);
-    let t178 = (s_a2_q1 * t118 + p.a2_mount_y * t130)
-        + (s_a1_q1 * t148 + p.a1_mount_y * t160);
+    let t177 = (c_a2_q1 * t118 + p.a2_mount_x * t130) + (c_a1_q1 * t148 + p.a1_mount_x * t160);
+    let t178 = (s_a2_q1 * t118 + p.a2_mount_y * t130) + (s_a1_q1 * t148 + p.a1_mount_y * t160);
     let t179 = (t131 + p.a2_mount_z * t130) + (t161 + p.a1_mount_z * t160);
     let t180 = c_pitch * t177;
     let t181 = s_pitch * t179;
@@ -7348,8 +6897,7 @@ pub fn forward_dynamics_derivatives(
     let t260 = c_a1_q1 * t253 - s_a1_q1 * t252;
     let t261 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z;
     let t262 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z;
-    let t263 = -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z
-        - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z;
+    let t263 = -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z;
     let t264 = t261 + (t259 + p.a1_q2_origin_z * t258);
     let t265 = t262 + (t260 - p.a1_q2_origin_z * t257);
     let t266 = t254 + t263;
@@ -7358,15 +6906,13 @@ pub fn forward_dynamics_derivatives(
     let t269 = (s_a1_q2 * t257 + c_a1_q2 * t247) + t268;
     let t270 = c_a1_q2 * t264 - s_a1_q2 * t266;
     let t271 = s_a1_q2 * t264 + c_a1_q2 * t266;
-    let t272 = -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x
-        - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x;
+    let t272 = -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x;
     let t273 = w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x;
     let t274 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x;
     let t275 = t270 + t272;
     let t276 = t274 + (t271 - p.a1_q3_origin_x * t258);
     let t277 = a1_q3_dot * w_a1_q3_x;
-    let t278 = (s_a1_q3 * ((c_a1_q2 * t257 - s_a1_q2 * t247) - t267) + c_a1_q3 * t269)
-        + t277;
+    let t278 = (s_a1_q3 * ((c_a1_q2 * t257 - s_a1_q2 * t247) - t267) + c_a1_q3 * t269) + t277;
     let t279 = w_platform_y * t41 - w_platform_z * t38;
     let t280 = w_platform_z * t37 - w_platform_x * t41;
     let t281 = w_platform_x * t38;
@@ -7382,8 +6928,7 @@ pub fn forward_dynamics_derivatives(
     let t291 = c_a2_q1 * t284 - s_a2_q1 * t283;
     let t292 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z;
     let t293 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z;
-    let t294 = -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z
-        - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z;
+    let t294 = -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z;
     let t295 = t292 + (t290 + p.a2_q2_origin_z * t289);
     let t296 = t293 + (t291 - p.a2_q2_origin_z * t288);
     let t297 = t285 + t294;
@@ -7392,15 +6937,13 @@ pub fn forward_dynamics_derivatives(
     let t300 = (s_a2_q2 * t288 + c_a2_q2 * t247) + t299;
     let t301 = c_a2_q2 * t295 - s_a2_q2 * t297;
     let t302 = s_a2_q2 * t295 + c_a2_q2 * t297;
-    let t303 = -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x
-        - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x;
+    let t303 = -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x;
     let t304 = w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x;
     let t305 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x;
     let t306 = t301 + t303;
     let t307 = t305 + (t302 - p.a2_q3_origin_x * t289);
     let t308 = a2_q3_dot * w_a2_q3_x;
-    let t309 = (s_a2_q3 * ((c_a2_q2 * t288 - s_a2_q2 * t247) - t298) + c_a2_q3 * t300)
-        + t308;
+    let t309 = (s_a2_q3 * ((c_a2_q2 * t288 - s_a2_q2 * t247) - t298) + c_a2_q3 * t300) + t308;
     let t310 = w_platform_z * w_platform_y * p.platform_inertia_zz
         - w_platform_z * w_platform_y * p.platform_inertia_yy;
     let t311 = w_platform_x * w_platform_z * p.platform_inertia_xx
@@ -7409,16 +6952,14 @@ pub fn forward_dynamics_derivatives(
     let t313 = t312 - w_platform_x * w_platform_y * p.platform_inertia_xx;
     let t314 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z;
     let t315 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z;
-    let t316 = -w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
-        - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z;
+    let t316 = -w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z;
     let t317 = t314 + (t259 + p.a1_q1_com_z * t258);
     let t318 = t315 + (t260 - p.a1_q1_com_z * t257);
     let t319 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy;
     let t320 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx;
     let t321 = w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
         - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx;
-    let t322 = -w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
-        - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x;
+    let t322 = -w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x;
     let t323 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x;
     let t324 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x;
     let t325 = t323 + (t265 + p.a1_q2_com_x * t269);
@@ -7427,8 +6968,7 @@ pub fn forward_dynamics_derivatives(
         - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy;
     let t328 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz;
     let t329 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t330 = -w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
-        - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x;
+    let t330 = -w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x;
     let t331 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x;
     let t332 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x;
     let t333 = (c_a1_q3 * t275 - s_a1_q3 * t276) + t330;
@@ -7442,16 +6982,14 @@ pub fn forward_dynamics_derivatives(
     let t340 = p.a1_q3_mass * p.a1_q3_com_x * t334 + (p.a1_q3_inertia_zz * t278 + t338);
     let t341 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z;
     let t342 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z;
-    let t343 = -w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
-        - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z;
+    let t343 = -w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z;
     let t344 = t341 + (t290 + p.a2_q1_com_z * t289);
     let t345 = t342 + (t291 - p.a2_q1_com_z * t288);
     let t346 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy;
     let t347 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx;
     let t348 = w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
         - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx;
-    let t349 = -w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
-        - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x;
+    let t349 = -w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x;
     let t350 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x;
     let t351 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x;
     let t352 = t350 + (t296 + p.a2_q2_com_x * t300);
@@ -7460,8 +6998,7 @@ pub fn forward_dynamics_derivatives(
         - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy;
     let t355 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz;
     let t356 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t357 = -w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
-        - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x;
+    let t357 = -w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x;
     let t358 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x;
     let t359 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x;
     let t360 = (c_a2_q3 * t306 - s_a2_q3 * t307) + t357;
@@ -7481,16 +7018,15 @@ pub fn forward_dynamics_derivatives(
     let t372 = p.a2_q2_mass * t352 + p.a2_q3_mass * t361;
     let t373 = p.a2_q2_mass * t353 + t368;
     let t374 = t354 + (t369 + s_a2_q3 * t367);
-    let t375 = (-p.a2_q2_mass * p.a2_q2_com_x * t353
-        + (p.a2_q2_inertia_yy * t289 - t355)) + (t366 - p.a2_q3_origin_x * t368);
+    let t375 = (-p.a2_q2_mass * p.a2_q2_com_x * t353 + (p.a2_q2_inertia_yy * t289 - t355))
+        + (t366 - p.a2_q3_origin_x * t368);
     let t376 = (p.a2_q2_mass * p.a2_q2_com_x * t352 + (p.a2_q2_inertia_zz * t300 + t356))
         + ((c_a2_q3 * t367 - t370) + p.a2_q3_origin_x * p.a2_q3_mass * t361);
     let t377 = c_a2_q2 * t371 + s_a2_q2 * t373;
     let t378 = p.a2_q1_mass * t344 + t377;
     let t379 = p.a2_q1_mass * t345 + t372;
     let t380 = p.a2_q1_mass * (t285 + t343) + (c_a2_q2 * t373 - s_a2_q2 * t371);
-    let t381 = (-p.a2_q1_mass * p.a2_q1_com_z * t345
-        + (p.a2_q1_inertia_xx * t288 - t346))
+    let t381 = (-p.a2_q1_mass * p.a2_q1_com_z * t345 + (p.a2_q1_inertia_xx * t288 - t346))
         + ((c_a2_q2 * t374 + s_a2_q2 * t376) - p.a2_q2_origin_z * t372);
     let t382 = (p.a2_q1_mass * p.a2_q1_com_z * t344 + (p.a2_q1_inertia_yy * t289 + t347))
         + (t375 + p.a2_q2_origin_z * t377);
@@ -7505,16 +7041,15 @@ pub fn forward_dynamics_derivatives(
     let t390 = p.a1_q2_mass * t325 + p.a1_q3_mass * t334;
     let t391 = p.a1_q2_mass * t326 + t386;
     let t392 = t327 + (t387 + s_a1_q3 * t340);
-    let t393 = (-p.a1_q2_mass * p.a1_q2_com_x * t326
-        + (p.a1_q2_inertia_yy * t258 - t328)) + (t339 - p.a1_q3_origin_x * t386);
+    let t393 = (-p.a1_q2_mass * p.a1_q2_com_x * t326 + (p.a1_q2_inertia_yy * t258 - t328))
+        + (t339 - p.a1_q3_origin_x * t386);
     let t394 = (p.a1_q2_mass * p.a1_q2_com_x * t325 + (p.a1_q2_inertia_zz * t269 + t329))
         + ((c_a1_q3 * t340 - t388) + p.a1_q3_origin_x * p.a1_q3_mass * t334);
     let t395 = c_a1_q2 * t389 + s_a1_q2 * t391;
     let t396 = p.a1_q1_mass * t317 + t395;
     let t397 = p.a1_q1_mass * t318 + t390;
     let t398 = p.a1_q1_mass * (t254 + t316) + (c_a1_q2 * t391 - s_a1_q2 * t389);
-    let t399 = (-p.a1_q1_mass * p.a1_q1_com_z * t318
-        + (p.a1_q1_inertia_xx * t257 - t319))
+    let t399 = (-p.a1_q1_mass * p.a1_q1_com_z * t318 + (p.a1_q1_inertia_xx * t257 - t319))
         + ((c_a1_q2 * t392 + s_a1_q2 * t394) - p.a1_q2_origin_z * t390);
     let t400 = (p.a1_q1_mass * p.a1_q1_com_z * t317 + (p.a1_q1_inertia_yy * t258 + t320))
         + (t393 + p.a1_q2_origin_z * t395);
@@ -7525,49 +7060,37 @@ pub fn forward_dynamics_derivatives(
     let t405 = t385 + t403;
     let t406 = t380 + t398;
     let t407 = ((p.platform_inertia_xx * t246 + t310)
-        + ((c_a2_q1 * t381 - s_a2_q1 * t382)
-            + (p.a2_mount_y * t380 - p.a2_mount_z * t385)))
-        + ((c_a1_q1 * t399 - s_a1_q1 * t400)
-            + (p.a1_mount_y * t398 - p.a1_mount_z * t403));
+            + ((c_a2_q1 * t381 - s_a2_q1 * t382) + (p.a2_mount_y * t380 - p.a2_mount_z * t385)))
+        + ((c_a1_q1 * t399 - s_a1_q1 * t400) + (p.a1_mount_y * t398 - p.a1_mount_z * t403));
     let t408 = ((p.platform_inertia_yy * t242 + t311)
-        + ((s_a2_q1 * t381 + c_a2_q1 * t382)
-            + (p.a2_mount_z * t384 - p.a2_mount_x * t380)))
-        + ((s_a1_q1 * t399 + c_a1_q1 * t400)
-            + (p.a1_mount_z * t402 - p.a1_mount_x * t398));
+            + ((s_a2_q1 * t381 + c_a2_q1 * t382) + (p.a2_mount_z * t384 - p.a2_mount_x * t380)))
+        + ((s_a1_q1 * t399 + c_a1_q1 * t400) + (p.a1_mount_z * t402 - p.a1_mount_x * t398));
     let t409 = ((p.platform_inertia_zz * t247 + t313)
-        + (t383 + (p.a2_mount_x * t385 - p.a2_mount_y * t384)))
+            + (t383 + (p.a2_mount_x * t385 - p.a2_mount_y * t384)))
         + (t401 + (p.a1_mount_x * t403 - p.a1_mount_y * t402));
     let t410 = c_pitch * t404 + s_pitch * t406;
     let t411 = c_pitch * t406 - s_pitch * t404;
     let t412 = c_roll * t405 - s_roll * t411;
-    let t413 = c_roll * p.rear_right_point_x * p.rear_right_stiffness
-        * deflection_rear_right
+    let t413 = c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
         + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-        + c_roll * p.front_right_point_x * p.front_right_stiffness
-            * deflection_front_right
+        + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
         + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left;
-    let t414 = -c_roll * p.rear_right_point_z * p.rear_right_stiffness
-        * deflection_rear_right
+    let t414 = -c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
         - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-        - c_roll * p.front_right_point_z * p.front_right_stiffness
-            * deflection_front_right
+        - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
         - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
     let t415 = -p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
         - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
         - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
         - p.front_left_point_y * p.front_left_stiffness * deflection_front_left;
-    let t416 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness
-        * deflection_rear_right
+    let t416 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
         + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-        + s_pitch * p.front_right_point_x * p.front_right_stiffness
-            * deflection_front_right
+        + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
         + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
         - c_pitch * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
         - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-        - c_pitch * p.front_right_point_z * p.front_right_stiffness
-            * deflection_front_right
-        - c_pitch * p.front_left_point_z * p.front_left_stiffness
-            * deflection_front_left;
+        - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
+        - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
     let t609 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness;
     let t610 = s_pitch * p.rear_left_point_x * p.rear_left_stiffness;
     let t611 = s_pitch * p.front_right_point_x * p.front_right_stiffness;
@@ -7616,36 +7139,32 @@ pub fn forward_dynamics_derivatives(
     let t762 = w_a1_q3_x * p.a1_q3_com_x;
     let t791 = -roll_dot * s_roll * p.rear_right_point_y
         + (-c_roll * roll_dot * c_pitch * p.rear_right_point_z
-            + s_roll * pitch_dot * s_pitch * p.rear_right_point_z)
+                + s_roll * pitch_dot * s_pitch * p.rear_right_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.rear_right_point_x
-            - c_roll * roll_dot * s_pitch * p.rear_right_point_x);
+                - c_roll * roll_dot * s_pitch * p.rear_right_point_x);
     let t792 = -roll_dot * s_roll * p.rear_left_point_y
         + (-c_roll * roll_dot * c_pitch * p.rear_left_point_z
-            + s_roll * pitch_dot * s_pitch * p.rear_left_point_z)
+                + s_roll * pitch_dot * s_pitch * p.rear_left_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.rear_left_point_x
-            - c_roll * roll_dot * s_pitch * p.rear_left_point_x);
+                - c_roll * roll_dot * s_pitch * p.rear_left_point_x);
     let t793 = -roll_dot * s_roll * p.front_right_point_y
         + (-c_roll * roll_dot * c_pitch * p.front_right_point_z
-            + s_roll * pitch_dot * s_pitch * p.front_right_point_z)
+                + s_roll * pitch_dot * s_pitch * p.front_right_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.front_right_point_x
-            - c_roll * roll_dot * s_pitch * p.front_right_point_x);
+                - c_roll * roll_dot * s_pitch * p.front_right_point_x);
     let t794 = -roll_dot * s_roll * p.front_left_point_y
         + (-c_roll * roll_dot * c_pitch * p.front_left_point_z
-            + s_roll * pitch_dot * s_pitch * p.front_left_point_z)
+                + s_roll * pitch_dot * s_pitch * p.front_left_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.front_left_point_x
-            - c_roll * roll_dot * s_pitch * p.front_left_point_x);
+                - c_roll * roll_dot * s_pitch * p.front_left_point_x);
     let t795 = t226 - t229 + c_roll * p.rear_right_point_y;
     let t796 = t230 - t233 + c_roll * p.rear_left_point_y;
     let t797 = t234 - t237 + c_roll * p.front_right_point_y;
     let t798 = t238 - t241 + c_roll * p.front_left_point_y;
-    let t799 = (w_a2_q3_y * p.a2_q3_inertia_zz * t711
-        + w_a2_q3_z * p.a2_q3_inertia_zz * t704)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t711
-            + w_a2_q3_z * p.a2_q3_inertia_yy * t704);
-    let t807 = (w_a1_q3_y * p.a1_q3_inertia_zz * t756
-        + w_a1_q3_z * p.a1_q3_inertia_zz * t750)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t756
-            + w_a1_q3_z * p.a1_q3_inertia_yy * t750);
+    let t799 = (w_a2_q3_y * p.a2_q3_inertia_zz * t711 + w_a2_q3_z * p.a2_q3_inertia_zz * t704)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t711 + w_a2_q3_z * p.a2_q3_inertia_yy * t704);
+    let t807 = (w_a1_q3_y * p.a1_q3_inertia_zz * t756 + w_a1_q3_z * p.a1_q3_inertia_zz * t750)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t756 + w_a1_q3_z * p.a1_q3_inertia_yy * t750);
     let t820 = t10 * p.rear_right_damping * deflection_rate_rear_right;
     let t821 = t8 * p.rear_left_damping * deflection_rate_rear_left;
     let t822 = t6 * p.front_right_damping * deflection_rate_front_right;
@@ -7658,22 +7177,14 @@ pub fn forward_dynamics_derivatives(
     let t829 = c_roll * p.front_right_point_y * p.front_right_damping;
     let t830 = t5 * p.front_left_damping * deflection_rate_front_left;
     let t831 = c_roll * p.front_left_point_y * p.front_left_damping;
-    let t832 = p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch
-        * p.rear_right_point_x;
-    let t833 = p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch
-        * p.rear_right_point_z;
-    let t834 = p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch
-        * p.rear_left_point_x;
-    let t835 = p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch
-        * p.rear_left_point_z;
-    let t836 = p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch
-        * p.front_right_point_x;
-    let t837 = p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch
-        * p.front_right_point_z;
-    let t838 = p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch
-        * p.front_left_point_x;
-    let t839 = p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch
-        * p.front_left_point_z;
+    let t832 = p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_x;
+    let t833 = p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_z;
+    let t834 = p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_x;
+    let t835 = p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_z;
+    let t836 = p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_x;
+    let t837 = p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_z;
+    let t838 = p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_x;
+    let t839 = p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_z;
     let t840 = p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right;
     let t841 = p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left;
     let t842 = p.front_right_point_x * p.front_right_stiffness * deflection_front_right;
@@ -7700,47 +7211,42 @@ pub fn forward_dynamics_derivatives(
     let t906 = s_a1_q3 * t905 + c_a1_q3 * t899;
     let t911 = c_a1_q3 * t905 - s_a1_q3 * t899;
     let t940 = (s_pitch * roll_dot * s_roll * p.rear_right_point_z
-        - c_pitch * c_roll * pitch_dot * p.rear_right_point_z)
+            - c_pitch * c_roll * pitch_dot * p.rear_right_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.rear_right_point_x
-            - c_pitch * roll_dot * s_roll * p.rear_right_point_x);
+                - c_pitch * roll_dot * s_roll * p.rear_right_point_x);
     let t941 = (s_pitch * roll_dot * s_roll * p.rear_left_point_z
-        - c_pitch * c_roll * pitch_dot * p.rear_left_point_z)
+            - c_pitch * c_roll * pitch_dot * p.rear_left_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.rear_left_point_x
-            - c_pitch * roll_dot * s_roll * p.rear_left_point_x);
+                - c_pitch * roll_dot * s_roll * p.rear_left_point_x);
     let t942 = (s_pitch * roll_dot * s_roll * p.front_right_point_z
-        - c_pitch * c_roll * pitch_dot * p.front_right_point_z)
+            - c_pitch * c_roll * pitch_dot * p.front_right_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.front_right_point_x
-            - c_pitch * roll_dot * s_roll * p.front_right_point_x);
+                - c_pitch * roll_dot * s_roll * p.front_right_point_x);
     let t943 = (s_pitch * roll_dot * s_roll * p.front_left_point_z
-        - c_pitch * c_roll * pitch_dot * p.front_left_point_z)
+            - c_pitch * c_roll * pitch_dot * p.front_left_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.front_left_point_x
-            - c_pitch * roll_dot * s_roll * p.front_left_point_x);
+                - c_pitch * roll_dot * s_roll * p.front_left_point_x);
     let t944 = -t227 - t228;
     let t945 = -t231 - t232;
     let t946 = -t235 - t236;
     let t947 = -t239 - t240;
     let t948 = (w_a2_q3_y * p.a2_q3_inertia_zz * t867
-        - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz * t849)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t867
-            - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy * t849);
+            - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz * t849)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t867 - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy * t849);
     let t956 = (w_a1_q3_y * p.a1_q3_inertia_zz * t906
-        - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz * t849)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t906
-            - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy * t849);
+            - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz * t849)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t906 - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy * t849);
     let t971 = -t19 - t20;
     let t973 = -2.0 * w_a1_q1_y * p.a1_q2_origin_z * t971
         - 2.0 * w_a1_q1_x * w_a1_q1_y * p.a1_q2_origin_z;
     let t975 = w_a1_q1_y * c_a1_q2 * s_a1_q3 + w_a1_q1_y * s_a1_q2 * c_a1_q3;
     let t980 = w_a1_q1_y * c_a1_q2 * c_a1_q3 - w_a1_q1_y * s_a1_q2 * s_a1_q3;
-    let t1004 = (w_a1_q3_y * p.a1_q3_inertia_zz * t975
-        + w_a1_q3_z * p.a1_q3_inertia_zz * t971)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t975
-            + w_a1_q3_z * p.a1_q3_inertia_yy * t971);
+    let t1004 = (w_a1_q3_y * p.a1_q3_inertia_zz * t975 + w_a1_q3_z * p.a1_q3_inertia_zz * t971)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t975 + w_a1_q3_z * p.a1_q3_inertia_yy * t971);
     let t1017 = -t24 - t25;
     let t1018 = t30 + s_a1_q3 * t1017;
     let t1022 = -t31 + c_a1_q3 * t1017;
-    let t1040 = w_a1_q3_y * p.a1_q3_inertia_zz * t1018
-        - w_a1_q3_y * p.a1_q3_inertia_yy * t1018;
+    let t1040 = w_a1_q3_y * p.a1_q3_inertia_zz * t1018 - w_a1_q3_y * p.a1_q3_inertia_yy * t1018;
     let t1053 = -t31 - t32;
     let t1066 = -t338 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_zz;
     let t1080 = -t42 - t43;
@@ -7748,52 +7254,46 @@ pub fn forward_dynamics_derivatives(
         - 2.0 * w_a2_q1_x * w_a2_q1_y * p.a2_q2_origin_z;
     let t1084 = w_a2_q1_y * c_a2_q2 * s_a2_q3 + w_a2_q1_y * s_a2_q2 * c_a2_q3;
     let t1089 = w_a2_q1_y * c_a2_q2 * c_a2_q3 - w_a2_q1_y * s_a2_q2 * s_a2_q3;
-    let t1113 = (w_a2_q3_y * p.a2_q3_inertia_zz * t1084
-        + w_a2_q3_z * p.a2_q3_inertia_zz * t1080)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t1084
-            + w_a2_q3_z * p.a2_q3_inertia_yy * t1080);
+    let t1113 = (w_a2_q3_y * p.a2_q3_inertia_zz * t1084 + w_a2_q3_z * p.a2_q3_inertia_zz * t1080)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t1084 + w_a2_q3_z * p.a2_q3_inertia_yy * t1080);
     let t1126 = -t47 - t48;
     let t1127 = t53 + s_a2_q3 * t1126;
     let t1131 = -t54 + c_a2_q3 * t1126;
-    let t1149 = w_a2_q3_y * p.a2_q3_inertia_zz * t1127
-        - w_a2_q3_y * p.a2_q3_inertia_yy * t1127;
+    let t1149 = w_a2_q3_y * p.a2_q3_inertia_zz * t1127 - w_a2_q3_y * p.a2_q3_inertia_yy * t1127;
     let t1162 = -t54 - t55;
     let t1175 = -t365 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_zz;
     let t1187 = -c_roll * pitch_dot * s_pitch - roll_dot * s_roll * c_pitch;
-    let t1188 = ((s_roll * t41 + w_platform_y * t58)
-        - (c_roll * c_pitch * t38 + w_platform_z * t60))
+    let t1188 = ((s_roll * t41 + w_platform_y * t58) - (c_roll * c_pitch * t38 + w_platform_z * t60))
         + (roll_dot * c_roll * p.a2_mount_z - p.a2_mount_y * t1187);
     let t1189 = roll_dot * s_roll * s_pitch - c_roll * pitch_dot * c_pitch;
     let t1190 = ((c_roll * c_pitch * t37 + w_platform_z * t59)
-        - (w_platform_x * t58 - c_roll * s_pitch * t41))
+            - (w_platform_x * t58 - c_roll * s_pitch * t41))
         + (p.a2_mount_x * t1187 - p.a2_mount_z * t1189);
     let t1191 = c_a2_q1 * t1188 + s_a2_q1 * t1190;
     let t1192 = -a2_q1_dot * t45 + (roll_dot * c_roll * c_a2_q1 - s_a2_q1 * t1189);
-    let t1193 = (w_a2_q1_z * t45 * p.a2_q1_com_z
-        + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_com_z)
+    let t1193 = (w_a2_q1_z * t45 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_com_z)
         + (t1191 + p.a2_q1_com_z * t1192);
     let t1194 = (w_a2_q1_z * t45 * p.a2_q2_origin_z
-        + c_roll * c_pitch * w_a2_q1_x * p.a2_q2_origin_z)
+            + c_roll * c_pitch * w_a2_q1_x * p.a2_q2_origin_z)
         + (t1191 + p.a2_q2_origin_z * t1192);
-    let t1195 = ((w_platform_x * t60 - c_roll * s_pitch * t38)
-        - (s_roll * t37 + w_platform_y * t59))
+    let t1195 = ((w_platform_x * t60 - c_roll * s_pitch * t38) - (s_roll * t37 + w_platform_y * t59))
         + (p.a2_mount_y * t1189 - roll_dot * c_roll * p.a2_mount_x);
     let t1196 = (-2.0 * w_a2_q1_y * t46 * p.a2_q2_origin_z
-        - 2.0 * w_a2_q1_x * t45 * p.a2_q2_origin_z) + t1195;
+            - 2.0 * w_a2_q1_x * t45 * p.a2_q2_origin_z)
+        + t1195;
     let t1197 = c_a2_q2 * t1194 - s_a2_q2 * t1196;
     let t1198 = t1197
-        + (-2.0 * w_a2_q2_z * t52 * p.a2_q3_origin_x
-            - 2.0 * t46 * w_a2_q2_y * p.a2_q3_origin_x);
+        + (-2.0 * w_a2_q2_z * t52 * p.a2_q3_origin_x - 2.0 * t46 * w_a2_q2_y * p.a2_q3_origin_x);
     let t1199 = s_a2_q2 * t1194 + c_a2_q2 * t1196;
     let t1200 = (w_a2_q2_z * t51 * p.a2_q3_origin_x + w_a2_q2_x * t52 * p.a2_q3_origin_x)
         + (t1199 - p.a2_q3_origin_x * t1192);
-    let t1201 = (-2.0 * w_a2_q3_z * t57 * p.a2_q3_com_x
-        - 2.0 * t46 * w_a2_q3_y * p.a2_q3_com_x) + (c_a2_q3 * t1198 - s_a2_q3 * t1200);
+    let t1201 = (-2.0 * w_a2_q3_z * t57 * p.a2_q3_com_x - 2.0 * t46 * w_a2_q3_y * p.a2_q3_com_x)
+        + (c_a2_q3 * t1198 - s_a2_q3 * t1200);
     let t1202 = (w_a2_q3_z * t56 * p.a2_q3_com_x + w_a2_q3_x * t57 * p.a2_q3_com_x)
         + ((s_a2_q3 * t1198 + c_a2_q3 * t1200) - p.a2_q3_com_x * t1192);
-    let t1203 = p.a2_q2_mass
-        * ((-2.0 * w_a2_q2_z * t52 * p.a2_q2_com_x
-            - 2.0 * t46 * w_a2_q2_y * p.a2_q2_com_x) + t1197)
+    let t1203 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * t52 * p.a2_q2_com_x
+                - 2.0 * t46 * w_a2_q2_y * p.a2_q2_com_x)
+            + t1197)
         + (c_a2_q3 * p.a2_q3_mass * t1201 + s_a2_q3 * p.a2_q3_mass * t1202);
     let t1204 = (w_a2_q2_z * t51 * p.a2_q2_com_x + w_a2_q2_x * t52 * p.a2_q2_com_x)
         + (t1199 - p.a2_q2_com_x * t1192);
@@ -7803,57 +7303,53 @@ pub fn forward_dynamics_derivatives(
     let t1208 = p.a2_q1_mass * t1193 + t1207;
     let t1209 = c_a2_q1 * t1190 - s_a2_q1 * t1188;
     let t1210 = a2_q1_dot * t46 + (c_a2_q1 * t1189 + roll_dot * c_roll * s_a2_q1);
-    let t1211 = (w_a2_q1_z * t46 * p.a2_q1_com_z
-        + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_com_z)
+    let t1211 = (w_a2_q1_z * t46 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_com_z)
         + (t1209 - p.a2_q1_com_z * t1210);
     let t1212 = (w_a2_q1_z * t46 * p.a2_q2_origin_z
-        + c_roll * c_pitch * w_a2_q1_y * p.a2_q2_origin_z)
+            + c_roll * c_pitch * w_a2_q1_y * p.a2_q2_origin_z)
         + (t1209 - p.a2_q2_origin_z * t1210);
     let t1213 = a2_q2_dot * t51 + (s_a2_q2 * t1210 + c_a2_q2 * t1187);
     let t1214 = (w_a2_q2_y * t51 * p.a2_q2_com_x + t46 * w_a2_q2_x * p.a2_q2_com_x)
         + (t1212 + p.a2_q2_com_x * t1213);
     let t1215 = a2_q3_dot * t56
-        + (s_a2_q3 * (-a2_q2_dot * t52 + (c_a2_q2 * t1210 - s_a2_q2 * t1187))
-            + c_a2_q3 * t1213);
+        + (s_a2_q3 * (-a2_q2_dot * t52 + (c_a2_q2 * t1210 - s_a2_q2 * t1187)) + c_a2_q3 * t1213);
     let t1216 = (w_a2_q3_y * t56 * p.a2_q3_com_x + t46 * w_a2_q3_x * p.a2_q3_com_x)
         + (((w_a2_q2_y * t51 * p.a2_q3_origin_x + t46 * w_a2_q2_x * p.a2_q3_origin_x)
-            + (t1212 + p.a2_q3_origin_x * t1213)) + p.a2_q3_com_x * t1215);
+                    + (t1212 + p.a2_q3_origin_x * t1213))
+                + p.a2_q3_com_x * t1215);
     let t1217 = p.a2_q2_mass * t1214 + p.a2_q3_mass * t1216;
     let t1218 = p.a2_q1_mass * t1211 + t1217;
     let t1219 = c_a2_q1 * t1208 - s_a2_q1 * t1218;
-    let t1220 = ((s_roll * t18 + w_platform_y * t61)
-        - (c_roll * c_pitch * t15 + w_platform_z * t63))
+    let t1220 = ((s_roll * t18 + w_platform_y * t61) - (c_roll * c_pitch * t15 + w_platform_z * t63))
         + (roll_dot * c_roll * p.a1_mount_z - p.a1_mount_y * t1187);
     let t1221 = ((c_roll * c_pitch * t14 + w_platform_z * t62)
-        - (w_platform_x * t61 - c_roll * s_pitch * t18))
+            - (w_platform_x * t61 - c_roll * s_pitch * t18))
         + (p.a1_mount_x * t1187 - p.a1_mount_z * t1189);
     let t1222 = c_a1_q1 * t1220 + s_a1_q1 * t1221;
     let t1223 = -a1_q1_dot * t22 + (roll_dot * c_roll * c_a1_q1 - s_a1_q1 * t1189);
-    let t1224 = (w_a1_q1_z * t22 * p.a1_q1_com_z
-        + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_com_z)
+    let t1224 = (w_a1_q1_z * t22 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_com_z)
         + (t1222 + p.a1_q1_com_z * t1223);
     let t1225 = (w_a1_q1_z * t22 * p.a1_q2_origin_z
-        + c_roll * c_pitch * w_a1_q1_x * p.a1_q2_origin_z)
+            + c_roll * c_pitch * w_a1_q1_x * p.a1_q2_origin_z)
         + (t1222 + p.a1_q2_origin_z * t1223);
-    let t1226 = ((w_platform_x * t63 - c_roll * s_pitch * t15)
-        - (s_roll * t14 + w_platform_y * t62))
+    let t1226 = ((w_platform_x * t63 - c_roll * s_pitch * t15) - (s_roll * t14 + w_platform_y * t62))
         + (p.a1_mount_y * t1189 - roll_dot * c_roll * p.a1_mount_x);
     let t1227 = (-2.0 * w_a1_q1_y * t23 * p.a1_q2_origin_z
-        - 2.0 * w_a1_q1_x * t22 * p.a1_q2_origin_z) + t1226;
+            - 2.0 * w_a1_q1_x * t22 * p.a1_q2_origin_z)
+        + t1226;
     let t1228 = c_a1_q2 * t1225 - s_a1_q2 * t1227;
     let t1229 = t1228
-        + (-2.0 * w_a1_q2_z * t29 * p.a1_q3_origin_x
-            - 2.0 * t23 * w_a1_q2_y * p.a1_q3_origin_x);
+        + (-2.0 * w_a1_q2_z * t29 * p.a1_q3_origin_x - 2.0 * t23 * w_a1_q2_y * p.a1_q3_origin_x);
     let t1230 = s_a1_q2 * t1225 + c_a1_q2 * t1227;
     let t1231 = (w_a1_q2_z * t28 * p.a1_q3_origin_x + w_a1_q2_x * t29 * p.a1_q3_origin_x)
         + (t1230 - p.a1_q3_origin_x * t1223);
-    let t1232 = (-2.0 * w_a1_q3_z * t34 * p.a1_q3_com_x
-        - 2.0 * t23 * w_a1_q3_y * p.a1_q3_com_x) + (c_a1_q3 * t1229 - s_a1_q3 * t1231);
+    let t1232 = (-2.0 * w_a1_q3_z * t34 * p.a1_q3_com_x - 2.0 * t23 * w_a1_q3_y * p.a1_q3_com_x)
+        + (c_a1_q3 * t1229 - s_a1_q3 * t1231);
     let t1233 = (w_a1_q3_z * t33 * p.a1_q3_com_x + w_a1_q3_x * t34 * p.a1_q3_com_x)
         + ((s_a1_q3 * t1229 + c_a1_q3 * t1231) - p.a1_q3_com_x * t1223);
-    let t1234 = p.a1_q2_mass
-        * ((-2.0 * w_a1_q2_z * t29 * p.a1_q2_com_x
-            - 2.0 * t23 * w_a1_q2_y * p.a1_q2_com_x) + t1228)
+    let t1234 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * t29 * p.a1_q2_com_x
+                - 2.0 * t23 * w_a1_q2_y * p.a1_q2_com_x)
+            + t1228)
         + (c_a1_q3 * p.a1_q3_mass * t1232 + s_a1_q3 * p.a1_q3_mass * t1233);
     let t1235 = (w_a1_q2_z * t28 * p.a1_q2_com_x + w_a1_q2_x * t29 * p.a1_q2_com_x)
         + (t1230 - p.a1_q2_com_x * t1223);
@@ -7863,34 +7359,29 @@ pub fn forward_dynamics_derivatives(
     let t1239 = p.a1_q1_mass * t1224 + t1238;
     let t1240 = c_a1_q1 * t1221 - s_a1_q1 * t1220;
     let t1241 = a1_q1_dot * t23 + (c_a1_q1 * t1189 + roll_dot * c_roll * s_a1_q1);
-    let t1242 = (w_a1_q1_z * t23 * p.a1_q1_com_z
-        + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_com_z)
+    let t1242 = (w_a1_q1_z * t23 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_com_z)
         + (t1240 - p.a1_q1_com_z * t1241);
     let t1243 = (w_a1_q1_z * t23 * p.a1_q2_origin_z
-        + c_roll * c_pitch * w_a1_q1_y * p.a1_q2_origin_z)
+            + c_roll * c_pitch * w_a1_q1_y * p.a1_q2_origin_z)
         + (t1240 - p.a1_q2_origin_z * t1241);
     let t1244 = a1_q2_dot * t28 + (s_a1_q2 * t1241 + c_a1_q2 * t1187);
     let t1245 = (w_a1_q2_y * t28 * p.a1_q2_com_x + t23 * w_a1_q2_x * p.a1_q2_com_x)
         + (t1243 + p.a1_q2_com_x * t1244);
     let t1246 = a1_q3_dot * t33
-        + (s_a1_q3 * (-a1_q2_dot * t29 + (c_a1_q2 * t1241 - s_a1_q2 * t1187))
-            + c_a1_q3 * t1244);
+        + (s_a1_q3 * (-a1_q2_dot * t29 + (c_a1_q2 * t1241 - s_a1_q2 * t1187)) + c_a1_q3 * t1244);
     let t1247 = (w_a1_q3_y * t33 * p.a1_q3_com_x + t23 * w_a1_q3_x * p.a1_q3_com_x)
         + (((w_a1_q2_y * t28 * p.a1_q3_origin_x + t23 * w_a1_q2_x * p.a1_q3_origin_x)
-            + (t1243 + p.a1_q3_origin_x * t1244)) + p.a1_q3_com_x * t1246);
+                    + (t1243 + p.a1_q3_origin_x * t1244))
+                + p.a1_q3_com_x * t1246);
     let t1248 = p.a1_q2_mass * t1245 + p.a1_q3_mass * t1247;
     let t1249 = p.a1_q1_mass * t1242 + t1248;
     let t1250 = c_a1_q1 * t1239 - s_a1_q1 * t1249;
     let t1251 = t1219 + t1250;
-    let t1252 = p.a2_q1_mass
-        * (t1195
-            + (-2.0 * w_a2_q1_y * t46 * p.a2_q1_com_z
-                - 2.0 * w_a2_q1_x * t45 * p.a2_q1_com_z))
+    let t1252 = p.a2_q1_mass * (t1195
+            + (-2.0 * w_a2_q1_y * t46 * p.a2_q1_com_z - 2.0 * w_a2_q1_x * t45 * p.a2_q1_com_z))
         + (c_a2_q2 * t1206 - s_a2_q2 * t1203);
-    let t1253 = p.a1_q1_mass
-        * (t1226
-            + (-2.0 * w_a1_q1_y * t23 * p.a1_q1_com_z
-                - 2.0 * w_a1_q1_x * t22 * p.a1_q1_com_z))
+    let t1253 = p.a1_q1_mass * (t1226
+            + (-2.0 * w_a1_q1_y * t23 * p.a1_q1_com_z - 2.0 * w_a1_q1_x * t22 * p.a1_q1_com_z))
         + (c_a1_q2 * t1237 - s_a1_q2 * t1234);
     let t1254 = t1252 + t1253;
     let t1255 = c_pitch * t1251 + s_pitch * t1254;
@@ -7899,132 +7390,126 @@ pub fn forward_dynamics_derivatives(
     let t1258 = t1256 + t1257;
     let t1259 = c_pitch * t1254 - s_pitch * t1251;
     let t1260 = c_roll * t1258 - s_roll * t1259;
-    let t1261 = (w_a2_q3_y * t57 * p.a2_q3_inertia_zz
-        + t46 * w_a2_q3_z * p.a2_q3_inertia_zz)
+    let t1261 = (w_a2_q3_y * t57 * p.a2_q3_inertia_zz + t46 * w_a2_q3_z * p.a2_q3_inertia_zz)
         - (w_a2_q3_y * t57 * p.a2_q3_inertia_yy + t46 * w_a2_q3_z * p.a2_q3_inertia_yy);
     let t1262 = p.a2_q3_mass * p.a2_q3_com_x * t1216
         + ((w_a2_q3_y * t56 * p.a2_q3_inertia_yy + t46 * w_a2_q3_x * p.a2_q3_inertia_yy)
-            + p.a2_q3_inertia_zz * t1215);
-    let t1263 = ((w_a2_q2_y * t52 * p.a2_q2_inertia_zz
-        + t46 * w_a2_q2_z * p.a2_q2_inertia_zz)
-        - (w_a2_q2_y * t52 * p.a2_q2_inertia_yy + t46 * w_a2_q2_z * p.a2_q2_inertia_yy))
+                + p.a2_q3_inertia_zz * t1215);
+    let t1263 = ((w_a2_q2_y * t52 * p.a2_q2_inertia_zz + t46 * w_a2_q2_z * p.a2_q2_inertia_zz)
+            - (w_a2_q2_y * t52 * p.a2_q2_inertia_yy + t46 * w_a2_q2_z * p.a2_q2_inertia_yy))
         + (c_a2_q3 * t1261 + s_a2_q3 * t1262);
     let t1264 = (p.a2_q2_mass * p.a2_q2_com_x * t1214
-        + ((w_a2_q2_y * t51 * p.a2_q2_inertia_yy + t46 * w_a2_q2_x * p.a2_q2_inertia_yy)
-            + p.a2_q2_inertia_zz * t1213))
-        + ((-s_a2_q3 * t1261 + c_a2_q3 * t1262)
-            + p.a2_q3_origin_x * p.a2_q3_mass * t1216);
+            + ((w_a2_q2_y * t51 * p.a2_q2_inertia_yy + t46 * w_a2_q2_x * p.a2_q2_inertia_yy)
+                    + p.a2_q2_inertia_zz * t1213))
+        + ((-s_a2_q3 * t1261 + c_a2_q3 * t1262) + p.a2_q3_origin_x * p.a2_q3_mass * t1216);
     let t1265 = (-p.a2_q1_mass * p.a2_q1_com_z * t1211
-        + (-(w_a2_q1_z * t46 * p.a2_q1_inertia_yy
-            + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_inertia_yy)
-            + p.a2_q1_inertia_xx * t1210))
+            + (-(w_a2_q1_z * t46 * p.a2_q1_inertia_yy
+                        + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_inertia_yy)
+                    + p.a2_q1_inertia_xx * t1210))
         + ((c_a2_q2 * t1263 + s_a2_q2 * t1264) - p.a2_q2_origin_z * t1217);
     let t1266 = -p.a2_q3_mass * p.a2_q3_com_x * t1202
         + (-(w_a2_q3_z * t56 * p.a2_q3_inertia_zz + w_a2_q3_x * t57 * p.a2_q3_inertia_zz)
-            + p.a2_q3_inertia_yy * t1192);
+                + p.a2_q3_inertia_yy * t1192);
     let t1267 = (-p.a2_q2_mass * p.a2_q2_com_x * t1204
-        + (-(w_a2_q2_z * t51 * p.a2_q2_inertia_zz + w_a2_q2_x * t52 * p.a2_q2_inertia_zz)
-            + p.a2_q2_inertia_yy * t1192)) + (t1266 - p.a2_q3_origin_x * t1205);
+            + (-(w_a2_q2_z * t51 * p.a2_q2_inertia_zz + w_a2_q2_x * t52 * p.a2_q2_inertia_zz)
+                    + p.a2_q2_inertia_yy * t1192))
+        + (t1266 - p.a2_q3_origin_x * t1205);
     let t1268 = (p.a2_q1_mass * p.a2_q1_com_z * t1193
-        + ((w_a2_q1_z * t45 * p.a2_q1_inertia_xx
-            + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
-            + p.a2_q1_inertia_yy * t1192)) + (t1267 + p.a2_q2_origin_z * t1207);
-    let t1269 = (w_a1_q3_y * t34 * p.a1_q3_inertia_zz
-        + t23 * w_a1_q3_z * p.a1_q3_inertia_zz)
+            + ((w_a2_q1_z * t45 * p.a2_q1_inertia_xx
+                        + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
+                    + p.a2_q1_inertia_yy * t1192))
+        + (t1267 + p.a2_q2_origin_z * t1207);
+    let t1269 = (w_a1_q3_y * t34 * p.a1_q3_inertia_zz + t23 * w_a1_q3_z * p.a1_q3_inertia_zz)
         - (w_a1_q3_y * t34 * p.a1_q3_inertia_yy + t23 * w_a1_q3_z * p.a1_q3_inertia_yy);
     let t1270 = p.a1_q3_mass * p.a1_q3_com_x * t1247
         + ((w_a1_q3_y * t33 * p.a1_q3_inertia_yy + t23 * w_a1_q3_x * p.a1_q3_inertia_yy)
-            + p.a1_q3_inertia_zz * t1246);
-    let t1271 = ((w_a1_q2_y * t29 * p.a1_q2_inertia_zz
-        + t23 * w_a1_q2_z * p.a1_q2_inertia_zz)
-        - (w_a1_q2_y * t29 * p.a1_q2_inertia_yy + t23 * w_a1_q2_z * p.a1_q2_inertia_yy))
+                + p.a1_q3_inertia_zz * t1246);
+    let t1271 = ((w_a1_q2_y * t29 * p.a1_q2_inertia_zz + t23 * w_a1_q2_z * p.a1_q2_inertia_zz)
+            - (w_a1_q2_y * t29 * p.a1_q2_inertia_yy + t23 * w_a1_q2_z * p.a1_q2_inertia_yy))
         + (c_a1_q3 * t1269 + s_a1_q3 * t1270);
     let t1272 = (p.a1_q2_mass * p.a1_q2_com_x * t1245
-        + ((w_a1_q2_y * t28 * p.a1_q2_inertia_yy + t23 * w_a1_q2_x * p.a1_q2_inertia_yy)
-            + p.a1_q2_inertia_zz * t1244))
-        + ((-s_a1_q3 * t1269 + c_a1_q3 * t1270)
-            + p.a1_q3_origin_x * p.a1_q3_mass * t1247);
+            + ((w_a1_q2_y * t28 * p.a1_q2_inertia_yy + t23 * w_a1_q2_x * p.a1_q2_inertia_yy)
+                    + p.a1_q2_inertia_zz * t1244))
+        + ((-s_a1_q3 * t1269 + c_a1_q3 * t1270) + p.a1_q3_origin_x * p.a1_q3_mass * t1247);
     let t1273 = (-p.a1_q1_mass * p.a1_q1_com_z * t1242
-        + (-(w_a1_q1_z * t23 * p.a1_q1_inertia_yy
-            + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_inertia_yy)
-            + p.a1_q1_inertia_xx * t1241))
+            + (-(w_a1_q1_z * t23 * p.a1_q1_inertia_yy
+                        + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_inertia_yy)
+                    + p.a1_q1_inertia_xx * t1241))
         + ((c_a1_q2 * t1271 + s_a1_q2 * t1272) - p.a1_q2_origin_z * t1248);
     let t1274 = -p.a1_q3_mass * p.a1_q3_com_x * t1233
         + (-(w_a1_q3_z * t33 * p.a1_q3_inertia_zz + w_a1_q3_x * t34 * p.a1_q3_inertia_zz)
-            + p.a1_q3_inertia_yy * t1223);
+                + p.a1_q3_inertia_yy * t1223);
     let t1275 = (-p.a1_q2_mass * p.a1_q2_com_x * t1235
-        + (-(w_a1_q2_z * t28 * p.a1_q2_inertia_zz + w_a1_q2_x * t29 * p.a1_q2_inertia_zz)
-            + p.a1_q2_inertia_yy * t1223)) + (t1274 - p.a1_q3_origin_x * t1236);
+            + (-(w_a1_q2_z * t28 * p.a1_q2_inertia_zz + w_a1_q2_x * t29 * p.a1_q2_inertia_zz)
+                    + p.a1_q2_inertia_yy * t1223))
+        + (t1274 - p.a1_q3_origin_x * t1236);
     let t1276 = (p.a1_q1_mass * p.a1_q1_com_z * t1224
-        + ((w_a1_q1_z * t22 * p.a1_q1_inertia_xx
-            + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
-            + p.a1_q1_inertia_yy * t1223)) + (t1275 + p.a1_q2_origin_z * t1238);
+            + ((w_a1_q1_z * t22 * p.a1_q1_inertia_xx
+                        + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
+                    + p.a1_q1_inertia_yy * t1223))
+        + (t1275 + p.a1_q2_origin_z * t1238);
     let t1277 = ((((c_roll * c_pitch * w_platform_x * p.platform_inertia_xx
-        - c_roll * s_pitch * w_platform_z * p.platform_inertia_xx)
-        - (c_roll * c_pitch * w_platform_x * p.platform_inertia_zz
-            - c_roll * s_pitch * w_platform_z * p.platform_inertia_zz))
-        + roll_dot * c_roll * p.platform_inertia_yy)
-        + ((s_a2_q1 * t1265 + c_a2_q1 * t1268)
-            + (p.a2_mount_z * t1219 - p.a2_mount_x * t1252)))
-        + ((s_a1_q1 * t1273 + c_a1_q1 * t1276)
-            + (p.a1_mount_z * t1250 - p.a1_mount_x * t1253));
-    let t1278 = ((w_a2_q1_y * t45 * p.a2_q1_inertia_yy
-        + w_a2_q1_x * t46 * p.a2_q1_inertia_yy)
-        - (w_a2_q1_y * t45 * p.a2_q1_inertia_xx + w_a2_q1_x * t46 * p.a2_q1_inertia_xx))
+                        - c_roll * s_pitch * w_platform_z * p.platform_inertia_xx)
+                    - (c_roll * c_pitch * w_platform_x * p.platform_inertia_zz
+                            - c_roll * s_pitch * w_platform_z * p.platform_inertia_zz))
+                + roll_dot * c_roll * p.platform_inertia_yy)
+            + ((s_a2_q1 * t1265 + c_a2_q1 * t1268) + (p.a2_mount_z * t1219 - p.a2_mount_x * t1252)))
+        + ((s_a1_q1 * t1273 + c_a1_q1 * t1276) + (p.a1_mount_z * t1250 - p.a1_mount_x * t1253));
+    let t1278 = ((w_a2_q1_y * t45 * p.a2_q1_inertia_yy + w_a2_q1_x * t46 * p.a2_q1_inertia_yy)
+            - (w_a2_q1_y * t45 * p.a2_q1_inertia_xx + w_a2_q1_x * t46 * p.a2_q1_inertia_xx))
         + (c_a2_q2 * t1264 - s_a2_q2 * t1263);
-    let t1279 = ((w_a1_q1_y * t22 * p.a1_q1_inertia_yy
-        + w_a1_q1_x * t23 * p.a1_q1_inertia_yy)
-        - (w_a1_q1_y * t22 * p.a1_q1_inertia_xx + w_a1_q1_x * t23 * p.a1_q1_inertia_xx))
+    let t1279 = ((w_a1_q1_y * t22 * p.a1_q1_inertia_yy + w_a1_q1_x * t23 * p.a1_q1_inertia_yy)
+            - (w_a1_q1_y * t22 * p.a1_q1_inertia_xx + w_a1_q1_x * t23 * p.a1_q1_inertia_xx))
         + (c_a1_q2 * t1272 - s_a1_q2 * t1271);
     let t1280 = ((((s_roll * w_platform_x * p.platform_inertia_yy
-        - c_roll * s_pitch * w_platform_y * p.platform_inertia_yy)
-        - (s_roll * w_platform_x * p.platform_inertia_xx
-            - c_roll * s_pitch * w_platform_y * p.platform_inertia_xx))
-        + p.platform_inertia_zz * t1187)
-        + (t1278 + (p.a2_mount_x * t1256 - p.a2_mount_y * t1219)))
+                        - c_roll * s_pitch * w_platform_y * p.platform_inertia_yy)
+                    - (s_roll * w_platform_x * p.platform_inertia_xx
+                            - c_roll * s_pitch * w_platform_y * p.platform_inertia_xx))
+                + p.platform_inertia_zz * t1187)
+            + (t1278 + (p.a2_mount_x * t1256 - p.a2_mount_y * t1219)))
         + (t1279 + (p.a1_mount_x * t1257 - p.a1_mount_y * t1250));
     let t1281 = ((((c_roll * c_pitch * w_platform_y * p.platform_inertia_zz
-        + s_roll * w_platform_z * p.platform_inertia_zz)
-        - (c_roll * c_pitch * w_platform_y * p.platform_inertia_yy
-            + s_roll * w_platform_z * p.platform_inertia_yy))
-        + p.platform_inertia_xx * t1189)
-        + ((c_a2_q1 * t1265 - s_a2_q1 * t1268)
-            + (p.a2_mount_y * t1252 - p.a2_mount_z * t1256)))
-        + ((c_a1_q1 * t1273 - s_a1_q1 * t1276)
-            + (p.a1_mount_y * t1253 - p.a1_mount_z * t1257));
+                        + s_roll * w_platform_z * p.platform_inertia_zz)
+                    - (c_roll * c_pitch * w_platform_y * p.platform_inertia_yy
+                            + s_roll * w_platform_z * p.platform_inertia_yy))
+                + p.platform_inertia_xx * t1189)
+            + ((c_a2_q1 * t1265 - s_a2_q1 * t1268) + (p.a2_mount_y * t1252 - p.a2_mount_z * t1256)))
+        + ((c_a1_q1 * t1273 - s_a1_q1 * t1276) + (p.a1_mount_y * t1253 - p.a1_mount_z * t1257));
     let t1282 = pitch_dot * c_pitch - t688;
-    let t1283 = (c_pitch * w_platform_y * p.a2_mount_y
-        - (s_pitch * t38 + w_platform_z * t64)) + (t695 - p.a2_mount_y * t1282);
+    let t1283 = (c_pitch * w_platform_y * p.a2_mount_y - (s_pitch * t38 + w_platform_z * t64))
+        + (t695 - p.a2_mount_y * t1282);
     let t1284 = t685 - pitch_dot * s_pitch;
     let t1285 = ((s_pitch * t37 - s_pitch * w_platform_z * p.a2_mount_y)
-        - (c_pitch * t41 + c_pitch * w_platform_x * p.a2_mount_y))
+            - (c_pitch * t41 + c_pitch * w_platform_x * p.a2_mount_y))
         + (p.a2_mount_x * t1282 - p.a2_mount_z * t1284);
     let t1286 = c_a2_q1 * t1283 + s_a2_q1 * t1285;
     let t1287 = -c_pitch * a2_q1_dot * c_a2_q1 + (t703 - s_a2_q1 * t1284);
-    let t1288 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z
-        + s_pitch * w_a2_q1_x * p.a2_q1_com_z) + (t1286 + p.a2_q1_com_z * t1287);
+    let t1288 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + s_pitch * w_a2_q1_x * p.a2_q1_com_z)
+        + (t1286 + p.a2_q1_com_z * t1287);
     let t1289 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z
-        + s_pitch * w_a2_q1_x * p.a2_q2_origin_z) + (t1286 + p.a2_q2_origin_z * t1287);
-    let t1290 = ((c_pitch * t38 + w_platform_x * t64)
-        + s_pitch * w_platform_y * p.a2_mount_y) + (-t689 + p.a2_mount_y * t1284);
+            + s_pitch * w_a2_q1_x * p.a2_q2_origin_z)
+        + (t1286 + p.a2_q2_origin_z * t1287);
+    let t1290 = ((c_pitch * t38 + w_platform_x * t64) + s_pitch * w_platform_y * p.a2_mount_y)
+        + (-t689 + p.a2_mount_y * t1284);
     let t1291 = (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
-        - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z) + t1290;
+            - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z)
+        + t1290;
     let t1292 = c_a2_q2 * t1289 - s_a2_q2 * t1291;
     let t1293 = t1292
         + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t66
-            + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
+                + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
     let t1294 = s_a2_q2 * t1289 + c_a2_q2 * t1291;
     let t1295 = (w_a2_q2_z * p.a2_q3_origin_x * t67 + w_a2_q2_x * p.a2_q3_origin_x * t66)
         + (t1294 - p.a2_q3_origin_x * t1287);
     let t1296 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t68
-        + 2.0 * c_pitch * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
+            + 2.0 * c_pitch * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
         + (c_a2_q3 * t1293 - s_a2_q3 * t1295);
     let t1297 = c_a2_q3 * t67 - s_a2_q3 * t66;
     let t1298 = (w_a2_q3_z * p.a2_q3_com_x * t1297 + w_a2_q3_x * p.a2_q3_com_x * t68)
         + ((s_a2_q3 * t1293 + c_a2_q3 * t1295) - p.a2_q3_com_x * t1287);
-    let t1299 = p.a2_q2_mass
-        * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t66
-            + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x) + t1292)
+    let t1299 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t66
+                + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x)
+            + t1292)
         + (c_a2_q3 * p.a2_q3_mass * t1296 + s_a2_q3 * p.a2_q3_mass * t1298);
     let t1300 = (w_a2_q2_z * p.a2_q2_com_x * t67 + w_a2_q2_x * p.a2_q2_com_x * t66)
         + (t1294 - p.a2_q2_com_x * t1287);
@@ -8034,58 +7519,57 @@ pub fn forward_dynamics_derivatives(
     let t1304 = p.a2_q1_mass * t1288 + t1303;
     let t1305 = c_a2_q1 * t1285 - s_a2_q1 * t1283;
     let t1306 = -c_pitch * a2_q1_dot * s_a2_q1 + (t686 + c_a2_q1 * t1284);
-    let t1307 = (s_pitch * w_a2_q1_y * p.a2_q1_com_z
-        - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z)
+    let t1307 = (s_pitch * w_a2_q1_y * p.a2_q1_com_z - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z)
         + (t1305 - p.a2_q1_com_z * t1306);
     let t1308 = (s_pitch * w_a2_q1_y * p.a2_q2_origin_z
-        - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z)
+            - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z)
         + (t1305 - p.a2_q2_origin_z * t1306);
     let t1309 = a2_q2_dot * t67 + (s_a2_q2 * t1306 + c_a2_q2 * t1282);
-    let t1310 = (w_a2_q2_y * p.a2_q2_com_x * t67
-        - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
+    let t1310 = (w_a2_q2_y * p.a2_q2_com_x * t67 - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
         + (t1308 + p.a2_q2_com_x * t1309);
     let t1311 = a2_q3_dot * t1297
-        + (s_a2_q3 * (-a2_q2_dot * t66 + (c_a2_q2 * t1306 - s_a2_q2 * t1282))
-            + c_a2_q3 * t1309);
-    let t1312 = (w_a2_q3_y * p.a2_q3_com_x * t1297
-        - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
+        + (s_a2_q3 * (-a2_q2_dot * t66 + (c_a2_q2 * t1306 - s_a2_q2 * t1282)) + c_a2_q3 * t1309);
+    let t1312 = (w_a2_q3_y * p.a2_q3_com_x * t1297 - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
         + (((w_a2_q2_y * p.a2_q3_origin_x * t67
-            - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
-            + (t1308 + p.a2_q3_origin_x * t1309)) + p.a2_q3_com_x * t1311);
+                        - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
+                    + (t1308 + p.a2_q3_origin_x * t1309))
+                + p.a2_q3_com_x * t1311);
     let t1313 = p.a2_q2_mass * t1310 + p.a2_q3_mass * t1312;
     let t1314 = p.a2_q1_mass * t1307 + t1313;
     let t1315 = c_a2_q1 * t1304 - s_a2_q1 * t1314;
-    let t1316 = (c_pitch * w_platform_y * p.a1_mount_y
-        - (s_pitch * t15 + w_platform_z * t65)) + (t742 - p.a1_mount_y * t1282);
+    let t1316 = (c_pitch * w_platform_y * p.a1_mount_y - (s_pitch * t15 + w_platform_z * t65))
+        + (t742 - p.a1_mount_y * t1282);
     let t1317 = ((s_pitch * t14 - s_pitch * w_platform_z * p.a1_mount_y)
-        - (c_pitch * t18 + c_pitch * w_platform_x * p.a1_mount_y))
+            - (c_pitch * t18 + c_pitch * w_platform_x * p.a1_mount_y))
         + (p.a1_mount_x * t1282 - p.a1_mount_z * t1284);
     let t1318 = c_a1_q1 * t1316 + s_a1_q1 * t1317;
     let t1319 = -c_pitch * a1_q1_dot * c_a1_q1 + (t749 - s_a1_q1 * t1284);
-    let t1320 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z
-        + s_pitch * w_a1_q1_x * p.a1_q1_com_z) + (t1318 + p.a1_q1_com_z * t1319);
+    let t1320 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + s_pitch * w_a1_q1_x * p.a1_q1_com_z)
+        + (t1318 + p.a1_q1_com_z * t1319);
     let t1321 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z
-        + s_pitch * w_a1_q1_x * p.a1_q2_origin_z) + (t1318 + p.a1_q2_origin_z * t1319);
-    let t1322 = ((c_pitch * t15 + w_platform_x * t65)
-        + s_pitch * w_platform_y * p.a1_mount_y) + (-t738 + p.a1_mount_y * t1284);
+            + s_pitch * w_a1_q1_x * p.a1_q2_origin_z)
+        + (t1318 + p.a1_q2_origin_z * t1319);
+    let t1322 = ((c_pitch * t15 + w_platform_x * t65) + s_pitch * w_platform_y * p.a1_mount_y)
+        + (-t738 + p.a1_mount_y * t1284);
     let t1323 = (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
-        - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z) + t1322;
+            - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z)
+        + t1322;
     let t1324 = c_a1_q2 * t1321 - s_a1_q2 * t1323;
     let t1325 = t1324
         + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t69
-            + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
+                + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
     let t1326 = s_a1_q2 * t1321 + c_a1_q2 * t1323;
     let t1327 = (w_a1_q2_z * p.a1_q3_origin_x * t70 + w_a1_q2_x * p.a1_q3_origin_x * t69)
         + (t1326 - p.a1_q3_origin_x * t1319);
     let t1328 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t71
-        + 2.0 * c_pitch * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
+            + 2.0 * c_pitch * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
         + (c_a1_q3 * t1325 - s_a1_q3 * t1327);
     let t1329 = c_a1_q3 * t70 - s_a1_q3 * t69;
     let t1330 = (w_a1_q3_z * p.a1_q3_com_x * t1329 + w_a1_q3_x * p.a1_q3_com_x * t71)
         + ((s_a1_q3 * t1325 + c_a1_q3 * t1327) - p.a1_q3_com_x * t1319);
-    let t1331 = p.a1_q2_mass
-        * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t69
-            + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x) + t1324)
+    let t1331 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t69
+                + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x)
+            + t1324)
         + (c_a1_q3 * p.a1_q3_mass * t1328 + s_a1_q3 * p.a1_q3_mass * t1330);
     let t1332 = (w_a1_q2_z * p.a1_q2_com_x * t70 + w_a1_q2_x * p.a1_q2_com_x * t69)
         + (t1326 - p.a1_q2_com_x * t1319);
@@ -8095,37 +7579,32 @@ pub fn forward_dynamics_derivatives(
     let t1336 = p.a1_q1_mass * t1320 + t1335;
     let t1337 = c_a1_q1 * t1317 - s_a1_q1 * t1316;
     let t1338 = -c_pitch * a1_q1_dot * s_a1_q1 + (t736 + c_a1_q1 * t1284);
-    let t1339 = (s_pitch * w_a1_q1_y * p.a1_q1_com_z
-        - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z)
+    let t1339 = (s_pitch * w_a1_q1_y * p.a1_q1_com_z - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z)
         + (t1337 - p.a1_q1_com_z * t1338);
     let t1340 = (s_pitch * w_a1_q1_y * p.a1_q2_origin_z
-        - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z)
+            - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z)
         + (t1337 - p.a1_q2_origin_z * t1338);
     let t1341 = a1_q2_dot * t70 + (s_a1_q2 * t1338 + c_a1_q2 * t1282);
-    let t1342 = (w_a1_q2_y * p.a1_q2_com_x * t70
-        - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
+    let t1342 = (w_a1_q2_y * p.a1_q2_com_x * t70 - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
         + (t1340 + p.a1_q2_com_x * t1341);
     let t1343 = a1_q3_dot * t1329
-        + (s_a1_q3 * (-a1_q2_dot * t69 + (c_a1_q2 * t1338 - s_a1_q2 * t1282))
-            + c_a1_q3 * t1341);
-    let t1344 = (w_a1_q3_y * p.a1_q3_com_x * t1329
-        - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
+        + (s_a1_q3 * (-a1_q2_dot * t69 + (c_a1_q2 * t1338 - s_a1_q2 * t1282)) + c_a1_q3 * t1341);
+    let t1344 = (w_a1_q3_y * p.a1_q3_com_x * t1329 - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
         + (((w_a1_q2_y * p.a1_q3_origin_x * t70
-            - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
-            + (t1340 + p.a1_q3_origin_x * t1341)) + p.a1_q3_com_x * t1343);
+                        - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
+                    + (t1340 + p.a1_q3_origin_x * t1341))
+                + p.a1_q3_com_x * t1343);
     let t1345 = p.a1_q2_mass * t1342 + p.a1_q3_mass * t1344;
     let t1346 = p.a1_q1_mass * t1339 + t1345;
     let t1347 = c_a1_q1 * t1336 - s_a1_q1 * t1346;
     let t1348 = t1315 + t1347;
-    let t1349 = p.a2_q1_mass
-        * (t1290
+    let t1349 = p.a2_q1_mass * (t1290
             + (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z
-                - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
+                    - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
         + (c_a2_q2 * t1302 - s_a2_q2 * t1299);
-    let t1350 = p.a1_q1_mass
-        * (t1322
+    let t1350 = p.a1_q1_mass * (t1322
             + (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z
-                - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
+                    - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
         + (c_a1_q2 * t1334 - s_a1_q2 * t1331);
     let t1351 = t1349 + t1350;
     let t1352 = c_pitch * t1348 + s_pitch * t1351;
@@ -8135,134 +7614,131 @@ pub fn forward_dynamics_derivatives(
     let t1356 = c_pitch * t1351 - s_pitch * t1348;
     let t1357 = c_roll * t1355 - s_roll * t1356;
     let t1358 = (w_a2_q3_y * p.a2_q3_inertia_zz * t68
-        - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
+            - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
         - (w_a2_q3_y * p.a2_q3_inertia_yy * t68
-            - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
+                - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
     let t1359 = p.a2_q3_mass * p.a2_q3_com_x * t1312
         + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1297
-            - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
-            + p.a2_q3_inertia_zz * t1311);
+                    - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
+                + p.a2_q3_inertia_zz * t1311);
     let t1360 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t66
-        - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
-        - (w_a2_q2_y * p.a2_q2_inertia_yy * t66
-            - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
+                - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
+            - (w_a2_q2_y * p.a2_q2_inertia_yy * t66
+                    - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
         + (c_a2_q3 * t1358 + s_a2_q3 * t1359);
     let t1361 = (p.a2_q2_mass * p.a2_q2_com_x * t1310
-        + ((w_a2_q2_y * p.a2_q2_inertia_yy * t67
-            - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
-            + p.a2_q2_inertia_zz * t1309))
-        + ((-s_a2_q3 * t1358 + c_a2_q3 * t1359)
-            + p.a2_q3_origin_x * p.a2_q3_mass * t1312);
+            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t67
+                        - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
+                    + p.a2_q2_inertia_zz * t1309))
+        + ((-s_a2_q3 * t1358 + c_a2_q3 * t1359) + p.a2_q3_origin_x * p.a2_q3_mass * t1312);
     let t1362 = (-p.a2_q1_mass * p.a2_q1_com_z * t1307
-        + (-(s_pitch * w_a2_q1_y * p.a2_q1_inertia_yy
-            - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy)
-            + p.a2_q1_inertia_xx * t1306))
+            + (-(s_pitch * w_a2_q1_y * p.a2_q1_inertia_yy
+                        - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy)
+                    + p.a2_q1_inertia_xx * t1306))
         + ((c_a2_q2 * t1360 + s_a2_q2 * t1361) - p.a2_q2_origin_z * t1313);
     let t1363 = -p.a2_q3_mass * p.a2_q3_com_x * t1298
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1297
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t68) + p.a2_q3_inertia_yy * t1287);
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1297 + w_a2_q3_x * p.a2_q3_inertia_zz * t68)
+                + p.a2_q3_inertia_yy * t1287);
     let t1364 = (-p.a2_q2_mass * p.a2_q2_com_x * t1300
-        + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t67 + w_a2_q2_x * p.a2_q2_inertia_zz * t66)
-            + p.a2_q2_inertia_yy * t1287)) + (t1363 - p.a2_q3_origin_x * t1301);
+            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t67 + w_a2_q2_x * p.a2_q2_inertia_zz * t66)
+                    + p.a2_q2_inertia_yy * t1287))
+        + (t1363 - p.a2_q3_origin_x * t1301);
     let t1365 = (p.a2_q1_mass * p.a2_q1_com_z * t1288
-        + ((c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx
-            + s_pitch * w_a2_q1_x * p.a2_q1_inertia_xx) + p.a2_q1_inertia_yy * t1287))
+            + ((c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx
+                        + s_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
+                    + p.a2_q1_inertia_yy * t1287))
         + (t1364 + p.a2_q2_origin_z * t1303);
     let t1366 = (w_a1_q3_y * p.a1_q3_inertia_zz * t71
-        - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
+            - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
         - (w_a1_q3_y * p.a1_q3_inertia_yy * t71
-            - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
+                - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
     let t1367 = p.a1_q3_mass * p.a1_q3_com_x * t1344
         + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1329
-            - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
-            + p.a1_q3_inertia_zz * t1343);
+                    - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
+                + p.a1_q3_inertia_zz * t1343);
     let t1368 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t69
-        - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
-        - (w_a1_q2_y * p.a1_q2_inertia_yy * t69
-            - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
+                - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
+            - (w_a1_q2_y * p.a1_q2_inertia_yy * t69
+                    - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
         + (c_a1_q3 * t1366 + s_a1_q3 * t1367);
     let t1369 = (p.a1_q2_mass * p.a1_q2_com_x * t1342
-        + ((w_a1_q2_y * p.a1_q2_inertia_yy * t70
-            - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
-            + p.a1_q2_inertia_zz * t1341))
-        + ((-s_a1_q3 * t1366 + c_a1_q3 * t1367)
-            + p.a1_q3_origin_x * p.a1_q3_mass * t1344);
+            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t70
+                        - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
+                    + p.a1_q2_inertia_zz * t1341))
+        + ((-s_a1_q3 * t1366 + c_a1_q3 * t1367) + p.a1_q3_origin_x * p.a1_q3_mass * t1344);
     let t1370 = (-p.a1_q1_mass * p.a1_q1_com_z * t1339
-        + (-(s_pitch * w_a1_q1_y * p.a1_q1_inertia_yy
-            - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy)
-            + p.a1_q1_inertia_xx * t1338))
+            + (-(s_pitch * w_a1_q1_y * p.a1_q1_inertia_yy
+                        - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy)
+                    + p.a1_q1_inertia_xx * t1338))
         + ((c_a1_q2 * t1368 + s_a1_q2 * t1369) - p.a1_q2_origin_z * t1345);
     let t1371 = -p.a1_q3_mass * p.a1_q3_com_x * t1330
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1329
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t71) + p.a1_q3_inertia_yy * t1319);
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1329 + w_a1_q3_x * p.a1_q3_inertia_zz * t71)
+                + p.a1_q3_inertia_yy * t1319);
     let t1372 = (-p.a1_q2_mass * p.a1_q2_com_x * t1332
-        + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t70 + w_a1_q2_x * p.a1_q2_inertia_zz * t69)
-            + p.a1_q2_inertia_yy * t1319)) + (t1371 - p.a1_q3_origin_x * t1333);
+            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t70 + w_a1_q2_x * p.a1_q2_inertia_zz * t69)
+                    + p.a1_q2_inertia_yy * t1319))
+        + (t1371 - p.a1_q3_origin_x * t1333);
     let t1373 = (p.a1_q1_mass * p.a1_q1_com_z * t1320
-        + ((c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx
-            + s_pitch * w_a1_q1_x * p.a1_q1_inertia_xx) + p.a1_q1_inertia_yy * t1319))
+            + ((c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx
+                        + s_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
+                    + p.a1_q1_inertia_yy * t1319))
         + (t1372 + p.a1_q2_origin_z * t1335);
     let t1374 = ((((c_pitch * w_platform_z * p.platform_inertia_xx
-        + s_pitch * w_platform_x * p.platform_inertia_xx)
-        - (c_pitch * w_platform_z * p.platform_inertia_zz
-            + s_pitch * w_platform_x * p.platform_inertia_zz))
-        + yaw_dot * c_roll * p.platform_inertia_yy)
-        + ((s_a2_q1 * t1362 + c_a2_q1 * t1365)
-            + (p.a2_mount_z * t1315 - p.a2_mount_x * t1349)))
-        + ((s_a1_q1 * t1370 + c_a1_q1 * t1373)
-            + (p.a1_mount_z * t1347 - p.a1_mount_x * t1350));
+                        + s_pitch * w_platform_x * p.platform_inertia_xx)
+                    - (c_pitch * w_platform_z * p.platform_inertia_zz
+                            + s_pitch * w_platform_x * p.platform_inertia_zz))
+                + yaw_dot * c_roll * p.platform_inertia_yy)
+            + ((s_a2_q1 * t1362 + c_a2_q1 * t1365) + (p.a2_mount_z * t1315 - p.a2_mount_x * t1349)))
+        + ((s_a1_q1 * t1370 + c_a1_q1 * t1373) + (p.a1_mount_z * t1347 - p.a1_mount_x * t1350));
     let t1375 = ((c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
-        - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
-        - (c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx
-            - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
+                - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
+            - (c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx
+                    - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
         + (c_a2_q2 * t1361 - s_a2_q2 * t1360);
     let t1376 = ((c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
-        - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
-        - (c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx
-            - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
+                - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
+            - (c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx
+                    - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
         + (c_a1_q2 * t1369 - s_a1_q2 * t1368);
     let t1377 = (((c_pitch * w_platform_y * p.platform_inertia_yy
-        - c_pitch * w_platform_y * p.platform_inertia_xx)
-        + p.platform_inertia_zz * t1282)
-        + (t1375 + (p.a2_mount_x * t1353 - p.a2_mount_y * t1315)))
+                    - c_pitch * w_platform_y * p.platform_inertia_xx)
+                + p.platform_inertia_zz * t1282)
+            + (t1375 + (p.a2_mount_x * t1353 - p.a2_mount_y * t1315)))
         + (t1376 + (p.a1_mount_x * t1354 - p.a1_mount_y * t1347));
     let t1378 = (((s_pitch * w_platform_y * p.platform_inertia_zz
-        - s_pitch * w_platform_y * p.platform_inertia_yy)
-        + p.platform_inertia_xx * t1284)
-        + ((c_a2_q1 * t1362 - s_a2_q1 * t1365)
-            + (p.a2_mount_y * t1349 - p.a2_mount_z * t1353)))
-        + ((c_a1_q1 * t1370 - s_a1_q1 * t1373)
-            + (p.a1_mount_y * t1350 - p.a1_mount_z * t1354));
+                    - s_pitch * w_platform_y * p.platform_inertia_yy)
+                + p.platform_inertia_xx * t1284)
+            + ((c_a2_q1 * t1362 - s_a2_q1 * t1365) + (p.a2_mount_y * t1349 - p.a2_mount_z * t1353)))
+        + ((c_a1_q1 * t1370 - s_a1_q1 * t1373) + (p.a1_mount_y * t1350 - p.a1_mount_z * t1354));
     let t1379 = -t39 + (-t40 + t41);
     let t1380 = t850 + w_platform_z * p.a2_mount_z;
     let t1381 = c_a2_q1 * t1379 + 2.0 * s_a2_q1 * t1380;
     let t1382 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
     let t1383 = s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1381 + p.a2_q1_com_z * t1382);
-    let t1384 = s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z
-        + (t1381 + p.a2_q2_origin_z * t1382);
+    let t1384 = s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1381 + p.a2_q2_origin_z * t1382);
     let t1385 = -t36 - (t35 + t37);
     let t1386 = (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
-        - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z) + t1385;
+            - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z)
+        + t1385;
     let t1387 = c_a2_q2 * t1384 - s_a2_q2 * t1386;
     let t1388 = t1387
         + (-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-            - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
+                - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
     let t1389 = s_a2_q2 * t1384 + c_a2_q2 * t1386;
     let t1390 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-        + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
+            + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
         + (t1389 - p.a2_q3_origin_x * t1382);
-    let t1391 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t72
-        - 2.0 * c_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
+    let t1391 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t72 - 2.0 * c_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
         + (c_a2_q3 * t1388 - s_a2_q3 * t1390);
     let t1392 = s_a2_q1 * c_a2_q2 * c_a2_q3 - s_a2_q1 * s_a2_q2 * s_a2_q3;
     let t1393 = (w_a2_q3_z * p.a2_q3_com_x * t1392 + w_a2_q3_x * p.a2_q3_com_x * t72)
         + ((s_a2_q3 * t1388 + c_a2_q3 * t1390) - p.a2_q3_com_x * t1382);
-    let t1394 = p.a2_q2_mass
-        * ((-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-            - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q2_com_x) + t1387)
+    let t1394 = p.a2_q2_mass * ((-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+                - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q2_com_x)
+            + t1387)
         + (c_a2_q3 * p.a2_q3_mass * t1391 + s_a2_q3 * p.a2_q3_mass * t1393);
     let t1395 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-        + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
+            + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
         + (t1389 - p.a2_q2_com_x * t1382);
     let t1396 = c_a2_q3 * p.a2_q3_mass * t1393 - s_a2_q3 * p.a2_q3_mass * t1391;
     let t1397 = p.a2_q2_mass * t1395 + t1396;
@@ -8271,18 +7747,17 @@ pub fn forward_dynamics_derivatives(
     let t1400 = 2.0 * c_a2_q1 * t1380 - s_a2_q1 * t1379;
     let t1401 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
     let t1402 = c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1400 - p.a2_q1_com_z * t1401);
-    let t1403 = c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z
-        + (t1400 - p.a2_q2_origin_z * t1401);
+    let t1403 = c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1400 - p.a2_q2_origin_z * t1401);
     let t1404 = s_a2_q1 * a2_q2_dot * c_a2_q2 + (t859 + s_a2_q2 * t1401);
-    let t1405 = (s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x
-        + c_a2_q1 * w_a2_q2_x * p.a2_q2_com_x) + (t1403 + p.a2_q2_com_x * t1404);
+    let t1405 = (s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + c_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
+        + (t1403 + p.a2_q2_com_x * t1404);
     let t1406 = a2_q3_dot * t1392
-        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t865 + c_a2_q2 * t1401))
-            + c_a2_q3 * t1404);
+        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t865 + c_a2_q2 * t1401)) + c_a2_q3 * t1404);
     let t1407 = (w_a2_q3_y * p.a2_q3_com_x * t1392 + c_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
         + (((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x
-            + c_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
-            + (t1403 + p.a2_q3_origin_x * t1404)) + p.a2_q3_com_x * t1406);
+                        + c_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
+                    + (t1403 + p.a2_q3_origin_x * t1404))
+                + p.a2_q3_com_x * t1406);
     let t1408 = p.a2_q2_mass * t1405 + p.a2_q3_mass * t1407;
     let t1409 = p.a2_q1_mass * t1402 + t1408;
     let t1410 = c_a2_q1 * t1399 - s_a2_q1 * t1409;
@@ -8291,31 +7766,30 @@ pub fn forward_dynamics_derivatives(
     let t1413 = c_a1_q1 * t1411 + 2.0 * s_a1_q1 * t1412;
     let t1414 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
     let t1415 = s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1413 + p.a1_q1_com_z * t1414);
-    let t1416 = s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z
-        + (t1413 + p.a1_q2_origin_z * t1414);
+    let t1416 = s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1413 + p.a1_q2_origin_z * t1414);
     let t1417 = -t13 - (t12 + t14);
     let t1418 = (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
-        - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z) + t1417;
+            - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z)
+        + t1417;
     let t1419 = c_a1_q2 * t1416 - s_a1_q2 * t1418;
     let t1420 = t1419
         + (-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-            - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
+                - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
     let t1421 = s_a1_q2 * t1416 + c_a1_q2 * t1418;
     let t1422 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-        + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
+            + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
         + (t1421 - p.a1_q3_origin_x * t1414);
-    let t1423 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t73
-        - 2.0 * c_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
+    let t1423 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t73 - 2.0 * c_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
         + (c_a1_q3 * t1420 - s_a1_q3 * t1422);
     let t1424 = s_a1_q1 * c_a1_q2 * c_a1_q3 - s_a1_q1 * s_a1_q2 * s_a1_q3;
     let t1425 = (w_a1_q3_z * p.a1_q3_com_x * t1424 + w_a1_q3_x * p.a1_q3_com_x * t73)
         + ((s_a1_q3 * t1420 + c_a1_q3 * t1422) - p.a1_q3_com_x * t1414);
-    let t1426 = p.a1_q2_mass
-        * ((-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-            - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q2_com_x) + t1419)
+    let t1426 = p.a1_q2_mass * ((-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+                - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q2_com_x)
+            + t1419)
         + (c_a1_q3 * p.a1_q3_mass * t1423 + s_a1_q3 * p.a1_q3_mass * t1425);
     let t1427 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-        + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
+            + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
         + (t1421 - p.a1_q2_com_x * t1414);
     let t1428 = c_a1_q3 * p.a1_q3_mass * t1425 - s_a1_q3 * p.a1_q3_mass * t1423;
     let t1429 = p.a1_q2_mass * t1427 + t1428;
@@ -8324,31 +7798,28 @@ pub fn forward_dynamics_derivatives(
     let t1432 = 2.0 * c_a1_q1 * t1412 - s_a1_q1 * t1411;
     let t1433 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
     let t1434 = c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1432 - p.a1_q1_com_z * t1433);
-    let t1435 = c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z
-        + (t1432 - p.a1_q2_origin_z * t1433);
+    let t1435 = c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1432 - p.a1_q2_origin_z * t1433);
     let t1436 = s_a1_q1 * a1_q2_dot * c_a1_q2 + (t898 + s_a1_q2 * t1433);
-    let t1437 = (s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x
-        + c_a1_q1 * w_a1_q2_x * p.a1_q2_com_x) + (t1435 + p.a1_q2_com_x * t1436);
+    let t1437 = (s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + c_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
+        + (t1435 + p.a1_q2_com_x * t1436);
     let t1438 = a1_q3_dot * t1424
-        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t904 + c_a1_q2 * t1433))
-            + c_a1_q3 * t1436);
+        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t904 + c_a1_q2 * t1433)) + c_a1_q3 * t1436);
     let t1439 = (w_a1_q3_y * p.a1_q3_com_x * t1424 + c_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
         + (((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x
-            + c_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
-            + (t1435 + p.a1_q3_origin_x * t1436)) + p.a1_q3_com_x * t1438);
+                        + c_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
+                    + (t1435 + p.a1_q3_origin_x * t1436))
+                + p.a1_q3_com_x * t1438);
     let t1440 = p.a1_q2_mass * t1437 + p.a1_q3_mass * t1439;
     let t1441 = p.a1_q1_mass * t1434 + t1440;
     let t1442 = c_a1_q1 * t1431 - s_a1_q1 * t1441;
     let t1443 = t1410 + t1442;
-    let t1444 = p.a2_q1_mass
-        * (t1385
+    let t1444 = p.a2_q1_mass * (t1385
             + (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q1_com_z
-                - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
+                    - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
         + (c_a2_q2 * t1397 - s_a2_q2 * t1394);
-    let t1445 = p.a1_q1_mass
-        * (t1417
+    let t1445 = p.a1_q1_mass * (t1417
             + (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q1_com_z
-                - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
+                    - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
         + (c_a1_q2 * t1429 - s_a1_q2 * t1426);
     let t1446 = t1444 + t1445;
     let t1447 = c_pitch * t1443 + s_pitch * t1446;
@@ -8357,102 +7828,93 @@ pub fn forward_dynamics_derivatives(
     let t1450 = t1448 + t1449;
     let t1451 = c_pitch * t1446 - s_pitch * t1443;
     let t1452 = c_roll * t1450 - s_roll * t1451;
-    let t1453 = (w_a2_q3_y * p.a2_q3_inertia_zz * t72
-        + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t72
-            + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
+    let t1453 = (w_a2_q3_y * p.a2_q3_inertia_zz * t72 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t72 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
     let t1454 = p.a2_q3_mass * p.a2_q3_com_x * t1407
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1392
-            + c_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy) + p.a2_q3_inertia_zz * t1406);
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1392 + c_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
+                + p.a2_q3_inertia_zz * t1406);
     let t1455 = ((s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
-        + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
-        - (s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-            + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
+                + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
+            - (s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
+                    + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
         + (c_a2_q3 * t1453 + s_a2_q3 * t1454);
     let t1456 = (p.a2_q2_mass * p.a2_q2_com_x * t1405
-        + ((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-            + c_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy) + p.a2_q2_inertia_zz * t1404))
-        + ((-s_a2_q3 * t1453 + c_a2_q3 * t1454)
-            + p.a2_q3_origin_x * p.a2_q3_mass * t1407);
+            + ((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
+                        + c_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
+                    + p.a2_q2_inertia_zz * t1404))
+        + ((-s_a2_q3 * t1453 + c_a2_q3 * t1454) + p.a2_q3_origin_x * p.a2_q3_mass * t1407);
     let t1457 = (-p.a2_q1_mass * p.a2_q1_com_z * t1402
-        + (-c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t1401))
+            + (-c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t1401))
         + ((c_a2_q2 * t1455 + s_a2_q2 * t1456) - p.a2_q2_origin_z * t1408);
     let t1458 = -p.a2_q3_mass * p.a2_q3_com_x * t1393
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1392
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t72) + p.a2_q3_inertia_yy * t1382);
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1392 + w_a2_q3_x * p.a2_q3_inertia_zz * t72)
+                + p.a2_q3_inertia_yy * t1382);
     let t1459 = (-p.a2_q2_mass * p.a2_q2_com_x * t1395
-        + (-(s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
-            + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
-            + p.a2_q2_inertia_yy * t1382)) + (t1458 - p.a2_q3_origin_x * t1396);
+            + (-(s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
+                        + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
+                    + p.a2_q2_inertia_yy * t1382))
+        + (t1458 - p.a2_q3_origin_x * t1396);
     let t1460 = (p.a2_q1_mass * p.a2_q1_com_z * t1383
-        + (s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1382))
+            + (s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1382))
         + (t1459 + p.a2_q2_origin_z * t1398);
-    let t1461 = (w_a1_q3_y * p.a1_q3_inertia_zz * t73
-        + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t73
-            + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
+    let t1461 = (w_a1_q3_y * p.a1_q3_inertia_zz * t73 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t73 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
     let t1462 = p.a1_q3_mass * p.a1_q3_com_x * t1439
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1424
-            + c_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy) + p.a1_q3_inertia_zz * t1438);
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1424 + c_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
+                + p.a1_q3_inertia_zz * t1438);
     let t1463 = ((s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
-        + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
-        - (s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-            + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
+                + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
+            - (s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
+                    + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
         + (c_a1_q3 * t1461 + s_a1_q3 * t1462);
     let t1464 = (p.a1_q2_mass * p.a1_q2_com_x * t1437
-        + ((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-            + c_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy) + p.a1_q2_inertia_zz * t1436))
-        + ((-s_a1_q3 * t1461 + c_a1_q3 * t1462)
-            + p.a1_q3_origin_x * p.a1_q3_mass * t1439);
+            + ((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
+                        + c_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
+                    + p.a1_q2_inertia_zz * t1436))
+        + ((-s_a1_q3 * t1461 + c_a1_q3 * t1462) + p.a1_q3_origin_x * p.a1_q3_mass * t1439);
     let t1465 = (-p.a1_q1_mass * p.a1_q1_com_z * t1434
-        + (-c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t1433))
+            + (-c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t1433))
         + ((c_a1_q2 * t1463 + s_a1_q2 * t1464) - p.a1_q2_origin_z * t1440);
     let t1466 = -p.a1_q3_mass * p.a1_q3_com_x * t1425
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1424
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t73) + p.a1_q3_inertia_yy * t1414);
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1424 + w_a1_q3_x * p.a1_q3_inertia_zz * t73)
+                + p.a1_q3_inertia_yy * t1414);
     let t1467 = (-p.a1_q2_mass * p.a1_q2_com_x * t1427
-        + (-(s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
-            + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
-            + p.a1_q2_inertia_yy * t1414)) + (t1466 - p.a1_q3_origin_x * t1428);
+            + (-(s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
+                        + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
+                    + p.a1_q2_inertia_yy * t1414))
+        + (t1466 - p.a1_q3_origin_x * t1428);
     let t1468 = (p.a1_q1_mass * p.a1_q1_com_z * t1415
-        + (s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t1414))
+            + (s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t1414))
         + (t1467 + p.a1_q2_origin_z * t1430);
-    let t1469 = ((s_a2_q1 * t1457 + c_a2_q1 * t1460)
-        + (p.a2_mount_z * t1410 - p.a2_mount_x * t1444))
-        + ((s_a1_q1 * t1465 + c_a1_q1 * t1468)
-            + (p.a1_mount_z * t1442 - p.a1_mount_x * t1445));
+    let t1469 = ((s_a2_q1 * t1457 + c_a2_q1 * t1460) + (p.a2_mount_z * t1410 - p.a2_mount_x * t1444))
+        + ((s_a1_q1 * t1465 + c_a1_q1 * t1468) + (p.a1_mount_z * t1442 - p.a1_mount_x * t1445));
     let t1470 = ((s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
-        + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
-        - (s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx
-            + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
+                + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
+            - (s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
         + (c_a2_q2 * t1456 - s_a2_q2 * t1455);
     let t1471 = ((s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
-        + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
-        - (s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx
-            + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
+                + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
+            - (s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
         + (c_a1_q2 * t1464 - s_a1_q2 * t1463);
     let t1472 = ((w_platform_x * p.platform_inertia_zz
-        + (-w_platform_x * p.platform_inertia_xx + w_platform_x * p.platform_inertia_yy))
-        + (t1470 + (p.a2_mount_x * t1448 - p.a2_mount_y * t1410)))
+                + (-w_platform_x * p.platform_inertia_xx + w_platform_x * p.platform_inertia_yy))
+            + (t1470 + (p.a2_mount_x * t1448 - p.a2_mount_y * t1410)))
         + (t1471 + (p.a1_mount_x * t1449 - p.a1_mount_y * t1442));
     let t1473 = ((-w_platform_z * p.platform_inertia_xx
-        + (w_platform_z * p.platform_inertia_zz - w_platform_z * p.platform_inertia_yy))
-        + ((c_a2_q1 * t1457 - s_a2_q1 * t1460)
-            + (p.a2_mount_y * t1444 - p.a2_mount_z * t1448)))
-        + ((c_a1_q1 * t1465 - s_a1_q1 * t1468)
-            + (p.a1_mount_y * t1445 - p.a1_mount_z * t1449));
+                + (w_platform_z * p.platform_inertia_zz - w_platform_z * p.platform_inertia_yy))
+            + ((c_a2_q1 * t1457 - s_a2_q1 * t1460) + (p.a2_mount_y * t1444 - p.a2_mount_z * t1448)))
+        + ((c_a1_q1 * t1465 - s_a1_q1 * t1468) + (p.a1_mount_y * t1445 - p.a1_mount_z * t1449));
     let t1474 = c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x;
-    let t1475 = (c_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x
-        - s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q1_x * p.a1_q3_origin_x;
-    let t1476 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t74
-        + (-2.0 * c_a1_q3 * t1474 - s_a1_q3 * t1475);
+    let t1475 = (c_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x - s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x)
+        + w_a1_q1_x * p.a1_q3_origin_x;
+    let t1476 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t74 + (-2.0 * c_a1_q3 * t1474 - s_a1_q3 * t1475);
     let t1477 = -c_a1_q2 * s_a1_q3 - s_a1_q2 * c_a1_q3;
     let t1478 = (w_a1_q3_z * p.a1_q3_com_x * t1477 + w_a1_q3_x * p.a1_q3_com_x * t74)
         + ((-2.0 * s_a1_q3 * t1474 + c_a1_q3 * t1475) + w_a1_q1_x * p.a1_q3_com_x);
     let t1479 = -2.0 * p.a1_q2_mass * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
         + (c_a1_q3 * p.a1_q3_mass * t1476 + s_a1_q3 * p.a1_q3_mass * t1478);
-    let t1480 = (c_a1_q2 * w_a1_q2_x * p.a1_q2_com_x
-        - s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x) + w_a1_q1_x * p.a1_q2_com_x;
+    let t1480 = (c_a1_q2 * w_a1_q2_x * p.a1_q2_com_x - s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x)
+        + w_a1_q1_x * p.a1_q2_com_x;
     let t1481 = c_a1_q3 * p.a1_q3_mass * t1478 - s_a1_q3 * p.a1_q3_mass * t1476;
     let t1482 = p.a1_q2_mass * t1480 + t1481;
     let t1483 = c_a1_q2 * t1479 + s_a1_q2 * t1482;
@@ -8462,7 +7924,7 @@ pub fn forward_dynamics_derivatives(
         + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + w_a1_q1_y * c_a1_q2) + c_a1_q3 * t1484);
     let t1487 = w_a1_q3_y * p.a1_q3_com_x * t1477
         + ((-s_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x + p.a1_q3_origin_x * t1484)
-            + p.a1_q3_com_x * t1486);
+                + p.a1_q3_com_x * t1486);
     let t1488 = p.a1_q2_mass * t1485 + p.a1_q3_mass * t1487;
     let t1489 = c_a1_q1 * t1483 - s_a1_q1 * t1488;
     let t1490 = c_a1_q2 * t1482 - s_a1_q2 * t1479;
@@ -8470,36 +7932,31 @@ pub fn forward_dynamics_derivatives(
     let t1492 = s_a1_q1 * t1483 + c_a1_q1 * t1488;
     let t1493 = c_pitch * t1490 - s_pitch * t1489;
     let t1494 = c_roll * t1492 - s_roll * t1493;
-    let t1495 = w_a1_q3_y * p.a1_q3_inertia_zz * t74
-        - w_a1_q3_y * p.a1_q3_inertia_yy * t74;
+    let t1495 = w_a1_q3_y * p.a1_q3_inertia_zz * t74 - w_a1_q3_y * p.a1_q3_inertia_yy * t74;
     let t1496 = p.a1_q3_mass * p.a1_q3_com_x * t1487
         + (w_a1_q3_y * p.a1_q3_inertia_yy * t1477 + p.a1_q3_inertia_zz * t1486);
-    let t1497 = (c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
-        - c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy)
+    let t1497 = (c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz - c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy)
         + (c_a1_q3 * t1495 + s_a1_q3 * t1496);
     let t1498 = (p.a1_q2_mass * p.a1_q2_com_x * t1485
-        + (-s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t1484))
-        + ((-s_a1_q3 * t1495 + c_a1_q3 * t1496)
-            + p.a1_q3_origin_x * p.a1_q3_mass * t1487);
+            + (-s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t1484))
+        + ((-s_a1_q3 * t1495 + c_a1_q3 * t1496) + p.a1_q3_origin_x * p.a1_q3_mass * t1487);
     let t1499 = (-w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_y * p.a1_q1_inertia_xx)
         + ((c_a1_q2 * t1497 + s_a1_q2 * t1498) - p.a1_q2_origin_z * t1488);
     let t1500 = -p.a1_q3_mass * p.a1_q3_com_x * t1478
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1477
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t74) - w_a1_q1_x * p.a1_q3_inertia_yy);
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1477 + w_a1_q3_x * p.a1_q3_inertia_zz * t74)
+                - w_a1_q1_x * p.a1_q3_inertia_yy);
     let t1501 = (-p.a1_q2_mass * p.a1_q2_com_x * t1480
-        + (-(c_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz
-            - s_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz)
-            - w_a1_q1_x * p.a1_q2_inertia_yy)) + (t1500 - p.a1_q3_origin_x * t1481);
+            + (-(c_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz
+                        - s_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz)
+                    - w_a1_q1_x * p.a1_q2_inertia_yy))
+        + (t1500 - p.a1_q3_origin_x * t1481);
     let t1502 = (w_a1_q1_x * p.a1_q1_inertia_xx - w_a1_q1_x * p.a1_q1_inertia_yy)
         + (t1501 + p.a1_q2_origin_z * t1483);
-    let t1503 = (s_a1_q1 * t1499 + c_a1_q1 * t1502)
-        + (p.a1_mount_z * t1489 - p.a1_mount_x * t1490);
+    let t1503 = (s_a1_q1 * t1499 + c_a1_q1 * t1502) + (p.a1_mount_z * t1489 - p.a1_mount_x * t1490);
     let t1504 = c_a1_q2 * t1498 - s_a1_q2 * t1497;
     let t1505 = t1504 + (p.a1_mount_x * t1492 - p.a1_mount_y * t1489);
-    let t1506 = (c_a1_q1 * t1499 - s_a1_q1 * t1502)
-        + (p.a1_mount_y * t1490 - p.a1_mount_z * t1492);
-    let t1507 = -2.0 * w_a1_q3_y * p.a1_q3_com_x
-        - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * c_a1_q3;
+    let t1506 = (c_a1_q1 * t1499 - s_a1_q1 * t1502) + (p.a1_mount_y * t1490 - p.a1_mount_z * t1492);
+    let t1507 = -2.0 * w_a1_q3_y * p.a1_q3_com_x - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * c_a1_q3;
     let t1508 = w_a1_q2_y * p.a1_q3_origin_x * s_a1_q3;
     let t1509 = -2.0 * w_a1_q2_y * p.a1_q2_mass * p.a1_q2_com_x
         + (c_a1_q3 * p.a1_q3_mass * t1507 - 2.0 * s_a1_q3 * p.a1_q3_mass * t1508);
@@ -8521,18 +7978,16 @@ pub fn forward_dynamics_derivatives(
         + (t1521 + s_a1_q3 * t1523);
     let t1525 = s_a1_q3 * t1520;
     let t1526 = (2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-        + (w_a1_q2_x * p.a1_q2_inertia_yy + w_a1_q2_x * p.a1_q2_inertia_zz))
+            + (w_a1_q2_x * p.a1_q2_inertia_yy + w_a1_q2_x * p.a1_q2_inertia_zz))
         + ((-t1525 + c_a1_q3 * t1523) + p.a1_q3_origin_x * p.a1_q3_mass * t1512);
     let t1527 = (c_a1_q2 * t1524 + s_a1_q2 * t1526) - p.a1_q2_origin_z * t1513;
     let t1528 = 2.0 * p.a1_q3_mass * p.a1_q3_com_x * t1508;
     let t1529 = t1528 - p.a1_q3_origin_x * t1510;
     let t1530 = t1529 + p.a1_q2_origin_z * t1511;
-    let t1531 = (s_a1_q1 * t1527 + c_a1_q1 * t1530)
-        + (p.a1_mount_z * t1514 - p.a1_mount_x * t1515);
+    let t1531 = (s_a1_q1 * t1527 + c_a1_q1 * t1530) + (p.a1_mount_z * t1514 - p.a1_mount_x * t1515);
     let t1532 = c_a1_q2 * t1526 - s_a1_q2 * t1524;
     let t1533 = t1532 + (p.a1_mount_x * t1517 - p.a1_mount_y * t1514);
-    let t1534 = (c_a1_q1 * t1527 - s_a1_q1 * t1530)
-        + (p.a1_mount_y * t1515 - p.a1_mount_z * t1517);
+    let t1534 = (c_a1_q1 * t1527 - s_a1_q1 * t1530) + (p.a1_mount_y * t1515 - p.a1_mount_z * t1517);
     let t1535 = c_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
     let t1536 = s_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
     let t1537 = -2.0 * c_a1_q2 * t1535 + 2.0 * s_a1_q2 * t1536;
@@ -8549,24 +8004,21 @@ pub fn forward_dynamics_derivatives(
         + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x;
     let t1548 = (c_a1_q2 * t1546 + s_a1_q2 * t1547) - 2.0 * p.a1_q2_origin_z * t1538;
     let t1549 = -2.0 * p.a1_q3_origin_x * t1536 + p.a1_q2_origin_z * t1537;
-    let t1550 = (s_a1_q1 * t1548 + c_a1_q1 * t1549)
-        + (p.a1_mount_z * t1539 - p.a1_mount_x * t1540);
+    let t1550 = (s_a1_q1 * t1548 + c_a1_q1 * t1549) + (p.a1_mount_z * t1539 - p.a1_mount_x * t1540);
     let t1551 = c_a1_q2 * t1547 - s_a1_q2 * t1546;
     let t1552 = t1551 + (p.a1_mount_x * t1542 - p.a1_mount_y * t1539);
-    let t1553 = (c_a1_q1 * t1548 - s_a1_q1 * t1549)
-        + (p.a1_mount_y * t1540 - p.a1_mount_z * t1542);
+    let t1553 = (c_a1_q1 * t1548 - s_a1_q1 * t1549) + (p.a1_mount_y * t1540 - p.a1_mount_z * t1542);
     let t1554 = c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x;
-    let t1555 = (c_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x
-        - s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q1_x * p.a2_q3_origin_x;
-    let t1556 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t90
-        + (-2.0 * c_a2_q3 * t1554 - s_a2_q3 * t1555);
+    let t1555 = (c_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x - s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x)
+        + w_a2_q1_x * p.a2_q3_origin_x;
+    let t1556 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t90 + (-2.0 * c_a2_q3 * t1554 - s_a2_q3 * t1555);
     let t1557 = -c_a2_q2 * s_a2_q3 - s_a2_q2 * c_a2_q3;
     let t1558 = (w_a2_q3_z * p.a2_q3_com_x * t1557 + w_a2_q3_x * p.a2_q3_com_x * t90)
         + ((-2.0 * s_a2_q3 * t1554 + c_a2_q3 * t1555) + w_a2_q1_x * p.a2_q3_com_x);
     let t1559 = -2.0 * p.a2_q2_mass * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
         + (c_a2_q3 * p.a2_q3_mass * t1556 + s_a2_q3 * p.a2_q3_mass * t1558);
-    let t1560 = (c_a2_q2 * w_a2_q2_x * p.a2_q2_com_x
-        - s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x) + w_a2_q1_x * p.a2_q2_com_x;
+    let t1560 = (c_a2_q2 * w_a2_q2_x * p.a2_q2_com_x - s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x)
+        + w_a2_q1_x * p.a2_q2_com_x;
     let t1561 = c_a2_q3 * p.a2_q3_mass * t1558 - s_a2_q3 * p.a2_q3_mass * t1556;
     let t1562 = p.a2_q2_mass * t1560 + t1561;
     let t1563 = c_a2_q2 * t1559 + s_a2_q2 * t1562;
@@ -8576,7 +8028,7 @@ pub fn forward_dynamics_derivatives(
         + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + w_a2_q1_y * c_a2_q2) + c_a2_q3 * t1564);
     let t1567 = w_a2_q3_y * p.a2_q3_com_x * t1557
         + ((-s_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x + p.a2_q3_origin_x * t1564)
-            + p.a2_q3_com_x * t1566);
+                + p.a2_q3_com_x * t1566);
     let t1568 = p.a2_q2_mass * t1565 + p.a2_q3_mass * t1567;
     let t1569 = c_a2_q1 * t1563 - s_a2_q1 * t1568;
     let t1570 = c_a2_q2 * t1562 - s_a2_q2 * t1559;
@@ -8584,36 +8036,31 @@ pub fn forward_dynamics_derivatives(
     let t1572 = s_a2_q1 * t1563 + c_a2_q1 * t1568;
     let t1573 = c_pitch * t1570 - s_pitch * t1569;
     let t1574 = c_roll * t1572 - s_roll * t1573;
-    let t1575 = w_a2_q3_y * p.a2_q3_inertia_zz * t90
-        - w_a2_q3_y * p.a2_q3_inertia_yy * t90;
+    let t1575 = w_a2_q3_y * p.a2_q3_inertia_zz * t90 - w_a2_q3_y * p.a2_q3_inertia_yy * t90;
     let t1576 = p.a2_q3_mass * p.a2_q3_com_x * t1567
         + (w_a2_q3_y * p.a2_q3_inertia_yy * t1557 + p.a2_q3_inertia_zz * t1566);
-    let t1577 = (c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
-        - c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy)
+    let t1577 = (c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz - c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy)
         + (c_a2_q3 * t1575 + s_a2_q3 * t1576);
     let t1578 = (p.a2_q2_mass * p.a2_q2_com_x * t1565
-        + (-s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t1564))
-        + ((-s_a2_q3 * t1575 + c_a2_q3 * t1576)
-            + p.a2_q3_origin_x * p.a2_q3_mass * t1567);
+            + (-s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t1564))
+        + ((-s_a2_q3 * t1575 + c_a2_q3 * t1576) + p.a2_q3_origin_x * p.a2_q3_mass * t1567);
     let t1579 = (-w_a2_q1_y * p.a2_q1_inertia_yy + w_a2_q1_y * p.a2_q1_inertia_xx)
         + ((c_a2_q2 * t1577 + s_a2_q2 * t1578) - p.a2_q2_origin_z * t1568);
     let t1580 = -p.a2_q3_mass * p.a2_q3_com_x * t1558
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1557
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t90) - w_a2_q1_x * p.a2_q3_inertia_yy);
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1557 + w_a2_q3_x * p.a2_q3_inertia_zz * t90)
+                - w_a2_q1_x * p.a2_q3_inertia_yy);
     let t1581 = (-p.a2_q2_mass * p.a2_q2_com_x * t1560
-        + (-(c_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz
-            - s_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz)
-            - w_a2_q1_x * p.a2_q2_inertia_yy)) + (t1580 - p.a2_q3_origin_x * t1561);
+            + (-(c_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz
+                        - s_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz)
+                    - w_a2_q1_x * p.a2_q2_inertia_yy))
+        + (t1580 - p.a2_q3_origin_x * t1561);
     let t1582 = (w_a2_q1_x * p.a2_q1_inertia_xx - w_a2_q1_x * p.a2_q1_inertia_yy)
         + (t1581 + p.a2_q2_origin_z * t1563);
-    let t1583 = (s_a2_q1 * t1579 + c_a2_q1 * t1582)
-        + (p.a2_mount_z * t1569 - p.a2_mount_x * t1570);
+    let t1583 = (s_a2_q1 * t1579 + c_a2_q1 * t1582) + (p.a2_mount_z * t1569 - p.a2_mount_x * t1570);
     let t1584 = c_a2_q2 * t1578 - s_a2_q2 * t1577;
     let t1585 = t1584 + (p.a2_mount_x * t1572 - p.a2_mount_y * t1569);
-    let t1586 = (c_a2_q1 * t1579 - s_a2_q1 * t1582)
-        + (p.a2_mount_y * t1570 - p.a2_mount_z * t1572);
-    let t1587 = -2.0 * w_a2_q3_y * p.a2_q3_com_x
-        - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * c_a2_q3;
+    let t1586 = (c_a2_q1 * t1579 - s_a2_q1 * t1582) + (p.a2_mount_y * t1570 - p.a2_mount_z * t1572);
+    let t1587 = -2.0 * w_a2_q3_y * p.a2_q3_com_x - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * c_a2_q3;
     let t1588 = w_a2_q2_y * p.a2_q3_origin_x * s_a2_q3;
     let t1589 = -2.0 * w_a2_q2_y * p.a2_q2_mass * p.a2_q2_com_x
         + (c_a2_q3 * p.a2_q3_mass * t1587 - 2.0 * s_a2_q3 * p.a2_q3_mass * t1588);
@@ -8635,18 +8082,16 @@ pub fn forward_dynamics_derivatives(
         + (t1601 + s_a2_q3 * t1603);
     let t1605 = s_a2_q3 * t1600;
     let t1606 = (2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-        + (w_a2_q2_x * p.a2_q2_inertia_yy + w_a2_q2_x * p.a2_q2_inertia_zz))
+            + (w_a2_q2_x * p.a2_q2_inertia_yy + w_a2_q2_x * p.a2_q2_inertia_zz))
         + ((-t1605 + c_a2_q3 * t1603) + p.a2_q3_origin_x * p.a2_q3_mass * t1592);
     let t1607 = (c_a2_q2 * t1604 + s_a2_q2 * t1606) - p.a2_q2_origin_z * t1593;
     let t1608 = 2.0 * p.a2_q3_mass * p.a2_q3_com_x * t1588;
     let t1609 = t1608 - p.a2_q3_origin_x * t1590;
     let t1610 = t1609 + p.a2_q2_origin_z * t1591;
-    let t1611 = (s_a2_q1 * t1607 + c_a2_q1 * t1610)
-        + (p.a2_mount_z * t1594 - p.a2_mount_x * t1595);
+    let t1611 = (s_a2_q1 * t1607 + c_a2_q1 * t1610) + (p.a2_mount_z * t1594 - p.a2_mount_x * t1595);
     let t1612 = c_a2_q2 * t1606 - s_a2_q2 * t1604;
     let t1613 = t1612 + (p.a2_mount_x * t1597 - p.a2_mount_y * t1594);
-    let t1614 = (c_a2_q1 * t1607 - s_a2_q1 * t1610)
-        + (p.a2_mount_y * t1595 - p.a2_mount_z * t1597);
+    let t1614 = (c_a2_q1 * t1607 - s_a2_q1 * t1610) + (p.a2_mount_y * t1595 - p.a2_mount_z * t1597);
     let t1615 = c_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
     let t1616 = s_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
     let t1617 = -2.0 * c_a2_q2 * t1615 + 2.0 * s_a2_q2 * t1616;
@@ -8663,12 +8108,10 @@ pub fn forward_dynamics_derivatives(
         + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x;
     let t1628 = (c_a2_q2 * t1626 + s_a2_q2 * t1627) - 2.0 * p.a2_q2_origin_z * t1618;
     let t1629 = -2.0 * p.a2_q3_origin_x * t1616 + p.a2_q2_origin_z * t1617;
-    let t1630 = (s_a2_q1 * t1628 + c_a2_q1 * t1629)
-        + (p.a2_mount_z * t1619 - p.a2_mount_x * t1620);
+    let t1630 = (s_a2_q1 * t1628 + c_a2_q1 * t1629) + (p.a2_mount_z * t1619 - p.a2_mount_x * t1620);
     let t1631 = c_a2_q2 * t1627 - s_a2_q2 * t1626;
     let t1632 = t1631 + (p.a2_mount_x * t1622 - p.a2_mount_y * t1619);
-    let t1633 = (c_a2_q1 * t1628 - s_a2_q1 * t1629)
-        + (p.a2_mount_y * t1620 - p.a2_mount_z * t1622);
+    let t1633 = (c_a2_q1 * t1628 - s_a2_q1 * t1629) + (p.a2_mount_y * t1620 - p.a2_mount_z * t1622);
     let mut h_0_0 = t176;
     let mut h_1_0 = 0.0;
     let mut h_1_1 = t176;
@@ -8679,11 +8122,8 @@ pub fn forward_dynamics_derivatives(
     let mut h_3_1 = c_yaw * t182 - s_yaw * t190;
     let mut h_3_2 = 0.0;
     let mut h_3_3 = s_roll * t191
-        + c_roll
-            * (s_roll * t189
-                + c_roll
-                    * (c_pitch * (-t184 + c_pitch * t175)
-                        - s_pitch * (t187 - s_pitch * t170)));
+        + c_roll * (s_roll * t189
+                + c_roll * (c_pitch * (-t184 + c_pitch * t175) - s_pitch * (t187 - s_pitch * t170)));
     let mut h_4_0 = -s_yaw * t192;
     let mut h_4_1 = c_yaw * t192;
     let mut h_4_2 = t190;
@@ -8982,50 +8422,48 @@ pub fn forward_dynamics_derivatives(
     let mut x_0 = -(c_yaw * t410 - s_yaw * t412) + tau_x;
     let mut x_1 = -(s_yaw * t410 + c_yaw * t412) + tau_y;
     let mut x_2 = -((-p.rear_right_damping * deflection_rate_rear_right
-        - p.rear_left_damping * deflection_rate_rear_left
-        - p.front_right_damping * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left)
-        + (s_roll * t405 + c_roll * t411))
+                - p.rear_left_damping * deflection_rate_rear_left
+                - p.front_right_damping * deflection_rate_front_right
+                - p.front_left_damping * deflection_rate_front_left)
+            + (s_roll * t405 + c_roll * t411))
         - (-p.gravity_z * t176
-            + (-p.rear_right_stiffness * deflection_rear_right
-                - p.rear_left_stiffness * deflection_rear_left
-                - p.front_right_stiffness * deflection_front_right
-                - p.front_left_stiffness * deflection_front_left)) + tau_z;
-    let mut x_3 = -(s_roll * t408 + c_roll * (c_pitch * t409 - s_pitch * t407))
-        + tau_yaw;
+                + (-p.rear_right_stiffness * deflection_rear_right
+                        - p.rear_left_stiffness * deflection_rear_left
+                        - p.front_right_stiffness * deflection_front_right
+                        - p.front_left_stiffness * deflection_front_left))
+        + tau_z;
+    let mut x_3 = -(s_roll * t408 + c_roll * (c_pitch * t409 - s_pitch * t407)) + tau_yaw;
     let mut x_4 = -((p.rear_right_damping * deflection_rate_rear_right * t229
-        + p.rear_left_damping * deflection_rate_rear_left * t233
-        + p.front_right_damping * deflection_rate_front_right * t237
-        + p.front_left_damping * deflection_rate_front_left * t241
-        - p.rear_right_damping * deflection_rate_rear_right * t226
-        - c_roll * p.rear_right_point_y * p.rear_right_damping
-            * deflection_rate_rear_right
-        - p.rear_left_damping * deflection_rate_rear_left * t230
-        - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-        - p.front_right_damping * deflection_rate_front_right * t234
-        - c_roll * p.front_right_point_y * p.front_right_damping
-            * deflection_rate_front_right
-        - p.front_left_damping * deflection_rate_front_left * t238
-        - c_roll * p.front_left_point_y * p.front_left_damping
-            * deflection_rate_front_left) + (c_pitch * t407 + s_pitch * t409))
+                + p.rear_left_damping * deflection_rate_rear_left * t233
+                + p.front_right_damping * deflection_rate_front_right * t237
+                + p.front_left_damping * deflection_rate_front_left * t241
+                - p.rear_right_damping * deflection_rate_rear_right * t226
+                - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
+                - p.rear_left_damping * deflection_rate_rear_left * t230
+                - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+                - p.front_right_damping * deflection_rate_front_right * t234
+                - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
+                - p.front_left_damping * deflection_rate_front_left * t238
+                - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
+            + (c_pitch * t407 + s_pitch * t409))
         - (-(p.gravity_z * c_roll * t178 - p.gravity_z * s_roll * t183)
-            + (c_roll * t415 - s_roll * t416)) + tau_roll;
+                + (c_roll * t415 - s_roll * t416))
+        + tau_roll;
     let mut x_5 = -((p.rear_right_damping * deflection_rate_rear_right * t227
-        + p.rear_right_damping * deflection_rate_rear_right * t228
-        + p.rear_left_damping * deflection_rate_rear_left * t231
-        + p.rear_left_damping * deflection_rate_rear_left * t232
-        + p.front_right_damping * deflection_rate_front_right * t235
-        + p.front_right_damping * deflection_rate_front_right * t236
-        + p.front_left_damping * deflection_rate_front_left * t239
-        + p.front_left_damping * deflection_rate_front_left * t240) + t408)
+                + p.rear_right_damping * deflection_rate_rear_right * t228
+                + p.rear_left_damping * deflection_rate_rear_left * t231
+                + p.rear_left_damping * deflection_rate_rear_left * t232
+                + p.front_right_damping * deflection_rate_front_right * t235
+                + p.front_right_damping * deflection_rate_front_right * t236
+                + p.front_left_damping * deflection_rate_front_left * t239
+                + p.front_left_damping * deflection_rate_front_left * t240)
+            + t408)
         - (-(-t3 * t177 - t2 * t179) + (c_pitch * t413 - s_pitch * t414)) + tau_pitch;
-    let mut x_6 = -t401 + (t2 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t148
-        + tau_a1_q1;
+    let mut x_6 = -t401 + (t2 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t148 + tau_a1_q1;
     let mut x_7 = -t393 + (-t27 * t146 - t26 * t77) + tau_a1_q2;
     let mut x_8 = -t339 - (t26 * s_a1_q3 + t27 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x
         + tau_a1_q3;
-    let mut x_9 = -t383 + (t2 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t118
-        + tau_a2_q1;
+    let mut x_9 = -t383 + (t2 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t118 + tau_a2_q1;
     let mut x_10 = -t375 + (-t50 * t116 - t49 * t93) + tau_a2_q2;
     let mut x_11 = -t366 - (t49 * s_a2_q3 + t50 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x
         + tau_a2_q3;
@@ -9300,14 +8738,13 @@ pub fn forward_dynamics_derivatives(
     let t542 = p.a2_q1_mass * t513 + t535;
     let t543 = p.a2_q1_mass * t514 + t529;
     let t544 = p.a2_q1_mass * (t343 + t473) + (t536 - t537);
-    let t545 = (-p.a2_q1_mass * p.a2_q1_com_z * t514
-        + (-t346 + p.a2_q1_inertia_xx * t477))
+    let t545 = (-p.a2_q1_mass * p.a2_q1_com_z * t514 + (-t346 + p.a2_q1_inertia_xx * t477))
         + ((t538 + t539) - p.a2_q2_origin_z * t529);
     let t546 = (p.a2_q1_mass * p.a2_q1_com_z * t513 + (t347 + p.a2_q1_inertia_yy * t478))
         + (((-p.a2_q2_mass * p.a2_q2_com_x * t516 + (-t355 + p.a2_q2_inertia_yy * t496))
-            + ((-p.a2_q3_mass * p.a2_q3_com_x * t519
-                + (-t364 + p.a2_q3_inertia_yy * t503)) - p.a2_q3_origin_x * t525))
-            + p.a2_q2_origin_z * t535);
+                    + ((-p.a2_q3_mass * p.a2_q3_com_x * t519 + (-t364 + p.a2_q3_inertia_yy * t503))
+                            - p.a2_q3_origin_x * t525))
+                + p.a2_q2_origin_z * t535);
     let t547 = c_a2_q1 * t542;
     let t548 = s_a2_q1 * t543;
     let t549 = t547 - t548;
@@ -9343,14 +8780,13 @@ pub fn forward_dynamics_derivatives(
     let t578 = p.a1_q1_mass * t505 + t571;
     let t579 = p.a1_q1_mass * t506 + t565;
     let t580 = p.a1_q1_mass * (t316 + t440) + (t572 - t573);
-    let t581 = (-p.a1_q1_mass * p.a1_q1_com_z * t506
-        + (-t319 + p.a1_q1_inertia_xx * t444))
+    let t581 = (-p.a1_q1_mass * p.a1_q1_com_z * t506 + (-t319 + p.a1_q1_inertia_xx * t444))
         + ((t574 + t575) - p.a1_q2_origin_z * t565);
     let t582 = (p.a1_q1_mass * p.a1_q1_com_z * t505 + (t320 + p.a1_q1_inertia_yy * t445))
         + (((-p.a1_q2_mass * p.a1_q2_com_x * t508 + (-t328 + p.a1_q2_inertia_yy * t463))
-            + ((-p.a1_q3_mass * p.a1_q3_com_x * t511
-                + (-t337 + p.a1_q3_inertia_yy * t470)) - p.a1_q3_origin_x * t561))
-            + p.a1_q2_origin_z * t571);
+                    + ((-p.a1_q3_mass * p.a1_q3_com_x * t511 + (-t337 + p.a1_q3_inertia_yy * t470))
+                            - p.a1_q3_origin_x * t561))
+                + p.a1_q2_origin_z * t571);
     let t583 = c_a1_q1 * t578;
     let t584 = s_a1_q1 * t579;
     let t585 = t583 - t584;
@@ -9365,10 +8801,10 @@ pub fn forward_dynamics_derivatives(
     let t594 = (p.platform_mass * t426 + t552) + t588;
     let t595 = (p.platform_mass * t436 + t544) + t580;
     let t596 = ((t310 + p.platform_inertia_xx * t431)
-        + ((t553 - t554) + (p.a2_mount_y * t544 - p.a2_mount_z * t552)))
+            + ((t553 - t554) + (p.a2_mount_y * t544 - p.a2_mount_z * t552)))
         + ((t589 - t590) + (p.a1_mount_y * t580 - p.a1_mount_z * t588));
     let t597 = ((t313 + p.platform_inertia_zz * t432)
-        + ((t348 + (t540 - t541)) + (p.a2_mount_x * t552 - p.a2_mount_y * t549)))
+            + ((t348 + (t540 - t541)) + (p.a2_mount_x * t552 - p.a2_mount_y * t549)))
         + ((t321 + (t576 - t577)) + (p.a1_mount_x * t588 - p.a1_mount_y * t585));
     let t598 = c_pitch * t593;
     let t599 = s_pitch * t595;
@@ -9440,24 +8876,19 @@ pub fn forward_dynamics_derivatives(
     let t675 = p.a1_q3_mass * p.a1_q3_com_x * t646;
     let t676 = -p.a1_q2_mass * p.a1_q2_com_x * t644 + (-t675 - p.a1_q3_origin_x * t648);
     let t677 = p.a1_q1_mass * p.a1_q1_com_z * t642 + (t676 + p.a1_q2_origin_z * t650);
-    let t678 = ((s_a2_q1 * t668 + c_a2_q1 * t671)
-        + (p.a2_mount_z * t641 - p.a2_mount_x * t657))
-        + ((s_a1_q1 * t674 + c_a1_q1 * t677)
-            + (p.a1_mount_z * t655 - p.a1_mount_x * t658));
+    let t678 = ((s_a2_q1 * t668 + c_a2_q1 * t671) + (p.a2_mount_z * t641 - p.a2_mount_x * t657))
+        + ((s_a1_q1 * t674 + c_a1_q1 * t677) + (p.a1_mount_z * t655 - p.a1_mount_x * t658));
     let t679 = c_a2_q2 * t667 - s_a2_q2 * s_a2_q3 * t666;
     let t680 = c_a1_q2 * t673 - s_a1_q2 * s_a1_q3 * t672;
     let t681 = (t679 + (p.a2_mount_x * t661 - p.a2_mount_y * t641))
         + (t680 + (p.a1_mount_x * t662 - p.a1_mount_y * t655));
-    let t682 = ((c_a2_q1 * t668 - s_a2_q1 * t671)
-        + (p.a2_mount_y * t657 - p.a2_mount_z * t661))
-        + ((c_a1_q1 * t674 - s_a1_q1 * t677)
-            + (p.a1_mount_y * t658 - p.a1_mount_z * t662));
+    let t682 = ((c_a2_q1 * t668 - s_a2_q1 * t671) + (p.a2_mount_y * t657 - p.a2_mount_z * t661))
+        + ((c_a1_q1 * t674 - s_a1_q1 * t677) + (p.a1_mount_y * t658 - p.a1_mount_z * t662));
     let t683 = -t424 - t425;
     let t684 = s_pitch * t683;
     let t692 = -t242 - t422;
     let t693 = pitch_dot * t685 + c_pitch * t692;
-    let t694 = ((yaw_dot * c_roll * t41 + w_platform_y * t690)
-        - (w_platform_z * t691 - t38 * t688))
+    let t694 = ((yaw_dot * c_roll * t41 + w_platform_y * t690) - (w_platform_z * t691 - t38 * t688))
         + (-t684 + (p.a2_mount_z * t423 - p.a2_mount_y * t693));
     let t697 = pitch_dot * t688 - s_pitch * t692;
     let t698 = ((w_platform_z * t696 - t37 * t688) - (t41 * t685 + w_platform_x * t690))
@@ -9466,28 +8897,27 @@ pub fn forward_dynamics_derivatives(
     let t700 = -a2_q1_dot * t687 + (c_a2_q1 * t423 - s_a2_q1 * t697);
     let t701 = (w_a2_q1_z * p.a2_q1_com_z * t687 - w_a2_q1_x * p.a2_q1_com_z * t688)
         + (t699 + p.a2_q1_com_z * t700);
-    let t705 = (w_a2_q1_z * p.a2_q2_origin_z * t687
-        - w_a2_q1_x * p.a2_q2_origin_z * t688) + (t699 + p.a2_q2_origin_z * t700);
+    let t705 = (w_a2_q1_z * p.a2_q2_origin_z * t687 - w_a2_q1_x * p.a2_q2_origin_z * t688)
+        + (t699 + p.a2_q2_origin_z * t700);
     let t706 = c_pitch * t683;
-    let t707 = ((t38 * t685 + w_platform_x * t691)
-        - (yaw_dot * c_roll * t37 + w_platform_y * t696))
+    let t707 = ((t38 * t685 + w_platform_x * t691) - (yaw_dot * c_roll * t37 + w_platform_y * t696))
         + (t706 + (p.a2_mount_y * t697 - p.a2_mount_x * t423));
     let t708 = (-2.0 * w_a2_q1_y * p.a2_q2_origin_z * t704
-        - 2.0 * w_a2_q1_x * p.a2_q2_origin_z * t687) + t707;
+            - 2.0 * w_a2_q1_x * p.a2_q2_origin_z * t687)
+        + t707;
     let t709 = c_a2_q2 * t705 - s_a2_q2 * t708;
     let t712 = t709
-        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t702
-            - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t704);
+        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t702 - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t704);
     let t713 = s_a2_q2 * t705 + c_a2_q2 * t708;
-    let t714 = (w_a2_q2_z * p.a2_q3_origin_x * t710
-        + w_a2_q2_x * p.a2_q3_origin_x * t702) + (t713 - p.a2_q3_origin_x * t700);
-    let t715 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t711
-        - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t704) + (c_a2_q3 * t712 - s_a2_q3 * t714);
+    let t714 = (w_a2_q2_z * p.a2_q3_origin_x * t710 + w_a2_q2_x * p.a2_q3_origin_x * t702)
+        + (t713 - p.a2_q3_origin_x * t700);
+    let t715 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t711 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t704)
+        + (c_a2_q3 * t712 - s_a2_q3 * t714);
     let t718 = (w_a2_q3_z * p.a2_q3_com_x * t716 + w_a2_q3_x * p.a2_q3_com_x * t711)
         + ((s_a2_q3 * t712 + c_a2_q3 * t714) - p.a2_q3_com_x * t700);
-    let t719 = p.a2_q2_mass
-        * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t702
-            - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t704) + t709)
+    let t719 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t702
+                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t704)
+            + t709)
         + (c_a2_q3 * p.a2_q3_mass * t715 + s_a2_q3 * p.a2_q3_mass * t718);
     let t720 = (w_a2_q2_z * p.a2_q2_com_x * t710 + w_a2_q2_x * p.a2_q2_com_x * t702)
         + (t713 - p.a2_q2_com_x * t700);
@@ -9499,22 +8929,21 @@ pub fn forward_dynamics_derivatives(
     let t726 = a2_q1_dot * t704 + (c_a2_q1 * t697 + s_a2_q1 * t423);
     let t727 = (w_a2_q1_z * p.a2_q1_com_z * t704 - w_a2_q1_y * p.a2_q1_com_z * t688)
         + (t725 - p.a2_q1_com_z * t726);
-    let t728 = (w_a2_q1_z * p.a2_q2_origin_z * t704
-        - w_a2_q1_y * p.a2_q2_origin_z * t688) + (t725 - p.a2_q2_origin_z * t726);
+    let t728 = (w_a2_q1_z * p.a2_q2_origin_z * t704 - w_a2_q1_y * p.a2_q2_origin_z * t688)
+        + (t725 - p.a2_q2_origin_z * t726);
     let t729 = a2_q2_dot * t710 + (s_a2_q2 * t726 + c_a2_q2 * t693);
     let t730 = (w_a2_q2_y * p.a2_q2_com_x * t710 + w_a2_q2_x * p.a2_q2_com_x * t704)
         + (t728 + p.a2_q2_com_x * t729);
     let t731 = a2_q3_dot * t716
-        + (s_a2_q3 * (-a2_q2_dot * t702 + (c_a2_q2 * t726 - s_a2_q2 * t693))
-            + c_a2_q3 * t729);
+        + (s_a2_q3 * (-a2_q2_dot * t702 + (c_a2_q2 * t726 - s_a2_q2 * t693)) + c_a2_q3 * t729);
     let t732 = (w_a2_q3_y * p.a2_q3_com_x * t716 + w_a2_q3_x * p.a2_q3_com_x * t704)
         + (((w_a2_q2_y * p.a2_q3_origin_x * t710 + w_a2_q2_x * p.a2_q3_origin_x * t704)
-            + (t728 + p.a2_q3_origin_x * t729)) + p.a2_q3_com_x * t731);
+                    + (t728 + p.a2_q3_origin_x * t729))
+                + p.a2_q3_com_x * t731);
     let t733 = p.a2_q2_mass * t730 + p.a2_q3_mass * t732;
     let t734 = p.a2_q1_mass * t727 + t733;
     let t735 = c_a2_q1 * t724 - s_a2_q1 * t734;
-    let t741 = ((yaw_dot * c_roll * t18 + w_platform_y * t739)
-        - (w_platform_z * t740 - t15 * t688))
+    let t741 = ((yaw_dot * c_roll * t18 + w_platform_y * t739) - (w_platform_z * t740 - t15 * t688))
         + (-t684 + (p.a1_mount_z * t423 - p.a1_mount_y * t693));
     let t744 = ((w_platform_z * t743 - t14 * t688) - (t18 * t685 + w_platform_x * t739))
         + (t427 + (p.a1_mount_x * t693 - p.a1_mount_z * t697));
@@ -9522,27 +8951,26 @@ pub fn forward_dynamics_derivatives(
     let t746 = -a1_q1_dot * t737 + (c_a1_q1 * t423 - s_a1_q1 * t697);
     let t747 = (w_a1_q1_z * p.a1_q1_com_z * t737 - w_a1_q1_x * p.a1_q1_com_z * t688)
         + (t745 + p.a1_q1_com_z * t746);
-    let t751 = (w_a1_q1_z * p.a1_q2_origin_z * t737
-        - w_a1_q1_x * p.a1_q2_origin_z * t688) + (t745 + p.a1_q2_origin_z * t746);
-    let t752 = ((t15 * t685 + w_platform_x * t740)
-        - (yaw_dot * c_roll * t14 + w_platform_y * t743))
+    let t751 = (w_a1_q1_z * p.a1_q2_origin_z * t737 - w_a1_q1_x * p.a1_q2_origin_z * t688)
+        + (t745 + p.a1_q2_origin_z * t746);
+    let t752 = ((t15 * t685 + w_platform_x * t740) - (yaw_dot * c_roll * t14 + w_platform_y * t743))
         + (t706 + (p.a1_mount_y * t697 - p.a1_mount_x * t423));
     let t753 = (-2.0 * w_a1_q1_y * p.a1_q2_origin_z * t750
-        - 2.0 * w_a1_q1_x * p.a1_q2_origin_z * t737) + t752;
+            - 2.0 * w_a1_q1_x * p.a1_q2_origin_z * t737)
+        + t752;
     let t754 = c_a1_q2 * t751 - s_a1_q2 * t753;
     let t757 = t754
-        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t748
-            - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t750);
+        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t748 - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t750);
     let t758 = s_a1_q2 * t751 + c_a1_q2 * t753;
-    let t759 = (w_a1_q2_z * p.a1_q3_origin_x * t755
-        + w_a1_q2_x * p.a1_q3_origin_x * t748) + (t758 - p.a1_q3_origin_x * t746);
-    let t760 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t756
-        - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t750) + (c_a1_q3 * t757 - s_a1_q3 * t759);
+    let t759 = (w_a1_q2_z * p.a1_q3_origin_x * t755 + w_a1_q2_x * p.a1_q3_origin_x * t748)
+        + (t758 - p.a1_q3_origin_x * t746);
+    let t760 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t756 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t750)
+        + (c_a1_q3 * t757 - s_a1_q3 * t759);
     let t763 = (w_a1_q3_z * p.a1_q3_com_x * t761 + w_a1_q3_x * p.a1_q3_com_x * t756)
         + ((s_a1_q3 * t757 + c_a1_q3 * t759) - p.a1_q3_com_x * t746);
-    let t764 = p.a1_q2_mass
-        * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t748
-            - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t750) + t754)
+    let t764 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t748
+                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t750)
+            + t754)
         + (c_a1_q3 * p.a1_q3_mass * t760 + s_a1_q3 * p.a1_q3_mass * t763);
     let t765 = (w_a1_q2_z * p.a1_q2_com_x * t755 + w_a1_q2_x * p.a1_q2_com_x * t748)
         + (t758 - p.a1_q2_com_x * t746);
@@ -9554,30 +8982,26 @@ pub fn forward_dynamics_derivatives(
     let t771 = a1_q1_dot * t750 + (c_a1_q1 * t697 + s_a1_q1 * t423);
     let t772 = (w_a1_q1_z * p.a1_q1_com_z * t750 - w_a1_q1_y * p.a1_q1_com_z * t688)
         + (t770 - p.a1_q1_com_z * t771);
-    let t773 = (w_a1_q1_z * p.a1_q2_origin_z * t750
-        - w_a1_q1_y * p.a1_q2_origin_z * t688) + (t770 - p.a1_q2_origin_z * t771);
+    let t773 = (w_a1_q1_z * p.a1_q2_origin_z * t750 - w_a1_q1_y * p.a1_q2_origin_z * t688)
+        + (t770 - p.a1_q2_origin_z * t771);
     let t774 = a1_q2_dot * t755 + (s_a1_q2 * t771 + c_a1_q2 * t693);
     let t775 = (w_a1_q2_y * p.a1_q2_com_x * t755 + w_a1_q2_x * p.a1_q2_com_x * t750)
         + (t773 + p.a1_q2_com_x * t774);
     let t776 = a1_q3_dot * t761
-        + (s_a1_q3 * (-a1_q2_dot * t748 + (c_a1_q2 * t771 - s_a1_q2 * t693))
-            + c_a1_q3 * t774);
+        + (s_a1_q3 * (-a1_q2_dot * t748 + (c_a1_q2 * t771 - s_a1_q2 * t693)) + c_a1_q3 * t774);
     let t777 = (w_a1_q3_y * p.a1_q3_com_x * t761 + w_a1_q3_x * p.a1_q3_com_x * t750)
         + (((w_a1_q2_y * p.a1_q3_origin_x * t755 + w_a1_q2_x * p.a1_q3_origin_x * t750)
-            + (t773 + p.a1_q3_origin_x * t774)) + p.a1_q3_com_x * t776);
+                    + (t773 + p.a1_q3_origin_x * t774))
+                + p.a1_q3_com_x * t776);
     let t778 = p.a1_q2_mass * t775 + p.a1_q3_mass * t777;
     let t779 = p.a1_q1_mass * t772 + t778;
     let t780 = c_a1_q1 * t769 - s_a1_q1 * t779;
     let t781 = (-s_pitch * p.platform_mass * t683 + t735) + t780;
-    let t782 = p.a2_q1_mass
-        * (t707
-            + (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t704
-                - 2.0 * w_a2_q1_x * p.a2_q1_com_z * t687))
+    let t782 = p.a2_q1_mass * (t707
+            + (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t704 - 2.0 * w_a2_q1_x * p.a2_q1_com_z * t687))
         + (c_a2_q2 * t722 - s_a2_q2 * t719);
-    let t783 = p.a1_q1_mass
-        * (t752
-            + (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t750
-                - 2.0 * w_a1_q1_x * p.a1_q1_com_z * t737))
+    let t783 = p.a1_q1_mass * (t752
+            + (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t750 - 2.0 * w_a1_q1_x * p.a1_q1_com_z * t737))
         + (c_a1_q2 * t767 - s_a1_q2 * t764);
     let t784 = (c_pitch * p.platform_mass * t683 + t782) + t783;
     let t785 = c_pitch * t781 + s_pitch * t784;
@@ -9587,128 +9011,118 @@ pub fn forward_dynamics_derivatives(
     let t789 = c_pitch * t784 - s_pitch * t781;
     let t790 = (-s_roll * t594 + c_roll * t788) - (c_roll * t603 + s_roll * t789);
     let t800 = p.a2_q3_mass * p.a2_q3_com_x * t732
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t716
-            + w_a2_q3_x * p.a2_q3_inertia_yy * t704) + p.a2_q3_inertia_zz * t731);
-    let t801 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t702
-        + w_a2_q2_z * p.a2_q2_inertia_zz * t704)
-        - (w_a2_q2_y * p.a2_q2_inertia_yy * t702
-            + w_a2_q2_z * p.a2_q2_inertia_yy * t704))
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t716 + w_a2_q3_x * p.a2_q3_inertia_yy * t704)
+                + p.a2_q3_inertia_zz * t731);
+    let t801 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t702 + w_a2_q2_z * p.a2_q2_inertia_zz * t704)
+            - (w_a2_q2_y * p.a2_q2_inertia_yy * t702 + w_a2_q2_z * p.a2_q2_inertia_yy * t704))
         + (c_a2_q3 * t799 + s_a2_q3 * t800);
     let t802 = (p.a2_q2_mass * p.a2_q2_com_x * t730
-        + ((w_a2_q2_y * p.a2_q2_inertia_yy * t710
-            + w_a2_q2_x * p.a2_q2_inertia_yy * t704) + p.a2_q2_inertia_zz * t729))
+            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t710 + w_a2_q2_x * p.a2_q2_inertia_yy * t704)
+                    + p.a2_q2_inertia_zz * t729))
         + ((-s_a2_q3 * t799 + c_a2_q3 * t800) + p.a2_q3_origin_x * p.a2_q3_mass * t732);
     let t803 = (-p.a2_q1_mass * p.a2_q1_com_z * t727
-        + (-(w_a2_q1_z * p.a2_q1_inertia_yy * t704
-            - w_a2_q1_y * p.a2_q1_inertia_yy * t688) + p.a2_q1_inertia_xx * t726))
+            + (-(w_a2_q1_z * p.a2_q1_inertia_yy * t704 - w_a2_q1_y * p.a2_q1_inertia_yy * t688)
+                    + p.a2_q1_inertia_xx * t726))
         + ((c_a2_q2 * t801 + s_a2_q2 * t802) - p.a2_q2_origin_z * t733);
     let t804 = -p.a2_q3_mass * p.a2_q3_com_x * t718
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t716
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t711) + p.a2_q3_inertia_yy * t700);
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t716 + w_a2_q3_x * p.a2_q3_inertia_zz * t711)
+                + p.a2_q3_inertia_yy * t700);
     let t805 = (-p.a2_q2_mass * p.a2_q2_com_x * t720
-        + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t710
-            + w_a2_q2_x * p.a2_q2_inertia_zz * t702) + p.a2_q2_inertia_yy * t700))
+            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t710 + w_a2_q2_x * p.a2_q2_inertia_zz * t702)
+                    + p.a2_q2_inertia_yy * t700))
         + (t804 - p.a2_q3_origin_x * t721);
     let t806 = (p.a2_q1_mass * p.a2_q1_com_z * t701
-        + ((w_a2_q1_z * p.a2_q1_inertia_xx * t687
-            - w_a2_q1_x * p.a2_q1_inertia_xx * t688) + p.a2_q1_inertia_yy * t700))
+            + ((w_a2_q1_z * p.a2_q1_inertia_xx * t687 - w_a2_q1_x * p.a2_q1_inertia_xx * t688)
+                    + p.a2_q1_inertia_yy * t700))
         + (t805 + p.a2_q2_origin_z * t723);
     let t808 = p.a1_q3_mass * p.a1_q3_com_x * t777
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t761
-            + w_a1_q3_x * p.a1_q3_inertia_yy * t750) + p.a1_q3_inertia_zz * t776);
-    let t809 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t748
-        + w_a1_q2_z * p.a1_q2_inertia_zz * t750)
-        - (w_a1_q2_y * p.a1_q2_inertia_yy * t748
-            + w_a1_q2_z * p.a1_q2_inertia_yy * t750))
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t761 + w_a1_q3_x * p.a1_q3_inertia_yy * t750)
+                + p.a1_q3_inertia_zz * t776);
+    let t809 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t748 + w_a1_q2_z * p.a1_q2_inertia_zz * t750)
+            - (w_a1_q2_y * p.a1_q2_inertia_yy * t748 + w_a1_q2_z * p.a1_q2_inertia_yy * t750))
         + (c_a1_q3 * t807 + s_a1_q3 * t808);
     let t810 = (p.a1_q2_mass * p.a1_q2_com_x * t775
-        + ((w_a1_q2_y * p.a1_q2_inertia_yy * t755
-            + w_a1_q2_x * p.a1_q2_inertia_yy * t750) + p.a1_q2_inertia_zz * t774))
+            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t755 + w_a1_q2_x * p.a1_q2_inertia_yy * t750)
+                    + p.a1_q2_inertia_zz * t774))
         + ((-s_a1_q3 * t807 + c_a1_q3 * t808) + p.a1_q3_origin_x * p.a1_q3_mass * t777);
     let t811 = (-p.a1_q1_mass * p.a1_q1_com_z * t772
-        + (-(w_a1_q1_z * p.a1_q1_inertia_yy * t750
-            - w_a1_q1_y * p.a1_q1_inertia_yy * t688) + p.a1_q1_inertia_xx * t771))
+            + (-(w_a1_q1_z * p.a1_q1_inertia_yy * t750 - w_a1_q1_y * p.a1_q1_inertia_yy * t688)
+                    + p.a1_q1_inertia_xx * t771))
         + ((c_a1_q2 * t809 + s_a1_q2 * t810) - p.a1_q2_origin_z * t778);
     let t812 = -p.a1_q3_mass * p.a1_q3_com_x * t763
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t761
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t756) + p.a1_q3_inertia_yy * t746);
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t761 + w_a1_q3_x * p.a1_q3_inertia_zz * t756)
+                + p.a1_q3_inertia_yy * t746);
     let t813 = (-p.a1_q2_mass * p.a1_q2_com_x * t765
-        + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t755
-            + w_a1_q2_x * p.a1_q2_inertia_zz * t748) + p.a1_q2_inertia_yy * t746))
+            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t755 + w_a1_q2_x * p.a1_q2_inertia_zz * t748)
+                    + p.a1_q2_inertia_yy * t746))
         + (t812 - p.a1_q3_origin_x * t766);
     let t814 = (p.a1_q1_mass * p.a1_q1_com_z * t747
-        + ((w_a1_q1_z * p.a1_q1_inertia_xx * t737
-            - w_a1_q1_x * p.a1_q1_inertia_xx * t688) + p.a1_q1_inertia_yy * t746))
+            + ((w_a1_q1_z * p.a1_q1_inertia_xx * t737 - w_a1_q1_x * p.a1_q1_inertia_xx * t688)
+                    + p.a1_q1_inertia_yy * t746))
         + (t813 + p.a1_q2_origin_z * t768);
     let t815 = ((((w_platform_z * p.platform_inertia_xx * t685
-        - w_platform_x * p.platform_inertia_xx * t688)
-        - (w_platform_z * p.platform_inertia_zz * t685
-            - w_platform_x * p.platform_inertia_zz * t688))
-        + p.platform_inertia_yy * t423)
-        + ((s_a2_q1 * t803 + c_a2_q1 * t806)
-            + (p.a2_mount_z * t735 - p.a2_mount_x * t782)))
-        + ((s_a1_q1 * t811 + c_a1_q1 * t814)
-            + (p.a1_mount_z * t780 - p.a1_mount_x * t783));
-    let t816 = ((w_a2_q1_y * p.a2_q1_inertia_yy * t687
-        + w_a2_q1_x * p.a2_q1_inertia_yy * t704)
-        - (w_a2_q1_y * p.a2_q1_inertia_xx * t687
-            + w_a2_q1_x * p.a2_q1_inertia_xx * t704))
+                        - w_platform_x * p.platform_inertia_xx * t688)
+                    - (w_platform_z * p.platform_inertia_zz * t685
+                            - w_platform_x * p.platform_inertia_zz * t688))
+                + p.platform_inertia_yy * t423)
+            + ((s_a2_q1 * t803 + c_a2_q1 * t806) + (p.a2_mount_z * t735 - p.a2_mount_x * t782)))
+        + ((s_a1_q1 * t811 + c_a1_q1 * t814) + (p.a1_mount_z * t780 - p.a1_mount_x * t783));
+    let t816 = ((w_a2_q1_y * p.a2_q1_inertia_yy * t687 + w_a2_q1_x * p.a2_q1_inertia_yy * t704)
+            - (w_a2_q1_y * p.a2_q1_inertia_xx * t687 + w_a2_q1_x * p.a2_q1_inertia_xx * t704))
         + (c_a2_q2 * t802 - s_a2_q2 * t801);
-    let t817 = ((w_a1_q1_y * p.a1_q1_inertia_yy * t737
-        + w_a1_q1_x * p.a1_q1_inertia_yy * t750)
-        - (w_a1_q1_y * p.a1_q1_inertia_xx * t737
-            + w_a1_q1_x * p.a1_q1_inertia_xx * t750))
+    let t817 = ((w_a1_q1_y * p.a1_q1_inertia_yy * t737 + w_a1_q1_x * p.a1_q1_inertia_yy * t750)
+            - (w_a1_q1_y * p.a1_q1_inertia_xx * t737 + w_a1_q1_x * p.a1_q1_inertia_xx * t750))
         + (c_a1_q2 * t810 - s_a1_q2 * t809);
     let t818 = ((((w_platform_y * p.platform_inertia_yy * t685
-        + yaw_dot * c_roll * w_platform_x * p.platform_inertia_yy)
-        - (w_platform_y * p.platform_inertia_xx * t685
-            + yaw_dot * c_roll * w_platform_x * p.platform_inertia_xx))
-        + p.platform_inertia_zz * t693)
-        + (t816 + (p.a2_mount_x * t786 - p.a2_mount_y * t735)))
+                        + yaw_dot * c_roll * w_platform_x * p.platform_inertia_yy)
+                    - (w_platform_y * p.platform_inertia_xx * t685
+                            + yaw_dot * c_roll * w_platform_x * p.platform_inertia_xx))
+                + p.platform_inertia_zz * t693)
+            + (t816 + (p.a2_mount_x * t786 - p.a2_mount_y * t735)))
         + (t817 + (p.a1_mount_x * t787 - p.a1_mount_y * t780));
     let t819 = ((((yaw_dot * c_roll * w_platform_z * p.platform_inertia_zz
-        - w_platform_y * p.platform_inertia_zz * t688)
-        - (yaw_dot * c_roll * w_platform_z * p.platform_inertia_yy
-            - w_platform_y * p.platform_inertia_yy * t688))
-        + p.platform_inertia_xx * t697)
-        + ((c_a2_q1 * t803 - s_a2_q1 * t806)
-            + (p.a2_mount_y * t782 - p.a2_mount_z * t786)))
-        + ((c_a1_q1 * t811 - s_a1_q1 * t814)
-            + (p.a1_mount_y * t783 - p.a1_mount_z * t787));
+                        - w_platform_y * p.platform_inertia_zz * t688)
+                    - (yaw_dot * c_roll * w_platform_z * p.platform_inertia_yy
+                            - w_platform_y * p.platform_inertia_yy * t688))
+                + p.platform_inertia_xx * t697)
+            + ((c_a2_q1 * t803 - s_a2_q1 * t806) + (p.a2_mount_y * t782 - p.a2_mount_z * t786)))
+        + ((c_a1_q1 * t811 - s_a1_q1 * t814) + (p.a1_mount_y * t783 - p.a1_mount_z * t787));
     let t848 = -t434 - t435;
     let t852 = t428 + pitch_dot * t849;
     let t853 = (w_platform_y * p.a2_mount_y * t849 - (t281 + w_platform_z * t851))
         + (t848 - p.a2_mount_y * t852);
     let t854 = -t245 + (-t429 - t430);
     let t855 = ((w_platform_x * t37 - w_platform_x * w_platform_z * p.a2_mount_y)
-        - (t41 * t849 + w_platform_x * p.a2_mount_y * t849))
+            - (t41 * t849 + w_platform_x * p.a2_mount_y * t849))
         + (p.a2_mount_x * t852 - p.a2_mount_z * t854);
     let t856 = c_a2_q1 * t853 + s_a2_q1 * t855;
     let t857 = -a2_q1_dot * c_a2_q1 * t849 - s_a2_q1 * t854;
     let t858 = (c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t849
-        + w_platform_x * w_a2_q1_x * p.a2_q1_com_z) + (t856 + p.a2_q1_com_z * t857);
+            + w_platform_x * w_a2_q1_x * p.a2_q1_com_z)
+        + (t856 + p.a2_q1_com_z * t857);
     let t861 = (c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t849
-        + w_platform_x * w_a2_q1_x * p.a2_q2_origin_z)
+            + w_platform_x * w_a2_q1_x * p.a2_q2_origin_z)
         + (t856 + p.a2_q2_origin_z * t857);
-    let t862 = ((t38 * t849 + w_platform_x * t851)
-        + w_platform_x * w_platform_y * p.a2_mount_y) + (t433 + p.a2_mount_y * t854);
+    let t862 = ((t38 * t849 + w_platform_x * t851) + w_platform_x * w_platform_y * p.a2_mount_y)
+        + (t433 + p.a2_mount_y * t854);
     let t863 = (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z * t849
-        - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z * t849) + t862;
+            - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z * t849)
+        + t862;
     let t864 = c_a2_q2 * t861 - s_a2_q2 * t863;
     let t868 = t864
         + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t860
-            + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x * t849);
+                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x * t849);
     let t869 = s_a2_q2 * t861 + c_a2_q2 * t863;
-    let t870 = (w_a2_q2_z * p.a2_q3_origin_x * t866
-        + w_a2_q2_x * p.a2_q3_origin_x * t860) + (t869 - p.a2_q3_origin_x * t857);
+    let t870 = (w_a2_q2_z * p.a2_q3_origin_x * t866 + w_a2_q2_x * p.a2_q3_origin_x * t860)
+        + (t869 - p.a2_q3_origin_x * t857);
     let t871 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t867
-        + 2.0 * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x * t849)
+            + 2.0 * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x * t849)
         + (c_a2_q3 * t868 - s_a2_q3 * t870);
     let t873 = (w_a2_q3_z * p.a2_q3_com_x * t872 + w_a2_q3_x * p.a2_q3_com_x * t867)
         + ((s_a2_q3 * t868 + c_a2_q3 * t870) - p.a2_q3_com_x * t857);
-    let t874 = p.a2_q2_mass
-        * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t860
-            + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x * t849) + t864)
+    let t874 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t860
+                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x * t849)
+            + t864)
         + (c_a2_q3 * p.a2_q3_mass * t871 + s_a2_q3 * p.a2_q3_mass * t873);
     let t875 = (w_a2_q2_z * p.a2_q2_com_x * t866 + w_a2_q2_x * p.a2_q2_com_x * t860)
         + (t869 - p.a2_q2_com_x * t857);
@@ -9719,55 +9133,57 @@ pub fn forward_dynamics_derivatives(
     let t880 = c_a2_q1 * t855 - s_a2_q1 * t853;
     let t881 = -a2_q1_dot * s_a2_q1 * t849 + c_a2_q1 * t854;
     let t882 = (w_platform_x * w_a2_q1_y * p.a2_q1_com_z
-        - s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t849) + (t880 - p.a2_q1_com_z * t881);
+            - s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t849)
+        + (t880 - p.a2_q1_com_z * t881);
     let t883 = (w_platform_x * w_a2_q1_y * p.a2_q2_origin_z
-        - s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t849)
+            - s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t849)
         + (t880 - p.a2_q2_origin_z * t881);
     let t884 = a2_q2_dot * t866 + (s_a2_q2 * t881 + c_a2_q2 * t852);
-    let t885 = (w_a2_q2_y * p.a2_q2_com_x * t866
-        - s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x * t849) + (t883 + p.a2_q2_com_x * t884);
+    let t885 = (w_a2_q2_y * p.a2_q2_com_x * t866 - s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x * t849)
+        + (t883 + p.a2_q2_com_x * t884);
     let t886 = a2_q3_dot * t872
-        + (s_a2_q3 * (-a2_q2_dot * t860 + (c_a2_q2 * t881 - s_a2_q2 * t852))
-            + c_a2_q3 * t884);
-    let t887 = (w_a2_q3_y * p.a2_q3_com_x * t872
-        - s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x * t849)
+        + (s_a2_q3 * (-a2_q2_dot * t860 + (c_a2_q2 * t881 - s_a2_q2 * t852)) + c_a2_q3 * t884);
+    let t887 = (w_a2_q3_y * p.a2_q3_com_x * t872 - s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x * t849)
         + (((w_a2_q2_y * p.a2_q3_origin_x * t866
-            - s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x * t849)
-            + (t883 + p.a2_q3_origin_x * t884)) + p.a2_q3_com_x * t886);
+                        - s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x * t849)
+                    + (t883 + p.a2_q3_origin_x * t884))
+                + p.a2_q3_com_x * t886);
     let t888 = p.a2_q2_mass * t885 + p.a2_q3_mass * t887;
     let t889 = p.a2_q1_mass * t882 + t888;
     let t890 = c_a2_q1 * t879 - s_a2_q1 * t889;
     let t893 = (w_platform_y * p.a1_mount_y * t849 - (t250 + w_platform_z * t892))
         + (t848 - p.a1_mount_y * t852);
     let t894 = ((w_platform_x * t14 - w_platform_x * w_platform_z * p.a1_mount_y)
-        - (t18 * t849 + w_platform_x * p.a1_mount_y * t849))
+            - (t18 * t849 + w_platform_x * p.a1_mount_y * t849))
         + (p.a1_mount_x * t852 - p.a1_mount_z * t854);
     let t895 = c_a1_q1 * t893 + s_a1_q1 * t894;
     let t896 = -a1_q1_dot * c_a1_q1 * t849 - s_a1_q1 * t854;
     let t897 = (c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t849
-        + w_platform_x * w_a1_q1_x * p.a1_q1_com_z) + (t895 + p.a1_q1_com_z * t896);
+            + w_platform_x * w_a1_q1_x * p.a1_q1_com_z)
+        + (t895 + p.a1_q1_com_z * t896);
     let t900 = (c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t849
-        + w_platform_x * w_a1_q1_x * p.a1_q2_origin_z)
+            + w_platform_x * w_a1_q1_x * p.a1_q2_origin_z)
         + (t895 + p.a1_q2_origin_z * t896);
-    let t901 = ((t15 * t849 + w_platform_x * t892)
-        + w_platform_x * w_platform_y * p.a1_mount_y) + (t433 + p.a1_mount_y * t854);
+    let t901 = ((t15 * t849 + w_platform_x * t892) + w_platform_x * w_platform_y * p.a1_mount_y)
+        + (t433 + p.a1_mount_y * t854);
     let t902 = (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z * t849
-        - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z * t849) + t901;
+            - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z * t849)
+        + t901;
     let t903 = c_a1_q2 * t900 - s_a1_q2 * t902;
     let t907 = t903
         + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t899
-            + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x * t849);
+                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x * t849);
     let t908 = s_a1_q2 * t900 + c_a1_q2 * t902;
-    let t909 = (w_a1_q2_z * p.a1_q3_origin_x * t905
-        + w_a1_q2_x * p.a1_q3_origin_x * t899) + (t908 - p.a1_q3_origin_x * t896);
+    let t909 = (w_a1_q2_z * p.a1_q3_origin_x * t905 + w_a1_q2_x * p.a1_q3_origin_x * t899)
+        + (t908 - p.a1_q3_origin_x * t896);
     let t910 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t906
-        + 2.0 * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x * t849)
+            + 2.0 * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x * t849)
         + (c_a1_q3 * t907 - s_a1_q3 * t909);
     let t912 = (w_a1_q3_z * p.a1_q3_com_x * t911 + w_a1_q3_x * p.a1_q3_com_x * t906)
         + ((s_a1_q3 * t907 + c_a1_q3 * t909) - p.a1_q3_com_x * t896);
-    let t913 = p.a1_q2_mass
-        * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t899
-            + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x * t849) + t903)
+    let t913 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t899
+                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x * t849)
+            + t903)
         + (c_a1_q3 * p.a1_q3_mass * t910 + s_a1_q3 * p.a1_q3_mass * t912);
     let t914 = (w_a1_q2_z * p.a1_q2_com_x * t905 + w_a1_q2_x * p.a1_q2_com_x * t899)
         + (t908 - p.a1_q2_com_x * t896);
@@ -9778,34 +9194,32 @@ pub fn forward_dynamics_derivatives(
     let t919 = c_a1_q1 * t894 - s_a1_q1 * t893;
     let t920 = -a1_q1_dot * s_a1_q1 * t849 + c_a1_q1 * t854;
     let t921 = (w_platform_x * w_a1_q1_y * p.a1_q1_com_z
-        - s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t849) + (t919 - p.a1_q1_com_z * t920);
+            - s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t849)
+        + (t919 - p.a1_q1_com_z * t920);
     let t922 = (w_platform_x * w_a1_q1_y * p.a1_q2_origin_z
-        - s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t849)
+            - s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t849)
         + (t919 - p.a1_q2_origin_z * t920);
     let t923 = a1_q2_dot * t905 + (s_a1_q2 * t920 + c_a1_q2 * t852);
-    let t924 = (w_a1_q2_y * p.a1_q2_com_x * t905
-        - s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x * t849) + (t922 + p.a1_q2_com_x * t923);
+    let t924 = (w_a1_q2_y * p.a1_q2_com_x * t905 - s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x * t849)
+        + (t922 + p.a1_q2_com_x * t923);
     let t925 = a1_q3_dot * t911
-        + (s_a1_q3 * (-a1_q2_dot * t899 + (c_a1_q2 * t920 - s_a1_q2 * t852))
-            + c_a1_q3 * t923);
-    let t926 = (w_a1_q3_y * p.a1_q3_com_x * t911
-        - s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x * t849)
+        + (s_a1_q3 * (-a1_q2_dot * t899 + (c_a1_q2 * t920 - s_a1_q2 * t852)) + c_a1_q3 * t923);
+    let t926 = (w_a1_q3_y * p.a1_q3_com_x * t911 - s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x * t849)
         + (((w_a1_q2_y * p.a1_q3_origin_x * t905
-            - s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x * t849)
-            + (t922 + p.a1_q3_origin_x * t923)) + p.a1_q3_com_x * t925);
+                        - s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x * t849)
+                    + (t922 + p.a1_q3_origin_x * t923))
+                + p.a1_q3_com_x * t925);
     let t927 = p.a1_q2_mass * t924 + p.a1_q3_mass * t926;
     let t928 = p.a1_q1_mass * t921 + t927;
     let t929 = c_a1_q1 * t918 - s_a1_q1 * t928;
     let t930 = (p.platform_mass * t848 + t890) + t929;
-    let t931 = p.a2_q1_mass
-        * (t862
+    let t931 = p.a2_q1_mass * (t862
             + (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z * t849
-                - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z * t849))
+                    - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z * t849))
         + (c_a2_q2 * t877 - s_a2_q2 * t874);
-    let t932 = p.a1_q1_mass
-        * (t901
+    let t932 = p.a1_q1_mass * (t901
             + (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z * t849
-                - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z * t849))
+                    - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z * t849))
         + (c_a1_q2 * t916 - s_a1_q2 * t913);
     let t933 = (t504 + t931) + t932;
     let t934 = (-t602 + c_pitch * t930) + (t601 + s_pitch * t933);
@@ -9816,113 +9230,112 @@ pub fn forward_dynamics_derivatives(
     let t939 = c_roll * t937 - s_roll * t938;
     let t949 = p.a2_q3_mass * p.a2_q3_com_x * t887
         + ((w_a2_q3_y * p.a2_q3_inertia_yy * t872
-            - s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy * t849)
-            + p.a2_q3_inertia_zz * t886);
+                    - s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy * t849)
+                + p.a2_q3_inertia_zz * t886);
     let t950 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t860
-        - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz * t849)
-        - (w_a2_q2_y * p.a2_q2_inertia_yy * t860
-            - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy * t849))
+                - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz * t849)
+            - (w_a2_q2_y * p.a2_q2_inertia_yy * t860
+                    - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy * t849))
         + (c_a2_q3 * t948 + s_a2_q3 * t949);
     let t951 = (p.a2_q2_mass * p.a2_q2_com_x * t885
-        + ((w_a2_q2_y * p.a2_q2_inertia_yy * t866
-            - s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy * t849)
-            + p.a2_q2_inertia_zz * t884))
+            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t866
+                        - s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy * t849)
+                    + p.a2_q2_inertia_zz * t884))
         + ((-s_a2_q3 * t948 + c_a2_q3 * t949) + p.a2_q3_origin_x * p.a2_q3_mass * t887);
     let t952 = (-p.a2_q1_mass * p.a2_q1_com_z * t882
-        + (-(w_platform_x * w_a2_q1_y * p.a2_q1_inertia_yy
-            - s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy * t849)
-            + p.a2_q1_inertia_xx * t881))
+            + (-(w_platform_x * w_a2_q1_y * p.a2_q1_inertia_yy
+                        - s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy * t849)
+                    + p.a2_q1_inertia_xx * t881))
         + ((c_a2_q2 * t950 + s_a2_q2 * t951) - p.a2_q2_origin_z * t888);
     let t953 = -p.a2_q3_mass * p.a2_q3_com_x * t873
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t872
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t867) + p.a2_q3_inertia_yy * t857);
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t872 + w_a2_q3_x * p.a2_q3_inertia_zz * t867)
+                + p.a2_q3_inertia_yy * t857);
     let t954 = (-p.a2_q2_mass * p.a2_q2_com_x * t875
-        + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t866
-            + w_a2_q2_x * p.a2_q2_inertia_zz * t860) + p.a2_q2_inertia_yy * t857))
+            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t866 + w_a2_q2_x * p.a2_q2_inertia_zz * t860)
+                    + p.a2_q2_inertia_yy * t857))
         + (t953 - p.a2_q3_origin_x * t876);
     let t955 = (p.a2_q1_mass * p.a2_q1_com_z * t858
-        + ((c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx * t849
-            + w_platform_x * w_a2_q1_x * p.a2_q1_inertia_xx)
-            + p.a2_q1_inertia_yy * t857)) + (t954 + p.a2_q2_origin_z * t878);
+            + ((c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx * t849
+                        + w_platform_x * w_a2_q1_x * p.a2_q1_inertia_xx)
+                    + p.a2_q1_inertia_yy * t857))
+        + (t954 + p.a2_q2_origin_z * t878);
     let t957 = p.a1_q3_mass * p.a1_q3_com_x * t926
         + ((w_a1_q3_y * p.a1_q3_inertia_yy * t911
-            - s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy * t849)
-            + p.a1_q3_inertia_zz * t925);
+                    - s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy * t849)
+                + p.a1_q3_inertia_zz * t925);
     let t958 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t899
-        - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz * t849)
-        - (w_a1_q2_y * p.a1_q2_inertia_yy * t899
-            - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy * t849))
+                - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz * t849)
+            - (w_a1_q2_y * p.a1_q2_inertia_yy * t899
+                    - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy * t849))
         + (c_a1_q3 * t956 + s_a1_q3 * t957);
     let t959 = (p.a1_q2_mass * p.a1_q2_com_x * t924
-        + ((w_a1_q2_y * p.a1_q2_inertia_yy * t905
-            - s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy * t849)
-            + p.a1_q2_inertia_zz * t923))
+            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t905
+                        - s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy * t849)
+                    + p.a1_q2_inertia_zz * t923))
         + ((-s_a1_q3 * t956 + c_a1_q3 * t957) + p.a1_q3_origin_x * p.a1_q3_mass * t926);
     let t960 = (-p.a1_q1_mass * p.a1_q1_com_z * t921
-        + (-(w_platform_x * w_a1_q1_y * p.a1_q1_inertia_yy
-            - s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy * t849)
-            + p.a1_q1_inertia_xx * t920))
+            + (-(w_platform_x * w_a1_q1_y * p.a1_q1_inertia_yy
+                        - s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy * t849)
+                    + p.a1_q1_inertia_xx * t920))
         + ((c_a1_q2 * t958 + s_a1_q2 * t959) - p.a1_q2_origin_z * t927);
     let t961 = -p.a1_q3_mass * p.a1_q3_com_x * t912
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t911
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t906) + p.a1_q3_inertia_yy * t896);
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t911 + w_a1_q3_x * p.a1_q3_inertia_zz * t906)
+                + p.a1_q3_inertia_yy * t896);
     let t962 = (-p.a1_q2_mass * p.a1_q2_com_x * t914
-        + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t905
-            + w_a1_q2_x * p.a1_q2_inertia_zz * t899) + p.a1_q2_inertia_yy * t896))
+            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t905 + w_a1_q2_x * p.a1_q2_inertia_zz * t899)
+                    + p.a1_q2_inertia_yy * t896))
         + (t961 - p.a1_q3_origin_x * t915);
     let t963 = (p.a1_q1_mass * p.a1_q1_com_z * t897
-        + ((c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx * t849
-            + w_platform_x * w_a1_q1_x * p.a1_q1_inertia_xx)
-            + p.a1_q1_inertia_yy * t896)) + (t962 + p.a1_q2_origin_z * t917);
+            + ((c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx * t849
+                        + w_platform_x * w_a1_q1_x * p.a1_q1_inertia_xx)
+                    + p.a1_q1_inertia_yy * t896))
+        + (t962 + p.a1_q2_origin_z * t917);
     let t964 = (((w_platform_x * w_platform_x * p.platform_inertia_xx
-        + w_platform_z * p.platform_inertia_xx * t849)
-        - (w_platform_z * p.platform_inertia_zz * t849
-            + w_platform_x * w_platform_x * p.platform_inertia_zz))
-        + ((s_a2_q1 * t952 + c_a2_q1 * t955)
-            + (p.a2_mount_z * t890 - p.a2_mount_x * t931)))
-        + ((s_a1_q1 * t960 + c_a1_q1 * t963)
-            + (p.a1_mount_z * t929 - p.a1_mount_x * t932));
+                    + w_platform_z * p.platform_inertia_xx * t849)
+                - (w_platform_z * p.platform_inertia_zz * t849
+                        + w_platform_x * w_platform_x * p.platform_inertia_zz))
+            + ((s_a2_q1 * t952 + c_a2_q1 * t955) + (p.a2_mount_z * t890 - p.a2_mount_x * t931)))
+        + ((s_a1_q1 * t960 + c_a1_q1 * t963) + (p.a1_mount_z * t929 - p.a1_mount_x * t932));
     let t965 = ((c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy * t849
-        - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy * t849)
-        - (c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx * t849
-            - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx * t849))
+                - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy * t849)
+            - (c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx * t849
+                    - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx * t849))
         + (c_a2_q2 * t951 - s_a2_q2 * t950);
     let t966 = ((c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy * t849
-        - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy * t849)
-        - (c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx * t849
-            - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx * t849))
+                - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy * t849)
+            - (c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx * t849
+                    - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx * t849))
         + (c_a1_q2 * t959 - s_a1_q2 * t958);
     let t967 = (((w_platform_y * p.platform_inertia_yy * t849
-        - w_platform_y * p.platform_inertia_xx * t849) + p.platform_inertia_zz * t852)
-        + (t965 + (p.a2_mount_x * t935 - p.a2_mount_y * t890)))
+                    - w_platform_y * p.platform_inertia_xx * t849)
+                + p.platform_inertia_zz * t852)
+            + (t965 + (p.a2_mount_x * t935 - p.a2_mount_y * t890)))
         + (t966 + (p.a1_mount_x * t936 - p.a1_mount_y * t929));
     let t968 = (((-t312 + w_platform_x * w_platform_y * p.platform_inertia_zz)
-        + p.platform_inertia_xx * t854)
-        + ((c_a2_q1 * t952 - s_a2_q1 * t955)
-            + (p.a2_mount_y * t931 - p.a2_mount_z * t935)))
-        + ((c_a1_q1 * t960 - s_a1_q1 * t963)
-            + (p.a1_mount_y * t932 - p.a1_mount_z * t936));
+                + p.platform_inertia_xx * t854)
+            + ((c_a2_q1 * t952 - s_a2_q1 * t955) + (p.a2_mount_y * t931 - p.a2_mount_z * t935)))
+        + ((c_a1_q1 * t960 - s_a1_q1 * t963) + (p.a1_mount_y * t932 - p.a1_mount_z * t936));
     let t969 = -t255 + (-t441 - t442);
     let t970 = t315 + (t449 + p.a1_q1_com_z * t969);
     let t972 = t262 + (t449 + p.a1_q2_origin_z * t969);
     let t974 = c_a1_q2 * t972 - s_a1_q2 * t973;
     let t976 = t974
         + (-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-            - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t971);
+                - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t971);
     let t977 = s_a1_q2 * t972 + c_a1_q2 * t973;
     let t978 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-        + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
+            + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
         + (t977 - p.a1_q3_origin_x * t969);
-    let t979 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t975
-        - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t971) + (c_a1_q3 * t976 - s_a1_q3 * t978);
+    let t979 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t975 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t971)
+        + (c_a1_q3 * t976 - s_a1_q3 * t978);
     let t981 = (w_a1_q3_z * p.a1_q3_com_x * t980 + w_a1_q3_x * p.a1_q3_com_x * t975)
         + ((s_a1_q3 * t976 + c_a1_q3 * t978) - p.a1_q3_com_x * t969);
-    let t982 = p.a1_q2_mass
-        * ((-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-            - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t971) + t974)
+    let t982 = p.a1_q2_mass * ((-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t971)
+            + t974)
         + (c_a1_q3 * p.a1_q3_mass * t979 + s_a1_q3 * p.a1_q3_mass * t981);
     let t983 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-        + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
+            + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
         + (t977 - p.a1_q2_com_x * t969);
     let t984 = c_a1_q3 * p.a1_q3_mass * t981 - s_a1_q3 * p.a1_q3_mass * t979;
     let t985 = p.a1_q2_mass * t983 + t984;
@@ -9933,20 +9346,19 @@ pub fn forward_dynamics_derivatives(
     let t990 = w_a1_q1_z * p.a1_q1_com_z * t971 + (t988 - p.a1_q1_com_z * t989);
     let t991 = w_a1_q1_z * p.a1_q2_origin_z * t971 + (t988 - p.a1_q2_origin_z * t989);
     let t992 = w_a1_q1_y * a1_q2_dot * c_a1_q2 + s_a1_q2 * t989;
-    let t993 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x
-        + w_a1_q2_x * p.a1_q2_com_x * t971) + (t991 + p.a1_q2_com_x * t992);
+    let t993 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + w_a1_q2_x * p.a1_q2_com_x * t971)
+        + (t991 + p.a1_q2_com_x * t992);
     let t994 = a1_q3_dot * t980
-        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t989)
-            + c_a1_q3 * t992);
+        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t989) + c_a1_q3 * t992);
     let t995 = (w_a1_q3_y * p.a1_q3_com_x * t980 + w_a1_q3_x * p.a1_q3_com_x * t971)
         + (((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x
-            + w_a1_q2_x * p.a1_q3_origin_x * t971) + (t991 + p.a1_q3_origin_x * t992))
-            + p.a1_q3_com_x * t994);
+                        + w_a1_q2_x * p.a1_q3_origin_x * t971)
+                    + (t991 + p.a1_q3_origin_x * t992))
+                + p.a1_q3_com_x * t994);
     let t996 = p.a1_q2_mass * t993 + p.a1_q3_mass * t995;
     let t997 = p.a1_q1_mass * t990 + t996;
     let t998 = (-t586 + c_a1_q1 * t987) - (t587 + s_a1_q1 * t997);
-    let t999 = p.a1_q1_mass
-        * (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t971
+    let t999 = p.a1_q1_mass * (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t971
             - 2.0 * w_a1_q1_x * w_a1_q1_y * p.a1_q1_com_z)
         + (c_a1_q2 * t985 - s_a1_q2 * t982);
     let t1000 = c_pitch * t998 + s_pitch * t999;
@@ -9954,37 +9366,36 @@ pub fn forward_dynamics_derivatives(
     let t1002 = c_pitch * t999 - s_pitch * t998;
     let t1003 = c_roll * t1001 - s_roll * t1002;
     let t1005 = p.a1_q3_mass * p.a1_q3_com_x * t995
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t980
-            + w_a1_q3_x * p.a1_q3_inertia_yy * t971) + p.a1_q3_inertia_zz * t994);
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t980 + w_a1_q3_x * p.a1_q3_inertia_yy * t971)
+                + p.a1_q3_inertia_zz * t994);
     let t1006 = ((w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
-        + w_a1_q2_z * p.a1_q2_inertia_zz * t971)
-        - (w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-            + w_a1_q2_z * p.a1_q2_inertia_yy * t971))
+                + w_a1_q2_z * p.a1_q2_inertia_zz * t971)
+            - (w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
+                    + w_a1_q2_z * p.a1_q2_inertia_yy * t971))
         + (c_a1_q3 * t1004 + s_a1_q3 * t1005);
     let t1007 = (p.a1_q2_mass * p.a1_q2_com_x * t993
-        + ((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-            + w_a1_q2_x * p.a1_q2_inertia_yy * t971) + p.a1_q2_inertia_zz * t992))
-        + ((-s_a1_q3 * t1004 + c_a1_q3 * t1005)
-            + p.a1_q3_origin_x * p.a1_q3_mass * t995);
+            + ((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
+                        + w_a1_q2_x * p.a1_q2_inertia_yy * t971)
+                    + p.a1_q2_inertia_zz * t992))
+        + ((-s_a1_q3 * t1004 + c_a1_q3 * t1005) + p.a1_q3_origin_x * p.a1_q3_mass * t995);
     let t1008 = (-p.a1_q1_mass * p.a1_q1_com_z * t990
-        + (-w_a1_q1_z * p.a1_q1_inertia_yy * t971 + p.a1_q1_inertia_xx * t989))
+            + (-w_a1_q1_z * p.a1_q1_inertia_yy * t971 + p.a1_q1_inertia_xx * t989))
         + ((c_a1_q2 * t1006 + s_a1_q2 * t1007) - p.a1_q2_origin_z * t996);
     let t1009 = -p.a1_q3_mass * p.a1_q3_com_x * t981
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t980
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t975) + p.a1_q3_inertia_yy * t969);
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t980 + w_a1_q3_x * p.a1_q3_inertia_zz * t975)
+                + p.a1_q3_inertia_yy * t969);
     let t1010 = (-p.a1_q2_mass * p.a1_q2_com_x * t983
-        + (-(w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
-            + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
-            + p.a1_q2_inertia_yy * t969)) + (t1009 - p.a1_q3_origin_x * t984);
+            + (-(w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
+                        + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
+                    + p.a1_q2_inertia_yy * t969))
+        + (t1009 - p.a1_q3_origin_x * t984);
     let t1011 = (p.a1_q1_mass * p.a1_q1_com_z * t970
-        + (w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t969))
+            + (w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t969))
         + (t1010 + p.a1_q2_origin_z * t986);
     let t1012 = ((t589 + s_a1_q1 * t1008) + (-t590 + c_a1_q1 * t1011))
         + (p.a1_mount_z * t998 - p.a1_mount_x * t999);
-    let t1013 = ((w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy
-        + w_a1_q1_x * p.a1_q1_inertia_yy * t971)
-        - (w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_xx
-            + w_a1_q1_x * p.a1_q1_inertia_xx * t971))
+    let t1013 = ((w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_x * p.a1_q1_inertia_yy * t971)
+            - (w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_xx + w_a1_q1_x * p.a1_q1_inertia_xx * t971))
         + (c_a1_q2 * t1007 - s_a1_q2 * t1006);
     let t1014 = t1013 + (p.a1_mount_x * t1001 - p.a1_mount_y * t998);
     let t1015 = ((-t591 + c_a1_q1 * t1008) - (t592 + s_a1_q1 * t1011))
@@ -9992,26 +9403,22 @@ pub fn forward_dynamics_derivatives(
     let t1016 = -t460 - t461;
     let t1019 = -2.0 * t274 + t1016;
     let t1020 = t459
-        + (w_a1_q2_z * p.a1_q3_origin_x * t1017
-            + w_a1_q2_x * w_a1_q2_x * p.a1_q3_origin_x);
-    let t1021 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t1018
-        + (c_a1_q3 * t1019 - s_a1_q3 * t1020);
+        + (w_a1_q2_z * p.a1_q3_origin_x * t1017 + w_a1_q2_x * w_a1_q2_x * p.a1_q3_origin_x);
+    let t1021 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t1018 + (c_a1_q3 * t1019 - s_a1_q3 * t1020);
     let t1023 = (w_a1_q3_z * p.a1_q3_com_x * t1022 + w_a1_q3_x * p.a1_q3_com_x * t1018)
         + (s_a1_q3 * t1019 + c_a1_q3 * t1020);
     let t1024 = p.a1_q2_mass * (-2.0 * t324 + t1016)
         + (c_a1_q3 * p.a1_q3_mass * t1021 + s_a1_q3 * p.a1_q3_mass * t1023);
-    let t1025 = t459
-        + (w_a1_q2_z * p.a1_q2_com_x * t1017 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_com_x);
+    let t1025 = t459 + (w_a1_q2_z * p.a1_q2_com_x * t1017 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_com_x);
     let t1026 = c_a1_q3 * p.a1_q3_mass * t1023 - s_a1_q3 * p.a1_q3_mass * t1021;
     let t1027 = p.a1_q2_mass * t1025 + t1026;
     let t1028 = (-t573 + c_a1_q2 * t1024) + (t572 + s_a1_q2 * t1027);
     let t1029 = t454 + a1_q2_dot * t1017;
     let t1030 = w_a1_q2_y * p.a1_q2_com_x * t1017 + p.a1_q2_com_x * t1029;
-    let t1031 = a1_q3_dot * t1022
-        + (s_a1_q3 * (-t268 + (-t455 - t456)) + c_a1_q3 * t1029);
+    let t1031 = a1_q3_dot * t1022 + (s_a1_q3 * (-t268 + (-t455 - t456)) + c_a1_q3 * t1029);
     let t1032 = w_a1_q3_y * p.a1_q3_com_x * t1022
         + ((w_a1_q2_y * p.a1_q3_origin_x * t1017 + p.a1_q3_origin_x * t1029)
-            + p.a1_q3_com_x * t1031);
+                + p.a1_q3_com_x * t1031);
     let t1033 = p.a1_q2_mass * t1030 + p.a1_q3_mass * t1032;
     let t1034 = c_a1_q1 * t1028 - s_a1_q1 * t1033;
     let t1035 = (-t570 + c_a1_q2 * t1027) - (t569 + s_a1_q2 * t1024);
@@ -10024,32 +9431,23 @@ pub fn forward_dynamics_derivatives(
     let t1042 = (-t329 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_zz)
         + (c_a1_q3 * t1040 + s_a1_q3 * t1041);
     let t1043 = (p.a1_q2_mass * p.a1_q2_com_x * t1030
-        + (w_a1_q2_y * p.a1_q2_inertia_yy * t1017 + p.a1_q2_inertia_zz * t1029))
-        + ((-s_a1_q3 * t1040 + c_a1_q3 * t1041)
-            + p.a1_q3_origin_x * p.a1_q3_mass * t1032);
-    let t1044 = ((-t577 + c_a1_q2 * t1042) + (t576 + s_a1_q2 * t1043))
-        - p.a1_q2_origin_z * t1033;
+            + (w_a1_q2_y * p.a1_q2_inertia_yy * t1017 + p.a1_q2_inertia_zz * t1029))
+        + ((-s_a1_q3 * t1040 + c_a1_q3 * t1041) + p.a1_q3_origin_x * p.a1_q3_mass * t1032);
+    let t1044 = ((-t577 + c_a1_q2 * t1042) + (t576 + s_a1_q2 * t1043)) - p.a1_q2_origin_z * t1033;
     let t1045 = -p.a1_q3_mass * p.a1_q3_com_x * t1023
-        - (w_a1_q3_z * p.a1_q3_inertia_zz * t1022
-            + w_a1_q3_x * p.a1_q3_inertia_zz * t1018);
+        - (w_a1_q3_z * p.a1_q3_inertia_zz * t1022 + w_a1_q3_x * p.a1_q3_inertia_zz * t1018);
     let t1046 = (-p.a1_q2_mass * p.a1_q2_com_x * t1025
-        - (w_a1_q2_z * p.a1_q2_inertia_zz * t1017
-            + w_a1_q2_x * w_a1_q2_x * p.a1_q2_inertia_zz))
+            - (w_a1_q2_z * p.a1_q2_inertia_zz * t1017 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_inertia_zz))
         + (t1045 - p.a1_q3_origin_x * t1026);
     let t1047 = t1046 + p.a1_q2_origin_z * t1028;
-    let t1048 = (s_a1_q1 * t1044 + c_a1_q1 * t1047)
-        + (p.a1_mount_z * t1034 - p.a1_mount_x * t1035);
+    let t1048 = (s_a1_q1 * t1044 + c_a1_q1 * t1047) + (p.a1_mount_z * t1034 - p.a1_mount_x * t1035);
     let t1049 = (-t575 + c_a1_q2 * t1043) - (t574 + s_a1_q2 * t1042);
     let t1050 = t1049 + (p.a1_mount_x * t1037 - p.a1_mount_y * t1034);
-    let t1051 = (c_a1_q1 * t1044 - s_a1_q1 * t1047)
-        + (p.a1_mount_y * t1035 - p.a1_mount_z * t1037);
+    let t1051 = (c_a1_q1 * t1044 - s_a1_q1 * t1047) + (p.a1_mount_y * t1035 - p.a1_mount_z * t1037);
     let t1052 = -2.0 * t332 + (-t468 - t469);
-    let t1054 = t467
-        + (w_a1_q3_z * p.a1_q3_com_x * t1053 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_com_x);
-    let t1055 = (-t560 + c_a1_q3 * p.a1_q3_mass * t1052)
-        + (t559 + s_a1_q3 * p.a1_q3_mass * t1054);
-    let t1056 = (-t558 + c_a1_q3 * p.a1_q3_mass * t1054)
-        - (t557 + s_a1_q3 * p.a1_q3_mass * t1052);
+    let t1054 = t467 + (w_a1_q3_z * p.a1_q3_com_x * t1053 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_com_x);
+    let t1055 = (-t560 + c_a1_q3 * p.a1_q3_mass * t1052) + (t559 + s_a1_q3 * p.a1_q3_mass * t1054);
+    let t1056 = (-t558 + c_a1_q3 * p.a1_q3_mass * t1054) - (t557 + s_a1_q3 * p.a1_q3_mass * t1052);
     let t1057 = c_a1_q2 * t1055 + s_a1_q2 * t1056;
     let t1058 = (c_a1_q3 * t457 - s_a1_q3 * t458) + a1_q3_dot * t1053;
     let t1059 = w_a1_q3_y * p.a1_q3_com_x * t1053 + p.a1_q3_com_x * t1058;
@@ -10064,40 +9462,36 @@ pub fn forward_dynamics_derivatives(
     let t1068 = (-t388 + c_a1_q3 * t1066) + (t563 + s_a1_q3 * t1067);
     let t1069 = (-(t387 + s_a1_q3 * t1066) + (-t562 + c_a1_q3 * t1067))
         + p.a1_q3_origin_x * p.a1_q3_mass * t1059;
-    let t1070 = (c_a1_q2 * t1068 + s_a1_q2 * t1069)
-        - p.a1_q2_origin_z * p.a1_q3_mass * t1059;
+    let t1070 = (c_a1_q2 * t1068 + s_a1_q2 * t1069) - p.a1_q2_origin_z * p.a1_q3_mass * t1059;
     let t1071 = -p.a1_q3_mass * p.a1_q3_com_x * t1054
-        - (w_a1_q3_z * p.a1_q3_inertia_zz * t1053
-            + w_a1_q3_x * w_a1_q3_x * p.a1_q3_inertia_zz);
+        - (w_a1_q3_z * p.a1_q3_inertia_zz * t1053 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_inertia_zz);
     let t1072 = t1071 - p.a1_q3_origin_x * t1056;
     let t1073 = t1072 + p.a1_q2_origin_z * t1057;
-    let t1074 = (s_a1_q1 * t1070 + c_a1_q1 * t1073)
-        + (p.a1_mount_z * t1060 - p.a1_mount_x * t1061);
+    let t1074 = (s_a1_q1 * t1070 + c_a1_q1 * t1073) + (p.a1_mount_z * t1060 - p.a1_mount_x * t1061);
     let t1075 = c_a1_q2 * t1069 - s_a1_q2 * t1068;
     let t1076 = t1075 + (p.a1_mount_x * t1063 - p.a1_mount_y * t1060);
-    let t1077 = (c_a1_q1 * t1070 - s_a1_q1 * t1073)
-        + (p.a1_mount_y * t1061 - p.a1_mount_z * t1063);
+    let t1077 = (c_a1_q1 * t1070 - s_a1_q1 * t1073) + (p.a1_mount_y * t1061 - p.a1_mount_z * t1063);
     let t1078 = -t286 + (-t474 - t475);
     let t1079 = t342 + (t482 + p.a2_q1_com_z * t1078);
     let t1081 = t293 + (t482 + p.a2_q2_origin_z * t1078);
     let t1083 = c_a2_q2 * t1081 - s_a2_q2 * t1082;
     let t1085 = t1083
         + (-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-            - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t1080);
+                - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t1080);
     let t1086 = s_a2_q2 * t1081 + c_a2_q2 * t1082;
     let t1087 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-        + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
+            + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
         + (t1086 - p.a2_q3_origin_x * t1078);
-    let t1088 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t1084
-        - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t1080) + (c_a2_q3 * t1085 - s_a2_q3 * t1087);
+    let t1088 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t1084 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t1080)
+        + (c_a2_q3 * t1085 - s_a2_q3 * t1087);
     let t1090 = (w_a2_q3_z * p.a2_q3_com_x * t1089 + w_a2_q3_x * p.a2_q3_com_x * t1084)
         + ((s_a2_q3 * t1085 + c_a2_q3 * t1087) - p.a2_q3_com_x * t1078);
-    let t1091 = p.a2_q2_mass
-        * ((-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-            - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t1080) + t1083)
+    let t1091 = p.a2_q2_mass * ((-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t1080)
+            + t1083)
         + (c_a2_q3 * p.a2_q3_mass * t1088 + s_a2_q3 * p.a2_q3_mass * t1090);
     let t1092 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-        + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
+            + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
         + (t1086 - p.a2_q2_com_x * t1078);
     let t1093 = c_a2_q3 * p.a2_q3_mass * t1090 - s_a2_q3 * p.a2_q3_mass * t1088;
     let t1094 = p.a2_q2_mass * t1092 + t1093;
@@ -10106,23 +9500,21 @@ pub fn forward_dynamics_derivatives(
     let t1097 = -t479 - t480;
     let t1098 = t476 + a2_q1_dot * t1080;
     let t1099 = w_a2_q1_z * p.a2_q1_com_z * t1080 + (t1097 - p.a2_q1_com_z * t1098);
-    let t1100 = w_a2_q1_z * p.a2_q2_origin_z * t1080
-        + (t1097 - p.a2_q2_origin_z * t1098);
+    let t1100 = w_a2_q1_z * p.a2_q2_origin_z * t1080 + (t1097 - p.a2_q2_origin_z * t1098);
     let t1101 = w_a2_q1_y * a2_q2_dot * c_a2_q2 + s_a2_q2 * t1098;
-    let t1102 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x
-        + w_a2_q2_x * p.a2_q2_com_x * t1080) + (t1100 + p.a2_q2_com_x * t1101);
+    let t1102 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + w_a2_q2_x * p.a2_q2_com_x * t1080)
+        + (t1100 + p.a2_q2_com_x * t1101);
     let t1103 = a2_q3_dot * t1089
-        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t1098)
-            + c_a2_q3 * t1101);
+        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t1098) + c_a2_q3 * t1101);
     let t1104 = (w_a2_q3_y * p.a2_q3_com_x * t1089 + w_a2_q3_x * p.a2_q3_com_x * t1080)
         + (((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x
-            + w_a2_q2_x * p.a2_q3_origin_x * t1080) + (t1100 + p.a2_q3_origin_x * t1101))
-            + p.a2_q3_com_x * t1103);
+                        + w_a2_q2_x * p.a2_q3_origin_x * t1080)
+                    + (t1100 + p.a2_q3_origin_x * t1101))
+                + p.a2_q3_com_x * t1103);
     let t1105 = p.a2_q2_mass * t1102 + p.a2_q3_mass * t1104;
     let t1106 = p.a2_q1_mass * t1099 + t1105;
     let t1107 = (-t550 + c_a2_q1 * t1096) - (t551 + s_a2_q1 * t1106);
-    let t1108 = p.a2_q1_mass
-        * (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t1080
+    let t1108 = p.a2_q1_mass * (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t1080
             - 2.0 * w_a2_q1_x * w_a2_q1_y * p.a2_q1_com_z)
         + (c_a2_q2 * t1094 - s_a2_q2 * t1091);
     let t1109 = c_pitch * t1107 + s_pitch * t1108;
@@ -10130,37 +9522,37 @@ pub fn forward_dynamics_derivatives(
     let t1111 = c_pitch * t1108 - s_pitch * t1107;
     let t1112 = c_roll * t1110 - s_roll * t1111;
     let t1114 = p.a2_q3_mass * p.a2_q3_com_x * t1104
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1089
-            + w_a2_q3_x * p.a2_q3_inertia_yy * t1080) + p.a2_q3_inertia_zz * t1103);
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1089 + w_a2_q3_x * p.a2_q3_inertia_yy * t1080)
+                + p.a2_q3_inertia_zz * t1103);
     let t1115 = ((w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
-        + w_a2_q2_z * p.a2_q2_inertia_zz * t1080)
-        - (w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-            + w_a2_q2_z * p.a2_q2_inertia_yy * t1080))
+                + w_a2_q2_z * p.a2_q2_inertia_zz * t1080)
+            - (w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
+                    + w_a2_q2_z * p.a2_q2_inertia_yy * t1080))
         + (c_a2_q3 * t1113 + s_a2_q3 * t1114);
     let t1116 = (p.a2_q2_mass * p.a2_q2_com_x * t1102
-        + ((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-            + w_a2_q2_x * p.a2_q2_inertia_yy * t1080) + p.a2_q2_inertia_zz * t1101))
-        + ((-s_a2_q3 * t1113 + c_a2_q3 * t1114)
-            + p.a2_q3_origin_x * p.a2_q3_mass * t1104);
+            + ((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
+                        + w_a2_q2_x * p.a2_q2_inertia_yy * t1080)
+                    + p.a2_q2_inertia_zz * t1101))
+        + ((-s_a2_q3 * t1113 + c_a2_q3 * t1114) + p.a2_q3_origin_x * p.a2_q3_mass * t1104);
     let t1117 = (-p.a2_q1_mass * p.a2_q1_com_z * t1099
-        + (-w_a2_q1_z * p.a2_q1_inertia_yy * t1080 + p.a2_q1_inertia_xx * t1098))
+            + (-w_a2_q1_z * p.a2_q1_inertia_yy * t1080 + p.a2_q1_inertia_xx * t1098))
         + ((c_a2_q2 * t1115 + s_a2_q2 * t1116) - p.a2_q2_origin_z * t1105);
     let t1118 = -p.a2_q3_mass * p.a2_q3_com_x * t1090
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1089
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t1084) + p.a2_q3_inertia_yy * t1078);
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1089 + w_a2_q3_x * p.a2_q3_inertia_zz * t1084)
+                + p.a2_q3_inertia_yy * t1078);
     let t1119 = (-p.a2_q2_mass * p.a2_q2_com_x * t1092
-        + (-(w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
-            + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
-            + p.a2_q2_inertia_yy * t1078)) + (t1118 - p.a2_q3_origin_x * t1093);
+            + (-(w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
+                        + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
+                    + p.a2_q2_inertia_yy * t1078))
+        + (t1118 - p.a2_q3_origin_x * t1093);
     let t1120 = (p.a2_q1_mass * p.a2_q1_com_z * t1079
-        + (w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1078))
+            + (w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1078))
         + (t1119 + p.a2_q2_origin_z * t1095);
     let t1121 = ((t553 + s_a2_q1 * t1117) + (-t554 + c_a2_q1 * t1120))
         + (p.a2_mount_z * t1107 - p.a2_mount_x * t1108);
     let t1122 = ((w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy
-        + w_a2_q1_x * p.a2_q1_inertia_yy * t1080)
-        - (w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_xx
-            + w_a2_q1_x * p.a2_q1_inertia_xx * t1080))
+                + w_a2_q1_x * p.a2_q1_inertia_yy * t1080)
+            - (w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_xx + w_a2_q1_x * p.a2_q1_inertia_xx * t1080))
         + (c_a2_q2 * t1116 - s_a2_q2 * t1115);
     let t1123 = t1122 + (p.a2_mount_x * t1110 - p.a2_mount_y * t1107);
     let t1124 = ((-t555 + c_a2_q1 * t1117) - (t556 + s_a2_q1 * t1120))
@@ -10168,26 +9560,22 @@ pub fn forward_dynamics_derivatives(
     let t1125 = -t493 - t494;
     let t1128 = -2.0 * t305 + t1125;
     let t1129 = t492
-        + (w_a2_q2_z * p.a2_q3_origin_x * t1126
-            + w_a2_q2_x * w_a2_q2_x * p.a2_q3_origin_x);
-    let t1130 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t1127
-        + (c_a2_q3 * t1128 - s_a2_q3 * t1129);
+        + (w_a2_q2_z * p.a2_q3_origin_x * t1126 + w_a2_q2_x * w_a2_q2_x * p.a2_q3_origin_x);
+    let t1130 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t1127 + (c_a2_q3 * t1128 - s_a2_q3 * t1129);
     let t1132 = (w_a2_q3_z * p.a2_q3_com_x * t1131 + w_a2_q3_x * p.a2_q3_com_x * t1127)
         + (s_a2_q3 * t1128 + c_a2_q3 * t1129);
     let t1133 = p.a2_q2_mass * (-2.0 * t351 + t1125)
         + (c_a2_q3 * p.a2_q3_mass * t1130 + s_a2_q3 * p.a2_q3_mass * t1132);
-    let t1134 = t492
-        + (w_a2_q2_z * p.a2_q2_com_x * t1126 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_com_x);
+    let t1134 = t492 + (w_a2_q2_z * p.a2_q2_com_x * t1126 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_com_x);
     let t1135 = c_a2_q3 * p.a2_q3_mass * t1132 - s_a2_q3 * p.a2_q3_mass * t1130;
     let t1136 = p.a2_q2_mass * t1134 + t1135;
     let t1137 = (-t537 + c_a2_q2 * t1133) + (t536 + s_a2_q2 * t1136);
     let t1138 = t487 + a2_q2_dot * t1126;
     let t1139 = w_a2_q2_y * p.a2_q2_com_x * t1126 + p.a2_q2_com_x * t1138;
-    let t1140 = a2_q3_dot * t1131
-        + (s_a2_q3 * (-t299 + (-t488 - t489)) + c_a2_q3 * t1138);
+    let t1140 = a2_q3_dot * t1131 + (s_a2_q3 * (-t299 + (-t488 - t489)) + c_a2_q3 * t1138);
     let t1141 = w_a2_q3_y * p.a2_q3_com_x * t1131
         + ((w_a2_q2_y * p.a2_q3_origin_x * t1126 + p.a2_q3_origin_x * t1138)
-            + p.a2_q3_com_x * t1140);
+                + p.a2_q3_com_x * t1140);
     let t1142 = p.a2_q2_mass * t1139 + p.a2_q3_mass * t1141;
     let t1143 = c_a2_q1 * t1137 - s_a2_q1 * t1142;
     let t1144 = (-t534 + c_a2_q2 * t1136) - (t533 + s_a2_q2 * t1133);
@@ -10200,32 +9588,23 @@ pub fn forward_dynamics_derivatives(
     let t1151 = (-t356 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_zz)
         + (c_a2_q3 * t1149 + s_a2_q3 * t1150);
     let t1152 = (p.a2_q2_mass * p.a2_q2_com_x * t1139
-        + (w_a2_q2_y * p.a2_q2_inertia_yy * t1126 + p.a2_q2_inertia_zz * t1138))
-        + ((-s_a2_q3 * t1149 + c_a2_q3 * t1150)
-            + p.a2_q3_origin_x * p.a2_q3_mass * t1141);
-    let t1153 = ((-t541 + c_a2_q2 * t1151) + (t540 + s_a2_q2 * t1152))
-        - p.a2_q2_origin_z * t1142;
+            + (w_a2_q2_y * p.a2_q2_inertia_yy * t1126 + p.a2_q2_inertia_zz * t1138))
+        + ((-s_a2_q3 * t1149 + c_a2_q3 * t1150) + p.a2_q3_origin_x * p.a2_q3_mass * t1141);
+    let t1153 = ((-t541 + c_a2_q2 * t1151) + (t540 + s_a2_q2 * t1152)) - p.a2_q2_origin_z * t1142;
     let t1154 = -p.a2_q3_mass * p.a2_q3_com_x * t1132
-        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1131
-            + w_a2_q3_x * p.a2_q3_inertia_zz * t1127);
+        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1131 + w_a2_q3_x * p.a2_q3_inertia_zz * t1127);
     let t1155 = (-p.a2_q2_mass * p.a2_q2_com_x * t1134
-        - (w_a2_q2_z * p.a2_q2_inertia_zz * t1126
-            + w_a2_q2_x * w_a2_q2_x * p.a2_q2_inertia_zz))
+            - (w_a2_q2_z * p.a2_q2_inertia_zz * t1126 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_inertia_zz))
         + (t1154 - p.a2_q3_origin_x * t1135);
     let t1156 = t1155 + p.a2_q2_origin_z * t1137;
-    let t1157 = (s_a2_q1 * t1153 + c_a2_q1 * t1156)
-        + (p.a2_mount_z * t1143 - p.a2_mount_x * t1144);
+    let t1157 = (s_a2_q1 * t1153 + c_a2_q1 * t1156) + (p.a2_mount_z * t1143 - p.a2_mount_x * t1144);
     let t1158 = (-t539 + c_a2_q2 * t1152) - (t538 + s_a2_q2 * t1151);
     let t1159 = t1158 + (p.a2_mount_x * t1146 - p.a2_mount_y * t1143);
-    let t1160 = (c_a2_q1 * t1153 - s_a2_q1 * t1156)
-        + (p.a2_mount_y * t1144 - p.a2_mount_z * t1146);
+    let t1160 = (c_a2_q1 * t1153 - s_a2_q1 * t1156) + (p.a2_mount_y * t1144 - p.a2_mount_z * t1146);
     let t1161 = -2.0 * t359 + (-t501 - t502);
-    let t1163 = t500
-        + (w_a2_q3_z * p.a2_q3_com_x * t1162 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_com_x);
-    let t1164 = (-t524 + c_a2_q3 * p.a2_q3_mass * t1161)
-        + (t523 + s_a2_q3 * p.a2_q3_mass * t1163);
-    let t1165 = (-t522 + c_a2_q3 * p.a2_q3_mass * t1163)
-        - (t521 + s_a2_q3 * p.a2_q3_mass * t1161);
+    let t1163 = t500 + (w_a2_q3_z * p.a2_q3_com_x * t1162 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_com_x);
+    let t1164 = (-t524 + c_a2_q3 * p.a2_q3_mass * t1161) + (t523 + s_a2_q3 * p.a2_q3_mass * t1163);
+    let t1165 = (-t522 + c_a2_q3 * p.a2_q3_mass * t1163) - (t521 + s_a2_q3 * p.a2_q3_mass * t1161);
     let t1166 = c_a2_q2 * t1164 + s_a2_q2 * t1165;
     let t1167 = (c_a2_q3 * t490 - s_a2_q3 * t491) + a2_q3_dot * t1162;
     let t1168 = w_a2_q3_y * p.a2_q3_com_x * t1162 + p.a2_q3_com_x * t1167;
@@ -10240,25 +9619,20 @@ pub fn forward_dynamics_derivatives(
     let t1177 = (-t370 + c_a2_q3 * t1175) + (t527 + s_a2_q3 * t1176);
     let t1178 = (-(t369 + s_a2_q3 * t1175) + (-t526 + c_a2_q3 * t1176))
         + p.a2_q3_origin_x * p.a2_q3_mass * t1168;
-    let t1179 = (c_a2_q2 * t1177 + s_a2_q2 * t1178)
-        - p.a2_q2_origin_z * p.a2_q3_mass * t1168;
+    let t1179 = (c_a2_q2 * t1177 + s_a2_q2 * t1178) - p.a2_q2_origin_z * p.a2_q3_mass * t1168;
     let t1180 = -p.a2_q3_mass * p.a2_q3_com_x * t1163
-        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1162
-            + w_a2_q3_x * w_a2_q3_x * p.a2_q3_inertia_zz);
+        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1162 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_inertia_zz);
     let t1181 = t1180 - p.a2_q3_origin_x * t1165;
     let t1182 = t1181 + p.a2_q2_origin_z * t1166;
-    let t1183 = (s_a2_q1 * t1179 + c_a2_q1 * t1182)
-        + (p.a2_mount_z * t1169 - p.a2_mount_x * t1170);
+    let t1183 = (s_a2_q1 * t1179 + c_a2_q1 * t1182) + (p.a2_mount_z * t1169 - p.a2_mount_x * t1170);
     let t1184 = c_a2_q2 * t1178 - s_a2_q2 * t1177;
     let t1185 = t1184 + (p.a2_mount_x * t1172 - p.a2_mount_y * t1169);
-    let t1186 = (c_a2_q1 * t1179 - s_a2_q1 * t1182)
-        + (p.a2_mount_y * t1170 - p.a2_mount_z * t1172);
+    let t1186 = (c_a2_q1 * t1179 - s_a2_q1 * t1182) + (p.a2_mount_y * t1170 - p.a2_mount_z * t1172);
     *dqdd_dq = [[0.0; DOF]; DOF];
     {
-        let mut x_2 = p.front_left_stiffness + p.front_right_stiffness
-            + p.rear_left_stiffness + p.rear_right_stiffness;
-        let mut x_4 = c_roll
-            * (p.rear_right_point_y * p.rear_right_stiffness
+        let mut x_2 = p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
+            + p.rear_right_stiffness;
+        let mut x_4 = c_roll * (p.rear_right_point_y * p.rear_right_stiffness
                 + p.rear_left_point_y * p.rear_left_stiffness
                 + p.front_right_point_y * p.front_right_stiffness
                 + p.front_left_point_y * p.front_left_stiffness)
@@ -10500,59 +9874,53 @@ pub fn forward_dynamics_derivatives(
         let mut x_0 = c_yaw * t785 - s_yaw * t790;
         let mut x_1 = s_yaw * t785 + c_yaw * t790;
         let mut x_2 = (p.rear_right_damping * t791 + p.rear_left_damping * t792
-            + p.front_right_damping * t793 + p.front_left_damping * t794)
+                + p.front_right_damping * t793 + p.front_left_damping * t794)
             + (p.rear_right_stiffness * t795 + p.rear_left_stiffness * t796
-                + p.front_right_stiffness * t797 + p.front_left_stiffness * t798)
+                    + p.front_right_stiffness * t797 + p.front_left_stiffness * t798)
             + ((t606 + s_roll * t788) + (-t607 + c_roll * t789));
-        let mut x_3 = (c_roll
-            * (((t311 + p.platform_inertia_yy * t437)
-                + ((t555 + t556) + (p.a2_mount_z * t549 - p.a2_mount_x * t544)))
-                + ((t591 + t592) + (p.a1_mount_z * t585 - p.a1_mount_x * t580)))
-            + s_roll * t815)
+        let mut x_3 = (c_roll * (((t311 + p.platform_inertia_yy * t437)
+                        + ((t555 + t556) + (p.a2_mount_z * t549 - p.a2_mount_x * t544)))
+                    + ((t591 + t592) + (p.a1_mount_z * t585 - p.a1_mount_x * t580)))
+                + s_roll * t815)
             + (-s_roll * (t604 - t605) + c_roll * (c_pitch * t818 - s_pitch * t819));
         let mut x_4 = ((t820 - p.rear_right_damping * t229 * t791)
-            + (t821 - p.rear_left_damping * t233 * t792)
-            + (t822 - p.front_right_damping * t237 * t793)
-            + (t823 - p.front_left_damping * t241 * t794)
-            - (t824 - p.rear_right_damping * t226 * t791)
-            - (-s_roll * p.rear_right_point_y * p.rear_right_damping
-                * deflection_rate_rear_right - t791 * t825)
-            - (t826 - p.rear_left_damping * t230 * t792)
-            - (-s_roll * p.rear_left_point_y * p.rear_left_damping
-                * deflection_rate_rear_left - t792 * t827)
-            - (t828 - p.front_right_damping * t234 * t793)
-            - (-s_roll * p.front_right_point_y * p.front_right_damping
-                * deflection_rate_front_right - t793 * t829)
-            - (t830 - p.front_left_damping * t238 * t794)
-            - (-s_roll * p.front_left_point_y * p.front_left_damping
-                * deflection_rate_front_left - t794 * t831))
-            + ((c_roll
-                * (p.rear_right_point_y * p.rear_right_stiffness * t795
-                    + p.rear_left_point_y * p.rear_left_stiffness * t796
-                    + p.front_right_point_y * p.front_right_stiffness * t797
-                    + p.front_left_point_y * p.front_left_stiffness * t798)
-                - s_roll * t415)
-                - (c_roll * t416
-                    + s_roll
-                        * (-t609 * t795 - t610 * t796 - t611 * t797 - t612 * t798
-                            + t613 * t795 + t614 * t796 + t615 * t797 + t616 * t798)))
+                + (t821 - p.rear_left_damping * t233 * t792)
+                + (t822 - p.front_right_damping * t237 * t793)
+                + (t823 - p.front_left_damping * t241 * t794)
+                - (t824 - p.rear_right_damping * t226 * t791)
+                - (-s_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
+                        - t791 * t825)
+                - (t826 - p.rear_left_damping * t230 * t792)
+                - (-s_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
+                        - t792 * t827)
+                - (t828 - p.front_right_damping * t234 * t793)
+                - (-s_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
+                        - t793 * t829)
+                - (t830 - p.front_left_damping * t238 * t794)
+                - (-s_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left
+                        - t794 * t831))
+            + ((c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t795
+                            + p.rear_left_point_y * p.rear_left_stiffness * t796
+                            + p.front_right_point_y * p.front_right_stiffness * t797
+                            + p.front_left_point_y * p.front_left_stiffness * t798)
+                        - s_roll * t415)
+                    - (c_roll * t416
+                            + s_roll * (-t609 * t795 - t610 * t796 - t611 * t797 - t612 * t798
+                                    + t613 * t795 + t614 * t796 + t615 * t797 + t616 * t798)))
             + (c_pitch * t819 + s_pitch * t818);
         let mut x_5 = t815
             + ((-p.rear_right_damping * t227 * t791 - t832)
-                + (-p.rear_right_damping * t228 * t791 - t833)
-                + (-p.rear_left_damping * t231 * t792 - t834)
-                + (-p.rear_left_damping * t232 * t792 - t835)
-                + (-p.front_right_damping * t235 * t793 - t836)
-                + (-p.front_right_damping * t236 * t793 - t837)
-                + (-p.front_left_damping * t239 * t794 - t838)
-                + (-p.front_left_damping * t240 * t794 - t839))
-            + (c_pitch
-                * ((-s_roll * t840 - t617 * t795) + (-s_roll * t841 - t618 * t796)
-                    + (-s_roll * t842 - t619 * t797) + (-s_roll * t843 - t620 * t798))
-                - s_pitch
-                    * (-(-s_roll * t844 - t621 * t795) - (-s_roll * t845 - t622 * t796)
-                        - (-s_roll * t846 - t623 * t797)
-                        - (-s_roll * t847 - t624 * t798)));
+                    + (-p.rear_right_damping * t228 * t791 - t833)
+                    + (-p.rear_left_damping * t231 * t792 - t834)
+                    + (-p.rear_left_damping * t232 * t792 - t835)
+                    + (-p.front_right_damping * t235 * t793 - t836)
+                    + (-p.front_right_damping * t236 * t793 - t837)
+                    + (-p.front_left_damping * t239 * t794 - t838)
+                    + (-p.front_left_damping * t240 * t794 - t839))
+            + (c_pitch * ((-s_roll * t840 - t617 * t795) + (-s_roll * t841 - t618 * t796)
+                        + (-s_roll * t842 - t619 * t797) + (-s_roll * t843 - t620 * t798))
+                    - s_pitch * (-(-s_roll * t844 - t621 * t795) - (-s_roll * t845 - t622 * t796)
+                            - (-s_roll * t846 - t623 * t797) - (-s_roll * t847 - t624 * t798)));
         let mut x_6 = t817;
         let mut x_7 = t813;
         let mut x_8 = t812;
@@ -10694,49 +10062,42 @@ pub fn forward_dynamics_derivatives(
         let mut x_0 = c_yaw * t934 - s_yaw * t939;
         let mut x_1 = s_yaw * t934 + c_yaw * t939;
         let mut x_2 = (p.rear_right_damping * t940 + p.rear_left_damping * t941
-            + p.front_right_damping * t942 + p.front_left_damping * t943)
+                + p.front_right_damping * t942 + p.front_left_damping * t943)
             + (p.rear_right_stiffness * t944 + p.rear_left_stiffness * t945
-                + p.front_right_stiffness * t946 + p.front_left_stiffness * t947)
+                    + p.front_right_stiffness * t946 + p.front_left_stiffness * t947)
             + (s_roll * t937 + c_roll * t938);
         let mut x_3 = s_roll * t964
-            + c_roll
-                * ((-s_pitch * t597 + c_pitch * t967)
-                    - (c_pitch * t596 + s_pitch * t968));
+            + c_roll * ((-s_pitch * t597 + c_pitch * t967) - (c_pitch * t596 + s_pitch * t968));
         let mut x_4 = ((-t833 - p.rear_right_damping * t229 * t940)
-            + (-t835 - p.rear_left_damping * t233 * t941)
-            + (-t837 - p.front_right_damping * t237 * t942)
-            + (-t839 - p.front_left_damping * t241 * t943)
-            - (t832 - p.rear_right_damping * t226 * t940) + t825 * t940
-            - (t834 - p.rear_left_damping * t230 * t941) + t827 * t941
-            - (t836 - p.front_right_damping * t234 * t942) + t829 * t942
-            - (t838 - p.front_left_damping * t238 * t943) + t831 * t943)
-            + (c_roll
-                * (p.rear_right_point_y * p.rear_right_stiffness * t944
-                    + p.rear_left_point_y * p.rear_left_stiffness * t945
-                    + p.front_right_point_y * p.front_right_stiffness * t946
-                    + p.front_left_point_y * p.front_left_stiffness * t947)
-                - s_roll
-                    * ((c_pitch * t840 - t609 * t944) + (c_pitch * t841 - t610 * t945)
-                        + (c_pitch * t842 - t611 * t946) + (c_pitch * t843 - t612 * t947)
-                        - (-s_pitch * t844 - t613 * t944)
-                        - (-s_pitch * t845 - t614 * t945)
-                        - (-s_pitch * t846 - t615 * t946)
-                        - (-s_pitch * t847 - t616 * t947)))
+                + (-t835 - p.rear_left_damping * t233 * t941)
+                + (-t837 - p.front_right_damping * t237 * t942)
+                + (-t839 - p.front_left_damping * t241 * t943)
+                - (t832 - p.rear_right_damping * t226 * t940) + t825 * t940
+                - (t834 - p.rear_left_damping * t230 * t941) + t827 * t941
+                - (t836 - p.front_right_damping * t234 * t942) + t829 * t942
+                - (t838 - p.front_left_damping * t238 * t943) + t831 * t943)
+            + (c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t944
+                        + p.rear_left_point_y * p.rear_left_stiffness * t945
+                        + p.front_right_point_y * p.front_right_stiffness * t946
+                        + p.front_left_point_y * p.front_left_stiffness * t947)
+                    - s_roll * ((c_pitch * t840 - t609 * t944) + (c_pitch * t841 - t610 * t945)
+                            + (c_pitch * t842 - t611 * t946) + (c_pitch * t843 - t612 * t947)
+                            - (-s_pitch * t844 - t613 * t944) - (-s_pitch * t845 - t614 * t945)
+                            - (-s_pitch * t846 - t615 * t946) - (-s_pitch * t847 - t616 * t947)))
             + ((-t605 + c_pitch * t968) + (t604 + s_pitch * t967));
         let mut x_5 = t964
             + ((-t824 - p.rear_right_damping * t227 * t940)
-                + (t820 - p.rear_right_damping * t228 * t940)
-                + (-t826 - p.rear_left_damping * t231 * t941)
-                + (t821 - p.rear_left_damping * t232 * t941)
-                + (-t828 - p.front_right_damping * t235 * t942)
-                + (t822 - p.front_right_damping * t236 * t942)
-                + (-t830 - p.front_left_damping * t239 * t943)
-                + (t823 - p.front_left_damping * t240 * t943))
+                    + (t820 - p.rear_right_damping * t228 * t940)
+                    + (-t826 - p.rear_left_damping * t231 * t941)
+                    + (t821 - p.rear_left_damping * t232 * t941)
+                    + (-t828 - p.front_right_damping * t235 * t942)
+                    + (t822 - p.front_right_damping * t236 * t942)
+                    + (-t830 - p.front_left_damping * t239 * t943)
+                    + (t823 - p.front_left_damping * t240 * t943))
             + ((c_pitch * (-t617 * t944 - t618 * t945 - t619 * t946 - t620 * t947)
-                - s_pitch * t413)
-                - (c_pitch * t414
-                    + s_pitch
-                        * (t621 * t944 + t622 * t945 + t623 * t946 + t624 * t947)));
+                        - s_pitch * t413)
+                    - (c_pitch * t414
+                            + s_pitch * (t621 * t944 + t622 * t945 + t623 * t946 + t624 * t947)));
         let mut x_6 = t966;
         let mut x_7 = t962;
         let mut x_8 = t961;
@@ -11597,9 +10958,9 @@ pub fn forward_dynamics_derivatives(
             + p.rear_right_damping * t226 + t825 + p.rear_left_damping * t230 + t827
             + p.front_right_damping * t234 + t829 + p.front_left_damping * t238 + t831;
         let mut x_5 = -p.rear_right_damping * t227 - p.rear_right_damping * t228
-            - p.rear_left_damping * t231 - p.rear_left_damping * t232
-            - p.front_right_damping * t235 - p.front_right_damping * t236
-            - p.front_left_damping * t239 - p.front_left_damping * t240;
+            - p.rear_left_damping * t231 - p.rear_left_damping * t232 - p.front_right_damping * t235
+            - p.front_right_damping * t236 - p.front_left_damping * t239
+            - p.front_left_damping * t240;
         x_4 -= l_5_4 * x_5;
         let mut x_3 = -l_5_3 * x_5;
         x_2 -= l_5_2 * x_5;
@@ -11835,23 +11196,21 @@ pub fn forward_dynamics_derivatives(
         let mut x_0 = c_yaw * t1352 - s_yaw * t1357;
         let mut x_1 = s_yaw * t1352 + c_yaw * t1357;
         let mut x_2 = (p.rear_right_damping * t795 + p.rear_left_damping * t796
-            + p.front_right_damping * t797 + p.front_left_damping * t798)
+                + p.front_right_damping * t797 + p.front_left_damping * t798)
             + (s_roll * t1355 + c_roll * t1356);
         let mut x_3 = s_roll * t1374 + c_roll * (c_pitch * t1377 - s_pitch * t1378);
-        let mut x_4 = (-p.rear_right_damping * t229 * t795
-            - p.rear_left_damping * t233 * t796 - p.front_right_damping * t237 * t797
-            - p.front_left_damping * t241 * t798 + p.rear_right_damping * t226 * t795
-            + t795 * t825 + p.rear_left_damping * t230 * t796 + t796 * t827
-            + p.front_right_damping * t234 * t797 + t797 * t829
-            + p.front_left_damping * t238 * t798 + t798 * t831)
+        let mut x_4 = (-p.rear_right_damping * t229 * t795 - p.rear_left_damping * t233 * t796
+                - p.front_right_damping * t237 * t797 - p.front_left_damping * t241 * t798
+                + p.rear_right_damping * t226 * t795 + t795 * t825
+                + p.rear_left_damping * t230 * t796 + t796 * t827
+                + p.front_right_damping * t234 * t797 + t797 * t829
+                + p.front_left_damping * t238 * t798 + t798 * t831)
             + (c_pitch * t1378 + s_pitch * t1377);
         let mut x_5 = t1374
             + (-p.rear_right_damping * t227 * t795 - p.rear_right_damping * t228 * t795
-                - p.rear_left_damping * t231 * t796 - p.rear_left_damping * t232 * t796
-                - p.front_right_damping * t235 * t797
-                - p.front_right_damping * t236 * t797
-                - p.front_left_damping * t239 * t798
-                - p.front_left_damping * t240 * t798);
+                    - p.rear_left_damping * t231 * t796 - p.rear_left_damping * t232 * t796
+                    - p.front_right_damping * t235 * t797 - p.front_right_damping * t236 * t797
+                    - p.front_left_damping * t239 * t798 - p.front_left_damping * t240 * t798);
         let mut x_6 = t1376;
         let mut x_7 = t1372;
         let mut x_8 = t1371;
@@ -11993,23 +11352,21 @@ pub fn forward_dynamics_derivatives(
         let mut x_0 = c_yaw * t1447 - s_yaw * t1452;
         let mut x_1 = s_yaw * t1447 + c_yaw * t1452;
         let mut x_2 = (p.rear_right_damping * t944 + p.rear_left_damping * t945
-            + p.front_right_damping * t946 + p.front_left_damping * t947)
+                + p.front_right_damping * t946 + p.front_left_damping * t947)
             + (s_roll * t1450 + c_roll * t1451);
         let mut x_3 = s_roll * t1469 + c_roll * (c_pitch * t1472 - s_pitch * t1473);
-        let mut x_4 = (-p.rear_right_damping * t229 * t944
-            - p.rear_left_damping * t233 * t945 - p.front_right_damping * t237 * t946
-            - p.front_left_damping * t241 * t947 + p.rear_right_damping * t226 * t944
-            + t825 * t944 + p.rear_left_damping * t230 * t945 + t827 * t945
-            + p.front_right_damping * t234 * t946 + t829 * t946
-            + p.front_left_damping * t238 * t947 + t831 * t947)
+        let mut x_4 = (-p.rear_right_damping * t229 * t944 - p.rear_left_damping * t233 * t945
+                - p.front_right_damping * t237 * t946 - p.front_left_damping * t241 * t947
+                + p.rear_right_damping * t226 * t944 + t825 * t944
+                + p.rear_left_damping * t230 * t945 + t827 * t945
+                + p.front_right_damping * t234 * t946 + t829 * t946
+                + p.front_left_damping * t238 * t947 + t831 * t947)
             + (c_pitch * t1473 + s_pitch * t1472);
         let mut x_5 = t1469
             + (-p.rear_right_damping * t227 * t944 - p.rear_right_damping * t228 * t944
-                - p.rear_left_damping * t231 * t945 - p.rear_left_damping * t232 * t945
-                - p.front_right_damping * t235 * t946
-                - p.front_right_damping * t236 * t946
-                - p.front_left_damping * t239 * t947
-                - p.front_left_damping * t240 * t947);
+                    - p.rear_left_damping * t231 * t945 - p.rear_left_damping * t232 * t945
+                    - p.front_right_damping * t235 * t946 - p.front_right_damping * t236 * t946
+                    - p.front_left_damping * t239 * t947 - p.front_left_damping * t240 * t947);
         let mut x_6 = t1471;
         let mut x_7 = t1467;
         let mut x_8 = t1466;

@@ -17,7 +17,7 @@
 //   forward_dynamics     858 add  1152 mul  12 div  18 sin/cos
 //   inverse_dynamics_derivatives  2829 add  4100 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  5765 add  7539 mul  12 div  18 sin/cos
-// Content sha256: 9caa9b62dbde396213174563dfe6d134822b18e9a1320d5653b4af78e24ec911
+// Content sha256: 63bd7de16508160048bab6f53b76a4232fc3685e527861a709cac7e033355151
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -171,19 +171,16 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t67 = 0.5 * s_a1_q1 * t49;
     let t68 = 0.1 * c_a1_q1 * t49;
     let t69 = 0.1 * s_a1_q1 * t49;
-    let t70 = (-t37 + (c_a2_q1 * c_a2_q1 * t34 + s_a2_q1 * s_a2_q1 * t35) + t42
-        + 13.050000000000004)
-        + (-t61 + (c_a1_q1 * c_a1_q1 * t58 + s_a1_q1 * s_a1_q1 * t59) + t66
-            + 13.050000000000004) + 270.0;
-    let t71 = (0.25 * c_a2_q1 * t25 - t43
-        + (c_a2_q1 * s_a2_q1 * t34 - c_a2_q1 * s_a2_q1 * t35) + 22.5)
-        + (-0.25 * c_a1_q1 * t49 - t67
-            + (c_a1_q1 * s_a1_q1 * t58 - c_a1_q1 * s_a1_q1 * t59) - 22.5);
+    let t70 = (-t37 + (c_a2_q1 * c_a2_q1 * t34 + s_a2_q1 * s_a2_q1 * t35) + t42 + 13.050000000000004)
+        + (-t61 + (c_a1_q1 * c_a1_q1 * t58 + s_a1_q1 * s_a1_q1 * t59) + t66 + 13.050000000000004)
+        + 270.0;
+    let t71 = (0.25 * c_a2_q1 * t25 - t43 + (c_a2_q1 * s_a2_q1 * t34 - c_a2_q1 * s_a2_q1 * t35)
+            + 22.5)
+        + (-0.25 * c_a1_q1 * t49 - t67 + (c_a1_q1 * s_a1_q1 * t58 - c_a1_q1 * s_a1_q1 * t59) - 22.5);
     let t72 = (-0.5 * t36 - t44 + t38 - 9.0) + (-0.5 * t60 - t68 + t62 - 9.0);
-    let t73 = (t43 + (s_a2_q1 * s_a2_q1 * t34 + c_a2_q1 * c_a2_q1 * t35) + t42
-        + 46.800000000000004)
-        + (-t67 + (s_a1_q1 * s_a1_q1 * t58 + c_a1_q1 * c_a1_q1 * t59) + t66
-            + 46.800000000000004) + 1050.0;
+    let t73 = (t43 + (s_a2_q1 * s_a2_q1 * t34 + c_a2_q1 * c_a2_q1 * t35) + t42 + 46.800000000000004)
+        + (-t67 + (s_a1_q1 * s_a1_q1 * t58 + c_a1_q1 * c_a1_q1 * t59) + t66 + 46.800000000000004)
+        + 1050.0;
     let t74 = (0.25 * t36 - t45 + t39 + 4.5) + (-0.25 * t60 - t69 + t63 - 4.5);
     let t75 = (t31 - 0.2 * t36 + t42 + 56.25000000000001)
         + (t55 - 0.2 * t60 + t66 + 56.25000000000001) + 1300.0;
@@ -271,11 +268,8 @@ pub fn mass_matrix(_p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     h[2][10] = s_roll * s_a2_q1 * t118 + c_roll * t125;
     h[2][11] = c_roll * t17 + s_roll * s_a2_q1 * t15;
     h[3][3] = s_roll * t90
-        + c_roll
-            * (s_roll * t88
-                + c_roll
-                    * (c_pitch * (-t83 + c_pitch * t75)
-                        - s_pitch * (t86 - s_pitch * t70)));
+        + c_roll * (s_roll * t88
+                + c_roll * (c_pitch * (-t83 + c_pitch * t75) - s_pitch * (t86 - s_pitch * t70)));
     h[3][4] = s_roll * t85 + c_roll * (c_pitch * t87 - s_pitch * t84);
     h[3][5] = t90;
     h[3][6] = s_roll * t94 + c_roll * (c_pitch * t95 - s_pitch * t93);
@@ -473,8 +467,8 @@ pub fn velocity_terms(
     let t41 = s_a1_q2 * t36 + c_a1_q2 * t38;
     let t42 = t40 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
     let t43 = w_a1_q2_x * w_a1_q2_z + (-t33 + t41);
-    let t44 = (s_a1_q3 * ((c_a1_q2 * t32 - s_a1_q2 * t23) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t39) + a1_q3_dot * w_a1_q3_x;
+    let t44 = (s_a1_q3 * ((c_a1_q2 * t32 - s_a1_q2 * t23) - a1_q2_dot * w_a1_q2_z) + c_a1_q3 * t39)
+        + a1_q3_dot * w_a1_q3_x;
     let t45 = (t20 + t24) + (-t27 + w_platform_y * t8);
     let t46 = t25 + (w_platform_z * t7 - w_platform_x * t8);
     let t47 = (-t19 - t26) + (t28 - w_platform_y * t7);
@@ -490,8 +484,8 @@ pub fn velocity_terms(
     let t57 = s_a2_q2 * t52 + c_a2_q2 * t54;
     let t58 = t56 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
     let t59 = w_a2_q2_x * w_a2_q2_z + (-t49 + t57);
-    let t60 = (s_a2_q3 * ((c_a2_q2 * t48 - s_a2_q2 * t23) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t55) + a2_q3_dot * w_a2_q3_x;
+    let t60 = (s_a2_q3 * ((c_a2_q2 * t48 - s_a2_q2 * t23) - a2_q2_dot * w_a2_q2_z) + c_a2_q3 * t55)
+        + a2_q3_dot * w_a2_q3_x;
     let t61 = 0.5 * t33;
     let t62 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t61 + t34);
     let t63 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t32 + t35);
@@ -500,8 +494,7 @@ pub fn velocity_terms(
     let t66 = 5.0 * t33;
     let t67 = (c_a1_q3 * t42 - s_a1_q3 * t43)
         + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
-    let t68 = 0.5 * w_a1_q3_x * w_a1_q3_y
-        + ((w_a1_q2_x * w_a1_q2_y + (t37 + t39)) + 0.5 * t44);
+    let t68 = 0.5 * w_a1_q3_x * w_a1_q3_y + ((w_a1_q2_x * w_a1_q2_y + (t37 + t39)) + 0.5 * t44);
     let t69 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t61 + (s_a1_q3 * t42 + c_a1_q3 * t43));
     let t70 = 50.0 * t68;
     let t71 = -25.0 * t69 + (t66 - 5.0 * w_a1_q3_x * w_a1_q3_z);
@@ -514,8 +507,7 @@ pub fn velocity_terms(
     let t78 = 5.0 * t49;
     let t79 = (c_a2_q3 * t58 - s_a2_q3 * t59)
         + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
-    let t80 = 0.5 * w_a2_q3_x * w_a2_q3_y
-        + ((w_a2_q2_x * w_a2_q2_y + (t53 + t55)) + 0.5 * t60);
+    let t80 = 0.5 * w_a2_q3_x * w_a2_q3_y + ((w_a2_q2_x * w_a2_q2_y + (t53 + t55)) + 0.5 * t60);
     let t81 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t73 + (s_a2_q3 * t58 + c_a2_q3 * t59));
     let t82 = 50.0 * t80;
     let t83 = -25.0 * t81 + (t78 - 5.0 * w_a2_q3_x * w_a2_q3_z);
@@ -526,8 +518,7 @@ pub fn velocity_terms(
     let t87 = 50.0 * t76 + t82;
     let t88 = 50.0 * t77 + t85;
     let t89 = (-25.0 * t77 + (t78 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t83 - t85);
-    let t90 = (25.0 * t76 + (5.0 * t55 + 5.0 * w_a2_q2_x * w_a2_q2_y))
-        + (t82 + c_a2_q3 * t84);
+    let t90 = (25.0 * t76 + (5.0 * t55 + 5.0 * w_a2_q2_x * w_a2_q2_y)) + (t82 + c_a2_q3 * t84);
     let t91 = c_a2_q2 * t86 + s_a2_q2 * t88;
     let t92 = c_a2_q2 * t90 - s_a2_q2 * s_a2_q3 * t84;
     let t93 = 80.0 * t74 + t91;
@@ -540,20 +531,17 @@ pub fn velocity_terms(
     let t98 = c_a2_q1 * t93 - s_a2_q1 * t94;
     let t99 = s_a2_q1 * t93 + c_a2_q1 * t94;
     let t100 = -50.0 * s_a1_q3 * t67 + 50.0 * c_a1_q3 * t69;
-    let t101 = 50.0
-        * (t40 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+    let t101 = 50.0 * (t40 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
         + (50.0 * c_a1_q3 * t67 + 50.0 * s_a1_q3 * t69);
     let t102 = 50.0 * t64 + t70;
     let t103 = 50.0 * t65 + t100;
     let t104 = (-25.0 * t65 + (t66 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t71 - t100);
-    let t105 = (25.0 * t64 + (5.0 * t39 + 5.0 * w_a1_q2_x * w_a1_q2_y))
-        + (t70 + c_a1_q3 * t72);
+    let t105 = (25.0 * t64 + (5.0 * t39 + 5.0 * w_a1_q2_x * w_a1_q2_y)) + (t70 + c_a1_q3 * t72);
     let t106 = c_a1_q2 * t101 + s_a1_q2 * t103;
     let t107 = c_a1_q2 * t105 - s_a1_q2 * s_a1_q3 * t72;
     let t108 = 80.0 * t62 + t106;
     let t109 = 80.0 * t63 + t102;
-    let t110 = 80.0
-        * (t31 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+    let t110 = 80.0 * (t31 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
         + (c_a1_q2 * t103 - s_a1_q2 * t101);
     let t111 = (-40.0 * t63 + (8.0 * t32 - 8.0 * w_a1_q1_y * w_a1_q1_z))
         + (-t102 + (c_a1_q2 * s_a1_q3 * t72 + s_a1_q2 * t105));
@@ -564,13 +552,14 @@ pub fn velocity_terms(
     let t116 = t99 + t114;
     let t117 = t95 + t110;
     let t118 = ((270.0 * t22 + 250.0 * w_platform_z * w_platform_y)
-        + ((c_a2_q1 * t96 - s_a2_q1 * t97) + (-0.25 * t95 - 0.1 * t99)))
+            + ((c_a2_q1 * t96 - s_a2_q1 * t97) + (-0.25 * t95 - 0.1 * t99)))
         + ((c_a1_q1 * t111 - s_a1_q1 * t112) + (0.25 * t110 - 0.1 * t114));
     let t119 = ((1050.0 * t18 - 1030.0 * w_platform_x * w_platform_z)
-        + ((s_a2_q1 * t96 + c_a2_q1 * t97) + (-0.5 * t95 + 0.1 * t98)))
+            + ((s_a2_q1 * t96 + c_a2_q1 * t97) + (-0.5 * t95 + 0.1 * t98)))
         + ((s_a1_q1 * t111 + c_a1_q1 * t112) + (-0.5 * t110 + 0.1 * t113));
     let t120 = ((1300.0 * t23 + 780.0 * w_platform_x * w_platform_y)
-        + (t92 + (0.25 * t98 + 0.5 * t99))) + (t107 + (-0.25 * t113 + 0.5 * t114));
+            + (t92 + (0.25 * t98 + 0.5 * t99)))
+        + (t107 + (-0.25 * t113 + 0.5 * t114));
     let t121 = c_pitch * t115 + s_pitch * t117;
     let t122 = c_pitch * t117 - s_pitch * t115;
     let t123 = c_roll * t116 - s_roll * t122;
@@ -579,7 +568,8 @@ pub fn velocity_terms(
     c[2] = (-t15 - t14 - t13 - t12) + (s_roll * t116 + c_roll * t122);
     c[3] = s_roll * t119 + c_roll * (c_pitch * t120 - s_pitch * t118);
     c[4] = (-0.1 * s_roll * c_pitch * t16 - s_roll * s_pitch * t17
-        + 0.5 * c_roll * (-t15 + t14 - t13 + t12)) + (c_pitch * t118 + s_pitch * t120);
+            + 0.5 * c_roll * (-t15 + t14 - t13 + t12))
+        + (c_pitch * t118 + s_pitch * t120);
     c[5] = (c_roll * c_pitch * t17 - 0.1 * c_roll * s_pitch * t16) + t119;
     c[6] = t107;
     c[7] = t104;
@@ -591,12 +581,7 @@ pub fn velocity_terms(
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
 #[inline]
-pub fn gravity_terms(
-    _p: &Params,
-    q: &[f64; DOF],
-    road: &[f64; CORNERS],
-    g: &mut [f64; DOF],
-) {
+pub fn gravity_terms(_p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut [f64; DOF]) {
     let z = q[2];
     let roll = q[4];
     let pitch = q[5];
@@ -651,9 +636,8 @@ pub fn gravity_terms(
     *g = [0.0; DOF];
     g[2] = (-t18 - t17 - t16 - t15) + 32961.6;
     g[4] = -(-9.81 * c_roll * (s_a2_q1 * t10 + s_a1_q1 * t12)
-        + 9.81 * s_roll * (c_pitch * t14 - s_pitch * t13))
-        + (0.5 * c_roll * (-t18 + t17 - t16 + t15)
-            - s_roll * (s_pitch * t20 + 0.1 * c_pitch * t19));
+            + 9.81 * s_roll * (c_pitch * t14 - s_pitch * t13))
+        + (0.5 * c_roll * (-t18 + t17 - t16 + t15) - s_roll * (s_pitch * t20 + 0.1 * c_pitch * t19));
     g[5] = -(9.81 * c_roll * s_pitch * t14 + 9.81 * c_roll * c_pitch * t13)
         + (c_roll * c_pitch * t20 - 0.1 * c_roll * s_pitch * t19);
     g[6] = -(-9.81 * c_roll * s_pitch * s_a1_q1 - 9.81 * s_roll * c_a1_q1) * t12;
@@ -748,8 +732,7 @@ pub fn kinetic_energy(_p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let v_a1_q2_z = s_a1_q2 * t9 + v_a1_q1_z * c_a1_q2;
     let c_a1_q3 = cos(a1_q3);
     let s_a1_q3 = sin(a1_q3);
-    let w_a1_q3_z = (w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2) * s_a1_q3
-        + w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_z = (w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2) * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
     let t10 = -w_a1_q2_y + v_a1_q2_z;
     let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t10;
@@ -772,8 +755,7 @@ pub fn kinetic_energy(_p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let v_a2_q2_z = s_a2_q2 * t12 + v_a2_q1_z * c_a2_q2;
     let c_a2_q3 = cos(a2_q3);
     let s_a2_q3 = sin(a2_q3);
-    let w_a2_q3_z = (w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2) * s_a2_q3
-        + w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_z = (w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2) * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
     let t13 = -w_a2_q2_y + v_a2_q2_z;
     let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t13;
@@ -789,11 +771,9 @@ pub fn kinetic_energy(_p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let t23 = -0.5 * w_a2_q2_y + v_a2_q2_z;
     let t24 = 0.5 * w_a2_q3_z + (w_a2_q2_z + v_a2_q2_y);
     let t25 = -0.5 * w_a2_q3_y + (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t13);
-    1500.0
-        * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
+    1500.0 * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
             + v_platform_z * v_platform_z)
-        + 0.5
-            * (270.0 * w_platform_x * w_platform_x + 1050.0 * w_platform_y * w_platform_y
+        + 0.5 * (270.0 * w_platform_x * w_platform_x + 1050.0 * w_platform_y * w_platform_y
                 + 1300.0 * w_platform_z * w_platform_z)
         + 40.0 * (t14 * t14 + t15 * t15 + v_a1_q1_z * v_a1_q1_z)
         + 0.5 * (8.0 * w_a1_q1_x * w_a1_q1_x + 8.0 * w_a1_q1_y * w_a1_q1_y)
@@ -863,20 +843,17 @@ pub fn potential_energy(_p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f
     let deflection_rear_right = -(z + (-t1 + t0 - t2)) + h_rear_right + 0.5;
     let t16 = 4.905 * c_roll * c_pitch;
     (90000.0 * deflection_front_left * deflection_front_left
-        + 90000.0 * deflection_front_right * deflection_front_right
-        + 90000.0 * deflection_rear_left * deflection_rear_left
-        + 90000.0 * deflection_rear_right * deflection_rear_right)
+            + 90000.0 * deflection_front_right * deflection_front_right
+            + 90000.0 * deflection_rear_left * deflection_rear_left
+            + 90000.0 * deflection_rear_right * deflection_rear_right)
         + (29430.0 * z - 80.0 * (-t16 + t7) - 50.0 * (0.5 * t9 + t11)
-            - 50.0
-                * (0.5
-                    * (t9 * c_a1_q3
-                        - (t8 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * s_a1_q3)
-                    + (t9 + t11)) - 80.0 * (-t16 + t12) - 50.0 * (0.5 * t14 + t15)
-            - 50.0
-                * (0.5
-                    * (t14 * c_a2_q3
-                        - (t13 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * s_a2_q3)
-                    + (t14 + t15)))
+                - 50.0 * (0.5 * (t9 * c_a1_q3
+                            - (t8 * s_a1_q2 - 9.81 * c_roll * c_pitch * c_a1_q2) * s_a1_q3)
+                        + (t9 + t11))
+                - 80.0 * (-t16 + t12) - 50.0 * (0.5 * t14 + t15)
+                - 50.0 * (0.5 * (t14 * c_a2_q3
+                            - (t13 * s_a2_q2 - 9.81 * c_roll * c_pitch * c_a2_q2) * s_a2_q3)
+                        + (t14 + t15)))
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -1086,19 +1063,16 @@ pub fn dynamics_terms(
     let t88 = 0.5 * s_a1_q1 * t70;
     let t89 = 0.1 * c_a1_q1 * t70;
     let t90 = 0.1 * s_a1_q1 * t70;
-    let t91 = (-t58 + (c_a2_q1 * c_a2_q1 * t55 + s_a2_q1 * s_a2_q1 * t56) + t63
-        + 13.050000000000004)
-        + (-t82 + (c_a1_q1 * c_a1_q1 * t79 + s_a1_q1 * s_a1_q1 * t80) + t87
-            + 13.050000000000004) + 270.0;
-    let t92 = (0.25 * c_a2_q1 * t46 - t64
-        + (c_a2_q1 * s_a2_q1 * t55 - c_a2_q1 * s_a2_q1 * t56) + 22.5)
-        + (-0.25 * c_a1_q1 * t70 - t88
-            + (c_a1_q1 * s_a1_q1 * t79 - c_a1_q1 * s_a1_q1 * t80) - 22.5);
+    let t91 = (-t58 + (c_a2_q1 * c_a2_q1 * t55 + s_a2_q1 * s_a2_q1 * t56) + t63 + 13.050000000000004)
+        + (-t82 + (c_a1_q1 * c_a1_q1 * t79 + s_a1_q1 * s_a1_q1 * t80) + t87 + 13.050000000000004)
+        + 270.0;
+    let t92 = (0.25 * c_a2_q1 * t46 - t64 + (c_a2_q1 * s_a2_q1 * t55 - c_a2_q1 * s_a2_q1 * t56)
+            + 22.5)
+        + (-0.25 * c_a1_q1 * t70 - t88 + (c_a1_q1 * s_a1_q1 * t79 - c_a1_q1 * s_a1_q1 * t80) - 22.5);
     let t93 = (-0.5 * t57 - t65 + t59 - 9.0) + (-0.5 * t81 - t89 + t83 - 9.0);
-    let t94 = (t64 + (s_a2_q1 * s_a2_q1 * t55 + c_a2_q1 * c_a2_q1 * t56) + t63
-        + 46.800000000000004)
-        + (-t88 + (s_a1_q1 * s_a1_q1 * t79 + c_a1_q1 * c_a1_q1 * t80) + t87
-            + 46.800000000000004) + 1050.0;
+    let t94 = (t64 + (s_a2_q1 * s_a2_q1 * t55 + c_a2_q1 * c_a2_q1 * t56) + t63 + 46.800000000000004)
+        + (-t88 + (s_a1_q1 * s_a1_q1 * t79 + c_a1_q1 * c_a1_q1 * t80) + t87 + 46.800000000000004)
+        + 1050.0;
     let t95 = (0.25 * t57 - t66 + t60 + 4.5) + (-0.25 * t81 - t90 + t84 - 4.5);
     let t96 = (t52 - 0.2 * t57 + t63 + 56.25000000000001)
         + (t76 - 0.2 * t81 + t87 + 56.25000000000001) + 1300.0;
@@ -1188,7 +1162,8 @@ pub fn dynamics_terms(
     let t180 = t178 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
     let t181 = w_a1_q2_x * w_a1_q2_z + (-t171 + t179);
     let t182 = (s_a1_q3 * ((c_a1_q2 * t170 - s_a1_q2 * t161) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t177) + a1_q3_dot * w_a1_q3_x;
+            + c_a1_q3 * t177)
+        + a1_q3_dot * w_a1_q3_x;
     let t183 = (t158 + t162) + (-t165 + w_platform_y * t14);
     let t184 = t163 + (w_platform_z * t13 - w_platform_x * t14);
     let t185 = (-t157 - t164) + (t166 - w_platform_y * t13);
@@ -1205,7 +1180,8 @@ pub fn dynamics_terms(
     let t196 = t194 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
     let t197 = w_a2_q2_x * w_a2_q2_z + (-t187 + t195);
     let t198 = (s_a2_q3 * ((c_a2_q2 * t186 - s_a2_q2 * t161) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t193) + a2_q3_dot * w_a2_q3_x;
+            + c_a2_q3 * t193)
+        + a2_q3_dot * w_a2_q3_x;
     let t199 = 0.5 * t171;
     let t200 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t199 + t172);
     let t201 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t170 + t173);
@@ -1214,8 +1190,7 @@ pub fn dynamics_terms(
     let t204 = 5.0 * t171;
     let t205 = (c_a1_q3 * t180 - s_a1_q3 * t181)
         + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
-    let t206 = 0.5 * w_a1_q3_x * w_a1_q3_y
-        + ((w_a1_q2_x * w_a1_q2_y + (t175 + t177)) + 0.5 * t182);
+    let t206 = 0.5 * w_a1_q3_x * w_a1_q3_y + ((w_a1_q2_x * w_a1_q2_y + (t175 + t177)) + 0.5 * t182);
     let t207 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t199 + (s_a1_q3 * t180 + c_a1_q3 * t181));
     let t208 = 50.0 * t206;
     let t209 = -25.0 * t207 + (t204 - 5.0 * w_a1_q3_x * w_a1_q3_z);
@@ -1228,67 +1203,59 @@ pub fn dynamics_terms(
     let t216 = 5.0 * t187;
     let t217 = (c_a2_q3 * t196 - s_a2_q3 * t197)
         + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
-    let t218 = 0.5 * w_a2_q3_x * w_a2_q3_y
-        + ((w_a2_q2_x * w_a2_q2_y + (t191 + t193)) + 0.5 * t198);
+    let t218 = 0.5 * w_a2_q3_x * w_a2_q3_y + ((w_a2_q2_x * w_a2_q2_y + (t191 + t193)) + 0.5 * t198);
     let t219 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t211 + (s_a2_q3 * t196 + c_a2_q3 * t197));
     let t220 = 50.0 * t218;
     let t221 = -25.0 * t219 + (t216 - 5.0 * w_a2_q3_x * w_a2_q3_z);
     let t222 = 25.0 * t218 + (5.0 * t198 + 5.0 * w_a2_q3_x * w_a2_q3_y);
     let t223 = -50.0 * s_a2_q3 * t217 + 50.0 * c_a2_q3 * t219;
-    let t224 = 50.0
-        * (t194 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
+    let t224 = 50.0 * (t194 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
         + (50.0 * c_a2_q3 * t217 + 50.0 * s_a2_q3 * t219);
     let t225 = 50.0 * t214 + t220;
     let t226 = 50.0 * t215 + t223;
     let t227 = (-25.0 * t215 + (t216 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t221 - t223);
-    let t228 = (25.0 * t214 + (5.0 * t193 + 5.0 * w_a2_q2_x * w_a2_q2_y))
-        + (t220 + c_a2_q3 * t222);
+    let t228 = (25.0 * t214 + (5.0 * t193 + 5.0 * w_a2_q2_x * w_a2_q2_y)) + (t220 + c_a2_q3 * t222);
     let t229 = c_a2_q2 * t224 + s_a2_q2 * t226;
     let t230 = c_a2_q2 * t228 - s_a2_q2 * s_a2_q3 * t222;
     let t231 = 80.0 * t212 + t229;
     let t232 = 80.0 * t213 + t225;
-    let t233 = 80.0
-        * (t185 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
+    let t233 = 80.0 * (t185 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
         + (c_a2_q2 * t226 - s_a2_q2 * t224);
     let t234 = (-40.0 * t213 + (8.0 * t186 - 8.0 * w_a2_q1_y * w_a2_q1_z))
         + (-t225 + (c_a2_q2 * s_a2_q3 * t222 + s_a2_q2 * t228));
-    let t235 = (40.0 * t212 + (8.0 * t187 + 8.0 * w_a2_q1_x * w_a2_q1_z))
-        + (t227 + t229);
+    let t235 = (40.0 * t212 + (8.0 * t187 + 8.0 * w_a2_q1_x * w_a2_q1_z)) + (t227 + t229);
     let t236 = c_a2_q1 * t231 - s_a2_q1 * t232;
     let t237 = s_a2_q1 * t231 + c_a2_q1 * t232;
     let t238 = -50.0 * s_a1_q3 * t205 + 50.0 * c_a1_q3 * t207;
-    let t239 = 50.0
-        * (t178 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+    let t239 = 50.0 * (t178 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
         + (50.0 * c_a1_q3 * t205 + 50.0 * s_a1_q3 * t207);
     let t240 = 50.0 * t202 + t208;
     let t241 = 50.0 * t203 + t238;
     let t242 = (-25.0 * t203 + (t204 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t209 - t238);
-    let t243 = (25.0 * t202 + (5.0 * t177 + 5.0 * w_a1_q2_x * w_a1_q2_y))
-        + (t208 + c_a1_q3 * t210);
+    let t243 = (25.0 * t202 + (5.0 * t177 + 5.0 * w_a1_q2_x * w_a1_q2_y)) + (t208 + c_a1_q3 * t210);
     let t244 = c_a1_q2 * t239 + s_a1_q2 * t241;
     let t245 = c_a1_q2 * t243 - s_a1_q2 * s_a1_q3 * t210;
     let t246 = 80.0 * t200 + t244;
     let t247 = 80.0 * t201 + t240;
-    let t248 = 80.0
-        * (t169 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+    let t248 = 80.0 * (t169 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
         + (c_a1_q2 * t241 - s_a1_q2 * t239);
     let t249 = (-40.0 * t201 + (8.0 * t170 - 8.0 * w_a1_q1_y * w_a1_q1_z))
         + (-t240 + (c_a1_q2 * s_a1_q3 * t210 + s_a1_q2 * t243));
-    let t250 = (40.0 * t200 + (8.0 * t171 + 8.0 * w_a1_q1_x * w_a1_q1_z))
-        + (t242 + t244);
+    let t250 = (40.0 * t200 + (8.0 * t171 + 8.0 * w_a1_q1_x * w_a1_q1_z)) + (t242 + t244);
     let t251 = c_a1_q1 * t246 - s_a1_q1 * t247;
     let t252 = s_a1_q1 * t246 + c_a1_q1 * t247;
     let t253 = t236 + t251;
     let t254 = t237 + t252;
     let t255 = t233 + t248;
     let t256 = ((270.0 * t160 + 250.0 * w_platform_z * w_platform_y)
-        + ((c_a2_q1 * t234 - s_a2_q1 * t235) + (-0.25 * t233 - 0.1 * t237)))
+            + ((c_a2_q1 * t234 - s_a2_q1 * t235) + (-0.25 * t233 - 0.1 * t237)))
         + ((c_a1_q1 * t249 - s_a1_q1 * t250) + (0.25 * t248 - 0.1 * t252));
     let t257 = ((1050.0 * t156 - 1030.0 * w_platform_x * w_platform_z)
-        + ((s_a2_q1 * t234 + c_a2_q1 * t235) + (-0.5 * t233 + 0.1 * t236)))
+            + ((s_a2_q1 * t234 + c_a2_q1 * t235) + (-0.5 * t233 + 0.1 * t236)))
         + ((s_a1_q1 * t249 + c_a1_q1 * t250) + (-0.5 * t248 + 0.1 * t251));
     let t258 = ((1300.0 * t161 + 780.0 * w_platform_x * w_platform_y)
-        + (t230 + (0.25 * t236 + 0.5 * t237))) + (t245 + (-0.25 * t251 + 0.5 * t252));
+            + (t230 + (0.25 * t236 + 0.5 * t237)))
+        + (t245 + (-0.25 * t251 + 0.5 * t252));
     let t259 = c_pitch * t253 + s_pitch * t255;
     let t260 = c_pitch * t255 - s_pitch * t253;
     let t261 = c_roll * t254 - s_roll * t260;
@@ -1329,11 +1296,8 @@ pub fn dynamics_terms(
     h[2][10] = s_roll * s_a2_q1 * t139 + c_roll * t146;
     h[2][11] = c_roll * t38 + s_roll * s_a2_q1 * t36;
     h[3][3] = s_roll * t111
-        + c_roll
-            * (s_roll * t109
-                + c_roll
-                    * (c_pitch * (-t104 + c_pitch * t96)
-                        - s_pitch * (t107 - s_pitch * t91)));
+        + c_roll * (s_roll * t109
+                + c_roll * (c_pitch * (-t104 + c_pitch * t96) - s_pitch * (t107 - s_pitch * t91)));
     h[3][4] = s_roll * t106 + c_roll * (c_pitch * t108 - s_pitch * t105);
     h[3][5] = t111;
     h[3][6] = s_roll * t115 + c_roll * (c_pitch * t116 - s_pitch * t114);
@@ -1419,7 +1383,7 @@ pub fn dynamics_terms(
     c[2] = (-t153 - t152 - t151 - t150) + (s_roll * t254 + c_roll * t260);
     c[3] = s_roll * t257 + c_roll * (c_pitch * t258 - s_pitch * t256);
     c[4] = (-0.1 * s_roll * c_pitch * t154 - s_roll * s_pitch * t155
-        + 0.5 * c_roll * (-t153 + t152 - t151 + t150))
+            + 0.5 * c_roll * (-t153 + t152 - t151 + t150))
         + (c_pitch * t256 + s_pitch * t258);
     c[5] = (c_roll * c_pitch * t155 - 0.1 * c_roll * s_pitch * t154) + t257;
     c[6] = t245;
@@ -1432,7 +1396,7 @@ pub fn dynamics_terms(
     g[2] = (-t265 - t264 - t263 - t262) + 32961.6;
     g[4] = -(-9.81 * c_roll * t98 + 9.81 * s_roll * t103)
         + (0.5 * c_roll * (-t265 + t264 - t263 + t262)
-            - s_roll * (s_pitch * t267 + 0.1 * c_pitch * t266));
+                - s_roll * (s_pitch * t267 + 0.1 * c_pitch * t266));
     g[5] = -(9.81 * c_roll * s_pitch * t99 + 9.81 * c_roll * c_pitch * t97)
         + (c_roll * c_pitch * t267 - 0.1 * c_roll * s_pitch * t266);
     g[6] = -(-9.81 * c_roll * s_pitch * s_a1_q1 - 9.81 * s_roll * c_a1_q1) * t70;
@@ -1596,8 +1560,7 @@ pub fn inverse_dynamics(
     let t60 = (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z) + t57;
     let t61 = w_a1_q2_x * w_a1_q2_z + (t58 - t59);
     let t62 = a1_q3_dot * w_a1_q3_x
-        + (s_a1_q3 * (-a1_q2_dot * w_a1_q2_z + (c_a1_q2 * t48 - s_a1_q2 * t52))
-            + c_a1_q3 * t56);
+        + (s_a1_q3 * (-a1_q2_dot * w_a1_q2_z + (c_a1_q2 * t48 - s_a1_q2 * t52)) + c_a1_q3 * t56);
     let t63 = t59 + a1_q3_ddot;
     let t64 = (-t21 + w_platform_y * t11) + (t37 + (t41 + t40));
     let t65 = (w_platform_z * t10 - w_platform_x * t11) + t44;
@@ -1617,8 +1580,7 @@ pub fn inverse_dynamics(
     let t79 = (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z) + t76;
     let t80 = w_a2_q2_x * w_a2_q2_z + (t77 - t78);
     let t81 = a2_q3_dot * w_a2_q3_x
-        + (s_a2_q3 * (-a2_q2_dot * w_a2_q2_z + (c_a2_q2 * t67 - s_a2_q2 * t71))
-            + c_a2_q3 * t75);
+        + (s_a2_q3 * (-a2_q2_dot * w_a2_q2_z + (c_a2_q2 * t67 - s_a2_q2 * t71)) + c_a2_q3 * t75);
     let t82 = t78 + a2_q3_ddot;
     let t83 = 0.5 * w_a1_q1_x * w_a1_q1_z + (0.5 * t49 + t50);
     let t84 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t48 + t51);
@@ -1626,10 +1588,8 @@ pub fn inverse_dynamics(
     let t86 = 0.5 * w_a1_q2_x * w_a1_q2_z + (t58 - 0.5 * t59);
     let t87 = (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z)
         + (c_a1_q3 * t60 - s_a1_q3 * t61);
-    let t88 = 0.5 * w_a1_q3_x * w_a1_q3_y
-        + ((w_a1_q2_x * w_a1_q2_y + (t54 + t56)) + 0.5 * t62);
-    let t89 = 0.5 * w_a1_q3_x * w_a1_q3_z
-        + ((s_a1_q3 * t60 + c_a1_q3 * t61) - 0.5 * t63);
+    let t88 = 0.5 * w_a1_q3_x * w_a1_q3_y + ((w_a1_q2_x * w_a1_q2_y + (t54 + t56)) + 0.5 * t62);
+    let t89 = 0.5 * w_a1_q3_x * w_a1_q3_z + ((s_a1_q3 * t60 + c_a1_q3 * t61) - 0.5 * t63);
     let t90 = 50.0 * t88;
     let t91 = -25.0 * t89 + (-5.0 * w_a1_q3_x * w_a1_q3_z + 5.0 * t63);
     let t92 = 25.0 * t88 + (5.0 * w_a1_q3_x * w_a1_q3_y + 5.0 * t62);
@@ -1639,29 +1599,23 @@ pub fn inverse_dynamics(
     let t96 = 0.5 * w_a2_q2_x * w_a2_q2_z + (t77 - 0.5 * t78);
     let t97 = (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z)
         + (c_a2_q3 * t79 - s_a2_q3 * t80);
-    let t98 = 0.5 * w_a2_q3_x * w_a2_q3_y
-        + ((w_a2_q2_x * w_a2_q2_y + (t73 + t75)) + 0.5 * t81);
-    let t99 = 0.5 * w_a2_q3_x * w_a2_q3_z
-        + ((s_a2_q3 * t79 + c_a2_q3 * t80) - 0.5 * t82);
+    let t98 = 0.5 * w_a2_q3_x * w_a2_q3_y + ((w_a2_q2_x * w_a2_q2_y + (t73 + t75)) + 0.5 * t81);
+    let t99 = 0.5 * w_a2_q3_x * w_a2_q3_z + ((s_a2_q3 * t79 + c_a2_q3 * t80) - 0.5 * t82);
     let t100 = 50.0 * t98;
     let t101 = -25.0 * t99 + (-5.0 * w_a2_q3_x * w_a2_q3_z + 5.0 * t82);
     let t102 = 25.0 * t98 + (5.0 * w_a2_q3_x * w_a2_q3_y + 5.0 * t81);
     let t103 = -50.0 * s_a2_q3 * t97 + 50.0 * c_a2_q3 * t99;
-    let t104 = 50.0
-        * ((-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z) + t76)
+    let t104 = 50.0 * ((-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z) + t76)
         + (50.0 * c_a2_q3 * t97 + 50.0 * s_a2_q3 * t99);
     let t105 = 50.0 * t95 + t100;
     let t106 = 50.0 * t96 + t103;
-    let t107 = (-25.0 * t96 + (-5.0 * w_a2_q2_x * w_a2_q2_z + 5.0 * t78))
-        + (t101 - t103);
-    let t108 = (25.0 * t95 + (5.0 * w_a2_q2_x * w_a2_q2_y + 5.0 * t75))
-        + (t100 + c_a2_q3 * t102);
+    let t107 = (-25.0 * t96 + (-5.0 * w_a2_q2_x * w_a2_q2_z + 5.0 * t78)) + (t101 - t103);
+    let t108 = (25.0 * t95 + (5.0 * w_a2_q2_x * w_a2_q2_y + 5.0 * t75)) + (t100 + c_a2_q3 * t102);
     let t109 = c_a2_q2 * t104 + s_a2_q2 * t106;
     let t110 = c_a2_q2 * t108 - s_a2_q2 * s_a2_q3 * t102;
     let t111 = 80.0 * t93 + t109;
     let t112 = 80.0 * t94 + t105;
-    let t113 = 80.0
-        * ((-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y) + t66)
+    let t113 = 80.0 * ((-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y) + t66)
         + (c_a2_q2 * t106 - s_a2_q2 * t104);
     let t114 = (-40.0 * t94 + (-8.0 * w_a2_q1_y * w_a2_q1_z + 8.0 * t67))
         + (-t105 + (c_a2_q2 * s_a2_q3 * t102 + s_a2_q2 * t108));
@@ -1669,20 +1623,17 @@ pub fn inverse_dynamics(
     let t116 = c_a2_q1 * t111 - s_a2_q1 * t112;
     let t117 = s_a2_q1 * t111 + c_a2_q1 * t112;
     let t118 = -50.0 * s_a1_q3 * t87 + 50.0 * c_a1_q3 * t89;
-    let t119 = 50.0
-        * ((-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z) + t57)
+    let t119 = 50.0 * ((-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z) + t57)
         + (50.0 * c_a1_q3 * t87 + 50.0 * s_a1_q3 * t89);
     let t120 = 50.0 * t85 + t90;
     let t121 = 50.0 * t86 + t118;
     let t122 = (-25.0 * t86 + (-5.0 * w_a1_q2_x * w_a1_q2_z + 5.0 * t59)) + (t91 - t118);
-    let t123 = (25.0 * t85 + (5.0 * w_a1_q2_x * w_a1_q2_y + 5.0 * t56))
-        + (t90 + c_a1_q3 * t92);
+    let t123 = (25.0 * t85 + (5.0 * w_a1_q2_x * w_a1_q2_y + 5.0 * t56)) + (t90 + c_a1_q3 * t92);
     let t124 = c_a1_q2 * t119 + s_a1_q2 * t121;
     let t125 = c_a1_q2 * t123 - s_a1_q2 * s_a1_q3 * t92;
     let t126 = 80.0 * t83 + t124;
     let t127 = 80.0 * t84 + t120;
-    let t128 = 80.0
-        * ((-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y) + t47)
+    let t128 = 80.0 * ((-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y) + t47)
         + (c_a1_q2 * t121 - s_a1_q2 * t119);
     let t129 = (-40.0 * t84 + (-8.0 * w_a1_q1_y * w_a1_q1_z + 8.0 * t48))
         + (-t120 + (c_a1_q2 * s_a1_q3 * t92 + s_a1_q2 * t123));
@@ -1693,25 +1644,24 @@ pub fn inverse_dynamics(
     let t134 = (3000.0 * t33 + t117) + t132;
     let t135 = (3000.0 * t38 + t113) + t128;
     let t136 = ((250.0 * w_platform_z * w_platform_y + 270.0 * t35)
-        + ((c_a2_q1 * t114 - s_a2_q1 * t115) + (-0.25 * t113 - 0.1 * t117)))
+            + ((c_a2_q1 * t114 - s_a2_q1 * t115) + (-0.25 * t113 - 0.1 * t117)))
         + ((c_a1_q1 * t129 - s_a1_q1 * t130) + (0.25 * t128 - 0.1 * t132));
     let t137 = ((-1030.0 * w_platform_x * w_platform_z + 1050.0 * t39)
-        + ((s_a2_q1 * t114 + c_a2_q1 * t115) + (-0.5 * t113 + 0.1 * t116)))
+            + ((s_a2_q1 * t114 + c_a2_q1 * t115) + (-0.5 * t113 + 0.1 * t116)))
         + ((s_a1_q1 * t129 + c_a1_q1 * t130) + (-0.5 * t128 + 0.1 * t131));
     let t138 = ((780.0 * w_platform_x * w_platform_y + 1300.0 * t36)
-        + (t110 + (0.25 * t116 + 0.5 * t117))) + (t125 + (-0.25 * t131 + 0.5 * t132));
+            + (t110 + (0.25 * t116 + 0.5 * t117)))
+        + (t125 + (-0.25 * t131 + 0.5 * t132));
     let t139 = c_pitch * t133 + s_pitch * t135;
     let t140 = c_pitch * t135 - s_pitch * t133;
     let t141 = c_roll * t134 - s_roll * t140;
     tau[0] = c_yaw * t139 - s_yaw * t141;
     tau[1] = s_yaw * t139 + c_yaw * t141;
-    tau[2] = (-t18 - t17 - t16 - t15) + (-t26 - t25 - t24 - t23)
-        + (s_roll * t134 + c_roll * t140);
+    tau[2] = (-t18 - t17 - t16 - t15) + (-t26 - t25 - t24 - t23) + (s_roll * t134 + c_roll * t140);
     tau[3] = s_roll * t137 + c_roll * (c_pitch * t138 - s_pitch * t136);
     tau[4] = (-0.1 * s_roll * c_pitch * t19 - s_roll * s_pitch * t20
-        + 0.5 * c_roll * (-t18 + t17 - t16 + t15))
-        + (0.5 * c_roll * (-t26 + t25 - t24 + t23)
-            - s_roll * (s_pitch * t28 + 0.1 * c_pitch * t27))
+            + 0.5 * c_roll * (-t18 + t17 - t16 + t15))
+        + (0.5 * c_roll * (-t26 + t25 - t24 + t23) - s_roll * (s_pitch * t28 + 0.1 * c_pitch * t27))
         + (c_pitch * t136 + s_pitch * t138);
     tau[5] = (c_roll * c_pitch * t20 - 0.1 * c_roll * s_pitch * t19)
         + (c_roll * c_pitch * t28 - 0.1 * c_roll * s_pitch * t27) + t137;
@@ -1906,19 +1856,16 @@ pub fn forward_dynamics(
     let t88 = 0.5 * s_a1_q1 * t70;
     let t89 = 0.1 * c_a1_q1 * t70;
     let t90 = 0.1 * s_a1_q1 * t70;
-    let t91 = (-t58 + (c_a2_q1 * c_a2_q1 * t55 + s_a2_q1 * s_a2_q1 * t56) + t63
-        + 13.050000000000004)
-        + (-t82 + (c_a1_q1 * c_a1_q1 * t79 + s_a1_q1 * s_a1_q1 * t80) + t87
-            + 13.050000000000004) + 270.0;
-    let t92 = (0.25 * c_a2_q1 * t46 - t64
-        + (c_a2_q1 * s_a2_q1 * t55 - c_a2_q1 * s_a2_q1 * t56) + 22.5)
-        + (-0.25 * c_a1_q1 * t70 - t88
-            + (c_a1_q1 * s_a1_q1 * t79 - c_a1_q1 * s_a1_q1 * t80) - 22.5);
+    let t91 = (-t58 + (c_a2_q1 * c_a2_q1 * t55 + s_a2_q1 * s_a2_q1 * t56) + t63 + 13.050000000000004)
+        + (-t82 + (c_a1_q1 * c_a1_q1 * t79 + s_a1_q1 * s_a1_q1 * t80) + t87 + 13.050000000000004)
+        + 270.0;
+    let t92 = (0.25 * c_a2_q1 * t46 - t64 + (c_a2_q1 * s_a2_q1 * t55 - c_a2_q1 * s_a2_q1 * t56)
+            + 22.5)
+        + (-0.25 * c_a1_q1 * t70 - t88 + (c_a1_q1 * s_a1_q1 * t79 - c_a1_q1 * s_a1_q1 * t80) - 22.5);
     let t93 = (-0.5 * t57 - t65 + t59 - 9.0) + (-0.5 * t81 - t89 + t83 - 9.0);
-    let t94 = (t64 + (s_a2_q1 * s_a2_q1 * t55 + c_a2_q1 * c_a2_q1 * t56) + t63
-        + 46.800000000000004)
-        + (-t88 + (s_a1_q1 * s_a1_q1 * t79 + c_a1_q1 * c_a1_q1 * t80) + t87
-            + 46.800000000000004) + 1050.0;
+    let t94 = (t64 + (s_a2_q1 * s_a2_q1 * t55 + c_a2_q1 * c_a2_q1 * t56) + t63 + 46.800000000000004)
+        + (-t88 + (s_a1_q1 * s_a1_q1 * t79 + c_a1_q1 * c_a1_q1 * t80) + t87 + 46.800000000000004)
+        + 1050.0;
     let t95 = (0.25 * t57 - t66 + t60 + 4.5) + (-0.25 * t81 - t90 + t84 - 4.5);
     let t96 = (t52 - 0.2 * t57 + t63 + 56.25000000000001)
         + (t76 - 0.2 * t81 + t87 + 56.25000000000001) + 1300.0;
@@ -2008,7 +1955,8 @@ pub fn forward_dynamics(
     let t180 = t178 + (-w_a1_q2_y * w_a1_q2_y - w_a1_q2_z * w_a1_q2_z);
     let t181 = w_a1_q2_x * w_a1_q2_z + (-t171 + t179);
     let t182 = (s_a1_q3 * ((c_a1_q2 * t170 - s_a1_q2 * t161) - a1_q2_dot * w_a1_q2_z)
-        + c_a1_q3 * t177) + a1_q3_dot * w_a1_q3_x;
+            + c_a1_q3 * t177)
+        + a1_q3_dot * w_a1_q3_x;
     let t183 = (t158 + t162) + (-t165 + w_platform_y * t14);
     let t184 = t163 + (w_platform_z * t13 - w_platform_x * t14);
     let t185 = (-t157 - t164) + (t166 - w_platform_y * t13);
@@ -2025,7 +1973,8 @@ pub fn forward_dynamics(
     let t196 = t194 + (-w_a2_q2_y * w_a2_q2_y - w_a2_q2_z * w_a2_q2_z);
     let t197 = w_a2_q2_x * w_a2_q2_z + (-t187 + t195);
     let t198 = (s_a2_q3 * ((c_a2_q2 * t186 - s_a2_q2 * t161) - a2_q2_dot * w_a2_q2_z)
-        + c_a2_q3 * t193) + a2_q3_dot * w_a2_q3_x;
+            + c_a2_q3 * t193)
+        + a2_q3_dot * w_a2_q3_x;
     let t199 = 0.5 * t171;
     let t200 = 0.5 * w_a1_q1_x * w_a1_q1_z + (t199 + t172);
     let t201 = 0.5 * w_a1_q1_y * w_a1_q1_z + (-0.5 * t170 + t173);
@@ -2034,8 +1983,7 @@ pub fn forward_dynamics(
     let t204 = 5.0 * t171;
     let t205 = (c_a1_q3 * t180 - s_a1_q3 * t181)
         + (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z);
-    let t206 = 0.5 * w_a1_q3_x * w_a1_q3_y
-        + ((w_a1_q2_x * w_a1_q2_y + (t175 + t177)) + 0.5 * t182);
+    let t206 = 0.5 * w_a1_q3_x * w_a1_q3_y + ((w_a1_q2_x * w_a1_q2_y + (t175 + t177)) + 0.5 * t182);
     let t207 = 0.5 * w_a1_q3_x * w_a1_q3_z + (-t199 + (s_a1_q3 * t180 + c_a1_q3 * t181));
     let t208 = 50.0 * t206;
     let t209 = -25.0 * t207 + (t204 - 5.0 * w_a1_q3_x * w_a1_q3_z);
@@ -2048,67 +1996,59 @@ pub fn forward_dynamics(
     let t216 = 5.0 * t187;
     let t217 = (c_a2_q3 * t196 - s_a2_q3 * t197)
         + (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z);
-    let t218 = 0.5 * w_a2_q3_x * w_a2_q3_y
-        + ((w_a2_q2_x * w_a2_q2_y + (t191 + t193)) + 0.5 * t198);
+    let t218 = 0.5 * w_a2_q3_x * w_a2_q3_y + ((w_a2_q2_x * w_a2_q2_y + (t191 + t193)) + 0.5 * t198);
     let t219 = 0.5 * w_a2_q3_x * w_a2_q3_z + (-t211 + (s_a2_q3 * t196 + c_a2_q3 * t197));
     let t220 = 50.0 * t218;
     let t221 = -25.0 * t219 + (t216 - 5.0 * w_a2_q3_x * w_a2_q3_z);
     let t222 = 25.0 * t218 + (5.0 * t198 + 5.0 * w_a2_q3_x * w_a2_q3_y);
     let t223 = -50.0 * s_a2_q3 * t217 + 50.0 * c_a2_q3 * t219;
-    let t224 = 50.0
-        * (t194 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
+    let t224 = 50.0 * (t194 + (-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z))
         + (50.0 * c_a2_q3 * t217 + 50.0 * s_a2_q3 * t219);
     let t225 = 50.0 * t214 + t220;
     let t226 = 50.0 * t215 + t223;
     let t227 = (-25.0 * t215 + (t216 - 5.0 * w_a2_q2_x * w_a2_q2_z)) + (t221 - t223);
-    let t228 = (25.0 * t214 + (5.0 * t193 + 5.0 * w_a2_q2_x * w_a2_q2_y))
-        + (t220 + c_a2_q3 * t222);
+    let t228 = (25.0 * t214 + (5.0 * t193 + 5.0 * w_a2_q2_x * w_a2_q2_y)) + (t220 + c_a2_q3 * t222);
     let t229 = c_a2_q2 * t224 + s_a2_q2 * t226;
     let t230 = c_a2_q2 * t228 - s_a2_q2 * s_a2_q3 * t222;
     let t231 = 80.0 * t212 + t229;
     let t232 = 80.0 * t213 + t225;
-    let t233 = 80.0
-        * (t185 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
+    let t233 = 80.0 * (t185 + (-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y))
         + (c_a2_q2 * t226 - s_a2_q2 * t224);
     let t234 = (-40.0 * t213 + (8.0 * t186 - 8.0 * w_a2_q1_y * w_a2_q1_z))
         + (-t225 + (c_a2_q2 * s_a2_q3 * t222 + s_a2_q2 * t228));
-    let t235 = (40.0 * t212 + (8.0 * t187 + 8.0 * w_a2_q1_x * w_a2_q1_z))
-        + (t227 + t229);
+    let t235 = (40.0 * t212 + (8.0 * t187 + 8.0 * w_a2_q1_x * w_a2_q1_z)) + (t227 + t229);
     let t236 = c_a2_q1 * t231 - s_a2_q1 * t232;
     let t237 = s_a2_q1 * t231 + c_a2_q1 * t232;
     let t238 = -50.0 * s_a1_q3 * t205 + 50.0 * c_a1_q3 * t207;
-    let t239 = 50.0
-        * (t178 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
+    let t239 = 50.0 * (t178 + (-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z))
         + (50.0 * c_a1_q3 * t205 + 50.0 * s_a1_q3 * t207);
     let t240 = 50.0 * t202 + t208;
     let t241 = 50.0 * t203 + t238;
     let t242 = (-25.0 * t203 + (t204 - 5.0 * w_a1_q2_x * w_a1_q2_z)) + (t209 - t238);
-    let t243 = (25.0 * t202 + (5.0 * t177 + 5.0 * w_a1_q2_x * w_a1_q2_y))
-        + (t208 + c_a1_q3 * t210);
+    let t243 = (25.0 * t202 + (5.0 * t177 + 5.0 * w_a1_q2_x * w_a1_q2_y)) + (t208 + c_a1_q3 * t210);
     let t244 = c_a1_q2 * t239 + s_a1_q2 * t241;
     let t245 = c_a1_q2 * t243 - s_a1_q2 * s_a1_q3 * t210;
     let t246 = 80.0 * t200 + t244;
     let t247 = 80.0 * t201 + t240;
-    let t248 = 80.0
-        * (t169 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
+    let t248 = 80.0 * (t169 + (-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y))
         + (c_a1_q2 * t241 - s_a1_q2 * t239);
     let t249 = (-40.0 * t201 + (8.0 * t170 - 8.0 * w_a1_q1_y * w_a1_q1_z))
         + (-t240 + (c_a1_q2 * s_a1_q3 * t210 + s_a1_q2 * t243));
-    let t250 = (40.0 * t200 + (8.0 * t171 + 8.0 * w_a1_q1_x * w_a1_q1_z))
-        + (t242 + t244);
+    let t250 = (40.0 * t200 + (8.0 * t171 + 8.0 * w_a1_q1_x * w_a1_q1_z)) + (t242 + t244);
     let t251 = c_a1_q1 * t246 - s_a1_q1 * t247;
     let t252 = s_a1_q1 * t246 + c_a1_q1 * t247;
     let t253 = t236 + t251;
     let t254 = t237 + t252;
     let t255 = t233 + t248;
     let t256 = ((270.0 * t160 + 250.0 * w_platform_z * w_platform_y)
-        + ((c_a2_q1 * t234 - s_a2_q1 * t235) + (-0.25 * t233 - 0.1 * t237)))
+            + ((c_a2_q1 * t234 - s_a2_q1 * t235) + (-0.25 * t233 - 0.1 * t237)))
         + ((c_a1_q1 * t249 - s_a1_q1 * t250) + (0.25 * t248 - 0.1 * t252));
     let t257 = ((1050.0 * t156 - 1030.0 * w_platform_x * w_platform_z)
-        + ((s_a2_q1 * t234 + c_a2_q1 * t235) + (-0.5 * t233 + 0.1 * t236)))
+            + ((s_a2_q1 * t234 + c_a2_q1 * t235) + (-0.5 * t233 + 0.1 * t236)))
         + ((s_a1_q1 * t249 + c_a1_q1 * t250) + (-0.5 * t248 + 0.1 * t251));
     let t258 = ((1300.0 * t161 + 780.0 * w_platform_x * w_platform_y)
-        + (t230 + (0.25 * t236 + 0.5 * t237))) + (t245 + (-0.25 * t251 + 0.5 * t252));
+            + (t230 + (0.25 * t236 + 0.5 * t237)))
+        + (t245 + (-0.25 * t251 + 0.5 * t252));
     let t259 = c_pitch * t253 + s_pitch * t255;
     let t260 = c_pitch * t255 - s_pitch * t253;
     let t261 = c_roll * t254 - s_roll * t260;
@@ -2128,11 +2068,8 @@ pub fn forward_dynamics(
     let mut h_3_1 = c_yaw * t102 - s_yaw * t110;
     let mut h_3_2 = 0.0;
     let mut h_3_3 = s_roll * t111
-        + c_roll
-            * (s_roll * t109
-                + c_roll
-                    * (c_pitch * (-t104 + c_pitch * t96)
-                        - s_pitch * (t107 - s_pitch * t91)));
+        + c_roll * (s_roll * t109
+                + c_roll * (c_pitch * (-t104 + c_pitch * t96) - s_pitch * (t107 - s_pitch * t91)));
     let mut h_4_0 = -s_yaw * t112;
     let mut h_4_1 = c_yaw * t112;
     let mut h_4_2 = t110;
@@ -2432,24 +2369,23 @@ pub fn forward_dynamics(
     let mut x_1 = -(s_yaw * t259 + c_yaw * t261) + tau_y;
     let mut x_2 = -((-t153 - t152 - t151 - t150) + (s_roll * t254 + c_roll * t260))
         - (-t265 - t264 - t263 - t262) + tau_z - 32961.6;
-    let mut x_3 = -(s_roll * t257 + c_roll * (c_pitch * t258 - s_pitch * t256))
-        + tau_yaw;
+    let mut x_3 = -(s_roll * t257 + c_roll * (c_pitch * t258 - s_pitch * t256)) + tau_yaw;
     let mut x_4 = -((-0.1 * s_roll * c_pitch * t154 - s_roll * s_pitch * t155
-        + 0.5 * c_roll * (-t153 + t152 - t151 + t150))
-        + (c_pitch * t256 + s_pitch * t258))
+                + 0.5 * c_roll * (-t153 + t152 - t151 + t150))
+            + (c_pitch * t256 + s_pitch * t258))
         - (-(-9.81 * c_roll * t98 + 9.81 * s_roll * t103)
-            + (0.5 * c_roll * (-t265 + t264 - t263 + t262)
-                - s_roll * (s_pitch * t267 + 0.1 * c_pitch * t266))) + tau_roll;
+                + (0.5 * c_roll * (-t265 + t264 - t263 + t262)
+                        - s_roll * (s_pitch * t267 + 0.1 * c_pitch * t266)))
+        + tau_roll;
     let mut x_5 = -((c_roll * c_pitch * t155 - 0.1 * c_roll * s_pitch * t154) + t257)
         - (-(9.81 * c_roll * s_pitch * t99 + 9.81 * c_roll * c_pitch * t97)
-            + (c_roll * c_pitch * t267 - 0.1 * c_roll * s_pitch * t266)) + tau_pitch;
-    let mut x_6 = -t245
-        + (-9.81 * c_roll * s_pitch * s_a1_q1 - 9.81 * s_roll * c_a1_q1) * t70
+                + (c_roll * c_pitch * t267 - 0.1 * c_roll * s_pitch * t266))
+        + tau_pitch;
+    let mut x_6 = -t245 + (-9.81 * c_roll * s_pitch * s_a1_q1 - 9.81 * s_roll * c_a1_q1) * t70
         + tau_a1_q1;
     let mut x_7 = -t242 + (-25.0 * t11 * s_a1_q3 - t12 * t69) + tau_a1_q2;
     let mut x_8 = -25.0 * (t11 * s_a1_q3 + t12 * c_a1_q3) - t209 + tau_a1_q3;
-    let mut x_9 = -t230
-        + (-9.81 * c_roll * s_pitch * s_a2_q1 - 9.81 * s_roll * c_a2_q1) * t46
+    let mut x_9 = -t230 + (-9.81 * c_roll * s_pitch * s_a2_q1 - 9.81 * s_roll * c_a2_q1) * t46
         + tau_a2_q1;
     let mut x_10 = -t227 + (-25.0 * t16 * s_a2_q3 - t17 * t45) + tau_a2_q2;
     let mut x_11 = -25.0 * (t16 * s_a2_q3 + t17 * c_a2_q3) - t221 + tau_a2_q3;
@@ -2822,18 +2758,20 @@ pub fn inverse_dynamics_derivatives(
     let t138 = 0.1 * c_a1_q1 * t119;
     let t139 = 0.1 * s_a1_q1 * t119;
     let t140 = (-t107 + (c_a2_q1 * c_a2_q1 * t104 + s_a2_q1 * s_a2_q1 * t105) + t112
-        + 13.050000000000004)
+            + 13.050000000000004)
         + (-t131 + (c_a1_q1 * c_a1_q1 * t128 + s_a1_q1 * s_a1_q1 * t129) + t136
-            + 13.050000000000004) + 270.0;
-    let t141 = (0.25 * c_a2_q1 * t95 - t113
-        + (c_a2_q1 * s_a2_q1 * t104 - c_a2_q1 * s_a2_q1 * t105) + 22.5)
-        + (-0.25 * c_a1_q1 * t119 - t137
-            + (c_a1_q1 * s_a1_q1 * t128 - c_a1_q1 * s_a1_q1 * t129) - 22.5);
+                + 13.050000000000004)
+        + 270.0;
+    let t141 = (0.25 * c_a2_q1 * t95 - t113 + (c_a2_q1 * s_a2_q1 * t104 - c_a2_q1 * s_a2_q1 * t105)
+            + 22.5)
+        + (-0.25 * c_a1_q1 * t119 - t137 + (c_a1_q1 * s_a1_q1 * t128 - c_a1_q1 * s_a1_q1 * t129)
+                - 22.5);
     let t142 = (-0.5 * t106 - t114 + t108 - 9.0) + (-0.5 * t130 - t138 + t132 - 9.0);
     let t143 = (t113 + (s_a2_q1 * s_a2_q1 * t104 + c_a2_q1 * c_a2_q1 * t105) + t112
-        + 46.800000000000004)
+            + 46.800000000000004)
         + (-t137 + (s_a1_q1 * s_a1_q1 * t128 + c_a1_q1 * c_a1_q1 * t129) + t136
-            + 46.800000000000004) + 1050.0;
+                + 46.800000000000004)
+        + 1050.0;
     let t144 = (0.25 * t106 - t115 + t109 + 4.5) + (-0.25 * t130 - t139 + t133 - 4.5);
     let t145 = (t101 - 0.2 * t106 + t112 + 56.25000000000001)
         + (t125 - 0.2 * t130 + t136 + 56.25000000000001) + 1300.0;
@@ -3021,8 +2959,7 @@ pub fn inverse_dynamics_derivatives(
     let t327 = 0.5 * w_a1_q2_x * w_a1_q2_y + (t272 + 0.5 * t278);
     let t328 = 0.5 * w_a1_q2_x * w_a1_q2_z + (t282 - 0.5 * t283);
     let t329 = (-0.5 * w_a1_q3_y * w_a1_q3_y - 0.5 * w_a1_q3_z * w_a1_q3_z) + t287;
-    let t330 = 0.5 * w_a1_q3_x * w_a1_q3_y
-        + ((w_a1_q2_x * w_a1_q2_y + (t272 + t278)) + 0.5 * t286);
+    let t330 = 0.5 * w_a1_q3_x * w_a1_q3_y + ((w_a1_q2_x * w_a1_q2_y + (t272 + t278)) + 0.5 * t286);
     let t331 = 0.5 * w_a1_q3_x * w_a1_q3_z + ((t288 + t289) - 0.5 * t290);
     let t332 = 50.0 * t330;
     let t333 = -25.0 * t331 + (-5.0 * w_a1_q3_x * w_a1_q3_z + 5.0 * t290);
@@ -3032,8 +2969,7 @@ pub fn inverse_dynamics_derivatives(
     let t337 = 0.5 * w_a2_q2_x * w_a2_q2_y + (t305 + 0.5 * t311);
     let t338 = 0.5 * w_a2_q2_x * w_a2_q2_z + (t315 - 0.5 * t316);
     let t339 = (-0.5 * w_a2_q3_y * w_a2_q3_y - 0.5 * w_a2_q3_z * w_a2_q3_z) + t320;
-    let t340 = 0.5 * w_a2_q3_x * w_a2_q3_y
-        + ((w_a2_q2_x * w_a2_q2_y + (t305 + t311)) + 0.5 * t319);
+    let t340 = 0.5 * w_a2_q3_x * w_a2_q3_y + ((w_a2_q2_x * w_a2_q2_y + (t305 + t311)) + 0.5 * t319);
     let t341 = 0.5 * w_a2_q3_x * w_a2_q3_z + ((t321 + t322) - 0.5 * t323);
     let t342 = 50.0 * t340;
     let t343 = -25.0 * t341 + (-5.0 * w_a2_q3_x * w_a2_q3_z + 5.0 * t323);
@@ -3043,15 +2979,12 @@ pub fn inverse_dynamics_derivatives(
     let t347 = 50.0 * c_a2_q3 * t341;
     let t348 = 50.0 * s_a2_q3 * t339;
     let t349 = -t348 + t347;
-    let t350 = 50.0
-        * ((-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z) + t312)
+    let t350 = 50.0 * ((-0.5 * w_a2_q2_y * w_a2_q2_y - 0.5 * w_a2_q2_z * w_a2_q2_z) + t312)
         + (t345 + t346);
     let t351 = 50.0 * t337 + t342;
     let t352 = 50.0 * t338 + t349;
-    let t353 = (-25.0 * t338 + (-5.0 * w_a2_q2_x * w_a2_q2_z + 5.0 * t316))
-        + (t343 - t349);
-    let t354 = (25.0 * t337 + (5.0 * w_a2_q2_x * w_a2_q2_y + 5.0 * t311))
-        + (t342 + c_a2_q3 * t344);
+    let t353 = (-25.0 * t338 + (-5.0 * w_a2_q2_x * w_a2_q2_z + 5.0 * t316)) + (t343 - t349);
+    let t354 = (25.0 * t337 + (5.0 * w_a2_q2_x * w_a2_q2_y + 5.0 * t311)) + (t342 + c_a2_q3 * t344);
     let t355 = c_a2_q2 * t350;
     let t356 = s_a2_q2 * t352;
     let t357 = t355 + t356;
@@ -3064,12 +2997,10 @@ pub fn inverse_dynamics_derivatives(
     let t364 = t362 - t363;
     let t365 = 80.0 * t335 + t357;
     let t366 = 80.0 * t336 + t351;
-    let t367 = 80.0
-        * ((-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y) + t293)
+    let t367 = 80.0 * ((-0.5 * w_a2_q1_x * w_a2_q1_x - 0.5 * w_a2_q1_y * w_a2_q1_y) + t293)
         + (t358 - t359);
     let t368 = (-40.0 * t336 + (-t223 + 8.0 * t297)) + (-t351 + (t360 + t361));
-    let t369 = (40.0 * t335 + (8.0 * w_a2_q1_x * w_a2_q1_z + 8.0 * t298))
-        + (t353 + t357);
+    let t369 = (40.0 * t335 + (8.0 * w_a2_q1_x * w_a2_q1_z + 8.0 * t298)) + (t353 + t357);
     let t370 = c_a2_q1 * t365;
     let t371 = s_a2_q1 * t366;
     let t372 = t370 - t371;
@@ -3085,15 +3016,12 @@ pub fn inverse_dynamics_derivatives(
     let t382 = 50.0 * c_a1_q3 * t331;
     let t383 = 50.0 * s_a1_q3 * t329;
     let t384 = -t383 + t382;
-    let t385 = 50.0
-        * ((-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z) + t279)
+    let t385 = 50.0 * ((-0.5 * w_a1_q2_y * w_a1_q2_y - 0.5 * w_a1_q2_z * w_a1_q2_z) + t279)
         + (t380 + t381);
     let t386 = 50.0 * t327 + t332;
     let t387 = 50.0 * t328 + t384;
-    let t388 = (-25.0 * t328 + (-5.0 * w_a1_q2_x * w_a1_q2_z + 5.0 * t283))
-        + (t333 - t384);
-    let t389 = (25.0 * t327 + (5.0 * w_a1_q2_x * w_a1_q2_y + 5.0 * t278))
-        + (t332 + c_a1_q3 * t334);
+    let t388 = (-25.0 * t328 + (-5.0 * w_a1_q2_x * w_a1_q2_z + 5.0 * t283)) + (t333 - t384);
+    let t389 = (25.0 * t327 + (5.0 * w_a1_q2_x * w_a1_q2_y + 5.0 * t278)) + (t332 + c_a1_q3 * t334);
     let t390 = c_a1_q2 * t385;
     let t391 = s_a1_q2 * t387;
     let t392 = t390 + t391;
@@ -3106,12 +3034,10 @@ pub fn inverse_dynamics_derivatives(
     let t399 = t397 - t398;
     let t400 = 80.0 * t325 + t392;
     let t401 = 80.0 * t326 + t386;
-    let t402 = 80.0
-        * ((-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y) + t260)
+    let t402 = 80.0 * ((-0.5 * w_a1_q1_x * w_a1_q1_x - 0.5 * w_a1_q1_y * w_a1_q1_y) + t260)
         + (t393 - t394);
     let t403 = (-40.0 * t326 + (-t221 + 8.0 * t264)) + (-t386 + (t395 + t396));
-    let t404 = (40.0 * t325 + (8.0 * w_a1_q1_x * w_a1_q1_z + 8.0 * t265))
-        + (t388 + t392);
+    let t404 = (40.0 * t325 + (8.0 * w_a1_q1_x * w_a1_q1_z + 8.0 * t265)) + (t388 + t392);
     let t405 = c_a1_q1 * t400;
     let t406 = s_a1_q1 * t401;
     let t407 = t405 - t406;
@@ -3126,13 +3052,14 @@ pub fn inverse_dynamics_derivatives(
     let t416 = (3000.0 * t241 + t375) + t410;
     let t417 = (3000.0 * t251 + t367) + t402;
     let t418 = ((250.0 * w_platform_z * w_platform_y + 270.0 * t246)
-        + ((t376 - t377) + (-0.25 * t367 - 0.1 * t375)))
+            + ((t376 - t377) + (-0.25 * t367 - 0.1 * t375)))
         + ((t411 - t412) + (0.25 * t402 - 0.1 * t410));
     let t419 = ((-1030.0 * w_platform_x * w_platform_z + 1050.0 * t252)
-        + ((t378 + t379) + (-0.5 * t367 + 0.1 * t372)))
+            + ((t378 + t379) + (-0.5 * t367 + 0.1 * t372)))
         + ((t413 + t414) + (-0.5 * t402 + 0.1 * t407));
     let t420 = ((780.0 * w_platform_x * w_platform_y + 1300.0 * t247)
-        + (t364 + (0.25 * t372 + 0.5 * t375))) + (t399 + (-0.25 * t407 + 0.5 * t410));
+            + (t364 + (0.25 * t372 + 0.5 * t375)))
+        + (t399 + (-0.25 * t407 + 0.5 * t410));
     let t421 = c_pitch * t415;
     let t422 = s_pitch * t417;
     let t423 = t421 + t422;
@@ -3192,21 +3119,18 @@ pub fn inverse_dynamics_derivatives(
     let t477 = c_pitch * t472 - s_pitch * t468;
     let t478 = c_roll * t476 - s_roll * t477;
     let t479 = 25.0 * t454 + (50.0 * t454 + 25.0 * c_a2_q3 * t454);
-    let t480 = -40.0 * t454
-        + (-100.0 * t454 + (25.0 * c_a2_q2 * s_a2_q3 * t454 + s_a2_q2 * t479));
+    let t480 = -40.0 * t454 + (-100.0 * t454 + (25.0 * c_a2_q2 * s_a2_q3 * t454 + s_a2_q2 * t479));
     let t481 = -25.0 * t446 + (-25.0 * t448 - t450);
     let t482 = 40.0 * t443 + (t452 + t481);
     let t483 = 25.0 * t466 + (50.0 * t466 + 25.0 * c_a1_q3 * t466);
-    let t484 = -40.0 * t466
-        + (-100.0 * t466 + (25.0 * c_a1_q2 * s_a1_q3 * t466 + s_a1_q2 * t483));
+    let t484 = -40.0 * t466 + (-100.0 * t466 + (25.0 * c_a1_q2 * s_a1_q3 * t466 + s_a1_q2 * t483));
     let t485 = -25.0 * t458 + (-25.0 * t460 - t462);
     let t486 = 40.0 * t456 + (t464 + t485);
     let t487 = ((s_a2_q1 * t480 + c_a2_q1 * t482) + (0.1 * t455 - 0.5 * t470))
         + ((s_a1_q1 * t484 + c_a1_q1 * t486) + (0.1 * t467 - 0.5 * t471));
     let t488 = c_a2_q2 * t479 - 25.0 * s_a2_q2 * s_a2_q3 * t454;
     let t489 = c_a1_q2 * t483 - 25.0 * s_a1_q2 * s_a1_q3 * t466;
-    let t490 = (t488 + (0.25 * t455 + 0.5 * t474))
-        + (t489 + (-0.25 * t467 + 0.5 * t475));
+    let t490 = (t488 + (0.25 * t455 + 0.5 * t474)) + (t489 + (-0.25 * t467 + 0.5 * t475));
     let t491 = ((c_a2_q1 * t480 - s_a2_q1 * t482) + (-0.25 * t470 - 0.1 * t474))
         + ((c_a1_q1 * t484 - s_a1_q1 * t486) + (0.25 * t471 - 0.1 * t475));
     let t492 = -t239 - t240;
@@ -3227,14 +3151,12 @@ pub fn inverse_dynamics_derivatives(
     let t507 = pitch_dot * t494 + c_pitch * t498;
     let t508 = 0.25 * t507;
     let t509 = 0.1 * t238;
-    let t510 = (-t503 + (yaw_dot * c_roll * t27 + w_platform_y * t506))
-        + (-t493 + (t509 + t508));
+    let t510 = (-t503 + (yaw_dot * c_roll * t27 + w_platform_y * t506)) + (-t493 + (t509 + t508));
     let t511 = 0.1 * yaw_dot * c_roll;
     let t512 = 0.25 * t497;
     let t513 = t511 - t512;
     let t514 = t242 + (-0.1 * t499 + 0.5 * t507);
-    let t515 = ((w_platform_z * t513 - t26 * t497) - (t27 * t494 + w_platform_x * t506))
-        + t514;
+    let t515 = ((w_platform_z * t513 - t26 * t497) - (t27 * t494 + w_platform_x * t506)) + t514;
     let t516 = c_a2_q1 * t510 + s_a2_q1 * t515;
     let t517 = (0.5 * w_a2_q1_z * t496 - 0.5 * w_a2_q1_x * t497) + (t501 + t516);
     let t518 = yaw_dot * c_roll * c_a2_q1;
@@ -3245,8 +3167,7 @@ pub fn inverse_dynamics_derivatives(
     let t523 = c_pitch * t492;
     let t524 = 0.25 * t499;
     let t525 = 0.5 * t238;
-    let t526 = (t522 - (yaw_dot * c_roll * t26 + w_platform_y * t513))
-        + (t523 + (-t525 - t524));
+    let t526 = (t522 - (yaw_dot * c_roll * t26 + w_platform_y * t513)) + (t523 + (-t525 - t524));
     let t527 = (-2.0 * w_a2_q1_x * t496 - 2.0 * w_a2_q1_y * t519) + t526;
     let t528 = c_a2_q2 * t521 - s_a2_q2 * t527;
     let t529 = c_a2_q2 * t496 + s_a2_q2 * t497;
@@ -3254,8 +3175,7 @@ pub fn inverse_dynamics_derivatives(
     let t531 = t528 + (-2.0 * w_a2_q2_y * t519 - 2.0 * w_a2_q2_z * t520);
     let t532 = s_a2_q2 * t521 + c_a2_q2 * t527;
     let t533 = (w_a2_q2_z * t529 + w_a2_q2_x * t520) + (-t500 + t532);
-    let t534 = (-w_a2_q3_y * t519 - w_a2_q3_z * t530)
-        + (c_a2_q3 * t531 - s_a2_q3 * t533);
+    let t534 = (-w_a2_q3_y * t519 - w_a2_q3_z * t530) + (c_a2_q3 * t531 - s_a2_q3 * t533);
     let t535 = c_a2_q3 * t529 - s_a2_q3 * t520;
     let t536 = 0.5 * w_a2_q3_x;
     let t537 = (0.5 * w_a2_q3_z * t535 + 0.5 * w_a2_q3_x * t530)
@@ -3274,8 +3194,7 @@ pub fn inverse_dynamics_derivatives(
     let t548 = a2_q2_dot * t529 + (s_a2_q2 * t544 + c_a2_q2 * t507);
     let t549 = (0.5 * w_a2_q2_y * t529 + 0.5 * w_a2_q2_x * t519) + (t547 + 0.5 * t548);
     let t550 = a2_q3_dot * t535
-        + (s_a2_q3 * (-a2_q2_dot * t520 + (c_a2_q2 * t544 - s_a2_q2 * t507))
-            + c_a2_q3 * t548);
+        + (s_a2_q3 * (-a2_q2_dot * t520 + (c_a2_q2 * t544 - s_a2_q2 * t507)) + c_a2_q3 * t548);
     let t551 = (0.5 * w_a2_q3_y * t535 + 0.5 * w_a2_q3_x * t519)
         + (((w_a2_q2_y * t529 + w_a2_q2_x * t519) + (t547 + t548)) + 0.5 * t550);
     let t552 = 50.0 * t551;
@@ -3287,19 +3206,16 @@ pub fn inverse_dynamics_derivatives(
     let t558 = -a1_q1_dot * t557 + (c_a1_q1 * t238 - s_a1_q1 * t499);
     let t559 = 0.5 * t558;
     let t560 = -t505 + t504;
-    let t561 = (-t503 + (yaw_dot * c_roll * t12 + w_platform_y * t560))
-        + (-t493 + (t509 - t508));
+    let t561 = (-t503 + (yaw_dot * c_roll * t12 + w_platform_y * t560)) + (-t493 + (t509 - t508));
     let t562 = t511 + t512;
-    let t563 = t514
-        + ((w_platform_z * t562 - t8 * t497) - (t12 * t494 + w_platform_x * t560));
+    let t563 = t514 + ((w_platform_z * t562 - t8 * t497) - (t12 * t494 + w_platform_x * t560));
     let t564 = c_a1_q1 * t561 + s_a1_q1 * t563;
     let t565 = (0.5 * w_a1_q1_z * t557 - 0.5 * w_a1_q1_x * t497) + (t559 + t564);
     let t566 = yaw_dot * c_roll * c_a1_q1;
     let t567 = t566 - s_a1_q1 * t494;
     let t568 = s_a1_q2 * t557 - c_a1_q2 * t497;
     let t569 = (w_a1_q1_z * t557 - w_a1_q1_x * t497) + (t558 + t564);
-    let t570 = (t522 - (yaw_dot * c_roll * t8 + w_platform_y * t562))
-        + (t523 + (-t525 + t524));
+    let t570 = (t522 - (yaw_dot * c_roll * t8 + w_platform_y * t562)) + (t523 + (-t525 + t524));
     let t571 = (-2.0 * w_a1_q1_x * t557 - 2.0 * w_a1_q1_y * t567) + t570;
     let t572 = c_a1_q2 * t569 - s_a1_q2 * t571;
     let t573 = c_a1_q2 * t557 + s_a1_q2 * t497;
@@ -3307,8 +3223,7 @@ pub fn inverse_dynamics_derivatives(
     let t575 = t572 + (-2.0 * w_a1_q2_y * t567 - 2.0 * w_a1_q2_z * t568);
     let t576 = s_a1_q2 * t569 + c_a1_q2 * t571;
     let t577 = (w_a1_q2_z * t573 + w_a1_q2_x * t568) + (-t558 + t576);
-    let t578 = (-w_a1_q3_y * t567 - w_a1_q3_z * t574)
-        + (c_a1_q3 * t575 - s_a1_q3 * t577);
+    let t578 = (-w_a1_q3_y * t567 - w_a1_q3_z * t574) + (c_a1_q3 * t575 - s_a1_q3 * t577);
     let t579 = c_a1_q3 * t573 - s_a1_q3 * t568;
     let t580 = 0.5 * w_a1_q3_x;
     let t581 = (0.5 * w_a1_q3_z * t579 + 0.5 * w_a1_q3_x * t574)
@@ -3327,8 +3242,7 @@ pub fn inverse_dynamics_derivatives(
     let t592 = a1_q2_dot * t573 + (s_a1_q2 * t588 + c_a1_q2 * t507);
     let t593 = (0.5 * w_a1_q2_y * t573 + 0.5 * w_a1_q2_x * t567) + (t591 + 0.5 * t592);
     let t594 = a1_q3_dot * t579
-        + (s_a1_q3 * (-a1_q2_dot * t568 + (c_a1_q2 * t588 - s_a1_q2 * t507))
-            + c_a1_q3 * t592);
+        + (s_a1_q3 * (-a1_q2_dot * t568 + (c_a1_q2 * t588 - s_a1_q2 * t507)) + c_a1_q3 * t592);
     let t595 = (0.5 * w_a1_q3_y * t579 + 0.5 * w_a1_q3_x * t567)
         + (((w_a1_q2_y * t573 + w_a1_q2_x * t567) + (t591 + t592)) + 0.5 * t594);
     let t596 = 50.0 * t595;
@@ -3363,48 +3277,40 @@ pub fn inverse_dynamics_derivatives(
     let t623 = 180000.0 * t619;
     let t624 = 180000.0 * t620;
     let t625 = 180000.0 * t621;
-    let t626 = 25.0 * t551
-        + (5.0 * t550 + (5.0 * w_a2_q3_y * t535 + 5.0 * w_a2_q3_x * t519));
-    let t627 = (25.0 * t549
-        + (5.0 * t548 + (5.0 * w_a2_q2_y * t529 + 5.0 * w_a2_q2_x * t519)))
+    let t626 = 25.0 * t551 + (5.0 * t550 + (5.0 * w_a2_q3_y * t535 + 5.0 * w_a2_q3_x * t519));
+    let t627 = (25.0 * t549 + (5.0 * t548 + (5.0 * w_a2_q2_y * t529 + 5.0 * w_a2_q2_x * t519)))
         + (t552 + c_a2_q3 * t626);
-    let t628 = (-40.0 * t546
-        + (8.0 * t544 - (8.0 * w_a2_q1_z * t519 - 8.0 * w_a2_q1_y * t497)))
+    let t628 = (-40.0 * t546 + (8.0 * t544 - (8.0 * w_a2_q1_z * t519 - 8.0 * w_a2_q1_y * t497)))
         + (-t553 + (c_a2_q2 * s_a2_q3 * t626 + s_a2_q2 * t627));
     let t629 = 5.0 * t500;
     let t630 = -25.0 * t537 + (t629 - (5.0 * w_a2_q3_z * t535 + 5.0 * w_a2_q3_x * t530));
-    let t631 = (-25.0 * t539
-        + (t629 - (5.0 * w_a2_q2_z * t529 + 5.0 * w_a2_q2_x * t520))) + (-t540 + t630);
-    let t632 = (40.0 * t517
-        + (8.0 * t500 + (8.0 * w_a2_q1_z * t496 - 8.0 * w_a2_q1_x * t497)))
+    let t631 = (-25.0 * t539 + (t629 - (5.0 * w_a2_q2_z * t529 + 5.0 * w_a2_q2_x * t520)))
+        + (-t540 + t630);
+    let t632 = (40.0 * t517 + (8.0 * t500 + (8.0 * w_a2_q1_z * t496 - 8.0 * w_a2_q1_x * t497)))
         + (t542 + t631);
-    let t633 = 25.0 * t595
-        + (5.0 * t594 + (5.0 * w_a1_q3_y * t579 + 5.0 * w_a1_q3_x * t567));
-    let t634 = (25.0 * t593
-        + (5.0 * t592 + (5.0 * w_a1_q2_y * t573 + 5.0 * w_a1_q2_x * t567)))
+    let t633 = 25.0 * t595 + (5.0 * t594 + (5.0 * w_a1_q3_y * t579 + 5.0 * w_a1_q3_x * t567));
+    let t634 = (25.0 * t593 + (5.0 * t592 + (5.0 * w_a1_q2_y * t573 + 5.0 * w_a1_q2_x * t567)))
         + (t596 + c_a1_q3 * t633);
-    let t635 = (-40.0 * t590
-        + (8.0 * t588 - (8.0 * w_a1_q1_z * t567 - 8.0 * w_a1_q1_y * t497)))
+    let t635 = (-40.0 * t590 + (8.0 * t588 - (8.0 * w_a1_q1_z * t567 - 8.0 * w_a1_q1_y * t497)))
         + (-t597 + (c_a1_q2 * s_a1_q3 * t633 + s_a1_q2 * t634));
     let t636 = 5.0 * t558;
     let t637 = -25.0 * t581 + (t636 - (5.0 * w_a1_q3_z * t579 + 5.0 * w_a1_q3_x * t574));
-    let t638 = (-25.0 * t583
-        + (t636 - (5.0 * w_a1_q2_z * t573 + 5.0 * w_a1_q2_x * t568))) + (-t584 + t637);
-    let t639 = (40.0 * t565
-        + (8.0 * t558 + (8.0 * w_a1_q1_z * t557 - 8.0 * w_a1_q1_x * t497)))
+    let t638 = (-25.0 * t583 + (t636 - (5.0 * w_a1_q2_z * t573 + 5.0 * w_a1_q2_x * t568)))
+        + (-t584 + t637);
+    let t639 = (40.0 * t565 + (8.0 * t558 + (8.0 * w_a1_q1_z * t557 - 8.0 * w_a1_q1_x * t497)))
         + (t586 + t638);
-    let t640 = ((1050.0 * t238
-        - (1030.0 * w_platform_z * t494 - 1030.0 * w_platform_x * t497))
-        + ((s_a2_q1 * t628 + c_a2_q1 * t632) + (0.1 * t555 - 0.5 * t601)))
+    let t640 = ((1050.0 * t238 - (1030.0 * w_platform_z * t494 - 1030.0 * w_platform_x * t497))
+            + ((s_a2_q1 * t628 + c_a2_q1 * t632) + (0.1 * t555 - 0.5 * t601)))
         + ((s_a1_q1 * t635 + c_a1_q1 * t639) + (0.1 * t599 - 0.5 * t602));
     let t641 = c_a2_q2 * t627 - s_a2_q2 * s_a2_q3 * t626;
     let t642 = c_a1_q2 * t634 - s_a1_q2 * s_a1_q3 * t633;
     let t643 = ((1300.0 * t507
-        + (780.0 * w_platform_y * t494 + 780.0 * yaw_dot * c_roll * w_platform_x))
-        + (t641 + (0.25 * t555 + 0.5 * t605))) + (t642 + (-0.25 * t599 + 0.5 * t606));
+                + (780.0 * w_platform_y * t494 + 780.0 * yaw_dot * c_roll * w_platform_x))
+            + (t641 + (0.25 * t555 + 0.5 * t605)))
+        + (t642 + (-0.25 * t599 + 0.5 * t606));
     let t644 = ((270.0 * t499
-        + (-250.0 * w_platform_y * t497 + 250.0 * yaw_dot * c_roll * w_platform_z))
-        + ((c_a2_q1 * t628 - s_a2_q1 * t632) + (-0.25 * t601 - 0.1 * t605)))
+                + (-250.0 * w_platform_y * t497 + 250.0 * yaw_dot * c_roll * w_platform_z))
+            + ((c_a2_q1 * t628 - s_a2_q1 * t632) + (-0.25 * t601 - 0.1 * t605)))
         + ((c_a1_q1 * t635 - s_a1_q1 * t639) + (0.25 * t602 - 0.1 * t606));
     let t645 = c_roll * c_pitch * t203;
     let t646 = -t613 - t614 - t615 - t616;
@@ -3451,8 +3357,7 @@ pub fn inverse_dynamics_derivatives(
     let t687 = t683 + (2.0 * t672 - 2.0 * w_a2_q2_z * t674);
     let t688 = s_a2_q2 * t675 + c_a2_q2 * t682;
     let t689 = (w_a2_q2_z * t685 + w_a2_q2_x * t674) + (-t657 + t688);
-    let t690 = (s_a2_q1 * w_a2_q3_y * t654 - w_a2_q3_z * t686)
-        + (c_a2_q3 * t687 - s_a2_q3 * t689);
+    let t690 = (s_a2_q1 * w_a2_q3_y * t654 - w_a2_q3_z * t686) + (c_a2_q3 * t687 - s_a2_q3 * t689);
     let t691 = c_a2_q3 * t685 - s_a2_q3 * t674;
     let t692 = (0.5 * w_a2_q3_z * t691 + 0.5 * w_a2_q3_x * t686)
         + (-t658 + (s_a2_q3 * t687 + c_a2_q3 * t689));
@@ -3473,8 +3378,7 @@ pub fn inverse_dynamics_derivatives(
     let t706 = (0.5 * w_a2_q2_y * t685 - 0.5 * t703) + (t704 + 0.5 * t705);
     let t707 = s_a2_q1 * w_a2_q3_x * t654;
     let t708 = a2_q3_dot * t691
-        + (s_a2_q3 * (-a2_q2_dot * t674 + (c_a2_q2 * t700 - s_a2_q2 * t663))
-            + c_a2_q3 * t705);
+        + (s_a2_q3 * (-a2_q2_dot * t674 + (c_a2_q2 * t700 - s_a2_q2 * t663)) + c_a2_q3 * t705);
     let t709 = (0.5 * w_a2_q3_y * t691 - 0.5 * t707)
         + (((w_a2_q2_y * t685 - t703) + (t704 + t705)) + 0.5 * t708);
     let t710 = 50.0 * t709;
@@ -3503,8 +3407,7 @@ pub fn inverse_dynamics_derivatives(
     let t733 = t729 + (2.0 * t721 - 2.0 * w_a1_q2_z * t723);
     let t734 = s_a1_q2 * t724 + c_a1_q2 * t728;
     let t735 = (w_a1_q2_z * t731 + w_a1_q2_x * t723) + (-t715 + t734);
-    let t736 = (s_a1_q1 * w_a1_q3_y * t654 - w_a1_q3_z * t732)
-        + (c_a1_q3 * t733 - s_a1_q3 * t735);
+    let t736 = (s_a1_q1 * w_a1_q3_y * t654 - w_a1_q3_z * t732) + (c_a1_q3 * t733 - s_a1_q3 * t735);
     let t737 = c_a1_q3 * t731 - s_a1_q3 * t723;
     let t738 = (0.5 * w_a1_q3_z * t737 + 0.5 * w_a1_q3_x * t732)
         + (-t716 + (s_a1_q3 * t733 + c_a1_q3 * t735));
@@ -3525,8 +3428,7 @@ pub fn inverse_dynamics_derivatives(
     let t752 = (0.5 * w_a1_q2_y * t731 - 0.5 * t749) + (t750 + 0.5 * t751);
     let t753 = s_a1_q1 * w_a1_q3_x * t654;
     let t754 = a1_q3_dot * t737
-        + (s_a1_q3 * (-a1_q2_dot * t723 + (c_a1_q2 * t746 - s_a1_q2 * t663))
-            + c_a1_q3 * t751);
+        + (s_a1_q3 * (-a1_q2_dot * t723 + (c_a1_q2 * t746 - s_a1_q2 * t663)) + c_a1_q3 * t751);
     let t755 = (0.5 * w_a1_q3_y * t737 - 0.5 * t753)
         + (((w_a1_q2_y * t731 - t749) + (t750 + t751)) + 0.5 * t754);
     let t756 = 50.0 * t755;
@@ -3554,36 +3456,34 @@ pub fn inverse_dynamics_derivatives(
     let t778 = 25.0 * t709 + (5.0 * t708 + (5.0 * w_a2_q3_y * t691 - 5.0 * t707));
     let t779 = (25.0 * t706 + (5.0 * t705 + (5.0 * w_a2_q2_y * t685 - 5.0 * t703)))
         + (t710 + c_a2_q3 * t778);
-    let t780 = (-40.0 * t702
-        + (8.0 * t700 - (-8.0 * t699 + 8.0 * w_platform_x * w_a2_q1_y)))
+    let t780 = (-40.0 * t702 + (8.0 * t700 - (-8.0 * t699 + 8.0 * w_platform_x * w_a2_q1_y)))
         + (-t711 + (c_a2_q2 * s_a2_q3 * t778 + s_a2_q2 * t779));
     let t781 = 5.0 * t657;
     let t782 = -25.0 * t692 + (t781 - (5.0 * w_a2_q3_z * t691 + 5.0 * w_a2_q3_x * t686));
-    let t783 = (-25.0 * t694
-        + (t781 - (5.0 * w_a2_q2_z * t685 + 5.0 * w_a2_q2_x * t674))) + (-t695 + t782);
-    let t784 = (40.0 * t671
-        + (8.0 * t657 + (8.0 * t655 + 8.0 * w_platform_x * w_a2_q1_x))) + (t697 + t783);
+    let t783 = (-25.0 * t694 + (t781 - (5.0 * w_a2_q2_z * t685 + 5.0 * w_a2_q2_x * t674)))
+        + (-t695 + t782);
+    let t784 = (40.0 * t671 + (8.0 * t657 + (8.0 * t655 + 8.0 * w_platform_x * w_a2_q1_x)))
+        + (t697 + t783);
     let t785 = 25.0 * t755 + (5.0 * t754 + (5.0 * w_a1_q3_y * t737 - 5.0 * t753));
     let t786 = (25.0 * t752 + (5.0 * t751 + (5.0 * w_a1_q2_y * t731 - 5.0 * t749)))
         + (t756 + c_a1_q3 * t785);
-    let t787 = (-40.0 * t748
-        + (8.0 * t746 - (-8.0 * t745 + 8.0 * w_platform_x * w_a1_q1_y)))
+    let t787 = (-40.0 * t748 + (8.0 * t746 - (-8.0 * t745 + 8.0 * w_platform_x * w_a1_q1_y)))
         + (-t757 + (c_a1_q2 * s_a1_q3 * t785 + s_a1_q2 * t786));
     let t788 = 5.0 * t715;
     let t789 = -25.0 * t738 + (t788 - (5.0 * w_a1_q3_z * t737 + 5.0 * w_a1_q3_x * t732));
-    let t790 = (-25.0 * t740
-        + (t788 - (5.0 * w_a1_q2_z * t731 + 5.0 * w_a1_q2_x * t723))) + (-t741 + t789);
-    let t791 = (40.0 * t720
-        + (8.0 * t715 + (8.0 * t714 + 8.0 * w_platform_x * w_a1_q1_x))) + (t743 + t790);
+    let t790 = (-25.0 * t740 + (t788 - (5.0 * w_a1_q2_z * t731 + 5.0 * w_a1_q2_x * t723)))
+        + (-t741 + t789);
+    let t791 = (40.0 * t720 + (8.0 * t715 + (8.0 * t714 + 8.0 * w_platform_x * w_a1_q1_x)))
+        + (t743 + t790);
     let t792 = (-(1030.0 * w_platform_x * w_platform_x + 1030.0 * w_platform_z * t654)
-        + ((s_a2_q1 * t780 + c_a2_q1 * t784) + (0.1 * t713 - 0.5 * t761)))
+            + ((s_a2_q1 * t780 + c_a2_q1 * t784) + (0.1 * t713 - 0.5 * t761)))
         + ((s_a1_q1 * t787 + c_a1_q1 * t791) + (0.1 * t759 - 0.5 * t762));
     let t793 = c_a2_q2 * t779 - s_a2_q2 * s_a2_q3 * t778;
     let t794 = c_a1_q2 * t786 - s_a1_q2 * s_a1_q3 * t785;
-    let t795 = ((780.0 * w_platform_y * t654 + 1300.0 * t663)
-        + (t793 + (0.25 * t713 + 0.5 * t765))) + (t794 + (-0.25 * t759 + 0.5 * t766));
+    let t795 = ((780.0 * w_platform_y * t654 + 1300.0 * t663) + (t793 + (0.25 * t713 + 0.5 * t765)))
+        + (t794 + (-0.25 * t759 + 0.5 * t766));
     let t796 = ((250.0 * w_platform_x * w_platform_y + 270.0 * t656)
-        + ((c_a2_q1 * t780 - s_a2_q1 * t784) + (-0.25 * t761 - 0.1 * t765)))
+            + ((c_a2_q1 * t780 - s_a2_q1 * t784) + (-0.25 * t761 - 0.1 * t765)))
         + ((c_a1_q1 * t787 - s_a1_q1 * t791) + (0.25 * t762 - 0.1 * t766));
     let t797 = -t772 - t773;
     let t798 = -t772 + t773;
@@ -3603,8 +3503,7 @@ pub fn inverse_dynamics_derivatives(
     let t812 = w_a1_q1_y * s_a1_q2 * w_a1_q2_x;
     let t813 = s_a1_q2 * t806 + c_a1_q2 * t807;
     let t814 = (t811 + t812) + (-t801 + t813);
-    let t815 = (-w_a1_q3_y * t804 - w_a1_q3_z * t809)
-        + (c_a1_q3 * t810 - s_a1_q3 * t814);
+    let t815 = (-w_a1_q3_y * t804 - w_a1_q3_z * t809) + (c_a1_q3 * t810 - s_a1_q3 * t814);
     let t816 = w_a1_q1_y * c_a1_q2 * c_a1_q3 - w_a1_q1_y * s_a1_q2 * s_a1_q3;
     let t817 = (0.5 * w_a1_q3_z * t816 + 0.5 * w_a1_q3_x * t809)
         + (-t802 + (s_a1_q3 * t810 + c_a1_q3 * t814));
@@ -3623,8 +3522,7 @@ pub fn inverse_dynamics_derivatives(
     let t829 = w_a1_q1_y * a1_q2_dot * c_a1_q2 + s_a1_q2 * t824;
     let t830 = (0.5 * t827 + 0.5 * w_a1_q2_x * t804) + (t828 + 0.5 * t829);
     let t831 = a1_q3_dot * t816
-        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t824)
-            + c_a1_q3 * t829);
+        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t824) + c_a1_q3 * t829);
     let t832 = (0.5 * w_a1_q3_y * t816 + 0.5 * w_a1_q3_x * t804)
         + (((t827 + w_a1_q2_x * t804) + (t828 + t829)) + 0.5 * t831);
     let t833 = 50.0 * t832;
@@ -3637,8 +3535,7 @@ pub fn inverse_dynamics_derivatives(
     let t839 = (t405 + s_a1_q1 * t823) + (-t406 + c_a1_q1 * t835);
     let t840 = c_pitch * t837 - s_pitch * t836;
     let t841 = c_roll * t839 - s_roll * t840;
-    let t842 = 25.0 * t832
-        + (5.0 * t831 + (5.0 * w_a1_q3_y * t816 + 5.0 * w_a1_q3_x * t804));
+    let t842 = 25.0 * t832 + (5.0 * t831 + (5.0 * w_a1_q3_y * t816 + 5.0 * w_a1_q3_x * t804));
     let t843 = (25.0 * t830 + (5.0 * t829 + (5.0 * t827 + 5.0 * w_a1_q2_x * t804)))
         + (t833 + c_a1_q3 * t842);
     let t844 = (-40.0 * t826 + (-8.0 * w_a1_q1_z * t804 + 8.0 * t824))
@@ -3647,12 +3544,10 @@ pub fn inverse_dynamics_derivatives(
     let t846 = -25.0 * t817 + (t845 - (5.0 * w_a1_q3_z * t816 + 5.0 * w_a1_q3_x * t809));
     let t847 = (-25.0 * t819 + (t845 - (5.0 * t811 + 5.0 * t812))) + (-t820 + t846);
     let t848 = (40.0 * t803 + (t221 + 8.0 * t801)) + (t822 + t847);
-    let t849 = ((t411 + s_a1_q1 * t844) + (-t412 + c_a1_q1 * t848))
-        + (0.1 * t836 - 0.5 * t837);
+    let t849 = ((t411 + s_a1_q1 * t844) + (-t412 + c_a1_q1 * t848)) + (0.1 * t836 - 0.5 * t837);
     let t850 = c_a1_q2 * t843 - s_a1_q2 * s_a1_q3 * t842;
     let t851 = t850 + (-0.25 * t836 + 0.5 * t839);
-    let t852 = ((-t413 + c_a1_q1 * t844) - (t414 + s_a1_q1 * t848))
-        + (0.25 * t837 - 0.1 * t839);
+    let t852 = ((-t413 + c_a1_q1 * t844) - (t414 + s_a1_q1 * t848)) + (0.25 * t837 - 0.1 * t839);
     let t853 = -t280 - t281;
     let t854 = -t17 - t18;
     let t855 = t21 + s_a1_q3 * t854;
@@ -3680,8 +3575,7 @@ pub fn inverse_dynamics_derivatives(
     let t876 = c_pitch * t873 - s_pitch * t872;
     let t877 = c_roll * t875 - s_roll * t876;
     let t878 = 25.0 * t869 + (5.0 * w_a1_q3_y * t859 + 5.0 * t868);
-    let t879 = (25.0 * t867 + (5.0 * w_a1_q2_y * t854 + 5.0 * t866))
-        + (t870 + c_a1_q3 * t878);
+    let t879 = (25.0 * t867 + (5.0 * w_a1_q2_y * t854 + 5.0 * t866)) + (t870 + c_a1_q3 * t878);
     let t880 = -t871 + ((-t398 + c_a1_q2 * s_a1_q3 * t878) + (t397 + s_a1_q2 * t879));
     let t881 = -25.0 * t860 - (5.0 * w_a1_q3_z * t859 + 5.0 * w_a1_q3_x * t855);
     let t882 = (-25.0 * t862 - (5.0 * w_a1_q2_z * t854 + 5.0 * w_a1_q2_x * w_a1_q2_x))
@@ -3708,8 +3602,7 @@ pub fn inverse_dynamics_derivatives(
     let t902 = c_roll * t900 - s_roll * t901;
     let t903 = 25.0 * t895 + (5.0 * w_a1_q3_y * t889 + 5.0 * t894);
     let t904 = t896 + (-s_a1_q3 * t334 + c_a1_q3 * t903);
-    let t905 = -t896
-        + ((c_a1_q2 * c_a1_q3 * t334 + c_a1_q2 * s_a1_q3 * t903) + s_a1_q2 * t904);
+    let t905 = -t896 + ((c_a1_q2 * c_a1_q3 * t334 + c_a1_q2 * s_a1_q3 * t903) + s_a1_q2 * t904);
     let t906 = -25.0 * t890 - (5.0 * w_a1_q3_z * t889 + 5.0 * w_a1_q3_x * w_a1_q3_x);
     let t907 = -t892 + t906;
     let t908 = t893 + t907;
@@ -3731,8 +3624,7 @@ pub fn inverse_dynamics_derivatives(
     let t924 = w_a2_q1_y * s_a2_q2 * w_a2_q2_x;
     let t925 = s_a2_q2 * t918 + c_a2_q2 * t919;
     let t926 = (t923 + t924) + (-t913 + t925);
-    let t927 = (-w_a2_q3_y * t916 - w_a2_q3_z * t921)
-        + (c_a2_q3 * t922 - s_a2_q3 * t926);
+    let t927 = (-w_a2_q3_y * t916 - w_a2_q3_z * t921) + (c_a2_q3 * t922 - s_a2_q3 * t926);
     let t928 = w_a2_q1_y * c_a2_q2 * c_a2_q3 - w_a2_q1_y * s_a2_q2 * s_a2_q3;
     let t929 = (0.5 * w_a2_q3_z * t928 + 0.5 * w_a2_q3_x * t921)
         + (-t914 + (s_a2_q3 * t922 + c_a2_q3 * t926));
@@ -3751,8 +3643,7 @@ pub fn inverse_dynamics_derivatives(
     let t941 = w_a2_q1_y * a2_q2_dot * c_a2_q2 + s_a2_q2 * t936;
     let t942 = (0.5 * t939 + 0.5 * w_a2_q2_x * t916) + (t940 + 0.5 * t941);
     let t943 = a2_q3_dot * t928
-        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t936)
-            + c_a2_q3 * t941);
+        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t936) + c_a2_q3 * t941);
     let t944 = (0.5 * w_a2_q3_y * t928 + 0.5 * w_a2_q3_x * t916)
         + (((t939 + w_a2_q2_x * t916) + (t940 + t941)) + 0.5 * t943);
     let t945 = 50.0 * t944;
@@ -3765,8 +3656,7 @@ pub fn inverse_dynamics_derivatives(
     let t951 = (t370 + s_a2_q1 * t935) + (-t371 + c_a2_q1 * t947);
     let t952 = c_pitch * t949 - s_pitch * t948;
     let t953 = c_roll * t951 - s_roll * t952;
-    let t954 = 25.0 * t944
-        + (5.0 * t943 + (5.0 * w_a2_q3_y * t928 + 5.0 * w_a2_q3_x * t916));
+    let t954 = 25.0 * t944 + (5.0 * t943 + (5.0 * w_a2_q3_y * t928 + 5.0 * w_a2_q3_x * t916));
     let t955 = (25.0 * t942 + (5.0 * t941 + (5.0 * t939 + 5.0 * w_a2_q2_x * t916)))
         + (t945 + c_a2_q3 * t954);
     let t956 = (-40.0 * t938 + (-8.0 * w_a2_q1_z * t916 + 8.0 * t936))
@@ -3775,12 +3665,10 @@ pub fn inverse_dynamics_derivatives(
     let t958 = -25.0 * t929 + (t957 - (5.0 * w_a2_q3_z * t928 + 5.0 * w_a2_q3_x * t921));
     let t959 = (-25.0 * t931 + (t957 - (5.0 * t923 + 5.0 * t924))) + (-t932 + t958);
     let t960 = (40.0 * t915 + (t223 + 8.0 * t913)) + (t934 + t959);
-    let t961 = ((t376 + s_a2_q1 * t956) + (-t377 + c_a2_q1 * t960))
-        + (0.1 * t948 - 0.5 * t949);
+    let t961 = ((t376 + s_a2_q1 * t956) + (-t377 + c_a2_q1 * t960)) + (0.1 * t948 - 0.5 * t949);
     let t962 = c_a2_q2 * t955 - s_a2_q2 * s_a2_q3 * t954;
     let t963 = t962 + (0.25 * t948 + 0.5 * t951);
-    let t964 = ((-t378 + c_a2_q1 * t956) - (t379 + s_a2_q1 * t960))
-        + (-0.25 * t949 - 0.1 * t951);
+    let t964 = ((-t378 + c_a2_q1 * t956) - (t379 + s_a2_q1 * t960)) + (-0.25 * t949 - 0.1 * t951);
     let t965 = -t313 - t314;
     let t966 = -t32 - t33;
     let t967 = t36 + s_a2_q3 * t966;
@@ -3808,8 +3696,7 @@ pub fn inverse_dynamics_derivatives(
     let t988 = c_pitch * t985 - s_pitch * t984;
     let t989 = c_roll * t987 - s_roll * t988;
     let t990 = 25.0 * t981 + (5.0 * w_a2_q3_y * t971 + 5.0 * t980);
-    let t991 = (25.0 * t979 + (5.0 * w_a2_q2_y * t966 + 5.0 * t978))
-        + (t982 + c_a2_q3 * t990);
+    let t991 = (25.0 * t979 + (5.0 * w_a2_q2_y * t966 + 5.0 * t978)) + (t982 + c_a2_q3 * t990);
     let t992 = -t983 + ((-t363 + c_a2_q2 * s_a2_q3 * t990) + (t362 + s_a2_q2 * t991));
     let t993 = -25.0 * t972 - (5.0 * w_a2_q3_z * t971 + 5.0 * w_a2_q3_x * t967);
     let t994 = (-25.0 * t974 - (5.0 * w_a2_q2_z * t966 + 5.0 * w_a2_q2_x * w_a2_q2_x))
@@ -3836,8 +3723,7 @@ pub fn inverse_dynamics_derivatives(
     let t1014 = c_roll * t1012 - s_roll * t1013;
     let t1015 = 25.0 * t1007 + (5.0 * w_a2_q3_y * t1001 + 5.0 * t1006);
     let t1016 = t1008 + (-s_a2_q3 * t344 + c_a2_q3 * t1015);
-    let t1017 = -t1008
-        + ((c_a2_q2 * c_a2_q3 * t344 + c_a2_q2 * s_a2_q3 * t1015) + s_a2_q2 * t1016);
+    let t1017 = -t1008 + ((c_a2_q2 * c_a2_q3 * t344 + c_a2_q2 * s_a2_q3 * t1015) + s_a2_q2 * t1016);
     let t1018 = -25.0 * t1002 - (5.0 * w_a2_q3_z * t1001 + 5.0 * w_a2_q3_x * w_a2_q3_x);
     let t1019 = -t1004 + t1018;
     let t1020 = t1005 + t1019;
@@ -3855,7 +3741,8 @@ pub fn inverse_dynamics_derivatives(
     let t1032 = (-t1029 + (s_roll * t27 + w_platform_y * t53)) + (t1031 + t1030);
     let t1033 = 0.5 * t770 - 0.1 * t1026;
     let t1034 = ((c_roll * c_pitch * t26 + w_platform_z * t56)
-        - (w_platform_x * t53 - c_roll * s_pitch * t27)) + t1033;
+            - (w_platform_x * t53 - c_roll * s_pitch * t27))
+        + t1033;
     let t1035 = c_a2_q1 * t1032 + s_a2_q1 * t1034;
     let t1036 = (0.5 * w_a2_q1_z * t30 + 0.5 * t1025) + (t1028 + t1035);
     let t1037 = (w_a2_q1_z * t30 + t1025) + (t1027 + t1035);
@@ -3867,8 +3754,7 @@ pub fn inverse_dynamics_derivatives(
     let t1043 = t1042 + (-2.0 * t31 * w_a2_q2_y - 2.0 * w_a2_q2_z * t35);
     let t1044 = s_a2_q2 * t1037 + c_a2_q2 * t1041;
     let t1045 = (w_a2_q2_z * t34 + w_a2_q2_x * t35) + (-t1027 + t1044);
-    let t1046 = (-t31 * w_a2_q3_y - w_a2_q3_z * t40)
-        + (c_a2_q3 * t1043 - s_a2_q3 * t1045);
+    let t1046 = (-t31 * w_a2_q3_y - w_a2_q3_z * t40) + (c_a2_q3 * t1043 - s_a2_q3 * t1045);
     let t1047 = (0.5 * w_a2_q3_z * t39 + 0.5 * w_a2_q3_x * t40)
         + (-t1028 + (s_a2_q3 * t1043 + c_a2_q3 * t1045));
     let t1048 = 50.0 * ((-t31 * w_a2_q2_y - w_a2_q2_z * t35) + t1042)
@@ -3886,8 +3772,7 @@ pub fn inverse_dynamics_derivatives(
     let t1059 = a2_q2_dot * t34 + (s_a2_q2 * t1055 + c_a2_q2 * t770);
     let t1060 = (0.5 * w_a2_q2_y * t34 + 0.5 * t31 * w_a2_q2_x) + (t1058 + 0.5 * t1059);
     let t1061 = a2_q3_dot * t39
-        + (s_a2_q3 * (-a2_q2_dot * t35 + (c_a2_q2 * t1055 - s_a2_q2 * t770))
-            + c_a2_q3 * t1059);
+        + (s_a2_q3 * (-a2_q2_dot * t35 + (c_a2_q2 * t1055 - s_a2_q2 * t770)) + c_a2_q3 * t1059);
     let t1062 = (0.5 * w_a2_q3_y * t39 + 0.5 * t31 * w_a2_q3_x)
         + (((w_a2_q2_y * t34 + t31 * w_a2_q2_x) + (t1058 + t1059)) + 0.5 * t1061);
     let t1063 = 50.0 * t1062;
@@ -3900,7 +3785,7 @@ pub fn inverse_dynamics_derivatives(
     let t1070 = (-t1029 + (s_roll * t12 + w_platform_y * t59)) + (t1031 - t1030);
     let t1071 = t1033
         + ((c_roll * c_pitch * t8 + w_platform_z * t60)
-            - (w_platform_x * t59 - c_roll * s_pitch * t12));
+                - (w_platform_x * t59 - c_roll * s_pitch * t12));
     let t1072 = c_a1_q1 * t1070 + s_a1_q1 * t1071;
     let t1073 = (0.5 * w_a1_q1_z * t15 + 0.5 * t1067) + (t1069 + t1072);
     let t1074 = (w_a1_q1_z * t15 + t1067) + (t1068 + t1072);
@@ -3910,8 +3795,7 @@ pub fn inverse_dynamics_derivatives(
     let t1078 = t1077 + (-2.0 * t16 * w_a1_q2_y - 2.0 * w_a1_q2_z * t20);
     let t1079 = s_a1_q2 * t1074 + c_a1_q2 * t1076;
     let t1080 = (w_a1_q2_z * t19 + w_a1_q2_x * t20) + (-t1068 + t1079);
-    let t1081 = (-t16 * w_a1_q3_y - w_a1_q3_z * t25)
-        + (c_a1_q3 * t1078 - s_a1_q3 * t1080);
+    let t1081 = (-t16 * w_a1_q3_y - w_a1_q3_z * t25) + (c_a1_q3 * t1078 - s_a1_q3 * t1080);
     let t1082 = (0.5 * w_a1_q3_z * t24 + 0.5 * w_a1_q3_x * t25)
         + (-t1069 + (s_a1_q3 * t1078 + c_a1_q3 * t1080));
     let t1083 = 50.0 * ((-t16 * w_a1_q2_y - w_a1_q2_z * t20) + t1077)
@@ -3929,8 +3813,7 @@ pub fn inverse_dynamics_derivatives(
     let t1094 = a1_q2_dot * t19 + (s_a1_q2 * t1090 + c_a1_q2 * t770);
     let t1095 = (0.5 * w_a1_q2_y * t19 + 0.5 * t16 * w_a1_q2_x) + (t1093 + 0.5 * t1094);
     let t1096 = a1_q3_dot * t24
-        + (s_a1_q3 * (-a1_q2_dot * t20 + (c_a1_q2 * t1090 - s_a1_q2 * t770))
-            + c_a1_q3 * t1094);
+        + (s_a1_q3 * (-a1_q2_dot * t20 + (c_a1_q2 * t1090 - s_a1_q2 * t770)) + c_a1_q3 * t1094);
     let t1097 = (0.5 * w_a1_q3_y * t24 + 0.5 * t16 * w_a1_q3_x)
         + (((w_a1_q2_y * t19 + t16 * w_a1_q2_x) + (t1093 + t1094)) + 0.5 * t1096);
     let t1098 = 50.0 * t1097;
@@ -3949,48 +3832,42 @@ pub fn inverse_dynamics_derivatives(
     let t1109 = t1107 + t1108;
     let t1110 = c_pitch * t1105 - s_pitch * t1102;
     let t1111 = c_roll * t1109 - s_roll * t1110;
-    let t1112 = 25.0 * t1062
-        + (5.0 * t1061 + (5.0 * w_a2_q3_y * t39 + 5.0 * t31 * w_a2_q3_x));
-    let t1113 = (25.0 * t1060
-        + (5.0 * t1059 + (5.0 * w_a2_q2_y * t34 + 5.0 * t31 * w_a2_q2_x)))
+    let t1112 = 25.0 * t1062 + (5.0 * t1061 + (5.0 * w_a2_q3_y * t39 + 5.0 * t31 * w_a2_q3_x));
+    let t1113 = (25.0 * t1060 + (5.0 * t1059 + (5.0 * w_a2_q2_y * t34 + 5.0 * t31 * w_a2_q2_x)))
         + (t1063 + c_a2_q3 * t1112);
     let t1114 = (-40.0 * t1057 + (8.0 * t1055 - (8.0 * w_a2_q1_z * t31 + 8.0 * t1054)))
         + (-t1064 + (c_a2_q2 * s_a2_q3 * t1112 + s_a2_q2 * t1113));
     let t1115 = 5.0 * t1027;
-    let t1116 = -25.0 * t1047
-        + (t1115 - (5.0 * w_a2_q3_z * t39 + 5.0 * w_a2_q3_x * t40));
-    let t1117 = (-25.0 * t1049
-        + (t1115 - (5.0 * w_a2_q2_z * t34 + 5.0 * w_a2_q2_x * t35))) + (-t1050 + t1116);
+    let t1116 = -25.0 * t1047 + (t1115 - (5.0 * w_a2_q3_z * t39 + 5.0 * w_a2_q3_x * t40));
+    let t1117 = (-25.0 * t1049 + (t1115 - (5.0 * w_a2_q2_z * t34 + 5.0 * w_a2_q2_x * t35)))
+        + (-t1050 + t1116);
     let t1118 = (40.0 * t1036 + (8.0 * t1027 + (8.0 * w_a2_q1_z * t30 + 8.0 * t1025)))
         + (t1052 + t1117);
-    let t1119 = 25.0 * t1097
-        + (5.0 * t1096 + (5.0 * w_a1_q3_y * t24 + 5.0 * t16 * w_a1_q3_x));
-    let t1120 = (25.0 * t1095
-        + (5.0 * t1094 + (5.0 * w_a1_q2_y * t19 + 5.0 * t16 * w_a1_q2_x)))
+    let t1119 = 25.0 * t1097 + (5.0 * t1096 + (5.0 * w_a1_q3_y * t24 + 5.0 * t16 * w_a1_q3_x));
+    let t1120 = (25.0 * t1095 + (5.0 * t1094 + (5.0 * w_a1_q2_y * t19 + 5.0 * t16 * w_a1_q2_x)))
         + (t1098 + c_a1_q3 * t1119);
     let t1121 = (-40.0 * t1092 + (8.0 * t1090 - (8.0 * w_a1_q1_z * t16 + 8.0 * t1089)))
         + (-t1099 + (c_a1_q2 * s_a1_q3 * t1119 + s_a1_q2 * t1120));
     let t1122 = 5.0 * t1068;
-    let t1123 = -25.0 * t1082
-        + (t1122 - (5.0 * w_a1_q3_z * t24 + 5.0 * w_a1_q3_x * t25));
-    let t1124 = (-25.0 * t1084
-        + (t1122 - (5.0 * w_a1_q2_z * t19 + 5.0 * w_a1_q2_x * t20))) + (-t1085 + t1123);
+    let t1123 = -25.0 * t1082 + (t1122 - (5.0 * w_a1_q3_z * t24 + 5.0 * w_a1_q3_x * t25));
+    let t1124 = (-25.0 * t1084 + (t1122 - (5.0 * w_a1_q2_z * t19 + 5.0 * w_a1_q2_x * t20)))
+        + (-t1085 + t1123);
     let t1125 = (40.0 * t1073 + (8.0 * t1068 + (8.0 * w_a1_q1_z * t15 + 8.0 * t1067)))
         + (t1087 + t1124);
     let t1126 = ((1050.0 * roll_dot * c_roll
-        - (-1030.0 * c_roll * s_pitch * w_platform_z
-            + 1030.0 * c_roll * c_pitch * w_platform_x))
-        + ((s_a2_q1 * t1114 + c_a2_q1 * t1118) + (0.1 * t1066 - 0.5 * t1103)))
+                - (-1030.0 * c_roll * s_pitch * w_platform_z
+                        + 1030.0 * c_roll * c_pitch * w_platform_x))
+            + ((s_a2_q1 * t1114 + c_a2_q1 * t1118) + (0.1 * t1066 - 0.5 * t1103)))
         + ((s_a1_q1 * t1121 + c_a1_q1 * t1125) + (0.1 * t1101 - 0.5 * t1104));
     let t1127 = c_a2_q2 * t1113 - s_a2_q2 * s_a2_q3 * t1112;
     let t1128 = c_a1_q2 * t1120 - s_a1_q2 * s_a1_q3 * t1119;
     let t1129 = ((1300.0 * t770
-        + (-780.0 * c_roll * s_pitch * w_platform_y + 780.0 * s_roll * w_platform_x))
-        + (t1127 + (0.25 * t1066 + 0.5 * t1107)))
+                + (-780.0 * c_roll * s_pitch * w_platform_y + 780.0 * s_roll * w_platform_x))
+            + (t1127 + (0.25 * t1066 + 0.5 * t1107)))
         + (t1128 + (-0.25 * t1101 + 0.5 * t1108));
     let t1130 = ((270.0 * t1026
-        + (250.0 * c_roll * c_pitch * w_platform_y + 250.0 * s_roll * w_platform_z))
-        + ((c_a2_q1 * t1114 - s_a2_q1 * t1118) + (-0.25 * t1103 - 0.1 * t1107)))
+                + (250.0 * c_roll * c_pitch * w_platform_y + 250.0 * s_roll * w_platform_z))
+            + ((c_a2_q1 * t1114 - s_a2_q1 * t1118) + (-0.25 * t1103 - 0.1 * t1107)))
         + ((c_a1_q1 * t1121 - s_a1_q1 * t1125) + (0.25 * t1104 - 0.1 * t1108));
     let t1131 = c_pitch * c_a2_q1 * w_a2_q1_z;
     let t1132 = -pitch_dot * s_pitch + t494;
@@ -4042,8 +3919,7 @@ pub fn inverse_dynamics_derivatives(
     let t1175 = (0.5 * w_a2_q2_y * t63 - 0.5 * t1172) + (t1173 + 0.5 * t1174);
     let t1176 = c_pitch * s_a2_q1 * w_a2_q3_x;
     let t1177 = a2_q3_dot * t1160
-        + (s_a2_q3 * (-a2_q2_dot * t62 + (c_a2_q2 * t1169 - s_a2_q2 * t1137))
-            + c_a2_q3 * t1174);
+        + (s_a2_q3 * (-a2_q2_dot * t62 + (c_a2_q2 * t1169 - s_a2_q2 * t1137)) + c_a2_q3 * t1174);
     let t1178 = (0.5 * w_a2_q3_y * t1160 - 0.5 * t1176)
         + (((w_a2_q2_y * t63 - t1172) + (t1173 + t1174)) + 0.5 * t1177);
     let t1179 = 50.0 * t1178;
@@ -4089,8 +3965,7 @@ pub fn inverse_dynamics_derivatives(
     let t1216 = (0.5 * w_a1_q2_y * t66 - 0.5 * t1213) + (t1214 + 0.5 * t1215);
     let t1217 = c_pitch * s_a1_q1 * w_a1_q3_x;
     let t1218 = a1_q3_dot * t1201
-        + (s_a1_q3 * (-a1_q2_dot * t65 + (c_a1_q2 * t1210 - s_a1_q2 * t1137))
-            + c_a1_q3 * t1215);
+        + (s_a1_q3 * (-a1_q2_dot * t65 + (c_a1_q2 * t1210 - s_a1_q2 * t1137)) + c_a1_q3 * t1215);
     let t1219 = (0.5 * w_a1_q3_y * t1201 - 0.5 * t1217)
         + (((w_a1_q2_y * t66 - t1213) + (t1214 + t1215)) + 0.5 * t1218);
     let t1220 = 50.0 * t1219;
@@ -4114,40 +3989,36 @@ pub fn inverse_dynamics_derivatives(
     let t1238 = 25.0 * t1178 + (5.0 * t1177 + (5.0 * w_a2_q3_y * t1160 - 5.0 * t1176));
     let t1239 = (25.0 * t1175 + (5.0 * t1174 + (5.0 * w_a2_q2_y * t63 - 5.0 * t1172)))
         + (t1179 + c_a2_q3 * t1238);
-    let t1240 = (-40.0 * t1171
-        + (8.0 * t1169 - (-8.0 * t1168 + 8.0 * s_pitch * w_a2_q1_y)))
+    let t1240 = (-40.0 * t1171 + (8.0 * t1169 - (-8.0 * t1168 + 8.0 * s_pitch * w_a2_q1_y)))
         + (-t1180 + (c_a2_q2 * s_a2_q3 * t1238 + s_a2_q2 * t1239));
     let t1241 = 5.0 * t1133;
-    let t1242 = -25.0 * t1161
-        + (t1241 - (5.0 * w_a2_q3_z * t1160 + 5.0 * w_a2_q3_x * t64));
-    let t1243 = (-25.0 * t1163
-        + (t1241 - (5.0 * w_a2_q2_z * t63 + 5.0 * w_a2_q2_x * t62))) + (-t1164 + t1242);
-    let t1244 = (40.0 * t1145
-        + (8.0 * t1133 + (8.0 * t1131 + 8.0 * s_pitch * w_a2_q1_x))) + (t1166 + t1243);
+    let t1242 = -25.0 * t1161 + (t1241 - (5.0 * w_a2_q3_z * t1160 + 5.0 * w_a2_q3_x * t64));
+    let t1243 = (-25.0 * t1163 + (t1241 - (5.0 * w_a2_q2_z * t63 + 5.0 * w_a2_q2_x * t62)))
+        + (-t1164 + t1242);
+    let t1244 = (40.0 * t1145 + (8.0 * t1133 + (8.0 * t1131 + 8.0 * s_pitch * w_a2_q1_x)))
+        + (t1166 + t1243);
     let t1245 = 25.0 * t1219 + (5.0 * t1218 + (5.0 * w_a1_q3_y * t1201 - 5.0 * t1217));
     let t1246 = (25.0 * t1216 + (5.0 * t1215 + (5.0 * w_a1_q2_y * t66 - 5.0 * t1213)))
         + (t1220 + c_a1_q3 * t1245);
-    let t1247 = (-40.0 * t1212
-        + (8.0 * t1210 - (-8.0 * t1209 + 8.0 * s_pitch * w_a1_q1_y)))
+    let t1247 = (-40.0 * t1212 + (8.0 * t1210 - (-8.0 * t1209 + 8.0 * s_pitch * w_a1_q1_y)))
         + (-t1221 + (c_a1_q2 * s_a1_q3 * t1245 + s_a1_q2 * t1246));
     let t1248 = 5.0 * t1184;
-    let t1249 = -25.0 * t1202
-        + (t1248 - (5.0 * w_a1_q3_z * t1201 + 5.0 * w_a1_q3_x * t67));
-    let t1250 = (-25.0 * t1204
-        + (t1248 - (5.0 * w_a1_q2_z * t66 + 5.0 * w_a1_q2_x * t65))) + (-t1205 + t1249);
-    let t1251 = (40.0 * t1189
-        + (8.0 * t1184 + (8.0 * t1183 + 8.0 * s_pitch * w_a1_q1_x))) + (t1207 + t1250);
+    let t1249 = -25.0 * t1202 + (t1248 - (5.0 * w_a1_q3_z * t1201 + 5.0 * w_a1_q3_x * t67));
+    let t1250 = (-25.0 * t1204 + (t1248 - (5.0 * w_a1_q2_z * t66 + 5.0 * w_a1_q2_x * t65)))
+        + (-t1205 + t1249);
+    let t1251 = (40.0 * t1189 + (8.0 * t1184 + (8.0 * t1183 + 8.0 * s_pitch * w_a1_q1_x)))
+        + (t1207 + t1250);
     let t1252 = ((1050.0 * yaw_dot * c_roll
-        - (1030.0 * c_pitch * w_platform_z + 1030.0 * s_pitch * w_platform_x))
-        + ((s_a2_q1 * t1240 + c_a2_q1 * t1244) + (0.1 * t1182 - 0.5 * t1225)))
+                - (1030.0 * c_pitch * w_platform_z + 1030.0 * s_pitch * w_platform_x))
+            + ((s_a2_q1 * t1240 + c_a2_q1 * t1244) + (0.1 * t1182 - 0.5 * t1225)))
         + ((s_a1_q1 * t1247 + c_a1_q1 * t1251) + (0.1 * t1223 - 0.5 * t1226));
     let t1253 = c_a2_q2 * t1239 - s_a2_q2 * s_a2_q3 * t1238;
     let t1254 = c_a1_q2 * t1246 - s_a1_q2 * s_a1_q3 * t1245;
     let t1255 = ((780.0 * c_pitch * w_platform_y + 1300.0 * t1137)
-        + (t1253 + (0.25 * t1182 + 0.5 * t1229)))
+            + (t1253 + (0.25 * t1182 + 0.5 * t1229)))
         + (t1254 + (-0.25 * t1223 + 0.5 * t1230));
     let t1256 = ((270.0 * t1132 + 250.0 * s_pitch * w_platform_y)
-        + ((c_a2_q1 * t1240 - s_a2_q1 * t1244) + (-0.25 * t1225 - 0.1 * t1229)))
+            + ((c_a2_q1 * t1240 - s_a2_q1 * t1244) + (-0.25 * t1225 - 0.1 * t1229)))
         + ((c_a1_q1 * t1247 - s_a1_q1 * t1251) + (0.25 * t1226 - 0.1 * t1230));
     let t1257 = -t1234 - t1235 - t1236 - t1237;
     let t1258 = -t1234 - t1235 + t1236 + t1237;
@@ -4167,8 +4038,7 @@ pub fn inverse_dynamics_derivatives(
     let t1272 = s_a2_q1 * s_a2_q2 * w_a2_q2_x;
     let t1273 = s_a2_q2 * t1266 + c_a2_q2 * t1268;
     let t1274 = (t1271 + t1272) + (-t1259 + t1273);
-    let t1275 = (-c_a2_q1 * w_a2_q3_y - w_a2_q3_z * t68)
-        + (c_a2_q3 * t1270 - s_a2_q3 * t1274);
+    let t1275 = (-c_a2_q1 * w_a2_q3_y - w_a2_q3_z * t68) + (c_a2_q3 * t1270 - s_a2_q3 * t1274);
     let t1276 = s_a2_q1 * c_a2_q2 * c_a2_q3 - s_a2_q1 * s_a2_q2 * s_a2_q3;
     let t1277 = (0.5 * w_a2_q3_z * t1276 + 0.5 * w_a2_q3_x * t68)
         + (-t1260 + (s_a2_q3 * t1270 + c_a2_q3 * t1274));
@@ -4187,8 +4057,7 @@ pub fn inverse_dynamics_derivatives(
     let t1289 = s_a2_q1 * a2_q2_dot * c_a2_q2 + (t673 + s_a2_q2 * t1284);
     let t1290 = (0.5 * t1287 + 0.5 * c_a2_q1 * w_a2_q2_x) + (t1288 + 0.5 * t1289);
     let t1291 = a2_q3_dot * t1276
-        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t684 + c_a2_q2 * t1284))
-            + c_a2_q3 * t1289);
+        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t684 + c_a2_q2 * t1284)) + c_a2_q3 * t1289);
     let t1292 = (0.5 * w_a2_q3_y * t1276 + 0.5 * c_a2_q1 * w_a2_q3_x)
         + (((t1287 + c_a2_q1 * w_a2_q2_x) + (t1288 + t1289)) + 0.5 * t1291);
     let t1293 = 50.0 * t1292;
@@ -4210,8 +4079,7 @@ pub fn inverse_dynamics_derivatives(
     let t1309 = s_a1_q1 * s_a1_q2 * w_a1_q2_x;
     let t1310 = s_a1_q2 * t1303 + c_a1_q2 * t1305;
     let t1311 = (t1308 + t1309) + (-t1297 + t1310);
-    let t1312 = (-c_a1_q1 * w_a1_q3_y - w_a1_q3_z * t69)
-        + (c_a1_q3 * t1307 - s_a1_q3 * t1311);
+    let t1312 = (-c_a1_q1 * w_a1_q3_y - w_a1_q3_z * t69) + (c_a1_q3 * t1307 - s_a1_q3 * t1311);
     let t1313 = s_a1_q1 * c_a1_q2 * c_a1_q3 - s_a1_q1 * s_a1_q2 * s_a1_q3;
     let t1314 = (0.5 * w_a1_q3_z * t1313 + 0.5 * w_a1_q3_x * t69)
         + (-t1298 + (s_a1_q3 * t1307 + c_a1_q3 * t1311));
@@ -4230,8 +4098,7 @@ pub fn inverse_dynamics_derivatives(
     let t1326 = s_a1_q1 * a1_q2_dot * c_a1_q2 + (t722 + s_a1_q2 * t1321);
     let t1327 = (0.5 * t1324 + 0.5 * c_a1_q1 * w_a1_q2_x) + (t1325 + 0.5 * t1326);
     let t1328 = a1_q3_dot * t1313
-        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t730 + c_a1_q2 * t1321))
-            + c_a1_q3 * t1326);
+        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t730 + c_a1_q2 * t1321)) + c_a1_q3 * t1326);
     let t1329 = (0.5 * w_a1_q3_y * t1313 + 0.5 * c_a1_q1 * w_a1_q3_x)
         + (((t1324 + c_a1_q1 * w_a1_q2_x) + (t1325 + t1326)) + 0.5 * t1328);
     let t1330 = 50.0 * t1329;
@@ -4254,32 +4121,24 @@ pub fn inverse_dynamics_derivatives(
     let t1345 = 18000.0 * t775;
     let t1346 = 25.0 * t1292
         + (5.0 * t1291 + (5.0 * w_a2_q3_y * t1276 + 5.0 * c_a2_q1 * w_a2_q3_x));
-    let t1347 = (25.0 * t1290
-        + (5.0 * t1289 + (5.0 * t1287 + 5.0 * c_a2_q1 * w_a2_q2_x)))
+    let t1347 = (25.0 * t1290 + (5.0 * t1289 + (5.0 * t1287 + 5.0 * c_a2_q1 * w_a2_q2_x)))
         + (t1293 + c_a2_q3 * t1346);
     let t1348 = (-40.0 * t1286 + (-8.0 * c_a2_q1 * w_a2_q1_z + 8.0 * t1284))
         + (-t1294 + (c_a2_q2 * s_a2_q3 * t1346 + s_a2_q2 * t1347));
     let t1349 = 5.0 * t1259;
-    let t1350 = -25.0 * t1277
-        + (t1349 - (5.0 * w_a2_q3_z * t1276 + 5.0 * w_a2_q3_x * t68));
-    let t1351 = (-25.0 * t1279 + (t1349 - (5.0 * t1271 + 5.0 * t1272)))
-        + (-t1280 + t1350);
-    let t1352 = (40.0 * t1264 + (8.0 * s_a2_q1 * w_a2_q1_z + 8.0 * t1259))
-        + (t1282 + t1351);
+    let t1350 = -25.0 * t1277 + (t1349 - (5.0 * w_a2_q3_z * t1276 + 5.0 * w_a2_q3_x * t68));
+    let t1351 = (-25.0 * t1279 + (t1349 - (5.0 * t1271 + 5.0 * t1272))) + (-t1280 + t1350);
+    let t1352 = (40.0 * t1264 + (8.0 * s_a2_q1 * w_a2_q1_z + 8.0 * t1259)) + (t1282 + t1351);
     let t1353 = 25.0 * t1329
         + (5.0 * t1328 + (5.0 * w_a1_q3_y * t1313 + 5.0 * c_a1_q1 * w_a1_q3_x));
-    let t1354 = (25.0 * t1327
-        + (5.0 * t1326 + (5.0 * t1324 + 5.0 * c_a1_q1 * w_a1_q2_x)))
+    let t1354 = (25.0 * t1327 + (5.0 * t1326 + (5.0 * t1324 + 5.0 * c_a1_q1 * w_a1_q2_x)))
         + (t1330 + c_a1_q3 * t1353);
     let t1355 = (-40.0 * t1323 + (-8.0 * c_a1_q1 * w_a1_q1_z + 8.0 * t1321))
         + (-t1331 + (c_a1_q2 * s_a1_q3 * t1353 + s_a1_q2 * t1354));
     let t1356 = 5.0 * t1297;
-    let t1357 = -25.0 * t1314
-        + (t1356 - (5.0 * w_a1_q3_z * t1313 + 5.0 * w_a1_q3_x * t69));
-    let t1358 = (-25.0 * t1316 + (t1356 - (5.0 * t1308 + 5.0 * t1309)))
-        + (-t1317 + t1357);
-    let t1359 = (40.0 * t1301 + (8.0 * s_a1_q1 * w_a1_q1_z + 8.0 * t1297))
-        + (t1319 + t1358);
+    let t1357 = -25.0 * t1314 + (t1356 - (5.0 * w_a1_q3_z * t1313 + 5.0 * w_a1_q3_x * t69));
+    let t1358 = (-25.0 * t1316 + (t1356 - (5.0 * t1308 + 5.0 * t1309))) + (-t1317 + t1357);
+    let t1359 = (40.0 * t1301 + (8.0 * s_a1_q1 * w_a1_q1_z + 8.0 * t1297)) + (t1319 + t1358);
     let t1360 = ((s_a2_q1 * t1348 + c_a2_q1 * t1352) + (0.1 * t1296 - 0.5 * t1335))
         + ((s_a1_q1 * t1355 + c_a1_q1 * t1359) + (0.1 * t1333 - 0.5 * t1336));
     let t1361 = c_a2_q2 * t1347 - s_a2_q2 * s_a2_q3 * t1346;
@@ -4287,18 +4146,16 @@ pub fn inverse_dynamics_derivatives(
     let t1363 = (2080.0 * w_platform_x + (t1361 + (0.25 * t1296 + 0.5 * t1339)))
         + (t1362 + (-0.25 * t1333 + 0.5 * t1340));
     let t1364 = (-20.0 * w_platform_z
-        + ((c_a2_q1 * t1348 - s_a2_q1 * t1352) + (-0.25 * t1335 - 0.1 * t1339)))
+            + ((c_a2_q1 * t1348 - s_a2_q1 * t1352) + (-0.25 * t1335 - 0.1 * t1339)))
         + ((c_a1_q1 * t1355 - s_a1_q1 * t1359) + (0.25 * t1336 - 0.1 * t1340));
     let t1365 = -t1344 - t1345;
     let t1366 = -t1344 + t1345;
     let t1367 = w_a1_q1_x + (c_a1_q2 * w_a1_q2_x - s_a1_q2 * w_a1_q2_z);
-    let t1368 = -w_a1_q3_z * t70
-        + (-2.0 * c_a1_q2 * w_a1_q2_z * c_a1_q3 - s_a1_q3 * t1367);
+    let t1368 = -w_a1_q3_z * t70 + (-2.0 * c_a1_q2 * w_a1_q2_z * c_a1_q3 - s_a1_q3 * t1367);
     let t1369 = -c_a1_q2 * s_a1_q3 - s_a1_q2 * c_a1_q3;
     let t1370 = (0.5 * w_a1_q3_z * t1369 + 0.5 * w_a1_q3_x * t70)
         + (t41 + (-2.0 * c_a1_q2 * w_a1_q2_z * s_a1_q3 + c_a1_q3 * t1367));
-    let t1371 = -50.0 * c_a1_q2 * w_a1_q2_z
-        + (50.0 * c_a1_q3 * t1368 + 50.0 * s_a1_q3 * t1370);
+    let t1371 = -50.0 * c_a1_q2 * w_a1_q2_z + (50.0 * c_a1_q3 * t1368 + 50.0 * s_a1_q3 * t1370);
     let t1372 = t41 + (0.5 * c_a1_q2 * w_a1_q2_x - 0.5 * s_a1_q2 * w_a1_q2_z);
     let t1373 = -50.0 * s_a1_q3 * t1368 + 50.0 * c_a1_q3 * t1370;
     let t1374 = 50.0 * t1372 + t1373;
@@ -4321,10 +4178,8 @@ pub fn inverse_dynamics_derivatives(
         + (t1380 + c_a1_q3 * t1388);
     let t1390 = -t1381 + (c_a1_q2 * s_a1_q3 * t1388 + s_a1_q2 * t1389);
     let t1391 = 5.0 * w_a1_q1_x;
-    let t1392 = -25.0 * t1370
-        + (-t1391 - (5.0 * w_a1_q3_z * t1369 + 5.0 * w_a1_q3_x * t70));
-    let t1393 = (-25.0 * t1372
-        + (-t1391 - (5.0 * c_a1_q2 * w_a1_q2_x - 5.0 * s_a1_q2 * w_a1_q2_z)))
+    let t1392 = -25.0 * t1370 + (-t1391 - (5.0 * w_a1_q3_z * t1369 + 5.0 * w_a1_q3_x * t70));
+    let t1393 = (-25.0 * t1372 + (-t1391 - (5.0 * c_a1_q2 * w_a1_q2_x - 5.0 * s_a1_q2 * w_a1_q2_z)))
         + (-t1373 + t1392);
     let t1394 = t1375 + t1393;
     let t1395 = (s_a1_q1 * t1390 + c_a1_q1 * t1394) + (0.1 * t1382 - 0.5 * t1383);
@@ -4355,12 +4210,10 @@ pub fn inverse_dynamics_derivatives(
     let t1419 = c_a1_q2 * t1413 - s_a1_q2 * s_a1_q3 * t1412;
     let t1420 = t1419 + (-0.25 * t1406 + 0.5 * t1409);
     let t1421 = (c_a1_q1 * t1414 - s_a1_q1 * t1417) + (0.25 * t1407 - 0.1 * t1409);
-    let t1422 = -50.0 * c_a1_q2 * c_a1_q3 * w_a1_q3_y
-        + 50.0 * s_a1_q2 * s_a1_q3 * w_a1_q3_y;
+    let t1422 = -50.0 * c_a1_q2 * c_a1_q3 * w_a1_q3_y + 50.0 * s_a1_q2 * s_a1_q3 * w_a1_q3_y;
     let t1423 = 50.0 * w_a1_q3_x;
     let t1424 = c_a1_q1 * t1422 - 50.0 * s_a1_q1 * w_a1_q3_x;
-    let t1425 = 50.0 * c_a1_q2 * s_a1_q3 * w_a1_q3_y
-        + 50.0 * s_a1_q2 * c_a1_q3 * w_a1_q3_y;
+    let t1425 = 50.0 * c_a1_q2 * s_a1_q3 * w_a1_q3_y + 50.0 * s_a1_q2 * c_a1_q3 * w_a1_q3_y;
     let t1426 = c_pitch * t1424 + s_pitch * t1425;
     let t1427 = 50.0 * c_a1_q1 * w_a1_q3_x + s_a1_q1 * t1422;
     let t1428 = c_pitch * t1425 - s_pitch * t1424;
@@ -4373,13 +4226,11 @@ pub fn inverse_dynamics_derivatives(
     let t1435 = t1434 + (-0.25 * t1424 + 0.5 * t1427);
     let t1436 = (c_a1_q1 * t1431 - s_a1_q1 * t1432) + (0.25 * t1425 - 0.1 * t1427);
     let t1437 = w_a2_q1_x + (c_a2_q2 * w_a2_q2_x - s_a2_q2 * w_a2_q2_z);
-    let t1438 = -w_a2_q3_z * t81
-        + (-2.0 * c_a2_q2 * w_a2_q2_z * c_a2_q3 - s_a2_q3 * t1437);
+    let t1438 = -w_a2_q3_z * t81 + (-2.0 * c_a2_q2 * w_a2_q2_z * c_a2_q3 - s_a2_q3 * t1437);
     let t1439 = -c_a2_q2 * s_a2_q3 - s_a2_q2 * c_a2_q3;
     let t1440 = (0.5 * w_a2_q3_z * t1439 + 0.5 * w_a2_q3_x * t81)
         + (t42 + (-2.0 * c_a2_q2 * w_a2_q2_z * s_a2_q3 + c_a2_q3 * t1437));
-    let t1441 = -50.0 * c_a2_q2 * w_a2_q2_z
-        + (50.0 * c_a2_q3 * t1438 + 50.0 * s_a2_q3 * t1440);
+    let t1441 = -50.0 * c_a2_q2 * w_a2_q2_z + (50.0 * c_a2_q3 * t1438 + 50.0 * s_a2_q3 * t1440);
     let t1442 = t42 + (0.5 * c_a2_q2 * w_a2_q2_x - 0.5 * s_a2_q2 * w_a2_q2_z);
     let t1443 = -50.0 * s_a2_q3 * t1438 + 50.0 * c_a2_q3 * t1440;
     let t1444 = 50.0 * t1442 + t1443;
@@ -4402,10 +4253,8 @@ pub fn inverse_dynamics_derivatives(
         + (t1450 + c_a2_q3 * t1458);
     let t1460 = -t1451 + (c_a2_q2 * s_a2_q3 * t1458 + s_a2_q2 * t1459);
     let t1461 = 5.0 * w_a2_q1_x;
-    let t1462 = -25.0 * t1440
-        + (-t1461 - (5.0 * w_a2_q3_z * t1439 + 5.0 * w_a2_q3_x * t81));
-    let t1463 = (-25.0 * t1442
-        + (-t1461 - (5.0 * c_a2_q2 * w_a2_q2_x - 5.0 * s_a2_q2 * w_a2_q2_z)))
+    let t1462 = -25.0 * t1440 + (-t1461 - (5.0 * w_a2_q3_z * t1439 + 5.0 * w_a2_q3_x * t81));
+    let t1463 = (-25.0 * t1442 + (-t1461 - (5.0 * c_a2_q2 * w_a2_q2_x - 5.0 * s_a2_q2 * w_a2_q2_z)))
         + (-t1443 + t1462);
     let t1464 = t1445 + t1463;
     let t1465 = (s_a2_q1 * t1460 + c_a2_q1 * t1464) + (0.1 * t1452 - 0.5 * t1453);
@@ -4436,12 +4285,10 @@ pub fn inverse_dynamics_derivatives(
     let t1489 = c_a2_q2 * t1483 - s_a2_q2 * s_a2_q3 * t1482;
     let t1490 = t1489 + (0.25 * t1476 + 0.5 * t1479);
     let t1491 = (c_a2_q1 * t1484 - s_a2_q1 * t1487) + (-0.25 * t1477 - 0.1 * t1479);
-    let t1492 = -50.0 * c_a2_q2 * c_a2_q3 * w_a2_q3_y
-        + 50.0 * s_a2_q2 * s_a2_q3 * w_a2_q3_y;
+    let t1492 = -50.0 * c_a2_q2 * c_a2_q3 * w_a2_q3_y + 50.0 * s_a2_q2 * s_a2_q3 * w_a2_q3_y;
     let t1493 = 50.0 * w_a2_q3_x;
     let t1494 = c_a2_q1 * t1492 - 50.0 * s_a2_q1 * w_a2_q3_x;
-    let t1495 = 50.0 * c_a2_q2 * s_a2_q3 * w_a2_q3_y
-        + 50.0 * s_a2_q2 * c_a2_q3 * w_a2_q3_y;
+    let t1495 = 50.0 * c_a2_q2 * s_a2_q3 * w_a2_q3_y + 50.0 * s_a2_q2 * c_a2_q3 * w_a2_q3_y;
     let t1496 = c_pitch * t1494 + s_pitch * t1495;
     let t1497 = 50.0 * c_a2_q1 * w_a2_q3_x + s_a2_q1 * t1492;
     let t1498 = c_pitch * t1495 - s_pitch * t1494;
@@ -4457,8 +4304,8 @@ pub fn inverse_dynamics_derivatives(
     tau[1] = t439 + t440;
     tau[2] = (-t202 - t201 - t200 - t199) + (-t227 - t226 - t225 - t224) + (t435 + t436);
     tau[3] = s_roll * t419 + c_roll * t431;
-    tau[4] = (-0.1 * s_roll * c_pitch * t203 - s_roll * s_pitch * t204
-        + 0.5 * c_roll * t206) + (0.5 * c_roll * t229 - s_roll * t231) + (t427 + t428);
+    tau[4] = (-0.1 * s_roll * c_pitch * t203 - s_roll * s_pitch * t204 + 0.5 * c_roll * t206)
+        + (0.5 * c_roll * t229 - s_roll * t231) + (t427 + t428);
     tau[5] = (c_roll * c_pitch * t204 - 0.1 * c_roll * s_pitch * t203)
         + (c_roll * c_pitch * t230 - 0.1 * c_roll * s_pitch * t228) + t419;
     tau[6] = t399;
@@ -4500,8 +4347,7 @@ pub fn inverse_dynamics_derivatives(
     dtau_dq[3][3] = s_roll * t487 + c_roll * (c_pitch * t490 - s_pitch * t491);
     dtau_dq[3][4] = (c_roll * t419 + s_roll * t640)
         + (-s_roll * t431 + c_roll * (c_pitch * t643 - s_pitch * t644));
-    dtau_dq[3][5] = s_roll * t792
-        + c_roll * ((-t428 + c_pitch * t795) - (t427 + s_pitch * t796));
+    dtau_dq[3][5] = s_roll * t792 + c_roll * ((-t428 + c_pitch * t795) - (t427 + s_pitch * t796));
     dtau_dq[3][6] = s_roll * t849 + c_roll * (c_pitch * t851 - s_pitch * t852);
     dtau_dq[3][7] = s_roll * t884 + c_roll * (c_pitch * t886 - s_pitch * t887);
     dtau_dq[3][8] = s_roll * t909 + c_roll * (c_pitch * t911 - s_pitch * t912);
@@ -4510,16 +4356,13 @@ pub fn inverse_dynamics_derivatives(
     dtau_dq[3][11] = s_roll * t1021 + c_roll * (c_pitch * t1023 - s_pitch * t1024);
     dtau_dq[4][2] = 72000.0 * s_roll * c_pitch;
     dtau_dq[4][3] = c_pitch * t491 + s_pitch * t490;
-    dtau_dq[4][4] = (-0.1 * (t645 + s_roll * c_pitch * t646)
-        - (t647 + s_roll * s_pitch * t648)
-        + (-0.5 * s_roll * t206 + 0.5 * c_roll * (t613 - t614 + t615 - t616)))
+    dtau_dq[4][4] = (-0.1 * (t645 + s_roll * c_pitch * t646) - (t647 + s_roll * s_pitch * t648)
+            + (-0.5 * s_roll * t206 + 0.5 * c_roll * (t613 - t614 + t615 - t616)))
         + ((-0.5 * s_roll * t229 + 0.5 * c_roll * (t622 - t623 + t624 - t625))
-            - (c_roll * t231 + s_roll * (s_pitch * t649 + 0.1 * c_pitch * t650)))
+                - (c_roll * t231 + s_roll * (s_pitch * t649 + 0.1 * c_pitch * t650)))
         + (c_pitch * t644 + s_pitch * t643);
-    dtau_dq[4][5] = (-0.1 * (-t652 + s_roll * c_pitch * t797)
-        - (t651 + s_roll * s_pitch * t798))
-        - s_roll
-            * ((c_pitch * t230 + s_pitch * t799)
+    dtau_dq[4][5] = (-0.1 * (-t652 + s_roll * c_pitch * t797) - (t651 + s_roll * s_pitch * t798))
+        - s_roll * ((c_pitch * t230 + s_pitch * t799)
                 + (-0.1 * s_pitch * t228 + 0.1 * c_pitch * t800))
         + ((-t430 + c_pitch * t796) + (t429 + s_pitch * t795));
     dtau_dq[4][6] = c_pitch * t852 + s_pitch * t851;
@@ -4533,11 +4376,11 @@ pub fn inverse_dynamics_derivatives(
     dtau_dq[5][4] = t640
         + ((c_roll * c_pitch * t648 - t651) - 0.1 * (c_roll * s_pitch * t646 - t652))
         + ((c_roll * c_pitch * t649 - s_roll * c_pitch * t230)
-            - 0.1 * (c_roll * s_pitch * t650 - s_roll * s_pitch * t228));
+                - 0.1 * (c_roll * s_pitch * t650 - s_roll * s_pitch * t228));
     dtau_dq[5][5] = t792
         + ((-t647 + c_roll * c_pitch * t798) - 0.1 * (t645 + c_roll * s_pitch * t797))
         + ((c_roll * c_pitch * t799 - c_roll * s_pitch * t230)
-            - 0.1 * (c_roll * c_pitch * t228 + c_roll * s_pitch * t800));
+                - 0.1 * (c_roll * c_pitch * t228 + c_roll * s_pitch * t800));
     dtau_dq[5][6] = t849;
     dtau_dq[5][7] = t884;
     dtau_dq[5][8] = t909;
@@ -4621,7 +4464,7 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqd[4][2] = 3600.0 * s_roll * c_pitch;
     dtau_dqd[4][3] = c_pitch * t1130 + s_pitch * t1129;
     dtau_dqd[4][4] = (-0.1 * s_roll * c_pitch * t1257 - s_roll * s_pitch * t1258
-        + 0.5 * c_roll * (t1234 - t1235 + t1236 - t1237))
+            + 0.5 * c_roll * (t1234 - t1235 + t1236 - t1237))
         + (c_pitch * t1256 + s_pitch * t1255);
     dtau_dqd[4][5] = (-0.1 * s_roll * c_pitch * t1365 - s_roll * s_pitch * t1366)
         + (c_pitch * t1364 + s_pitch * t1363);
@@ -4706,11 +4549,8 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqdd[2][10] = s_roll * s_a2_q1 * t188 + c_roll * t195;
     dtau_dqdd[2][11] = c_roll * t87 + s_roll * s_a2_q1 * t85;
     dtau_dqdd[3][3] = s_roll * t160
-        + c_roll
-            * (s_roll * t158
-                + c_roll
-                    * (c_pitch * (-t153 + c_pitch * t145)
-                        - s_pitch * (t156 - s_pitch * t140)));
+        + c_roll * (s_roll * t158
+                + c_roll * (c_pitch * (-t153 + c_pitch * t145) - s_pitch * (t156 - s_pitch * t140)));
     dtau_dqdd[3][4] = s_roll * t155 + c_roll * (c_pitch * t157 - s_pitch * t154);
     dtau_dqdd[3][5] = t160;
     dtau_dqdd[3][6] = s_roll * t164 + c_roll * (c_pitch * t165 - s_pitch * t163);
@@ -5044,18 +4884,20 @@ pub fn forward_dynamics_derivatives(
     let t152 = 0.1 * c_a1_q1 * t133;
     let t153 = 0.1 * s_a1_q1 * t133;
     let t154 = (-t121 + (c_a2_q1 * c_a2_q1 * t118 + s_a2_q1 * s_a2_q1 * t119) + t126
-        + 13.050000000000004)
+            + 13.050000000000004)
         + (-t145 + (c_a1_q1 * c_a1_q1 * t142 + s_a1_q1 * s_a1_q1 * t143) + t150
-            + 13.050000000000004) + 270.0;
-    let t155 = (0.25 * c_a2_q1 * t109 - t127
-        + (c_a2_q1 * s_a2_q1 * t118 - c_a2_q1 * s_a2_q1 * t119) + 22.5)
-        + (-0.25 * c_a1_q1 * t133 - t151
-            + (c_a1_q1 * s_a1_q1 * t142 - c_a1_q1 * s_a1_q1 * t143) - 22.5);
+                + 13.050000000000004)
+        + 270.0;
+    let t155 = (0.25 * c_a2_q1 * t109 - t127 + (c_a2_q1 * s_a2_q1 * t118 - c_a2_q1 * s_a2_q1 * t119)
+            + 22.5)
+        + (-0.25 * c_a1_q1 * t133 - t151 + (c_a1_q1 * s_a1_q1 * t142 - c_a1_q1 * s_a1_q1 * t143)
+                - 22.5);
     let t156 = (-0.5 * t120 - t128 + t122 - 9.0) + (-0.5 * t144 - t152 + t146 - 9.0);
     let t157 = (t127 + (s_a2_q1 * s_a2_q1 * t118 + c_a2_q1 * c_a2_q1 * t119) + t126
-        + 46.800000000000004)
+            + 46.800000000000004)
         + (-t151 + (s_a1_q1 * s_a1_q1 * t142 + c_a1_q1 * c_a1_q1 * t143) + t150
-            + 46.800000000000004) + 1050.0;
+                + 46.800000000000004)
+        + 1050.0;
     let t158 = (0.25 * t120 - t129 + t123 + 4.5) + (-0.25 * t144 - t153 + t147 - 4.5);
     let t159 = (t115 - 0.2 * t120 + t126 + 56.25000000000001)
         + (t139 - 0.2 * t144 + t150 + 56.25000000000001) + 1300.0;
@@ -5163,8 +5005,7 @@ pub fn forward_dynamics_derivatives(
     let t261 = t256 + t258;
     let t262 = t260 + (-t244 + t257);
     let t263 = a1_q3_dot * w_a1_q3_x;
-    let t264 = (s_a1_q3 * ((c_a1_q2 * t243 - s_a1_q2 * t229) - t253) + c_a1_q3 * t255)
-        + t263;
+    let t264 = (s_a1_q3 * ((c_a1_q2 * t243 - s_a1_q2 * t229) - t253) + c_a1_q3 * t255) + t263;
     let t265 = -t233 + w_platform_y * t34;
     let t266 = w_platform_z * t33 - w_platform_x * t34;
     let t267 = t236 - w_platform_y * t33;
@@ -5194,8 +5035,7 @@ pub fn forward_dynamics_derivatives(
     let t291 = t286 + t288;
     let t292 = t290 + (-t274 + t287);
     let t293 = a2_q3_dot * w_a2_q3_x;
-    let t294 = (s_a2_q3 * ((c_a2_q2 * t273 - s_a2_q2 * t229) - t283) + c_a2_q3 * t285)
-        + t293;
+    let t294 = (s_a2_q3 * ((c_a2_q2 * t273 - s_a2_q2 * t229) - t283) + c_a2_q3 * t285) + t293;
     let t295 = 250.0 * w_platform_z * w_platform_y;
     let t296 = 780.0 * w_platform_x * w_platform_y;
     let t297 = 1030.0 * w_platform_x * w_platform_z;
@@ -5289,10 +5129,10 @@ pub fn forward_dynamics_derivatives(
     let t383 = t366 + t381;
     let t384 = t362 + t377;
     let t385 = ((270.0 * t228 + t295)
-        + ((c_a2_q1 * t363 - s_a2_q1 * t364) + (-0.25 * t362 - 0.1 * t366)))
+            + ((c_a2_q1 * t363 - s_a2_q1 * t364) + (-0.25 * t362 - 0.1 * t366)))
         + ((c_a1_q1 * t378 - s_a1_q1 * t379) + (0.25 * t377 - 0.1 * t381));
     let t386 = ((1050.0 * t222 - t297)
-        + ((s_a2_q1 * t363 + c_a2_q1 * t364) + (-0.5 * t362 + 0.1 * t365)))
+            + ((s_a2_q1 * t363 + c_a2_q1 * t364) + (-0.5 * t362 + 0.1 * t365)))
         + ((s_a1_q1 * t378 + c_a1_q1 * t379) + (-0.5 * t377 + 0.1 * t380));
     let t387 = ((1300.0 * t229 + t296) + (t359 + (0.25 * t365 + 0.5 * t366)))
         + (t374 + (-0.25 * t380 + 0.5 * t381));
@@ -5443,7 +5283,8 @@ pub fn forward_dynamics_derivatives(
     let t1183 = (-t1180 + (s_roll * t34 + w_platform_y * t67)) + (t1182 + t1181);
     let t1184 = 0.5 * t921 - 0.1 * t1177;
     let t1185 = ((c_roll * c_pitch * t33 + w_platform_z * t70)
-        - (w_platform_x * t67 - c_roll * s_pitch * t34)) + t1184;
+            - (w_platform_x * t67 - c_roll * s_pitch * t34))
+        + t1184;
     let t1186 = c_a2_q1 * t1183 + s_a2_q1 * t1185;
     let t1187 = (0.5 * w_a2_q1_z * t40 + 0.5 * t1176) + (t1179 + t1186);
     let t1188 = (w_a2_q1_z * t40 + t1176) + (t1178 + t1186);
@@ -5455,8 +5296,7 @@ pub fn forward_dynamics_derivatives(
     let t1194 = t1193 + (-2.0 * t41 * w_a2_q2_y - 2.0 * w_a2_q2_z * t49);
     let t1195 = s_a2_q2 * t1188 + c_a2_q2 * t1192;
     let t1196 = (w_a2_q2_z * t48 + w_a2_q2_x * t49) + (-t1178 + t1195);
-    let t1197 = (-t41 * w_a2_q3_y - w_a2_q3_z * t54)
-        + (c_a2_q3 * t1194 - s_a2_q3 * t1196);
+    let t1197 = (-t41 * w_a2_q3_y - w_a2_q3_z * t54) + (c_a2_q3 * t1194 - s_a2_q3 * t1196);
     let t1198 = (0.5 * w_a2_q3_z * t53 + 0.5 * w_a2_q3_x * t54)
         + (-t1179 + (s_a2_q3 * t1194 + c_a2_q3 * t1196));
     let t1199 = 50.0 * ((-t41 * w_a2_q2_y - w_a2_q2_z * t49) + t1193)
@@ -5474,8 +5314,7 @@ pub fn forward_dynamics_derivatives(
     let t1210 = a2_q2_dot * t48 + (s_a2_q2 * t1206 + c_a2_q2 * t921);
     let t1211 = (0.5 * w_a2_q2_y * t48 + 0.5 * t41 * w_a2_q2_x) + (t1209 + 0.5 * t1210);
     let t1212 = a2_q3_dot * t53
-        + (s_a2_q3 * (-a2_q2_dot * t49 + (c_a2_q2 * t1206 - s_a2_q2 * t921))
-            + c_a2_q3 * t1210);
+        + (s_a2_q3 * (-a2_q2_dot * t49 + (c_a2_q2 * t1206 - s_a2_q2 * t921)) + c_a2_q3 * t1210);
     let t1213 = (0.5 * w_a2_q3_y * t53 + 0.5 * t41 * w_a2_q3_x)
         + (((w_a2_q2_y * t48 + t41 * w_a2_q2_x) + (t1209 + t1210)) + 0.5 * t1212);
     let t1214 = 50.0 * t1213;
@@ -5488,7 +5327,7 @@ pub fn forward_dynamics_derivatives(
     let t1221 = (-t1180 + (s_roll * t12 + w_platform_y * t73)) + (t1182 - t1181);
     let t1222 = t1184
         + ((c_roll * c_pitch * t8 + w_platform_z * t74)
-            - (w_platform_x * t73 - c_roll * s_pitch * t12));
+                - (w_platform_x * t73 - c_roll * s_pitch * t12));
     let t1223 = c_a1_q1 * t1221 + s_a1_q1 * t1222;
     let t1224 = (0.5 * w_a1_q1_z * t18 + 0.5 * t1218) + (t1220 + t1223);
     let t1225 = (w_a1_q1_z * t18 + t1218) + (t1219 + t1223);
@@ -5498,8 +5337,7 @@ pub fn forward_dynamics_derivatives(
     let t1229 = t1228 + (-2.0 * t19 * w_a1_q2_y - 2.0 * w_a1_q2_z * t27);
     let t1230 = s_a1_q2 * t1225 + c_a1_q2 * t1227;
     let t1231 = (w_a1_q2_z * t26 + w_a1_q2_x * t27) + (-t1219 + t1230);
-    let t1232 = (-t19 * w_a1_q3_y - w_a1_q3_z * t32)
-        + (c_a1_q3 * t1229 - s_a1_q3 * t1231);
+    let t1232 = (-t19 * w_a1_q3_y - w_a1_q3_z * t32) + (c_a1_q3 * t1229 - s_a1_q3 * t1231);
     let t1233 = (0.5 * w_a1_q3_z * t31 + 0.5 * w_a1_q3_x * t32)
         + (-t1220 + (s_a1_q3 * t1229 + c_a1_q3 * t1231));
     let t1234 = 50.0 * ((-t19 * w_a1_q2_y - w_a1_q2_z * t27) + t1228)
@@ -5517,8 +5355,7 @@ pub fn forward_dynamics_derivatives(
     let t1245 = a1_q2_dot * t26 + (s_a1_q2 * t1241 + c_a1_q2 * t921);
     let t1246 = (0.5 * w_a1_q2_y * t26 + 0.5 * t19 * w_a1_q2_x) + (t1244 + 0.5 * t1245);
     let t1247 = a1_q3_dot * t31
-        + (s_a1_q3 * (-a1_q2_dot * t27 + (c_a1_q2 * t1241 - s_a1_q2 * t921))
-            + c_a1_q3 * t1245);
+        + (s_a1_q3 * (-a1_q2_dot * t27 + (c_a1_q2 * t1241 - s_a1_q2 * t921)) + c_a1_q3 * t1245);
     let t1248 = (0.5 * w_a1_q3_y * t31 + 0.5 * t19 * w_a1_q3_x)
         + (((w_a1_q2_y * t26 + t19 * w_a1_q2_x) + (t1244 + t1245)) + 0.5 * t1247);
     let t1249 = 50.0 * t1248;
@@ -5537,48 +5374,42 @@ pub fn forward_dynamics_derivatives(
     let t1260 = t1258 + t1259;
     let t1261 = c_pitch * t1256 - s_pitch * t1253;
     let t1262 = c_roll * t1260 - s_roll * t1261;
-    let t1263 = 25.0 * t1213
-        + (5.0 * t1212 + (5.0 * w_a2_q3_y * t53 + 5.0 * t41 * w_a2_q3_x));
-    let t1264 = (25.0 * t1211
-        + (5.0 * t1210 + (5.0 * w_a2_q2_y * t48 + 5.0 * t41 * w_a2_q2_x)))
+    let t1263 = 25.0 * t1213 + (5.0 * t1212 + (5.0 * w_a2_q3_y * t53 + 5.0 * t41 * w_a2_q3_x));
+    let t1264 = (25.0 * t1211 + (5.0 * t1210 + (5.0 * w_a2_q2_y * t48 + 5.0 * t41 * w_a2_q2_x)))
         + (t1214 + c_a2_q3 * t1263);
     let t1265 = (-40.0 * t1208 + (8.0 * t1206 - (8.0 * w_a2_q1_z * t41 + 8.0 * t1205)))
         + (-t1215 + (c_a2_q2 * s_a2_q3 * t1263 + s_a2_q2 * t1264));
     let t1266 = 5.0 * t1178;
-    let t1267 = -25.0 * t1198
-        + (t1266 - (5.0 * w_a2_q3_z * t53 + 5.0 * w_a2_q3_x * t54));
-    let t1268 = (-25.0 * t1200
-        + (t1266 - (5.0 * w_a2_q2_z * t48 + 5.0 * w_a2_q2_x * t49))) + (-t1201 + t1267);
+    let t1267 = -25.0 * t1198 + (t1266 - (5.0 * w_a2_q3_z * t53 + 5.0 * w_a2_q3_x * t54));
+    let t1268 = (-25.0 * t1200 + (t1266 - (5.0 * w_a2_q2_z * t48 + 5.0 * w_a2_q2_x * t49)))
+        + (-t1201 + t1267);
     let t1269 = (40.0 * t1187 + (8.0 * t1178 + (8.0 * w_a2_q1_z * t40 + 8.0 * t1176)))
         + (t1203 + t1268);
-    let t1270 = 25.0 * t1248
-        + (5.0 * t1247 + (5.0 * w_a1_q3_y * t31 + 5.0 * t19 * w_a1_q3_x));
-    let t1271 = (25.0 * t1246
-        + (5.0 * t1245 + (5.0 * w_a1_q2_y * t26 + 5.0 * t19 * w_a1_q2_x)))
+    let t1270 = 25.0 * t1248 + (5.0 * t1247 + (5.0 * w_a1_q3_y * t31 + 5.0 * t19 * w_a1_q3_x));
+    let t1271 = (25.0 * t1246 + (5.0 * t1245 + (5.0 * w_a1_q2_y * t26 + 5.0 * t19 * w_a1_q2_x)))
         + (t1249 + c_a1_q3 * t1270);
     let t1272 = (-40.0 * t1243 + (8.0 * t1241 - (8.0 * w_a1_q1_z * t19 + 8.0 * t1240)))
         + (-t1250 + (c_a1_q2 * s_a1_q3 * t1270 + s_a1_q2 * t1271));
     let t1273 = 5.0 * t1219;
-    let t1274 = -25.0 * t1233
-        + (t1273 - (5.0 * w_a1_q3_z * t31 + 5.0 * w_a1_q3_x * t32));
-    let t1275 = (-25.0 * t1235
-        + (t1273 - (5.0 * w_a1_q2_z * t26 + 5.0 * w_a1_q2_x * t27))) + (-t1236 + t1274);
+    let t1274 = -25.0 * t1233 + (t1273 - (5.0 * w_a1_q3_z * t31 + 5.0 * w_a1_q3_x * t32));
+    let t1275 = (-25.0 * t1235 + (t1273 - (5.0 * w_a1_q2_z * t26 + 5.0 * w_a1_q2_x * t27)))
+        + (-t1236 + t1274);
     let t1276 = (40.0 * t1224 + (8.0 * t1219 + (8.0 * w_a1_q1_z * t18 + 8.0 * t1218)))
         + (t1238 + t1275);
     let t1277 = ((1050.0 * roll_dot * c_roll
-        - (-1030.0 * c_roll * s_pitch * w_platform_z
-            + 1030.0 * c_roll * c_pitch * w_platform_x))
-        + ((s_a2_q1 * t1265 + c_a2_q1 * t1269) + (0.1 * t1217 - 0.5 * t1254)))
+                - (-1030.0 * c_roll * s_pitch * w_platform_z
+                        + 1030.0 * c_roll * c_pitch * w_platform_x))
+            + ((s_a2_q1 * t1265 + c_a2_q1 * t1269) + (0.1 * t1217 - 0.5 * t1254)))
         + ((s_a1_q1 * t1272 + c_a1_q1 * t1276) + (0.1 * t1252 - 0.5 * t1255));
     let t1278 = c_a2_q2 * t1264 - s_a2_q2 * s_a2_q3 * t1263;
     let t1279 = c_a1_q2 * t1271 - s_a1_q2 * s_a1_q3 * t1270;
     let t1280 = ((1300.0 * t921
-        + (-780.0 * c_roll * s_pitch * w_platform_y + 780.0 * s_roll * w_platform_x))
-        + (t1278 + (0.25 * t1217 + 0.5 * t1258)))
+                + (-780.0 * c_roll * s_pitch * w_platform_y + 780.0 * s_roll * w_platform_x))
+            + (t1278 + (0.25 * t1217 + 0.5 * t1258)))
         + (t1279 + (-0.25 * t1252 + 0.5 * t1259));
     let t1281 = ((270.0 * t1177
-        + (250.0 * c_roll * c_pitch * w_platform_y + 250.0 * s_roll * w_platform_z))
-        + ((c_a2_q1 * t1265 - s_a2_q1 * t1269) + (-0.25 * t1254 - 0.1 * t1258)))
+                + (250.0 * c_roll * c_pitch * w_platform_y + 250.0 * s_roll * w_platform_z))
+            + ((c_a2_q1 * t1265 - s_a2_q1 * t1269) + (-0.25 * t1254 - 0.1 * t1258)))
         + ((c_a1_q1 * t1272 - s_a1_q1 * t1276) + (0.25 * t1255 - 0.1 * t1259));
     let t1282 = c_pitch * c_a2_q1 * w_a2_q1_z;
     let t1283 = -pitch_dot * s_pitch + t645;
@@ -5630,8 +5461,7 @@ pub fn forward_dynamics_derivatives(
     let t1326 = (0.5 * w_a2_q2_y * t77 - 0.5 * t1323) + (t1324 + 0.5 * t1325);
     let t1327 = c_pitch * s_a2_q1 * w_a2_q3_x;
     let t1328 = a2_q3_dot * t1311
-        + (s_a2_q3 * (-a2_q2_dot * t76 + (c_a2_q2 * t1320 - s_a2_q2 * t1288))
-            + c_a2_q3 * t1325);
+        + (s_a2_q3 * (-a2_q2_dot * t76 + (c_a2_q2 * t1320 - s_a2_q2 * t1288)) + c_a2_q3 * t1325);
     let t1329 = (0.5 * w_a2_q3_y * t1311 - 0.5 * t1327)
         + (((w_a2_q2_y * t77 - t1323) + (t1324 + t1325)) + 0.5 * t1328);
     let t1330 = 50.0 * t1329;
@@ -5677,8 +5507,7 @@ pub fn forward_dynamics_derivatives(
     let t1367 = (0.5 * w_a1_q2_y * t80 - 0.5 * t1364) + (t1365 + 0.5 * t1366);
     let t1368 = c_pitch * s_a1_q1 * w_a1_q3_x;
     let t1369 = a1_q3_dot * t1352
-        + (s_a1_q3 * (-a1_q2_dot * t79 + (c_a1_q2 * t1361 - s_a1_q2 * t1288))
-            + c_a1_q3 * t1366);
+        + (s_a1_q3 * (-a1_q2_dot * t79 + (c_a1_q2 * t1361 - s_a1_q2 * t1288)) + c_a1_q3 * t1366);
     let t1370 = (0.5 * w_a1_q3_y * t1352 - 0.5 * t1368)
         + (((w_a1_q2_y * t80 - t1364) + (t1365 + t1366)) + 0.5 * t1369);
     let t1371 = 50.0 * t1370;
@@ -5702,40 +5531,36 @@ pub fn forward_dynamics_derivatives(
     let t1389 = 25.0 * t1329 + (5.0 * t1328 + (5.0 * w_a2_q3_y * t1311 - 5.0 * t1327));
     let t1390 = (25.0 * t1326 + (5.0 * t1325 + (5.0 * w_a2_q2_y * t77 - 5.0 * t1323)))
         + (t1330 + c_a2_q3 * t1389);
-    let t1391 = (-40.0 * t1322
-        + (8.0 * t1320 - (-8.0 * t1319 + 8.0 * s_pitch * w_a2_q1_y)))
+    let t1391 = (-40.0 * t1322 + (8.0 * t1320 - (-8.0 * t1319 + 8.0 * s_pitch * w_a2_q1_y)))
         + (-t1331 + (c_a2_q2 * s_a2_q3 * t1389 + s_a2_q2 * t1390));
     let t1392 = 5.0 * t1284;
-    let t1393 = -25.0 * t1312
-        + (t1392 - (5.0 * w_a2_q3_z * t1311 + 5.0 * w_a2_q3_x * t78));
-    let t1394 = (-25.0 * t1314
-        + (t1392 - (5.0 * w_a2_q2_z * t77 + 5.0 * w_a2_q2_x * t76))) + (-t1315 + t1393);
-    let t1395 = (40.0 * t1296
-        + (8.0 * t1284 + (8.0 * t1282 + 8.0 * s_pitch * w_a2_q1_x))) + (t1317 + t1394);
+    let t1393 = -25.0 * t1312 + (t1392 - (5.0 * w_a2_q3_z * t1311 + 5.0 * w_a2_q3_x * t78));
+    let t1394 = (-25.0 * t1314 + (t1392 - (5.0 * w_a2_q2_z * t77 + 5.0 * w_a2_q2_x * t76)))
+        + (-t1315 + t1393);
+    let t1395 = (40.0 * t1296 + (8.0 * t1284 + (8.0 * t1282 + 8.0 * s_pitch * w_a2_q1_x)))
+        + (t1317 + t1394);
     let t1396 = 25.0 * t1370 + (5.0 * t1369 + (5.0 * w_a1_q3_y * t1352 - 5.0 * t1368));
     let t1397 = (25.0 * t1367 + (5.0 * t1366 + (5.0 * w_a1_q2_y * t80 - 5.0 * t1364)))
         + (t1371 + c_a1_q3 * t1396);
-    let t1398 = (-40.0 * t1363
-        + (8.0 * t1361 - (-8.0 * t1360 + 8.0 * s_pitch * w_a1_q1_y)))
+    let t1398 = (-40.0 * t1363 + (8.0 * t1361 - (-8.0 * t1360 + 8.0 * s_pitch * w_a1_q1_y)))
         + (-t1372 + (c_a1_q2 * s_a1_q3 * t1396 + s_a1_q2 * t1397));
     let t1399 = 5.0 * t1335;
-    let t1400 = -25.0 * t1353
-        + (t1399 - (5.0 * w_a1_q3_z * t1352 + 5.0 * w_a1_q3_x * t81));
-    let t1401 = (-25.0 * t1355
-        + (t1399 - (5.0 * w_a1_q2_z * t80 + 5.0 * w_a1_q2_x * t79))) + (-t1356 + t1400);
-    let t1402 = (40.0 * t1340
-        + (8.0 * t1335 + (8.0 * t1334 + 8.0 * s_pitch * w_a1_q1_x))) + (t1358 + t1401);
+    let t1400 = -25.0 * t1353 + (t1399 - (5.0 * w_a1_q3_z * t1352 + 5.0 * w_a1_q3_x * t81));
+    let t1401 = (-25.0 * t1355 + (t1399 - (5.0 * w_a1_q2_z * t80 + 5.0 * w_a1_q2_x * t79)))
+        + (-t1356 + t1400);
+    let t1402 = (40.0 * t1340 + (8.0 * t1335 + (8.0 * t1334 + 8.0 * s_pitch * w_a1_q1_x)))
+        + (t1358 + t1401);
     let t1403 = ((1050.0 * yaw_dot * c_roll
-        - (1030.0 * c_pitch * w_platform_z + 1030.0 * s_pitch * w_platform_x))
-        + ((s_a2_q1 * t1391 + c_a2_q1 * t1395) + (0.1 * t1333 - 0.5 * t1376)))
+                - (1030.0 * c_pitch * w_platform_z + 1030.0 * s_pitch * w_platform_x))
+            + ((s_a2_q1 * t1391 + c_a2_q1 * t1395) + (0.1 * t1333 - 0.5 * t1376)))
         + ((s_a1_q1 * t1398 + c_a1_q1 * t1402) + (0.1 * t1374 - 0.5 * t1377));
     let t1404 = c_a2_q2 * t1390 - s_a2_q2 * s_a2_q3 * t1389;
     let t1405 = c_a1_q2 * t1397 - s_a1_q2 * s_a1_q3 * t1396;
     let t1406 = ((780.0 * c_pitch * w_platform_y + 1300.0 * t1288)
-        + (t1404 + (0.25 * t1333 + 0.5 * t1380)))
+            + (t1404 + (0.25 * t1333 + 0.5 * t1380)))
         + (t1405 + (-0.25 * t1374 + 0.5 * t1381));
     let t1407 = ((270.0 * t1283 + 250.0 * s_pitch * w_platform_y)
-        + ((c_a2_q1 * t1391 - s_a2_q1 * t1395) + (-0.25 * t1376 - 0.1 * t1380)))
+            + ((c_a2_q1 * t1391 - s_a2_q1 * t1395) + (-0.25 * t1376 - 0.1 * t1380)))
         + ((c_a1_q1 * t1398 - s_a1_q1 * t1402) + (0.25 * t1377 - 0.1 * t1381));
     let t1408 = -t1385 - t1386 - t1387 - t1388;
     let t1409 = -t1385 - t1386 + t1387 + t1388;
@@ -5755,8 +5580,7 @@ pub fn forward_dynamics_derivatives(
     let t1423 = s_a2_q1 * s_a2_q2 * w_a2_q2_x;
     let t1424 = s_a2_q2 * t1417 + c_a2_q2 * t1419;
     let t1425 = (t1422 + t1423) + (-t1410 + t1424);
-    let t1426 = (-c_a2_q1 * w_a2_q3_y - w_a2_q3_z * t82)
-        + (c_a2_q3 * t1421 - s_a2_q3 * t1425);
+    let t1426 = (-c_a2_q1 * w_a2_q3_y - w_a2_q3_z * t82) + (c_a2_q3 * t1421 - s_a2_q3 * t1425);
     let t1427 = s_a2_q1 * c_a2_q2 * c_a2_q3 - s_a2_q1 * s_a2_q2 * s_a2_q3;
     let t1428 = (0.5 * w_a2_q3_z * t1427 + 0.5 * w_a2_q3_x * t82)
         + (-t1411 + (s_a2_q3 * t1421 + c_a2_q3 * t1425));
@@ -5775,8 +5599,7 @@ pub fn forward_dynamics_derivatives(
     let t1440 = s_a2_q1 * a2_q2_dot * c_a2_q2 + (t824 + s_a2_q2 * t1435);
     let t1441 = (0.5 * t1438 + 0.5 * c_a2_q1 * w_a2_q2_x) + (t1439 + 0.5 * t1440);
     let t1442 = a2_q3_dot * t1427
-        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t835 + c_a2_q2 * t1435))
-            + c_a2_q3 * t1440);
+        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t835 + c_a2_q2 * t1435)) + c_a2_q3 * t1440);
     let t1443 = (0.5 * w_a2_q3_y * t1427 + 0.5 * c_a2_q1 * w_a2_q3_x)
         + (((t1438 + c_a2_q1 * w_a2_q2_x) + (t1439 + t1440)) + 0.5 * t1442);
     let t1444 = 50.0 * t1443;
@@ -5798,8 +5621,7 @@ pub fn forward_dynamics_derivatives(
     let t1460 = s_a1_q1 * s_a1_q2 * w_a1_q2_x;
     let t1461 = s_a1_q2 * t1454 + c_a1_q2 * t1456;
     let t1462 = (t1459 + t1460) + (-t1448 + t1461);
-    let t1463 = (-c_a1_q1 * w_a1_q3_y - w_a1_q3_z * t83)
-        + (c_a1_q3 * t1458 - s_a1_q3 * t1462);
+    let t1463 = (-c_a1_q1 * w_a1_q3_y - w_a1_q3_z * t83) + (c_a1_q3 * t1458 - s_a1_q3 * t1462);
     let t1464 = s_a1_q1 * c_a1_q2 * c_a1_q3 - s_a1_q1 * s_a1_q2 * s_a1_q3;
     let t1465 = (0.5 * w_a1_q3_z * t1464 + 0.5 * w_a1_q3_x * t83)
         + (-t1449 + (s_a1_q3 * t1458 + c_a1_q3 * t1462));
@@ -5818,8 +5640,7 @@ pub fn forward_dynamics_derivatives(
     let t1477 = s_a1_q1 * a1_q2_dot * c_a1_q2 + (t873 + s_a1_q2 * t1472);
     let t1478 = (0.5 * t1475 + 0.5 * c_a1_q1 * w_a1_q2_x) + (t1476 + 0.5 * t1477);
     let t1479 = a1_q3_dot * t1464
-        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t881 + c_a1_q2 * t1472))
-            + c_a1_q3 * t1477);
+        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t881 + c_a1_q2 * t1472)) + c_a1_q3 * t1477);
     let t1480 = (0.5 * w_a1_q3_y * t1464 + 0.5 * c_a1_q1 * w_a1_q3_x)
         + (((t1475 + c_a1_q1 * w_a1_q2_x) + (t1476 + t1477)) + 0.5 * t1479);
     let t1481 = 50.0 * t1480;
@@ -5842,32 +5663,24 @@ pub fn forward_dynamics_derivatives(
     let t1496 = 18000.0 * t926;
     let t1497 = 25.0 * t1443
         + (5.0 * t1442 + (5.0 * w_a2_q3_y * t1427 + 5.0 * c_a2_q1 * w_a2_q3_x));
-    let t1498 = (25.0 * t1441
-        + (5.0 * t1440 + (5.0 * t1438 + 5.0 * c_a2_q1 * w_a2_q2_x)))
+    let t1498 = (25.0 * t1441 + (5.0 * t1440 + (5.0 * t1438 + 5.0 * c_a2_q1 * w_a2_q2_x)))
         + (t1444 + c_a2_q3 * t1497);
     let t1499 = (-40.0 * t1437 + (-8.0 * c_a2_q1 * w_a2_q1_z + 8.0 * t1435))
         + (-t1445 + (c_a2_q2 * s_a2_q3 * t1497 + s_a2_q2 * t1498));
     let t1500 = 5.0 * t1410;
-    let t1501 = -25.0 * t1428
-        + (t1500 - (5.0 * w_a2_q3_z * t1427 + 5.0 * w_a2_q3_x * t82));
-    let t1502 = (-25.0 * t1430 + (t1500 - (5.0 * t1422 + 5.0 * t1423)))
-        + (-t1431 + t1501);
-    let t1503 = (40.0 * t1415 + (8.0 * s_a2_q1 * w_a2_q1_z + 8.0 * t1410))
-        + (t1433 + t1502);
+    let t1501 = -25.0 * t1428 + (t1500 - (5.0 * w_a2_q3_z * t1427 + 5.0 * w_a2_q3_x * t82));
+    let t1502 = (-25.0 * t1430 + (t1500 - (5.0 * t1422 + 5.0 * t1423))) + (-t1431 + t1501);
+    let t1503 = (40.0 * t1415 + (8.0 * s_a2_q1 * w_a2_q1_z + 8.0 * t1410)) + (t1433 + t1502);
     let t1504 = 25.0 * t1480
         + (5.0 * t1479 + (5.0 * w_a1_q3_y * t1464 + 5.0 * c_a1_q1 * w_a1_q3_x));
-    let t1505 = (25.0 * t1478
-        + (5.0 * t1477 + (5.0 * t1475 + 5.0 * c_a1_q1 * w_a1_q2_x)))
+    let t1505 = (25.0 * t1478 + (5.0 * t1477 + (5.0 * t1475 + 5.0 * c_a1_q1 * w_a1_q2_x)))
         + (t1481 + c_a1_q3 * t1504);
     let t1506 = (-40.0 * t1474 + (-8.0 * c_a1_q1 * w_a1_q1_z + 8.0 * t1472))
         + (-t1482 + (c_a1_q2 * s_a1_q3 * t1504 + s_a1_q2 * t1505));
     let t1507 = 5.0 * t1448;
-    let t1508 = -25.0 * t1465
-        + (t1507 - (5.0 * w_a1_q3_z * t1464 + 5.0 * w_a1_q3_x * t83));
-    let t1509 = (-25.0 * t1467 + (t1507 - (5.0 * t1459 + 5.0 * t1460)))
-        + (-t1468 + t1508);
-    let t1510 = (40.0 * t1452 + (8.0 * s_a1_q1 * w_a1_q1_z + 8.0 * t1448))
-        + (t1470 + t1509);
+    let t1508 = -25.0 * t1465 + (t1507 - (5.0 * w_a1_q3_z * t1464 + 5.0 * w_a1_q3_x * t83));
+    let t1509 = (-25.0 * t1467 + (t1507 - (5.0 * t1459 + 5.0 * t1460))) + (-t1468 + t1508);
+    let t1510 = (40.0 * t1452 + (8.0 * s_a1_q1 * w_a1_q1_z + 8.0 * t1448)) + (t1470 + t1509);
     let t1511 = ((s_a2_q1 * t1499 + c_a2_q1 * t1503) + (0.1 * t1447 - 0.5 * t1486))
         + ((s_a1_q1 * t1506 + c_a1_q1 * t1510) + (0.1 * t1484 - 0.5 * t1487));
     let t1512 = c_a2_q2 * t1498 - s_a2_q2 * s_a2_q3 * t1497;
@@ -5875,18 +5688,16 @@ pub fn forward_dynamics_derivatives(
     let t1514 = (2080.0 * w_platform_x + (t1512 + (0.25 * t1447 + 0.5 * t1490)))
         + (t1513 + (-0.25 * t1484 + 0.5 * t1491));
     let t1515 = (-20.0 * w_platform_z
-        + ((c_a2_q1 * t1499 - s_a2_q1 * t1503) + (-0.25 * t1486 - 0.1 * t1490)))
+            + ((c_a2_q1 * t1499 - s_a2_q1 * t1503) + (-0.25 * t1486 - 0.1 * t1490)))
         + ((c_a1_q1 * t1506 - s_a1_q1 * t1510) + (0.25 * t1487 - 0.1 * t1491));
     let t1516 = -t1495 - t1496;
     let t1517 = -t1495 + t1496;
     let t1518 = w_a1_q1_x + (c_a1_q2 * w_a1_q2_x - s_a1_q2 * w_a1_q2_z);
-    let t1519 = -w_a1_q3_z * t84
-        + (-2.0 * c_a1_q2 * w_a1_q2_z * c_a1_q3 - s_a1_q3 * t1518);
+    let t1519 = -w_a1_q3_z * t84 + (-2.0 * c_a1_q2 * w_a1_q2_z * c_a1_q3 - s_a1_q3 * t1518);
     let t1520 = -c_a1_q2 * s_a1_q3 - s_a1_q2 * c_a1_q3;
     let t1521 = (0.5 * w_a1_q3_z * t1520 + 0.5 * w_a1_q3_x * t84)
         + (t55 + (-2.0 * c_a1_q2 * w_a1_q2_z * s_a1_q3 + c_a1_q3 * t1518));
-    let t1522 = -50.0 * c_a1_q2 * w_a1_q2_z
-        + (50.0 * c_a1_q3 * t1519 + 50.0 * s_a1_q3 * t1521);
+    let t1522 = -50.0 * c_a1_q2 * w_a1_q2_z + (50.0 * c_a1_q3 * t1519 + 50.0 * s_a1_q3 * t1521);
     let t1523 = t55 + (0.5 * c_a1_q2 * w_a1_q2_x - 0.5 * s_a1_q2 * w_a1_q2_z);
     let t1524 = -50.0 * s_a1_q3 * t1519 + 50.0 * c_a1_q3 * t1521;
     let t1525 = 50.0 * t1523 + t1524;
@@ -5909,10 +5720,8 @@ pub fn forward_dynamics_derivatives(
         + (t1531 + c_a1_q3 * t1539);
     let t1541 = -t1532 + (c_a1_q2 * s_a1_q3 * t1539 + s_a1_q2 * t1540);
     let t1542 = 5.0 * w_a1_q1_x;
-    let t1543 = -25.0 * t1521
-        + (-t1542 - (5.0 * w_a1_q3_z * t1520 + 5.0 * w_a1_q3_x * t84));
-    let t1544 = (-25.0 * t1523
-        + (-t1542 - (5.0 * c_a1_q2 * w_a1_q2_x - 5.0 * s_a1_q2 * w_a1_q2_z)))
+    let t1543 = -25.0 * t1521 + (-t1542 - (5.0 * w_a1_q3_z * t1520 + 5.0 * w_a1_q3_x * t84));
+    let t1544 = (-25.0 * t1523 + (-t1542 - (5.0 * c_a1_q2 * w_a1_q2_x - 5.0 * s_a1_q2 * w_a1_q2_z)))
         + (-t1524 + t1543);
     let t1545 = t1526 + t1544;
     let t1546 = (s_a1_q1 * t1541 + c_a1_q1 * t1545) + (0.1 * t1533 - 0.5 * t1534);
@@ -5943,12 +5752,10 @@ pub fn forward_dynamics_derivatives(
     let t1570 = c_a1_q2 * t1564 - s_a1_q2 * s_a1_q3 * t1563;
     let t1571 = t1570 + (-0.25 * t1557 + 0.5 * t1560);
     let t1572 = (c_a1_q1 * t1565 - s_a1_q1 * t1568) + (0.25 * t1558 - 0.1 * t1560);
-    let t1573 = -50.0 * c_a1_q2 * c_a1_q3 * w_a1_q3_y
-        + 50.0 * s_a1_q2 * s_a1_q3 * w_a1_q3_y;
+    let t1573 = -50.0 * c_a1_q2 * c_a1_q3 * w_a1_q3_y + 50.0 * s_a1_q2 * s_a1_q3 * w_a1_q3_y;
     let t1574 = 50.0 * w_a1_q3_x;
     let t1575 = c_a1_q1 * t1573 - 50.0 * s_a1_q1 * w_a1_q3_x;
-    let t1576 = 50.0 * c_a1_q2 * s_a1_q3 * w_a1_q3_y
-        + 50.0 * s_a1_q2 * c_a1_q3 * w_a1_q3_y;
+    let t1576 = 50.0 * c_a1_q2 * s_a1_q3 * w_a1_q3_y + 50.0 * s_a1_q2 * c_a1_q3 * w_a1_q3_y;
     let t1577 = c_pitch * t1575 + s_pitch * t1576;
     let t1578 = 50.0 * c_a1_q1 * w_a1_q3_x + s_a1_q1 * t1573;
     let t1579 = c_pitch * t1576 - s_pitch * t1575;
@@ -5961,13 +5768,11 @@ pub fn forward_dynamics_derivatives(
     let t1586 = t1585 + (-0.25 * t1575 + 0.5 * t1578);
     let t1587 = (c_a1_q1 * t1582 - s_a1_q1 * t1583) + (0.25 * t1576 - 0.1 * t1578);
     let t1588 = w_a2_q1_x + (c_a2_q2 * w_a2_q2_x - s_a2_q2 * w_a2_q2_z);
-    let t1589 = -w_a2_q3_z * t95
-        + (-2.0 * c_a2_q2 * w_a2_q2_z * c_a2_q3 - s_a2_q3 * t1588);
+    let t1589 = -w_a2_q3_z * t95 + (-2.0 * c_a2_q2 * w_a2_q2_z * c_a2_q3 - s_a2_q3 * t1588);
     let t1590 = -c_a2_q2 * s_a2_q3 - s_a2_q2 * c_a2_q3;
     let t1591 = (0.5 * w_a2_q3_z * t1590 + 0.5 * w_a2_q3_x * t95)
         + (t56 + (-2.0 * c_a2_q2 * w_a2_q2_z * s_a2_q3 + c_a2_q3 * t1588));
-    let t1592 = -50.0 * c_a2_q2 * w_a2_q2_z
-        + (50.0 * c_a2_q3 * t1589 + 50.0 * s_a2_q3 * t1591);
+    let t1592 = -50.0 * c_a2_q2 * w_a2_q2_z + (50.0 * c_a2_q3 * t1589 + 50.0 * s_a2_q3 * t1591);
     let t1593 = t56 + (0.5 * c_a2_q2 * w_a2_q2_x - 0.5 * s_a2_q2 * w_a2_q2_z);
     let t1594 = -50.0 * s_a2_q3 * t1589 + 50.0 * c_a2_q3 * t1591;
     let t1595 = 50.0 * t1593 + t1594;
@@ -5990,10 +5795,8 @@ pub fn forward_dynamics_derivatives(
         + (t1601 + c_a2_q3 * t1609);
     let t1611 = -t1602 + (c_a2_q2 * s_a2_q3 * t1609 + s_a2_q2 * t1610);
     let t1612 = 5.0 * w_a2_q1_x;
-    let t1613 = -25.0 * t1591
-        + (-t1612 - (5.0 * w_a2_q3_z * t1590 + 5.0 * w_a2_q3_x * t95));
-    let t1614 = (-25.0 * t1593
-        + (-t1612 - (5.0 * c_a2_q2 * w_a2_q2_x - 5.0 * s_a2_q2 * w_a2_q2_z)))
+    let t1613 = -25.0 * t1591 + (-t1612 - (5.0 * w_a2_q3_z * t1590 + 5.0 * w_a2_q3_x * t95));
+    let t1614 = (-25.0 * t1593 + (-t1612 - (5.0 * c_a2_q2 * w_a2_q2_x - 5.0 * s_a2_q2 * w_a2_q2_z)))
         + (-t1594 + t1613);
     let t1615 = t1596 + t1614;
     let t1616 = (s_a2_q1 * t1611 + c_a2_q1 * t1615) + (0.1 * t1603 - 0.5 * t1604);
@@ -6024,12 +5827,10 @@ pub fn forward_dynamics_derivatives(
     let t1640 = c_a2_q2 * t1634 - s_a2_q2 * s_a2_q3 * t1633;
     let t1641 = t1640 + (0.25 * t1627 + 0.5 * t1630);
     let t1642 = (c_a2_q1 * t1635 - s_a2_q1 * t1638) + (-0.25 * t1628 - 0.1 * t1630);
-    let t1643 = -50.0 * c_a2_q2 * c_a2_q3 * w_a2_q3_y
-        + 50.0 * s_a2_q2 * s_a2_q3 * w_a2_q3_y;
+    let t1643 = -50.0 * c_a2_q2 * c_a2_q3 * w_a2_q3_y + 50.0 * s_a2_q2 * s_a2_q3 * w_a2_q3_y;
     let t1644 = 50.0 * w_a2_q3_x;
     let t1645 = c_a2_q1 * t1643 - 50.0 * s_a2_q1 * w_a2_q3_x;
-    let t1646 = 50.0 * c_a2_q2 * s_a2_q3 * w_a2_q3_y
-        + 50.0 * s_a2_q2 * c_a2_q3 * w_a2_q3_y;
+    let t1646 = 50.0 * c_a2_q2 * s_a2_q3 * w_a2_q3_y + 50.0 * s_a2_q2 * c_a2_q3 * w_a2_q3_y;
     let t1647 = c_pitch * t1645 + s_pitch * t1646;
     let t1648 = 50.0 * c_a2_q1 * w_a2_q3_x + s_a2_q1 * t1643;
     let t1649 = c_pitch * t1646 - s_pitch * t1645;
@@ -6051,11 +5852,8 @@ pub fn forward_dynamics_derivatives(
     let mut h_3_1 = c_yaw * t165 - s_yaw * t173;
     let mut h_3_2 = 0.0;
     let mut h_3_3 = s_roll * t174
-        + c_roll
-            * (s_roll * t172
-                + c_roll
-                    * (c_pitch * (-t167 + c_pitch * t159)
-                        - s_pitch * (t170 - s_pitch * t154)));
+        + c_roll * (s_roll * t172
+                + c_roll * (c_pitch * (-t167 + c_pitch * t159) - s_pitch * (t170 - s_pitch * t154)));
     let mut h_4_0 = -s_yaw * t175;
     let mut h_4_1 = c_yaw * t175;
     let mut h_4_2 = t173;
@@ -6355,15 +6153,15 @@ pub fn forward_dynamics_derivatives(
     let mut x_1 = -(s_yaw * t388 + c_yaw * t390) + tau_y;
     let mut x_2 = -((-t216 - t215 - t214 - t213) + (s_roll * t383 + c_roll * t389))
         - (-t394 - t393 - t392 - t391) + tau_z - 32961.6;
-    let mut x_3 = -(s_roll * t386 + c_roll * (c_pitch * t387 - s_pitch * t385))
-        + tau_yaw;
-    let mut x_4 = -((-0.1 * s_roll * c_pitch * t217 - s_roll * s_pitch * t218
-        + 0.5 * c_roll * t220) + (c_pitch * t385 + s_pitch * t387))
-        - (-(-9.81 * c_roll * t161 + 9.81 * s_roll * t166)
-            + (0.5 * c_roll * t396 - s_roll * t398)) + tau_roll;
+    let mut x_3 = -(s_roll * t386 + c_roll * (c_pitch * t387 - s_pitch * t385)) + tau_yaw;
+    let mut x_4 = -((-0.1 * s_roll * c_pitch * t217 - s_roll * s_pitch * t218 + 0.5 * c_roll * t220)
+            + (c_pitch * t385 + s_pitch * t387))
+        - (-(-9.81 * c_roll * t161 + 9.81 * s_roll * t166) + (0.5 * c_roll * t396 - s_roll * t398))
+        + tau_roll;
     let mut x_5 = -((c_roll * c_pitch * t218 - 0.1 * c_roll * s_pitch * t217) + t386)
         - (-(9.81 * c_roll * s_pitch * t162 + 9.81 * c_roll * c_pitch * t160)
-            + (c_roll * c_pitch * t397 - 0.1 * c_roll * s_pitch * t395)) + tau_pitch;
+                + (c_roll * c_pitch * t397 - 0.1 * c_roll * s_pitch * t395))
+        + tau_pitch;
     let mut x_6 = -t374 + (-9.81 * t17 - 9.81 * s_roll * c_a1_q1) * t133 + tau_a1_q1;
     let mut x_7 = -t371 + (-25.0 * t23 * s_a1_q3 - t25 * t132) + tau_a1_q2;
     let mut x_8 = -25.0 * (t23 * s_a1_q3 + t25 * c_a1_q3) - t323 + tau_a1_q3;
@@ -6646,8 +6444,8 @@ pub fn forward_dynamics_derivatives(
     let t530 = 80.0 * (t328 + t460) + (t522 - t523);
     let t531 = (-40.0 * t502 + (-t331 + 8.0 * t464)) + (-t516 + (t524 + t525));
     let t532 = (40.0 * t501 + (t332 + 8.0 * t465))
-        + (((-25.0 * t504 + (-t339 + 5.0 * t483))
-            + ((-25.0 * t507 + (-t348 + 5.0 * t490)) - t514)) + t521);
+        + (((-25.0 * t504 + (-t339 + 5.0 * t483)) + ((-25.0 * t507 + (-t348 + 5.0 * t490)) - t514))
+                + t521);
     let t533 = c_a2_q1 * t528;
     let t534 = s_a2_q1 * t529;
     let t535 = t533 - t534;
@@ -6681,8 +6479,8 @@ pub fn forward_dynamics_derivatives(
     let t563 = 80.0 * (t301 + t427) + (t555 - t556);
     let t564 = (-40.0 * t493 + (-t304 + 8.0 * t431)) + (-t549 + (t557 + t558));
     let t565 = (40.0 * t492 + (t305 + 8.0 * t432))
-        + (((-25.0 * t495 + (-t312 + 5.0 * t450))
-            + ((-25.0 * t498 + (-t321 + 5.0 * t457)) - t547)) + t554);
+        + (((-25.0 * t495 + (-t312 + 5.0 * t450)) + ((-25.0 * t498 + (-t321 + 5.0 * t457)) - t547))
+                + t554);
     let t566 = c_a1_q1 * t561;
     let t567 = s_a1_q1 * t562;
     let t568 = t566 - t567;
@@ -6750,21 +6548,18 @@ pub fn forward_dynamics_derivatives(
     let t628 = c_pitch * t623 - s_pitch * t619;
     let t629 = c_roll * t627 - s_roll * t628;
     let t630 = 25.0 * t605 + (50.0 * t605 + 25.0 * c_a2_q3 * t605);
-    let t631 = -40.0 * t605
-        + (-100.0 * t605 + (25.0 * c_a2_q2 * s_a2_q3 * t605 + s_a2_q2 * t630));
+    let t631 = -40.0 * t605 + (-100.0 * t605 + (25.0 * c_a2_q2 * s_a2_q3 * t605 + s_a2_q2 * t630));
     let t632 = -25.0 * t597 + (-25.0 * t599 - t601);
     let t633 = 40.0 * t594 + (t603 + t632);
     let t634 = 25.0 * t617 + (50.0 * t617 + 25.0 * c_a1_q3 * t617);
-    let t635 = -40.0 * t617
-        + (-100.0 * t617 + (25.0 * c_a1_q2 * s_a1_q3 * t617 + s_a1_q2 * t634));
+    let t635 = -40.0 * t617 + (-100.0 * t617 + (25.0 * c_a1_q2 * s_a1_q3 * t617 + s_a1_q2 * t634));
     let t636 = -25.0 * t609 + (-25.0 * t611 - t613);
     let t637 = 40.0 * t607 + (t615 + t636);
     let t638 = ((s_a2_q1 * t631 + c_a2_q1 * t633) + (0.1 * t606 - 0.5 * t621))
         + ((s_a1_q1 * t635 + c_a1_q1 * t637) + (0.1 * t618 - 0.5 * t622));
     let t639 = c_a2_q2 * t630 - 25.0 * s_a2_q2 * s_a2_q3 * t605;
     let t640 = c_a1_q2 * t634 - 25.0 * s_a1_q2 * s_a1_q3 * t617;
-    let t641 = (t639 + (0.25 * t606 + 0.5 * t625))
-        + (t640 + (-0.25 * t618 + 0.5 * t626));
+    let t641 = (t639 + (0.25 * t606 + 0.5 * t625)) + (t640 + (-0.25 * t618 + 0.5 * t626));
     let t642 = ((c_a2_q1 * t631 - s_a2_q1 * t633) + (-0.25 * t621 - 0.1 * t625))
         + ((c_a1_q1 * t635 - s_a1_q1 * t637) + (0.25 * t622 - 0.1 * t626));
     let t643 = -t406 - t407;
@@ -6776,26 +6571,22 @@ pub fn forward_dynamics_derivatives(
     let t658 = pitch_dot * t645 + c_pitch * t649;
     let t659 = 0.25 * t658;
     let t660 = 0.1 * t405;
-    let t661 = (-t654 + (yaw_dot * c_roll * t34 + w_platform_y * t657))
-        + (-t644 + (t660 + t659));
+    let t661 = (-t654 + (yaw_dot * c_roll * t34 + w_platform_y * t657)) + (-t644 + (t660 + t659));
     let t665 = t409 + (-0.1 * t650 + 0.5 * t658);
-    let t666 = ((w_platform_z * t664 - t33 * t648) - (t34 * t645 + w_platform_x * t657))
-        + t665;
+    let t666 = ((w_platform_z * t664 - t33 * t648) - (t34 * t645 + w_platform_x * t657)) + t665;
     let t667 = c_a2_q1 * t661 + s_a2_q1 * t666;
     let t668 = (0.5 * w_a2_q1_z * t647 - 0.5 * w_a2_q1_x * t648) + (t652 + t667);
     let t672 = (w_a2_q1_z * t647 - w_a2_q1_x * t648) + (t651 + t667);
     let t674 = c_pitch * t643;
     let t675 = 0.25 * t650;
     let t676 = 0.5 * t405;
-    let t677 = (t673 - (yaw_dot * c_roll * t33 + w_platform_y * t664))
-        + (t674 + (-t676 - t675));
+    let t677 = (t673 - (yaw_dot * c_roll * t33 + w_platform_y * t664)) + (t674 + (-t676 - t675));
     let t678 = (-2.0 * w_a2_q1_x * t647 - 2.0 * w_a2_q1_y * t670) + t677;
     let t679 = c_a2_q2 * t672 - s_a2_q2 * t678;
     let t682 = t679 + (-2.0 * w_a2_q2_y * t670 - 2.0 * w_a2_q2_z * t671);
     let t683 = s_a2_q2 * t672 + c_a2_q2 * t678;
     let t684 = (w_a2_q2_z * t680 + w_a2_q2_x * t671) + (-t651 + t683);
-    let t685 = (-w_a2_q3_y * t670 - w_a2_q3_z * t681)
-        + (c_a2_q3 * t682 - s_a2_q3 * t684);
+    let t685 = (-w_a2_q3_y * t670 - w_a2_q3_z * t681) + (c_a2_q3 * t682 - s_a2_q3 * t684);
     let t688 = (0.5 * w_a2_q3_z * t686 + 0.5 * w_a2_q3_x * t681)
         + (-t652 + (s_a2_q3 * t682 + c_a2_q3 * t684));
     let t689 = 50.0 * ((-w_a2_q2_y * t670 - w_a2_q2_z * t671) + t679)
@@ -6812,8 +6603,7 @@ pub fn forward_dynamics_derivatives(
     let t699 = a2_q2_dot * t680 + (s_a2_q2 * t695 + c_a2_q2 * t658);
     let t700 = (0.5 * w_a2_q2_y * t680 + 0.5 * w_a2_q2_x * t670) + (t698 + 0.5 * t699);
     let t701 = a2_q3_dot * t686
-        + (s_a2_q3 * (-a2_q2_dot * t671 + (c_a2_q2 * t695 - s_a2_q2 * t658))
-            + c_a2_q3 * t699);
+        + (s_a2_q3 * (-a2_q2_dot * t671 + (c_a2_q2 * t695 - s_a2_q2 * t658)) + c_a2_q3 * t699);
     let t702 = (0.5 * w_a2_q3_y * t686 + 0.5 * w_a2_q3_x * t670)
         + (((w_a2_q2_y * t680 + w_a2_q2_x * t670) + (t698 + t699)) + 0.5 * t701);
     let t703 = 50.0 * t702;
@@ -6822,22 +6612,18 @@ pub fn forward_dynamics_derivatives(
     let t706 = c_a2_q1 * t694 - s_a2_q1 * t705;
     let t709 = -a1_q1_dot * t708 + (c_a1_q1 * t405 - s_a1_q1 * t650);
     let t710 = 0.5 * t709;
-    let t712 = (-t654 + (yaw_dot * c_roll * t12 + w_platform_y * t711))
-        + (-t644 + (t660 - t659));
-    let t714 = t665
-        + ((w_platform_z * t713 - t8 * t648) - (t12 * t645 + w_platform_x * t711));
+    let t712 = (-t654 + (yaw_dot * c_roll * t12 + w_platform_y * t711)) + (-t644 + (t660 - t659));
+    let t714 = t665 + ((w_platform_z * t713 - t8 * t648) - (t12 * t645 + w_platform_x * t711));
     let t715 = c_a1_q1 * t712 + s_a1_q1 * t714;
     let t716 = (0.5 * w_a1_q1_z * t708 - 0.5 * w_a1_q1_x * t648) + (t710 + t715);
     let t720 = (w_a1_q1_z * t708 - w_a1_q1_x * t648) + (t709 + t715);
-    let t721 = (t673 - (yaw_dot * c_roll * t8 + w_platform_y * t713))
-        + (t674 + (-t676 + t675));
+    let t721 = (t673 - (yaw_dot * c_roll * t8 + w_platform_y * t713)) + (t674 + (-t676 + t675));
     let t722 = (-2.0 * w_a1_q1_x * t708 - 2.0 * w_a1_q1_y * t718) + t721;
     let t723 = c_a1_q2 * t720 - s_a1_q2 * t722;
     let t726 = t723 + (-2.0 * w_a1_q2_y * t718 - 2.0 * w_a1_q2_z * t719);
     let t727 = s_a1_q2 * t720 + c_a1_q2 * t722;
     let t728 = (w_a1_q2_z * t724 + w_a1_q2_x * t719) + (-t709 + t727);
-    let t729 = (-w_a1_q3_y * t718 - w_a1_q3_z * t725)
-        + (c_a1_q3 * t726 - s_a1_q3 * t728);
+    let t729 = (-w_a1_q3_y * t718 - w_a1_q3_z * t725) + (c_a1_q3 * t726 - s_a1_q3 * t728);
     let t732 = (0.5 * w_a1_q3_z * t730 + 0.5 * w_a1_q3_x * t725)
         + (-t710 + (s_a1_q3 * t726 + c_a1_q3 * t728));
     let t733 = 50.0 * ((-w_a1_q2_y * t718 - w_a1_q2_z * t719) + t723)
@@ -6854,8 +6640,7 @@ pub fn forward_dynamics_derivatives(
     let t743 = a1_q2_dot * t724 + (s_a1_q2 * t739 + c_a1_q2 * t658);
     let t744 = (0.5 * w_a1_q2_y * t724 + 0.5 * w_a1_q2_x * t718) + (t742 + 0.5 * t743);
     let t745 = a1_q3_dot * t730
-        + (s_a1_q3 * (-a1_q2_dot * t719 + (c_a1_q2 * t739 - s_a1_q2 * t658))
-            + c_a1_q3 * t743);
+        + (s_a1_q3 * (-a1_q2_dot * t719 + (c_a1_q2 * t739 - s_a1_q2 * t658)) + c_a1_q3 * t743);
     let t746 = (0.5 * w_a1_q3_y * t730 + 0.5 * w_a1_q3_x * t718)
         + (((w_a1_q2_y * t724 + w_a1_q2_x * t718) + (t742 + t743)) + 0.5 * t745);
     let t747 = 50.0 * t746;
@@ -6874,48 +6659,40 @@ pub fn forward_dynamics_derivatives(
     let t758 = (3000.0 * t409 + t756) + t757;
     let t759 = c_pitch * t754 - s_pitch * t751;
     let t760 = (-s_roll * t577 + c_roll * t758) - (c_roll * t586 + s_roll * t759);
-    let t777 = 25.0 * t702
-        + (5.0 * t701 + (5.0 * w_a2_q3_y * t686 + 5.0 * w_a2_q3_x * t670));
-    let t778 = (25.0 * t700
-        + (5.0 * t699 + (5.0 * w_a2_q2_y * t680 + 5.0 * w_a2_q2_x * t670)))
+    let t777 = 25.0 * t702 + (5.0 * t701 + (5.0 * w_a2_q3_y * t686 + 5.0 * w_a2_q3_x * t670));
+    let t778 = (25.0 * t700 + (5.0 * t699 + (5.0 * w_a2_q2_y * t680 + 5.0 * w_a2_q2_x * t670)))
         + (t703 + c_a2_q3 * t777);
-    let t779 = (-40.0 * t697
-        + (8.0 * t695 - (8.0 * w_a2_q1_z * t670 - 8.0 * w_a2_q1_y * t648)))
+    let t779 = (-40.0 * t697 + (8.0 * t695 - (8.0 * w_a2_q1_z * t670 - 8.0 * w_a2_q1_y * t648)))
         + (-t704 + (c_a2_q2 * s_a2_q3 * t777 + s_a2_q2 * t778));
     let t780 = 5.0 * t651;
     let t781 = -25.0 * t688 + (t780 - (5.0 * w_a2_q3_z * t686 + 5.0 * w_a2_q3_x * t681));
-    let t782 = (-25.0 * t690
-        + (t780 - (5.0 * w_a2_q2_z * t680 + 5.0 * w_a2_q2_x * t671))) + (-t691 + t781);
-    let t783 = (40.0 * t668
-        + (8.0 * t651 + (8.0 * w_a2_q1_z * t647 - 8.0 * w_a2_q1_x * t648)))
+    let t782 = (-25.0 * t690 + (t780 - (5.0 * w_a2_q2_z * t680 + 5.0 * w_a2_q2_x * t671)))
+        + (-t691 + t781);
+    let t783 = (40.0 * t668 + (8.0 * t651 + (8.0 * w_a2_q1_z * t647 - 8.0 * w_a2_q1_x * t648)))
         + (t693 + t782);
-    let t784 = 25.0 * t746
-        + (5.0 * t745 + (5.0 * w_a1_q3_y * t730 + 5.0 * w_a1_q3_x * t718));
-    let t785 = (25.0 * t744
-        + (5.0 * t743 + (5.0 * w_a1_q2_y * t724 + 5.0 * w_a1_q2_x * t718)))
+    let t784 = 25.0 * t746 + (5.0 * t745 + (5.0 * w_a1_q3_y * t730 + 5.0 * w_a1_q3_x * t718));
+    let t785 = (25.0 * t744 + (5.0 * t743 + (5.0 * w_a1_q2_y * t724 + 5.0 * w_a1_q2_x * t718)))
         + (t747 + c_a1_q3 * t784);
-    let t786 = (-40.0 * t741
-        + (8.0 * t739 - (8.0 * w_a1_q1_z * t718 - 8.0 * w_a1_q1_y * t648)))
+    let t786 = (-40.0 * t741 + (8.0 * t739 - (8.0 * w_a1_q1_z * t718 - 8.0 * w_a1_q1_y * t648)))
         + (-t748 + (c_a1_q2 * s_a1_q3 * t784 + s_a1_q2 * t785));
     let t787 = 5.0 * t709;
     let t788 = -25.0 * t732 + (t787 - (5.0 * w_a1_q3_z * t730 + 5.0 * w_a1_q3_x * t725));
-    let t789 = (-25.0 * t734
-        + (t787 - (5.0 * w_a1_q2_z * t724 + 5.0 * w_a1_q2_x * t719))) + (-t735 + t788);
-    let t790 = (40.0 * t716
-        + (8.0 * t709 + (8.0 * w_a1_q1_z * t708 - 8.0 * w_a1_q1_x * t648)))
+    let t789 = (-25.0 * t734 + (t787 - (5.0 * w_a1_q2_z * t724 + 5.0 * w_a1_q2_x * t719)))
+        + (-t735 + t788);
+    let t790 = (40.0 * t716 + (8.0 * t709 + (8.0 * w_a1_q1_z * t708 - 8.0 * w_a1_q1_x * t648)))
         + (t737 + t789);
-    let t791 = ((1050.0 * t405
-        - (1030.0 * w_platform_z * t645 - 1030.0 * w_platform_x * t648))
-        + ((s_a2_q1 * t779 + c_a2_q1 * t783) + (0.1 * t706 - 0.5 * t752)))
+    let t791 = ((1050.0 * t405 - (1030.0 * w_platform_z * t645 - 1030.0 * w_platform_x * t648))
+            + ((s_a2_q1 * t779 + c_a2_q1 * t783) + (0.1 * t706 - 0.5 * t752)))
         + ((s_a1_q1 * t786 + c_a1_q1 * t790) + (0.1 * t750 - 0.5 * t753));
     let t792 = c_a2_q2 * t778 - s_a2_q2 * s_a2_q3 * t777;
     let t793 = c_a1_q2 * t785 - s_a1_q2 * s_a1_q3 * t784;
     let t794 = ((1300.0 * t658
-        + (780.0 * w_platform_y * t645 + 780.0 * yaw_dot * c_roll * w_platform_x))
-        + (t792 + (0.25 * t706 + 0.5 * t756))) + (t793 + (-0.25 * t750 + 0.5 * t757));
+                + (780.0 * w_platform_y * t645 + 780.0 * yaw_dot * c_roll * w_platform_x))
+            + (t792 + (0.25 * t706 + 0.5 * t756)))
+        + (t793 + (-0.25 * t750 + 0.5 * t757));
     let t795 = ((270.0 * t650
-        + (-250.0 * w_platform_y * t648 + 250.0 * yaw_dot * c_roll * w_platform_z))
-        + ((c_a2_q1 * t779 - s_a2_q1 * t783) + (-0.25 * t752 - 0.1 * t756)))
+                + (-250.0 * w_platform_y * t648 + 250.0 * yaw_dot * c_roll * w_platform_z))
+            + ((c_a2_q1 * t779 - s_a2_q1 * t783) + (-0.25 * t752 - 0.1 * t756)))
         + ((c_a1_q1 * t786 - s_a1_q1 * t790) + (0.25 * t753 - 0.1 * t757));
     let t804 = -t416 - t417;
     let t807 = -t227 + (-t411 - t412);
@@ -6936,8 +6713,7 @@ pub fn forward_dynamics_derivatives(
     let t838 = t834 + (2.0 * t823 - 2.0 * w_a2_q2_z * t825);
     let t839 = s_a2_q2 * t826 + c_a2_q2 * t833;
     let t840 = (w_a2_q2_z * t836 + w_a2_q2_x * t825) + (-t808 + t839);
-    let t841 = (s_a2_q1 * w_a2_q3_y * t805 - w_a2_q3_z * t837)
-        + (c_a2_q3 * t838 - s_a2_q3 * t840);
+    let t841 = (s_a2_q1 * w_a2_q3_y * t805 - w_a2_q3_z * t837) + (c_a2_q3 * t838 - s_a2_q3 * t840);
     let t843 = (0.5 * w_a2_q3_z * t842 + 0.5 * w_a2_q3_x * t837)
         + (-t809 + (s_a2_q3 * t838 + c_a2_q3 * t840));
     let t844 = 50.0 * ((t823 - w_a2_q2_z * t825) + t834)
@@ -6954,8 +6730,7 @@ pub fn forward_dynamics_derivatives(
     let t856 = a2_q2_dot * t836 + (s_a2_q2 * t851 + c_a2_q2 * t814);
     let t857 = (0.5 * w_a2_q2_y * t836 - 0.5 * t854) + (t855 + 0.5 * t856);
     let t859 = a2_q3_dot * t842
-        + (s_a2_q3 * (-a2_q2_dot * t825 + (c_a2_q2 * t851 - s_a2_q2 * t814))
-            + c_a2_q3 * t856);
+        + (s_a2_q3 * (-a2_q2_dot * t825 + (c_a2_q2 * t851 - s_a2_q2 * t814)) + c_a2_q3 * t856);
     let t860 = (0.5 * w_a2_q3_y * t842 - 0.5 * t858)
         + (((w_a2_q2_y * t836 - t854) + (t855 + t856)) + 0.5 * t859);
     let t861 = 50.0 * t860;
@@ -6975,8 +6750,7 @@ pub fn forward_dynamics_derivatives(
     let t884 = t880 + (2.0 * t872 - 2.0 * w_a1_q2_z * t874);
     let t885 = s_a1_q2 * t875 + c_a1_q2 * t879;
     let t886 = (w_a1_q2_z * t882 + w_a1_q2_x * t874) + (-t866 + t885);
-    let t887 = (s_a1_q1 * w_a1_q3_y * t805 - w_a1_q3_z * t883)
-        + (c_a1_q3 * t884 - s_a1_q3 * t886);
+    let t887 = (s_a1_q1 * w_a1_q3_y * t805 - w_a1_q3_z * t883) + (c_a1_q3 * t884 - s_a1_q3 * t886);
     let t889 = (0.5 * w_a1_q3_z * t888 + 0.5 * w_a1_q3_x * t883)
         + (-t867 + (s_a1_q3 * t884 + c_a1_q3 * t886));
     let t890 = 50.0 * ((t872 - w_a1_q2_z * t874) + t880)
@@ -6993,8 +6767,7 @@ pub fn forward_dynamics_derivatives(
     let t902 = a1_q2_dot * t882 + (s_a1_q2 * t897 + c_a1_q2 * t814);
     let t903 = (0.5 * w_a1_q2_y * t882 - 0.5 * t900) + (t901 + 0.5 * t902);
     let t905 = a1_q3_dot * t888
-        + (s_a1_q3 * (-a1_q2_dot * t874 + (c_a1_q2 * t897 - s_a1_q2 * t814))
-            + c_a1_q3 * t902);
+        + (s_a1_q3 * (-a1_q2_dot * t874 + (c_a1_q2 * t897 - s_a1_q2 * t814)) + c_a1_q3 * t902);
     let t906 = (0.5 * w_a1_q3_y * t888 - 0.5 * t904)
         + (((w_a1_q2_y * t882 - t900) + (t901 + t902)) + 0.5 * t905);
     let t907 = 50.0 * t906;
@@ -7014,36 +6787,34 @@ pub fn forward_dynamics_derivatives(
     let t929 = 25.0 * t860 + (5.0 * t859 + (5.0 * w_a2_q3_y * t842 - 5.0 * t858));
     let t930 = (25.0 * t857 + (5.0 * t856 + (5.0 * w_a2_q2_y * t836 - 5.0 * t854)))
         + (t861 + c_a2_q3 * t929);
-    let t931 = (-40.0 * t853
-        + (8.0 * t851 - (-8.0 * t850 + 8.0 * w_platform_x * w_a2_q1_y)))
+    let t931 = (-40.0 * t853 + (8.0 * t851 - (-8.0 * t850 + 8.0 * w_platform_x * w_a2_q1_y)))
         + (-t862 + (c_a2_q2 * s_a2_q3 * t929 + s_a2_q2 * t930));
     let t932 = 5.0 * t808;
     let t933 = -25.0 * t843 + (t932 - (5.0 * w_a2_q3_z * t842 + 5.0 * w_a2_q3_x * t837));
-    let t934 = (-25.0 * t845
-        + (t932 - (5.0 * w_a2_q2_z * t836 + 5.0 * w_a2_q2_x * t825))) + (-t846 + t933);
-    let t935 = (40.0 * t822
-        + (8.0 * t808 + (8.0 * t806 + 8.0 * w_platform_x * w_a2_q1_x))) + (t848 + t934);
+    let t934 = (-25.0 * t845 + (t932 - (5.0 * w_a2_q2_z * t836 + 5.0 * w_a2_q2_x * t825)))
+        + (-t846 + t933);
+    let t935 = (40.0 * t822 + (8.0 * t808 + (8.0 * t806 + 8.0 * w_platform_x * w_a2_q1_x)))
+        + (t848 + t934);
     let t936 = 25.0 * t906 + (5.0 * t905 + (5.0 * w_a1_q3_y * t888 - 5.0 * t904));
     let t937 = (25.0 * t903 + (5.0 * t902 + (5.0 * w_a1_q2_y * t882 - 5.0 * t900)))
         + (t907 + c_a1_q3 * t936);
-    let t938 = (-40.0 * t899
-        + (8.0 * t897 - (-8.0 * t896 + 8.0 * w_platform_x * w_a1_q1_y)))
+    let t938 = (-40.0 * t899 + (8.0 * t897 - (-8.0 * t896 + 8.0 * w_platform_x * w_a1_q1_y)))
         + (-t908 + (c_a1_q2 * s_a1_q3 * t936 + s_a1_q2 * t937));
     let t939 = 5.0 * t866;
     let t940 = -25.0 * t889 + (t939 - (5.0 * w_a1_q3_z * t888 + 5.0 * w_a1_q3_x * t883));
-    let t941 = (-25.0 * t891
-        + (t939 - (5.0 * w_a1_q2_z * t882 + 5.0 * w_a1_q2_x * t874))) + (-t892 + t940);
-    let t942 = (40.0 * t871
-        + (8.0 * t866 + (8.0 * t865 + 8.0 * w_platform_x * w_a1_q1_x))) + (t894 + t941);
+    let t941 = (-25.0 * t891 + (t939 - (5.0 * w_a1_q2_z * t882 + 5.0 * w_a1_q2_x * t874)))
+        + (-t892 + t940);
+    let t942 = (40.0 * t871 + (8.0 * t866 + (8.0 * t865 + 8.0 * w_platform_x * w_a1_q1_x)))
+        + (t894 + t941);
     let t943 = (-(1030.0 * w_platform_x * w_platform_x + 1030.0 * w_platform_z * t805)
-        + ((s_a2_q1 * t931 + c_a2_q1 * t935) + (0.1 * t864 - 0.5 * t912)))
+            + ((s_a2_q1 * t931 + c_a2_q1 * t935) + (0.1 * t864 - 0.5 * t912)))
         + ((s_a1_q1 * t938 + c_a1_q1 * t942) + (0.1 * t910 - 0.5 * t913));
     let t944 = c_a2_q2 * t930 - s_a2_q2 * s_a2_q3 * t929;
     let t945 = c_a1_q2 * t937 - s_a1_q2 * s_a1_q3 * t936;
-    let t946 = ((780.0 * w_platform_y * t805 + 1300.0 * t814)
-        + (t944 + (0.25 * t864 + 0.5 * t916))) + (t945 + (-0.25 * t910 + 0.5 * t917));
+    let t946 = ((780.0 * w_platform_y * t805 + 1300.0 * t814) + (t944 + (0.25 * t864 + 0.5 * t916)))
+        + (t945 + (-0.25 * t910 + 0.5 * t917));
     let t947 = ((250.0 * w_platform_x * w_platform_y + 270.0 * t807)
-        + ((c_a2_q1 * t931 - s_a2_q1 * t935) + (-0.25 * t912 - 0.1 * t916)))
+            + ((c_a2_q1 * t931 - s_a2_q1 * t935) + (-0.25 * t912 - 0.1 * t916)))
         + ((c_a1_q1 * t938 - s_a1_q1 * t942) + (0.25 * t913 - 0.1 * t917));
     let t952 = -t241 + (-t428 - t429);
     let t953 = 0.5 * t952;
@@ -7053,8 +6824,7 @@ pub fn forward_dynamics_derivatives(
     let t961 = t959 + (-2.0 * w_a1_q2_y * t955 - 2.0 * t956);
     let t964 = s_a1_q2 * t957 + c_a1_q2 * t958;
     let t965 = (t962 + t963) + (-t952 + t964);
-    let t966 = (-w_a1_q3_y * t955 - w_a1_q3_z * t960)
-        + (c_a1_q3 * t961 - s_a1_q3 * t965);
+    let t966 = (-w_a1_q3_y * t955 - w_a1_q3_z * t960) + (c_a1_q3 * t961 - s_a1_q3 * t965);
     let t968 = (0.5 * w_a1_q3_z * t967 + 0.5 * w_a1_q3_x * t960)
         + (-t953 + (s_a1_q3 * t961 + c_a1_q3 * t965));
     let t969 = 50.0 * ((-w_a1_q2_y * t955 - t956) + t959)
@@ -7071,8 +6841,7 @@ pub fn forward_dynamics_derivatives(
     let t980 = w_a1_q1_y * a1_q2_dot * c_a1_q2 + s_a1_q2 * t975;
     let t981 = (0.5 * t978 + 0.5 * w_a1_q2_x * t955) + (t979 + 0.5 * t980);
     let t982 = a1_q3_dot * t967
-        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t975)
-            + c_a1_q3 * t980);
+        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t975) + c_a1_q3 * t980);
     let t983 = (0.5 * w_a1_q3_y * t967 + 0.5 * w_a1_q3_x * t955)
         + (((t978 + w_a1_q2_x * t955) + (t979 + t980)) + 0.5 * t982);
     let t984 = 50.0 * t983;
@@ -7085,8 +6854,7 @@ pub fn forward_dynamics_derivatives(
     let t990 = (t566 + s_a1_q1 * t974) + (-t567 + c_a1_q1 * t986);
     let t991 = c_pitch * t988 - s_pitch * t987;
     let t992 = c_roll * t990 - s_roll * t991;
-    let t993 = 25.0 * t983
-        + (5.0 * t982 + (5.0 * w_a1_q3_y * t967 + 5.0 * w_a1_q3_x * t955));
+    let t993 = 25.0 * t983 + (5.0 * t982 + (5.0 * w_a1_q3_y * t967 + 5.0 * w_a1_q3_x * t955));
     let t994 = (25.0 * t981 + (5.0 * t980 + (5.0 * t978 + 5.0 * w_a1_q2_x * t955)))
         + (t984 + c_a1_q3 * t993);
     let t995 = (-40.0 * t977 + (-8.0 * w_a1_q1_z * t955 + 8.0 * t975))
@@ -7095,28 +6863,24 @@ pub fn forward_dynamics_derivatives(
     let t997 = -25.0 * t968 + (t996 - (5.0 * w_a1_q3_z * t967 + 5.0 * w_a1_q3_x * t960));
     let t998 = (-25.0 * t970 + (t996 - (5.0 * t962 + 5.0 * t963))) + (-t971 + t997);
     let t999 = (40.0 * t954 + (t304 + 8.0 * t952)) + (t973 + t998);
-    let t1000 = ((t572 + s_a1_q1 * t995) + (-t573 + c_a1_q1 * t999))
-        + (0.1 * t987 - 0.5 * t988);
+    let t1000 = ((t572 + s_a1_q1 * t995) + (-t573 + c_a1_q1 * t999)) + (0.1 * t987 - 0.5 * t988);
     let t1001 = c_a1_q2 * t994 - s_a1_q2 * s_a1_q3 * t993;
     let t1002 = t1001 + (-0.25 * t987 + 0.5 * t990);
-    let t1003 = ((-t574 + c_a1_q1 * t995) - (t575 + s_a1_q1 * t999))
-        + (0.25 * t988 - 0.1 * t990);
+    let t1003 = ((-t574 + c_a1_q1 * t995) - (t575 + s_a1_q1 * t999)) + (0.25 * t988 - 0.1 * t990);
     let t1004 = -t447 - t448;
     let t1007 = -2.0 * w_a1_q2_x * w_a1_q2_z + t1004;
     let t1008 = t446 + (w_a1_q2_z * t1005 + w_a1_q2_x * w_a1_q2_x);
     let t1009 = -w_a1_q3_z * t1006 + (c_a1_q3 * t1007 - s_a1_q3 * t1008);
     let t1011 = (0.5 * w_a1_q3_z * t1010 + 0.5 * w_a1_q3_x * t1006)
         + (s_a1_q3 * t1007 + c_a1_q3 * t1008);
-    let t1012 = 50.0 * (-t260 + t1004)
-        + (50.0 * c_a1_q3 * t1009 + 50.0 * s_a1_q3 * t1011);
+    let t1012 = 50.0 * (-t260 + t1004) + (50.0 * c_a1_q3 * t1009 + 50.0 * s_a1_q3 * t1011);
     let t1013 = t446 + (0.5 * w_a1_q2_z * t1005 + 0.5 * w_a1_q2_x * w_a1_q2_x);
     let t1014 = -50.0 * s_a1_q3 * t1009 + 50.0 * c_a1_q3 * t1011;
     let t1015 = 50.0 * t1013 + t1014;
     let t1016 = (-t556 + c_a1_q2 * t1012) + (t555 + s_a1_q2 * t1015);
     let t1017 = t441 + a1_q2_dot * t1005;
     let t1018 = 0.5 * w_a1_q2_y * t1005 + 0.5 * t1017;
-    let t1019 = a1_q3_dot * t1010
-        + (s_a1_q3 * (-t254 + (-t442 - t443)) + c_a1_q3 * t1017);
+    let t1019 = a1_q3_dot * t1010 + (s_a1_q3 * (-t254 + (-t442 - t443)) + c_a1_q3 * t1017);
     let t1020 = 0.5 * w_a1_q3_y * t1010 + ((w_a1_q2_y * t1005 + t1017) + 0.5 * t1019);
     let t1021 = 50.0 * t1020;
     let t1022 = 50.0 * t1018 + t1021;
@@ -7129,8 +6893,7 @@ pub fn forward_dynamics_derivatives(
     let t1029 = 25.0 * t1020 + (5.0 * w_a1_q3_y * t1010 + 5.0 * t1019);
     let t1030 = (25.0 * t1018 + (5.0 * w_a1_q2_y * t1005 + 5.0 * t1017))
         + (t1021 + c_a1_q3 * t1029);
-    let t1031 = -t1022
-        + ((-t560 + c_a1_q2 * s_a1_q3 * t1029) + (t559 + s_a1_q2 * t1030));
+    let t1031 = -t1022 + ((-t560 + c_a1_q2 * s_a1_q3 * t1029) + (t559 + s_a1_q2 * t1030));
     let t1032 = -25.0 * t1011 - (5.0 * w_a1_q3_z * t1010 + 5.0 * w_a1_q3_x * t1006);
     let t1033 = (-25.0 * t1013 - (5.0 * w_a1_q2_z * t1005 + 5.0 * w_a1_q2_x * w_a1_q2_x))
         + (-t1014 + t1032);
@@ -7155,8 +6918,7 @@ pub fn forward_dynamics_derivatives(
     let t1053 = c_roll * t1051 - s_roll * t1052;
     let t1054 = 25.0 * t1046 + (5.0 * w_a1_q3_y * t1040 + 5.0 * t1045);
     let t1055 = t1047 + (-s_a1_q3 * t500 + c_a1_q3 * t1054);
-    let t1056 = -t1047
-        + ((c_a1_q2 * c_a1_q3 * t500 + c_a1_q2 * s_a1_q3 * t1054) + s_a1_q2 * t1055);
+    let t1056 = -t1047 + ((c_a1_q2 * c_a1_q3 * t500 + c_a1_q2 * s_a1_q3 * t1054) + s_a1_q2 * t1055);
     let t1057 = -25.0 * t1041 - (5.0 * w_a1_q3_z * t1040 + 5.0 * w_a1_q3_x * w_a1_q3_x);
     let t1058 = -t1043 + t1057;
     let t1059 = t1044 + t1058;
@@ -7172,8 +6934,7 @@ pub fn forward_dynamics_derivatives(
     let t1073 = t1071 + (-2.0 * w_a2_q2_y * t1067 - 2.0 * t1068);
     let t1076 = s_a2_q2 * t1069 + c_a2_q2 * t1070;
     let t1077 = (t1074 + t1075) + (-t1064 + t1076);
-    let t1078 = (-w_a2_q3_y * t1067 - w_a2_q3_z * t1072)
-        + (c_a2_q3 * t1073 - s_a2_q3 * t1077);
+    let t1078 = (-w_a2_q3_y * t1067 - w_a2_q3_z * t1072) + (c_a2_q3 * t1073 - s_a2_q3 * t1077);
     let t1080 = (0.5 * w_a2_q3_z * t1079 + 0.5 * w_a2_q3_x * t1072)
         + (-t1065 + (s_a2_q3 * t1073 + c_a2_q3 * t1077));
     let t1081 = 50.0 * ((-w_a2_q2_y * t1067 - t1068) + t1071)
@@ -7190,8 +6951,7 @@ pub fn forward_dynamics_derivatives(
     let t1092 = w_a2_q1_y * a2_q2_dot * c_a2_q2 + s_a2_q2 * t1087;
     let t1093 = (0.5 * t1090 + 0.5 * w_a2_q2_x * t1067) + (t1091 + 0.5 * t1092);
     let t1094 = a2_q3_dot * t1079
-        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t1087)
-            + c_a2_q3 * t1092);
+        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t1087) + c_a2_q3 * t1092);
     let t1095 = (0.5 * w_a2_q3_y * t1079 + 0.5 * w_a2_q3_x * t1067)
         + (((t1090 + w_a2_q2_x * t1067) + (t1091 + t1092)) + 0.5 * t1094);
     let t1096 = 50.0 * t1095;
@@ -7204,17 +6964,14 @@ pub fn forward_dynamics_derivatives(
     let t1102 = (t533 + s_a2_q1 * t1086) + (-t534 + c_a2_q1 * t1098);
     let t1103 = c_pitch * t1100 - s_pitch * t1099;
     let t1104 = c_roll * t1102 - s_roll * t1103;
-    let t1105 = 25.0 * t1095
-        + (5.0 * t1094 + (5.0 * w_a2_q3_y * t1079 + 5.0 * w_a2_q3_x * t1067));
+    let t1105 = 25.0 * t1095 + (5.0 * t1094 + (5.0 * w_a2_q3_y * t1079 + 5.0 * w_a2_q3_x * t1067));
     let t1106 = (25.0 * t1093 + (5.0 * t1092 + (5.0 * t1090 + 5.0 * w_a2_q2_x * t1067)))
         + (t1096 + c_a2_q3 * t1105);
     let t1107 = (-40.0 * t1089 + (-8.0 * w_a2_q1_z * t1067 + 8.0 * t1087))
         + (-t1097 + (c_a2_q2 * s_a2_q3 * t1105 + s_a2_q2 * t1106));
     let t1108 = 5.0 * t1064;
-    let t1109 = -25.0 * t1080
-        + (t1108 - (5.0 * w_a2_q3_z * t1079 + 5.0 * w_a2_q3_x * t1072));
-    let t1110 = (-25.0 * t1082 + (t1108 - (5.0 * t1074 + 5.0 * t1075)))
-        + (-t1083 + t1109);
+    let t1109 = -25.0 * t1080 + (t1108 - (5.0 * w_a2_q3_z * t1079 + 5.0 * w_a2_q3_x * t1072));
+    let t1110 = (-25.0 * t1082 + (t1108 - (5.0 * t1074 + 5.0 * t1075))) + (-t1083 + t1109);
     let t1111 = (40.0 * t1066 + (t331 + 8.0 * t1064)) + (t1085 + t1110);
     let t1112 = ((t539 + s_a2_q1 * t1107) + (-t540 + c_a2_q1 * t1111))
         + (0.1 * t1099 - 0.5 * t1100);
@@ -7228,16 +6985,14 @@ pub fn forward_dynamics_derivatives(
     let t1121 = -w_a2_q3_z * t1118 + (c_a2_q3 * t1119 - s_a2_q3 * t1120);
     let t1123 = (0.5 * w_a2_q3_z * t1122 + 0.5 * w_a2_q3_x * t1118)
         + (s_a2_q3 * t1119 + c_a2_q3 * t1120);
-    let t1124 = 50.0 * (-t290 + t1116)
-        + (50.0 * c_a2_q3 * t1121 + 50.0 * s_a2_q3 * t1123);
+    let t1124 = 50.0 * (-t290 + t1116) + (50.0 * c_a2_q3 * t1121 + 50.0 * s_a2_q3 * t1123);
     let t1125 = t479 + (0.5 * w_a2_q2_z * t1117 + 0.5 * w_a2_q2_x * w_a2_q2_x);
     let t1126 = -50.0 * s_a2_q3 * t1121 + 50.0 * c_a2_q3 * t1123;
     let t1127 = 50.0 * t1125 + t1126;
     let t1128 = (-t523 + c_a2_q2 * t1124) + (t522 + s_a2_q2 * t1127);
     let t1129 = t474 + a2_q2_dot * t1117;
     let t1130 = 0.5 * w_a2_q2_y * t1117 + 0.5 * t1129;
-    let t1131 = a2_q3_dot * t1122
-        + (s_a2_q3 * (-t284 + (-t475 - t476)) + c_a2_q3 * t1129);
+    let t1131 = a2_q3_dot * t1122 + (s_a2_q3 * (-t284 + (-t475 - t476)) + c_a2_q3 * t1129);
     let t1132 = 0.5 * w_a2_q3_y * t1122 + ((w_a2_q2_y * t1117 + t1129) + 0.5 * t1131);
     let t1133 = 50.0 * t1132;
     let t1134 = 50.0 * t1130 + t1133;
@@ -7250,8 +7005,7 @@ pub fn forward_dynamics_derivatives(
     let t1141 = 25.0 * t1132 + (5.0 * w_a2_q3_y * t1122 + 5.0 * t1131);
     let t1142 = (25.0 * t1130 + (5.0 * w_a2_q2_y * t1117 + 5.0 * t1129))
         + (t1133 + c_a2_q3 * t1141);
-    let t1143 = -t1134
-        + ((-t527 + c_a2_q2 * s_a2_q3 * t1141) + (t526 + s_a2_q2 * t1142));
+    let t1143 = -t1134 + ((-t527 + c_a2_q2 * s_a2_q3 * t1141) + (t526 + s_a2_q2 * t1142));
     let t1144 = -25.0 * t1123 - (5.0 * w_a2_q3_z * t1122 + 5.0 * w_a2_q3_x * t1118);
     let t1145 = (-25.0 * t1125 - (5.0 * w_a2_q2_z * t1117 + 5.0 * w_a2_q2_x * w_a2_q2_x))
         + (-t1126 + t1144);
@@ -7276,8 +7030,7 @@ pub fn forward_dynamics_derivatives(
     let t1165 = c_roll * t1163 - s_roll * t1164;
     let t1166 = 25.0 * t1158 + (5.0 * w_a2_q3_y * t1152 + 5.0 * t1157);
     let t1167 = t1159 + (-s_a2_q3 * t509 + c_a2_q3 * t1166);
-    let t1168 = -t1159
-        + ((c_a2_q2 * c_a2_q3 * t509 + c_a2_q2 * s_a2_q3 * t1166) + s_a2_q2 * t1167);
+    let t1168 = -t1159 + ((c_a2_q2 * c_a2_q3 * t509 + c_a2_q2 * s_a2_q3 * t1166) + s_a2_q2 * t1167);
     let t1169 = -25.0 * t1153 - (5.0 * w_a2_q3_z * t1152 + 5.0 * w_a2_q3_x * w_a2_q3_x);
     let t1170 = -t1155 + t1169;
     let t1171 = t1156 + t1170;
@@ -7526,20 +7279,20 @@ pub fn forward_dynamics_derivatives(
         let mut x_1 = s_yaw * t755 + c_yaw * t760;
         let mut x_2 = (t764 + t765 + t766 + t767) + (t773 + t774 + t775 + t776)
             + ((t589 + s_roll * t758) + (-t590 + c_roll * t759));
-        let mut x_3 = (c_roll
-            * (((-t297 + 1050.0 * t419) + ((t541 + t542) + (-0.5 * t530 + 0.1 * t535)))
-                + ((t574 + t575) + (-0.5 * t563 + 0.1 * t568))) + s_roll * t791)
+        let mut x_3 = (c_roll * (((-t297 + 1050.0 * t419)
+                        + ((t541 + t542) + (-0.5 * t530 + 0.1 * t535)))
+                    + ((t574 + t575) + (-0.5 * t563 + 0.1 * t568)))
+                + s_roll * t791)
             + (-s_roll * (t587 - t588) + c_roll * (c_pitch * t794 - s_pitch * t795));
-        let mut x_4 = (-0.1 * (t796 + s_roll * c_pitch * t797)
-            - (t798 + s_roll * s_pitch * t799)
-            + (-0.5 * s_roll * t220 + 0.5 * c_roll * (t764 - t765 + t766 - t767)))
+        let mut x_4 = (-0.1 * (t796 + s_roll * c_pitch * t797) - (t798 + s_roll * s_pitch * t799)
+                + (-0.5 * s_roll * t220 + 0.5 * c_roll * (t764 - t765 + t766 - t767)))
             + ((-0.5 * s_roll * t396 + 0.5 * c_roll * (t773 - t774 + t775 - t776))
-                - (c_roll * t398 + s_roll * (s_pitch * t800 + 0.1 * c_pitch * t801)))
+                    - (c_roll * t398 + s_roll * (s_pitch * t800 + 0.1 * c_pitch * t801)))
             + (c_pitch * t795 + s_pitch * t794);
         let mut x_5 = t791
             + ((c_roll * c_pitch * t799 - t802) - 0.1 * (c_roll * s_pitch * t797 - t803))
             + ((c_roll * c_pitch * t800 - s_roll * c_pitch * t397)
-                - 0.1 * (c_roll * s_pitch * t801 - s_roll * s_pitch * t395));
+                    - 0.1 * (c_roll * s_pitch * t801 - s_roll * s_pitch * t395));
         let mut x_6 = t793;
         let mut x_7 = t789;
         let mut x_8 = t788;
@@ -7682,20 +7435,15 @@ pub fn forward_dynamics_derivatives(
         let mut x_1 = s_yaw * t915 + c_yaw * t920;
         let mut x_2 = (t923 + t924) + (t927 + t928) + (s_roll * t918 + c_roll * t919);
         let mut x_3 = s_roll * t943
-            + c_roll
-                * ((-s_pitch * t580 + c_pitch * t946)
-                    - (c_pitch * t579 + s_pitch * t947));
-        let mut x_4 = (-0.1 * (-t803 + s_roll * c_pitch * t948)
-            - (t802 + s_roll * s_pitch * t949))
-            - s_roll
-                * ((c_pitch * t397 + s_pitch * t950)
+            + c_roll * ((-s_pitch * t580 + c_pitch * t946) - (c_pitch * t579 + s_pitch * t947));
+        let mut x_4 = (-0.1 * (-t803 + s_roll * c_pitch * t948) - (t802 + s_roll * s_pitch * t949))
+            - s_roll * ((c_pitch * t397 + s_pitch * t950)
                     + (-0.1 * s_pitch * t395 + 0.1 * c_pitch * t951))
             + ((-t588 + c_pitch * t947) + (t587 + s_pitch * t946));
         let mut x_5 = t943
-            + ((-t798 + c_roll * c_pitch * t949)
-                - 0.1 * (t796 + c_roll * s_pitch * t948))
+            + ((-t798 + c_roll * c_pitch * t949) - 0.1 * (t796 + c_roll * s_pitch * t948))
             + ((c_roll * c_pitch * t950 - c_roll * s_pitch * t397)
-                - 0.1 * (c_roll * c_pitch * t395 + c_roll * s_pitch * t951));
+                    - 0.1 * (c_roll * c_pitch * t395 + c_roll * s_pitch * t951));
         let mut x_6 = t945;
         let mut x_7 = t941;
         let mut x_8 = t940;
@@ -8786,14 +8534,12 @@ pub fn forward_dynamics_derivatives(
     {
         let mut x_0 = c_yaw * t1379 - s_yaw * t1384;
         let mut x_1 = s_yaw * t1379 + c_yaw * t1384;
-        let mut x_2 = (t1385 + t1386 + t1387 + t1388)
-            + (s_roll * t1382 + c_roll * t1383);
+        let mut x_2 = (t1385 + t1386 + t1387 + t1388) + (s_roll * t1382 + c_roll * t1383);
         let mut x_3 = s_roll * t1403 + c_roll * (c_pitch * t1406 - s_pitch * t1407);
         let mut x_4 = (-0.1 * s_roll * c_pitch * t1408 - s_roll * s_pitch * t1409
-            + 0.5 * c_roll * (t1385 - t1386 + t1387 - t1388))
+                + 0.5 * c_roll * (t1385 - t1386 + t1387 - t1388))
             + (c_pitch * t1407 + s_pitch * t1406);
-        let mut x_5 = t1403
-            + (c_roll * c_pitch * t1409 - 0.1 * c_roll * s_pitch * t1408);
+        let mut x_5 = t1403 + (c_roll * c_pitch * t1409 - 0.1 * c_roll * s_pitch * t1408);
         let mut x_6 = t1405;
         let mut x_7 = t1401;
         let mut x_8 = t1400;
@@ -8938,8 +8684,7 @@ pub fn forward_dynamics_derivatives(
         let mut x_3 = s_roll * t1511 + c_roll * (c_pitch * t1514 - s_pitch * t1515);
         let mut x_4 = (-0.1 * s_roll * c_pitch * t1516 - s_roll * s_pitch * t1517)
             + (c_pitch * t1515 + s_pitch * t1514);
-        let mut x_5 = t1511
-            + (c_roll * c_pitch * t1517 - 0.1 * c_roll * s_pitch * t1516);
+        let mut x_5 = t1511 + (c_roll * c_pitch * t1517 - 0.1 * c_roll * s_pitch * t1516);
         let mut x_6 = t1513;
         let mut x_7 = t1509;
         let mut x_8 = t1508;

@@ -1,0 +1,253 @@
+//! Rust source written directly as text: statements, blocks, and the breaking of long lines.
+//!
+//! The functions are most of a generated file, and their shape is simple (bindings, `let`
+//! temporaries, assignments, blocks), so they are written as text in their final layout rather
+//! than built as tokens and formatted: that was most of the generator's time. The layout follows
+//! rustfmt's: four spaces per level, lines up to [`WIDTH`] columns, a long expression broken
+//! before its top-level `+` and `-` with the continuation indented one level more.
+
+/// The longest line the writer aims for.
+pub(super) const WIDTH: usize = 100;
+
+/// One statement of a function body.
+pub(super) enum Statement {
+    /// A statement on one (logical) line, broken by [`render`] when it is too long.
+    Line(String),
+    /// `{ ... }`: a scope of its own, so the names inside can be reused by the next block.
+    Block(Vec<Statement>),
+}
+
+/// Appends `statements` at `indent` levels.
+pub(super) fn render(out: &mut String, statements: &[Statement], indent: usize) {
+    for statement in statements {
+        match statement {
+            Statement::Line(line) => write_line(out, line, indent),
+            Statement::Block(inner) => {
+                push_indent(out, indent);
+                out.push_str("{\n");
+                render(out, inner, indent + 1);
+                push_indent(out, indent);
+                out.push_str("}\n");
+            }
+        }
+    }
+}
+
+fn push_indent(out: &mut String, indent: usize) {
+    for _ in 0..indent {
+        out.push_str("    ");
+    }
+}
+
+/// Writes `line` at `indent`, broken when it would be too wide (see [`layout`]).
+pub(super) fn write_line(out: &mut String, line: &str, indent: usize) {
+    let mut lines = Vec::new();
+    layout(line, indent, 0, &mut lines);
+    for (level, text) in lines {
+        push_indent(out, level);
+        out.push_str(&text);
+        out.push('\n');
+    }
+}
+
+/// Lays `text` out as `(indent, line)` pairs: whole when it fits; otherwise broken before its
+/// top-level `+` and `-`, the continuation one level deeper, packing terms that fit on a line
+/// together; a term that still does not fit, or an expression with no top-level operator, is
+/// opened at its longest top-level parenthesis and its inside laid out one level deeper. The
+/// first line will get `lead` more characters in front of it.
+fn layout(text: &str, indent: usize, lead: usize, lines: &mut Vec<(usize, String)>) {
+    let start = lines.len();
+    let lead_here = |lines: &Vec<(usize, String)>| if lines.len() == start { lead } else { 0 };
+    if fits(text, indent, lead) {
+        lines.push((indent, text.to_string()));
+        return;
+    }
+    let terms = split_at_operators(text);
+    if terms.len() == 1 {
+        open_parenthesis(text, indent, lead, lines);
+        return;
+    }
+    let mut current: Option<(usize, String)> = None;
+    for (k, term) in terms.iter().enumerate() {
+        let level = if k == 0 { indent } else { indent + 1 };
+        let term = term.trim_start();
+        if let Some((l, line)) = &mut current {
+            let joined = format!("{line} {term}");
+            if fits(&joined, *l, lead_here(lines)) {
+                *line = joined;
+                continue;
+            }
+            lines.push((*l, std::mem::take(line)));
+            current = None;
+        }
+        let lead = lead_here(lines);
+        if fits(term, level, lead) {
+            current = Some((level, term.to_string()));
+        } else {
+            layout(term, level, lead, lines);
+        }
+    }
+    if let Some(last) = current {
+        lines.push(last);
+    }
+}
+
+fn fits(text: &str, indent: usize, lead: usize) -> bool {
+    4 * indent + lead + text.len() <= WIDTH
+}
+
+/// `head(inside)tail` with the inside laid out one level deeper, `head(` starting its first
+/// line and `)tail` ending its last; the text as it is when it has no such parenthesis.
+fn open_parenthesis(text: &str, indent: usize, lead: usize, lines: &mut Vec<(usize, String)>) {
+    let Some((open, close)) = top_level_group(text) else {
+        lines.push((indent, text.to_string()));
+        return;
+    };
+    let mut inner = Vec::new();
+    // The first inner line starts at `indent` after `head(`, not at `indent + 1`.
+    let head_lead = (lead + open + 1).saturating_sub(4);
+    layout(&text[open + 1..close], indent + 1, head_lead, &mut inner);
+    let last = inner.len() - 1;
+    inner[0].1.insert_str(0, &text[..=open]);
+    inner[0].0 = indent;
+    inner[last].1.push_str(&text[close..]);
+    lines.extend(inner);
+}
+
+/// The longest parenthesized group at depth 0 that holds an operator (so opening it helps).
+fn top_level_group(text: &str) -> Option<(usize, usize)> {
+    let mut depth = 0;
+    let mut open = 0;
+    let mut best: Option<(usize, usize)> = None;
+    for (i, b) in text.bytes().enumerate() {
+        match b {
+            b'(' | b'[' => {
+                if depth == 0 && b == b'(' {
+                    open = i;
+                }
+                depth += 1;
+            }
+            b')' | b']' => {
+                depth -= 1;
+                let longer = best.is_none_or(|(o, c)| i - open > c - o);
+                if depth == 0
+                    && b == b')'
+                    && longer
+                    && split_at_operators(&text[open + 1..i]).len() > 1
+                {
+                    best = Some((open, i));
+                }
+            }
+            _ => {}
+        }
+    }
+    best
+}
+
+/// `line` cut before every binary `+` or `-` outside parentheses and brackets; unary minus is
+/// written without a space after it, so `" + "` and `" - "` are always binary.
+fn split_at_operators(line: &str) -> Vec<&str> {
+    let bytes = line.as_bytes();
+    let mut pieces = Vec::new();
+    let (mut depth, mut start) = (0i32, 0);
+    for i in 0..bytes.len() {
+        match bytes[i] {
+            b'(' | b'[' => depth += 1,
+            b')' | b']' => depth -= 1,
+            b'+' | b'-'
+                if depth == 0
+                    && i > 0
+                    && bytes[i - 1] == b' '
+                    && bytes.get(i + 1) == Some(&b' ')
+                    && i - 1 > start =>
+            {
+                pieces.push(&line[start..i - 1]);
+                start = i - 1;
+            }
+            _ => {}
+        }
+    }
+    pieces.push(&line[start..]);
+    pieces
+}
+
+/// A float literal as Rust reads it back exactly: the shortest representation, with `.0`
+/// when it would otherwise read as an integer.
+pub(super) fn float(x: f64) -> String {
+    let mut s = format!("{x}");
+    if !s.contains('.') && !s.contains('e') && !s.contains("inf") && !s.contains("NaN") {
+        s.push_str(".0");
+    }
+    s
+}
+
+/// `-x` for negative numbers, the literal otherwise.
+pub(super) fn signed_float(x: f64) -> String {
+    if x < 0.0 {
+        format!("-{}", float(-x))
+    } else {
+        float(x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn short_lines_stay_whole() {
+        let mut out = String::new();
+        write_line(&mut out, "let t0 = a * b + c;", 1);
+        assert_eq!(out, "    let t0 = a * b + c;\n");
+    }
+
+    #[test]
+    fn long_lines_break_before_top_level_operators_only() {
+        let term = "alpha_beta_gamma * delta_epsilon";
+        let line = format!("let t = {term} + ({term} - {term}) - {term} + -{term} + {term};");
+        let mut out = String::new();
+        write_line(&mut out, &line, 1);
+        for l in out.lines() {
+            assert!(l.len() <= WIDTH, "{l}");
+        }
+        assert_eq!(rejoined(&out), line);
+        assert!(
+            out.lines()
+                .skip(1)
+                .all(|l| l.starts_with("        + ") || l.starts_with("        - "))
+        );
+        // The parenthesized difference is never cut.
+        assert!(out.contains(&format!("({term} - {term})")));
+    }
+
+    /// The lines joined back: what was written, but for the breaks.
+    fn rejoined(out: &str) -> String {
+        out.lines()
+            .map(str::trim)
+            .collect::<Vec<_>>()
+            .join(" ")
+            .replace("( ", "(")
+    }
+
+    #[test]
+    fn long_groups_are_opened_and_nothing_is_lost() {
+        let term = "alpha_beta_gamma * delta_epsilon";
+        let inner = [term; 8].join(" - ");
+        let line = format!("let t = -zeta * ({inner}) * eta;");
+        let mut out = String::new();
+        write_line(&mut out, &line, 2);
+        assert!(out.lines().count() > 1, "{out}");
+        assert!(out.lines().all(|l| l.len() <= WIDTH), "{out}");
+        assert_eq!(rejoined(&out), line);
+    }
+
+    #[test]
+    fn floats_read_back_exactly() {
+        for x in [0.5, 2.0, 9.81, 1e-12, 3000.0, 1.0 / 3.0, 1e300] {
+            let s = float(x);
+            assert_eq!(s.parse::<f64>().unwrap(), x);
+            assert!(s.contains('.') || s.contains('e'), "{s}");
+        }
+        assert_eq!(signed_float(-0.25), "-0.25");
+    }
+}
