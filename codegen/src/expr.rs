@@ -406,6 +406,11 @@ impl Arena {
         }
     }
 
+    /// The node `node` if the arena holds it.
+    pub fn find(&self, node: &Node) -> Option<Id> {
+        self.lookup.get(node).copied()
+    }
+
     /// Calls `f` with every operand of a node, in id order, without collecting them.
     pub fn for_each_operand(&self, id: Id, mut f: impl FnMut(Id)) {
         match self.node(id) {

@@ -194,3 +194,33 @@ fn the_composite_gravity_terms_equal_the_gradient_of_the_potential() {
         }
     }
 }
+
+#[test]
+fn every_angle_gets_one_sincos_and_derivatives_only_on_request() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../models/two_puma.toml"
+    ))
+    .unwrap();
+    let generated = codegen::generate(&text, "models/two_puma.toml").unwrap();
+    let source = &generated.source;
+    // Each of the nine angles: its sine and cosine from one call in the fused function.
+    let fused = &source[source.find("pub fn dynamics_terms(").unwrap()..];
+    let fused = &fused[..fused.find("\n}\n").unwrap()];
+    for angle in [
+        "yaw", "roll", "pitch", "a1_q1", "a1_q2", "a1_q3", "a2_q1", "a2_q2", "a2_q3",
+    ] {
+        let call = format!("let (s_{angle}, c_{angle}) = sincos({angle});");
+        assert_eq!(fused.matches(&call).count(), 1, "{angle}");
+        assert!(!fused.contains(&format!(" sin({angle})")), "{angle}");
+        assert!(!fused.contains(&format!(" cos({angle})")), "{angle}");
+    }
+    assert!(source.contains("pub fn forward_dynamics_derivatives("));
+    let without = codegen::generate(
+        &text.replace("derivatives = true", "derivatives = false"),
+        "models/two_puma.toml",
+    )
+    .unwrap();
+    assert!(!without.source.contains("derivatives("));
+    assert!(!without.source.contains("impl_linearization!"));
+}

@@ -103,14 +103,16 @@ pub fn emit(
         functions.push_str(&text);
         ops.push((spec.name, count));
     }
-    let uses_trig = ops.iter().any(|(_, o)| o.trig > 0);
-    let (head, tail) = context.module(model, derivation, uses_trig);
     let format_start = std::time::Instant::now();
-    let body = separate_items(&format!(
-        "{}{functions}{}",
-        format_items(head)?,
-        format_items(tail)?
-    ));
+    let tail = format_items(context.tail(model))?;
+    // Import exactly the functions of crate::math that the module calls.
+    let rest = format!("{functions}{tail}");
+    let imports: Vec<&str> = ["cos", "sin", "sincos"]
+        .into_iter()
+        .filter(|name| calls(&rest, name))
+        .collect();
+    let head = format_items(context.head(model, derivation, &imports))?;
+    let body = separate_items(&format!("{head}{rest}"));
     let format_time = format_start.elapsed();
     let functions: Vec<FunctionReport> = ops
         .into_iter()
@@ -125,6 +127,15 @@ pub fn emit(
         source: crate::workspace::seal(&banner, &format!("\n{body}")),
         functions,
         format_time,
+    })
+}
+
+/// Whether `source` calls the function `name` (as a whole word).
+fn calls(source: &str, name: &str) -> bool {
+    let pattern = format!("{name}(");
+    source.match_indices(&pattern).any(|(i, _)| {
+        let before = source[..i].chars().next_back();
+        !before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '.')
     })
 }
 

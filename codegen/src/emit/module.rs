@@ -8,14 +8,9 @@ use crate::lagrange::Derivation;
 use crate::model::Model;
 
 impl Context<'_> {
-    /// The items before the functions (documentation, imports, constants, `Params`, the model
-    /// type) and after them (the singularity margin and the trait impls).
-    pub(super) fn module(
-        &self,
-        model: &Model,
-        d: &Derivation,
-        uses_trig: bool,
-    ) -> (TokenStream, TokenStream) {
+    /// The items before the functions: documentation, the imports of `crate::math` named in
+    /// `imports`, constants, `Params`, the model type.
+    pub(super) fn head(&self, model: &Model, d: &Derivation, imports: &[&str]) -> TokenStream {
         let model_type = format_ident!("{}", camel_case(&model.name));
         let module_doc = format!(
             " Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `{}` (paper eq. 33), generated from its model file.",
@@ -26,21 +21,15 @@ impl Context<'_> {
         let coordinates = &self.coordinates;
         let corners = &self.corners;
         let params = self.params_struct(model);
-        let trig_import = if uses_trig {
+        let imports: Vec<_> = imports.iter().map(|name| format_ident!("{name}")).collect();
+        let trig_import = if imports.is_empty() {
+            quote!()
+        } else {
             quote!(
-                use crate::math::{cos, sin};
+                use crate::math::{#(#imports),*};
             )
-        } else {
-            quote!()
         };
-        let singularity = euler_singularity(model);
-        let linearization = if model.derivatives {
-            linearization(&model_type)
-        } else {
-            quote!()
-        };
-        let name = &model.name;
-        let head = quote! {
+        quote! {
             #![doc = #module_doc]
             #trig_import
 
@@ -58,15 +47,26 @@ impl Context<'_> {
             /// The model as a type, for code generic over [`crate::Dynamics`].
             #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
             pub struct #model_type;
+        }
+    }
+
+    /// The items after the functions: the singularity margin and the trait impls.
+    pub(super) fn tail(&self, model: &Model) -> TokenStream {
+        let model_type = format_ident!("{}", camel_case(&model.name));
+        let singularity = euler_singularity(model);
+        let linearization = if model.derivatives {
+            linearization(&model_type)
+        } else {
+            quote!()
         };
-        let tail = quote! {
+        let name = &model.name;
+        quote! {
             #singularity
 
             crate::impl_dynamics!(#model_type, #name);
 
             #linearization
-        };
-        (head, tail)
+        }
     }
 
     fn params_struct(&self, model: &Model) -> TokenStream {

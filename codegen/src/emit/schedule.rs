@@ -60,6 +60,10 @@ impl Schedule {
             defer_accelerations,
             ops: OpCount::default(),
         };
+        let mut in_plan = vec![false; arena.len()];
+        for &id in &reachable {
+            in_plan[id.index()] = true;
+        }
         let mut taken: HashSet<String> = HashSet::default();
         let mut counter = 0;
         // Nodes that need an acceleration; operands come before their users in id order.
@@ -83,9 +87,25 @@ impl Schedule {
             if !needs_temp {
                 continue;
             }
+            if schedule.temporaries.contains_key(&id) {
+                continue; // the second of a sine-cosine pair
+            }
             let name = temporary_name(ctx, id, &mut taken, &mut counter);
-            let value = schedule.inline(ctx, id);
-            let statement = format!("let {name} = {value};");
+            let statement = match partner(arena, id).filter(|p| in_plan[p.index()]) {
+                // sin and cos of one angle from one call, which shares the range reduction.
+                Some(other) => {
+                    let other_name = temporary_name(ctx, other, &mut taken, &mut counter);
+                    let angle = schedule.expr(ctx, arena.operands(id)[0]);
+                    let statement = if matches!(node, Node::Sin(_)) {
+                        format!("let ({name}, {other_name}) = sincos({angle});")
+                    } else {
+                        format!("let ({other_name}, {name}) = sincos({angle});")
+                    };
+                    schedule.temporaries.insert(other, other_name);
+                    statement
+                }
+                None => format!("let {name} = {};", schedule.inline(ctx, id)),
+            };
             if defer_accelerations && needs_acceleration {
                 schedule.deferred.push(statement);
             } else {
@@ -259,6 +279,15 @@ impl Schedule {
                 }
             }
         }
+    }
+}
+
+/// `cos(a)` for `sin(a)` and the other way round, when the arena has it.
+fn partner(arena: &Arena, id: Id) -> Option<Id> {
+    match arena.node(id) {
+        Node::Sin(a) => arena.find(&Node::Cos(*a)),
+        Node::Cos(a) => arena.find(&Node::Sin(*a)),
+        _ => None,
     }
 }
 

@@ -17,10 +17,10 @@
 //   forward_dynamics       7 add    17 mul   2 div   2 sin/cos
 //   inverse_dynamics_derivatives    13 add    33 mul   0 div   2 sin/cos
 //   forward_dynamics_derivatives    18 add    50 mul   2 div   2 sin/cos
-// Content sha256: e14aee4092f6d8a1c5b495c9e5febe3e61979791484817b23f1acb51f48dd0b2
+// Content sha256: 3b423f4e25e2c9b2501f0e402bc0f1f0cde889cf7f99abc925a4f6e9f643bc6a
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
-use crate::math::{cos, sin};
+use crate::math::{cos, sin, sincos};
 
 /// Number of generalized coordinates N.
 pub const DOF: usize = 2;
@@ -168,8 +168,7 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let cart_theta = q[1];
     let cart_x_dot = qd[0];
     let cart_theta_dot = qd[1];
-    let c_cart_theta = cos(cart_theta);
-    let s_cart_theta = sin(cart_theta);
+    let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
     let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
     0.5 * cart_theta_dot * cart_theta_dot * p.cart_theta_inertia_yy
         + 0.5 * cart_x_dot * cart_x_dot * p.cart_x_mass
@@ -210,8 +209,7 @@ pub fn dynamics_terms(
 ) {
     let cart_theta = q[1];
     let cart_theta_dot = qd[1];
-    let c_cart_theta = cos(cart_theta);
-    let s_cart_theta = sin(cart_theta);
+    let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
     h[0][0] = p.cart_x_mass + p.cart_theta_mass;
     h[0][1] = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
     h[1][1] = p.cart_theta_inertia_yy + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
@@ -237,8 +235,7 @@ pub fn inverse_dynamics(
     let cart_theta_dot = qd[1];
     let cart_x_ddot = qdd[0];
     let cart_theta_ddot = qdd[1];
-    let c_cart_theta = cos(cart_theta);
-    let s_cart_theta = sin(cart_theta);
+    let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
     let t0 = (p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot)
         + p.cart_theta_com_z * cart_theta_ddot;
     tau[0] = p.cart_x_mass * cart_x_ddot
@@ -264,8 +261,7 @@ pub fn forward_dynamics(
     let cart_theta_dot = qd[1];
     let tau_cart_x = tau[0];
     let tau_cart_theta = tau[1];
-    let c_cart_theta = cos(cart_theta);
-    let s_cart_theta = sin(cart_theta);
+    let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
     let mut h_0_0 = p.cart_x_mass + p.cart_theta_mass;
     let h_1_0 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
     let h_1_1 = p.cart_theta_inertia_yy
@@ -305,8 +301,7 @@ pub fn inverse_dynamics_derivatives(
     let cart_theta_dot = qd[1];
     let cart_x_ddot = qdd[0];
     let cart_theta_ddot = qdd[1];
-    let c_cart_theta = cos(cart_theta);
-    let s_cart_theta = sin(cart_theta);
+    let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
     let t0 = p.gravity_z * c_cart_theta;
     let t1 = p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot;
     let t2 = s_cart_theta * cart_x_ddot;
@@ -349,8 +344,7 @@ pub fn forward_dynamics_derivatives(
     let cart_theta_dot = qd[1];
     let tau_cart_x = tau[0];
     let tau_cart_theta = tau[1];
-    let c_cart_theta = cos(cart_theta);
-    let s_cart_theta = sin(cart_theta);
+    let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
     let t0 = p.gravity_z * c_cart_theta;
     let mut h_0_0 = p.cart_x_mass + p.cart_theta_mass;
     let h_1_0 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;

@@ -17,10 +17,10 @@
 //   forward_dynamics      21 add    46 mul   2 div   4 sin/cos
 //   inverse_dynamics_derivatives    33 add    85 mul   0 div   4 sin/cos
 //   forward_dynamics_derivatives    47 add   122 mul   2 div   4 sin/cos
-// Content sha256: 0a364749e8bfc00c8f47136e64b243025c34667cf2716c73893517c5fa348128
+// Content sha256: 9d67d08983c92b87524d14300da337246ea56d487f3f305fc034592cb89b5675
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
-use crate::math::{cos, sin};
+use crate::math::{cos, sincos};
 
 /// Number of generalized coordinates N.
 pub const DOF: usize = 2;
@@ -153,8 +153,7 @@ pub fn velocity_terms(
     let arm_q2 = q[1];
     let arm_q1_dot = qd[0];
     let arm_q2_dot = qd[1];
-    let c_arm_q2 = cos(arm_q2);
-    let s_arm_q2 = sin(arm_q2);
+    let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let t0 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
     let t1 = p.arm_q2_mass * p.arm_q2_com_x * t0;
@@ -170,10 +169,8 @@ pub fn velocity_terms(
 pub fn gravity_terms(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS], g: &mut [f64; DOF]) {
     let arm_q1 = q[0];
     let arm_q2 = q[1];
-    let c_arm_q1 = cos(arm_q1);
-    let s_arm_q1 = sin(arm_q1);
-    let c_arm_q2 = cos(arm_q2);
-    let s_arm_q2 = sin(arm_q2);
+    let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
+    let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     g[0] = -(p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
             - p.gravity_z * c_arm_q1 * (p.arm_q1_mass * p.arm_q1_com_x
                     + (c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
@@ -193,8 +190,7 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let arm_q2 = q[1];
     let arm_q1_dot = qd[0];
     let arm_q2_dot = qd[1];
-    let c_arm_q2 = cos(arm_q2);
-    let s_arm_q2 = sin(arm_q2);
+    let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let v_arm_q2_x = arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
     let t0 = -arm_q1_dot * p.arm_q2_origin_x * c_arm_q2 - w_arm_q2_y * p.arm_q2_com_x;
@@ -209,10 +205,8 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
 pub fn potential_energy(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS]) -> f64 {
     let arm_q1 = q[0];
     let arm_q2 = q[1];
-    let c_arm_q1 = cos(arm_q1);
-    let s_arm_q1 = sin(arm_q1);
-    let c_arm_q2 = cos(arm_q2);
-    let s_arm_q2 = sin(arm_q2);
+    let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
+    let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     p.arm_q1_mass * p.gravity_z * s_arm_q1 * p.arm_q1_com_x
         - p.arm_q2_mass * (-p.gravity_z * s_arm_q1 * p.arm_q2_origin_x
                 + (-p.gravity_z * s_arm_q1 * c_arm_q2 - p.gravity_z * c_arm_q1 * s_arm_q2) * p.arm_q2_com_x)
@@ -246,10 +240,8 @@ pub fn dynamics_terms(
     let arm_q2 = q[1];
     let arm_q1_dot = qd[0];
     let arm_q2_dot = qd[1];
-    let c_arm_q1 = cos(arm_q1);
-    let s_arm_q1 = sin(arm_q1);
-    let c_arm_q2 = cos(arm_q2);
-    let s_arm_q2 = sin(arm_q2);
+    let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
+    let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
     let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
@@ -289,11 +281,9 @@ pub fn inverse_dynamics(
     let arm_q2_dot = qd[1];
     let arm_q1_ddot = qdd[0];
     let arm_q2_ddot = qdd[1];
-    let c_arm_q1 = cos(arm_q1);
-    let s_arm_q1 = sin(arm_q1);
+    let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
     let t0 = p.gravity_z * c_arm_q1;
-    let c_arm_q2 = cos(arm_q2);
-    let s_arm_q2 = sin(arm_q2);
+    let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let t1 = -t0 - p.arm_q2_origin_x * arm_q1_ddot;
     let t2 = p.gravity_z * s_arm_q1 - arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x;
@@ -326,10 +316,8 @@ pub fn forward_dynamics(
     let arm_q2_dot = qd[1];
     let tau_arm_q1 = tau[0];
     let tau_arm_q2 = tau[1];
-    let c_arm_q1 = cos(arm_q1);
-    let s_arm_q1 = sin(arm_q1);
-    let c_arm_q2 = cos(arm_q2);
-    let s_arm_q2 = sin(arm_q2);
+    let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
+    let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
     let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
@@ -384,11 +372,9 @@ pub fn inverse_dynamics_derivatives(
     let arm_q2_dot = qd[1];
     let arm_q1_ddot = qdd[0];
     let arm_q2_ddot = qdd[1];
-    let c_arm_q1 = cos(arm_q1);
-    let s_arm_q1 = sin(arm_q1);
+    let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
     let t0 = p.gravity_z * c_arm_q1;
-    let c_arm_q2 = cos(arm_q2);
-    let s_arm_q2 = sin(arm_q2);
+    let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let v_arm_q2_x = arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
     let t1 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
@@ -458,10 +444,8 @@ pub fn forward_dynamics_derivatives(
     let arm_q2_dot = qd[1];
     let tau_arm_q1 = tau[0];
     let tau_arm_q2 = tau[1];
-    let c_arm_q1 = cos(arm_q1);
-    let s_arm_q1 = sin(arm_q1);
-    let c_arm_q2 = cos(arm_q2);
-    let s_arm_q2 = sin(arm_q2);
+    let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
+    let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let v_arm_q2_x = arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
     let t0 = p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2;
