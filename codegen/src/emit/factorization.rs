@@ -7,9 +7,9 @@
 //! another model is still handled. A solve skips the entries of its right-hand side that are
 //! structurally zero, and whatever stays zero from them.
 
+use super::Context;
 use super::schedule::Schedule;
 use super::text::Statement;
-use super::{Context, OpCount};
 use crate::expr::Id;
 
 /// The factors `L` and `D⁻¹` of a symmetric matrix, as the names the emitted code gives them.
@@ -19,15 +19,14 @@ pub(super) struct Factorization {
 }
 
 impl Factorization {
-    /// Code that factors `matrix` into `l_k_i` and `inv_d_k`, with its operation count.
+    /// Code that factors `matrix` into `l_k_i` and `inv_d_k`.
     pub(super) fn emit(
         ctx: &Context,
         schedule: &Schedule,
         matrix: &[Vec<Id>],
-    ) -> (Factorization, Vec<Statement>, OpCount) {
+    ) -> (Factorization, Vec<Statement>) {
         let n = matrix.len();
         let pattern = fill_pattern(ctx, matrix);
-        let mut ops = OpCount::default();
         let mut code = Vec::new();
         // The lower triangle, updated in place as columns are eliminated.
         let updated = |i: usize, j: usize| (i + 1..n).any(|k| pattern[k][i] && pattern[k][j]);
@@ -49,22 +48,18 @@ impl Factorization {
         for k in (0..n).rev() {
             let (hkk, inv) = (h(k, k), inv_d(k));
             code.push(format!("let {inv} = 1.0 / {hkk};"));
-            ops.div += 1;
             let ancestors: Vec<usize> = (0..k).rev().filter(|&i| pattern[k][i]).collect();
             for &i in &ancestors {
                 let (lki, hki) = (l(k, i), h(k, i));
                 code.push(format!("let {lki} = {hki} * {inv};"));
-                ops.mul += 1;
                 for &j in ancestors.iter().filter(|&&j| j <= i) {
                     let (hij, hkj) = (h(i, j), h(k, j));
                     code.push(format!("{hij} -= {lki} * {hkj};"));
-                    ops.mul += 1;
-                    ops.add += 1;
                 }
             }
         }
         let code = code.into_iter().map(Statement::Line).collect();
-        (Factorization { pattern }, code, ops)
+        (Factorization { pattern }, code)
     }
 
     /// Code that solves `H x = rhs` with the factors and hands each `x_i` to `write`;
@@ -79,7 +74,6 @@ impl Factorization {
         let mut s = Solving {
             code: Vec::new(),
             non_zero: rhs.iter().map(Option::is_some).collect(),
-            ops: OpCount::default(),
         };
         // Every non-zero x_i is scaled by D⁻¹ below, so every one is mutable.
         for (i, value) in rhs.iter().enumerate() {
@@ -98,7 +92,6 @@ impl Factorization {
         }
         for k in (0..n).filter(|&k| s.non_zero[k]) {
             s.code.push(format!("{} *= {};", x(k), inv_d(k)));
-            s.ops.mul += 1;
         }
         for (k, row) in self.pattern.iter().enumerate() {
             let sources: Vec<usize> = (0..k).filter(|&i| row[i] && s.non_zero[i]).collect();
@@ -111,7 +104,6 @@ impl Factorization {
         }
         Solved {
             code: s.code.into_iter().map(Statement::Line).collect(),
-            ops: s.ops,
             has_zeros: s.non_zero.iter().any(|&nz| !nz),
         }
     }
@@ -120,7 +112,6 @@ impl Factorization {
 /// A solve's code.
 pub(super) struct Solved {
     pub(super) code: Vec<Statement>,
-    pub(super) ops: OpCount,
     /// Whether some entry of the solution is a structural zero (never written).
     pub(super) has_zeros: bool,
 }
@@ -129,7 +120,6 @@ pub(super) struct Solved {
 struct Solving {
     code: Vec<String>,
     non_zero: Vec<bool>,
-    ops: OpCount,
 }
 
 impl Solving {
@@ -139,13 +129,11 @@ impl Solving {
         let (xt, xs) = (x(target), x(source));
         if self.non_zero[target] {
             self.code.push(format!("{xt} -= {l} * {xs};"));
-            self.ops.add += 1;
         } else {
             let mutable = if changes_later { "mut " } else { "" };
             self.code.push(format!("let {mutable}{xt} = -{l} * {xs};"));
             self.non_zero[target] = true;
         }
-        self.ops.mul += 1;
     }
 }
 

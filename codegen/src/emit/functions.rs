@@ -1,8 +1,8 @@
 //! What each generated function computes, takes and writes.
 
 use super::factorization::Factorization;
-use super::schedule::{Schedule, add_ops};
-use super::text::{Statement, WIDTH, render};
+use super::schedule::Schedule;
+use super::text::{Statement, WIDTH, count_ops, render};
 use super::{Context, OpCount};
 use crate::expr::{Id, Symbol};
 use crate::lagrange::Derivation;
@@ -116,8 +116,6 @@ struct Written {
     /// Whether the function returns the value.
     returns: bool,
     code: Vec<Statement>,
-    /// Operations beyond those of the scheduled expressions (the factorization's).
-    ops: OpCount,
 }
 
 pub(super) fn specs(d: &Derivation) -> Vec<FunctionSpec> {
@@ -296,13 +294,11 @@ impl Context<'_> {
             .map(Statement::Line)
             .collect();
         let mut returns = false;
-        let mut ops = schedule.ops;
         for output in &spec.outputs {
             let written = self.output(output, &schedule);
             args.extend(written.arguments);
             returns |= written.returns;
             body.extend(written.code);
-            ops = add_ops(ops, written.ops);
         }
         let mut out = String::new();
         for line in spec.doc.lines() {
@@ -325,8 +321,10 @@ impl Context<'_> {
             }
             out.push_str(&format!("){ret} {{\n"));
         }
+        let start = out.len();
         render(&mut out, &body, 1);
         out.push_str("}\n");
+        let ops = count_ops(&out[start..]);
         (out, ops)
     }
 
@@ -336,17 +334,14 @@ impl Context<'_> {
                 arguments: Vec::new(),
                 returns: true,
                 code: vec![Statement::Line(schedule.expr(self, *id))],
-                ops: OpCount::default(),
             },
             Output::Solve { name, matrix, rhs } => {
-                let (factors, mut code, factor_ops) = Factorization::emit(self, schedule, matrix);
-                let (solve_code, solve_ops) = self.vector_solve(&factors, schedule, rhs, name);
-                code.extend(solve_code);
+                let (factors, mut code) = Factorization::emit(self, schedule, matrix);
+                code.extend(self.vector_solve(&factors, schedule, rhs, name));
                 Written {
                     arguments: vec![format!("{name}: &mut [f64; DOF]")],
                     returns: false,
                     code,
-                    ops: add_ops(factor_ops, solve_ops),
                 }
             }
             Output::LinearizedSolve {
@@ -369,7 +364,6 @@ impl Context<'_> {
                     arguments: vec![format!("{name}: &mut [f64; DOF]")],
                     returns: false,
                     code: code.into_iter().map(Statement::Line).collect(),
-                    ops: OpCount::default(),
                 }
             }
             Output::Matrix { name, rows, shape } => {
@@ -399,7 +393,6 @@ impl Context<'_> {
                     arguments: vec![format!("{name}: &mut [[f64; DOF]; {row_len}]")],
                     returns: false,
                     code: code.into_iter().map(Statement::Line).collect(),
-                    ops: OpCount::default(),
                 }
             }
         }
@@ -412,7 +405,7 @@ impl Context<'_> {
         schedule: &Schedule,
         rhs: &[Id],
         out: &str,
-    ) -> (Vec<Statement>, OpCount) {
+    ) -> Vec<Statement> {
         let rhs: Vec<Option<String>> = rhs
             .iter()
             .map(|&b| (!self.arena.is_zero(b)).then(|| schedule.expr(self, b)))
@@ -423,7 +416,7 @@ impl Context<'_> {
             code.push(Statement::Line(format!("*{out} = [0.0; DOF];")));
         }
         code.extend(solved.code);
-        (code, solved.ops)
+        code
     }
 
     /// The forward dynamics and its derivatives (see [`Output::LinearizedSolve`]): one
@@ -438,20 +431,18 @@ impl Context<'_> {
         inverse: &'static str,
     ) -> Written {
         let n = rhs.len();
-        let (factors, mut code, mut ops) = Factorization::emit(self, schedule, matrix);
-        let (qdd_code, qdd_ops) = self.vector_solve(&factors, schedule, rhs, "qdd");
-        code.extend(qdd_code);
-        ops = add_ops(ops, qdd_ops);
+        let (factors, mut code) = Factorization::emit(self, schedule, matrix);
+        code.extend(self.vector_solve(&factors, schedule, rhs, "qdd"));
         let lines = schedule
             .deferred_bindings(self)
             .into_iter()
             .chain(schedule.deferred.iter().cloned());
         code.extend(lines.map(Statement::Line));
         let mut arguments = vec!["qdd: &mut [f64; DOF]".to_string()];
-        let mut matrix_solve = |out: &str,
-                                column: &dyn Fn(usize) -> Vec<Option<String>>,
-                                negate: bool,
-                                code: &mut Vec<Statement>| {
+        let matrix_solve = |out: &str,
+                            column: &dyn Fn(usize) -> Vec<Option<String>>,
+                            negate: bool,
+                            code: &mut Vec<Statement>| {
             code.push(Statement::Line(format!("*{out} = [[0.0; DOF]; DOF];")));
             let sign = if negate { "-" } else { "" };
             for j in 0..n {
@@ -460,7 +451,6 @@ impl Context<'_> {
                     continue;
                 }
                 let solved = factors.solve(&b, |i, x| format!("{out}[{i}][{j}] = {sign}{x};"));
-                ops = add_ops(ops, solved.ops);
                 code.push(Statement::Block(solved.code));
             }
         };
@@ -484,7 +474,6 @@ impl Context<'_> {
             arguments,
             returns: false,
             code,
-            ops,
         }
     }
 }

@@ -3,8 +3,8 @@
 // FxHash: the keys are small integers and nodes, hashed millions of times per model.
 use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 
+use super::Context;
 use super::text::{float, signed_float};
-use super::{Context, OpCount};
 use crate::diff::reachable_from;
 use crate::expr::{Arena, Id, Node, Symbol};
 
@@ -18,7 +18,9 @@ pub(super) struct Schedule {
     pub(super) symbols: Vec<Symbol>,
     /// Whether the accelerations are computed in the function, so bound late.
     defer_accelerations: bool,
-    pub(super) ops: OpCount,
+    /// `k · Π f` written as `k * u` where the plan also computes `u = Π f` (earlier): one
+    /// multiplication instead of one per factor. Maps the scaled node to `u`.
+    scaled: HashMap<Id, Id>,
 }
 
 impl Schedule {
@@ -52,18 +54,29 @@ impl Schedule {
         for &r in &roots {
             uses[r.index()] += 1;
         }
+        let mut in_plan = vec![false; arena.len()];
+        for &id in &reachable {
+            in_plan[id.index()] = true;
+        }
+        let mut scaled: HashMap<Id, Id> = HashMap::default();
+        for &id in &reachable {
+            let Some(unit) = unit_product(arena, id).filter(|u| in_plan[u.index()] && *u < id)
+            else {
+                continue;
+            };
+            // The scaled node reads the unit product instead of its factors.
+            arena.for_each_operand(id, |op| uses[op.index()] -= 1);
+            uses[unit.index()] += 1;
+            scaled.insert(id, unit);
+        }
         let mut schedule = Schedule {
             temporaries: HashMap::default(),
             statements: Vec::new(),
             deferred: Vec::new(),
             symbols: Vec::new(),
             defer_accelerations,
-            ops: OpCount::default(),
+            scaled,
         };
-        let mut in_plan = vec![false; arena.len()];
-        for &id in &reachable {
-            in_plan[id.index()] = true;
-        }
         let mut taken: HashSet<String> = HashSet::default();
         let mut counter = 0;
         // Nodes that need an acceleration; operands come before their users in id order.
@@ -80,7 +93,6 @@ impl Schedule {
             if matches!(node, Node::Const(_)) {
                 continue;
             }
-            schedule.ops = add_ops(schedule.ops, count(arena, id));
             let needs_temp = uses[id.index()] >= 2
                 || powered[id.index()]
                 || matches!(node, Node::Sin(_) | Node::Cos(_));
@@ -228,6 +240,12 @@ impl Schedule {
                     out.push_str(&float(constant.abs()));
                 }
             }
+            Node::Product { coefficient, .. } if self.scaled.contains_key(&id) => {
+                let coefficient = Arena::number(*coefficient);
+                out.push_str(&signed_float(coefficient));
+                out.push_str(" * ");
+                self.write_factor(ctx, self.scaled[&id], out);
+            }
             Node::Product {
                 coefficient,
                 factors,
@@ -282,6 +300,25 @@ impl Schedule {
     }
 }
 
+/// For `k · Π f` with `|k| != 1` and at least two factors, the node `Π f` when the arena has it.
+fn unit_product(arena: &Arena, id: Id) -> Option<Id> {
+    let Node::Product {
+        coefficient,
+        factors,
+    } = arena.node(id)
+    else {
+        return None;
+    };
+    let factor_count: u32 = factors.iter().map(|f| f.1.unsigned_abs()).sum();
+    if Arena::number(*coefficient).abs() == 1.0 || factor_count < 2 {
+        return None;
+    }
+    arena.find(&Node::Product {
+        coefficient: 1f64.to_bits(),
+        factors: factors.clone(),
+    })
+}
+
 /// `cos(a)` for `sin(a)` and the other way round, when the arena has it.
 fn partner(arena: &Arena, id: Id) -> Option<Id> {
     match arena.node(id) {
@@ -328,54 +365,4 @@ fn temporary_name(
     };
     taken.insert(name.clone());
     name
-}
-
-pub(super) fn add_ops(a: OpCount, b: OpCount) -> OpCount {
-    OpCount {
-        add: a.add + b.add,
-        mul: a.mul + b.mul,
-        div: a.div + b.div,
-        trig: a.trig + b.trig,
-    }
-}
-
-/// The operations needed to evaluate one node from its operands.
-fn count(arena: &Arena, id: Id) -> OpCount {
-    match arena.node(id) {
-        Node::Const(_) | Node::Symbol(_) => OpCount::default(),
-        Node::Sin(_) | Node::Cos(_) => OpCount {
-            trig: 1,
-            ..OpCount::default()
-        },
-        Node::Sum { constant, terms } => OpCount {
-            add: terms.len() - 1 + usize::from(Arena::number(*constant) != 0.0),
-            mul: terms
-                .iter()
-                .filter(|&&(_, c)| Arena::number(c).abs() != 1.0)
-                .count(),
-            ..OpCount::default()
-        },
-        Node::Product {
-            coefficient,
-            factors,
-        } => {
-            let up: u32 = factors
-                .iter()
-                .filter(|f| f.1 > 0)
-                .map(|f| f.1.unsigned_abs())
-                .sum();
-            let down: u32 = factors
-                .iter()
-                .filter(|f| f.1 < 0)
-                .map(|f| f.1.unsigned_abs())
-                .sum();
-            let scaled = u32::from(Arena::number(*coefficient).abs() != 1.0);
-            let numerator_factors = up + scaled;
-            OpCount {
-                mul: (numerator_factors.saturating_sub(1) + down.saturating_sub(1)) as usize,
-                div: usize::from(down > 0),
-                ..OpCount::default()
-            }
-        }
-    }
 }

@@ -6,6 +6,8 @@
 //! rustfmt's: four spaces per level, lines up to [`WIDTH`] columns, a long expression broken
 //! before its top-level `+` and `-` with the continuation indented one level more.
 
+use super::OpCount;
+
 /// The longest line the writer aims for.
 pub(super) const WIDTH: usize = 100;
 
@@ -169,6 +171,39 @@ fn split_at_operators(line: &str) -> Vec<&str> {
     }
     pieces.push(&line[start..]);
     pieces
+}
+
+/// The operations of code as this module writes it, read off the text: every binary `+`, `-`,
+/// `*` and `/` (spaced; unary minus never is), compound assignment, and sine or cosine (two
+/// for a `sincos`). Comment lines are skipped. Counting what is written keeps the counts true
+/// to the code whatever the emitter shares, folds or rewrites.
+pub(super) fn count_ops(code: &str) -> OpCount {
+    let mut ops = OpCount::default();
+    for line in code.lines().map(str::trim) {
+        if line.starts_with("//") {
+            continue;
+        }
+        if line.starts_with("+ ") || line.starts_with("- ") {
+            ops.add += 1;
+        }
+        let count = |pattern: &str| line.matches(pattern).count();
+        ops.add += count(" + ") + count(" - ") + count(" += ") + count(" -= ");
+        ops.mul += count(" * ") + count(" *= ");
+        ops.div += count(" / ") + count(" /= ");
+        ops.trig += 2 * count("sincos(") + calls(line, "sin") + calls(line, "cos");
+    }
+    ops
+}
+
+/// How often `line` calls the function `name` (as a whole word).
+pub(super) fn calls(line: &str, name: &str) -> usize {
+    let pattern = format!("{name}(");
+    line.match_indices(&pattern)
+        .filter(|&(i, _)| {
+            let before = line[..i].chars().next_back();
+            !before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '.')
+        })
+        .count()
 }
 
 /// A float literal as Rust reads it back exactly: the shortest representation, with `.0`

@@ -5,19 +5,19 @@
 // Road corners (R = 0): none
 // Parameters: 10 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix            6 add    11 mul   0 div   1 sin/cos
+//   mass_matrix            6 add    10 mul   0 div   1 sin/cos
 //   velocity_terms         4 add    15 mul   0 div   2 sin/cos
 //   gravity_terms          4 add    16 mul   0 div   4 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
 //   kinetic_energy         6 add    20 mul   0 div   2 sin/cos
 //   potential_energy       3 add    11 mul   0 div   4 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms        14 add    40 mul   0 div   4 sin/cos
+//   dynamics_terms        14 add    39 mul   0 div   4 sin/cos
 //   inverse_dynamics      14 add    24 mul   0 div   4 sin/cos
-//   forward_dynamics      21 add    46 mul   2 div   4 sin/cos
-//   inverse_dynamics_derivatives    33 add    85 mul   0 div   4 sin/cos
-//   forward_dynamics_derivatives    47 add   122 mul   2 div   4 sin/cos
-// Content sha256: 9d67d08983c92b87524d14300da337246ea56d487f3f305fc034592cb89b5675
+//   forward_dynamics      21 add    45 mul   2 div   4 sin/cos
+//   inverse_dynamics_derivatives    33 add    84 mul   0 div   4 sin/cos
+//   forward_dynamics_derivatives    47 add   121 mul   2 div   4 sin/cos
+// Content sha256: 9fa66da95a37f44de35769a6460a05354e6a6cad8bb5d9519676f4eda7af8835
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -132,11 +132,10 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let arm_q2 = q[1];
     let c_arm_q2 = cos(arm_q2);
     let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    let t1 = p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
     h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
-        + (t0 + 2.0 * p.arm_q2_origin_x * t1
-                + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    h[0][1] = t0 + p.arm_q2_origin_x * t1;
+        + (t0 + 2.0 * t1 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    h[0][1] = t0 + t1;
     h[1][1] = t0;
     h[1][0] = h[0][1];
 }
@@ -245,19 +244,19 @@ pub fn dynamics_terms(
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
     let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    let t2 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t3 = p.arm_q2_mass * p.arm_q2_com_x * t2;
+    let t2 = p.arm_q2_origin_x * t1;
+    let t3 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
+    let t4 = p.arm_q2_mass * p.arm_q2_com_x * t3;
     h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
-        + (t0 + 2.0 * p.arm_q2_origin_x * t1
-                + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    h[0][1] = t0 + p.arm_q2_origin_x * t1;
+        + (t0 + 2.0 * t2 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    h[0][1] = t0 + t2;
     h[1][1] = t0;
     h[1][0] = h[0][1];
-    c[0] = t3
+    c[0] = t4
         - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                - c_arm_q2 * p.arm_q2_mass * t2);
-    c[1] = t3;
+                - c_arm_q2 * p.arm_q2_mass * t3);
+    c[1] = t4;
     g[0] = -(p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
             - p.gravity_z * c_arm_q1 * (p.arm_q1_mass * p.arm_q1_com_x
                     + (t1 + p.arm_q2_origin_x * p.arm_q2_mass)));
@@ -321,26 +320,26 @@ pub fn forward_dynamics(
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
     let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    let t2 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t3 = p.arm_q2_mass * p.arm_q2_com_x * t2;
+    let t2 = p.arm_q2_origin_x * t1;
+    let t3 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
+    let t4 = p.arm_q2_mass * p.arm_q2_com_x * t3;
     let mut h_0_0 = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
-        + (t0 + 2.0 * p.arm_q2_origin_x * t1
-                + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    let h_1_0 = t0 + p.arm_q2_origin_x * t1;
+        + (t0 + 2.0 * t2 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    let h_1_0 = t0 + t2;
     let h_1_1 = t0;
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(t3
+    let mut x_0 = -(t4
             - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
                         - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                    - c_arm_q2 * p.arm_q2_mass * t2))
+                    - c_arm_q2 * p.arm_q2_mass * t3))
         + (p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
                 - p.gravity_z * c_arm_q1 * (p.arm_q1_mass * p.arm_q1_com_x
                         + (t1 + p.arm_q2_origin_x * p.arm_q2_mass)))
         + tau_arm_q1;
-    let mut x_1 = -t3
+    let mut x_1 = -t4
         - (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2) * p.arm_q2_mass * p.arm_q2_com_x
         + tau_arm_q2;
     x_0 -= l_1_0 * x_1;
@@ -378,7 +377,7 @@ pub fn inverse_dynamics_derivatives(
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let v_arm_q2_x = arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
     let t1 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t2 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    let t2 = p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
     let t3 = -t0 - p.arm_q2_origin_x * arm_q1_ddot;
     let t4 = p.gravity_z * s_arm_q1 - arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x;
     let t5 = c_arm_q2 * t4 - s_arm_q2 * t3;
@@ -416,9 +415,8 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqd[0][1] = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * p.arm_q2_mass * p.arm_q2_com_x;
     dtau_dqd[1][0] = t15;
     dtau_dqdd[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
-        + (t1 + 2.0 * p.arm_q2_origin_x * t2
-                + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    dtau_dqdd[0][1] = t1 + p.arm_q2_origin_x * t2;
+        + (t1 + 2.0 * t2 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    dtau_dqdd[0][1] = t1 + t2;
     dtau_dqdd[1][1] = t1;
     dtau_dqdd[1][0] = dtau_dqdd[0][1];
 }
@@ -451,32 +449,32 @@ pub fn forward_dynamics_derivatives(
     let t0 = p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2;
     let t1 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
     let t2 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    let t3 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t4 = w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x;
-    let t5 = p.arm_q2_mass * p.arm_q2_com_x * t3;
-    let t7 = p.gravity_z * s_arm_q1 - arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x;
-    let t9 = s_arm_q2 * t7;
-    let t11 = p.gravity_z * s_arm_q1 * c_arm_q2 + p.gravity_z * c_arm_q1 * s_arm_q2;
-    let t12 = p.arm_q2_mass * p.arm_q2_com_x * t11;
-    let t14 = 2.0 * v_arm_q2_x * p.arm_q2_mass * p.arm_q2_com_x;
+    let t3 = p.arm_q2_origin_x * t2;
+    let t4 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
+    let t5 = w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x;
+    let t6 = p.arm_q2_mass * p.arm_q2_com_x * t4;
+    let t8 = p.gravity_z * s_arm_q1 - arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x;
+    let t10 = s_arm_q2 * t8;
+    let t12 = p.gravity_z * s_arm_q1 * c_arm_q2 + p.gravity_z * c_arm_q1 * s_arm_q2;
+    let t13 = p.arm_q2_mass * p.arm_q2_com_x * t12;
+    let t15 = 2.0 * v_arm_q2_x * p.arm_q2_mass * p.arm_q2_com_x;
     let mut h_0_0 = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
-        + (t1 + 2.0 * p.arm_q2_origin_x * t2
-                + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    let h_1_0 = t1 + p.arm_q2_origin_x * t2;
+        + (t1 + 2.0 * t3 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    let h_1_0 = t1 + t3;
     let h_1_1 = t1;
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(t5
+    let mut x_0 = -(t6
             - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
-                        - t4)
-                    - c_arm_q2 * p.arm_q2_mass * t3))
+                        - t5)
+                    - c_arm_q2 * p.arm_q2_mass * t4))
         + (p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
                 - p.gravity_z * c_arm_q1 * (p.arm_q1_mass * p.arm_q1_com_x
                         + (t2 + p.arm_q2_origin_x * p.arm_q2_mass)))
         + tau_arm_q1;
-    let mut x_1 = -t5 - t0 * p.arm_q2_mass * p.arm_q2_com_x + tau_arm_q2;
+    let mut x_1 = -t6 - t0 * p.arm_q2_mass * p.arm_q2_com_x + tau_arm_q2;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
@@ -485,17 +483,17 @@ pub fn forward_dynamics_derivatives(
     qdd[1] = x_1;
     let arm_q1_ddot = qdd[0];
     let arm_q2_ddot = qdd[1];
-    let t6 = -p.gravity_z * c_arm_q1 - p.arm_q2_origin_x * arm_q1_ddot;
-    let t8 = c_arm_q2 * t7 - s_arm_q2 * t6;
-    let t10 = c_arm_q2 * t6;
-    let t13 = p.arm_q2_mass * p.arm_q2_com_x * t8;
+    let t7 = -p.gravity_z * c_arm_q1 - p.arm_q2_origin_x * arm_q1_ddot;
+    let t9 = c_arm_q2 * t8 - s_arm_q2 * t7;
+    let t11 = c_arm_q2 * t7;
+    let t14 = p.arm_q2_mass * p.arm_q2_com_x * t9;
     *dqdd_dq = [[0.0; DOF]; DOF];
     {
         let mut x_0 = -p.gravity_z * s_arm_q1 * p.arm_q1_mass * p.arm_q1_com_x
-            + (-t12
-                    - p.arm_q2_origin_x * (c_arm_q2 * p.arm_q2_mass * t11
+            + (-t13
+                    - p.arm_q2_origin_x * (c_arm_q2 * p.arm_q2_mass * t12
                             - s_arm_q2 * t0 * p.arm_q2_mass));
-        let mut x_1 = -t12;
+        let mut x_1 = -t13;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
@@ -504,13 +502,13 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[1][0] = -x_1;
     }
     {
-        let mut x_0 = -t13
-            - p.arm_q2_origin_x * ((-s_arm_q2 * p.arm_q2_mass * ((t9 + t10)
+        let mut x_0 = -t14
+            - p.arm_q2_origin_x * ((-s_arm_q2 * p.arm_q2_mass * ((t10 + t11)
                             - p.arm_q2_com_x * (arm_q1_ddot + arm_q2_ddot))
-                        + c_arm_q2 * p.arm_q2_mass * t8)
-                    - (c_arm_q2 * p.arm_q2_mass * (-t4 + t8)
-                            + s_arm_q2 * p.arm_q2_mass * (-t9 - t10)));
-        let mut x_1 = -t13;
+                        + c_arm_q2 * p.arm_q2_mass * t9)
+                    - (c_arm_q2 * p.arm_q2_mass * (-t5 + t9)
+                            + s_arm_q2 * p.arm_q2_mass * (-t10 - t11)));
+        let mut x_1 = -t14;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
@@ -520,11 +518,11 @@ pub fn forward_dynamics_derivatives(
     }
     *dqdd_dqd = [[0.0; DOF]; DOF];
     {
-        let mut x_0 = t14
+        let mut x_0 = t15
             - p.arm_q2_origin_x * (-2.0 * c_arm_q2 * v_arm_q2_x * p.arm_q2_mass
                     - s_arm_q2 * p.arm_q2_mass * (-2.0 * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
                             - 2.0 * w_arm_q2_y * p.arm_q2_com_x));
-        let mut x_1 = t14;
+        let mut x_1 = t15;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;

@@ -5,19 +5,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 63 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix          258 add   437 mul   0 div  18 sin/cos
+//   mass_matrix          258 add   431 mul   0 div  18 sin/cos
 //   velocity_terms       309 add   574 mul   0 div  18 sin/cos
 //   gravity_terms         86 add   165 mul   0 div  16 sin/cos
 //   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
 //   kinetic_energy       104 add   167 mul   0 div  18 sin/cos
 //   potential_energy      54 add    81 mul   0 div  16 sin/cos
 //   dissipation           27 add    68 mul   0 div   4 sin/cos
-//   dynamics_terms       625 add  1140 mul   0 div  18 sin/cos
+//   dynamics_terms       625 add  1134 mul   0 div  18 sin/cos
 //   inverse_dynamics     380 add   677 mul   0 div  18 sin/cos
-//   forward_dynamics     927 add  1486 mul  12 div  18 sin/cos
-//   inverse_dynamics_derivatives  3323 add  6140 mul   0 div  18 sin/cos
-//   forward_dynamics_derivatives  6268 add  9620 mul  12 div  18 sin/cos
-// Content sha256: 8e1302137b1b45dbca02d0ce3d7a984e16d3263db52b470f5120b68a3d228dac
+//   forward_dynamics     927 add  1480 mul  12 div  18 sin/cos
+//   inverse_dynamics_derivatives  3323 add  6134 mul   0 div  18 sin/cos
+//   forward_dynamics_derivatives  6268 add  9614 mul  12 div  18 sin/cos
+// Content sha256: 2d7ced7bfe6d9d0e2e5b713ff82191a2b15909d77db9b1c8ee22aa6bc85b2dfc
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -496,227 +496,233 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t10 = p.a1_mount_x * s_a1_q1 * t6 - p.a1_mount_y * c_a1_q1 * t6;
     let t11 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
     let t12 = p.a1_q3_inertia_yy + t11;
-    let t13 = t12 + p.a1_q3_origin_x * t1;
-    let t14 = p.a1_q2_origin_z * t6 + t13;
-    let t15 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t16 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t17 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t18 = s_a2_q2 * t17;
-    let t19 = -c_a2_q2 * t16 + t18;
-    let t20 = c_a2_q2 * t17;
-    let t21 = -s_a2_q2 * t16 - t20;
-    let t22 = s_pitch * t19 + c_pitch * c_a2_q1 * t21;
-    let t23 = c_pitch * t19 - s_pitch * c_a2_q1 * t21;
-    let t24 = c_roll * s_a2_q1 * t21 - s_roll * t23;
-    let t25 = p.a2_mount_x * s_a2_q1 * t21 - p.a2_mount_y * c_a2_q1 * t21;
-    let t26 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t27 = p.a2_q3_inertia_yy + t26;
-    let t28 = t27 + p.a2_q3_origin_x * t16;
-    let t29 = p.a2_q2_origin_z * t21 + t28;
-    let t30 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t31 = p.a1_q3_inertia_zz + t11;
-    let t32 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t33 = p.a2_q3_inertia_zz + t26;
-    let t34 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t35 = c_a2_q3 * s_a2_q3 * t33 + p.a2_q3_origin_x * t17;
-    let t36 = 2.0 * p.a2_q3_origin_x * t16;
-    let t37 = (p.a2_q2_inertia_yy + t15) + (t27 + t36 + t34);
-    let t38 = (p.a2_q2_inertia_zz + t15) + (t36 + c_a2_q3 * c_a2_q3 * t33 + t34);
-    let t39 = p.a2_q2_mass + p.a2_q3_mass;
-    let t40 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t16);
-    let t41 = c_a2_q2 * t40;
-    let t42 = -t18 + t41;
-    let t43 = -t20 - s_a2_q2 * t40;
-    let t44 = s_a2_q2 * t35;
-    let t45 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t33 + t44;
-    let t46 = c_a2_q2 * t35;
-    let t47 = t46 + s_a2_q2 * t38;
-    let t48 = c_a2_q2 * (-t44 + c_a2_q2 * t38)
-        - s_a2_q2 * (t46 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t33);
-    let t49 = p.a2_q2_origin_z * p.a2_q2_origin_z * t39;
-    let t50 = 2.0 * p.a2_q2_origin_z * t43;
-    let t51 = (c_a2_q2 * t47 - s_a2_q2 * t45) - p.a2_q2_origin_z * t42;
-    let t52 = (p.a2_q1_inertia_xx + t32) + ((c_a2_q2 * t45 + s_a2_q2 * t47) + t50 + t49);
-    let t53 = (p.a2_q1_inertia_yy + t32) + (t37 + t50 + t49);
-    let t54 = p.a2_q1_mass + t39;
-    let t55 = p.a2_q1_mass * p.a2_q1_com_z + (t43 + p.a2_q2_origin_z * t39);
-    let t56 = c_a2_q1 * t51;
-    let t57 = s_a2_q1 * t51;
-    let t58 = p.a2_mount_x * c_a2_q1 * t42;
-    let t59 = p.a2_mount_y * s_a2_q1 * t42;
-    let t60 = t54 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+    let t13 = p.a1_q3_origin_x * t1;
+    let t14 = t12 + t13;
+    let t15 = p.a1_q2_origin_z * t6 + t14;
+    let t16 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t17 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t18 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t19 = s_a2_q2 * t18;
+    let t20 = -c_a2_q2 * t17 + t19;
+    let t21 = c_a2_q2 * t18;
+    let t22 = -s_a2_q2 * t17 - t21;
+    let t23 = s_pitch * t20 + c_pitch * c_a2_q1 * t22;
+    let t24 = c_pitch * t20 - s_pitch * c_a2_q1 * t22;
+    let t25 = c_roll * s_a2_q1 * t22 - s_roll * t24;
+    let t26 = p.a2_mount_x * s_a2_q1 * t22 - p.a2_mount_y * c_a2_q1 * t22;
+    let t27 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t28 = p.a2_q3_inertia_yy + t27;
+    let t29 = p.a2_q3_origin_x * t17;
+    let t30 = t28 + t29;
+    let t31 = p.a2_q2_origin_z * t22 + t30;
+    let t32 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
+    let t33 = p.a1_q3_inertia_zz + t11;
+    let t34 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
+    let t35 = p.a2_q3_inertia_zz + t27;
+    let t36 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
+    let t37 = c_a2_q3 * s_a2_q3 * t35 + p.a2_q3_origin_x * t18;
+    let t38 = 2.0 * t29;
+    let t39 = (p.a2_q2_inertia_yy + t16) + (t28 + t38 + t36);
+    let t40 = (p.a2_q2_inertia_zz + t16) + (t38 + c_a2_q3 * c_a2_q3 * t35 + t36);
+    let t41 = p.a2_q2_mass + p.a2_q3_mass;
+    let t42 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t17);
+    let t43 = c_a2_q2 * t42;
+    let t44 = -t19 + t43;
+    let t45 = -t21 - s_a2_q2 * t42;
+    let t46 = s_a2_q2 * t37;
+    let t47 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t35 + t46;
+    let t48 = c_a2_q2 * t37;
+    let t49 = t48 + s_a2_q2 * t40;
+    let t50 = c_a2_q2 * (-t46 + c_a2_q2 * t40)
+        - s_a2_q2 * (t48 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t35);
+    let t51 = p.a2_q2_origin_z * t45;
+    let t52 = p.a2_q2_origin_z * p.a2_q2_origin_z * t41;
+    let t53 = 2.0 * t51;
+    let t54 = (c_a2_q2 * t49 - s_a2_q2 * t47) - p.a2_q2_origin_z * t44;
+    let t55 = (p.a2_q1_inertia_xx + t34) + ((c_a2_q2 * t47 + s_a2_q2 * t49) + t53 + t52);
+    let t56 = (p.a2_q1_inertia_yy + t34) + (t39 + t53 + t52);
+    let t57 = p.a2_q1_mass + t41;
+    let t58 = p.a2_q1_mass * p.a2_q1_com_z + (t45 + p.a2_q2_origin_z * t41);
+    let t59 = c_a2_q1 * t54;
+    let t60 = s_a2_q1 * t54;
+    let t61 = p.a2_mount_x * c_a2_q1 * t44;
+    let t62 = p.a2_mount_y * s_a2_q1 * t44;
+    let t63 = p.a2_mount_z * t58;
+    let t64 = t57 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
-    let t61 = 2.0 * (t58 + t59 + p.a2_mount_z * t55);
-    let t62 = p.a2_mount_z * c_a2_q1 * t42;
-    let t63 = p.a2_mount_z * s_a2_q1 * t42;
-    let t64 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t65 = c_a1_q3 * s_a1_q3 * t31 + p.a1_q3_origin_x * t2;
-    let t66 = 2.0 * p.a1_q3_origin_x * t1;
-    let t67 = (p.a1_q2_inertia_yy + t0) + (t12 + t66 + t64);
-    let t68 = (p.a1_q2_inertia_zz + t0) + (t66 + c_a1_q3 * c_a1_q3 * t31 + t64);
-    let t69 = p.a1_q2_mass + p.a1_q3_mass;
-    let t70 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t1);
-    let t71 = c_a1_q2 * t70;
-    let t72 = -t3 + t71;
-    let t73 = -t5 - s_a1_q2 * t70;
-    let t74 = s_a1_q2 * t65;
-    let t75 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t31 + t74;
-    let t76 = c_a1_q2 * t65;
-    let t77 = t76 + s_a1_q2 * t68;
-    let t78 = c_a1_q2 * (-t74 + c_a1_q2 * t68)
-        - s_a1_q2 * (t76 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t31);
-    let t79 = p.a1_q2_origin_z * p.a1_q2_origin_z * t69;
-    let t80 = 2.0 * p.a1_q2_origin_z * t73;
-    let t81 = (c_a1_q2 * t77 - s_a1_q2 * t75) - p.a1_q2_origin_z * t72;
-    let t82 = (p.a1_q1_inertia_xx + t30) + ((c_a1_q2 * t75 + s_a1_q2 * t77) + t80 + t79);
-    let t83 = (p.a1_q1_inertia_yy + t30) + (t67 + t80 + t79);
-    let t84 = p.a1_q1_mass + t69;
-    let t85 = p.a1_q1_mass * p.a1_q1_com_z + (t73 + p.a1_q2_origin_z * t69);
-    let t86 = c_a1_q1 * t81;
-    let t87 = s_a1_q1 * t81;
-    let t88 = p.a1_mount_x * c_a1_q1 * t72;
-    let t89 = p.a1_mount_y * s_a1_q1 * t72;
-    let t90 = t84 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+    let t65 = 2.0 * (t61 + t62 + t63);
+    let t66 = p.a2_mount_z * c_a2_q1 * t44;
+    let t67 = p.a2_mount_z * s_a2_q1 * t44;
+    let t68 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
+    let t69 = c_a1_q3 * s_a1_q3 * t33 + p.a1_q3_origin_x * t2;
+    let t70 = 2.0 * t13;
+    let t71 = (p.a1_q2_inertia_yy + t0) + (t12 + t70 + t68);
+    let t72 = (p.a1_q2_inertia_zz + t0) + (t70 + c_a1_q3 * c_a1_q3 * t33 + t68);
+    let t73 = p.a1_q2_mass + p.a1_q3_mass;
+    let t74 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t1);
+    let t75 = c_a1_q2 * t74;
+    let t76 = -t3 + t75;
+    let t77 = -t5 - s_a1_q2 * t74;
+    let t78 = s_a1_q2 * t69;
+    let t79 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t33 + t78;
+    let t80 = c_a1_q2 * t69;
+    let t81 = t80 + s_a1_q2 * t72;
+    let t82 = c_a1_q2 * (-t78 + c_a1_q2 * t72)
+        - s_a1_q2 * (t80 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t33);
+    let t83 = p.a1_q2_origin_z * t77;
+    let t84 = p.a1_q2_origin_z * p.a1_q2_origin_z * t73;
+    let t85 = 2.0 * t83;
+    let t86 = (c_a1_q2 * t81 - s_a1_q2 * t79) - p.a1_q2_origin_z * t76;
+    let t87 = (p.a1_q1_inertia_xx + t32) + ((c_a1_q2 * t79 + s_a1_q2 * t81) + t85 + t84);
+    let t88 = (p.a1_q1_inertia_yy + t32) + (t71 + t85 + t84);
+    let t89 = p.a1_q1_mass + t73;
+    let t90 = p.a1_q1_mass * p.a1_q1_com_z + (t77 + p.a1_q2_origin_z * t73);
+    let t91 = c_a1_q1 * t86;
+    let t92 = s_a1_q1 * t86;
+    let t93 = p.a1_mount_x * c_a1_q1 * t76;
+    let t94 = p.a1_mount_y * s_a1_q1 * t76;
+    let t95 = p.a1_mount_z * t90;
+    let t96 = t89 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
-    let t91 = 2.0 * (t88 + t89 + p.a1_mount_z * t85);
-    let t92 = p.a1_mount_z * c_a1_q1 * t72;
-    let t93 = p.a1_mount_z * s_a1_q1 * t72;
-    let t94 = (p.platform_inertia_xx
-            + ((c_a2_q1 * c_a2_q1 * t52 + s_a2_q1 * s_a2_q1 * t53) - 2.0 * t58 + t61
-                    - p.a2_mount_x * p.a2_mount_x * t54 + t60))
-        + ((c_a1_q1 * c_a1_q1 * t82 + s_a1_q1 * s_a1_q1 * t83) - 2.0 * t88 + t91
-                - p.a1_mount_x * p.a1_mount_x * t84 + t90);
-    let t95 = ((c_a2_q1 * s_a2_q1 * t52 - c_a2_q1 * s_a2_q1 * t53)
-            - p.a2_mount_x * p.a2_mount_y * t54 - p.a2_mount_x * s_a2_q1 * t42
-            - p.a2_mount_y * c_a2_q1 * t42)
-        + ((c_a1_q1 * s_a1_q1 * t82 - c_a1_q1 * s_a1_q1 * t83) - p.a1_mount_x * p.a1_mount_y * t84
-                - p.a1_mount_x * s_a1_q1 * t72 - p.a1_mount_y * c_a1_q1 * t72);
-    let t96 = (t56 - p.a2_mount_x * p.a2_mount_z * t54 - p.a2_mount_x * t55 - t62)
-        + (t86 - p.a1_mount_x * p.a1_mount_z * t84 - p.a1_mount_x * t85 - t92);
-    let t97 = (p.platform_inertia_yy
-            + ((s_a2_q1 * s_a2_q1 * t52 + c_a2_q1 * c_a2_q1 * t53) - 2.0 * t59 + t61 + t60
-                    - p.a2_mount_y * p.a2_mount_y * t54))
-        + ((s_a1_q1 * s_a1_q1 * t82 + c_a1_q1 * c_a1_q1 * t83) - 2.0 * t89 + t91 + t90
-                - p.a1_mount_y * p.a1_mount_y * t84);
-    let t98 = (t57 - p.a2_mount_y * p.a2_mount_z * t54 - p.a2_mount_y * t55 - t63)
-        + (t87 - p.a1_mount_y * p.a1_mount_z * t84 - p.a1_mount_y * t85 - t93);
-    let t99 = (p.platform_inertia_zz
-            + (t48 - 2.0 * p.a2_mount_z * t55 + t61 + t60 - p.a2_mount_z * p.a2_mount_z * t54))
-        + (t78 - 2.0 * p.a1_mount_z * t85 + t91 + t90 - p.a1_mount_z * p.a1_mount_z * t84);
-    let t100 = (p.platform_mass + t54) + t84;
-    let t101 = (c_a2_q1 * t42 + p.a2_mount_x * t54) + (c_a1_q1 * t72 + p.a1_mount_x * t84);
-    let t102 = (s_a2_q1 * t42 + p.a2_mount_y * t54) + (s_a1_q1 * t72 + p.a1_mount_y * t84);
-    let t103 = (t55 + p.a2_mount_z * t54) + (t85 + p.a1_mount_z * t84);
-    let t104 = c_pitch * t101;
-    let t105 = s_pitch * t103;
-    let t106 = t104 + t105;
-    let t107 = c_pitch * t103 - s_pitch * t101;
-    let t108 = s_pitch * t96;
-    let t109 = c_pitch * t94 + t108;
-    let t110 = c_pitch * t95 + s_pitch * t98;
-    let t111 = c_pitch * t96;
-    let t112 = t111 + s_pitch * t99;
-    let t113 = c_pitch * t98 - s_pitch * t95;
-    let t114 = c_roll * t102 - s_roll * t107;
-    let t115 = c_roll * t113 + s_roll * t97;
-    let t116 = -s_roll * t102 - c_roll * t107;
-    let t117 = -t104 - t105;
-    let t118 = t86 - t92;
-    let t119 = t87 - t93;
-    let t120 = t78 + (t88 + t89);
-    let t121 = c_pitch * s_a1_q1 * t72;
-    let t122 = s_pitch * s_a1_q1 * t72;
-    let t123 = c_roll * c_a1_q1 * t72 - s_roll * t122;
-    let t124 = t3 - t71;
-    let t125 = t67 + p.a1_q2_origin_z * t73;
-    let t126 = p.a1_mount_x * s_a1_q1 * t73 - p.a1_mount_y * c_a1_q1 * t73;
-    let t127 = -s_a1_q1 * t125 + (p.a1_mount_y * t124 - p.a1_mount_z * s_a1_q1 * t73);
-    let t128 = c_a1_q1 * t125 + (p.a1_mount_z * c_a1_q1 * t73 - p.a1_mount_x * t124);
-    let t129 = c_pitch * c_a1_q1 * t73 + s_pitch * t124;
-    let t130 = c_pitch * t124 - s_pitch * c_a1_q1 * t73;
-    let t131 = c_roll * s_a1_q1 * t73 - s_roll * t130;
-    let t132 = -s_a1_q1 * t14 + (p.a1_mount_y * t4 - p.a1_mount_z * s_a1_q1 * t6);
-    let t133 = c_a1_q1 * t14 + (p.a1_mount_z * c_a1_q1 * t6 - p.a1_mount_x * t4);
-    let t134 = t56 - t62;
-    let t135 = t57 - t63;
-    let t136 = t48 + (t58 + t59);
-    let t137 = c_pitch * s_a2_q1 * t42;
-    let t138 = s_pitch * s_a2_q1 * t42;
-    let t139 = c_roll * c_a2_q1 * t42 - s_roll * t138;
-    let t140 = t18 - t41;
-    let t141 = t37 + p.a2_q2_origin_z * t43;
-    let t142 = p.a2_mount_x * s_a2_q1 * t43 - p.a2_mount_y * c_a2_q1 * t43;
-    let t143 = -s_a2_q1 * t141 + (p.a2_mount_y * t140 - p.a2_mount_z * s_a2_q1 * t43);
-    let t144 = c_a2_q1 * t141 + (p.a2_mount_z * c_a2_q1 * t43 - p.a2_mount_x * t140);
-    let t145 = c_pitch * c_a2_q1 * t43 + s_pitch * t140;
-    let t146 = c_pitch * t140 - s_pitch * c_a2_q1 * t43;
-    let t147 = c_roll * s_a2_q1 * t43 - s_roll * t146;
-    let t148 = -s_a2_q1 * t29 + (p.a2_mount_y * t19 - p.a2_mount_z * s_a2_q1 * t21);
-    let t149 = c_a2_q1 * t29 + (p.a2_mount_z * c_a2_q1 * t21 - p.a2_mount_x * t19);
+    let t97 = 2.0 * (t93 + t94 + t95);
+    let t98 = p.a1_mount_z * c_a1_q1 * t76;
+    let t99 = p.a1_mount_z * s_a1_q1 * t76;
+    let t100 = (p.platform_inertia_xx
+            + ((c_a2_q1 * c_a2_q1 * t55 + s_a2_q1 * s_a2_q1 * t56) - 2.0 * t61 + t65
+                    - p.a2_mount_x * p.a2_mount_x * t57 + t64))
+        + ((c_a1_q1 * c_a1_q1 * t87 + s_a1_q1 * s_a1_q1 * t88) - 2.0 * t93 + t97
+                - p.a1_mount_x * p.a1_mount_x * t89 + t96);
+    let t101 = ((c_a2_q1 * s_a2_q1 * t55 - c_a2_q1 * s_a2_q1 * t56)
+            - p.a2_mount_x * p.a2_mount_y * t57 - p.a2_mount_x * s_a2_q1 * t44
+            - p.a2_mount_y * c_a2_q1 * t44)
+        + ((c_a1_q1 * s_a1_q1 * t87 - c_a1_q1 * s_a1_q1 * t88) - p.a1_mount_x * p.a1_mount_y * t89
+                - p.a1_mount_x * s_a1_q1 * t76 - p.a1_mount_y * c_a1_q1 * t76);
+    let t102 = (t59 - p.a2_mount_x * p.a2_mount_z * t57 - p.a2_mount_x * t58 - t66)
+        + (t91 - p.a1_mount_x * p.a1_mount_z * t89 - p.a1_mount_x * t90 - t98);
+    let t103 = (p.platform_inertia_yy
+            + ((s_a2_q1 * s_a2_q1 * t55 + c_a2_q1 * c_a2_q1 * t56) - 2.0 * t62 + t65 + t64
+                    - p.a2_mount_y * p.a2_mount_y * t57))
+        + ((s_a1_q1 * s_a1_q1 * t87 + c_a1_q1 * c_a1_q1 * t88) - 2.0 * t94 + t97 + t96
+                - p.a1_mount_y * p.a1_mount_y * t89);
+    let t104 = (t60 - p.a2_mount_y * p.a2_mount_z * t57 - p.a2_mount_y * t58 - t67)
+        + (t92 - p.a1_mount_y * p.a1_mount_z * t89 - p.a1_mount_y * t90 - t99);
+    let t105 = (p.platform_inertia_zz
+            + (t50 - 2.0 * t63 + t65 + t64 - p.a2_mount_z * p.a2_mount_z * t57))
+        + (t82 - 2.0 * t95 + t97 + t96 - p.a1_mount_z * p.a1_mount_z * t89);
+    let t106 = (p.platform_mass + t57) + t89;
+    let t107 = (c_a2_q1 * t44 + p.a2_mount_x * t57) + (c_a1_q1 * t76 + p.a1_mount_x * t89);
+    let t108 = (s_a2_q1 * t44 + p.a2_mount_y * t57) + (s_a1_q1 * t76 + p.a1_mount_y * t89);
+    let t109 = (t58 + p.a2_mount_z * t57) + (t90 + p.a1_mount_z * t89);
+    let t110 = c_pitch * t107;
+    let t111 = s_pitch * t109;
+    let t112 = t110 + t111;
+    let t113 = c_pitch * t109 - s_pitch * t107;
+    let t114 = s_pitch * t102;
+    let t115 = c_pitch * t100 + t114;
+    let t116 = c_pitch * t101 + s_pitch * t104;
+    let t117 = c_pitch * t102;
+    let t118 = t117 + s_pitch * t105;
+    let t119 = c_pitch * t104 - s_pitch * t101;
+    let t120 = c_roll * t108 - s_roll * t113;
+    let t121 = c_roll * t119 + s_roll * t103;
+    let t122 = -s_roll * t108 - c_roll * t113;
+    let t123 = -t110 - t111;
+    let t124 = t91 - t98;
+    let t125 = t92 - t99;
+    let t126 = t82 + (t93 + t94);
+    let t127 = c_pitch * s_a1_q1 * t76;
+    let t128 = s_pitch * s_a1_q1 * t76;
+    let t129 = c_roll * c_a1_q1 * t76 - s_roll * t128;
+    let t130 = t3 - t75;
+    let t131 = t71 + t83;
+    let t132 = p.a1_mount_x * s_a1_q1 * t77 - p.a1_mount_y * c_a1_q1 * t77;
+    let t133 = -s_a1_q1 * t131 + (p.a1_mount_y * t130 - p.a1_mount_z * s_a1_q1 * t77);
+    let t134 = c_a1_q1 * t131 + (p.a1_mount_z * c_a1_q1 * t77 - p.a1_mount_x * t130);
+    let t135 = c_pitch * c_a1_q1 * t77 + s_pitch * t130;
+    let t136 = c_pitch * t130 - s_pitch * c_a1_q1 * t77;
+    let t137 = c_roll * s_a1_q1 * t77 - s_roll * t136;
+    let t138 = -s_a1_q1 * t15 + (p.a1_mount_y * t4 - p.a1_mount_z * s_a1_q1 * t6);
+    let t139 = c_a1_q1 * t15 + (p.a1_mount_z * c_a1_q1 * t6 - p.a1_mount_x * t4);
+    let t140 = t59 - t66;
+    let t141 = t60 - t67;
+    let t142 = t50 + (t61 + t62);
+    let t143 = c_pitch * s_a2_q1 * t44;
+    let t144 = s_pitch * s_a2_q1 * t44;
+    let t145 = c_roll * c_a2_q1 * t44 - s_roll * t144;
+    let t146 = t19 - t43;
+    let t147 = t39 + t51;
+    let t148 = p.a2_mount_x * s_a2_q1 * t45 - p.a2_mount_y * c_a2_q1 * t45;
+    let t149 = -s_a2_q1 * t147 + (p.a2_mount_y * t146 - p.a2_mount_z * s_a2_q1 * t45);
+    let t150 = c_a2_q1 * t147 + (p.a2_mount_z * c_a2_q1 * t45 - p.a2_mount_x * t146);
+    let t151 = c_pitch * c_a2_q1 * t45 + s_pitch * t146;
+    let t152 = c_pitch * t146 - s_pitch * c_a2_q1 * t45;
+    let t153 = c_roll * s_a2_q1 * t45 - s_roll * t152;
+    let t154 = -s_a2_q1 * t31 + (p.a2_mount_y * t20 - p.a2_mount_z * s_a2_q1 * t22);
+    let t155 = c_a2_q1 * t31 + (p.a2_mount_z * c_a2_q1 * t22 - p.a2_mount_x * t20);
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = t100;
-    h[0][3] = -s_yaw * t106 - c_yaw * t114;
-    h[0][4] = -s_yaw * t116;
-    h[0][5] = c_yaw * t107 + s_yaw * s_roll * t117;
-    h[0][6] = -c_yaw * t121 - s_yaw * t123;
-    h[0][7] = c_yaw * t129 - s_yaw * t131;
+    h[0][0] = t106;
+    h[0][3] = -s_yaw * t112 - c_yaw * t120;
+    h[0][4] = -s_yaw * t122;
+    h[0][5] = c_yaw * t113 + s_yaw * s_roll * t123;
+    h[0][6] = -c_yaw * t127 - s_yaw * t129;
+    h[0][7] = c_yaw * t135 - s_yaw * t137;
     h[0][8] = c_yaw * t7 - s_yaw * t9;
-    h[0][9] = -c_yaw * t137 - s_yaw * t139;
-    h[0][10] = c_yaw * t145 - s_yaw * t147;
-    h[0][11] = c_yaw * t22 - s_yaw * t24;
-    h[1][1] = t100;
-    h[1][3] = c_yaw * t106 - s_yaw * t114;
-    h[1][4] = c_yaw * t116;
-    h[1][5] = s_yaw * t107 - c_yaw * s_roll * t117;
-    h[1][6] = c_yaw * t123 - s_yaw * t121;
-    h[1][7] = s_yaw * t129 + c_yaw * t131;
+    h[0][9] = -c_yaw * t143 - s_yaw * t145;
+    h[0][10] = c_yaw * t151 - s_yaw * t153;
+    h[0][11] = c_yaw * t23 - s_yaw * t25;
+    h[1][1] = t106;
+    h[1][3] = c_yaw * t112 - s_yaw * t120;
+    h[1][4] = c_yaw * t122;
+    h[1][5] = s_yaw * t113 - c_yaw * s_roll * t123;
+    h[1][6] = c_yaw * t129 - s_yaw * t127;
+    h[1][7] = s_yaw * t135 + c_yaw * t137;
     h[1][8] = c_yaw * t9 + s_yaw * t7;
-    h[1][9] = c_yaw * t139 - s_yaw * t137;
-    h[1][10] = s_yaw * t145 + c_yaw * t147;
-    h[1][11] = c_yaw * t24 + s_yaw * t22;
-    h[2][2] = t100;
-    h[2][4] = t114;
-    h[2][5] = c_roll * t117;
-    h[2][6] = s_roll * c_a1_q1 * t72 + c_roll * t122;
-    h[2][7] = s_roll * s_a1_q1 * t73 + c_roll * t130;
+    h[1][9] = c_yaw * t145 - s_yaw * t143;
+    h[1][10] = s_yaw * t151 + c_yaw * t153;
+    h[1][11] = c_yaw * t25 + s_yaw * t23;
+    h[2][2] = t106;
+    h[2][4] = t120;
+    h[2][5] = c_roll * t123;
+    h[2][6] = s_roll * c_a1_q1 * t76 + c_roll * t128;
+    h[2][7] = s_roll * s_a1_q1 * t77 + c_roll * t136;
     h[2][8] = c_roll * t8 + s_roll * s_a1_q1 * t6;
-    h[2][9] = s_roll * c_a2_q1 * t42 + c_roll * t138;
-    h[2][10] = s_roll * s_a2_q1 * t43 + c_roll * t146;
-    h[2][11] = c_roll * t23 + s_roll * s_a2_q1 * t21;
-    h[3][3] = s_roll * t115
-        + c_roll * (s_roll * t113
-                + c_roll * (c_pitch * (-t108 + c_pitch * t99) - s_pitch * (t111 - s_pitch * t94)));
-    h[3][4] = s_roll * t110 + c_roll * (c_pitch * t112 - s_pitch * t109);
-    h[3][5] = t115;
-    h[3][6] = s_roll * t119 + c_roll * (c_pitch * t120 - s_pitch * t118);
-    h[3][7] = s_roll * t128 + c_roll * (c_pitch * t126 - s_pitch * t127);
-    h[3][8] = s_roll * t133 + c_roll * (c_pitch * t10 - s_pitch * t132);
-    h[3][9] = s_roll * t135 + c_roll * (c_pitch * t136 - s_pitch * t134);
-    h[3][10] = s_roll * t144 + c_roll * (c_pitch * t142 - s_pitch * t143);
-    h[3][11] = s_roll * t149 + c_roll * (c_pitch * t25 - s_pitch * t148);
-    h[4][4] = c_pitch * t109 + s_pitch * t112;
-    h[4][5] = t110;
-    h[4][6] = c_pitch * t118 + s_pitch * t120;
-    h[4][7] = c_pitch * t127 + s_pitch * t126;
-    h[4][8] = s_pitch * t10 + c_pitch * t132;
-    h[4][9] = c_pitch * t134 + s_pitch * t136;
-    h[4][10] = c_pitch * t143 + s_pitch * t142;
-    h[4][11] = s_pitch * t25 + c_pitch * t148;
-    h[5][5] = t97;
-    h[5][6] = t119;
-    h[5][7] = t128;
-    h[5][8] = t133;
-    h[5][9] = t135;
-    h[5][10] = t144;
-    h[5][11] = t149;
-    h[6][6] = t78;
-    h[7][7] = t67;
-    h[7][8] = t13;
+    h[2][9] = s_roll * c_a2_q1 * t44 + c_roll * t144;
+    h[2][10] = s_roll * s_a2_q1 * t45 + c_roll * t152;
+    h[2][11] = c_roll * t24 + s_roll * s_a2_q1 * t22;
+    h[3][3] = s_roll * t121
+        + c_roll * (s_roll * t119
+                + c_roll * (c_pitch * (-t114 + c_pitch * t105) - s_pitch * (t117 - s_pitch * t100)));
+    h[3][4] = s_roll * t116 + c_roll * (c_pitch * t118 - s_pitch * t115);
+    h[3][5] = t121;
+    h[3][6] = s_roll * t125 + c_roll * (c_pitch * t126 - s_pitch * t124);
+    h[3][7] = s_roll * t134 + c_roll * (c_pitch * t132 - s_pitch * t133);
+    h[3][8] = s_roll * t139 + c_roll * (c_pitch * t10 - s_pitch * t138);
+    h[3][9] = s_roll * t141 + c_roll * (c_pitch * t142 - s_pitch * t140);
+    h[3][10] = s_roll * t150 + c_roll * (c_pitch * t148 - s_pitch * t149);
+    h[3][11] = s_roll * t155 + c_roll * (c_pitch * t26 - s_pitch * t154);
+    h[4][4] = c_pitch * t115 + s_pitch * t118;
+    h[4][5] = t116;
+    h[4][6] = c_pitch * t124 + s_pitch * t126;
+    h[4][7] = c_pitch * t133 + s_pitch * t132;
+    h[4][8] = s_pitch * t10 + c_pitch * t138;
+    h[4][9] = c_pitch * t140 + s_pitch * t142;
+    h[4][10] = c_pitch * t149 + s_pitch * t148;
+    h[4][11] = s_pitch * t26 + c_pitch * t154;
+    h[5][5] = t103;
+    h[5][6] = t125;
+    h[5][7] = t134;
+    h[5][8] = t139;
+    h[5][9] = t141;
+    h[5][10] = t150;
+    h[5][11] = t155;
+    h[6][6] = t82;
+    h[7][7] = t71;
+    h[7][8] = t14;
     h[8][8] = t12;
-    h[9][9] = t48;
-    h[10][10] = t37;
-    h[10][11] = t28;
-    h[11][11] = t27;
+    h[9][9] = t50;
+    h[10][10] = t39;
+    h[10][11] = t30;
+    h[11][11] = t28;
     h[3][0] = h[0][3];
     h[4][0] = h[0][4];
     h[5][0] = h[0][5];
@@ -1557,396 +1563,403 @@ pub fn dynamics_terms(
     let t24 = p.a1_mount_x * s_a1_q1 * t20 - p.a1_mount_y * c_a1_q1 * t20;
     let t25 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
     let t26 = p.a1_q3_inertia_yy + t25;
-    let t27 = t26 + p.a1_q3_origin_x * t15;
-    let t28 = p.a1_q2_origin_z * t20 + t27;
-    let t29 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t30 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t31 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t32 = s_a2_q2 * t31;
-    let t33 = -c_a2_q2 * t30 + t32;
-    let t34 = c_a2_q2 * t31;
-    let t35 = -s_a2_q2 * t30 - t34;
-    let t36 = s_pitch * t33 + c_pitch * c_a2_q1 * t35;
-    let t37 = c_pitch * t33 - s_pitch * c_a2_q1 * t35;
-    let t38 = c_roll * s_a2_q1 * t35 - s_roll * t37;
-    let t39 = p.a2_mount_x * s_a2_q1 * t35 - p.a2_mount_y * c_a2_q1 * t35;
-    let t40 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t41 = p.a2_q3_inertia_yy + t40;
-    let t42 = t41 + p.a2_q3_origin_x * t30;
-    let t43 = p.a2_q2_origin_z * t35 + t42;
-    let t44 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t45 = p.a1_q3_inertia_zz + t25;
-    let t46 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t47 = p.a2_q3_inertia_zz + t40;
-    let t48 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t49 = c_a2_q3 * s_a2_q3 * t47 + p.a2_q3_origin_x * t31;
-    let t50 = 2.0 * p.a2_q3_origin_x * t30;
-    let t51 = (p.a2_q2_inertia_yy + t29) + (t41 + t50 + t48);
-    let t52 = (p.a2_q2_inertia_zz + t29) + (t50 + c_a2_q3 * c_a2_q3 * t47 + t48);
-    let t53 = p.a2_q2_mass + p.a2_q3_mass;
-    let t54 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t30);
-    let t55 = c_a2_q2 * t54;
-    let t56 = -t32 + t55;
-    let t57 = -t34 - s_a2_q2 * t54;
-    let t58 = s_a2_q2 * t49;
-    let t59 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t47 + t58;
-    let t60 = c_a2_q2 * t49;
-    let t61 = t60 + s_a2_q2 * t52;
-    let t62 = c_a2_q2 * (-t58 + c_a2_q2 * t52)
-        - s_a2_q2 * (t60 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t47);
-    let t63 = p.a2_q2_origin_z * p.a2_q2_origin_z * t53;
-    let t64 = 2.0 * p.a2_q2_origin_z * t57;
-    let t65 = (c_a2_q2 * t61 - s_a2_q2 * t59) - p.a2_q2_origin_z * t56;
-    let t66 = (p.a2_q1_inertia_xx + t46) + ((c_a2_q2 * t59 + s_a2_q2 * t61) + t64 + t63);
-    let t67 = (p.a2_q1_inertia_yy + t46) + (t51 + t64 + t63);
-    let t68 = p.a2_q1_mass + t53;
-    let t69 = p.a2_q1_mass * p.a2_q1_com_z + (t57 + p.a2_q2_origin_z * t53);
-    let t70 = c_a2_q1 * t65;
-    let t71 = s_a2_q1 * t65;
-    let t72 = p.a2_mount_x * c_a2_q1 * t56;
-    let t73 = p.a2_mount_y * s_a2_q1 * t56;
-    let t74 = t68 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+    let t27 = p.a1_q3_origin_x * t15;
+    let t28 = t26 + t27;
+    let t29 = p.a1_q2_origin_z * t20 + t28;
+    let t30 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t31 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t32 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t33 = s_a2_q2 * t32;
+    let t34 = -c_a2_q2 * t31 + t33;
+    let t35 = c_a2_q2 * t32;
+    let t36 = -s_a2_q2 * t31 - t35;
+    let t37 = s_pitch * t34 + c_pitch * c_a2_q1 * t36;
+    let t38 = c_pitch * t34 - s_pitch * c_a2_q1 * t36;
+    let t39 = c_roll * s_a2_q1 * t36 - s_roll * t38;
+    let t40 = p.a2_mount_x * s_a2_q1 * t36 - p.a2_mount_y * c_a2_q1 * t36;
+    let t41 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t42 = p.a2_q3_inertia_yy + t41;
+    let t43 = p.a2_q3_origin_x * t31;
+    let t44 = t42 + t43;
+    let t45 = p.a2_q2_origin_z * t36 + t44;
+    let t46 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
+    let t47 = p.a1_q3_inertia_zz + t25;
+    let t48 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
+    let t49 = p.a2_q3_inertia_zz + t41;
+    let t50 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
+    let t51 = c_a2_q3 * s_a2_q3 * t49 + p.a2_q3_origin_x * t32;
+    let t52 = 2.0 * t43;
+    let t53 = (p.a2_q2_inertia_yy + t30) + (t42 + t52 + t50);
+    let t54 = (p.a2_q2_inertia_zz + t30) + (t52 + c_a2_q3 * c_a2_q3 * t49 + t50);
+    let t55 = p.a2_q2_mass + p.a2_q3_mass;
+    let t56 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t31);
+    let t57 = c_a2_q2 * t56;
+    let t58 = -t33 + t57;
+    let t59 = -t35 - s_a2_q2 * t56;
+    let t60 = s_a2_q2 * t51;
+    let t61 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t49 + t60;
+    let t62 = c_a2_q2 * t51;
+    let t63 = t62 + s_a2_q2 * t54;
+    let t64 = c_a2_q2 * (-t60 + c_a2_q2 * t54)
+        - s_a2_q2 * (t62 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t49);
+    let t65 = p.a2_q2_origin_z * t59;
+    let t66 = p.a2_q2_origin_z * p.a2_q2_origin_z * t55;
+    let t67 = 2.0 * t65;
+    let t68 = (c_a2_q2 * t63 - s_a2_q2 * t61) - p.a2_q2_origin_z * t58;
+    let t69 = (p.a2_q1_inertia_xx + t48) + ((c_a2_q2 * t61 + s_a2_q2 * t63) + t67 + t66);
+    let t70 = (p.a2_q1_inertia_yy + t48) + (t53 + t67 + t66);
+    let t71 = p.a2_q1_mass + t55;
+    let t72 = p.a2_q1_mass * p.a2_q1_com_z + (t59 + p.a2_q2_origin_z * t55);
+    let t73 = c_a2_q1 * t68;
+    let t74 = s_a2_q1 * t68;
+    let t75 = p.a2_mount_x * c_a2_q1 * t58;
+    let t76 = p.a2_mount_y * s_a2_q1 * t58;
+    let t77 = p.a2_mount_z * t72;
+    let t78 = t71 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
-    let t75 = 2.0 * (t72 + t73 + p.a2_mount_z * t69);
-    let t76 = p.a2_mount_z * c_a2_q1 * t56;
-    let t77 = p.a2_mount_z * s_a2_q1 * t56;
-    let t78 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t79 = c_a1_q3 * s_a1_q3 * t45 + p.a1_q3_origin_x * t16;
-    let t80 = 2.0 * p.a1_q3_origin_x * t15;
-    let t81 = (p.a1_q2_inertia_yy + t14) + (t26 + t80 + t78);
-    let t82 = (p.a1_q2_inertia_zz + t14) + (t80 + c_a1_q3 * c_a1_q3 * t45 + t78);
-    let t83 = p.a1_q2_mass + p.a1_q3_mass;
-    let t84 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t15);
-    let t85 = c_a1_q2 * t84;
-    let t86 = -t17 + t85;
-    let t87 = -t19 - s_a1_q2 * t84;
-    let t88 = s_a1_q2 * t79;
-    let t89 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t45 + t88;
-    let t90 = c_a1_q2 * t79;
-    let t91 = t90 + s_a1_q2 * t82;
-    let t92 = c_a1_q2 * (-t88 + c_a1_q2 * t82)
-        - s_a1_q2 * (t90 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t45);
-    let t93 = p.a1_q2_origin_z * p.a1_q2_origin_z * t83;
-    let t94 = 2.0 * p.a1_q2_origin_z * t87;
-    let t95 = (c_a1_q2 * t91 - s_a1_q2 * t89) - p.a1_q2_origin_z * t86;
-    let t96 = (p.a1_q1_inertia_xx + t44) + ((c_a1_q2 * t89 + s_a1_q2 * t91) + t94 + t93);
-    let t97 = (p.a1_q1_inertia_yy + t44) + (t81 + t94 + t93);
-    let t98 = p.a1_q1_mass + t83;
-    let t99 = p.a1_q1_mass * p.a1_q1_com_z + (t87 + p.a1_q2_origin_z * t83);
-    let t100 = c_a1_q1 * t95;
-    let t101 = s_a1_q1 * t95;
-    let t102 = p.a1_mount_x * c_a1_q1 * t86;
-    let t103 = p.a1_mount_y * s_a1_q1 * t86;
-    let t104 = t98 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+    let t79 = 2.0 * (t75 + t76 + t77);
+    let t80 = p.a2_mount_z * c_a2_q1 * t58;
+    let t81 = p.a2_mount_z * s_a2_q1 * t58;
+    let t82 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
+    let t83 = c_a1_q3 * s_a1_q3 * t47 + p.a1_q3_origin_x * t16;
+    let t84 = 2.0 * t27;
+    let t85 = (p.a1_q2_inertia_yy + t14) + (t26 + t84 + t82);
+    let t86 = (p.a1_q2_inertia_zz + t14) + (t84 + c_a1_q3 * c_a1_q3 * t47 + t82);
+    let t87 = p.a1_q2_mass + p.a1_q3_mass;
+    let t88 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t15);
+    let t89 = c_a1_q2 * t88;
+    let t90 = -t17 + t89;
+    let t91 = -t19 - s_a1_q2 * t88;
+    let t92 = s_a1_q2 * t83;
+    let t93 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t47 + t92;
+    let t94 = c_a1_q2 * t83;
+    let t95 = t94 + s_a1_q2 * t86;
+    let t96 = c_a1_q2 * (-t92 + c_a1_q2 * t86)
+        - s_a1_q2 * (t94 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t47);
+    let t97 = p.a1_q2_origin_z * t91;
+    let t98 = p.a1_q2_origin_z * p.a1_q2_origin_z * t87;
+    let t99 = 2.0 * t97;
+    let t100 = (c_a1_q2 * t95 - s_a1_q2 * t93) - p.a1_q2_origin_z * t90;
+    let t101 = (p.a1_q1_inertia_xx + t46) + ((c_a1_q2 * t93 + s_a1_q2 * t95) + t99 + t98);
+    let t102 = (p.a1_q1_inertia_yy + t46) + (t85 + t99 + t98);
+    let t103 = p.a1_q1_mass + t87;
+    let t104 = p.a1_q1_mass * p.a1_q1_com_z + (t91 + p.a1_q2_origin_z * t87);
+    let t105 = c_a1_q1 * t100;
+    let t106 = s_a1_q1 * t100;
+    let t107 = p.a1_mount_x * c_a1_q1 * t90;
+    let t108 = p.a1_mount_y * s_a1_q1 * t90;
+    let t109 = p.a1_mount_z * t104;
+    let t110 = t103 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
-    let t105 = 2.0 * (t102 + t103 + p.a1_mount_z * t99);
-    let t106 = p.a1_mount_z * c_a1_q1 * t86;
-    let t107 = p.a1_mount_z * s_a1_q1 * t86;
-    let t108 = (p.platform_inertia_xx
-            + ((c_a2_q1 * c_a2_q1 * t66 + s_a2_q1 * s_a2_q1 * t67) - 2.0 * t72 + t75
-                    - p.a2_mount_x * p.a2_mount_x * t68 + t74))
-        + ((c_a1_q1 * c_a1_q1 * t96 + s_a1_q1 * s_a1_q1 * t97) - 2.0 * t102 + t105
-                - p.a1_mount_x * p.a1_mount_x * t98 + t104);
-    let t109 = ((c_a2_q1 * s_a2_q1 * t66 - c_a2_q1 * s_a2_q1 * t67)
-            - p.a2_mount_x * p.a2_mount_y * t68 - p.a2_mount_x * s_a2_q1 * t56
-            - p.a2_mount_y * c_a2_q1 * t56)
-        + ((c_a1_q1 * s_a1_q1 * t96 - c_a1_q1 * s_a1_q1 * t97) - p.a1_mount_x * p.a1_mount_y * t98
-                - p.a1_mount_x * s_a1_q1 * t86 - p.a1_mount_y * c_a1_q1 * t86);
-    let t110 = (t70 - p.a2_mount_x * p.a2_mount_z * t68 - p.a2_mount_x * t69 - t76)
-        + (t100 - p.a1_mount_x * p.a1_mount_z * t98 - p.a1_mount_x * t99 - t106);
-    let t111 = (p.platform_inertia_yy
-            + ((s_a2_q1 * s_a2_q1 * t66 + c_a2_q1 * c_a2_q1 * t67) - 2.0 * t73 + t75 + t74
-                    - p.a2_mount_y * p.a2_mount_y * t68))
-        + ((s_a1_q1 * s_a1_q1 * t96 + c_a1_q1 * c_a1_q1 * t97) - 2.0 * t103 + t105 + t104
-                - p.a1_mount_y * p.a1_mount_y * t98);
-    let t112 = (t71 - p.a2_mount_y * p.a2_mount_z * t68 - p.a2_mount_y * t69 - t77)
-        + (t101 - p.a1_mount_y * p.a1_mount_z * t98 - p.a1_mount_y * t99 - t107);
-    let t113 = (p.platform_inertia_zz
-            + (t62 - 2.0 * p.a2_mount_z * t69 + t75 + t74 - p.a2_mount_z * p.a2_mount_z * t68))
-        + (t92 - 2.0 * p.a1_mount_z * t99 + t105 + t104 - p.a1_mount_z * p.a1_mount_z * t98);
-    let t114 = (p.platform_mass + t68) + t98;
-    let t115 = (c_a2_q1 * t56 + p.a2_mount_x * t68) + (c_a1_q1 * t86 + p.a1_mount_x * t98);
-    let t116 = (s_a2_q1 * t56 + p.a2_mount_y * t68) + (s_a1_q1 * t86 + p.a1_mount_y * t98);
-    let t117 = (t69 + p.a2_mount_z * t68) + (t99 + p.a1_mount_z * t98);
-    let t118 = c_pitch * t115;
-    let t119 = s_pitch * t117;
-    let t120 = t118 + t119;
-    let t121 = c_pitch * t117 - s_pitch * t115;
-    let t122 = s_pitch * t110;
-    let t123 = c_pitch * t108 + t122;
-    let t124 = c_pitch * t109 + s_pitch * t112;
-    let t125 = c_pitch * t110;
-    let t126 = t125 + s_pitch * t113;
-    let t127 = c_pitch * t112 - s_pitch * t109;
-    let t128 = c_roll * t116 - s_roll * t121;
-    let t129 = c_roll * t127 + s_roll * t111;
-    let t130 = -s_roll * t116 - c_roll * t121;
-    let t131 = -t118 - t119;
-    let t132 = t100 - t106;
-    let t133 = t101 - t107;
-    let t134 = t92 + (t102 + t103);
-    let t135 = c_pitch * s_a1_q1 * t86;
-    let t136 = s_pitch * s_a1_q1 * t86;
-    let t137 = c_roll * c_a1_q1 * t86 - s_roll * t136;
-    let t138 = t17 - t85;
-    let t139 = t81 + p.a1_q2_origin_z * t87;
-    let t140 = p.a1_mount_x * s_a1_q1 * t87 - p.a1_mount_y * c_a1_q1 * t87;
-    let t141 = -s_a1_q1 * t139 + (p.a1_mount_y * t138 - p.a1_mount_z * s_a1_q1 * t87);
-    let t142 = c_a1_q1 * t139 + (p.a1_mount_z * c_a1_q1 * t87 - p.a1_mount_x * t138);
-    let t143 = c_pitch * c_a1_q1 * t87 + s_pitch * t138;
-    let t144 = c_pitch * t138 - s_pitch * c_a1_q1 * t87;
-    let t145 = c_roll * s_a1_q1 * t87 - s_roll * t144;
-    let t146 = -s_a1_q1 * t28 + (p.a1_mount_y * t18 - p.a1_mount_z * s_a1_q1 * t20);
-    let t147 = c_a1_q1 * t28 + (p.a1_mount_z * c_a1_q1 * t20 - p.a1_mount_x * t18);
-    let t148 = t70 - t76;
-    let t149 = t71 - t77;
-    let t150 = t62 + (t72 + t73);
-    let t151 = c_pitch * s_a2_q1 * t56;
-    let t152 = s_pitch * s_a2_q1 * t56;
-    let t153 = c_roll * c_a2_q1 * t56 - s_roll * t152;
-    let t154 = t32 - t55;
-    let t155 = t51 + p.a2_q2_origin_z * t57;
-    let t156 = p.a2_mount_x * s_a2_q1 * t57 - p.a2_mount_y * c_a2_q1 * t57;
-    let t157 = -s_a2_q1 * t155 + (p.a2_mount_y * t154 - p.a2_mount_z * s_a2_q1 * t57);
-    let t158 = c_a2_q1 * t155 + (p.a2_mount_z * c_a2_q1 * t57 - p.a2_mount_x * t154);
-    let t159 = c_pitch * c_a2_q1 * t57 + s_pitch * t154;
-    let t160 = c_pitch * t154 - s_pitch * c_a2_q1 * t57;
-    let t161 = c_roll * s_a2_q1 * t57 - s_roll * t160;
-    let t162 = -s_a2_q1 * t43 + (p.a2_mount_y * t33 - p.a2_mount_z * s_a2_q1 * t35);
-    let t163 = c_a2_q1 * t43 + (p.a2_mount_z * c_a2_q1 * t35 - p.a2_mount_x * t33);
-    let t164 = yaw_dot * roll_dot * c_roll;
-    let t165 = yaw_dot * roll_dot * s_roll;
-    let t166 = s_pitch * t165 - pitch_dot * w_platform_z;
-    let t167 = -c_pitch * t165 + pitch_dot * w_platform_x;
-    let t168 = (p.a1_mount_z * t164 - p.a1_mount_y * t167)
+    let t111 = 2.0 * (t107 + t108 + t109);
+    let t112 = p.a1_mount_z * c_a1_q1 * t90;
+    let t113 = p.a1_mount_z * s_a1_q1 * t90;
+    let t114 = (p.platform_inertia_xx
+            + ((c_a2_q1 * c_a2_q1 * t69 + s_a2_q1 * s_a2_q1 * t70) - 2.0 * t75 + t79
+                    - p.a2_mount_x * p.a2_mount_x * t71 + t78))
+        + ((c_a1_q1 * c_a1_q1 * t101 + s_a1_q1 * s_a1_q1 * t102) - 2.0 * t107 + t111
+                - p.a1_mount_x * p.a1_mount_x * t103 + t110);
+    let t115 = ((c_a2_q1 * s_a2_q1 * t69 - c_a2_q1 * s_a2_q1 * t70)
+            - p.a2_mount_x * p.a2_mount_y * t71 - p.a2_mount_x * s_a2_q1 * t58
+            - p.a2_mount_y * c_a2_q1 * t58)
+        + ((c_a1_q1 * s_a1_q1 * t101 - c_a1_q1 * s_a1_q1 * t102)
+                - p.a1_mount_x * p.a1_mount_y * t103 - p.a1_mount_x * s_a1_q1 * t90
+                - p.a1_mount_y * c_a1_q1 * t90);
+    let t116 = (t73 - p.a2_mount_x * p.a2_mount_z * t71 - p.a2_mount_x * t72 - t80)
+        + (t105 - p.a1_mount_x * p.a1_mount_z * t103 - p.a1_mount_x * t104 - t112);
+    let t117 = (p.platform_inertia_yy
+            + ((s_a2_q1 * s_a2_q1 * t69 + c_a2_q1 * c_a2_q1 * t70) - 2.0 * t76 + t79 + t78
+                    - p.a2_mount_y * p.a2_mount_y * t71))
+        + ((s_a1_q1 * s_a1_q1 * t101 + c_a1_q1 * c_a1_q1 * t102) - 2.0 * t108 + t111 + t110
+                - p.a1_mount_y * p.a1_mount_y * t103);
+    let t118 = (t74 - p.a2_mount_y * p.a2_mount_z * t71 - p.a2_mount_y * t72 - t81)
+        + (t106 - p.a1_mount_y * p.a1_mount_z * t103 - p.a1_mount_y * t104 - t113);
+    let t119 = (p.platform_inertia_zz
+            + (t64 - 2.0 * t77 + t79 + t78 - p.a2_mount_z * p.a2_mount_z * t71))
+        + (t96 - 2.0 * t109 + t111 + t110 - p.a1_mount_z * p.a1_mount_z * t103);
+    let t120 = (p.platform_mass + t71) + t103;
+    let t121 = (c_a2_q1 * t58 + p.a2_mount_x * t71) + (c_a1_q1 * t90 + p.a1_mount_x * t103);
+    let t122 = (s_a2_q1 * t58 + p.a2_mount_y * t71) + (s_a1_q1 * t90 + p.a1_mount_y * t103);
+    let t123 = (t72 + p.a2_mount_z * t71) + (t104 + p.a1_mount_z * t103);
+    let t124 = c_pitch * t121;
+    let t125 = s_pitch * t123;
+    let t126 = t124 + t125;
+    let t127 = c_pitch * t123 - s_pitch * t121;
+    let t128 = s_pitch * t116;
+    let t129 = c_pitch * t114 + t128;
+    let t130 = c_pitch * t115 + s_pitch * t118;
+    let t131 = c_pitch * t116;
+    let t132 = t131 + s_pitch * t119;
+    let t133 = c_pitch * t118 - s_pitch * t115;
+    let t134 = c_roll * t122 - s_roll * t127;
+    let t135 = c_roll * t133 + s_roll * t117;
+    let t136 = -s_roll * t122 - c_roll * t127;
+    let t137 = -t124 - t125;
+    let t138 = t105 - t112;
+    let t139 = t106 - t113;
+    let t140 = t96 + (t107 + t108);
+    let t141 = c_pitch * s_a1_q1 * t90;
+    let t142 = s_pitch * s_a1_q1 * t90;
+    let t143 = c_roll * c_a1_q1 * t90 - s_roll * t142;
+    let t144 = t17 - t89;
+    let t145 = t85 + t97;
+    let t146 = p.a1_mount_x * s_a1_q1 * t91 - p.a1_mount_y * c_a1_q1 * t91;
+    let t147 = -s_a1_q1 * t145 + (p.a1_mount_y * t144 - p.a1_mount_z * s_a1_q1 * t91);
+    let t148 = c_a1_q1 * t145 + (p.a1_mount_z * c_a1_q1 * t91 - p.a1_mount_x * t144);
+    let t149 = c_pitch * c_a1_q1 * t91 + s_pitch * t144;
+    let t150 = c_pitch * t144 - s_pitch * c_a1_q1 * t91;
+    let t151 = c_roll * s_a1_q1 * t91 - s_roll * t150;
+    let t152 = -s_a1_q1 * t29 + (p.a1_mount_y * t18 - p.a1_mount_z * s_a1_q1 * t20);
+    let t153 = c_a1_q1 * t29 + (p.a1_mount_z * c_a1_q1 * t20 - p.a1_mount_x * t18);
+    let t154 = t73 - t80;
+    let t155 = t74 - t81;
+    let t156 = t64 + (t75 + t76);
+    let t157 = c_pitch * s_a2_q1 * t58;
+    let t158 = s_pitch * s_a2_q1 * t58;
+    let t159 = c_roll * c_a2_q1 * t58 - s_roll * t158;
+    let t160 = t33 - t57;
+    let t161 = t53 + t65;
+    let t162 = p.a2_mount_x * s_a2_q1 * t59 - p.a2_mount_y * c_a2_q1 * t59;
+    let t163 = -s_a2_q1 * t161 + (p.a2_mount_y * t160 - p.a2_mount_z * s_a2_q1 * t59);
+    let t164 = c_a2_q1 * t161 + (p.a2_mount_z * c_a2_q1 * t59 - p.a2_mount_x * t160);
+    let t165 = c_pitch * c_a2_q1 * t59 + s_pitch * t160;
+    let t166 = c_pitch * t160 - s_pitch * c_a2_q1 * t59;
+    let t167 = c_roll * s_a2_q1 * t59 - s_roll * t166;
+    let t168 = -s_a2_q1 * t45 + (p.a2_mount_y * t34 - p.a2_mount_z * s_a2_q1 * t36);
+    let t169 = c_a2_q1 * t45 + (p.a2_mount_z * c_a2_q1 * t36 - p.a2_mount_x * t34);
+    let t170 = yaw_dot * roll_dot * c_roll;
+    let t171 = yaw_dot * roll_dot * s_roll;
+    let t172 = s_pitch * t171 - pitch_dot * w_platform_z;
+    let t173 = -c_pitch * t171 + pitch_dot * w_platform_x;
+    let t174 = (p.a1_mount_z * t170 - p.a1_mount_y * t173)
         + (w_platform_y * t4 - w_platform_z * t3);
-    let t169 = (p.a1_mount_x * t167 - p.a1_mount_z * t166)
+    let t175 = (p.a1_mount_x * t173 - p.a1_mount_z * t172)
         + (w_platform_z * t2 - w_platform_x * t4);
-    let t170 = (-p.a1_mount_x * t164 + p.a1_mount_y * t166)
+    let t176 = (-p.a1_mount_x * t170 + p.a1_mount_y * t172)
         + (w_platform_x * t3 - w_platform_y * t2);
-    let t171 = (s_a1_q1 * t164 + c_a1_q1 * t166) + a1_q1_dot * w_a1_q1_y;
-    let t172 = (c_a1_q1 * t164 - s_a1_q1 * t166) - a1_q1_dot * w_a1_q1_x;
-    let t173 = c_a1_q1 * t168 + s_a1_q1 * t169;
-    let t174 = c_a1_q1 * t169 - s_a1_q1 * t168;
-    let t175 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t173 + p.a1_q2_origin_z * t172);
-    let t176 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t174 - p.a1_q2_origin_z * t171);
-    let t177 = t170
+    let t177 = (s_a1_q1 * t170 + c_a1_q1 * t172) + a1_q1_dot * w_a1_q1_y;
+    let t178 = (c_a1_q1 * t170 - s_a1_q1 * t172) - a1_q1_dot * w_a1_q1_x;
+    let t179 = c_a1_q1 * t174 + s_a1_q1 * t175;
+    let t180 = c_a1_q1 * t175 - s_a1_q1 * t174;
+    let t181 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t179 + p.a1_q2_origin_z * t178);
+    let t182 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t180 - p.a1_q2_origin_z * t177);
+    let t183 = t176
         + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
-    let t178 = (s_a1_q2 * t171 + c_a1_q2 * t167) + a1_q2_dot * w_a1_q2_x;
-    let t179 = c_a1_q2 * t175 - s_a1_q2 * t177;
-    let t180 = s_a1_q2 * t175 + c_a1_q2 * t177;
-    let t181 = t179
+    let t184 = (s_a1_q2 * t177 + c_a1_q2 * t173) + a1_q2_dot * w_a1_q2_x;
+    let t185 = c_a1_q2 * t181 - s_a1_q2 * t183;
+    let t186 = s_a1_q2 * t181 + c_a1_q2 * t183;
+    let t187 = t185
         + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t182 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t180 - p.a1_q3_origin_x * t172);
-    let t183 = (s_a1_q3 * ((c_a1_q2 * t171 - s_a1_q2 * t167) - a1_q2_dot * w_a1_q2_z)
-            + c_a1_q3 * t178)
+    let t188 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t186 - p.a1_q3_origin_x * t178);
+    let t189 = (s_a1_q3 * ((c_a1_q2 * t177 - s_a1_q2 * t173) - a1_q2_dot * w_a1_q2_z)
+            + c_a1_q3 * t184)
         + a1_q3_dot * w_a1_q3_x;
-    let t184 = (p.a2_mount_z * t164 - p.a2_mount_y * t167)
+    let t190 = (p.a2_mount_z * t170 - p.a2_mount_y * t173)
         + (w_platform_y * t10 - w_platform_z * t9);
-    let t185 = (p.a2_mount_x * t167 - p.a2_mount_z * t166)
+    let t191 = (p.a2_mount_x * t173 - p.a2_mount_z * t172)
         + (w_platform_z * t8 - w_platform_x * t10);
-    let t186 = (-p.a2_mount_x * t164 + p.a2_mount_y * t166)
+    let t192 = (-p.a2_mount_x * t170 + p.a2_mount_y * t172)
         + (w_platform_x * t9 - w_platform_y * t8);
-    let t187 = (s_a2_q1 * t164 + c_a2_q1 * t166) + a2_q1_dot * w_a2_q1_y;
-    let t188 = (c_a2_q1 * t164 - s_a2_q1 * t166) - a2_q1_dot * w_a2_q1_x;
-    let t189 = c_a2_q1 * t184 + s_a2_q1 * t185;
-    let t190 = c_a2_q1 * t185 - s_a2_q1 * t184;
-    let t191 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t189 + p.a2_q2_origin_z * t188);
-    let t192 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t190 - p.a2_q2_origin_z * t187);
-    let t193 = t186
+    let t193 = (s_a2_q1 * t170 + c_a2_q1 * t172) + a2_q1_dot * w_a2_q1_y;
+    let t194 = (c_a2_q1 * t170 - s_a2_q1 * t172) - a2_q1_dot * w_a2_q1_x;
+    let t195 = c_a2_q1 * t190 + s_a2_q1 * t191;
+    let t196 = c_a2_q1 * t191 - s_a2_q1 * t190;
+    let t197 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t195 + p.a2_q2_origin_z * t194);
+    let t198 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t196 - p.a2_q2_origin_z * t193);
+    let t199 = t192
         + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
-    let t194 = (s_a2_q2 * t187 + c_a2_q2 * t167) + a2_q2_dot * w_a2_q2_x;
-    let t195 = c_a2_q2 * t191 - s_a2_q2 * t193;
-    let t196 = s_a2_q2 * t191 + c_a2_q2 * t193;
-    let t197 = t195
+    let t200 = (s_a2_q2 * t193 + c_a2_q2 * t173) + a2_q2_dot * w_a2_q2_x;
+    let t201 = c_a2_q2 * t197 - s_a2_q2 * t199;
+    let t202 = s_a2_q2 * t197 + c_a2_q2 * t199;
+    let t203 = t201
         + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t198 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t196 - p.a2_q3_origin_x * t188);
-    let t199 = (s_a2_q3 * ((c_a2_q2 * t187 - s_a2_q2 * t167) - a2_q2_dot * w_a2_q2_z)
-            + c_a2_q3 * t194)
+    let t204 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t202 - p.a2_q3_origin_x * t194);
+    let t205 = (s_a2_q3 * ((c_a2_q2 * t193 - s_a2_q2 * t173) - a2_q2_dot * w_a2_q2_z)
+            + c_a2_q3 * t200)
         + a2_q3_dot * w_a2_q3_x;
-    let t200 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t173 + p.a1_q1_com_z * t172);
-    let t201 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t174 - p.a1_q1_com_z * t171);
-    let t202 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t176 + p.a1_q2_com_x * t178);
-    let t203 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t180 - p.a1_q2_com_x * t172);
-    let t204 = (c_a1_q3 * t181 - s_a1_q3 * t182)
+    let t206 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t179 + p.a1_q1_com_z * t178);
+    let t207 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t180 - p.a1_q1_com_z * t177);
+    let t208 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t182 + p.a1_q2_com_x * t184);
+    let t209 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t186 - p.a1_q2_com_x * t178);
+    let t210 = (c_a1_q3 * t187 - s_a1_q3 * t188)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t205 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t176 + p.a1_q3_origin_x * t178))
-                + p.a1_q3_com_x * t183);
-    let t206 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t181 + c_a1_q3 * t182) - p.a1_q3_com_x * t172);
-    let t207 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+    let t211 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t182 + p.a1_q3_origin_x * t184))
+                + p.a1_q3_com_x * t189);
+    let t212 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t187 + c_a1_q3 * t188) - p.a1_q3_com_x * t178);
+    let t213 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
         - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t208 = -p.a1_q3_mass * p.a1_q3_com_x * t206
-        + (p.a1_q3_inertia_yy * t172 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
-    let t209 = p.a1_q3_mass * p.a1_q3_com_x * t205
-        + (p.a1_q3_inertia_zz * t183 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
-    let t210 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t189 + p.a2_q1_com_z * t188);
-    let t211 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t190 - p.a2_q1_com_z * t187);
-    let t212 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t192 + p.a2_q2_com_x * t194);
-    let t213 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t196 - p.a2_q2_com_x * t188);
-    let t214 = (c_a2_q3 * t197 - s_a2_q3 * t198)
+    let t214 = -p.a1_q3_mass * p.a1_q3_com_x * t212
+        + (p.a1_q3_inertia_yy * t178 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
+    let t215 = p.a1_q3_mass * p.a1_q3_com_x * t211
+        + (p.a1_q3_inertia_zz * t189 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
+    let t216 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t195 + p.a2_q1_com_z * t194);
+    let t217 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t196 - p.a2_q1_com_z * t193);
+    let t218 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t198 + p.a2_q2_com_x * t200);
+    let t219 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t202 - p.a2_q2_com_x * t194);
+    let t220 = (c_a2_q3 * t203 - s_a2_q3 * t204)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t215 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t192 + p.a2_q3_origin_x * t194))
-                + p.a2_q3_com_x * t199);
-    let t216 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t197 + c_a2_q3 * t198) - p.a2_q3_com_x * t188);
-    let t217 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+    let t221 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t198 + p.a2_q3_origin_x * t200))
+                + p.a2_q3_com_x * t205);
+    let t222 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t203 + c_a2_q3 * t204) - p.a2_q3_com_x * t194);
+    let t223 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
         - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t218 = -p.a2_q3_mass * p.a2_q3_com_x * t216
-        + (p.a2_q3_inertia_yy * t188 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
-    let t219 = p.a2_q3_mass * p.a2_q3_com_x * t215
-        + (p.a2_q3_inertia_zz * t199 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
-    let t220 = c_a2_q3 * p.a2_q3_mass * t216 - s_a2_q3 * p.a2_q3_mass * t214;
-    let t221 = p.a2_q2_mass * (t195
+    let t224 = -p.a2_q3_mass * p.a2_q3_com_x * t222
+        + (p.a2_q3_inertia_yy * t194 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
+    let t225 = p.a2_q3_mass * p.a2_q3_com_x * t221
+        + (p.a2_q3_inertia_zz * t205 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
+    let t226 = c_a2_q3 * p.a2_q3_mass * t222 - s_a2_q3 * p.a2_q3_mass * t220;
+    let t227 = p.a2_q2_mass * (t201
             + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
-        + (c_a2_q3 * p.a2_q3_mass * t214 + s_a2_q3 * p.a2_q3_mass * t216);
-    let t222 = p.a2_q2_mass * t212 + p.a2_q3_mass * t215;
-    let t223 = p.a2_q2_mass * t213 + t220;
-    let t224 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        + (c_a2_q3 * p.a2_q3_mass * t220 + s_a2_q3 * p.a2_q3_mass * t222);
+    let t228 = p.a2_q2_mass * t218 + p.a2_q3_mass * t221;
+    let t229 = p.a2_q2_mass * t219 + t226;
+    let t230 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
             - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t217 + s_a2_q3 * t219);
-    let t225 = (-p.a2_q2_mass * p.a2_q2_com_x * t213
-            + (p.a2_q2_inertia_yy * t188 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
-        + (t218 - p.a2_q3_origin_x * t220);
-    let t226 = (p.a2_q2_mass * p.a2_q2_com_x * t212
-            + (p.a2_q2_inertia_zz * t194 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
-        + ((c_a2_q3 * t219 - s_a2_q3 * t217) + p.a2_q3_origin_x * p.a2_q3_mass * t215);
-    let t227 = c_a2_q2 * t221 + s_a2_q2 * t223;
-    let t228 = p.a2_q1_mass * t210 + t227;
-    let t229 = p.a2_q1_mass * t211 + t222;
-    let t230 = p.a2_q1_mass * (t186
+        + (c_a2_q3 * t223 + s_a2_q3 * t225);
+    let t231 = (-p.a2_q2_mass * p.a2_q2_com_x * t219
+            + (p.a2_q2_inertia_yy * t194 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+        + (t224 - p.a2_q3_origin_x * t226);
+    let t232 = (p.a2_q2_mass * p.a2_q2_com_x * t218
+            + (p.a2_q2_inertia_zz * t200 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+        + ((c_a2_q3 * t225 - s_a2_q3 * t223) + p.a2_q3_origin_x * p.a2_q3_mass * t221);
+    let t233 = c_a2_q2 * t227 + s_a2_q2 * t229;
+    let t234 = p.a2_q1_mass * t216 + t233;
+    let t235 = p.a2_q1_mass * t217 + t228;
+    let t236 = p.a2_q1_mass * (t192
             + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t223 - s_a2_q2 * t221);
-    let t231 = (-p.a2_q1_mass * p.a2_q1_com_z * t211
-            + (p.a2_q1_inertia_xx * t187 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
-        + ((c_a2_q2 * t224 + s_a2_q2 * t226) - p.a2_q2_origin_z * t222);
-    let t232 = (p.a2_q1_mass * p.a2_q1_com_z * t210
-            + (p.a2_q1_inertia_yy * t188 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
-        + (t225 + p.a2_q2_origin_z * t227);
-    let t233 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        + (c_a2_q2 * t229 - s_a2_q2 * t227);
+    let t237 = (-p.a2_q1_mass * p.a2_q1_com_z * t217
+            + (p.a2_q1_inertia_xx * t193 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+        + ((c_a2_q2 * t230 + s_a2_q2 * t232) - p.a2_q2_origin_z * t228);
+    let t238 = (p.a2_q1_mass * p.a2_q1_com_z * t216
+            + (p.a2_q1_inertia_yy * t194 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+        + (t231 + p.a2_q2_origin_z * t233);
+    let t239 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
             - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t226 - s_a2_q2 * t224);
-    let t234 = c_a2_q1 * t228 - s_a2_q1 * t229;
-    let t235 = s_a2_q1 * t228 + c_a2_q1 * t229;
-    let t236 = c_a1_q3 * p.a1_q3_mass * t206 - s_a1_q3 * p.a1_q3_mass * t204;
-    let t237 = p.a1_q2_mass * (t179
+        + (c_a2_q2 * t232 - s_a2_q2 * t230);
+    let t240 = c_a2_q1 * t234 - s_a2_q1 * t235;
+    let t241 = s_a2_q1 * t234 + c_a2_q1 * t235;
+    let t242 = c_a1_q3 * p.a1_q3_mass * t212 - s_a1_q3 * p.a1_q3_mass * t210;
+    let t243 = p.a1_q2_mass * (t185
             + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
-        + (c_a1_q3 * p.a1_q3_mass * t204 + s_a1_q3 * p.a1_q3_mass * t206);
-    let t238 = p.a1_q2_mass * t202 + p.a1_q3_mass * t205;
-    let t239 = p.a1_q2_mass * t203 + t236;
-    let t240 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        + (c_a1_q3 * p.a1_q3_mass * t210 + s_a1_q3 * p.a1_q3_mass * t212);
+    let t244 = p.a1_q2_mass * t208 + p.a1_q3_mass * t211;
+    let t245 = p.a1_q2_mass * t209 + t242;
+    let t246 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
             - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t207 + s_a1_q3 * t209);
-    let t241 = (-p.a1_q2_mass * p.a1_q2_com_x * t203
-            + (p.a1_q2_inertia_yy * t172 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
-        + (t208 - p.a1_q3_origin_x * t236);
-    let t242 = (p.a1_q2_mass * p.a1_q2_com_x * t202
-            + (p.a1_q2_inertia_zz * t178 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
-        + ((c_a1_q3 * t209 - s_a1_q3 * t207) + p.a1_q3_origin_x * p.a1_q3_mass * t205);
-    let t243 = c_a1_q2 * t237 + s_a1_q2 * t239;
-    let t244 = p.a1_q1_mass * t200 + t243;
-    let t245 = p.a1_q1_mass * t201 + t238;
-    let t246 = p.a1_q1_mass * (t170
+        + (c_a1_q3 * t213 + s_a1_q3 * t215);
+    let t247 = (-p.a1_q2_mass * p.a1_q2_com_x * t209
+            + (p.a1_q2_inertia_yy * t178 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+        + (t214 - p.a1_q3_origin_x * t242);
+    let t248 = (p.a1_q2_mass * p.a1_q2_com_x * t208
+            + (p.a1_q2_inertia_zz * t184 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+        + ((c_a1_q3 * t215 - s_a1_q3 * t213) + p.a1_q3_origin_x * p.a1_q3_mass * t211);
+    let t249 = c_a1_q2 * t243 + s_a1_q2 * t245;
+    let t250 = p.a1_q1_mass * t206 + t249;
+    let t251 = p.a1_q1_mass * t207 + t244;
+    let t252 = p.a1_q1_mass * (t176
             + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t239 - s_a1_q2 * t237);
-    let t247 = (-p.a1_q1_mass * p.a1_q1_com_z * t201
-            + (p.a1_q1_inertia_xx * t171 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
-        + ((c_a1_q2 * t240 + s_a1_q2 * t242) - p.a1_q2_origin_z * t238);
-    let t248 = (p.a1_q1_mass * p.a1_q1_com_z * t200
-            + (p.a1_q1_inertia_yy * t172 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
-        + (t241 + p.a1_q2_origin_z * t243);
-    let t249 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        + (c_a1_q2 * t245 - s_a1_q2 * t243);
+    let t253 = (-p.a1_q1_mass * p.a1_q1_com_z * t207
+            + (p.a1_q1_inertia_xx * t177 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+        + ((c_a1_q2 * t246 + s_a1_q2 * t248) - p.a1_q2_origin_z * t244);
+    let t254 = (p.a1_q1_mass * p.a1_q1_com_z * t206
+            + (p.a1_q1_inertia_yy * t178 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+        + (t247 + p.a1_q2_origin_z * t249);
+    let t255 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
             - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t242 - s_a1_q2 * t240);
-    let t250 = c_a1_q1 * t244 - s_a1_q1 * t245;
-    let t251 = s_a1_q1 * t244 + c_a1_q1 * t245;
-    let t252 = t234 + t250;
-    let t253 = t235 + t251;
-    let t254 = t230 + t246;
-    let t255 = ((p.platform_inertia_xx * t166
+        + (c_a1_q2 * t248 - s_a1_q2 * t246);
+    let t256 = c_a1_q1 * t250 - s_a1_q1 * t251;
+    let t257 = s_a1_q1 * t250 + c_a1_q1 * t251;
+    let t258 = t240 + t256;
+    let t259 = t241 + t257;
+    let t260 = t236 + t252;
+    let t261 = ((p.platform_inertia_xx * t172
                 + (w_platform_z * w_platform_y * p.platform_inertia_zz
                         - w_platform_z * w_platform_y * p.platform_inertia_yy))
-            + ((c_a2_q1 * t231 - s_a2_q1 * t232) + (p.a2_mount_y * t230 - p.a2_mount_z * t235)))
-        + ((c_a1_q1 * t247 - s_a1_q1 * t248) + (p.a1_mount_y * t246 - p.a1_mount_z * t251));
-    let t256 = ((p.platform_inertia_yy * t164
+            + ((c_a2_q1 * t237 - s_a2_q1 * t238) + (p.a2_mount_y * t236 - p.a2_mount_z * t241)))
+        + ((c_a1_q1 * t253 - s_a1_q1 * t254) + (p.a1_mount_y * t252 - p.a1_mount_z * t257));
+    let t262 = ((p.platform_inertia_yy * t170
                 + (w_platform_x * w_platform_z * p.platform_inertia_xx
                         - w_platform_x * w_platform_z * p.platform_inertia_zz))
-            + ((s_a2_q1 * t231 + c_a2_q1 * t232) + (p.a2_mount_z * t234 - p.a2_mount_x * t230)))
-        + ((s_a1_q1 * t247 + c_a1_q1 * t248) + (p.a1_mount_z * t250 - p.a1_mount_x * t246));
-    let t257 = ((p.platform_inertia_zz * t167
+            + ((s_a2_q1 * t237 + c_a2_q1 * t238) + (p.a2_mount_z * t240 - p.a2_mount_x * t236)))
+        + ((s_a1_q1 * t253 + c_a1_q1 * t254) + (p.a1_mount_z * t256 - p.a1_mount_x * t252));
+    let t263 = ((p.platform_inertia_zz * t173
                 + (w_platform_x * w_platform_y * p.platform_inertia_yy
                         - w_platform_x * w_platform_y * p.platform_inertia_xx))
-            + (t233 + (p.a2_mount_x * t235 - p.a2_mount_y * t234)))
-        + (t249 + (p.a1_mount_x * t251 - p.a1_mount_y * t250));
-    let t258 = c_pitch * t252 + s_pitch * t254;
-    let t259 = c_pitch * t254 - s_pitch * t252;
-    let t260 = c_roll * t253 - s_roll * t259;
+            + (t239 + (p.a2_mount_x * t241 - p.a2_mount_y * t240)))
+        + (t255 + (p.a1_mount_x * t257 - p.a1_mount_y * t256));
+    let t264 = c_pitch * t258 + s_pitch * t260;
+    let t265 = c_pitch * t260 - s_pitch * t258;
+    let t266 = c_roll * t259 - s_roll * t265;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = t114;
-    h[0][3] = -s_yaw * t120 - c_yaw * t128;
-    h[0][4] = -s_yaw * t130;
-    h[0][5] = c_yaw * t121 + s_yaw * s_roll * t131;
-    h[0][6] = -c_yaw * t135 - s_yaw * t137;
-    h[0][7] = c_yaw * t143 - s_yaw * t145;
+    h[0][0] = t120;
+    h[0][3] = -s_yaw * t126 - c_yaw * t134;
+    h[0][4] = -s_yaw * t136;
+    h[0][5] = c_yaw * t127 + s_yaw * s_roll * t137;
+    h[0][6] = -c_yaw * t141 - s_yaw * t143;
+    h[0][7] = c_yaw * t149 - s_yaw * t151;
     h[0][8] = c_yaw * t21 - s_yaw * t23;
-    h[0][9] = -c_yaw * t151 - s_yaw * t153;
-    h[0][10] = c_yaw * t159 - s_yaw * t161;
-    h[0][11] = c_yaw * t36 - s_yaw * t38;
-    h[1][1] = t114;
-    h[1][3] = c_yaw * t120 - s_yaw * t128;
-    h[1][4] = c_yaw * t130;
-    h[1][5] = s_yaw * t121 - c_yaw * s_roll * t131;
-    h[1][6] = c_yaw * t137 - s_yaw * t135;
-    h[1][7] = s_yaw * t143 + c_yaw * t145;
+    h[0][9] = -c_yaw * t157 - s_yaw * t159;
+    h[0][10] = c_yaw * t165 - s_yaw * t167;
+    h[0][11] = c_yaw * t37 - s_yaw * t39;
+    h[1][1] = t120;
+    h[1][3] = c_yaw * t126 - s_yaw * t134;
+    h[1][4] = c_yaw * t136;
+    h[1][5] = s_yaw * t127 - c_yaw * s_roll * t137;
+    h[1][6] = c_yaw * t143 - s_yaw * t141;
+    h[1][7] = s_yaw * t149 + c_yaw * t151;
     h[1][8] = c_yaw * t23 + s_yaw * t21;
-    h[1][9] = c_yaw * t153 - s_yaw * t151;
-    h[1][10] = s_yaw * t159 + c_yaw * t161;
-    h[1][11] = c_yaw * t38 + s_yaw * t36;
-    h[2][2] = t114;
-    h[2][4] = t128;
-    h[2][5] = c_roll * t131;
-    h[2][6] = s_roll * c_a1_q1 * t86 + c_roll * t136;
-    h[2][7] = s_roll * s_a1_q1 * t87 + c_roll * t144;
+    h[1][9] = c_yaw * t159 - s_yaw * t157;
+    h[1][10] = s_yaw * t165 + c_yaw * t167;
+    h[1][11] = c_yaw * t39 + s_yaw * t37;
+    h[2][2] = t120;
+    h[2][4] = t134;
+    h[2][5] = c_roll * t137;
+    h[2][6] = s_roll * c_a1_q1 * t90 + c_roll * t142;
+    h[2][7] = s_roll * s_a1_q1 * t91 + c_roll * t150;
     h[2][8] = c_roll * t22 + s_roll * s_a1_q1 * t20;
-    h[2][9] = s_roll * c_a2_q1 * t56 + c_roll * t152;
-    h[2][10] = s_roll * s_a2_q1 * t57 + c_roll * t160;
-    h[2][11] = c_roll * t37 + s_roll * s_a2_q1 * t35;
-    h[3][3] = s_roll * t129
-        + c_roll * (s_roll * t127
-                + c_roll * (c_pitch * (-t122 + c_pitch * t113) - s_pitch * (t125 - s_pitch * t108)));
-    h[3][4] = s_roll * t124 + c_roll * (c_pitch * t126 - s_pitch * t123);
-    h[3][5] = t129;
-    h[3][6] = s_roll * t133 + c_roll * (c_pitch * t134 - s_pitch * t132);
-    h[3][7] = s_roll * t142 + c_roll * (c_pitch * t140 - s_pitch * t141);
-    h[3][8] = s_roll * t147 + c_roll * (c_pitch * t24 - s_pitch * t146);
-    h[3][9] = s_roll * t149 + c_roll * (c_pitch * t150 - s_pitch * t148);
-    h[3][10] = s_roll * t158 + c_roll * (c_pitch * t156 - s_pitch * t157);
-    h[3][11] = s_roll * t163 + c_roll * (c_pitch * t39 - s_pitch * t162);
-    h[4][4] = c_pitch * t123 + s_pitch * t126;
-    h[4][5] = t124;
-    h[4][6] = c_pitch * t132 + s_pitch * t134;
-    h[4][7] = c_pitch * t141 + s_pitch * t140;
-    h[4][8] = s_pitch * t24 + c_pitch * t146;
-    h[4][9] = c_pitch * t148 + s_pitch * t150;
-    h[4][10] = c_pitch * t157 + s_pitch * t156;
-    h[4][11] = s_pitch * t39 + c_pitch * t162;
-    h[5][5] = t111;
-    h[5][6] = t133;
-    h[5][7] = t142;
-    h[5][8] = t147;
-    h[5][9] = t149;
-    h[5][10] = t158;
-    h[5][11] = t163;
-    h[6][6] = t92;
-    h[7][7] = t81;
-    h[7][8] = t27;
+    h[2][9] = s_roll * c_a2_q1 * t58 + c_roll * t158;
+    h[2][10] = s_roll * s_a2_q1 * t59 + c_roll * t166;
+    h[2][11] = c_roll * t38 + s_roll * s_a2_q1 * t36;
+    h[3][3] = s_roll * t135
+        + c_roll * (s_roll * t133
+                + c_roll * (c_pitch * (-t128 + c_pitch * t119) - s_pitch * (t131 - s_pitch * t114)));
+    h[3][4] = s_roll * t130 + c_roll * (c_pitch * t132 - s_pitch * t129);
+    h[3][5] = t135;
+    h[3][6] = s_roll * t139 + c_roll * (c_pitch * t140 - s_pitch * t138);
+    h[3][7] = s_roll * t148 + c_roll * (c_pitch * t146 - s_pitch * t147);
+    h[3][8] = s_roll * t153 + c_roll * (c_pitch * t24 - s_pitch * t152);
+    h[3][9] = s_roll * t155 + c_roll * (c_pitch * t156 - s_pitch * t154);
+    h[3][10] = s_roll * t164 + c_roll * (c_pitch * t162 - s_pitch * t163);
+    h[3][11] = s_roll * t169 + c_roll * (c_pitch * t40 - s_pitch * t168);
+    h[4][4] = c_pitch * t129 + s_pitch * t132;
+    h[4][5] = t130;
+    h[4][6] = c_pitch * t138 + s_pitch * t140;
+    h[4][7] = c_pitch * t147 + s_pitch * t146;
+    h[4][8] = s_pitch * t24 + c_pitch * t152;
+    h[4][9] = c_pitch * t154 + s_pitch * t156;
+    h[4][10] = c_pitch * t163 + s_pitch * t162;
+    h[4][11] = s_pitch * t40 + c_pitch * t168;
+    h[5][5] = t117;
+    h[5][6] = t139;
+    h[5][7] = t148;
+    h[5][8] = t153;
+    h[5][9] = t155;
+    h[5][10] = t164;
+    h[5][11] = t169;
+    h[6][6] = t96;
+    h[7][7] = t85;
+    h[7][8] = t28;
     h[8][8] = t26;
-    h[9][9] = t62;
-    h[10][10] = t51;
-    h[10][11] = t42;
-    h[11][11] = t41;
+    h[9][9] = t64;
+    h[10][10] = t53;
+    h[10][11] = t44;
+    h[11][11] = t42;
     h[3][0] = h[0][3];
     h[4][0] = h[0][4];
     h[5][0] = h[0][5];
@@ -1996,14 +2009,14 @@ pub fn dynamics_terms(
     h[11][5] = h[5][11];
     h[8][7] = h[7][8];
     h[11][10] = h[10][11];
-    c[0] = c_yaw * t258 - s_yaw * t260;
-    c[1] = s_yaw * t258 + c_yaw * t260;
+    c[0] = c_yaw * t264 - s_yaw * t266;
+    c[1] = s_yaw * t264 + c_yaw * t266;
     c[2] = (-p.rear_right_damping * deflection_rate_rear_right
             - p.rear_left_damping * deflection_rate_rear_left
             - p.front_right_damping * deflection_rate_front_right
             - p.front_left_damping * deflection_rate_front_left)
-        + (s_roll * t253 + c_roll * t259);
-    c[3] = s_roll * t256 + c_roll * (c_pitch * t257 - s_pitch * t255);
+        + (s_roll * t259 + c_roll * t265);
+    c[3] = s_roll * t262 + c_roll * (c_pitch * t263 - s_pitch * t261);
     c[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_z
             + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_z
             + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_z
@@ -2016,7 +2029,7 @@ pub fn dynamics_terms(
             - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
             - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_x
             - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
-        + (c_pitch * t255 + s_pitch * t257);
+        + (c_pitch * t261 + s_pitch * t263);
     c[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch * p.rear_right_point_x
             + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch * p.rear_right_point_z
             + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch * p.rear_left_point_x
@@ -2025,20 +2038,20 @@ pub fn dynamics_terms(
             + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch * p.front_right_point_z
             + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch * p.front_left_point_x
             + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch * p.front_left_point_z)
-        + t256;
-    c[6] = t249;
-    c[7] = t241;
-    c[8] = t208;
-    c[9] = t233;
-    c[10] = t225;
-    c[11] = t218;
+        + t262;
+    c[6] = t255;
+    c[7] = t247;
+    c[8] = t214;
+    c[9] = t239;
+    c[10] = t231;
+    c[11] = t224;
     *g = [0.0; DOF];
-    g[2] = -p.gravity_z * t114
+    g[2] = -p.gravity_z * t120
         + (-p.rear_right_stiffness * deflection_rear_right
                 - p.rear_left_stiffness * deflection_rear_left
                 - p.front_right_stiffness * deflection_front_right
                 - p.front_left_stiffness * deflection_front_left);
-    g[4] = -(p.gravity_z * c_roll * t116 - p.gravity_z * s_roll * t121)
+    g[4] = -(p.gravity_z * c_roll * t122 - p.gravity_z * s_roll * t127)
         + (c_roll * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
                     - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
                     - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
@@ -2051,7 +2064,7 @@ pub fn dynamics_terms(
                         - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
                         - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
                         - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left));
-    g[5] = -(-t1 * t115 - t0 * t117)
+    g[5] = -(-t1 * t121 - t0 * t123)
         + (c_pitch * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
                     + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
                     + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
@@ -2060,11 +2073,11 @@ pub fn dynamics_terms(
                         - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
                         - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
                         - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left));
-    g[6] = -(t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t86;
-    g[7] = -(-t7 * t84 - t6 * t16);
+    g[6] = -(t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t90;
+    g[7] = -(-t7 * t88 - t6 * t16);
     g[8] = (t6 * s_a1_q3 + t7 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x;
-    g[9] = -(t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t56;
-    g[10] = -(-t13 * t54 - t12 * t31);
+    g[9] = -(t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t58;
+    g[10] = -(-t13 * t56 - t12 * t32);
     g[11] = (t12 * s_a2_q3 + t13 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x;
 }
 
@@ -2597,399 +2610,406 @@ pub fn forward_dynamics(
     let t24 = p.a1_mount_x * s_a1_q1 * t20 - p.a1_mount_y * c_a1_q1 * t20;
     let t25 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
     let t26 = p.a1_q3_inertia_yy + t25;
-    let t27 = t26 + p.a1_q3_origin_x * t15;
-    let t28 = p.a1_q2_origin_z * t20 + t27;
-    let t29 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t30 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t31 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t32 = s_a2_q2 * t31;
-    let t33 = -c_a2_q2 * t30 + t32;
-    let t34 = c_a2_q2 * t31;
-    let t35 = -s_a2_q2 * t30 - t34;
-    let t36 = s_pitch * t33 + c_pitch * c_a2_q1 * t35;
-    let t37 = c_pitch * t33 - s_pitch * c_a2_q1 * t35;
-    let t38 = c_roll * s_a2_q1 * t35 - s_roll * t37;
-    let t39 = p.a2_mount_x * s_a2_q1 * t35 - p.a2_mount_y * c_a2_q1 * t35;
-    let t40 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t41 = p.a2_q3_inertia_yy + t40;
-    let t42 = t41 + p.a2_q3_origin_x * t30;
-    let t43 = p.a2_q2_origin_z * t35 + t42;
-    let t44 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t45 = p.a1_q3_inertia_zz + t25;
-    let t46 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t47 = p.a2_q3_inertia_zz + t40;
-    let t48 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t49 = c_a2_q3 * s_a2_q3 * t47 + p.a2_q3_origin_x * t31;
-    let t50 = 2.0 * p.a2_q3_origin_x * t30;
-    let t51 = (p.a2_q2_inertia_yy + t29) + (t41 + t50 + t48);
-    let t52 = (p.a2_q2_inertia_zz + t29) + (t50 + c_a2_q3 * c_a2_q3 * t47 + t48);
-    let t53 = p.a2_q2_mass + p.a2_q3_mass;
-    let t54 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t30);
-    let t55 = c_a2_q2 * t54;
-    let t56 = -t32 + t55;
-    let t57 = -t34 - s_a2_q2 * t54;
-    let t58 = s_a2_q2 * t49;
-    let t59 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t47 + t58;
-    let t60 = c_a2_q2 * t49;
-    let t61 = t60 + s_a2_q2 * t52;
-    let t62 = c_a2_q2 * (-t58 + c_a2_q2 * t52)
-        - s_a2_q2 * (t60 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t47);
-    let t63 = p.a2_q2_origin_z * p.a2_q2_origin_z * t53;
-    let t64 = 2.0 * p.a2_q2_origin_z * t57;
-    let t65 = (c_a2_q2 * t61 - s_a2_q2 * t59) - p.a2_q2_origin_z * t56;
-    let t66 = (p.a2_q1_inertia_xx + t46) + ((c_a2_q2 * t59 + s_a2_q2 * t61) + t64 + t63);
-    let t67 = (p.a2_q1_inertia_yy + t46) + (t51 + t64 + t63);
-    let t68 = p.a2_q1_mass + t53;
-    let t69 = p.a2_q1_mass * p.a2_q1_com_z + (t57 + p.a2_q2_origin_z * t53);
-    let t70 = c_a2_q1 * t65;
-    let t71 = s_a2_q1 * t65;
-    let t72 = p.a2_mount_x * c_a2_q1 * t56;
-    let t73 = p.a2_mount_y * s_a2_q1 * t56;
-    let t74 = t68 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+    let t27 = p.a1_q3_origin_x * t15;
+    let t28 = t26 + t27;
+    let t29 = p.a1_q2_origin_z * t20 + t28;
+    let t30 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t31 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t32 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t33 = s_a2_q2 * t32;
+    let t34 = -c_a2_q2 * t31 + t33;
+    let t35 = c_a2_q2 * t32;
+    let t36 = -s_a2_q2 * t31 - t35;
+    let t37 = s_pitch * t34 + c_pitch * c_a2_q1 * t36;
+    let t38 = c_pitch * t34 - s_pitch * c_a2_q1 * t36;
+    let t39 = c_roll * s_a2_q1 * t36 - s_roll * t38;
+    let t40 = p.a2_mount_x * s_a2_q1 * t36 - p.a2_mount_y * c_a2_q1 * t36;
+    let t41 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t42 = p.a2_q3_inertia_yy + t41;
+    let t43 = p.a2_q3_origin_x * t31;
+    let t44 = t42 + t43;
+    let t45 = p.a2_q2_origin_z * t36 + t44;
+    let t46 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
+    let t47 = p.a1_q3_inertia_zz + t25;
+    let t48 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
+    let t49 = p.a2_q3_inertia_zz + t41;
+    let t50 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
+    let t51 = c_a2_q3 * s_a2_q3 * t49 + p.a2_q3_origin_x * t32;
+    let t52 = 2.0 * t43;
+    let t53 = (p.a2_q2_inertia_yy + t30) + (t42 + t52 + t50);
+    let t54 = (p.a2_q2_inertia_zz + t30) + (t52 + c_a2_q3 * c_a2_q3 * t49 + t50);
+    let t55 = p.a2_q2_mass + p.a2_q3_mass;
+    let t56 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t31);
+    let t57 = c_a2_q2 * t56;
+    let t58 = -t33 + t57;
+    let t59 = -t35 - s_a2_q2 * t56;
+    let t60 = s_a2_q2 * t51;
+    let t61 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t49 + t60;
+    let t62 = c_a2_q2 * t51;
+    let t63 = t62 + s_a2_q2 * t54;
+    let t64 = c_a2_q2 * (-t60 + c_a2_q2 * t54)
+        - s_a2_q2 * (t62 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t49);
+    let t65 = p.a2_q2_origin_z * t59;
+    let t66 = p.a2_q2_origin_z * p.a2_q2_origin_z * t55;
+    let t67 = 2.0 * t65;
+    let t68 = (c_a2_q2 * t63 - s_a2_q2 * t61) - p.a2_q2_origin_z * t58;
+    let t69 = (p.a2_q1_inertia_xx + t48) + ((c_a2_q2 * t61 + s_a2_q2 * t63) + t67 + t66);
+    let t70 = (p.a2_q1_inertia_yy + t48) + (t53 + t67 + t66);
+    let t71 = p.a2_q1_mass + t55;
+    let t72 = p.a2_q1_mass * p.a2_q1_com_z + (t59 + p.a2_q2_origin_z * t55);
+    let t73 = c_a2_q1 * t68;
+    let t74 = s_a2_q1 * t68;
+    let t75 = p.a2_mount_x * c_a2_q1 * t58;
+    let t76 = p.a2_mount_y * s_a2_q1 * t58;
+    let t77 = p.a2_mount_z * t72;
+    let t78 = t71 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
-    let t75 = 2.0 * (t72 + t73 + p.a2_mount_z * t69);
-    let t76 = p.a2_mount_z * c_a2_q1 * t56;
-    let t77 = p.a2_mount_z * s_a2_q1 * t56;
-    let t78 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t79 = c_a1_q3 * s_a1_q3 * t45 + p.a1_q3_origin_x * t16;
-    let t80 = 2.0 * p.a1_q3_origin_x * t15;
-    let t81 = (p.a1_q2_inertia_yy + t14) + (t26 + t80 + t78);
-    let t82 = (p.a1_q2_inertia_zz + t14) + (t80 + c_a1_q3 * c_a1_q3 * t45 + t78);
-    let t83 = p.a1_q2_mass + p.a1_q3_mass;
-    let t84 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t15);
-    let t85 = c_a1_q2 * t84;
-    let t86 = -t17 + t85;
-    let t87 = -t19 - s_a1_q2 * t84;
-    let t88 = s_a1_q2 * t79;
-    let t89 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t45 + t88;
-    let t90 = c_a1_q2 * t79;
-    let t91 = t90 + s_a1_q2 * t82;
-    let t92 = c_a1_q2 * (-t88 + c_a1_q2 * t82)
-        - s_a1_q2 * (t90 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t45);
-    let t93 = p.a1_q2_origin_z * p.a1_q2_origin_z * t83;
-    let t94 = 2.0 * p.a1_q2_origin_z * t87;
-    let t95 = (c_a1_q2 * t91 - s_a1_q2 * t89) - p.a1_q2_origin_z * t86;
-    let t96 = (p.a1_q1_inertia_xx + t44) + ((c_a1_q2 * t89 + s_a1_q2 * t91) + t94 + t93);
-    let t97 = (p.a1_q1_inertia_yy + t44) + (t81 + t94 + t93);
-    let t98 = p.a1_q1_mass + t83;
-    let t99 = p.a1_q1_mass * p.a1_q1_com_z + (t87 + p.a1_q2_origin_z * t83);
-    let t100 = c_a1_q1 * t95;
-    let t101 = s_a1_q1 * t95;
-    let t102 = p.a1_mount_x * c_a1_q1 * t86;
-    let t103 = p.a1_mount_y * s_a1_q1 * t86;
-    let t104 = t98 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+    let t79 = 2.0 * (t75 + t76 + t77);
+    let t80 = p.a2_mount_z * c_a2_q1 * t58;
+    let t81 = p.a2_mount_z * s_a2_q1 * t58;
+    let t82 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
+    let t83 = c_a1_q3 * s_a1_q3 * t47 + p.a1_q3_origin_x * t16;
+    let t84 = 2.0 * t27;
+    let t85 = (p.a1_q2_inertia_yy + t14) + (t26 + t84 + t82);
+    let t86 = (p.a1_q2_inertia_zz + t14) + (t84 + c_a1_q3 * c_a1_q3 * t47 + t82);
+    let t87 = p.a1_q2_mass + p.a1_q3_mass;
+    let t88 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t15);
+    let t89 = c_a1_q2 * t88;
+    let t90 = -t17 + t89;
+    let t91 = -t19 - s_a1_q2 * t88;
+    let t92 = s_a1_q2 * t83;
+    let t93 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t47 + t92;
+    let t94 = c_a1_q2 * t83;
+    let t95 = t94 + s_a1_q2 * t86;
+    let t96 = c_a1_q2 * (-t92 + c_a1_q2 * t86)
+        - s_a1_q2 * (t94 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t47);
+    let t97 = p.a1_q2_origin_z * t91;
+    let t98 = p.a1_q2_origin_z * p.a1_q2_origin_z * t87;
+    let t99 = 2.0 * t97;
+    let t100 = (c_a1_q2 * t95 - s_a1_q2 * t93) - p.a1_q2_origin_z * t90;
+    let t101 = (p.a1_q1_inertia_xx + t46) + ((c_a1_q2 * t93 + s_a1_q2 * t95) + t99 + t98);
+    let t102 = (p.a1_q1_inertia_yy + t46) + (t85 + t99 + t98);
+    let t103 = p.a1_q1_mass + t87;
+    let t104 = p.a1_q1_mass * p.a1_q1_com_z + (t91 + p.a1_q2_origin_z * t87);
+    let t105 = c_a1_q1 * t100;
+    let t106 = s_a1_q1 * t100;
+    let t107 = p.a1_mount_x * c_a1_q1 * t90;
+    let t108 = p.a1_mount_y * s_a1_q1 * t90;
+    let t109 = p.a1_mount_z * t104;
+    let t110 = t103 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
-    let t105 = 2.0 * (t102 + t103 + p.a1_mount_z * t99);
-    let t106 = p.a1_mount_z * c_a1_q1 * t86;
-    let t107 = p.a1_mount_z * s_a1_q1 * t86;
-    let t108 = (p.platform_inertia_xx
-            + ((c_a2_q1 * c_a2_q1 * t66 + s_a2_q1 * s_a2_q1 * t67) - 2.0 * t72 + t75
-                    - p.a2_mount_x * p.a2_mount_x * t68 + t74))
-        + ((c_a1_q1 * c_a1_q1 * t96 + s_a1_q1 * s_a1_q1 * t97) - 2.0 * t102 + t105
-                - p.a1_mount_x * p.a1_mount_x * t98 + t104);
-    let t109 = ((c_a2_q1 * s_a2_q1 * t66 - c_a2_q1 * s_a2_q1 * t67)
-            - p.a2_mount_x * p.a2_mount_y * t68 - p.a2_mount_x * s_a2_q1 * t56
-            - p.a2_mount_y * c_a2_q1 * t56)
-        + ((c_a1_q1 * s_a1_q1 * t96 - c_a1_q1 * s_a1_q1 * t97) - p.a1_mount_x * p.a1_mount_y * t98
-                - p.a1_mount_x * s_a1_q1 * t86 - p.a1_mount_y * c_a1_q1 * t86);
-    let t110 = (t70 - p.a2_mount_x * p.a2_mount_z * t68 - p.a2_mount_x * t69 - t76)
-        + (t100 - p.a1_mount_x * p.a1_mount_z * t98 - p.a1_mount_x * t99 - t106);
-    let t111 = (p.platform_inertia_yy
-            + ((s_a2_q1 * s_a2_q1 * t66 + c_a2_q1 * c_a2_q1 * t67) - 2.0 * t73 + t75 + t74
-                    - p.a2_mount_y * p.a2_mount_y * t68))
-        + ((s_a1_q1 * s_a1_q1 * t96 + c_a1_q1 * c_a1_q1 * t97) - 2.0 * t103 + t105 + t104
-                - p.a1_mount_y * p.a1_mount_y * t98);
-    let t112 = (t71 - p.a2_mount_y * p.a2_mount_z * t68 - p.a2_mount_y * t69 - t77)
-        + (t101 - p.a1_mount_y * p.a1_mount_z * t98 - p.a1_mount_y * t99 - t107);
-    let t113 = (p.platform_inertia_zz
-            + (t62 - 2.0 * p.a2_mount_z * t69 + t75 + t74 - p.a2_mount_z * p.a2_mount_z * t68))
-        + (t92 - 2.0 * p.a1_mount_z * t99 + t105 + t104 - p.a1_mount_z * p.a1_mount_z * t98);
-    let t114 = (p.platform_mass + t68) + t98;
-    let t115 = (c_a2_q1 * t56 + p.a2_mount_x * t68) + (c_a1_q1 * t86 + p.a1_mount_x * t98);
-    let t116 = (s_a2_q1 * t56 + p.a2_mount_y * t68) + (s_a1_q1 * t86 + p.a1_mount_y * t98);
-    let t117 = (t69 + p.a2_mount_z * t68) + (t99 + p.a1_mount_z * t98);
-    let t118 = c_pitch * t115;
-    let t119 = s_pitch * t117;
-    let t120 = t118 + t119;
-    let t121 = c_pitch * t117 - s_pitch * t115;
-    let t122 = s_pitch * t110;
-    let t123 = c_pitch * t108 + t122;
-    let t124 = c_pitch * t109 + s_pitch * t112;
-    let t125 = c_pitch * t110;
-    let t126 = t125 + s_pitch * t113;
-    let t127 = c_pitch * t112 - s_pitch * t109;
-    let t128 = c_roll * t116 - s_roll * t121;
-    let t129 = c_roll * t127 + s_roll * t111;
-    let t130 = -s_roll * t116 - c_roll * t121;
-    let t131 = -t118 - t119;
-    let t132 = t100 - t106;
-    let t133 = t101 - t107;
-    let t134 = t92 + (t102 + t103);
-    let t135 = c_pitch * s_a1_q1 * t86;
-    let t136 = s_pitch * s_a1_q1 * t86;
-    let t137 = c_roll * c_a1_q1 * t86 - s_roll * t136;
-    let t138 = t17 - t85;
-    let t139 = t81 + p.a1_q2_origin_z * t87;
-    let t140 = p.a1_mount_x * s_a1_q1 * t87 - p.a1_mount_y * c_a1_q1 * t87;
-    let t141 = -s_a1_q1 * t139 + (p.a1_mount_y * t138 - p.a1_mount_z * s_a1_q1 * t87);
-    let t142 = c_a1_q1 * t139 + (p.a1_mount_z * c_a1_q1 * t87 - p.a1_mount_x * t138);
-    let t143 = c_pitch * c_a1_q1 * t87 + s_pitch * t138;
-    let t144 = c_pitch * t138 - s_pitch * c_a1_q1 * t87;
-    let t145 = c_roll * s_a1_q1 * t87 - s_roll * t144;
-    let t146 = -s_a1_q1 * t28 + (p.a1_mount_y * t18 - p.a1_mount_z * s_a1_q1 * t20);
-    let t147 = c_a1_q1 * t28 + (p.a1_mount_z * c_a1_q1 * t20 - p.a1_mount_x * t18);
-    let t148 = t70 - t76;
-    let t149 = t71 - t77;
-    let t150 = t62 + (t72 + t73);
-    let t151 = c_pitch * s_a2_q1 * t56;
-    let t152 = s_pitch * s_a2_q1 * t56;
-    let t153 = c_roll * c_a2_q1 * t56 - s_roll * t152;
-    let t154 = t32 - t55;
-    let t155 = t51 + p.a2_q2_origin_z * t57;
-    let t156 = p.a2_mount_x * s_a2_q1 * t57 - p.a2_mount_y * c_a2_q1 * t57;
-    let t157 = -s_a2_q1 * t155 + (p.a2_mount_y * t154 - p.a2_mount_z * s_a2_q1 * t57);
-    let t158 = c_a2_q1 * t155 + (p.a2_mount_z * c_a2_q1 * t57 - p.a2_mount_x * t154);
-    let t159 = c_pitch * c_a2_q1 * t57 + s_pitch * t154;
-    let t160 = c_pitch * t154 - s_pitch * c_a2_q1 * t57;
-    let t161 = c_roll * s_a2_q1 * t57 - s_roll * t160;
-    let t162 = -s_a2_q1 * t43 + (p.a2_mount_y * t33 - p.a2_mount_z * s_a2_q1 * t35);
-    let t163 = c_a2_q1 * t43 + (p.a2_mount_z * c_a2_q1 * t35 - p.a2_mount_x * t33);
-    let t164 = yaw_dot * roll_dot * c_roll;
-    let t165 = yaw_dot * roll_dot * s_roll;
-    let t166 = s_pitch * t165 - pitch_dot * w_platform_z;
-    let t167 = -c_pitch * t165 + pitch_dot * w_platform_x;
-    let t168 = (p.a1_mount_z * t164 - p.a1_mount_y * t167)
+    let t111 = 2.0 * (t107 + t108 + t109);
+    let t112 = p.a1_mount_z * c_a1_q1 * t90;
+    let t113 = p.a1_mount_z * s_a1_q1 * t90;
+    let t114 = (p.platform_inertia_xx
+            + ((c_a2_q1 * c_a2_q1 * t69 + s_a2_q1 * s_a2_q1 * t70) - 2.0 * t75 + t79
+                    - p.a2_mount_x * p.a2_mount_x * t71 + t78))
+        + ((c_a1_q1 * c_a1_q1 * t101 + s_a1_q1 * s_a1_q1 * t102) - 2.0 * t107 + t111
+                - p.a1_mount_x * p.a1_mount_x * t103 + t110);
+    let t115 = ((c_a2_q1 * s_a2_q1 * t69 - c_a2_q1 * s_a2_q1 * t70)
+            - p.a2_mount_x * p.a2_mount_y * t71 - p.a2_mount_x * s_a2_q1 * t58
+            - p.a2_mount_y * c_a2_q1 * t58)
+        + ((c_a1_q1 * s_a1_q1 * t101 - c_a1_q1 * s_a1_q1 * t102)
+                - p.a1_mount_x * p.a1_mount_y * t103 - p.a1_mount_x * s_a1_q1 * t90
+                - p.a1_mount_y * c_a1_q1 * t90);
+    let t116 = (t73 - p.a2_mount_x * p.a2_mount_z * t71 - p.a2_mount_x * t72 - t80)
+        + (t105 - p.a1_mount_x * p.a1_mount_z * t103 - p.a1_mount_x * t104 - t112);
+    let t117 = (p.platform_inertia_yy
+            + ((s_a2_q1 * s_a2_q1 * t69 + c_a2_q1 * c_a2_q1 * t70) - 2.0 * t76 + t79 + t78
+                    - p.a2_mount_y * p.a2_mount_y * t71))
+        + ((s_a1_q1 * s_a1_q1 * t101 + c_a1_q1 * c_a1_q1 * t102) - 2.0 * t108 + t111 + t110
+                - p.a1_mount_y * p.a1_mount_y * t103);
+    let t118 = (t74 - p.a2_mount_y * p.a2_mount_z * t71 - p.a2_mount_y * t72 - t81)
+        + (t106 - p.a1_mount_y * p.a1_mount_z * t103 - p.a1_mount_y * t104 - t113);
+    let t119 = (p.platform_inertia_zz
+            + (t64 - 2.0 * t77 + t79 + t78 - p.a2_mount_z * p.a2_mount_z * t71))
+        + (t96 - 2.0 * t109 + t111 + t110 - p.a1_mount_z * p.a1_mount_z * t103);
+    let t120 = (p.platform_mass + t71) + t103;
+    let t121 = (c_a2_q1 * t58 + p.a2_mount_x * t71) + (c_a1_q1 * t90 + p.a1_mount_x * t103);
+    let t122 = (s_a2_q1 * t58 + p.a2_mount_y * t71) + (s_a1_q1 * t90 + p.a1_mount_y * t103);
+    let t123 = (t72 + p.a2_mount_z * t71) + (t104 + p.a1_mount_z * t103);
+    let t124 = c_pitch * t121;
+    let t125 = s_pitch * t123;
+    let t126 = t124 + t125;
+    let t127 = c_pitch * t123 - s_pitch * t121;
+    let t128 = s_pitch * t116;
+    let t129 = c_pitch * t114 + t128;
+    let t130 = c_pitch * t115 + s_pitch * t118;
+    let t131 = c_pitch * t116;
+    let t132 = t131 + s_pitch * t119;
+    let t133 = c_pitch * t118 - s_pitch * t115;
+    let t134 = c_roll * t122 - s_roll * t127;
+    let t135 = c_roll * t133 + s_roll * t117;
+    let t136 = -s_roll * t122 - c_roll * t127;
+    let t137 = -t124 - t125;
+    let t138 = t105 - t112;
+    let t139 = t106 - t113;
+    let t140 = t96 + (t107 + t108);
+    let t141 = c_pitch * s_a1_q1 * t90;
+    let t142 = s_pitch * s_a1_q1 * t90;
+    let t143 = c_roll * c_a1_q1 * t90 - s_roll * t142;
+    let t144 = t17 - t89;
+    let t145 = t85 + t97;
+    let t146 = p.a1_mount_x * s_a1_q1 * t91 - p.a1_mount_y * c_a1_q1 * t91;
+    let t147 = -s_a1_q1 * t145 + (p.a1_mount_y * t144 - p.a1_mount_z * s_a1_q1 * t91);
+    let t148 = c_a1_q1 * t145 + (p.a1_mount_z * c_a1_q1 * t91 - p.a1_mount_x * t144);
+    let t149 = c_pitch * c_a1_q1 * t91 + s_pitch * t144;
+    let t150 = c_pitch * t144 - s_pitch * c_a1_q1 * t91;
+    let t151 = c_roll * s_a1_q1 * t91 - s_roll * t150;
+    let t152 = -s_a1_q1 * t29 + (p.a1_mount_y * t18 - p.a1_mount_z * s_a1_q1 * t20);
+    let t153 = c_a1_q1 * t29 + (p.a1_mount_z * c_a1_q1 * t20 - p.a1_mount_x * t18);
+    let t154 = t73 - t80;
+    let t155 = t74 - t81;
+    let t156 = t64 + (t75 + t76);
+    let t157 = c_pitch * s_a2_q1 * t58;
+    let t158 = s_pitch * s_a2_q1 * t58;
+    let t159 = c_roll * c_a2_q1 * t58 - s_roll * t158;
+    let t160 = t33 - t57;
+    let t161 = t53 + t65;
+    let t162 = p.a2_mount_x * s_a2_q1 * t59 - p.a2_mount_y * c_a2_q1 * t59;
+    let t163 = -s_a2_q1 * t161 + (p.a2_mount_y * t160 - p.a2_mount_z * s_a2_q1 * t59);
+    let t164 = c_a2_q1 * t161 + (p.a2_mount_z * c_a2_q1 * t59 - p.a2_mount_x * t160);
+    let t165 = c_pitch * c_a2_q1 * t59 + s_pitch * t160;
+    let t166 = c_pitch * t160 - s_pitch * c_a2_q1 * t59;
+    let t167 = c_roll * s_a2_q1 * t59 - s_roll * t166;
+    let t168 = -s_a2_q1 * t45 + (p.a2_mount_y * t34 - p.a2_mount_z * s_a2_q1 * t36);
+    let t169 = c_a2_q1 * t45 + (p.a2_mount_z * c_a2_q1 * t36 - p.a2_mount_x * t34);
+    let t170 = yaw_dot * roll_dot * c_roll;
+    let t171 = yaw_dot * roll_dot * s_roll;
+    let t172 = s_pitch * t171 - pitch_dot * w_platform_z;
+    let t173 = -c_pitch * t171 + pitch_dot * w_platform_x;
+    let t174 = (p.a1_mount_z * t170 - p.a1_mount_y * t173)
         + (w_platform_y * t4 - w_platform_z * t3);
-    let t169 = (p.a1_mount_x * t167 - p.a1_mount_z * t166)
+    let t175 = (p.a1_mount_x * t173 - p.a1_mount_z * t172)
         + (w_platform_z * t2 - w_platform_x * t4);
-    let t170 = (-p.a1_mount_x * t164 + p.a1_mount_y * t166)
+    let t176 = (-p.a1_mount_x * t170 + p.a1_mount_y * t172)
         + (w_platform_x * t3 - w_platform_y * t2);
-    let t171 = (s_a1_q1 * t164 + c_a1_q1 * t166) + a1_q1_dot * w_a1_q1_y;
-    let t172 = (c_a1_q1 * t164 - s_a1_q1 * t166) - a1_q1_dot * w_a1_q1_x;
-    let t173 = c_a1_q1 * t168 + s_a1_q1 * t169;
-    let t174 = c_a1_q1 * t169 - s_a1_q1 * t168;
-    let t175 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t173 + p.a1_q2_origin_z * t172);
-    let t176 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t174 - p.a1_q2_origin_z * t171);
-    let t177 = t170
+    let t177 = (s_a1_q1 * t170 + c_a1_q1 * t172) + a1_q1_dot * w_a1_q1_y;
+    let t178 = (c_a1_q1 * t170 - s_a1_q1 * t172) - a1_q1_dot * w_a1_q1_x;
+    let t179 = c_a1_q1 * t174 + s_a1_q1 * t175;
+    let t180 = c_a1_q1 * t175 - s_a1_q1 * t174;
+    let t181 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t179 + p.a1_q2_origin_z * t178);
+    let t182 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t180 - p.a1_q2_origin_z * t177);
+    let t183 = t176
         + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
-    let t178 = (s_a1_q2 * t171 + c_a1_q2 * t167) + a1_q2_dot * w_a1_q2_x;
-    let t179 = c_a1_q2 * t175 - s_a1_q2 * t177;
-    let t180 = s_a1_q2 * t175 + c_a1_q2 * t177;
-    let t181 = t179
+    let t184 = (s_a1_q2 * t177 + c_a1_q2 * t173) + a1_q2_dot * w_a1_q2_x;
+    let t185 = c_a1_q2 * t181 - s_a1_q2 * t183;
+    let t186 = s_a1_q2 * t181 + c_a1_q2 * t183;
+    let t187 = t185
         + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t182 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t180 - p.a1_q3_origin_x * t172);
-    let t183 = (s_a1_q3 * ((c_a1_q2 * t171 - s_a1_q2 * t167) - a1_q2_dot * w_a1_q2_z)
-            + c_a1_q3 * t178)
+    let t188 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t186 - p.a1_q3_origin_x * t178);
+    let t189 = (s_a1_q3 * ((c_a1_q2 * t177 - s_a1_q2 * t173) - a1_q2_dot * w_a1_q2_z)
+            + c_a1_q3 * t184)
         + a1_q3_dot * w_a1_q3_x;
-    let t184 = (p.a2_mount_z * t164 - p.a2_mount_y * t167)
+    let t190 = (p.a2_mount_z * t170 - p.a2_mount_y * t173)
         + (w_platform_y * t10 - w_platform_z * t9);
-    let t185 = (p.a2_mount_x * t167 - p.a2_mount_z * t166)
+    let t191 = (p.a2_mount_x * t173 - p.a2_mount_z * t172)
         + (w_platform_z * t8 - w_platform_x * t10);
-    let t186 = (-p.a2_mount_x * t164 + p.a2_mount_y * t166)
+    let t192 = (-p.a2_mount_x * t170 + p.a2_mount_y * t172)
         + (w_platform_x * t9 - w_platform_y * t8);
-    let t187 = (s_a2_q1 * t164 + c_a2_q1 * t166) + a2_q1_dot * w_a2_q1_y;
-    let t188 = (c_a2_q1 * t164 - s_a2_q1 * t166) - a2_q1_dot * w_a2_q1_x;
-    let t189 = c_a2_q1 * t184 + s_a2_q1 * t185;
-    let t190 = c_a2_q1 * t185 - s_a2_q1 * t184;
-    let t191 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t189 + p.a2_q2_origin_z * t188);
-    let t192 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t190 - p.a2_q2_origin_z * t187);
-    let t193 = t186
+    let t193 = (s_a2_q1 * t170 + c_a2_q1 * t172) + a2_q1_dot * w_a2_q1_y;
+    let t194 = (c_a2_q1 * t170 - s_a2_q1 * t172) - a2_q1_dot * w_a2_q1_x;
+    let t195 = c_a2_q1 * t190 + s_a2_q1 * t191;
+    let t196 = c_a2_q1 * t191 - s_a2_q1 * t190;
+    let t197 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t195 + p.a2_q2_origin_z * t194);
+    let t198 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t196 - p.a2_q2_origin_z * t193);
+    let t199 = t192
         + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
-    let t194 = (s_a2_q2 * t187 + c_a2_q2 * t167) + a2_q2_dot * w_a2_q2_x;
-    let t195 = c_a2_q2 * t191 - s_a2_q2 * t193;
-    let t196 = s_a2_q2 * t191 + c_a2_q2 * t193;
-    let t197 = t195
+    let t200 = (s_a2_q2 * t193 + c_a2_q2 * t173) + a2_q2_dot * w_a2_q2_x;
+    let t201 = c_a2_q2 * t197 - s_a2_q2 * t199;
+    let t202 = s_a2_q2 * t197 + c_a2_q2 * t199;
+    let t203 = t201
         + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t198 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t196 - p.a2_q3_origin_x * t188);
-    let t199 = (s_a2_q3 * ((c_a2_q2 * t187 - s_a2_q2 * t167) - a2_q2_dot * w_a2_q2_z)
-            + c_a2_q3 * t194)
+    let t204 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t202 - p.a2_q3_origin_x * t194);
+    let t205 = (s_a2_q3 * ((c_a2_q2 * t193 - s_a2_q2 * t173) - a2_q2_dot * w_a2_q2_z)
+            + c_a2_q3 * t200)
         + a2_q3_dot * w_a2_q3_x;
-    let t200 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t173 + p.a1_q1_com_z * t172);
-    let t201 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t174 - p.a1_q1_com_z * t171);
-    let t202 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t176 + p.a1_q2_com_x * t178);
-    let t203 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t180 - p.a1_q2_com_x * t172);
-    let t204 = (c_a1_q3 * t181 - s_a1_q3 * t182)
+    let t206 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t179 + p.a1_q1_com_z * t178);
+    let t207 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t180 - p.a1_q1_com_z * t177);
+    let t208 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t182 + p.a1_q2_com_x * t184);
+    let t209 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t186 - p.a1_q2_com_x * t178);
+    let t210 = (c_a1_q3 * t187 - s_a1_q3 * t188)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t205 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t176 + p.a1_q3_origin_x * t178))
-                + p.a1_q3_com_x * t183);
-    let t206 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t181 + c_a1_q3 * t182) - p.a1_q3_com_x * t172);
-    let t207 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+    let t211 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t182 + p.a1_q3_origin_x * t184))
+                + p.a1_q3_com_x * t189);
+    let t212 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
+        + ((s_a1_q3 * t187 + c_a1_q3 * t188) - p.a1_q3_com_x * t178);
+    let t213 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
         - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t208 = -p.a1_q3_mass * p.a1_q3_com_x * t206
-        + (p.a1_q3_inertia_yy * t172 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
-    let t209 = p.a1_q3_mass * p.a1_q3_com_x * t205
-        + (p.a1_q3_inertia_zz * t183 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
-    let t210 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t189 + p.a2_q1_com_z * t188);
-    let t211 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t190 - p.a2_q1_com_z * t187);
-    let t212 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t192 + p.a2_q2_com_x * t194);
-    let t213 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t196 - p.a2_q2_com_x * t188);
-    let t214 = (c_a2_q3 * t197 - s_a2_q3 * t198)
+    let t214 = -p.a1_q3_mass * p.a1_q3_com_x * t212
+        + (p.a1_q3_inertia_yy * t178 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
+    let t215 = p.a1_q3_mass * p.a1_q3_com_x * t211
+        + (p.a1_q3_inertia_zz * t189 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
+    let t216 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t195 + p.a2_q1_com_z * t194);
+    let t217 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t196 - p.a2_q1_com_z * t193);
+    let t218 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t198 + p.a2_q2_com_x * t200);
+    let t219 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t202 - p.a2_q2_com_x * t194);
+    let t220 = (c_a2_q3 * t203 - s_a2_q3 * t204)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t215 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t192 + p.a2_q3_origin_x * t194))
-                + p.a2_q3_com_x * t199);
-    let t216 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t197 + c_a2_q3 * t198) - p.a2_q3_com_x * t188);
-    let t217 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+    let t221 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t198 + p.a2_q3_origin_x * t200))
+                + p.a2_q3_com_x * t205);
+    let t222 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
+        + ((s_a2_q3 * t203 + c_a2_q3 * t204) - p.a2_q3_com_x * t194);
+    let t223 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
         - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t218 = -p.a2_q3_mass * p.a2_q3_com_x * t216
-        + (p.a2_q3_inertia_yy * t188 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
-    let t219 = p.a2_q3_mass * p.a2_q3_com_x * t215
-        + (p.a2_q3_inertia_zz * t199 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
-    let t220 = c_a2_q3 * p.a2_q3_mass * t216 - s_a2_q3 * p.a2_q3_mass * t214;
-    let t221 = p.a2_q2_mass * (t195
+    let t224 = -p.a2_q3_mass * p.a2_q3_com_x * t222
+        + (p.a2_q3_inertia_yy * t194 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
+    let t225 = p.a2_q3_mass * p.a2_q3_com_x * t221
+        + (p.a2_q3_inertia_zz * t205 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
+    let t226 = c_a2_q3 * p.a2_q3_mass * t222 - s_a2_q3 * p.a2_q3_mass * t220;
+    let t227 = p.a2_q2_mass * (t201
             + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
-        + (c_a2_q3 * p.a2_q3_mass * t214 + s_a2_q3 * p.a2_q3_mass * t216);
-    let t222 = p.a2_q2_mass * t212 + p.a2_q3_mass * t215;
-    let t223 = p.a2_q2_mass * t213 + t220;
-    let t224 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+        + (c_a2_q3 * p.a2_q3_mass * t220 + s_a2_q3 * p.a2_q3_mass * t222);
+    let t228 = p.a2_q2_mass * t218 + p.a2_q3_mass * t221;
+    let t229 = p.a2_q2_mass * t219 + t226;
+    let t230 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
             - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t217 + s_a2_q3 * t219);
-    let t225 = (-p.a2_q2_mass * p.a2_q2_com_x * t213
-            + (p.a2_q2_inertia_yy * t188 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
-        + (t218 - p.a2_q3_origin_x * t220);
-    let t226 = (p.a2_q2_mass * p.a2_q2_com_x * t212
-            + (p.a2_q2_inertia_zz * t194 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
-        + ((c_a2_q3 * t219 - s_a2_q3 * t217) + p.a2_q3_origin_x * p.a2_q3_mass * t215);
-    let t227 = c_a2_q2 * t221 + s_a2_q2 * t223;
-    let t228 = p.a2_q1_mass * t210 + t227;
-    let t229 = p.a2_q1_mass * t211 + t222;
-    let t230 = p.a2_q1_mass * (t186
+        + (c_a2_q3 * t223 + s_a2_q3 * t225);
+    let t231 = (-p.a2_q2_mass * p.a2_q2_com_x * t219
+            + (p.a2_q2_inertia_yy * t194 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
+        + (t224 - p.a2_q3_origin_x * t226);
+    let t232 = (p.a2_q2_mass * p.a2_q2_com_x * t218
+            + (p.a2_q2_inertia_zz * t200 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
+        + ((c_a2_q3 * t225 - s_a2_q3 * t223) + p.a2_q3_origin_x * p.a2_q3_mass * t221);
+    let t233 = c_a2_q2 * t227 + s_a2_q2 * t229;
+    let t234 = p.a2_q1_mass * t216 + t233;
+    let t235 = p.a2_q1_mass * t217 + t228;
+    let t236 = p.a2_q1_mass * (t192
             + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t223 - s_a2_q2 * t221);
-    let t231 = (-p.a2_q1_mass * p.a2_q1_com_z * t211
-            + (p.a2_q1_inertia_xx * t187 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
-        + ((c_a2_q2 * t224 + s_a2_q2 * t226) - p.a2_q2_origin_z * t222);
-    let t232 = (p.a2_q1_mass * p.a2_q1_com_z * t210
-            + (p.a2_q1_inertia_yy * t188 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
-        + (t225 + p.a2_q2_origin_z * t227);
-    let t233 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+        + (c_a2_q2 * t229 - s_a2_q2 * t227);
+    let t237 = (-p.a2_q1_mass * p.a2_q1_com_z * t217
+            + (p.a2_q1_inertia_xx * t193 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
+        + ((c_a2_q2 * t230 + s_a2_q2 * t232) - p.a2_q2_origin_z * t228);
+    let t238 = (p.a2_q1_mass * p.a2_q1_com_z * t216
+            + (p.a2_q1_inertia_yy * t194 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
+        + (t231 + p.a2_q2_origin_z * t233);
+    let t239 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
             - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t226 - s_a2_q2 * t224);
-    let t234 = c_a2_q1 * t228 - s_a2_q1 * t229;
-    let t235 = s_a2_q1 * t228 + c_a2_q1 * t229;
-    let t236 = c_a1_q3 * p.a1_q3_mass * t206 - s_a1_q3 * p.a1_q3_mass * t204;
-    let t237 = p.a1_q2_mass * (t179
+        + (c_a2_q2 * t232 - s_a2_q2 * t230);
+    let t240 = c_a2_q1 * t234 - s_a2_q1 * t235;
+    let t241 = s_a2_q1 * t234 + c_a2_q1 * t235;
+    let t242 = c_a1_q3 * p.a1_q3_mass * t212 - s_a1_q3 * p.a1_q3_mass * t210;
+    let t243 = p.a1_q2_mass * (t185
             + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
-        + (c_a1_q3 * p.a1_q3_mass * t204 + s_a1_q3 * p.a1_q3_mass * t206);
-    let t238 = p.a1_q2_mass * t202 + p.a1_q3_mass * t205;
-    let t239 = p.a1_q2_mass * t203 + t236;
-    let t240 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+        + (c_a1_q3 * p.a1_q3_mass * t210 + s_a1_q3 * p.a1_q3_mass * t212);
+    let t244 = p.a1_q2_mass * t208 + p.a1_q3_mass * t211;
+    let t245 = p.a1_q2_mass * t209 + t242;
+    let t246 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
             - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t207 + s_a1_q3 * t209);
-    let t241 = (-p.a1_q2_mass * p.a1_q2_com_x * t203
-            + (p.a1_q2_inertia_yy * t172 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
-        + (t208 - p.a1_q3_origin_x * t236);
-    let t242 = (p.a1_q2_mass * p.a1_q2_com_x * t202
-            + (p.a1_q2_inertia_zz * t178 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
-        + ((c_a1_q3 * t209 - s_a1_q3 * t207) + p.a1_q3_origin_x * p.a1_q3_mass * t205);
-    let t243 = c_a1_q2 * t237 + s_a1_q2 * t239;
-    let t244 = p.a1_q1_mass * t200 + t243;
-    let t245 = p.a1_q1_mass * t201 + t238;
-    let t246 = p.a1_q1_mass * (t170
+        + (c_a1_q3 * t213 + s_a1_q3 * t215);
+    let t247 = (-p.a1_q2_mass * p.a1_q2_com_x * t209
+            + (p.a1_q2_inertia_yy * t178 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
+        + (t214 - p.a1_q3_origin_x * t242);
+    let t248 = (p.a1_q2_mass * p.a1_q2_com_x * t208
+            + (p.a1_q2_inertia_zz * t184 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
+        + ((c_a1_q3 * t215 - s_a1_q3 * t213) + p.a1_q3_origin_x * p.a1_q3_mass * t211);
+    let t249 = c_a1_q2 * t243 + s_a1_q2 * t245;
+    let t250 = p.a1_q1_mass * t206 + t249;
+    let t251 = p.a1_q1_mass * t207 + t244;
+    let t252 = p.a1_q1_mass * (t176
             + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t239 - s_a1_q2 * t237);
-    let t247 = (-p.a1_q1_mass * p.a1_q1_com_z * t201
-            + (p.a1_q1_inertia_xx * t171 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
-        + ((c_a1_q2 * t240 + s_a1_q2 * t242) - p.a1_q2_origin_z * t238);
-    let t248 = (p.a1_q1_mass * p.a1_q1_com_z * t200
-            + (p.a1_q1_inertia_yy * t172 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
-        + (t241 + p.a1_q2_origin_z * t243);
-    let t249 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+        + (c_a1_q2 * t245 - s_a1_q2 * t243);
+    let t253 = (-p.a1_q1_mass * p.a1_q1_com_z * t207
+            + (p.a1_q1_inertia_xx * t177 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
+        + ((c_a1_q2 * t246 + s_a1_q2 * t248) - p.a1_q2_origin_z * t244);
+    let t254 = (p.a1_q1_mass * p.a1_q1_com_z * t206
+            + (p.a1_q1_inertia_yy * t178 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
+        + (t247 + p.a1_q2_origin_z * t249);
+    let t255 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
             - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t242 - s_a1_q2 * t240);
-    let t250 = c_a1_q1 * t244 - s_a1_q1 * t245;
-    let t251 = s_a1_q1 * t244 + c_a1_q1 * t245;
-    let t252 = t234 + t250;
-    let t253 = t235 + t251;
-    let t254 = t230 + t246;
-    let t255 = ((p.platform_inertia_xx * t166
+        + (c_a1_q2 * t248 - s_a1_q2 * t246);
+    let t256 = c_a1_q1 * t250 - s_a1_q1 * t251;
+    let t257 = s_a1_q1 * t250 + c_a1_q1 * t251;
+    let t258 = t240 + t256;
+    let t259 = t241 + t257;
+    let t260 = t236 + t252;
+    let t261 = ((p.platform_inertia_xx * t172
                 + (w_platform_z * w_platform_y * p.platform_inertia_zz
                         - w_platform_z * w_platform_y * p.platform_inertia_yy))
-            + ((c_a2_q1 * t231 - s_a2_q1 * t232) + (p.a2_mount_y * t230 - p.a2_mount_z * t235)))
-        + ((c_a1_q1 * t247 - s_a1_q1 * t248) + (p.a1_mount_y * t246 - p.a1_mount_z * t251));
-    let t256 = ((p.platform_inertia_yy * t164
+            + ((c_a2_q1 * t237 - s_a2_q1 * t238) + (p.a2_mount_y * t236 - p.a2_mount_z * t241)))
+        + ((c_a1_q1 * t253 - s_a1_q1 * t254) + (p.a1_mount_y * t252 - p.a1_mount_z * t257));
+    let t262 = ((p.platform_inertia_yy * t170
                 + (w_platform_x * w_platform_z * p.platform_inertia_xx
                         - w_platform_x * w_platform_z * p.platform_inertia_zz))
-            + ((s_a2_q1 * t231 + c_a2_q1 * t232) + (p.a2_mount_z * t234 - p.a2_mount_x * t230)))
-        + ((s_a1_q1 * t247 + c_a1_q1 * t248) + (p.a1_mount_z * t250 - p.a1_mount_x * t246));
-    let t257 = ((p.platform_inertia_zz * t167
+            + ((s_a2_q1 * t237 + c_a2_q1 * t238) + (p.a2_mount_z * t240 - p.a2_mount_x * t236)))
+        + ((s_a1_q1 * t253 + c_a1_q1 * t254) + (p.a1_mount_z * t256 - p.a1_mount_x * t252));
+    let t263 = ((p.platform_inertia_zz * t173
                 + (w_platform_x * w_platform_y * p.platform_inertia_yy
                         - w_platform_x * w_platform_y * p.platform_inertia_xx))
-            + (t233 + (p.a2_mount_x * t235 - p.a2_mount_y * t234)))
-        + (t249 + (p.a1_mount_x * t251 - p.a1_mount_y * t250));
-    let t258 = c_pitch * t252 + s_pitch * t254;
-    let t259 = c_pitch * t254 - s_pitch * t252;
-    let t260 = c_roll * t253 - s_roll * t259;
-    let mut h_0_0 = t114;
+            + (t239 + (p.a2_mount_x * t241 - p.a2_mount_y * t240)))
+        + (t255 + (p.a1_mount_x * t257 - p.a1_mount_y * t256));
+    let t264 = c_pitch * t258 + s_pitch * t260;
+    let t265 = c_pitch * t260 - s_pitch * t258;
+    let t266 = c_roll * t259 - s_roll * t265;
+    let mut h_0_0 = t120;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t114;
+    let mut h_1_1 = t120;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t114;
-    let mut h_3_0 = -s_yaw * t120 - c_yaw * t128;
-    let mut h_3_1 = c_yaw * t120 - s_yaw * t128;
+    let mut h_2_2 = t120;
+    let mut h_3_0 = -s_yaw * t126 - c_yaw * t134;
+    let mut h_3_1 = c_yaw * t126 - s_yaw * t134;
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t129
-        + c_roll * (s_roll * t127
-                + c_roll * (c_pitch * (-t122 + c_pitch * t113) - s_pitch * (t125 - s_pitch * t108)));
-    let mut h_4_0 = -s_yaw * t130;
-    let mut h_4_1 = c_yaw * t130;
-    let mut h_4_2 = t128;
-    let mut h_4_3 = s_roll * t124 + c_roll * (c_pitch * t126 - s_pitch * t123);
-    let mut h_4_4 = c_pitch * t123 + s_pitch * t126;
-    let mut h_5_0 = c_yaw * t121 + s_yaw * s_roll * t131;
-    let mut h_5_1 = s_yaw * t121 - c_yaw * s_roll * t131;
-    let mut h_5_2 = c_roll * t131;
-    let mut h_5_3 = t129;
-    let mut h_5_4 = t124;
-    let mut h_5_5 = t111;
-    let h_6_0 = -c_yaw * t135 - s_yaw * t137;
-    let h_6_1 = c_yaw * t137 - s_yaw * t135;
-    let h_6_2 = s_roll * c_a1_q1 * t86 + c_roll * t136;
-    let h_6_3 = s_roll * t133 + c_roll * (c_pitch * t134 - s_pitch * t132);
-    let h_6_4 = c_pitch * t132 + s_pitch * t134;
-    let h_6_5 = t133;
-    let h_6_6 = t92;
-    let mut h_7_0 = c_yaw * t143 - s_yaw * t145;
-    let mut h_7_1 = s_yaw * t143 + c_yaw * t145;
-    let mut h_7_2 = s_roll * s_a1_q1 * t87 + c_roll * t144;
-    let mut h_7_3 = s_roll * t142 + c_roll * (c_pitch * t140 - s_pitch * t141);
-    let mut h_7_4 = c_pitch * t141 + s_pitch * t140;
-    let mut h_7_5 = t142;
-    let mut h_7_7 = t81;
+    let mut h_3_3 = s_roll * t135
+        + c_roll * (s_roll * t133
+                + c_roll * (c_pitch * (-t128 + c_pitch * t119) - s_pitch * (t131 - s_pitch * t114)));
+    let mut h_4_0 = -s_yaw * t136;
+    let mut h_4_1 = c_yaw * t136;
+    let mut h_4_2 = t134;
+    let mut h_4_3 = s_roll * t130 + c_roll * (c_pitch * t132 - s_pitch * t129);
+    let mut h_4_4 = c_pitch * t129 + s_pitch * t132;
+    let mut h_5_0 = c_yaw * t127 + s_yaw * s_roll * t137;
+    let mut h_5_1 = s_yaw * t127 - c_yaw * s_roll * t137;
+    let mut h_5_2 = c_roll * t137;
+    let mut h_5_3 = t135;
+    let mut h_5_4 = t130;
+    let mut h_5_5 = t117;
+    let h_6_0 = -c_yaw * t141 - s_yaw * t143;
+    let h_6_1 = c_yaw * t143 - s_yaw * t141;
+    let h_6_2 = s_roll * c_a1_q1 * t90 + c_roll * t142;
+    let h_6_3 = s_roll * t139 + c_roll * (c_pitch * t140 - s_pitch * t138);
+    let h_6_4 = c_pitch * t138 + s_pitch * t140;
+    let h_6_5 = t139;
+    let h_6_6 = t96;
+    let mut h_7_0 = c_yaw * t149 - s_yaw * t151;
+    let mut h_7_1 = s_yaw * t149 + c_yaw * t151;
+    let mut h_7_2 = s_roll * s_a1_q1 * t91 + c_roll * t150;
+    let mut h_7_3 = s_roll * t148 + c_roll * (c_pitch * t146 - s_pitch * t147);
+    let mut h_7_4 = c_pitch * t147 + s_pitch * t146;
+    let mut h_7_5 = t148;
+    let mut h_7_7 = t85;
     let h_8_0 = c_yaw * t21 - s_yaw * t23;
     let h_8_1 = c_yaw * t23 + s_yaw * t21;
     let h_8_2 = c_roll * t22 + s_roll * s_a1_q1 * t20;
-    let h_8_3 = s_roll * t147 + c_roll * (c_pitch * t24 - s_pitch * t146);
-    let h_8_4 = s_pitch * t24 + c_pitch * t146;
-    let h_8_5 = t147;
-    let h_8_7 = t27;
+    let h_8_3 = s_roll * t153 + c_roll * (c_pitch * t24 - s_pitch * t152);
+    let h_8_4 = s_pitch * t24 + c_pitch * t152;
+    let h_8_5 = t153;
+    let h_8_7 = t28;
     let h_8_8 = t26;
-    let h_9_0 = -c_yaw * t151 - s_yaw * t153;
-    let h_9_1 = c_yaw * t153 - s_yaw * t151;
-    let h_9_2 = s_roll * c_a2_q1 * t56 + c_roll * t152;
-    let h_9_3 = s_roll * t149 + c_roll * (c_pitch * t150 - s_pitch * t148);
-    let h_9_4 = c_pitch * t148 + s_pitch * t150;
-    let h_9_5 = t149;
-    let h_9_9 = t62;
-    let mut h_10_0 = c_yaw * t159 - s_yaw * t161;
-    let mut h_10_1 = s_yaw * t159 + c_yaw * t161;
-    let mut h_10_2 = s_roll * s_a2_q1 * t57 + c_roll * t160;
-    let mut h_10_3 = s_roll * t158 + c_roll * (c_pitch * t156 - s_pitch * t157);
-    let mut h_10_4 = c_pitch * t157 + s_pitch * t156;
-    let mut h_10_5 = t158;
-    let mut h_10_10 = t51;
-    let h_11_0 = c_yaw * t36 - s_yaw * t38;
-    let h_11_1 = c_yaw * t38 + s_yaw * t36;
-    let h_11_2 = c_roll * t37 + s_roll * s_a2_q1 * t35;
-    let h_11_3 = s_roll * t163 + c_roll * (c_pitch * t39 - s_pitch * t162);
-    let h_11_4 = s_pitch * t39 + c_pitch * t162;
-    let h_11_5 = t163;
-    let h_11_10 = t42;
-    let h_11_11 = t41;
+    let h_9_0 = -c_yaw * t157 - s_yaw * t159;
+    let h_9_1 = c_yaw * t159 - s_yaw * t157;
+    let h_9_2 = s_roll * c_a2_q1 * t58 + c_roll * t158;
+    let h_9_3 = s_roll * t155 + c_roll * (c_pitch * t156 - s_pitch * t154);
+    let h_9_4 = c_pitch * t154 + s_pitch * t156;
+    let h_9_5 = t155;
+    let h_9_9 = t64;
+    let mut h_10_0 = c_yaw * t165 - s_yaw * t167;
+    let mut h_10_1 = s_yaw * t165 + c_yaw * t167;
+    let mut h_10_2 = s_roll * s_a2_q1 * t59 + c_roll * t166;
+    let mut h_10_3 = s_roll * t164 + c_roll * (c_pitch * t162 - s_pitch * t163);
+    let mut h_10_4 = c_pitch * t163 + s_pitch * t162;
+    let mut h_10_5 = t164;
+    let mut h_10_10 = t53;
+    let h_11_0 = c_yaw * t37 - s_yaw * t39;
+    let h_11_1 = c_yaw * t39 + s_yaw * t37;
+    let h_11_2 = c_roll * t38 + s_roll * s_a2_q1 * t36;
+    let h_11_3 = s_roll * t169 + c_roll * (c_pitch * t40 - s_pitch * t168);
+    let h_11_4 = s_pitch * t40 + c_pitch * t168;
+    let h_11_5 = t169;
+    let h_11_10 = t44;
+    let h_11_11 = t42;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 -= l_11_10 * h_11_10;
@@ -3230,20 +3250,20 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t258 - s_yaw * t260) + tau_x;
-    let mut x_1 = -(s_yaw * t258 + c_yaw * t260) + tau_y;
+    let mut x_0 = -(c_yaw * t264 - s_yaw * t266) + tau_x;
+    let mut x_1 = -(s_yaw * t264 + c_yaw * t266) + tau_y;
     let mut x_2 = -((-p.rear_right_damping * deflection_rate_rear_right
                 - p.rear_left_damping * deflection_rate_rear_left
                 - p.front_right_damping * deflection_rate_front_right
                 - p.front_left_damping * deflection_rate_front_left)
-            + (s_roll * t253 + c_roll * t259))
-        - (-p.gravity_z * t114
+            + (s_roll * t259 + c_roll * t265))
+        - (-p.gravity_z * t120
                 + (-p.rear_right_stiffness * deflection_rear_right
                         - p.rear_left_stiffness * deflection_rear_left
                         - p.front_right_stiffness * deflection_front_right
                         - p.front_left_stiffness * deflection_front_left))
         + tau_z;
-    let mut x_3 = -(s_roll * t256 + c_roll * (c_pitch * t257 - s_pitch * t255)) + tau_yaw;
+    let mut x_3 = -(s_roll * t262 + c_roll * (c_pitch * t263 - s_pitch * t261)) + tau_yaw;
     let mut x_4 = -((p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_z
                 + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_z
                 + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_z
@@ -3256,8 +3276,8 @@ pub fn forward_dynamics(
                 - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
                 - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_x
                 - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
-            + (c_pitch * t255 + s_pitch * t257))
-        - (-(p.gravity_z * c_roll * t116 - p.gravity_z * s_roll * t121)
+            + (c_pitch * t261 + s_pitch * t263))
+        - (-(p.gravity_z * c_roll * t122 - p.gravity_z * s_roll * t127)
                 + (c_roll * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
                             - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
                             - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
@@ -3279,8 +3299,8 @@ pub fn forward_dynamics(
                 + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch * p.front_right_point_z
                 + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch * p.front_left_point_x
                 + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch * p.front_left_point_z)
-            + t256)
-        - (-(-t1 * t115 - t0 * t117)
+            + t262)
+        - (-(-t1 * t121 - t0 * t123)
                 + (c_pitch * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
                             + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
                             + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
@@ -3290,12 +3310,12 @@ pub fn forward_dynamics(
                                 - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
                                 - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left)))
         + tau_pitch;
-    let mut x_6 = -t249 + (t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t86 + tau_a1_q1;
-    let mut x_7 = -t241 + (-t7 * t84 - t6 * t16) + tau_a1_q2;
-    let mut x_8 = -t208 - (t6 * s_a1_q3 + t7 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x + tau_a1_q3;
-    let mut x_9 = -t233 + (t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t56 + tau_a2_q1;
-    let mut x_10 = -t225 + (-t13 * t54 - t12 * t31) + tau_a2_q2;
-    let mut x_11 = -t218 - (t12 * s_a2_q3 + t13 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x
+    let mut x_6 = -t255 + (t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t90 + tau_a1_q1;
+    let mut x_7 = -t247 + (-t7 * t88 - t6 * t16) + tau_a1_q2;
+    let mut x_8 = -t214 - (t6 * s_a1_q3 + t7 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x + tau_a1_q3;
+    let mut x_9 = -t239 + (t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t58 + tau_a2_q1;
+    let mut x_10 = -t231 + (-t13 * t56 - t12 * t32) + tau_a2_q2;
+    let mut x_11 = -t224 - (t12 * s_a2_q3 + t13 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x
         + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
@@ -3630,225 +3650,231 @@ pub fn inverse_dynamics_derivatives(
     let t77 = p.a1_mount_x * s_a1_q1 * t73 - p.a1_mount_y * c_a1_q1 * t73;
     let t78 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
     let t79 = p.a1_q3_inertia_yy + t78;
-    let t80 = t79 + p.a1_q3_origin_x * t68;
-    let t81 = p.a1_q2_origin_z * t73 + t80;
-    let t82 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t83 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t84 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t85 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t86 = s_a2_q2 * t85;
-    let t87 = -c_a2_q2 * t84 + t86;
-    let t88 = c_a2_q2 * t85;
-    let t89 = -s_a2_q2 * t84 - t88;
-    let t90 = s_pitch * t87 + c_pitch * c_a2_q1 * t89;
-    let t91 = c_pitch * t87 - s_pitch * c_a2_q1 * t89;
-    let t92 = c_roll * s_a2_q1 * t89 - s_roll * t91;
-    let t93 = p.a2_mount_x * s_a2_q1 * t89 - p.a2_mount_y * c_a2_q1 * t89;
-    let t94 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t95 = p.a2_q3_inertia_yy + t94;
-    let t96 = t95 + p.a2_q3_origin_x * t84;
-    let t97 = p.a2_q2_origin_z * t89 + t96;
-    let t98 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t99 = p.a1_q3_inertia_zz + t78;
-    let t100 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t101 = p.a2_q3_inertia_zz + t94;
-    let t102 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t103 = c_a2_q3 * s_a2_q3 * t101 + p.a2_q3_origin_x * t85;
-    let t104 = 2.0 * p.a2_q3_origin_x * t84;
-    let t105 = (p.a2_q2_inertia_yy + t83) + (t95 + t104 + t102);
-    let t106 = (p.a2_q2_inertia_zz + t83) + (t104 + c_a2_q3 * c_a2_q3 * t101 + t102);
-    let t107 = p.a2_q2_mass + p.a2_q3_mass;
-    let t108 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t84);
-    let t109 = c_a2_q2 * t108;
-    let t110 = -t86 + t109;
-    let t111 = -t88 - s_a2_q2 * t108;
-    let t112 = s_a2_q2 * t103;
-    let t113 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t101 + t112;
-    let t114 = c_a2_q2 * t103;
-    let t115 = t114 + s_a2_q2 * t106;
-    let t116 = c_a2_q2 * (-t112 + c_a2_q2 * t106)
-        - s_a2_q2 * (t114 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t101);
-    let t117 = p.a2_q2_origin_z * p.a2_q2_origin_z * t107;
-    let t118 = 2.0 * p.a2_q2_origin_z * t111;
-    let t119 = (c_a2_q2 * t115 - s_a2_q2 * t113) - p.a2_q2_origin_z * t110;
-    let t120 = (p.a2_q1_inertia_xx + t100) + ((c_a2_q2 * t113 + s_a2_q2 * t115) + t118 + t117);
-    let t121 = (p.a2_q1_inertia_yy + t100) + (t105 + t118 + t117);
-    let t122 = p.a2_q1_mass + t107;
-    let t123 = p.a2_q1_mass * p.a2_q1_com_z + (t111 + p.a2_q2_origin_z * t107);
-    let t124 = c_a2_q1 * t119;
-    let t125 = s_a2_q1 * t119;
-    let t126 = p.a2_mount_x * c_a2_q1 * t110;
-    let t127 = p.a2_mount_y * s_a2_q1 * t110;
-    let t128 = t122 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+    let t80 = p.a1_q3_origin_x * t68;
+    let t81 = t79 + t80;
+    let t82 = p.a1_q2_origin_z * t73 + t81;
+    let t83 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t84 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t85 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t86 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t87 = s_a2_q2 * t86;
+    let t88 = -c_a2_q2 * t85 + t87;
+    let t89 = c_a2_q2 * t86;
+    let t90 = -s_a2_q2 * t85 - t89;
+    let t91 = s_pitch * t88 + c_pitch * c_a2_q1 * t90;
+    let t92 = c_pitch * t88 - s_pitch * c_a2_q1 * t90;
+    let t93 = c_roll * s_a2_q1 * t90 - s_roll * t92;
+    let t94 = p.a2_mount_x * s_a2_q1 * t90 - p.a2_mount_y * c_a2_q1 * t90;
+    let t95 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t96 = p.a2_q3_inertia_yy + t95;
+    let t97 = p.a2_q3_origin_x * t85;
+    let t98 = t96 + t97;
+    let t99 = p.a2_q2_origin_z * t90 + t98;
+    let t100 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
+    let t101 = p.a1_q3_inertia_zz + t78;
+    let t102 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
+    let t103 = p.a2_q3_inertia_zz + t95;
+    let t104 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
+    let t105 = c_a2_q3 * s_a2_q3 * t103 + p.a2_q3_origin_x * t86;
+    let t106 = 2.0 * t97;
+    let t107 = (p.a2_q2_inertia_yy + t84) + (t96 + t106 + t104);
+    let t108 = (p.a2_q2_inertia_zz + t84) + (t106 + c_a2_q3 * c_a2_q3 * t103 + t104);
+    let t109 = p.a2_q2_mass + p.a2_q3_mass;
+    let t110 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t85);
+    let t111 = c_a2_q2 * t110;
+    let t112 = -t87 + t111;
+    let t113 = -t89 - s_a2_q2 * t110;
+    let t114 = s_a2_q2 * t105;
+    let t115 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t103 + t114;
+    let t116 = c_a2_q2 * t105;
+    let t117 = t116 + s_a2_q2 * t108;
+    let t118 = c_a2_q2 * (-t114 + c_a2_q2 * t108)
+        - s_a2_q2 * (t116 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t103);
+    let t119 = p.a2_q2_origin_z * t113;
+    let t120 = p.a2_q2_origin_z * p.a2_q2_origin_z * t109;
+    let t121 = 2.0 * t119;
+    let t122 = (c_a2_q2 * t117 - s_a2_q2 * t115) - p.a2_q2_origin_z * t112;
+    let t123 = (p.a2_q1_inertia_xx + t102) + ((c_a2_q2 * t115 + s_a2_q2 * t117) + t121 + t120);
+    let t124 = (p.a2_q1_inertia_yy + t102) + (t107 + t121 + t120);
+    let t125 = p.a2_q1_mass + t109;
+    let t126 = p.a2_q1_mass * p.a2_q1_com_z + (t113 + p.a2_q2_origin_z * t109);
+    let t127 = c_a2_q1 * t122;
+    let t128 = s_a2_q1 * t122;
+    let t129 = p.a2_mount_x * c_a2_q1 * t112;
+    let t130 = p.a2_mount_y * s_a2_q1 * t112;
+    let t131 = p.a2_mount_z * t126;
+    let t132 = t125 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
-    let t129 = 2.0 * (t126 + t127 + p.a2_mount_z * t123);
-    let t130 = p.a2_mount_z * c_a2_q1 * t110;
-    let t131 = p.a2_mount_z * s_a2_q1 * t110;
-    let t132 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t133 = c_a1_q3 * s_a1_q3 * t99 + p.a1_q3_origin_x * t69;
-    let t134 = 2.0 * p.a1_q3_origin_x * t68;
-    let t135 = (p.a1_q2_inertia_yy + t67) + (t79 + t134 + t132);
-    let t136 = (p.a1_q2_inertia_zz + t67) + (t134 + c_a1_q3 * c_a1_q3 * t99 + t132);
-    let t137 = p.a1_q2_mass + p.a1_q3_mass;
-    let t138 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t68);
-    let t139 = c_a1_q2 * t138;
-    let t140 = -t70 + t139;
-    let t141 = -t72 - s_a1_q2 * t138;
-    let t142 = s_a1_q2 * t133;
-    let t143 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t99 + t142;
-    let t144 = c_a1_q2 * t133;
-    let t145 = t144 + s_a1_q2 * t136;
-    let t146 = c_a1_q2 * (-t142 + c_a1_q2 * t136)
-        - s_a1_q2 * (t144 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t99);
-    let t147 = p.a1_q2_origin_z * p.a1_q2_origin_z * t137;
-    let t148 = 2.0 * p.a1_q2_origin_z * t141;
-    let t149 = (c_a1_q2 * t145 - s_a1_q2 * t143) - p.a1_q2_origin_z * t140;
-    let t150 = (p.a1_q1_inertia_xx + t98) + ((c_a1_q2 * t143 + s_a1_q2 * t145) + t148 + t147);
-    let t151 = (p.a1_q1_inertia_yy + t98) + (t135 + t148 + t147);
-    let t152 = p.a1_q1_mass + t137;
-    let t153 = p.a1_q1_mass * p.a1_q1_com_z + (t141 + p.a1_q2_origin_z * t137);
-    let t154 = c_a1_q1 * t149;
-    let t155 = s_a1_q1 * t149;
-    let t156 = p.a1_mount_x * c_a1_q1 * t140;
-    let t157 = p.a1_mount_y * s_a1_q1 * t140;
-    let t158 = t152 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+    let t133 = 2.0 * (t129 + t130 + t131);
+    let t134 = p.a2_mount_z * c_a2_q1 * t112;
+    let t135 = p.a2_mount_z * s_a2_q1 * t112;
+    let t136 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
+    let t137 = c_a1_q3 * s_a1_q3 * t101 + p.a1_q3_origin_x * t69;
+    let t138 = 2.0 * t80;
+    let t139 = (p.a1_q2_inertia_yy + t67) + (t79 + t138 + t136);
+    let t140 = (p.a1_q2_inertia_zz + t67) + (t138 + c_a1_q3 * c_a1_q3 * t101 + t136);
+    let t141 = p.a1_q2_mass + p.a1_q3_mass;
+    let t142 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t68);
+    let t143 = c_a1_q2 * t142;
+    let t144 = -t70 + t143;
+    let t145 = -t72 - s_a1_q2 * t142;
+    let t146 = s_a1_q2 * t137;
+    let t147 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t101 + t146;
+    let t148 = c_a1_q2 * t137;
+    let t149 = t148 + s_a1_q2 * t140;
+    let t150 = c_a1_q2 * (-t146 + c_a1_q2 * t140)
+        - s_a1_q2 * (t148 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t101);
+    let t151 = p.a1_q2_origin_z * t145;
+    let t152 = p.a1_q2_origin_z * p.a1_q2_origin_z * t141;
+    let t153 = 2.0 * t151;
+    let t154 = (c_a1_q2 * t149 - s_a1_q2 * t147) - p.a1_q2_origin_z * t144;
+    let t155 = (p.a1_q1_inertia_xx + t100) + ((c_a1_q2 * t147 + s_a1_q2 * t149) + t153 + t152);
+    let t156 = (p.a1_q1_inertia_yy + t100) + (t139 + t153 + t152);
+    let t157 = p.a1_q1_mass + t141;
+    let t158 = p.a1_q1_mass * p.a1_q1_com_z + (t145 + p.a1_q2_origin_z * t141);
+    let t159 = c_a1_q1 * t154;
+    let t160 = s_a1_q1 * t154;
+    let t161 = p.a1_mount_x * c_a1_q1 * t144;
+    let t162 = p.a1_mount_y * s_a1_q1 * t144;
+    let t163 = p.a1_mount_z * t158;
+    let t164 = t157 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
-    let t159 = 2.0 * (t156 + t157 + p.a1_mount_z * t153);
-    let t160 = p.a1_mount_z * c_a1_q1 * t140;
-    let t161 = p.a1_mount_z * s_a1_q1 * t140;
-    let t162 = (p.platform_inertia_xx
-            + ((c_a2_q1 * c_a2_q1 * t120 + s_a2_q1 * s_a2_q1 * t121) - 2.0 * t126 + t129
-                    - p.a2_mount_x * p.a2_mount_x * t122 + t128))
-        + ((c_a1_q1 * c_a1_q1 * t150 + s_a1_q1 * s_a1_q1 * t151) - 2.0 * t156 + t159
-                - p.a1_mount_x * p.a1_mount_x * t152 + t158);
-    let t163 = ((c_a2_q1 * s_a2_q1 * t120 - c_a2_q1 * s_a2_q1 * t121)
-            - p.a2_mount_x * p.a2_mount_y * t122 - p.a2_mount_x * s_a2_q1 * t110
-            - p.a2_mount_y * c_a2_q1 * t110)
-        + ((c_a1_q1 * s_a1_q1 * t150 - c_a1_q1 * s_a1_q1 * t151)
-                - p.a1_mount_x * p.a1_mount_y * t152 - p.a1_mount_x * s_a1_q1 * t140
-                - p.a1_mount_y * c_a1_q1 * t140);
-    let t164 = (t124 - p.a2_mount_x * p.a2_mount_z * t122 - p.a2_mount_x * t123 - t130)
-        + (t154 - p.a1_mount_x * p.a1_mount_z * t152 - p.a1_mount_x * t153 - t160);
-    let t165 = (p.platform_inertia_yy
-            + ((s_a2_q1 * s_a2_q1 * t120 + c_a2_q1 * c_a2_q1 * t121) - 2.0 * t127 + t129 + t128
-                    - p.a2_mount_y * p.a2_mount_y * t122))
-        + ((s_a1_q1 * s_a1_q1 * t150 + c_a1_q1 * c_a1_q1 * t151) - 2.0 * t157 + t159 + t158
-                - p.a1_mount_y * p.a1_mount_y * t152);
-    let t166 = (t125 - p.a2_mount_y * p.a2_mount_z * t122 - p.a2_mount_y * t123 - t131)
-        + (t155 - p.a1_mount_y * p.a1_mount_z * t152 - p.a1_mount_y * t153 - t161);
-    let t167 = (p.platform_inertia_zz
-            + (t116 - 2.0 * p.a2_mount_z * t123 + t129 + t128 - p.a2_mount_z * p.a2_mount_z * t122))
-        + (t146 - 2.0 * p.a1_mount_z * t153 + t159 + t158 - p.a1_mount_z * p.a1_mount_z * t152);
-    let t168 = (p.platform_mass + t122) + t152;
-    let t169 = (c_a2_q1 * t110 + p.a2_mount_x * t122) + (c_a1_q1 * t140 + p.a1_mount_x * t152);
-    let t170 = (s_a2_q1 * t110 + p.a2_mount_y * t122) + (s_a1_q1 * t140 + p.a1_mount_y * t152);
-    let t171 = (t123 + p.a2_mount_z * t122) + (t153 + p.a1_mount_z * t152);
-    let t172 = c_pitch * t169;
-    let t173 = s_pitch * t171;
-    let t174 = t172 + t173;
-    let t175 = c_pitch * t171 - s_pitch * t169;
-    let t176 = s_pitch * t164;
-    let t177 = c_pitch * t162 + t176;
-    let t178 = c_pitch * t163 + s_pitch * t166;
-    let t179 = c_pitch * t164;
-    let t180 = t179 + s_pitch * t167;
-    let t181 = c_pitch * t166 - s_pitch * t163;
-    let t182 = c_roll * t170 - s_roll * t175;
-    let t183 = c_roll * t181 + s_roll * t165;
-    let t184 = -s_roll * t170 - c_roll * t175;
-    let t185 = -t172 - t173;
-    let t186 = t154 - t160;
-    let t187 = t155 - t161;
-    let t188 = t146 + (t156 + t157);
-    let t189 = c_pitch * s_a1_q1 * t140;
-    let t190 = s_pitch * s_a1_q1 * t140;
-    let t191 = c_roll * c_a1_q1 * t140 - s_roll * t190;
-    let t192 = t70 - t139;
-    let t193 = t135 + p.a1_q2_origin_z * t141;
-    let t194 = p.a1_mount_x * s_a1_q1 * t141 - p.a1_mount_y * c_a1_q1 * t141;
-    let t195 = -s_a1_q1 * t193 + (p.a1_mount_y * t192 - p.a1_mount_z * s_a1_q1 * t141);
-    let t196 = c_a1_q1 * t193 + (p.a1_mount_z * c_a1_q1 * t141 - p.a1_mount_x * t192);
-    let t197 = c_pitch * c_a1_q1 * t141 + s_pitch * t192;
-    let t198 = c_pitch * t192 - s_pitch * c_a1_q1 * t141;
-    let t199 = c_roll * s_a1_q1 * t141 - s_roll * t198;
-    let t200 = -s_a1_q1 * t81 + (p.a1_mount_y * t71 - p.a1_mount_z * s_a1_q1 * t73);
-    let t201 = c_a1_q1 * t81 + (p.a1_mount_z * c_a1_q1 * t73 - p.a1_mount_x * t71);
-    let t202 = t124 - t130;
-    let t203 = t125 - t131;
-    let t204 = t116 + (t126 + t127);
-    let t205 = c_pitch * s_a2_q1 * t110;
-    let t206 = s_pitch * s_a2_q1 * t110;
-    let t207 = c_roll * c_a2_q1 * t110 - s_roll * t206;
-    let t208 = t86 - t109;
-    let t209 = t105 + p.a2_q2_origin_z * t111;
-    let t210 = p.a2_mount_x * s_a2_q1 * t111 - p.a2_mount_y * c_a2_q1 * t111;
-    let t211 = -s_a2_q1 * t209 + (p.a2_mount_y * t208 - p.a2_mount_z * s_a2_q1 * t111);
-    let t212 = c_a2_q1 * t209 + (p.a2_mount_z * c_a2_q1 * t111 - p.a2_mount_x * t208);
-    let t213 = c_pitch * c_a2_q1 * t111 + s_pitch * t208;
-    let t214 = c_pitch * t208 - s_pitch * c_a2_q1 * t111;
-    let t215 = c_roll * s_a2_q1 * t111 - s_roll * t214;
-    let t216 = -s_a2_q1 * t97 + (p.a2_mount_y * t87 - p.a2_mount_z * s_a2_q1 * t89);
-    let t217 = c_a2_q1 * t97 + (p.a2_mount_z * c_a2_q1 * t89 - p.a2_mount_x * t87);
-    let t218 = s_roll * s_pitch * p.rear_right_point_x;
-    let t219 = c_roll * c_pitch * p.rear_right_point_x;
-    let t220 = c_roll * s_pitch * p.rear_right_point_z;
-    let t221 = s_roll * c_pitch * p.rear_right_point_z;
-    let t222 = s_roll * s_pitch * p.rear_left_point_x;
-    let t223 = c_roll * c_pitch * p.rear_left_point_x;
-    let t224 = c_roll * s_pitch * p.rear_left_point_z;
-    let t225 = s_roll * c_pitch * p.rear_left_point_z;
-    let t226 = s_roll * s_pitch * p.front_right_point_x;
-    let t227 = c_roll * c_pitch * p.front_right_point_x;
-    let t228 = c_roll * s_pitch * p.front_right_point_z;
-    let t229 = s_roll * c_pitch * p.front_right_point_z;
-    let t230 = s_roll * s_pitch * p.front_left_point_x;
-    let t231 = c_roll * c_pitch * p.front_left_point_x;
-    let t232 = c_roll * s_pitch * p.front_left_point_z;
-    let t233 = s_roll * c_pitch * p.front_left_point_z;
-    let t234 = yaw_dot * roll_dot * c_roll;
-    let t235 = pitch_dot * w_platform_x;
-    let t236 = w_platform_x * t13;
-    let t237 = a1_q1_dot * w_a1_q1_y;
-    let t238 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z;
-    let t239 = a1_q2_dot * w_a1_q2_x;
-    let t240 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x;
-    let t241 = w_platform_x * t33;
-    let t242 = a2_q1_dot * w_a2_q1_y;
-    let t243 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z;
-    let t244 = a2_q2_dot * w_a2_q2_x;
-    let t245 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x;
-    let t246 = w_platform_x * w_platform_y * p.platform_inertia_yy;
-    let t247 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z;
-    let t248 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x;
-    let t249 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t250 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x;
-    let t251 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+    let t165 = 2.0 * (t161 + t162 + t163);
+    let t166 = p.a1_mount_z * c_a1_q1 * t144;
+    let t167 = p.a1_mount_z * s_a1_q1 * t144;
+    let t168 = (p.platform_inertia_xx
+            + ((c_a2_q1 * c_a2_q1 * t123 + s_a2_q1 * s_a2_q1 * t124) - 2.0 * t129 + t133
+                    - p.a2_mount_x * p.a2_mount_x * t125 + t132))
+        + ((c_a1_q1 * c_a1_q1 * t155 + s_a1_q1 * s_a1_q1 * t156) - 2.0 * t161 + t165
+                - p.a1_mount_x * p.a1_mount_x * t157 + t164);
+    let t169 = ((c_a2_q1 * s_a2_q1 * t123 - c_a2_q1 * s_a2_q1 * t124)
+            - p.a2_mount_x * p.a2_mount_y * t125 - p.a2_mount_x * s_a2_q1 * t112
+            - p.a2_mount_y * c_a2_q1 * t112)
+        + ((c_a1_q1 * s_a1_q1 * t155 - c_a1_q1 * s_a1_q1 * t156)
+                - p.a1_mount_x * p.a1_mount_y * t157 - p.a1_mount_x * s_a1_q1 * t144
+                - p.a1_mount_y * c_a1_q1 * t144);
+    let t170 = (t127 - p.a2_mount_x * p.a2_mount_z * t125 - p.a2_mount_x * t126 - t134)
+        + (t159 - p.a1_mount_x * p.a1_mount_z * t157 - p.a1_mount_x * t158 - t166);
+    let t171 = (p.platform_inertia_yy
+            + ((s_a2_q1 * s_a2_q1 * t123 + c_a2_q1 * c_a2_q1 * t124) - 2.0 * t130 + t133 + t132
+                    - p.a2_mount_y * p.a2_mount_y * t125))
+        + ((s_a1_q1 * s_a1_q1 * t155 + c_a1_q1 * c_a1_q1 * t156) - 2.0 * t162 + t165 + t164
+                - p.a1_mount_y * p.a1_mount_y * t157);
+    let t172 = (t128 - p.a2_mount_y * p.a2_mount_z * t125 - p.a2_mount_y * t126 - t135)
+        + (t160 - p.a1_mount_y * p.a1_mount_z * t157 - p.a1_mount_y * t158 - t167);
+    let t173 = (p.platform_inertia_zz
+            + (t118 - 2.0 * t131 + t133 + t132 - p.a2_mount_z * p.a2_mount_z * t125))
+        + (t150 - 2.0 * t163 + t165 + t164 - p.a1_mount_z * p.a1_mount_z * t157);
+    let t174 = (p.platform_mass + t125) + t157;
+    let t175 = (c_a2_q1 * t112 + p.a2_mount_x * t125) + (c_a1_q1 * t144 + p.a1_mount_x * t157);
+    let t176 = (s_a2_q1 * t112 + p.a2_mount_y * t125) + (s_a1_q1 * t144 + p.a1_mount_y * t157);
+    let t177 = (t126 + p.a2_mount_z * t125) + (t158 + p.a1_mount_z * t157);
+    let t178 = c_pitch * t175;
+    let t179 = s_pitch * t177;
+    let t180 = t178 + t179;
+    let t181 = c_pitch * t177 - s_pitch * t175;
+    let t182 = s_pitch * t170;
+    let t183 = c_pitch * t168 + t182;
+    let t184 = c_pitch * t169 + s_pitch * t172;
+    let t185 = c_pitch * t170;
+    let t186 = t185 + s_pitch * t173;
+    let t187 = c_pitch * t172 - s_pitch * t169;
+    let t188 = c_roll * t176 - s_roll * t181;
+    let t189 = c_roll * t187 + s_roll * t171;
+    let t190 = -s_roll * t176 - c_roll * t181;
+    let t191 = -t178 - t179;
+    let t192 = t159 - t166;
+    let t193 = t160 - t167;
+    let t194 = t150 + (t161 + t162);
+    let t195 = c_pitch * s_a1_q1 * t144;
+    let t196 = s_pitch * s_a1_q1 * t144;
+    let t197 = c_roll * c_a1_q1 * t144 - s_roll * t196;
+    let t198 = t70 - t143;
+    let t199 = t139 + t151;
+    let t200 = p.a1_mount_x * s_a1_q1 * t145 - p.a1_mount_y * c_a1_q1 * t145;
+    let t201 = -s_a1_q1 * t199 + (p.a1_mount_y * t198 - p.a1_mount_z * s_a1_q1 * t145);
+    let t202 = c_a1_q1 * t199 + (p.a1_mount_z * c_a1_q1 * t145 - p.a1_mount_x * t198);
+    let t203 = c_pitch * c_a1_q1 * t145 + s_pitch * t198;
+    let t204 = c_pitch * t198 - s_pitch * c_a1_q1 * t145;
+    let t205 = c_roll * s_a1_q1 * t145 - s_roll * t204;
+    let t206 = -s_a1_q1 * t82 + (p.a1_mount_y * t71 - p.a1_mount_z * s_a1_q1 * t73);
+    let t207 = c_a1_q1 * t82 + (p.a1_mount_z * c_a1_q1 * t73 - p.a1_mount_x * t71);
+    let t208 = t127 - t134;
+    let t209 = t128 - t135;
+    let t210 = t118 + (t129 + t130);
+    let t211 = c_pitch * s_a2_q1 * t112;
+    let t212 = s_pitch * s_a2_q1 * t112;
+    let t213 = c_roll * c_a2_q1 * t112 - s_roll * t212;
+    let t214 = t87 - t111;
+    let t215 = t107 + t119;
+    let t216 = p.a2_mount_x * s_a2_q1 * t113 - p.a2_mount_y * c_a2_q1 * t113;
+    let t217 = -s_a2_q1 * t215 + (p.a2_mount_y * t214 - p.a2_mount_z * s_a2_q1 * t113);
+    let t218 = c_a2_q1 * t215 + (p.a2_mount_z * c_a2_q1 * t113 - p.a2_mount_x * t214);
+    let t219 = c_pitch * c_a2_q1 * t113 + s_pitch * t214;
+    let t220 = c_pitch * t214 - s_pitch * c_a2_q1 * t113;
+    let t221 = c_roll * s_a2_q1 * t113 - s_roll * t220;
+    let t222 = -s_a2_q1 * t99 + (p.a2_mount_y * t88 - p.a2_mount_z * s_a2_q1 * t90);
+    let t223 = c_a2_q1 * t99 + (p.a2_mount_z * c_a2_q1 * t90 - p.a2_mount_x * t88);
+    let t224 = s_roll * s_pitch * p.rear_right_point_x;
+    let t225 = c_roll * c_pitch * p.rear_right_point_x;
+    let t226 = c_roll * s_pitch * p.rear_right_point_z;
+    let t227 = s_roll * c_pitch * p.rear_right_point_z;
+    let t228 = s_roll * s_pitch * p.rear_left_point_x;
+    let t229 = c_roll * c_pitch * p.rear_left_point_x;
+    let t230 = c_roll * s_pitch * p.rear_left_point_z;
+    let t231 = s_roll * c_pitch * p.rear_left_point_z;
+    let t232 = s_roll * s_pitch * p.front_right_point_x;
+    let t233 = c_roll * c_pitch * p.front_right_point_x;
+    let t234 = c_roll * s_pitch * p.front_right_point_z;
+    let t235 = s_roll * c_pitch * p.front_right_point_z;
+    let t236 = s_roll * s_pitch * p.front_left_point_x;
+    let t237 = c_roll * c_pitch * p.front_left_point_x;
+    let t238 = c_roll * s_pitch * p.front_left_point_z;
+    let t239 = s_roll * c_pitch * p.front_left_point_z;
+    let t240 = yaw_dot * roll_dot * c_roll;
+    let t241 = pitch_dot * w_platform_x;
+    let t242 = w_platform_x * t13;
+    let t243 = a1_q1_dot * w_a1_q1_y;
+    let t244 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z;
+    let t245 = a1_q2_dot * w_a1_q2_x;
+    let t246 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x;
+    let t247 = w_platform_x * t33;
+    let t248 = a2_q1_dot * w_a2_q1_y;
+    let t249 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z;
+    let t250 = a2_q2_dot * w_a2_q2_x;
+    let t251 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x;
+    let t252 = w_platform_x * w_platform_y * p.platform_inertia_yy;
+    let t253 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z;
+    let t254 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x;
+    let t255 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy;
+    let t256 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x;
+    let t257 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
         - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t252 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t253 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z;
-    let t254 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x;
-    let t255 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t256 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x;
-    let t257 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+    let t258 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t259 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z;
+    let t260 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x;
+    let t261 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy;
+    let t262 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x;
+    let t263 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
         - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t258 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t259 = c_a2_q3 * t257;
-    let t260 = s_a2_q3 * t257;
-    let t261 = c_a1_q3 * t251;
-    let t262 = s_a1_q3 * t251;
-    let t263 = c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
+    let t264 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t265 = c_a2_q3 * t263;
+    let t266 = s_a2_q3 * t263;
+    let t267 = c_a1_q3 * t257;
+    let t268 = s_a1_q3 * t257;
+    let t269 = c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
         + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
         + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
         + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left;
-    let t264 = -c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
+    let t270 = -c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
         - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
         - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
         - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
-    let t265 = -p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+    let t271 = -p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
         - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
         - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
         - p.front_left_point_y * p.front_left_stiffness * deflection_front_left;
-    let t266 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
+    let t272 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
         + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
         + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
         + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
@@ -3856,2106 +3882,2106 @@ pub fn inverse_dynamics_derivatives(
         - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
         - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
         - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
-    let t267 = -p.gravity_z + z_ddot;
-    let t268 = c_yaw * x_ddot;
-    let t269 = s_yaw * y_ddot;
-    let t270 = t268 + t269;
-    let t271 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t272 = s_roll * yaw_ddot;
-    let t273 = -yaw_dot * roll_dot * s_roll + c_roll * yaw_ddot;
-    let t274 = c_roll * t271;
-    let t275 = s_roll * t267;
+    let t273 = -p.gravity_z + z_ddot;
+    let t274 = c_yaw * x_ddot;
+    let t275 = s_yaw * y_ddot;
     let t276 = t274 + t275;
-    let t277 = c_roll * t267 - s_roll * t271;
-    let t278 = c_pitch * roll_ddot - s_pitch * t273;
-    let t279 = s_pitch * roll_ddot;
-    let t280 = c_pitch * t273;
-    let t281 = -pitch_dot * w_platform_z + t278;
-    let t282 = t235 + (t279 + t280);
-    let t283 = c_pitch * t270 - s_pitch * t277;
-    let t284 = s_pitch * t270;
-    let t285 = c_pitch * t277;
-    let t286 = t284 + t285;
-    let t287 = (t234 + t272) + pitch_ddot;
-    let t288 = (w_platform_y * t16 - w_platform_z * t13)
-        + (t283 + (p.a1_mount_z * t287 - p.a1_mount_y * t282));
-    let t289 = (w_platform_z * t12 - w_platform_x * t16)
-        + (t276 + (p.a1_mount_x * t282 - p.a1_mount_z * t281));
-    let t290 = (t236 - w_platform_y * t12) + (t286 + (p.a1_mount_y * t281 - p.a1_mount_x * t287));
-    let t291 = c_a1_q1 * t281;
-    let t292 = s_a1_q1 * t287;
-    let t293 = c_a1_q1 * t287 - s_a1_q1 * t281;
-    let t294 = t237 + (t291 + t292);
-    let t295 = -a1_q1_dot * w_a1_q1_x + t293;
-    let t296 = c_a1_q1 * t288;
-    let t297 = s_a1_q1 * t289;
-    let t298 = t296 + t297;
-    let t299 = c_a1_q1 * t289 - s_a1_q1 * t288;
-    let t300 = t282 + a1_q1_ddot;
-    let t301 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t298 + p.a1_q2_origin_z * t295);
-    let t302 = t238 + (t299 - p.a1_q2_origin_z * t294);
-    let t303 = (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z)
-        + t290;
-    let t304 = c_a1_q2 * t294 - s_a1_q2 * t300;
-    let t305 = s_a1_q2 * t294;
-    let t306 = c_a1_q2 * t300;
-    let t307 = -a1_q2_dot * w_a1_q2_z + t304;
-    let t308 = t239 + (t305 + t306);
-    let t309 = c_a1_q2 * t301 - s_a1_q2 * t303;
-    let t310 = s_a1_q2 * t301;
-    let t311 = c_a1_q2 * t303;
-    let t312 = t310 + t311;
-    let t313 = t295 + a1_q2_ddot;
-    let t314 = (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x)
-        + t309;
-    let t315 = t240 + (t312 - p.a1_q3_origin_x * t313);
-    let t316 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t307 + c_a1_q3 * t308);
-    let t317 = c_a1_q3 * t314 - s_a1_q3 * t315;
-    let t318 = s_a1_q3 * t314;
-    let t319 = c_a1_q3 * t315;
-    let t320 = t313 + a1_q3_ddot;
-    let t321 = (w_platform_y * t36 - w_platform_z * t33)
-        + (t283 + (p.a2_mount_z * t287 - p.a2_mount_y * t282));
-    let t322 = (w_platform_z * t32 - w_platform_x * t36)
-        + (t276 + (p.a2_mount_x * t282 - p.a2_mount_z * t281));
-    let t323 = (t241 - w_platform_y * t32) + (t286 + (p.a2_mount_y * t281 - p.a2_mount_x * t287));
-    let t324 = c_a2_q1 * t281;
-    let t325 = s_a2_q1 * t287;
-    let t326 = c_a2_q1 * t287 - s_a2_q1 * t281;
-    let t327 = t242 + (t324 + t325);
-    let t328 = -a2_q1_dot * w_a2_q1_x + t326;
-    let t329 = c_a2_q1 * t321;
-    let t330 = s_a2_q1 * t322;
-    let t331 = t329 + t330;
-    let t332 = c_a2_q1 * t322 - s_a2_q1 * t321;
-    let t333 = t282 + a2_q1_ddot;
-    let t334 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t331 + p.a2_q2_origin_z * t328);
-    let t335 = t243 + (t332 - p.a2_q2_origin_z * t327);
-    let t336 = (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z)
+    let t277 = c_yaw * y_ddot - s_yaw * x_ddot;
+    let t278 = s_roll * yaw_ddot;
+    let t279 = -yaw_dot * roll_dot * s_roll + c_roll * yaw_ddot;
+    let t280 = c_roll * t277;
+    let t281 = s_roll * t273;
+    let t282 = t280 + t281;
+    let t283 = c_roll * t273 - s_roll * t277;
+    let t284 = c_pitch * roll_ddot - s_pitch * t279;
+    let t285 = s_pitch * roll_ddot;
+    let t286 = c_pitch * t279;
+    let t287 = -pitch_dot * w_platform_z + t284;
+    let t288 = t241 + (t285 + t286);
+    let t289 = c_pitch * t276 - s_pitch * t283;
+    let t290 = s_pitch * t276;
+    let t291 = c_pitch * t283;
+    let t292 = t290 + t291;
+    let t293 = (t240 + t278) + pitch_ddot;
+    let t294 = (w_platform_y * t16 - w_platform_z * t13)
+        + (t289 + (p.a1_mount_z * t293 - p.a1_mount_y * t288));
+    let t295 = (w_platform_z * t12 - w_platform_x * t16)
+        + (t282 + (p.a1_mount_x * t288 - p.a1_mount_z * t287));
+    let t296 = (t242 - w_platform_y * t12) + (t292 + (p.a1_mount_y * t287 - p.a1_mount_x * t293));
+    let t297 = c_a1_q1 * t287;
+    let t298 = s_a1_q1 * t293;
+    let t299 = c_a1_q1 * t293 - s_a1_q1 * t287;
+    let t300 = t243 + (t297 + t298);
+    let t301 = -a1_q1_dot * w_a1_q1_x + t299;
+    let t302 = c_a1_q1 * t294;
+    let t303 = s_a1_q1 * t295;
+    let t304 = t302 + t303;
+    let t305 = c_a1_q1 * t295 - s_a1_q1 * t294;
+    let t306 = t288 + a1_q1_ddot;
+    let t307 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t304 + p.a1_q2_origin_z * t301);
+    let t308 = t244 + (t305 - p.a1_q2_origin_z * t300);
+    let t309 = (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z)
+        + t296;
+    let t310 = c_a1_q2 * t300 - s_a1_q2 * t306;
+    let t311 = s_a1_q2 * t300;
+    let t312 = c_a1_q2 * t306;
+    let t313 = -a1_q2_dot * w_a1_q2_z + t310;
+    let t314 = t245 + (t311 + t312);
+    let t315 = c_a1_q2 * t307 - s_a1_q2 * t309;
+    let t316 = s_a1_q2 * t307;
+    let t317 = c_a1_q2 * t309;
+    let t318 = t316 + t317;
+    let t319 = t301 + a1_q2_ddot;
+    let t320 = (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x)
+        + t315;
+    let t321 = t246 + (t318 - p.a1_q3_origin_x * t319);
+    let t322 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t313 + c_a1_q3 * t314);
+    let t323 = c_a1_q3 * t320 - s_a1_q3 * t321;
+    let t324 = s_a1_q3 * t320;
+    let t325 = c_a1_q3 * t321;
+    let t326 = t319 + a1_q3_ddot;
+    let t327 = (w_platform_y * t36 - w_platform_z * t33)
+        + (t289 + (p.a2_mount_z * t293 - p.a2_mount_y * t288));
+    let t328 = (w_platform_z * t32 - w_platform_x * t36)
+        + (t282 + (p.a2_mount_x * t288 - p.a2_mount_z * t287));
+    let t329 = (t247 - w_platform_y * t32) + (t292 + (p.a2_mount_y * t287 - p.a2_mount_x * t293));
+    let t330 = c_a2_q1 * t287;
+    let t331 = s_a2_q1 * t293;
+    let t332 = c_a2_q1 * t293 - s_a2_q1 * t287;
+    let t333 = t248 + (t330 + t331);
+    let t334 = -a2_q1_dot * w_a2_q1_x + t332;
+    let t335 = c_a2_q1 * t327;
+    let t336 = s_a2_q1 * t328;
+    let t337 = t335 + t336;
+    let t338 = c_a2_q1 * t328 - s_a2_q1 * t327;
+    let t339 = t288 + a2_q1_ddot;
+    let t340 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t337 + p.a2_q2_origin_z * t334);
+    let t341 = t249 + (t338 - p.a2_q2_origin_z * t333);
+    let t342 = (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z)
+        + t329;
+    let t343 = c_a2_q2 * t333 - s_a2_q2 * t339;
+    let t344 = s_a2_q2 * t333;
+    let t345 = c_a2_q2 * t339;
+    let t346 = -a2_q2_dot * w_a2_q2_z + t343;
+    let t347 = t250 + (t344 + t345);
+    let t348 = c_a2_q2 * t340 - s_a2_q2 * t342;
+    let t349 = s_a2_q2 * t340;
+    let t350 = c_a2_q2 * t342;
+    let t351 = t349 + t350;
+    let t352 = t334 + a2_q2_ddot;
+    let t353 = (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x)
+        + t348;
+    let t354 = t251 + (t351 - p.a2_q3_origin_x * t352);
+    let t355 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t346 + c_a2_q3 * t347);
+    let t356 = c_a2_q3 * t353 - s_a2_q3 * t354;
+    let t357 = s_a2_q3 * t353;
+    let t358 = c_a2_q3 * t354;
+    let t359 = t352 + a2_q3_ddot;
+    let t360 = p.platform_mass * t289;
+    let t361 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t304 + p.a1_q1_com_z * t301);
+    let t362 = t253 + (t305 - p.a1_q1_com_z * t300);
+    let t363 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t308 + p.a1_q2_com_x * t314);
+    let t364 = t254 + (t318 - p.a1_q2_com_x * t319);
+    let t365 = (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x)
         + t323;
-    let t337 = c_a2_q2 * t327 - s_a2_q2 * t333;
-    let t338 = s_a2_q2 * t327;
-    let t339 = c_a2_q2 * t333;
-    let t340 = -a2_q2_dot * w_a2_q2_z + t337;
-    let t341 = t244 + (t338 + t339);
-    let t342 = c_a2_q2 * t334 - s_a2_q2 * t336;
-    let t343 = s_a2_q2 * t334;
-    let t344 = c_a2_q2 * t336;
-    let t345 = t343 + t344;
-    let t346 = t328 + a2_q2_ddot;
-    let t347 = (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x)
-        + t342;
-    let t348 = t245 + (t345 - p.a2_q3_origin_x * t346);
-    let t349 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t340 + c_a2_q3 * t341);
-    let t350 = c_a2_q3 * t347 - s_a2_q3 * t348;
-    let t351 = s_a2_q3 * t347;
-    let t352 = c_a2_q3 * t348;
-    let t353 = t346 + a2_q3_ddot;
-    let t354 = p.platform_mass * t283;
-    let t355 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t298 + p.a1_q1_com_z * t295);
-    let t356 = t247 + (t299 - p.a1_q1_com_z * t294);
-    let t357 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t302 + p.a1_q2_com_x * t308);
-    let t358 = t248 + (t312 - p.a1_q2_com_x * t313);
-    let t359 = (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x)
-        + t317;
-    let t360 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t302 + p.a1_q3_origin_x * t308))
-                + p.a1_q3_com_x * t316);
-    let t361 = t250 + ((t318 + t319) - p.a1_q3_com_x * t320);
-    let t362 = -p.a1_q3_mass * p.a1_q3_com_x * t361
-        + (-w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_inertia_yy * t320);
-    let t363 = p.a1_q3_mass * p.a1_q3_com_x * t360 + (t252 + p.a1_q3_inertia_zz * t316);
-    let t364 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t331 + p.a2_q1_com_z * t328);
-    let t365 = t253 + (t332 - p.a2_q1_com_z * t327);
-    let t366 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t335 + p.a2_q2_com_x * t341);
-    let t367 = t254 + (t345 - p.a2_q2_com_x * t346);
-    let t368 = (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x)
-        + t350;
-    let t369 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t335 + p.a2_q3_origin_x * t341))
-                + p.a2_q3_com_x * t349);
-    let t370 = t256 + ((t351 + t352) - p.a2_q3_com_x * t353);
-    let t371 = -p.a2_q3_mass * p.a2_q3_com_x * t370
-        + (-w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_inertia_yy * t353);
-    let t372 = p.a2_q3_mass * p.a2_q3_com_x * t369 + (t258 + p.a2_q3_inertia_zz * t349);
-    let t373 = c_a2_q3 * p.a2_q3_mass * t368;
-    let t374 = s_a2_q3 * p.a2_q3_mass * t370;
-    let t375 = c_a2_q3 * p.a2_q3_mass * t370;
-    let t376 = s_a2_q3 * p.a2_q3_mass * t368;
-    let t377 = t375 - t376;
-    let t378 = s_a2_q3 * t372;
-    let t379 = c_a2_q3 * t372;
-    let t380 = p.a2_q2_mass * ((-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
+    let t366 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
+        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t308 + p.a1_q3_origin_x * t314))
+                + p.a1_q3_com_x * t322);
+    let t367 = t256 + ((t324 + t325) - p.a1_q3_com_x * t326);
+    let t368 = -p.a1_q3_mass * p.a1_q3_com_x * t367
+        + (-w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_inertia_yy * t326);
+    let t369 = p.a1_q3_mass * p.a1_q3_com_x * t366 + (t258 + p.a1_q3_inertia_zz * t322);
+    let t370 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t337 + p.a2_q1_com_z * t334);
+    let t371 = t259 + (t338 - p.a2_q1_com_z * t333);
+    let t372 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t341 + p.a2_q2_com_x * t347);
+    let t373 = t260 + (t351 - p.a2_q2_com_x * t352);
+    let t374 = (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x)
+        + t356;
+    let t375 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
+        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t341 + p.a2_q3_origin_x * t347))
+                + p.a2_q3_com_x * t355);
+    let t376 = t262 + ((t357 + t358) - p.a2_q3_com_x * t359);
+    let t377 = -p.a2_q3_mass * p.a2_q3_com_x * t376
+        + (-w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_inertia_yy * t359);
+    let t378 = p.a2_q3_mass * p.a2_q3_com_x * t375 + (t264 + p.a2_q3_inertia_zz * t355);
+    let t379 = c_a2_q3 * p.a2_q3_mass * t374;
+    let t380 = s_a2_q3 * p.a2_q3_mass * t376;
+    let t381 = c_a2_q3 * p.a2_q3_mass * t376;
+    let t382 = s_a2_q3 * p.a2_q3_mass * t374;
+    let t383 = t381 - t382;
+    let t384 = s_a2_q3 * t378;
+    let t385 = c_a2_q3 * t378;
+    let t386 = p.a2_q2_mass * ((-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
                 - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x)
-            + t342)
-        + (t373 + t374);
-    let t381 = p.a2_q2_mass * t366 + p.a2_q3_mass * t369;
-    let t382 = p.a2_q2_mass * t367 + t377;
-    let t383 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+            + t348)
+        + (t379 + t380);
+    let t387 = p.a2_q2_mass * t372 + p.a2_q3_mass * t375;
+    let t388 = p.a2_q2_mass * t373 + t383;
+    let t389 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
             - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (t259 + t378);
-    let t384 = (-p.a2_q2_mass * p.a2_q2_com_x * t367
-            + (-w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_inertia_yy * t346))
-        + (t371 - p.a2_q3_origin_x * t377);
-    let t385 = (p.a2_q2_mass * p.a2_q2_com_x * t366 + (t255 + p.a2_q2_inertia_zz * t341))
-        + ((-t260 + t379) + p.a2_q3_origin_x * p.a2_q3_mass * t369);
-    let t386 = c_a2_q2 * t380;
-    let t387 = s_a2_q2 * t382;
-    let t388 = t386 + t387;
-    let t389 = c_a2_q2 * t382;
-    let t390 = s_a2_q2 * t380;
-    let t391 = c_a2_q2 * t383;
-    let t392 = s_a2_q2 * t385;
-    let t393 = c_a2_q2 * t385;
-    let t394 = s_a2_q2 * t383;
-    let t395 = p.a2_q1_mass * t364 + t388;
-    let t396 = p.a2_q1_mass * t365 + t381;
-    let t397 = p.a2_q1_mass * ((-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
+        + (t265 + t384);
+    let t390 = (-p.a2_q2_mass * p.a2_q2_com_x * t373
+            + (-w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_inertia_yy * t352))
+        + (t377 - p.a2_q3_origin_x * t383);
+    let t391 = (p.a2_q2_mass * p.a2_q2_com_x * t372 + (t261 + p.a2_q2_inertia_zz * t347))
+        + ((-t266 + t385) + p.a2_q3_origin_x * p.a2_q3_mass * t375);
+    let t392 = c_a2_q2 * t386;
+    let t393 = s_a2_q2 * t388;
+    let t394 = t392 + t393;
+    let t395 = c_a2_q2 * t388;
+    let t396 = s_a2_q2 * t386;
+    let t397 = c_a2_q2 * t389;
+    let t398 = s_a2_q2 * t391;
+    let t399 = c_a2_q2 * t391;
+    let t400 = s_a2_q2 * t389;
+    let t401 = p.a2_q1_mass * t370 + t394;
+    let t402 = p.a2_q1_mass * t371 + t387;
+    let t403 = p.a2_q1_mass * ((-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
                 - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z)
-            + t323)
-        + (t389 - t390);
-    let t398 = (-p.a2_q1_mass * p.a2_q1_com_z * t365
-            + (-w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t327))
-        + ((t391 + t392) - p.a2_q2_origin_z * t381);
-    let t399 = (p.a2_q1_mass * p.a2_q1_com_z * t364
-            + (w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t328))
-        + (t384 + p.a2_q2_origin_z * t388);
-    let t400 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+            + t329)
+        + (t395 - t396);
+    let t404 = (-p.a2_q1_mass * p.a2_q1_com_z * t371
+            + (-w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t333))
+        + ((t397 + t398) - p.a2_q2_origin_z * t387);
+    let t405 = (p.a2_q1_mass * p.a2_q1_com_z * t370
+            + (w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t334))
+        + (t390 + p.a2_q2_origin_z * t394);
+    let t406 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
             - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (t393 - t394);
-    let t401 = c_a2_q1 * t395;
-    let t402 = s_a2_q1 * t396;
-    let t403 = t401 - t402;
-    let t404 = s_a2_q1 * t395;
-    let t405 = c_a2_q1 * t396;
-    let t406 = t404 + t405;
-    let t407 = c_a2_q1 * t398;
-    let t408 = s_a2_q1 * t399;
-    let t409 = s_a2_q1 * t398;
-    let t410 = c_a2_q1 * t399;
-    let t411 = c_a1_q3 * p.a1_q3_mass * t359;
-    let t412 = s_a1_q3 * p.a1_q3_mass * t361;
-    let t413 = c_a1_q3 * p.a1_q3_mass * t361;
-    let t414 = s_a1_q3 * p.a1_q3_mass * t359;
-    let t415 = t413 - t414;
-    let t416 = s_a1_q3 * t363;
-    let t417 = c_a1_q3 * t363;
-    let t418 = p.a1_q2_mass * ((-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
+        + (t399 - t400);
+    let t407 = c_a2_q1 * t401;
+    let t408 = s_a2_q1 * t402;
+    let t409 = t407 - t408;
+    let t410 = s_a2_q1 * t401;
+    let t411 = c_a2_q1 * t402;
+    let t412 = t410 + t411;
+    let t413 = c_a2_q1 * t404;
+    let t414 = s_a2_q1 * t405;
+    let t415 = s_a2_q1 * t404;
+    let t416 = c_a2_q1 * t405;
+    let t417 = c_a1_q3 * p.a1_q3_mass * t365;
+    let t418 = s_a1_q3 * p.a1_q3_mass * t367;
+    let t419 = c_a1_q3 * p.a1_q3_mass * t367;
+    let t420 = s_a1_q3 * p.a1_q3_mass * t365;
+    let t421 = t419 - t420;
+    let t422 = s_a1_q3 * t369;
+    let t423 = c_a1_q3 * t369;
+    let t424 = p.a1_q2_mass * ((-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
                 - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x)
-            + t309)
-        + (t411 + t412);
-    let t419 = p.a1_q2_mass * t357 + p.a1_q3_mass * t360;
-    let t420 = p.a1_q2_mass * t358 + t415;
-    let t421 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+            + t315)
+        + (t417 + t418);
+    let t425 = p.a1_q2_mass * t363 + p.a1_q3_mass * t366;
+    let t426 = p.a1_q2_mass * t364 + t421;
+    let t427 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
             - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (t261 + t416);
-    let t422 = (-p.a1_q2_mass * p.a1_q2_com_x * t358
-            + (-w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_inertia_yy * t313))
-        + (t362 - p.a1_q3_origin_x * t415);
-    let t423 = (p.a1_q2_mass * p.a1_q2_com_x * t357 + (t249 + p.a1_q2_inertia_zz * t308))
-        + ((-t262 + t417) + p.a1_q3_origin_x * p.a1_q3_mass * t360);
-    let t424 = c_a1_q2 * t418;
-    let t425 = s_a1_q2 * t420;
-    let t426 = t424 + t425;
-    let t427 = c_a1_q2 * t420;
-    let t428 = s_a1_q2 * t418;
-    let t429 = c_a1_q2 * t421;
-    let t430 = s_a1_q2 * t423;
-    let t431 = c_a1_q2 * t423;
-    let t432 = s_a1_q2 * t421;
-    let t433 = p.a1_q1_mass * t355 + t426;
-    let t434 = p.a1_q1_mass * t356 + t419;
-    let t435 = p.a1_q1_mass * ((-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
+        + (t267 + t422);
+    let t428 = (-p.a1_q2_mass * p.a1_q2_com_x * t364
+            + (-w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_inertia_yy * t319))
+        + (t368 - p.a1_q3_origin_x * t421);
+    let t429 = (p.a1_q2_mass * p.a1_q2_com_x * t363 + (t255 + p.a1_q2_inertia_zz * t314))
+        + ((-t268 + t423) + p.a1_q3_origin_x * p.a1_q3_mass * t366);
+    let t430 = c_a1_q2 * t424;
+    let t431 = s_a1_q2 * t426;
+    let t432 = t430 + t431;
+    let t433 = c_a1_q2 * t426;
+    let t434 = s_a1_q2 * t424;
+    let t435 = c_a1_q2 * t427;
+    let t436 = s_a1_q2 * t429;
+    let t437 = c_a1_q2 * t429;
+    let t438 = s_a1_q2 * t427;
+    let t439 = p.a1_q1_mass * t361 + t432;
+    let t440 = p.a1_q1_mass * t362 + t425;
+    let t441 = p.a1_q1_mass * ((-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
                 - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z)
-            + t290)
-        + (t427 - t428);
-    let t436 = (-p.a1_q1_mass * p.a1_q1_com_z * t356
-            + (-w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t294))
-        + ((t429 + t430) - p.a1_q2_origin_z * t419);
-    let t437 = (p.a1_q1_mass * p.a1_q1_com_z * t355
-            + (w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t295))
-        + (t422 + p.a1_q2_origin_z * t426);
-    let t438 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+            + t296)
+        + (t433 - t434);
+    let t442 = (-p.a1_q1_mass * p.a1_q1_com_z * t362
+            + (-w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t300))
+        + ((t435 + t436) - p.a1_q2_origin_z * t425);
+    let t443 = (p.a1_q1_mass * p.a1_q1_com_z * t361
+            + (w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t301))
+        + (t428 + p.a1_q2_origin_z * t432);
+    let t444 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
             - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (t431 - t432);
-    let t439 = c_a1_q1 * t433;
-    let t440 = s_a1_q1 * t434;
-    let t441 = t439 - t440;
-    let t442 = s_a1_q1 * t433;
-    let t443 = c_a1_q1 * t434;
-    let t444 = t442 + t443;
-    let t445 = c_a1_q1 * t436;
-    let t446 = s_a1_q1 * t437;
-    let t447 = s_a1_q1 * t436;
-    let t448 = c_a1_q1 * t437;
-    let t449 = (t354 + t403) + t441;
-    let t450 = (p.platform_mass * t276 + t406) + t444;
-    let t451 = (p.platform_mass * t286 + t397) + t435;
-    let t452 = (((w_platform_z * w_platform_y * p.platform_inertia_zz
+        + (t437 - t438);
+    let t445 = c_a1_q1 * t439;
+    let t446 = s_a1_q1 * t440;
+    let t447 = t445 - t446;
+    let t448 = s_a1_q1 * t439;
+    let t449 = c_a1_q1 * t440;
+    let t450 = t448 + t449;
+    let t451 = c_a1_q1 * t442;
+    let t452 = s_a1_q1 * t443;
+    let t453 = s_a1_q1 * t442;
+    let t454 = c_a1_q1 * t443;
+    let t455 = (t360 + t409) + t447;
+    let t456 = (p.platform_mass * t282 + t412) + t450;
+    let t457 = (p.platform_mass * t292 + t403) + t441;
+    let t458 = (((w_platform_z * w_platform_y * p.platform_inertia_zz
                     - w_platform_z * w_platform_y * p.platform_inertia_yy)
-                + p.platform_inertia_xx * t281)
-            + ((t407 - t408) + (p.a2_mount_y * t397 - p.a2_mount_z * t406)))
-        + ((t445 - t446) + (p.a1_mount_y * t435 - p.a1_mount_z * t444));
-    let t453 = (((w_platform_x * w_platform_z * p.platform_inertia_xx
+                + p.platform_inertia_xx * t287)
+            + ((t413 - t414) + (p.a2_mount_y * t403 - p.a2_mount_z * t412)))
+        + ((t451 - t452) + (p.a1_mount_y * t441 - p.a1_mount_z * t450));
+    let t459 = (((w_platform_x * w_platform_z * p.platform_inertia_xx
                     - w_platform_x * w_platform_z * p.platform_inertia_zz)
-                + p.platform_inertia_yy * t287)
-            + ((t409 + t410) + (p.a2_mount_z * t403 - p.a2_mount_x * t397)))
-        + ((t447 + t448) + (p.a1_mount_z * t441 - p.a1_mount_x * t435));
-    let t454 = (((t246 - w_platform_x * w_platform_y * p.platform_inertia_xx)
-                + p.platform_inertia_zz * t282)
-            + (t400 + (p.a2_mount_x * t406 - p.a2_mount_y * t403)))
-        + (t438 + (p.a1_mount_x * t444 - p.a1_mount_y * t441));
-    let t455 = c_pitch * t449;
-    let t456 = s_pitch * t451;
-    let t457 = t455 + t456;
-    let t458 = c_pitch * t451;
-    let t459 = s_pitch * t449;
-    let t460 = t458 - t459;
-    let t461 = c_pitch * t452;
-    let t462 = s_pitch * t454;
-    let t463 = c_pitch * t454;
-    let t464 = s_pitch * t452;
-    let t465 = t463 - t464;
-    let t466 = c_roll * t450;
-    let t467 = s_roll * t460;
-    let t468 = t466 - t467;
-    let t469 = s_roll * t450;
-    let t470 = c_roll * t460;
-    let t471 = c_yaw * t457;
-    let t472 = s_yaw * t468;
-    let t473 = s_yaw * t457;
-    let t474 = c_yaw * t468;
-    let t475 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness;
-    let t476 = s_pitch * p.rear_left_point_x * p.rear_left_stiffness;
-    let t477 = s_pitch * p.front_right_point_x * p.front_right_stiffness;
-    let t478 = s_pitch * p.front_left_point_x * p.front_left_stiffness;
-    let t479 = c_pitch * p.rear_right_point_z * p.rear_right_stiffness;
-    let t480 = c_pitch * p.rear_left_point_z * p.rear_left_stiffness;
-    let t481 = c_pitch * p.front_right_point_z * p.front_right_stiffness;
-    let t482 = c_pitch * p.front_left_point_z * p.front_left_stiffness;
-    let t483 = c_roll * p.rear_right_point_x * p.rear_right_stiffness;
-    let t484 = c_roll * p.rear_left_point_x * p.rear_left_stiffness;
-    let t485 = c_roll * p.front_right_point_x * p.front_right_stiffness;
-    let t486 = c_roll * p.front_left_point_x * p.front_left_stiffness;
-    let t487 = c_roll * p.rear_right_point_z * p.rear_right_stiffness;
-    let t488 = c_roll * p.rear_left_point_z * p.rear_left_stiffness;
-    let t489 = c_roll * p.front_right_point_z * p.front_right_stiffness;
-    let t490 = c_roll * p.front_left_point_z * p.front_left_stiffness;
-    let t491 = -t268 - t269;
-    let t492 = c_pitch * t271 + s_roll * s_pitch * t491;
-    let t493 = c_a2_q1 * t492 + c_roll * s_a2_q1 * t491;
-    let t494 = s_pitch * t271 - s_roll * c_pitch * t491;
-    let t495 = c_a2_q2 * t493 - s_a2_q2 * t494;
-    let t496 = s_a2_q2 * t493 + c_a2_q2 * t494;
-    let t497 = c_a2_q3 * t495 - s_a2_q3 * t496;
-    let t498 = s_a2_q3 * t495 + c_a2_q3 * t496;
-    let t499 = p.a2_q2_mass * t495
-        + (c_a2_q3 * p.a2_q3_mass * t497 + s_a2_q3 * p.a2_q3_mass * t498);
-    let t500 = c_a2_q3 * p.a2_q3_mass * t498 - s_a2_q3 * p.a2_q3_mass * t497;
-    let t501 = p.a2_q2_mass * t496 + t500;
-    let t502 = c_a2_q2 * t499 + s_a2_q2 * t501;
-    let t503 = p.a2_q1_mass * t493 + t502;
-    let t504 = c_roll * c_a2_q1 * t491 - s_a2_q1 * t492;
-    let t505 = p.a2_q2_mass * t504 + p.a2_q3_mass * t504;
-    let t506 = p.a2_q1_mass * t504 + t505;
-    let t507 = c_a2_q1 * t503 - s_a2_q1 * t506;
-    let t508 = c_a1_q1 * t492 + c_roll * s_a1_q1 * t491;
-    let t509 = c_a1_q2 * t508 - s_a1_q2 * t494;
-    let t510 = s_a1_q2 * t508 + c_a1_q2 * t494;
-    let t511 = c_a1_q3 * t509 - s_a1_q3 * t510;
-    let t512 = s_a1_q3 * t509 + c_a1_q3 * t510;
-    let t513 = p.a1_q2_mass * t509
-        + (c_a1_q3 * p.a1_q3_mass * t511 + s_a1_q3 * p.a1_q3_mass * t512);
-    let t514 = c_a1_q3 * p.a1_q3_mass * t512 - s_a1_q3 * p.a1_q3_mass * t511;
-    let t515 = p.a1_q2_mass * t510 + t514;
-    let t516 = c_a1_q2 * t513 + s_a1_q2 * t515;
-    let t517 = p.a1_q1_mass * t508 + t516;
-    let t518 = c_roll * c_a1_q1 * t491 - s_a1_q1 * t492;
-    let t519 = p.a1_q2_mass * t518 + p.a1_q3_mass * t518;
-    let t520 = p.a1_q1_mass * t518 + t519;
-    let t521 = c_a1_q1 * t517 - s_a1_q1 * t520;
-    let t522 = (p.platform_mass * t492 + t507) + t521;
-    let t523 = p.a2_q1_mass * t494 + (c_a2_q2 * t501 - s_a2_q2 * t499);
-    let t524 = p.a1_q1_mass * t494 + (c_a1_q2 * t515 - s_a1_q2 * t513);
-    let t525 = (p.platform_mass * t494 + t523) + t524;
-    let t526 = c_pitch * t522 + s_pitch * t525;
-    let t527 = s_a2_q1 * t503 + c_a2_q1 * t506;
-    let t528 = s_a1_q1 * t517 + c_a1_q1 * t520;
-    let t529 = (c_roll * p.platform_mass * t491 + t527) + t528;
-    let t530 = c_pitch * t525 - s_pitch * t522;
-    let t531 = c_roll * t529 - s_roll * t530;
-    let t532 = p.a2_q3_mass * p.a2_q3_com_x * t504;
-    let t533 = p.a2_q2_mass * p.a2_q2_com_x * t504
-        + (c_a2_q3 * t532 + p.a2_q3_origin_x * p.a2_q3_mass * t504);
-    let t534 = -p.a2_q1_mass * p.a2_q1_com_z * t504
-        + ((c_a2_q2 * s_a2_q3 * t532 + s_a2_q2 * t533) - p.a2_q2_origin_z * t505);
-    let t535 = p.a2_q3_mass * p.a2_q3_com_x * t498;
-    let t536 = -p.a2_q2_mass * p.a2_q2_com_x * t496 + (-t535 - p.a2_q3_origin_x * t500);
-    let t537 = p.a2_q1_mass * p.a2_q1_com_z * t493 + (t536 + p.a2_q2_origin_z * t502);
-    let t538 = p.a1_q3_mass * p.a1_q3_com_x * t518;
-    let t539 = p.a1_q2_mass * p.a1_q2_com_x * t518
-        + (c_a1_q3 * t538 + p.a1_q3_origin_x * p.a1_q3_mass * t518);
-    let t540 = -p.a1_q1_mass * p.a1_q1_com_z * t518
-        + ((c_a1_q2 * s_a1_q3 * t538 + s_a1_q2 * t539) - p.a1_q2_origin_z * t519);
-    let t541 = p.a1_q3_mass * p.a1_q3_com_x * t512;
-    let t542 = -p.a1_q2_mass * p.a1_q2_com_x * t510 + (-t541 - p.a1_q3_origin_x * t514);
-    let t543 = p.a1_q1_mass * p.a1_q1_com_z * t508 + (t542 + p.a1_q2_origin_z * t516);
-    let t544 = ((s_a2_q1 * t534 + c_a2_q1 * t537) + (p.a2_mount_z * t507 - p.a2_mount_x * t523))
-        + ((s_a1_q1 * t540 + c_a1_q1 * t543) + (p.a1_mount_z * t521 - p.a1_mount_x * t524));
-    let t545 = c_a2_q2 * t533 - s_a2_q2 * s_a2_q3 * t532;
-    let t546 = c_a1_q2 * t539 - s_a1_q2 * s_a1_q3 * t538;
-    let t547 = (t545 + (p.a2_mount_x * t527 - p.a2_mount_y * t507))
-        + (t546 + (p.a1_mount_x * t528 - p.a1_mount_y * t521));
-    let t548 = ((c_a2_q1 * t534 - s_a2_q1 * t537) + (p.a2_mount_y * t523 - p.a2_mount_z * t527))
-        + ((c_a1_q1 * t540 - s_a1_q1 * t543) + (p.a1_mount_y * t524 - p.a1_mount_z * t528));
-    let t549 = -t274 - t275;
-    let t550 = s_pitch * t549;
-    let t551 = yaw_dot * s_roll * s_pitch;
-    let t552 = yaw_dot * c_roll * s_a2_q1;
-    let t553 = c_a2_q1 * t551 + t552;
-    let t554 = yaw_dot * s_roll * c_pitch;
-    let t555 = yaw_dot * c_roll * p.a2_mount_x;
-    let t556 = p.a2_mount_y * t551 - t555;
-    let t557 = -p.a2_mount_x * t554 - p.a2_mount_z * t551;
-    let t558 = -t234 - t272;
-    let t559 = pitch_dot * t551 + c_pitch * t558;
-    let t560 = ((yaw_dot * c_roll * t36 + w_platform_y * t556) - (w_platform_z * t557 - t33 * t554))
-        + (-t550 + (p.a2_mount_z * t273 - p.a2_mount_y * t559));
-    let t561 = yaw_dot * c_roll * p.a2_mount_z;
-    let t562 = t561 + p.a2_mount_y * t554;
-    let t563 = pitch_dot * t554 - s_pitch * t558;
-    let t564 = ((w_platform_z * t562 - t32 * t554) - (t36 * t551 + w_platform_x * t556))
-        + (t277 + (p.a2_mount_x * t559 - p.a2_mount_z * t563));
-    let t565 = c_a2_q1 * t560 + s_a2_q1 * t564;
-    let t566 = -a2_q1_dot * t553 + (c_a2_q1 * t273 - s_a2_q1 * t563);
-    let t567 = (w_a2_q1_z * p.a2_q1_com_z * t553 - w_a2_q1_x * p.a2_q1_com_z * t554)
-        + (t565 + p.a2_q1_com_z * t566);
-    let t568 = s_a2_q2 * t553 - c_a2_q2 * t554;
-    let t569 = yaw_dot * c_roll * c_a2_q1;
-    let t570 = t569 - s_a2_q1 * t551;
-    let t571 = (w_a2_q1_z * p.a2_q2_origin_z * t553 - w_a2_q1_x * p.a2_q2_origin_z * t554)
-        + (t565 + p.a2_q2_origin_z * t566);
-    let t572 = c_pitch * t549;
-    let t573 = ((t33 * t551 + w_platform_x * t557) - (yaw_dot * c_roll * t32 + w_platform_y * t562))
-        + (t572 + (p.a2_mount_y * t563 - p.a2_mount_x * t273));
-    let t574 = (-2.0 * w_a2_q1_y * p.a2_q2_origin_z * t570
-            - 2.0 * w_a2_q1_x * p.a2_q2_origin_z * t553)
-        + t573;
-    let t575 = c_a2_q2 * t571 - s_a2_q2 * t574;
-    let t576 = c_a2_q2 * t553 + s_a2_q2 * t554;
-    let t577 = s_a2_q3 * t576 + c_a2_q3 * t568;
-    let t578 = t575
-        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t568 - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t570);
-    let t579 = s_a2_q2 * t571 + c_a2_q2 * t574;
-    let t580 = (w_a2_q2_z * p.a2_q3_origin_x * t576 + w_a2_q2_x * p.a2_q3_origin_x * t568)
-        + (t579 - p.a2_q3_origin_x * t566);
-    let t581 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t577 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t570)
-        + (c_a2_q3 * t578 - s_a2_q3 * t580);
-    let t582 = c_a2_q3 * t576 - s_a2_q3 * t568;
-    let t583 = w_a2_q3_x * p.a2_q3_com_x;
-    let t584 = (w_a2_q3_z * p.a2_q3_com_x * t582 + w_a2_q3_x * p.a2_q3_com_x * t577)
-        + ((s_a2_q3 * t578 + c_a2_q3 * t580) - p.a2_q3_com_x * t566);
-    let t585 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t568
-                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t570)
-            + t575)
-        + (c_a2_q3 * p.a2_q3_mass * t581 + s_a2_q3 * p.a2_q3_mass * t584);
-    let t586 = (w_a2_q2_z * p.a2_q2_com_x * t576 + w_a2_q2_x * p.a2_q2_com_x * t568)
-        + (t579 - p.a2_q2_com_x * t566);
-    let t587 = c_a2_q3 * p.a2_q3_mass * t584 - s_a2_q3 * p.a2_q3_mass * t581;
-    let t588 = p.a2_q2_mass * t586 + t587;
-    let t589 = c_a2_q2 * t585 + s_a2_q2 * t588;
-    let t590 = p.a2_q1_mass * t567 + t589;
-    let t591 = c_a2_q1 * t564 - s_a2_q1 * t560;
-    let t592 = a2_q1_dot * t570 + (c_a2_q1 * t563 + s_a2_q1 * t273);
-    let t593 = (w_a2_q1_z * p.a2_q1_com_z * t570 - w_a2_q1_y * p.a2_q1_com_z * t554)
-        + (t591 - p.a2_q1_com_z * t592);
-    let t594 = (w_a2_q1_z * p.a2_q2_origin_z * t570 - w_a2_q1_y * p.a2_q2_origin_z * t554)
-        + (t591 - p.a2_q2_origin_z * t592);
-    let t595 = a2_q2_dot * t576 + (s_a2_q2 * t592 + c_a2_q2 * t559);
-    let t596 = (w_a2_q2_y * p.a2_q2_com_x * t576 + w_a2_q2_x * p.a2_q2_com_x * t570)
-        + (t594 + p.a2_q2_com_x * t595);
-    let t597 = a2_q3_dot * t582
-        + (s_a2_q3 * (-a2_q2_dot * t568 + (c_a2_q2 * t592 - s_a2_q2 * t559)) + c_a2_q3 * t595);
-    let t598 = (w_a2_q3_y * p.a2_q3_com_x * t582 + w_a2_q3_x * p.a2_q3_com_x * t570)
-        + (((w_a2_q2_y * p.a2_q3_origin_x * t576 + w_a2_q2_x * p.a2_q3_origin_x * t570)
-                    + (t594 + p.a2_q3_origin_x * t595))
-                + p.a2_q3_com_x * t597);
-    let t599 = p.a2_q2_mass * t596 + p.a2_q3_mass * t598;
-    let t600 = p.a2_q1_mass * t593 + t599;
-    let t601 = c_a2_q1 * t590 - s_a2_q1 * t600;
-    let t602 = yaw_dot * c_roll * s_a1_q1;
-    let t603 = c_a1_q1 * t551 + t602;
-    let t604 = yaw_dot * c_roll * p.a1_mount_x;
-    let t605 = p.a1_mount_y * t551 - t604;
-    let t606 = -p.a1_mount_x * t554 - p.a1_mount_z * t551;
-    let t607 = ((yaw_dot * c_roll * t16 + w_platform_y * t605) - (w_platform_z * t606 - t13 * t554))
-        + (-t550 + (p.a1_mount_z * t273 - p.a1_mount_y * t559));
-    let t608 = yaw_dot * c_roll * p.a1_mount_z;
-    let t609 = t608 + p.a1_mount_y * t554;
-    let t610 = ((w_platform_z * t609 - t12 * t554) - (t16 * t551 + w_platform_x * t605))
-        + (t277 + (p.a1_mount_x * t559 - p.a1_mount_z * t563));
-    let t611 = c_a1_q1 * t607 + s_a1_q1 * t610;
-    let t612 = -a1_q1_dot * t603 + (c_a1_q1 * t273 - s_a1_q1 * t563);
-    let t613 = (w_a1_q1_z * p.a1_q1_com_z * t603 - w_a1_q1_x * p.a1_q1_com_z * t554)
-        + (t611 + p.a1_q1_com_z * t612);
-    let t614 = s_a1_q2 * t603 - c_a1_q2 * t554;
-    let t615 = yaw_dot * c_roll * c_a1_q1;
-    let t616 = t615 - s_a1_q1 * t551;
-    let t617 = (w_a1_q1_z * p.a1_q2_origin_z * t603 - w_a1_q1_x * p.a1_q2_origin_z * t554)
-        + (t611 + p.a1_q2_origin_z * t612);
-    let t618 = ((t13 * t551 + w_platform_x * t606) - (yaw_dot * c_roll * t12 + w_platform_y * t609))
-        + (t572 + (p.a1_mount_y * t563 - p.a1_mount_x * t273));
-    let t619 = (-2.0 * w_a1_q1_y * p.a1_q2_origin_z * t616
-            - 2.0 * w_a1_q1_x * p.a1_q2_origin_z * t603)
-        + t618;
-    let t620 = c_a1_q2 * t617 - s_a1_q2 * t619;
-    let t621 = c_a1_q2 * t603 + s_a1_q2 * t554;
-    let t622 = s_a1_q3 * t621 + c_a1_q3 * t614;
-    let t623 = t620
-        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t614 - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t616);
-    let t624 = s_a1_q2 * t617 + c_a1_q2 * t619;
-    let t625 = (w_a1_q2_z * p.a1_q3_origin_x * t621 + w_a1_q2_x * p.a1_q3_origin_x * t614)
-        + (t624 - p.a1_q3_origin_x * t612);
-    let t626 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t622 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t616)
-        + (c_a1_q3 * t623 - s_a1_q3 * t625);
-    let t627 = c_a1_q3 * t621 - s_a1_q3 * t614;
-    let t628 = w_a1_q3_x * p.a1_q3_com_x;
-    let t629 = (w_a1_q3_z * p.a1_q3_com_x * t627 + w_a1_q3_x * p.a1_q3_com_x * t622)
-        + ((s_a1_q3 * t623 + c_a1_q3 * t625) - p.a1_q3_com_x * t612);
-    let t630 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t614
-                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t616)
-            + t620)
-        + (c_a1_q3 * p.a1_q3_mass * t626 + s_a1_q3 * p.a1_q3_mass * t629);
-    let t631 = (w_a1_q2_z * p.a1_q2_com_x * t621 + w_a1_q2_x * p.a1_q2_com_x * t614)
-        + (t624 - p.a1_q2_com_x * t612);
-    let t632 = c_a1_q3 * p.a1_q3_mass * t629 - s_a1_q3 * p.a1_q3_mass * t626;
-    let t633 = p.a1_q2_mass * t631 + t632;
-    let t634 = c_a1_q2 * t630 + s_a1_q2 * t633;
-    let t635 = p.a1_q1_mass * t613 + t634;
-    let t636 = c_a1_q1 * t610 - s_a1_q1 * t607;
-    let t637 = a1_q1_dot * t616 + (c_a1_q1 * t563 + s_a1_q1 * t273);
-    let t638 = (w_a1_q1_z * p.a1_q1_com_z * t616 - w_a1_q1_y * p.a1_q1_com_z * t554)
-        + (t636 - p.a1_q1_com_z * t637);
-    let t639 = (w_a1_q1_z * p.a1_q2_origin_z * t616 - w_a1_q1_y * p.a1_q2_origin_z * t554)
-        + (t636 - p.a1_q2_origin_z * t637);
-    let t640 = a1_q2_dot * t621 + (s_a1_q2 * t637 + c_a1_q2 * t559);
-    let t641 = (w_a1_q2_y * p.a1_q2_com_x * t621 + w_a1_q2_x * p.a1_q2_com_x * t616)
-        + (t639 + p.a1_q2_com_x * t640);
-    let t642 = a1_q3_dot * t627
-        + (s_a1_q3 * (-a1_q2_dot * t614 + (c_a1_q2 * t637 - s_a1_q2 * t559)) + c_a1_q3 * t640);
-    let t643 = (w_a1_q3_y * p.a1_q3_com_x * t627 + w_a1_q3_x * p.a1_q3_com_x * t616)
-        + (((w_a1_q2_y * p.a1_q3_origin_x * t621 + w_a1_q2_x * p.a1_q3_origin_x * t616)
-                    + (t639 + p.a1_q3_origin_x * t640))
-                + p.a1_q3_com_x * t642);
-    let t644 = p.a1_q2_mass * t641 + p.a1_q3_mass * t643;
-    let t645 = p.a1_q1_mass * t638 + t644;
-    let t646 = c_a1_q1 * t635 - s_a1_q1 * t645;
-    let t647 = (-s_pitch * p.platform_mass * t549 + t601) + t646;
-    let t648 = p.a2_q1_mass * (t573
-            + (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t570 - 2.0 * w_a2_q1_x * p.a2_q1_com_z * t553))
-        + (c_a2_q2 * t588 - s_a2_q2 * t585);
-    let t649 = p.a1_q1_mass * (t618
-            + (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t616 - 2.0 * w_a1_q1_x * p.a1_q1_com_z * t603))
-        + (c_a1_q2 * t633 - s_a1_q2 * t630);
-    let t650 = (c_pitch * p.platform_mass * t549 + t648) + t649;
-    let t651 = c_pitch * t647 + s_pitch * t650;
-    let t652 = s_a2_q1 * t590 + c_a2_q1 * t600;
-    let t653 = s_a1_q1 * t635 + c_a1_q1 * t645;
-    let t654 = (p.platform_mass * t277 + t652) + t653;
-    let t655 = c_pitch * t650 - s_pitch * t647;
-    let t656 = (-t469 + c_roll * t654) - (t470 + s_roll * t655);
-    let t657 = -roll_dot * s_roll * p.rear_right_point_y
+                + p.platform_inertia_yy * t293)
+            + ((t415 + t416) + (p.a2_mount_z * t409 - p.a2_mount_x * t403)))
+        + ((t453 + t454) + (p.a1_mount_z * t447 - p.a1_mount_x * t441));
+    let t460 = (((t252 - w_platform_x * w_platform_y * p.platform_inertia_xx)
+                + p.platform_inertia_zz * t288)
+            + (t406 + (p.a2_mount_x * t412 - p.a2_mount_y * t409)))
+        + (t444 + (p.a1_mount_x * t450 - p.a1_mount_y * t447));
+    let t461 = c_pitch * t455;
+    let t462 = s_pitch * t457;
+    let t463 = t461 + t462;
+    let t464 = c_pitch * t457;
+    let t465 = s_pitch * t455;
+    let t466 = t464 - t465;
+    let t467 = c_pitch * t458;
+    let t468 = s_pitch * t460;
+    let t469 = c_pitch * t460;
+    let t470 = s_pitch * t458;
+    let t471 = t469 - t470;
+    let t472 = c_roll * t456;
+    let t473 = s_roll * t466;
+    let t474 = t472 - t473;
+    let t475 = s_roll * t456;
+    let t476 = c_roll * t466;
+    let t477 = c_yaw * t463;
+    let t478 = s_yaw * t474;
+    let t479 = s_yaw * t463;
+    let t480 = c_yaw * t474;
+    let t481 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness;
+    let t482 = s_pitch * p.rear_left_point_x * p.rear_left_stiffness;
+    let t483 = s_pitch * p.front_right_point_x * p.front_right_stiffness;
+    let t484 = s_pitch * p.front_left_point_x * p.front_left_stiffness;
+    let t485 = c_pitch * p.rear_right_point_z * p.rear_right_stiffness;
+    let t486 = c_pitch * p.rear_left_point_z * p.rear_left_stiffness;
+    let t487 = c_pitch * p.front_right_point_z * p.front_right_stiffness;
+    let t488 = c_pitch * p.front_left_point_z * p.front_left_stiffness;
+    let t489 = c_roll * p.rear_right_point_x * p.rear_right_stiffness;
+    let t490 = c_roll * p.rear_left_point_x * p.rear_left_stiffness;
+    let t491 = c_roll * p.front_right_point_x * p.front_right_stiffness;
+    let t492 = c_roll * p.front_left_point_x * p.front_left_stiffness;
+    let t493 = c_roll * p.rear_right_point_z * p.rear_right_stiffness;
+    let t494 = c_roll * p.rear_left_point_z * p.rear_left_stiffness;
+    let t495 = c_roll * p.front_right_point_z * p.front_right_stiffness;
+    let t496 = c_roll * p.front_left_point_z * p.front_left_stiffness;
+    let t497 = -t274 - t275;
+    let t498 = c_pitch * t277 + s_roll * s_pitch * t497;
+    let t499 = c_a2_q1 * t498 + c_roll * s_a2_q1 * t497;
+    let t500 = s_pitch * t277 - s_roll * c_pitch * t497;
+    let t501 = c_a2_q2 * t499 - s_a2_q2 * t500;
+    let t502 = s_a2_q2 * t499 + c_a2_q2 * t500;
+    let t503 = c_a2_q3 * t501 - s_a2_q3 * t502;
+    let t504 = s_a2_q3 * t501 + c_a2_q3 * t502;
+    let t505 = p.a2_q2_mass * t501
+        + (c_a2_q3 * p.a2_q3_mass * t503 + s_a2_q3 * p.a2_q3_mass * t504);
+    let t506 = c_a2_q3 * p.a2_q3_mass * t504 - s_a2_q3 * p.a2_q3_mass * t503;
+    let t507 = p.a2_q2_mass * t502 + t506;
+    let t508 = c_a2_q2 * t505 + s_a2_q2 * t507;
+    let t509 = p.a2_q1_mass * t499 + t508;
+    let t510 = c_roll * c_a2_q1 * t497 - s_a2_q1 * t498;
+    let t511 = p.a2_q2_mass * t510 + p.a2_q3_mass * t510;
+    let t512 = p.a2_q1_mass * t510 + t511;
+    let t513 = c_a2_q1 * t509 - s_a2_q1 * t512;
+    let t514 = c_a1_q1 * t498 + c_roll * s_a1_q1 * t497;
+    let t515 = c_a1_q2 * t514 - s_a1_q2 * t500;
+    let t516 = s_a1_q2 * t514 + c_a1_q2 * t500;
+    let t517 = c_a1_q3 * t515 - s_a1_q3 * t516;
+    let t518 = s_a1_q3 * t515 + c_a1_q3 * t516;
+    let t519 = p.a1_q2_mass * t515
+        + (c_a1_q3 * p.a1_q3_mass * t517 + s_a1_q3 * p.a1_q3_mass * t518);
+    let t520 = c_a1_q3 * p.a1_q3_mass * t518 - s_a1_q3 * p.a1_q3_mass * t517;
+    let t521 = p.a1_q2_mass * t516 + t520;
+    let t522 = c_a1_q2 * t519 + s_a1_q2 * t521;
+    let t523 = p.a1_q1_mass * t514 + t522;
+    let t524 = c_roll * c_a1_q1 * t497 - s_a1_q1 * t498;
+    let t525 = p.a1_q2_mass * t524 + p.a1_q3_mass * t524;
+    let t526 = p.a1_q1_mass * t524 + t525;
+    let t527 = c_a1_q1 * t523 - s_a1_q1 * t526;
+    let t528 = (p.platform_mass * t498 + t513) + t527;
+    let t529 = p.a2_q1_mass * t500 + (c_a2_q2 * t507 - s_a2_q2 * t505);
+    let t530 = p.a1_q1_mass * t500 + (c_a1_q2 * t521 - s_a1_q2 * t519);
+    let t531 = (p.platform_mass * t500 + t529) + t530;
+    let t532 = c_pitch * t528 + s_pitch * t531;
+    let t533 = s_a2_q1 * t509 + c_a2_q1 * t512;
+    let t534 = s_a1_q1 * t523 + c_a1_q1 * t526;
+    let t535 = (c_roll * p.platform_mass * t497 + t533) + t534;
+    let t536 = c_pitch * t531 - s_pitch * t528;
+    let t537 = c_roll * t535 - s_roll * t536;
+    let t538 = p.a2_q3_mass * p.a2_q3_com_x * t510;
+    let t539 = p.a2_q2_mass * p.a2_q2_com_x * t510
+        + (c_a2_q3 * t538 + p.a2_q3_origin_x * p.a2_q3_mass * t510);
+    let t540 = -p.a2_q1_mass * p.a2_q1_com_z * t510
+        + ((c_a2_q2 * s_a2_q3 * t538 + s_a2_q2 * t539) - p.a2_q2_origin_z * t511);
+    let t541 = p.a2_q3_mass * p.a2_q3_com_x * t504;
+    let t542 = -p.a2_q2_mass * p.a2_q2_com_x * t502 + (-t541 - p.a2_q3_origin_x * t506);
+    let t543 = p.a2_q1_mass * p.a2_q1_com_z * t499 + (t542 + p.a2_q2_origin_z * t508);
+    let t544 = p.a1_q3_mass * p.a1_q3_com_x * t524;
+    let t545 = p.a1_q2_mass * p.a1_q2_com_x * t524
+        + (c_a1_q3 * t544 + p.a1_q3_origin_x * p.a1_q3_mass * t524);
+    let t546 = -p.a1_q1_mass * p.a1_q1_com_z * t524
+        + ((c_a1_q2 * s_a1_q3 * t544 + s_a1_q2 * t545) - p.a1_q2_origin_z * t525);
+    let t547 = p.a1_q3_mass * p.a1_q3_com_x * t518;
+    let t548 = -p.a1_q2_mass * p.a1_q2_com_x * t516 + (-t547 - p.a1_q3_origin_x * t520);
+    let t549 = p.a1_q1_mass * p.a1_q1_com_z * t514 + (t548 + p.a1_q2_origin_z * t522);
+    let t550 = ((s_a2_q1 * t540 + c_a2_q1 * t543) + (p.a2_mount_z * t513 - p.a2_mount_x * t529))
+        + ((s_a1_q1 * t546 + c_a1_q1 * t549) + (p.a1_mount_z * t527 - p.a1_mount_x * t530));
+    let t551 = c_a2_q2 * t539 - s_a2_q2 * s_a2_q3 * t538;
+    let t552 = c_a1_q2 * t545 - s_a1_q2 * s_a1_q3 * t544;
+    let t553 = (t551 + (p.a2_mount_x * t533 - p.a2_mount_y * t513))
+        + (t552 + (p.a1_mount_x * t534 - p.a1_mount_y * t527));
+    let t554 = ((c_a2_q1 * t540 - s_a2_q1 * t543) + (p.a2_mount_y * t529 - p.a2_mount_z * t533))
+        + ((c_a1_q1 * t546 - s_a1_q1 * t549) + (p.a1_mount_y * t530 - p.a1_mount_z * t534));
+    let t555 = -t280 - t281;
+    let t556 = s_pitch * t555;
+    let t557 = yaw_dot * s_roll * s_pitch;
+    let t558 = yaw_dot * c_roll * s_a2_q1;
+    let t559 = c_a2_q1 * t557 + t558;
+    let t560 = yaw_dot * s_roll * c_pitch;
+    let t561 = yaw_dot * c_roll * p.a2_mount_x;
+    let t562 = p.a2_mount_y * t557 - t561;
+    let t563 = -p.a2_mount_x * t560 - p.a2_mount_z * t557;
+    let t564 = -t240 - t278;
+    let t565 = pitch_dot * t557 + c_pitch * t564;
+    let t566 = ((yaw_dot * c_roll * t36 + w_platform_y * t562) - (w_platform_z * t563 - t33 * t560))
+        + (-t556 + (p.a2_mount_z * t279 - p.a2_mount_y * t565));
+    let t567 = yaw_dot * c_roll * p.a2_mount_z;
+    let t568 = t567 + p.a2_mount_y * t560;
+    let t569 = pitch_dot * t560 - s_pitch * t564;
+    let t570 = ((w_platform_z * t568 - t32 * t560) - (t36 * t557 + w_platform_x * t562))
+        + (t283 + (p.a2_mount_x * t565 - p.a2_mount_z * t569));
+    let t571 = c_a2_q1 * t566 + s_a2_q1 * t570;
+    let t572 = -a2_q1_dot * t559 + (c_a2_q1 * t279 - s_a2_q1 * t569);
+    let t573 = (w_a2_q1_z * p.a2_q1_com_z * t559 - w_a2_q1_x * p.a2_q1_com_z * t560)
+        + (t571 + p.a2_q1_com_z * t572);
+    let t574 = s_a2_q2 * t559 - c_a2_q2 * t560;
+    let t575 = yaw_dot * c_roll * c_a2_q1;
+    let t576 = t575 - s_a2_q1 * t557;
+    let t577 = (w_a2_q1_z * p.a2_q2_origin_z * t559 - w_a2_q1_x * p.a2_q2_origin_z * t560)
+        + (t571 + p.a2_q2_origin_z * t572);
+    let t578 = c_pitch * t555;
+    let t579 = ((t33 * t557 + w_platform_x * t563) - (yaw_dot * c_roll * t32 + w_platform_y * t568))
+        + (t578 + (p.a2_mount_y * t569 - p.a2_mount_x * t279));
+    let t580 = (-2.0 * w_a2_q1_y * p.a2_q2_origin_z * t576
+            - 2.0 * w_a2_q1_x * p.a2_q2_origin_z * t559)
+        + t579;
+    let t581 = c_a2_q2 * t577 - s_a2_q2 * t580;
+    let t582 = c_a2_q2 * t559 + s_a2_q2 * t560;
+    let t583 = s_a2_q3 * t582 + c_a2_q3 * t574;
+    let t584 = t581
+        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t574 - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t576);
+    let t585 = s_a2_q2 * t577 + c_a2_q2 * t580;
+    let t586 = (w_a2_q2_z * p.a2_q3_origin_x * t582 + w_a2_q2_x * p.a2_q3_origin_x * t574)
+        + (t585 - p.a2_q3_origin_x * t572);
+    let t587 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t583 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t576)
+        + (c_a2_q3 * t584 - s_a2_q3 * t586);
+    let t588 = c_a2_q3 * t582 - s_a2_q3 * t574;
+    let t589 = w_a2_q3_x * p.a2_q3_com_x;
+    let t590 = (w_a2_q3_z * p.a2_q3_com_x * t588 + w_a2_q3_x * p.a2_q3_com_x * t583)
+        + ((s_a2_q3 * t584 + c_a2_q3 * t586) - p.a2_q3_com_x * t572);
+    let t591 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t574
+                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t576)
+            + t581)
+        + (c_a2_q3 * p.a2_q3_mass * t587 + s_a2_q3 * p.a2_q3_mass * t590);
+    let t592 = (w_a2_q2_z * p.a2_q2_com_x * t582 + w_a2_q2_x * p.a2_q2_com_x * t574)
+        + (t585 - p.a2_q2_com_x * t572);
+    let t593 = c_a2_q3 * p.a2_q3_mass * t590 - s_a2_q3 * p.a2_q3_mass * t587;
+    let t594 = p.a2_q2_mass * t592 + t593;
+    let t595 = c_a2_q2 * t591 + s_a2_q2 * t594;
+    let t596 = p.a2_q1_mass * t573 + t595;
+    let t597 = c_a2_q1 * t570 - s_a2_q1 * t566;
+    let t598 = a2_q1_dot * t576 + (c_a2_q1 * t569 + s_a2_q1 * t279);
+    let t599 = (w_a2_q1_z * p.a2_q1_com_z * t576 - w_a2_q1_y * p.a2_q1_com_z * t560)
+        + (t597 - p.a2_q1_com_z * t598);
+    let t600 = (w_a2_q1_z * p.a2_q2_origin_z * t576 - w_a2_q1_y * p.a2_q2_origin_z * t560)
+        + (t597 - p.a2_q2_origin_z * t598);
+    let t601 = a2_q2_dot * t582 + (s_a2_q2 * t598 + c_a2_q2 * t565);
+    let t602 = (w_a2_q2_y * p.a2_q2_com_x * t582 + w_a2_q2_x * p.a2_q2_com_x * t576)
+        + (t600 + p.a2_q2_com_x * t601);
+    let t603 = a2_q3_dot * t588
+        + (s_a2_q3 * (-a2_q2_dot * t574 + (c_a2_q2 * t598 - s_a2_q2 * t565)) + c_a2_q3 * t601);
+    let t604 = (w_a2_q3_y * p.a2_q3_com_x * t588 + w_a2_q3_x * p.a2_q3_com_x * t576)
+        + (((w_a2_q2_y * p.a2_q3_origin_x * t582 + w_a2_q2_x * p.a2_q3_origin_x * t576)
+                    + (t600 + p.a2_q3_origin_x * t601))
+                + p.a2_q3_com_x * t603);
+    let t605 = p.a2_q2_mass * t602 + p.a2_q3_mass * t604;
+    let t606 = p.a2_q1_mass * t599 + t605;
+    let t607 = c_a2_q1 * t596 - s_a2_q1 * t606;
+    let t608 = yaw_dot * c_roll * s_a1_q1;
+    let t609 = c_a1_q1 * t557 + t608;
+    let t610 = yaw_dot * c_roll * p.a1_mount_x;
+    let t611 = p.a1_mount_y * t557 - t610;
+    let t612 = -p.a1_mount_x * t560 - p.a1_mount_z * t557;
+    let t613 = ((yaw_dot * c_roll * t16 + w_platform_y * t611) - (w_platform_z * t612 - t13 * t560))
+        + (-t556 + (p.a1_mount_z * t279 - p.a1_mount_y * t565));
+    let t614 = yaw_dot * c_roll * p.a1_mount_z;
+    let t615 = t614 + p.a1_mount_y * t560;
+    let t616 = ((w_platform_z * t615 - t12 * t560) - (t16 * t557 + w_platform_x * t611))
+        + (t283 + (p.a1_mount_x * t565 - p.a1_mount_z * t569));
+    let t617 = c_a1_q1 * t613 + s_a1_q1 * t616;
+    let t618 = -a1_q1_dot * t609 + (c_a1_q1 * t279 - s_a1_q1 * t569);
+    let t619 = (w_a1_q1_z * p.a1_q1_com_z * t609 - w_a1_q1_x * p.a1_q1_com_z * t560)
+        + (t617 + p.a1_q1_com_z * t618);
+    let t620 = s_a1_q2 * t609 - c_a1_q2 * t560;
+    let t621 = yaw_dot * c_roll * c_a1_q1;
+    let t622 = t621 - s_a1_q1 * t557;
+    let t623 = (w_a1_q1_z * p.a1_q2_origin_z * t609 - w_a1_q1_x * p.a1_q2_origin_z * t560)
+        + (t617 + p.a1_q2_origin_z * t618);
+    let t624 = ((t13 * t557 + w_platform_x * t612) - (yaw_dot * c_roll * t12 + w_platform_y * t615))
+        + (t578 + (p.a1_mount_y * t569 - p.a1_mount_x * t279));
+    let t625 = (-2.0 * w_a1_q1_y * p.a1_q2_origin_z * t622
+            - 2.0 * w_a1_q1_x * p.a1_q2_origin_z * t609)
+        + t624;
+    let t626 = c_a1_q2 * t623 - s_a1_q2 * t625;
+    let t627 = c_a1_q2 * t609 + s_a1_q2 * t560;
+    let t628 = s_a1_q3 * t627 + c_a1_q3 * t620;
+    let t629 = t626
+        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t620 - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t622);
+    let t630 = s_a1_q2 * t623 + c_a1_q2 * t625;
+    let t631 = (w_a1_q2_z * p.a1_q3_origin_x * t627 + w_a1_q2_x * p.a1_q3_origin_x * t620)
+        + (t630 - p.a1_q3_origin_x * t618);
+    let t632 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t628 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t622)
+        + (c_a1_q3 * t629 - s_a1_q3 * t631);
+    let t633 = c_a1_q3 * t627 - s_a1_q3 * t620;
+    let t634 = w_a1_q3_x * p.a1_q3_com_x;
+    let t635 = (w_a1_q3_z * p.a1_q3_com_x * t633 + w_a1_q3_x * p.a1_q3_com_x * t628)
+        + ((s_a1_q3 * t629 + c_a1_q3 * t631) - p.a1_q3_com_x * t618);
+    let t636 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t620
+                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t622)
+            + t626)
+        + (c_a1_q3 * p.a1_q3_mass * t632 + s_a1_q3 * p.a1_q3_mass * t635);
+    let t637 = (w_a1_q2_z * p.a1_q2_com_x * t627 + w_a1_q2_x * p.a1_q2_com_x * t620)
+        + (t630 - p.a1_q2_com_x * t618);
+    let t638 = c_a1_q3 * p.a1_q3_mass * t635 - s_a1_q3 * p.a1_q3_mass * t632;
+    let t639 = p.a1_q2_mass * t637 + t638;
+    let t640 = c_a1_q2 * t636 + s_a1_q2 * t639;
+    let t641 = p.a1_q1_mass * t619 + t640;
+    let t642 = c_a1_q1 * t616 - s_a1_q1 * t613;
+    let t643 = a1_q1_dot * t622 + (c_a1_q1 * t569 + s_a1_q1 * t279);
+    let t644 = (w_a1_q1_z * p.a1_q1_com_z * t622 - w_a1_q1_y * p.a1_q1_com_z * t560)
+        + (t642 - p.a1_q1_com_z * t643);
+    let t645 = (w_a1_q1_z * p.a1_q2_origin_z * t622 - w_a1_q1_y * p.a1_q2_origin_z * t560)
+        + (t642 - p.a1_q2_origin_z * t643);
+    let t646 = a1_q2_dot * t627 + (s_a1_q2 * t643 + c_a1_q2 * t565);
+    let t647 = (w_a1_q2_y * p.a1_q2_com_x * t627 + w_a1_q2_x * p.a1_q2_com_x * t622)
+        + (t645 + p.a1_q2_com_x * t646);
+    let t648 = a1_q3_dot * t633
+        + (s_a1_q3 * (-a1_q2_dot * t620 + (c_a1_q2 * t643 - s_a1_q2 * t565)) + c_a1_q3 * t646);
+    let t649 = (w_a1_q3_y * p.a1_q3_com_x * t633 + w_a1_q3_x * p.a1_q3_com_x * t622)
+        + (((w_a1_q2_y * p.a1_q3_origin_x * t627 + w_a1_q2_x * p.a1_q3_origin_x * t622)
+                    + (t645 + p.a1_q3_origin_x * t646))
+                + p.a1_q3_com_x * t648);
+    let t650 = p.a1_q2_mass * t647 + p.a1_q3_mass * t649;
+    let t651 = p.a1_q1_mass * t644 + t650;
+    let t652 = c_a1_q1 * t641 - s_a1_q1 * t651;
+    let t653 = (-s_pitch * p.platform_mass * t555 + t607) + t652;
+    let t654 = p.a2_q1_mass * (t579
+            + (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t576 - 2.0 * w_a2_q1_x * p.a2_q1_com_z * t559))
+        + (c_a2_q2 * t594 - s_a2_q2 * t591);
+    let t655 = p.a1_q1_mass * (t624
+            + (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t622 - 2.0 * w_a1_q1_x * p.a1_q1_com_z * t609))
+        + (c_a1_q2 * t639 - s_a1_q2 * t636);
+    let t656 = (c_pitch * p.platform_mass * t555 + t654) + t655;
+    let t657 = c_pitch * t653 + s_pitch * t656;
+    let t658 = s_a2_q1 * t596 + c_a2_q1 * t606;
+    let t659 = s_a1_q1 * t641 + c_a1_q1 * t651;
+    let t660 = (p.platform_mass * t283 + t658) + t659;
+    let t661 = c_pitch * t656 - s_pitch * t653;
+    let t662 = (-t475 + c_roll * t660) - (t476 + s_roll * t661);
+    let t663 = -roll_dot * s_roll * p.rear_right_point_y
         + (-c_roll * roll_dot * c_pitch * p.rear_right_point_z
                 + s_roll * pitch_dot * s_pitch * p.rear_right_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.rear_right_point_x
                 - c_roll * roll_dot * s_pitch * p.rear_right_point_x);
-    let t658 = -roll_dot * s_roll * p.rear_left_point_y
+    let t664 = -roll_dot * s_roll * p.rear_left_point_y
         + (-c_roll * roll_dot * c_pitch * p.rear_left_point_z
                 + s_roll * pitch_dot * s_pitch * p.rear_left_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.rear_left_point_x
                 - c_roll * roll_dot * s_pitch * p.rear_left_point_x);
-    let t659 = -roll_dot * s_roll * p.front_right_point_y
+    let t665 = -roll_dot * s_roll * p.front_right_point_y
         + (-c_roll * roll_dot * c_pitch * p.front_right_point_z
                 + s_roll * pitch_dot * s_pitch * p.front_right_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.front_right_point_x
                 - c_roll * roll_dot * s_pitch * p.front_right_point_x);
-    let t660 = -roll_dot * s_roll * p.front_left_point_y
+    let t666 = -roll_dot * s_roll * p.front_left_point_y
         + (-c_roll * roll_dot * c_pitch * p.front_left_point_z
                 + s_roll * pitch_dot * s_pitch * p.front_left_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.front_left_point_x
                 - c_roll * roll_dot * s_pitch * p.front_left_point_x);
-    let t661 = t218 - t221 + c_roll * p.rear_right_point_y;
-    let t662 = t222 - t225 + c_roll * p.rear_left_point_y;
-    let t663 = t226 - t229 + c_roll * p.front_right_point_y;
-    let t664 = t230 - t233 + c_roll * p.front_left_point_y;
-    let t665 = (w_a2_q3_y * p.a2_q3_inertia_zz * t577 + w_a2_q3_z * p.a2_q3_inertia_zz * t570)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t577 + w_a2_q3_z * p.a2_q3_inertia_yy * t570);
-    let t666 = p.a2_q3_mass * p.a2_q3_com_x * t598
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t582 + w_a2_q3_x * p.a2_q3_inertia_yy * t570)
-                + p.a2_q3_inertia_zz * t597);
-    let t667 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t568 + w_a2_q2_z * p.a2_q2_inertia_zz * t570)
-            - (w_a2_q2_y * p.a2_q2_inertia_yy * t568 + w_a2_q2_z * p.a2_q2_inertia_yy * t570))
-        + (c_a2_q3 * t665 + s_a2_q3 * t666);
-    let t668 = (p.a2_q2_mass * p.a2_q2_com_x * t596
-            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t576 + w_a2_q2_x * p.a2_q2_inertia_yy * t570)
-                    + p.a2_q2_inertia_zz * t595))
-        + ((-s_a2_q3 * t665 + c_a2_q3 * t666) + p.a2_q3_origin_x * p.a2_q3_mass * t598);
-    let t669 = (-p.a2_q1_mass * p.a2_q1_com_z * t593
-            + (-(w_a2_q1_z * p.a2_q1_inertia_yy * t570 - w_a2_q1_y * p.a2_q1_inertia_yy * t554)
-                    + p.a2_q1_inertia_xx * t592))
-        + ((c_a2_q2 * t667 + s_a2_q2 * t668) - p.a2_q2_origin_z * t599);
-    let t670 = -p.a2_q3_mass * p.a2_q3_com_x * t584
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t582 + w_a2_q3_x * p.a2_q3_inertia_zz * t577)
-                + p.a2_q3_inertia_yy * t566);
-    let t671 = (-p.a2_q2_mass * p.a2_q2_com_x * t586
-            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t576 + w_a2_q2_x * p.a2_q2_inertia_zz * t568)
-                    + p.a2_q2_inertia_yy * t566))
-        + (t670 - p.a2_q3_origin_x * t587);
-    let t672 = (p.a2_q1_mass * p.a2_q1_com_z * t567
-            + ((w_a2_q1_z * p.a2_q1_inertia_xx * t553 - w_a2_q1_x * p.a2_q1_inertia_xx * t554)
-                    + p.a2_q1_inertia_yy * t566))
-        + (t671 + p.a2_q2_origin_z * t589);
-    let t673 = (w_a1_q3_y * p.a1_q3_inertia_zz * t622 + w_a1_q3_z * p.a1_q3_inertia_zz * t616)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t622 + w_a1_q3_z * p.a1_q3_inertia_yy * t616);
-    let t674 = p.a1_q3_mass * p.a1_q3_com_x * t643
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t627 + w_a1_q3_x * p.a1_q3_inertia_yy * t616)
-                + p.a1_q3_inertia_zz * t642);
-    let t675 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t614 + w_a1_q2_z * p.a1_q2_inertia_zz * t616)
-            - (w_a1_q2_y * p.a1_q2_inertia_yy * t614 + w_a1_q2_z * p.a1_q2_inertia_yy * t616))
-        + (c_a1_q3 * t673 + s_a1_q3 * t674);
-    let t676 = (p.a1_q2_mass * p.a1_q2_com_x * t641
-            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t621 + w_a1_q2_x * p.a1_q2_inertia_yy * t616)
-                    + p.a1_q2_inertia_zz * t640))
-        + ((-s_a1_q3 * t673 + c_a1_q3 * t674) + p.a1_q3_origin_x * p.a1_q3_mass * t643);
-    let t677 = (-p.a1_q1_mass * p.a1_q1_com_z * t638
-            + (-(w_a1_q1_z * p.a1_q1_inertia_yy * t616 - w_a1_q1_y * p.a1_q1_inertia_yy * t554)
-                    + p.a1_q1_inertia_xx * t637))
-        + ((c_a1_q2 * t675 + s_a1_q2 * t676) - p.a1_q2_origin_z * t644);
-    let t678 = -p.a1_q3_mass * p.a1_q3_com_x * t629
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t627 + w_a1_q3_x * p.a1_q3_inertia_zz * t622)
-                + p.a1_q3_inertia_yy * t612);
-    let t679 = (-p.a1_q2_mass * p.a1_q2_com_x * t631
-            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t621 + w_a1_q2_x * p.a1_q2_inertia_zz * t614)
-                    + p.a1_q2_inertia_yy * t612))
-        + (t678 - p.a1_q3_origin_x * t632);
-    let t680 = (p.a1_q1_mass * p.a1_q1_com_z * t613
-            + ((w_a1_q1_z * p.a1_q1_inertia_xx * t603 - w_a1_q1_x * p.a1_q1_inertia_xx * t554)
-                    + p.a1_q1_inertia_yy * t612))
-        + (t679 + p.a1_q2_origin_z * t634);
-    let t681 = ((((w_platform_z * p.platform_inertia_xx * t551
-                        - w_platform_x * p.platform_inertia_xx * t554)
-                    - (w_platform_z * p.platform_inertia_zz * t551
-                            - w_platform_x * p.platform_inertia_zz * t554))
-                + p.platform_inertia_yy * t273)
-            + ((s_a2_q1 * t669 + c_a2_q1 * t672) + (p.a2_mount_z * t601 - p.a2_mount_x * t648)))
-        + ((s_a1_q1 * t677 + c_a1_q1 * t680) + (p.a1_mount_z * t646 - p.a1_mount_x * t649));
-    let t682 = ((w_a2_q1_y * p.a2_q1_inertia_yy * t553 + w_a2_q1_x * p.a2_q1_inertia_yy * t570)
-            - (w_a2_q1_y * p.a2_q1_inertia_xx * t553 + w_a2_q1_x * p.a2_q1_inertia_xx * t570))
-        + (c_a2_q2 * t668 - s_a2_q2 * t667);
-    let t683 = ((w_a1_q1_y * p.a1_q1_inertia_yy * t603 + w_a1_q1_x * p.a1_q1_inertia_yy * t616)
-            - (w_a1_q1_y * p.a1_q1_inertia_xx * t603 + w_a1_q1_x * p.a1_q1_inertia_xx * t616))
-        + (c_a1_q2 * t676 - s_a1_q2 * t675);
-    let t684 = ((((w_platform_y * p.platform_inertia_yy * t551
+    let t667 = t224 - t227 + c_roll * p.rear_right_point_y;
+    let t668 = t228 - t231 + c_roll * p.rear_left_point_y;
+    let t669 = t232 - t235 + c_roll * p.front_right_point_y;
+    let t670 = t236 - t239 + c_roll * p.front_left_point_y;
+    let t671 = (w_a2_q3_y * p.a2_q3_inertia_zz * t583 + w_a2_q3_z * p.a2_q3_inertia_zz * t576)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t583 + w_a2_q3_z * p.a2_q3_inertia_yy * t576);
+    let t672 = p.a2_q3_mass * p.a2_q3_com_x * t604
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t588 + w_a2_q3_x * p.a2_q3_inertia_yy * t576)
+                + p.a2_q3_inertia_zz * t603);
+    let t673 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t574 + w_a2_q2_z * p.a2_q2_inertia_zz * t576)
+            - (w_a2_q2_y * p.a2_q2_inertia_yy * t574 + w_a2_q2_z * p.a2_q2_inertia_yy * t576))
+        + (c_a2_q3 * t671 + s_a2_q3 * t672);
+    let t674 = (p.a2_q2_mass * p.a2_q2_com_x * t602
+            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t582 + w_a2_q2_x * p.a2_q2_inertia_yy * t576)
+                    + p.a2_q2_inertia_zz * t601))
+        + ((-s_a2_q3 * t671 + c_a2_q3 * t672) + p.a2_q3_origin_x * p.a2_q3_mass * t604);
+    let t675 = (-p.a2_q1_mass * p.a2_q1_com_z * t599
+            + (-(w_a2_q1_z * p.a2_q1_inertia_yy * t576 - w_a2_q1_y * p.a2_q1_inertia_yy * t560)
+                    + p.a2_q1_inertia_xx * t598))
+        + ((c_a2_q2 * t673 + s_a2_q2 * t674) - p.a2_q2_origin_z * t605);
+    let t676 = -p.a2_q3_mass * p.a2_q3_com_x * t590
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t588 + w_a2_q3_x * p.a2_q3_inertia_zz * t583)
+                + p.a2_q3_inertia_yy * t572);
+    let t677 = (-p.a2_q2_mass * p.a2_q2_com_x * t592
+            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t582 + w_a2_q2_x * p.a2_q2_inertia_zz * t574)
+                    + p.a2_q2_inertia_yy * t572))
+        + (t676 - p.a2_q3_origin_x * t593);
+    let t678 = (p.a2_q1_mass * p.a2_q1_com_z * t573
+            + ((w_a2_q1_z * p.a2_q1_inertia_xx * t559 - w_a2_q1_x * p.a2_q1_inertia_xx * t560)
+                    + p.a2_q1_inertia_yy * t572))
+        + (t677 + p.a2_q2_origin_z * t595);
+    let t679 = (w_a1_q3_y * p.a1_q3_inertia_zz * t628 + w_a1_q3_z * p.a1_q3_inertia_zz * t622)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t628 + w_a1_q3_z * p.a1_q3_inertia_yy * t622);
+    let t680 = p.a1_q3_mass * p.a1_q3_com_x * t649
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t633 + w_a1_q3_x * p.a1_q3_inertia_yy * t622)
+                + p.a1_q3_inertia_zz * t648);
+    let t681 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t620 + w_a1_q2_z * p.a1_q2_inertia_zz * t622)
+            - (w_a1_q2_y * p.a1_q2_inertia_yy * t620 + w_a1_q2_z * p.a1_q2_inertia_yy * t622))
+        + (c_a1_q3 * t679 + s_a1_q3 * t680);
+    let t682 = (p.a1_q2_mass * p.a1_q2_com_x * t647
+            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t627 + w_a1_q2_x * p.a1_q2_inertia_yy * t622)
+                    + p.a1_q2_inertia_zz * t646))
+        + ((-s_a1_q3 * t679 + c_a1_q3 * t680) + p.a1_q3_origin_x * p.a1_q3_mass * t649);
+    let t683 = (-p.a1_q1_mass * p.a1_q1_com_z * t644
+            + (-(w_a1_q1_z * p.a1_q1_inertia_yy * t622 - w_a1_q1_y * p.a1_q1_inertia_yy * t560)
+                    + p.a1_q1_inertia_xx * t643))
+        + ((c_a1_q2 * t681 + s_a1_q2 * t682) - p.a1_q2_origin_z * t650);
+    let t684 = -p.a1_q3_mass * p.a1_q3_com_x * t635
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t633 + w_a1_q3_x * p.a1_q3_inertia_zz * t628)
+                + p.a1_q3_inertia_yy * t618);
+    let t685 = (-p.a1_q2_mass * p.a1_q2_com_x * t637
+            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t627 + w_a1_q2_x * p.a1_q2_inertia_zz * t620)
+                    + p.a1_q2_inertia_yy * t618))
+        + (t684 - p.a1_q3_origin_x * t638);
+    let t686 = (p.a1_q1_mass * p.a1_q1_com_z * t619
+            + ((w_a1_q1_z * p.a1_q1_inertia_xx * t609 - w_a1_q1_x * p.a1_q1_inertia_xx * t560)
+                    + p.a1_q1_inertia_yy * t618))
+        + (t685 + p.a1_q2_origin_z * t640);
+    let t687 = ((((w_platform_z * p.platform_inertia_xx * t557
+                        - w_platform_x * p.platform_inertia_xx * t560)
+                    - (w_platform_z * p.platform_inertia_zz * t557
+                            - w_platform_x * p.platform_inertia_zz * t560))
+                + p.platform_inertia_yy * t279)
+            + ((s_a2_q1 * t675 + c_a2_q1 * t678) + (p.a2_mount_z * t607 - p.a2_mount_x * t654)))
+        + ((s_a1_q1 * t683 + c_a1_q1 * t686) + (p.a1_mount_z * t652 - p.a1_mount_x * t655));
+    let t688 = ((w_a2_q1_y * p.a2_q1_inertia_yy * t559 + w_a2_q1_x * p.a2_q1_inertia_yy * t576)
+            - (w_a2_q1_y * p.a2_q1_inertia_xx * t559 + w_a2_q1_x * p.a2_q1_inertia_xx * t576))
+        + (c_a2_q2 * t674 - s_a2_q2 * t673);
+    let t689 = ((w_a1_q1_y * p.a1_q1_inertia_yy * t609 + w_a1_q1_x * p.a1_q1_inertia_yy * t622)
+            - (w_a1_q1_y * p.a1_q1_inertia_xx * t609 + w_a1_q1_x * p.a1_q1_inertia_xx * t622))
+        + (c_a1_q2 * t682 - s_a1_q2 * t681);
+    let t690 = ((((w_platform_y * p.platform_inertia_yy * t557
                         + yaw_dot * c_roll * w_platform_x * p.platform_inertia_yy)
-                    - (w_platform_y * p.platform_inertia_xx * t551
+                    - (w_platform_y * p.platform_inertia_xx * t557
                             + yaw_dot * c_roll * w_platform_x * p.platform_inertia_xx))
-                + p.platform_inertia_zz * t559)
-            + (t682 + (p.a2_mount_x * t652 - p.a2_mount_y * t601)))
-        + (t683 + (p.a1_mount_x * t653 - p.a1_mount_y * t646));
-    let t685 = ((((yaw_dot * c_roll * w_platform_z * p.platform_inertia_zz
-                        - w_platform_y * p.platform_inertia_zz * t554)
+                + p.platform_inertia_zz * t565)
+            + (t688 + (p.a2_mount_x * t658 - p.a2_mount_y * t607)))
+        + (t689 + (p.a1_mount_x * t659 - p.a1_mount_y * t652));
+    let t691 = ((((yaw_dot * c_roll * w_platform_z * p.platform_inertia_zz
+                        - w_platform_y * p.platform_inertia_zz * t560)
                     - (yaw_dot * c_roll * w_platform_z * p.platform_inertia_yy
-                            - w_platform_y * p.platform_inertia_yy * t554))
-                + p.platform_inertia_xx * t563)
-            + ((c_a2_q1 * t669 - s_a2_q1 * t672) + (p.a2_mount_y * t648 - p.a2_mount_z * t652)))
-        + ((c_a1_q1 * t677 - s_a1_q1 * t680) + (p.a1_mount_y * t649 - p.a1_mount_z * t653));
-    let t686 = t8 * p.rear_right_damping * deflection_rate_rear_right;
-    let t687 = t6 * p.rear_left_damping * deflection_rate_rear_left;
-    let t688 = t4 * p.front_right_damping * deflection_rate_front_right;
-    let t689 = t2 * p.front_left_damping * deflection_rate_front_left;
-    let t690 = t9 * p.rear_right_damping * deflection_rate_rear_right;
-    let t691 = c_roll * p.rear_right_point_y * p.rear_right_damping;
-    let t692 = t7 * p.rear_left_damping * deflection_rate_rear_left;
-    let t693 = c_roll * p.rear_left_point_y * p.rear_left_damping;
-    let t694 = t5 * p.front_right_damping * deflection_rate_front_right;
-    let t695 = c_roll * p.front_right_point_y * p.front_right_damping;
-    let t696 = t3 * p.front_left_damping * deflection_rate_front_left;
-    let t697 = c_roll * p.front_left_point_y * p.front_left_damping;
-    let t698 = p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_x;
-    let t699 = p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_z;
-    let t700 = p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_x;
-    let t701 = p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_z;
-    let t702 = p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_x;
-    let t703 = p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_z;
-    let t704 = p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_x;
-    let t705 = p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_z;
-    let t706 = p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right;
-    let t707 = p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left;
-    let t708 = p.front_right_point_x * p.front_right_stiffness * deflection_front_right;
-    let t709 = p.front_left_point_x * p.front_left_stiffness * deflection_front_left;
-    let t710 = p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right;
-    let t711 = p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left;
-    let t712 = p.front_right_point_z * p.front_right_stiffness * deflection_front_right;
-    let t713 = p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
-    let t714 = -t284 - t285;
-    let t715 = -t0 - t1;
-    let t716 = w_platform_x * p.a2_mount_x;
-    let t717 = t716 - p.a2_mount_z * t715;
-    let t718 = t278 + pitch_dot * t715;
-    let t719 = (w_platform_y * p.a2_mount_y * t715 - (t241 + w_platform_z * t717))
-        + (t714 - p.a2_mount_y * t718);
-    let t720 = -t235 + (-t279 - t280);
-    let t721 = ((w_platform_x * t32 - w_platform_x * w_platform_z * p.a2_mount_y)
-            - (t36 * t715 + w_platform_x * p.a2_mount_y * t715))
-        + (p.a2_mount_x * t718 - p.a2_mount_z * t720);
-    let t722 = c_a2_q1 * t719 + s_a2_q1 * t721;
-    let t723 = -a2_q1_dot * c_a2_q1 * t715 - s_a2_q1 * t720;
-    let t724 = (c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t715
+                            - w_platform_y * p.platform_inertia_yy * t560))
+                + p.platform_inertia_xx * t569)
+            + ((c_a2_q1 * t675 - s_a2_q1 * t678) + (p.a2_mount_y * t654 - p.a2_mount_z * t658)))
+        + ((c_a1_q1 * t683 - s_a1_q1 * t686) + (p.a1_mount_y * t655 - p.a1_mount_z * t659));
+    let t692 = t8 * p.rear_right_damping * deflection_rate_rear_right;
+    let t693 = t6 * p.rear_left_damping * deflection_rate_rear_left;
+    let t694 = t4 * p.front_right_damping * deflection_rate_front_right;
+    let t695 = t2 * p.front_left_damping * deflection_rate_front_left;
+    let t696 = t9 * p.rear_right_damping * deflection_rate_rear_right;
+    let t697 = c_roll * p.rear_right_point_y * p.rear_right_damping;
+    let t698 = t7 * p.rear_left_damping * deflection_rate_rear_left;
+    let t699 = c_roll * p.rear_left_point_y * p.rear_left_damping;
+    let t700 = t5 * p.front_right_damping * deflection_rate_front_right;
+    let t701 = c_roll * p.front_right_point_y * p.front_right_damping;
+    let t702 = t3 * p.front_left_damping * deflection_rate_front_left;
+    let t703 = c_roll * p.front_left_point_y * p.front_left_damping;
+    let t704 = p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_x;
+    let t705 = p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_z;
+    let t706 = p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_x;
+    let t707 = p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_z;
+    let t708 = p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_x;
+    let t709 = p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_z;
+    let t710 = p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_x;
+    let t711 = p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_z;
+    let t712 = p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right;
+    let t713 = p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left;
+    let t714 = p.front_right_point_x * p.front_right_stiffness * deflection_front_right;
+    let t715 = p.front_left_point_x * p.front_left_stiffness * deflection_front_left;
+    let t716 = p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right;
+    let t717 = p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left;
+    let t718 = p.front_right_point_z * p.front_right_stiffness * deflection_front_right;
+    let t719 = p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
+    let t720 = -t290 - t291;
+    let t721 = -t0 - t1;
+    let t722 = w_platform_x * p.a2_mount_x;
+    let t723 = t722 - p.a2_mount_z * t721;
+    let t724 = t284 + pitch_dot * t721;
+    let t725 = (w_platform_y * p.a2_mount_y * t721 - (t247 + w_platform_z * t723))
+        + (t720 - p.a2_mount_y * t724);
+    let t726 = -t241 + (-t285 - t286);
+    let t727 = ((w_platform_x * t32 - w_platform_x * w_platform_z * p.a2_mount_y)
+            - (t36 * t721 + w_platform_x * p.a2_mount_y * t721))
+        + (p.a2_mount_x * t724 - p.a2_mount_z * t726);
+    let t728 = c_a2_q1 * t725 + s_a2_q1 * t727;
+    let t729 = -a2_q1_dot * c_a2_q1 * t721 - s_a2_q1 * t726;
+    let t730 = (c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t721
             + w_platform_x * w_a2_q1_x * p.a2_q1_com_z)
-        + (t722 + p.a2_q1_com_z * t723);
-    let t725 = w_platform_x * c_a2_q2;
-    let t726 = c_a2_q1 * s_a2_q2 * t715 + t725;
-    let t727 = (c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t715
+        + (t728 + p.a2_q1_com_z * t729);
+    let t731 = w_platform_x * c_a2_q2;
+    let t732 = c_a2_q1 * s_a2_q2 * t721 + t731;
+    let t733 = (c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t721
             + w_platform_x * w_a2_q1_x * p.a2_q2_origin_z)
-        + (t722 + p.a2_q2_origin_z * t723);
-    let t728 = ((t33 * t715 + w_platform_x * t717) + w_platform_x * w_platform_y * p.a2_mount_y)
-        + (t283 + p.a2_mount_y * t720);
-    let t729 = (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z * t715
-            - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z * t715)
-        + t728;
-    let t730 = c_a2_q2 * t727 - s_a2_q2 * t729;
-    let t731 = w_platform_x * s_a2_q2;
-    let t732 = c_a2_q1 * c_a2_q2 * t715 - t731;
-    let t733 = s_a2_q3 * t732 + c_a2_q3 * t726;
-    let t734 = t730
-        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t726
-                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x * t715);
-    let t735 = s_a2_q2 * t727 + c_a2_q2 * t729;
-    let t736 = (w_a2_q2_z * p.a2_q3_origin_x * t732 + w_a2_q2_x * p.a2_q3_origin_x * t726)
-        + (t735 - p.a2_q3_origin_x * t723);
-    let t737 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t733
-            + 2.0 * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x * t715)
-        + (c_a2_q3 * t734 - s_a2_q3 * t736);
-    let t738 = c_a2_q3 * t732 - s_a2_q3 * t726;
-    let t739 = (w_a2_q3_z * p.a2_q3_com_x * t738 + w_a2_q3_x * p.a2_q3_com_x * t733)
-        + ((s_a2_q3 * t734 + c_a2_q3 * t736) - p.a2_q3_com_x * t723);
-    let t740 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t726
-                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x * t715)
-            + t730)
-        + (c_a2_q3 * p.a2_q3_mass * t737 + s_a2_q3 * p.a2_q3_mass * t739);
-    let t741 = (w_a2_q2_z * p.a2_q2_com_x * t732 + w_a2_q2_x * p.a2_q2_com_x * t726)
-        + (t735 - p.a2_q2_com_x * t723);
-    let t742 = c_a2_q3 * p.a2_q3_mass * t739 - s_a2_q3 * p.a2_q3_mass * t737;
-    let t743 = p.a2_q2_mass * t741 + t742;
-    let t744 = c_a2_q2 * t740 + s_a2_q2 * t743;
-    let t745 = p.a2_q1_mass * t724 + t744;
-    let t746 = c_a2_q1 * t721 - s_a2_q1 * t719;
-    let t747 = -a2_q1_dot * s_a2_q1 * t715 + c_a2_q1 * t720;
-    let t748 = (w_platform_x * w_a2_q1_y * p.a2_q1_com_z
-            - s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t715)
-        + (t746 - p.a2_q1_com_z * t747);
-    let t749 = (w_platform_x * w_a2_q1_y * p.a2_q2_origin_z
-            - s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t715)
-        + (t746 - p.a2_q2_origin_z * t747);
-    let t750 = a2_q2_dot * t732 + (s_a2_q2 * t747 + c_a2_q2 * t718);
-    let t751 = (w_a2_q2_y * p.a2_q2_com_x * t732 - s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x * t715)
-        + (t749 + p.a2_q2_com_x * t750);
-    let t752 = a2_q3_dot * t738
-        + (s_a2_q3 * (-a2_q2_dot * t726 + (c_a2_q2 * t747 - s_a2_q2 * t718)) + c_a2_q3 * t750);
-    let t753 = (w_a2_q3_y * p.a2_q3_com_x * t738 - s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x * t715)
-        + (((w_a2_q2_y * p.a2_q3_origin_x * t732
-                        - s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x * t715)
-                    + (t749 + p.a2_q3_origin_x * t750))
-                + p.a2_q3_com_x * t752);
-    let t754 = p.a2_q2_mass * t751 + p.a2_q3_mass * t753;
-    let t755 = p.a2_q1_mass * t748 + t754;
-    let t756 = c_a2_q1 * t745 - s_a2_q1 * t755;
-    let t757 = w_platform_x * p.a1_mount_x;
-    let t758 = t757 - p.a1_mount_z * t715;
-    let t759 = (w_platform_y * p.a1_mount_y * t715 - (t236 + w_platform_z * t758))
-        + (t714 - p.a1_mount_y * t718);
-    let t760 = ((w_platform_x * t12 - w_platform_x * w_platform_z * p.a1_mount_y)
-            - (t16 * t715 + w_platform_x * p.a1_mount_y * t715))
-        + (p.a1_mount_x * t718 - p.a1_mount_z * t720);
-    let t761 = c_a1_q1 * t759 + s_a1_q1 * t760;
-    let t762 = -a1_q1_dot * c_a1_q1 * t715 - s_a1_q1 * t720;
-    let t763 = (c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t715
+        + (t728 + p.a2_q2_origin_z * t729);
+    let t734 = ((t33 * t721 + w_platform_x * t723) + w_platform_x * w_platform_y * p.a2_mount_y)
+        + (t289 + p.a2_mount_y * t726);
+    let t735 = (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z * t721
+            - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z * t721)
+        + t734;
+    let t736 = c_a2_q2 * t733 - s_a2_q2 * t735;
+    let t737 = w_platform_x * s_a2_q2;
+    let t738 = c_a2_q1 * c_a2_q2 * t721 - t737;
+    let t739 = s_a2_q3 * t738 + c_a2_q3 * t732;
+    let t740 = t736
+        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t732
+                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x * t721);
+    let t741 = s_a2_q2 * t733 + c_a2_q2 * t735;
+    let t742 = (w_a2_q2_z * p.a2_q3_origin_x * t738 + w_a2_q2_x * p.a2_q3_origin_x * t732)
+        + (t741 - p.a2_q3_origin_x * t729);
+    let t743 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t739
+            + 2.0 * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x * t721)
+        + (c_a2_q3 * t740 - s_a2_q3 * t742);
+    let t744 = c_a2_q3 * t738 - s_a2_q3 * t732;
+    let t745 = (w_a2_q3_z * p.a2_q3_com_x * t744 + w_a2_q3_x * p.a2_q3_com_x * t739)
+        + ((s_a2_q3 * t740 + c_a2_q3 * t742) - p.a2_q3_com_x * t729);
+    let t746 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t732
+                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x * t721)
+            + t736)
+        + (c_a2_q3 * p.a2_q3_mass * t743 + s_a2_q3 * p.a2_q3_mass * t745);
+    let t747 = (w_a2_q2_z * p.a2_q2_com_x * t738 + w_a2_q2_x * p.a2_q2_com_x * t732)
+        + (t741 - p.a2_q2_com_x * t729);
+    let t748 = c_a2_q3 * p.a2_q3_mass * t745 - s_a2_q3 * p.a2_q3_mass * t743;
+    let t749 = p.a2_q2_mass * t747 + t748;
+    let t750 = c_a2_q2 * t746 + s_a2_q2 * t749;
+    let t751 = p.a2_q1_mass * t730 + t750;
+    let t752 = c_a2_q1 * t727 - s_a2_q1 * t725;
+    let t753 = -a2_q1_dot * s_a2_q1 * t721 + c_a2_q1 * t726;
+    let t754 = (w_platform_x * w_a2_q1_y * p.a2_q1_com_z
+            - s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t721)
+        + (t752 - p.a2_q1_com_z * t753);
+    let t755 = (w_platform_x * w_a2_q1_y * p.a2_q2_origin_z
+            - s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t721)
+        + (t752 - p.a2_q2_origin_z * t753);
+    let t756 = a2_q2_dot * t738 + (s_a2_q2 * t753 + c_a2_q2 * t724);
+    let t757 = (w_a2_q2_y * p.a2_q2_com_x * t738 - s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x * t721)
+        + (t755 + p.a2_q2_com_x * t756);
+    let t758 = a2_q3_dot * t744
+        + (s_a2_q3 * (-a2_q2_dot * t732 + (c_a2_q2 * t753 - s_a2_q2 * t724)) + c_a2_q3 * t756);
+    let t759 = (w_a2_q3_y * p.a2_q3_com_x * t744 - s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x * t721)
+        + (((w_a2_q2_y * p.a2_q3_origin_x * t738
+                        - s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x * t721)
+                    + (t755 + p.a2_q3_origin_x * t756))
+                + p.a2_q3_com_x * t758);
+    let t760 = p.a2_q2_mass * t757 + p.a2_q3_mass * t759;
+    let t761 = p.a2_q1_mass * t754 + t760;
+    let t762 = c_a2_q1 * t751 - s_a2_q1 * t761;
+    let t763 = w_platform_x * p.a1_mount_x;
+    let t764 = t763 - p.a1_mount_z * t721;
+    let t765 = (w_platform_y * p.a1_mount_y * t721 - (t242 + w_platform_z * t764))
+        + (t720 - p.a1_mount_y * t724);
+    let t766 = ((w_platform_x * t12 - w_platform_x * w_platform_z * p.a1_mount_y)
+            - (t16 * t721 + w_platform_x * p.a1_mount_y * t721))
+        + (p.a1_mount_x * t724 - p.a1_mount_z * t726);
+    let t767 = c_a1_q1 * t765 + s_a1_q1 * t766;
+    let t768 = -a1_q1_dot * c_a1_q1 * t721 - s_a1_q1 * t726;
+    let t769 = (c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t721
             + w_platform_x * w_a1_q1_x * p.a1_q1_com_z)
-        + (t761 + p.a1_q1_com_z * t762);
-    let t764 = w_platform_x * c_a1_q2;
-    let t765 = c_a1_q1 * s_a1_q2 * t715 + t764;
-    let t766 = (c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t715
+        + (t767 + p.a1_q1_com_z * t768);
+    let t770 = w_platform_x * c_a1_q2;
+    let t771 = c_a1_q1 * s_a1_q2 * t721 + t770;
+    let t772 = (c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t721
             + w_platform_x * w_a1_q1_x * p.a1_q2_origin_z)
-        + (t761 + p.a1_q2_origin_z * t762);
-    let t767 = ((t13 * t715 + w_platform_x * t758) + w_platform_x * w_platform_y * p.a1_mount_y)
-        + (t283 + p.a1_mount_y * t720);
-    let t768 = (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z * t715
-            - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z * t715)
-        + t767;
-    let t769 = c_a1_q2 * t766 - s_a1_q2 * t768;
-    let t770 = w_platform_x * s_a1_q2;
-    let t771 = c_a1_q1 * c_a1_q2 * t715 - t770;
-    let t772 = s_a1_q3 * t771 + c_a1_q3 * t765;
-    let t773 = t769
-        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t765
-                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x * t715);
-    let t774 = s_a1_q2 * t766 + c_a1_q2 * t768;
-    let t775 = (w_a1_q2_z * p.a1_q3_origin_x * t771 + w_a1_q2_x * p.a1_q3_origin_x * t765)
-        + (t774 - p.a1_q3_origin_x * t762);
-    let t776 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t772
-            + 2.0 * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x * t715)
-        + (c_a1_q3 * t773 - s_a1_q3 * t775);
-    let t777 = c_a1_q3 * t771 - s_a1_q3 * t765;
-    let t778 = (w_a1_q3_z * p.a1_q3_com_x * t777 + w_a1_q3_x * p.a1_q3_com_x * t772)
-        + ((s_a1_q3 * t773 + c_a1_q3 * t775) - p.a1_q3_com_x * t762);
-    let t779 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t765
-                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x * t715)
-            + t769)
-        + (c_a1_q3 * p.a1_q3_mass * t776 + s_a1_q3 * p.a1_q3_mass * t778);
-    let t780 = (w_a1_q2_z * p.a1_q2_com_x * t771 + w_a1_q2_x * p.a1_q2_com_x * t765)
-        + (t774 - p.a1_q2_com_x * t762);
-    let t781 = c_a1_q3 * p.a1_q3_mass * t778 - s_a1_q3 * p.a1_q3_mass * t776;
-    let t782 = p.a1_q2_mass * t780 + t781;
-    let t783 = c_a1_q2 * t779 + s_a1_q2 * t782;
-    let t784 = p.a1_q1_mass * t763 + t783;
-    let t785 = c_a1_q1 * t760 - s_a1_q1 * t759;
-    let t786 = -a1_q1_dot * s_a1_q1 * t715 + c_a1_q1 * t720;
-    let t787 = (w_platform_x * w_a1_q1_y * p.a1_q1_com_z
-            - s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t715)
-        + (t785 - p.a1_q1_com_z * t786);
-    let t788 = (w_platform_x * w_a1_q1_y * p.a1_q2_origin_z
-            - s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t715)
-        + (t785 - p.a1_q2_origin_z * t786);
-    let t789 = a1_q2_dot * t771 + (s_a1_q2 * t786 + c_a1_q2 * t718);
-    let t790 = (w_a1_q2_y * p.a1_q2_com_x * t771 - s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x * t715)
-        + (t788 + p.a1_q2_com_x * t789);
-    let t791 = a1_q3_dot * t777
-        + (s_a1_q3 * (-a1_q2_dot * t765 + (c_a1_q2 * t786 - s_a1_q2 * t718)) + c_a1_q3 * t789);
-    let t792 = (w_a1_q3_y * p.a1_q3_com_x * t777 - s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x * t715)
-        + (((w_a1_q2_y * p.a1_q3_origin_x * t771
-                        - s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x * t715)
-                    + (t788 + p.a1_q3_origin_x * t789))
-                + p.a1_q3_com_x * t791);
-    let t793 = p.a1_q2_mass * t790 + p.a1_q3_mass * t792;
-    let t794 = p.a1_q1_mass * t787 + t793;
-    let t795 = c_a1_q1 * t784 - s_a1_q1 * t794;
-    let t796 = (p.platform_mass * t714 + t756) + t795;
-    let t797 = p.a2_q1_mass * (t728
-            + (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z * t715
-                    - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z * t715))
-        + (c_a2_q2 * t743 - s_a2_q2 * t740);
-    let t798 = p.a1_q1_mass * (t767
-            + (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z * t715
-                    - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z * t715))
-        + (c_a1_q2 * t782 - s_a1_q2 * t779);
-    let t799 = (t354 + t797) + t798;
-    let t800 = (-t459 + c_pitch * t796) + (t458 + s_pitch * t799);
-    let t801 = s_a2_q1 * t745 + c_a2_q1 * t755;
-    let t802 = s_a1_q1 * t784 + c_a1_q1 * t794;
-    let t803 = t801 + t802;
-    let t804 = (-t456 + c_pitch * t799) - (t455 + s_pitch * t796);
-    let t805 = c_roll * t803 - s_roll * t804;
-    let t806 = (s_pitch * roll_dot * s_roll * p.rear_right_point_z
+        + (t767 + p.a1_q2_origin_z * t768);
+    let t773 = ((t13 * t721 + w_platform_x * t764) + w_platform_x * w_platform_y * p.a1_mount_y)
+        + (t289 + p.a1_mount_y * t726);
+    let t774 = (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z * t721
+            - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z * t721)
+        + t773;
+    let t775 = c_a1_q2 * t772 - s_a1_q2 * t774;
+    let t776 = w_platform_x * s_a1_q2;
+    let t777 = c_a1_q1 * c_a1_q2 * t721 - t776;
+    let t778 = s_a1_q3 * t777 + c_a1_q3 * t771;
+    let t779 = t775
+        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t771
+                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x * t721);
+    let t780 = s_a1_q2 * t772 + c_a1_q2 * t774;
+    let t781 = (w_a1_q2_z * p.a1_q3_origin_x * t777 + w_a1_q2_x * p.a1_q3_origin_x * t771)
+        + (t780 - p.a1_q3_origin_x * t768);
+    let t782 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t778
+            + 2.0 * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x * t721)
+        + (c_a1_q3 * t779 - s_a1_q3 * t781);
+    let t783 = c_a1_q3 * t777 - s_a1_q3 * t771;
+    let t784 = (w_a1_q3_z * p.a1_q3_com_x * t783 + w_a1_q3_x * p.a1_q3_com_x * t778)
+        + ((s_a1_q3 * t779 + c_a1_q3 * t781) - p.a1_q3_com_x * t768);
+    let t785 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t771
+                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x * t721)
+            + t775)
+        + (c_a1_q3 * p.a1_q3_mass * t782 + s_a1_q3 * p.a1_q3_mass * t784);
+    let t786 = (w_a1_q2_z * p.a1_q2_com_x * t777 + w_a1_q2_x * p.a1_q2_com_x * t771)
+        + (t780 - p.a1_q2_com_x * t768);
+    let t787 = c_a1_q3 * p.a1_q3_mass * t784 - s_a1_q3 * p.a1_q3_mass * t782;
+    let t788 = p.a1_q2_mass * t786 + t787;
+    let t789 = c_a1_q2 * t785 + s_a1_q2 * t788;
+    let t790 = p.a1_q1_mass * t769 + t789;
+    let t791 = c_a1_q1 * t766 - s_a1_q1 * t765;
+    let t792 = -a1_q1_dot * s_a1_q1 * t721 + c_a1_q1 * t726;
+    let t793 = (w_platform_x * w_a1_q1_y * p.a1_q1_com_z
+            - s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t721)
+        + (t791 - p.a1_q1_com_z * t792);
+    let t794 = (w_platform_x * w_a1_q1_y * p.a1_q2_origin_z
+            - s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t721)
+        + (t791 - p.a1_q2_origin_z * t792);
+    let t795 = a1_q2_dot * t777 + (s_a1_q2 * t792 + c_a1_q2 * t724);
+    let t796 = (w_a1_q2_y * p.a1_q2_com_x * t777 - s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x * t721)
+        + (t794 + p.a1_q2_com_x * t795);
+    let t797 = a1_q3_dot * t783
+        + (s_a1_q3 * (-a1_q2_dot * t771 + (c_a1_q2 * t792 - s_a1_q2 * t724)) + c_a1_q3 * t795);
+    let t798 = (w_a1_q3_y * p.a1_q3_com_x * t783 - s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x * t721)
+        + (((w_a1_q2_y * p.a1_q3_origin_x * t777
+                        - s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x * t721)
+                    + (t794 + p.a1_q3_origin_x * t795))
+                + p.a1_q3_com_x * t797);
+    let t799 = p.a1_q2_mass * t796 + p.a1_q3_mass * t798;
+    let t800 = p.a1_q1_mass * t793 + t799;
+    let t801 = c_a1_q1 * t790 - s_a1_q1 * t800;
+    let t802 = (p.platform_mass * t720 + t762) + t801;
+    let t803 = p.a2_q1_mass * (t734
+            + (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z * t721
+                    - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z * t721))
+        + (c_a2_q2 * t749 - s_a2_q2 * t746);
+    let t804 = p.a1_q1_mass * (t773
+            + (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z * t721
+                    - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z * t721))
+        + (c_a1_q2 * t788 - s_a1_q2 * t785);
+    let t805 = (t360 + t803) + t804;
+    let t806 = (-t465 + c_pitch * t802) + (t464 + s_pitch * t805);
+    let t807 = s_a2_q1 * t751 + c_a2_q1 * t761;
+    let t808 = s_a1_q1 * t790 + c_a1_q1 * t800;
+    let t809 = t807 + t808;
+    let t810 = (-t462 + c_pitch * t805) - (t461 + s_pitch * t802);
+    let t811 = c_roll * t809 - s_roll * t810;
+    let t812 = (s_pitch * roll_dot * s_roll * p.rear_right_point_z
             - c_pitch * c_roll * pitch_dot * p.rear_right_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.rear_right_point_x
                 - c_pitch * roll_dot * s_roll * p.rear_right_point_x);
-    let t807 = (s_pitch * roll_dot * s_roll * p.rear_left_point_z
+    let t813 = (s_pitch * roll_dot * s_roll * p.rear_left_point_z
             - c_pitch * c_roll * pitch_dot * p.rear_left_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.rear_left_point_x
                 - c_pitch * roll_dot * s_roll * p.rear_left_point_x);
-    let t808 = (s_pitch * roll_dot * s_roll * p.front_right_point_z
+    let t814 = (s_pitch * roll_dot * s_roll * p.front_right_point_z
             - c_pitch * c_roll * pitch_dot * p.front_right_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.front_right_point_x
                 - c_pitch * roll_dot * s_roll * p.front_right_point_x);
-    let t809 = (s_pitch * roll_dot * s_roll * p.front_left_point_z
+    let t815 = (s_pitch * roll_dot * s_roll * p.front_left_point_z
             - c_pitch * c_roll * pitch_dot * p.front_left_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.front_left_point_x
                 - c_pitch * roll_dot * s_roll * p.front_left_point_x);
-    let t810 = -t219 - t220;
-    let t811 = -t223 - t224;
-    let t812 = -t227 - t228;
-    let t813 = -t231 - t232;
-    let t814 = (w_a2_q3_y * p.a2_q3_inertia_zz * t733
-            - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz * t715)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t733 - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy * t715);
-    let t815 = p.a2_q3_mass * p.a2_q3_com_x * t753
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t738
-                    - s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy * t715)
-                + p.a2_q3_inertia_zz * t752);
-    let t816 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t726
-                - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz * t715)
-            - (w_a2_q2_y * p.a2_q2_inertia_yy * t726
-                    - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy * t715))
-        + (c_a2_q3 * t814 + s_a2_q3 * t815);
-    let t817 = (p.a2_q2_mass * p.a2_q2_com_x * t751
-            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t732
-                        - s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy * t715)
-                    + p.a2_q2_inertia_zz * t750))
-        + ((-s_a2_q3 * t814 + c_a2_q3 * t815) + p.a2_q3_origin_x * p.a2_q3_mass * t753);
-    let t818 = (-p.a2_q1_mass * p.a2_q1_com_z * t748
+    let t816 = -t225 - t226;
+    let t817 = -t229 - t230;
+    let t818 = -t233 - t234;
+    let t819 = -t237 - t238;
+    let t820 = (w_a2_q3_y * p.a2_q3_inertia_zz * t739
+            - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz * t721)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t739 - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy * t721);
+    let t821 = p.a2_q3_mass * p.a2_q3_com_x * t759
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t744
+                    - s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy * t721)
+                + p.a2_q3_inertia_zz * t758);
+    let t822 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t732
+                - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz * t721)
+            - (w_a2_q2_y * p.a2_q2_inertia_yy * t732
+                    - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy * t721))
+        + (c_a2_q3 * t820 + s_a2_q3 * t821);
+    let t823 = (p.a2_q2_mass * p.a2_q2_com_x * t757
+            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t738
+                        - s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy * t721)
+                    + p.a2_q2_inertia_zz * t756))
+        + ((-s_a2_q3 * t820 + c_a2_q3 * t821) + p.a2_q3_origin_x * p.a2_q3_mass * t759);
+    let t824 = (-p.a2_q1_mass * p.a2_q1_com_z * t754
             + (-(w_platform_x * w_a2_q1_y * p.a2_q1_inertia_yy
-                        - s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy * t715)
-                    + p.a2_q1_inertia_xx * t747))
-        + ((c_a2_q2 * t816 + s_a2_q2 * t817) - p.a2_q2_origin_z * t754);
-    let t819 = -p.a2_q3_mass * p.a2_q3_com_x * t739
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t738 + w_a2_q3_x * p.a2_q3_inertia_zz * t733)
-                + p.a2_q3_inertia_yy * t723);
-    let t820 = (-p.a2_q2_mass * p.a2_q2_com_x * t741
-            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t732 + w_a2_q2_x * p.a2_q2_inertia_zz * t726)
-                    + p.a2_q2_inertia_yy * t723))
-        + (t819 - p.a2_q3_origin_x * t742);
-    let t821 = (p.a2_q1_mass * p.a2_q1_com_z * t724
-            + ((c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx * t715
+                        - s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy * t721)
+                    + p.a2_q1_inertia_xx * t753))
+        + ((c_a2_q2 * t822 + s_a2_q2 * t823) - p.a2_q2_origin_z * t760);
+    let t825 = -p.a2_q3_mass * p.a2_q3_com_x * t745
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t744 + w_a2_q3_x * p.a2_q3_inertia_zz * t739)
+                + p.a2_q3_inertia_yy * t729);
+    let t826 = (-p.a2_q2_mass * p.a2_q2_com_x * t747
+            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t738 + w_a2_q2_x * p.a2_q2_inertia_zz * t732)
+                    + p.a2_q2_inertia_yy * t729))
+        + (t825 - p.a2_q3_origin_x * t748);
+    let t827 = (p.a2_q1_mass * p.a2_q1_com_z * t730
+            + ((c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx * t721
                         + w_platform_x * w_a2_q1_x * p.a2_q1_inertia_xx)
-                    + p.a2_q1_inertia_yy * t723))
-        + (t820 + p.a2_q2_origin_z * t744);
-    let t822 = (w_a1_q3_y * p.a1_q3_inertia_zz * t772
-            - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz * t715)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t772 - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy * t715);
-    let t823 = p.a1_q3_mass * p.a1_q3_com_x * t792
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t777
-                    - s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy * t715)
-                + p.a1_q3_inertia_zz * t791);
-    let t824 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t765
-                - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz * t715)
-            - (w_a1_q2_y * p.a1_q2_inertia_yy * t765
-                    - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy * t715))
-        + (c_a1_q3 * t822 + s_a1_q3 * t823);
-    let t825 = (p.a1_q2_mass * p.a1_q2_com_x * t790
-            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t771
-                        - s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy * t715)
-                    + p.a1_q2_inertia_zz * t789))
-        + ((-s_a1_q3 * t822 + c_a1_q3 * t823) + p.a1_q3_origin_x * p.a1_q3_mass * t792);
-    let t826 = (-p.a1_q1_mass * p.a1_q1_com_z * t787
+                    + p.a2_q1_inertia_yy * t729))
+        + (t826 + p.a2_q2_origin_z * t750);
+    let t828 = (w_a1_q3_y * p.a1_q3_inertia_zz * t778
+            - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz * t721)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t778 - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy * t721);
+    let t829 = p.a1_q3_mass * p.a1_q3_com_x * t798
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t783
+                    - s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy * t721)
+                + p.a1_q3_inertia_zz * t797);
+    let t830 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t771
+                - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz * t721)
+            - (w_a1_q2_y * p.a1_q2_inertia_yy * t771
+                    - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy * t721))
+        + (c_a1_q3 * t828 + s_a1_q3 * t829);
+    let t831 = (p.a1_q2_mass * p.a1_q2_com_x * t796
+            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t777
+                        - s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy * t721)
+                    + p.a1_q2_inertia_zz * t795))
+        + ((-s_a1_q3 * t828 + c_a1_q3 * t829) + p.a1_q3_origin_x * p.a1_q3_mass * t798);
+    let t832 = (-p.a1_q1_mass * p.a1_q1_com_z * t793
             + (-(w_platform_x * w_a1_q1_y * p.a1_q1_inertia_yy
-                        - s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy * t715)
-                    + p.a1_q1_inertia_xx * t786))
-        + ((c_a1_q2 * t824 + s_a1_q2 * t825) - p.a1_q2_origin_z * t793);
-    let t827 = -p.a1_q3_mass * p.a1_q3_com_x * t778
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t777 + w_a1_q3_x * p.a1_q3_inertia_zz * t772)
-                + p.a1_q3_inertia_yy * t762);
-    let t828 = (-p.a1_q2_mass * p.a1_q2_com_x * t780
-            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t771 + w_a1_q2_x * p.a1_q2_inertia_zz * t765)
-                    + p.a1_q2_inertia_yy * t762))
-        + (t827 - p.a1_q3_origin_x * t781);
-    let t829 = (p.a1_q1_mass * p.a1_q1_com_z * t763
-            + ((c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx * t715
+                        - s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy * t721)
+                    + p.a1_q1_inertia_xx * t792))
+        + ((c_a1_q2 * t830 + s_a1_q2 * t831) - p.a1_q2_origin_z * t799);
+    let t833 = -p.a1_q3_mass * p.a1_q3_com_x * t784
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t783 + w_a1_q3_x * p.a1_q3_inertia_zz * t778)
+                + p.a1_q3_inertia_yy * t768);
+    let t834 = (-p.a1_q2_mass * p.a1_q2_com_x * t786
+            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t777 + w_a1_q2_x * p.a1_q2_inertia_zz * t771)
+                    + p.a1_q2_inertia_yy * t768))
+        + (t833 - p.a1_q3_origin_x * t787);
+    let t835 = (p.a1_q1_mass * p.a1_q1_com_z * t769
+            + ((c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx * t721
                         + w_platform_x * w_a1_q1_x * p.a1_q1_inertia_xx)
-                    + p.a1_q1_inertia_yy * t762))
-        + (t828 + p.a1_q2_origin_z * t783);
-    let t830 = (((w_platform_x * w_platform_x * p.platform_inertia_xx
-                    + w_platform_z * p.platform_inertia_xx * t715)
-                - (w_platform_z * p.platform_inertia_zz * t715
+                    + p.a1_q1_inertia_yy * t768))
+        + (t834 + p.a1_q2_origin_z * t789);
+    let t836 = (((w_platform_x * w_platform_x * p.platform_inertia_xx
+                    + w_platform_z * p.platform_inertia_xx * t721)
+                - (w_platform_z * p.platform_inertia_zz * t721
                         + w_platform_x * w_platform_x * p.platform_inertia_zz))
-            + ((s_a2_q1 * t818 + c_a2_q1 * t821) + (p.a2_mount_z * t756 - p.a2_mount_x * t797)))
-        + ((s_a1_q1 * t826 + c_a1_q1 * t829) + (p.a1_mount_z * t795 - p.a1_mount_x * t798));
-    let t831 = ((c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy * t715
-                - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy * t715)
-            - (c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx * t715
-                    - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx * t715))
-        + (c_a2_q2 * t817 - s_a2_q2 * t816);
-    let t832 = ((c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy * t715
-                - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy * t715)
-            - (c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx * t715
-                    - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx * t715))
-        + (c_a1_q2 * t825 - s_a1_q2 * t824);
-    let t833 = (((w_platform_y * p.platform_inertia_yy * t715
-                    - w_platform_y * p.platform_inertia_xx * t715)
-                + p.platform_inertia_zz * t718)
-            + (t831 + (p.a2_mount_x * t801 - p.a2_mount_y * t756)))
-        + (t832 + (p.a1_mount_x * t802 - p.a1_mount_y * t795));
-    let t834 = (((-t246 + w_platform_x * w_platform_y * p.platform_inertia_zz)
-                + p.platform_inertia_xx * t720)
-            + ((c_a2_q1 * t818 - s_a2_q1 * t821) + (p.a2_mount_y * t797 - p.a2_mount_z * t801)))
-        + ((c_a1_q1 * t826 - s_a1_q1 * t829) + (p.a1_mount_y * t798 - p.a1_mount_z * t802));
-    let t835 = -t237 + (-t291 - t292);
-    let t836 = t247 + (t299 + p.a1_q1_com_z * t835);
-    let t837 = -t17 - t18;
-    let t838 = t238 + (t299 + p.a1_q2_origin_z * t835);
-    let t839 = -2.0 * w_a1_q1_y * p.a1_q2_origin_z * t837
+            + ((s_a2_q1 * t824 + c_a2_q1 * t827) + (p.a2_mount_z * t762 - p.a2_mount_x * t803)))
+        + ((s_a1_q1 * t832 + c_a1_q1 * t835) + (p.a1_mount_z * t801 - p.a1_mount_x * t804));
+    let t837 = ((c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy * t721
+                - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy * t721)
+            - (c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx * t721
+                    - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx * t721))
+        + (c_a2_q2 * t823 - s_a2_q2 * t822);
+    let t838 = ((c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy * t721
+                - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy * t721)
+            - (c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx * t721
+                    - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx * t721))
+        + (c_a1_q2 * t831 - s_a1_q2 * t830);
+    let t839 = (((w_platform_y * p.platform_inertia_yy * t721
+                    - w_platform_y * p.platform_inertia_xx * t721)
+                + p.platform_inertia_zz * t724)
+            + (t837 + (p.a2_mount_x * t807 - p.a2_mount_y * t762)))
+        + (t838 + (p.a1_mount_x * t808 - p.a1_mount_y * t801));
+    let t840 = (((-t252 + w_platform_x * w_platform_y * p.platform_inertia_zz)
+                + p.platform_inertia_xx * t726)
+            + ((c_a2_q1 * t824 - s_a2_q1 * t827) + (p.a2_mount_y * t803 - p.a2_mount_z * t807)))
+        + ((c_a1_q1 * t832 - s_a1_q1 * t835) + (p.a1_mount_y * t804 - p.a1_mount_z * t808));
+    let t841 = -t243 + (-t297 - t298);
+    let t842 = t253 + (t305 + p.a1_q1_com_z * t841);
+    let t843 = -t17 - t18;
+    let t844 = t244 + (t305 + p.a1_q2_origin_z * t841);
+    let t845 = -2.0 * w_a1_q1_y * p.a1_q2_origin_z * t843
         - 2.0 * w_a1_q1_x * w_a1_q1_y * p.a1_q2_origin_z;
-    let t840 = c_a1_q2 * t838 - s_a1_q2 * t839;
-    let t841 = w_a1_q1_y * c_a1_q2 * s_a1_q3 + w_a1_q1_y * s_a1_q2 * c_a1_q3;
-    let t842 = t840
+    let t846 = c_a1_q2 * t844 - s_a1_q2 * t845;
+    let t847 = w_a1_q1_y * c_a1_q2 * s_a1_q3 + w_a1_q1_y * s_a1_q2 * c_a1_q3;
+    let t848 = t846
         + (-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-                - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t837);
-    let t843 = s_a1_q2 * t838 + c_a1_q2 * t839;
-    let t844 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
+                - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t843);
+    let t849 = s_a1_q2 * t844 + c_a1_q2 * t845;
+    let t850 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
             + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
-        + (t843 - p.a1_q3_origin_x * t835);
-    let t845 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t841 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t837)
-        + (c_a1_q3 * t842 - s_a1_q3 * t844);
-    let t846 = w_a1_q1_y * c_a1_q2 * c_a1_q3 - w_a1_q1_y * s_a1_q2 * s_a1_q3;
-    let t847 = (w_a1_q3_z * p.a1_q3_com_x * t846 + w_a1_q3_x * p.a1_q3_com_x * t841)
-        + ((s_a1_q3 * t842 + c_a1_q3 * t844) - p.a1_q3_com_x * t835);
-    let t848 = p.a1_q2_mass * ((-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t837)
-            + t840)
-        + (c_a1_q3 * p.a1_q3_mass * t845 + s_a1_q3 * p.a1_q3_mass * t847);
-    let t849 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+        + (t849 - p.a1_q3_origin_x * t841);
+    let t851 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t847 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t843)
+        + (c_a1_q3 * t848 - s_a1_q3 * t850);
+    let t852 = w_a1_q1_y * c_a1_q2 * c_a1_q3 - w_a1_q1_y * s_a1_q2 * s_a1_q3;
+    let t853 = (w_a1_q3_z * p.a1_q3_com_x * t852 + w_a1_q3_x * p.a1_q3_com_x * t847)
+        + ((s_a1_q3 * t848 + c_a1_q3 * t850) - p.a1_q3_com_x * t841);
+    let t854 = p.a1_q2_mass * ((-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t843)
+            + t846)
+        + (c_a1_q3 * p.a1_q3_mass * t851 + s_a1_q3 * p.a1_q3_mass * t853);
+    let t855 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
             + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t843 - p.a1_q2_com_x * t835);
-    let t850 = c_a1_q3 * p.a1_q3_mass * t847 - s_a1_q3 * p.a1_q3_mass * t845;
-    let t851 = p.a1_q2_mass * t849 + t850;
-    let t852 = c_a1_q2 * t848 + s_a1_q2 * t851;
-    let t853 = p.a1_q1_mass * t836 + t852;
-    let t854 = -t296 - t297;
-    let t855 = t293 + a1_q1_dot * t837;
-    let t856 = w_a1_q1_z * p.a1_q1_com_z * t837 + (t854 - p.a1_q1_com_z * t855);
-    let t857 = w_a1_q1_z * p.a1_q2_origin_z * t837 + (t854 - p.a1_q2_origin_z * t855);
-    let t858 = w_a1_q1_y * a1_q2_dot * c_a1_q2 + s_a1_q2 * t855;
-    let t859 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + w_a1_q2_x * p.a1_q2_com_x * t837)
-        + (t857 + p.a1_q2_com_x * t858);
-    let t860 = a1_q3_dot * t846
-        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t855) + c_a1_q3 * t858);
-    let t861 = (w_a1_q3_y * p.a1_q3_com_x * t846 + w_a1_q3_x * p.a1_q3_com_x * t837)
+        + (t849 - p.a1_q2_com_x * t841);
+    let t856 = c_a1_q3 * p.a1_q3_mass * t853 - s_a1_q3 * p.a1_q3_mass * t851;
+    let t857 = p.a1_q2_mass * t855 + t856;
+    let t858 = c_a1_q2 * t854 + s_a1_q2 * t857;
+    let t859 = p.a1_q1_mass * t842 + t858;
+    let t860 = -t302 - t303;
+    let t861 = t299 + a1_q1_dot * t843;
+    let t862 = w_a1_q1_z * p.a1_q1_com_z * t843 + (t860 - p.a1_q1_com_z * t861);
+    let t863 = w_a1_q1_z * p.a1_q2_origin_z * t843 + (t860 - p.a1_q2_origin_z * t861);
+    let t864 = w_a1_q1_y * a1_q2_dot * c_a1_q2 + s_a1_q2 * t861;
+    let t865 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + w_a1_q2_x * p.a1_q2_com_x * t843)
+        + (t863 + p.a1_q2_com_x * t864);
+    let t866 = a1_q3_dot * t852
+        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t861) + c_a1_q3 * t864);
+    let t867 = (w_a1_q3_y * p.a1_q3_com_x * t852 + w_a1_q3_x * p.a1_q3_com_x * t843)
         + (((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x
-                        + w_a1_q2_x * p.a1_q3_origin_x * t837)
-                    + (t857 + p.a1_q3_origin_x * t858))
-                + p.a1_q3_com_x * t860);
-    let t862 = p.a1_q2_mass * t859 + p.a1_q3_mass * t861;
-    let t863 = p.a1_q1_mass * t856 + t862;
-    let t864 = (-t442 + c_a1_q1 * t853) - (t443 + s_a1_q1 * t863);
-    let t865 = p.a1_q1_mass * (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t837
+                        + w_a1_q2_x * p.a1_q3_origin_x * t843)
+                    + (t863 + p.a1_q3_origin_x * t864))
+                + p.a1_q3_com_x * t866);
+    let t868 = p.a1_q2_mass * t865 + p.a1_q3_mass * t867;
+    let t869 = p.a1_q1_mass * t862 + t868;
+    let t870 = (-t448 + c_a1_q1 * t859) - (t449 + s_a1_q1 * t869);
+    let t871 = p.a1_q1_mass * (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t843
             - 2.0 * w_a1_q1_x * w_a1_q1_y * p.a1_q1_com_z)
-        + (c_a1_q2 * t851 - s_a1_q2 * t848);
-    let t866 = c_pitch * t864 + s_pitch * t865;
-    let t867 = (t439 + s_a1_q1 * t853) + (-t440 + c_a1_q1 * t863);
-    let t868 = c_pitch * t865 - s_pitch * t864;
-    let t869 = c_roll * t867 - s_roll * t868;
-    let t870 = (w_a1_q3_y * p.a1_q3_inertia_zz * t841 + w_a1_q3_z * p.a1_q3_inertia_zz * t837)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t841 + w_a1_q3_z * p.a1_q3_inertia_yy * t837);
-    let t871 = p.a1_q3_mass * p.a1_q3_com_x * t861
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t846 + w_a1_q3_x * p.a1_q3_inertia_yy * t837)
-                + p.a1_q3_inertia_zz * t860);
-    let t872 = ((w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
-                + w_a1_q2_z * p.a1_q2_inertia_zz * t837)
+        + (c_a1_q2 * t857 - s_a1_q2 * t854);
+    let t872 = c_pitch * t870 + s_pitch * t871;
+    let t873 = (t445 + s_a1_q1 * t859) + (-t446 + c_a1_q1 * t869);
+    let t874 = c_pitch * t871 - s_pitch * t870;
+    let t875 = c_roll * t873 - s_roll * t874;
+    let t876 = (w_a1_q3_y * p.a1_q3_inertia_zz * t847 + w_a1_q3_z * p.a1_q3_inertia_zz * t843)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t847 + w_a1_q3_z * p.a1_q3_inertia_yy * t843);
+    let t877 = p.a1_q3_mass * p.a1_q3_com_x * t867
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t852 + w_a1_q3_x * p.a1_q3_inertia_yy * t843)
+                + p.a1_q3_inertia_zz * t866);
+    let t878 = ((w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
+                + w_a1_q2_z * p.a1_q2_inertia_zz * t843)
             - (w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-                    + w_a1_q2_z * p.a1_q2_inertia_yy * t837))
-        + (c_a1_q3 * t870 + s_a1_q3 * t871);
-    let t873 = (p.a1_q2_mass * p.a1_q2_com_x * t859
+                    + w_a1_q2_z * p.a1_q2_inertia_yy * t843))
+        + (c_a1_q3 * t876 + s_a1_q3 * t877);
+    let t879 = (p.a1_q2_mass * p.a1_q2_com_x * t865
             + ((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-                        + w_a1_q2_x * p.a1_q2_inertia_yy * t837)
-                    + p.a1_q2_inertia_zz * t858))
-        + ((-s_a1_q3 * t870 + c_a1_q3 * t871) + p.a1_q3_origin_x * p.a1_q3_mass * t861);
-    let t874 = (-p.a1_q1_mass * p.a1_q1_com_z * t856
-            + (-w_a1_q1_z * p.a1_q1_inertia_yy * t837 + p.a1_q1_inertia_xx * t855))
-        + ((c_a1_q2 * t872 + s_a1_q2 * t873) - p.a1_q2_origin_z * t862);
-    let t875 = -p.a1_q3_mass * p.a1_q3_com_x * t847
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t846 + w_a1_q3_x * p.a1_q3_inertia_zz * t841)
-                + p.a1_q3_inertia_yy * t835);
-    let t876 = (-p.a1_q2_mass * p.a1_q2_com_x * t849
+                        + w_a1_q2_x * p.a1_q2_inertia_yy * t843)
+                    + p.a1_q2_inertia_zz * t864))
+        + ((-s_a1_q3 * t876 + c_a1_q3 * t877) + p.a1_q3_origin_x * p.a1_q3_mass * t867);
+    let t880 = (-p.a1_q1_mass * p.a1_q1_com_z * t862
+            + (-w_a1_q1_z * p.a1_q1_inertia_yy * t843 + p.a1_q1_inertia_xx * t861))
+        + ((c_a1_q2 * t878 + s_a1_q2 * t879) - p.a1_q2_origin_z * t868);
+    let t881 = -p.a1_q3_mass * p.a1_q3_com_x * t853
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t852 + w_a1_q3_x * p.a1_q3_inertia_zz * t847)
+                + p.a1_q3_inertia_yy * t841);
+    let t882 = (-p.a1_q2_mass * p.a1_q2_com_x * t855
             + (-(w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
                         + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
-                    + p.a1_q2_inertia_yy * t835))
-        + (t875 - p.a1_q3_origin_x * t850);
-    let t877 = (p.a1_q1_mass * p.a1_q1_com_z * t836
-            + (w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t835))
-        + (t876 + p.a1_q2_origin_z * t852);
-    let t878 = ((t445 + s_a1_q1 * t874) + (-t446 + c_a1_q1 * t877))
-        + (p.a1_mount_z * t864 - p.a1_mount_x * t865);
-    let t879 = ((w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_x * p.a1_q1_inertia_yy * t837)
-            - (w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_xx + w_a1_q1_x * p.a1_q1_inertia_xx * t837))
-        + (c_a1_q2 * t873 - s_a1_q2 * t872);
-    let t880 = t879 + (p.a1_mount_x * t867 - p.a1_mount_y * t864);
-    let t881 = ((-t447 + c_a1_q1 * t874) - (t448 + s_a1_q1 * t877))
-        + (p.a1_mount_y * t865 - p.a1_mount_z * t867);
-    let t882 = -t310 - t311;
-    let t883 = -t21 - t22;
-    let t884 = t25 + s_a1_q3 * t883;
-    let t885 = -2.0 * t240 + t882;
-    let t886 = t309
-        + (w_a1_q2_z * p.a1_q3_origin_x * t883 + w_a1_q2_x * w_a1_q2_x * p.a1_q3_origin_x);
-    let t887 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t884 + (c_a1_q3 * t885 - s_a1_q3 * t886);
-    let t888 = -t26 + c_a1_q3 * t883;
-    let t889 = (w_a1_q3_z * p.a1_q3_com_x * t888 + w_a1_q3_x * p.a1_q3_com_x * t884)
-        + (s_a1_q3 * t885 + c_a1_q3 * t886);
-    let t890 = p.a1_q2_mass * (-2.0 * t248 + t882)
-        + (c_a1_q3 * p.a1_q3_mass * t887 + s_a1_q3 * p.a1_q3_mass * t889);
-    let t891 = t309 + (w_a1_q2_z * p.a1_q2_com_x * t883 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_com_x);
-    let t892 = c_a1_q3 * p.a1_q3_mass * t889 - s_a1_q3 * p.a1_q3_mass * t887;
-    let t893 = p.a1_q2_mass * t891 + t892;
-    let t894 = (-t428 + c_a1_q2 * t890) + (t427 + s_a1_q2 * t893);
-    let t895 = t304 + a1_q2_dot * t883;
-    let t896 = w_a1_q2_y * p.a1_q2_com_x * t883 + p.a1_q2_com_x * t895;
-    let t897 = a1_q3_dot * t888 + (s_a1_q3 * (-t239 + (-t305 - t306)) + c_a1_q3 * t895);
-    let t898 = w_a1_q3_y * p.a1_q3_com_x * t888
-        + ((w_a1_q2_y * p.a1_q3_origin_x * t883 + p.a1_q3_origin_x * t895) + p.a1_q3_com_x * t897);
-    let t899 = p.a1_q2_mass * t896 + p.a1_q3_mass * t898;
-    let t900 = c_a1_q1 * t894 - s_a1_q1 * t899;
-    let t901 = (-t425 + c_a1_q2 * t893) - (t424 + s_a1_q2 * t890);
-    let t902 = c_pitch * t900 + s_pitch * t901;
-    let t903 = s_a1_q1 * t894 + c_a1_q1 * t899;
-    let t904 = c_pitch * t901 - s_pitch * t900;
-    let t905 = c_roll * t903 - s_roll * t904;
-    let t906 = w_a1_q3_y * p.a1_q3_inertia_zz * t884 - w_a1_q3_y * p.a1_q3_inertia_yy * t884;
-    let t907 = p.a1_q3_mass * p.a1_q3_com_x * t898
-        + (w_a1_q3_y * p.a1_q3_inertia_yy * t888 + p.a1_q3_inertia_zz * t897);
-    let t908 = (-t249 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_zz)
-        + (c_a1_q3 * t906 + s_a1_q3 * t907);
-    let t909 = (p.a1_q2_mass * p.a1_q2_com_x * t896
-            + (w_a1_q2_y * p.a1_q2_inertia_yy * t883 + p.a1_q2_inertia_zz * t895))
-        + ((-s_a1_q3 * t906 + c_a1_q3 * t907) + p.a1_q3_origin_x * p.a1_q3_mass * t898);
-    let t910 = ((-t432 + c_a1_q2 * t908) + (t431 + s_a1_q2 * t909)) - p.a1_q2_origin_z * t899;
-    let t911 = -p.a1_q3_mass * p.a1_q3_com_x * t889
-        - (w_a1_q3_z * p.a1_q3_inertia_zz * t888 + w_a1_q3_x * p.a1_q3_inertia_zz * t884);
-    let t912 = (-p.a1_q2_mass * p.a1_q2_com_x * t891
-            - (w_a1_q2_z * p.a1_q2_inertia_zz * t883 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_inertia_zz))
-        + (t911 - p.a1_q3_origin_x * t892);
-    let t913 = t912 + p.a1_q2_origin_z * t894;
-    let t914 = (s_a1_q1 * t910 + c_a1_q1 * t913) + (p.a1_mount_z * t900 - p.a1_mount_x * t901);
-    let t915 = (-t430 + c_a1_q2 * t909) - (t429 + s_a1_q2 * t908);
-    let t916 = t915 + (p.a1_mount_x * t903 - p.a1_mount_y * t900);
-    let t917 = (c_a1_q1 * t910 - s_a1_q1 * t913) + (p.a1_mount_y * t901 - p.a1_mount_z * t903);
-    let t918 = -2.0 * t250 + (-t318 - t319);
-    let t919 = -t26 - t27;
-    let t920 = t317 + (w_a1_q3_z * p.a1_q3_com_x * t919 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_com_x);
-    let t921 = (-t414 + c_a1_q3 * p.a1_q3_mass * t918) + (t413 + s_a1_q3 * p.a1_q3_mass * t920);
-    let t922 = (-t412 + c_a1_q3 * p.a1_q3_mass * t920) - (t411 + s_a1_q3 * p.a1_q3_mass * t918);
-    let t923 = c_a1_q2 * t921 + s_a1_q2 * t922;
-    let t924 = (c_a1_q3 * t307 - s_a1_q3 * t308) + a1_q3_dot * t919;
-    let t925 = w_a1_q3_y * p.a1_q3_com_x * t919 + p.a1_q3_com_x * t924;
-    let t926 = c_a1_q1 * t923 - s_a1_q1 * p.a1_q3_mass * t925;
-    let t927 = c_a1_q2 * t922 - s_a1_q2 * t921;
-    let t928 = c_pitch * t926 + s_pitch * t927;
-    let t929 = s_a1_q1 * t923 + c_a1_q1 * p.a1_q3_mass * t925;
-    let t930 = c_pitch * t927 - s_pitch * t926;
-    let t931 = c_roll * t929 - s_roll * t930;
-    let t932 = -t252 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_zz;
-    let t933 = p.a1_q3_mass * p.a1_q3_com_x * t925
-        + (w_a1_q3_y * p.a1_q3_inertia_yy * t919 + p.a1_q3_inertia_zz * t924);
-    let t934 = (-t262 + c_a1_q3 * t932) + (t417 + s_a1_q3 * t933);
-    let t935 = (-(t261 + s_a1_q3 * t932) + (-t416 + c_a1_q3 * t933))
-        + p.a1_q3_origin_x * p.a1_q3_mass * t925;
-    let t936 = (c_a1_q2 * t934 + s_a1_q2 * t935) - p.a1_q2_origin_z * p.a1_q3_mass * t925;
-    let t937 = -p.a1_q3_mass * p.a1_q3_com_x * t920
-        - (w_a1_q3_z * p.a1_q3_inertia_zz * t919 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_inertia_zz);
-    let t938 = t937 - p.a1_q3_origin_x * t922;
-    let t939 = t938 + p.a1_q2_origin_z * t923;
-    let t940 = (s_a1_q1 * t936 + c_a1_q1 * t939) + (p.a1_mount_z * t926 - p.a1_mount_x * t927);
-    let t941 = c_a1_q2 * t935 - s_a1_q2 * t934;
-    let t942 = t941 + (p.a1_mount_x * t929 - p.a1_mount_y * t926);
-    let t943 = (c_a1_q1 * t936 - s_a1_q1 * t939) + (p.a1_mount_y * t927 - p.a1_mount_z * t929);
-    let t944 = -t242 + (-t324 - t325);
-    let t945 = t253 + (t332 + p.a2_q1_com_z * t944);
-    let t946 = -t37 - t38;
-    let t947 = t243 + (t332 + p.a2_q2_origin_z * t944);
-    let t948 = -2.0 * w_a2_q1_y * p.a2_q2_origin_z * t946
+                    + p.a1_q2_inertia_yy * t841))
+        + (t881 - p.a1_q3_origin_x * t856);
+    let t883 = (p.a1_q1_mass * p.a1_q1_com_z * t842
+            + (w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t841))
+        + (t882 + p.a1_q2_origin_z * t858);
+    let t884 = ((t451 + s_a1_q1 * t880) + (-t452 + c_a1_q1 * t883))
+        + (p.a1_mount_z * t870 - p.a1_mount_x * t871);
+    let t885 = ((w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_x * p.a1_q1_inertia_yy * t843)
+            - (w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_xx + w_a1_q1_x * p.a1_q1_inertia_xx * t843))
+        + (c_a1_q2 * t879 - s_a1_q2 * t878);
+    let t886 = t885 + (p.a1_mount_x * t873 - p.a1_mount_y * t870);
+    let t887 = ((-t453 + c_a1_q1 * t880) - (t454 + s_a1_q1 * t883))
+        + (p.a1_mount_y * t871 - p.a1_mount_z * t873);
+    let t888 = -t316 - t317;
+    let t889 = -t21 - t22;
+    let t890 = t25 + s_a1_q3 * t889;
+    let t891 = -2.0 * t246 + t888;
+    let t892 = t315
+        + (w_a1_q2_z * p.a1_q3_origin_x * t889 + w_a1_q2_x * w_a1_q2_x * p.a1_q3_origin_x);
+    let t893 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t890 + (c_a1_q3 * t891 - s_a1_q3 * t892);
+    let t894 = -t26 + c_a1_q3 * t889;
+    let t895 = (w_a1_q3_z * p.a1_q3_com_x * t894 + w_a1_q3_x * p.a1_q3_com_x * t890)
+        + (s_a1_q3 * t891 + c_a1_q3 * t892);
+    let t896 = p.a1_q2_mass * (-2.0 * t254 + t888)
+        + (c_a1_q3 * p.a1_q3_mass * t893 + s_a1_q3 * p.a1_q3_mass * t895);
+    let t897 = t315 + (w_a1_q2_z * p.a1_q2_com_x * t889 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_com_x);
+    let t898 = c_a1_q3 * p.a1_q3_mass * t895 - s_a1_q3 * p.a1_q3_mass * t893;
+    let t899 = p.a1_q2_mass * t897 + t898;
+    let t900 = (-t434 + c_a1_q2 * t896) + (t433 + s_a1_q2 * t899);
+    let t901 = t310 + a1_q2_dot * t889;
+    let t902 = w_a1_q2_y * p.a1_q2_com_x * t889 + p.a1_q2_com_x * t901;
+    let t903 = a1_q3_dot * t894 + (s_a1_q3 * (-t245 + (-t311 - t312)) + c_a1_q3 * t901);
+    let t904 = w_a1_q3_y * p.a1_q3_com_x * t894
+        + ((w_a1_q2_y * p.a1_q3_origin_x * t889 + p.a1_q3_origin_x * t901) + p.a1_q3_com_x * t903);
+    let t905 = p.a1_q2_mass * t902 + p.a1_q3_mass * t904;
+    let t906 = c_a1_q1 * t900 - s_a1_q1 * t905;
+    let t907 = (-t431 + c_a1_q2 * t899) - (t430 + s_a1_q2 * t896);
+    let t908 = c_pitch * t906 + s_pitch * t907;
+    let t909 = s_a1_q1 * t900 + c_a1_q1 * t905;
+    let t910 = c_pitch * t907 - s_pitch * t906;
+    let t911 = c_roll * t909 - s_roll * t910;
+    let t912 = w_a1_q3_y * p.a1_q3_inertia_zz * t890 - w_a1_q3_y * p.a1_q3_inertia_yy * t890;
+    let t913 = p.a1_q3_mass * p.a1_q3_com_x * t904
+        + (w_a1_q3_y * p.a1_q3_inertia_yy * t894 + p.a1_q3_inertia_zz * t903);
+    let t914 = (-t255 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_zz)
+        + (c_a1_q3 * t912 + s_a1_q3 * t913);
+    let t915 = (p.a1_q2_mass * p.a1_q2_com_x * t902
+            + (w_a1_q2_y * p.a1_q2_inertia_yy * t889 + p.a1_q2_inertia_zz * t901))
+        + ((-s_a1_q3 * t912 + c_a1_q3 * t913) + p.a1_q3_origin_x * p.a1_q3_mass * t904);
+    let t916 = ((-t438 + c_a1_q2 * t914) + (t437 + s_a1_q2 * t915)) - p.a1_q2_origin_z * t905;
+    let t917 = -p.a1_q3_mass * p.a1_q3_com_x * t895
+        - (w_a1_q3_z * p.a1_q3_inertia_zz * t894 + w_a1_q3_x * p.a1_q3_inertia_zz * t890);
+    let t918 = (-p.a1_q2_mass * p.a1_q2_com_x * t897
+            - (w_a1_q2_z * p.a1_q2_inertia_zz * t889 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_inertia_zz))
+        + (t917 - p.a1_q3_origin_x * t898);
+    let t919 = t918 + p.a1_q2_origin_z * t900;
+    let t920 = (s_a1_q1 * t916 + c_a1_q1 * t919) + (p.a1_mount_z * t906 - p.a1_mount_x * t907);
+    let t921 = (-t436 + c_a1_q2 * t915) - (t435 + s_a1_q2 * t914);
+    let t922 = t921 + (p.a1_mount_x * t909 - p.a1_mount_y * t906);
+    let t923 = (c_a1_q1 * t916 - s_a1_q1 * t919) + (p.a1_mount_y * t907 - p.a1_mount_z * t909);
+    let t924 = -2.0 * t256 + (-t324 - t325);
+    let t925 = -t26 - t27;
+    let t926 = t323 + (w_a1_q3_z * p.a1_q3_com_x * t925 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_com_x);
+    let t927 = (-t420 + c_a1_q3 * p.a1_q3_mass * t924) + (t419 + s_a1_q3 * p.a1_q3_mass * t926);
+    let t928 = (-t418 + c_a1_q3 * p.a1_q3_mass * t926) - (t417 + s_a1_q3 * p.a1_q3_mass * t924);
+    let t929 = c_a1_q2 * t927 + s_a1_q2 * t928;
+    let t930 = (c_a1_q3 * t313 - s_a1_q3 * t314) + a1_q3_dot * t925;
+    let t931 = w_a1_q3_y * p.a1_q3_com_x * t925 + p.a1_q3_com_x * t930;
+    let t932 = c_a1_q1 * t929 - s_a1_q1 * p.a1_q3_mass * t931;
+    let t933 = c_a1_q2 * t928 - s_a1_q2 * t927;
+    let t934 = c_pitch * t932 + s_pitch * t933;
+    let t935 = s_a1_q1 * t929 + c_a1_q1 * p.a1_q3_mass * t931;
+    let t936 = c_pitch * t933 - s_pitch * t932;
+    let t937 = c_roll * t935 - s_roll * t936;
+    let t938 = -t258 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_zz;
+    let t939 = p.a1_q3_mass * p.a1_q3_com_x * t931
+        + (w_a1_q3_y * p.a1_q3_inertia_yy * t925 + p.a1_q3_inertia_zz * t930);
+    let t940 = (-t268 + c_a1_q3 * t938) + (t423 + s_a1_q3 * t939);
+    let t941 = (-(t267 + s_a1_q3 * t938) + (-t422 + c_a1_q3 * t939))
+        + p.a1_q3_origin_x * p.a1_q3_mass * t931;
+    let t942 = (c_a1_q2 * t940 + s_a1_q2 * t941) - p.a1_q2_origin_z * p.a1_q3_mass * t931;
+    let t943 = -p.a1_q3_mass * p.a1_q3_com_x * t926
+        - (w_a1_q3_z * p.a1_q3_inertia_zz * t925 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_inertia_zz);
+    let t944 = t943 - p.a1_q3_origin_x * t928;
+    let t945 = t944 + p.a1_q2_origin_z * t929;
+    let t946 = (s_a1_q1 * t942 + c_a1_q1 * t945) + (p.a1_mount_z * t932 - p.a1_mount_x * t933);
+    let t947 = c_a1_q2 * t941 - s_a1_q2 * t940;
+    let t948 = t947 + (p.a1_mount_x * t935 - p.a1_mount_y * t932);
+    let t949 = (c_a1_q1 * t942 - s_a1_q1 * t945) + (p.a1_mount_y * t933 - p.a1_mount_z * t935);
+    let t950 = -t248 + (-t330 - t331);
+    let t951 = t259 + (t338 + p.a2_q1_com_z * t950);
+    let t952 = -t37 - t38;
+    let t953 = t249 + (t338 + p.a2_q2_origin_z * t950);
+    let t954 = -2.0 * w_a2_q1_y * p.a2_q2_origin_z * t952
         - 2.0 * w_a2_q1_x * w_a2_q1_y * p.a2_q2_origin_z;
-    let t949 = c_a2_q2 * t947 - s_a2_q2 * t948;
-    let t950 = w_a2_q1_y * c_a2_q2 * s_a2_q3 + w_a2_q1_y * s_a2_q2 * c_a2_q3;
-    let t951 = t949
+    let t955 = c_a2_q2 * t953 - s_a2_q2 * t954;
+    let t956 = w_a2_q1_y * c_a2_q2 * s_a2_q3 + w_a2_q1_y * s_a2_q2 * c_a2_q3;
+    let t957 = t955
         + (-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-                - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t946);
-    let t952 = s_a2_q2 * t947 + c_a2_q2 * t948;
-    let t953 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
+                - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t952);
+    let t958 = s_a2_q2 * t953 + c_a2_q2 * t954;
+    let t959 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
             + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
-        + (t952 - p.a2_q3_origin_x * t944);
-    let t954 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t950 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t946)
-        + (c_a2_q3 * t951 - s_a2_q3 * t953);
-    let t955 = w_a2_q1_y * c_a2_q2 * c_a2_q3 - w_a2_q1_y * s_a2_q2 * s_a2_q3;
-    let t956 = (w_a2_q3_z * p.a2_q3_com_x * t955 + w_a2_q3_x * p.a2_q3_com_x * t950)
-        + ((s_a2_q3 * t951 + c_a2_q3 * t953) - p.a2_q3_com_x * t944);
-    let t957 = p.a2_q2_mass * ((-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t946)
-            + t949)
-        + (c_a2_q3 * p.a2_q3_mass * t954 + s_a2_q3 * p.a2_q3_mass * t956);
-    let t958 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+        + (t958 - p.a2_q3_origin_x * t950);
+    let t960 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t956 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t952)
+        + (c_a2_q3 * t957 - s_a2_q3 * t959);
+    let t961 = w_a2_q1_y * c_a2_q2 * c_a2_q3 - w_a2_q1_y * s_a2_q2 * s_a2_q3;
+    let t962 = (w_a2_q3_z * p.a2_q3_com_x * t961 + w_a2_q3_x * p.a2_q3_com_x * t956)
+        + ((s_a2_q3 * t957 + c_a2_q3 * t959) - p.a2_q3_com_x * t950);
+    let t963 = p.a2_q2_mass * ((-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t952)
+            + t955)
+        + (c_a2_q3 * p.a2_q3_mass * t960 + s_a2_q3 * p.a2_q3_mass * t962);
+    let t964 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
             + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t952 - p.a2_q2_com_x * t944);
-    let t959 = c_a2_q3 * p.a2_q3_mass * t956 - s_a2_q3 * p.a2_q3_mass * t954;
-    let t960 = p.a2_q2_mass * t958 + t959;
-    let t961 = c_a2_q2 * t957 + s_a2_q2 * t960;
-    let t962 = p.a2_q1_mass * t945 + t961;
-    let t963 = -t329 - t330;
-    let t964 = t326 + a2_q1_dot * t946;
-    let t965 = w_a2_q1_z * p.a2_q1_com_z * t946 + (t963 - p.a2_q1_com_z * t964);
-    let t966 = w_a2_q1_z * p.a2_q2_origin_z * t946 + (t963 - p.a2_q2_origin_z * t964);
-    let t967 = w_a2_q1_y * a2_q2_dot * c_a2_q2 + s_a2_q2 * t964;
-    let t968 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + w_a2_q2_x * p.a2_q2_com_x * t946)
-        + (t966 + p.a2_q2_com_x * t967);
-    let t969 = a2_q3_dot * t955
-        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t964) + c_a2_q3 * t967);
-    let t970 = (w_a2_q3_y * p.a2_q3_com_x * t955 + w_a2_q3_x * p.a2_q3_com_x * t946)
+        + (t958 - p.a2_q2_com_x * t950);
+    let t965 = c_a2_q3 * p.a2_q3_mass * t962 - s_a2_q3 * p.a2_q3_mass * t960;
+    let t966 = p.a2_q2_mass * t964 + t965;
+    let t967 = c_a2_q2 * t963 + s_a2_q2 * t966;
+    let t968 = p.a2_q1_mass * t951 + t967;
+    let t969 = -t335 - t336;
+    let t970 = t332 + a2_q1_dot * t952;
+    let t971 = w_a2_q1_z * p.a2_q1_com_z * t952 + (t969 - p.a2_q1_com_z * t970);
+    let t972 = w_a2_q1_z * p.a2_q2_origin_z * t952 + (t969 - p.a2_q2_origin_z * t970);
+    let t973 = w_a2_q1_y * a2_q2_dot * c_a2_q2 + s_a2_q2 * t970;
+    let t974 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + w_a2_q2_x * p.a2_q2_com_x * t952)
+        + (t972 + p.a2_q2_com_x * t973);
+    let t975 = a2_q3_dot * t961
+        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t970) + c_a2_q3 * t973);
+    let t976 = (w_a2_q3_y * p.a2_q3_com_x * t961 + w_a2_q3_x * p.a2_q3_com_x * t952)
         + (((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x
-                        + w_a2_q2_x * p.a2_q3_origin_x * t946)
-                    + (t966 + p.a2_q3_origin_x * t967))
-                + p.a2_q3_com_x * t969);
-    let t971 = p.a2_q2_mass * t968 + p.a2_q3_mass * t970;
-    let t972 = p.a2_q1_mass * t965 + t971;
-    let t973 = (-t404 + c_a2_q1 * t962) - (t405 + s_a2_q1 * t972);
-    let t974 = p.a2_q1_mass * (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t946
+                        + w_a2_q2_x * p.a2_q3_origin_x * t952)
+                    + (t972 + p.a2_q3_origin_x * t973))
+                + p.a2_q3_com_x * t975);
+    let t977 = p.a2_q2_mass * t974 + p.a2_q3_mass * t976;
+    let t978 = p.a2_q1_mass * t971 + t977;
+    let t979 = (-t410 + c_a2_q1 * t968) - (t411 + s_a2_q1 * t978);
+    let t980 = p.a2_q1_mass * (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t952
             - 2.0 * w_a2_q1_x * w_a2_q1_y * p.a2_q1_com_z)
-        + (c_a2_q2 * t960 - s_a2_q2 * t957);
-    let t975 = c_pitch * t973 + s_pitch * t974;
-    let t976 = (t401 + s_a2_q1 * t962) + (-t402 + c_a2_q1 * t972);
-    let t977 = c_pitch * t974 - s_pitch * t973;
-    let t978 = c_roll * t976 - s_roll * t977;
-    let t979 = (w_a2_q3_y * p.a2_q3_inertia_zz * t950 + w_a2_q3_z * p.a2_q3_inertia_zz * t946)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t950 + w_a2_q3_z * p.a2_q3_inertia_yy * t946);
-    let t980 = p.a2_q3_mass * p.a2_q3_com_x * t970
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t955 + w_a2_q3_x * p.a2_q3_inertia_yy * t946)
-                + p.a2_q3_inertia_zz * t969);
-    let t981 = ((w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
-                + w_a2_q2_z * p.a2_q2_inertia_zz * t946)
+        + (c_a2_q2 * t966 - s_a2_q2 * t963);
+    let t981 = c_pitch * t979 + s_pitch * t980;
+    let t982 = (t407 + s_a2_q1 * t968) + (-t408 + c_a2_q1 * t978);
+    let t983 = c_pitch * t980 - s_pitch * t979;
+    let t984 = c_roll * t982 - s_roll * t983;
+    let t985 = (w_a2_q3_y * p.a2_q3_inertia_zz * t956 + w_a2_q3_z * p.a2_q3_inertia_zz * t952)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t956 + w_a2_q3_z * p.a2_q3_inertia_yy * t952);
+    let t986 = p.a2_q3_mass * p.a2_q3_com_x * t976
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t961 + w_a2_q3_x * p.a2_q3_inertia_yy * t952)
+                + p.a2_q3_inertia_zz * t975);
+    let t987 = ((w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
+                + w_a2_q2_z * p.a2_q2_inertia_zz * t952)
             - (w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-                    + w_a2_q2_z * p.a2_q2_inertia_yy * t946))
-        + (c_a2_q3 * t979 + s_a2_q3 * t980);
-    let t982 = (p.a2_q2_mass * p.a2_q2_com_x * t968
+                    + w_a2_q2_z * p.a2_q2_inertia_yy * t952))
+        + (c_a2_q3 * t985 + s_a2_q3 * t986);
+    let t988 = (p.a2_q2_mass * p.a2_q2_com_x * t974
             + ((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-                        + w_a2_q2_x * p.a2_q2_inertia_yy * t946)
-                    + p.a2_q2_inertia_zz * t967))
-        + ((-s_a2_q3 * t979 + c_a2_q3 * t980) + p.a2_q3_origin_x * p.a2_q3_mass * t970);
-    let t983 = (-p.a2_q1_mass * p.a2_q1_com_z * t965
-            + (-w_a2_q1_z * p.a2_q1_inertia_yy * t946 + p.a2_q1_inertia_xx * t964))
-        + ((c_a2_q2 * t981 + s_a2_q2 * t982) - p.a2_q2_origin_z * t971);
-    let t984 = -p.a2_q3_mass * p.a2_q3_com_x * t956
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t955 + w_a2_q3_x * p.a2_q3_inertia_zz * t950)
-                + p.a2_q3_inertia_yy * t944);
-    let t985 = (-p.a2_q2_mass * p.a2_q2_com_x * t958
+                        + w_a2_q2_x * p.a2_q2_inertia_yy * t952)
+                    + p.a2_q2_inertia_zz * t973))
+        + ((-s_a2_q3 * t985 + c_a2_q3 * t986) + p.a2_q3_origin_x * p.a2_q3_mass * t976);
+    let t989 = (-p.a2_q1_mass * p.a2_q1_com_z * t971
+            + (-w_a2_q1_z * p.a2_q1_inertia_yy * t952 + p.a2_q1_inertia_xx * t970))
+        + ((c_a2_q2 * t987 + s_a2_q2 * t988) - p.a2_q2_origin_z * t977);
+    let t990 = -p.a2_q3_mass * p.a2_q3_com_x * t962
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t961 + w_a2_q3_x * p.a2_q3_inertia_zz * t956)
+                + p.a2_q3_inertia_yy * t950);
+    let t991 = (-p.a2_q2_mass * p.a2_q2_com_x * t964
             + (-(w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
                         + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
-                    + p.a2_q2_inertia_yy * t944))
-        + (t984 - p.a2_q3_origin_x * t959);
-    let t986 = (p.a2_q1_mass * p.a2_q1_com_z * t945
-            + (w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t944))
-        + (t985 + p.a2_q2_origin_z * t961);
-    let t987 = ((t407 + s_a2_q1 * t983) + (-t408 + c_a2_q1 * t986))
-        + (p.a2_mount_z * t973 - p.a2_mount_x * t974);
-    let t988 = ((w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy + w_a2_q1_x * p.a2_q1_inertia_yy * t946)
-            - (w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_xx + w_a2_q1_x * p.a2_q1_inertia_xx * t946))
-        + (c_a2_q2 * t982 - s_a2_q2 * t981);
-    let t989 = t988 + (p.a2_mount_x * t976 - p.a2_mount_y * t973);
-    let t990 = ((-t409 + c_a2_q1 * t983) - (t410 + s_a2_q1 * t986))
-        + (p.a2_mount_y * t974 - p.a2_mount_z * t976);
-    let t991 = -t343 - t344;
-    let t992 = -t41 - t42;
-    let t993 = t45 + s_a2_q3 * t992;
-    let t994 = -2.0 * t245 + t991;
-    let t995 = t342
-        + (w_a2_q2_z * p.a2_q3_origin_x * t992 + w_a2_q2_x * w_a2_q2_x * p.a2_q3_origin_x);
-    let t996 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t993 + (c_a2_q3 * t994 - s_a2_q3 * t995);
-    let t997 = -t46 + c_a2_q3 * t992;
-    let t998 = (w_a2_q3_z * p.a2_q3_com_x * t997 + w_a2_q3_x * p.a2_q3_com_x * t993)
-        + (s_a2_q3 * t994 + c_a2_q3 * t995);
-    let t999 = p.a2_q2_mass * (-2.0 * t254 + t991)
-        + (c_a2_q3 * p.a2_q3_mass * t996 + s_a2_q3 * p.a2_q3_mass * t998);
-    let t1000 = t342 + (w_a2_q2_z * p.a2_q2_com_x * t992 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_com_x);
-    let t1001 = c_a2_q3 * p.a2_q3_mass * t998 - s_a2_q3 * p.a2_q3_mass * t996;
-    let t1002 = p.a2_q2_mass * t1000 + t1001;
-    let t1003 = (-t390 + c_a2_q2 * t999) + (t389 + s_a2_q2 * t1002);
-    let t1004 = t337 + a2_q2_dot * t992;
-    let t1005 = w_a2_q2_y * p.a2_q2_com_x * t992 + p.a2_q2_com_x * t1004;
-    let t1006 = a2_q3_dot * t997 + (s_a2_q3 * (-t244 + (-t338 - t339)) + c_a2_q3 * t1004);
-    let t1007 = w_a2_q3_y * p.a2_q3_com_x * t997
-        + ((w_a2_q2_y * p.a2_q3_origin_x * t992 + p.a2_q3_origin_x * t1004) + p.a2_q3_com_x * t1006);
-    let t1008 = p.a2_q2_mass * t1005 + p.a2_q3_mass * t1007;
-    let t1009 = c_a2_q1 * t1003 - s_a2_q1 * t1008;
-    let t1010 = (-t387 + c_a2_q2 * t1002) - (t386 + s_a2_q2 * t999);
-    let t1011 = c_pitch * t1009 + s_pitch * t1010;
-    let t1012 = s_a2_q1 * t1003 + c_a2_q1 * t1008;
-    let t1013 = c_pitch * t1010 - s_pitch * t1009;
-    let t1014 = c_roll * t1012 - s_roll * t1013;
-    let t1015 = w_a2_q3_y * p.a2_q3_inertia_zz * t993 - w_a2_q3_y * p.a2_q3_inertia_yy * t993;
-    let t1016 = p.a2_q3_mass * p.a2_q3_com_x * t1007
-        + (w_a2_q3_y * p.a2_q3_inertia_yy * t997 + p.a2_q3_inertia_zz * t1006);
-    let t1017 = (-t255 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_zz)
-        + (c_a2_q3 * t1015 + s_a2_q3 * t1016);
-    let t1018 = (p.a2_q2_mass * p.a2_q2_com_x * t1005
-            + (w_a2_q2_y * p.a2_q2_inertia_yy * t992 + p.a2_q2_inertia_zz * t1004))
-        + ((-s_a2_q3 * t1015 + c_a2_q3 * t1016) + p.a2_q3_origin_x * p.a2_q3_mass * t1007);
-    let t1019 = ((-t394 + c_a2_q2 * t1017) + (t393 + s_a2_q2 * t1018)) - p.a2_q2_origin_z * t1008;
-    let t1020 = -p.a2_q3_mass * p.a2_q3_com_x * t998
-        - (w_a2_q3_z * p.a2_q3_inertia_zz * t997 + w_a2_q3_x * p.a2_q3_inertia_zz * t993);
-    let t1021 = (-p.a2_q2_mass * p.a2_q2_com_x * t1000
-            - (w_a2_q2_z * p.a2_q2_inertia_zz * t992 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_inertia_zz))
-        + (t1020 - p.a2_q3_origin_x * t1001);
-    let t1022 = t1021 + p.a2_q2_origin_z * t1003;
-    let t1023 = (s_a2_q1 * t1019 + c_a2_q1 * t1022) + (p.a2_mount_z * t1009 - p.a2_mount_x * t1010);
-    let t1024 = (-t392 + c_a2_q2 * t1018) - (t391 + s_a2_q2 * t1017);
-    let t1025 = t1024 + (p.a2_mount_x * t1012 - p.a2_mount_y * t1009);
-    let t1026 = (c_a2_q1 * t1019 - s_a2_q1 * t1022) + (p.a2_mount_y * t1010 - p.a2_mount_z * t1012);
-    let t1027 = -2.0 * t256 + (-t351 - t352);
-    let t1028 = -t46 - t47;
-    let t1029 = t350 + (w_a2_q3_z * p.a2_q3_com_x * t1028 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_com_x);
-    let t1030 = (-t376 + c_a2_q3 * p.a2_q3_mass * t1027) + (t375 + s_a2_q3 * p.a2_q3_mass * t1029);
-    let t1031 = (-t374 + c_a2_q3 * p.a2_q3_mass * t1029) - (t373 + s_a2_q3 * p.a2_q3_mass * t1027);
-    let t1032 = c_a2_q2 * t1030 + s_a2_q2 * t1031;
-    let t1033 = (c_a2_q3 * t340 - s_a2_q3 * t341) + a2_q3_dot * t1028;
-    let t1034 = w_a2_q3_y * p.a2_q3_com_x * t1028 + p.a2_q3_com_x * t1033;
-    let t1035 = c_a2_q1 * t1032 - s_a2_q1 * p.a2_q3_mass * t1034;
-    let t1036 = c_a2_q2 * t1031 - s_a2_q2 * t1030;
-    let t1037 = c_pitch * t1035 + s_pitch * t1036;
-    let t1038 = s_a2_q1 * t1032 + c_a2_q1 * p.a2_q3_mass * t1034;
-    let t1039 = c_pitch * t1036 - s_pitch * t1035;
-    let t1040 = c_roll * t1038 - s_roll * t1039;
-    let t1041 = -t258 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_zz;
-    let t1042 = p.a2_q3_mass * p.a2_q3_com_x * t1034
-        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1028 + p.a2_q3_inertia_zz * t1033);
-    let t1043 = (-t260 + c_a2_q3 * t1041) + (t379 + s_a2_q3 * t1042);
-    let t1044 = (-(t259 + s_a2_q3 * t1041) + (-t378 + c_a2_q3 * t1042))
-        + p.a2_q3_origin_x * p.a2_q3_mass * t1034;
-    let t1045 = (c_a2_q2 * t1043 + s_a2_q2 * t1044) - p.a2_q2_origin_z * p.a2_q3_mass * t1034;
-    let t1046 = -p.a2_q3_mass * p.a2_q3_com_x * t1029
-        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1028 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_inertia_zz);
-    let t1047 = t1046 - p.a2_q3_origin_x * t1031;
-    let t1048 = t1047 + p.a2_q2_origin_z * t1032;
-    let t1049 = (s_a2_q1 * t1045 + c_a2_q1 * t1048) + (p.a2_mount_z * t1035 - p.a2_mount_x * t1036);
-    let t1050 = c_a2_q2 * t1044 - s_a2_q2 * t1043;
-    let t1051 = t1050 + (p.a2_mount_x * t1038 - p.a2_mount_y * t1035);
-    let t1052 = (c_a2_q1 * t1045 - s_a2_q1 * t1048) + (p.a2_mount_y * t1036 - p.a2_mount_z * t1038);
-    let t1053 = -c_roll * pitch_dot * s_pitch - roll_dot * s_roll * c_pitch;
-    let t1054 = ((s_roll * t36 + w_platform_y * t50) - (c_roll * c_pitch * t33 + w_platform_z * t52))
-        + (roll_dot * c_roll * p.a2_mount_z - p.a2_mount_y * t1053);
-    let t1055 = roll_dot * s_roll * s_pitch - c_roll * pitch_dot * c_pitch;
-    let t1056 = ((c_roll * c_pitch * t32 + w_platform_z * t51)
+                    + p.a2_q2_inertia_yy * t950))
+        + (t990 - p.a2_q3_origin_x * t965);
+    let t992 = (p.a2_q1_mass * p.a2_q1_com_z * t951
+            + (w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t950))
+        + (t991 + p.a2_q2_origin_z * t967);
+    let t993 = ((t413 + s_a2_q1 * t989) + (-t414 + c_a2_q1 * t992))
+        + (p.a2_mount_z * t979 - p.a2_mount_x * t980);
+    let t994 = ((w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy + w_a2_q1_x * p.a2_q1_inertia_yy * t952)
+            - (w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_xx + w_a2_q1_x * p.a2_q1_inertia_xx * t952))
+        + (c_a2_q2 * t988 - s_a2_q2 * t987);
+    let t995 = t994 + (p.a2_mount_x * t982 - p.a2_mount_y * t979);
+    let t996 = ((-t415 + c_a2_q1 * t989) - (t416 + s_a2_q1 * t992))
+        + (p.a2_mount_y * t980 - p.a2_mount_z * t982);
+    let t997 = -t349 - t350;
+    let t998 = -t41 - t42;
+    let t999 = t45 + s_a2_q3 * t998;
+    let t1000 = -2.0 * t251 + t997;
+    let t1001 = t348
+        + (w_a2_q2_z * p.a2_q3_origin_x * t998 + w_a2_q2_x * w_a2_q2_x * p.a2_q3_origin_x);
+    let t1002 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t999 + (c_a2_q3 * t1000 - s_a2_q3 * t1001);
+    let t1003 = -t46 + c_a2_q3 * t998;
+    let t1004 = (w_a2_q3_z * p.a2_q3_com_x * t1003 + w_a2_q3_x * p.a2_q3_com_x * t999)
+        + (s_a2_q3 * t1000 + c_a2_q3 * t1001);
+    let t1005 = p.a2_q2_mass * (-2.0 * t260 + t997)
+        + (c_a2_q3 * p.a2_q3_mass * t1002 + s_a2_q3 * p.a2_q3_mass * t1004);
+    let t1006 = t348 + (w_a2_q2_z * p.a2_q2_com_x * t998 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_com_x);
+    let t1007 = c_a2_q3 * p.a2_q3_mass * t1004 - s_a2_q3 * p.a2_q3_mass * t1002;
+    let t1008 = p.a2_q2_mass * t1006 + t1007;
+    let t1009 = (-t396 + c_a2_q2 * t1005) + (t395 + s_a2_q2 * t1008);
+    let t1010 = t343 + a2_q2_dot * t998;
+    let t1011 = w_a2_q2_y * p.a2_q2_com_x * t998 + p.a2_q2_com_x * t1010;
+    let t1012 = a2_q3_dot * t1003 + (s_a2_q3 * (-t250 + (-t344 - t345)) + c_a2_q3 * t1010);
+    let t1013 = w_a2_q3_y * p.a2_q3_com_x * t1003
+        + ((w_a2_q2_y * p.a2_q3_origin_x * t998 + p.a2_q3_origin_x * t1010) + p.a2_q3_com_x * t1012);
+    let t1014 = p.a2_q2_mass * t1011 + p.a2_q3_mass * t1013;
+    let t1015 = c_a2_q1 * t1009 - s_a2_q1 * t1014;
+    let t1016 = (-t393 + c_a2_q2 * t1008) - (t392 + s_a2_q2 * t1005);
+    let t1017 = c_pitch * t1015 + s_pitch * t1016;
+    let t1018 = s_a2_q1 * t1009 + c_a2_q1 * t1014;
+    let t1019 = c_pitch * t1016 - s_pitch * t1015;
+    let t1020 = c_roll * t1018 - s_roll * t1019;
+    let t1021 = w_a2_q3_y * p.a2_q3_inertia_zz * t999 - w_a2_q3_y * p.a2_q3_inertia_yy * t999;
+    let t1022 = p.a2_q3_mass * p.a2_q3_com_x * t1013
+        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1003 + p.a2_q3_inertia_zz * t1012);
+    let t1023 = (-t261 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_zz)
+        + (c_a2_q3 * t1021 + s_a2_q3 * t1022);
+    let t1024 = (p.a2_q2_mass * p.a2_q2_com_x * t1011
+            + (w_a2_q2_y * p.a2_q2_inertia_yy * t998 + p.a2_q2_inertia_zz * t1010))
+        + ((-s_a2_q3 * t1021 + c_a2_q3 * t1022) + p.a2_q3_origin_x * p.a2_q3_mass * t1013);
+    let t1025 = ((-t400 + c_a2_q2 * t1023) + (t399 + s_a2_q2 * t1024)) - p.a2_q2_origin_z * t1014;
+    let t1026 = -p.a2_q3_mass * p.a2_q3_com_x * t1004
+        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1003 + w_a2_q3_x * p.a2_q3_inertia_zz * t999);
+    let t1027 = (-p.a2_q2_mass * p.a2_q2_com_x * t1006
+            - (w_a2_q2_z * p.a2_q2_inertia_zz * t998 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_inertia_zz))
+        + (t1026 - p.a2_q3_origin_x * t1007);
+    let t1028 = t1027 + p.a2_q2_origin_z * t1009;
+    let t1029 = (s_a2_q1 * t1025 + c_a2_q1 * t1028) + (p.a2_mount_z * t1015 - p.a2_mount_x * t1016);
+    let t1030 = (-t398 + c_a2_q2 * t1024) - (t397 + s_a2_q2 * t1023);
+    let t1031 = t1030 + (p.a2_mount_x * t1018 - p.a2_mount_y * t1015);
+    let t1032 = (c_a2_q1 * t1025 - s_a2_q1 * t1028) + (p.a2_mount_y * t1016 - p.a2_mount_z * t1018);
+    let t1033 = -2.0 * t262 + (-t357 - t358);
+    let t1034 = -t46 - t47;
+    let t1035 = t356 + (w_a2_q3_z * p.a2_q3_com_x * t1034 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_com_x);
+    let t1036 = (-t382 + c_a2_q3 * p.a2_q3_mass * t1033) + (t381 + s_a2_q3 * p.a2_q3_mass * t1035);
+    let t1037 = (-t380 + c_a2_q3 * p.a2_q3_mass * t1035) - (t379 + s_a2_q3 * p.a2_q3_mass * t1033);
+    let t1038 = c_a2_q2 * t1036 + s_a2_q2 * t1037;
+    let t1039 = (c_a2_q3 * t346 - s_a2_q3 * t347) + a2_q3_dot * t1034;
+    let t1040 = w_a2_q3_y * p.a2_q3_com_x * t1034 + p.a2_q3_com_x * t1039;
+    let t1041 = c_a2_q1 * t1038 - s_a2_q1 * p.a2_q3_mass * t1040;
+    let t1042 = c_a2_q2 * t1037 - s_a2_q2 * t1036;
+    let t1043 = c_pitch * t1041 + s_pitch * t1042;
+    let t1044 = s_a2_q1 * t1038 + c_a2_q1 * p.a2_q3_mass * t1040;
+    let t1045 = c_pitch * t1042 - s_pitch * t1041;
+    let t1046 = c_roll * t1044 - s_roll * t1045;
+    let t1047 = -t264 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_zz;
+    let t1048 = p.a2_q3_mass * p.a2_q3_com_x * t1040
+        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1034 + p.a2_q3_inertia_zz * t1039);
+    let t1049 = (-t266 + c_a2_q3 * t1047) + (t385 + s_a2_q3 * t1048);
+    let t1050 = (-(t265 + s_a2_q3 * t1047) + (-t384 + c_a2_q3 * t1048))
+        + p.a2_q3_origin_x * p.a2_q3_mass * t1040;
+    let t1051 = (c_a2_q2 * t1049 + s_a2_q2 * t1050) - p.a2_q2_origin_z * p.a2_q3_mass * t1040;
+    let t1052 = -p.a2_q3_mass * p.a2_q3_com_x * t1035
+        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1034 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_inertia_zz);
+    let t1053 = t1052 - p.a2_q3_origin_x * t1037;
+    let t1054 = t1053 + p.a2_q2_origin_z * t1038;
+    let t1055 = (s_a2_q1 * t1051 + c_a2_q1 * t1054) + (p.a2_mount_z * t1041 - p.a2_mount_x * t1042);
+    let t1056 = c_a2_q2 * t1050 - s_a2_q2 * t1049;
+    let t1057 = t1056 + (p.a2_mount_x * t1044 - p.a2_mount_y * t1041);
+    let t1058 = (c_a2_q1 * t1051 - s_a2_q1 * t1054) + (p.a2_mount_y * t1042 - p.a2_mount_z * t1044);
+    let t1059 = -c_roll * pitch_dot * s_pitch - roll_dot * s_roll * c_pitch;
+    let t1060 = ((s_roll * t36 + w_platform_y * t50) - (c_roll * c_pitch * t33 + w_platform_z * t52))
+        + (roll_dot * c_roll * p.a2_mount_z - p.a2_mount_y * t1059);
+    let t1061 = roll_dot * s_roll * s_pitch - c_roll * pitch_dot * c_pitch;
+    let t1062 = ((c_roll * c_pitch * t32 + w_platform_z * t51)
             - (w_platform_x * t50 - c_roll * s_pitch * t36))
-        + (p.a2_mount_x * t1053 - p.a2_mount_z * t1055);
-    let t1057 = c_a2_q1 * t1054 + s_a2_q1 * t1056;
-    let t1058 = -a2_q1_dot * t39 + (roll_dot * c_roll * c_a2_q1 - s_a2_q1 * t1055);
-    let t1059 = (w_a2_q1_z * t39 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_com_z)
-        + (t1057 + p.a2_q1_com_z * t1058);
-    let t1060 = (w_a2_q1_z * t39 * p.a2_q2_origin_z
+        + (p.a2_mount_x * t1059 - p.a2_mount_z * t1061);
+    let t1063 = c_a2_q1 * t1060 + s_a2_q1 * t1062;
+    let t1064 = -a2_q1_dot * t39 + (roll_dot * c_roll * c_a2_q1 - s_a2_q1 * t1061);
+    let t1065 = (w_a2_q1_z * t39 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_com_z)
+        + (t1063 + p.a2_q1_com_z * t1064);
+    let t1066 = (w_a2_q1_z * t39 * p.a2_q2_origin_z
             + c_roll * c_pitch * w_a2_q1_x * p.a2_q2_origin_z)
-        + (t1057 + p.a2_q2_origin_z * t1058);
-    let t1061 = ((w_platform_x * t52 - c_roll * s_pitch * t33) - (s_roll * t32 + w_platform_y * t51))
-        + (p.a2_mount_y * t1055 - roll_dot * c_roll * p.a2_mount_x);
-    let t1062 = (-2.0 * w_a2_q1_y * t40 * p.a2_q2_origin_z
+        + (t1063 + p.a2_q2_origin_z * t1064);
+    let t1067 = ((w_platform_x * t52 - c_roll * s_pitch * t33) - (s_roll * t32 + w_platform_y * t51))
+        + (p.a2_mount_y * t1061 - roll_dot * c_roll * p.a2_mount_x);
+    let t1068 = (-2.0 * w_a2_q1_y * t40 * p.a2_q2_origin_z
             - 2.0 * w_a2_q1_x * t39 * p.a2_q2_origin_z)
-        + t1061;
-    let t1063 = c_a2_q2 * t1060 - s_a2_q2 * t1062;
-    let t1064 = t1063
+        + t1067;
+    let t1069 = c_a2_q2 * t1066 - s_a2_q2 * t1068;
+    let t1070 = t1069
         + (-2.0 * w_a2_q2_z * t44 * p.a2_q3_origin_x - 2.0 * t40 * w_a2_q2_y * p.a2_q3_origin_x);
-    let t1065 = s_a2_q2 * t1060 + c_a2_q2 * t1062;
-    let t1066 = (w_a2_q2_z * t43 * p.a2_q3_origin_x + w_a2_q2_x * t44 * p.a2_q3_origin_x)
-        + (t1065 - p.a2_q3_origin_x * t1058);
-    let t1067 = (-2.0 * w_a2_q3_z * t49 * p.a2_q3_com_x - 2.0 * t40 * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t1064 - s_a2_q3 * t1066);
-    let t1068 = (w_a2_q3_z * t48 * p.a2_q3_com_x + w_a2_q3_x * t49 * p.a2_q3_com_x)
-        + ((s_a2_q3 * t1064 + c_a2_q3 * t1066) - p.a2_q3_com_x * t1058);
-    let t1069 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * t44 * p.a2_q2_com_x
+    let t1071 = s_a2_q2 * t1066 + c_a2_q2 * t1068;
+    let t1072 = (w_a2_q2_z * t43 * p.a2_q3_origin_x + w_a2_q2_x * t44 * p.a2_q3_origin_x)
+        + (t1071 - p.a2_q3_origin_x * t1064);
+    let t1073 = (-2.0 * w_a2_q3_z * t49 * p.a2_q3_com_x - 2.0 * t40 * w_a2_q3_y * p.a2_q3_com_x)
+        + (c_a2_q3 * t1070 - s_a2_q3 * t1072);
+    let t1074 = (w_a2_q3_z * t48 * p.a2_q3_com_x + w_a2_q3_x * t49 * p.a2_q3_com_x)
+        + ((s_a2_q3 * t1070 + c_a2_q3 * t1072) - p.a2_q3_com_x * t1064);
+    let t1075 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * t44 * p.a2_q2_com_x
                 - 2.0 * t40 * w_a2_q2_y * p.a2_q2_com_x)
-            + t1063)
-        + (c_a2_q3 * p.a2_q3_mass * t1067 + s_a2_q3 * p.a2_q3_mass * t1068);
-    let t1070 = (w_a2_q2_z * t43 * p.a2_q2_com_x + w_a2_q2_x * t44 * p.a2_q2_com_x)
-        + (t1065 - p.a2_q2_com_x * t1058);
-    let t1071 = c_a2_q3 * p.a2_q3_mass * t1068 - s_a2_q3 * p.a2_q3_mass * t1067;
-    let t1072 = p.a2_q2_mass * t1070 + t1071;
-    let t1073 = c_a2_q2 * t1069 + s_a2_q2 * t1072;
-    let t1074 = p.a2_q1_mass * t1059 + t1073;
-    let t1075 = c_a2_q1 * t1056 - s_a2_q1 * t1054;
-    let t1076 = a2_q1_dot * t40 + (c_a2_q1 * t1055 + roll_dot * c_roll * s_a2_q1);
-    let t1077 = (w_a2_q1_z * t40 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_com_z)
-        + (t1075 - p.a2_q1_com_z * t1076);
-    let t1078 = (w_a2_q1_z * t40 * p.a2_q2_origin_z
+            + t1069)
+        + (c_a2_q3 * p.a2_q3_mass * t1073 + s_a2_q3 * p.a2_q3_mass * t1074);
+    let t1076 = (w_a2_q2_z * t43 * p.a2_q2_com_x + w_a2_q2_x * t44 * p.a2_q2_com_x)
+        + (t1071 - p.a2_q2_com_x * t1064);
+    let t1077 = c_a2_q3 * p.a2_q3_mass * t1074 - s_a2_q3 * p.a2_q3_mass * t1073;
+    let t1078 = p.a2_q2_mass * t1076 + t1077;
+    let t1079 = c_a2_q2 * t1075 + s_a2_q2 * t1078;
+    let t1080 = p.a2_q1_mass * t1065 + t1079;
+    let t1081 = c_a2_q1 * t1062 - s_a2_q1 * t1060;
+    let t1082 = a2_q1_dot * t40 + (c_a2_q1 * t1061 + roll_dot * c_roll * s_a2_q1);
+    let t1083 = (w_a2_q1_z * t40 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_com_z)
+        + (t1081 - p.a2_q1_com_z * t1082);
+    let t1084 = (w_a2_q1_z * t40 * p.a2_q2_origin_z
             + c_roll * c_pitch * w_a2_q1_y * p.a2_q2_origin_z)
-        + (t1075 - p.a2_q2_origin_z * t1076);
-    let t1079 = a2_q2_dot * t43 + (s_a2_q2 * t1076 + c_a2_q2 * t1053);
-    let t1080 = (w_a2_q2_y * t43 * p.a2_q2_com_x + t40 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1078 + p.a2_q2_com_x * t1079);
-    let t1081 = a2_q3_dot * t48
-        + (s_a2_q3 * (-a2_q2_dot * t44 + (c_a2_q2 * t1076 - s_a2_q2 * t1053)) + c_a2_q3 * t1079);
-    let t1082 = (w_a2_q3_y * t48 * p.a2_q3_com_x + t40 * w_a2_q3_x * p.a2_q3_com_x)
+        + (t1081 - p.a2_q2_origin_z * t1082);
+    let t1085 = a2_q2_dot * t43 + (s_a2_q2 * t1082 + c_a2_q2 * t1059);
+    let t1086 = (w_a2_q2_y * t43 * p.a2_q2_com_x + t40 * w_a2_q2_x * p.a2_q2_com_x)
+        + (t1084 + p.a2_q2_com_x * t1085);
+    let t1087 = a2_q3_dot * t48
+        + (s_a2_q3 * (-a2_q2_dot * t44 + (c_a2_q2 * t1082 - s_a2_q2 * t1059)) + c_a2_q3 * t1085);
+    let t1088 = (w_a2_q3_y * t48 * p.a2_q3_com_x + t40 * w_a2_q3_x * p.a2_q3_com_x)
         + (((w_a2_q2_y * t43 * p.a2_q3_origin_x + t40 * w_a2_q2_x * p.a2_q3_origin_x)
-                    + (t1078 + p.a2_q3_origin_x * t1079))
-                + p.a2_q3_com_x * t1081);
-    let t1083 = p.a2_q2_mass * t1080 + p.a2_q3_mass * t1082;
-    let t1084 = p.a2_q1_mass * t1077 + t1083;
-    let t1085 = c_a2_q1 * t1074 - s_a2_q1 * t1084;
-    let t1086 = ((s_roll * t16 + w_platform_y * t53) - (c_roll * c_pitch * t13 + w_platform_z * t55))
-        + (roll_dot * c_roll * p.a1_mount_z - p.a1_mount_y * t1053);
-    let t1087 = ((c_roll * c_pitch * t12 + w_platform_z * t54)
+                    + (t1084 + p.a2_q3_origin_x * t1085))
+                + p.a2_q3_com_x * t1087);
+    let t1089 = p.a2_q2_mass * t1086 + p.a2_q3_mass * t1088;
+    let t1090 = p.a2_q1_mass * t1083 + t1089;
+    let t1091 = c_a2_q1 * t1080 - s_a2_q1 * t1090;
+    let t1092 = ((s_roll * t16 + w_platform_y * t53) - (c_roll * c_pitch * t13 + w_platform_z * t55))
+        + (roll_dot * c_roll * p.a1_mount_z - p.a1_mount_y * t1059);
+    let t1093 = ((c_roll * c_pitch * t12 + w_platform_z * t54)
             - (w_platform_x * t53 - c_roll * s_pitch * t16))
-        + (p.a1_mount_x * t1053 - p.a1_mount_z * t1055);
-    let t1088 = c_a1_q1 * t1086 + s_a1_q1 * t1087;
-    let t1089 = -a1_q1_dot * t19 + (roll_dot * c_roll * c_a1_q1 - s_a1_q1 * t1055);
-    let t1090 = (w_a1_q1_z * t19 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_com_z)
-        + (t1088 + p.a1_q1_com_z * t1089);
-    let t1091 = (w_a1_q1_z * t19 * p.a1_q2_origin_z
+        + (p.a1_mount_x * t1059 - p.a1_mount_z * t1061);
+    let t1094 = c_a1_q1 * t1092 + s_a1_q1 * t1093;
+    let t1095 = -a1_q1_dot * t19 + (roll_dot * c_roll * c_a1_q1 - s_a1_q1 * t1061);
+    let t1096 = (w_a1_q1_z * t19 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_com_z)
+        + (t1094 + p.a1_q1_com_z * t1095);
+    let t1097 = (w_a1_q1_z * t19 * p.a1_q2_origin_z
             + c_roll * c_pitch * w_a1_q1_x * p.a1_q2_origin_z)
-        + (t1088 + p.a1_q2_origin_z * t1089);
-    let t1092 = ((w_platform_x * t55 - c_roll * s_pitch * t13) - (s_roll * t12 + w_platform_y * t54))
-        + (p.a1_mount_y * t1055 - roll_dot * c_roll * p.a1_mount_x);
-    let t1093 = (-2.0 * w_a1_q1_y * t20 * p.a1_q2_origin_z
+        + (t1094 + p.a1_q2_origin_z * t1095);
+    let t1098 = ((w_platform_x * t55 - c_roll * s_pitch * t13) - (s_roll * t12 + w_platform_y * t54))
+        + (p.a1_mount_y * t1061 - roll_dot * c_roll * p.a1_mount_x);
+    let t1099 = (-2.0 * w_a1_q1_y * t20 * p.a1_q2_origin_z
             - 2.0 * w_a1_q1_x * t19 * p.a1_q2_origin_z)
-        + t1092;
-    let t1094 = c_a1_q2 * t1091 - s_a1_q2 * t1093;
-    let t1095 = t1094
+        + t1098;
+    let t1100 = c_a1_q2 * t1097 - s_a1_q2 * t1099;
+    let t1101 = t1100
         + (-2.0 * w_a1_q2_z * t24 * p.a1_q3_origin_x - 2.0 * t20 * w_a1_q2_y * p.a1_q3_origin_x);
-    let t1096 = s_a1_q2 * t1091 + c_a1_q2 * t1093;
-    let t1097 = (w_a1_q2_z * t23 * p.a1_q3_origin_x + w_a1_q2_x * t24 * p.a1_q3_origin_x)
-        + (t1096 - p.a1_q3_origin_x * t1089);
-    let t1098 = (-2.0 * w_a1_q3_z * t29 * p.a1_q3_com_x - 2.0 * t20 * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t1095 - s_a1_q3 * t1097);
-    let t1099 = (w_a1_q3_z * t28 * p.a1_q3_com_x + w_a1_q3_x * t29 * p.a1_q3_com_x)
-        + ((s_a1_q3 * t1095 + c_a1_q3 * t1097) - p.a1_q3_com_x * t1089);
-    let t1100 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * t24 * p.a1_q2_com_x
+    let t1102 = s_a1_q2 * t1097 + c_a1_q2 * t1099;
+    let t1103 = (w_a1_q2_z * t23 * p.a1_q3_origin_x + w_a1_q2_x * t24 * p.a1_q3_origin_x)
+        + (t1102 - p.a1_q3_origin_x * t1095);
+    let t1104 = (-2.0 * w_a1_q3_z * t29 * p.a1_q3_com_x - 2.0 * t20 * w_a1_q3_y * p.a1_q3_com_x)
+        + (c_a1_q3 * t1101 - s_a1_q3 * t1103);
+    let t1105 = (w_a1_q3_z * t28 * p.a1_q3_com_x + w_a1_q3_x * t29 * p.a1_q3_com_x)
+        + ((s_a1_q3 * t1101 + c_a1_q3 * t1103) - p.a1_q3_com_x * t1095);
+    let t1106 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * t24 * p.a1_q2_com_x
                 - 2.0 * t20 * w_a1_q2_y * p.a1_q2_com_x)
-            + t1094)
-        + (c_a1_q3 * p.a1_q3_mass * t1098 + s_a1_q3 * p.a1_q3_mass * t1099);
-    let t1101 = (w_a1_q2_z * t23 * p.a1_q2_com_x + w_a1_q2_x * t24 * p.a1_q2_com_x)
-        + (t1096 - p.a1_q2_com_x * t1089);
-    let t1102 = c_a1_q3 * p.a1_q3_mass * t1099 - s_a1_q3 * p.a1_q3_mass * t1098;
-    let t1103 = p.a1_q2_mass * t1101 + t1102;
-    let t1104 = c_a1_q2 * t1100 + s_a1_q2 * t1103;
-    let t1105 = p.a1_q1_mass * t1090 + t1104;
-    let t1106 = c_a1_q1 * t1087 - s_a1_q1 * t1086;
-    let t1107 = a1_q1_dot * t20 + (c_a1_q1 * t1055 + roll_dot * c_roll * s_a1_q1);
-    let t1108 = (w_a1_q1_z * t20 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_com_z)
-        + (t1106 - p.a1_q1_com_z * t1107);
-    let t1109 = (w_a1_q1_z * t20 * p.a1_q2_origin_z
+            + t1100)
+        + (c_a1_q3 * p.a1_q3_mass * t1104 + s_a1_q3 * p.a1_q3_mass * t1105);
+    let t1107 = (w_a1_q2_z * t23 * p.a1_q2_com_x + w_a1_q2_x * t24 * p.a1_q2_com_x)
+        + (t1102 - p.a1_q2_com_x * t1095);
+    let t1108 = c_a1_q3 * p.a1_q3_mass * t1105 - s_a1_q3 * p.a1_q3_mass * t1104;
+    let t1109 = p.a1_q2_mass * t1107 + t1108;
+    let t1110 = c_a1_q2 * t1106 + s_a1_q2 * t1109;
+    let t1111 = p.a1_q1_mass * t1096 + t1110;
+    let t1112 = c_a1_q1 * t1093 - s_a1_q1 * t1092;
+    let t1113 = a1_q1_dot * t20 + (c_a1_q1 * t1061 + roll_dot * c_roll * s_a1_q1);
+    let t1114 = (w_a1_q1_z * t20 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_com_z)
+        + (t1112 - p.a1_q1_com_z * t1113);
+    let t1115 = (w_a1_q1_z * t20 * p.a1_q2_origin_z
             + c_roll * c_pitch * w_a1_q1_y * p.a1_q2_origin_z)
-        + (t1106 - p.a1_q2_origin_z * t1107);
-    let t1110 = a1_q2_dot * t23 + (s_a1_q2 * t1107 + c_a1_q2 * t1053);
-    let t1111 = (w_a1_q2_y * t23 * p.a1_q2_com_x + t20 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1109 + p.a1_q2_com_x * t1110);
-    let t1112 = a1_q3_dot * t28
-        + (s_a1_q3 * (-a1_q2_dot * t24 + (c_a1_q2 * t1107 - s_a1_q2 * t1053)) + c_a1_q3 * t1110);
-    let t1113 = (w_a1_q3_y * t28 * p.a1_q3_com_x + t20 * w_a1_q3_x * p.a1_q3_com_x)
+        + (t1112 - p.a1_q2_origin_z * t1113);
+    let t1116 = a1_q2_dot * t23 + (s_a1_q2 * t1113 + c_a1_q2 * t1059);
+    let t1117 = (w_a1_q2_y * t23 * p.a1_q2_com_x + t20 * w_a1_q2_x * p.a1_q2_com_x)
+        + (t1115 + p.a1_q2_com_x * t1116);
+    let t1118 = a1_q3_dot * t28
+        + (s_a1_q3 * (-a1_q2_dot * t24 + (c_a1_q2 * t1113 - s_a1_q2 * t1059)) + c_a1_q3 * t1116);
+    let t1119 = (w_a1_q3_y * t28 * p.a1_q3_com_x + t20 * w_a1_q3_x * p.a1_q3_com_x)
         + (((w_a1_q2_y * t23 * p.a1_q3_origin_x + t20 * w_a1_q2_x * p.a1_q3_origin_x)
-                    + (t1109 + p.a1_q3_origin_x * t1110))
-                + p.a1_q3_com_x * t1112);
-    let t1114 = p.a1_q2_mass * t1111 + p.a1_q3_mass * t1113;
-    let t1115 = p.a1_q1_mass * t1108 + t1114;
-    let t1116 = c_a1_q1 * t1105 - s_a1_q1 * t1115;
-    let t1117 = t1085 + t1116;
-    let t1118 = p.a2_q1_mass * (t1061
+                    + (t1115 + p.a1_q3_origin_x * t1116))
+                + p.a1_q3_com_x * t1118);
+    let t1120 = p.a1_q2_mass * t1117 + p.a1_q3_mass * t1119;
+    let t1121 = p.a1_q1_mass * t1114 + t1120;
+    let t1122 = c_a1_q1 * t1111 - s_a1_q1 * t1121;
+    let t1123 = t1091 + t1122;
+    let t1124 = p.a2_q1_mass * (t1067
             + (-2.0 * w_a2_q1_y * t40 * p.a2_q1_com_z - 2.0 * w_a2_q1_x * t39 * p.a2_q1_com_z))
-        + (c_a2_q2 * t1072 - s_a2_q2 * t1069);
-    let t1119 = p.a1_q1_mass * (t1092
+        + (c_a2_q2 * t1078 - s_a2_q2 * t1075);
+    let t1125 = p.a1_q1_mass * (t1098
             + (-2.0 * w_a1_q1_y * t20 * p.a1_q1_com_z - 2.0 * w_a1_q1_x * t19 * p.a1_q1_com_z))
-        + (c_a1_q2 * t1103 - s_a1_q2 * t1100);
-    let t1120 = t1118 + t1119;
-    let t1121 = c_pitch * t1117 + s_pitch * t1120;
-    let t1122 = s_a2_q1 * t1074 + c_a2_q1 * t1084;
-    let t1123 = s_a1_q1 * t1105 + c_a1_q1 * t1115;
-    let t1124 = t1122 + t1123;
-    let t1125 = c_pitch * t1120 - s_pitch * t1117;
-    let t1126 = c_roll * t1124 - s_roll * t1125;
-    let t1127 = (w_a2_q3_y * t49 * p.a2_q3_inertia_zz + t40 * w_a2_q3_z * p.a2_q3_inertia_zz)
+        + (c_a1_q2 * t1109 - s_a1_q2 * t1106);
+    let t1126 = t1124 + t1125;
+    let t1127 = c_pitch * t1123 + s_pitch * t1126;
+    let t1128 = s_a2_q1 * t1080 + c_a2_q1 * t1090;
+    let t1129 = s_a1_q1 * t1111 + c_a1_q1 * t1121;
+    let t1130 = t1128 + t1129;
+    let t1131 = c_pitch * t1126 - s_pitch * t1123;
+    let t1132 = c_roll * t1130 - s_roll * t1131;
+    let t1133 = (w_a2_q3_y * t49 * p.a2_q3_inertia_zz + t40 * w_a2_q3_z * p.a2_q3_inertia_zz)
         - (w_a2_q3_y * t49 * p.a2_q3_inertia_yy + t40 * w_a2_q3_z * p.a2_q3_inertia_yy);
-    let t1128 = p.a2_q3_mass * p.a2_q3_com_x * t1082
+    let t1134 = p.a2_q3_mass * p.a2_q3_com_x * t1088
         + ((w_a2_q3_y * t48 * p.a2_q3_inertia_yy + t40 * w_a2_q3_x * p.a2_q3_inertia_yy)
-                + p.a2_q3_inertia_zz * t1081);
-    let t1129 = ((w_a2_q2_y * t44 * p.a2_q2_inertia_zz + t40 * w_a2_q2_z * p.a2_q2_inertia_zz)
+                + p.a2_q3_inertia_zz * t1087);
+    let t1135 = ((w_a2_q2_y * t44 * p.a2_q2_inertia_zz + t40 * w_a2_q2_z * p.a2_q2_inertia_zz)
             - (w_a2_q2_y * t44 * p.a2_q2_inertia_yy + t40 * w_a2_q2_z * p.a2_q2_inertia_yy))
-        + (c_a2_q3 * t1127 + s_a2_q3 * t1128);
-    let t1130 = (p.a2_q2_mass * p.a2_q2_com_x * t1080
+        + (c_a2_q3 * t1133 + s_a2_q3 * t1134);
+    let t1136 = (p.a2_q2_mass * p.a2_q2_com_x * t1086
             + ((w_a2_q2_y * t43 * p.a2_q2_inertia_yy + t40 * w_a2_q2_x * p.a2_q2_inertia_yy)
-                    + p.a2_q2_inertia_zz * t1079))
-        + ((-s_a2_q3 * t1127 + c_a2_q3 * t1128) + p.a2_q3_origin_x * p.a2_q3_mass * t1082);
-    let t1131 = (-p.a2_q1_mass * p.a2_q1_com_z * t1077
+                    + p.a2_q2_inertia_zz * t1085))
+        + ((-s_a2_q3 * t1133 + c_a2_q3 * t1134) + p.a2_q3_origin_x * p.a2_q3_mass * t1088);
+    let t1137 = (-p.a2_q1_mass * p.a2_q1_com_z * t1083
             + (-(w_a2_q1_z * t40 * p.a2_q1_inertia_yy
                         + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_inertia_yy)
-                    + p.a2_q1_inertia_xx * t1076))
-        + ((c_a2_q2 * t1129 + s_a2_q2 * t1130) - p.a2_q2_origin_z * t1083);
-    let t1132 = -p.a2_q3_mass * p.a2_q3_com_x * t1068
+                    + p.a2_q1_inertia_xx * t1082))
+        + ((c_a2_q2 * t1135 + s_a2_q2 * t1136) - p.a2_q2_origin_z * t1089);
+    let t1138 = -p.a2_q3_mass * p.a2_q3_com_x * t1074
         + (-(w_a2_q3_z * t48 * p.a2_q3_inertia_zz + w_a2_q3_x * t49 * p.a2_q3_inertia_zz)
-                + p.a2_q3_inertia_yy * t1058);
-    let t1133 = (-p.a2_q2_mass * p.a2_q2_com_x * t1070
+                + p.a2_q3_inertia_yy * t1064);
+    let t1139 = (-p.a2_q2_mass * p.a2_q2_com_x * t1076
             + (-(w_a2_q2_z * t43 * p.a2_q2_inertia_zz + w_a2_q2_x * t44 * p.a2_q2_inertia_zz)
-                    + p.a2_q2_inertia_yy * t1058))
-        + (t1132 - p.a2_q3_origin_x * t1071);
-    let t1134 = (p.a2_q1_mass * p.a2_q1_com_z * t1059
+                    + p.a2_q2_inertia_yy * t1064))
+        + (t1138 - p.a2_q3_origin_x * t1077);
+    let t1140 = (p.a2_q1_mass * p.a2_q1_com_z * t1065
             + ((w_a2_q1_z * t39 * p.a2_q1_inertia_xx
                         + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
-                    + p.a2_q1_inertia_yy * t1058))
-        + (t1133 + p.a2_q2_origin_z * t1073);
-    let t1135 = (w_a1_q3_y * t29 * p.a1_q3_inertia_zz + t20 * w_a1_q3_z * p.a1_q3_inertia_zz)
+                    + p.a2_q1_inertia_yy * t1064))
+        + (t1139 + p.a2_q2_origin_z * t1079);
+    let t1141 = (w_a1_q3_y * t29 * p.a1_q3_inertia_zz + t20 * w_a1_q3_z * p.a1_q3_inertia_zz)
         - (w_a1_q3_y * t29 * p.a1_q3_inertia_yy + t20 * w_a1_q3_z * p.a1_q3_inertia_yy);
-    let t1136 = p.a1_q3_mass * p.a1_q3_com_x * t1113
+    let t1142 = p.a1_q3_mass * p.a1_q3_com_x * t1119
         + ((w_a1_q3_y * t28 * p.a1_q3_inertia_yy + t20 * w_a1_q3_x * p.a1_q3_inertia_yy)
-                + p.a1_q3_inertia_zz * t1112);
-    let t1137 = ((w_a1_q2_y * t24 * p.a1_q2_inertia_zz + t20 * w_a1_q2_z * p.a1_q2_inertia_zz)
+                + p.a1_q3_inertia_zz * t1118);
+    let t1143 = ((w_a1_q2_y * t24 * p.a1_q2_inertia_zz + t20 * w_a1_q2_z * p.a1_q2_inertia_zz)
             - (w_a1_q2_y * t24 * p.a1_q2_inertia_yy + t20 * w_a1_q2_z * p.a1_q2_inertia_yy))
-        + (c_a1_q3 * t1135 + s_a1_q3 * t1136);
-    let t1138 = (p.a1_q2_mass * p.a1_q2_com_x * t1111
+        + (c_a1_q3 * t1141 + s_a1_q3 * t1142);
+    let t1144 = (p.a1_q2_mass * p.a1_q2_com_x * t1117
             + ((w_a1_q2_y * t23 * p.a1_q2_inertia_yy + t20 * w_a1_q2_x * p.a1_q2_inertia_yy)
-                    + p.a1_q2_inertia_zz * t1110))
-        + ((-s_a1_q3 * t1135 + c_a1_q3 * t1136) + p.a1_q3_origin_x * p.a1_q3_mass * t1113);
-    let t1139 = (-p.a1_q1_mass * p.a1_q1_com_z * t1108
+                    + p.a1_q2_inertia_zz * t1116))
+        + ((-s_a1_q3 * t1141 + c_a1_q3 * t1142) + p.a1_q3_origin_x * p.a1_q3_mass * t1119);
+    let t1145 = (-p.a1_q1_mass * p.a1_q1_com_z * t1114
             + (-(w_a1_q1_z * t20 * p.a1_q1_inertia_yy
                         + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_inertia_yy)
-                    + p.a1_q1_inertia_xx * t1107))
-        + ((c_a1_q2 * t1137 + s_a1_q2 * t1138) - p.a1_q2_origin_z * t1114);
-    let t1140 = -p.a1_q3_mass * p.a1_q3_com_x * t1099
+                    + p.a1_q1_inertia_xx * t1113))
+        + ((c_a1_q2 * t1143 + s_a1_q2 * t1144) - p.a1_q2_origin_z * t1120);
+    let t1146 = -p.a1_q3_mass * p.a1_q3_com_x * t1105
         + (-(w_a1_q3_z * t28 * p.a1_q3_inertia_zz + w_a1_q3_x * t29 * p.a1_q3_inertia_zz)
-                + p.a1_q3_inertia_yy * t1089);
-    let t1141 = (-p.a1_q2_mass * p.a1_q2_com_x * t1101
+                + p.a1_q3_inertia_yy * t1095);
+    let t1147 = (-p.a1_q2_mass * p.a1_q2_com_x * t1107
             + (-(w_a1_q2_z * t23 * p.a1_q2_inertia_zz + w_a1_q2_x * t24 * p.a1_q2_inertia_zz)
-                    + p.a1_q2_inertia_yy * t1089))
-        + (t1140 - p.a1_q3_origin_x * t1102);
-    let t1142 = (p.a1_q1_mass * p.a1_q1_com_z * t1090
+                    + p.a1_q2_inertia_yy * t1095))
+        + (t1146 - p.a1_q3_origin_x * t1108);
+    let t1148 = (p.a1_q1_mass * p.a1_q1_com_z * t1096
             + ((w_a1_q1_z * t19 * p.a1_q1_inertia_xx
                         + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
-                    + p.a1_q1_inertia_yy * t1089))
-        + (t1141 + p.a1_q2_origin_z * t1104);
-    let t1143 = ((((c_roll * c_pitch * w_platform_x * p.platform_inertia_xx
+                    + p.a1_q1_inertia_yy * t1095))
+        + (t1147 + p.a1_q2_origin_z * t1110);
+    let t1149 = ((((c_roll * c_pitch * w_platform_x * p.platform_inertia_xx
                         - c_roll * s_pitch * w_platform_z * p.platform_inertia_xx)
                     - (c_roll * c_pitch * w_platform_x * p.platform_inertia_zz
                             - c_roll * s_pitch * w_platform_z * p.platform_inertia_zz))
                 + roll_dot * c_roll * p.platform_inertia_yy)
-            + ((s_a2_q1 * t1131 + c_a2_q1 * t1134) + (p.a2_mount_z * t1085 - p.a2_mount_x * t1118)))
-        + ((s_a1_q1 * t1139 + c_a1_q1 * t1142) + (p.a1_mount_z * t1116 - p.a1_mount_x * t1119));
-    let t1144 = ((w_a2_q1_y * t39 * p.a2_q1_inertia_yy + w_a2_q1_x * t40 * p.a2_q1_inertia_yy)
+            + ((s_a2_q1 * t1137 + c_a2_q1 * t1140) + (p.a2_mount_z * t1091 - p.a2_mount_x * t1124)))
+        + ((s_a1_q1 * t1145 + c_a1_q1 * t1148) + (p.a1_mount_z * t1122 - p.a1_mount_x * t1125));
+    let t1150 = ((w_a2_q1_y * t39 * p.a2_q1_inertia_yy + w_a2_q1_x * t40 * p.a2_q1_inertia_yy)
             - (w_a2_q1_y * t39 * p.a2_q1_inertia_xx + w_a2_q1_x * t40 * p.a2_q1_inertia_xx))
-        + (c_a2_q2 * t1130 - s_a2_q2 * t1129);
-    let t1145 = ((w_a1_q1_y * t19 * p.a1_q1_inertia_yy + w_a1_q1_x * t20 * p.a1_q1_inertia_yy)
+        + (c_a2_q2 * t1136 - s_a2_q2 * t1135);
+    let t1151 = ((w_a1_q1_y * t19 * p.a1_q1_inertia_yy + w_a1_q1_x * t20 * p.a1_q1_inertia_yy)
             - (w_a1_q1_y * t19 * p.a1_q1_inertia_xx + w_a1_q1_x * t20 * p.a1_q1_inertia_xx))
-        + (c_a1_q2 * t1138 - s_a1_q2 * t1137);
-    let t1146 = ((((s_roll * w_platform_x * p.platform_inertia_yy
+        + (c_a1_q2 * t1144 - s_a1_q2 * t1143);
+    let t1152 = ((((s_roll * w_platform_x * p.platform_inertia_yy
                         - c_roll * s_pitch * w_platform_y * p.platform_inertia_yy)
                     - (s_roll * w_platform_x * p.platform_inertia_xx
                             - c_roll * s_pitch * w_platform_y * p.platform_inertia_xx))
-                + p.platform_inertia_zz * t1053)
-            + (t1144 + (p.a2_mount_x * t1122 - p.a2_mount_y * t1085)))
-        + (t1145 + (p.a1_mount_x * t1123 - p.a1_mount_y * t1116));
-    let t1147 = ((((c_roll * c_pitch * w_platform_y * p.platform_inertia_zz
+                + p.platform_inertia_zz * t1059)
+            + (t1150 + (p.a2_mount_x * t1128 - p.a2_mount_y * t1091)))
+        + (t1151 + (p.a1_mount_x * t1129 - p.a1_mount_y * t1122));
+    let t1153 = ((((c_roll * c_pitch * w_platform_y * p.platform_inertia_zz
                         + s_roll * w_platform_z * p.platform_inertia_zz)
                     - (c_roll * c_pitch * w_platform_y * p.platform_inertia_yy
                             + s_roll * w_platform_z * p.platform_inertia_yy))
-                + p.platform_inertia_xx * t1055)
-            + ((c_a2_q1 * t1131 - s_a2_q1 * t1134) + (p.a2_mount_y * t1118 - p.a2_mount_z * t1122)))
-        + ((c_a1_q1 * t1139 - s_a1_q1 * t1142) + (p.a1_mount_y * t1119 - p.a1_mount_z * t1123));
-    let t1148 = pitch_dot * c_pitch - t554;
-    let t1149 = (c_pitch * w_platform_y * p.a2_mount_y - (s_pitch * t33 + w_platform_z * t56))
-        + (t561 - p.a2_mount_y * t1148);
-    let t1150 = t551 - pitch_dot * s_pitch;
-    let t1151 = ((s_pitch * t32 - s_pitch * w_platform_z * p.a2_mount_y)
+                + p.platform_inertia_xx * t1061)
+            + ((c_a2_q1 * t1137 - s_a2_q1 * t1140) + (p.a2_mount_y * t1124 - p.a2_mount_z * t1128)))
+        + ((c_a1_q1 * t1145 - s_a1_q1 * t1148) + (p.a1_mount_y * t1125 - p.a1_mount_z * t1129));
+    let t1154 = pitch_dot * c_pitch - t560;
+    let t1155 = (c_pitch * w_platform_y * p.a2_mount_y - (s_pitch * t33 + w_platform_z * t56))
+        + (t567 - p.a2_mount_y * t1154);
+    let t1156 = t557 - pitch_dot * s_pitch;
+    let t1157 = ((s_pitch * t32 - s_pitch * w_platform_z * p.a2_mount_y)
             - (c_pitch * t36 + c_pitch * w_platform_x * p.a2_mount_y))
-        + (p.a2_mount_x * t1148 - p.a2_mount_z * t1150);
-    let t1152 = c_a2_q1 * t1149 + s_a2_q1 * t1151;
-    let t1153 = -c_pitch * a2_q1_dot * c_a2_q1 + (t569 - s_a2_q1 * t1150);
-    let t1154 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + s_pitch * w_a2_q1_x * p.a2_q1_com_z)
-        + (t1152 + p.a2_q1_com_z * t1153);
-    let t1155 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z
+        + (p.a2_mount_x * t1154 - p.a2_mount_z * t1156);
+    let t1158 = c_a2_q1 * t1155 + s_a2_q1 * t1157;
+    let t1159 = -c_pitch * a2_q1_dot * c_a2_q1 + (t575 - s_a2_q1 * t1156);
+    let t1160 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + s_pitch * w_a2_q1_x * p.a2_q1_com_z)
+        + (t1158 + p.a2_q1_com_z * t1159);
+    let t1161 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z
             + s_pitch * w_a2_q1_x * p.a2_q2_origin_z)
-        + (t1152 + p.a2_q2_origin_z * t1153);
-    let t1156 = ((c_pitch * t33 + w_platform_x * t56) + s_pitch * w_platform_y * p.a2_mount_y)
-        + (-t555 + p.a2_mount_y * t1150);
-    let t1157 = (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
+        + (t1158 + p.a2_q2_origin_z * t1159);
+    let t1162 = ((c_pitch * t33 + w_platform_x * t56) + s_pitch * w_platform_y * p.a2_mount_y)
+        + (-t561 + p.a2_mount_y * t1156);
+    let t1163 = (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
             - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z)
-        + t1156;
-    let t1158 = c_a2_q2 * t1155 - s_a2_q2 * t1157;
-    let t1159 = t1158
+        + t1162;
+    let t1164 = c_a2_q2 * t1161 - s_a2_q2 * t1163;
+    let t1165 = t1164
         + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t58
                 + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
-    let t1160 = s_a2_q2 * t1155 + c_a2_q2 * t1157;
-    let t1161 = (w_a2_q2_z * p.a2_q3_origin_x * t59 + w_a2_q2_x * p.a2_q3_origin_x * t58)
-        + (t1160 - p.a2_q3_origin_x * t1153);
-    let t1162 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t60
+    let t1166 = s_a2_q2 * t1161 + c_a2_q2 * t1163;
+    let t1167 = (w_a2_q2_z * p.a2_q3_origin_x * t59 + w_a2_q2_x * p.a2_q3_origin_x * t58)
+        + (t1166 - p.a2_q3_origin_x * t1159);
+    let t1168 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t60
             + 2.0 * c_pitch * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t1159 - s_a2_q3 * t1161);
-    let t1163 = c_a2_q3 * t59 - s_a2_q3 * t58;
-    let t1164 = (w_a2_q3_z * p.a2_q3_com_x * t1163 + w_a2_q3_x * p.a2_q3_com_x * t60)
-        + ((s_a2_q3 * t1159 + c_a2_q3 * t1161) - p.a2_q3_com_x * t1153);
-    let t1165 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t58
+        + (c_a2_q3 * t1165 - s_a2_q3 * t1167);
+    let t1169 = c_a2_q3 * t59 - s_a2_q3 * t58;
+    let t1170 = (w_a2_q3_z * p.a2_q3_com_x * t1169 + w_a2_q3_x * p.a2_q3_com_x * t60)
+        + ((s_a2_q3 * t1165 + c_a2_q3 * t1167) - p.a2_q3_com_x * t1159);
+    let t1171 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t58
                 + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x)
-            + t1158)
-        + (c_a2_q3 * p.a2_q3_mass * t1162 + s_a2_q3 * p.a2_q3_mass * t1164);
-    let t1166 = (w_a2_q2_z * p.a2_q2_com_x * t59 + w_a2_q2_x * p.a2_q2_com_x * t58)
-        + (t1160 - p.a2_q2_com_x * t1153);
-    let t1167 = c_a2_q3 * p.a2_q3_mass * t1164 - s_a2_q3 * p.a2_q3_mass * t1162;
-    let t1168 = p.a2_q2_mass * t1166 + t1167;
-    let t1169 = c_a2_q2 * t1165 + s_a2_q2 * t1168;
-    let t1170 = p.a2_q1_mass * t1154 + t1169;
-    let t1171 = c_a2_q1 * t1151 - s_a2_q1 * t1149;
-    let t1172 = -c_pitch * a2_q1_dot * s_a2_q1 + (t552 + c_a2_q1 * t1150);
-    let t1173 = (s_pitch * w_a2_q1_y * p.a2_q1_com_z - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z)
-        + (t1171 - p.a2_q1_com_z * t1172);
-    let t1174 = (s_pitch * w_a2_q1_y * p.a2_q2_origin_z
+            + t1164)
+        + (c_a2_q3 * p.a2_q3_mass * t1168 + s_a2_q3 * p.a2_q3_mass * t1170);
+    let t1172 = (w_a2_q2_z * p.a2_q2_com_x * t59 + w_a2_q2_x * p.a2_q2_com_x * t58)
+        + (t1166 - p.a2_q2_com_x * t1159);
+    let t1173 = c_a2_q3 * p.a2_q3_mass * t1170 - s_a2_q3 * p.a2_q3_mass * t1168;
+    let t1174 = p.a2_q2_mass * t1172 + t1173;
+    let t1175 = c_a2_q2 * t1171 + s_a2_q2 * t1174;
+    let t1176 = p.a2_q1_mass * t1160 + t1175;
+    let t1177 = c_a2_q1 * t1157 - s_a2_q1 * t1155;
+    let t1178 = -c_pitch * a2_q1_dot * s_a2_q1 + (t558 + c_a2_q1 * t1156);
+    let t1179 = (s_pitch * w_a2_q1_y * p.a2_q1_com_z - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z)
+        + (t1177 - p.a2_q1_com_z * t1178);
+    let t1180 = (s_pitch * w_a2_q1_y * p.a2_q2_origin_z
             - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z)
-        + (t1171 - p.a2_q2_origin_z * t1172);
-    let t1175 = a2_q2_dot * t59 + (s_a2_q2 * t1172 + c_a2_q2 * t1148);
-    let t1176 = (w_a2_q2_y * p.a2_q2_com_x * t59 - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1174 + p.a2_q2_com_x * t1175);
-    let t1177 = a2_q3_dot * t1163
-        + (s_a2_q3 * (-a2_q2_dot * t58 + (c_a2_q2 * t1172 - s_a2_q2 * t1148)) + c_a2_q3 * t1175);
-    let t1178 = (w_a2_q3_y * p.a2_q3_com_x * t1163 - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
+        + (t1177 - p.a2_q2_origin_z * t1178);
+    let t1181 = a2_q2_dot * t59 + (s_a2_q2 * t1178 + c_a2_q2 * t1154);
+    let t1182 = (w_a2_q2_y * p.a2_q2_com_x * t59 - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
+        + (t1180 + p.a2_q2_com_x * t1181);
+    let t1183 = a2_q3_dot * t1169
+        + (s_a2_q3 * (-a2_q2_dot * t58 + (c_a2_q2 * t1178 - s_a2_q2 * t1154)) + c_a2_q3 * t1181);
+    let t1184 = (w_a2_q3_y * p.a2_q3_com_x * t1169 - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
         + (((w_a2_q2_y * p.a2_q3_origin_x * t59
                         - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
-                    + (t1174 + p.a2_q3_origin_x * t1175))
-                + p.a2_q3_com_x * t1177);
-    let t1179 = p.a2_q2_mass * t1176 + p.a2_q3_mass * t1178;
-    let t1180 = p.a2_q1_mass * t1173 + t1179;
-    let t1181 = c_a2_q1 * t1170 - s_a2_q1 * t1180;
-    let t1182 = (c_pitch * w_platform_y * p.a1_mount_y - (s_pitch * t13 + w_platform_z * t57))
-        + (t608 - p.a1_mount_y * t1148);
-    let t1183 = ((s_pitch * t12 - s_pitch * w_platform_z * p.a1_mount_y)
+                    + (t1180 + p.a2_q3_origin_x * t1181))
+                + p.a2_q3_com_x * t1183);
+    let t1185 = p.a2_q2_mass * t1182 + p.a2_q3_mass * t1184;
+    let t1186 = p.a2_q1_mass * t1179 + t1185;
+    let t1187 = c_a2_q1 * t1176 - s_a2_q1 * t1186;
+    let t1188 = (c_pitch * w_platform_y * p.a1_mount_y - (s_pitch * t13 + w_platform_z * t57))
+        + (t614 - p.a1_mount_y * t1154);
+    let t1189 = ((s_pitch * t12 - s_pitch * w_platform_z * p.a1_mount_y)
             - (c_pitch * t16 + c_pitch * w_platform_x * p.a1_mount_y))
-        + (p.a1_mount_x * t1148 - p.a1_mount_z * t1150);
-    let t1184 = c_a1_q1 * t1182 + s_a1_q1 * t1183;
-    let t1185 = -c_pitch * a1_q1_dot * c_a1_q1 + (t615 - s_a1_q1 * t1150);
-    let t1186 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + s_pitch * w_a1_q1_x * p.a1_q1_com_z)
-        + (t1184 + p.a1_q1_com_z * t1185);
-    let t1187 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z
+        + (p.a1_mount_x * t1154 - p.a1_mount_z * t1156);
+    let t1190 = c_a1_q1 * t1188 + s_a1_q1 * t1189;
+    let t1191 = -c_pitch * a1_q1_dot * c_a1_q1 + (t621 - s_a1_q1 * t1156);
+    let t1192 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + s_pitch * w_a1_q1_x * p.a1_q1_com_z)
+        + (t1190 + p.a1_q1_com_z * t1191);
+    let t1193 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z
             + s_pitch * w_a1_q1_x * p.a1_q2_origin_z)
-        + (t1184 + p.a1_q2_origin_z * t1185);
-    let t1188 = ((c_pitch * t13 + w_platform_x * t57) + s_pitch * w_platform_y * p.a1_mount_y)
-        + (-t604 + p.a1_mount_y * t1150);
-    let t1189 = (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
+        + (t1190 + p.a1_q2_origin_z * t1191);
+    let t1194 = ((c_pitch * t13 + w_platform_x * t57) + s_pitch * w_platform_y * p.a1_mount_y)
+        + (-t610 + p.a1_mount_y * t1156);
+    let t1195 = (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
             - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z)
-        + t1188;
-    let t1190 = c_a1_q2 * t1187 - s_a1_q2 * t1189;
-    let t1191 = t1190
+        + t1194;
+    let t1196 = c_a1_q2 * t1193 - s_a1_q2 * t1195;
+    let t1197 = t1196
         + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t61
                 + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
-    let t1192 = s_a1_q2 * t1187 + c_a1_q2 * t1189;
-    let t1193 = (w_a1_q2_z * p.a1_q3_origin_x * t62 + w_a1_q2_x * p.a1_q3_origin_x * t61)
-        + (t1192 - p.a1_q3_origin_x * t1185);
-    let t1194 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t63
+    let t1198 = s_a1_q2 * t1193 + c_a1_q2 * t1195;
+    let t1199 = (w_a1_q2_z * p.a1_q3_origin_x * t62 + w_a1_q2_x * p.a1_q3_origin_x * t61)
+        + (t1198 - p.a1_q3_origin_x * t1191);
+    let t1200 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t63
             + 2.0 * c_pitch * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t1191 - s_a1_q3 * t1193);
-    let t1195 = c_a1_q3 * t62 - s_a1_q3 * t61;
-    let t1196 = (w_a1_q3_z * p.a1_q3_com_x * t1195 + w_a1_q3_x * p.a1_q3_com_x * t63)
-        + ((s_a1_q3 * t1191 + c_a1_q3 * t1193) - p.a1_q3_com_x * t1185);
-    let t1197 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t61
+        + (c_a1_q3 * t1197 - s_a1_q3 * t1199);
+    let t1201 = c_a1_q3 * t62 - s_a1_q3 * t61;
+    let t1202 = (w_a1_q3_z * p.a1_q3_com_x * t1201 + w_a1_q3_x * p.a1_q3_com_x * t63)
+        + ((s_a1_q3 * t1197 + c_a1_q3 * t1199) - p.a1_q3_com_x * t1191);
+    let t1203 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t61
                 + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x)
-            + t1190)
-        + (c_a1_q3 * p.a1_q3_mass * t1194 + s_a1_q3 * p.a1_q3_mass * t1196);
-    let t1198 = (w_a1_q2_z * p.a1_q2_com_x * t62 + w_a1_q2_x * p.a1_q2_com_x * t61)
-        + (t1192 - p.a1_q2_com_x * t1185);
-    let t1199 = c_a1_q3 * p.a1_q3_mass * t1196 - s_a1_q3 * p.a1_q3_mass * t1194;
-    let t1200 = p.a1_q2_mass * t1198 + t1199;
-    let t1201 = c_a1_q2 * t1197 + s_a1_q2 * t1200;
-    let t1202 = p.a1_q1_mass * t1186 + t1201;
-    let t1203 = c_a1_q1 * t1183 - s_a1_q1 * t1182;
-    let t1204 = -c_pitch * a1_q1_dot * s_a1_q1 + (t602 + c_a1_q1 * t1150);
-    let t1205 = (s_pitch * w_a1_q1_y * p.a1_q1_com_z - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z)
-        + (t1203 - p.a1_q1_com_z * t1204);
-    let t1206 = (s_pitch * w_a1_q1_y * p.a1_q2_origin_z
+            + t1196)
+        + (c_a1_q3 * p.a1_q3_mass * t1200 + s_a1_q3 * p.a1_q3_mass * t1202);
+    let t1204 = (w_a1_q2_z * p.a1_q2_com_x * t62 + w_a1_q2_x * p.a1_q2_com_x * t61)
+        + (t1198 - p.a1_q2_com_x * t1191);
+    let t1205 = c_a1_q3 * p.a1_q3_mass * t1202 - s_a1_q3 * p.a1_q3_mass * t1200;
+    let t1206 = p.a1_q2_mass * t1204 + t1205;
+    let t1207 = c_a1_q2 * t1203 + s_a1_q2 * t1206;
+    let t1208 = p.a1_q1_mass * t1192 + t1207;
+    let t1209 = c_a1_q1 * t1189 - s_a1_q1 * t1188;
+    let t1210 = -c_pitch * a1_q1_dot * s_a1_q1 + (t608 + c_a1_q1 * t1156);
+    let t1211 = (s_pitch * w_a1_q1_y * p.a1_q1_com_z - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z)
+        + (t1209 - p.a1_q1_com_z * t1210);
+    let t1212 = (s_pitch * w_a1_q1_y * p.a1_q2_origin_z
             - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z)
-        + (t1203 - p.a1_q2_origin_z * t1204);
-    let t1207 = a1_q2_dot * t62 + (s_a1_q2 * t1204 + c_a1_q2 * t1148);
-    let t1208 = (w_a1_q2_y * p.a1_q2_com_x * t62 - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1206 + p.a1_q2_com_x * t1207);
-    let t1209 = a1_q3_dot * t1195
-        + (s_a1_q3 * (-a1_q2_dot * t61 + (c_a1_q2 * t1204 - s_a1_q2 * t1148)) + c_a1_q3 * t1207);
-    let t1210 = (w_a1_q3_y * p.a1_q3_com_x * t1195 - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
+        + (t1209 - p.a1_q2_origin_z * t1210);
+    let t1213 = a1_q2_dot * t62 + (s_a1_q2 * t1210 + c_a1_q2 * t1154);
+    let t1214 = (w_a1_q2_y * p.a1_q2_com_x * t62 - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
+        + (t1212 + p.a1_q2_com_x * t1213);
+    let t1215 = a1_q3_dot * t1201
+        + (s_a1_q3 * (-a1_q2_dot * t61 + (c_a1_q2 * t1210 - s_a1_q2 * t1154)) + c_a1_q3 * t1213);
+    let t1216 = (w_a1_q3_y * p.a1_q3_com_x * t1201 - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
         + (((w_a1_q2_y * p.a1_q3_origin_x * t62
                         - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
-                    + (t1206 + p.a1_q3_origin_x * t1207))
-                + p.a1_q3_com_x * t1209);
-    let t1211 = p.a1_q2_mass * t1208 + p.a1_q3_mass * t1210;
-    let t1212 = p.a1_q1_mass * t1205 + t1211;
-    let t1213 = c_a1_q1 * t1202 - s_a1_q1 * t1212;
-    let t1214 = t1181 + t1213;
-    let t1215 = p.a2_q1_mass * (t1156
+                    + (t1212 + p.a1_q3_origin_x * t1213))
+                + p.a1_q3_com_x * t1215);
+    let t1217 = p.a1_q2_mass * t1214 + p.a1_q3_mass * t1216;
+    let t1218 = p.a1_q1_mass * t1211 + t1217;
+    let t1219 = c_a1_q1 * t1208 - s_a1_q1 * t1218;
+    let t1220 = t1187 + t1219;
+    let t1221 = p.a2_q1_mass * (t1162
             + (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z
                     - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t1168 - s_a2_q2 * t1165);
-    let t1216 = p.a1_q1_mass * (t1188
+        + (c_a2_q2 * t1174 - s_a2_q2 * t1171);
+    let t1222 = p.a1_q1_mass * (t1194
             + (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z
                     - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t1200 - s_a1_q2 * t1197);
-    let t1217 = t1215 + t1216;
-    let t1218 = c_pitch * t1214 + s_pitch * t1217;
-    let t1219 = s_a2_q1 * t1170 + c_a2_q1 * t1180;
-    let t1220 = s_a1_q1 * t1202 + c_a1_q1 * t1212;
-    let t1221 = t1219 + t1220;
-    let t1222 = c_pitch * t1217 - s_pitch * t1214;
-    let t1223 = c_roll * t1221 - s_roll * t1222;
-    let t1224 = (w_a2_q3_y * p.a2_q3_inertia_zz * t60
+        + (c_a1_q2 * t1206 - s_a1_q2 * t1203);
+    let t1223 = t1221 + t1222;
+    let t1224 = c_pitch * t1220 + s_pitch * t1223;
+    let t1225 = s_a2_q1 * t1176 + c_a2_q1 * t1186;
+    let t1226 = s_a1_q1 * t1208 + c_a1_q1 * t1218;
+    let t1227 = t1225 + t1226;
+    let t1228 = c_pitch * t1223 - s_pitch * t1220;
+    let t1229 = c_roll * t1227 - s_roll * t1228;
+    let t1230 = (w_a2_q3_y * p.a2_q3_inertia_zz * t60
             - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
         - (w_a2_q3_y * p.a2_q3_inertia_yy * t60
                 - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
-    let t1225 = p.a2_q3_mass * p.a2_q3_com_x * t1178
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1163
+    let t1231 = p.a2_q3_mass * p.a2_q3_com_x * t1184
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1169
                     - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
-                + p.a2_q3_inertia_zz * t1177);
-    let t1226 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t58
+                + p.a2_q3_inertia_zz * t1183);
+    let t1232 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t58
                 - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
             - (w_a2_q2_y * p.a2_q2_inertia_yy * t58
                     - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
-        + (c_a2_q3 * t1224 + s_a2_q3 * t1225);
-    let t1227 = (p.a2_q2_mass * p.a2_q2_com_x * t1176
+        + (c_a2_q3 * t1230 + s_a2_q3 * t1231);
+    let t1233 = (p.a2_q2_mass * p.a2_q2_com_x * t1182
             + ((w_a2_q2_y * p.a2_q2_inertia_yy * t59
                         - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
-                    + p.a2_q2_inertia_zz * t1175))
-        + ((-s_a2_q3 * t1224 + c_a2_q3 * t1225) + p.a2_q3_origin_x * p.a2_q3_mass * t1178);
-    let t1228 = (-p.a2_q1_mass * p.a2_q1_com_z * t1173
+                    + p.a2_q2_inertia_zz * t1181))
+        + ((-s_a2_q3 * t1230 + c_a2_q3 * t1231) + p.a2_q3_origin_x * p.a2_q3_mass * t1184);
+    let t1234 = (-p.a2_q1_mass * p.a2_q1_com_z * t1179
             + (-(s_pitch * w_a2_q1_y * p.a2_q1_inertia_yy
                         - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy)
-                    + p.a2_q1_inertia_xx * t1172))
-        + ((c_a2_q2 * t1226 + s_a2_q2 * t1227) - p.a2_q2_origin_z * t1179);
-    let t1229 = -p.a2_q3_mass * p.a2_q3_com_x * t1164
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1163 + w_a2_q3_x * p.a2_q3_inertia_zz * t60)
-                + p.a2_q3_inertia_yy * t1153);
-    let t1230 = (-p.a2_q2_mass * p.a2_q2_com_x * t1166
+                    + p.a2_q1_inertia_xx * t1178))
+        + ((c_a2_q2 * t1232 + s_a2_q2 * t1233) - p.a2_q2_origin_z * t1185);
+    let t1235 = -p.a2_q3_mass * p.a2_q3_com_x * t1170
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1169 + w_a2_q3_x * p.a2_q3_inertia_zz * t60)
+                + p.a2_q3_inertia_yy * t1159);
+    let t1236 = (-p.a2_q2_mass * p.a2_q2_com_x * t1172
             + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t59 + w_a2_q2_x * p.a2_q2_inertia_zz * t58)
-                    + p.a2_q2_inertia_yy * t1153))
-        + (t1229 - p.a2_q3_origin_x * t1167);
-    let t1231 = (p.a2_q1_mass * p.a2_q1_com_z * t1154
+                    + p.a2_q2_inertia_yy * t1159))
+        + (t1235 - p.a2_q3_origin_x * t1173);
+    let t1237 = (p.a2_q1_mass * p.a2_q1_com_z * t1160
             + ((c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx
                         + s_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
-                    + p.a2_q1_inertia_yy * t1153))
-        + (t1230 + p.a2_q2_origin_z * t1169);
-    let t1232 = (w_a1_q3_y * p.a1_q3_inertia_zz * t63
+                    + p.a2_q1_inertia_yy * t1159))
+        + (t1236 + p.a2_q2_origin_z * t1175);
+    let t1238 = (w_a1_q3_y * p.a1_q3_inertia_zz * t63
             - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
         - (w_a1_q3_y * p.a1_q3_inertia_yy * t63
                 - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
-    let t1233 = p.a1_q3_mass * p.a1_q3_com_x * t1210
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1195
+    let t1239 = p.a1_q3_mass * p.a1_q3_com_x * t1216
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1201
                     - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
-                + p.a1_q3_inertia_zz * t1209);
-    let t1234 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t61
+                + p.a1_q3_inertia_zz * t1215);
+    let t1240 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t61
                 - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
             - (w_a1_q2_y * p.a1_q2_inertia_yy * t61
                     - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
-        + (c_a1_q3 * t1232 + s_a1_q3 * t1233);
-    let t1235 = (p.a1_q2_mass * p.a1_q2_com_x * t1208
+        + (c_a1_q3 * t1238 + s_a1_q3 * t1239);
+    let t1241 = (p.a1_q2_mass * p.a1_q2_com_x * t1214
             + ((w_a1_q2_y * p.a1_q2_inertia_yy * t62
                         - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
-                    + p.a1_q2_inertia_zz * t1207))
-        + ((-s_a1_q3 * t1232 + c_a1_q3 * t1233) + p.a1_q3_origin_x * p.a1_q3_mass * t1210);
-    let t1236 = (-p.a1_q1_mass * p.a1_q1_com_z * t1205
+                    + p.a1_q2_inertia_zz * t1213))
+        + ((-s_a1_q3 * t1238 + c_a1_q3 * t1239) + p.a1_q3_origin_x * p.a1_q3_mass * t1216);
+    let t1242 = (-p.a1_q1_mass * p.a1_q1_com_z * t1211
             + (-(s_pitch * w_a1_q1_y * p.a1_q1_inertia_yy
                         - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy)
-                    + p.a1_q1_inertia_xx * t1204))
-        + ((c_a1_q2 * t1234 + s_a1_q2 * t1235) - p.a1_q2_origin_z * t1211);
-    let t1237 = -p.a1_q3_mass * p.a1_q3_com_x * t1196
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1195 + w_a1_q3_x * p.a1_q3_inertia_zz * t63)
-                + p.a1_q3_inertia_yy * t1185);
-    let t1238 = (-p.a1_q2_mass * p.a1_q2_com_x * t1198
+                    + p.a1_q1_inertia_xx * t1210))
+        + ((c_a1_q2 * t1240 + s_a1_q2 * t1241) - p.a1_q2_origin_z * t1217);
+    let t1243 = -p.a1_q3_mass * p.a1_q3_com_x * t1202
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1201 + w_a1_q3_x * p.a1_q3_inertia_zz * t63)
+                + p.a1_q3_inertia_yy * t1191);
+    let t1244 = (-p.a1_q2_mass * p.a1_q2_com_x * t1204
             + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t62 + w_a1_q2_x * p.a1_q2_inertia_zz * t61)
-                    + p.a1_q2_inertia_yy * t1185))
-        + (t1237 - p.a1_q3_origin_x * t1199);
-    let t1239 = (p.a1_q1_mass * p.a1_q1_com_z * t1186
+                    + p.a1_q2_inertia_yy * t1191))
+        + (t1243 - p.a1_q3_origin_x * t1205);
+    let t1245 = (p.a1_q1_mass * p.a1_q1_com_z * t1192
             + ((c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx
                         + s_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
-                    + p.a1_q1_inertia_yy * t1185))
-        + (t1238 + p.a1_q2_origin_z * t1201);
-    let t1240 = ((((c_pitch * w_platform_z * p.platform_inertia_xx
+                    + p.a1_q1_inertia_yy * t1191))
+        + (t1244 + p.a1_q2_origin_z * t1207);
+    let t1246 = ((((c_pitch * w_platform_z * p.platform_inertia_xx
                         + s_pitch * w_platform_x * p.platform_inertia_xx)
                     - (c_pitch * w_platform_z * p.platform_inertia_zz
                             + s_pitch * w_platform_x * p.platform_inertia_zz))
                 + yaw_dot * c_roll * p.platform_inertia_yy)
-            + ((s_a2_q1 * t1228 + c_a2_q1 * t1231) + (p.a2_mount_z * t1181 - p.a2_mount_x * t1215)))
-        + ((s_a1_q1 * t1236 + c_a1_q1 * t1239) + (p.a1_mount_z * t1213 - p.a1_mount_x * t1216));
-    let t1241 = ((c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
+            + ((s_a2_q1 * t1234 + c_a2_q1 * t1237) + (p.a2_mount_z * t1187 - p.a2_mount_x * t1221)))
+        + ((s_a1_q1 * t1242 + c_a1_q1 * t1245) + (p.a1_mount_z * t1219 - p.a1_mount_x * t1222));
+    let t1247 = ((c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
                 - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
             - (c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx
                     - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
-        + (c_a2_q2 * t1227 - s_a2_q2 * t1226);
-    let t1242 = ((c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
+        + (c_a2_q2 * t1233 - s_a2_q2 * t1232);
+    let t1248 = ((c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
                 - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
             - (c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx
                     - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
-        + (c_a1_q2 * t1235 - s_a1_q2 * t1234);
-    let t1243 = (((c_pitch * w_platform_y * p.platform_inertia_yy
+        + (c_a1_q2 * t1241 - s_a1_q2 * t1240);
+    let t1249 = (((c_pitch * w_platform_y * p.platform_inertia_yy
                     - c_pitch * w_platform_y * p.platform_inertia_xx)
-                + p.platform_inertia_zz * t1148)
-            + (t1241 + (p.a2_mount_x * t1219 - p.a2_mount_y * t1181)))
-        + (t1242 + (p.a1_mount_x * t1220 - p.a1_mount_y * t1213));
-    let t1244 = (((s_pitch * w_platform_y * p.platform_inertia_zz
+                + p.platform_inertia_zz * t1154)
+            + (t1247 + (p.a2_mount_x * t1225 - p.a2_mount_y * t1187)))
+        + (t1248 + (p.a1_mount_x * t1226 - p.a1_mount_y * t1219));
+    let t1250 = (((s_pitch * w_platform_y * p.platform_inertia_zz
                     - s_pitch * w_platform_y * p.platform_inertia_yy)
-                + p.platform_inertia_xx * t1150)
-            + ((c_a2_q1 * t1228 - s_a2_q1 * t1231) + (p.a2_mount_y * t1215 - p.a2_mount_z * t1219)))
-        + ((c_a1_q1 * t1236 - s_a1_q1 * t1239) + (p.a1_mount_y * t1216 - p.a1_mount_z * t1220));
-    let t1245 = -t34 + (-t35 + t36);
-    let t1246 = t716 + w_platform_z * p.a2_mount_z;
-    let t1247 = c_a2_q1 * t1245 + 2.0 * s_a2_q1 * t1246;
-    let t1248 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
-    let t1249 = s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1247 + p.a2_q1_com_z * t1248);
-    let t1250 = s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1247 + p.a2_q2_origin_z * t1248);
-    let t1251 = -t31 - (t30 + t32);
-    let t1252 = (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
+                + p.platform_inertia_xx * t1156)
+            + ((c_a2_q1 * t1234 - s_a2_q1 * t1237) + (p.a2_mount_y * t1221 - p.a2_mount_z * t1225)))
+        + ((c_a1_q1 * t1242 - s_a1_q1 * t1245) + (p.a1_mount_y * t1222 - p.a1_mount_z * t1226));
+    let t1251 = -t34 + (-t35 + t36);
+    let t1252 = t722 + w_platform_z * p.a2_mount_z;
+    let t1253 = c_a2_q1 * t1251 + 2.0 * s_a2_q1 * t1252;
+    let t1254 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
+    let t1255 = s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1253 + p.a2_q1_com_z * t1254);
+    let t1256 = s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1253 + p.a2_q2_origin_z * t1254);
+    let t1257 = -t31 - (t30 + t32);
+    let t1258 = (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
             - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z)
-        + t1251;
-    let t1253 = c_a2_q2 * t1250 - s_a2_q2 * t1252;
-    let t1254 = t1253
+        + t1257;
+    let t1259 = c_a2_q2 * t1256 - s_a2_q2 * t1258;
+    let t1260 = t1259
         + (-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
                 - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
-    let t1255 = s_a2_q2 * t1250 + c_a2_q2 * t1252;
-    let t1256 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
+    let t1261 = s_a2_q2 * t1256 + c_a2_q2 * t1258;
+    let t1262 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
             + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
-        + (t1255 - p.a2_q3_origin_x * t1248);
-    let t1257 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t64 - 2.0 * c_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t1254 - s_a2_q3 * t1256);
-    let t1258 = s_a2_q1 * c_a2_q2 * c_a2_q3 - s_a2_q1 * s_a2_q2 * s_a2_q3;
-    let t1259 = (w_a2_q3_z * p.a2_q3_com_x * t1258 + w_a2_q3_x * p.a2_q3_com_x * t64)
-        + ((s_a2_q3 * t1254 + c_a2_q3 * t1256) - p.a2_q3_com_x * t1248);
-    let t1260 = p.a2_q2_mass * ((-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+        + (t1261 - p.a2_q3_origin_x * t1254);
+    let t1263 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t64 - 2.0 * c_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
+        + (c_a2_q3 * t1260 - s_a2_q3 * t1262);
+    let t1264 = s_a2_q1 * c_a2_q2 * c_a2_q3 - s_a2_q1 * s_a2_q2 * s_a2_q3;
+    let t1265 = (w_a2_q3_z * p.a2_q3_com_x * t1264 + w_a2_q3_x * p.a2_q3_com_x * t64)
+        + ((s_a2_q3 * t1260 + c_a2_q3 * t1262) - p.a2_q3_com_x * t1254);
+    let t1266 = p.a2_q2_mass * ((-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
                 - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q2_com_x)
-            + t1253)
-        + (c_a2_q3 * p.a2_q3_mass * t1257 + s_a2_q3 * p.a2_q3_mass * t1259);
-    let t1261 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+            + t1259)
+        + (c_a2_q3 * p.a2_q3_mass * t1263 + s_a2_q3 * p.a2_q3_mass * t1265);
+    let t1267 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
             + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1255 - p.a2_q2_com_x * t1248);
-    let t1262 = c_a2_q3 * p.a2_q3_mass * t1259 - s_a2_q3 * p.a2_q3_mass * t1257;
-    let t1263 = p.a2_q2_mass * t1261 + t1262;
-    let t1264 = c_a2_q2 * t1260 + s_a2_q2 * t1263;
-    let t1265 = p.a2_q1_mass * t1249 + t1264;
-    let t1266 = 2.0 * c_a2_q1 * t1246 - s_a2_q1 * t1245;
-    let t1267 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
-    let t1268 = c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1266 - p.a2_q1_com_z * t1267);
-    let t1269 = c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1266 - p.a2_q2_origin_z * t1267);
-    let t1270 = s_a2_q1 * a2_q2_dot * c_a2_q2 + (t725 + s_a2_q2 * t1267);
-    let t1271 = (s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + c_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1269 + p.a2_q2_com_x * t1270);
-    let t1272 = a2_q3_dot * t1258
-        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t731 + c_a2_q2 * t1267)) + c_a2_q3 * t1270);
-    let t1273 = (w_a2_q3_y * p.a2_q3_com_x * t1258 + c_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
+        + (t1261 - p.a2_q2_com_x * t1254);
+    let t1268 = c_a2_q3 * p.a2_q3_mass * t1265 - s_a2_q3 * p.a2_q3_mass * t1263;
+    let t1269 = p.a2_q2_mass * t1267 + t1268;
+    let t1270 = c_a2_q2 * t1266 + s_a2_q2 * t1269;
+    let t1271 = p.a2_q1_mass * t1255 + t1270;
+    let t1272 = 2.0 * c_a2_q1 * t1252 - s_a2_q1 * t1251;
+    let t1273 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
+    let t1274 = c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1272 - p.a2_q1_com_z * t1273);
+    let t1275 = c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1272 - p.a2_q2_origin_z * t1273);
+    let t1276 = s_a2_q1 * a2_q2_dot * c_a2_q2 + (t731 + s_a2_q2 * t1273);
+    let t1277 = (s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + c_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
+        + (t1275 + p.a2_q2_com_x * t1276);
+    let t1278 = a2_q3_dot * t1264
+        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t737 + c_a2_q2 * t1273)) + c_a2_q3 * t1276);
+    let t1279 = (w_a2_q3_y * p.a2_q3_com_x * t1264 + c_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
         + (((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x
                         + c_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
-                    + (t1269 + p.a2_q3_origin_x * t1270))
-                + p.a2_q3_com_x * t1272);
-    let t1274 = p.a2_q2_mass * t1271 + p.a2_q3_mass * t1273;
-    let t1275 = p.a2_q1_mass * t1268 + t1274;
-    let t1276 = c_a2_q1 * t1265 - s_a2_q1 * t1275;
-    let t1277 = -t14 + (-t15 + t16);
-    let t1278 = t757 + w_platform_z * p.a1_mount_z;
-    let t1279 = c_a1_q1 * t1277 + 2.0 * s_a1_q1 * t1278;
-    let t1280 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
-    let t1281 = s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1279 + p.a1_q1_com_z * t1280);
-    let t1282 = s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1279 + p.a1_q2_origin_z * t1280);
-    let t1283 = -t11 - (t10 + t12);
-    let t1284 = (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
+                    + (t1275 + p.a2_q3_origin_x * t1276))
+                + p.a2_q3_com_x * t1278);
+    let t1280 = p.a2_q2_mass * t1277 + p.a2_q3_mass * t1279;
+    let t1281 = p.a2_q1_mass * t1274 + t1280;
+    let t1282 = c_a2_q1 * t1271 - s_a2_q1 * t1281;
+    let t1283 = -t14 + (-t15 + t16);
+    let t1284 = t763 + w_platform_z * p.a1_mount_z;
+    let t1285 = c_a1_q1 * t1283 + 2.0 * s_a1_q1 * t1284;
+    let t1286 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
+    let t1287 = s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1285 + p.a1_q1_com_z * t1286);
+    let t1288 = s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1285 + p.a1_q2_origin_z * t1286);
+    let t1289 = -t11 - (t10 + t12);
+    let t1290 = (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
             - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z)
-        + t1283;
-    let t1285 = c_a1_q2 * t1282 - s_a1_q2 * t1284;
-    let t1286 = t1285
+        + t1289;
+    let t1291 = c_a1_q2 * t1288 - s_a1_q2 * t1290;
+    let t1292 = t1291
         + (-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
                 - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
-    let t1287 = s_a1_q2 * t1282 + c_a1_q2 * t1284;
-    let t1288 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
+    let t1293 = s_a1_q2 * t1288 + c_a1_q2 * t1290;
+    let t1294 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
             + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
-        + (t1287 - p.a1_q3_origin_x * t1280);
-    let t1289 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t65 - 2.0 * c_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t1286 - s_a1_q3 * t1288);
-    let t1290 = s_a1_q1 * c_a1_q2 * c_a1_q3 - s_a1_q1 * s_a1_q2 * s_a1_q3;
-    let t1291 = (w_a1_q3_z * p.a1_q3_com_x * t1290 + w_a1_q3_x * p.a1_q3_com_x * t65)
-        + ((s_a1_q3 * t1286 + c_a1_q3 * t1288) - p.a1_q3_com_x * t1280);
-    let t1292 = p.a1_q2_mass * ((-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+        + (t1293 - p.a1_q3_origin_x * t1286);
+    let t1295 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t65 - 2.0 * c_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
+        + (c_a1_q3 * t1292 - s_a1_q3 * t1294);
+    let t1296 = s_a1_q1 * c_a1_q2 * c_a1_q3 - s_a1_q1 * s_a1_q2 * s_a1_q3;
+    let t1297 = (w_a1_q3_z * p.a1_q3_com_x * t1296 + w_a1_q3_x * p.a1_q3_com_x * t65)
+        + ((s_a1_q3 * t1292 + c_a1_q3 * t1294) - p.a1_q3_com_x * t1286);
+    let t1298 = p.a1_q2_mass * ((-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
                 - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q2_com_x)
-            + t1285)
-        + (c_a1_q3 * p.a1_q3_mass * t1289 + s_a1_q3 * p.a1_q3_mass * t1291);
-    let t1293 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+            + t1291)
+        + (c_a1_q3 * p.a1_q3_mass * t1295 + s_a1_q3 * p.a1_q3_mass * t1297);
+    let t1299 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
             + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1287 - p.a1_q2_com_x * t1280);
-    let t1294 = c_a1_q3 * p.a1_q3_mass * t1291 - s_a1_q3 * p.a1_q3_mass * t1289;
-    let t1295 = p.a1_q2_mass * t1293 + t1294;
-    let t1296 = c_a1_q2 * t1292 + s_a1_q2 * t1295;
-    let t1297 = p.a1_q1_mass * t1281 + t1296;
-    let t1298 = 2.0 * c_a1_q1 * t1278 - s_a1_q1 * t1277;
-    let t1299 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
-    let t1300 = c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1298 - p.a1_q1_com_z * t1299);
-    let t1301 = c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1298 - p.a1_q2_origin_z * t1299);
-    let t1302 = s_a1_q1 * a1_q2_dot * c_a1_q2 + (t764 + s_a1_q2 * t1299);
-    let t1303 = (s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + c_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1301 + p.a1_q2_com_x * t1302);
-    let t1304 = a1_q3_dot * t1290
-        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t770 + c_a1_q2 * t1299)) + c_a1_q3 * t1302);
-    let t1305 = (w_a1_q3_y * p.a1_q3_com_x * t1290 + c_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
+        + (t1293 - p.a1_q2_com_x * t1286);
+    let t1300 = c_a1_q3 * p.a1_q3_mass * t1297 - s_a1_q3 * p.a1_q3_mass * t1295;
+    let t1301 = p.a1_q2_mass * t1299 + t1300;
+    let t1302 = c_a1_q2 * t1298 + s_a1_q2 * t1301;
+    let t1303 = p.a1_q1_mass * t1287 + t1302;
+    let t1304 = 2.0 * c_a1_q1 * t1284 - s_a1_q1 * t1283;
+    let t1305 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
+    let t1306 = c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1304 - p.a1_q1_com_z * t1305);
+    let t1307 = c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1304 - p.a1_q2_origin_z * t1305);
+    let t1308 = s_a1_q1 * a1_q2_dot * c_a1_q2 + (t770 + s_a1_q2 * t1305);
+    let t1309 = (s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + c_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
+        + (t1307 + p.a1_q2_com_x * t1308);
+    let t1310 = a1_q3_dot * t1296
+        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t776 + c_a1_q2 * t1305)) + c_a1_q3 * t1308);
+    let t1311 = (w_a1_q3_y * p.a1_q3_com_x * t1296 + c_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
         + (((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x
                         + c_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
-                    + (t1301 + p.a1_q3_origin_x * t1302))
-                + p.a1_q3_com_x * t1304);
-    let t1306 = p.a1_q2_mass * t1303 + p.a1_q3_mass * t1305;
-    let t1307 = p.a1_q1_mass * t1300 + t1306;
-    let t1308 = c_a1_q1 * t1297 - s_a1_q1 * t1307;
-    let t1309 = t1276 + t1308;
-    let t1310 = p.a2_q1_mass * (t1251
+                    + (t1307 + p.a1_q3_origin_x * t1308))
+                + p.a1_q3_com_x * t1310);
+    let t1312 = p.a1_q2_mass * t1309 + p.a1_q3_mass * t1311;
+    let t1313 = p.a1_q1_mass * t1306 + t1312;
+    let t1314 = c_a1_q1 * t1303 - s_a1_q1 * t1313;
+    let t1315 = t1282 + t1314;
+    let t1316 = p.a2_q1_mass * (t1257
             + (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q1_com_z
                     - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t1263 - s_a2_q2 * t1260);
-    let t1311 = p.a1_q1_mass * (t1283
+        + (c_a2_q2 * t1269 - s_a2_q2 * t1266);
+    let t1317 = p.a1_q1_mass * (t1289
             + (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q1_com_z
                     - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t1295 - s_a1_q2 * t1292);
-    let t1312 = t1310 + t1311;
-    let t1313 = c_pitch * t1309 + s_pitch * t1312;
-    let t1314 = s_a2_q1 * t1265 + c_a2_q1 * t1275;
-    let t1315 = s_a1_q1 * t1297 + c_a1_q1 * t1307;
-    let t1316 = t1314 + t1315;
-    let t1317 = c_pitch * t1312 - s_pitch * t1309;
-    let t1318 = c_roll * t1316 - s_roll * t1317;
-    let t1319 = (w_a2_q3_y * p.a2_q3_inertia_zz * t64 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
+        + (c_a1_q2 * t1301 - s_a1_q2 * t1298);
+    let t1318 = t1316 + t1317;
+    let t1319 = c_pitch * t1315 + s_pitch * t1318;
+    let t1320 = s_a2_q1 * t1271 + c_a2_q1 * t1281;
+    let t1321 = s_a1_q1 * t1303 + c_a1_q1 * t1313;
+    let t1322 = t1320 + t1321;
+    let t1323 = c_pitch * t1318 - s_pitch * t1315;
+    let t1324 = c_roll * t1322 - s_roll * t1323;
+    let t1325 = (w_a2_q3_y * p.a2_q3_inertia_zz * t64 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
         - (w_a2_q3_y * p.a2_q3_inertia_yy * t64 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
-    let t1320 = p.a2_q3_mass * p.a2_q3_com_x * t1273
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1258 + c_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
-                + p.a2_q3_inertia_zz * t1272);
-    let t1321 = ((s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
+    let t1326 = p.a2_q3_mass * p.a2_q3_com_x * t1279
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1264 + c_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
+                + p.a2_q3_inertia_zz * t1278);
+    let t1327 = ((s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
                 + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
             - (s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
                     + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
-        + (c_a2_q3 * t1319 + s_a2_q3 * t1320);
-    let t1322 = (p.a2_q2_mass * p.a2_q2_com_x * t1271
+        + (c_a2_q3 * t1325 + s_a2_q3 * t1326);
+    let t1328 = (p.a2_q2_mass * p.a2_q2_com_x * t1277
             + ((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
                         + c_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
-                    + p.a2_q2_inertia_zz * t1270))
-        + ((-s_a2_q3 * t1319 + c_a2_q3 * t1320) + p.a2_q3_origin_x * p.a2_q3_mass * t1273);
-    let t1323 = (-p.a2_q1_mass * p.a2_q1_com_z * t1268
-            + (-c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t1267))
-        + ((c_a2_q2 * t1321 + s_a2_q2 * t1322) - p.a2_q2_origin_z * t1274);
-    let t1324 = -p.a2_q3_mass * p.a2_q3_com_x * t1259
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1258 + w_a2_q3_x * p.a2_q3_inertia_zz * t64)
-                + p.a2_q3_inertia_yy * t1248);
-    let t1325 = (-p.a2_q2_mass * p.a2_q2_com_x * t1261
+                    + p.a2_q2_inertia_zz * t1276))
+        + ((-s_a2_q3 * t1325 + c_a2_q3 * t1326) + p.a2_q3_origin_x * p.a2_q3_mass * t1279);
+    let t1329 = (-p.a2_q1_mass * p.a2_q1_com_z * t1274
+            + (-c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t1273))
+        + ((c_a2_q2 * t1327 + s_a2_q2 * t1328) - p.a2_q2_origin_z * t1280);
+    let t1330 = -p.a2_q3_mass * p.a2_q3_com_x * t1265
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1264 + w_a2_q3_x * p.a2_q3_inertia_zz * t64)
+                + p.a2_q3_inertia_yy * t1254);
+    let t1331 = (-p.a2_q2_mass * p.a2_q2_com_x * t1267
             + (-(s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
                         + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
-                    + p.a2_q2_inertia_yy * t1248))
-        + (t1324 - p.a2_q3_origin_x * t1262);
-    let t1326 = (p.a2_q1_mass * p.a2_q1_com_z * t1249
-            + (s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1248))
-        + (t1325 + p.a2_q2_origin_z * t1264);
-    let t1327 = (w_a1_q3_y * p.a1_q3_inertia_zz * t65 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
+                    + p.a2_q2_inertia_yy * t1254))
+        + (t1330 - p.a2_q3_origin_x * t1268);
+    let t1332 = (p.a2_q1_mass * p.a2_q1_com_z * t1255
+            + (s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1254))
+        + (t1331 + p.a2_q2_origin_z * t1270);
+    let t1333 = (w_a1_q3_y * p.a1_q3_inertia_zz * t65 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
         - (w_a1_q3_y * p.a1_q3_inertia_yy * t65 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
-    let t1328 = p.a1_q3_mass * p.a1_q3_com_x * t1305
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1290 + c_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
-                + p.a1_q3_inertia_zz * t1304);
-    let t1329 = ((s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
+    let t1334 = p.a1_q3_mass * p.a1_q3_com_x * t1311
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1296 + c_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
+                + p.a1_q3_inertia_zz * t1310);
+    let t1335 = ((s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
                 + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
             - (s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
                     + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
-        + (c_a1_q3 * t1327 + s_a1_q3 * t1328);
-    let t1330 = (p.a1_q2_mass * p.a1_q2_com_x * t1303
+        + (c_a1_q3 * t1333 + s_a1_q3 * t1334);
+    let t1336 = (p.a1_q2_mass * p.a1_q2_com_x * t1309
             + ((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
                         + c_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
-                    + p.a1_q2_inertia_zz * t1302))
-        + ((-s_a1_q3 * t1327 + c_a1_q3 * t1328) + p.a1_q3_origin_x * p.a1_q3_mass * t1305);
-    let t1331 = (-p.a1_q1_mass * p.a1_q1_com_z * t1300
-            + (-c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t1299))
-        + ((c_a1_q2 * t1329 + s_a1_q2 * t1330) - p.a1_q2_origin_z * t1306);
-    let t1332 = -p.a1_q3_mass * p.a1_q3_com_x * t1291
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1290 + w_a1_q3_x * p.a1_q3_inertia_zz * t65)
-                + p.a1_q3_inertia_yy * t1280);
-    let t1333 = (-p.a1_q2_mass * p.a1_q2_com_x * t1293
+                    + p.a1_q2_inertia_zz * t1308))
+        + ((-s_a1_q3 * t1333 + c_a1_q3 * t1334) + p.a1_q3_origin_x * p.a1_q3_mass * t1311);
+    let t1337 = (-p.a1_q1_mass * p.a1_q1_com_z * t1306
+            + (-c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t1305))
+        + ((c_a1_q2 * t1335 + s_a1_q2 * t1336) - p.a1_q2_origin_z * t1312);
+    let t1338 = -p.a1_q3_mass * p.a1_q3_com_x * t1297
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1296 + w_a1_q3_x * p.a1_q3_inertia_zz * t65)
+                + p.a1_q3_inertia_yy * t1286);
+    let t1339 = (-p.a1_q2_mass * p.a1_q2_com_x * t1299
             + (-(s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
                         + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
-                    + p.a1_q2_inertia_yy * t1280))
-        + (t1332 - p.a1_q3_origin_x * t1294);
-    let t1334 = (p.a1_q1_mass * p.a1_q1_com_z * t1281
-            + (s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t1280))
-        + (t1333 + p.a1_q2_origin_z * t1296);
-    let t1335 = ((s_a2_q1 * t1323 + c_a2_q1 * t1326) + (p.a2_mount_z * t1276 - p.a2_mount_x * t1310))
-        + ((s_a1_q1 * t1331 + c_a1_q1 * t1334) + (p.a1_mount_z * t1308 - p.a1_mount_x * t1311));
-    let t1336 = ((s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
+                    + p.a1_q2_inertia_yy * t1286))
+        + (t1338 - p.a1_q3_origin_x * t1300);
+    let t1340 = (p.a1_q1_mass * p.a1_q1_com_z * t1287
+            + (s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t1286))
+        + (t1339 + p.a1_q2_origin_z * t1302);
+    let t1341 = ((s_a2_q1 * t1329 + c_a2_q1 * t1332) + (p.a2_mount_z * t1282 - p.a2_mount_x * t1316))
+        + ((s_a1_q1 * t1337 + c_a1_q1 * t1340) + (p.a1_mount_z * t1314 - p.a1_mount_x * t1317));
+    let t1342 = ((s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
                 + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
             - (s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
-        + (c_a2_q2 * t1322 - s_a2_q2 * t1321);
-    let t1337 = ((s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
+        + (c_a2_q2 * t1328 - s_a2_q2 * t1327);
+    let t1343 = ((s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
                 + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
             - (s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
-        + (c_a1_q2 * t1330 - s_a1_q2 * t1329);
-    let t1338 = ((w_platform_x * p.platform_inertia_zz
+        + (c_a1_q2 * t1336 - s_a1_q2 * t1335);
+    let t1344 = ((w_platform_x * p.platform_inertia_zz
                 + (-w_platform_x * p.platform_inertia_xx + w_platform_x * p.platform_inertia_yy))
-            + (t1336 + (p.a2_mount_x * t1314 - p.a2_mount_y * t1276)))
-        + (t1337 + (p.a1_mount_x * t1315 - p.a1_mount_y * t1308));
-    let t1339 = ((-w_platform_z * p.platform_inertia_xx
+            + (t1342 + (p.a2_mount_x * t1320 - p.a2_mount_y * t1282)))
+        + (t1343 + (p.a1_mount_x * t1321 - p.a1_mount_y * t1314));
+    let t1345 = ((-w_platform_z * p.platform_inertia_xx
                 + (w_platform_z * p.platform_inertia_zz - w_platform_z * p.platform_inertia_yy))
-            + ((c_a2_q1 * t1323 - s_a2_q1 * t1326) + (p.a2_mount_y * t1310 - p.a2_mount_z * t1314)))
-        + ((c_a1_q1 * t1331 - s_a1_q1 * t1334) + (p.a1_mount_y * t1311 - p.a1_mount_z * t1315));
-    let t1340 = c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x;
-    let t1341 = (c_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x - s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x)
+            + ((c_a2_q1 * t1329 - s_a2_q1 * t1332) + (p.a2_mount_y * t1316 - p.a2_mount_z * t1320)))
+        + ((c_a1_q1 * t1337 - s_a1_q1 * t1340) + (p.a1_mount_y * t1317 - p.a1_mount_z * t1321));
+    let t1346 = c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x;
+    let t1347 = (c_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x - s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x)
         + w_a1_q1_x * p.a1_q3_origin_x;
-    let t1342 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t66 + (-2.0 * c_a1_q3 * t1340 - s_a1_q3 * t1341);
-    let t1343 = -c_a1_q2 * s_a1_q3 - s_a1_q2 * c_a1_q3;
-    let t1344 = (w_a1_q3_z * p.a1_q3_com_x * t1343 + w_a1_q3_x * p.a1_q3_com_x * t66)
-        + ((-2.0 * s_a1_q3 * t1340 + c_a1_q3 * t1341) + w_a1_q1_x * p.a1_q3_com_x);
-    let t1345 = -2.0 * p.a1_q2_mass * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-        + (c_a1_q3 * p.a1_q3_mass * t1342 + s_a1_q3 * p.a1_q3_mass * t1344);
-    let t1346 = (c_a1_q2 * w_a1_q2_x * p.a1_q2_com_x - s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x)
+    let t1348 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t66 + (-2.0 * c_a1_q3 * t1346 - s_a1_q3 * t1347);
+    let t1349 = -c_a1_q2 * s_a1_q3 - s_a1_q2 * c_a1_q3;
+    let t1350 = (w_a1_q3_z * p.a1_q3_com_x * t1349 + w_a1_q3_x * p.a1_q3_com_x * t66)
+        + ((-2.0 * s_a1_q3 * t1346 + c_a1_q3 * t1347) + w_a1_q1_x * p.a1_q3_com_x);
+    let t1351 = -2.0 * p.a1_q2_mass * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+        + (c_a1_q3 * p.a1_q3_mass * t1348 + s_a1_q3 * p.a1_q3_mass * t1350);
+    let t1352 = (c_a1_q2 * w_a1_q2_x * p.a1_q2_com_x - s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x)
         + w_a1_q1_x * p.a1_q2_com_x;
-    let t1347 = c_a1_q3 * p.a1_q3_mass * t1344 - s_a1_q3 * p.a1_q3_mass * t1342;
-    let t1348 = p.a1_q2_mass * t1346 + t1347;
-    let t1349 = c_a1_q2 * t1345 + s_a1_q2 * t1348;
-    let t1350 = w_a1_q1_y * s_a1_q2 - a1_q2_dot * s_a1_q2;
-    let t1351 = -s_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + p.a1_q2_com_x * t1350;
-    let t1352 = a1_q3_dot * t1343
-        + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + w_a1_q1_y * c_a1_q2) + c_a1_q3 * t1350);
-    let t1353 = w_a1_q3_y * p.a1_q3_com_x * t1343
-        + ((-s_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x + p.a1_q3_origin_x * t1350)
-                + p.a1_q3_com_x * t1352);
-    let t1354 = p.a1_q2_mass * t1351 + p.a1_q3_mass * t1353;
-    let t1355 = c_a1_q1 * t1349 - s_a1_q1 * t1354;
-    let t1356 = c_a1_q2 * t1348 - s_a1_q2 * t1345;
-    let t1357 = c_pitch * t1355 + s_pitch * t1356;
-    let t1358 = s_a1_q1 * t1349 + c_a1_q1 * t1354;
-    let t1359 = c_pitch * t1356 - s_pitch * t1355;
-    let t1360 = c_roll * t1358 - s_roll * t1359;
-    let t1361 = w_a1_q3_y * p.a1_q3_inertia_zz * t66 - w_a1_q3_y * p.a1_q3_inertia_yy * t66;
-    let t1362 = p.a1_q3_mass * p.a1_q3_com_x * t1353
-        + (w_a1_q3_y * p.a1_q3_inertia_yy * t1343 + p.a1_q3_inertia_zz * t1352);
-    let t1363 = (c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz - c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t1361 + s_a1_q3 * t1362);
-    let t1364 = (p.a1_q2_mass * p.a1_q2_com_x * t1351
-            + (-s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t1350))
-        + ((-s_a1_q3 * t1361 + c_a1_q3 * t1362) + p.a1_q3_origin_x * p.a1_q3_mass * t1353);
-    let t1365 = (-w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_y * p.a1_q1_inertia_xx)
-        + ((c_a1_q2 * t1363 + s_a1_q2 * t1364) - p.a1_q2_origin_z * t1354);
-    let t1366 = -p.a1_q3_mass * p.a1_q3_com_x * t1344
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1343 + w_a1_q3_x * p.a1_q3_inertia_zz * t66)
+    let t1353 = c_a1_q3 * p.a1_q3_mass * t1350 - s_a1_q3 * p.a1_q3_mass * t1348;
+    let t1354 = p.a1_q2_mass * t1352 + t1353;
+    let t1355 = c_a1_q2 * t1351 + s_a1_q2 * t1354;
+    let t1356 = w_a1_q1_y * s_a1_q2 - a1_q2_dot * s_a1_q2;
+    let t1357 = -s_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + p.a1_q2_com_x * t1356;
+    let t1358 = a1_q3_dot * t1349
+        + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + w_a1_q1_y * c_a1_q2) + c_a1_q3 * t1356);
+    let t1359 = w_a1_q3_y * p.a1_q3_com_x * t1349
+        + ((-s_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x + p.a1_q3_origin_x * t1356)
+                + p.a1_q3_com_x * t1358);
+    let t1360 = p.a1_q2_mass * t1357 + p.a1_q3_mass * t1359;
+    let t1361 = c_a1_q1 * t1355 - s_a1_q1 * t1360;
+    let t1362 = c_a1_q2 * t1354 - s_a1_q2 * t1351;
+    let t1363 = c_pitch * t1361 + s_pitch * t1362;
+    let t1364 = s_a1_q1 * t1355 + c_a1_q1 * t1360;
+    let t1365 = c_pitch * t1362 - s_pitch * t1361;
+    let t1366 = c_roll * t1364 - s_roll * t1365;
+    let t1367 = w_a1_q3_y * p.a1_q3_inertia_zz * t66 - w_a1_q3_y * p.a1_q3_inertia_yy * t66;
+    let t1368 = p.a1_q3_mass * p.a1_q3_com_x * t1359
+        + (w_a1_q3_y * p.a1_q3_inertia_yy * t1349 + p.a1_q3_inertia_zz * t1358);
+    let t1369 = (c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz - c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy)
+        + (c_a1_q3 * t1367 + s_a1_q3 * t1368);
+    let t1370 = (p.a1_q2_mass * p.a1_q2_com_x * t1357
+            + (-s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t1356))
+        + ((-s_a1_q3 * t1367 + c_a1_q3 * t1368) + p.a1_q3_origin_x * p.a1_q3_mass * t1359);
+    let t1371 = (-w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_y * p.a1_q1_inertia_xx)
+        + ((c_a1_q2 * t1369 + s_a1_q2 * t1370) - p.a1_q2_origin_z * t1360);
+    let t1372 = -p.a1_q3_mass * p.a1_q3_com_x * t1350
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1349 + w_a1_q3_x * p.a1_q3_inertia_zz * t66)
                 - w_a1_q1_x * p.a1_q3_inertia_yy);
-    let t1367 = (-p.a1_q2_mass * p.a1_q2_com_x * t1346
+    let t1373 = (-p.a1_q2_mass * p.a1_q2_com_x * t1352
             + (-(c_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz
                         - s_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz)
                     - w_a1_q1_x * p.a1_q2_inertia_yy))
-        + (t1366 - p.a1_q3_origin_x * t1347);
-    let t1368 = (w_a1_q1_x * p.a1_q1_inertia_xx - w_a1_q1_x * p.a1_q1_inertia_yy)
-        + (t1367 + p.a1_q2_origin_z * t1349);
-    let t1369 = (s_a1_q1 * t1365 + c_a1_q1 * t1368) + (p.a1_mount_z * t1355 - p.a1_mount_x * t1356);
-    let t1370 = c_a1_q2 * t1364 - s_a1_q2 * t1363;
-    let t1371 = t1370 + (p.a1_mount_x * t1358 - p.a1_mount_y * t1355);
-    let t1372 = (c_a1_q1 * t1365 - s_a1_q1 * t1368) + (p.a1_mount_y * t1356 - p.a1_mount_z * t1358);
-    let t1373 = -2.0 * w_a1_q3_y * p.a1_q3_com_x - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * c_a1_q3;
-    let t1374 = w_a1_q2_y * p.a1_q3_origin_x * s_a1_q3;
-    let t1375 = -2.0 * w_a1_q2_y * p.a1_q2_mass * p.a1_q2_com_x
-        + (c_a1_q3 * p.a1_q3_mass * t1373 - 2.0 * s_a1_q3 * p.a1_q3_mass * t1374);
-    let t1376 = -2.0 * c_a1_q3 * p.a1_q3_mass * t1374 - s_a1_q3 * p.a1_q3_mass * t1373;
-    let t1377 = c_a1_q2 * t1375 + s_a1_q2 * t1376;
-    let t1378 = t628 + (2.0 * w_a1_q2_x * p.a1_q3_origin_x + t628);
-    let t1379 = 2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x + p.a1_q3_mass * t1378;
-    let t1380 = c_a1_q1 * t1377 - s_a1_q1 * t1379;
-    let t1381 = c_a1_q2 * t1376 - s_a1_q2 * t1375;
-    let t1382 = c_pitch * t1380 + s_pitch * t1381;
-    let t1383 = s_a1_q1 * t1377 + c_a1_q1 * t1379;
-    let t1384 = c_pitch * t1381 - s_pitch * t1380;
-    let t1385 = c_roll * t1383 - s_roll * t1384;
-    let t1386 = w_a1_q3_z * p.a1_q3_inertia_zz - w_a1_q3_z * p.a1_q3_inertia_yy;
-    let t1387 = c_a1_q3 * t1386;
-    let t1388 = w_a1_q3_x * p.a1_q3_inertia_yy + w_a1_q3_x * p.a1_q3_inertia_zz;
-    let t1389 = p.a1_q3_mass * p.a1_q3_com_x * t1378 + t1388;
-    let t1390 = (w_a1_q2_z * p.a1_q2_inertia_zz - w_a1_q2_z * p.a1_q2_inertia_yy)
-        + (t1387 + s_a1_q3 * t1389);
-    let t1391 = s_a1_q3 * t1386;
-    let t1392 = (2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
+        + (t1372 - p.a1_q3_origin_x * t1353);
+    let t1374 = (w_a1_q1_x * p.a1_q1_inertia_xx - w_a1_q1_x * p.a1_q1_inertia_yy)
+        + (t1373 + p.a1_q2_origin_z * t1355);
+    let t1375 = (s_a1_q1 * t1371 + c_a1_q1 * t1374) + (p.a1_mount_z * t1361 - p.a1_mount_x * t1362);
+    let t1376 = c_a1_q2 * t1370 - s_a1_q2 * t1369;
+    let t1377 = t1376 + (p.a1_mount_x * t1364 - p.a1_mount_y * t1361);
+    let t1378 = (c_a1_q1 * t1371 - s_a1_q1 * t1374) + (p.a1_mount_y * t1362 - p.a1_mount_z * t1364);
+    let t1379 = -2.0 * w_a1_q3_y * p.a1_q3_com_x - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * c_a1_q3;
+    let t1380 = w_a1_q2_y * p.a1_q3_origin_x * s_a1_q3;
+    let t1381 = -2.0 * w_a1_q2_y * p.a1_q2_mass * p.a1_q2_com_x
+        + (c_a1_q3 * p.a1_q3_mass * t1379 - 2.0 * s_a1_q3 * p.a1_q3_mass * t1380);
+    let t1382 = -2.0 * c_a1_q3 * p.a1_q3_mass * t1380 - s_a1_q3 * p.a1_q3_mass * t1379;
+    let t1383 = c_a1_q2 * t1381 + s_a1_q2 * t1382;
+    let t1384 = t634 + (2.0 * w_a1_q2_x * p.a1_q3_origin_x + t634);
+    let t1385 = 2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x + p.a1_q3_mass * t1384;
+    let t1386 = c_a1_q1 * t1383 - s_a1_q1 * t1385;
+    let t1387 = c_a1_q2 * t1382 - s_a1_q2 * t1381;
+    let t1388 = c_pitch * t1386 + s_pitch * t1387;
+    let t1389 = s_a1_q1 * t1383 + c_a1_q1 * t1385;
+    let t1390 = c_pitch * t1387 - s_pitch * t1386;
+    let t1391 = c_roll * t1389 - s_roll * t1390;
+    let t1392 = w_a1_q3_z * p.a1_q3_inertia_zz - w_a1_q3_z * p.a1_q3_inertia_yy;
+    let t1393 = c_a1_q3 * t1392;
+    let t1394 = w_a1_q3_x * p.a1_q3_inertia_yy + w_a1_q3_x * p.a1_q3_inertia_zz;
+    let t1395 = p.a1_q3_mass * p.a1_q3_com_x * t1384 + t1394;
+    let t1396 = (w_a1_q2_z * p.a1_q2_inertia_zz - w_a1_q2_z * p.a1_q2_inertia_yy)
+        + (t1393 + s_a1_q3 * t1395);
+    let t1397 = s_a1_q3 * t1392;
+    let t1398 = (2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
             + (w_a1_q2_x * p.a1_q2_inertia_yy + w_a1_q2_x * p.a1_q2_inertia_zz))
-        + ((-t1391 + c_a1_q3 * t1389) + p.a1_q3_origin_x * p.a1_q3_mass * t1378);
-    let t1393 = (c_a1_q2 * t1390 + s_a1_q2 * t1392) - p.a1_q2_origin_z * t1379;
-    let t1394 = 2.0 * p.a1_q3_mass * p.a1_q3_com_x * t1374;
-    let t1395 = t1394 - p.a1_q3_origin_x * t1376;
-    let t1396 = t1395 + p.a1_q2_origin_z * t1377;
-    let t1397 = (s_a1_q1 * t1393 + c_a1_q1 * t1396) + (p.a1_mount_z * t1380 - p.a1_mount_x * t1381);
-    let t1398 = c_a1_q2 * t1392 - s_a1_q2 * t1390;
-    let t1399 = t1398 + (p.a1_mount_x * t1383 - p.a1_mount_y * t1380);
-    let t1400 = (c_a1_q1 * t1393 - s_a1_q1 * t1396) + (p.a1_mount_y * t1381 - p.a1_mount_z * t1383);
-    let t1401 = c_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1402 = s_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1403 = -2.0 * c_a1_q2 * t1401 + 2.0 * s_a1_q2 * t1402;
-    let t1404 = w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1405 = c_a1_q1 * t1403 - 2.0 * s_a1_q1 * t1404;
-    let t1406 = 2.0 * c_a1_q2 * t1402 + 2.0 * s_a1_q2 * t1401;
-    let t1407 = c_pitch * t1405 + s_pitch * t1406;
-    let t1408 = s_a1_q1 * t1403 + 2.0 * c_a1_q1 * t1404;
-    let t1409 = c_pitch * t1406 - s_pitch * t1405;
-    let t1410 = c_roll * t1408 - s_roll * t1409;
-    let t1411 = t1388 + 2.0 * w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t1412 = t1387 + s_a1_q3 * t1411;
-    let t1413 = (-t1391 + c_a1_q3 * t1411)
+        + ((-t1397 + c_a1_q3 * t1395) + p.a1_q3_origin_x * p.a1_q3_mass * t1384);
+    let t1399 = (c_a1_q2 * t1396 + s_a1_q2 * t1398) - p.a1_q2_origin_z * t1385;
+    let t1400 = 2.0 * p.a1_q3_mass * p.a1_q3_com_x * t1380;
+    let t1401 = t1400 - p.a1_q3_origin_x * t1382;
+    let t1402 = t1401 + p.a1_q2_origin_z * t1383;
+    let t1403 = (s_a1_q1 * t1399 + c_a1_q1 * t1402) + (p.a1_mount_z * t1386 - p.a1_mount_x * t1387);
+    let t1404 = c_a1_q2 * t1398 - s_a1_q2 * t1396;
+    let t1405 = t1404 + (p.a1_mount_x * t1389 - p.a1_mount_y * t1386);
+    let t1406 = (c_a1_q1 * t1399 - s_a1_q1 * t1402) + (p.a1_mount_y * t1387 - p.a1_mount_z * t1389);
+    let t1407 = c_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
+    let t1408 = s_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
+    let t1409 = -2.0 * c_a1_q2 * t1407 + 2.0 * s_a1_q2 * t1408;
+    let t1410 = w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x;
+    let t1411 = c_a1_q1 * t1409 - 2.0 * s_a1_q1 * t1410;
+    let t1412 = 2.0 * c_a1_q2 * t1408 + 2.0 * s_a1_q2 * t1407;
+    let t1413 = c_pitch * t1411 + s_pitch * t1412;
+    let t1414 = s_a1_q1 * t1409 + 2.0 * c_a1_q1 * t1410;
+    let t1415 = c_pitch * t1412 - s_pitch * t1411;
+    let t1416 = c_roll * t1414 - s_roll * t1415;
+    let t1417 = t1394 + 2.0 * w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t1418 = t1393 + s_a1_q3 * t1417;
+    let t1419 = (-t1397 + c_a1_q3 * t1417)
         + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1414 = (c_a1_q2 * t1412 + s_a1_q2 * t1413) - 2.0 * p.a1_q2_origin_z * t1404;
-    let t1415 = -2.0 * p.a1_q3_origin_x * t1402 + p.a1_q2_origin_z * t1403;
-    let t1416 = (s_a1_q1 * t1414 + c_a1_q1 * t1415) + (p.a1_mount_z * t1405 - p.a1_mount_x * t1406);
-    let t1417 = c_a1_q2 * t1413 - s_a1_q2 * t1412;
-    let t1418 = t1417 + (p.a1_mount_x * t1408 - p.a1_mount_y * t1405);
-    let t1419 = (c_a1_q1 * t1414 - s_a1_q1 * t1415) + (p.a1_mount_y * t1406 - p.a1_mount_z * t1408);
-    let t1420 = c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x;
-    let t1421 = (c_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x - s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x)
+    let t1420 = (c_a1_q2 * t1418 + s_a1_q2 * t1419) - 2.0 * p.a1_q2_origin_z * t1410;
+    let t1421 = -2.0 * p.a1_q3_origin_x * t1408 + p.a1_q2_origin_z * t1409;
+    let t1422 = (s_a1_q1 * t1420 + c_a1_q1 * t1421) + (p.a1_mount_z * t1411 - p.a1_mount_x * t1412);
+    let t1423 = c_a1_q2 * t1419 - s_a1_q2 * t1418;
+    let t1424 = t1423 + (p.a1_mount_x * t1414 - p.a1_mount_y * t1411);
+    let t1425 = (c_a1_q1 * t1420 - s_a1_q1 * t1421) + (p.a1_mount_y * t1412 - p.a1_mount_z * t1414);
+    let t1426 = c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x;
+    let t1427 = (c_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x - s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x)
         + w_a2_q1_x * p.a2_q3_origin_x;
-    let t1422 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t82 + (-2.0 * c_a2_q3 * t1420 - s_a2_q3 * t1421);
-    let t1423 = -c_a2_q2 * s_a2_q3 - s_a2_q2 * c_a2_q3;
-    let t1424 = (w_a2_q3_z * p.a2_q3_com_x * t1423 + w_a2_q3_x * p.a2_q3_com_x * t82)
-        + ((-2.0 * s_a2_q3 * t1420 + c_a2_q3 * t1421) + w_a2_q1_x * p.a2_q3_com_x);
-    let t1425 = -2.0 * p.a2_q2_mass * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-        + (c_a2_q3 * p.a2_q3_mass * t1422 + s_a2_q3 * p.a2_q3_mass * t1424);
-    let t1426 = (c_a2_q2 * w_a2_q2_x * p.a2_q2_com_x - s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x)
+    let t1428 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t83 + (-2.0 * c_a2_q3 * t1426 - s_a2_q3 * t1427);
+    let t1429 = -c_a2_q2 * s_a2_q3 - s_a2_q2 * c_a2_q3;
+    let t1430 = (w_a2_q3_z * p.a2_q3_com_x * t1429 + w_a2_q3_x * p.a2_q3_com_x * t83)
+        + ((-2.0 * s_a2_q3 * t1426 + c_a2_q3 * t1427) + w_a2_q1_x * p.a2_q3_com_x);
+    let t1431 = -2.0 * p.a2_q2_mass * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+        + (c_a2_q3 * p.a2_q3_mass * t1428 + s_a2_q3 * p.a2_q3_mass * t1430);
+    let t1432 = (c_a2_q2 * w_a2_q2_x * p.a2_q2_com_x - s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x)
         + w_a2_q1_x * p.a2_q2_com_x;
-    let t1427 = c_a2_q3 * p.a2_q3_mass * t1424 - s_a2_q3 * p.a2_q3_mass * t1422;
-    let t1428 = p.a2_q2_mass * t1426 + t1427;
-    let t1429 = c_a2_q2 * t1425 + s_a2_q2 * t1428;
-    let t1430 = w_a2_q1_y * s_a2_q2 - a2_q2_dot * s_a2_q2;
-    let t1431 = -s_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + p.a2_q2_com_x * t1430;
-    let t1432 = a2_q3_dot * t1423
-        + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + w_a2_q1_y * c_a2_q2) + c_a2_q3 * t1430);
-    let t1433 = w_a2_q3_y * p.a2_q3_com_x * t1423
-        + ((-s_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x + p.a2_q3_origin_x * t1430)
-                + p.a2_q3_com_x * t1432);
-    let t1434 = p.a2_q2_mass * t1431 + p.a2_q3_mass * t1433;
-    let t1435 = c_a2_q1 * t1429 - s_a2_q1 * t1434;
-    let t1436 = c_a2_q2 * t1428 - s_a2_q2 * t1425;
-    let t1437 = c_pitch * t1435 + s_pitch * t1436;
-    let t1438 = s_a2_q1 * t1429 + c_a2_q1 * t1434;
-    let t1439 = c_pitch * t1436 - s_pitch * t1435;
-    let t1440 = c_roll * t1438 - s_roll * t1439;
-    let t1441 = w_a2_q3_y * p.a2_q3_inertia_zz * t82 - w_a2_q3_y * p.a2_q3_inertia_yy * t82;
-    let t1442 = p.a2_q3_mass * p.a2_q3_com_x * t1433
-        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1423 + p.a2_q3_inertia_zz * t1432);
-    let t1443 = (c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz - c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t1441 + s_a2_q3 * t1442);
-    let t1444 = (p.a2_q2_mass * p.a2_q2_com_x * t1431
-            + (-s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t1430))
-        + ((-s_a2_q3 * t1441 + c_a2_q3 * t1442) + p.a2_q3_origin_x * p.a2_q3_mass * t1433);
-    let t1445 = (-w_a2_q1_y * p.a2_q1_inertia_yy + w_a2_q1_y * p.a2_q1_inertia_xx)
-        + ((c_a2_q2 * t1443 + s_a2_q2 * t1444) - p.a2_q2_origin_z * t1434);
-    let t1446 = -p.a2_q3_mass * p.a2_q3_com_x * t1424
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1423 + w_a2_q3_x * p.a2_q3_inertia_zz * t82)
+    let t1433 = c_a2_q3 * p.a2_q3_mass * t1430 - s_a2_q3 * p.a2_q3_mass * t1428;
+    let t1434 = p.a2_q2_mass * t1432 + t1433;
+    let t1435 = c_a2_q2 * t1431 + s_a2_q2 * t1434;
+    let t1436 = w_a2_q1_y * s_a2_q2 - a2_q2_dot * s_a2_q2;
+    let t1437 = -s_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + p.a2_q2_com_x * t1436;
+    let t1438 = a2_q3_dot * t1429
+        + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + w_a2_q1_y * c_a2_q2) + c_a2_q3 * t1436);
+    let t1439 = w_a2_q3_y * p.a2_q3_com_x * t1429
+        + ((-s_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x + p.a2_q3_origin_x * t1436)
+                + p.a2_q3_com_x * t1438);
+    let t1440 = p.a2_q2_mass * t1437 + p.a2_q3_mass * t1439;
+    let t1441 = c_a2_q1 * t1435 - s_a2_q1 * t1440;
+    let t1442 = c_a2_q2 * t1434 - s_a2_q2 * t1431;
+    let t1443 = c_pitch * t1441 + s_pitch * t1442;
+    let t1444 = s_a2_q1 * t1435 + c_a2_q1 * t1440;
+    let t1445 = c_pitch * t1442 - s_pitch * t1441;
+    let t1446 = c_roll * t1444 - s_roll * t1445;
+    let t1447 = w_a2_q3_y * p.a2_q3_inertia_zz * t83 - w_a2_q3_y * p.a2_q3_inertia_yy * t83;
+    let t1448 = p.a2_q3_mass * p.a2_q3_com_x * t1439
+        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1429 + p.a2_q3_inertia_zz * t1438);
+    let t1449 = (c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz - c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy)
+        + (c_a2_q3 * t1447 + s_a2_q3 * t1448);
+    let t1450 = (p.a2_q2_mass * p.a2_q2_com_x * t1437
+            + (-s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t1436))
+        + ((-s_a2_q3 * t1447 + c_a2_q3 * t1448) + p.a2_q3_origin_x * p.a2_q3_mass * t1439);
+    let t1451 = (-w_a2_q1_y * p.a2_q1_inertia_yy + w_a2_q1_y * p.a2_q1_inertia_xx)
+        + ((c_a2_q2 * t1449 + s_a2_q2 * t1450) - p.a2_q2_origin_z * t1440);
+    let t1452 = -p.a2_q3_mass * p.a2_q3_com_x * t1430
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1429 + w_a2_q3_x * p.a2_q3_inertia_zz * t83)
                 - w_a2_q1_x * p.a2_q3_inertia_yy);
-    let t1447 = (-p.a2_q2_mass * p.a2_q2_com_x * t1426
+    let t1453 = (-p.a2_q2_mass * p.a2_q2_com_x * t1432
             + (-(c_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz
                         - s_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz)
                     - w_a2_q1_x * p.a2_q2_inertia_yy))
-        + (t1446 - p.a2_q3_origin_x * t1427);
-    let t1448 = (w_a2_q1_x * p.a2_q1_inertia_xx - w_a2_q1_x * p.a2_q1_inertia_yy)
-        + (t1447 + p.a2_q2_origin_z * t1429);
-    let t1449 = (s_a2_q1 * t1445 + c_a2_q1 * t1448) + (p.a2_mount_z * t1435 - p.a2_mount_x * t1436);
-    let t1450 = c_a2_q2 * t1444 - s_a2_q2 * t1443;
-    let t1451 = t1450 + (p.a2_mount_x * t1438 - p.a2_mount_y * t1435);
-    let t1452 = (c_a2_q1 * t1445 - s_a2_q1 * t1448) + (p.a2_mount_y * t1436 - p.a2_mount_z * t1438);
-    let t1453 = -2.0 * w_a2_q3_y * p.a2_q3_com_x - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * c_a2_q3;
-    let t1454 = w_a2_q2_y * p.a2_q3_origin_x * s_a2_q3;
-    let t1455 = -2.0 * w_a2_q2_y * p.a2_q2_mass * p.a2_q2_com_x
-        + (c_a2_q3 * p.a2_q3_mass * t1453 - 2.0 * s_a2_q3 * p.a2_q3_mass * t1454);
-    let t1456 = -2.0 * c_a2_q3 * p.a2_q3_mass * t1454 - s_a2_q3 * p.a2_q3_mass * t1453;
-    let t1457 = c_a2_q2 * t1455 + s_a2_q2 * t1456;
-    let t1458 = t583 + (2.0 * w_a2_q2_x * p.a2_q3_origin_x + t583);
-    let t1459 = 2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x + p.a2_q3_mass * t1458;
-    let t1460 = c_a2_q1 * t1457 - s_a2_q1 * t1459;
-    let t1461 = c_a2_q2 * t1456 - s_a2_q2 * t1455;
-    let t1462 = c_pitch * t1460 + s_pitch * t1461;
-    let t1463 = s_a2_q1 * t1457 + c_a2_q1 * t1459;
-    let t1464 = c_pitch * t1461 - s_pitch * t1460;
-    let t1465 = c_roll * t1463 - s_roll * t1464;
-    let t1466 = w_a2_q3_z * p.a2_q3_inertia_zz - w_a2_q3_z * p.a2_q3_inertia_yy;
-    let t1467 = c_a2_q3 * t1466;
-    let t1468 = w_a2_q3_x * p.a2_q3_inertia_yy + w_a2_q3_x * p.a2_q3_inertia_zz;
-    let t1469 = p.a2_q3_mass * p.a2_q3_com_x * t1458 + t1468;
-    let t1470 = (w_a2_q2_z * p.a2_q2_inertia_zz - w_a2_q2_z * p.a2_q2_inertia_yy)
-        + (t1467 + s_a2_q3 * t1469);
-    let t1471 = s_a2_q3 * t1466;
-    let t1472 = (2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
+        + (t1452 - p.a2_q3_origin_x * t1433);
+    let t1454 = (w_a2_q1_x * p.a2_q1_inertia_xx - w_a2_q1_x * p.a2_q1_inertia_yy)
+        + (t1453 + p.a2_q2_origin_z * t1435);
+    let t1455 = (s_a2_q1 * t1451 + c_a2_q1 * t1454) + (p.a2_mount_z * t1441 - p.a2_mount_x * t1442);
+    let t1456 = c_a2_q2 * t1450 - s_a2_q2 * t1449;
+    let t1457 = t1456 + (p.a2_mount_x * t1444 - p.a2_mount_y * t1441);
+    let t1458 = (c_a2_q1 * t1451 - s_a2_q1 * t1454) + (p.a2_mount_y * t1442 - p.a2_mount_z * t1444);
+    let t1459 = -2.0 * w_a2_q3_y * p.a2_q3_com_x - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * c_a2_q3;
+    let t1460 = w_a2_q2_y * p.a2_q3_origin_x * s_a2_q3;
+    let t1461 = -2.0 * w_a2_q2_y * p.a2_q2_mass * p.a2_q2_com_x
+        + (c_a2_q3 * p.a2_q3_mass * t1459 - 2.0 * s_a2_q3 * p.a2_q3_mass * t1460);
+    let t1462 = -2.0 * c_a2_q3 * p.a2_q3_mass * t1460 - s_a2_q3 * p.a2_q3_mass * t1459;
+    let t1463 = c_a2_q2 * t1461 + s_a2_q2 * t1462;
+    let t1464 = t589 + (2.0 * w_a2_q2_x * p.a2_q3_origin_x + t589);
+    let t1465 = 2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x + p.a2_q3_mass * t1464;
+    let t1466 = c_a2_q1 * t1463 - s_a2_q1 * t1465;
+    let t1467 = c_a2_q2 * t1462 - s_a2_q2 * t1461;
+    let t1468 = c_pitch * t1466 + s_pitch * t1467;
+    let t1469 = s_a2_q1 * t1463 + c_a2_q1 * t1465;
+    let t1470 = c_pitch * t1467 - s_pitch * t1466;
+    let t1471 = c_roll * t1469 - s_roll * t1470;
+    let t1472 = w_a2_q3_z * p.a2_q3_inertia_zz - w_a2_q3_z * p.a2_q3_inertia_yy;
+    let t1473 = c_a2_q3 * t1472;
+    let t1474 = w_a2_q3_x * p.a2_q3_inertia_yy + w_a2_q3_x * p.a2_q3_inertia_zz;
+    let t1475 = p.a2_q3_mass * p.a2_q3_com_x * t1464 + t1474;
+    let t1476 = (w_a2_q2_z * p.a2_q2_inertia_zz - w_a2_q2_z * p.a2_q2_inertia_yy)
+        + (t1473 + s_a2_q3 * t1475);
+    let t1477 = s_a2_q3 * t1472;
+    let t1478 = (2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
             + (w_a2_q2_x * p.a2_q2_inertia_yy + w_a2_q2_x * p.a2_q2_inertia_zz))
-        + ((-t1471 + c_a2_q3 * t1469) + p.a2_q3_origin_x * p.a2_q3_mass * t1458);
-    let t1473 = (c_a2_q2 * t1470 + s_a2_q2 * t1472) - p.a2_q2_origin_z * t1459;
-    let t1474 = 2.0 * p.a2_q3_mass * p.a2_q3_com_x * t1454;
-    let t1475 = t1474 - p.a2_q3_origin_x * t1456;
-    let t1476 = t1475 + p.a2_q2_origin_z * t1457;
-    let t1477 = (s_a2_q1 * t1473 + c_a2_q1 * t1476) + (p.a2_mount_z * t1460 - p.a2_mount_x * t1461);
-    let t1478 = c_a2_q2 * t1472 - s_a2_q2 * t1470;
-    let t1479 = t1478 + (p.a2_mount_x * t1463 - p.a2_mount_y * t1460);
-    let t1480 = (c_a2_q1 * t1473 - s_a2_q1 * t1476) + (p.a2_mount_y * t1461 - p.a2_mount_z * t1463);
-    let t1481 = c_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1482 = s_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1483 = -2.0 * c_a2_q2 * t1481 + 2.0 * s_a2_q2 * t1482;
-    let t1484 = w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1485 = c_a2_q1 * t1483 - 2.0 * s_a2_q1 * t1484;
-    let t1486 = 2.0 * c_a2_q2 * t1482 + 2.0 * s_a2_q2 * t1481;
-    let t1487 = c_pitch * t1485 + s_pitch * t1486;
-    let t1488 = s_a2_q1 * t1483 + 2.0 * c_a2_q1 * t1484;
-    let t1489 = c_pitch * t1486 - s_pitch * t1485;
-    let t1490 = c_roll * t1488 - s_roll * t1489;
-    let t1491 = t1468 + 2.0 * w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t1492 = t1467 + s_a2_q3 * t1491;
-    let t1493 = (-t1471 + c_a2_q3 * t1491)
+        + ((-t1477 + c_a2_q3 * t1475) + p.a2_q3_origin_x * p.a2_q3_mass * t1464);
+    let t1479 = (c_a2_q2 * t1476 + s_a2_q2 * t1478) - p.a2_q2_origin_z * t1465;
+    let t1480 = 2.0 * p.a2_q3_mass * p.a2_q3_com_x * t1460;
+    let t1481 = t1480 - p.a2_q3_origin_x * t1462;
+    let t1482 = t1481 + p.a2_q2_origin_z * t1463;
+    let t1483 = (s_a2_q1 * t1479 + c_a2_q1 * t1482) + (p.a2_mount_z * t1466 - p.a2_mount_x * t1467);
+    let t1484 = c_a2_q2 * t1478 - s_a2_q2 * t1476;
+    let t1485 = t1484 + (p.a2_mount_x * t1469 - p.a2_mount_y * t1466);
+    let t1486 = (c_a2_q1 * t1479 - s_a2_q1 * t1482) + (p.a2_mount_y * t1467 - p.a2_mount_z * t1469);
+    let t1487 = c_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
+    let t1488 = s_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
+    let t1489 = -2.0 * c_a2_q2 * t1487 + 2.0 * s_a2_q2 * t1488;
+    let t1490 = w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x;
+    let t1491 = c_a2_q1 * t1489 - 2.0 * s_a2_q1 * t1490;
+    let t1492 = 2.0 * c_a2_q2 * t1488 + 2.0 * s_a2_q2 * t1487;
+    let t1493 = c_pitch * t1491 + s_pitch * t1492;
+    let t1494 = s_a2_q1 * t1489 + 2.0 * c_a2_q1 * t1490;
+    let t1495 = c_pitch * t1492 - s_pitch * t1491;
+    let t1496 = c_roll * t1494 - s_roll * t1495;
+    let t1497 = t1474 + 2.0 * w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t1498 = t1473 + s_a2_q3 * t1497;
+    let t1499 = (-t1477 + c_a2_q3 * t1497)
         + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1494 = (c_a2_q2 * t1492 + s_a2_q2 * t1493) - 2.0 * p.a2_q2_origin_z * t1484;
-    let t1495 = -2.0 * p.a2_q3_origin_x * t1482 + p.a2_q2_origin_z * t1483;
-    let t1496 = (s_a2_q1 * t1494 + c_a2_q1 * t1495) + (p.a2_mount_z * t1485 - p.a2_mount_x * t1486);
-    let t1497 = c_a2_q2 * t1493 - s_a2_q2 * t1492;
-    let t1498 = t1497 + (p.a2_mount_x * t1488 - p.a2_mount_y * t1485);
-    let t1499 = (c_a2_q1 * t1494 - s_a2_q1 * t1495) + (p.a2_mount_y * t1486 - p.a2_mount_z * t1488);
-    tau[0] = t471 - t472;
-    tau[1] = t473 + t474;
+    let t1500 = (c_a2_q2 * t1498 + s_a2_q2 * t1499) - 2.0 * p.a2_q2_origin_z * t1490;
+    let t1501 = -2.0 * p.a2_q3_origin_x * t1488 + p.a2_q2_origin_z * t1489;
+    let t1502 = (s_a2_q1 * t1500 + c_a2_q1 * t1501) + (p.a2_mount_z * t1491 - p.a2_mount_x * t1492);
+    let t1503 = c_a2_q2 * t1499 - s_a2_q2 * t1498;
+    let t1504 = t1503 + (p.a2_mount_x * t1494 - p.a2_mount_y * t1491);
+    let t1505 = (c_a2_q1 * t1500 - s_a2_q1 * t1501) + (p.a2_mount_y * t1492 - p.a2_mount_z * t1494);
+    tau[0] = t477 - t478;
+    tau[1] = t479 + t480;
     tau[2] = (-p.rear_right_damping * deflection_rate_rear_right
             - p.rear_left_damping * deflection_rate_rear_left
             - p.front_right_damping * deflection_rate_front_right
@@ -5964,391 +5990,391 @@ pub fn inverse_dynamics_derivatives(
                 - p.rear_left_stiffness * deflection_rear_left
                 - p.front_right_stiffness * deflection_front_right
                 - p.front_left_stiffness * deflection_front_left)
-        + (t469 + t470);
-    tau[3] = s_roll * t453 + c_roll * t465;
-    tau[4] = (p.rear_right_damping * deflection_rate_rear_right * t221
-            + p.rear_left_damping * deflection_rate_rear_left * t225
-            + p.front_right_damping * deflection_rate_front_right * t229
-            + p.front_left_damping * deflection_rate_front_left * t233
-            - p.rear_right_damping * deflection_rate_rear_right * t218
+        + (t475 + t476);
+    tau[3] = s_roll * t459 + c_roll * t471;
+    tau[4] = (p.rear_right_damping * deflection_rate_rear_right * t227
+            + p.rear_left_damping * deflection_rate_rear_left * t231
+            + p.front_right_damping * deflection_rate_front_right * t235
+            + p.front_left_damping * deflection_rate_front_left * t239
+            - p.rear_right_damping * deflection_rate_rear_right * t224
             - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left * t222
+            - p.rear_left_damping * deflection_rate_rear_left * t228
             - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right * t226
+            - p.front_right_damping * deflection_rate_front_right * t232
             - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left * t230
+            - p.front_left_damping * deflection_rate_front_left * t236
             - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
-        + (c_roll * t265 - s_roll * t266) + (t461 + t462);
-    tau[5] = (p.rear_right_damping * deflection_rate_rear_right * t219
-            + p.rear_right_damping * deflection_rate_rear_right * t220
-            + p.rear_left_damping * deflection_rate_rear_left * t223
-            + p.rear_left_damping * deflection_rate_rear_left * t224
-            + p.front_right_damping * deflection_rate_front_right * t227
-            + p.front_right_damping * deflection_rate_front_right * t228
-            + p.front_left_damping * deflection_rate_front_left * t231
-            + p.front_left_damping * deflection_rate_front_left * t232)
-        + (c_pitch * t263 - s_pitch * t264) + t453;
-    tau[6] = t438;
-    tau[7] = t422;
-    tau[8] = t362;
-    tau[9] = t400;
-    tau[10] = t384;
-    tau[11] = t371;
+        + (c_roll * t271 - s_roll * t272) + (t467 + t468);
+    tau[5] = (p.rear_right_damping * deflection_rate_rear_right * t225
+            + p.rear_right_damping * deflection_rate_rear_right * t226
+            + p.rear_left_damping * deflection_rate_rear_left * t229
+            + p.rear_left_damping * deflection_rate_rear_left * t230
+            + p.front_right_damping * deflection_rate_front_right * t233
+            + p.front_right_damping * deflection_rate_front_right * t234
+            + p.front_left_damping * deflection_rate_front_left * t237
+            + p.front_left_damping * deflection_rate_front_left * t238)
+        + (c_pitch * t269 - s_pitch * t270) + t459;
+    tau[6] = t444;
+    tau[7] = t428;
+    tau[8] = t368;
+    tau[9] = t406;
+    tau[10] = t390;
+    tau[11] = t377;
     *dtau_dq = [[0.0; DOF]; DOF];
-    dtau_dq[0][3] = (-t473 + c_yaw * t526) - (t474 + s_yaw * t531);
-    dtau_dq[0][4] = c_yaw * t651 - s_yaw * t656;
-    dtau_dq[0][5] = c_yaw * t800 - s_yaw * t805;
-    dtau_dq[0][6] = c_yaw * t866 - s_yaw * t869;
-    dtau_dq[0][7] = c_yaw * t902 - s_yaw * t905;
-    dtau_dq[0][8] = c_yaw * t928 - s_yaw * t931;
-    dtau_dq[0][9] = c_yaw * t975 - s_yaw * t978;
-    dtau_dq[0][10] = c_yaw * t1011 - s_yaw * t1014;
-    dtau_dq[0][11] = c_yaw * t1037 - s_yaw * t1040;
-    dtau_dq[1][3] = (t471 + s_yaw * t526) + (-t472 + c_yaw * t531);
-    dtau_dq[1][4] = s_yaw * t651 + c_yaw * t656;
-    dtau_dq[1][5] = s_yaw * t800 + c_yaw * t805;
-    dtau_dq[1][6] = s_yaw * t866 + c_yaw * t869;
-    dtau_dq[1][7] = s_yaw * t902 + c_yaw * t905;
-    dtau_dq[1][8] = s_yaw * t928 + c_yaw * t931;
-    dtau_dq[1][9] = s_yaw * t975 + c_yaw * t978;
-    dtau_dq[1][10] = s_yaw * t1011 + c_yaw * t1014;
-    dtau_dq[1][11] = s_yaw * t1037 + c_yaw * t1040;
+    dtau_dq[0][3] = (-t479 + c_yaw * t532) - (t480 + s_yaw * t537);
+    dtau_dq[0][4] = c_yaw * t657 - s_yaw * t662;
+    dtau_dq[0][5] = c_yaw * t806 - s_yaw * t811;
+    dtau_dq[0][6] = c_yaw * t872 - s_yaw * t875;
+    dtau_dq[0][7] = c_yaw * t908 - s_yaw * t911;
+    dtau_dq[0][8] = c_yaw * t934 - s_yaw * t937;
+    dtau_dq[0][9] = c_yaw * t981 - s_yaw * t984;
+    dtau_dq[0][10] = c_yaw * t1017 - s_yaw * t1020;
+    dtau_dq[0][11] = c_yaw * t1043 - s_yaw * t1046;
+    dtau_dq[1][3] = (t477 + s_yaw * t532) + (-t478 + c_yaw * t537);
+    dtau_dq[1][4] = s_yaw * t657 + c_yaw * t662;
+    dtau_dq[1][5] = s_yaw * t806 + c_yaw * t811;
+    dtau_dq[1][6] = s_yaw * t872 + c_yaw * t875;
+    dtau_dq[1][7] = s_yaw * t908 + c_yaw * t911;
+    dtau_dq[1][8] = s_yaw * t934 + c_yaw * t937;
+    dtau_dq[1][9] = s_yaw * t981 + c_yaw * t984;
+    dtau_dq[1][10] = s_yaw * t1017 + c_yaw * t1020;
+    dtau_dq[1][11] = s_yaw * t1043 + c_yaw * t1046;
     dtau_dq[2][2] = p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
         + p.rear_right_stiffness;
-    dtau_dq[2][3] = s_roll * t529 + c_roll * t530;
-    dtau_dq[2][4] = (p.rear_right_damping * t657 + p.rear_left_damping * t658
-            + p.front_right_damping * t659 + p.front_left_damping * t660)
-        + (p.rear_right_stiffness * t661 + p.rear_left_stiffness * t662
-                + p.front_right_stiffness * t663 + p.front_left_stiffness * t664)
-        + ((t466 + s_roll * t654) + (-t467 + c_roll * t655));
-    dtau_dq[2][5] = (p.rear_right_damping * t806 + p.rear_left_damping * t807
-            + p.front_right_damping * t808 + p.front_left_damping * t809)
-        + (p.rear_right_stiffness * t810 + p.rear_left_stiffness * t811
-                + p.front_right_stiffness * t812 + p.front_left_stiffness * t813)
-        + (s_roll * t803 + c_roll * t804);
-    dtau_dq[2][6] = s_roll * t867 + c_roll * t868;
-    dtau_dq[2][7] = s_roll * t903 + c_roll * t904;
-    dtau_dq[2][8] = s_roll * t929 + c_roll * t930;
-    dtau_dq[2][9] = s_roll * t976 + c_roll * t977;
-    dtau_dq[2][10] = s_roll * t1012 + c_roll * t1013;
-    dtau_dq[2][11] = s_roll * t1038 + c_roll * t1039;
-    dtau_dq[3][3] = s_roll * t544 + c_roll * (c_pitch * t547 - s_pitch * t548);
-    dtau_dq[3][4] = (c_roll * t453 + s_roll * t681)
-        + (-s_roll * t465 + c_roll * (c_pitch * t684 - s_pitch * t685));
-    dtau_dq[3][5] = s_roll * t830 + c_roll * ((-t462 + c_pitch * t833) - (t461 + s_pitch * t834));
-    dtau_dq[3][6] = s_roll * t878 + c_roll * (c_pitch * t880 - s_pitch * t881);
-    dtau_dq[3][7] = s_roll * t914 + c_roll * (c_pitch * t916 - s_pitch * t917);
-    dtau_dq[3][8] = s_roll * t940 + c_roll * (c_pitch * t942 - s_pitch * t943);
-    dtau_dq[3][9] = s_roll * t987 + c_roll * (c_pitch * t989 - s_pitch * t990);
-    dtau_dq[3][10] = s_roll * t1023 + c_roll * (c_pitch * t1025 - s_pitch * t1026);
-    dtau_dq[3][11] = s_roll * t1049 + c_roll * (c_pitch * t1051 - s_pitch * t1052);
+    dtau_dq[2][3] = s_roll * t535 + c_roll * t536;
+    dtau_dq[2][4] = (p.rear_right_damping * t663 + p.rear_left_damping * t664
+            + p.front_right_damping * t665 + p.front_left_damping * t666)
+        + (p.rear_right_stiffness * t667 + p.rear_left_stiffness * t668
+                + p.front_right_stiffness * t669 + p.front_left_stiffness * t670)
+        + ((t472 + s_roll * t660) + (-t473 + c_roll * t661));
+    dtau_dq[2][5] = (p.rear_right_damping * t812 + p.rear_left_damping * t813
+            + p.front_right_damping * t814 + p.front_left_damping * t815)
+        + (p.rear_right_stiffness * t816 + p.rear_left_stiffness * t817
+                + p.front_right_stiffness * t818 + p.front_left_stiffness * t819)
+        + (s_roll * t809 + c_roll * t810);
+    dtau_dq[2][6] = s_roll * t873 + c_roll * t874;
+    dtau_dq[2][7] = s_roll * t909 + c_roll * t910;
+    dtau_dq[2][8] = s_roll * t935 + c_roll * t936;
+    dtau_dq[2][9] = s_roll * t982 + c_roll * t983;
+    dtau_dq[2][10] = s_roll * t1018 + c_roll * t1019;
+    dtau_dq[2][11] = s_roll * t1044 + c_roll * t1045;
+    dtau_dq[3][3] = s_roll * t550 + c_roll * (c_pitch * t553 - s_pitch * t554);
+    dtau_dq[3][4] = (c_roll * t459 + s_roll * t687)
+        + (-s_roll * t471 + c_roll * (c_pitch * t690 - s_pitch * t691));
+    dtau_dq[3][5] = s_roll * t836 + c_roll * ((-t468 + c_pitch * t839) - (t467 + s_pitch * t840));
+    dtau_dq[3][6] = s_roll * t884 + c_roll * (c_pitch * t886 - s_pitch * t887);
+    dtau_dq[3][7] = s_roll * t920 + c_roll * (c_pitch * t922 - s_pitch * t923);
+    dtau_dq[3][8] = s_roll * t946 + c_roll * (c_pitch * t948 - s_pitch * t949);
+    dtau_dq[3][9] = s_roll * t993 + c_roll * (c_pitch * t995 - s_pitch * t996);
+    dtau_dq[3][10] = s_roll * t1029 + c_roll * (c_pitch * t1031 - s_pitch * t1032);
+    dtau_dq[3][11] = s_roll * t1055 + c_roll * (c_pitch * t1057 - s_pitch * t1058);
     dtau_dq[4][2] = c_roll * (p.rear_right_point_y * p.rear_right_stiffness
             + p.rear_left_point_y * p.rear_left_stiffness
             + p.front_right_point_y * p.front_right_stiffness
             + p.front_left_point_y * p.front_left_stiffness)
-        - s_roll * (-t475 - t476 - t477 - t478 + t479 + t480 + t481 + t482);
-    dtau_dq[4][3] = c_pitch * t548 + s_pitch * t547;
-    dtau_dq[4][4] = ((t686 - p.rear_right_damping * t221 * t657)
-            + (t687 - p.rear_left_damping * t225 * t658)
-            + (t688 - p.front_right_damping * t229 * t659)
-            + (t689 - p.front_left_damping * t233 * t660)
-            - (t690 - p.rear_right_damping * t218 * t657)
+        - s_roll * (-t481 - t482 - t483 - t484 + t485 + t486 + t487 + t488);
+    dtau_dq[4][3] = c_pitch * t554 + s_pitch * t553;
+    dtau_dq[4][4] = ((t692 - p.rear_right_damping * t227 * t663)
+            + (t693 - p.rear_left_damping * t231 * t664)
+            + (t694 - p.front_right_damping * t235 * t665)
+            + (t695 - p.front_left_damping * t239 * t666)
+            - (t696 - p.rear_right_damping * t224 * t663)
             - (-s_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
-                    - t657 * t691)
-            - (t692 - p.rear_left_damping * t222 * t658)
+                    - t663 * t697)
+            - (t698 - p.rear_left_damping * t228 * t664)
             - (-s_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-                    - t658 * t693)
-            - (t694 - p.front_right_damping * t226 * t659)
+                    - t664 * t699)
+            - (t700 - p.front_right_damping * t232 * t665)
             - (-s_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
-                    - t659 * t695)
-            - (t696 - p.front_left_damping * t230 * t660)
+                    - t665 * t701)
+            - (t702 - p.front_left_damping * t236 * t666)
             - (-s_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left
-                    - t660 * t697))
-        + ((c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t661
-                        + p.rear_left_point_y * p.rear_left_stiffness * t662
-                        + p.front_right_point_y * p.front_right_stiffness * t663
-                        + p.front_left_point_y * p.front_left_stiffness * t664)
-                    - s_roll * t265)
-                - (c_roll * t266
-                        + s_roll * (-t475 * t661 - t476 * t662 - t477 * t663 - t478 * t664
-                                + t479 * t661 + t480 * t662 + t481 * t663 + t482 * t664)))
-        + (c_pitch * t685 + s_pitch * t684);
-    dtau_dq[4][5] = ((-t699 - p.rear_right_damping * t221 * t806)
-            + (-t701 - p.rear_left_damping * t225 * t807)
-            + (-t703 - p.front_right_damping * t229 * t808)
-            + (-t705 - p.front_left_damping * t233 * t809)
-            - (t698 - p.rear_right_damping * t218 * t806) + t691 * t806
-            - (t700 - p.rear_left_damping * t222 * t807) + t693 * t807
-            - (t702 - p.front_right_damping * t226 * t808) + t695 * t808
-            - (t704 - p.front_left_damping * t230 * t809) + t697 * t809)
-        + (c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t810
-                    + p.rear_left_point_y * p.rear_left_stiffness * t811
-                    + p.front_right_point_y * p.front_right_stiffness * t812
-                    + p.front_left_point_y * p.front_left_stiffness * t813)
-                - s_roll * ((c_pitch * t706 - t475 * t810) + (c_pitch * t707 - t476 * t811)
-                        + (c_pitch * t708 - t477 * t812) + (c_pitch * t709 - t478 * t813)
-                        - (-s_pitch * t710 - t479 * t810) - (-s_pitch * t711 - t480 * t811)
-                        - (-s_pitch * t712 - t481 * t812) - (-s_pitch * t713 - t482 * t813)))
-        + ((-t464 + c_pitch * t834) + (t463 + s_pitch * t833));
-    dtau_dq[4][6] = c_pitch * t881 + s_pitch * t880;
-    dtau_dq[4][7] = c_pitch * t917 + s_pitch * t916;
-    dtau_dq[4][8] = c_pitch * t943 + s_pitch * t942;
-    dtau_dq[4][9] = c_pitch * t990 + s_pitch * t989;
-    dtau_dq[4][10] = c_pitch * t1026 + s_pitch * t1025;
-    dtau_dq[4][11] = c_pitch * t1052 + s_pitch * t1051;
-    dtau_dq[5][2] = c_pitch * (-t483 - t484 - t485 - t486) - s_pitch * (t487 + t488 + t489 + t490);
-    dtau_dq[5][3] = t544;
-    dtau_dq[5][4] = t681
-        + ((-p.rear_right_damping * t219 * t657 - t698)
-                + (-p.rear_right_damping * t220 * t657 - t699)
-                + (-p.rear_left_damping * t223 * t658 - t700)
-                + (-p.rear_left_damping * t224 * t658 - t701)
-                + (-p.front_right_damping * t227 * t659 - t702)
-                + (-p.front_right_damping * t228 * t659 - t703)
-                + (-p.front_left_damping * t231 * t660 - t704)
-                + (-p.front_left_damping * t232 * t660 - t705))
-        + (c_pitch * ((-s_roll * t706 - t483 * t661) + (-s_roll * t707 - t484 * t662)
-                    + (-s_roll * t708 - t485 * t663) + (-s_roll * t709 - t486 * t664))
-                - s_pitch * (-(-s_roll * t710 - t487 * t661) - (-s_roll * t711 - t488 * t662)
-                        - (-s_roll * t712 - t489 * t663) - (-s_roll * t713 - t490 * t664)));
-    dtau_dq[5][5] = t830
-        + ((-t690 - p.rear_right_damping * t219 * t806)
-                + (t686 - p.rear_right_damping * t220 * t806)
-                + (-t692 - p.rear_left_damping * t223 * t807)
-                + (t687 - p.rear_left_damping * t224 * t807)
-                + (-t694 - p.front_right_damping * t227 * t808)
-                + (t688 - p.front_right_damping * t228 * t808)
-                + (-t696 - p.front_left_damping * t231 * t809)
-                + (t689 - p.front_left_damping * t232 * t809))
-        + ((c_pitch * (-t483 * t810 - t484 * t811 - t485 * t812 - t486 * t813) - s_pitch * t263)
-                - (c_pitch * t264
-                        + s_pitch * (t487 * t810 + t488 * t811 + t489 * t812 + t490 * t813)));
-    dtau_dq[5][6] = t878;
-    dtau_dq[5][7] = t914;
-    dtau_dq[5][8] = t940;
-    dtau_dq[5][9] = t987;
-    dtau_dq[5][10] = t1023;
-    dtau_dq[5][11] = t1049;
-    dtau_dq[6][3] = t546;
-    dtau_dq[6][4] = t683;
-    dtau_dq[6][5] = t832;
-    dtau_dq[6][6] = t879;
-    dtau_dq[6][7] = t915;
-    dtau_dq[6][8] = t941;
-    dtau_dq[7][3] = t542;
-    dtau_dq[7][4] = t679;
-    dtau_dq[7][5] = t828;
-    dtau_dq[7][6] = t876;
-    dtau_dq[7][7] = t912;
-    dtau_dq[7][8] = t938;
-    dtau_dq[8][3] = -t541;
-    dtau_dq[8][4] = t678;
-    dtau_dq[8][5] = t827;
-    dtau_dq[8][6] = t875;
-    dtau_dq[8][7] = t911;
-    dtau_dq[8][8] = t937;
-    dtau_dq[9][3] = t545;
-    dtau_dq[9][4] = t682;
-    dtau_dq[9][5] = t831;
-    dtau_dq[9][9] = t988;
-    dtau_dq[9][10] = t1024;
-    dtau_dq[9][11] = t1050;
-    dtau_dq[10][3] = t536;
-    dtau_dq[10][4] = t671;
-    dtau_dq[10][5] = t820;
-    dtau_dq[10][9] = t985;
-    dtau_dq[10][10] = t1021;
-    dtau_dq[10][11] = t1047;
-    dtau_dq[11][3] = -t535;
-    dtau_dq[11][4] = t670;
-    dtau_dq[11][5] = t819;
-    dtau_dq[11][9] = t984;
-    dtau_dq[11][10] = t1020;
-    dtau_dq[11][11] = t1046;
+                    - t666 * t703))
+        + ((c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t667
+                        + p.rear_left_point_y * p.rear_left_stiffness * t668
+                        + p.front_right_point_y * p.front_right_stiffness * t669
+                        + p.front_left_point_y * p.front_left_stiffness * t670)
+                    - s_roll * t271)
+                - (c_roll * t272
+                        + s_roll * (-t481 * t667 - t482 * t668 - t483 * t669 - t484 * t670
+                                + t485 * t667 + t486 * t668 + t487 * t669 + t488 * t670)))
+        + (c_pitch * t691 + s_pitch * t690);
+    dtau_dq[4][5] = ((-t705 - p.rear_right_damping * t227 * t812)
+            + (-t707 - p.rear_left_damping * t231 * t813)
+            + (-t709 - p.front_right_damping * t235 * t814)
+            + (-t711 - p.front_left_damping * t239 * t815)
+            - (t704 - p.rear_right_damping * t224 * t812) + t697 * t812
+            - (t706 - p.rear_left_damping * t228 * t813) + t699 * t813
+            - (t708 - p.front_right_damping * t232 * t814) + t701 * t814
+            - (t710 - p.front_left_damping * t236 * t815) + t703 * t815)
+        + (c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t816
+                    + p.rear_left_point_y * p.rear_left_stiffness * t817
+                    + p.front_right_point_y * p.front_right_stiffness * t818
+                    + p.front_left_point_y * p.front_left_stiffness * t819)
+                - s_roll * ((c_pitch * t712 - t481 * t816) + (c_pitch * t713 - t482 * t817)
+                        + (c_pitch * t714 - t483 * t818) + (c_pitch * t715 - t484 * t819)
+                        - (-s_pitch * t716 - t485 * t816) - (-s_pitch * t717 - t486 * t817)
+                        - (-s_pitch * t718 - t487 * t818) - (-s_pitch * t719 - t488 * t819)))
+        + ((-t470 + c_pitch * t840) + (t469 + s_pitch * t839));
+    dtau_dq[4][6] = c_pitch * t887 + s_pitch * t886;
+    dtau_dq[4][7] = c_pitch * t923 + s_pitch * t922;
+    dtau_dq[4][8] = c_pitch * t949 + s_pitch * t948;
+    dtau_dq[4][9] = c_pitch * t996 + s_pitch * t995;
+    dtau_dq[4][10] = c_pitch * t1032 + s_pitch * t1031;
+    dtau_dq[4][11] = c_pitch * t1058 + s_pitch * t1057;
+    dtau_dq[5][2] = c_pitch * (-t489 - t490 - t491 - t492) - s_pitch * (t493 + t494 + t495 + t496);
+    dtau_dq[5][3] = t550;
+    dtau_dq[5][4] = t687
+        + ((-p.rear_right_damping * t225 * t663 - t704)
+                + (-p.rear_right_damping * t226 * t663 - t705)
+                + (-p.rear_left_damping * t229 * t664 - t706)
+                + (-p.rear_left_damping * t230 * t664 - t707)
+                + (-p.front_right_damping * t233 * t665 - t708)
+                + (-p.front_right_damping * t234 * t665 - t709)
+                + (-p.front_left_damping * t237 * t666 - t710)
+                + (-p.front_left_damping * t238 * t666 - t711))
+        + (c_pitch * ((-s_roll * t712 - t489 * t667) + (-s_roll * t713 - t490 * t668)
+                    + (-s_roll * t714 - t491 * t669) + (-s_roll * t715 - t492 * t670))
+                - s_pitch * (-(-s_roll * t716 - t493 * t667) - (-s_roll * t717 - t494 * t668)
+                        - (-s_roll * t718 - t495 * t669) - (-s_roll * t719 - t496 * t670)));
+    dtau_dq[5][5] = t836
+        + ((-t696 - p.rear_right_damping * t225 * t812)
+                + (t692 - p.rear_right_damping * t226 * t812)
+                + (-t698 - p.rear_left_damping * t229 * t813)
+                + (t693 - p.rear_left_damping * t230 * t813)
+                + (-t700 - p.front_right_damping * t233 * t814)
+                + (t694 - p.front_right_damping * t234 * t814)
+                + (-t702 - p.front_left_damping * t237 * t815)
+                + (t695 - p.front_left_damping * t238 * t815))
+        + ((c_pitch * (-t489 * t816 - t490 * t817 - t491 * t818 - t492 * t819) - s_pitch * t269)
+                - (c_pitch * t270
+                        + s_pitch * (t493 * t816 + t494 * t817 + t495 * t818 + t496 * t819)));
+    dtau_dq[5][6] = t884;
+    dtau_dq[5][7] = t920;
+    dtau_dq[5][8] = t946;
+    dtau_dq[5][9] = t993;
+    dtau_dq[5][10] = t1029;
+    dtau_dq[5][11] = t1055;
+    dtau_dq[6][3] = t552;
+    dtau_dq[6][4] = t689;
+    dtau_dq[6][5] = t838;
+    dtau_dq[6][6] = t885;
+    dtau_dq[6][7] = t921;
+    dtau_dq[6][8] = t947;
+    dtau_dq[7][3] = t548;
+    dtau_dq[7][4] = t685;
+    dtau_dq[7][5] = t834;
+    dtau_dq[7][6] = t882;
+    dtau_dq[7][7] = t918;
+    dtau_dq[7][8] = t944;
+    dtau_dq[8][3] = -t547;
+    dtau_dq[8][4] = t684;
+    dtau_dq[8][5] = t833;
+    dtau_dq[8][6] = t881;
+    dtau_dq[8][7] = t917;
+    dtau_dq[8][8] = t943;
+    dtau_dq[9][3] = t551;
+    dtau_dq[9][4] = t688;
+    dtau_dq[9][5] = t837;
+    dtau_dq[9][9] = t994;
+    dtau_dq[9][10] = t1030;
+    dtau_dq[9][11] = t1056;
+    dtau_dq[10][3] = t542;
+    dtau_dq[10][4] = t677;
+    dtau_dq[10][5] = t826;
+    dtau_dq[10][9] = t991;
+    dtau_dq[10][10] = t1027;
+    dtau_dq[10][11] = t1053;
+    dtau_dq[11][3] = -t541;
+    dtau_dq[11][4] = t676;
+    dtau_dq[11][5] = t825;
+    dtau_dq[11][9] = t990;
+    dtau_dq[11][10] = t1026;
+    dtau_dq[11][11] = t1052;
     *dtau_dqd = [[0.0; DOF]; DOF];
-    dtau_dqd[0][3] = c_yaw * t1121 - s_yaw * t1126;
-    dtau_dqd[0][4] = c_yaw * t1218 - s_yaw * t1223;
-    dtau_dqd[0][5] = c_yaw * t1313 - s_yaw * t1318;
-    dtau_dqd[0][6] = c_yaw * t1357 - s_yaw * t1360;
-    dtau_dqd[0][7] = c_yaw * t1382 - s_yaw * t1385;
-    dtau_dqd[0][8] = c_yaw * t1407 - s_yaw * t1410;
-    dtau_dqd[0][9] = c_yaw * t1437 - s_yaw * t1440;
-    dtau_dqd[0][10] = c_yaw * t1462 - s_yaw * t1465;
-    dtau_dqd[0][11] = c_yaw * t1487 - s_yaw * t1490;
-    dtau_dqd[1][3] = s_yaw * t1121 + c_yaw * t1126;
-    dtau_dqd[1][4] = s_yaw * t1218 + c_yaw * t1223;
-    dtau_dqd[1][5] = s_yaw * t1313 + c_yaw * t1318;
-    dtau_dqd[1][6] = s_yaw * t1357 + c_yaw * t1360;
-    dtau_dqd[1][7] = s_yaw * t1382 + c_yaw * t1385;
-    dtau_dqd[1][8] = s_yaw * t1407 + c_yaw * t1410;
-    dtau_dqd[1][9] = s_yaw * t1437 + c_yaw * t1440;
-    dtau_dqd[1][10] = s_yaw * t1462 + c_yaw * t1465;
-    dtau_dqd[1][11] = s_yaw * t1487 + c_yaw * t1490;
+    dtau_dqd[0][3] = c_yaw * t1127 - s_yaw * t1132;
+    dtau_dqd[0][4] = c_yaw * t1224 - s_yaw * t1229;
+    dtau_dqd[0][5] = c_yaw * t1319 - s_yaw * t1324;
+    dtau_dqd[0][6] = c_yaw * t1363 - s_yaw * t1366;
+    dtau_dqd[0][7] = c_yaw * t1388 - s_yaw * t1391;
+    dtau_dqd[0][8] = c_yaw * t1413 - s_yaw * t1416;
+    dtau_dqd[0][9] = c_yaw * t1443 - s_yaw * t1446;
+    dtau_dqd[0][10] = c_yaw * t1468 - s_yaw * t1471;
+    dtau_dqd[0][11] = c_yaw * t1493 - s_yaw * t1496;
+    dtau_dqd[1][3] = s_yaw * t1127 + c_yaw * t1132;
+    dtau_dqd[1][4] = s_yaw * t1224 + c_yaw * t1229;
+    dtau_dqd[1][5] = s_yaw * t1319 + c_yaw * t1324;
+    dtau_dqd[1][6] = s_yaw * t1363 + c_yaw * t1366;
+    dtau_dqd[1][7] = s_yaw * t1388 + c_yaw * t1391;
+    dtau_dqd[1][8] = s_yaw * t1413 + c_yaw * t1416;
+    dtau_dqd[1][9] = s_yaw * t1443 + c_yaw * t1446;
+    dtau_dqd[1][10] = s_yaw * t1468 + c_yaw * t1471;
+    dtau_dqd[1][11] = s_yaw * t1493 + c_yaw * t1496;
     dtau_dqd[2][2] = p.front_left_damping + p.front_right_damping + p.rear_left_damping
         + p.rear_right_damping;
-    dtau_dqd[2][3] = s_roll * t1124 + c_roll * t1125;
-    dtau_dqd[2][4] = (p.rear_right_damping * t661 + p.rear_left_damping * t662
-            + p.front_right_damping * t663 + p.front_left_damping * t664)
-        + (s_roll * t1221 + c_roll * t1222);
-    dtau_dqd[2][5] = (p.rear_right_damping * t810 + p.rear_left_damping * t811
-            + p.front_right_damping * t812 + p.front_left_damping * t813)
-        + (s_roll * t1316 + c_roll * t1317);
-    dtau_dqd[2][6] = s_roll * t1358 + c_roll * t1359;
-    dtau_dqd[2][7] = s_roll * t1383 + c_roll * t1384;
-    dtau_dqd[2][8] = s_roll * t1408 + c_roll * t1409;
-    dtau_dqd[2][9] = s_roll * t1438 + c_roll * t1439;
-    dtau_dqd[2][10] = s_roll * t1463 + c_roll * t1464;
-    dtau_dqd[2][11] = s_roll * t1488 + c_roll * t1489;
-    dtau_dqd[3][3] = s_roll * t1143 + c_roll * (c_pitch * t1146 - s_pitch * t1147);
-    dtau_dqd[3][4] = s_roll * t1240 + c_roll * (c_pitch * t1243 - s_pitch * t1244);
-    dtau_dqd[3][5] = s_roll * t1335 + c_roll * (c_pitch * t1338 - s_pitch * t1339);
-    dtau_dqd[3][6] = s_roll * t1369 + c_roll * (c_pitch * t1371 - s_pitch * t1372);
-    dtau_dqd[3][7] = s_roll * t1397 + c_roll * (c_pitch * t1399 - s_pitch * t1400);
-    dtau_dqd[3][8] = s_roll * t1416 + c_roll * (c_pitch * t1418 - s_pitch * t1419);
-    dtau_dqd[3][9] = s_roll * t1449 + c_roll * (c_pitch * t1451 - s_pitch * t1452);
-    dtau_dqd[3][10] = s_roll * t1477 + c_roll * (c_pitch * t1479 - s_pitch * t1480);
-    dtau_dqd[3][11] = s_roll * t1496 + c_roll * (c_pitch * t1498 - s_pitch * t1499);
-    dtau_dqd[4][2] = -p.rear_right_damping * t221 - p.rear_left_damping * t225
-        - p.front_right_damping * t229 - p.front_left_damping * t233 + p.rear_right_damping * t218
-        + t691 + p.rear_left_damping * t222 + t693 + p.front_right_damping * t226 + t695
-        + p.front_left_damping * t230 + t697;
-    dtau_dqd[4][3] = c_pitch * t1147 + s_pitch * t1146;
-    dtau_dqd[4][4] = (-p.rear_right_damping * t221 * t661 - p.rear_left_damping * t225 * t662
-            - p.front_right_damping * t229 * t663 - p.front_left_damping * t233 * t664
-            + p.rear_right_damping * t218 * t661 + t661 * t691 + p.rear_left_damping * t222 * t662
-            + t662 * t693 + p.front_right_damping * t226 * t663 + t663 * t695
-            + p.front_left_damping * t230 * t664 + t664 * t697)
-        + (c_pitch * t1244 + s_pitch * t1243);
-    dtau_dqd[4][5] = (-p.rear_right_damping * t221 * t810 - p.rear_left_damping * t225 * t811
-            - p.front_right_damping * t229 * t812 - p.front_left_damping * t233 * t813
-            + p.rear_right_damping * t218 * t810 + t691 * t810 + p.rear_left_damping * t222 * t811
-            + t693 * t811 + p.front_right_damping * t226 * t812 + t695 * t812
-            + p.front_left_damping * t230 * t813 + t697 * t813)
-        + (c_pitch * t1339 + s_pitch * t1338);
-    dtau_dqd[4][6] = c_pitch * t1372 + s_pitch * t1371;
-    dtau_dqd[4][7] = c_pitch * t1400 + s_pitch * t1399;
-    dtau_dqd[4][8] = c_pitch * t1419 + s_pitch * t1418;
-    dtau_dqd[4][9] = c_pitch * t1452 + s_pitch * t1451;
-    dtau_dqd[4][10] = c_pitch * t1480 + s_pitch * t1479;
-    dtau_dqd[4][11] = c_pitch * t1499 + s_pitch * t1498;
-    dtau_dqd[5][2] = -p.rear_right_damping * t219 - p.rear_right_damping * t220
-        - p.rear_left_damping * t223 - p.rear_left_damping * t224 - p.front_right_damping * t227
-        - p.front_right_damping * t228 - p.front_left_damping * t231 - p.front_left_damping * t232;
-    dtau_dqd[5][3] = t1143;
-    dtau_dqd[5][4] = t1240
-        + (-p.rear_right_damping * t219 * t661 - p.rear_right_damping * t220 * t661
-                - p.rear_left_damping * t223 * t662 - p.rear_left_damping * t224 * t662
-                - p.front_right_damping * t227 * t663 - p.front_right_damping * t228 * t663
-                - p.front_left_damping * t231 * t664 - p.front_left_damping * t232 * t664);
-    dtau_dqd[5][5] = t1335
-        + (-p.rear_right_damping * t219 * t810 - p.rear_right_damping * t220 * t810
-                - p.rear_left_damping * t223 * t811 - p.rear_left_damping * t224 * t811
-                - p.front_right_damping * t227 * t812 - p.front_right_damping * t228 * t812
-                - p.front_left_damping * t231 * t813 - p.front_left_damping * t232 * t813);
-    dtau_dqd[5][6] = t1369;
-    dtau_dqd[5][7] = t1397;
-    dtau_dqd[5][8] = t1416;
-    dtau_dqd[5][9] = t1449;
-    dtau_dqd[5][10] = t1477;
-    dtau_dqd[5][11] = t1496;
-    dtau_dqd[6][3] = t1145;
-    dtau_dqd[6][4] = t1242;
-    dtau_dqd[6][5] = t1337;
-    dtau_dqd[6][6] = t1370;
-    dtau_dqd[6][7] = t1398;
-    dtau_dqd[6][8] = t1417;
-    dtau_dqd[7][3] = t1141;
-    dtau_dqd[7][4] = t1238;
-    dtau_dqd[7][5] = t1333;
-    dtau_dqd[7][6] = t1367;
-    dtau_dqd[7][7] = t1395;
-    dtau_dqd[7][8] = -2.0 * p.a1_q3_origin_x * t1402;
-    dtau_dqd[8][3] = t1140;
-    dtau_dqd[8][4] = t1237;
-    dtau_dqd[8][5] = t1332;
-    dtau_dqd[8][6] = t1366;
-    dtau_dqd[8][7] = t1394;
-    dtau_dqd[9][3] = t1144;
-    dtau_dqd[9][4] = t1241;
-    dtau_dqd[9][5] = t1336;
-    dtau_dqd[9][9] = t1450;
-    dtau_dqd[9][10] = t1478;
-    dtau_dqd[9][11] = t1497;
-    dtau_dqd[10][3] = t1133;
-    dtau_dqd[10][4] = t1230;
-    dtau_dqd[10][5] = t1325;
-    dtau_dqd[10][9] = t1447;
-    dtau_dqd[10][10] = t1475;
-    dtau_dqd[10][11] = -2.0 * p.a2_q3_origin_x * t1482;
-    dtau_dqd[11][3] = t1132;
-    dtau_dqd[11][4] = t1229;
-    dtau_dqd[11][5] = t1324;
-    dtau_dqd[11][9] = t1446;
-    dtau_dqd[11][10] = t1474;
+    dtau_dqd[2][3] = s_roll * t1130 + c_roll * t1131;
+    dtau_dqd[2][4] = (p.rear_right_damping * t667 + p.rear_left_damping * t668
+            + p.front_right_damping * t669 + p.front_left_damping * t670)
+        + (s_roll * t1227 + c_roll * t1228);
+    dtau_dqd[2][5] = (p.rear_right_damping * t816 + p.rear_left_damping * t817
+            + p.front_right_damping * t818 + p.front_left_damping * t819)
+        + (s_roll * t1322 + c_roll * t1323);
+    dtau_dqd[2][6] = s_roll * t1364 + c_roll * t1365;
+    dtau_dqd[2][7] = s_roll * t1389 + c_roll * t1390;
+    dtau_dqd[2][8] = s_roll * t1414 + c_roll * t1415;
+    dtau_dqd[2][9] = s_roll * t1444 + c_roll * t1445;
+    dtau_dqd[2][10] = s_roll * t1469 + c_roll * t1470;
+    dtau_dqd[2][11] = s_roll * t1494 + c_roll * t1495;
+    dtau_dqd[3][3] = s_roll * t1149 + c_roll * (c_pitch * t1152 - s_pitch * t1153);
+    dtau_dqd[3][4] = s_roll * t1246 + c_roll * (c_pitch * t1249 - s_pitch * t1250);
+    dtau_dqd[3][5] = s_roll * t1341 + c_roll * (c_pitch * t1344 - s_pitch * t1345);
+    dtau_dqd[3][6] = s_roll * t1375 + c_roll * (c_pitch * t1377 - s_pitch * t1378);
+    dtau_dqd[3][7] = s_roll * t1403 + c_roll * (c_pitch * t1405 - s_pitch * t1406);
+    dtau_dqd[3][8] = s_roll * t1422 + c_roll * (c_pitch * t1424 - s_pitch * t1425);
+    dtau_dqd[3][9] = s_roll * t1455 + c_roll * (c_pitch * t1457 - s_pitch * t1458);
+    dtau_dqd[3][10] = s_roll * t1483 + c_roll * (c_pitch * t1485 - s_pitch * t1486);
+    dtau_dqd[3][11] = s_roll * t1502 + c_roll * (c_pitch * t1504 - s_pitch * t1505);
+    dtau_dqd[4][2] = -p.rear_right_damping * t227 - p.rear_left_damping * t231
+        - p.front_right_damping * t235 - p.front_left_damping * t239 + p.rear_right_damping * t224
+        + t697 + p.rear_left_damping * t228 + t699 + p.front_right_damping * t232 + t701
+        + p.front_left_damping * t236 + t703;
+    dtau_dqd[4][3] = c_pitch * t1153 + s_pitch * t1152;
+    dtau_dqd[4][4] = (-p.rear_right_damping * t227 * t667 - p.rear_left_damping * t231 * t668
+            - p.front_right_damping * t235 * t669 - p.front_left_damping * t239 * t670
+            + p.rear_right_damping * t224 * t667 + t667 * t697 + p.rear_left_damping * t228 * t668
+            + t668 * t699 + p.front_right_damping * t232 * t669 + t669 * t701
+            + p.front_left_damping * t236 * t670 + t670 * t703)
+        + (c_pitch * t1250 + s_pitch * t1249);
+    dtau_dqd[4][5] = (-p.rear_right_damping * t227 * t816 - p.rear_left_damping * t231 * t817
+            - p.front_right_damping * t235 * t818 - p.front_left_damping * t239 * t819
+            + p.rear_right_damping * t224 * t816 + t697 * t816 + p.rear_left_damping * t228 * t817
+            + t699 * t817 + p.front_right_damping * t232 * t818 + t701 * t818
+            + p.front_left_damping * t236 * t819 + t703 * t819)
+        + (c_pitch * t1345 + s_pitch * t1344);
+    dtau_dqd[4][6] = c_pitch * t1378 + s_pitch * t1377;
+    dtau_dqd[4][7] = c_pitch * t1406 + s_pitch * t1405;
+    dtau_dqd[4][8] = c_pitch * t1425 + s_pitch * t1424;
+    dtau_dqd[4][9] = c_pitch * t1458 + s_pitch * t1457;
+    dtau_dqd[4][10] = c_pitch * t1486 + s_pitch * t1485;
+    dtau_dqd[4][11] = c_pitch * t1505 + s_pitch * t1504;
+    dtau_dqd[5][2] = -p.rear_right_damping * t225 - p.rear_right_damping * t226
+        - p.rear_left_damping * t229 - p.rear_left_damping * t230 - p.front_right_damping * t233
+        - p.front_right_damping * t234 - p.front_left_damping * t237 - p.front_left_damping * t238;
+    dtau_dqd[5][3] = t1149;
+    dtau_dqd[5][4] = t1246
+        + (-p.rear_right_damping * t225 * t667 - p.rear_right_damping * t226 * t667
+                - p.rear_left_damping * t229 * t668 - p.rear_left_damping * t230 * t668
+                - p.front_right_damping * t233 * t669 - p.front_right_damping * t234 * t669
+                - p.front_left_damping * t237 * t670 - p.front_left_damping * t238 * t670);
+    dtau_dqd[5][5] = t1341
+        + (-p.rear_right_damping * t225 * t816 - p.rear_right_damping * t226 * t816
+                - p.rear_left_damping * t229 * t817 - p.rear_left_damping * t230 * t817
+                - p.front_right_damping * t233 * t818 - p.front_right_damping * t234 * t818
+                - p.front_left_damping * t237 * t819 - p.front_left_damping * t238 * t819);
+    dtau_dqd[5][6] = t1375;
+    dtau_dqd[5][7] = t1403;
+    dtau_dqd[5][8] = t1422;
+    dtau_dqd[5][9] = t1455;
+    dtau_dqd[5][10] = t1483;
+    dtau_dqd[5][11] = t1502;
+    dtau_dqd[6][3] = t1151;
+    dtau_dqd[6][4] = t1248;
+    dtau_dqd[6][5] = t1343;
+    dtau_dqd[6][6] = t1376;
+    dtau_dqd[6][7] = t1404;
+    dtau_dqd[6][8] = t1423;
+    dtau_dqd[7][3] = t1147;
+    dtau_dqd[7][4] = t1244;
+    dtau_dqd[7][5] = t1339;
+    dtau_dqd[7][6] = t1373;
+    dtau_dqd[7][7] = t1401;
+    dtau_dqd[7][8] = -2.0 * p.a1_q3_origin_x * t1408;
+    dtau_dqd[8][3] = t1146;
+    dtau_dqd[8][4] = t1243;
+    dtau_dqd[8][5] = t1338;
+    dtau_dqd[8][6] = t1372;
+    dtau_dqd[8][7] = t1400;
+    dtau_dqd[9][3] = t1150;
+    dtau_dqd[9][4] = t1247;
+    dtau_dqd[9][5] = t1342;
+    dtau_dqd[9][9] = t1456;
+    dtau_dqd[9][10] = t1484;
+    dtau_dqd[9][11] = t1503;
+    dtau_dqd[10][3] = t1139;
+    dtau_dqd[10][4] = t1236;
+    dtau_dqd[10][5] = t1331;
+    dtau_dqd[10][9] = t1453;
+    dtau_dqd[10][10] = t1481;
+    dtau_dqd[10][11] = -2.0 * p.a2_q3_origin_x * t1488;
+    dtau_dqd[11][3] = t1138;
+    dtau_dqd[11][4] = t1235;
+    dtau_dqd[11][5] = t1330;
+    dtau_dqd[11][9] = t1452;
+    dtau_dqd[11][10] = t1480;
     *dtau_dqdd = [[0.0; DOF]; DOF];
-    dtau_dqdd[0][0] = t168;
-    dtau_dqdd[0][3] = -s_yaw * t174 - c_yaw * t182;
-    dtau_dqdd[0][4] = -s_yaw * t184;
-    dtau_dqdd[0][5] = c_yaw * t175 + s_yaw * s_roll * t185;
-    dtau_dqdd[0][6] = -c_yaw * t189 - s_yaw * t191;
-    dtau_dqdd[0][7] = c_yaw * t197 - s_yaw * t199;
+    dtau_dqdd[0][0] = t174;
+    dtau_dqdd[0][3] = -s_yaw * t180 - c_yaw * t188;
+    dtau_dqdd[0][4] = -s_yaw * t190;
+    dtau_dqdd[0][5] = c_yaw * t181 + s_yaw * s_roll * t191;
+    dtau_dqdd[0][6] = -c_yaw * t195 - s_yaw * t197;
+    dtau_dqdd[0][7] = c_yaw * t203 - s_yaw * t205;
     dtau_dqdd[0][8] = c_yaw * t74 - s_yaw * t76;
-    dtau_dqdd[0][9] = -c_yaw * t205 - s_yaw * t207;
-    dtau_dqdd[0][10] = c_yaw * t213 - s_yaw * t215;
-    dtau_dqdd[0][11] = c_yaw * t90 - s_yaw * t92;
-    dtau_dqdd[1][1] = t168;
-    dtau_dqdd[1][3] = c_yaw * t174 - s_yaw * t182;
-    dtau_dqdd[1][4] = c_yaw * t184;
-    dtau_dqdd[1][5] = s_yaw * t175 - c_yaw * s_roll * t185;
-    dtau_dqdd[1][6] = c_yaw * t191 - s_yaw * t189;
-    dtau_dqdd[1][7] = s_yaw * t197 + c_yaw * t199;
+    dtau_dqdd[0][9] = -c_yaw * t211 - s_yaw * t213;
+    dtau_dqdd[0][10] = c_yaw * t219 - s_yaw * t221;
+    dtau_dqdd[0][11] = c_yaw * t91 - s_yaw * t93;
+    dtau_dqdd[1][1] = t174;
+    dtau_dqdd[1][3] = c_yaw * t180 - s_yaw * t188;
+    dtau_dqdd[1][4] = c_yaw * t190;
+    dtau_dqdd[1][5] = s_yaw * t181 - c_yaw * s_roll * t191;
+    dtau_dqdd[1][6] = c_yaw * t197 - s_yaw * t195;
+    dtau_dqdd[1][7] = s_yaw * t203 + c_yaw * t205;
     dtau_dqdd[1][8] = c_yaw * t76 + s_yaw * t74;
-    dtau_dqdd[1][9] = c_yaw * t207 - s_yaw * t205;
-    dtau_dqdd[1][10] = s_yaw * t213 + c_yaw * t215;
-    dtau_dqdd[1][11] = c_yaw * t92 + s_yaw * t90;
-    dtau_dqdd[2][2] = t168;
-    dtau_dqdd[2][4] = t182;
-    dtau_dqdd[2][5] = c_roll * t185;
-    dtau_dqdd[2][6] = s_roll * c_a1_q1 * t140 + c_roll * t190;
-    dtau_dqdd[2][7] = s_roll * s_a1_q1 * t141 + c_roll * t198;
+    dtau_dqdd[1][9] = c_yaw * t213 - s_yaw * t211;
+    dtau_dqdd[1][10] = s_yaw * t219 + c_yaw * t221;
+    dtau_dqdd[1][11] = c_yaw * t93 + s_yaw * t91;
+    dtau_dqdd[2][2] = t174;
+    dtau_dqdd[2][4] = t188;
+    dtau_dqdd[2][5] = c_roll * t191;
+    dtau_dqdd[2][6] = s_roll * c_a1_q1 * t144 + c_roll * t196;
+    dtau_dqdd[2][7] = s_roll * s_a1_q1 * t145 + c_roll * t204;
     dtau_dqdd[2][8] = c_roll * t75 + s_roll * s_a1_q1 * t73;
-    dtau_dqdd[2][9] = s_roll * c_a2_q1 * t110 + c_roll * t206;
-    dtau_dqdd[2][10] = s_roll * s_a2_q1 * t111 + c_roll * t214;
-    dtau_dqdd[2][11] = c_roll * t91 + s_roll * s_a2_q1 * t89;
-    dtau_dqdd[3][3] = s_roll * t183
-        + c_roll * (s_roll * t181
-                + c_roll * (c_pitch * (-t176 + c_pitch * t167) - s_pitch * (t179 - s_pitch * t162)));
-    dtau_dqdd[3][4] = s_roll * t178 + c_roll * (c_pitch * t180 - s_pitch * t177);
-    dtau_dqdd[3][5] = t183;
-    dtau_dqdd[3][6] = s_roll * t187 + c_roll * (c_pitch * t188 - s_pitch * t186);
-    dtau_dqdd[3][7] = s_roll * t196 + c_roll * (c_pitch * t194 - s_pitch * t195);
-    dtau_dqdd[3][8] = s_roll * t201 + c_roll * (c_pitch * t77 - s_pitch * t200);
-    dtau_dqdd[3][9] = s_roll * t203 + c_roll * (c_pitch * t204 - s_pitch * t202);
-    dtau_dqdd[3][10] = s_roll * t212 + c_roll * (c_pitch * t210 - s_pitch * t211);
-    dtau_dqdd[3][11] = s_roll * t217 + c_roll * (c_pitch * t93 - s_pitch * t216);
-    dtau_dqdd[4][4] = c_pitch * t177 + s_pitch * t180;
-    dtau_dqdd[4][5] = t178;
-    dtau_dqdd[4][6] = c_pitch * t186 + s_pitch * t188;
-    dtau_dqdd[4][7] = c_pitch * t195 + s_pitch * t194;
-    dtau_dqdd[4][8] = s_pitch * t77 + c_pitch * t200;
-    dtau_dqdd[4][9] = c_pitch * t202 + s_pitch * t204;
-    dtau_dqdd[4][10] = c_pitch * t211 + s_pitch * t210;
-    dtau_dqdd[4][11] = s_pitch * t93 + c_pitch * t216;
-    dtau_dqdd[5][5] = t165;
-    dtau_dqdd[5][6] = t187;
-    dtau_dqdd[5][7] = t196;
-    dtau_dqdd[5][8] = t201;
-    dtau_dqdd[5][9] = t203;
-    dtau_dqdd[5][10] = t212;
-    dtau_dqdd[5][11] = t217;
-    dtau_dqdd[6][6] = t146;
-    dtau_dqdd[7][7] = t135;
-    dtau_dqdd[7][8] = t80;
+    dtau_dqdd[2][9] = s_roll * c_a2_q1 * t112 + c_roll * t212;
+    dtau_dqdd[2][10] = s_roll * s_a2_q1 * t113 + c_roll * t220;
+    dtau_dqdd[2][11] = c_roll * t92 + s_roll * s_a2_q1 * t90;
+    dtau_dqdd[3][3] = s_roll * t189
+        + c_roll * (s_roll * t187
+                + c_roll * (c_pitch * (-t182 + c_pitch * t173) - s_pitch * (t185 - s_pitch * t168)));
+    dtau_dqdd[3][4] = s_roll * t184 + c_roll * (c_pitch * t186 - s_pitch * t183);
+    dtau_dqdd[3][5] = t189;
+    dtau_dqdd[3][6] = s_roll * t193 + c_roll * (c_pitch * t194 - s_pitch * t192);
+    dtau_dqdd[3][7] = s_roll * t202 + c_roll * (c_pitch * t200 - s_pitch * t201);
+    dtau_dqdd[3][8] = s_roll * t207 + c_roll * (c_pitch * t77 - s_pitch * t206);
+    dtau_dqdd[3][9] = s_roll * t209 + c_roll * (c_pitch * t210 - s_pitch * t208);
+    dtau_dqdd[3][10] = s_roll * t218 + c_roll * (c_pitch * t216 - s_pitch * t217);
+    dtau_dqdd[3][11] = s_roll * t223 + c_roll * (c_pitch * t94 - s_pitch * t222);
+    dtau_dqdd[4][4] = c_pitch * t183 + s_pitch * t186;
+    dtau_dqdd[4][5] = t184;
+    dtau_dqdd[4][6] = c_pitch * t192 + s_pitch * t194;
+    dtau_dqdd[4][7] = c_pitch * t201 + s_pitch * t200;
+    dtau_dqdd[4][8] = s_pitch * t77 + c_pitch * t206;
+    dtau_dqdd[4][9] = c_pitch * t208 + s_pitch * t210;
+    dtau_dqdd[4][10] = c_pitch * t217 + s_pitch * t216;
+    dtau_dqdd[4][11] = s_pitch * t94 + c_pitch * t222;
+    dtau_dqdd[5][5] = t171;
+    dtau_dqdd[5][6] = t193;
+    dtau_dqdd[5][7] = t202;
+    dtau_dqdd[5][8] = t207;
+    dtau_dqdd[5][9] = t209;
+    dtau_dqdd[5][10] = t218;
+    dtau_dqdd[5][11] = t223;
+    dtau_dqdd[6][6] = t150;
+    dtau_dqdd[7][7] = t139;
+    dtau_dqdd[7][8] = t81;
     dtau_dqdd[8][8] = t79;
-    dtau_dqdd[9][9] = t116;
-    dtau_dqdd[10][10] = t105;
-    dtau_dqdd[10][11] = t96;
-    dtau_dqdd[11][11] = t95;
+    dtau_dqdd[9][9] = t118;
+    dtau_dqdd[10][10] = t107;
+    dtau_dqdd[10][11] = t98;
+    dtau_dqdd[11][11] = t96;
     dtau_dqdd[3][0] = dtau_dqdd[0][3];
     dtau_dqdd[4][0] = dtau_dqdd[0][4];
     dtau_dqdd[5][0] = dtau_dqdd[0][5];
@@ -6609,389 +6635,395 @@ pub fn forward_dynamics_derivatives(
     let t85 = p.a1_mount_x * s_a1_q1 * t81 - p.a1_mount_y * c_a1_q1 * t81;
     let t86 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
     let t87 = p.a1_q3_inertia_yy + t86;
-    let t88 = t87 + p.a1_q3_origin_x * t76;
-    let t89 = p.a1_q2_origin_z * t81 + t88;
-    let t90 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t91 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t92 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t93 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t94 = s_a2_q2 * t93;
-    let t95 = -c_a2_q2 * t92 + t94;
-    let t96 = c_a2_q2 * t93;
-    let t97 = -s_a2_q2 * t92 - t96;
-    let t98 = s_pitch * t95 + c_pitch * c_a2_q1 * t97;
-    let t99 = c_pitch * t95 - s_pitch * c_a2_q1 * t97;
-    let t100 = c_roll * s_a2_q1 * t97 - s_roll * t99;
-    let t101 = p.a2_mount_x * s_a2_q1 * t97 - p.a2_mount_y * c_a2_q1 * t97;
-    let t102 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t103 = p.a2_q3_inertia_yy + t102;
-    let t104 = t103 + p.a2_q3_origin_x * t92;
-    let t105 = p.a2_q2_origin_z * t97 + t104;
-    let t106 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t107 = p.a1_q3_inertia_zz + t86;
-    let t108 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t109 = p.a2_q3_inertia_zz + t102;
-    let t110 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t111 = c_a2_q3 * s_a2_q3 * t109 + p.a2_q3_origin_x * t93;
-    let t112 = 2.0 * p.a2_q3_origin_x * t92;
-    let t113 = (p.a2_q2_inertia_yy + t91) + (t103 + t112 + t110);
-    let t114 = (p.a2_q2_inertia_zz + t91) + (t112 + c_a2_q3 * c_a2_q3 * t109 + t110);
-    let t115 = p.a2_q2_mass + p.a2_q3_mass;
-    let t116 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t92);
-    let t117 = c_a2_q2 * t116;
-    let t118 = -t94 + t117;
-    let t119 = -t96 - s_a2_q2 * t116;
-    let t120 = s_a2_q2 * t111;
-    let t121 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t109 + t120;
-    let t122 = c_a2_q2 * t111;
-    let t123 = t122 + s_a2_q2 * t114;
-    let t124 = c_a2_q2 * (-t120 + c_a2_q2 * t114)
-        - s_a2_q2 * (t122 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t109);
-    let t125 = p.a2_q2_origin_z * p.a2_q2_origin_z * t115;
-    let t126 = 2.0 * p.a2_q2_origin_z * t119;
-    let t127 = (c_a2_q2 * t123 - s_a2_q2 * t121) - p.a2_q2_origin_z * t118;
-    let t128 = (p.a2_q1_inertia_xx + t108) + ((c_a2_q2 * t121 + s_a2_q2 * t123) + t126 + t125);
-    let t129 = (p.a2_q1_inertia_yy + t108) + (t113 + t126 + t125);
-    let t130 = p.a2_q1_mass + t115;
-    let t131 = p.a2_q1_mass * p.a2_q1_com_z + (t119 + p.a2_q2_origin_z * t115);
-    let t132 = c_a2_q1 * t127;
-    let t133 = s_a2_q1 * t127;
-    let t134 = p.a2_mount_x * c_a2_q1 * t118;
-    let t135 = p.a2_mount_y * s_a2_q1 * t118;
-    let t136 = t130 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
+    let t88 = p.a1_q3_origin_x * t76;
+    let t89 = t87 + t88;
+    let t90 = p.a1_q2_origin_z * t81 + t89;
+    let t91 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
+    let t92 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
+    let t93 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t94 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
+    let t95 = s_a2_q2 * t94;
+    let t96 = -c_a2_q2 * t93 + t95;
+    let t97 = c_a2_q2 * t94;
+    let t98 = -s_a2_q2 * t93 - t97;
+    let t99 = s_pitch * t96 + c_pitch * c_a2_q1 * t98;
+    let t100 = c_pitch * t96 - s_pitch * c_a2_q1 * t98;
+    let t101 = c_roll * s_a2_q1 * t98 - s_roll * t100;
+    let t102 = p.a2_mount_x * s_a2_q1 * t98 - p.a2_mount_y * c_a2_q1 * t98;
+    let t103 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t104 = p.a2_q3_inertia_yy + t103;
+    let t105 = p.a2_q3_origin_x * t93;
+    let t106 = t104 + t105;
+    let t107 = p.a2_q2_origin_z * t98 + t106;
+    let t108 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
+    let t109 = p.a1_q3_inertia_zz + t86;
+    let t110 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
+    let t111 = p.a2_q3_inertia_zz + t103;
+    let t112 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
+    let t113 = c_a2_q3 * s_a2_q3 * t111 + p.a2_q3_origin_x * t94;
+    let t114 = 2.0 * t105;
+    let t115 = (p.a2_q2_inertia_yy + t92) + (t104 + t114 + t112);
+    let t116 = (p.a2_q2_inertia_zz + t92) + (t114 + c_a2_q3 * c_a2_q3 * t111 + t112);
+    let t117 = p.a2_q2_mass + p.a2_q3_mass;
+    let t118 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t93);
+    let t119 = c_a2_q2 * t118;
+    let t120 = -t95 + t119;
+    let t121 = -t97 - s_a2_q2 * t118;
+    let t122 = s_a2_q2 * t113;
+    let t123 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t111 + t122;
+    let t124 = c_a2_q2 * t113;
+    let t125 = t124 + s_a2_q2 * t116;
+    let t126 = c_a2_q2 * (-t122 + c_a2_q2 * t116)
+        - s_a2_q2 * (t124 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t111);
+    let t127 = p.a2_q2_origin_z * t121;
+    let t128 = p.a2_q2_origin_z * p.a2_q2_origin_z * t117;
+    let t129 = 2.0 * t127;
+    let t130 = (c_a2_q2 * t125 - s_a2_q2 * t123) - p.a2_q2_origin_z * t120;
+    let t131 = (p.a2_q1_inertia_xx + t110) + ((c_a2_q2 * t123 + s_a2_q2 * t125) + t129 + t128);
+    let t132 = (p.a2_q1_inertia_yy + t110) + (t115 + t129 + t128);
+    let t133 = p.a2_q1_mass + t117;
+    let t134 = p.a2_q1_mass * p.a2_q1_com_z + (t121 + p.a2_q2_origin_z * t117);
+    let t135 = c_a2_q1 * t130;
+    let t136 = s_a2_q1 * t130;
+    let t137 = p.a2_mount_x * c_a2_q1 * t120;
+    let t138 = p.a2_mount_y * s_a2_q1 * t120;
+    let t139 = p.a2_mount_z * t134;
+    let t140 = t133 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
             + p.a2_mount_z * p.a2_mount_z);
-    let t137 = 2.0 * (t134 + t135 + p.a2_mount_z * t131);
-    let t138 = p.a2_mount_z * c_a2_q1 * t118;
-    let t139 = p.a2_mount_z * s_a2_q1 * t118;
-    let t140 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t141 = c_a1_q3 * s_a1_q3 * t107 + p.a1_q3_origin_x * t77;
-    let t142 = 2.0 * p.a1_q3_origin_x * t76;
-    let t143 = (p.a1_q2_inertia_yy + t75) + (t87 + t142 + t140);
-    let t144 = (p.a1_q2_inertia_zz + t75) + (t142 + c_a1_q3 * c_a1_q3 * t107 + t140);
-    let t145 = p.a1_q2_mass + p.a1_q3_mass;
-    let t146 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t76);
-    let t147 = c_a1_q2 * t146;
-    let t148 = -t78 + t147;
-    let t149 = -t80 - s_a1_q2 * t146;
-    let t150 = s_a1_q2 * t141;
-    let t151 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t107 + t150;
-    let t152 = c_a1_q2 * t141;
-    let t153 = t152 + s_a1_q2 * t144;
-    let t154 = c_a1_q2 * (-t150 + c_a1_q2 * t144)
-        - s_a1_q2 * (t152 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t107);
-    let t155 = p.a1_q2_origin_z * p.a1_q2_origin_z * t145;
-    let t156 = 2.0 * p.a1_q2_origin_z * t149;
-    let t157 = (c_a1_q2 * t153 - s_a1_q2 * t151) - p.a1_q2_origin_z * t148;
-    let t158 = (p.a1_q1_inertia_xx + t106) + ((c_a1_q2 * t151 + s_a1_q2 * t153) + t156 + t155);
-    let t159 = (p.a1_q1_inertia_yy + t106) + (t143 + t156 + t155);
-    let t160 = p.a1_q1_mass + t145;
-    let t161 = p.a1_q1_mass * p.a1_q1_com_z + (t149 + p.a1_q2_origin_z * t145);
-    let t162 = c_a1_q1 * t157;
-    let t163 = s_a1_q1 * t157;
-    let t164 = p.a1_mount_x * c_a1_q1 * t148;
-    let t165 = p.a1_mount_y * s_a1_q1 * t148;
-    let t166 = t160 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
+    let t141 = 2.0 * (t137 + t138 + t139);
+    let t142 = p.a2_mount_z * c_a2_q1 * t120;
+    let t143 = p.a2_mount_z * s_a2_q1 * t120;
+    let t144 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
+    let t145 = c_a1_q3 * s_a1_q3 * t109 + p.a1_q3_origin_x * t77;
+    let t146 = 2.0 * t88;
+    let t147 = (p.a1_q2_inertia_yy + t75) + (t87 + t146 + t144);
+    let t148 = (p.a1_q2_inertia_zz + t75) + (t146 + c_a1_q3 * c_a1_q3 * t109 + t144);
+    let t149 = p.a1_q2_mass + p.a1_q3_mass;
+    let t150 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t76);
+    let t151 = c_a1_q2 * t150;
+    let t152 = -t78 + t151;
+    let t153 = -t80 - s_a1_q2 * t150;
+    let t154 = s_a1_q2 * t145;
+    let t155 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t109 + t154;
+    let t156 = c_a1_q2 * t145;
+    let t157 = t156 + s_a1_q2 * t148;
+    let t158 = c_a1_q2 * (-t154 + c_a1_q2 * t148)
+        - s_a1_q2 * (t156 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t109);
+    let t159 = p.a1_q2_origin_z * t153;
+    let t160 = p.a1_q2_origin_z * p.a1_q2_origin_z * t149;
+    let t161 = 2.0 * t159;
+    let t162 = (c_a1_q2 * t157 - s_a1_q2 * t155) - p.a1_q2_origin_z * t152;
+    let t163 = (p.a1_q1_inertia_xx + t108) + ((c_a1_q2 * t155 + s_a1_q2 * t157) + t161 + t160);
+    let t164 = (p.a1_q1_inertia_yy + t108) + (t147 + t161 + t160);
+    let t165 = p.a1_q1_mass + t149;
+    let t166 = p.a1_q1_mass * p.a1_q1_com_z + (t153 + p.a1_q2_origin_z * t149);
+    let t167 = c_a1_q1 * t162;
+    let t168 = s_a1_q1 * t162;
+    let t169 = p.a1_mount_x * c_a1_q1 * t152;
+    let t170 = p.a1_mount_y * s_a1_q1 * t152;
+    let t171 = p.a1_mount_z * t166;
+    let t172 = t165 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
             + p.a1_mount_z * p.a1_mount_z);
-    let t167 = 2.0 * (t164 + t165 + p.a1_mount_z * t161);
-    let t168 = p.a1_mount_z * c_a1_q1 * t148;
-    let t169 = p.a1_mount_z * s_a1_q1 * t148;
-    let t170 = (p.platform_inertia_xx
-            + ((c_a2_q1 * c_a2_q1 * t128 + s_a2_q1 * s_a2_q1 * t129) - 2.0 * t134 + t137
-                    - p.a2_mount_x * p.a2_mount_x * t130 + t136))
-        + ((c_a1_q1 * c_a1_q1 * t158 + s_a1_q1 * s_a1_q1 * t159) - 2.0 * t164 + t167
-                - p.a1_mount_x * p.a1_mount_x * t160 + t166);
-    let t171 = ((c_a2_q1 * s_a2_q1 * t128 - c_a2_q1 * s_a2_q1 * t129)
-            - p.a2_mount_x * p.a2_mount_y * t130 - p.a2_mount_x * s_a2_q1 * t118
-            - p.a2_mount_y * c_a2_q1 * t118)
-        + ((c_a1_q1 * s_a1_q1 * t158 - c_a1_q1 * s_a1_q1 * t159)
-                - p.a1_mount_x * p.a1_mount_y * t160 - p.a1_mount_x * s_a1_q1 * t148
-                - p.a1_mount_y * c_a1_q1 * t148);
-    let t172 = (t132 - p.a2_mount_x * p.a2_mount_z * t130 - p.a2_mount_x * t131 - t138)
-        + (t162 - p.a1_mount_x * p.a1_mount_z * t160 - p.a1_mount_x * t161 - t168);
-    let t173 = (p.platform_inertia_yy
-            + ((s_a2_q1 * s_a2_q1 * t128 + c_a2_q1 * c_a2_q1 * t129) - 2.0 * t135 + t137 + t136
-                    - p.a2_mount_y * p.a2_mount_y * t130))
-        + ((s_a1_q1 * s_a1_q1 * t158 + c_a1_q1 * c_a1_q1 * t159) - 2.0 * t165 + t167 + t166
-                - p.a1_mount_y * p.a1_mount_y * t160);
-    let t174 = (t133 - p.a2_mount_y * p.a2_mount_z * t130 - p.a2_mount_y * t131 - t139)
-        + (t163 - p.a1_mount_y * p.a1_mount_z * t160 - p.a1_mount_y * t161 - t169);
-    let t175 = (p.platform_inertia_zz
-            + (t124 - 2.0 * p.a2_mount_z * t131 + t137 + t136 - p.a2_mount_z * p.a2_mount_z * t130))
-        + (t154 - 2.0 * p.a1_mount_z * t161 + t167 + t166 - p.a1_mount_z * p.a1_mount_z * t160);
-    let t176 = (p.platform_mass + t130) + t160;
-    let t177 = (c_a2_q1 * t118 + p.a2_mount_x * t130) + (c_a1_q1 * t148 + p.a1_mount_x * t160);
-    let t178 = (s_a2_q1 * t118 + p.a2_mount_y * t130) + (s_a1_q1 * t148 + p.a1_mount_y * t160);
-    let t179 = (t131 + p.a2_mount_z * t130) + (t161 + p.a1_mount_z * t160);
-    let t180 = c_pitch * t177;
-    let t181 = s_pitch * t179;
-    let t182 = t180 + t181;
-    let t183 = c_pitch * t179 - s_pitch * t177;
-    let t184 = s_pitch * t172;
-    let t185 = c_pitch * t170 + t184;
-    let t186 = c_pitch * t171 + s_pitch * t174;
-    let t187 = c_pitch * t172;
-    let t188 = t187 + s_pitch * t175;
-    let t189 = c_pitch * t174 - s_pitch * t171;
-    let t190 = c_roll * t178 - s_roll * t183;
-    let t191 = c_roll * t189 + s_roll * t173;
-    let t192 = -s_roll * t178 - c_roll * t183;
-    let t193 = -t180 - t181;
-    let t194 = t162 - t168;
-    let t195 = t163 - t169;
-    let t196 = t154 + (t164 + t165);
-    let t197 = c_pitch * s_a1_q1 * t148;
-    let t198 = s_pitch * s_a1_q1 * t148;
-    let t199 = c_roll * c_a1_q1 * t148 - s_roll * t198;
-    let t200 = t78 - t147;
-    let t201 = t143 + p.a1_q2_origin_z * t149;
-    let t202 = p.a1_mount_x * s_a1_q1 * t149 - p.a1_mount_y * c_a1_q1 * t149;
-    let t203 = -s_a1_q1 * t201 + (p.a1_mount_y * t200 - p.a1_mount_z * s_a1_q1 * t149);
-    let t204 = c_a1_q1 * t201 + (p.a1_mount_z * c_a1_q1 * t149 - p.a1_mount_x * t200);
-    let t205 = c_pitch * c_a1_q1 * t149 + s_pitch * t200;
-    let t206 = c_pitch * t200 - s_pitch * c_a1_q1 * t149;
-    let t207 = c_roll * s_a1_q1 * t149 - s_roll * t206;
-    let t208 = -s_a1_q1 * t89 + (p.a1_mount_y * t79 - p.a1_mount_z * s_a1_q1 * t81);
-    let t209 = c_a1_q1 * t89 + (p.a1_mount_z * c_a1_q1 * t81 - p.a1_mount_x * t79);
-    let t210 = t132 - t138;
-    let t211 = t133 - t139;
-    let t212 = t124 + (t134 + t135);
-    let t213 = c_pitch * s_a2_q1 * t118;
-    let t214 = s_pitch * s_a2_q1 * t118;
-    let t215 = c_roll * c_a2_q1 * t118 - s_roll * t214;
-    let t216 = t94 - t117;
-    let t217 = t113 + p.a2_q2_origin_z * t119;
-    let t218 = p.a2_mount_x * s_a2_q1 * t119 - p.a2_mount_y * c_a2_q1 * t119;
-    let t219 = -s_a2_q1 * t217 + (p.a2_mount_y * t216 - p.a2_mount_z * s_a2_q1 * t119);
-    let t220 = c_a2_q1 * t217 + (p.a2_mount_z * c_a2_q1 * t119 - p.a2_mount_x * t216);
-    let t221 = c_pitch * c_a2_q1 * t119 + s_pitch * t216;
-    let t222 = c_pitch * t216 - s_pitch * c_a2_q1 * t119;
-    let t223 = c_roll * s_a2_q1 * t119 - s_roll * t222;
-    let t224 = -s_a2_q1 * t105 + (p.a2_mount_y * t95 - p.a2_mount_z * s_a2_q1 * t97);
-    let t225 = c_a2_q1 * t105 + (p.a2_mount_z * c_a2_q1 * t97 - p.a2_mount_x * t95);
-    let t226 = s_roll * s_pitch * p.rear_right_point_x;
-    let t227 = c_roll * c_pitch * p.rear_right_point_x;
-    let t228 = c_roll * s_pitch * p.rear_right_point_z;
-    let t229 = s_roll * c_pitch * p.rear_right_point_z;
-    let t230 = s_roll * s_pitch * p.rear_left_point_x;
-    let t231 = c_roll * c_pitch * p.rear_left_point_x;
-    let t232 = c_roll * s_pitch * p.rear_left_point_z;
-    let t233 = s_roll * c_pitch * p.rear_left_point_z;
-    let t234 = s_roll * s_pitch * p.front_right_point_x;
-    let t235 = c_roll * c_pitch * p.front_right_point_x;
-    let t236 = c_roll * s_pitch * p.front_right_point_z;
-    let t237 = s_roll * c_pitch * p.front_right_point_z;
-    let t238 = s_roll * s_pitch * p.front_left_point_x;
-    let t239 = c_roll * c_pitch * p.front_left_point_x;
-    let t240 = c_roll * s_pitch * p.front_left_point_z;
-    let t241 = s_roll * c_pitch * p.front_left_point_z;
-    let t242 = yaw_dot * roll_dot * c_roll;
-    let t243 = yaw_dot * roll_dot * s_roll;
-    let t244 = pitch_dot * w_platform_z;
-    let t245 = pitch_dot * w_platform_x;
-    let t246 = s_pitch * t243 - t244;
-    let t247 = -c_pitch * t243 + t245;
-    let t248 = w_platform_y * t18 - w_platform_z * t15;
-    let t249 = w_platform_z * t14 - w_platform_x * t18;
-    let t250 = w_platform_x * t15;
-    let t251 = t250 - w_platform_y * t14;
-    let t252 = (p.a1_mount_z * t242 - p.a1_mount_y * t247) + t248;
-    let t253 = (p.a1_mount_x * t247 - p.a1_mount_z * t246) + t249;
-    let t254 = (-p.a1_mount_x * t242 + p.a1_mount_y * t246) + t251;
-    let t255 = a1_q1_dot * w_a1_q1_y;
-    let t256 = a1_q1_dot * w_a1_q1_x;
-    let t257 = (s_a1_q1 * t242 + c_a1_q1 * t246) + t255;
-    let t258 = (c_a1_q1 * t242 - s_a1_q1 * t246) - t256;
-    let t259 = c_a1_q1 * t252 + s_a1_q1 * t253;
-    let t260 = c_a1_q1 * t253 - s_a1_q1 * t252;
-    let t261 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z;
-    let t262 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z;
-    let t263 = -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z;
-    let t264 = t261 + (t259 + p.a1_q2_origin_z * t258);
-    let t265 = t262 + (t260 - p.a1_q2_origin_z * t257);
-    let t266 = t254 + t263;
-    let t267 = a1_q2_dot * w_a1_q2_z;
-    let t268 = a1_q2_dot * w_a1_q2_x;
-    let t269 = (s_a1_q2 * t257 + c_a1_q2 * t247) + t268;
-    let t270 = c_a1_q2 * t264 - s_a1_q2 * t266;
-    let t271 = s_a1_q2 * t264 + c_a1_q2 * t266;
-    let t272 = -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x;
-    let t273 = w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x;
-    let t274 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x;
-    let t275 = t270 + t272;
-    let t276 = t274 + (t271 - p.a1_q3_origin_x * t258);
-    let t277 = a1_q3_dot * w_a1_q3_x;
-    let t278 = (s_a1_q3 * ((c_a1_q2 * t257 - s_a1_q2 * t247) - t267) + c_a1_q3 * t269) + t277;
-    let t279 = w_platform_y * t41 - w_platform_z * t38;
-    let t280 = w_platform_z * t37 - w_platform_x * t41;
-    let t281 = w_platform_x * t38;
-    let t282 = t281 - w_platform_y * t37;
-    let t283 = (p.a2_mount_z * t242 - p.a2_mount_y * t247) + t279;
-    let t284 = (p.a2_mount_x * t247 - p.a2_mount_z * t246) + t280;
-    let t285 = (-p.a2_mount_x * t242 + p.a2_mount_y * t246) + t282;
-    let t286 = a2_q1_dot * w_a2_q1_y;
-    let t287 = a2_q1_dot * w_a2_q1_x;
-    let t288 = (s_a2_q1 * t242 + c_a2_q1 * t246) + t286;
-    let t289 = (c_a2_q1 * t242 - s_a2_q1 * t246) - t287;
-    let t290 = c_a2_q1 * t283 + s_a2_q1 * t284;
-    let t291 = c_a2_q1 * t284 - s_a2_q1 * t283;
-    let t292 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z;
-    let t293 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z;
-    let t294 = -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z;
-    let t295 = t292 + (t290 + p.a2_q2_origin_z * t289);
-    let t296 = t293 + (t291 - p.a2_q2_origin_z * t288);
-    let t297 = t285 + t294;
-    let t298 = a2_q2_dot * w_a2_q2_z;
-    let t299 = a2_q2_dot * w_a2_q2_x;
-    let t300 = (s_a2_q2 * t288 + c_a2_q2 * t247) + t299;
-    let t301 = c_a2_q2 * t295 - s_a2_q2 * t297;
-    let t302 = s_a2_q2 * t295 + c_a2_q2 * t297;
-    let t303 = -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x;
-    let t304 = w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x;
-    let t305 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x;
-    let t306 = t301 + t303;
-    let t307 = t305 + (t302 - p.a2_q3_origin_x * t289);
-    let t308 = a2_q3_dot * w_a2_q3_x;
-    let t309 = (s_a2_q3 * ((c_a2_q2 * t288 - s_a2_q2 * t247) - t298) + c_a2_q3 * t300) + t308;
-    let t310 = w_platform_z * w_platform_y * p.platform_inertia_zz
+    let t173 = 2.0 * (t169 + t170 + t171);
+    let t174 = p.a1_mount_z * c_a1_q1 * t152;
+    let t175 = p.a1_mount_z * s_a1_q1 * t152;
+    let t176 = (p.platform_inertia_xx
+            + ((c_a2_q1 * c_a2_q1 * t131 + s_a2_q1 * s_a2_q1 * t132) - 2.0 * t137 + t141
+                    - p.a2_mount_x * p.a2_mount_x * t133 + t140))
+        + ((c_a1_q1 * c_a1_q1 * t163 + s_a1_q1 * s_a1_q1 * t164) - 2.0 * t169 + t173
+                - p.a1_mount_x * p.a1_mount_x * t165 + t172);
+    let t177 = ((c_a2_q1 * s_a2_q1 * t131 - c_a2_q1 * s_a2_q1 * t132)
+            - p.a2_mount_x * p.a2_mount_y * t133 - p.a2_mount_x * s_a2_q1 * t120
+            - p.a2_mount_y * c_a2_q1 * t120)
+        + ((c_a1_q1 * s_a1_q1 * t163 - c_a1_q1 * s_a1_q1 * t164)
+                - p.a1_mount_x * p.a1_mount_y * t165 - p.a1_mount_x * s_a1_q1 * t152
+                - p.a1_mount_y * c_a1_q1 * t152);
+    let t178 = (t135 - p.a2_mount_x * p.a2_mount_z * t133 - p.a2_mount_x * t134 - t142)
+        + (t167 - p.a1_mount_x * p.a1_mount_z * t165 - p.a1_mount_x * t166 - t174);
+    let t179 = (p.platform_inertia_yy
+            + ((s_a2_q1 * s_a2_q1 * t131 + c_a2_q1 * c_a2_q1 * t132) - 2.0 * t138 + t141 + t140
+                    - p.a2_mount_y * p.a2_mount_y * t133))
+        + ((s_a1_q1 * s_a1_q1 * t163 + c_a1_q1 * c_a1_q1 * t164) - 2.0 * t170 + t173 + t172
+                - p.a1_mount_y * p.a1_mount_y * t165);
+    let t180 = (t136 - p.a2_mount_y * p.a2_mount_z * t133 - p.a2_mount_y * t134 - t143)
+        + (t168 - p.a1_mount_y * p.a1_mount_z * t165 - p.a1_mount_y * t166 - t175);
+    let t181 = (p.platform_inertia_zz
+            + (t126 - 2.0 * t139 + t141 + t140 - p.a2_mount_z * p.a2_mount_z * t133))
+        + (t158 - 2.0 * t171 + t173 + t172 - p.a1_mount_z * p.a1_mount_z * t165);
+    let t182 = (p.platform_mass + t133) + t165;
+    let t183 = (c_a2_q1 * t120 + p.a2_mount_x * t133) + (c_a1_q1 * t152 + p.a1_mount_x * t165);
+    let t184 = (s_a2_q1 * t120 + p.a2_mount_y * t133) + (s_a1_q1 * t152 + p.a1_mount_y * t165);
+    let t185 = (t134 + p.a2_mount_z * t133) + (t166 + p.a1_mount_z * t165);
+    let t186 = c_pitch * t183;
+    let t187 = s_pitch * t185;
+    let t188 = t186 + t187;
+    let t189 = c_pitch * t185 - s_pitch * t183;
+    let t190 = s_pitch * t178;
+    let t191 = c_pitch * t176 + t190;
+    let t192 = c_pitch * t177 + s_pitch * t180;
+    let t193 = c_pitch * t178;
+    let t194 = t193 + s_pitch * t181;
+    let t195 = c_pitch * t180 - s_pitch * t177;
+    let t196 = c_roll * t184 - s_roll * t189;
+    let t197 = c_roll * t195 + s_roll * t179;
+    let t198 = -s_roll * t184 - c_roll * t189;
+    let t199 = -t186 - t187;
+    let t200 = t167 - t174;
+    let t201 = t168 - t175;
+    let t202 = t158 + (t169 + t170);
+    let t203 = c_pitch * s_a1_q1 * t152;
+    let t204 = s_pitch * s_a1_q1 * t152;
+    let t205 = c_roll * c_a1_q1 * t152 - s_roll * t204;
+    let t206 = t78 - t151;
+    let t207 = t147 + t159;
+    let t208 = p.a1_mount_x * s_a1_q1 * t153 - p.a1_mount_y * c_a1_q1 * t153;
+    let t209 = -s_a1_q1 * t207 + (p.a1_mount_y * t206 - p.a1_mount_z * s_a1_q1 * t153);
+    let t210 = c_a1_q1 * t207 + (p.a1_mount_z * c_a1_q1 * t153 - p.a1_mount_x * t206);
+    let t211 = c_pitch * c_a1_q1 * t153 + s_pitch * t206;
+    let t212 = c_pitch * t206 - s_pitch * c_a1_q1 * t153;
+    let t213 = c_roll * s_a1_q1 * t153 - s_roll * t212;
+    let t214 = -s_a1_q1 * t90 + (p.a1_mount_y * t79 - p.a1_mount_z * s_a1_q1 * t81);
+    let t215 = c_a1_q1 * t90 + (p.a1_mount_z * c_a1_q1 * t81 - p.a1_mount_x * t79);
+    let t216 = t135 - t142;
+    let t217 = t136 - t143;
+    let t218 = t126 + (t137 + t138);
+    let t219 = c_pitch * s_a2_q1 * t120;
+    let t220 = s_pitch * s_a2_q1 * t120;
+    let t221 = c_roll * c_a2_q1 * t120 - s_roll * t220;
+    let t222 = t95 - t119;
+    let t223 = t115 + t127;
+    let t224 = p.a2_mount_x * s_a2_q1 * t121 - p.a2_mount_y * c_a2_q1 * t121;
+    let t225 = -s_a2_q1 * t223 + (p.a2_mount_y * t222 - p.a2_mount_z * s_a2_q1 * t121);
+    let t226 = c_a2_q1 * t223 + (p.a2_mount_z * c_a2_q1 * t121 - p.a2_mount_x * t222);
+    let t227 = c_pitch * c_a2_q1 * t121 + s_pitch * t222;
+    let t228 = c_pitch * t222 - s_pitch * c_a2_q1 * t121;
+    let t229 = c_roll * s_a2_q1 * t121 - s_roll * t228;
+    let t230 = -s_a2_q1 * t107 + (p.a2_mount_y * t96 - p.a2_mount_z * s_a2_q1 * t98);
+    let t231 = c_a2_q1 * t107 + (p.a2_mount_z * c_a2_q1 * t98 - p.a2_mount_x * t96);
+    let t232 = s_roll * s_pitch * p.rear_right_point_x;
+    let t233 = c_roll * c_pitch * p.rear_right_point_x;
+    let t234 = c_roll * s_pitch * p.rear_right_point_z;
+    let t235 = s_roll * c_pitch * p.rear_right_point_z;
+    let t236 = s_roll * s_pitch * p.rear_left_point_x;
+    let t237 = c_roll * c_pitch * p.rear_left_point_x;
+    let t238 = c_roll * s_pitch * p.rear_left_point_z;
+    let t239 = s_roll * c_pitch * p.rear_left_point_z;
+    let t240 = s_roll * s_pitch * p.front_right_point_x;
+    let t241 = c_roll * c_pitch * p.front_right_point_x;
+    let t242 = c_roll * s_pitch * p.front_right_point_z;
+    let t243 = s_roll * c_pitch * p.front_right_point_z;
+    let t244 = s_roll * s_pitch * p.front_left_point_x;
+    let t245 = c_roll * c_pitch * p.front_left_point_x;
+    let t246 = c_roll * s_pitch * p.front_left_point_z;
+    let t247 = s_roll * c_pitch * p.front_left_point_z;
+    let t248 = yaw_dot * roll_dot * c_roll;
+    let t249 = yaw_dot * roll_dot * s_roll;
+    let t250 = pitch_dot * w_platform_z;
+    let t251 = pitch_dot * w_platform_x;
+    let t252 = s_pitch * t249 - t250;
+    let t253 = -c_pitch * t249 + t251;
+    let t254 = w_platform_y * t18 - w_platform_z * t15;
+    let t255 = w_platform_z * t14 - w_platform_x * t18;
+    let t256 = w_platform_x * t15;
+    let t257 = t256 - w_platform_y * t14;
+    let t258 = (p.a1_mount_z * t248 - p.a1_mount_y * t253) + t254;
+    let t259 = (p.a1_mount_x * t253 - p.a1_mount_z * t252) + t255;
+    let t260 = (-p.a1_mount_x * t248 + p.a1_mount_y * t252) + t257;
+    let t261 = a1_q1_dot * w_a1_q1_y;
+    let t262 = a1_q1_dot * w_a1_q1_x;
+    let t263 = (s_a1_q1 * t248 + c_a1_q1 * t252) + t261;
+    let t264 = (c_a1_q1 * t248 - s_a1_q1 * t252) - t262;
+    let t265 = c_a1_q1 * t258 + s_a1_q1 * t259;
+    let t266 = c_a1_q1 * t259 - s_a1_q1 * t258;
+    let t267 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z;
+    let t268 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z;
+    let t269 = -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z;
+    let t270 = t267 + (t265 + p.a1_q2_origin_z * t264);
+    let t271 = t268 + (t266 - p.a1_q2_origin_z * t263);
+    let t272 = t260 + t269;
+    let t273 = a1_q2_dot * w_a1_q2_z;
+    let t274 = a1_q2_dot * w_a1_q2_x;
+    let t275 = (s_a1_q2 * t263 + c_a1_q2 * t253) + t274;
+    let t276 = c_a1_q2 * t270 - s_a1_q2 * t272;
+    let t277 = s_a1_q2 * t270 + c_a1_q2 * t272;
+    let t278 = -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x;
+    let t279 = w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x;
+    let t280 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x;
+    let t281 = t276 + t278;
+    let t282 = t280 + (t277 - p.a1_q3_origin_x * t264);
+    let t283 = a1_q3_dot * w_a1_q3_x;
+    let t284 = (s_a1_q3 * ((c_a1_q2 * t263 - s_a1_q2 * t253) - t273) + c_a1_q3 * t275) + t283;
+    let t285 = w_platform_y * t41 - w_platform_z * t38;
+    let t286 = w_platform_z * t37 - w_platform_x * t41;
+    let t287 = w_platform_x * t38;
+    let t288 = t287 - w_platform_y * t37;
+    let t289 = (p.a2_mount_z * t248 - p.a2_mount_y * t253) + t285;
+    let t290 = (p.a2_mount_x * t253 - p.a2_mount_z * t252) + t286;
+    let t291 = (-p.a2_mount_x * t248 + p.a2_mount_y * t252) + t288;
+    let t292 = a2_q1_dot * w_a2_q1_y;
+    let t293 = a2_q1_dot * w_a2_q1_x;
+    let t294 = (s_a2_q1 * t248 + c_a2_q1 * t252) + t292;
+    let t295 = (c_a2_q1 * t248 - s_a2_q1 * t252) - t293;
+    let t296 = c_a2_q1 * t289 + s_a2_q1 * t290;
+    let t297 = c_a2_q1 * t290 - s_a2_q1 * t289;
+    let t298 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z;
+    let t299 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z;
+    let t300 = -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z;
+    let t301 = t298 + (t296 + p.a2_q2_origin_z * t295);
+    let t302 = t299 + (t297 - p.a2_q2_origin_z * t294);
+    let t303 = t291 + t300;
+    let t304 = a2_q2_dot * w_a2_q2_z;
+    let t305 = a2_q2_dot * w_a2_q2_x;
+    let t306 = (s_a2_q2 * t294 + c_a2_q2 * t253) + t305;
+    let t307 = c_a2_q2 * t301 - s_a2_q2 * t303;
+    let t308 = s_a2_q2 * t301 + c_a2_q2 * t303;
+    let t309 = -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x;
+    let t310 = w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x;
+    let t311 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x;
+    let t312 = t307 + t309;
+    let t313 = t311 + (t308 - p.a2_q3_origin_x * t295);
+    let t314 = a2_q3_dot * w_a2_q3_x;
+    let t315 = (s_a2_q3 * ((c_a2_q2 * t294 - s_a2_q2 * t253) - t304) + c_a2_q3 * t306) + t314;
+    let t316 = w_platform_z * w_platform_y * p.platform_inertia_zz
         - w_platform_z * w_platform_y * p.platform_inertia_yy;
-    let t311 = w_platform_x * w_platform_z * p.platform_inertia_xx
+    let t317 = w_platform_x * w_platform_z * p.platform_inertia_xx
         - w_platform_x * w_platform_z * p.platform_inertia_zz;
-    let t312 = w_platform_x * w_platform_y * p.platform_inertia_yy;
-    let t313 = t312 - w_platform_x * w_platform_y * p.platform_inertia_xx;
-    let t314 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z;
-    let t315 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z;
-    let t316 = -w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z;
-    let t317 = t314 + (t259 + p.a1_q1_com_z * t258);
-    let t318 = t315 + (t260 - p.a1_q1_com_z * t257);
-    let t319 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy;
-    let t320 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx;
-    let t321 = w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
+    let t318 = w_platform_x * w_platform_y * p.platform_inertia_yy;
+    let t319 = t318 - w_platform_x * w_platform_y * p.platform_inertia_xx;
+    let t320 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z;
+    let t321 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z;
+    let t322 = -w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z;
+    let t323 = t320 + (t265 + p.a1_q1_com_z * t264);
+    let t324 = t321 + (t266 - p.a1_q1_com_z * t263);
+    let t325 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy;
+    let t326 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx;
+    let t327 = w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
         - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx;
-    let t322 = -w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x;
-    let t323 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x;
-    let t324 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x;
-    let t325 = t323 + (t265 + p.a1_q2_com_x * t269);
-    let t326 = t324 + (t271 - p.a1_q2_com_x * t258);
-    let t327 = w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
+    let t328 = -w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x;
+    let t329 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x;
+    let t330 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x;
+    let t331 = t329 + (t271 + p.a1_q2_com_x * t275);
+    let t332 = t330 + (t277 - p.a1_q2_com_x * t264);
+    let t333 = w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
         - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t328 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz;
-    let t329 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t330 = -w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x;
-    let t331 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x;
-    let t332 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x;
-    let t333 = (c_a1_q3 * t275 - s_a1_q3 * t276) + t330;
-    let t334 = t331 + ((t273 + (t265 + p.a1_q3_origin_x * t269)) + p.a1_q3_com_x * t278);
-    let t335 = t332 + ((s_a1_q3 * t275 + c_a1_q3 * t276) - p.a1_q3_com_x * t258);
-    let t336 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
+    let t334 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz;
+    let t335 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy;
+    let t336 = -w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x;
+    let t337 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x;
+    let t338 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x;
+    let t339 = (c_a1_q3 * t281 - s_a1_q3 * t282) + t336;
+    let t340 = t337 + ((t279 + (t271 + p.a1_q3_origin_x * t275)) + p.a1_q3_com_x * t284);
+    let t341 = t338 + ((s_a1_q3 * t281 + c_a1_q3 * t282) - p.a1_q3_com_x * t264);
+    let t342 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
         - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t337 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz;
-    let t338 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t339 = -p.a1_q3_mass * p.a1_q3_com_x * t335 + (p.a1_q3_inertia_yy * t258 - t337);
-    let t340 = p.a1_q3_mass * p.a1_q3_com_x * t334 + (p.a1_q3_inertia_zz * t278 + t338);
-    let t341 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z;
-    let t342 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z;
-    let t343 = -w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z;
-    let t344 = t341 + (t290 + p.a2_q1_com_z * t289);
-    let t345 = t342 + (t291 - p.a2_q1_com_z * t288);
-    let t346 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy;
-    let t347 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx;
-    let t348 = w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
+    let t343 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz;
+    let t344 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t345 = -p.a1_q3_mass * p.a1_q3_com_x * t341 + (p.a1_q3_inertia_yy * t264 - t343);
+    let t346 = p.a1_q3_mass * p.a1_q3_com_x * t340 + (p.a1_q3_inertia_zz * t284 + t344);
+    let t347 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z;
+    let t348 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z;
+    let t349 = -w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z;
+    let t350 = t347 + (t296 + p.a2_q1_com_z * t295);
+    let t351 = t348 + (t297 - p.a2_q1_com_z * t294);
+    let t352 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy;
+    let t353 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx;
+    let t354 = w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
         - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx;
-    let t349 = -w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x;
-    let t350 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x;
-    let t351 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x;
-    let t352 = t350 + (t296 + p.a2_q2_com_x * t300);
-    let t353 = t351 + (t302 - p.a2_q2_com_x * t289);
-    let t354 = w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
+    let t355 = -w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x;
+    let t356 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x;
+    let t357 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x;
+    let t358 = t356 + (t302 + p.a2_q2_com_x * t306);
+    let t359 = t357 + (t308 - p.a2_q2_com_x * t295);
+    let t360 = w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
         - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t355 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz;
-    let t356 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t357 = -w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x;
-    let t358 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x;
-    let t359 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x;
-    let t360 = (c_a2_q3 * t306 - s_a2_q3 * t307) + t357;
-    let t361 = t358 + ((t304 + (t296 + p.a2_q3_origin_x * t300)) + p.a2_q3_com_x * t309);
-    let t362 = t359 + ((s_a2_q3 * t306 + c_a2_q3 * t307) - p.a2_q3_com_x * t289);
-    let t363 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
+    let t361 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz;
+    let t362 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy;
+    let t363 = -w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x;
+    let t364 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x;
+    let t365 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x;
+    let t366 = (c_a2_q3 * t312 - s_a2_q3 * t313) + t363;
+    let t367 = t364 + ((t310 + (t302 + p.a2_q3_origin_x * t306)) + p.a2_q3_com_x * t315);
+    let t368 = t365 + ((s_a2_q3 * t312 + c_a2_q3 * t313) - p.a2_q3_com_x * t295);
+    let t369 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
         - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t364 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz;
-    let t365 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t366 = -p.a2_q3_mass * p.a2_q3_com_x * t362 + (p.a2_q3_inertia_yy * t289 - t364);
-    let t367 = p.a2_q3_mass * p.a2_q3_com_x * t361 + (p.a2_q3_inertia_zz * t309 + t365);
-    let t368 = c_a2_q3 * p.a2_q3_mass * t362 - s_a2_q3 * p.a2_q3_mass * t360;
-    let t369 = c_a2_q3 * t363;
-    let t370 = s_a2_q3 * t363;
-    let t371 = p.a2_q2_mass * (t301 + t349)
-        + (c_a2_q3 * p.a2_q3_mass * t360 + s_a2_q3 * p.a2_q3_mass * t362);
-    let t372 = p.a2_q2_mass * t352 + p.a2_q3_mass * t361;
-    let t373 = p.a2_q2_mass * t353 + t368;
-    let t374 = t354 + (t369 + s_a2_q3 * t367);
-    let t375 = (-p.a2_q2_mass * p.a2_q2_com_x * t353 + (p.a2_q2_inertia_yy * t289 - t355))
-        + (t366 - p.a2_q3_origin_x * t368);
-    let t376 = (p.a2_q2_mass * p.a2_q2_com_x * t352 + (p.a2_q2_inertia_zz * t300 + t356))
-        + ((c_a2_q3 * t367 - t370) + p.a2_q3_origin_x * p.a2_q3_mass * t361);
-    let t377 = c_a2_q2 * t371 + s_a2_q2 * t373;
-    let t378 = p.a2_q1_mass * t344 + t377;
-    let t379 = p.a2_q1_mass * t345 + t372;
-    let t380 = p.a2_q1_mass * (t285 + t343) + (c_a2_q2 * t373 - s_a2_q2 * t371);
-    let t381 = (-p.a2_q1_mass * p.a2_q1_com_z * t345 + (p.a2_q1_inertia_xx * t288 - t346))
-        + ((c_a2_q2 * t374 + s_a2_q2 * t376) - p.a2_q2_origin_z * t372);
-    let t382 = (p.a2_q1_mass * p.a2_q1_com_z * t344 + (p.a2_q1_inertia_yy * t289 + t347))
-        + (t375 + p.a2_q2_origin_z * t377);
-    let t383 = t348 + (c_a2_q2 * t376 - s_a2_q2 * t374);
-    let t384 = c_a2_q1 * t378 - s_a2_q1 * t379;
-    let t385 = s_a2_q1 * t378 + c_a2_q1 * t379;
-    let t386 = c_a1_q3 * p.a1_q3_mass * t335 - s_a1_q3 * p.a1_q3_mass * t333;
-    let t387 = c_a1_q3 * t336;
-    let t388 = s_a1_q3 * t336;
-    let t389 = p.a1_q2_mass * (t270 + t322)
-        + (c_a1_q3 * p.a1_q3_mass * t333 + s_a1_q3 * p.a1_q3_mass * t335);
-    let t390 = p.a1_q2_mass * t325 + p.a1_q3_mass * t334;
-    let t391 = p.a1_q2_mass * t326 + t386;
-    let t392 = t327 + (t387 + s_a1_q3 * t340);
-    let t393 = (-p.a1_q2_mass * p.a1_q2_com_x * t326 + (p.a1_q2_inertia_yy * t258 - t328))
-        + (t339 - p.a1_q3_origin_x * t386);
-    let t394 = (p.a1_q2_mass * p.a1_q2_com_x * t325 + (p.a1_q2_inertia_zz * t269 + t329))
-        + ((c_a1_q3 * t340 - t388) + p.a1_q3_origin_x * p.a1_q3_mass * t334);
-    let t395 = c_a1_q2 * t389 + s_a1_q2 * t391;
-    let t396 = p.a1_q1_mass * t317 + t395;
-    let t397 = p.a1_q1_mass * t318 + t390;
-    let t398 = p.a1_q1_mass * (t254 + t316) + (c_a1_q2 * t391 - s_a1_q2 * t389);
-    let t399 = (-p.a1_q1_mass * p.a1_q1_com_z * t318 + (p.a1_q1_inertia_xx * t257 - t319))
-        + ((c_a1_q2 * t392 + s_a1_q2 * t394) - p.a1_q2_origin_z * t390);
-    let t400 = (p.a1_q1_mass * p.a1_q1_com_z * t317 + (p.a1_q1_inertia_yy * t258 + t320))
-        + (t393 + p.a1_q2_origin_z * t395);
-    let t401 = t321 + (c_a1_q2 * t394 - s_a1_q2 * t392);
-    let t402 = c_a1_q1 * t396 - s_a1_q1 * t397;
-    let t403 = s_a1_q1 * t396 + c_a1_q1 * t397;
-    let t404 = t384 + t402;
-    let t405 = t385 + t403;
-    let t406 = t380 + t398;
-    let t407 = ((p.platform_inertia_xx * t246 + t310)
-            + ((c_a2_q1 * t381 - s_a2_q1 * t382) + (p.a2_mount_y * t380 - p.a2_mount_z * t385)))
-        + ((c_a1_q1 * t399 - s_a1_q1 * t400) + (p.a1_mount_y * t398 - p.a1_mount_z * t403));
-    let t408 = ((p.platform_inertia_yy * t242 + t311)
-            + ((s_a2_q1 * t381 + c_a2_q1 * t382) + (p.a2_mount_z * t384 - p.a2_mount_x * t380)))
-        + ((s_a1_q1 * t399 + c_a1_q1 * t400) + (p.a1_mount_z * t402 - p.a1_mount_x * t398));
-    let t409 = ((p.platform_inertia_zz * t247 + t313)
-            + (t383 + (p.a2_mount_x * t385 - p.a2_mount_y * t384)))
-        + (t401 + (p.a1_mount_x * t403 - p.a1_mount_y * t402));
-    let t410 = c_pitch * t404 + s_pitch * t406;
-    let t411 = c_pitch * t406 - s_pitch * t404;
-    let t412 = c_roll * t405 - s_roll * t411;
-    let t413 = c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
+    let t370 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz;
+    let t371 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t372 = -p.a2_q3_mass * p.a2_q3_com_x * t368 + (p.a2_q3_inertia_yy * t295 - t370);
+    let t373 = p.a2_q3_mass * p.a2_q3_com_x * t367 + (p.a2_q3_inertia_zz * t315 + t371);
+    let t374 = c_a2_q3 * p.a2_q3_mass * t368 - s_a2_q3 * p.a2_q3_mass * t366;
+    let t375 = c_a2_q3 * t369;
+    let t376 = s_a2_q3 * t369;
+    let t377 = p.a2_q2_mass * (t307 + t355)
+        + (c_a2_q3 * p.a2_q3_mass * t366 + s_a2_q3 * p.a2_q3_mass * t368);
+    let t378 = p.a2_q2_mass * t358 + p.a2_q3_mass * t367;
+    let t379 = p.a2_q2_mass * t359 + t374;
+    let t380 = t360 + (t375 + s_a2_q3 * t373);
+    let t381 = (-p.a2_q2_mass * p.a2_q2_com_x * t359 + (p.a2_q2_inertia_yy * t295 - t361))
+        + (t372 - p.a2_q3_origin_x * t374);
+    let t382 = (p.a2_q2_mass * p.a2_q2_com_x * t358 + (p.a2_q2_inertia_zz * t306 + t362))
+        + ((c_a2_q3 * t373 - t376) + p.a2_q3_origin_x * p.a2_q3_mass * t367);
+    let t383 = c_a2_q2 * t377 + s_a2_q2 * t379;
+    let t384 = p.a2_q1_mass * t350 + t383;
+    let t385 = p.a2_q1_mass * t351 + t378;
+    let t386 = p.a2_q1_mass * (t291 + t349) + (c_a2_q2 * t379 - s_a2_q2 * t377);
+    let t387 = (-p.a2_q1_mass * p.a2_q1_com_z * t351 + (p.a2_q1_inertia_xx * t294 - t352))
+        + ((c_a2_q2 * t380 + s_a2_q2 * t382) - p.a2_q2_origin_z * t378);
+    let t388 = (p.a2_q1_mass * p.a2_q1_com_z * t350 + (p.a2_q1_inertia_yy * t295 + t353))
+        + (t381 + p.a2_q2_origin_z * t383);
+    let t389 = t354 + (c_a2_q2 * t382 - s_a2_q2 * t380);
+    let t390 = c_a2_q1 * t384 - s_a2_q1 * t385;
+    let t391 = s_a2_q1 * t384 + c_a2_q1 * t385;
+    let t392 = c_a1_q3 * p.a1_q3_mass * t341 - s_a1_q3 * p.a1_q3_mass * t339;
+    let t393 = c_a1_q3 * t342;
+    let t394 = s_a1_q3 * t342;
+    let t395 = p.a1_q2_mass * (t276 + t328)
+        + (c_a1_q3 * p.a1_q3_mass * t339 + s_a1_q3 * p.a1_q3_mass * t341);
+    let t396 = p.a1_q2_mass * t331 + p.a1_q3_mass * t340;
+    let t397 = p.a1_q2_mass * t332 + t392;
+    let t398 = t333 + (t393 + s_a1_q3 * t346);
+    let t399 = (-p.a1_q2_mass * p.a1_q2_com_x * t332 + (p.a1_q2_inertia_yy * t264 - t334))
+        + (t345 - p.a1_q3_origin_x * t392);
+    let t400 = (p.a1_q2_mass * p.a1_q2_com_x * t331 + (p.a1_q2_inertia_zz * t275 + t335))
+        + ((c_a1_q3 * t346 - t394) + p.a1_q3_origin_x * p.a1_q3_mass * t340);
+    let t401 = c_a1_q2 * t395 + s_a1_q2 * t397;
+    let t402 = p.a1_q1_mass * t323 + t401;
+    let t403 = p.a1_q1_mass * t324 + t396;
+    let t404 = p.a1_q1_mass * (t260 + t322) + (c_a1_q2 * t397 - s_a1_q2 * t395);
+    let t405 = (-p.a1_q1_mass * p.a1_q1_com_z * t324 + (p.a1_q1_inertia_xx * t263 - t325))
+        + ((c_a1_q2 * t398 + s_a1_q2 * t400) - p.a1_q2_origin_z * t396);
+    let t406 = (p.a1_q1_mass * p.a1_q1_com_z * t323 + (p.a1_q1_inertia_yy * t264 + t326))
+        + (t399 + p.a1_q2_origin_z * t401);
+    let t407 = t327 + (c_a1_q2 * t400 - s_a1_q2 * t398);
+    let t408 = c_a1_q1 * t402 - s_a1_q1 * t403;
+    let t409 = s_a1_q1 * t402 + c_a1_q1 * t403;
+    let t410 = t390 + t408;
+    let t411 = t391 + t409;
+    let t412 = t386 + t404;
+    let t413 = ((p.platform_inertia_xx * t252 + t316)
+            + ((c_a2_q1 * t387 - s_a2_q1 * t388) + (p.a2_mount_y * t386 - p.a2_mount_z * t391)))
+        + ((c_a1_q1 * t405 - s_a1_q1 * t406) + (p.a1_mount_y * t404 - p.a1_mount_z * t409));
+    let t414 = ((p.platform_inertia_yy * t248 + t317)
+            + ((s_a2_q1 * t387 + c_a2_q1 * t388) + (p.a2_mount_z * t390 - p.a2_mount_x * t386)))
+        + ((s_a1_q1 * t405 + c_a1_q1 * t406) + (p.a1_mount_z * t408 - p.a1_mount_x * t404));
+    let t415 = ((p.platform_inertia_zz * t253 + t319)
+            + (t389 + (p.a2_mount_x * t391 - p.a2_mount_y * t390)))
+        + (t407 + (p.a1_mount_x * t409 - p.a1_mount_y * t408));
+    let t416 = c_pitch * t410 + s_pitch * t412;
+    let t417 = c_pitch * t412 - s_pitch * t410;
+    let t418 = c_roll * t411 - s_roll * t417;
+    let t419 = c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
         + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
         + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
         + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left;
-    let t414 = -c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
+    let t420 = -c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
         - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
         - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
         - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
-    let t415 = -p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
+    let t421 = -p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
         - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
         - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
         - p.front_left_point_y * p.front_left_stiffness * deflection_front_left;
-    let t416 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
+    let t422 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
         + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
         + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
         + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
@@ -6999,1094 +7031,1094 @@ pub fn forward_dynamics_derivatives(
         - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
         - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
         - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
-    let t609 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness;
-    let t610 = s_pitch * p.rear_left_point_x * p.rear_left_stiffness;
-    let t611 = s_pitch * p.front_right_point_x * p.front_right_stiffness;
-    let t612 = s_pitch * p.front_left_point_x * p.front_left_stiffness;
-    let t613 = c_pitch * p.rear_right_point_z * p.rear_right_stiffness;
-    let t614 = c_pitch * p.rear_left_point_z * p.rear_left_stiffness;
-    let t615 = c_pitch * p.front_right_point_z * p.front_right_stiffness;
-    let t616 = c_pitch * p.front_left_point_z * p.front_left_stiffness;
-    let t617 = c_roll * p.rear_right_point_x * p.rear_right_stiffness;
-    let t618 = c_roll * p.rear_left_point_x * p.rear_left_stiffness;
-    let t619 = c_roll * p.front_right_point_x * p.front_right_stiffness;
-    let t620 = c_roll * p.front_left_point_x * p.front_left_stiffness;
-    let t621 = c_roll * p.rear_right_point_z * p.rear_right_stiffness;
-    let t622 = c_roll * p.rear_left_point_z * p.rear_left_stiffness;
-    let t623 = c_roll * p.front_right_point_z * p.front_right_stiffness;
-    let t624 = c_roll * p.front_left_point_z * p.front_left_stiffness;
-    let t685 = yaw_dot * s_roll * s_pitch;
-    let t686 = yaw_dot * c_roll * s_a2_q1;
-    let t687 = c_a2_q1 * t685 + t686;
-    let t688 = yaw_dot * s_roll * c_pitch;
-    let t689 = yaw_dot * c_roll * p.a2_mount_x;
-    let t690 = p.a2_mount_y * t685 - t689;
-    let t691 = -p.a2_mount_x * t688 - p.a2_mount_z * t685;
-    let t695 = yaw_dot * c_roll * p.a2_mount_z;
-    let t696 = t695 + p.a2_mount_y * t688;
-    let t702 = s_a2_q2 * t687 - c_a2_q2 * t688;
-    let t703 = yaw_dot * c_roll * c_a2_q1;
-    let t704 = t703 - s_a2_q1 * t685;
-    let t710 = c_a2_q2 * t687 + s_a2_q2 * t688;
-    let t711 = s_a2_q3 * t710 + c_a2_q3 * t702;
-    let t716 = c_a2_q3 * t710 - s_a2_q3 * t702;
-    let t717 = w_a2_q3_x * p.a2_q3_com_x;
-    let t736 = yaw_dot * c_roll * s_a1_q1;
-    let t737 = c_a1_q1 * t685 + t736;
-    let t738 = yaw_dot * c_roll * p.a1_mount_x;
-    let t739 = p.a1_mount_y * t685 - t738;
-    let t740 = -p.a1_mount_x * t688 - p.a1_mount_z * t685;
-    let t742 = yaw_dot * c_roll * p.a1_mount_z;
-    let t743 = t742 + p.a1_mount_y * t688;
-    let t748 = s_a1_q2 * t737 - c_a1_q2 * t688;
-    let t749 = yaw_dot * c_roll * c_a1_q1;
-    let t750 = t749 - s_a1_q1 * t685;
-    let t755 = c_a1_q2 * t737 + s_a1_q2 * t688;
-    let t756 = s_a1_q3 * t755 + c_a1_q3 * t748;
-    let t761 = c_a1_q3 * t755 - s_a1_q3 * t748;
-    let t762 = w_a1_q3_x * p.a1_q3_com_x;
-    let t791 = -roll_dot * s_roll * p.rear_right_point_y
+    let t615 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness;
+    let t616 = s_pitch * p.rear_left_point_x * p.rear_left_stiffness;
+    let t617 = s_pitch * p.front_right_point_x * p.front_right_stiffness;
+    let t618 = s_pitch * p.front_left_point_x * p.front_left_stiffness;
+    let t619 = c_pitch * p.rear_right_point_z * p.rear_right_stiffness;
+    let t620 = c_pitch * p.rear_left_point_z * p.rear_left_stiffness;
+    let t621 = c_pitch * p.front_right_point_z * p.front_right_stiffness;
+    let t622 = c_pitch * p.front_left_point_z * p.front_left_stiffness;
+    let t623 = c_roll * p.rear_right_point_x * p.rear_right_stiffness;
+    let t624 = c_roll * p.rear_left_point_x * p.rear_left_stiffness;
+    let t625 = c_roll * p.front_right_point_x * p.front_right_stiffness;
+    let t626 = c_roll * p.front_left_point_x * p.front_left_stiffness;
+    let t627 = c_roll * p.rear_right_point_z * p.rear_right_stiffness;
+    let t628 = c_roll * p.rear_left_point_z * p.rear_left_stiffness;
+    let t629 = c_roll * p.front_right_point_z * p.front_right_stiffness;
+    let t630 = c_roll * p.front_left_point_z * p.front_left_stiffness;
+    let t691 = yaw_dot * s_roll * s_pitch;
+    let t692 = yaw_dot * c_roll * s_a2_q1;
+    let t693 = c_a2_q1 * t691 + t692;
+    let t694 = yaw_dot * s_roll * c_pitch;
+    let t695 = yaw_dot * c_roll * p.a2_mount_x;
+    let t696 = p.a2_mount_y * t691 - t695;
+    let t697 = -p.a2_mount_x * t694 - p.a2_mount_z * t691;
+    let t701 = yaw_dot * c_roll * p.a2_mount_z;
+    let t702 = t701 + p.a2_mount_y * t694;
+    let t708 = s_a2_q2 * t693 - c_a2_q2 * t694;
+    let t709 = yaw_dot * c_roll * c_a2_q1;
+    let t710 = t709 - s_a2_q1 * t691;
+    let t716 = c_a2_q2 * t693 + s_a2_q2 * t694;
+    let t717 = s_a2_q3 * t716 + c_a2_q3 * t708;
+    let t722 = c_a2_q3 * t716 - s_a2_q3 * t708;
+    let t723 = w_a2_q3_x * p.a2_q3_com_x;
+    let t742 = yaw_dot * c_roll * s_a1_q1;
+    let t743 = c_a1_q1 * t691 + t742;
+    let t744 = yaw_dot * c_roll * p.a1_mount_x;
+    let t745 = p.a1_mount_y * t691 - t744;
+    let t746 = -p.a1_mount_x * t694 - p.a1_mount_z * t691;
+    let t748 = yaw_dot * c_roll * p.a1_mount_z;
+    let t749 = t748 + p.a1_mount_y * t694;
+    let t754 = s_a1_q2 * t743 - c_a1_q2 * t694;
+    let t755 = yaw_dot * c_roll * c_a1_q1;
+    let t756 = t755 - s_a1_q1 * t691;
+    let t761 = c_a1_q2 * t743 + s_a1_q2 * t694;
+    let t762 = s_a1_q3 * t761 + c_a1_q3 * t754;
+    let t767 = c_a1_q3 * t761 - s_a1_q3 * t754;
+    let t768 = w_a1_q3_x * p.a1_q3_com_x;
+    let t797 = -roll_dot * s_roll * p.rear_right_point_y
         + (-c_roll * roll_dot * c_pitch * p.rear_right_point_z
                 + s_roll * pitch_dot * s_pitch * p.rear_right_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.rear_right_point_x
                 - c_roll * roll_dot * s_pitch * p.rear_right_point_x);
-    let t792 = -roll_dot * s_roll * p.rear_left_point_y
+    let t798 = -roll_dot * s_roll * p.rear_left_point_y
         + (-c_roll * roll_dot * c_pitch * p.rear_left_point_z
                 + s_roll * pitch_dot * s_pitch * p.rear_left_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.rear_left_point_x
                 - c_roll * roll_dot * s_pitch * p.rear_left_point_x);
-    let t793 = -roll_dot * s_roll * p.front_right_point_y
+    let t799 = -roll_dot * s_roll * p.front_right_point_y
         + (-c_roll * roll_dot * c_pitch * p.front_right_point_z
                 + s_roll * pitch_dot * s_pitch * p.front_right_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.front_right_point_x
                 - c_roll * roll_dot * s_pitch * p.front_right_point_x);
-    let t794 = -roll_dot * s_roll * p.front_left_point_y
+    let t800 = -roll_dot * s_roll * p.front_left_point_y
         + (-c_roll * roll_dot * c_pitch * p.front_left_point_z
                 + s_roll * pitch_dot * s_pitch * p.front_left_point_z)
         - (-s_roll * pitch_dot * c_pitch * p.front_left_point_x
                 - c_roll * roll_dot * s_pitch * p.front_left_point_x);
-    let t795 = t226 - t229 + c_roll * p.rear_right_point_y;
-    let t796 = t230 - t233 + c_roll * p.rear_left_point_y;
-    let t797 = t234 - t237 + c_roll * p.front_right_point_y;
-    let t798 = t238 - t241 + c_roll * p.front_left_point_y;
-    let t799 = (w_a2_q3_y * p.a2_q3_inertia_zz * t711 + w_a2_q3_z * p.a2_q3_inertia_zz * t704)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t711 + w_a2_q3_z * p.a2_q3_inertia_yy * t704);
-    let t807 = (w_a1_q3_y * p.a1_q3_inertia_zz * t756 + w_a1_q3_z * p.a1_q3_inertia_zz * t750)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t756 + w_a1_q3_z * p.a1_q3_inertia_yy * t750);
-    let t820 = t10 * p.rear_right_damping * deflection_rate_rear_right;
-    let t821 = t8 * p.rear_left_damping * deflection_rate_rear_left;
-    let t822 = t6 * p.front_right_damping * deflection_rate_front_right;
-    let t823 = t4 * p.front_left_damping * deflection_rate_front_left;
-    let t824 = t11 * p.rear_right_damping * deflection_rate_rear_right;
-    let t825 = c_roll * p.rear_right_point_y * p.rear_right_damping;
-    let t826 = t9 * p.rear_left_damping * deflection_rate_rear_left;
-    let t827 = c_roll * p.rear_left_point_y * p.rear_left_damping;
-    let t828 = t7 * p.front_right_damping * deflection_rate_front_right;
-    let t829 = c_roll * p.front_right_point_y * p.front_right_damping;
-    let t830 = t5 * p.front_left_damping * deflection_rate_front_left;
-    let t831 = c_roll * p.front_left_point_y * p.front_left_damping;
-    let t832 = p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_x;
-    let t833 = p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_z;
-    let t834 = p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_x;
-    let t835 = p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_z;
-    let t836 = p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_x;
-    let t837 = p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_z;
-    let t838 = p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_x;
-    let t839 = p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_z;
-    let t840 = p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right;
-    let t841 = p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left;
-    let t842 = p.front_right_point_x * p.front_right_stiffness * deflection_front_right;
-    let t843 = p.front_left_point_x * p.front_left_stiffness * deflection_front_left;
-    let t844 = p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right;
-    let t845 = p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left;
-    let t846 = p.front_right_point_z * p.front_right_stiffness * deflection_front_right;
-    let t847 = p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
-    let t849 = -t0 - t1;
-    let t850 = w_platform_x * p.a2_mount_x;
-    let t851 = t850 - p.a2_mount_z * t849;
-    let t859 = w_platform_x * c_a2_q2;
-    let t860 = c_a2_q1 * s_a2_q2 * t849 + t859;
-    let t865 = w_platform_x * s_a2_q2;
-    let t866 = c_a2_q1 * c_a2_q2 * t849 - t865;
-    let t867 = s_a2_q3 * t866 + c_a2_q3 * t860;
-    let t872 = c_a2_q3 * t866 - s_a2_q3 * t860;
-    let t891 = w_platform_x * p.a1_mount_x;
-    let t892 = t891 - p.a1_mount_z * t849;
-    let t898 = w_platform_x * c_a1_q2;
-    let t899 = c_a1_q1 * s_a1_q2 * t849 + t898;
-    let t904 = w_platform_x * s_a1_q2;
-    let t905 = c_a1_q1 * c_a1_q2 * t849 - t904;
-    let t906 = s_a1_q3 * t905 + c_a1_q3 * t899;
-    let t911 = c_a1_q3 * t905 - s_a1_q3 * t899;
-    let t940 = (s_pitch * roll_dot * s_roll * p.rear_right_point_z
+    let t801 = t232 - t235 + c_roll * p.rear_right_point_y;
+    let t802 = t236 - t239 + c_roll * p.rear_left_point_y;
+    let t803 = t240 - t243 + c_roll * p.front_right_point_y;
+    let t804 = t244 - t247 + c_roll * p.front_left_point_y;
+    let t805 = (w_a2_q3_y * p.a2_q3_inertia_zz * t717 + w_a2_q3_z * p.a2_q3_inertia_zz * t710)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t717 + w_a2_q3_z * p.a2_q3_inertia_yy * t710);
+    let t813 = (w_a1_q3_y * p.a1_q3_inertia_zz * t762 + w_a1_q3_z * p.a1_q3_inertia_zz * t756)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t762 + w_a1_q3_z * p.a1_q3_inertia_yy * t756);
+    let t826 = t10 * p.rear_right_damping * deflection_rate_rear_right;
+    let t827 = t8 * p.rear_left_damping * deflection_rate_rear_left;
+    let t828 = t6 * p.front_right_damping * deflection_rate_front_right;
+    let t829 = t4 * p.front_left_damping * deflection_rate_front_left;
+    let t830 = t11 * p.rear_right_damping * deflection_rate_rear_right;
+    let t831 = c_roll * p.rear_right_point_y * p.rear_right_damping;
+    let t832 = t9 * p.rear_left_damping * deflection_rate_rear_left;
+    let t833 = c_roll * p.rear_left_point_y * p.rear_left_damping;
+    let t834 = t7 * p.front_right_damping * deflection_rate_front_right;
+    let t835 = c_roll * p.front_right_point_y * p.front_right_damping;
+    let t836 = t5 * p.front_left_damping * deflection_rate_front_left;
+    let t837 = c_roll * p.front_left_point_y * p.front_left_damping;
+    let t838 = p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_x;
+    let t839 = p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_z;
+    let t840 = p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_x;
+    let t841 = p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_z;
+    let t842 = p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_x;
+    let t843 = p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_z;
+    let t844 = p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_x;
+    let t845 = p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_z;
+    let t846 = p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right;
+    let t847 = p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left;
+    let t848 = p.front_right_point_x * p.front_right_stiffness * deflection_front_right;
+    let t849 = p.front_left_point_x * p.front_left_stiffness * deflection_front_left;
+    let t850 = p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right;
+    let t851 = p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left;
+    let t852 = p.front_right_point_z * p.front_right_stiffness * deflection_front_right;
+    let t853 = p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
+    let t855 = -t0 - t1;
+    let t856 = w_platform_x * p.a2_mount_x;
+    let t857 = t856 - p.a2_mount_z * t855;
+    let t865 = w_platform_x * c_a2_q2;
+    let t866 = c_a2_q1 * s_a2_q2 * t855 + t865;
+    let t871 = w_platform_x * s_a2_q2;
+    let t872 = c_a2_q1 * c_a2_q2 * t855 - t871;
+    let t873 = s_a2_q3 * t872 + c_a2_q3 * t866;
+    let t878 = c_a2_q3 * t872 - s_a2_q3 * t866;
+    let t897 = w_platform_x * p.a1_mount_x;
+    let t898 = t897 - p.a1_mount_z * t855;
+    let t904 = w_platform_x * c_a1_q2;
+    let t905 = c_a1_q1 * s_a1_q2 * t855 + t904;
+    let t910 = w_platform_x * s_a1_q2;
+    let t911 = c_a1_q1 * c_a1_q2 * t855 - t910;
+    let t912 = s_a1_q3 * t911 + c_a1_q3 * t905;
+    let t917 = c_a1_q3 * t911 - s_a1_q3 * t905;
+    let t946 = (s_pitch * roll_dot * s_roll * p.rear_right_point_z
             - c_pitch * c_roll * pitch_dot * p.rear_right_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.rear_right_point_x
                 - c_pitch * roll_dot * s_roll * p.rear_right_point_x);
-    let t941 = (s_pitch * roll_dot * s_roll * p.rear_left_point_z
+    let t947 = (s_pitch * roll_dot * s_roll * p.rear_left_point_z
             - c_pitch * c_roll * pitch_dot * p.rear_left_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.rear_left_point_x
                 - c_pitch * roll_dot * s_roll * p.rear_left_point_x);
-    let t942 = (s_pitch * roll_dot * s_roll * p.front_right_point_z
+    let t948 = (s_pitch * roll_dot * s_roll * p.front_right_point_z
             - c_pitch * c_roll * pitch_dot * p.front_right_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.front_right_point_x
                 - c_pitch * roll_dot * s_roll * p.front_right_point_x);
-    let t943 = (s_pitch * roll_dot * s_roll * p.front_left_point_z
+    let t949 = (s_pitch * roll_dot * s_roll * p.front_left_point_z
             - c_pitch * c_roll * pitch_dot * p.front_left_point_z)
         - (-s_pitch * c_roll * pitch_dot * p.front_left_point_x
                 - c_pitch * roll_dot * s_roll * p.front_left_point_x);
-    let t944 = -t227 - t228;
-    let t945 = -t231 - t232;
-    let t946 = -t235 - t236;
-    let t947 = -t239 - t240;
-    let t948 = (w_a2_q3_y * p.a2_q3_inertia_zz * t867
-            - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz * t849)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t867 - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy * t849);
-    let t956 = (w_a1_q3_y * p.a1_q3_inertia_zz * t906
-            - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz * t849)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t906 - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy * t849);
-    let t971 = -t19 - t20;
-    let t973 = -2.0 * w_a1_q1_y * p.a1_q2_origin_z * t971
+    let t950 = -t233 - t234;
+    let t951 = -t237 - t238;
+    let t952 = -t241 - t242;
+    let t953 = -t245 - t246;
+    let t954 = (w_a2_q3_y * p.a2_q3_inertia_zz * t873
+            - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz * t855)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t873 - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy * t855);
+    let t962 = (w_a1_q3_y * p.a1_q3_inertia_zz * t912
+            - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz * t855)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t912 - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy * t855);
+    let t977 = -t19 - t20;
+    let t979 = -2.0 * w_a1_q1_y * p.a1_q2_origin_z * t977
         - 2.0 * w_a1_q1_x * w_a1_q1_y * p.a1_q2_origin_z;
-    let t975 = w_a1_q1_y * c_a1_q2 * s_a1_q3 + w_a1_q1_y * s_a1_q2 * c_a1_q3;
-    let t980 = w_a1_q1_y * c_a1_q2 * c_a1_q3 - w_a1_q1_y * s_a1_q2 * s_a1_q3;
-    let t1004 = (w_a1_q3_y * p.a1_q3_inertia_zz * t975 + w_a1_q3_z * p.a1_q3_inertia_zz * t971)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t975 + w_a1_q3_z * p.a1_q3_inertia_yy * t971);
-    let t1017 = -t24 - t25;
-    let t1018 = t30 + s_a1_q3 * t1017;
-    let t1022 = -t31 + c_a1_q3 * t1017;
-    let t1040 = w_a1_q3_y * p.a1_q3_inertia_zz * t1018 - w_a1_q3_y * p.a1_q3_inertia_yy * t1018;
-    let t1053 = -t31 - t32;
-    let t1066 = -t338 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_zz;
-    let t1080 = -t42 - t43;
-    let t1082 = -2.0 * w_a2_q1_y * p.a2_q2_origin_z * t1080
+    let t981 = w_a1_q1_y * c_a1_q2 * s_a1_q3 + w_a1_q1_y * s_a1_q2 * c_a1_q3;
+    let t986 = w_a1_q1_y * c_a1_q2 * c_a1_q3 - w_a1_q1_y * s_a1_q2 * s_a1_q3;
+    let t1010 = (w_a1_q3_y * p.a1_q3_inertia_zz * t981 + w_a1_q3_z * p.a1_q3_inertia_zz * t977)
+        - (w_a1_q3_y * p.a1_q3_inertia_yy * t981 + w_a1_q3_z * p.a1_q3_inertia_yy * t977);
+    let t1023 = -t24 - t25;
+    let t1024 = t30 + s_a1_q3 * t1023;
+    let t1028 = -t31 + c_a1_q3 * t1023;
+    let t1046 = w_a1_q3_y * p.a1_q3_inertia_zz * t1024 - w_a1_q3_y * p.a1_q3_inertia_yy * t1024;
+    let t1059 = -t31 - t32;
+    let t1072 = -t344 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_zz;
+    let t1086 = -t42 - t43;
+    let t1088 = -2.0 * w_a2_q1_y * p.a2_q2_origin_z * t1086
         - 2.0 * w_a2_q1_x * w_a2_q1_y * p.a2_q2_origin_z;
-    let t1084 = w_a2_q1_y * c_a2_q2 * s_a2_q3 + w_a2_q1_y * s_a2_q2 * c_a2_q3;
-    let t1089 = w_a2_q1_y * c_a2_q2 * c_a2_q3 - w_a2_q1_y * s_a2_q2 * s_a2_q3;
-    let t1113 = (w_a2_q3_y * p.a2_q3_inertia_zz * t1084 + w_a2_q3_z * p.a2_q3_inertia_zz * t1080)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t1084 + w_a2_q3_z * p.a2_q3_inertia_yy * t1080);
-    let t1126 = -t47 - t48;
-    let t1127 = t53 + s_a2_q3 * t1126;
-    let t1131 = -t54 + c_a2_q3 * t1126;
-    let t1149 = w_a2_q3_y * p.a2_q3_inertia_zz * t1127 - w_a2_q3_y * p.a2_q3_inertia_yy * t1127;
-    let t1162 = -t54 - t55;
-    let t1175 = -t365 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_zz;
-    let t1187 = -c_roll * pitch_dot * s_pitch - roll_dot * s_roll * c_pitch;
-    let t1188 = ((s_roll * t41 + w_platform_y * t58) - (c_roll * c_pitch * t38 + w_platform_z * t60))
-        + (roll_dot * c_roll * p.a2_mount_z - p.a2_mount_y * t1187);
-    let t1189 = roll_dot * s_roll * s_pitch - c_roll * pitch_dot * c_pitch;
-    let t1190 = ((c_roll * c_pitch * t37 + w_platform_z * t59)
+    let t1090 = w_a2_q1_y * c_a2_q2 * s_a2_q3 + w_a2_q1_y * s_a2_q2 * c_a2_q3;
+    let t1095 = w_a2_q1_y * c_a2_q2 * c_a2_q3 - w_a2_q1_y * s_a2_q2 * s_a2_q3;
+    let t1119 = (w_a2_q3_y * p.a2_q3_inertia_zz * t1090 + w_a2_q3_z * p.a2_q3_inertia_zz * t1086)
+        - (w_a2_q3_y * p.a2_q3_inertia_yy * t1090 + w_a2_q3_z * p.a2_q3_inertia_yy * t1086);
+    let t1132 = -t47 - t48;
+    let t1133 = t53 + s_a2_q3 * t1132;
+    let t1137 = -t54 + c_a2_q3 * t1132;
+    let t1155 = w_a2_q3_y * p.a2_q3_inertia_zz * t1133 - w_a2_q3_y * p.a2_q3_inertia_yy * t1133;
+    let t1168 = -t54 - t55;
+    let t1181 = -t371 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_zz;
+    let t1193 = -c_roll * pitch_dot * s_pitch - roll_dot * s_roll * c_pitch;
+    let t1194 = ((s_roll * t41 + w_platform_y * t58) - (c_roll * c_pitch * t38 + w_platform_z * t60))
+        + (roll_dot * c_roll * p.a2_mount_z - p.a2_mount_y * t1193);
+    let t1195 = roll_dot * s_roll * s_pitch - c_roll * pitch_dot * c_pitch;
+    let t1196 = ((c_roll * c_pitch * t37 + w_platform_z * t59)
             - (w_platform_x * t58 - c_roll * s_pitch * t41))
-        + (p.a2_mount_x * t1187 - p.a2_mount_z * t1189);
-    let t1191 = c_a2_q1 * t1188 + s_a2_q1 * t1190;
-    let t1192 = -a2_q1_dot * t45 + (roll_dot * c_roll * c_a2_q1 - s_a2_q1 * t1189);
-    let t1193 = (w_a2_q1_z * t45 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_com_z)
-        + (t1191 + p.a2_q1_com_z * t1192);
-    let t1194 = (w_a2_q1_z * t45 * p.a2_q2_origin_z
+        + (p.a2_mount_x * t1193 - p.a2_mount_z * t1195);
+    let t1197 = c_a2_q1 * t1194 + s_a2_q1 * t1196;
+    let t1198 = -a2_q1_dot * t45 + (roll_dot * c_roll * c_a2_q1 - s_a2_q1 * t1195);
+    let t1199 = (w_a2_q1_z * t45 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_com_z)
+        + (t1197 + p.a2_q1_com_z * t1198);
+    let t1200 = (w_a2_q1_z * t45 * p.a2_q2_origin_z
             + c_roll * c_pitch * w_a2_q1_x * p.a2_q2_origin_z)
-        + (t1191 + p.a2_q2_origin_z * t1192);
-    let t1195 = ((w_platform_x * t60 - c_roll * s_pitch * t38) - (s_roll * t37 + w_platform_y * t59))
-        + (p.a2_mount_y * t1189 - roll_dot * c_roll * p.a2_mount_x);
-    let t1196 = (-2.0 * w_a2_q1_y * t46 * p.a2_q2_origin_z
+        + (t1197 + p.a2_q2_origin_z * t1198);
+    let t1201 = ((w_platform_x * t60 - c_roll * s_pitch * t38) - (s_roll * t37 + w_platform_y * t59))
+        + (p.a2_mount_y * t1195 - roll_dot * c_roll * p.a2_mount_x);
+    let t1202 = (-2.0 * w_a2_q1_y * t46 * p.a2_q2_origin_z
             - 2.0 * w_a2_q1_x * t45 * p.a2_q2_origin_z)
-        + t1195;
-    let t1197 = c_a2_q2 * t1194 - s_a2_q2 * t1196;
-    let t1198 = t1197
+        + t1201;
+    let t1203 = c_a2_q2 * t1200 - s_a2_q2 * t1202;
+    let t1204 = t1203
         + (-2.0 * w_a2_q2_z * t52 * p.a2_q3_origin_x - 2.0 * t46 * w_a2_q2_y * p.a2_q3_origin_x);
-    let t1199 = s_a2_q2 * t1194 + c_a2_q2 * t1196;
-    let t1200 = (w_a2_q2_z * t51 * p.a2_q3_origin_x + w_a2_q2_x * t52 * p.a2_q3_origin_x)
-        + (t1199 - p.a2_q3_origin_x * t1192);
-    let t1201 = (-2.0 * w_a2_q3_z * t57 * p.a2_q3_com_x - 2.0 * t46 * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t1198 - s_a2_q3 * t1200);
-    let t1202 = (w_a2_q3_z * t56 * p.a2_q3_com_x + w_a2_q3_x * t57 * p.a2_q3_com_x)
-        + ((s_a2_q3 * t1198 + c_a2_q3 * t1200) - p.a2_q3_com_x * t1192);
-    let t1203 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * t52 * p.a2_q2_com_x
+    let t1205 = s_a2_q2 * t1200 + c_a2_q2 * t1202;
+    let t1206 = (w_a2_q2_z * t51 * p.a2_q3_origin_x + w_a2_q2_x * t52 * p.a2_q3_origin_x)
+        + (t1205 - p.a2_q3_origin_x * t1198);
+    let t1207 = (-2.0 * w_a2_q3_z * t57 * p.a2_q3_com_x - 2.0 * t46 * w_a2_q3_y * p.a2_q3_com_x)
+        + (c_a2_q3 * t1204 - s_a2_q3 * t1206);
+    let t1208 = (w_a2_q3_z * t56 * p.a2_q3_com_x + w_a2_q3_x * t57 * p.a2_q3_com_x)
+        + ((s_a2_q3 * t1204 + c_a2_q3 * t1206) - p.a2_q3_com_x * t1198);
+    let t1209 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * t52 * p.a2_q2_com_x
                 - 2.0 * t46 * w_a2_q2_y * p.a2_q2_com_x)
-            + t1197)
-        + (c_a2_q3 * p.a2_q3_mass * t1201 + s_a2_q3 * p.a2_q3_mass * t1202);
-    let t1204 = (w_a2_q2_z * t51 * p.a2_q2_com_x + w_a2_q2_x * t52 * p.a2_q2_com_x)
-        + (t1199 - p.a2_q2_com_x * t1192);
-    let t1205 = c_a2_q3 * p.a2_q3_mass * t1202 - s_a2_q3 * p.a2_q3_mass * t1201;
-    let t1206 = p.a2_q2_mass * t1204 + t1205;
-    let t1207 = c_a2_q2 * t1203 + s_a2_q2 * t1206;
-    let t1208 = p.a2_q1_mass * t1193 + t1207;
-    let t1209 = c_a2_q1 * t1190 - s_a2_q1 * t1188;
-    let t1210 = a2_q1_dot * t46 + (c_a2_q1 * t1189 + roll_dot * c_roll * s_a2_q1);
-    let t1211 = (w_a2_q1_z * t46 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_com_z)
-        + (t1209 - p.a2_q1_com_z * t1210);
-    let t1212 = (w_a2_q1_z * t46 * p.a2_q2_origin_z
+            + t1203)
+        + (c_a2_q3 * p.a2_q3_mass * t1207 + s_a2_q3 * p.a2_q3_mass * t1208);
+    let t1210 = (w_a2_q2_z * t51 * p.a2_q2_com_x + w_a2_q2_x * t52 * p.a2_q2_com_x)
+        + (t1205 - p.a2_q2_com_x * t1198);
+    let t1211 = c_a2_q3 * p.a2_q3_mass * t1208 - s_a2_q3 * p.a2_q3_mass * t1207;
+    let t1212 = p.a2_q2_mass * t1210 + t1211;
+    let t1213 = c_a2_q2 * t1209 + s_a2_q2 * t1212;
+    let t1214 = p.a2_q1_mass * t1199 + t1213;
+    let t1215 = c_a2_q1 * t1196 - s_a2_q1 * t1194;
+    let t1216 = a2_q1_dot * t46 + (c_a2_q1 * t1195 + roll_dot * c_roll * s_a2_q1);
+    let t1217 = (w_a2_q1_z * t46 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_com_z)
+        + (t1215 - p.a2_q1_com_z * t1216);
+    let t1218 = (w_a2_q1_z * t46 * p.a2_q2_origin_z
             + c_roll * c_pitch * w_a2_q1_y * p.a2_q2_origin_z)
-        + (t1209 - p.a2_q2_origin_z * t1210);
-    let t1213 = a2_q2_dot * t51 + (s_a2_q2 * t1210 + c_a2_q2 * t1187);
-    let t1214 = (w_a2_q2_y * t51 * p.a2_q2_com_x + t46 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1212 + p.a2_q2_com_x * t1213);
-    let t1215 = a2_q3_dot * t56
-        + (s_a2_q3 * (-a2_q2_dot * t52 + (c_a2_q2 * t1210 - s_a2_q2 * t1187)) + c_a2_q3 * t1213);
-    let t1216 = (w_a2_q3_y * t56 * p.a2_q3_com_x + t46 * w_a2_q3_x * p.a2_q3_com_x)
+        + (t1215 - p.a2_q2_origin_z * t1216);
+    let t1219 = a2_q2_dot * t51 + (s_a2_q2 * t1216 + c_a2_q2 * t1193);
+    let t1220 = (w_a2_q2_y * t51 * p.a2_q2_com_x + t46 * w_a2_q2_x * p.a2_q2_com_x)
+        + (t1218 + p.a2_q2_com_x * t1219);
+    let t1221 = a2_q3_dot * t56
+        + (s_a2_q3 * (-a2_q2_dot * t52 + (c_a2_q2 * t1216 - s_a2_q2 * t1193)) + c_a2_q3 * t1219);
+    let t1222 = (w_a2_q3_y * t56 * p.a2_q3_com_x + t46 * w_a2_q3_x * p.a2_q3_com_x)
         + (((w_a2_q2_y * t51 * p.a2_q3_origin_x + t46 * w_a2_q2_x * p.a2_q3_origin_x)
-                    + (t1212 + p.a2_q3_origin_x * t1213))
-                + p.a2_q3_com_x * t1215);
-    let t1217 = p.a2_q2_mass * t1214 + p.a2_q3_mass * t1216;
-    let t1218 = p.a2_q1_mass * t1211 + t1217;
-    let t1219 = c_a2_q1 * t1208 - s_a2_q1 * t1218;
-    let t1220 = ((s_roll * t18 + w_platform_y * t61) - (c_roll * c_pitch * t15 + w_platform_z * t63))
-        + (roll_dot * c_roll * p.a1_mount_z - p.a1_mount_y * t1187);
-    let t1221 = ((c_roll * c_pitch * t14 + w_platform_z * t62)
+                    + (t1218 + p.a2_q3_origin_x * t1219))
+                + p.a2_q3_com_x * t1221);
+    let t1223 = p.a2_q2_mass * t1220 + p.a2_q3_mass * t1222;
+    let t1224 = p.a2_q1_mass * t1217 + t1223;
+    let t1225 = c_a2_q1 * t1214 - s_a2_q1 * t1224;
+    let t1226 = ((s_roll * t18 + w_platform_y * t61) - (c_roll * c_pitch * t15 + w_platform_z * t63))
+        + (roll_dot * c_roll * p.a1_mount_z - p.a1_mount_y * t1193);
+    let t1227 = ((c_roll * c_pitch * t14 + w_platform_z * t62)
             - (w_platform_x * t61 - c_roll * s_pitch * t18))
-        + (p.a1_mount_x * t1187 - p.a1_mount_z * t1189);
-    let t1222 = c_a1_q1 * t1220 + s_a1_q1 * t1221;
-    let t1223 = -a1_q1_dot * t22 + (roll_dot * c_roll * c_a1_q1 - s_a1_q1 * t1189);
-    let t1224 = (w_a1_q1_z * t22 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_com_z)
-        + (t1222 + p.a1_q1_com_z * t1223);
-    let t1225 = (w_a1_q1_z * t22 * p.a1_q2_origin_z
+        + (p.a1_mount_x * t1193 - p.a1_mount_z * t1195);
+    let t1228 = c_a1_q1 * t1226 + s_a1_q1 * t1227;
+    let t1229 = -a1_q1_dot * t22 + (roll_dot * c_roll * c_a1_q1 - s_a1_q1 * t1195);
+    let t1230 = (w_a1_q1_z * t22 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_com_z)
+        + (t1228 + p.a1_q1_com_z * t1229);
+    let t1231 = (w_a1_q1_z * t22 * p.a1_q2_origin_z
             + c_roll * c_pitch * w_a1_q1_x * p.a1_q2_origin_z)
-        + (t1222 + p.a1_q2_origin_z * t1223);
-    let t1226 = ((w_platform_x * t63 - c_roll * s_pitch * t15) - (s_roll * t14 + w_platform_y * t62))
-        + (p.a1_mount_y * t1189 - roll_dot * c_roll * p.a1_mount_x);
-    let t1227 = (-2.0 * w_a1_q1_y * t23 * p.a1_q2_origin_z
+        + (t1228 + p.a1_q2_origin_z * t1229);
+    let t1232 = ((w_platform_x * t63 - c_roll * s_pitch * t15) - (s_roll * t14 + w_platform_y * t62))
+        + (p.a1_mount_y * t1195 - roll_dot * c_roll * p.a1_mount_x);
+    let t1233 = (-2.0 * w_a1_q1_y * t23 * p.a1_q2_origin_z
             - 2.0 * w_a1_q1_x * t22 * p.a1_q2_origin_z)
-        + t1226;
-    let t1228 = c_a1_q2 * t1225 - s_a1_q2 * t1227;
-    let t1229 = t1228
+        + t1232;
+    let t1234 = c_a1_q2 * t1231 - s_a1_q2 * t1233;
+    let t1235 = t1234
         + (-2.0 * w_a1_q2_z * t29 * p.a1_q3_origin_x - 2.0 * t23 * w_a1_q2_y * p.a1_q3_origin_x);
-    let t1230 = s_a1_q2 * t1225 + c_a1_q2 * t1227;
-    let t1231 = (w_a1_q2_z * t28 * p.a1_q3_origin_x + w_a1_q2_x * t29 * p.a1_q3_origin_x)
-        + (t1230 - p.a1_q3_origin_x * t1223);
-    let t1232 = (-2.0 * w_a1_q3_z * t34 * p.a1_q3_com_x - 2.0 * t23 * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t1229 - s_a1_q3 * t1231);
-    let t1233 = (w_a1_q3_z * t33 * p.a1_q3_com_x + w_a1_q3_x * t34 * p.a1_q3_com_x)
-        + ((s_a1_q3 * t1229 + c_a1_q3 * t1231) - p.a1_q3_com_x * t1223);
-    let t1234 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * t29 * p.a1_q2_com_x
+    let t1236 = s_a1_q2 * t1231 + c_a1_q2 * t1233;
+    let t1237 = (w_a1_q2_z * t28 * p.a1_q3_origin_x + w_a1_q2_x * t29 * p.a1_q3_origin_x)
+        + (t1236 - p.a1_q3_origin_x * t1229);
+    let t1238 = (-2.0 * w_a1_q3_z * t34 * p.a1_q3_com_x - 2.0 * t23 * w_a1_q3_y * p.a1_q3_com_x)
+        + (c_a1_q3 * t1235 - s_a1_q3 * t1237);
+    let t1239 = (w_a1_q3_z * t33 * p.a1_q3_com_x + w_a1_q3_x * t34 * p.a1_q3_com_x)
+        + ((s_a1_q3 * t1235 + c_a1_q3 * t1237) - p.a1_q3_com_x * t1229);
+    let t1240 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * t29 * p.a1_q2_com_x
                 - 2.0 * t23 * w_a1_q2_y * p.a1_q2_com_x)
-            + t1228)
-        + (c_a1_q3 * p.a1_q3_mass * t1232 + s_a1_q3 * p.a1_q3_mass * t1233);
-    let t1235 = (w_a1_q2_z * t28 * p.a1_q2_com_x + w_a1_q2_x * t29 * p.a1_q2_com_x)
-        + (t1230 - p.a1_q2_com_x * t1223);
-    let t1236 = c_a1_q3 * p.a1_q3_mass * t1233 - s_a1_q3 * p.a1_q3_mass * t1232;
-    let t1237 = p.a1_q2_mass * t1235 + t1236;
-    let t1238 = c_a1_q2 * t1234 + s_a1_q2 * t1237;
-    let t1239 = p.a1_q1_mass * t1224 + t1238;
-    let t1240 = c_a1_q1 * t1221 - s_a1_q1 * t1220;
-    let t1241 = a1_q1_dot * t23 + (c_a1_q1 * t1189 + roll_dot * c_roll * s_a1_q1);
-    let t1242 = (w_a1_q1_z * t23 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_com_z)
-        + (t1240 - p.a1_q1_com_z * t1241);
-    let t1243 = (w_a1_q1_z * t23 * p.a1_q2_origin_z
+            + t1234)
+        + (c_a1_q3 * p.a1_q3_mass * t1238 + s_a1_q3 * p.a1_q3_mass * t1239);
+    let t1241 = (w_a1_q2_z * t28 * p.a1_q2_com_x + w_a1_q2_x * t29 * p.a1_q2_com_x)
+        + (t1236 - p.a1_q2_com_x * t1229);
+    let t1242 = c_a1_q3 * p.a1_q3_mass * t1239 - s_a1_q3 * p.a1_q3_mass * t1238;
+    let t1243 = p.a1_q2_mass * t1241 + t1242;
+    let t1244 = c_a1_q2 * t1240 + s_a1_q2 * t1243;
+    let t1245 = p.a1_q1_mass * t1230 + t1244;
+    let t1246 = c_a1_q1 * t1227 - s_a1_q1 * t1226;
+    let t1247 = a1_q1_dot * t23 + (c_a1_q1 * t1195 + roll_dot * c_roll * s_a1_q1);
+    let t1248 = (w_a1_q1_z * t23 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_com_z)
+        + (t1246 - p.a1_q1_com_z * t1247);
+    let t1249 = (w_a1_q1_z * t23 * p.a1_q2_origin_z
             + c_roll * c_pitch * w_a1_q1_y * p.a1_q2_origin_z)
-        + (t1240 - p.a1_q2_origin_z * t1241);
-    let t1244 = a1_q2_dot * t28 + (s_a1_q2 * t1241 + c_a1_q2 * t1187);
-    let t1245 = (w_a1_q2_y * t28 * p.a1_q2_com_x + t23 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1243 + p.a1_q2_com_x * t1244);
-    let t1246 = a1_q3_dot * t33
-        + (s_a1_q3 * (-a1_q2_dot * t29 + (c_a1_q2 * t1241 - s_a1_q2 * t1187)) + c_a1_q3 * t1244);
-    let t1247 = (w_a1_q3_y * t33 * p.a1_q3_com_x + t23 * w_a1_q3_x * p.a1_q3_com_x)
+        + (t1246 - p.a1_q2_origin_z * t1247);
+    let t1250 = a1_q2_dot * t28 + (s_a1_q2 * t1247 + c_a1_q2 * t1193);
+    let t1251 = (w_a1_q2_y * t28 * p.a1_q2_com_x + t23 * w_a1_q2_x * p.a1_q2_com_x)
+        + (t1249 + p.a1_q2_com_x * t1250);
+    let t1252 = a1_q3_dot * t33
+        + (s_a1_q3 * (-a1_q2_dot * t29 + (c_a1_q2 * t1247 - s_a1_q2 * t1193)) + c_a1_q3 * t1250);
+    let t1253 = (w_a1_q3_y * t33 * p.a1_q3_com_x + t23 * w_a1_q3_x * p.a1_q3_com_x)
         + (((w_a1_q2_y * t28 * p.a1_q3_origin_x + t23 * w_a1_q2_x * p.a1_q3_origin_x)
-                    + (t1243 + p.a1_q3_origin_x * t1244))
-                + p.a1_q3_com_x * t1246);
-    let t1248 = p.a1_q2_mass * t1245 + p.a1_q3_mass * t1247;
-    let t1249 = p.a1_q1_mass * t1242 + t1248;
-    let t1250 = c_a1_q1 * t1239 - s_a1_q1 * t1249;
-    let t1251 = t1219 + t1250;
-    let t1252 = p.a2_q1_mass * (t1195
+                    + (t1249 + p.a1_q3_origin_x * t1250))
+                + p.a1_q3_com_x * t1252);
+    let t1254 = p.a1_q2_mass * t1251 + p.a1_q3_mass * t1253;
+    let t1255 = p.a1_q1_mass * t1248 + t1254;
+    let t1256 = c_a1_q1 * t1245 - s_a1_q1 * t1255;
+    let t1257 = t1225 + t1256;
+    let t1258 = p.a2_q1_mass * (t1201
             + (-2.0 * w_a2_q1_y * t46 * p.a2_q1_com_z - 2.0 * w_a2_q1_x * t45 * p.a2_q1_com_z))
-        + (c_a2_q2 * t1206 - s_a2_q2 * t1203);
-    let t1253 = p.a1_q1_mass * (t1226
+        + (c_a2_q2 * t1212 - s_a2_q2 * t1209);
+    let t1259 = p.a1_q1_mass * (t1232
             + (-2.0 * w_a1_q1_y * t23 * p.a1_q1_com_z - 2.0 * w_a1_q1_x * t22 * p.a1_q1_com_z))
-        + (c_a1_q2 * t1237 - s_a1_q2 * t1234);
-    let t1254 = t1252 + t1253;
-    let t1255 = c_pitch * t1251 + s_pitch * t1254;
-    let t1256 = s_a2_q1 * t1208 + c_a2_q1 * t1218;
-    let t1257 = s_a1_q1 * t1239 + c_a1_q1 * t1249;
-    let t1258 = t1256 + t1257;
-    let t1259 = c_pitch * t1254 - s_pitch * t1251;
-    let t1260 = c_roll * t1258 - s_roll * t1259;
-    let t1261 = (w_a2_q3_y * t57 * p.a2_q3_inertia_zz + t46 * w_a2_q3_z * p.a2_q3_inertia_zz)
+        + (c_a1_q2 * t1243 - s_a1_q2 * t1240);
+    let t1260 = t1258 + t1259;
+    let t1261 = c_pitch * t1257 + s_pitch * t1260;
+    let t1262 = s_a2_q1 * t1214 + c_a2_q1 * t1224;
+    let t1263 = s_a1_q1 * t1245 + c_a1_q1 * t1255;
+    let t1264 = t1262 + t1263;
+    let t1265 = c_pitch * t1260 - s_pitch * t1257;
+    let t1266 = c_roll * t1264 - s_roll * t1265;
+    let t1267 = (w_a2_q3_y * t57 * p.a2_q3_inertia_zz + t46 * w_a2_q3_z * p.a2_q3_inertia_zz)
         - (w_a2_q3_y * t57 * p.a2_q3_inertia_yy + t46 * w_a2_q3_z * p.a2_q3_inertia_yy);
-    let t1262 = p.a2_q3_mass * p.a2_q3_com_x * t1216
+    let t1268 = p.a2_q3_mass * p.a2_q3_com_x * t1222
         + ((w_a2_q3_y * t56 * p.a2_q3_inertia_yy + t46 * w_a2_q3_x * p.a2_q3_inertia_yy)
-                + p.a2_q3_inertia_zz * t1215);
-    let t1263 = ((w_a2_q2_y * t52 * p.a2_q2_inertia_zz + t46 * w_a2_q2_z * p.a2_q2_inertia_zz)
+                + p.a2_q3_inertia_zz * t1221);
+    let t1269 = ((w_a2_q2_y * t52 * p.a2_q2_inertia_zz + t46 * w_a2_q2_z * p.a2_q2_inertia_zz)
             - (w_a2_q2_y * t52 * p.a2_q2_inertia_yy + t46 * w_a2_q2_z * p.a2_q2_inertia_yy))
-        + (c_a2_q3 * t1261 + s_a2_q3 * t1262);
-    let t1264 = (p.a2_q2_mass * p.a2_q2_com_x * t1214
+        + (c_a2_q3 * t1267 + s_a2_q3 * t1268);
+    let t1270 = (p.a2_q2_mass * p.a2_q2_com_x * t1220
             + ((w_a2_q2_y * t51 * p.a2_q2_inertia_yy + t46 * w_a2_q2_x * p.a2_q2_inertia_yy)
-                    + p.a2_q2_inertia_zz * t1213))
-        + ((-s_a2_q3 * t1261 + c_a2_q3 * t1262) + p.a2_q3_origin_x * p.a2_q3_mass * t1216);
-    let t1265 = (-p.a2_q1_mass * p.a2_q1_com_z * t1211
+                    + p.a2_q2_inertia_zz * t1219))
+        + ((-s_a2_q3 * t1267 + c_a2_q3 * t1268) + p.a2_q3_origin_x * p.a2_q3_mass * t1222);
+    let t1271 = (-p.a2_q1_mass * p.a2_q1_com_z * t1217
             + (-(w_a2_q1_z * t46 * p.a2_q1_inertia_yy
                         + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_inertia_yy)
-                    + p.a2_q1_inertia_xx * t1210))
-        + ((c_a2_q2 * t1263 + s_a2_q2 * t1264) - p.a2_q2_origin_z * t1217);
-    let t1266 = -p.a2_q3_mass * p.a2_q3_com_x * t1202
+                    + p.a2_q1_inertia_xx * t1216))
+        + ((c_a2_q2 * t1269 + s_a2_q2 * t1270) - p.a2_q2_origin_z * t1223);
+    let t1272 = -p.a2_q3_mass * p.a2_q3_com_x * t1208
         + (-(w_a2_q3_z * t56 * p.a2_q3_inertia_zz + w_a2_q3_x * t57 * p.a2_q3_inertia_zz)
-                + p.a2_q3_inertia_yy * t1192);
-    let t1267 = (-p.a2_q2_mass * p.a2_q2_com_x * t1204
+                + p.a2_q3_inertia_yy * t1198);
+    let t1273 = (-p.a2_q2_mass * p.a2_q2_com_x * t1210
             + (-(w_a2_q2_z * t51 * p.a2_q2_inertia_zz + w_a2_q2_x * t52 * p.a2_q2_inertia_zz)
-                    + p.a2_q2_inertia_yy * t1192))
-        + (t1266 - p.a2_q3_origin_x * t1205);
-    let t1268 = (p.a2_q1_mass * p.a2_q1_com_z * t1193
+                    + p.a2_q2_inertia_yy * t1198))
+        + (t1272 - p.a2_q3_origin_x * t1211);
+    let t1274 = (p.a2_q1_mass * p.a2_q1_com_z * t1199
             + ((w_a2_q1_z * t45 * p.a2_q1_inertia_xx
                         + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
-                    + p.a2_q1_inertia_yy * t1192))
-        + (t1267 + p.a2_q2_origin_z * t1207);
-    let t1269 = (w_a1_q3_y * t34 * p.a1_q3_inertia_zz + t23 * w_a1_q3_z * p.a1_q3_inertia_zz)
+                    + p.a2_q1_inertia_yy * t1198))
+        + (t1273 + p.a2_q2_origin_z * t1213);
+    let t1275 = (w_a1_q3_y * t34 * p.a1_q3_inertia_zz + t23 * w_a1_q3_z * p.a1_q3_inertia_zz)
         - (w_a1_q3_y * t34 * p.a1_q3_inertia_yy + t23 * w_a1_q3_z * p.a1_q3_inertia_yy);
-    let t1270 = p.a1_q3_mass * p.a1_q3_com_x * t1247
+    let t1276 = p.a1_q3_mass * p.a1_q3_com_x * t1253
         + ((w_a1_q3_y * t33 * p.a1_q3_inertia_yy + t23 * w_a1_q3_x * p.a1_q3_inertia_yy)
-                + p.a1_q3_inertia_zz * t1246);
-    let t1271 = ((w_a1_q2_y * t29 * p.a1_q2_inertia_zz + t23 * w_a1_q2_z * p.a1_q2_inertia_zz)
+                + p.a1_q3_inertia_zz * t1252);
+    let t1277 = ((w_a1_q2_y * t29 * p.a1_q2_inertia_zz + t23 * w_a1_q2_z * p.a1_q2_inertia_zz)
             - (w_a1_q2_y * t29 * p.a1_q2_inertia_yy + t23 * w_a1_q2_z * p.a1_q2_inertia_yy))
-        + (c_a1_q3 * t1269 + s_a1_q3 * t1270);
-    let t1272 = (p.a1_q2_mass * p.a1_q2_com_x * t1245
+        + (c_a1_q3 * t1275 + s_a1_q3 * t1276);
+    let t1278 = (p.a1_q2_mass * p.a1_q2_com_x * t1251
             + ((w_a1_q2_y * t28 * p.a1_q2_inertia_yy + t23 * w_a1_q2_x * p.a1_q2_inertia_yy)
-                    + p.a1_q2_inertia_zz * t1244))
-        + ((-s_a1_q3 * t1269 + c_a1_q3 * t1270) + p.a1_q3_origin_x * p.a1_q3_mass * t1247);
-    let t1273 = (-p.a1_q1_mass * p.a1_q1_com_z * t1242
+                    + p.a1_q2_inertia_zz * t1250))
+        + ((-s_a1_q3 * t1275 + c_a1_q3 * t1276) + p.a1_q3_origin_x * p.a1_q3_mass * t1253);
+    let t1279 = (-p.a1_q1_mass * p.a1_q1_com_z * t1248
             + (-(w_a1_q1_z * t23 * p.a1_q1_inertia_yy
                         + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_inertia_yy)
-                    + p.a1_q1_inertia_xx * t1241))
-        + ((c_a1_q2 * t1271 + s_a1_q2 * t1272) - p.a1_q2_origin_z * t1248);
-    let t1274 = -p.a1_q3_mass * p.a1_q3_com_x * t1233
+                    + p.a1_q1_inertia_xx * t1247))
+        + ((c_a1_q2 * t1277 + s_a1_q2 * t1278) - p.a1_q2_origin_z * t1254);
+    let t1280 = -p.a1_q3_mass * p.a1_q3_com_x * t1239
         + (-(w_a1_q3_z * t33 * p.a1_q3_inertia_zz + w_a1_q3_x * t34 * p.a1_q3_inertia_zz)
-                + p.a1_q3_inertia_yy * t1223);
-    let t1275 = (-p.a1_q2_mass * p.a1_q2_com_x * t1235
+                + p.a1_q3_inertia_yy * t1229);
+    let t1281 = (-p.a1_q2_mass * p.a1_q2_com_x * t1241
             + (-(w_a1_q2_z * t28 * p.a1_q2_inertia_zz + w_a1_q2_x * t29 * p.a1_q2_inertia_zz)
-                    + p.a1_q2_inertia_yy * t1223))
-        + (t1274 - p.a1_q3_origin_x * t1236);
-    let t1276 = (p.a1_q1_mass * p.a1_q1_com_z * t1224
+                    + p.a1_q2_inertia_yy * t1229))
+        + (t1280 - p.a1_q3_origin_x * t1242);
+    let t1282 = (p.a1_q1_mass * p.a1_q1_com_z * t1230
             + ((w_a1_q1_z * t22 * p.a1_q1_inertia_xx
                         + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
-                    + p.a1_q1_inertia_yy * t1223))
-        + (t1275 + p.a1_q2_origin_z * t1238);
-    let t1277 = ((((c_roll * c_pitch * w_platform_x * p.platform_inertia_xx
+                    + p.a1_q1_inertia_yy * t1229))
+        + (t1281 + p.a1_q2_origin_z * t1244);
+    let t1283 = ((((c_roll * c_pitch * w_platform_x * p.platform_inertia_xx
                         - c_roll * s_pitch * w_platform_z * p.platform_inertia_xx)
                     - (c_roll * c_pitch * w_platform_x * p.platform_inertia_zz
                             - c_roll * s_pitch * w_platform_z * p.platform_inertia_zz))
                 + roll_dot * c_roll * p.platform_inertia_yy)
-            + ((s_a2_q1 * t1265 + c_a2_q1 * t1268) + (p.a2_mount_z * t1219 - p.a2_mount_x * t1252)))
-        + ((s_a1_q1 * t1273 + c_a1_q1 * t1276) + (p.a1_mount_z * t1250 - p.a1_mount_x * t1253));
-    let t1278 = ((w_a2_q1_y * t45 * p.a2_q1_inertia_yy + w_a2_q1_x * t46 * p.a2_q1_inertia_yy)
+            + ((s_a2_q1 * t1271 + c_a2_q1 * t1274) + (p.a2_mount_z * t1225 - p.a2_mount_x * t1258)))
+        + ((s_a1_q1 * t1279 + c_a1_q1 * t1282) + (p.a1_mount_z * t1256 - p.a1_mount_x * t1259));
+    let t1284 = ((w_a2_q1_y * t45 * p.a2_q1_inertia_yy + w_a2_q1_x * t46 * p.a2_q1_inertia_yy)
             - (w_a2_q1_y * t45 * p.a2_q1_inertia_xx + w_a2_q1_x * t46 * p.a2_q1_inertia_xx))
-        + (c_a2_q2 * t1264 - s_a2_q2 * t1263);
-    let t1279 = ((w_a1_q1_y * t22 * p.a1_q1_inertia_yy + w_a1_q1_x * t23 * p.a1_q1_inertia_yy)
+        + (c_a2_q2 * t1270 - s_a2_q2 * t1269);
+    let t1285 = ((w_a1_q1_y * t22 * p.a1_q1_inertia_yy + w_a1_q1_x * t23 * p.a1_q1_inertia_yy)
             - (w_a1_q1_y * t22 * p.a1_q1_inertia_xx + w_a1_q1_x * t23 * p.a1_q1_inertia_xx))
-        + (c_a1_q2 * t1272 - s_a1_q2 * t1271);
-    let t1280 = ((((s_roll * w_platform_x * p.platform_inertia_yy
+        + (c_a1_q2 * t1278 - s_a1_q2 * t1277);
+    let t1286 = ((((s_roll * w_platform_x * p.platform_inertia_yy
                         - c_roll * s_pitch * w_platform_y * p.platform_inertia_yy)
                     - (s_roll * w_platform_x * p.platform_inertia_xx
                             - c_roll * s_pitch * w_platform_y * p.platform_inertia_xx))
-                + p.platform_inertia_zz * t1187)
-            + (t1278 + (p.a2_mount_x * t1256 - p.a2_mount_y * t1219)))
-        + (t1279 + (p.a1_mount_x * t1257 - p.a1_mount_y * t1250));
-    let t1281 = ((((c_roll * c_pitch * w_platform_y * p.platform_inertia_zz
+                + p.platform_inertia_zz * t1193)
+            + (t1284 + (p.a2_mount_x * t1262 - p.a2_mount_y * t1225)))
+        + (t1285 + (p.a1_mount_x * t1263 - p.a1_mount_y * t1256));
+    let t1287 = ((((c_roll * c_pitch * w_platform_y * p.platform_inertia_zz
                         + s_roll * w_platform_z * p.platform_inertia_zz)
                     - (c_roll * c_pitch * w_platform_y * p.platform_inertia_yy
                             + s_roll * w_platform_z * p.platform_inertia_yy))
-                + p.platform_inertia_xx * t1189)
-            + ((c_a2_q1 * t1265 - s_a2_q1 * t1268) + (p.a2_mount_y * t1252 - p.a2_mount_z * t1256)))
-        + ((c_a1_q1 * t1273 - s_a1_q1 * t1276) + (p.a1_mount_y * t1253 - p.a1_mount_z * t1257));
-    let t1282 = pitch_dot * c_pitch - t688;
-    let t1283 = (c_pitch * w_platform_y * p.a2_mount_y - (s_pitch * t38 + w_platform_z * t64))
-        + (t695 - p.a2_mount_y * t1282);
-    let t1284 = t685 - pitch_dot * s_pitch;
-    let t1285 = ((s_pitch * t37 - s_pitch * w_platform_z * p.a2_mount_y)
+                + p.platform_inertia_xx * t1195)
+            + ((c_a2_q1 * t1271 - s_a2_q1 * t1274) + (p.a2_mount_y * t1258 - p.a2_mount_z * t1262)))
+        + ((c_a1_q1 * t1279 - s_a1_q1 * t1282) + (p.a1_mount_y * t1259 - p.a1_mount_z * t1263));
+    let t1288 = pitch_dot * c_pitch - t694;
+    let t1289 = (c_pitch * w_platform_y * p.a2_mount_y - (s_pitch * t38 + w_platform_z * t64))
+        + (t701 - p.a2_mount_y * t1288);
+    let t1290 = t691 - pitch_dot * s_pitch;
+    let t1291 = ((s_pitch * t37 - s_pitch * w_platform_z * p.a2_mount_y)
             - (c_pitch * t41 + c_pitch * w_platform_x * p.a2_mount_y))
-        + (p.a2_mount_x * t1282 - p.a2_mount_z * t1284);
-    let t1286 = c_a2_q1 * t1283 + s_a2_q1 * t1285;
-    let t1287 = -c_pitch * a2_q1_dot * c_a2_q1 + (t703 - s_a2_q1 * t1284);
-    let t1288 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + s_pitch * w_a2_q1_x * p.a2_q1_com_z)
-        + (t1286 + p.a2_q1_com_z * t1287);
-    let t1289 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z
+        + (p.a2_mount_x * t1288 - p.a2_mount_z * t1290);
+    let t1292 = c_a2_q1 * t1289 + s_a2_q1 * t1291;
+    let t1293 = -c_pitch * a2_q1_dot * c_a2_q1 + (t709 - s_a2_q1 * t1290);
+    let t1294 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + s_pitch * w_a2_q1_x * p.a2_q1_com_z)
+        + (t1292 + p.a2_q1_com_z * t1293);
+    let t1295 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z
             + s_pitch * w_a2_q1_x * p.a2_q2_origin_z)
-        + (t1286 + p.a2_q2_origin_z * t1287);
-    let t1290 = ((c_pitch * t38 + w_platform_x * t64) + s_pitch * w_platform_y * p.a2_mount_y)
-        + (-t689 + p.a2_mount_y * t1284);
-    let t1291 = (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
+        + (t1292 + p.a2_q2_origin_z * t1293);
+    let t1296 = ((c_pitch * t38 + w_platform_x * t64) + s_pitch * w_platform_y * p.a2_mount_y)
+        + (-t695 + p.a2_mount_y * t1290);
+    let t1297 = (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
             - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z)
-        + t1290;
-    let t1292 = c_a2_q2 * t1289 - s_a2_q2 * t1291;
-    let t1293 = t1292
+        + t1296;
+    let t1298 = c_a2_q2 * t1295 - s_a2_q2 * t1297;
+    let t1299 = t1298
         + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t66
                 + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
-    let t1294 = s_a2_q2 * t1289 + c_a2_q2 * t1291;
-    let t1295 = (w_a2_q2_z * p.a2_q3_origin_x * t67 + w_a2_q2_x * p.a2_q3_origin_x * t66)
-        + (t1294 - p.a2_q3_origin_x * t1287);
-    let t1296 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t68
+    let t1300 = s_a2_q2 * t1295 + c_a2_q2 * t1297;
+    let t1301 = (w_a2_q2_z * p.a2_q3_origin_x * t67 + w_a2_q2_x * p.a2_q3_origin_x * t66)
+        + (t1300 - p.a2_q3_origin_x * t1293);
+    let t1302 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t68
             + 2.0 * c_pitch * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t1293 - s_a2_q3 * t1295);
-    let t1297 = c_a2_q3 * t67 - s_a2_q3 * t66;
-    let t1298 = (w_a2_q3_z * p.a2_q3_com_x * t1297 + w_a2_q3_x * p.a2_q3_com_x * t68)
-        + ((s_a2_q3 * t1293 + c_a2_q3 * t1295) - p.a2_q3_com_x * t1287);
-    let t1299 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t66
+        + (c_a2_q3 * t1299 - s_a2_q3 * t1301);
+    let t1303 = c_a2_q3 * t67 - s_a2_q3 * t66;
+    let t1304 = (w_a2_q3_z * p.a2_q3_com_x * t1303 + w_a2_q3_x * p.a2_q3_com_x * t68)
+        + ((s_a2_q3 * t1299 + c_a2_q3 * t1301) - p.a2_q3_com_x * t1293);
+    let t1305 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t66
                 + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x)
-            + t1292)
-        + (c_a2_q3 * p.a2_q3_mass * t1296 + s_a2_q3 * p.a2_q3_mass * t1298);
-    let t1300 = (w_a2_q2_z * p.a2_q2_com_x * t67 + w_a2_q2_x * p.a2_q2_com_x * t66)
-        + (t1294 - p.a2_q2_com_x * t1287);
-    let t1301 = c_a2_q3 * p.a2_q3_mass * t1298 - s_a2_q3 * p.a2_q3_mass * t1296;
-    let t1302 = p.a2_q2_mass * t1300 + t1301;
-    let t1303 = c_a2_q2 * t1299 + s_a2_q2 * t1302;
-    let t1304 = p.a2_q1_mass * t1288 + t1303;
-    let t1305 = c_a2_q1 * t1285 - s_a2_q1 * t1283;
-    let t1306 = -c_pitch * a2_q1_dot * s_a2_q1 + (t686 + c_a2_q1 * t1284);
-    let t1307 = (s_pitch * w_a2_q1_y * p.a2_q1_com_z - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z)
-        + (t1305 - p.a2_q1_com_z * t1306);
-    let t1308 = (s_pitch * w_a2_q1_y * p.a2_q2_origin_z
+            + t1298)
+        + (c_a2_q3 * p.a2_q3_mass * t1302 + s_a2_q3 * p.a2_q3_mass * t1304);
+    let t1306 = (w_a2_q2_z * p.a2_q2_com_x * t67 + w_a2_q2_x * p.a2_q2_com_x * t66)
+        + (t1300 - p.a2_q2_com_x * t1293);
+    let t1307 = c_a2_q3 * p.a2_q3_mass * t1304 - s_a2_q3 * p.a2_q3_mass * t1302;
+    let t1308 = p.a2_q2_mass * t1306 + t1307;
+    let t1309 = c_a2_q2 * t1305 + s_a2_q2 * t1308;
+    let t1310 = p.a2_q1_mass * t1294 + t1309;
+    let t1311 = c_a2_q1 * t1291 - s_a2_q1 * t1289;
+    let t1312 = -c_pitch * a2_q1_dot * s_a2_q1 + (t692 + c_a2_q1 * t1290);
+    let t1313 = (s_pitch * w_a2_q1_y * p.a2_q1_com_z - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z)
+        + (t1311 - p.a2_q1_com_z * t1312);
+    let t1314 = (s_pitch * w_a2_q1_y * p.a2_q2_origin_z
             - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z)
-        + (t1305 - p.a2_q2_origin_z * t1306);
-    let t1309 = a2_q2_dot * t67 + (s_a2_q2 * t1306 + c_a2_q2 * t1282);
-    let t1310 = (w_a2_q2_y * p.a2_q2_com_x * t67 - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1308 + p.a2_q2_com_x * t1309);
-    let t1311 = a2_q3_dot * t1297
-        + (s_a2_q3 * (-a2_q2_dot * t66 + (c_a2_q2 * t1306 - s_a2_q2 * t1282)) + c_a2_q3 * t1309);
-    let t1312 = (w_a2_q3_y * p.a2_q3_com_x * t1297 - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
+        + (t1311 - p.a2_q2_origin_z * t1312);
+    let t1315 = a2_q2_dot * t67 + (s_a2_q2 * t1312 + c_a2_q2 * t1288);
+    let t1316 = (w_a2_q2_y * p.a2_q2_com_x * t67 - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
+        + (t1314 + p.a2_q2_com_x * t1315);
+    let t1317 = a2_q3_dot * t1303
+        + (s_a2_q3 * (-a2_q2_dot * t66 + (c_a2_q2 * t1312 - s_a2_q2 * t1288)) + c_a2_q3 * t1315);
+    let t1318 = (w_a2_q3_y * p.a2_q3_com_x * t1303 - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
         + (((w_a2_q2_y * p.a2_q3_origin_x * t67
                         - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
-                    + (t1308 + p.a2_q3_origin_x * t1309))
-                + p.a2_q3_com_x * t1311);
-    let t1313 = p.a2_q2_mass * t1310 + p.a2_q3_mass * t1312;
-    let t1314 = p.a2_q1_mass * t1307 + t1313;
-    let t1315 = c_a2_q1 * t1304 - s_a2_q1 * t1314;
-    let t1316 = (c_pitch * w_platform_y * p.a1_mount_y - (s_pitch * t15 + w_platform_z * t65))
-        + (t742 - p.a1_mount_y * t1282);
-    let t1317 = ((s_pitch * t14 - s_pitch * w_platform_z * p.a1_mount_y)
+                    + (t1314 + p.a2_q3_origin_x * t1315))
+                + p.a2_q3_com_x * t1317);
+    let t1319 = p.a2_q2_mass * t1316 + p.a2_q3_mass * t1318;
+    let t1320 = p.a2_q1_mass * t1313 + t1319;
+    let t1321 = c_a2_q1 * t1310 - s_a2_q1 * t1320;
+    let t1322 = (c_pitch * w_platform_y * p.a1_mount_y - (s_pitch * t15 + w_platform_z * t65))
+        + (t748 - p.a1_mount_y * t1288);
+    let t1323 = ((s_pitch * t14 - s_pitch * w_platform_z * p.a1_mount_y)
             - (c_pitch * t18 + c_pitch * w_platform_x * p.a1_mount_y))
-        + (p.a1_mount_x * t1282 - p.a1_mount_z * t1284);
-    let t1318 = c_a1_q1 * t1316 + s_a1_q1 * t1317;
-    let t1319 = -c_pitch * a1_q1_dot * c_a1_q1 + (t749 - s_a1_q1 * t1284);
-    let t1320 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + s_pitch * w_a1_q1_x * p.a1_q1_com_z)
-        + (t1318 + p.a1_q1_com_z * t1319);
-    let t1321 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z
+        + (p.a1_mount_x * t1288 - p.a1_mount_z * t1290);
+    let t1324 = c_a1_q1 * t1322 + s_a1_q1 * t1323;
+    let t1325 = -c_pitch * a1_q1_dot * c_a1_q1 + (t755 - s_a1_q1 * t1290);
+    let t1326 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + s_pitch * w_a1_q1_x * p.a1_q1_com_z)
+        + (t1324 + p.a1_q1_com_z * t1325);
+    let t1327 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z
             + s_pitch * w_a1_q1_x * p.a1_q2_origin_z)
-        + (t1318 + p.a1_q2_origin_z * t1319);
-    let t1322 = ((c_pitch * t15 + w_platform_x * t65) + s_pitch * w_platform_y * p.a1_mount_y)
-        + (-t738 + p.a1_mount_y * t1284);
-    let t1323 = (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
+        + (t1324 + p.a1_q2_origin_z * t1325);
+    let t1328 = ((c_pitch * t15 + w_platform_x * t65) + s_pitch * w_platform_y * p.a1_mount_y)
+        + (-t744 + p.a1_mount_y * t1290);
+    let t1329 = (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
             - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z)
-        + t1322;
-    let t1324 = c_a1_q2 * t1321 - s_a1_q2 * t1323;
-    let t1325 = t1324
+        + t1328;
+    let t1330 = c_a1_q2 * t1327 - s_a1_q2 * t1329;
+    let t1331 = t1330
         + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t69
                 + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
-    let t1326 = s_a1_q2 * t1321 + c_a1_q2 * t1323;
-    let t1327 = (w_a1_q2_z * p.a1_q3_origin_x * t70 + w_a1_q2_x * p.a1_q3_origin_x * t69)
-        + (t1326 - p.a1_q3_origin_x * t1319);
-    let t1328 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t71
+    let t1332 = s_a1_q2 * t1327 + c_a1_q2 * t1329;
+    let t1333 = (w_a1_q2_z * p.a1_q3_origin_x * t70 + w_a1_q2_x * p.a1_q3_origin_x * t69)
+        + (t1332 - p.a1_q3_origin_x * t1325);
+    let t1334 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t71
             + 2.0 * c_pitch * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t1325 - s_a1_q3 * t1327);
-    let t1329 = c_a1_q3 * t70 - s_a1_q3 * t69;
-    let t1330 = (w_a1_q3_z * p.a1_q3_com_x * t1329 + w_a1_q3_x * p.a1_q3_com_x * t71)
-        + ((s_a1_q3 * t1325 + c_a1_q3 * t1327) - p.a1_q3_com_x * t1319);
-    let t1331 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t69
+        + (c_a1_q3 * t1331 - s_a1_q3 * t1333);
+    let t1335 = c_a1_q3 * t70 - s_a1_q3 * t69;
+    let t1336 = (w_a1_q3_z * p.a1_q3_com_x * t1335 + w_a1_q3_x * p.a1_q3_com_x * t71)
+        + ((s_a1_q3 * t1331 + c_a1_q3 * t1333) - p.a1_q3_com_x * t1325);
+    let t1337 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t69
                 + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x)
-            + t1324)
-        + (c_a1_q3 * p.a1_q3_mass * t1328 + s_a1_q3 * p.a1_q3_mass * t1330);
-    let t1332 = (w_a1_q2_z * p.a1_q2_com_x * t70 + w_a1_q2_x * p.a1_q2_com_x * t69)
-        + (t1326 - p.a1_q2_com_x * t1319);
-    let t1333 = c_a1_q3 * p.a1_q3_mass * t1330 - s_a1_q3 * p.a1_q3_mass * t1328;
-    let t1334 = p.a1_q2_mass * t1332 + t1333;
-    let t1335 = c_a1_q2 * t1331 + s_a1_q2 * t1334;
-    let t1336 = p.a1_q1_mass * t1320 + t1335;
-    let t1337 = c_a1_q1 * t1317 - s_a1_q1 * t1316;
-    let t1338 = -c_pitch * a1_q1_dot * s_a1_q1 + (t736 + c_a1_q1 * t1284);
-    let t1339 = (s_pitch * w_a1_q1_y * p.a1_q1_com_z - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z)
-        + (t1337 - p.a1_q1_com_z * t1338);
-    let t1340 = (s_pitch * w_a1_q1_y * p.a1_q2_origin_z
+            + t1330)
+        + (c_a1_q3 * p.a1_q3_mass * t1334 + s_a1_q3 * p.a1_q3_mass * t1336);
+    let t1338 = (w_a1_q2_z * p.a1_q2_com_x * t70 + w_a1_q2_x * p.a1_q2_com_x * t69)
+        + (t1332 - p.a1_q2_com_x * t1325);
+    let t1339 = c_a1_q3 * p.a1_q3_mass * t1336 - s_a1_q3 * p.a1_q3_mass * t1334;
+    let t1340 = p.a1_q2_mass * t1338 + t1339;
+    let t1341 = c_a1_q2 * t1337 + s_a1_q2 * t1340;
+    let t1342 = p.a1_q1_mass * t1326 + t1341;
+    let t1343 = c_a1_q1 * t1323 - s_a1_q1 * t1322;
+    let t1344 = -c_pitch * a1_q1_dot * s_a1_q1 + (t742 + c_a1_q1 * t1290);
+    let t1345 = (s_pitch * w_a1_q1_y * p.a1_q1_com_z - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z)
+        + (t1343 - p.a1_q1_com_z * t1344);
+    let t1346 = (s_pitch * w_a1_q1_y * p.a1_q2_origin_z
             - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z)
-        + (t1337 - p.a1_q2_origin_z * t1338);
-    let t1341 = a1_q2_dot * t70 + (s_a1_q2 * t1338 + c_a1_q2 * t1282);
-    let t1342 = (w_a1_q2_y * p.a1_q2_com_x * t70 - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1340 + p.a1_q2_com_x * t1341);
-    let t1343 = a1_q3_dot * t1329
-        + (s_a1_q3 * (-a1_q2_dot * t69 + (c_a1_q2 * t1338 - s_a1_q2 * t1282)) + c_a1_q3 * t1341);
-    let t1344 = (w_a1_q3_y * p.a1_q3_com_x * t1329 - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
+        + (t1343 - p.a1_q2_origin_z * t1344);
+    let t1347 = a1_q2_dot * t70 + (s_a1_q2 * t1344 + c_a1_q2 * t1288);
+    let t1348 = (w_a1_q2_y * p.a1_q2_com_x * t70 - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
+        + (t1346 + p.a1_q2_com_x * t1347);
+    let t1349 = a1_q3_dot * t1335
+        + (s_a1_q3 * (-a1_q2_dot * t69 + (c_a1_q2 * t1344 - s_a1_q2 * t1288)) + c_a1_q3 * t1347);
+    let t1350 = (w_a1_q3_y * p.a1_q3_com_x * t1335 - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
         + (((w_a1_q2_y * p.a1_q3_origin_x * t70
                         - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
-                    + (t1340 + p.a1_q3_origin_x * t1341))
-                + p.a1_q3_com_x * t1343);
-    let t1345 = p.a1_q2_mass * t1342 + p.a1_q3_mass * t1344;
-    let t1346 = p.a1_q1_mass * t1339 + t1345;
-    let t1347 = c_a1_q1 * t1336 - s_a1_q1 * t1346;
-    let t1348 = t1315 + t1347;
-    let t1349 = p.a2_q1_mass * (t1290
+                    + (t1346 + p.a1_q3_origin_x * t1347))
+                + p.a1_q3_com_x * t1349);
+    let t1351 = p.a1_q2_mass * t1348 + p.a1_q3_mass * t1350;
+    let t1352 = p.a1_q1_mass * t1345 + t1351;
+    let t1353 = c_a1_q1 * t1342 - s_a1_q1 * t1352;
+    let t1354 = t1321 + t1353;
+    let t1355 = p.a2_q1_mass * (t1296
             + (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z
                     - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t1302 - s_a2_q2 * t1299);
-    let t1350 = p.a1_q1_mass * (t1322
+        + (c_a2_q2 * t1308 - s_a2_q2 * t1305);
+    let t1356 = p.a1_q1_mass * (t1328
             + (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z
                     - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t1334 - s_a1_q2 * t1331);
-    let t1351 = t1349 + t1350;
-    let t1352 = c_pitch * t1348 + s_pitch * t1351;
-    let t1353 = s_a2_q1 * t1304 + c_a2_q1 * t1314;
-    let t1354 = s_a1_q1 * t1336 + c_a1_q1 * t1346;
-    let t1355 = t1353 + t1354;
-    let t1356 = c_pitch * t1351 - s_pitch * t1348;
-    let t1357 = c_roll * t1355 - s_roll * t1356;
-    let t1358 = (w_a2_q3_y * p.a2_q3_inertia_zz * t68
+        + (c_a1_q2 * t1340 - s_a1_q2 * t1337);
+    let t1357 = t1355 + t1356;
+    let t1358 = c_pitch * t1354 + s_pitch * t1357;
+    let t1359 = s_a2_q1 * t1310 + c_a2_q1 * t1320;
+    let t1360 = s_a1_q1 * t1342 + c_a1_q1 * t1352;
+    let t1361 = t1359 + t1360;
+    let t1362 = c_pitch * t1357 - s_pitch * t1354;
+    let t1363 = c_roll * t1361 - s_roll * t1362;
+    let t1364 = (w_a2_q3_y * p.a2_q3_inertia_zz * t68
             - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
         - (w_a2_q3_y * p.a2_q3_inertia_yy * t68
                 - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
-    let t1359 = p.a2_q3_mass * p.a2_q3_com_x * t1312
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1297
+    let t1365 = p.a2_q3_mass * p.a2_q3_com_x * t1318
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1303
                     - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
-                + p.a2_q3_inertia_zz * t1311);
-    let t1360 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t66
+                + p.a2_q3_inertia_zz * t1317);
+    let t1366 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t66
                 - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
             - (w_a2_q2_y * p.a2_q2_inertia_yy * t66
                     - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
-        + (c_a2_q3 * t1358 + s_a2_q3 * t1359);
-    let t1361 = (p.a2_q2_mass * p.a2_q2_com_x * t1310
+        + (c_a2_q3 * t1364 + s_a2_q3 * t1365);
+    let t1367 = (p.a2_q2_mass * p.a2_q2_com_x * t1316
             + ((w_a2_q2_y * p.a2_q2_inertia_yy * t67
                         - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
-                    + p.a2_q2_inertia_zz * t1309))
-        + ((-s_a2_q3 * t1358 + c_a2_q3 * t1359) + p.a2_q3_origin_x * p.a2_q3_mass * t1312);
-    let t1362 = (-p.a2_q1_mass * p.a2_q1_com_z * t1307
+                    + p.a2_q2_inertia_zz * t1315))
+        + ((-s_a2_q3 * t1364 + c_a2_q3 * t1365) + p.a2_q3_origin_x * p.a2_q3_mass * t1318);
+    let t1368 = (-p.a2_q1_mass * p.a2_q1_com_z * t1313
             + (-(s_pitch * w_a2_q1_y * p.a2_q1_inertia_yy
                         - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy)
-                    + p.a2_q1_inertia_xx * t1306))
-        + ((c_a2_q2 * t1360 + s_a2_q2 * t1361) - p.a2_q2_origin_z * t1313);
-    let t1363 = -p.a2_q3_mass * p.a2_q3_com_x * t1298
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1297 + w_a2_q3_x * p.a2_q3_inertia_zz * t68)
-                + p.a2_q3_inertia_yy * t1287);
-    let t1364 = (-p.a2_q2_mass * p.a2_q2_com_x * t1300
+                    + p.a2_q1_inertia_xx * t1312))
+        + ((c_a2_q2 * t1366 + s_a2_q2 * t1367) - p.a2_q2_origin_z * t1319);
+    let t1369 = -p.a2_q3_mass * p.a2_q3_com_x * t1304
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1303 + w_a2_q3_x * p.a2_q3_inertia_zz * t68)
+                + p.a2_q3_inertia_yy * t1293);
+    let t1370 = (-p.a2_q2_mass * p.a2_q2_com_x * t1306
             + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t67 + w_a2_q2_x * p.a2_q2_inertia_zz * t66)
-                    + p.a2_q2_inertia_yy * t1287))
-        + (t1363 - p.a2_q3_origin_x * t1301);
-    let t1365 = (p.a2_q1_mass * p.a2_q1_com_z * t1288
+                    + p.a2_q2_inertia_yy * t1293))
+        + (t1369 - p.a2_q3_origin_x * t1307);
+    let t1371 = (p.a2_q1_mass * p.a2_q1_com_z * t1294
             + ((c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx
                         + s_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
-                    + p.a2_q1_inertia_yy * t1287))
-        + (t1364 + p.a2_q2_origin_z * t1303);
-    let t1366 = (w_a1_q3_y * p.a1_q3_inertia_zz * t71
+                    + p.a2_q1_inertia_yy * t1293))
+        + (t1370 + p.a2_q2_origin_z * t1309);
+    let t1372 = (w_a1_q3_y * p.a1_q3_inertia_zz * t71
             - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
         - (w_a1_q3_y * p.a1_q3_inertia_yy * t71
                 - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
-    let t1367 = p.a1_q3_mass * p.a1_q3_com_x * t1344
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1329
+    let t1373 = p.a1_q3_mass * p.a1_q3_com_x * t1350
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1335
                     - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
-                + p.a1_q3_inertia_zz * t1343);
-    let t1368 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t69
+                + p.a1_q3_inertia_zz * t1349);
+    let t1374 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t69
                 - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
             - (w_a1_q2_y * p.a1_q2_inertia_yy * t69
                     - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
-        + (c_a1_q3 * t1366 + s_a1_q3 * t1367);
-    let t1369 = (p.a1_q2_mass * p.a1_q2_com_x * t1342
+        + (c_a1_q3 * t1372 + s_a1_q3 * t1373);
+    let t1375 = (p.a1_q2_mass * p.a1_q2_com_x * t1348
             + ((w_a1_q2_y * p.a1_q2_inertia_yy * t70
                         - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
-                    + p.a1_q2_inertia_zz * t1341))
-        + ((-s_a1_q3 * t1366 + c_a1_q3 * t1367) + p.a1_q3_origin_x * p.a1_q3_mass * t1344);
-    let t1370 = (-p.a1_q1_mass * p.a1_q1_com_z * t1339
+                    + p.a1_q2_inertia_zz * t1347))
+        + ((-s_a1_q3 * t1372 + c_a1_q3 * t1373) + p.a1_q3_origin_x * p.a1_q3_mass * t1350);
+    let t1376 = (-p.a1_q1_mass * p.a1_q1_com_z * t1345
             + (-(s_pitch * w_a1_q1_y * p.a1_q1_inertia_yy
                         - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy)
-                    + p.a1_q1_inertia_xx * t1338))
-        + ((c_a1_q2 * t1368 + s_a1_q2 * t1369) - p.a1_q2_origin_z * t1345);
-    let t1371 = -p.a1_q3_mass * p.a1_q3_com_x * t1330
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1329 + w_a1_q3_x * p.a1_q3_inertia_zz * t71)
-                + p.a1_q3_inertia_yy * t1319);
-    let t1372 = (-p.a1_q2_mass * p.a1_q2_com_x * t1332
+                    + p.a1_q1_inertia_xx * t1344))
+        + ((c_a1_q2 * t1374 + s_a1_q2 * t1375) - p.a1_q2_origin_z * t1351);
+    let t1377 = -p.a1_q3_mass * p.a1_q3_com_x * t1336
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1335 + w_a1_q3_x * p.a1_q3_inertia_zz * t71)
+                + p.a1_q3_inertia_yy * t1325);
+    let t1378 = (-p.a1_q2_mass * p.a1_q2_com_x * t1338
             + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t70 + w_a1_q2_x * p.a1_q2_inertia_zz * t69)
-                    + p.a1_q2_inertia_yy * t1319))
-        + (t1371 - p.a1_q3_origin_x * t1333);
-    let t1373 = (p.a1_q1_mass * p.a1_q1_com_z * t1320
+                    + p.a1_q2_inertia_yy * t1325))
+        + (t1377 - p.a1_q3_origin_x * t1339);
+    let t1379 = (p.a1_q1_mass * p.a1_q1_com_z * t1326
             + ((c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx
                         + s_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
-                    + p.a1_q1_inertia_yy * t1319))
-        + (t1372 + p.a1_q2_origin_z * t1335);
-    let t1374 = ((((c_pitch * w_platform_z * p.platform_inertia_xx
+                    + p.a1_q1_inertia_yy * t1325))
+        + (t1378 + p.a1_q2_origin_z * t1341);
+    let t1380 = ((((c_pitch * w_platform_z * p.platform_inertia_xx
                         + s_pitch * w_platform_x * p.platform_inertia_xx)
                     - (c_pitch * w_platform_z * p.platform_inertia_zz
                             + s_pitch * w_platform_x * p.platform_inertia_zz))
                 + yaw_dot * c_roll * p.platform_inertia_yy)
-            + ((s_a2_q1 * t1362 + c_a2_q1 * t1365) + (p.a2_mount_z * t1315 - p.a2_mount_x * t1349)))
-        + ((s_a1_q1 * t1370 + c_a1_q1 * t1373) + (p.a1_mount_z * t1347 - p.a1_mount_x * t1350));
-    let t1375 = ((c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
+            + ((s_a2_q1 * t1368 + c_a2_q1 * t1371) + (p.a2_mount_z * t1321 - p.a2_mount_x * t1355)))
+        + ((s_a1_q1 * t1376 + c_a1_q1 * t1379) + (p.a1_mount_z * t1353 - p.a1_mount_x * t1356));
+    let t1381 = ((c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
                 - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
             - (c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx
                     - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
-        + (c_a2_q2 * t1361 - s_a2_q2 * t1360);
-    let t1376 = ((c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
+        + (c_a2_q2 * t1367 - s_a2_q2 * t1366);
+    let t1382 = ((c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
                 - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
             - (c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx
                     - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
-        + (c_a1_q2 * t1369 - s_a1_q2 * t1368);
-    let t1377 = (((c_pitch * w_platform_y * p.platform_inertia_yy
+        + (c_a1_q2 * t1375 - s_a1_q2 * t1374);
+    let t1383 = (((c_pitch * w_platform_y * p.platform_inertia_yy
                     - c_pitch * w_platform_y * p.platform_inertia_xx)
-                + p.platform_inertia_zz * t1282)
-            + (t1375 + (p.a2_mount_x * t1353 - p.a2_mount_y * t1315)))
-        + (t1376 + (p.a1_mount_x * t1354 - p.a1_mount_y * t1347));
-    let t1378 = (((s_pitch * w_platform_y * p.platform_inertia_zz
+                + p.platform_inertia_zz * t1288)
+            + (t1381 + (p.a2_mount_x * t1359 - p.a2_mount_y * t1321)))
+        + (t1382 + (p.a1_mount_x * t1360 - p.a1_mount_y * t1353));
+    let t1384 = (((s_pitch * w_platform_y * p.platform_inertia_zz
                     - s_pitch * w_platform_y * p.platform_inertia_yy)
-                + p.platform_inertia_xx * t1284)
-            + ((c_a2_q1 * t1362 - s_a2_q1 * t1365) + (p.a2_mount_y * t1349 - p.a2_mount_z * t1353)))
-        + ((c_a1_q1 * t1370 - s_a1_q1 * t1373) + (p.a1_mount_y * t1350 - p.a1_mount_z * t1354));
-    let t1379 = -t39 + (-t40 + t41);
-    let t1380 = t850 + w_platform_z * p.a2_mount_z;
-    let t1381 = c_a2_q1 * t1379 + 2.0 * s_a2_q1 * t1380;
-    let t1382 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
-    let t1383 = s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1381 + p.a2_q1_com_z * t1382);
-    let t1384 = s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1381 + p.a2_q2_origin_z * t1382);
-    let t1385 = -t36 - (t35 + t37);
-    let t1386 = (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
+                + p.platform_inertia_xx * t1290)
+            + ((c_a2_q1 * t1368 - s_a2_q1 * t1371) + (p.a2_mount_y * t1355 - p.a2_mount_z * t1359)))
+        + ((c_a1_q1 * t1376 - s_a1_q1 * t1379) + (p.a1_mount_y * t1356 - p.a1_mount_z * t1360));
+    let t1385 = -t39 + (-t40 + t41);
+    let t1386 = t856 + w_platform_z * p.a2_mount_z;
+    let t1387 = c_a2_q1 * t1385 + 2.0 * s_a2_q1 * t1386;
+    let t1388 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
+    let t1389 = s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1387 + p.a2_q1_com_z * t1388);
+    let t1390 = s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1387 + p.a2_q2_origin_z * t1388);
+    let t1391 = -t36 - (t35 + t37);
+    let t1392 = (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
             - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z)
-        + t1385;
-    let t1387 = c_a2_q2 * t1384 - s_a2_q2 * t1386;
-    let t1388 = t1387
+        + t1391;
+    let t1393 = c_a2_q2 * t1390 - s_a2_q2 * t1392;
+    let t1394 = t1393
         + (-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
                 - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
-    let t1389 = s_a2_q2 * t1384 + c_a2_q2 * t1386;
-    let t1390 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
+    let t1395 = s_a2_q2 * t1390 + c_a2_q2 * t1392;
+    let t1396 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
             + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
-        + (t1389 - p.a2_q3_origin_x * t1382);
-    let t1391 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t72 - 2.0 * c_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t1388 - s_a2_q3 * t1390);
-    let t1392 = s_a2_q1 * c_a2_q2 * c_a2_q3 - s_a2_q1 * s_a2_q2 * s_a2_q3;
-    let t1393 = (w_a2_q3_z * p.a2_q3_com_x * t1392 + w_a2_q3_x * p.a2_q3_com_x * t72)
-        + ((s_a2_q3 * t1388 + c_a2_q3 * t1390) - p.a2_q3_com_x * t1382);
-    let t1394 = p.a2_q2_mass * ((-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+        + (t1395 - p.a2_q3_origin_x * t1388);
+    let t1397 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t72 - 2.0 * c_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
+        + (c_a2_q3 * t1394 - s_a2_q3 * t1396);
+    let t1398 = s_a2_q1 * c_a2_q2 * c_a2_q3 - s_a2_q1 * s_a2_q2 * s_a2_q3;
+    let t1399 = (w_a2_q3_z * p.a2_q3_com_x * t1398 + w_a2_q3_x * p.a2_q3_com_x * t72)
+        + ((s_a2_q3 * t1394 + c_a2_q3 * t1396) - p.a2_q3_com_x * t1388);
+    let t1400 = p.a2_q2_mass * ((-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
                 - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q2_com_x)
-            + t1387)
-        + (c_a2_q3 * p.a2_q3_mass * t1391 + s_a2_q3 * p.a2_q3_mass * t1393);
-    let t1395 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+            + t1393)
+        + (c_a2_q3 * p.a2_q3_mass * t1397 + s_a2_q3 * p.a2_q3_mass * t1399);
+    let t1401 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
             + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1389 - p.a2_q2_com_x * t1382);
-    let t1396 = c_a2_q3 * p.a2_q3_mass * t1393 - s_a2_q3 * p.a2_q3_mass * t1391;
-    let t1397 = p.a2_q2_mass * t1395 + t1396;
-    let t1398 = c_a2_q2 * t1394 + s_a2_q2 * t1397;
-    let t1399 = p.a2_q1_mass * t1383 + t1398;
-    let t1400 = 2.0 * c_a2_q1 * t1380 - s_a2_q1 * t1379;
-    let t1401 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
-    let t1402 = c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1400 - p.a2_q1_com_z * t1401);
-    let t1403 = c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1400 - p.a2_q2_origin_z * t1401);
-    let t1404 = s_a2_q1 * a2_q2_dot * c_a2_q2 + (t859 + s_a2_q2 * t1401);
-    let t1405 = (s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + c_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1403 + p.a2_q2_com_x * t1404);
-    let t1406 = a2_q3_dot * t1392
-        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t865 + c_a2_q2 * t1401)) + c_a2_q3 * t1404);
-    let t1407 = (w_a2_q3_y * p.a2_q3_com_x * t1392 + c_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
+        + (t1395 - p.a2_q2_com_x * t1388);
+    let t1402 = c_a2_q3 * p.a2_q3_mass * t1399 - s_a2_q3 * p.a2_q3_mass * t1397;
+    let t1403 = p.a2_q2_mass * t1401 + t1402;
+    let t1404 = c_a2_q2 * t1400 + s_a2_q2 * t1403;
+    let t1405 = p.a2_q1_mass * t1389 + t1404;
+    let t1406 = 2.0 * c_a2_q1 * t1386 - s_a2_q1 * t1385;
+    let t1407 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
+    let t1408 = c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1406 - p.a2_q1_com_z * t1407);
+    let t1409 = c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1406 - p.a2_q2_origin_z * t1407);
+    let t1410 = s_a2_q1 * a2_q2_dot * c_a2_q2 + (t865 + s_a2_q2 * t1407);
+    let t1411 = (s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + c_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
+        + (t1409 + p.a2_q2_com_x * t1410);
+    let t1412 = a2_q3_dot * t1398
+        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t871 + c_a2_q2 * t1407)) + c_a2_q3 * t1410);
+    let t1413 = (w_a2_q3_y * p.a2_q3_com_x * t1398 + c_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
         + (((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x
                         + c_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
-                    + (t1403 + p.a2_q3_origin_x * t1404))
-                + p.a2_q3_com_x * t1406);
-    let t1408 = p.a2_q2_mass * t1405 + p.a2_q3_mass * t1407;
-    let t1409 = p.a2_q1_mass * t1402 + t1408;
-    let t1410 = c_a2_q1 * t1399 - s_a2_q1 * t1409;
-    let t1411 = -t16 + (-t17 + t18);
-    let t1412 = t891 + w_platform_z * p.a1_mount_z;
-    let t1413 = c_a1_q1 * t1411 + 2.0 * s_a1_q1 * t1412;
-    let t1414 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
-    let t1415 = s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1413 + p.a1_q1_com_z * t1414);
-    let t1416 = s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1413 + p.a1_q2_origin_z * t1414);
-    let t1417 = -t13 - (t12 + t14);
-    let t1418 = (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
+                    + (t1409 + p.a2_q3_origin_x * t1410))
+                + p.a2_q3_com_x * t1412);
+    let t1414 = p.a2_q2_mass * t1411 + p.a2_q3_mass * t1413;
+    let t1415 = p.a2_q1_mass * t1408 + t1414;
+    let t1416 = c_a2_q1 * t1405 - s_a2_q1 * t1415;
+    let t1417 = -t16 + (-t17 + t18);
+    let t1418 = t897 + w_platform_z * p.a1_mount_z;
+    let t1419 = c_a1_q1 * t1417 + 2.0 * s_a1_q1 * t1418;
+    let t1420 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
+    let t1421 = s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1419 + p.a1_q1_com_z * t1420);
+    let t1422 = s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1419 + p.a1_q2_origin_z * t1420);
+    let t1423 = -t13 - (t12 + t14);
+    let t1424 = (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
             - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z)
-        + t1417;
-    let t1419 = c_a1_q2 * t1416 - s_a1_q2 * t1418;
-    let t1420 = t1419
+        + t1423;
+    let t1425 = c_a1_q2 * t1422 - s_a1_q2 * t1424;
+    let t1426 = t1425
         + (-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
                 - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
-    let t1421 = s_a1_q2 * t1416 + c_a1_q2 * t1418;
-    let t1422 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
+    let t1427 = s_a1_q2 * t1422 + c_a1_q2 * t1424;
+    let t1428 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
             + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
-        + (t1421 - p.a1_q3_origin_x * t1414);
-    let t1423 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t73 - 2.0 * c_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t1420 - s_a1_q3 * t1422);
-    let t1424 = s_a1_q1 * c_a1_q2 * c_a1_q3 - s_a1_q1 * s_a1_q2 * s_a1_q3;
-    let t1425 = (w_a1_q3_z * p.a1_q3_com_x * t1424 + w_a1_q3_x * p.a1_q3_com_x * t73)
-        + ((s_a1_q3 * t1420 + c_a1_q3 * t1422) - p.a1_q3_com_x * t1414);
-    let t1426 = p.a1_q2_mass * ((-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+        + (t1427 - p.a1_q3_origin_x * t1420);
+    let t1429 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t73 - 2.0 * c_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
+        + (c_a1_q3 * t1426 - s_a1_q3 * t1428);
+    let t1430 = s_a1_q1 * c_a1_q2 * c_a1_q3 - s_a1_q1 * s_a1_q2 * s_a1_q3;
+    let t1431 = (w_a1_q3_z * p.a1_q3_com_x * t1430 + w_a1_q3_x * p.a1_q3_com_x * t73)
+        + ((s_a1_q3 * t1426 + c_a1_q3 * t1428) - p.a1_q3_com_x * t1420);
+    let t1432 = p.a1_q2_mass * ((-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
                 - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q2_com_x)
-            + t1419)
-        + (c_a1_q3 * p.a1_q3_mass * t1423 + s_a1_q3 * p.a1_q3_mass * t1425);
-    let t1427 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+            + t1425)
+        + (c_a1_q3 * p.a1_q3_mass * t1429 + s_a1_q3 * p.a1_q3_mass * t1431);
+    let t1433 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
             + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1421 - p.a1_q2_com_x * t1414);
-    let t1428 = c_a1_q3 * p.a1_q3_mass * t1425 - s_a1_q3 * p.a1_q3_mass * t1423;
-    let t1429 = p.a1_q2_mass * t1427 + t1428;
-    let t1430 = c_a1_q2 * t1426 + s_a1_q2 * t1429;
-    let t1431 = p.a1_q1_mass * t1415 + t1430;
-    let t1432 = 2.0 * c_a1_q1 * t1412 - s_a1_q1 * t1411;
-    let t1433 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
-    let t1434 = c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1432 - p.a1_q1_com_z * t1433);
-    let t1435 = c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1432 - p.a1_q2_origin_z * t1433);
-    let t1436 = s_a1_q1 * a1_q2_dot * c_a1_q2 + (t898 + s_a1_q2 * t1433);
-    let t1437 = (s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + c_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1435 + p.a1_q2_com_x * t1436);
-    let t1438 = a1_q3_dot * t1424
-        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t904 + c_a1_q2 * t1433)) + c_a1_q3 * t1436);
-    let t1439 = (w_a1_q3_y * p.a1_q3_com_x * t1424 + c_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
+        + (t1427 - p.a1_q2_com_x * t1420);
+    let t1434 = c_a1_q3 * p.a1_q3_mass * t1431 - s_a1_q3 * p.a1_q3_mass * t1429;
+    let t1435 = p.a1_q2_mass * t1433 + t1434;
+    let t1436 = c_a1_q2 * t1432 + s_a1_q2 * t1435;
+    let t1437 = p.a1_q1_mass * t1421 + t1436;
+    let t1438 = 2.0 * c_a1_q1 * t1418 - s_a1_q1 * t1417;
+    let t1439 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
+    let t1440 = c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1438 - p.a1_q1_com_z * t1439);
+    let t1441 = c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1438 - p.a1_q2_origin_z * t1439);
+    let t1442 = s_a1_q1 * a1_q2_dot * c_a1_q2 + (t904 + s_a1_q2 * t1439);
+    let t1443 = (s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + c_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
+        + (t1441 + p.a1_q2_com_x * t1442);
+    let t1444 = a1_q3_dot * t1430
+        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t910 + c_a1_q2 * t1439)) + c_a1_q3 * t1442);
+    let t1445 = (w_a1_q3_y * p.a1_q3_com_x * t1430 + c_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
         + (((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x
                         + c_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
-                    + (t1435 + p.a1_q3_origin_x * t1436))
-                + p.a1_q3_com_x * t1438);
-    let t1440 = p.a1_q2_mass * t1437 + p.a1_q3_mass * t1439;
-    let t1441 = p.a1_q1_mass * t1434 + t1440;
-    let t1442 = c_a1_q1 * t1431 - s_a1_q1 * t1441;
-    let t1443 = t1410 + t1442;
-    let t1444 = p.a2_q1_mass * (t1385
+                    + (t1441 + p.a1_q3_origin_x * t1442))
+                + p.a1_q3_com_x * t1444);
+    let t1446 = p.a1_q2_mass * t1443 + p.a1_q3_mass * t1445;
+    let t1447 = p.a1_q1_mass * t1440 + t1446;
+    let t1448 = c_a1_q1 * t1437 - s_a1_q1 * t1447;
+    let t1449 = t1416 + t1448;
+    let t1450 = p.a2_q1_mass * (t1391
             + (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q1_com_z
                     - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t1397 - s_a2_q2 * t1394);
-    let t1445 = p.a1_q1_mass * (t1417
+        + (c_a2_q2 * t1403 - s_a2_q2 * t1400);
+    let t1451 = p.a1_q1_mass * (t1423
             + (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q1_com_z
                     - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t1429 - s_a1_q2 * t1426);
-    let t1446 = t1444 + t1445;
-    let t1447 = c_pitch * t1443 + s_pitch * t1446;
-    let t1448 = s_a2_q1 * t1399 + c_a2_q1 * t1409;
-    let t1449 = s_a1_q1 * t1431 + c_a1_q1 * t1441;
-    let t1450 = t1448 + t1449;
-    let t1451 = c_pitch * t1446 - s_pitch * t1443;
-    let t1452 = c_roll * t1450 - s_roll * t1451;
-    let t1453 = (w_a2_q3_y * p.a2_q3_inertia_zz * t72 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
+        + (c_a1_q2 * t1435 - s_a1_q2 * t1432);
+    let t1452 = t1450 + t1451;
+    let t1453 = c_pitch * t1449 + s_pitch * t1452;
+    let t1454 = s_a2_q1 * t1405 + c_a2_q1 * t1415;
+    let t1455 = s_a1_q1 * t1437 + c_a1_q1 * t1447;
+    let t1456 = t1454 + t1455;
+    let t1457 = c_pitch * t1452 - s_pitch * t1449;
+    let t1458 = c_roll * t1456 - s_roll * t1457;
+    let t1459 = (w_a2_q3_y * p.a2_q3_inertia_zz * t72 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
         - (w_a2_q3_y * p.a2_q3_inertia_yy * t72 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
-    let t1454 = p.a2_q3_mass * p.a2_q3_com_x * t1407
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1392 + c_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
-                + p.a2_q3_inertia_zz * t1406);
-    let t1455 = ((s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
+    let t1460 = p.a2_q3_mass * p.a2_q3_com_x * t1413
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1398 + c_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
+                + p.a2_q3_inertia_zz * t1412);
+    let t1461 = ((s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
                 + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
             - (s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
                     + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
-        + (c_a2_q3 * t1453 + s_a2_q3 * t1454);
-    let t1456 = (p.a2_q2_mass * p.a2_q2_com_x * t1405
+        + (c_a2_q3 * t1459 + s_a2_q3 * t1460);
+    let t1462 = (p.a2_q2_mass * p.a2_q2_com_x * t1411
             + ((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
                         + c_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
-                    + p.a2_q2_inertia_zz * t1404))
-        + ((-s_a2_q3 * t1453 + c_a2_q3 * t1454) + p.a2_q3_origin_x * p.a2_q3_mass * t1407);
-    let t1457 = (-p.a2_q1_mass * p.a2_q1_com_z * t1402
-            + (-c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t1401))
-        + ((c_a2_q2 * t1455 + s_a2_q2 * t1456) - p.a2_q2_origin_z * t1408);
-    let t1458 = -p.a2_q3_mass * p.a2_q3_com_x * t1393
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1392 + w_a2_q3_x * p.a2_q3_inertia_zz * t72)
-                + p.a2_q3_inertia_yy * t1382);
-    let t1459 = (-p.a2_q2_mass * p.a2_q2_com_x * t1395
+                    + p.a2_q2_inertia_zz * t1410))
+        + ((-s_a2_q3 * t1459 + c_a2_q3 * t1460) + p.a2_q3_origin_x * p.a2_q3_mass * t1413);
+    let t1463 = (-p.a2_q1_mass * p.a2_q1_com_z * t1408
+            + (-c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t1407))
+        + ((c_a2_q2 * t1461 + s_a2_q2 * t1462) - p.a2_q2_origin_z * t1414);
+    let t1464 = -p.a2_q3_mass * p.a2_q3_com_x * t1399
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1398 + w_a2_q3_x * p.a2_q3_inertia_zz * t72)
+                + p.a2_q3_inertia_yy * t1388);
+    let t1465 = (-p.a2_q2_mass * p.a2_q2_com_x * t1401
             + (-(s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
                         + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
-                    + p.a2_q2_inertia_yy * t1382))
-        + (t1458 - p.a2_q3_origin_x * t1396);
-    let t1460 = (p.a2_q1_mass * p.a2_q1_com_z * t1383
-            + (s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1382))
-        + (t1459 + p.a2_q2_origin_z * t1398);
-    let t1461 = (w_a1_q3_y * p.a1_q3_inertia_zz * t73 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
+                    + p.a2_q2_inertia_yy * t1388))
+        + (t1464 - p.a2_q3_origin_x * t1402);
+    let t1466 = (p.a2_q1_mass * p.a2_q1_com_z * t1389
+            + (s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1388))
+        + (t1465 + p.a2_q2_origin_z * t1404);
+    let t1467 = (w_a1_q3_y * p.a1_q3_inertia_zz * t73 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
         - (w_a1_q3_y * p.a1_q3_inertia_yy * t73 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
-    let t1462 = p.a1_q3_mass * p.a1_q3_com_x * t1439
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1424 + c_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
-                + p.a1_q3_inertia_zz * t1438);
-    let t1463 = ((s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
+    let t1468 = p.a1_q3_mass * p.a1_q3_com_x * t1445
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1430 + c_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
+                + p.a1_q3_inertia_zz * t1444);
+    let t1469 = ((s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
                 + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
             - (s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
                     + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
-        + (c_a1_q3 * t1461 + s_a1_q3 * t1462);
-    let t1464 = (p.a1_q2_mass * p.a1_q2_com_x * t1437
+        + (c_a1_q3 * t1467 + s_a1_q3 * t1468);
+    let t1470 = (p.a1_q2_mass * p.a1_q2_com_x * t1443
             + ((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
                         + c_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
-                    + p.a1_q2_inertia_zz * t1436))
-        + ((-s_a1_q3 * t1461 + c_a1_q3 * t1462) + p.a1_q3_origin_x * p.a1_q3_mass * t1439);
-    let t1465 = (-p.a1_q1_mass * p.a1_q1_com_z * t1434
-            + (-c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t1433))
-        + ((c_a1_q2 * t1463 + s_a1_q2 * t1464) - p.a1_q2_origin_z * t1440);
-    let t1466 = -p.a1_q3_mass * p.a1_q3_com_x * t1425
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1424 + w_a1_q3_x * p.a1_q3_inertia_zz * t73)
-                + p.a1_q3_inertia_yy * t1414);
-    let t1467 = (-p.a1_q2_mass * p.a1_q2_com_x * t1427
+                    + p.a1_q2_inertia_zz * t1442))
+        + ((-s_a1_q3 * t1467 + c_a1_q3 * t1468) + p.a1_q3_origin_x * p.a1_q3_mass * t1445);
+    let t1471 = (-p.a1_q1_mass * p.a1_q1_com_z * t1440
+            + (-c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t1439))
+        + ((c_a1_q2 * t1469 + s_a1_q2 * t1470) - p.a1_q2_origin_z * t1446);
+    let t1472 = -p.a1_q3_mass * p.a1_q3_com_x * t1431
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1430 + w_a1_q3_x * p.a1_q3_inertia_zz * t73)
+                + p.a1_q3_inertia_yy * t1420);
+    let t1473 = (-p.a1_q2_mass * p.a1_q2_com_x * t1433
             + (-(s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
                         + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
-                    + p.a1_q2_inertia_yy * t1414))
-        + (t1466 - p.a1_q3_origin_x * t1428);
-    let t1468 = (p.a1_q1_mass * p.a1_q1_com_z * t1415
-            + (s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t1414))
-        + (t1467 + p.a1_q2_origin_z * t1430);
-    let t1469 = ((s_a2_q1 * t1457 + c_a2_q1 * t1460) + (p.a2_mount_z * t1410 - p.a2_mount_x * t1444))
-        + ((s_a1_q1 * t1465 + c_a1_q1 * t1468) + (p.a1_mount_z * t1442 - p.a1_mount_x * t1445));
-    let t1470 = ((s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
+                    + p.a1_q2_inertia_yy * t1420))
+        + (t1472 - p.a1_q3_origin_x * t1434);
+    let t1474 = (p.a1_q1_mass * p.a1_q1_com_z * t1421
+            + (s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t1420))
+        + (t1473 + p.a1_q2_origin_z * t1436);
+    let t1475 = ((s_a2_q1 * t1463 + c_a2_q1 * t1466) + (p.a2_mount_z * t1416 - p.a2_mount_x * t1450))
+        + ((s_a1_q1 * t1471 + c_a1_q1 * t1474) + (p.a1_mount_z * t1448 - p.a1_mount_x * t1451));
+    let t1476 = ((s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
                 + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
             - (s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
-        + (c_a2_q2 * t1456 - s_a2_q2 * t1455);
-    let t1471 = ((s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
+        + (c_a2_q2 * t1462 - s_a2_q2 * t1461);
+    let t1477 = ((s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
                 + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
             - (s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
-        + (c_a1_q2 * t1464 - s_a1_q2 * t1463);
-    let t1472 = ((w_platform_x * p.platform_inertia_zz
+        + (c_a1_q2 * t1470 - s_a1_q2 * t1469);
+    let t1478 = ((w_platform_x * p.platform_inertia_zz
                 + (-w_platform_x * p.platform_inertia_xx + w_platform_x * p.platform_inertia_yy))
-            + (t1470 + (p.a2_mount_x * t1448 - p.a2_mount_y * t1410)))
-        + (t1471 + (p.a1_mount_x * t1449 - p.a1_mount_y * t1442));
-    let t1473 = ((-w_platform_z * p.platform_inertia_xx
+            + (t1476 + (p.a2_mount_x * t1454 - p.a2_mount_y * t1416)))
+        + (t1477 + (p.a1_mount_x * t1455 - p.a1_mount_y * t1448));
+    let t1479 = ((-w_platform_z * p.platform_inertia_xx
                 + (w_platform_z * p.platform_inertia_zz - w_platform_z * p.platform_inertia_yy))
-            + ((c_a2_q1 * t1457 - s_a2_q1 * t1460) + (p.a2_mount_y * t1444 - p.a2_mount_z * t1448)))
-        + ((c_a1_q1 * t1465 - s_a1_q1 * t1468) + (p.a1_mount_y * t1445 - p.a1_mount_z * t1449));
-    let t1474 = c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x;
-    let t1475 = (c_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x - s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x)
+            + ((c_a2_q1 * t1463 - s_a2_q1 * t1466) + (p.a2_mount_y * t1450 - p.a2_mount_z * t1454)))
+        + ((c_a1_q1 * t1471 - s_a1_q1 * t1474) + (p.a1_mount_y * t1451 - p.a1_mount_z * t1455));
+    let t1480 = c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x;
+    let t1481 = (c_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x - s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x)
         + w_a1_q1_x * p.a1_q3_origin_x;
-    let t1476 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t74 + (-2.0 * c_a1_q3 * t1474 - s_a1_q3 * t1475);
-    let t1477 = -c_a1_q2 * s_a1_q3 - s_a1_q2 * c_a1_q3;
-    let t1478 = (w_a1_q3_z * p.a1_q3_com_x * t1477 + w_a1_q3_x * p.a1_q3_com_x * t74)
-        + ((-2.0 * s_a1_q3 * t1474 + c_a1_q3 * t1475) + w_a1_q1_x * p.a1_q3_com_x);
-    let t1479 = -2.0 * p.a1_q2_mass * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-        + (c_a1_q3 * p.a1_q3_mass * t1476 + s_a1_q3 * p.a1_q3_mass * t1478);
-    let t1480 = (c_a1_q2 * w_a1_q2_x * p.a1_q2_com_x - s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x)
+    let t1482 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t74 + (-2.0 * c_a1_q3 * t1480 - s_a1_q3 * t1481);
+    let t1483 = -c_a1_q2 * s_a1_q3 - s_a1_q2 * c_a1_q3;
+    let t1484 = (w_a1_q3_z * p.a1_q3_com_x * t1483 + w_a1_q3_x * p.a1_q3_com_x * t74)
+        + ((-2.0 * s_a1_q3 * t1480 + c_a1_q3 * t1481) + w_a1_q1_x * p.a1_q3_com_x);
+    let t1485 = -2.0 * p.a1_q2_mass * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+        + (c_a1_q3 * p.a1_q3_mass * t1482 + s_a1_q3 * p.a1_q3_mass * t1484);
+    let t1486 = (c_a1_q2 * w_a1_q2_x * p.a1_q2_com_x - s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x)
         + w_a1_q1_x * p.a1_q2_com_x;
-    let t1481 = c_a1_q3 * p.a1_q3_mass * t1478 - s_a1_q3 * p.a1_q3_mass * t1476;
-    let t1482 = p.a1_q2_mass * t1480 + t1481;
-    let t1483 = c_a1_q2 * t1479 + s_a1_q2 * t1482;
-    let t1484 = w_a1_q1_y * s_a1_q2 - a1_q2_dot * s_a1_q2;
-    let t1485 = -s_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + p.a1_q2_com_x * t1484;
-    let t1486 = a1_q3_dot * t1477
-        + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + w_a1_q1_y * c_a1_q2) + c_a1_q3 * t1484);
-    let t1487 = w_a1_q3_y * p.a1_q3_com_x * t1477
-        + ((-s_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x + p.a1_q3_origin_x * t1484)
-                + p.a1_q3_com_x * t1486);
-    let t1488 = p.a1_q2_mass * t1485 + p.a1_q3_mass * t1487;
-    let t1489 = c_a1_q1 * t1483 - s_a1_q1 * t1488;
-    let t1490 = c_a1_q2 * t1482 - s_a1_q2 * t1479;
-    let t1491 = c_pitch * t1489 + s_pitch * t1490;
-    let t1492 = s_a1_q1 * t1483 + c_a1_q1 * t1488;
-    let t1493 = c_pitch * t1490 - s_pitch * t1489;
-    let t1494 = c_roll * t1492 - s_roll * t1493;
-    let t1495 = w_a1_q3_y * p.a1_q3_inertia_zz * t74 - w_a1_q3_y * p.a1_q3_inertia_yy * t74;
-    let t1496 = p.a1_q3_mass * p.a1_q3_com_x * t1487
-        + (w_a1_q3_y * p.a1_q3_inertia_yy * t1477 + p.a1_q3_inertia_zz * t1486);
-    let t1497 = (c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz - c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t1495 + s_a1_q3 * t1496);
-    let t1498 = (p.a1_q2_mass * p.a1_q2_com_x * t1485
-            + (-s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t1484))
-        + ((-s_a1_q3 * t1495 + c_a1_q3 * t1496) + p.a1_q3_origin_x * p.a1_q3_mass * t1487);
-    let t1499 = (-w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_y * p.a1_q1_inertia_xx)
-        + ((c_a1_q2 * t1497 + s_a1_q2 * t1498) - p.a1_q2_origin_z * t1488);
-    let t1500 = -p.a1_q3_mass * p.a1_q3_com_x * t1478
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1477 + w_a1_q3_x * p.a1_q3_inertia_zz * t74)
+    let t1487 = c_a1_q3 * p.a1_q3_mass * t1484 - s_a1_q3 * p.a1_q3_mass * t1482;
+    let t1488 = p.a1_q2_mass * t1486 + t1487;
+    let t1489 = c_a1_q2 * t1485 + s_a1_q2 * t1488;
+    let t1490 = w_a1_q1_y * s_a1_q2 - a1_q2_dot * s_a1_q2;
+    let t1491 = -s_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + p.a1_q2_com_x * t1490;
+    let t1492 = a1_q3_dot * t1483
+        + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + w_a1_q1_y * c_a1_q2) + c_a1_q3 * t1490);
+    let t1493 = w_a1_q3_y * p.a1_q3_com_x * t1483
+        + ((-s_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x + p.a1_q3_origin_x * t1490)
+                + p.a1_q3_com_x * t1492);
+    let t1494 = p.a1_q2_mass * t1491 + p.a1_q3_mass * t1493;
+    let t1495 = c_a1_q1 * t1489 - s_a1_q1 * t1494;
+    let t1496 = c_a1_q2 * t1488 - s_a1_q2 * t1485;
+    let t1497 = c_pitch * t1495 + s_pitch * t1496;
+    let t1498 = s_a1_q1 * t1489 + c_a1_q1 * t1494;
+    let t1499 = c_pitch * t1496 - s_pitch * t1495;
+    let t1500 = c_roll * t1498 - s_roll * t1499;
+    let t1501 = w_a1_q3_y * p.a1_q3_inertia_zz * t74 - w_a1_q3_y * p.a1_q3_inertia_yy * t74;
+    let t1502 = p.a1_q3_mass * p.a1_q3_com_x * t1493
+        + (w_a1_q3_y * p.a1_q3_inertia_yy * t1483 + p.a1_q3_inertia_zz * t1492);
+    let t1503 = (c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz - c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy)
+        + (c_a1_q3 * t1501 + s_a1_q3 * t1502);
+    let t1504 = (p.a1_q2_mass * p.a1_q2_com_x * t1491
+            + (-s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t1490))
+        + ((-s_a1_q3 * t1501 + c_a1_q3 * t1502) + p.a1_q3_origin_x * p.a1_q3_mass * t1493);
+    let t1505 = (-w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_y * p.a1_q1_inertia_xx)
+        + ((c_a1_q2 * t1503 + s_a1_q2 * t1504) - p.a1_q2_origin_z * t1494);
+    let t1506 = -p.a1_q3_mass * p.a1_q3_com_x * t1484
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1483 + w_a1_q3_x * p.a1_q3_inertia_zz * t74)
                 - w_a1_q1_x * p.a1_q3_inertia_yy);
-    let t1501 = (-p.a1_q2_mass * p.a1_q2_com_x * t1480
+    let t1507 = (-p.a1_q2_mass * p.a1_q2_com_x * t1486
             + (-(c_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz
                         - s_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz)
                     - w_a1_q1_x * p.a1_q2_inertia_yy))
-        + (t1500 - p.a1_q3_origin_x * t1481);
-    let t1502 = (w_a1_q1_x * p.a1_q1_inertia_xx - w_a1_q1_x * p.a1_q1_inertia_yy)
-        + (t1501 + p.a1_q2_origin_z * t1483);
-    let t1503 = (s_a1_q1 * t1499 + c_a1_q1 * t1502) + (p.a1_mount_z * t1489 - p.a1_mount_x * t1490);
-    let t1504 = c_a1_q2 * t1498 - s_a1_q2 * t1497;
-    let t1505 = t1504 + (p.a1_mount_x * t1492 - p.a1_mount_y * t1489);
-    let t1506 = (c_a1_q1 * t1499 - s_a1_q1 * t1502) + (p.a1_mount_y * t1490 - p.a1_mount_z * t1492);
-    let t1507 = -2.0 * w_a1_q3_y * p.a1_q3_com_x - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * c_a1_q3;
-    let t1508 = w_a1_q2_y * p.a1_q3_origin_x * s_a1_q3;
-    let t1509 = -2.0 * w_a1_q2_y * p.a1_q2_mass * p.a1_q2_com_x
-        + (c_a1_q3 * p.a1_q3_mass * t1507 - 2.0 * s_a1_q3 * p.a1_q3_mass * t1508);
-    let t1510 = -2.0 * c_a1_q3 * p.a1_q3_mass * t1508 - s_a1_q3 * p.a1_q3_mass * t1507;
-    let t1511 = c_a1_q2 * t1509 + s_a1_q2 * t1510;
-    let t1512 = t762 + (2.0 * w_a1_q2_x * p.a1_q3_origin_x + t762);
-    let t1513 = 2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x + p.a1_q3_mass * t1512;
-    let t1514 = c_a1_q1 * t1511 - s_a1_q1 * t1513;
-    let t1515 = c_a1_q2 * t1510 - s_a1_q2 * t1509;
-    let t1516 = c_pitch * t1514 + s_pitch * t1515;
-    let t1517 = s_a1_q1 * t1511 + c_a1_q1 * t1513;
-    let t1518 = c_pitch * t1515 - s_pitch * t1514;
-    let t1519 = c_roll * t1517 - s_roll * t1518;
-    let t1520 = w_a1_q3_z * p.a1_q3_inertia_zz - w_a1_q3_z * p.a1_q3_inertia_yy;
-    let t1521 = c_a1_q3 * t1520;
-    let t1522 = w_a1_q3_x * p.a1_q3_inertia_yy + w_a1_q3_x * p.a1_q3_inertia_zz;
-    let t1523 = p.a1_q3_mass * p.a1_q3_com_x * t1512 + t1522;
-    let t1524 = (w_a1_q2_z * p.a1_q2_inertia_zz - w_a1_q2_z * p.a1_q2_inertia_yy)
-        + (t1521 + s_a1_q3 * t1523);
-    let t1525 = s_a1_q3 * t1520;
-    let t1526 = (2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
+        + (t1506 - p.a1_q3_origin_x * t1487);
+    let t1508 = (w_a1_q1_x * p.a1_q1_inertia_xx - w_a1_q1_x * p.a1_q1_inertia_yy)
+        + (t1507 + p.a1_q2_origin_z * t1489);
+    let t1509 = (s_a1_q1 * t1505 + c_a1_q1 * t1508) + (p.a1_mount_z * t1495 - p.a1_mount_x * t1496);
+    let t1510 = c_a1_q2 * t1504 - s_a1_q2 * t1503;
+    let t1511 = t1510 + (p.a1_mount_x * t1498 - p.a1_mount_y * t1495);
+    let t1512 = (c_a1_q1 * t1505 - s_a1_q1 * t1508) + (p.a1_mount_y * t1496 - p.a1_mount_z * t1498);
+    let t1513 = -2.0 * w_a1_q3_y * p.a1_q3_com_x - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * c_a1_q3;
+    let t1514 = w_a1_q2_y * p.a1_q3_origin_x * s_a1_q3;
+    let t1515 = -2.0 * w_a1_q2_y * p.a1_q2_mass * p.a1_q2_com_x
+        + (c_a1_q3 * p.a1_q3_mass * t1513 - 2.0 * s_a1_q3 * p.a1_q3_mass * t1514);
+    let t1516 = -2.0 * c_a1_q3 * p.a1_q3_mass * t1514 - s_a1_q3 * p.a1_q3_mass * t1513;
+    let t1517 = c_a1_q2 * t1515 + s_a1_q2 * t1516;
+    let t1518 = t768 + (2.0 * w_a1_q2_x * p.a1_q3_origin_x + t768);
+    let t1519 = 2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x + p.a1_q3_mass * t1518;
+    let t1520 = c_a1_q1 * t1517 - s_a1_q1 * t1519;
+    let t1521 = c_a1_q2 * t1516 - s_a1_q2 * t1515;
+    let t1522 = c_pitch * t1520 + s_pitch * t1521;
+    let t1523 = s_a1_q1 * t1517 + c_a1_q1 * t1519;
+    let t1524 = c_pitch * t1521 - s_pitch * t1520;
+    let t1525 = c_roll * t1523 - s_roll * t1524;
+    let t1526 = w_a1_q3_z * p.a1_q3_inertia_zz - w_a1_q3_z * p.a1_q3_inertia_yy;
+    let t1527 = c_a1_q3 * t1526;
+    let t1528 = w_a1_q3_x * p.a1_q3_inertia_yy + w_a1_q3_x * p.a1_q3_inertia_zz;
+    let t1529 = p.a1_q3_mass * p.a1_q3_com_x * t1518 + t1528;
+    let t1530 = (w_a1_q2_z * p.a1_q2_inertia_zz - w_a1_q2_z * p.a1_q2_inertia_yy)
+        + (t1527 + s_a1_q3 * t1529);
+    let t1531 = s_a1_q3 * t1526;
+    let t1532 = (2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
             + (w_a1_q2_x * p.a1_q2_inertia_yy + w_a1_q2_x * p.a1_q2_inertia_zz))
-        + ((-t1525 + c_a1_q3 * t1523) + p.a1_q3_origin_x * p.a1_q3_mass * t1512);
-    let t1527 = (c_a1_q2 * t1524 + s_a1_q2 * t1526) - p.a1_q2_origin_z * t1513;
-    let t1528 = 2.0 * p.a1_q3_mass * p.a1_q3_com_x * t1508;
-    let t1529 = t1528 - p.a1_q3_origin_x * t1510;
-    let t1530 = t1529 + p.a1_q2_origin_z * t1511;
-    let t1531 = (s_a1_q1 * t1527 + c_a1_q1 * t1530) + (p.a1_mount_z * t1514 - p.a1_mount_x * t1515);
-    let t1532 = c_a1_q2 * t1526 - s_a1_q2 * t1524;
-    let t1533 = t1532 + (p.a1_mount_x * t1517 - p.a1_mount_y * t1514);
-    let t1534 = (c_a1_q1 * t1527 - s_a1_q1 * t1530) + (p.a1_mount_y * t1515 - p.a1_mount_z * t1517);
-    let t1535 = c_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1536 = s_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1537 = -2.0 * c_a1_q2 * t1535 + 2.0 * s_a1_q2 * t1536;
-    let t1538 = w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1539 = c_a1_q1 * t1537 - 2.0 * s_a1_q1 * t1538;
-    let t1540 = 2.0 * c_a1_q2 * t1536 + 2.0 * s_a1_q2 * t1535;
-    let t1541 = c_pitch * t1539 + s_pitch * t1540;
-    let t1542 = s_a1_q1 * t1537 + 2.0 * c_a1_q1 * t1538;
-    let t1543 = c_pitch * t1540 - s_pitch * t1539;
-    let t1544 = c_roll * t1542 - s_roll * t1543;
-    let t1545 = t1522 + 2.0 * w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t1546 = t1521 + s_a1_q3 * t1545;
-    let t1547 = (-t1525 + c_a1_q3 * t1545)
+        + ((-t1531 + c_a1_q3 * t1529) + p.a1_q3_origin_x * p.a1_q3_mass * t1518);
+    let t1533 = (c_a1_q2 * t1530 + s_a1_q2 * t1532) - p.a1_q2_origin_z * t1519;
+    let t1534 = 2.0 * p.a1_q3_mass * p.a1_q3_com_x * t1514;
+    let t1535 = t1534 - p.a1_q3_origin_x * t1516;
+    let t1536 = t1535 + p.a1_q2_origin_z * t1517;
+    let t1537 = (s_a1_q1 * t1533 + c_a1_q1 * t1536) + (p.a1_mount_z * t1520 - p.a1_mount_x * t1521);
+    let t1538 = c_a1_q2 * t1532 - s_a1_q2 * t1530;
+    let t1539 = t1538 + (p.a1_mount_x * t1523 - p.a1_mount_y * t1520);
+    let t1540 = (c_a1_q1 * t1533 - s_a1_q1 * t1536) + (p.a1_mount_y * t1521 - p.a1_mount_z * t1523);
+    let t1541 = c_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
+    let t1542 = s_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
+    let t1543 = -2.0 * c_a1_q2 * t1541 + 2.0 * s_a1_q2 * t1542;
+    let t1544 = w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x;
+    let t1545 = c_a1_q1 * t1543 - 2.0 * s_a1_q1 * t1544;
+    let t1546 = 2.0 * c_a1_q2 * t1542 + 2.0 * s_a1_q2 * t1541;
+    let t1547 = c_pitch * t1545 + s_pitch * t1546;
+    let t1548 = s_a1_q1 * t1543 + 2.0 * c_a1_q1 * t1544;
+    let t1549 = c_pitch * t1546 - s_pitch * t1545;
+    let t1550 = c_roll * t1548 - s_roll * t1549;
+    let t1551 = t1528 + 2.0 * w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
+    let t1552 = t1527 + s_a1_q3 * t1551;
+    let t1553 = (-t1531 + c_a1_q3 * t1551)
         + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1548 = (c_a1_q2 * t1546 + s_a1_q2 * t1547) - 2.0 * p.a1_q2_origin_z * t1538;
-    let t1549 = -2.0 * p.a1_q3_origin_x * t1536 + p.a1_q2_origin_z * t1537;
-    let t1550 = (s_a1_q1 * t1548 + c_a1_q1 * t1549) + (p.a1_mount_z * t1539 - p.a1_mount_x * t1540);
-    let t1551 = c_a1_q2 * t1547 - s_a1_q2 * t1546;
-    let t1552 = t1551 + (p.a1_mount_x * t1542 - p.a1_mount_y * t1539);
-    let t1553 = (c_a1_q1 * t1548 - s_a1_q1 * t1549) + (p.a1_mount_y * t1540 - p.a1_mount_z * t1542);
-    let t1554 = c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x;
-    let t1555 = (c_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x - s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x)
+    let t1554 = (c_a1_q2 * t1552 + s_a1_q2 * t1553) - 2.0 * p.a1_q2_origin_z * t1544;
+    let t1555 = -2.0 * p.a1_q3_origin_x * t1542 + p.a1_q2_origin_z * t1543;
+    let t1556 = (s_a1_q1 * t1554 + c_a1_q1 * t1555) + (p.a1_mount_z * t1545 - p.a1_mount_x * t1546);
+    let t1557 = c_a1_q2 * t1553 - s_a1_q2 * t1552;
+    let t1558 = t1557 + (p.a1_mount_x * t1548 - p.a1_mount_y * t1545);
+    let t1559 = (c_a1_q1 * t1554 - s_a1_q1 * t1555) + (p.a1_mount_y * t1546 - p.a1_mount_z * t1548);
+    let t1560 = c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x;
+    let t1561 = (c_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x - s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x)
         + w_a2_q1_x * p.a2_q3_origin_x;
-    let t1556 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t90 + (-2.0 * c_a2_q3 * t1554 - s_a2_q3 * t1555);
-    let t1557 = -c_a2_q2 * s_a2_q3 - s_a2_q2 * c_a2_q3;
-    let t1558 = (w_a2_q3_z * p.a2_q3_com_x * t1557 + w_a2_q3_x * p.a2_q3_com_x * t90)
-        + ((-2.0 * s_a2_q3 * t1554 + c_a2_q3 * t1555) + w_a2_q1_x * p.a2_q3_com_x);
-    let t1559 = -2.0 * p.a2_q2_mass * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-        + (c_a2_q3 * p.a2_q3_mass * t1556 + s_a2_q3 * p.a2_q3_mass * t1558);
-    let t1560 = (c_a2_q2 * w_a2_q2_x * p.a2_q2_com_x - s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x)
+    let t1562 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t91 + (-2.0 * c_a2_q3 * t1560 - s_a2_q3 * t1561);
+    let t1563 = -c_a2_q2 * s_a2_q3 - s_a2_q2 * c_a2_q3;
+    let t1564 = (w_a2_q3_z * p.a2_q3_com_x * t1563 + w_a2_q3_x * p.a2_q3_com_x * t91)
+        + ((-2.0 * s_a2_q3 * t1560 + c_a2_q3 * t1561) + w_a2_q1_x * p.a2_q3_com_x);
+    let t1565 = -2.0 * p.a2_q2_mass * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+        + (c_a2_q3 * p.a2_q3_mass * t1562 + s_a2_q3 * p.a2_q3_mass * t1564);
+    let t1566 = (c_a2_q2 * w_a2_q2_x * p.a2_q2_com_x - s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x)
         + w_a2_q1_x * p.a2_q2_com_x;
-    let t1561 = c_a2_q3 * p.a2_q3_mass * t1558 - s_a2_q3 * p.a2_q3_mass * t1556;
-    let t1562 = p.a2_q2_mass * t1560 + t1561;
-    let t1563 = c_a2_q2 * t1559 + s_a2_q2 * t1562;
-    let t1564 = w_a2_q1_y * s_a2_q2 - a2_q2_dot * s_a2_q2;
-    let t1565 = -s_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + p.a2_q2_com_x * t1564;
-    let t1566 = a2_q3_dot * t1557
-        + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + w_a2_q1_y * c_a2_q2) + c_a2_q3 * t1564);
-    let t1567 = w_a2_q3_y * p.a2_q3_com_x * t1557
-        + ((-s_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x + p.a2_q3_origin_x * t1564)
-                + p.a2_q3_com_x * t1566);
-    let t1568 = p.a2_q2_mass * t1565 + p.a2_q3_mass * t1567;
-    let t1569 = c_a2_q1 * t1563 - s_a2_q1 * t1568;
-    let t1570 = c_a2_q2 * t1562 - s_a2_q2 * t1559;
-    let t1571 = c_pitch * t1569 + s_pitch * t1570;
-    let t1572 = s_a2_q1 * t1563 + c_a2_q1 * t1568;
-    let t1573 = c_pitch * t1570 - s_pitch * t1569;
-    let t1574 = c_roll * t1572 - s_roll * t1573;
-    let t1575 = w_a2_q3_y * p.a2_q3_inertia_zz * t90 - w_a2_q3_y * p.a2_q3_inertia_yy * t90;
-    let t1576 = p.a2_q3_mass * p.a2_q3_com_x * t1567
-        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1557 + p.a2_q3_inertia_zz * t1566);
-    let t1577 = (c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz - c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t1575 + s_a2_q3 * t1576);
-    let t1578 = (p.a2_q2_mass * p.a2_q2_com_x * t1565
-            + (-s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t1564))
-        + ((-s_a2_q3 * t1575 + c_a2_q3 * t1576) + p.a2_q3_origin_x * p.a2_q3_mass * t1567);
-    let t1579 = (-w_a2_q1_y * p.a2_q1_inertia_yy + w_a2_q1_y * p.a2_q1_inertia_xx)
-        + ((c_a2_q2 * t1577 + s_a2_q2 * t1578) - p.a2_q2_origin_z * t1568);
-    let t1580 = -p.a2_q3_mass * p.a2_q3_com_x * t1558
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1557 + w_a2_q3_x * p.a2_q3_inertia_zz * t90)
+    let t1567 = c_a2_q3 * p.a2_q3_mass * t1564 - s_a2_q3 * p.a2_q3_mass * t1562;
+    let t1568 = p.a2_q2_mass * t1566 + t1567;
+    let t1569 = c_a2_q2 * t1565 + s_a2_q2 * t1568;
+    let t1570 = w_a2_q1_y * s_a2_q2 - a2_q2_dot * s_a2_q2;
+    let t1571 = -s_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + p.a2_q2_com_x * t1570;
+    let t1572 = a2_q3_dot * t1563
+        + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + w_a2_q1_y * c_a2_q2) + c_a2_q3 * t1570);
+    let t1573 = w_a2_q3_y * p.a2_q3_com_x * t1563
+        + ((-s_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x + p.a2_q3_origin_x * t1570)
+                + p.a2_q3_com_x * t1572);
+    let t1574 = p.a2_q2_mass * t1571 + p.a2_q3_mass * t1573;
+    let t1575 = c_a2_q1 * t1569 - s_a2_q1 * t1574;
+    let t1576 = c_a2_q2 * t1568 - s_a2_q2 * t1565;
+    let t1577 = c_pitch * t1575 + s_pitch * t1576;
+    let t1578 = s_a2_q1 * t1569 + c_a2_q1 * t1574;
+    let t1579 = c_pitch * t1576 - s_pitch * t1575;
+    let t1580 = c_roll * t1578 - s_roll * t1579;
+    let t1581 = w_a2_q3_y * p.a2_q3_inertia_zz * t91 - w_a2_q3_y * p.a2_q3_inertia_yy * t91;
+    let t1582 = p.a2_q3_mass * p.a2_q3_com_x * t1573
+        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1563 + p.a2_q3_inertia_zz * t1572);
+    let t1583 = (c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz - c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy)
+        + (c_a2_q3 * t1581 + s_a2_q3 * t1582);
+    let t1584 = (p.a2_q2_mass * p.a2_q2_com_x * t1571
+            + (-s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t1570))
+        + ((-s_a2_q3 * t1581 + c_a2_q3 * t1582) + p.a2_q3_origin_x * p.a2_q3_mass * t1573);
+    let t1585 = (-w_a2_q1_y * p.a2_q1_inertia_yy + w_a2_q1_y * p.a2_q1_inertia_xx)
+        + ((c_a2_q2 * t1583 + s_a2_q2 * t1584) - p.a2_q2_origin_z * t1574);
+    let t1586 = -p.a2_q3_mass * p.a2_q3_com_x * t1564
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1563 + w_a2_q3_x * p.a2_q3_inertia_zz * t91)
                 - w_a2_q1_x * p.a2_q3_inertia_yy);
-    let t1581 = (-p.a2_q2_mass * p.a2_q2_com_x * t1560
+    let t1587 = (-p.a2_q2_mass * p.a2_q2_com_x * t1566
             + (-(c_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz
                         - s_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz)
                     - w_a2_q1_x * p.a2_q2_inertia_yy))
-        + (t1580 - p.a2_q3_origin_x * t1561);
-    let t1582 = (w_a2_q1_x * p.a2_q1_inertia_xx - w_a2_q1_x * p.a2_q1_inertia_yy)
-        + (t1581 + p.a2_q2_origin_z * t1563);
-    let t1583 = (s_a2_q1 * t1579 + c_a2_q1 * t1582) + (p.a2_mount_z * t1569 - p.a2_mount_x * t1570);
-    let t1584 = c_a2_q2 * t1578 - s_a2_q2 * t1577;
-    let t1585 = t1584 + (p.a2_mount_x * t1572 - p.a2_mount_y * t1569);
-    let t1586 = (c_a2_q1 * t1579 - s_a2_q1 * t1582) + (p.a2_mount_y * t1570 - p.a2_mount_z * t1572);
-    let t1587 = -2.0 * w_a2_q3_y * p.a2_q3_com_x - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * c_a2_q3;
-    let t1588 = w_a2_q2_y * p.a2_q3_origin_x * s_a2_q3;
-    let t1589 = -2.0 * w_a2_q2_y * p.a2_q2_mass * p.a2_q2_com_x
-        + (c_a2_q3 * p.a2_q3_mass * t1587 - 2.0 * s_a2_q3 * p.a2_q3_mass * t1588);
-    let t1590 = -2.0 * c_a2_q3 * p.a2_q3_mass * t1588 - s_a2_q3 * p.a2_q3_mass * t1587;
-    let t1591 = c_a2_q2 * t1589 + s_a2_q2 * t1590;
-    let t1592 = t717 + (2.0 * w_a2_q2_x * p.a2_q3_origin_x + t717);
-    let t1593 = 2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x + p.a2_q3_mass * t1592;
-    let t1594 = c_a2_q1 * t1591 - s_a2_q1 * t1593;
-    let t1595 = c_a2_q2 * t1590 - s_a2_q2 * t1589;
-    let t1596 = c_pitch * t1594 + s_pitch * t1595;
-    let t1597 = s_a2_q1 * t1591 + c_a2_q1 * t1593;
-    let t1598 = c_pitch * t1595 - s_pitch * t1594;
-    let t1599 = c_roll * t1597 - s_roll * t1598;
-    let t1600 = w_a2_q3_z * p.a2_q3_inertia_zz - w_a2_q3_z * p.a2_q3_inertia_yy;
-    let t1601 = c_a2_q3 * t1600;
-    let t1602 = w_a2_q3_x * p.a2_q3_inertia_yy + w_a2_q3_x * p.a2_q3_inertia_zz;
-    let t1603 = p.a2_q3_mass * p.a2_q3_com_x * t1592 + t1602;
-    let t1604 = (w_a2_q2_z * p.a2_q2_inertia_zz - w_a2_q2_z * p.a2_q2_inertia_yy)
-        + (t1601 + s_a2_q3 * t1603);
-    let t1605 = s_a2_q3 * t1600;
-    let t1606 = (2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
+        + (t1586 - p.a2_q3_origin_x * t1567);
+    let t1588 = (w_a2_q1_x * p.a2_q1_inertia_xx - w_a2_q1_x * p.a2_q1_inertia_yy)
+        + (t1587 + p.a2_q2_origin_z * t1569);
+    let t1589 = (s_a2_q1 * t1585 + c_a2_q1 * t1588) + (p.a2_mount_z * t1575 - p.a2_mount_x * t1576);
+    let t1590 = c_a2_q2 * t1584 - s_a2_q2 * t1583;
+    let t1591 = t1590 + (p.a2_mount_x * t1578 - p.a2_mount_y * t1575);
+    let t1592 = (c_a2_q1 * t1585 - s_a2_q1 * t1588) + (p.a2_mount_y * t1576 - p.a2_mount_z * t1578);
+    let t1593 = -2.0 * w_a2_q3_y * p.a2_q3_com_x - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * c_a2_q3;
+    let t1594 = w_a2_q2_y * p.a2_q3_origin_x * s_a2_q3;
+    let t1595 = -2.0 * w_a2_q2_y * p.a2_q2_mass * p.a2_q2_com_x
+        + (c_a2_q3 * p.a2_q3_mass * t1593 - 2.0 * s_a2_q3 * p.a2_q3_mass * t1594);
+    let t1596 = -2.0 * c_a2_q3 * p.a2_q3_mass * t1594 - s_a2_q3 * p.a2_q3_mass * t1593;
+    let t1597 = c_a2_q2 * t1595 + s_a2_q2 * t1596;
+    let t1598 = t723 + (2.0 * w_a2_q2_x * p.a2_q3_origin_x + t723);
+    let t1599 = 2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x + p.a2_q3_mass * t1598;
+    let t1600 = c_a2_q1 * t1597 - s_a2_q1 * t1599;
+    let t1601 = c_a2_q2 * t1596 - s_a2_q2 * t1595;
+    let t1602 = c_pitch * t1600 + s_pitch * t1601;
+    let t1603 = s_a2_q1 * t1597 + c_a2_q1 * t1599;
+    let t1604 = c_pitch * t1601 - s_pitch * t1600;
+    let t1605 = c_roll * t1603 - s_roll * t1604;
+    let t1606 = w_a2_q3_z * p.a2_q3_inertia_zz - w_a2_q3_z * p.a2_q3_inertia_yy;
+    let t1607 = c_a2_q3 * t1606;
+    let t1608 = w_a2_q3_x * p.a2_q3_inertia_yy + w_a2_q3_x * p.a2_q3_inertia_zz;
+    let t1609 = p.a2_q3_mass * p.a2_q3_com_x * t1598 + t1608;
+    let t1610 = (w_a2_q2_z * p.a2_q2_inertia_zz - w_a2_q2_z * p.a2_q2_inertia_yy)
+        + (t1607 + s_a2_q3 * t1609);
+    let t1611 = s_a2_q3 * t1606;
+    let t1612 = (2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
             + (w_a2_q2_x * p.a2_q2_inertia_yy + w_a2_q2_x * p.a2_q2_inertia_zz))
-        + ((-t1605 + c_a2_q3 * t1603) + p.a2_q3_origin_x * p.a2_q3_mass * t1592);
-    let t1607 = (c_a2_q2 * t1604 + s_a2_q2 * t1606) - p.a2_q2_origin_z * t1593;
-    let t1608 = 2.0 * p.a2_q3_mass * p.a2_q3_com_x * t1588;
-    let t1609 = t1608 - p.a2_q3_origin_x * t1590;
-    let t1610 = t1609 + p.a2_q2_origin_z * t1591;
-    let t1611 = (s_a2_q1 * t1607 + c_a2_q1 * t1610) + (p.a2_mount_z * t1594 - p.a2_mount_x * t1595);
-    let t1612 = c_a2_q2 * t1606 - s_a2_q2 * t1604;
-    let t1613 = t1612 + (p.a2_mount_x * t1597 - p.a2_mount_y * t1594);
-    let t1614 = (c_a2_q1 * t1607 - s_a2_q1 * t1610) + (p.a2_mount_y * t1595 - p.a2_mount_z * t1597);
-    let t1615 = c_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1616 = s_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1617 = -2.0 * c_a2_q2 * t1615 + 2.0 * s_a2_q2 * t1616;
-    let t1618 = w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1619 = c_a2_q1 * t1617 - 2.0 * s_a2_q1 * t1618;
-    let t1620 = 2.0 * c_a2_q2 * t1616 + 2.0 * s_a2_q2 * t1615;
-    let t1621 = c_pitch * t1619 + s_pitch * t1620;
-    let t1622 = s_a2_q1 * t1617 + 2.0 * c_a2_q1 * t1618;
-    let t1623 = c_pitch * t1620 - s_pitch * t1619;
-    let t1624 = c_roll * t1622 - s_roll * t1623;
-    let t1625 = t1602 + 2.0 * w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t1626 = t1601 + s_a2_q3 * t1625;
-    let t1627 = (-t1605 + c_a2_q3 * t1625)
+        + ((-t1611 + c_a2_q3 * t1609) + p.a2_q3_origin_x * p.a2_q3_mass * t1598);
+    let t1613 = (c_a2_q2 * t1610 + s_a2_q2 * t1612) - p.a2_q2_origin_z * t1599;
+    let t1614 = 2.0 * p.a2_q3_mass * p.a2_q3_com_x * t1594;
+    let t1615 = t1614 - p.a2_q3_origin_x * t1596;
+    let t1616 = t1615 + p.a2_q2_origin_z * t1597;
+    let t1617 = (s_a2_q1 * t1613 + c_a2_q1 * t1616) + (p.a2_mount_z * t1600 - p.a2_mount_x * t1601);
+    let t1618 = c_a2_q2 * t1612 - s_a2_q2 * t1610;
+    let t1619 = t1618 + (p.a2_mount_x * t1603 - p.a2_mount_y * t1600);
+    let t1620 = (c_a2_q1 * t1613 - s_a2_q1 * t1616) + (p.a2_mount_y * t1601 - p.a2_mount_z * t1603);
+    let t1621 = c_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
+    let t1622 = s_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
+    let t1623 = -2.0 * c_a2_q2 * t1621 + 2.0 * s_a2_q2 * t1622;
+    let t1624 = w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x;
+    let t1625 = c_a2_q1 * t1623 - 2.0 * s_a2_q1 * t1624;
+    let t1626 = 2.0 * c_a2_q2 * t1622 + 2.0 * s_a2_q2 * t1621;
+    let t1627 = c_pitch * t1625 + s_pitch * t1626;
+    let t1628 = s_a2_q1 * t1623 + 2.0 * c_a2_q1 * t1624;
+    let t1629 = c_pitch * t1626 - s_pitch * t1625;
+    let t1630 = c_roll * t1628 - s_roll * t1629;
+    let t1631 = t1608 + 2.0 * w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
+    let t1632 = t1607 + s_a2_q3 * t1631;
+    let t1633 = (-t1611 + c_a2_q3 * t1631)
         + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1628 = (c_a2_q2 * t1626 + s_a2_q2 * t1627) - 2.0 * p.a2_q2_origin_z * t1618;
-    let t1629 = -2.0 * p.a2_q3_origin_x * t1616 + p.a2_q2_origin_z * t1617;
-    let t1630 = (s_a2_q1 * t1628 + c_a2_q1 * t1629) + (p.a2_mount_z * t1619 - p.a2_mount_x * t1620);
-    let t1631 = c_a2_q2 * t1627 - s_a2_q2 * t1626;
-    let t1632 = t1631 + (p.a2_mount_x * t1622 - p.a2_mount_y * t1619);
-    let t1633 = (c_a2_q1 * t1628 - s_a2_q1 * t1629) + (p.a2_mount_y * t1620 - p.a2_mount_z * t1622);
-    let mut h_0_0 = t176;
+    let t1634 = (c_a2_q2 * t1632 + s_a2_q2 * t1633) - 2.0 * p.a2_q2_origin_z * t1624;
+    let t1635 = -2.0 * p.a2_q3_origin_x * t1622 + p.a2_q2_origin_z * t1623;
+    let t1636 = (s_a2_q1 * t1634 + c_a2_q1 * t1635) + (p.a2_mount_z * t1625 - p.a2_mount_x * t1626);
+    let t1637 = c_a2_q2 * t1633 - s_a2_q2 * t1632;
+    let t1638 = t1637 + (p.a2_mount_x * t1628 - p.a2_mount_y * t1625);
+    let t1639 = (c_a2_q1 * t1634 - s_a2_q1 * t1635) + (p.a2_mount_y * t1626 - p.a2_mount_z * t1628);
+    let mut h_0_0 = t182;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t176;
+    let mut h_1_1 = t182;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t176;
-    let mut h_3_0 = -s_yaw * t182 - c_yaw * t190;
-    let mut h_3_1 = c_yaw * t182 - s_yaw * t190;
+    let mut h_2_2 = t182;
+    let mut h_3_0 = -s_yaw * t188 - c_yaw * t196;
+    let mut h_3_1 = c_yaw * t188 - s_yaw * t196;
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t191
-        + c_roll * (s_roll * t189
-                + c_roll * (c_pitch * (-t184 + c_pitch * t175) - s_pitch * (t187 - s_pitch * t170)));
-    let mut h_4_0 = -s_yaw * t192;
-    let mut h_4_1 = c_yaw * t192;
-    let mut h_4_2 = t190;
-    let mut h_4_3 = s_roll * t186 + c_roll * (c_pitch * t188 - s_pitch * t185);
-    let mut h_4_4 = c_pitch * t185 + s_pitch * t188;
-    let mut h_5_0 = c_yaw * t183 + s_yaw * s_roll * t193;
-    let mut h_5_1 = s_yaw * t183 - c_yaw * s_roll * t193;
-    let mut h_5_2 = c_roll * t193;
-    let mut h_5_3 = t191;
-    let mut h_5_4 = t186;
-    let mut h_5_5 = t173;
-    let h_6_0 = -c_yaw * t197 - s_yaw * t199;
-    let h_6_1 = c_yaw * t199 - s_yaw * t197;
-    let h_6_2 = s_roll * c_a1_q1 * t148 + c_roll * t198;
-    let h_6_3 = s_roll * t195 + c_roll * (c_pitch * t196 - s_pitch * t194);
-    let h_6_4 = c_pitch * t194 + s_pitch * t196;
-    let h_6_5 = t195;
-    let h_6_6 = t154;
-    let mut h_7_0 = c_yaw * t205 - s_yaw * t207;
-    let mut h_7_1 = s_yaw * t205 + c_yaw * t207;
-    let mut h_7_2 = s_roll * s_a1_q1 * t149 + c_roll * t206;
-    let mut h_7_3 = s_roll * t204 + c_roll * (c_pitch * t202 - s_pitch * t203);
-    let mut h_7_4 = c_pitch * t203 + s_pitch * t202;
-    let mut h_7_5 = t204;
-    let mut h_7_7 = t143;
+    let mut h_3_3 = s_roll * t197
+        + c_roll * (s_roll * t195
+                + c_roll * (c_pitch * (-t190 + c_pitch * t181) - s_pitch * (t193 - s_pitch * t176)));
+    let mut h_4_0 = -s_yaw * t198;
+    let mut h_4_1 = c_yaw * t198;
+    let mut h_4_2 = t196;
+    let mut h_4_3 = s_roll * t192 + c_roll * (c_pitch * t194 - s_pitch * t191);
+    let mut h_4_4 = c_pitch * t191 + s_pitch * t194;
+    let mut h_5_0 = c_yaw * t189 + s_yaw * s_roll * t199;
+    let mut h_5_1 = s_yaw * t189 - c_yaw * s_roll * t199;
+    let mut h_5_2 = c_roll * t199;
+    let mut h_5_3 = t197;
+    let mut h_5_4 = t192;
+    let mut h_5_5 = t179;
+    let h_6_0 = -c_yaw * t203 - s_yaw * t205;
+    let h_6_1 = c_yaw * t205 - s_yaw * t203;
+    let h_6_2 = s_roll * c_a1_q1 * t152 + c_roll * t204;
+    let h_6_3 = s_roll * t201 + c_roll * (c_pitch * t202 - s_pitch * t200);
+    let h_6_4 = c_pitch * t200 + s_pitch * t202;
+    let h_6_5 = t201;
+    let h_6_6 = t158;
+    let mut h_7_0 = c_yaw * t211 - s_yaw * t213;
+    let mut h_7_1 = s_yaw * t211 + c_yaw * t213;
+    let mut h_7_2 = s_roll * s_a1_q1 * t153 + c_roll * t212;
+    let mut h_7_3 = s_roll * t210 + c_roll * (c_pitch * t208 - s_pitch * t209);
+    let mut h_7_4 = c_pitch * t209 + s_pitch * t208;
+    let mut h_7_5 = t210;
+    let mut h_7_7 = t147;
     let h_8_0 = c_yaw * t82 - s_yaw * t84;
     let h_8_1 = c_yaw * t84 + s_yaw * t82;
     let h_8_2 = c_roll * t83 + s_roll * s_a1_q1 * t81;
-    let h_8_3 = s_roll * t209 + c_roll * (c_pitch * t85 - s_pitch * t208);
-    let h_8_4 = s_pitch * t85 + c_pitch * t208;
-    let h_8_5 = t209;
-    let h_8_7 = t88;
+    let h_8_3 = s_roll * t215 + c_roll * (c_pitch * t85 - s_pitch * t214);
+    let h_8_4 = s_pitch * t85 + c_pitch * t214;
+    let h_8_5 = t215;
+    let h_8_7 = t89;
     let h_8_8 = t87;
-    let h_9_0 = -c_yaw * t213 - s_yaw * t215;
-    let h_9_1 = c_yaw * t215 - s_yaw * t213;
-    let h_9_2 = s_roll * c_a2_q1 * t118 + c_roll * t214;
-    let h_9_3 = s_roll * t211 + c_roll * (c_pitch * t212 - s_pitch * t210);
-    let h_9_4 = c_pitch * t210 + s_pitch * t212;
-    let h_9_5 = t211;
-    let h_9_9 = t124;
-    let mut h_10_0 = c_yaw * t221 - s_yaw * t223;
-    let mut h_10_1 = s_yaw * t221 + c_yaw * t223;
-    let mut h_10_2 = s_roll * s_a2_q1 * t119 + c_roll * t222;
-    let mut h_10_3 = s_roll * t220 + c_roll * (c_pitch * t218 - s_pitch * t219);
-    let mut h_10_4 = c_pitch * t219 + s_pitch * t218;
-    let mut h_10_5 = t220;
-    let mut h_10_10 = t113;
-    let h_11_0 = c_yaw * t98 - s_yaw * t100;
-    let h_11_1 = c_yaw * t100 + s_yaw * t98;
-    let h_11_2 = c_roll * t99 + s_roll * s_a2_q1 * t97;
-    let h_11_3 = s_roll * t225 + c_roll * (c_pitch * t101 - s_pitch * t224);
-    let h_11_4 = s_pitch * t101 + c_pitch * t224;
-    let h_11_5 = t225;
-    let h_11_10 = t104;
-    let h_11_11 = t103;
+    let h_9_0 = -c_yaw * t219 - s_yaw * t221;
+    let h_9_1 = c_yaw * t221 - s_yaw * t219;
+    let h_9_2 = s_roll * c_a2_q1 * t120 + c_roll * t220;
+    let h_9_3 = s_roll * t217 + c_roll * (c_pitch * t218 - s_pitch * t216);
+    let h_9_4 = c_pitch * t216 + s_pitch * t218;
+    let h_9_5 = t217;
+    let h_9_9 = t126;
+    let mut h_10_0 = c_yaw * t227 - s_yaw * t229;
+    let mut h_10_1 = s_yaw * t227 + c_yaw * t229;
+    let mut h_10_2 = s_roll * s_a2_q1 * t121 + c_roll * t228;
+    let mut h_10_3 = s_roll * t226 + c_roll * (c_pitch * t224 - s_pitch * t225);
+    let mut h_10_4 = c_pitch * t225 + s_pitch * t224;
+    let mut h_10_5 = t226;
+    let mut h_10_10 = t115;
+    let h_11_0 = c_yaw * t99 - s_yaw * t101;
+    let h_11_1 = c_yaw * t101 + s_yaw * t99;
+    let h_11_2 = c_roll * t100 + s_roll * s_a2_q1 * t98;
+    let h_11_3 = s_roll * t231 + c_roll * (c_pitch * t102 - s_pitch * t230);
+    let h_11_4 = s_pitch * t102 + c_pitch * t230;
+    let h_11_5 = t231;
+    let h_11_10 = t106;
+    let h_11_11 = t104;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 -= l_11_10 * h_11_10;
@@ -8327,53 +8359,53 @@ pub fn forward_dynamics_derivatives(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t410 - s_yaw * t412) + tau_x;
-    let mut x_1 = -(s_yaw * t410 + c_yaw * t412) + tau_y;
+    let mut x_0 = -(c_yaw * t416 - s_yaw * t418) + tau_x;
+    let mut x_1 = -(s_yaw * t416 + c_yaw * t418) + tau_y;
     let mut x_2 = -((-p.rear_right_damping * deflection_rate_rear_right
                 - p.rear_left_damping * deflection_rate_rear_left
                 - p.front_right_damping * deflection_rate_front_right
                 - p.front_left_damping * deflection_rate_front_left)
-            + (s_roll * t405 + c_roll * t411))
-        - (-p.gravity_z * t176
+            + (s_roll * t411 + c_roll * t417))
+        - (-p.gravity_z * t182
                 + (-p.rear_right_stiffness * deflection_rear_right
                         - p.rear_left_stiffness * deflection_rear_left
                         - p.front_right_stiffness * deflection_front_right
                         - p.front_left_stiffness * deflection_front_left))
         + tau_z;
-    let mut x_3 = -(s_roll * t408 + c_roll * (c_pitch * t409 - s_pitch * t407)) + tau_yaw;
-    let mut x_4 = -((p.rear_right_damping * deflection_rate_rear_right * t229
-                + p.rear_left_damping * deflection_rate_rear_left * t233
-                + p.front_right_damping * deflection_rate_front_right * t237
-                + p.front_left_damping * deflection_rate_front_left * t241
-                - p.rear_right_damping * deflection_rate_rear_right * t226
+    let mut x_3 = -(s_roll * t414 + c_roll * (c_pitch * t415 - s_pitch * t413)) + tau_yaw;
+    let mut x_4 = -((p.rear_right_damping * deflection_rate_rear_right * t235
+                + p.rear_left_damping * deflection_rate_rear_left * t239
+                + p.front_right_damping * deflection_rate_front_right * t243
+                + p.front_left_damping * deflection_rate_front_left * t247
+                - p.rear_right_damping * deflection_rate_rear_right * t232
                 - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
-                - p.rear_left_damping * deflection_rate_rear_left * t230
+                - p.rear_left_damping * deflection_rate_rear_left * t236
                 - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-                - p.front_right_damping * deflection_rate_front_right * t234
+                - p.front_right_damping * deflection_rate_front_right * t240
                 - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
-                - p.front_left_damping * deflection_rate_front_left * t238
+                - p.front_left_damping * deflection_rate_front_left * t244
                 - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
-            + (c_pitch * t407 + s_pitch * t409))
-        - (-(p.gravity_z * c_roll * t178 - p.gravity_z * s_roll * t183)
-                + (c_roll * t415 - s_roll * t416))
+            + (c_pitch * t413 + s_pitch * t415))
+        - (-(p.gravity_z * c_roll * t184 - p.gravity_z * s_roll * t189)
+                + (c_roll * t421 - s_roll * t422))
         + tau_roll;
-    let mut x_5 = -((p.rear_right_damping * deflection_rate_rear_right * t227
-                + p.rear_right_damping * deflection_rate_rear_right * t228
-                + p.rear_left_damping * deflection_rate_rear_left * t231
-                + p.rear_left_damping * deflection_rate_rear_left * t232
-                + p.front_right_damping * deflection_rate_front_right * t235
-                + p.front_right_damping * deflection_rate_front_right * t236
-                + p.front_left_damping * deflection_rate_front_left * t239
-                + p.front_left_damping * deflection_rate_front_left * t240)
-            + t408)
-        - (-(-t3 * t177 - t2 * t179) + (c_pitch * t413 - s_pitch * t414)) + tau_pitch;
-    let mut x_6 = -t401 + (t2 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t148 + tau_a1_q1;
-    let mut x_7 = -t393 + (-t27 * t146 - t26 * t77) + tau_a1_q2;
-    let mut x_8 = -t339 - (t26 * s_a1_q3 + t27 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x
+    let mut x_5 = -((p.rear_right_damping * deflection_rate_rear_right * t233
+                + p.rear_right_damping * deflection_rate_rear_right * t234
+                + p.rear_left_damping * deflection_rate_rear_left * t237
+                + p.rear_left_damping * deflection_rate_rear_left * t238
+                + p.front_right_damping * deflection_rate_front_right * t241
+                + p.front_right_damping * deflection_rate_front_right * t242
+                + p.front_left_damping * deflection_rate_front_left * t245
+                + p.front_left_damping * deflection_rate_front_left * t246)
+            + t414)
+        - (-(-t3 * t183 - t2 * t185) + (c_pitch * t419 - s_pitch * t420)) + tau_pitch;
+    let mut x_6 = -t407 + (t2 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t152 + tau_a1_q1;
+    let mut x_7 = -t399 + (-t27 * t150 - t26 * t77) + tau_a1_q2;
+    let mut x_8 = -t345 - (t26 * s_a1_q3 + t27 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x
         + tau_a1_q3;
-    let mut x_9 = -t383 + (t2 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t118 + tau_a2_q1;
-    let mut x_10 = -t375 + (-t50 * t116 - t49 * t93) + tau_a2_q2;
-    let mut x_11 = -t366 - (t49 * s_a2_q3 + t50 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x
+    let mut x_9 = -t389 + (t2 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t120 + tau_a2_q1;
+    let mut x_10 = -t381 + (-t50 * t118 - t49 * t94) + tau_a2_q2;
+    let mut x_11 = -t372 - (t49 * s_a2_q3 + t50 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x
         + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
@@ -8517,1025 +8549,1025 @@ pub fn forward_dynamics_derivatives(
     let a2_q1_ddot = qdd[9];
     let a2_q2_ddot = qdd[10];
     let a2_q3_ddot = qdd[11];
-    let t417 = -p.gravity_z + z_ddot;
-    let t418 = c_yaw * x_ddot;
-    let t419 = s_yaw * y_ddot;
-    let t420 = t418 + t419;
-    let t421 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t422 = s_roll * yaw_ddot;
-    let t423 = -t243 + c_roll * yaw_ddot;
-    let t424 = c_roll * t421;
-    let t425 = s_roll * t417;
+    let t423 = -p.gravity_z + z_ddot;
+    let t424 = c_yaw * x_ddot;
+    let t425 = s_yaw * y_ddot;
     let t426 = t424 + t425;
-    let t427 = c_roll * t417 - s_roll * t421;
-    let t428 = c_pitch * roll_ddot - s_pitch * t423;
-    let t429 = s_pitch * roll_ddot;
-    let t430 = c_pitch * t423;
-    let t431 = -t244 + t428;
-    let t432 = t245 + (t429 + t430);
-    let t433 = c_pitch * t420 - s_pitch * t427;
-    let t434 = s_pitch * t420;
-    let t435 = c_pitch * t427;
-    let t436 = t434 + t435;
-    let t437 = (t242 + t422) + pitch_ddot;
-    let t438 = t248 + (t433 + (p.a1_mount_z * t437 - p.a1_mount_y * t432));
-    let t439 = t249 + (t426 + (p.a1_mount_x * t432 - p.a1_mount_z * t431));
-    let t440 = t251 + (t436 + (p.a1_mount_y * t431 - p.a1_mount_x * t437));
-    let t441 = c_a1_q1 * t431;
-    let t442 = s_a1_q1 * t437;
-    let t443 = c_a1_q1 * t437 - s_a1_q1 * t431;
-    let t444 = t255 + (t441 + t442);
-    let t445 = -t256 + t443;
-    let t446 = c_a1_q1 * t438;
-    let t447 = s_a1_q1 * t439;
-    let t448 = t446 + t447;
-    let t449 = c_a1_q1 * t439 - s_a1_q1 * t438;
-    let t450 = t432 + a1_q1_ddot;
-    let t451 = t261 + (t448 + p.a1_q2_origin_z * t445);
-    let t452 = t262 + (t449 - p.a1_q2_origin_z * t444);
-    let t453 = t263 + t440;
-    let t454 = c_a1_q2 * t444 - s_a1_q2 * t450;
-    let t455 = s_a1_q2 * t444;
-    let t456 = c_a1_q2 * t450;
-    let t457 = -t267 + t454;
-    let t458 = t268 + (t455 + t456);
-    let t459 = c_a1_q2 * t451 - s_a1_q2 * t453;
-    let t460 = s_a1_q2 * t451;
-    let t461 = c_a1_q2 * t453;
-    let t462 = t460 + t461;
-    let t463 = t445 + a1_q2_ddot;
-    let t464 = t272 + t459;
-    let t465 = t274 + (t462 - p.a1_q3_origin_x * t463);
-    let t466 = t277 + (s_a1_q3 * t457 + c_a1_q3 * t458);
-    let t467 = c_a1_q3 * t464 - s_a1_q3 * t465;
-    let t468 = s_a1_q3 * t464;
-    let t469 = c_a1_q3 * t465;
-    let t470 = t463 + a1_q3_ddot;
-    let t471 = t279 + (t433 + (p.a2_mount_z * t437 - p.a2_mount_y * t432));
-    let t472 = t280 + (t426 + (p.a2_mount_x * t432 - p.a2_mount_z * t431));
-    let t473 = t282 + (t436 + (p.a2_mount_y * t431 - p.a2_mount_x * t437));
-    let t474 = c_a2_q1 * t431;
-    let t475 = s_a2_q1 * t437;
-    let t476 = c_a2_q1 * t437 - s_a2_q1 * t431;
-    let t477 = t286 + (t474 + t475);
-    let t478 = -t287 + t476;
-    let t479 = c_a2_q1 * t471;
-    let t480 = s_a2_q1 * t472;
-    let t481 = t479 + t480;
-    let t482 = c_a2_q1 * t472 - s_a2_q1 * t471;
-    let t483 = t432 + a2_q1_ddot;
-    let t484 = t292 + (t481 + p.a2_q2_origin_z * t478);
-    let t485 = t293 + (t482 - p.a2_q2_origin_z * t477);
-    let t486 = t294 + t473;
-    let t487 = c_a2_q2 * t477 - s_a2_q2 * t483;
-    let t488 = s_a2_q2 * t477;
-    let t489 = c_a2_q2 * t483;
-    let t490 = -t298 + t487;
-    let t491 = t299 + (t488 + t489);
-    let t492 = c_a2_q2 * t484 - s_a2_q2 * t486;
-    let t493 = s_a2_q2 * t484;
-    let t494 = c_a2_q2 * t486;
-    let t495 = t493 + t494;
-    let t496 = t478 + a2_q2_ddot;
-    let t497 = t303 + t492;
-    let t498 = t305 + (t495 - p.a2_q3_origin_x * t496);
-    let t499 = t308 + (s_a2_q3 * t490 + c_a2_q3 * t491);
-    let t500 = c_a2_q3 * t497 - s_a2_q3 * t498;
-    let t501 = s_a2_q3 * t497;
-    let t502 = c_a2_q3 * t498;
-    let t503 = t496 + a2_q3_ddot;
-    let t504 = p.platform_mass * t433;
-    let t505 = t314 + (t448 + p.a1_q1_com_z * t445);
-    let t506 = t315 + (t449 - p.a1_q1_com_z * t444);
-    let t507 = t323 + (t452 + p.a1_q2_com_x * t458);
-    let t508 = t324 + (t462 - p.a1_q2_com_x * t463);
-    let t509 = t330 + t467;
-    let t510 = t331 + ((t273 + (t452 + p.a1_q3_origin_x * t458)) + p.a1_q3_com_x * t466);
-    let t511 = t332 + ((t468 + t469) - p.a1_q3_com_x * t470);
-    let t512 = p.a1_q3_mass * p.a1_q3_com_x * t510 + (t338 + p.a1_q3_inertia_zz * t466);
-    let t513 = t341 + (t481 + p.a2_q1_com_z * t478);
-    let t514 = t342 + (t482 - p.a2_q1_com_z * t477);
-    let t515 = t350 + (t485 + p.a2_q2_com_x * t491);
-    let t516 = t351 + (t495 - p.a2_q2_com_x * t496);
-    let t517 = t357 + t500;
-    let t518 = t358 + ((t304 + (t485 + p.a2_q3_origin_x * t491)) + p.a2_q3_com_x * t499);
-    let t519 = t359 + ((t501 + t502) - p.a2_q3_com_x * t503);
-    let t520 = p.a2_q3_mass * p.a2_q3_com_x * t518 + (t365 + p.a2_q3_inertia_zz * t499);
-    let t521 = c_a2_q3 * p.a2_q3_mass * t517;
-    let t522 = s_a2_q3 * p.a2_q3_mass * t519;
-    let t523 = c_a2_q3 * p.a2_q3_mass * t519;
-    let t524 = s_a2_q3 * p.a2_q3_mass * t517;
-    let t525 = t523 - t524;
-    let t526 = s_a2_q3 * t520;
-    let t527 = c_a2_q3 * t520;
-    let t528 = p.a2_q2_mass * (t349 + t492) + (t521 + t522);
-    let t529 = p.a2_q2_mass * t515 + p.a2_q3_mass * t518;
-    let t530 = p.a2_q2_mass * t516 + t525;
-    let t531 = t354 + (t369 + t526);
-    let t532 = (p.a2_q2_mass * p.a2_q2_com_x * t515 + (t356 + p.a2_q2_inertia_zz * t491))
-        + ((-t370 + t527) + p.a2_q3_origin_x * p.a2_q3_mass * t518);
-    let t533 = c_a2_q2 * t528;
-    let t534 = s_a2_q2 * t530;
-    let t535 = t533 + t534;
-    let t536 = c_a2_q2 * t530;
-    let t537 = s_a2_q2 * t528;
-    let t538 = c_a2_q2 * t531;
-    let t539 = s_a2_q2 * t532;
-    let t540 = c_a2_q2 * t532;
-    let t541 = s_a2_q2 * t531;
-    let t542 = p.a2_q1_mass * t513 + t535;
-    let t543 = p.a2_q1_mass * t514 + t529;
-    let t544 = p.a2_q1_mass * (t343 + t473) + (t536 - t537);
-    let t545 = (-p.a2_q1_mass * p.a2_q1_com_z * t514 + (-t346 + p.a2_q1_inertia_xx * t477))
-        + ((t538 + t539) - p.a2_q2_origin_z * t529);
-    let t546 = (p.a2_q1_mass * p.a2_q1_com_z * t513 + (t347 + p.a2_q1_inertia_yy * t478))
-        + (((-p.a2_q2_mass * p.a2_q2_com_x * t516 + (-t355 + p.a2_q2_inertia_yy * t496))
-                    + ((-p.a2_q3_mass * p.a2_q3_com_x * t519 + (-t364 + p.a2_q3_inertia_yy * t503))
-                            - p.a2_q3_origin_x * t525))
-                + p.a2_q2_origin_z * t535);
-    let t547 = c_a2_q1 * t542;
-    let t548 = s_a2_q1 * t543;
-    let t549 = t547 - t548;
-    let t550 = s_a2_q1 * t542;
-    let t551 = c_a2_q1 * t543;
-    let t552 = t550 + t551;
-    let t553 = c_a2_q1 * t545;
-    let t554 = s_a2_q1 * t546;
-    let t555 = s_a2_q1 * t545;
-    let t556 = c_a2_q1 * t546;
-    let t557 = c_a1_q3 * p.a1_q3_mass * t509;
-    let t558 = s_a1_q3 * p.a1_q3_mass * t511;
-    let t559 = c_a1_q3 * p.a1_q3_mass * t511;
-    let t560 = s_a1_q3 * p.a1_q3_mass * t509;
-    let t561 = t559 - t560;
-    let t562 = s_a1_q3 * t512;
-    let t563 = c_a1_q3 * t512;
-    let t564 = p.a1_q2_mass * (t322 + t459) + (t557 + t558);
-    let t565 = p.a1_q2_mass * t507 + p.a1_q3_mass * t510;
-    let t566 = p.a1_q2_mass * t508 + t561;
-    let t567 = t327 + (t387 + t562);
-    let t568 = (p.a1_q2_mass * p.a1_q2_com_x * t507 + (t329 + p.a1_q2_inertia_zz * t458))
-        + ((-t388 + t563) + p.a1_q3_origin_x * p.a1_q3_mass * t510);
-    let t569 = c_a1_q2 * t564;
-    let t570 = s_a1_q2 * t566;
-    let t571 = t569 + t570;
-    let t572 = c_a1_q2 * t566;
-    let t573 = s_a1_q2 * t564;
-    let t574 = c_a1_q2 * t567;
-    let t575 = s_a1_q2 * t568;
-    let t576 = c_a1_q2 * t568;
-    let t577 = s_a1_q2 * t567;
-    let t578 = p.a1_q1_mass * t505 + t571;
-    let t579 = p.a1_q1_mass * t506 + t565;
-    let t580 = p.a1_q1_mass * (t316 + t440) + (t572 - t573);
-    let t581 = (-p.a1_q1_mass * p.a1_q1_com_z * t506 + (-t319 + p.a1_q1_inertia_xx * t444))
-        + ((t574 + t575) - p.a1_q2_origin_z * t565);
-    let t582 = (p.a1_q1_mass * p.a1_q1_com_z * t505 + (t320 + p.a1_q1_inertia_yy * t445))
-        + (((-p.a1_q2_mass * p.a1_q2_com_x * t508 + (-t328 + p.a1_q2_inertia_yy * t463))
-                    + ((-p.a1_q3_mass * p.a1_q3_com_x * t511 + (-t337 + p.a1_q3_inertia_yy * t470))
-                            - p.a1_q3_origin_x * t561))
-                + p.a1_q2_origin_z * t571);
-    let t583 = c_a1_q1 * t578;
-    let t584 = s_a1_q1 * t579;
-    let t585 = t583 - t584;
-    let t586 = s_a1_q1 * t578;
-    let t587 = c_a1_q1 * t579;
-    let t588 = t586 + t587;
-    let t589 = c_a1_q1 * t581;
-    let t590 = s_a1_q1 * t582;
-    let t591 = s_a1_q1 * t581;
-    let t592 = c_a1_q1 * t582;
-    let t593 = (t504 + t549) + t585;
-    let t594 = (p.platform_mass * t426 + t552) + t588;
-    let t595 = (p.platform_mass * t436 + t544) + t580;
-    let t596 = ((t310 + p.platform_inertia_xx * t431)
-            + ((t553 - t554) + (p.a2_mount_y * t544 - p.a2_mount_z * t552)))
-        + ((t589 - t590) + (p.a1_mount_y * t580 - p.a1_mount_z * t588));
-    let t597 = ((t313 + p.platform_inertia_zz * t432)
-            + ((t348 + (t540 - t541)) + (p.a2_mount_x * t552 - p.a2_mount_y * t549)))
-        + ((t321 + (t576 - t577)) + (p.a1_mount_x * t588 - p.a1_mount_y * t585));
-    let t598 = c_pitch * t593;
-    let t599 = s_pitch * t595;
-    let t600 = t598 + t599;
-    let t601 = c_pitch * t595;
-    let t602 = s_pitch * t593;
-    let t603 = t601 - t602;
-    let t604 = c_pitch * t597;
-    let t605 = s_pitch * t596;
-    let t606 = c_roll * t594;
-    let t607 = s_roll * t603;
-    let t608 = t606 - t607;
-    let t625 = -t418 - t419;
-    let t626 = c_pitch * t421 + s_roll * s_pitch * t625;
-    let t627 = c_a2_q1 * t626 + c_roll * s_a2_q1 * t625;
-    let t628 = s_pitch * t421 - s_roll * c_pitch * t625;
-    let t629 = c_a2_q2 * t627 - s_a2_q2 * t628;
-    let t630 = s_a2_q2 * t627 + c_a2_q2 * t628;
-    let t631 = c_a2_q3 * t629 - s_a2_q3 * t630;
-    let t632 = s_a2_q3 * t629 + c_a2_q3 * t630;
-    let t633 = p.a2_q2_mass * t629
-        + (c_a2_q3 * p.a2_q3_mass * t631 + s_a2_q3 * p.a2_q3_mass * t632);
-    let t634 = c_a2_q3 * p.a2_q3_mass * t632 - s_a2_q3 * p.a2_q3_mass * t631;
-    let t635 = p.a2_q2_mass * t630 + t634;
-    let t636 = c_a2_q2 * t633 + s_a2_q2 * t635;
-    let t637 = p.a2_q1_mass * t627 + t636;
-    let t638 = c_roll * c_a2_q1 * t625 - s_a2_q1 * t626;
-    let t639 = p.a2_q2_mass * t638 + p.a2_q3_mass * t638;
-    let t640 = p.a2_q1_mass * t638 + t639;
-    let t641 = c_a2_q1 * t637 - s_a2_q1 * t640;
-    let t642 = c_a1_q1 * t626 + c_roll * s_a1_q1 * t625;
-    let t643 = c_a1_q2 * t642 - s_a1_q2 * t628;
-    let t644 = s_a1_q2 * t642 + c_a1_q2 * t628;
-    let t645 = c_a1_q3 * t643 - s_a1_q3 * t644;
-    let t646 = s_a1_q3 * t643 + c_a1_q3 * t644;
-    let t647 = p.a1_q2_mass * t643
-        + (c_a1_q3 * p.a1_q3_mass * t645 + s_a1_q3 * p.a1_q3_mass * t646);
-    let t648 = c_a1_q3 * p.a1_q3_mass * t646 - s_a1_q3 * p.a1_q3_mass * t645;
-    let t649 = p.a1_q2_mass * t644 + t648;
-    let t650 = c_a1_q2 * t647 + s_a1_q2 * t649;
-    let t651 = p.a1_q1_mass * t642 + t650;
-    let t652 = c_roll * c_a1_q1 * t625 - s_a1_q1 * t626;
-    let t653 = p.a1_q2_mass * t652 + p.a1_q3_mass * t652;
-    let t654 = p.a1_q1_mass * t652 + t653;
-    let t655 = c_a1_q1 * t651 - s_a1_q1 * t654;
-    let t656 = (p.platform_mass * t626 + t641) + t655;
-    let t657 = p.a2_q1_mass * t628 + (c_a2_q2 * t635 - s_a2_q2 * t633);
-    let t658 = p.a1_q1_mass * t628 + (c_a1_q2 * t649 - s_a1_q2 * t647);
-    let t659 = (p.platform_mass * t628 + t657) + t658;
-    let t660 = c_pitch * t656 + s_pitch * t659;
-    let t661 = s_a2_q1 * t637 + c_a2_q1 * t640;
-    let t662 = s_a1_q1 * t651 + c_a1_q1 * t654;
-    let t663 = (c_roll * p.platform_mass * t625 + t661) + t662;
-    let t664 = c_pitch * t659 - s_pitch * t656;
-    let t665 = c_roll * t663 - s_roll * t664;
-    let t666 = p.a2_q3_mass * p.a2_q3_com_x * t638;
-    let t667 = p.a2_q2_mass * p.a2_q2_com_x * t638
-        + (c_a2_q3 * t666 + p.a2_q3_origin_x * p.a2_q3_mass * t638);
-    let t668 = -p.a2_q1_mass * p.a2_q1_com_z * t638
-        + ((c_a2_q2 * s_a2_q3 * t666 + s_a2_q2 * t667) - p.a2_q2_origin_z * t639);
-    let t669 = p.a2_q3_mass * p.a2_q3_com_x * t632;
-    let t670 = -p.a2_q2_mass * p.a2_q2_com_x * t630 + (-t669 - p.a2_q3_origin_x * t634);
-    let t671 = p.a2_q1_mass * p.a2_q1_com_z * t627 + (t670 + p.a2_q2_origin_z * t636);
-    let t672 = p.a1_q3_mass * p.a1_q3_com_x * t652;
-    let t673 = p.a1_q2_mass * p.a1_q2_com_x * t652
-        + (c_a1_q3 * t672 + p.a1_q3_origin_x * p.a1_q3_mass * t652);
-    let t674 = -p.a1_q1_mass * p.a1_q1_com_z * t652
-        + ((c_a1_q2 * s_a1_q3 * t672 + s_a1_q2 * t673) - p.a1_q2_origin_z * t653);
-    let t675 = p.a1_q3_mass * p.a1_q3_com_x * t646;
-    let t676 = -p.a1_q2_mass * p.a1_q2_com_x * t644 + (-t675 - p.a1_q3_origin_x * t648);
-    let t677 = p.a1_q1_mass * p.a1_q1_com_z * t642 + (t676 + p.a1_q2_origin_z * t650);
-    let t678 = ((s_a2_q1 * t668 + c_a2_q1 * t671) + (p.a2_mount_z * t641 - p.a2_mount_x * t657))
-        + ((s_a1_q1 * t674 + c_a1_q1 * t677) + (p.a1_mount_z * t655 - p.a1_mount_x * t658));
-    let t679 = c_a2_q2 * t667 - s_a2_q2 * s_a2_q3 * t666;
-    let t680 = c_a1_q2 * t673 - s_a1_q2 * s_a1_q3 * t672;
-    let t681 = (t679 + (p.a2_mount_x * t661 - p.a2_mount_y * t641))
-        + (t680 + (p.a1_mount_x * t662 - p.a1_mount_y * t655));
-    let t682 = ((c_a2_q1 * t668 - s_a2_q1 * t671) + (p.a2_mount_y * t657 - p.a2_mount_z * t661))
-        + ((c_a1_q1 * t674 - s_a1_q1 * t677) + (p.a1_mount_y * t658 - p.a1_mount_z * t662));
-    let t683 = -t424 - t425;
-    let t684 = s_pitch * t683;
-    let t692 = -t242 - t422;
-    let t693 = pitch_dot * t685 + c_pitch * t692;
-    let t694 = ((yaw_dot * c_roll * t41 + w_platform_y * t690) - (w_platform_z * t691 - t38 * t688))
-        + (-t684 + (p.a2_mount_z * t423 - p.a2_mount_y * t693));
-    let t697 = pitch_dot * t688 - s_pitch * t692;
-    let t698 = ((w_platform_z * t696 - t37 * t688) - (t41 * t685 + w_platform_x * t690))
-        + (t427 + (p.a2_mount_x * t693 - p.a2_mount_z * t697));
-    let t699 = c_a2_q1 * t694 + s_a2_q1 * t698;
-    let t700 = -a2_q1_dot * t687 + (c_a2_q1 * t423 - s_a2_q1 * t697);
-    let t701 = (w_a2_q1_z * p.a2_q1_com_z * t687 - w_a2_q1_x * p.a2_q1_com_z * t688)
-        + (t699 + p.a2_q1_com_z * t700);
-    let t705 = (w_a2_q1_z * p.a2_q2_origin_z * t687 - w_a2_q1_x * p.a2_q2_origin_z * t688)
-        + (t699 + p.a2_q2_origin_z * t700);
-    let t706 = c_pitch * t683;
-    let t707 = ((t38 * t685 + w_platform_x * t691) - (yaw_dot * c_roll * t37 + w_platform_y * t696))
-        + (t706 + (p.a2_mount_y * t697 - p.a2_mount_x * t423));
-    let t708 = (-2.0 * w_a2_q1_y * p.a2_q2_origin_z * t704
-            - 2.0 * w_a2_q1_x * p.a2_q2_origin_z * t687)
-        + t707;
-    let t709 = c_a2_q2 * t705 - s_a2_q2 * t708;
-    let t712 = t709
-        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t702 - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t704);
-    let t713 = s_a2_q2 * t705 + c_a2_q2 * t708;
-    let t714 = (w_a2_q2_z * p.a2_q3_origin_x * t710 + w_a2_q2_x * p.a2_q3_origin_x * t702)
-        + (t713 - p.a2_q3_origin_x * t700);
-    let t715 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t711 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t704)
-        + (c_a2_q3 * t712 - s_a2_q3 * t714);
-    let t718 = (w_a2_q3_z * p.a2_q3_com_x * t716 + w_a2_q3_x * p.a2_q3_com_x * t711)
-        + ((s_a2_q3 * t712 + c_a2_q3 * t714) - p.a2_q3_com_x * t700);
-    let t719 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t702
-                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t704)
-            + t709)
-        + (c_a2_q3 * p.a2_q3_mass * t715 + s_a2_q3 * p.a2_q3_mass * t718);
-    let t720 = (w_a2_q2_z * p.a2_q2_com_x * t710 + w_a2_q2_x * p.a2_q2_com_x * t702)
-        + (t713 - p.a2_q2_com_x * t700);
-    let t721 = c_a2_q3 * p.a2_q3_mass * t718 - s_a2_q3 * p.a2_q3_mass * t715;
-    let t722 = p.a2_q2_mass * t720 + t721;
-    let t723 = c_a2_q2 * t719 + s_a2_q2 * t722;
-    let t724 = p.a2_q1_mass * t701 + t723;
-    let t725 = c_a2_q1 * t698 - s_a2_q1 * t694;
-    let t726 = a2_q1_dot * t704 + (c_a2_q1 * t697 + s_a2_q1 * t423);
-    let t727 = (w_a2_q1_z * p.a2_q1_com_z * t704 - w_a2_q1_y * p.a2_q1_com_z * t688)
-        + (t725 - p.a2_q1_com_z * t726);
-    let t728 = (w_a2_q1_z * p.a2_q2_origin_z * t704 - w_a2_q1_y * p.a2_q2_origin_z * t688)
-        + (t725 - p.a2_q2_origin_z * t726);
-    let t729 = a2_q2_dot * t710 + (s_a2_q2 * t726 + c_a2_q2 * t693);
-    let t730 = (w_a2_q2_y * p.a2_q2_com_x * t710 + w_a2_q2_x * p.a2_q2_com_x * t704)
-        + (t728 + p.a2_q2_com_x * t729);
-    let t731 = a2_q3_dot * t716
-        + (s_a2_q3 * (-a2_q2_dot * t702 + (c_a2_q2 * t726 - s_a2_q2 * t693)) + c_a2_q3 * t729);
-    let t732 = (w_a2_q3_y * p.a2_q3_com_x * t716 + w_a2_q3_x * p.a2_q3_com_x * t704)
-        + (((w_a2_q2_y * p.a2_q3_origin_x * t710 + w_a2_q2_x * p.a2_q3_origin_x * t704)
-                    + (t728 + p.a2_q3_origin_x * t729))
-                + p.a2_q3_com_x * t731);
-    let t733 = p.a2_q2_mass * t730 + p.a2_q3_mass * t732;
-    let t734 = p.a2_q1_mass * t727 + t733;
-    let t735 = c_a2_q1 * t724 - s_a2_q1 * t734;
-    let t741 = ((yaw_dot * c_roll * t18 + w_platform_y * t739) - (w_platform_z * t740 - t15 * t688))
-        + (-t684 + (p.a1_mount_z * t423 - p.a1_mount_y * t693));
-    let t744 = ((w_platform_z * t743 - t14 * t688) - (t18 * t685 + w_platform_x * t739))
-        + (t427 + (p.a1_mount_x * t693 - p.a1_mount_z * t697));
-    let t745 = c_a1_q1 * t741 + s_a1_q1 * t744;
-    let t746 = -a1_q1_dot * t737 + (c_a1_q1 * t423 - s_a1_q1 * t697);
-    let t747 = (w_a1_q1_z * p.a1_q1_com_z * t737 - w_a1_q1_x * p.a1_q1_com_z * t688)
-        + (t745 + p.a1_q1_com_z * t746);
-    let t751 = (w_a1_q1_z * p.a1_q2_origin_z * t737 - w_a1_q1_x * p.a1_q2_origin_z * t688)
-        + (t745 + p.a1_q2_origin_z * t746);
-    let t752 = ((t15 * t685 + w_platform_x * t740) - (yaw_dot * c_roll * t14 + w_platform_y * t743))
-        + (t706 + (p.a1_mount_y * t697 - p.a1_mount_x * t423));
-    let t753 = (-2.0 * w_a1_q1_y * p.a1_q2_origin_z * t750
-            - 2.0 * w_a1_q1_x * p.a1_q2_origin_z * t737)
-        + t752;
-    let t754 = c_a1_q2 * t751 - s_a1_q2 * t753;
-    let t757 = t754
-        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t748 - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t750);
-    let t758 = s_a1_q2 * t751 + c_a1_q2 * t753;
-    let t759 = (w_a1_q2_z * p.a1_q3_origin_x * t755 + w_a1_q2_x * p.a1_q3_origin_x * t748)
-        + (t758 - p.a1_q3_origin_x * t746);
-    let t760 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t756 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t750)
-        + (c_a1_q3 * t757 - s_a1_q3 * t759);
-    let t763 = (w_a1_q3_z * p.a1_q3_com_x * t761 + w_a1_q3_x * p.a1_q3_com_x * t756)
-        + ((s_a1_q3 * t757 + c_a1_q3 * t759) - p.a1_q3_com_x * t746);
-    let t764 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t748
-                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t750)
-            + t754)
-        + (c_a1_q3 * p.a1_q3_mass * t760 + s_a1_q3 * p.a1_q3_mass * t763);
-    let t765 = (w_a1_q2_z * p.a1_q2_com_x * t755 + w_a1_q2_x * p.a1_q2_com_x * t748)
-        + (t758 - p.a1_q2_com_x * t746);
-    let t766 = c_a1_q3 * p.a1_q3_mass * t763 - s_a1_q3 * p.a1_q3_mass * t760;
-    let t767 = p.a1_q2_mass * t765 + t766;
-    let t768 = c_a1_q2 * t764 + s_a1_q2 * t767;
-    let t769 = p.a1_q1_mass * t747 + t768;
-    let t770 = c_a1_q1 * t744 - s_a1_q1 * t741;
-    let t771 = a1_q1_dot * t750 + (c_a1_q1 * t697 + s_a1_q1 * t423);
-    let t772 = (w_a1_q1_z * p.a1_q1_com_z * t750 - w_a1_q1_y * p.a1_q1_com_z * t688)
-        + (t770 - p.a1_q1_com_z * t771);
-    let t773 = (w_a1_q1_z * p.a1_q2_origin_z * t750 - w_a1_q1_y * p.a1_q2_origin_z * t688)
-        + (t770 - p.a1_q2_origin_z * t771);
-    let t774 = a1_q2_dot * t755 + (s_a1_q2 * t771 + c_a1_q2 * t693);
-    let t775 = (w_a1_q2_y * p.a1_q2_com_x * t755 + w_a1_q2_x * p.a1_q2_com_x * t750)
-        + (t773 + p.a1_q2_com_x * t774);
-    let t776 = a1_q3_dot * t761
-        + (s_a1_q3 * (-a1_q2_dot * t748 + (c_a1_q2 * t771 - s_a1_q2 * t693)) + c_a1_q3 * t774);
-    let t777 = (w_a1_q3_y * p.a1_q3_com_x * t761 + w_a1_q3_x * p.a1_q3_com_x * t750)
-        + (((w_a1_q2_y * p.a1_q3_origin_x * t755 + w_a1_q2_x * p.a1_q3_origin_x * t750)
-                    + (t773 + p.a1_q3_origin_x * t774))
-                + p.a1_q3_com_x * t776);
-    let t778 = p.a1_q2_mass * t775 + p.a1_q3_mass * t777;
-    let t779 = p.a1_q1_mass * t772 + t778;
-    let t780 = c_a1_q1 * t769 - s_a1_q1 * t779;
-    let t781 = (-s_pitch * p.platform_mass * t683 + t735) + t780;
-    let t782 = p.a2_q1_mass * (t707
-            + (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t704 - 2.0 * w_a2_q1_x * p.a2_q1_com_z * t687))
-        + (c_a2_q2 * t722 - s_a2_q2 * t719);
-    let t783 = p.a1_q1_mass * (t752
-            + (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t750 - 2.0 * w_a1_q1_x * p.a1_q1_com_z * t737))
-        + (c_a1_q2 * t767 - s_a1_q2 * t764);
-    let t784 = (c_pitch * p.platform_mass * t683 + t782) + t783;
-    let t785 = c_pitch * t781 + s_pitch * t784;
-    let t786 = s_a2_q1 * t724 + c_a2_q1 * t734;
-    let t787 = s_a1_q1 * t769 + c_a1_q1 * t779;
-    let t788 = (p.platform_mass * t427 + t786) + t787;
-    let t789 = c_pitch * t784 - s_pitch * t781;
-    let t790 = (-s_roll * t594 + c_roll * t788) - (c_roll * t603 + s_roll * t789);
-    let t800 = p.a2_q3_mass * p.a2_q3_com_x * t732
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t716 + w_a2_q3_x * p.a2_q3_inertia_yy * t704)
-                + p.a2_q3_inertia_zz * t731);
-    let t801 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t702 + w_a2_q2_z * p.a2_q2_inertia_zz * t704)
-            - (w_a2_q2_y * p.a2_q2_inertia_yy * t702 + w_a2_q2_z * p.a2_q2_inertia_yy * t704))
-        + (c_a2_q3 * t799 + s_a2_q3 * t800);
-    let t802 = (p.a2_q2_mass * p.a2_q2_com_x * t730
-            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t710 + w_a2_q2_x * p.a2_q2_inertia_yy * t704)
-                    + p.a2_q2_inertia_zz * t729))
-        + ((-s_a2_q3 * t799 + c_a2_q3 * t800) + p.a2_q3_origin_x * p.a2_q3_mass * t732);
-    let t803 = (-p.a2_q1_mass * p.a2_q1_com_z * t727
-            + (-(w_a2_q1_z * p.a2_q1_inertia_yy * t704 - w_a2_q1_y * p.a2_q1_inertia_yy * t688)
-                    + p.a2_q1_inertia_xx * t726))
-        + ((c_a2_q2 * t801 + s_a2_q2 * t802) - p.a2_q2_origin_z * t733);
-    let t804 = -p.a2_q3_mass * p.a2_q3_com_x * t718
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t716 + w_a2_q3_x * p.a2_q3_inertia_zz * t711)
-                + p.a2_q3_inertia_yy * t700);
-    let t805 = (-p.a2_q2_mass * p.a2_q2_com_x * t720
-            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t710 + w_a2_q2_x * p.a2_q2_inertia_zz * t702)
-                    + p.a2_q2_inertia_yy * t700))
-        + (t804 - p.a2_q3_origin_x * t721);
-    let t806 = (p.a2_q1_mass * p.a2_q1_com_z * t701
-            + ((w_a2_q1_z * p.a2_q1_inertia_xx * t687 - w_a2_q1_x * p.a2_q1_inertia_xx * t688)
-                    + p.a2_q1_inertia_yy * t700))
-        + (t805 + p.a2_q2_origin_z * t723);
-    let t808 = p.a1_q3_mass * p.a1_q3_com_x * t777
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t761 + w_a1_q3_x * p.a1_q3_inertia_yy * t750)
-                + p.a1_q3_inertia_zz * t776);
-    let t809 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t748 + w_a1_q2_z * p.a1_q2_inertia_zz * t750)
-            - (w_a1_q2_y * p.a1_q2_inertia_yy * t748 + w_a1_q2_z * p.a1_q2_inertia_yy * t750))
-        + (c_a1_q3 * t807 + s_a1_q3 * t808);
-    let t810 = (p.a1_q2_mass * p.a1_q2_com_x * t775
-            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t755 + w_a1_q2_x * p.a1_q2_inertia_yy * t750)
-                    + p.a1_q2_inertia_zz * t774))
-        + ((-s_a1_q3 * t807 + c_a1_q3 * t808) + p.a1_q3_origin_x * p.a1_q3_mass * t777);
-    let t811 = (-p.a1_q1_mass * p.a1_q1_com_z * t772
-            + (-(w_a1_q1_z * p.a1_q1_inertia_yy * t750 - w_a1_q1_y * p.a1_q1_inertia_yy * t688)
-                    + p.a1_q1_inertia_xx * t771))
-        + ((c_a1_q2 * t809 + s_a1_q2 * t810) - p.a1_q2_origin_z * t778);
-    let t812 = -p.a1_q3_mass * p.a1_q3_com_x * t763
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t761 + w_a1_q3_x * p.a1_q3_inertia_zz * t756)
-                + p.a1_q3_inertia_yy * t746);
-    let t813 = (-p.a1_q2_mass * p.a1_q2_com_x * t765
-            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t755 + w_a1_q2_x * p.a1_q2_inertia_zz * t748)
-                    + p.a1_q2_inertia_yy * t746))
-        + (t812 - p.a1_q3_origin_x * t766);
-    let t814 = (p.a1_q1_mass * p.a1_q1_com_z * t747
-            + ((w_a1_q1_z * p.a1_q1_inertia_xx * t737 - w_a1_q1_x * p.a1_q1_inertia_xx * t688)
-                    + p.a1_q1_inertia_yy * t746))
-        + (t813 + p.a1_q2_origin_z * t768);
-    let t815 = ((((w_platform_z * p.platform_inertia_xx * t685
-                        - w_platform_x * p.platform_inertia_xx * t688)
-                    - (w_platform_z * p.platform_inertia_zz * t685
-                            - w_platform_x * p.platform_inertia_zz * t688))
-                + p.platform_inertia_yy * t423)
-            + ((s_a2_q1 * t803 + c_a2_q1 * t806) + (p.a2_mount_z * t735 - p.a2_mount_x * t782)))
-        + ((s_a1_q1 * t811 + c_a1_q1 * t814) + (p.a1_mount_z * t780 - p.a1_mount_x * t783));
-    let t816 = ((w_a2_q1_y * p.a2_q1_inertia_yy * t687 + w_a2_q1_x * p.a2_q1_inertia_yy * t704)
-            - (w_a2_q1_y * p.a2_q1_inertia_xx * t687 + w_a2_q1_x * p.a2_q1_inertia_xx * t704))
-        + (c_a2_q2 * t802 - s_a2_q2 * t801);
-    let t817 = ((w_a1_q1_y * p.a1_q1_inertia_yy * t737 + w_a1_q1_x * p.a1_q1_inertia_yy * t750)
-            - (w_a1_q1_y * p.a1_q1_inertia_xx * t737 + w_a1_q1_x * p.a1_q1_inertia_xx * t750))
-        + (c_a1_q2 * t810 - s_a1_q2 * t809);
-    let t818 = ((((w_platform_y * p.platform_inertia_yy * t685
+    let t427 = c_yaw * y_ddot - s_yaw * x_ddot;
+    let t428 = s_roll * yaw_ddot;
+    let t429 = -t249 + c_roll * yaw_ddot;
+    let t430 = c_roll * t427;
+    let t431 = s_roll * t423;
+    let t432 = t430 + t431;
+    let t433 = c_roll * t423 - s_roll * t427;
+    let t434 = c_pitch * roll_ddot - s_pitch * t429;
+    let t435 = s_pitch * roll_ddot;
+    let t436 = c_pitch * t429;
+    let t437 = -t250 + t434;
+    let t438 = t251 + (t435 + t436);
+    let t439 = c_pitch * t426 - s_pitch * t433;
+    let t440 = s_pitch * t426;
+    let t441 = c_pitch * t433;
+    let t442 = t440 + t441;
+    let t443 = (t248 + t428) + pitch_ddot;
+    let t444 = t254 + (t439 + (p.a1_mount_z * t443 - p.a1_mount_y * t438));
+    let t445 = t255 + (t432 + (p.a1_mount_x * t438 - p.a1_mount_z * t437));
+    let t446 = t257 + (t442 + (p.a1_mount_y * t437 - p.a1_mount_x * t443));
+    let t447 = c_a1_q1 * t437;
+    let t448 = s_a1_q1 * t443;
+    let t449 = c_a1_q1 * t443 - s_a1_q1 * t437;
+    let t450 = t261 + (t447 + t448);
+    let t451 = -t262 + t449;
+    let t452 = c_a1_q1 * t444;
+    let t453 = s_a1_q1 * t445;
+    let t454 = t452 + t453;
+    let t455 = c_a1_q1 * t445 - s_a1_q1 * t444;
+    let t456 = t438 + a1_q1_ddot;
+    let t457 = t267 + (t454 + p.a1_q2_origin_z * t451);
+    let t458 = t268 + (t455 - p.a1_q2_origin_z * t450);
+    let t459 = t269 + t446;
+    let t460 = c_a1_q2 * t450 - s_a1_q2 * t456;
+    let t461 = s_a1_q2 * t450;
+    let t462 = c_a1_q2 * t456;
+    let t463 = -t273 + t460;
+    let t464 = t274 + (t461 + t462);
+    let t465 = c_a1_q2 * t457 - s_a1_q2 * t459;
+    let t466 = s_a1_q2 * t457;
+    let t467 = c_a1_q2 * t459;
+    let t468 = t466 + t467;
+    let t469 = t451 + a1_q2_ddot;
+    let t470 = t278 + t465;
+    let t471 = t280 + (t468 - p.a1_q3_origin_x * t469);
+    let t472 = t283 + (s_a1_q3 * t463 + c_a1_q3 * t464);
+    let t473 = c_a1_q3 * t470 - s_a1_q3 * t471;
+    let t474 = s_a1_q3 * t470;
+    let t475 = c_a1_q3 * t471;
+    let t476 = t469 + a1_q3_ddot;
+    let t477 = t285 + (t439 + (p.a2_mount_z * t443 - p.a2_mount_y * t438));
+    let t478 = t286 + (t432 + (p.a2_mount_x * t438 - p.a2_mount_z * t437));
+    let t479 = t288 + (t442 + (p.a2_mount_y * t437 - p.a2_mount_x * t443));
+    let t480 = c_a2_q1 * t437;
+    let t481 = s_a2_q1 * t443;
+    let t482 = c_a2_q1 * t443 - s_a2_q1 * t437;
+    let t483 = t292 + (t480 + t481);
+    let t484 = -t293 + t482;
+    let t485 = c_a2_q1 * t477;
+    let t486 = s_a2_q1 * t478;
+    let t487 = t485 + t486;
+    let t488 = c_a2_q1 * t478 - s_a2_q1 * t477;
+    let t489 = t438 + a2_q1_ddot;
+    let t490 = t298 + (t487 + p.a2_q2_origin_z * t484);
+    let t491 = t299 + (t488 - p.a2_q2_origin_z * t483);
+    let t492 = t300 + t479;
+    let t493 = c_a2_q2 * t483 - s_a2_q2 * t489;
+    let t494 = s_a2_q2 * t483;
+    let t495 = c_a2_q2 * t489;
+    let t496 = -t304 + t493;
+    let t497 = t305 + (t494 + t495);
+    let t498 = c_a2_q2 * t490 - s_a2_q2 * t492;
+    let t499 = s_a2_q2 * t490;
+    let t500 = c_a2_q2 * t492;
+    let t501 = t499 + t500;
+    let t502 = t484 + a2_q2_ddot;
+    let t503 = t309 + t498;
+    let t504 = t311 + (t501 - p.a2_q3_origin_x * t502);
+    let t505 = t314 + (s_a2_q3 * t496 + c_a2_q3 * t497);
+    let t506 = c_a2_q3 * t503 - s_a2_q3 * t504;
+    let t507 = s_a2_q3 * t503;
+    let t508 = c_a2_q3 * t504;
+    let t509 = t502 + a2_q3_ddot;
+    let t510 = p.platform_mass * t439;
+    let t511 = t320 + (t454 + p.a1_q1_com_z * t451);
+    let t512 = t321 + (t455 - p.a1_q1_com_z * t450);
+    let t513 = t329 + (t458 + p.a1_q2_com_x * t464);
+    let t514 = t330 + (t468 - p.a1_q2_com_x * t469);
+    let t515 = t336 + t473;
+    let t516 = t337 + ((t279 + (t458 + p.a1_q3_origin_x * t464)) + p.a1_q3_com_x * t472);
+    let t517 = t338 + ((t474 + t475) - p.a1_q3_com_x * t476);
+    let t518 = p.a1_q3_mass * p.a1_q3_com_x * t516 + (t344 + p.a1_q3_inertia_zz * t472);
+    let t519 = t347 + (t487 + p.a2_q1_com_z * t484);
+    let t520 = t348 + (t488 - p.a2_q1_com_z * t483);
+    let t521 = t356 + (t491 + p.a2_q2_com_x * t497);
+    let t522 = t357 + (t501 - p.a2_q2_com_x * t502);
+    let t523 = t363 + t506;
+    let t524 = t364 + ((t310 + (t491 + p.a2_q3_origin_x * t497)) + p.a2_q3_com_x * t505);
+    let t525 = t365 + ((t507 + t508) - p.a2_q3_com_x * t509);
+    let t526 = p.a2_q3_mass * p.a2_q3_com_x * t524 + (t371 + p.a2_q3_inertia_zz * t505);
+    let t527 = c_a2_q3 * p.a2_q3_mass * t523;
+    let t528 = s_a2_q3 * p.a2_q3_mass * t525;
+    let t529 = c_a2_q3 * p.a2_q3_mass * t525;
+    let t530 = s_a2_q3 * p.a2_q3_mass * t523;
+    let t531 = t529 - t530;
+    let t532 = s_a2_q3 * t526;
+    let t533 = c_a2_q3 * t526;
+    let t534 = p.a2_q2_mass * (t355 + t498) + (t527 + t528);
+    let t535 = p.a2_q2_mass * t521 + p.a2_q3_mass * t524;
+    let t536 = p.a2_q2_mass * t522 + t531;
+    let t537 = t360 + (t375 + t532);
+    let t538 = (p.a2_q2_mass * p.a2_q2_com_x * t521 + (t362 + p.a2_q2_inertia_zz * t497))
+        + ((-t376 + t533) + p.a2_q3_origin_x * p.a2_q3_mass * t524);
+    let t539 = c_a2_q2 * t534;
+    let t540 = s_a2_q2 * t536;
+    let t541 = t539 + t540;
+    let t542 = c_a2_q2 * t536;
+    let t543 = s_a2_q2 * t534;
+    let t544 = c_a2_q2 * t537;
+    let t545 = s_a2_q2 * t538;
+    let t546 = c_a2_q2 * t538;
+    let t547 = s_a2_q2 * t537;
+    let t548 = p.a2_q1_mass * t519 + t541;
+    let t549 = p.a2_q1_mass * t520 + t535;
+    let t550 = p.a2_q1_mass * (t349 + t479) + (t542 - t543);
+    let t551 = (-p.a2_q1_mass * p.a2_q1_com_z * t520 + (-t352 + p.a2_q1_inertia_xx * t483))
+        + ((t544 + t545) - p.a2_q2_origin_z * t535);
+    let t552 = (p.a2_q1_mass * p.a2_q1_com_z * t519 + (t353 + p.a2_q1_inertia_yy * t484))
+        + (((-p.a2_q2_mass * p.a2_q2_com_x * t522 + (-t361 + p.a2_q2_inertia_yy * t502))
+                    + ((-p.a2_q3_mass * p.a2_q3_com_x * t525 + (-t370 + p.a2_q3_inertia_yy * t509))
+                            - p.a2_q3_origin_x * t531))
+                + p.a2_q2_origin_z * t541);
+    let t553 = c_a2_q1 * t548;
+    let t554 = s_a2_q1 * t549;
+    let t555 = t553 - t554;
+    let t556 = s_a2_q1 * t548;
+    let t557 = c_a2_q1 * t549;
+    let t558 = t556 + t557;
+    let t559 = c_a2_q1 * t551;
+    let t560 = s_a2_q1 * t552;
+    let t561 = s_a2_q1 * t551;
+    let t562 = c_a2_q1 * t552;
+    let t563 = c_a1_q3 * p.a1_q3_mass * t515;
+    let t564 = s_a1_q3 * p.a1_q3_mass * t517;
+    let t565 = c_a1_q3 * p.a1_q3_mass * t517;
+    let t566 = s_a1_q3 * p.a1_q3_mass * t515;
+    let t567 = t565 - t566;
+    let t568 = s_a1_q3 * t518;
+    let t569 = c_a1_q3 * t518;
+    let t570 = p.a1_q2_mass * (t328 + t465) + (t563 + t564);
+    let t571 = p.a1_q2_mass * t513 + p.a1_q3_mass * t516;
+    let t572 = p.a1_q2_mass * t514 + t567;
+    let t573 = t333 + (t393 + t568);
+    let t574 = (p.a1_q2_mass * p.a1_q2_com_x * t513 + (t335 + p.a1_q2_inertia_zz * t464))
+        + ((-t394 + t569) + p.a1_q3_origin_x * p.a1_q3_mass * t516);
+    let t575 = c_a1_q2 * t570;
+    let t576 = s_a1_q2 * t572;
+    let t577 = t575 + t576;
+    let t578 = c_a1_q2 * t572;
+    let t579 = s_a1_q2 * t570;
+    let t580 = c_a1_q2 * t573;
+    let t581 = s_a1_q2 * t574;
+    let t582 = c_a1_q2 * t574;
+    let t583 = s_a1_q2 * t573;
+    let t584 = p.a1_q1_mass * t511 + t577;
+    let t585 = p.a1_q1_mass * t512 + t571;
+    let t586 = p.a1_q1_mass * (t322 + t446) + (t578 - t579);
+    let t587 = (-p.a1_q1_mass * p.a1_q1_com_z * t512 + (-t325 + p.a1_q1_inertia_xx * t450))
+        + ((t580 + t581) - p.a1_q2_origin_z * t571);
+    let t588 = (p.a1_q1_mass * p.a1_q1_com_z * t511 + (t326 + p.a1_q1_inertia_yy * t451))
+        + (((-p.a1_q2_mass * p.a1_q2_com_x * t514 + (-t334 + p.a1_q2_inertia_yy * t469))
+                    + ((-p.a1_q3_mass * p.a1_q3_com_x * t517 + (-t343 + p.a1_q3_inertia_yy * t476))
+                            - p.a1_q3_origin_x * t567))
+                + p.a1_q2_origin_z * t577);
+    let t589 = c_a1_q1 * t584;
+    let t590 = s_a1_q1 * t585;
+    let t591 = t589 - t590;
+    let t592 = s_a1_q1 * t584;
+    let t593 = c_a1_q1 * t585;
+    let t594 = t592 + t593;
+    let t595 = c_a1_q1 * t587;
+    let t596 = s_a1_q1 * t588;
+    let t597 = s_a1_q1 * t587;
+    let t598 = c_a1_q1 * t588;
+    let t599 = (t510 + t555) + t591;
+    let t600 = (p.platform_mass * t432 + t558) + t594;
+    let t601 = (p.platform_mass * t442 + t550) + t586;
+    let t602 = ((t316 + p.platform_inertia_xx * t437)
+            + ((t559 - t560) + (p.a2_mount_y * t550 - p.a2_mount_z * t558)))
+        + ((t595 - t596) + (p.a1_mount_y * t586 - p.a1_mount_z * t594));
+    let t603 = ((t319 + p.platform_inertia_zz * t438)
+            + ((t354 + (t546 - t547)) + (p.a2_mount_x * t558 - p.a2_mount_y * t555)))
+        + ((t327 + (t582 - t583)) + (p.a1_mount_x * t594 - p.a1_mount_y * t591));
+    let t604 = c_pitch * t599;
+    let t605 = s_pitch * t601;
+    let t606 = t604 + t605;
+    let t607 = c_pitch * t601;
+    let t608 = s_pitch * t599;
+    let t609 = t607 - t608;
+    let t610 = c_pitch * t603;
+    let t611 = s_pitch * t602;
+    let t612 = c_roll * t600;
+    let t613 = s_roll * t609;
+    let t614 = t612 - t613;
+    let t631 = -t424 - t425;
+    let t632 = c_pitch * t427 + s_roll * s_pitch * t631;
+    let t633 = c_a2_q1 * t632 + c_roll * s_a2_q1 * t631;
+    let t634 = s_pitch * t427 - s_roll * c_pitch * t631;
+    let t635 = c_a2_q2 * t633 - s_a2_q2 * t634;
+    let t636 = s_a2_q2 * t633 + c_a2_q2 * t634;
+    let t637 = c_a2_q3 * t635 - s_a2_q3 * t636;
+    let t638 = s_a2_q3 * t635 + c_a2_q3 * t636;
+    let t639 = p.a2_q2_mass * t635
+        + (c_a2_q3 * p.a2_q3_mass * t637 + s_a2_q3 * p.a2_q3_mass * t638);
+    let t640 = c_a2_q3 * p.a2_q3_mass * t638 - s_a2_q3 * p.a2_q3_mass * t637;
+    let t641 = p.a2_q2_mass * t636 + t640;
+    let t642 = c_a2_q2 * t639 + s_a2_q2 * t641;
+    let t643 = p.a2_q1_mass * t633 + t642;
+    let t644 = c_roll * c_a2_q1 * t631 - s_a2_q1 * t632;
+    let t645 = p.a2_q2_mass * t644 + p.a2_q3_mass * t644;
+    let t646 = p.a2_q1_mass * t644 + t645;
+    let t647 = c_a2_q1 * t643 - s_a2_q1 * t646;
+    let t648 = c_a1_q1 * t632 + c_roll * s_a1_q1 * t631;
+    let t649 = c_a1_q2 * t648 - s_a1_q2 * t634;
+    let t650 = s_a1_q2 * t648 + c_a1_q2 * t634;
+    let t651 = c_a1_q3 * t649 - s_a1_q3 * t650;
+    let t652 = s_a1_q3 * t649 + c_a1_q3 * t650;
+    let t653 = p.a1_q2_mass * t649
+        + (c_a1_q3 * p.a1_q3_mass * t651 + s_a1_q3 * p.a1_q3_mass * t652);
+    let t654 = c_a1_q3 * p.a1_q3_mass * t652 - s_a1_q3 * p.a1_q3_mass * t651;
+    let t655 = p.a1_q2_mass * t650 + t654;
+    let t656 = c_a1_q2 * t653 + s_a1_q2 * t655;
+    let t657 = p.a1_q1_mass * t648 + t656;
+    let t658 = c_roll * c_a1_q1 * t631 - s_a1_q1 * t632;
+    let t659 = p.a1_q2_mass * t658 + p.a1_q3_mass * t658;
+    let t660 = p.a1_q1_mass * t658 + t659;
+    let t661 = c_a1_q1 * t657 - s_a1_q1 * t660;
+    let t662 = (p.platform_mass * t632 + t647) + t661;
+    let t663 = p.a2_q1_mass * t634 + (c_a2_q2 * t641 - s_a2_q2 * t639);
+    let t664 = p.a1_q1_mass * t634 + (c_a1_q2 * t655 - s_a1_q2 * t653);
+    let t665 = (p.platform_mass * t634 + t663) + t664;
+    let t666 = c_pitch * t662 + s_pitch * t665;
+    let t667 = s_a2_q1 * t643 + c_a2_q1 * t646;
+    let t668 = s_a1_q1 * t657 + c_a1_q1 * t660;
+    let t669 = (c_roll * p.platform_mass * t631 + t667) + t668;
+    let t670 = c_pitch * t665 - s_pitch * t662;
+    let t671 = c_roll * t669 - s_roll * t670;
+    let t672 = p.a2_q3_mass * p.a2_q3_com_x * t644;
+    let t673 = p.a2_q2_mass * p.a2_q2_com_x * t644
+        + (c_a2_q3 * t672 + p.a2_q3_origin_x * p.a2_q3_mass * t644);
+    let t674 = -p.a2_q1_mass * p.a2_q1_com_z * t644
+        + ((c_a2_q2 * s_a2_q3 * t672 + s_a2_q2 * t673) - p.a2_q2_origin_z * t645);
+    let t675 = p.a2_q3_mass * p.a2_q3_com_x * t638;
+    let t676 = -p.a2_q2_mass * p.a2_q2_com_x * t636 + (-t675 - p.a2_q3_origin_x * t640);
+    let t677 = p.a2_q1_mass * p.a2_q1_com_z * t633 + (t676 + p.a2_q2_origin_z * t642);
+    let t678 = p.a1_q3_mass * p.a1_q3_com_x * t658;
+    let t679 = p.a1_q2_mass * p.a1_q2_com_x * t658
+        + (c_a1_q3 * t678 + p.a1_q3_origin_x * p.a1_q3_mass * t658);
+    let t680 = -p.a1_q1_mass * p.a1_q1_com_z * t658
+        + ((c_a1_q2 * s_a1_q3 * t678 + s_a1_q2 * t679) - p.a1_q2_origin_z * t659);
+    let t681 = p.a1_q3_mass * p.a1_q3_com_x * t652;
+    let t682 = -p.a1_q2_mass * p.a1_q2_com_x * t650 + (-t681 - p.a1_q3_origin_x * t654);
+    let t683 = p.a1_q1_mass * p.a1_q1_com_z * t648 + (t682 + p.a1_q2_origin_z * t656);
+    let t684 = ((s_a2_q1 * t674 + c_a2_q1 * t677) + (p.a2_mount_z * t647 - p.a2_mount_x * t663))
+        + ((s_a1_q1 * t680 + c_a1_q1 * t683) + (p.a1_mount_z * t661 - p.a1_mount_x * t664));
+    let t685 = c_a2_q2 * t673 - s_a2_q2 * s_a2_q3 * t672;
+    let t686 = c_a1_q2 * t679 - s_a1_q2 * s_a1_q3 * t678;
+    let t687 = (t685 + (p.a2_mount_x * t667 - p.a2_mount_y * t647))
+        + (t686 + (p.a1_mount_x * t668 - p.a1_mount_y * t661));
+    let t688 = ((c_a2_q1 * t674 - s_a2_q1 * t677) + (p.a2_mount_y * t663 - p.a2_mount_z * t667))
+        + ((c_a1_q1 * t680 - s_a1_q1 * t683) + (p.a1_mount_y * t664 - p.a1_mount_z * t668));
+    let t689 = -t430 - t431;
+    let t690 = s_pitch * t689;
+    let t698 = -t248 - t428;
+    let t699 = pitch_dot * t691 + c_pitch * t698;
+    let t700 = ((yaw_dot * c_roll * t41 + w_platform_y * t696) - (w_platform_z * t697 - t38 * t694))
+        + (-t690 + (p.a2_mount_z * t429 - p.a2_mount_y * t699));
+    let t703 = pitch_dot * t694 - s_pitch * t698;
+    let t704 = ((w_platform_z * t702 - t37 * t694) - (t41 * t691 + w_platform_x * t696))
+        + (t433 + (p.a2_mount_x * t699 - p.a2_mount_z * t703));
+    let t705 = c_a2_q1 * t700 + s_a2_q1 * t704;
+    let t706 = -a2_q1_dot * t693 + (c_a2_q1 * t429 - s_a2_q1 * t703);
+    let t707 = (w_a2_q1_z * p.a2_q1_com_z * t693 - w_a2_q1_x * p.a2_q1_com_z * t694)
+        + (t705 + p.a2_q1_com_z * t706);
+    let t711 = (w_a2_q1_z * p.a2_q2_origin_z * t693 - w_a2_q1_x * p.a2_q2_origin_z * t694)
+        + (t705 + p.a2_q2_origin_z * t706);
+    let t712 = c_pitch * t689;
+    let t713 = ((t38 * t691 + w_platform_x * t697) - (yaw_dot * c_roll * t37 + w_platform_y * t702))
+        + (t712 + (p.a2_mount_y * t703 - p.a2_mount_x * t429));
+    let t714 = (-2.0 * w_a2_q1_y * p.a2_q2_origin_z * t710
+            - 2.0 * w_a2_q1_x * p.a2_q2_origin_z * t693)
+        + t713;
+    let t715 = c_a2_q2 * t711 - s_a2_q2 * t714;
+    let t718 = t715
+        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t708 - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t710);
+    let t719 = s_a2_q2 * t711 + c_a2_q2 * t714;
+    let t720 = (w_a2_q2_z * p.a2_q3_origin_x * t716 + w_a2_q2_x * p.a2_q3_origin_x * t708)
+        + (t719 - p.a2_q3_origin_x * t706);
+    let t721 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t717 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t710)
+        + (c_a2_q3 * t718 - s_a2_q3 * t720);
+    let t724 = (w_a2_q3_z * p.a2_q3_com_x * t722 + w_a2_q3_x * p.a2_q3_com_x * t717)
+        + ((s_a2_q3 * t718 + c_a2_q3 * t720) - p.a2_q3_com_x * t706);
+    let t725 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t708
+                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t710)
+            + t715)
+        + (c_a2_q3 * p.a2_q3_mass * t721 + s_a2_q3 * p.a2_q3_mass * t724);
+    let t726 = (w_a2_q2_z * p.a2_q2_com_x * t716 + w_a2_q2_x * p.a2_q2_com_x * t708)
+        + (t719 - p.a2_q2_com_x * t706);
+    let t727 = c_a2_q3 * p.a2_q3_mass * t724 - s_a2_q3 * p.a2_q3_mass * t721;
+    let t728 = p.a2_q2_mass * t726 + t727;
+    let t729 = c_a2_q2 * t725 + s_a2_q2 * t728;
+    let t730 = p.a2_q1_mass * t707 + t729;
+    let t731 = c_a2_q1 * t704 - s_a2_q1 * t700;
+    let t732 = a2_q1_dot * t710 + (c_a2_q1 * t703 + s_a2_q1 * t429);
+    let t733 = (w_a2_q1_z * p.a2_q1_com_z * t710 - w_a2_q1_y * p.a2_q1_com_z * t694)
+        + (t731 - p.a2_q1_com_z * t732);
+    let t734 = (w_a2_q1_z * p.a2_q2_origin_z * t710 - w_a2_q1_y * p.a2_q2_origin_z * t694)
+        + (t731 - p.a2_q2_origin_z * t732);
+    let t735 = a2_q2_dot * t716 + (s_a2_q2 * t732 + c_a2_q2 * t699);
+    let t736 = (w_a2_q2_y * p.a2_q2_com_x * t716 + w_a2_q2_x * p.a2_q2_com_x * t710)
+        + (t734 + p.a2_q2_com_x * t735);
+    let t737 = a2_q3_dot * t722
+        + (s_a2_q3 * (-a2_q2_dot * t708 + (c_a2_q2 * t732 - s_a2_q2 * t699)) + c_a2_q3 * t735);
+    let t738 = (w_a2_q3_y * p.a2_q3_com_x * t722 + w_a2_q3_x * p.a2_q3_com_x * t710)
+        + (((w_a2_q2_y * p.a2_q3_origin_x * t716 + w_a2_q2_x * p.a2_q3_origin_x * t710)
+                    + (t734 + p.a2_q3_origin_x * t735))
+                + p.a2_q3_com_x * t737);
+    let t739 = p.a2_q2_mass * t736 + p.a2_q3_mass * t738;
+    let t740 = p.a2_q1_mass * t733 + t739;
+    let t741 = c_a2_q1 * t730 - s_a2_q1 * t740;
+    let t747 = ((yaw_dot * c_roll * t18 + w_platform_y * t745) - (w_platform_z * t746 - t15 * t694))
+        + (-t690 + (p.a1_mount_z * t429 - p.a1_mount_y * t699));
+    let t750 = ((w_platform_z * t749 - t14 * t694) - (t18 * t691 + w_platform_x * t745))
+        + (t433 + (p.a1_mount_x * t699 - p.a1_mount_z * t703));
+    let t751 = c_a1_q1 * t747 + s_a1_q1 * t750;
+    let t752 = -a1_q1_dot * t743 + (c_a1_q1 * t429 - s_a1_q1 * t703);
+    let t753 = (w_a1_q1_z * p.a1_q1_com_z * t743 - w_a1_q1_x * p.a1_q1_com_z * t694)
+        + (t751 + p.a1_q1_com_z * t752);
+    let t757 = (w_a1_q1_z * p.a1_q2_origin_z * t743 - w_a1_q1_x * p.a1_q2_origin_z * t694)
+        + (t751 + p.a1_q2_origin_z * t752);
+    let t758 = ((t15 * t691 + w_platform_x * t746) - (yaw_dot * c_roll * t14 + w_platform_y * t749))
+        + (t712 + (p.a1_mount_y * t703 - p.a1_mount_x * t429));
+    let t759 = (-2.0 * w_a1_q1_y * p.a1_q2_origin_z * t756
+            - 2.0 * w_a1_q1_x * p.a1_q2_origin_z * t743)
+        + t758;
+    let t760 = c_a1_q2 * t757 - s_a1_q2 * t759;
+    let t763 = t760
+        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t754 - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t756);
+    let t764 = s_a1_q2 * t757 + c_a1_q2 * t759;
+    let t765 = (w_a1_q2_z * p.a1_q3_origin_x * t761 + w_a1_q2_x * p.a1_q3_origin_x * t754)
+        + (t764 - p.a1_q3_origin_x * t752);
+    let t766 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t762 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t756)
+        + (c_a1_q3 * t763 - s_a1_q3 * t765);
+    let t769 = (w_a1_q3_z * p.a1_q3_com_x * t767 + w_a1_q3_x * p.a1_q3_com_x * t762)
+        + ((s_a1_q3 * t763 + c_a1_q3 * t765) - p.a1_q3_com_x * t752);
+    let t770 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t754
+                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t756)
+            + t760)
+        + (c_a1_q3 * p.a1_q3_mass * t766 + s_a1_q3 * p.a1_q3_mass * t769);
+    let t771 = (w_a1_q2_z * p.a1_q2_com_x * t761 + w_a1_q2_x * p.a1_q2_com_x * t754)
+        + (t764 - p.a1_q2_com_x * t752);
+    let t772 = c_a1_q3 * p.a1_q3_mass * t769 - s_a1_q3 * p.a1_q3_mass * t766;
+    let t773 = p.a1_q2_mass * t771 + t772;
+    let t774 = c_a1_q2 * t770 + s_a1_q2 * t773;
+    let t775 = p.a1_q1_mass * t753 + t774;
+    let t776 = c_a1_q1 * t750 - s_a1_q1 * t747;
+    let t777 = a1_q1_dot * t756 + (c_a1_q1 * t703 + s_a1_q1 * t429);
+    let t778 = (w_a1_q1_z * p.a1_q1_com_z * t756 - w_a1_q1_y * p.a1_q1_com_z * t694)
+        + (t776 - p.a1_q1_com_z * t777);
+    let t779 = (w_a1_q1_z * p.a1_q2_origin_z * t756 - w_a1_q1_y * p.a1_q2_origin_z * t694)
+        + (t776 - p.a1_q2_origin_z * t777);
+    let t780 = a1_q2_dot * t761 + (s_a1_q2 * t777 + c_a1_q2 * t699);
+    let t781 = (w_a1_q2_y * p.a1_q2_com_x * t761 + w_a1_q2_x * p.a1_q2_com_x * t756)
+        + (t779 + p.a1_q2_com_x * t780);
+    let t782 = a1_q3_dot * t767
+        + (s_a1_q3 * (-a1_q2_dot * t754 + (c_a1_q2 * t777 - s_a1_q2 * t699)) + c_a1_q3 * t780);
+    let t783 = (w_a1_q3_y * p.a1_q3_com_x * t767 + w_a1_q3_x * p.a1_q3_com_x * t756)
+        + (((w_a1_q2_y * p.a1_q3_origin_x * t761 + w_a1_q2_x * p.a1_q3_origin_x * t756)
+                    + (t779 + p.a1_q3_origin_x * t780))
+                + p.a1_q3_com_x * t782);
+    let t784 = p.a1_q2_mass * t781 + p.a1_q3_mass * t783;
+    let t785 = p.a1_q1_mass * t778 + t784;
+    let t786 = c_a1_q1 * t775 - s_a1_q1 * t785;
+    let t787 = (-s_pitch * p.platform_mass * t689 + t741) + t786;
+    let t788 = p.a2_q1_mass * (t713
+            + (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t710 - 2.0 * w_a2_q1_x * p.a2_q1_com_z * t693))
+        + (c_a2_q2 * t728 - s_a2_q2 * t725);
+    let t789 = p.a1_q1_mass * (t758
+            + (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t756 - 2.0 * w_a1_q1_x * p.a1_q1_com_z * t743))
+        + (c_a1_q2 * t773 - s_a1_q2 * t770);
+    let t790 = (c_pitch * p.platform_mass * t689 + t788) + t789;
+    let t791 = c_pitch * t787 + s_pitch * t790;
+    let t792 = s_a2_q1 * t730 + c_a2_q1 * t740;
+    let t793 = s_a1_q1 * t775 + c_a1_q1 * t785;
+    let t794 = (p.platform_mass * t433 + t792) + t793;
+    let t795 = c_pitch * t790 - s_pitch * t787;
+    let t796 = (-s_roll * t600 + c_roll * t794) - (c_roll * t609 + s_roll * t795);
+    let t806 = p.a2_q3_mass * p.a2_q3_com_x * t738
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t722 + w_a2_q3_x * p.a2_q3_inertia_yy * t710)
+                + p.a2_q3_inertia_zz * t737);
+    let t807 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t708 + w_a2_q2_z * p.a2_q2_inertia_zz * t710)
+            - (w_a2_q2_y * p.a2_q2_inertia_yy * t708 + w_a2_q2_z * p.a2_q2_inertia_yy * t710))
+        + (c_a2_q3 * t805 + s_a2_q3 * t806);
+    let t808 = (p.a2_q2_mass * p.a2_q2_com_x * t736
+            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t716 + w_a2_q2_x * p.a2_q2_inertia_yy * t710)
+                    + p.a2_q2_inertia_zz * t735))
+        + ((-s_a2_q3 * t805 + c_a2_q3 * t806) + p.a2_q3_origin_x * p.a2_q3_mass * t738);
+    let t809 = (-p.a2_q1_mass * p.a2_q1_com_z * t733
+            + (-(w_a2_q1_z * p.a2_q1_inertia_yy * t710 - w_a2_q1_y * p.a2_q1_inertia_yy * t694)
+                    + p.a2_q1_inertia_xx * t732))
+        + ((c_a2_q2 * t807 + s_a2_q2 * t808) - p.a2_q2_origin_z * t739);
+    let t810 = -p.a2_q3_mass * p.a2_q3_com_x * t724
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t722 + w_a2_q3_x * p.a2_q3_inertia_zz * t717)
+                + p.a2_q3_inertia_yy * t706);
+    let t811 = (-p.a2_q2_mass * p.a2_q2_com_x * t726
+            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t716 + w_a2_q2_x * p.a2_q2_inertia_zz * t708)
+                    + p.a2_q2_inertia_yy * t706))
+        + (t810 - p.a2_q3_origin_x * t727);
+    let t812 = (p.a2_q1_mass * p.a2_q1_com_z * t707
+            + ((w_a2_q1_z * p.a2_q1_inertia_xx * t693 - w_a2_q1_x * p.a2_q1_inertia_xx * t694)
+                    + p.a2_q1_inertia_yy * t706))
+        + (t811 + p.a2_q2_origin_z * t729);
+    let t814 = p.a1_q3_mass * p.a1_q3_com_x * t783
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t767 + w_a1_q3_x * p.a1_q3_inertia_yy * t756)
+                + p.a1_q3_inertia_zz * t782);
+    let t815 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t754 + w_a1_q2_z * p.a1_q2_inertia_zz * t756)
+            - (w_a1_q2_y * p.a1_q2_inertia_yy * t754 + w_a1_q2_z * p.a1_q2_inertia_yy * t756))
+        + (c_a1_q3 * t813 + s_a1_q3 * t814);
+    let t816 = (p.a1_q2_mass * p.a1_q2_com_x * t781
+            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t761 + w_a1_q2_x * p.a1_q2_inertia_yy * t756)
+                    + p.a1_q2_inertia_zz * t780))
+        + ((-s_a1_q3 * t813 + c_a1_q3 * t814) + p.a1_q3_origin_x * p.a1_q3_mass * t783);
+    let t817 = (-p.a1_q1_mass * p.a1_q1_com_z * t778
+            + (-(w_a1_q1_z * p.a1_q1_inertia_yy * t756 - w_a1_q1_y * p.a1_q1_inertia_yy * t694)
+                    + p.a1_q1_inertia_xx * t777))
+        + ((c_a1_q2 * t815 + s_a1_q2 * t816) - p.a1_q2_origin_z * t784);
+    let t818 = -p.a1_q3_mass * p.a1_q3_com_x * t769
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t767 + w_a1_q3_x * p.a1_q3_inertia_zz * t762)
+                + p.a1_q3_inertia_yy * t752);
+    let t819 = (-p.a1_q2_mass * p.a1_q2_com_x * t771
+            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t761 + w_a1_q2_x * p.a1_q2_inertia_zz * t754)
+                    + p.a1_q2_inertia_yy * t752))
+        + (t818 - p.a1_q3_origin_x * t772);
+    let t820 = (p.a1_q1_mass * p.a1_q1_com_z * t753
+            + ((w_a1_q1_z * p.a1_q1_inertia_xx * t743 - w_a1_q1_x * p.a1_q1_inertia_xx * t694)
+                    + p.a1_q1_inertia_yy * t752))
+        + (t819 + p.a1_q2_origin_z * t774);
+    let t821 = ((((w_platform_z * p.platform_inertia_xx * t691
+                        - w_platform_x * p.platform_inertia_xx * t694)
+                    - (w_platform_z * p.platform_inertia_zz * t691
+                            - w_platform_x * p.platform_inertia_zz * t694))
+                + p.platform_inertia_yy * t429)
+            + ((s_a2_q1 * t809 + c_a2_q1 * t812) + (p.a2_mount_z * t741 - p.a2_mount_x * t788)))
+        + ((s_a1_q1 * t817 + c_a1_q1 * t820) + (p.a1_mount_z * t786 - p.a1_mount_x * t789));
+    let t822 = ((w_a2_q1_y * p.a2_q1_inertia_yy * t693 + w_a2_q1_x * p.a2_q1_inertia_yy * t710)
+            - (w_a2_q1_y * p.a2_q1_inertia_xx * t693 + w_a2_q1_x * p.a2_q1_inertia_xx * t710))
+        + (c_a2_q2 * t808 - s_a2_q2 * t807);
+    let t823 = ((w_a1_q1_y * p.a1_q1_inertia_yy * t743 + w_a1_q1_x * p.a1_q1_inertia_yy * t756)
+            - (w_a1_q1_y * p.a1_q1_inertia_xx * t743 + w_a1_q1_x * p.a1_q1_inertia_xx * t756))
+        + (c_a1_q2 * t816 - s_a1_q2 * t815);
+    let t824 = ((((w_platform_y * p.platform_inertia_yy * t691
                         + yaw_dot * c_roll * w_platform_x * p.platform_inertia_yy)
-                    - (w_platform_y * p.platform_inertia_xx * t685
+                    - (w_platform_y * p.platform_inertia_xx * t691
                             + yaw_dot * c_roll * w_platform_x * p.platform_inertia_xx))
-                + p.platform_inertia_zz * t693)
-            + (t816 + (p.a2_mount_x * t786 - p.a2_mount_y * t735)))
-        + (t817 + (p.a1_mount_x * t787 - p.a1_mount_y * t780));
-    let t819 = ((((yaw_dot * c_roll * w_platform_z * p.platform_inertia_zz
-                        - w_platform_y * p.platform_inertia_zz * t688)
+                + p.platform_inertia_zz * t699)
+            + (t822 + (p.a2_mount_x * t792 - p.a2_mount_y * t741)))
+        + (t823 + (p.a1_mount_x * t793 - p.a1_mount_y * t786));
+    let t825 = ((((yaw_dot * c_roll * w_platform_z * p.platform_inertia_zz
+                        - w_platform_y * p.platform_inertia_zz * t694)
                     - (yaw_dot * c_roll * w_platform_z * p.platform_inertia_yy
-                            - w_platform_y * p.platform_inertia_yy * t688))
-                + p.platform_inertia_xx * t697)
-            + ((c_a2_q1 * t803 - s_a2_q1 * t806) + (p.a2_mount_y * t782 - p.a2_mount_z * t786)))
-        + ((c_a1_q1 * t811 - s_a1_q1 * t814) + (p.a1_mount_y * t783 - p.a1_mount_z * t787));
-    let t848 = -t434 - t435;
-    let t852 = t428 + pitch_dot * t849;
-    let t853 = (w_platform_y * p.a2_mount_y * t849 - (t281 + w_platform_z * t851))
-        + (t848 - p.a2_mount_y * t852);
-    let t854 = -t245 + (-t429 - t430);
-    let t855 = ((w_platform_x * t37 - w_platform_x * w_platform_z * p.a2_mount_y)
-            - (t41 * t849 + w_platform_x * p.a2_mount_y * t849))
-        + (p.a2_mount_x * t852 - p.a2_mount_z * t854);
-    let t856 = c_a2_q1 * t853 + s_a2_q1 * t855;
-    let t857 = -a2_q1_dot * c_a2_q1 * t849 - s_a2_q1 * t854;
-    let t858 = (c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t849
+                            - w_platform_y * p.platform_inertia_yy * t694))
+                + p.platform_inertia_xx * t703)
+            + ((c_a2_q1 * t809 - s_a2_q1 * t812) + (p.a2_mount_y * t788 - p.a2_mount_z * t792)))
+        + ((c_a1_q1 * t817 - s_a1_q1 * t820) + (p.a1_mount_y * t789 - p.a1_mount_z * t793));
+    let t854 = -t440 - t441;
+    let t858 = t434 + pitch_dot * t855;
+    let t859 = (w_platform_y * p.a2_mount_y * t855 - (t287 + w_platform_z * t857))
+        + (t854 - p.a2_mount_y * t858);
+    let t860 = -t251 + (-t435 - t436);
+    let t861 = ((w_platform_x * t37 - w_platform_x * w_platform_z * p.a2_mount_y)
+            - (t41 * t855 + w_platform_x * p.a2_mount_y * t855))
+        + (p.a2_mount_x * t858 - p.a2_mount_z * t860);
+    let t862 = c_a2_q1 * t859 + s_a2_q1 * t861;
+    let t863 = -a2_q1_dot * c_a2_q1 * t855 - s_a2_q1 * t860;
+    let t864 = (c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t855
             + w_platform_x * w_a2_q1_x * p.a2_q1_com_z)
-        + (t856 + p.a2_q1_com_z * t857);
-    let t861 = (c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t849
+        + (t862 + p.a2_q1_com_z * t863);
+    let t867 = (c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t855
             + w_platform_x * w_a2_q1_x * p.a2_q2_origin_z)
-        + (t856 + p.a2_q2_origin_z * t857);
-    let t862 = ((t38 * t849 + w_platform_x * t851) + w_platform_x * w_platform_y * p.a2_mount_y)
-        + (t433 + p.a2_mount_y * t854);
-    let t863 = (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z * t849
-            - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z * t849)
-        + t862;
-    let t864 = c_a2_q2 * t861 - s_a2_q2 * t863;
-    let t868 = t864
-        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t860
-                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x * t849);
-    let t869 = s_a2_q2 * t861 + c_a2_q2 * t863;
-    let t870 = (w_a2_q2_z * p.a2_q3_origin_x * t866 + w_a2_q2_x * p.a2_q3_origin_x * t860)
-        + (t869 - p.a2_q3_origin_x * t857);
-    let t871 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t867
-            + 2.0 * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x * t849)
-        + (c_a2_q3 * t868 - s_a2_q3 * t870);
-    let t873 = (w_a2_q3_z * p.a2_q3_com_x * t872 + w_a2_q3_x * p.a2_q3_com_x * t867)
-        + ((s_a2_q3 * t868 + c_a2_q3 * t870) - p.a2_q3_com_x * t857);
-    let t874 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t860
-                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x * t849)
-            + t864)
-        + (c_a2_q3 * p.a2_q3_mass * t871 + s_a2_q3 * p.a2_q3_mass * t873);
-    let t875 = (w_a2_q2_z * p.a2_q2_com_x * t866 + w_a2_q2_x * p.a2_q2_com_x * t860)
-        + (t869 - p.a2_q2_com_x * t857);
-    let t876 = c_a2_q3 * p.a2_q3_mass * t873 - s_a2_q3 * p.a2_q3_mass * t871;
-    let t877 = p.a2_q2_mass * t875 + t876;
-    let t878 = c_a2_q2 * t874 + s_a2_q2 * t877;
-    let t879 = p.a2_q1_mass * t858 + t878;
-    let t880 = c_a2_q1 * t855 - s_a2_q1 * t853;
-    let t881 = -a2_q1_dot * s_a2_q1 * t849 + c_a2_q1 * t854;
-    let t882 = (w_platform_x * w_a2_q1_y * p.a2_q1_com_z
-            - s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t849)
-        + (t880 - p.a2_q1_com_z * t881);
-    let t883 = (w_platform_x * w_a2_q1_y * p.a2_q2_origin_z
-            - s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t849)
-        + (t880 - p.a2_q2_origin_z * t881);
-    let t884 = a2_q2_dot * t866 + (s_a2_q2 * t881 + c_a2_q2 * t852);
-    let t885 = (w_a2_q2_y * p.a2_q2_com_x * t866 - s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x * t849)
-        + (t883 + p.a2_q2_com_x * t884);
-    let t886 = a2_q3_dot * t872
-        + (s_a2_q3 * (-a2_q2_dot * t860 + (c_a2_q2 * t881 - s_a2_q2 * t852)) + c_a2_q3 * t884);
-    let t887 = (w_a2_q3_y * p.a2_q3_com_x * t872 - s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x * t849)
-        + (((w_a2_q2_y * p.a2_q3_origin_x * t866
-                        - s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x * t849)
-                    + (t883 + p.a2_q3_origin_x * t884))
-                + p.a2_q3_com_x * t886);
-    let t888 = p.a2_q2_mass * t885 + p.a2_q3_mass * t887;
-    let t889 = p.a2_q1_mass * t882 + t888;
-    let t890 = c_a2_q1 * t879 - s_a2_q1 * t889;
-    let t893 = (w_platform_y * p.a1_mount_y * t849 - (t250 + w_platform_z * t892))
-        + (t848 - p.a1_mount_y * t852);
-    let t894 = ((w_platform_x * t14 - w_platform_x * w_platform_z * p.a1_mount_y)
-            - (t18 * t849 + w_platform_x * p.a1_mount_y * t849))
-        + (p.a1_mount_x * t852 - p.a1_mount_z * t854);
-    let t895 = c_a1_q1 * t893 + s_a1_q1 * t894;
-    let t896 = -a1_q1_dot * c_a1_q1 * t849 - s_a1_q1 * t854;
-    let t897 = (c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t849
+        + (t862 + p.a2_q2_origin_z * t863);
+    let t868 = ((t38 * t855 + w_platform_x * t857) + w_platform_x * w_platform_y * p.a2_mount_y)
+        + (t439 + p.a2_mount_y * t860);
+    let t869 = (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z * t855
+            - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z * t855)
+        + t868;
+    let t870 = c_a2_q2 * t867 - s_a2_q2 * t869;
+    let t874 = t870
+        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t866
+                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x * t855);
+    let t875 = s_a2_q2 * t867 + c_a2_q2 * t869;
+    let t876 = (w_a2_q2_z * p.a2_q3_origin_x * t872 + w_a2_q2_x * p.a2_q3_origin_x * t866)
+        + (t875 - p.a2_q3_origin_x * t863);
+    let t877 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t873
+            + 2.0 * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x * t855)
+        + (c_a2_q3 * t874 - s_a2_q3 * t876);
+    let t879 = (w_a2_q3_z * p.a2_q3_com_x * t878 + w_a2_q3_x * p.a2_q3_com_x * t873)
+        + ((s_a2_q3 * t874 + c_a2_q3 * t876) - p.a2_q3_com_x * t863);
+    let t880 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t866
+                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x * t855)
+            + t870)
+        + (c_a2_q3 * p.a2_q3_mass * t877 + s_a2_q3 * p.a2_q3_mass * t879);
+    let t881 = (w_a2_q2_z * p.a2_q2_com_x * t872 + w_a2_q2_x * p.a2_q2_com_x * t866)
+        + (t875 - p.a2_q2_com_x * t863);
+    let t882 = c_a2_q3 * p.a2_q3_mass * t879 - s_a2_q3 * p.a2_q3_mass * t877;
+    let t883 = p.a2_q2_mass * t881 + t882;
+    let t884 = c_a2_q2 * t880 + s_a2_q2 * t883;
+    let t885 = p.a2_q1_mass * t864 + t884;
+    let t886 = c_a2_q1 * t861 - s_a2_q1 * t859;
+    let t887 = -a2_q1_dot * s_a2_q1 * t855 + c_a2_q1 * t860;
+    let t888 = (w_platform_x * w_a2_q1_y * p.a2_q1_com_z
+            - s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t855)
+        + (t886 - p.a2_q1_com_z * t887);
+    let t889 = (w_platform_x * w_a2_q1_y * p.a2_q2_origin_z
+            - s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t855)
+        + (t886 - p.a2_q2_origin_z * t887);
+    let t890 = a2_q2_dot * t872 + (s_a2_q2 * t887 + c_a2_q2 * t858);
+    let t891 = (w_a2_q2_y * p.a2_q2_com_x * t872 - s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x * t855)
+        + (t889 + p.a2_q2_com_x * t890);
+    let t892 = a2_q3_dot * t878
+        + (s_a2_q3 * (-a2_q2_dot * t866 + (c_a2_q2 * t887 - s_a2_q2 * t858)) + c_a2_q3 * t890);
+    let t893 = (w_a2_q3_y * p.a2_q3_com_x * t878 - s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x * t855)
+        + (((w_a2_q2_y * p.a2_q3_origin_x * t872
+                        - s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x * t855)
+                    + (t889 + p.a2_q3_origin_x * t890))
+                + p.a2_q3_com_x * t892);
+    let t894 = p.a2_q2_mass * t891 + p.a2_q3_mass * t893;
+    let t895 = p.a2_q1_mass * t888 + t894;
+    let t896 = c_a2_q1 * t885 - s_a2_q1 * t895;
+    let t899 = (w_platform_y * p.a1_mount_y * t855 - (t256 + w_platform_z * t898))
+        + (t854 - p.a1_mount_y * t858);
+    let t900 = ((w_platform_x * t14 - w_platform_x * w_platform_z * p.a1_mount_y)
+            - (t18 * t855 + w_platform_x * p.a1_mount_y * t855))
+        + (p.a1_mount_x * t858 - p.a1_mount_z * t860);
+    let t901 = c_a1_q1 * t899 + s_a1_q1 * t900;
+    let t902 = -a1_q1_dot * c_a1_q1 * t855 - s_a1_q1 * t860;
+    let t903 = (c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t855
             + w_platform_x * w_a1_q1_x * p.a1_q1_com_z)
-        + (t895 + p.a1_q1_com_z * t896);
-    let t900 = (c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t849
+        + (t901 + p.a1_q1_com_z * t902);
+    let t906 = (c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t855
             + w_platform_x * w_a1_q1_x * p.a1_q2_origin_z)
-        + (t895 + p.a1_q2_origin_z * t896);
-    let t901 = ((t15 * t849 + w_platform_x * t892) + w_platform_x * w_platform_y * p.a1_mount_y)
-        + (t433 + p.a1_mount_y * t854);
-    let t902 = (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z * t849
-            - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z * t849)
-        + t901;
-    let t903 = c_a1_q2 * t900 - s_a1_q2 * t902;
-    let t907 = t903
-        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t899
-                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x * t849);
-    let t908 = s_a1_q2 * t900 + c_a1_q2 * t902;
-    let t909 = (w_a1_q2_z * p.a1_q3_origin_x * t905 + w_a1_q2_x * p.a1_q3_origin_x * t899)
-        + (t908 - p.a1_q3_origin_x * t896);
-    let t910 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t906
-            + 2.0 * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x * t849)
-        + (c_a1_q3 * t907 - s_a1_q3 * t909);
-    let t912 = (w_a1_q3_z * p.a1_q3_com_x * t911 + w_a1_q3_x * p.a1_q3_com_x * t906)
-        + ((s_a1_q3 * t907 + c_a1_q3 * t909) - p.a1_q3_com_x * t896);
-    let t913 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t899
-                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x * t849)
-            + t903)
-        + (c_a1_q3 * p.a1_q3_mass * t910 + s_a1_q3 * p.a1_q3_mass * t912);
-    let t914 = (w_a1_q2_z * p.a1_q2_com_x * t905 + w_a1_q2_x * p.a1_q2_com_x * t899)
-        + (t908 - p.a1_q2_com_x * t896);
-    let t915 = c_a1_q3 * p.a1_q3_mass * t912 - s_a1_q3 * p.a1_q3_mass * t910;
-    let t916 = p.a1_q2_mass * t914 + t915;
-    let t917 = c_a1_q2 * t913 + s_a1_q2 * t916;
-    let t918 = p.a1_q1_mass * t897 + t917;
-    let t919 = c_a1_q1 * t894 - s_a1_q1 * t893;
-    let t920 = -a1_q1_dot * s_a1_q1 * t849 + c_a1_q1 * t854;
-    let t921 = (w_platform_x * w_a1_q1_y * p.a1_q1_com_z
-            - s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t849)
-        + (t919 - p.a1_q1_com_z * t920);
-    let t922 = (w_platform_x * w_a1_q1_y * p.a1_q2_origin_z
-            - s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t849)
-        + (t919 - p.a1_q2_origin_z * t920);
-    let t923 = a1_q2_dot * t905 + (s_a1_q2 * t920 + c_a1_q2 * t852);
-    let t924 = (w_a1_q2_y * p.a1_q2_com_x * t905 - s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x * t849)
-        + (t922 + p.a1_q2_com_x * t923);
-    let t925 = a1_q3_dot * t911
-        + (s_a1_q3 * (-a1_q2_dot * t899 + (c_a1_q2 * t920 - s_a1_q2 * t852)) + c_a1_q3 * t923);
-    let t926 = (w_a1_q3_y * p.a1_q3_com_x * t911 - s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x * t849)
-        + (((w_a1_q2_y * p.a1_q3_origin_x * t905
-                        - s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x * t849)
-                    + (t922 + p.a1_q3_origin_x * t923))
-                + p.a1_q3_com_x * t925);
-    let t927 = p.a1_q2_mass * t924 + p.a1_q3_mass * t926;
-    let t928 = p.a1_q1_mass * t921 + t927;
-    let t929 = c_a1_q1 * t918 - s_a1_q1 * t928;
-    let t930 = (p.platform_mass * t848 + t890) + t929;
-    let t931 = p.a2_q1_mass * (t862
-            + (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z * t849
-                    - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z * t849))
-        + (c_a2_q2 * t877 - s_a2_q2 * t874);
-    let t932 = p.a1_q1_mass * (t901
-            + (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z * t849
-                    - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z * t849))
-        + (c_a1_q2 * t916 - s_a1_q2 * t913);
-    let t933 = (t504 + t931) + t932;
-    let t934 = (-t602 + c_pitch * t930) + (t601 + s_pitch * t933);
-    let t935 = s_a2_q1 * t879 + c_a2_q1 * t889;
-    let t936 = s_a1_q1 * t918 + c_a1_q1 * t928;
-    let t937 = t935 + t936;
-    let t938 = (-t599 + c_pitch * t933) - (t598 + s_pitch * t930);
-    let t939 = c_roll * t937 - s_roll * t938;
-    let t949 = p.a2_q3_mass * p.a2_q3_com_x * t887
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t872
-                    - s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy * t849)
-                + p.a2_q3_inertia_zz * t886);
-    let t950 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t860
-                - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz * t849)
-            - (w_a2_q2_y * p.a2_q2_inertia_yy * t860
-                    - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy * t849))
-        + (c_a2_q3 * t948 + s_a2_q3 * t949);
-    let t951 = (p.a2_q2_mass * p.a2_q2_com_x * t885
-            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t866
-                        - s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy * t849)
-                    + p.a2_q2_inertia_zz * t884))
-        + ((-s_a2_q3 * t948 + c_a2_q3 * t949) + p.a2_q3_origin_x * p.a2_q3_mass * t887);
-    let t952 = (-p.a2_q1_mass * p.a2_q1_com_z * t882
+        + (t901 + p.a1_q2_origin_z * t902);
+    let t907 = ((t15 * t855 + w_platform_x * t898) + w_platform_x * w_platform_y * p.a1_mount_y)
+        + (t439 + p.a1_mount_y * t860);
+    let t908 = (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z * t855
+            - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z * t855)
+        + t907;
+    let t909 = c_a1_q2 * t906 - s_a1_q2 * t908;
+    let t913 = t909
+        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t905
+                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x * t855);
+    let t914 = s_a1_q2 * t906 + c_a1_q2 * t908;
+    let t915 = (w_a1_q2_z * p.a1_q3_origin_x * t911 + w_a1_q2_x * p.a1_q3_origin_x * t905)
+        + (t914 - p.a1_q3_origin_x * t902);
+    let t916 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t912
+            + 2.0 * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x * t855)
+        + (c_a1_q3 * t913 - s_a1_q3 * t915);
+    let t918 = (w_a1_q3_z * p.a1_q3_com_x * t917 + w_a1_q3_x * p.a1_q3_com_x * t912)
+        + ((s_a1_q3 * t913 + c_a1_q3 * t915) - p.a1_q3_com_x * t902);
+    let t919 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t905
+                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x * t855)
+            + t909)
+        + (c_a1_q3 * p.a1_q3_mass * t916 + s_a1_q3 * p.a1_q3_mass * t918);
+    let t920 = (w_a1_q2_z * p.a1_q2_com_x * t911 + w_a1_q2_x * p.a1_q2_com_x * t905)
+        + (t914 - p.a1_q2_com_x * t902);
+    let t921 = c_a1_q3 * p.a1_q3_mass * t918 - s_a1_q3 * p.a1_q3_mass * t916;
+    let t922 = p.a1_q2_mass * t920 + t921;
+    let t923 = c_a1_q2 * t919 + s_a1_q2 * t922;
+    let t924 = p.a1_q1_mass * t903 + t923;
+    let t925 = c_a1_q1 * t900 - s_a1_q1 * t899;
+    let t926 = -a1_q1_dot * s_a1_q1 * t855 + c_a1_q1 * t860;
+    let t927 = (w_platform_x * w_a1_q1_y * p.a1_q1_com_z
+            - s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t855)
+        + (t925 - p.a1_q1_com_z * t926);
+    let t928 = (w_platform_x * w_a1_q1_y * p.a1_q2_origin_z
+            - s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t855)
+        + (t925 - p.a1_q2_origin_z * t926);
+    let t929 = a1_q2_dot * t911 + (s_a1_q2 * t926 + c_a1_q2 * t858);
+    let t930 = (w_a1_q2_y * p.a1_q2_com_x * t911 - s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x * t855)
+        + (t928 + p.a1_q2_com_x * t929);
+    let t931 = a1_q3_dot * t917
+        + (s_a1_q3 * (-a1_q2_dot * t905 + (c_a1_q2 * t926 - s_a1_q2 * t858)) + c_a1_q3 * t929);
+    let t932 = (w_a1_q3_y * p.a1_q3_com_x * t917 - s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x * t855)
+        + (((w_a1_q2_y * p.a1_q3_origin_x * t911
+                        - s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x * t855)
+                    + (t928 + p.a1_q3_origin_x * t929))
+                + p.a1_q3_com_x * t931);
+    let t933 = p.a1_q2_mass * t930 + p.a1_q3_mass * t932;
+    let t934 = p.a1_q1_mass * t927 + t933;
+    let t935 = c_a1_q1 * t924 - s_a1_q1 * t934;
+    let t936 = (p.platform_mass * t854 + t896) + t935;
+    let t937 = p.a2_q1_mass * (t868
+            + (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z * t855
+                    - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z * t855))
+        + (c_a2_q2 * t883 - s_a2_q2 * t880);
+    let t938 = p.a1_q1_mass * (t907
+            + (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z * t855
+                    - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z * t855))
+        + (c_a1_q2 * t922 - s_a1_q2 * t919);
+    let t939 = (t510 + t937) + t938;
+    let t940 = (-t608 + c_pitch * t936) + (t607 + s_pitch * t939);
+    let t941 = s_a2_q1 * t885 + c_a2_q1 * t895;
+    let t942 = s_a1_q1 * t924 + c_a1_q1 * t934;
+    let t943 = t941 + t942;
+    let t944 = (-t605 + c_pitch * t939) - (t604 + s_pitch * t936);
+    let t945 = c_roll * t943 - s_roll * t944;
+    let t955 = p.a2_q3_mass * p.a2_q3_com_x * t893
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t878
+                    - s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy * t855)
+                + p.a2_q3_inertia_zz * t892);
+    let t956 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t866
+                - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz * t855)
+            - (w_a2_q2_y * p.a2_q2_inertia_yy * t866
+                    - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy * t855))
+        + (c_a2_q3 * t954 + s_a2_q3 * t955);
+    let t957 = (p.a2_q2_mass * p.a2_q2_com_x * t891
+            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t872
+                        - s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy * t855)
+                    + p.a2_q2_inertia_zz * t890))
+        + ((-s_a2_q3 * t954 + c_a2_q3 * t955) + p.a2_q3_origin_x * p.a2_q3_mass * t893);
+    let t958 = (-p.a2_q1_mass * p.a2_q1_com_z * t888
             + (-(w_platform_x * w_a2_q1_y * p.a2_q1_inertia_yy
-                        - s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy * t849)
-                    + p.a2_q1_inertia_xx * t881))
-        + ((c_a2_q2 * t950 + s_a2_q2 * t951) - p.a2_q2_origin_z * t888);
-    let t953 = -p.a2_q3_mass * p.a2_q3_com_x * t873
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t872 + w_a2_q3_x * p.a2_q3_inertia_zz * t867)
-                + p.a2_q3_inertia_yy * t857);
-    let t954 = (-p.a2_q2_mass * p.a2_q2_com_x * t875
-            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t866 + w_a2_q2_x * p.a2_q2_inertia_zz * t860)
-                    + p.a2_q2_inertia_yy * t857))
-        + (t953 - p.a2_q3_origin_x * t876);
-    let t955 = (p.a2_q1_mass * p.a2_q1_com_z * t858
-            + ((c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx * t849
+                        - s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy * t855)
+                    + p.a2_q1_inertia_xx * t887))
+        + ((c_a2_q2 * t956 + s_a2_q2 * t957) - p.a2_q2_origin_z * t894);
+    let t959 = -p.a2_q3_mass * p.a2_q3_com_x * t879
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t878 + w_a2_q3_x * p.a2_q3_inertia_zz * t873)
+                + p.a2_q3_inertia_yy * t863);
+    let t960 = (-p.a2_q2_mass * p.a2_q2_com_x * t881
+            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t872 + w_a2_q2_x * p.a2_q2_inertia_zz * t866)
+                    + p.a2_q2_inertia_yy * t863))
+        + (t959 - p.a2_q3_origin_x * t882);
+    let t961 = (p.a2_q1_mass * p.a2_q1_com_z * t864
+            + ((c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx * t855
                         + w_platform_x * w_a2_q1_x * p.a2_q1_inertia_xx)
-                    + p.a2_q1_inertia_yy * t857))
-        + (t954 + p.a2_q2_origin_z * t878);
-    let t957 = p.a1_q3_mass * p.a1_q3_com_x * t926
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t911
-                    - s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy * t849)
-                + p.a1_q3_inertia_zz * t925);
-    let t958 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t899
-                - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz * t849)
-            - (w_a1_q2_y * p.a1_q2_inertia_yy * t899
-                    - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy * t849))
-        + (c_a1_q3 * t956 + s_a1_q3 * t957);
-    let t959 = (p.a1_q2_mass * p.a1_q2_com_x * t924
-            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t905
-                        - s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy * t849)
-                    + p.a1_q2_inertia_zz * t923))
-        + ((-s_a1_q3 * t956 + c_a1_q3 * t957) + p.a1_q3_origin_x * p.a1_q3_mass * t926);
-    let t960 = (-p.a1_q1_mass * p.a1_q1_com_z * t921
+                    + p.a2_q1_inertia_yy * t863))
+        + (t960 + p.a2_q2_origin_z * t884);
+    let t963 = p.a1_q3_mass * p.a1_q3_com_x * t932
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t917
+                    - s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy * t855)
+                + p.a1_q3_inertia_zz * t931);
+    let t964 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t905
+                - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz * t855)
+            - (w_a1_q2_y * p.a1_q2_inertia_yy * t905
+                    - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy * t855))
+        + (c_a1_q3 * t962 + s_a1_q3 * t963);
+    let t965 = (p.a1_q2_mass * p.a1_q2_com_x * t930
+            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t911
+                        - s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy * t855)
+                    + p.a1_q2_inertia_zz * t929))
+        + ((-s_a1_q3 * t962 + c_a1_q3 * t963) + p.a1_q3_origin_x * p.a1_q3_mass * t932);
+    let t966 = (-p.a1_q1_mass * p.a1_q1_com_z * t927
             + (-(w_platform_x * w_a1_q1_y * p.a1_q1_inertia_yy
-                        - s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy * t849)
-                    + p.a1_q1_inertia_xx * t920))
-        + ((c_a1_q2 * t958 + s_a1_q2 * t959) - p.a1_q2_origin_z * t927);
-    let t961 = -p.a1_q3_mass * p.a1_q3_com_x * t912
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t911 + w_a1_q3_x * p.a1_q3_inertia_zz * t906)
-                + p.a1_q3_inertia_yy * t896);
-    let t962 = (-p.a1_q2_mass * p.a1_q2_com_x * t914
-            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t905 + w_a1_q2_x * p.a1_q2_inertia_zz * t899)
-                    + p.a1_q2_inertia_yy * t896))
-        + (t961 - p.a1_q3_origin_x * t915);
-    let t963 = (p.a1_q1_mass * p.a1_q1_com_z * t897
-            + ((c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx * t849
+                        - s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy * t855)
+                    + p.a1_q1_inertia_xx * t926))
+        + ((c_a1_q2 * t964 + s_a1_q2 * t965) - p.a1_q2_origin_z * t933);
+    let t967 = -p.a1_q3_mass * p.a1_q3_com_x * t918
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t917 + w_a1_q3_x * p.a1_q3_inertia_zz * t912)
+                + p.a1_q3_inertia_yy * t902);
+    let t968 = (-p.a1_q2_mass * p.a1_q2_com_x * t920
+            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t911 + w_a1_q2_x * p.a1_q2_inertia_zz * t905)
+                    + p.a1_q2_inertia_yy * t902))
+        + (t967 - p.a1_q3_origin_x * t921);
+    let t969 = (p.a1_q1_mass * p.a1_q1_com_z * t903
+            + ((c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx * t855
                         + w_platform_x * w_a1_q1_x * p.a1_q1_inertia_xx)
-                    + p.a1_q1_inertia_yy * t896))
-        + (t962 + p.a1_q2_origin_z * t917);
-    let t964 = (((w_platform_x * w_platform_x * p.platform_inertia_xx
-                    + w_platform_z * p.platform_inertia_xx * t849)
-                - (w_platform_z * p.platform_inertia_zz * t849
+                    + p.a1_q1_inertia_yy * t902))
+        + (t968 + p.a1_q2_origin_z * t923);
+    let t970 = (((w_platform_x * w_platform_x * p.platform_inertia_xx
+                    + w_platform_z * p.platform_inertia_xx * t855)
+                - (w_platform_z * p.platform_inertia_zz * t855
                         + w_platform_x * w_platform_x * p.platform_inertia_zz))
-            + ((s_a2_q1 * t952 + c_a2_q1 * t955) + (p.a2_mount_z * t890 - p.a2_mount_x * t931)))
-        + ((s_a1_q1 * t960 + c_a1_q1 * t963) + (p.a1_mount_z * t929 - p.a1_mount_x * t932));
-    let t965 = ((c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy * t849
-                - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy * t849)
-            - (c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx * t849
-                    - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx * t849))
-        + (c_a2_q2 * t951 - s_a2_q2 * t950);
-    let t966 = ((c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy * t849
-                - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy * t849)
-            - (c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx * t849
-                    - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx * t849))
-        + (c_a1_q2 * t959 - s_a1_q2 * t958);
-    let t967 = (((w_platform_y * p.platform_inertia_yy * t849
-                    - w_platform_y * p.platform_inertia_xx * t849)
-                + p.platform_inertia_zz * t852)
-            + (t965 + (p.a2_mount_x * t935 - p.a2_mount_y * t890)))
-        + (t966 + (p.a1_mount_x * t936 - p.a1_mount_y * t929));
-    let t968 = (((-t312 + w_platform_x * w_platform_y * p.platform_inertia_zz)
-                + p.platform_inertia_xx * t854)
-            + ((c_a2_q1 * t952 - s_a2_q1 * t955) + (p.a2_mount_y * t931 - p.a2_mount_z * t935)))
-        + ((c_a1_q1 * t960 - s_a1_q1 * t963) + (p.a1_mount_y * t932 - p.a1_mount_z * t936));
-    let t969 = -t255 + (-t441 - t442);
-    let t970 = t315 + (t449 + p.a1_q1_com_z * t969);
-    let t972 = t262 + (t449 + p.a1_q2_origin_z * t969);
-    let t974 = c_a1_q2 * t972 - s_a1_q2 * t973;
-    let t976 = t974
+            + ((s_a2_q1 * t958 + c_a2_q1 * t961) + (p.a2_mount_z * t896 - p.a2_mount_x * t937)))
+        + ((s_a1_q1 * t966 + c_a1_q1 * t969) + (p.a1_mount_z * t935 - p.a1_mount_x * t938));
+    let t971 = ((c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy * t855
+                - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy * t855)
+            - (c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx * t855
+                    - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx * t855))
+        + (c_a2_q2 * t957 - s_a2_q2 * t956);
+    let t972 = ((c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy * t855
+                - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy * t855)
+            - (c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx * t855
+                    - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx * t855))
+        + (c_a1_q2 * t965 - s_a1_q2 * t964);
+    let t973 = (((w_platform_y * p.platform_inertia_yy * t855
+                    - w_platform_y * p.platform_inertia_xx * t855)
+                + p.platform_inertia_zz * t858)
+            + (t971 + (p.a2_mount_x * t941 - p.a2_mount_y * t896)))
+        + (t972 + (p.a1_mount_x * t942 - p.a1_mount_y * t935));
+    let t974 = (((-t318 + w_platform_x * w_platform_y * p.platform_inertia_zz)
+                + p.platform_inertia_xx * t860)
+            + ((c_a2_q1 * t958 - s_a2_q1 * t961) + (p.a2_mount_y * t937 - p.a2_mount_z * t941)))
+        + ((c_a1_q1 * t966 - s_a1_q1 * t969) + (p.a1_mount_y * t938 - p.a1_mount_z * t942));
+    let t975 = -t261 + (-t447 - t448);
+    let t976 = t321 + (t455 + p.a1_q1_com_z * t975);
+    let t978 = t268 + (t455 + p.a1_q2_origin_z * t975);
+    let t980 = c_a1_q2 * t978 - s_a1_q2 * t979;
+    let t982 = t980
         + (-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-                - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t971);
-    let t977 = s_a1_q2 * t972 + c_a1_q2 * t973;
-    let t978 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
+                - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t977);
+    let t983 = s_a1_q2 * t978 + c_a1_q2 * t979;
+    let t984 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
             + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
-        + (t977 - p.a1_q3_origin_x * t969);
-    let t979 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t975 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t971)
-        + (c_a1_q3 * t976 - s_a1_q3 * t978);
-    let t981 = (w_a1_q3_z * p.a1_q3_com_x * t980 + w_a1_q3_x * p.a1_q3_com_x * t975)
-        + ((s_a1_q3 * t976 + c_a1_q3 * t978) - p.a1_q3_com_x * t969);
-    let t982 = p.a1_q2_mass * ((-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t971)
-            + t974)
-        + (c_a1_q3 * p.a1_q3_mass * t979 + s_a1_q3 * p.a1_q3_mass * t981);
-    let t983 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+        + (t983 - p.a1_q3_origin_x * t975);
+    let t985 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t981 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t977)
+        + (c_a1_q3 * t982 - s_a1_q3 * t984);
+    let t987 = (w_a1_q3_z * p.a1_q3_com_x * t986 + w_a1_q3_x * p.a1_q3_com_x * t981)
+        + ((s_a1_q3 * t982 + c_a1_q3 * t984) - p.a1_q3_com_x * t975);
+    let t988 = p.a1_q2_mass * ((-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
+                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t977)
+            + t980)
+        + (c_a1_q3 * p.a1_q3_mass * t985 + s_a1_q3 * p.a1_q3_mass * t987);
+    let t989 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
             + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t977 - p.a1_q2_com_x * t969);
-    let t984 = c_a1_q3 * p.a1_q3_mass * t981 - s_a1_q3 * p.a1_q3_mass * t979;
-    let t985 = p.a1_q2_mass * t983 + t984;
-    let t986 = c_a1_q2 * t982 + s_a1_q2 * t985;
-    let t987 = p.a1_q1_mass * t970 + t986;
-    let t988 = -t446 - t447;
-    let t989 = t443 + a1_q1_dot * t971;
-    let t990 = w_a1_q1_z * p.a1_q1_com_z * t971 + (t988 - p.a1_q1_com_z * t989);
-    let t991 = w_a1_q1_z * p.a1_q2_origin_z * t971 + (t988 - p.a1_q2_origin_z * t989);
-    let t992 = w_a1_q1_y * a1_q2_dot * c_a1_q2 + s_a1_q2 * t989;
-    let t993 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + w_a1_q2_x * p.a1_q2_com_x * t971)
-        + (t991 + p.a1_q2_com_x * t992);
-    let t994 = a1_q3_dot * t980
-        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t989) + c_a1_q3 * t992);
-    let t995 = (w_a1_q3_y * p.a1_q3_com_x * t980 + w_a1_q3_x * p.a1_q3_com_x * t971)
+        + (t983 - p.a1_q2_com_x * t975);
+    let t990 = c_a1_q3 * p.a1_q3_mass * t987 - s_a1_q3 * p.a1_q3_mass * t985;
+    let t991 = p.a1_q2_mass * t989 + t990;
+    let t992 = c_a1_q2 * t988 + s_a1_q2 * t991;
+    let t993 = p.a1_q1_mass * t976 + t992;
+    let t994 = -t452 - t453;
+    let t995 = t449 + a1_q1_dot * t977;
+    let t996 = w_a1_q1_z * p.a1_q1_com_z * t977 + (t994 - p.a1_q1_com_z * t995);
+    let t997 = w_a1_q1_z * p.a1_q2_origin_z * t977 + (t994 - p.a1_q2_origin_z * t995);
+    let t998 = w_a1_q1_y * a1_q2_dot * c_a1_q2 + s_a1_q2 * t995;
+    let t999 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + w_a1_q2_x * p.a1_q2_com_x * t977)
+        + (t997 + p.a1_q2_com_x * t998);
+    let t1000 = a1_q3_dot * t986
+        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t995) + c_a1_q3 * t998);
+    let t1001 = (w_a1_q3_y * p.a1_q3_com_x * t986 + w_a1_q3_x * p.a1_q3_com_x * t977)
         + (((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x
-                        + w_a1_q2_x * p.a1_q3_origin_x * t971)
-                    + (t991 + p.a1_q3_origin_x * t992))
-                + p.a1_q3_com_x * t994);
-    let t996 = p.a1_q2_mass * t993 + p.a1_q3_mass * t995;
-    let t997 = p.a1_q1_mass * t990 + t996;
-    let t998 = (-t586 + c_a1_q1 * t987) - (t587 + s_a1_q1 * t997);
-    let t999 = p.a1_q1_mass * (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t971
+                        + w_a1_q2_x * p.a1_q3_origin_x * t977)
+                    + (t997 + p.a1_q3_origin_x * t998))
+                + p.a1_q3_com_x * t1000);
+    let t1002 = p.a1_q2_mass * t999 + p.a1_q3_mass * t1001;
+    let t1003 = p.a1_q1_mass * t996 + t1002;
+    let t1004 = (-t592 + c_a1_q1 * t993) - (t593 + s_a1_q1 * t1003);
+    let t1005 = p.a1_q1_mass * (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t977
             - 2.0 * w_a1_q1_x * w_a1_q1_y * p.a1_q1_com_z)
-        + (c_a1_q2 * t985 - s_a1_q2 * t982);
-    let t1000 = c_pitch * t998 + s_pitch * t999;
-    let t1001 = (t583 + s_a1_q1 * t987) + (-t584 + c_a1_q1 * t997);
-    let t1002 = c_pitch * t999 - s_pitch * t998;
-    let t1003 = c_roll * t1001 - s_roll * t1002;
-    let t1005 = p.a1_q3_mass * p.a1_q3_com_x * t995
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t980 + w_a1_q3_x * p.a1_q3_inertia_yy * t971)
-                + p.a1_q3_inertia_zz * t994);
-    let t1006 = ((w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
-                + w_a1_q2_z * p.a1_q2_inertia_zz * t971)
+        + (c_a1_q2 * t991 - s_a1_q2 * t988);
+    let t1006 = c_pitch * t1004 + s_pitch * t1005;
+    let t1007 = (t589 + s_a1_q1 * t993) + (-t590 + c_a1_q1 * t1003);
+    let t1008 = c_pitch * t1005 - s_pitch * t1004;
+    let t1009 = c_roll * t1007 - s_roll * t1008;
+    let t1011 = p.a1_q3_mass * p.a1_q3_com_x * t1001
+        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t986 + w_a1_q3_x * p.a1_q3_inertia_yy * t977)
+                + p.a1_q3_inertia_zz * t1000);
+    let t1012 = ((w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
+                + w_a1_q2_z * p.a1_q2_inertia_zz * t977)
             - (w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-                    + w_a1_q2_z * p.a1_q2_inertia_yy * t971))
-        + (c_a1_q3 * t1004 + s_a1_q3 * t1005);
-    let t1007 = (p.a1_q2_mass * p.a1_q2_com_x * t993
+                    + w_a1_q2_z * p.a1_q2_inertia_yy * t977))
+        + (c_a1_q3 * t1010 + s_a1_q3 * t1011);
+    let t1013 = (p.a1_q2_mass * p.a1_q2_com_x * t999
             + ((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-                        + w_a1_q2_x * p.a1_q2_inertia_yy * t971)
-                    + p.a1_q2_inertia_zz * t992))
-        + ((-s_a1_q3 * t1004 + c_a1_q3 * t1005) + p.a1_q3_origin_x * p.a1_q3_mass * t995);
-    let t1008 = (-p.a1_q1_mass * p.a1_q1_com_z * t990
-            + (-w_a1_q1_z * p.a1_q1_inertia_yy * t971 + p.a1_q1_inertia_xx * t989))
-        + ((c_a1_q2 * t1006 + s_a1_q2 * t1007) - p.a1_q2_origin_z * t996);
-    let t1009 = -p.a1_q3_mass * p.a1_q3_com_x * t981
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t980 + w_a1_q3_x * p.a1_q3_inertia_zz * t975)
-                + p.a1_q3_inertia_yy * t969);
-    let t1010 = (-p.a1_q2_mass * p.a1_q2_com_x * t983
+                        + w_a1_q2_x * p.a1_q2_inertia_yy * t977)
+                    + p.a1_q2_inertia_zz * t998))
+        + ((-s_a1_q3 * t1010 + c_a1_q3 * t1011) + p.a1_q3_origin_x * p.a1_q3_mass * t1001);
+    let t1014 = (-p.a1_q1_mass * p.a1_q1_com_z * t996
+            + (-w_a1_q1_z * p.a1_q1_inertia_yy * t977 + p.a1_q1_inertia_xx * t995))
+        + ((c_a1_q2 * t1012 + s_a1_q2 * t1013) - p.a1_q2_origin_z * t1002);
+    let t1015 = -p.a1_q3_mass * p.a1_q3_com_x * t987
+        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t986 + w_a1_q3_x * p.a1_q3_inertia_zz * t981)
+                + p.a1_q3_inertia_yy * t975);
+    let t1016 = (-p.a1_q2_mass * p.a1_q2_com_x * t989
             + (-(w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
                         + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
-                    + p.a1_q2_inertia_yy * t969))
-        + (t1009 - p.a1_q3_origin_x * t984);
-    let t1011 = (p.a1_q1_mass * p.a1_q1_com_z * t970
-            + (w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t969))
-        + (t1010 + p.a1_q2_origin_z * t986);
-    let t1012 = ((t589 + s_a1_q1 * t1008) + (-t590 + c_a1_q1 * t1011))
-        + (p.a1_mount_z * t998 - p.a1_mount_x * t999);
-    let t1013 = ((w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_x * p.a1_q1_inertia_yy * t971)
-            - (w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_xx + w_a1_q1_x * p.a1_q1_inertia_xx * t971))
-        + (c_a1_q2 * t1007 - s_a1_q2 * t1006);
-    let t1014 = t1013 + (p.a1_mount_x * t1001 - p.a1_mount_y * t998);
-    let t1015 = ((-t591 + c_a1_q1 * t1008) - (t592 + s_a1_q1 * t1011))
-        + (p.a1_mount_y * t999 - p.a1_mount_z * t1001);
-    let t1016 = -t460 - t461;
-    let t1019 = -2.0 * t274 + t1016;
-    let t1020 = t459
-        + (w_a1_q2_z * p.a1_q3_origin_x * t1017 + w_a1_q2_x * w_a1_q2_x * p.a1_q3_origin_x);
-    let t1021 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t1018 + (c_a1_q3 * t1019 - s_a1_q3 * t1020);
-    let t1023 = (w_a1_q3_z * p.a1_q3_com_x * t1022 + w_a1_q3_x * p.a1_q3_com_x * t1018)
-        + (s_a1_q3 * t1019 + c_a1_q3 * t1020);
-    let t1024 = p.a1_q2_mass * (-2.0 * t324 + t1016)
-        + (c_a1_q3 * p.a1_q3_mass * t1021 + s_a1_q3 * p.a1_q3_mass * t1023);
-    let t1025 = t459 + (w_a1_q2_z * p.a1_q2_com_x * t1017 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_com_x);
-    let t1026 = c_a1_q3 * p.a1_q3_mass * t1023 - s_a1_q3 * p.a1_q3_mass * t1021;
-    let t1027 = p.a1_q2_mass * t1025 + t1026;
-    let t1028 = (-t573 + c_a1_q2 * t1024) + (t572 + s_a1_q2 * t1027);
-    let t1029 = t454 + a1_q2_dot * t1017;
-    let t1030 = w_a1_q2_y * p.a1_q2_com_x * t1017 + p.a1_q2_com_x * t1029;
-    let t1031 = a1_q3_dot * t1022 + (s_a1_q3 * (-t268 + (-t455 - t456)) + c_a1_q3 * t1029);
-    let t1032 = w_a1_q3_y * p.a1_q3_com_x * t1022
-        + ((w_a1_q2_y * p.a1_q3_origin_x * t1017 + p.a1_q3_origin_x * t1029)
-                + p.a1_q3_com_x * t1031);
-    let t1033 = p.a1_q2_mass * t1030 + p.a1_q3_mass * t1032;
-    let t1034 = c_a1_q1 * t1028 - s_a1_q1 * t1033;
-    let t1035 = (-t570 + c_a1_q2 * t1027) - (t569 + s_a1_q2 * t1024);
-    let t1036 = c_pitch * t1034 + s_pitch * t1035;
-    let t1037 = s_a1_q1 * t1028 + c_a1_q1 * t1033;
-    let t1038 = c_pitch * t1035 - s_pitch * t1034;
-    let t1039 = c_roll * t1037 - s_roll * t1038;
-    let t1041 = p.a1_q3_mass * p.a1_q3_com_x * t1032
-        + (w_a1_q3_y * p.a1_q3_inertia_yy * t1022 + p.a1_q3_inertia_zz * t1031);
-    let t1042 = (-t329 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_zz)
-        + (c_a1_q3 * t1040 + s_a1_q3 * t1041);
-    let t1043 = (p.a1_q2_mass * p.a1_q2_com_x * t1030
-            + (w_a1_q2_y * p.a1_q2_inertia_yy * t1017 + p.a1_q2_inertia_zz * t1029))
-        + ((-s_a1_q3 * t1040 + c_a1_q3 * t1041) + p.a1_q3_origin_x * p.a1_q3_mass * t1032);
-    let t1044 = ((-t577 + c_a1_q2 * t1042) + (t576 + s_a1_q2 * t1043)) - p.a1_q2_origin_z * t1033;
-    let t1045 = -p.a1_q3_mass * p.a1_q3_com_x * t1023
-        - (w_a1_q3_z * p.a1_q3_inertia_zz * t1022 + w_a1_q3_x * p.a1_q3_inertia_zz * t1018);
-    let t1046 = (-p.a1_q2_mass * p.a1_q2_com_x * t1025
-            - (w_a1_q2_z * p.a1_q2_inertia_zz * t1017 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_inertia_zz))
-        + (t1045 - p.a1_q3_origin_x * t1026);
-    let t1047 = t1046 + p.a1_q2_origin_z * t1028;
-    let t1048 = (s_a1_q1 * t1044 + c_a1_q1 * t1047) + (p.a1_mount_z * t1034 - p.a1_mount_x * t1035);
-    let t1049 = (-t575 + c_a1_q2 * t1043) - (t574 + s_a1_q2 * t1042);
-    let t1050 = t1049 + (p.a1_mount_x * t1037 - p.a1_mount_y * t1034);
-    let t1051 = (c_a1_q1 * t1044 - s_a1_q1 * t1047) + (p.a1_mount_y * t1035 - p.a1_mount_z * t1037);
-    let t1052 = -2.0 * t332 + (-t468 - t469);
-    let t1054 = t467 + (w_a1_q3_z * p.a1_q3_com_x * t1053 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_com_x);
-    let t1055 = (-t560 + c_a1_q3 * p.a1_q3_mass * t1052) + (t559 + s_a1_q3 * p.a1_q3_mass * t1054);
-    let t1056 = (-t558 + c_a1_q3 * p.a1_q3_mass * t1054) - (t557 + s_a1_q3 * p.a1_q3_mass * t1052);
-    let t1057 = c_a1_q2 * t1055 + s_a1_q2 * t1056;
-    let t1058 = (c_a1_q3 * t457 - s_a1_q3 * t458) + a1_q3_dot * t1053;
-    let t1059 = w_a1_q3_y * p.a1_q3_com_x * t1053 + p.a1_q3_com_x * t1058;
-    let t1060 = c_a1_q1 * t1057 - s_a1_q1 * p.a1_q3_mass * t1059;
-    let t1061 = c_a1_q2 * t1056 - s_a1_q2 * t1055;
-    let t1062 = c_pitch * t1060 + s_pitch * t1061;
-    let t1063 = s_a1_q1 * t1057 + c_a1_q1 * p.a1_q3_mass * t1059;
-    let t1064 = c_pitch * t1061 - s_pitch * t1060;
-    let t1065 = c_roll * t1063 - s_roll * t1064;
-    let t1067 = p.a1_q3_mass * p.a1_q3_com_x * t1059
-        + (w_a1_q3_y * p.a1_q3_inertia_yy * t1053 + p.a1_q3_inertia_zz * t1058);
-    let t1068 = (-t388 + c_a1_q3 * t1066) + (t563 + s_a1_q3 * t1067);
-    let t1069 = (-(t387 + s_a1_q3 * t1066) + (-t562 + c_a1_q3 * t1067))
-        + p.a1_q3_origin_x * p.a1_q3_mass * t1059;
-    let t1070 = (c_a1_q2 * t1068 + s_a1_q2 * t1069) - p.a1_q2_origin_z * p.a1_q3_mass * t1059;
-    let t1071 = -p.a1_q3_mass * p.a1_q3_com_x * t1054
-        - (w_a1_q3_z * p.a1_q3_inertia_zz * t1053 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_inertia_zz);
-    let t1072 = t1071 - p.a1_q3_origin_x * t1056;
-    let t1073 = t1072 + p.a1_q2_origin_z * t1057;
-    let t1074 = (s_a1_q1 * t1070 + c_a1_q1 * t1073) + (p.a1_mount_z * t1060 - p.a1_mount_x * t1061);
-    let t1075 = c_a1_q2 * t1069 - s_a1_q2 * t1068;
-    let t1076 = t1075 + (p.a1_mount_x * t1063 - p.a1_mount_y * t1060);
-    let t1077 = (c_a1_q1 * t1070 - s_a1_q1 * t1073) + (p.a1_mount_y * t1061 - p.a1_mount_z * t1063);
-    let t1078 = -t286 + (-t474 - t475);
-    let t1079 = t342 + (t482 + p.a2_q1_com_z * t1078);
-    let t1081 = t293 + (t482 + p.a2_q2_origin_z * t1078);
-    let t1083 = c_a2_q2 * t1081 - s_a2_q2 * t1082;
-    let t1085 = t1083
+                    + p.a1_q2_inertia_yy * t975))
+        + (t1015 - p.a1_q3_origin_x * t990);
+    let t1017 = (p.a1_q1_mass * p.a1_q1_com_z * t976
+            + (w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t975))
+        + (t1016 + p.a1_q2_origin_z * t992);
+    let t1018 = ((t595 + s_a1_q1 * t1014) + (-t596 + c_a1_q1 * t1017))
+        + (p.a1_mount_z * t1004 - p.a1_mount_x * t1005);
+    let t1019 = ((w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_x * p.a1_q1_inertia_yy * t977)
+            - (w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_xx + w_a1_q1_x * p.a1_q1_inertia_xx * t977))
+        + (c_a1_q2 * t1013 - s_a1_q2 * t1012);
+    let t1020 = t1019 + (p.a1_mount_x * t1007 - p.a1_mount_y * t1004);
+    let t1021 = ((-t597 + c_a1_q1 * t1014) - (t598 + s_a1_q1 * t1017))
+        + (p.a1_mount_y * t1005 - p.a1_mount_z * t1007);
+    let t1022 = -t466 - t467;
+    let t1025 = -2.0 * t280 + t1022;
+    let t1026 = t465
+        + (w_a1_q2_z * p.a1_q3_origin_x * t1023 + w_a1_q2_x * w_a1_q2_x * p.a1_q3_origin_x);
+    let t1027 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t1024 + (c_a1_q3 * t1025 - s_a1_q3 * t1026);
+    let t1029 = (w_a1_q3_z * p.a1_q3_com_x * t1028 + w_a1_q3_x * p.a1_q3_com_x * t1024)
+        + (s_a1_q3 * t1025 + c_a1_q3 * t1026);
+    let t1030 = p.a1_q2_mass * (-2.0 * t330 + t1022)
+        + (c_a1_q3 * p.a1_q3_mass * t1027 + s_a1_q3 * p.a1_q3_mass * t1029);
+    let t1031 = t465 + (w_a1_q2_z * p.a1_q2_com_x * t1023 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_com_x);
+    let t1032 = c_a1_q3 * p.a1_q3_mass * t1029 - s_a1_q3 * p.a1_q3_mass * t1027;
+    let t1033 = p.a1_q2_mass * t1031 + t1032;
+    let t1034 = (-t579 + c_a1_q2 * t1030) + (t578 + s_a1_q2 * t1033);
+    let t1035 = t460 + a1_q2_dot * t1023;
+    let t1036 = w_a1_q2_y * p.a1_q2_com_x * t1023 + p.a1_q2_com_x * t1035;
+    let t1037 = a1_q3_dot * t1028 + (s_a1_q3 * (-t274 + (-t461 - t462)) + c_a1_q3 * t1035);
+    let t1038 = w_a1_q3_y * p.a1_q3_com_x * t1028
+        + ((w_a1_q2_y * p.a1_q3_origin_x * t1023 + p.a1_q3_origin_x * t1035)
+                + p.a1_q3_com_x * t1037);
+    let t1039 = p.a1_q2_mass * t1036 + p.a1_q3_mass * t1038;
+    let t1040 = c_a1_q1 * t1034 - s_a1_q1 * t1039;
+    let t1041 = (-t576 + c_a1_q2 * t1033) - (t575 + s_a1_q2 * t1030);
+    let t1042 = c_pitch * t1040 + s_pitch * t1041;
+    let t1043 = s_a1_q1 * t1034 + c_a1_q1 * t1039;
+    let t1044 = c_pitch * t1041 - s_pitch * t1040;
+    let t1045 = c_roll * t1043 - s_roll * t1044;
+    let t1047 = p.a1_q3_mass * p.a1_q3_com_x * t1038
+        + (w_a1_q3_y * p.a1_q3_inertia_yy * t1028 + p.a1_q3_inertia_zz * t1037);
+    let t1048 = (-t335 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_zz)
+        + (c_a1_q3 * t1046 + s_a1_q3 * t1047);
+    let t1049 = (p.a1_q2_mass * p.a1_q2_com_x * t1036
+            + (w_a1_q2_y * p.a1_q2_inertia_yy * t1023 + p.a1_q2_inertia_zz * t1035))
+        + ((-s_a1_q3 * t1046 + c_a1_q3 * t1047) + p.a1_q3_origin_x * p.a1_q3_mass * t1038);
+    let t1050 = ((-t583 + c_a1_q2 * t1048) + (t582 + s_a1_q2 * t1049)) - p.a1_q2_origin_z * t1039;
+    let t1051 = -p.a1_q3_mass * p.a1_q3_com_x * t1029
+        - (w_a1_q3_z * p.a1_q3_inertia_zz * t1028 + w_a1_q3_x * p.a1_q3_inertia_zz * t1024);
+    let t1052 = (-p.a1_q2_mass * p.a1_q2_com_x * t1031
+            - (w_a1_q2_z * p.a1_q2_inertia_zz * t1023 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_inertia_zz))
+        + (t1051 - p.a1_q3_origin_x * t1032);
+    let t1053 = t1052 + p.a1_q2_origin_z * t1034;
+    let t1054 = (s_a1_q1 * t1050 + c_a1_q1 * t1053) + (p.a1_mount_z * t1040 - p.a1_mount_x * t1041);
+    let t1055 = (-t581 + c_a1_q2 * t1049) - (t580 + s_a1_q2 * t1048);
+    let t1056 = t1055 + (p.a1_mount_x * t1043 - p.a1_mount_y * t1040);
+    let t1057 = (c_a1_q1 * t1050 - s_a1_q1 * t1053) + (p.a1_mount_y * t1041 - p.a1_mount_z * t1043);
+    let t1058 = -2.0 * t338 + (-t474 - t475);
+    let t1060 = t473 + (w_a1_q3_z * p.a1_q3_com_x * t1059 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_com_x);
+    let t1061 = (-t566 + c_a1_q3 * p.a1_q3_mass * t1058) + (t565 + s_a1_q3 * p.a1_q3_mass * t1060);
+    let t1062 = (-t564 + c_a1_q3 * p.a1_q3_mass * t1060) - (t563 + s_a1_q3 * p.a1_q3_mass * t1058);
+    let t1063 = c_a1_q2 * t1061 + s_a1_q2 * t1062;
+    let t1064 = (c_a1_q3 * t463 - s_a1_q3 * t464) + a1_q3_dot * t1059;
+    let t1065 = w_a1_q3_y * p.a1_q3_com_x * t1059 + p.a1_q3_com_x * t1064;
+    let t1066 = c_a1_q1 * t1063 - s_a1_q1 * p.a1_q3_mass * t1065;
+    let t1067 = c_a1_q2 * t1062 - s_a1_q2 * t1061;
+    let t1068 = c_pitch * t1066 + s_pitch * t1067;
+    let t1069 = s_a1_q1 * t1063 + c_a1_q1 * p.a1_q3_mass * t1065;
+    let t1070 = c_pitch * t1067 - s_pitch * t1066;
+    let t1071 = c_roll * t1069 - s_roll * t1070;
+    let t1073 = p.a1_q3_mass * p.a1_q3_com_x * t1065
+        + (w_a1_q3_y * p.a1_q3_inertia_yy * t1059 + p.a1_q3_inertia_zz * t1064);
+    let t1074 = (-t394 + c_a1_q3 * t1072) + (t569 + s_a1_q3 * t1073);
+    let t1075 = (-(t393 + s_a1_q3 * t1072) + (-t568 + c_a1_q3 * t1073))
+        + p.a1_q3_origin_x * p.a1_q3_mass * t1065;
+    let t1076 = (c_a1_q2 * t1074 + s_a1_q2 * t1075) - p.a1_q2_origin_z * p.a1_q3_mass * t1065;
+    let t1077 = -p.a1_q3_mass * p.a1_q3_com_x * t1060
+        - (w_a1_q3_z * p.a1_q3_inertia_zz * t1059 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_inertia_zz);
+    let t1078 = t1077 - p.a1_q3_origin_x * t1062;
+    let t1079 = t1078 + p.a1_q2_origin_z * t1063;
+    let t1080 = (s_a1_q1 * t1076 + c_a1_q1 * t1079) + (p.a1_mount_z * t1066 - p.a1_mount_x * t1067);
+    let t1081 = c_a1_q2 * t1075 - s_a1_q2 * t1074;
+    let t1082 = t1081 + (p.a1_mount_x * t1069 - p.a1_mount_y * t1066);
+    let t1083 = (c_a1_q1 * t1076 - s_a1_q1 * t1079) + (p.a1_mount_y * t1067 - p.a1_mount_z * t1069);
+    let t1084 = -t292 + (-t480 - t481);
+    let t1085 = t348 + (t488 + p.a2_q1_com_z * t1084);
+    let t1087 = t299 + (t488 + p.a2_q2_origin_z * t1084);
+    let t1089 = c_a2_q2 * t1087 - s_a2_q2 * t1088;
+    let t1091 = t1089
         + (-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-                - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t1080);
-    let t1086 = s_a2_q2 * t1081 + c_a2_q2 * t1082;
-    let t1087 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
+                - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t1086);
+    let t1092 = s_a2_q2 * t1087 + c_a2_q2 * t1088;
+    let t1093 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
             + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
-        + (t1086 - p.a2_q3_origin_x * t1078);
-    let t1088 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t1084 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t1080)
-        + (c_a2_q3 * t1085 - s_a2_q3 * t1087);
-    let t1090 = (w_a2_q3_z * p.a2_q3_com_x * t1089 + w_a2_q3_x * p.a2_q3_com_x * t1084)
-        + ((s_a2_q3 * t1085 + c_a2_q3 * t1087) - p.a2_q3_com_x * t1078);
-    let t1091 = p.a2_q2_mass * ((-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t1080)
-            + t1083)
-        + (c_a2_q3 * p.a2_q3_mass * t1088 + s_a2_q3 * p.a2_q3_mass * t1090);
-    let t1092 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+        + (t1092 - p.a2_q3_origin_x * t1084);
+    let t1094 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t1090 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t1086)
+        + (c_a2_q3 * t1091 - s_a2_q3 * t1093);
+    let t1096 = (w_a2_q3_z * p.a2_q3_com_x * t1095 + w_a2_q3_x * p.a2_q3_com_x * t1090)
+        + ((s_a2_q3 * t1091 + c_a2_q3 * t1093) - p.a2_q3_com_x * t1084);
+    let t1097 = p.a2_q2_mass * ((-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
+                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t1086)
+            + t1089)
+        + (c_a2_q3 * p.a2_q3_mass * t1094 + s_a2_q3 * p.a2_q3_mass * t1096);
+    let t1098 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
             + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1086 - p.a2_q2_com_x * t1078);
-    let t1093 = c_a2_q3 * p.a2_q3_mass * t1090 - s_a2_q3 * p.a2_q3_mass * t1088;
-    let t1094 = p.a2_q2_mass * t1092 + t1093;
-    let t1095 = c_a2_q2 * t1091 + s_a2_q2 * t1094;
-    let t1096 = p.a2_q1_mass * t1079 + t1095;
-    let t1097 = -t479 - t480;
-    let t1098 = t476 + a2_q1_dot * t1080;
-    let t1099 = w_a2_q1_z * p.a2_q1_com_z * t1080 + (t1097 - p.a2_q1_com_z * t1098);
-    let t1100 = w_a2_q1_z * p.a2_q2_origin_z * t1080 + (t1097 - p.a2_q2_origin_z * t1098);
-    let t1101 = w_a2_q1_y * a2_q2_dot * c_a2_q2 + s_a2_q2 * t1098;
-    let t1102 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + w_a2_q2_x * p.a2_q2_com_x * t1080)
-        + (t1100 + p.a2_q2_com_x * t1101);
-    let t1103 = a2_q3_dot * t1089
-        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t1098) + c_a2_q3 * t1101);
-    let t1104 = (w_a2_q3_y * p.a2_q3_com_x * t1089 + w_a2_q3_x * p.a2_q3_com_x * t1080)
+        + (t1092 - p.a2_q2_com_x * t1084);
+    let t1099 = c_a2_q3 * p.a2_q3_mass * t1096 - s_a2_q3 * p.a2_q3_mass * t1094;
+    let t1100 = p.a2_q2_mass * t1098 + t1099;
+    let t1101 = c_a2_q2 * t1097 + s_a2_q2 * t1100;
+    let t1102 = p.a2_q1_mass * t1085 + t1101;
+    let t1103 = -t485 - t486;
+    let t1104 = t482 + a2_q1_dot * t1086;
+    let t1105 = w_a2_q1_z * p.a2_q1_com_z * t1086 + (t1103 - p.a2_q1_com_z * t1104);
+    let t1106 = w_a2_q1_z * p.a2_q2_origin_z * t1086 + (t1103 - p.a2_q2_origin_z * t1104);
+    let t1107 = w_a2_q1_y * a2_q2_dot * c_a2_q2 + s_a2_q2 * t1104;
+    let t1108 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + w_a2_q2_x * p.a2_q2_com_x * t1086)
+        + (t1106 + p.a2_q2_com_x * t1107);
+    let t1109 = a2_q3_dot * t1095
+        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t1104) + c_a2_q3 * t1107);
+    let t1110 = (w_a2_q3_y * p.a2_q3_com_x * t1095 + w_a2_q3_x * p.a2_q3_com_x * t1086)
         + (((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x
-                        + w_a2_q2_x * p.a2_q3_origin_x * t1080)
-                    + (t1100 + p.a2_q3_origin_x * t1101))
-                + p.a2_q3_com_x * t1103);
-    let t1105 = p.a2_q2_mass * t1102 + p.a2_q3_mass * t1104;
-    let t1106 = p.a2_q1_mass * t1099 + t1105;
-    let t1107 = (-t550 + c_a2_q1 * t1096) - (t551 + s_a2_q1 * t1106);
-    let t1108 = p.a2_q1_mass * (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t1080
+                        + w_a2_q2_x * p.a2_q3_origin_x * t1086)
+                    + (t1106 + p.a2_q3_origin_x * t1107))
+                + p.a2_q3_com_x * t1109);
+    let t1111 = p.a2_q2_mass * t1108 + p.a2_q3_mass * t1110;
+    let t1112 = p.a2_q1_mass * t1105 + t1111;
+    let t1113 = (-t556 + c_a2_q1 * t1102) - (t557 + s_a2_q1 * t1112);
+    let t1114 = p.a2_q1_mass * (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t1086
             - 2.0 * w_a2_q1_x * w_a2_q1_y * p.a2_q1_com_z)
-        + (c_a2_q2 * t1094 - s_a2_q2 * t1091);
-    let t1109 = c_pitch * t1107 + s_pitch * t1108;
-    let t1110 = (t547 + s_a2_q1 * t1096) + (-t548 + c_a2_q1 * t1106);
-    let t1111 = c_pitch * t1108 - s_pitch * t1107;
-    let t1112 = c_roll * t1110 - s_roll * t1111;
-    let t1114 = p.a2_q3_mass * p.a2_q3_com_x * t1104
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1089 + w_a2_q3_x * p.a2_q3_inertia_yy * t1080)
-                + p.a2_q3_inertia_zz * t1103);
-    let t1115 = ((w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
-                + w_a2_q2_z * p.a2_q2_inertia_zz * t1080)
+        + (c_a2_q2 * t1100 - s_a2_q2 * t1097);
+    let t1115 = c_pitch * t1113 + s_pitch * t1114;
+    let t1116 = (t553 + s_a2_q1 * t1102) + (-t554 + c_a2_q1 * t1112);
+    let t1117 = c_pitch * t1114 - s_pitch * t1113;
+    let t1118 = c_roll * t1116 - s_roll * t1117;
+    let t1120 = p.a2_q3_mass * p.a2_q3_com_x * t1110
+        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1095 + w_a2_q3_x * p.a2_q3_inertia_yy * t1086)
+                + p.a2_q3_inertia_zz * t1109);
+    let t1121 = ((w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
+                + w_a2_q2_z * p.a2_q2_inertia_zz * t1086)
             - (w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-                    + w_a2_q2_z * p.a2_q2_inertia_yy * t1080))
-        + (c_a2_q3 * t1113 + s_a2_q3 * t1114);
-    let t1116 = (p.a2_q2_mass * p.a2_q2_com_x * t1102
+                    + w_a2_q2_z * p.a2_q2_inertia_yy * t1086))
+        + (c_a2_q3 * t1119 + s_a2_q3 * t1120);
+    let t1122 = (p.a2_q2_mass * p.a2_q2_com_x * t1108
             + ((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-                        + w_a2_q2_x * p.a2_q2_inertia_yy * t1080)
-                    + p.a2_q2_inertia_zz * t1101))
-        + ((-s_a2_q3 * t1113 + c_a2_q3 * t1114) + p.a2_q3_origin_x * p.a2_q3_mass * t1104);
-    let t1117 = (-p.a2_q1_mass * p.a2_q1_com_z * t1099
-            + (-w_a2_q1_z * p.a2_q1_inertia_yy * t1080 + p.a2_q1_inertia_xx * t1098))
-        + ((c_a2_q2 * t1115 + s_a2_q2 * t1116) - p.a2_q2_origin_z * t1105);
-    let t1118 = -p.a2_q3_mass * p.a2_q3_com_x * t1090
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1089 + w_a2_q3_x * p.a2_q3_inertia_zz * t1084)
-                + p.a2_q3_inertia_yy * t1078);
-    let t1119 = (-p.a2_q2_mass * p.a2_q2_com_x * t1092
+                        + w_a2_q2_x * p.a2_q2_inertia_yy * t1086)
+                    + p.a2_q2_inertia_zz * t1107))
+        + ((-s_a2_q3 * t1119 + c_a2_q3 * t1120) + p.a2_q3_origin_x * p.a2_q3_mass * t1110);
+    let t1123 = (-p.a2_q1_mass * p.a2_q1_com_z * t1105
+            + (-w_a2_q1_z * p.a2_q1_inertia_yy * t1086 + p.a2_q1_inertia_xx * t1104))
+        + ((c_a2_q2 * t1121 + s_a2_q2 * t1122) - p.a2_q2_origin_z * t1111);
+    let t1124 = -p.a2_q3_mass * p.a2_q3_com_x * t1096
+        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1095 + w_a2_q3_x * p.a2_q3_inertia_zz * t1090)
+                + p.a2_q3_inertia_yy * t1084);
+    let t1125 = (-p.a2_q2_mass * p.a2_q2_com_x * t1098
             + (-(w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
                         + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
-                    + p.a2_q2_inertia_yy * t1078))
-        + (t1118 - p.a2_q3_origin_x * t1093);
-    let t1120 = (p.a2_q1_mass * p.a2_q1_com_z * t1079
-            + (w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1078))
-        + (t1119 + p.a2_q2_origin_z * t1095);
-    let t1121 = ((t553 + s_a2_q1 * t1117) + (-t554 + c_a2_q1 * t1120))
-        + (p.a2_mount_z * t1107 - p.a2_mount_x * t1108);
-    let t1122 = ((w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy
-                + w_a2_q1_x * p.a2_q1_inertia_yy * t1080)
-            - (w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_xx + w_a2_q1_x * p.a2_q1_inertia_xx * t1080))
-        + (c_a2_q2 * t1116 - s_a2_q2 * t1115);
-    let t1123 = t1122 + (p.a2_mount_x * t1110 - p.a2_mount_y * t1107);
-    let t1124 = ((-t555 + c_a2_q1 * t1117) - (t556 + s_a2_q1 * t1120))
-        + (p.a2_mount_y * t1108 - p.a2_mount_z * t1110);
-    let t1125 = -t493 - t494;
-    let t1128 = -2.0 * t305 + t1125;
-    let t1129 = t492
-        + (w_a2_q2_z * p.a2_q3_origin_x * t1126 + w_a2_q2_x * w_a2_q2_x * p.a2_q3_origin_x);
-    let t1130 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t1127 + (c_a2_q3 * t1128 - s_a2_q3 * t1129);
-    let t1132 = (w_a2_q3_z * p.a2_q3_com_x * t1131 + w_a2_q3_x * p.a2_q3_com_x * t1127)
-        + (s_a2_q3 * t1128 + c_a2_q3 * t1129);
-    let t1133 = p.a2_q2_mass * (-2.0 * t351 + t1125)
-        + (c_a2_q3 * p.a2_q3_mass * t1130 + s_a2_q3 * p.a2_q3_mass * t1132);
-    let t1134 = t492 + (w_a2_q2_z * p.a2_q2_com_x * t1126 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_com_x);
-    let t1135 = c_a2_q3 * p.a2_q3_mass * t1132 - s_a2_q3 * p.a2_q3_mass * t1130;
-    let t1136 = p.a2_q2_mass * t1134 + t1135;
-    let t1137 = (-t537 + c_a2_q2 * t1133) + (t536 + s_a2_q2 * t1136);
-    let t1138 = t487 + a2_q2_dot * t1126;
-    let t1139 = w_a2_q2_y * p.a2_q2_com_x * t1126 + p.a2_q2_com_x * t1138;
-    let t1140 = a2_q3_dot * t1131 + (s_a2_q3 * (-t299 + (-t488 - t489)) + c_a2_q3 * t1138);
-    let t1141 = w_a2_q3_y * p.a2_q3_com_x * t1131
-        + ((w_a2_q2_y * p.a2_q3_origin_x * t1126 + p.a2_q3_origin_x * t1138)
-                + p.a2_q3_com_x * t1140);
-    let t1142 = p.a2_q2_mass * t1139 + p.a2_q3_mass * t1141;
-    let t1143 = c_a2_q1 * t1137 - s_a2_q1 * t1142;
-    let t1144 = (-t534 + c_a2_q2 * t1136) - (t533 + s_a2_q2 * t1133);
-    let t1145 = c_pitch * t1143 + s_pitch * t1144;
-    let t1146 = s_a2_q1 * t1137 + c_a2_q1 * t1142;
-    let t1147 = c_pitch * t1144 - s_pitch * t1143;
-    let t1148 = c_roll * t1146 - s_roll * t1147;
-    let t1150 = p.a2_q3_mass * p.a2_q3_com_x * t1141
-        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1131 + p.a2_q3_inertia_zz * t1140);
-    let t1151 = (-t356 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_zz)
-        + (c_a2_q3 * t1149 + s_a2_q3 * t1150);
-    let t1152 = (p.a2_q2_mass * p.a2_q2_com_x * t1139
-            + (w_a2_q2_y * p.a2_q2_inertia_yy * t1126 + p.a2_q2_inertia_zz * t1138))
-        + ((-s_a2_q3 * t1149 + c_a2_q3 * t1150) + p.a2_q3_origin_x * p.a2_q3_mass * t1141);
-    let t1153 = ((-t541 + c_a2_q2 * t1151) + (t540 + s_a2_q2 * t1152)) - p.a2_q2_origin_z * t1142;
-    let t1154 = -p.a2_q3_mass * p.a2_q3_com_x * t1132
-        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1131 + w_a2_q3_x * p.a2_q3_inertia_zz * t1127);
-    let t1155 = (-p.a2_q2_mass * p.a2_q2_com_x * t1134
-            - (w_a2_q2_z * p.a2_q2_inertia_zz * t1126 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_inertia_zz))
-        + (t1154 - p.a2_q3_origin_x * t1135);
-    let t1156 = t1155 + p.a2_q2_origin_z * t1137;
-    let t1157 = (s_a2_q1 * t1153 + c_a2_q1 * t1156) + (p.a2_mount_z * t1143 - p.a2_mount_x * t1144);
-    let t1158 = (-t539 + c_a2_q2 * t1152) - (t538 + s_a2_q2 * t1151);
-    let t1159 = t1158 + (p.a2_mount_x * t1146 - p.a2_mount_y * t1143);
-    let t1160 = (c_a2_q1 * t1153 - s_a2_q1 * t1156) + (p.a2_mount_y * t1144 - p.a2_mount_z * t1146);
-    let t1161 = -2.0 * t359 + (-t501 - t502);
-    let t1163 = t500 + (w_a2_q3_z * p.a2_q3_com_x * t1162 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_com_x);
-    let t1164 = (-t524 + c_a2_q3 * p.a2_q3_mass * t1161) + (t523 + s_a2_q3 * p.a2_q3_mass * t1163);
-    let t1165 = (-t522 + c_a2_q3 * p.a2_q3_mass * t1163) - (t521 + s_a2_q3 * p.a2_q3_mass * t1161);
-    let t1166 = c_a2_q2 * t1164 + s_a2_q2 * t1165;
-    let t1167 = (c_a2_q3 * t490 - s_a2_q3 * t491) + a2_q3_dot * t1162;
-    let t1168 = w_a2_q3_y * p.a2_q3_com_x * t1162 + p.a2_q3_com_x * t1167;
-    let t1169 = c_a2_q1 * t1166 - s_a2_q1 * p.a2_q3_mass * t1168;
-    let t1170 = c_a2_q2 * t1165 - s_a2_q2 * t1164;
-    let t1171 = c_pitch * t1169 + s_pitch * t1170;
-    let t1172 = s_a2_q1 * t1166 + c_a2_q1 * p.a2_q3_mass * t1168;
-    let t1173 = c_pitch * t1170 - s_pitch * t1169;
-    let t1174 = c_roll * t1172 - s_roll * t1173;
-    let t1176 = p.a2_q3_mass * p.a2_q3_com_x * t1168
-        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1162 + p.a2_q3_inertia_zz * t1167);
-    let t1177 = (-t370 + c_a2_q3 * t1175) + (t527 + s_a2_q3 * t1176);
-    let t1178 = (-(t369 + s_a2_q3 * t1175) + (-t526 + c_a2_q3 * t1176))
-        + p.a2_q3_origin_x * p.a2_q3_mass * t1168;
-    let t1179 = (c_a2_q2 * t1177 + s_a2_q2 * t1178) - p.a2_q2_origin_z * p.a2_q3_mass * t1168;
-    let t1180 = -p.a2_q3_mass * p.a2_q3_com_x * t1163
-        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1162 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_inertia_zz);
-    let t1181 = t1180 - p.a2_q3_origin_x * t1165;
-    let t1182 = t1181 + p.a2_q2_origin_z * t1166;
-    let t1183 = (s_a2_q1 * t1179 + c_a2_q1 * t1182) + (p.a2_mount_z * t1169 - p.a2_mount_x * t1170);
-    let t1184 = c_a2_q2 * t1178 - s_a2_q2 * t1177;
-    let t1185 = t1184 + (p.a2_mount_x * t1172 - p.a2_mount_y * t1169);
-    let t1186 = (c_a2_q1 * t1179 - s_a2_q1 * t1182) + (p.a2_mount_y * t1170 - p.a2_mount_z * t1172);
+                    + p.a2_q2_inertia_yy * t1084))
+        + (t1124 - p.a2_q3_origin_x * t1099);
+    let t1126 = (p.a2_q1_mass * p.a2_q1_com_z * t1085
+            + (w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1084))
+        + (t1125 + p.a2_q2_origin_z * t1101);
+    let t1127 = ((t559 + s_a2_q1 * t1123) + (-t560 + c_a2_q1 * t1126))
+        + (p.a2_mount_z * t1113 - p.a2_mount_x * t1114);
+    let t1128 = ((w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy
+                + w_a2_q1_x * p.a2_q1_inertia_yy * t1086)
+            - (w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_xx + w_a2_q1_x * p.a2_q1_inertia_xx * t1086))
+        + (c_a2_q2 * t1122 - s_a2_q2 * t1121);
+    let t1129 = t1128 + (p.a2_mount_x * t1116 - p.a2_mount_y * t1113);
+    let t1130 = ((-t561 + c_a2_q1 * t1123) - (t562 + s_a2_q1 * t1126))
+        + (p.a2_mount_y * t1114 - p.a2_mount_z * t1116);
+    let t1131 = -t499 - t500;
+    let t1134 = -2.0 * t311 + t1131;
+    let t1135 = t498
+        + (w_a2_q2_z * p.a2_q3_origin_x * t1132 + w_a2_q2_x * w_a2_q2_x * p.a2_q3_origin_x);
+    let t1136 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t1133 + (c_a2_q3 * t1134 - s_a2_q3 * t1135);
+    let t1138 = (w_a2_q3_z * p.a2_q3_com_x * t1137 + w_a2_q3_x * p.a2_q3_com_x * t1133)
+        + (s_a2_q3 * t1134 + c_a2_q3 * t1135);
+    let t1139 = p.a2_q2_mass * (-2.0 * t357 + t1131)
+        + (c_a2_q3 * p.a2_q3_mass * t1136 + s_a2_q3 * p.a2_q3_mass * t1138);
+    let t1140 = t498 + (w_a2_q2_z * p.a2_q2_com_x * t1132 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_com_x);
+    let t1141 = c_a2_q3 * p.a2_q3_mass * t1138 - s_a2_q3 * p.a2_q3_mass * t1136;
+    let t1142 = p.a2_q2_mass * t1140 + t1141;
+    let t1143 = (-t543 + c_a2_q2 * t1139) + (t542 + s_a2_q2 * t1142);
+    let t1144 = t493 + a2_q2_dot * t1132;
+    let t1145 = w_a2_q2_y * p.a2_q2_com_x * t1132 + p.a2_q2_com_x * t1144;
+    let t1146 = a2_q3_dot * t1137 + (s_a2_q3 * (-t305 + (-t494 - t495)) + c_a2_q3 * t1144);
+    let t1147 = w_a2_q3_y * p.a2_q3_com_x * t1137
+        + ((w_a2_q2_y * p.a2_q3_origin_x * t1132 + p.a2_q3_origin_x * t1144)
+                + p.a2_q3_com_x * t1146);
+    let t1148 = p.a2_q2_mass * t1145 + p.a2_q3_mass * t1147;
+    let t1149 = c_a2_q1 * t1143 - s_a2_q1 * t1148;
+    let t1150 = (-t540 + c_a2_q2 * t1142) - (t539 + s_a2_q2 * t1139);
+    let t1151 = c_pitch * t1149 + s_pitch * t1150;
+    let t1152 = s_a2_q1 * t1143 + c_a2_q1 * t1148;
+    let t1153 = c_pitch * t1150 - s_pitch * t1149;
+    let t1154 = c_roll * t1152 - s_roll * t1153;
+    let t1156 = p.a2_q3_mass * p.a2_q3_com_x * t1147
+        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1137 + p.a2_q3_inertia_zz * t1146);
+    let t1157 = (-t362 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_zz)
+        + (c_a2_q3 * t1155 + s_a2_q3 * t1156);
+    let t1158 = (p.a2_q2_mass * p.a2_q2_com_x * t1145
+            + (w_a2_q2_y * p.a2_q2_inertia_yy * t1132 + p.a2_q2_inertia_zz * t1144))
+        + ((-s_a2_q3 * t1155 + c_a2_q3 * t1156) + p.a2_q3_origin_x * p.a2_q3_mass * t1147);
+    let t1159 = ((-t547 + c_a2_q2 * t1157) + (t546 + s_a2_q2 * t1158)) - p.a2_q2_origin_z * t1148;
+    let t1160 = -p.a2_q3_mass * p.a2_q3_com_x * t1138
+        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1137 + w_a2_q3_x * p.a2_q3_inertia_zz * t1133);
+    let t1161 = (-p.a2_q2_mass * p.a2_q2_com_x * t1140
+            - (w_a2_q2_z * p.a2_q2_inertia_zz * t1132 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_inertia_zz))
+        + (t1160 - p.a2_q3_origin_x * t1141);
+    let t1162 = t1161 + p.a2_q2_origin_z * t1143;
+    let t1163 = (s_a2_q1 * t1159 + c_a2_q1 * t1162) + (p.a2_mount_z * t1149 - p.a2_mount_x * t1150);
+    let t1164 = (-t545 + c_a2_q2 * t1158) - (t544 + s_a2_q2 * t1157);
+    let t1165 = t1164 + (p.a2_mount_x * t1152 - p.a2_mount_y * t1149);
+    let t1166 = (c_a2_q1 * t1159 - s_a2_q1 * t1162) + (p.a2_mount_y * t1150 - p.a2_mount_z * t1152);
+    let t1167 = -2.0 * t365 + (-t507 - t508);
+    let t1169 = t506 + (w_a2_q3_z * p.a2_q3_com_x * t1168 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_com_x);
+    let t1170 = (-t530 + c_a2_q3 * p.a2_q3_mass * t1167) + (t529 + s_a2_q3 * p.a2_q3_mass * t1169);
+    let t1171 = (-t528 + c_a2_q3 * p.a2_q3_mass * t1169) - (t527 + s_a2_q3 * p.a2_q3_mass * t1167);
+    let t1172 = c_a2_q2 * t1170 + s_a2_q2 * t1171;
+    let t1173 = (c_a2_q3 * t496 - s_a2_q3 * t497) + a2_q3_dot * t1168;
+    let t1174 = w_a2_q3_y * p.a2_q3_com_x * t1168 + p.a2_q3_com_x * t1173;
+    let t1175 = c_a2_q1 * t1172 - s_a2_q1 * p.a2_q3_mass * t1174;
+    let t1176 = c_a2_q2 * t1171 - s_a2_q2 * t1170;
+    let t1177 = c_pitch * t1175 + s_pitch * t1176;
+    let t1178 = s_a2_q1 * t1172 + c_a2_q1 * p.a2_q3_mass * t1174;
+    let t1179 = c_pitch * t1176 - s_pitch * t1175;
+    let t1180 = c_roll * t1178 - s_roll * t1179;
+    let t1182 = p.a2_q3_mass * p.a2_q3_com_x * t1174
+        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1168 + p.a2_q3_inertia_zz * t1173);
+    let t1183 = (-t376 + c_a2_q3 * t1181) + (t533 + s_a2_q3 * t1182);
+    let t1184 = (-(t375 + s_a2_q3 * t1181) + (-t532 + c_a2_q3 * t1182))
+        + p.a2_q3_origin_x * p.a2_q3_mass * t1174;
+    let t1185 = (c_a2_q2 * t1183 + s_a2_q2 * t1184) - p.a2_q2_origin_z * p.a2_q3_mass * t1174;
+    let t1186 = -p.a2_q3_mass * p.a2_q3_com_x * t1169
+        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1168 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_inertia_zz);
+    let t1187 = t1186 - p.a2_q3_origin_x * t1171;
+    let t1188 = t1187 + p.a2_q2_origin_z * t1172;
+    let t1189 = (s_a2_q1 * t1185 + c_a2_q1 * t1188) + (p.a2_mount_z * t1175 - p.a2_mount_x * t1176);
+    let t1190 = c_a2_q2 * t1184 - s_a2_q2 * t1183;
+    let t1191 = t1190 + (p.a2_mount_x * t1178 - p.a2_mount_y * t1175);
+    let t1192 = (c_a2_q1 * t1185 - s_a2_q1 * t1188) + (p.a2_mount_y * t1176 - p.a2_mount_z * t1178);
     *dqdd_dq = [[0.0; DOF]; DOF];
     {
         let mut x_2 = p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
@@ -9544,9 +9576,9 @@ pub fn forward_dynamics_derivatives(
                 + p.rear_left_point_y * p.rear_left_stiffness
                 + p.front_right_point_y * p.front_right_stiffness
                 + p.front_left_point_y * p.front_left_stiffness)
-            - s_roll * (-t609 - t610 - t611 - t612 + t613 + t614 + t615 + t616);
-        let mut x_5 = c_pitch * (-t617 - t618 - t619 - t620)
-            - s_pitch * (t621 + t622 + t623 + t624);
+            - s_roll * (-t615 - t616 - t617 - t618 + t619 + t620 + t621 + t622);
+        let mut x_5 = c_pitch * (-t623 - t624 - t625 - t626)
+            - s_pitch * (t627 + t628 + t629 + t630);
         x_4 -= l_5_4 * x_5;
         let mut x_3 = -l_5_3 * x_5;
         x_2 -= l_5_2 * x_5;
@@ -9635,18 +9667,18 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][2] = -x_11;
     }
     {
-        let mut x_0 = (-s_yaw * t600 + c_yaw * t660) - (c_yaw * t608 + s_yaw * t665);
-        let mut x_1 = (c_yaw * t600 + s_yaw * t660) + (-s_yaw * t608 + c_yaw * t665);
-        let mut x_2 = s_roll * t663 + c_roll * t664;
-        let mut x_3 = s_roll * t678 + c_roll * (c_pitch * t681 - s_pitch * t682);
-        let mut x_4 = c_pitch * t682 + s_pitch * t681;
-        let mut x_5 = t678;
-        let mut x_6 = t680;
-        let mut x_7 = t676;
-        let mut x_8 = -t675;
-        let mut x_9 = t679;
-        let mut x_10 = t670;
-        let mut x_11 = -t669;
+        let mut x_0 = (-s_yaw * t606 + c_yaw * t666) - (c_yaw * t614 + s_yaw * t671);
+        let mut x_1 = (c_yaw * t606 + s_yaw * t666) + (-s_yaw * t614 + c_yaw * t671);
+        let mut x_2 = s_roll * t669 + c_roll * t670;
+        let mut x_3 = s_roll * t684 + c_roll * (c_pitch * t687 - s_pitch * t688);
+        let mut x_4 = c_pitch * t688 + s_pitch * t687;
+        let mut x_5 = t684;
+        let mut x_6 = t686;
+        let mut x_7 = t682;
+        let mut x_8 = -t681;
+        let mut x_9 = t685;
+        let mut x_10 = t676;
+        let mut x_11 = -t675;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9779,62 +9811,62 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][3] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t785 - s_yaw * t790;
-        let mut x_1 = s_yaw * t785 + c_yaw * t790;
-        let mut x_2 = (p.rear_right_damping * t791 + p.rear_left_damping * t792
-                + p.front_right_damping * t793 + p.front_left_damping * t794)
-            + (p.rear_right_stiffness * t795 + p.rear_left_stiffness * t796
-                    + p.front_right_stiffness * t797 + p.front_left_stiffness * t798)
-            + ((t606 + s_roll * t788) + (-t607 + c_roll * t789));
-        let mut x_3 = (c_roll * (((t311 + p.platform_inertia_yy * t437)
-                        + ((t555 + t556) + (p.a2_mount_z * t549 - p.a2_mount_x * t544)))
-                    + ((t591 + t592) + (p.a1_mount_z * t585 - p.a1_mount_x * t580)))
-                + s_roll * t815)
-            + (-s_roll * (t604 - t605) + c_roll * (c_pitch * t818 - s_pitch * t819));
-        let mut x_4 = ((t820 - p.rear_right_damping * t229 * t791)
-                + (t821 - p.rear_left_damping * t233 * t792)
-                + (t822 - p.front_right_damping * t237 * t793)
-                + (t823 - p.front_left_damping * t241 * t794)
-                - (t824 - p.rear_right_damping * t226 * t791)
+        let mut x_0 = c_yaw * t791 - s_yaw * t796;
+        let mut x_1 = s_yaw * t791 + c_yaw * t796;
+        let mut x_2 = (p.rear_right_damping * t797 + p.rear_left_damping * t798
+                + p.front_right_damping * t799 + p.front_left_damping * t800)
+            + (p.rear_right_stiffness * t801 + p.rear_left_stiffness * t802
+                    + p.front_right_stiffness * t803 + p.front_left_stiffness * t804)
+            + ((t612 + s_roll * t794) + (-t613 + c_roll * t795));
+        let mut x_3 = (c_roll * (((t317 + p.platform_inertia_yy * t443)
+                        + ((t561 + t562) + (p.a2_mount_z * t555 - p.a2_mount_x * t550)))
+                    + ((t597 + t598) + (p.a1_mount_z * t591 - p.a1_mount_x * t586)))
+                + s_roll * t821)
+            + (-s_roll * (t610 - t611) + c_roll * (c_pitch * t824 - s_pitch * t825));
+        let mut x_4 = ((t826 - p.rear_right_damping * t235 * t797)
+                + (t827 - p.rear_left_damping * t239 * t798)
+                + (t828 - p.front_right_damping * t243 * t799)
+                + (t829 - p.front_left_damping * t247 * t800)
+                - (t830 - p.rear_right_damping * t232 * t797)
                 - (-s_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
-                        - t791 * t825)
-                - (t826 - p.rear_left_damping * t230 * t792)
+                        - t797 * t831)
+                - (t832 - p.rear_left_damping * t236 * t798)
                 - (-s_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-                        - t792 * t827)
-                - (t828 - p.front_right_damping * t234 * t793)
+                        - t798 * t833)
+                - (t834 - p.front_right_damping * t240 * t799)
                 - (-s_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
-                        - t793 * t829)
-                - (t830 - p.front_left_damping * t238 * t794)
+                        - t799 * t835)
+                - (t836 - p.front_left_damping * t244 * t800)
                 - (-s_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left
-                        - t794 * t831))
-            + ((c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t795
-                            + p.rear_left_point_y * p.rear_left_stiffness * t796
-                            + p.front_right_point_y * p.front_right_stiffness * t797
-                            + p.front_left_point_y * p.front_left_stiffness * t798)
-                        - s_roll * t415)
-                    - (c_roll * t416
-                            + s_roll * (-t609 * t795 - t610 * t796 - t611 * t797 - t612 * t798
-                                    + t613 * t795 + t614 * t796 + t615 * t797 + t616 * t798)))
-            + (c_pitch * t819 + s_pitch * t818);
-        let mut x_5 = t815
-            + ((-p.rear_right_damping * t227 * t791 - t832)
-                    + (-p.rear_right_damping * t228 * t791 - t833)
-                    + (-p.rear_left_damping * t231 * t792 - t834)
-                    + (-p.rear_left_damping * t232 * t792 - t835)
-                    + (-p.front_right_damping * t235 * t793 - t836)
-                    + (-p.front_right_damping * t236 * t793 - t837)
-                    + (-p.front_left_damping * t239 * t794 - t838)
-                    + (-p.front_left_damping * t240 * t794 - t839))
-            + (c_pitch * ((-s_roll * t840 - t617 * t795) + (-s_roll * t841 - t618 * t796)
-                        + (-s_roll * t842 - t619 * t797) + (-s_roll * t843 - t620 * t798))
-                    - s_pitch * (-(-s_roll * t844 - t621 * t795) - (-s_roll * t845 - t622 * t796)
-                            - (-s_roll * t846 - t623 * t797) - (-s_roll * t847 - t624 * t798)));
-        let mut x_6 = t817;
-        let mut x_7 = t813;
-        let mut x_8 = t812;
-        let mut x_9 = t816;
-        let mut x_10 = t805;
-        let mut x_11 = t804;
+                        - t800 * t837))
+            + ((c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t801
+                            + p.rear_left_point_y * p.rear_left_stiffness * t802
+                            + p.front_right_point_y * p.front_right_stiffness * t803
+                            + p.front_left_point_y * p.front_left_stiffness * t804)
+                        - s_roll * t421)
+                    - (c_roll * t422
+                            + s_roll * (-t615 * t801 - t616 * t802 - t617 * t803 - t618 * t804
+                                    + t619 * t801 + t620 * t802 + t621 * t803 + t622 * t804)))
+            + (c_pitch * t825 + s_pitch * t824);
+        let mut x_5 = t821
+            + ((-p.rear_right_damping * t233 * t797 - t838)
+                    + (-p.rear_right_damping * t234 * t797 - t839)
+                    + (-p.rear_left_damping * t237 * t798 - t840)
+                    + (-p.rear_left_damping * t238 * t798 - t841)
+                    + (-p.front_right_damping * t241 * t799 - t842)
+                    + (-p.front_right_damping * t242 * t799 - t843)
+                    + (-p.front_left_damping * t245 * t800 - t844)
+                    + (-p.front_left_damping * t246 * t800 - t845))
+            + (c_pitch * ((-s_roll * t846 - t623 * t801) + (-s_roll * t847 - t624 * t802)
+                        + (-s_roll * t848 - t625 * t803) + (-s_roll * t849 - t626 * t804))
+                    - s_pitch * (-(-s_roll * t850 - t627 * t801) - (-s_roll * t851 - t628 * t802)
+                            - (-s_roll * t852 - t629 * t803) - (-s_roll * t853 - t630 * t804)));
+        let mut x_6 = t823;
+        let mut x_7 = t819;
+        let mut x_8 = t818;
+        let mut x_9 = t822;
+        let mut x_10 = t811;
+        let mut x_11 = t810;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9967,51 +9999,51 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][4] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t934 - s_yaw * t939;
-        let mut x_1 = s_yaw * t934 + c_yaw * t939;
-        let mut x_2 = (p.rear_right_damping * t940 + p.rear_left_damping * t941
-                + p.front_right_damping * t942 + p.front_left_damping * t943)
-            + (p.rear_right_stiffness * t944 + p.rear_left_stiffness * t945
-                    + p.front_right_stiffness * t946 + p.front_left_stiffness * t947)
-            + (s_roll * t937 + c_roll * t938);
-        let mut x_3 = s_roll * t964
-            + c_roll * ((-s_pitch * t597 + c_pitch * t967) - (c_pitch * t596 + s_pitch * t968));
-        let mut x_4 = ((-t833 - p.rear_right_damping * t229 * t940)
-                + (-t835 - p.rear_left_damping * t233 * t941)
-                + (-t837 - p.front_right_damping * t237 * t942)
-                + (-t839 - p.front_left_damping * t241 * t943)
-                - (t832 - p.rear_right_damping * t226 * t940) + t825 * t940
-                - (t834 - p.rear_left_damping * t230 * t941) + t827 * t941
-                - (t836 - p.front_right_damping * t234 * t942) + t829 * t942
-                - (t838 - p.front_left_damping * t238 * t943) + t831 * t943)
-            + (c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t944
-                        + p.rear_left_point_y * p.rear_left_stiffness * t945
-                        + p.front_right_point_y * p.front_right_stiffness * t946
-                        + p.front_left_point_y * p.front_left_stiffness * t947)
-                    - s_roll * ((c_pitch * t840 - t609 * t944) + (c_pitch * t841 - t610 * t945)
-                            + (c_pitch * t842 - t611 * t946) + (c_pitch * t843 - t612 * t947)
-                            - (-s_pitch * t844 - t613 * t944) - (-s_pitch * t845 - t614 * t945)
-                            - (-s_pitch * t846 - t615 * t946) - (-s_pitch * t847 - t616 * t947)))
-            + ((-t605 + c_pitch * t968) + (t604 + s_pitch * t967));
-        let mut x_5 = t964
-            + ((-t824 - p.rear_right_damping * t227 * t940)
-                    + (t820 - p.rear_right_damping * t228 * t940)
-                    + (-t826 - p.rear_left_damping * t231 * t941)
-                    + (t821 - p.rear_left_damping * t232 * t941)
-                    + (-t828 - p.front_right_damping * t235 * t942)
-                    + (t822 - p.front_right_damping * t236 * t942)
-                    + (-t830 - p.front_left_damping * t239 * t943)
-                    + (t823 - p.front_left_damping * t240 * t943))
-            + ((c_pitch * (-t617 * t944 - t618 * t945 - t619 * t946 - t620 * t947)
-                        - s_pitch * t413)
-                    - (c_pitch * t414
-                            + s_pitch * (t621 * t944 + t622 * t945 + t623 * t946 + t624 * t947)));
-        let mut x_6 = t966;
-        let mut x_7 = t962;
-        let mut x_8 = t961;
-        let mut x_9 = t965;
-        let mut x_10 = t954;
-        let mut x_11 = t953;
+        let mut x_0 = c_yaw * t940 - s_yaw * t945;
+        let mut x_1 = s_yaw * t940 + c_yaw * t945;
+        let mut x_2 = (p.rear_right_damping * t946 + p.rear_left_damping * t947
+                + p.front_right_damping * t948 + p.front_left_damping * t949)
+            + (p.rear_right_stiffness * t950 + p.rear_left_stiffness * t951
+                    + p.front_right_stiffness * t952 + p.front_left_stiffness * t953)
+            + (s_roll * t943 + c_roll * t944);
+        let mut x_3 = s_roll * t970
+            + c_roll * ((-s_pitch * t603 + c_pitch * t973) - (c_pitch * t602 + s_pitch * t974));
+        let mut x_4 = ((-t839 - p.rear_right_damping * t235 * t946)
+                + (-t841 - p.rear_left_damping * t239 * t947)
+                + (-t843 - p.front_right_damping * t243 * t948)
+                + (-t845 - p.front_left_damping * t247 * t949)
+                - (t838 - p.rear_right_damping * t232 * t946) + t831 * t946
+                - (t840 - p.rear_left_damping * t236 * t947) + t833 * t947
+                - (t842 - p.front_right_damping * t240 * t948) + t835 * t948
+                - (t844 - p.front_left_damping * t244 * t949) + t837 * t949)
+            + (c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t950
+                        + p.rear_left_point_y * p.rear_left_stiffness * t951
+                        + p.front_right_point_y * p.front_right_stiffness * t952
+                        + p.front_left_point_y * p.front_left_stiffness * t953)
+                    - s_roll * ((c_pitch * t846 - t615 * t950) + (c_pitch * t847 - t616 * t951)
+                            + (c_pitch * t848 - t617 * t952) + (c_pitch * t849 - t618 * t953)
+                            - (-s_pitch * t850 - t619 * t950) - (-s_pitch * t851 - t620 * t951)
+                            - (-s_pitch * t852 - t621 * t952) - (-s_pitch * t853 - t622 * t953)))
+            + ((-t611 + c_pitch * t974) + (t610 + s_pitch * t973));
+        let mut x_5 = t970
+            + ((-t830 - p.rear_right_damping * t233 * t946)
+                    + (t826 - p.rear_right_damping * t234 * t946)
+                    + (-t832 - p.rear_left_damping * t237 * t947)
+                    + (t827 - p.rear_left_damping * t238 * t947)
+                    + (-t834 - p.front_right_damping * t241 * t948)
+                    + (t828 - p.front_right_damping * t242 * t948)
+                    + (-t836 - p.front_left_damping * t245 * t949)
+                    + (t829 - p.front_left_damping * t246 * t949))
+            + ((c_pitch * (-t623 * t950 - t624 * t951 - t625 * t952 - t626 * t953)
+                        - s_pitch * t419)
+                    - (c_pitch * t420
+                            + s_pitch * (t627 * t950 + t628 * t951 + t629 * t952 + t630 * t953)));
+        let mut x_6 = t972;
+        let mut x_7 = t968;
+        let mut x_8 = t967;
+        let mut x_9 = t971;
+        let mut x_10 = t960;
+        let mut x_11 = t959;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10144,15 +10176,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][5] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1000 - s_yaw * t1003;
-        let mut x_1 = s_yaw * t1000 + c_yaw * t1003;
-        let mut x_2 = s_roll * t1001 + c_roll * t1002;
-        let mut x_3 = s_roll * t1012 + c_roll * (c_pitch * t1014 - s_pitch * t1015);
-        let mut x_4 = c_pitch * t1015 + s_pitch * t1014;
-        let mut x_5 = t1012;
-        let mut x_6 = t1013;
-        let mut x_7 = t1010;
-        let mut x_8 = t1009;
+        let mut x_0 = c_yaw * t1006 - s_yaw * t1009;
+        let mut x_1 = s_yaw * t1006 + c_yaw * t1009;
+        let mut x_2 = s_roll * t1007 + c_roll * t1008;
+        let mut x_3 = s_roll * t1018 + c_roll * (c_pitch * t1020 - s_pitch * t1021);
+        let mut x_4 = c_pitch * t1021 + s_pitch * t1020;
+        let mut x_5 = t1018;
+        let mut x_6 = t1019;
+        let mut x_7 = t1016;
+        let mut x_8 = t1015;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -10263,15 +10295,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][6] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1036 - s_yaw * t1039;
-        let mut x_1 = s_yaw * t1036 + c_yaw * t1039;
-        let mut x_2 = s_roll * t1037 + c_roll * t1038;
-        let mut x_3 = s_roll * t1048 + c_roll * (c_pitch * t1050 - s_pitch * t1051);
-        let mut x_4 = c_pitch * t1051 + s_pitch * t1050;
-        let mut x_5 = t1048;
-        let mut x_6 = t1049;
-        let mut x_7 = t1046;
-        let mut x_8 = t1045;
+        let mut x_0 = c_yaw * t1042 - s_yaw * t1045;
+        let mut x_1 = s_yaw * t1042 + c_yaw * t1045;
+        let mut x_2 = s_roll * t1043 + c_roll * t1044;
+        let mut x_3 = s_roll * t1054 + c_roll * (c_pitch * t1056 - s_pitch * t1057);
+        let mut x_4 = c_pitch * t1057 + s_pitch * t1056;
+        let mut x_5 = t1054;
+        let mut x_6 = t1055;
+        let mut x_7 = t1052;
+        let mut x_8 = t1051;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -10382,15 +10414,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][7] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1062 - s_yaw * t1065;
-        let mut x_1 = s_yaw * t1062 + c_yaw * t1065;
-        let mut x_2 = s_roll * t1063 + c_roll * t1064;
-        let mut x_3 = s_roll * t1074 + c_roll * (c_pitch * t1076 - s_pitch * t1077);
-        let mut x_4 = c_pitch * t1077 + s_pitch * t1076;
-        let mut x_5 = t1074;
-        let mut x_6 = t1075;
-        let mut x_7 = t1072;
-        let mut x_8 = t1071;
+        let mut x_0 = c_yaw * t1068 - s_yaw * t1071;
+        let mut x_1 = s_yaw * t1068 + c_yaw * t1071;
+        let mut x_2 = s_roll * t1069 + c_roll * t1070;
+        let mut x_3 = s_roll * t1080 + c_roll * (c_pitch * t1082 - s_pitch * t1083);
+        let mut x_4 = c_pitch * t1083 + s_pitch * t1082;
+        let mut x_5 = t1080;
+        let mut x_6 = t1081;
+        let mut x_7 = t1078;
+        let mut x_8 = t1077;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -10501,15 +10533,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][8] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1109 - s_yaw * t1112;
-        let mut x_1 = s_yaw * t1109 + c_yaw * t1112;
-        let mut x_2 = s_roll * t1110 + c_roll * t1111;
-        let mut x_3 = s_roll * t1121 + c_roll * (c_pitch * t1123 - s_pitch * t1124);
-        let mut x_4 = c_pitch * t1124 + s_pitch * t1123;
-        let mut x_5 = t1121;
-        let mut x_9 = t1122;
-        let mut x_10 = t1119;
-        let mut x_11 = t1118;
+        let mut x_0 = c_yaw * t1115 - s_yaw * t1118;
+        let mut x_1 = s_yaw * t1115 + c_yaw * t1118;
+        let mut x_2 = s_roll * t1116 + c_roll * t1117;
+        let mut x_3 = s_roll * t1127 + c_roll * (c_pitch * t1129 - s_pitch * t1130);
+        let mut x_4 = c_pitch * t1130 + s_pitch * t1129;
+        let mut x_5 = t1127;
+        let mut x_9 = t1128;
+        let mut x_10 = t1125;
+        let mut x_11 = t1124;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10620,15 +10652,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][9] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1145 - s_yaw * t1148;
-        let mut x_1 = s_yaw * t1145 + c_yaw * t1148;
-        let mut x_2 = s_roll * t1146 + c_roll * t1147;
-        let mut x_3 = s_roll * t1157 + c_roll * (c_pitch * t1159 - s_pitch * t1160);
-        let mut x_4 = c_pitch * t1160 + s_pitch * t1159;
-        let mut x_5 = t1157;
-        let mut x_9 = t1158;
-        let mut x_10 = t1155;
-        let mut x_11 = t1154;
+        let mut x_0 = c_yaw * t1151 - s_yaw * t1154;
+        let mut x_1 = s_yaw * t1151 + c_yaw * t1154;
+        let mut x_2 = s_roll * t1152 + c_roll * t1153;
+        let mut x_3 = s_roll * t1163 + c_roll * (c_pitch * t1165 - s_pitch * t1166);
+        let mut x_4 = c_pitch * t1166 + s_pitch * t1165;
+        let mut x_5 = t1163;
+        let mut x_9 = t1164;
+        let mut x_10 = t1161;
+        let mut x_11 = t1160;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10739,15 +10771,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][10] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1171 - s_yaw * t1174;
-        let mut x_1 = s_yaw * t1171 + c_yaw * t1174;
-        let mut x_2 = s_roll * t1172 + c_roll * t1173;
-        let mut x_3 = s_roll * t1183 + c_roll * (c_pitch * t1185 - s_pitch * t1186);
-        let mut x_4 = c_pitch * t1186 + s_pitch * t1185;
-        let mut x_5 = t1183;
-        let mut x_9 = t1184;
-        let mut x_10 = t1181;
-        let mut x_11 = t1180;
+        let mut x_0 = c_yaw * t1177 - s_yaw * t1180;
+        let mut x_1 = s_yaw * t1177 + c_yaw * t1180;
+        let mut x_2 = s_roll * t1178 + c_roll * t1179;
+        let mut x_3 = s_roll * t1189 + c_roll * (c_pitch * t1191 - s_pitch * t1192);
+        let mut x_4 = c_pitch * t1192 + s_pitch * t1191;
+        let mut x_5 = t1189;
+        let mut x_9 = t1190;
+        let mut x_10 = t1187;
+        let mut x_11 = t1186;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10861,14 +10893,14 @@ pub fn forward_dynamics_derivatives(
     {
         let mut x_2 = p.front_left_damping + p.front_right_damping + p.rear_left_damping
             + p.rear_right_damping;
-        let mut x_4 = -p.rear_right_damping * t229 - p.rear_left_damping * t233
-            - p.front_right_damping * t237 - p.front_left_damping * t241
-            + p.rear_right_damping * t226 + t825 + p.rear_left_damping * t230 + t827
-            + p.front_right_damping * t234 + t829 + p.front_left_damping * t238 + t831;
-        let mut x_5 = -p.rear_right_damping * t227 - p.rear_right_damping * t228
-            - p.rear_left_damping * t231 - p.rear_left_damping * t232 - p.front_right_damping * t235
-            - p.front_right_damping * t236 - p.front_left_damping * t239
-            - p.front_left_damping * t240;
+        let mut x_4 = -p.rear_right_damping * t235 - p.rear_left_damping * t239
+            - p.front_right_damping * t243 - p.front_left_damping * t247
+            + p.rear_right_damping * t232 + t831 + p.rear_left_damping * t236 + t833
+            + p.front_right_damping * t240 + t835 + p.front_left_damping * t244 + t837;
+        let mut x_5 = -p.rear_right_damping * t233 - p.rear_right_damping * t234
+            - p.rear_left_damping * t237 - p.rear_left_damping * t238 - p.front_right_damping * t241
+            - p.front_right_damping * t242 - p.front_left_damping * t245
+            - p.front_left_damping * t246;
         x_4 -= l_5_4 * x_5;
         let mut x_3 = -l_5_3 * x_5;
         x_2 -= l_5_2 * x_5;
@@ -10957,18 +10989,18 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][2] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1255 - s_yaw * t1260;
-        let mut x_1 = s_yaw * t1255 + c_yaw * t1260;
-        let mut x_2 = s_roll * t1258 + c_roll * t1259;
-        let mut x_3 = s_roll * t1277 + c_roll * (c_pitch * t1280 - s_pitch * t1281);
-        let mut x_4 = c_pitch * t1281 + s_pitch * t1280;
-        let mut x_5 = t1277;
-        let mut x_6 = t1279;
-        let mut x_7 = t1275;
-        let mut x_8 = t1274;
-        let mut x_9 = t1278;
-        let mut x_10 = t1267;
-        let mut x_11 = t1266;
+        let mut x_0 = c_yaw * t1261 - s_yaw * t1266;
+        let mut x_1 = s_yaw * t1261 + c_yaw * t1266;
+        let mut x_2 = s_roll * t1264 + c_roll * t1265;
+        let mut x_3 = s_roll * t1283 + c_roll * (c_pitch * t1286 - s_pitch * t1287);
+        let mut x_4 = c_pitch * t1287 + s_pitch * t1286;
+        let mut x_5 = t1283;
+        let mut x_6 = t1285;
+        let mut x_7 = t1281;
+        let mut x_8 = t1280;
+        let mut x_9 = t1284;
+        let mut x_10 = t1273;
+        let mut x_11 = t1272;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -11101,30 +11133,30 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][3] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1352 - s_yaw * t1357;
-        let mut x_1 = s_yaw * t1352 + c_yaw * t1357;
-        let mut x_2 = (p.rear_right_damping * t795 + p.rear_left_damping * t796
-                + p.front_right_damping * t797 + p.front_left_damping * t798)
-            + (s_roll * t1355 + c_roll * t1356);
-        let mut x_3 = s_roll * t1374 + c_roll * (c_pitch * t1377 - s_pitch * t1378);
-        let mut x_4 = (-p.rear_right_damping * t229 * t795 - p.rear_left_damping * t233 * t796
-                - p.front_right_damping * t237 * t797 - p.front_left_damping * t241 * t798
-                + p.rear_right_damping * t226 * t795 + t795 * t825
-                + p.rear_left_damping * t230 * t796 + t796 * t827
-                + p.front_right_damping * t234 * t797 + t797 * t829
-                + p.front_left_damping * t238 * t798 + t798 * t831)
-            + (c_pitch * t1378 + s_pitch * t1377);
-        let mut x_5 = t1374
-            + (-p.rear_right_damping * t227 * t795 - p.rear_right_damping * t228 * t795
-                    - p.rear_left_damping * t231 * t796 - p.rear_left_damping * t232 * t796
-                    - p.front_right_damping * t235 * t797 - p.front_right_damping * t236 * t797
-                    - p.front_left_damping * t239 * t798 - p.front_left_damping * t240 * t798);
-        let mut x_6 = t1376;
-        let mut x_7 = t1372;
-        let mut x_8 = t1371;
-        let mut x_9 = t1375;
-        let mut x_10 = t1364;
-        let mut x_11 = t1363;
+        let mut x_0 = c_yaw * t1358 - s_yaw * t1363;
+        let mut x_1 = s_yaw * t1358 + c_yaw * t1363;
+        let mut x_2 = (p.rear_right_damping * t801 + p.rear_left_damping * t802
+                + p.front_right_damping * t803 + p.front_left_damping * t804)
+            + (s_roll * t1361 + c_roll * t1362);
+        let mut x_3 = s_roll * t1380 + c_roll * (c_pitch * t1383 - s_pitch * t1384);
+        let mut x_4 = (-p.rear_right_damping * t235 * t801 - p.rear_left_damping * t239 * t802
+                - p.front_right_damping * t243 * t803 - p.front_left_damping * t247 * t804
+                + p.rear_right_damping * t232 * t801 + t801 * t831
+                + p.rear_left_damping * t236 * t802 + t802 * t833
+                + p.front_right_damping * t240 * t803 + t803 * t835
+                + p.front_left_damping * t244 * t804 + t804 * t837)
+            + (c_pitch * t1384 + s_pitch * t1383);
+        let mut x_5 = t1380
+            + (-p.rear_right_damping * t233 * t801 - p.rear_right_damping * t234 * t801
+                    - p.rear_left_damping * t237 * t802 - p.rear_left_damping * t238 * t802
+                    - p.front_right_damping * t241 * t803 - p.front_right_damping * t242 * t803
+                    - p.front_left_damping * t245 * t804 - p.front_left_damping * t246 * t804);
+        let mut x_6 = t1382;
+        let mut x_7 = t1378;
+        let mut x_8 = t1377;
+        let mut x_9 = t1381;
+        let mut x_10 = t1370;
+        let mut x_11 = t1369;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -11257,30 +11289,30 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][4] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1447 - s_yaw * t1452;
-        let mut x_1 = s_yaw * t1447 + c_yaw * t1452;
-        let mut x_2 = (p.rear_right_damping * t944 + p.rear_left_damping * t945
-                + p.front_right_damping * t946 + p.front_left_damping * t947)
-            + (s_roll * t1450 + c_roll * t1451);
-        let mut x_3 = s_roll * t1469 + c_roll * (c_pitch * t1472 - s_pitch * t1473);
-        let mut x_4 = (-p.rear_right_damping * t229 * t944 - p.rear_left_damping * t233 * t945
-                - p.front_right_damping * t237 * t946 - p.front_left_damping * t241 * t947
-                + p.rear_right_damping * t226 * t944 + t825 * t944
-                + p.rear_left_damping * t230 * t945 + t827 * t945
-                + p.front_right_damping * t234 * t946 + t829 * t946
-                + p.front_left_damping * t238 * t947 + t831 * t947)
-            + (c_pitch * t1473 + s_pitch * t1472);
-        let mut x_5 = t1469
-            + (-p.rear_right_damping * t227 * t944 - p.rear_right_damping * t228 * t944
-                    - p.rear_left_damping * t231 * t945 - p.rear_left_damping * t232 * t945
-                    - p.front_right_damping * t235 * t946 - p.front_right_damping * t236 * t946
-                    - p.front_left_damping * t239 * t947 - p.front_left_damping * t240 * t947);
-        let mut x_6 = t1471;
-        let mut x_7 = t1467;
-        let mut x_8 = t1466;
-        let mut x_9 = t1470;
-        let mut x_10 = t1459;
-        let mut x_11 = t1458;
+        let mut x_0 = c_yaw * t1453 - s_yaw * t1458;
+        let mut x_1 = s_yaw * t1453 + c_yaw * t1458;
+        let mut x_2 = (p.rear_right_damping * t950 + p.rear_left_damping * t951
+                + p.front_right_damping * t952 + p.front_left_damping * t953)
+            + (s_roll * t1456 + c_roll * t1457);
+        let mut x_3 = s_roll * t1475 + c_roll * (c_pitch * t1478 - s_pitch * t1479);
+        let mut x_4 = (-p.rear_right_damping * t235 * t950 - p.rear_left_damping * t239 * t951
+                - p.front_right_damping * t243 * t952 - p.front_left_damping * t247 * t953
+                + p.rear_right_damping * t232 * t950 + t831 * t950
+                + p.rear_left_damping * t236 * t951 + t833 * t951
+                + p.front_right_damping * t240 * t952 + t835 * t952
+                + p.front_left_damping * t244 * t953 + t837 * t953)
+            + (c_pitch * t1479 + s_pitch * t1478);
+        let mut x_5 = t1475
+            + (-p.rear_right_damping * t233 * t950 - p.rear_right_damping * t234 * t950
+                    - p.rear_left_damping * t237 * t951 - p.rear_left_damping * t238 * t951
+                    - p.front_right_damping * t241 * t952 - p.front_right_damping * t242 * t952
+                    - p.front_left_damping * t245 * t953 - p.front_left_damping * t246 * t953);
+        let mut x_6 = t1477;
+        let mut x_7 = t1473;
+        let mut x_8 = t1472;
+        let mut x_9 = t1476;
+        let mut x_10 = t1465;
+        let mut x_11 = t1464;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -11413,15 +11445,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][5] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1491 - s_yaw * t1494;
-        let mut x_1 = s_yaw * t1491 + c_yaw * t1494;
-        let mut x_2 = s_roll * t1492 + c_roll * t1493;
-        let mut x_3 = s_roll * t1503 + c_roll * (c_pitch * t1505 - s_pitch * t1506);
-        let mut x_4 = c_pitch * t1506 + s_pitch * t1505;
-        let mut x_5 = t1503;
-        let mut x_6 = t1504;
-        let mut x_7 = t1501;
-        let mut x_8 = t1500;
+        let mut x_0 = c_yaw * t1497 - s_yaw * t1500;
+        let mut x_1 = s_yaw * t1497 + c_yaw * t1500;
+        let mut x_2 = s_roll * t1498 + c_roll * t1499;
+        let mut x_3 = s_roll * t1509 + c_roll * (c_pitch * t1511 - s_pitch * t1512);
+        let mut x_4 = c_pitch * t1512 + s_pitch * t1511;
+        let mut x_5 = t1509;
+        let mut x_6 = t1510;
+        let mut x_7 = t1507;
+        let mut x_8 = t1506;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -11532,15 +11564,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][6] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1516 - s_yaw * t1519;
-        let mut x_1 = s_yaw * t1516 + c_yaw * t1519;
-        let mut x_2 = s_roll * t1517 + c_roll * t1518;
-        let mut x_3 = s_roll * t1531 + c_roll * (c_pitch * t1533 - s_pitch * t1534);
-        let mut x_4 = c_pitch * t1534 + s_pitch * t1533;
-        let mut x_5 = t1531;
-        let mut x_6 = t1532;
-        let mut x_7 = t1529;
-        let mut x_8 = t1528;
+        let mut x_0 = c_yaw * t1522 - s_yaw * t1525;
+        let mut x_1 = s_yaw * t1522 + c_yaw * t1525;
+        let mut x_2 = s_roll * t1523 + c_roll * t1524;
+        let mut x_3 = s_roll * t1537 + c_roll * (c_pitch * t1539 - s_pitch * t1540);
+        let mut x_4 = c_pitch * t1540 + s_pitch * t1539;
+        let mut x_5 = t1537;
+        let mut x_6 = t1538;
+        let mut x_7 = t1535;
+        let mut x_8 = t1534;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -11651,14 +11683,14 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][7] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1541 - s_yaw * t1544;
-        let mut x_1 = s_yaw * t1541 + c_yaw * t1544;
-        let mut x_2 = s_roll * t1542 + c_roll * t1543;
-        let mut x_3 = s_roll * t1550 + c_roll * (c_pitch * t1552 - s_pitch * t1553);
-        let mut x_4 = c_pitch * t1553 + s_pitch * t1552;
-        let mut x_5 = t1550;
-        let mut x_6 = t1551;
-        let mut x_7 = -2.0 * p.a1_q3_origin_x * t1536;
+        let mut x_0 = c_yaw * t1547 - s_yaw * t1550;
+        let mut x_1 = s_yaw * t1547 + c_yaw * t1550;
+        let mut x_2 = s_roll * t1548 + c_roll * t1549;
+        let mut x_3 = s_roll * t1556 + c_roll * (c_pitch * t1558 - s_pitch * t1559);
+        let mut x_4 = c_pitch * t1559 + s_pitch * t1558;
+        let mut x_5 = t1556;
+        let mut x_6 = t1557;
+        let mut x_7 = -2.0 * p.a1_q3_origin_x * t1542;
         x_5 -= l_7_5 * x_7;
         x_4 -= l_7_4 * x_7;
         x_3 -= l_7_3 * x_7;
@@ -11761,15 +11793,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][8] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1571 - s_yaw * t1574;
-        let mut x_1 = s_yaw * t1571 + c_yaw * t1574;
-        let mut x_2 = s_roll * t1572 + c_roll * t1573;
-        let mut x_3 = s_roll * t1583 + c_roll * (c_pitch * t1585 - s_pitch * t1586);
-        let mut x_4 = c_pitch * t1586 + s_pitch * t1585;
-        let mut x_5 = t1583;
-        let mut x_9 = t1584;
-        let mut x_10 = t1581;
-        let mut x_11 = t1580;
+        let mut x_0 = c_yaw * t1577 - s_yaw * t1580;
+        let mut x_1 = s_yaw * t1577 + c_yaw * t1580;
+        let mut x_2 = s_roll * t1578 + c_roll * t1579;
+        let mut x_3 = s_roll * t1589 + c_roll * (c_pitch * t1591 - s_pitch * t1592);
+        let mut x_4 = c_pitch * t1592 + s_pitch * t1591;
+        let mut x_5 = t1589;
+        let mut x_9 = t1590;
+        let mut x_10 = t1587;
+        let mut x_11 = t1586;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -11880,15 +11912,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][9] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1596 - s_yaw * t1599;
-        let mut x_1 = s_yaw * t1596 + c_yaw * t1599;
-        let mut x_2 = s_roll * t1597 + c_roll * t1598;
-        let mut x_3 = s_roll * t1611 + c_roll * (c_pitch * t1613 - s_pitch * t1614);
-        let mut x_4 = c_pitch * t1614 + s_pitch * t1613;
-        let mut x_5 = t1611;
-        let mut x_9 = t1612;
-        let mut x_10 = t1609;
-        let mut x_11 = t1608;
+        let mut x_0 = c_yaw * t1602 - s_yaw * t1605;
+        let mut x_1 = s_yaw * t1602 + c_yaw * t1605;
+        let mut x_2 = s_roll * t1603 + c_roll * t1604;
+        let mut x_3 = s_roll * t1617 + c_roll * (c_pitch * t1619 - s_pitch * t1620);
+        let mut x_4 = c_pitch * t1620 + s_pitch * t1619;
+        let mut x_5 = t1617;
+        let mut x_9 = t1618;
+        let mut x_10 = t1615;
+        let mut x_11 = t1614;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -11999,14 +12031,14 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][10] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1621 - s_yaw * t1624;
-        let mut x_1 = s_yaw * t1621 + c_yaw * t1624;
-        let mut x_2 = s_roll * t1622 + c_roll * t1623;
-        let mut x_3 = s_roll * t1630 + c_roll * (c_pitch * t1632 - s_pitch * t1633);
-        let mut x_4 = c_pitch * t1633 + s_pitch * t1632;
-        let mut x_5 = t1630;
-        let mut x_9 = t1631;
-        let mut x_10 = -2.0 * p.a2_q3_origin_x * t1616;
+        let mut x_0 = c_yaw * t1627 - s_yaw * t1630;
+        let mut x_1 = s_yaw * t1627 + c_yaw * t1630;
+        let mut x_2 = s_roll * t1628 + c_roll * t1629;
+        let mut x_3 = s_roll * t1636 + c_roll * (c_pitch * t1638 - s_pitch * t1639);
+        let mut x_4 = c_pitch * t1639 + s_pitch * t1638;
+        let mut x_5 = t1636;
+        let mut x_9 = t1637;
+        let mut x_10 = -2.0 * p.a2_q3_origin_x * t1622;
         x_5 -= l_10_5 * x_10;
         x_4 -= l_10_4 * x_10;
         x_3 -= l_10_3 * x_10;
