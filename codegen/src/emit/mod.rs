@@ -11,6 +11,7 @@
 mod factorization;
 mod functions;
 mod module;
+mod pairs;
 mod schedule;
 mod text;
 

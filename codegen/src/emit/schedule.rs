@@ -4,6 +4,7 @@
 use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 
 use super::Context;
+use super::pairs::{Factor, SharedPairs};
 use super::text::{float, signed_float};
 use crate::diff::reachable_from;
 use crate::expr::{Arena, Id, Node, Symbol};
@@ -21,6 +22,10 @@ pub(super) struct Schedule {
     /// `k · Π f` written as `k * u` where the plan also computes `u = Π f` (earlier): one
     /// multiplication instead of one per factor. Maps the scaled node to `u`.
     scaled: HashMap<Id, Id>,
+    /// Pairs of factors shared by several products, each computed once.
+    pairs: SharedPairs,
+    /// The temporary of each shared pair.
+    pair_names: Vec<String>,
 }
 
 impl Schedule {
@@ -38,37 +43,83 @@ impl Schedule {
     fn plan(ctx: &Context, roots: Vec<Id>, defer_accelerations: bool) -> Schedule {
         let arena = ctx.arena;
         let reachable = reachable_from(arena, &roots);
-        // Per node, by index: how often it is used, and whether it is raised to a power.
-        let mut uses = vec![0usize; arena.len()];
-        let mut powered = vec![false; arena.len()];
-        for &id in &reachable {
-            arena.for_each_operand(id, |op| uses[op.index()] += 1);
-            if let Node::Product { factors, .. } = arena.node(id) {
-                for &(b, e) in factors {
-                    if e.abs() >= 2 {
-                        powered[b.index()] = true;
-                    }
-                }
-            }
-        }
-        for &r in &roots {
-            uses[r.index()] += 1;
-        }
         let mut in_plan = vec![false; arena.len()];
         for &id in &reachable {
             in_plan[id.index()] = true;
         }
         let mut scaled: HashMap<Id, Id> = HashMap::default();
         for &id in &reachable {
-            let Some(unit) = unit_product(arena, id).filter(|u| in_plan[u.index()] && *u < id)
-            else {
-                continue;
-            };
-            // The scaled node reads the unit product instead of its factors.
-            arena.for_each_operand(id, |op| uses[op.index()] -= 1);
-            uses[unit.index()] += 1;
-            scaled.insert(id, unit);
+            if let Some(unit) = unit_product(arena, id).filter(|u| in_plan[u.index()] && *u < id) {
+                scaled.insert(id, unit);
+            }
         }
+        let products: Vec<Id> = reachable
+            .iter()
+            .copied()
+            .filter(|id| {
+                matches!(arena.node(*id), Node::Product { .. }) && !scaled.contains_key(id)
+            })
+            .collect();
+        let pairs = super::pairs::share(arena, &products);
+        // Per node, by index: how often it is used as written, and whether it is written as a
+        // factor more than once in one product (so it needs a name).
+        let mut uses = vec![0usize; arena.len()];
+        let mut powered = vec![false; arena.len()];
+        let mut count_distinct = |list: &mut Vec<Id>| {
+            list.sort();
+            for w in list.windows(2) {
+                if w[0] == w[1] {
+                    powered[w[0].index()] = true;
+                }
+            }
+            list.dedup();
+            for x in list.iter() {
+                uses[x.index()] += 1;
+            }
+        };
+        for &id in &reachable {
+            let mut operands: Vec<Id> = if let Some(&unit) = scaled.get(&id) {
+                vec![unit]
+            } else if let Some(list) = pairs.factors.get(&id) {
+                let mut written: Vec<Id> = list
+                    .iter()
+                    .filter_map(|f| match f {
+                        Factor::Node(x) => Some(*x),
+                        Factor::Pair(_) => None,
+                    })
+                    .collect();
+                if let Node::Product { factors, .. } = arena.node(id) {
+                    written.extend(factors.iter().filter(|f| f.1 < 0).map(|f| f.0));
+                }
+                written
+            } else {
+                let mut written = Vec::new();
+                if let Node::Product { factors, .. } = arena.node(id) {
+                    for &(b, e) in factors {
+                        written.extend(std::iter::repeat_n(b, e.unsigned_abs() as usize));
+                    }
+                } else {
+                    arena.for_each_operand(id, |op| written.push(op));
+                }
+                written
+            };
+            count_distinct(&mut operands);
+        }
+        for &(a, b) in &pairs.pairs {
+            count_distinct(&mut vec![a, b]);
+        }
+        for &r in &roots {
+            uses[r.index()] += 1;
+        }
+        // Each pair is written right after the later of its two factors.
+        let mut pending_pairs: Vec<(Id, usize)> = pairs
+            .pairs
+            .iter()
+            .enumerate()
+            .map(|(k, &(_, b))| (b, k))
+            .collect();
+        pending_pairs.sort();
+        let mut next_pair = 0;
         let mut schedule = Schedule {
             temporaries: HashMap::default(),
             statements: Vec::new(),
@@ -76,14 +127,48 @@ impl Schedule {
             symbols: Vec::new(),
             defer_accelerations,
             scaled,
+            pair_names: vec![String::new(); pairs.pairs.len()],
+            pairs,
         };
         let mut taken: HashSet<String> = HashSet::default();
         let mut counter = 0;
         // Nodes that need an acceleration; operands come before their users in id order.
         let mut late = vec![false; arena.len()];
-        for &id in &reachable {
+        let mut late_pairs = vec![false; schedule.pairs.pairs.len()];
+        for &id in reachable
+            .iter()
+            .chain(std::iter::once(&Id::from_index(arena.len())))
+        {
+            while next_pair < pending_pairs.len() && pending_pairs[next_pair].0 < id {
+                let k = pending_pairs[next_pair].1;
+                next_pair += 1;
+                let (a, b) = schedule.pairs.pairs[k];
+                let name = temporary_name(ctx, None, &mut taken, &mut counter);
+                let mut value = String::new();
+                schedule.write_factor(ctx, a, &mut value);
+                value.push_str(" * ");
+                schedule.write_factor(ctx, b, &mut value);
+                let statement = format!("let {name} = {value};");
+                late_pairs[k] = late[a.index()] || late[b.index()];
+                if defer_accelerations && late_pairs[k] {
+                    schedule.deferred.push(statement);
+                } else {
+                    schedule.statements.push(statement);
+                }
+                schedule.pair_names[k] = name;
+            }
+            if id.index() == arena.len() {
+                break;
+            }
             let node = arena.node(id);
             let mut needs_acceleration = matches!(node, Node::Symbol(Symbol::Acceleration(_)));
+            if let Some(list) = schedule.pairs.factors.get(&id) {
+                for f in list {
+                    if let Factor::Pair(k) = f {
+                        needs_acceleration |= late_pairs[*k];
+                    }
+                }
+            }
             arena.for_each_operand(id, |op| needs_acceleration |= late[op.index()]);
             late[id.index()] = needs_acceleration;
             if let Node::Symbol(s) = node {
@@ -102,11 +187,11 @@ impl Schedule {
             if schedule.temporaries.contains_key(&id) {
                 continue; // the second of a sine-cosine pair
             }
-            let name = temporary_name(ctx, id, &mut taken, &mut counter);
+            let name = temporary_name(ctx, Some(id), &mut taken, &mut counter);
             let statement = match partner(arena, id).filter(|p| in_plan[p.index()]) {
                 // sin and cos of one angle from one call, which shares the range reduction.
                 Some(other) => {
-                    let other_name = temporary_name(ctx, other, &mut taken, &mut counter);
+                    let other_name = temporary_name(ctx, Some(other), &mut taken, &mut counter);
                     let angle = schedule.expr(ctx, arena.operands(id)[0]);
                     let statement = if matches!(node, Node::Sin(_)) {
                         format!("let ({name}, {other_name}) = sincos({angle});")
@@ -206,6 +291,50 @@ impl Schedule {
         out
     }
 
+    /// The terms of a sum whose group has the sign `sign`. A term that is a sum written inline
+    /// with coefficient ±1 keeps its parentheses (the shape of the sum, which is what lets the
+    /// additions run in parallel) but gives its constant to `constant`, so every constant of the
+    /// group is added once, at the end.
+    fn write_terms(
+        &self,
+        ctx: &Context,
+        terms: &[(Id, u64)],
+        sign: f64,
+        constant: &mut f64,
+        out: &mut String,
+    ) {
+        for (k, &(t, c)) in terms.iter().enumerate() {
+            let c = Arena::number(c);
+            out.push_str(match (k == 0, c < 0.0) {
+                (true, false) => "",
+                (true, true) => "-",
+                (false, false) => " + ",
+                (false, true) => " - ",
+            });
+            if c.abs() != 1.0 {
+                out.push_str(&float(c.abs()));
+                out.push_str(" * ");
+                self.write_factor(ctx, t, out);
+                continue;
+            }
+            match ctx.arena.node(t) {
+                Node::Sum {
+                    constant: inner,
+                    terms: inner_terms,
+                } if !self.temporaries.contains_key(&t)
+                    && inner_terms.len() >= 2
+                    && Arena::number(*inner) != 0.0 =>
+                {
+                    *constant += sign * c * Arena::number(*inner);
+                    out.push('(');
+                    self.write_terms(ctx, inner_terms, sign * c, constant, out);
+                    out.push(')');
+                }
+                _ => self.write_factor(ctx, t, out),
+            }
+        }
+    }
+
     fn write_inline(&self, ctx: &Context, id: Id, out: &mut String) {
         match ctx.arena.node(id) {
             Node::Const(_) | Node::Symbol(_) => self.write_expr(ctx, id, out),
@@ -220,21 +349,8 @@ impl Schedule {
                 out.push(')');
             }
             Node::Sum { constant, terms } => {
-                for (k, &(t, c)) in terms.iter().enumerate() {
-                    let c = Arena::number(c);
-                    out.push_str(match (k == 0, c < 0.0) {
-                        (true, false) => "",
-                        (true, true) => "-",
-                        (false, false) => " + ",
-                        (false, true) => " - ",
-                    });
-                    if c.abs() != 1.0 {
-                        out.push_str(&float(c.abs()));
-                        out.push_str(" * ");
-                    }
-                    self.write_factor(ctx, t, out);
-                }
-                let constant = Arena::number(*constant);
+                let mut constant = Arena::number(*constant);
+                self.write_terms(ctx, terms, 1.0, &mut constant, out);
                 if constant != 0.0 {
                     out.push_str(if constant < 0.0 { " - " } else { " + " });
                     out.push_str(&float(constant.abs()));
@@ -264,10 +380,20 @@ impl Schedule {
                     separator(out);
                     out.push_str(&float(coefficient.abs()));
                 }
-                for &(base, e) in factors.iter().filter(|f| f.1 > 0) {
-                    for _ in 0..e {
+                if let Some(list) = self.pairs.factors.get(&id) {
+                    for f in list {
                         separator(out);
-                        self.write_factor(ctx, base, out);
+                        match f {
+                            Factor::Node(base) => self.write_factor(ctx, *base, out),
+                            Factor::Pair(k) => out.push_str(&self.pair_names[*k]),
+                        }
+                    }
+                } else {
+                    for &(base, e) in factors.iter().filter(|f| f.1 > 0) {
+                        for _ in 0..e {
+                            separator(out);
+                            self.write_factor(ctx, base, out);
+                        }
                     }
                 }
                 if first {
@@ -328,26 +454,31 @@ fn partner(arena: &Arena, id: Id) -> Option<Id> {
     }
 }
 
+/// The name of a node's temporary (`None`: a shared pair): from its hint or its angle where it
+/// has one, else the next `t<k>`.
 fn temporary_name(
     ctx: &Context,
-    id: Id,
+    id: Option<Id>,
     taken: &mut HashSet<String>,
     counter: &mut usize,
 ) -> String {
     let arena = ctx.arena;
-    let base = match arena.node(id) {
-        Node::Sin(a) | Node::Cos(a) if matches!(arena.node(*a), Node::Symbol(_)) => {
-            let Node::Symbol(s) = arena.node(*a) else {
-                unreachable!()
-            };
-            let prefix = if matches!(arena.node(id), Node::Sin(_)) {
-                "s"
-            } else {
-                "c"
-            };
-            Some(format!("{prefix}_{}", ctx.symbol_name(*s)))
-        }
-        _ => arena.hint_of(id).map(str::to_string),
+    let base = match id.map(|id| (id, arena.node(id))) {
+        None => None,
+        Some((id, node)) => match node {
+            Node::Sin(a) | Node::Cos(a) if matches!(arena.node(*a), Node::Symbol(_)) => {
+                let Node::Symbol(s) = arena.node(*a) else {
+                    unreachable!()
+                };
+                let prefix = if matches!(arena.node(id), Node::Sin(_)) {
+                    "s"
+                } else {
+                    "c"
+                };
+                Some(format!("{prefix}_{}", ctx.symbol_name(*s)))
+            }
+            _ => arena.hint_of(id).map(str::to_string),
+        },
     };
     let name = match base {
         Some(b) if !taken.contains(&b) => b,

@@ -5,19 +5,19 @@
 // Road corners (R = 0): none
 // Parameters: 9 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix            2 add     4 mul   0 div   1 sin/cos
+//   mass_matrix            2 add     3 mul   0 div   1 sin/cos
 //   velocity_terms         0 add     4 mul   0 div   1 sin/cos
 //   gravity_terms          0 add     3 mul   0 div   1 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy         4 add    14 mul   0 div   2 sin/cos
+//   kinetic_energy         4 add    13 mul   0 div   2 sin/cos
 //   potential_energy       0 add     3 mul   0 div   1 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms         2 add    11 mul   0 div   2 sin/cos
-//   inverse_dynamics       7 add    15 mul   0 div   2 sin/cos
-//   forward_dynamics       7 add    17 mul   2 div   2 sin/cos
-//   inverse_dynamics_derivatives    13 add    33 mul   0 div   2 sin/cos
-//   forward_dynamics_derivatives    18 add    50 mul   2 div   2 sin/cos
-// Content sha256: 3b423f4e25e2c9b2501f0e402bc0f1f0cde889cf7f99abc925a4f6e9f643bc6a
+//   dynamics_terms         2 add     8 mul   0 div   2 sin/cos
+//   inverse_dynamics       7 add    14 mul   0 div   2 sin/cos
+//   forward_dynamics       7 add    14 mul   2 div   2 sin/cos
+//   inverse_dynamics_derivatives    13 add    25 mul   0 div   2 sin/cos
+//   forward_dynamics_derivatives    18 add    41 mul   2 div   2 sin/cos
+// Content sha256: cbdc85ca6daa3c22d9e9508a45b0cadb32537910248276fe3822591940bf26f8
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin, sincos};
@@ -125,9 +125,10 @@ pub struct CartPole;
 pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let cart_theta = q[1];
     let c_cart_theta = cos(cart_theta);
+    let t0 = p.cart_theta_mass * p.cart_theta_com_z;
     h[0][0] = p.cart_x_mass + p.cart_theta_mass;
-    h[0][1] = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
-    h[1][1] = p.cart_theta_inertia_yy + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
+    h[0][1] = c_cart_theta * t0;
+    h[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t0;
     h[1][0] = h[0][1];
 }
 
@@ -168,11 +169,11 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let cart_theta = q[1];
     let cart_x_dot = qd[0];
     let cart_theta_dot = qd[1];
+    let t0 = cart_x_dot * cart_x_dot;
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
-    let t0 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
-    0.5 * cart_theta_dot * cart_theta_dot * p.cart_theta_inertia_yy
-        + 0.5 * cart_x_dot * cart_x_dot * p.cart_x_mass
-        + 0.5 * p.cart_theta_mass * (t0 * t0 + cart_x_dot * cart_x_dot * s_cart_theta * s_cart_theta)
+    let t1 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
+    0.5 * cart_theta_dot * cart_theta_dot * p.cart_theta_inertia_yy + 0.5 * p.cart_x_mass * t0
+        + 0.5 * p.cart_theta_mass * (t1 * t1 + s_cart_theta * s_cart_theta * t0)
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -210,14 +211,15 @@ pub fn dynamics_terms(
     let cart_theta = q[1];
     let cart_theta_dot = qd[1];
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
+    let t0 = p.cart_theta_mass * p.cart_theta_com_z;
     h[0][0] = p.cart_x_mass + p.cart_theta_mass;
-    h[0][1] = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
-    h[1][1] = p.cart_theta_inertia_yy + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
+    h[0][1] = c_cart_theta * t0;
+    h[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t0;
     h[1][0] = h[0][1];
     *c = [0.0; DOF];
-    c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass * p.cart_theta_com_z;
+    c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * t0;
     *g = [0.0; DOF];
-    g[1] = p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
+    g[1] = p.gravity_z * s_cart_theta * t0;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -236,14 +238,13 @@ pub fn inverse_dynamics(
     let cart_x_ddot = qdd[0];
     let cart_theta_ddot = qdd[1];
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
-    let t0 = (p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot)
-        + p.cart_theta_com_z * cart_theta_ddot;
+    let t0 = p.cart_theta_mass * ((p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot)
+            + p.cart_theta_com_z * cart_theta_ddot);
     tau[0] = p.cart_x_mass * cart_x_ddot
-        + (c_cart_theta * p.cart_theta_mass * t0
+        + (c_cart_theta * t0
                 + s_cart_theta * p.cart_theta_mass * (-cart_theta_dot * cart_theta_dot * p.cart_theta_com_z
                         + (-p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot)));
-    tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot
-        + p.cart_theta_mass * p.cart_theta_com_z * t0;
+    tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot + p.cart_theta_com_z * t0;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -262,18 +263,16 @@ pub fn forward_dynamics(
     let tau_cart_x = tau[0];
     let tau_cart_theta = tau[1];
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
+    let t0 = p.cart_theta_mass * p.cart_theta_com_z;
     let mut h_0_0 = p.cart_x_mass + p.cart_theta_mass;
-    let h_1_0 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
-    let h_1_1 = p.cart_theta_inertia_yy
-        + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
+    let h_1_0 = c_cart_theta * t0;
+    let h_1_1 = p.cart_theta_inertia_yy + p.cart_theta_com_z * t0;
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass * p.cart_theta_com_z
-        + tau_cart_x;
-    let mut x_1 = -p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z
-        + tau_cart_theta;
+    let mut x_0 = s_cart_theta * cart_theta_dot * cart_theta_dot * t0 + tau_cart_x;
+    let mut x_1 = -p.gravity_z * s_cart_theta * t0 + tau_cart_theta;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
@@ -303,25 +302,24 @@ pub fn inverse_dynamics_derivatives(
     let cart_theta_ddot = qdd[1];
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
     let t0 = p.gravity_z * c_cart_theta;
-    let t1 = p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot;
-    let t2 = s_cart_theta * cart_x_ddot;
-    let t3 = t1 + p.cart_theta_com_z * cart_theta_ddot;
-    let t4 = -cart_theta_dot * cart_theta_dot * p.cart_theta_com_z + (-t0 + t2);
-    let t5 = t0 - t2;
-    tau[0] = p.cart_x_mass * cart_x_ddot
-        + (c_cart_theta * p.cart_theta_mass * t3 + s_cart_theta * p.cart_theta_mass * t4);
-    tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot
-        + p.cart_theta_mass * p.cart_theta_com_z * t3;
+    let t1 = c_cart_theta * p.cart_theta_mass;
+    let t2 = s_cart_theta * p.cart_theta_mass;
+    let t3 = p.cart_theta_mass * p.cart_theta_com_z;
+    let t4 = p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot;
+    let t5 = s_cart_theta * cart_x_ddot;
+    let t6 = t4 + p.cart_theta_com_z * cart_theta_ddot;
+    let t7 = -cart_theta_dot * cart_theta_dot * p.cart_theta_com_z + (-t0 + t5);
+    let t8 = t0 - t5;
+    tau[0] = p.cart_x_mass * cart_x_ddot + (t6 * t1 + t7 * t2);
+    tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot + t6 * t3;
     *dtau_dq = [[0.0; DOF]; DOF];
-    dtau_dq[0][1] = (-s_cart_theta * p.cart_theta_mass * t3 + c_cart_theta * p.cart_theta_mass * t5)
-        + (c_cart_theta * p.cart_theta_mass * t4 + s_cart_theta * p.cart_theta_mass * t1);
-    dtau_dq[1][1] = p.cart_theta_mass * p.cart_theta_com_z * t5;
+    dtau_dq[0][1] = (-t6 * t2 + t8 * t1) + (t7 * t1 + t4 * t2);
+    dtau_dq[1][1] = t8 * t3;
     *dtau_dqd = [[0.0; DOF]; DOF];
-    dtau_dqd[0][1] = -2.0 * cart_theta_dot * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
+    dtau_dqd[0][1] = -2.0 * cart_theta_dot * s_cart_theta * t3;
     dtau_dqdd[0][0] = p.cart_x_mass + p.cart_theta_mass;
-    dtau_dqdd[0][1] = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
-    dtau_dqdd[1][1] = p.cart_theta_inertia_yy
-        + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
+    dtau_dqdd[0][1] = c_cart_theta * t3;
+    dtau_dqdd[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t3;
     dtau_dqdd[1][0] = dtau_dqdd[0][1];
 }
 
@@ -344,20 +342,22 @@ pub fn forward_dynamics_derivatives(
     let cart_theta_dot = qd[1];
     let tau_cart_x = tau[0];
     let tau_cart_theta = tau[1];
+    let t0 = cart_theta_dot * cart_theta_dot;
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
-    let t0 = p.gravity_z * c_cart_theta;
+    let t1 = p.gravity_z * s_cart_theta;
+    let t2 = p.gravity_z * c_cart_theta;
+    let t3 = c_cart_theta * p.cart_theta_mass;
+    let t4 = s_cart_theta * p.cart_theta_mass;
+    let t5 = p.cart_theta_mass * p.cart_theta_com_z;
     let mut h_0_0 = p.cart_x_mass + p.cart_theta_mass;
-    let h_1_0 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
-    let h_1_1 = p.cart_theta_inertia_yy
-        + p.cart_theta_mass * p.cart_theta_com_z * p.cart_theta_com_z;
+    let h_1_0 = c_cart_theta * t5;
+    let h_1_1 = p.cart_theta_inertia_yy + p.cart_theta_com_z * t5;
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass * p.cart_theta_com_z
-        + tau_cart_x;
-    let mut x_1 = -p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z
-        + tau_cart_theta;
+    let mut x_0 = s_cart_theta * t5 * t0 + tau_cart_x;
+    let mut x_1 = -t5 * t1 + tau_cart_theta;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
@@ -366,18 +366,14 @@ pub fn forward_dynamics_derivatives(
     qdd[1] = x_1;
     let cart_x_ddot = qdd[0];
     let cart_theta_ddot = qdd[1];
-    let t1 = p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot;
-    let t2 = s_cart_theta * cart_x_ddot;
-    let t3 = t0 - t2;
+    let t6 = t1 + c_cart_theta * cart_x_ddot;
+    let t7 = s_cart_theta * cart_x_ddot;
+    let t8 = t2 - t7;
     *dqdd_dq = [[0.0; DOF]; DOF];
     {
-        let mut x_0 = (-s_cart_theta * p.cart_theta_mass * (t1
-                    + p.cart_theta_com_z * cart_theta_ddot)
-                + c_cart_theta * p.cart_theta_mass * t3)
-            + (c_cart_theta * p.cart_theta_mass * (-cart_theta_dot * cart_theta_dot * p.cart_theta_com_z
-                        + (-t0 + t2))
-                    + s_cart_theta * p.cart_theta_mass * t1);
-        let mut x_1 = p.cart_theta_mass * p.cart_theta_com_z * t3;
+        let mut x_0 = (-(t6 + p.cart_theta_com_z * cart_theta_ddot) * t4 + t8 * t3)
+            + ((-p.cart_theta_com_z * t0 + (-t2 + t7)) * t3 + t6 * t4);
+        let mut x_1 = t8 * t5;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
@@ -387,7 +383,7 @@ pub fn forward_dynamics_derivatives(
     }
     *dqdd_dqd = [[0.0; DOF]; DOF];
     {
-        let mut x_0 = -2.0 * cart_theta_dot * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
+        let mut x_0 = -2.0 * cart_theta_dot * s_cart_theta * t5;
         x_0 *= inv_d_0;
         let x_1 = -l_1_0 * x_0;
         dqdd_dqd[0][1] = -x_0;

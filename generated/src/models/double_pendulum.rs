@@ -5,19 +5,19 @@
 // Road corners (R = 0): none
 // Parameters: 10 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix            6 add    10 mul   0 div   1 sin/cos
-//   velocity_terms         4 add    15 mul   0 div   2 sin/cos
-//   gravity_terms          4 add    16 mul   0 div   4 sin/cos
+//   mass_matrix            6 add     9 mul   0 div   1 sin/cos
+//   velocity_terms         4 add    13 mul   0 div   2 sin/cos
+//   gravity_terms          4 add    12 mul   0 div   4 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy         6 add    20 mul   0 div   2 sin/cos
-//   potential_energy       3 add    11 mul   0 div   4 sin/cos
+//   kinetic_energy         6 add    18 mul   0 div   2 sin/cos
+//   potential_energy       3 add     9 mul   0 div   4 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms        14 add    39 mul   0 div   4 sin/cos
-//   inverse_dynamics      14 add    24 mul   0 div   4 sin/cos
-//   forward_dynamics      21 add    45 mul   2 div   4 sin/cos
-//   inverse_dynamics_derivatives    33 add    84 mul   0 div   4 sin/cos
-//   forward_dynamics_derivatives    47 add   121 mul   2 div   4 sin/cos
-// Content sha256: 9fa66da95a37f44de35769a6460a05354e6a6cad8bb5d9519676f4eda7af8835
+//   dynamics_terms        14 add    30 mul   0 div   4 sin/cos
+//   inverse_dynamics      14 add    23 mul   0 div   4 sin/cos
+//   forward_dynamics      21 add    36 mul   2 div   4 sin/cos
+//   inverse_dynamics_derivatives    33 add    60 mul   0 div   4 sin/cos
+//   forward_dynamics_derivatives    47 add    90 mul   2 div   4 sin/cos
+// Content sha256: 20c6f51c52b67c6b867e47b5581d38ed2ec4c233fff0b4a6921cd6d7509a4d6c
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -131,12 +131,13 @@ pub struct DoublePendulum;
 pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let arm_q2 = q[1];
     let c_arm_q2 = cos(arm_q2);
-    let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t1 = p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
+    let t0 = p.arm_q2_mass * p.arm_q2_com_x;
+    let t1 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t0;
+    let t2 = p.arm_q2_origin_x * c_arm_q2 * t0;
     h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
-        + (t0 + 2.0 * t1 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    h[0][1] = t0 + t1;
-    h[1][1] = t0;
+        + (t1 + 2.0 * t2 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    h[0][1] = t1 + t2;
+    h[1][1] = t1;
     h[1][0] = h[0][1];
 }
 
@@ -152,15 +153,16 @@ pub fn velocity_terms(
     let arm_q2 = q[1];
     let arm_q1_dot = qd[0];
     let arm_q2_dot = qd[1];
+    let t0 = arm_q1_dot * arm_q1_dot;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
-    let t0 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t1 = p.arm_q2_mass * p.arm_q2_com_x * t0;
-    c[0] = t1
-        - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
+    let t1 = p.arm_q2_mass * p.arm_q2_origin_x * s_arm_q2 * t0;
+    let t2 = p.arm_q2_com_x * t1;
+    c[0] = t2
+        - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-p.arm_q2_origin_x * c_arm_q2 * t0
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                - c_arm_q2 * p.arm_q2_mass * t0);
-    c[1] = t1;
+                - c_arm_q2 * t1);
+    c[1] = t2;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -169,12 +171,13 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS], g: &mut
     let arm_q1 = q[0];
     let arm_q2 = q[1];
     let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
+    let t0 = p.gravity_z * c_arm_q1;
+    let t1 = p.gravity_z * s_arm_q1;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
-    g[0] = -(p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
-            - p.gravity_z * c_arm_q1 * (p.arm_q1_mass * p.arm_q1_com_x
-                    + (c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
-                            + p.arm_q2_origin_x * p.arm_q2_mass)));
-    g[1] = (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2) * p.arm_q2_mass * p.arm_q2_com_x;
+    let t2 = p.arm_q2_mass * p.arm_q2_com_x;
+    g[0] = -(s_arm_q2 * t2 * t1
+            - (p.arm_q1_mass * p.arm_q1_com_x + (c_arm_q2 * t2 + p.arm_q2_origin_x * p.arm_q2_mass)) * t0);
+    g[1] = (c_arm_q2 * t0 - s_arm_q2 * t1) * t2;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -189,14 +192,15 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let arm_q2 = q[1];
     let arm_q1_dot = qd[0];
     let arm_q2_dot = qd[1];
+    let t0 = arm_q1_dot * arm_q1_dot;
+    let t1 = arm_q1_dot * p.arm_q2_origin_x;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
-    let v_arm_q2_x = arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t0 = -arm_q1_dot * p.arm_q2_origin_x * c_arm_q2 - w_arm_q2_y * p.arm_q2_com_x;
-    0.5 * arm_q1_dot * arm_q1_dot * p.arm_q1_inertia_yy
-        + 0.5 * w_arm_q2_y * w_arm_q2_y * p.arm_q2_inertia_yy
-        + 0.5 * arm_q1_dot * arm_q1_dot * p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x
-        + 0.5 * p.arm_q2_mass * (v_arm_q2_x * v_arm_q2_x + t0 * t0)
+    let v_arm_q2_x = s_arm_q2 * t1;
+    let t2 = -c_arm_q2 * t1 - w_arm_q2_y * p.arm_q2_com_x;
+    0.5 * p.arm_q1_inertia_yy * t0 + 0.5 * w_arm_q2_y * w_arm_q2_y * p.arm_q2_inertia_yy
+        + 0.5 * p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x * t0
+        + 0.5 * p.arm_q2_mass * (v_arm_q2_x * v_arm_q2_x + t2 * t2)
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -205,10 +209,11 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS]) -> f
     let arm_q1 = q[0];
     let arm_q2 = q[1];
     let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
+    let t0 = p.gravity_z * s_arm_q1;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
-    p.arm_q1_mass * p.gravity_z * s_arm_q1 * p.arm_q1_com_x
-        - p.arm_q2_mass * (-p.gravity_z * s_arm_q1 * p.arm_q2_origin_x
-                + (-p.gravity_z * s_arm_q1 * c_arm_q2 - p.gravity_z * c_arm_q1 * s_arm_q2) * p.arm_q2_com_x)
+    p.arm_q1_mass * p.arm_q1_com_x * t0
+        - p.arm_q2_mass * (-p.arm_q2_origin_x * t0
+                + (-c_arm_q2 * t0 - p.gravity_z * c_arm_q1 * s_arm_q2) * p.arm_q2_com_x)
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -239,28 +244,32 @@ pub fn dynamics_terms(
     let arm_q2 = q[1];
     let arm_q1_dot = qd[0];
     let arm_q2_dot = qd[1];
+    let t0 = arm_q1_dot * arm_q1_dot;
     let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
+    let t1 = p.gravity_z * c_arm_q1;
+    let t2 = p.gravity_z * s_arm_q1;
+    let t3 = p.arm_q1_mass * p.arm_q1_com_x;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
-    let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    let t2 = p.arm_q2_origin_x * t1;
-    let t3 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t4 = p.arm_q2_mass * p.arm_q2_com_x * t3;
-    h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
-        + (t0 + 2.0 * t2 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    h[0][1] = t0 + t2;
-    h[1][1] = t0;
+    let t4 = p.arm_q2_origin_x * p.arm_q2_mass;
+    let t5 = p.arm_q2_mass * p.arm_q2_com_x;
+    let t6 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t5;
+    let t7 = c_arm_q2 * t5;
+    let t8 = p.arm_q2_origin_x * t7;
+    let t9 = p.arm_q2_origin_x * s_arm_q2 * t0;
+    let t10 = t9 * t5;
+    h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
+        + (t6 + 2.0 * t8 + p.arm_q2_origin_x * t4);
+    h[0][1] = t6 + t8;
+    h[1][1] = t6;
     h[1][0] = h[0][1];
-    c[0] = t4
-        - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
+    c[0] = t10
+        - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-p.arm_q2_origin_x * c_arm_q2 * t0
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                - c_arm_q2 * p.arm_q2_mass * t3);
-    c[1] = t4;
-    g[0] = -(p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
-            - p.gravity_z * c_arm_q1 * (p.arm_q1_mass * p.arm_q1_com_x
-                    + (t1 + p.arm_q2_origin_x * p.arm_q2_mass)));
-    g[1] = (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2) * p.arm_q2_mass * p.arm_q2_com_x;
+                - c_arm_q2 * p.arm_q2_mass * t9);
+    c[1] = t10;
+    g[0] = -(s_arm_q2 * t5 * t2 - (t3 + (t7 + t4)) * t1);
+    g[1] = (c_arm_q2 * t1 - s_arm_q2 * t2) * t5;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -287,12 +296,12 @@ pub fn inverse_dynamics(
     let t1 = -t0 - p.arm_q2_origin_x * arm_q1_ddot;
     let t2 = p.gravity_z * s_arm_q1 - arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x;
     let t3 = arm_q1_ddot + arm_q2_ddot;
-    let t4 = (s_arm_q2 * t2 + c_arm_q2 * t1) - p.arm_q2_com_x * t3;
-    let t5 = p.arm_q2_inertia_yy * t3 - p.arm_q2_mass * p.arm_q2_com_x * t4;
+    let t4 = p.arm_q2_mass * ((s_arm_q2 * t2 + c_arm_q2 * t1) - p.arm_q2_com_x * t3);
+    let t5 = p.arm_q2_inertia_yy * t3 - p.arm_q2_com_x * t4;
     tau[0] = (p.arm_q1_inertia_yy * arm_q1_ddot
             - p.arm_q1_mass * p.arm_q1_com_x * (-t0 - p.arm_q1_com_x * arm_q1_ddot))
         + (t5
-                - p.arm_q2_origin_x * (c_arm_q2 * p.arm_q2_mass * t4
+                - p.arm_q2_origin_x * (c_arm_q2 * t4
                         - s_arm_q2 * p.arm_q2_mass * (-w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x
                                 + (c_arm_q2 * t2 - s_arm_q2 * t1))));
     tau[1] = t5;
@@ -315,33 +324,34 @@ pub fn forward_dynamics(
     let arm_q2_dot = qd[1];
     let tau_arm_q1 = tau[0];
     let tau_arm_q2 = tau[1];
+    let t0 = arm_q1_dot * arm_q1_dot;
     let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
+    let t1 = p.gravity_z * c_arm_q1;
+    let t2 = p.gravity_z * s_arm_q1;
+    let t3 = p.arm_q1_mass * p.arm_q1_com_x;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
-    let t0 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t1 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    let t2 = p.arm_q2_origin_x * t1;
-    let t3 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t4 = p.arm_q2_mass * p.arm_q2_com_x * t3;
-    let mut h_0_0 = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
-        + (t0 + 2.0 * t2 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    let h_1_0 = t0 + t2;
-    let h_1_1 = t0;
+    let t4 = p.arm_q2_origin_x * p.arm_q2_mass;
+    let t5 = p.arm_q2_mass * p.arm_q2_com_x;
+    let t6 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t5;
+    let t7 = c_arm_q2 * t5;
+    let t8 = p.arm_q2_origin_x * t7;
+    let t9 = p.arm_q2_origin_x * s_arm_q2 * t0;
+    let t10 = t9 * t5;
+    let mut h_0_0 = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
+        + (t6 + 2.0 * t8 + p.arm_q2_origin_x * t4);
+    let h_1_0 = t6 + t8;
+    let h_1_1 = t6;
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(t4
-            - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
+    let mut x_0 = -(t10
+            - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-p.arm_q2_origin_x * c_arm_q2 * t0
                         - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
-                    - c_arm_q2 * p.arm_q2_mass * t3))
-        + (p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
-                - p.gravity_z * c_arm_q1 * (p.arm_q1_mass * p.arm_q1_com_x
-                        + (t1 + p.arm_q2_origin_x * p.arm_q2_mass)))
-        + tau_arm_q1;
-    let mut x_1 = -t4
-        - (p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2) * p.arm_q2_mass * p.arm_q2_com_x
-        + tau_arm_q2;
+                    - c_arm_q2 * p.arm_q2_mass * t9))
+        + (s_arm_q2 * t5 * t2 - (t3 + (t7 + t4)) * t1) + tau_arm_q1;
+    let mut x_1 = -t10 - (c_arm_q2 * t1 - s_arm_q2 * t2) * t5 + tau_arm_q2;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
@@ -373,51 +383,50 @@ pub fn inverse_dynamics_derivatives(
     let arm_q2_ddot = qdd[1];
     let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
     let t0 = p.gravity_z * c_arm_q1;
+    let t1 = p.gravity_z * s_arm_q1;
+    let t2 = t0;
+    let t3 = p.arm_q1_mass * p.arm_q1_com_x;
+    let t4 = arm_q1_dot * p.arm_q2_origin_x;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
-    let v_arm_q2_x = arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t1 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t2 = p.arm_q2_origin_x * c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    let t3 = -t0 - p.arm_q2_origin_x * arm_q1_ddot;
-    let t4 = p.gravity_z * s_arm_q1 - arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x;
-    let t5 = c_arm_q2 * t4 - s_arm_q2 * t3;
-    let t6 = s_arm_q2 * t4;
-    let t7 = c_arm_q2 * t3;
-    let t8 = arm_q1_ddot + arm_q2_ddot;
-    let t9 = (t6 + t7) - p.arm_q2_com_x * t8;
-    let t10 = -w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x + t5;
-    let t11 = p.arm_q2_inertia_yy * t8 - p.arm_q2_mass * p.arm_q2_com_x * t9;
-    let t12 = p.gravity_z * s_arm_q1 * c_arm_q2 + p.gravity_z * c_arm_q1 * s_arm_q2;
-    let t13 = p.arm_q2_mass * p.arm_q2_com_x * t12;
-    let t14 = p.arm_q2_mass * p.arm_q2_com_x * t5;
-    let t15 = 2.0 * v_arm_q2_x * p.arm_q2_mass * p.arm_q2_com_x;
-    tau[0] = (p.arm_q1_inertia_yy * arm_q1_ddot
-            - p.arm_q1_mass * p.arm_q1_com_x * (-t0 - p.arm_q1_com_x * arm_q1_ddot))
-        + (t11
-                - p.arm_q2_origin_x * (c_arm_q2 * p.arm_q2_mass * t9
-                        - s_arm_q2 * p.arm_q2_mass * t10));
-    tau[1] = t11;
-    dtau_dq[0][0] = -p.gravity_z * s_arm_q1 * p.arm_q1_mass * p.arm_q1_com_x
-        + (-t13
-                - p.arm_q2_origin_x * (c_arm_q2 * p.arm_q2_mass * t12
-                        - s_arm_q2 * (p.gravity_z * c_arm_q1 * c_arm_q2
-                                - p.gravity_z * s_arm_q1 * s_arm_q2) * p.arm_q2_mass));
-    dtau_dq[0][1] = -t14
-        - p.arm_q2_origin_x * ((-s_arm_q2 * p.arm_q2_mass * t9 + c_arm_q2 * p.arm_q2_mass * t5)
-                - (c_arm_q2 * p.arm_q2_mass * t10 + s_arm_q2 * p.arm_q2_mass * (-t6 - t7)));
-    dtau_dq[1][0] = -t13;
-    dtau_dq[1][1] = -t14;
+    let v_arm_q2_x = s_arm_q2 * t4;
+    let t5 = c_arm_q2 * p.arm_q2_mass;
+    let t6 = s_arm_q2 * p.arm_q2_mass;
+    let t7 = p.arm_q2_mass * p.arm_q2_com_x;
+    let t8 = w_arm_q2_y * p.arm_q2_com_x;
+    let t9 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t7;
+    let t10 = p.arm_q2_origin_x * c_arm_q2 * t7;
+    let t11 = -t2 - p.arm_q2_origin_x * arm_q1_ddot;
+    let t12 = t1 - arm_q1_dot * t4;
+    let t13 = c_arm_q2 * t12 - s_arm_q2 * t11;
+    let t14 = s_arm_q2 * t12;
+    let t15 = c_arm_q2 * t11;
+    let t16 = arm_q1_ddot + arm_q2_ddot;
+    let t17 = (t14 + t15) - p.arm_q2_com_x * t16;
+    let t18 = -w_arm_q2_y * t8 + t13;
+    let t19 = p.arm_q2_inertia_yy * t16 - t17 * t7;
+    let t20 = c_arm_q2 * t1 + s_arm_q2 * t0;
+    let t21 = t20 * t7;
+    let t22 = t13 * t7;
+    let t23 = 2.0 * v_arm_q2_x * t7;
+    tau[0] = (p.arm_q1_inertia_yy * arm_q1_ddot - (-t2 - p.arm_q1_com_x * arm_q1_ddot) * t3)
+        + (t19 - p.arm_q2_origin_x * (t17 * t5 - t18 * t6));
+    tau[1] = t19;
+    dtau_dq[0][0] = -t1 * t3
+        + (-t21 - p.arm_q2_origin_x * (t20 * t5 - (c_arm_q2 * t0 - s_arm_q2 * t1) * t6));
+    dtau_dq[0][1] = -t22
+        - p.arm_q2_origin_x * ((-t17 * t6 + t13 * t5) - (t18 * t5 + (-t14 - t15) * t6));
+    dtau_dq[1][0] = -t21;
+    dtau_dq[1][1] = -t22;
     *dtau_dqd = [[0.0; DOF]; DOF];
-    dtau_dqd[0][0] = t15
-        - p.arm_q2_origin_x * (-2.0 * c_arm_q2 * v_arm_q2_x * p.arm_q2_mass
-                - s_arm_q2 * p.arm_q2_mass * (-2.0 * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
-                        - 2.0 * w_arm_q2_y * p.arm_q2_com_x));
-    dtau_dqd[0][1] = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * p.arm_q2_mass * p.arm_q2_com_x;
-    dtau_dqd[1][0] = t15;
-    dtau_dqdd[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
-        + (t1 + 2.0 * t2 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    dtau_dqdd[0][1] = t1 + t2;
-    dtau_dqdd[1][1] = t1;
+    dtau_dqd[0][0] = t23
+        - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * c_arm_q2 * t4 - 2.0 * t8) * t6);
+    dtau_dqd[0][1] = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * t7;
+    dtau_dqd[1][0] = t23;
+    dtau_dqdd[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
+        + (t9 + 2.0 * t10 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
+    dtau_dqdd[0][1] = t9 + t10;
+    dtau_dqdd[1][1] = t9;
     dtau_dqdd[1][0] = dtau_dqdd[0][1];
 }
 
@@ -443,38 +452,41 @@ pub fn forward_dynamics_derivatives(
     let tau_arm_q1 = tau[0];
     let tau_arm_q2 = tau[1];
     let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
+    let t0 = p.gravity_z * c_arm_q1;
+    let t1 = p.gravity_z * s_arm_q1;
+    let t2 = p.arm_q1_mass * p.arm_q1_com_x;
+    let t3 = arm_q1_dot * p.arm_q2_origin_x;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
-    let v_arm_q2_x = arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t0 = p.gravity_z * c_arm_q1 * c_arm_q2 - p.gravity_z * s_arm_q1 * s_arm_q2;
-    let t1 = p.arm_q2_inertia_yy + p.arm_q2_mass * p.arm_q2_com_x * p.arm_q2_com_x;
-    let t2 = c_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x;
-    let t3 = p.arm_q2_origin_x * t2;
-    let t4 = arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * s_arm_q2;
-    let t5 = w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x;
-    let t6 = p.arm_q2_mass * p.arm_q2_com_x * t4;
-    let t8 = p.gravity_z * s_arm_q1 - arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x;
-    let t10 = s_arm_q2 * t8;
-    let t12 = p.gravity_z * s_arm_q1 * c_arm_q2 + p.gravity_z * c_arm_q1 * s_arm_q2;
-    let t13 = p.arm_q2_mass * p.arm_q2_com_x * t12;
-    let t15 = 2.0 * v_arm_q2_x * p.arm_q2_mass * p.arm_q2_com_x;
-    let mut h_0_0 = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
-        + (t1 + 2.0 * t3 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    let h_1_0 = t1 + t3;
-    let h_1_1 = t1;
+    let v_arm_q2_x = s_arm_q2 * t3;
+    let t4 = c_arm_q2 * t0 - s_arm_q2 * t1;
+    let t5 = c_arm_q2 * p.arm_q2_mass;
+    let t6 = s_arm_q2 * p.arm_q2_mass;
+    let t7 = p.arm_q2_origin_x * p.arm_q2_mass;
+    let t8 = p.arm_q2_mass * p.arm_q2_com_x;
+    let t9 = w_arm_q2_y * p.arm_q2_com_x;
+    let t10 = p.arm_q2_inertia_yy + p.arm_q2_com_x * t8;
+    let t11 = c_arm_q2 * t8;
+    let t12 = p.arm_q2_origin_x * t11;
+    let t13 = arm_q1_dot * s_arm_q2 * t3;
+    let t14 = w_arm_q2_y * t9;
+    let t15 = t13 * t8;
+    let t17 = t1 - arm_q1_dot * t3;
+    let t19 = s_arm_q2 * t17;
+    let t21 = c_arm_q2 * t1 + s_arm_q2 * t0;
+    let t22 = t21 * t8;
+    let t24 = 2.0 * v_arm_q2_x * t8;
+    let mut h_0_0 = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t2)
+        + (t10 + 2.0 * t12 + p.arm_q2_origin_x * t7);
+    let h_1_0 = t10 + t12;
+    let h_1_1 = t10;
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(t6
-            - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
-                        - t5)
-                    - c_arm_q2 * p.arm_q2_mass * t4))
-        + (p.gravity_z * s_arm_q1 * s_arm_q2 * p.arm_q2_mass * p.arm_q2_com_x
-                - p.gravity_z * c_arm_q1 * (p.arm_q1_mass * p.arm_q1_com_x
-                        + (t2 + p.arm_q2_origin_x * p.arm_q2_mass)))
-        + tau_arm_q1;
-    let mut x_1 = -t6 - t0 * p.arm_q2_mass * p.arm_q2_com_x + tau_arm_q2;
+    let mut x_0 = -(t15 - p.arm_q2_origin_x * (-(-arm_q1_dot * c_arm_q2 * t3 - t14) * t6 - t13 * t5))
+        + (s_arm_q2 * t8 * t1 - (t2 + (t11 + t7)) * t0) + tau_arm_q1;
+    let mut x_1 = -t15 - t4 * t8 + tau_arm_q2;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
@@ -483,17 +495,14 @@ pub fn forward_dynamics_derivatives(
     qdd[1] = x_1;
     let arm_q1_ddot = qdd[0];
     let arm_q2_ddot = qdd[1];
-    let t7 = -p.gravity_z * c_arm_q1 - p.arm_q2_origin_x * arm_q1_ddot;
-    let t9 = c_arm_q2 * t8 - s_arm_q2 * t7;
-    let t11 = c_arm_q2 * t7;
-    let t14 = p.arm_q2_mass * p.arm_q2_com_x * t9;
+    let t16 = -t0 - p.arm_q2_origin_x * arm_q1_ddot;
+    let t18 = c_arm_q2 * t17 - s_arm_q2 * t16;
+    let t20 = c_arm_q2 * t16;
+    let t23 = t18 * t8;
     *dqdd_dq = [[0.0; DOF]; DOF];
     {
-        let mut x_0 = -p.gravity_z * s_arm_q1 * p.arm_q1_mass * p.arm_q1_com_x
-            + (-t13
-                    - p.arm_q2_origin_x * (c_arm_q2 * p.arm_q2_mass * t12
-                            - s_arm_q2 * t0 * p.arm_q2_mass));
-        let mut x_1 = -t13;
+        let mut x_0 = -t1 * t2 + (-t22 - p.arm_q2_origin_x * (t21 * t5 - t4 * t6));
+        let mut x_1 = -t22;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
@@ -502,13 +511,11 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[1][0] = -x_1;
     }
     {
-        let mut x_0 = -t14
-            - p.arm_q2_origin_x * ((-s_arm_q2 * p.arm_q2_mass * ((t10 + t11)
-                            - p.arm_q2_com_x * (arm_q1_ddot + arm_q2_ddot))
-                        + c_arm_q2 * p.arm_q2_mass * t9)
-                    - (c_arm_q2 * p.arm_q2_mass * (-t5 + t9)
-                            + s_arm_q2 * p.arm_q2_mass * (-t10 - t11)));
-        let mut x_1 = -t14;
+        let mut x_0 = -t23
+            - p.arm_q2_origin_x * ((-((t19 + t20) - p.arm_q2_com_x * (arm_q1_ddot + arm_q2_ddot)) * t6
+                        + t18 * t5)
+                    - ((-t14 + t18) * t5 + (-t19 - t20) * t6));
+        let mut x_1 = -t23;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
@@ -518,11 +525,9 @@ pub fn forward_dynamics_derivatives(
     }
     *dqdd_dqd = [[0.0; DOF]; DOF];
     {
-        let mut x_0 = t15
-            - p.arm_q2_origin_x * (-2.0 * c_arm_q2 * v_arm_q2_x * p.arm_q2_mass
-                    - s_arm_q2 * p.arm_q2_mass * (-2.0 * arm_q1_dot * p.arm_q2_origin_x * c_arm_q2
-                            - 2.0 * w_arm_q2_y * p.arm_q2_com_x));
-        let mut x_1 = t15;
+        let mut x_0 = t24
+            - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * c_arm_q2 * t3 - 2.0 * t9) * t6);
+        let mut x_1 = t24;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
@@ -531,7 +536,7 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[1][0] = -x_1;
     }
     {
-        let mut x_0 = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * p.arm_q2_mass * p.arm_q2_com_x;
+        let mut x_0 = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * t8;
         x_0 *= inv_d_0;
         let x_1 = -l_1_0 * x_0;
         dqdd_dqd[0][1] = -x_0;

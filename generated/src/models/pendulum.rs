@@ -9,13 +9,13 @@
 //   velocity_terms         0 add     0 mul   0 div   0 sin/cos
 //   gravity_terms          0 add     3 mul   0 div   1 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy         1 add     8 mul   0 div   0 sin/cos
+//   kinetic_energy         1 add     7 mul   0 div   0 sin/cos
 //   potential_energy       0 add     3 mul   0 div   1 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms         1 add     5 mul   0 div   1 sin/cos
+//   dynamics_terms         1 add     4 mul   0 div   1 sin/cos
 //   inverse_dynamics       2 add     5 mul   0 div   1 sin/cos
-//   forward_dynamics       2 add     6 mul   1 div   1 sin/cos
-// Content sha256: cdb8fec5bd9252aa557c9a3f61d44a99648daaa18989561ab261e73d832d7dfd
+//   forward_dynamics       2 add     5 mul   1 div   1 sin/cos
+// Content sha256: df6b987e155471d729ffd9a9e1d252d7fb9a9d5603175be3431bd764b9f0ccff
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -136,8 +136,8 @@ pub fn platform_jacobian(_p: &Params, _q: &[f64; DOF], jb: &mut [[f64; DOF]; 6])
 #[inline]
 pub fn kinetic_energy(p: &Params, _q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let arm_q_dot = qd[0];
-    0.5 * arm_q_dot * arm_q_dot * p.arm_q_inertia_yy
-        + 0.5 * arm_q_dot * arm_q_dot * p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x
+    let t0 = arm_q_dot * arm_q_dot;
+    0.5 * p.arm_q_inertia_yy * t0 + 0.5 * p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x * t0
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -174,9 +174,10 @@ pub fn dynamics_terms(
 ) {
     let arm_q = q[0];
     let c_arm_q = cos(arm_q);
-    h[0][0] = p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x;
+    let t0 = p.arm_q_mass * p.arm_q_com_x;
+    h[0][0] = p.arm_q_inertia_yy + p.arm_q_com_x * t0;
     *c = [0.0; DOF];
-    g[0] = p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x;
+    g[0] = p.gravity_z * c_arm_q * t0;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -211,9 +212,10 @@ pub fn forward_dynamics(
     let arm_q = q[0];
     let tau_arm_q = tau[0];
     let c_arm_q = cos(arm_q);
-    let h_0_0 = p.arm_q_inertia_yy + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x;
+    let t0 = p.arm_q_mass * p.arm_q_com_x;
+    let h_0_0 = p.arm_q_inertia_yy + p.arm_q_com_x * t0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -p.gravity_z * c_arm_q * p.arm_q_mass * p.arm_q_com_x + tau_arm_q;
+    let mut x_0 = -p.gravity_z * c_arm_q * t0 + tau_arm_q;
     x_0 *= inv_d_0;
     qdd[0] = x_0;
 }

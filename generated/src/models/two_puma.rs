@@ -5,19 +5,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 63 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix          258 add   431 mul   0 div  18 sin/cos
-//   velocity_terms       309 add   574 mul   0 div  18 sin/cos
-//   gravity_terms         86 add   165 mul   0 div  16 sin/cos
+//   mass_matrix          258 add   352 mul   0 div  18 sin/cos
+//   velocity_terms       309 add   469 mul   0 div  18 sin/cos
+//   gravity_terms         86 add   129 mul   0 div  16 sin/cos
 //   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy       104 add   167 mul   0 div  18 sin/cos
-//   potential_energy      54 add    81 mul   0 div  16 sin/cos
-//   dissipation           27 add    68 mul   0 div   4 sin/cos
-//   dynamics_terms       625 add  1134 mul   0 div  18 sin/cos
-//   inverse_dynamics     380 add   677 mul   0 div  18 sin/cos
-//   forward_dynamics     927 add  1480 mul  12 div  18 sin/cos
-//   inverse_dynamics_derivatives  3323 add  6134 mul   0 div  18 sin/cos
-//   forward_dynamics_derivatives  6268 add  9614 mul  12 div  18 sin/cos
-// Content sha256: 2d7ced7bfe6d9d0e2e5b713ff82191a2b15909d77db9b1c8ee22aa6bc85b2dfc
+//   kinetic_energy       104 add   166 mul   0 div  18 sin/cos
+//   potential_energy      54 add    69 mul   0 div  16 sin/cos
+//   dissipation           27 add    51 mul   0 div   4 sin/cos
+//   dynamics_terms       625 add   901 mul   0 div  18 sin/cos
+//   inverse_dynamics     380 add   536 mul   0 div  18 sin/cos
+//   forward_dynamics     927 add  1247 mul  12 div  18 sin/cos
+//   inverse_dynamics_derivatives  3323 add  4459 mul   0 div  18 sin/cos
+//   forward_dynamics_derivatives  6268 add  7908 mul  12 div  18 sin/cos
+// Content sha256: 80fb38d5a49df75f6d5d9a88a1aefd61b569e2d00648406788c28c21bd823551
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -477,252 +477,279 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let (s_yaw, c_yaw) = sincos(yaw);
     let (s_roll, c_roll) = sincos(roll);
     let (s_pitch, c_pitch) = sincos(pitch);
+    let t0 = p.a1_mount_z * p.a1_mount_z;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+    let t1 = c_a1_q1 * c_a1_q1;
+    let t2 = c_a1_q1 * s_a1_q1;
+    let t3 = s_a1_q1 * s_a1_q1;
+    let t4 = p.a1_q1_mass * p.a1_q1_com_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
+    let t5 = p.a1_q2_mass * p.a1_q2_com_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+    let t6 = p.a1_q3_origin_x * p.a1_q3_mass;
+    let t7 = p.a1_q3_mass * p.a1_q3_com_x;
+    let t8 = p.a2_mount_z * p.a2_mount_z;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+    let t9 = c_a2_q1 * c_a2_q1;
+    let t10 = c_a2_q1 * s_a2_q1;
+    let t11 = s_a2_q1 * s_a2_q1;
+    let t12 = p.a2_q1_mass * p.a2_q1_com_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
+    let t13 = p.a2_q2_mass * p.a2_q2_com_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t0 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t1 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t2 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t3 = s_a1_q2 * t2;
-    let t4 = -c_a1_q2 * t1 + t3;
-    let t5 = c_a1_q2 * t2;
-    let t6 = -s_a1_q2 * t1 - t5;
-    let t7 = s_pitch * t4 + c_pitch * c_a1_q1 * t6;
-    let t8 = c_pitch * t4 - s_pitch * c_a1_q1 * t6;
-    let t9 = c_roll * s_a1_q1 * t6 - s_roll * t8;
-    let t10 = p.a1_mount_x * s_a1_q1 * t6 - p.a1_mount_y * c_a1_q1 * t6;
-    let t11 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t12 = p.a1_q3_inertia_yy + t11;
-    let t13 = p.a1_q3_origin_x * t1;
-    let t14 = t12 + t13;
-    let t15 = p.a1_q2_origin_z * t6 + t14;
-    let t16 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t17 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t18 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t19 = s_a2_q2 * t18;
-    let t20 = -c_a2_q2 * t17 + t19;
-    let t21 = c_a2_q2 * t18;
-    let t22 = -s_a2_q2 * t17 - t21;
-    let t23 = s_pitch * t20 + c_pitch * c_a2_q1 * t22;
-    let t24 = c_pitch * t20 - s_pitch * c_a2_q1 * t22;
-    let t25 = c_roll * s_a2_q1 * t22 - s_roll * t24;
-    let t26 = p.a2_mount_x * s_a2_q1 * t22 - p.a2_mount_y * c_a2_q1 * t22;
-    let t27 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t28 = p.a2_q3_inertia_yy + t27;
-    let t29 = p.a2_q3_origin_x * t17;
-    let t30 = t28 + t29;
-    let t31 = p.a2_q2_origin_z * t22 + t30;
-    let t32 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t33 = p.a1_q3_inertia_zz + t11;
-    let t34 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t35 = p.a2_q3_inertia_zz + t27;
-    let t36 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t37 = c_a2_q3 * s_a2_q3 * t35 + p.a2_q3_origin_x * t18;
-    let t38 = 2.0 * t29;
-    let t39 = (p.a2_q2_inertia_yy + t16) + (t28 + t38 + t36);
-    let t40 = (p.a2_q2_inertia_zz + t16) + (t38 + c_a2_q3 * c_a2_q3 * t35 + t36);
-    let t41 = p.a2_q2_mass + p.a2_q3_mass;
-    let t42 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t17);
-    let t43 = c_a2_q2 * t42;
-    let t44 = -t19 + t43;
-    let t45 = -t21 - s_a2_q2 * t42;
-    let t46 = s_a2_q2 * t37;
-    let t47 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t35 + t46;
-    let t48 = c_a2_q2 * t37;
-    let t49 = t48 + s_a2_q2 * t40;
-    let t50 = c_a2_q2 * (-t46 + c_a2_q2 * t40)
-        - s_a2_q2 * (t48 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t35);
-    let t51 = p.a2_q2_origin_z * t45;
-    let t52 = p.a2_q2_origin_z * p.a2_q2_origin_z * t41;
-    let t53 = 2.0 * t51;
-    let t54 = (c_a2_q2 * t49 - s_a2_q2 * t47) - p.a2_q2_origin_z * t44;
-    let t55 = (p.a2_q1_inertia_xx + t34) + ((c_a2_q2 * t47 + s_a2_q2 * t49) + t53 + t52);
-    let t56 = (p.a2_q1_inertia_yy + t34) + (t39 + t53 + t52);
-    let t57 = p.a2_q1_mass + t41;
-    let t58 = p.a2_q1_mass * p.a2_q1_com_z + (t45 + p.a2_q2_origin_z * t41);
-    let t59 = c_a2_q1 * t54;
-    let t60 = s_a2_q1 * t54;
-    let t61 = p.a2_mount_x * c_a2_q1 * t44;
-    let t62 = p.a2_mount_y * s_a2_q1 * t44;
-    let t63 = p.a2_mount_z * t58;
-    let t64 = t57 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
-            + p.a2_mount_z * p.a2_mount_z);
-    let t65 = 2.0 * (t61 + t62 + t63);
-    let t66 = p.a2_mount_z * c_a2_q1 * t44;
-    let t67 = p.a2_mount_z * s_a2_q1 * t44;
-    let t68 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t69 = c_a1_q3 * s_a1_q3 * t33 + p.a1_q3_origin_x * t2;
-    let t70 = 2.0 * t13;
-    let t71 = (p.a1_q2_inertia_yy + t0) + (t12 + t70 + t68);
-    let t72 = (p.a1_q2_inertia_zz + t0) + (t70 + c_a1_q3 * c_a1_q3 * t33 + t68);
-    let t73 = p.a1_q2_mass + p.a1_q3_mass;
-    let t74 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t1);
-    let t75 = c_a1_q2 * t74;
-    let t76 = -t3 + t75;
-    let t77 = -t5 - s_a1_q2 * t74;
-    let t78 = s_a1_q2 * t69;
-    let t79 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t33 + t78;
-    let t80 = c_a1_q2 * t69;
-    let t81 = t80 + s_a1_q2 * t72;
-    let t82 = c_a1_q2 * (-t78 + c_a1_q2 * t72)
-        - s_a1_q2 * (t80 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t33);
-    let t83 = p.a1_q2_origin_z * t77;
-    let t84 = p.a1_q2_origin_z * p.a1_q2_origin_z * t73;
-    let t85 = 2.0 * t83;
-    let t86 = (c_a1_q2 * t81 - s_a1_q2 * t79) - p.a1_q2_origin_z * t76;
-    let t87 = (p.a1_q1_inertia_xx + t32) + ((c_a1_q2 * t79 + s_a1_q2 * t81) + t85 + t84);
-    let t88 = (p.a1_q1_inertia_yy + t32) + (t71 + t85 + t84);
-    let t89 = p.a1_q1_mass + t73;
-    let t90 = p.a1_q1_mass * p.a1_q1_com_z + (t77 + p.a1_q2_origin_z * t73);
-    let t91 = c_a1_q1 * t86;
-    let t92 = s_a1_q1 * t86;
-    let t93 = p.a1_mount_x * c_a1_q1 * t76;
-    let t94 = p.a1_mount_y * s_a1_q1 * t76;
-    let t95 = p.a1_mount_z * t90;
-    let t96 = t89 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
-            + p.a1_mount_z * p.a1_mount_z);
-    let t97 = 2.0 * (t93 + t94 + t95);
-    let t98 = p.a1_mount_z * c_a1_q1 * t76;
-    let t99 = p.a1_mount_z * s_a1_q1 * t76;
-    let t100 = (p.platform_inertia_xx
-            + ((c_a2_q1 * c_a2_q1 * t55 + s_a2_q1 * s_a2_q1 * t56) - 2.0 * t61 + t65
-                    - p.a2_mount_x * p.a2_mount_x * t57 + t64))
-        + ((c_a1_q1 * c_a1_q1 * t87 + s_a1_q1 * s_a1_q1 * t88) - 2.0 * t93 + t97
-                - p.a1_mount_x * p.a1_mount_x * t89 + t96);
-    let t101 = ((c_a2_q1 * s_a2_q1 * t55 - c_a2_q1 * s_a2_q1 * t56)
-            - p.a2_mount_x * p.a2_mount_y * t57 - p.a2_mount_x * s_a2_q1 * t44
-            - p.a2_mount_y * c_a2_q1 * t44)
-        + ((c_a1_q1 * s_a1_q1 * t87 - c_a1_q1 * s_a1_q1 * t88) - p.a1_mount_x * p.a1_mount_y * t89
-                - p.a1_mount_x * s_a1_q1 * t76 - p.a1_mount_y * c_a1_q1 * t76);
-    let t102 = (t59 - p.a2_mount_x * p.a2_mount_z * t57 - p.a2_mount_x * t58 - t66)
-        + (t91 - p.a1_mount_x * p.a1_mount_z * t89 - p.a1_mount_x * t90 - t98);
-    let t103 = (p.platform_inertia_yy
-            + ((s_a2_q1 * s_a2_q1 * t55 + c_a2_q1 * c_a2_q1 * t56) - 2.0 * t62 + t65 + t64
-                    - p.a2_mount_y * p.a2_mount_y * t57))
-        + ((s_a1_q1 * s_a1_q1 * t87 + c_a1_q1 * c_a1_q1 * t88) - 2.0 * t94 + t97 + t96
-                - p.a1_mount_y * p.a1_mount_y * t89);
-    let t104 = (t60 - p.a2_mount_y * p.a2_mount_z * t57 - p.a2_mount_y * t58 - t67)
-        + (t92 - p.a1_mount_y * p.a1_mount_z * t89 - p.a1_mount_y * t90 - t99);
-    let t105 = (p.platform_inertia_zz
-            + (t50 - 2.0 * t63 + t65 + t64 - p.a2_mount_z * p.a2_mount_z * t57))
-        + (t82 - 2.0 * t95 + t97 + t96 - p.a1_mount_z * p.a1_mount_z * t89);
-    let t106 = (p.platform_mass + t57) + t89;
-    let t107 = (c_a2_q1 * t44 + p.a2_mount_x * t57) + (c_a1_q1 * t76 + p.a1_mount_x * t89);
-    let t108 = (s_a2_q1 * t44 + p.a2_mount_y * t57) + (s_a1_q1 * t76 + p.a1_mount_y * t89);
-    let t109 = (t58 + p.a2_mount_z * t57) + (t90 + p.a1_mount_z * t89);
-    let t110 = c_pitch * t107;
-    let t111 = s_pitch * t109;
-    let t112 = t110 + t111;
-    let t113 = c_pitch * t109 - s_pitch * t107;
-    let t114 = s_pitch * t102;
-    let t115 = c_pitch * t100 + t114;
-    let t116 = c_pitch * t101 + s_pitch * t104;
-    let t117 = c_pitch * t102;
-    let t118 = t117 + s_pitch * t105;
-    let t119 = c_pitch * t104 - s_pitch * t101;
-    let t120 = c_roll * t108 - s_roll * t113;
-    let t121 = c_roll * t119 + s_roll * t103;
-    let t122 = -s_roll * t108 - c_roll * t113;
-    let t123 = -t110 - t111;
-    let t124 = t91 - t98;
-    let t125 = t92 - t99;
-    let t126 = t82 + (t93 + t94);
-    let t127 = c_pitch * s_a1_q1 * t76;
-    let t128 = s_pitch * s_a1_q1 * t76;
-    let t129 = c_roll * c_a1_q1 * t76 - s_roll * t128;
-    let t130 = t3 - t75;
-    let t131 = t71 + t83;
-    let t132 = p.a1_mount_x * s_a1_q1 * t77 - p.a1_mount_y * c_a1_q1 * t77;
-    let t133 = -s_a1_q1 * t131 + (p.a1_mount_y * t130 - p.a1_mount_z * s_a1_q1 * t77);
-    let t134 = c_a1_q1 * t131 + (p.a1_mount_z * c_a1_q1 * t77 - p.a1_mount_x * t130);
-    let t135 = c_pitch * c_a1_q1 * t77 + s_pitch * t130;
-    let t136 = c_pitch * t130 - s_pitch * c_a1_q1 * t77;
-    let t137 = c_roll * s_a1_q1 * t77 - s_roll * t136;
-    let t138 = -s_a1_q1 * t15 + (p.a1_mount_y * t4 - p.a1_mount_z * s_a1_q1 * t6);
-    let t139 = c_a1_q1 * t15 + (p.a1_mount_z * c_a1_q1 * t6 - p.a1_mount_x * t4);
-    let t140 = t59 - t66;
-    let t141 = t60 - t67;
-    let t142 = t50 + (t61 + t62);
-    let t143 = c_pitch * s_a2_q1 * t44;
-    let t144 = s_pitch * s_a2_q1 * t44;
-    let t145 = c_roll * c_a2_q1 * t44 - s_roll * t144;
-    let t146 = t19 - t43;
-    let t147 = t39 + t51;
-    let t148 = p.a2_mount_x * s_a2_q1 * t45 - p.a2_mount_y * c_a2_q1 * t45;
-    let t149 = -s_a2_q1 * t147 + (p.a2_mount_y * t146 - p.a2_mount_z * s_a2_q1 * t45);
-    let t150 = c_a2_q1 * t147 + (p.a2_mount_z * c_a2_q1 * t45 - p.a2_mount_x * t146);
-    let t151 = c_pitch * c_a2_q1 * t45 + s_pitch * t146;
-    let t152 = c_pitch * t146 - s_pitch * c_a2_q1 * t45;
-    let t153 = c_roll * s_a2_q1 * t45 - s_roll * t152;
-    let t154 = -s_a2_q1 * t31 + (p.a2_mount_y * t20 - p.a2_mount_z * s_a2_q1 * t22);
-    let t155 = c_a2_q1 * t31 + (p.a2_mount_z * c_a2_q1 * t22 - p.a2_mount_x * t20);
+    let t14 = p.a2_q3_origin_x * p.a2_q3_mass;
+    let t15 = p.a2_q3_mass * p.a2_q3_com_x;
+    let t16 = p.a1_q2_com_x * t5;
+    let t17 = c_a1_q3 * t7;
+    let t18 = s_a1_q3 * t7;
+    let t19 = s_a1_q2 * t18;
+    let t20 = -c_a1_q2 * t17 + t19;
+    let t21 = c_a1_q2 * t18;
+    let t22 = -s_a1_q2 * t17 - t21;
+    let t23 = c_a1_q1 * t22;
+    let t24 = s_a1_q1 * t22;
+    let t25 = s_pitch * t20 + c_pitch * t23;
+    let t26 = c_pitch * t20 - s_pitch * t23;
+    let t27 = c_roll * t24 - s_roll * t26;
+    let t28 = p.a1_mount_x * t24 - p.a1_mount_y * t23;
+    let t29 = p.a1_q3_com_x * t7;
+    let t30 = p.a1_q3_inertia_yy + t29;
+    let t31 = p.a1_q3_origin_x * t17;
+    let t32 = t30 + t31;
+    let t33 = p.a1_q2_origin_z * t22 + t32;
+    let t34 = p.a2_q2_com_x * t13;
+    let t35 = c_a2_q3 * t15;
+    let t36 = s_a2_q3 * t15;
+    let t37 = s_a2_q2 * t36;
+    let t38 = -c_a2_q2 * t35 + t37;
+    let t39 = c_a2_q2 * t36;
+    let t40 = -s_a2_q2 * t35 - t39;
+    let t41 = c_a2_q1 * t40;
+    let t42 = s_a2_q1 * t40;
+    let t43 = s_pitch * t38 + c_pitch * t41;
+    let t44 = c_pitch * t38 - s_pitch * t41;
+    let t45 = c_roll * t42 - s_roll * t44;
+    let t46 = p.a2_mount_x * t42 - p.a2_mount_y * t41;
+    let t47 = p.a2_q3_com_x * t15;
+    let t48 = p.a2_q3_inertia_yy + t47;
+    let t49 = p.a2_q3_origin_x * t35;
+    let t50 = t48 + t49;
+    let t51 = p.a2_q2_origin_z * t40 + t50;
+    let t52 = p.a1_q1_com_z * t4;
+    let t53 = p.a1_q3_inertia_zz + t29;
+    let t54 = s_a1_q3 * t53;
+    let t55 = p.a2_q1_com_z * t12;
+    let t56 = p.a2_q3_inertia_zz + t47;
+    let t57 = s_a2_q3 * t56;
+    let t58 = p.a2_q3_origin_x * t14;
+    let t59 = c_a2_q3 * t57 + p.a2_q3_origin_x * t36;
+    let t60 = 2.0 * t49;
+    let t61 = (p.a2_q2_inertia_yy + t34) + (t48 + t60 + t58);
+    let t62 = (p.a2_q2_inertia_zz + t34) + (t60 + c_a2_q3 * c_a2_q3 * t56 + t58);
+    let t63 = p.a2_q2_mass + p.a2_q3_mass;
+    let t64 = p.a2_q2_origin_z * t63;
+    let t65 = t13 + (t14 + t35);
+    let t66 = c_a2_q2 * t65;
+    let t67 = -t37 + t66;
+    let t68 = c_a2_q1 * t67;
+    let t69 = s_a2_q1 * t67;
+    let t70 = -t39 - s_a2_q2 * t65;
+    let t71 = c_a2_q1 * t70;
+    let t72 = s_a2_q1 * t70;
+    let t73 = s_a2_q2 * t59;
+    let t74 = c_a2_q2 * s_a2_q3 * t57 + t73;
+    let t75 = c_a2_q2 * t59;
+    let t76 = t75 + s_a2_q2 * t62;
+    let t77 = c_a2_q2 * (-t73 + c_a2_q2 * t62) - s_a2_q2 * (t75 - s_a2_q2 * s_a2_q3 * t57);
+    let t78 = p.a2_q2_origin_z * t70;
+    let t79 = p.a2_q2_origin_z * t64;
+    let t80 = 2.0 * t78;
+    let t81 = (c_a2_q2 * t76 - s_a2_q2 * t74) - p.a2_q2_origin_z * t67;
+    let t82 = (p.a2_q1_inertia_xx + t55) + ((c_a2_q2 * t74 + s_a2_q2 * t76) + t80 + t79);
+    let t83 = (p.a2_q1_inertia_yy + t55) + (t61 + t80 + t79);
+    let t84 = p.a2_q1_mass + t63;
+    let t85 = p.a2_mount_x * t84;
+    let t86 = p.a2_mount_y * t84;
+    let t87 = t12 + (t70 + t64);
+    let t88 = c_a2_q1 * t81;
+    let t89 = s_a2_q1 * t81;
+    let t90 = p.a2_mount_x * t68;
+    let t91 = p.a2_mount_y * t69;
+    let t92 = p.a2_mount_z * t87;
+    let t93 = t84 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t8);
+    let t94 = 2.0 * (t90 + t91 + t92);
+    let t95 = p.a2_mount_z * t68;
+    let t96 = p.a2_mount_z * t69;
+    let t97 = p.a1_q3_origin_x * t6;
+    let t98 = c_a1_q3 * t54 + p.a1_q3_origin_x * t18;
+    let t99 = 2.0 * t31;
+    let t100 = (p.a1_q2_inertia_yy + t16) + (t30 + t99 + t97);
+    let t101 = (p.a1_q2_inertia_zz + t16) + (t99 + c_a1_q3 * c_a1_q3 * t53 + t97);
+    let t102 = p.a1_q2_mass + p.a1_q3_mass;
+    let t103 = p.a1_q2_origin_z * t102;
+    let t104 = t5 + (t6 + t17);
+    let t105 = c_a1_q2 * t104;
+    let t106 = -t19 + t105;
+    let t107 = c_a1_q1 * t106;
+    let t108 = s_a1_q1 * t106;
+    let t109 = -t21 - s_a1_q2 * t104;
+    let t110 = c_a1_q1 * t109;
+    let t111 = s_a1_q1 * t109;
+    let t112 = s_a1_q2 * t98;
+    let t113 = c_a1_q2 * s_a1_q3 * t54 + t112;
+    let t114 = c_a1_q2 * t98;
+    let t115 = t114 + s_a1_q2 * t101;
+    let t116 = c_a1_q2 * (-t112 + c_a1_q2 * t101) - s_a1_q2 * (t114 - s_a1_q2 * s_a1_q3 * t54);
+    let t117 = p.a1_q2_origin_z * t109;
+    let t118 = p.a1_q2_origin_z * t103;
+    let t119 = 2.0 * t117;
+    let t120 = (c_a1_q2 * t115 - s_a1_q2 * t113) - p.a1_q2_origin_z * t106;
+    let t121 = (p.a1_q1_inertia_xx + t52) + ((c_a1_q2 * t113 + s_a1_q2 * t115) + t119 + t118);
+    let t122 = (p.a1_q1_inertia_yy + t52) + (t100 + t119 + t118);
+    let t123 = p.a1_q1_mass + t102;
+    let t124 = p.a1_mount_x * t123;
+    let t125 = p.a1_mount_y * t123;
+    let t126 = t4 + (t109 + t103);
+    let t127 = c_a1_q1 * t120;
+    let t128 = s_a1_q1 * t120;
+    let t129 = p.a1_mount_x * t107;
+    let t130 = p.a1_mount_y * t108;
+    let t131 = p.a1_mount_z * t126;
+    let t132 = t123 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t0);
+    let t133 = 2.0 * (t129 + t130 + t131);
+    let t134 = p.a1_mount_z * t107;
+    let t135 = p.a1_mount_z * t108;
+    let t136 = (p.platform_inertia_xx
+            + ((t82 * t9 + t83 * t11) - 2.0 * t90 + t94 - p.a2_mount_x * t85 + t93))
+        + ((t121 * t1 + t122 * t3) - 2.0 * t129 + t133 - p.a1_mount_x * t124 + t132);
+    let t137 = ((t82 * t10 - t83 * t10) - p.a2_mount_y * t85 - p.a2_mount_x * t69
+            - p.a2_mount_y * t68)
+        + ((t121 * t2 - t122 * t2) - p.a1_mount_y * t124 - p.a1_mount_x * t108
+                - p.a1_mount_y * t107);
+    let t138 = (t88 - p.a2_mount_z * t85 - p.a2_mount_x * t87 - t95)
+        + (t127 - p.a1_mount_z * t124 - p.a1_mount_x * t126 - t134);
+    let t139 = (p.platform_inertia_yy
+            + ((t82 * t11 + t83 * t9) - 2.0 * t91 + t94 + t93 - p.a2_mount_y * t86))
+        + ((t121 * t3 + t122 * t1) - 2.0 * t130 + t133 + t132 - p.a1_mount_y * t125);
+    let t140 = (t89 - p.a2_mount_z * t86 - p.a2_mount_y * t87 - t96)
+        + (t128 - p.a1_mount_z * t125 - p.a1_mount_y * t126 - t135);
+    let t141 = (p.platform_inertia_zz + (t77 - 2.0 * t92 + t94 + t93 - t84 * t8))
+        + (t116 - 2.0 * t131 + t133 + t132 - t123 * t0);
+    let t142 = (p.platform_mass + t84) + t123;
+    let t143 = (t68 + t85) + (t107 + t124);
+    let t144 = (t69 + t86) + (t108 + t125);
+    let t145 = (t87 + p.a2_mount_z * t84) + (t126 + p.a1_mount_z * t123);
+    let t146 = c_pitch * t143;
+    let t147 = s_pitch * t145;
+    let t148 = t146 + t147;
+    let t149 = c_pitch * t145 - s_pitch * t143;
+    let t150 = s_pitch * t138;
+    let t151 = c_pitch * t136 + t150;
+    let t152 = c_pitch * t137 + s_pitch * t140;
+    let t153 = c_pitch * t138;
+    let t154 = t153 + s_pitch * t141;
+    let t155 = c_pitch * t140 - s_pitch * t137;
+    let t156 = c_roll * t144 - s_roll * t149;
+    let t157 = c_roll * t155 + s_roll * t139;
+    let t158 = -s_roll * t144 - c_roll * t149;
+    let t159 = -t146 - t147;
+    let t160 = s_roll * t159;
+    let t161 = t127 - t134;
+    let t162 = t128 - t135;
+    let t163 = t116 + (t129 + t130);
+    let t164 = c_pitch * t108;
+    let t165 = s_pitch * t108;
+    let t166 = c_roll * t107 - s_roll * t165;
+    let t167 = t19 - t105;
+    let t168 = t100 + t117;
+    let t169 = p.a1_mount_x * t111 - p.a1_mount_y * t110;
+    let t170 = -s_a1_q1 * t168 + (p.a1_mount_y * t167 - p.a1_mount_z * t111);
+    let t171 = c_a1_q1 * t168 + (p.a1_mount_z * t110 - p.a1_mount_x * t167);
+    let t172 = c_pitch * t110 + s_pitch * t167;
+    let t173 = c_pitch * t167 - s_pitch * t110;
+    let t174 = c_roll * t111 - s_roll * t173;
+    let t175 = -s_a1_q1 * t33 + (p.a1_mount_y * t20 - p.a1_mount_z * t24);
+    let t176 = c_a1_q1 * t33 + (p.a1_mount_z * t23 - p.a1_mount_x * t20);
+    let t177 = t88 - t95;
+    let t178 = t89 - t96;
+    let t179 = t77 + (t90 + t91);
+    let t180 = c_pitch * t69;
+    let t181 = s_pitch * t69;
+    let t182 = c_roll * t68 - s_roll * t181;
+    let t183 = t37 - t66;
+    let t184 = t61 + t78;
+    let t185 = p.a2_mount_x * t72 - p.a2_mount_y * t71;
+    let t186 = -s_a2_q1 * t184 + (p.a2_mount_y * t183 - p.a2_mount_z * t72);
+    let t187 = c_a2_q1 * t184 + (p.a2_mount_z * t71 - p.a2_mount_x * t183);
+    let t188 = c_pitch * t71 + s_pitch * t183;
+    let t189 = c_pitch * t183 - s_pitch * t71;
+    let t190 = c_roll * t72 - s_roll * t189;
+    let t191 = -s_a2_q1 * t51 + (p.a2_mount_y * t38 - p.a2_mount_z * t42);
+    let t192 = c_a2_q1 * t51 + (p.a2_mount_z * t41 - p.a2_mount_x * t38);
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = t106;
-    h[0][3] = -s_yaw * t112 - c_yaw * t120;
-    h[0][4] = -s_yaw * t122;
-    h[0][5] = c_yaw * t113 + s_yaw * s_roll * t123;
-    h[0][6] = -c_yaw * t127 - s_yaw * t129;
-    h[0][7] = c_yaw * t135 - s_yaw * t137;
-    h[0][8] = c_yaw * t7 - s_yaw * t9;
-    h[0][9] = -c_yaw * t143 - s_yaw * t145;
-    h[0][10] = c_yaw * t151 - s_yaw * t153;
-    h[0][11] = c_yaw * t23 - s_yaw * t25;
-    h[1][1] = t106;
-    h[1][3] = c_yaw * t112 - s_yaw * t120;
-    h[1][4] = c_yaw * t122;
-    h[1][5] = s_yaw * t113 - c_yaw * s_roll * t123;
-    h[1][6] = c_yaw * t129 - s_yaw * t127;
-    h[1][7] = s_yaw * t135 + c_yaw * t137;
-    h[1][8] = c_yaw * t9 + s_yaw * t7;
-    h[1][9] = c_yaw * t145 - s_yaw * t143;
-    h[1][10] = s_yaw * t151 + c_yaw * t153;
-    h[1][11] = c_yaw * t25 + s_yaw * t23;
-    h[2][2] = t106;
-    h[2][4] = t120;
-    h[2][5] = c_roll * t123;
-    h[2][6] = s_roll * c_a1_q1 * t76 + c_roll * t128;
-    h[2][7] = s_roll * s_a1_q1 * t77 + c_roll * t136;
-    h[2][8] = c_roll * t8 + s_roll * s_a1_q1 * t6;
-    h[2][9] = s_roll * c_a2_q1 * t44 + c_roll * t144;
-    h[2][10] = s_roll * s_a2_q1 * t45 + c_roll * t152;
-    h[2][11] = c_roll * t24 + s_roll * s_a2_q1 * t22;
-    h[3][3] = s_roll * t121
-        + c_roll * (s_roll * t119
-                + c_roll * (c_pitch * (-t114 + c_pitch * t105) - s_pitch * (t117 - s_pitch * t100)));
-    h[3][4] = s_roll * t116 + c_roll * (c_pitch * t118 - s_pitch * t115);
-    h[3][5] = t121;
-    h[3][6] = s_roll * t125 + c_roll * (c_pitch * t126 - s_pitch * t124);
-    h[3][7] = s_roll * t134 + c_roll * (c_pitch * t132 - s_pitch * t133);
-    h[3][8] = s_roll * t139 + c_roll * (c_pitch * t10 - s_pitch * t138);
-    h[3][9] = s_roll * t141 + c_roll * (c_pitch * t142 - s_pitch * t140);
-    h[3][10] = s_roll * t150 + c_roll * (c_pitch * t148 - s_pitch * t149);
-    h[3][11] = s_roll * t155 + c_roll * (c_pitch * t26 - s_pitch * t154);
-    h[4][4] = c_pitch * t115 + s_pitch * t118;
-    h[4][5] = t116;
-    h[4][6] = c_pitch * t124 + s_pitch * t126;
-    h[4][7] = c_pitch * t133 + s_pitch * t132;
-    h[4][8] = s_pitch * t10 + c_pitch * t138;
-    h[4][9] = c_pitch * t140 + s_pitch * t142;
-    h[4][10] = c_pitch * t149 + s_pitch * t148;
-    h[4][11] = s_pitch * t26 + c_pitch * t154;
-    h[5][5] = t103;
-    h[5][6] = t125;
-    h[5][7] = t134;
-    h[5][8] = t139;
-    h[5][9] = t141;
-    h[5][10] = t150;
-    h[5][11] = t155;
-    h[6][6] = t82;
-    h[7][7] = t71;
-    h[7][8] = t14;
-    h[8][8] = t12;
-    h[9][9] = t50;
-    h[10][10] = t39;
-    h[10][11] = t30;
-    h[11][11] = t28;
+    h[0][0] = t142;
+    h[0][3] = -s_yaw * t148 - c_yaw * t156;
+    h[0][4] = -s_yaw * t158;
+    h[0][5] = c_yaw * t149 + s_yaw * t160;
+    h[0][6] = -c_yaw * t164 - s_yaw * t166;
+    h[0][7] = c_yaw * t172 - s_yaw * t174;
+    h[0][8] = c_yaw * t25 - s_yaw * t27;
+    h[0][9] = -c_yaw * t180 - s_yaw * t182;
+    h[0][10] = c_yaw * t188 - s_yaw * t190;
+    h[0][11] = c_yaw * t43 - s_yaw * t45;
+    h[1][1] = t142;
+    h[1][3] = c_yaw * t148 - s_yaw * t156;
+    h[1][4] = c_yaw * t158;
+    h[1][5] = s_yaw * t149 - c_yaw * t160;
+    h[1][6] = c_yaw * t166 - s_yaw * t164;
+    h[1][7] = s_yaw * t172 + c_yaw * t174;
+    h[1][8] = c_yaw * t27 + s_yaw * t25;
+    h[1][9] = c_yaw * t182 - s_yaw * t180;
+    h[1][10] = s_yaw * t188 + c_yaw * t190;
+    h[1][11] = c_yaw * t45 + s_yaw * t43;
+    h[2][2] = t142;
+    h[2][4] = t156;
+    h[2][5] = c_roll * t159;
+    h[2][6] = s_roll * t107 + c_roll * t165;
+    h[2][7] = s_roll * t111 + c_roll * t173;
+    h[2][8] = c_roll * t26 + s_roll * t24;
+    h[2][9] = s_roll * t68 + c_roll * t181;
+    h[2][10] = s_roll * t72 + c_roll * t189;
+    h[2][11] = c_roll * t44 + s_roll * t42;
+    h[3][3] = s_roll * t157
+        + c_roll * (s_roll * t155
+                + c_roll * (c_pitch * (-t150 + c_pitch * t141) - s_pitch * (t153 - s_pitch * t136)));
+    h[3][4] = s_roll * t152 + c_roll * (c_pitch * t154 - s_pitch * t151);
+    h[3][5] = t157;
+    h[3][6] = s_roll * t162 + c_roll * (c_pitch * t163 - s_pitch * t161);
+    h[3][7] = s_roll * t171 + c_roll * (c_pitch * t169 - s_pitch * t170);
+    h[3][8] = s_roll * t176 + c_roll * (c_pitch * t28 - s_pitch * t175);
+    h[3][9] = s_roll * t178 + c_roll * (c_pitch * t179 - s_pitch * t177);
+    h[3][10] = s_roll * t187 + c_roll * (c_pitch * t185 - s_pitch * t186);
+    h[3][11] = s_roll * t192 + c_roll * (c_pitch * t46 - s_pitch * t191);
+    h[4][4] = c_pitch * t151 + s_pitch * t154;
+    h[4][5] = t152;
+    h[4][6] = c_pitch * t161 + s_pitch * t163;
+    h[4][7] = c_pitch * t170 + s_pitch * t169;
+    h[4][8] = s_pitch * t28 + c_pitch * t175;
+    h[4][9] = c_pitch * t177 + s_pitch * t179;
+    h[4][10] = c_pitch * t186 + s_pitch * t185;
+    h[4][11] = s_pitch * t46 + c_pitch * t191;
+    h[5][5] = t139;
+    h[5][6] = t162;
+    h[5][7] = t171;
+    h[5][8] = t176;
+    h[5][9] = t178;
+    h[5][10] = t187;
+    h[5][11] = t192;
+    h[6][6] = t116;
+    h[7][7] = t100;
+    h[7][8] = t32;
+    h[8][8] = t30;
+    h[9][9] = t77;
+    h[10][10] = t61;
+    h[10][11] = t50;
+    h[11][11] = t48;
     h[3][0] = h[0][3];
     h[4][0] = h[0][4];
     h[5][0] = h[0][5];
@@ -808,265 +835,260 @@ pub fn velocity_terms(
     let hd_rear_right = road_rate[3];
     let (s_yaw, c_yaw) = sincos(yaw);
     let (s_roll, c_roll) = sincos(roll);
+    let t0 = roll_dot * c_roll;
+    let t1 = roll_dot * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
+    let t2 = c_roll * c_pitch;
+    let t3 = s_roll * c_pitch;
+    let t4 = c_roll * s_pitch;
+    let t5 = s_roll * s_pitch;
+    let w_platform_x = roll_dot * c_pitch - yaw_dot * t4;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
+    let t6 = w_platform_x * w_platform_z;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t0 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t1 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t2 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t7 = w_platform_x * w_platform_y;
+    let t8 = w_platform_z * w_platform_y;
+    let t9 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t10 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t11 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let t12 = w_a1_q1_x * w_a1_q1_x;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let t13 = w_a1_q1_x * w_a1_q1_y;
+    let t14 = w_a1_q1_y * w_a1_q1_y;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let t15 = w_a1_q1_x * w_a1_q1_z;
+    let t16 = w_a1_q1_y * w_a1_q1_z;
+    let t17 = p.a1_q1_mass * p.a1_q1_com_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let t18 = w_a1_q2_x * w_a1_q2_z;
+    let t19 = w_a1_q2_z * w_a1_q2_z;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t20 = w_a1_q2_x * w_a1_q2_y;
+    let t21 = w_a1_q2_z * w_a1_q2_y;
+    let t22 = w_a1_q2_y * w_a1_q2_y;
+    let t23 = p.a1_q2_mass * p.a1_q2_com_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let t24 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t3 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t4 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t5 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t25 = w_a1_q3_x * w_a1_q3_y;
+    let t26 = w_a1_q3_z * w_a1_q3_y;
+    let t27 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t28 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t29 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let t30 = w_a2_q1_x * w_a2_q1_x;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let t31 = w_a2_q1_x * w_a2_q1_y;
+    let t32 = w_a2_q1_y * w_a2_q1_y;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let t33 = w_a2_q1_x * w_a2_q1_z;
+    let t34 = w_a2_q1_y * w_a2_q1_z;
+    let t35 = p.a2_q1_mass * p.a2_q1_com_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let t36 = w_a2_q2_x * w_a2_q2_z;
+    let t37 = w_a2_q2_z * w_a2_q2_z;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t38 = w_a2_q2_x * w_a2_q2_y;
+    let t39 = w_a2_q2_z * w_a2_q2_y;
+    let t40 = w_a2_q2_y * w_a2_q2_y;
+    let t41 = p.a2_q2_mass * p.a2_q2_com_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let t42 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let deflection_rate_front_left = hd_front_left
-        - (z_dot
-                + (roll_dot * c_roll * p.front_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
-    let deflection_rate_front_right = hd_front_right
-        - (z_dot
-                + (roll_dot * c_roll * p.front_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
-    let deflection_rate_rear_left = hd_rear_left
-        - (z_dot
-                + (roll_dot * c_roll * p.rear_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
-    let deflection_rate_rear_right = hd_rear_right
-        - (z_dot
-                + (roll_dot * c_roll * p.rear_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t6 = yaw_dot * roll_dot * c_roll;
-    let t7 = yaw_dot * roll_dot * s_roll;
-    let t8 = s_pitch * t7 - pitch_dot * w_platform_z;
-    let t9 = -c_pitch * t7 + pitch_dot * w_platform_x;
-    let t10 = (p.a1_mount_z * t6 - p.a1_mount_y * t9) + (w_platform_y * t2 - w_platform_z * t1);
-    let t11 = (p.a1_mount_x * t9 - p.a1_mount_z * t8) + (w_platform_z * t0 - w_platform_x * t2);
-    let t12 = (-p.a1_mount_x * t6 + p.a1_mount_y * t8) + (w_platform_x * t1 - w_platform_y * t0);
-    let t13 = (s_a1_q1 * t6 + c_a1_q1 * t8) + a1_q1_dot * w_a1_q1_y;
-    let t14 = (c_a1_q1 * t6 - s_a1_q1 * t8) - a1_q1_dot * w_a1_q1_x;
-    let t15 = c_a1_q1 * t10 + s_a1_q1 * t11;
-    let t16 = c_a1_q1 * t11 - s_a1_q1 * t10;
-    let t17 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t15 + p.a1_q2_origin_z * t14);
-    let t18 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t16 - p.a1_q2_origin_z * t13);
-    let t19 = t12
-        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
-    let t20 = (s_a1_q2 * t13 + c_a1_q2 * t9) + a1_q2_dot * w_a1_q2_x;
-    let t21 = c_a1_q2 * t17 - s_a1_q2 * t19;
-    let t22 = s_a1_q2 * t17 + c_a1_q2 * t19;
-    let t23 = t21
-        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t24 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t22 - p.a1_q3_origin_x * t14);
-    let t25 = (s_a1_q3 * ((c_a1_q2 * t13 - s_a1_q2 * t9) - a1_q2_dot * w_a1_q2_z) + c_a1_q3 * t20)
+    let t43 = w_a2_q3_x * w_a2_q3_y;
+    let t44 = w_a2_q3_z * w_a2_q3_y;
+    let t45 = p.front_left_damping * (hd_front_left
+            - (z_dot
+                    + (p.front_left_point_y * t0
+                            + (-c_pitch * p.front_left_point_z * t1
+                                    - pitch_dot * p.front_left_point_z * t4)
+                            - (pitch_dot * p.front_left_point_x * t2
+                                    - s_pitch * p.front_left_point_x * t1))));
+    let t46 = p.front_right_damping * (hd_front_right
+            - (z_dot
+                    + (p.front_right_point_y * t0
+                            + (-c_pitch * p.front_right_point_z * t1
+                                    - pitch_dot * p.front_right_point_z * t4)
+                            - (pitch_dot * p.front_right_point_x * t2
+                                    - s_pitch * p.front_right_point_x * t1))));
+    let t47 = p.rear_left_damping * (hd_rear_left
+            - (z_dot
+                    + (p.rear_left_point_y * t0
+                            + (-c_pitch * p.rear_left_point_z * t1
+                                    - pitch_dot * p.rear_left_point_z * t4)
+                            - (pitch_dot * p.rear_left_point_x * t2
+                                    - s_pitch * p.rear_left_point_x * t1))));
+    let t48 = p.rear_right_damping * (hd_rear_right
+            - (z_dot
+                    + (p.rear_right_point_y * t0
+                            + (-c_pitch * p.rear_right_point_z * t1
+                                    - pitch_dot * p.rear_right_point_z * t4)
+                            - (pitch_dot * p.rear_right_point_x * t2
+                                    - s_pitch * p.rear_right_point_x * t1))));
+    let t49 = yaw_dot * t0;
+    let t50 = yaw_dot * t1;
+    let t51 = s_pitch * t50 - pitch_dot * w_platform_z;
+    let t52 = -c_pitch * t50 + pitch_dot * w_platform_x;
+    let t53 = (p.a1_mount_z * t49 - p.a1_mount_y * t52) + (w_platform_y * t11 - w_platform_z * t10);
+    let t54 = (p.a1_mount_x * t52 - p.a1_mount_z * t51) + (w_platform_z * t9 - w_platform_x * t11);
+    let t55 = (-p.a1_mount_x * t49 + p.a1_mount_y * t51) + (w_platform_x * t10 - w_platform_y * t9);
+    let t56 = (s_a1_q1 * t49 + c_a1_q1 * t51) + a1_q1_dot * w_a1_q1_y;
+    let t57 = (c_a1_q1 * t49 - s_a1_q1 * t51) - a1_q1_dot * w_a1_q1_x;
+    let t58 = c_a1_q1 * t53 + s_a1_q1 * t54;
+    let t59 = c_a1_q1 * t54 - s_a1_q1 * t53;
+    let t60 = p.a1_q2_origin_z * t15 + (t58 + p.a1_q2_origin_z * t57);
+    let t61 = p.a1_q2_origin_z * t16 + (t59 - p.a1_q2_origin_z * t56);
+    let t62 = t55 + (-p.a1_q2_origin_z * t14 - p.a1_q2_origin_z * t12);
+    let t63 = (s_a1_q2 * t56 + c_a1_q2 * t52) + a1_q2_dot * w_a1_q2_x;
+    let t64 = c_a1_q2 * t60 - s_a1_q2 * t62;
+    let t65 = s_a1_q2 * t60 + c_a1_q2 * t62;
+    let t66 = t64 + (-p.a1_q3_origin_x * t19 - p.a1_q3_origin_x * t22);
+    let t67 = p.a1_q3_origin_x * t18 + (t65 - p.a1_q3_origin_x * t57);
+    let t68 = (s_a1_q3 * ((c_a1_q2 * t56 - s_a1_q2 * t52) - a1_q2_dot * w_a1_q2_z) + c_a1_q3 * t63)
         + a1_q3_dot * w_a1_q3_x;
-    let t26 = (p.a2_mount_z * t6 - p.a2_mount_y * t9) + (w_platform_y * t5 - w_platform_z * t4);
-    let t27 = (p.a2_mount_x * t9 - p.a2_mount_z * t8) + (w_platform_z * t3 - w_platform_x * t5);
-    let t28 = (-p.a2_mount_x * t6 + p.a2_mount_y * t8) + (w_platform_x * t4 - w_platform_y * t3);
-    let t29 = (s_a2_q1 * t6 + c_a2_q1 * t8) + a2_q1_dot * w_a2_q1_y;
-    let t30 = (c_a2_q1 * t6 - s_a2_q1 * t8) - a2_q1_dot * w_a2_q1_x;
-    let t31 = c_a2_q1 * t26 + s_a2_q1 * t27;
-    let t32 = c_a2_q1 * t27 - s_a2_q1 * t26;
-    let t33 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t31 + p.a2_q2_origin_z * t30);
-    let t34 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t32 - p.a2_q2_origin_z * t29);
-    let t35 = t28
-        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
-    let t36 = (s_a2_q2 * t29 + c_a2_q2 * t9) + a2_q2_dot * w_a2_q2_x;
-    let t37 = c_a2_q2 * t33 - s_a2_q2 * t35;
-    let t38 = s_a2_q2 * t33 + c_a2_q2 * t35;
-    let t39 = t37
-        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t40 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t38 - p.a2_q3_origin_x * t30);
-    let t41 = (s_a2_q3 * ((c_a2_q2 * t29 - s_a2_q2 * t9) - a2_q2_dot * w_a2_q2_z) + c_a2_q3 * t36)
+    let t69 = (p.a2_mount_z * t49 - p.a2_mount_y * t52) + (w_platform_y * t29 - w_platform_z * t28);
+    let t70 = (p.a2_mount_x * t52 - p.a2_mount_z * t51) + (w_platform_z * t27 - w_platform_x * t29);
+    let t71 = (-p.a2_mount_x * t49 + p.a2_mount_y * t51)
+        + (w_platform_x * t28 - w_platform_y * t27);
+    let t72 = (s_a2_q1 * t49 + c_a2_q1 * t51) + a2_q1_dot * w_a2_q1_y;
+    let t73 = (c_a2_q1 * t49 - s_a2_q1 * t51) - a2_q1_dot * w_a2_q1_x;
+    let t74 = c_a2_q1 * t69 + s_a2_q1 * t70;
+    let t75 = c_a2_q1 * t70 - s_a2_q1 * t69;
+    let t76 = p.a2_q2_origin_z * t33 + (t74 + p.a2_q2_origin_z * t73);
+    let t77 = p.a2_q2_origin_z * t34 + (t75 - p.a2_q2_origin_z * t72);
+    let t78 = t71 + (-p.a2_q2_origin_z * t32 - p.a2_q2_origin_z * t30);
+    let t79 = (s_a2_q2 * t72 + c_a2_q2 * t52) + a2_q2_dot * w_a2_q2_x;
+    let t80 = c_a2_q2 * t76 - s_a2_q2 * t78;
+    let t81 = s_a2_q2 * t76 + c_a2_q2 * t78;
+    let t82 = t80 + (-p.a2_q3_origin_x * t37 - p.a2_q3_origin_x * t40);
+    let t83 = p.a2_q3_origin_x * t36 + (t81 - p.a2_q3_origin_x * t73);
+    let t84 = (s_a2_q3 * ((c_a2_q2 * t72 - s_a2_q2 * t52) - a2_q2_dot * w_a2_q2_z) + c_a2_q3 * t79)
         + a2_q3_dot * w_a2_q3_x;
-    let t42 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t15 + p.a1_q1_com_z * t14);
-    let t43 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t16 - p.a1_q1_com_z * t13);
-    let t44 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t18 + p.a1_q2_com_x * t20);
-    let t45 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t22 - p.a1_q2_com_x * t14);
-    let t46 = (c_a1_q3 * t23 - s_a1_q3 * t24)
-        + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t47 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t18 + p.a1_q3_origin_x * t20))
-                + p.a1_q3_com_x * t25);
-    let t48 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t23 + c_a1_q3 * t24) - p.a1_q3_com_x * t14);
-    let t49 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
-        - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t50 = -p.a1_q3_mass * p.a1_q3_com_x * t48
-        + (p.a1_q3_inertia_yy * t14 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
-    let t51 = p.a1_q3_mass * p.a1_q3_com_x * t47
-        + (p.a1_q3_inertia_zz * t25 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
-    let t52 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t31 + p.a2_q1_com_z * t30);
-    let t53 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t32 - p.a2_q1_com_z * t29);
-    let t54 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t34 + p.a2_q2_com_x * t36);
-    let t55 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t38 - p.a2_q2_com_x * t30);
-    let t56 = (c_a2_q3 * t39 - s_a2_q3 * t40)
-        + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t57 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t34 + p.a2_q3_origin_x * t36))
-                + p.a2_q3_com_x * t41);
-    let t58 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t39 + c_a2_q3 * t40) - p.a2_q3_com_x * t30);
-    let t59 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
-        - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t60 = -p.a2_q3_mass * p.a2_q3_com_x * t58
-        + (p.a2_q3_inertia_yy * t30 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
-    let t61 = p.a2_q3_mass * p.a2_q3_com_x * t57
-        + (p.a2_q3_inertia_zz * t41 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
-    let t62 = c_a2_q3 * p.a2_q3_mass * t58 - s_a2_q3 * p.a2_q3_mass * t56;
-    let t63 = p.a2_q2_mass * (t37
-            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
-        + (c_a2_q3 * p.a2_q3_mass * t56 + s_a2_q3 * p.a2_q3_mass * t58);
-    let t64 = p.a2_q2_mass * t54 + p.a2_q3_mass * t57;
-    let t65 = p.a2_q2_mass * t55 + t62;
-    let t66 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
-            - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t59 + s_a2_q3 * t61);
-    let t67 = (-p.a2_q2_mass * p.a2_q2_com_x * t55
-            + (p.a2_q2_inertia_yy * t30 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
-        + (t60 - p.a2_q3_origin_x * t62);
-    let t68 = (p.a2_q2_mass * p.a2_q2_com_x * t54
-            + (p.a2_q2_inertia_zz * t36 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
-        + ((c_a2_q3 * t61 - s_a2_q3 * t59) + p.a2_q3_origin_x * p.a2_q3_mass * t57);
-    let t69 = c_a2_q2 * t63 + s_a2_q2 * t65;
-    let t70 = p.a2_q1_mass * t52 + t69;
-    let t71 = p.a2_q1_mass * t53 + t64;
-    let t72 = p.a2_q1_mass * (t28
-            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t65 - s_a2_q2 * t63);
-    let t73 = (-p.a2_q1_mass * p.a2_q1_com_z * t53
-            + (p.a2_q1_inertia_xx * t29 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
-        + ((c_a2_q2 * t66 + s_a2_q2 * t68) - p.a2_q2_origin_z * t64);
-    let t74 = (p.a2_q1_mass * p.a2_q1_com_z * t52
-            + (p.a2_q1_inertia_yy * t30 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
-        + (t67 + p.a2_q2_origin_z * t69);
-    let t75 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
-            - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t68 - s_a2_q2 * t66);
-    let t76 = c_a2_q1 * t70 - s_a2_q1 * t71;
-    let t77 = s_a2_q1 * t70 + c_a2_q1 * t71;
-    let t78 = c_a1_q3 * p.a1_q3_mass * t48 - s_a1_q3 * p.a1_q3_mass * t46;
-    let t79 = p.a1_q2_mass * (t21
-            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
-        + (c_a1_q3 * p.a1_q3_mass * t46 + s_a1_q3 * p.a1_q3_mass * t48);
-    let t80 = p.a1_q2_mass * t44 + p.a1_q3_mass * t47;
-    let t81 = p.a1_q2_mass * t45 + t78;
-    let t82 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
-            - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t49 + s_a1_q3 * t51);
-    let t83 = (-p.a1_q2_mass * p.a1_q2_com_x * t45
-            + (p.a1_q2_inertia_yy * t14 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
-        + (t50 - p.a1_q3_origin_x * t78);
-    let t84 = (p.a1_q2_mass * p.a1_q2_com_x * t44
-            + (p.a1_q2_inertia_zz * t20 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
-        + ((c_a1_q3 * t51 - s_a1_q3 * t49) + p.a1_q3_origin_x * p.a1_q3_mass * t47);
-    let t85 = c_a1_q2 * t79 + s_a1_q2 * t81;
-    let t86 = p.a1_q1_mass * t42 + t85;
-    let t87 = p.a1_q1_mass * t43 + t80;
-    let t88 = p.a1_q1_mass * (t12
-            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t81 - s_a1_q2 * t79);
-    let t89 = (-p.a1_q1_mass * p.a1_q1_com_z * t43
-            + (p.a1_q1_inertia_xx * t13 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
-        + ((c_a1_q2 * t82 + s_a1_q2 * t84) - p.a1_q2_origin_z * t80);
-    let t90 = (p.a1_q1_mass * p.a1_q1_com_z * t42
-            + (p.a1_q1_inertia_yy * t14 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
-        + (t83 + p.a1_q2_origin_z * t85);
-    let t91 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
-            - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t84 - s_a1_q2 * t82);
-    let t92 = c_a1_q1 * t86 - s_a1_q1 * t87;
-    let t93 = s_a1_q1 * t86 + c_a1_q1 * t87;
-    let t94 = t76 + t92;
-    let t95 = t77 + t93;
-    let t96 = t72 + t88;
-    let t97 = ((p.platform_inertia_xx * t8
-                + (w_platform_z * w_platform_y * p.platform_inertia_zz
-                        - w_platform_z * w_platform_y * p.platform_inertia_yy))
-            + ((c_a2_q1 * t73 - s_a2_q1 * t74) + (p.a2_mount_y * t72 - p.a2_mount_z * t77)))
-        + ((c_a1_q1 * t89 - s_a1_q1 * t90) + (p.a1_mount_y * t88 - p.a1_mount_z * t93));
-    let t98 = ((p.platform_inertia_yy * t6
-                + (w_platform_x * w_platform_z * p.platform_inertia_xx
-                        - w_platform_x * w_platform_z * p.platform_inertia_zz))
-            + ((s_a2_q1 * t73 + c_a2_q1 * t74) + (p.a2_mount_z * t76 - p.a2_mount_x * t72)))
-        + ((s_a1_q1 * t89 + c_a1_q1 * t90) + (p.a1_mount_z * t92 - p.a1_mount_x * t88));
-    let t99 = ((p.platform_inertia_zz * t9
-                + (w_platform_x * w_platform_y * p.platform_inertia_yy
-                        - w_platform_x * w_platform_y * p.platform_inertia_xx))
-            + (t75 + (p.a2_mount_x * t77 - p.a2_mount_y * t76)))
-        + (t91 + (p.a1_mount_x * t93 - p.a1_mount_y * t92));
-    let t100 = c_pitch * t94 + s_pitch * t96;
-    let t101 = c_pitch * t96 - s_pitch * t94;
-    let t102 = c_roll * t95 - s_roll * t101;
-    c[0] = c_yaw * t100 - s_yaw * t102;
-    c[1] = s_yaw * t100 + c_yaw * t102;
-    c[2] = (-p.rear_right_damping * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left)
-        + (s_roll * t95 + c_roll * t101);
-    c[3] = s_roll * t98 + c_roll * (c_pitch * t99 - s_pitch * t97);
-    c[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_z
-            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_x
-            - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_x
-            - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_x
-            - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_x
-            - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
-        + (c_pitch * t97 + s_pitch * t99);
-    c[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch * p.rear_right_point_x
-            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch * p.rear_left_point_x
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch * p.front_right_point_x
-            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch * p.front_left_point_x
-            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch * p.front_left_point_z)
-        + t98;
-    c[6] = t91;
-    c[7] = t83;
-    c[8] = t50;
-    c[9] = t75;
-    c[10] = t67;
-    c[11] = t60;
+    let t85 = p.a1_q1_com_z * t15 + (t58 + p.a1_q1_com_z * t57);
+    let t86 = p.a1_q1_com_z * t16 + (t59 - p.a1_q1_com_z * t56);
+    let t87 = p.a1_q2_com_x * t20 + (t61 + p.a1_q2_com_x * t63);
+    let t88 = p.a1_q2_com_x * t18 + (t65 - p.a1_q2_com_x * t57);
+    let t89 = p.a1_q3_mass * ((c_a1_q3 * t66 - s_a1_q3 * t67)
+            + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x));
+    let t90 = p.a1_q3_mass * (p.a1_q3_com_x * t25
+            + ((p.a1_q3_origin_x * t20 + (t61 + p.a1_q3_origin_x * t63)) + p.a1_q3_com_x * t68));
+    let t91 = p.a1_q3_mass * (p.a1_q3_com_x * t24
+            + ((s_a1_q3 * t66 + c_a1_q3 * t67) - p.a1_q3_com_x * t57));
+    let t92 = p.a1_q3_inertia_zz * t26 - p.a1_q3_inertia_yy * t26;
+    let t93 = -p.a1_q3_com_x * t91 + (p.a1_q3_inertia_yy * t57 - p.a1_q3_inertia_zz * t24);
+    let t94 = p.a1_q3_com_x * t90 + (p.a1_q3_inertia_zz * t68 + p.a1_q3_inertia_yy * t25);
+    let t95 = p.a2_q1_com_z * t33 + (t74 + p.a2_q1_com_z * t73);
+    let t96 = p.a2_q1_com_z * t34 + (t75 - p.a2_q1_com_z * t72);
+    let t97 = p.a2_q2_com_x * t38 + (t77 + p.a2_q2_com_x * t79);
+    let t98 = p.a2_q2_com_x * t36 + (t81 - p.a2_q2_com_x * t73);
+    let t99 = p.a2_q3_mass * ((c_a2_q3 * t82 - s_a2_q3 * t83)
+            + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x));
+    let t100 = p.a2_q3_mass * (p.a2_q3_com_x * t43
+            + ((p.a2_q3_origin_x * t38 + (t77 + p.a2_q3_origin_x * t79)) + p.a2_q3_com_x * t84));
+    let t101 = p.a2_q3_mass * (p.a2_q3_com_x * t42
+            + ((s_a2_q3 * t82 + c_a2_q3 * t83) - p.a2_q3_com_x * t73));
+    let t102 = p.a2_q3_inertia_zz * t44 - p.a2_q3_inertia_yy * t44;
+    let t103 = -p.a2_q3_com_x * t101 + (p.a2_q3_inertia_yy * t73 - p.a2_q3_inertia_zz * t42);
+    let t104 = p.a2_q3_com_x * t100 + (p.a2_q3_inertia_zz * t84 + p.a2_q3_inertia_yy * t43);
+    let t105 = c_a2_q3 * t101 - s_a2_q3 * t99;
+    let t106 = p.a2_q2_mass * (t80 + (-p.a2_q2_com_x * t37 - p.a2_q2_com_x * t40))
+        + (c_a2_q3 * t99 + s_a2_q3 * t101);
+    let t107 = p.a2_q2_mass * t97 + t100;
+    let t108 = p.a2_q2_mass * t98 + t105;
+    let t109 = (p.a2_q2_inertia_zz * t39 - p.a2_q2_inertia_yy * t39)
+        + (c_a2_q3 * t102 + s_a2_q3 * t104);
+    let t110 = (-t98 * t41 + (p.a2_q2_inertia_yy * t73 - p.a2_q2_inertia_zz * t36))
+        + (t103 - p.a2_q3_origin_x * t105);
+    let t111 = (t97 * t41 + (p.a2_q2_inertia_zz * t79 + p.a2_q2_inertia_yy * t38))
+        + ((c_a2_q3 * t104 - s_a2_q3 * t102) + p.a2_q3_origin_x * t100);
+    let t112 = c_a2_q2 * t106 + s_a2_q2 * t108;
+    let t113 = p.a2_q1_mass * t95 + t112;
+    let t114 = p.a2_q1_mass * t96 + t107;
+    let t115 = p.a2_q1_mass * (t71 + (-p.a2_q1_com_z * t32 - p.a2_q1_com_z * t30))
+        + (c_a2_q2 * t108 - s_a2_q2 * t106);
+    let t116 = (-t96 * t35 + (p.a2_q1_inertia_xx * t72 - p.a2_q1_inertia_yy * t34))
+        + ((c_a2_q2 * t109 + s_a2_q2 * t111) - p.a2_q2_origin_z * t107);
+    let t117 = (t95 * t35 + (p.a2_q1_inertia_yy * t73 + p.a2_q1_inertia_xx * t33))
+        + (t110 + p.a2_q2_origin_z * t112);
+    let t118 = (p.a2_q1_inertia_yy * t31 - p.a2_q1_inertia_xx * t31)
+        + (c_a2_q2 * t111 - s_a2_q2 * t109);
+    let t119 = c_a2_q1 * t113 - s_a2_q1 * t114;
+    let t120 = s_a2_q1 * t113 + c_a2_q1 * t114;
+    let t121 = c_a1_q3 * t91 - s_a1_q3 * t89;
+    let t122 = p.a1_q2_mass * (t64 + (-p.a1_q2_com_x * t19 - p.a1_q2_com_x * t22))
+        + (c_a1_q3 * t89 + s_a1_q3 * t91);
+    let t123 = p.a1_q2_mass * t87 + t90;
+    let t124 = p.a1_q2_mass * t88 + t121;
+    let t125 = (p.a1_q2_inertia_zz * t21 - p.a1_q2_inertia_yy * t21)
+        + (c_a1_q3 * t92 + s_a1_q3 * t94);
+    let t126 = (-t88 * t23 + (p.a1_q2_inertia_yy * t57 - p.a1_q2_inertia_zz * t18))
+        + (t93 - p.a1_q3_origin_x * t121);
+    let t127 = (t87 * t23 + (p.a1_q2_inertia_zz * t63 + p.a1_q2_inertia_yy * t20))
+        + ((c_a1_q3 * t94 - s_a1_q3 * t92) + p.a1_q3_origin_x * t90);
+    let t128 = c_a1_q2 * t122 + s_a1_q2 * t124;
+    let t129 = p.a1_q1_mass * t85 + t128;
+    let t130 = p.a1_q1_mass * t86 + t123;
+    let t131 = p.a1_q1_mass * (t55 + (-p.a1_q1_com_z * t14 - p.a1_q1_com_z * t12))
+        + (c_a1_q2 * t124 - s_a1_q2 * t122);
+    let t132 = (-t86 * t17 + (p.a1_q1_inertia_xx * t56 - p.a1_q1_inertia_yy * t16))
+        + ((c_a1_q2 * t125 + s_a1_q2 * t127) - p.a1_q2_origin_z * t123);
+    let t133 = (t85 * t17 + (p.a1_q1_inertia_yy * t57 + p.a1_q1_inertia_xx * t15))
+        + (t126 + p.a1_q2_origin_z * t128);
+    let t134 = (p.a1_q1_inertia_yy * t13 - p.a1_q1_inertia_xx * t13)
+        + (c_a1_q2 * t127 - s_a1_q2 * t125);
+    let t135 = c_a1_q1 * t129 - s_a1_q1 * t130;
+    let t136 = s_a1_q1 * t129 + c_a1_q1 * t130;
+    let t137 = t119 + t135;
+    let t138 = t120 + t136;
+    let t139 = t115 + t131;
+    let t140 = ((p.platform_inertia_xx * t51
+                + (p.platform_inertia_zz * t8 - p.platform_inertia_yy * t8))
+            + ((c_a2_q1 * t116 - s_a2_q1 * t117) + (p.a2_mount_y * t115 - p.a2_mount_z * t120)))
+        + ((c_a1_q1 * t132 - s_a1_q1 * t133) + (p.a1_mount_y * t131 - p.a1_mount_z * t136));
+    let t141 = ((p.platform_inertia_yy * t49
+                + (p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6))
+            + ((s_a2_q1 * t116 + c_a2_q1 * t117) + (p.a2_mount_z * t119 - p.a2_mount_x * t115)))
+        + ((s_a1_q1 * t132 + c_a1_q1 * t133) + (p.a1_mount_z * t135 - p.a1_mount_x * t131));
+    let t142 = ((p.platform_inertia_zz * t52
+                + (p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7))
+            + (t118 + (p.a2_mount_x * t120 - p.a2_mount_y * t119)))
+        + (t134 + (p.a1_mount_x * t136 - p.a1_mount_y * t135));
+    let t143 = c_pitch * t137 + s_pitch * t139;
+    let t144 = c_pitch * t139 - s_pitch * t137;
+    let t145 = c_roll * t138 - s_roll * t144;
+    c[0] = c_yaw * t143 - s_yaw * t145;
+    c[1] = s_yaw * t143 + c_yaw * t145;
+    c[2] = (-t48 - t47 - t46 - t45) + (s_roll * t138 + c_roll * t144);
+    c[3] = s_roll * t141 + c_roll * (c_pitch * t142 - s_pitch * t140);
+    c[4] = (p.rear_right_point_z * t3 * t48 + p.rear_left_point_z * t3 * t47
+            + p.front_right_point_z * t3 * t46 + p.front_left_point_z * t3 * t45
+            - p.rear_right_point_x * t5 * t48 - c_roll * p.rear_right_point_y * t48
+            - p.rear_left_point_x * t5 * t47 - c_roll * p.rear_left_point_y * t47
+            - p.front_right_point_x * t5 * t46 - c_roll * p.front_right_point_y * t46
+            - p.front_left_point_x * t5 * t45 - c_roll * p.front_left_point_y * t45)
+        + (c_pitch * t140 + s_pitch * t142);
+    c[5] = (p.rear_right_point_x * t2 * t48 + p.rear_right_point_z * t4 * t48
+            + p.rear_left_point_x * t2 * t47 + p.rear_left_point_z * t4 * t47
+            + p.front_right_point_x * t2 * t46 + p.front_right_point_z * t4 * t46
+            + p.front_left_point_x * t2 * t45 + p.front_left_point_z * t4 * t45)
+        + t141;
+    c[6] = t134;
+    c[7] = t126;
+    c[8] = t93;
+    c[9] = t118;
+    c[10] = t110;
+    c[11] = t103;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -1086,92 +1108,85 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut 
     let h_rear_left = road[2];
     let h_rear_right = road[3];
     let (s_roll, c_roll) = sincos(roll);
+    let t0 = p.gravity_z * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t0 = p.gravity_z * c_roll * s_pitch;
-    let t1 = p.gravity_z * c_roll * c_pitch;
+    let t1 = c_roll * c_pitch;
+    let t2 = c_roll * s_pitch;
+    let t3 = p.gravity_z * t2;
+    let t4 = p.gravity_z * t1;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t2 = p.gravity_z * s_roll * s_a1_q1 - t0 * c_a1_q1;
+    let t5 = s_a1_q1 * t0 - t3 * c_a1_q1;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t3 = t2 * c_a1_q2 - t1 * s_a1_q2;
-    let t4 = t2 * s_a1_q2 + t1 * c_a1_q2;
+    let t6 = t5 * c_a1_q2 - t4 * s_a1_q2;
+    let t7 = t5 * s_a1_q2 + t4 * c_a1_q2;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+    let t8 = p.a1_q3_mass * p.a1_q3_com_x;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t5 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
+    let t9 = s_a2_q1 * t0 - t3 * c_a2_q1;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t6 = t5 * c_a2_q2 - t1 * s_a2_q2;
-    let t7 = t5 * s_a2_q2 + t1 * c_a2_q2;
+    let t10 = t9 * c_a2_q2 - t4 * s_a2_q2;
+    let t11 = t9 * s_a2_q2 + t4 * c_a2_q2;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let deflection_front_left = -(z
-            + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
-                    - c_roll * s_pitch * p.front_left_point_x))
-        + p.front_left_free_length + h_front_left;
-    let deflection_front_right = -(z
-            + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
-                    - c_roll * s_pitch * p.front_right_point_x))
-        + p.front_right_free_length + h_front_right;
-    let deflection_rear_left = -(z
-            + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
-                    - c_roll * s_pitch * p.rear_left_point_x))
-        + p.rear_left_free_length + h_rear_left;
-    let deflection_rear_right = -(z
-            + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
-                    - c_roll * s_pitch * p.rear_right_point_x))
-        + p.rear_right_free_length + h_rear_right;
-    let t8 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t9 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t10 = p.a2_q2_mass + p.a2_q3_mass;
-    let t11 = p.a2_q2_mass * p.a2_q2_com_x
-        + (p.a2_q3_origin_x * p.a2_q3_mass + c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x);
-    let t12 = -s_a2_q2 * t9 + c_a2_q2 * t11;
-    let t13 = p.a2_q1_mass + t10;
-    let t14 = p.a1_q2_mass + p.a1_q3_mass;
-    let t15 = p.a1_q2_mass * p.a1_q2_com_x
-        + (p.a1_q3_origin_x * p.a1_q3_mass + c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x);
-    let t16 = -s_a1_q2 * t8 + c_a1_q2 * t15;
-    let t17 = p.a1_q1_mass + t14;
-    let t18 = (c_a2_q1 * t12 + p.a2_mount_x * t13) + (c_a1_q1 * t16 + p.a1_mount_x * t17);
-    let t19 = ((p.a2_q1_mass * p.a2_q1_com_z
-                + ((-c_a2_q2 * t9 - s_a2_q2 * t11) + p.a2_q2_origin_z * t10))
-            + p.a2_mount_z * t13)
+    let t12 = p.a2_q3_mass * p.a2_q3_com_x;
+    let t13 = p.front_left_stiffness * (-(z
+                + (s_roll * p.front_left_point_y + p.front_left_point_z * t1
+                        - p.front_left_point_x * t2))
+            + p.front_left_free_length + h_front_left);
+    let t14 = p.front_right_stiffness * (-(z
+                + (s_roll * p.front_right_point_y + p.front_right_point_z * t1
+                        - p.front_right_point_x * t2))
+            + p.front_right_free_length + h_front_right);
+    let t15 = p.rear_left_stiffness * (-(z
+                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t1
+                        - p.rear_left_point_x * t2))
+            + p.rear_left_free_length + h_rear_left);
+    let t16 = p.rear_right_stiffness * (-(z
+                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t1
+                        - p.rear_right_point_x * t2))
+            + p.rear_right_free_length + h_rear_right);
+    let t17 = s_a1_q3 * t8;
+    let t18 = s_a2_q3 * t12;
+    let t19 = p.a2_q2_mass + p.a2_q3_mass;
+    let t20 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + c_a2_q3 * t12);
+    let t21 = -s_a2_q2 * t18 + c_a2_q2 * t20;
+    let t22 = p.a2_q1_mass + t19;
+    let t23 = p.a1_q2_mass + p.a1_q3_mass;
+    let t24 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + c_a1_q3 * t8);
+    let t25 = -s_a1_q2 * t17 + c_a1_q2 * t24;
+    let t26 = p.a1_q1_mass + t23;
+    let t27 = (c_a2_q1 * t21 + p.a2_mount_x * t22) + (c_a1_q1 * t25 + p.a1_mount_x * t26);
+    let t28 = ((p.a2_q1_mass * p.a2_q1_com_z
+                + ((-c_a2_q2 * t18 - s_a2_q2 * t20) + p.a2_q2_origin_z * t19))
+            + p.a2_mount_z * t22)
         + ((p.a1_q1_mass * p.a1_q1_com_z
-                    + ((-c_a1_q2 * t8 - s_a1_q2 * t15) + p.a1_q2_origin_z * t14))
-                + p.a1_mount_z * t17);
+                    + ((-c_a1_q2 * t17 - s_a1_q2 * t24) + p.a1_q2_origin_z * t23))
+                + p.a1_mount_z * t26);
     *g = [0.0; DOF];
-    g[2] = -p.gravity_z * ((p.platform_mass + t13) + t17)
-        + (-p.rear_right_stiffness * deflection_rear_right
-                - p.rear_left_stiffness * deflection_rear_left
-                - p.front_right_stiffness * deflection_front_right
-                - p.front_left_stiffness * deflection_front_left);
-    g[4] = -(p.gravity_z * c_roll * ((s_a2_q1 * t12 + p.a2_mount_y * t13)
-                + (s_a1_q1 * t16 + p.a1_mount_y * t17))
-            - p.gravity_z * s_roll * (c_pitch * t19 - s_pitch * t18))
-        + (c_roll * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-                    - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-                    - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
-                    - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-                - s_roll * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-                        + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-                        + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
-                        + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
-                        - c_pitch * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
-                        - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-                        - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
-                        - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left));
-    g[5] = -(-t1 * t18 - t0 * t19)
-        + (c_pitch * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-                    + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-                    + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
-                    + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left)
-                - s_pitch * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
-                        - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-                        - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
-                        - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left));
-    g[6] = -(t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t16;
-    g[7] = -(-t4 * t15 - t3 * t8);
-    g[8] = (t3 * s_a1_q3 + t4 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x;
-    g[9] = -(t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t12;
-    g[10] = -(-t7 * t11 - t6 * t9);
-    g[11] = (t6 * s_a2_q3 + t7 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x;
+    g[2] = -p.gravity_z * ((p.platform_mass + t22) + t26) + (-t16 - t15 - t14 - t13);
+    g[4] = -(p.gravity_z * c_roll * ((s_a2_q1 * t21 + p.a2_mount_y * t22)
+                + (s_a1_q1 * t25 + p.a1_mount_y * t26))
+            - (c_pitch * t28 - s_pitch * t27) * t0)
+        + (c_roll * (-p.rear_right_point_y * t16 - p.rear_left_point_y * t15
+                    - p.front_right_point_y * t14 - p.front_left_point_y * t13)
+                - s_roll * (s_pitch * p.rear_right_point_x * t16
+                        + s_pitch * p.rear_left_point_x * t15
+                        + s_pitch * p.front_right_point_x * t14
+                        + s_pitch * p.front_left_point_x * t13
+                        - c_pitch * p.rear_right_point_z * t16 - c_pitch * p.rear_left_point_z * t15
+                        - c_pitch * p.front_right_point_z * t14
+                        - c_pitch * p.front_left_point_z * t13));
+    g[5] = -(-t4 * t27 - t3 * t28)
+        + (c_pitch * (c_roll * p.rear_right_point_x * t16 + c_roll * p.rear_left_point_x * t15
+                    + c_roll * p.front_right_point_x * t14 + c_roll * p.front_left_point_x * t13)
+                - s_pitch * (-c_roll * p.rear_right_point_z * t16
+                        - c_roll * p.rear_left_point_z * t15 - c_roll * p.front_right_point_z * t14
+                        - c_roll * p.front_left_point_z * t13));
+    g[6] = -(t3 * s_a1_q1 + c_a1_q1 * t0) * t25;
+    g[7] = -(-t7 * t24 - t6 * t17);
+    g[8] = (t6 * s_a1_q3 + t7 * c_a1_q3) * t8;
+    g[9] = -(t3 * s_a2_q1 + c_a2_q1 * t0) * t21;
+    g[10] = -(-t11 * t20 - t10 * t18);
+    g[11] = (t10 * s_a2_q3 + t11 * c_a2_q3) * t12;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
@@ -1221,68 +1236,69 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let t0 = x_dot * c_yaw + y_dot * s_yaw;
     let t1 = y_dot * c_yaw - x_dot * s_yaw;
     let (s_roll, c_roll) = sincos(roll);
+    let t2 = yaw_dot * c_roll;
     let v_platform_y = t1 * c_roll + z_dot * s_roll;
-    let t2 = z_dot * c_roll - t1 * s_roll;
+    let t3 = z_dot * c_roll - t1 * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
+    let w_platform_x = roll_dot * c_pitch - s_pitch * t2;
+    let w_platform_z = roll_dot * s_pitch + c_pitch * t2;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let v_platform_x = t0 * c_pitch - t2 * s_pitch;
-    let v_platform_z = t0 * s_pitch + t2 * c_pitch;
-    let t3 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
-    let t4 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
+    let v_platform_x = t0 * c_pitch - t3 * s_pitch;
+    let v_platform_z = t0 * s_pitch + t3 * c_pitch;
+    let t4 = v_platform_x + (w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y);
+    let t5 = v_platform_y + (w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z);
     let v_a1_q1_z = v_platform_z + (w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let v_a1_q1_x = t3 * c_a1_q1 + t4 * s_a1_q1;
-    let v_a1_q1_y = t4 * c_a1_q1 - t3 * s_a1_q1;
+    let v_a1_q1_x = t4 * c_a1_q1 + t5 * s_a1_q1;
+    let v_a1_q1_y = t5 * c_a1_q1 - t4 * s_a1_q1;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t5 = v_a1_q1_x + w_a1_q1_y * p.a1_q2_origin_z;
+    let t6 = v_a1_q1_x + w_a1_q1_y * p.a1_q2_origin_z;
     let v_a1_q2_y = v_a1_q1_y - w_a1_q1_x * p.a1_q2_origin_z;
-    let v_a1_q2_x = c_a1_q2 * t5 - v_a1_q1_z * s_a1_q2;
-    let v_a1_q2_z = s_a1_q2 * t5 + v_a1_q1_z * c_a1_q2;
+    let v_a1_q2_x = c_a1_q2 * t6 - v_a1_q1_z * s_a1_q2;
+    let v_a1_q2_z = s_a1_q2 * t6 + v_a1_q1_z * c_a1_q2;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let w_a1_q3_z = (w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2) * s_a1_q3 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t6 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
-    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t6;
-    let t7 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
-    let t8 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
+    let t7 = v_a1_q2_z - w_a1_q2_y * p.a1_q3_origin_x;
+    let v_a1_q3_x = v_a1_q2_x * c_a1_q3 - s_a1_q3 * t7;
+    let t8 = v_platform_x + (w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y);
+    let t9 = v_platform_y + (w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z);
     let v_a2_q1_z = v_platform_z + (w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let v_a2_q1_x = t7 * c_a2_q1 + t8 * s_a2_q1;
-    let v_a2_q1_y = t8 * c_a2_q1 - t7 * s_a2_q1;
+    let v_a2_q1_x = t8 * c_a2_q1 + t9 * s_a2_q1;
+    let v_a2_q1_y = t9 * c_a2_q1 - t8 * s_a2_q1;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t9 = v_a2_q1_x + w_a2_q1_y * p.a2_q2_origin_z;
+    let t10 = v_a2_q1_x + w_a2_q1_y * p.a2_q2_origin_z;
     let v_a2_q2_y = v_a2_q1_y - w_a2_q1_x * p.a2_q2_origin_z;
-    let v_a2_q2_x = c_a2_q2 * t9 - v_a2_q1_z * s_a2_q2;
-    let v_a2_q2_z = s_a2_q2 * t9 + v_a2_q1_z * c_a2_q2;
+    let v_a2_q2_x = c_a2_q2 * t10 - v_a2_q1_z * s_a2_q2;
+    let v_a2_q2_z = s_a2_q2 * t10 + v_a2_q1_z * c_a2_q2;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let w_a2_q3_z = (w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2) * s_a2_q3 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t10 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
-    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t10;
-    let t11 = v_a1_q1_x + w_a1_q1_y * p.a1_q1_com_z;
-    let t12 = v_a1_q1_y - w_a1_q1_x * p.a1_q1_com_z;
-    let t13 = v_a1_q2_y + w_a1_q2_z * p.a1_q2_com_x;
-    let t14 = v_a1_q2_z - w_a1_q2_y * p.a1_q2_com_x;
-    let t15 = (v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q3_z * p.a1_q3_com_x;
-    let t16 = (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t6) - w_a1_q3_y * p.a1_q3_com_x;
-    let t17 = v_a2_q1_x + w_a2_q1_y * p.a2_q1_com_z;
-    let t18 = v_a2_q1_y - w_a2_q1_x * p.a2_q1_com_z;
-    let t19 = v_a2_q2_y + w_a2_q2_z * p.a2_q2_com_x;
-    let t20 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
-    let t21 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
-    let t22 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t10) - w_a2_q3_y * p.a2_q3_com_x;
+    let t11 = v_a2_q2_z - w_a2_q2_y * p.a2_q3_origin_x;
+    let v_a2_q3_x = v_a2_q2_x * c_a2_q3 - s_a2_q3 * t11;
+    let t12 = v_a1_q1_x + w_a1_q1_y * p.a1_q1_com_z;
+    let t13 = v_a1_q1_y - w_a1_q1_x * p.a1_q1_com_z;
+    let t14 = v_a1_q2_y + w_a1_q2_z * p.a1_q2_com_x;
+    let t15 = v_a1_q2_z - w_a1_q2_y * p.a1_q2_com_x;
+    let t16 = (v_a1_q2_y + w_a1_q2_z * p.a1_q3_origin_x) + w_a1_q3_z * p.a1_q3_com_x;
+    let t17 = (v_a1_q2_x * s_a1_q3 + c_a1_q3 * t7) - w_a1_q3_y * p.a1_q3_com_x;
+    let t18 = v_a2_q1_x + w_a2_q1_y * p.a2_q1_com_z;
+    let t19 = v_a2_q1_y - w_a2_q1_x * p.a2_q1_com_z;
+    let t20 = v_a2_q2_y + w_a2_q2_z * p.a2_q2_com_x;
+    let t21 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
+    let t22 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
+    let t23 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t11) - w_a2_q3_y * p.a2_q3_com_x;
     0.5 * (w_platform_x * w_platform_x * p.platform_inertia_xx
             + w_platform_y * w_platform_y * p.platform_inertia_yy
             + w_platform_z * w_platform_z * p.platform_inertia_zz)
@@ -1300,12 +1316,12 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
                 + w_a2_q3_z * w_a2_q3_z * p.a2_q3_inertia_zz)
         + 0.5 * p.platform_mass * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
                 + v_platform_z * v_platform_z)
-        + 0.5 * p.a1_q1_mass * (t11 * t11 + t12 * t12 + v_a1_q1_z * v_a1_q1_z)
-        + 0.5 * p.a1_q2_mass * (v_a1_q2_x * v_a1_q2_x + t13 * t13 + t14 * t14)
-        + 0.5 * p.a1_q3_mass * (v_a1_q3_x * v_a1_q3_x + t15 * t15 + t16 * t16)
-        + 0.5 * p.a2_q1_mass * (t17 * t17 + t18 * t18 + v_a2_q1_z * v_a2_q1_z)
-        + 0.5 * p.a2_q2_mass * (v_a2_q2_x * v_a2_q2_x + t19 * t19 + t20 * t20)
-        + 0.5 * p.a2_q3_mass * (v_a2_q3_x * v_a2_q3_x + t21 * t21 + t22 * t22)
+        + 0.5 * p.a1_q1_mass * (t12 * t12 + t13 * t13 + v_a1_q1_z * v_a1_q1_z)
+        + 0.5 * p.a1_q2_mass * (v_a1_q2_x * v_a1_q2_x + t14 * t14 + t15 * t15)
+        + 0.5 * p.a1_q3_mass * (v_a1_q3_x * v_a1_q3_x + t16 * t16 + t17 * t17)
+        + 0.5 * p.a2_q1_mass * (t18 * t18 + t19 * t19 + v_a2_q1_z * v_a2_q1_z)
+        + 0.5 * p.a2_q2_mass * (v_a2_q2_x * v_a2_q2_x + t20 * t20 + t21 * t21)
+        + 0.5 * p.a2_q3_mass * (v_a2_q3_x * v_a2_q3_x + t22 * t22 + t23 * t23)
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -1325,52 +1341,55 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
     let h_rear_left = road[2];
     let h_rear_right = road[3];
     let t0 = p.gravity_z * z;
+    let t1 = t0;
     let (s_roll, c_roll) = sincos(roll);
+    let t2 = p.gravity_z * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t1 = p.gravity_z * c_roll * s_pitch;
-    let t2 = p.gravity_z * c_roll * c_pitch;
-    let t3 = t0 + (p.gravity_z * s_roll * p.a1_mount_y + t2 * p.a1_mount_z - t1 * p.a1_mount_x);
+    let t3 = c_roll * c_pitch;
+    let t4 = c_roll * s_pitch;
+    let t5 = p.gravity_z * t4;
+    let t6 = p.gravity_z * t3;
+    let t7 = t1 + (p.a1_mount_y * t2 + t6 * p.a1_mount_z - t5 * p.a1_mount_x);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t4 = p.gravity_z * s_roll * s_a1_q1 - t1 * c_a1_q1;
+    let t8 = s_a1_q1 * t2 - t5 * c_a1_q1;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t5 = t4 * c_a1_q2 - t2 * s_a1_q2;
-    let t6 = t3 + t2 * p.a1_q2_origin_z;
+    let t9 = t8 * c_a1_q2 - t6 * s_a1_q2;
+    let t10 = t7 + t6 * p.a1_q2_origin_z;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t7 = t0 + (p.gravity_z * s_roll * p.a2_mount_y + t2 * p.a2_mount_z - t1 * p.a2_mount_x);
+    let t11 = t1 + (p.a2_mount_y * t2 + t6 * p.a2_mount_z - t5 * p.a2_mount_x);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t8 = p.gravity_z * s_roll * s_a2_q1 - t1 * c_a2_q1;
+    let t12 = s_a2_q1 * t2 - t5 * c_a2_q1;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t9 = t8 * c_a2_q2 - t2 * s_a2_q2;
-    let t10 = t7 + t2 * p.a2_q2_origin_z;
+    let t13 = t12 * c_a2_q2 - t6 * s_a2_q2;
+    let t14 = t11 + t6 * p.a2_q2_origin_z;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let deflection_front_left = -(z
-            + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
-                    - c_roll * s_pitch * p.front_left_point_x))
+            + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
+                    - p.front_left_point_x * t4))
         + p.front_left_free_length + h_front_left;
     let deflection_front_right = -(z
-            + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
-                    - c_roll * s_pitch * p.front_right_point_x))
+            + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
+                    - p.front_right_point_x * t4))
         + p.front_right_free_length + h_front_right;
     let deflection_rear_left = -(z
-            + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
-                    - c_roll * s_pitch * p.rear_left_point_x))
+            + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3 - p.rear_left_point_x * t4))
         + p.rear_left_free_length + h_rear_left;
     let deflection_rear_right = -(z
-            + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
-                    - c_roll * s_pitch * p.rear_right_point_x))
+            + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
+                    - p.rear_right_point_x * t4))
         + p.rear_right_free_length + h_rear_right;
     (0.5 * p.front_left_stiffness * deflection_front_left * deflection_front_left
             + 0.5 * p.front_right_stiffness * deflection_front_right * deflection_front_right
             + 0.5 * p.rear_left_stiffness * deflection_rear_left * deflection_rear_left
             + 0.5 * p.rear_right_stiffness * deflection_rear_right * deflection_rear_right)
-        + (-p.gravity_z * z * p.platform_mass - p.a1_q1_mass * (t3 + t2 * p.a1_q1_com_z)
-                - p.a1_q2_mass * (t6 + t5 * p.a1_q2_com_x)
-                - p.a1_q3_mass * ((t6 + t5 * p.a1_q3_origin_x)
-                        + (t5 * c_a1_q3 - (t4 * s_a1_q2 + t2 * c_a1_q2) * s_a1_q3) * p.a1_q3_com_x)
-                - p.a2_q1_mass * (t7 + t2 * p.a2_q1_com_z)
-                - p.a2_q2_mass * (t10 + t9 * p.a2_q2_com_x)
-                - p.a2_q3_mass * ((t10 + t9 * p.a2_q3_origin_x)
-                        + (t9 * c_a2_q3 - (t8 * s_a2_q2 + t2 * c_a2_q2) * s_a2_q3) * p.a2_q3_com_x))
+        + (-p.platform_mass * t0 - p.a1_q1_mass * (t7 + t6 * p.a1_q1_com_z)
+                - p.a1_q2_mass * (t10 + t9 * p.a1_q2_com_x)
+                - p.a1_q3_mass * ((t10 + t9 * p.a1_q3_origin_x)
+                        + (t9 * c_a1_q3 - (t8 * s_a1_q2 + t6 * c_a1_q2) * s_a1_q3) * p.a1_q3_com_x)
+                - p.a2_q1_mass * (t11 + t6 * p.a2_q1_com_z)
+                - p.a2_q2_mass * (t14 + t13 * p.a2_q2_com_x)
+                - p.a2_q3_mass * ((t14 + t13 * p.a2_q3_origin_x)
+                        + (t13 * c_a2_q3 - (t12 * s_a2_q2 + t6 * c_a2_q2) * s_a2_q3) * p.a2_q3_com_x))
 }
 
 /// Rayleigh dissipation function `D(q, qd)` of the suspension dampers (paper eqs 17-20); the dampers dissipate power `2 D`.
@@ -1386,35 +1405,36 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
     let hd_rear_left = road_rate[2];
     let hd_rear_right = road_rate[3];
     let (s_roll, c_roll) = sincos(roll);
+    let t0 = roll_dot * c_roll;
+    let t1 = roll_dot * s_roll;
+    let t2 = c_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
     let deflection_rate_front_left = hd_front_left
         - (z_dot
-                + (roll_dot * c_roll * p.front_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
+                + (p.front_left_point_y * t0
+                        + (-c_pitch * p.front_left_point_z * t1
+                                - s_pitch * p.front_left_point_z * t2)
+                        - (c_pitch * p.front_left_point_x * t2
+                                - s_pitch * p.front_left_point_x * t1)));
     let deflection_rate_front_right = hd_front_right
         - (z_dot
-                + (roll_dot * c_roll * p.front_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
+                + (p.front_right_point_y * t0
+                        + (-c_pitch * p.front_right_point_z * t1
+                                - s_pitch * p.front_right_point_z * t2)
+                        - (c_pitch * p.front_right_point_x * t2
+                                - s_pitch * p.front_right_point_x * t1)));
     let deflection_rate_rear_left = hd_rear_left
         - (z_dot
-                + (roll_dot * c_roll * p.rear_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
+                + (p.rear_left_point_y * t0
+                        + (-c_pitch * p.rear_left_point_z * t1 - s_pitch * p.rear_left_point_z * t2)
+                        - (c_pitch * p.rear_left_point_x * t2 - s_pitch * p.rear_left_point_x * t1)));
     let deflection_rate_rear_right = hd_rear_right
         - (z_dot
-                + (roll_dot * c_roll * p.rear_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
+                + (p.rear_right_point_y * t0
+                        + (-c_pitch * p.rear_right_point_z * t1
+                                - s_pitch * p.rear_right_point_z * t2)
+                        - (c_pitch * p.rear_right_point_x * t2
+                                - s_pitch * p.rear_right_point_x * t1)));
     0.5 * p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
         + 0.5 * p.front_right_damping * deflection_rate_front_right * deflection_rate_front_right
         + 0.5 * p.rear_left_damping * deflection_rate_rear_left * deflection_rate_rear_left
@@ -1464,502 +1484,536 @@ pub fn dynamics_terms(
     let hd_rear_right = road_rate[3];
     let (s_yaw, c_yaw) = sincos(yaw);
     let (s_roll, c_roll) = sincos(roll);
+    let t0 = roll_dot * c_roll;
+    let t1 = roll_dot * s_roll;
+    let t2 = p.gravity_z * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
+    let t3 = c_roll * c_pitch;
+    let t4 = s_roll * c_pitch;
+    let t5 = c_roll * s_pitch;
+    let t6 = s_roll * s_pitch;
+    let w_platform_x = roll_dot * c_pitch - yaw_dot * t5;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
+    let t7 = w_platform_x * w_platform_z;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t0 = p.gravity_z * c_roll * s_pitch;
-    let t1 = p.gravity_z * c_roll * c_pitch;
-    let t2 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t3 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t4 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t8 = w_platform_x * w_platform_y;
+    let t9 = w_platform_z * w_platform_y;
+    let t10 = p.gravity_z * t5;
+    let t11 = p.gravity_z * t3;
+    let t12 = s_pitch * p.front_left_point_x;
+    let t13 = c_pitch * p.front_left_point_z;
+    let t14 = s_pitch * p.front_right_point_x;
+    let t15 = c_pitch * p.front_right_point_z;
+    let t16 = s_pitch * p.rear_left_point_x;
+    let t17 = c_pitch * p.rear_left_point_z;
+    let t18 = s_pitch * p.rear_right_point_x;
+    let t19 = c_pitch * p.rear_right_point_z;
+    let t20 = p.a1_mount_z * p.a1_mount_z;
+    let t21 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t22 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t23 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+    let t24 = c_a1_q1 * c_a1_q1;
+    let t25 = c_a1_q1 * s_a1_q1;
+    let t26 = s_a1_q1 * s_a1_q1;
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let t27 = w_a1_q1_x * w_a1_q1_x;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let t28 = w_a1_q1_x * w_a1_q1_y;
+    let t29 = w_a1_q1_y * w_a1_q1_y;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t5 = p.gravity_z * s_roll * s_a1_q1 - t0 * c_a1_q1;
+    let t30 = w_a1_q1_x * w_a1_q1_z;
+    let t31 = w_a1_q1_y * w_a1_q1_z;
+    let t32 = s_a1_q1 * t2 - t10 * c_a1_q1;
+    let t33 = p.a1_q1_mass * p.a1_q1_com_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let t34 = w_a1_q2_x * w_a1_q2_z;
+    let t35 = w_a1_q2_z * w_a1_q2_z;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t6 = t5 * c_a1_q2 - t1 * s_a1_q2;
-    let t7 = t5 * s_a1_q2 + t1 * c_a1_q2;
+    let t36 = w_a1_q2_x * w_a1_q2_y;
+    let t37 = w_a1_q2_z * w_a1_q2_y;
+    let t38 = w_a1_q2_y * w_a1_q2_y;
+    let t39 = t32 * c_a1_q2 - t11 * s_a1_q2;
+    let t40 = t32 * s_a1_q2 + t11 * c_a1_q2;
+    let t41 = p.a1_q2_mass * p.a1_q2_com_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let t42 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t8 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t9 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t10 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t43 = w_a1_q3_x * w_a1_q3_y;
+    let t44 = w_a1_q3_z * w_a1_q3_y;
+    let t45 = p.a1_q3_origin_x * p.a1_q3_mass;
+    let t46 = c_a1_q3 * p.a1_q3_mass;
+    let t47 = s_a1_q3 * p.a1_q3_mass;
+    let t48 = p.a1_q3_mass * p.a1_q3_com_x;
+    let t49 = p.a2_mount_z * p.a2_mount_z;
+    let t50 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t51 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t52 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+    let t53 = c_a2_q1 * c_a2_q1;
+    let t54 = c_a2_q1 * s_a2_q1;
+    let t55 = s_a2_q1 * s_a2_q1;
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let t56 = w_a2_q1_x * w_a2_q1_x;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let t57 = w_a2_q1_x * w_a2_q1_y;
+    let t58 = w_a2_q1_y * w_a2_q1_y;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t11 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
+    let t59 = w_a2_q1_x * w_a2_q1_z;
+    let t60 = w_a2_q1_y * w_a2_q1_z;
+    let t61 = s_a2_q1 * t2 - t10 * c_a2_q1;
+    let t62 = p.a2_q1_mass * p.a2_q1_com_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let t63 = w_a2_q2_x * w_a2_q2_z;
+    let t64 = w_a2_q2_z * w_a2_q2_z;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t12 = t11 * c_a2_q2 - t1 * s_a2_q2;
-    let t13 = t11 * s_a2_q2 + t1 * c_a2_q2;
+    let t65 = w_a2_q2_x * w_a2_q2_y;
+    let t66 = w_a2_q2_z * w_a2_q2_y;
+    let t67 = w_a2_q2_y * w_a2_q2_y;
+    let t68 = t61 * c_a2_q2 - t11 * s_a2_q2;
+    let t69 = t61 * s_a2_q2 + t11 * c_a2_q2;
+    let t70 = p.a2_q2_mass * p.a2_q2_com_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let t71 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let deflection_front_left = -(z
-            + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
-                    - c_roll * s_pitch * p.front_left_point_x))
-        + p.front_left_free_length + h_front_left;
-    let deflection_rate_front_left = hd_front_left
-        - (z_dot
-                + (roll_dot * c_roll * p.front_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
-    let deflection_front_right = -(z
-            + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
-                    - c_roll * s_pitch * p.front_right_point_x))
-        + p.front_right_free_length + h_front_right;
-    let deflection_rate_front_right = hd_front_right
-        - (z_dot
-                + (roll_dot * c_roll * p.front_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
-    let deflection_rear_left = -(z
-            + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
-                    - c_roll * s_pitch * p.rear_left_point_x))
-        + p.rear_left_free_length + h_rear_left;
-    let deflection_rate_rear_left = hd_rear_left
-        - (z_dot
-                + (roll_dot * c_roll * p.rear_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
-    let deflection_rear_right = -(z
-            + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
-                    - c_roll * s_pitch * p.rear_right_point_x))
-        + p.rear_right_free_length + h_rear_right;
-    let deflection_rate_rear_right = hd_rear_right
-        - (z_dot
-                + (roll_dot * c_roll * p.rear_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t14 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t15 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t16 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t17 = s_a1_q2 * t16;
-    let t18 = -c_a1_q2 * t15 + t17;
-    let t19 = c_a1_q2 * t16;
-    let t20 = -s_a1_q2 * t15 - t19;
-    let t21 = s_pitch * t18 + c_pitch * c_a1_q1 * t20;
-    let t22 = c_pitch * t18 - s_pitch * c_a1_q1 * t20;
-    let t23 = c_roll * s_a1_q1 * t20 - s_roll * t22;
-    let t24 = p.a1_mount_x * s_a1_q1 * t20 - p.a1_mount_y * c_a1_q1 * t20;
-    let t25 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t26 = p.a1_q3_inertia_yy + t25;
-    let t27 = p.a1_q3_origin_x * t15;
-    let t28 = t26 + t27;
-    let t29 = p.a1_q2_origin_z * t20 + t28;
-    let t30 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t31 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t32 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t33 = s_a2_q2 * t32;
-    let t34 = -c_a2_q2 * t31 + t33;
-    let t35 = c_a2_q2 * t32;
-    let t36 = -s_a2_q2 * t31 - t35;
-    let t37 = s_pitch * t34 + c_pitch * c_a2_q1 * t36;
-    let t38 = c_pitch * t34 - s_pitch * c_a2_q1 * t36;
-    let t39 = c_roll * s_a2_q1 * t36 - s_roll * t38;
-    let t40 = p.a2_mount_x * s_a2_q1 * t36 - p.a2_mount_y * c_a2_q1 * t36;
-    let t41 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t42 = p.a2_q3_inertia_yy + t41;
-    let t43 = p.a2_q3_origin_x * t31;
-    let t44 = t42 + t43;
-    let t45 = p.a2_q2_origin_z * t36 + t44;
-    let t46 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t47 = p.a1_q3_inertia_zz + t25;
-    let t48 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t49 = p.a2_q3_inertia_zz + t41;
-    let t50 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t51 = c_a2_q3 * s_a2_q3 * t49 + p.a2_q3_origin_x * t32;
-    let t52 = 2.0 * t43;
-    let t53 = (p.a2_q2_inertia_yy + t30) + (t42 + t52 + t50);
-    let t54 = (p.a2_q2_inertia_zz + t30) + (t52 + c_a2_q3 * c_a2_q3 * t49 + t50);
-    let t55 = p.a2_q2_mass + p.a2_q3_mass;
-    let t56 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t31);
-    let t57 = c_a2_q2 * t56;
-    let t58 = -t33 + t57;
-    let t59 = -t35 - s_a2_q2 * t56;
-    let t60 = s_a2_q2 * t51;
-    let t61 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t49 + t60;
-    let t62 = c_a2_q2 * t51;
-    let t63 = t62 + s_a2_q2 * t54;
-    let t64 = c_a2_q2 * (-t60 + c_a2_q2 * t54)
-        - s_a2_q2 * (t62 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t49);
-    let t65 = p.a2_q2_origin_z * t59;
-    let t66 = p.a2_q2_origin_z * p.a2_q2_origin_z * t55;
-    let t67 = 2.0 * t65;
-    let t68 = (c_a2_q2 * t63 - s_a2_q2 * t61) - p.a2_q2_origin_z * t58;
-    let t69 = (p.a2_q1_inertia_xx + t48) + ((c_a2_q2 * t61 + s_a2_q2 * t63) + t67 + t66);
-    let t70 = (p.a2_q1_inertia_yy + t48) + (t53 + t67 + t66);
-    let t71 = p.a2_q1_mass + t55;
-    let t72 = p.a2_q1_mass * p.a2_q1_com_z + (t59 + p.a2_q2_origin_z * t55);
-    let t73 = c_a2_q1 * t68;
-    let t74 = s_a2_q1 * t68;
-    let t75 = p.a2_mount_x * c_a2_q1 * t58;
-    let t76 = p.a2_mount_y * s_a2_q1 * t58;
-    let t77 = p.a2_mount_z * t72;
-    let t78 = t71 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
-            + p.a2_mount_z * p.a2_mount_z);
-    let t79 = 2.0 * (t75 + t76 + t77);
-    let t80 = p.a2_mount_z * c_a2_q1 * t58;
-    let t81 = p.a2_mount_z * s_a2_q1 * t58;
-    let t82 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t83 = c_a1_q3 * s_a1_q3 * t47 + p.a1_q3_origin_x * t16;
-    let t84 = 2.0 * t27;
-    let t85 = (p.a1_q2_inertia_yy + t14) + (t26 + t84 + t82);
-    let t86 = (p.a1_q2_inertia_zz + t14) + (t84 + c_a1_q3 * c_a1_q3 * t47 + t82);
-    let t87 = p.a1_q2_mass + p.a1_q3_mass;
-    let t88 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t15);
-    let t89 = c_a1_q2 * t88;
-    let t90 = -t17 + t89;
-    let t91 = -t19 - s_a1_q2 * t88;
-    let t92 = s_a1_q2 * t83;
-    let t93 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t47 + t92;
-    let t94 = c_a1_q2 * t83;
-    let t95 = t94 + s_a1_q2 * t86;
-    let t96 = c_a1_q2 * (-t92 + c_a1_q2 * t86)
-        - s_a1_q2 * (t94 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t47);
-    let t97 = p.a1_q2_origin_z * t91;
-    let t98 = p.a1_q2_origin_z * p.a1_q2_origin_z * t87;
-    let t99 = 2.0 * t97;
-    let t100 = (c_a1_q2 * t95 - s_a1_q2 * t93) - p.a1_q2_origin_z * t90;
-    let t101 = (p.a1_q1_inertia_xx + t46) + ((c_a1_q2 * t93 + s_a1_q2 * t95) + t99 + t98);
-    let t102 = (p.a1_q1_inertia_yy + t46) + (t85 + t99 + t98);
-    let t103 = p.a1_q1_mass + t87;
-    let t104 = p.a1_q1_mass * p.a1_q1_com_z + (t91 + p.a1_q2_origin_z * t87);
-    let t105 = c_a1_q1 * t100;
-    let t106 = s_a1_q1 * t100;
-    let t107 = p.a1_mount_x * c_a1_q1 * t90;
-    let t108 = p.a1_mount_y * s_a1_q1 * t90;
-    let t109 = p.a1_mount_z * t104;
-    let t110 = t103 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
-            + p.a1_mount_z * p.a1_mount_z);
-    let t111 = 2.0 * (t107 + t108 + t109);
-    let t112 = p.a1_mount_z * c_a1_q1 * t90;
-    let t113 = p.a1_mount_z * s_a1_q1 * t90;
-    let t114 = (p.platform_inertia_xx
-            + ((c_a2_q1 * c_a2_q1 * t69 + s_a2_q1 * s_a2_q1 * t70) - 2.0 * t75 + t79
-                    - p.a2_mount_x * p.a2_mount_x * t71 + t78))
-        + ((c_a1_q1 * c_a1_q1 * t101 + s_a1_q1 * s_a1_q1 * t102) - 2.0 * t107 + t111
-                - p.a1_mount_x * p.a1_mount_x * t103 + t110);
-    let t115 = ((c_a2_q1 * s_a2_q1 * t69 - c_a2_q1 * s_a2_q1 * t70)
-            - p.a2_mount_x * p.a2_mount_y * t71 - p.a2_mount_x * s_a2_q1 * t58
-            - p.a2_mount_y * c_a2_q1 * t58)
-        + ((c_a1_q1 * s_a1_q1 * t101 - c_a1_q1 * s_a1_q1 * t102)
-                - p.a1_mount_x * p.a1_mount_y * t103 - p.a1_mount_x * s_a1_q1 * t90
-                - p.a1_mount_y * c_a1_q1 * t90);
-    let t116 = (t73 - p.a2_mount_x * p.a2_mount_z * t71 - p.a2_mount_x * t72 - t80)
-        + (t105 - p.a1_mount_x * p.a1_mount_z * t103 - p.a1_mount_x * t104 - t112);
-    let t117 = (p.platform_inertia_yy
-            + ((s_a2_q1 * s_a2_q1 * t69 + c_a2_q1 * c_a2_q1 * t70) - 2.0 * t76 + t79 + t78
-                    - p.a2_mount_y * p.a2_mount_y * t71))
-        + ((s_a1_q1 * s_a1_q1 * t101 + c_a1_q1 * c_a1_q1 * t102) - 2.0 * t108 + t111 + t110
-                - p.a1_mount_y * p.a1_mount_y * t103);
-    let t118 = (t74 - p.a2_mount_y * p.a2_mount_z * t71 - p.a2_mount_y * t72 - t81)
-        + (t106 - p.a1_mount_y * p.a1_mount_z * t103 - p.a1_mount_y * t104 - t113);
-    let t119 = (p.platform_inertia_zz
-            + (t64 - 2.0 * t77 + t79 + t78 - p.a2_mount_z * p.a2_mount_z * t71))
-        + (t96 - 2.0 * t109 + t111 + t110 - p.a1_mount_z * p.a1_mount_z * t103);
-    let t120 = (p.platform_mass + t71) + t103;
-    let t121 = (c_a2_q1 * t58 + p.a2_mount_x * t71) + (c_a1_q1 * t90 + p.a1_mount_x * t103);
-    let t122 = (s_a2_q1 * t58 + p.a2_mount_y * t71) + (s_a1_q1 * t90 + p.a1_mount_y * t103);
-    let t123 = (t72 + p.a2_mount_z * t71) + (t104 + p.a1_mount_z * t103);
-    let t124 = c_pitch * t121;
-    let t125 = s_pitch * t123;
-    let t126 = t124 + t125;
-    let t127 = c_pitch * t123 - s_pitch * t121;
-    let t128 = s_pitch * t116;
-    let t129 = c_pitch * t114 + t128;
-    let t130 = c_pitch * t115 + s_pitch * t118;
-    let t131 = c_pitch * t116;
-    let t132 = t131 + s_pitch * t119;
-    let t133 = c_pitch * t118 - s_pitch * t115;
-    let t134 = c_roll * t122 - s_roll * t127;
-    let t135 = c_roll * t133 + s_roll * t117;
-    let t136 = -s_roll * t122 - c_roll * t127;
-    let t137 = -t124 - t125;
-    let t138 = t105 - t112;
-    let t139 = t106 - t113;
-    let t140 = t96 + (t107 + t108);
-    let t141 = c_pitch * s_a1_q1 * t90;
-    let t142 = s_pitch * s_a1_q1 * t90;
-    let t143 = c_roll * c_a1_q1 * t90 - s_roll * t142;
-    let t144 = t17 - t89;
-    let t145 = t85 + t97;
-    let t146 = p.a1_mount_x * s_a1_q1 * t91 - p.a1_mount_y * c_a1_q1 * t91;
-    let t147 = -s_a1_q1 * t145 + (p.a1_mount_y * t144 - p.a1_mount_z * s_a1_q1 * t91);
-    let t148 = c_a1_q1 * t145 + (p.a1_mount_z * c_a1_q1 * t91 - p.a1_mount_x * t144);
-    let t149 = c_pitch * c_a1_q1 * t91 + s_pitch * t144;
-    let t150 = c_pitch * t144 - s_pitch * c_a1_q1 * t91;
-    let t151 = c_roll * s_a1_q1 * t91 - s_roll * t150;
-    let t152 = -s_a1_q1 * t29 + (p.a1_mount_y * t18 - p.a1_mount_z * s_a1_q1 * t20);
-    let t153 = c_a1_q1 * t29 + (p.a1_mount_z * c_a1_q1 * t20 - p.a1_mount_x * t18);
-    let t154 = t73 - t80;
-    let t155 = t74 - t81;
-    let t156 = t64 + (t75 + t76);
-    let t157 = c_pitch * s_a2_q1 * t58;
-    let t158 = s_pitch * s_a2_q1 * t58;
-    let t159 = c_roll * c_a2_q1 * t58 - s_roll * t158;
-    let t160 = t33 - t57;
-    let t161 = t53 + t65;
-    let t162 = p.a2_mount_x * s_a2_q1 * t59 - p.a2_mount_y * c_a2_q1 * t59;
-    let t163 = -s_a2_q1 * t161 + (p.a2_mount_y * t160 - p.a2_mount_z * s_a2_q1 * t59);
-    let t164 = c_a2_q1 * t161 + (p.a2_mount_z * c_a2_q1 * t59 - p.a2_mount_x * t160);
-    let t165 = c_pitch * c_a2_q1 * t59 + s_pitch * t160;
-    let t166 = c_pitch * t160 - s_pitch * c_a2_q1 * t59;
-    let t167 = c_roll * s_a2_q1 * t59 - s_roll * t166;
-    let t168 = -s_a2_q1 * t45 + (p.a2_mount_y * t34 - p.a2_mount_z * s_a2_q1 * t36);
-    let t169 = c_a2_q1 * t45 + (p.a2_mount_z * c_a2_q1 * t36 - p.a2_mount_x * t34);
-    let t170 = yaw_dot * roll_dot * c_roll;
-    let t171 = yaw_dot * roll_dot * s_roll;
-    let t172 = s_pitch * t171 - pitch_dot * w_platform_z;
-    let t173 = -c_pitch * t171 + pitch_dot * w_platform_x;
-    let t174 = (p.a1_mount_z * t170 - p.a1_mount_y * t173)
-        + (w_platform_y * t4 - w_platform_z * t3);
-    let t175 = (p.a1_mount_x * t173 - p.a1_mount_z * t172)
-        + (w_platform_z * t2 - w_platform_x * t4);
-    let t176 = (-p.a1_mount_x * t170 + p.a1_mount_y * t172)
-        + (w_platform_x * t3 - w_platform_y * t2);
-    let t177 = (s_a1_q1 * t170 + c_a1_q1 * t172) + a1_q1_dot * w_a1_q1_y;
-    let t178 = (c_a1_q1 * t170 - s_a1_q1 * t172) - a1_q1_dot * w_a1_q1_x;
-    let t179 = c_a1_q1 * t174 + s_a1_q1 * t175;
-    let t180 = c_a1_q1 * t175 - s_a1_q1 * t174;
-    let t181 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t179 + p.a1_q2_origin_z * t178);
-    let t182 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t180 - p.a1_q2_origin_z * t177);
-    let t183 = t176
-        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
-    let t184 = (s_a1_q2 * t177 + c_a1_q2 * t173) + a1_q2_dot * w_a1_q2_x;
-    let t185 = c_a1_q2 * t181 - s_a1_q2 * t183;
-    let t186 = s_a1_q2 * t181 + c_a1_q2 * t183;
-    let t187 = t185
-        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t188 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t186 - p.a1_q3_origin_x * t178);
-    let t189 = (s_a1_q3 * ((c_a1_q2 * t177 - s_a1_q2 * t173) - a1_q2_dot * w_a1_q2_z)
-            + c_a1_q3 * t184)
+    let t72 = w_a2_q3_x * w_a2_q3_y;
+    let t73 = w_a2_q3_z * w_a2_q3_y;
+    let t74 = p.a2_q3_origin_x * p.a2_q3_mass;
+    let t75 = c_a2_q3 * p.a2_q3_mass;
+    let t76 = s_a2_q3 * p.a2_q3_mass;
+    let t77 = p.a2_q3_mass * p.a2_q3_com_x;
+    let t78 = p.front_left_stiffness * (-(z
+                + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
+                        - p.front_left_point_x * t5))
+            + p.front_left_free_length + h_front_left);
+    let t79 = p.front_left_damping * (hd_front_left
+            - (z_dot
+                    + (p.front_left_point_y * t0
+                            + (-t1 * t13 - pitch_dot * p.front_left_point_z * t5)
+                            - (pitch_dot * p.front_left_point_x * t3 - t1 * t12))));
+    let t80 = p.front_right_stiffness * (-(z
+                + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
+                        - p.front_right_point_x * t5))
+            + p.front_right_free_length + h_front_right);
+    let t81 = p.front_right_damping * (hd_front_right
+            - (z_dot
+                    + (p.front_right_point_y * t0
+                            + (-t1 * t15 - pitch_dot * p.front_right_point_z * t5)
+                            - (pitch_dot * p.front_right_point_x * t3 - t1 * t14))));
+    let t82 = p.rear_left_stiffness * (-(z
+                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
+                        - p.rear_left_point_x * t5))
+            + p.rear_left_free_length + h_rear_left);
+    let t83 = p.rear_left_damping * (hd_rear_left
+            - (z_dot
+                    + (p.rear_left_point_y * t0
+                            + (-t1 * t17 - pitch_dot * p.rear_left_point_z * t5)
+                            - (pitch_dot * p.rear_left_point_x * t3 - t1 * t16))));
+    let t84 = p.rear_right_stiffness * (-(z
+                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
+                        - p.rear_right_point_x * t5))
+            + p.rear_right_free_length + h_rear_right);
+    let t85 = p.rear_right_damping * (hd_rear_right
+            - (z_dot
+                    + (p.rear_right_point_y * t0
+                            + (-t1 * t19 - pitch_dot * p.rear_right_point_z * t5)
+                            - (pitch_dot * p.rear_right_point_x * t3 - t1 * t18))));
+    let t86 = p.a1_q2_com_x * t41;
+    let t87 = c_a1_q3 * t48;
+    let t88 = s_a1_q3 * t48;
+    let t89 = s_a1_q2 * t88;
+    let t90 = -c_a1_q2 * t87 + t89;
+    let t91 = c_a1_q2 * t88;
+    let t92 = -s_a1_q2 * t87 - t91;
+    let t93 = c_a1_q1 * t92;
+    let t94 = s_a1_q1 * t92;
+    let t95 = s_pitch * t90 + c_pitch * t93;
+    let t96 = c_pitch * t90 - s_pitch * t93;
+    let t97 = c_roll * t94 - s_roll * t96;
+    let t98 = p.a1_mount_x * t94 - p.a1_mount_y * t93;
+    let t99 = p.a1_q3_com_x * t48;
+    let t100 = p.a1_q3_inertia_yy + t99;
+    let t101 = p.a1_q3_origin_x * t87;
+    let t102 = t100 + t101;
+    let t103 = p.a1_q2_origin_z * t92 + t102;
+    let t104 = p.a2_q2_com_x * t70;
+    let t105 = c_a2_q3 * t77;
+    let t106 = s_a2_q3 * t77;
+    let t107 = s_a2_q2 * t106;
+    let t108 = -c_a2_q2 * t105 + t107;
+    let t109 = c_a2_q2 * t106;
+    let t110 = -s_a2_q2 * t105 - t109;
+    let t111 = c_a2_q1 * t110;
+    let t112 = s_a2_q1 * t110;
+    let t113 = s_pitch * t108 + c_pitch * t111;
+    let t114 = c_pitch * t108 - s_pitch * t111;
+    let t115 = c_roll * t112 - s_roll * t114;
+    let t116 = p.a2_mount_x * t112 - p.a2_mount_y * t111;
+    let t117 = p.a2_q3_com_x * t77;
+    let t118 = p.a2_q3_inertia_yy + t117;
+    let t119 = p.a2_q3_origin_x * t105;
+    let t120 = t118 + t119;
+    let t121 = p.a2_q2_origin_z * t110 + t120;
+    let t122 = p.a1_q1_com_z * t33;
+    let t123 = p.a1_q3_inertia_zz + t99;
+    let t124 = s_a1_q3 * t123;
+    let t125 = p.a2_q1_com_z * t62;
+    let t126 = p.a2_q3_inertia_zz + t117;
+    let t127 = s_a2_q3 * t126;
+    let t128 = p.a2_q3_origin_x * t74;
+    let t129 = c_a2_q3 * t127 + p.a2_q3_origin_x * t106;
+    let t130 = 2.0 * t119;
+    let t131 = (p.a2_q2_inertia_yy + t104) + (t118 + t130 + t128);
+    let t132 = (p.a2_q2_inertia_zz + t104) + (t130 + c_a2_q3 * c_a2_q3 * t126 + t128);
+    let t133 = p.a2_q2_mass + p.a2_q3_mass;
+    let t134 = p.a2_q2_origin_z * t133;
+    let t135 = t70 + (t74 + t105);
+    let t136 = c_a2_q2 * t135;
+    let t137 = -t107 + t136;
+    let t138 = c_a2_q1 * t137;
+    let t139 = s_a2_q1 * t137;
+    let t140 = -t109 - s_a2_q2 * t135;
+    let t141 = c_a2_q1 * t140;
+    let t142 = s_a2_q1 * t140;
+    let t143 = s_a2_q2 * t129;
+    let t144 = c_a2_q2 * s_a2_q3 * t127 + t143;
+    let t145 = c_a2_q2 * t129;
+    let t146 = t145 + s_a2_q2 * t132;
+    let t147 = c_a2_q2 * (-t143 + c_a2_q2 * t132) - s_a2_q2 * (t145 - s_a2_q2 * s_a2_q3 * t127);
+    let t148 = p.a2_q2_origin_z * t140;
+    let t149 = p.a2_q2_origin_z * t134;
+    let t150 = 2.0 * t148;
+    let t151 = (c_a2_q2 * t146 - s_a2_q2 * t144) - p.a2_q2_origin_z * t137;
+    let t152 = (p.a2_q1_inertia_xx + t125) + ((c_a2_q2 * t144 + s_a2_q2 * t146) + t150 + t149);
+    let t153 = (p.a2_q1_inertia_yy + t125) + (t131 + t150 + t149);
+    let t154 = p.a2_q1_mass + t133;
+    let t155 = p.a2_mount_x * t154;
+    let t156 = p.a2_mount_y * t154;
+    let t157 = t62 + (t140 + t134);
+    let t158 = c_a2_q1 * t151;
+    let t159 = s_a2_q1 * t151;
+    let t160 = p.a2_mount_x * t138;
+    let t161 = p.a2_mount_y * t139;
+    let t162 = p.a2_mount_z * t157;
+    let t163 = t154 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t49);
+    let t164 = 2.0 * (t160 + t161 + t162);
+    let t165 = p.a2_mount_z * t138;
+    let t166 = p.a2_mount_z * t139;
+    let t167 = p.a1_q3_origin_x * t45;
+    let t168 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
+    let t169 = 2.0 * t101;
+    let t170 = (p.a1_q2_inertia_yy + t86) + (t100 + t169 + t167);
+    let t171 = (p.a1_q2_inertia_zz + t86) + (t169 + c_a1_q3 * c_a1_q3 * t123 + t167);
+    let t172 = p.a1_q2_mass + p.a1_q3_mass;
+    let t173 = p.a1_q2_origin_z * t172;
+    let t174 = t41 + (t45 + t87);
+    let t175 = c_a1_q2 * t174;
+    let t176 = -t89 + t175;
+    let t177 = c_a1_q1 * t176;
+    let t178 = s_a1_q1 * t176;
+    let t179 = -t91 - s_a1_q2 * t174;
+    let t180 = c_a1_q1 * t179;
+    let t181 = s_a1_q1 * t179;
+    let t182 = s_a1_q2 * t168;
+    let t183 = c_a1_q2 * s_a1_q3 * t124 + t182;
+    let t184 = c_a1_q2 * t168;
+    let t185 = t184 + s_a1_q2 * t171;
+    let t186 = c_a1_q2 * (-t182 + c_a1_q2 * t171) - s_a1_q2 * (t184 - s_a1_q2 * s_a1_q3 * t124);
+    let t187 = p.a1_q2_origin_z * t179;
+    let t188 = p.a1_q2_origin_z * t173;
+    let t189 = 2.0 * t187;
+    let t190 = (c_a1_q2 * t185 - s_a1_q2 * t183) - p.a1_q2_origin_z * t176;
+    let t191 = (p.a1_q1_inertia_xx + t122) + ((c_a1_q2 * t183 + s_a1_q2 * t185) + t189 + t188);
+    let t192 = (p.a1_q1_inertia_yy + t122) + (t170 + t189 + t188);
+    let t193 = p.a1_q1_mass + t172;
+    let t194 = p.a1_mount_x * t193;
+    let t195 = p.a1_mount_y * t193;
+    let t196 = t33 + (t179 + t173);
+    let t197 = c_a1_q1 * t190;
+    let t198 = s_a1_q1 * t190;
+    let t199 = p.a1_mount_x * t177;
+    let t200 = p.a1_mount_y * t178;
+    let t201 = p.a1_mount_z * t196;
+    let t202 = t193 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t20);
+    let t203 = 2.0 * (t199 + t200 + t201);
+    let t204 = p.a1_mount_z * t177;
+    let t205 = p.a1_mount_z * t178;
+    let t206 = (p.platform_inertia_xx
+            + ((t152 * t53 + t153 * t55) - 2.0 * t160 + t164 - p.a2_mount_x * t155 + t163))
+        + ((t191 * t24 + t192 * t26) - 2.0 * t199 + t203 - p.a1_mount_x * t194 + t202);
+    let t207 = ((t152 * t54 - t153 * t54) - p.a2_mount_y * t155 - p.a2_mount_x * t139
+            - p.a2_mount_y * t138)
+        + ((t191 * t25 - t192 * t25) - p.a1_mount_y * t194 - p.a1_mount_x * t178
+                - p.a1_mount_y * t177);
+    let t208 = (t158 - p.a2_mount_z * t155 - p.a2_mount_x * t157 - t165)
+        + (t197 - p.a1_mount_z * t194 - p.a1_mount_x * t196 - t204);
+    let t209 = (p.platform_inertia_yy
+            + ((t152 * t55 + t153 * t53) - 2.0 * t161 + t164 + t163 - p.a2_mount_y * t156))
+        + ((t191 * t26 + t192 * t24) - 2.0 * t200 + t203 + t202 - p.a1_mount_y * t195);
+    let t210 = (t159 - p.a2_mount_z * t156 - p.a2_mount_y * t157 - t166)
+        + (t198 - p.a1_mount_z * t195 - p.a1_mount_y * t196 - t205);
+    let t211 = (p.platform_inertia_zz + (t147 - 2.0 * t162 + t164 + t163 - t154 * t49))
+        + (t186 - 2.0 * t201 + t203 + t202 - t193 * t20);
+    let t212 = (p.platform_mass + t154) + t193;
+    let t213 = (t138 + t155) + (t177 + t194);
+    let t214 = (t139 + t156) + (t178 + t195);
+    let t215 = c_roll * t214;
+    let t216 = (t157 + p.a2_mount_z * t154) + (t196 + p.a1_mount_z * t193);
+    let t217 = c_pitch * t213;
+    let t218 = s_pitch * t216;
+    let t219 = t217 + t218;
+    let t220 = c_pitch * t216 - s_pitch * t213;
+    let t221 = s_pitch * t208;
+    let t222 = c_pitch * t206 + t221;
+    let t223 = c_pitch * t207 + s_pitch * t210;
+    let t224 = c_pitch * t208;
+    let t225 = t224 + s_pitch * t211;
+    let t226 = c_pitch * t210 - s_pitch * t207;
+    let t227 = t215 - s_roll * t220;
+    let t228 = c_roll * t226 + s_roll * t209;
+    let t229 = -s_roll * t214 - c_roll * t220;
+    let t230 = -t217 - t218;
+    let t231 = s_roll * t230;
+    let t232 = t197 - t204;
+    let t233 = t198 - t205;
+    let t234 = t186 + (t199 + t200);
+    let t235 = c_pitch * t178;
+    let t236 = s_pitch * t178;
+    let t237 = c_roll * t177 - s_roll * t236;
+    let t238 = t89 - t175;
+    let t239 = t170 + t187;
+    let t240 = p.a1_mount_x * t181 - p.a1_mount_y * t180;
+    let t241 = -s_a1_q1 * t239 + (p.a1_mount_y * t238 - p.a1_mount_z * t181);
+    let t242 = c_a1_q1 * t239 + (p.a1_mount_z * t180 - p.a1_mount_x * t238);
+    let t243 = c_pitch * t180 + s_pitch * t238;
+    let t244 = c_pitch * t238 - s_pitch * t180;
+    let t245 = c_roll * t181 - s_roll * t244;
+    let t246 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
+    let t247 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
+    let t248 = t158 - t165;
+    let t249 = t159 - t166;
+    let t250 = t147 + (t160 + t161);
+    let t251 = c_pitch * t139;
+    let t252 = s_pitch * t139;
+    let t253 = c_roll * t138 - s_roll * t252;
+    let t254 = t107 - t136;
+    let t255 = t131 + t148;
+    let t256 = p.a2_mount_x * t142 - p.a2_mount_y * t141;
+    let t257 = -s_a2_q1 * t255 + (p.a2_mount_y * t254 - p.a2_mount_z * t142);
+    let t258 = c_a2_q1 * t255 + (p.a2_mount_z * t141 - p.a2_mount_x * t254);
+    let t259 = c_pitch * t141 + s_pitch * t254;
+    let t260 = c_pitch * t254 - s_pitch * t141;
+    let t261 = c_roll * t142 - s_roll * t260;
+    let t262 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
+    let t263 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
+    let t264 = yaw_dot * t0;
+    let t265 = yaw_dot * t1;
+    let t266 = s_pitch * t265 - pitch_dot * w_platform_z;
+    let t267 = -c_pitch * t265 + pitch_dot * w_platform_x;
+    let t268 = (p.a1_mount_z * t264 - p.a1_mount_y * t267)
+        + (w_platform_y * t23 - w_platform_z * t22);
+    let t269 = (p.a1_mount_x * t267 - p.a1_mount_z * t266)
+        + (w_platform_z * t21 - w_platform_x * t23);
+    let t270 = (-p.a1_mount_x * t264 + p.a1_mount_y * t266)
+        + (w_platform_x * t22 - w_platform_y * t21);
+    let t271 = (s_a1_q1 * t264 + c_a1_q1 * t266) + a1_q1_dot * w_a1_q1_y;
+    let t272 = (c_a1_q1 * t264 - s_a1_q1 * t266) - a1_q1_dot * w_a1_q1_x;
+    let t273 = c_a1_q1 * t268 + s_a1_q1 * t269;
+    let t274 = c_a1_q1 * t269 - s_a1_q1 * t268;
+    let t275 = p.a1_q2_origin_z * t30 + (t273 + p.a1_q2_origin_z * t272);
+    let t276 = p.a1_q2_origin_z * t31 + (t274 - p.a1_q2_origin_z * t271);
+    let t277 = t270 + (-p.a1_q2_origin_z * t29 - p.a1_q2_origin_z * t27);
+    let t278 = (s_a1_q2 * t271 + c_a1_q2 * t267) + a1_q2_dot * w_a1_q2_x;
+    let t279 = c_a1_q2 * t275 - s_a1_q2 * t277;
+    let t280 = s_a1_q2 * t275 + c_a1_q2 * t277;
+    let t281 = t279 + (-p.a1_q3_origin_x * t35 - p.a1_q3_origin_x * t38);
+    let t282 = p.a1_q3_origin_x * t34 + (t280 - p.a1_q3_origin_x * t272);
+    let t283 = (s_a1_q3 * ((c_a1_q2 * t271 - s_a1_q2 * t267) - a1_q2_dot * w_a1_q2_z)
+            + c_a1_q3 * t278)
         + a1_q3_dot * w_a1_q3_x;
-    let t190 = (p.a2_mount_z * t170 - p.a2_mount_y * t173)
-        + (w_platform_y * t10 - w_platform_z * t9);
-    let t191 = (p.a2_mount_x * t173 - p.a2_mount_z * t172)
-        + (w_platform_z * t8 - w_platform_x * t10);
-    let t192 = (-p.a2_mount_x * t170 + p.a2_mount_y * t172)
-        + (w_platform_x * t9 - w_platform_y * t8);
-    let t193 = (s_a2_q1 * t170 + c_a2_q1 * t172) + a2_q1_dot * w_a2_q1_y;
-    let t194 = (c_a2_q1 * t170 - s_a2_q1 * t172) - a2_q1_dot * w_a2_q1_x;
-    let t195 = c_a2_q1 * t190 + s_a2_q1 * t191;
-    let t196 = c_a2_q1 * t191 - s_a2_q1 * t190;
-    let t197 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t195 + p.a2_q2_origin_z * t194);
-    let t198 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t196 - p.a2_q2_origin_z * t193);
-    let t199 = t192
-        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
-    let t200 = (s_a2_q2 * t193 + c_a2_q2 * t173) + a2_q2_dot * w_a2_q2_x;
-    let t201 = c_a2_q2 * t197 - s_a2_q2 * t199;
-    let t202 = s_a2_q2 * t197 + c_a2_q2 * t199;
-    let t203 = t201
-        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t204 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t202 - p.a2_q3_origin_x * t194);
-    let t205 = (s_a2_q3 * ((c_a2_q2 * t193 - s_a2_q2 * t173) - a2_q2_dot * w_a2_q2_z)
-            + c_a2_q3 * t200)
+    let t284 = (p.a2_mount_z * t264 - p.a2_mount_y * t267)
+        + (w_platform_y * t52 - w_platform_z * t51);
+    let t285 = (p.a2_mount_x * t267 - p.a2_mount_z * t266)
+        + (w_platform_z * t50 - w_platform_x * t52);
+    let t286 = (-p.a2_mount_x * t264 + p.a2_mount_y * t266)
+        + (w_platform_x * t51 - w_platform_y * t50);
+    let t287 = (s_a2_q1 * t264 + c_a2_q1 * t266) + a2_q1_dot * w_a2_q1_y;
+    let t288 = (c_a2_q1 * t264 - s_a2_q1 * t266) - a2_q1_dot * w_a2_q1_x;
+    let t289 = c_a2_q1 * t284 + s_a2_q1 * t285;
+    let t290 = c_a2_q1 * t285 - s_a2_q1 * t284;
+    let t291 = p.a2_q2_origin_z * t59 + (t289 + p.a2_q2_origin_z * t288);
+    let t292 = p.a2_q2_origin_z * t60 + (t290 - p.a2_q2_origin_z * t287);
+    let t293 = t286 + (-p.a2_q2_origin_z * t58 - p.a2_q2_origin_z * t56);
+    let t294 = (s_a2_q2 * t287 + c_a2_q2 * t267) + a2_q2_dot * w_a2_q2_x;
+    let t295 = c_a2_q2 * t291 - s_a2_q2 * t293;
+    let t296 = s_a2_q2 * t291 + c_a2_q2 * t293;
+    let t297 = t295 + (-p.a2_q3_origin_x * t64 - p.a2_q3_origin_x * t67);
+    let t298 = p.a2_q3_origin_x * t63 + (t296 - p.a2_q3_origin_x * t288);
+    let t299 = (s_a2_q3 * ((c_a2_q2 * t287 - s_a2_q2 * t267) - a2_q2_dot * w_a2_q2_z)
+            + c_a2_q3 * t294)
         + a2_q3_dot * w_a2_q3_x;
-    let t206 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t179 + p.a1_q1_com_z * t178);
-    let t207 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t180 - p.a1_q1_com_z * t177);
-    let t208 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t182 + p.a1_q2_com_x * t184);
-    let t209 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t186 - p.a1_q2_com_x * t178);
-    let t210 = (c_a1_q3 * t187 - s_a1_q3 * t188)
+    let t300 = p.a1_q1_com_z * t30 + (t273 + p.a1_q1_com_z * t272);
+    let t301 = p.a1_q1_com_z * t31 + (t274 - p.a1_q1_com_z * t271);
+    let t302 = p.a1_q2_com_x * t36 + (t276 + p.a1_q2_com_x * t278);
+    let t303 = p.a1_q2_com_x * t34 + (t280 - p.a1_q2_com_x * t272);
+    let t304 = (c_a1_q3 * t281 - s_a1_q3 * t282)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t211 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t182 + p.a1_q3_origin_x * t184))
-                + p.a1_q3_com_x * t189);
-    let t212 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t187 + c_a1_q3 * t188) - p.a1_q3_com_x * t178);
-    let t213 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
-        - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t214 = -p.a1_q3_mass * p.a1_q3_com_x * t212
-        + (p.a1_q3_inertia_yy * t178 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
-    let t215 = p.a1_q3_mass * p.a1_q3_com_x * t211
-        + (p.a1_q3_inertia_zz * t189 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
-    let t216 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t195 + p.a2_q1_com_z * t194);
-    let t217 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t196 - p.a2_q1_com_z * t193);
-    let t218 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t198 + p.a2_q2_com_x * t200);
-    let t219 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t202 - p.a2_q2_com_x * t194);
-    let t220 = (c_a2_q3 * t203 - s_a2_q3 * t204)
+    let t305 = p.a1_q3_com_x * t43
+        + ((p.a1_q3_origin_x * t36 + (t276 + p.a1_q3_origin_x * t278)) + p.a1_q3_com_x * t283);
+    let t306 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t281 + c_a1_q3 * t282) - p.a1_q3_com_x * t272);
+    let t307 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
+    let t308 = -t306 * t48 + (p.a1_q3_inertia_yy * t272 - p.a1_q3_inertia_zz * t42);
+    let t309 = t305 * t48 + (p.a1_q3_inertia_zz * t283 + p.a1_q3_inertia_yy * t43);
+    let t310 = p.a2_q1_com_z * t59 + (t289 + p.a2_q1_com_z * t288);
+    let t311 = p.a2_q1_com_z * t60 + (t290 - p.a2_q1_com_z * t287);
+    let t312 = p.a2_q2_com_x * t65 + (t292 + p.a2_q2_com_x * t294);
+    let t313 = p.a2_q2_com_x * t63 + (t296 - p.a2_q2_com_x * t288);
+    let t314 = (c_a2_q3 * t297 - s_a2_q3 * t298)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t221 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t198 + p.a2_q3_origin_x * t200))
-                + p.a2_q3_com_x * t205);
-    let t222 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t203 + c_a2_q3 * t204) - p.a2_q3_com_x * t194);
-    let t223 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
-        - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t224 = -p.a2_q3_mass * p.a2_q3_com_x * t222
-        + (p.a2_q3_inertia_yy * t194 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
-    let t225 = p.a2_q3_mass * p.a2_q3_com_x * t221
-        + (p.a2_q3_inertia_zz * t205 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
-    let t226 = c_a2_q3 * p.a2_q3_mass * t222 - s_a2_q3 * p.a2_q3_mass * t220;
-    let t227 = p.a2_q2_mass * (t201
-            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
-        + (c_a2_q3 * p.a2_q3_mass * t220 + s_a2_q3 * p.a2_q3_mass * t222);
-    let t228 = p.a2_q2_mass * t218 + p.a2_q3_mass * t221;
-    let t229 = p.a2_q2_mass * t219 + t226;
-    let t230 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
-            - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t223 + s_a2_q3 * t225);
-    let t231 = (-p.a2_q2_mass * p.a2_q2_com_x * t219
-            + (p.a2_q2_inertia_yy * t194 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
-        + (t224 - p.a2_q3_origin_x * t226);
-    let t232 = (p.a2_q2_mass * p.a2_q2_com_x * t218
-            + (p.a2_q2_inertia_zz * t200 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
-        + ((c_a2_q3 * t225 - s_a2_q3 * t223) + p.a2_q3_origin_x * p.a2_q3_mass * t221);
-    let t233 = c_a2_q2 * t227 + s_a2_q2 * t229;
-    let t234 = p.a2_q1_mass * t216 + t233;
-    let t235 = p.a2_q1_mass * t217 + t228;
-    let t236 = p.a2_q1_mass * (t192
-            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t229 - s_a2_q2 * t227);
-    let t237 = (-p.a2_q1_mass * p.a2_q1_com_z * t217
-            + (p.a2_q1_inertia_xx * t193 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
-        + ((c_a2_q2 * t230 + s_a2_q2 * t232) - p.a2_q2_origin_z * t228);
-    let t238 = (p.a2_q1_mass * p.a2_q1_com_z * t216
-            + (p.a2_q1_inertia_yy * t194 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
-        + (t231 + p.a2_q2_origin_z * t233);
-    let t239 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
-            - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t232 - s_a2_q2 * t230);
-    let t240 = c_a2_q1 * t234 - s_a2_q1 * t235;
-    let t241 = s_a2_q1 * t234 + c_a2_q1 * t235;
-    let t242 = c_a1_q3 * p.a1_q3_mass * t212 - s_a1_q3 * p.a1_q3_mass * t210;
-    let t243 = p.a1_q2_mass * (t185
-            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
-        + (c_a1_q3 * p.a1_q3_mass * t210 + s_a1_q3 * p.a1_q3_mass * t212);
-    let t244 = p.a1_q2_mass * t208 + p.a1_q3_mass * t211;
-    let t245 = p.a1_q2_mass * t209 + t242;
-    let t246 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
-            - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t213 + s_a1_q3 * t215);
-    let t247 = (-p.a1_q2_mass * p.a1_q2_com_x * t209
-            + (p.a1_q2_inertia_yy * t178 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
-        + (t214 - p.a1_q3_origin_x * t242);
-    let t248 = (p.a1_q2_mass * p.a1_q2_com_x * t208
-            + (p.a1_q2_inertia_zz * t184 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
-        + ((c_a1_q3 * t215 - s_a1_q3 * t213) + p.a1_q3_origin_x * p.a1_q3_mass * t211);
-    let t249 = c_a1_q2 * t243 + s_a1_q2 * t245;
-    let t250 = p.a1_q1_mass * t206 + t249;
-    let t251 = p.a1_q1_mass * t207 + t244;
-    let t252 = p.a1_q1_mass * (t176
-            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t245 - s_a1_q2 * t243);
-    let t253 = (-p.a1_q1_mass * p.a1_q1_com_z * t207
-            + (p.a1_q1_inertia_xx * t177 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
-        + ((c_a1_q2 * t246 + s_a1_q2 * t248) - p.a1_q2_origin_z * t244);
-    let t254 = (p.a1_q1_mass * p.a1_q1_com_z * t206
-            + (p.a1_q1_inertia_yy * t178 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
-        + (t247 + p.a1_q2_origin_z * t249);
-    let t255 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
-            - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t248 - s_a1_q2 * t246);
-    let t256 = c_a1_q1 * t250 - s_a1_q1 * t251;
-    let t257 = s_a1_q1 * t250 + c_a1_q1 * t251;
-    let t258 = t240 + t256;
-    let t259 = t241 + t257;
-    let t260 = t236 + t252;
-    let t261 = ((p.platform_inertia_xx * t172
-                + (w_platform_z * w_platform_y * p.platform_inertia_zz
-                        - w_platform_z * w_platform_y * p.platform_inertia_yy))
-            + ((c_a2_q1 * t237 - s_a2_q1 * t238) + (p.a2_mount_y * t236 - p.a2_mount_z * t241)))
-        + ((c_a1_q1 * t253 - s_a1_q1 * t254) + (p.a1_mount_y * t252 - p.a1_mount_z * t257));
-    let t262 = ((p.platform_inertia_yy * t170
-                + (w_platform_x * w_platform_z * p.platform_inertia_xx
-                        - w_platform_x * w_platform_z * p.platform_inertia_zz))
-            + ((s_a2_q1 * t237 + c_a2_q1 * t238) + (p.a2_mount_z * t240 - p.a2_mount_x * t236)))
-        + ((s_a1_q1 * t253 + c_a1_q1 * t254) + (p.a1_mount_z * t256 - p.a1_mount_x * t252));
-    let t263 = ((p.platform_inertia_zz * t173
-                + (w_platform_x * w_platform_y * p.platform_inertia_yy
-                        - w_platform_x * w_platform_y * p.platform_inertia_xx))
-            + (t239 + (p.a2_mount_x * t241 - p.a2_mount_y * t240)))
-        + (t255 + (p.a1_mount_x * t257 - p.a1_mount_y * t256));
-    let t264 = c_pitch * t258 + s_pitch * t260;
-    let t265 = c_pitch * t260 - s_pitch * t258;
-    let t266 = c_roll * t259 - s_roll * t265;
+    let t315 = p.a2_q3_com_x * t72
+        + ((p.a2_q3_origin_x * t65 + (t292 + p.a2_q3_origin_x * t294)) + p.a2_q3_com_x * t299);
+    let t316 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t297 + c_a2_q3 * t298) - p.a2_q3_com_x * t288);
+    let t317 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
+    let t318 = -t316 * t77 + (p.a2_q3_inertia_yy * t288 - p.a2_q3_inertia_zz * t71);
+    let t319 = t315 * t77 + (p.a2_q3_inertia_zz * t299 + p.a2_q3_inertia_yy * t72);
+    let t320 = t316 * t75 - t314 * t76;
+    let t321 = p.a2_q2_mass * (t295 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
+        + (t314 * t75 + t316 * t76);
+    let t322 = p.a2_q2_mass * t312 + p.a2_q3_mass * t315;
+    let t323 = p.a2_q2_mass * t313 + t320;
+    let t324 = (p.a2_q2_inertia_zz * t66 - p.a2_q2_inertia_yy * t66)
+        + (c_a2_q3 * t317 + s_a2_q3 * t319);
+    let t325 = (-t313 * t70 + (p.a2_q2_inertia_yy * t288 - p.a2_q2_inertia_zz * t63))
+        + (t318 - p.a2_q3_origin_x * t320);
+    let t326 = (t312 * t70 + (p.a2_q2_inertia_zz * t294 + p.a2_q2_inertia_yy * t65))
+        + ((c_a2_q3 * t319 - s_a2_q3 * t317) + t315 * t74);
+    let t327 = c_a2_q2 * t321 + s_a2_q2 * t323;
+    let t328 = p.a2_q1_mass * t310 + t327;
+    let t329 = p.a2_q1_mass * t311 + t322;
+    let t330 = p.a2_q1_mass * (t286 + (-p.a2_q1_com_z * t58 - p.a2_q1_com_z * t56))
+        + (c_a2_q2 * t323 - s_a2_q2 * t321);
+    let t331 = (-t311 * t62 + (p.a2_q1_inertia_xx * t287 - p.a2_q1_inertia_yy * t60))
+        + ((c_a2_q2 * t324 + s_a2_q2 * t326) - p.a2_q2_origin_z * t322);
+    let t332 = (t310 * t62 + (p.a2_q1_inertia_yy * t288 + p.a2_q1_inertia_xx * t59))
+        + (t325 + p.a2_q2_origin_z * t327);
+    let t333 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
+        + (c_a2_q2 * t326 - s_a2_q2 * t324);
+    let t334 = c_a2_q1 * t328 - s_a2_q1 * t329;
+    let t335 = s_a2_q1 * t328 + c_a2_q1 * t329;
+    let t336 = t306 * t46 - t304 * t47;
+    let t337 = p.a1_q2_mass * (t279 + (-p.a1_q2_com_x * t35 - p.a1_q2_com_x * t38))
+        + (t304 * t46 + t306 * t47);
+    let t338 = p.a1_q2_mass * t302 + p.a1_q3_mass * t305;
+    let t339 = p.a1_q2_mass * t303 + t336;
+    let t340 = (p.a1_q2_inertia_zz * t37 - p.a1_q2_inertia_yy * t37)
+        + (c_a1_q3 * t307 + s_a1_q3 * t309);
+    let t341 = (-t303 * t41 + (p.a1_q2_inertia_yy * t272 - p.a1_q2_inertia_zz * t34))
+        + (t308 - p.a1_q3_origin_x * t336);
+    let t342 = (t302 * t41 + (p.a1_q2_inertia_zz * t278 + p.a1_q2_inertia_yy * t36))
+        + ((c_a1_q3 * t309 - s_a1_q3 * t307) + t305 * t45);
+    let t343 = c_a1_q2 * t337 + s_a1_q2 * t339;
+    let t344 = p.a1_q1_mass * t300 + t343;
+    let t345 = p.a1_q1_mass * t301 + t338;
+    let t346 = p.a1_q1_mass * (t270 + (-p.a1_q1_com_z * t29 - p.a1_q1_com_z * t27))
+        + (c_a1_q2 * t339 - s_a1_q2 * t337);
+    let t347 = (-t301 * t33 + (p.a1_q1_inertia_xx * t271 - p.a1_q1_inertia_yy * t31))
+        + ((c_a1_q2 * t340 + s_a1_q2 * t342) - p.a1_q2_origin_z * t338);
+    let t348 = (t300 * t33 + (p.a1_q1_inertia_yy * t272 + p.a1_q1_inertia_xx * t30))
+        + (t341 + p.a1_q2_origin_z * t343);
+    let t349 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
+        + (c_a1_q2 * t342 - s_a1_q2 * t340);
+    let t350 = c_a1_q1 * t344 - s_a1_q1 * t345;
+    let t351 = s_a1_q1 * t344 + c_a1_q1 * t345;
+    let t352 = t334 + t350;
+    let t353 = t335 + t351;
+    let t354 = t330 + t346;
+    let t355 = ((p.platform_inertia_xx * t266
+                + (p.platform_inertia_zz * t9 - p.platform_inertia_yy * t9))
+            + ((c_a2_q1 * t331 - s_a2_q1 * t332) + (p.a2_mount_y * t330 - p.a2_mount_z * t335)))
+        + ((c_a1_q1 * t347 - s_a1_q1 * t348) + (p.a1_mount_y * t346 - p.a1_mount_z * t351));
+    let t356 = ((p.platform_inertia_yy * t264
+                + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
+            + ((s_a2_q1 * t331 + c_a2_q1 * t332) + (p.a2_mount_z * t334 - p.a2_mount_x * t330)))
+        + ((s_a1_q1 * t347 + c_a1_q1 * t348) + (p.a1_mount_z * t350 - p.a1_mount_x * t346));
+    let t357 = ((p.platform_inertia_zz * t267
+                + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
+            + (t333 + (p.a2_mount_x * t335 - p.a2_mount_y * t334)))
+        + (t349 + (p.a1_mount_x * t351 - p.a1_mount_y * t350));
+    let t358 = c_pitch * t352 + s_pitch * t354;
+    let t359 = c_pitch * t354 - s_pitch * t352;
+    let t360 = c_roll * t353 - s_roll * t359;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = t120;
-    h[0][3] = -s_yaw * t126 - c_yaw * t134;
-    h[0][4] = -s_yaw * t136;
-    h[0][5] = c_yaw * t127 + s_yaw * s_roll * t137;
-    h[0][6] = -c_yaw * t141 - s_yaw * t143;
-    h[0][7] = c_yaw * t149 - s_yaw * t151;
-    h[0][8] = c_yaw * t21 - s_yaw * t23;
-    h[0][9] = -c_yaw * t157 - s_yaw * t159;
-    h[0][10] = c_yaw * t165 - s_yaw * t167;
-    h[0][11] = c_yaw * t37 - s_yaw * t39;
-    h[1][1] = t120;
-    h[1][3] = c_yaw * t126 - s_yaw * t134;
-    h[1][4] = c_yaw * t136;
-    h[1][5] = s_yaw * t127 - c_yaw * s_roll * t137;
-    h[1][6] = c_yaw * t143 - s_yaw * t141;
-    h[1][7] = s_yaw * t149 + c_yaw * t151;
-    h[1][8] = c_yaw * t23 + s_yaw * t21;
-    h[1][9] = c_yaw * t159 - s_yaw * t157;
-    h[1][10] = s_yaw * t165 + c_yaw * t167;
-    h[1][11] = c_yaw * t39 + s_yaw * t37;
-    h[2][2] = t120;
-    h[2][4] = t134;
-    h[2][5] = c_roll * t137;
-    h[2][6] = s_roll * c_a1_q1 * t90 + c_roll * t142;
-    h[2][7] = s_roll * s_a1_q1 * t91 + c_roll * t150;
-    h[2][8] = c_roll * t22 + s_roll * s_a1_q1 * t20;
-    h[2][9] = s_roll * c_a2_q1 * t58 + c_roll * t158;
-    h[2][10] = s_roll * s_a2_q1 * t59 + c_roll * t166;
-    h[2][11] = c_roll * t38 + s_roll * s_a2_q1 * t36;
-    h[3][3] = s_roll * t135
-        + c_roll * (s_roll * t133
-                + c_roll * (c_pitch * (-t128 + c_pitch * t119) - s_pitch * (t131 - s_pitch * t114)));
-    h[3][4] = s_roll * t130 + c_roll * (c_pitch * t132 - s_pitch * t129);
-    h[3][5] = t135;
-    h[3][6] = s_roll * t139 + c_roll * (c_pitch * t140 - s_pitch * t138);
-    h[3][7] = s_roll * t148 + c_roll * (c_pitch * t146 - s_pitch * t147);
-    h[3][8] = s_roll * t153 + c_roll * (c_pitch * t24 - s_pitch * t152);
-    h[3][9] = s_roll * t155 + c_roll * (c_pitch * t156 - s_pitch * t154);
-    h[3][10] = s_roll * t164 + c_roll * (c_pitch * t162 - s_pitch * t163);
-    h[3][11] = s_roll * t169 + c_roll * (c_pitch * t40 - s_pitch * t168);
-    h[4][4] = c_pitch * t129 + s_pitch * t132;
-    h[4][5] = t130;
-    h[4][6] = c_pitch * t138 + s_pitch * t140;
-    h[4][7] = c_pitch * t147 + s_pitch * t146;
-    h[4][8] = s_pitch * t24 + c_pitch * t152;
-    h[4][9] = c_pitch * t154 + s_pitch * t156;
-    h[4][10] = c_pitch * t163 + s_pitch * t162;
-    h[4][11] = s_pitch * t40 + c_pitch * t168;
-    h[5][5] = t117;
-    h[5][6] = t139;
-    h[5][7] = t148;
-    h[5][8] = t153;
-    h[5][9] = t155;
-    h[5][10] = t164;
-    h[5][11] = t169;
-    h[6][6] = t96;
-    h[7][7] = t85;
-    h[7][8] = t28;
-    h[8][8] = t26;
-    h[9][9] = t64;
-    h[10][10] = t53;
-    h[10][11] = t44;
-    h[11][11] = t42;
+    h[0][0] = t212;
+    h[0][3] = -s_yaw * t219 - c_yaw * t227;
+    h[0][4] = -s_yaw * t229;
+    h[0][5] = c_yaw * t220 + s_yaw * t231;
+    h[0][6] = -c_yaw * t235 - s_yaw * t237;
+    h[0][7] = c_yaw * t243 - s_yaw * t245;
+    h[0][8] = c_yaw * t95 - s_yaw * t97;
+    h[0][9] = -c_yaw * t251 - s_yaw * t253;
+    h[0][10] = c_yaw * t259 - s_yaw * t261;
+    h[0][11] = c_yaw * t113 - s_yaw * t115;
+    h[1][1] = t212;
+    h[1][3] = c_yaw * t219 - s_yaw * t227;
+    h[1][4] = c_yaw * t229;
+    h[1][5] = s_yaw * t220 - c_yaw * t231;
+    h[1][6] = c_yaw * t237 - s_yaw * t235;
+    h[1][7] = s_yaw * t243 + c_yaw * t245;
+    h[1][8] = c_yaw * t97 + s_yaw * t95;
+    h[1][9] = c_yaw * t253 - s_yaw * t251;
+    h[1][10] = s_yaw * t259 + c_yaw * t261;
+    h[1][11] = c_yaw * t115 + s_yaw * t113;
+    h[2][2] = t212;
+    h[2][4] = t227;
+    h[2][5] = c_roll * t230;
+    h[2][6] = s_roll * t177 + c_roll * t236;
+    h[2][7] = s_roll * t181 + c_roll * t244;
+    h[2][8] = c_roll * t96 + s_roll * t94;
+    h[2][9] = s_roll * t138 + c_roll * t252;
+    h[2][10] = s_roll * t142 + c_roll * t260;
+    h[2][11] = c_roll * t114 + s_roll * t112;
+    h[3][3] = s_roll * t228
+        + c_roll * (s_roll * t226
+                + c_roll * (c_pitch * (-t221 + c_pitch * t211) - s_pitch * (t224 - s_pitch * t206)));
+    h[3][4] = s_roll * t223 + c_roll * (c_pitch * t225 - s_pitch * t222);
+    h[3][5] = t228;
+    h[3][6] = s_roll * t233 + c_roll * (c_pitch * t234 - s_pitch * t232);
+    h[3][7] = s_roll * t242 + c_roll * (c_pitch * t240 - s_pitch * t241);
+    h[3][8] = s_roll * t247 + c_roll * (c_pitch * t98 - s_pitch * t246);
+    h[3][9] = s_roll * t249 + c_roll * (c_pitch * t250 - s_pitch * t248);
+    h[3][10] = s_roll * t258 + c_roll * (c_pitch * t256 - s_pitch * t257);
+    h[3][11] = s_roll * t263 + c_roll * (c_pitch * t116 - s_pitch * t262);
+    h[4][4] = c_pitch * t222 + s_pitch * t225;
+    h[4][5] = t223;
+    h[4][6] = c_pitch * t232 + s_pitch * t234;
+    h[4][7] = c_pitch * t241 + s_pitch * t240;
+    h[4][8] = s_pitch * t98 + c_pitch * t246;
+    h[4][9] = c_pitch * t248 + s_pitch * t250;
+    h[4][10] = c_pitch * t257 + s_pitch * t256;
+    h[4][11] = s_pitch * t116 + c_pitch * t262;
+    h[5][5] = t209;
+    h[5][6] = t233;
+    h[5][7] = t242;
+    h[5][8] = t247;
+    h[5][9] = t249;
+    h[5][10] = t258;
+    h[5][11] = t263;
+    h[6][6] = t186;
+    h[7][7] = t170;
+    h[7][8] = t102;
+    h[8][8] = t100;
+    h[9][9] = t147;
+    h[10][10] = t131;
+    h[10][11] = t120;
+    h[11][11] = t118;
     h[3][0] = h[0][3];
     h[4][0] = h[0][4];
     h[5][0] = h[0][5];
@@ -2009,76 +2063,47 @@ pub fn dynamics_terms(
     h[11][5] = h[5][11];
     h[8][7] = h[7][8];
     h[11][10] = h[10][11];
-    c[0] = c_yaw * t264 - s_yaw * t266;
-    c[1] = s_yaw * t264 + c_yaw * t266;
-    c[2] = (-p.rear_right_damping * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left)
-        + (s_roll * t259 + c_roll * t265);
-    c[3] = s_roll * t262 + c_roll * (c_pitch * t263 - s_pitch * t261);
-    c[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_z
-            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_x
-            - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_x
-            - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_x
-            - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_x
-            - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
-        + (c_pitch * t261 + s_pitch * t263);
-    c[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch * p.rear_right_point_x
-            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch * p.rear_left_point_x
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch * p.front_right_point_x
-            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch * p.front_left_point_x
-            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch * p.front_left_point_z)
-        + t262;
-    c[6] = t255;
-    c[7] = t247;
-    c[8] = t214;
-    c[9] = t239;
-    c[10] = t231;
-    c[11] = t224;
+    c[0] = c_yaw * t358 - s_yaw * t360;
+    c[1] = s_yaw * t358 + c_yaw * t360;
+    c[2] = (-t85 - t83 - t81 - t79) + (s_roll * t353 + c_roll * t359);
+    c[3] = s_roll * t356 + c_roll * (c_pitch * t357 - s_pitch * t355);
+    c[4] = (p.rear_right_point_z * t4 * t85 + p.rear_left_point_z * t4 * t83
+            + p.front_right_point_z * t4 * t81 + p.front_left_point_z * t4 * t79
+            - p.rear_right_point_x * t6 * t85 - c_roll * p.rear_right_point_y * t85
+            - p.rear_left_point_x * t6 * t83 - c_roll * p.rear_left_point_y * t83
+            - p.front_right_point_x * t6 * t81 - c_roll * p.front_right_point_y * t81
+            - p.front_left_point_x * t6 * t79 - c_roll * p.front_left_point_y * t79)
+        + (c_pitch * t355 + s_pitch * t357);
+    c[5] = (p.rear_right_point_x * t3 * t85 + p.rear_right_point_z * t5 * t85
+            + p.rear_left_point_x * t3 * t83 + p.rear_left_point_z * t5 * t83
+            + p.front_right_point_x * t3 * t81 + p.front_right_point_z * t5 * t81
+            + p.front_left_point_x * t3 * t79 + p.front_left_point_z * t5 * t79)
+        + t356;
+    c[6] = t349;
+    c[7] = t341;
+    c[8] = t308;
+    c[9] = t333;
+    c[10] = t325;
+    c[11] = t318;
     *g = [0.0; DOF];
-    g[2] = -p.gravity_z * t120
-        + (-p.rear_right_stiffness * deflection_rear_right
-                - p.rear_left_stiffness * deflection_rear_left
-                - p.front_right_stiffness * deflection_front_right
-                - p.front_left_stiffness * deflection_front_left);
-    g[4] = -(p.gravity_z * c_roll * t122 - p.gravity_z * s_roll * t127)
-        + (c_roll * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-                    - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-                    - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
-                    - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-                - s_roll * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-                        + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-                        + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
-                        + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
-                        - c_pitch * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
-                        - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-                        - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
-                        - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left));
-    g[5] = -(-t1 * t121 - t0 * t123)
-        + (c_pitch * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-                    + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-                    + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
-                    + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left)
-                - s_pitch * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
-                        - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-                        - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
-                        - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left));
-    g[6] = -(t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t90;
-    g[7] = -(-t7 * t88 - t6 * t16);
-    g[8] = (t6 * s_a1_q3 + t7 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x;
-    g[9] = -(t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t58;
-    g[10] = -(-t13 * t56 - t12 * t32);
-    g[11] = (t12 * s_a2_q3 + t13 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x;
+    g[2] = -p.gravity_z * t212 + (-t84 - t82 - t80 - t78);
+    g[4] = -(p.gravity_z * t215 - t220 * t2)
+        + (c_roll * (-p.rear_right_point_y * t84 - p.rear_left_point_y * t82
+                    - p.front_right_point_y * t80 - p.front_left_point_y * t78)
+                - s_roll * (t84 * t18 + t82 * t16 + t80 * t14 + t78 * t12 - t84 * t19 - t82 * t17
+                        - t80 * t15 - t78 * t13));
+    g[5] = -(-t11 * t213 - t10 * t216)
+        + (c_pitch * (c_roll * p.rear_right_point_x * t84 + c_roll * p.rear_left_point_x * t82
+                    + c_roll * p.front_right_point_x * t80 + c_roll * p.front_left_point_x * t78)
+                - s_pitch * (-c_roll * p.rear_right_point_z * t84
+                        - c_roll * p.rear_left_point_z * t82 - c_roll * p.front_right_point_z * t80
+                        - c_roll * p.front_left_point_z * t78));
+    g[6] = -(t10 * s_a1_q1 + c_a1_q1 * t2) * t176;
+    g[7] = -(-t40 * t174 - t39 * t88);
+    g[8] = (t39 * s_a1_q3 + t40 * c_a1_q3) * t48;
+    g[9] = -(t10 * s_a2_q1 + c_a2_q1 * t2) * t137;
+    g[10] = -(-t69 * t135 - t68 * t106);
+    g[11] = (t68 * s_a2_q3 + t69 * c_a2_q3) * t77;
 }
 
 /// Inverse dynamics: the generalized forces `tau = H qdd + C + G` (paper eq. 33) that give the accelerations `qdd`.
@@ -2134,328 +2159,305 @@ pub fn inverse_dynamics(
     let a2_q3_ddot = qdd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
     let (s_roll, c_roll) = sincos(roll);
+    let t0 = roll_dot * c_roll;
+    let t1 = roll_dot * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
+    let t2 = c_roll * c_pitch;
+    let t3 = s_roll * c_pitch;
+    let t4 = c_roll * s_pitch;
+    let t5 = s_roll * s_pitch;
+    let w_platform_x = roll_dot * c_pitch - yaw_dot * t4;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * t2;
+    let t6 = w_platform_x * w_platform_z;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t0 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t1 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t2 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t7 = w_platform_x * w_platform_y;
+    let t8 = w_platform_z * w_platform_y;
+    let t9 = s_pitch * p.front_left_point_x;
+    let t10 = c_pitch * p.front_left_point_z;
+    let t11 = s_pitch * p.front_right_point_x;
+    let t12 = c_pitch * p.front_right_point_z;
+    let t13 = s_pitch * p.rear_left_point_x;
+    let t14 = c_pitch * p.rear_left_point_z;
+    let t15 = s_pitch * p.rear_right_point_x;
+    let t16 = c_pitch * p.rear_right_point_z;
+    let t17 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t18 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t19 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let t20 = w_a1_q1_x * w_a1_q1_x;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let t21 = w_a1_q1_x * w_a1_q1_y;
+    let t22 = w_a1_q1_y * w_a1_q1_y;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
+    let t23 = w_a1_q1_x * w_a1_q1_z;
+    let t24 = w_a1_q1_y * w_a1_q1_z;
+    let t25 = p.a1_q1_mass * p.a1_q1_com_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let t26 = w_a1_q2_x * w_a1_q2_z;
+    let t27 = w_a1_q2_z * w_a1_q2_z;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+    let t28 = w_a1_q2_x * w_a1_q2_y;
+    let t29 = w_a1_q2_z * w_a1_q2_y;
+    let t30 = w_a1_q2_y * w_a1_q2_y;
+    let t31 = p.a1_q2_mass * p.a1_q2_com_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let t32 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t3 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t4 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t5 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t33 = w_a1_q3_x * w_a1_q3_y;
+    let t34 = w_a1_q3_z * w_a1_q3_y;
+    let t35 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t36 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t37 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let t38 = w_a2_q1_x * w_a2_q1_x;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let t39 = w_a2_q1_x * w_a2_q1_y;
+    let t40 = w_a2_q1_y * w_a2_q1_y;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
+    let t41 = w_a2_q1_x * w_a2_q1_z;
+    let t42 = w_a2_q1_y * w_a2_q1_z;
+    let t43 = p.a2_q1_mass * p.a2_q1_com_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let t44 = w_a2_q2_x * w_a2_q2_z;
+    let t45 = w_a2_q2_z * w_a2_q2_z;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+    let t46 = w_a2_q2_x * w_a2_q2_y;
+    let t47 = w_a2_q2_z * w_a2_q2_y;
+    let t48 = w_a2_q2_y * w_a2_q2_y;
+    let t49 = p.a2_q2_mass * p.a2_q2_com_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let t50 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let deflection_front_left = -(z
-            + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
-                    - c_roll * s_pitch * p.front_left_point_x))
-        + p.front_left_free_length + h_front_left;
-    let deflection_rate_front_left = hd_front_left
-        - (z_dot
-                + (roll_dot * c_roll * p.front_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
-    let deflection_front_right = -(z
-            + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
-                    - c_roll * s_pitch * p.front_right_point_x))
-        + p.front_right_free_length + h_front_right;
-    let deflection_rate_front_right = hd_front_right
-        - (z_dot
-                + (roll_dot * c_roll * p.front_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
-    let deflection_rear_left = -(z
-            + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
-                    - c_roll * s_pitch * p.rear_left_point_x))
-        + p.rear_left_free_length + h_rear_left;
-    let deflection_rate_rear_left = hd_rear_left
-        - (z_dot
-                + (roll_dot * c_roll * p.rear_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
-    let deflection_rear_right = -(z
-            + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
-                    - c_roll * s_pitch * p.rear_right_point_x))
-        + p.rear_right_free_length + h_rear_right;
-    let deflection_rate_rear_right = hd_rear_right
-        - (z_dot
-                + (roll_dot * c_roll * p.rear_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t6 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
-        - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t7 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
-        - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t8 = -p.gravity_z + z_ddot;
-    let t9 = c_yaw * x_ddot + s_yaw * y_ddot;
-    let t10 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t11 = -yaw_dot * roll_dot * s_roll + c_roll * yaw_ddot;
-    let t12 = c_roll * t10 + s_roll * t8;
-    let t13 = c_roll * t8 - s_roll * t10;
-    let t14 = -pitch_dot * w_platform_z + (c_pitch * roll_ddot - s_pitch * t11);
-    let t15 = pitch_dot * w_platform_x + (s_pitch * roll_ddot + c_pitch * t11);
-    let t16 = c_pitch * t9 - s_pitch * t13;
-    let t17 = s_pitch * t9 + c_pitch * t13;
-    let t18 = (yaw_dot * roll_dot * c_roll + s_roll * yaw_ddot) + pitch_ddot;
-    let t19 = (w_platform_y * t2 - w_platform_z * t1)
-        + (t16 + (p.a1_mount_z * t18 - p.a1_mount_y * t15));
-    let t20 = (w_platform_z * t0 - w_platform_x * t2)
-        + (t12 + (p.a1_mount_x * t15 - p.a1_mount_z * t14));
-    let t21 = (w_platform_x * t1 - w_platform_y * t0)
-        + (t17 + (p.a1_mount_y * t14 - p.a1_mount_x * t18));
-    let t22 = a1_q1_dot * w_a1_q1_y + (c_a1_q1 * t14 + s_a1_q1 * t18);
-    let t23 = -a1_q1_dot * w_a1_q1_x + (c_a1_q1 * t18 - s_a1_q1 * t14);
-    let t24 = c_a1_q1 * t19 + s_a1_q1 * t20;
-    let t25 = c_a1_q1 * t20 - s_a1_q1 * t19;
-    let t26 = t15 + a1_q1_ddot;
-    let t27 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t24 + p.a1_q2_origin_z * t23);
-    let t28 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t25 - p.a1_q2_origin_z * t22);
-    let t29 = (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z)
-        + t21;
-    let t30 = a1_q2_dot * w_a1_q2_x + (s_a1_q2 * t22 + c_a1_q2 * t26);
-    let t31 = c_a1_q2 * t27 - s_a1_q2 * t29;
-    let t32 = s_a1_q2 * t27 + c_a1_q2 * t29;
-    let t33 = t23 + a1_q2_ddot;
-    let t34 = (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x)
-        + t31;
-    let t35 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t32 - p.a1_q3_origin_x * t33);
-    let t36 = a1_q3_dot * w_a1_q3_x
-        + (s_a1_q3 * (-a1_q2_dot * w_a1_q2_z + (c_a1_q2 * t22 - s_a1_q2 * t26)) + c_a1_q3 * t30);
-    let t37 = t33 + a1_q3_ddot;
-    let t38 = (w_platform_y * t5 - w_platform_z * t4)
-        + (t16 + (p.a2_mount_z * t18 - p.a2_mount_y * t15));
-    let t39 = (w_platform_z * t3 - w_platform_x * t5)
-        + (t12 + (p.a2_mount_x * t15 - p.a2_mount_z * t14));
-    let t40 = (w_platform_x * t4 - w_platform_y * t3)
-        + (t17 + (p.a2_mount_y * t14 - p.a2_mount_x * t18));
-    let t41 = a2_q1_dot * w_a2_q1_y + (c_a2_q1 * t14 + s_a2_q1 * t18);
-    let t42 = -a2_q1_dot * w_a2_q1_x + (c_a2_q1 * t18 - s_a2_q1 * t14);
-    let t43 = c_a2_q1 * t38 + s_a2_q1 * t39;
-    let t44 = c_a2_q1 * t39 - s_a2_q1 * t38;
-    let t45 = t15 + a2_q1_ddot;
-    let t46 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t43 + p.a2_q2_origin_z * t42);
-    let t47 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t44 - p.a2_q2_origin_z * t41);
-    let t48 = (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z)
-        + t40;
-    let t49 = a2_q2_dot * w_a2_q2_x + (s_a2_q2 * t41 + c_a2_q2 * t45);
-    let t50 = c_a2_q2 * t46 - s_a2_q2 * t48;
-    let t51 = s_a2_q2 * t46 + c_a2_q2 * t48;
-    let t52 = t42 + a2_q2_ddot;
-    let t53 = (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x)
-        + t50;
-    let t54 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t51 - p.a2_q3_origin_x * t52);
-    let t55 = a2_q3_dot * w_a2_q3_x
-        + (s_a2_q3 * (-a2_q2_dot * w_a2_q2_z + (c_a2_q2 * t41 - s_a2_q2 * t45)) + c_a2_q3 * t49);
-    let t56 = t52 + a2_q3_ddot;
-    let t57 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t24 + p.a1_q1_com_z * t23);
-    let t58 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t25 - p.a1_q1_com_z * t22);
-    let t59 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t28 + p.a1_q2_com_x * t30);
-    let t60 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t32 - p.a1_q2_com_x * t33);
-    let t61 = (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t34 - s_a1_q3 * t35);
-    let t62 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t28 + p.a1_q3_origin_x * t30))
-                + p.a1_q3_com_x * t36);
-    let t63 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t34 + c_a1_q3 * t35) - p.a1_q3_com_x * t37);
-    let t64 = -p.a1_q3_mass * p.a1_q3_com_x * t63
-        + (-w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_inertia_yy * t37);
-    let t65 = p.a1_q3_mass * p.a1_q3_com_x * t62
-        + (w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy + p.a1_q3_inertia_zz * t36);
-    let t66 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t43 + p.a2_q1_com_z * t42);
-    let t67 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t44 - p.a2_q1_com_z * t41);
-    let t68 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t47 + p.a2_q2_com_x * t49);
-    let t69 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t51 - p.a2_q2_com_x * t52);
-    let t70 = (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t53 - s_a2_q3 * t54);
-    let t71 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t47 + p.a2_q3_origin_x * t49))
-                + p.a2_q3_com_x * t55);
-    let t72 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t53 + c_a2_q3 * t54) - p.a2_q3_com_x * t56);
-    let t73 = -p.a2_q3_mass * p.a2_q3_com_x * t72
-        + (-w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_inertia_yy * t56);
-    let t74 = p.a2_q3_mass * p.a2_q3_com_x * t71
-        + (w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy + p.a2_q3_inertia_zz * t55);
-    let t75 = c_a2_q3 * p.a2_q3_mass * t72 - s_a2_q3 * p.a2_q3_mass * t70;
-    let t76 = p.a2_q2_mass * ((-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
-                - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x)
-            + t50)
-        + (c_a2_q3 * p.a2_q3_mass * t70 + s_a2_q3 * p.a2_q3_mass * t72);
-    let t77 = p.a2_q2_mass * t68 + p.a2_q3_mass * t71;
-    let t78 = p.a2_q2_mass * t69 + t75;
-    let t79 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
-            - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t7 + s_a2_q3 * t74);
-    let t80 = (-p.a2_q2_mass * p.a2_q2_com_x * t69
-            + (-w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_inertia_yy * t52))
-        + (t73 - p.a2_q3_origin_x * t75);
-    let t81 = (p.a2_q2_mass * p.a2_q2_com_x * t68
-            + (w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t49))
-        + ((-s_a2_q3 * t7 + c_a2_q3 * t74) + p.a2_q3_origin_x * p.a2_q3_mass * t71);
-    let t82 = c_a2_q2 * t76 + s_a2_q2 * t78;
-    let t83 = p.a2_q1_mass * t66 + t82;
-    let t84 = p.a2_q1_mass * t67 + t77;
-    let t85 = p.a2_q1_mass * ((-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
-                - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z)
-            + t40)
-        + (c_a2_q2 * t78 - s_a2_q2 * t76);
-    let t86 = (-p.a2_q1_mass * p.a2_q1_com_z * t67
-            + (-w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t41))
-        + ((c_a2_q2 * t79 + s_a2_q2 * t81) - p.a2_q2_origin_z * t77);
-    let t87 = (p.a2_q1_mass * p.a2_q1_com_z * t66
-            + (w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t42))
-        + (t80 + p.a2_q2_origin_z * t82);
-    let t88 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
-            - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t81 - s_a2_q2 * t79);
-    let t89 = c_a2_q1 * t83 - s_a2_q1 * t84;
-    let t90 = s_a2_q1 * t83 + c_a2_q1 * t84;
-    let t91 = c_a1_q3 * p.a1_q3_mass * t63 - s_a1_q3 * p.a1_q3_mass * t61;
-    let t92 = p.a1_q2_mass * ((-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
-                - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x)
-            + t31)
-        + (c_a1_q3 * p.a1_q3_mass * t61 + s_a1_q3 * p.a1_q3_mass * t63);
-    let t93 = p.a1_q2_mass * t59 + p.a1_q3_mass * t62;
-    let t94 = p.a1_q2_mass * t60 + t91;
-    let t95 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
-            - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t6 + s_a1_q3 * t65);
-    let t96 = (-p.a1_q2_mass * p.a1_q2_com_x * t60
-            + (-w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_inertia_yy * t33))
-        + (t64 - p.a1_q3_origin_x * t91);
-    let t97 = (p.a1_q2_mass * p.a1_q2_com_x * t59
-            + (w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t30))
-        + ((-s_a1_q3 * t6 + c_a1_q3 * t65) + p.a1_q3_origin_x * p.a1_q3_mass * t62);
-    let t98 = c_a1_q2 * t92 + s_a1_q2 * t94;
-    let t99 = p.a1_q1_mass * t57 + t98;
-    let t100 = p.a1_q1_mass * t58 + t93;
-    let t101 = p.a1_q1_mass * ((-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
-                - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z)
-            + t21)
-        + (c_a1_q2 * t94 - s_a1_q2 * t92);
-    let t102 = (-p.a1_q1_mass * p.a1_q1_com_z * t58
-            + (-w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t22))
-        + ((c_a1_q2 * t95 + s_a1_q2 * t97) - p.a1_q2_origin_z * t93);
-    let t103 = (p.a1_q1_mass * p.a1_q1_com_z * t57
-            + (w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t23))
-        + (t96 + p.a1_q2_origin_z * t98);
-    let t104 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
-            - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t97 - s_a1_q2 * t95);
-    let t105 = c_a1_q1 * t99 - s_a1_q1 * t100;
-    let t106 = s_a1_q1 * t99 + c_a1_q1 * t100;
-    let t107 = (p.platform_mass * t16 + t89) + t105;
-    let t108 = (p.platform_mass * t12 + t90) + t106;
-    let t109 = (p.platform_mass * t17 + t85) + t101;
-    let t110 = (((w_platform_z * w_platform_y * p.platform_inertia_zz
-                    - w_platform_z * w_platform_y * p.platform_inertia_yy)
-                + p.platform_inertia_xx * t14)
-            + ((c_a2_q1 * t86 - s_a2_q1 * t87) + (p.a2_mount_y * t85 - p.a2_mount_z * t90)))
-        + ((c_a1_q1 * t102 - s_a1_q1 * t103) + (p.a1_mount_y * t101 - p.a1_mount_z * t106));
-    let t111 = (((w_platform_x * w_platform_z * p.platform_inertia_xx
-                    - w_platform_x * w_platform_z * p.platform_inertia_zz)
-                + p.platform_inertia_yy * t18)
-            + ((s_a2_q1 * t86 + c_a2_q1 * t87) + (p.a2_mount_z * t89 - p.a2_mount_x * t85)))
-        + ((s_a1_q1 * t102 + c_a1_q1 * t103) + (p.a1_mount_z * t105 - p.a1_mount_x * t101));
-    let t112 = (((w_platform_x * w_platform_y * p.platform_inertia_yy
-                    - w_platform_x * w_platform_y * p.platform_inertia_xx)
-                + p.platform_inertia_zz * t15)
-            + (t88 + (p.a2_mount_x * t90 - p.a2_mount_y * t89)))
-        + (t104 + (p.a1_mount_x * t106 - p.a1_mount_y * t105));
-    let t113 = c_pitch * t107 + s_pitch * t109;
-    let t114 = c_pitch * t109 - s_pitch * t107;
-    let t115 = c_roll * t108 - s_roll * t114;
-    tau[0] = c_yaw * t113 - s_yaw * t115;
-    tau[1] = s_yaw * t113 + c_yaw * t115;
-    tau[2] = (-p.rear_right_damping * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left)
-        + (-p.rear_right_stiffness * deflection_rear_right
-                - p.rear_left_stiffness * deflection_rear_left
-                - p.front_right_stiffness * deflection_front_right
-                - p.front_left_stiffness * deflection_front_left)
-        + (s_roll * t108 + c_roll * t114);
-    tau[3] = s_roll * t111 + c_roll * (c_pitch * t112 - s_pitch * t110);
-    tau[4] = (p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_z
-            - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_x
-            - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_x
-            - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_x
-            - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_x
-            - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
-        + (c_roll * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-                    - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-                    - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
-                    - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-                - s_roll * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-                        + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-                        + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
-                        + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
-                        - c_pitch * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
-                        - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-                        - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
-                        - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left))
-        + (c_pitch * t110 + s_pitch * t112);
-    tau[5] = (p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch * p.rear_right_point_x
-            + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch * p.rear_right_point_z
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch * p.rear_left_point_x
-            + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch * p.rear_left_point_z
-            + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch * p.front_right_point_x
-            + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch * p.front_right_point_z
-            + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch * p.front_left_point_x
-            + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch * p.front_left_point_z)
-        + (c_pitch * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-                    + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-                    + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
-                    + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left)
-                - s_pitch * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
-                        - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-                        - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
-                        - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left))
-        + t111;
-    tau[6] = t104;
-    tau[7] = t96;
-    tau[8] = t64;
-    tau[9] = t88;
-    tau[10] = t80;
-    tau[11] = t73;
+    let t51 = w_a2_q3_x * w_a2_q3_y;
+    let t52 = w_a2_q3_z * w_a2_q3_y;
+    let t53 = p.front_left_stiffness * (-(z
+                + (s_roll * p.front_left_point_y + p.front_left_point_z * t2
+                        - p.front_left_point_x * t4))
+            + p.front_left_free_length + h_front_left);
+    let t54 = p.front_left_damping * (hd_front_left
+            - (z_dot
+                    + (p.front_left_point_y * t0
+                            + (-t1 * t10 - pitch_dot * p.front_left_point_z * t4)
+                            - (pitch_dot * p.front_left_point_x * t2 - t1 * t9))));
+    let t55 = p.front_right_stiffness * (-(z
+                + (s_roll * p.front_right_point_y + p.front_right_point_z * t2
+                        - p.front_right_point_x * t4))
+            + p.front_right_free_length + h_front_right);
+    let t56 = p.front_right_damping * (hd_front_right
+            - (z_dot
+                    + (p.front_right_point_y * t0
+                            + (-t1 * t12 - pitch_dot * p.front_right_point_z * t4)
+                            - (pitch_dot * p.front_right_point_x * t2 - t1 * t11))));
+    let t57 = p.rear_left_stiffness * (-(z
+                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t2
+                        - p.rear_left_point_x * t4))
+            + p.rear_left_free_length + h_rear_left);
+    let t58 = p.rear_left_damping * (hd_rear_left
+            - (z_dot
+                    + (p.rear_left_point_y * t0
+                            + (-t1 * t14 - pitch_dot * p.rear_left_point_z * t4)
+                            - (pitch_dot * p.rear_left_point_x * t2 - t1 * t13))));
+    let t59 = p.rear_right_stiffness * (-(z
+                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t2
+                        - p.rear_right_point_x * t4))
+            + p.rear_right_free_length + h_rear_right);
+    let t60 = p.rear_right_damping * (hd_rear_right
+            - (z_dot
+                    + (p.rear_right_point_y * t0
+                            + (-t1 * t16 - pitch_dot * p.rear_right_point_z * t4)
+                            - (pitch_dot * p.rear_right_point_x * t2 - t1 * t15))));
+    let t61 = p.a1_q3_inertia_zz * t34 - p.a1_q3_inertia_yy * t34;
+    let t62 = p.a2_q3_inertia_zz * t52 - p.a2_q3_inertia_yy * t52;
+    let t63 = -p.gravity_z + z_ddot;
+    let t64 = c_yaw * x_ddot + s_yaw * y_ddot;
+    let t65 = c_yaw * y_ddot - s_yaw * x_ddot;
+    let t66 = -yaw_dot * t1 + c_roll * yaw_ddot;
+    let t67 = c_roll * t65 + s_roll * t63;
+    let t68 = c_roll * t63 - s_roll * t65;
+    let t69 = -pitch_dot * w_platform_z + (c_pitch * roll_ddot - s_pitch * t66);
+    let t70 = pitch_dot * w_platform_x + (s_pitch * roll_ddot + c_pitch * t66);
+    let t71 = c_pitch * t64 - s_pitch * t68;
+    let t72 = s_pitch * t64 + c_pitch * t68;
+    let t73 = (yaw_dot * t0 + s_roll * yaw_ddot) + pitch_ddot;
+    let t74 = (w_platform_y * t19 - w_platform_z * t18)
+        + (t71 + (p.a1_mount_z * t73 - p.a1_mount_y * t70));
+    let t75 = (w_platform_z * t17 - w_platform_x * t19)
+        + (t67 + (p.a1_mount_x * t70 - p.a1_mount_z * t69));
+    let t76 = (w_platform_x * t18 - w_platform_y * t17)
+        + (t72 + (p.a1_mount_y * t69 - p.a1_mount_x * t73));
+    let t77 = a1_q1_dot * w_a1_q1_y + (c_a1_q1 * t69 + s_a1_q1 * t73);
+    let t78 = -a1_q1_dot * w_a1_q1_x + (c_a1_q1 * t73 - s_a1_q1 * t69);
+    let t79 = c_a1_q1 * t74 + s_a1_q1 * t75;
+    let t80 = c_a1_q1 * t75 - s_a1_q1 * t74;
+    let t81 = t70 + a1_q1_ddot;
+    let t82 = p.a1_q2_origin_z * t23 + (t79 + p.a1_q2_origin_z * t78);
+    let t83 = p.a1_q2_origin_z * t24 + (t80 - p.a1_q2_origin_z * t77);
+    let t84 = (-p.a1_q2_origin_z * t22 - p.a1_q2_origin_z * t20) + t76;
+    let t85 = a1_q2_dot * w_a1_q2_x + (s_a1_q2 * t77 + c_a1_q2 * t81);
+    let t86 = c_a1_q2 * t82 - s_a1_q2 * t84;
+    let t87 = s_a1_q2 * t82 + c_a1_q2 * t84;
+    let t88 = t78 + a1_q2_ddot;
+    let t89 = (-p.a1_q3_origin_x * t27 - p.a1_q3_origin_x * t30) + t86;
+    let t90 = p.a1_q3_origin_x * t26 + (t87 - p.a1_q3_origin_x * t88);
+    let t91 = a1_q3_dot * w_a1_q3_x
+        + (s_a1_q3 * (-a1_q2_dot * w_a1_q2_z + (c_a1_q2 * t77 - s_a1_q2 * t81)) + c_a1_q3 * t85);
+    let t92 = t88 + a1_q3_ddot;
+    let t93 = (w_platform_y * t37 - w_platform_z * t36)
+        + (t71 + (p.a2_mount_z * t73 - p.a2_mount_y * t70));
+    let t94 = (w_platform_z * t35 - w_platform_x * t37)
+        + (t67 + (p.a2_mount_x * t70 - p.a2_mount_z * t69));
+    let t95 = (w_platform_x * t36 - w_platform_y * t35)
+        + (t72 + (p.a2_mount_y * t69 - p.a2_mount_x * t73));
+    let t96 = a2_q1_dot * w_a2_q1_y + (c_a2_q1 * t69 + s_a2_q1 * t73);
+    let t97 = -a2_q1_dot * w_a2_q1_x + (c_a2_q1 * t73 - s_a2_q1 * t69);
+    let t98 = c_a2_q1 * t93 + s_a2_q1 * t94;
+    let t99 = c_a2_q1 * t94 - s_a2_q1 * t93;
+    let t100 = t70 + a2_q1_ddot;
+    let t101 = p.a2_q2_origin_z * t41 + (t98 + p.a2_q2_origin_z * t97);
+    let t102 = p.a2_q2_origin_z * t42 + (t99 - p.a2_q2_origin_z * t96);
+    let t103 = (-p.a2_q2_origin_z * t40 - p.a2_q2_origin_z * t38) + t95;
+    let t104 = a2_q2_dot * w_a2_q2_x + (s_a2_q2 * t96 + c_a2_q2 * t100);
+    let t105 = c_a2_q2 * t101 - s_a2_q2 * t103;
+    let t106 = s_a2_q2 * t101 + c_a2_q2 * t103;
+    let t107 = t97 + a2_q2_ddot;
+    let t108 = (-p.a2_q3_origin_x * t45 - p.a2_q3_origin_x * t48) + t105;
+    let t109 = p.a2_q3_origin_x * t44 + (t106 - p.a2_q3_origin_x * t107);
+    let t110 = a2_q3_dot * w_a2_q3_x
+        + (s_a2_q3 * (-a2_q2_dot * w_a2_q2_z + (c_a2_q2 * t96 - s_a2_q2 * t100)) + c_a2_q3 * t104);
+    let t111 = t107 + a2_q3_ddot;
+    let t112 = p.a1_q1_com_z * t23 + (t79 + p.a1_q1_com_z * t78);
+    let t113 = p.a1_q1_com_z * t24 + (t80 - p.a1_q1_com_z * t77);
+    let t114 = p.a1_q2_com_x * t28 + (t83 + p.a1_q2_com_x * t85);
+    let t115 = p.a1_q2_com_x * t26 + (t87 - p.a1_q2_com_x * t88);
+    let t116 = p.a1_q3_mass * ((-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x
+                - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x)
+            + (c_a1_q3 * t89 - s_a1_q3 * t90));
+    let t117 = p.a1_q3_mass * (p.a1_q3_com_x * t33
+            + ((p.a1_q3_origin_x * t28 + (t83 + p.a1_q3_origin_x * t85)) + p.a1_q3_com_x * t91));
+    let t118 = p.a1_q3_mass * (p.a1_q3_com_x * t32
+            + ((s_a1_q3 * t89 + c_a1_q3 * t90) - p.a1_q3_com_x * t92));
+    let t119 = -p.a1_q3_com_x * t118 + (-p.a1_q3_inertia_zz * t32 + p.a1_q3_inertia_yy * t92);
+    let t120 = p.a1_q3_com_x * t117 + (p.a1_q3_inertia_yy * t33 + p.a1_q3_inertia_zz * t91);
+    let t121 = p.a2_q1_com_z * t41 + (t98 + p.a2_q1_com_z * t97);
+    let t122 = p.a2_q1_com_z * t42 + (t99 - p.a2_q1_com_z * t96);
+    let t123 = p.a2_q2_com_x * t46 + (t102 + p.a2_q2_com_x * t104);
+    let t124 = p.a2_q2_com_x * t44 + (t106 - p.a2_q2_com_x * t107);
+    let t125 = p.a2_q3_mass * ((-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x
+                - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x)
+            + (c_a2_q3 * t108 - s_a2_q3 * t109));
+    let t126 = p.a2_q3_mass * (p.a2_q3_com_x * t51
+            + ((p.a2_q3_origin_x * t46 + (t102 + p.a2_q3_origin_x * t104)) + p.a2_q3_com_x * t110));
+    let t127 = p.a2_q3_mass * (p.a2_q3_com_x * t50
+            + ((s_a2_q3 * t108 + c_a2_q3 * t109) - p.a2_q3_com_x * t111));
+    let t128 = -p.a2_q3_com_x * t127 + (-p.a2_q3_inertia_zz * t50 + p.a2_q3_inertia_yy * t111);
+    let t129 = p.a2_q3_com_x * t126 + (p.a2_q3_inertia_yy * t51 + p.a2_q3_inertia_zz * t110);
+    let t130 = c_a2_q3 * t127 - s_a2_q3 * t125;
+    let t131 = p.a2_q2_mass * ((-p.a2_q2_com_x * t45 - p.a2_q2_com_x * t48) + t105)
+        + (c_a2_q3 * t125 + s_a2_q3 * t127);
+    let t132 = p.a2_q2_mass * t123 + t126;
+    let t133 = p.a2_q2_mass * t124 + t130;
+    let t134 = (p.a2_q2_inertia_zz * t47 - p.a2_q2_inertia_yy * t47)
+        + (c_a2_q3 * t62 + s_a2_q3 * t129);
+    let t135 = (-t124 * t49 + (-p.a2_q2_inertia_zz * t44 + p.a2_q2_inertia_yy * t107))
+        + (t128 - p.a2_q3_origin_x * t130);
+    let t136 = (t123 * t49 + (p.a2_q2_inertia_yy * t46 + p.a2_q2_inertia_zz * t104))
+        + ((-s_a2_q3 * t62 + c_a2_q3 * t129) + p.a2_q3_origin_x * t126);
+    let t137 = c_a2_q2 * t131 + s_a2_q2 * t133;
+    let t138 = p.a2_q1_mass * t121 + t137;
+    let t139 = p.a2_q1_mass * t122 + t132;
+    let t140 = p.a2_q1_mass * ((-p.a2_q1_com_z * t40 - p.a2_q1_com_z * t38) + t95)
+        + (c_a2_q2 * t133 - s_a2_q2 * t131);
+    let t141 = (-t122 * t43 + (-p.a2_q1_inertia_yy * t42 + p.a2_q1_inertia_xx * t96))
+        + ((c_a2_q2 * t134 + s_a2_q2 * t136) - p.a2_q2_origin_z * t132);
+    let t142 = (t121 * t43 + (p.a2_q1_inertia_xx * t41 + p.a2_q1_inertia_yy * t97))
+        + (t135 + p.a2_q2_origin_z * t137);
+    let t143 = (p.a2_q1_inertia_yy * t39 - p.a2_q1_inertia_xx * t39)
+        + (c_a2_q2 * t136 - s_a2_q2 * t134);
+    let t144 = c_a2_q1 * t138 - s_a2_q1 * t139;
+    let t145 = s_a2_q1 * t138 + c_a2_q1 * t139;
+    let t146 = c_a1_q3 * t118 - s_a1_q3 * t116;
+    let t147 = p.a1_q2_mass * ((-p.a1_q2_com_x * t27 - p.a1_q2_com_x * t30) + t86)
+        + (c_a1_q3 * t116 + s_a1_q3 * t118);
+    let t148 = p.a1_q2_mass * t114 + t117;
+    let t149 = p.a1_q2_mass * t115 + t146;
+    let t150 = (p.a1_q2_inertia_zz * t29 - p.a1_q2_inertia_yy * t29)
+        + (c_a1_q3 * t61 + s_a1_q3 * t120);
+    let t151 = (-t115 * t31 + (-p.a1_q2_inertia_zz * t26 + p.a1_q2_inertia_yy * t88))
+        + (t119 - p.a1_q3_origin_x * t146);
+    let t152 = (t114 * t31 + (p.a1_q2_inertia_yy * t28 + p.a1_q2_inertia_zz * t85))
+        + ((-s_a1_q3 * t61 + c_a1_q3 * t120) + p.a1_q3_origin_x * t117);
+    let t153 = c_a1_q2 * t147 + s_a1_q2 * t149;
+    let t154 = p.a1_q1_mass * t112 + t153;
+    let t155 = p.a1_q1_mass * t113 + t148;
+    let t156 = p.a1_q1_mass * ((-p.a1_q1_com_z * t22 - p.a1_q1_com_z * t20) + t76)
+        + (c_a1_q2 * t149 - s_a1_q2 * t147);
+    let t157 = (-t113 * t25 + (-p.a1_q1_inertia_yy * t24 + p.a1_q1_inertia_xx * t77))
+        + ((c_a1_q2 * t150 + s_a1_q2 * t152) - p.a1_q2_origin_z * t148);
+    let t158 = (t112 * t25 + (p.a1_q1_inertia_xx * t23 + p.a1_q1_inertia_yy * t78))
+        + (t151 + p.a1_q2_origin_z * t153);
+    let t159 = (p.a1_q1_inertia_yy * t21 - p.a1_q1_inertia_xx * t21)
+        + (c_a1_q2 * t152 - s_a1_q2 * t150);
+    let t160 = c_a1_q1 * t154 - s_a1_q1 * t155;
+    let t161 = s_a1_q1 * t154 + c_a1_q1 * t155;
+    let t162 = (p.platform_mass * t71 + t144) + t160;
+    let t163 = (p.platform_mass * t67 + t145) + t161;
+    let t164 = (p.platform_mass * t72 + t140) + t156;
+    let t165 = (((p.platform_inertia_zz * t8 - p.platform_inertia_yy * t8)
+                + p.platform_inertia_xx * t69)
+            + ((c_a2_q1 * t141 - s_a2_q1 * t142) + (p.a2_mount_y * t140 - p.a2_mount_z * t145)))
+        + ((c_a1_q1 * t157 - s_a1_q1 * t158) + (p.a1_mount_y * t156 - p.a1_mount_z * t161));
+    let t166 = (((p.platform_inertia_xx * t6 - p.platform_inertia_zz * t6)
+                + p.platform_inertia_yy * t73)
+            + ((s_a2_q1 * t141 + c_a2_q1 * t142) + (p.a2_mount_z * t144 - p.a2_mount_x * t140)))
+        + ((s_a1_q1 * t157 + c_a1_q1 * t158) + (p.a1_mount_z * t160 - p.a1_mount_x * t156));
+    let t167 = (((p.platform_inertia_yy * t7 - p.platform_inertia_xx * t7)
+                + p.platform_inertia_zz * t70)
+            + (t143 + (p.a2_mount_x * t145 - p.a2_mount_y * t144)))
+        + (t159 + (p.a1_mount_x * t161 - p.a1_mount_y * t160));
+    let t168 = c_pitch * t162 + s_pitch * t164;
+    let t169 = c_pitch * t164 - s_pitch * t162;
+    let t170 = c_roll * t163 - s_roll * t169;
+    tau[0] = c_yaw * t168 - s_yaw * t170;
+    tau[1] = s_yaw * t168 + c_yaw * t170;
+    tau[2] = (-t60 - t58 - t56 - t54) + (-t59 - t57 - t55 - t53) + (s_roll * t163 + c_roll * t169);
+    tau[3] = s_roll * t166 + c_roll * (c_pitch * t167 - s_pitch * t165);
+    tau[4] = (p.rear_right_point_z * t3 * t60 + p.rear_left_point_z * t3 * t58
+            + p.front_right_point_z * t3 * t56 + p.front_left_point_z * t3 * t54
+            - p.rear_right_point_x * t5 * t60 - c_roll * p.rear_right_point_y * t60
+            - p.rear_left_point_x * t5 * t58 - c_roll * p.rear_left_point_y * t58
+            - p.front_right_point_x * t5 * t56 - c_roll * p.front_right_point_y * t56
+            - p.front_left_point_x * t5 * t54 - c_roll * p.front_left_point_y * t54)
+        + (c_roll * (-p.rear_right_point_y * t59 - p.rear_left_point_y * t57
+                    - p.front_right_point_y * t55 - p.front_left_point_y * t53)
+                - s_roll * (t59 * t15 + t57 * t13 + t55 * t11 + t53 * t9 - t59 * t16 - t57 * t14
+                        - t55 * t12 - t53 * t10))
+        + (c_pitch * t165 + s_pitch * t167);
+    tau[5] = (p.rear_right_point_x * t2 * t60 + p.rear_right_point_z * t4 * t60
+            + p.rear_left_point_x * t2 * t58 + p.rear_left_point_z * t4 * t58
+            + p.front_right_point_x * t2 * t56 + p.front_right_point_z * t4 * t56
+            + p.front_left_point_x * t2 * t54 + p.front_left_point_z * t4 * t54)
+        + (c_pitch * (c_roll * p.rear_right_point_x * t59 + c_roll * p.rear_left_point_x * t57
+                    + c_roll * p.front_right_point_x * t55 + c_roll * p.front_left_point_x * t53)
+                - s_pitch * (-c_roll * p.rear_right_point_z * t59
+                        - c_roll * p.rear_left_point_z * t57 - c_roll * p.front_right_point_z * t55
+                        - c_roll * p.front_left_point_z * t53))
+        + t166;
+    tau[6] = t159;
+    tau[7] = t151;
+    tau[8] = t119;
+    tau[9] = t143;
+    tau[10] = t135;
+    tau[11] = t128;
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -2511,505 +2513,539 @@ pub fn forward_dynamics(
     let tau_a2_q3 = tau[11];
     let (s_yaw, c_yaw) = sincos(yaw);
     let (s_roll, c_roll) = sincos(roll);
+    let t0 = roll_dot * c_roll;
+    let t1 = roll_dot * s_roll;
+    let t2 = p.gravity_z * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * c_roll * c_pitch;
+    let t3 = c_roll * c_pitch;
+    let t4 = s_roll * c_pitch;
+    let t5 = c_roll * s_pitch;
+    let t6 = s_roll * s_pitch;
+    let w_platform_x = roll_dot * c_pitch - yaw_dot * t5;
+    let w_platform_z = roll_dot * s_pitch + yaw_dot * t3;
+    let t7 = w_platform_x * w_platform_z;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t0 = p.gravity_z * c_roll * s_pitch;
-    let t1 = p.gravity_z * c_roll * c_pitch;
-    let t2 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
-    let t3 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t4 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
+    let t8 = w_platform_x * w_platform_y;
+    let t9 = w_platform_z * w_platform_y;
+    let t10 = p.gravity_z * t5;
+    let t11 = p.gravity_z * t3;
+    let t12 = s_pitch * p.front_left_point_x;
+    let t13 = c_pitch * p.front_left_point_z;
+    let t14 = s_pitch * p.front_right_point_x;
+    let t15 = c_pitch * p.front_right_point_z;
+    let t16 = s_pitch * p.rear_left_point_x;
+    let t17 = c_pitch * p.rear_left_point_z;
+    let t18 = s_pitch * p.rear_right_point_x;
+    let t19 = c_pitch * p.rear_right_point_z;
+    let t20 = p.a1_mount_z * p.a1_mount_z;
+    let t21 = w_platform_y * p.a1_mount_z - w_platform_z * p.a1_mount_y;
+    let t22 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t23 = w_platform_x * p.a1_mount_y - w_platform_y * p.a1_mount_x;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+    let t24 = c_a1_q1 * c_a1_q1;
+    let t25 = c_a1_q1 * s_a1_q1;
+    let t26 = s_a1_q1 * s_a1_q1;
     let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+    let t27 = w_a1_q1_x * w_a1_q1_x;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+    let t28 = w_a1_q1_x * w_a1_q1_y;
+    let t29 = w_a1_q1_y * w_a1_q1_y;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t5 = p.gravity_z * s_roll * s_a1_q1 - t0 * c_a1_q1;
+    let t30 = w_a1_q1_x * w_a1_q1_z;
+    let t31 = w_a1_q1_y * w_a1_q1_z;
+    let t32 = s_a1_q1 * t2 - t10 * c_a1_q1;
+    let t33 = p.a1_q1_mass * p.a1_q1_com_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
     let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+    let t34 = w_a1_q2_x * w_a1_q2_z;
+    let t35 = w_a1_q2_z * w_a1_q2_z;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t6 = t5 * c_a1_q2 - t1 * s_a1_q2;
-    let t7 = t5 * s_a1_q2 + t1 * c_a1_q2;
+    let t36 = w_a1_q2_x * w_a1_q2_y;
+    let t37 = w_a1_q2_z * w_a1_q2_y;
+    let t38 = w_a1_q2_y * w_a1_q2_y;
+    let t39 = t32 * c_a1_q2 - t11 * s_a1_q2;
+    let t40 = t32 * s_a1_q2 + t11 * c_a1_q2;
+    let t41 = p.a1_q2_mass * p.a1_q2_com_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
     let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
     let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
+    let t42 = w_a1_q3_x * w_a1_q3_z;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t8 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
-    let t9 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t10 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
+    let t43 = w_a1_q3_x * w_a1_q3_y;
+    let t44 = w_a1_q3_z * w_a1_q3_y;
+    let t45 = p.a1_q3_origin_x * p.a1_q3_mass;
+    let t46 = c_a1_q3 * p.a1_q3_mass;
+    let t47 = s_a1_q3 * p.a1_q3_mass;
+    let t48 = p.a1_q3_mass * p.a1_q3_com_x;
+    let t49 = p.a2_mount_z * p.a2_mount_z;
+    let t50 = w_platform_y * p.a2_mount_z - w_platform_z * p.a2_mount_y;
+    let t51 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t52 = w_platform_x * p.a2_mount_y - w_platform_y * p.a2_mount_x;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+    let t53 = c_a2_q1 * c_a2_q1;
+    let t54 = c_a2_q1 * s_a2_q1;
+    let t55 = s_a2_q1 * s_a2_q1;
     let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+    let t56 = w_a2_q1_x * w_a2_q1_x;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+    let t57 = w_a2_q1_x * w_a2_q1_y;
+    let t58 = w_a2_q1_y * w_a2_q1_y;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t11 = p.gravity_z * s_roll * s_a2_q1 - t0 * c_a2_q1;
+    let t59 = w_a2_q1_x * w_a2_q1_z;
+    let t60 = w_a2_q1_y * w_a2_q1_z;
+    let t61 = s_a2_q1 * t2 - t10 * c_a2_q1;
+    let t62 = p.a2_q1_mass * p.a2_q1_com_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
     let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+    let t63 = w_a2_q2_x * w_a2_q2_z;
+    let t64 = w_a2_q2_z * w_a2_q2_z;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t12 = t11 * c_a2_q2 - t1 * s_a2_q2;
-    let t13 = t11 * s_a2_q2 + t1 * c_a2_q2;
+    let t65 = w_a2_q2_x * w_a2_q2_y;
+    let t66 = w_a2_q2_z * w_a2_q2_y;
+    let t67 = w_a2_q2_y * w_a2_q2_y;
+    let t68 = t61 * c_a2_q2 - t11 * s_a2_q2;
+    let t69 = t61 * s_a2_q2 + t11 * c_a2_q2;
+    let t70 = p.a2_q2_mass * p.a2_q2_com_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
     let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
     let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
+    let t71 = w_a2_q3_x * w_a2_q3_z;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let deflection_front_left = -(z
-            + (s_roll * p.front_left_point_y + c_roll * c_pitch * p.front_left_point_z
-                    - c_roll * s_pitch * p.front_left_point_x))
-        + p.front_left_free_length + h_front_left;
-    let deflection_rate_front_left = hd_front_left
-        - (z_dot
-                + (roll_dot * c_roll * p.front_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
-    let deflection_front_right = -(z
-            + (s_roll * p.front_right_point_y + c_roll * c_pitch * p.front_right_point_z
-                    - c_roll * s_pitch * p.front_right_point_x))
-        + p.front_right_free_length + h_front_right;
-    let deflection_rate_front_right = hd_front_right
-        - (z_dot
-                + (roll_dot * c_roll * p.front_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
-    let deflection_rear_left = -(z
-            + (s_roll * p.rear_left_point_y + c_roll * c_pitch * p.rear_left_point_z
-                    - c_roll * s_pitch * p.rear_left_point_x))
-        + p.rear_left_free_length + h_rear_left;
-    let deflection_rate_rear_left = hd_rear_left
-        - (z_dot
-                + (roll_dot * c_roll * p.rear_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
-    let deflection_rear_right = -(z
-            + (s_roll * p.rear_right_point_y + c_roll * c_pitch * p.rear_right_point_z
-                    - c_roll * s_pitch * p.rear_right_point_x))
-        + p.rear_right_free_length + h_rear_right;
-    let deflection_rate_rear_right = hd_rear_right
-        - (z_dot
-                + (roll_dot * c_roll * p.rear_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t14 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t15 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t16 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t17 = s_a1_q2 * t16;
-    let t18 = -c_a1_q2 * t15 + t17;
-    let t19 = c_a1_q2 * t16;
-    let t20 = -s_a1_q2 * t15 - t19;
-    let t21 = s_pitch * t18 + c_pitch * c_a1_q1 * t20;
-    let t22 = c_pitch * t18 - s_pitch * c_a1_q1 * t20;
-    let t23 = c_roll * s_a1_q1 * t20 - s_roll * t22;
-    let t24 = p.a1_mount_x * s_a1_q1 * t20 - p.a1_mount_y * c_a1_q1 * t20;
-    let t25 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t26 = p.a1_q3_inertia_yy + t25;
-    let t27 = p.a1_q3_origin_x * t15;
-    let t28 = t26 + t27;
-    let t29 = p.a1_q2_origin_z * t20 + t28;
-    let t30 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t31 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t32 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t33 = s_a2_q2 * t32;
-    let t34 = -c_a2_q2 * t31 + t33;
-    let t35 = c_a2_q2 * t32;
-    let t36 = -s_a2_q2 * t31 - t35;
-    let t37 = s_pitch * t34 + c_pitch * c_a2_q1 * t36;
-    let t38 = c_pitch * t34 - s_pitch * c_a2_q1 * t36;
-    let t39 = c_roll * s_a2_q1 * t36 - s_roll * t38;
-    let t40 = p.a2_mount_x * s_a2_q1 * t36 - p.a2_mount_y * c_a2_q1 * t36;
-    let t41 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t42 = p.a2_q3_inertia_yy + t41;
-    let t43 = p.a2_q3_origin_x * t31;
-    let t44 = t42 + t43;
-    let t45 = p.a2_q2_origin_z * t36 + t44;
-    let t46 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t47 = p.a1_q3_inertia_zz + t25;
-    let t48 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t49 = p.a2_q3_inertia_zz + t41;
-    let t50 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t51 = c_a2_q3 * s_a2_q3 * t49 + p.a2_q3_origin_x * t32;
-    let t52 = 2.0 * t43;
-    let t53 = (p.a2_q2_inertia_yy + t30) + (t42 + t52 + t50);
-    let t54 = (p.a2_q2_inertia_zz + t30) + (t52 + c_a2_q3 * c_a2_q3 * t49 + t50);
-    let t55 = p.a2_q2_mass + p.a2_q3_mass;
-    let t56 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t31);
-    let t57 = c_a2_q2 * t56;
-    let t58 = -t33 + t57;
-    let t59 = -t35 - s_a2_q2 * t56;
-    let t60 = s_a2_q2 * t51;
-    let t61 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t49 + t60;
-    let t62 = c_a2_q2 * t51;
-    let t63 = t62 + s_a2_q2 * t54;
-    let t64 = c_a2_q2 * (-t60 + c_a2_q2 * t54)
-        - s_a2_q2 * (t62 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t49);
-    let t65 = p.a2_q2_origin_z * t59;
-    let t66 = p.a2_q2_origin_z * p.a2_q2_origin_z * t55;
-    let t67 = 2.0 * t65;
-    let t68 = (c_a2_q2 * t63 - s_a2_q2 * t61) - p.a2_q2_origin_z * t58;
-    let t69 = (p.a2_q1_inertia_xx + t48) + ((c_a2_q2 * t61 + s_a2_q2 * t63) + t67 + t66);
-    let t70 = (p.a2_q1_inertia_yy + t48) + (t53 + t67 + t66);
-    let t71 = p.a2_q1_mass + t55;
-    let t72 = p.a2_q1_mass * p.a2_q1_com_z + (t59 + p.a2_q2_origin_z * t55);
-    let t73 = c_a2_q1 * t68;
-    let t74 = s_a2_q1 * t68;
-    let t75 = p.a2_mount_x * c_a2_q1 * t58;
-    let t76 = p.a2_mount_y * s_a2_q1 * t58;
-    let t77 = p.a2_mount_z * t72;
-    let t78 = t71 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
-            + p.a2_mount_z * p.a2_mount_z);
-    let t79 = 2.0 * (t75 + t76 + t77);
-    let t80 = p.a2_mount_z * c_a2_q1 * t58;
-    let t81 = p.a2_mount_z * s_a2_q1 * t58;
-    let t82 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t83 = c_a1_q3 * s_a1_q3 * t47 + p.a1_q3_origin_x * t16;
-    let t84 = 2.0 * t27;
-    let t85 = (p.a1_q2_inertia_yy + t14) + (t26 + t84 + t82);
-    let t86 = (p.a1_q2_inertia_zz + t14) + (t84 + c_a1_q3 * c_a1_q3 * t47 + t82);
-    let t87 = p.a1_q2_mass + p.a1_q3_mass;
-    let t88 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t15);
-    let t89 = c_a1_q2 * t88;
-    let t90 = -t17 + t89;
-    let t91 = -t19 - s_a1_q2 * t88;
-    let t92 = s_a1_q2 * t83;
-    let t93 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t47 + t92;
-    let t94 = c_a1_q2 * t83;
-    let t95 = t94 + s_a1_q2 * t86;
-    let t96 = c_a1_q2 * (-t92 + c_a1_q2 * t86)
-        - s_a1_q2 * (t94 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t47);
-    let t97 = p.a1_q2_origin_z * t91;
-    let t98 = p.a1_q2_origin_z * p.a1_q2_origin_z * t87;
-    let t99 = 2.0 * t97;
-    let t100 = (c_a1_q2 * t95 - s_a1_q2 * t93) - p.a1_q2_origin_z * t90;
-    let t101 = (p.a1_q1_inertia_xx + t46) + ((c_a1_q2 * t93 + s_a1_q2 * t95) + t99 + t98);
-    let t102 = (p.a1_q1_inertia_yy + t46) + (t85 + t99 + t98);
-    let t103 = p.a1_q1_mass + t87;
-    let t104 = p.a1_q1_mass * p.a1_q1_com_z + (t91 + p.a1_q2_origin_z * t87);
-    let t105 = c_a1_q1 * t100;
-    let t106 = s_a1_q1 * t100;
-    let t107 = p.a1_mount_x * c_a1_q1 * t90;
-    let t108 = p.a1_mount_y * s_a1_q1 * t90;
-    let t109 = p.a1_mount_z * t104;
-    let t110 = t103 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
-            + p.a1_mount_z * p.a1_mount_z);
-    let t111 = 2.0 * (t107 + t108 + t109);
-    let t112 = p.a1_mount_z * c_a1_q1 * t90;
-    let t113 = p.a1_mount_z * s_a1_q1 * t90;
-    let t114 = (p.platform_inertia_xx
-            + ((c_a2_q1 * c_a2_q1 * t69 + s_a2_q1 * s_a2_q1 * t70) - 2.0 * t75 + t79
-                    - p.a2_mount_x * p.a2_mount_x * t71 + t78))
-        + ((c_a1_q1 * c_a1_q1 * t101 + s_a1_q1 * s_a1_q1 * t102) - 2.0 * t107 + t111
-                - p.a1_mount_x * p.a1_mount_x * t103 + t110);
-    let t115 = ((c_a2_q1 * s_a2_q1 * t69 - c_a2_q1 * s_a2_q1 * t70)
-            - p.a2_mount_x * p.a2_mount_y * t71 - p.a2_mount_x * s_a2_q1 * t58
-            - p.a2_mount_y * c_a2_q1 * t58)
-        + ((c_a1_q1 * s_a1_q1 * t101 - c_a1_q1 * s_a1_q1 * t102)
-                - p.a1_mount_x * p.a1_mount_y * t103 - p.a1_mount_x * s_a1_q1 * t90
-                - p.a1_mount_y * c_a1_q1 * t90);
-    let t116 = (t73 - p.a2_mount_x * p.a2_mount_z * t71 - p.a2_mount_x * t72 - t80)
-        + (t105 - p.a1_mount_x * p.a1_mount_z * t103 - p.a1_mount_x * t104 - t112);
-    let t117 = (p.platform_inertia_yy
-            + ((s_a2_q1 * s_a2_q1 * t69 + c_a2_q1 * c_a2_q1 * t70) - 2.0 * t76 + t79 + t78
-                    - p.a2_mount_y * p.a2_mount_y * t71))
-        + ((s_a1_q1 * s_a1_q1 * t101 + c_a1_q1 * c_a1_q1 * t102) - 2.0 * t108 + t111 + t110
-                - p.a1_mount_y * p.a1_mount_y * t103);
-    let t118 = (t74 - p.a2_mount_y * p.a2_mount_z * t71 - p.a2_mount_y * t72 - t81)
-        + (t106 - p.a1_mount_y * p.a1_mount_z * t103 - p.a1_mount_y * t104 - t113);
-    let t119 = (p.platform_inertia_zz
-            + (t64 - 2.0 * t77 + t79 + t78 - p.a2_mount_z * p.a2_mount_z * t71))
-        + (t96 - 2.0 * t109 + t111 + t110 - p.a1_mount_z * p.a1_mount_z * t103);
-    let t120 = (p.platform_mass + t71) + t103;
-    let t121 = (c_a2_q1 * t58 + p.a2_mount_x * t71) + (c_a1_q1 * t90 + p.a1_mount_x * t103);
-    let t122 = (s_a2_q1 * t58 + p.a2_mount_y * t71) + (s_a1_q1 * t90 + p.a1_mount_y * t103);
-    let t123 = (t72 + p.a2_mount_z * t71) + (t104 + p.a1_mount_z * t103);
-    let t124 = c_pitch * t121;
-    let t125 = s_pitch * t123;
-    let t126 = t124 + t125;
-    let t127 = c_pitch * t123 - s_pitch * t121;
-    let t128 = s_pitch * t116;
-    let t129 = c_pitch * t114 + t128;
-    let t130 = c_pitch * t115 + s_pitch * t118;
-    let t131 = c_pitch * t116;
-    let t132 = t131 + s_pitch * t119;
-    let t133 = c_pitch * t118 - s_pitch * t115;
-    let t134 = c_roll * t122 - s_roll * t127;
-    let t135 = c_roll * t133 + s_roll * t117;
-    let t136 = -s_roll * t122 - c_roll * t127;
-    let t137 = -t124 - t125;
-    let t138 = t105 - t112;
-    let t139 = t106 - t113;
-    let t140 = t96 + (t107 + t108);
-    let t141 = c_pitch * s_a1_q1 * t90;
-    let t142 = s_pitch * s_a1_q1 * t90;
-    let t143 = c_roll * c_a1_q1 * t90 - s_roll * t142;
-    let t144 = t17 - t89;
-    let t145 = t85 + t97;
-    let t146 = p.a1_mount_x * s_a1_q1 * t91 - p.a1_mount_y * c_a1_q1 * t91;
-    let t147 = -s_a1_q1 * t145 + (p.a1_mount_y * t144 - p.a1_mount_z * s_a1_q1 * t91);
-    let t148 = c_a1_q1 * t145 + (p.a1_mount_z * c_a1_q1 * t91 - p.a1_mount_x * t144);
-    let t149 = c_pitch * c_a1_q1 * t91 + s_pitch * t144;
-    let t150 = c_pitch * t144 - s_pitch * c_a1_q1 * t91;
-    let t151 = c_roll * s_a1_q1 * t91 - s_roll * t150;
-    let t152 = -s_a1_q1 * t29 + (p.a1_mount_y * t18 - p.a1_mount_z * s_a1_q1 * t20);
-    let t153 = c_a1_q1 * t29 + (p.a1_mount_z * c_a1_q1 * t20 - p.a1_mount_x * t18);
-    let t154 = t73 - t80;
-    let t155 = t74 - t81;
-    let t156 = t64 + (t75 + t76);
-    let t157 = c_pitch * s_a2_q1 * t58;
-    let t158 = s_pitch * s_a2_q1 * t58;
-    let t159 = c_roll * c_a2_q1 * t58 - s_roll * t158;
-    let t160 = t33 - t57;
-    let t161 = t53 + t65;
-    let t162 = p.a2_mount_x * s_a2_q1 * t59 - p.a2_mount_y * c_a2_q1 * t59;
-    let t163 = -s_a2_q1 * t161 + (p.a2_mount_y * t160 - p.a2_mount_z * s_a2_q1 * t59);
-    let t164 = c_a2_q1 * t161 + (p.a2_mount_z * c_a2_q1 * t59 - p.a2_mount_x * t160);
-    let t165 = c_pitch * c_a2_q1 * t59 + s_pitch * t160;
-    let t166 = c_pitch * t160 - s_pitch * c_a2_q1 * t59;
-    let t167 = c_roll * s_a2_q1 * t59 - s_roll * t166;
-    let t168 = -s_a2_q1 * t45 + (p.a2_mount_y * t34 - p.a2_mount_z * s_a2_q1 * t36);
-    let t169 = c_a2_q1 * t45 + (p.a2_mount_z * c_a2_q1 * t36 - p.a2_mount_x * t34);
-    let t170 = yaw_dot * roll_dot * c_roll;
-    let t171 = yaw_dot * roll_dot * s_roll;
-    let t172 = s_pitch * t171 - pitch_dot * w_platform_z;
-    let t173 = -c_pitch * t171 + pitch_dot * w_platform_x;
-    let t174 = (p.a1_mount_z * t170 - p.a1_mount_y * t173)
-        + (w_platform_y * t4 - w_platform_z * t3);
-    let t175 = (p.a1_mount_x * t173 - p.a1_mount_z * t172)
-        + (w_platform_z * t2 - w_platform_x * t4);
-    let t176 = (-p.a1_mount_x * t170 + p.a1_mount_y * t172)
-        + (w_platform_x * t3 - w_platform_y * t2);
-    let t177 = (s_a1_q1 * t170 + c_a1_q1 * t172) + a1_q1_dot * w_a1_q1_y;
-    let t178 = (c_a1_q1 * t170 - s_a1_q1 * t172) - a1_q1_dot * w_a1_q1_x;
-    let t179 = c_a1_q1 * t174 + s_a1_q1 * t175;
-    let t180 = c_a1_q1 * t175 - s_a1_q1 * t174;
-    let t181 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t179 + p.a1_q2_origin_z * t178);
-    let t182 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z + (t180 - p.a1_q2_origin_z * t177);
-    let t183 = t176
-        + (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z);
-    let t184 = (s_a1_q2 * t177 + c_a1_q2 * t173) + a1_q2_dot * w_a1_q2_x;
-    let t185 = c_a1_q2 * t181 - s_a1_q2 * t183;
-    let t186 = s_a1_q2 * t181 + c_a1_q2 * t183;
-    let t187 = t185
-        + (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x);
-    let t188 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x + (t186 - p.a1_q3_origin_x * t178);
-    let t189 = (s_a1_q3 * ((c_a1_q2 * t177 - s_a1_q2 * t173) - a1_q2_dot * w_a1_q2_z)
-            + c_a1_q3 * t184)
+    let t72 = w_a2_q3_x * w_a2_q3_y;
+    let t73 = w_a2_q3_z * w_a2_q3_y;
+    let t74 = p.a2_q3_origin_x * p.a2_q3_mass;
+    let t75 = c_a2_q3 * p.a2_q3_mass;
+    let t76 = s_a2_q3 * p.a2_q3_mass;
+    let t77 = p.a2_q3_mass * p.a2_q3_com_x;
+    let t78 = p.front_left_stiffness * (-(z
+                + (s_roll * p.front_left_point_y + p.front_left_point_z * t3
+                        - p.front_left_point_x * t5))
+            + p.front_left_free_length + h_front_left);
+    let t79 = p.front_left_damping * (hd_front_left
+            - (z_dot
+                    + (p.front_left_point_y * t0
+                            + (-t1 * t13 - pitch_dot * p.front_left_point_z * t5)
+                            - (pitch_dot * p.front_left_point_x * t3 - t1 * t12))));
+    let t80 = p.front_right_stiffness * (-(z
+                + (s_roll * p.front_right_point_y + p.front_right_point_z * t3
+                        - p.front_right_point_x * t5))
+            + p.front_right_free_length + h_front_right);
+    let t81 = p.front_right_damping * (hd_front_right
+            - (z_dot
+                    + (p.front_right_point_y * t0
+                            + (-t1 * t15 - pitch_dot * p.front_right_point_z * t5)
+                            - (pitch_dot * p.front_right_point_x * t3 - t1 * t14))));
+    let t82 = p.rear_left_stiffness * (-(z
+                + (s_roll * p.rear_left_point_y + p.rear_left_point_z * t3
+                        - p.rear_left_point_x * t5))
+            + p.rear_left_free_length + h_rear_left);
+    let t83 = p.rear_left_damping * (hd_rear_left
+            - (z_dot
+                    + (p.rear_left_point_y * t0
+                            + (-t1 * t17 - pitch_dot * p.rear_left_point_z * t5)
+                            - (pitch_dot * p.rear_left_point_x * t3 - t1 * t16))));
+    let t84 = p.rear_right_stiffness * (-(z
+                + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
+                        - p.rear_right_point_x * t5))
+            + p.rear_right_free_length + h_rear_right);
+    let t85 = p.rear_right_damping * (hd_rear_right
+            - (z_dot
+                    + (p.rear_right_point_y * t0
+                            + (-t1 * t19 - pitch_dot * p.rear_right_point_z * t5)
+                            - (pitch_dot * p.rear_right_point_x * t3 - t1 * t18))));
+    let t86 = p.a1_q2_com_x * t41;
+    let t87 = c_a1_q3 * t48;
+    let t88 = s_a1_q3 * t48;
+    let t89 = s_a1_q2 * t88;
+    let t90 = -c_a1_q2 * t87 + t89;
+    let t91 = c_a1_q2 * t88;
+    let t92 = -s_a1_q2 * t87 - t91;
+    let t93 = c_a1_q1 * t92;
+    let t94 = s_a1_q1 * t92;
+    let t95 = s_pitch * t90 + c_pitch * t93;
+    let t96 = c_pitch * t90 - s_pitch * t93;
+    let t97 = c_roll * t94 - s_roll * t96;
+    let t98 = p.a1_mount_x * t94 - p.a1_mount_y * t93;
+    let t99 = p.a1_q3_com_x * t48;
+    let t100 = p.a1_q3_inertia_yy + t99;
+    let t101 = p.a1_q3_origin_x * t87;
+    let t102 = t100 + t101;
+    let t103 = p.a1_q2_origin_z * t92 + t102;
+    let t104 = p.a2_q2_com_x * t70;
+    let t105 = c_a2_q3 * t77;
+    let t106 = s_a2_q3 * t77;
+    let t107 = s_a2_q2 * t106;
+    let t108 = -c_a2_q2 * t105 + t107;
+    let t109 = c_a2_q2 * t106;
+    let t110 = -s_a2_q2 * t105 - t109;
+    let t111 = c_a2_q1 * t110;
+    let t112 = s_a2_q1 * t110;
+    let t113 = s_pitch * t108 + c_pitch * t111;
+    let t114 = c_pitch * t108 - s_pitch * t111;
+    let t115 = c_roll * t112 - s_roll * t114;
+    let t116 = p.a2_mount_x * t112 - p.a2_mount_y * t111;
+    let t117 = p.a2_q3_com_x * t77;
+    let t118 = p.a2_q3_inertia_yy + t117;
+    let t119 = p.a2_q3_origin_x * t105;
+    let t120 = t118 + t119;
+    let t121 = p.a2_q2_origin_z * t110 + t120;
+    let t122 = p.a1_q1_com_z * t33;
+    let t123 = p.a1_q3_inertia_zz + t99;
+    let t124 = s_a1_q3 * t123;
+    let t125 = p.a2_q1_com_z * t62;
+    let t126 = p.a2_q3_inertia_zz + t117;
+    let t127 = s_a2_q3 * t126;
+    let t128 = p.a2_q3_origin_x * t74;
+    let t129 = c_a2_q3 * t127 + p.a2_q3_origin_x * t106;
+    let t130 = 2.0 * t119;
+    let t131 = (p.a2_q2_inertia_yy + t104) + (t118 + t130 + t128);
+    let t132 = (p.a2_q2_inertia_zz + t104) + (t130 + c_a2_q3 * c_a2_q3 * t126 + t128);
+    let t133 = p.a2_q2_mass + p.a2_q3_mass;
+    let t134 = p.a2_q2_origin_z * t133;
+    let t135 = t70 + (t74 + t105);
+    let t136 = c_a2_q2 * t135;
+    let t137 = -t107 + t136;
+    let t138 = c_a2_q1 * t137;
+    let t139 = s_a2_q1 * t137;
+    let t140 = -t109 - s_a2_q2 * t135;
+    let t141 = c_a2_q1 * t140;
+    let t142 = s_a2_q1 * t140;
+    let t143 = s_a2_q2 * t129;
+    let t144 = c_a2_q2 * s_a2_q3 * t127 + t143;
+    let t145 = c_a2_q2 * t129;
+    let t146 = t145 + s_a2_q2 * t132;
+    let t147 = c_a2_q2 * (-t143 + c_a2_q2 * t132) - s_a2_q2 * (t145 - s_a2_q2 * s_a2_q3 * t127);
+    let t148 = p.a2_q2_origin_z * t140;
+    let t149 = p.a2_q2_origin_z * t134;
+    let t150 = 2.0 * t148;
+    let t151 = (c_a2_q2 * t146 - s_a2_q2 * t144) - p.a2_q2_origin_z * t137;
+    let t152 = (p.a2_q1_inertia_xx + t125) + ((c_a2_q2 * t144 + s_a2_q2 * t146) + t150 + t149);
+    let t153 = (p.a2_q1_inertia_yy + t125) + (t131 + t150 + t149);
+    let t154 = p.a2_q1_mass + t133;
+    let t155 = p.a2_mount_x * t154;
+    let t156 = p.a2_mount_y * t154;
+    let t157 = t62 + (t140 + t134);
+    let t158 = c_a2_q1 * t151;
+    let t159 = s_a2_q1 * t151;
+    let t160 = p.a2_mount_x * t138;
+    let t161 = p.a2_mount_y * t139;
+    let t162 = p.a2_mount_z * t157;
+    let t163 = t154 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t49);
+    let t164 = 2.0 * (t160 + t161 + t162);
+    let t165 = p.a2_mount_z * t138;
+    let t166 = p.a2_mount_z * t139;
+    let t167 = p.a1_q3_origin_x * t45;
+    let t168 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
+    let t169 = 2.0 * t101;
+    let t170 = (p.a1_q2_inertia_yy + t86) + (t100 + t169 + t167);
+    let t171 = (p.a1_q2_inertia_zz + t86) + (t169 + c_a1_q3 * c_a1_q3 * t123 + t167);
+    let t172 = p.a1_q2_mass + p.a1_q3_mass;
+    let t173 = p.a1_q2_origin_z * t172;
+    let t174 = t41 + (t45 + t87);
+    let t175 = c_a1_q2 * t174;
+    let t176 = -t89 + t175;
+    let t177 = c_a1_q1 * t176;
+    let t178 = s_a1_q1 * t176;
+    let t179 = -t91 - s_a1_q2 * t174;
+    let t180 = c_a1_q1 * t179;
+    let t181 = s_a1_q1 * t179;
+    let t182 = s_a1_q2 * t168;
+    let t183 = c_a1_q2 * s_a1_q3 * t124 + t182;
+    let t184 = c_a1_q2 * t168;
+    let t185 = t184 + s_a1_q2 * t171;
+    let t186 = c_a1_q2 * (-t182 + c_a1_q2 * t171) - s_a1_q2 * (t184 - s_a1_q2 * s_a1_q3 * t124);
+    let t187 = p.a1_q2_origin_z * t179;
+    let t188 = p.a1_q2_origin_z * t173;
+    let t189 = 2.0 * t187;
+    let t190 = (c_a1_q2 * t185 - s_a1_q2 * t183) - p.a1_q2_origin_z * t176;
+    let t191 = (p.a1_q1_inertia_xx + t122) + ((c_a1_q2 * t183 + s_a1_q2 * t185) + t189 + t188);
+    let t192 = (p.a1_q1_inertia_yy + t122) + (t170 + t189 + t188);
+    let t193 = p.a1_q1_mass + t172;
+    let t194 = p.a1_mount_x * t193;
+    let t195 = p.a1_mount_y * t193;
+    let t196 = t33 + (t179 + t173);
+    let t197 = c_a1_q1 * t190;
+    let t198 = s_a1_q1 * t190;
+    let t199 = p.a1_mount_x * t177;
+    let t200 = p.a1_mount_y * t178;
+    let t201 = p.a1_mount_z * t196;
+    let t202 = t193 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t20);
+    let t203 = 2.0 * (t199 + t200 + t201);
+    let t204 = p.a1_mount_z * t177;
+    let t205 = p.a1_mount_z * t178;
+    let t206 = (p.platform_inertia_xx
+            + ((t152 * t53 + t153 * t55) - 2.0 * t160 + t164 - p.a2_mount_x * t155 + t163))
+        + ((t191 * t24 + t192 * t26) - 2.0 * t199 + t203 - p.a1_mount_x * t194 + t202);
+    let t207 = ((t152 * t54 - t153 * t54) - p.a2_mount_y * t155 - p.a2_mount_x * t139
+            - p.a2_mount_y * t138)
+        + ((t191 * t25 - t192 * t25) - p.a1_mount_y * t194 - p.a1_mount_x * t178
+                - p.a1_mount_y * t177);
+    let t208 = (t158 - p.a2_mount_z * t155 - p.a2_mount_x * t157 - t165)
+        + (t197 - p.a1_mount_z * t194 - p.a1_mount_x * t196 - t204);
+    let t209 = (p.platform_inertia_yy
+            + ((t152 * t55 + t153 * t53) - 2.0 * t161 + t164 + t163 - p.a2_mount_y * t156))
+        + ((t191 * t26 + t192 * t24) - 2.0 * t200 + t203 + t202 - p.a1_mount_y * t195);
+    let t210 = (t159 - p.a2_mount_z * t156 - p.a2_mount_y * t157 - t166)
+        + (t198 - p.a1_mount_z * t195 - p.a1_mount_y * t196 - t205);
+    let t211 = (p.platform_inertia_zz + (t147 - 2.0 * t162 + t164 + t163 - t154 * t49))
+        + (t186 - 2.0 * t201 + t203 + t202 - t193 * t20);
+    let t212 = (p.platform_mass + t154) + t193;
+    let t213 = (t138 + t155) + (t177 + t194);
+    let t214 = (t139 + t156) + (t178 + t195);
+    let t215 = c_roll * t214;
+    let t216 = (t157 + p.a2_mount_z * t154) + (t196 + p.a1_mount_z * t193);
+    let t217 = c_pitch * t213;
+    let t218 = s_pitch * t216;
+    let t219 = t217 + t218;
+    let t220 = c_pitch * t216 - s_pitch * t213;
+    let t221 = s_pitch * t208;
+    let t222 = c_pitch * t206 + t221;
+    let t223 = c_pitch * t207 + s_pitch * t210;
+    let t224 = c_pitch * t208;
+    let t225 = t224 + s_pitch * t211;
+    let t226 = c_pitch * t210 - s_pitch * t207;
+    let t227 = t215 - s_roll * t220;
+    let t228 = c_roll * t226 + s_roll * t209;
+    let t229 = -s_roll * t214 - c_roll * t220;
+    let t230 = -t217 - t218;
+    let t231 = s_roll * t230;
+    let t232 = t197 - t204;
+    let t233 = t198 - t205;
+    let t234 = t186 + (t199 + t200);
+    let t235 = c_pitch * t178;
+    let t236 = s_pitch * t178;
+    let t237 = c_roll * t177 - s_roll * t236;
+    let t238 = t89 - t175;
+    let t239 = t170 + t187;
+    let t240 = p.a1_mount_x * t181 - p.a1_mount_y * t180;
+    let t241 = -s_a1_q1 * t239 + (p.a1_mount_y * t238 - p.a1_mount_z * t181);
+    let t242 = c_a1_q1 * t239 + (p.a1_mount_z * t180 - p.a1_mount_x * t238);
+    let t243 = c_pitch * t180 + s_pitch * t238;
+    let t244 = c_pitch * t238 - s_pitch * t180;
+    let t245 = c_roll * t181 - s_roll * t244;
+    let t246 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
+    let t247 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
+    let t248 = t158 - t165;
+    let t249 = t159 - t166;
+    let t250 = t147 + (t160 + t161);
+    let t251 = c_pitch * t139;
+    let t252 = s_pitch * t139;
+    let t253 = c_roll * t138 - s_roll * t252;
+    let t254 = t107 - t136;
+    let t255 = t131 + t148;
+    let t256 = p.a2_mount_x * t142 - p.a2_mount_y * t141;
+    let t257 = -s_a2_q1 * t255 + (p.a2_mount_y * t254 - p.a2_mount_z * t142);
+    let t258 = c_a2_q1 * t255 + (p.a2_mount_z * t141 - p.a2_mount_x * t254);
+    let t259 = c_pitch * t141 + s_pitch * t254;
+    let t260 = c_pitch * t254 - s_pitch * t141;
+    let t261 = c_roll * t142 - s_roll * t260;
+    let t262 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
+    let t263 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
+    let t264 = yaw_dot * t0;
+    let t265 = yaw_dot * t1;
+    let t266 = s_pitch * t265 - pitch_dot * w_platform_z;
+    let t267 = -c_pitch * t265 + pitch_dot * w_platform_x;
+    let t268 = (p.a1_mount_z * t264 - p.a1_mount_y * t267)
+        + (w_platform_y * t23 - w_platform_z * t22);
+    let t269 = (p.a1_mount_x * t267 - p.a1_mount_z * t266)
+        + (w_platform_z * t21 - w_platform_x * t23);
+    let t270 = (-p.a1_mount_x * t264 + p.a1_mount_y * t266)
+        + (w_platform_x * t22 - w_platform_y * t21);
+    let t271 = (s_a1_q1 * t264 + c_a1_q1 * t266) + a1_q1_dot * w_a1_q1_y;
+    let t272 = (c_a1_q1 * t264 - s_a1_q1 * t266) - a1_q1_dot * w_a1_q1_x;
+    let t273 = c_a1_q1 * t268 + s_a1_q1 * t269;
+    let t274 = c_a1_q1 * t269 - s_a1_q1 * t268;
+    let t275 = p.a1_q2_origin_z * t30 + (t273 + p.a1_q2_origin_z * t272);
+    let t276 = p.a1_q2_origin_z * t31 + (t274 - p.a1_q2_origin_z * t271);
+    let t277 = t270 + (-p.a1_q2_origin_z * t29 - p.a1_q2_origin_z * t27);
+    let t278 = (s_a1_q2 * t271 + c_a1_q2 * t267) + a1_q2_dot * w_a1_q2_x;
+    let t279 = c_a1_q2 * t275 - s_a1_q2 * t277;
+    let t280 = s_a1_q2 * t275 + c_a1_q2 * t277;
+    let t281 = t279 + (-p.a1_q3_origin_x * t35 - p.a1_q3_origin_x * t38);
+    let t282 = p.a1_q3_origin_x * t34 + (t280 - p.a1_q3_origin_x * t272);
+    let t283 = (s_a1_q3 * ((c_a1_q2 * t271 - s_a1_q2 * t267) - a1_q2_dot * w_a1_q2_z)
+            + c_a1_q3 * t278)
         + a1_q3_dot * w_a1_q3_x;
-    let t190 = (p.a2_mount_z * t170 - p.a2_mount_y * t173)
-        + (w_platform_y * t10 - w_platform_z * t9);
-    let t191 = (p.a2_mount_x * t173 - p.a2_mount_z * t172)
-        + (w_platform_z * t8 - w_platform_x * t10);
-    let t192 = (-p.a2_mount_x * t170 + p.a2_mount_y * t172)
-        + (w_platform_x * t9 - w_platform_y * t8);
-    let t193 = (s_a2_q1 * t170 + c_a2_q1 * t172) + a2_q1_dot * w_a2_q1_y;
-    let t194 = (c_a2_q1 * t170 - s_a2_q1 * t172) - a2_q1_dot * w_a2_q1_x;
-    let t195 = c_a2_q1 * t190 + s_a2_q1 * t191;
-    let t196 = c_a2_q1 * t191 - s_a2_q1 * t190;
-    let t197 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t195 + p.a2_q2_origin_z * t194);
-    let t198 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z + (t196 - p.a2_q2_origin_z * t193);
-    let t199 = t192
-        + (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z);
-    let t200 = (s_a2_q2 * t193 + c_a2_q2 * t173) + a2_q2_dot * w_a2_q2_x;
-    let t201 = c_a2_q2 * t197 - s_a2_q2 * t199;
-    let t202 = s_a2_q2 * t197 + c_a2_q2 * t199;
-    let t203 = t201
-        + (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x);
-    let t204 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x + (t202 - p.a2_q3_origin_x * t194);
-    let t205 = (s_a2_q3 * ((c_a2_q2 * t193 - s_a2_q2 * t173) - a2_q2_dot * w_a2_q2_z)
-            + c_a2_q3 * t200)
+    let t284 = (p.a2_mount_z * t264 - p.a2_mount_y * t267)
+        + (w_platform_y * t52 - w_platform_z * t51);
+    let t285 = (p.a2_mount_x * t267 - p.a2_mount_z * t266)
+        + (w_platform_z * t50 - w_platform_x * t52);
+    let t286 = (-p.a2_mount_x * t264 + p.a2_mount_y * t266)
+        + (w_platform_x * t51 - w_platform_y * t50);
+    let t287 = (s_a2_q1 * t264 + c_a2_q1 * t266) + a2_q1_dot * w_a2_q1_y;
+    let t288 = (c_a2_q1 * t264 - s_a2_q1 * t266) - a2_q1_dot * w_a2_q1_x;
+    let t289 = c_a2_q1 * t284 + s_a2_q1 * t285;
+    let t290 = c_a2_q1 * t285 - s_a2_q1 * t284;
+    let t291 = p.a2_q2_origin_z * t59 + (t289 + p.a2_q2_origin_z * t288);
+    let t292 = p.a2_q2_origin_z * t60 + (t290 - p.a2_q2_origin_z * t287);
+    let t293 = t286 + (-p.a2_q2_origin_z * t58 - p.a2_q2_origin_z * t56);
+    let t294 = (s_a2_q2 * t287 + c_a2_q2 * t267) + a2_q2_dot * w_a2_q2_x;
+    let t295 = c_a2_q2 * t291 - s_a2_q2 * t293;
+    let t296 = s_a2_q2 * t291 + c_a2_q2 * t293;
+    let t297 = t295 + (-p.a2_q3_origin_x * t64 - p.a2_q3_origin_x * t67);
+    let t298 = p.a2_q3_origin_x * t63 + (t296 - p.a2_q3_origin_x * t288);
+    let t299 = (s_a2_q3 * ((c_a2_q2 * t287 - s_a2_q2 * t267) - a2_q2_dot * w_a2_q2_z)
+            + c_a2_q3 * t294)
         + a2_q3_dot * w_a2_q3_x;
-    let t206 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t179 + p.a1_q1_com_z * t178);
-    let t207 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z + (t180 - p.a1_q1_com_z * t177);
-    let t208 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t182 + p.a1_q2_com_x * t184);
-    let t209 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x + (t186 - p.a1_q2_com_x * t178);
-    let t210 = (c_a1_q3 * t187 - s_a1_q3 * t188)
+    let t300 = p.a1_q1_com_z * t30 + (t273 + p.a1_q1_com_z * t272);
+    let t301 = p.a1_q1_com_z * t31 + (t274 - p.a1_q1_com_z * t271);
+    let t302 = p.a1_q2_com_x * t36 + (t276 + p.a1_q2_com_x * t278);
+    let t303 = p.a1_q2_com_x * t34 + (t280 - p.a1_q2_com_x * t272);
+    let t304 = (c_a1_q3 * t281 - s_a1_q3 * t282)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t211 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t182 + p.a1_q3_origin_x * t184))
-                + p.a1_q3_com_x * t189);
-    let t212 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x
-        + ((s_a1_q3 * t187 + c_a1_q3 * t188) - p.a1_q3_com_x * t178);
-    let t213 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
-        - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t214 = -p.a1_q3_mass * p.a1_q3_com_x * t212
-        + (p.a1_q3_inertia_yy * t178 - w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz);
-    let t215 = p.a1_q3_mass * p.a1_q3_com_x * t211
-        + (p.a1_q3_inertia_zz * t189 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy);
-    let t216 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t195 + p.a2_q1_com_z * t194);
-    let t217 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z + (t196 - p.a2_q1_com_z * t193);
-    let t218 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t198 + p.a2_q2_com_x * t200);
-    let t219 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x + (t202 - p.a2_q2_com_x * t194);
-    let t220 = (c_a2_q3 * t203 - s_a2_q3 * t204)
+    let t305 = p.a1_q3_com_x * t43
+        + ((p.a1_q3_origin_x * t36 + (t276 + p.a1_q3_origin_x * t278)) + p.a1_q3_com_x * t283);
+    let t306 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t281 + c_a1_q3 * t282) - p.a1_q3_com_x * t272);
+    let t307 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
+    let t308 = -t306 * t48 + (p.a1_q3_inertia_yy * t272 - p.a1_q3_inertia_zz * t42);
+    let t309 = t305 * t48 + (p.a1_q3_inertia_zz * t283 + p.a1_q3_inertia_yy * t43);
+    let t310 = p.a2_q1_com_z * t59 + (t289 + p.a2_q1_com_z * t288);
+    let t311 = p.a2_q1_com_z * t60 + (t290 - p.a2_q1_com_z * t287);
+    let t312 = p.a2_q2_com_x * t65 + (t292 + p.a2_q2_com_x * t294);
+    let t313 = p.a2_q2_com_x * t63 + (t296 - p.a2_q2_com_x * t288);
+    let t314 = (c_a2_q3 * t297 - s_a2_q3 * t298)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t221 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t198 + p.a2_q3_origin_x * t200))
-                + p.a2_q3_com_x * t205);
-    let t222 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x
-        + ((s_a2_q3 * t203 + c_a2_q3 * t204) - p.a2_q3_com_x * t194);
-    let t223 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
-        - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t224 = -p.a2_q3_mass * p.a2_q3_com_x * t222
-        + (p.a2_q3_inertia_yy * t194 - w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz);
-    let t225 = p.a2_q3_mass * p.a2_q3_com_x * t221
-        + (p.a2_q3_inertia_zz * t205 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy);
-    let t226 = c_a2_q3 * p.a2_q3_mass * t222 - s_a2_q3 * p.a2_q3_mass * t220;
-    let t227 = p.a2_q2_mass * (t201
-            + (-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x))
-        + (c_a2_q3 * p.a2_q3_mass * t220 + s_a2_q3 * p.a2_q3_mass * t222);
-    let t228 = p.a2_q2_mass * t218 + p.a2_q3_mass * t221;
-    let t229 = p.a2_q2_mass * t219 + t226;
-    let t230 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
-            - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t223 + s_a2_q3 * t225);
-    let t231 = (-p.a2_q2_mass * p.a2_q2_com_x * t219
-            + (p.a2_q2_inertia_yy * t194 - w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz))
-        + (t224 - p.a2_q3_origin_x * t226);
-    let t232 = (p.a2_q2_mass * p.a2_q2_com_x * t218
-            + (p.a2_q2_inertia_zz * t200 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy))
-        + ((c_a2_q3 * t225 - s_a2_q3 * t223) + p.a2_q3_origin_x * p.a2_q3_mass * t221);
-    let t233 = c_a2_q2 * t227 + s_a2_q2 * t229;
-    let t234 = p.a2_q1_mass * t216 + t233;
-    let t235 = p.a2_q1_mass * t217 + t228;
-    let t236 = p.a2_q1_mass * (t192
-            + (-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t229 - s_a2_q2 * t227);
-    let t237 = (-p.a2_q1_mass * p.a2_q1_com_z * t217
-            + (p.a2_q1_inertia_xx * t193 - w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy))
-        + ((c_a2_q2 * t230 + s_a2_q2 * t232) - p.a2_q2_origin_z * t228);
-    let t238 = (p.a2_q1_mass * p.a2_q1_com_z * t216
-            + (p.a2_q1_inertia_yy * t194 + w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx))
-        + (t231 + p.a2_q2_origin_z * t233);
-    let t239 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
-            - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (c_a2_q2 * t232 - s_a2_q2 * t230);
-    let t240 = c_a2_q1 * t234 - s_a2_q1 * t235;
-    let t241 = s_a2_q1 * t234 + c_a2_q1 * t235;
-    let t242 = c_a1_q3 * p.a1_q3_mass * t212 - s_a1_q3 * p.a1_q3_mass * t210;
-    let t243 = p.a1_q2_mass * (t185
-            + (-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x))
-        + (c_a1_q3 * p.a1_q3_mass * t210 + s_a1_q3 * p.a1_q3_mass * t212);
-    let t244 = p.a1_q2_mass * t208 + p.a1_q3_mass * t211;
-    let t245 = p.a1_q2_mass * t209 + t242;
-    let t246 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
-            - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t213 + s_a1_q3 * t215);
-    let t247 = (-p.a1_q2_mass * p.a1_q2_com_x * t209
-            + (p.a1_q2_inertia_yy * t178 - w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz))
-        + (t214 - p.a1_q3_origin_x * t242);
-    let t248 = (p.a1_q2_mass * p.a1_q2_com_x * t208
-            + (p.a1_q2_inertia_zz * t184 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy))
-        + ((c_a1_q3 * t215 - s_a1_q3 * t213) + p.a1_q3_origin_x * p.a1_q3_mass * t211);
-    let t249 = c_a1_q2 * t243 + s_a1_q2 * t245;
-    let t250 = p.a1_q1_mass * t206 + t249;
-    let t251 = p.a1_q1_mass * t207 + t244;
-    let t252 = p.a1_q1_mass * (t176
-            + (-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t245 - s_a1_q2 * t243);
-    let t253 = (-p.a1_q1_mass * p.a1_q1_com_z * t207
-            + (p.a1_q1_inertia_xx * t177 - w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy))
-        + ((c_a1_q2 * t246 + s_a1_q2 * t248) - p.a1_q2_origin_z * t244);
-    let t254 = (p.a1_q1_mass * p.a1_q1_com_z * t206
-            + (p.a1_q1_inertia_yy * t178 + w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx))
-        + (t247 + p.a1_q2_origin_z * t249);
-    let t255 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
-            - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (c_a1_q2 * t248 - s_a1_q2 * t246);
-    let t256 = c_a1_q1 * t250 - s_a1_q1 * t251;
-    let t257 = s_a1_q1 * t250 + c_a1_q1 * t251;
-    let t258 = t240 + t256;
-    let t259 = t241 + t257;
-    let t260 = t236 + t252;
-    let t261 = ((p.platform_inertia_xx * t172
-                + (w_platform_z * w_platform_y * p.platform_inertia_zz
-                        - w_platform_z * w_platform_y * p.platform_inertia_yy))
-            + ((c_a2_q1 * t237 - s_a2_q1 * t238) + (p.a2_mount_y * t236 - p.a2_mount_z * t241)))
-        + ((c_a1_q1 * t253 - s_a1_q1 * t254) + (p.a1_mount_y * t252 - p.a1_mount_z * t257));
-    let t262 = ((p.platform_inertia_yy * t170
-                + (w_platform_x * w_platform_z * p.platform_inertia_xx
-                        - w_platform_x * w_platform_z * p.platform_inertia_zz))
-            + ((s_a2_q1 * t237 + c_a2_q1 * t238) + (p.a2_mount_z * t240 - p.a2_mount_x * t236)))
-        + ((s_a1_q1 * t253 + c_a1_q1 * t254) + (p.a1_mount_z * t256 - p.a1_mount_x * t252));
-    let t263 = ((p.platform_inertia_zz * t173
-                + (w_platform_x * w_platform_y * p.platform_inertia_yy
-                        - w_platform_x * w_platform_y * p.platform_inertia_xx))
-            + (t239 + (p.a2_mount_x * t241 - p.a2_mount_y * t240)))
-        + (t255 + (p.a1_mount_x * t257 - p.a1_mount_y * t256));
-    let t264 = c_pitch * t258 + s_pitch * t260;
-    let t265 = c_pitch * t260 - s_pitch * t258;
-    let t266 = c_roll * t259 - s_roll * t265;
-    let mut h_0_0 = t120;
+    let t315 = p.a2_q3_com_x * t72
+        + ((p.a2_q3_origin_x * t65 + (t292 + p.a2_q3_origin_x * t294)) + p.a2_q3_com_x * t299);
+    let t316 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t297 + c_a2_q3 * t298) - p.a2_q3_com_x * t288);
+    let t317 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
+    let t318 = -t316 * t77 + (p.a2_q3_inertia_yy * t288 - p.a2_q3_inertia_zz * t71);
+    let t319 = t315 * t77 + (p.a2_q3_inertia_zz * t299 + p.a2_q3_inertia_yy * t72);
+    let t320 = t316 * t75 - t314 * t76;
+    let t321 = p.a2_q2_mass * (t295 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
+        + (t314 * t75 + t316 * t76);
+    let t322 = p.a2_q2_mass * t312 + p.a2_q3_mass * t315;
+    let t323 = p.a2_q2_mass * t313 + t320;
+    let t324 = (p.a2_q2_inertia_zz * t66 - p.a2_q2_inertia_yy * t66)
+        + (c_a2_q3 * t317 + s_a2_q3 * t319);
+    let t325 = (-t313 * t70 + (p.a2_q2_inertia_yy * t288 - p.a2_q2_inertia_zz * t63))
+        + (t318 - p.a2_q3_origin_x * t320);
+    let t326 = (t312 * t70 + (p.a2_q2_inertia_zz * t294 + p.a2_q2_inertia_yy * t65))
+        + ((c_a2_q3 * t319 - s_a2_q3 * t317) + t315 * t74);
+    let t327 = c_a2_q2 * t321 + s_a2_q2 * t323;
+    let t328 = p.a2_q1_mass * t310 + t327;
+    let t329 = p.a2_q1_mass * t311 + t322;
+    let t330 = p.a2_q1_mass * (t286 + (-p.a2_q1_com_z * t58 - p.a2_q1_com_z * t56))
+        + (c_a2_q2 * t323 - s_a2_q2 * t321);
+    let t331 = (-t311 * t62 + (p.a2_q1_inertia_xx * t287 - p.a2_q1_inertia_yy * t60))
+        + ((c_a2_q2 * t324 + s_a2_q2 * t326) - p.a2_q2_origin_z * t322);
+    let t332 = (t310 * t62 + (p.a2_q1_inertia_yy * t288 + p.a2_q1_inertia_xx * t59))
+        + (t325 + p.a2_q2_origin_z * t327);
+    let t333 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
+        + (c_a2_q2 * t326 - s_a2_q2 * t324);
+    let t334 = c_a2_q1 * t328 - s_a2_q1 * t329;
+    let t335 = s_a2_q1 * t328 + c_a2_q1 * t329;
+    let t336 = t306 * t46 - t304 * t47;
+    let t337 = p.a1_q2_mass * (t279 + (-p.a1_q2_com_x * t35 - p.a1_q2_com_x * t38))
+        + (t304 * t46 + t306 * t47);
+    let t338 = p.a1_q2_mass * t302 + p.a1_q3_mass * t305;
+    let t339 = p.a1_q2_mass * t303 + t336;
+    let t340 = (p.a1_q2_inertia_zz * t37 - p.a1_q2_inertia_yy * t37)
+        + (c_a1_q3 * t307 + s_a1_q3 * t309);
+    let t341 = (-t303 * t41 + (p.a1_q2_inertia_yy * t272 - p.a1_q2_inertia_zz * t34))
+        + (t308 - p.a1_q3_origin_x * t336);
+    let t342 = (t302 * t41 + (p.a1_q2_inertia_zz * t278 + p.a1_q2_inertia_yy * t36))
+        + ((c_a1_q3 * t309 - s_a1_q3 * t307) + t305 * t45);
+    let t343 = c_a1_q2 * t337 + s_a1_q2 * t339;
+    let t344 = p.a1_q1_mass * t300 + t343;
+    let t345 = p.a1_q1_mass * t301 + t338;
+    let t346 = p.a1_q1_mass * (t270 + (-p.a1_q1_com_z * t29 - p.a1_q1_com_z * t27))
+        + (c_a1_q2 * t339 - s_a1_q2 * t337);
+    let t347 = (-t301 * t33 + (p.a1_q1_inertia_xx * t271 - p.a1_q1_inertia_yy * t31))
+        + ((c_a1_q2 * t340 + s_a1_q2 * t342) - p.a1_q2_origin_z * t338);
+    let t348 = (t300 * t33 + (p.a1_q1_inertia_yy * t272 + p.a1_q1_inertia_xx * t30))
+        + (t341 + p.a1_q2_origin_z * t343);
+    let t349 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
+        + (c_a1_q2 * t342 - s_a1_q2 * t340);
+    let t350 = c_a1_q1 * t344 - s_a1_q1 * t345;
+    let t351 = s_a1_q1 * t344 + c_a1_q1 * t345;
+    let t352 = t334 + t350;
+    let t353 = t335 + t351;
+    let t354 = t330 + t346;
+    let t355 = ((p.platform_inertia_xx * t266
+                + (p.platform_inertia_zz * t9 - p.platform_inertia_yy * t9))
+            + ((c_a2_q1 * t331 - s_a2_q1 * t332) + (p.a2_mount_y * t330 - p.a2_mount_z * t335)))
+        + ((c_a1_q1 * t347 - s_a1_q1 * t348) + (p.a1_mount_y * t346 - p.a1_mount_z * t351));
+    let t356 = ((p.platform_inertia_yy * t264
+                + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
+            + ((s_a2_q1 * t331 + c_a2_q1 * t332) + (p.a2_mount_z * t334 - p.a2_mount_x * t330)))
+        + ((s_a1_q1 * t347 + c_a1_q1 * t348) + (p.a1_mount_z * t350 - p.a1_mount_x * t346));
+    let t357 = ((p.platform_inertia_zz * t267
+                + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
+            + (t333 + (p.a2_mount_x * t335 - p.a2_mount_y * t334)))
+        + (t349 + (p.a1_mount_x * t351 - p.a1_mount_y * t350));
+    let t358 = c_pitch * t352 + s_pitch * t354;
+    let t359 = c_pitch * t354 - s_pitch * t352;
+    let t360 = c_roll * t353 - s_roll * t359;
+    let mut h_0_0 = t212;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t120;
+    let mut h_1_1 = t212;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t120;
-    let mut h_3_0 = -s_yaw * t126 - c_yaw * t134;
-    let mut h_3_1 = c_yaw * t126 - s_yaw * t134;
+    let mut h_2_2 = t212;
+    let mut h_3_0 = -s_yaw * t219 - c_yaw * t227;
+    let mut h_3_1 = c_yaw * t219 - s_yaw * t227;
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t135
-        + c_roll * (s_roll * t133
-                + c_roll * (c_pitch * (-t128 + c_pitch * t119) - s_pitch * (t131 - s_pitch * t114)));
-    let mut h_4_0 = -s_yaw * t136;
-    let mut h_4_1 = c_yaw * t136;
-    let mut h_4_2 = t134;
-    let mut h_4_3 = s_roll * t130 + c_roll * (c_pitch * t132 - s_pitch * t129);
-    let mut h_4_4 = c_pitch * t129 + s_pitch * t132;
-    let mut h_5_0 = c_yaw * t127 + s_yaw * s_roll * t137;
-    let mut h_5_1 = s_yaw * t127 - c_yaw * s_roll * t137;
-    let mut h_5_2 = c_roll * t137;
-    let mut h_5_3 = t135;
-    let mut h_5_4 = t130;
-    let mut h_5_5 = t117;
-    let h_6_0 = -c_yaw * t141 - s_yaw * t143;
-    let h_6_1 = c_yaw * t143 - s_yaw * t141;
-    let h_6_2 = s_roll * c_a1_q1 * t90 + c_roll * t142;
-    let h_6_3 = s_roll * t139 + c_roll * (c_pitch * t140 - s_pitch * t138);
-    let h_6_4 = c_pitch * t138 + s_pitch * t140;
-    let h_6_5 = t139;
-    let h_6_6 = t96;
-    let mut h_7_0 = c_yaw * t149 - s_yaw * t151;
-    let mut h_7_1 = s_yaw * t149 + c_yaw * t151;
-    let mut h_7_2 = s_roll * s_a1_q1 * t91 + c_roll * t150;
-    let mut h_7_3 = s_roll * t148 + c_roll * (c_pitch * t146 - s_pitch * t147);
-    let mut h_7_4 = c_pitch * t147 + s_pitch * t146;
-    let mut h_7_5 = t148;
-    let mut h_7_7 = t85;
-    let h_8_0 = c_yaw * t21 - s_yaw * t23;
-    let h_8_1 = c_yaw * t23 + s_yaw * t21;
-    let h_8_2 = c_roll * t22 + s_roll * s_a1_q1 * t20;
-    let h_8_3 = s_roll * t153 + c_roll * (c_pitch * t24 - s_pitch * t152);
-    let h_8_4 = s_pitch * t24 + c_pitch * t152;
-    let h_8_5 = t153;
-    let h_8_7 = t28;
-    let h_8_8 = t26;
-    let h_9_0 = -c_yaw * t157 - s_yaw * t159;
-    let h_9_1 = c_yaw * t159 - s_yaw * t157;
-    let h_9_2 = s_roll * c_a2_q1 * t58 + c_roll * t158;
-    let h_9_3 = s_roll * t155 + c_roll * (c_pitch * t156 - s_pitch * t154);
-    let h_9_4 = c_pitch * t154 + s_pitch * t156;
-    let h_9_5 = t155;
-    let h_9_9 = t64;
-    let mut h_10_0 = c_yaw * t165 - s_yaw * t167;
-    let mut h_10_1 = s_yaw * t165 + c_yaw * t167;
-    let mut h_10_2 = s_roll * s_a2_q1 * t59 + c_roll * t166;
-    let mut h_10_3 = s_roll * t164 + c_roll * (c_pitch * t162 - s_pitch * t163);
-    let mut h_10_4 = c_pitch * t163 + s_pitch * t162;
-    let mut h_10_5 = t164;
-    let mut h_10_10 = t53;
-    let h_11_0 = c_yaw * t37 - s_yaw * t39;
-    let h_11_1 = c_yaw * t39 + s_yaw * t37;
-    let h_11_2 = c_roll * t38 + s_roll * s_a2_q1 * t36;
-    let h_11_3 = s_roll * t169 + c_roll * (c_pitch * t40 - s_pitch * t168);
-    let h_11_4 = s_pitch * t40 + c_pitch * t168;
-    let h_11_5 = t169;
-    let h_11_10 = t44;
-    let h_11_11 = t42;
+    let mut h_3_3 = s_roll * t228
+        + c_roll * (s_roll * t226
+                + c_roll * (c_pitch * (-t221 + c_pitch * t211) - s_pitch * (t224 - s_pitch * t206)));
+    let mut h_4_0 = -s_yaw * t229;
+    let mut h_4_1 = c_yaw * t229;
+    let mut h_4_2 = t227;
+    let mut h_4_3 = s_roll * t223 + c_roll * (c_pitch * t225 - s_pitch * t222);
+    let mut h_4_4 = c_pitch * t222 + s_pitch * t225;
+    let mut h_5_0 = c_yaw * t220 + s_yaw * t231;
+    let mut h_5_1 = s_yaw * t220 - c_yaw * t231;
+    let mut h_5_2 = c_roll * t230;
+    let mut h_5_3 = t228;
+    let mut h_5_4 = t223;
+    let mut h_5_5 = t209;
+    let h_6_0 = -c_yaw * t235 - s_yaw * t237;
+    let h_6_1 = c_yaw * t237 - s_yaw * t235;
+    let h_6_2 = s_roll * t177 + c_roll * t236;
+    let h_6_3 = s_roll * t233 + c_roll * (c_pitch * t234 - s_pitch * t232);
+    let h_6_4 = c_pitch * t232 + s_pitch * t234;
+    let h_6_5 = t233;
+    let h_6_6 = t186;
+    let mut h_7_0 = c_yaw * t243 - s_yaw * t245;
+    let mut h_7_1 = s_yaw * t243 + c_yaw * t245;
+    let mut h_7_2 = s_roll * t181 + c_roll * t244;
+    let mut h_7_3 = s_roll * t242 + c_roll * (c_pitch * t240 - s_pitch * t241);
+    let mut h_7_4 = c_pitch * t241 + s_pitch * t240;
+    let mut h_7_5 = t242;
+    let mut h_7_7 = t170;
+    let h_8_0 = c_yaw * t95 - s_yaw * t97;
+    let h_8_1 = c_yaw * t97 + s_yaw * t95;
+    let h_8_2 = c_roll * t96 + s_roll * t94;
+    let h_8_3 = s_roll * t247 + c_roll * (c_pitch * t98 - s_pitch * t246);
+    let h_8_4 = s_pitch * t98 + c_pitch * t246;
+    let h_8_5 = t247;
+    let h_8_7 = t102;
+    let h_8_8 = t100;
+    let h_9_0 = -c_yaw * t251 - s_yaw * t253;
+    let h_9_1 = c_yaw * t253 - s_yaw * t251;
+    let h_9_2 = s_roll * t138 + c_roll * t252;
+    let h_9_3 = s_roll * t249 + c_roll * (c_pitch * t250 - s_pitch * t248);
+    let h_9_4 = c_pitch * t248 + s_pitch * t250;
+    let h_9_5 = t249;
+    let h_9_9 = t147;
+    let mut h_10_0 = c_yaw * t259 - s_yaw * t261;
+    let mut h_10_1 = s_yaw * t259 + c_yaw * t261;
+    let mut h_10_2 = s_roll * t142 + c_roll * t260;
+    let mut h_10_3 = s_roll * t258 + c_roll * (c_pitch * t256 - s_pitch * t257);
+    let mut h_10_4 = c_pitch * t257 + s_pitch * t256;
+    let mut h_10_5 = t258;
+    let mut h_10_10 = t131;
+    let h_11_0 = c_yaw * t113 - s_yaw * t115;
+    let h_11_1 = c_yaw * t115 + s_yaw * t113;
+    let h_11_2 = c_roll * t114 + s_roll * t112;
+    let h_11_3 = s_roll * t263 + c_roll * (c_pitch * t116 - s_pitch * t262);
+    let h_11_4 = s_pitch * t116 + c_pitch * t262;
+    let h_11_5 = t263;
+    let h_11_10 = t120;
+    let h_11_11 = t118;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 -= l_11_10 * h_11_10;
@@ -3250,73 +3286,45 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t264 - s_yaw * t266) + tau_x;
-    let mut x_1 = -(s_yaw * t264 + c_yaw * t266) + tau_y;
-    let mut x_2 = -((-p.rear_right_damping * deflection_rate_rear_right
-                - p.rear_left_damping * deflection_rate_rear_left
-                - p.front_right_damping * deflection_rate_front_right
-                - p.front_left_damping * deflection_rate_front_left)
-            + (s_roll * t259 + c_roll * t265))
-        - (-p.gravity_z * t120
-                + (-p.rear_right_stiffness * deflection_rear_right
-                        - p.rear_left_stiffness * deflection_rear_left
-                        - p.front_right_stiffness * deflection_front_right
-                        - p.front_left_stiffness * deflection_front_left))
-        + tau_z;
-    let mut x_3 = -(s_roll * t262 + c_roll * (c_pitch * t263 - s_pitch * t261)) + tau_yaw;
-    let mut x_4 = -((p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_z
-                + p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_z
-                + p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_z
-                + p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_z
-                - p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_x
-                - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
-                - p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_x
-                - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-                - p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_x
-                - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
-                - p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_x
-                - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
-            + (c_pitch * t261 + s_pitch * t263))
-        - (-(p.gravity_z * c_roll * t122 - p.gravity_z * s_roll * t127)
-                + (c_roll * (-p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-                            - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-                            - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
-                            - p.front_left_point_y * p.front_left_stiffness * deflection_front_left)
-                        - s_roll * (s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-                                + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-                                + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
-                                + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
-                                - c_pitch * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
-                                - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-                                - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
-                                - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left)))
+    let mut x_0 = -(c_yaw * t358 - s_yaw * t360) + tau_x;
+    let mut x_1 = -(s_yaw * t358 + c_yaw * t360) + tau_y;
+    let mut x_2 = -((-t85 - t83 - t81 - t79) + (s_roll * t353 + c_roll * t359))
+        - (-p.gravity_z * t212 + (-t84 - t82 - t80 - t78)) + tau_z;
+    let mut x_3 = -(s_roll * t356 + c_roll * (c_pitch * t357 - s_pitch * t355)) + tau_yaw;
+    let mut x_4 = -((p.rear_right_point_z * t4 * t85 + p.rear_left_point_z * t4 * t83
+                + p.front_right_point_z * t4 * t81 + p.front_left_point_z * t4 * t79
+                - p.rear_right_point_x * t6 * t85 - c_roll * p.rear_right_point_y * t85
+                - p.rear_left_point_x * t6 * t83 - c_roll * p.rear_left_point_y * t83
+                - p.front_right_point_x * t6 * t81 - c_roll * p.front_right_point_y * t81
+                - p.front_left_point_x * t6 * t79 - c_roll * p.front_left_point_y * t79)
+            + (c_pitch * t355 + s_pitch * t357))
+        - (-(p.gravity_z * t215 - t220 * t2)
+                + (c_roll * (-p.rear_right_point_y * t84 - p.rear_left_point_y * t82
+                            - p.front_right_point_y * t80 - p.front_left_point_y * t78)
+                        - s_roll * (t84 * t18 + t82 * t16 + t80 * t14 + t78 * t12 - t84 * t19
+                                - t82 * t17 - t80 * t15 - t78 * t13)))
         + tau_roll;
-    let mut x_5 = -((p.rear_right_damping * deflection_rate_rear_right * c_roll * c_pitch * p.rear_right_point_x
-                + p.rear_right_damping * deflection_rate_rear_right * c_roll * s_pitch * p.rear_right_point_z
-                + p.rear_left_damping * deflection_rate_rear_left * c_roll * c_pitch * p.rear_left_point_x
-                + p.rear_left_damping * deflection_rate_rear_left * c_roll * s_pitch * p.rear_left_point_z
-                + p.front_right_damping * deflection_rate_front_right * c_roll * c_pitch * p.front_right_point_x
-                + p.front_right_damping * deflection_rate_front_right * c_roll * s_pitch * p.front_right_point_z
-                + p.front_left_damping * deflection_rate_front_left * c_roll * c_pitch * p.front_left_point_x
-                + p.front_left_damping * deflection_rate_front_left * c_roll * s_pitch * p.front_left_point_z)
-            + t262)
-        - (-(-t1 * t121 - t0 * t123)
-                + (c_pitch * (c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-                            + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-                            + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
-                            + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left)
-                        - s_pitch * (-c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
-                                - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-                                - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
-                                - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left)))
+    let mut x_5 = -((p.rear_right_point_x * t3 * t85 + p.rear_right_point_z * t5 * t85
+                + p.rear_left_point_x * t3 * t83 + p.rear_left_point_z * t5 * t83
+                + p.front_right_point_x * t3 * t81 + p.front_right_point_z * t5 * t81
+                + p.front_left_point_x * t3 * t79 + p.front_left_point_z * t5 * t79)
+            + t356)
+        - (-(-t11 * t213 - t10 * t216)
+                + (c_pitch * (c_roll * p.rear_right_point_x * t84
+                            + c_roll * p.rear_left_point_x * t82
+                            + c_roll * p.front_right_point_x * t80
+                            + c_roll * p.front_left_point_x * t78)
+                        - s_pitch * (-c_roll * p.rear_right_point_z * t84
+                                - c_roll * p.rear_left_point_z * t82
+                                - c_roll * p.front_right_point_z * t80
+                                - c_roll * p.front_left_point_z * t78)))
         + tau_pitch;
-    let mut x_6 = -t255 + (t0 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t90 + tau_a1_q1;
-    let mut x_7 = -t247 + (-t7 * t88 - t6 * t16) + tau_a1_q2;
-    let mut x_8 = -t214 - (t6 * s_a1_q3 + t7 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x + tau_a1_q3;
-    let mut x_9 = -t239 + (t0 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t58 + tau_a2_q1;
-    let mut x_10 = -t231 + (-t13 * t56 - t12 * t32) + tau_a2_q2;
-    let mut x_11 = -t224 - (t12 * s_a2_q3 + t13 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x
-        + tau_a2_q3;
+    let mut x_6 = -t349 + (t10 * s_a1_q1 + c_a1_q1 * t2) * t176 + tau_a1_q1;
+    let mut x_7 = -t341 + (-t40 * t174 - t39 * t88) + tau_a1_q2;
+    let mut x_8 = -t308 - (t39 * s_a1_q3 + t40 * c_a1_q3) * t48 + tau_a1_q3;
+    let mut x_9 = -t333 + (t10 * s_a2_q1 + c_a2_q1 * t2) * t137 + tau_a2_q1;
+    let mut x_10 = -t325 + (-t69 * t135 - t68 * t106) + tau_a2_q2;
+    let mut x_11 = -t318 - (t68 * s_a2_q3 + t69 * c_a2_q3) * t77 + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
     x_4 -= l_11_4 * x_11;
@@ -3506,2875 +3514,2353 @@ pub fn inverse_dynamics_derivatives(
     let a2_q3_ddot = qdd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
     let (s_roll, c_roll) = sincos(roll);
+    let t0 = yaw_dot * c_roll;
+    let t1 = roll_dot * c_roll;
+    let t2 = roll_dot * s_roll;
+    let t3 = c_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let t0 = roll_dot * s_pitch;
-    let t1 = yaw_dot * c_roll * c_pitch;
-    let w_platform_z = t0 + t1;
+    let t4 = c_roll * c_pitch;
+    let t5 = s_roll * c_pitch;
+    let t6 = roll_dot * c_pitch;
+    let t7 = pitch_dot * c_pitch;
+    let t8 = c_roll * s_pitch;
+    let t9 = s_roll * s_pitch;
+    let t10 = roll_dot * s_pitch;
+    let t11 = pitch_dot * s_pitch;
+    let w_platform_x = t6 - yaw_dot * t8;
+    let t12 = t10;
+    let t13 = yaw_dot * t4;
+    let w_platform_z = t12 + t13;
+    let t14 = s_pitch * w_platform_z;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t2 = c_roll * c_pitch * p.front_left_point_z;
-    let t3 = c_roll * s_pitch * p.front_left_point_x;
-    let t4 = c_roll * c_pitch * p.front_right_point_z;
-    let t5 = c_roll * s_pitch * p.front_right_point_x;
-    let t6 = c_roll * c_pitch * p.rear_left_point_z;
-    let t7 = c_roll * s_pitch * p.rear_left_point_x;
-    let t8 = c_roll * c_pitch * p.rear_right_point_z;
-    let t9 = c_roll * s_pitch * p.rear_right_point_x;
-    let t10 = w_platform_y * p.a1_mount_z;
-    let t11 = w_platform_z * p.a1_mount_y;
-    let t12 = t10 - t11;
-    let t13 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t14 = w_platform_x * p.a1_mount_y;
-    let t15 = w_platform_y * p.a1_mount_x;
-    let t16 = t14 - t15;
+    let t15 = s_pitch * w_platform_y;
+    let t16 = c_pitch * w_platform_y;
+    let t17 = w_platform_x * p.platform_inertia_xx;
+    let t18 = w_platform_z * p.platform_inertia_xx;
+    let t19 = w_platform_y * p.platform_inertia_xx;
+    let t20 = w_platform_y * p.platform_inertia_yy;
+    let t21 = w_platform_x * p.platform_inertia_yy;
+    let t22 = w_platform_z * p.platform_inertia_yy;
+    let t23 = w_platform_z * p.platform_inertia_zz;
+    let t24 = w_platform_x * p.platform_inertia_zz;
+    let t25 = w_platform_y * p.platform_inertia_zz;
+    let t26 = s_pitch * p.front_left_point_x;
+    let t27 = c_roll * p.front_left_point_x;
+    let t28 = c_roll * p.front_left_point_y;
+    let t29 = c_pitch * p.front_left_point_z;
+    let t30 = c_roll * p.front_left_point_z;
+    let t31 = p.front_left_point_z * t4;
+    let t32 = p.front_left_point_x * t8;
+    let t33 = s_pitch * p.front_right_point_x;
+    let t34 = c_roll * p.front_right_point_x;
+    let t35 = c_roll * p.front_right_point_y;
+    let t36 = c_pitch * p.front_right_point_z;
+    let t37 = c_roll * p.front_right_point_z;
+    let t38 = p.front_right_point_z * t4;
+    let t39 = p.front_right_point_x * t8;
+    let t40 = s_pitch * p.rear_left_point_x;
+    let t41 = c_roll * p.rear_left_point_x;
+    let t42 = c_roll * p.rear_left_point_y;
+    let t43 = c_pitch * p.rear_left_point_z;
+    let t44 = c_roll * p.rear_left_point_z;
+    let t45 = p.rear_left_point_z * t4;
+    let t46 = p.rear_left_point_x * t8;
+    let t47 = s_pitch * p.rear_right_point_x;
+    let t48 = c_roll * p.rear_right_point_x;
+    let t49 = c_roll * p.rear_right_point_y;
+    let t50 = c_pitch * p.rear_right_point_z;
+    let t51 = c_roll * p.rear_right_point_z;
+    let t52 = p.rear_right_point_z * t4;
+    let t53 = p.rear_right_point_x * t8;
+    let t54 = w_platform_x * p.a1_mount_y;
+    let t55 = p.a1_mount_z * p.a1_mount_z;
+    let t56 = w_platform_y * p.a1_mount_z;
+    let t57 = w_platform_z * p.a1_mount_y;
+    let t58 = t56 - t57;
+    let t59 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t60 = t54;
+    let t61 = w_platform_y * p.a1_mount_x;
+    let t62 = t60 - t61;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t17 = w_platform_x * c_a1_q1;
-    let t18 = w_platform_y * s_a1_q1;
-    let w_a1_q1_x = t17 + t18;
+    let t63 = c_pitch * c_a1_q1;
+    let t64 = c_a1_q1 * c_a1_q1;
+    let t65 = c_pitch * s_a1_q1;
+    let t66 = c_a1_q1 * s_a1_q1;
+    let t67 = s_a1_q1 * s_a1_q1;
+    let t68 = w_platform_x * c_a1_q1;
+    let t69 = w_platform_y * s_a1_q1;
+    let w_a1_q1_x = t68 + t69;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t19 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
-    let t20 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t70 = s_roll * s_a1_q1 - c_a1_q1 * t8;
+    let t71 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+    let t72 = p.a1_q1_mass * p.a1_q1_com_z;
+    let t73 = w_a1_q1_y * p.a1_q1_com_z;
+    let t74 = w_a1_q1_z * p.a1_q1_com_z;
+    let t75 = w_a1_q1_x * p.a1_q1_com_z;
+    let t76 = w_a1_q1_x * p.a1_q1_inertia_xx;
+    let t77 = w_a1_q1_y * p.a1_q1_inertia_xx;
+    let t78 = w_a1_q1_z * p.a1_q1_inertia_xx;
+    let t79 = w_a1_q1_y * p.a1_q1_inertia_yy;
+    let t80 = w_a1_q1_x * p.a1_q1_inertia_yy;
+    let t81 = w_a1_q1_z * p.a1_q1_inertia_yy;
+    let t82 = w_a1_q1_y * p.a1_q2_origin_z;
+    let t83 = w_a1_q1_z * p.a1_q2_origin_z;
+    let t84 = w_a1_q1_x * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
+    let t85 = w_a1_q1_y * c_a1_q2;
+    let t86 = s_a1_q1 * c_a1_q2;
+    let t87 = w_a1_q1_y * s_a1_q2;
+    let t88 = s_a1_q1 * s_a1_q2;
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let t21 = w_a1_q1_x * s_a1_q2;
-    let t22 = w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_z = t21 + t22;
+    let t89 = w_a1_q1_x * s_a1_q2;
+    let t90 = w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_z = t89 + t90;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t23 = t19 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
-    let t24 = t19 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
+    let t91 = t70 * c_a1_q2 - s_a1_q2 * t4;
+    let t92 = t70 * s_a1_q2 + c_a1_q2 * t4;
+    let t93 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t94 = w_a1_q2_x * p.a1_q2_com_x;
+    let t95 = w_a1_q2_z * p.a1_q2_com_x;
+    let t96 = w_a1_q2_y * p.a1_q2_com_x;
+    let t97 = w_a1_q2_y * p.a1_q2_inertia_yy;
+    let t98 = w_a1_q2_x * p.a1_q2_inertia_yy;
+    let t99 = w_a1_q2_z * p.a1_q2_inertia_yy;
+    let t100 = w_a1_q2_z * p.a1_q2_inertia_zz;
+    let t101 = w_a1_q2_x * p.a1_q2_inertia_zz;
+    let t102 = w_a1_q2_y * p.a1_q2_inertia_zz;
+    let t103 = w_a1_q2_y * p.a1_q3_origin_x;
+    let t104 = w_a1_q2_z * p.a1_q3_origin_x;
+    let t105 = w_a1_q2_x * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t25 = w_a1_q2_x * c_a1_q3;
-    let w_a1_q3_x = t25 - w_a1_q2_z * s_a1_q3;
-    let t26 = w_a1_q2_x * s_a1_q3;
-    let t27 = w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_z = t26 + t27;
+    let t106 = c_a1_q2 * s_a1_q3;
+    let t107 = s_a1_q2 * s_a1_q3;
+    let t108 = w_a1_q2_x * c_a1_q3;
+    let w_a1_q3_x = t108 - w_a1_q2_z * s_a1_q3;
+    let t109 = w_a1_q2_x * s_a1_q3;
+    let t110 = w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_z = t109 + t110;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t28 = t23 * c_a1_q3 - t24 * s_a1_q3;
-    let t29 = t23 * s_a1_q3 + t24 * c_a1_q3;
-    let t30 = w_platform_y * p.a2_mount_z;
-    let t31 = w_platform_z * p.a2_mount_y;
-    let t32 = t30 - t31;
-    let t33 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t34 = w_platform_x * p.a2_mount_y;
-    let t35 = w_platform_y * p.a2_mount_x;
-    let t36 = t34 - t35;
+    let t111 = t91 * c_a1_q3 - t92 * s_a1_q3;
+    let t112 = t91 * s_a1_q3 + t92 * c_a1_q3;
+    let t113 = c_a1_q3 * p.a1_q3_mass;
+    let t114 = s_a1_q3 * p.a1_q3_mass;
+    let t115 = p.a1_q3_origin_x * p.a1_q3_mass;
+    let t116 = p.a1_q3_mass * p.a1_q3_com_x;
+    let t117 = w_a1_q3_x * p.a1_q3_com_x;
+    let t118 = w_a1_q3_z * p.a1_q3_com_x;
+    let t119 = w_a1_q3_y * p.a1_q3_com_x;
+    let t120 = w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t121 = w_a1_q3_x * p.a1_q3_inertia_yy;
+    let t122 = w_a1_q3_z * p.a1_q3_inertia_yy;
+    let t123 = w_a1_q3_z * p.a1_q3_inertia_zz;
+    let t124 = w_a1_q3_x * p.a1_q3_inertia_zz;
+    let t125 = w_a1_q3_y * p.a1_q3_inertia_zz;
+    let t126 = w_platform_x * p.a2_mount_y;
+    let t127 = p.a2_mount_z * p.a2_mount_z;
+    let t128 = w_platform_y * p.a2_mount_z;
+    let t129 = w_platform_z * p.a2_mount_y;
+    let t130 = t128 - t129;
+    let t131 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t132 = t126;
+    let t133 = w_platform_y * p.a2_mount_x;
+    let t134 = t132 - t133;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t37 = w_platform_x * c_a2_q1;
-    let t38 = w_platform_y * s_a2_q1;
-    let w_a2_q1_x = t37 + t38;
+    let t135 = c_pitch * c_a2_q1;
+    let t136 = c_a2_q1 * c_a2_q1;
+    let t137 = c_pitch * s_a2_q1;
+    let t138 = c_a2_q1 * s_a2_q1;
+    let t139 = s_a2_q1 * s_a2_q1;
+    let t140 = w_platform_x * c_a2_q1;
+    let t141 = w_platform_y * s_a2_q1;
+    let w_a2_q1_x = t140 + t141;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t39 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
-    let t40 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t142 = s_roll * s_a2_q1 - c_a2_q1 * t8;
+    let t143 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+    let t144 = p.a2_q1_mass * p.a2_q1_com_z;
+    let t145 = w_a2_q1_y * p.a2_q1_com_z;
+    let t146 = w_a2_q1_z * p.a2_q1_com_z;
+    let t147 = w_a2_q1_x * p.a2_q1_com_z;
+    let t148 = w_a2_q1_x * p.a2_q1_inertia_xx;
+    let t149 = w_a2_q1_y * p.a2_q1_inertia_xx;
+    let t150 = w_a2_q1_z * p.a2_q1_inertia_xx;
+    let t151 = w_a2_q1_y * p.a2_q1_inertia_yy;
+    let t152 = w_a2_q1_x * p.a2_q1_inertia_yy;
+    let t153 = w_a2_q1_z * p.a2_q1_inertia_yy;
+    let t154 = w_a2_q1_y * p.a2_q2_origin_z;
+    let t155 = w_a2_q1_z * p.a2_q2_origin_z;
+    let t156 = w_a2_q1_x * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
+    let t157 = w_a2_q1_y * c_a2_q2;
+    let t158 = s_a2_q1 * c_a2_q2;
+    let t159 = w_a2_q1_y * s_a2_q2;
+    let t160 = s_a2_q1 * s_a2_q2;
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let t41 = w_a2_q1_x * s_a2_q2;
-    let t42 = w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_z = t41 + t42;
+    let t161 = w_a2_q1_x * s_a2_q2;
+    let t162 = w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_z = t161 + t162;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t43 = t39 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
-    let t44 = t39 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
+    let t163 = t142 * c_a2_q2 - s_a2_q2 * t4;
+    let t164 = t142 * s_a2_q2 + c_a2_q2 * t4;
+    let t165 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t166 = w_a2_q2_x * p.a2_q2_com_x;
+    let t167 = w_a2_q2_z * p.a2_q2_com_x;
+    let t168 = w_a2_q2_y * p.a2_q2_com_x;
+    let t169 = w_a2_q2_y * p.a2_q2_inertia_yy;
+    let t170 = w_a2_q2_x * p.a2_q2_inertia_yy;
+    let t171 = w_a2_q2_z * p.a2_q2_inertia_yy;
+    let t172 = w_a2_q2_z * p.a2_q2_inertia_zz;
+    let t173 = w_a2_q2_x * p.a2_q2_inertia_zz;
+    let t174 = w_a2_q2_y * p.a2_q2_inertia_zz;
+    let t175 = w_a2_q2_y * p.a2_q3_origin_x;
+    let t176 = w_a2_q2_z * p.a2_q3_origin_x;
+    let t177 = w_a2_q2_x * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t45 = w_a2_q2_x * c_a2_q3;
-    let w_a2_q3_x = t45 - w_a2_q2_z * s_a2_q3;
-    let t46 = w_a2_q2_x * s_a2_q3;
-    let t47 = w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_z = t46 + t47;
+    let t178 = c_a2_q2 * s_a2_q3;
+    let t179 = s_a2_q2 * s_a2_q3;
+    let t180 = w_a2_q2_x * c_a2_q3;
+    let w_a2_q3_x = t180 - w_a2_q2_z * s_a2_q3;
+    let t181 = w_a2_q2_x * s_a2_q3;
+    let t182 = w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_z = t181 + t182;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t48 = t43 * c_a2_q3 - t44 * s_a2_q3;
-    let t49 = t43 * s_a2_q3 + t44 * c_a2_q3;
-    let deflection_front_left = -(z + (s_roll * p.front_left_point_y + t2 - t3))
-        + p.front_left_free_length + h_front_left;
-    let deflection_rate_front_left = hd_front_left
-        - (z_dot
-                + (roll_dot * c_roll * p.front_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
-    let deflection_front_right = -(z + (s_roll * p.front_right_point_y + t4 - t5))
-        + p.front_right_free_length + h_front_right;
-    let deflection_rate_front_right = hd_front_right
-        - (z_dot
-                + (roll_dot * c_roll * p.front_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
-    let deflection_rear_left = -(z + (s_roll * p.rear_left_point_y + t6 - t7))
-        + p.rear_left_free_length + h_rear_left;
-    let deflection_rate_rear_left = hd_rear_left
-        - (z_dot
-                + (roll_dot * c_roll * p.rear_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
-    let deflection_rear_right = -(z + (s_roll * p.rear_right_point_y + t8 - t9))
-        + p.rear_right_free_length + h_rear_right;
-    let deflection_rate_rear_right = hd_rear_right
-        - (z_dot
-                + (roll_dot * c_roll * p.rear_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t50 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t51 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t52 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t53 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t54 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t55 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t56 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t57 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t58 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t59 = c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2;
-    let t60 = s_a2_q3 * t59 + c_a2_q3 * t58;
-    let t61 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t62 = c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2;
-    let t63 = s_a1_q3 * t62 + c_a1_q3 * t61;
-    let t64 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t65 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t66 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t67 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t68 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t69 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t70 = s_a1_q2 * t69;
-    let t71 = -c_a1_q2 * t68 + t70;
-    let t72 = c_a1_q2 * t69;
-    let t73 = -s_a1_q2 * t68 - t72;
-    let t74 = s_pitch * t71 + c_pitch * c_a1_q1 * t73;
-    let t75 = c_pitch * t71 - s_pitch * c_a1_q1 * t73;
-    let t76 = c_roll * s_a1_q1 * t73 - s_roll * t75;
-    let t77 = p.a1_mount_x * s_a1_q1 * t73 - p.a1_mount_y * c_a1_q1 * t73;
-    let t78 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t79 = p.a1_q3_inertia_yy + t78;
-    let t80 = p.a1_q3_origin_x * t68;
-    let t81 = t79 + t80;
-    let t82 = p.a1_q2_origin_z * t73 + t81;
-    let t83 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t84 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t85 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t86 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t87 = s_a2_q2 * t86;
-    let t88 = -c_a2_q2 * t85 + t87;
-    let t89 = c_a2_q2 * t86;
-    let t90 = -s_a2_q2 * t85 - t89;
-    let t91 = s_pitch * t88 + c_pitch * c_a2_q1 * t90;
-    let t92 = c_pitch * t88 - s_pitch * c_a2_q1 * t90;
-    let t93 = c_roll * s_a2_q1 * t90 - s_roll * t92;
-    let t94 = p.a2_mount_x * s_a2_q1 * t90 - p.a2_mount_y * c_a2_q1 * t90;
-    let t95 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t96 = p.a2_q3_inertia_yy + t95;
-    let t97 = p.a2_q3_origin_x * t85;
-    let t98 = t96 + t97;
-    let t99 = p.a2_q2_origin_z * t90 + t98;
-    let t100 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t101 = p.a1_q3_inertia_zz + t78;
-    let t102 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t103 = p.a2_q3_inertia_zz + t95;
-    let t104 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t105 = c_a2_q3 * s_a2_q3 * t103 + p.a2_q3_origin_x * t86;
-    let t106 = 2.0 * t97;
-    let t107 = (p.a2_q2_inertia_yy + t84) + (t96 + t106 + t104);
-    let t108 = (p.a2_q2_inertia_zz + t84) + (t106 + c_a2_q3 * c_a2_q3 * t103 + t104);
-    let t109 = p.a2_q2_mass + p.a2_q3_mass;
-    let t110 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t85);
-    let t111 = c_a2_q2 * t110;
-    let t112 = -t87 + t111;
-    let t113 = -t89 - s_a2_q2 * t110;
-    let t114 = s_a2_q2 * t105;
-    let t115 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t103 + t114;
-    let t116 = c_a2_q2 * t105;
-    let t117 = t116 + s_a2_q2 * t108;
-    let t118 = c_a2_q2 * (-t114 + c_a2_q2 * t108)
-        - s_a2_q2 * (t116 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t103);
-    let t119 = p.a2_q2_origin_z * t113;
-    let t120 = p.a2_q2_origin_z * p.a2_q2_origin_z * t109;
-    let t121 = 2.0 * t119;
-    let t122 = (c_a2_q2 * t117 - s_a2_q2 * t115) - p.a2_q2_origin_z * t112;
-    let t123 = (p.a2_q1_inertia_xx + t102) + ((c_a2_q2 * t115 + s_a2_q2 * t117) + t121 + t120);
-    let t124 = (p.a2_q1_inertia_yy + t102) + (t107 + t121 + t120);
-    let t125 = p.a2_q1_mass + t109;
-    let t126 = p.a2_q1_mass * p.a2_q1_com_z + (t113 + p.a2_q2_origin_z * t109);
-    let t127 = c_a2_q1 * t122;
-    let t128 = s_a2_q1 * t122;
-    let t129 = p.a2_mount_x * c_a2_q1 * t112;
-    let t130 = p.a2_mount_y * s_a2_q1 * t112;
-    let t131 = p.a2_mount_z * t126;
-    let t132 = t125 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
-            + p.a2_mount_z * p.a2_mount_z);
-    let t133 = 2.0 * (t129 + t130 + t131);
-    let t134 = p.a2_mount_z * c_a2_q1 * t112;
-    let t135 = p.a2_mount_z * s_a2_q1 * t112;
-    let t136 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t137 = c_a1_q3 * s_a1_q3 * t101 + p.a1_q3_origin_x * t69;
-    let t138 = 2.0 * t80;
-    let t139 = (p.a1_q2_inertia_yy + t67) + (t79 + t138 + t136);
-    let t140 = (p.a1_q2_inertia_zz + t67) + (t138 + c_a1_q3 * c_a1_q3 * t101 + t136);
-    let t141 = p.a1_q2_mass + p.a1_q3_mass;
-    let t142 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t68);
-    let t143 = c_a1_q2 * t142;
-    let t144 = -t70 + t143;
-    let t145 = -t72 - s_a1_q2 * t142;
-    let t146 = s_a1_q2 * t137;
-    let t147 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t101 + t146;
-    let t148 = c_a1_q2 * t137;
-    let t149 = t148 + s_a1_q2 * t140;
-    let t150 = c_a1_q2 * (-t146 + c_a1_q2 * t140)
-        - s_a1_q2 * (t148 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t101);
-    let t151 = p.a1_q2_origin_z * t145;
-    let t152 = p.a1_q2_origin_z * p.a1_q2_origin_z * t141;
-    let t153 = 2.0 * t151;
-    let t154 = (c_a1_q2 * t149 - s_a1_q2 * t147) - p.a1_q2_origin_z * t144;
-    let t155 = (p.a1_q1_inertia_xx + t100) + ((c_a1_q2 * t147 + s_a1_q2 * t149) + t153 + t152);
-    let t156 = (p.a1_q1_inertia_yy + t100) + (t139 + t153 + t152);
-    let t157 = p.a1_q1_mass + t141;
-    let t158 = p.a1_q1_mass * p.a1_q1_com_z + (t145 + p.a1_q2_origin_z * t141);
-    let t159 = c_a1_q1 * t154;
-    let t160 = s_a1_q1 * t154;
-    let t161 = p.a1_mount_x * c_a1_q1 * t144;
-    let t162 = p.a1_mount_y * s_a1_q1 * t144;
-    let t163 = p.a1_mount_z * t158;
-    let t164 = t157 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
-            + p.a1_mount_z * p.a1_mount_z);
-    let t165 = 2.0 * (t161 + t162 + t163);
-    let t166 = p.a1_mount_z * c_a1_q1 * t144;
-    let t167 = p.a1_mount_z * s_a1_q1 * t144;
-    let t168 = (p.platform_inertia_xx
-            + ((c_a2_q1 * c_a2_q1 * t123 + s_a2_q1 * s_a2_q1 * t124) - 2.0 * t129 + t133
-                    - p.a2_mount_x * p.a2_mount_x * t125 + t132))
-        + ((c_a1_q1 * c_a1_q1 * t155 + s_a1_q1 * s_a1_q1 * t156) - 2.0 * t161 + t165
-                - p.a1_mount_x * p.a1_mount_x * t157 + t164);
-    let t169 = ((c_a2_q1 * s_a2_q1 * t123 - c_a2_q1 * s_a2_q1 * t124)
-            - p.a2_mount_x * p.a2_mount_y * t125 - p.a2_mount_x * s_a2_q1 * t112
-            - p.a2_mount_y * c_a2_q1 * t112)
-        + ((c_a1_q1 * s_a1_q1 * t155 - c_a1_q1 * s_a1_q1 * t156)
-                - p.a1_mount_x * p.a1_mount_y * t157 - p.a1_mount_x * s_a1_q1 * t144
-                - p.a1_mount_y * c_a1_q1 * t144);
-    let t170 = (t127 - p.a2_mount_x * p.a2_mount_z * t125 - p.a2_mount_x * t126 - t134)
-        + (t159 - p.a1_mount_x * p.a1_mount_z * t157 - p.a1_mount_x * t158 - t166);
-    let t171 = (p.platform_inertia_yy
-            + ((s_a2_q1 * s_a2_q1 * t123 + c_a2_q1 * c_a2_q1 * t124) - 2.0 * t130 + t133 + t132
-                    - p.a2_mount_y * p.a2_mount_y * t125))
-        + ((s_a1_q1 * s_a1_q1 * t155 + c_a1_q1 * c_a1_q1 * t156) - 2.0 * t162 + t165 + t164
-                - p.a1_mount_y * p.a1_mount_y * t157);
-    let t172 = (t128 - p.a2_mount_y * p.a2_mount_z * t125 - p.a2_mount_y * t126 - t135)
-        + (t160 - p.a1_mount_y * p.a1_mount_z * t157 - p.a1_mount_y * t158 - t167);
-    let t173 = (p.platform_inertia_zz
-            + (t118 - 2.0 * t131 + t133 + t132 - p.a2_mount_z * p.a2_mount_z * t125))
-        + (t150 - 2.0 * t163 + t165 + t164 - p.a1_mount_z * p.a1_mount_z * t157);
-    let t174 = (p.platform_mass + t125) + t157;
-    let t175 = (c_a2_q1 * t112 + p.a2_mount_x * t125) + (c_a1_q1 * t144 + p.a1_mount_x * t157);
-    let t176 = (s_a2_q1 * t112 + p.a2_mount_y * t125) + (s_a1_q1 * t144 + p.a1_mount_y * t157);
-    let t177 = (t126 + p.a2_mount_z * t125) + (t158 + p.a1_mount_z * t157);
-    let t178 = c_pitch * t175;
-    let t179 = s_pitch * t177;
-    let t180 = t178 + t179;
-    let t181 = c_pitch * t177 - s_pitch * t175;
-    let t182 = s_pitch * t170;
-    let t183 = c_pitch * t168 + t182;
-    let t184 = c_pitch * t169 + s_pitch * t172;
-    let t185 = c_pitch * t170;
-    let t186 = t185 + s_pitch * t173;
-    let t187 = c_pitch * t172 - s_pitch * t169;
-    let t188 = c_roll * t176 - s_roll * t181;
-    let t189 = c_roll * t187 + s_roll * t171;
-    let t190 = -s_roll * t176 - c_roll * t181;
-    let t191 = -t178 - t179;
-    let t192 = t159 - t166;
-    let t193 = t160 - t167;
-    let t194 = t150 + (t161 + t162);
-    let t195 = c_pitch * s_a1_q1 * t144;
-    let t196 = s_pitch * s_a1_q1 * t144;
-    let t197 = c_roll * c_a1_q1 * t144 - s_roll * t196;
-    let t198 = t70 - t143;
-    let t199 = t139 + t151;
-    let t200 = p.a1_mount_x * s_a1_q1 * t145 - p.a1_mount_y * c_a1_q1 * t145;
-    let t201 = -s_a1_q1 * t199 + (p.a1_mount_y * t198 - p.a1_mount_z * s_a1_q1 * t145);
-    let t202 = c_a1_q1 * t199 + (p.a1_mount_z * c_a1_q1 * t145 - p.a1_mount_x * t198);
-    let t203 = c_pitch * c_a1_q1 * t145 + s_pitch * t198;
-    let t204 = c_pitch * t198 - s_pitch * c_a1_q1 * t145;
-    let t205 = c_roll * s_a1_q1 * t145 - s_roll * t204;
-    let t206 = -s_a1_q1 * t82 + (p.a1_mount_y * t71 - p.a1_mount_z * s_a1_q1 * t73);
-    let t207 = c_a1_q1 * t82 + (p.a1_mount_z * c_a1_q1 * t73 - p.a1_mount_x * t71);
-    let t208 = t127 - t134;
-    let t209 = t128 - t135;
-    let t210 = t118 + (t129 + t130);
-    let t211 = c_pitch * s_a2_q1 * t112;
-    let t212 = s_pitch * s_a2_q1 * t112;
-    let t213 = c_roll * c_a2_q1 * t112 - s_roll * t212;
-    let t214 = t87 - t111;
-    let t215 = t107 + t119;
-    let t216 = p.a2_mount_x * s_a2_q1 * t113 - p.a2_mount_y * c_a2_q1 * t113;
-    let t217 = -s_a2_q1 * t215 + (p.a2_mount_y * t214 - p.a2_mount_z * s_a2_q1 * t113);
-    let t218 = c_a2_q1 * t215 + (p.a2_mount_z * c_a2_q1 * t113 - p.a2_mount_x * t214);
-    let t219 = c_pitch * c_a2_q1 * t113 + s_pitch * t214;
-    let t220 = c_pitch * t214 - s_pitch * c_a2_q1 * t113;
-    let t221 = c_roll * s_a2_q1 * t113 - s_roll * t220;
-    let t222 = -s_a2_q1 * t99 + (p.a2_mount_y * t88 - p.a2_mount_z * s_a2_q1 * t90);
-    let t223 = c_a2_q1 * t99 + (p.a2_mount_z * c_a2_q1 * t90 - p.a2_mount_x * t88);
-    let t224 = s_roll * s_pitch * p.rear_right_point_x;
-    let t225 = c_roll * c_pitch * p.rear_right_point_x;
-    let t226 = c_roll * s_pitch * p.rear_right_point_z;
-    let t227 = s_roll * c_pitch * p.rear_right_point_z;
-    let t228 = s_roll * s_pitch * p.rear_left_point_x;
-    let t229 = c_roll * c_pitch * p.rear_left_point_x;
-    let t230 = c_roll * s_pitch * p.rear_left_point_z;
-    let t231 = s_roll * c_pitch * p.rear_left_point_z;
-    let t232 = s_roll * s_pitch * p.front_right_point_x;
-    let t233 = c_roll * c_pitch * p.front_right_point_x;
-    let t234 = c_roll * s_pitch * p.front_right_point_z;
-    let t235 = s_roll * c_pitch * p.front_right_point_z;
-    let t236 = s_roll * s_pitch * p.front_left_point_x;
-    let t237 = c_roll * c_pitch * p.front_left_point_x;
-    let t238 = c_roll * s_pitch * p.front_left_point_z;
-    let t239 = s_roll * c_pitch * p.front_left_point_z;
-    let t240 = yaw_dot * roll_dot * c_roll;
-    let t241 = pitch_dot * w_platform_x;
-    let t242 = w_platform_x * t13;
-    let t243 = a1_q1_dot * w_a1_q1_y;
-    let t244 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z;
-    let t245 = a1_q2_dot * w_a1_q2_x;
-    let t246 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x;
-    let t247 = w_platform_x * t33;
-    let t248 = a2_q1_dot * w_a2_q1_y;
-    let t249 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z;
-    let t250 = a2_q2_dot * w_a2_q2_x;
-    let t251 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x;
-    let t252 = w_platform_x * w_platform_y * p.platform_inertia_yy;
-    let t253 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z;
-    let t254 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x;
-    let t255 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t256 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x;
-    let t257 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
-        - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t258 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t259 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z;
-    let t260 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x;
-    let t261 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t262 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x;
-    let t263 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
-        - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t264 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t265 = c_a2_q3 * t263;
-    let t266 = s_a2_q3 * t263;
-    let t267 = c_a1_q3 * t257;
-    let t268 = s_a1_q3 * t257;
-    let t269 = c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-        + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-        + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
-        + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left;
-    let t270 = -c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
-        - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-        - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
-        - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
-    let t271 = -p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-        - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-        - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
-        - p.front_left_point_y * p.front_left_stiffness * deflection_front_left;
-    let t272 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-        + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-        + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
-        + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
-        - c_pitch * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
-        - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-        - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
-        - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
-    let t273 = -p.gravity_z + z_ddot;
-    let t274 = c_yaw * x_ddot;
-    let t275 = s_yaw * y_ddot;
-    let t276 = t274 + t275;
-    let t277 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t278 = s_roll * yaw_ddot;
-    let t279 = -yaw_dot * roll_dot * s_roll + c_roll * yaw_ddot;
-    let t280 = c_roll * t277;
-    let t281 = s_roll * t273;
-    let t282 = t280 + t281;
-    let t283 = c_roll * t273 - s_roll * t277;
-    let t284 = c_pitch * roll_ddot - s_pitch * t279;
-    let t285 = s_pitch * roll_ddot;
-    let t286 = c_pitch * t279;
-    let t287 = -pitch_dot * w_platform_z + t284;
-    let t288 = t241 + (t285 + t286);
-    let t289 = c_pitch * t276 - s_pitch * t283;
-    let t290 = s_pitch * t276;
-    let t291 = c_pitch * t283;
-    let t292 = t290 + t291;
-    let t293 = (t240 + t278) + pitch_ddot;
-    let t294 = (w_platform_y * t16 - w_platform_z * t13)
-        + (t289 + (p.a1_mount_z * t293 - p.a1_mount_y * t288));
-    let t295 = (w_platform_z * t12 - w_platform_x * t16)
-        + (t282 + (p.a1_mount_x * t288 - p.a1_mount_z * t287));
-    let t296 = (t242 - w_platform_y * t12) + (t292 + (p.a1_mount_y * t287 - p.a1_mount_x * t293));
-    let t297 = c_a1_q1 * t287;
-    let t298 = s_a1_q1 * t293;
-    let t299 = c_a1_q1 * t293 - s_a1_q1 * t287;
-    let t300 = t243 + (t297 + t298);
-    let t301 = -a1_q1_dot * w_a1_q1_x + t299;
-    let t302 = c_a1_q1 * t294;
-    let t303 = s_a1_q1 * t295;
-    let t304 = t302 + t303;
-    let t305 = c_a1_q1 * t295 - s_a1_q1 * t294;
-    let t306 = t288 + a1_q1_ddot;
-    let t307 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z + (t304 + p.a1_q2_origin_z * t301);
-    let t308 = t244 + (t305 - p.a1_q2_origin_z * t300);
-    let t309 = (-w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z)
-        + t296;
-    let t310 = c_a1_q2 * t300 - s_a1_q2 * t306;
-    let t311 = s_a1_q2 * t300;
-    let t312 = c_a1_q2 * t306;
-    let t313 = -a1_q2_dot * w_a1_q2_z + t310;
-    let t314 = t245 + (t311 + t312);
-    let t315 = c_a1_q2 * t307 - s_a1_q2 * t309;
-    let t316 = s_a1_q2 * t307;
-    let t317 = c_a1_q2 * t309;
-    let t318 = t316 + t317;
-    let t319 = t301 + a1_q2_ddot;
-    let t320 = (-w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x)
-        + t315;
-    let t321 = t246 + (t318 - p.a1_q3_origin_x * t319);
-    let t322 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t313 + c_a1_q3 * t314);
-    let t323 = c_a1_q3 * t320 - s_a1_q3 * t321;
-    let t324 = s_a1_q3 * t320;
-    let t325 = c_a1_q3 * t321;
-    let t326 = t319 + a1_q3_ddot;
-    let t327 = (w_platform_y * t36 - w_platform_z * t33)
-        + (t289 + (p.a2_mount_z * t293 - p.a2_mount_y * t288));
-    let t328 = (w_platform_z * t32 - w_platform_x * t36)
-        + (t282 + (p.a2_mount_x * t288 - p.a2_mount_z * t287));
-    let t329 = (t247 - w_platform_y * t32) + (t292 + (p.a2_mount_y * t287 - p.a2_mount_x * t293));
-    let t330 = c_a2_q1 * t287;
-    let t331 = s_a2_q1 * t293;
-    let t332 = c_a2_q1 * t293 - s_a2_q1 * t287;
-    let t333 = t248 + (t330 + t331);
-    let t334 = -a2_q1_dot * w_a2_q1_x + t332;
-    let t335 = c_a2_q1 * t327;
-    let t336 = s_a2_q1 * t328;
-    let t337 = t335 + t336;
-    let t338 = c_a2_q1 * t328 - s_a2_q1 * t327;
-    let t339 = t288 + a2_q1_ddot;
-    let t340 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z + (t337 + p.a2_q2_origin_z * t334);
-    let t341 = t249 + (t338 - p.a2_q2_origin_z * t333);
-    let t342 = (-w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z)
-        + t329;
-    let t343 = c_a2_q2 * t333 - s_a2_q2 * t339;
-    let t344 = s_a2_q2 * t333;
-    let t345 = c_a2_q2 * t339;
-    let t346 = -a2_q2_dot * w_a2_q2_z + t343;
-    let t347 = t250 + (t344 + t345);
-    let t348 = c_a2_q2 * t340 - s_a2_q2 * t342;
-    let t349 = s_a2_q2 * t340;
-    let t350 = c_a2_q2 * t342;
-    let t351 = t349 + t350;
-    let t352 = t334 + a2_q2_ddot;
-    let t353 = (-w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x)
-        + t348;
-    let t354 = t251 + (t351 - p.a2_q3_origin_x * t352);
-    let t355 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t346 + c_a2_q3 * t347);
-    let t356 = c_a2_q3 * t353 - s_a2_q3 * t354;
-    let t357 = s_a2_q3 * t353;
-    let t358 = c_a2_q3 * t354;
-    let t359 = t352 + a2_q3_ddot;
-    let t360 = p.platform_mass * t289;
-    let t361 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z + (t304 + p.a1_q1_com_z * t301);
-    let t362 = t253 + (t305 - p.a1_q1_com_z * t300);
-    let t363 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x + (t308 + p.a1_q2_com_x * t314);
-    let t364 = t254 + (t318 - p.a1_q2_com_x * t319);
-    let t365 = (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x)
-        + t323;
-    let t366 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x
-        + ((w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x + (t308 + p.a1_q3_origin_x * t314))
-                + p.a1_q3_com_x * t322);
-    let t367 = t256 + ((t324 + t325) - p.a1_q3_com_x * t326);
-    let t368 = -p.a1_q3_mass * p.a1_q3_com_x * t367
-        + (-w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz + p.a1_q3_inertia_yy * t326);
-    let t369 = p.a1_q3_mass * p.a1_q3_com_x * t366 + (t258 + p.a1_q3_inertia_zz * t322);
-    let t370 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z + (t337 + p.a2_q1_com_z * t334);
-    let t371 = t259 + (t338 - p.a2_q1_com_z * t333);
-    let t372 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x + (t341 + p.a2_q2_com_x * t347);
-    let t373 = t260 + (t351 - p.a2_q2_com_x * t352);
-    let t374 = (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x)
-        + t356;
-    let t375 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x
-        + ((w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x + (t341 + p.a2_q3_origin_x * t347))
-                + p.a2_q3_com_x * t355);
-    let t376 = t262 + ((t357 + t358) - p.a2_q3_com_x * t359);
-    let t377 = -p.a2_q3_mass * p.a2_q3_com_x * t376
-        + (-w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz + p.a2_q3_inertia_yy * t359);
-    let t378 = p.a2_q3_mass * p.a2_q3_com_x * t375 + (t264 + p.a2_q3_inertia_zz * t355);
-    let t379 = c_a2_q3 * p.a2_q3_mass * t374;
-    let t380 = s_a2_q3 * p.a2_q3_mass * t376;
-    let t381 = c_a2_q3 * p.a2_q3_mass * t376;
-    let t382 = s_a2_q3 * p.a2_q3_mass * t374;
-    let t383 = t381 - t382;
-    let t384 = s_a2_q3 * t378;
-    let t385 = c_a2_q3 * t378;
-    let t386 = p.a2_q2_mass * ((-w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x
-                - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x)
-            + t348)
-        + (t379 + t380);
-    let t387 = p.a2_q2_mass * t372 + p.a2_q3_mass * t375;
-    let t388 = p.a2_q2_mass * t373 + t383;
-    let t389 = (w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
-            - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (t265 + t384);
-    let t390 = (-p.a2_q2_mass * p.a2_q2_com_x * t373
-            + (-w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz + p.a2_q2_inertia_yy * t352))
-        + (t377 - p.a2_q3_origin_x * t383);
-    let t391 = (p.a2_q2_mass * p.a2_q2_com_x * t372 + (t261 + p.a2_q2_inertia_zz * t347))
-        + ((-t266 + t385) + p.a2_q3_origin_x * p.a2_q3_mass * t375);
-    let t392 = c_a2_q2 * t386;
-    let t393 = s_a2_q2 * t388;
-    let t394 = t392 + t393;
-    let t395 = c_a2_q2 * t388;
-    let t396 = s_a2_q2 * t386;
-    let t397 = c_a2_q2 * t389;
-    let t398 = s_a2_q2 * t391;
-    let t399 = c_a2_q2 * t391;
-    let t400 = s_a2_q2 * t389;
-    let t401 = p.a2_q1_mass * t370 + t394;
-    let t402 = p.a2_q1_mass * t371 + t387;
-    let t403 = p.a2_q1_mass * ((-w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z
-                - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z)
-            + t329)
-        + (t395 - t396);
-    let t404 = (-p.a2_q1_mass * p.a2_q1_com_z * t371
-            + (-w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t333))
-        + ((t397 + t398) - p.a2_q2_origin_z * t387);
-    let t405 = (p.a2_q1_mass * p.a2_q1_com_z * t370
-            + (w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t334))
-        + (t390 + p.a2_q2_origin_z * t394);
-    let t406 = (w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
-            - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx)
-        + (t399 - t400);
-    let t407 = c_a2_q1 * t401;
-    let t408 = s_a2_q1 * t402;
-    let t409 = t407 - t408;
-    let t410 = s_a2_q1 * t401;
-    let t411 = c_a2_q1 * t402;
-    let t412 = t410 + t411;
-    let t413 = c_a2_q1 * t404;
-    let t414 = s_a2_q1 * t405;
-    let t415 = s_a2_q1 * t404;
-    let t416 = c_a2_q1 * t405;
-    let t417 = c_a1_q3 * p.a1_q3_mass * t365;
-    let t418 = s_a1_q3 * p.a1_q3_mass * t367;
-    let t419 = c_a1_q3 * p.a1_q3_mass * t367;
-    let t420 = s_a1_q3 * p.a1_q3_mass * t365;
-    let t421 = t419 - t420;
-    let t422 = s_a1_q3 * t369;
-    let t423 = c_a1_q3 * t369;
-    let t424 = p.a1_q2_mass * ((-w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x
-                - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x)
-            + t315)
-        + (t417 + t418);
-    let t425 = p.a1_q2_mass * t363 + p.a1_q3_mass * t366;
-    let t426 = p.a1_q2_mass * t364 + t421;
-    let t427 = (w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
-            - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (t267 + t422);
-    let t428 = (-p.a1_q2_mass * p.a1_q2_com_x * t364
-            + (-w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz + p.a1_q2_inertia_yy * t319))
-        + (t368 - p.a1_q3_origin_x * t421);
-    let t429 = (p.a1_q2_mass * p.a1_q2_com_x * t363 + (t255 + p.a1_q2_inertia_zz * t314))
-        + ((-t268 + t423) + p.a1_q3_origin_x * p.a1_q3_mass * t366);
-    let t430 = c_a1_q2 * t424;
-    let t431 = s_a1_q2 * t426;
-    let t432 = t430 + t431;
-    let t433 = c_a1_q2 * t426;
-    let t434 = s_a1_q2 * t424;
-    let t435 = c_a1_q2 * t427;
-    let t436 = s_a1_q2 * t429;
-    let t437 = c_a1_q2 * t429;
-    let t438 = s_a1_q2 * t427;
-    let t439 = p.a1_q1_mass * t361 + t432;
-    let t440 = p.a1_q1_mass * t362 + t425;
-    let t441 = p.a1_q1_mass * ((-w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z
-                - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z)
-            + t296)
-        + (t433 - t434);
-    let t442 = (-p.a1_q1_mass * p.a1_q1_com_z * t362
-            + (-w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t300))
-        + ((t435 + t436) - p.a1_q2_origin_z * t425);
-    let t443 = (p.a1_q1_mass * p.a1_q1_com_z * t361
-            + (w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t301))
-        + (t428 + p.a1_q2_origin_z * t432);
-    let t444 = (w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
-            - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx)
-        + (t437 - t438);
-    let t445 = c_a1_q1 * t439;
-    let t446 = s_a1_q1 * t440;
-    let t447 = t445 - t446;
-    let t448 = s_a1_q1 * t439;
-    let t449 = c_a1_q1 * t440;
-    let t450 = t448 + t449;
-    let t451 = c_a1_q1 * t442;
-    let t452 = s_a1_q1 * t443;
-    let t453 = s_a1_q1 * t442;
-    let t454 = c_a1_q1 * t443;
-    let t455 = (t360 + t409) + t447;
-    let t456 = (p.platform_mass * t282 + t412) + t450;
-    let t457 = (p.platform_mass * t292 + t403) + t441;
-    let t458 = (((w_platform_z * w_platform_y * p.platform_inertia_zz
-                    - w_platform_z * w_platform_y * p.platform_inertia_yy)
-                + p.platform_inertia_xx * t287)
-            + ((t413 - t414) + (p.a2_mount_y * t403 - p.a2_mount_z * t412)))
-        + ((t451 - t452) + (p.a1_mount_y * t441 - p.a1_mount_z * t450));
-    let t459 = (((w_platform_x * w_platform_z * p.platform_inertia_xx
-                    - w_platform_x * w_platform_z * p.platform_inertia_zz)
-                + p.platform_inertia_yy * t293)
-            + ((t415 + t416) + (p.a2_mount_z * t409 - p.a2_mount_x * t403)))
-        + ((t453 + t454) + (p.a1_mount_z * t447 - p.a1_mount_x * t441));
-    let t460 = (((t252 - w_platform_x * w_platform_y * p.platform_inertia_xx)
-                + p.platform_inertia_zz * t288)
-            + (t406 + (p.a2_mount_x * t412 - p.a2_mount_y * t409)))
-        + (t444 + (p.a1_mount_x * t450 - p.a1_mount_y * t447));
-    let t461 = c_pitch * t455;
-    let t462 = s_pitch * t457;
-    let t463 = t461 + t462;
-    let t464 = c_pitch * t457;
-    let t465 = s_pitch * t455;
-    let t466 = t464 - t465;
-    let t467 = c_pitch * t458;
-    let t468 = s_pitch * t460;
-    let t469 = c_pitch * t460;
-    let t470 = s_pitch * t458;
-    let t471 = t469 - t470;
-    let t472 = c_roll * t456;
-    let t473 = s_roll * t466;
-    let t474 = t472 - t473;
-    let t475 = s_roll * t456;
-    let t476 = c_roll * t466;
-    let t477 = c_yaw * t463;
-    let t478 = s_yaw * t474;
-    let t479 = s_yaw * t463;
-    let t480 = c_yaw * t474;
-    let t481 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness;
-    let t482 = s_pitch * p.rear_left_point_x * p.rear_left_stiffness;
-    let t483 = s_pitch * p.front_right_point_x * p.front_right_stiffness;
-    let t484 = s_pitch * p.front_left_point_x * p.front_left_stiffness;
-    let t485 = c_pitch * p.rear_right_point_z * p.rear_right_stiffness;
-    let t486 = c_pitch * p.rear_left_point_z * p.rear_left_stiffness;
-    let t487 = c_pitch * p.front_right_point_z * p.front_right_stiffness;
-    let t488 = c_pitch * p.front_left_point_z * p.front_left_stiffness;
-    let t489 = c_roll * p.rear_right_point_x * p.rear_right_stiffness;
-    let t490 = c_roll * p.rear_left_point_x * p.rear_left_stiffness;
-    let t491 = c_roll * p.front_right_point_x * p.front_right_stiffness;
-    let t492 = c_roll * p.front_left_point_x * p.front_left_stiffness;
-    let t493 = c_roll * p.rear_right_point_z * p.rear_right_stiffness;
-    let t494 = c_roll * p.rear_left_point_z * p.rear_left_stiffness;
-    let t495 = c_roll * p.front_right_point_z * p.front_right_stiffness;
-    let t496 = c_roll * p.front_left_point_z * p.front_left_stiffness;
-    let t497 = -t274 - t275;
-    let t498 = c_pitch * t277 + s_roll * s_pitch * t497;
-    let t499 = c_a2_q1 * t498 + c_roll * s_a2_q1 * t497;
-    let t500 = s_pitch * t277 - s_roll * c_pitch * t497;
-    let t501 = c_a2_q2 * t499 - s_a2_q2 * t500;
-    let t502 = s_a2_q2 * t499 + c_a2_q2 * t500;
-    let t503 = c_a2_q3 * t501 - s_a2_q3 * t502;
-    let t504 = s_a2_q3 * t501 + c_a2_q3 * t502;
-    let t505 = p.a2_q2_mass * t501
-        + (c_a2_q3 * p.a2_q3_mass * t503 + s_a2_q3 * p.a2_q3_mass * t504);
-    let t506 = c_a2_q3 * p.a2_q3_mass * t504 - s_a2_q3 * p.a2_q3_mass * t503;
-    let t507 = p.a2_q2_mass * t502 + t506;
-    let t508 = c_a2_q2 * t505 + s_a2_q2 * t507;
-    let t509 = p.a2_q1_mass * t499 + t508;
-    let t510 = c_roll * c_a2_q1 * t497 - s_a2_q1 * t498;
-    let t511 = p.a2_q2_mass * t510 + p.a2_q3_mass * t510;
-    let t512 = p.a2_q1_mass * t510 + t511;
-    let t513 = c_a2_q1 * t509 - s_a2_q1 * t512;
-    let t514 = c_a1_q1 * t498 + c_roll * s_a1_q1 * t497;
-    let t515 = c_a1_q2 * t514 - s_a1_q2 * t500;
-    let t516 = s_a1_q2 * t514 + c_a1_q2 * t500;
-    let t517 = c_a1_q3 * t515 - s_a1_q3 * t516;
-    let t518 = s_a1_q3 * t515 + c_a1_q3 * t516;
-    let t519 = p.a1_q2_mass * t515
-        + (c_a1_q3 * p.a1_q3_mass * t517 + s_a1_q3 * p.a1_q3_mass * t518);
-    let t520 = c_a1_q3 * p.a1_q3_mass * t518 - s_a1_q3 * p.a1_q3_mass * t517;
-    let t521 = p.a1_q2_mass * t516 + t520;
-    let t522 = c_a1_q2 * t519 + s_a1_q2 * t521;
-    let t523 = p.a1_q1_mass * t514 + t522;
-    let t524 = c_roll * c_a1_q1 * t497 - s_a1_q1 * t498;
-    let t525 = p.a1_q2_mass * t524 + p.a1_q3_mass * t524;
-    let t526 = p.a1_q1_mass * t524 + t525;
-    let t527 = c_a1_q1 * t523 - s_a1_q1 * t526;
-    let t528 = (p.platform_mass * t498 + t513) + t527;
-    let t529 = p.a2_q1_mass * t500 + (c_a2_q2 * t507 - s_a2_q2 * t505);
-    let t530 = p.a1_q1_mass * t500 + (c_a1_q2 * t521 - s_a1_q2 * t519);
-    let t531 = (p.platform_mass * t500 + t529) + t530;
-    let t532 = c_pitch * t528 + s_pitch * t531;
-    let t533 = s_a2_q1 * t509 + c_a2_q1 * t512;
-    let t534 = s_a1_q1 * t523 + c_a1_q1 * t526;
-    let t535 = (c_roll * p.platform_mass * t497 + t533) + t534;
-    let t536 = c_pitch * t531 - s_pitch * t528;
-    let t537 = c_roll * t535 - s_roll * t536;
-    let t538 = p.a2_q3_mass * p.a2_q3_com_x * t510;
-    let t539 = p.a2_q2_mass * p.a2_q2_com_x * t510
-        + (c_a2_q3 * t538 + p.a2_q3_origin_x * p.a2_q3_mass * t510);
-    let t540 = -p.a2_q1_mass * p.a2_q1_com_z * t510
-        + ((c_a2_q2 * s_a2_q3 * t538 + s_a2_q2 * t539) - p.a2_q2_origin_z * t511);
-    let t541 = p.a2_q3_mass * p.a2_q3_com_x * t504;
-    let t542 = -p.a2_q2_mass * p.a2_q2_com_x * t502 + (-t541 - p.a2_q3_origin_x * t506);
-    let t543 = p.a2_q1_mass * p.a2_q1_com_z * t499 + (t542 + p.a2_q2_origin_z * t508);
-    let t544 = p.a1_q3_mass * p.a1_q3_com_x * t524;
-    let t545 = p.a1_q2_mass * p.a1_q2_com_x * t524
-        + (c_a1_q3 * t544 + p.a1_q3_origin_x * p.a1_q3_mass * t524);
-    let t546 = -p.a1_q1_mass * p.a1_q1_com_z * t524
-        + ((c_a1_q2 * s_a1_q3 * t544 + s_a1_q2 * t545) - p.a1_q2_origin_z * t525);
-    let t547 = p.a1_q3_mass * p.a1_q3_com_x * t518;
-    let t548 = -p.a1_q2_mass * p.a1_q2_com_x * t516 + (-t547 - p.a1_q3_origin_x * t520);
-    let t549 = p.a1_q1_mass * p.a1_q1_com_z * t514 + (t548 + p.a1_q2_origin_z * t522);
-    let t550 = ((s_a2_q1 * t540 + c_a2_q1 * t543) + (p.a2_mount_z * t513 - p.a2_mount_x * t529))
-        + ((s_a1_q1 * t546 + c_a1_q1 * t549) + (p.a1_mount_z * t527 - p.a1_mount_x * t530));
-    let t551 = c_a2_q2 * t539 - s_a2_q2 * s_a2_q3 * t538;
-    let t552 = c_a1_q2 * t545 - s_a1_q2 * s_a1_q3 * t544;
-    let t553 = (t551 + (p.a2_mount_x * t533 - p.a2_mount_y * t513))
-        + (t552 + (p.a1_mount_x * t534 - p.a1_mount_y * t527));
-    let t554 = ((c_a2_q1 * t540 - s_a2_q1 * t543) + (p.a2_mount_y * t529 - p.a2_mount_z * t533))
-        + ((c_a1_q1 * t546 - s_a1_q1 * t549) + (p.a1_mount_y * t530 - p.a1_mount_z * t534));
-    let t555 = -t280 - t281;
-    let t556 = s_pitch * t555;
-    let t557 = yaw_dot * s_roll * s_pitch;
-    let t558 = yaw_dot * c_roll * s_a2_q1;
-    let t559 = c_a2_q1 * t557 + t558;
-    let t560 = yaw_dot * s_roll * c_pitch;
-    let t561 = yaw_dot * c_roll * p.a2_mount_x;
-    let t562 = p.a2_mount_y * t557 - t561;
-    let t563 = -p.a2_mount_x * t560 - p.a2_mount_z * t557;
-    let t564 = -t240 - t278;
-    let t565 = pitch_dot * t557 + c_pitch * t564;
-    let t566 = ((yaw_dot * c_roll * t36 + w_platform_y * t562) - (w_platform_z * t563 - t33 * t560))
-        + (-t556 + (p.a2_mount_z * t279 - p.a2_mount_y * t565));
-    let t567 = yaw_dot * c_roll * p.a2_mount_z;
-    let t568 = t567 + p.a2_mount_y * t560;
-    let t569 = pitch_dot * t560 - s_pitch * t564;
-    let t570 = ((w_platform_z * t568 - t32 * t560) - (t36 * t557 + w_platform_x * t562))
-        + (t283 + (p.a2_mount_x * t565 - p.a2_mount_z * t569));
-    let t571 = c_a2_q1 * t566 + s_a2_q1 * t570;
-    let t572 = -a2_q1_dot * t559 + (c_a2_q1 * t279 - s_a2_q1 * t569);
-    let t573 = (w_a2_q1_z * p.a2_q1_com_z * t559 - w_a2_q1_x * p.a2_q1_com_z * t560)
-        + (t571 + p.a2_q1_com_z * t572);
-    let t574 = s_a2_q2 * t559 - c_a2_q2 * t560;
-    let t575 = yaw_dot * c_roll * c_a2_q1;
-    let t576 = t575 - s_a2_q1 * t557;
-    let t577 = (w_a2_q1_z * p.a2_q2_origin_z * t559 - w_a2_q1_x * p.a2_q2_origin_z * t560)
-        + (t571 + p.a2_q2_origin_z * t572);
-    let t578 = c_pitch * t555;
-    let t579 = ((t33 * t557 + w_platform_x * t563) - (yaw_dot * c_roll * t32 + w_platform_y * t568))
-        + (t578 + (p.a2_mount_y * t569 - p.a2_mount_x * t279));
-    let t580 = (-2.0 * w_a2_q1_y * p.a2_q2_origin_z * t576
-            - 2.0 * w_a2_q1_x * p.a2_q2_origin_z * t559)
-        + t579;
-    let t581 = c_a2_q2 * t577 - s_a2_q2 * t580;
-    let t582 = c_a2_q2 * t559 + s_a2_q2 * t560;
-    let t583 = s_a2_q3 * t582 + c_a2_q3 * t574;
-    let t584 = t581
-        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t574 - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t576);
-    let t585 = s_a2_q2 * t577 + c_a2_q2 * t580;
-    let t586 = (w_a2_q2_z * p.a2_q3_origin_x * t582 + w_a2_q2_x * p.a2_q3_origin_x * t574)
-        + (t585 - p.a2_q3_origin_x * t572);
-    let t587 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t583 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t576)
-        + (c_a2_q3 * t584 - s_a2_q3 * t586);
-    let t588 = c_a2_q3 * t582 - s_a2_q3 * t574;
-    let t589 = w_a2_q3_x * p.a2_q3_com_x;
-    let t590 = (w_a2_q3_z * p.a2_q3_com_x * t588 + w_a2_q3_x * p.a2_q3_com_x * t583)
-        + ((s_a2_q3 * t584 + c_a2_q3 * t586) - p.a2_q3_com_x * t572);
-    let t591 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t574
-                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t576)
-            + t581)
-        + (c_a2_q3 * p.a2_q3_mass * t587 + s_a2_q3 * p.a2_q3_mass * t590);
-    let t592 = (w_a2_q2_z * p.a2_q2_com_x * t582 + w_a2_q2_x * p.a2_q2_com_x * t574)
-        + (t585 - p.a2_q2_com_x * t572);
-    let t593 = c_a2_q3 * p.a2_q3_mass * t590 - s_a2_q3 * p.a2_q3_mass * t587;
-    let t594 = p.a2_q2_mass * t592 + t593;
-    let t595 = c_a2_q2 * t591 + s_a2_q2 * t594;
-    let t596 = p.a2_q1_mass * t573 + t595;
-    let t597 = c_a2_q1 * t570 - s_a2_q1 * t566;
-    let t598 = a2_q1_dot * t576 + (c_a2_q1 * t569 + s_a2_q1 * t279);
-    let t599 = (w_a2_q1_z * p.a2_q1_com_z * t576 - w_a2_q1_y * p.a2_q1_com_z * t560)
-        + (t597 - p.a2_q1_com_z * t598);
-    let t600 = (w_a2_q1_z * p.a2_q2_origin_z * t576 - w_a2_q1_y * p.a2_q2_origin_z * t560)
-        + (t597 - p.a2_q2_origin_z * t598);
-    let t601 = a2_q2_dot * t582 + (s_a2_q2 * t598 + c_a2_q2 * t565);
-    let t602 = (w_a2_q2_y * p.a2_q2_com_x * t582 + w_a2_q2_x * p.a2_q2_com_x * t576)
-        + (t600 + p.a2_q2_com_x * t601);
-    let t603 = a2_q3_dot * t588
-        + (s_a2_q3 * (-a2_q2_dot * t574 + (c_a2_q2 * t598 - s_a2_q2 * t565)) + c_a2_q3 * t601);
-    let t604 = (w_a2_q3_y * p.a2_q3_com_x * t588 + w_a2_q3_x * p.a2_q3_com_x * t576)
-        + (((w_a2_q2_y * p.a2_q3_origin_x * t582 + w_a2_q2_x * p.a2_q3_origin_x * t576)
-                    + (t600 + p.a2_q3_origin_x * t601))
-                + p.a2_q3_com_x * t603);
-    let t605 = p.a2_q2_mass * t602 + p.a2_q3_mass * t604;
-    let t606 = p.a2_q1_mass * t599 + t605;
-    let t607 = c_a2_q1 * t596 - s_a2_q1 * t606;
-    let t608 = yaw_dot * c_roll * s_a1_q1;
-    let t609 = c_a1_q1 * t557 + t608;
-    let t610 = yaw_dot * c_roll * p.a1_mount_x;
-    let t611 = p.a1_mount_y * t557 - t610;
-    let t612 = -p.a1_mount_x * t560 - p.a1_mount_z * t557;
-    let t613 = ((yaw_dot * c_roll * t16 + w_platform_y * t611) - (w_platform_z * t612 - t13 * t560))
-        + (-t556 + (p.a1_mount_z * t279 - p.a1_mount_y * t565));
-    let t614 = yaw_dot * c_roll * p.a1_mount_z;
-    let t615 = t614 + p.a1_mount_y * t560;
-    let t616 = ((w_platform_z * t615 - t12 * t560) - (t16 * t557 + w_platform_x * t611))
-        + (t283 + (p.a1_mount_x * t565 - p.a1_mount_z * t569));
-    let t617 = c_a1_q1 * t613 + s_a1_q1 * t616;
-    let t618 = -a1_q1_dot * t609 + (c_a1_q1 * t279 - s_a1_q1 * t569);
-    let t619 = (w_a1_q1_z * p.a1_q1_com_z * t609 - w_a1_q1_x * p.a1_q1_com_z * t560)
-        + (t617 + p.a1_q1_com_z * t618);
-    let t620 = s_a1_q2 * t609 - c_a1_q2 * t560;
-    let t621 = yaw_dot * c_roll * c_a1_q1;
-    let t622 = t621 - s_a1_q1 * t557;
-    let t623 = (w_a1_q1_z * p.a1_q2_origin_z * t609 - w_a1_q1_x * p.a1_q2_origin_z * t560)
-        + (t617 + p.a1_q2_origin_z * t618);
-    let t624 = ((t13 * t557 + w_platform_x * t612) - (yaw_dot * c_roll * t12 + w_platform_y * t615))
-        + (t578 + (p.a1_mount_y * t569 - p.a1_mount_x * t279));
-    let t625 = (-2.0 * w_a1_q1_y * p.a1_q2_origin_z * t622
-            - 2.0 * w_a1_q1_x * p.a1_q2_origin_z * t609)
-        + t624;
-    let t626 = c_a1_q2 * t623 - s_a1_q2 * t625;
-    let t627 = c_a1_q2 * t609 + s_a1_q2 * t560;
-    let t628 = s_a1_q3 * t627 + c_a1_q3 * t620;
-    let t629 = t626
-        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t620 - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t622);
-    let t630 = s_a1_q2 * t623 + c_a1_q2 * t625;
-    let t631 = (w_a1_q2_z * p.a1_q3_origin_x * t627 + w_a1_q2_x * p.a1_q3_origin_x * t620)
-        + (t630 - p.a1_q3_origin_x * t618);
-    let t632 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t628 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t622)
-        + (c_a1_q3 * t629 - s_a1_q3 * t631);
-    let t633 = c_a1_q3 * t627 - s_a1_q3 * t620;
-    let t634 = w_a1_q3_x * p.a1_q3_com_x;
-    let t635 = (w_a1_q3_z * p.a1_q3_com_x * t633 + w_a1_q3_x * p.a1_q3_com_x * t628)
-        + ((s_a1_q3 * t629 + c_a1_q3 * t631) - p.a1_q3_com_x * t618);
-    let t636 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t620
-                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t622)
-            + t626)
-        + (c_a1_q3 * p.a1_q3_mass * t632 + s_a1_q3 * p.a1_q3_mass * t635);
-    let t637 = (w_a1_q2_z * p.a1_q2_com_x * t627 + w_a1_q2_x * p.a1_q2_com_x * t620)
-        + (t630 - p.a1_q2_com_x * t618);
-    let t638 = c_a1_q3 * p.a1_q3_mass * t635 - s_a1_q3 * p.a1_q3_mass * t632;
-    let t639 = p.a1_q2_mass * t637 + t638;
-    let t640 = c_a1_q2 * t636 + s_a1_q2 * t639;
-    let t641 = p.a1_q1_mass * t619 + t640;
-    let t642 = c_a1_q1 * t616 - s_a1_q1 * t613;
-    let t643 = a1_q1_dot * t622 + (c_a1_q1 * t569 + s_a1_q1 * t279);
-    let t644 = (w_a1_q1_z * p.a1_q1_com_z * t622 - w_a1_q1_y * p.a1_q1_com_z * t560)
-        + (t642 - p.a1_q1_com_z * t643);
-    let t645 = (w_a1_q1_z * p.a1_q2_origin_z * t622 - w_a1_q1_y * p.a1_q2_origin_z * t560)
-        + (t642 - p.a1_q2_origin_z * t643);
-    let t646 = a1_q2_dot * t627 + (s_a1_q2 * t643 + c_a1_q2 * t565);
-    let t647 = (w_a1_q2_y * p.a1_q2_com_x * t627 + w_a1_q2_x * p.a1_q2_com_x * t622)
-        + (t645 + p.a1_q2_com_x * t646);
-    let t648 = a1_q3_dot * t633
-        + (s_a1_q3 * (-a1_q2_dot * t620 + (c_a1_q2 * t643 - s_a1_q2 * t565)) + c_a1_q3 * t646);
-    let t649 = (w_a1_q3_y * p.a1_q3_com_x * t633 + w_a1_q3_x * p.a1_q3_com_x * t622)
-        + (((w_a1_q2_y * p.a1_q3_origin_x * t627 + w_a1_q2_x * p.a1_q3_origin_x * t622)
-                    + (t645 + p.a1_q3_origin_x * t646))
-                + p.a1_q3_com_x * t648);
-    let t650 = p.a1_q2_mass * t647 + p.a1_q3_mass * t649;
-    let t651 = p.a1_q1_mass * t644 + t650;
-    let t652 = c_a1_q1 * t641 - s_a1_q1 * t651;
-    let t653 = (-s_pitch * p.platform_mass * t555 + t607) + t652;
-    let t654 = p.a2_q1_mass * (t579
-            + (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t576 - 2.0 * w_a2_q1_x * p.a2_q1_com_z * t559))
-        + (c_a2_q2 * t594 - s_a2_q2 * t591);
-    let t655 = p.a1_q1_mass * (t624
-            + (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t622 - 2.0 * w_a1_q1_x * p.a1_q1_com_z * t609))
-        + (c_a1_q2 * t639 - s_a1_q2 * t636);
-    let t656 = (c_pitch * p.platform_mass * t555 + t654) + t655;
-    let t657 = c_pitch * t653 + s_pitch * t656;
-    let t658 = s_a2_q1 * t596 + c_a2_q1 * t606;
-    let t659 = s_a1_q1 * t641 + c_a1_q1 * t651;
-    let t660 = (p.platform_mass * t283 + t658) + t659;
-    let t661 = c_pitch * t656 - s_pitch * t653;
-    let t662 = (-t475 + c_roll * t660) - (t476 + s_roll * t661);
-    let t663 = -roll_dot * s_roll * p.rear_right_point_y
-        + (-c_roll * roll_dot * c_pitch * p.rear_right_point_z
-                + s_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-        - (-s_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                - c_roll * roll_dot * s_pitch * p.rear_right_point_x);
-    let t664 = -roll_dot * s_roll * p.rear_left_point_y
-        + (-c_roll * roll_dot * c_pitch * p.rear_left_point_z
-                + s_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-        - (-s_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                - c_roll * roll_dot * s_pitch * p.rear_left_point_x);
-    let t665 = -roll_dot * s_roll * p.front_right_point_y
-        + (-c_roll * roll_dot * c_pitch * p.front_right_point_z
-                + s_roll * pitch_dot * s_pitch * p.front_right_point_z)
-        - (-s_roll * pitch_dot * c_pitch * p.front_right_point_x
-                - c_roll * roll_dot * s_pitch * p.front_right_point_x);
-    let t666 = -roll_dot * s_roll * p.front_left_point_y
-        + (-c_roll * roll_dot * c_pitch * p.front_left_point_z
-                + s_roll * pitch_dot * s_pitch * p.front_left_point_z)
-        - (-s_roll * pitch_dot * c_pitch * p.front_left_point_x
-                - c_roll * roll_dot * s_pitch * p.front_left_point_x);
-    let t667 = t224 - t227 + c_roll * p.rear_right_point_y;
-    let t668 = t228 - t231 + c_roll * p.rear_left_point_y;
-    let t669 = t232 - t235 + c_roll * p.front_right_point_y;
-    let t670 = t236 - t239 + c_roll * p.front_left_point_y;
-    let t671 = (w_a2_q3_y * p.a2_q3_inertia_zz * t583 + w_a2_q3_z * p.a2_q3_inertia_zz * t576)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t583 + w_a2_q3_z * p.a2_q3_inertia_yy * t576);
-    let t672 = p.a2_q3_mass * p.a2_q3_com_x * t604
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t588 + w_a2_q3_x * p.a2_q3_inertia_yy * t576)
-                + p.a2_q3_inertia_zz * t603);
-    let t673 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t574 + w_a2_q2_z * p.a2_q2_inertia_zz * t576)
-            - (w_a2_q2_y * p.a2_q2_inertia_yy * t574 + w_a2_q2_z * p.a2_q2_inertia_yy * t576))
-        + (c_a2_q3 * t671 + s_a2_q3 * t672);
-    let t674 = (p.a2_q2_mass * p.a2_q2_com_x * t602
-            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t582 + w_a2_q2_x * p.a2_q2_inertia_yy * t576)
-                    + p.a2_q2_inertia_zz * t601))
-        + ((-s_a2_q3 * t671 + c_a2_q3 * t672) + p.a2_q3_origin_x * p.a2_q3_mass * t604);
-    let t675 = (-p.a2_q1_mass * p.a2_q1_com_z * t599
-            + (-(w_a2_q1_z * p.a2_q1_inertia_yy * t576 - w_a2_q1_y * p.a2_q1_inertia_yy * t560)
-                    + p.a2_q1_inertia_xx * t598))
-        + ((c_a2_q2 * t673 + s_a2_q2 * t674) - p.a2_q2_origin_z * t605);
-    let t676 = -p.a2_q3_mass * p.a2_q3_com_x * t590
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t588 + w_a2_q3_x * p.a2_q3_inertia_zz * t583)
-                + p.a2_q3_inertia_yy * t572);
-    let t677 = (-p.a2_q2_mass * p.a2_q2_com_x * t592
-            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t582 + w_a2_q2_x * p.a2_q2_inertia_zz * t574)
-                    + p.a2_q2_inertia_yy * t572))
-        + (t676 - p.a2_q3_origin_x * t593);
-    let t678 = (p.a2_q1_mass * p.a2_q1_com_z * t573
-            + ((w_a2_q1_z * p.a2_q1_inertia_xx * t559 - w_a2_q1_x * p.a2_q1_inertia_xx * t560)
-                    + p.a2_q1_inertia_yy * t572))
-        + (t677 + p.a2_q2_origin_z * t595);
-    let t679 = (w_a1_q3_y * p.a1_q3_inertia_zz * t628 + w_a1_q3_z * p.a1_q3_inertia_zz * t622)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t628 + w_a1_q3_z * p.a1_q3_inertia_yy * t622);
-    let t680 = p.a1_q3_mass * p.a1_q3_com_x * t649
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t633 + w_a1_q3_x * p.a1_q3_inertia_yy * t622)
-                + p.a1_q3_inertia_zz * t648);
-    let t681 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t620 + w_a1_q2_z * p.a1_q2_inertia_zz * t622)
-            - (w_a1_q2_y * p.a1_q2_inertia_yy * t620 + w_a1_q2_z * p.a1_q2_inertia_yy * t622))
-        + (c_a1_q3 * t679 + s_a1_q3 * t680);
-    let t682 = (p.a1_q2_mass * p.a1_q2_com_x * t647
-            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t627 + w_a1_q2_x * p.a1_q2_inertia_yy * t622)
-                    + p.a1_q2_inertia_zz * t646))
-        + ((-s_a1_q3 * t679 + c_a1_q3 * t680) + p.a1_q3_origin_x * p.a1_q3_mass * t649);
-    let t683 = (-p.a1_q1_mass * p.a1_q1_com_z * t644
-            + (-(w_a1_q1_z * p.a1_q1_inertia_yy * t622 - w_a1_q1_y * p.a1_q1_inertia_yy * t560)
-                    + p.a1_q1_inertia_xx * t643))
-        + ((c_a1_q2 * t681 + s_a1_q2 * t682) - p.a1_q2_origin_z * t650);
-    let t684 = -p.a1_q3_mass * p.a1_q3_com_x * t635
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t633 + w_a1_q3_x * p.a1_q3_inertia_zz * t628)
-                + p.a1_q3_inertia_yy * t618);
-    let t685 = (-p.a1_q2_mass * p.a1_q2_com_x * t637
-            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t627 + w_a1_q2_x * p.a1_q2_inertia_zz * t620)
-                    + p.a1_q2_inertia_yy * t618))
-        + (t684 - p.a1_q3_origin_x * t638);
-    let t686 = (p.a1_q1_mass * p.a1_q1_com_z * t619
-            + ((w_a1_q1_z * p.a1_q1_inertia_xx * t609 - w_a1_q1_x * p.a1_q1_inertia_xx * t560)
-                    + p.a1_q1_inertia_yy * t618))
-        + (t685 + p.a1_q2_origin_z * t640);
-    let t687 = ((((w_platform_z * p.platform_inertia_xx * t557
-                        - w_platform_x * p.platform_inertia_xx * t560)
-                    - (w_platform_z * p.platform_inertia_zz * t557
-                            - w_platform_x * p.platform_inertia_zz * t560))
-                + p.platform_inertia_yy * t279)
-            + ((s_a2_q1 * t675 + c_a2_q1 * t678) + (p.a2_mount_z * t607 - p.a2_mount_x * t654)))
-        + ((s_a1_q1 * t683 + c_a1_q1 * t686) + (p.a1_mount_z * t652 - p.a1_mount_x * t655));
-    let t688 = ((w_a2_q1_y * p.a2_q1_inertia_yy * t559 + w_a2_q1_x * p.a2_q1_inertia_yy * t576)
-            - (w_a2_q1_y * p.a2_q1_inertia_xx * t559 + w_a2_q1_x * p.a2_q1_inertia_xx * t576))
-        + (c_a2_q2 * t674 - s_a2_q2 * t673);
-    let t689 = ((w_a1_q1_y * p.a1_q1_inertia_yy * t609 + w_a1_q1_x * p.a1_q1_inertia_yy * t622)
-            - (w_a1_q1_y * p.a1_q1_inertia_xx * t609 + w_a1_q1_x * p.a1_q1_inertia_xx * t622))
-        + (c_a1_q2 * t682 - s_a1_q2 * t681);
-    let t690 = ((((w_platform_y * p.platform_inertia_yy * t557
-                        + yaw_dot * c_roll * w_platform_x * p.platform_inertia_yy)
-                    - (w_platform_y * p.platform_inertia_xx * t557
-                            + yaw_dot * c_roll * w_platform_x * p.platform_inertia_xx))
-                + p.platform_inertia_zz * t565)
-            + (t688 + (p.a2_mount_x * t658 - p.a2_mount_y * t607)))
-        + (t689 + (p.a1_mount_x * t659 - p.a1_mount_y * t652));
-    let t691 = ((((yaw_dot * c_roll * w_platform_z * p.platform_inertia_zz
-                        - w_platform_y * p.platform_inertia_zz * t560)
-                    - (yaw_dot * c_roll * w_platform_z * p.platform_inertia_yy
-                            - w_platform_y * p.platform_inertia_yy * t560))
-                + p.platform_inertia_xx * t569)
-            + ((c_a2_q1 * t675 - s_a2_q1 * t678) + (p.a2_mount_y * t654 - p.a2_mount_z * t658)))
-        + ((c_a1_q1 * t683 - s_a1_q1 * t686) + (p.a1_mount_y * t655 - p.a1_mount_z * t659));
-    let t692 = t8 * p.rear_right_damping * deflection_rate_rear_right;
-    let t693 = t6 * p.rear_left_damping * deflection_rate_rear_left;
-    let t694 = t4 * p.front_right_damping * deflection_rate_front_right;
-    let t695 = t2 * p.front_left_damping * deflection_rate_front_left;
-    let t696 = t9 * p.rear_right_damping * deflection_rate_rear_right;
-    let t697 = c_roll * p.rear_right_point_y * p.rear_right_damping;
-    let t698 = t7 * p.rear_left_damping * deflection_rate_rear_left;
-    let t699 = c_roll * p.rear_left_point_y * p.rear_left_damping;
-    let t700 = t5 * p.front_right_damping * deflection_rate_front_right;
-    let t701 = c_roll * p.front_right_point_y * p.front_right_damping;
-    let t702 = t3 * p.front_left_damping * deflection_rate_front_left;
-    let t703 = c_roll * p.front_left_point_y * p.front_left_damping;
-    let t704 = p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_x;
-    let t705 = p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_z;
-    let t706 = p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_x;
-    let t707 = p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_z;
-    let t708 = p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_x;
-    let t709 = p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_z;
-    let t710 = p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_x;
-    let t711 = p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_z;
-    let t712 = p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right;
-    let t713 = p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left;
-    let t714 = p.front_right_point_x * p.front_right_stiffness * deflection_front_right;
-    let t715 = p.front_left_point_x * p.front_left_stiffness * deflection_front_left;
-    let t716 = p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right;
-    let t717 = p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left;
-    let t718 = p.front_right_point_z * p.front_right_stiffness * deflection_front_right;
-    let t719 = p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
-    let t720 = -t290 - t291;
-    let t721 = -t0 - t1;
-    let t722 = w_platform_x * p.a2_mount_x;
-    let t723 = t722 - p.a2_mount_z * t721;
-    let t724 = t284 + pitch_dot * t721;
-    let t725 = (w_platform_y * p.a2_mount_y * t721 - (t247 + w_platform_z * t723))
-        + (t720 - p.a2_mount_y * t724);
-    let t726 = -t241 + (-t285 - t286);
-    let t727 = ((w_platform_x * t32 - w_platform_x * w_platform_z * p.a2_mount_y)
-            - (t36 * t721 + w_platform_x * p.a2_mount_y * t721))
-        + (p.a2_mount_x * t724 - p.a2_mount_z * t726);
-    let t728 = c_a2_q1 * t725 + s_a2_q1 * t727;
-    let t729 = -a2_q1_dot * c_a2_q1 * t721 - s_a2_q1 * t726;
-    let t730 = (c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t721
-            + w_platform_x * w_a2_q1_x * p.a2_q1_com_z)
-        + (t728 + p.a2_q1_com_z * t729);
-    let t731 = w_platform_x * c_a2_q2;
-    let t732 = c_a2_q1 * s_a2_q2 * t721 + t731;
-    let t733 = (c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t721
-            + w_platform_x * w_a2_q1_x * p.a2_q2_origin_z)
-        + (t728 + p.a2_q2_origin_z * t729);
-    let t734 = ((t33 * t721 + w_platform_x * t723) + w_platform_x * w_platform_y * p.a2_mount_y)
-        + (t289 + p.a2_mount_y * t726);
-    let t735 = (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z * t721
-            - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z * t721)
-        + t734;
-    let t736 = c_a2_q2 * t733 - s_a2_q2 * t735;
-    let t737 = w_platform_x * s_a2_q2;
-    let t738 = c_a2_q1 * c_a2_q2 * t721 - t737;
-    let t739 = s_a2_q3 * t738 + c_a2_q3 * t732;
-    let t740 = t736
-        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t732
-                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x * t721);
-    let t741 = s_a2_q2 * t733 + c_a2_q2 * t735;
-    let t742 = (w_a2_q2_z * p.a2_q3_origin_x * t738 + w_a2_q2_x * p.a2_q3_origin_x * t732)
-        + (t741 - p.a2_q3_origin_x * t729);
-    let t743 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t739
-            + 2.0 * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x * t721)
-        + (c_a2_q3 * t740 - s_a2_q3 * t742);
-    let t744 = c_a2_q3 * t738 - s_a2_q3 * t732;
-    let t745 = (w_a2_q3_z * p.a2_q3_com_x * t744 + w_a2_q3_x * p.a2_q3_com_x * t739)
-        + ((s_a2_q3 * t740 + c_a2_q3 * t742) - p.a2_q3_com_x * t729);
-    let t746 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t732
-                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x * t721)
-            + t736)
-        + (c_a2_q3 * p.a2_q3_mass * t743 + s_a2_q3 * p.a2_q3_mass * t745);
-    let t747 = (w_a2_q2_z * p.a2_q2_com_x * t738 + w_a2_q2_x * p.a2_q2_com_x * t732)
-        + (t741 - p.a2_q2_com_x * t729);
-    let t748 = c_a2_q3 * p.a2_q3_mass * t745 - s_a2_q3 * p.a2_q3_mass * t743;
-    let t749 = p.a2_q2_mass * t747 + t748;
-    let t750 = c_a2_q2 * t746 + s_a2_q2 * t749;
-    let t751 = p.a2_q1_mass * t730 + t750;
-    let t752 = c_a2_q1 * t727 - s_a2_q1 * t725;
-    let t753 = -a2_q1_dot * s_a2_q1 * t721 + c_a2_q1 * t726;
-    let t754 = (w_platform_x * w_a2_q1_y * p.a2_q1_com_z
-            - s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t721)
-        + (t752 - p.a2_q1_com_z * t753);
-    let t755 = (w_platform_x * w_a2_q1_y * p.a2_q2_origin_z
-            - s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t721)
-        + (t752 - p.a2_q2_origin_z * t753);
-    let t756 = a2_q2_dot * t738 + (s_a2_q2 * t753 + c_a2_q2 * t724);
-    let t757 = (w_a2_q2_y * p.a2_q2_com_x * t738 - s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x * t721)
-        + (t755 + p.a2_q2_com_x * t756);
-    let t758 = a2_q3_dot * t744
-        + (s_a2_q3 * (-a2_q2_dot * t732 + (c_a2_q2 * t753 - s_a2_q2 * t724)) + c_a2_q3 * t756);
-    let t759 = (w_a2_q3_y * p.a2_q3_com_x * t744 - s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x * t721)
-        + (((w_a2_q2_y * p.a2_q3_origin_x * t738
-                        - s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x * t721)
-                    + (t755 + p.a2_q3_origin_x * t756))
-                + p.a2_q3_com_x * t758);
-    let t760 = p.a2_q2_mass * t757 + p.a2_q3_mass * t759;
-    let t761 = p.a2_q1_mass * t754 + t760;
-    let t762 = c_a2_q1 * t751 - s_a2_q1 * t761;
-    let t763 = w_platform_x * p.a1_mount_x;
-    let t764 = t763 - p.a1_mount_z * t721;
-    let t765 = (w_platform_y * p.a1_mount_y * t721 - (t242 + w_platform_z * t764))
-        + (t720 - p.a1_mount_y * t724);
-    let t766 = ((w_platform_x * t12 - w_platform_x * w_platform_z * p.a1_mount_y)
-            - (t16 * t721 + w_platform_x * p.a1_mount_y * t721))
-        + (p.a1_mount_x * t724 - p.a1_mount_z * t726);
-    let t767 = c_a1_q1 * t765 + s_a1_q1 * t766;
-    let t768 = -a1_q1_dot * c_a1_q1 * t721 - s_a1_q1 * t726;
-    let t769 = (c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t721
-            + w_platform_x * w_a1_q1_x * p.a1_q1_com_z)
-        + (t767 + p.a1_q1_com_z * t768);
-    let t770 = w_platform_x * c_a1_q2;
-    let t771 = c_a1_q1 * s_a1_q2 * t721 + t770;
-    let t772 = (c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t721
-            + w_platform_x * w_a1_q1_x * p.a1_q2_origin_z)
-        + (t767 + p.a1_q2_origin_z * t768);
-    let t773 = ((t13 * t721 + w_platform_x * t764) + w_platform_x * w_platform_y * p.a1_mount_y)
-        + (t289 + p.a1_mount_y * t726);
-    let t774 = (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z * t721
-            - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z * t721)
-        + t773;
-    let t775 = c_a1_q2 * t772 - s_a1_q2 * t774;
-    let t776 = w_platform_x * s_a1_q2;
-    let t777 = c_a1_q1 * c_a1_q2 * t721 - t776;
-    let t778 = s_a1_q3 * t777 + c_a1_q3 * t771;
-    let t779 = t775
-        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t771
-                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x * t721);
-    let t780 = s_a1_q2 * t772 + c_a1_q2 * t774;
-    let t781 = (w_a1_q2_z * p.a1_q3_origin_x * t777 + w_a1_q2_x * p.a1_q3_origin_x * t771)
-        + (t780 - p.a1_q3_origin_x * t768);
-    let t782 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t778
-            + 2.0 * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x * t721)
-        + (c_a1_q3 * t779 - s_a1_q3 * t781);
-    let t783 = c_a1_q3 * t777 - s_a1_q3 * t771;
-    let t784 = (w_a1_q3_z * p.a1_q3_com_x * t783 + w_a1_q3_x * p.a1_q3_com_x * t778)
-        + ((s_a1_q3 * t779 + c_a1_q3 * t781) - p.a1_q3_com_x * t768);
-    let t785 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t771
-                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x * t721)
-            + t775)
-        + (c_a1_q3 * p.a1_q3_mass * t782 + s_a1_q3 * p.a1_q3_mass * t784);
-    let t786 = (w_a1_q2_z * p.a1_q2_com_x * t777 + w_a1_q2_x * p.a1_q2_com_x * t771)
-        + (t780 - p.a1_q2_com_x * t768);
-    let t787 = c_a1_q3 * p.a1_q3_mass * t784 - s_a1_q3 * p.a1_q3_mass * t782;
-    let t788 = p.a1_q2_mass * t786 + t787;
-    let t789 = c_a1_q2 * t785 + s_a1_q2 * t788;
-    let t790 = p.a1_q1_mass * t769 + t789;
-    let t791 = c_a1_q1 * t766 - s_a1_q1 * t765;
-    let t792 = -a1_q1_dot * s_a1_q1 * t721 + c_a1_q1 * t726;
-    let t793 = (w_platform_x * w_a1_q1_y * p.a1_q1_com_z
-            - s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t721)
-        + (t791 - p.a1_q1_com_z * t792);
-    let t794 = (w_platform_x * w_a1_q1_y * p.a1_q2_origin_z
-            - s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t721)
-        + (t791 - p.a1_q2_origin_z * t792);
-    let t795 = a1_q2_dot * t777 + (s_a1_q2 * t792 + c_a1_q2 * t724);
-    let t796 = (w_a1_q2_y * p.a1_q2_com_x * t777 - s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x * t721)
-        + (t794 + p.a1_q2_com_x * t795);
-    let t797 = a1_q3_dot * t783
-        + (s_a1_q3 * (-a1_q2_dot * t771 + (c_a1_q2 * t792 - s_a1_q2 * t724)) + c_a1_q3 * t795);
-    let t798 = (w_a1_q3_y * p.a1_q3_com_x * t783 - s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x * t721)
-        + (((w_a1_q2_y * p.a1_q3_origin_x * t777
-                        - s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x * t721)
-                    + (t794 + p.a1_q3_origin_x * t795))
-                + p.a1_q3_com_x * t797);
-    let t799 = p.a1_q2_mass * t796 + p.a1_q3_mass * t798;
-    let t800 = p.a1_q1_mass * t793 + t799;
-    let t801 = c_a1_q1 * t790 - s_a1_q1 * t800;
-    let t802 = (p.platform_mass * t720 + t762) + t801;
-    let t803 = p.a2_q1_mass * (t734
-            + (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z * t721
-                    - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z * t721))
-        + (c_a2_q2 * t749 - s_a2_q2 * t746);
-    let t804 = p.a1_q1_mass * (t773
-            + (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z * t721
-                    - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z * t721))
-        + (c_a1_q2 * t788 - s_a1_q2 * t785);
-    let t805 = (t360 + t803) + t804;
-    let t806 = (-t465 + c_pitch * t802) + (t464 + s_pitch * t805);
-    let t807 = s_a2_q1 * t751 + c_a2_q1 * t761;
-    let t808 = s_a1_q1 * t790 + c_a1_q1 * t800;
-    let t809 = t807 + t808;
-    let t810 = (-t462 + c_pitch * t805) - (t461 + s_pitch * t802);
-    let t811 = c_roll * t809 - s_roll * t810;
-    let t812 = (s_pitch * roll_dot * s_roll * p.rear_right_point_z
-            - c_pitch * c_roll * pitch_dot * p.rear_right_point_z)
-        - (-s_pitch * c_roll * pitch_dot * p.rear_right_point_x
-                - c_pitch * roll_dot * s_roll * p.rear_right_point_x);
-    let t813 = (s_pitch * roll_dot * s_roll * p.rear_left_point_z
-            - c_pitch * c_roll * pitch_dot * p.rear_left_point_z)
-        - (-s_pitch * c_roll * pitch_dot * p.rear_left_point_x
-                - c_pitch * roll_dot * s_roll * p.rear_left_point_x);
-    let t814 = (s_pitch * roll_dot * s_roll * p.front_right_point_z
-            - c_pitch * c_roll * pitch_dot * p.front_right_point_z)
-        - (-s_pitch * c_roll * pitch_dot * p.front_right_point_x
-                - c_pitch * roll_dot * s_roll * p.front_right_point_x);
-    let t815 = (s_pitch * roll_dot * s_roll * p.front_left_point_z
-            - c_pitch * c_roll * pitch_dot * p.front_left_point_z)
-        - (-s_pitch * c_roll * pitch_dot * p.front_left_point_x
-                - c_pitch * roll_dot * s_roll * p.front_left_point_x);
-    let t816 = -t225 - t226;
-    let t817 = -t229 - t230;
-    let t818 = -t233 - t234;
-    let t819 = -t237 - t238;
-    let t820 = (w_a2_q3_y * p.a2_q3_inertia_zz * t739
-            - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz * t721)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t739 - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy * t721);
-    let t821 = p.a2_q3_mass * p.a2_q3_com_x * t759
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t744
-                    - s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy * t721)
-                + p.a2_q3_inertia_zz * t758);
-    let t822 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t732
-                - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz * t721)
-            - (w_a2_q2_y * p.a2_q2_inertia_yy * t732
-                    - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy * t721))
-        + (c_a2_q3 * t820 + s_a2_q3 * t821);
-    let t823 = (p.a2_q2_mass * p.a2_q2_com_x * t757
-            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t738
-                        - s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy * t721)
-                    + p.a2_q2_inertia_zz * t756))
-        + ((-s_a2_q3 * t820 + c_a2_q3 * t821) + p.a2_q3_origin_x * p.a2_q3_mass * t759);
-    let t824 = (-p.a2_q1_mass * p.a2_q1_com_z * t754
-            + (-(w_platform_x * w_a2_q1_y * p.a2_q1_inertia_yy
-                        - s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy * t721)
-                    + p.a2_q1_inertia_xx * t753))
-        + ((c_a2_q2 * t822 + s_a2_q2 * t823) - p.a2_q2_origin_z * t760);
-    let t825 = -p.a2_q3_mass * p.a2_q3_com_x * t745
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t744 + w_a2_q3_x * p.a2_q3_inertia_zz * t739)
-                + p.a2_q3_inertia_yy * t729);
-    let t826 = (-p.a2_q2_mass * p.a2_q2_com_x * t747
-            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t738 + w_a2_q2_x * p.a2_q2_inertia_zz * t732)
-                    + p.a2_q2_inertia_yy * t729))
-        + (t825 - p.a2_q3_origin_x * t748);
-    let t827 = (p.a2_q1_mass * p.a2_q1_com_z * t730
-            + ((c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx * t721
-                        + w_platform_x * w_a2_q1_x * p.a2_q1_inertia_xx)
-                    + p.a2_q1_inertia_yy * t729))
-        + (t826 + p.a2_q2_origin_z * t750);
-    let t828 = (w_a1_q3_y * p.a1_q3_inertia_zz * t778
-            - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz * t721)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t778 - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy * t721);
-    let t829 = p.a1_q3_mass * p.a1_q3_com_x * t798
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t783
-                    - s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy * t721)
-                + p.a1_q3_inertia_zz * t797);
-    let t830 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t771
-                - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz * t721)
-            - (w_a1_q2_y * p.a1_q2_inertia_yy * t771
-                    - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy * t721))
-        + (c_a1_q3 * t828 + s_a1_q3 * t829);
-    let t831 = (p.a1_q2_mass * p.a1_q2_com_x * t796
-            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t777
-                        - s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy * t721)
-                    + p.a1_q2_inertia_zz * t795))
-        + ((-s_a1_q3 * t828 + c_a1_q3 * t829) + p.a1_q3_origin_x * p.a1_q3_mass * t798);
-    let t832 = (-p.a1_q1_mass * p.a1_q1_com_z * t793
-            + (-(w_platform_x * w_a1_q1_y * p.a1_q1_inertia_yy
-                        - s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy * t721)
-                    + p.a1_q1_inertia_xx * t792))
-        + ((c_a1_q2 * t830 + s_a1_q2 * t831) - p.a1_q2_origin_z * t799);
-    let t833 = -p.a1_q3_mass * p.a1_q3_com_x * t784
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t783 + w_a1_q3_x * p.a1_q3_inertia_zz * t778)
-                + p.a1_q3_inertia_yy * t768);
-    let t834 = (-p.a1_q2_mass * p.a1_q2_com_x * t786
-            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t777 + w_a1_q2_x * p.a1_q2_inertia_zz * t771)
-                    + p.a1_q2_inertia_yy * t768))
-        + (t833 - p.a1_q3_origin_x * t787);
-    let t835 = (p.a1_q1_mass * p.a1_q1_com_z * t769
-            + ((c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx * t721
-                        + w_platform_x * w_a1_q1_x * p.a1_q1_inertia_xx)
-                    + p.a1_q1_inertia_yy * t768))
-        + (t834 + p.a1_q2_origin_z * t789);
-    let t836 = (((w_platform_x * w_platform_x * p.platform_inertia_xx
-                    + w_platform_z * p.platform_inertia_xx * t721)
-                - (w_platform_z * p.platform_inertia_zz * t721
-                        + w_platform_x * w_platform_x * p.platform_inertia_zz))
-            + ((s_a2_q1 * t824 + c_a2_q1 * t827) + (p.a2_mount_z * t762 - p.a2_mount_x * t803)))
-        + ((s_a1_q1 * t832 + c_a1_q1 * t835) + (p.a1_mount_z * t801 - p.a1_mount_x * t804));
-    let t837 = ((c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy * t721
-                - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy * t721)
-            - (c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx * t721
-                    - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx * t721))
-        + (c_a2_q2 * t823 - s_a2_q2 * t822);
-    let t838 = ((c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy * t721
-                - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy * t721)
-            - (c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx * t721
-                    - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx * t721))
-        + (c_a1_q2 * t831 - s_a1_q2 * t830);
-    let t839 = (((w_platform_y * p.platform_inertia_yy * t721
-                    - w_platform_y * p.platform_inertia_xx * t721)
-                + p.platform_inertia_zz * t724)
-            + (t837 + (p.a2_mount_x * t807 - p.a2_mount_y * t762)))
-        + (t838 + (p.a1_mount_x * t808 - p.a1_mount_y * t801));
-    let t840 = (((-t252 + w_platform_x * w_platform_y * p.platform_inertia_zz)
-                + p.platform_inertia_xx * t726)
-            + ((c_a2_q1 * t824 - s_a2_q1 * t827) + (p.a2_mount_y * t803 - p.a2_mount_z * t807)))
-        + ((c_a1_q1 * t832 - s_a1_q1 * t835) + (p.a1_mount_y * t804 - p.a1_mount_z * t808));
-    let t841 = -t243 + (-t297 - t298);
-    let t842 = t253 + (t305 + p.a1_q1_com_z * t841);
-    let t843 = -t17 - t18;
-    let t844 = t244 + (t305 + p.a1_q2_origin_z * t841);
-    let t845 = -2.0 * w_a1_q1_y * p.a1_q2_origin_z * t843
-        - 2.0 * w_a1_q1_x * w_a1_q1_y * p.a1_q2_origin_z;
-    let t846 = c_a1_q2 * t844 - s_a1_q2 * t845;
-    let t847 = w_a1_q1_y * c_a1_q2 * s_a1_q3 + w_a1_q1_y * s_a1_q2 * c_a1_q3;
-    let t848 = t846
-        + (-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-                - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t843);
-    let t849 = s_a1_q2 * t844 + c_a1_q2 * t845;
-    let t850 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-            + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
-        + (t849 - p.a1_q3_origin_x * t841);
-    let t851 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t847 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t843)
-        + (c_a1_q3 * t848 - s_a1_q3 * t850);
-    let t852 = w_a1_q1_y * c_a1_q2 * c_a1_q3 - w_a1_q1_y * s_a1_q2 * s_a1_q3;
-    let t853 = (w_a1_q3_z * p.a1_q3_com_x * t852 + w_a1_q3_x * p.a1_q3_com_x * t847)
-        + ((s_a1_q3 * t848 + c_a1_q3 * t850) - p.a1_q3_com_x * t841);
-    let t854 = p.a1_q2_mass * ((-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t843)
-            + t846)
-        + (c_a1_q3 * p.a1_q3_mass * t851 + s_a1_q3 * p.a1_q3_mass * t853);
-    let t855 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-            + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t849 - p.a1_q2_com_x * t841);
-    let t856 = c_a1_q3 * p.a1_q3_mass * t853 - s_a1_q3 * p.a1_q3_mass * t851;
-    let t857 = p.a1_q2_mass * t855 + t856;
-    let t858 = c_a1_q2 * t854 + s_a1_q2 * t857;
-    let t859 = p.a1_q1_mass * t842 + t858;
-    let t860 = -t302 - t303;
-    let t861 = t299 + a1_q1_dot * t843;
-    let t862 = w_a1_q1_z * p.a1_q1_com_z * t843 + (t860 - p.a1_q1_com_z * t861);
-    let t863 = w_a1_q1_z * p.a1_q2_origin_z * t843 + (t860 - p.a1_q2_origin_z * t861);
-    let t864 = w_a1_q1_y * a1_q2_dot * c_a1_q2 + s_a1_q2 * t861;
-    let t865 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + w_a1_q2_x * p.a1_q2_com_x * t843)
-        + (t863 + p.a1_q2_com_x * t864);
-    let t866 = a1_q3_dot * t852
-        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t861) + c_a1_q3 * t864);
-    let t867 = (w_a1_q3_y * p.a1_q3_com_x * t852 + w_a1_q3_x * p.a1_q3_com_x * t843)
-        + (((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x
-                        + w_a1_q2_x * p.a1_q3_origin_x * t843)
-                    + (t863 + p.a1_q3_origin_x * t864))
-                + p.a1_q3_com_x * t866);
-    let t868 = p.a1_q2_mass * t865 + p.a1_q3_mass * t867;
-    let t869 = p.a1_q1_mass * t862 + t868;
-    let t870 = (-t448 + c_a1_q1 * t859) - (t449 + s_a1_q1 * t869);
-    let t871 = p.a1_q1_mass * (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t843
-            - 2.0 * w_a1_q1_x * w_a1_q1_y * p.a1_q1_com_z)
-        + (c_a1_q2 * t857 - s_a1_q2 * t854);
-    let t872 = c_pitch * t870 + s_pitch * t871;
-    let t873 = (t445 + s_a1_q1 * t859) + (-t446 + c_a1_q1 * t869);
-    let t874 = c_pitch * t871 - s_pitch * t870;
-    let t875 = c_roll * t873 - s_roll * t874;
-    let t876 = (w_a1_q3_y * p.a1_q3_inertia_zz * t847 + w_a1_q3_z * p.a1_q3_inertia_zz * t843)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t847 + w_a1_q3_z * p.a1_q3_inertia_yy * t843);
-    let t877 = p.a1_q3_mass * p.a1_q3_com_x * t867
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t852 + w_a1_q3_x * p.a1_q3_inertia_yy * t843)
-                + p.a1_q3_inertia_zz * t866);
-    let t878 = ((w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
-                + w_a1_q2_z * p.a1_q2_inertia_zz * t843)
-            - (w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-                    + w_a1_q2_z * p.a1_q2_inertia_yy * t843))
-        + (c_a1_q3 * t876 + s_a1_q3 * t877);
-    let t879 = (p.a1_q2_mass * p.a1_q2_com_x * t865
-            + ((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-                        + w_a1_q2_x * p.a1_q2_inertia_yy * t843)
-                    + p.a1_q2_inertia_zz * t864))
-        + ((-s_a1_q3 * t876 + c_a1_q3 * t877) + p.a1_q3_origin_x * p.a1_q3_mass * t867);
-    let t880 = (-p.a1_q1_mass * p.a1_q1_com_z * t862
-            + (-w_a1_q1_z * p.a1_q1_inertia_yy * t843 + p.a1_q1_inertia_xx * t861))
-        + ((c_a1_q2 * t878 + s_a1_q2 * t879) - p.a1_q2_origin_z * t868);
-    let t881 = -p.a1_q3_mass * p.a1_q3_com_x * t853
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t852 + w_a1_q3_x * p.a1_q3_inertia_zz * t847)
-                + p.a1_q3_inertia_yy * t841);
-    let t882 = (-p.a1_q2_mass * p.a1_q2_com_x * t855
-            + (-(w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
-                        + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
-                    + p.a1_q2_inertia_yy * t841))
-        + (t881 - p.a1_q3_origin_x * t856);
-    let t883 = (p.a1_q1_mass * p.a1_q1_com_z * t842
-            + (w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t841))
-        + (t882 + p.a1_q2_origin_z * t858);
-    let t884 = ((t451 + s_a1_q1 * t880) + (-t452 + c_a1_q1 * t883))
-        + (p.a1_mount_z * t870 - p.a1_mount_x * t871);
-    let t885 = ((w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_x * p.a1_q1_inertia_yy * t843)
-            - (w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_xx + w_a1_q1_x * p.a1_q1_inertia_xx * t843))
-        + (c_a1_q2 * t879 - s_a1_q2 * t878);
-    let t886 = t885 + (p.a1_mount_x * t873 - p.a1_mount_y * t870);
-    let t887 = ((-t453 + c_a1_q1 * t880) - (t454 + s_a1_q1 * t883))
-        + (p.a1_mount_y * t871 - p.a1_mount_z * t873);
-    let t888 = -t316 - t317;
-    let t889 = -t21 - t22;
-    let t890 = t25 + s_a1_q3 * t889;
-    let t891 = -2.0 * t246 + t888;
-    let t892 = t315
-        + (w_a1_q2_z * p.a1_q3_origin_x * t889 + w_a1_q2_x * w_a1_q2_x * p.a1_q3_origin_x);
-    let t893 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t890 + (c_a1_q3 * t891 - s_a1_q3 * t892);
-    let t894 = -t26 + c_a1_q3 * t889;
-    let t895 = (w_a1_q3_z * p.a1_q3_com_x * t894 + w_a1_q3_x * p.a1_q3_com_x * t890)
-        + (s_a1_q3 * t891 + c_a1_q3 * t892);
-    let t896 = p.a1_q2_mass * (-2.0 * t254 + t888)
-        + (c_a1_q3 * p.a1_q3_mass * t893 + s_a1_q3 * p.a1_q3_mass * t895);
-    let t897 = t315 + (w_a1_q2_z * p.a1_q2_com_x * t889 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_com_x);
-    let t898 = c_a1_q3 * p.a1_q3_mass * t895 - s_a1_q3 * p.a1_q3_mass * t893;
-    let t899 = p.a1_q2_mass * t897 + t898;
-    let t900 = (-t434 + c_a1_q2 * t896) + (t433 + s_a1_q2 * t899);
-    let t901 = t310 + a1_q2_dot * t889;
-    let t902 = w_a1_q2_y * p.a1_q2_com_x * t889 + p.a1_q2_com_x * t901;
-    let t903 = a1_q3_dot * t894 + (s_a1_q3 * (-t245 + (-t311 - t312)) + c_a1_q3 * t901);
-    let t904 = w_a1_q3_y * p.a1_q3_com_x * t894
-        + ((w_a1_q2_y * p.a1_q3_origin_x * t889 + p.a1_q3_origin_x * t901) + p.a1_q3_com_x * t903);
-    let t905 = p.a1_q2_mass * t902 + p.a1_q3_mass * t904;
-    let t906 = c_a1_q1 * t900 - s_a1_q1 * t905;
-    let t907 = (-t431 + c_a1_q2 * t899) - (t430 + s_a1_q2 * t896);
-    let t908 = c_pitch * t906 + s_pitch * t907;
-    let t909 = s_a1_q1 * t900 + c_a1_q1 * t905;
-    let t910 = c_pitch * t907 - s_pitch * t906;
-    let t911 = c_roll * t909 - s_roll * t910;
-    let t912 = w_a1_q3_y * p.a1_q3_inertia_zz * t890 - w_a1_q3_y * p.a1_q3_inertia_yy * t890;
-    let t913 = p.a1_q3_mass * p.a1_q3_com_x * t904
-        + (w_a1_q3_y * p.a1_q3_inertia_yy * t894 + p.a1_q3_inertia_zz * t903);
-    let t914 = (-t255 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_zz)
-        + (c_a1_q3 * t912 + s_a1_q3 * t913);
-    let t915 = (p.a1_q2_mass * p.a1_q2_com_x * t902
-            + (w_a1_q2_y * p.a1_q2_inertia_yy * t889 + p.a1_q2_inertia_zz * t901))
-        + ((-s_a1_q3 * t912 + c_a1_q3 * t913) + p.a1_q3_origin_x * p.a1_q3_mass * t904);
-    let t916 = ((-t438 + c_a1_q2 * t914) + (t437 + s_a1_q2 * t915)) - p.a1_q2_origin_z * t905;
-    let t917 = -p.a1_q3_mass * p.a1_q3_com_x * t895
-        - (w_a1_q3_z * p.a1_q3_inertia_zz * t894 + w_a1_q3_x * p.a1_q3_inertia_zz * t890);
-    let t918 = (-p.a1_q2_mass * p.a1_q2_com_x * t897
-            - (w_a1_q2_z * p.a1_q2_inertia_zz * t889 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_inertia_zz))
-        + (t917 - p.a1_q3_origin_x * t898);
-    let t919 = t918 + p.a1_q2_origin_z * t900;
-    let t920 = (s_a1_q1 * t916 + c_a1_q1 * t919) + (p.a1_mount_z * t906 - p.a1_mount_x * t907);
-    let t921 = (-t436 + c_a1_q2 * t915) - (t435 + s_a1_q2 * t914);
-    let t922 = t921 + (p.a1_mount_x * t909 - p.a1_mount_y * t906);
-    let t923 = (c_a1_q1 * t916 - s_a1_q1 * t919) + (p.a1_mount_y * t907 - p.a1_mount_z * t909);
-    let t924 = -2.0 * t256 + (-t324 - t325);
-    let t925 = -t26 - t27;
-    let t926 = t323 + (w_a1_q3_z * p.a1_q3_com_x * t925 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_com_x);
-    let t927 = (-t420 + c_a1_q3 * p.a1_q3_mass * t924) + (t419 + s_a1_q3 * p.a1_q3_mass * t926);
-    let t928 = (-t418 + c_a1_q3 * p.a1_q3_mass * t926) - (t417 + s_a1_q3 * p.a1_q3_mass * t924);
-    let t929 = c_a1_q2 * t927 + s_a1_q2 * t928;
-    let t930 = (c_a1_q3 * t313 - s_a1_q3 * t314) + a1_q3_dot * t925;
-    let t931 = w_a1_q3_y * p.a1_q3_com_x * t925 + p.a1_q3_com_x * t930;
-    let t932 = c_a1_q1 * t929 - s_a1_q1 * p.a1_q3_mass * t931;
-    let t933 = c_a1_q2 * t928 - s_a1_q2 * t927;
-    let t934 = c_pitch * t932 + s_pitch * t933;
-    let t935 = s_a1_q1 * t929 + c_a1_q1 * p.a1_q3_mass * t931;
-    let t936 = c_pitch * t933 - s_pitch * t932;
-    let t937 = c_roll * t935 - s_roll * t936;
-    let t938 = -t258 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_zz;
-    let t939 = p.a1_q3_mass * p.a1_q3_com_x * t931
-        + (w_a1_q3_y * p.a1_q3_inertia_yy * t925 + p.a1_q3_inertia_zz * t930);
-    let t940 = (-t268 + c_a1_q3 * t938) + (t423 + s_a1_q3 * t939);
-    let t941 = (-(t267 + s_a1_q3 * t938) + (-t422 + c_a1_q3 * t939))
-        + p.a1_q3_origin_x * p.a1_q3_mass * t931;
-    let t942 = (c_a1_q2 * t940 + s_a1_q2 * t941) - p.a1_q2_origin_z * p.a1_q3_mass * t931;
-    let t943 = -p.a1_q3_mass * p.a1_q3_com_x * t926
-        - (w_a1_q3_z * p.a1_q3_inertia_zz * t925 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_inertia_zz);
-    let t944 = t943 - p.a1_q3_origin_x * t928;
-    let t945 = t944 + p.a1_q2_origin_z * t929;
-    let t946 = (s_a1_q1 * t942 + c_a1_q1 * t945) + (p.a1_mount_z * t932 - p.a1_mount_x * t933);
-    let t947 = c_a1_q2 * t941 - s_a1_q2 * t940;
-    let t948 = t947 + (p.a1_mount_x * t935 - p.a1_mount_y * t932);
-    let t949 = (c_a1_q1 * t942 - s_a1_q1 * t945) + (p.a1_mount_y * t933 - p.a1_mount_z * t935);
-    let t950 = -t248 + (-t330 - t331);
-    let t951 = t259 + (t338 + p.a2_q1_com_z * t950);
-    let t952 = -t37 - t38;
-    let t953 = t249 + (t338 + p.a2_q2_origin_z * t950);
-    let t954 = -2.0 * w_a2_q1_y * p.a2_q2_origin_z * t952
-        - 2.0 * w_a2_q1_x * w_a2_q1_y * p.a2_q2_origin_z;
-    let t955 = c_a2_q2 * t953 - s_a2_q2 * t954;
-    let t956 = w_a2_q1_y * c_a2_q2 * s_a2_q3 + w_a2_q1_y * s_a2_q2 * c_a2_q3;
-    let t957 = t955
-        + (-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-                - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t952);
-    let t958 = s_a2_q2 * t953 + c_a2_q2 * t954;
-    let t959 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-            + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
-        + (t958 - p.a2_q3_origin_x * t950);
-    let t960 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t956 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t952)
-        + (c_a2_q3 * t957 - s_a2_q3 * t959);
-    let t961 = w_a2_q1_y * c_a2_q2 * c_a2_q3 - w_a2_q1_y * s_a2_q2 * s_a2_q3;
-    let t962 = (w_a2_q3_z * p.a2_q3_com_x * t961 + w_a2_q3_x * p.a2_q3_com_x * t956)
-        + ((s_a2_q3 * t957 + c_a2_q3 * t959) - p.a2_q3_com_x * t950);
-    let t963 = p.a2_q2_mass * ((-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t952)
-            + t955)
-        + (c_a2_q3 * p.a2_q3_mass * t960 + s_a2_q3 * p.a2_q3_mass * t962);
-    let t964 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-            + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t958 - p.a2_q2_com_x * t950);
-    let t965 = c_a2_q3 * p.a2_q3_mass * t962 - s_a2_q3 * p.a2_q3_mass * t960;
-    let t966 = p.a2_q2_mass * t964 + t965;
-    let t967 = c_a2_q2 * t963 + s_a2_q2 * t966;
-    let t968 = p.a2_q1_mass * t951 + t967;
-    let t969 = -t335 - t336;
-    let t970 = t332 + a2_q1_dot * t952;
-    let t971 = w_a2_q1_z * p.a2_q1_com_z * t952 + (t969 - p.a2_q1_com_z * t970);
-    let t972 = w_a2_q1_z * p.a2_q2_origin_z * t952 + (t969 - p.a2_q2_origin_z * t970);
-    let t973 = w_a2_q1_y * a2_q2_dot * c_a2_q2 + s_a2_q2 * t970;
-    let t974 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + w_a2_q2_x * p.a2_q2_com_x * t952)
-        + (t972 + p.a2_q2_com_x * t973);
-    let t975 = a2_q3_dot * t961
-        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t970) + c_a2_q3 * t973);
-    let t976 = (w_a2_q3_y * p.a2_q3_com_x * t961 + w_a2_q3_x * p.a2_q3_com_x * t952)
-        + (((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x
-                        + w_a2_q2_x * p.a2_q3_origin_x * t952)
-                    + (t972 + p.a2_q3_origin_x * t973))
-                + p.a2_q3_com_x * t975);
-    let t977 = p.a2_q2_mass * t974 + p.a2_q3_mass * t976;
-    let t978 = p.a2_q1_mass * t971 + t977;
-    let t979 = (-t410 + c_a2_q1 * t968) - (t411 + s_a2_q1 * t978);
-    let t980 = p.a2_q1_mass * (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t952
-            - 2.0 * w_a2_q1_x * w_a2_q1_y * p.a2_q1_com_z)
-        + (c_a2_q2 * t966 - s_a2_q2 * t963);
-    let t981 = c_pitch * t979 + s_pitch * t980;
-    let t982 = (t407 + s_a2_q1 * t968) + (-t408 + c_a2_q1 * t978);
-    let t983 = c_pitch * t980 - s_pitch * t979;
-    let t984 = c_roll * t982 - s_roll * t983;
-    let t985 = (w_a2_q3_y * p.a2_q3_inertia_zz * t956 + w_a2_q3_z * p.a2_q3_inertia_zz * t952)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t956 + w_a2_q3_z * p.a2_q3_inertia_yy * t952);
-    let t986 = p.a2_q3_mass * p.a2_q3_com_x * t976
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t961 + w_a2_q3_x * p.a2_q3_inertia_yy * t952)
-                + p.a2_q3_inertia_zz * t975);
-    let t987 = ((w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
-                + w_a2_q2_z * p.a2_q2_inertia_zz * t952)
-            - (w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-                    + w_a2_q2_z * p.a2_q2_inertia_yy * t952))
-        + (c_a2_q3 * t985 + s_a2_q3 * t986);
-    let t988 = (p.a2_q2_mass * p.a2_q2_com_x * t974
-            + ((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-                        + w_a2_q2_x * p.a2_q2_inertia_yy * t952)
-                    + p.a2_q2_inertia_zz * t973))
-        + ((-s_a2_q3 * t985 + c_a2_q3 * t986) + p.a2_q3_origin_x * p.a2_q3_mass * t976);
-    let t989 = (-p.a2_q1_mass * p.a2_q1_com_z * t971
-            + (-w_a2_q1_z * p.a2_q1_inertia_yy * t952 + p.a2_q1_inertia_xx * t970))
-        + ((c_a2_q2 * t987 + s_a2_q2 * t988) - p.a2_q2_origin_z * t977);
-    let t990 = -p.a2_q3_mass * p.a2_q3_com_x * t962
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t961 + w_a2_q3_x * p.a2_q3_inertia_zz * t956)
-                + p.a2_q3_inertia_yy * t950);
-    let t991 = (-p.a2_q2_mass * p.a2_q2_com_x * t964
-            + (-(w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
-                        + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
-                    + p.a2_q2_inertia_yy * t950))
-        + (t990 - p.a2_q3_origin_x * t965);
-    let t992 = (p.a2_q1_mass * p.a2_q1_com_z * t951
-            + (w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t950))
-        + (t991 + p.a2_q2_origin_z * t967);
-    let t993 = ((t413 + s_a2_q1 * t989) + (-t414 + c_a2_q1 * t992))
-        + (p.a2_mount_z * t979 - p.a2_mount_x * t980);
-    let t994 = ((w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy + w_a2_q1_x * p.a2_q1_inertia_yy * t952)
-            - (w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_xx + w_a2_q1_x * p.a2_q1_inertia_xx * t952))
-        + (c_a2_q2 * t988 - s_a2_q2 * t987);
-    let t995 = t994 + (p.a2_mount_x * t982 - p.a2_mount_y * t979);
-    let t996 = ((-t415 + c_a2_q1 * t989) - (t416 + s_a2_q1 * t992))
-        + (p.a2_mount_y * t980 - p.a2_mount_z * t982);
-    let t997 = -t349 - t350;
-    let t998 = -t41 - t42;
-    let t999 = t45 + s_a2_q3 * t998;
-    let t1000 = -2.0 * t251 + t997;
-    let t1001 = t348
-        + (w_a2_q2_z * p.a2_q3_origin_x * t998 + w_a2_q2_x * w_a2_q2_x * p.a2_q3_origin_x);
-    let t1002 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t999 + (c_a2_q3 * t1000 - s_a2_q3 * t1001);
-    let t1003 = -t46 + c_a2_q3 * t998;
-    let t1004 = (w_a2_q3_z * p.a2_q3_com_x * t1003 + w_a2_q3_x * p.a2_q3_com_x * t999)
-        + (s_a2_q3 * t1000 + c_a2_q3 * t1001);
-    let t1005 = p.a2_q2_mass * (-2.0 * t260 + t997)
-        + (c_a2_q3 * p.a2_q3_mass * t1002 + s_a2_q3 * p.a2_q3_mass * t1004);
-    let t1006 = t348 + (w_a2_q2_z * p.a2_q2_com_x * t998 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_com_x);
-    let t1007 = c_a2_q3 * p.a2_q3_mass * t1004 - s_a2_q3 * p.a2_q3_mass * t1002;
-    let t1008 = p.a2_q2_mass * t1006 + t1007;
-    let t1009 = (-t396 + c_a2_q2 * t1005) + (t395 + s_a2_q2 * t1008);
-    let t1010 = t343 + a2_q2_dot * t998;
-    let t1011 = w_a2_q2_y * p.a2_q2_com_x * t998 + p.a2_q2_com_x * t1010;
-    let t1012 = a2_q3_dot * t1003 + (s_a2_q3 * (-t250 + (-t344 - t345)) + c_a2_q3 * t1010);
-    let t1013 = w_a2_q3_y * p.a2_q3_com_x * t1003
-        + ((w_a2_q2_y * p.a2_q3_origin_x * t998 + p.a2_q3_origin_x * t1010) + p.a2_q3_com_x * t1012);
-    let t1014 = p.a2_q2_mass * t1011 + p.a2_q3_mass * t1013;
-    let t1015 = c_a2_q1 * t1009 - s_a2_q1 * t1014;
-    let t1016 = (-t393 + c_a2_q2 * t1008) - (t392 + s_a2_q2 * t1005);
-    let t1017 = c_pitch * t1015 + s_pitch * t1016;
-    let t1018 = s_a2_q1 * t1009 + c_a2_q1 * t1014;
-    let t1019 = c_pitch * t1016 - s_pitch * t1015;
-    let t1020 = c_roll * t1018 - s_roll * t1019;
-    let t1021 = w_a2_q3_y * p.a2_q3_inertia_zz * t999 - w_a2_q3_y * p.a2_q3_inertia_yy * t999;
-    let t1022 = p.a2_q3_mass * p.a2_q3_com_x * t1013
-        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1003 + p.a2_q3_inertia_zz * t1012);
-    let t1023 = (-t261 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_zz)
-        + (c_a2_q3 * t1021 + s_a2_q3 * t1022);
-    let t1024 = (p.a2_q2_mass * p.a2_q2_com_x * t1011
-            + (w_a2_q2_y * p.a2_q2_inertia_yy * t998 + p.a2_q2_inertia_zz * t1010))
-        + ((-s_a2_q3 * t1021 + c_a2_q3 * t1022) + p.a2_q3_origin_x * p.a2_q3_mass * t1013);
-    let t1025 = ((-t400 + c_a2_q2 * t1023) + (t399 + s_a2_q2 * t1024)) - p.a2_q2_origin_z * t1014;
-    let t1026 = -p.a2_q3_mass * p.a2_q3_com_x * t1004
-        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1003 + w_a2_q3_x * p.a2_q3_inertia_zz * t999);
-    let t1027 = (-p.a2_q2_mass * p.a2_q2_com_x * t1006
-            - (w_a2_q2_z * p.a2_q2_inertia_zz * t998 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_inertia_zz))
-        + (t1026 - p.a2_q3_origin_x * t1007);
-    let t1028 = t1027 + p.a2_q2_origin_z * t1009;
-    let t1029 = (s_a2_q1 * t1025 + c_a2_q1 * t1028) + (p.a2_mount_z * t1015 - p.a2_mount_x * t1016);
-    let t1030 = (-t398 + c_a2_q2 * t1024) - (t397 + s_a2_q2 * t1023);
-    let t1031 = t1030 + (p.a2_mount_x * t1018 - p.a2_mount_y * t1015);
-    let t1032 = (c_a2_q1 * t1025 - s_a2_q1 * t1028) + (p.a2_mount_y * t1016 - p.a2_mount_z * t1018);
-    let t1033 = -2.0 * t262 + (-t357 - t358);
-    let t1034 = -t46 - t47;
-    let t1035 = t356 + (w_a2_q3_z * p.a2_q3_com_x * t1034 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_com_x);
-    let t1036 = (-t382 + c_a2_q3 * p.a2_q3_mass * t1033) + (t381 + s_a2_q3 * p.a2_q3_mass * t1035);
-    let t1037 = (-t380 + c_a2_q3 * p.a2_q3_mass * t1035) - (t379 + s_a2_q3 * p.a2_q3_mass * t1033);
-    let t1038 = c_a2_q2 * t1036 + s_a2_q2 * t1037;
-    let t1039 = (c_a2_q3 * t346 - s_a2_q3 * t347) + a2_q3_dot * t1034;
-    let t1040 = w_a2_q3_y * p.a2_q3_com_x * t1034 + p.a2_q3_com_x * t1039;
-    let t1041 = c_a2_q1 * t1038 - s_a2_q1 * p.a2_q3_mass * t1040;
-    let t1042 = c_a2_q2 * t1037 - s_a2_q2 * t1036;
-    let t1043 = c_pitch * t1041 + s_pitch * t1042;
-    let t1044 = s_a2_q1 * t1038 + c_a2_q1 * p.a2_q3_mass * t1040;
-    let t1045 = c_pitch * t1042 - s_pitch * t1041;
-    let t1046 = c_roll * t1044 - s_roll * t1045;
-    let t1047 = -t264 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_zz;
-    let t1048 = p.a2_q3_mass * p.a2_q3_com_x * t1040
-        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1034 + p.a2_q3_inertia_zz * t1039);
-    let t1049 = (-t266 + c_a2_q3 * t1047) + (t385 + s_a2_q3 * t1048);
-    let t1050 = (-(t265 + s_a2_q3 * t1047) + (-t384 + c_a2_q3 * t1048))
-        + p.a2_q3_origin_x * p.a2_q3_mass * t1040;
-    let t1051 = (c_a2_q2 * t1049 + s_a2_q2 * t1050) - p.a2_q2_origin_z * p.a2_q3_mass * t1040;
-    let t1052 = -p.a2_q3_mass * p.a2_q3_com_x * t1035
-        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1034 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_inertia_zz);
-    let t1053 = t1052 - p.a2_q3_origin_x * t1037;
-    let t1054 = t1053 + p.a2_q2_origin_z * t1038;
-    let t1055 = (s_a2_q1 * t1051 + c_a2_q1 * t1054) + (p.a2_mount_z * t1041 - p.a2_mount_x * t1042);
-    let t1056 = c_a2_q2 * t1050 - s_a2_q2 * t1049;
-    let t1057 = t1056 + (p.a2_mount_x * t1044 - p.a2_mount_y * t1041);
-    let t1058 = (c_a2_q1 * t1051 - s_a2_q1 * t1054) + (p.a2_mount_y * t1042 - p.a2_mount_z * t1044);
-    let t1059 = -c_roll * pitch_dot * s_pitch - roll_dot * s_roll * c_pitch;
-    let t1060 = ((s_roll * t36 + w_platform_y * t50) - (c_roll * c_pitch * t33 + w_platform_z * t52))
-        + (roll_dot * c_roll * p.a2_mount_z - p.a2_mount_y * t1059);
-    let t1061 = roll_dot * s_roll * s_pitch - c_roll * pitch_dot * c_pitch;
-    let t1062 = ((c_roll * c_pitch * t32 + w_platform_z * t51)
-            - (w_platform_x * t50 - c_roll * s_pitch * t36))
-        + (p.a2_mount_x * t1059 - p.a2_mount_z * t1061);
-    let t1063 = c_a2_q1 * t1060 + s_a2_q1 * t1062;
-    let t1064 = -a2_q1_dot * t39 + (roll_dot * c_roll * c_a2_q1 - s_a2_q1 * t1061);
-    let t1065 = (w_a2_q1_z * t39 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_com_z)
-        + (t1063 + p.a2_q1_com_z * t1064);
-    let t1066 = (w_a2_q1_z * t39 * p.a2_q2_origin_z
-            + c_roll * c_pitch * w_a2_q1_x * p.a2_q2_origin_z)
-        + (t1063 + p.a2_q2_origin_z * t1064);
-    let t1067 = ((w_platform_x * t52 - c_roll * s_pitch * t33) - (s_roll * t32 + w_platform_y * t51))
-        + (p.a2_mount_y * t1061 - roll_dot * c_roll * p.a2_mount_x);
-    let t1068 = (-2.0 * w_a2_q1_y * t40 * p.a2_q2_origin_z
-            - 2.0 * w_a2_q1_x * t39 * p.a2_q2_origin_z)
-        + t1067;
-    let t1069 = c_a2_q2 * t1066 - s_a2_q2 * t1068;
-    let t1070 = t1069
-        + (-2.0 * w_a2_q2_z * t44 * p.a2_q3_origin_x - 2.0 * t40 * w_a2_q2_y * p.a2_q3_origin_x);
-    let t1071 = s_a2_q2 * t1066 + c_a2_q2 * t1068;
-    let t1072 = (w_a2_q2_z * t43 * p.a2_q3_origin_x + w_a2_q2_x * t44 * p.a2_q3_origin_x)
-        + (t1071 - p.a2_q3_origin_x * t1064);
-    let t1073 = (-2.0 * w_a2_q3_z * t49 * p.a2_q3_com_x - 2.0 * t40 * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t1070 - s_a2_q3 * t1072);
-    let t1074 = (w_a2_q3_z * t48 * p.a2_q3_com_x + w_a2_q3_x * t49 * p.a2_q3_com_x)
-        + ((s_a2_q3 * t1070 + c_a2_q3 * t1072) - p.a2_q3_com_x * t1064);
-    let t1075 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * t44 * p.a2_q2_com_x
-                - 2.0 * t40 * w_a2_q2_y * p.a2_q2_com_x)
-            + t1069)
-        + (c_a2_q3 * p.a2_q3_mass * t1073 + s_a2_q3 * p.a2_q3_mass * t1074);
-    let t1076 = (w_a2_q2_z * t43 * p.a2_q2_com_x + w_a2_q2_x * t44 * p.a2_q2_com_x)
-        + (t1071 - p.a2_q2_com_x * t1064);
-    let t1077 = c_a2_q3 * p.a2_q3_mass * t1074 - s_a2_q3 * p.a2_q3_mass * t1073;
-    let t1078 = p.a2_q2_mass * t1076 + t1077;
-    let t1079 = c_a2_q2 * t1075 + s_a2_q2 * t1078;
-    let t1080 = p.a2_q1_mass * t1065 + t1079;
-    let t1081 = c_a2_q1 * t1062 - s_a2_q1 * t1060;
-    let t1082 = a2_q1_dot * t40 + (c_a2_q1 * t1061 + roll_dot * c_roll * s_a2_q1);
-    let t1083 = (w_a2_q1_z * t40 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_com_z)
-        + (t1081 - p.a2_q1_com_z * t1082);
-    let t1084 = (w_a2_q1_z * t40 * p.a2_q2_origin_z
-            + c_roll * c_pitch * w_a2_q1_y * p.a2_q2_origin_z)
-        + (t1081 - p.a2_q2_origin_z * t1082);
-    let t1085 = a2_q2_dot * t43 + (s_a2_q2 * t1082 + c_a2_q2 * t1059);
-    let t1086 = (w_a2_q2_y * t43 * p.a2_q2_com_x + t40 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1084 + p.a2_q2_com_x * t1085);
-    let t1087 = a2_q3_dot * t48
-        + (s_a2_q3 * (-a2_q2_dot * t44 + (c_a2_q2 * t1082 - s_a2_q2 * t1059)) + c_a2_q3 * t1085);
-    let t1088 = (w_a2_q3_y * t48 * p.a2_q3_com_x + t40 * w_a2_q3_x * p.a2_q3_com_x)
-        + (((w_a2_q2_y * t43 * p.a2_q3_origin_x + t40 * w_a2_q2_x * p.a2_q3_origin_x)
-                    + (t1084 + p.a2_q3_origin_x * t1085))
-                + p.a2_q3_com_x * t1087);
-    let t1089 = p.a2_q2_mass * t1086 + p.a2_q3_mass * t1088;
-    let t1090 = p.a2_q1_mass * t1083 + t1089;
-    let t1091 = c_a2_q1 * t1080 - s_a2_q1 * t1090;
-    let t1092 = ((s_roll * t16 + w_platform_y * t53) - (c_roll * c_pitch * t13 + w_platform_z * t55))
-        + (roll_dot * c_roll * p.a1_mount_z - p.a1_mount_y * t1059);
-    let t1093 = ((c_roll * c_pitch * t12 + w_platform_z * t54)
-            - (w_platform_x * t53 - c_roll * s_pitch * t16))
-        + (p.a1_mount_x * t1059 - p.a1_mount_z * t1061);
-    let t1094 = c_a1_q1 * t1092 + s_a1_q1 * t1093;
-    let t1095 = -a1_q1_dot * t19 + (roll_dot * c_roll * c_a1_q1 - s_a1_q1 * t1061);
-    let t1096 = (w_a1_q1_z * t19 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_com_z)
-        + (t1094 + p.a1_q1_com_z * t1095);
-    let t1097 = (w_a1_q1_z * t19 * p.a1_q2_origin_z
-            + c_roll * c_pitch * w_a1_q1_x * p.a1_q2_origin_z)
-        + (t1094 + p.a1_q2_origin_z * t1095);
-    let t1098 = ((w_platform_x * t55 - c_roll * s_pitch * t13) - (s_roll * t12 + w_platform_y * t54))
-        + (p.a1_mount_y * t1061 - roll_dot * c_roll * p.a1_mount_x);
-    let t1099 = (-2.0 * w_a1_q1_y * t20 * p.a1_q2_origin_z
-            - 2.0 * w_a1_q1_x * t19 * p.a1_q2_origin_z)
-        + t1098;
-    let t1100 = c_a1_q2 * t1097 - s_a1_q2 * t1099;
-    let t1101 = t1100
-        + (-2.0 * w_a1_q2_z * t24 * p.a1_q3_origin_x - 2.0 * t20 * w_a1_q2_y * p.a1_q3_origin_x);
-    let t1102 = s_a1_q2 * t1097 + c_a1_q2 * t1099;
-    let t1103 = (w_a1_q2_z * t23 * p.a1_q3_origin_x + w_a1_q2_x * t24 * p.a1_q3_origin_x)
-        + (t1102 - p.a1_q3_origin_x * t1095);
-    let t1104 = (-2.0 * w_a1_q3_z * t29 * p.a1_q3_com_x - 2.0 * t20 * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t1101 - s_a1_q3 * t1103);
-    let t1105 = (w_a1_q3_z * t28 * p.a1_q3_com_x + w_a1_q3_x * t29 * p.a1_q3_com_x)
-        + ((s_a1_q3 * t1101 + c_a1_q3 * t1103) - p.a1_q3_com_x * t1095);
-    let t1106 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * t24 * p.a1_q2_com_x
-                - 2.0 * t20 * w_a1_q2_y * p.a1_q2_com_x)
-            + t1100)
-        + (c_a1_q3 * p.a1_q3_mass * t1104 + s_a1_q3 * p.a1_q3_mass * t1105);
-    let t1107 = (w_a1_q2_z * t23 * p.a1_q2_com_x + w_a1_q2_x * t24 * p.a1_q2_com_x)
-        + (t1102 - p.a1_q2_com_x * t1095);
-    let t1108 = c_a1_q3 * p.a1_q3_mass * t1105 - s_a1_q3 * p.a1_q3_mass * t1104;
-    let t1109 = p.a1_q2_mass * t1107 + t1108;
-    let t1110 = c_a1_q2 * t1106 + s_a1_q2 * t1109;
-    let t1111 = p.a1_q1_mass * t1096 + t1110;
-    let t1112 = c_a1_q1 * t1093 - s_a1_q1 * t1092;
-    let t1113 = a1_q1_dot * t20 + (c_a1_q1 * t1061 + roll_dot * c_roll * s_a1_q1);
-    let t1114 = (w_a1_q1_z * t20 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_com_z)
-        + (t1112 - p.a1_q1_com_z * t1113);
-    let t1115 = (w_a1_q1_z * t20 * p.a1_q2_origin_z
-            + c_roll * c_pitch * w_a1_q1_y * p.a1_q2_origin_z)
-        + (t1112 - p.a1_q2_origin_z * t1113);
-    let t1116 = a1_q2_dot * t23 + (s_a1_q2 * t1113 + c_a1_q2 * t1059);
-    let t1117 = (w_a1_q2_y * t23 * p.a1_q2_com_x + t20 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1115 + p.a1_q2_com_x * t1116);
-    let t1118 = a1_q3_dot * t28
-        + (s_a1_q3 * (-a1_q2_dot * t24 + (c_a1_q2 * t1113 - s_a1_q2 * t1059)) + c_a1_q3 * t1116);
-    let t1119 = (w_a1_q3_y * t28 * p.a1_q3_com_x + t20 * w_a1_q3_x * p.a1_q3_com_x)
-        + (((w_a1_q2_y * t23 * p.a1_q3_origin_x + t20 * w_a1_q2_x * p.a1_q3_origin_x)
-                    + (t1115 + p.a1_q3_origin_x * t1116))
-                + p.a1_q3_com_x * t1118);
-    let t1120 = p.a1_q2_mass * t1117 + p.a1_q3_mass * t1119;
-    let t1121 = p.a1_q1_mass * t1114 + t1120;
-    let t1122 = c_a1_q1 * t1111 - s_a1_q1 * t1121;
-    let t1123 = t1091 + t1122;
-    let t1124 = p.a2_q1_mass * (t1067
-            + (-2.0 * w_a2_q1_y * t40 * p.a2_q1_com_z - 2.0 * w_a2_q1_x * t39 * p.a2_q1_com_z))
-        + (c_a2_q2 * t1078 - s_a2_q2 * t1075);
-    let t1125 = p.a1_q1_mass * (t1098
-            + (-2.0 * w_a1_q1_y * t20 * p.a1_q1_com_z - 2.0 * w_a1_q1_x * t19 * p.a1_q1_com_z))
-        + (c_a1_q2 * t1109 - s_a1_q2 * t1106);
-    let t1126 = t1124 + t1125;
-    let t1127 = c_pitch * t1123 + s_pitch * t1126;
-    let t1128 = s_a2_q1 * t1080 + c_a2_q1 * t1090;
-    let t1129 = s_a1_q1 * t1111 + c_a1_q1 * t1121;
-    let t1130 = t1128 + t1129;
-    let t1131 = c_pitch * t1126 - s_pitch * t1123;
-    let t1132 = c_roll * t1130 - s_roll * t1131;
-    let t1133 = (w_a2_q3_y * t49 * p.a2_q3_inertia_zz + t40 * w_a2_q3_z * p.a2_q3_inertia_zz)
-        - (w_a2_q3_y * t49 * p.a2_q3_inertia_yy + t40 * w_a2_q3_z * p.a2_q3_inertia_yy);
-    let t1134 = p.a2_q3_mass * p.a2_q3_com_x * t1088
-        + ((w_a2_q3_y * t48 * p.a2_q3_inertia_yy + t40 * w_a2_q3_x * p.a2_q3_inertia_yy)
-                + p.a2_q3_inertia_zz * t1087);
-    let t1135 = ((w_a2_q2_y * t44 * p.a2_q2_inertia_zz + t40 * w_a2_q2_z * p.a2_q2_inertia_zz)
-            - (w_a2_q2_y * t44 * p.a2_q2_inertia_yy + t40 * w_a2_q2_z * p.a2_q2_inertia_yy))
-        + (c_a2_q3 * t1133 + s_a2_q3 * t1134);
-    let t1136 = (p.a2_q2_mass * p.a2_q2_com_x * t1086
-            + ((w_a2_q2_y * t43 * p.a2_q2_inertia_yy + t40 * w_a2_q2_x * p.a2_q2_inertia_yy)
-                    + p.a2_q2_inertia_zz * t1085))
-        + ((-s_a2_q3 * t1133 + c_a2_q3 * t1134) + p.a2_q3_origin_x * p.a2_q3_mass * t1088);
-    let t1137 = (-p.a2_q1_mass * p.a2_q1_com_z * t1083
-            + (-(w_a2_q1_z * t40 * p.a2_q1_inertia_yy
-                        + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_inertia_yy)
-                    + p.a2_q1_inertia_xx * t1082))
-        + ((c_a2_q2 * t1135 + s_a2_q2 * t1136) - p.a2_q2_origin_z * t1089);
-    let t1138 = -p.a2_q3_mass * p.a2_q3_com_x * t1074
-        + (-(w_a2_q3_z * t48 * p.a2_q3_inertia_zz + w_a2_q3_x * t49 * p.a2_q3_inertia_zz)
-                + p.a2_q3_inertia_yy * t1064);
-    let t1139 = (-p.a2_q2_mass * p.a2_q2_com_x * t1076
-            + (-(w_a2_q2_z * t43 * p.a2_q2_inertia_zz + w_a2_q2_x * t44 * p.a2_q2_inertia_zz)
-                    + p.a2_q2_inertia_yy * t1064))
-        + (t1138 - p.a2_q3_origin_x * t1077);
-    let t1140 = (p.a2_q1_mass * p.a2_q1_com_z * t1065
-            + ((w_a2_q1_z * t39 * p.a2_q1_inertia_xx
-                        + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
-                    + p.a2_q1_inertia_yy * t1064))
-        + (t1139 + p.a2_q2_origin_z * t1079);
-    let t1141 = (w_a1_q3_y * t29 * p.a1_q3_inertia_zz + t20 * w_a1_q3_z * p.a1_q3_inertia_zz)
-        - (w_a1_q3_y * t29 * p.a1_q3_inertia_yy + t20 * w_a1_q3_z * p.a1_q3_inertia_yy);
-    let t1142 = p.a1_q3_mass * p.a1_q3_com_x * t1119
-        + ((w_a1_q3_y * t28 * p.a1_q3_inertia_yy + t20 * w_a1_q3_x * p.a1_q3_inertia_yy)
-                + p.a1_q3_inertia_zz * t1118);
-    let t1143 = ((w_a1_q2_y * t24 * p.a1_q2_inertia_zz + t20 * w_a1_q2_z * p.a1_q2_inertia_zz)
-            - (w_a1_q2_y * t24 * p.a1_q2_inertia_yy + t20 * w_a1_q2_z * p.a1_q2_inertia_yy))
-        + (c_a1_q3 * t1141 + s_a1_q3 * t1142);
-    let t1144 = (p.a1_q2_mass * p.a1_q2_com_x * t1117
-            + ((w_a1_q2_y * t23 * p.a1_q2_inertia_yy + t20 * w_a1_q2_x * p.a1_q2_inertia_yy)
-                    + p.a1_q2_inertia_zz * t1116))
-        + ((-s_a1_q3 * t1141 + c_a1_q3 * t1142) + p.a1_q3_origin_x * p.a1_q3_mass * t1119);
-    let t1145 = (-p.a1_q1_mass * p.a1_q1_com_z * t1114
-            + (-(w_a1_q1_z * t20 * p.a1_q1_inertia_yy
-                        + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_inertia_yy)
-                    + p.a1_q1_inertia_xx * t1113))
-        + ((c_a1_q2 * t1143 + s_a1_q2 * t1144) - p.a1_q2_origin_z * t1120);
-    let t1146 = -p.a1_q3_mass * p.a1_q3_com_x * t1105
-        + (-(w_a1_q3_z * t28 * p.a1_q3_inertia_zz + w_a1_q3_x * t29 * p.a1_q3_inertia_zz)
-                + p.a1_q3_inertia_yy * t1095);
-    let t1147 = (-p.a1_q2_mass * p.a1_q2_com_x * t1107
-            + (-(w_a1_q2_z * t23 * p.a1_q2_inertia_zz + w_a1_q2_x * t24 * p.a1_q2_inertia_zz)
-                    + p.a1_q2_inertia_yy * t1095))
-        + (t1146 - p.a1_q3_origin_x * t1108);
-    let t1148 = (p.a1_q1_mass * p.a1_q1_com_z * t1096
-            + ((w_a1_q1_z * t19 * p.a1_q1_inertia_xx
-                        + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
-                    + p.a1_q1_inertia_yy * t1095))
-        + (t1147 + p.a1_q2_origin_z * t1110);
-    let t1149 = ((((c_roll * c_pitch * w_platform_x * p.platform_inertia_xx
-                        - c_roll * s_pitch * w_platform_z * p.platform_inertia_xx)
-                    - (c_roll * c_pitch * w_platform_x * p.platform_inertia_zz
-                            - c_roll * s_pitch * w_platform_z * p.platform_inertia_zz))
-                + roll_dot * c_roll * p.platform_inertia_yy)
-            + ((s_a2_q1 * t1137 + c_a2_q1 * t1140) + (p.a2_mount_z * t1091 - p.a2_mount_x * t1124)))
-        + ((s_a1_q1 * t1145 + c_a1_q1 * t1148) + (p.a1_mount_z * t1122 - p.a1_mount_x * t1125));
-    let t1150 = ((w_a2_q1_y * t39 * p.a2_q1_inertia_yy + w_a2_q1_x * t40 * p.a2_q1_inertia_yy)
-            - (w_a2_q1_y * t39 * p.a2_q1_inertia_xx + w_a2_q1_x * t40 * p.a2_q1_inertia_xx))
-        + (c_a2_q2 * t1136 - s_a2_q2 * t1135);
-    let t1151 = ((w_a1_q1_y * t19 * p.a1_q1_inertia_yy + w_a1_q1_x * t20 * p.a1_q1_inertia_yy)
-            - (w_a1_q1_y * t19 * p.a1_q1_inertia_xx + w_a1_q1_x * t20 * p.a1_q1_inertia_xx))
-        + (c_a1_q2 * t1144 - s_a1_q2 * t1143);
-    let t1152 = ((((s_roll * w_platform_x * p.platform_inertia_yy
-                        - c_roll * s_pitch * w_platform_y * p.platform_inertia_yy)
-                    - (s_roll * w_platform_x * p.platform_inertia_xx
-                            - c_roll * s_pitch * w_platform_y * p.platform_inertia_xx))
-                + p.platform_inertia_zz * t1059)
-            + (t1150 + (p.a2_mount_x * t1128 - p.a2_mount_y * t1091)))
-        + (t1151 + (p.a1_mount_x * t1129 - p.a1_mount_y * t1122));
-    let t1153 = ((((c_roll * c_pitch * w_platform_y * p.platform_inertia_zz
-                        + s_roll * w_platform_z * p.platform_inertia_zz)
-                    - (c_roll * c_pitch * w_platform_y * p.platform_inertia_yy
-                            + s_roll * w_platform_z * p.platform_inertia_yy))
-                + p.platform_inertia_xx * t1061)
-            + ((c_a2_q1 * t1137 - s_a2_q1 * t1140) + (p.a2_mount_y * t1124 - p.a2_mount_z * t1128)))
-        + ((c_a1_q1 * t1145 - s_a1_q1 * t1148) + (p.a1_mount_y * t1125 - p.a1_mount_z * t1129));
-    let t1154 = pitch_dot * c_pitch - t560;
-    let t1155 = (c_pitch * w_platform_y * p.a2_mount_y - (s_pitch * t33 + w_platform_z * t56))
-        + (t567 - p.a2_mount_y * t1154);
-    let t1156 = t557 - pitch_dot * s_pitch;
-    let t1157 = ((s_pitch * t32 - s_pitch * w_platform_z * p.a2_mount_y)
-            - (c_pitch * t36 + c_pitch * w_platform_x * p.a2_mount_y))
-        + (p.a2_mount_x * t1154 - p.a2_mount_z * t1156);
-    let t1158 = c_a2_q1 * t1155 + s_a2_q1 * t1157;
-    let t1159 = -c_pitch * a2_q1_dot * c_a2_q1 + (t575 - s_a2_q1 * t1156);
-    let t1160 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + s_pitch * w_a2_q1_x * p.a2_q1_com_z)
-        + (t1158 + p.a2_q1_com_z * t1159);
-    let t1161 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z
-            + s_pitch * w_a2_q1_x * p.a2_q2_origin_z)
-        + (t1158 + p.a2_q2_origin_z * t1159);
-    let t1162 = ((c_pitch * t33 + w_platform_x * t56) + s_pitch * w_platform_y * p.a2_mount_y)
-        + (-t561 + p.a2_mount_y * t1156);
-    let t1163 = (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
-            - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z)
-        + t1162;
-    let t1164 = c_a2_q2 * t1161 - s_a2_q2 * t1163;
-    let t1165 = t1164
-        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t58
-                + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
-    let t1166 = s_a2_q2 * t1161 + c_a2_q2 * t1163;
-    let t1167 = (w_a2_q2_z * p.a2_q3_origin_x * t59 + w_a2_q2_x * p.a2_q3_origin_x * t58)
-        + (t1166 - p.a2_q3_origin_x * t1159);
-    let t1168 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t60
-            + 2.0 * c_pitch * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t1165 - s_a2_q3 * t1167);
-    let t1169 = c_a2_q3 * t59 - s_a2_q3 * t58;
-    let t1170 = (w_a2_q3_z * p.a2_q3_com_x * t1169 + w_a2_q3_x * p.a2_q3_com_x * t60)
-        + ((s_a2_q3 * t1165 + c_a2_q3 * t1167) - p.a2_q3_com_x * t1159);
-    let t1171 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t58
-                + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x)
-            + t1164)
-        + (c_a2_q3 * p.a2_q3_mass * t1168 + s_a2_q3 * p.a2_q3_mass * t1170);
-    let t1172 = (w_a2_q2_z * p.a2_q2_com_x * t59 + w_a2_q2_x * p.a2_q2_com_x * t58)
-        + (t1166 - p.a2_q2_com_x * t1159);
-    let t1173 = c_a2_q3 * p.a2_q3_mass * t1170 - s_a2_q3 * p.a2_q3_mass * t1168;
-    let t1174 = p.a2_q2_mass * t1172 + t1173;
-    let t1175 = c_a2_q2 * t1171 + s_a2_q2 * t1174;
-    let t1176 = p.a2_q1_mass * t1160 + t1175;
-    let t1177 = c_a2_q1 * t1157 - s_a2_q1 * t1155;
-    let t1178 = -c_pitch * a2_q1_dot * s_a2_q1 + (t558 + c_a2_q1 * t1156);
-    let t1179 = (s_pitch * w_a2_q1_y * p.a2_q1_com_z - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z)
-        + (t1177 - p.a2_q1_com_z * t1178);
-    let t1180 = (s_pitch * w_a2_q1_y * p.a2_q2_origin_z
-            - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z)
-        + (t1177 - p.a2_q2_origin_z * t1178);
-    let t1181 = a2_q2_dot * t59 + (s_a2_q2 * t1178 + c_a2_q2 * t1154);
-    let t1182 = (w_a2_q2_y * p.a2_q2_com_x * t59 - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1180 + p.a2_q2_com_x * t1181);
-    let t1183 = a2_q3_dot * t1169
-        + (s_a2_q3 * (-a2_q2_dot * t58 + (c_a2_q2 * t1178 - s_a2_q2 * t1154)) + c_a2_q3 * t1181);
-    let t1184 = (w_a2_q3_y * p.a2_q3_com_x * t1169 - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
-        + (((w_a2_q2_y * p.a2_q3_origin_x * t59
-                        - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
-                    + (t1180 + p.a2_q3_origin_x * t1181))
-                + p.a2_q3_com_x * t1183);
-    let t1185 = p.a2_q2_mass * t1182 + p.a2_q3_mass * t1184;
-    let t1186 = p.a2_q1_mass * t1179 + t1185;
-    let t1187 = c_a2_q1 * t1176 - s_a2_q1 * t1186;
-    let t1188 = (c_pitch * w_platform_y * p.a1_mount_y - (s_pitch * t13 + w_platform_z * t57))
-        + (t614 - p.a1_mount_y * t1154);
-    let t1189 = ((s_pitch * t12 - s_pitch * w_platform_z * p.a1_mount_y)
-            - (c_pitch * t16 + c_pitch * w_platform_x * p.a1_mount_y))
-        + (p.a1_mount_x * t1154 - p.a1_mount_z * t1156);
-    let t1190 = c_a1_q1 * t1188 + s_a1_q1 * t1189;
-    let t1191 = -c_pitch * a1_q1_dot * c_a1_q1 + (t621 - s_a1_q1 * t1156);
-    let t1192 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + s_pitch * w_a1_q1_x * p.a1_q1_com_z)
-        + (t1190 + p.a1_q1_com_z * t1191);
-    let t1193 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z
-            + s_pitch * w_a1_q1_x * p.a1_q2_origin_z)
-        + (t1190 + p.a1_q2_origin_z * t1191);
-    let t1194 = ((c_pitch * t13 + w_platform_x * t57) + s_pitch * w_platform_y * p.a1_mount_y)
-        + (-t610 + p.a1_mount_y * t1156);
-    let t1195 = (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
-            - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z)
-        + t1194;
-    let t1196 = c_a1_q2 * t1193 - s_a1_q2 * t1195;
-    let t1197 = t1196
-        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t61
-                + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
-    let t1198 = s_a1_q2 * t1193 + c_a1_q2 * t1195;
-    let t1199 = (w_a1_q2_z * p.a1_q3_origin_x * t62 + w_a1_q2_x * p.a1_q3_origin_x * t61)
-        + (t1198 - p.a1_q3_origin_x * t1191);
-    let t1200 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t63
-            + 2.0 * c_pitch * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t1197 - s_a1_q3 * t1199);
-    let t1201 = c_a1_q3 * t62 - s_a1_q3 * t61;
-    let t1202 = (w_a1_q3_z * p.a1_q3_com_x * t1201 + w_a1_q3_x * p.a1_q3_com_x * t63)
-        + ((s_a1_q3 * t1197 + c_a1_q3 * t1199) - p.a1_q3_com_x * t1191);
-    let t1203 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t61
-                + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x)
-            + t1196)
-        + (c_a1_q3 * p.a1_q3_mass * t1200 + s_a1_q3 * p.a1_q3_mass * t1202);
-    let t1204 = (w_a1_q2_z * p.a1_q2_com_x * t62 + w_a1_q2_x * p.a1_q2_com_x * t61)
-        + (t1198 - p.a1_q2_com_x * t1191);
-    let t1205 = c_a1_q3 * p.a1_q3_mass * t1202 - s_a1_q3 * p.a1_q3_mass * t1200;
-    let t1206 = p.a1_q2_mass * t1204 + t1205;
-    let t1207 = c_a1_q2 * t1203 + s_a1_q2 * t1206;
-    let t1208 = p.a1_q1_mass * t1192 + t1207;
-    let t1209 = c_a1_q1 * t1189 - s_a1_q1 * t1188;
-    let t1210 = -c_pitch * a1_q1_dot * s_a1_q1 + (t608 + c_a1_q1 * t1156);
-    let t1211 = (s_pitch * w_a1_q1_y * p.a1_q1_com_z - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z)
-        + (t1209 - p.a1_q1_com_z * t1210);
-    let t1212 = (s_pitch * w_a1_q1_y * p.a1_q2_origin_z
-            - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z)
-        + (t1209 - p.a1_q2_origin_z * t1210);
-    let t1213 = a1_q2_dot * t62 + (s_a1_q2 * t1210 + c_a1_q2 * t1154);
-    let t1214 = (w_a1_q2_y * p.a1_q2_com_x * t62 - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1212 + p.a1_q2_com_x * t1213);
-    let t1215 = a1_q3_dot * t1201
-        + (s_a1_q3 * (-a1_q2_dot * t61 + (c_a1_q2 * t1210 - s_a1_q2 * t1154)) + c_a1_q3 * t1213);
-    let t1216 = (w_a1_q3_y * p.a1_q3_com_x * t1201 - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
-        + (((w_a1_q2_y * p.a1_q3_origin_x * t62
-                        - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
-                    + (t1212 + p.a1_q3_origin_x * t1213))
-                + p.a1_q3_com_x * t1215);
-    let t1217 = p.a1_q2_mass * t1214 + p.a1_q3_mass * t1216;
-    let t1218 = p.a1_q1_mass * t1211 + t1217;
-    let t1219 = c_a1_q1 * t1208 - s_a1_q1 * t1218;
-    let t1220 = t1187 + t1219;
-    let t1221 = p.a2_q1_mass * (t1162
-            + (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z
-                    - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t1174 - s_a2_q2 * t1171);
-    let t1222 = p.a1_q1_mass * (t1194
-            + (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z
-                    - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t1206 - s_a1_q2 * t1203);
-    let t1223 = t1221 + t1222;
-    let t1224 = c_pitch * t1220 + s_pitch * t1223;
-    let t1225 = s_a2_q1 * t1176 + c_a2_q1 * t1186;
-    let t1226 = s_a1_q1 * t1208 + c_a1_q1 * t1218;
-    let t1227 = t1225 + t1226;
-    let t1228 = c_pitch * t1223 - s_pitch * t1220;
-    let t1229 = c_roll * t1227 - s_roll * t1228;
-    let t1230 = (w_a2_q3_y * p.a2_q3_inertia_zz * t60
-            - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t60
-                - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
-    let t1231 = p.a2_q3_mass * p.a2_q3_com_x * t1184
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1169
-                    - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
-                + p.a2_q3_inertia_zz * t1183);
-    let t1232 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t58
-                - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
-            - (w_a2_q2_y * p.a2_q2_inertia_yy * t58
-                    - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
-        + (c_a2_q3 * t1230 + s_a2_q3 * t1231);
-    let t1233 = (p.a2_q2_mass * p.a2_q2_com_x * t1182
-            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t59
-                        - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
-                    + p.a2_q2_inertia_zz * t1181))
-        + ((-s_a2_q3 * t1230 + c_a2_q3 * t1231) + p.a2_q3_origin_x * p.a2_q3_mass * t1184);
-    let t1234 = (-p.a2_q1_mass * p.a2_q1_com_z * t1179
-            + (-(s_pitch * w_a2_q1_y * p.a2_q1_inertia_yy
-                        - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy)
-                    + p.a2_q1_inertia_xx * t1178))
-        + ((c_a2_q2 * t1232 + s_a2_q2 * t1233) - p.a2_q2_origin_z * t1185);
-    let t1235 = -p.a2_q3_mass * p.a2_q3_com_x * t1170
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1169 + w_a2_q3_x * p.a2_q3_inertia_zz * t60)
-                + p.a2_q3_inertia_yy * t1159);
-    let t1236 = (-p.a2_q2_mass * p.a2_q2_com_x * t1172
-            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t59 + w_a2_q2_x * p.a2_q2_inertia_zz * t58)
-                    + p.a2_q2_inertia_yy * t1159))
-        + (t1235 - p.a2_q3_origin_x * t1173);
-    let t1237 = (p.a2_q1_mass * p.a2_q1_com_z * t1160
-            + ((c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx
-                        + s_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
-                    + p.a2_q1_inertia_yy * t1159))
-        + (t1236 + p.a2_q2_origin_z * t1175);
-    let t1238 = (w_a1_q3_y * p.a1_q3_inertia_zz * t63
-            - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t63
-                - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
-    let t1239 = p.a1_q3_mass * p.a1_q3_com_x * t1216
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1201
-                    - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
-                + p.a1_q3_inertia_zz * t1215);
-    let t1240 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t61
-                - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
-            - (w_a1_q2_y * p.a1_q2_inertia_yy * t61
-                    - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
-        + (c_a1_q3 * t1238 + s_a1_q3 * t1239);
-    let t1241 = (p.a1_q2_mass * p.a1_q2_com_x * t1214
-            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t62
-                        - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
-                    + p.a1_q2_inertia_zz * t1213))
-        + ((-s_a1_q3 * t1238 + c_a1_q3 * t1239) + p.a1_q3_origin_x * p.a1_q3_mass * t1216);
-    let t1242 = (-p.a1_q1_mass * p.a1_q1_com_z * t1211
-            + (-(s_pitch * w_a1_q1_y * p.a1_q1_inertia_yy
-                        - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy)
-                    + p.a1_q1_inertia_xx * t1210))
-        + ((c_a1_q2 * t1240 + s_a1_q2 * t1241) - p.a1_q2_origin_z * t1217);
-    let t1243 = -p.a1_q3_mass * p.a1_q3_com_x * t1202
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1201 + w_a1_q3_x * p.a1_q3_inertia_zz * t63)
-                + p.a1_q3_inertia_yy * t1191);
-    let t1244 = (-p.a1_q2_mass * p.a1_q2_com_x * t1204
-            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t62 + w_a1_q2_x * p.a1_q2_inertia_zz * t61)
-                    + p.a1_q2_inertia_yy * t1191))
-        + (t1243 - p.a1_q3_origin_x * t1205);
-    let t1245 = (p.a1_q1_mass * p.a1_q1_com_z * t1192
-            + ((c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx
-                        + s_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
-                    + p.a1_q1_inertia_yy * t1191))
-        + (t1244 + p.a1_q2_origin_z * t1207);
-    let t1246 = ((((c_pitch * w_platform_z * p.platform_inertia_xx
-                        + s_pitch * w_platform_x * p.platform_inertia_xx)
-                    - (c_pitch * w_platform_z * p.platform_inertia_zz
-                            + s_pitch * w_platform_x * p.platform_inertia_zz))
-                + yaw_dot * c_roll * p.platform_inertia_yy)
-            + ((s_a2_q1 * t1234 + c_a2_q1 * t1237) + (p.a2_mount_z * t1187 - p.a2_mount_x * t1221)))
-        + ((s_a1_q1 * t1242 + c_a1_q1 * t1245) + (p.a1_mount_z * t1219 - p.a1_mount_x * t1222));
-    let t1247 = ((c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
-                - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
-            - (c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx
-                    - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
-        + (c_a2_q2 * t1233 - s_a2_q2 * t1232);
-    let t1248 = ((c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
-                - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
-            - (c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx
-                    - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
-        + (c_a1_q2 * t1241 - s_a1_q2 * t1240);
-    let t1249 = (((c_pitch * w_platform_y * p.platform_inertia_yy
-                    - c_pitch * w_platform_y * p.platform_inertia_xx)
-                + p.platform_inertia_zz * t1154)
-            + (t1247 + (p.a2_mount_x * t1225 - p.a2_mount_y * t1187)))
-        + (t1248 + (p.a1_mount_x * t1226 - p.a1_mount_y * t1219));
-    let t1250 = (((s_pitch * w_platform_y * p.platform_inertia_zz
-                    - s_pitch * w_platform_y * p.platform_inertia_yy)
-                + p.platform_inertia_xx * t1156)
-            + ((c_a2_q1 * t1234 - s_a2_q1 * t1237) + (p.a2_mount_y * t1221 - p.a2_mount_z * t1225)))
-        + ((c_a1_q1 * t1242 - s_a1_q1 * t1245) + (p.a1_mount_y * t1222 - p.a1_mount_z * t1226));
-    let t1251 = -t34 + (-t35 + t36);
-    let t1252 = t722 + w_platform_z * p.a2_mount_z;
-    let t1253 = c_a2_q1 * t1251 + 2.0 * s_a2_q1 * t1252;
-    let t1254 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
-    let t1255 = s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1253 + p.a2_q1_com_z * t1254);
-    let t1256 = s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1253 + p.a2_q2_origin_z * t1254);
-    let t1257 = -t31 - (t30 + t32);
-    let t1258 = (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
-            - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z)
-        + t1257;
-    let t1259 = c_a2_q2 * t1256 - s_a2_q2 * t1258;
-    let t1260 = t1259
-        + (-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-                - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
-    let t1261 = s_a2_q2 * t1256 + c_a2_q2 * t1258;
-    let t1262 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-            + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
-        + (t1261 - p.a2_q3_origin_x * t1254);
-    let t1263 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t64 - 2.0 * c_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t1260 - s_a2_q3 * t1262);
-    let t1264 = s_a2_q1 * c_a2_q2 * c_a2_q3 - s_a2_q1 * s_a2_q2 * s_a2_q3;
-    let t1265 = (w_a2_q3_z * p.a2_q3_com_x * t1264 + w_a2_q3_x * p.a2_q3_com_x * t64)
-        + ((s_a2_q3 * t1260 + c_a2_q3 * t1262) - p.a2_q3_com_x * t1254);
-    let t1266 = p.a2_q2_mass * ((-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-                - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q2_com_x)
-            + t1259)
-        + (c_a2_q3 * p.a2_q3_mass * t1263 + s_a2_q3 * p.a2_q3_mass * t1265);
-    let t1267 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-            + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1261 - p.a2_q2_com_x * t1254);
-    let t1268 = c_a2_q3 * p.a2_q3_mass * t1265 - s_a2_q3 * p.a2_q3_mass * t1263;
-    let t1269 = p.a2_q2_mass * t1267 + t1268;
-    let t1270 = c_a2_q2 * t1266 + s_a2_q2 * t1269;
-    let t1271 = p.a2_q1_mass * t1255 + t1270;
-    let t1272 = 2.0 * c_a2_q1 * t1252 - s_a2_q1 * t1251;
-    let t1273 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
-    let t1274 = c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1272 - p.a2_q1_com_z * t1273);
-    let t1275 = c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1272 - p.a2_q2_origin_z * t1273);
-    let t1276 = s_a2_q1 * a2_q2_dot * c_a2_q2 + (t731 + s_a2_q2 * t1273);
-    let t1277 = (s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + c_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1275 + p.a2_q2_com_x * t1276);
-    let t1278 = a2_q3_dot * t1264
-        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t737 + c_a2_q2 * t1273)) + c_a2_q3 * t1276);
-    let t1279 = (w_a2_q3_y * p.a2_q3_com_x * t1264 + c_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
-        + (((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x
-                        + c_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
-                    + (t1275 + p.a2_q3_origin_x * t1276))
-                + p.a2_q3_com_x * t1278);
-    let t1280 = p.a2_q2_mass * t1277 + p.a2_q3_mass * t1279;
-    let t1281 = p.a2_q1_mass * t1274 + t1280;
-    let t1282 = c_a2_q1 * t1271 - s_a2_q1 * t1281;
-    let t1283 = -t14 + (-t15 + t16);
-    let t1284 = t763 + w_platform_z * p.a1_mount_z;
-    let t1285 = c_a1_q1 * t1283 + 2.0 * s_a1_q1 * t1284;
-    let t1286 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
-    let t1287 = s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1285 + p.a1_q1_com_z * t1286);
-    let t1288 = s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1285 + p.a1_q2_origin_z * t1286);
-    let t1289 = -t11 - (t10 + t12);
-    let t1290 = (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
-            - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z)
-        + t1289;
-    let t1291 = c_a1_q2 * t1288 - s_a1_q2 * t1290;
-    let t1292 = t1291
-        + (-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-                - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
-    let t1293 = s_a1_q2 * t1288 + c_a1_q2 * t1290;
-    let t1294 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-            + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
-        + (t1293 - p.a1_q3_origin_x * t1286);
-    let t1295 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t65 - 2.0 * c_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t1292 - s_a1_q3 * t1294);
-    let t1296 = s_a1_q1 * c_a1_q2 * c_a1_q3 - s_a1_q1 * s_a1_q2 * s_a1_q3;
-    let t1297 = (w_a1_q3_z * p.a1_q3_com_x * t1296 + w_a1_q3_x * p.a1_q3_com_x * t65)
-        + ((s_a1_q3 * t1292 + c_a1_q3 * t1294) - p.a1_q3_com_x * t1286);
-    let t1298 = p.a1_q2_mass * ((-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-                - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q2_com_x)
-            + t1291)
-        + (c_a1_q3 * p.a1_q3_mass * t1295 + s_a1_q3 * p.a1_q3_mass * t1297);
-    let t1299 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-            + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1293 - p.a1_q2_com_x * t1286);
-    let t1300 = c_a1_q3 * p.a1_q3_mass * t1297 - s_a1_q3 * p.a1_q3_mass * t1295;
-    let t1301 = p.a1_q2_mass * t1299 + t1300;
-    let t1302 = c_a1_q2 * t1298 + s_a1_q2 * t1301;
-    let t1303 = p.a1_q1_mass * t1287 + t1302;
-    let t1304 = 2.0 * c_a1_q1 * t1284 - s_a1_q1 * t1283;
-    let t1305 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
-    let t1306 = c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1304 - p.a1_q1_com_z * t1305);
-    let t1307 = c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1304 - p.a1_q2_origin_z * t1305);
-    let t1308 = s_a1_q1 * a1_q2_dot * c_a1_q2 + (t770 + s_a1_q2 * t1305);
-    let t1309 = (s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + c_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1307 + p.a1_q2_com_x * t1308);
-    let t1310 = a1_q3_dot * t1296
-        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t776 + c_a1_q2 * t1305)) + c_a1_q3 * t1308);
-    let t1311 = (w_a1_q3_y * p.a1_q3_com_x * t1296 + c_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
-        + (((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x
-                        + c_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
-                    + (t1307 + p.a1_q3_origin_x * t1308))
-                + p.a1_q3_com_x * t1310);
-    let t1312 = p.a1_q2_mass * t1309 + p.a1_q3_mass * t1311;
-    let t1313 = p.a1_q1_mass * t1306 + t1312;
-    let t1314 = c_a1_q1 * t1303 - s_a1_q1 * t1313;
-    let t1315 = t1282 + t1314;
-    let t1316 = p.a2_q1_mass * (t1257
-            + (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q1_com_z
-                    - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t1269 - s_a2_q2 * t1266);
-    let t1317 = p.a1_q1_mass * (t1289
-            + (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q1_com_z
-                    - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t1301 - s_a1_q2 * t1298);
-    let t1318 = t1316 + t1317;
-    let t1319 = c_pitch * t1315 + s_pitch * t1318;
-    let t1320 = s_a2_q1 * t1271 + c_a2_q1 * t1281;
-    let t1321 = s_a1_q1 * t1303 + c_a1_q1 * t1313;
-    let t1322 = t1320 + t1321;
-    let t1323 = c_pitch * t1318 - s_pitch * t1315;
-    let t1324 = c_roll * t1322 - s_roll * t1323;
-    let t1325 = (w_a2_q3_y * p.a2_q3_inertia_zz * t64 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t64 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
-    let t1326 = p.a2_q3_mass * p.a2_q3_com_x * t1279
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1264 + c_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
-                + p.a2_q3_inertia_zz * t1278);
-    let t1327 = ((s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
-                + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
-            - (s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-                    + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
-        + (c_a2_q3 * t1325 + s_a2_q3 * t1326);
-    let t1328 = (p.a2_q2_mass * p.a2_q2_com_x * t1277
-            + ((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-                        + c_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
-                    + p.a2_q2_inertia_zz * t1276))
-        + ((-s_a2_q3 * t1325 + c_a2_q3 * t1326) + p.a2_q3_origin_x * p.a2_q3_mass * t1279);
-    let t1329 = (-p.a2_q1_mass * p.a2_q1_com_z * t1274
-            + (-c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t1273))
-        + ((c_a2_q2 * t1327 + s_a2_q2 * t1328) - p.a2_q2_origin_z * t1280);
-    let t1330 = -p.a2_q3_mass * p.a2_q3_com_x * t1265
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1264 + w_a2_q3_x * p.a2_q3_inertia_zz * t64)
-                + p.a2_q3_inertia_yy * t1254);
-    let t1331 = (-p.a2_q2_mass * p.a2_q2_com_x * t1267
-            + (-(s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
-                        + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
-                    + p.a2_q2_inertia_yy * t1254))
-        + (t1330 - p.a2_q3_origin_x * t1268);
-    let t1332 = (p.a2_q1_mass * p.a2_q1_com_z * t1255
-            + (s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1254))
-        + (t1331 + p.a2_q2_origin_z * t1270);
-    let t1333 = (w_a1_q3_y * p.a1_q3_inertia_zz * t65 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t65 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
-    let t1334 = p.a1_q3_mass * p.a1_q3_com_x * t1311
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1296 + c_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
-                + p.a1_q3_inertia_zz * t1310);
-    let t1335 = ((s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
-                + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
-            - (s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-                    + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
-        + (c_a1_q3 * t1333 + s_a1_q3 * t1334);
-    let t1336 = (p.a1_q2_mass * p.a1_q2_com_x * t1309
-            + ((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-                        + c_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
-                    + p.a1_q2_inertia_zz * t1308))
-        + ((-s_a1_q3 * t1333 + c_a1_q3 * t1334) + p.a1_q3_origin_x * p.a1_q3_mass * t1311);
-    let t1337 = (-p.a1_q1_mass * p.a1_q1_com_z * t1306
-            + (-c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t1305))
-        + ((c_a1_q2 * t1335 + s_a1_q2 * t1336) - p.a1_q2_origin_z * t1312);
-    let t1338 = -p.a1_q3_mass * p.a1_q3_com_x * t1297
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1296 + w_a1_q3_x * p.a1_q3_inertia_zz * t65)
-                + p.a1_q3_inertia_yy * t1286);
-    let t1339 = (-p.a1_q2_mass * p.a1_q2_com_x * t1299
-            + (-(s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
-                        + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
-                    + p.a1_q2_inertia_yy * t1286))
-        + (t1338 - p.a1_q3_origin_x * t1300);
-    let t1340 = (p.a1_q1_mass * p.a1_q1_com_z * t1287
-            + (s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t1286))
-        + (t1339 + p.a1_q2_origin_z * t1302);
-    let t1341 = ((s_a2_q1 * t1329 + c_a2_q1 * t1332) + (p.a2_mount_z * t1282 - p.a2_mount_x * t1316))
-        + ((s_a1_q1 * t1337 + c_a1_q1 * t1340) + (p.a1_mount_z * t1314 - p.a1_mount_x * t1317));
-    let t1342 = ((s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
-                + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
-            - (s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
-        + (c_a2_q2 * t1328 - s_a2_q2 * t1327);
-    let t1343 = ((s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
-                + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
-            - (s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
-        + (c_a1_q2 * t1336 - s_a1_q2 * t1335);
-    let t1344 = ((w_platform_x * p.platform_inertia_zz
-                + (-w_platform_x * p.platform_inertia_xx + w_platform_x * p.platform_inertia_yy))
-            + (t1342 + (p.a2_mount_x * t1320 - p.a2_mount_y * t1282)))
-        + (t1343 + (p.a1_mount_x * t1321 - p.a1_mount_y * t1314));
-    let t1345 = ((-w_platform_z * p.platform_inertia_xx
-                + (w_platform_z * p.platform_inertia_zz - w_platform_z * p.platform_inertia_yy))
-            + ((c_a2_q1 * t1329 - s_a2_q1 * t1332) + (p.a2_mount_y * t1316 - p.a2_mount_z * t1320)))
-        + ((c_a1_q1 * t1337 - s_a1_q1 * t1340) + (p.a1_mount_y * t1317 - p.a1_mount_z * t1321));
-    let t1346 = c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x;
-    let t1347 = (c_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x - s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x)
-        + w_a1_q1_x * p.a1_q3_origin_x;
-    let t1348 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t66 + (-2.0 * c_a1_q3 * t1346 - s_a1_q3 * t1347);
-    let t1349 = -c_a1_q2 * s_a1_q3 - s_a1_q2 * c_a1_q3;
-    let t1350 = (w_a1_q3_z * p.a1_q3_com_x * t1349 + w_a1_q3_x * p.a1_q3_com_x * t66)
-        + ((-2.0 * s_a1_q3 * t1346 + c_a1_q3 * t1347) + w_a1_q1_x * p.a1_q3_com_x);
-    let t1351 = -2.0 * p.a1_q2_mass * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-        + (c_a1_q3 * p.a1_q3_mass * t1348 + s_a1_q3 * p.a1_q3_mass * t1350);
-    let t1352 = (c_a1_q2 * w_a1_q2_x * p.a1_q2_com_x - s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x)
-        + w_a1_q1_x * p.a1_q2_com_x;
-    let t1353 = c_a1_q3 * p.a1_q3_mass * t1350 - s_a1_q3 * p.a1_q3_mass * t1348;
-    let t1354 = p.a1_q2_mass * t1352 + t1353;
-    let t1355 = c_a1_q2 * t1351 + s_a1_q2 * t1354;
-    let t1356 = w_a1_q1_y * s_a1_q2 - a1_q2_dot * s_a1_q2;
-    let t1357 = -s_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + p.a1_q2_com_x * t1356;
-    let t1358 = a1_q3_dot * t1349
-        + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + w_a1_q1_y * c_a1_q2) + c_a1_q3 * t1356);
-    let t1359 = w_a1_q3_y * p.a1_q3_com_x * t1349
-        + ((-s_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x + p.a1_q3_origin_x * t1356)
-                + p.a1_q3_com_x * t1358);
-    let t1360 = p.a1_q2_mass * t1357 + p.a1_q3_mass * t1359;
-    let t1361 = c_a1_q1 * t1355 - s_a1_q1 * t1360;
-    let t1362 = c_a1_q2 * t1354 - s_a1_q2 * t1351;
-    let t1363 = c_pitch * t1361 + s_pitch * t1362;
-    let t1364 = s_a1_q1 * t1355 + c_a1_q1 * t1360;
-    let t1365 = c_pitch * t1362 - s_pitch * t1361;
-    let t1366 = c_roll * t1364 - s_roll * t1365;
-    let t1367 = w_a1_q3_y * p.a1_q3_inertia_zz * t66 - w_a1_q3_y * p.a1_q3_inertia_yy * t66;
-    let t1368 = p.a1_q3_mass * p.a1_q3_com_x * t1359
-        + (w_a1_q3_y * p.a1_q3_inertia_yy * t1349 + p.a1_q3_inertia_zz * t1358);
-    let t1369 = (c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz - c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t1367 + s_a1_q3 * t1368);
-    let t1370 = (p.a1_q2_mass * p.a1_q2_com_x * t1357
-            + (-s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t1356))
-        + ((-s_a1_q3 * t1367 + c_a1_q3 * t1368) + p.a1_q3_origin_x * p.a1_q3_mass * t1359);
-    let t1371 = (-w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_y * p.a1_q1_inertia_xx)
-        + ((c_a1_q2 * t1369 + s_a1_q2 * t1370) - p.a1_q2_origin_z * t1360);
-    let t1372 = -p.a1_q3_mass * p.a1_q3_com_x * t1350
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1349 + w_a1_q3_x * p.a1_q3_inertia_zz * t66)
-                - w_a1_q1_x * p.a1_q3_inertia_yy);
-    let t1373 = (-p.a1_q2_mass * p.a1_q2_com_x * t1352
-            + (-(c_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz
-                        - s_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz)
-                    - w_a1_q1_x * p.a1_q2_inertia_yy))
-        + (t1372 - p.a1_q3_origin_x * t1353);
-    let t1374 = (w_a1_q1_x * p.a1_q1_inertia_xx - w_a1_q1_x * p.a1_q1_inertia_yy)
-        + (t1373 + p.a1_q2_origin_z * t1355);
-    let t1375 = (s_a1_q1 * t1371 + c_a1_q1 * t1374) + (p.a1_mount_z * t1361 - p.a1_mount_x * t1362);
-    let t1376 = c_a1_q2 * t1370 - s_a1_q2 * t1369;
-    let t1377 = t1376 + (p.a1_mount_x * t1364 - p.a1_mount_y * t1361);
-    let t1378 = (c_a1_q1 * t1371 - s_a1_q1 * t1374) + (p.a1_mount_y * t1362 - p.a1_mount_z * t1364);
-    let t1379 = -2.0 * w_a1_q3_y * p.a1_q3_com_x - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * c_a1_q3;
-    let t1380 = w_a1_q2_y * p.a1_q3_origin_x * s_a1_q3;
-    let t1381 = -2.0 * w_a1_q2_y * p.a1_q2_mass * p.a1_q2_com_x
-        + (c_a1_q3 * p.a1_q3_mass * t1379 - 2.0 * s_a1_q3 * p.a1_q3_mass * t1380);
-    let t1382 = -2.0 * c_a1_q3 * p.a1_q3_mass * t1380 - s_a1_q3 * p.a1_q3_mass * t1379;
-    let t1383 = c_a1_q2 * t1381 + s_a1_q2 * t1382;
-    let t1384 = t634 + (2.0 * w_a1_q2_x * p.a1_q3_origin_x + t634);
-    let t1385 = 2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x + p.a1_q3_mass * t1384;
-    let t1386 = c_a1_q1 * t1383 - s_a1_q1 * t1385;
-    let t1387 = c_a1_q2 * t1382 - s_a1_q2 * t1381;
-    let t1388 = c_pitch * t1386 + s_pitch * t1387;
-    let t1389 = s_a1_q1 * t1383 + c_a1_q1 * t1385;
-    let t1390 = c_pitch * t1387 - s_pitch * t1386;
-    let t1391 = c_roll * t1389 - s_roll * t1390;
-    let t1392 = w_a1_q3_z * p.a1_q3_inertia_zz - w_a1_q3_z * p.a1_q3_inertia_yy;
-    let t1393 = c_a1_q3 * t1392;
-    let t1394 = w_a1_q3_x * p.a1_q3_inertia_yy + w_a1_q3_x * p.a1_q3_inertia_zz;
-    let t1395 = p.a1_q3_mass * p.a1_q3_com_x * t1384 + t1394;
-    let t1396 = (w_a1_q2_z * p.a1_q2_inertia_zz - w_a1_q2_z * p.a1_q2_inertia_yy)
-        + (t1393 + s_a1_q3 * t1395);
-    let t1397 = s_a1_q3 * t1392;
-    let t1398 = (2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-            + (w_a1_q2_x * p.a1_q2_inertia_yy + w_a1_q2_x * p.a1_q2_inertia_zz))
-        + ((-t1397 + c_a1_q3 * t1395) + p.a1_q3_origin_x * p.a1_q3_mass * t1384);
-    let t1399 = (c_a1_q2 * t1396 + s_a1_q2 * t1398) - p.a1_q2_origin_z * t1385;
-    let t1400 = 2.0 * p.a1_q3_mass * p.a1_q3_com_x * t1380;
-    let t1401 = t1400 - p.a1_q3_origin_x * t1382;
-    let t1402 = t1401 + p.a1_q2_origin_z * t1383;
-    let t1403 = (s_a1_q1 * t1399 + c_a1_q1 * t1402) + (p.a1_mount_z * t1386 - p.a1_mount_x * t1387);
-    let t1404 = c_a1_q2 * t1398 - s_a1_q2 * t1396;
-    let t1405 = t1404 + (p.a1_mount_x * t1389 - p.a1_mount_y * t1386);
-    let t1406 = (c_a1_q1 * t1399 - s_a1_q1 * t1402) + (p.a1_mount_y * t1387 - p.a1_mount_z * t1389);
-    let t1407 = c_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1408 = s_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1409 = -2.0 * c_a1_q2 * t1407 + 2.0 * s_a1_q2 * t1408;
-    let t1410 = w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1411 = c_a1_q1 * t1409 - 2.0 * s_a1_q1 * t1410;
-    let t1412 = 2.0 * c_a1_q2 * t1408 + 2.0 * s_a1_q2 * t1407;
-    let t1413 = c_pitch * t1411 + s_pitch * t1412;
-    let t1414 = s_a1_q1 * t1409 + 2.0 * c_a1_q1 * t1410;
-    let t1415 = c_pitch * t1412 - s_pitch * t1411;
-    let t1416 = c_roll * t1414 - s_roll * t1415;
-    let t1417 = t1394 + 2.0 * w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t1418 = t1393 + s_a1_q3 * t1417;
-    let t1419 = (-t1397 + c_a1_q3 * t1417)
-        + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1420 = (c_a1_q2 * t1418 + s_a1_q2 * t1419) - 2.0 * p.a1_q2_origin_z * t1410;
-    let t1421 = -2.0 * p.a1_q3_origin_x * t1408 + p.a1_q2_origin_z * t1409;
-    let t1422 = (s_a1_q1 * t1420 + c_a1_q1 * t1421) + (p.a1_mount_z * t1411 - p.a1_mount_x * t1412);
-    let t1423 = c_a1_q2 * t1419 - s_a1_q2 * t1418;
-    let t1424 = t1423 + (p.a1_mount_x * t1414 - p.a1_mount_y * t1411);
-    let t1425 = (c_a1_q1 * t1420 - s_a1_q1 * t1421) + (p.a1_mount_y * t1412 - p.a1_mount_z * t1414);
-    let t1426 = c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x;
-    let t1427 = (c_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x - s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x)
-        + w_a2_q1_x * p.a2_q3_origin_x;
-    let t1428 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t83 + (-2.0 * c_a2_q3 * t1426 - s_a2_q3 * t1427);
-    let t1429 = -c_a2_q2 * s_a2_q3 - s_a2_q2 * c_a2_q3;
-    let t1430 = (w_a2_q3_z * p.a2_q3_com_x * t1429 + w_a2_q3_x * p.a2_q3_com_x * t83)
-        + ((-2.0 * s_a2_q3 * t1426 + c_a2_q3 * t1427) + w_a2_q1_x * p.a2_q3_com_x);
-    let t1431 = -2.0 * p.a2_q2_mass * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-        + (c_a2_q3 * p.a2_q3_mass * t1428 + s_a2_q3 * p.a2_q3_mass * t1430);
-    let t1432 = (c_a2_q2 * w_a2_q2_x * p.a2_q2_com_x - s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x)
-        + w_a2_q1_x * p.a2_q2_com_x;
-    let t1433 = c_a2_q3 * p.a2_q3_mass * t1430 - s_a2_q3 * p.a2_q3_mass * t1428;
-    let t1434 = p.a2_q2_mass * t1432 + t1433;
-    let t1435 = c_a2_q2 * t1431 + s_a2_q2 * t1434;
-    let t1436 = w_a2_q1_y * s_a2_q2 - a2_q2_dot * s_a2_q2;
-    let t1437 = -s_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + p.a2_q2_com_x * t1436;
-    let t1438 = a2_q3_dot * t1429
-        + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + w_a2_q1_y * c_a2_q2) + c_a2_q3 * t1436);
-    let t1439 = w_a2_q3_y * p.a2_q3_com_x * t1429
-        + ((-s_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x + p.a2_q3_origin_x * t1436)
-                + p.a2_q3_com_x * t1438);
-    let t1440 = p.a2_q2_mass * t1437 + p.a2_q3_mass * t1439;
-    let t1441 = c_a2_q1 * t1435 - s_a2_q1 * t1440;
-    let t1442 = c_a2_q2 * t1434 - s_a2_q2 * t1431;
-    let t1443 = c_pitch * t1441 + s_pitch * t1442;
-    let t1444 = s_a2_q1 * t1435 + c_a2_q1 * t1440;
-    let t1445 = c_pitch * t1442 - s_pitch * t1441;
-    let t1446 = c_roll * t1444 - s_roll * t1445;
-    let t1447 = w_a2_q3_y * p.a2_q3_inertia_zz * t83 - w_a2_q3_y * p.a2_q3_inertia_yy * t83;
-    let t1448 = p.a2_q3_mass * p.a2_q3_com_x * t1439
-        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1429 + p.a2_q3_inertia_zz * t1438);
-    let t1449 = (c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz - c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t1447 + s_a2_q3 * t1448);
-    let t1450 = (p.a2_q2_mass * p.a2_q2_com_x * t1437
-            + (-s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t1436))
-        + ((-s_a2_q3 * t1447 + c_a2_q3 * t1448) + p.a2_q3_origin_x * p.a2_q3_mass * t1439);
-    let t1451 = (-w_a2_q1_y * p.a2_q1_inertia_yy + w_a2_q1_y * p.a2_q1_inertia_xx)
-        + ((c_a2_q2 * t1449 + s_a2_q2 * t1450) - p.a2_q2_origin_z * t1440);
-    let t1452 = -p.a2_q3_mass * p.a2_q3_com_x * t1430
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1429 + w_a2_q3_x * p.a2_q3_inertia_zz * t83)
-                - w_a2_q1_x * p.a2_q3_inertia_yy);
-    let t1453 = (-p.a2_q2_mass * p.a2_q2_com_x * t1432
-            + (-(c_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz
-                        - s_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz)
-                    - w_a2_q1_x * p.a2_q2_inertia_yy))
-        + (t1452 - p.a2_q3_origin_x * t1433);
-    let t1454 = (w_a2_q1_x * p.a2_q1_inertia_xx - w_a2_q1_x * p.a2_q1_inertia_yy)
-        + (t1453 + p.a2_q2_origin_z * t1435);
-    let t1455 = (s_a2_q1 * t1451 + c_a2_q1 * t1454) + (p.a2_mount_z * t1441 - p.a2_mount_x * t1442);
-    let t1456 = c_a2_q2 * t1450 - s_a2_q2 * t1449;
-    let t1457 = t1456 + (p.a2_mount_x * t1444 - p.a2_mount_y * t1441);
-    let t1458 = (c_a2_q1 * t1451 - s_a2_q1 * t1454) + (p.a2_mount_y * t1442 - p.a2_mount_z * t1444);
-    let t1459 = -2.0 * w_a2_q3_y * p.a2_q3_com_x - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * c_a2_q3;
-    let t1460 = w_a2_q2_y * p.a2_q3_origin_x * s_a2_q3;
-    let t1461 = -2.0 * w_a2_q2_y * p.a2_q2_mass * p.a2_q2_com_x
-        + (c_a2_q3 * p.a2_q3_mass * t1459 - 2.0 * s_a2_q3 * p.a2_q3_mass * t1460);
-    let t1462 = -2.0 * c_a2_q3 * p.a2_q3_mass * t1460 - s_a2_q3 * p.a2_q3_mass * t1459;
-    let t1463 = c_a2_q2 * t1461 + s_a2_q2 * t1462;
-    let t1464 = t589 + (2.0 * w_a2_q2_x * p.a2_q3_origin_x + t589);
-    let t1465 = 2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x + p.a2_q3_mass * t1464;
-    let t1466 = c_a2_q1 * t1463 - s_a2_q1 * t1465;
-    let t1467 = c_a2_q2 * t1462 - s_a2_q2 * t1461;
-    let t1468 = c_pitch * t1466 + s_pitch * t1467;
-    let t1469 = s_a2_q1 * t1463 + c_a2_q1 * t1465;
-    let t1470 = c_pitch * t1467 - s_pitch * t1466;
-    let t1471 = c_roll * t1469 - s_roll * t1470;
-    let t1472 = w_a2_q3_z * p.a2_q3_inertia_zz - w_a2_q3_z * p.a2_q3_inertia_yy;
-    let t1473 = c_a2_q3 * t1472;
-    let t1474 = w_a2_q3_x * p.a2_q3_inertia_yy + w_a2_q3_x * p.a2_q3_inertia_zz;
-    let t1475 = p.a2_q3_mass * p.a2_q3_com_x * t1464 + t1474;
-    let t1476 = (w_a2_q2_z * p.a2_q2_inertia_zz - w_a2_q2_z * p.a2_q2_inertia_yy)
-        + (t1473 + s_a2_q3 * t1475);
-    let t1477 = s_a2_q3 * t1472;
-    let t1478 = (2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-            + (w_a2_q2_x * p.a2_q2_inertia_yy + w_a2_q2_x * p.a2_q2_inertia_zz))
-        + ((-t1477 + c_a2_q3 * t1475) + p.a2_q3_origin_x * p.a2_q3_mass * t1464);
-    let t1479 = (c_a2_q2 * t1476 + s_a2_q2 * t1478) - p.a2_q2_origin_z * t1465;
-    let t1480 = 2.0 * p.a2_q3_mass * p.a2_q3_com_x * t1460;
-    let t1481 = t1480 - p.a2_q3_origin_x * t1462;
-    let t1482 = t1481 + p.a2_q2_origin_z * t1463;
-    let t1483 = (s_a2_q1 * t1479 + c_a2_q1 * t1482) + (p.a2_mount_z * t1466 - p.a2_mount_x * t1467);
-    let t1484 = c_a2_q2 * t1478 - s_a2_q2 * t1476;
-    let t1485 = t1484 + (p.a2_mount_x * t1469 - p.a2_mount_y * t1466);
-    let t1486 = (c_a2_q1 * t1479 - s_a2_q1 * t1482) + (p.a2_mount_y * t1467 - p.a2_mount_z * t1469);
-    let t1487 = c_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1488 = s_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1489 = -2.0 * c_a2_q2 * t1487 + 2.0 * s_a2_q2 * t1488;
-    let t1490 = w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1491 = c_a2_q1 * t1489 - 2.0 * s_a2_q1 * t1490;
-    let t1492 = 2.0 * c_a2_q2 * t1488 + 2.0 * s_a2_q2 * t1487;
-    let t1493 = c_pitch * t1491 + s_pitch * t1492;
-    let t1494 = s_a2_q1 * t1489 + 2.0 * c_a2_q1 * t1490;
-    let t1495 = c_pitch * t1492 - s_pitch * t1491;
-    let t1496 = c_roll * t1494 - s_roll * t1495;
-    let t1497 = t1474 + 2.0 * w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t1498 = t1473 + s_a2_q3 * t1497;
-    let t1499 = (-t1477 + c_a2_q3 * t1497)
-        + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1500 = (c_a2_q2 * t1498 + s_a2_q2 * t1499) - 2.0 * p.a2_q2_origin_z * t1490;
-    let t1501 = -2.0 * p.a2_q3_origin_x * t1488 + p.a2_q2_origin_z * t1489;
-    let t1502 = (s_a2_q1 * t1500 + c_a2_q1 * t1501) + (p.a2_mount_z * t1491 - p.a2_mount_x * t1492);
-    let t1503 = c_a2_q2 * t1499 - s_a2_q2 * t1498;
-    let t1504 = t1503 + (p.a2_mount_x * t1494 - p.a2_mount_y * t1491);
-    let t1505 = (c_a2_q1 * t1500 - s_a2_q1 * t1501) + (p.a2_mount_y * t1492 - p.a2_mount_z * t1494);
-    tau[0] = t477 - t478;
-    tau[1] = t479 + t480;
-    tau[2] = (-p.rear_right_damping * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left)
-        + (-p.rear_right_stiffness * deflection_rear_right
-                - p.rear_left_stiffness * deflection_rear_left
-                - p.front_right_stiffness * deflection_front_right
-                - p.front_left_stiffness * deflection_front_left)
-        + (t475 + t476);
-    tau[3] = s_roll * t459 + c_roll * t471;
-    tau[4] = (p.rear_right_damping * deflection_rate_rear_right * t227
-            + p.rear_left_damping * deflection_rate_rear_left * t231
-            + p.front_right_damping * deflection_rate_front_right * t235
-            + p.front_left_damping * deflection_rate_front_left * t239
-            - p.rear_right_damping * deflection_rate_rear_right * t224
-            - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
-            - p.rear_left_damping * deflection_rate_rear_left * t228
-            - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-            - p.front_right_damping * deflection_rate_front_right * t232
-            - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
-            - p.front_left_damping * deflection_rate_front_left * t236
-            - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
-        + (c_roll * t271 - s_roll * t272) + (t467 + t468);
-    tau[5] = (p.rear_right_damping * deflection_rate_rear_right * t225
-            + p.rear_right_damping * deflection_rate_rear_right * t226
-            + p.rear_left_damping * deflection_rate_rear_left * t229
-            + p.rear_left_damping * deflection_rate_rear_left * t230
-            + p.front_right_damping * deflection_rate_front_right * t233
-            + p.front_right_damping * deflection_rate_front_right * t234
-            + p.front_left_damping * deflection_rate_front_left * t237
-            + p.front_left_damping * deflection_rate_front_left * t238)
-        + (c_pitch * t269 - s_pitch * t270) + t459;
-    tau[6] = t444;
-    tau[7] = t428;
-    tau[8] = t368;
-    tau[9] = t406;
-    tau[10] = t390;
-    tau[11] = t377;
+    let t183 = t163 * c_a2_q3 - t164 * s_a2_q3;
+    let t184 = t163 * s_a2_q3 + t164 * c_a2_q3;
+    let t185 = c_a2_q3 * p.a2_q3_mass;
+    let t186 = s_a2_q3 * p.a2_q3_mass;
+    let t187 = p.a2_q3_origin_x * p.a2_q3_mass;
+    let t188 = p.a2_q3_mass * p.a2_q3_com_x;
+    let t189 = w_a2_q3_x * p.a2_q3_com_x;
+    let t190 = w_a2_q3_z * p.a2_q3_com_x;
+    let t191 = w_a2_q3_y * p.a2_q3_com_x;
+    let t192 = w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t193 = w_a2_q3_x * p.a2_q3_inertia_yy;
+    let t194 = w_a2_q3_z * p.a2_q3_inertia_yy;
+    let t195 = w_a2_q3_z * p.a2_q3_inertia_zz;
+    let t196 = w_a2_q3_x * p.a2_q3_inertia_zz;
+    let t197 = w_a2_q3_y * p.a2_q3_inertia_zz;
+    let t198 = p.front_left_point_y * p.front_left_stiffness;
+    let t199 = p.front_left_stiffness * (-(z + (s_roll * p.front_left_point_y + t31 - t32))
+            + p.front_left_free_length + h_front_left);
+    let t200 = p.front_left_damping * (hd_front_left
+            - (z_dot
+                    + (p.front_left_point_y * t1
+                            + (-t2 * t29 - pitch_dot * p.front_left_point_z * t8)
+                            - (pitch_dot * p.front_left_point_x * t4 - t2 * t26))));
+    let t201 = p.front_right_point_y * p.front_right_stiffness;
+    let t202 = p.front_right_stiffness * (-(z + (s_roll * p.front_right_point_y + t38 - t39))
+            + p.front_right_free_length + h_front_right);
+    let t203 = p.front_right_damping * (hd_front_right
+            - (z_dot
+                    + (p.front_right_point_y * t1
+                            + (-t2 * t36 - pitch_dot * p.front_right_point_z * t8)
+                            - (pitch_dot * p.front_right_point_x * t4 - t2 * t33))));
+    let t204 = p.rear_left_point_y * p.rear_left_stiffness;
+    let t205 = p.rear_left_stiffness * (-(z + (s_roll * p.rear_left_point_y + t45 - t46))
+            + p.rear_left_free_length + h_rear_left);
+    let t206 = p.rear_left_damping * (hd_rear_left
+            - (z_dot
+                    + (p.rear_left_point_y * t1
+                            + (-t2 * t43 - pitch_dot * p.rear_left_point_z * t8)
+                            - (pitch_dot * p.rear_left_point_x * t4 - t2 * t40))));
+    let t207 = p.rear_right_point_y * p.rear_right_stiffness;
+    let t208 = p.rear_right_stiffness * (-(z + (s_roll * p.rear_right_point_y + t52 - t53))
+            + p.rear_right_free_length + h_rear_right);
+    let t209 = p.rear_right_damping * (hd_rear_right
+            - (z_dot
+                    + (p.rear_right_point_y * t1
+                            + (-t2 * t50 - pitch_dot * p.rear_right_point_z * t8)
+                            - (pitch_dot * p.rear_right_point_x * t4 - t2 * t47))));
+    let t210 = -p.a2_mount_y * t8 - s_roll * p.a2_mount_x;
+    let t211 = s_roll * p.a2_mount_z - p.a2_mount_y * t4;
+    let t212 = p.a2_mount_x * t4 + p.a2_mount_z * t8;
+    let t213 = -p.a1_mount_y * t8 - s_roll * p.a1_mount_x;
+    let t214 = s_roll * p.a1_mount_z - p.a1_mount_y * t4;
+    let t215 = p.a1_mount_x * t4 + p.a1_mount_z * t8;
+    let t216 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t217 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t218 = s_a2_q2 * t135 + s_pitch * c_a2_q2;
+    let t219 = c_a2_q2 * t135 - s_pitch * s_a2_q2;
+    let t220 = s_a2_q3 * t219 + c_a2_q3 * t218;
+    let t221 = s_a1_q2 * t63 + s_pitch * c_a1_q2;
+    let t222 = c_a1_q2 * t63 - s_pitch * s_a1_q2;
+    let t223 = s_a1_q3 * t222 + c_a1_q3 * t221;
+    let t224 = s_a2_q3 * t158 + c_a2_q3 * t160;
+    let t225 = s_a1_q3 * t86 + c_a1_q3 * t88;
+    let t226 = -t107 + c_a1_q2 * c_a1_q3;
+    let t227 = p.a1_q2_com_x * t93;
+    let t228 = c_a1_q3 * t116;
+    let t229 = s_a1_q3 * t116;
+    let t230 = s_a1_q2 * t229;
+    let t231 = -c_a1_q2 * t228 + t230;
+    let t232 = c_a1_q2 * t229;
+    let t233 = -s_a1_q2 * t228 - t232;
+    let t234 = s_a1_q1 * t233;
+    let t235 = c_a1_q1 * t233;
+    let t236 = s_pitch * t231 + t233 * t63;
+    let t237 = c_pitch * t231 - s_pitch * t235;
+    let t238 = c_roll * t234 - s_roll * t237;
+    let t239 = p.a1_mount_x * t234 - p.a1_mount_y * t235;
+    let t240 = p.a1_q3_com_x * t116;
+    let t241 = p.a1_q3_inertia_yy + t240;
+    let t242 = p.a1_q3_origin_x * t228;
+    let t243 = t241 + t242;
+    let t244 = p.a1_q2_origin_z * t233 + t243;
+    let t245 = -t179 + c_a2_q2 * c_a2_q3;
+    let t246 = p.a2_q2_com_x * t165;
+    let t247 = c_a2_q3 * t188;
+    let t248 = s_a2_q3 * t188;
+    let t249 = s_a2_q2 * t248;
+    let t250 = -c_a2_q2 * t247 + t249;
+    let t251 = c_a2_q2 * t248;
+    let t252 = -s_a2_q2 * t247 - t251;
+    let t253 = s_a2_q1 * t252;
+    let t254 = c_a2_q1 * t252;
+    let t255 = s_pitch * t250 + t252 * t135;
+    let t256 = c_pitch * t250 - s_pitch * t254;
+    let t257 = c_roll * t253 - s_roll * t256;
+    let t258 = p.a2_mount_x * t253 - p.a2_mount_y * t254;
+    let t259 = p.a2_q3_com_x * t188;
+    let t260 = p.a2_q3_inertia_yy + t259;
+    let t261 = p.a2_q3_origin_x * t247;
+    let t262 = t260 + t261;
+    let t263 = p.a2_q2_origin_z * t252 + t262;
+    let t264 = p.a1_q1_com_z * t72;
+    let t265 = p.a1_q3_inertia_zz + t240;
+    let t266 = s_a1_q3 * t265;
+    let t267 = p.a2_q1_com_z * t144;
+    let t268 = p.a2_q3_inertia_zz + t259;
+    let t269 = s_a2_q3 * t268;
+    let t270 = p.a2_q3_origin_x * t187;
+    let t271 = c_a2_q3 * t269 + p.a2_q3_origin_x * t248;
+    let t272 = 2.0 * t261;
+    let t273 = (p.a2_q2_inertia_yy + t246) + (t260 + t272 + t270);
+    let t274 = (p.a2_q2_inertia_zz + t246) + (t272 + c_a2_q3 * c_a2_q3 * t268 + t270);
+    let t275 = p.a2_q2_mass + p.a2_q3_mass;
+    let t276 = p.a2_q2_origin_z * t275;
+    let t277 = t165 + (t187 + t247);
+    let t278 = c_a2_q2 * t277;
+    let t279 = -t249 + t278;
+    let t280 = c_a2_q1 * t279;
+    let t281 = s_a2_q1 * t279;
+    let t282 = -t251 - s_a2_q2 * t277;
+    let t283 = s_a2_q1 * t282;
+    let t284 = c_a2_q1 * t282;
+    let t285 = s_a2_q2 * t271;
+    let t286 = t178 * t269 + t285;
+    let t287 = c_a2_q2 * t271;
+    let t288 = t287 + s_a2_q2 * t274;
+    let t289 = c_a2_q2 * (-t285 + c_a2_q2 * t274) - s_a2_q2 * (t287 - t179 * t269);
+    let t290 = p.a2_q2_origin_z * t282;
+    let t291 = p.a2_q2_origin_z * t276;
+    let t292 = 2.0 * t290;
+    let t293 = (c_a2_q2 * t288 - s_a2_q2 * t286) - p.a2_q2_origin_z * t279;
+    let t294 = (p.a2_q1_inertia_xx + t267) + ((c_a2_q2 * t286 + s_a2_q2 * t288) + t292 + t291);
+    let t295 = (p.a2_q1_inertia_yy + t267) + (t273 + t292 + t291);
+    let t296 = p.a2_q1_mass + t275;
+    let t297 = p.a2_mount_x * t296;
+    let t298 = p.a2_mount_y * t296;
+    let t299 = t144 + (t282 + t276);
+    let t300 = c_a2_q1 * t293;
+    let t301 = s_a2_q1 * t293;
+    let t302 = p.a2_mount_x * t280;
+    let t303 = p.a2_mount_y * t281;
+    let t304 = p.a2_mount_z * t299;
+    let t305 = t296 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t127);
+    let t306 = 2.0 * (t302 + t303 + t304);
+    let t307 = p.a2_mount_z * t280;
+    let t308 = p.a2_mount_z * t281;
+    let t309 = p.a1_q3_origin_x * t115;
+    let t310 = c_a1_q3 * t266 + p.a1_q3_origin_x * t229;
+    let t311 = 2.0 * t242;
+    let t312 = (p.a1_q2_inertia_yy + t227) + (t241 + t311 + t309);
+    let t313 = (p.a1_q2_inertia_zz + t227) + (t311 + c_a1_q3 * c_a1_q3 * t265 + t309);
+    let t314 = p.a1_q2_mass + p.a1_q3_mass;
+    let t315 = p.a1_q2_origin_z * t314;
+    let t316 = t93 + (t115 + t228);
+    let t317 = c_a1_q2 * t316;
+    let t318 = -t230 + t317;
+    let t319 = c_a1_q1 * t318;
+    let t320 = s_a1_q1 * t318;
+    let t321 = -t232 - s_a1_q2 * t316;
+    let t322 = s_a1_q1 * t321;
+    let t323 = c_a1_q1 * t321;
+    let t324 = s_a1_q2 * t310;
+    let t325 = t106 * t266 + t324;
+    let t326 = c_a1_q2 * t310;
+    let t327 = t326 + s_a1_q2 * t313;
+    let t328 = c_a1_q2 * (-t324 + c_a1_q2 * t313) - s_a1_q2 * (t326 - t107 * t266);
+    let t329 = p.a1_q2_origin_z * t321;
+    let t330 = p.a1_q2_origin_z * t315;
+    let t331 = 2.0 * t329;
+    let t332 = (c_a1_q2 * t327 - s_a1_q2 * t325) - p.a1_q2_origin_z * t318;
+    let t333 = (p.a1_q1_inertia_xx + t264) + ((c_a1_q2 * t325 + s_a1_q2 * t327) + t331 + t330);
+    let t334 = (p.a1_q1_inertia_yy + t264) + (t312 + t331 + t330);
+    let t335 = p.a1_q1_mass + t314;
+    let t336 = p.a1_mount_x * t335;
+    let t337 = p.a1_mount_y * t335;
+    let t338 = t72 + (t321 + t315);
+    let t339 = c_a1_q1 * t332;
+    let t340 = s_a1_q1 * t332;
+    let t341 = p.a1_mount_x * t319;
+    let t342 = p.a1_mount_y * t320;
+    let t343 = p.a1_mount_z * t338;
+    let t344 = t335 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t55);
+    let t345 = 2.0 * (t341 + t342 + t343);
+    let t346 = p.a1_mount_z * t319;
+    let t347 = p.a1_mount_z * t320;
+    let t348 = (p.platform_inertia_xx
+            + ((t294 * t136 + t295 * t139) - 2.0 * t302 + t306 - p.a2_mount_x * t297 + t305))
+        + ((t333 * t64 + t334 * t67) - 2.0 * t341 + t345 - p.a1_mount_x * t336 + t344);
+    let t349 = ((t294 * t138 - t295 * t138) - p.a2_mount_y * t297 - p.a2_mount_x * t281
+            - p.a2_mount_y * t280)
+        + ((t333 * t66 - t334 * t66) - p.a1_mount_y * t336 - p.a1_mount_x * t320
+                - p.a1_mount_y * t319);
+    let t350 = (t300 - p.a2_mount_z * t297 - p.a2_mount_x * t299 - t307)
+        + (t339 - p.a1_mount_z * t336 - p.a1_mount_x * t338 - t346);
+    let t351 = (p.platform_inertia_yy
+            + ((t294 * t139 + t295 * t136) - 2.0 * t303 + t306 + t305 - p.a2_mount_y * t298))
+        + ((t333 * t67 + t334 * t64) - 2.0 * t342 + t345 + t344 - p.a1_mount_y * t337);
+    let t352 = (t301 - p.a2_mount_z * t298 - p.a2_mount_y * t299 - t308)
+        + (t340 - p.a1_mount_z * t337 - p.a1_mount_y * t338 - t347);
+    let t353 = (p.platform_inertia_zz + (t289 - 2.0 * t304 + t306 + t305 - t296 * t127))
+        + (t328 - 2.0 * t343 + t345 + t344 - t335 * t55);
+    let t354 = (p.platform_mass + t296) + t335;
+    let t355 = (t280 + t297) + (t319 + t336);
+    let t356 = (t281 + t298) + (t320 + t337);
+    let t357 = (t299 + p.a2_mount_z * t296) + (t338 + p.a1_mount_z * t335);
+    let t358 = c_pitch * t355;
+    let t359 = s_pitch * t357;
+    let t360 = t358 + t359;
+    let t361 = c_pitch * t357 - s_pitch * t355;
+    let t362 = s_pitch * t350;
+    let t363 = c_pitch * t348 + t362;
+    let t364 = c_pitch * t349 + s_pitch * t352;
+    let t365 = c_pitch * t350;
+    let t366 = t365 + s_pitch * t353;
+    let t367 = c_pitch * t352 - s_pitch * t349;
+    let t368 = c_roll * t356 - s_roll * t361;
+    let t369 = c_roll * t367 + s_roll * t351;
+    let t370 = -s_roll * t356 - c_roll * t361;
+    let t371 = -t358 - t359;
+    let t372 = s_roll * t371;
+    let t373 = t339 - t346;
+    let t374 = t340 - t347;
+    let t375 = t328 + (t341 + t342);
+    let t376 = t318 * t65;
+    let t377 = s_pitch * t320;
+    let t378 = c_roll * t319 - s_roll * t377;
+    let t379 = t230 - t317;
+    let t380 = t312 + t329;
+    let t381 = p.a1_mount_x * t322 - p.a1_mount_y * t323;
+    let t382 = -s_a1_q1 * t380 + (p.a1_mount_y * t379 - p.a1_mount_z * t322);
+    let t383 = c_a1_q1 * t380 + (p.a1_mount_z * t323 - p.a1_mount_x * t379);
+    let t384 = t321 * t63 + s_pitch * t379;
+    let t385 = c_pitch * t379 - s_pitch * t323;
+    let t386 = c_roll * t322 - s_roll * t385;
+    let t387 = -s_a1_q1 * t244 + (p.a1_mount_y * t231 - p.a1_mount_z * t234);
+    let t388 = c_a1_q1 * t244 + (p.a1_mount_z * t235 - p.a1_mount_x * t231);
+    let t389 = t300 - t307;
+    let t390 = t301 - t308;
+    let t391 = t289 + (t302 + t303);
+    let t392 = t279 * t137;
+    let t393 = s_pitch * t281;
+    let t394 = c_roll * t280 - s_roll * t393;
+    let t395 = t249 - t278;
+    let t396 = t273 + t290;
+    let t397 = p.a2_mount_x * t283 - p.a2_mount_y * t284;
+    let t398 = -s_a2_q1 * t396 + (p.a2_mount_y * t395 - p.a2_mount_z * t283);
+    let t399 = c_a2_q1 * t396 + (p.a2_mount_z * t284 - p.a2_mount_x * t395);
+    let t400 = t282 * t135 + s_pitch * t395;
+    let t401 = c_pitch * t395 - s_pitch * t284;
+    let t402 = c_roll * t283 - s_roll * t401;
+    let t403 = -s_a2_q1 * t263 + (p.a2_mount_y * t250 - p.a2_mount_z * t253);
+    let t404 = c_a2_q1 * t263 + (p.a2_mount_z * t254 - p.a2_mount_x * t250);
+    let t405 = p.rear_right_point_x * t9;
+    let t406 = p.rear_right_damping * t405;
+    let t407 = p.rear_right_point_x * t4;
+    let t408 = p.rear_right_damping * t407;
+    let t409 = p.rear_right_point_z * t8;
+    let t410 = p.rear_right_damping * t409;
+    let t411 = p.rear_right_point_z * t5;
+    let t412 = p.rear_right_damping * t411;
+    let t413 = p.rear_left_point_x * t9;
+    let t414 = p.rear_left_damping * t413;
+    let t415 = p.rear_left_point_x * t4;
+    let t416 = p.rear_left_damping * t415;
+    let t417 = p.rear_left_point_z * t8;
+    let t418 = p.rear_left_damping * t417;
+    let t419 = p.rear_left_point_z * t5;
+    let t420 = p.rear_left_damping * t419;
+    let t421 = p.front_right_point_x * t9;
+    let t422 = p.front_right_damping * t421;
+    let t423 = p.front_right_point_x * t4;
+    let t424 = p.front_right_damping * t423;
+    let t425 = p.front_right_point_z * t8;
+    let t426 = p.front_right_damping * t425;
+    let t427 = p.front_right_point_z * t5;
+    let t428 = p.front_right_damping * t427;
+    let t429 = p.front_left_point_x * t9;
+    let t430 = p.front_left_damping * t429;
+    let t431 = p.front_left_point_x * t4;
+    let t432 = p.front_left_damping * t431;
+    let t433 = p.front_left_point_z * t8;
+    let t434 = p.front_left_damping * t433;
+    let t435 = p.front_left_point_z * t5;
+    let t436 = p.front_left_damping * t435;
+    let t437 = roll_dot * t0;
+    let t438 = pitch_dot * w_platform_x;
+    let t439 = w_platform_x * t59;
+    let t440 = a1_q1_dot * w_a1_q1_y;
+    let t441 = w_a1_q1_z * t82;
+    let t442 = a1_q2_dot * w_a1_q2_x;
+    let t443 = w_a1_q2_x * t104;
+    let t444 = w_platform_x * t131;
+    let t445 = a2_q1_dot * w_a2_q1_y;
+    let t446 = w_a2_q1_z * t154;
+    let t447 = a2_q2_dot * w_a2_q2_x;
+    let t448 = w_a2_q2_x * t176;
+    let t449 = w_platform_x * t20;
+    let t450 = w_a1_q1_z * t73;
+    let t451 = w_a1_q2_z * t94;
+    let t452 = w_a1_q2_x * t97;
+    let t453 = w_a1_q3_z * t117;
+    let t454 = w_a1_q3_y * t123 - w_a1_q3_z * t120;
+    let t455 = w_a1_q3_x * t120;
+    let t456 = w_a2_q1_z * t145;
+    let t457 = w_a2_q2_z * t166;
+    let t458 = w_a2_q2_x * t169;
+    let t459 = w_a2_q3_z * t189;
+    let t460 = w_a2_q3_y * t195 - w_a2_q3_z * t192;
+    let t461 = w_a2_q3_x * t192;
+    let t462 = c_a2_q3 * t460;
+    let t463 = s_a2_q3 * t460;
+    let t464 = c_a1_q3 * t454;
+    let t465 = s_a1_q3 * t454;
+    let t466 = t208 * t48 + t205 * t41 + t202 * t34 + t199 * t27;
+    let t467 = -t208 * t51 - t205 * t44 - t202 * t37 - t199 * t30;
+    let t468 = -p.rear_right_point_y * t208 - p.rear_left_point_y * t205
+        - p.front_right_point_y * t202 - p.front_left_point_y * t199;
+    let t469 = t208 * t47 + t205 * t40 + t202 * t33 + t199 * t26 - t208 * t50 - t205 * t43
+        - t202 * t36 - t199 * t29;
+    let t470 = -p.gravity_z + z_ddot;
+    let t471 = c_yaw * x_ddot;
+    let t472 = s_yaw * y_ddot;
+    let t473 = t471 + t472;
+    let t474 = c_yaw * y_ddot - s_yaw * x_ddot;
+    let t475 = s_roll * yaw_ddot;
+    let t476 = -yaw_dot * t2 + c_roll * yaw_ddot;
+    let t477 = c_roll * t474;
+    let t478 = s_roll * t470;
+    let t479 = t477 + t478;
+    let t480 = c_roll * t470 - s_roll * t474;
+    let t481 = c_pitch * roll_ddot - s_pitch * t476;
+    let t482 = s_pitch * roll_ddot;
+    let t483 = c_pitch * t476;
+    let t484 = -pitch_dot * w_platform_z + t481;
+    let t485 = t438 + (t482 + t483);
+    let t486 = c_pitch * t473 - s_pitch * t480;
+    let t487 = s_pitch * t473;
+    let t488 = c_pitch * t480;
+    let t489 = t487 + t488;
+    let t490 = (t437 + t475) + pitch_ddot;
+    let t491 = (w_platform_y * t62 - w_platform_z * t59)
+        + (t486 + (p.a1_mount_z * t490 - p.a1_mount_y * t485));
+    let t492 = (w_platform_z * t58 - w_platform_x * t62)
+        + (t479 + (p.a1_mount_x * t485 - p.a1_mount_z * t484));
+    let t493 = (t439 - w_platform_y * t58) + (t489 + (p.a1_mount_y * t484 - p.a1_mount_x * t490));
+    let t494 = c_a1_q1 * t484;
+    let t495 = s_a1_q1 * t490;
+    let t496 = c_a1_q1 * t490 - s_a1_q1 * t484;
+    let t497 = t440 + (t494 + t495);
+    let t498 = -a1_q1_dot * w_a1_q1_x + t496;
+    let t499 = c_a1_q1 * t491;
+    let t500 = s_a1_q1 * t492;
+    let t501 = t499 + t500;
+    let t502 = c_a1_q1 * t492 - s_a1_q1 * t491;
+    let t503 = t485 + a1_q1_ddot;
+    let t504 = w_a1_q1_x * t83 + (t501 + p.a1_q2_origin_z * t498);
+    let t505 = t441 + (t502 - p.a1_q2_origin_z * t497);
+    let t506 = (-w_a1_q1_y * t82 - w_a1_q1_x * t84) + t493;
+    let t507 = c_a1_q2 * t497 - s_a1_q2 * t503;
+    let t508 = s_a1_q2 * t497;
+    let t509 = c_a1_q2 * t503;
+    let t510 = -a1_q2_dot * w_a1_q2_z + t507;
+    let t511 = t442 + (t508 + t509);
+    let t512 = c_a1_q2 * t504 - s_a1_q2 * t506;
+    let t513 = s_a1_q2 * t504;
+    let t514 = c_a1_q2 * t506;
+    let t515 = t513 + t514;
+    let t516 = t498 + a1_q2_ddot;
+    let t517 = (-w_a1_q2_z * t104 - w_a1_q2_y * t103) + t512;
+    let t518 = t443 + (t515 - p.a1_q3_origin_x * t516);
+    let t519 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t510 + c_a1_q3 * t511);
+    let t520 = c_a1_q3 * t517 - s_a1_q3 * t518;
+    let t521 = s_a1_q3 * t517;
+    let t522 = c_a1_q3 * t518;
+    let t523 = t516 + a1_q3_ddot;
+    let t524 = (w_platform_y * t134 - w_platform_z * t131)
+        + (t486 + (p.a2_mount_z * t490 - p.a2_mount_y * t485));
+    let t525 = (w_platform_z * t130 - w_platform_x * t134)
+        + (t479 + (p.a2_mount_x * t485 - p.a2_mount_z * t484));
+    let t526 = (t444 - w_platform_y * t130) + (t489 + (p.a2_mount_y * t484 - p.a2_mount_x * t490));
+    let t527 = c_a2_q1 * t484;
+    let t528 = s_a2_q1 * t490;
+    let t529 = c_a2_q1 * t490 - s_a2_q1 * t484;
+    let t530 = t445 + (t527 + t528);
+    let t531 = -a2_q1_dot * w_a2_q1_x + t529;
+    let t532 = c_a2_q1 * t524;
+    let t533 = s_a2_q1 * t525;
+    let t534 = t532 + t533;
+    let t535 = c_a2_q1 * t525 - s_a2_q1 * t524;
+    let t536 = t485 + a2_q1_ddot;
+    let t537 = w_a2_q1_x * t155 + (t534 + p.a2_q2_origin_z * t531);
+    let t538 = t446 + (t535 - p.a2_q2_origin_z * t530);
+    let t539 = (-w_a2_q1_y * t154 - w_a2_q1_x * t156) + t526;
+    let t540 = c_a2_q2 * t530 - s_a2_q2 * t536;
+    let t541 = s_a2_q2 * t530;
+    let t542 = c_a2_q2 * t536;
+    let t543 = -a2_q2_dot * w_a2_q2_z + t540;
+    let t544 = t447 + (t541 + t542);
+    let t545 = c_a2_q2 * t537 - s_a2_q2 * t539;
+    let t546 = s_a2_q2 * t537;
+    let t547 = c_a2_q2 * t539;
+    let t548 = t546 + t547;
+    let t549 = t531 + a2_q2_ddot;
+    let t550 = (-w_a2_q2_z * t176 - w_a2_q2_y * t175) + t545;
+    let t551 = t448 + (t548 - p.a2_q3_origin_x * t549);
+    let t552 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t543 + c_a2_q3 * t544);
+    let t553 = c_a2_q3 * t550 - s_a2_q3 * t551;
+    let t554 = s_a2_q3 * t550;
+    let t555 = c_a2_q3 * t551;
+    let t556 = t549 + a2_q3_ddot;
+    let t557 = p.platform_mass * t486;
+    let t558 = w_a1_q1_x * t74 + (t501 + p.a1_q1_com_z * t498);
+    let t559 = t450 + (t502 - p.a1_q1_com_z * t497);
+    let t560 = w_a1_q2_y * t94 + (t505 + p.a1_q2_com_x * t511);
+    let t561 = t451 + (t515 - p.a1_q2_com_x * t516);
+    let t562 = (-w_a1_q3_z * t118 - w_a1_q3_y * t119) + t520;
+    let t563 = w_a1_q3_y * t117
+        + ((w_a1_q2_x * t103 + (t505 + p.a1_q3_origin_x * t511)) + p.a1_q3_com_x * t519);
+    let t564 = t453 + ((t521 + t522) - p.a1_q3_com_x * t523);
+    let t565 = -t564 * t116 + (-w_a1_q3_x * t123 + p.a1_q3_inertia_yy * t523);
+    let t566 = t563 * t116 + (t455 + p.a1_q3_inertia_zz * t519);
+    let t567 = w_a2_q1_x * t146 + (t534 + p.a2_q1_com_z * t531);
+    let t568 = t456 + (t535 - p.a2_q1_com_z * t530);
+    let t569 = w_a2_q2_y * t166 + (t538 + p.a2_q2_com_x * t544);
+    let t570 = t457 + (t548 - p.a2_q2_com_x * t549);
+    let t571 = (-w_a2_q3_z * t190 - w_a2_q3_y * t191) + t553;
+    let t572 = w_a2_q3_y * t189
+        + ((w_a2_q2_x * t175 + (t538 + p.a2_q3_origin_x * t544)) + p.a2_q3_com_x * t552);
+    let t573 = t459 + ((t554 + t555) - p.a2_q3_com_x * t556);
+    let t574 = -t573 * t188 + (-w_a2_q3_x * t195 + p.a2_q3_inertia_yy * t556);
+    let t575 = t572 * t188 + (t461 + p.a2_q3_inertia_zz * t552);
+    let t576 = t571 * t185;
+    let t577 = t573 * t186;
+    let t578 = t573 * t185;
+    let t579 = t571 * t186;
+    let t580 = t578 - t579;
+    let t581 = s_a2_q3 * t575;
+    let t582 = c_a2_q3 * t575;
+    let t583 = p.a2_q2_mass * ((-w_a2_q2_z * t167 - w_a2_q2_y * t168) + t545) + (t576 + t577);
+    let t584 = p.a2_q2_mass * t569 + p.a2_q3_mass * t572;
+    let t585 = p.a2_q2_mass * t570 + t580;
+    let t586 = (w_a2_q2_y * t172 - w_a2_q2_z * t169) + (t462 + t581);
+    let t587 = (-t570 * t165 + (-w_a2_q2_x * t172 + p.a2_q2_inertia_yy * t549))
+        + (t574 - p.a2_q3_origin_x * t580);
+    let t588 = (t569 * t165 + (t458 + p.a2_q2_inertia_zz * t544)) + ((-t463 + t582) + t572 * t187);
+    let t589 = c_a2_q2 * t583;
+    let t590 = s_a2_q2 * t585;
+    let t591 = t589 + t590;
+    let t592 = c_a2_q2 * t585;
+    let t593 = s_a2_q2 * t583;
+    let t594 = c_a2_q2 * t586;
+    let t595 = s_a2_q2 * t588;
+    let t596 = c_a2_q2 * t588;
+    let t597 = s_a2_q2 * t586;
+    let t598 = p.a2_q1_mass * t567 + t591;
+    let t599 = p.a2_q1_mass * t568 + t584;
+    let t600 = p.a2_q1_mass * ((-w_a2_q1_y * t145 - w_a2_q1_x * t147) + t526) + (t592 - t593);
+    let t601 = (-t568 * t144 + (-w_a2_q1_z * t151 + p.a2_q1_inertia_xx * t530))
+        + ((t594 + t595) - p.a2_q2_origin_z * t584);
+    let t602 = (t567 * t144 + (w_a2_q1_z * t148 + p.a2_q1_inertia_yy * t531))
+        + (t587 + p.a2_q2_origin_z * t591);
+    let t603 = (w_a2_q1_x * t151 - w_a2_q1_y * t148) + (t596 - t597);
+    let t604 = c_a2_q1 * t598;
+    let t605 = s_a2_q1 * t599;
+    let t606 = t604 - t605;
+    let t607 = s_a2_q1 * t598;
+    let t608 = c_a2_q1 * t599;
+    let t609 = t607 + t608;
+    let t610 = c_a2_q1 * t601;
+    let t611 = s_a2_q1 * t602;
+    let t612 = s_a2_q1 * t601;
+    let t613 = c_a2_q1 * t602;
+    let t614 = t562 * t113;
+    let t615 = t564 * t114;
+    let t616 = t564 * t113;
+    let t617 = t562 * t114;
+    let t618 = t616 - t617;
+    let t619 = s_a1_q3 * t566;
+    let t620 = c_a1_q3 * t566;
+    let t621 = p.a1_q2_mass * ((-w_a1_q2_z * t95 - w_a1_q2_y * t96) + t512) + (t614 + t615);
+    let t622 = p.a1_q2_mass * t560 + p.a1_q3_mass * t563;
+    let t623 = p.a1_q2_mass * t561 + t618;
+    let t624 = (w_a1_q2_y * t100 - w_a1_q2_z * t97) + (t464 + t619);
+    let t625 = (-t561 * t93 + (-w_a1_q2_x * t100 + p.a1_q2_inertia_yy * t516))
+        + (t565 - p.a1_q3_origin_x * t618);
+    let t626 = (t560 * t93 + (t452 + p.a1_q2_inertia_zz * t511)) + ((-t465 + t620) + t563 * t115);
+    let t627 = c_a1_q2 * t621;
+    let t628 = s_a1_q2 * t623;
+    let t629 = t627 + t628;
+    let t630 = c_a1_q2 * t623;
+    let t631 = s_a1_q2 * t621;
+    let t632 = c_a1_q2 * t624;
+    let t633 = s_a1_q2 * t626;
+    let t634 = c_a1_q2 * t626;
+    let t635 = s_a1_q2 * t624;
+    let t636 = p.a1_q1_mass * t558 + t629;
+    let t637 = p.a1_q1_mass * t559 + t622;
+    let t638 = p.a1_q1_mass * ((-w_a1_q1_y * t73 - w_a1_q1_x * t75) + t493) + (t630 - t631);
+    let t639 = (-t559 * t72 + (-w_a1_q1_z * t79 + p.a1_q1_inertia_xx * t497))
+        + ((t632 + t633) - p.a1_q2_origin_z * t622);
+    let t640 = (t558 * t72 + (w_a1_q1_z * t76 + p.a1_q1_inertia_yy * t498))
+        + (t625 + p.a1_q2_origin_z * t629);
+    let t641 = (w_a1_q1_x * t79 - w_a1_q1_y * t76) + (t634 - t635);
+    let t642 = c_a1_q1 * t636;
+    let t643 = s_a1_q1 * t637;
+    let t644 = t642 - t643;
+    let t645 = s_a1_q1 * t636;
+    let t646 = c_a1_q1 * t637;
+    let t647 = t645 + t646;
+    let t648 = c_a1_q1 * t639;
+    let t649 = s_a1_q1 * t640;
+    let t650 = s_a1_q1 * t639;
+    let t651 = c_a1_q1 * t640;
+    let t652 = (t557 + t606) + t644;
+    let t653 = (p.platform_mass * t479 + t609) + t647;
+    let t654 = (p.platform_mass * t489 + t600) + t638;
+    let t655 = (((w_platform_y * t23 - w_platform_z * t20) + p.platform_inertia_xx * t484)
+            + ((t610 - t611) + (p.a2_mount_y * t600 - p.a2_mount_z * t609)))
+        + ((t648 - t649) + (p.a1_mount_y * t638 - p.a1_mount_z * t647));
+    let t656 = (((w_platform_z * t17 - w_platform_x * t23) + p.platform_inertia_yy * t490)
+            + ((t612 + t613) + (p.a2_mount_z * t606 - p.a2_mount_x * t600)))
+        + ((t650 + t651) + (p.a1_mount_z * t644 - p.a1_mount_x * t638));
+    let t657 = (((t449 - w_platform_y * t17) + p.platform_inertia_zz * t485)
+            + (t603 + (p.a2_mount_x * t609 - p.a2_mount_y * t606)))
+        + (t641 + (p.a1_mount_x * t647 - p.a1_mount_y * t644));
+    let t658 = c_pitch * t652;
+    let t659 = s_pitch * t654;
+    let t660 = t658 + t659;
+    let t661 = c_pitch * t654;
+    let t662 = s_pitch * t652;
+    let t663 = t661 - t662;
+    let t664 = c_pitch * t655;
+    let t665 = s_pitch * t657;
+    let t666 = c_pitch * t657;
+    let t667 = s_pitch * t655;
+    let t668 = t666 - t667;
+    let t669 = c_roll * t653;
+    let t670 = s_roll * t663;
+    let t671 = t669 - t670;
+    let t672 = s_roll * t653;
+    let t673 = c_roll * t663;
+    let t674 = c_yaw * t660;
+    let t675 = s_yaw * t671;
+    let t676 = s_yaw * t660;
+    let t677 = c_yaw * t671;
+    let t678 = p.rear_right_stiffness * t47;
+    let t679 = p.rear_left_stiffness * t40;
+    let t680 = p.front_right_stiffness * t33;
+    let t681 = p.front_left_stiffness * t26;
+    let t682 = p.rear_right_stiffness * t50;
+    let t683 = p.rear_left_stiffness * t43;
+    let t684 = p.front_right_stiffness * t36;
+    let t685 = p.front_left_stiffness * t29;
+    let t686 = p.rear_right_stiffness * t48;
+    let t687 = p.rear_left_stiffness * t41;
+    let t688 = p.front_right_stiffness * t34;
+    let t689 = p.front_left_stiffness * t27;
+    let t690 = p.rear_right_stiffness * t51;
+    let t691 = p.rear_left_stiffness * t44;
+    let t692 = p.front_right_stiffness * t37;
+    let t693 = p.front_left_stiffness * t30;
+    let t694 = -t471 - t472;
+    let t695 = c_roll * t694;
+    let t696 = c_pitch * t474 + t694 * t9;
+    let t697 = c_a2_q1 * t696 + s_a2_q1 * t695;
+    let t698 = s_pitch * t474 - t694 * t5;
+    let t699 = c_a2_q2 * t697 - s_a2_q2 * t698;
+    let t700 = s_a2_q2 * t697 + c_a2_q2 * t698;
+    let t701 = c_a2_q3 * t699 - s_a2_q3 * t700;
+    let t702 = s_a2_q3 * t699 + c_a2_q3 * t700;
+    let t703 = p.a2_q2_mass * t699 + (t701 * t185 + t702 * t186);
+    let t704 = t702 * t185 - t701 * t186;
+    let t705 = p.a2_q2_mass * t700 + t704;
+    let t706 = c_a2_q2 * t703 + s_a2_q2 * t705;
+    let t707 = p.a2_q1_mass * t697 + t706;
+    let t708 = c_a2_q1 * t695 - s_a2_q1 * t696;
+    let t709 = p.a2_q2_mass * t708 + p.a2_q3_mass * t708;
+    let t710 = p.a2_q1_mass * t708 + t709;
+    let t711 = c_a2_q1 * t707 - s_a2_q1 * t710;
+    let t712 = c_a1_q1 * t696 + s_a1_q1 * t695;
+    let t713 = c_a1_q2 * t712 - s_a1_q2 * t698;
+    let t714 = s_a1_q2 * t712 + c_a1_q2 * t698;
+    let t715 = c_a1_q3 * t713 - s_a1_q3 * t714;
+    let t716 = s_a1_q3 * t713 + c_a1_q3 * t714;
+    let t717 = p.a1_q2_mass * t713 + (t715 * t113 + t716 * t114);
+    let t718 = t716 * t113 - t715 * t114;
+    let t719 = p.a1_q2_mass * t714 + t718;
+    let t720 = c_a1_q2 * t717 + s_a1_q2 * t719;
+    let t721 = p.a1_q1_mass * t712 + t720;
+    let t722 = c_a1_q1 * t695 - s_a1_q1 * t696;
+    let t723 = p.a1_q2_mass * t722 + p.a1_q3_mass * t722;
+    let t724 = p.a1_q1_mass * t722 + t723;
+    let t725 = c_a1_q1 * t721 - s_a1_q1 * t724;
+    let t726 = (p.platform_mass * t696 + t711) + t725;
+    let t727 = p.a2_q1_mass * t698 + (c_a2_q2 * t705 - s_a2_q2 * t703);
+    let t728 = p.a1_q1_mass * t698 + (c_a1_q2 * t719 - s_a1_q2 * t717);
+    let t729 = (p.platform_mass * t698 + t727) + t728;
+    let t730 = c_pitch * t726 + s_pitch * t729;
+    let t731 = s_a2_q1 * t707 + c_a2_q1 * t710;
+    let t732 = s_a1_q1 * t721 + c_a1_q1 * t724;
+    let t733 = (p.platform_mass * t695 + t731) + t732;
+    let t734 = c_pitch * t729 - s_pitch * t726;
+    let t735 = c_roll * t733 - s_roll * t734;
+    let t736 = t708 * t188;
+    let t737 = t708 * t165 + (c_a2_q3 * t736 + t708 * t187);
+    let t738 = -t708 * t144 + ((t736 * t178 + s_a2_q2 * t737) - p.a2_q2_origin_z * t709);
+    let t739 = t702 * t188;
+    let t740 = -t700 * t165 + (-t739 - p.a2_q3_origin_x * t704);
+    let t741 = t697 * t144 + (t740 + p.a2_q2_origin_z * t706);
+    let t742 = t722 * t116;
+    let t743 = t722 * t93 + (c_a1_q3 * t742 + t722 * t115);
+    let t744 = -t722 * t72 + ((t742 * t106 + s_a1_q2 * t743) - p.a1_q2_origin_z * t723);
+    let t745 = t716 * t116;
+    let t746 = -t714 * t93 + (-t745 - p.a1_q3_origin_x * t718);
+    let t747 = t712 * t72 + (t746 + p.a1_q2_origin_z * t720);
+    let t748 = ((s_a2_q1 * t738 + c_a2_q1 * t741) + (p.a2_mount_z * t711 - p.a2_mount_x * t727))
+        + ((s_a1_q1 * t744 + c_a1_q1 * t747) + (p.a1_mount_z * t725 - p.a1_mount_x * t728));
+    let t749 = c_a2_q2 * t737 - t736 * t179;
+    let t750 = c_a1_q2 * t743 - t742 * t107;
+    let t751 = (t749 + (p.a2_mount_x * t731 - p.a2_mount_y * t711))
+        + (t750 + (p.a1_mount_x * t732 - p.a1_mount_y * t725));
+    let t752 = ((c_a2_q1 * t738 - s_a2_q1 * t741) + (p.a2_mount_y * t727 - p.a2_mount_z * t731))
+        + ((c_a1_q1 * t744 - s_a1_q1 * t747) + (p.a1_mount_y * t728 - p.a1_mount_z * t732));
+    let t753 = -t477 - t478;
+    let t754 = c_pitch * t753;
+    let t755 = s_pitch * t753;
+    let t756 = t755;
+    let t757 = yaw_dot * t9;
+    let t758 = s_a2_q1 * t0;
+    let t759 = c_a2_q1 * t757 + t758;
+    let t760 = yaw_dot * t5;
+    let t761 = p.a2_mount_x * t0;
+    let t762 = p.a2_mount_y * t757 - t761;
+    let t763 = -p.a2_mount_x * t760 - p.a2_mount_z * t757;
+    let t764 = -t437 - t475;
+    let t765 = pitch_dot * t757 + c_pitch * t764;
+    let t766 = ((t134 * t0 + w_platform_y * t762) - (w_platform_z * t763 - t131 * t760))
+        + (-t756 + (p.a2_mount_z * t476 - p.a2_mount_y * t765));
+    let t767 = p.a2_mount_z * t0;
+    let t768 = t767 + p.a2_mount_y * t760;
+    let t769 = pitch_dot * t760 - s_pitch * t764;
+    let t770 = ((w_platform_z * t768 - t130 * t760) - (t134 * t757 + w_platform_x * t762))
+        + (t480 + (p.a2_mount_x * t765 - p.a2_mount_z * t769));
+    let t771 = c_a2_q1 * t766 + s_a2_q1 * t770;
+    let t772 = -a2_q1_dot * t759 + (c_a2_q1 * t476 - s_a2_q1 * t769);
+    let t773 = (t759 * t146 - t760 * t147) + (t771 + p.a2_q1_com_z * t772);
+    let t774 = s_a2_q2 * t759 - c_a2_q2 * t760;
+    let t775 = c_a2_q1 * t0;
+    let t776 = t775 - s_a2_q1 * t757;
+    let t777 = (t759 * t155 - t760 * t156) + (t771 + p.a2_q2_origin_z * t772);
+    let t778 = t754;
+    let t779 = ((t131 * t757 + w_platform_x * t763) - (t130 * t0 + w_platform_y * t768))
+        + (t778 + (p.a2_mount_y * t769 - p.a2_mount_x * t476));
+    let t780 = (-2.0 * t776 * t154 - 2.0 * t759 * t156) + t779;
+    let t781 = c_a2_q2 * t777 - s_a2_q2 * t780;
+    let t782 = c_a2_q2 * t759 + s_a2_q2 * t760;
+    let t783 = s_a2_q3 * t782 + c_a2_q3 * t774;
+    let t784 = t781 + (-2.0 * t774 * t176 - 2.0 * t776 * t175);
+    let t785 = s_a2_q2 * t777 + c_a2_q2 * t780;
+    let t786 = (t782 * t176 + t774 * t177) + (t785 - p.a2_q3_origin_x * t772);
+    let t787 = (-2.0 * t783 * t190 - 2.0 * t776 * t191) + (c_a2_q3 * t784 - s_a2_q3 * t786);
+    let t788 = c_a2_q3 * t782 - s_a2_q3 * t774;
+    let t789 = t189;
+    let t790 = (t788 * t190 + t783 * t189)
+        + ((s_a2_q3 * t784 + c_a2_q3 * t786) - p.a2_q3_com_x * t772);
+    let t791 = p.a2_q2_mass * ((-2.0 * t774 * t167 - 2.0 * t776 * t168) + t781)
+        + (t787 * t185 + t790 * t186);
+    let t792 = (t782 * t167 + t774 * t166) + (t785 - p.a2_q2_com_x * t772);
+    let t793 = t790 * t185 - t787 * t186;
+    let t794 = p.a2_q2_mass * t792 + t793;
+    let t795 = c_a2_q2 * t791 + s_a2_q2 * t794;
+    let t796 = p.a2_q1_mass * t773 + t795;
+    let t797 = c_a2_q1 * t770 - s_a2_q1 * t766;
+    let t798 = a2_q1_dot * t776 + (c_a2_q1 * t769 + s_a2_q1 * t476);
+    let t799 = (t776 * t146 - t760 * t145) + (t797 - p.a2_q1_com_z * t798);
+    let t800 = (t776 * t155 - t760 * t154) + (t797 - p.a2_q2_origin_z * t798);
+    let t801 = a2_q2_dot * t782 + (s_a2_q2 * t798 + c_a2_q2 * t765);
+    let t802 = (t782 * t168 + t776 * t166) + (t800 + p.a2_q2_com_x * t801);
+    let t803 = a2_q3_dot * t788
+        + (s_a2_q3 * (-a2_q2_dot * t774 + (c_a2_q2 * t798 - s_a2_q2 * t765)) + c_a2_q3 * t801);
+    let t804 = (t788 * t191 + t776 * t189)
+        + (((t782 * t175 + t776 * t177) + (t800 + p.a2_q3_origin_x * t801)) + p.a2_q3_com_x * t803);
+    let t805 = p.a2_q2_mass * t802 + p.a2_q3_mass * t804;
+    let t806 = p.a2_q1_mass * t799 + t805;
+    let t807 = c_a2_q1 * t796 - s_a2_q1 * t806;
+    let t808 = s_a1_q1 * t0;
+    let t809 = c_a1_q1 * t757 + t808;
+    let t810 = p.a1_mount_x * t0;
+    let t811 = p.a1_mount_y * t757 - t810;
+    let t812 = -p.a1_mount_x * t760 - p.a1_mount_z * t757;
+    let t813 = ((t62 * t0 + w_platform_y * t811) - (w_platform_z * t812 - t59 * t760))
+        + (-t756 + (p.a1_mount_z * t476 - p.a1_mount_y * t765));
+    let t814 = p.a1_mount_z * t0;
+    let t815 = t814 + p.a1_mount_y * t760;
+    let t816 = ((w_platform_z * t815 - t58 * t760) - (t62 * t757 + w_platform_x * t811))
+        + (t480 + (p.a1_mount_x * t765 - p.a1_mount_z * t769));
+    let t817 = c_a1_q1 * t813 + s_a1_q1 * t816;
+    let t818 = -a1_q1_dot * t809 + (c_a1_q1 * t476 - s_a1_q1 * t769);
+    let t819 = (t809 * t74 - t760 * t75) + (t817 + p.a1_q1_com_z * t818);
+    let t820 = s_a1_q2 * t809 - c_a1_q2 * t760;
+    let t821 = c_a1_q1 * t0;
+    let t822 = t821 - s_a1_q1 * t757;
+    let t823 = (t809 * t83 - t760 * t84) + (t817 + p.a1_q2_origin_z * t818);
+    let t824 = ((t59 * t757 + w_platform_x * t812) - (t58 * t0 + w_platform_y * t815))
+        + (t778 + (p.a1_mount_y * t769 - p.a1_mount_x * t476));
+    let t825 = (-2.0 * t822 * t82 - 2.0 * t809 * t84) + t824;
+    let t826 = c_a1_q2 * t823 - s_a1_q2 * t825;
+    let t827 = c_a1_q2 * t809 + s_a1_q2 * t760;
+    let t828 = s_a1_q3 * t827 + c_a1_q3 * t820;
+    let t829 = t826 + (-2.0 * t820 * t104 - 2.0 * t822 * t103);
+    let t830 = s_a1_q2 * t823 + c_a1_q2 * t825;
+    let t831 = (t827 * t104 + t820 * t105) + (t830 - p.a1_q3_origin_x * t818);
+    let t832 = (-2.0 * t828 * t118 - 2.0 * t822 * t119) + (c_a1_q3 * t829 - s_a1_q3 * t831);
+    let t833 = c_a1_q3 * t827 - s_a1_q3 * t820;
+    let t834 = t117;
+    let t835 = (t833 * t118 + t828 * t117)
+        + ((s_a1_q3 * t829 + c_a1_q3 * t831) - p.a1_q3_com_x * t818);
+    let t836 = p.a1_q2_mass * ((-2.0 * t820 * t95 - 2.0 * t822 * t96) + t826)
+        + (t832 * t113 + t835 * t114);
+    let t837 = (t827 * t95 + t820 * t94) + (t830 - p.a1_q2_com_x * t818);
+    let t838 = t835 * t113 - t832 * t114;
+    let t839 = p.a1_q2_mass * t837 + t838;
+    let t840 = c_a1_q2 * t836 + s_a1_q2 * t839;
+    let t841 = p.a1_q1_mass * t819 + t840;
+    let t842 = c_a1_q1 * t816 - s_a1_q1 * t813;
+    let t843 = a1_q1_dot * t822 + (c_a1_q1 * t769 + s_a1_q1 * t476);
+    let t844 = (t822 * t74 - t760 * t73) + (t842 - p.a1_q1_com_z * t843);
+    let t845 = (t822 * t83 - t760 * t82) + (t842 - p.a1_q2_origin_z * t843);
+    let t846 = a1_q2_dot * t827 + (s_a1_q2 * t843 + c_a1_q2 * t765);
+    let t847 = (t827 * t96 + t822 * t94) + (t845 + p.a1_q2_com_x * t846);
+    let t848 = a1_q3_dot * t833
+        + (s_a1_q3 * (-a1_q2_dot * t820 + (c_a1_q2 * t843 - s_a1_q2 * t765)) + c_a1_q3 * t846);
+    let t849 = (t833 * t119 + t822 * t117)
+        + (((t827 * t103 + t822 * t105) + (t845 + p.a1_q3_origin_x * t846)) + p.a1_q3_com_x * t848);
+    let t850 = p.a1_q2_mass * t847 + p.a1_q3_mass * t849;
+    let t851 = p.a1_q1_mass * t844 + t850;
+    let t852 = c_a1_q1 * t841 - s_a1_q1 * t851;
+    let t853 = (-p.platform_mass * t755 + t807) + t852;
+    let t854 = p.a2_q1_mass * (t779 + (-2.0 * t776 * t145 - 2.0 * t759 * t147))
+        + (c_a2_q2 * t794 - s_a2_q2 * t791);
+    let t855 = p.a1_q1_mass * (t824 + (-2.0 * t822 * t73 - 2.0 * t809 * t75))
+        + (c_a1_q2 * t839 - s_a1_q2 * t836);
+    let t856 = (p.platform_mass * t754 + t854) + t855;
+    let t857 = c_pitch * t853 + s_pitch * t856;
+    let t858 = s_a2_q1 * t796 + c_a2_q1 * t806;
+    let t859 = s_a1_q1 * t841 + c_a1_q1 * t851;
+    let t860 = (p.platform_mass * t480 + t858) + t859;
+    let t861 = c_pitch * t856 - s_pitch * t853;
+    let t862 = (-t672 + c_roll * t860) - (t673 + s_roll * t861);
+    let t863 = -p.rear_right_point_y * t2
+        + (-c_roll * p.rear_right_point_z * t6 + s_roll * p.rear_right_point_z * t11)
+        - (-s_roll * p.rear_right_point_x * t7 - c_roll * p.rear_right_point_x * t10);
+    let t864 = -p.rear_left_point_y * t2
+        + (-c_roll * p.rear_left_point_z * t6 + s_roll * p.rear_left_point_z * t11)
+        - (-s_roll * p.rear_left_point_x * t7 - c_roll * p.rear_left_point_x * t10);
+    let t865 = -p.front_right_point_y * t2
+        + (-c_roll * p.front_right_point_z * t6 + s_roll * p.front_right_point_z * t11)
+        - (-s_roll * p.front_right_point_x * t7 - c_roll * p.front_right_point_x * t10);
+    let t866 = -p.front_left_point_y * t2
+        + (-c_roll * p.front_left_point_z * t6 + s_roll * p.front_left_point_z * t11)
+        - (-s_roll * p.front_left_point_x * t7 - c_roll * p.front_left_point_x * t10);
+    let t867 = t405 - t411 + t49;
+    let t868 = t413 - t419 + t42;
+    let t869 = t421 - t427 + t35;
+    let t870 = t429 - t435 + t28;
+    let t871 = (t783 * t197 + t776 * t195) - (t783 * t192 + t776 * t194);
+    let t872 = t804 * t188 + ((t788 * t192 + t776 * t193) + p.a2_q3_inertia_zz * t803);
+    let t873 = ((t774 * t174 + t776 * t172) - (t774 * t169 + t776 * t171))
+        + (c_a2_q3 * t871 + s_a2_q3 * t872);
+    let t874 = (t802 * t165 + ((t782 * t169 + t776 * t170) + p.a2_q2_inertia_zz * t801))
+        + ((-s_a2_q3 * t871 + c_a2_q3 * t872) + t804 * t187);
+    let t875 = (-t799 * t144 + (-(t776 * t153 - t760 * t151) + p.a2_q1_inertia_xx * t798))
+        + ((c_a2_q2 * t873 + s_a2_q2 * t874) - p.a2_q2_origin_z * t805);
+    let t876 = -t790 * t188 + (-(t788 * t195 + t783 * t196) + p.a2_q3_inertia_yy * t772);
+    let t877 = (-t792 * t165 + (-(t782 * t172 + t774 * t173) + p.a2_q2_inertia_yy * t772))
+        + (t876 - p.a2_q3_origin_x * t793);
+    let t878 = (t773 * t144 + ((t759 * t150 - t760 * t148) + p.a2_q1_inertia_yy * t772))
+        + (t877 + p.a2_q2_origin_z * t795);
+    let t879 = (t828 * t125 + t822 * t123) - (t828 * t120 + t822 * t122);
+    let t880 = t849 * t116 + ((t833 * t120 + t822 * t121) + p.a1_q3_inertia_zz * t848);
+    let t881 = ((t820 * t102 + t822 * t100) - (t820 * t97 + t822 * t99))
+        + (c_a1_q3 * t879 + s_a1_q3 * t880);
+    let t882 = (t847 * t93 + ((t827 * t97 + t822 * t98) + p.a1_q2_inertia_zz * t846))
+        + ((-s_a1_q3 * t879 + c_a1_q3 * t880) + t849 * t115);
+    let t883 = (-t844 * t72 + (-(t822 * t81 - t760 * t79) + p.a1_q1_inertia_xx * t843))
+        + ((c_a1_q2 * t881 + s_a1_q2 * t882) - p.a1_q2_origin_z * t850);
+    let t884 = -t835 * t116 + (-(t833 * t123 + t828 * t124) + p.a1_q3_inertia_yy * t818);
+    let t885 = (-t837 * t93 + (-(t827 * t100 + t820 * t101) + p.a1_q2_inertia_yy * t818))
+        + (t884 - p.a1_q3_origin_x * t838);
+    let t886 = (t819 * t72 + ((t809 * t78 - t760 * t76) + p.a1_q1_inertia_yy * t818))
+        + (t885 + p.a1_q2_origin_z * t840);
+    let t887 = ((((t757 * t18 - t760 * t17) - (t757 * t23 - t760 * t24))
+                + p.platform_inertia_yy * t476)
+            + ((s_a2_q1 * t875 + c_a2_q1 * t878) + (p.a2_mount_z * t807 - p.a2_mount_x * t854)))
+        + ((s_a1_q1 * t883 + c_a1_q1 * t886) + (p.a1_mount_z * t852 - p.a1_mount_x * t855));
+    let t888 = ((t759 * t151 + t776 * t152) - (t759 * t149 + t776 * t148))
+        + (c_a2_q2 * t874 - s_a2_q2 * t873);
+    let t889 = ((t809 * t79 + t822 * t80) - (t809 * t77 + t822 * t76))
+        + (c_a1_q2 * t882 - s_a1_q2 * t881);
+    let t890 = ((((t757 * t20 + t0 * t21) - (t757 * t19 + t0 * t17)) + p.platform_inertia_zz * t765)
+            + (t888 + (p.a2_mount_x * t858 - p.a2_mount_y * t807)))
+        + (t889 + (p.a1_mount_x * t859 - p.a1_mount_y * t852));
+    let t891 = ((((t0 * t23 - t760 * t25) - (t0 * t22 - t760 * t20)) + p.platform_inertia_xx * t769)
+            + ((c_a2_q1 * t875 - s_a2_q1 * t878) + (p.a2_mount_y * t854 - p.a2_mount_z * t858)))
+        + ((c_a1_q1 * t883 - s_a1_q1 * t886) + (p.a1_mount_y * t855 - p.a1_mount_z * t859));
+    let t892 = t52 * t209;
+    let t893 = t45 * t206;
+    let t894 = t38 * t203;
+    let t895 = t31 * t200;
+    let t896 = t53 * t209;
+    let t897 = p.rear_right_damping * t49;
+    let t898 = t46 * t206;
+    let t899 = p.rear_left_damping * t42;
+    let t900 = t39 * t203;
+    let t901 = p.front_right_damping * t35;
+    let t902 = t32 * t200;
+    let t903 = p.front_left_damping * t28;
+    let t904 = p.rear_right_point_x * t5 * t209;
+    let t905 = p.rear_right_point_z * t9 * t209;
+    let t906 = p.rear_left_point_x * t5 * t206;
+    let t907 = p.rear_left_point_z * t9 * t206;
+    let t908 = p.front_right_point_x * t5 * t203;
+    let t909 = p.front_right_point_z * t9 * t203;
+    let t910 = p.front_left_point_x * t5 * t200;
+    let t911 = p.front_left_point_z * t9 * t200;
+    let t912 = p.rear_right_point_x * t208;
+    let t913 = p.rear_left_point_x * t205;
+    let t914 = p.front_right_point_x * t202;
+    let t915 = p.front_left_point_x * t199;
+    let t916 = p.rear_right_point_z * t208;
+    let t917 = p.rear_left_point_z * t205;
+    let t918 = p.front_right_point_z * t202;
+    let t919 = p.front_left_point_z * t199;
+    let t920 = -t487 - t488;
+    let t921 = -t12 - t13;
+    let t922 = s_a1_q1 * t921;
+    let t923 = s_a2_q1 * t921;
+    let t924 = c_a1_q1 * t921;
+    let t925 = c_a2_q1 * t921;
+    let t926 = w_platform_y * t921;
+    let t927 = w_platform_x * p.a2_mount_x;
+    let t928 = t927 - p.a2_mount_z * t921;
+    let t929 = t481 + pitch_dot * t921;
+    let t930 = (p.a2_mount_y * t926 - (t444 + w_platform_z * t928)) + (t920 - p.a2_mount_y * t929);
+    let t931 = -t438 + (-t482 - t483);
+    let t932 = ((w_platform_x * t130 - w_platform_z * t126) - (t134 * t921 + t921 * t126))
+        + (p.a2_mount_x * t929 - p.a2_mount_z * t931);
+    let t933 = c_a2_q1 * t930 + s_a2_q1 * t932;
+    let t934 = -a2_q1_dot * t925 - s_a2_q1 * t931;
+    let t935 = (t146 * t925 + w_platform_x * t147) + (t933 + p.a2_q1_com_z * t934);
+    let t936 = w_platform_x * c_a2_q2;
+    let t937 = s_a2_q2 * t925 + t936;
+    let t938 = (t155 * t925 + w_platform_x * t156) + (t933 + p.a2_q2_origin_z * t934);
+    let t939 = ((t131 * t921 + w_platform_x * t928) + w_platform_y * t126)
+        + (t486 + p.a2_mount_y * t931);
+    let t940 = (2.0 * t923 * t154 - 2.0 * t925 * t156) + t939;
+    let t941 = c_a2_q2 * t938 - s_a2_q2 * t940;
+    let t942 = w_platform_x * s_a2_q2;
+    let t943 = c_a2_q2 * t925 - t942;
+    let t944 = s_a2_q3 * t943 + c_a2_q3 * t937;
+    let t945 = t941 + (-2.0 * t937 * t176 + 2.0 * t923 * t175);
+    let t946 = s_a2_q2 * t938 + c_a2_q2 * t940;
+    let t947 = (t943 * t176 + t937 * t177) + (t946 - p.a2_q3_origin_x * t934);
+    let t948 = (-2.0 * t944 * t190 + 2.0 * t923 * t191) + (c_a2_q3 * t945 - s_a2_q3 * t947);
+    let t949 = c_a2_q3 * t943 - s_a2_q3 * t937;
+    let t950 = (t949 * t190 + t944 * t189)
+        + ((s_a2_q3 * t945 + c_a2_q3 * t947) - p.a2_q3_com_x * t934);
+    let t951 = p.a2_q2_mass * ((-2.0 * t937 * t167 + 2.0 * t923 * t168) + t941)
+        + (t948 * t185 + t950 * t186);
+    let t952 = (t943 * t167 + t937 * t166) + (t946 - p.a2_q2_com_x * t934);
+    let t953 = t950 * t185 - t948 * t186;
+    let t954 = p.a2_q2_mass * t952 + t953;
+    let t955 = c_a2_q2 * t951 + s_a2_q2 * t954;
+    let t956 = p.a2_q1_mass * t935 + t955;
+    let t957 = c_a2_q1 * t932 - s_a2_q1 * t930;
+    let t958 = -a2_q1_dot * t923 + c_a2_q1 * t931;
+    let t959 = (w_platform_x * t145 - t923 * t146) + (t957 - p.a2_q1_com_z * t958);
+    let t960 = (w_platform_x * t154 - t923 * t155) + (t957 - p.a2_q2_origin_z * t958);
+    let t961 = a2_q2_dot * t943 + (s_a2_q2 * t958 + c_a2_q2 * t929);
+    let t962 = (t943 * t168 - t923 * t166) + (t960 + p.a2_q2_com_x * t961);
+    let t963 = a2_q3_dot * t949
+        + (s_a2_q3 * (-a2_q2_dot * t937 + (c_a2_q2 * t958 - s_a2_q2 * t929)) + c_a2_q3 * t961);
+    let t964 = (t949 * t191 - t923 * t189)
+        + (((t943 * t175 - t923 * t177) + (t960 + p.a2_q3_origin_x * t961)) + p.a2_q3_com_x * t963);
+    let t965 = p.a2_q2_mass * t962 + p.a2_q3_mass * t964;
+    let t966 = p.a2_q1_mass * t959 + t965;
+    let t967 = c_a2_q1 * t956 - s_a2_q1 * t966;
+    let t968 = w_platform_x * p.a1_mount_x;
+    let t969 = t968 - p.a1_mount_z * t921;
+    let t970 = (p.a1_mount_y * t926 - (t439 + w_platform_z * t969)) + (t920 - p.a1_mount_y * t929);
+    let t971 = ((w_platform_x * t58 - w_platform_z * t54) - (t62 * t921 + t921 * t54))
+        + (p.a1_mount_x * t929 - p.a1_mount_z * t931);
+    let t972 = c_a1_q1 * t970 + s_a1_q1 * t971;
+    let t973 = -a1_q1_dot * t924 - s_a1_q1 * t931;
+    let t974 = (t74 * t924 + w_platform_x * t75) + (t972 + p.a1_q1_com_z * t973);
+    let t975 = w_platform_x * c_a1_q2;
+    let t976 = s_a1_q2 * t924 + t975;
+    let t977 = (t83 * t924 + w_platform_x * t84) + (t972 + p.a1_q2_origin_z * t973);
+    let t978 = ((t59 * t921 + w_platform_x * t969) + w_platform_y * t54)
+        + (t486 + p.a1_mount_y * t931);
+    let t979 = (2.0 * t922 * t82 - 2.0 * t924 * t84) + t978;
+    let t980 = c_a1_q2 * t977 - s_a1_q2 * t979;
+    let t981 = w_platform_x * s_a1_q2;
+    let t982 = c_a1_q2 * t924 - t981;
+    let t983 = s_a1_q3 * t982 + c_a1_q3 * t976;
+    let t984 = t980 + (-2.0 * t976 * t104 + 2.0 * t922 * t103);
+    let t985 = s_a1_q2 * t977 + c_a1_q2 * t979;
+    let t986 = (t982 * t104 + t976 * t105) + (t985 - p.a1_q3_origin_x * t973);
+    let t987 = (-2.0 * t983 * t118 + 2.0 * t922 * t119) + (c_a1_q3 * t984 - s_a1_q3 * t986);
+    let t988 = c_a1_q3 * t982 - s_a1_q3 * t976;
+    let t989 = (t988 * t118 + t983 * t117)
+        + ((s_a1_q3 * t984 + c_a1_q3 * t986) - p.a1_q3_com_x * t973);
+    let t990 = p.a1_q2_mass * ((-2.0 * t976 * t95 + 2.0 * t922 * t96) + t980)
+        + (t987 * t113 + t989 * t114);
+    let t991 = (t982 * t95 + t976 * t94) + (t985 - p.a1_q2_com_x * t973);
+    let t992 = t989 * t113 - t987 * t114;
+    let t993 = p.a1_q2_mass * t991 + t992;
+    let t994 = c_a1_q2 * t990 + s_a1_q2 * t993;
+    let t995 = p.a1_q1_mass * t974 + t994;
+    let t996 = c_a1_q1 * t971 - s_a1_q1 * t970;
+    let t997 = -a1_q1_dot * t922 + c_a1_q1 * t931;
+    let t998 = (w_platform_x * t73 - t922 * t74) + (t996 - p.a1_q1_com_z * t997);
+    let t999 = (w_platform_x * t82 - t922 * t83) + (t996 - p.a1_q2_origin_z * t997);
+    let t1000 = a1_q2_dot * t982 + (s_a1_q2 * t997 + c_a1_q2 * t929);
+    let t1001 = (t982 * t96 - t922 * t94) + (t999 + p.a1_q2_com_x * t1000);
+    let t1002 = a1_q3_dot * t988
+        + (s_a1_q3 * (-a1_q2_dot * t976 + (c_a1_q2 * t997 - s_a1_q2 * t929)) + c_a1_q3 * t1000);
+    let t1003 = (t988 * t119 - t922 * t117)
+        + (((t982 * t103 - t922 * t105) + (t999 + p.a1_q3_origin_x * t1000))
+                + p.a1_q3_com_x * t1002);
+    let t1004 = p.a1_q2_mass * t1001 + p.a1_q3_mass * t1003;
+    let t1005 = p.a1_q1_mass * t998 + t1004;
+    let t1006 = c_a1_q1 * t995 - s_a1_q1 * t1005;
+    let t1007 = (p.platform_mass * t920 + t967) + t1006;
+    let t1008 = p.a2_q1_mass * (t939 + (2.0 * t923 * t145 - 2.0 * t925 * t147))
+        + (c_a2_q2 * t954 - s_a2_q2 * t951);
+    let t1009 = p.a1_q1_mass * (t978 + (2.0 * t922 * t73 - 2.0 * t924 * t75))
+        + (c_a1_q2 * t993 - s_a1_q2 * t990);
+    let t1010 = (t557 + t1008) + t1009;
+    let t1011 = (-t662 + c_pitch * t1007) + (t661 + s_pitch * t1010);
+    let t1012 = s_a2_q1 * t956 + c_a2_q1 * t966;
+    let t1013 = s_a1_q1 * t995 + c_a1_q1 * t1005;
+    let t1014 = t1012 + t1013;
+    let t1015 = (-t659 + c_pitch * t1010) - (t658 + s_pitch * t1007);
+    let t1016 = c_roll * t1014 - s_roll * t1015;
+    let t1017 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t3)
+        - (-s_pitch * p.rear_right_point_x * t3 - c_pitch * p.rear_right_point_x * t2);
+    let t1018 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t3)
+        - (-s_pitch * p.rear_left_point_x * t3 - c_pitch * p.rear_left_point_x * t2);
+    let t1019 = (s_pitch * p.front_right_point_z * t2 - c_pitch * p.front_right_point_z * t3)
+        - (-s_pitch * p.front_right_point_x * t3 - c_pitch * p.front_right_point_x * t2);
+    let t1020 = (s_pitch * p.front_left_point_z * t2 - c_pitch * p.front_left_point_z * t3)
+        - (-s_pitch * p.front_left_point_x * t3 - c_pitch * p.front_left_point_x * t2);
+    let t1021 = -t407 - t409;
+    let t1022 = -t415 - t417;
+    let t1023 = -t423 - t425;
+    let t1024 = -t431 - t433;
+    let t1025 = (t944 * t197 - t923 * t195) - (t944 * t192 - t923 * t194);
+    let t1026 = t964 * t188 + ((t949 * t192 - t923 * t193) + p.a2_q3_inertia_zz * t963);
+    let t1027 = ((t937 * t174 - t923 * t172) - (t937 * t169 - t923 * t171))
+        + (c_a2_q3 * t1025 + s_a2_q3 * t1026);
+    let t1028 = (t962 * t165 + ((t943 * t169 - t923 * t170) + p.a2_q2_inertia_zz * t961))
+        + ((-s_a2_q3 * t1025 + c_a2_q3 * t1026) + t964 * t187);
+    let t1029 = (-t959 * t144 + (-(w_platform_x * t151 - t923 * t153) + p.a2_q1_inertia_xx * t958))
+        + ((c_a2_q2 * t1027 + s_a2_q2 * t1028) - p.a2_q2_origin_z * t965);
+    let t1030 = -t950 * t188 + (-(t949 * t195 + t944 * t196) + p.a2_q3_inertia_yy * t934);
+    let t1031 = (-t952 * t165 + (-(t943 * t172 + t937 * t173) + p.a2_q2_inertia_yy * t934))
+        + (t1030 - p.a2_q3_origin_x * t953);
+    let t1032 = (t935 * t144 + ((t925 * t150 + w_platform_x * t148) + p.a2_q1_inertia_yy * t934))
+        + (t1031 + p.a2_q2_origin_z * t955);
+    let t1033 = (t983 * t125 - t922 * t123) - (t983 * t120 - t922 * t122);
+    let t1034 = t1003 * t116 + ((t988 * t120 - t922 * t121) + p.a1_q3_inertia_zz * t1002);
+    let t1035 = ((t976 * t102 - t922 * t100) - (t976 * t97 - t922 * t99))
+        + (c_a1_q3 * t1033 + s_a1_q3 * t1034);
+    let t1036 = (t1001 * t93 + ((t982 * t97 - t922 * t98) + p.a1_q2_inertia_zz * t1000))
+        + ((-s_a1_q3 * t1033 + c_a1_q3 * t1034) + t1003 * t115);
+    let t1037 = (-t998 * t72 + (-(w_platform_x * t79 - t922 * t81) + p.a1_q1_inertia_xx * t997))
+        + ((c_a1_q2 * t1035 + s_a1_q2 * t1036) - p.a1_q2_origin_z * t1004);
+    let t1038 = -t989 * t116 + (-(t988 * t123 + t983 * t124) + p.a1_q3_inertia_yy * t973);
+    let t1039 = (-t991 * t93 + (-(t982 * t100 + t976 * t101) + p.a1_q2_inertia_yy * t973))
+        + (t1038 - p.a1_q3_origin_x * t992);
+    let t1040 = (t974 * t72 + ((t924 * t78 + w_platform_x * t76) + p.a1_q1_inertia_yy * t973))
+        + (t1039 + p.a1_q2_origin_z * t994);
+    let t1041 = (((w_platform_x * t17 + t921 * t18) - (t921 * t23 + w_platform_x * t24))
+            + ((s_a2_q1 * t1029 + c_a2_q1 * t1032) + (p.a2_mount_z * t967 - p.a2_mount_x * t1008)))
+        + ((s_a1_q1 * t1037 + c_a1_q1 * t1040) + (p.a1_mount_z * t1006 - p.a1_mount_x * t1009));
+    let t1042 = ((t151 * t925 - t923 * t152) - (t925 * t149 - t923 * t148))
+        + (c_a2_q2 * t1028 - s_a2_q2 * t1027);
+    let t1043 = ((t79 * t924 - t922 * t80) - (t924 * t77 - t922 * t76))
+        + (c_a1_q2 * t1036 - s_a1_q2 * t1035);
+    let t1044 = (((t921 * t20 - t921 * t19) + p.platform_inertia_zz * t929)
+            + (t1042 + (p.a2_mount_x * t1012 - p.a2_mount_y * t967)))
+        + (t1043 + (p.a1_mount_x * t1013 - p.a1_mount_y * t1006));
+    let t1045 = (((-t449 + w_platform_y * t24) + p.platform_inertia_xx * t931)
+            + ((c_a2_q1 * t1029 - s_a2_q1 * t1032) + (p.a2_mount_y * t1008 - p.a2_mount_z * t1012)))
+        + ((c_a1_q1 * t1037 - s_a1_q1 * t1040) + (p.a1_mount_y * t1009 - p.a1_mount_z * t1013));
+    let t1046 = -t440 + (-t494 - t495);
+    let t1047 = t450 + (t502 + p.a1_q1_com_z * t1046);
+    let t1048 = -t68 - t69;
+    let t1049 = t441 + (t502 + p.a1_q2_origin_z * t1046);
+    let t1050 = -2.0 * t1048 * t82 - 2.0 * w_a1_q1_x * t82;
+    let t1051 = c_a1_q2 * t1049 - s_a1_q2 * t1050;
+    let t1052 = s_a1_q3 * t85 + c_a1_q3 * t87;
+    let t1053 = t1051 + (-2.0 * t104 * t87 - 2.0 * t1048 * t103);
+    let t1054 = s_a1_q2 * t1049 + c_a1_q2 * t1050;
+    let t1055 = (t104 * t85 + t105 * t87) + (t1054 - p.a1_q3_origin_x * t1046);
+    let t1056 = (-2.0 * t1052 * t118 - 2.0 * t1048 * t119) + (c_a1_q3 * t1053 - s_a1_q3 * t1055);
+    let t1057 = c_a1_q3 * t85 - s_a1_q3 * t87;
+    let t1058 = (t1057 * t118 + t1052 * t117)
+        + ((s_a1_q3 * t1053 + c_a1_q3 * t1055) - p.a1_q3_com_x * t1046);
+    let t1059 = p.a1_q2_mass * ((-2.0 * t95 * t87 - 2.0 * t1048 * t96) + t1051)
+        + (t1056 * t113 + t1058 * t114);
+    let t1060 = (t95 * t85 + t94 * t87) + (t1054 - p.a1_q2_com_x * t1046);
+    let t1061 = t1058 * t113 - t1056 * t114;
+    let t1062 = p.a1_q2_mass * t1060 + t1061;
+    let t1063 = c_a1_q2 * t1059 + s_a1_q2 * t1062;
+    let t1064 = p.a1_q1_mass * t1047 + t1063;
+    let t1065 = -t499 - t500;
+    let t1066 = t496 + a1_q1_dot * t1048;
+    let t1067 = t1048 * t74 + (t1065 - p.a1_q1_com_z * t1066);
+    let t1068 = t1048 * t83 + (t1065 - p.a1_q2_origin_z * t1066);
+    let t1069 = a1_q2_dot * t85 + s_a1_q2 * t1066;
+    let t1070 = (t96 * t85 + t1048 * t94) + (t1068 + p.a1_q2_com_x * t1069);
+    let t1071 = a1_q3_dot * t1057
+        + (s_a1_q3 * (-a1_q2_dot * t87 + c_a1_q2 * t1066) + c_a1_q3 * t1069);
+    let t1072 = (t1057 * t119 + t1048 * t117)
+        + (((t103 * t85 + t1048 * t105) + (t1068 + p.a1_q3_origin_x * t1069))
+                + p.a1_q3_com_x * t1071);
+    let t1073 = p.a1_q2_mass * t1070 + p.a1_q3_mass * t1072;
+    let t1074 = p.a1_q1_mass * t1067 + t1073;
+    let t1075 = (-t645 + c_a1_q1 * t1064) - (t646 + s_a1_q1 * t1074);
+    let t1076 = p.a1_q1_mass * (-2.0 * t1048 * t73 - 2.0 * w_a1_q1_x * t73)
+        + (c_a1_q2 * t1062 - s_a1_q2 * t1059);
+    let t1077 = c_pitch * t1075 + s_pitch * t1076;
+    let t1078 = (t642 + s_a1_q1 * t1064) + (-t643 + c_a1_q1 * t1074);
+    let t1079 = c_pitch * t1076 - s_pitch * t1075;
+    let t1080 = c_roll * t1078 - s_roll * t1079;
+    let t1081 = (t1052 * t125 + t1048 * t123) - (t1052 * t120 + t1048 * t122);
+    let t1082 = t1072 * t116 + ((t1057 * t120 + t1048 * t121) + p.a1_q3_inertia_zz * t1071);
+    let t1083 = ((t87 * t102 + t1048 * t100) - (t97 * t87 + t1048 * t99))
+        + (c_a1_q3 * t1081 + s_a1_q3 * t1082);
+    let t1084 = (t1070 * t93 + ((t97 * t85 + t1048 * t98) + p.a1_q2_inertia_zz * t1069))
+        + ((-s_a1_q3 * t1081 + c_a1_q3 * t1082) + t1072 * t115);
+    let t1085 = (-t1067 * t72 + (-t1048 * t81 + p.a1_q1_inertia_xx * t1066))
+        + ((c_a1_q2 * t1083 + s_a1_q2 * t1084) - p.a1_q2_origin_z * t1073);
+    let t1086 = -t1058 * t116 + (-(t1057 * t123 + t1052 * t124) + p.a1_q3_inertia_yy * t1046);
+    let t1087 = (-t1060 * t93 + (-(t100 * t85 + t87 * t101) + p.a1_q2_inertia_yy * t1046))
+        + (t1086 - p.a1_q3_origin_x * t1061);
+    let t1088 = (t1047 * t72 + (w_a1_q1_z * t77 + p.a1_q1_inertia_yy * t1046))
+        + (t1087 + p.a1_q2_origin_z * t1063);
+    let t1089 = ((t648 + s_a1_q1 * t1085) + (-t649 + c_a1_q1 * t1088))
+        + (p.a1_mount_z * t1075 - p.a1_mount_x * t1076);
+    let t1090 = ((w_a1_q1_y * t79 + t1048 * t80) - (w_a1_q1_y * t77 + t1048 * t76))
+        + (c_a1_q2 * t1084 - s_a1_q2 * t1083);
+    let t1091 = t1090 + (p.a1_mount_x * t1078 - p.a1_mount_y * t1075);
+    let t1092 = ((-t650 + c_a1_q1 * t1085) - (t651 + s_a1_q1 * t1088))
+        + (p.a1_mount_y * t1076 - p.a1_mount_z * t1078);
+    let t1093 = -t513 - t514;
+    let t1094 = -t89 - t90;
+    let t1095 = t108 + s_a1_q3 * t1094;
+    let t1096 = -2.0 * t443 + t1093;
+    let t1097 = t512 + (t1094 * t104 + w_a1_q2_x * t105);
+    let t1098 = -2.0 * t1095 * t118 + (c_a1_q3 * t1096 - s_a1_q3 * t1097);
+    let t1099 = -t109 + c_a1_q3 * t1094;
+    let t1100 = (t1099 * t118 + t1095 * t117) + (s_a1_q3 * t1096 + c_a1_q3 * t1097);
+    let t1101 = p.a1_q2_mass * (-2.0 * t451 + t1093) + (t1098 * t113 + t1100 * t114);
+    let t1102 = t512 + (t1094 * t95 + w_a1_q2_x * t94);
+    let t1103 = t1100 * t113 - t1098 * t114;
+    let t1104 = p.a1_q2_mass * t1102 + t1103;
+    let t1105 = (-t631 + c_a1_q2 * t1101) + (t630 + s_a1_q2 * t1104);
+    let t1106 = t507 + a1_q2_dot * t1094;
+    let t1107 = t1094 * t96 + p.a1_q2_com_x * t1106;
+    let t1108 = a1_q3_dot * t1099 + (s_a1_q3 * (-t442 + (-t508 - t509)) + c_a1_q3 * t1106);
+    let t1109 = t1099 * t119 + ((t1094 * t103 + p.a1_q3_origin_x * t1106) + p.a1_q3_com_x * t1108);
+    let t1110 = p.a1_q2_mass * t1107 + p.a1_q3_mass * t1109;
+    let t1111 = c_a1_q1 * t1105 - s_a1_q1 * t1110;
+    let t1112 = (-t628 + c_a1_q2 * t1104) - (t627 + s_a1_q2 * t1101);
+    let t1113 = c_pitch * t1111 + s_pitch * t1112;
+    let t1114 = s_a1_q1 * t1105 + c_a1_q1 * t1110;
+    let t1115 = c_pitch * t1112 - s_pitch * t1111;
+    let t1116 = c_roll * t1114 - s_roll * t1115;
+    let t1117 = t1095 * t125 - t1095 * t120;
+    let t1118 = t1109 * t116 + (t1099 * t120 + p.a1_q3_inertia_zz * t1108);
+    let t1119 = (-t452 + w_a1_q2_y * t101) + (c_a1_q3 * t1117 + s_a1_q3 * t1118);
+    let t1120 = (t1107 * t93 + (t1094 * t97 + p.a1_q2_inertia_zz * t1106))
+        + ((-s_a1_q3 * t1117 + c_a1_q3 * t1118) + t1109 * t115);
+    let t1121 = ((-t635 + c_a1_q2 * t1119) + (t634 + s_a1_q2 * t1120)) - p.a1_q2_origin_z * t1110;
+    let t1122 = -t1100 * t116 - (t1099 * t123 + t1095 * t124);
+    let t1123 = (-t1102 * t93 - (t1094 * t100 + w_a1_q2_x * t101))
+        + (t1122 - p.a1_q3_origin_x * t1103);
+    let t1124 = t1123 + p.a1_q2_origin_z * t1105;
+    let t1125 = (s_a1_q1 * t1121 + c_a1_q1 * t1124) + (p.a1_mount_z * t1111 - p.a1_mount_x * t1112);
+    let t1126 = (-t633 + c_a1_q2 * t1120) - (t632 + s_a1_q2 * t1119);
+    let t1127 = t1126 + (p.a1_mount_x * t1114 - p.a1_mount_y * t1111);
+    let t1128 = (c_a1_q1 * t1121 - s_a1_q1 * t1124) + (p.a1_mount_y * t1112 - p.a1_mount_z * t1114);
+    let t1129 = -2.0 * t453 + (-t521 - t522);
+    let t1130 = -t109 - t110;
+    let t1131 = t520 + (t1130 * t118 + w_a1_q3_x * t117);
+    let t1132 = (-t617 + t1129 * t113) + (t616 + t1131 * t114);
+    let t1133 = (-t615 + t1131 * t113) - (t614 + t1129 * t114);
+    let t1134 = c_a1_q2 * t1132 + s_a1_q2 * t1133;
+    let t1135 = (c_a1_q3 * t510 - s_a1_q3 * t511) + a1_q3_dot * t1130;
+    let t1136 = t1130 * t119 + p.a1_q3_com_x * t1135;
+    let t1137 = p.a1_q3_mass * t1136;
+    let t1138 = c_a1_q1 * t1134 - s_a1_q1 * t1137;
+    let t1139 = c_a1_q2 * t1133 - s_a1_q2 * t1132;
+    let t1140 = c_pitch * t1138 + s_pitch * t1139;
+    let t1141 = s_a1_q1 * t1134 + c_a1_q1 * t1137;
+    let t1142 = c_pitch * t1139 - s_pitch * t1138;
+    let t1143 = c_roll * t1141 - s_roll * t1142;
+    let t1144 = -t455 + w_a1_q3_y * t124;
+    let t1145 = t1136 * t116 + (t1130 * t120 + p.a1_q3_inertia_zz * t1135);
+    let t1146 = (-t465 + c_a1_q3 * t1144) + (t620 + s_a1_q3 * t1145);
+    let t1147 = (-(t464 + s_a1_q3 * t1144) + (-t619 + c_a1_q3 * t1145)) + t1136 * t115;
+    let t1148 = (c_a1_q2 * t1146 + s_a1_q2 * t1147) - p.a1_q2_origin_z * t1137;
+    let t1149 = -t1131 * t116 - (t1130 * t123 + w_a1_q3_x * t124);
+    let t1150 = t1149 - p.a1_q3_origin_x * t1133;
+    let t1151 = t1150 + p.a1_q2_origin_z * t1134;
+    let t1152 = (s_a1_q1 * t1148 + c_a1_q1 * t1151) + (p.a1_mount_z * t1138 - p.a1_mount_x * t1139);
+    let t1153 = c_a1_q2 * t1147 - s_a1_q2 * t1146;
+    let t1154 = t1153 + (p.a1_mount_x * t1141 - p.a1_mount_y * t1138);
+    let t1155 = (c_a1_q1 * t1148 - s_a1_q1 * t1151) + (p.a1_mount_y * t1139 - p.a1_mount_z * t1141);
+    let t1156 = -t445 + (-t527 - t528);
+    let t1157 = t456 + (t535 + p.a2_q1_com_z * t1156);
+    let t1158 = -t140 - t141;
+    let t1159 = t446 + (t535 + p.a2_q2_origin_z * t1156);
+    let t1160 = -2.0 * t1158 * t154 - 2.0 * w_a2_q1_x * t154;
+    let t1161 = c_a2_q2 * t1159 - s_a2_q2 * t1160;
+    let t1162 = s_a2_q3 * t157 + c_a2_q3 * t159;
+    let t1163 = t1161 + (-2.0 * t176 * t159 - 2.0 * t1158 * t175);
+    let t1164 = s_a2_q2 * t1159 + c_a2_q2 * t1160;
+    let t1165 = (t176 * t157 + t177 * t159) + (t1164 - p.a2_q3_origin_x * t1156);
+    let t1166 = (-2.0 * t1162 * t190 - 2.0 * t1158 * t191) + (c_a2_q3 * t1163 - s_a2_q3 * t1165);
+    let t1167 = c_a2_q3 * t157 - s_a2_q3 * t159;
+    let t1168 = (t1167 * t190 + t1162 * t189)
+        + ((s_a2_q3 * t1163 + c_a2_q3 * t1165) - p.a2_q3_com_x * t1156);
+    let t1169 = p.a2_q2_mass * ((-2.0 * t167 * t159 - 2.0 * t1158 * t168) + t1161)
+        + (t1166 * t185 + t1168 * t186);
+    let t1170 = (t167 * t157 + t166 * t159) + (t1164 - p.a2_q2_com_x * t1156);
+    let t1171 = t1168 * t185 - t1166 * t186;
+    let t1172 = p.a2_q2_mass * t1170 + t1171;
+    let t1173 = c_a2_q2 * t1169 + s_a2_q2 * t1172;
+    let t1174 = p.a2_q1_mass * t1157 + t1173;
+    let t1175 = -t532 - t533;
+    let t1176 = t529 + a2_q1_dot * t1158;
+    let t1177 = t1158 * t146 + (t1175 - p.a2_q1_com_z * t1176);
+    let t1178 = t1158 * t155 + (t1175 - p.a2_q2_origin_z * t1176);
+    let t1179 = a2_q2_dot * t157 + s_a2_q2 * t1176;
+    let t1180 = (t168 * t157 + t1158 * t166) + (t1178 + p.a2_q2_com_x * t1179);
+    let t1181 = a2_q3_dot * t1167
+        + (s_a2_q3 * (-a2_q2_dot * t159 + c_a2_q2 * t1176) + c_a2_q3 * t1179);
+    let t1182 = (t1167 * t191 + t1158 * t189)
+        + (((t175 * t157 + t1158 * t177) + (t1178 + p.a2_q3_origin_x * t1179))
+                + p.a2_q3_com_x * t1181);
+    let t1183 = p.a2_q2_mass * t1180 + p.a2_q3_mass * t1182;
+    let t1184 = p.a2_q1_mass * t1177 + t1183;
+    let t1185 = (-t607 + c_a2_q1 * t1174) - (t608 + s_a2_q1 * t1184);
+    let t1186 = p.a2_q1_mass * (-2.0 * t1158 * t145 - 2.0 * w_a2_q1_x * t145)
+        + (c_a2_q2 * t1172 - s_a2_q2 * t1169);
+    let t1187 = c_pitch * t1185 + s_pitch * t1186;
+    let t1188 = (t604 + s_a2_q1 * t1174) + (-t605 + c_a2_q1 * t1184);
+    let t1189 = c_pitch * t1186 - s_pitch * t1185;
+    let t1190 = c_roll * t1188 - s_roll * t1189;
+    let t1191 = (t1162 * t197 + t1158 * t195) - (t1162 * t192 + t1158 * t194);
+    let t1192 = t1182 * t188 + ((t1167 * t192 + t1158 * t193) + p.a2_q3_inertia_zz * t1181);
+    let t1193 = ((t159 * t174 + t1158 * t172) - (t169 * t159 + t1158 * t171))
+        + (c_a2_q3 * t1191 + s_a2_q3 * t1192);
+    let t1194 = (t1180 * t165 + ((t169 * t157 + t1158 * t170) + p.a2_q2_inertia_zz * t1179))
+        + ((-s_a2_q3 * t1191 + c_a2_q3 * t1192) + t1182 * t187);
+    let t1195 = (-t1177 * t144 + (-t1158 * t153 + p.a2_q1_inertia_xx * t1176))
+        + ((c_a2_q2 * t1193 + s_a2_q2 * t1194) - p.a2_q2_origin_z * t1183);
+    let t1196 = -t1168 * t188 + (-(t1167 * t195 + t1162 * t196) + p.a2_q3_inertia_yy * t1156);
+    let t1197 = (-t1170 * t165 + (-(t172 * t157 + t159 * t173) + p.a2_q2_inertia_yy * t1156))
+        + (t1196 - p.a2_q3_origin_x * t1171);
+    let t1198 = (t1157 * t144 + (w_a2_q1_z * t149 + p.a2_q1_inertia_yy * t1156))
+        + (t1197 + p.a2_q2_origin_z * t1173);
+    let t1199 = ((t610 + s_a2_q1 * t1195) + (-t611 + c_a2_q1 * t1198))
+        + (p.a2_mount_z * t1185 - p.a2_mount_x * t1186);
+    let t1200 = ((w_a2_q1_y * t151 + t1158 * t152) - (w_a2_q1_y * t149 + t1158 * t148))
+        + (c_a2_q2 * t1194 - s_a2_q2 * t1193);
+    let t1201 = t1200 + (p.a2_mount_x * t1188 - p.a2_mount_y * t1185);
+    let t1202 = ((-t612 + c_a2_q1 * t1195) - (t613 + s_a2_q1 * t1198))
+        + (p.a2_mount_y * t1186 - p.a2_mount_z * t1188);
+    let t1203 = -t546 - t547;
+    let t1204 = -t161 - t162;
+    let t1205 = t180 + s_a2_q3 * t1204;
+    let t1206 = -2.0 * t448 + t1203;
+    let t1207 = t545 + (t1204 * t176 + w_a2_q2_x * t177);
+    let t1208 = -2.0 * t1205 * t190 + (c_a2_q3 * t1206 - s_a2_q3 * t1207);
+    let t1209 = -t181 + c_a2_q3 * t1204;
+    let t1210 = (t1209 * t190 + t1205 * t189) + (s_a2_q3 * t1206 + c_a2_q3 * t1207);
+    let t1211 = p.a2_q2_mass * (-2.0 * t457 + t1203) + (t1208 * t185 + t1210 * t186);
+    let t1212 = t545 + (t1204 * t167 + w_a2_q2_x * t166);
+    let t1213 = t1210 * t185 - t1208 * t186;
+    let t1214 = p.a2_q2_mass * t1212 + t1213;
+    let t1215 = (-t593 + c_a2_q2 * t1211) + (t592 + s_a2_q2 * t1214);
+    let t1216 = t540 + a2_q2_dot * t1204;
+    let t1217 = t1204 * t168 + p.a2_q2_com_x * t1216;
+    let t1218 = a2_q3_dot * t1209 + (s_a2_q3 * (-t447 + (-t541 - t542)) + c_a2_q3 * t1216);
+    let t1219 = t1209 * t191 + ((t1204 * t175 + p.a2_q3_origin_x * t1216) + p.a2_q3_com_x * t1218);
+    let t1220 = p.a2_q2_mass * t1217 + p.a2_q3_mass * t1219;
+    let t1221 = c_a2_q1 * t1215 - s_a2_q1 * t1220;
+    let t1222 = (-t590 + c_a2_q2 * t1214) - (t589 + s_a2_q2 * t1211);
+    let t1223 = c_pitch * t1221 + s_pitch * t1222;
+    let t1224 = s_a2_q1 * t1215 + c_a2_q1 * t1220;
+    let t1225 = c_pitch * t1222 - s_pitch * t1221;
+    let t1226 = c_roll * t1224 - s_roll * t1225;
+    let t1227 = t1205 * t197 - t1205 * t192;
+    let t1228 = t1219 * t188 + (t1209 * t192 + p.a2_q3_inertia_zz * t1218);
+    let t1229 = (-t458 + w_a2_q2_y * t173) + (c_a2_q3 * t1227 + s_a2_q3 * t1228);
+    let t1230 = (t1217 * t165 + (t1204 * t169 + p.a2_q2_inertia_zz * t1216))
+        + ((-s_a2_q3 * t1227 + c_a2_q3 * t1228) + t1219 * t187);
+    let t1231 = ((-t597 + c_a2_q2 * t1229) + (t596 + s_a2_q2 * t1230)) - p.a2_q2_origin_z * t1220;
+    let t1232 = -t1210 * t188 - (t1209 * t195 + t1205 * t196);
+    let t1233 = (-t1212 * t165 - (t1204 * t172 + w_a2_q2_x * t173))
+        + (t1232 - p.a2_q3_origin_x * t1213);
+    let t1234 = t1233 + p.a2_q2_origin_z * t1215;
+    let t1235 = (s_a2_q1 * t1231 + c_a2_q1 * t1234) + (p.a2_mount_z * t1221 - p.a2_mount_x * t1222);
+    let t1236 = (-t595 + c_a2_q2 * t1230) - (t594 + s_a2_q2 * t1229);
+    let t1237 = t1236 + (p.a2_mount_x * t1224 - p.a2_mount_y * t1221);
+    let t1238 = (c_a2_q1 * t1231 - s_a2_q1 * t1234) + (p.a2_mount_y * t1222 - p.a2_mount_z * t1224);
+    let t1239 = -2.0 * t459 + (-t554 - t555);
+    let t1240 = -t181 - t182;
+    let t1241 = t553 + (t1240 * t190 + w_a2_q3_x * t189);
+    let t1242 = (-t579 + t1239 * t185) + (t578 + t1241 * t186);
+    let t1243 = (-t577 + t1241 * t185) - (t576 + t1239 * t186);
+    let t1244 = c_a2_q2 * t1242 + s_a2_q2 * t1243;
+    let t1245 = (c_a2_q3 * t543 - s_a2_q3 * t544) + a2_q3_dot * t1240;
+    let t1246 = t1240 * t191 + p.a2_q3_com_x * t1245;
+    let t1247 = p.a2_q3_mass * t1246;
+    let t1248 = c_a2_q1 * t1244 - s_a2_q1 * t1247;
+    let t1249 = c_a2_q2 * t1243 - s_a2_q2 * t1242;
+    let t1250 = c_pitch * t1248 + s_pitch * t1249;
+    let t1251 = s_a2_q1 * t1244 + c_a2_q1 * t1247;
+    let t1252 = c_pitch * t1249 - s_pitch * t1248;
+    let t1253 = c_roll * t1251 - s_roll * t1252;
+    let t1254 = -t461 + w_a2_q3_y * t196;
+    let t1255 = t1246 * t188 + (t1240 * t192 + p.a2_q3_inertia_zz * t1245);
+    let t1256 = (-t463 + c_a2_q3 * t1254) + (t582 + s_a2_q3 * t1255);
+    let t1257 = (-(t462 + s_a2_q3 * t1254) + (-t581 + c_a2_q3 * t1255)) + t1246 * t187;
+    let t1258 = (c_a2_q2 * t1256 + s_a2_q2 * t1257) - p.a2_q2_origin_z * t1247;
+    let t1259 = -t1241 * t188 - (t1240 * t195 + w_a2_q3_x * t196);
+    let t1260 = t1259 - p.a2_q3_origin_x * t1243;
+    let t1261 = t1260 + p.a2_q2_origin_z * t1244;
+    let t1262 = (s_a2_q1 * t1258 + c_a2_q1 * t1261) + (p.a2_mount_z * t1248 - p.a2_mount_x * t1249);
+    let t1263 = c_a2_q2 * t1257 - s_a2_q2 * t1256;
+    let t1264 = t1263 + (p.a2_mount_x * t1251 - p.a2_mount_y * t1248);
+    let t1265 = (c_a2_q1 * t1258 - s_a2_q1 * t1261) + (p.a2_mount_y * t1249 - p.a2_mount_z * t1251);
+    let t1266 = -pitch_dot * t8 - c_pitch * t2;
+    let t1267 = ((s_roll * t134 + w_platform_y * t210) - (t131 * t4 + w_platform_z * t212))
+        + (p.a2_mount_z * t1 - p.a2_mount_y * t1266);
+    let t1268 = s_pitch * t2 - pitch_dot * t4;
+    let t1269 = ((t130 * t4 + w_platform_z * t211) - (w_platform_x * t210 - t134 * t8))
+        + (p.a2_mount_x * t1266 - p.a2_mount_z * t1268);
+    let t1270 = c_a2_q1 * t1267 + s_a2_q1 * t1269;
+    let t1271 = -a2_q1_dot * t142 + (c_a2_q1 * t1 - s_a2_q1 * t1268);
+    let t1272 = (t142 * t146 + t4 * t147) + (t1270 + p.a2_q1_com_z * t1271);
+    let t1273 = (t142 * t155 + t4 * t156) + (t1270 + p.a2_q2_origin_z * t1271);
+    let t1274 = ((w_platform_x * t212 - t131 * t8) - (s_roll * t130 + w_platform_y * t211))
+        + (p.a2_mount_y * t1268 - p.a2_mount_x * t1);
+    let t1275 = (-2.0 * t143 * t154 - 2.0 * t142 * t156) + t1274;
+    let t1276 = c_a2_q2 * t1273 - s_a2_q2 * t1275;
+    let t1277 = t1276 + (-2.0 * t164 * t176 - 2.0 * t143 * t175);
+    let t1278 = s_a2_q2 * t1273 + c_a2_q2 * t1275;
+    let t1279 = (t163 * t176 + t164 * t177) + (t1278 - p.a2_q3_origin_x * t1271);
+    let t1280 = (-2.0 * t184 * t190 - 2.0 * t143 * t191) + (c_a2_q3 * t1277 - s_a2_q3 * t1279);
+    let t1281 = (t183 * t190 + t184 * t189)
+        + ((s_a2_q3 * t1277 + c_a2_q3 * t1279) - p.a2_q3_com_x * t1271);
+    let t1282 = p.a2_q2_mass * ((-2.0 * t164 * t167 - 2.0 * t143 * t168) + t1276)
+        + (t1280 * t185 + t1281 * t186);
+    let t1283 = (t163 * t167 + t164 * t166) + (t1278 - p.a2_q2_com_x * t1271);
+    let t1284 = t1281 * t185 - t1280 * t186;
+    let t1285 = p.a2_q2_mass * t1283 + t1284;
+    let t1286 = c_a2_q2 * t1282 + s_a2_q2 * t1285;
+    let t1287 = p.a2_q1_mass * t1272 + t1286;
+    let t1288 = c_a2_q1 * t1269 - s_a2_q1 * t1267;
+    let t1289 = a2_q1_dot * t143 + (c_a2_q1 * t1268 + s_a2_q1 * t1);
+    let t1290 = (t143 * t146 + t4 * t145) + (t1288 - p.a2_q1_com_z * t1289);
+    let t1291 = (t143 * t155 + t4 * t154) + (t1288 - p.a2_q2_origin_z * t1289);
+    let t1292 = a2_q2_dot * t163 + (s_a2_q2 * t1289 + c_a2_q2 * t1266);
+    let t1293 = (t163 * t168 + t143 * t166) + (t1291 + p.a2_q2_com_x * t1292);
+    let t1294 = a2_q3_dot * t183
+        + (s_a2_q3 * (-a2_q2_dot * t164 + (c_a2_q2 * t1289 - s_a2_q2 * t1266)) + c_a2_q3 * t1292);
+    let t1295 = (t183 * t191 + t143 * t189)
+        + (((t163 * t175 + t143 * t177) + (t1291 + p.a2_q3_origin_x * t1292))
+                + p.a2_q3_com_x * t1294);
+    let t1296 = p.a2_q2_mass * t1293 + p.a2_q3_mass * t1295;
+    let t1297 = p.a2_q1_mass * t1290 + t1296;
+    let t1298 = c_a2_q1 * t1287 - s_a2_q1 * t1297;
+    let t1299 = ((s_roll * t62 + w_platform_y * t213) - (t59 * t4 + w_platform_z * t215))
+        + (p.a1_mount_z * t1 - p.a1_mount_y * t1266);
+    let t1300 = ((t58 * t4 + w_platform_z * t214) - (w_platform_x * t213 - t62 * t8))
+        + (p.a1_mount_x * t1266 - p.a1_mount_z * t1268);
+    let t1301 = c_a1_q1 * t1299 + s_a1_q1 * t1300;
+    let t1302 = -a1_q1_dot * t70 + (c_a1_q1 * t1 - s_a1_q1 * t1268);
+    let t1303 = (t70 * t74 + t4 * t75) + (t1301 + p.a1_q1_com_z * t1302);
+    let t1304 = (t70 * t83 + t4 * t84) + (t1301 + p.a1_q2_origin_z * t1302);
+    let t1305 = ((w_platform_x * t215 - t59 * t8) - (s_roll * t58 + w_platform_y * t214))
+        + (p.a1_mount_y * t1268 - p.a1_mount_x * t1);
+    let t1306 = (-2.0 * t71 * t82 - 2.0 * t70 * t84) + t1305;
+    let t1307 = c_a1_q2 * t1304 - s_a1_q2 * t1306;
+    let t1308 = t1307 + (-2.0 * t92 * t104 - 2.0 * t71 * t103);
+    let t1309 = s_a1_q2 * t1304 + c_a1_q2 * t1306;
+    let t1310 = (t91 * t104 + t92 * t105) + (t1309 - p.a1_q3_origin_x * t1302);
+    let t1311 = (-2.0 * t112 * t118 - 2.0 * t71 * t119) + (c_a1_q3 * t1308 - s_a1_q3 * t1310);
+    let t1312 = (t111 * t118 + t112 * t117)
+        + ((s_a1_q3 * t1308 + c_a1_q3 * t1310) - p.a1_q3_com_x * t1302);
+    let t1313 = p.a1_q2_mass * ((-2.0 * t92 * t95 - 2.0 * t71 * t96) + t1307)
+        + (t1311 * t113 + t1312 * t114);
+    let t1314 = (t91 * t95 + t92 * t94) + (t1309 - p.a1_q2_com_x * t1302);
+    let t1315 = t1312 * t113 - t1311 * t114;
+    let t1316 = p.a1_q2_mass * t1314 + t1315;
+    let t1317 = c_a1_q2 * t1313 + s_a1_q2 * t1316;
+    let t1318 = p.a1_q1_mass * t1303 + t1317;
+    let t1319 = c_a1_q1 * t1300 - s_a1_q1 * t1299;
+    let t1320 = a1_q1_dot * t71 + (c_a1_q1 * t1268 + s_a1_q1 * t1);
+    let t1321 = (t71 * t74 + t4 * t73) + (t1319 - p.a1_q1_com_z * t1320);
+    let t1322 = (t71 * t83 + t4 * t82) + (t1319 - p.a1_q2_origin_z * t1320);
+    let t1323 = a1_q2_dot * t91 + (s_a1_q2 * t1320 + c_a1_q2 * t1266);
+    let t1324 = (t91 * t96 + t71 * t94) + (t1322 + p.a1_q2_com_x * t1323);
+    let t1325 = a1_q3_dot * t111
+        + (s_a1_q3 * (-a1_q2_dot * t92 + (c_a1_q2 * t1320 - s_a1_q2 * t1266)) + c_a1_q3 * t1323);
+    let t1326 = (t111 * t119 + t71 * t117)
+        + (((t91 * t103 + t71 * t105) + (t1322 + p.a1_q3_origin_x * t1323)) + p.a1_q3_com_x * t1325);
+    let t1327 = p.a1_q2_mass * t1324 + p.a1_q3_mass * t1326;
+    let t1328 = p.a1_q1_mass * t1321 + t1327;
+    let t1329 = c_a1_q1 * t1318 - s_a1_q1 * t1328;
+    let t1330 = t1298 + t1329;
+    let t1331 = p.a2_q1_mass * (t1274 + (-2.0 * t143 * t145 - 2.0 * t142 * t147))
+        + (c_a2_q2 * t1285 - s_a2_q2 * t1282);
+    let t1332 = p.a1_q1_mass * (t1305 + (-2.0 * t71 * t73 - 2.0 * t70 * t75))
+        + (c_a1_q2 * t1316 - s_a1_q2 * t1313);
+    let t1333 = t1331 + t1332;
+    let t1334 = c_pitch * t1330 + s_pitch * t1333;
+    let t1335 = s_a2_q1 * t1287 + c_a2_q1 * t1297;
+    let t1336 = s_a1_q1 * t1318 + c_a1_q1 * t1328;
+    let t1337 = t1335 + t1336;
+    let t1338 = c_pitch * t1333 - s_pitch * t1330;
+    let t1339 = c_roll * t1337 - s_roll * t1338;
+    let t1340 = (t184 * t197 + t143 * t195) - (t184 * t192 + t143 * t194);
+    let t1341 = t1295 * t188 + ((t183 * t192 + t143 * t193) + p.a2_q3_inertia_zz * t1294);
+    let t1342 = ((t164 * t174 + t143 * t172) - (t164 * t169 + t143 * t171))
+        + (c_a2_q3 * t1340 + s_a2_q3 * t1341);
+    let t1343 = (t1293 * t165 + ((t163 * t169 + t143 * t170) + p.a2_q2_inertia_zz * t1292))
+        + ((-s_a2_q3 * t1340 + c_a2_q3 * t1341) + t1295 * t187);
+    let t1344 = (-t1290 * t144 + (-(t143 * t153 + t4 * t151) + p.a2_q1_inertia_xx * t1289))
+        + ((c_a2_q2 * t1342 + s_a2_q2 * t1343) - p.a2_q2_origin_z * t1296);
+    let t1345 = -t1281 * t188 + (-(t183 * t195 + t184 * t196) + p.a2_q3_inertia_yy * t1271);
+    let t1346 = (-t1283 * t165 + (-(t163 * t172 + t164 * t173) + p.a2_q2_inertia_yy * t1271))
+        + (t1345 - p.a2_q3_origin_x * t1284);
+    let t1347 = (t1272 * t144 + ((t142 * t150 + t4 * t148) + p.a2_q1_inertia_yy * t1271))
+        + (t1346 + p.a2_q2_origin_z * t1286);
+    let t1348 = (t112 * t125 + t71 * t123) - (t112 * t120 + t71 * t122);
+    let t1349 = t1326 * t116 + ((t111 * t120 + t71 * t121) + p.a1_q3_inertia_zz * t1325);
+    let t1350 = ((t92 * t102 + t71 * t100) - (t92 * t97 + t71 * t99))
+        + (c_a1_q3 * t1348 + s_a1_q3 * t1349);
+    let t1351 = (t1324 * t93 + ((t91 * t97 + t71 * t98) + p.a1_q2_inertia_zz * t1323))
+        + ((-s_a1_q3 * t1348 + c_a1_q3 * t1349) + t1326 * t115);
+    let t1352 = (-t1321 * t72 + (-(t71 * t81 + t4 * t79) + p.a1_q1_inertia_xx * t1320))
+        + ((c_a1_q2 * t1350 + s_a1_q2 * t1351) - p.a1_q2_origin_z * t1327);
+    let t1353 = -t1312 * t116 + (-(t111 * t123 + t112 * t124) + p.a1_q3_inertia_yy * t1302);
+    let t1354 = (-t1314 * t93 + (-(t91 * t100 + t92 * t101) + p.a1_q2_inertia_yy * t1302))
+        + (t1353 - p.a1_q3_origin_x * t1315);
+    let t1355 = (t1303 * t72 + ((t70 * t78 + t4 * t76) + p.a1_q1_inertia_yy * t1302))
+        + (t1354 + p.a1_q2_origin_z * t1317);
+    let t1356 = ((((t4 * t17 - t8 * t18) - (t4 * t24 - t8 * t23)) + p.platform_inertia_yy * t1)
+            + ((s_a2_q1 * t1344 + c_a2_q1 * t1347) + (p.a2_mount_z * t1298 - p.a2_mount_x * t1331)))
+        + ((s_a1_q1 * t1352 + c_a1_q1 * t1355) + (p.a1_mount_z * t1329 - p.a1_mount_x * t1332));
+    let t1357 = ((t142 * t151 + t143 * t152) - (t142 * t149 + t143 * t148))
+        + (c_a2_q2 * t1343 - s_a2_q2 * t1342);
+    let t1358 = ((t70 * t79 + t71 * t80) - (t70 * t77 + t71 * t76))
+        + (c_a1_q2 * t1351 - s_a1_q2 * t1350);
+    let t1359 = ((((s_roll * t21 - t8 * t20) - (s_roll * t17 - t8 * t19))
+                + p.platform_inertia_zz * t1266)
+            + (t1357 + (p.a2_mount_x * t1335 - p.a2_mount_y * t1298)))
+        + (t1358 + (p.a1_mount_x * t1336 - p.a1_mount_y * t1329));
+    let t1360 = ((((t4 * t25 + s_roll * t23) - (t4 * t20 + s_roll * t22))
+                + p.platform_inertia_xx * t1268)
+            + ((c_a2_q1 * t1344 - s_a2_q1 * t1347) + (p.a2_mount_y * t1331 - p.a2_mount_z * t1335)))
+        + ((c_a1_q1 * t1352 - s_a1_q1 * t1355) + (p.a1_mount_y * t1332 - p.a1_mount_z * t1336));
+    let t1361 = t7 - t760;
+    let t1362 = (p.a2_mount_y * t16 - (s_pitch * t131 + w_platform_z * t216))
+        + (t767 - p.a2_mount_y * t1361);
+    let t1363 = t757 - t11;
+    let t1364 = ((s_pitch * t130 - p.a2_mount_y * t14) - (c_pitch * t134 + c_pitch * t126))
+        + (p.a2_mount_x * t1361 - p.a2_mount_z * t1363);
+    let t1365 = c_a2_q1 * t1362 + s_a2_q1 * t1364;
+    let t1366 = -a2_q1_dot * t135 + (t775 - s_a2_q1 * t1363);
+    let t1367 = (t135 * t146 + s_pitch * t147) + (t1365 + p.a2_q1_com_z * t1366);
+    let t1368 = (t135 * t155 + s_pitch * t156) + (t1365 + p.a2_q2_origin_z * t1366);
+    let t1369 = ((c_pitch * t131 + w_platform_x * t216) + p.a2_mount_y * t15)
+        + (-t761 + p.a2_mount_y * t1363);
+    let t1370 = (2.0 * t137 * t154 - 2.0 * t135 * t156) + t1369;
+    let t1371 = c_a2_q2 * t1368 - s_a2_q2 * t1370;
+    let t1372 = t1371 + (-2.0 * t218 * t176 + 2.0 * t137 * t175);
+    let t1373 = s_a2_q2 * t1368 + c_a2_q2 * t1370;
+    let t1374 = (t219 * t176 + t218 * t177) + (t1373 - p.a2_q3_origin_x * t1366);
+    let t1375 = (-2.0 * t220 * t190 + 2.0 * t137 * t191) + (c_a2_q3 * t1372 - s_a2_q3 * t1374);
+    let t1376 = c_a2_q3 * t219 - s_a2_q3 * t218;
+    let t1377 = (t1376 * t190 + t220 * t189)
+        + ((s_a2_q3 * t1372 + c_a2_q3 * t1374) - p.a2_q3_com_x * t1366);
+    let t1378 = p.a2_q2_mass * ((-2.0 * t218 * t167 + 2.0 * t137 * t168) + t1371)
+        + (t1375 * t185 + t1377 * t186);
+    let t1379 = (t219 * t167 + t218 * t166) + (t1373 - p.a2_q2_com_x * t1366);
+    let t1380 = t1377 * t185 - t1375 * t186;
+    let t1381 = p.a2_q2_mass * t1379 + t1380;
+    let t1382 = c_a2_q2 * t1378 + s_a2_q2 * t1381;
+    let t1383 = p.a2_q1_mass * t1367 + t1382;
+    let t1384 = c_a2_q1 * t1364 - s_a2_q1 * t1362;
+    let t1385 = -a2_q1_dot * t137 + (t758 + c_a2_q1 * t1363);
+    let t1386 = (s_pitch * t145 - t137 * t146) + (t1384 - p.a2_q1_com_z * t1385);
+    let t1387 = (s_pitch * t154 - t137 * t155) + (t1384 - p.a2_q2_origin_z * t1385);
+    let t1388 = a2_q2_dot * t219 + (s_a2_q2 * t1385 + c_a2_q2 * t1361);
+    let t1389 = (t219 * t168 - t137 * t166) + (t1387 + p.a2_q2_com_x * t1388);
+    let t1390 = a2_q3_dot * t1376
+        + (s_a2_q3 * (-a2_q2_dot * t218 + (c_a2_q2 * t1385 - s_a2_q2 * t1361)) + c_a2_q3 * t1388);
+    let t1391 = (t1376 * t191 - t137 * t189)
+        + (((t219 * t175 - t137 * t177) + (t1387 + p.a2_q3_origin_x * t1388))
+                + p.a2_q3_com_x * t1390);
+    let t1392 = p.a2_q2_mass * t1389 + p.a2_q3_mass * t1391;
+    let t1393 = p.a2_q1_mass * t1386 + t1392;
+    let t1394 = c_a2_q1 * t1383 - s_a2_q1 * t1393;
+    let t1395 = (p.a1_mount_y * t16 - (s_pitch * t59 + w_platform_z * t217))
+        + (t814 - p.a1_mount_y * t1361);
+    let t1396 = ((s_pitch * t58 - p.a1_mount_y * t14) - (c_pitch * t62 + c_pitch * t54))
+        + (p.a1_mount_x * t1361 - p.a1_mount_z * t1363);
+    let t1397 = c_a1_q1 * t1395 + s_a1_q1 * t1396;
+    let t1398 = -a1_q1_dot * t63 + (t821 - s_a1_q1 * t1363);
+    let t1399 = (t63 * t74 + s_pitch * t75) + (t1397 + p.a1_q1_com_z * t1398);
+    let t1400 = (t63 * t83 + s_pitch * t84) + (t1397 + p.a1_q2_origin_z * t1398);
+    let t1401 = ((c_pitch * t59 + w_platform_x * t217) + p.a1_mount_y * t15)
+        + (-t810 + p.a1_mount_y * t1363);
+    let t1402 = (2.0 * t65 * t82 - 2.0 * t63 * t84) + t1401;
+    let t1403 = c_a1_q2 * t1400 - s_a1_q2 * t1402;
+    let t1404 = t1403 + (-2.0 * t221 * t104 + 2.0 * t65 * t103);
+    let t1405 = s_a1_q2 * t1400 + c_a1_q2 * t1402;
+    let t1406 = (t222 * t104 + t221 * t105) + (t1405 - p.a1_q3_origin_x * t1398);
+    let t1407 = (-2.0 * t223 * t118 + 2.0 * t65 * t119) + (c_a1_q3 * t1404 - s_a1_q3 * t1406);
+    let t1408 = c_a1_q3 * t222 - s_a1_q3 * t221;
+    let t1409 = (t1408 * t118 + t223 * t117)
+        + ((s_a1_q3 * t1404 + c_a1_q3 * t1406) - p.a1_q3_com_x * t1398);
+    let t1410 = p.a1_q2_mass * ((-2.0 * t221 * t95 + 2.0 * t65 * t96) + t1403)
+        + (t1407 * t113 + t1409 * t114);
+    let t1411 = (t222 * t95 + t221 * t94) + (t1405 - p.a1_q2_com_x * t1398);
+    let t1412 = t1409 * t113 - t1407 * t114;
+    let t1413 = p.a1_q2_mass * t1411 + t1412;
+    let t1414 = c_a1_q2 * t1410 + s_a1_q2 * t1413;
+    let t1415 = p.a1_q1_mass * t1399 + t1414;
+    let t1416 = c_a1_q1 * t1396 - s_a1_q1 * t1395;
+    let t1417 = -a1_q1_dot * t65 + (t808 + c_a1_q1 * t1363);
+    let t1418 = (s_pitch * t73 - t65 * t74) + (t1416 - p.a1_q1_com_z * t1417);
+    let t1419 = (s_pitch * t82 - t65 * t83) + (t1416 - p.a1_q2_origin_z * t1417);
+    let t1420 = a1_q2_dot * t222 + (s_a1_q2 * t1417 + c_a1_q2 * t1361);
+    let t1421 = (t222 * t96 - t65 * t94) + (t1419 + p.a1_q2_com_x * t1420);
+    let t1422 = a1_q3_dot * t1408
+        + (s_a1_q3 * (-a1_q2_dot * t221 + (c_a1_q2 * t1417 - s_a1_q2 * t1361)) + c_a1_q3 * t1420);
+    let t1423 = (t1408 * t119 - t65 * t117)
+        + (((t222 * t103 - t65 * t105) + (t1419 + p.a1_q3_origin_x * t1420))
+                + p.a1_q3_com_x * t1422);
+    let t1424 = p.a1_q2_mass * t1421 + p.a1_q3_mass * t1423;
+    let t1425 = p.a1_q1_mass * t1418 + t1424;
+    let t1426 = c_a1_q1 * t1415 - s_a1_q1 * t1425;
+    let t1427 = t1394 + t1426;
+    let t1428 = p.a2_q1_mass * (t1369 + (2.0 * t137 * t145 - 2.0 * t135 * t147))
+        + (c_a2_q2 * t1381 - s_a2_q2 * t1378);
+    let t1429 = p.a1_q1_mass * (t1401 + (2.0 * t65 * t73 - 2.0 * t63 * t75))
+        + (c_a1_q2 * t1413 - s_a1_q2 * t1410);
+    let t1430 = t1428 + t1429;
+    let t1431 = c_pitch * t1427 + s_pitch * t1430;
+    let t1432 = s_a2_q1 * t1383 + c_a2_q1 * t1393;
+    let t1433 = s_a1_q1 * t1415 + c_a1_q1 * t1425;
+    let t1434 = t1432 + t1433;
+    let t1435 = c_pitch * t1430 - s_pitch * t1427;
+    let t1436 = c_roll * t1434 - s_roll * t1435;
+    let t1437 = (t220 * t197 - t137 * t195) - (t220 * t192 - t137 * t194);
+    let t1438 = t1391 * t188 + ((t1376 * t192 - t137 * t193) + p.a2_q3_inertia_zz * t1390);
+    let t1439 = ((t218 * t174 - t137 * t172) - (t218 * t169 - t137 * t171))
+        + (c_a2_q3 * t1437 + s_a2_q3 * t1438);
+    let t1440 = (t1389 * t165 + ((t219 * t169 - t137 * t170) + p.a2_q2_inertia_zz * t1388))
+        + ((-s_a2_q3 * t1437 + c_a2_q3 * t1438) + t1391 * t187);
+    let t1441 = (-t1386 * t144 + (-(s_pitch * t151 - t137 * t153) + p.a2_q1_inertia_xx * t1385))
+        + ((c_a2_q2 * t1439 + s_a2_q2 * t1440) - p.a2_q2_origin_z * t1392);
+    let t1442 = -t1377 * t188 + (-(t1376 * t195 + t220 * t196) + p.a2_q3_inertia_yy * t1366);
+    let t1443 = (-t1379 * t165 + (-(t219 * t172 + t218 * t173) + p.a2_q2_inertia_yy * t1366))
+        + (t1442 - p.a2_q3_origin_x * t1380);
+    let t1444 = (t1367 * t144 + ((t135 * t150 + s_pitch * t148) + p.a2_q1_inertia_yy * t1366))
+        + (t1443 + p.a2_q2_origin_z * t1382);
+    let t1445 = (t223 * t125 - t65 * t123) - (t223 * t120 - t65 * t122);
+    let t1446 = t1423 * t116 + ((t1408 * t120 - t65 * t121) + p.a1_q3_inertia_zz * t1422);
+    let t1447 = ((t221 * t102 - t65 * t100) - (t221 * t97 - t65 * t99))
+        + (c_a1_q3 * t1445 + s_a1_q3 * t1446);
+    let t1448 = (t1421 * t93 + ((t222 * t97 - t65 * t98) + p.a1_q2_inertia_zz * t1420))
+        + ((-s_a1_q3 * t1445 + c_a1_q3 * t1446) + t1423 * t115);
+    let t1449 = (-t1418 * t72 + (-(s_pitch * t79 - t65 * t81) + p.a1_q1_inertia_xx * t1417))
+        + ((c_a1_q2 * t1447 + s_a1_q2 * t1448) - p.a1_q2_origin_z * t1424);
+    let t1450 = -t1409 * t116 + (-(t1408 * t123 + t223 * t124) + p.a1_q3_inertia_yy * t1398);
+    let t1451 = (-t1411 * t93 + (-(t222 * t100 + t221 * t101) + p.a1_q2_inertia_yy * t1398))
+        + (t1450 - p.a1_q3_origin_x * t1412);
+    let t1452 = (t1399 * t72 + ((t63 * t78 + s_pitch * t76) + p.a1_q1_inertia_yy * t1398))
+        + (t1451 + p.a1_q2_origin_z * t1414);
+    let t1453 = ((((c_pitch * t18 + s_pitch * t17) - (c_pitch * t23 + s_pitch * t24))
+                + p.platform_inertia_yy * t0)
+            + ((s_a2_q1 * t1441 + c_a2_q1 * t1444) + (p.a2_mount_z * t1394 - p.a2_mount_x * t1428)))
+        + ((s_a1_q1 * t1449 + c_a1_q1 * t1452) + (p.a1_mount_z * t1426 - p.a1_mount_x * t1429));
+    let t1454 = ((t151 * t135 - t137 * t152) - (t135 * t149 - t137 * t148))
+        + (c_a2_q2 * t1440 - s_a2_q2 * t1439);
+    let t1455 = ((t79 * t63 - t65 * t80) - (t63 * t77 - t65 * t76))
+        + (c_a1_q2 * t1448 - s_a1_q2 * t1447);
+    let t1456 = (((c_pitch * t20 - c_pitch * t19) + p.platform_inertia_zz * t1361)
+            + (t1454 + (p.a2_mount_x * t1432 - p.a2_mount_y * t1394)))
+        + (t1455 + (p.a1_mount_x * t1433 - p.a1_mount_y * t1426));
+    let t1457 = (((p.platform_inertia_zz * t15 - s_pitch * t20) + p.platform_inertia_xx * t1363)
+            + ((c_a2_q1 * t1441 - s_a2_q1 * t1444) + (p.a2_mount_y * t1428 - p.a2_mount_z * t1432)))
+        + ((c_a1_q1 * t1449 - s_a1_q1 * t1452) + (p.a1_mount_y * t1429 - p.a1_mount_z * t1433));
+    let t1458 = -t132 + (-t133 + t134);
+    let t1459 = t927 + w_platform_z * p.a2_mount_z;
+    let t1460 = c_a2_q1 * t1458 + 2.0 * s_a2_q1 * t1459;
+    let t1461 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
+    let t1462 = s_a2_q1 * t146 + (t1460 + p.a2_q1_com_z * t1461);
+    let t1463 = s_a2_q1 * t155 + (t1460 + p.a2_q2_origin_z * t1461);
+    let t1464 = -t129 - (t128 + t130);
+    let t1465 = (-2.0 * c_a2_q1 * t154 - 2.0 * s_a2_q1 * t156) + t1464;
+    let t1466 = c_a2_q2 * t1463 - s_a2_q2 * t1465;
+    let t1467 = t1466 + (-2.0 * t176 * t160 - 2.0 * c_a2_q1 * t175);
+    let t1468 = s_a2_q2 * t1463 + c_a2_q2 * t1465;
+    let t1469 = (t176 * t158 + t177 * t160) + (t1468 - p.a2_q3_origin_x * t1461);
+    let t1470 = (-2.0 * t224 * t190 - 2.0 * c_a2_q1 * t191) + (c_a2_q3 * t1467 - s_a2_q3 * t1469);
+    let t1471 = c_a2_q3 * t158 - s_a2_q3 * t160;
+    let t1472 = (t1471 * t190 + t224 * t189)
+        + ((s_a2_q3 * t1467 + c_a2_q3 * t1469) - p.a2_q3_com_x * t1461);
+    let t1473 = p.a2_q2_mass * ((-2.0 * t167 * t160 - 2.0 * c_a2_q1 * t168) + t1466)
+        + (t1470 * t185 + t1472 * t186);
+    let t1474 = (t167 * t158 + t166 * t160) + (t1468 - p.a2_q2_com_x * t1461);
+    let t1475 = t1472 * t185 - t1470 * t186;
+    let t1476 = p.a2_q2_mass * t1474 + t1475;
+    let t1477 = c_a2_q2 * t1473 + s_a2_q2 * t1476;
+    let t1478 = p.a2_q1_mass * t1462 + t1477;
+    let t1479 = 2.0 * c_a2_q1 * t1459 - s_a2_q1 * t1458;
+    let t1480 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
+    let t1481 = c_a2_q1 * t146 + (t1479 - p.a2_q1_com_z * t1480);
+    let t1482 = c_a2_q1 * t155 + (t1479 - p.a2_q2_origin_z * t1480);
+    let t1483 = a2_q2_dot * t158 + (t936 + s_a2_q2 * t1480);
+    let t1484 = (t168 * t158 + c_a2_q1 * t166) + (t1482 + p.a2_q2_com_x * t1483);
+    let t1485 = a2_q3_dot * t1471
+        + (s_a2_q3 * (-a2_q2_dot * t160 + (-t942 + c_a2_q2 * t1480)) + c_a2_q3 * t1483);
+    let t1486 = (t1471 * t191 + c_a2_q1 * t189)
+        + (((t175 * t158 + c_a2_q1 * t177) + (t1482 + p.a2_q3_origin_x * t1483))
+                + p.a2_q3_com_x * t1485);
+    let t1487 = p.a2_q2_mass * t1484 + p.a2_q3_mass * t1486;
+    let t1488 = p.a2_q1_mass * t1481 + t1487;
+    let t1489 = c_a2_q1 * t1478 - s_a2_q1 * t1488;
+    let t1490 = -t60 + (-t61 + t62);
+    let t1491 = t968 + w_platform_z * p.a1_mount_z;
+    let t1492 = c_a1_q1 * t1490 + 2.0 * s_a1_q1 * t1491;
+    let t1493 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
+    let t1494 = s_a1_q1 * t74 + (t1492 + p.a1_q1_com_z * t1493);
+    let t1495 = s_a1_q1 * t83 + (t1492 + p.a1_q2_origin_z * t1493);
+    let t1496 = -t57 - (t56 + t58);
+    let t1497 = (-2.0 * c_a1_q1 * t82 - 2.0 * s_a1_q1 * t84) + t1496;
+    let t1498 = c_a1_q2 * t1495 - s_a1_q2 * t1497;
+    let t1499 = t1498 + (-2.0 * t104 * t88 - 2.0 * c_a1_q1 * t103);
+    let t1500 = s_a1_q2 * t1495 + c_a1_q2 * t1497;
+    let t1501 = (t104 * t86 + t105 * t88) + (t1500 - p.a1_q3_origin_x * t1493);
+    let t1502 = (-2.0 * t225 * t118 - 2.0 * c_a1_q1 * t119) + (c_a1_q3 * t1499 - s_a1_q3 * t1501);
+    let t1503 = c_a1_q3 * t86 - s_a1_q3 * t88;
+    let t1504 = (t1503 * t118 + t225 * t117)
+        + ((s_a1_q3 * t1499 + c_a1_q3 * t1501) - p.a1_q3_com_x * t1493);
+    let t1505 = p.a1_q2_mass * ((-2.0 * t95 * t88 - 2.0 * c_a1_q1 * t96) + t1498)
+        + (t1502 * t113 + t1504 * t114);
+    let t1506 = (t95 * t86 + t94 * t88) + (t1500 - p.a1_q2_com_x * t1493);
+    let t1507 = t1504 * t113 - t1502 * t114;
+    let t1508 = p.a1_q2_mass * t1506 + t1507;
+    let t1509 = c_a1_q2 * t1505 + s_a1_q2 * t1508;
+    let t1510 = p.a1_q1_mass * t1494 + t1509;
+    let t1511 = 2.0 * c_a1_q1 * t1491 - s_a1_q1 * t1490;
+    let t1512 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
+    let t1513 = c_a1_q1 * t74 + (t1511 - p.a1_q1_com_z * t1512);
+    let t1514 = c_a1_q1 * t83 + (t1511 - p.a1_q2_origin_z * t1512);
+    let t1515 = a1_q2_dot * t86 + (t975 + s_a1_q2 * t1512);
+    let t1516 = (t96 * t86 + c_a1_q1 * t94) + (t1514 + p.a1_q2_com_x * t1515);
+    let t1517 = a1_q3_dot * t1503
+        + (s_a1_q3 * (-a1_q2_dot * t88 + (-t981 + c_a1_q2 * t1512)) + c_a1_q3 * t1515);
+    let t1518 = (t1503 * t119 + c_a1_q1 * t117)
+        + (((t103 * t86 + c_a1_q1 * t105) + (t1514 + p.a1_q3_origin_x * t1515))
+                + p.a1_q3_com_x * t1517);
+    let t1519 = p.a1_q2_mass * t1516 + p.a1_q3_mass * t1518;
+    let t1520 = p.a1_q1_mass * t1513 + t1519;
+    let t1521 = c_a1_q1 * t1510 - s_a1_q1 * t1520;
+    let t1522 = t1489 + t1521;
+    let t1523 = p.a2_q1_mass * (t1464 + (-2.0 * c_a2_q1 * t145 - 2.0 * s_a2_q1 * t147))
+        + (c_a2_q2 * t1476 - s_a2_q2 * t1473);
+    let t1524 = p.a1_q1_mass * (t1496 + (-2.0 * c_a1_q1 * t73 - 2.0 * s_a1_q1 * t75))
+        + (c_a1_q2 * t1508 - s_a1_q2 * t1505);
+    let t1525 = t1523 + t1524;
+    let t1526 = c_pitch * t1522 + s_pitch * t1525;
+    let t1527 = s_a2_q1 * t1478 + c_a2_q1 * t1488;
+    let t1528 = s_a1_q1 * t1510 + c_a1_q1 * t1520;
+    let t1529 = t1527 + t1528;
+    let t1530 = c_pitch * t1525 - s_pitch * t1522;
+    let t1531 = c_roll * t1529 - s_roll * t1530;
+    let t1532 = (t224 * t197 + c_a2_q1 * t195) - (t224 * t192 + c_a2_q1 * t194);
+    let t1533 = t1486 * t188 + ((t1471 * t192 + c_a2_q1 * t193) + p.a2_q3_inertia_zz * t1485);
+    let t1534 = ((t160 * t174 + c_a2_q1 * t172) - (t169 * t160 + c_a2_q1 * t171))
+        + (c_a2_q3 * t1532 + s_a2_q3 * t1533);
+    let t1535 = (t1484 * t165 + ((t169 * t158 + c_a2_q1 * t170) + p.a2_q2_inertia_zz * t1483))
+        + ((-s_a2_q3 * t1532 + c_a2_q3 * t1533) + t1486 * t187);
+    let t1536 = (-t1481 * t144 + (-c_a2_q1 * t153 + p.a2_q1_inertia_xx * t1480))
+        + ((c_a2_q2 * t1534 + s_a2_q2 * t1535) - p.a2_q2_origin_z * t1487);
+    let t1537 = -t1472 * t188 + (-(t1471 * t195 + t224 * t196) + p.a2_q3_inertia_yy * t1461);
+    let t1538 = (-t1474 * t165 + (-(t172 * t158 + t160 * t173) + p.a2_q2_inertia_yy * t1461))
+        + (t1537 - p.a2_q3_origin_x * t1475);
+    let t1539 = (t1462 * t144 + (s_a2_q1 * t150 + p.a2_q1_inertia_yy * t1461))
+        + (t1538 + p.a2_q2_origin_z * t1477);
+    let t1540 = (t225 * t125 + c_a1_q1 * t123) - (t225 * t120 + c_a1_q1 * t122);
+    let t1541 = t1518 * t116 + ((t1503 * t120 + c_a1_q1 * t121) + p.a1_q3_inertia_zz * t1517);
+    let t1542 = ((t88 * t102 + c_a1_q1 * t100) - (t97 * t88 + c_a1_q1 * t99))
+        + (c_a1_q3 * t1540 + s_a1_q3 * t1541);
+    let t1543 = (t1516 * t93 + ((t97 * t86 + c_a1_q1 * t98) + p.a1_q2_inertia_zz * t1515))
+        + ((-s_a1_q3 * t1540 + c_a1_q3 * t1541) + t1518 * t115);
+    let t1544 = (-t1513 * t72 + (-c_a1_q1 * t81 + p.a1_q1_inertia_xx * t1512))
+        + ((c_a1_q2 * t1542 + s_a1_q2 * t1543) - p.a1_q2_origin_z * t1519);
+    let t1545 = -t1504 * t116 + (-(t1503 * t123 + t225 * t124) + p.a1_q3_inertia_yy * t1493);
+    let t1546 = (-t1506 * t93 + (-(t100 * t86 + t88 * t101) + p.a1_q2_inertia_yy * t1493))
+        + (t1545 - p.a1_q3_origin_x * t1507);
+    let t1547 = (t1494 * t72 + (s_a1_q1 * t78 + p.a1_q1_inertia_yy * t1493))
+        + (t1546 + p.a1_q2_origin_z * t1509);
+    let t1548 = ((s_a2_q1 * t1536 + c_a2_q1 * t1539) + (p.a2_mount_z * t1489 - p.a2_mount_x * t1523))
+        + ((s_a1_q1 * t1544 + c_a1_q1 * t1547) + (p.a1_mount_z * t1521 - p.a1_mount_x * t1524));
+    let t1549 = ((s_a2_q1 * t151 + c_a2_q1 * t152) - (s_a2_q1 * t149 + c_a2_q1 * t148))
+        + (c_a2_q2 * t1535 - s_a2_q2 * t1534);
+    let t1550 = ((s_a1_q1 * t79 + c_a1_q1 * t80) - (s_a1_q1 * t77 + c_a1_q1 * t76))
+        + (c_a1_q2 * t1543 - s_a1_q2 * t1542);
+    let t1551 = ((t24 + (-t17 + t21)) + (t1549 + (p.a2_mount_x * t1527 - p.a2_mount_y * t1489)))
+        + (t1550 + (p.a1_mount_x * t1528 - p.a1_mount_y * t1521));
+    let t1552 = ((-t18 + (t23 - t22))
+            + ((c_a2_q1 * t1536 - s_a2_q1 * t1539) + (p.a2_mount_y * t1523 - p.a2_mount_z * t1527)))
+        + ((c_a1_q1 * t1544 - s_a1_q1 * t1547) + (p.a1_mount_y * t1524 - p.a1_mount_z * t1528));
+    let t1553 = c_a1_q2 * t104;
+    let t1554 = (c_a1_q2 * t105 - s_a1_q2 * t104) + w_a1_q1_x * p.a1_q3_origin_x;
+    let t1555 = -2.0 * t226 * t118 + (-2.0 * c_a1_q3 * t1553 - s_a1_q3 * t1554);
+    let t1556 = -t106 - s_a1_q2 * c_a1_q3;
+    let t1557 = (t1556 * t118 + t226 * t117)
+        + ((-2.0 * s_a1_q3 * t1553 + c_a1_q3 * t1554) + w_a1_q1_x * p.a1_q3_com_x);
+    let t1558 = -2.0 * p.a1_q2_mass * c_a1_q2 * t95 + (t1555 * t113 + t1557 * t114);
+    let t1559 = (c_a1_q2 * t94 - s_a1_q2 * t95) + w_a1_q1_x * p.a1_q2_com_x;
+    let t1560 = t1557 * t113 - t1555 * t114;
+    let t1561 = p.a1_q2_mass * t1559 + t1560;
+    let t1562 = c_a1_q2 * t1558 + s_a1_q2 * t1561;
+    let t1563 = t87 - a1_q2_dot * s_a1_q2;
+    let t1564 = -s_a1_q2 * t96 + p.a1_q2_com_x * t1563;
+    let t1565 = a1_q3_dot * t1556 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t85) + c_a1_q3 * t1563);
+    let t1566 = t1556 * t119
+        + ((-s_a1_q2 * t103 + p.a1_q3_origin_x * t1563) + p.a1_q3_com_x * t1565);
+    let t1567 = p.a1_q2_mass * t1564 + p.a1_q3_mass * t1566;
+    let t1568 = c_a1_q1 * t1562 - s_a1_q1 * t1567;
+    let t1569 = c_a1_q2 * t1561 - s_a1_q2 * t1558;
+    let t1570 = c_pitch * t1568 + s_pitch * t1569;
+    let t1571 = s_a1_q1 * t1562 + c_a1_q1 * t1567;
+    let t1572 = c_pitch * t1569 - s_pitch * t1568;
+    let t1573 = c_roll * t1571 - s_roll * t1572;
+    let t1574 = t226 * t125 - t226 * t120;
+    let t1575 = t1566 * t116 + (t1556 * t120 + p.a1_q3_inertia_zz * t1565);
+    let t1576 = (c_a1_q2 * t102 - c_a1_q2 * t97) + (c_a1_q3 * t1574 + s_a1_q3 * t1575);
+    let t1577 = (t1564 * t93 + (-s_a1_q2 * t97 + p.a1_q2_inertia_zz * t1563))
+        + ((-s_a1_q3 * t1574 + c_a1_q3 * t1575) + t1566 * t115);
+    let t1578 = (-t79 + t77) + ((c_a1_q2 * t1576 + s_a1_q2 * t1577) - p.a1_q2_origin_z * t1567);
+    let t1579 = -t1557 * t116 + (-(t1556 * t123 + t226 * t124) - w_a1_q1_x * p.a1_q3_inertia_yy);
+    let t1580 = (-t1559 * t93
+            + (-(c_a1_q2 * t101 - s_a1_q2 * t100) - w_a1_q1_x * p.a1_q2_inertia_yy))
+        + (t1579 - p.a1_q3_origin_x * t1560);
+    let t1581 = (t76 - t80) + (t1580 + p.a1_q2_origin_z * t1562);
+    let t1582 = (s_a1_q1 * t1578 + c_a1_q1 * t1581) + (p.a1_mount_z * t1568 - p.a1_mount_x * t1569);
+    let t1583 = c_a1_q2 * t1577 - s_a1_q2 * t1576;
+    let t1584 = t1583 + (p.a1_mount_x * t1571 - p.a1_mount_y * t1568);
+    let t1585 = (c_a1_q1 * t1578 - s_a1_q1 * t1581) + (p.a1_mount_y * t1569 - p.a1_mount_z * t1571);
+    let t1586 = -2.0 * t119 - 2.0 * c_a1_q3 * t103;
+    let t1587 = s_a1_q3 * t103;
+    let t1588 = -2.0 * w_a1_q2_y * t93 + (t1586 * t113 - 2.0 * t1587 * t114);
+    let t1589 = -2.0 * t1587 * t113 - t1586 * t114;
+    let t1590 = c_a1_q2 * t1588 + s_a1_q2 * t1589;
+    let t1591 = t834 + (2.0 * t105 + t834);
+    let t1592 = 2.0 * w_a1_q2_x * t93 + p.a1_q3_mass * t1591;
+    let t1593 = c_a1_q1 * t1590 - s_a1_q1 * t1592;
+    let t1594 = c_a1_q2 * t1589 - s_a1_q2 * t1588;
+    let t1595 = c_pitch * t1593 + s_pitch * t1594;
+    let t1596 = s_a1_q1 * t1590 + c_a1_q1 * t1592;
+    let t1597 = c_pitch * t1594 - s_pitch * t1593;
+    let t1598 = c_roll * t1596 - s_roll * t1597;
+    let t1599 = t123 - t122;
+    let t1600 = c_a1_q3 * t1599;
+    let t1601 = t121 + t124;
+    let t1602 = t1591 * t116 + t1601;
+    let t1603 = (t100 - t99) + (t1600 + s_a1_q3 * t1602);
+    let t1604 = s_a1_q3 * t1599;
+    let t1605 = (2.0 * t93 * t94 + (t98 + t101)) + ((-t1604 + c_a1_q3 * t1602) + t1591 * t115);
+    let t1606 = (c_a1_q2 * t1603 + s_a1_q2 * t1605) - p.a1_q2_origin_z * t1592;
+    let t1607 = 2.0 * t1587 * t116;
+    let t1608 = t1607 - p.a1_q3_origin_x * t1589;
+    let t1609 = t1608 + p.a1_q2_origin_z * t1590;
+    let t1610 = (s_a1_q1 * t1606 + c_a1_q1 * t1609) + (p.a1_mount_z * t1593 - p.a1_mount_x * t1594);
+    let t1611 = c_a1_q2 * t1605 - s_a1_q2 * t1603;
+    let t1612 = t1611 + (p.a1_mount_x * t1596 - p.a1_mount_y * t1593);
+    let t1613 = (c_a1_q1 * t1606 - s_a1_q1 * t1609) + (p.a1_mount_y * t1594 - p.a1_mount_z * t1596);
+    let t1614 = c_a1_q3 * w_a1_q3_y * t116;
+    let t1615 = s_a1_q3 * w_a1_q3_y * t116;
+    let t1616 = p.a1_q3_origin_x * t1615;
+    let t1617 = -2.0 * c_a1_q2 * t1614 + 2.0 * s_a1_q2 * t1615;
+    let t1618 = w_a1_q3_x * t116;
+    let t1619 = c_a1_q1 * t1617 - 2.0 * s_a1_q1 * t1618;
+    let t1620 = 2.0 * c_a1_q2 * t1615 + 2.0 * s_a1_q2 * t1614;
+    let t1621 = c_pitch * t1619 + s_pitch * t1620;
+    let t1622 = s_a1_q1 * t1617 + 2.0 * c_a1_q1 * t1618;
+    let t1623 = c_pitch * t1620 - s_pitch * t1619;
+    let t1624 = c_roll * t1622 - s_roll * t1623;
+    let t1625 = t1601 + 2.0 * t116 * t117;
+    let t1626 = t1600 + s_a1_q3 * t1625;
+    let t1627 = (-t1604 + c_a1_q3 * t1625) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t116;
+    let t1628 = (c_a1_q2 * t1626 + s_a1_q2 * t1627) - 2.0 * p.a1_q2_origin_z * t1618;
+    let t1629 = -2.0 * t1616 + p.a1_q2_origin_z * t1617;
+    let t1630 = (s_a1_q1 * t1628 + c_a1_q1 * t1629) + (p.a1_mount_z * t1619 - p.a1_mount_x * t1620);
+    let t1631 = c_a1_q2 * t1627 - s_a1_q2 * t1626;
+    let t1632 = t1631 + (p.a1_mount_x * t1622 - p.a1_mount_y * t1619);
+    let t1633 = (c_a1_q1 * t1628 - s_a1_q1 * t1629) + (p.a1_mount_y * t1620 - p.a1_mount_z * t1622);
+    let t1634 = c_a2_q2 * t176;
+    let t1635 = (c_a2_q2 * t177 - s_a2_q2 * t176) + w_a2_q1_x * p.a2_q3_origin_x;
+    let t1636 = -2.0 * t245 * t190 + (-2.0 * c_a2_q3 * t1634 - s_a2_q3 * t1635);
+    let t1637 = -t178 - s_a2_q2 * c_a2_q3;
+    let t1638 = (t1637 * t190 + t245 * t189)
+        + ((-2.0 * s_a2_q3 * t1634 + c_a2_q3 * t1635) + w_a2_q1_x * p.a2_q3_com_x);
+    let t1639 = -2.0 * p.a2_q2_mass * c_a2_q2 * t167 + (t1636 * t185 + t1638 * t186);
+    let t1640 = (c_a2_q2 * t166 - s_a2_q2 * t167) + w_a2_q1_x * p.a2_q2_com_x;
+    let t1641 = t1638 * t185 - t1636 * t186;
+    let t1642 = p.a2_q2_mass * t1640 + t1641;
+    let t1643 = c_a2_q2 * t1639 + s_a2_q2 * t1642;
+    let t1644 = t159 - a2_q2_dot * s_a2_q2;
+    let t1645 = -s_a2_q2 * t168 + p.a2_q2_com_x * t1644;
+    let t1646 = a2_q3_dot * t1637 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t157) + c_a2_q3 * t1644);
+    let t1647 = t1637 * t191
+        + ((-s_a2_q2 * t175 + p.a2_q3_origin_x * t1644) + p.a2_q3_com_x * t1646);
+    let t1648 = p.a2_q2_mass * t1645 + p.a2_q3_mass * t1647;
+    let t1649 = c_a2_q1 * t1643 - s_a2_q1 * t1648;
+    let t1650 = c_a2_q2 * t1642 - s_a2_q2 * t1639;
+    let t1651 = c_pitch * t1649 + s_pitch * t1650;
+    let t1652 = s_a2_q1 * t1643 + c_a2_q1 * t1648;
+    let t1653 = c_pitch * t1650 - s_pitch * t1649;
+    let t1654 = c_roll * t1652 - s_roll * t1653;
+    let t1655 = t245 * t197 - t245 * t192;
+    let t1656 = t1647 * t188 + (t1637 * t192 + p.a2_q3_inertia_zz * t1646);
+    let t1657 = (c_a2_q2 * t174 - c_a2_q2 * t169) + (c_a2_q3 * t1655 + s_a2_q3 * t1656);
+    let t1658 = (t1645 * t165 + (-s_a2_q2 * t169 + p.a2_q2_inertia_zz * t1644))
+        + ((-s_a2_q3 * t1655 + c_a2_q3 * t1656) + t1647 * t187);
+    let t1659 = (-t151 + t149) + ((c_a2_q2 * t1657 + s_a2_q2 * t1658) - p.a2_q2_origin_z * t1648);
+    let t1660 = -t1638 * t188 + (-(t1637 * t195 + t245 * t196) - w_a2_q1_x * p.a2_q3_inertia_yy);
+    let t1661 = (-t1640 * t165
+            + (-(c_a2_q2 * t173 - s_a2_q2 * t172) - w_a2_q1_x * p.a2_q2_inertia_yy))
+        + (t1660 - p.a2_q3_origin_x * t1641);
+    let t1662 = (t148 - t152) + (t1661 + p.a2_q2_origin_z * t1643);
+    let t1663 = (s_a2_q1 * t1659 + c_a2_q1 * t1662) + (p.a2_mount_z * t1649 - p.a2_mount_x * t1650);
+    let t1664 = c_a2_q2 * t1658 - s_a2_q2 * t1657;
+    let t1665 = t1664 + (p.a2_mount_x * t1652 - p.a2_mount_y * t1649);
+    let t1666 = (c_a2_q1 * t1659 - s_a2_q1 * t1662) + (p.a2_mount_y * t1650 - p.a2_mount_z * t1652);
+    let t1667 = -2.0 * t191 - 2.0 * c_a2_q3 * t175;
+    let t1668 = s_a2_q3 * t175;
+    let t1669 = -2.0 * w_a2_q2_y * t165 + (t1667 * t185 - 2.0 * t1668 * t186);
+    let t1670 = -2.0 * t1668 * t185 - t1667 * t186;
+    let t1671 = c_a2_q2 * t1669 + s_a2_q2 * t1670;
+    let t1672 = t789 + (2.0 * t177 + t789);
+    let t1673 = 2.0 * w_a2_q2_x * t165 + p.a2_q3_mass * t1672;
+    let t1674 = c_a2_q1 * t1671 - s_a2_q1 * t1673;
+    let t1675 = c_a2_q2 * t1670 - s_a2_q2 * t1669;
+    let t1676 = c_pitch * t1674 + s_pitch * t1675;
+    let t1677 = s_a2_q1 * t1671 + c_a2_q1 * t1673;
+    let t1678 = c_pitch * t1675 - s_pitch * t1674;
+    let t1679 = c_roll * t1677 - s_roll * t1678;
+    let t1680 = t195 - t194;
+    let t1681 = c_a2_q3 * t1680;
+    let t1682 = t193 + t196;
+    let t1683 = t1672 * t188 + t1682;
+    let t1684 = (t172 - t171) + (t1681 + s_a2_q3 * t1683);
+    let t1685 = s_a2_q3 * t1680;
+    let t1686 = (2.0 * t165 * t166 + (t170 + t173)) + ((-t1685 + c_a2_q3 * t1683) + t1672 * t187);
+    let t1687 = (c_a2_q2 * t1684 + s_a2_q2 * t1686) - p.a2_q2_origin_z * t1673;
+    let t1688 = 2.0 * t1668 * t188;
+    let t1689 = t1688 - p.a2_q3_origin_x * t1670;
+    let t1690 = t1689 + p.a2_q2_origin_z * t1671;
+    let t1691 = (s_a2_q1 * t1687 + c_a2_q1 * t1690) + (p.a2_mount_z * t1674 - p.a2_mount_x * t1675);
+    let t1692 = c_a2_q2 * t1686 - s_a2_q2 * t1684;
+    let t1693 = t1692 + (p.a2_mount_x * t1677 - p.a2_mount_y * t1674);
+    let t1694 = (c_a2_q1 * t1687 - s_a2_q1 * t1690) + (p.a2_mount_y * t1675 - p.a2_mount_z * t1677);
+    let t1695 = c_a2_q3 * w_a2_q3_y * t188;
+    let t1696 = s_a2_q3 * w_a2_q3_y * t188;
+    let t1697 = p.a2_q3_origin_x * t1696;
+    let t1698 = -2.0 * c_a2_q2 * t1695 + 2.0 * s_a2_q2 * t1696;
+    let t1699 = w_a2_q3_x * t188;
+    let t1700 = c_a2_q1 * t1698 - 2.0 * s_a2_q1 * t1699;
+    let t1701 = 2.0 * c_a2_q2 * t1696 + 2.0 * s_a2_q2 * t1695;
+    let t1702 = c_pitch * t1700 + s_pitch * t1701;
+    let t1703 = s_a2_q1 * t1698 + 2.0 * c_a2_q1 * t1699;
+    let t1704 = c_pitch * t1701 - s_pitch * t1700;
+    let t1705 = c_roll * t1703 - s_roll * t1704;
+    let t1706 = t1682 + 2.0 * t188 * t189;
+    let t1707 = t1681 + s_a2_q3 * t1706;
+    let t1708 = (-t1685 + c_a2_q3 * t1706) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t188;
+    let t1709 = (c_a2_q2 * t1707 + s_a2_q2 * t1708) - 2.0 * p.a2_q2_origin_z * t1699;
+    let t1710 = -2.0 * t1697 + p.a2_q2_origin_z * t1698;
+    let t1711 = (s_a2_q1 * t1709 + c_a2_q1 * t1710) + (p.a2_mount_z * t1700 - p.a2_mount_x * t1701);
+    let t1712 = c_a2_q2 * t1708 - s_a2_q2 * t1707;
+    let t1713 = t1712 + (p.a2_mount_x * t1703 - p.a2_mount_y * t1700);
+    let t1714 = (c_a2_q1 * t1709 - s_a2_q1 * t1710) + (p.a2_mount_y * t1701 - p.a2_mount_z * t1703);
+    tau[0] = t674 - t675;
+    tau[1] = t676 + t677;
+    tau[2] = (-t209 - t206 - t203 - t200) + (-t208 - t205 - t202 - t199) + (t672 + t673);
+    tau[3] = s_roll * t656 + c_roll * t668;
+    tau[4] = (t411 * t209 + t419 * t206 + t427 * t203 + t435 * t200 - t405 * t209 - t209 * t49
+            - t413 * t206 - t206 * t42 - t421 * t203 - t203 * t35 - t429 * t200 - t200 * t28)
+        + (c_roll * t468 - s_roll * t469) + (t664 + t665);
+    tau[5] = (t407 * t209 + t409 * t209 + t415 * t206 + t417 * t206 + t423 * t203 + t425 * t203
+            + t431 * t200 + t433 * t200)
+        + (c_pitch * t466 - s_pitch * t467) + t656;
+    tau[6] = t641;
+    tau[7] = t625;
+    tau[8] = t565;
+    tau[9] = t603;
+    tau[10] = t587;
+    tau[11] = t574;
     *dtau_dq = [[0.0; DOF]; DOF];
-    dtau_dq[0][3] = (-t479 + c_yaw * t532) - (t480 + s_yaw * t537);
-    dtau_dq[0][4] = c_yaw * t657 - s_yaw * t662;
-    dtau_dq[0][5] = c_yaw * t806 - s_yaw * t811;
-    dtau_dq[0][6] = c_yaw * t872 - s_yaw * t875;
-    dtau_dq[0][7] = c_yaw * t908 - s_yaw * t911;
-    dtau_dq[0][8] = c_yaw * t934 - s_yaw * t937;
-    dtau_dq[0][9] = c_yaw * t981 - s_yaw * t984;
-    dtau_dq[0][10] = c_yaw * t1017 - s_yaw * t1020;
-    dtau_dq[0][11] = c_yaw * t1043 - s_yaw * t1046;
-    dtau_dq[1][3] = (t477 + s_yaw * t532) + (-t478 + c_yaw * t537);
-    dtau_dq[1][4] = s_yaw * t657 + c_yaw * t662;
-    dtau_dq[1][5] = s_yaw * t806 + c_yaw * t811;
-    dtau_dq[1][6] = s_yaw * t872 + c_yaw * t875;
-    dtau_dq[1][7] = s_yaw * t908 + c_yaw * t911;
-    dtau_dq[1][8] = s_yaw * t934 + c_yaw * t937;
-    dtau_dq[1][9] = s_yaw * t981 + c_yaw * t984;
-    dtau_dq[1][10] = s_yaw * t1017 + c_yaw * t1020;
-    dtau_dq[1][11] = s_yaw * t1043 + c_yaw * t1046;
+    dtau_dq[0][3] = (-t676 + c_yaw * t730) - (t677 + s_yaw * t735);
+    dtau_dq[0][4] = c_yaw * t857 - s_yaw * t862;
+    dtau_dq[0][5] = c_yaw * t1011 - s_yaw * t1016;
+    dtau_dq[0][6] = c_yaw * t1077 - s_yaw * t1080;
+    dtau_dq[0][7] = c_yaw * t1113 - s_yaw * t1116;
+    dtau_dq[0][8] = c_yaw * t1140 - s_yaw * t1143;
+    dtau_dq[0][9] = c_yaw * t1187 - s_yaw * t1190;
+    dtau_dq[0][10] = c_yaw * t1223 - s_yaw * t1226;
+    dtau_dq[0][11] = c_yaw * t1250 - s_yaw * t1253;
+    dtau_dq[1][3] = (t674 + s_yaw * t730) + (-t675 + c_yaw * t735);
+    dtau_dq[1][4] = s_yaw * t857 + c_yaw * t862;
+    dtau_dq[1][5] = s_yaw * t1011 + c_yaw * t1016;
+    dtau_dq[1][6] = s_yaw * t1077 + c_yaw * t1080;
+    dtau_dq[1][7] = s_yaw * t1113 + c_yaw * t1116;
+    dtau_dq[1][8] = s_yaw * t1140 + c_yaw * t1143;
+    dtau_dq[1][9] = s_yaw * t1187 + c_yaw * t1190;
+    dtau_dq[1][10] = s_yaw * t1223 + c_yaw * t1226;
+    dtau_dq[1][11] = s_yaw * t1250 + c_yaw * t1253;
     dtau_dq[2][2] = p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
         + p.rear_right_stiffness;
-    dtau_dq[2][3] = s_roll * t535 + c_roll * t536;
-    dtau_dq[2][4] = (p.rear_right_damping * t663 + p.rear_left_damping * t664
-            + p.front_right_damping * t665 + p.front_left_damping * t666)
-        + (p.rear_right_stiffness * t667 + p.rear_left_stiffness * t668
-                + p.front_right_stiffness * t669 + p.front_left_stiffness * t670)
-        + ((t472 + s_roll * t660) + (-t473 + c_roll * t661));
-    dtau_dq[2][5] = (p.rear_right_damping * t812 + p.rear_left_damping * t813
-            + p.front_right_damping * t814 + p.front_left_damping * t815)
-        + (p.rear_right_stiffness * t816 + p.rear_left_stiffness * t817
-                + p.front_right_stiffness * t818 + p.front_left_stiffness * t819)
-        + (s_roll * t809 + c_roll * t810);
-    dtau_dq[2][6] = s_roll * t873 + c_roll * t874;
-    dtau_dq[2][7] = s_roll * t909 + c_roll * t910;
-    dtau_dq[2][8] = s_roll * t935 + c_roll * t936;
-    dtau_dq[2][9] = s_roll * t982 + c_roll * t983;
-    dtau_dq[2][10] = s_roll * t1018 + c_roll * t1019;
-    dtau_dq[2][11] = s_roll * t1044 + c_roll * t1045;
-    dtau_dq[3][3] = s_roll * t550 + c_roll * (c_pitch * t553 - s_pitch * t554);
-    dtau_dq[3][4] = (c_roll * t459 + s_roll * t687)
-        + (-s_roll * t471 + c_roll * (c_pitch * t690 - s_pitch * t691));
-    dtau_dq[3][5] = s_roll * t836 + c_roll * ((-t468 + c_pitch * t839) - (t467 + s_pitch * t840));
-    dtau_dq[3][6] = s_roll * t884 + c_roll * (c_pitch * t886 - s_pitch * t887);
-    dtau_dq[3][7] = s_roll * t920 + c_roll * (c_pitch * t922 - s_pitch * t923);
-    dtau_dq[3][8] = s_roll * t946 + c_roll * (c_pitch * t948 - s_pitch * t949);
-    dtau_dq[3][9] = s_roll * t993 + c_roll * (c_pitch * t995 - s_pitch * t996);
-    dtau_dq[3][10] = s_roll * t1029 + c_roll * (c_pitch * t1031 - s_pitch * t1032);
-    dtau_dq[3][11] = s_roll * t1055 + c_roll * (c_pitch * t1057 - s_pitch * t1058);
-    dtau_dq[4][2] = c_roll * (p.rear_right_point_y * p.rear_right_stiffness
-            + p.rear_left_point_y * p.rear_left_stiffness
-            + p.front_right_point_y * p.front_right_stiffness
-            + p.front_left_point_y * p.front_left_stiffness)
-        - s_roll * (-t481 - t482 - t483 - t484 + t485 + t486 + t487 + t488);
-    dtau_dq[4][3] = c_pitch * t554 + s_pitch * t553;
-    dtau_dq[4][4] = ((t692 - p.rear_right_damping * t227 * t663)
-            + (t693 - p.rear_left_damping * t231 * t664)
-            + (t694 - p.front_right_damping * t235 * t665)
-            + (t695 - p.front_left_damping * t239 * t666)
-            - (t696 - p.rear_right_damping * t224 * t663)
-            - (-s_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
-                    - t663 * t697)
-            - (t698 - p.rear_left_damping * t228 * t664)
-            - (-s_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-                    - t664 * t699)
-            - (t700 - p.front_right_damping * t232 * t665)
-            - (-s_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
-                    - t665 * t701)
-            - (t702 - p.front_left_damping * t236 * t666)
-            - (-s_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left
-                    - t666 * t703))
-        + ((c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t667
-                        + p.rear_left_point_y * p.rear_left_stiffness * t668
-                        + p.front_right_point_y * p.front_right_stiffness * t669
-                        + p.front_left_point_y * p.front_left_stiffness * t670)
-                    - s_roll * t271)
-                - (c_roll * t272
-                        + s_roll * (-t481 * t667 - t482 * t668 - t483 * t669 - t484 * t670
-                                + t485 * t667 + t486 * t668 + t487 * t669 + t488 * t670)))
-        + (c_pitch * t691 + s_pitch * t690);
-    dtau_dq[4][5] = ((-t705 - p.rear_right_damping * t227 * t812)
-            + (-t707 - p.rear_left_damping * t231 * t813)
-            + (-t709 - p.front_right_damping * t235 * t814)
-            + (-t711 - p.front_left_damping * t239 * t815)
-            - (t704 - p.rear_right_damping * t224 * t812) + t697 * t812
-            - (t706 - p.rear_left_damping * t228 * t813) + t699 * t813
-            - (t708 - p.front_right_damping * t232 * t814) + t701 * t814
-            - (t710 - p.front_left_damping * t236 * t815) + t703 * t815)
-        + (c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t816
-                    + p.rear_left_point_y * p.rear_left_stiffness * t817
-                    + p.front_right_point_y * p.front_right_stiffness * t818
-                    + p.front_left_point_y * p.front_left_stiffness * t819)
-                - s_roll * ((c_pitch * t712 - t481 * t816) + (c_pitch * t713 - t482 * t817)
-                        + (c_pitch * t714 - t483 * t818) + (c_pitch * t715 - t484 * t819)
-                        - (-s_pitch * t716 - t485 * t816) - (-s_pitch * t717 - t486 * t817)
-                        - (-s_pitch * t718 - t487 * t818) - (-s_pitch * t719 - t488 * t819)))
-        + ((-t470 + c_pitch * t840) + (t469 + s_pitch * t839));
-    dtau_dq[4][6] = c_pitch * t887 + s_pitch * t886;
-    dtau_dq[4][7] = c_pitch * t923 + s_pitch * t922;
-    dtau_dq[4][8] = c_pitch * t949 + s_pitch * t948;
-    dtau_dq[4][9] = c_pitch * t996 + s_pitch * t995;
-    dtau_dq[4][10] = c_pitch * t1032 + s_pitch * t1031;
-    dtau_dq[4][11] = c_pitch * t1058 + s_pitch * t1057;
-    dtau_dq[5][2] = c_pitch * (-t489 - t490 - t491 - t492) - s_pitch * (t493 + t494 + t495 + t496);
-    dtau_dq[5][3] = t550;
-    dtau_dq[5][4] = t687
-        + ((-p.rear_right_damping * t225 * t663 - t704)
-                + (-p.rear_right_damping * t226 * t663 - t705)
-                + (-p.rear_left_damping * t229 * t664 - t706)
-                + (-p.rear_left_damping * t230 * t664 - t707)
-                + (-p.front_right_damping * t233 * t665 - t708)
-                + (-p.front_right_damping * t234 * t665 - t709)
-                + (-p.front_left_damping * t237 * t666 - t710)
-                + (-p.front_left_damping * t238 * t666 - t711))
-        + (c_pitch * ((-s_roll * t712 - t489 * t667) + (-s_roll * t713 - t490 * t668)
-                    + (-s_roll * t714 - t491 * t669) + (-s_roll * t715 - t492 * t670))
-                - s_pitch * (-(-s_roll * t716 - t493 * t667) - (-s_roll * t717 - t494 * t668)
-                        - (-s_roll * t718 - t495 * t669) - (-s_roll * t719 - t496 * t670)));
-    dtau_dq[5][5] = t836
-        + ((-t696 - p.rear_right_damping * t225 * t812)
-                + (t692 - p.rear_right_damping * t226 * t812)
-                + (-t698 - p.rear_left_damping * t229 * t813)
-                + (t693 - p.rear_left_damping * t230 * t813)
-                + (-t700 - p.front_right_damping * t233 * t814)
-                + (t694 - p.front_right_damping * t234 * t814)
-                + (-t702 - p.front_left_damping * t237 * t815)
-                + (t695 - p.front_left_damping * t238 * t815))
-        + ((c_pitch * (-t489 * t816 - t490 * t817 - t491 * t818 - t492 * t819) - s_pitch * t269)
-                - (c_pitch * t270
-                        + s_pitch * (t493 * t816 + t494 * t817 + t495 * t818 + t496 * t819)));
-    dtau_dq[5][6] = t884;
-    dtau_dq[5][7] = t920;
-    dtau_dq[5][8] = t946;
-    dtau_dq[5][9] = t993;
-    dtau_dq[5][10] = t1029;
-    dtau_dq[5][11] = t1055;
-    dtau_dq[6][3] = t552;
-    dtau_dq[6][4] = t689;
-    dtau_dq[6][5] = t838;
-    dtau_dq[6][6] = t885;
-    dtau_dq[6][7] = t921;
-    dtau_dq[6][8] = t947;
-    dtau_dq[7][3] = t548;
-    dtau_dq[7][4] = t685;
-    dtau_dq[7][5] = t834;
-    dtau_dq[7][6] = t882;
-    dtau_dq[7][7] = t918;
-    dtau_dq[7][8] = t944;
-    dtau_dq[8][3] = -t547;
-    dtau_dq[8][4] = t684;
-    dtau_dq[8][5] = t833;
-    dtau_dq[8][6] = t881;
-    dtau_dq[8][7] = t917;
-    dtau_dq[8][8] = t943;
-    dtau_dq[9][3] = t551;
-    dtau_dq[9][4] = t688;
-    dtau_dq[9][5] = t837;
-    dtau_dq[9][9] = t994;
-    dtau_dq[9][10] = t1030;
-    dtau_dq[9][11] = t1056;
-    dtau_dq[10][3] = t542;
-    dtau_dq[10][4] = t677;
-    dtau_dq[10][5] = t826;
-    dtau_dq[10][9] = t991;
-    dtau_dq[10][10] = t1027;
-    dtau_dq[10][11] = t1053;
-    dtau_dq[11][3] = -t541;
-    dtau_dq[11][4] = t676;
-    dtau_dq[11][5] = t825;
-    dtau_dq[11][9] = t990;
-    dtau_dq[11][10] = t1026;
-    dtau_dq[11][11] = t1052;
+    dtau_dq[2][3] = s_roll * t733 + c_roll * t734;
+    dtau_dq[2][4] = (p.rear_right_damping * t863 + p.rear_left_damping * t864
+            + p.front_right_damping * t865 + p.front_left_damping * t866)
+        + (p.rear_right_stiffness * t867 + p.rear_left_stiffness * t868
+                + p.front_right_stiffness * t869 + p.front_left_stiffness * t870)
+        + ((t669 + s_roll * t860) + (-t670 + c_roll * t861));
+    dtau_dq[2][5] = (p.rear_right_damping * t1017 + p.rear_left_damping * t1018
+            + p.front_right_damping * t1019 + p.front_left_damping * t1020)
+        + (p.rear_right_stiffness * t1021 + p.rear_left_stiffness * t1022
+                + p.front_right_stiffness * t1023 + p.front_left_stiffness * t1024)
+        + (s_roll * t1014 + c_roll * t1015);
+    dtau_dq[2][6] = s_roll * t1078 + c_roll * t1079;
+    dtau_dq[2][7] = s_roll * t1114 + c_roll * t1115;
+    dtau_dq[2][8] = s_roll * t1141 + c_roll * t1142;
+    dtau_dq[2][9] = s_roll * t1188 + c_roll * t1189;
+    dtau_dq[2][10] = s_roll * t1224 + c_roll * t1225;
+    dtau_dq[2][11] = s_roll * t1251 + c_roll * t1252;
+    dtau_dq[3][3] = s_roll * t748 + c_roll * (c_pitch * t751 - s_pitch * t752);
+    dtau_dq[3][4] = (c_roll * t656 + s_roll * t887)
+        + (-s_roll * t668 + c_roll * (c_pitch * t890 - s_pitch * t891));
+    dtau_dq[3][5] = s_roll * t1041
+        + c_roll * ((-t665 + c_pitch * t1044) - (t664 + s_pitch * t1045));
+    dtau_dq[3][6] = s_roll * t1089 + c_roll * (c_pitch * t1091 - s_pitch * t1092);
+    dtau_dq[3][7] = s_roll * t1125 + c_roll * (c_pitch * t1127 - s_pitch * t1128);
+    dtau_dq[3][8] = s_roll * t1152 + c_roll * (c_pitch * t1154 - s_pitch * t1155);
+    dtau_dq[3][9] = s_roll * t1199 + c_roll * (c_pitch * t1201 - s_pitch * t1202);
+    dtau_dq[3][10] = s_roll * t1235 + c_roll * (c_pitch * t1237 - s_pitch * t1238);
+    dtau_dq[3][11] = s_roll * t1262 + c_roll * (c_pitch * t1264 - s_pitch * t1265);
+    dtau_dq[4][2] = c_roll * (t207 + t204 + t201 + t198)
+        - s_roll * (-t678 - t679 - t680 - t681 + t682 + t683 + t684 + t685);
+    dtau_dq[4][3] = c_pitch * t752 + s_pitch * t751;
+    dtau_dq[4][4] = ((t892 - t863 * t412) + (t893 - t864 * t420) + (t894 - t865 * t428)
+            + (t895 - t866 * t436) - (t896 - t863 * t406)
+            - (-s_roll * p.rear_right_point_y * t209 - t863 * t897) - (t898 - t864 * t414)
+            - (-s_roll * p.rear_left_point_y * t206 - t864 * t899) - (t900 - t865 * t422)
+            - (-s_roll * p.front_right_point_y * t203 - t865 * t901) - (t902 - t866 * t430)
+            - (-s_roll * p.front_left_point_y * t200 - t866 * t903))
+        + ((c_roll * (t867 * t207 + t868 * t204 + t869 * t201 + t870 * t198) - s_roll * t468)
+                - (c_roll * t469
+                        + s_roll * (-t678 * t867 - t679 * t868 - t680 * t869 - t681 * t870
+                                + t682 * t867 + t683 * t868 + t684 * t869 + t685 * t870)))
+        + (c_pitch * t891 + s_pitch * t890);
+    dtau_dq[4][5] = ((-t905 - t1017 * t412) + (-t907 - t1018 * t420) + (-t909 - t1019 * t428)
+            + (-t911 - t1020 * t436) - (t904 - t1017 * t406) + t897 * t1017 - (t906 - t1018 * t414)
+            + t899 * t1018 - (t908 - t1019 * t422) + t901 * t1019 - (t910 - t1020 * t430)
+            + t903 * t1020)
+        + (c_roll * (t1021 * t207 + t1022 * t204 + t1023 * t201 + t1024 * t198)
+                - s_roll * ((c_pitch * t912 - t678 * t1021) + (c_pitch * t913 - t679 * t1022)
+                        + (c_pitch * t914 - t680 * t1023) + (c_pitch * t915 - t681 * t1024)
+                        - (-s_pitch * t916 - t682 * t1021) - (-s_pitch * t917 - t683 * t1022)
+                        - (-s_pitch * t918 - t684 * t1023) - (-s_pitch * t919 - t685 * t1024)))
+        + ((-t667 + c_pitch * t1045) + (t666 + s_pitch * t1044));
+    dtau_dq[4][6] = c_pitch * t1092 + s_pitch * t1091;
+    dtau_dq[4][7] = c_pitch * t1128 + s_pitch * t1127;
+    dtau_dq[4][8] = c_pitch * t1155 + s_pitch * t1154;
+    dtau_dq[4][9] = c_pitch * t1202 + s_pitch * t1201;
+    dtau_dq[4][10] = c_pitch * t1238 + s_pitch * t1237;
+    dtau_dq[4][11] = c_pitch * t1265 + s_pitch * t1264;
+    dtau_dq[5][2] = c_pitch * (-t686 - t687 - t688 - t689) - s_pitch * (t690 + t691 + t692 + t693);
+    dtau_dq[5][3] = t748;
+    dtau_dq[5][4] = t887
+        + ((-t863 * t408 - t904) + (-t863 * t410 - t905) + (-t864 * t416 - t906)
+                + (-t864 * t418 - t907) + (-t865 * t424 - t908) + (-t865 * t426 - t909)
+                + (-t866 * t432 - t910) + (-t866 * t434 - t911))
+        + (c_pitch * ((-s_roll * t912 - t686 * t867) + (-s_roll * t913 - t687 * t868)
+                    + (-s_roll * t914 - t688 * t869) + (-s_roll * t915 - t689 * t870))
+                - s_pitch * (-(-s_roll * t916 - t690 * t867) - (-s_roll * t917 - t691 * t868)
+                        - (-s_roll * t918 - t692 * t869) - (-s_roll * t919 - t693 * t870)));
+    dtau_dq[5][5] = t1041
+        + ((-t896 - t1017 * t408) + (t892 - t1017 * t410) + (-t898 - t1018 * t416)
+                + (t893 - t1018 * t418) + (-t900 - t1019 * t424) + (t894 - t1019 * t426)
+                + (-t902 - t1020 * t432) + (t895 - t1020 * t434))
+        + ((c_pitch * (-t686 * t1021 - t687 * t1022 - t688 * t1023 - t689 * t1024)
+                    - s_pitch * t466)
+                - (c_pitch * t467
+                        + s_pitch * (t690 * t1021 + t691 * t1022 + t692 * t1023 + t693 * t1024)));
+    dtau_dq[5][6] = t1089;
+    dtau_dq[5][7] = t1125;
+    dtau_dq[5][8] = t1152;
+    dtau_dq[5][9] = t1199;
+    dtau_dq[5][10] = t1235;
+    dtau_dq[5][11] = t1262;
+    dtau_dq[6][3] = t750;
+    dtau_dq[6][4] = t889;
+    dtau_dq[6][5] = t1043;
+    dtau_dq[6][6] = t1090;
+    dtau_dq[6][7] = t1126;
+    dtau_dq[6][8] = t1153;
+    dtau_dq[7][3] = t746;
+    dtau_dq[7][4] = t885;
+    dtau_dq[7][5] = t1039;
+    dtau_dq[7][6] = t1087;
+    dtau_dq[7][7] = t1123;
+    dtau_dq[7][8] = t1150;
+    dtau_dq[8][3] = -t745;
+    dtau_dq[8][4] = t884;
+    dtau_dq[8][5] = t1038;
+    dtau_dq[8][6] = t1086;
+    dtau_dq[8][7] = t1122;
+    dtau_dq[8][8] = t1149;
+    dtau_dq[9][3] = t749;
+    dtau_dq[9][4] = t888;
+    dtau_dq[9][5] = t1042;
+    dtau_dq[9][9] = t1200;
+    dtau_dq[9][10] = t1236;
+    dtau_dq[9][11] = t1263;
+    dtau_dq[10][3] = t740;
+    dtau_dq[10][4] = t877;
+    dtau_dq[10][5] = t1031;
+    dtau_dq[10][9] = t1197;
+    dtau_dq[10][10] = t1233;
+    dtau_dq[10][11] = t1260;
+    dtau_dq[11][3] = -t739;
+    dtau_dq[11][4] = t876;
+    dtau_dq[11][5] = t1030;
+    dtau_dq[11][9] = t1196;
+    dtau_dq[11][10] = t1232;
+    dtau_dq[11][11] = t1259;
     *dtau_dqd = [[0.0; DOF]; DOF];
-    dtau_dqd[0][3] = c_yaw * t1127 - s_yaw * t1132;
-    dtau_dqd[0][4] = c_yaw * t1224 - s_yaw * t1229;
-    dtau_dqd[0][5] = c_yaw * t1319 - s_yaw * t1324;
-    dtau_dqd[0][6] = c_yaw * t1363 - s_yaw * t1366;
-    dtau_dqd[0][7] = c_yaw * t1388 - s_yaw * t1391;
-    dtau_dqd[0][8] = c_yaw * t1413 - s_yaw * t1416;
-    dtau_dqd[0][9] = c_yaw * t1443 - s_yaw * t1446;
-    dtau_dqd[0][10] = c_yaw * t1468 - s_yaw * t1471;
-    dtau_dqd[0][11] = c_yaw * t1493 - s_yaw * t1496;
-    dtau_dqd[1][3] = s_yaw * t1127 + c_yaw * t1132;
-    dtau_dqd[1][4] = s_yaw * t1224 + c_yaw * t1229;
-    dtau_dqd[1][5] = s_yaw * t1319 + c_yaw * t1324;
-    dtau_dqd[1][6] = s_yaw * t1363 + c_yaw * t1366;
-    dtau_dqd[1][7] = s_yaw * t1388 + c_yaw * t1391;
-    dtau_dqd[1][8] = s_yaw * t1413 + c_yaw * t1416;
-    dtau_dqd[1][9] = s_yaw * t1443 + c_yaw * t1446;
-    dtau_dqd[1][10] = s_yaw * t1468 + c_yaw * t1471;
-    dtau_dqd[1][11] = s_yaw * t1493 + c_yaw * t1496;
+    dtau_dqd[0][3] = c_yaw * t1334 - s_yaw * t1339;
+    dtau_dqd[0][4] = c_yaw * t1431 - s_yaw * t1436;
+    dtau_dqd[0][5] = c_yaw * t1526 - s_yaw * t1531;
+    dtau_dqd[0][6] = c_yaw * t1570 - s_yaw * t1573;
+    dtau_dqd[0][7] = c_yaw * t1595 - s_yaw * t1598;
+    dtau_dqd[0][8] = c_yaw * t1621 - s_yaw * t1624;
+    dtau_dqd[0][9] = c_yaw * t1651 - s_yaw * t1654;
+    dtau_dqd[0][10] = c_yaw * t1676 - s_yaw * t1679;
+    dtau_dqd[0][11] = c_yaw * t1702 - s_yaw * t1705;
+    dtau_dqd[1][3] = s_yaw * t1334 + c_yaw * t1339;
+    dtau_dqd[1][4] = s_yaw * t1431 + c_yaw * t1436;
+    dtau_dqd[1][5] = s_yaw * t1526 + c_yaw * t1531;
+    dtau_dqd[1][6] = s_yaw * t1570 + c_yaw * t1573;
+    dtau_dqd[1][7] = s_yaw * t1595 + c_yaw * t1598;
+    dtau_dqd[1][8] = s_yaw * t1621 + c_yaw * t1624;
+    dtau_dqd[1][9] = s_yaw * t1651 + c_yaw * t1654;
+    dtau_dqd[1][10] = s_yaw * t1676 + c_yaw * t1679;
+    dtau_dqd[1][11] = s_yaw * t1702 + c_yaw * t1705;
     dtau_dqd[2][2] = p.front_left_damping + p.front_right_damping + p.rear_left_damping
         + p.rear_right_damping;
-    dtau_dqd[2][3] = s_roll * t1130 + c_roll * t1131;
-    dtau_dqd[2][4] = (p.rear_right_damping * t667 + p.rear_left_damping * t668
-            + p.front_right_damping * t669 + p.front_left_damping * t670)
-        + (s_roll * t1227 + c_roll * t1228);
-    dtau_dqd[2][5] = (p.rear_right_damping * t816 + p.rear_left_damping * t817
-            + p.front_right_damping * t818 + p.front_left_damping * t819)
-        + (s_roll * t1322 + c_roll * t1323);
-    dtau_dqd[2][6] = s_roll * t1364 + c_roll * t1365;
-    dtau_dqd[2][7] = s_roll * t1389 + c_roll * t1390;
-    dtau_dqd[2][8] = s_roll * t1414 + c_roll * t1415;
-    dtau_dqd[2][9] = s_roll * t1444 + c_roll * t1445;
-    dtau_dqd[2][10] = s_roll * t1469 + c_roll * t1470;
-    dtau_dqd[2][11] = s_roll * t1494 + c_roll * t1495;
-    dtau_dqd[3][3] = s_roll * t1149 + c_roll * (c_pitch * t1152 - s_pitch * t1153);
-    dtau_dqd[3][4] = s_roll * t1246 + c_roll * (c_pitch * t1249 - s_pitch * t1250);
-    dtau_dqd[3][5] = s_roll * t1341 + c_roll * (c_pitch * t1344 - s_pitch * t1345);
-    dtau_dqd[3][6] = s_roll * t1375 + c_roll * (c_pitch * t1377 - s_pitch * t1378);
-    dtau_dqd[3][7] = s_roll * t1403 + c_roll * (c_pitch * t1405 - s_pitch * t1406);
-    dtau_dqd[3][8] = s_roll * t1422 + c_roll * (c_pitch * t1424 - s_pitch * t1425);
-    dtau_dqd[3][9] = s_roll * t1455 + c_roll * (c_pitch * t1457 - s_pitch * t1458);
-    dtau_dqd[3][10] = s_roll * t1483 + c_roll * (c_pitch * t1485 - s_pitch * t1486);
-    dtau_dqd[3][11] = s_roll * t1502 + c_roll * (c_pitch * t1504 - s_pitch * t1505);
-    dtau_dqd[4][2] = -p.rear_right_damping * t227 - p.rear_left_damping * t231
-        - p.front_right_damping * t235 - p.front_left_damping * t239 + p.rear_right_damping * t224
-        + t697 + p.rear_left_damping * t228 + t699 + p.front_right_damping * t232 + t701
-        + p.front_left_damping * t236 + t703;
-    dtau_dqd[4][3] = c_pitch * t1153 + s_pitch * t1152;
-    dtau_dqd[4][4] = (-p.rear_right_damping * t227 * t667 - p.rear_left_damping * t231 * t668
-            - p.front_right_damping * t235 * t669 - p.front_left_damping * t239 * t670
-            + p.rear_right_damping * t224 * t667 + t667 * t697 + p.rear_left_damping * t228 * t668
-            + t668 * t699 + p.front_right_damping * t232 * t669 + t669 * t701
-            + p.front_left_damping * t236 * t670 + t670 * t703)
-        + (c_pitch * t1250 + s_pitch * t1249);
-    dtau_dqd[4][5] = (-p.rear_right_damping * t227 * t816 - p.rear_left_damping * t231 * t817
-            - p.front_right_damping * t235 * t818 - p.front_left_damping * t239 * t819
-            + p.rear_right_damping * t224 * t816 + t697 * t816 + p.rear_left_damping * t228 * t817
-            + t699 * t817 + p.front_right_damping * t232 * t818 + t701 * t818
-            + p.front_left_damping * t236 * t819 + t703 * t819)
-        + (c_pitch * t1345 + s_pitch * t1344);
-    dtau_dqd[4][6] = c_pitch * t1378 + s_pitch * t1377;
-    dtau_dqd[4][7] = c_pitch * t1406 + s_pitch * t1405;
-    dtau_dqd[4][8] = c_pitch * t1425 + s_pitch * t1424;
-    dtau_dqd[4][9] = c_pitch * t1458 + s_pitch * t1457;
-    dtau_dqd[4][10] = c_pitch * t1486 + s_pitch * t1485;
-    dtau_dqd[4][11] = c_pitch * t1505 + s_pitch * t1504;
-    dtau_dqd[5][2] = -p.rear_right_damping * t225 - p.rear_right_damping * t226
-        - p.rear_left_damping * t229 - p.rear_left_damping * t230 - p.front_right_damping * t233
-        - p.front_right_damping * t234 - p.front_left_damping * t237 - p.front_left_damping * t238;
-    dtau_dqd[5][3] = t1149;
-    dtau_dqd[5][4] = t1246
-        + (-p.rear_right_damping * t225 * t667 - p.rear_right_damping * t226 * t667
-                - p.rear_left_damping * t229 * t668 - p.rear_left_damping * t230 * t668
-                - p.front_right_damping * t233 * t669 - p.front_right_damping * t234 * t669
-                - p.front_left_damping * t237 * t670 - p.front_left_damping * t238 * t670);
-    dtau_dqd[5][5] = t1341
-        + (-p.rear_right_damping * t225 * t816 - p.rear_right_damping * t226 * t816
-                - p.rear_left_damping * t229 * t817 - p.rear_left_damping * t230 * t817
-                - p.front_right_damping * t233 * t818 - p.front_right_damping * t234 * t818
-                - p.front_left_damping * t237 * t819 - p.front_left_damping * t238 * t819);
-    dtau_dqd[5][6] = t1375;
-    dtau_dqd[5][7] = t1403;
-    dtau_dqd[5][8] = t1422;
-    dtau_dqd[5][9] = t1455;
-    dtau_dqd[5][10] = t1483;
-    dtau_dqd[5][11] = t1502;
-    dtau_dqd[6][3] = t1151;
-    dtau_dqd[6][4] = t1248;
-    dtau_dqd[6][5] = t1343;
-    dtau_dqd[6][6] = t1376;
-    dtau_dqd[6][7] = t1404;
-    dtau_dqd[6][8] = t1423;
-    dtau_dqd[7][3] = t1147;
-    dtau_dqd[7][4] = t1244;
-    dtau_dqd[7][5] = t1339;
-    dtau_dqd[7][6] = t1373;
-    dtau_dqd[7][7] = t1401;
-    dtau_dqd[7][8] = -2.0 * p.a1_q3_origin_x * t1408;
-    dtau_dqd[8][3] = t1146;
-    dtau_dqd[8][4] = t1243;
-    dtau_dqd[8][5] = t1338;
-    dtau_dqd[8][6] = t1372;
-    dtau_dqd[8][7] = t1400;
-    dtau_dqd[9][3] = t1150;
-    dtau_dqd[9][4] = t1247;
-    dtau_dqd[9][5] = t1342;
-    dtau_dqd[9][9] = t1456;
-    dtau_dqd[9][10] = t1484;
-    dtau_dqd[9][11] = t1503;
-    dtau_dqd[10][3] = t1139;
-    dtau_dqd[10][4] = t1236;
-    dtau_dqd[10][5] = t1331;
-    dtau_dqd[10][9] = t1453;
-    dtau_dqd[10][10] = t1481;
-    dtau_dqd[10][11] = -2.0 * p.a2_q3_origin_x * t1488;
-    dtau_dqd[11][3] = t1138;
-    dtau_dqd[11][4] = t1235;
-    dtau_dqd[11][5] = t1330;
-    dtau_dqd[11][9] = t1452;
-    dtau_dqd[11][10] = t1480;
+    dtau_dqd[2][3] = s_roll * t1337 + c_roll * t1338;
+    dtau_dqd[2][4] = (p.rear_right_damping * t867 + p.rear_left_damping * t868
+            + p.front_right_damping * t869 + p.front_left_damping * t870)
+        + (s_roll * t1434 + c_roll * t1435);
+    dtau_dqd[2][5] = (p.rear_right_damping * t1021 + p.rear_left_damping * t1022
+            + p.front_right_damping * t1023 + p.front_left_damping * t1024)
+        + (s_roll * t1529 + c_roll * t1530);
+    dtau_dqd[2][6] = s_roll * t1571 + c_roll * t1572;
+    dtau_dqd[2][7] = s_roll * t1596 + c_roll * t1597;
+    dtau_dqd[2][8] = s_roll * t1622 + c_roll * t1623;
+    dtau_dqd[2][9] = s_roll * t1652 + c_roll * t1653;
+    dtau_dqd[2][10] = s_roll * t1677 + c_roll * t1678;
+    dtau_dqd[2][11] = s_roll * t1703 + c_roll * t1704;
+    dtau_dqd[3][3] = s_roll * t1356 + c_roll * (c_pitch * t1359 - s_pitch * t1360);
+    dtau_dqd[3][4] = s_roll * t1453 + c_roll * (c_pitch * t1456 - s_pitch * t1457);
+    dtau_dqd[3][5] = s_roll * t1548 + c_roll * (c_pitch * t1551 - s_pitch * t1552);
+    dtau_dqd[3][6] = s_roll * t1582 + c_roll * (c_pitch * t1584 - s_pitch * t1585);
+    dtau_dqd[3][7] = s_roll * t1610 + c_roll * (c_pitch * t1612 - s_pitch * t1613);
+    dtau_dqd[3][8] = s_roll * t1630 + c_roll * (c_pitch * t1632 - s_pitch * t1633);
+    dtau_dqd[3][9] = s_roll * t1663 + c_roll * (c_pitch * t1665 - s_pitch * t1666);
+    dtau_dqd[3][10] = s_roll * t1691 + c_roll * (c_pitch * t1693 - s_pitch * t1694);
+    dtau_dqd[3][11] = s_roll * t1711 + c_roll * (c_pitch * t1713 - s_pitch * t1714);
+    dtau_dqd[4][2] = -t412 - t420 - t428 - t436 + t406 + t897 + t414 + t899 + t422 + t901 + t430
+        + t903;
+    dtau_dqd[4][3] = c_pitch * t1360 + s_pitch * t1359;
+    dtau_dqd[4][4] = (-t867 * t412 - t868 * t420 - t869 * t428 - t870 * t436 + t867 * t406
+            + t867 * t897 + t868 * t414 + t868 * t899 + t869 * t422 + t869 * t901 + t870 * t430
+            + t870 * t903)
+        + (c_pitch * t1457 + s_pitch * t1456);
+    dtau_dqd[4][5] = (-t1021 * t412 - t1022 * t420 - t1023 * t428 - t1024 * t436 + t1021 * t406
+            + t897 * t1021 + t1022 * t414 + t899 * t1022 + t1023 * t422 + t901 * t1023
+            + t1024 * t430 + t903 * t1024)
+        + (c_pitch * t1552 + s_pitch * t1551);
+    dtau_dqd[4][6] = c_pitch * t1585 + s_pitch * t1584;
+    dtau_dqd[4][7] = c_pitch * t1613 + s_pitch * t1612;
+    dtau_dqd[4][8] = c_pitch * t1633 + s_pitch * t1632;
+    dtau_dqd[4][9] = c_pitch * t1666 + s_pitch * t1665;
+    dtau_dqd[4][10] = c_pitch * t1694 + s_pitch * t1693;
+    dtau_dqd[4][11] = c_pitch * t1714 + s_pitch * t1713;
+    dtau_dqd[5][2] = -t408 - t410 - t416 - t418 - t424 - t426 - t432 - t434;
+    dtau_dqd[5][3] = t1356;
+    dtau_dqd[5][4] = t1453
+        + (-t867 * t408 - t867 * t410 - t868 * t416 - t868 * t418 - t869 * t424 - t869 * t426
+                - t870 * t432 - t870 * t434);
+    dtau_dqd[5][5] = t1548
+        + (-t1021 * t408 - t1021 * t410 - t1022 * t416 - t1022 * t418 - t1023 * t424 - t1023 * t426
+                - t1024 * t432 - t1024 * t434);
+    dtau_dqd[5][6] = t1582;
+    dtau_dqd[5][7] = t1610;
+    dtau_dqd[5][8] = t1630;
+    dtau_dqd[5][9] = t1663;
+    dtau_dqd[5][10] = t1691;
+    dtau_dqd[5][11] = t1711;
+    dtau_dqd[6][3] = t1358;
+    dtau_dqd[6][4] = t1455;
+    dtau_dqd[6][5] = t1550;
+    dtau_dqd[6][6] = t1583;
+    dtau_dqd[6][7] = t1611;
+    dtau_dqd[6][8] = t1631;
+    dtau_dqd[7][3] = t1354;
+    dtau_dqd[7][4] = t1451;
+    dtau_dqd[7][5] = t1546;
+    dtau_dqd[7][6] = t1580;
+    dtau_dqd[7][7] = t1608;
+    dtau_dqd[7][8] = -2.0 * t1616;
+    dtau_dqd[8][3] = t1353;
+    dtau_dqd[8][4] = t1450;
+    dtau_dqd[8][5] = t1545;
+    dtau_dqd[8][6] = t1579;
+    dtau_dqd[8][7] = t1607;
+    dtau_dqd[9][3] = t1357;
+    dtau_dqd[9][4] = t1454;
+    dtau_dqd[9][5] = t1549;
+    dtau_dqd[9][9] = t1664;
+    dtau_dqd[9][10] = t1692;
+    dtau_dqd[9][11] = t1712;
+    dtau_dqd[10][3] = t1346;
+    dtau_dqd[10][4] = t1443;
+    dtau_dqd[10][5] = t1538;
+    dtau_dqd[10][9] = t1661;
+    dtau_dqd[10][10] = t1689;
+    dtau_dqd[10][11] = -2.0 * t1697;
+    dtau_dqd[11][3] = t1345;
+    dtau_dqd[11][4] = t1442;
+    dtau_dqd[11][5] = t1537;
+    dtau_dqd[11][9] = t1660;
+    dtau_dqd[11][10] = t1688;
     *dtau_dqdd = [[0.0; DOF]; DOF];
-    dtau_dqdd[0][0] = t174;
-    dtau_dqdd[0][3] = -s_yaw * t180 - c_yaw * t188;
-    dtau_dqdd[0][4] = -s_yaw * t190;
-    dtau_dqdd[0][5] = c_yaw * t181 + s_yaw * s_roll * t191;
-    dtau_dqdd[0][6] = -c_yaw * t195 - s_yaw * t197;
-    dtau_dqdd[0][7] = c_yaw * t203 - s_yaw * t205;
-    dtau_dqdd[0][8] = c_yaw * t74 - s_yaw * t76;
-    dtau_dqdd[0][9] = -c_yaw * t211 - s_yaw * t213;
-    dtau_dqdd[0][10] = c_yaw * t219 - s_yaw * t221;
-    dtau_dqdd[0][11] = c_yaw * t91 - s_yaw * t93;
-    dtau_dqdd[1][1] = t174;
-    dtau_dqdd[1][3] = c_yaw * t180 - s_yaw * t188;
-    dtau_dqdd[1][4] = c_yaw * t190;
-    dtau_dqdd[1][5] = s_yaw * t181 - c_yaw * s_roll * t191;
-    dtau_dqdd[1][6] = c_yaw * t197 - s_yaw * t195;
-    dtau_dqdd[1][7] = s_yaw * t203 + c_yaw * t205;
-    dtau_dqdd[1][8] = c_yaw * t76 + s_yaw * t74;
-    dtau_dqdd[1][9] = c_yaw * t213 - s_yaw * t211;
-    dtau_dqdd[1][10] = s_yaw * t219 + c_yaw * t221;
-    dtau_dqdd[1][11] = c_yaw * t93 + s_yaw * t91;
-    dtau_dqdd[2][2] = t174;
-    dtau_dqdd[2][4] = t188;
-    dtau_dqdd[2][5] = c_roll * t191;
-    dtau_dqdd[2][6] = s_roll * c_a1_q1 * t144 + c_roll * t196;
-    dtau_dqdd[2][7] = s_roll * s_a1_q1 * t145 + c_roll * t204;
-    dtau_dqdd[2][8] = c_roll * t75 + s_roll * s_a1_q1 * t73;
-    dtau_dqdd[2][9] = s_roll * c_a2_q1 * t112 + c_roll * t212;
-    dtau_dqdd[2][10] = s_roll * s_a2_q1 * t113 + c_roll * t220;
-    dtau_dqdd[2][11] = c_roll * t92 + s_roll * s_a2_q1 * t90;
-    dtau_dqdd[3][3] = s_roll * t189
-        + c_roll * (s_roll * t187
-                + c_roll * (c_pitch * (-t182 + c_pitch * t173) - s_pitch * (t185 - s_pitch * t168)));
-    dtau_dqdd[3][4] = s_roll * t184 + c_roll * (c_pitch * t186 - s_pitch * t183);
-    dtau_dqdd[3][5] = t189;
-    dtau_dqdd[3][6] = s_roll * t193 + c_roll * (c_pitch * t194 - s_pitch * t192);
-    dtau_dqdd[3][7] = s_roll * t202 + c_roll * (c_pitch * t200 - s_pitch * t201);
-    dtau_dqdd[3][8] = s_roll * t207 + c_roll * (c_pitch * t77 - s_pitch * t206);
-    dtau_dqdd[3][9] = s_roll * t209 + c_roll * (c_pitch * t210 - s_pitch * t208);
-    dtau_dqdd[3][10] = s_roll * t218 + c_roll * (c_pitch * t216 - s_pitch * t217);
-    dtau_dqdd[3][11] = s_roll * t223 + c_roll * (c_pitch * t94 - s_pitch * t222);
-    dtau_dqdd[4][4] = c_pitch * t183 + s_pitch * t186;
-    dtau_dqdd[4][5] = t184;
-    dtau_dqdd[4][6] = c_pitch * t192 + s_pitch * t194;
-    dtau_dqdd[4][7] = c_pitch * t201 + s_pitch * t200;
-    dtau_dqdd[4][8] = s_pitch * t77 + c_pitch * t206;
-    dtau_dqdd[4][9] = c_pitch * t208 + s_pitch * t210;
-    dtau_dqdd[4][10] = c_pitch * t217 + s_pitch * t216;
-    dtau_dqdd[4][11] = s_pitch * t94 + c_pitch * t222;
-    dtau_dqdd[5][5] = t171;
-    dtau_dqdd[5][6] = t193;
-    dtau_dqdd[5][7] = t202;
-    dtau_dqdd[5][8] = t207;
-    dtau_dqdd[5][9] = t209;
-    dtau_dqdd[5][10] = t218;
-    dtau_dqdd[5][11] = t223;
-    dtau_dqdd[6][6] = t150;
-    dtau_dqdd[7][7] = t139;
-    dtau_dqdd[7][8] = t81;
-    dtau_dqdd[8][8] = t79;
-    dtau_dqdd[9][9] = t118;
-    dtau_dqdd[10][10] = t107;
-    dtau_dqdd[10][11] = t98;
-    dtau_dqdd[11][11] = t96;
+    dtau_dqdd[0][0] = t354;
+    dtau_dqdd[0][3] = -s_yaw * t360 - c_yaw * t368;
+    dtau_dqdd[0][4] = -s_yaw * t370;
+    dtau_dqdd[0][5] = c_yaw * t361 + s_yaw * t372;
+    dtau_dqdd[0][6] = -c_yaw * t376 - s_yaw * t378;
+    dtau_dqdd[0][7] = c_yaw * t384 - s_yaw * t386;
+    dtau_dqdd[0][8] = c_yaw * t236 - s_yaw * t238;
+    dtau_dqdd[0][9] = -c_yaw * t392 - s_yaw * t394;
+    dtau_dqdd[0][10] = c_yaw * t400 - s_yaw * t402;
+    dtau_dqdd[0][11] = c_yaw * t255 - s_yaw * t257;
+    dtau_dqdd[1][1] = t354;
+    dtau_dqdd[1][3] = c_yaw * t360 - s_yaw * t368;
+    dtau_dqdd[1][4] = c_yaw * t370;
+    dtau_dqdd[1][5] = s_yaw * t361 - c_yaw * t372;
+    dtau_dqdd[1][6] = c_yaw * t378 - s_yaw * t376;
+    dtau_dqdd[1][7] = s_yaw * t384 + c_yaw * t386;
+    dtau_dqdd[1][8] = c_yaw * t238 + s_yaw * t236;
+    dtau_dqdd[1][9] = c_yaw * t394 - s_yaw * t392;
+    dtau_dqdd[1][10] = s_yaw * t400 + c_yaw * t402;
+    dtau_dqdd[1][11] = c_yaw * t257 + s_yaw * t255;
+    dtau_dqdd[2][2] = t354;
+    dtau_dqdd[2][4] = t368;
+    dtau_dqdd[2][5] = c_roll * t371;
+    dtau_dqdd[2][6] = s_roll * t319 + c_roll * t377;
+    dtau_dqdd[2][7] = s_roll * t322 + c_roll * t385;
+    dtau_dqdd[2][8] = c_roll * t237 + s_roll * t234;
+    dtau_dqdd[2][9] = s_roll * t280 + c_roll * t393;
+    dtau_dqdd[2][10] = s_roll * t283 + c_roll * t401;
+    dtau_dqdd[2][11] = c_roll * t256 + s_roll * t253;
+    dtau_dqdd[3][3] = s_roll * t369
+        + c_roll * (s_roll * t367
+                + c_roll * (c_pitch * (-t362 + c_pitch * t353) - s_pitch * (t365 - s_pitch * t348)));
+    dtau_dqdd[3][4] = s_roll * t364 + c_roll * (c_pitch * t366 - s_pitch * t363);
+    dtau_dqdd[3][5] = t369;
+    dtau_dqdd[3][6] = s_roll * t374 + c_roll * (c_pitch * t375 - s_pitch * t373);
+    dtau_dqdd[3][7] = s_roll * t383 + c_roll * (c_pitch * t381 - s_pitch * t382);
+    dtau_dqdd[3][8] = s_roll * t388 + c_roll * (c_pitch * t239 - s_pitch * t387);
+    dtau_dqdd[3][9] = s_roll * t390 + c_roll * (c_pitch * t391 - s_pitch * t389);
+    dtau_dqdd[3][10] = s_roll * t399 + c_roll * (c_pitch * t397 - s_pitch * t398);
+    dtau_dqdd[3][11] = s_roll * t404 + c_roll * (c_pitch * t258 - s_pitch * t403);
+    dtau_dqdd[4][4] = c_pitch * t363 + s_pitch * t366;
+    dtau_dqdd[4][5] = t364;
+    dtau_dqdd[4][6] = c_pitch * t373 + s_pitch * t375;
+    dtau_dqdd[4][7] = c_pitch * t382 + s_pitch * t381;
+    dtau_dqdd[4][8] = s_pitch * t239 + c_pitch * t387;
+    dtau_dqdd[4][9] = c_pitch * t389 + s_pitch * t391;
+    dtau_dqdd[4][10] = c_pitch * t398 + s_pitch * t397;
+    dtau_dqdd[4][11] = s_pitch * t258 + c_pitch * t403;
+    dtau_dqdd[5][5] = t351;
+    dtau_dqdd[5][6] = t374;
+    dtau_dqdd[5][7] = t383;
+    dtau_dqdd[5][8] = t388;
+    dtau_dqdd[5][9] = t390;
+    dtau_dqdd[5][10] = t399;
+    dtau_dqdd[5][11] = t404;
+    dtau_dqdd[6][6] = t328;
+    dtau_dqdd[7][7] = t312;
+    dtau_dqdd[7][8] = t243;
+    dtau_dqdd[8][8] = t241;
+    dtau_dqdd[9][9] = t289;
+    dtau_dqdd[10][10] = t273;
+    dtau_dqdd[10][11] = t262;
+    dtau_dqdd[11][11] = t260;
     dtau_dqdd[3][0] = dtau_dqdd[0][3];
     dtau_dqdd[4][0] = dtau_dqdd[0][4];
     dtau_dqdd[5][0] = dtau_dqdd[0][5];
@@ -6483,1642 +5969,1479 @@ pub fn forward_dynamics_derivatives(
     let tau_a2_q3 = tau[11];
     let (s_yaw, c_yaw) = sincos(yaw);
     let (s_roll, c_roll) = sincos(roll);
+    let t0 = yaw_dot * c_roll;
+    let t1 = roll_dot * c_roll;
+    let t2 = roll_dot * s_roll;
+    let t3 = p.gravity_z * s_roll;
+    let t4 = c_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * c_roll * s_pitch;
-    let t0 = roll_dot * s_pitch;
-    let t1 = yaw_dot * c_roll * c_pitch;
-    let w_platform_z = t0 + t1;
+    let t5 = c_roll * c_pitch;
+    let t6 = s_roll * c_pitch;
+    let t7 = roll_dot * c_pitch;
+    let t8 = pitch_dot * c_pitch;
+    let t9 = c_roll * s_pitch;
+    let t10 = s_roll * s_pitch;
+    let t11 = roll_dot * s_pitch;
+    let t12 = pitch_dot * s_pitch;
+    let w_platform_x = t7 - yaw_dot * t9;
+    let t13 = t11;
+    let t14 = yaw_dot * t5;
+    let w_platform_z = t13 + t14;
+    let t15 = s_pitch * w_platform_z;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t2 = p.gravity_z * c_roll * s_pitch;
-    let t3 = p.gravity_z * c_roll * c_pitch;
-    let t4 = c_roll * c_pitch * p.front_left_point_z;
-    let t5 = c_roll * s_pitch * p.front_left_point_x;
-    let t6 = c_roll * c_pitch * p.front_right_point_z;
-    let t7 = c_roll * s_pitch * p.front_right_point_x;
-    let t8 = c_roll * c_pitch * p.rear_left_point_z;
-    let t9 = c_roll * s_pitch * p.rear_left_point_x;
-    let t10 = c_roll * c_pitch * p.rear_right_point_z;
-    let t11 = c_roll * s_pitch * p.rear_right_point_x;
-    let t12 = w_platform_y * p.a1_mount_z;
-    let t13 = w_platform_z * p.a1_mount_y;
-    let t14 = t12 - t13;
-    let t15 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t16 = w_platform_x * p.a1_mount_y;
-    let t17 = w_platform_y * p.a1_mount_x;
-    let t18 = t16 - t17;
+    let t16 = s_pitch * w_platform_y;
+    let t17 = c_pitch * w_platform_y;
+    let t18 = p.gravity_z * t9;
+    let t19 = p.gravity_z * t5;
+    let t20 = w_platform_x * p.platform_inertia_xx;
+    let t21 = w_platform_z * p.platform_inertia_xx;
+    let t22 = w_platform_y * p.platform_inertia_xx;
+    let t23 = w_platform_y * p.platform_inertia_yy;
+    let t24 = w_platform_x * p.platform_inertia_yy;
+    let t25 = w_platform_z * p.platform_inertia_yy;
+    let t26 = w_platform_z * p.platform_inertia_zz;
+    let t27 = w_platform_x * p.platform_inertia_zz;
+    let t28 = w_platform_y * p.platform_inertia_zz;
+    let t29 = s_pitch * p.front_left_point_x;
+    let t30 = c_roll * p.front_left_point_x;
+    let t31 = c_roll * p.front_left_point_y;
+    let t32 = c_pitch * p.front_left_point_z;
+    let t33 = c_roll * p.front_left_point_z;
+    let t34 = p.front_left_point_z * t5;
+    let t35 = p.front_left_point_x * t9;
+    let t36 = s_pitch * p.front_right_point_x;
+    let t37 = c_roll * p.front_right_point_x;
+    let t38 = c_roll * p.front_right_point_y;
+    let t39 = c_pitch * p.front_right_point_z;
+    let t40 = c_roll * p.front_right_point_z;
+    let t41 = p.front_right_point_z * t5;
+    let t42 = p.front_right_point_x * t9;
+    let t43 = s_pitch * p.rear_left_point_x;
+    let t44 = c_roll * p.rear_left_point_x;
+    let t45 = c_roll * p.rear_left_point_y;
+    let t46 = c_pitch * p.rear_left_point_z;
+    let t47 = c_roll * p.rear_left_point_z;
+    let t48 = p.rear_left_point_z * t5;
+    let t49 = p.rear_left_point_x * t9;
+    let t50 = s_pitch * p.rear_right_point_x;
+    let t51 = c_roll * p.rear_right_point_x;
+    let t52 = c_roll * p.rear_right_point_y;
+    let t53 = c_pitch * p.rear_right_point_z;
+    let t54 = c_roll * p.rear_right_point_z;
+    let t55 = p.rear_right_point_z * t5;
+    let t56 = p.rear_right_point_x * t9;
+    let t57 = w_platform_x * p.a1_mount_y;
+    let t58 = p.a1_mount_z * p.a1_mount_z;
+    let t59 = w_platform_y * p.a1_mount_z;
+    let t60 = w_platform_z * p.a1_mount_y;
+    let t61 = t59 - t60;
+    let t62 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t63 = t57;
+    let t64 = w_platform_y * p.a1_mount_x;
+    let t65 = t63 - t64;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t19 = w_platform_x * c_a1_q1;
-    let t20 = w_platform_y * s_a1_q1;
-    let w_a1_q1_x = t19 + t20;
+    let t66 = c_pitch * c_a1_q1;
+    let t67 = c_a1_q1 * c_a1_q1;
+    let t68 = c_pitch * s_a1_q1;
+    let t69 = c_a1_q1 * s_a1_q1;
+    let t70 = s_a1_q1 * s_a1_q1;
+    let t71 = w_platform_x * c_a1_q1;
+    let t72 = w_platform_y * s_a1_q1;
+    let w_a1_q1_x = t71 + t72;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t21 = p.gravity_z * s_roll * s_a1_q1 - t2 * c_a1_q1;
-    let t22 = s_roll * s_a1_q1 - c_roll * s_pitch * c_a1_q1;
-    let t23 = c_roll * s_pitch * s_a1_q1 + s_roll * c_a1_q1;
+    let t73 = s_a1_q1 * t3 - t18 * c_a1_q1;
+    let t74 = s_roll * s_a1_q1 - c_a1_q1 * t9;
+    let t75 = s_a1_q1 * t9 + s_roll * c_a1_q1;
+    let t76 = p.a1_q1_mass * p.a1_q1_com_z;
+    let t77 = w_a1_q1_y * p.a1_q1_com_z;
+    let t78 = w_a1_q1_z * p.a1_q1_com_z;
+    let t79 = w_a1_q1_x * p.a1_q1_com_z;
+    let t80 = w_a1_q1_x * p.a1_q1_inertia_xx;
+    let t81 = w_a1_q1_y * p.a1_q1_inertia_xx;
+    let t82 = w_a1_q1_z * p.a1_q1_inertia_xx;
+    let t83 = w_a1_q1_y * p.a1_q1_inertia_yy;
+    let t84 = w_a1_q1_x * p.a1_q1_inertia_yy;
+    let t85 = w_a1_q1_z * p.a1_q1_inertia_yy;
+    let t86 = w_a1_q1_y * p.a1_q2_origin_z;
+    let t87 = w_a1_q1_z * p.a1_q2_origin_z;
+    let t88 = w_a1_q1_x * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
+    let t89 = w_a1_q1_y * c_a1_q2;
+    let t90 = s_a1_q1 * c_a1_q2;
+    let t91 = w_a1_q1_y * s_a1_q2;
+    let t92 = s_a1_q1 * s_a1_q2;
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let t24 = w_a1_q1_x * s_a1_q2;
-    let t25 = w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_z = t24 + t25;
+    let t93 = w_a1_q1_x * s_a1_q2;
+    let t94 = w_a1_q1_z * c_a1_q2;
+    let w_a1_q2_z = t93 + t94;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t26 = t21 * c_a1_q2 - t3 * s_a1_q2;
-    let t27 = t21 * s_a1_q2 + t3 * c_a1_q2;
-    let t28 = t22 * c_a1_q2 - c_roll * c_pitch * s_a1_q2;
-    let t29 = t22 * s_a1_q2 + c_roll * c_pitch * c_a1_q2;
+    let t95 = t73 * c_a1_q2 - t19 * s_a1_q2;
+    let t96 = t73 * s_a1_q2 + t19 * c_a1_q2;
+    let t97 = t74 * c_a1_q2 - s_a1_q2 * t5;
+    let t98 = t74 * s_a1_q2 + c_a1_q2 * t5;
+    let t99 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t100 = w_a1_q2_x * p.a1_q2_com_x;
+    let t101 = w_a1_q2_z * p.a1_q2_com_x;
+    let t102 = w_a1_q2_y * p.a1_q2_com_x;
+    let t103 = w_a1_q2_y * p.a1_q2_inertia_yy;
+    let t104 = w_a1_q2_x * p.a1_q2_inertia_yy;
+    let t105 = w_a1_q2_z * p.a1_q2_inertia_yy;
+    let t106 = w_a1_q2_z * p.a1_q2_inertia_zz;
+    let t107 = w_a1_q2_x * p.a1_q2_inertia_zz;
+    let t108 = w_a1_q2_y * p.a1_q2_inertia_zz;
+    let t109 = w_a1_q2_y * p.a1_q3_origin_x;
+    let t110 = w_a1_q2_z * p.a1_q3_origin_x;
+    let t111 = w_a1_q2_x * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t30 = w_a1_q2_x * c_a1_q3;
-    let w_a1_q3_x = t30 - w_a1_q2_z * s_a1_q3;
-    let t31 = w_a1_q2_x * s_a1_q3;
-    let t32 = w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_z = t31 + t32;
+    let t112 = c_a1_q2 * s_a1_q3;
+    let t113 = s_a1_q2 * s_a1_q3;
+    let t114 = w_a1_q2_x * c_a1_q3;
+    let w_a1_q3_x = t114 - w_a1_q2_z * s_a1_q3;
+    let t115 = w_a1_q2_x * s_a1_q3;
+    let t116 = w_a1_q2_z * c_a1_q3;
+    let w_a1_q3_z = t115 + t116;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t33 = t28 * c_a1_q3 - t29 * s_a1_q3;
-    let t34 = t28 * s_a1_q3 + t29 * c_a1_q3;
-    let t35 = w_platform_y * p.a2_mount_z;
-    let t36 = w_platform_z * p.a2_mount_y;
-    let t37 = t35 - t36;
-    let t38 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t39 = w_platform_x * p.a2_mount_y;
-    let t40 = w_platform_y * p.a2_mount_x;
-    let t41 = t39 - t40;
+    let t117 = t97 * c_a1_q3 - t98 * s_a1_q3;
+    let t118 = t97 * s_a1_q3 + t98 * c_a1_q3;
+    let t119 = c_a1_q3 * p.a1_q3_mass;
+    let t120 = s_a1_q3 * p.a1_q3_mass;
+    let t121 = p.a1_q3_origin_x * p.a1_q3_mass;
+    let t122 = p.a1_q3_mass * p.a1_q3_com_x;
+    let t123 = w_a1_q3_x * p.a1_q3_com_x;
+    let t124 = w_a1_q3_z * p.a1_q3_com_x;
+    let t125 = w_a1_q3_y * p.a1_q3_com_x;
+    let t126 = w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t127 = w_a1_q3_x * p.a1_q3_inertia_yy;
+    let t128 = w_a1_q3_z * p.a1_q3_inertia_yy;
+    let t129 = w_a1_q3_z * p.a1_q3_inertia_zz;
+    let t130 = w_a1_q3_x * p.a1_q3_inertia_zz;
+    let t131 = w_a1_q3_y * p.a1_q3_inertia_zz;
+    let t132 = w_platform_x * p.a2_mount_y;
+    let t133 = p.a2_mount_z * p.a2_mount_z;
+    let t134 = w_platform_y * p.a2_mount_z;
+    let t135 = w_platform_z * p.a2_mount_y;
+    let t136 = t134 - t135;
+    let t137 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t138 = t132;
+    let t139 = w_platform_y * p.a2_mount_x;
+    let t140 = t138 - t139;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t42 = w_platform_x * c_a2_q1;
-    let t43 = w_platform_y * s_a2_q1;
-    let w_a2_q1_x = t42 + t43;
+    let t141 = c_pitch * c_a2_q1;
+    let t142 = c_a2_q1 * c_a2_q1;
+    let t143 = c_pitch * s_a2_q1;
+    let t144 = c_a2_q1 * s_a2_q1;
+    let t145 = s_a2_q1 * s_a2_q1;
+    let t146 = w_platform_x * c_a2_q1;
+    let t147 = w_platform_y * s_a2_q1;
+    let w_a2_q1_x = t146 + t147;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t44 = p.gravity_z * s_roll * s_a2_q1 - t2 * c_a2_q1;
-    let t45 = s_roll * s_a2_q1 - c_roll * s_pitch * c_a2_q1;
-    let t46 = c_roll * s_pitch * s_a2_q1 + s_roll * c_a2_q1;
+    let t148 = s_a2_q1 * t3 - t18 * c_a2_q1;
+    let t149 = s_roll * s_a2_q1 - c_a2_q1 * t9;
+    let t150 = s_a2_q1 * t9 + s_roll * c_a2_q1;
+    let t151 = p.a2_q1_mass * p.a2_q1_com_z;
+    let t152 = w_a2_q1_y * p.a2_q1_com_z;
+    let t153 = w_a2_q1_z * p.a2_q1_com_z;
+    let t154 = w_a2_q1_x * p.a2_q1_com_z;
+    let t155 = w_a2_q1_x * p.a2_q1_inertia_xx;
+    let t156 = w_a2_q1_y * p.a2_q1_inertia_xx;
+    let t157 = w_a2_q1_z * p.a2_q1_inertia_xx;
+    let t158 = w_a2_q1_y * p.a2_q1_inertia_yy;
+    let t159 = w_a2_q1_x * p.a2_q1_inertia_yy;
+    let t160 = w_a2_q1_z * p.a2_q1_inertia_yy;
+    let t161 = w_a2_q1_y * p.a2_q2_origin_z;
+    let t162 = w_a2_q1_z * p.a2_q2_origin_z;
+    let t163 = w_a2_q1_x * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
+    let t164 = w_a2_q1_y * c_a2_q2;
+    let t165 = s_a2_q1 * c_a2_q2;
+    let t166 = w_a2_q1_y * s_a2_q2;
+    let t167 = s_a2_q1 * s_a2_q2;
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let t47 = w_a2_q1_x * s_a2_q2;
-    let t48 = w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_z = t47 + t48;
+    let t168 = w_a2_q1_x * s_a2_q2;
+    let t169 = w_a2_q1_z * c_a2_q2;
+    let w_a2_q2_z = t168 + t169;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t49 = t44 * c_a2_q2 - t3 * s_a2_q2;
-    let t50 = t44 * s_a2_q2 + t3 * c_a2_q2;
-    let t51 = t45 * c_a2_q2 - c_roll * c_pitch * s_a2_q2;
-    let t52 = t45 * s_a2_q2 + c_roll * c_pitch * c_a2_q2;
+    let t170 = t148 * c_a2_q2 - t19 * s_a2_q2;
+    let t171 = t148 * s_a2_q2 + t19 * c_a2_q2;
+    let t172 = t149 * c_a2_q2 - s_a2_q2 * t5;
+    let t173 = t149 * s_a2_q2 + c_a2_q2 * t5;
+    let t174 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t175 = w_a2_q2_x * p.a2_q2_com_x;
+    let t176 = w_a2_q2_z * p.a2_q2_com_x;
+    let t177 = w_a2_q2_y * p.a2_q2_com_x;
+    let t178 = w_a2_q2_y * p.a2_q2_inertia_yy;
+    let t179 = w_a2_q2_x * p.a2_q2_inertia_yy;
+    let t180 = w_a2_q2_z * p.a2_q2_inertia_yy;
+    let t181 = w_a2_q2_z * p.a2_q2_inertia_zz;
+    let t182 = w_a2_q2_x * p.a2_q2_inertia_zz;
+    let t183 = w_a2_q2_y * p.a2_q2_inertia_zz;
+    let t184 = w_a2_q2_y * p.a2_q3_origin_x;
+    let t185 = w_a2_q2_z * p.a2_q3_origin_x;
+    let t186 = w_a2_q2_x * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t53 = w_a2_q2_x * c_a2_q3;
-    let w_a2_q3_x = t53 - w_a2_q2_z * s_a2_q3;
-    let t54 = w_a2_q2_x * s_a2_q3;
-    let t55 = w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_z = t54 + t55;
+    let t187 = c_a2_q2 * s_a2_q3;
+    let t188 = s_a2_q2 * s_a2_q3;
+    let t189 = w_a2_q2_x * c_a2_q3;
+    let w_a2_q3_x = t189 - w_a2_q2_z * s_a2_q3;
+    let t190 = w_a2_q2_x * s_a2_q3;
+    let t191 = w_a2_q2_z * c_a2_q3;
+    let w_a2_q3_z = t190 + t191;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t56 = t51 * c_a2_q3 - t52 * s_a2_q3;
-    let t57 = t51 * s_a2_q3 + t52 * c_a2_q3;
-    let deflection_front_left = -(z + (s_roll * p.front_left_point_y + t4 - t5))
-        + p.front_left_free_length + h_front_left;
-    let deflection_rate_front_left = hd_front_left
-        - (z_dot
-                + (roll_dot * c_roll * p.front_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_left_point_x)));
-    let deflection_front_right = -(z + (s_roll * p.front_right_point_y + t6 - t7))
-        + p.front_right_free_length + h_front_right;
-    let deflection_rate_front_right = hd_front_right
-        - (z_dot
-                + (roll_dot * c_roll * p.front_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.front_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.front_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.front_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.front_right_point_x)));
-    let deflection_rear_left = -(z + (s_roll * p.rear_left_point_y + t8 - t9))
-        + p.rear_left_free_length + h_rear_left;
-    let deflection_rate_rear_left = hd_rear_left
-        - (z_dot
-                + (roll_dot * c_roll * p.rear_left_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_left_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_left_point_x)));
-    let deflection_rear_right = -(z + (s_roll * p.rear_right_point_y + t10 - t11))
-        + p.rear_right_free_length + h_rear_right;
-    let deflection_rate_rear_right = hd_rear_right
-        - (z_dot
-                + (roll_dot * c_roll * p.rear_right_point_y
-                        + (-roll_dot * s_roll * c_pitch * p.rear_right_point_z
-                                - c_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-                        - (c_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                                - roll_dot * s_roll * s_pitch * p.rear_right_point_x)));
-    let t58 = -c_roll * s_pitch * p.a2_mount_y - s_roll * p.a2_mount_x;
-    let t59 = s_roll * p.a2_mount_z - c_roll * c_pitch * p.a2_mount_y;
-    let t60 = c_roll * c_pitch * p.a2_mount_x + c_roll * s_pitch * p.a2_mount_z;
-    let t61 = -c_roll * s_pitch * p.a1_mount_y - s_roll * p.a1_mount_x;
-    let t62 = s_roll * p.a1_mount_z - c_roll * c_pitch * p.a1_mount_y;
-    let t63 = c_roll * c_pitch * p.a1_mount_x + c_roll * s_pitch * p.a1_mount_z;
-    let t64 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t65 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t66 = c_pitch * c_a2_q1 * s_a2_q2 + s_pitch * c_a2_q2;
-    let t67 = c_pitch * c_a2_q1 * c_a2_q2 - s_pitch * s_a2_q2;
-    let t68 = s_a2_q3 * t67 + c_a2_q3 * t66;
-    let t69 = c_pitch * c_a1_q1 * s_a1_q2 + s_pitch * c_a1_q2;
-    let t70 = c_pitch * c_a1_q1 * c_a1_q2 - s_pitch * s_a1_q2;
-    let t71 = s_a1_q3 * t70 + c_a1_q3 * t69;
-    let t72 = s_a2_q1 * c_a2_q2 * s_a2_q3 + s_a2_q1 * s_a2_q2 * c_a2_q3;
-    let t73 = s_a1_q1 * c_a1_q2 * s_a1_q3 + s_a1_q1 * s_a1_q2 * c_a1_q3;
-    let t74 = -s_a1_q2 * s_a1_q3 + c_a1_q2 * c_a1_q3;
-    let t75 = p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x;
-    let t76 = c_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t77 = s_a1_q3 * p.a1_q3_mass * p.a1_q3_com_x;
-    let t78 = s_a1_q2 * t77;
-    let t79 = -c_a1_q2 * t76 + t78;
-    let t80 = c_a1_q2 * t77;
-    let t81 = -s_a1_q2 * t76 - t80;
-    let t82 = s_pitch * t79 + c_pitch * c_a1_q1 * t81;
-    let t83 = c_pitch * t79 - s_pitch * c_a1_q1 * t81;
-    let t84 = c_roll * s_a1_q1 * t81 - s_roll * t83;
-    let t85 = p.a1_mount_x * s_a1_q1 * t81 - p.a1_mount_y * c_a1_q1 * t81;
-    let t86 = p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t87 = p.a1_q3_inertia_yy + t86;
-    let t88 = p.a1_q3_origin_x * t76;
-    let t89 = t87 + t88;
-    let t90 = p.a1_q2_origin_z * t81 + t89;
-    let t91 = -s_a2_q2 * s_a2_q3 + c_a2_q2 * c_a2_q3;
-    let t92 = p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x;
-    let t93 = c_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t94 = s_a2_q3 * p.a2_q3_mass * p.a2_q3_com_x;
-    let t95 = s_a2_q2 * t94;
-    let t96 = -c_a2_q2 * t93 + t95;
-    let t97 = c_a2_q2 * t94;
-    let t98 = -s_a2_q2 * t93 - t97;
-    let t99 = s_pitch * t96 + c_pitch * c_a2_q1 * t98;
-    let t100 = c_pitch * t96 - s_pitch * c_a2_q1 * t98;
-    let t101 = c_roll * s_a2_q1 * t98 - s_roll * t100;
-    let t102 = p.a2_mount_x * s_a2_q1 * t98 - p.a2_mount_y * c_a2_q1 * t98;
-    let t103 = p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t104 = p.a2_q3_inertia_yy + t103;
-    let t105 = p.a2_q3_origin_x * t93;
-    let t106 = t104 + t105;
-    let t107 = p.a2_q2_origin_z * t98 + t106;
-    let t108 = p.a1_q1_mass * p.a1_q1_com_z * p.a1_q1_com_z;
-    let t109 = p.a1_q3_inertia_zz + t86;
-    let t110 = p.a2_q1_mass * p.a2_q1_com_z * p.a2_q1_com_z;
-    let t111 = p.a2_q3_inertia_zz + t103;
-    let t112 = p.a2_q3_origin_x * p.a2_q3_origin_x * p.a2_q3_mass;
-    let t113 = c_a2_q3 * s_a2_q3 * t111 + p.a2_q3_origin_x * t94;
-    let t114 = 2.0 * t105;
-    let t115 = (p.a2_q2_inertia_yy + t92) + (t104 + t114 + t112);
-    let t116 = (p.a2_q2_inertia_zz + t92) + (t114 + c_a2_q3 * c_a2_q3 * t111 + t112);
-    let t117 = p.a2_q2_mass + p.a2_q3_mass;
-    let t118 = p.a2_q2_mass * p.a2_q2_com_x + (p.a2_q3_origin_x * p.a2_q3_mass + t93);
-    let t119 = c_a2_q2 * t118;
-    let t120 = -t95 + t119;
-    let t121 = -t97 - s_a2_q2 * t118;
-    let t122 = s_a2_q2 * t113;
-    let t123 = c_a2_q2 * s_a2_q3 * s_a2_q3 * t111 + t122;
-    let t124 = c_a2_q2 * t113;
-    let t125 = t124 + s_a2_q2 * t116;
-    let t126 = c_a2_q2 * (-t122 + c_a2_q2 * t116)
-        - s_a2_q2 * (t124 - s_a2_q2 * s_a2_q3 * s_a2_q3 * t111);
-    let t127 = p.a2_q2_origin_z * t121;
-    let t128 = p.a2_q2_origin_z * p.a2_q2_origin_z * t117;
-    let t129 = 2.0 * t127;
-    let t130 = (c_a2_q2 * t125 - s_a2_q2 * t123) - p.a2_q2_origin_z * t120;
-    let t131 = (p.a2_q1_inertia_xx + t110) + ((c_a2_q2 * t123 + s_a2_q2 * t125) + t129 + t128);
-    let t132 = (p.a2_q1_inertia_yy + t110) + (t115 + t129 + t128);
-    let t133 = p.a2_q1_mass + t117;
-    let t134 = p.a2_q1_mass * p.a2_q1_com_z + (t121 + p.a2_q2_origin_z * t117);
-    let t135 = c_a2_q1 * t130;
-    let t136 = s_a2_q1 * t130;
-    let t137 = p.a2_mount_x * c_a2_q1 * t120;
-    let t138 = p.a2_mount_y * s_a2_q1 * t120;
-    let t139 = p.a2_mount_z * t134;
-    let t140 = t133 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y
-            + p.a2_mount_z * p.a2_mount_z);
-    let t141 = 2.0 * (t137 + t138 + t139);
-    let t142 = p.a2_mount_z * c_a2_q1 * t120;
-    let t143 = p.a2_mount_z * s_a2_q1 * t120;
-    let t144 = p.a1_q3_origin_x * p.a1_q3_origin_x * p.a1_q3_mass;
-    let t145 = c_a1_q3 * s_a1_q3 * t109 + p.a1_q3_origin_x * t77;
-    let t146 = 2.0 * t88;
-    let t147 = (p.a1_q2_inertia_yy + t75) + (t87 + t146 + t144);
-    let t148 = (p.a1_q2_inertia_zz + t75) + (t146 + c_a1_q3 * c_a1_q3 * t109 + t144);
-    let t149 = p.a1_q2_mass + p.a1_q3_mass;
-    let t150 = p.a1_q2_mass * p.a1_q2_com_x + (p.a1_q3_origin_x * p.a1_q3_mass + t76);
-    let t151 = c_a1_q2 * t150;
-    let t152 = -t78 + t151;
-    let t153 = -t80 - s_a1_q2 * t150;
-    let t154 = s_a1_q2 * t145;
-    let t155 = c_a1_q2 * s_a1_q3 * s_a1_q3 * t109 + t154;
-    let t156 = c_a1_q2 * t145;
-    let t157 = t156 + s_a1_q2 * t148;
-    let t158 = c_a1_q2 * (-t154 + c_a1_q2 * t148)
-        - s_a1_q2 * (t156 - s_a1_q2 * s_a1_q3 * s_a1_q3 * t109);
-    let t159 = p.a1_q2_origin_z * t153;
-    let t160 = p.a1_q2_origin_z * p.a1_q2_origin_z * t149;
-    let t161 = 2.0 * t159;
-    let t162 = (c_a1_q2 * t157 - s_a1_q2 * t155) - p.a1_q2_origin_z * t152;
-    let t163 = (p.a1_q1_inertia_xx + t108) + ((c_a1_q2 * t155 + s_a1_q2 * t157) + t161 + t160);
-    let t164 = (p.a1_q1_inertia_yy + t108) + (t147 + t161 + t160);
-    let t165 = p.a1_q1_mass + t149;
-    let t166 = p.a1_q1_mass * p.a1_q1_com_z + (t153 + p.a1_q2_origin_z * t149);
-    let t167 = c_a1_q1 * t162;
-    let t168 = s_a1_q1 * t162;
-    let t169 = p.a1_mount_x * c_a1_q1 * t152;
-    let t170 = p.a1_mount_y * s_a1_q1 * t152;
-    let t171 = p.a1_mount_z * t166;
-    let t172 = t165 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y
-            + p.a1_mount_z * p.a1_mount_z);
-    let t173 = 2.0 * (t169 + t170 + t171);
-    let t174 = p.a1_mount_z * c_a1_q1 * t152;
-    let t175 = p.a1_mount_z * s_a1_q1 * t152;
-    let t176 = (p.platform_inertia_xx
-            + ((c_a2_q1 * c_a2_q1 * t131 + s_a2_q1 * s_a2_q1 * t132) - 2.0 * t137 + t141
-                    - p.a2_mount_x * p.a2_mount_x * t133 + t140))
-        + ((c_a1_q1 * c_a1_q1 * t163 + s_a1_q1 * s_a1_q1 * t164) - 2.0 * t169 + t173
-                - p.a1_mount_x * p.a1_mount_x * t165 + t172);
-    let t177 = ((c_a2_q1 * s_a2_q1 * t131 - c_a2_q1 * s_a2_q1 * t132)
-            - p.a2_mount_x * p.a2_mount_y * t133 - p.a2_mount_x * s_a2_q1 * t120
-            - p.a2_mount_y * c_a2_q1 * t120)
-        + ((c_a1_q1 * s_a1_q1 * t163 - c_a1_q1 * s_a1_q1 * t164)
-                - p.a1_mount_x * p.a1_mount_y * t165 - p.a1_mount_x * s_a1_q1 * t152
-                - p.a1_mount_y * c_a1_q1 * t152);
-    let t178 = (t135 - p.a2_mount_x * p.a2_mount_z * t133 - p.a2_mount_x * t134 - t142)
-        + (t167 - p.a1_mount_x * p.a1_mount_z * t165 - p.a1_mount_x * t166 - t174);
-    let t179 = (p.platform_inertia_yy
-            + ((s_a2_q1 * s_a2_q1 * t131 + c_a2_q1 * c_a2_q1 * t132) - 2.0 * t138 + t141 + t140
-                    - p.a2_mount_y * p.a2_mount_y * t133))
-        + ((s_a1_q1 * s_a1_q1 * t163 + c_a1_q1 * c_a1_q1 * t164) - 2.0 * t170 + t173 + t172
-                - p.a1_mount_y * p.a1_mount_y * t165);
-    let t180 = (t136 - p.a2_mount_y * p.a2_mount_z * t133 - p.a2_mount_y * t134 - t143)
-        + (t168 - p.a1_mount_y * p.a1_mount_z * t165 - p.a1_mount_y * t166 - t175);
-    let t181 = (p.platform_inertia_zz
-            + (t126 - 2.0 * t139 + t141 + t140 - p.a2_mount_z * p.a2_mount_z * t133))
-        + (t158 - 2.0 * t171 + t173 + t172 - p.a1_mount_z * p.a1_mount_z * t165);
-    let t182 = (p.platform_mass + t133) + t165;
-    let t183 = (c_a2_q1 * t120 + p.a2_mount_x * t133) + (c_a1_q1 * t152 + p.a1_mount_x * t165);
-    let t184 = (s_a2_q1 * t120 + p.a2_mount_y * t133) + (s_a1_q1 * t152 + p.a1_mount_y * t165);
-    let t185 = (t134 + p.a2_mount_z * t133) + (t166 + p.a1_mount_z * t165);
-    let t186 = c_pitch * t183;
-    let t187 = s_pitch * t185;
-    let t188 = t186 + t187;
-    let t189 = c_pitch * t185 - s_pitch * t183;
-    let t190 = s_pitch * t178;
-    let t191 = c_pitch * t176 + t190;
-    let t192 = c_pitch * t177 + s_pitch * t180;
-    let t193 = c_pitch * t178;
-    let t194 = t193 + s_pitch * t181;
-    let t195 = c_pitch * t180 - s_pitch * t177;
-    let t196 = c_roll * t184 - s_roll * t189;
-    let t197 = c_roll * t195 + s_roll * t179;
-    let t198 = -s_roll * t184 - c_roll * t189;
-    let t199 = -t186 - t187;
-    let t200 = t167 - t174;
-    let t201 = t168 - t175;
-    let t202 = t158 + (t169 + t170);
-    let t203 = c_pitch * s_a1_q1 * t152;
-    let t204 = s_pitch * s_a1_q1 * t152;
-    let t205 = c_roll * c_a1_q1 * t152 - s_roll * t204;
-    let t206 = t78 - t151;
-    let t207 = t147 + t159;
-    let t208 = p.a1_mount_x * s_a1_q1 * t153 - p.a1_mount_y * c_a1_q1 * t153;
-    let t209 = -s_a1_q1 * t207 + (p.a1_mount_y * t206 - p.a1_mount_z * s_a1_q1 * t153);
-    let t210 = c_a1_q1 * t207 + (p.a1_mount_z * c_a1_q1 * t153 - p.a1_mount_x * t206);
-    let t211 = c_pitch * c_a1_q1 * t153 + s_pitch * t206;
-    let t212 = c_pitch * t206 - s_pitch * c_a1_q1 * t153;
-    let t213 = c_roll * s_a1_q1 * t153 - s_roll * t212;
-    let t214 = -s_a1_q1 * t90 + (p.a1_mount_y * t79 - p.a1_mount_z * s_a1_q1 * t81);
-    let t215 = c_a1_q1 * t90 + (p.a1_mount_z * c_a1_q1 * t81 - p.a1_mount_x * t79);
-    let t216 = t135 - t142;
-    let t217 = t136 - t143;
-    let t218 = t126 + (t137 + t138);
-    let t219 = c_pitch * s_a2_q1 * t120;
-    let t220 = s_pitch * s_a2_q1 * t120;
-    let t221 = c_roll * c_a2_q1 * t120 - s_roll * t220;
-    let t222 = t95 - t119;
-    let t223 = t115 + t127;
-    let t224 = p.a2_mount_x * s_a2_q1 * t121 - p.a2_mount_y * c_a2_q1 * t121;
-    let t225 = -s_a2_q1 * t223 + (p.a2_mount_y * t222 - p.a2_mount_z * s_a2_q1 * t121);
-    let t226 = c_a2_q1 * t223 + (p.a2_mount_z * c_a2_q1 * t121 - p.a2_mount_x * t222);
-    let t227 = c_pitch * c_a2_q1 * t121 + s_pitch * t222;
-    let t228 = c_pitch * t222 - s_pitch * c_a2_q1 * t121;
-    let t229 = c_roll * s_a2_q1 * t121 - s_roll * t228;
-    let t230 = -s_a2_q1 * t107 + (p.a2_mount_y * t96 - p.a2_mount_z * s_a2_q1 * t98);
-    let t231 = c_a2_q1 * t107 + (p.a2_mount_z * c_a2_q1 * t98 - p.a2_mount_x * t96);
-    let t232 = s_roll * s_pitch * p.rear_right_point_x;
-    let t233 = c_roll * c_pitch * p.rear_right_point_x;
-    let t234 = c_roll * s_pitch * p.rear_right_point_z;
-    let t235 = s_roll * c_pitch * p.rear_right_point_z;
-    let t236 = s_roll * s_pitch * p.rear_left_point_x;
-    let t237 = c_roll * c_pitch * p.rear_left_point_x;
-    let t238 = c_roll * s_pitch * p.rear_left_point_z;
-    let t239 = s_roll * c_pitch * p.rear_left_point_z;
-    let t240 = s_roll * s_pitch * p.front_right_point_x;
-    let t241 = c_roll * c_pitch * p.front_right_point_x;
-    let t242 = c_roll * s_pitch * p.front_right_point_z;
-    let t243 = s_roll * c_pitch * p.front_right_point_z;
-    let t244 = s_roll * s_pitch * p.front_left_point_x;
-    let t245 = c_roll * c_pitch * p.front_left_point_x;
-    let t246 = c_roll * s_pitch * p.front_left_point_z;
-    let t247 = s_roll * c_pitch * p.front_left_point_z;
-    let t248 = yaw_dot * roll_dot * c_roll;
-    let t249 = yaw_dot * roll_dot * s_roll;
-    let t250 = pitch_dot * w_platform_z;
-    let t251 = pitch_dot * w_platform_x;
-    let t252 = s_pitch * t249 - t250;
-    let t253 = -c_pitch * t249 + t251;
-    let t254 = w_platform_y * t18 - w_platform_z * t15;
-    let t255 = w_platform_z * t14 - w_platform_x * t18;
-    let t256 = w_platform_x * t15;
-    let t257 = t256 - w_platform_y * t14;
-    let t258 = (p.a1_mount_z * t248 - p.a1_mount_y * t253) + t254;
-    let t259 = (p.a1_mount_x * t253 - p.a1_mount_z * t252) + t255;
-    let t260 = (-p.a1_mount_x * t248 + p.a1_mount_y * t252) + t257;
-    let t261 = a1_q1_dot * w_a1_q1_y;
-    let t262 = a1_q1_dot * w_a1_q1_x;
-    let t263 = (s_a1_q1 * t248 + c_a1_q1 * t252) + t261;
-    let t264 = (c_a1_q1 * t248 - s_a1_q1 * t252) - t262;
-    let t265 = c_a1_q1 * t258 + s_a1_q1 * t259;
-    let t266 = c_a1_q1 * t259 - s_a1_q1 * t258;
-    let t267 = w_a1_q1_x * w_a1_q1_z * p.a1_q2_origin_z;
-    let t268 = w_a1_q1_y * w_a1_q1_z * p.a1_q2_origin_z;
-    let t269 = -w_a1_q1_y * w_a1_q1_y * p.a1_q2_origin_z - w_a1_q1_x * w_a1_q1_x * p.a1_q2_origin_z;
-    let t270 = t267 + (t265 + p.a1_q2_origin_z * t264);
-    let t271 = t268 + (t266 - p.a1_q2_origin_z * t263);
-    let t272 = t260 + t269;
-    let t273 = a1_q2_dot * w_a1_q2_z;
-    let t274 = a1_q2_dot * w_a1_q2_x;
-    let t275 = (s_a1_q2 * t263 + c_a1_q2 * t253) + t274;
-    let t276 = c_a1_q2 * t270 - s_a1_q2 * t272;
-    let t277 = s_a1_q2 * t270 + c_a1_q2 * t272;
-    let t278 = -w_a1_q2_z * w_a1_q2_z * p.a1_q3_origin_x - w_a1_q2_y * w_a1_q2_y * p.a1_q3_origin_x;
-    let t279 = w_a1_q2_x * w_a1_q2_y * p.a1_q3_origin_x;
-    let t280 = w_a1_q2_x * w_a1_q2_z * p.a1_q3_origin_x;
-    let t281 = t276 + t278;
-    let t282 = t280 + (t277 - p.a1_q3_origin_x * t264);
-    let t283 = a1_q3_dot * w_a1_q3_x;
-    let t284 = (s_a1_q3 * ((c_a1_q2 * t263 - s_a1_q2 * t253) - t273) + c_a1_q3 * t275) + t283;
-    let t285 = w_platform_y * t41 - w_platform_z * t38;
-    let t286 = w_platform_z * t37 - w_platform_x * t41;
-    let t287 = w_platform_x * t38;
-    let t288 = t287 - w_platform_y * t37;
-    let t289 = (p.a2_mount_z * t248 - p.a2_mount_y * t253) + t285;
-    let t290 = (p.a2_mount_x * t253 - p.a2_mount_z * t252) + t286;
-    let t291 = (-p.a2_mount_x * t248 + p.a2_mount_y * t252) + t288;
-    let t292 = a2_q1_dot * w_a2_q1_y;
-    let t293 = a2_q1_dot * w_a2_q1_x;
-    let t294 = (s_a2_q1 * t248 + c_a2_q1 * t252) + t292;
-    let t295 = (c_a2_q1 * t248 - s_a2_q1 * t252) - t293;
-    let t296 = c_a2_q1 * t289 + s_a2_q1 * t290;
-    let t297 = c_a2_q1 * t290 - s_a2_q1 * t289;
-    let t298 = w_a2_q1_x * w_a2_q1_z * p.a2_q2_origin_z;
-    let t299 = w_a2_q1_y * w_a2_q1_z * p.a2_q2_origin_z;
-    let t300 = -w_a2_q1_y * w_a2_q1_y * p.a2_q2_origin_z - w_a2_q1_x * w_a2_q1_x * p.a2_q2_origin_z;
-    let t301 = t298 + (t296 + p.a2_q2_origin_z * t295);
-    let t302 = t299 + (t297 - p.a2_q2_origin_z * t294);
-    let t303 = t291 + t300;
-    let t304 = a2_q2_dot * w_a2_q2_z;
-    let t305 = a2_q2_dot * w_a2_q2_x;
-    let t306 = (s_a2_q2 * t294 + c_a2_q2 * t253) + t305;
-    let t307 = c_a2_q2 * t301 - s_a2_q2 * t303;
-    let t308 = s_a2_q2 * t301 + c_a2_q2 * t303;
-    let t309 = -w_a2_q2_z * w_a2_q2_z * p.a2_q3_origin_x - w_a2_q2_y * w_a2_q2_y * p.a2_q3_origin_x;
-    let t310 = w_a2_q2_x * w_a2_q2_y * p.a2_q3_origin_x;
-    let t311 = w_a2_q2_x * w_a2_q2_z * p.a2_q3_origin_x;
-    let t312 = t307 + t309;
-    let t313 = t311 + (t308 - p.a2_q3_origin_x * t295);
-    let t314 = a2_q3_dot * w_a2_q3_x;
-    let t315 = (s_a2_q3 * ((c_a2_q2 * t294 - s_a2_q2 * t253) - t304) + c_a2_q3 * t306) + t314;
-    let t316 = w_platform_z * w_platform_y * p.platform_inertia_zz
-        - w_platform_z * w_platform_y * p.platform_inertia_yy;
-    let t317 = w_platform_x * w_platform_z * p.platform_inertia_xx
-        - w_platform_x * w_platform_z * p.platform_inertia_zz;
-    let t318 = w_platform_x * w_platform_y * p.platform_inertia_yy;
-    let t319 = t318 - w_platform_x * w_platform_y * p.platform_inertia_xx;
-    let t320 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_com_z;
-    let t321 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_com_z;
-    let t322 = -w_a1_q1_y * w_a1_q1_y * p.a1_q1_com_z - w_a1_q1_x * w_a1_q1_x * p.a1_q1_com_z;
-    let t323 = t320 + (t265 + p.a1_q1_com_z * t264);
-    let t324 = t321 + (t266 - p.a1_q1_com_z * t263);
-    let t325 = w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_yy;
-    let t326 = w_a1_q1_x * w_a1_q1_z * p.a1_q1_inertia_xx;
-    let t327 = w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_yy
-        - w_a1_q1_x * w_a1_q1_y * p.a1_q1_inertia_xx;
-    let t328 = -w_a1_q2_z * w_a1_q2_z * p.a1_q2_com_x - w_a1_q2_y * w_a1_q2_y * p.a1_q2_com_x;
-    let t329 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_com_x;
-    let t330 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_com_x;
-    let t331 = t329 + (t271 + p.a1_q2_com_x * t275);
-    let t332 = t330 + (t277 - p.a1_q2_com_x * t264);
-    let t333 = w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_zz
-        - w_a1_q2_z * w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t334 = w_a1_q2_x * w_a1_q2_z * p.a1_q2_inertia_zz;
-    let t335 = w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t336 = -w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x;
-    let t337 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_com_x;
-    let t338 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_com_x;
-    let t339 = (c_a1_q3 * t281 - s_a1_q3 * t282) + t336;
-    let t340 = t337 + ((t279 + (t271 + p.a1_q3_origin_x * t275)) + p.a1_q3_com_x * t284);
-    let t341 = t338 + ((s_a1_q3 * t281 + c_a1_q3 * t282) - p.a1_q3_com_x * t264);
-    let t342 = w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_zz
-        - w_a1_q3_z * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t343 = w_a1_q3_x * w_a1_q3_z * p.a1_q3_inertia_zz;
-    let t344 = w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t345 = -p.a1_q3_mass * p.a1_q3_com_x * t341 + (p.a1_q3_inertia_yy * t264 - t343);
-    let t346 = p.a1_q3_mass * p.a1_q3_com_x * t340 + (p.a1_q3_inertia_zz * t284 + t344);
-    let t347 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_com_z;
-    let t348 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_com_z;
-    let t349 = -w_a2_q1_y * w_a2_q1_y * p.a2_q1_com_z - w_a2_q1_x * w_a2_q1_x * p.a2_q1_com_z;
-    let t350 = t347 + (t296 + p.a2_q1_com_z * t295);
-    let t351 = t348 + (t297 - p.a2_q1_com_z * t294);
-    let t352 = w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_yy;
-    let t353 = w_a2_q1_x * w_a2_q1_z * p.a2_q1_inertia_xx;
-    let t354 = w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_yy
-        - w_a2_q1_x * w_a2_q1_y * p.a2_q1_inertia_xx;
-    let t355 = -w_a2_q2_z * w_a2_q2_z * p.a2_q2_com_x - w_a2_q2_y * w_a2_q2_y * p.a2_q2_com_x;
-    let t356 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_com_x;
-    let t357 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_com_x;
-    let t358 = t356 + (t302 + p.a2_q2_com_x * t306);
-    let t359 = t357 + (t308 - p.a2_q2_com_x * t295);
-    let t360 = w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_zz
-        - w_a2_q2_z * w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t361 = w_a2_q2_x * w_a2_q2_z * p.a2_q2_inertia_zz;
-    let t362 = w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t363 = -w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x;
-    let t364 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_com_x;
-    let t365 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_com_x;
-    let t366 = (c_a2_q3 * t312 - s_a2_q3 * t313) + t363;
-    let t367 = t364 + ((t310 + (t302 + p.a2_q3_origin_x * t306)) + p.a2_q3_com_x * t315);
-    let t368 = t365 + ((s_a2_q3 * t312 + c_a2_q3 * t313) - p.a2_q3_com_x * t295);
-    let t369 = w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_zz
-        - w_a2_q3_z * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t370 = w_a2_q3_x * w_a2_q3_z * p.a2_q3_inertia_zz;
-    let t371 = w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t372 = -p.a2_q3_mass * p.a2_q3_com_x * t368 + (p.a2_q3_inertia_yy * t295 - t370);
-    let t373 = p.a2_q3_mass * p.a2_q3_com_x * t367 + (p.a2_q3_inertia_zz * t315 + t371);
-    let t374 = c_a2_q3 * p.a2_q3_mass * t368 - s_a2_q3 * p.a2_q3_mass * t366;
-    let t375 = c_a2_q3 * t369;
-    let t376 = s_a2_q3 * t369;
-    let t377 = p.a2_q2_mass * (t307 + t355)
-        + (c_a2_q3 * p.a2_q3_mass * t366 + s_a2_q3 * p.a2_q3_mass * t368);
-    let t378 = p.a2_q2_mass * t358 + p.a2_q3_mass * t367;
-    let t379 = p.a2_q2_mass * t359 + t374;
-    let t380 = t360 + (t375 + s_a2_q3 * t373);
-    let t381 = (-p.a2_q2_mass * p.a2_q2_com_x * t359 + (p.a2_q2_inertia_yy * t295 - t361))
-        + (t372 - p.a2_q3_origin_x * t374);
-    let t382 = (p.a2_q2_mass * p.a2_q2_com_x * t358 + (p.a2_q2_inertia_zz * t306 + t362))
-        + ((c_a2_q3 * t373 - t376) + p.a2_q3_origin_x * p.a2_q3_mass * t367);
-    let t383 = c_a2_q2 * t377 + s_a2_q2 * t379;
-    let t384 = p.a2_q1_mass * t350 + t383;
-    let t385 = p.a2_q1_mass * t351 + t378;
-    let t386 = p.a2_q1_mass * (t291 + t349) + (c_a2_q2 * t379 - s_a2_q2 * t377);
-    let t387 = (-p.a2_q1_mass * p.a2_q1_com_z * t351 + (p.a2_q1_inertia_xx * t294 - t352))
-        + ((c_a2_q2 * t380 + s_a2_q2 * t382) - p.a2_q2_origin_z * t378);
-    let t388 = (p.a2_q1_mass * p.a2_q1_com_z * t350 + (p.a2_q1_inertia_yy * t295 + t353))
-        + (t381 + p.a2_q2_origin_z * t383);
-    let t389 = t354 + (c_a2_q2 * t382 - s_a2_q2 * t380);
-    let t390 = c_a2_q1 * t384 - s_a2_q1 * t385;
-    let t391 = s_a2_q1 * t384 + c_a2_q1 * t385;
-    let t392 = c_a1_q3 * p.a1_q3_mass * t341 - s_a1_q3 * p.a1_q3_mass * t339;
-    let t393 = c_a1_q3 * t342;
-    let t394 = s_a1_q3 * t342;
-    let t395 = p.a1_q2_mass * (t276 + t328)
-        + (c_a1_q3 * p.a1_q3_mass * t339 + s_a1_q3 * p.a1_q3_mass * t341);
-    let t396 = p.a1_q2_mass * t331 + p.a1_q3_mass * t340;
-    let t397 = p.a1_q2_mass * t332 + t392;
-    let t398 = t333 + (t393 + s_a1_q3 * t346);
-    let t399 = (-p.a1_q2_mass * p.a1_q2_com_x * t332 + (p.a1_q2_inertia_yy * t264 - t334))
-        + (t345 - p.a1_q3_origin_x * t392);
-    let t400 = (p.a1_q2_mass * p.a1_q2_com_x * t331 + (p.a1_q2_inertia_zz * t275 + t335))
-        + ((c_a1_q3 * t346 - t394) + p.a1_q3_origin_x * p.a1_q3_mass * t340);
-    let t401 = c_a1_q2 * t395 + s_a1_q2 * t397;
-    let t402 = p.a1_q1_mass * t323 + t401;
-    let t403 = p.a1_q1_mass * t324 + t396;
-    let t404 = p.a1_q1_mass * (t260 + t322) + (c_a1_q2 * t397 - s_a1_q2 * t395);
-    let t405 = (-p.a1_q1_mass * p.a1_q1_com_z * t324 + (p.a1_q1_inertia_xx * t263 - t325))
-        + ((c_a1_q2 * t398 + s_a1_q2 * t400) - p.a1_q2_origin_z * t396);
-    let t406 = (p.a1_q1_mass * p.a1_q1_com_z * t323 + (p.a1_q1_inertia_yy * t264 + t326))
-        + (t399 + p.a1_q2_origin_z * t401);
-    let t407 = t327 + (c_a1_q2 * t400 - s_a1_q2 * t398);
-    let t408 = c_a1_q1 * t402 - s_a1_q1 * t403;
-    let t409 = s_a1_q1 * t402 + c_a1_q1 * t403;
-    let t410 = t390 + t408;
-    let t411 = t391 + t409;
-    let t412 = t386 + t404;
-    let t413 = ((p.platform_inertia_xx * t252 + t316)
-            + ((c_a2_q1 * t387 - s_a2_q1 * t388) + (p.a2_mount_y * t386 - p.a2_mount_z * t391)))
-        + ((c_a1_q1 * t405 - s_a1_q1 * t406) + (p.a1_mount_y * t404 - p.a1_mount_z * t409));
-    let t414 = ((p.platform_inertia_yy * t248 + t317)
-            + ((s_a2_q1 * t387 + c_a2_q1 * t388) + (p.a2_mount_z * t390 - p.a2_mount_x * t386)))
-        + ((s_a1_q1 * t405 + c_a1_q1 * t406) + (p.a1_mount_z * t408 - p.a1_mount_x * t404));
-    let t415 = ((p.platform_inertia_zz * t253 + t319)
-            + (t389 + (p.a2_mount_x * t391 - p.a2_mount_y * t390)))
-        + (t407 + (p.a1_mount_x * t409 - p.a1_mount_y * t408));
-    let t416 = c_pitch * t410 + s_pitch * t412;
-    let t417 = c_pitch * t412 - s_pitch * t410;
-    let t418 = c_roll * t411 - s_roll * t417;
-    let t419 = c_roll * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-        + c_roll * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-        + c_roll * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
-        + c_roll * p.front_left_point_x * p.front_left_stiffness * deflection_front_left;
-    let t420 = -c_roll * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
-        - c_roll * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-        - c_roll * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
-        - c_roll * p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
-    let t421 = -p.rear_right_point_y * p.rear_right_stiffness * deflection_rear_right
-        - p.rear_left_point_y * p.rear_left_stiffness * deflection_rear_left
-        - p.front_right_point_y * p.front_right_stiffness * deflection_front_right
-        - p.front_left_point_y * p.front_left_stiffness * deflection_front_left;
-    let t422 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right
-        + s_pitch * p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left
-        + s_pitch * p.front_right_point_x * p.front_right_stiffness * deflection_front_right
-        + s_pitch * p.front_left_point_x * p.front_left_stiffness * deflection_front_left
-        - c_pitch * p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right
-        - c_pitch * p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left
-        - c_pitch * p.front_right_point_z * p.front_right_stiffness * deflection_front_right
-        - c_pitch * p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
-    let t615 = s_pitch * p.rear_right_point_x * p.rear_right_stiffness;
-    let t616 = s_pitch * p.rear_left_point_x * p.rear_left_stiffness;
-    let t617 = s_pitch * p.front_right_point_x * p.front_right_stiffness;
-    let t618 = s_pitch * p.front_left_point_x * p.front_left_stiffness;
-    let t619 = c_pitch * p.rear_right_point_z * p.rear_right_stiffness;
-    let t620 = c_pitch * p.rear_left_point_z * p.rear_left_stiffness;
-    let t621 = c_pitch * p.front_right_point_z * p.front_right_stiffness;
-    let t622 = c_pitch * p.front_left_point_z * p.front_left_stiffness;
-    let t623 = c_roll * p.rear_right_point_x * p.rear_right_stiffness;
-    let t624 = c_roll * p.rear_left_point_x * p.rear_left_stiffness;
-    let t625 = c_roll * p.front_right_point_x * p.front_right_stiffness;
-    let t626 = c_roll * p.front_left_point_x * p.front_left_stiffness;
-    let t627 = c_roll * p.rear_right_point_z * p.rear_right_stiffness;
-    let t628 = c_roll * p.rear_left_point_z * p.rear_left_stiffness;
-    let t629 = c_roll * p.front_right_point_z * p.front_right_stiffness;
-    let t630 = c_roll * p.front_left_point_z * p.front_left_stiffness;
-    let t691 = yaw_dot * s_roll * s_pitch;
-    let t692 = yaw_dot * c_roll * s_a2_q1;
-    let t693 = c_a2_q1 * t691 + t692;
-    let t694 = yaw_dot * s_roll * c_pitch;
-    let t695 = yaw_dot * c_roll * p.a2_mount_x;
-    let t696 = p.a2_mount_y * t691 - t695;
-    let t697 = -p.a2_mount_x * t694 - p.a2_mount_z * t691;
-    let t701 = yaw_dot * c_roll * p.a2_mount_z;
-    let t702 = t701 + p.a2_mount_y * t694;
-    let t708 = s_a2_q2 * t693 - c_a2_q2 * t694;
-    let t709 = yaw_dot * c_roll * c_a2_q1;
-    let t710 = t709 - s_a2_q1 * t691;
-    let t716 = c_a2_q2 * t693 + s_a2_q2 * t694;
-    let t717 = s_a2_q3 * t716 + c_a2_q3 * t708;
-    let t722 = c_a2_q3 * t716 - s_a2_q3 * t708;
-    let t723 = w_a2_q3_x * p.a2_q3_com_x;
-    let t742 = yaw_dot * c_roll * s_a1_q1;
-    let t743 = c_a1_q1 * t691 + t742;
-    let t744 = yaw_dot * c_roll * p.a1_mount_x;
-    let t745 = p.a1_mount_y * t691 - t744;
-    let t746 = -p.a1_mount_x * t694 - p.a1_mount_z * t691;
-    let t748 = yaw_dot * c_roll * p.a1_mount_z;
-    let t749 = t748 + p.a1_mount_y * t694;
-    let t754 = s_a1_q2 * t743 - c_a1_q2 * t694;
-    let t755 = yaw_dot * c_roll * c_a1_q1;
-    let t756 = t755 - s_a1_q1 * t691;
-    let t761 = c_a1_q2 * t743 + s_a1_q2 * t694;
-    let t762 = s_a1_q3 * t761 + c_a1_q3 * t754;
-    let t767 = c_a1_q3 * t761 - s_a1_q3 * t754;
-    let t768 = w_a1_q3_x * p.a1_q3_com_x;
-    let t797 = -roll_dot * s_roll * p.rear_right_point_y
-        + (-c_roll * roll_dot * c_pitch * p.rear_right_point_z
-                + s_roll * pitch_dot * s_pitch * p.rear_right_point_z)
-        - (-s_roll * pitch_dot * c_pitch * p.rear_right_point_x
-                - c_roll * roll_dot * s_pitch * p.rear_right_point_x);
-    let t798 = -roll_dot * s_roll * p.rear_left_point_y
-        + (-c_roll * roll_dot * c_pitch * p.rear_left_point_z
-                + s_roll * pitch_dot * s_pitch * p.rear_left_point_z)
-        - (-s_roll * pitch_dot * c_pitch * p.rear_left_point_x
-                - c_roll * roll_dot * s_pitch * p.rear_left_point_x);
-    let t799 = -roll_dot * s_roll * p.front_right_point_y
-        + (-c_roll * roll_dot * c_pitch * p.front_right_point_z
-                + s_roll * pitch_dot * s_pitch * p.front_right_point_z)
-        - (-s_roll * pitch_dot * c_pitch * p.front_right_point_x
-                - c_roll * roll_dot * s_pitch * p.front_right_point_x);
-    let t800 = -roll_dot * s_roll * p.front_left_point_y
-        + (-c_roll * roll_dot * c_pitch * p.front_left_point_z
-                + s_roll * pitch_dot * s_pitch * p.front_left_point_z)
-        - (-s_roll * pitch_dot * c_pitch * p.front_left_point_x
-                - c_roll * roll_dot * s_pitch * p.front_left_point_x);
-    let t801 = t232 - t235 + c_roll * p.rear_right_point_y;
-    let t802 = t236 - t239 + c_roll * p.rear_left_point_y;
-    let t803 = t240 - t243 + c_roll * p.front_right_point_y;
-    let t804 = t244 - t247 + c_roll * p.front_left_point_y;
-    let t805 = (w_a2_q3_y * p.a2_q3_inertia_zz * t717 + w_a2_q3_z * p.a2_q3_inertia_zz * t710)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t717 + w_a2_q3_z * p.a2_q3_inertia_yy * t710);
-    let t813 = (w_a1_q3_y * p.a1_q3_inertia_zz * t762 + w_a1_q3_z * p.a1_q3_inertia_zz * t756)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t762 + w_a1_q3_z * p.a1_q3_inertia_yy * t756);
-    let t826 = t10 * p.rear_right_damping * deflection_rate_rear_right;
-    let t827 = t8 * p.rear_left_damping * deflection_rate_rear_left;
-    let t828 = t6 * p.front_right_damping * deflection_rate_front_right;
-    let t829 = t4 * p.front_left_damping * deflection_rate_front_left;
-    let t830 = t11 * p.rear_right_damping * deflection_rate_rear_right;
-    let t831 = c_roll * p.rear_right_point_y * p.rear_right_damping;
-    let t832 = t9 * p.rear_left_damping * deflection_rate_rear_left;
-    let t833 = c_roll * p.rear_left_point_y * p.rear_left_damping;
-    let t834 = t7 * p.front_right_damping * deflection_rate_front_right;
-    let t835 = c_roll * p.front_right_point_y * p.front_right_damping;
-    let t836 = t5 * p.front_left_damping * deflection_rate_front_left;
-    let t837 = c_roll * p.front_left_point_y * p.front_left_damping;
-    let t838 = p.rear_right_damping * deflection_rate_rear_right * s_roll * c_pitch * p.rear_right_point_x;
-    let t839 = p.rear_right_damping * deflection_rate_rear_right * s_roll * s_pitch * p.rear_right_point_z;
-    let t840 = p.rear_left_damping * deflection_rate_rear_left * s_roll * c_pitch * p.rear_left_point_x;
-    let t841 = p.rear_left_damping * deflection_rate_rear_left * s_roll * s_pitch * p.rear_left_point_z;
-    let t842 = p.front_right_damping * deflection_rate_front_right * s_roll * c_pitch * p.front_right_point_x;
-    let t843 = p.front_right_damping * deflection_rate_front_right * s_roll * s_pitch * p.front_right_point_z;
-    let t844 = p.front_left_damping * deflection_rate_front_left * s_roll * c_pitch * p.front_left_point_x;
-    let t845 = p.front_left_damping * deflection_rate_front_left * s_roll * s_pitch * p.front_left_point_z;
-    let t846 = p.rear_right_point_x * p.rear_right_stiffness * deflection_rear_right;
-    let t847 = p.rear_left_point_x * p.rear_left_stiffness * deflection_rear_left;
-    let t848 = p.front_right_point_x * p.front_right_stiffness * deflection_front_right;
-    let t849 = p.front_left_point_x * p.front_left_stiffness * deflection_front_left;
-    let t850 = p.rear_right_point_z * p.rear_right_stiffness * deflection_rear_right;
-    let t851 = p.rear_left_point_z * p.rear_left_stiffness * deflection_rear_left;
-    let t852 = p.front_right_point_z * p.front_right_stiffness * deflection_front_right;
-    let t853 = p.front_left_point_z * p.front_left_stiffness * deflection_front_left;
-    let t855 = -t0 - t1;
-    let t856 = w_platform_x * p.a2_mount_x;
-    let t857 = t856 - p.a2_mount_z * t855;
-    let t865 = w_platform_x * c_a2_q2;
-    let t866 = c_a2_q1 * s_a2_q2 * t855 + t865;
-    let t871 = w_platform_x * s_a2_q2;
-    let t872 = c_a2_q1 * c_a2_q2 * t855 - t871;
-    let t873 = s_a2_q3 * t872 + c_a2_q3 * t866;
-    let t878 = c_a2_q3 * t872 - s_a2_q3 * t866;
-    let t897 = w_platform_x * p.a1_mount_x;
-    let t898 = t897 - p.a1_mount_z * t855;
-    let t904 = w_platform_x * c_a1_q2;
-    let t905 = c_a1_q1 * s_a1_q2 * t855 + t904;
-    let t910 = w_platform_x * s_a1_q2;
-    let t911 = c_a1_q1 * c_a1_q2 * t855 - t910;
-    let t912 = s_a1_q3 * t911 + c_a1_q3 * t905;
-    let t917 = c_a1_q3 * t911 - s_a1_q3 * t905;
-    let t946 = (s_pitch * roll_dot * s_roll * p.rear_right_point_z
-            - c_pitch * c_roll * pitch_dot * p.rear_right_point_z)
-        - (-s_pitch * c_roll * pitch_dot * p.rear_right_point_x
-                - c_pitch * roll_dot * s_roll * p.rear_right_point_x);
-    let t947 = (s_pitch * roll_dot * s_roll * p.rear_left_point_z
-            - c_pitch * c_roll * pitch_dot * p.rear_left_point_z)
-        - (-s_pitch * c_roll * pitch_dot * p.rear_left_point_x
-                - c_pitch * roll_dot * s_roll * p.rear_left_point_x);
-    let t948 = (s_pitch * roll_dot * s_roll * p.front_right_point_z
-            - c_pitch * c_roll * pitch_dot * p.front_right_point_z)
-        - (-s_pitch * c_roll * pitch_dot * p.front_right_point_x
-                - c_pitch * roll_dot * s_roll * p.front_right_point_x);
-    let t949 = (s_pitch * roll_dot * s_roll * p.front_left_point_z
-            - c_pitch * c_roll * pitch_dot * p.front_left_point_z)
-        - (-s_pitch * c_roll * pitch_dot * p.front_left_point_x
-                - c_pitch * roll_dot * s_roll * p.front_left_point_x);
-    let t950 = -t233 - t234;
-    let t951 = -t237 - t238;
-    let t952 = -t241 - t242;
-    let t953 = -t245 - t246;
-    let t954 = (w_a2_q3_y * p.a2_q3_inertia_zz * t873
-            - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz * t855)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t873 - s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy * t855);
-    let t962 = (w_a1_q3_y * p.a1_q3_inertia_zz * t912
-            - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz * t855)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t912 - s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy * t855);
-    let t977 = -t19 - t20;
-    let t979 = -2.0 * w_a1_q1_y * p.a1_q2_origin_z * t977
-        - 2.0 * w_a1_q1_x * w_a1_q1_y * p.a1_q2_origin_z;
-    let t981 = w_a1_q1_y * c_a1_q2 * s_a1_q3 + w_a1_q1_y * s_a1_q2 * c_a1_q3;
-    let t986 = w_a1_q1_y * c_a1_q2 * c_a1_q3 - w_a1_q1_y * s_a1_q2 * s_a1_q3;
-    let t1010 = (w_a1_q3_y * p.a1_q3_inertia_zz * t981 + w_a1_q3_z * p.a1_q3_inertia_zz * t977)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t981 + w_a1_q3_z * p.a1_q3_inertia_yy * t977);
-    let t1023 = -t24 - t25;
-    let t1024 = t30 + s_a1_q3 * t1023;
-    let t1028 = -t31 + c_a1_q3 * t1023;
-    let t1046 = w_a1_q3_y * p.a1_q3_inertia_zz * t1024 - w_a1_q3_y * p.a1_q3_inertia_yy * t1024;
-    let t1059 = -t31 - t32;
-    let t1072 = -t344 + w_a1_q3_x * w_a1_q3_y * p.a1_q3_inertia_zz;
-    let t1086 = -t42 - t43;
-    let t1088 = -2.0 * w_a2_q1_y * p.a2_q2_origin_z * t1086
-        - 2.0 * w_a2_q1_x * w_a2_q1_y * p.a2_q2_origin_z;
-    let t1090 = w_a2_q1_y * c_a2_q2 * s_a2_q3 + w_a2_q1_y * s_a2_q2 * c_a2_q3;
-    let t1095 = w_a2_q1_y * c_a2_q2 * c_a2_q3 - w_a2_q1_y * s_a2_q2 * s_a2_q3;
-    let t1119 = (w_a2_q3_y * p.a2_q3_inertia_zz * t1090 + w_a2_q3_z * p.a2_q3_inertia_zz * t1086)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t1090 + w_a2_q3_z * p.a2_q3_inertia_yy * t1086);
-    let t1132 = -t47 - t48;
-    let t1133 = t53 + s_a2_q3 * t1132;
-    let t1137 = -t54 + c_a2_q3 * t1132;
-    let t1155 = w_a2_q3_y * p.a2_q3_inertia_zz * t1133 - w_a2_q3_y * p.a2_q3_inertia_yy * t1133;
-    let t1168 = -t54 - t55;
-    let t1181 = -t371 + w_a2_q3_x * w_a2_q3_y * p.a2_q3_inertia_zz;
-    let t1193 = -c_roll * pitch_dot * s_pitch - roll_dot * s_roll * c_pitch;
-    let t1194 = ((s_roll * t41 + w_platform_y * t58) - (c_roll * c_pitch * t38 + w_platform_z * t60))
-        + (roll_dot * c_roll * p.a2_mount_z - p.a2_mount_y * t1193);
-    let t1195 = roll_dot * s_roll * s_pitch - c_roll * pitch_dot * c_pitch;
-    let t1196 = ((c_roll * c_pitch * t37 + w_platform_z * t59)
-            - (w_platform_x * t58 - c_roll * s_pitch * t41))
-        + (p.a2_mount_x * t1193 - p.a2_mount_z * t1195);
-    let t1197 = c_a2_q1 * t1194 + s_a2_q1 * t1196;
-    let t1198 = -a2_q1_dot * t45 + (roll_dot * c_roll * c_a2_q1 - s_a2_q1 * t1195);
-    let t1199 = (w_a2_q1_z * t45 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_com_z)
-        + (t1197 + p.a2_q1_com_z * t1198);
-    let t1200 = (w_a2_q1_z * t45 * p.a2_q2_origin_z
-            + c_roll * c_pitch * w_a2_q1_x * p.a2_q2_origin_z)
-        + (t1197 + p.a2_q2_origin_z * t1198);
-    let t1201 = ((w_platform_x * t60 - c_roll * s_pitch * t38) - (s_roll * t37 + w_platform_y * t59))
-        + (p.a2_mount_y * t1195 - roll_dot * c_roll * p.a2_mount_x);
-    let t1202 = (-2.0 * w_a2_q1_y * t46 * p.a2_q2_origin_z
-            - 2.0 * w_a2_q1_x * t45 * p.a2_q2_origin_z)
-        + t1201;
-    let t1203 = c_a2_q2 * t1200 - s_a2_q2 * t1202;
-    let t1204 = t1203
-        + (-2.0 * w_a2_q2_z * t52 * p.a2_q3_origin_x - 2.0 * t46 * w_a2_q2_y * p.a2_q3_origin_x);
-    let t1205 = s_a2_q2 * t1200 + c_a2_q2 * t1202;
-    let t1206 = (w_a2_q2_z * t51 * p.a2_q3_origin_x + w_a2_q2_x * t52 * p.a2_q3_origin_x)
-        + (t1205 - p.a2_q3_origin_x * t1198);
-    let t1207 = (-2.0 * w_a2_q3_z * t57 * p.a2_q3_com_x - 2.0 * t46 * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t1204 - s_a2_q3 * t1206);
-    let t1208 = (w_a2_q3_z * t56 * p.a2_q3_com_x + w_a2_q3_x * t57 * p.a2_q3_com_x)
-        + ((s_a2_q3 * t1204 + c_a2_q3 * t1206) - p.a2_q3_com_x * t1198);
-    let t1209 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * t52 * p.a2_q2_com_x
-                - 2.0 * t46 * w_a2_q2_y * p.a2_q2_com_x)
-            + t1203)
-        + (c_a2_q3 * p.a2_q3_mass * t1207 + s_a2_q3 * p.a2_q3_mass * t1208);
-    let t1210 = (w_a2_q2_z * t51 * p.a2_q2_com_x + w_a2_q2_x * t52 * p.a2_q2_com_x)
-        + (t1205 - p.a2_q2_com_x * t1198);
-    let t1211 = c_a2_q3 * p.a2_q3_mass * t1208 - s_a2_q3 * p.a2_q3_mass * t1207;
-    let t1212 = p.a2_q2_mass * t1210 + t1211;
-    let t1213 = c_a2_q2 * t1209 + s_a2_q2 * t1212;
-    let t1214 = p.a2_q1_mass * t1199 + t1213;
-    let t1215 = c_a2_q1 * t1196 - s_a2_q1 * t1194;
-    let t1216 = a2_q1_dot * t46 + (c_a2_q1 * t1195 + roll_dot * c_roll * s_a2_q1);
-    let t1217 = (w_a2_q1_z * t46 * p.a2_q1_com_z + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_com_z)
-        + (t1215 - p.a2_q1_com_z * t1216);
-    let t1218 = (w_a2_q1_z * t46 * p.a2_q2_origin_z
-            + c_roll * c_pitch * w_a2_q1_y * p.a2_q2_origin_z)
-        + (t1215 - p.a2_q2_origin_z * t1216);
-    let t1219 = a2_q2_dot * t51 + (s_a2_q2 * t1216 + c_a2_q2 * t1193);
-    let t1220 = (w_a2_q2_y * t51 * p.a2_q2_com_x + t46 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1218 + p.a2_q2_com_x * t1219);
-    let t1221 = a2_q3_dot * t56
-        + (s_a2_q3 * (-a2_q2_dot * t52 + (c_a2_q2 * t1216 - s_a2_q2 * t1193)) + c_a2_q3 * t1219);
-    let t1222 = (w_a2_q3_y * t56 * p.a2_q3_com_x + t46 * w_a2_q3_x * p.a2_q3_com_x)
-        + (((w_a2_q2_y * t51 * p.a2_q3_origin_x + t46 * w_a2_q2_x * p.a2_q3_origin_x)
-                    + (t1218 + p.a2_q3_origin_x * t1219))
-                + p.a2_q3_com_x * t1221);
-    let t1223 = p.a2_q2_mass * t1220 + p.a2_q3_mass * t1222;
-    let t1224 = p.a2_q1_mass * t1217 + t1223;
-    let t1225 = c_a2_q1 * t1214 - s_a2_q1 * t1224;
-    let t1226 = ((s_roll * t18 + w_platform_y * t61) - (c_roll * c_pitch * t15 + w_platform_z * t63))
-        + (roll_dot * c_roll * p.a1_mount_z - p.a1_mount_y * t1193);
-    let t1227 = ((c_roll * c_pitch * t14 + w_platform_z * t62)
-            - (w_platform_x * t61 - c_roll * s_pitch * t18))
-        + (p.a1_mount_x * t1193 - p.a1_mount_z * t1195);
-    let t1228 = c_a1_q1 * t1226 + s_a1_q1 * t1227;
-    let t1229 = -a1_q1_dot * t22 + (roll_dot * c_roll * c_a1_q1 - s_a1_q1 * t1195);
-    let t1230 = (w_a1_q1_z * t22 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_com_z)
-        + (t1228 + p.a1_q1_com_z * t1229);
-    let t1231 = (w_a1_q1_z * t22 * p.a1_q2_origin_z
-            + c_roll * c_pitch * w_a1_q1_x * p.a1_q2_origin_z)
-        + (t1228 + p.a1_q2_origin_z * t1229);
-    let t1232 = ((w_platform_x * t63 - c_roll * s_pitch * t15) - (s_roll * t14 + w_platform_y * t62))
-        + (p.a1_mount_y * t1195 - roll_dot * c_roll * p.a1_mount_x);
-    let t1233 = (-2.0 * w_a1_q1_y * t23 * p.a1_q2_origin_z
-            - 2.0 * w_a1_q1_x * t22 * p.a1_q2_origin_z)
-        + t1232;
-    let t1234 = c_a1_q2 * t1231 - s_a1_q2 * t1233;
-    let t1235 = t1234
-        + (-2.0 * w_a1_q2_z * t29 * p.a1_q3_origin_x - 2.0 * t23 * w_a1_q2_y * p.a1_q3_origin_x);
-    let t1236 = s_a1_q2 * t1231 + c_a1_q2 * t1233;
-    let t1237 = (w_a1_q2_z * t28 * p.a1_q3_origin_x + w_a1_q2_x * t29 * p.a1_q3_origin_x)
-        + (t1236 - p.a1_q3_origin_x * t1229);
-    let t1238 = (-2.0 * w_a1_q3_z * t34 * p.a1_q3_com_x - 2.0 * t23 * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t1235 - s_a1_q3 * t1237);
-    let t1239 = (w_a1_q3_z * t33 * p.a1_q3_com_x + w_a1_q3_x * t34 * p.a1_q3_com_x)
-        + ((s_a1_q3 * t1235 + c_a1_q3 * t1237) - p.a1_q3_com_x * t1229);
-    let t1240 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * t29 * p.a1_q2_com_x
-                - 2.0 * t23 * w_a1_q2_y * p.a1_q2_com_x)
-            + t1234)
-        + (c_a1_q3 * p.a1_q3_mass * t1238 + s_a1_q3 * p.a1_q3_mass * t1239);
-    let t1241 = (w_a1_q2_z * t28 * p.a1_q2_com_x + w_a1_q2_x * t29 * p.a1_q2_com_x)
-        + (t1236 - p.a1_q2_com_x * t1229);
-    let t1242 = c_a1_q3 * p.a1_q3_mass * t1239 - s_a1_q3 * p.a1_q3_mass * t1238;
-    let t1243 = p.a1_q2_mass * t1241 + t1242;
-    let t1244 = c_a1_q2 * t1240 + s_a1_q2 * t1243;
-    let t1245 = p.a1_q1_mass * t1230 + t1244;
-    let t1246 = c_a1_q1 * t1227 - s_a1_q1 * t1226;
-    let t1247 = a1_q1_dot * t23 + (c_a1_q1 * t1195 + roll_dot * c_roll * s_a1_q1);
-    let t1248 = (w_a1_q1_z * t23 * p.a1_q1_com_z + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_com_z)
-        + (t1246 - p.a1_q1_com_z * t1247);
-    let t1249 = (w_a1_q1_z * t23 * p.a1_q2_origin_z
-            + c_roll * c_pitch * w_a1_q1_y * p.a1_q2_origin_z)
-        + (t1246 - p.a1_q2_origin_z * t1247);
-    let t1250 = a1_q2_dot * t28 + (s_a1_q2 * t1247 + c_a1_q2 * t1193);
-    let t1251 = (w_a1_q2_y * t28 * p.a1_q2_com_x + t23 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1249 + p.a1_q2_com_x * t1250);
-    let t1252 = a1_q3_dot * t33
-        + (s_a1_q3 * (-a1_q2_dot * t29 + (c_a1_q2 * t1247 - s_a1_q2 * t1193)) + c_a1_q3 * t1250);
-    let t1253 = (w_a1_q3_y * t33 * p.a1_q3_com_x + t23 * w_a1_q3_x * p.a1_q3_com_x)
-        + (((w_a1_q2_y * t28 * p.a1_q3_origin_x + t23 * w_a1_q2_x * p.a1_q3_origin_x)
-                    + (t1249 + p.a1_q3_origin_x * t1250))
-                + p.a1_q3_com_x * t1252);
-    let t1254 = p.a1_q2_mass * t1251 + p.a1_q3_mass * t1253;
-    let t1255 = p.a1_q1_mass * t1248 + t1254;
-    let t1256 = c_a1_q1 * t1245 - s_a1_q1 * t1255;
-    let t1257 = t1225 + t1256;
-    let t1258 = p.a2_q1_mass * (t1201
-            + (-2.0 * w_a2_q1_y * t46 * p.a2_q1_com_z - 2.0 * w_a2_q1_x * t45 * p.a2_q1_com_z))
-        + (c_a2_q2 * t1212 - s_a2_q2 * t1209);
-    let t1259 = p.a1_q1_mass * (t1232
-            + (-2.0 * w_a1_q1_y * t23 * p.a1_q1_com_z - 2.0 * w_a1_q1_x * t22 * p.a1_q1_com_z))
-        + (c_a1_q2 * t1243 - s_a1_q2 * t1240);
-    let t1260 = t1258 + t1259;
-    let t1261 = c_pitch * t1257 + s_pitch * t1260;
-    let t1262 = s_a2_q1 * t1214 + c_a2_q1 * t1224;
-    let t1263 = s_a1_q1 * t1245 + c_a1_q1 * t1255;
-    let t1264 = t1262 + t1263;
-    let t1265 = c_pitch * t1260 - s_pitch * t1257;
-    let t1266 = c_roll * t1264 - s_roll * t1265;
-    let t1267 = (w_a2_q3_y * t57 * p.a2_q3_inertia_zz + t46 * w_a2_q3_z * p.a2_q3_inertia_zz)
-        - (w_a2_q3_y * t57 * p.a2_q3_inertia_yy + t46 * w_a2_q3_z * p.a2_q3_inertia_yy);
-    let t1268 = p.a2_q3_mass * p.a2_q3_com_x * t1222
-        + ((w_a2_q3_y * t56 * p.a2_q3_inertia_yy + t46 * w_a2_q3_x * p.a2_q3_inertia_yy)
-                + p.a2_q3_inertia_zz * t1221);
-    let t1269 = ((w_a2_q2_y * t52 * p.a2_q2_inertia_zz + t46 * w_a2_q2_z * p.a2_q2_inertia_zz)
-            - (w_a2_q2_y * t52 * p.a2_q2_inertia_yy + t46 * w_a2_q2_z * p.a2_q2_inertia_yy))
-        + (c_a2_q3 * t1267 + s_a2_q3 * t1268);
-    let t1270 = (p.a2_q2_mass * p.a2_q2_com_x * t1220
-            + ((w_a2_q2_y * t51 * p.a2_q2_inertia_yy + t46 * w_a2_q2_x * p.a2_q2_inertia_yy)
-                    + p.a2_q2_inertia_zz * t1219))
-        + ((-s_a2_q3 * t1267 + c_a2_q3 * t1268) + p.a2_q3_origin_x * p.a2_q3_mass * t1222);
-    let t1271 = (-p.a2_q1_mass * p.a2_q1_com_z * t1217
-            + (-(w_a2_q1_z * t46 * p.a2_q1_inertia_yy
-                        + c_roll * c_pitch * w_a2_q1_y * p.a2_q1_inertia_yy)
-                    + p.a2_q1_inertia_xx * t1216))
-        + ((c_a2_q2 * t1269 + s_a2_q2 * t1270) - p.a2_q2_origin_z * t1223);
-    let t1272 = -p.a2_q3_mass * p.a2_q3_com_x * t1208
-        + (-(w_a2_q3_z * t56 * p.a2_q3_inertia_zz + w_a2_q3_x * t57 * p.a2_q3_inertia_zz)
-                + p.a2_q3_inertia_yy * t1198);
-    let t1273 = (-p.a2_q2_mass * p.a2_q2_com_x * t1210
-            + (-(w_a2_q2_z * t51 * p.a2_q2_inertia_zz + w_a2_q2_x * t52 * p.a2_q2_inertia_zz)
-                    + p.a2_q2_inertia_yy * t1198))
-        + (t1272 - p.a2_q3_origin_x * t1211);
-    let t1274 = (p.a2_q1_mass * p.a2_q1_com_z * t1199
-            + ((w_a2_q1_z * t45 * p.a2_q1_inertia_xx
-                        + c_roll * c_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
-                    + p.a2_q1_inertia_yy * t1198))
-        + (t1273 + p.a2_q2_origin_z * t1213);
-    let t1275 = (w_a1_q3_y * t34 * p.a1_q3_inertia_zz + t23 * w_a1_q3_z * p.a1_q3_inertia_zz)
-        - (w_a1_q3_y * t34 * p.a1_q3_inertia_yy + t23 * w_a1_q3_z * p.a1_q3_inertia_yy);
-    let t1276 = p.a1_q3_mass * p.a1_q3_com_x * t1253
-        + ((w_a1_q3_y * t33 * p.a1_q3_inertia_yy + t23 * w_a1_q3_x * p.a1_q3_inertia_yy)
-                + p.a1_q3_inertia_zz * t1252);
-    let t1277 = ((w_a1_q2_y * t29 * p.a1_q2_inertia_zz + t23 * w_a1_q2_z * p.a1_q2_inertia_zz)
-            - (w_a1_q2_y * t29 * p.a1_q2_inertia_yy + t23 * w_a1_q2_z * p.a1_q2_inertia_yy))
-        + (c_a1_q3 * t1275 + s_a1_q3 * t1276);
-    let t1278 = (p.a1_q2_mass * p.a1_q2_com_x * t1251
-            + ((w_a1_q2_y * t28 * p.a1_q2_inertia_yy + t23 * w_a1_q2_x * p.a1_q2_inertia_yy)
-                    + p.a1_q2_inertia_zz * t1250))
-        + ((-s_a1_q3 * t1275 + c_a1_q3 * t1276) + p.a1_q3_origin_x * p.a1_q3_mass * t1253);
-    let t1279 = (-p.a1_q1_mass * p.a1_q1_com_z * t1248
-            + (-(w_a1_q1_z * t23 * p.a1_q1_inertia_yy
-                        + c_roll * c_pitch * w_a1_q1_y * p.a1_q1_inertia_yy)
-                    + p.a1_q1_inertia_xx * t1247))
-        + ((c_a1_q2 * t1277 + s_a1_q2 * t1278) - p.a1_q2_origin_z * t1254);
-    let t1280 = -p.a1_q3_mass * p.a1_q3_com_x * t1239
-        + (-(w_a1_q3_z * t33 * p.a1_q3_inertia_zz + w_a1_q3_x * t34 * p.a1_q3_inertia_zz)
-                + p.a1_q3_inertia_yy * t1229);
-    let t1281 = (-p.a1_q2_mass * p.a1_q2_com_x * t1241
-            + (-(w_a1_q2_z * t28 * p.a1_q2_inertia_zz + w_a1_q2_x * t29 * p.a1_q2_inertia_zz)
-                    + p.a1_q2_inertia_yy * t1229))
-        + (t1280 - p.a1_q3_origin_x * t1242);
-    let t1282 = (p.a1_q1_mass * p.a1_q1_com_z * t1230
-            + ((w_a1_q1_z * t22 * p.a1_q1_inertia_xx
-                        + c_roll * c_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
-                    + p.a1_q1_inertia_yy * t1229))
-        + (t1281 + p.a1_q2_origin_z * t1244);
-    let t1283 = ((((c_roll * c_pitch * w_platform_x * p.platform_inertia_xx
-                        - c_roll * s_pitch * w_platform_z * p.platform_inertia_xx)
-                    - (c_roll * c_pitch * w_platform_x * p.platform_inertia_zz
-                            - c_roll * s_pitch * w_platform_z * p.platform_inertia_zz))
-                + roll_dot * c_roll * p.platform_inertia_yy)
-            + ((s_a2_q1 * t1271 + c_a2_q1 * t1274) + (p.a2_mount_z * t1225 - p.a2_mount_x * t1258)))
-        + ((s_a1_q1 * t1279 + c_a1_q1 * t1282) + (p.a1_mount_z * t1256 - p.a1_mount_x * t1259));
-    let t1284 = ((w_a2_q1_y * t45 * p.a2_q1_inertia_yy + w_a2_q1_x * t46 * p.a2_q1_inertia_yy)
-            - (w_a2_q1_y * t45 * p.a2_q1_inertia_xx + w_a2_q1_x * t46 * p.a2_q1_inertia_xx))
-        + (c_a2_q2 * t1270 - s_a2_q2 * t1269);
-    let t1285 = ((w_a1_q1_y * t22 * p.a1_q1_inertia_yy + w_a1_q1_x * t23 * p.a1_q1_inertia_yy)
-            - (w_a1_q1_y * t22 * p.a1_q1_inertia_xx + w_a1_q1_x * t23 * p.a1_q1_inertia_xx))
-        + (c_a1_q2 * t1278 - s_a1_q2 * t1277);
-    let t1286 = ((((s_roll * w_platform_x * p.platform_inertia_yy
-                        - c_roll * s_pitch * w_platform_y * p.platform_inertia_yy)
-                    - (s_roll * w_platform_x * p.platform_inertia_xx
-                            - c_roll * s_pitch * w_platform_y * p.platform_inertia_xx))
-                + p.platform_inertia_zz * t1193)
-            + (t1284 + (p.a2_mount_x * t1262 - p.a2_mount_y * t1225)))
-        + (t1285 + (p.a1_mount_x * t1263 - p.a1_mount_y * t1256));
-    let t1287 = ((((c_roll * c_pitch * w_platform_y * p.platform_inertia_zz
-                        + s_roll * w_platform_z * p.platform_inertia_zz)
-                    - (c_roll * c_pitch * w_platform_y * p.platform_inertia_yy
-                            + s_roll * w_platform_z * p.platform_inertia_yy))
-                + p.platform_inertia_xx * t1195)
-            + ((c_a2_q1 * t1271 - s_a2_q1 * t1274) + (p.a2_mount_y * t1258 - p.a2_mount_z * t1262)))
-        + ((c_a1_q1 * t1279 - s_a1_q1 * t1282) + (p.a1_mount_y * t1259 - p.a1_mount_z * t1263));
-    let t1288 = pitch_dot * c_pitch - t694;
-    let t1289 = (c_pitch * w_platform_y * p.a2_mount_y - (s_pitch * t38 + w_platform_z * t64))
-        + (t701 - p.a2_mount_y * t1288);
-    let t1290 = t691 - pitch_dot * s_pitch;
-    let t1291 = ((s_pitch * t37 - s_pitch * w_platform_z * p.a2_mount_y)
-            - (c_pitch * t41 + c_pitch * w_platform_x * p.a2_mount_y))
-        + (p.a2_mount_x * t1288 - p.a2_mount_z * t1290);
-    let t1292 = c_a2_q1 * t1289 + s_a2_q1 * t1291;
-    let t1293 = -c_pitch * a2_q1_dot * c_a2_q1 + (t709 - s_a2_q1 * t1290);
-    let t1294 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + s_pitch * w_a2_q1_x * p.a2_q1_com_z)
-        + (t1292 + p.a2_q1_com_z * t1293);
-    let t1295 = (c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z
-            + s_pitch * w_a2_q1_x * p.a2_q2_origin_z)
-        + (t1292 + p.a2_q2_origin_z * t1293);
-    let t1296 = ((c_pitch * t38 + w_platform_x * t64) + s_pitch * w_platform_y * p.a2_mount_y)
-        + (-t695 + p.a2_mount_y * t1290);
-    let t1297 = (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
-            - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z)
-        + t1296;
-    let t1298 = c_a2_q2 * t1295 - s_a2_q2 * t1297;
-    let t1299 = t1298
-        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t66
-                + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
-    let t1300 = s_a2_q2 * t1295 + c_a2_q2 * t1297;
-    let t1301 = (w_a2_q2_z * p.a2_q3_origin_x * t67 + w_a2_q2_x * p.a2_q3_origin_x * t66)
-        + (t1300 - p.a2_q3_origin_x * t1293);
-    let t1302 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t68
-            + 2.0 * c_pitch * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t1299 - s_a2_q3 * t1301);
-    let t1303 = c_a2_q3 * t67 - s_a2_q3 * t66;
-    let t1304 = (w_a2_q3_z * p.a2_q3_com_x * t1303 + w_a2_q3_x * p.a2_q3_com_x * t68)
-        + ((s_a2_q3 * t1299 + c_a2_q3 * t1301) - p.a2_q3_com_x * t1293);
-    let t1305 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t66
-                + 2.0 * c_pitch * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x)
-            + t1298)
-        + (c_a2_q3 * p.a2_q3_mass * t1302 + s_a2_q3 * p.a2_q3_mass * t1304);
-    let t1306 = (w_a2_q2_z * p.a2_q2_com_x * t67 + w_a2_q2_x * p.a2_q2_com_x * t66)
-        + (t1300 - p.a2_q2_com_x * t1293);
-    let t1307 = c_a2_q3 * p.a2_q3_mass * t1304 - s_a2_q3 * p.a2_q3_mass * t1302;
-    let t1308 = p.a2_q2_mass * t1306 + t1307;
-    let t1309 = c_a2_q2 * t1305 + s_a2_q2 * t1308;
-    let t1310 = p.a2_q1_mass * t1294 + t1309;
-    let t1311 = c_a2_q1 * t1291 - s_a2_q1 * t1289;
-    let t1312 = -c_pitch * a2_q1_dot * s_a2_q1 + (t692 + c_a2_q1 * t1290);
-    let t1313 = (s_pitch * w_a2_q1_y * p.a2_q1_com_z - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z)
-        + (t1311 - p.a2_q1_com_z * t1312);
-    let t1314 = (s_pitch * w_a2_q1_y * p.a2_q2_origin_z
-            - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z)
-        + (t1311 - p.a2_q2_origin_z * t1312);
-    let t1315 = a2_q2_dot * t67 + (s_a2_q2 * t1312 + c_a2_q2 * t1288);
-    let t1316 = (w_a2_q2_y * p.a2_q2_com_x * t67 - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1314 + p.a2_q2_com_x * t1315);
-    let t1317 = a2_q3_dot * t1303
-        + (s_a2_q3 * (-a2_q2_dot * t66 + (c_a2_q2 * t1312 - s_a2_q2 * t1288)) + c_a2_q3 * t1315);
-    let t1318 = (w_a2_q3_y * p.a2_q3_com_x * t1303 - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
-        + (((w_a2_q2_y * p.a2_q3_origin_x * t67
-                        - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
-                    + (t1314 + p.a2_q3_origin_x * t1315))
-                + p.a2_q3_com_x * t1317);
-    let t1319 = p.a2_q2_mass * t1316 + p.a2_q3_mass * t1318;
-    let t1320 = p.a2_q1_mass * t1313 + t1319;
-    let t1321 = c_a2_q1 * t1310 - s_a2_q1 * t1320;
-    let t1322 = (c_pitch * w_platform_y * p.a1_mount_y - (s_pitch * t15 + w_platform_z * t65))
-        + (t748 - p.a1_mount_y * t1288);
-    let t1323 = ((s_pitch * t14 - s_pitch * w_platform_z * p.a1_mount_y)
-            - (c_pitch * t18 + c_pitch * w_platform_x * p.a1_mount_y))
-        + (p.a1_mount_x * t1288 - p.a1_mount_z * t1290);
-    let t1324 = c_a1_q1 * t1322 + s_a1_q1 * t1323;
-    let t1325 = -c_pitch * a1_q1_dot * c_a1_q1 + (t755 - s_a1_q1 * t1290);
-    let t1326 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + s_pitch * w_a1_q1_x * p.a1_q1_com_z)
-        + (t1324 + p.a1_q1_com_z * t1325);
-    let t1327 = (c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z
-            + s_pitch * w_a1_q1_x * p.a1_q2_origin_z)
-        + (t1324 + p.a1_q2_origin_z * t1325);
-    let t1328 = ((c_pitch * t15 + w_platform_x * t65) + s_pitch * w_platform_y * p.a1_mount_y)
-        + (-t744 + p.a1_mount_y * t1290);
-    let t1329 = (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
-            - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z)
-        + t1328;
-    let t1330 = c_a1_q2 * t1327 - s_a1_q2 * t1329;
-    let t1331 = t1330
-        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t69
-                + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
-    let t1332 = s_a1_q2 * t1327 + c_a1_q2 * t1329;
-    let t1333 = (w_a1_q2_z * p.a1_q3_origin_x * t70 + w_a1_q2_x * p.a1_q3_origin_x * t69)
-        + (t1332 - p.a1_q3_origin_x * t1325);
-    let t1334 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t71
-            + 2.0 * c_pitch * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t1331 - s_a1_q3 * t1333);
-    let t1335 = c_a1_q3 * t70 - s_a1_q3 * t69;
-    let t1336 = (w_a1_q3_z * p.a1_q3_com_x * t1335 + w_a1_q3_x * p.a1_q3_com_x * t71)
-        + ((s_a1_q3 * t1331 + c_a1_q3 * t1333) - p.a1_q3_com_x * t1325);
-    let t1337 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t69
-                + 2.0 * c_pitch * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x)
-            + t1330)
-        + (c_a1_q3 * p.a1_q3_mass * t1334 + s_a1_q3 * p.a1_q3_mass * t1336);
-    let t1338 = (w_a1_q2_z * p.a1_q2_com_x * t70 + w_a1_q2_x * p.a1_q2_com_x * t69)
-        + (t1332 - p.a1_q2_com_x * t1325);
-    let t1339 = c_a1_q3 * p.a1_q3_mass * t1336 - s_a1_q3 * p.a1_q3_mass * t1334;
-    let t1340 = p.a1_q2_mass * t1338 + t1339;
-    let t1341 = c_a1_q2 * t1337 + s_a1_q2 * t1340;
-    let t1342 = p.a1_q1_mass * t1326 + t1341;
-    let t1343 = c_a1_q1 * t1323 - s_a1_q1 * t1322;
-    let t1344 = -c_pitch * a1_q1_dot * s_a1_q1 + (t742 + c_a1_q1 * t1290);
-    let t1345 = (s_pitch * w_a1_q1_y * p.a1_q1_com_z - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z)
-        + (t1343 - p.a1_q1_com_z * t1344);
-    let t1346 = (s_pitch * w_a1_q1_y * p.a1_q2_origin_z
-            - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z)
-        + (t1343 - p.a1_q2_origin_z * t1344);
-    let t1347 = a1_q2_dot * t70 + (s_a1_q2 * t1344 + c_a1_q2 * t1288);
-    let t1348 = (w_a1_q2_y * p.a1_q2_com_x * t70 - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1346 + p.a1_q2_com_x * t1347);
-    let t1349 = a1_q3_dot * t1335
-        + (s_a1_q3 * (-a1_q2_dot * t69 + (c_a1_q2 * t1344 - s_a1_q2 * t1288)) + c_a1_q3 * t1347);
-    let t1350 = (w_a1_q3_y * p.a1_q3_com_x * t1335 - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
-        + (((w_a1_q2_y * p.a1_q3_origin_x * t70
-                        - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
-                    + (t1346 + p.a1_q3_origin_x * t1347))
-                + p.a1_q3_com_x * t1349);
-    let t1351 = p.a1_q2_mass * t1348 + p.a1_q3_mass * t1350;
-    let t1352 = p.a1_q1_mass * t1345 + t1351;
-    let t1353 = c_a1_q1 * t1342 - s_a1_q1 * t1352;
-    let t1354 = t1321 + t1353;
-    let t1355 = p.a2_q1_mass * (t1296
-            + (2.0 * c_pitch * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z
-                    - 2.0 * c_pitch * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t1308 - s_a2_q2 * t1305);
-    let t1356 = p.a1_q1_mass * (t1328
-            + (2.0 * c_pitch * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z
-                    - 2.0 * c_pitch * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t1340 - s_a1_q2 * t1337);
-    let t1357 = t1355 + t1356;
-    let t1358 = c_pitch * t1354 + s_pitch * t1357;
-    let t1359 = s_a2_q1 * t1310 + c_a2_q1 * t1320;
-    let t1360 = s_a1_q1 * t1342 + c_a1_q1 * t1352;
-    let t1361 = t1359 + t1360;
-    let t1362 = c_pitch * t1357 - s_pitch * t1354;
-    let t1363 = c_roll * t1361 - s_roll * t1362;
-    let t1364 = (w_a2_q3_y * p.a2_q3_inertia_zz * t68
-            - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t68
-                - c_pitch * s_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
-    let t1365 = p.a2_q3_mass * p.a2_q3_com_x * t1318
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1303
-                    - c_pitch * s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
-                + p.a2_q3_inertia_zz * t1317);
-    let t1366 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t66
-                - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
-            - (w_a2_q2_y * p.a2_q2_inertia_yy * t66
-                    - c_pitch * s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
-        + (c_a2_q3 * t1364 + s_a2_q3 * t1365);
-    let t1367 = (p.a2_q2_mass * p.a2_q2_com_x * t1316
-            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t67
-                        - c_pitch * s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
-                    + p.a2_q2_inertia_zz * t1315))
-        + ((-s_a2_q3 * t1364 + c_a2_q3 * t1365) + p.a2_q3_origin_x * p.a2_q3_mass * t1318);
-    let t1368 = (-p.a2_q1_mass * p.a2_q1_com_z * t1313
-            + (-(s_pitch * w_a2_q1_y * p.a2_q1_inertia_yy
-                        - c_pitch * s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy)
-                    + p.a2_q1_inertia_xx * t1312))
-        + ((c_a2_q2 * t1366 + s_a2_q2 * t1367) - p.a2_q2_origin_z * t1319);
-    let t1369 = -p.a2_q3_mass * p.a2_q3_com_x * t1304
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1303 + w_a2_q3_x * p.a2_q3_inertia_zz * t68)
-                + p.a2_q3_inertia_yy * t1293);
-    let t1370 = (-p.a2_q2_mass * p.a2_q2_com_x * t1306
-            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t67 + w_a2_q2_x * p.a2_q2_inertia_zz * t66)
-                    + p.a2_q2_inertia_yy * t1293))
-        + (t1369 - p.a2_q3_origin_x * t1307);
-    let t1371 = (p.a2_q1_mass * p.a2_q1_com_z * t1294
-            + ((c_pitch * c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx
-                        + s_pitch * w_a2_q1_x * p.a2_q1_inertia_xx)
-                    + p.a2_q1_inertia_yy * t1293))
-        + (t1370 + p.a2_q2_origin_z * t1309);
-    let t1372 = (w_a1_q3_y * p.a1_q3_inertia_zz * t71
-            - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t71
-                - c_pitch * s_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
-    let t1373 = p.a1_q3_mass * p.a1_q3_com_x * t1350
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1335
-                    - c_pitch * s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
-                + p.a1_q3_inertia_zz * t1349);
-    let t1374 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t69
-                - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
-            - (w_a1_q2_y * p.a1_q2_inertia_yy * t69
-                    - c_pitch * s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
-        + (c_a1_q3 * t1372 + s_a1_q3 * t1373);
-    let t1375 = (p.a1_q2_mass * p.a1_q2_com_x * t1348
-            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t70
-                        - c_pitch * s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
-                    + p.a1_q2_inertia_zz * t1347))
-        + ((-s_a1_q3 * t1372 + c_a1_q3 * t1373) + p.a1_q3_origin_x * p.a1_q3_mass * t1350);
-    let t1376 = (-p.a1_q1_mass * p.a1_q1_com_z * t1345
-            + (-(s_pitch * w_a1_q1_y * p.a1_q1_inertia_yy
-                        - c_pitch * s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy)
-                    + p.a1_q1_inertia_xx * t1344))
-        + ((c_a1_q2 * t1374 + s_a1_q2 * t1375) - p.a1_q2_origin_z * t1351);
-    let t1377 = -p.a1_q3_mass * p.a1_q3_com_x * t1336
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1335 + w_a1_q3_x * p.a1_q3_inertia_zz * t71)
-                + p.a1_q3_inertia_yy * t1325);
-    let t1378 = (-p.a1_q2_mass * p.a1_q2_com_x * t1338
-            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t70 + w_a1_q2_x * p.a1_q2_inertia_zz * t69)
-                    + p.a1_q2_inertia_yy * t1325))
-        + (t1377 - p.a1_q3_origin_x * t1339);
-    let t1379 = (p.a1_q1_mass * p.a1_q1_com_z * t1326
-            + ((c_pitch * c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx
-                        + s_pitch * w_a1_q1_x * p.a1_q1_inertia_xx)
-                    + p.a1_q1_inertia_yy * t1325))
-        + (t1378 + p.a1_q2_origin_z * t1341);
-    let t1380 = ((((c_pitch * w_platform_z * p.platform_inertia_xx
-                        + s_pitch * w_platform_x * p.platform_inertia_xx)
-                    - (c_pitch * w_platform_z * p.platform_inertia_zz
-                            + s_pitch * w_platform_x * p.platform_inertia_zz))
-                + yaw_dot * c_roll * p.platform_inertia_yy)
-            + ((s_a2_q1 * t1368 + c_a2_q1 * t1371) + (p.a2_mount_z * t1321 - p.a2_mount_x * t1355)))
-        + ((s_a1_q1 * t1376 + c_a1_q1 * t1379) + (p.a1_mount_z * t1353 - p.a1_mount_x * t1356));
-    let t1381 = ((c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
-                - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
-            - (c_pitch * c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx
-                    - c_pitch * s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
-        + (c_a2_q2 * t1367 - s_a2_q2 * t1366);
-    let t1382 = ((c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
-                - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
-            - (c_pitch * c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx
-                    - c_pitch * s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
-        + (c_a1_q2 * t1375 - s_a1_q2 * t1374);
-    let t1383 = (((c_pitch * w_platform_y * p.platform_inertia_yy
-                    - c_pitch * w_platform_y * p.platform_inertia_xx)
-                + p.platform_inertia_zz * t1288)
-            + (t1381 + (p.a2_mount_x * t1359 - p.a2_mount_y * t1321)))
-        + (t1382 + (p.a1_mount_x * t1360 - p.a1_mount_y * t1353));
-    let t1384 = (((s_pitch * w_platform_y * p.platform_inertia_zz
-                    - s_pitch * w_platform_y * p.platform_inertia_yy)
-                + p.platform_inertia_xx * t1290)
-            + ((c_a2_q1 * t1368 - s_a2_q1 * t1371) + (p.a2_mount_y * t1355 - p.a2_mount_z * t1359)))
-        + ((c_a1_q1 * t1376 - s_a1_q1 * t1379) + (p.a1_mount_y * t1356 - p.a1_mount_z * t1360));
-    let t1385 = -t39 + (-t40 + t41);
-    let t1386 = t856 + w_platform_z * p.a2_mount_z;
-    let t1387 = c_a2_q1 * t1385 + 2.0 * s_a2_q1 * t1386;
-    let t1388 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
-    let t1389 = s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1387 + p.a2_q1_com_z * t1388);
-    let t1390 = s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1387 + p.a2_q2_origin_z * t1388);
-    let t1391 = -t36 - (t35 + t37);
-    let t1392 = (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z
-            - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z)
-        + t1391;
-    let t1393 = c_a2_q2 * t1390 - s_a2_q2 * t1392;
-    let t1394 = t1393
-        + (-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-                - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x);
-    let t1395 = s_a2_q2 * t1390 + c_a2_q2 * t1392;
-    let t1396 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-            + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
-        + (t1395 - p.a2_q3_origin_x * t1388);
-    let t1397 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t72 - 2.0 * c_a2_q1 * w_a2_q3_y * p.a2_q3_com_x)
-        + (c_a2_q3 * t1394 - s_a2_q3 * t1396);
-    let t1398 = s_a2_q1 * c_a2_q2 * c_a2_q3 - s_a2_q1 * s_a2_q2 * s_a2_q3;
-    let t1399 = (w_a2_q3_z * p.a2_q3_com_x * t1398 + w_a2_q3_x * p.a2_q3_com_x * t72)
-        + ((s_a2_q3 * t1394 + c_a2_q3 * t1396) - p.a2_q3_com_x * t1388);
-    let t1400 = p.a2_q2_mass * ((-2.0 * s_a2_q1 * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-                - 2.0 * c_a2_q1 * w_a2_q2_y * p.a2_q2_com_x)
-            + t1393)
-        + (c_a2_q3 * p.a2_q3_mass * t1397 + s_a2_q3 * p.a2_q3_mass * t1399);
-    let t1401 = (s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-            + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1395 - p.a2_q2_com_x * t1388);
-    let t1402 = c_a2_q3 * p.a2_q3_mass * t1399 - s_a2_q3 * p.a2_q3_mass * t1397;
-    let t1403 = p.a2_q2_mass * t1401 + t1402;
-    let t1404 = c_a2_q2 * t1400 + s_a2_q2 * t1403;
-    let t1405 = p.a2_q1_mass * t1389 + t1404;
-    let t1406 = 2.0 * c_a2_q1 * t1386 - s_a2_q1 * t1385;
-    let t1407 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
-    let t1408 = c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z + (t1406 - p.a2_q1_com_z * t1407);
-    let t1409 = c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z + (t1406 - p.a2_q2_origin_z * t1407);
-    let t1410 = s_a2_q1 * a2_q2_dot * c_a2_q2 + (t865 + s_a2_q2 * t1407);
-    let t1411 = (s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + c_a2_q1 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1409 + p.a2_q2_com_x * t1410);
-    let t1412 = a2_q3_dot * t1398
-        + (s_a2_q3 * (-s_a2_q1 * a2_q2_dot * s_a2_q2 + (-t871 + c_a2_q2 * t1407)) + c_a2_q3 * t1410);
-    let t1413 = (w_a2_q3_y * p.a2_q3_com_x * t1398 + c_a2_q1 * w_a2_q3_x * p.a2_q3_com_x)
-        + (((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x
-                        + c_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x)
-                    + (t1409 + p.a2_q3_origin_x * t1410))
-                + p.a2_q3_com_x * t1412);
-    let t1414 = p.a2_q2_mass * t1411 + p.a2_q3_mass * t1413;
-    let t1415 = p.a2_q1_mass * t1408 + t1414;
-    let t1416 = c_a2_q1 * t1405 - s_a2_q1 * t1415;
-    let t1417 = -t16 + (-t17 + t18);
-    let t1418 = t897 + w_platform_z * p.a1_mount_z;
-    let t1419 = c_a1_q1 * t1417 + 2.0 * s_a1_q1 * t1418;
-    let t1420 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
-    let t1421 = s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1419 + p.a1_q1_com_z * t1420);
-    let t1422 = s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1419 + p.a1_q2_origin_z * t1420);
-    let t1423 = -t13 - (t12 + t14);
-    let t1424 = (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z
-            - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z)
-        + t1423;
-    let t1425 = c_a1_q2 * t1422 - s_a1_q2 * t1424;
-    let t1426 = t1425
-        + (-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-                - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x);
-    let t1427 = s_a1_q2 * t1422 + c_a1_q2 * t1424;
-    let t1428 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-            + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
-        + (t1427 - p.a1_q3_origin_x * t1420);
-    let t1429 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t73 - 2.0 * c_a1_q1 * w_a1_q3_y * p.a1_q3_com_x)
-        + (c_a1_q3 * t1426 - s_a1_q3 * t1428);
-    let t1430 = s_a1_q1 * c_a1_q2 * c_a1_q3 - s_a1_q1 * s_a1_q2 * s_a1_q3;
-    let t1431 = (w_a1_q3_z * p.a1_q3_com_x * t1430 + w_a1_q3_x * p.a1_q3_com_x * t73)
-        + ((s_a1_q3 * t1426 + c_a1_q3 * t1428) - p.a1_q3_com_x * t1420);
-    let t1432 = p.a1_q2_mass * ((-2.0 * s_a1_q1 * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-                - 2.0 * c_a1_q1 * w_a1_q2_y * p.a1_q2_com_x)
-            + t1425)
-        + (c_a1_q3 * p.a1_q3_mass * t1429 + s_a1_q3 * p.a1_q3_mass * t1431);
-    let t1433 = (s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-            + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1427 - p.a1_q2_com_x * t1420);
-    let t1434 = c_a1_q3 * p.a1_q3_mass * t1431 - s_a1_q3 * p.a1_q3_mass * t1429;
-    let t1435 = p.a1_q2_mass * t1433 + t1434;
-    let t1436 = c_a1_q2 * t1432 + s_a1_q2 * t1435;
-    let t1437 = p.a1_q1_mass * t1421 + t1436;
-    let t1438 = 2.0 * c_a1_q1 * t1418 - s_a1_q1 * t1417;
-    let t1439 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
-    let t1440 = c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z + (t1438 - p.a1_q1_com_z * t1439);
-    let t1441 = c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z + (t1438 - p.a1_q2_origin_z * t1439);
-    let t1442 = s_a1_q1 * a1_q2_dot * c_a1_q2 + (t904 + s_a1_q2 * t1439);
-    let t1443 = (s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + c_a1_q1 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t1441 + p.a1_q2_com_x * t1442);
-    let t1444 = a1_q3_dot * t1430
-        + (s_a1_q3 * (-s_a1_q1 * a1_q2_dot * s_a1_q2 + (-t910 + c_a1_q2 * t1439)) + c_a1_q3 * t1442);
-    let t1445 = (w_a1_q3_y * p.a1_q3_com_x * t1430 + c_a1_q1 * w_a1_q3_x * p.a1_q3_com_x)
-        + (((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x
-                        + c_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x)
-                    + (t1441 + p.a1_q3_origin_x * t1442))
-                + p.a1_q3_com_x * t1444);
-    let t1446 = p.a1_q2_mass * t1443 + p.a1_q3_mass * t1445;
-    let t1447 = p.a1_q1_mass * t1440 + t1446;
-    let t1448 = c_a1_q1 * t1437 - s_a1_q1 * t1447;
-    let t1449 = t1416 + t1448;
-    let t1450 = p.a2_q1_mass * (t1391
-            + (-2.0 * c_a2_q1 * w_a2_q1_y * p.a2_q1_com_z
-                    - 2.0 * s_a2_q1 * w_a2_q1_x * p.a2_q1_com_z))
-        + (c_a2_q2 * t1403 - s_a2_q2 * t1400);
-    let t1451 = p.a1_q1_mass * (t1423
-            + (-2.0 * c_a1_q1 * w_a1_q1_y * p.a1_q1_com_z
-                    - 2.0 * s_a1_q1 * w_a1_q1_x * p.a1_q1_com_z))
-        + (c_a1_q2 * t1435 - s_a1_q2 * t1432);
-    let t1452 = t1450 + t1451;
-    let t1453 = c_pitch * t1449 + s_pitch * t1452;
-    let t1454 = s_a2_q1 * t1405 + c_a2_q1 * t1415;
-    let t1455 = s_a1_q1 * t1437 + c_a1_q1 * t1447;
-    let t1456 = t1454 + t1455;
-    let t1457 = c_pitch * t1452 - s_pitch * t1449;
-    let t1458 = c_roll * t1456 - s_roll * t1457;
-    let t1459 = (w_a2_q3_y * p.a2_q3_inertia_zz * t72 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_zz)
-        - (w_a2_q3_y * p.a2_q3_inertia_yy * t72 + c_a2_q1 * w_a2_q3_z * p.a2_q3_inertia_yy);
-    let t1460 = p.a2_q3_mass * p.a2_q3_com_x * t1413
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1398 + c_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy)
-                + p.a2_q3_inertia_zz * t1412);
-    let t1461 = ((s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
-                + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz)
-            - (s_a2_q1 * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-                    + c_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy))
-        + (c_a2_q3 * t1459 + s_a2_q3 * t1460);
-    let t1462 = (p.a2_q2_mass * p.a2_q2_com_x * t1411
-            + ((s_a2_q1 * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-                        + c_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy)
-                    + p.a2_q2_inertia_zz * t1410))
-        + ((-s_a2_q3 * t1459 + c_a2_q3 * t1460) + p.a2_q3_origin_x * p.a2_q3_mass * t1413);
-    let t1463 = (-p.a2_q1_mass * p.a2_q1_com_z * t1408
-            + (-c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy + p.a2_q1_inertia_xx * t1407))
-        + ((c_a2_q2 * t1461 + s_a2_q2 * t1462) - p.a2_q2_origin_z * t1414);
-    let t1464 = -p.a2_q3_mass * p.a2_q3_com_x * t1399
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1398 + w_a2_q3_x * p.a2_q3_inertia_zz * t72)
-                + p.a2_q3_inertia_yy * t1388);
-    let t1465 = (-p.a2_q2_mass * p.a2_q2_com_x * t1401
-            + (-(s_a2_q1 * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
-                        + s_a2_q1 * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
-                    + p.a2_q2_inertia_yy * t1388))
-        + (t1464 - p.a2_q3_origin_x * t1402);
-    let t1466 = (p.a2_q1_mass * p.a2_q1_com_z * t1389
-            + (s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1388))
-        + (t1465 + p.a2_q2_origin_z * t1404);
-    let t1467 = (w_a1_q3_y * p.a1_q3_inertia_zz * t73 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_zz)
-        - (w_a1_q3_y * p.a1_q3_inertia_yy * t73 + c_a1_q1 * w_a1_q3_z * p.a1_q3_inertia_yy);
-    let t1468 = p.a1_q3_mass * p.a1_q3_com_x * t1445
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t1430 + c_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy)
-                + p.a1_q3_inertia_zz * t1444);
-    let t1469 = ((s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
-                + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz)
-            - (s_a1_q1 * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-                    + c_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy))
-        + (c_a1_q3 * t1467 + s_a1_q3 * t1468);
-    let t1470 = (p.a1_q2_mass * p.a1_q2_com_x * t1443
-            + ((s_a1_q1 * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-                        + c_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy)
-                    + p.a1_q2_inertia_zz * t1442))
-        + ((-s_a1_q3 * t1467 + c_a1_q3 * t1468) + p.a1_q3_origin_x * p.a1_q3_mass * t1445);
-    let t1471 = (-p.a1_q1_mass * p.a1_q1_com_z * t1440
-            + (-c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy + p.a1_q1_inertia_xx * t1439))
-        + ((c_a1_q2 * t1469 + s_a1_q2 * t1470) - p.a1_q2_origin_z * t1446);
-    let t1472 = -p.a1_q3_mass * p.a1_q3_com_x * t1431
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1430 + w_a1_q3_x * p.a1_q3_inertia_zz * t73)
-                + p.a1_q3_inertia_yy * t1420);
-    let t1473 = (-p.a1_q2_mass * p.a1_q2_com_x * t1433
-            + (-(s_a1_q1 * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
-                        + s_a1_q1 * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
-                    + p.a1_q2_inertia_yy * t1420))
-        + (t1472 - p.a1_q3_origin_x * t1434);
-    let t1474 = (p.a1_q1_mass * p.a1_q1_com_z * t1421
-            + (s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t1420))
-        + (t1473 + p.a1_q2_origin_z * t1436);
-    let t1475 = ((s_a2_q1 * t1463 + c_a2_q1 * t1466) + (p.a2_mount_z * t1416 - p.a2_mount_x * t1450))
-        + ((s_a1_q1 * t1471 + c_a1_q1 * t1474) + (p.a1_mount_z * t1448 - p.a1_mount_x * t1451));
-    let t1476 = ((s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy
-                + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy)
-            - (s_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx + c_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx))
-        + (c_a2_q2 * t1462 - s_a2_q2 * t1461);
-    let t1477 = ((s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy
-                + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy)
-            - (s_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx + c_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx))
-        + (c_a1_q2 * t1470 - s_a1_q2 * t1469);
-    let t1478 = ((w_platform_x * p.platform_inertia_zz
-                + (-w_platform_x * p.platform_inertia_xx + w_platform_x * p.platform_inertia_yy))
-            + (t1476 + (p.a2_mount_x * t1454 - p.a2_mount_y * t1416)))
-        + (t1477 + (p.a1_mount_x * t1455 - p.a1_mount_y * t1448));
-    let t1479 = ((-w_platform_z * p.platform_inertia_xx
-                + (w_platform_z * p.platform_inertia_zz - w_platform_z * p.platform_inertia_yy))
-            + ((c_a2_q1 * t1463 - s_a2_q1 * t1466) + (p.a2_mount_y * t1450 - p.a2_mount_z * t1454)))
-        + ((c_a1_q1 * t1471 - s_a1_q1 * t1474) + (p.a1_mount_y * t1451 - p.a1_mount_z * t1455));
-    let t1480 = c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x;
-    let t1481 = (c_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x - s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x)
-        + w_a1_q1_x * p.a1_q3_origin_x;
-    let t1482 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t74 + (-2.0 * c_a1_q3 * t1480 - s_a1_q3 * t1481);
-    let t1483 = -c_a1_q2 * s_a1_q3 - s_a1_q2 * c_a1_q3;
-    let t1484 = (w_a1_q3_z * p.a1_q3_com_x * t1483 + w_a1_q3_x * p.a1_q3_com_x * t74)
-        + ((-2.0 * s_a1_q3 * t1480 + c_a1_q3 * t1481) + w_a1_q1_x * p.a1_q3_com_x);
-    let t1485 = -2.0 * p.a1_q2_mass * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-        + (c_a1_q3 * p.a1_q3_mass * t1482 + s_a1_q3 * p.a1_q3_mass * t1484);
-    let t1486 = (c_a1_q2 * w_a1_q2_x * p.a1_q2_com_x - s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x)
-        + w_a1_q1_x * p.a1_q2_com_x;
-    let t1487 = c_a1_q3 * p.a1_q3_mass * t1484 - s_a1_q3 * p.a1_q3_mass * t1482;
-    let t1488 = p.a1_q2_mass * t1486 + t1487;
-    let t1489 = c_a1_q2 * t1485 + s_a1_q2 * t1488;
-    let t1490 = w_a1_q1_y * s_a1_q2 - a1_q2_dot * s_a1_q2;
-    let t1491 = -s_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + p.a1_q2_com_x * t1490;
-    let t1492 = a1_q3_dot * t1483
-        + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + w_a1_q1_y * c_a1_q2) + c_a1_q3 * t1490);
-    let t1493 = w_a1_q3_y * p.a1_q3_com_x * t1483
-        + ((-s_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x + p.a1_q3_origin_x * t1490)
-                + p.a1_q3_com_x * t1492);
-    let t1494 = p.a1_q2_mass * t1491 + p.a1_q3_mass * t1493;
-    let t1495 = c_a1_q1 * t1489 - s_a1_q1 * t1494;
-    let t1496 = c_a1_q2 * t1488 - s_a1_q2 * t1485;
-    let t1497 = c_pitch * t1495 + s_pitch * t1496;
-    let t1498 = s_a1_q1 * t1489 + c_a1_q1 * t1494;
-    let t1499 = c_pitch * t1496 - s_pitch * t1495;
-    let t1500 = c_roll * t1498 - s_roll * t1499;
-    let t1501 = w_a1_q3_y * p.a1_q3_inertia_zz * t74 - w_a1_q3_y * p.a1_q3_inertia_yy * t74;
-    let t1502 = p.a1_q3_mass * p.a1_q3_com_x * t1493
-        + (w_a1_q3_y * p.a1_q3_inertia_yy * t1483 + p.a1_q3_inertia_zz * t1492);
-    let t1503 = (c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz - c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy)
-        + (c_a1_q3 * t1501 + s_a1_q3 * t1502);
-    let t1504 = (p.a1_q2_mass * p.a1_q2_com_x * t1491
-            + (-s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy + p.a1_q2_inertia_zz * t1490))
-        + ((-s_a1_q3 * t1501 + c_a1_q3 * t1502) + p.a1_q3_origin_x * p.a1_q3_mass * t1493);
-    let t1505 = (-w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_y * p.a1_q1_inertia_xx)
-        + ((c_a1_q2 * t1503 + s_a1_q2 * t1504) - p.a1_q2_origin_z * t1494);
-    let t1506 = -p.a1_q3_mass * p.a1_q3_com_x * t1484
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t1483 + w_a1_q3_x * p.a1_q3_inertia_zz * t74)
-                - w_a1_q1_x * p.a1_q3_inertia_yy);
-    let t1507 = (-p.a1_q2_mass * p.a1_q2_com_x * t1486
-            + (-(c_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz
-                        - s_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz)
-                    - w_a1_q1_x * p.a1_q2_inertia_yy))
-        + (t1506 - p.a1_q3_origin_x * t1487);
-    let t1508 = (w_a1_q1_x * p.a1_q1_inertia_xx - w_a1_q1_x * p.a1_q1_inertia_yy)
-        + (t1507 + p.a1_q2_origin_z * t1489);
-    let t1509 = (s_a1_q1 * t1505 + c_a1_q1 * t1508) + (p.a1_mount_z * t1495 - p.a1_mount_x * t1496);
-    let t1510 = c_a1_q2 * t1504 - s_a1_q2 * t1503;
-    let t1511 = t1510 + (p.a1_mount_x * t1498 - p.a1_mount_y * t1495);
-    let t1512 = (c_a1_q1 * t1505 - s_a1_q1 * t1508) + (p.a1_mount_y * t1496 - p.a1_mount_z * t1498);
-    let t1513 = -2.0 * w_a1_q3_y * p.a1_q3_com_x - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * c_a1_q3;
-    let t1514 = w_a1_q2_y * p.a1_q3_origin_x * s_a1_q3;
-    let t1515 = -2.0 * w_a1_q2_y * p.a1_q2_mass * p.a1_q2_com_x
-        + (c_a1_q3 * p.a1_q3_mass * t1513 - 2.0 * s_a1_q3 * p.a1_q3_mass * t1514);
-    let t1516 = -2.0 * c_a1_q3 * p.a1_q3_mass * t1514 - s_a1_q3 * p.a1_q3_mass * t1513;
-    let t1517 = c_a1_q2 * t1515 + s_a1_q2 * t1516;
-    let t1518 = t768 + (2.0 * w_a1_q2_x * p.a1_q3_origin_x + t768);
-    let t1519 = 2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x + p.a1_q3_mass * t1518;
-    let t1520 = c_a1_q1 * t1517 - s_a1_q1 * t1519;
-    let t1521 = c_a1_q2 * t1516 - s_a1_q2 * t1515;
-    let t1522 = c_pitch * t1520 + s_pitch * t1521;
-    let t1523 = s_a1_q1 * t1517 + c_a1_q1 * t1519;
-    let t1524 = c_pitch * t1521 - s_pitch * t1520;
-    let t1525 = c_roll * t1523 - s_roll * t1524;
-    let t1526 = w_a1_q3_z * p.a1_q3_inertia_zz - w_a1_q3_z * p.a1_q3_inertia_yy;
-    let t1527 = c_a1_q3 * t1526;
-    let t1528 = w_a1_q3_x * p.a1_q3_inertia_yy + w_a1_q3_x * p.a1_q3_inertia_zz;
-    let t1529 = p.a1_q3_mass * p.a1_q3_com_x * t1518 + t1528;
-    let t1530 = (w_a1_q2_z * p.a1_q2_inertia_zz - w_a1_q2_z * p.a1_q2_inertia_yy)
-        + (t1527 + s_a1_q3 * t1529);
-    let t1531 = s_a1_q3 * t1526;
-    let t1532 = (2.0 * w_a1_q2_x * p.a1_q2_mass * p.a1_q2_com_x * p.a1_q2_com_x
-            + (w_a1_q2_x * p.a1_q2_inertia_yy + w_a1_q2_x * p.a1_q2_inertia_zz))
-        + ((-t1531 + c_a1_q3 * t1529) + p.a1_q3_origin_x * p.a1_q3_mass * t1518);
-    let t1533 = (c_a1_q2 * t1530 + s_a1_q2 * t1532) - p.a1_q2_origin_z * t1519;
-    let t1534 = 2.0 * p.a1_q3_mass * p.a1_q3_com_x * t1514;
-    let t1535 = t1534 - p.a1_q3_origin_x * t1516;
-    let t1536 = t1535 + p.a1_q2_origin_z * t1517;
-    let t1537 = (s_a1_q1 * t1533 + c_a1_q1 * t1536) + (p.a1_mount_z * t1520 - p.a1_mount_x * t1521);
-    let t1538 = c_a1_q2 * t1532 - s_a1_q2 * t1530;
-    let t1539 = t1538 + (p.a1_mount_x * t1523 - p.a1_mount_y * t1520);
-    let t1540 = (c_a1_q1 * t1533 - s_a1_q1 * t1536) + (p.a1_mount_y * t1521 - p.a1_mount_z * t1523);
-    let t1541 = c_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1542 = s_a1_q3 * w_a1_q3_y * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1543 = -2.0 * c_a1_q2 * t1541 + 2.0 * s_a1_q2 * t1542;
-    let t1544 = w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1545 = c_a1_q1 * t1543 - 2.0 * s_a1_q1 * t1544;
-    let t1546 = 2.0 * c_a1_q2 * t1542 + 2.0 * s_a1_q2 * t1541;
-    let t1547 = c_pitch * t1545 + s_pitch * t1546;
-    let t1548 = s_a1_q1 * t1543 + 2.0 * c_a1_q1 * t1544;
-    let t1549 = c_pitch * t1546 - s_pitch * t1545;
-    let t1550 = c_roll * t1548 - s_roll * t1549;
-    let t1551 = t1528 + 2.0 * w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x * p.a1_q3_com_x;
-    let t1552 = t1527 + s_a1_q3 * t1551;
-    let t1553 = (-t1531 + c_a1_q3 * t1551)
-        + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * p.a1_q3_mass * p.a1_q3_com_x;
-    let t1554 = (c_a1_q2 * t1552 + s_a1_q2 * t1553) - 2.0 * p.a1_q2_origin_z * t1544;
-    let t1555 = -2.0 * p.a1_q3_origin_x * t1542 + p.a1_q2_origin_z * t1543;
-    let t1556 = (s_a1_q1 * t1554 + c_a1_q1 * t1555) + (p.a1_mount_z * t1545 - p.a1_mount_x * t1546);
-    let t1557 = c_a1_q2 * t1553 - s_a1_q2 * t1552;
-    let t1558 = t1557 + (p.a1_mount_x * t1548 - p.a1_mount_y * t1545);
-    let t1559 = (c_a1_q1 * t1554 - s_a1_q1 * t1555) + (p.a1_mount_y * t1546 - p.a1_mount_z * t1548);
-    let t1560 = c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x;
-    let t1561 = (c_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x - s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x)
-        + w_a2_q1_x * p.a2_q3_origin_x;
-    let t1562 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t91 + (-2.0 * c_a2_q3 * t1560 - s_a2_q3 * t1561);
-    let t1563 = -c_a2_q2 * s_a2_q3 - s_a2_q2 * c_a2_q3;
-    let t1564 = (w_a2_q3_z * p.a2_q3_com_x * t1563 + w_a2_q3_x * p.a2_q3_com_x * t91)
-        + ((-2.0 * s_a2_q3 * t1560 + c_a2_q3 * t1561) + w_a2_q1_x * p.a2_q3_com_x);
-    let t1565 = -2.0 * p.a2_q2_mass * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-        + (c_a2_q3 * p.a2_q3_mass * t1562 + s_a2_q3 * p.a2_q3_mass * t1564);
-    let t1566 = (c_a2_q2 * w_a2_q2_x * p.a2_q2_com_x - s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x)
-        + w_a2_q1_x * p.a2_q2_com_x;
-    let t1567 = c_a2_q3 * p.a2_q3_mass * t1564 - s_a2_q3 * p.a2_q3_mass * t1562;
-    let t1568 = p.a2_q2_mass * t1566 + t1567;
-    let t1569 = c_a2_q2 * t1565 + s_a2_q2 * t1568;
-    let t1570 = w_a2_q1_y * s_a2_q2 - a2_q2_dot * s_a2_q2;
-    let t1571 = -s_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + p.a2_q2_com_x * t1570;
-    let t1572 = a2_q3_dot * t1563
-        + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + w_a2_q1_y * c_a2_q2) + c_a2_q3 * t1570);
-    let t1573 = w_a2_q3_y * p.a2_q3_com_x * t1563
-        + ((-s_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x + p.a2_q3_origin_x * t1570)
-                + p.a2_q3_com_x * t1572);
-    let t1574 = p.a2_q2_mass * t1571 + p.a2_q3_mass * t1573;
-    let t1575 = c_a2_q1 * t1569 - s_a2_q1 * t1574;
-    let t1576 = c_a2_q2 * t1568 - s_a2_q2 * t1565;
-    let t1577 = c_pitch * t1575 + s_pitch * t1576;
-    let t1578 = s_a2_q1 * t1569 + c_a2_q1 * t1574;
-    let t1579 = c_pitch * t1576 - s_pitch * t1575;
-    let t1580 = c_roll * t1578 - s_roll * t1579;
-    let t1581 = w_a2_q3_y * p.a2_q3_inertia_zz * t91 - w_a2_q3_y * p.a2_q3_inertia_yy * t91;
-    let t1582 = p.a2_q3_mass * p.a2_q3_com_x * t1573
-        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1563 + p.a2_q3_inertia_zz * t1572);
-    let t1583 = (c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz - c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy)
-        + (c_a2_q3 * t1581 + s_a2_q3 * t1582);
-    let t1584 = (p.a2_q2_mass * p.a2_q2_com_x * t1571
-            + (-s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy + p.a2_q2_inertia_zz * t1570))
-        + ((-s_a2_q3 * t1581 + c_a2_q3 * t1582) + p.a2_q3_origin_x * p.a2_q3_mass * t1573);
-    let t1585 = (-w_a2_q1_y * p.a2_q1_inertia_yy + w_a2_q1_y * p.a2_q1_inertia_xx)
-        + ((c_a2_q2 * t1583 + s_a2_q2 * t1584) - p.a2_q2_origin_z * t1574);
-    let t1586 = -p.a2_q3_mass * p.a2_q3_com_x * t1564
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1563 + w_a2_q3_x * p.a2_q3_inertia_zz * t91)
-                - w_a2_q1_x * p.a2_q3_inertia_yy);
-    let t1587 = (-p.a2_q2_mass * p.a2_q2_com_x * t1566
-            + (-(c_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz
-                        - s_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz)
-                    - w_a2_q1_x * p.a2_q2_inertia_yy))
-        + (t1586 - p.a2_q3_origin_x * t1567);
-    let t1588 = (w_a2_q1_x * p.a2_q1_inertia_xx - w_a2_q1_x * p.a2_q1_inertia_yy)
-        + (t1587 + p.a2_q2_origin_z * t1569);
-    let t1589 = (s_a2_q1 * t1585 + c_a2_q1 * t1588) + (p.a2_mount_z * t1575 - p.a2_mount_x * t1576);
-    let t1590 = c_a2_q2 * t1584 - s_a2_q2 * t1583;
-    let t1591 = t1590 + (p.a2_mount_x * t1578 - p.a2_mount_y * t1575);
-    let t1592 = (c_a2_q1 * t1585 - s_a2_q1 * t1588) + (p.a2_mount_y * t1576 - p.a2_mount_z * t1578);
-    let t1593 = -2.0 * w_a2_q3_y * p.a2_q3_com_x - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * c_a2_q3;
-    let t1594 = w_a2_q2_y * p.a2_q3_origin_x * s_a2_q3;
-    let t1595 = -2.0 * w_a2_q2_y * p.a2_q2_mass * p.a2_q2_com_x
-        + (c_a2_q3 * p.a2_q3_mass * t1593 - 2.0 * s_a2_q3 * p.a2_q3_mass * t1594);
-    let t1596 = -2.0 * c_a2_q3 * p.a2_q3_mass * t1594 - s_a2_q3 * p.a2_q3_mass * t1593;
-    let t1597 = c_a2_q2 * t1595 + s_a2_q2 * t1596;
-    let t1598 = t723 + (2.0 * w_a2_q2_x * p.a2_q3_origin_x + t723);
-    let t1599 = 2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x + p.a2_q3_mass * t1598;
-    let t1600 = c_a2_q1 * t1597 - s_a2_q1 * t1599;
-    let t1601 = c_a2_q2 * t1596 - s_a2_q2 * t1595;
-    let t1602 = c_pitch * t1600 + s_pitch * t1601;
-    let t1603 = s_a2_q1 * t1597 + c_a2_q1 * t1599;
-    let t1604 = c_pitch * t1601 - s_pitch * t1600;
-    let t1605 = c_roll * t1603 - s_roll * t1604;
-    let t1606 = w_a2_q3_z * p.a2_q3_inertia_zz - w_a2_q3_z * p.a2_q3_inertia_yy;
-    let t1607 = c_a2_q3 * t1606;
-    let t1608 = w_a2_q3_x * p.a2_q3_inertia_yy + w_a2_q3_x * p.a2_q3_inertia_zz;
-    let t1609 = p.a2_q3_mass * p.a2_q3_com_x * t1598 + t1608;
-    let t1610 = (w_a2_q2_z * p.a2_q2_inertia_zz - w_a2_q2_z * p.a2_q2_inertia_yy)
-        + (t1607 + s_a2_q3 * t1609);
-    let t1611 = s_a2_q3 * t1606;
-    let t1612 = (2.0 * w_a2_q2_x * p.a2_q2_mass * p.a2_q2_com_x * p.a2_q2_com_x
-            + (w_a2_q2_x * p.a2_q2_inertia_yy + w_a2_q2_x * p.a2_q2_inertia_zz))
-        + ((-t1611 + c_a2_q3 * t1609) + p.a2_q3_origin_x * p.a2_q3_mass * t1598);
-    let t1613 = (c_a2_q2 * t1610 + s_a2_q2 * t1612) - p.a2_q2_origin_z * t1599;
-    let t1614 = 2.0 * p.a2_q3_mass * p.a2_q3_com_x * t1594;
-    let t1615 = t1614 - p.a2_q3_origin_x * t1596;
-    let t1616 = t1615 + p.a2_q2_origin_z * t1597;
-    let t1617 = (s_a2_q1 * t1613 + c_a2_q1 * t1616) + (p.a2_mount_z * t1600 - p.a2_mount_x * t1601);
-    let t1618 = c_a2_q2 * t1612 - s_a2_q2 * t1610;
-    let t1619 = t1618 + (p.a2_mount_x * t1603 - p.a2_mount_y * t1600);
-    let t1620 = (c_a2_q1 * t1613 - s_a2_q1 * t1616) + (p.a2_mount_y * t1601 - p.a2_mount_z * t1603);
-    let t1621 = c_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1622 = s_a2_q3 * w_a2_q3_y * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1623 = -2.0 * c_a2_q2 * t1621 + 2.0 * s_a2_q2 * t1622;
-    let t1624 = w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1625 = c_a2_q1 * t1623 - 2.0 * s_a2_q1 * t1624;
-    let t1626 = 2.0 * c_a2_q2 * t1622 + 2.0 * s_a2_q2 * t1621;
-    let t1627 = c_pitch * t1625 + s_pitch * t1626;
-    let t1628 = s_a2_q1 * t1623 + 2.0 * c_a2_q1 * t1624;
-    let t1629 = c_pitch * t1626 - s_pitch * t1625;
-    let t1630 = c_roll * t1628 - s_roll * t1629;
-    let t1631 = t1608 + 2.0 * w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x * p.a2_q3_com_x;
-    let t1632 = t1607 + s_a2_q3 * t1631;
-    let t1633 = (-t1611 + c_a2_q3 * t1631)
-        + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * p.a2_q3_mass * p.a2_q3_com_x;
-    let t1634 = (c_a2_q2 * t1632 + s_a2_q2 * t1633) - 2.0 * p.a2_q2_origin_z * t1624;
-    let t1635 = -2.0 * p.a2_q3_origin_x * t1622 + p.a2_q2_origin_z * t1623;
-    let t1636 = (s_a2_q1 * t1634 + c_a2_q1 * t1635) + (p.a2_mount_z * t1625 - p.a2_mount_x * t1626);
-    let t1637 = c_a2_q2 * t1633 - s_a2_q2 * t1632;
-    let t1638 = t1637 + (p.a2_mount_x * t1628 - p.a2_mount_y * t1625);
-    let t1639 = (c_a2_q1 * t1634 - s_a2_q1 * t1635) + (p.a2_mount_y * t1626 - p.a2_mount_z * t1628);
-    let mut h_0_0 = t182;
+    let t192 = t172 * c_a2_q3 - t173 * s_a2_q3;
+    let t193 = t172 * s_a2_q3 + t173 * c_a2_q3;
+    let t194 = c_a2_q3 * p.a2_q3_mass;
+    let t195 = s_a2_q3 * p.a2_q3_mass;
+    let t196 = p.a2_q3_origin_x * p.a2_q3_mass;
+    let t197 = p.a2_q3_mass * p.a2_q3_com_x;
+    let t198 = w_a2_q3_x * p.a2_q3_com_x;
+    let t199 = w_a2_q3_z * p.a2_q3_com_x;
+    let t200 = w_a2_q3_y * p.a2_q3_com_x;
+    let t201 = w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t202 = w_a2_q3_x * p.a2_q3_inertia_yy;
+    let t203 = w_a2_q3_z * p.a2_q3_inertia_yy;
+    let t204 = w_a2_q3_z * p.a2_q3_inertia_zz;
+    let t205 = w_a2_q3_x * p.a2_q3_inertia_zz;
+    let t206 = w_a2_q3_y * p.a2_q3_inertia_zz;
+    let t207 = p.front_left_point_y * p.front_left_stiffness;
+    let t208 = p.front_left_stiffness * (-(z + (s_roll * p.front_left_point_y + t34 - t35))
+            + p.front_left_free_length + h_front_left);
+    let t209 = p.front_left_damping * (hd_front_left
+            - (z_dot
+                    + (p.front_left_point_y * t1
+                            + (-t2 * t32 - pitch_dot * p.front_left_point_z * t9)
+                            - (pitch_dot * p.front_left_point_x * t5 - t2 * t29))));
+    let t210 = p.front_right_point_y * p.front_right_stiffness;
+    let t211 = p.front_right_stiffness * (-(z + (s_roll * p.front_right_point_y + t41 - t42))
+            + p.front_right_free_length + h_front_right);
+    let t212 = p.front_right_damping * (hd_front_right
+            - (z_dot
+                    + (p.front_right_point_y * t1
+                            + (-t2 * t39 - pitch_dot * p.front_right_point_z * t9)
+                            - (pitch_dot * p.front_right_point_x * t5 - t2 * t36))));
+    let t213 = p.rear_left_point_y * p.rear_left_stiffness;
+    let t214 = p.rear_left_stiffness * (-(z + (s_roll * p.rear_left_point_y + t48 - t49))
+            + p.rear_left_free_length + h_rear_left);
+    let t215 = p.rear_left_damping * (hd_rear_left
+            - (z_dot
+                    + (p.rear_left_point_y * t1
+                            + (-t2 * t46 - pitch_dot * p.rear_left_point_z * t9)
+                            - (pitch_dot * p.rear_left_point_x * t5 - t2 * t43))));
+    let t216 = p.rear_right_point_y * p.rear_right_stiffness;
+    let t217 = p.rear_right_stiffness * (-(z + (s_roll * p.rear_right_point_y + t55 - t56))
+            + p.rear_right_free_length + h_rear_right);
+    let t218 = p.rear_right_damping * (hd_rear_right
+            - (z_dot
+                    + (p.rear_right_point_y * t1
+                            + (-t2 * t53 - pitch_dot * p.rear_right_point_z * t9)
+                            - (pitch_dot * p.rear_right_point_x * t5 - t2 * t50))));
+    let t219 = -p.a2_mount_y * t9 - s_roll * p.a2_mount_x;
+    let t220 = s_roll * p.a2_mount_z - p.a2_mount_y * t5;
+    let t221 = p.a2_mount_x * t5 + p.a2_mount_z * t9;
+    let t222 = -p.a1_mount_y * t9 - s_roll * p.a1_mount_x;
+    let t223 = s_roll * p.a1_mount_z - p.a1_mount_y * t5;
+    let t224 = p.a1_mount_x * t5 + p.a1_mount_z * t9;
+    let t225 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t226 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t227 = s_a2_q2 * t141 + s_pitch * c_a2_q2;
+    let t228 = c_a2_q2 * t141 - s_pitch * s_a2_q2;
+    let t229 = s_a2_q3 * t228 + c_a2_q3 * t227;
+    let t230 = s_a1_q2 * t66 + s_pitch * c_a1_q2;
+    let t231 = c_a1_q2 * t66 - s_pitch * s_a1_q2;
+    let t232 = s_a1_q3 * t231 + c_a1_q3 * t230;
+    let t233 = s_a2_q3 * t165 + c_a2_q3 * t167;
+    let t234 = s_a1_q3 * t90 + c_a1_q3 * t92;
+    let t235 = -t113 + c_a1_q2 * c_a1_q3;
+    let t236 = p.a1_q2_com_x * t99;
+    let t237 = c_a1_q3 * t122;
+    let t238 = s_a1_q3 * t122;
+    let t239 = s_a1_q2 * t238;
+    let t240 = -c_a1_q2 * t237 + t239;
+    let t241 = c_a1_q2 * t238;
+    let t242 = -s_a1_q2 * t237 - t241;
+    let t243 = s_a1_q1 * t242;
+    let t244 = c_a1_q1 * t242;
+    let t245 = s_pitch * t240 + t242 * t66;
+    let t246 = c_pitch * t240 - s_pitch * t244;
+    let t247 = c_roll * t243 - s_roll * t246;
+    let t248 = p.a1_mount_x * t243 - p.a1_mount_y * t244;
+    let t249 = p.a1_q3_com_x * t122;
+    let t250 = p.a1_q3_inertia_yy + t249;
+    let t251 = p.a1_q3_origin_x * t237;
+    let t252 = t250 + t251;
+    let t253 = p.a1_q2_origin_z * t242 + t252;
+    let t254 = -t188 + c_a2_q2 * c_a2_q3;
+    let t255 = p.a2_q2_com_x * t174;
+    let t256 = c_a2_q3 * t197;
+    let t257 = s_a2_q3 * t197;
+    let t258 = s_a2_q2 * t257;
+    let t259 = -c_a2_q2 * t256 + t258;
+    let t260 = c_a2_q2 * t257;
+    let t261 = -s_a2_q2 * t256 - t260;
+    let t262 = s_a2_q1 * t261;
+    let t263 = c_a2_q1 * t261;
+    let t264 = s_pitch * t259 + t261 * t141;
+    let t265 = c_pitch * t259 - s_pitch * t263;
+    let t266 = c_roll * t262 - s_roll * t265;
+    let t267 = p.a2_mount_x * t262 - p.a2_mount_y * t263;
+    let t268 = p.a2_q3_com_x * t197;
+    let t269 = p.a2_q3_inertia_yy + t268;
+    let t270 = p.a2_q3_origin_x * t256;
+    let t271 = t269 + t270;
+    let t272 = p.a2_q2_origin_z * t261 + t271;
+    let t273 = p.a1_q1_com_z * t76;
+    let t274 = p.a1_q3_inertia_zz + t249;
+    let t275 = s_a1_q3 * t274;
+    let t276 = p.a2_q1_com_z * t151;
+    let t277 = p.a2_q3_inertia_zz + t268;
+    let t278 = s_a2_q3 * t277;
+    let t279 = p.a2_q3_origin_x * t196;
+    let t280 = c_a2_q3 * t278 + p.a2_q3_origin_x * t257;
+    let t281 = 2.0 * t270;
+    let t282 = (p.a2_q2_inertia_yy + t255) + (t269 + t281 + t279);
+    let t283 = (p.a2_q2_inertia_zz + t255) + (t281 + c_a2_q3 * c_a2_q3 * t277 + t279);
+    let t284 = p.a2_q2_mass + p.a2_q3_mass;
+    let t285 = p.a2_q2_origin_z * t284;
+    let t286 = t174 + (t196 + t256);
+    let t287 = c_a2_q2 * t286;
+    let t288 = -t258 + t287;
+    let t289 = c_a2_q1 * t288;
+    let t290 = s_a2_q1 * t288;
+    let t291 = -t260 - s_a2_q2 * t286;
+    let t292 = s_a2_q1 * t291;
+    let t293 = c_a2_q1 * t291;
+    let t294 = s_a2_q2 * t280;
+    let t295 = t187 * t278 + t294;
+    let t296 = c_a2_q2 * t280;
+    let t297 = t296 + s_a2_q2 * t283;
+    let t298 = c_a2_q2 * (-t294 + c_a2_q2 * t283) - s_a2_q2 * (t296 - t188 * t278);
+    let t299 = p.a2_q2_origin_z * t291;
+    let t300 = p.a2_q2_origin_z * t285;
+    let t301 = 2.0 * t299;
+    let t302 = (c_a2_q2 * t297 - s_a2_q2 * t295) - p.a2_q2_origin_z * t288;
+    let t303 = (p.a2_q1_inertia_xx + t276) + ((c_a2_q2 * t295 + s_a2_q2 * t297) + t301 + t300);
+    let t304 = (p.a2_q1_inertia_yy + t276) + (t282 + t301 + t300);
+    let t305 = p.a2_q1_mass + t284;
+    let t306 = p.a2_mount_x * t305;
+    let t307 = p.a2_mount_y * t305;
+    let t308 = t151 + (t291 + t285);
+    let t309 = c_a2_q1 * t302;
+    let t310 = s_a2_q1 * t302;
+    let t311 = p.a2_mount_x * t289;
+    let t312 = p.a2_mount_y * t290;
+    let t313 = p.a2_mount_z * t308;
+    let t314 = t305 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t133);
+    let t315 = 2.0 * (t311 + t312 + t313);
+    let t316 = p.a2_mount_z * t289;
+    let t317 = p.a2_mount_z * t290;
+    let t318 = p.a1_q3_origin_x * t121;
+    let t319 = c_a1_q3 * t275 + p.a1_q3_origin_x * t238;
+    let t320 = 2.0 * t251;
+    let t321 = (p.a1_q2_inertia_yy + t236) + (t250 + t320 + t318);
+    let t322 = (p.a1_q2_inertia_zz + t236) + (t320 + c_a1_q3 * c_a1_q3 * t274 + t318);
+    let t323 = p.a1_q2_mass + p.a1_q3_mass;
+    let t324 = p.a1_q2_origin_z * t323;
+    let t325 = t99 + (t121 + t237);
+    let t326 = c_a1_q2 * t325;
+    let t327 = -t239 + t326;
+    let t328 = c_a1_q1 * t327;
+    let t329 = s_a1_q1 * t327;
+    let t330 = -t241 - s_a1_q2 * t325;
+    let t331 = s_a1_q1 * t330;
+    let t332 = c_a1_q1 * t330;
+    let t333 = s_a1_q2 * t319;
+    let t334 = t112 * t275 + t333;
+    let t335 = c_a1_q2 * t319;
+    let t336 = t335 + s_a1_q2 * t322;
+    let t337 = c_a1_q2 * (-t333 + c_a1_q2 * t322) - s_a1_q2 * (t335 - t113 * t275);
+    let t338 = p.a1_q2_origin_z * t330;
+    let t339 = p.a1_q2_origin_z * t324;
+    let t340 = 2.0 * t338;
+    let t341 = (c_a1_q2 * t336 - s_a1_q2 * t334) - p.a1_q2_origin_z * t327;
+    let t342 = (p.a1_q1_inertia_xx + t273) + ((c_a1_q2 * t334 + s_a1_q2 * t336) + t340 + t339);
+    let t343 = (p.a1_q1_inertia_yy + t273) + (t321 + t340 + t339);
+    let t344 = p.a1_q1_mass + t323;
+    let t345 = p.a1_mount_x * t344;
+    let t346 = p.a1_mount_y * t344;
+    let t347 = t76 + (t330 + t324);
+    let t348 = c_a1_q1 * t341;
+    let t349 = s_a1_q1 * t341;
+    let t350 = p.a1_mount_x * t328;
+    let t351 = p.a1_mount_y * t329;
+    let t352 = p.a1_mount_z * t347;
+    let t353 = t344 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t58);
+    let t354 = 2.0 * (t350 + t351 + t352);
+    let t355 = p.a1_mount_z * t328;
+    let t356 = p.a1_mount_z * t329;
+    let t357 = (p.platform_inertia_xx
+            + ((t303 * t142 + t304 * t145) - 2.0 * t311 + t315 - p.a2_mount_x * t306 + t314))
+        + ((t342 * t67 + t343 * t70) - 2.0 * t350 + t354 - p.a1_mount_x * t345 + t353);
+    let t358 = ((t303 * t144 - t304 * t144) - p.a2_mount_y * t306 - p.a2_mount_x * t290
+            - p.a2_mount_y * t289)
+        + ((t342 * t69 - t343 * t69) - p.a1_mount_y * t345 - p.a1_mount_x * t329
+                - p.a1_mount_y * t328);
+    let t359 = (t309 - p.a2_mount_z * t306 - p.a2_mount_x * t308 - t316)
+        + (t348 - p.a1_mount_z * t345 - p.a1_mount_x * t347 - t355);
+    let t360 = (p.platform_inertia_yy
+            + ((t303 * t145 + t304 * t142) - 2.0 * t312 + t315 + t314 - p.a2_mount_y * t307))
+        + ((t342 * t70 + t343 * t67) - 2.0 * t351 + t354 + t353 - p.a1_mount_y * t346);
+    let t361 = (t310 - p.a2_mount_z * t307 - p.a2_mount_y * t308 - t317)
+        + (t349 - p.a1_mount_z * t346 - p.a1_mount_y * t347 - t356);
+    let t362 = (p.platform_inertia_zz + (t298 - 2.0 * t313 + t315 + t314 - t305 * t133))
+        + (t337 - 2.0 * t352 + t354 + t353 - t344 * t58);
+    let t363 = (p.platform_mass + t305) + t344;
+    let t364 = (t289 + t306) + (t328 + t345);
+    let t365 = (t290 + t307) + (t329 + t346);
+    let t366 = c_roll * t365;
+    let t367 = (t308 + p.a2_mount_z * t305) + (t347 + p.a1_mount_z * t344);
+    let t368 = c_pitch * t364;
+    let t369 = s_pitch * t367;
+    let t370 = t368 + t369;
+    let t371 = c_pitch * t367 - s_pitch * t364;
+    let t372 = s_pitch * t359;
+    let t373 = c_pitch * t357 + t372;
+    let t374 = c_pitch * t358 + s_pitch * t361;
+    let t375 = c_pitch * t359;
+    let t376 = t375 + s_pitch * t362;
+    let t377 = c_pitch * t361 - s_pitch * t358;
+    let t378 = t366 - s_roll * t371;
+    let t379 = c_roll * t377 + s_roll * t360;
+    let t380 = -s_roll * t365 - c_roll * t371;
+    let t381 = -t368 - t369;
+    let t382 = s_roll * t381;
+    let t383 = t348 - t355;
+    let t384 = t349 - t356;
+    let t385 = t337 + (t350 + t351);
+    let t386 = t327 * t68;
+    let t387 = s_pitch * t329;
+    let t388 = c_roll * t328 - s_roll * t387;
+    let t389 = t239 - t326;
+    let t390 = t321 + t338;
+    let t391 = p.a1_mount_x * t331 - p.a1_mount_y * t332;
+    let t392 = -s_a1_q1 * t390 + (p.a1_mount_y * t389 - p.a1_mount_z * t331);
+    let t393 = c_a1_q1 * t390 + (p.a1_mount_z * t332 - p.a1_mount_x * t389);
+    let t394 = t330 * t66 + s_pitch * t389;
+    let t395 = c_pitch * t389 - s_pitch * t332;
+    let t396 = c_roll * t331 - s_roll * t395;
+    let t397 = -s_a1_q1 * t253 + (p.a1_mount_y * t240 - p.a1_mount_z * t243);
+    let t398 = c_a1_q1 * t253 + (p.a1_mount_z * t244 - p.a1_mount_x * t240);
+    let t399 = t309 - t316;
+    let t400 = t310 - t317;
+    let t401 = t298 + (t311 + t312);
+    let t402 = t288 * t143;
+    let t403 = s_pitch * t290;
+    let t404 = c_roll * t289 - s_roll * t403;
+    let t405 = t258 - t287;
+    let t406 = t282 + t299;
+    let t407 = p.a2_mount_x * t292 - p.a2_mount_y * t293;
+    let t408 = -s_a2_q1 * t406 + (p.a2_mount_y * t405 - p.a2_mount_z * t292);
+    let t409 = c_a2_q1 * t406 + (p.a2_mount_z * t293 - p.a2_mount_x * t405);
+    let t410 = t291 * t141 + s_pitch * t405;
+    let t411 = c_pitch * t405 - s_pitch * t293;
+    let t412 = c_roll * t292 - s_roll * t411;
+    let t413 = -s_a2_q1 * t272 + (p.a2_mount_y * t259 - p.a2_mount_z * t262);
+    let t414 = c_a2_q1 * t272 + (p.a2_mount_z * t263 - p.a2_mount_x * t259);
+    let t415 = p.rear_right_point_x * t10;
+    let t416 = p.rear_right_damping * t415;
+    let t417 = p.rear_right_point_x * t5;
+    let t418 = p.rear_right_damping * t417;
+    let t419 = p.rear_right_point_z * t9;
+    let t420 = p.rear_right_damping * t419;
+    let t421 = p.rear_right_point_z * t6;
+    let t422 = p.rear_right_damping * t421;
+    let t423 = p.rear_left_point_x * t10;
+    let t424 = p.rear_left_damping * t423;
+    let t425 = p.rear_left_point_x * t5;
+    let t426 = p.rear_left_damping * t425;
+    let t427 = p.rear_left_point_z * t9;
+    let t428 = p.rear_left_damping * t427;
+    let t429 = p.rear_left_point_z * t6;
+    let t430 = p.rear_left_damping * t429;
+    let t431 = p.front_right_point_x * t10;
+    let t432 = p.front_right_damping * t431;
+    let t433 = p.front_right_point_x * t5;
+    let t434 = p.front_right_damping * t433;
+    let t435 = p.front_right_point_z * t9;
+    let t436 = p.front_right_damping * t435;
+    let t437 = p.front_right_point_z * t6;
+    let t438 = p.front_right_damping * t437;
+    let t439 = p.front_left_point_x * t10;
+    let t440 = p.front_left_damping * t439;
+    let t441 = p.front_left_point_x * t5;
+    let t442 = p.front_left_damping * t441;
+    let t443 = p.front_left_point_z * t9;
+    let t444 = p.front_left_damping * t443;
+    let t445 = p.front_left_point_z * t6;
+    let t446 = p.front_left_damping * t445;
+    let t447 = roll_dot * t0;
+    let t448 = yaw_dot * t2;
+    let t449 = pitch_dot * w_platform_z;
+    let t450 = pitch_dot * w_platform_x;
+    let t451 = s_pitch * t448 - t449;
+    let t452 = -c_pitch * t448 + t450;
+    let t453 = w_platform_y * t65 - w_platform_z * t62;
+    let t454 = w_platform_z * t61 - w_platform_x * t65;
+    let t455 = w_platform_x * t62;
+    let t456 = t455 - w_platform_y * t61;
+    let t457 = (p.a1_mount_z * t447 - p.a1_mount_y * t452) + t453;
+    let t458 = (p.a1_mount_x * t452 - p.a1_mount_z * t451) + t454;
+    let t459 = (-p.a1_mount_x * t447 + p.a1_mount_y * t451) + t456;
+    let t460 = a1_q1_dot * w_a1_q1_y;
+    let t461 = a1_q1_dot * w_a1_q1_x;
+    let t462 = (s_a1_q1 * t447 + c_a1_q1 * t451) + t460;
+    let t463 = (c_a1_q1 * t447 - s_a1_q1 * t451) - t461;
+    let t464 = c_a1_q1 * t457 + s_a1_q1 * t458;
+    let t465 = c_a1_q1 * t458 - s_a1_q1 * t457;
+    let t466 = w_a1_q1_x * t87;
+    let t467 = w_a1_q1_z * t86;
+    let t468 = -w_a1_q1_y * t86 - w_a1_q1_x * t88;
+    let t469 = t466 + (t464 + p.a1_q2_origin_z * t463);
+    let t470 = t467 + (t465 - p.a1_q2_origin_z * t462);
+    let t471 = t459 + t468;
+    let t472 = a1_q2_dot * w_a1_q2_z;
+    let t473 = a1_q2_dot * w_a1_q2_x;
+    let t474 = (s_a1_q2 * t462 + c_a1_q2 * t452) + t473;
+    let t475 = c_a1_q2 * t469 - s_a1_q2 * t471;
+    let t476 = s_a1_q2 * t469 + c_a1_q2 * t471;
+    let t477 = -w_a1_q2_z * t110 - w_a1_q2_y * t109;
+    let t478 = w_a1_q2_x * t109;
+    let t479 = w_a1_q2_x * t110;
+    let t480 = t475 + t477;
+    let t481 = t479 + (t476 - p.a1_q3_origin_x * t463);
+    let t482 = a1_q3_dot * w_a1_q3_x;
+    let t483 = (s_a1_q3 * ((c_a1_q2 * t462 - s_a1_q2 * t452) - t472) + c_a1_q3 * t474) + t482;
+    let t484 = w_platform_y * t140 - w_platform_z * t137;
+    let t485 = w_platform_z * t136 - w_platform_x * t140;
+    let t486 = w_platform_x * t137;
+    let t487 = t486 - w_platform_y * t136;
+    let t488 = (p.a2_mount_z * t447 - p.a2_mount_y * t452) + t484;
+    let t489 = (p.a2_mount_x * t452 - p.a2_mount_z * t451) + t485;
+    let t490 = (-p.a2_mount_x * t447 + p.a2_mount_y * t451) + t487;
+    let t491 = a2_q1_dot * w_a2_q1_y;
+    let t492 = a2_q1_dot * w_a2_q1_x;
+    let t493 = (s_a2_q1 * t447 + c_a2_q1 * t451) + t491;
+    let t494 = (c_a2_q1 * t447 - s_a2_q1 * t451) - t492;
+    let t495 = c_a2_q1 * t488 + s_a2_q1 * t489;
+    let t496 = c_a2_q1 * t489 - s_a2_q1 * t488;
+    let t497 = w_a2_q1_x * t162;
+    let t498 = w_a2_q1_z * t161;
+    let t499 = -w_a2_q1_y * t161 - w_a2_q1_x * t163;
+    let t500 = t497 + (t495 + p.a2_q2_origin_z * t494);
+    let t501 = t498 + (t496 - p.a2_q2_origin_z * t493);
+    let t502 = t490 + t499;
+    let t503 = a2_q2_dot * w_a2_q2_z;
+    let t504 = a2_q2_dot * w_a2_q2_x;
+    let t505 = (s_a2_q2 * t493 + c_a2_q2 * t452) + t504;
+    let t506 = c_a2_q2 * t500 - s_a2_q2 * t502;
+    let t507 = s_a2_q2 * t500 + c_a2_q2 * t502;
+    let t508 = -w_a2_q2_z * t185 - w_a2_q2_y * t184;
+    let t509 = w_a2_q2_x * t184;
+    let t510 = w_a2_q2_x * t185;
+    let t511 = t506 + t508;
+    let t512 = t510 + (t507 - p.a2_q3_origin_x * t494);
+    let t513 = a2_q3_dot * w_a2_q3_x;
+    let t514 = (s_a2_q3 * ((c_a2_q2 * t493 - s_a2_q2 * t452) - t503) + c_a2_q3 * t505) + t513;
+    let t515 = w_platform_y * t26 - w_platform_z * t23;
+    let t516 = w_platform_z * t20 - w_platform_x * t26;
+    let t517 = w_platform_x * t23;
+    let t518 = t517 - w_platform_y * t20;
+    let t519 = w_a1_q1_x * t78;
+    let t520 = w_a1_q1_z * t77;
+    let t521 = -w_a1_q1_y * t77 - w_a1_q1_x * t79;
+    let t522 = t519 + (t464 + p.a1_q1_com_z * t463);
+    let t523 = t520 + (t465 - p.a1_q1_com_z * t462);
+    let t524 = w_a1_q1_z * t83;
+    let t525 = w_a1_q1_z * t80;
+    let t526 = w_a1_q1_x * t83 - w_a1_q1_y * t80;
+    let t527 = -w_a1_q2_z * t101 - w_a1_q2_y * t102;
+    let t528 = w_a1_q2_y * t100;
+    let t529 = w_a1_q2_z * t100;
+    let t530 = t528 + (t470 + p.a1_q2_com_x * t474);
+    let t531 = t529 + (t476 - p.a1_q2_com_x * t463);
+    let t532 = w_a1_q2_y * t106 - w_a1_q2_z * t103;
+    let t533 = w_a1_q2_x * t106;
+    let t534 = w_a1_q2_x * t103;
+    let t535 = -w_a1_q3_z * t124 - w_a1_q3_y * t125;
+    let t536 = w_a1_q3_y * t123;
+    let t537 = w_a1_q3_z * t123;
+    let t538 = (c_a1_q3 * t480 - s_a1_q3 * t481) + t535;
+    let t539 = t536 + ((t478 + (t470 + p.a1_q3_origin_x * t474)) + p.a1_q3_com_x * t483);
+    let t540 = t537 + ((s_a1_q3 * t480 + c_a1_q3 * t481) - p.a1_q3_com_x * t463);
+    let t541 = w_a1_q3_y * t129 - w_a1_q3_z * t126;
+    let t542 = w_a1_q3_x * t129;
+    let t543 = w_a1_q3_x * t126;
+    let t544 = -t540 * t122 + (p.a1_q3_inertia_yy * t463 - t542);
+    let t545 = t539 * t122 + (p.a1_q3_inertia_zz * t483 + t543);
+    let t546 = w_a2_q1_x * t153;
+    let t547 = w_a2_q1_z * t152;
+    let t548 = -w_a2_q1_y * t152 - w_a2_q1_x * t154;
+    let t549 = t546 + (t495 + p.a2_q1_com_z * t494);
+    let t550 = t547 + (t496 - p.a2_q1_com_z * t493);
+    let t551 = w_a2_q1_z * t158;
+    let t552 = w_a2_q1_z * t155;
+    let t553 = w_a2_q1_x * t158 - w_a2_q1_y * t155;
+    let t554 = -w_a2_q2_z * t176 - w_a2_q2_y * t177;
+    let t555 = w_a2_q2_y * t175;
+    let t556 = w_a2_q2_z * t175;
+    let t557 = t555 + (t501 + p.a2_q2_com_x * t505);
+    let t558 = t556 + (t507 - p.a2_q2_com_x * t494);
+    let t559 = w_a2_q2_y * t181 - w_a2_q2_z * t178;
+    let t560 = w_a2_q2_x * t181;
+    let t561 = w_a2_q2_x * t178;
+    let t562 = -w_a2_q3_z * t199 - w_a2_q3_y * t200;
+    let t563 = w_a2_q3_y * t198;
+    let t564 = w_a2_q3_z * t198;
+    let t565 = (c_a2_q3 * t511 - s_a2_q3 * t512) + t562;
+    let t566 = t563 + ((t509 + (t501 + p.a2_q3_origin_x * t505)) + p.a2_q3_com_x * t514);
+    let t567 = t564 + ((s_a2_q3 * t511 + c_a2_q3 * t512) - p.a2_q3_com_x * t494);
+    let t568 = w_a2_q3_y * t204 - w_a2_q3_z * t201;
+    let t569 = w_a2_q3_x * t204;
+    let t570 = w_a2_q3_x * t201;
+    let t571 = -t567 * t197 + (p.a2_q3_inertia_yy * t494 - t569);
+    let t572 = t566 * t197 + (p.a2_q3_inertia_zz * t514 + t570);
+    let t573 = t567 * t194 - t565 * t195;
+    let t574 = c_a2_q3 * t568;
+    let t575 = s_a2_q3 * t568;
+    let t576 = p.a2_q2_mass * (t506 + t554) + (t565 * t194 + t567 * t195);
+    let t577 = p.a2_q2_mass * t557 + p.a2_q3_mass * t566;
+    let t578 = p.a2_q2_mass * t558 + t573;
+    let t579 = t559 + (t574 + s_a2_q3 * t572);
+    let t580 = (-t558 * t174 + (p.a2_q2_inertia_yy * t494 - t560))
+        + (t571 - p.a2_q3_origin_x * t573);
+    let t581 = (t557 * t174 + (p.a2_q2_inertia_zz * t505 + t561))
+        + ((c_a2_q3 * t572 - t575) + t566 * t196);
+    let t582 = c_a2_q2 * t576 + s_a2_q2 * t578;
+    let t583 = p.a2_q1_mass * t549 + t582;
+    let t584 = p.a2_q1_mass * t550 + t577;
+    let t585 = p.a2_q1_mass * (t490 + t548) + (c_a2_q2 * t578 - s_a2_q2 * t576);
+    let t586 = (-t550 * t151 + (p.a2_q1_inertia_xx * t493 - t551))
+        + ((c_a2_q2 * t579 + s_a2_q2 * t581) - p.a2_q2_origin_z * t577);
+    let t587 = (t549 * t151 + (p.a2_q1_inertia_yy * t494 + t552))
+        + (t580 + p.a2_q2_origin_z * t582);
+    let t588 = t553 + (c_a2_q2 * t581 - s_a2_q2 * t579);
+    let t589 = c_a2_q1 * t583 - s_a2_q1 * t584;
+    let t590 = s_a2_q1 * t583 + c_a2_q1 * t584;
+    let t591 = t540 * t119 - t538 * t120;
+    let t592 = c_a1_q3 * t541;
+    let t593 = s_a1_q3 * t541;
+    let t594 = p.a1_q2_mass * (t475 + t527) + (t538 * t119 + t540 * t120);
+    let t595 = p.a1_q2_mass * t530 + p.a1_q3_mass * t539;
+    let t596 = p.a1_q2_mass * t531 + t591;
+    let t597 = t532 + (t592 + s_a1_q3 * t545);
+    let t598 = (-t531 * t99 + (p.a1_q2_inertia_yy * t463 - t533))
+        + (t544 - p.a1_q3_origin_x * t591);
+    let t599 = (t530 * t99 + (p.a1_q2_inertia_zz * t474 + t534))
+        + ((c_a1_q3 * t545 - t593) + t539 * t121);
+    let t600 = c_a1_q2 * t594 + s_a1_q2 * t596;
+    let t601 = p.a1_q1_mass * t522 + t600;
+    let t602 = p.a1_q1_mass * t523 + t595;
+    let t603 = p.a1_q1_mass * (t459 + t521) + (c_a1_q2 * t596 - s_a1_q2 * t594);
+    let t604 = (-t523 * t76 + (p.a1_q1_inertia_xx * t462 - t524))
+        + ((c_a1_q2 * t597 + s_a1_q2 * t599) - p.a1_q2_origin_z * t595);
+    let t605 = (t522 * t76 + (p.a1_q1_inertia_yy * t463 + t525)) + (t598 + p.a1_q2_origin_z * t600);
+    let t606 = t526 + (c_a1_q2 * t599 - s_a1_q2 * t597);
+    let t607 = c_a1_q1 * t601 - s_a1_q1 * t602;
+    let t608 = s_a1_q1 * t601 + c_a1_q1 * t602;
+    let t609 = t589 + t607;
+    let t610 = t590 + t608;
+    let t611 = t585 + t603;
+    let t612 = ((p.platform_inertia_xx * t451 + t515)
+            + ((c_a2_q1 * t586 - s_a2_q1 * t587) + (p.a2_mount_y * t585 - p.a2_mount_z * t590)))
+        + ((c_a1_q1 * t604 - s_a1_q1 * t605) + (p.a1_mount_y * t603 - p.a1_mount_z * t608));
+    let t613 = ((p.platform_inertia_yy * t447 + t516)
+            + ((s_a2_q1 * t586 + c_a2_q1 * t587) + (p.a2_mount_z * t589 - p.a2_mount_x * t585)))
+        + ((s_a1_q1 * t604 + c_a1_q1 * t605) + (p.a1_mount_z * t607 - p.a1_mount_x * t603));
+    let t614 = ((p.platform_inertia_zz * t452 + t518)
+            + (t588 + (p.a2_mount_x * t590 - p.a2_mount_y * t589)))
+        + (t606 + (p.a1_mount_x * t608 - p.a1_mount_y * t607));
+    let t615 = c_pitch * t609 + s_pitch * t611;
+    let t616 = c_pitch * t611 - s_pitch * t609;
+    let t617 = c_roll * t610 - s_roll * t616;
+    let t618 = t217 * t51 + t214 * t44 + t211 * t37 + t208 * t30;
+    let t619 = -t217 * t54 - t214 * t47 - t211 * t40 - t208 * t33;
+    let t620 = -p.rear_right_point_y * t217 - p.rear_left_point_y * t214
+        - p.front_right_point_y * t211 - p.front_left_point_y * t208;
+    let t621 = t217 * t50 + t214 * t43 + t211 * t36 + t208 * t29 - t217 * t53 - t214 * t46
+        - t211 * t39 - t208 * t32;
+    let t814 = p.rear_right_stiffness * t50;
+    let t815 = p.rear_left_stiffness * t43;
+    let t816 = p.front_right_stiffness * t36;
+    let t817 = p.front_left_stiffness * t29;
+    let t818 = p.rear_right_stiffness * t53;
+    let t819 = p.rear_left_stiffness * t46;
+    let t820 = p.front_right_stiffness * t39;
+    let t821 = p.front_left_stiffness * t32;
+    let t822 = p.rear_right_stiffness * t51;
+    let t823 = p.rear_left_stiffness * t44;
+    let t824 = p.front_right_stiffness * t37;
+    let t825 = p.front_left_stiffness * t30;
+    let t826 = p.rear_right_stiffness * t54;
+    let t827 = p.rear_left_stiffness * t47;
+    let t828 = p.front_right_stiffness * t40;
+    let t829 = p.front_left_stiffness * t33;
+    let t893 = yaw_dot * t10;
+    let t894 = s_a2_q1 * t0;
+    let t895 = c_a2_q1 * t893 + t894;
+    let t896 = yaw_dot * t6;
+    let t897 = p.a2_mount_x * t0;
+    let t898 = p.a2_mount_y * t893 - t897;
+    let t899 = -p.a2_mount_x * t896 - p.a2_mount_z * t893;
+    let t903 = p.a2_mount_z * t0;
+    let t904 = t903 + p.a2_mount_y * t896;
+    let t910 = s_a2_q2 * t895 - c_a2_q2 * t896;
+    let t911 = c_a2_q1 * t0;
+    let t912 = t911 - s_a2_q1 * t893;
+    let t918 = c_a2_q2 * t895 + s_a2_q2 * t896;
+    let t919 = s_a2_q3 * t918 + c_a2_q3 * t910;
+    let t924 = c_a2_q3 * t918 - s_a2_q3 * t910;
+    let t925 = t198;
+    let t944 = s_a1_q1 * t0;
+    let t945 = c_a1_q1 * t893 + t944;
+    let t946 = p.a1_mount_x * t0;
+    let t947 = p.a1_mount_y * t893 - t946;
+    let t948 = -p.a1_mount_x * t896 - p.a1_mount_z * t893;
+    let t950 = p.a1_mount_z * t0;
+    let t951 = t950 + p.a1_mount_y * t896;
+    let t956 = s_a1_q2 * t945 - c_a1_q2 * t896;
+    let t957 = c_a1_q1 * t0;
+    let t958 = t957 - s_a1_q1 * t893;
+    let t963 = c_a1_q2 * t945 + s_a1_q2 * t896;
+    let t964 = s_a1_q3 * t963 + c_a1_q3 * t956;
+    let t969 = c_a1_q3 * t963 - s_a1_q3 * t956;
+    let t970 = t123;
+    let t999 = -p.rear_right_point_y * t2
+        + (-c_roll * p.rear_right_point_z * t7 + s_roll * p.rear_right_point_z * t12)
+        - (-s_roll * p.rear_right_point_x * t8 - c_roll * p.rear_right_point_x * t11);
+    let t1000 = -p.rear_left_point_y * t2
+        + (-c_roll * p.rear_left_point_z * t7 + s_roll * p.rear_left_point_z * t12)
+        - (-s_roll * p.rear_left_point_x * t8 - c_roll * p.rear_left_point_x * t11);
+    let t1001 = -p.front_right_point_y * t2
+        + (-c_roll * p.front_right_point_z * t7 + s_roll * p.front_right_point_z * t12)
+        - (-s_roll * p.front_right_point_x * t8 - c_roll * p.front_right_point_x * t11);
+    let t1002 = -p.front_left_point_y * t2
+        + (-c_roll * p.front_left_point_z * t7 + s_roll * p.front_left_point_z * t12)
+        - (-s_roll * p.front_left_point_x * t8 - c_roll * p.front_left_point_x * t11);
+    let t1003 = t415 - t421 + t52;
+    let t1004 = t423 - t429 + t45;
+    let t1005 = t431 - t437 + t38;
+    let t1006 = t439 - t445 + t31;
+    let t1007 = (t919 * t206 + t912 * t204) - (t919 * t201 + t912 * t203);
+    let t1015 = (t964 * t131 + t958 * t129) - (t964 * t126 + t958 * t128);
+    let t1028 = t55 * t218;
+    let t1029 = t48 * t215;
+    let t1030 = t41 * t212;
+    let t1031 = t34 * t209;
+    let t1032 = t56 * t218;
+    let t1033 = p.rear_right_damping * t52;
+    let t1034 = t49 * t215;
+    let t1035 = p.rear_left_damping * t45;
+    let t1036 = t42 * t212;
+    let t1037 = p.front_right_damping * t38;
+    let t1038 = t35 * t209;
+    let t1039 = p.front_left_damping * t31;
+    let t1040 = p.rear_right_point_x * t6 * t218;
+    let t1041 = p.rear_right_point_z * t10 * t218;
+    let t1042 = p.rear_left_point_x * t6 * t215;
+    let t1043 = p.rear_left_point_z * t10 * t215;
+    let t1044 = p.front_right_point_x * t6 * t212;
+    let t1045 = p.front_right_point_z * t10 * t212;
+    let t1046 = p.front_left_point_x * t6 * t209;
+    let t1047 = p.front_left_point_z * t10 * t209;
+    let t1048 = p.rear_right_point_x * t217;
+    let t1049 = p.rear_left_point_x * t214;
+    let t1050 = p.front_right_point_x * t211;
+    let t1051 = p.front_left_point_x * t208;
+    let t1052 = p.rear_right_point_z * t217;
+    let t1053 = p.rear_left_point_z * t214;
+    let t1054 = p.front_right_point_z * t211;
+    let t1055 = p.front_left_point_z * t208;
+    let t1057 = -t13 - t14;
+    let t1058 = s_a1_q1 * t1057;
+    let t1059 = s_a2_q1 * t1057;
+    let t1060 = c_a1_q1 * t1057;
+    let t1061 = c_a2_q1 * t1057;
+    let t1062 = w_platform_y * t1057;
+    let t1063 = w_platform_x * p.a2_mount_x;
+    let t1064 = t1063 - p.a2_mount_z * t1057;
+    let t1072 = w_platform_x * c_a2_q2;
+    let t1073 = s_a2_q2 * t1061 + t1072;
+    let t1078 = w_platform_x * s_a2_q2;
+    let t1079 = c_a2_q2 * t1061 - t1078;
+    let t1080 = s_a2_q3 * t1079 + c_a2_q3 * t1073;
+    let t1085 = c_a2_q3 * t1079 - s_a2_q3 * t1073;
+    let t1104 = w_platform_x * p.a1_mount_x;
+    let t1105 = t1104 - p.a1_mount_z * t1057;
+    let t1111 = w_platform_x * c_a1_q2;
+    let t1112 = s_a1_q2 * t1060 + t1111;
+    let t1117 = w_platform_x * s_a1_q2;
+    let t1118 = c_a1_q2 * t1060 - t1117;
+    let t1119 = s_a1_q3 * t1118 + c_a1_q3 * t1112;
+    let t1124 = c_a1_q3 * t1118 - s_a1_q3 * t1112;
+    let t1153 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t4)
+        - (-s_pitch * p.rear_right_point_x * t4 - c_pitch * p.rear_right_point_x * t2);
+    let t1154 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t4)
+        - (-s_pitch * p.rear_left_point_x * t4 - c_pitch * p.rear_left_point_x * t2);
+    let t1155 = (s_pitch * p.front_right_point_z * t2 - c_pitch * p.front_right_point_z * t4)
+        - (-s_pitch * p.front_right_point_x * t4 - c_pitch * p.front_right_point_x * t2);
+    let t1156 = (s_pitch * p.front_left_point_z * t2 - c_pitch * p.front_left_point_z * t4)
+        - (-s_pitch * p.front_left_point_x * t4 - c_pitch * p.front_left_point_x * t2);
+    let t1157 = -t417 - t419;
+    let t1158 = -t425 - t427;
+    let t1159 = -t433 - t435;
+    let t1160 = -t441 - t443;
+    let t1161 = (t1080 * t206 - t1059 * t204) - (t1080 * t201 - t1059 * t203);
+    let t1169 = (t1119 * t131 - t1058 * t129) - (t1119 * t126 - t1058 * t128);
+    let t1184 = -t71 - t72;
+    let t1186 = -2.0 * t1184 * t86 - 2.0 * w_a1_q1_x * t86;
+    let t1188 = s_a1_q3 * t89 + c_a1_q3 * t91;
+    let t1193 = c_a1_q3 * t89 - s_a1_q3 * t91;
+    let t1217 = (t1188 * t131 + t1184 * t129) - (t1188 * t126 + t1184 * t128);
+    let t1230 = -t93 - t94;
+    let t1231 = t114 + s_a1_q3 * t1230;
+    let t1235 = -t115 + c_a1_q3 * t1230;
+    let t1253 = t1231 * t131 - t1231 * t126;
+    let t1266 = -t115 - t116;
+    let t1280 = -t543 + w_a1_q3_y * t130;
+    let t1294 = -t146 - t147;
+    let t1296 = -2.0 * t1294 * t161 - 2.0 * w_a2_q1_x * t161;
+    let t1298 = s_a2_q3 * t164 + c_a2_q3 * t166;
+    let t1303 = c_a2_q3 * t164 - s_a2_q3 * t166;
+    let t1327 = (t1298 * t206 + t1294 * t204) - (t1298 * t201 + t1294 * t203);
+    let t1340 = -t168 - t169;
+    let t1341 = t189 + s_a2_q3 * t1340;
+    let t1345 = -t190 + c_a2_q3 * t1340;
+    let t1363 = t1341 * t206 - t1341 * t201;
+    let t1376 = -t190 - t191;
+    let t1390 = -t570 + w_a2_q3_y * t205;
+    let t1402 = -pitch_dot * t9 - c_pitch * t2;
+    let t1403 = ((s_roll * t140 + w_platform_y * t219) - (t137 * t5 + w_platform_z * t221))
+        + (p.a2_mount_z * t1 - p.a2_mount_y * t1402);
+    let t1404 = s_pitch * t2 - pitch_dot * t5;
+    let t1405 = ((t136 * t5 + w_platform_z * t220) - (w_platform_x * t219 - t140 * t9))
+        + (p.a2_mount_x * t1402 - p.a2_mount_z * t1404);
+    let t1406 = c_a2_q1 * t1403 + s_a2_q1 * t1405;
+    let t1407 = -a2_q1_dot * t149 + (c_a2_q1 * t1 - s_a2_q1 * t1404);
+    let t1408 = (t149 * t153 + t5 * t154) + (t1406 + p.a2_q1_com_z * t1407);
+    let t1409 = (t149 * t162 + t5 * t163) + (t1406 + p.a2_q2_origin_z * t1407);
+    let t1410 = ((w_platform_x * t221 - t137 * t9) - (s_roll * t136 + w_platform_y * t220))
+        + (p.a2_mount_y * t1404 - p.a2_mount_x * t1);
+    let t1411 = (-2.0 * t150 * t161 - 2.0 * t149 * t163) + t1410;
+    let t1412 = c_a2_q2 * t1409 - s_a2_q2 * t1411;
+    let t1413 = t1412 + (-2.0 * t173 * t185 - 2.0 * t150 * t184);
+    let t1414 = s_a2_q2 * t1409 + c_a2_q2 * t1411;
+    let t1415 = (t172 * t185 + t173 * t186) + (t1414 - p.a2_q3_origin_x * t1407);
+    let t1416 = (-2.0 * t193 * t199 - 2.0 * t150 * t200) + (c_a2_q3 * t1413 - s_a2_q3 * t1415);
+    let t1417 = (t192 * t199 + t193 * t198)
+        + ((s_a2_q3 * t1413 + c_a2_q3 * t1415) - p.a2_q3_com_x * t1407);
+    let t1418 = p.a2_q2_mass * ((-2.0 * t173 * t176 - 2.0 * t150 * t177) + t1412)
+        + (t1416 * t194 + t1417 * t195);
+    let t1419 = (t172 * t176 + t173 * t175) + (t1414 - p.a2_q2_com_x * t1407);
+    let t1420 = t1417 * t194 - t1416 * t195;
+    let t1421 = p.a2_q2_mass * t1419 + t1420;
+    let t1422 = c_a2_q2 * t1418 + s_a2_q2 * t1421;
+    let t1423 = p.a2_q1_mass * t1408 + t1422;
+    let t1424 = c_a2_q1 * t1405 - s_a2_q1 * t1403;
+    let t1425 = a2_q1_dot * t150 + (c_a2_q1 * t1404 + s_a2_q1 * t1);
+    let t1426 = (t150 * t153 + t5 * t152) + (t1424 - p.a2_q1_com_z * t1425);
+    let t1427 = (t150 * t162 + t5 * t161) + (t1424 - p.a2_q2_origin_z * t1425);
+    let t1428 = a2_q2_dot * t172 + (s_a2_q2 * t1425 + c_a2_q2 * t1402);
+    let t1429 = (t172 * t177 + t150 * t175) + (t1427 + p.a2_q2_com_x * t1428);
+    let t1430 = a2_q3_dot * t192
+        + (s_a2_q3 * (-a2_q2_dot * t173 + (c_a2_q2 * t1425 - s_a2_q2 * t1402)) + c_a2_q3 * t1428);
+    let t1431 = (t192 * t200 + t150 * t198)
+        + (((t172 * t184 + t150 * t186) + (t1427 + p.a2_q3_origin_x * t1428))
+                + p.a2_q3_com_x * t1430);
+    let t1432 = p.a2_q2_mass * t1429 + p.a2_q3_mass * t1431;
+    let t1433 = p.a2_q1_mass * t1426 + t1432;
+    let t1434 = c_a2_q1 * t1423 - s_a2_q1 * t1433;
+    let t1435 = ((s_roll * t65 + w_platform_y * t222) - (t62 * t5 + w_platform_z * t224))
+        + (p.a1_mount_z * t1 - p.a1_mount_y * t1402);
+    let t1436 = ((t61 * t5 + w_platform_z * t223) - (w_platform_x * t222 - t65 * t9))
+        + (p.a1_mount_x * t1402 - p.a1_mount_z * t1404);
+    let t1437 = c_a1_q1 * t1435 + s_a1_q1 * t1436;
+    let t1438 = -a1_q1_dot * t74 + (c_a1_q1 * t1 - s_a1_q1 * t1404);
+    let t1439 = (t74 * t78 + t5 * t79) + (t1437 + p.a1_q1_com_z * t1438);
+    let t1440 = (t74 * t87 + t5 * t88) + (t1437 + p.a1_q2_origin_z * t1438);
+    let t1441 = ((w_platform_x * t224 - t62 * t9) - (s_roll * t61 + w_platform_y * t223))
+        + (p.a1_mount_y * t1404 - p.a1_mount_x * t1);
+    let t1442 = (-2.0 * t75 * t86 - 2.0 * t74 * t88) + t1441;
+    let t1443 = c_a1_q2 * t1440 - s_a1_q2 * t1442;
+    let t1444 = t1443 + (-2.0 * t98 * t110 - 2.0 * t75 * t109);
+    let t1445 = s_a1_q2 * t1440 + c_a1_q2 * t1442;
+    let t1446 = (t97 * t110 + t98 * t111) + (t1445 - p.a1_q3_origin_x * t1438);
+    let t1447 = (-2.0 * t118 * t124 - 2.0 * t75 * t125) + (c_a1_q3 * t1444 - s_a1_q3 * t1446);
+    let t1448 = (t117 * t124 + t118 * t123)
+        + ((s_a1_q3 * t1444 + c_a1_q3 * t1446) - p.a1_q3_com_x * t1438);
+    let t1449 = p.a1_q2_mass * ((-2.0 * t98 * t101 - 2.0 * t75 * t102) + t1443)
+        + (t1447 * t119 + t1448 * t120);
+    let t1450 = (t97 * t101 + t98 * t100) + (t1445 - p.a1_q2_com_x * t1438);
+    let t1451 = t1448 * t119 - t1447 * t120;
+    let t1452 = p.a1_q2_mass * t1450 + t1451;
+    let t1453 = c_a1_q2 * t1449 + s_a1_q2 * t1452;
+    let t1454 = p.a1_q1_mass * t1439 + t1453;
+    let t1455 = c_a1_q1 * t1436 - s_a1_q1 * t1435;
+    let t1456 = a1_q1_dot * t75 + (c_a1_q1 * t1404 + s_a1_q1 * t1);
+    let t1457 = (t75 * t78 + t5 * t77) + (t1455 - p.a1_q1_com_z * t1456);
+    let t1458 = (t75 * t87 + t5 * t86) + (t1455 - p.a1_q2_origin_z * t1456);
+    let t1459 = a1_q2_dot * t97 + (s_a1_q2 * t1456 + c_a1_q2 * t1402);
+    let t1460 = (t97 * t102 + t75 * t100) + (t1458 + p.a1_q2_com_x * t1459);
+    let t1461 = a1_q3_dot * t117
+        + (s_a1_q3 * (-a1_q2_dot * t98 + (c_a1_q2 * t1456 - s_a1_q2 * t1402)) + c_a1_q3 * t1459);
+    let t1462 = (t117 * t125 + t75 * t123)
+        + (((t97 * t109 + t75 * t111) + (t1458 + p.a1_q3_origin_x * t1459)) + p.a1_q3_com_x * t1461);
+    let t1463 = p.a1_q2_mass * t1460 + p.a1_q3_mass * t1462;
+    let t1464 = p.a1_q1_mass * t1457 + t1463;
+    let t1465 = c_a1_q1 * t1454 - s_a1_q1 * t1464;
+    let t1466 = t1434 + t1465;
+    let t1467 = p.a2_q1_mass * (t1410 + (-2.0 * t150 * t152 - 2.0 * t149 * t154))
+        + (c_a2_q2 * t1421 - s_a2_q2 * t1418);
+    let t1468 = p.a1_q1_mass * (t1441 + (-2.0 * t75 * t77 - 2.0 * t74 * t79))
+        + (c_a1_q2 * t1452 - s_a1_q2 * t1449);
+    let t1469 = t1467 + t1468;
+    let t1470 = c_pitch * t1466 + s_pitch * t1469;
+    let t1471 = s_a2_q1 * t1423 + c_a2_q1 * t1433;
+    let t1472 = s_a1_q1 * t1454 + c_a1_q1 * t1464;
+    let t1473 = t1471 + t1472;
+    let t1474 = c_pitch * t1469 - s_pitch * t1466;
+    let t1475 = c_roll * t1473 - s_roll * t1474;
+    let t1476 = (t193 * t206 + t150 * t204) - (t193 * t201 + t150 * t203);
+    let t1477 = t1431 * t197 + ((t192 * t201 + t150 * t202) + p.a2_q3_inertia_zz * t1430);
+    let t1478 = ((t173 * t183 + t150 * t181) - (t173 * t178 + t150 * t180))
+        + (c_a2_q3 * t1476 + s_a2_q3 * t1477);
+    let t1479 = (t1429 * t174 + ((t172 * t178 + t150 * t179) + p.a2_q2_inertia_zz * t1428))
+        + ((-s_a2_q3 * t1476 + c_a2_q3 * t1477) + t1431 * t196);
+    let t1480 = (-t1426 * t151 + (-(t150 * t160 + t5 * t158) + p.a2_q1_inertia_xx * t1425))
+        + ((c_a2_q2 * t1478 + s_a2_q2 * t1479) - p.a2_q2_origin_z * t1432);
+    let t1481 = -t1417 * t197 + (-(t192 * t204 + t193 * t205) + p.a2_q3_inertia_yy * t1407);
+    let t1482 = (-t1419 * t174 + (-(t172 * t181 + t173 * t182) + p.a2_q2_inertia_yy * t1407))
+        + (t1481 - p.a2_q3_origin_x * t1420);
+    let t1483 = (t1408 * t151 + ((t149 * t157 + t5 * t155) + p.a2_q1_inertia_yy * t1407))
+        + (t1482 + p.a2_q2_origin_z * t1422);
+    let t1484 = (t118 * t131 + t75 * t129) - (t118 * t126 + t75 * t128);
+    let t1485 = t1462 * t122 + ((t117 * t126 + t75 * t127) + p.a1_q3_inertia_zz * t1461);
+    let t1486 = ((t98 * t108 + t75 * t106) - (t98 * t103 + t75 * t105))
+        + (c_a1_q3 * t1484 + s_a1_q3 * t1485);
+    let t1487 = (t1460 * t99 + ((t97 * t103 + t75 * t104) + p.a1_q2_inertia_zz * t1459))
+        + ((-s_a1_q3 * t1484 + c_a1_q3 * t1485) + t1462 * t121);
+    let t1488 = (-t1457 * t76 + (-(t75 * t85 + t5 * t83) + p.a1_q1_inertia_xx * t1456))
+        + ((c_a1_q2 * t1486 + s_a1_q2 * t1487) - p.a1_q2_origin_z * t1463);
+    let t1489 = -t1448 * t122 + (-(t117 * t129 + t118 * t130) + p.a1_q3_inertia_yy * t1438);
+    let t1490 = (-t1450 * t99 + (-(t97 * t106 + t98 * t107) + p.a1_q2_inertia_yy * t1438))
+        + (t1489 - p.a1_q3_origin_x * t1451);
+    let t1491 = (t1439 * t76 + ((t74 * t82 + t5 * t80) + p.a1_q1_inertia_yy * t1438))
+        + (t1490 + p.a1_q2_origin_z * t1453);
+    let t1492 = ((((t5 * t20 - t9 * t21) - (t5 * t27 - t9 * t26)) + p.platform_inertia_yy * t1)
+            + ((s_a2_q1 * t1480 + c_a2_q1 * t1483) + (p.a2_mount_z * t1434 - p.a2_mount_x * t1467)))
+        + ((s_a1_q1 * t1488 + c_a1_q1 * t1491) + (p.a1_mount_z * t1465 - p.a1_mount_x * t1468));
+    let t1493 = ((t149 * t158 + t150 * t159) - (t149 * t156 + t150 * t155))
+        + (c_a2_q2 * t1479 - s_a2_q2 * t1478);
+    let t1494 = ((t74 * t83 + t75 * t84) - (t74 * t81 + t75 * t80))
+        + (c_a1_q2 * t1487 - s_a1_q2 * t1486);
+    let t1495 = ((((s_roll * t24 - t9 * t23) - (s_roll * t20 - t9 * t22))
+                + p.platform_inertia_zz * t1402)
+            + (t1493 + (p.a2_mount_x * t1471 - p.a2_mount_y * t1434)))
+        + (t1494 + (p.a1_mount_x * t1472 - p.a1_mount_y * t1465));
+    let t1496 = ((((t5 * t28 + s_roll * t26) - (t5 * t23 + s_roll * t25))
+                + p.platform_inertia_xx * t1404)
+            + ((c_a2_q1 * t1480 - s_a2_q1 * t1483) + (p.a2_mount_y * t1467 - p.a2_mount_z * t1471)))
+        + ((c_a1_q1 * t1488 - s_a1_q1 * t1491) + (p.a1_mount_y * t1468 - p.a1_mount_z * t1472));
+    let t1497 = t8 - t896;
+    let t1498 = (p.a2_mount_y * t17 - (s_pitch * t137 + w_platform_z * t225))
+        + (t903 - p.a2_mount_y * t1497);
+    let t1499 = t893 - t12;
+    let t1500 = ((s_pitch * t136 - p.a2_mount_y * t15) - (c_pitch * t140 + c_pitch * t132))
+        + (p.a2_mount_x * t1497 - p.a2_mount_z * t1499);
+    let t1501 = c_a2_q1 * t1498 + s_a2_q1 * t1500;
+    let t1502 = -a2_q1_dot * t141 + (t911 - s_a2_q1 * t1499);
+    let t1503 = (t141 * t153 + s_pitch * t154) + (t1501 + p.a2_q1_com_z * t1502);
+    let t1504 = (t141 * t162 + s_pitch * t163) + (t1501 + p.a2_q2_origin_z * t1502);
+    let t1505 = ((c_pitch * t137 + w_platform_x * t225) + p.a2_mount_y * t16)
+        + (-t897 + p.a2_mount_y * t1499);
+    let t1506 = (2.0 * t143 * t161 - 2.0 * t141 * t163) + t1505;
+    let t1507 = c_a2_q2 * t1504 - s_a2_q2 * t1506;
+    let t1508 = t1507 + (-2.0 * t227 * t185 + 2.0 * t143 * t184);
+    let t1509 = s_a2_q2 * t1504 + c_a2_q2 * t1506;
+    let t1510 = (t228 * t185 + t227 * t186) + (t1509 - p.a2_q3_origin_x * t1502);
+    let t1511 = (-2.0 * t229 * t199 + 2.0 * t143 * t200) + (c_a2_q3 * t1508 - s_a2_q3 * t1510);
+    let t1512 = c_a2_q3 * t228 - s_a2_q3 * t227;
+    let t1513 = (t1512 * t199 + t229 * t198)
+        + ((s_a2_q3 * t1508 + c_a2_q3 * t1510) - p.a2_q3_com_x * t1502);
+    let t1514 = p.a2_q2_mass * ((-2.0 * t227 * t176 + 2.0 * t143 * t177) + t1507)
+        + (t1511 * t194 + t1513 * t195);
+    let t1515 = (t228 * t176 + t227 * t175) + (t1509 - p.a2_q2_com_x * t1502);
+    let t1516 = t1513 * t194 - t1511 * t195;
+    let t1517 = p.a2_q2_mass * t1515 + t1516;
+    let t1518 = c_a2_q2 * t1514 + s_a2_q2 * t1517;
+    let t1519 = p.a2_q1_mass * t1503 + t1518;
+    let t1520 = c_a2_q1 * t1500 - s_a2_q1 * t1498;
+    let t1521 = -a2_q1_dot * t143 + (t894 + c_a2_q1 * t1499);
+    let t1522 = (s_pitch * t152 - t143 * t153) + (t1520 - p.a2_q1_com_z * t1521);
+    let t1523 = (s_pitch * t161 - t143 * t162) + (t1520 - p.a2_q2_origin_z * t1521);
+    let t1524 = a2_q2_dot * t228 + (s_a2_q2 * t1521 + c_a2_q2 * t1497);
+    let t1525 = (t228 * t177 - t143 * t175) + (t1523 + p.a2_q2_com_x * t1524);
+    let t1526 = a2_q3_dot * t1512
+        + (s_a2_q3 * (-a2_q2_dot * t227 + (c_a2_q2 * t1521 - s_a2_q2 * t1497)) + c_a2_q3 * t1524);
+    let t1527 = (t1512 * t200 - t143 * t198)
+        + (((t228 * t184 - t143 * t186) + (t1523 + p.a2_q3_origin_x * t1524))
+                + p.a2_q3_com_x * t1526);
+    let t1528 = p.a2_q2_mass * t1525 + p.a2_q3_mass * t1527;
+    let t1529 = p.a2_q1_mass * t1522 + t1528;
+    let t1530 = c_a2_q1 * t1519 - s_a2_q1 * t1529;
+    let t1531 = (p.a1_mount_y * t17 - (s_pitch * t62 + w_platform_z * t226))
+        + (t950 - p.a1_mount_y * t1497);
+    let t1532 = ((s_pitch * t61 - p.a1_mount_y * t15) - (c_pitch * t65 + c_pitch * t57))
+        + (p.a1_mount_x * t1497 - p.a1_mount_z * t1499);
+    let t1533 = c_a1_q1 * t1531 + s_a1_q1 * t1532;
+    let t1534 = -a1_q1_dot * t66 + (t957 - s_a1_q1 * t1499);
+    let t1535 = (t66 * t78 + s_pitch * t79) + (t1533 + p.a1_q1_com_z * t1534);
+    let t1536 = (t66 * t87 + s_pitch * t88) + (t1533 + p.a1_q2_origin_z * t1534);
+    let t1537 = ((c_pitch * t62 + w_platform_x * t226) + p.a1_mount_y * t16)
+        + (-t946 + p.a1_mount_y * t1499);
+    let t1538 = (2.0 * t68 * t86 - 2.0 * t66 * t88) + t1537;
+    let t1539 = c_a1_q2 * t1536 - s_a1_q2 * t1538;
+    let t1540 = t1539 + (-2.0 * t230 * t110 + 2.0 * t68 * t109);
+    let t1541 = s_a1_q2 * t1536 + c_a1_q2 * t1538;
+    let t1542 = (t231 * t110 + t230 * t111) + (t1541 - p.a1_q3_origin_x * t1534);
+    let t1543 = (-2.0 * t232 * t124 + 2.0 * t68 * t125) + (c_a1_q3 * t1540 - s_a1_q3 * t1542);
+    let t1544 = c_a1_q3 * t231 - s_a1_q3 * t230;
+    let t1545 = (t1544 * t124 + t232 * t123)
+        + ((s_a1_q3 * t1540 + c_a1_q3 * t1542) - p.a1_q3_com_x * t1534);
+    let t1546 = p.a1_q2_mass * ((-2.0 * t230 * t101 + 2.0 * t68 * t102) + t1539)
+        + (t1543 * t119 + t1545 * t120);
+    let t1547 = (t231 * t101 + t230 * t100) + (t1541 - p.a1_q2_com_x * t1534);
+    let t1548 = t1545 * t119 - t1543 * t120;
+    let t1549 = p.a1_q2_mass * t1547 + t1548;
+    let t1550 = c_a1_q2 * t1546 + s_a1_q2 * t1549;
+    let t1551 = p.a1_q1_mass * t1535 + t1550;
+    let t1552 = c_a1_q1 * t1532 - s_a1_q1 * t1531;
+    let t1553 = -a1_q1_dot * t68 + (t944 + c_a1_q1 * t1499);
+    let t1554 = (s_pitch * t77 - t68 * t78) + (t1552 - p.a1_q1_com_z * t1553);
+    let t1555 = (s_pitch * t86 - t68 * t87) + (t1552 - p.a1_q2_origin_z * t1553);
+    let t1556 = a1_q2_dot * t231 + (s_a1_q2 * t1553 + c_a1_q2 * t1497);
+    let t1557 = (t231 * t102 - t68 * t100) + (t1555 + p.a1_q2_com_x * t1556);
+    let t1558 = a1_q3_dot * t1544
+        + (s_a1_q3 * (-a1_q2_dot * t230 + (c_a1_q2 * t1553 - s_a1_q2 * t1497)) + c_a1_q3 * t1556);
+    let t1559 = (t1544 * t125 - t68 * t123)
+        + (((t231 * t109 - t68 * t111) + (t1555 + p.a1_q3_origin_x * t1556))
+                + p.a1_q3_com_x * t1558);
+    let t1560 = p.a1_q2_mass * t1557 + p.a1_q3_mass * t1559;
+    let t1561 = p.a1_q1_mass * t1554 + t1560;
+    let t1562 = c_a1_q1 * t1551 - s_a1_q1 * t1561;
+    let t1563 = t1530 + t1562;
+    let t1564 = p.a2_q1_mass * (t1505 + (2.0 * t143 * t152 - 2.0 * t141 * t154))
+        + (c_a2_q2 * t1517 - s_a2_q2 * t1514);
+    let t1565 = p.a1_q1_mass * (t1537 + (2.0 * t68 * t77 - 2.0 * t66 * t79))
+        + (c_a1_q2 * t1549 - s_a1_q2 * t1546);
+    let t1566 = t1564 + t1565;
+    let t1567 = c_pitch * t1563 + s_pitch * t1566;
+    let t1568 = s_a2_q1 * t1519 + c_a2_q1 * t1529;
+    let t1569 = s_a1_q1 * t1551 + c_a1_q1 * t1561;
+    let t1570 = t1568 + t1569;
+    let t1571 = c_pitch * t1566 - s_pitch * t1563;
+    let t1572 = c_roll * t1570 - s_roll * t1571;
+    let t1573 = (t229 * t206 - t143 * t204) - (t229 * t201 - t143 * t203);
+    let t1574 = t1527 * t197 + ((t1512 * t201 - t143 * t202) + p.a2_q3_inertia_zz * t1526);
+    let t1575 = ((t227 * t183 - t143 * t181) - (t227 * t178 - t143 * t180))
+        + (c_a2_q3 * t1573 + s_a2_q3 * t1574);
+    let t1576 = (t1525 * t174 + ((t228 * t178 - t143 * t179) + p.a2_q2_inertia_zz * t1524))
+        + ((-s_a2_q3 * t1573 + c_a2_q3 * t1574) + t1527 * t196);
+    let t1577 = (-t1522 * t151 + (-(s_pitch * t158 - t143 * t160) + p.a2_q1_inertia_xx * t1521))
+        + ((c_a2_q2 * t1575 + s_a2_q2 * t1576) - p.a2_q2_origin_z * t1528);
+    let t1578 = -t1513 * t197 + (-(t1512 * t204 + t229 * t205) + p.a2_q3_inertia_yy * t1502);
+    let t1579 = (-t1515 * t174 + (-(t228 * t181 + t227 * t182) + p.a2_q2_inertia_yy * t1502))
+        + (t1578 - p.a2_q3_origin_x * t1516);
+    let t1580 = (t1503 * t151 + ((t141 * t157 + s_pitch * t155) + p.a2_q1_inertia_yy * t1502))
+        + (t1579 + p.a2_q2_origin_z * t1518);
+    let t1581 = (t232 * t131 - t68 * t129) - (t232 * t126 - t68 * t128);
+    let t1582 = t1559 * t122 + ((t1544 * t126 - t68 * t127) + p.a1_q3_inertia_zz * t1558);
+    let t1583 = ((t230 * t108 - t68 * t106) - (t230 * t103 - t68 * t105))
+        + (c_a1_q3 * t1581 + s_a1_q3 * t1582);
+    let t1584 = (t1557 * t99 + ((t231 * t103 - t68 * t104) + p.a1_q2_inertia_zz * t1556))
+        + ((-s_a1_q3 * t1581 + c_a1_q3 * t1582) + t1559 * t121);
+    let t1585 = (-t1554 * t76 + (-(s_pitch * t83 - t68 * t85) + p.a1_q1_inertia_xx * t1553))
+        + ((c_a1_q2 * t1583 + s_a1_q2 * t1584) - p.a1_q2_origin_z * t1560);
+    let t1586 = -t1545 * t122 + (-(t1544 * t129 + t232 * t130) + p.a1_q3_inertia_yy * t1534);
+    let t1587 = (-t1547 * t99 + (-(t231 * t106 + t230 * t107) + p.a1_q2_inertia_yy * t1534))
+        + (t1586 - p.a1_q3_origin_x * t1548);
+    let t1588 = (t1535 * t76 + ((t66 * t82 + s_pitch * t80) + p.a1_q1_inertia_yy * t1534))
+        + (t1587 + p.a1_q2_origin_z * t1550);
+    let t1589 = ((((c_pitch * t21 + s_pitch * t20) - (c_pitch * t26 + s_pitch * t27))
+                + p.platform_inertia_yy * t0)
+            + ((s_a2_q1 * t1577 + c_a2_q1 * t1580) + (p.a2_mount_z * t1530 - p.a2_mount_x * t1564)))
+        + ((s_a1_q1 * t1585 + c_a1_q1 * t1588) + (p.a1_mount_z * t1562 - p.a1_mount_x * t1565));
+    let t1590 = ((t158 * t141 - t143 * t159) - (t141 * t156 - t143 * t155))
+        + (c_a2_q2 * t1576 - s_a2_q2 * t1575);
+    let t1591 = ((t83 * t66 - t68 * t84) - (t66 * t81 - t68 * t80))
+        + (c_a1_q2 * t1584 - s_a1_q2 * t1583);
+    let t1592 = (((c_pitch * t23 - c_pitch * t22) + p.platform_inertia_zz * t1497)
+            + (t1590 + (p.a2_mount_x * t1568 - p.a2_mount_y * t1530)))
+        + (t1591 + (p.a1_mount_x * t1569 - p.a1_mount_y * t1562));
+    let t1593 = (((p.platform_inertia_zz * t16 - s_pitch * t23) + p.platform_inertia_xx * t1499)
+            + ((c_a2_q1 * t1577 - s_a2_q1 * t1580) + (p.a2_mount_y * t1564 - p.a2_mount_z * t1568)))
+        + ((c_a1_q1 * t1585 - s_a1_q1 * t1588) + (p.a1_mount_y * t1565 - p.a1_mount_z * t1569));
+    let t1594 = -t138 + (-t139 + t140);
+    let t1595 = t1063 + w_platform_z * p.a2_mount_z;
+    let t1596 = c_a2_q1 * t1594 + 2.0 * s_a2_q1 * t1595;
+    let t1597 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
+    let t1598 = s_a2_q1 * t153 + (t1596 + p.a2_q1_com_z * t1597);
+    let t1599 = s_a2_q1 * t162 + (t1596 + p.a2_q2_origin_z * t1597);
+    let t1600 = -t135 - (t134 + t136);
+    let t1601 = (-2.0 * c_a2_q1 * t161 - 2.0 * s_a2_q1 * t163) + t1600;
+    let t1602 = c_a2_q2 * t1599 - s_a2_q2 * t1601;
+    let t1603 = t1602 + (-2.0 * t185 * t167 - 2.0 * c_a2_q1 * t184);
+    let t1604 = s_a2_q2 * t1599 + c_a2_q2 * t1601;
+    let t1605 = (t185 * t165 + t186 * t167) + (t1604 - p.a2_q3_origin_x * t1597);
+    let t1606 = (-2.0 * t233 * t199 - 2.0 * c_a2_q1 * t200) + (c_a2_q3 * t1603 - s_a2_q3 * t1605);
+    let t1607 = c_a2_q3 * t165 - s_a2_q3 * t167;
+    let t1608 = (t1607 * t199 + t233 * t198)
+        + ((s_a2_q3 * t1603 + c_a2_q3 * t1605) - p.a2_q3_com_x * t1597);
+    let t1609 = p.a2_q2_mass * ((-2.0 * t176 * t167 - 2.0 * c_a2_q1 * t177) + t1602)
+        + (t1606 * t194 + t1608 * t195);
+    let t1610 = (t176 * t165 + t175 * t167) + (t1604 - p.a2_q2_com_x * t1597);
+    let t1611 = t1608 * t194 - t1606 * t195;
+    let t1612 = p.a2_q2_mass * t1610 + t1611;
+    let t1613 = c_a2_q2 * t1609 + s_a2_q2 * t1612;
+    let t1614 = p.a2_q1_mass * t1598 + t1613;
+    let t1615 = 2.0 * c_a2_q1 * t1595 - s_a2_q1 * t1594;
+    let t1616 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
+    let t1617 = c_a2_q1 * t153 + (t1615 - p.a2_q1_com_z * t1616);
+    let t1618 = c_a2_q1 * t162 + (t1615 - p.a2_q2_origin_z * t1616);
+    let t1619 = a2_q2_dot * t165 + (t1072 + s_a2_q2 * t1616);
+    let t1620 = (t177 * t165 + c_a2_q1 * t175) + (t1618 + p.a2_q2_com_x * t1619);
+    let t1621 = a2_q3_dot * t1607
+        + (s_a2_q3 * (-a2_q2_dot * t167 + (-t1078 + c_a2_q2 * t1616)) + c_a2_q3 * t1619);
+    let t1622 = (t1607 * t200 + c_a2_q1 * t198)
+        + (((t184 * t165 + c_a2_q1 * t186) + (t1618 + p.a2_q3_origin_x * t1619))
+                + p.a2_q3_com_x * t1621);
+    let t1623 = p.a2_q2_mass * t1620 + p.a2_q3_mass * t1622;
+    let t1624 = p.a2_q1_mass * t1617 + t1623;
+    let t1625 = c_a2_q1 * t1614 - s_a2_q1 * t1624;
+    let t1626 = -t63 + (-t64 + t65);
+    let t1627 = t1104 + w_platform_z * p.a1_mount_z;
+    let t1628 = c_a1_q1 * t1626 + 2.0 * s_a1_q1 * t1627;
+    let t1629 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
+    let t1630 = s_a1_q1 * t78 + (t1628 + p.a1_q1_com_z * t1629);
+    let t1631 = s_a1_q1 * t87 + (t1628 + p.a1_q2_origin_z * t1629);
+    let t1632 = -t60 - (t59 + t61);
+    let t1633 = (-2.0 * c_a1_q1 * t86 - 2.0 * s_a1_q1 * t88) + t1632;
+    let t1634 = c_a1_q2 * t1631 - s_a1_q2 * t1633;
+    let t1635 = t1634 + (-2.0 * t110 * t92 - 2.0 * c_a1_q1 * t109);
+    let t1636 = s_a1_q2 * t1631 + c_a1_q2 * t1633;
+    let t1637 = (t110 * t90 + t111 * t92) + (t1636 - p.a1_q3_origin_x * t1629);
+    let t1638 = (-2.0 * t234 * t124 - 2.0 * c_a1_q1 * t125) + (c_a1_q3 * t1635 - s_a1_q3 * t1637);
+    let t1639 = c_a1_q3 * t90 - s_a1_q3 * t92;
+    let t1640 = (t1639 * t124 + t234 * t123)
+        + ((s_a1_q3 * t1635 + c_a1_q3 * t1637) - p.a1_q3_com_x * t1629);
+    let t1641 = p.a1_q2_mass * ((-2.0 * t101 * t92 - 2.0 * c_a1_q1 * t102) + t1634)
+        + (t1638 * t119 + t1640 * t120);
+    let t1642 = (t101 * t90 + t100 * t92) + (t1636 - p.a1_q2_com_x * t1629);
+    let t1643 = t1640 * t119 - t1638 * t120;
+    let t1644 = p.a1_q2_mass * t1642 + t1643;
+    let t1645 = c_a1_q2 * t1641 + s_a1_q2 * t1644;
+    let t1646 = p.a1_q1_mass * t1630 + t1645;
+    let t1647 = 2.0 * c_a1_q1 * t1627 - s_a1_q1 * t1626;
+    let t1648 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
+    let t1649 = c_a1_q1 * t78 + (t1647 - p.a1_q1_com_z * t1648);
+    let t1650 = c_a1_q1 * t87 + (t1647 - p.a1_q2_origin_z * t1648);
+    let t1651 = a1_q2_dot * t90 + (t1111 + s_a1_q2 * t1648);
+    let t1652 = (t102 * t90 + c_a1_q1 * t100) + (t1650 + p.a1_q2_com_x * t1651);
+    let t1653 = a1_q3_dot * t1639
+        + (s_a1_q3 * (-a1_q2_dot * t92 + (-t1117 + c_a1_q2 * t1648)) + c_a1_q3 * t1651);
+    let t1654 = (t1639 * t125 + c_a1_q1 * t123)
+        + (((t109 * t90 + c_a1_q1 * t111) + (t1650 + p.a1_q3_origin_x * t1651))
+                + p.a1_q3_com_x * t1653);
+    let t1655 = p.a1_q2_mass * t1652 + p.a1_q3_mass * t1654;
+    let t1656 = p.a1_q1_mass * t1649 + t1655;
+    let t1657 = c_a1_q1 * t1646 - s_a1_q1 * t1656;
+    let t1658 = t1625 + t1657;
+    let t1659 = p.a2_q1_mass * (t1600 + (-2.0 * c_a2_q1 * t152 - 2.0 * s_a2_q1 * t154))
+        + (c_a2_q2 * t1612 - s_a2_q2 * t1609);
+    let t1660 = p.a1_q1_mass * (t1632 + (-2.0 * c_a1_q1 * t77 - 2.0 * s_a1_q1 * t79))
+        + (c_a1_q2 * t1644 - s_a1_q2 * t1641);
+    let t1661 = t1659 + t1660;
+    let t1662 = c_pitch * t1658 + s_pitch * t1661;
+    let t1663 = s_a2_q1 * t1614 + c_a2_q1 * t1624;
+    let t1664 = s_a1_q1 * t1646 + c_a1_q1 * t1656;
+    let t1665 = t1663 + t1664;
+    let t1666 = c_pitch * t1661 - s_pitch * t1658;
+    let t1667 = c_roll * t1665 - s_roll * t1666;
+    let t1668 = (t233 * t206 + c_a2_q1 * t204) - (t233 * t201 + c_a2_q1 * t203);
+    let t1669 = t1622 * t197 + ((t1607 * t201 + c_a2_q1 * t202) + p.a2_q3_inertia_zz * t1621);
+    let t1670 = ((t167 * t183 + c_a2_q1 * t181) - (t178 * t167 + c_a2_q1 * t180))
+        + (c_a2_q3 * t1668 + s_a2_q3 * t1669);
+    let t1671 = (t1620 * t174 + ((t178 * t165 + c_a2_q1 * t179) + p.a2_q2_inertia_zz * t1619))
+        + ((-s_a2_q3 * t1668 + c_a2_q3 * t1669) + t1622 * t196);
+    let t1672 = (-t1617 * t151 + (-c_a2_q1 * t160 + p.a2_q1_inertia_xx * t1616))
+        + ((c_a2_q2 * t1670 + s_a2_q2 * t1671) - p.a2_q2_origin_z * t1623);
+    let t1673 = -t1608 * t197 + (-(t1607 * t204 + t233 * t205) + p.a2_q3_inertia_yy * t1597);
+    let t1674 = (-t1610 * t174 + (-(t181 * t165 + t167 * t182) + p.a2_q2_inertia_yy * t1597))
+        + (t1673 - p.a2_q3_origin_x * t1611);
+    let t1675 = (t1598 * t151 + (s_a2_q1 * t157 + p.a2_q1_inertia_yy * t1597))
+        + (t1674 + p.a2_q2_origin_z * t1613);
+    let t1676 = (t234 * t131 + c_a1_q1 * t129) - (t234 * t126 + c_a1_q1 * t128);
+    let t1677 = t1654 * t122 + ((t1639 * t126 + c_a1_q1 * t127) + p.a1_q3_inertia_zz * t1653);
+    let t1678 = ((t92 * t108 + c_a1_q1 * t106) - (t103 * t92 + c_a1_q1 * t105))
+        + (c_a1_q3 * t1676 + s_a1_q3 * t1677);
+    let t1679 = (t1652 * t99 + ((t103 * t90 + c_a1_q1 * t104) + p.a1_q2_inertia_zz * t1651))
+        + ((-s_a1_q3 * t1676 + c_a1_q3 * t1677) + t1654 * t121);
+    let t1680 = (-t1649 * t76 + (-c_a1_q1 * t85 + p.a1_q1_inertia_xx * t1648))
+        + ((c_a1_q2 * t1678 + s_a1_q2 * t1679) - p.a1_q2_origin_z * t1655);
+    let t1681 = -t1640 * t122 + (-(t1639 * t129 + t234 * t130) + p.a1_q3_inertia_yy * t1629);
+    let t1682 = (-t1642 * t99 + (-(t106 * t90 + t92 * t107) + p.a1_q2_inertia_yy * t1629))
+        + (t1681 - p.a1_q3_origin_x * t1643);
+    let t1683 = (t1630 * t76 + (s_a1_q1 * t82 + p.a1_q1_inertia_yy * t1629))
+        + (t1682 + p.a1_q2_origin_z * t1645);
+    let t1684 = ((s_a2_q1 * t1672 + c_a2_q1 * t1675) + (p.a2_mount_z * t1625 - p.a2_mount_x * t1659))
+        + ((s_a1_q1 * t1680 + c_a1_q1 * t1683) + (p.a1_mount_z * t1657 - p.a1_mount_x * t1660));
+    let t1685 = ((s_a2_q1 * t158 + c_a2_q1 * t159) - (s_a2_q1 * t156 + c_a2_q1 * t155))
+        + (c_a2_q2 * t1671 - s_a2_q2 * t1670);
+    let t1686 = ((s_a1_q1 * t83 + c_a1_q1 * t84) - (s_a1_q1 * t81 + c_a1_q1 * t80))
+        + (c_a1_q2 * t1679 - s_a1_q2 * t1678);
+    let t1687 = ((t27 + (-t20 + t24)) + (t1685 + (p.a2_mount_x * t1663 - p.a2_mount_y * t1625)))
+        + (t1686 + (p.a1_mount_x * t1664 - p.a1_mount_y * t1657));
+    let t1688 = ((-t21 + (t26 - t25))
+            + ((c_a2_q1 * t1672 - s_a2_q1 * t1675) + (p.a2_mount_y * t1659 - p.a2_mount_z * t1663)))
+        + ((c_a1_q1 * t1680 - s_a1_q1 * t1683) + (p.a1_mount_y * t1660 - p.a1_mount_z * t1664));
+    let t1689 = c_a1_q2 * t110;
+    let t1690 = (c_a1_q2 * t111 - s_a1_q2 * t110) + w_a1_q1_x * p.a1_q3_origin_x;
+    let t1691 = -2.0 * t235 * t124 + (-2.0 * c_a1_q3 * t1689 - s_a1_q3 * t1690);
+    let t1692 = -t112 - s_a1_q2 * c_a1_q3;
+    let t1693 = (t1692 * t124 + t235 * t123)
+        + ((-2.0 * s_a1_q3 * t1689 + c_a1_q3 * t1690) + w_a1_q1_x * p.a1_q3_com_x);
+    let t1694 = -2.0 * p.a1_q2_mass * c_a1_q2 * t101 + (t1691 * t119 + t1693 * t120);
+    let t1695 = (c_a1_q2 * t100 - s_a1_q2 * t101) + w_a1_q1_x * p.a1_q2_com_x;
+    let t1696 = t1693 * t119 - t1691 * t120;
+    let t1697 = p.a1_q2_mass * t1695 + t1696;
+    let t1698 = c_a1_q2 * t1694 + s_a1_q2 * t1697;
+    let t1699 = t91 - a1_q2_dot * s_a1_q2;
+    let t1700 = -s_a1_q2 * t102 + p.a1_q2_com_x * t1699;
+    let t1701 = a1_q3_dot * t1692 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t89) + c_a1_q3 * t1699);
+    let t1702 = t1692 * t125
+        + ((-s_a1_q2 * t109 + p.a1_q3_origin_x * t1699) + p.a1_q3_com_x * t1701);
+    let t1703 = p.a1_q2_mass * t1700 + p.a1_q3_mass * t1702;
+    let t1704 = c_a1_q1 * t1698 - s_a1_q1 * t1703;
+    let t1705 = c_a1_q2 * t1697 - s_a1_q2 * t1694;
+    let t1706 = c_pitch * t1704 + s_pitch * t1705;
+    let t1707 = s_a1_q1 * t1698 + c_a1_q1 * t1703;
+    let t1708 = c_pitch * t1705 - s_pitch * t1704;
+    let t1709 = c_roll * t1707 - s_roll * t1708;
+    let t1710 = t235 * t131 - t235 * t126;
+    let t1711 = t1702 * t122 + (t1692 * t126 + p.a1_q3_inertia_zz * t1701);
+    let t1712 = (c_a1_q2 * t108 - c_a1_q2 * t103) + (c_a1_q3 * t1710 + s_a1_q3 * t1711);
+    let t1713 = (t1700 * t99 + (-s_a1_q2 * t103 + p.a1_q2_inertia_zz * t1699))
+        + ((-s_a1_q3 * t1710 + c_a1_q3 * t1711) + t1702 * t121);
+    let t1714 = (-t83 + t81) + ((c_a1_q2 * t1712 + s_a1_q2 * t1713) - p.a1_q2_origin_z * t1703);
+    let t1715 = -t1693 * t122 + (-(t1692 * t129 + t235 * t130) - w_a1_q1_x * p.a1_q3_inertia_yy);
+    let t1716 = (-t1695 * t99
+            + (-(c_a1_q2 * t107 - s_a1_q2 * t106) - w_a1_q1_x * p.a1_q2_inertia_yy))
+        + (t1715 - p.a1_q3_origin_x * t1696);
+    let t1717 = (t80 - t84) + (t1716 + p.a1_q2_origin_z * t1698);
+    let t1718 = (s_a1_q1 * t1714 + c_a1_q1 * t1717) + (p.a1_mount_z * t1704 - p.a1_mount_x * t1705);
+    let t1719 = c_a1_q2 * t1713 - s_a1_q2 * t1712;
+    let t1720 = t1719 + (p.a1_mount_x * t1707 - p.a1_mount_y * t1704);
+    let t1721 = (c_a1_q1 * t1714 - s_a1_q1 * t1717) + (p.a1_mount_y * t1705 - p.a1_mount_z * t1707);
+    let t1722 = -2.0 * t125 - 2.0 * c_a1_q3 * t109;
+    let t1723 = s_a1_q3 * t109;
+    let t1724 = -2.0 * w_a1_q2_y * t99 + (t1722 * t119 - 2.0 * t1723 * t120);
+    let t1725 = -2.0 * t1723 * t119 - t1722 * t120;
+    let t1726 = c_a1_q2 * t1724 + s_a1_q2 * t1725;
+    let t1727 = t970 + (2.0 * t111 + t970);
+    let t1728 = 2.0 * w_a1_q2_x * t99 + p.a1_q3_mass * t1727;
+    let t1729 = c_a1_q1 * t1726 - s_a1_q1 * t1728;
+    let t1730 = c_a1_q2 * t1725 - s_a1_q2 * t1724;
+    let t1731 = c_pitch * t1729 + s_pitch * t1730;
+    let t1732 = s_a1_q1 * t1726 + c_a1_q1 * t1728;
+    let t1733 = c_pitch * t1730 - s_pitch * t1729;
+    let t1734 = c_roll * t1732 - s_roll * t1733;
+    let t1735 = t129 - t128;
+    let t1736 = c_a1_q3 * t1735;
+    let t1737 = t127 + t130;
+    let t1738 = t1727 * t122 + t1737;
+    let t1739 = (t106 - t105) + (t1736 + s_a1_q3 * t1738);
+    let t1740 = s_a1_q3 * t1735;
+    let t1741 = (2.0 * t99 * t100 + (t104 + t107)) + ((-t1740 + c_a1_q3 * t1738) + t1727 * t121);
+    let t1742 = (c_a1_q2 * t1739 + s_a1_q2 * t1741) - p.a1_q2_origin_z * t1728;
+    let t1743 = 2.0 * t1723 * t122;
+    let t1744 = t1743 - p.a1_q3_origin_x * t1725;
+    let t1745 = t1744 + p.a1_q2_origin_z * t1726;
+    let t1746 = (s_a1_q1 * t1742 + c_a1_q1 * t1745) + (p.a1_mount_z * t1729 - p.a1_mount_x * t1730);
+    let t1747 = c_a1_q2 * t1741 - s_a1_q2 * t1739;
+    let t1748 = t1747 + (p.a1_mount_x * t1732 - p.a1_mount_y * t1729);
+    let t1749 = (c_a1_q1 * t1742 - s_a1_q1 * t1745) + (p.a1_mount_y * t1730 - p.a1_mount_z * t1732);
+    let t1750 = c_a1_q3 * w_a1_q3_y * t122;
+    let t1751 = s_a1_q3 * w_a1_q3_y * t122;
+    let t1752 = p.a1_q3_origin_x * t1751;
+    let t1753 = -2.0 * c_a1_q2 * t1750 + 2.0 * s_a1_q2 * t1751;
+    let t1754 = w_a1_q3_x * t122;
+    let t1755 = c_a1_q1 * t1753 - 2.0 * s_a1_q1 * t1754;
+    let t1756 = 2.0 * c_a1_q2 * t1751 + 2.0 * s_a1_q2 * t1750;
+    let t1757 = c_pitch * t1755 + s_pitch * t1756;
+    let t1758 = s_a1_q1 * t1753 + 2.0 * c_a1_q1 * t1754;
+    let t1759 = c_pitch * t1756 - s_pitch * t1755;
+    let t1760 = c_roll * t1758 - s_roll * t1759;
+    let t1761 = t1737 + 2.0 * t122 * t123;
+    let t1762 = t1736 + s_a1_q3 * t1761;
+    let t1763 = (-t1740 + c_a1_q3 * t1761) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t122;
+    let t1764 = (c_a1_q2 * t1762 + s_a1_q2 * t1763) - 2.0 * p.a1_q2_origin_z * t1754;
+    let t1765 = -2.0 * t1752 + p.a1_q2_origin_z * t1753;
+    let t1766 = (s_a1_q1 * t1764 + c_a1_q1 * t1765) + (p.a1_mount_z * t1755 - p.a1_mount_x * t1756);
+    let t1767 = c_a1_q2 * t1763 - s_a1_q2 * t1762;
+    let t1768 = t1767 + (p.a1_mount_x * t1758 - p.a1_mount_y * t1755);
+    let t1769 = (c_a1_q1 * t1764 - s_a1_q1 * t1765) + (p.a1_mount_y * t1756 - p.a1_mount_z * t1758);
+    let t1770 = c_a2_q2 * t185;
+    let t1771 = (c_a2_q2 * t186 - s_a2_q2 * t185) + w_a2_q1_x * p.a2_q3_origin_x;
+    let t1772 = -2.0 * t254 * t199 + (-2.0 * c_a2_q3 * t1770 - s_a2_q3 * t1771);
+    let t1773 = -t187 - s_a2_q2 * c_a2_q3;
+    let t1774 = (t1773 * t199 + t254 * t198)
+        + ((-2.0 * s_a2_q3 * t1770 + c_a2_q3 * t1771) + w_a2_q1_x * p.a2_q3_com_x);
+    let t1775 = -2.0 * p.a2_q2_mass * c_a2_q2 * t176 + (t1772 * t194 + t1774 * t195);
+    let t1776 = (c_a2_q2 * t175 - s_a2_q2 * t176) + w_a2_q1_x * p.a2_q2_com_x;
+    let t1777 = t1774 * t194 - t1772 * t195;
+    let t1778 = p.a2_q2_mass * t1776 + t1777;
+    let t1779 = c_a2_q2 * t1775 + s_a2_q2 * t1778;
+    let t1780 = t166 - a2_q2_dot * s_a2_q2;
+    let t1781 = -s_a2_q2 * t177 + p.a2_q2_com_x * t1780;
+    let t1782 = a2_q3_dot * t1773 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t164) + c_a2_q3 * t1780);
+    let t1783 = t1773 * t200
+        + ((-s_a2_q2 * t184 + p.a2_q3_origin_x * t1780) + p.a2_q3_com_x * t1782);
+    let t1784 = p.a2_q2_mass * t1781 + p.a2_q3_mass * t1783;
+    let t1785 = c_a2_q1 * t1779 - s_a2_q1 * t1784;
+    let t1786 = c_a2_q2 * t1778 - s_a2_q2 * t1775;
+    let t1787 = c_pitch * t1785 + s_pitch * t1786;
+    let t1788 = s_a2_q1 * t1779 + c_a2_q1 * t1784;
+    let t1789 = c_pitch * t1786 - s_pitch * t1785;
+    let t1790 = c_roll * t1788 - s_roll * t1789;
+    let t1791 = t254 * t206 - t254 * t201;
+    let t1792 = t1783 * t197 + (t1773 * t201 + p.a2_q3_inertia_zz * t1782);
+    let t1793 = (c_a2_q2 * t183 - c_a2_q2 * t178) + (c_a2_q3 * t1791 + s_a2_q3 * t1792);
+    let t1794 = (t1781 * t174 + (-s_a2_q2 * t178 + p.a2_q2_inertia_zz * t1780))
+        + ((-s_a2_q3 * t1791 + c_a2_q3 * t1792) + t1783 * t196);
+    let t1795 = (-t158 + t156) + ((c_a2_q2 * t1793 + s_a2_q2 * t1794) - p.a2_q2_origin_z * t1784);
+    let t1796 = -t1774 * t197 + (-(t1773 * t204 + t254 * t205) - w_a2_q1_x * p.a2_q3_inertia_yy);
+    let t1797 = (-t1776 * t174
+            + (-(c_a2_q2 * t182 - s_a2_q2 * t181) - w_a2_q1_x * p.a2_q2_inertia_yy))
+        + (t1796 - p.a2_q3_origin_x * t1777);
+    let t1798 = (t155 - t159) + (t1797 + p.a2_q2_origin_z * t1779);
+    let t1799 = (s_a2_q1 * t1795 + c_a2_q1 * t1798) + (p.a2_mount_z * t1785 - p.a2_mount_x * t1786);
+    let t1800 = c_a2_q2 * t1794 - s_a2_q2 * t1793;
+    let t1801 = t1800 + (p.a2_mount_x * t1788 - p.a2_mount_y * t1785);
+    let t1802 = (c_a2_q1 * t1795 - s_a2_q1 * t1798) + (p.a2_mount_y * t1786 - p.a2_mount_z * t1788);
+    let t1803 = -2.0 * t200 - 2.0 * c_a2_q3 * t184;
+    let t1804 = s_a2_q3 * t184;
+    let t1805 = -2.0 * w_a2_q2_y * t174 + (t1803 * t194 - 2.0 * t1804 * t195);
+    let t1806 = -2.0 * t1804 * t194 - t1803 * t195;
+    let t1807 = c_a2_q2 * t1805 + s_a2_q2 * t1806;
+    let t1808 = t925 + (2.0 * t186 + t925);
+    let t1809 = 2.0 * w_a2_q2_x * t174 + p.a2_q3_mass * t1808;
+    let t1810 = c_a2_q1 * t1807 - s_a2_q1 * t1809;
+    let t1811 = c_a2_q2 * t1806 - s_a2_q2 * t1805;
+    let t1812 = c_pitch * t1810 + s_pitch * t1811;
+    let t1813 = s_a2_q1 * t1807 + c_a2_q1 * t1809;
+    let t1814 = c_pitch * t1811 - s_pitch * t1810;
+    let t1815 = c_roll * t1813 - s_roll * t1814;
+    let t1816 = t204 - t203;
+    let t1817 = c_a2_q3 * t1816;
+    let t1818 = t202 + t205;
+    let t1819 = t1808 * t197 + t1818;
+    let t1820 = (t181 - t180) + (t1817 + s_a2_q3 * t1819);
+    let t1821 = s_a2_q3 * t1816;
+    let t1822 = (2.0 * t174 * t175 + (t179 + t182)) + ((-t1821 + c_a2_q3 * t1819) + t1808 * t196);
+    let t1823 = (c_a2_q2 * t1820 + s_a2_q2 * t1822) - p.a2_q2_origin_z * t1809;
+    let t1824 = 2.0 * t1804 * t197;
+    let t1825 = t1824 - p.a2_q3_origin_x * t1806;
+    let t1826 = t1825 + p.a2_q2_origin_z * t1807;
+    let t1827 = (s_a2_q1 * t1823 + c_a2_q1 * t1826) + (p.a2_mount_z * t1810 - p.a2_mount_x * t1811);
+    let t1828 = c_a2_q2 * t1822 - s_a2_q2 * t1820;
+    let t1829 = t1828 + (p.a2_mount_x * t1813 - p.a2_mount_y * t1810);
+    let t1830 = (c_a2_q1 * t1823 - s_a2_q1 * t1826) + (p.a2_mount_y * t1811 - p.a2_mount_z * t1813);
+    let t1831 = c_a2_q3 * w_a2_q3_y * t197;
+    let t1832 = s_a2_q3 * w_a2_q3_y * t197;
+    let t1833 = p.a2_q3_origin_x * t1832;
+    let t1834 = -2.0 * c_a2_q2 * t1831 + 2.0 * s_a2_q2 * t1832;
+    let t1835 = w_a2_q3_x * t197;
+    let t1836 = c_a2_q1 * t1834 - 2.0 * s_a2_q1 * t1835;
+    let t1837 = 2.0 * c_a2_q2 * t1832 + 2.0 * s_a2_q2 * t1831;
+    let t1838 = c_pitch * t1836 + s_pitch * t1837;
+    let t1839 = s_a2_q1 * t1834 + 2.0 * c_a2_q1 * t1835;
+    let t1840 = c_pitch * t1837 - s_pitch * t1836;
+    let t1841 = c_roll * t1839 - s_roll * t1840;
+    let t1842 = t1818 + 2.0 * t197 * t198;
+    let t1843 = t1817 + s_a2_q3 * t1842;
+    let t1844 = (-t1821 + c_a2_q3 * t1842) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t197;
+    let t1845 = (c_a2_q2 * t1843 + s_a2_q2 * t1844) - 2.0 * p.a2_q2_origin_z * t1835;
+    let t1846 = -2.0 * t1833 + p.a2_q2_origin_z * t1834;
+    let t1847 = (s_a2_q1 * t1845 + c_a2_q1 * t1846) + (p.a2_mount_z * t1836 - p.a2_mount_x * t1837);
+    let t1848 = c_a2_q2 * t1844 - s_a2_q2 * t1843;
+    let t1849 = t1848 + (p.a2_mount_x * t1839 - p.a2_mount_y * t1836);
+    let t1850 = (c_a2_q1 * t1845 - s_a2_q1 * t1846) + (p.a2_mount_y * t1837 - p.a2_mount_z * t1839);
+    let mut h_0_0 = t363;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t182;
+    let mut h_1_1 = t363;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t182;
-    let mut h_3_0 = -s_yaw * t188 - c_yaw * t196;
-    let mut h_3_1 = c_yaw * t188 - s_yaw * t196;
+    let mut h_2_2 = t363;
+    let mut h_3_0 = -s_yaw * t370 - c_yaw * t378;
+    let mut h_3_1 = c_yaw * t370 - s_yaw * t378;
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t197
-        + c_roll * (s_roll * t195
-                + c_roll * (c_pitch * (-t190 + c_pitch * t181) - s_pitch * (t193 - s_pitch * t176)));
-    let mut h_4_0 = -s_yaw * t198;
-    let mut h_4_1 = c_yaw * t198;
-    let mut h_4_2 = t196;
-    let mut h_4_3 = s_roll * t192 + c_roll * (c_pitch * t194 - s_pitch * t191);
-    let mut h_4_4 = c_pitch * t191 + s_pitch * t194;
-    let mut h_5_0 = c_yaw * t189 + s_yaw * s_roll * t199;
-    let mut h_5_1 = s_yaw * t189 - c_yaw * s_roll * t199;
-    let mut h_5_2 = c_roll * t199;
-    let mut h_5_3 = t197;
-    let mut h_5_4 = t192;
-    let mut h_5_5 = t179;
-    let h_6_0 = -c_yaw * t203 - s_yaw * t205;
-    let h_6_1 = c_yaw * t205 - s_yaw * t203;
-    let h_6_2 = s_roll * c_a1_q1 * t152 + c_roll * t204;
-    let h_6_3 = s_roll * t201 + c_roll * (c_pitch * t202 - s_pitch * t200);
-    let h_6_4 = c_pitch * t200 + s_pitch * t202;
-    let h_6_5 = t201;
-    let h_6_6 = t158;
-    let mut h_7_0 = c_yaw * t211 - s_yaw * t213;
-    let mut h_7_1 = s_yaw * t211 + c_yaw * t213;
-    let mut h_7_2 = s_roll * s_a1_q1 * t153 + c_roll * t212;
-    let mut h_7_3 = s_roll * t210 + c_roll * (c_pitch * t208 - s_pitch * t209);
-    let mut h_7_4 = c_pitch * t209 + s_pitch * t208;
-    let mut h_7_5 = t210;
-    let mut h_7_7 = t147;
-    let h_8_0 = c_yaw * t82 - s_yaw * t84;
-    let h_8_1 = c_yaw * t84 + s_yaw * t82;
-    let h_8_2 = c_roll * t83 + s_roll * s_a1_q1 * t81;
-    let h_8_3 = s_roll * t215 + c_roll * (c_pitch * t85 - s_pitch * t214);
-    let h_8_4 = s_pitch * t85 + c_pitch * t214;
-    let h_8_5 = t215;
-    let h_8_7 = t89;
-    let h_8_8 = t87;
-    let h_9_0 = -c_yaw * t219 - s_yaw * t221;
-    let h_9_1 = c_yaw * t221 - s_yaw * t219;
-    let h_9_2 = s_roll * c_a2_q1 * t120 + c_roll * t220;
-    let h_9_3 = s_roll * t217 + c_roll * (c_pitch * t218 - s_pitch * t216);
-    let h_9_4 = c_pitch * t216 + s_pitch * t218;
-    let h_9_5 = t217;
-    let h_9_9 = t126;
-    let mut h_10_0 = c_yaw * t227 - s_yaw * t229;
-    let mut h_10_1 = s_yaw * t227 + c_yaw * t229;
-    let mut h_10_2 = s_roll * s_a2_q1 * t121 + c_roll * t228;
-    let mut h_10_3 = s_roll * t226 + c_roll * (c_pitch * t224 - s_pitch * t225);
-    let mut h_10_4 = c_pitch * t225 + s_pitch * t224;
-    let mut h_10_5 = t226;
-    let mut h_10_10 = t115;
-    let h_11_0 = c_yaw * t99 - s_yaw * t101;
-    let h_11_1 = c_yaw * t101 + s_yaw * t99;
-    let h_11_2 = c_roll * t100 + s_roll * s_a2_q1 * t98;
-    let h_11_3 = s_roll * t231 + c_roll * (c_pitch * t102 - s_pitch * t230);
-    let h_11_4 = s_pitch * t102 + c_pitch * t230;
-    let h_11_5 = t231;
-    let h_11_10 = t106;
-    let h_11_11 = t104;
+    let mut h_3_3 = s_roll * t379
+        + c_roll * (s_roll * t377
+                + c_roll * (c_pitch * (-t372 + c_pitch * t362) - s_pitch * (t375 - s_pitch * t357)));
+    let mut h_4_0 = -s_yaw * t380;
+    let mut h_4_1 = c_yaw * t380;
+    let mut h_4_2 = t378;
+    let mut h_4_3 = s_roll * t374 + c_roll * (c_pitch * t376 - s_pitch * t373);
+    let mut h_4_4 = c_pitch * t373 + s_pitch * t376;
+    let mut h_5_0 = c_yaw * t371 + s_yaw * t382;
+    let mut h_5_1 = s_yaw * t371 - c_yaw * t382;
+    let mut h_5_2 = c_roll * t381;
+    let mut h_5_3 = t379;
+    let mut h_5_4 = t374;
+    let mut h_5_5 = t360;
+    let h_6_0 = -c_yaw * t386 - s_yaw * t388;
+    let h_6_1 = c_yaw * t388 - s_yaw * t386;
+    let h_6_2 = s_roll * t328 + c_roll * t387;
+    let h_6_3 = s_roll * t384 + c_roll * (c_pitch * t385 - s_pitch * t383);
+    let h_6_4 = c_pitch * t383 + s_pitch * t385;
+    let h_6_5 = t384;
+    let h_6_6 = t337;
+    let mut h_7_0 = c_yaw * t394 - s_yaw * t396;
+    let mut h_7_1 = s_yaw * t394 + c_yaw * t396;
+    let mut h_7_2 = s_roll * t331 + c_roll * t395;
+    let mut h_7_3 = s_roll * t393 + c_roll * (c_pitch * t391 - s_pitch * t392);
+    let mut h_7_4 = c_pitch * t392 + s_pitch * t391;
+    let mut h_7_5 = t393;
+    let mut h_7_7 = t321;
+    let h_8_0 = c_yaw * t245 - s_yaw * t247;
+    let h_8_1 = c_yaw * t247 + s_yaw * t245;
+    let h_8_2 = c_roll * t246 + s_roll * t243;
+    let h_8_3 = s_roll * t398 + c_roll * (c_pitch * t248 - s_pitch * t397);
+    let h_8_4 = s_pitch * t248 + c_pitch * t397;
+    let h_8_5 = t398;
+    let h_8_7 = t252;
+    let h_8_8 = t250;
+    let h_9_0 = -c_yaw * t402 - s_yaw * t404;
+    let h_9_1 = c_yaw * t404 - s_yaw * t402;
+    let h_9_2 = s_roll * t289 + c_roll * t403;
+    let h_9_3 = s_roll * t400 + c_roll * (c_pitch * t401 - s_pitch * t399);
+    let h_9_4 = c_pitch * t399 + s_pitch * t401;
+    let h_9_5 = t400;
+    let h_9_9 = t298;
+    let mut h_10_0 = c_yaw * t410 - s_yaw * t412;
+    let mut h_10_1 = s_yaw * t410 + c_yaw * t412;
+    let mut h_10_2 = s_roll * t292 + c_roll * t411;
+    let mut h_10_3 = s_roll * t409 + c_roll * (c_pitch * t407 - s_pitch * t408);
+    let mut h_10_4 = c_pitch * t408 + s_pitch * t407;
+    let mut h_10_5 = t409;
+    let mut h_10_10 = t282;
+    let h_11_0 = c_yaw * t264 - s_yaw * t266;
+    let h_11_1 = c_yaw * t266 + s_yaw * t264;
+    let h_11_2 = c_roll * t265 + s_roll * t262;
+    let h_11_3 = s_roll * t414 + c_roll * (c_pitch * t267 - s_pitch * t413);
+    let h_11_4 = s_pitch * t267 + c_pitch * t413;
+    let h_11_5 = t414;
+    let h_11_10 = t271;
+    let h_11_11 = t269;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 -= l_11_10 * h_11_10;
@@ -8359,54 +7682,26 @@ pub fn forward_dynamics_derivatives(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t416 - s_yaw * t418) + tau_x;
-    let mut x_1 = -(s_yaw * t416 + c_yaw * t418) + tau_y;
-    let mut x_2 = -((-p.rear_right_damping * deflection_rate_rear_right
-                - p.rear_left_damping * deflection_rate_rear_left
-                - p.front_right_damping * deflection_rate_front_right
-                - p.front_left_damping * deflection_rate_front_left)
-            + (s_roll * t411 + c_roll * t417))
-        - (-p.gravity_z * t182
-                + (-p.rear_right_stiffness * deflection_rear_right
-                        - p.rear_left_stiffness * deflection_rear_left
-                        - p.front_right_stiffness * deflection_front_right
-                        - p.front_left_stiffness * deflection_front_left))
-        + tau_z;
-    let mut x_3 = -(s_roll * t414 + c_roll * (c_pitch * t415 - s_pitch * t413)) + tau_yaw;
-    let mut x_4 = -((p.rear_right_damping * deflection_rate_rear_right * t235
-                + p.rear_left_damping * deflection_rate_rear_left * t239
-                + p.front_right_damping * deflection_rate_front_right * t243
-                + p.front_left_damping * deflection_rate_front_left * t247
-                - p.rear_right_damping * deflection_rate_rear_right * t232
-                - c_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
-                - p.rear_left_damping * deflection_rate_rear_left * t236
-                - c_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-                - p.front_right_damping * deflection_rate_front_right * t240
-                - c_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
-                - p.front_left_damping * deflection_rate_front_left * t244
-                - c_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left)
-            + (c_pitch * t413 + s_pitch * t415))
-        - (-(p.gravity_z * c_roll * t184 - p.gravity_z * s_roll * t189)
-                + (c_roll * t421 - s_roll * t422))
-        + tau_roll;
-    let mut x_5 = -((p.rear_right_damping * deflection_rate_rear_right * t233
-                + p.rear_right_damping * deflection_rate_rear_right * t234
-                + p.rear_left_damping * deflection_rate_rear_left * t237
-                + p.rear_left_damping * deflection_rate_rear_left * t238
-                + p.front_right_damping * deflection_rate_front_right * t241
-                + p.front_right_damping * deflection_rate_front_right * t242
-                + p.front_left_damping * deflection_rate_front_left * t245
-                + p.front_left_damping * deflection_rate_front_left * t246)
-            + t414)
-        - (-(-t3 * t183 - t2 * t185) + (c_pitch * t419 - s_pitch * t420)) + tau_pitch;
-    let mut x_6 = -t407 + (t2 * s_a1_q1 + p.gravity_z * s_roll * c_a1_q1) * t152 + tau_a1_q1;
-    let mut x_7 = -t399 + (-t27 * t150 - t26 * t77) + tau_a1_q2;
-    let mut x_8 = -t345 - (t26 * s_a1_q3 + t27 * c_a1_q3) * p.a1_q3_mass * p.a1_q3_com_x
-        + tau_a1_q3;
-    let mut x_9 = -t389 + (t2 * s_a2_q1 + p.gravity_z * s_roll * c_a2_q1) * t120 + tau_a2_q1;
-    let mut x_10 = -t381 + (-t50 * t118 - t49 * t94) + tau_a2_q2;
-    let mut x_11 = -t372 - (t49 * s_a2_q3 + t50 * c_a2_q3) * p.a2_q3_mass * p.a2_q3_com_x
-        + tau_a2_q3;
+    let mut x_0 = -(c_yaw * t615 - s_yaw * t617) + tau_x;
+    let mut x_1 = -(s_yaw * t615 + c_yaw * t617) + tau_y;
+    let mut x_2 = -((-t218 - t215 - t212 - t209) + (s_roll * t610 + c_roll * t616))
+        - (-p.gravity_z * t363 + (-t217 - t214 - t211 - t208)) + tau_z;
+    let mut x_3 = -(s_roll * t613 + c_roll * (c_pitch * t614 - s_pitch * t612)) + tau_yaw;
+    let mut x_4 = -((t421 * t218 + t429 * t215 + t437 * t212 + t445 * t209 - t415 * t218
+                - t218 * t52 - t423 * t215 - t215 * t45 - t431 * t212 - t212 * t38 - t439 * t209
+                - t209 * t31)
+            + (c_pitch * t612 + s_pitch * t614))
+        - (-(p.gravity_z * t366 - t371 * t3) + (c_roll * t620 - s_roll * t621)) + tau_roll;
+    let mut x_5 = -((t417 * t218 + t419 * t218 + t425 * t215 + t427 * t215 + t433 * t212
+                + t435 * t212 + t441 * t209 + t443 * t209)
+            + t613)
+        - (-(-t19 * t364 - t18 * t367) + (c_pitch * t618 - s_pitch * t619)) + tau_pitch;
+    let mut x_6 = -t606 + (t18 * s_a1_q1 + c_a1_q1 * t3) * t327 + tau_a1_q1;
+    let mut x_7 = -t598 + (-t96 * t325 - t95 * t238) + tau_a1_q2;
+    let mut x_8 = -t544 - (t95 * s_a1_q3 + t96 * c_a1_q3) * t122 + tau_a1_q3;
+    let mut x_9 = -t588 + (t18 * s_a2_q1 + c_a2_q1 * t3) * t288 + tau_a2_q1;
+    let mut x_10 = -t580 + (-t171 * t286 - t170 * t257) + tau_a2_q2;
+    let mut x_11 = -t571 - (t170 * s_a2_q3 + t171 * c_a2_q3) * t197 + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
     x_4 -= l_11_4 * x_11;
@@ -8549,1036 +7844,777 @@ pub fn forward_dynamics_derivatives(
     let a2_q1_ddot = qdd[9];
     let a2_q2_ddot = qdd[10];
     let a2_q3_ddot = qdd[11];
-    let t423 = -p.gravity_z + z_ddot;
-    let t424 = c_yaw * x_ddot;
-    let t425 = s_yaw * y_ddot;
-    let t426 = t424 + t425;
-    let t427 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t428 = s_roll * yaw_ddot;
-    let t429 = -t249 + c_roll * yaw_ddot;
-    let t430 = c_roll * t427;
-    let t431 = s_roll * t423;
-    let t432 = t430 + t431;
-    let t433 = c_roll * t423 - s_roll * t427;
-    let t434 = c_pitch * roll_ddot - s_pitch * t429;
-    let t435 = s_pitch * roll_ddot;
-    let t436 = c_pitch * t429;
-    let t437 = -t250 + t434;
-    let t438 = t251 + (t435 + t436);
-    let t439 = c_pitch * t426 - s_pitch * t433;
-    let t440 = s_pitch * t426;
-    let t441 = c_pitch * t433;
-    let t442 = t440 + t441;
-    let t443 = (t248 + t428) + pitch_ddot;
-    let t444 = t254 + (t439 + (p.a1_mount_z * t443 - p.a1_mount_y * t438));
-    let t445 = t255 + (t432 + (p.a1_mount_x * t438 - p.a1_mount_z * t437));
-    let t446 = t257 + (t442 + (p.a1_mount_y * t437 - p.a1_mount_x * t443));
-    let t447 = c_a1_q1 * t437;
-    let t448 = s_a1_q1 * t443;
-    let t449 = c_a1_q1 * t443 - s_a1_q1 * t437;
-    let t450 = t261 + (t447 + t448);
-    let t451 = -t262 + t449;
-    let t452 = c_a1_q1 * t444;
-    let t453 = s_a1_q1 * t445;
-    let t454 = t452 + t453;
-    let t455 = c_a1_q1 * t445 - s_a1_q1 * t444;
-    let t456 = t438 + a1_q1_ddot;
-    let t457 = t267 + (t454 + p.a1_q2_origin_z * t451);
-    let t458 = t268 + (t455 - p.a1_q2_origin_z * t450);
-    let t459 = t269 + t446;
-    let t460 = c_a1_q2 * t450 - s_a1_q2 * t456;
-    let t461 = s_a1_q2 * t450;
-    let t462 = c_a1_q2 * t456;
-    let t463 = -t273 + t460;
-    let t464 = t274 + (t461 + t462);
-    let t465 = c_a1_q2 * t457 - s_a1_q2 * t459;
-    let t466 = s_a1_q2 * t457;
-    let t467 = c_a1_q2 * t459;
-    let t468 = t466 + t467;
-    let t469 = t451 + a1_q2_ddot;
-    let t470 = t278 + t465;
-    let t471 = t280 + (t468 - p.a1_q3_origin_x * t469);
-    let t472 = t283 + (s_a1_q3 * t463 + c_a1_q3 * t464);
-    let t473 = c_a1_q3 * t470 - s_a1_q3 * t471;
-    let t474 = s_a1_q3 * t470;
-    let t475 = c_a1_q3 * t471;
-    let t476 = t469 + a1_q3_ddot;
-    let t477 = t285 + (t439 + (p.a2_mount_z * t443 - p.a2_mount_y * t438));
-    let t478 = t286 + (t432 + (p.a2_mount_x * t438 - p.a2_mount_z * t437));
-    let t479 = t288 + (t442 + (p.a2_mount_y * t437 - p.a2_mount_x * t443));
-    let t480 = c_a2_q1 * t437;
-    let t481 = s_a2_q1 * t443;
-    let t482 = c_a2_q1 * t443 - s_a2_q1 * t437;
-    let t483 = t292 + (t480 + t481);
-    let t484 = -t293 + t482;
-    let t485 = c_a2_q1 * t477;
-    let t486 = s_a2_q1 * t478;
-    let t487 = t485 + t486;
-    let t488 = c_a2_q1 * t478 - s_a2_q1 * t477;
-    let t489 = t438 + a2_q1_ddot;
-    let t490 = t298 + (t487 + p.a2_q2_origin_z * t484);
-    let t491 = t299 + (t488 - p.a2_q2_origin_z * t483);
-    let t492 = t300 + t479;
-    let t493 = c_a2_q2 * t483 - s_a2_q2 * t489;
-    let t494 = s_a2_q2 * t483;
-    let t495 = c_a2_q2 * t489;
-    let t496 = -t304 + t493;
-    let t497 = t305 + (t494 + t495);
-    let t498 = c_a2_q2 * t490 - s_a2_q2 * t492;
-    let t499 = s_a2_q2 * t490;
-    let t500 = c_a2_q2 * t492;
-    let t501 = t499 + t500;
-    let t502 = t484 + a2_q2_ddot;
-    let t503 = t309 + t498;
-    let t504 = t311 + (t501 - p.a2_q3_origin_x * t502);
-    let t505 = t314 + (s_a2_q3 * t496 + c_a2_q3 * t497);
-    let t506 = c_a2_q3 * t503 - s_a2_q3 * t504;
-    let t507 = s_a2_q3 * t503;
-    let t508 = c_a2_q3 * t504;
-    let t509 = t502 + a2_q3_ddot;
-    let t510 = p.platform_mass * t439;
-    let t511 = t320 + (t454 + p.a1_q1_com_z * t451);
-    let t512 = t321 + (t455 - p.a1_q1_com_z * t450);
-    let t513 = t329 + (t458 + p.a1_q2_com_x * t464);
-    let t514 = t330 + (t468 - p.a1_q2_com_x * t469);
-    let t515 = t336 + t473;
-    let t516 = t337 + ((t279 + (t458 + p.a1_q3_origin_x * t464)) + p.a1_q3_com_x * t472);
-    let t517 = t338 + ((t474 + t475) - p.a1_q3_com_x * t476);
-    let t518 = p.a1_q3_mass * p.a1_q3_com_x * t516 + (t344 + p.a1_q3_inertia_zz * t472);
-    let t519 = t347 + (t487 + p.a2_q1_com_z * t484);
-    let t520 = t348 + (t488 - p.a2_q1_com_z * t483);
-    let t521 = t356 + (t491 + p.a2_q2_com_x * t497);
-    let t522 = t357 + (t501 - p.a2_q2_com_x * t502);
-    let t523 = t363 + t506;
-    let t524 = t364 + ((t310 + (t491 + p.a2_q3_origin_x * t497)) + p.a2_q3_com_x * t505);
-    let t525 = t365 + ((t507 + t508) - p.a2_q3_com_x * t509);
-    let t526 = p.a2_q3_mass * p.a2_q3_com_x * t524 + (t371 + p.a2_q3_inertia_zz * t505);
-    let t527 = c_a2_q3 * p.a2_q3_mass * t523;
-    let t528 = s_a2_q3 * p.a2_q3_mass * t525;
-    let t529 = c_a2_q3 * p.a2_q3_mass * t525;
-    let t530 = s_a2_q3 * p.a2_q3_mass * t523;
-    let t531 = t529 - t530;
-    let t532 = s_a2_q3 * t526;
-    let t533 = c_a2_q3 * t526;
-    let t534 = p.a2_q2_mass * (t355 + t498) + (t527 + t528);
-    let t535 = p.a2_q2_mass * t521 + p.a2_q3_mass * t524;
-    let t536 = p.a2_q2_mass * t522 + t531;
-    let t537 = t360 + (t375 + t532);
-    let t538 = (p.a2_q2_mass * p.a2_q2_com_x * t521 + (t362 + p.a2_q2_inertia_zz * t497))
-        + ((-t376 + t533) + p.a2_q3_origin_x * p.a2_q3_mass * t524);
-    let t539 = c_a2_q2 * t534;
-    let t540 = s_a2_q2 * t536;
-    let t541 = t539 + t540;
-    let t542 = c_a2_q2 * t536;
-    let t543 = s_a2_q2 * t534;
-    let t544 = c_a2_q2 * t537;
-    let t545 = s_a2_q2 * t538;
-    let t546 = c_a2_q2 * t538;
-    let t547 = s_a2_q2 * t537;
-    let t548 = p.a2_q1_mass * t519 + t541;
-    let t549 = p.a2_q1_mass * t520 + t535;
-    let t550 = p.a2_q1_mass * (t349 + t479) + (t542 - t543);
-    let t551 = (-p.a2_q1_mass * p.a2_q1_com_z * t520 + (-t352 + p.a2_q1_inertia_xx * t483))
-        + ((t544 + t545) - p.a2_q2_origin_z * t535);
-    let t552 = (p.a2_q1_mass * p.a2_q1_com_z * t519 + (t353 + p.a2_q1_inertia_yy * t484))
-        + (((-p.a2_q2_mass * p.a2_q2_com_x * t522 + (-t361 + p.a2_q2_inertia_yy * t502))
-                    + ((-p.a2_q3_mass * p.a2_q3_com_x * t525 + (-t370 + p.a2_q3_inertia_yy * t509))
-                            - p.a2_q3_origin_x * t531))
-                + p.a2_q2_origin_z * t541);
-    let t553 = c_a2_q1 * t548;
-    let t554 = s_a2_q1 * t549;
-    let t555 = t553 - t554;
-    let t556 = s_a2_q1 * t548;
-    let t557 = c_a2_q1 * t549;
-    let t558 = t556 + t557;
-    let t559 = c_a2_q1 * t551;
-    let t560 = s_a2_q1 * t552;
-    let t561 = s_a2_q1 * t551;
-    let t562 = c_a2_q1 * t552;
-    let t563 = c_a1_q3 * p.a1_q3_mass * t515;
-    let t564 = s_a1_q3 * p.a1_q3_mass * t517;
-    let t565 = c_a1_q3 * p.a1_q3_mass * t517;
-    let t566 = s_a1_q3 * p.a1_q3_mass * t515;
-    let t567 = t565 - t566;
-    let t568 = s_a1_q3 * t518;
-    let t569 = c_a1_q3 * t518;
-    let t570 = p.a1_q2_mass * (t328 + t465) + (t563 + t564);
-    let t571 = p.a1_q2_mass * t513 + p.a1_q3_mass * t516;
-    let t572 = p.a1_q2_mass * t514 + t567;
-    let t573 = t333 + (t393 + t568);
-    let t574 = (p.a1_q2_mass * p.a1_q2_com_x * t513 + (t335 + p.a1_q2_inertia_zz * t464))
-        + ((-t394 + t569) + p.a1_q3_origin_x * p.a1_q3_mass * t516);
-    let t575 = c_a1_q2 * t570;
-    let t576 = s_a1_q2 * t572;
-    let t577 = t575 + t576;
-    let t578 = c_a1_q2 * t572;
-    let t579 = s_a1_q2 * t570;
-    let t580 = c_a1_q2 * t573;
-    let t581 = s_a1_q2 * t574;
-    let t582 = c_a1_q2 * t574;
-    let t583 = s_a1_q2 * t573;
-    let t584 = p.a1_q1_mass * t511 + t577;
-    let t585 = p.a1_q1_mass * t512 + t571;
-    let t586 = p.a1_q1_mass * (t322 + t446) + (t578 - t579);
-    let t587 = (-p.a1_q1_mass * p.a1_q1_com_z * t512 + (-t325 + p.a1_q1_inertia_xx * t450))
-        + ((t580 + t581) - p.a1_q2_origin_z * t571);
-    let t588 = (p.a1_q1_mass * p.a1_q1_com_z * t511 + (t326 + p.a1_q1_inertia_yy * t451))
-        + (((-p.a1_q2_mass * p.a1_q2_com_x * t514 + (-t334 + p.a1_q2_inertia_yy * t469))
-                    + ((-p.a1_q3_mass * p.a1_q3_com_x * t517 + (-t343 + p.a1_q3_inertia_yy * t476))
-                            - p.a1_q3_origin_x * t567))
-                + p.a1_q2_origin_z * t577);
-    let t589 = c_a1_q1 * t584;
-    let t590 = s_a1_q1 * t585;
-    let t591 = t589 - t590;
-    let t592 = s_a1_q1 * t584;
-    let t593 = c_a1_q1 * t585;
-    let t594 = t592 + t593;
-    let t595 = c_a1_q1 * t587;
-    let t596 = s_a1_q1 * t588;
-    let t597 = s_a1_q1 * t587;
-    let t598 = c_a1_q1 * t588;
-    let t599 = (t510 + t555) + t591;
-    let t600 = (p.platform_mass * t432 + t558) + t594;
-    let t601 = (p.platform_mass * t442 + t550) + t586;
-    let t602 = ((t316 + p.platform_inertia_xx * t437)
-            + ((t559 - t560) + (p.a2_mount_y * t550 - p.a2_mount_z * t558)))
-        + ((t595 - t596) + (p.a1_mount_y * t586 - p.a1_mount_z * t594));
-    let t603 = ((t319 + p.platform_inertia_zz * t438)
-            + ((t354 + (t546 - t547)) + (p.a2_mount_x * t558 - p.a2_mount_y * t555)))
-        + ((t327 + (t582 - t583)) + (p.a1_mount_x * t594 - p.a1_mount_y * t591));
-    let t604 = c_pitch * t599;
-    let t605 = s_pitch * t601;
-    let t606 = t604 + t605;
-    let t607 = c_pitch * t601;
-    let t608 = s_pitch * t599;
-    let t609 = t607 - t608;
-    let t610 = c_pitch * t603;
-    let t611 = s_pitch * t602;
-    let t612 = c_roll * t600;
-    let t613 = s_roll * t609;
-    let t614 = t612 - t613;
-    let t631 = -t424 - t425;
-    let t632 = c_pitch * t427 + s_roll * s_pitch * t631;
-    let t633 = c_a2_q1 * t632 + c_roll * s_a2_q1 * t631;
-    let t634 = s_pitch * t427 - s_roll * c_pitch * t631;
-    let t635 = c_a2_q2 * t633 - s_a2_q2 * t634;
-    let t636 = s_a2_q2 * t633 + c_a2_q2 * t634;
-    let t637 = c_a2_q3 * t635 - s_a2_q3 * t636;
-    let t638 = s_a2_q3 * t635 + c_a2_q3 * t636;
-    let t639 = p.a2_q2_mass * t635
-        + (c_a2_q3 * p.a2_q3_mass * t637 + s_a2_q3 * p.a2_q3_mass * t638);
-    let t640 = c_a2_q3 * p.a2_q3_mass * t638 - s_a2_q3 * p.a2_q3_mass * t637;
-    let t641 = p.a2_q2_mass * t636 + t640;
-    let t642 = c_a2_q2 * t639 + s_a2_q2 * t641;
-    let t643 = p.a2_q1_mass * t633 + t642;
-    let t644 = c_roll * c_a2_q1 * t631 - s_a2_q1 * t632;
-    let t645 = p.a2_q2_mass * t644 + p.a2_q3_mass * t644;
-    let t646 = p.a2_q1_mass * t644 + t645;
-    let t647 = c_a2_q1 * t643 - s_a2_q1 * t646;
-    let t648 = c_a1_q1 * t632 + c_roll * s_a1_q1 * t631;
-    let t649 = c_a1_q2 * t648 - s_a1_q2 * t634;
-    let t650 = s_a1_q2 * t648 + c_a1_q2 * t634;
-    let t651 = c_a1_q3 * t649 - s_a1_q3 * t650;
-    let t652 = s_a1_q3 * t649 + c_a1_q3 * t650;
-    let t653 = p.a1_q2_mass * t649
-        + (c_a1_q3 * p.a1_q3_mass * t651 + s_a1_q3 * p.a1_q3_mass * t652);
-    let t654 = c_a1_q3 * p.a1_q3_mass * t652 - s_a1_q3 * p.a1_q3_mass * t651;
-    let t655 = p.a1_q2_mass * t650 + t654;
-    let t656 = c_a1_q2 * t653 + s_a1_q2 * t655;
-    let t657 = p.a1_q1_mass * t648 + t656;
-    let t658 = c_roll * c_a1_q1 * t631 - s_a1_q1 * t632;
-    let t659 = p.a1_q2_mass * t658 + p.a1_q3_mass * t658;
-    let t660 = p.a1_q1_mass * t658 + t659;
-    let t661 = c_a1_q1 * t657 - s_a1_q1 * t660;
-    let t662 = (p.platform_mass * t632 + t647) + t661;
-    let t663 = p.a2_q1_mass * t634 + (c_a2_q2 * t641 - s_a2_q2 * t639);
-    let t664 = p.a1_q1_mass * t634 + (c_a1_q2 * t655 - s_a1_q2 * t653);
-    let t665 = (p.platform_mass * t634 + t663) + t664;
-    let t666 = c_pitch * t662 + s_pitch * t665;
-    let t667 = s_a2_q1 * t643 + c_a2_q1 * t646;
-    let t668 = s_a1_q1 * t657 + c_a1_q1 * t660;
-    let t669 = (c_roll * p.platform_mass * t631 + t667) + t668;
-    let t670 = c_pitch * t665 - s_pitch * t662;
-    let t671 = c_roll * t669 - s_roll * t670;
-    let t672 = p.a2_q3_mass * p.a2_q3_com_x * t644;
-    let t673 = p.a2_q2_mass * p.a2_q2_com_x * t644
-        + (c_a2_q3 * t672 + p.a2_q3_origin_x * p.a2_q3_mass * t644);
-    let t674 = -p.a2_q1_mass * p.a2_q1_com_z * t644
-        + ((c_a2_q2 * s_a2_q3 * t672 + s_a2_q2 * t673) - p.a2_q2_origin_z * t645);
-    let t675 = p.a2_q3_mass * p.a2_q3_com_x * t638;
-    let t676 = -p.a2_q2_mass * p.a2_q2_com_x * t636 + (-t675 - p.a2_q3_origin_x * t640);
-    let t677 = p.a2_q1_mass * p.a2_q1_com_z * t633 + (t676 + p.a2_q2_origin_z * t642);
-    let t678 = p.a1_q3_mass * p.a1_q3_com_x * t658;
-    let t679 = p.a1_q2_mass * p.a1_q2_com_x * t658
-        + (c_a1_q3 * t678 + p.a1_q3_origin_x * p.a1_q3_mass * t658);
-    let t680 = -p.a1_q1_mass * p.a1_q1_com_z * t658
-        + ((c_a1_q2 * s_a1_q3 * t678 + s_a1_q2 * t679) - p.a1_q2_origin_z * t659);
-    let t681 = p.a1_q3_mass * p.a1_q3_com_x * t652;
-    let t682 = -p.a1_q2_mass * p.a1_q2_com_x * t650 + (-t681 - p.a1_q3_origin_x * t654);
-    let t683 = p.a1_q1_mass * p.a1_q1_com_z * t648 + (t682 + p.a1_q2_origin_z * t656);
-    let t684 = ((s_a2_q1 * t674 + c_a2_q1 * t677) + (p.a2_mount_z * t647 - p.a2_mount_x * t663))
-        + ((s_a1_q1 * t680 + c_a1_q1 * t683) + (p.a1_mount_z * t661 - p.a1_mount_x * t664));
-    let t685 = c_a2_q2 * t673 - s_a2_q2 * s_a2_q3 * t672;
-    let t686 = c_a1_q2 * t679 - s_a1_q2 * s_a1_q3 * t678;
-    let t687 = (t685 + (p.a2_mount_x * t667 - p.a2_mount_y * t647))
-        + (t686 + (p.a1_mount_x * t668 - p.a1_mount_y * t661));
-    let t688 = ((c_a2_q1 * t674 - s_a2_q1 * t677) + (p.a2_mount_y * t663 - p.a2_mount_z * t667))
-        + ((c_a1_q1 * t680 - s_a1_q1 * t683) + (p.a1_mount_y * t664 - p.a1_mount_z * t668));
-    let t689 = -t430 - t431;
-    let t690 = s_pitch * t689;
-    let t698 = -t248 - t428;
-    let t699 = pitch_dot * t691 + c_pitch * t698;
-    let t700 = ((yaw_dot * c_roll * t41 + w_platform_y * t696) - (w_platform_z * t697 - t38 * t694))
-        + (-t690 + (p.a2_mount_z * t429 - p.a2_mount_y * t699));
-    let t703 = pitch_dot * t694 - s_pitch * t698;
-    let t704 = ((w_platform_z * t702 - t37 * t694) - (t41 * t691 + w_platform_x * t696))
-        + (t433 + (p.a2_mount_x * t699 - p.a2_mount_z * t703));
-    let t705 = c_a2_q1 * t700 + s_a2_q1 * t704;
-    let t706 = -a2_q1_dot * t693 + (c_a2_q1 * t429 - s_a2_q1 * t703);
-    let t707 = (w_a2_q1_z * p.a2_q1_com_z * t693 - w_a2_q1_x * p.a2_q1_com_z * t694)
-        + (t705 + p.a2_q1_com_z * t706);
-    let t711 = (w_a2_q1_z * p.a2_q2_origin_z * t693 - w_a2_q1_x * p.a2_q2_origin_z * t694)
-        + (t705 + p.a2_q2_origin_z * t706);
-    let t712 = c_pitch * t689;
-    let t713 = ((t38 * t691 + w_platform_x * t697) - (yaw_dot * c_roll * t37 + w_platform_y * t702))
-        + (t712 + (p.a2_mount_y * t703 - p.a2_mount_x * t429));
-    let t714 = (-2.0 * w_a2_q1_y * p.a2_q2_origin_z * t710
-            - 2.0 * w_a2_q1_x * p.a2_q2_origin_z * t693)
-        + t713;
-    let t715 = c_a2_q2 * t711 - s_a2_q2 * t714;
-    let t718 = t715
-        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t708 - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t710);
-    let t719 = s_a2_q2 * t711 + c_a2_q2 * t714;
-    let t720 = (w_a2_q2_z * p.a2_q3_origin_x * t716 + w_a2_q2_x * p.a2_q3_origin_x * t708)
-        + (t719 - p.a2_q3_origin_x * t706);
-    let t721 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t717 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t710)
-        + (c_a2_q3 * t718 - s_a2_q3 * t720);
-    let t724 = (w_a2_q3_z * p.a2_q3_com_x * t722 + w_a2_q3_x * p.a2_q3_com_x * t717)
-        + ((s_a2_q3 * t718 + c_a2_q3 * t720) - p.a2_q3_com_x * t706);
-    let t725 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t708
-                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t710)
-            + t715)
-        + (c_a2_q3 * p.a2_q3_mass * t721 + s_a2_q3 * p.a2_q3_mass * t724);
-    let t726 = (w_a2_q2_z * p.a2_q2_com_x * t716 + w_a2_q2_x * p.a2_q2_com_x * t708)
-        + (t719 - p.a2_q2_com_x * t706);
-    let t727 = c_a2_q3 * p.a2_q3_mass * t724 - s_a2_q3 * p.a2_q3_mass * t721;
-    let t728 = p.a2_q2_mass * t726 + t727;
-    let t729 = c_a2_q2 * t725 + s_a2_q2 * t728;
-    let t730 = p.a2_q1_mass * t707 + t729;
-    let t731 = c_a2_q1 * t704 - s_a2_q1 * t700;
-    let t732 = a2_q1_dot * t710 + (c_a2_q1 * t703 + s_a2_q1 * t429);
-    let t733 = (w_a2_q1_z * p.a2_q1_com_z * t710 - w_a2_q1_y * p.a2_q1_com_z * t694)
-        + (t731 - p.a2_q1_com_z * t732);
-    let t734 = (w_a2_q1_z * p.a2_q2_origin_z * t710 - w_a2_q1_y * p.a2_q2_origin_z * t694)
-        + (t731 - p.a2_q2_origin_z * t732);
-    let t735 = a2_q2_dot * t716 + (s_a2_q2 * t732 + c_a2_q2 * t699);
-    let t736 = (w_a2_q2_y * p.a2_q2_com_x * t716 + w_a2_q2_x * p.a2_q2_com_x * t710)
-        + (t734 + p.a2_q2_com_x * t735);
-    let t737 = a2_q3_dot * t722
-        + (s_a2_q3 * (-a2_q2_dot * t708 + (c_a2_q2 * t732 - s_a2_q2 * t699)) + c_a2_q3 * t735);
-    let t738 = (w_a2_q3_y * p.a2_q3_com_x * t722 + w_a2_q3_x * p.a2_q3_com_x * t710)
-        + (((w_a2_q2_y * p.a2_q3_origin_x * t716 + w_a2_q2_x * p.a2_q3_origin_x * t710)
-                    + (t734 + p.a2_q3_origin_x * t735))
-                + p.a2_q3_com_x * t737);
-    let t739 = p.a2_q2_mass * t736 + p.a2_q3_mass * t738;
-    let t740 = p.a2_q1_mass * t733 + t739;
-    let t741 = c_a2_q1 * t730 - s_a2_q1 * t740;
-    let t747 = ((yaw_dot * c_roll * t18 + w_platform_y * t745) - (w_platform_z * t746 - t15 * t694))
-        + (-t690 + (p.a1_mount_z * t429 - p.a1_mount_y * t699));
-    let t750 = ((w_platform_z * t749 - t14 * t694) - (t18 * t691 + w_platform_x * t745))
-        + (t433 + (p.a1_mount_x * t699 - p.a1_mount_z * t703));
-    let t751 = c_a1_q1 * t747 + s_a1_q1 * t750;
-    let t752 = -a1_q1_dot * t743 + (c_a1_q1 * t429 - s_a1_q1 * t703);
-    let t753 = (w_a1_q1_z * p.a1_q1_com_z * t743 - w_a1_q1_x * p.a1_q1_com_z * t694)
-        + (t751 + p.a1_q1_com_z * t752);
-    let t757 = (w_a1_q1_z * p.a1_q2_origin_z * t743 - w_a1_q1_x * p.a1_q2_origin_z * t694)
-        + (t751 + p.a1_q2_origin_z * t752);
-    let t758 = ((t15 * t691 + w_platform_x * t746) - (yaw_dot * c_roll * t14 + w_platform_y * t749))
-        + (t712 + (p.a1_mount_y * t703 - p.a1_mount_x * t429));
-    let t759 = (-2.0 * w_a1_q1_y * p.a1_q2_origin_z * t756
-            - 2.0 * w_a1_q1_x * p.a1_q2_origin_z * t743)
-        + t758;
-    let t760 = c_a1_q2 * t757 - s_a1_q2 * t759;
-    let t763 = t760
-        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t754 - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t756);
-    let t764 = s_a1_q2 * t757 + c_a1_q2 * t759;
-    let t765 = (w_a1_q2_z * p.a1_q3_origin_x * t761 + w_a1_q2_x * p.a1_q3_origin_x * t754)
-        + (t764 - p.a1_q3_origin_x * t752);
-    let t766 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t762 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t756)
-        + (c_a1_q3 * t763 - s_a1_q3 * t765);
-    let t769 = (w_a1_q3_z * p.a1_q3_com_x * t767 + w_a1_q3_x * p.a1_q3_com_x * t762)
-        + ((s_a1_q3 * t763 + c_a1_q3 * t765) - p.a1_q3_com_x * t752);
-    let t770 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t754
-                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t756)
-            + t760)
-        + (c_a1_q3 * p.a1_q3_mass * t766 + s_a1_q3 * p.a1_q3_mass * t769);
-    let t771 = (w_a1_q2_z * p.a1_q2_com_x * t761 + w_a1_q2_x * p.a1_q2_com_x * t754)
-        + (t764 - p.a1_q2_com_x * t752);
-    let t772 = c_a1_q3 * p.a1_q3_mass * t769 - s_a1_q3 * p.a1_q3_mass * t766;
-    let t773 = p.a1_q2_mass * t771 + t772;
-    let t774 = c_a1_q2 * t770 + s_a1_q2 * t773;
-    let t775 = p.a1_q1_mass * t753 + t774;
-    let t776 = c_a1_q1 * t750 - s_a1_q1 * t747;
-    let t777 = a1_q1_dot * t756 + (c_a1_q1 * t703 + s_a1_q1 * t429);
-    let t778 = (w_a1_q1_z * p.a1_q1_com_z * t756 - w_a1_q1_y * p.a1_q1_com_z * t694)
-        + (t776 - p.a1_q1_com_z * t777);
-    let t779 = (w_a1_q1_z * p.a1_q2_origin_z * t756 - w_a1_q1_y * p.a1_q2_origin_z * t694)
-        + (t776 - p.a1_q2_origin_z * t777);
-    let t780 = a1_q2_dot * t761 + (s_a1_q2 * t777 + c_a1_q2 * t699);
-    let t781 = (w_a1_q2_y * p.a1_q2_com_x * t761 + w_a1_q2_x * p.a1_q2_com_x * t756)
-        + (t779 + p.a1_q2_com_x * t780);
-    let t782 = a1_q3_dot * t767
-        + (s_a1_q3 * (-a1_q2_dot * t754 + (c_a1_q2 * t777 - s_a1_q2 * t699)) + c_a1_q3 * t780);
-    let t783 = (w_a1_q3_y * p.a1_q3_com_x * t767 + w_a1_q3_x * p.a1_q3_com_x * t756)
-        + (((w_a1_q2_y * p.a1_q3_origin_x * t761 + w_a1_q2_x * p.a1_q3_origin_x * t756)
-                    + (t779 + p.a1_q3_origin_x * t780))
-                + p.a1_q3_com_x * t782);
-    let t784 = p.a1_q2_mass * t781 + p.a1_q3_mass * t783;
-    let t785 = p.a1_q1_mass * t778 + t784;
-    let t786 = c_a1_q1 * t775 - s_a1_q1 * t785;
-    let t787 = (-s_pitch * p.platform_mass * t689 + t741) + t786;
-    let t788 = p.a2_q1_mass * (t713
-            + (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t710 - 2.0 * w_a2_q1_x * p.a2_q1_com_z * t693))
-        + (c_a2_q2 * t728 - s_a2_q2 * t725);
-    let t789 = p.a1_q1_mass * (t758
-            + (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t756 - 2.0 * w_a1_q1_x * p.a1_q1_com_z * t743))
-        + (c_a1_q2 * t773 - s_a1_q2 * t770);
-    let t790 = (c_pitch * p.platform_mass * t689 + t788) + t789;
-    let t791 = c_pitch * t787 + s_pitch * t790;
-    let t792 = s_a2_q1 * t730 + c_a2_q1 * t740;
-    let t793 = s_a1_q1 * t775 + c_a1_q1 * t785;
-    let t794 = (p.platform_mass * t433 + t792) + t793;
-    let t795 = c_pitch * t790 - s_pitch * t787;
-    let t796 = (-s_roll * t600 + c_roll * t794) - (c_roll * t609 + s_roll * t795);
-    let t806 = p.a2_q3_mass * p.a2_q3_com_x * t738
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t722 + w_a2_q3_x * p.a2_q3_inertia_yy * t710)
-                + p.a2_q3_inertia_zz * t737);
-    let t807 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t708 + w_a2_q2_z * p.a2_q2_inertia_zz * t710)
-            - (w_a2_q2_y * p.a2_q2_inertia_yy * t708 + w_a2_q2_z * p.a2_q2_inertia_yy * t710))
-        + (c_a2_q3 * t805 + s_a2_q3 * t806);
-    let t808 = (p.a2_q2_mass * p.a2_q2_com_x * t736
-            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t716 + w_a2_q2_x * p.a2_q2_inertia_yy * t710)
-                    + p.a2_q2_inertia_zz * t735))
-        + ((-s_a2_q3 * t805 + c_a2_q3 * t806) + p.a2_q3_origin_x * p.a2_q3_mass * t738);
-    let t809 = (-p.a2_q1_mass * p.a2_q1_com_z * t733
-            + (-(w_a2_q1_z * p.a2_q1_inertia_yy * t710 - w_a2_q1_y * p.a2_q1_inertia_yy * t694)
-                    + p.a2_q1_inertia_xx * t732))
-        + ((c_a2_q2 * t807 + s_a2_q2 * t808) - p.a2_q2_origin_z * t739);
-    let t810 = -p.a2_q3_mass * p.a2_q3_com_x * t724
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t722 + w_a2_q3_x * p.a2_q3_inertia_zz * t717)
-                + p.a2_q3_inertia_yy * t706);
-    let t811 = (-p.a2_q2_mass * p.a2_q2_com_x * t726
-            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t716 + w_a2_q2_x * p.a2_q2_inertia_zz * t708)
-                    + p.a2_q2_inertia_yy * t706))
-        + (t810 - p.a2_q3_origin_x * t727);
-    let t812 = (p.a2_q1_mass * p.a2_q1_com_z * t707
-            + ((w_a2_q1_z * p.a2_q1_inertia_xx * t693 - w_a2_q1_x * p.a2_q1_inertia_xx * t694)
-                    + p.a2_q1_inertia_yy * t706))
-        + (t811 + p.a2_q2_origin_z * t729);
-    let t814 = p.a1_q3_mass * p.a1_q3_com_x * t783
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t767 + w_a1_q3_x * p.a1_q3_inertia_yy * t756)
-                + p.a1_q3_inertia_zz * t782);
-    let t815 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t754 + w_a1_q2_z * p.a1_q2_inertia_zz * t756)
-            - (w_a1_q2_y * p.a1_q2_inertia_yy * t754 + w_a1_q2_z * p.a1_q2_inertia_yy * t756))
-        + (c_a1_q3 * t813 + s_a1_q3 * t814);
-    let t816 = (p.a1_q2_mass * p.a1_q2_com_x * t781
-            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t761 + w_a1_q2_x * p.a1_q2_inertia_yy * t756)
-                    + p.a1_q2_inertia_zz * t780))
-        + ((-s_a1_q3 * t813 + c_a1_q3 * t814) + p.a1_q3_origin_x * p.a1_q3_mass * t783);
-    let t817 = (-p.a1_q1_mass * p.a1_q1_com_z * t778
-            + (-(w_a1_q1_z * p.a1_q1_inertia_yy * t756 - w_a1_q1_y * p.a1_q1_inertia_yy * t694)
-                    + p.a1_q1_inertia_xx * t777))
-        + ((c_a1_q2 * t815 + s_a1_q2 * t816) - p.a1_q2_origin_z * t784);
-    let t818 = -p.a1_q3_mass * p.a1_q3_com_x * t769
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t767 + w_a1_q3_x * p.a1_q3_inertia_zz * t762)
-                + p.a1_q3_inertia_yy * t752);
-    let t819 = (-p.a1_q2_mass * p.a1_q2_com_x * t771
-            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t761 + w_a1_q2_x * p.a1_q2_inertia_zz * t754)
-                    + p.a1_q2_inertia_yy * t752))
-        + (t818 - p.a1_q3_origin_x * t772);
-    let t820 = (p.a1_q1_mass * p.a1_q1_com_z * t753
-            + ((w_a1_q1_z * p.a1_q1_inertia_xx * t743 - w_a1_q1_x * p.a1_q1_inertia_xx * t694)
-                    + p.a1_q1_inertia_yy * t752))
-        + (t819 + p.a1_q2_origin_z * t774);
-    let t821 = ((((w_platform_z * p.platform_inertia_xx * t691
-                        - w_platform_x * p.platform_inertia_xx * t694)
-                    - (w_platform_z * p.platform_inertia_zz * t691
-                            - w_platform_x * p.platform_inertia_zz * t694))
-                + p.platform_inertia_yy * t429)
-            + ((s_a2_q1 * t809 + c_a2_q1 * t812) + (p.a2_mount_z * t741 - p.a2_mount_x * t788)))
-        + ((s_a1_q1 * t817 + c_a1_q1 * t820) + (p.a1_mount_z * t786 - p.a1_mount_x * t789));
-    let t822 = ((w_a2_q1_y * p.a2_q1_inertia_yy * t693 + w_a2_q1_x * p.a2_q1_inertia_yy * t710)
-            - (w_a2_q1_y * p.a2_q1_inertia_xx * t693 + w_a2_q1_x * p.a2_q1_inertia_xx * t710))
-        + (c_a2_q2 * t808 - s_a2_q2 * t807);
-    let t823 = ((w_a1_q1_y * p.a1_q1_inertia_yy * t743 + w_a1_q1_x * p.a1_q1_inertia_yy * t756)
-            - (w_a1_q1_y * p.a1_q1_inertia_xx * t743 + w_a1_q1_x * p.a1_q1_inertia_xx * t756))
-        + (c_a1_q2 * t816 - s_a1_q2 * t815);
-    let t824 = ((((w_platform_y * p.platform_inertia_yy * t691
-                        + yaw_dot * c_roll * w_platform_x * p.platform_inertia_yy)
-                    - (w_platform_y * p.platform_inertia_xx * t691
-                            + yaw_dot * c_roll * w_platform_x * p.platform_inertia_xx))
-                + p.platform_inertia_zz * t699)
-            + (t822 + (p.a2_mount_x * t792 - p.a2_mount_y * t741)))
-        + (t823 + (p.a1_mount_x * t793 - p.a1_mount_y * t786));
-    let t825 = ((((yaw_dot * c_roll * w_platform_z * p.platform_inertia_zz
-                        - w_platform_y * p.platform_inertia_zz * t694)
-                    - (yaw_dot * c_roll * w_platform_z * p.platform_inertia_yy
-                            - w_platform_y * p.platform_inertia_yy * t694))
-                + p.platform_inertia_xx * t703)
-            + ((c_a2_q1 * t809 - s_a2_q1 * t812) + (p.a2_mount_y * t788 - p.a2_mount_z * t792)))
-        + ((c_a1_q1 * t817 - s_a1_q1 * t820) + (p.a1_mount_y * t789 - p.a1_mount_z * t793));
-    let t854 = -t440 - t441;
-    let t858 = t434 + pitch_dot * t855;
-    let t859 = (w_platform_y * p.a2_mount_y * t855 - (t287 + w_platform_z * t857))
-        + (t854 - p.a2_mount_y * t858);
-    let t860 = -t251 + (-t435 - t436);
-    let t861 = ((w_platform_x * t37 - w_platform_x * w_platform_z * p.a2_mount_y)
-            - (t41 * t855 + w_platform_x * p.a2_mount_y * t855))
-        + (p.a2_mount_x * t858 - p.a2_mount_z * t860);
-    let t862 = c_a2_q1 * t859 + s_a2_q1 * t861;
-    let t863 = -a2_q1_dot * c_a2_q1 * t855 - s_a2_q1 * t860;
-    let t864 = (c_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t855
-            + w_platform_x * w_a2_q1_x * p.a2_q1_com_z)
-        + (t862 + p.a2_q1_com_z * t863);
-    let t867 = (c_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t855
-            + w_platform_x * w_a2_q1_x * p.a2_q2_origin_z)
-        + (t862 + p.a2_q2_origin_z * t863);
-    let t868 = ((t38 * t855 + w_platform_x * t857) + w_platform_x * w_platform_y * p.a2_mount_y)
-        + (t439 + p.a2_mount_y * t860);
-    let t869 = (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q2_origin_z * t855
-            - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q2_origin_z * t855)
-        + t868;
-    let t870 = c_a2_q2 * t867 - s_a2_q2 * t869;
-    let t874 = t870
-        + (-2.0 * w_a2_q2_z * p.a2_q3_origin_x * t866
-                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q3_origin_x * t855);
-    let t875 = s_a2_q2 * t867 + c_a2_q2 * t869;
-    let t876 = (w_a2_q2_z * p.a2_q3_origin_x * t872 + w_a2_q2_x * p.a2_q3_origin_x * t866)
-        + (t875 - p.a2_q3_origin_x * t863);
-    let t877 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t873
-            + 2.0 * s_a2_q1 * w_a2_q3_y * p.a2_q3_com_x * t855)
-        + (c_a2_q3 * t874 - s_a2_q3 * t876);
-    let t879 = (w_a2_q3_z * p.a2_q3_com_x * t878 + w_a2_q3_x * p.a2_q3_com_x * t873)
-        + ((s_a2_q3 * t874 + c_a2_q3 * t876) - p.a2_q3_com_x * t863);
-    let t880 = p.a2_q2_mass * ((-2.0 * w_a2_q2_z * p.a2_q2_com_x * t866
-                + 2.0 * s_a2_q1 * w_a2_q2_y * p.a2_q2_com_x * t855)
-            + t870)
-        + (c_a2_q3 * p.a2_q3_mass * t877 + s_a2_q3 * p.a2_q3_mass * t879);
-    let t881 = (w_a2_q2_z * p.a2_q2_com_x * t872 + w_a2_q2_x * p.a2_q2_com_x * t866)
-        + (t875 - p.a2_q2_com_x * t863);
-    let t882 = c_a2_q3 * p.a2_q3_mass * t879 - s_a2_q3 * p.a2_q3_mass * t877;
-    let t883 = p.a2_q2_mass * t881 + t882;
-    let t884 = c_a2_q2 * t880 + s_a2_q2 * t883;
-    let t885 = p.a2_q1_mass * t864 + t884;
-    let t886 = c_a2_q1 * t861 - s_a2_q1 * t859;
-    let t887 = -a2_q1_dot * s_a2_q1 * t855 + c_a2_q1 * t860;
-    let t888 = (w_platform_x * w_a2_q1_y * p.a2_q1_com_z
-            - s_a2_q1 * w_a2_q1_z * p.a2_q1_com_z * t855)
-        + (t886 - p.a2_q1_com_z * t887);
-    let t889 = (w_platform_x * w_a2_q1_y * p.a2_q2_origin_z
-            - s_a2_q1 * w_a2_q1_z * p.a2_q2_origin_z * t855)
-        + (t886 - p.a2_q2_origin_z * t887);
-    let t890 = a2_q2_dot * t872 + (s_a2_q2 * t887 + c_a2_q2 * t858);
-    let t891 = (w_a2_q2_y * p.a2_q2_com_x * t872 - s_a2_q1 * w_a2_q2_x * p.a2_q2_com_x * t855)
-        + (t889 + p.a2_q2_com_x * t890);
-    let t892 = a2_q3_dot * t878
-        + (s_a2_q3 * (-a2_q2_dot * t866 + (c_a2_q2 * t887 - s_a2_q2 * t858)) + c_a2_q3 * t890);
-    let t893 = (w_a2_q3_y * p.a2_q3_com_x * t878 - s_a2_q1 * w_a2_q3_x * p.a2_q3_com_x * t855)
-        + (((w_a2_q2_y * p.a2_q3_origin_x * t872
-                        - s_a2_q1 * w_a2_q2_x * p.a2_q3_origin_x * t855)
-                    + (t889 + p.a2_q3_origin_x * t890))
-                + p.a2_q3_com_x * t892);
-    let t894 = p.a2_q2_mass * t891 + p.a2_q3_mass * t893;
-    let t895 = p.a2_q1_mass * t888 + t894;
-    let t896 = c_a2_q1 * t885 - s_a2_q1 * t895;
-    let t899 = (w_platform_y * p.a1_mount_y * t855 - (t256 + w_platform_z * t898))
-        + (t854 - p.a1_mount_y * t858);
-    let t900 = ((w_platform_x * t14 - w_platform_x * w_platform_z * p.a1_mount_y)
-            - (t18 * t855 + w_platform_x * p.a1_mount_y * t855))
-        + (p.a1_mount_x * t858 - p.a1_mount_z * t860);
-    let t901 = c_a1_q1 * t899 + s_a1_q1 * t900;
-    let t902 = -a1_q1_dot * c_a1_q1 * t855 - s_a1_q1 * t860;
-    let t903 = (c_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t855
-            + w_platform_x * w_a1_q1_x * p.a1_q1_com_z)
-        + (t901 + p.a1_q1_com_z * t902);
-    let t906 = (c_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t855
-            + w_platform_x * w_a1_q1_x * p.a1_q2_origin_z)
-        + (t901 + p.a1_q2_origin_z * t902);
-    let t907 = ((t15 * t855 + w_platform_x * t898) + w_platform_x * w_platform_y * p.a1_mount_y)
-        + (t439 + p.a1_mount_y * t860);
-    let t908 = (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q2_origin_z * t855
-            - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q2_origin_z * t855)
-        + t907;
-    let t909 = c_a1_q2 * t906 - s_a1_q2 * t908;
-    let t913 = t909
-        + (-2.0 * w_a1_q2_z * p.a1_q3_origin_x * t905
-                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q3_origin_x * t855);
-    let t914 = s_a1_q2 * t906 + c_a1_q2 * t908;
-    let t915 = (w_a1_q2_z * p.a1_q3_origin_x * t911 + w_a1_q2_x * p.a1_q3_origin_x * t905)
-        + (t914 - p.a1_q3_origin_x * t902);
-    let t916 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t912
-            + 2.0 * s_a1_q1 * w_a1_q3_y * p.a1_q3_com_x * t855)
-        + (c_a1_q3 * t913 - s_a1_q3 * t915);
-    let t918 = (w_a1_q3_z * p.a1_q3_com_x * t917 + w_a1_q3_x * p.a1_q3_com_x * t912)
-        + ((s_a1_q3 * t913 + c_a1_q3 * t915) - p.a1_q3_com_x * t902);
-    let t919 = p.a1_q2_mass * ((-2.0 * w_a1_q2_z * p.a1_q2_com_x * t905
-                + 2.0 * s_a1_q1 * w_a1_q2_y * p.a1_q2_com_x * t855)
-            + t909)
-        + (c_a1_q3 * p.a1_q3_mass * t916 + s_a1_q3 * p.a1_q3_mass * t918);
-    let t920 = (w_a1_q2_z * p.a1_q2_com_x * t911 + w_a1_q2_x * p.a1_q2_com_x * t905)
-        + (t914 - p.a1_q2_com_x * t902);
-    let t921 = c_a1_q3 * p.a1_q3_mass * t918 - s_a1_q3 * p.a1_q3_mass * t916;
-    let t922 = p.a1_q2_mass * t920 + t921;
-    let t923 = c_a1_q2 * t919 + s_a1_q2 * t922;
-    let t924 = p.a1_q1_mass * t903 + t923;
-    let t925 = c_a1_q1 * t900 - s_a1_q1 * t899;
-    let t926 = -a1_q1_dot * s_a1_q1 * t855 + c_a1_q1 * t860;
-    let t927 = (w_platform_x * w_a1_q1_y * p.a1_q1_com_z
-            - s_a1_q1 * w_a1_q1_z * p.a1_q1_com_z * t855)
-        + (t925 - p.a1_q1_com_z * t926);
-    let t928 = (w_platform_x * w_a1_q1_y * p.a1_q2_origin_z
-            - s_a1_q1 * w_a1_q1_z * p.a1_q2_origin_z * t855)
-        + (t925 - p.a1_q2_origin_z * t926);
-    let t929 = a1_q2_dot * t911 + (s_a1_q2 * t926 + c_a1_q2 * t858);
-    let t930 = (w_a1_q2_y * p.a1_q2_com_x * t911 - s_a1_q1 * w_a1_q2_x * p.a1_q2_com_x * t855)
-        + (t928 + p.a1_q2_com_x * t929);
-    let t931 = a1_q3_dot * t917
-        + (s_a1_q3 * (-a1_q2_dot * t905 + (c_a1_q2 * t926 - s_a1_q2 * t858)) + c_a1_q3 * t929);
-    let t932 = (w_a1_q3_y * p.a1_q3_com_x * t917 - s_a1_q1 * w_a1_q3_x * p.a1_q3_com_x * t855)
-        + (((w_a1_q2_y * p.a1_q3_origin_x * t911
-                        - s_a1_q1 * w_a1_q2_x * p.a1_q3_origin_x * t855)
-                    + (t928 + p.a1_q3_origin_x * t929))
-                + p.a1_q3_com_x * t931);
-    let t933 = p.a1_q2_mass * t930 + p.a1_q3_mass * t932;
-    let t934 = p.a1_q1_mass * t927 + t933;
-    let t935 = c_a1_q1 * t924 - s_a1_q1 * t934;
-    let t936 = (p.platform_mass * t854 + t896) + t935;
-    let t937 = p.a2_q1_mass * (t868
-            + (2.0 * s_a2_q1 * w_a2_q1_y * p.a2_q1_com_z * t855
-                    - 2.0 * c_a2_q1 * w_a2_q1_x * p.a2_q1_com_z * t855))
-        + (c_a2_q2 * t883 - s_a2_q2 * t880);
-    let t938 = p.a1_q1_mass * (t907
-            + (2.0 * s_a1_q1 * w_a1_q1_y * p.a1_q1_com_z * t855
-                    - 2.0 * c_a1_q1 * w_a1_q1_x * p.a1_q1_com_z * t855))
-        + (c_a1_q2 * t922 - s_a1_q2 * t919);
-    let t939 = (t510 + t937) + t938;
-    let t940 = (-t608 + c_pitch * t936) + (t607 + s_pitch * t939);
-    let t941 = s_a2_q1 * t885 + c_a2_q1 * t895;
-    let t942 = s_a1_q1 * t924 + c_a1_q1 * t934;
-    let t943 = t941 + t942;
-    let t944 = (-t605 + c_pitch * t939) - (t604 + s_pitch * t936);
-    let t945 = c_roll * t943 - s_roll * t944;
-    let t955 = p.a2_q3_mass * p.a2_q3_com_x * t893
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t878
-                    - s_a2_q1 * w_a2_q3_x * p.a2_q3_inertia_yy * t855)
-                + p.a2_q3_inertia_zz * t892);
-    let t956 = ((w_a2_q2_y * p.a2_q2_inertia_zz * t866
-                - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_zz * t855)
-            - (w_a2_q2_y * p.a2_q2_inertia_yy * t866
-                    - s_a2_q1 * w_a2_q2_z * p.a2_q2_inertia_yy * t855))
-        + (c_a2_q3 * t954 + s_a2_q3 * t955);
-    let t957 = (p.a2_q2_mass * p.a2_q2_com_x * t891
-            + ((w_a2_q2_y * p.a2_q2_inertia_yy * t872
-                        - s_a2_q1 * w_a2_q2_x * p.a2_q2_inertia_yy * t855)
-                    + p.a2_q2_inertia_zz * t890))
-        + ((-s_a2_q3 * t954 + c_a2_q3 * t955) + p.a2_q3_origin_x * p.a2_q3_mass * t893);
-    let t958 = (-p.a2_q1_mass * p.a2_q1_com_z * t888
-            + (-(w_platform_x * w_a2_q1_y * p.a2_q1_inertia_yy
-                        - s_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_yy * t855)
-                    + p.a2_q1_inertia_xx * t887))
-        + ((c_a2_q2 * t956 + s_a2_q2 * t957) - p.a2_q2_origin_z * t894);
-    let t959 = -p.a2_q3_mass * p.a2_q3_com_x * t879
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t878 + w_a2_q3_x * p.a2_q3_inertia_zz * t873)
-                + p.a2_q3_inertia_yy * t863);
-    let t960 = (-p.a2_q2_mass * p.a2_q2_com_x * t881
-            + (-(w_a2_q2_z * p.a2_q2_inertia_zz * t872 + w_a2_q2_x * p.a2_q2_inertia_zz * t866)
-                    + p.a2_q2_inertia_yy * t863))
-        + (t959 - p.a2_q3_origin_x * t882);
-    let t961 = (p.a2_q1_mass * p.a2_q1_com_z * t864
-            + ((c_a2_q1 * w_a2_q1_z * p.a2_q1_inertia_xx * t855
-                        + w_platform_x * w_a2_q1_x * p.a2_q1_inertia_xx)
-                    + p.a2_q1_inertia_yy * t863))
-        + (t960 + p.a2_q2_origin_z * t884);
-    let t963 = p.a1_q3_mass * p.a1_q3_com_x * t932
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t917
-                    - s_a1_q1 * w_a1_q3_x * p.a1_q3_inertia_yy * t855)
-                + p.a1_q3_inertia_zz * t931);
-    let t964 = ((w_a1_q2_y * p.a1_q2_inertia_zz * t905
-                - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_zz * t855)
-            - (w_a1_q2_y * p.a1_q2_inertia_yy * t905
-                    - s_a1_q1 * w_a1_q2_z * p.a1_q2_inertia_yy * t855))
-        + (c_a1_q3 * t962 + s_a1_q3 * t963);
-    let t965 = (p.a1_q2_mass * p.a1_q2_com_x * t930
-            + ((w_a1_q2_y * p.a1_q2_inertia_yy * t911
-                        - s_a1_q1 * w_a1_q2_x * p.a1_q2_inertia_yy * t855)
-                    + p.a1_q2_inertia_zz * t929))
-        + ((-s_a1_q3 * t962 + c_a1_q3 * t963) + p.a1_q3_origin_x * p.a1_q3_mass * t932);
-    let t966 = (-p.a1_q1_mass * p.a1_q1_com_z * t927
-            + (-(w_platform_x * w_a1_q1_y * p.a1_q1_inertia_yy
-                        - s_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_yy * t855)
-                    + p.a1_q1_inertia_xx * t926))
-        + ((c_a1_q2 * t964 + s_a1_q2 * t965) - p.a1_q2_origin_z * t933);
-    let t967 = -p.a1_q3_mass * p.a1_q3_com_x * t918
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t917 + w_a1_q3_x * p.a1_q3_inertia_zz * t912)
-                + p.a1_q3_inertia_yy * t902);
-    let t968 = (-p.a1_q2_mass * p.a1_q2_com_x * t920
-            + (-(w_a1_q2_z * p.a1_q2_inertia_zz * t911 + w_a1_q2_x * p.a1_q2_inertia_zz * t905)
-                    + p.a1_q2_inertia_yy * t902))
-        + (t967 - p.a1_q3_origin_x * t921);
-    let t969 = (p.a1_q1_mass * p.a1_q1_com_z * t903
-            + ((c_a1_q1 * w_a1_q1_z * p.a1_q1_inertia_xx * t855
-                        + w_platform_x * w_a1_q1_x * p.a1_q1_inertia_xx)
-                    + p.a1_q1_inertia_yy * t902))
-        + (t968 + p.a1_q2_origin_z * t923);
-    let t970 = (((w_platform_x * w_platform_x * p.platform_inertia_xx
-                    + w_platform_z * p.platform_inertia_xx * t855)
-                - (w_platform_z * p.platform_inertia_zz * t855
-                        + w_platform_x * w_platform_x * p.platform_inertia_zz))
-            + ((s_a2_q1 * t958 + c_a2_q1 * t961) + (p.a2_mount_z * t896 - p.a2_mount_x * t937)))
-        + ((s_a1_q1 * t966 + c_a1_q1 * t969) + (p.a1_mount_z * t935 - p.a1_mount_x * t938));
-    let t971 = ((c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_yy * t855
-                - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_yy * t855)
-            - (c_a2_q1 * w_a2_q1_y * p.a2_q1_inertia_xx * t855
-                    - s_a2_q1 * w_a2_q1_x * p.a2_q1_inertia_xx * t855))
-        + (c_a2_q2 * t957 - s_a2_q2 * t956);
-    let t972 = ((c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_yy * t855
-                - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_yy * t855)
-            - (c_a1_q1 * w_a1_q1_y * p.a1_q1_inertia_xx * t855
-                    - s_a1_q1 * w_a1_q1_x * p.a1_q1_inertia_xx * t855))
-        + (c_a1_q2 * t965 - s_a1_q2 * t964);
-    let t973 = (((w_platform_y * p.platform_inertia_yy * t855
-                    - w_platform_y * p.platform_inertia_xx * t855)
-                + p.platform_inertia_zz * t858)
-            + (t971 + (p.a2_mount_x * t941 - p.a2_mount_y * t896)))
-        + (t972 + (p.a1_mount_x * t942 - p.a1_mount_y * t935));
-    let t974 = (((-t318 + w_platform_x * w_platform_y * p.platform_inertia_zz)
-                + p.platform_inertia_xx * t860)
-            + ((c_a2_q1 * t958 - s_a2_q1 * t961) + (p.a2_mount_y * t937 - p.a2_mount_z * t941)))
-        + ((c_a1_q1 * t966 - s_a1_q1 * t969) + (p.a1_mount_y * t938 - p.a1_mount_z * t942));
-    let t975 = -t261 + (-t447 - t448);
-    let t976 = t321 + (t455 + p.a1_q1_com_z * t975);
-    let t978 = t268 + (t455 + p.a1_q2_origin_z * t975);
-    let t980 = c_a1_q2 * t978 - s_a1_q2 * t979;
-    let t982 = t980
-        + (-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-                - 2.0 * w_a1_q2_y * p.a1_q3_origin_x * t977);
-    let t983 = s_a1_q2 * t978 + c_a1_q2 * t979;
-    let t984 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q3_origin_x
-            + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q3_origin_x)
-        + (t983 - p.a1_q3_origin_x * t975);
-    let t985 = (-2.0 * w_a1_q3_z * p.a1_q3_com_x * t981 - 2.0 * w_a1_q3_y * p.a1_q3_com_x * t977)
-        + (c_a1_q3 * t982 - s_a1_q3 * t984);
-    let t987 = (w_a1_q3_z * p.a1_q3_com_x * t986 + w_a1_q3_x * p.a1_q3_com_x * t981)
-        + ((s_a1_q3 * t982 + c_a1_q3 * t984) - p.a1_q3_com_x * t975);
-    let t988 = p.a1_q2_mass * ((-2.0 * w_a1_q1_y * s_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-                - 2.0 * w_a1_q2_y * p.a1_q2_com_x * t977)
-            + t980)
-        + (c_a1_q3 * p.a1_q3_mass * t985 + s_a1_q3 * p.a1_q3_mass * t987);
-    let t989 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_com_x
-            + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_com_x)
-        + (t983 - p.a1_q2_com_x * t975);
-    let t990 = c_a1_q3 * p.a1_q3_mass * t987 - s_a1_q3 * p.a1_q3_mass * t985;
-    let t991 = p.a1_q2_mass * t989 + t990;
-    let t992 = c_a1_q2 * t988 + s_a1_q2 * t991;
-    let t993 = p.a1_q1_mass * t976 + t992;
-    let t994 = -t452 - t453;
-    let t995 = t449 + a1_q1_dot * t977;
-    let t996 = w_a1_q1_z * p.a1_q1_com_z * t977 + (t994 - p.a1_q1_com_z * t995);
-    let t997 = w_a1_q1_z * p.a1_q2_origin_z * t977 + (t994 - p.a1_q2_origin_z * t995);
-    let t998 = w_a1_q1_y * a1_q2_dot * c_a1_q2 + s_a1_q2 * t995;
-    let t999 = (w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_com_x + w_a1_q2_x * p.a1_q2_com_x * t977)
-        + (t997 + p.a1_q2_com_x * t998);
-    let t1000 = a1_q3_dot * t986
-        + (s_a1_q3 * (-w_a1_q1_y * a1_q2_dot * s_a1_q2 + c_a1_q2 * t995) + c_a1_q3 * t998);
-    let t1001 = (w_a1_q3_y * p.a1_q3_com_x * t986 + w_a1_q3_x * p.a1_q3_com_x * t977)
-        + (((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q3_origin_x
-                        + w_a1_q2_x * p.a1_q3_origin_x * t977)
-                    + (t997 + p.a1_q3_origin_x * t998))
-                + p.a1_q3_com_x * t1000);
-    let t1002 = p.a1_q2_mass * t999 + p.a1_q3_mass * t1001;
-    let t1003 = p.a1_q1_mass * t996 + t1002;
-    let t1004 = (-t592 + c_a1_q1 * t993) - (t593 + s_a1_q1 * t1003);
-    let t1005 = p.a1_q1_mass * (-2.0 * w_a1_q1_y * p.a1_q1_com_z * t977
-            - 2.0 * w_a1_q1_x * w_a1_q1_y * p.a1_q1_com_z)
-        + (c_a1_q2 * t991 - s_a1_q2 * t988);
-    let t1006 = c_pitch * t1004 + s_pitch * t1005;
-    let t1007 = (t589 + s_a1_q1 * t993) + (-t590 + c_a1_q1 * t1003);
-    let t1008 = c_pitch * t1005 - s_pitch * t1004;
-    let t1009 = c_roll * t1007 - s_roll * t1008;
-    let t1011 = p.a1_q3_mass * p.a1_q3_com_x * t1001
-        + ((w_a1_q3_y * p.a1_q3_inertia_yy * t986 + w_a1_q3_x * p.a1_q3_inertia_yy * t977)
-                + p.a1_q3_inertia_zz * t1000);
-    let t1012 = ((w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_zz
-                + w_a1_q2_z * p.a1_q2_inertia_zz * t977)
-            - (w_a1_q1_y * s_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-                    + w_a1_q2_z * p.a1_q2_inertia_yy * t977))
-        + (c_a1_q3 * t1010 + s_a1_q3 * t1011);
-    let t1013 = (p.a1_q2_mass * p.a1_q2_com_x * t999
-            + ((w_a1_q1_y * c_a1_q2 * w_a1_q2_y * p.a1_q2_inertia_yy
-                        + w_a1_q2_x * p.a1_q2_inertia_yy * t977)
-                    + p.a1_q2_inertia_zz * t998))
-        + ((-s_a1_q3 * t1010 + c_a1_q3 * t1011) + p.a1_q3_origin_x * p.a1_q3_mass * t1001);
-    let t1014 = (-p.a1_q1_mass * p.a1_q1_com_z * t996
-            + (-w_a1_q1_z * p.a1_q1_inertia_yy * t977 + p.a1_q1_inertia_xx * t995))
-        + ((c_a1_q2 * t1012 + s_a1_q2 * t1013) - p.a1_q2_origin_z * t1002);
-    let t1015 = -p.a1_q3_mass * p.a1_q3_com_x * t987
-        + (-(w_a1_q3_z * p.a1_q3_inertia_zz * t986 + w_a1_q3_x * p.a1_q3_inertia_zz * t981)
-                + p.a1_q3_inertia_yy * t975);
-    let t1016 = (-p.a1_q2_mass * p.a1_q2_com_x * t989
-            + (-(w_a1_q1_y * c_a1_q2 * w_a1_q2_z * p.a1_q2_inertia_zz
-                        + w_a1_q1_y * s_a1_q2 * w_a1_q2_x * p.a1_q2_inertia_zz)
-                    + p.a1_q2_inertia_yy * t975))
-        + (t1015 - p.a1_q3_origin_x * t990);
-    let t1017 = (p.a1_q1_mass * p.a1_q1_com_z * t976
-            + (w_a1_q1_y * w_a1_q1_z * p.a1_q1_inertia_xx + p.a1_q1_inertia_yy * t975))
-        + (t1016 + p.a1_q2_origin_z * t992);
-    let t1018 = ((t595 + s_a1_q1 * t1014) + (-t596 + c_a1_q1 * t1017))
-        + (p.a1_mount_z * t1004 - p.a1_mount_x * t1005);
-    let t1019 = ((w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy + w_a1_q1_x * p.a1_q1_inertia_yy * t977)
-            - (w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_xx + w_a1_q1_x * p.a1_q1_inertia_xx * t977))
-        + (c_a1_q2 * t1013 - s_a1_q2 * t1012);
-    let t1020 = t1019 + (p.a1_mount_x * t1007 - p.a1_mount_y * t1004);
-    let t1021 = ((-t597 + c_a1_q1 * t1014) - (t598 + s_a1_q1 * t1017))
-        + (p.a1_mount_y * t1005 - p.a1_mount_z * t1007);
-    let t1022 = -t466 - t467;
-    let t1025 = -2.0 * t280 + t1022;
-    let t1026 = t465
-        + (w_a1_q2_z * p.a1_q3_origin_x * t1023 + w_a1_q2_x * w_a1_q2_x * p.a1_q3_origin_x);
-    let t1027 = -2.0 * w_a1_q3_z * p.a1_q3_com_x * t1024 + (c_a1_q3 * t1025 - s_a1_q3 * t1026);
-    let t1029 = (w_a1_q3_z * p.a1_q3_com_x * t1028 + w_a1_q3_x * p.a1_q3_com_x * t1024)
-        + (s_a1_q3 * t1025 + c_a1_q3 * t1026);
-    let t1030 = p.a1_q2_mass * (-2.0 * t330 + t1022)
-        + (c_a1_q3 * p.a1_q3_mass * t1027 + s_a1_q3 * p.a1_q3_mass * t1029);
-    let t1031 = t465 + (w_a1_q2_z * p.a1_q2_com_x * t1023 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_com_x);
-    let t1032 = c_a1_q3 * p.a1_q3_mass * t1029 - s_a1_q3 * p.a1_q3_mass * t1027;
-    let t1033 = p.a1_q2_mass * t1031 + t1032;
-    let t1034 = (-t579 + c_a1_q2 * t1030) + (t578 + s_a1_q2 * t1033);
-    let t1035 = t460 + a1_q2_dot * t1023;
-    let t1036 = w_a1_q2_y * p.a1_q2_com_x * t1023 + p.a1_q2_com_x * t1035;
-    let t1037 = a1_q3_dot * t1028 + (s_a1_q3 * (-t274 + (-t461 - t462)) + c_a1_q3 * t1035);
-    let t1038 = w_a1_q3_y * p.a1_q3_com_x * t1028
-        + ((w_a1_q2_y * p.a1_q3_origin_x * t1023 + p.a1_q3_origin_x * t1035)
-                + p.a1_q3_com_x * t1037);
-    let t1039 = p.a1_q2_mass * t1036 + p.a1_q3_mass * t1038;
-    let t1040 = c_a1_q1 * t1034 - s_a1_q1 * t1039;
-    let t1041 = (-t576 + c_a1_q2 * t1033) - (t575 + s_a1_q2 * t1030);
-    let t1042 = c_pitch * t1040 + s_pitch * t1041;
-    let t1043 = s_a1_q1 * t1034 + c_a1_q1 * t1039;
-    let t1044 = c_pitch * t1041 - s_pitch * t1040;
-    let t1045 = c_roll * t1043 - s_roll * t1044;
-    let t1047 = p.a1_q3_mass * p.a1_q3_com_x * t1038
-        + (w_a1_q3_y * p.a1_q3_inertia_yy * t1028 + p.a1_q3_inertia_zz * t1037);
-    let t1048 = (-t335 + w_a1_q2_x * w_a1_q2_y * p.a1_q2_inertia_zz)
-        + (c_a1_q3 * t1046 + s_a1_q3 * t1047);
-    let t1049 = (p.a1_q2_mass * p.a1_q2_com_x * t1036
-            + (w_a1_q2_y * p.a1_q2_inertia_yy * t1023 + p.a1_q2_inertia_zz * t1035))
-        + ((-s_a1_q3 * t1046 + c_a1_q3 * t1047) + p.a1_q3_origin_x * p.a1_q3_mass * t1038);
-    let t1050 = ((-t583 + c_a1_q2 * t1048) + (t582 + s_a1_q2 * t1049)) - p.a1_q2_origin_z * t1039;
-    let t1051 = -p.a1_q3_mass * p.a1_q3_com_x * t1029
-        - (w_a1_q3_z * p.a1_q3_inertia_zz * t1028 + w_a1_q3_x * p.a1_q3_inertia_zz * t1024);
-    let t1052 = (-p.a1_q2_mass * p.a1_q2_com_x * t1031
-            - (w_a1_q2_z * p.a1_q2_inertia_zz * t1023 + w_a1_q2_x * w_a1_q2_x * p.a1_q2_inertia_zz))
-        + (t1051 - p.a1_q3_origin_x * t1032);
-    let t1053 = t1052 + p.a1_q2_origin_z * t1034;
-    let t1054 = (s_a1_q1 * t1050 + c_a1_q1 * t1053) + (p.a1_mount_z * t1040 - p.a1_mount_x * t1041);
-    let t1055 = (-t581 + c_a1_q2 * t1049) - (t580 + s_a1_q2 * t1048);
-    let t1056 = t1055 + (p.a1_mount_x * t1043 - p.a1_mount_y * t1040);
-    let t1057 = (c_a1_q1 * t1050 - s_a1_q1 * t1053) + (p.a1_mount_y * t1041 - p.a1_mount_z * t1043);
-    let t1058 = -2.0 * t338 + (-t474 - t475);
-    let t1060 = t473 + (w_a1_q3_z * p.a1_q3_com_x * t1059 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_com_x);
-    let t1061 = (-t566 + c_a1_q3 * p.a1_q3_mass * t1058) + (t565 + s_a1_q3 * p.a1_q3_mass * t1060);
-    let t1062 = (-t564 + c_a1_q3 * p.a1_q3_mass * t1060) - (t563 + s_a1_q3 * p.a1_q3_mass * t1058);
-    let t1063 = c_a1_q2 * t1061 + s_a1_q2 * t1062;
-    let t1064 = (c_a1_q3 * t463 - s_a1_q3 * t464) + a1_q3_dot * t1059;
-    let t1065 = w_a1_q3_y * p.a1_q3_com_x * t1059 + p.a1_q3_com_x * t1064;
-    let t1066 = c_a1_q1 * t1063 - s_a1_q1 * p.a1_q3_mass * t1065;
-    let t1067 = c_a1_q2 * t1062 - s_a1_q2 * t1061;
-    let t1068 = c_pitch * t1066 + s_pitch * t1067;
-    let t1069 = s_a1_q1 * t1063 + c_a1_q1 * p.a1_q3_mass * t1065;
-    let t1070 = c_pitch * t1067 - s_pitch * t1066;
-    let t1071 = c_roll * t1069 - s_roll * t1070;
-    let t1073 = p.a1_q3_mass * p.a1_q3_com_x * t1065
-        + (w_a1_q3_y * p.a1_q3_inertia_yy * t1059 + p.a1_q3_inertia_zz * t1064);
-    let t1074 = (-t394 + c_a1_q3 * t1072) + (t569 + s_a1_q3 * t1073);
-    let t1075 = (-(t393 + s_a1_q3 * t1072) + (-t568 + c_a1_q3 * t1073))
-        + p.a1_q3_origin_x * p.a1_q3_mass * t1065;
-    let t1076 = (c_a1_q2 * t1074 + s_a1_q2 * t1075) - p.a1_q2_origin_z * p.a1_q3_mass * t1065;
-    let t1077 = -p.a1_q3_mass * p.a1_q3_com_x * t1060
-        - (w_a1_q3_z * p.a1_q3_inertia_zz * t1059 + w_a1_q3_x * w_a1_q3_x * p.a1_q3_inertia_zz);
-    let t1078 = t1077 - p.a1_q3_origin_x * t1062;
-    let t1079 = t1078 + p.a1_q2_origin_z * t1063;
-    let t1080 = (s_a1_q1 * t1076 + c_a1_q1 * t1079) + (p.a1_mount_z * t1066 - p.a1_mount_x * t1067);
-    let t1081 = c_a1_q2 * t1075 - s_a1_q2 * t1074;
-    let t1082 = t1081 + (p.a1_mount_x * t1069 - p.a1_mount_y * t1066);
-    let t1083 = (c_a1_q1 * t1076 - s_a1_q1 * t1079) + (p.a1_mount_y * t1067 - p.a1_mount_z * t1069);
-    let t1084 = -t292 + (-t480 - t481);
-    let t1085 = t348 + (t488 + p.a2_q1_com_z * t1084);
-    let t1087 = t299 + (t488 + p.a2_q2_origin_z * t1084);
-    let t1089 = c_a2_q2 * t1087 - s_a2_q2 * t1088;
-    let t1091 = t1089
-        + (-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-                - 2.0 * w_a2_q2_y * p.a2_q3_origin_x * t1086);
-    let t1092 = s_a2_q2 * t1087 + c_a2_q2 * t1088;
-    let t1093 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q3_origin_x
-            + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q3_origin_x)
-        + (t1092 - p.a2_q3_origin_x * t1084);
-    let t1094 = (-2.0 * w_a2_q3_z * p.a2_q3_com_x * t1090 - 2.0 * w_a2_q3_y * p.a2_q3_com_x * t1086)
-        + (c_a2_q3 * t1091 - s_a2_q3 * t1093);
-    let t1096 = (w_a2_q3_z * p.a2_q3_com_x * t1095 + w_a2_q3_x * p.a2_q3_com_x * t1090)
-        + ((s_a2_q3 * t1091 + c_a2_q3 * t1093) - p.a2_q3_com_x * t1084);
-    let t1097 = p.a2_q2_mass * ((-2.0 * w_a2_q1_y * s_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-                - 2.0 * w_a2_q2_y * p.a2_q2_com_x * t1086)
-            + t1089)
-        + (c_a2_q3 * p.a2_q3_mass * t1094 + s_a2_q3 * p.a2_q3_mass * t1096);
-    let t1098 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_com_x
-            + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_com_x)
-        + (t1092 - p.a2_q2_com_x * t1084);
-    let t1099 = c_a2_q3 * p.a2_q3_mass * t1096 - s_a2_q3 * p.a2_q3_mass * t1094;
-    let t1100 = p.a2_q2_mass * t1098 + t1099;
-    let t1101 = c_a2_q2 * t1097 + s_a2_q2 * t1100;
-    let t1102 = p.a2_q1_mass * t1085 + t1101;
-    let t1103 = -t485 - t486;
-    let t1104 = t482 + a2_q1_dot * t1086;
-    let t1105 = w_a2_q1_z * p.a2_q1_com_z * t1086 + (t1103 - p.a2_q1_com_z * t1104);
-    let t1106 = w_a2_q1_z * p.a2_q2_origin_z * t1086 + (t1103 - p.a2_q2_origin_z * t1104);
-    let t1107 = w_a2_q1_y * a2_q2_dot * c_a2_q2 + s_a2_q2 * t1104;
-    let t1108 = (w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_com_x + w_a2_q2_x * p.a2_q2_com_x * t1086)
-        + (t1106 + p.a2_q2_com_x * t1107);
-    let t1109 = a2_q3_dot * t1095
-        + (s_a2_q3 * (-w_a2_q1_y * a2_q2_dot * s_a2_q2 + c_a2_q2 * t1104) + c_a2_q3 * t1107);
-    let t1110 = (w_a2_q3_y * p.a2_q3_com_x * t1095 + w_a2_q3_x * p.a2_q3_com_x * t1086)
-        + (((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q3_origin_x
-                        + w_a2_q2_x * p.a2_q3_origin_x * t1086)
-                    + (t1106 + p.a2_q3_origin_x * t1107))
-                + p.a2_q3_com_x * t1109);
-    let t1111 = p.a2_q2_mass * t1108 + p.a2_q3_mass * t1110;
-    let t1112 = p.a2_q1_mass * t1105 + t1111;
-    let t1113 = (-t556 + c_a2_q1 * t1102) - (t557 + s_a2_q1 * t1112);
-    let t1114 = p.a2_q1_mass * (-2.0 * w_a2_q1_y * p.a2_q1_com_z * t1086
-            - 2.0 * w_a2_q1_x * w_a2_q1_y * p.a2_q1_com_z)
-        + (c_a2_q2 * t1100 - s_a2_q2 * t1097);
-    let t1115 = c_pitch * t1113 + s_pitch * t1114;
-    let t1116 = (t553 + s_a2_q1 * t1102) + (-t554 + c_a2_q1 * t1112);
-    let t1117 = c_pitch * t1114 - s_pitch * t1113;
-    let t1118 = c_roll * t1116 - s_roll * t1117;
-    let t1120 = p.a2_q3_mass * p.a2_q3_com_x * t1110
-        + ((w_a2_q3_y * p.a2_q3_inertia_yy * t1095 + w_a2_q3_x * p.a2_q3_inertia_yy * t1086)
-                + p.a2_q3_inertia_zz * t1109);
-    let t1121 = ((w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_zz
-                + w_a2_q2_z * p.a2_q2_inertia_zz * t1086)
-            - (w_a2_q1_y * s_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-                    + w_a2_q2_z * p.a2_q2_inertia_yy * t1086))
-        + (c_a2_q3 * t1119 + s_a2_q3 * t1120);
-    let t1122 = (p.a2_q2_mass * p.a2_q2_com_x * t1108
-            + ((w_a2_q1_y * c_a2_q2 * w_a2_q2_y * p.a2_q2_inertia_yy
-                        + w_a2_q2_x * p.a2_q2_inertia_yy * t1086)
-                    + p.a2_q2_inertia_zz * t1107))
-        + ((-s_a2_q3 * t1119 + c_a2_q3 * t1120) + p.a2_q3_origin_x * p.a2_q3_mass * t1110);
-    let t1123 = (-p.a2_q1_mass * p.a2_q1_com_z * t1105
-            + (-w_a2_q1_z * p.a2_q1_inertia_yy * t1086 + p.a2_q1_inertia_xx * t1104))
-        + ((c_a2_q2 * t1121 + s_a2_q2 * t1122) - p.a2_q2_origin_z * t1111);
-    let t1124 = -p.a2_q3_mass * p.a2_q3_com_x * t1096
-        + (-(w_a2_q3_z * p.a2_q3_inertia_zz * t1095 + w_a2_q3_x * p.a2_q3_inertia_zz * t1090)
-                + p.a2_q3_inertia_yy * t1084);
-    let t1125 = (-p.a2_q2_mass * p.a2_q2_com_x * t1098
-            + (-(w_a2_q1_y * c_a2_q2 * w_a2_q2_z * p.a2_q2_inertia_zz
-                        + w_a2_q1_y * s_a2_q2 * w_a2_q2_x * p.a2_q2_inertia_zz)
-                    + p.a2_q2_inertia_yy * t1084))
-        + (t1124 - p.a2_q3_origin_x * t1099);
-    let t1126 = (p.a2_q1_mass * p.a2_q1_com_z * t1085
-            + (w_a2_q1_y * w_a2_q1_z * p.a2_q1_inertia_xx + p.a2_q1_inertia_yy * t1084))
-        + (t1125 + p.a2_q2_origin_z * t1101);
-    let t1127 = ((t559 + s_a2_q1 * t1123) + (-t560 + c_a2_q1 * t1126))
-        + (p.a2_mount_z * t1113 - p.a2_mount_x * t1114);
-    let t1128 = ((w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy
-                + w_a2_q1_x * p.a2_q1_inertia_yy * t1086)
-            - (w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_xx + w_a2_q1_x * p.a2_q1_inertia_xx * t1086))
-        + (c_a2_q2 * t1122 - s_a2_q2 * t1121);
-    let t1129 = t1128 + (p.a2_mount_x * t1116 - p.a2_mount_y * t1113);
-    let t1130 = ((-t561 + c_a2_q1 * t1123) - (t562 + s_a2_q1 * t1126))
-        + (p.a2_mount_y * t1114 - p.a2_mount_z * t1116);
-    let t1131 = -t499 - t500;
-    let t1134 = -2.0 * t311 + t1131;
-    let t1135 = t498
-        + (w_a2_q2_z * p.a2_q3_origin_x * t1132 + w_a2_q2_x * w_a2_q2_x * p.a2_q3_origin_x);
-    let t1136 = -2.0 * w_a2_q3_z * p.a2_q3_com_x * t1133 + (c_a2_q3 * t1134 - s_a2_q3 * t1135);
-    let t1138 = (w_a2_q3_z * p.a2_q3_com_x * t1137 + w_a2_q3_x * p.a2_q3_com_x * t1133)
-        + (s_a2_q3 * t1134 + c_a2_q3 * t1135);
-    let t1139 = p.a2_q2_mass * (-2.0 * t357 + t1131)
-        + (c_a2_q3 * p.a2_q3_mass * t1136 + s_a2_q3 * p.a2_q3_mass * t1138);
-    let t1140 = t498 + (w_a2_q2_z * p.a2_q2_com_x * t1132 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_com_x);
-    let t1141 = c_a2_q3 * p.a2_q3_mass * t1138 - s_a2_q3 * p.a2_q3_mass * t1136;
-    let t1142 = p.a2_q2_mass * t1140 + t1141;
-    let t1143 = (-t543 + c_a2_q2 * t1139) + (t542 + s_a2_q2 * t1142);
-    let t1144 = t493 + a2_q2_dot * t1132;
-    let t1145 = w_a2_q2_y * p.a2_q2_com_x * t1132 + p.a2_q2_com_x * t1144;
-    let t1146 = a2_q3_dot * t1137 + (s_a2_q3 * (-t305 + (-t494 - t495)) + c_a2_q3 * t1144);
-    let t1147 = w_a2_q3_y * p.a2_q3_com_x * t1137
-        + ((w_a2_q2_y * p.a2_q3_origin_x * t1132 + p.a2_q3_origin_x * t1144)
-                + p.a2_q3_com_x * t1146);
-    let t1148 = p.a2_q2_mass * t1145 + p.a2_q3_mass * t1147;
-    let t1149 = c_a2_q1 * t1143 - s_a2_q1 * t1148;
-    let t1150 = (-t540 + c_a2_q2 * t1142) - (t539 + s_a2_q2 * t1139);
-    let t1151 = c_pitch * t1149 + s_pitch * t1150;
-    let t1152 = s_a2_q1 * t1143 + c_a2_q1 * t1148;
-    let t1153 = c_pitch * t1150 - s_pitch * t1149;
-    let t1154 = c_roll * t1152 - s_roll * t1153;
-    let t1156 = p.a2_q3_mass * p.a2_q3_com_x * t1147
-        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1137 + p.a2_q3_inertia_zz * t1146);
-    let t1157 = (-t362 + w_a2_q2_x * w_a2_q2_y * p.a2_q2_inertia_zz)
-        + (c_a2_q3 * t1155 + s_a2_q3 * t1156);
-    let t1158 = (p.a2_q2_mass * p.a2_q2_com_x * t1145
-            + (w_a2_q2_y * p.a2_q2_inertia_yy * t1132 + p.a2_q2_inertia_zz * t1144))
-        + ((-s_a2_q3 * t1155 + c_a2_q3 * t1156) + p.a2_q3_origin_x * p.a2_q3_mass * t1147);
-    let t1159 = ((-t547 + c_a2_q2 * t1157) + (t546 + s_a2_q2 * t1158)) - p.a2_q2_origin_z * t1148;
-    let t1160 = -p.a2_q3_mass * p.a2_q3_com_x * t1138
-        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1137 + w_a2_q3_x * p.a2_q3_inertia_zz * t1133);
-    let t1161 = (-p.a2_q2_mass * p.a2_q2_com_x * t1140
-            - (w_a2_q2_z * p.a2_q2_inertia_zz * t1132 + w_a2_q2_x * w_a2_q2_x * p.a2_q2_inertia_zz))
-        + (t1160 - p.a2_q3_origin_x * t1141);
-    let t1162 = t1161 + p.a2_q2_origin_z * t1143;
-    let t1163 = (s_a2_q1 * t1159 + c_a2_q1 * t1162) + (p.a2_mount_z * t1149 - p.a2_mount_x * t1150);
-    let t1164 = (-t545 + c_a2_q2 * t1158) - (t544 + s_a2_q2 * t1157);
-    let t1165 = t1164 + (p.a2_mount_x * t1152 - p.a2_mount_y * t1149);
-    let t1166 = (c_a2_q1 * t1159 - s_a2_q1 * t1162) + (p.a2_mount_y * t1150 - p.a2_mount_z * t1152);
-    let t1167 = -2.0 * t365 + (-t507 - t508);
-    let t1169 = t506 + (w_a2_q3_z * p.a2_q3_com_x * t1168 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_com_x);
-    let t1170 = (-t530 + c_a2_q3 * p.a2_q3_mass * t1167) + (t529 + s_a2_q3 * p.a2_q3_mass * t1169);
-    let t1171 = (-t528 + c_a2_q3 * p.a2_q3_mass * t1169) - (t527 + s_a2_q3 * p.a2_q3_mass * t1167);
-    let t1172 = c_a2_q2 * t1170 + s_a2_q2 * t1171;
-    let t1173 = (c_a2_q3 * t496 - s_a2_q3 * t497) + a2_q3_dot * t1168;
-    let t1174 = w_a2_q3_y * p.a2_q3_com_x * t1168 + p.a2_q3_com_x * t1173;
-    let t1175 = c_a2_q1 * t1172 - s_a2_q1 * p.a2_q3_mass * t1174;
-    let t1176 = c_a2_q2 * t1171 - s_a2_q2 * t1170;
-    let t1177 = c_pitch * t1175 + s_pitch * t1176;
-    let t1178 = s_a2_q1 * t1172 + c_a2_q1 * p.a2_q3_mass * t1174;
-    let t1179 = c_pitch * t1176 - s_pitch * t1175;
-    let t1180 = c_roll * t1178 - s_roll * t1179;
-    let t1182 = p.a2_q3_mass * p.a2_q3_com_x * t1174
-        + (w_a2_q3_y * p.a2_q3_inertia_yy * t1168 + p.a2_q3_inertia_zz * t1173);
-    let t1183 = (-t376 + c_a2_q3 * t1181) + (t533 + s_a2_q3 * t1182);
-    let t1184 = (-(t375 + s_a2_q3 * t1181) + (-t532 + c_a2_q3 * t1182))
-        + p.a2_q3_origin_x * p.a2_q3_mass * t1174;
-    let t1185 = (c_a2_q2 * t1183 + s_a2_q2 * t1184) - p.a2_q2_origin_z * p.a2_q3_mass * t1174;
-    let t1186 = -p.a2_q3_mass * p.a2_q3_com_x * t1169
-        - (w_a2_q3_z * p.a2_q3_inertia_zz * t1168 + w_a2_q3_x * w_a2_q3_x * p.a2_q3_inertia_zz);
-    let t1187 = t1186 - p.a2_q3_origin_x * t1171;
-    let t1188 = t1187 + p.a2_q2_origin_z * t1172;
-    let t1189 = (s_a2_q1 * t1185 + c_a2_q1 * t1188) + (p.a2_mount_z * t1175 - p.a2_mount_x * t1176);
-    let t1190 = c_a2_q2 * t1184 - s_a2_q2 * t1183;
-    let t1191 = t1190 + (p.a2_mount_x * t1178 - p.a2_mount_y * t1175);
-    let t1192 = (c_a2_q1 * t1185 - s_a2_q1 * t1188) + (p.a2_mount_y * t1176 - p.a2_mount_z * t1178);
+    let t622 = -p.gravity_z + z_ddot;
+    let t623 = c_yaw * x_ddot;
+    let t624 = s_yaw * y_ddot;
+    let t625 = t623 + t624;
+    let t626 = c_yaw * y_ddot - s_yaw * x_ddot;
+    let t627 = s_roll * yaw_ddot;
+    let t628 = -t448 + c_roll * yaw_ddot;
+    let t629 = c_roll * t626;
+    let t630 = s_roll * t622;
+    let t631 = t629 + t630;
+    let t632 = c_roll * t622 - s_roll * t626;
+    let t633 = c_pitch * roll_ddot - s_pitch * t628;
+    let t634 = s_pitch * roll_ddot;
+    let t635 = c_pitch * t628;
+    let t636 = -t449 + t633;
+    let t637 = t450 + (t634 + t635);
+    let t638 = c_pitch * t625 - s_pitch * t632;
+    let t639 = s_pitch * t625;
+    let t640 = c_pitch * t632;
+    let t641 = t639 + t640;
+    let t642 = (t447 + t627) + pitch_ddot;
+    let t643 = t453 + (t638 + (p.a1_mount_z * t642 - p.a1_mount_y * t637));
+    let t644 = t454 + (t631 + (p.a1_mount_x * t637 - p.a1_mount_z * t636));
+    let t645 = t456 + (t641 + (p.a1_mount_y * t636 - p.a1_mount_x * t642));
+    let t646 = c_a1_q1 * t636;
+    let t647 = s_a1_q1 * t642;
+    let t648 = c_a1_q1 * t642 - s_a1_q1 * t636;
+    let t649 = t460 + (t646 + t647);
+    let t650 = -t461 + t648;
+    let t651 = c_a1_q1 * t643;
+    let t652 = s_a1_q1 * t644;
+    let t653 = t651 + t652;
+    let t654 = c_a1_q1 * t644 - s_a1_q1 * t643;
+    let t655 = t637 + a1_q1_ddot;
+    let t656 = t466 + (t653 + p.a1_q2_origin_z * t650);
+    let t657 = t467 + (t654 - p.a1_q2_origin_z * t649);
+    let t658 = t468 + t645;
+    let t659 = c_a1_q2 * t649 - s_a1_q2 * t655;
+    let t660 = s_a1_q2 * t649;
+    let t661 = c_a1_q2 * t655;
+    let t662 = -t472 + t659;
+    let t663 = t473 + (t660 + t661);
+    let t664 = c_a1_q2 * t656 - s_a1_q2 * t658;
+    let t665 = s_a1_q2 * t656;
+    let t666 = c_a1_q2 * t658;
+    let t667 = t665 + t666;
+    let t668 = t650 + a1_q2_ddot;
+    let t669 = t477 + t664;
+    let t670 = t479 + (t667 - p.a1_q3_origin_x * t668);
+    let t671 = t482 + (s_a1_q3 * t662 + c_a1_q3 * t663);
+    let t672 = c_a1_q3 * t669 - s_a1_q3 * t670;
+    let t673 = s_a1_q3 * t669;
+    let t674 = c_a1_q3 * t670;
+    let t675 = t668 + a1_q3_ddot;
+    let t676 = t484 + (t638 + (p.a2_mount_z * t642 - p.a2_mount_y * t637));
+    let t677 = t485 + (t631 + (p.a2_mount_x * t637 - p.a2_mount_z * t636));
+    let t678 = t487 + (t641 + (p.a2_mount_y * t636 - p.a2_mount_x * t642));
+    let t679 = c_a2_q1 * t636;
+    let t680 = s_a2_q1 * t642;
+    let t681 = c_a2_q1 * t642 - s_a2_q1 * t636;
+    let t682 = t491 + (t679 + t680);
+    let t683 = -t492 + t681;
+    let t684 = c_a2_q1 * t676;
+    let t685 = s_a2_q1 * t677;
+    let t686 = t684 + t685;
+    let t687 = c_a2_q1 * t677 - s_a2_q1 * t676;
+    let t688 = t637 + a2_q1_ddot;
+    let t689 = t497 + (t686 + p.a2_q2_origin_z * t683);
+    let t690 = t498 + (t687 - p.a2_q2_origin_z * t682);
+    let t691 = t499 + t678;
+    let t692 = c_a2_q2 * t682 - s_a2_q2 * t688;
+    let t693 = s_a2_q2 * t682;
+    let t694 = c_a2_q2 * t688;
+    let t695 = -t503 + t692;
+    let t696 = t504 + (t693 + t694);
+    let t697 = c_a2_q2 * t689 - s_a2_q2 * t691;
+    let t698 = s_a2_q2 * t689;
+    let t699 = c_a2_q2 * t691;
+    let t700 = t698 + t699;
+    let t701 = t683 + a2_q2_ddot;
+    let t702 = t508 + t697;
+    let t703 = t510 + (t700 - p.a2_q3_origin_x * t701);
+    let t704 = t513 + (s_a2_q3 * t695 + c_a2_q3 * t696);
+    let t705 = c_a2_q3 * t702 - s_a2_q3 * t703;
+    let t706 = s_a2_q3 * t702;
+    let t707 = c_a2_q3 * t703;
+    let t708 = t701 + a2_q3_ddot;
+    let t709 = p.platform_mass * t638;
+    let t710 = t519 + (t653 + p.a1_q1_com_z * t650);
+    let t711 = t520 + (t654 - p.a1_q1_com_z * t649);
+    let t712 = t528 + (t657 + p.a1_q2_com_x * t663);
+    let t713 = t529 + (t667 - p.a1_q2_com_x * t668);
+    let t714 = t535 + t672;
+    let t715 = t536 + ((t478 + (t657 + p.a1_q3_origin_x * t663)) + p.a1_q3_com_x * t671);
+    let t716 = t537 + ((t673 + t674) - p.a1_q3_com_x * t675);
+    let t717 = t715 * t122 + (t543 + p.a1_q3_inertia_zz * t671);
+    let t718 = t546 + (t686 + p.a2_q1_com_z * t683);
+    let t719 = t547 + (t687 - p.a2_q1_com_z * t682);
+    let t720 = t555 + (t690 + p.a2_q2_com_x * t696);
+    let t721 = t556 + (t700 - p.a2_q2_com_x * t701);
+    let t722 = t562 + t705;
+    let t723 = t563 + ((t509 + (t690 + p.a2_q3_origin_x * t696)) + p.a2_q3_com_x * t704);
+    let t724 = t564 + ((t706 + t707) - p.a2_q3_com_x * t708);
+    let t725 = t723 * t197 + (t570 + p.a2_q3_inertia_zz * t704);
+    let t726 = t722 * t194;
+    let t727 = t724 * t195;
+    let t728 = t724 * t194;
+    let t729 = t722 * t195;
+    let t730 = t728 - t729;
+    let t731 = s_a2_q3 * t725;
+    let t732 = c_a2_q3 * t725;
+    let t733 = p.a2_q2_mass * (t554 + t697) + (t726 + t727);
+    let t734 = p.a2_q2_mass * t720 + p.a2_q3_mass * t723;
+    let t735 = p.a2_q2_mass * t721 + t730;
+    let t736 = t559 + (t574 + t731);
+    let t737 = (t720 * t174 + (t561 + p.a2_q2_inertia_zz * t696)) + ((-t575 + t732) + t723 * t196);
+    let t738 = c_a2_q2 * t733;
+    let t739 = s_a2_q2 * t735;
+    let t740 = t738 + t739;
+    let t741 = c_a2_q2 * t735;
+    let t742 = s_a2_q2 * t733;
+    let t743 = c_a2_q2 * t736;
+    let t744 = s_a2_q2 * t737;
+    let t745 = c_a2_q2 * t737;
+    let t746 = s_a2_q2 * t736;
+    let t747 = p.a2_q1_mass * t718 + t740;
+    let t748 = p.a2_q1_mass * t719 + t734;
+    let t749 = p.a2_q1_mass * (t548 + t678) + (t741 - t742);
+    let t750 = (-t719 * t151 + (-t551 + p.a2_q1_inertia_xx * t682))
+        + ((t743 + t744) - p.a2_q2_origin_z * t734);
+    let t751 = (t718 * t151 + (t552 + p.a2_q1_inertia_yy * t683))
+        + (((-t721 * t174 + (-t560 + p.a2_q2_inertia_yy * t701))
+                    + ((-t724 * t197 + (-t569 + p.a2_q3_inertia_yy * t708))
+                            - p.a2_q3_origin_x * t730))
+                + p.a2_q2_origin_z * t740);
+    let t752 = c_a2_q1 * t747;
+    let t753 = s_a2_q1 * t748;
+    let t754 = t752 - t753;
+    let t755 = s_a2_q1 * t747;
+    let t756 = c_a2_q1 * t748;
+    let t757 = t755 + t756;
+    let t758 = c_a2_q1 * t750;
+    let t759 = s_a2_q1 * t751;
+    let t760 = s_a2_q1 * t750;
+    let t761 = c_a2_q1 * t751;
+    let t762 = t714 * t119;
+    let t763 = t716 * t120;
+    let t764 = t716 * t119;
+    let t765 = t714 * t120;
+    let t766 = t764 - t765;
+    let t767 = s_a1_q3 * t717;
+    let t768 = c_a1_q3 * t717;
+    let t769 = p.a1_q2_mass * (t527 + t664) + (t762 + t763);
+    let t770 = p.a1_q2_mass * t712 + p.a1_q3_mass * t715;
+    let t771 = p.a1_q2_mass * t713 + t766;
+    let t772 = t532 + (t592 + t767);
+    let t773 = (t712 * t99 + (t534 + p.a1_q2_inertia_zz * t663)) + ((-t593 + t768) + t715 * t121);
+    let t774 = c_a1_q2 * t769;
+    let t775 = s_a1_q2 * t771;
+    let t776 = t774 + t775;
+    let t777 = c_a1_q2 * t771;
+    let t778 = s_a1_q2 * t769;
+    let t779 = c_a1_q2 * t772;
+    let t780 = s_a1_q2 * t773;
+    let t781 = c_a1_q2 * t773;
+    let t782 = s_a1_q2 * t772;
+    let t783 = p.a1_q1_mass * t710 + t776;
+    let t784 = p.a1_q1_mass * t711 + t770;
+    let t785 = p.a1_q1_mass * (t521 + t645) + (t777 - t778);
+    let t786 = (-t711 * t76 + (-t524 + p.a1_q1_inertia_xx * t649))
+        + ((t779 + t780) - p.a1_q2_origin_z * t770);
+    let t787 = (t710 * t76 + (t525 + p.a1_q1_inertia_yy * t650))
+        + (((-t713 * t99 + (-t533 + p.a1_q2_inertia_yy * t668))
+                    + ((-t716 * t122 + (-t542 + p.a1_q3_inertia_yy * t675))
+                            - p.a1_q3_origin_x * t766))
+                + p.a1_q2_origin_z * t776);
+    let t788 = c_a1_q1 * t783;
+    let t789 = s_a1_q1 * t784;
+    let t790 = t788 - t789;
+    let t791 = s_a1_q1 * t783;
+    let t792 = c_a1_q1 * t784;
+    let t793 = t791 + t792;
+    let t794 = c_a1_q1 * t786;
+    let t795 = s_a1_q1 * t787;
+    let t796 = s_a1_q1 * t786;
+    let t797 = c_a1_q1 * t787;
+    let t798 = (t709 + t754) + t790;
+    let t799 = (p.platform_mass * t631 + t757) + t793;
+    let t800 = (p.platform_mass * t641 + t749) + t785;
+    let t801 = ((t515 + p.platform_inertia_xx * t636)
+            + ((t758 - t759) + (p.a2_mount_y * t749 - p.a2_mount_z * t757)))
+        + ((t794 - t795) + (p.a1_mount_y * t785 - p.a1_mount_z * t793));
+    let t802 = ((t518 + p.platform_inertia_zz * t637)
+            + ((t553 + (t745 - t746)) + (p.a2_mount_x * t757 - p.a2_mount_y * t754)))
+        + ((t526 + (t781 - t782)) + (p.a1_mount_x * t793 - p.a1_mount_y * t790));
+    let t803 = c_pitch * t798;
+    let t804 = s_pitch * t800;
+    let t805 = t803 + t804;
+    let t806 = c_pitch * t800;
+    let t807 = s_pitch * t798;
+    let t808 = t806 - t807;
+    let t809 = c_pitch * t802;
+    let t810 = s_pitch * t801;
+    let t811 = c_roll * t799;
+    let t812 = s_roll * t808;
+    let t813 = t811 - t812;
+    let t830 = -t623 - t624;
+    let t831 = c_roll * t830;
+    let t832 = c_pitch * t626 + t830 * t10;
+    let t833 = c_a2_q1 * t832 + s_a2_q1 * t831;
+    let t834 = s_pitch * t626 - t830 * t6;
+    let t835 = c_a2_q2 * t833 - s_a2_q2 * t834;
+    let t836 = s_a2_q2 * t833 + c_a2_q2 * t834;
+    let t837 = c_a2_q3 * t835 - s_a2_q3 * t836;
+    let t838 = s_a2_q3 * t835 + c_a2_q3 * t836;
+    let t839 = p.a2_q2_mass * t835 + (t837 * t194 + t838 * t195);
+    let t840 = t838 * t194 - t837 * t195;
+    let t841 = p.a2_q2_mass * t836 + t840;
+    let t842 = c_a2_q2 * t839 + s_a2_q2 * t841;
+    let t843 = p.a2_q1_mass * t833 + t842;
+    let t844 = c_a2_q1 * t831 - s_a2_q1 * t832;
+    let t845 = p.a2_q2_mass * t844 + p.a2_q3_mass * t844;
+    let t846 = p.a2_q1_mass * t844 + t845;
+    let t847 = c_a2_q1 * t843 - s_a2_q1 * t846;
+    let t848 = c_a1_q1 * t832 + s_a1_q1 * t831;
+    let t849 = c_a1_q2 * t848 - s_a1_q2 * t834;
+    let t850 = s_a1_q2 * t848 + c_a1_q2 * t834;
+    let t851 = c_a1_q3 * t849 - s_a1_q3 * t850;
+    let t852 = s_a1_q3 * t849 + c_a1_q3 * t850;
+    let t853 = p.a1_q2_mass * t849 + (t851 * t119 + t852 * t120);
+    let t854 = t852 * t119 - t851 * t120;
+    let t855 = p.a1_q2_mass * t850 + t854;
+    let t856 = c_a1_q2 * t853 + s_a1_q2 * t855;
+    let t857 = p.a1_q1_mass * t848 + t856;
+    let t858 = c_a1_q1 * t831 - s_a1_q1 * t832;
+    let t859 = p.a1_q2_mass * t858 + p.a1_q3_mass * t858;
+    let t860 = p.a1_q1_mass * t858 + t859;
+    let t861 = c_a1_q1 * t857 - s_a1_q1 * t860;
+    let t862 = (p.platform_mass * t832 + t847) + t861;
+    let t863 = p.a2_q1_mass * t834 + (c_a2_q2 * t841 - s_a2_q2 * t839);
+    let t864 = p.a1_q1_mass * t834 + (c_a1_q2 * t855 - s_a1_q2 * t853);
+    let t865 = (p.platform_mass * t834 + t863) + t864;
+    let t866 = c_pitch * t862 + s_pitch * t865;
+    let t867 = s_a2_q1 * t843 + c_a2_q1 * t846;
+    let t868 = s_a1_q1 * t857 + c_a1_q1 * t860;
+    let t869 = (p.platform_mass * t831 + t867) + t868;
+    let t870 = c_pitch * t865 - s_pitch * t862;
+    let t871 = c_roll * t869 - s_roll * t870;
+    let t872 = t844 * t197;
+    let t873 = t844 * t174 + (c_a2_q3 * t872 + t844 * t196);
+    let t874 = -t844 * t151 + ((t872 * t187 + s_a2_q2 * t873) - p.a2_q2_origin_z * t845);
+    let t875 = t838 * t197;
+    let t876 = -t836 * t174 + (-t875 - p.a2_q3_origin_x * t840);
+    let t877 = t833 * t151 + (t876 + p.a2_q2_origin_z * t842);
+    let t878 = t858 * t122;
+    let t879 = t858 * t99 + (c_a1_q3 * t878 + t858 * t121);
+    let t880 = -t858 * t76 + ((t878 * t112 + s_a1_q2 * t879) - p.a1_q2_origin_z * t859);
+    let t881 = t852 * t122;
+    let t882 = -t850 * t99 + (-t881 - p.a1_q3_origin_x * t854);
+    let t883 = t848 * t76 + (t882 + p.a1_q2_origin_z * t856);
+    let t884 = ((s_a2_q1 * t874 + c_a2_q1 * t877) + (p.a2_mount_z * t847 - p.a2_mount_x * t863))
+        + ((s_a1_q1 * t880 + c_a1_q1 * t883) + (p.a1_mount_z * t861 - p.a1_mount_x * t864));
+    let t885 = c_a2_q2 * t873 - t872 * t188;
+    let t886 = c_a1_q2 * t879 - t878 * t113;
+    let t887 = (t885 + (p.a2_mount_x * t867 - p.a2_mount_y * t847))
+        + (t886 + (p.a1_mount_x * t868 - p.a1_mount_y * t861));
+    let t888 = ((c_a2_q1 * t874 - s_a2_q1 * t877) + (p.a2_mount_y * t863 - p.a2_mount_z * t867))
+        + ((c_a1_q1 * t880 - s_a1_q1 * t883) + (p.a1_mount_y * t864 - p.a1_mount_z * t868));
+    let t889 = -t629 - t630;
+    let t890 = c_pitch * t889;
+    let t891 = s_pitch * t889;
+    let t892 = t891;
+    let t900 = -t447 - t627;
+    let t901 = pitch_dot * t893 + c_pitch * t900;
+    let t902 = ((t140 * t0 + w_platform_y * t898) - (w_platform_z * t899 - t137 * t896))
+        + (-t892 + (p.a2_mount_z * t628 - p.a2_mount_y * t901));
+    let t905 = pitch_dot * t896 - s_pitch * t900;
+    let t906 = ((w_platform_z * t904 - t136 * t896) - (t140 * t893 + w_platform_x * t898))
+        + (t632 + (p.a2_mount_x * t901 - p.a2_mount_z * t905));
+    let t907 = c_a2_q1 * t902 + s_a2_q1 * t906;
+    let t908 = -a2_q1_dot * t895 + (c_a2_q1 * t628 - s_a2_q1 * t905);
+    let t909 = (t895 * t153 - t896 * t154) + (t907 + p.a2_q1_com_z * t908);
+    let t913 = (t895 * t162 - t896 * t163) + (t907 + p.a2_q2_origin_z * t908);
+    let t914 = t890;
+    let t915 = ((t137 * t893 + w_platform_x * t899) - (t136 * t0 + w_platform_y * t904))
+        + (t914 + (p.a2_mount_y * t905 - p.a2_mount_x * t628));
+    let t916 = (-2.0 * t912 * t161 - 2.0 * t895 * t163) + t915;
+    let t917 = c_a2_q2 * t913 - s_a2_q2 * t916;
+    let t920 = t917 + (-2.0 * t910 * t185 - 2.0 * t912 * t184);
+    let t921 = s_a2_q2 * t913 + c_a2_q2 * t916;
+    let t922 = (t918 * t185 + t910 * t186) + (t921 - p.a2_q3_origin_x * t908);
+    let t923 = (-2.0 * t919 * t199 - 2.0 * t912 * t200) + (c_a2_q3 * t920 - s_a2_q3 * t922);
+    let t926 = (t924 * t199 + t919 * t198)
+        + ((s_a2_q3 * t920 + c_a2_q3 * t922) - p.a2_q3_com_x * t908);
+    let t927 = p.a2_q2_mass * ((-2.0 * t910 * t176 - 2.0 * t912 * t177) + t917)
+        + (t923 * t194 + t926 * t195);
+    let t928 = (t918 * t176 + t910 * t175) + (t921 - p.a2_q2_com_x * t908);
+    let t929 = t926 * t194 - t923 * t195;
+    let t930 = p.a2_q2_mass * t928 + t929;
+    let t931 = c_a2_q2 * t927 + s_a2_q2 * t930;
+    let t932 = p.a2_q1_mass * t909 + t931;
+    let t933 = c_a2_q1 * t906 - s_a2_q1 * t902;
+    let t934 = a2_q1_dot * t912 + (c_a2_q1 * t905 + s_a2_q1 * t628);
+    let t935 = (t912 * t153 - t896 * t152) + (t933 - p.a2_q1_com_z * t934);
+    let t936 = (t912 * t162 - t896 * t161) + (t933 - p.a2_q2_origin_z * t934);
+    let t937 = a2_q2_dot * t918 + (s_a2_q2 * t934 + c_a2_q2 * t901);
+    let t938 = (t918 * t177 + t912 * t175) + (t936 + p.a2_q2_com_x * t937);
+    let t939 = a2_q3_dot * t924
+        + (s_a2_q3 * (-a2_q2_dot * t910 + (c_a2_q2 * t934 - s_a2_q2 * t901)) + c_a2_q3 * t937);
+    let t940 = (t924 * t200 + t912 * t198)
+        + (((t918 * t184 + t912 * t186) + (t936 + p.a2_q3_origin_x * t937)) + p.a2_q3_com_x * t939);
+    let t941 = p.a2_q2_mass * t938 + p.a2_q3_mass * t940;
+    let t942 = p.a2_q1_mass * t935 + t941;
+    let t943 = c_a2_q1 * t932 - s_a2_q1 * t942;
+    let t949 = ((t65 * t0 + w_platform_y * t947) - (w_platform_z * t948 - t62 * t896))
+        + (-t892 + (p.a1_mount_z * t628 - p.a1_mount_y * t901));
+    let t952 = ((w_platform_z * t951 - t61 * t896) - (t65 * t893 + w_platform_x * t947))
+        + (t632 + (p.a1_mount_x * t901 - p.a1_mount_z * t905));
+    let t953 = c_a1_q1 * t949 + s_a1_q1 * t952;
+    let t954 = -a1_q1_dot * t945 + (c_a1_q1 * t628 - s_a1_q1 * t905);
+    let t955 = (t945 * t78 - t896 * t79) + (t953 + p.a1_q1_com_z * t954);
+    let t959 = (t945 * t87 - t896 * t88) + (t953 + p.a1_q2_origin_z * t954);
+    let t960 = ((t62 * t893 + w_platform_x * t948) - (t61 * t0 + w_platform_y * t951))
+        + (t914 + (p.a1_mount_y * t905 - p.a1_mount_x * t628));
+    let t961 = (-2.0 * t958 * t86 - 2.0 * t945 * t88) + t960;
+    let t962 = c_a1_q2 * t959 - s_a1_q2 * t961;
+    let t965 = t962 + (-2.0 * t956 * t110 - 2.0 * t958 * t109);
+    let t966 = s_a1_q2 * t959 + c_a1_q2 * t961;
+    let t967 = (t963 * t110 + t956 * t111) + (t966 - p.a1_q3_origin_x * t954);
+    let t968 = (-2.0 * t964 * t124 - 2.0 * t958 * t125) + (c_a1_q3 * t965 - s_a1_q3 * t967);
+    let t971 = (t969 * t124 + t964 * t123)
+        + ((s_a1_q3 * t965 + c_a1_q3 * t967) - p.a1_q3_com_x * t954);
+    let t972 = p.a1_q2_mass * ((-2.0 * t956 * t101 - 2.0 * t958 * t102) + t962)
+        + (t968 * t119 + t971 * t120);
+    let t973 = (t963 * t101 + t956 * t100) + (t966 - p.a1_q2_com_x * t954);
+    let t974 = t971 * t119 - t968 * t120;
+    let t975 = p.a1_q2_mass * t973 + t974;
+    let t976 = c_a1_q2 * t972 + s_a1_q2 * t975;
+    let t977 = p.a1_q1_mass * t955 + t976;
+    let t978 = c_a1_q1 * t952 - s_a1_q1 * t949;
+    let t979 = a1_q1_dot * t958 + (c_a1_q1 * t905 + s_a1_q1 * t628);
+    let t980 = (t958 * t78 - t896 * t77) + (t978 - p.a1_q1_com_z * t979);
+    let t981 = (t958 * t87 - t896 * t86) + (t978 - p.a1_q2_origin_z * t979);
+    let t982 = a1_q2_dot * t963 + (s_a1_q2 * t979 + c_a1_q2 * t901);
+    let t983 = (t963 * t102 + t958 * t100) + (t981 + p.a1_q2_com_x * t982);
+    let t984 = a1_q3_dot * t969
+        + (s_a1_q3 * (-a1_q2_dot * t956 + (c_a1_q2 * t979 - s_a1_q2 * t901)) + c_a1_q3 * t982);
+    let t985 = (t969 * t125 + t958 * t123)
+        + (((t963 * t109 + t958 * t111) + (t981 + p.a1_q3_origin_x * t982)) + p.a1_q3_com_x * t984);
+    let t986 = p.a1_q2_mass * t983 + p.a1_q3_mass * t985;
+    let t987 = p.a1_q1_mass * t980 + t986;
+    let t988 = c_a1_q1 * t977 - s_a1_q1 * t987;
+    let t989 = (-p.platform_mass * t891 + t943) + t988;
+    let t990 = p.a2_q1_mass * (t915 + (-2.0 * t912 * t152 - 2.0 * t895 * t154))
+        + (c_a2_q2 * t930 - s_a2_q2 * t927);
+    let t991 = p.a1_q1_mass * (t960 + (-2.0 * t958 * t77 - 2.0 * t945 * t79))
+        + (c_a1_q2 * t975 - s_a1_q2 * t972);
+    let t992 = (p.platform_mass * t890 + t990) + t991;
+    let t993 = c_pitch * t989 + s_pitch * t992;
+    let t994 = s_a2_q1 * t932 + c_a2_q1 * t942;
+    let t995 = s_a1_q1 * t977 + c_a1_q1 * t987;
+    let t996 = (p.platform_mass * t632 + t994) + t995;
+    let t997 = c_pitch * t992 - s_pitch * t989;
+    let t998 = (-s_roll * t799 + c_roll * t996) - (c_roll * t808 + s_roll * t997);
+    let t1008 = t940 * t197 + ((t924 * t201 + t912 * t202) + p.a2_q3_inertia_zz * t939);
+    let t1009 = ((t910 * t183 + t912 * t181) - (t910 * t178 + t912 * t180))
+        + (c_a2_q3 * t1007 + s_a2_q3 * t1008);
+    let t1010 = (t938 * t174 + ((t918 * t178 + t912 * t179) + p.a2_q2_inertia_zz * t937))
+        + ((-s_a2_q3 * t1007 + c_a2_q3 * t1008) + t940 * t196);
+    let t1011 = (-t935 * t151 + (-(t912 * t160 - t896 * t158) + p.a2_q1_inertia_xx * t934))
+        + ((c_a2_q2 * t1009 + s_a2_q2 * t1010) - p.a2_q2_origin_z * t941);
+    let t1012 = -t926 * t197 + (-(t924 * t204 + t919 * t205) + p.a2_q3_inertia_yy * t908);
+    let t1013 = (-t928 * t174 + (-(t918 * t181 + t910 * t182) + p.a2_q2_inertia_yy * t908))
+        + (t1012 - p.a2_q3_origin_x * t929);
+    let t1014 = (t909 * t151 + ((t895 * t157 - t896 * t155) + p.a2_q1_inertia_yy * t908))
+        + (t1013 + p.a2_q2_origin_z * t931);
+    let t1016 = t985 * t122 + ((t969 * t126 + t958 * t127) + p.a1_q3_inertia_zz * t984);
+    let t1017 = ((t956 * t108 + t958 * t106) - (t956 * t103 + t958 * t105))
+        + (c_a1_q3 * t1015 + s_a1_q3 * t1016);
+    let t1018 = (t983 * t99 + ((t963 * t103 + t958 * t104) + p.a1_q2_inertia_zz * t982))
+        + ((-s_a1_q3 * t1015 + c_a1_q3 * t1016) + t985 * t121);
+    let t1019 = (-t980 * t76 + (-(t958 * t85 - t896 * t83) + p.a1_q1_inertia_xx * t979))
+        + ((c_a1_q2 * t1017 + s_a1_q2 * t1018) - p.a1_q2_origin_z * t986);
+    let t1020 = -t971 * t122 + (-(t969 * t129 + t964 * t130) + p.a1_q3_inertia_yy * t954);
+    let t1021 = (-t973 * t99 + (-(t963 * t106 + t956 * t107) + p.a1_q2_inertia_yy * t954))
+        + (t1020 - p.a1_q3_origin_x * t974);
+    let t1022 = (t955 * t76 + ((t945 * t82 - t896 * t80) + p.a1_q1_inertia_yy * t954))
+        + (t1021 + p.a1_q2_origin_z * t976);
+    let t1023 = ((((t893 * t21 - t896 * t20) - (t893 * t26 - t896 * t27))
+                + p.platform_inertia_yy * t628)
+            + ((s_a2_q1 * t1011 + c_a2_q1 * t1014) + (p.a2_mount_z * t943 - p.a2_mount_x * t990)))
+        + ((s_a1_q1 * t1019 + c_a1_q1 * t1022) + (p.a1_mount_z * t988 - p.a1_mount_x * t991));
+    let t1024 = ((t895 * t158 + t912 * t159) - (t895 * t156 + t912 * t155))
+        + (c_a2_q2 * t1010 - s_a2_q2 * t1009);
+    let t1025 = ((t945 * t83 + t958 * t84) - (t945 * t81 + t958 * t80))
+        + (c_a1_q2 * t1018 - s_a1_q2 * t1017);
+    let t1026 = ((((t893 * t23 + t0 * t24) - (t893 * t22 + t0 * t20)) + p.platform_inertia_zz * t901)
+            + (t1024 + (p.a2_mount_x * t994 - p.a2_mount_y * t943)))
+        + (t1025 + (p.a1_mount_x * t995 - p.a1_mount_y * t988));
+    let t1027 = ((((t0 * t26 - t896 * t28) - (t0 * t25 - t896 * t23)) + p.platform_inertia_xx * t905)
+            + ((c_a2_q1 * t1011 - s_a2_q1 * t1014) + (p.a2_mount_y * t990 - p.a2_mount_z * t994)))
+        + ((c_a1_q1 * t1019 - s_a1_q1 * t1022) + (p.a1_mount_y * t991 - p.a1_mount_z * t995));
+    let t1056 = -t639 - t640;
+    let t1065 = t633 + pitch_dot * t1057;
+    let t1066 = (p.a2_mount_y * t1062 - (t486 + w_platform_z * t1064))
+        + (t1056 - p.a2_mount_y * t1065);
+    let t1067 = -t450 + (-t634 - t635);
+    let t1068 = ((w_platform_x * t136 - w_platform_z * t132) - (t140 * t1057 + t1057 * t132))
+        + (p.a2_mount_x * t1065 - p.a2_mount_z * t1067);
+    let t1069 = c_a2_q1 * t1066 + s_a2_q1 * t1068;
+    let t1070 = -a2_q1_dot * t1061 - s_a2_q1 * t1067;
+    let t1071 = (t153 * t1061 + w_platform_x * t154) + (t1069 + p.a2_q1_com_z * t1070);
+    let t1074 = (t162 * t1061 + w_platform_x * t163) + (t1069 + p.a2_q2_origin_z * t1070);
+    let t1075 = ((t137 * t1057 + w_platform_x * t1064) + w_platform_y * t132)
+        + (t638 + p.a2_mount_y * t1067);
+    let t1076 = (2.0 * t1059 * t161 - 2.0 * t1061 * t163) + t1075;
+    let t1077 = c_a2_q2 * t1074 - s_a2_q2 * t1076;
+    let t1081 = t1077 + (-2.0 * t1073 * t185 + 2.0 * t1059 * t184);
+    let t1082 = s_a2_q2 * t1074 + c_a2_q2 * t1076;
+    let t1083 = (t1079 * t185 + t1073 * t186) + (t1082 - p.a2_q3_origin_x * t1070);
+    let t1084 = (-2.0 * t1080 * t199 + 2.0 * t1059 * t200) + (c_a2_q3 * t1081 - s_a2_q3 * t1083);
+    let t1086 = (t1085 * t199 + t1080 * t198)
+        + ((s_a2_q3 * t1081 + c_a2_q3 * t1083) - p.a2_q3_com_x * t1070);
+    let t1087 = p.a2_q2_mass * ((-2.0 * t1073 * t176 + 2.0 * t1059 * t177) + t1077)
+        + (t1084 * t194 + t1086 * t195);
+    let t1088 = (t1079 * t176 + t1073 * t175) + (t1082 - p.a2_q2_com_x * t1070);
+    let t1089 = t1086 * t194 - t1084 * t195;
+    let t1090 = p.a2_q2_mass * t1088 + t1089;
+    let t1091 = c_a2_q2 * t1087 + s_a2_q2 * t1090;
+    let t1092 = p.a2_q1_mass * t1071 + t1091;
+    let t1093 = c_a2_q1 * t1068 - s_a2_q1 * t1066;
+    let t1094 = -a2_q1_dot * t1059 + c_a2_q1 * t1067;
+    let t1095 = (w_platform_x * t152 - t1059 * t153) + (t1093 - p.a2_q1_com_z * t1094);
+    let t1096 = (w_platform_x * t161 - t1059 * t162) + (t1093 - p.a2_q2_origin_z * t1094);
+    let t1097 = a2_q2_dot * t1079 + (s_a2_q2 * t1094 + c_a2_q2 * t1065);
+    let t1098 = (t1079 * t177 - t1059 * t175) + (t1096 + p.a2_q2_com_x * t1097);
+    let t1099 = a2_q3_dot * t1085
+        + (s_a2_q3 * (-a2_q2_dot * t1073 + (c_a2_q2 * t1094 - s_a2_q2 * t1065)) + c_a2_q3 * t1097);
+    let t1100 = (t1085 * t200 - t1059 * t198)
+        + (((t1079 * t184 - t1059 * t186) + (t1096 + p.a2_q3_origin_x * t1097))
+                + p.a2_q3_com_x * t1099);
+    let t1101 = p.a2_q2_mass * t1098 + p.a2_q3_mass * t1100;
+    let t1102 = p.a2_q1_mass * t1095 + t1101;
+    let t1103 = c_a2_q1 * t1092 - s_a2_q1 * t1102;
+    let t1106 = (p.a1_mount_y * t1062 - (t455 + w_platform_z * t1105))
+        + (t1056 - p.a1_mount_y * t1065);
+    let t1107 = ((w_platform_x * t61 - w_platform_z * t57) - (t65 * t1057 + t1057 * t57))
+        + (p.a1_mount_x * t1065 - p.a1_mount_z * t1067);
+    let t1108 = c_a1_q1 * t1106 + s_a1_q1 * t1107;
+    let t1109 = -a1_q1_dot * t1060 - s_a1_q1 * t1067;
+    let t1110 = (t78 * t1060 + w_platform_x * t79) + (t1108 + p.a1_q1_com_z * t1109);
+    let t1113 = (t87 * t1060 + w_platform_x * t88) + (t1108 + p.a1_q2_origin_z * t1109);
+    let t1114 = ((t62 * t1057 + w_platform_x * t1105) + w_platform_y * t57)
+        + (t638 + p.a1_mount_y * t1067);
+    let t1115 = (2.0 * t1058 * t86 - 2.0 * t1060 * t88) + t1114;
+    let t1116 = c_a1_q2 * t1113 - s_a1_q2 * t1115;
+    let t1120 = t1116 + (-2.0 * t1112 * t110 + 2.0 * t1058 * t109);
+    let t1121 = s_a1_q2 * t1113 + c_a1_q2 * t1115;
+    let t1122 = (t1118 * t110 + t1112 * t111) + (t1121 - p.a1_q3_origin_x * t1109);
+    let t1123 = (-2.0 * t1119 * t124 + 2.0 * t1058 * t125) + (c_a1_q3 * t1120 - s_a1_q3 * t1122);
+    let t1125 = (t1124 * t124 + t1119 * t123)
+        + ((s_a1_q3 * t1120 + c_a1_q3 * t1122) - p.a1_q3_com_x * t1109);
+    let t1126 = p.a1_q2_mass * ((-2.0 * t1112 * t101 + 2.0 * t1058 * t102) + t1116)
+        + (t1123 * t119 + t1125 * t120);
+    let t1127 = (t1118 * t101 + t1112 * t100) + (t1121 - p.a1_q2_com_x * t1109);
+    let t1128 = t1125 * t119 - t1123 * t120;
+    let t1129 = p.a1_q2_mass * t1127 + t1128;
+    let t1130 = c_a1_q2 * t1126 + s_a1_q2 * t1129;
+    let t1131 = p.a1_q1_mass * t1110 + t1130;
+    let t1132 = c_a1_q1 * t1107 - s_a1_q1 * t1106;
+    let t1133 = -a1_q1_dot * t1058 + c_a1_q1 * t1067;
+    let t1134 = (w_platform_x * t77 - t1058 * t78) + (t1132 - p.a1_q1_com_z * t1133);
+    let t1135 = (w_platform_x * t86 - t1058 * t87) + (t1132 - p.a1_q2_origin_z * t1133);
+    let t1136 = a1_q2_dot * t1118 + (s_a1_q2 * t1133 + c_a1_q2 * t1065);
+    let t1137 = (t1118 * t102 - t1058 * t100) + (t1135 + p.a1_q2_com_x * t1136);
+    let t1138 = a1_q3_dot * t1124
+        + (s_a1_q3 * (-a1_q2_dot * t1112 + (c_a1_q2 * t1133 - s_a1_q2 * t1065)) + c_a1_q3 * t1136);
+    let t1139 = (t1124 * t125 - t1058 * t123)
+        + (((t1118 * t109 - t1058 * t111) + (t1135 + p.a1_q3_origin_x * t1136))
+                + p.a1_q3_com_x * t1138);
+    let t1140 = p.a1_q2_mass * t1137 + p.a1_q3_mass * t1139;
+    let t1141 = p.a1_q1_mass * t1134 + t1140;
+    let t1142 = c_a1_q1 * t1131 - s_a1_q1 * t1141;
+    let t1143 = (p.platform_mass * t1056 + t1103) + t1142;
+    let t1144 = p.a2_q1_mass * (t1075 + (2.0 * t1059 * t152 - 2.0 * t1061 * t154))
+        + (c_a2_q2 * t1090 - s_a2_q2 * t1087);
+    let t1145 = p.a1_q1_mass * (t1114 + (2.0 * t1058 * t77 - 2.0 * t1060 * t79))
+        + (c_a1_q2 * t1129 - s_a1_q2 * t1126);
+    let t1146 = (t709 + t1144) + t1145;
+    let t1147 = (-t807 + c_pitch * t1143) + (t806 + s_pitch * t1146);
+    let t1148 = s_a2_q1 * t1092 + c_a2_q1 * t1102;
+    let t1149 = s_a1_q1 * t1131 + c_a1_q1 * t1141;
+    let t1150 = t1148 + t1149;
+    let t1151 = (-t804 + c_pitch * t1146) - (t803 + s_pitch * t1143);
+    let t1152 = c_roll * t1150 - s_roll * t1151;
+    let t1162 = t1100 * t197 + ((t1085 * t201 - t1059 * t202) + p.a2_q3_inertia_zz * t1099);
+    let t1163 = ((t1073 * t183 - t1059 * t181) - (t1073 * t178 - t1059 * t180))
+        + (c_a2_q3 * t1161 + s_a2_q3 * t1162);
+    let t1164 = (t1098 * t174 + ((t1079 * t178 - t1059 * t179) + p.a2_q2_inertia_zz * t1097))
+        + ((-s_a2_q3 * t1161 + c_a2_q3 * t1162) + t1100 * t196);
+    let t1165 = (-t1095 * t151
+            + (-(w_platform_x * t158 - t1059 * t160) + p.a2_q1_inertia_xx * t1094))
+        + ((c_a2_q2 * t1163 + s_a2_q2 * t1164) - p.a2_q2_origin_z * t1101);
+    let t1166 = -t1086 * t197 + (-(t1085 * t204 + t1080 * t205) + p.a2_q3_inertia_yy * t1070);
+    let t1167 = (-t1088 * t174 + (-(t1079 * t181 + t1073 * t182) + p.a2_q2_inertia_yy * t1070))
+        + (t1166 - p.a2_q3_origin_x * t1089);
+    let t1168 = (t1071 * t151 + ((t1061 * t157 + w_platform_x * t155) + p.a2_q1_inertia_yy * t1070))
+        + (t1167 + p.a2_q2_origin_z * t1091);
+    let t1170 = t1139 * t122 + ((t1124 * t126 - t1058 * t127) + p.a1_q3_inertia_zz * t1138);
+    let t1171 = ((t1112 * t108 - t1058 * t106) - (t1112 * t103 - t1058 * t105))
+        + (c_a1_q3 * t1169 + s_a1_q3 * t1170);
+    let t1172 = (t1137 * t99 + ((t1118 * t103 - t1058 * t104) + p.a1_q2_inertia_zz * t1136))
+        + ((-s_a1_q3 * t1169 + c_a1_q3 * t1170) + t1139 * t121);
+    let t1173 = (-t1134 * t76 + (-(w_platform_x * t83 - t1058 * t85) + p.a1_q1_inertia_xx * t1133))
+        + ((c_a1_q2 * t1171 + s_a1_q2 * t1172) - p.a1_q2_origin_z * t1140);
+    let t1174 = -t1125 * t122 + (-(t1124 * t129 + t1119 * t130) + p.a1_q3_inertia_yy * t1109);
+    let t1175 = (-t1127 * t99 + (-(t1118 * t106 + t1112 * t107) + p.a1_q2_inertia_yy * t1109))
+        + (t1174 - p.a1_q3_origin_x * t1128);
+    let t1176 = (t1110 * t76 + ((t1060 * t82 + w_platform_x * t80) + p.a1_q1_inertia_yy * t1109))
+        + (t1175 + p.a1_q2_origin_z * t1130);
+    let t1177 = (((w_platform_x * t20 + t1057 * t21) - (t1057 * t26 + w_platform_x * t27))
+            + ((s_a2_q1 * t1165 + c_a2_q1 * t1168) + (p.a2_mount_z * t1103 - p.a2_mount_x * t1144)))
+        + ((s_a1_q1 * t1173 + c_a1_q1 * t1176) + (p.a1_mount_z * t1142 - p.a1_mount_x * t1145));
+    let t1178 = ((t158 * t1061 - t1059 * t159) - (t1061 * t156 - t1059 * t155))
+        + (c_a2_q2 * t1164 - s_a2_q2 * t1163);
+    let t1179 = ((t83 * t1060 - t1058 * t84) - (t1060 * t81 - t1058 * t80))
+        + (c_a1_q2 * t1172 - s_a1_q2 * t1171);
+    let t1180 = (((t1057 * t23 - t1057 * t22) + p.platform_inertia_zz * t1065)
+            + (t1178 + (p.a2_mount_x * t1148 - p.a2_mount_y * t1103)))
+        + (t1179 + (p.a1_mount_x * t1149 - p.a1_mount_y * t1142));
+    let t1181 = (((-t517 + w_platform_y * t27) + p.platform_inertia_xx * t1067)
+            + ((c_a2_q1 * t1165 - s_a2_q1 * t1168) + (p.a2_mount_y * t1144 - p.a2_mount_z * t1148)))
+        + ((c_a1_q1 * t1173 - s_a1_q1 * t1176) + (p.a1_mount_y * t1145 - p.a1_mount_z * t1149));
+    let t1182 = -t460 + (-t646 - t647);
+    let t1183 = t520 + (t654 + p.a1_q1_com_z * t1182);
+    let t1185 = t467 + (t654 + p.a1_q2_origin_z * t1182);
+    let t1187 = c_a1_q2 * t1185 - s_a1_q2 * t1186;
+    let t1189 = t1187 + (-2.0 * t110 * t91 - 2.0 * t1184 * t109);
+    let t1190 = s_a1_q2 * t1185 + c_a1_q2 * t1186;
+    let t1191 = (t110 * t89 + t111 * t91) + (t1190 - p.a1_q3_origin_x * t1182);
+    let t1192 = (-2.0 * t1188 * t124 - 2.0 * t1184 * t125) + (c_a1_q3 * t1189 - s_a1_q3 * t1191);
+    let t1194 = (t1193 * t124 + t1188 * t123)
+        + ((s_a1_q3 * t1189 + c_a1_q3 * t1191) - p.a1_q3_com_x * t1182);
+    let t1195 = p.a1_q2_mass * ((-2.0 * t101 * t91 - 2.0 * t1184 * t102) + t1187)
+        + (t1192 * t119 + t1194 * t120);
+    let t1196 = (t101 * t89 + t100 * t91) + (t1190 - p.a1_q2_com_x * t1182);
+    let t1197 = t1194 * t119 - t1192 * t120;
+    let t1198 = p.a1_q2_mass * t1196 + t1197;
+    let t1199 = c_a1_q2 * t1195 + s_a1_q2 * t1198;
+    let t1200 = p.a1_q1_mass * t1183 + t1199;
+    let t1201 = -t651 - t652;
+    let t1202 = t648 + a1_q1_dot * t1184;
+    let t1203 = t1184 * t78 + (t1201 - p.a1_q1_com_z * t1202);
+    let t1204 = t1184 * t87 + (t1201 - p.a1_q2_origin_z * t1202);
+    let t1205 = a1_q2_dot * t89 + s_a1_q2 * t1202;
+    let t1206 = (t102 * t89 + t1184 * t100) + (t1204 + p.a1_q2_com_x * t1205);
+    let t1207 = a1_q3_dot * t1193
+        + (s_a1_q3 * (-a1_q2_dot * t91 + c_a1_q2 * t1202) + c_a1_q3 * t1205);
+    let t1208 = (t1193 * t125 + t1184 * t123)
+        + (((t109 * t89 + t1184 * t111) + (t1204 + p.a1_q3_origin_x * t1205))
+                + p.a1_q3_com_x * t1207);
+    let t1209 = p.a1_q2_mass * t1206 + p.a1_q3_mass * t1208;
+    let t1210 = p.a1_q1_mass * t1203 + t1209;
+    let t1211 = (-t791 + c_a1_q1 * t1200) - (t792 + s_a1_q1 * t1210);
+    let t1212 = p.a1_q1_mass * (-2.0 * t1184 * t77 - 2.0 * w_a1_q1_x * t77)
+        + (c_a1_q2 * t1198 - s_a1_q2 * t1195);
+    let t1213 = c_pitch * t1211 + s_pitch * t1212;
+    let t1214 = (t788 + s_a1_q1 * t1200) + (-t789 + c_a1_q1 * t1210);
+    let t1215 = c_pitch * t1212 - s_pitch * t1211;
+    let t1216 = c_roll * t1214 - s_roll * t1215;
+    let t1218 = t1208 * t122 + ((t1193 * t126 + t1184 * t127) + p.a1_q3_inertia_zz * t1207);
+    let t1219 = ((t91 * t108 + t1184 * t106) - (t103 * t91 + t1184 * t105))
+        + (c_a1_q3 * t1217 + s_a1_q3 * t1218);
+    let t1220 = (t1206 * t99 + ((t103 * t89 + t1184 * t104) + p.a1_q2_inertia_zz * t1205))
+        + ((-s_a1_q3 * t1217 + c_a1_q3 * t1218) + t1208 * t121);
+    let t1221 = (-t1203 * t76 + (-t1184 * t85 + p.a1_q1_inertia_xx * t1202))
+        + ((c_a1_q2 * t1219 + s_a1_q2 * t1220) - p.a1_q2_origin_z * t1209);
+    let t1222 = -t1194 * t122 + (-(t1193 * t129 + t1188 * t130) + p.a1_q3_inertia_yy * t1182);
+    let t1223 = (-t1196 * t99 + (-(t106 * t89 + t91 * t107) + p.a1_q2_inertia_yy * t1182))
+        + (t1222 - p.a1_q3_origin_x * t1197);
+    let t1224 = (t1183 * t76 + (w_a1_q1_z * t81 + p.a1_q1_inertia_yy * t1182))
+        + (t1223 + p.a1_q2_origin_z * t1199);
+    let t1225 = ((t794 + s_a1_q1 * t1221) + (-t795 + c_a1_q1 * t1224))
+        + (p.a1_mount_z * t1211 - p.a1_mount_x * t1212);
+    let t1226 = ((w_a1_q1_y * t83 + t1184 * t84) - (w_a1_q1_y * t81 + t1184 * t80))
+        + (c_a1_q2 * t1220 - s_a1_q2 * t1219);
+    let t1227 = t1226 + (p.a1_mount_x * t1214 - p.a1_mount_y * t1211);
+    let t1228 = ((-t796 + c_a1_q1 * t1221) - (t797 + s_a1_q1 * t1224))
+        + (p.a1_mount_y * t1212 - p.a1_mount_z * t1214);
+    let t1229 = -t665 - t666;
+    let t1232 = -2.0 * t479 + t1229;
+    let t1233 = t664 + (t1230 * t110 + w_a1_q2_x * t111);
+    let t1234 = -2.0 * t1231 * t124 + (c_a1_q3 * t1232 - s_a1_q3 * t1233);
+    let t1236 = (t1235 * t124 + t1231 * t123) + (s_a1_q3 * t1232 + c_a1_q3 * t1233);
+    let t1237 = p.a1_q2_mass * (-2.0 * t529 + t1229) + (t1234 * t119 + t1236 * t120);
+    let t1238 = t664 + (t1230 * t101 + w_a1_q2_x * t100);
+    let t1239 = t1236 * t119 - t1234 * t120;
+    let t1240 = p.a1_q2_mass * t1238 + t1239;
+    let t1241 = (-t778 + c_a1_q2 * t1237) + (t777 + s_a1_q2 * t1240);
+    let t1242 = t659 + a1_q2_dot * t1230;
+    let t1243 = t1230 * t102 + p.a1_q2_com_x * t1242;
+    let t1244 = a1_q3_dot * t1235 + (s_a1_q3 * (-t473 + (-t660 - t661)) + c_a1_q3 * t1242);
+    let t1245 = t1235 * t125 + ((t1230 * t109 + p.a1_q3_origin_x * t1242) + p.a1_q3_com_x * t1244);
+    let t1246 = p.a1_q2_mass * t1243 + p.a1_q3_mass * t1245;
+    let t1247 = c_a1_q1 * t1241 - s_a1_q1 * t1246;
+    let t1248 = (-t775 + c_a1_q2 * t1240) - (t774 + s_a1_q2 * t1237);
+    let t1249 = c_pitch * t1247 + s_pitch * t1248;
+    let t1250 = s_a1_q1 * t1241 + c_a1_q1 * t1246;
+    let t1251 = c_pitch * t1248 - s_pitch * t1247;
+    let t1252 = c_roll * t1250 - s_roll * t1251;
+    let t1254 = t1245 * t122 + (t1235 * t126 + p.a1_q3_inertia_zz * t1244);
+    let t1255 = (-t534 + w_a1_q2_y * t107) + (c_a1_q3 * t1253 + s_a1_q3 * t1254);
+    let t1256 = (t1243 * t99 + (t1230 * t103 + p.a1_q2_inertia_zz * t1242))
+        + ((-s_a1_q3 * t1253 + c_a1_q3 * t1254) + t1245 * t121);
+    let t1257 = ((-t782 + c_a1_q2 * t1255) + (t781 + s_a1_q2 * t1256)) - p.a1_q2_origin_z * t1246;
+    let t1258 = -t1236 * t122 - (t1235 * t129 + t1231 * t130);
+    let t1259 = (-t1238 * t99 - (t1230 * t106 + w_a1_q2_x * t107))
+        + (t1258 - p.a1_q3_origin_x * t1239);
+    let t1260 = t1259 + p.a1_q2_origin_z * t1241;
+    let t1261 = (s_a1_q1 * t1257 + c_a1_q1 * t1260) + (p.a1_mount_z * t1247 - p.a1_mount_x * t1248);
+    let t1262 = (-t780 + c_a1_q2 * t1256) - (t779 + s_a1_q2 * t1255);
+    let t1263 = t1262 + (p.a1_mount_x * t1250 - p.a1_mount_y * t1247);
+    let t1264 = (c_a1_q1 * t1257 - s_a1_q1 * t1260) + (p.a1_mount_y * t1248 - p.a1_mount_z * t1250);
+    let t1265 = -2.0 * t537 + (-t673 - t674);
+    let t1267 = t672 + (t1266 * t124 + w_a1_q3_x * t123);
+    let t1268 = (-t765 + t1265 * t119) + (t764 + t1267 * t120);
+    let t1269 = (-t763 + t1267 * t119) - (t762 + t1265 * t120);
+    let t1270 = c_a1_q2 * t1268 + s_a1_q2 * t1269;
+    let t1271 = (c_a1_q3 * t662 - s_a1_q3 * t663) + a1_q3_dot * t1266;
+    let t1272 = t1266 * t125 + p.a1_q3_com_x * t1271;
+    let t1273 = p.a1_q3_mass * t1272;
+    let t1274 = c_a1_q1 * t1270 - s_a1_q1 * t1273;
+    let t1275 = c_a1_q2 * t1269 - s_a1_q2 * t1268;
+    let t1276 = c_pitch * t1274 + s_pitch * t1275;
+    let t1277 = s_a1_q1 * t1270 + c_a1_q1 * t1273;
+    let t1278 = c_pitch * t1275 - s_pitch * t1274;
+    let t1279 = c_roll * t1277 - s_roll * t1278;
+    let t1281 = t1272 * t122 + (t1266 * t126 + p.a1_q3_inertia_zz * t1271);
+    let t1282 = (-t593 + c_a1_q3 * t1280) + (t768 + s_a1_q3 * t1281);
+    let t1283 = (-(t592 + s_a1_q3 * t1280) + (-t767 + c_a1_q3 * t1281)) + t1272 * t121;
+    let t1284 = (c_a1_q2 * t1282 + s_a1_q2 * t1283) - p.a1_q2_origin_z * t1273;
+    let t1285 = -t1267 * t122 - (t1266 * t129 + w_a1_q3_x * t130);
+    let t1286 = t1285 - p.a1_q3_origin_x * t1269;
+    let t1287 = t1286 + p.a1_q2_origin_z * t1270;
+    let t1288 = (s_a1_q1 * t1284 + c_a1_q1 * t1287) + (p.a1_mount_z * t1274 - p.a1_mount_x * t1275);
+    let t1289 = c_a1_q2 * t1283 - s_a1_q2 * t1282;
+    let t1290 = t1289 + (p.a1_mount_x * t1277 - p.a1_mount_y * t1274);
+    let t1291 = (c_a1_q1 * t1284 - s_a1_q1 * t1287) + (p.a1_mount_y * t1275 - p.a1_mount_z * t1277);
+    let t1292 = -t491 + (-t679 - t680);
+    let t1293 = t547 + (t687 + p.a2_q1_com_z * t1292);
+    let t1295 = t498 + (t687 + p.a2_q2_origin_z * t1292);
+    let t1297 = c_a2_q2 * t1295 - s_a2_q2 * t1296;
+    let t1299 = t1297 + (-2.0 * t185 * t166 - 2.0 * t1294 * t184);
+    let t1300 = s_a2_q2 * t1295 + c_a2_q2 * t1296;
+    let t1301 = (t185 * t164 + t186 * t166) + (t1300 - p.a2_q3_origin_x * t1292);
+    let t1302 = (-2.0 * t1298 * t199 - 2.0 * t1294 * t200) + (c_a2_q3 * t1299 - s_a2_q3 * t1301);
+    let t1304 = (t1303 * t199 + t1298 * t198)
+        + ((s_a2_q3 * t1299 + c_a2_q3 * t1301) - p.a2_q3_com_x * t1292);
+    let t1305 = p.a2_q2_mass * ((-2.0 * t176 * t166 - 2.0 * t1294 * t177) + t1297)
+        + (t1302 * t194 + t1304 * t195);
+    let t1306 = (t176 * t164 + t175 * t166) + (t1300 - p.a2_q2_com_x * t1292);
+    let t1307 = t1304 * t194 - t1302 * t195;
+    let t1308 = p.a2_q2_mass * t1306 + t1307;
+    let t1309 = c_a2_q2 * t1305 + s_a2_q2 * t1308;
+    let t1310 = p.a2_q1_mass * t1293 + t1309;
+    let t1311 = -t684 - t685;
+    let t1312 = t681 + a2_q1_dot * t1294;
+    let t1313 = t1294 * t153 + (t1311 - p.a2_q1_com_z * t1312);
+    let t1314 = t1294 * t162 + (t1311 - p.a2_q2_origin_z * t1312);
+    let t1315 = a2_q2_dot * t164 + s_a2_q2 * t1312;
+    let t1316 = (t177 * t164 + t1294 * t175) + (t1314 + p.a2_q2_com_x * t1315);
+    let t1317 = a2_q3_dot * t1303
+        + (s_a2_q3 * (-a2_q2_dot * t166 + c_a2_q2 * t1312) + c_a2_q3 * t1315);
+    let t1318 = (t1303 * t200 + t1294 * t198)
+        + (((t184 * t164 + t1294 * t186) + (t1314 + p.a2_q3_origin_x * t1315))
+                + p.a2_q3_com_x * t1317);
+    let t1319 = p.a2_q2_mass * t1316 + p.a2_q3_mass * t1318;
+    let t1320 = p.a2_q1_mass * t1313 + t1319;
+    let t1321 = (-t755 + c_a2_q1 * t1310) - (t756 + s_a2_q1 * t1320);
+    let t1322 = p.a2_q1_mass * (-2.0 * t1294 * t152 - 2.0 * w_a2_q1_x * t152)
+        + (c_a2_q2 * t1308 - s_a2_q2 * t1305);
+    let t1323 = c_pitch * t1321 + s_pitch * t1322;
+    let t1324 = (t752 + s_a2_q1 * t1310) + (-t753 + c_a2_q1 * t1320);
+    let t1325 = c_pitch * t1322 - s_pitch * t1321;
+    let t1326 = c_roll * t1324 - s_roll * t1325;
+    let t1328 = t1318 * t197 + ((t1303 * t201 + t1294 * t202) + p.a2_q3_inertia_zz * t1317);
+    let t1329 = ((t166 * t183 + t1294 * t181) - (t178 * t166 + t1294 * t180))
+        + (c_a2_q3 * t1327 + s_a2_q3 * t1328);
+    let t1330 = (t1316 * t174 + ((t178 * t164 + t1294 * t179) + p.a2_q2_inertia_zz * t1315))
+        + ((-s_a2_q3 * t1327 + c_a2_q3 * t1328) + t1318 * t196);
+    let t1331 = (-t1313 * t151 + (-t1294 * t160 + p.a2_q1_inertia_xx * t1312))
+        + ((c_a2_q2 * t1329 + s_a2_q2 * t1330) - p.a2_q2_origin_z * t1319);
+    let t1332 = -t1304 * t197 + (-(t1303 * t204 + t1298 * t205) + p.a2_q3_inertia_yy * t1292);
+    let t1333 = (-t1306 * t174 + (-(t181 * t164 + t166 * t182) + p.a2_q2_inertia_yy * t1292))
+        + (t1332 - p.a2_q3_origin_x * t1307);
+    let t1334 = (t1293 * t151 + (w_a2_q1_z * t156 + p.a2_q1_inertia_yy * t1292))
+        + (t1333 + p.a2_q2_origin_z * t1309);
+    let t1335 = ((t758 + s_a2_q1 * t1331) + (-t759 + c_a2_q1 * t1334))
+        + (p.a2_mount_z * t1321 - p.a2_mount_x * t1322);
+    let t1336 = ((w_a2_q1_y * t158 + t1294 * t159) - (w_a2_q1_y * t156 + t1294 * t155))
+        + (c_a2_q2 * t1330 - s_a2_q2 * t1329);
+    let t1337 = t1336 + (p.a2_mount_x * t1324 - p.a2_mount_y * t1321);
+    let t1338 = ((-t760 + c_a2_q1 * t1331) - (t761 + s_a2_q1 * t1334))
+        + (p.a2_mount_y * t1322 - p.a2_mount_z * t1324);
+    let t1339 = -t698 - t699;
+    let t1342 = -2.0 * t510 + t1339;
+    let t1343 = t697 + (t1340 * t185 + w_a2_q2_x * t186);
+    let t1344 = -2.0 * t1341 * t199 + (c_a2_q3 * t1342 - s_a2_q3 * t1343);
+    let t1346 = (t1345 * t199 + t1341 * t198) + (s_a2_q3 * t1342 + c_a2_q3 * t1343);
+    let t1347 = p.a2_q2_mass * (-2.0 * t556 + t1339) + (t1344 * t194 + t1346 * t195);
+    let t1348 = t697 + (t1340 * t176 + w_a2_q2_x * t175);
+    let t1349 = t1346 * t194 - t1344 * t195;
+    let t1350 = p.a2_q2_mass * t1348 + t1349;
+    let t1351 = (-t742 + c_a2_q2 * t1347) + (t741 + s_a2_q2 * t1350);
+    let t1352 = t692 + a2_q2_dot * t1340;
+    let t1353 = t1340 * t177 + p.a2_q2_com_x * t1352;
+    let t1354 = a2_q3_dot * t1345 + (s_a2_q3 * (-t504 + (-t693 - t694)) + c_a2_q3 * t1352);
+    let t1355 = t1345 * t200 + ((t1340 * t184 + p.a2_q3_origin_x * t1352) + p.a2_q3_com_x * t1354);
+    let t1356 = p.a2_q2_mass * t1353 + p.a2_q3_mass * t1355;
+    let t1357 = c_a2_q1 * t1351 - s_a2_q1 * t1356;
+    let t1358 = (-t739 + c_a2_q2 * t1350) - (t738 + s_a2_q2 * t1347);
+    let t1359 = c_pitch * t1357 + s_pitch * t1358;
+    let t1360 = s_a2_q1 * t1351 + c_a2_q1 * t1356;
+    let t1361 = c_pitch * t1358 - s_pitch * t1357;
+    let t1362 = c_roll * t1360 - s_roll * t1361;
+    let t1364 = t1355 * t197 + (t1345 * t201 + p.a2_q3_inertia_zz * t1354);
+    let t1365 = (-t561 + w_a2_q2_y * t182) + (c_a2_q3 * t1363 + s_a2_q3 * t1364);
+    let t1366 = (t1353 * t174 + (t1340 * t178 + p.a2_q2_inertia_zz * t1352))
+        + ((-s_a2_q3 * t1363 + c_a2_q3 * t1364) + t1355 * t196);
+    let t1367 = ((-t746 + c_a2_q2 * t1365) + (t745 + s_a2_q2 * t1366)) - p.a2_q2_origin_z * t1356;
+    let t1368 = -t1346 * t197 - (t1345 * t204 + t1341 * t205);
+    let t1369 = (-t1348 * t174 - (t1340 * t181 + w_a2_q2_x * t182))
+        + (t1368 - p.a2_q3_origin_x * t1349);
+    let t1370 = t1369 + p.a2_q2_origin_z * t1351;
+    let t1371 = (s_a2_q1 * t1367 + c_a2_q1 * t1370) + (p.a2_mount_z * t1357 - p.a2_mount_x * t1358);
+    let t1372 = (-t744 + c_a2_q2 * t1366) - (t743 + s_a2_q2 * t1365);
+    let t1373 = t1372 + (p.a2_mount_x * t1360 - p.a2_mount_y * t1357);
+    let t1374 = (c_a2_q1 * t1367 - s_a2_q1 * t1370) + (p.a2_mount_y * t1358 - p.a2_mount_z * t1360);
+    let t1375 = -2.0 * t564 + (-t706 - t707);
+    let t1377 = t705 + (t1376 * t199 + w_a2_q3_x * t198);
+    let t1378 = (-t729 + t1375 * t194) + (t728 + t1377 * t195);
+    let t1379 = (-t727 + t1377 * t194) - (t726 + t1375 * t195);
+    let t1380 = c_a2_q2 * t1378 + s_a2_q2 * t1379;
+    let t1381 = (c_a2_q3 * t695 - s_a2_q3 * t696) + a2_q3_dot * t1376;
+    let t1382 = t1376 * t200 + p.a2_q3_com_x * t1381;
+    let t1383 = p.a2_q3_mass * t1382;
+    let t1384 = c_a2_q1 * t1380 - s_a2_q1 * t1383;
+    let t1385 = c_a2_q2 * t1379 - s_a2_q2 * t1378;
+    let t1386 = c_pitch * t1384 + s_pitch * t1385;
+    let t1387 = s_a2_q1 * t1380 + c_a2_q1 * t1383;
+    let t1388 = c_pitch * t1385 - s_pitch * t1384;
+    let t1389 = c_roll * t1387 - s_roll * t1388;
+    let t1391 = t1382 * t197 + (t1376 * t201 + p.a2_q3_inertia_zz * t1381);
+    let t1392 = (-t575 + c_a2_q3 * t1390) + (t732 + s_a2_q3 * t1391);
+    let t1393 = (-(t574 + s_a2_q3 * t1390) + (-t731 + c_a2_q3 * t1391)) + t1382 * t196;
+    let t1394 = (c_a2_q2 * t1392 + s_a2_q2 * t1393) - p.a2_q2_origin_z * t1383;
+    let t1395 = -t1377 * t197 - (t1376 * t204 + w_a2_q3_x * t205);
+    let t1396 = t1395 - p.a2_q3_origin_x * t1379;
+    let t1397 = t1396 + p.a2_q2_origin_z * t1380;
+    let t1398 = (s_a2_q1 * t1394 + c_a2_q1 * t1397) + (p.a2_mount_z * t1384 - p.a2_mount_x * t1385);
+    let t1399 = c_a2_q2 * t1393 - s_a2_q2 * t1392;
+    let t1400 = t1399 + (p.a2_mount_x * t1387 - p.a2_mount_y * t1384);
+    let t1401 = (c_a2_q1 * t1394 - s_a2_q1 * t1397) + (p.a2_mount_y * t1385 - p.a2_mount_z * t1387);
     *dqdd_dq = [[0.0; DOF]; DOF];
     {
         let mut x_2 = p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
             + p.rear_right_stiffness;
-        let mut x_4 = c_roll * (p.rear_right_point_y * p.rear_right_stiffness
-                + p.rear_left_point_y * p.rear_left_stiffness
-                + p.front_right_point_y * p.front_right_stiffness
-                + p.front_left_point_y * p.front_left_stiffness)
-            - s_roll * (-t615 - t616 - t617 - t618 + t619 + t620 + t621 + t622);
-        let mut x_5 = c_pitch * (-t623 - t624 - t625 - t626)
-            - s_pitch * (t627 + t628 + t629 + t630);
+        let mut x_4 = c_roll * (t216 + t213 + t210 + t207)
+            - s_roll * (-t814 - t815 - t816 - t817 + t818 + t819 + t820 + t821);
+        let mut x_5 = c_pitch * (-t822 - t823 - t824 - t825)
+            - s_pitch * (t826 + t827 + t828 + t829);
         x_4 -= l_5_4 * x_5;
         let mut x_3 = -l_5_3 * x_5;
         x_2 -= l_5_2 * x_5;
@@ -9667,18 +8703,18 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][2] = -x_11;
     }
     {
-        let mut x_0 = (-s_yaw * t606 + c_yaw * t666) - (c_yaw * t614 + s_yaw * t671);
-        let mut x_1 = (c_yaw * t606 + s_yaw * t666) + (-s_yaw * t614 + c_yaw * t671);
-        let mut x_2 = s_roll * t669 + c_roll * t670;
-        let mut x_3 = s_roll * t684 + c_roll * (c_pitch * t687 - s_pitch * t688);
-        let mut x_4 = c_pitch * t688 + s_pitch * t687;
-        let mut x_5 = t684;
-        let mut x_6 = t686;
-        let mut x_7 = t682;
-        let mut x_8 = -t681;
-        let mut x_9 = t685;
-        let mut x_10 = t676;
-        let mut x_11 = -t675;
+        let mut x_0 = (-s_yaw * t805 + c_yaw * t866) - (c_yaw * t813 + s_yaw * t871);
+        let mut x_1 = (c_yaw * t805 + s_yaw * t866) + (-s_yaw * t813 + c_yaw * t871);
+        let mut x_2 = s_roll * t869 + c_roll * t870;
+        let mut x_3 = s_roll * t884 + c_roll * (c_pitch * t887 - s_pitch * t888);
+        let mut x_4 = c_pitch * t888 + s_pitch * t887;
+        let mut x_5 = t884;
+        let mut x_6 = t886;
+        let mut x_7 = t882;
+        let mut x_8 = -t881;
+        let mut x_9 = t885;
+        let mut x_10 = t876;
+        let mut x_11 = -t875;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9811,62 +8847,45 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][3] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t791 - s_yaw * t796;
-        let mut x_1 = s_yaw * t791 + c_yaw * t796;
-        let mut x_2 = (p.rear_right_damping * t797 + p.rear_left_damping * t798
-                + p.front_right_damping * t799 + p.front_left_damping * t800)
-            + (p.rear_right_stiffness * t801 + p.rear_left_stiffness * t802
-                    + p.front_right_stiffness * t803 + p.front_left_stiffness * t804)
-            + ((t612 + s_roll * t794) + (-t613 + c_roll * t795));
-        let mut x_3 = (c_roll * (((t317 + p.platform_inertia_yy * t443)
-                        + ((t561 + t562) + (p.a2_mount_z * t555 - p.a2_mount_x * t550)))
-                    + ((t597 + t598) + (p.a1_mount_z * t591 - p.a1_mount_x * t586)))
-                + s_roll * t821)
-            + (-s_roll * (t610 - t611) + c_roll * (c_pitch * t824 - s_pitch * t825));
-        let mut x_4 = ((t826 - p.rear_right_damping * t235 * t797)
-                + (t827 - p.rear_left_damping * t239 * t798)
-                + (t828 - p.front_right_damping * t243 * t799)
-                + (t829 - p.front_left_damping * t247 * t800)
-                - (t830 - p.rear_right_damping * t232 * t797)
-                - (-s_roll * p.rear_right_point_y * p.rear_right_damping * deflection_rate_rear_right
-                        - t797 * t831)
-                - (t832 - p.rear_left_damping * t236 * t798)
-                - (-s_roll * p.rear_left_point_y * p.rear_left_damping * deflection_rate_rear_left
-                        - t798 * t833)
-                - (t834 - p.front_right_damping * t240 * t799)
-                - (-s_roll * p.front_right_point_y * p.front_right_damping * deflection_rate_front_right
-                        - t799 * t835)
-                - (t836 - p.front_left_damping * t244 * t800)
-                - (-s_roll * p.front_left_point_y * p.front_left_damping * deflection_rate_front_left
-                        - t800 * t837))
-            + ((c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t801
-                            + p.rear_left_point_y * p.rear_left_stiffness * t802
-                            + p.front_right_point_y * p.front_right_stiffness * t803
-                            + p.front_left_point_y * p.front_left_stiffness * t804)
-                        - s_roll * t421)
-                    - (c_roll * t422
-                            + s_roll * (-t615 * t801 - t616 * t802 - t617 * t803 - t618 * t804
-                                    + t619 * t801 + t620 * t802 + t621 * t803 + t622 * t804)))
-            + (c_pitch * t825 + s_pitch * t824);
-        let mut x_5 = t821
-            + ((-p.rear_right_damping * t233 * t797 - t838)
-                    + (-p.rear_right_damping * t234 * t797 - t839)
-                    + (-p.rear_left_damping * t237 * t798 - t840)
-                    + (-p.rear_left_damping * t238 * t798 - t841)
-                    + (-p.front_right_damping * t241 * t799 - t842)
-                    + (-p.front_right_damping * t242 * t799 - t843)
-                    + (-p.front_left_damping * t245 * t800 - t844)
-                    + (-p.front_left_damping * t246 * t800 - t845))
-            + (c_pitch * ((-s_roll * t846 - t623 * t801) + (-s_roll * t847 - t624 * t802)
-                        + (-s_roll * t848 - t625 * t803) + (-s_roll * t849 - t626 * t804))
-                    - s_pitch * (-(-s_roll * t850 - t627 * t801) - (-s_roll * t851 - t628 * t802)
-                            - (-s_roll * t852 - t629 * t803) - (-s_roll * t853 - t630 * t804)));
-        let mut x_6 = t823;
-        let mut x_7 = t819;
-        let mut x_8 = t818;
-        let mut x_9 = t822;
-        let mut x_10 = t811;
-        let mut x_11 = t810;
+        let mut x_0 = c_yaw * t993 - s_yaw * t998;
+        let mut x_1 = s_yaw * t993 + c_yaw * t998;
+        let mut x_2 = (p.rear_right_damping * t999 + p.rear_left_damping * t1000
+                + p.front_right_damping * t1001 + p.front_left_damping * t1002)
+            + (p.rear_right_stiffness * t1003 + p.rear_left_stiffness * t1004
+                    + p.front_right_stiffness * t1005 + p.front_left_stiffness * t1006)
+            + ((t811 + s_roll * t996) + (-t812 + c_roll * t997));
+        let mut x_3 = (c_roll * (((t516 + p.platform_inertia_yy * t642)
+                        + ((t760 + t761) + (p.a2_mount_z * t754 - p.a2_mount_x * t749)))
+                    + ((t796 + t797) + (p.a1_mount_z * t790 - p.a1_mount_x * t785)))
+                + s_roll * t1023)
+            + (-s_roll * (t809 - t810) + c_roll * (c_pitch * t1026 - s_pitch * t1027));
+        let mut x_4 = ((t1028 - t999 * t422) + (t1029 - t1000 * t430) + (t1030 - t1001 * t438)
+                + (t1031 - t1002 * t446) - (t1032 - t999 * t416)
+                - (-s_roll * p.rear_right_point_y * t218 - t999 * t1033) - (t1034 - t1000 * t424)
+                - (-s_roll * p.rear_left_point_y * t215 - t1000 * t1035) - (t1036 - t1001 * t432)
+                - (-s_roll * p.front_right_point_y * t212 - t1001 * t1037) - (t1038 - t1002 * t440)
+                - (-s_roll * p.front_left_point_y * t209 - t1002 * t1039))
+            + ((c_roll * (t1003 * t216 + t1004 * t213 + t1005 * t210 + t1006 * t207)
+                        - s_roll * t620)
+                    - (c_roll * t621
+                            + s_roll * (-t814 * t1003 - t815 * t1004 - t816 * t1005 - t817 * t1006
+                                    + t818 * t1003 + t819 * t1004 + t820 * t1005 + t821 * t1006)))
+            + (c_pitch * t1027 + s_pitch * t1026);
+        let mut x_5 = t1023
+            + ((-t999 * t418 - t1040) + (-t999 * t420 - t1041) + (-t1000 * t426 - t1042)
+                    + (-t1000 * t428 - t1043) + (-t1001 * t434 - t1044) + (-t1001 * t436 - t1045)
+                    + (-t1002 * t442 - t1046) + (-t1002 * t444 - t1047))
+            + (c_pitch * ((-s_roll * t1048 - t822 * t1003) + (-s_roll * t1049 - t823 * t1004)
+                        + (-s_roll * t1050 - t824 * t1005) + (-s_roll * t1051 - t825 * t1006))
+                    - s_pitch * (-(-s_roll * t1052 - t826 * t1003)
+                            - (-s_roll * t1053 - t827 * t1004) - (-s_roll * t1054 - t828 * t1005)
+                            - (-s_roll * t1055 - t829 * t1006)));
+        let mut x_6 = t1025;
+        let mut x_7 = t1021;
+        let mut x_8 = t1020;
+        let mut x_9 = t1024;
+        let mut x_10 = t1013;
+        let mut x_11 = t1012;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9999,51 +9018,39 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][4] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t940 - s_yaw * t945;
-        let mut x_1 = s_yaw * t940 + c_yaw * t945;
-        let mut x_2 = (p.rear_right_damping * t946 + p.rear_left_damping * t947
-                + p.front_right_damping * t948 + p.front_left_damping * t949)
-            + (p.rear_right_stiffness * t950 + p.rear_left_stiffness * t951
-                    + p.front_right_stiffness * t952 + p.front_left_stiffness * t953)
-            + (s_roll * t943 + c_roll * t944);
-        let mut x_3 = s_roll * t970
-            + c_roll * ((-s_pitch * t603 + c_pitch * t973) - (c_pitch * t602 + s_pitch * t974));
-        let mut x_4 = ((-t839 - p.rear_right_damping * t235 * t946)
-                + (-t841 - p.rear_left_damping * t239 * t947)
-                + (-t843 - p.front_right_damping * t243 * t948)
-                + (-t845 - p.front_left_damping * t247 * t949)
-                - (t838 - p.rear_right_damping * t232 * t946) + t831 * t946
-                - (t840 - p.rear_left_damping * t236 * t947) + t833 * t947
-                - (t842 - p.front_right_damping * t240 * t948) + t835 * t948
-                - (t844 - p.front_left_damping * t244 * t949) + t837 * t949)
-            + (c_roll * (p.rear_right_point_y * p.rear_right_stiffness * t950
-                        + p.rear_left_point_y * p.rear_left_stiffness * t951
-                        + p.front_right_point_y * p.front_right_stiffness * t952
-                        + p.front_left_point_y * p.front_left_stiffness * t953)
-                    - s_roll * ((c_pitch * t846 - t615 * t950) + (c_pitch * t847 - t616 * t951)
-                            + (c_pitch * t848 - t617 * t952) + (c_pitch * t849 - t618 * t953)
-                            - (-s_pitch * t850 - t619 * t950) - (-s_pitch * t851 - t620 * t951)
-                            - (-s_pitch * t852 - t621 * t952) - (-s_pitch * t853 - t622 * t953)))
-            + ((-t611 + c_pitch * t974) + (t610 + s_pitch * t973));
-        let mut x_5 = t970
-            + ((-t830 - p.rear_right_damping * t233 * t946)
-                    + (t826 - p.rear_right_damping * t234 * t946)
-                    + (-t832 - p.rear_left_damping * t237 * t947)
-                    + (t827 - p.rear_left_damping * t238 * t947)
-                    + (-t834 - p.front_right_damping * t241 * t948)
-                    + (t828 - p.front_right_damping * t242 * t948)
-                    + (-t836 - p.front_left_damping * t245 * t949)
-                    + (t829 - p.front_left_damping * t246 * t949))
-            + ((c_pitch * (-t623 * t950 - t624 * t951 - t625 * t952 - t626 * t953)
-                        - s_pitch * t419)
-                    - (c_pitch * t420
-                            + s_pitch * (t627 * t950 + t628 * t951 + t629 * t952 + t630 * t953)));
-        let mut x_6 = t972;
-        let mut x_7 = t968;
-        let mut x_8 = t967;
-        let mut x_9 = t971;
-        let mut x_10 = t960;
-        let mut x_11 = t959;
+        let mut x_0 = c_yaw * t1147 - s_yaw * t1152;
+        let mut x_1 = s_yaw * t1147 + c_yaw * t1152;
+        let mut x_2 = (p.rear_right_damping * t1153 + p.rear_left_damping * t1154
+                + p.front_right_damping * t1155 + p.front_left_damping * t1156)
+            + (p.rear_right_stiffness * t1157 + p.rear_left_stiffness * t1158
+                    + p.front_right_stiffness * t1159 + p.front_left_stiffness * t1160)
+            + (s_roll * t1150 + c_roll * t1151);
+        let mut x_3 = s_roll * t1177
+            + c_roll * ((-s_pitch * t802 + c_pitch * t1180) - (c_pitch * t801 + s_pitch * t1181));
+        let mut x_4 = ((-t1041 - t1153 * t422) + (-t1043 - t1154 * t430) + (-t1045 - t1155 * t438)
+                + (-t1047 - t1156 * t446) - (t1040 - t1153 * t416) + t1033 * t1153
+                - (t1042 - t1154 * t424) + t1035 * t1154 - (t1044 - t1155 * t432) + t1037 * t1155
+                - (t1046 - t1156 * t440) + t1039 * t1156)
+            + (c_roll * (t1157 * t216 + t1158 * t213 + t1159 * t210 + t1160 * t207)
+                    - s_roll * ((c_pitch * t1048 - t814 * t1157) + (c_pitch * t1049 - t815 * t1158)
+                            + (c_pitch * t1050 - t816 * t1159) + (c_pitch * t1051 - t817 * t1160)
+                            - (-s_pitch * t1052 - t818 * t1157) - (-s_pitch * t1053 - t819 * t1158)
+                            - (-s_pitch * t1054 - t820 * t1159) - (-s_pitch * t1055 - t821 * t1160)))
+            + ((-t810 + c_pitch * t1181) + (t809 + s_pitch * t1180));
+        let mut x_5 = t1177
+            + ((-t1032 - t1153 * t418) + (t1028 - t1153 * t420) + (-t1034 - t1154 * t426)
+                    + (t1029 - t1154 * t428) + (-t1036 - t1155 * t434) + (t1030 - t1155 * t436)
+                    + (-t1038 - t1156 * t442) + (t1031 - t1156 * t444))
+            + ((c_pitch * (-t822 * t1157 - t823 * t1158 - t824 * t1159 - t825 * t1160)
+                        - s_pitch * t618)
+                    - (c_pitch * t619
+                            + s_pitch * (t826 * t1157 + t827 * t1158 + t828 * t1159 + t829 * t1160)));
+        let mut x_6 = t1179;
+        let mut x_7 = t1175;
+        let mut x_8 = t1174;
+        let mut x_9 = t1178;
+        let mut x_10 = t1167;
+        let mut x_11 = t1166;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10176,15 +9183,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][5] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1006 - s_yaw * t1009;
-        let mut x_1 = s_yaw * t1006 + c_yaw * t1009;
-        let mut x_2 = s_roll * t1007 + c_roll * t1008;
-        let mut x_3 = s_roll * t1018 + c_roll * (c_pitch * t1020 - s_pitch * t1021);
-        let mut x_4 = c_pitch * t1021 + s_pitch * t1020;
-        let mut x_5 = t1018;
-        let mut x_6 = t1019;
-        let mut x_7 = t1016;
-        let mut x_8 = t1015;
+        let mut x_0 = c_yaw * t1213 - s_yaw * t1216;
+        let mut x_1 = s_yaw * t1213 + c_yaw * t1216;
+        let mut x_2 = s_roll * t1214 + c_roll * t1215;
+        let mut x_3 = s_roll * t1225 + c_roll * (c_pitch * t1227 - s_pitch * t1228);
+        let mut x_4 = c_pitch * t1228 + s_pitch * t1227;
+        let mut x_5 = t1225;
+        let mut x_6 = t1226;
+        let mut x_7 = t1223;
+        let mut x_8 = t1222;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -10295,15 +9302,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][6] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1042 - s_yaw * t1045;
-        let mut x_1 = s_yaw * t1042 + c_yaw * t1045;
-        let mut x_2 = s_roll * t1043 + c_roll * t1044;
-        let mut x_3 = s_roll * t1054 + c_roll * (c_pitch * t1056 - s_pitch * t1057);
-        let mut x_4 = c_pitch * t1057 + s_pitch * t1056;
-        let mut x_5 = t1054;
-        let mut x_6 = t1055;
-        let mut x_7 = t1052;
-        let mut x_8 = t1051;
+        let mut x_0 = c_yaw * t1249 - s_yaw * t1252;
+        let mut x_1 = s_yaw * t1249 + c_yaw * t1252;
+        let mut x_2 = s_roll * t1250 + c_roll * t1251;
+        let mut x_3 = s_roll * t1261 + c_roll * (c_pitch * t1263 - s_pitch * t1264);
+        let mut x_4 = c_pitch * t1264 + s_pitch * t1263;
+        let mut x_5 = t1261;
+        let mut x_6 = t1262;
+        let mut x_7 = t1259;
+        let mut x_8 = t1258;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -10414,15 +9421,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][7] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1068 - s_yaw * t1071;
-        let mut x_1 = s_yaw * t1068 + c_yaw * t1071;
-        let mut x_2 = s_roll * t1069 + c_roll * t1070;
-        let mut x_3 = s_roll * t1080 + c_roll * (c_pitch * t1082 - s_pitch * t1083);
-        let mut x_4 = c_pitch * t1083 + s_pitch * t1082;
-        let mut x_5 = t1080;
-        let mut x_6 = t1081;
-        let mut x_7 = t1078;
-        let mut x_8 = t1077;
+        let mut x_0 = c_yaw * t1276 - s_yaw * t1279;
+        let mut x_1 = s_yaw * t1276 + c_yaw * t1279;
+        let mut x_2 = s_roll * t1277 + c_roll * t1278;
+        let mut x_3 = s_roll * t1288 + c_roll * (c_pitch * t1290 - s_pitch * t1291);
+        let mut x_4 = c_pitch * t1291 + s_pitch * t1290;
+        let mut x_5 = t1288;
+        let mut x_6 = t1289;
+        let mut x_7 = t1286;
+        let mut x_8 = t1285;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -10533,15 +9540,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][8] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1115 - s_yaw * t1118;
-        let mut x_1 = s_yaw * t1115 + c_yaw * t1118;
-        let mut x_2 = s_roll * t1116 + c_roll * t1117;
-        let mut x_3 = s_roll * t1127 + c_roll * (c_pitch * t1129 - s_pitch * t1130);
-        let mut x_4 = c_pitch * t1130 + s_pitch * t1129;
-        let mut x_5 = t1127;
-        let mut x_9 = t1128;
-        let mut x_10 = t1125;
-        let mut x_11 = t1124;
+        let mut x_0 = c_yaw * t1323 - s_yaw * t1326;
+        let mut x_1 = s_yaw * t1323 + c_yaw * t1326;
+        let mut x_2 = s_roll * t1324 + c_roll * t1325;
+        let mut x_3 = s_roll * t1335 + c_roll * (c_pitch * t1337 - s_pitch * t1338);
+        let mut x_4 = c_pitch * t1338 + s_pitch * t1337;
+        let mut x_5 = t1335;
+        let mut x_9 = t1336;
+        let mut x_10 = t1333;
+        let mut x_11 = t1332;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10652,15 +9659,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][9] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1151 - s_yaw * t1154;
-        let mut x_1 = s_yaw * t1151 + c_yaw * t1154;
-        let mut x_2 = s_roll * t1152 + c_roll * t1153;
-        let mut x_3 = s_roll * t1163 + c_roll * (c_pitch * t1165 - s_pitch * t1166);
-        let mut x_4 = c_pitch * t1166 + s_pitch * t1165;
-        let mut x_5 = t1163;
-        let mut x_9 = t1164;
-        let mut x_10 = t1161;
-        let mut x_11 = t1160;
+        let mut x_0 = c_yaw * t1359 - s_yaw * t1362;
+        let mut x_1 = s_yaw * t1359 + c_yaw * t1362;
+        let mut x_2 = s_roll * t1360 + c_roll * t1361;
+        let mut x_3 = s_roll * t1371 + c_roll * (c_pitch * t1373 - s_pitch * t1374);
+        let mut x_4 = c_pitch * t1374 + s_pitch * t1373;
+        let mut x_5 = t1371;
+        let mut x_9 = t1372;
+        let mut x_10 = t1369;
+        let mut x_11 = t1368;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10771,15 +9778,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][10] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1177 - s_yaw * t1180;
-        let mut x_1 = s_yaw * t1177 + c_yaw * t1180;
-        let mut x_2 = s_roll * t1178 + c_roll * t1179;
-        let mut x_3 = s_roll * t1189 + c_roll * (c_pitch * t1191 - s_pitch * t1192);
-        let mut x_4 = c_pitch * t1192 + s_pitch * t1191;
-        let mut x_5 = t1189;
-        let mut x_9 = t1190;
-        let mut x_10 = t1187;
-        let mut x_11 = t1186;
+        let mut x_0 = c_yaw * t1386 - s_yaw * t1389;
+        let mut x_1 = s_yaw * t1386 + c_yaw * t1389;
+        let mut x_2 = s_roll * t1387 + c_roll * t1388;
+        let mut x_3 = s_roll * t1398 + c_roll * (c_pitch * t1400 - s_pitch * t1401);
+        let mut x_4 = c_pitch * t1401 + s_pitch * t1400;
+        let mut x_5 = t1398;
+        let mut x_9 = t1399;
+        let mut x_10 = t1396;
+        let mut x_11 = t1395;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10893,14 +9900,9 @@ pub fn forward_dynamics_derivatives(
     {
         let mut x_2 = p.front_left_damping + p.front_right_damping + p.rear_left_damping
             + p.rear_right_damping;
-        let mut x_4 = -p.rear_right_damping * t235 - p.rear_left_damping * t239
-            - p.front_right_damping * t243 - p.front_left_damping * t247
-            + p.rear_right_damping * t232 + t831 + p.rear_left_damping * t236 + t833
-            + p.front_right_damping * t240 + t835 + p.front_left_damping * t244 + t837;
-        let mut x_5 = -p.rear_right_damping * t233 - p.rear_right_damping * t234
-            - p.rear_left_damping * t237 - p.rear_left_damping * t238 - p.front_right_damping * t241
-            - p.front_right_damping * t242 - p.front_left_damping * t245
-            - p.front_left_damping * t246;
+        let mut x_4 = -t422 - t430 - t438 - t446 + t416 + t1033 + t424 + t1035 + t432 + t1037 + t440
+            + t1039;
+        let mut x_5 = -t418 - t420 - t426 - t428 - t434 - t436 - t442 - t444;
         x_4 -= l_5_4 * x_5;
         let mut x_3 = -l_5_3 * x_5;
         x_2 -= l_5_2 * x_5;
@@ -10989,18 +9991,18 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][2] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1261 - s_yaw * t1266;
-        let mut x_1 = s_yaw * t1261 + c_yaw * t1266;
-        let mut x_2 = s_roll * t1264 + c_roll * t1265;
-        let mut x_3 = s_roll * t1283 + c_roll * (c_pitch * t1286 - s_pitch * t1287);
-        let mut x_4 = c_pitch * t1287 + s_pitch * t1286;
-        let mut x_5 = t1283;
-        let mut x_6 = t1285;
-        let mut x_7 = t1281;
-        let mut x_8 = t1280;
-        let mut x_9 = t1284;
-        let mut x_10 = t1273;
-        let mut x_11 = t1272;
+        let mut x_0 = c_yaw * t1470 - s_yaw * t1475;
+        let mut x_1 = s_yaw * t1470 + c_yaw * t1475;
+        let mut x_2 = s_roll * t1473 + c_roll * t1474;
+        let mut x_3 = s_roll * t1492 + c_roll * (c_pitch * t1495 - s_pitch * t1496);
+        let mut x_4 = c_pitch * t1496 + s_pitch * t1495;
+        let mut x_5 = t1492;
+        let mut x_6 = t1494;
+        let mut x_7 = t1490;
+        let mut x_8 = t1489;
+        let mut x_9 = t1493;
+        let mut x_10 = t1482;
+        let mut x_11 = t1481;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -11133,30 +10135,25 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][3] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1358 - s_yaw * t1363;
-        let mut x_1 = s_yaw * t1358 + c_yaw * t1363;
-        let mut x_2 = (p.rear_right_damping * t801 + p.rear_left_damping * t802
-                + p.front_right_damping * t803 + p.front_left_damping * t804)
-            + (s_roll * t1361 + c_roll * t1362);
-        let mut x_3 = s_roll * t1380 + c_roll * (c_pitch * t1383 - s_pitch * t1384);
-        let mut x_4 = (-p.rear_right_damping * t235 * t801 - p.rear_left_damping * t239 * t802
-                - p.front_right_damping * t243 * t803 - p.front_left_damping * t247 * t804
-                + p.rear_right_damping * t232 * t801 + t801 * t831
-                + p.rear_left_damping * t236 * t802 + t802 * t833
-                + p.front_right_damping * t240 * t803 + t803 * t835
-                + p.front_left_damping * t244 * t804 + t804 * t837)
-            + (c_pitch * t1384 + s_pitch * t1383);
-        let mut x_5 = t1380
-            + (-p.rear_right_damping * t233 * t801 - p.rear_right_damping * t234 * t801
-                    - p.rear_left_damping * t237 * t802 - p.rear_left_damping * t238 * t802
-                    - p.front_right_damping * t241 * t803 - p.front_right_damping * t242 * t803
-                    - p.front_left_damping * t245 * t804 - p.front_left_damping * t246 * t804);
-        let mut x_6 = t1382;
-        let mut x_7 = t1378;
-        let mut x_8 = t1377;
-        let mut x_9 = t1381;
-        let mut x_10 = t1370;
-        let mut x_11 = t1369;
+        let mut x_0 = c_yaw * t1567 - s_yaw * t1572;
+        let mut x_1 = s_yaw * t1567 + c_yaw * t1572;
+        let mut x_2 = (p.rear_right_damping * t1003 + p.rear_left_damping * t1004
+                + p.front_right_damping * t1005 + p.front_left_damping * t1006)
+            + (s_roll * t1570 + c_roll * t1571);
+        let mut x_3 = s_roll * t1589 + c_roll * (c_pitch * t1592 - s_pitch * t1593);
+        let mut x_4 = (-t1003 * t422 - t1004 * t430 - t1005 * t438 - t1006 * t446 + t1003 * t416
+                + t1003 * t1033 + t1004 * t424 + t1004 * t1035 + t1005 * t432 + t1005 * t1037
+                + t1006 * t440 + t1006 * t1039)
+            + (c_pitch * t1593 + s_pitch * t1592);
+        let mut x_5 = t1589
+            + (-t1003 * t418 - t1003 * t420 - t1004 * t426 - t1004 * t428 - t1005 * t434
+                    - t1005 * t436 - t1006 * t442 - t1006 * t444);
+        let mut x_6 = t1591;
+        let mut x_7 = t1587;
+        let mut x_8 = t1586;
+        let mut x_9 = t1590;
+        let mut x_10 = t1579;
+        let mut x_11 = t1578;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -11289,30 +10286,25 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][4] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1453 - s_yaw * t1458;
-        let mut x_1 = s_yaw * t1453 + c_yaw * t1458;
-        let mut x_2 = (p.rear_right_damping * t950 + p.rear_left_damping * t951
-                + p.front_right_damping * t952 + p.front_left_damping * t953)
-            + (s_roll * t1456 + c_roll * t1457);
-        let mut x_3 = s_roll * t1475 + c_roll * (c_pitch * t1478 - s_pitch * t1479);
-        let mut x_4 = (-p.rear_right_damping * t235 * t950 - p.rear_left_damping * t239 * t951
-                - p.front_right_damping * t243 * t952 - p.front_left_damping * t247 * t953
-                + p.rear_right_damping * t232 * t950 + t831 * t950
-                + p.rear_left_damping * t236 * t951 + t833 * t951
-                + p.front_right_damping * t240 * t952 + t835 * t952
-                + p.front_left_damping * t244 * t953 + t837 * t953)
-            + (c_pitch * t1479 + s_pitch * t1478);
-        let mut x_5 = t1475
-            + (-p.rear_right_damping * t233 * t950 - p.rear_right_damping * t234 * t950
-                    - p.rear_left_damping * t237 * t951 - p.rear_left_damping * t238 * t951
-                    - p.front_right_damping * t241 * t952 - p.front_right_damping * t242 * t952
-                    - p.front_left_damping * t245 * t953 - p.front_left_damping * t246 * t953);
-        let mut x_6 = t1477;
-        let mut x_7 = t1473;
-        let mut x_8 = t1472;
-        let mut x_9 = t1476;
-        let mut x_10 = t1465;
-        let mut x_11 = t1464;
+        let mut x_0 = c_yaw * t1662 - s_yaw * t1667;
+        let mut x_1 = s_yaw * t1662 + c_yaw * t1667;
+        let mut x_2 = (p.rear_right_damping * t1157 + p.rear_left_damping * t1158
+                + p.front_right_damping * t1159 + p.front_left_damping * t1160)
+            + (s_roll * t1665 + c_roll * t1666);
+        let mut x_3 = s_roll * t1684 + c_roll * (c_pitch * t1687 - s_pitch * t1688);
+        let mut x_4 = (-t1157 * t422 - t1158 * t430 - t1159 * t438 - t1160 * t446 + t1157 * t416
+                + t1033 * t1157 + t1158 * t424 + t1035 * t1158 + t1159 * t432 + t1037 * t1159
+                + t1160 * t440 + t1039 * t1160)
+            + (c_pitch * t1688 + s_pitch * t1687);
+        let mut x_5 = t1684
+            + (-t1157 * t418 - t1157 * t420 - t1158 * t426 - t1158 * t428 - t1159 * t434
+                    - t1159 * t436 - t1160 * t442 - t1160 * t444);
+        let mut x_6 = t1686;
+        let mut x_7 = t1682;
+        let mut x_8 = t1681;
+        let mut x_9 = t1685;
+        let mut x_10 = t1674;
+        let mut x_11 = t1673;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -11445,15 +10437,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][5] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1497 - s_yaw * t1500;
-        let mut x_1 = s_yaw * t1497 + c_yaw * t1500;
-        let mut x_2 = s_roll * t1498 + c_roll * t1499;
-        let mut x_3 = s_roll * t1509 + c_roll * (c_pitch * t1511 - s_pitch * t1512);
-        let mut x_4 = c_pitch * t1512 + s_pitch * t1511;
-        let mut x_5 = t1509;
-        let mut x_6 = t1510;
-        let mut x_7 = t1507;
-        let mut x_8 = t1506;
+        let mut x_0 = c_yaw * t1706 - s_yaw * t1709;
+        let mut x_1 = s_yaw * t1706 + c_yaw * t1709;
+        let mut x_2 = s_roll * t1707 + c_roll * t1708;
+        let mut x_3 = s_roll * t1718 + c_roll * (c_pitch * t1720 - s_pitch * t1721);
+        let mut x_4 = c_pitch * t1721 + s_pitch * t1720;
+        let mut x_5 = t1718;
+        let mut x_6 = t1719;
+        let mut x_7 = t1716;
+        let mut x_8 = t1715;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -11564,15 +10556,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][6] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1522 - s_yaw * t1525;
-        let mut x_1 = s_yaw * t1522 + c_yaw * t1525;
-        let mut x_2 = s_roll * t1523 + c_roll * t1524;
-        let mut x_3 = s_roll * t1537 + c_roll * (c_pitch * t1539 - s_pitch * t1540);
-        let mut x_4 = c_pitch * t1540 + s_pitch * t1539;
-        let mut x_5 = t1537;
-        let mut x_6 = t1538;
-        let mut x_7 = t1535;
-        let mut x_8 = t1534;
+        let mut x_0 = c_yaw * t1731 - s_yaw * t1734;
+        let mut x_1 = s_yaw * t1731 + c_yaw * t1734;
+        let mut x_2 = s_roll * t1732 + c_roll * t1733;
+        let mut x_3 = s_roll * t1746 + c_roll * (c_pitch * t1748 - s_pitch * t1749);
+        let mut x_4 = c_pitch * t1749 + s_pitch * t1748;
+        let mut x_5 = t1746;
+        let mut x_6 = t1747;
+        let mut x_7 = t1744;
+        let mut x_8 = t1743;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -11683,14 +10675,14 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][7] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1547 - s_yaw * t1550;
-        let mut x_1 = s_yaw * t1547 + c_yaw * t1550;
-        let mut x_2 = s_roll * t1548 + c_roll * t1549;
-        let mut x_3 = s_roll * t1556 + c_roll * (c_pitch * t1558 - s_pitch * t1559);
-        let mut x_4 = c_pitch * t1559 + s_pitch * t1558;
-        let mut x_5 = t1556;
-        let mut x_6 = t1557;
-        let mut x_7 = -2.0 * p.a1_q3_origin_x * t1542;
+        let mut x_0 = c_yaw * t1757 - s_yaw * t1760;
+        let mut x_1 = s_yaw * t1757 + c_yaw * t1760;
+        let mut x_2 = s_roll * t1758 + c_roll * t1759;
+        let mut x_3 = s_roll * t1766 + c_roll * (c_pitch * t1768 - s_pitch * t1769);
+        let mut x_4 = c_pitch * t1769 + s_pitch * t1768;
+        let mut x_5 = t1766;
+        let mut x_6 = t1767;
+        let mut x_7 = -2.0 * t1752;
         x_5 -= l_7_5 * x_7;
         x_4 -= l_7_4 * x_7;
         x_3 -= l_7_3 * x_7;
@@ -11793,15 +10785,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][8] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1577 - s_yaw * t1580;
-        let mut x_1 = s_yaw * t1577 + c_yaw * t1580;
-        let mut x_2 = s_roll * t1578 + c_roll * t1579;
-        let mut x_3 = s_roll * t1589 + c_roll * (c_pitch * t1591 - s_pitch * t1592);
-        let mut x_4 = c_pitch * t1592 + s_pitch * t1591;
-        let mut x_5 = t1589;
-        let mut x_9 = t1590;
-        let mut x_10 = t1587;
-        let mut x_11 = t1586;
+        let mut x_0 = c_yaw * t1787 - s_yaw * t1790;
+        let mut x_1 = s_yaw * t1787 + c_yaw * t1790;
+        let mut x_2 = s_roll * t1788 + c_roll * t1789;
+        let mut x_3 = s_roll * t1799 + c_roll * (c_pitch * t1801 - s_pitch * t1802);
+        let mut x_4 = c_pitch * t1802 + s_pitch * t1801;
+        let mut x_5 = t1799;
+        let mut x_9 = t1800;
+        let mut x_10 = t1797;
+        let mut x_11 = t1796;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -11912,15 +10904,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][9] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1602 - s_yaw * t1605;
-        let mut x_1 = s_yaw * t1602 + c_yaw * t1605;
-        let mut x_2 = s_roll * t1603 + c_roll * t1604;
-        let mut x_3 = s_roll * t1617 + c_roll * (c_pitch * t1619 - s_pitch * t1620);
-        let mut x_4 = c_pitch * t1620 + s_pitch * t1619;
-        let mut x_5 = t1617;
-        let mut x_9 = t1618;
-        let mut x_10 = t1615;
-        let mut x_11 = t1614;
+        let mut x_0 = c_yaw * t1812 - s_yaw * t1815;
+        let mut x_1 = s_yaw * t1812 + c_yaw * t1815;
+        let mut x_2 = s_roll * t1813 + c_roll * t1814;
+        let mut x_3 = s_roll * t1827 + c_roll * (c_pitch * t1829 - s_pitch * t1830);
+        let mut x_4 = c_pitch * t1830 + s_pitch * t1829;
+        let mut x_5 = t1827;
+        let mut x_9 = t1828;
+        let mut x_10 = t1825;
+        let mut x_11 = t1824;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -12031,14 +11023,14 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][10] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1627 - s_yaw * t1630;
-        let mut x_1 = s_yaw * t1627 + c_yaw * t1630;
-        let mut x_2 = s_roll * t1628 + c_roll * t1629;
-        let mut x_3 = s_roll * t1636 + c_roll * (c_pitch * t1638 - s_pitch * t1639);
-        let mut x_4 = c_pitch * t1639 + s_pitch * t1638;
-        let mut x_5 = t1636;
-        let mut x_9 = t1637;
-        let mut x_10 = -2.0 * p.a2_q3_origin_x * t1622;
+        let mut x_0 = c_yaw * t1838 - s_yaw * t1841;
+        let mut x_1 = s_yaw * t1838 + c_yaw * t1841;
+        let mut x_2 = s_roll * t1839 + c_roll * t1840;
+        let mut x_3 = s_roll * t1847 + c_roll * (c_pitch * t1849 - s_pitch * t1850);
+        let mut x_4 = c_pitch * t1850 + s_pitch * t1849;
+        let mut x_5 = t1847;
+        let mut x_9 = t1848;
+        let mut x_10 = -2.0 * t1833;
         x_5 -= l_10_5 * x_10;
         x_4 -= l_10_4 * x_10;
         x_3 -= l_10_3 * x_10;
