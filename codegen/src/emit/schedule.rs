@@ -22,6 +22,9 @@ pub(super) struct Schedule {
     /// `k · Π f` written as `k * u` where the plan also computes `u = Π f` (earlier): one
     /// multiplication instead of one per factor. Maps the scaled node to `u`.
     scaled: HashMap<Id, Id>,
+    /// `-S` written as the negation of `S` where the plan computes `S` (earlier). Maps the
+    /// negated sum to `S`.
+    negated: HashMap<Id, Id>,
     /// Pairs of factors shared by several products, each computed once.
     pairs: SharedPairs,
     /// The temporary of each shared pair.
@@ -53,6 +56,12 @@ impl Schedule {
                 scaled.insert(id, unit);
             }
         }
+        let mut negated: HashMap<Id, Id> = HashMap::default();
+        for &id in &reachable {
+            if let Some(base) = negation(arena, id).filter(|b| in_plan[b.index()] && *b < id) {
+                negated.insert(id, base);
+            }
+        }
         let products: Vec<Id> = reachable
             .iter()
             .copied()
@@ -80,6 +89,8 @@ impl Schedule {
         for &id in &reachable {
             let mut operands: Vec<Id> = if let Some(&unit) = scaled.get(&id) {
                 vec![unit]
+            } else if let Some(&base) = negated.get(&id) {
+                vec![base]
             } else if let Some(list) = pairs.factors.get(&id) {
                 let mut written: Vec<Id> = list
                     .iter()
@@ -127,6 +138,7 @@ impl Schedule {
             symbols: Vec::new(),
             defer_accelerations,
             scaled,
+            negated,
             pair_names: vec![String::new(); pairs.pairs.len()],
             pairs,
         };
@@ -304,7 +316,15 @@ impl Schedule {
         out: &mut String,
     ) {
         for (k, &(t, c)) in terms.iter().enumerate() {
-            let c = Arena::number(c);
+            let mut c = Arena::number(c);
+            let mut t = t;
+            if let Some(&base) = self
+                .negated
+                .get(&t)
+                .filter(|_| !self.temporaries.contains_key(&t))
+            {
+                (t, c) = (base, -c);
+            }
             out.push_str(match (k == 0, c < 0.0) {
                 (true, false) => "",
                 (true, true) => "-",
@@ -347,6 +367,10 @@ impl Schedule {
                 out.push_str(name);
                 self.write_expr(ctx, *a, out);
                 out.push(')');
+            }
+            Node::Sum { .. } if self.negated.contains_key(&id) => {
+                out.push('-');
+                self.write_factor(ctx, self.negated[&id], out);
             }
             Node::Sum { constant, terms } => {
                 let mut constant = Arena::number(*constant);
@@ -442,6 +466,23 @@ fn unit_product(arena: &Arena, id: Id) -> Option<Id> {
     arena.find(&Node::Product {
         coefficient: 1f64.to_bits(),
         factors: factors.clone(),
+    })
+}
+
+/// For a sum `S`, the node `-S` when the arena has it.
+fn negation(arena: &Arena, id: Id) -> Option<Id> {
+    let Node::Sum { constant, terms } = arena.node(id) else {
+        return None;
+    };
+    let flip = |b: u64| (-Arena::number(b)).to_bits();
+    let constant = if Arena::number(*constant) == 0.0 {
+        *constant
+    } else {
+        flip(*constant)
+    };
+    arena.find(&Node::Sum {
+        constant,
+        terms: terms.iter().map(|&(t, c)| (t, flip(c))).collect(),
     })
 }
 

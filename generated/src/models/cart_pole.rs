@@ -15,9 +15,9 @@
 //   dynamics_terms         2 add     8 mul   0 div   2 sin/cos
 //   inverse_dynamics       7 add    14 mul   0 div   2 sin/cos
 //   forward_dynamics       7 add    14 mul   2 div   2 sin/cos
-//   inverse_dynamics_derivatives    13 add    25 mul   0 div   2 sin/cos
-//   forward_dynamics_derivatives    18 add    41 mul   2 div   2 sin/cos
-// Content sha256: cbdc85ca6daa3c22d9e9508a45b0cadb32537910248276fe3822591940bf26f8
+//   inverse_dynamics_derivatives    12 add    25 mul   0 div   2 sin/cos
+//   forward_dynamics_derivatives    17 add    41 mul   2 div   2 sin/cos
+// Content sha256: dfcfebe12746f74e9c4d0bea4989ecc2fee608e0f1acbe5b3cd3f9a40d177462
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin, sincos};
@@ -301,25 +301,24 @@ pub fn inverse_dynamics_derivatives(
     let cart_x_ddot = qdd[0];
     let cart_theta_ddot = qdd[1];
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
-    let t0 = p.gravity_z * c_cart_theta;
-    let t1 = c_cart_theta * p.cart_theta_mass;
-    let t2 = s_cart_theta * p.cart_theta_mass;
-    let t3 = p.cart_theta_mass * p.cart_theta_com_z;
-    let t4 = p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot;
-    let t5 = s_cart_theta * cart_x_ddot;
-    let t6 = t4 + p.cart_theta_com_z * cart_theta_ddot;
-    let t7 = -cart_theta_dot * cart_theta_dot * p.cart_theta_com_z + (-t0 + t5);
-    let t8 = t0 - t5;
-    tau[0] = p.cart_x_mass * cart_x_ddot + (t6 * t1 + t7 * t2);
-    tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot + t6 * t3;
+    let t0 = c_cart_theta * p.cart_theta_mass;
+    let t1 = s_cart_theta * p.cart_theta_mass;
+    let t2 = p.cart_theta_mass * p.cart_theta_com_z;
+    let t3 = p.gravity_z * s_cart_theta + c_cart_theta * cart_x_ddot;
+    let t4 = -p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot;
+    let t5 = t3 + p.cart_theta_com_z * cart_theta_ddot;
+    let t6 = -cart_theta_dot * cart_theta_dot * p.cart_theta_com_z + t4;
+    let t7 = -t4;
+    tau[0] = p.cart_x_mass * cart_x_ddot + (t5 * t0 + t6 * t1);
+    tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot + t5 * t2;
     *dtau_dq = [[0.0; DOF]; DOF];
-    dtau_dq[0][1] = (-t6 * t2 + t8 * t1) + (t7 * t1 + t4 * t2);
-    dtau_dq[1][1] = t8 * t3;
+    dtau_dq[0][1] = (-t5 * t1 + t7 * t0) + (t6 * t0 + t3 * t1);
+    dtau_dq[1][1] = t7 * t2;
     *dtau_dqd = [[0.0; DOF]; DOF];
-    dtau_dqd[0][1] = -2.0 * cart_theta_dot * s_cart_theta * t3;
+    dtau_dqd[0][1] = -2.0 * cart_theta_dot * s_cart_theta * t2;
     dtau_dqdd[0][0] = p.cart_x_mass + p.cart_theta_mass;
-    dtau_dqdd[0][1] = c_cart_theta * t3;
-    dtau_dqdd[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t3;
+    dtau_dqdd[0][1] = c_cart_theta * t2;
+    dtau_dqdd[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t2;
     dtau_dqdd[1][0] = dtau_dqdd[0][1];
 }
 
@@ -345,19 +344,18 @@ pub fn forward_dynamics_derivatives(
     let t0 = cart_theta_dot * cart_theta_dot;
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
     let t1 = p.gravity_z * s_cart_theta;
-    let t2 = p.gravity_z * c_cart_theta;
-    let t3 = c_cart_theta * p.cart_theta_mass;
-    let t4 = s_cart_theta * p.cart_theta_mass;
-    let t5 = p.cart_theta_mass * p.cart_theta_com_z;
+    let t2 = c_cart_theta * p.cart_theta_mass;
+    let t3 = s_cart_theta * p.cart_theta_mass;
+    let t4 = p.cart_theta_mass * p.cart_theta_com_z;
     let mut h_0_0 = p.cart_x_mass + p.cart_theta_mass;
-    let h_1_0 = c_cart_theta * t5;
-    let h_1_1 = p.cart_theta_inertia_yy + p.cart_theta_com_z * t5;
+    let h_1_0 = c_cart_theta * t4;
+    let h_1_1 = p.cart_theta_inertia_yy + p.cart_theta_com_z * t4;
     let inv_d_1 = 1.0 / h_1_1;
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = s_cart_theta * t5 * t0 + tau_cart_x;
-    let mut x_1 = -t5 * t1 + tau_cart_theta;
+    let mut x_0 = s_cart_theta * t4 * t0 + tau_cart_x;
+    let mut x_1 = -t4 * t1 + tau_cart_theta;
     x_0 -= l_1_0 * x_1;
     x_0 *= inv_d_0;
     x_1 *= inv_d_1;
@@ -366,14 +364,14 @@ pub fn forward_dynamics_derivatives(
     qdd[1] = x_1;
     let cart_x_ddot = qdd[0];
     let cart_theta_ddot = qdd[1];
-    let t6 = t1 + c_cart_theta * cart_x_ddot;
-    let t7 = s_cart_theta * cart_x_ddot;
-    let t8 = t2 - t7;
+    let t5 = t1 + c_cart_theta * cart_x_ddot;
+    let t6 = -p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot;
+    let t7 = -t6;
     *dqdd_dq = [[0.0; DOF]; DOF];
     {
-        let mut x_0 = (-(t6 + p.cart_theta_com_z * cart_theta_ddot) * t4 + t8 * t3)
-            + ((-p.cart_theta_com_z * t0 + (-t2 + t7)) * t3 + t6 * t4);
-        let mut x_1 = t8 * t5;
+        let mut x_0 = (-(t5 + p.cart_theta_com_z * cart_theta_ddot) * t3 + t7 * t2)
+            + ((-p.cart_theta_com_z * t0 + t6) * t2 + t5 * t3);
+        let mut x_1 = t7 * t4;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
@@ -383,7 +381,7 @@ pub fn forward_dynamics_derivatives(
     }
     *dqdd_dqd = [[0.0; DOF]; DOF];
     {
-        let mut x_0 = -2.0 * cart_theta_dot * s_cart_theta * t5;
+        let mut x_0 = -2.0 * cart_theta_dot * s_cart_theta * t4;
         x_0 *= inv_d_0;
         let x_1 = -l_1_0 * x_0;
         dqdd_dqd[0][1] = -x_0;

@@ -15,9 +15,9 @@
 //   dynamics_terms        14 add    30 mul   0 div   4 sin/cos
 //   inverse_dynamics      14 add    23 mul   0 div   4 sin/cos
 //   forward_dynamics      21 add    36 mul   2 div   4 sin/cos
-//   inverse_dynamics_derivatives    33 add    60 mul   0 div   4 sin/cos
-//   forward_dynamics_derivatives    47 add    90 mul   2 div   4 sin/cos
-// Content sha256: 20c6f51c52b67c6b867e47b5581d38ed2ec4c233fff0b4a6921cd6d7509a4d6c
+//   inverse_dynamics_derivatives    32 add    60 mul   0 div   4 sin/cos
+//   forward_dynamics_derivatives    46 add    90 mul   2 div   4 sin/cos
+// Content sha256: 5abf6a892b2b99a34d9d423e63c2e171add04fdb62db199570219c74a32638b5
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -399,30 +399,28 @@ pub fn inverse_dynamics_derivatives(
     let t11 = -t2 - p.arm_q2_origin_x * arm_q1_ddot;
     let t12 = t1 - arm_q1_dot * t4;
     let t13 = c_arm_q2 * t12 - s_arm_q2 * t11;
-    let t14 = s_arm_q2 * t12;
-    let t15 = c_arm_q2 * t11;
-    let t16 = arm_q1_ddot + arm_q2_ddot;
-    let t17 = (t14 + t15) - p.arm_q2_com_x * t16;
-    let t18 = -w_arm_q2_y * t8 + t13;
-    let t19 = p.arm_q2_inertia_yy * t16 - t17 * t7;
-    let t20 = c_arm_q2 * t1 + s_arm_q2 * t0;
-    let t21 = t20 * t7;
-    let t22 = t13 * t7;
-    let t23 = 2.0 * v_arm_q2_x * t7;
+    let t14 = s_arm_q2 * t12 + c_arm_q2 * t11;
+    let t15 = arm_q1_ddot + arm_q2_ddot;
+    let t16 = t14 - p.arm_q2_com_x * t15;
+    let t17 = -w_arm_q2_y * t8 + t13;
+    let t18 = p.arm_q2_inertia_yy * t15 - t16 * t7;
+    let t19 = c_arm_q2 * t1 + s_arm_q2 * t0;
+    let t20 = t19 * t7;
+    let t21 = t13 * t7;
+    let t22 = 2.0 * v_arm_q2_x * t7;
     tau[0] = (p.arm_q1_inertia_yy * arm_q1_ddot - (-t2 - p.arm_q1_com_x * arm_q1_ddot) * t3)
-        + (t19 - p.arm_q2_origin_x * (t17 * t5 - t18 * t6));
-    tau[1] = t19;
+        + (t18 - p.arm_q2_origin_x * (t16 * t5 - t17 * t6));
+    tau[1] = t18;
     dtau_dq[0][0] = -t1 * t3
-        + (-t21 - p.arm_q2_origin_x * (t20 * t5 - (c_arm_q2 * t0 - s_arm_q2 * t1) * t6));
-    dtau_dq[0][1] = -t22
-        - p.arm_q2_origin_x * ((-t17 * t6 + t13 * t5) - (t18 * t5 + (-t14 - t15) * t6));
-    dtau_dq[1][0] = -t21;
-    dtau_dq[1][1] = -t22;
+        + (-t20 - p.arm_q2_origin_x * (t19 * t5 - (c_arm_q2 * t0 - s_arm_q2 * t1) * t6));
+    dtau_dq[0][1] = -t21 - p.arm_q2_origin_x * ((-t16 * t6 + t13 * t5) - (t17 * t5 + (-t14) * t6));
+    dtau_dq[1][0] = -t20;
+    dtau_dq[1][1] = -t21;
     *dtau_dqd = [[0.0; DOF]; DOF];
-    dtau_dqd[0][0] = t23
+    dtau_dqd[0][0] = t22
         - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * c_arm_q2 * t4 - 2.0 * t8) * t6);
     dtau_dqd[0][1] = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * t7;
-    dtau_dqd[1][0] = t23;
+    dtau_dqd[1][0] = t22;
     dtau_dqdd[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
         + (t9 + 2.0 * t10 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
     dtau_dqdd[0][1] = t9 + t10;
@@ -472,10 +470,9 @@ pub fn forward_dynamics_derivatives(
     let t14 = w_arm_q2_y * t9;
     let t15 = t13 * t8;
     let t17 = t1 - arm_q1_dot * t3;
-    let t19 = s_arm_q2 * t17;
-    let t21 = c_arm_q2 * t1 + s_arm_q2 * t0;
-    let t22 = t21 * t8;
-    let t24 = 2.0 * v_arm_q2_x * t8;
+    let t20 = c_arm_q2 * t1 + s_arm_q2 * t0;
+    let t21 = t20 * t8;
+    let t23 = 2.0 * v_arm_q2_x * t8;
     let mut h_0_0 = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t2)
         + (t10 + 2.0 * t12 + p.arm_q2_origin_x * t7);
     let h_1_0 = t10 + t12;
@@ -497,12 +494,12 @@ pub fn forward_dynamics_derivatives(
     let arm_q2_ddot = qdd[1];
     let t16 = -t0 - p.arm_q2_origin_x * arm_q1_ddot;
     let t18 = c_arm_q2 * t17 - s_arm_q2 * t16;
-    let t20 = c_arm_q2 * t16;
-    let t23 = t18 * t8;
+    let t19 = s_arm_q2 * t17 + c_arm_q2 * t16;
+    let t22 = t18 * t8;
     *dqdd_dq = [[0.0; DOF]; DOF];
     {
-        let mut x_0 = -t1 * t2 + (-t22 - p.arm_q2_origin_x * (t21 * t5 - t4 * t6));
-        let mut x_1 = -t22;
+        let mut x_0 = -t1 * t2 + (-t21 - p.arm_q2_origin_x * (t20 * t5 - t4 * t6));
+        let mut x_1 = -t21;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
@@ -511,11 +508,11 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[1][0] = -x_1;
     }
     {
-        let mut x_0 = -t23
-            - p.arm_q2_origin_x * ((-((t19 + t20) - p.arm_q2_com_x * (arm_q1_ddot + arm_q2_ddot)) * t6
+        let mut x_0 = -t22
+            - p.arm_q2_origin_x * ((-(t19 - p.arm_q2_com_x * (arm_q1_ddot + arm_q2_ddot)) * t6
                         + t18 * t5)
-                    - ((-t14 + t18) * t5 + (-t19 - t20) * t6));
-        let mut x_1 = -t23;
+                    - ((-t14 + t18) * t5 + (-t19) * t6));
+        let mut x_1 = -t22;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;
@@ -525,9 +522,9 @@ pub fn forward_dynamics_derivatives(
     }
     *dqdd_dqd = [[0.0; DOF]; DOF];
     {
-        let mut x_0 = t24
+        let mut x_0 = t23
             - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * c_arm_q2 * t3 - 2.0 * t9) * t6);
-        let mut x_1 = t24;
+        let mut x_1 = t23;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;
         x_1 *= inv_d_1;

@@ -5,19 +5,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 63 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix          258 add   352 mul   0 div  18 sin/cos
+//   mass_matrix          255 add   352 mul   0 div  18 sin/cos
 //   velocity_terms       309 add   469 mul   0 div  18 sin/cos
 //   gravity_terms         86 add   129 mul   0 div  16 sin/cos
 //   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
 //   kinetic_energy       104 add   166 mul   0 div  18 sin/cos
 //   potential_energy      54 add    69 mul   0 div  16 sin/cos
 //   dissipation           27 add    51 mul   0 div   4 sin/cos
-//   dynamics_terms       625 add   901 mul   0 div  18 sin/cos
+//   dynamics_terms       622 add   901 mul   0 div  18 sin/cos
 //   inverse_dynamics     380 add   536 mul   0 div  18 sin/cos
-//   forward_dynamics     927 add  1247 mul  12 div  18 sin/cos
-//   inverse_dynamics_derivatives  3323 add  4459 mul   0 div  18 sin/cos
-//   forward_dynamics_derivatives  6268 add  7908 mul  12 div  18 sin/cos
-// Content sha256: 80fb38d5a49df75f6d5d9a88a1aefd61b569e2d00648406788c28c21bd823551
+//   forward_dynamics     924 add  1247 mul  12 div  18 sin/cos
+//   inverse_dynamics_derivatives  3298 add  4459 mul   0 div  18 sin/cos
+//   forward_dynamics_derivatives  6243 add  7908 mul  12 div  18 sin/cos
+// Content sha256: 5fb277ea7b1dcb8dde0ff0bb0176a6bc3c399c7b42444783aae77487471a918e
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -549,204 +549,200 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t63 = p.a2_q2_mass + p.a2_q3_mass;
     let t64 = p.a2_q2_origin_z * t63;
     let t65 = t13 + (t14 + t35);
-    let t66 = c_a2_q2 * t65;
-    let t67 = -t37 + t66;
-    let t68 = c_a2_q1 * t67;
-    let t69 = s_a2_q1 * t67;
-    let t70 = -t39 - s_a2_q2 * t65;
-    let t71 = c_a2_q1 * t70;
-    let t72 = s_a2_q1 * t70;
-    let t73 = s_a2_q2 * t59;
-    let t74 = c_a2_q2 * s_a2_q3 * t57 + t73;
-    let t75 = c_a2_q2 * t59;
-    let t76 = t75 + s_a2_q2 * t62;
-    let t77 = c_a2_q2 * (-t73 + c_a2_q2 * t62) - s_a2_q2 * (t75 - s_a2_q2 * s_a2_q3 * t57);
-    let t78 = p.a2_q2_origin_z * t70;
-    let t79 = p.a2_q2_origin_z * t64;
-    let t80 = 2.0 * t78;
-    let t81 = (c_a2_q2 * t76 - s_a2_q2 * t74) - p.a2_q2_origin_z * t67;
-    let t82 = (p.a2_q1_inertia_xx + t55) + ((c_a2_q2 * t74 + s_a2_q2 * t76) + t80 + t79);
-    let t83 = (p.a2_q1_inertia_yy + t55) + (t61 + t80 + t79);
-    let t84 = p.a2_q1_mass + t63;
-    let t85 = p.a2_mount_x * t84;
-    let t86 = p.a2_mount_y * t84;
-    let t87 = t12 + (t70 + t64);
-    let t88 = c_a2_q1 * t81;
-    let t89 = s_a2_q1 * t81;
-    let t90 = p.a2_mount_x * t68;
-    let t91 = p.a2_mount_y * t69;
-    let t92 = p.a2_mount_z * t87;
-    let t93 = t84 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t8);
-    let t94 = 2.0 * (t90 + t91 + t92);
+    let t66 = -t37 + c_a2_q2 * t65;
+    let t67 = c_a2_q1 * t66;
+    let t68 = s_a2_q1 * t66;
+    let t69 = -t39 - s_a2_q2 * t65;
+    let t70 = c_a2_q1 * t69;
+    let t71 = s_a2_q1 * t69;
+    let t72 = s_a2_q2 * t59;
+    let t73 = c_a2_q2 * s_a2_q3 * t57 + t72;
+    let t74 = c_a2_q2 * t59;
+    let t75 = t74 + s_a2_q2 * t62;
+    let t76 = c_a2_q2 * (-t72 + c_a2_q2 * t62) - s_a2_q2 * (t74 - s_a2_q2 * s_a2_q3 * t57);
+    let t77 = p.a2_q2_origin_z * t69;
+    let t78 = p.a2_q2_origin_z * t64;
+    let t79 = 2.0 * t77;
+    let t80 = (c_a2_q2 * t75 - s_a2_q2 * t73) - p.a2_q2_origin_z * t66;
+    let t81 = (p.a2_q1_inertia_xx + t55) + ((c_a2_q2 * t73 + s_a2_q2 * t75) + t79 + t78);
+    let t82 = (p.a2_q1_inertia_yy + t55) + (t61 + t79 + t78);
+    let t83 = p.a2_q1_mass + t63;
+    let t84 = p.a2_mount_x * t83;
+    let t85 = p.a2_mount_y * t83;
+    let t86 = t12 + (t69 + t64);
+    let t87 = c_a2_q1 * t80;
+    let t88 = s_a2_q1 * t80;
+    let t89 = p.a2_mount_x * t67;
+    let t90 = p.a2_mount_y * t68;
+    let t91 = p.a2_mount_z * t86;
+    let t92 = t83 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t8);
+    let t93 = 2.0 * (t89 + t90 + t91);
+    let t94 = p.a2_mount_z * t67;
     let t95 = p.a2_mount_z * t68;
-    let t96 = p.a2_mount_z * t69;
-    let t97 = p.a1_q3_origin_x * t6;
-    let t98 = c_a1_q3 * t54 + p.a1_q3_origin_x * t18;
-    let t99 = 2.0 * t31;
-    let t100 = (p.a1_q2_inertia_yy + t16) + (t30 + t99 + t97);
-    let t101 = (p.a1_q2_inertia_zz + t16) + (t99 + c_a1_q3 * c_a1_q3 * t53 + t97);
-    let t102 = p.a1_q2_mass + p.a1_q3_mass;
-    let t103 = p.a1_q2_origin_z * t102;
-    let t104 = t5 + (t6 + t17);
-    let t105 = c_a1_q2 * t104;
-    let t106 = -t19 + t105;
-    let t107 = c_a1_q1 * t106;
-    let t108 = s_a1_q1 * t106;
-    let t109 = -t21 - s_a1_q2 * t104;
-    let t110 = c_a1_q1 * t109;
-    let t111 = s_a1_q1 * t109;
-    let t112 = s_a1_q2 * t98;
-    let t113 = c_a1_q2 * s_a1_q3 * t54 + t112;
-    let t114 = c_a1_q2 * t98;
-    let t115 = t114 + s_a1_q2 * t101;
-    let t116 = c_a1_q2 * (-t112 + c_a1_q2 * t101) - s_a1_q2 * (t114 - s_a1_q2 * s_a1_q3 * t54);
-    let t117 = p.a1_q2_origin_z * t109;
-    let t118 = p.a1_q2_origin_z * t103;
-    let t119 = 2.0 * t117;
-    let t120 = (c_a1_q2 * t115 - s_a1_q2 * t113) - p.a1_q2_origin_z * t106;
-    let t121 = (p.a1_q1_inertia_xx + t52) + ((c_a1_q2 * t113 + s_a1_q2 * t115) + t119 + t118);
-    let t122 = (p.a1_q1_inertia_yy + t52) + (t100 + t119 + t118);
-    let t123 = p.a1_q1_mass + t102;
-    let t124 = p.a1_mount_x * t123;
-    let t125 = p.a1_mount_y * t123;
-    let t126 = t4 + (t109 + t103);
-    let t127 = c_a1_q1 * t120;
-    let t128 = s_a1_q1 * t120;
-    let t129 = p.a1_mount_x * t107;
-    let t130 = p.a1_mount_y * t108;
-    let t131 = p.a1_mount_z * t126;
-    let t132 = t123 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t0);
-    let t133 = 2.0 * (t129 + t130 + t131);
-    let t134 = p.a1_mount_z * t107;
-    let t135 = p.a1_mount_z * t108;
-    let t136 = (p.platform_inertia_xx
-            + ((t82 * t9 + t83 * t11) - 2.0 * t90 + t94 - p.a2_mount_x * t85 + t93))
-        + ((t121 * t1 + t122 * t3) - 2.0 * t129 + t133 - p.a1_mount_x * t124 + t132);
-    let t137 = ((t82 * t10 - t83 * t10) - p.a2_mount_y * t85 - p.a2_mount_x * t69
-            - p.a2_mount_y * t68)
-        + ((t121 * t2 - t122 * t2) - p.a1_mount_y * t124 - p.a1_mount_x * t108
-                - p.a1_mount_y * t107);
-    let t138 = (t88 - p.a2_mount_z * t85 - p.a2_mount_x * t87 - t95)
-        + (t127 - p.a1_mount_z * t124 - p.a1_mount_x * t126 - t134);
-    let t139 = (p.platform_inertia_yy
-            + ((t82 * t11 + t83 * t9) - 2.0 * t91 + t94 + t93 - p.a2_mount_y * t86))
-        + ((t121 * t3 + t122 * t1) - 2.0 * t130 + t133 + t132 - p.a1_mount_y * t125);
-    let t140 = (t89 - p.a2_mount_z * t86 - p.a2_mount_y * t87 - t96)
-        + (t128 - p.a1_mount_z * t125 - p.a1_mount_y * t126 - t135);
-    let t141 = (p.platform_inertia_zz + (t77 - 2.0 * t92 + t94 + t93 - t84 * t8))
-        + (t116 - 2.0 * t131 + t133 + t132 - t123 * t0);
-    let t142 = (p.platform_mass + t84) + t123;
-    let t143 = (t68 + t85) + (t107 + t124);
-    let t144 = (t69 + t86) + (t108 + t125);
-    let t145 = (t87 + p.a2_mount_z * t84) + (t126 + p.a1_mount_z * t123);
-    let t146 = c_pitch * t143;
-    let t147 = s_pitch * t145;
-    let t148 = t146 + t147;
-    let t149 = c_pitch * t145 - s_pitch * t143;
-    let t150 = s_pitch * t138;
-    let t151 = c_pitch * t136 + t150;
-    let t152 = c_pitch * t137 + s_pitch * t140;
-    let t153 = c_pitch * t138;
-    let t154 = t153 + s_pitch * t141;
-    let t155 = c_pitch * t140 - s_pitch * t137;
-    let t156 = c_roll * t144 - s_roll * t149;
-    let t157 = c_roll * t155 + s_roll * t139;
-    let t158 = -s_roll * t144 - c_roll * t149;
-    let t159 = -t146 - t147;
-    let t160 = s_roll * t159;
-    let t161 = t127 - t134;
-    let t162 = t128 - t135;
-    let t163 = t116 + (t129 + t130);
-    let t164 = c_pitch * t108;
-    let t165 = s_pitch * t108;
-    let t166 = c_roll * t107 - s_roll * t165;
-    let t167 = t19 - t105;
-    let t168 = t100 + t117;
-    let t169 = p.a1_mount_x * t111 - p.a1_mount_y * t110;
-    let t170 = -s_a1_q1 * t168 + (p.a1_mount_y * t167 - p.a1_mount_z * t111);
-    let t171 = c_a1_q1 * t168 + (p.a1_mount_z * t110 - p.a1_mount_x * t167);
-    let t172 = c_pitch * t110 + s_pitch * t167;
-    let t173 = c_pitch * t167 - s_pitch * t110;
-    let t174 = c_roll * t111 - s_roll * t173;
-    let t175 = -s_a1_q1 * t33 + (p.a1_mount_y * t20 - p.a1_mount_z * t24);
-    let t176 = c_a1_q1 * t33 + (p.a1_mount_z * t23 - p.a1_mount_x * t20);
-    let t177 = t88 - t95;
-    let t178 = t89 - t96;
-    let t179 = t77 + (t90 + t91);
-    let t180 = c_pitch * t69;
-    let t181 = s_pitch * t69;
-    let t182 = c_roll * t68 - s_roll * t181;
-    let t183 = t37 - t66;
-    let t184 = t61 + t78;
-    let t185 = p.a2_mount_x * t72 - p.a2_mount_y * t71;
-    let t186 = -s_a2_q1 * t184 + (p.a2_mount_y * t183 - p.a2_mount_z * t72);
-    let t187 = c_a2_q1 * t184 + (p.a2_mount_z * t71 - p.a2_mount_x * t183);
-    let t188 = c_pitch * t71 + s_pitch * t183;
-    let t189 = c_pitch * t183 - s_pitch * t71;
-    let t190 = c_roll * t72 - s_roll * t189;
-    let t191 = -s_a2_q1 * t51 + (p.a2_mount_y * t38 - p.a2_mount_z * t42);
-    let t192 = c_a2_q1 * t51 + (p.a2_mount_z * t41 - p.a2_mount_x * t38);
+    let t96 = p.a1_q3_origin_x * t6;
+    let t97 = c_a1_q3 * t54 + p.a1_q3_origin_x * t18;
+    let t98 = 2.0 * t31;
+    let t99 = (p.a1_q2_inertia_yy + t16) + (t30 + t98 + t96);
+    let t100 = (p.a1_q2_inertia_zz + t16) + (t98 + c_a1_q3 * c_a1_q3 * t53 + t96);
+    let t101 = p.a1_q2_mass + p.a1_q3_mass;
+    let t102 = p.a1_q2_origin_z * t101;
+    let t103 = t5 + (t6 + t17);
+    let t104 = -t19 + c_a1_q2 * t103;
+    let t105 = c_a1_q1 * t104;
+    let t106 = s_a1_q1 * t104;
+    let t107 = -t21 - s_a1_q2 * t103;
+    let t108 = c_a1_q1 * t107;
+    let t109 = s_a1_q1 * t107;
+    let t110 = s_a1_q2 * t97;
+    let t111 = c_a1_q2 * s_a1_q3 * t54 + t110;
+    let t112 = c_a1_q2 * t97;
+    let t113 = t112 + s_a1_q2 * t100;
+    let t114 = c_a1_q2 * (-t110 + c_a1_q2 * t100) - s_a1_q2 * (t112 - s_a1_q2 * s_a1_q3 * t54);
+    let t115 = p.a1_q2_origin_z * t107;
+    let t116 = p.a1_q2_origin_z * t102;
+    let t117 = 2.0 * t115;
+    let t118 = (c_a1_q2 * t113 - s_a1_q2 * t111) - p.a1_q2_origin_z * t104;
+    let t119 = (p.a1_q1_inertia_xx + t52) + ((c_a1_q2 * t111 + s_a1_q2 * t113) + t117 + t116);
+    let t120 = (p.a1_q1_inertia_yy + t52) + (t99 + t117 + t116);
+    let t121 = p.a1_q1_mass + t101;
+    let t122 = p.a1_mount_x * t121;
+    let t123 = p.a1_mount_y * t121;
+    let t124 = t4 + (t107 + t102);
+    let t125 = c_a1_q1 * t118;
+    let t126 = s_a1_q1 * t118;
+    let t127 = p.a1_mount_x * t105;
+    let t128 = p.a1_mount_y * t106;
+    let t129 = p.a1_mount_z * t124;
+    let t130 = t121 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t0);
+    let t131 = 2.0 * (t127 + t128 + t129);
+    let t132 = p.a1_mount_z * t105;
+    let t133 = p.a1_mount_z * t106;
+    let t134 = (p.platform_inertia_xx
+            + ((t81 * t9 + t82 * t11) - 2.0 * t89 + t93 - p.a2_mount_x * t84 + t92))
+        + ((t119 * t1 + t120 * t3) - 2.0 * t127 + t131 - p.a1_mount_x * t122 + t130);
+    let t135 = ((t81 * t10 - t82 * t10) - p.a2_mount_y * t84 - p.a2_mount_x * t68
+            - p.a2_mount_y * t67)
+        + ((t119 * t2 - t120 * t2) - p.a1_mount_y * t122 - p.a1_mount_x * t106
+                - p.a1_mount_y * t105);
+    let t136 = (t87 - p.a2_mount_z * t84 - p.a2_mount_x * t86 - t94)
+        + (t125 - p.a1_mount_z * t122 - p.a1_mount_x * t124 - t132);
+    let t137 = (p.platform_inertia_yy
+            + ((t81 * t11 + t82 * t9) - 2.0 * t90 + t93 + t92 - p.a2_mount_y * t85))
+        + ((t119 * t3 + t120 * t1) - 2.0 * t128 + t131 + t130 - p.a1_mount_y * t123);
+    let t138 = (t88 - p.a2_mount_z * t85 - p.a2_mount_y * t86 - t95)
+        + (t126 - p.a1_mount_z * t123 - p.a1_mount_y * t124 - t133);
+    let t139 = (p.platform_inertia_zz + (t76 - 2.0 * t91 + t93 + t92 - t83 * t8))
+        + (t114 - 2.0 * t129 + t131 + t130 - t121 * t0);
+    let t140 = (p.platform_mass + t83) + t121;
+    let t141 = (t67 + t84) + (t105 + t122);
+    let t142 = (t68 + t85) + (t106 + t123);
+    let t143 = (t86 + p.a2_mount_z * t83) + (t124 + p.a1_mount_z * t121);
+    let t144 = c_pitch * t141 + s_pitch * t143;
+    let t145 = c_pitch * t143 - s_pitch * t141;
+    let t146 = s_pitch * t136;
+    let t147 = c_pitch * t134 + t146;
+    let t148 = c_pitch * t135 + s_pitch * t138;
+    let t149 = c_pitch * t136;
+    let t150 = t149 + s_pitch * t139;
+    let t151 = c_pitch * t138 - s_pitch * t135;
+    let t152 = c_roll * t142 - s_roll * t145;
+    let t153 = c_roll * t151 + s_roll * t137;
+    let t154 = -s_roll * t142 - c_roll * t145;
+    let t155 = -t144;
+    let t156 = s_roll * t155;
+    let t157 = t125 - t132;
+    let t158 = t126 - t133;
+    let t159 = t114 + (t127 + t128);
+    let t160 = c_pitch * t106;
+    let t161 = s_pitch * t106;
+    let t162 = c_roll * t105 - s_roll * t161;
+    let t163 = -t104;
+    let t164 = t99 + t115;
+    let t165 = p.a1_mount_x * t109 - p.a1_mount_y * t108;
+    let t166 = -s_a1_q1 * t164 + (p.a1_mount_y * t163 - p.a1_mount_z * t109);
+    let t167 = c_a1_q1 * t164 + (p.a1_mount_z * t108 - p.a1_mount_x * t163);
+    let t168 = c_pitch * t108 + s_pitch * t163;
+    let t169 = c_pitch * t163 - s_pitch * t108;
+    let t170 = c_roll * t109 - s_roll * t169;
+    let t171 = -s_a1_q1 * t33 + (p.a1_mount_y * t20 - p.a1_mount_z * t24);
+    let t172 = c_a1_q1 * t33 + (p.a1_mount_z * t23 - p.a1_mount_x * t20);
+    let t173 = t87 - t94;
+    let t174 = t88 - t95;
+    let t175 = t76 + (t89 + t90);
+    let t176 = c_pitch * t68;
+    let t177 = s_pitch * t68;
+    let t178 = c_roll * t67 - s_roll * t177;
+    let t179 = -t66;
+    let t180 = t61 + t77;
+    let t181 = p.a2_mount_x * t71 - p.a2_mount_y * t70;
+    let t182 = -s_a2_q1 * t180 + (p.a2_mount_y * t179 - p.a2_mount_z * t71);
+    let t183 = c_a2_q1 * t180 + (p.a2_mount_z * t70 - p.a2_mount_x * t179);
+    let t184 = c_pitch * t70 + s_pitch * t179;
+    let t185 = c_pitch * t179 - s_pitch * t70;
+    let t186 = c_roll * t71 - s_roll * t185;
+    let t187 = -s_a2_q1 * t51 + (p.a2_mount_y * t38 - p.a2_mount_z * t42);
+    let t188 = c_a2_q1 * t51 + (p.a2_mount_z * t41 - p.a2_mount_x * t38);
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = t142;
-    h[0][3] = -s_yaw * t148 - c_yaw * t156;
-    h[0][4] = -s_yaw * t158;
-    h[0][5] = c_yaw * t149 + s_yaw * t160;
-    h[0][6] = -c_yaw * t164 - s_yaw * t166;
-    h[0][7] = c_yaw * t172 - s_yaw * t174;
+    h[0][0] = t140;
+    h[0][3] = -s_yaw * t144 - c_yaw * t152;
+    h[0][4] = -s_yaw * t154;
+    h[0][5] = c_yaw * t145 + s_yaw * t156;
+    h[0][6] = -c_yaw * t160 - s_yaw * t162;
+    h[0][7] = c_yaw * t168 - s_yaw * t170;
     h[0][8] = c_yaw * t25 - s_yaw * t27;
-    h[0][9] = -c_yaw * t180 - s_yaw * t182;
-    h[0][10] = c_yaw * t188 - s_yaw * t190;
+    h[0][9] = -c_yaw * t176 - s_yaw * t178;
+    h[0][10] = c_yaw * t184 - s_yaw * t186;
     h[0][11] = c_yaw * t43 - s_yaw * t45;
-    h[1][1] = t142;
-    h[1][3] = c_yaw * t148 - s_yaw * t156;
-    h[1][4] = c_yaw * t158;
-    h[1][5] = s_yaw * t149 - c_yaw * t160;
-    h[1][6] = c_yaw * t166 - s_yaw * t164;
-    h[1][7] = s_yaw * t172 + c_yaw * t174;
+    h[1][1] = t140;
+    h[1][3] = c_yaw * t144 - s_yaw * t152;
+    h[1][4] = c_yaw * t154;
+    h[1][5] = s_yaw * t145 - c_yaw * t156;
+    h[1][6] = c_yaw * t162 - s_yaw * t160;
+    h[1][7] = s_yaw * t168 + c_yaw * t170;
     h[1][8] = c_yaw * t27 + s_yaw * t25;
-    h[1][9] = c_yaw * t182 - s_yaw * t180;
-    h[1][10] = s_yaw * t188 + c_yaw * t190;
+    h[1][9] = c_yaw * t178 - s_yaw * t176;
+    h[1][10] = s_yaw * t184 + c_yaw * t186;
     h[1][11] = c_yaw * t45 + s_yaw * t43;
-    h[2][2] = t142;
-    h[2][4] = t156;
-    h[2][5] = c_roll * t159;
-    h[2][6] = s_roll * t107 + c_roll * t165;
-    h[2][7] = s_roll * t111 + c_roll * t173;
+    h[2][2] = t140;
+    h[2][4] = t152;
+    h[2][5] = c_roll * t155;
+    h[2][6] = s_roll * t105 + c_roll * t161;
+    h[2][7] = s_roll * t109 + c_roll * t169;
     h[2][8] = c_roll * t26 + s_roll * t24;
-    h[2][9] = s_roll * t68 + c_roll * t181;
-    h[2][10] = s_roll * t72 + c_roll * t189;
+    h[2][9] = s_roll * t67 + c_roll * t177;
+    h[2][10] = s_roll * t71 + c_roll * t185;
     h[2][11] = c_roll * t44 + s_roll * t42;
-    h[3][3] = s_roll * t157
-        + c_roll * (s_roll * t155
-                + c_roll * (c_pitch * (-t150 + c_pitch * t141) - s_pitch * (t153 - s_pitch * t136)));
-    h[3][4] = s_roll * t152 + c_roll * (c_pitch * t154 - s_pitch * t151);
-    h[3][5] = t157;
-    h[3][6] = s_roll * t162 + c_roll * (c_pitch * t163 - s_pitch * t161);
-    h[3][7] = s_roll * t171 + c_roll * (c_pitch * t169 - s_pitch * t170);
-    h[3][8] = s_roll * t176 + c_roll * (c_pitch * t28 - s_pitch * t175);
-    h[3][9] = s_roll * t178 + c_roll * (c_pitch * t179 - s_pitch * t177);
-    h[3][10] = s_roll * t187 + c_roll * (c_pitch * t185 - s_pitch * t186);
-    h[3][11] = s_roll * t192 + c_roll * (c_pitch * t46 - s_pitch * t191);
-    h[4][4] = c_pitch * t151 + s_pitch * t154;
-    h[4][5] = t152;
-    h[4][6] = c_pitch * t161 + s_pitch * t163;
-    h[4][7] = c_pitch * t170 + s_pitch * t169;
-    h[4][8] = s_pitch * t28 + c_pitch * t175;
-    h[4][9] = c_pitch * t177 + s_pitch * t179;
-    h[4][10] = c_pitch * t186 + s_pitch * t185;
-    h[4][11] = s_pitch * t46 + c_pitch * t191;
-    h[5][5] = t139;
-    h[5][6] = t162;
-    h[5][7] = t171;
-    h[5][8] = t176;
-    h[5][9] = t178;
-    h[5][10] = t187;
-    h[5][11] = t192;
-    h[6][6] = t116;
-    h[7][7] = t100;
+    h[3][3] = s_roll * t153
+        + c_roll * (s_roll * t151
+                + c_roll * (c_pitch * (-t146 + c_pitch * t139) - s_pitch * (t149 - s_pitch * t134)));
+    h[3][4] = s_roll * t148 + c_roll * (c_pitch * t150 - s_pitch * t147);
+    h[3][5] = t153;
+    h[3][6] = s_roll * t158 + c_roll * (c_pitch * t159 - s_pitch * t157);
+    h[3][7] = s_roll * t167 + c_roll * (c_pitch * t165 - s_pitch * t166);
+    h[3][8] = s_roll * t172 + c_roll * (c_pitch * t28 - s_pitch * t171);
+    h[3][9] = s_roll * t174 + c_roll * (c_pitch * t175 - s_pitch * t173);
+    h[3][10] = s_roll * t183 + c_roll * (c_pitch * t181 - s_pitch * t182);
+    h[3][11] = s_roll * t188 + c_roll * (c_pitch * t46 - s_pitch * t187);
+    h[4][4] = c_pitch * t147 + s_pitch * t150;
+    h[4][5] = t148;
+    h[4][6] = c_pitch * t157 + s_pitch * t159;
+    h[4][7] = c_pitch * t166 + s_pitch * t165;
+    h[4][8] = s_pitch * t28 + c_pitch * t171;
+    h[4][9] = c_pitch * t173 + s_pitch * t175;
+    h[4][10] = c_pitch * t182 + s_pitch * t181;
+    h[4][11] = s_pitch * t46 + c_pitch * t187;
+    h[5][5] = t137;
+    h[5][6] = t158;
+    h[5][7] = t167;
+    h[5][8] = t172;
+    h[5][9] = t174;
+    h[5][10] = t183;
+    h[5][11] = t188;
+    h[6][6] = t114;
+    h[7][7] = t99;
     h[7][8] = t32;
     h[8][8] = t30;
-    h[9][9] = t77;
+    h[9][9] = t76;
     h[10][10] = t61;
     h[10][11] = t50;
     h[11][11] = t48;
@@ -1676,341 +1672,337 @@ pub fn dynamics_terms(
     let t133 = p.a2_q2_mass + p.a2_q3_mass;
     let t134 = p.a2_q2_origin_z * t133;
     let t135 = t70 + (t74 + t105);
-    let t136 = c_a2_q2 * t135;
-    let t137 = -t107 + t136;
-    let t138 = c_a2_q1 * t137;
-    let t139 = s_a2_q1 * t137;
-    let t140 = -t109 - s_a2_q2 * t135;
-    let t141 = c_a2_q1 * t140;
-    let t142 = s_a2_q1 * t140;
-    let t143 = s_a2_q2 * t129;
-    let t144 = c_a2_q2 * s_a2_q3 * t127 + t143;
-    let t145 = c_a2_q2 * t129;
-    let t146 = t145 + s_a2_q2 * t132;
-    let t147 = c_a2_q2 * (-t143 + c_a2_q2 * t132) - s_a2_q2 * (t145 - s_a2_q2 * s_a2_q3 * t127);
-    let t148 = p.a2_q2_origin_z * t140;
-    let t149 = p.a2_q2_origin_z * t134;
-    let t150 = 2.0 * t148;
-    let t151 = (c_a2_q2 * t146 - s_a2_q2 * t144) - p.a2_q2_origin_z * t137;
-    let t152 = (p.a2_q1_inertia_xx + t125) + ((c_a2_q2 * t144 + s_a2_q2 * t146) + t150 + t149);
-    let t153 = (p.a2_q1_inertia_yy + t125) + (t131 + t150 + t149);
-    let t154 = p.a2_q1_mass + t133;
-    let t155 = p.a2_mount_x * t154;
-    let t156 = p.a2_mount_y * t154;
-    let t157 = t62 + (t140 + t134);
-    let t158 = c_a2_q1 * t151;
-    let t159 = s_a2_q1 * t151;
-    let t160 = p.a2_mount_x * t138;
-    let t161 = p.a2_mount_y * t139;
-    let t162 = p.a2_mount_z * t157;
-    let t163 = t154 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t49);
-    let t164 = 2.0 * (t160 + t161 + t162);
+    let t136 = -t107 + c_a2_q2 * t135;
+    let t137 = c_a2_q1 * t136;
+    let t138 = s_a2_q1 * t136;
+    let t139 = -t109 - s_a2_q2 * t135;
+    let t140 = c_a2_q1 * t139;
+    let t141 = s_a2_q1 * t139;
+    let t142 = s_a2_q2 * t129;
+    let t143 = c_a2_q2 * s_a2_q3 * t127 + t142;
+    let t144 = c_a2_q2 * t129;
+    let t145 = t144 + s_a2_q2 * t132;
+    let t146 = c_a2_q2 * (-t142 + c_a2_q2 * t132) - s_a2_q2 * (t144 - s_a2_q2 * s_a2_q3 * t127);
+    let t147 = p.a2_q2_origin_z * t139;
+    let t148 = p.a2_q2_origin_z * t134;
+    let t149 = 2.0 * t147;
+    let t150 = (c_a2_q2 * t145 - s_a2_q2 * t143) - p.a2_q2_origin_z * t136;
+    let t151 = (p.a2_q1_inertia_xx + t125) + ((c_a2_q2 * t143 + s_a2_q2 * t145) + t149 + t148);
+    let t152 = (p.a2_q1_inertia_yy + t125) + (t131 + t149 + t148);
+    let t153 = p.a2_q1_mass + t133;
+    let t154 = p.a2_mount_x * t153;
+    let t155 = p.a2_mount_y * t153;
+    let t156 = t62 + (t139 + t134);
+    let t157 = c_a2_q1 * t150;
+    let t158 = s_a2_q1 * t150;
+    let t159 = p.a2_mount_x * t137;
+    let t160 = p.a2_mount_y * t138;
+    let t161 = p.a2_mount_z * t156;
+    let t162 = t153 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t49);
+    let t163 = 2.0 * (t159 + t160 + t161);
+    let t164 = p.a2_mount_z * t137;
     let t165 = p.a2_mount_z * t138;
-    let t166 = p.a2_mount_z * t139;
-    let t167 = p.a1_q3_origin_x * t45;
-    let t168 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
-    let t169 = 2.0 * t101;
-    let t170 = (p.a1_q2_inertia_yy + t86) + (t100 + t169 + t167);
-    let t171 = (p.a1_q2_inertia_zz + t86) + (t169 + c_a1_q3 * c_a1_q3 * t123 + t167);
-    let t172 = p.a1_q2_mass + p.a1_q3_mass;
-    let t173 = p.a1_q2_origin_z * t172;
-    let t174 = t41 + (t45 + t87);
-    let t175 = c_a1_q2 * t174;
-    let t176 = -t89 + t175;
-    let t177 = c_a1_q1 * t176;
-    let t178 = s_a1_q1 * t176;
-    let t179 = -t91 - s_a1_q2 * t174;
-    let t180 = c_a1_q1 * t179;
-    let t181 = s_a1_q1 * t179;
-    let t182 = s_a1_q2 * t168;
-    let t183 = c_a1_q2 * s_a1_q3 * t124 + t182;
-    let t184 = c_a1_q2 * t168;
-    let t185 = t184 + s_a1_q2 * t171;
-    let t186 = c_a1_q2 * (-t182 + c_a1_q2 * t171) - s_a1_q2 * (t184 - s_a1_q2 * s_a1_q3 * t124);
-    let t187 = p.a1_q2_origin_z * t179;
-    let t188 = p.a1_q2_origin_z * t173;
-    let t189 = 2.0 * t187;
-    let t190 = (c_a1_q2 * t185 - s_a1_q2 * t183) - p.a1_q2_origin_z * t176;
-    let t191 = (p.a1_q1_inertia_xx + t122) + ((c_a1_q2 * t183 + s_a1_q2 * t185) + t189 + t188);
-    let t192 = (p.a1_q1_inertia_yy + t122) + (t170 + t189 + t188);
-    let t193 = p.a1_q1_mass + t172;
-    let t194 = p.a1_mount_x * t193;
-    let t195 = p.a1_mount_y * t193;
-    let t196 = t33 + (t179 + t173);
-    let t197 = c_a1_q1 * t190;
-    let t198 = s_a1_q1 * t190;
-    let t199 = p.a1_mount_x * t177;
-    let t200 = p.a1_mount_y * t178;
-    let t201 = p.a1_mount_z * t196;
-    let t202 = t193 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t20);
-    let t203 = 2.0 * (t199 + t200 + t201);
-    let t204 = p.a1_mount_z * t177;
-    let t205 = p.a1_mount_z * t178;
-    let t206 = (p.platform_inertia_xx
-            + ((t152 * t53 + t153 * t55) - 2.0 * t160 + t164 - p.a2_mount_x * t155 + t163))
-        + ((t191 * t24 + t192 * t26) - 2.0 * t199 + t203 - p.a1_mount_x * t194 + t202);
-    let t207 = ((t152 * t54 - t153 * t54) - p.a2_mount_y * t155 - p.a2_mount_x * t139
-            - p.a2_mount_y * t138)
-        + ((t191 * t25 - t192 * t25) - p.a1_mount_y * t194 - p.a1_mount_x * t178
-                - p.a1_mount_y * t177);
-    let t208 = (t158 - p.a2_mount_z * t155 - p.a2_mount_x * t157 - t165)
-        + (t197 - p.a1_mount_z * t194 - p.a1_mount_x * t196 - t204);
-    let t209 = (p.platform_inertia_yy
-            + ((t152 * t55 + t153 * t53) - 2.0 * t161 + t164 + t163 - p.a2_mount_y * t156))
-        + ((t191 * t26 + t192 * t24) - 2.0 * t200 + t203 + t202 - p.a1_mount_y * t195);
-    let t210 = (t159 - p.a2_mount_z * t156 - p.a2_mount_y * t157 - t166)
-        + (t198 - p.a1_mount_z * t195 - p.a1_mount_y * t196 - t205);
-    let t211 = (p.platform_inertia_zz + (t147 - 2.0 * t162 + t164 + t163 - t154 * t49))
-        + (t186 - 2.0 * t201 + t203 + t202 - t193 * t20);
-    let t212 = (p.platform_mass + t154) + t193;
-    let t213 = (t138 + t155) + (t177 + t194);
-    let t214 = (t139 + t156) + (t178 + t195);
-    let t215 = c_roll * t214;
-    let t216 = (t157 + p.a2_mount_z * t154) + (t196 + p.a1_mount_z * t193);
-    let t217 = c_pitch * t213;
-    let t218 = s_pitch * t216;
-    let t219 = t217 + t218;
-    let t220 = c_pitch * t216 - s_pitch * t213;
-    let t221 = s_pitch * t208;
-    let t222 = c_pitch * t206 + t221;
-    let t223 = c_pitch * t207 + s_pitch * t210;
-    let t224 = c_pitch * t208;
-    let t225 = t224 + s_pitch * t211;
-    let t226 = c_pitch * t210 - s_pitch * t207;
-    let t227 = t215 - s_roll * t220;
-    let t228 = c_roll * t226 + s_roll * t209;
-    let t229 = -s_roll * t214 - c_roll * t220;
-    let t230 = -t217 - t218;
-    let t231 = s_roll * t230;
-    let t232 = t197 - t204;
-    let t233 = t198 - t205;
-    let t234 = t186 + (t199 + t200);
-    let t235 = c_pitch * t178;
-    let t236 = s_pitch * t178;
-    let t237 = c_roll * t177 - s_roll * t236;
-    let t238 = t89 - t175;
-    let t239 = t170 + t187;
-    let t240 = p.a1_mount_x * t181 - p.a1_mount_y * t180;
-    let t241 = -s_a1_q1 * t239 + (p.a1_mount_y * t238 - p.a1_mount_z * t181);
-    let t242 = c_a1_q1 * t239 + (p.a1_mount_z * t180 - p.a1_mount_x * t238);
-    let t243 = c_pitch * t180 + s_pitch * t238;
-    let t244 = c_pitch * t238 - s_pitch * t180;
-    let t245 = c_roll * t181 - s_roll * t244;
-    let t246 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
-    let t247 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
-    let t248 = t158 - t165;
-    let t249 = t159 - t166;
-    let t250 = t147 + (t160 + t161);
-    let t251 = c_pitch * t139;
-    let t252 = s_pitch * t139;
-    let t253 = c_roll * t138 - s_roll * t252;
-    let t254 = t107 - t136;
-    let t255 = t131 + t148;
-    let t256 = p.a2_mount_x * t142 - p.a2_mount_y * t141;
-    let t257 = -s_a2_q1 * t255 + (p.a2_mount_y * t254 - p.a2_mount_z * t142);
-    let t258 = c_a2_q1 * t255 + (p.a2_mount_z * t141 - p.a2_mount_x * t254);
-    let t259 = c_pitch * t141 + s_pitch * t254;
-    let t260 = c_pitch * t254 - s_pitch * t141;
-    let t261 = c_roll * t142 - s_roll * t260;
-    let t262 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
-    let t263 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
-    let t264 = yaw_dot * t0;
-    let t265 = yaw_dot * t1;
-    let t266 = s_pitch * t265 - pitch_dot * w_platform_z;
-    let t267 = -c_pitch * t265 + pitch_dot * w_platform_x;
-    let t268 = (p.a1_mount_z * t264 - p.a1_mount_y * t267)
+    let t166 = p.a1_q3_origin_x * t45;
+    let t167 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
+    let t168 = 2.0 * t101;
+    let t169 = (p.a1_q2_inertia_yy + t86) + (t100 + t168 + t166);
+    let t170 = (p.a1_q2_inertia_zz + t86) + (t168 + c_a1_q3 * c_a1_q3 * t123 + t166);
+    let t171 = p.a1_q2_mass + p.a1_q3_mass;
+    let t172 = p.a1_q2_origin_z * t171;
+    let t173 = t41 + (t45 + t87);
+    let t174 = -t89 + c_a1_q2 * t173;
+    let t175 = c_a1_q1 * t174;
+    let t176 = s_a1_q1 * t174;
+    let t177 = -t91 - s_a1_q2 * t173;
+    let t178 = c_a1_q1 * t177;
+    let t179 = s_a1_q1 * t177;
+    let t180 = s_a1_q2 * t167;
+    let t181 = c_a1_q2 * s_a1_q3 * t124 + t180;
+    let t182 = c_a1_q2 * t167;
+    let t183 = t182 + s_a1_q2 * t170;
+    let t184 = c_a1_q2 * (-t180 + c_a1_q2 * t170) - s_a1_q2 * (t182 - s_a1_q2 * s_a1_q3 * t124);
+    let t185 = p.a1_q2_origin_z * t177;
+    let t186 = p.a1_q2_origin_z * t172;
+    let t187 = 2.0 * t185;
+    let t188 = (c_a1_q2 * t183 - s_a1_q2 * t181) - p.a1_q2_origin_z * t174;
+    let t189 = (p.a1_q1_inertia_xx + t122) + ((c_a1_q2 * t181 + s_a1_q2 * t183) + t187 + t186);
+    let t190 = (p.a1_q1_inertia_yy + t122) + (t169 + t187 + t186);
+    let t191 = p.a1_q1_mass + t171;
+    let t192 = p.a1_mount_x * t191;
+    let t193 = p.a1_mount_y * t191;
+    let t194 = t33 + (t177 + t172);
+    let t195 = c_a1_q1 * t188;
+    let t196 = s_a1_q1 * t188;
+    let t197 = p.a1_mount_x * t175;
+    let t198 = p.a1_mount_y * t176;
+    let t199 = p.a1_mount_z * t194;
+    let t200 = t191 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t20);
+    let t201 = 2.0 * (t197 + t198 + t199);
+    let t202 = p.a1_mount_z * t175;
+    let t203 = p.a1_mount_z * t176;
+    let t204 = (p.platform_inertia_xx
+            + ((t151 * t53 + t152 * t55) - 2.0 * t159 + t163 - p.a2_mount_x * t154 + t162))
+        + ((t189 * t24 + t190 * t26) - 2.0 * t197 + t201 - p.a1_mount_x * t192 + t200);
+    let t205 = ((t151 * t54 - t152 * t54) - p.a2_mount_y * t154 - p.a2_mount_x * t138
+            - p.a2_mount_y * t137)
+        + ((t189 * t25 - t190 * t25) - p.a1_mount_y * t192 - p.a1_mount_x * t176
+                - p.a1_mount_y * t175);
+    let t206 = (t157 - p.a2_mount_z * t154 - p.a2_mount_x * t156 - t164)
+        + (t195 - p.a1_mount_z * t192 - p.a1_mount_x * t194 - t202);
+    let t207 = (p.platform_inertia_yy
+            + ((t151 * t55 + t152 * t53) - 2.0 * t160 + t163 + t162 - p.a2_mount_y * t155))
+        + ((t189 * t26 + t190 * t24) - 2.0 * t198 + t201 + t200 - p.a1_mount_y * t193);
+    let t208 = (t158 - p.a2_mount_z * t155 - p.a2_mount_y * t156 - t165)
+        + (t196 - p.a1_mount_z * t193 - p.a1_mount_y * t194 - t203);
+    let t209 = (p.platform_inertia_zz + (t146 - 2.0 * t161 + t163 + t162 - t153 * t49))
+        + (t184 - 2.0 * t199 + t201 + t200 - t191 * t20);
+    let t210 = (p.platform_mass + t153) + t191;
+    let t211 = (t137 + t154) + (t175 + t192);
+    let t212 = (t138 + t155) + (t176 + t193);
+    let t213 = c_roll * t212;
+    let t214 = (t156 + p.a2_mount_z * t153) + (t194 + p.a1_mount_z * t191);
+    let t215 = c_pitch * t211 + s_pitch * t214;
+    let t216 = c_pitch * t214 - s_pitch * t211;
+    let t217 = s_pitch * t206;
+    let t218 = c_pitch * t204 + t217;
+    let t219 = c_pitch * t205 + s_pitch * t208;
+    let t220 = c_pitch * t206;
+    let t221 = t220 + s_pitch * t209;
+    let t222 = c_pitch * t208 - s_pitch * t205;
+    let t223 = t213 - s_roll * t216;
+    let t224 = c_roll * t222 + s_roll * t207;
+    let t225 = -s_roll * t212 - c_roll * t216;
+    let t226 = -t215;
+    let t227 = s_roll * t226;
+    let t228 = t195 - t202;
+    let t229 = t196 - t203;
+    let t230 = t184 + (t197 + t198);
+    let t231 = c_pitch * t176;
+    let t232 = s_pitch * t176;
+    let t233 = c_roll * t175 - s_roll * t232;
+    let t234 = -t174;
+    let t235 = t169 + t185;
+    let t236 = p.a1_mount_x * t179 - p.a1_mount_y * t178;
+    let t237 = -s_a1_q1 * t235 + (p.a1_mount_y * t234 - p.a1_mount_z * t179);
+    let t238 = c_a1_q1 * t235 + (p.a1_mount_z * t178 - p.a1_mount_x * t234);
+    let t239 = c_pitch * t178 + s_pitch * t234;
+    let t240 = c_pitch * t234 - s_pitch * t178;
+    let t241 = c_roll * t179 - s_roll * t240;
+    let t242 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
+    let t243 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
+    let t244 = t157 - t164;
+    let t245 = t158 - t165;
+    let t246 = t146 + (t159 + t160);
+    let t247 = c_pitch * t138;
+    let t248 = s_pitch * t138;
+    let t249 = c_roll * t137 - s_roll * t248;
+    let t250 = -t136;
+    let t251 = t131 + t147;
+    let t252 = p.a2_mount_x * t141 - p.a2_mount_y * t140;
+    let t253 = -s_a2_q1 * t251 + (p.a2_mount_y * t250 - p.a2_mount_z * t141);
+    let t254 = c_a2_q1 * t251 + (p.a2_mount_z * t140 - p.a2_mount_x * t250);
+    let t255 = c_pitch * t140 + s_pitch * t250;
+    let t256 = c_pitch * t250 - s_pitch * t140;
+    let t257 = c_roll * t141 - s_roll * t256;
+    let t258 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
+    let t259 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
+    let t260 = yaw_dot * t0;
+    let t261 = yaw_dot * t1;
+    let t262 = s_pitch * t261 - pitch_dot * w_platform_z;
+    let t263 = -c_pitch * t261 + pitch_dot * w_platform_x;
+    let t264 = (p.a1_mount_z * t260 - p.a1_mount_y * t263)
         + (w_platform_y * t23 - w_platform_z * t22);
-    let t269 = (p.a1_mount_x * t267 - p.a1_mount_z * t266)
+    let t265 = (p.a1_mount_x * t263 - p.a1_mount_z * t262)
         + (w_platform_z * t21 - w_platform_x * t23);
-    let t270 = (-p.a1_mount_x * t264 + p.a1_mount_y * t266)
+    let t266 = (-p.a1_mount_x * t260 + p.a1_mount_y * t262)
         + (w_platform_x * t22 - w_platform_y * t21);
-    let t271 = (s_a1_q1 * t264 + c_a1_q1 * t266) + a1_q1_dot * w_a1_q1_y;
-    let t272 = (c_a1_q1 * t264 - s_a1_q1 * t266) - a1_q1_dot * w_a1_q1_x;
-    let t273 = c_a1_q1 * t268 + s_a1_q1 * t269;
-    let t274 = c_a1_q1 * t269 - s_a1_q1 * t268;
-    let t275 = p.a1_q2_origin_z * t30 + (t273 + p.a1_q2_origin_z * t272);
-    let t276 = p.a1_q2_origin_z * t31 + (t274 - p.a1_q2_origin_z * t271);
-    let t277 = t270 + (-p.a1_q2_origin_z * t29 - p.a1_q2_origin_z * t27);
-    let t278 = (s_a1_q2 * t271 + c_a1_q2 * t267) + a1_q2_dot * w_a1_q2_x;
-    let t279 = c_a1_q2 * t275 - s_a1_q2 * t277;
-    let t280 = s_a1_q2 * t275 + c_a1_q2 * t277;
-    let t281 = t279 + (-p.a1_q3_origin_x * t35 - p.a1_q3_origin_x * t38);
-    let t282 = p.a1_q3_origin_x * t34 + (t280 - p.a1_q3_origin_x * t272);
-    let t283 = (s_a1_q3 * ((c_a1_q2 * t271 - s_a1_q2 * t267) - a1_q2_dot * w_a1_q2_z)
-            + c_a1_q3 * t278)
+    let t267 = (s_a1_q1 * t260 + c_a1_q1 * t262) + a1_q1_dot * w_a1_q1_y;
+    let t268 = (c_a1_q1 * t260 - s_a1_q1 * t262) - a1_q1_dot * w_a1_q1_x;
+    let t269 = c_a1_q1 * t264 + s_a1_q1 * t265;
+    let t270 = c_a1_q1 * t265 - s_a1_q1 * t264;
+    let t271 = p.a1_q2_origin_z * t30 + (t269 + p.a1_q2_origin_z * t268);
+    let t272 = p.a1_q2_origin_z * t31 + (t270 - p.a1_q2_origin_z * t267);
+    let t273 = t266 + (-p.a1_q2_origin_z * t29 - p.a1_q2_origin_z * t27);
+    let t274 = (s_a1_q2 * t267 + c_a1_q2 * t263) + a1_q2_dot * w_a1_q2_x;
+    let t275 = c_a1_q2 * t271 - s_a1_q2 * t273;
+    let t276 = s_a1_q2 * t271 + c_a1_q2 * t273;
+    let t277 = t275 + (-p.a1_q3_origin_x * t35 - p.a1_q3_origin_x * t38);
+    let t278 = p.a1_q3_origin_x * t34 + (t276 - p.a1_q3_origin_x * t268);
+    let t279 = (s_a1_q3 * ((c_a1_q2 * t267 - s_a1_q2 * t263) - a1_q2_dot * w_a1_q2_z)
+            + c_a1_q3 * t274)
         + a1_q3_dot * w_a1_q3_x;
-    let t284 = (p.a2_mount_z * t264 - p.a2_mount_y * t267)
+    let t280 = (p.a2_mount_z * t260 - p.a2_mount_y * t263)
         + (w_platform_y * t52 - w_platform_z * t51);
-    let t285 = (p.a2_mount_x * t267 - p.a2_mount_z * t266)
+    let t281 = (p.a2_mount_x * t263 - p.a2_mount_z * t262)
         + (w_platform_z * t50 - w_platform_x * t52);
-    let t286 = (-p.a2_mount_x * t264 + p.a2_mount_y * t266)
+    let t282 = (-p.a2_mount_x * t260 + p.a2_mount_y * t262)
         + (w_platform_x * t51 - w_platform_y * t50);
-    let t287 = (s_a2_q1 * t264 + c_a2_q1 * t266) + a2_q1_dot * w_a2_q1_y;
-    let t288 = (c_a2_q1 * t264 - s_a2_q1 * t266) - a2_q1_dot * w_a2_q1_x;
-    let t289 = c_a2_q1 * t284 + s_a2_q1 * t285;
-    let t290 = c_a2_q1 * t285 - s_a2_q1 * t284;
-    let t291 = p.a2_q2_origin_z * t59 + (t289 + p.a2_q2_origin_z * t288);
-    let t292 = p.a2_q2_origin_z * t60 + (t290 - p.a2_q2_origin_z * t287);
-    let t293 = t286 + (-p.a2_q2_origin_z * t58 - p.a2_q2_origin_z * t56);
-    let t294 = (s_a2_q2 * t287 + c_a2_q2 * t267) + a2_q2_dot * w_a2_q2_x;
-    let t295 = c_a2_q2 * t291 - s_a2_q2 * t293;
-    let t296 = s_a2_q2 * t291 + c_a2_q2 * t293;
-    let t297 = t295 + (-p.a2_q3_origin_x * t64 - p.a2_q3_origin_x * t67);
-    let t298 = p.a2_q3_origin_x * t63 + (t296 - p.a2_q3_origin_x * t288);
-    let t299 = (s_a2_q3 * ((c_a2_q2 * t287 - s_a2_q2 * t267) - a2_q2_dot * w_a2_q2_z)
-            + c_a2_q3 * t294)
+    let t283 = (s_a2_q1 * t260 + c_a2_q1 * t262) + a2_q1_dot * w_a2_q1_y;
+    let t284 = (c_a2_q1 * t260 - s_a2_q1 * t262) - a2_q1_dot * w_a2_q1_x;
+    let t285 = c_a2_q1 * t280 + s_a2_q1 * t281;
+    let t286 = c_a2_q1 * t281 - s_a2_q1 * t280;
+    let t287 = p.a2_q2_origin_z * t59 + (t285 + p.a2_q2_origin_z * t284);
+    let t288 = p.a2_q2_origin_z * t60 + (t286 - p.a2_q2_origin_z * t283);
+    let t289 = t282 + (-p.a2_q2_origin_z * t58 - p.a2_q2_origin_z * t56);
+    let t290 = (s_a2_q2 * t283 + c_a2_q2 * t263) + a2_q2_dot * w_a2_q2_x;
+    let t291 = c_a2_q2 * t287 - s_a2_q2 * t289;
+    let t292 = s_a2_q2 * t287 + c_a2_q2 * t289;
+    let t293 = t291 + (-p.a2_q3_origin_x * t64 - p.a2_q3_origin_x * t67);
+    let t294 = p.a2_q3_origin_x * t63 + (t292 - p.a2_q3_origin_x * t284);
+    let t295 = (s_a2_q3 * ((c_a2_q2 * t283 - s_a2_q2 * t263) - a2_q2_dot * w_a2_q2_z)
+            + c_a2_q3 * t290)
         + a2_q3_dot * w_a2_q3_x;
-    let t300 = p.a1_q1_com_z * t30 + (t273 + p.a1_q1_com_z * t272);
-    let t301 = p.a1_q1_com_z * t31 + (t274 - p.a1_q1_com_z * t271);
-    let t302 = p.a1_q2_com_x * t36 + (t276 + p.a1_q2_com_x * t278);
-    let t303 = p.a1_q2_com_x * t34 + (t280 - p.a1_q2_com_x * t272);
-    let t304 = (c_a1_q3 * t281 - s_a1_q3 * t282)
+    let t296 = p.a1_q1_com_z * t30 + (t269 + p.a1_q1_com_z * t268);
+    let t297 = p.a1_q1_com_z * t31 + (t270 - p.a1_q1_com_z * t267);
+    let t298 = p.a1_q2_com_x * t36 + (t272 + p.a1_q2_com_x * t274);
+    let t299 = p.a1_q2_com_x * t34 + (t276 - p.a1_q2_com_x * t268);
+    let t300 = (c_a1_q3 * t277 - s_a1_q3 * t278)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t305 = p.a1_q3_com_x * t43
-        + ((p.a1_q3_origin_x * t36 + (t276 + p.a1_q3_origin_x * t278)) + p.a1_q3_com_x * t283);
-    let t306 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t281 + c_a1_q3 * t282) - p.a1_q3_com_x * t272);
-    let t307 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
-    let t308 = -t306 * t48 + (p.a1_q3_inertia_yy * t272 - p.a1_q3_inertia_zz * t42);
-    let t309 = t305 * t48 + (p.a1_q3_inertia_zz * t283 + p.a1_q3_inertia_yy * t43);
-    let t310 = p.a2_q1_com_z * t59 + (t289 + p.a2_q1_com_z * t288);
-    let t311 = p.a2_q1_com_z * t60 + (t290 - p.a2_q1_com_z * t287);
-    let t312 = p.a2_q2_com_x * t65 + (t292 + p.a2_q2_com_x * t294);
-    let t313 = p.a2_q2_com_x * t63 + (t296 - p.a2_q2_com_x * t288);
-    let t314 = (c_a2_q3 * t297 - s_a2_q3 * t298)
+    let t301 = p.a1_q3_com_x * t43
+        + ((p.a1_q3_origin_x * t36 + (t272 + p.a1_q3_origin_x * t274)) + p.a1_q3_com_x * t279);
+    let t302 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t277 + c_a1_q3 * t278) - p.a1_q3_com_x * t268);
+    let t303 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
+    let t304 = -t302 * t48 + (p.a1_q3_inertia_yy * t268 - p.a1_q3_inertia_zz * t42);
+    let t305 = t301 * t48 + (p.a1_q3_inertia_zz * t279 + p.a1_q3_inertia_yy * t43);
+    let t306 = p.a2_q1_com_z * t59 + (t285 + p.a2_q1_com_z * t284);
+    let t307 = p.a2_q1_com_z * t60 + (t286 - p.a2_q1_com_z * t283);
+    let t308 = p.a2_q2_com_x * t65 + (t288 + p.a2_q2_com_x * t290);
+    let t309 = p.a2_q2_com_x * t63 + (t292 - p.a2_q2_com_x * t284);
+    let t310 = (c_a2_q3 * t293 - s_a2_q3 * t294)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t315 = p.a2_q3_com_x * t72
-        + ((p.a2_q3_origin_x * t65 + (t292 + p.a2_q3_origin_x * t294)) + p.a2_q3_com_x * t299);
-    let t316 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t297 + c_a2_q3 * t298) - p.a2_q3_com_x * t288);
-    let t317 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
-    let t318 = -t316 * t77 + (p.a2_q3_inertia_yy * t288 - p.a2_q3_inertia_zz * t71);
-    let t319 = t315 * t77 + (p.a2_q3_inertia_zz * t299 + p.a2_q3_inertia_yy * t72);
-    let t320 = t316 * t75 - t314 * t76;
-    let t321 = p.a2_q2_mass * (t295 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
-        + (t314 * t75 + t316 * t76);
-    let t322 = p.a2_q2_mass * t312 + p.a2_q3_mass * t315;
-    let t323 = p.a2_q2_mass * t313 + t320;
-    let t324 = (p.a2_q2_inertia_zz * t66 - p.a2_q2_inertia_yy * t66)
-        + (c_a2_q3 * t317 + s_a2_q3 * t319);
-    let t325 = (-t313 * t70 + (p.a2_q2_inertia_yy * t288 - p.a2_q2_inertia_zz * t63))
-        + (t318 - p.a2_q3_origin_x * t320);
-    let t326 = (t312 * t70 + (p.a2_q2_inertia_zz * t294 + p.a2_q2_inertia_yy * t65))
-        + ((c_a2_q3 * t319 - s_a2_q3 * t317) + t315 * t74);
-    let t327 = c_a2_q2 * t321 + s_a2_q2 * t323;
-    let t328 = p.a2_q1_mass * t310 + t327;
-    let t329 = p.a2_q1_mass * t311 + t322;
-    let t330 = p.a2_q1_mass * (t286 + (-p.a2_q1_com_z * t58 - p.a2_q1_com_z * t56))
-        + (c_a2_q2 * t323 - s_a2_q2 * t321);
-    let t331 = (-t311 * t62 + (p.a2_q1_inertia_xx * t287 - p.a2_q1_inertia_yy * t60))
-        + ((c_a2_q2 * t324 + s_a2_q2 * t326) - p.a2_q2_origin_z * t322);
-    let t332 = (t310 * t62 + (p.a2_q1_inertia_yy * t288 + p.a2_q1_inertia_xx * t59))
-        + (t325 + p.a2_q2_origin_z * t327);
-    let t333 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
-        + (c_a2_q2 * t326 - s_a2_q2 * t324);
-    let t334 = c_a2_q1 * t328 - s_a2_q1 * t329;
-    let t335 = s_a2_q1 * t328 + c_a2_q1 * t329;
-    let t336 = t306 * t46 - t304 * t47;
-    let t337 = p.a1_q2_mass * (t279 + (-p.a1_q2_com_x * t35 - p.a1_q2_com_x * t38))
-        + (t304 * t46 + t306 * t47);
-    let t338 = p.a1_q2_mass * t302 + p.a1_q3_mass * t305;
-    let t339 = p.a1_q2_mass * t303 + t336;
-    let t340 = (p.a1_q2_inertia_zz * t37 - p.a1_q2_inertia_yy * t37)
-        + (c_a1_q3 * t307 + s_a1_q3 * t309);
-    let t341 = (-t303 * t41 + (p.a1_q2_inertia_yy * t272 - p.a1_q2_inertia_zz * t34))
-        + (t308 - p.a1_q3_origin_x * t336);
-    let t342 = (t302 * t41 + (p.a1_q2_inertia_zz * t278 + p.a1_q2_inertia_yy * t36))
-        + ((c_a1_q3 * t309 - s_a1_q3 * t307) + t305 * t45);
-    let t343 = c_a1_q2 * t337 + s_a1_q2 * t339;
-    let t344 = p.a1_q1_mass * t300 + t343;
-    let t345 = p.a1_q1_mass * t301 + t338;
-    let t346 = p.a1_q1_mass * (t270 + (-p.a1_q1_com_z * t29 - p.a1_q1_com_z * t27))
-        + (c_a1_q2 * t339 - s_a1_q2 * t337);
-    let t347 = (-t301 * t33 + (p.a1_q1_inertia_xx * t271 - p.a1_q1_inertia_yy * t31))
-        + ((c_a1_q2 * t340 + s_a1_q2 * t342) - p.a1_q2_origin_z * t338);
-    let t348 = (t300 * t33 + (p.a1_q1_inertia_yy * t272 + p.a1_q1_inertia_xx * t30))
-        + (t341 + p.a1_q2_origin_z * t343);
-    let t349 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
-        + (c_a1_q2 * t342 - s_a1_q2 * t340);
-    let t350 = c_a1_q1 * t344 - s_a1_q1 * t345;
-    let t351 = s_a1_q1 * t344 + c_a1_q1 * t345;
-    let t352 = t334 + t350;
-    let t353 = t335 + t351;
-    let t354 = t330 + t346;
-    let t355 = ((p.platform_inertia_xx * t266
+    let t311 = p.a2_q3_com_x * t72
+        + ((p.a2_q3_origin_x * t65 + (t288 + p.a2_q3_origin_x * t290)) + p.a2_q3_com_x * t295);
+    let t312 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t293 + c_a2_q3 * t294) - p.a2_q3_com_x * t284);
+    let t313 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
+    let t314 = -t312 * t77 + (p.a2_q3_inertia_yy * t284 - p.a2_q3_inertia_zz * t71);
+    let t315 = t311 * t77 + (p.a2_q3_inertia_zz * t295 + p.a2_q3_inertia_yy * t72);
+    let t316 = t312 * t75 - t310 * t76;
+    let t317 = p.a2_q2_mass * (t291 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
+        + (t310 * t75 + t312 * t76);
+    let t318 = p.a2_q2_mass * t308 + p.a2_q3_mass * t311;
+    let t319 = p.a2_q2_mass * t309 + t316;
+    let t320 = (p.a2_q2_inertia_zz * t66 - p.a2_q2_inertia_yy * t66)
+        + (c_a2_q3 * t313 + s_a2_q3 * t315);
+    let t321 = (-t309 * t70 + (p.a2_q2_inertia_yy * t284 - p.a2_q2_inertia_zz * t63))
+        + (t314 - p.a2_q3_origin_x * t316);
+    let t322 = (t308 * t70 + (p.a2_q2_inertia_zz * t290 + p.a2_q2_inertia_yy * t65))
+        + ((c_a2_q3 * t315 - s_a2_q3 * t313) + t311 * t74);
+    let t323 = c_a2_q2 * t317 + s_a2_q2 * t319;
+    let t324 = p.a2_q1_mass * t306 + t323;
+    let t325 = p.a2_q1_mass * t307 + t318;
+    let t326 = p.a2_q1_mass * (t282 + (-p.a2_q1_com_z * t58 - p.a2_q1_com_z * t56))
+        + (c_a2_q2 * t319 - s_a2_q2 * t317);
+    let t327 = (-t307 * t62 + (p.a2_q1_inertia_xx * t283 - p.a2_q1_inertia_yy * t60))
+        + ((c_a2_q2 * t320 + s_a2_q2 * t322) - p.a2_q2_origin_z * t318);
+    let t328 = (t306 * t62 + (p.a2_q1_inertia_yy * t284 + p.a2_q1_inertia_xx * t59))
+        + (t321 + p.a2_q2_origin_z * t323);
+    let t329 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
+        + (c_a2_q2 * t322 - s_a2_q2 * t320);
+    let t330 = c_a2_q1 * t324 - s_a2_q1 * t325;
+    let t331 = s_a2_q1 * t324 + c_a2_q1 * t325;
+    let t332 = t302 * t46 - t300 * t47;
+    let t333 = p.a1_q2_mass * (t275 + (-p.a1_q2_com_x * t35 - p.a1_q2_com_x * t38))
+        + (t300 * t46 + t302 * t47);
+    let t334 = p.a1_q2_mass * t298 + p.a1_q3_mass * t301;
+    let t335 = p.a1_q2_mass * t299 + t332;
+    let t336 = (p.a1_q2_inertia_zz * t37 - p.a1_q2_inertia_yy * t37)
+        + (c_a1_q3 * t303 + s_a1_q3 * t305);
+    let t337 = (-t299 * t41 + (p.a1_q2_inertia_yy * t268 - p.a1_q2_inertia_zz * t34))
+        + (t304 - p.a1_q3_origin_x * t332);
+    let t338 = (t298 * t41 + (p.a1_q2_inertia_zz * t274 + p.a1_q2_inertia_yy * t36))
+        + ((c_a1_q3 * t305 - s_a1_q3 * t303) + t301 * t45);
+    let t339 = c_a1_q2 * t333 + s_a1_q2 * t335;
+    let t340 = p.a1_q1_mass * t296 + t339;
+    let t341 = p.a1_q1_mass * t297 + t334;
+    let t342 = p.a1_q1_mass * (t266 + (-p.a1_q1_com_z * t29 - p.a1_q1_com_z * t27))
+        + (c_a1_q2 * t335 - s_a1_q2 * t333);
+    let t343 = (-t297 * t33 + (p.a1_q1_inertia_xx * t267 - p.a1_q1_inertia_yy * t31))
+        + ((c_a1_q2 * t336 + s_a1_q2 * t338) - p.a1_q2_origin_z * t334);
+    let t344 = (t296 * t33 + (p.a1_q1_inertia_yy * t268 + p.a1_q1_inertia_xx * t30))
+        + (t337 + p.a1_q2_origin_z * t339);
+    let t345 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
+        + (c_a1_q2 * t338 - s_a1_q2 * t336);
+    let t346 = c_a1_q1 * t340 - s_a1_q1 * t341;
+    let t347 = s_a1_q1 * t340 + c_a1_q1 * t341;
+    let t348 = t330 + t346;
+    let t349 = t331 + t347;
+    let t350 = t326 + t342;
+    let t351 = ((p.platform_inertia_xx * t262
                 + (p.platform_inertia_zz * t9 - p.platform_inertia_yy * t9))
-            + ((c_a2_q1 * t331 - s_a2_q1 * t332) + (p.a2_mount_y * t330 - p.a2_mount_z * t335)))
-        + ((c_a1_q1 * t347 - s_a1_q1 * t348) + (p.a1_mount_y * t346 - p.a1_mount_z * t351));
-    let t356 = ((p.platform_inertia_yy * t264
+            + ((c_a2_q1 * t327 - s_a2_q1 * t328) + (p.a2_mount_y * t326 - p.a2_mount_z * t331)))
+        + ((c_a1_q1 * t343 - s_a1_q1 * t344) + (p.a1_mount_y * t342 - p.a1_mount_z * t347));
+    let t352 = ((p.platform_inertia_yy * t260
                 + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
-            + ((s_a2_q1 * t331 + c_a2_q1 * t332) + (p.a2_mount_z * t334 - p.a2_mount_x * t330)))
-        + ((s_a1_q1 * t347 + c_a1_q1 * t348) + (p.a1_mount_z * t350 - p.a1_mount_x * t346));
-    let t357 = ((p.platform_inertia_zz * t267
+            + ((s_a2_q1 * t327 + c_a2_q1 * t328) + (p.a2_mount_z * t330 - p.a2_mount_x * t326)))
+        + ((s_a1_q1 * t343 + c_a1_q1 * t344) + (p.a1_mount_z * t346 - p.a1_mount_x * t342));
+    let t353 = ((p.platform_inertia_zz * t263
                 + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
-            + (t333 + (p.a2_mount_x * t335 - p.a2_mount_y * t334)))
-        + (t349 + (p.a1_mount_x * t351 - p.a1_mount_y * t350));
-    let t358 = c_pitch * t352 + s_pitch * t354;
-    let t359 = c_pitch * t354 - s_pitch * t352;
-    let t360 = c_roll * t353 - s_roll * t359;
+            + (t329 + (p.a2_mount_x * t331 - p.a2_mount_y * t330)))
+        + (t345 + (p.a1_mount_x * t347 - p.a1_mount_y * t346));
+    let t354 = c_pitch * t348 + s_pitch * t350;
+    let t355 = c_pitch * t350 - s_pitch * t348;
+    let t356 = c_roll * t349 - s_roll * t355;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = t212;
-    h[0][3] = -s_yaw * t219 - c_yaw * t227;
-    h[0][4] = -s_yaw * t229;
-    h[0][5] = c_yaw * t220 + s_yaw * t231;
-    h[0][6] = -c_yaw * t235 - s_yaw * t237;
-    h[0][7] = c_yaw * t243 - s_yaw * t245;
+    h[0][0] = t210;
+    h[0][3] = -s_yaw * t215 - c_yaw * t223;
+    h[0][4] = -s_yaw * t225;
+    h[0][5] = c_yaw * t216 + s_yaw * t227;
+    h[0][6] = -c_yaw * t231 - s_yaw * t233;
+    h[0][7] = c_yaw * t239 - s_yaw * t241;
     h[0][8] = c_yaw * t95 - s_yaw * t97;
-    h[0][9] = -c_yaw * t251 - s_yaw * t253;
-    h[0][10] = c_yaw * t259 - s_yaw * t261;
+    h[0][9] = -c_yaw * t247 - s_yaw * t249;
+    h[0][10] = c_yaw * t255 - s_yaw * t257;
     h[0][11] = c_yaw * t113 - s_yaw * t115;
-    h[1][1] = t212;
-    h[1][3] = c_yaw * t219 - s_yaw * t227;
-    h[1][4] = c_yaw * t229;
-    h[1][5] = s_yaw * t220 - c_yaw * t231;
-    h[1][6] = c_yaw * t237 - s_yaw * t235;
-    h[1][7] = s_yaw * t243 + c_yaw * t245;
+    h[1][1] = t210;
+    h[1][3] = c_yaw * t215 - s_yaw * t223;
+    h[1][4] = c_yaw * t225;
+    h[1][5] = s_yaw * t216 - c_yaw * t227;
+    h[1][6] = c_yaw * t233 - s_yaw * t231;
+    h[1][7] = s_yaw * t239 + c_yaw * t241;
     h[1][8] = c_yaw * t97 + s_yaw * t95;
-    h[1][9] = c_yaw * t253 - s_yaw * t251;
-    h[1][10] = s_yaw * t259 + c_yaw * t261;
+    h[1][9] = c_yaw * t249 - s_yaw * t247;
+    h[1][10] = s_yaw * t255 + c_yaw * t257;
     h[1][11] = c_yaw * t115 + s_yaw * t113;
-    h[2][2] = t212;
-    h[2][4] = t227;
-    h[2][5] = c_roll * t230;
-    h[2][6] = s_roll * t177 + c_roll * t236;
-    h[2][7] = s_roll * t181 + c_roll * t244;
+    h[2][2] = t210;
+    h[2][4] = t223;
+    h[2][5] = c_roll * t226;
+    h[2][6] = s_roll * t175 + c_roll * t232;
+    h[2][7] = s_roll * t179 + c_roll * t240;
     h[2][8] = c_roll * t96 + s_roll * t94;
-    h[2][9] = s_roll * t138 + c_roll * t252;
-    h[2][10] = s_roll * t142 + c_roll * t260;
+    h[2][9] = s_roll * t137 + c_roll * t248;
+    h[2][10] = s_roll * t141 + c_roll * t256;
     h[2][11] = c_roll * t114 + s_roll * t112;
-    h[3][3] = s_roll * t228
-        + c_roll * (s_roll * t226
-                + c_roll * (c_pitch * (-t221 + c_pitch * t211) - s_pitch * (t224 - s_pitch * t206)));
-    h[3][4] = s_roll * t223 + c_roll * (c_pitch * t225 - s_pitch * t222);
-    h[3][5] = t228;
-    h[3][6] = s_roll * t233 + c_roll * (c_pitch * t234 - s_pitch * t232);
-    h[3][7] = s_roll * t242 + c_roll * (c_pitch * t240 - s_pitch * t241);
-    h[3][8] = s_roll * t247 + c_roll * (c_pitch * t98 - s_pitch * t246);
-    h[3][9] = s_roll * t249 + c_roll * (c_pitch * t250 - s_pitch * t248);
-    h[3][10] = s_roll * t258 + c_roll * (c_pitch * t256 - s_pitch * t257);
-    h[3][11] = s_roll * t263 + c_roll * (c_pitch * t116 - s_pitch * t262);
-    h[4][4] = c_pitch * t222 + s_pitch * t225;
-    h[4][5] = t223;
-    h[4][6] = c_pitch * t232 + s_pitch * t234;
-    h[4][7] = c_pitch * t241 + s_pitch * t240;
-    h[4][8] = s_pitch * t98 + c_pitch * t246;
-    h[4][9] = c_pitch * t248 + s_pitch * t250;
-    h[4][10] = c_pitch * t257 + s_pitch * t256;
-    h[4][11] = s_pitch * t116 + c_pitch * t262;
-    h[5][5] = t209;
-    h[5][6] = t233;
-    h[5][7] = t242;
-    h[5][8] = t247;
-    h[5][9] = t249;
-    h[5][10] = t258;
-    h[5][11] = t263;
-    h[6][6] = t186;
-    h[7][7] = t170;
+    h[3][3] = s_roll * t224
+        + c_roll * (s_roll * t222
+                + c_roll * (c_pitch * (-t217 + c_pitch * t209) - s_pitch * (t220 - s_pitch * t204)));
+    h[3][4] = s_roll * t219 + c_roll * (c_pitch * t221 - s_pitch * t218);
+    h[3][5] = t224;
+    h[3][6] = s_roll * t229 + c_roll * (c_pitch * t230 - s_pitch * t228);
+    h[3][7] = s_roll * t238 + c_roll * (c_pitch * t236 - s_pitch * t237);
+    h[3][8] = s_roll * t243 + c_roll * (c_pitch * t98 - s_pitch * t242);
+    h[3][9] = s_roll * t245 + c_roll * (c_pitch * t246 - s_pitch * t244);
+    h[3][10] = s_roll * t254 + c_roll * (c_pitch * t252 - s_pitch * t253);
+    h[3][11] = s_roll * t259 + c_roll * (c_pitch * t116 - s_pitch * t258);
+    h[4][4] = c_pitch * t218 + s_pitch * t221;
+    h[4][5] = t219;
+    h[4][6] = c_pitch * t228 + s_pitch * t230;
+    h[4][7] = c_pitch * t237 + s_pitch * t236;
+    h[4][8] = s_pitch * t98 + c_pitch * t242;
+    h[4][9] = c_pitch * t244 + s_pitch * t246;
+    h[4][10] = c_pitch * t253 + s_pitch * t252;
+    h[4][11] = s_pitch * t116 + c_pitch * t258;
+    h[5][5] = t207;
+    h[5][6] = t229;
+    h[5][7] = t238;
+    h[5][8] = t243;
+    h[5][9] = t245;
+    h[5][10] = t254;
+    h[5][11] = t259;
+    h[6][6] = t184;
+    h[7][7] = t169;
     h[7][8] = t102;
     h[8][8] = t100;
-    h[9][9] = t147;
+    h[9][9] = t146;
     h[10][10] = t131;
     h[10][11] = t120;
     h[11][11] = t118;
@@ -2063,45 +2055,45 @@ pub fn dynamics_terms(
     h[11][5] = h[5][11];
     h[8][7] = h[7][8];
     h[11][10] = h[10][11];
-    c[0] = c_yaw * t358 - s_yaw * t360;
-    c[1] = s_yaw * t358 + c_yaw * t360;
-    c[2] = (-t85 - t83 - t81 - t79) + (s_roll * t353 + c_roll * t359);
-    c[3] = s_roll * t356 + c_roll * (c_pitch * t357 - s_pitch * t355);
+    c[0] = c_yaw * t354 - s_yaw * t356;
+    c[1] = s_yaw * t354 + c_yaw * t356;
+    c[2] = (-t85 - t83 - t81 - t79) + (s_roll * t349 + c_roll * t355);
+    c[3] = s_roll * t352 + c_roll * (c_pitch * t353 - s_pitch * t351);
     c[4] = (p.rear_right_point_z * t4 * t85 + p.rear_left_point_z * t4 * t83
             + p.front_right_point_z * t4 * t81 + p.front_left_point_z * t4 * t79
             - p.rear_right_point_x * t6 * t85 - c_roll * p.rear_right_point_y * t85
             - p.rear_left_point_x * t6 * t83 - c_roll * p.rear_left_point_y * t83
             - p.front_right_point_x * t6 * t81 - c_roll * p.front_right_point_y * t81
             - p.front_left_point_x * t6 * t79 - c_roll * p.front_left_point_y * t79)
-        + (c_pitch * t355 + s_pitch * t357);
+        + (c_pitch * t351 + s_pitch * t353);
     c[5] = (p.rear_right_point_x * t3 * t85 + p.rear_right_point_z * t5 * t85
             + p.rear_left_point_x * t3 * t83 + p.rear_left_point_z * t5 * t83
             + p.front_right_point_x * t3 * t81 + p.front_right_point_z * t5 * t81
             + p.front_left_point_x * t3 * t79 + p.front_left_point_z * t5 * t79)
-        + t356;
-    c[6] = t349;
-    c[7] = t341;
-    c[8] = t308;
-    c[9] = t333;
-    c[10] = t325;
-    c[11] = t318;
+        + t352;
+    c[6] = t345;
+    c[7] = t337;
+    c[8] = t304;
+    c[9] = t329;
+    c[10] = t321;
+    c[11] = t314;
     *g = [0.0; DOF];
-    g[2] = -p.gravity_z * t212 + (-t84 - t82 - t80 - t78);
-    g[4] = -(p.gravity_z * t215 - t220 * t2)
+    g[2] = -p.gravity_z * t210 + (-t84 - t82 - t80 - t78);
+    g[4] = -(p.gravity_z * t213 - t216 * t2)
         + (c_roll * (-p.rear_right_point_y * t84 - p.rear_left_point_y * t82
                     - p.front_right_point_y * t80 - p.front_left_point_y * t78)
                 - s_roll * (t84 * t18 + t82 * t16 + t80 * t14 + t78 * t12 - t84 * t19 - t82 * t17
                         - t80 * t15 - t78 * t13));
-    g[5] = -(-t11 * t213 - t10 * t216)
+    g[5] = -(-t11 * t211 - t10 * t214)
         + (c_pitch * (c_roll * p.rear_right_point_x * t84 + c_roll * p.rear_left_point_x * t82
                     + c_roll * p.front_right_point_x * t80 + c_roll * p.front_left_point_x * t78)
                 - s_pitch * (-c_roll * p.rear_right_point_z * t84
                         - c_roll * p.rear_left_point_z * t82 - c_roll * p.front_right_point_z * t80
                         - c_roll * p.front_left_point_z * t78));
-    g[6] = -(t10 * s_a1_q1 + c_a1_q1 * t2) * t176;
-    g[7] = -(-t40 * t174 - t39 * t88);
+    g[6] = -(t10 * s_a1_q1 + c_a1_q1 * t2) * t174;
+    g[7] = -(-t40 * t173 - t39 * t88);
     g[8] = (t39 * s_a1_q3 + t40 * c_a1_q3) * t48;
-    g[9] = -(t10 * s_a2_q1 + c_a2_q1 * t2) * t137;
+    g[9] = -(t10 * s_a2_q1 + c_a2_q1 * t2) * t136;
     g[10] = -(-t69 * t135 - t68 * t106);
     g[11] = (t68 * s_a2_q3 + t69 * c_a2_q3) * t77;
 }
@@ -2705,345 +2697,341 @@ pub fn forward_dynamics(
     let t133 = p.a2_q2_mass + p.a2_q3_mass;
     let t134 = p.a2_q2_origin_z * t133;
     let t135 = t70 + (t74 + t105);
-    let t136 = c_a2_q2 * t135;
-    let t137 = -t107 + t136;
-    let t138 = c_a2_q1 * t137;
-    let t139 = s_a2_q1 * t137;
-    let t140 = -t109 - s_a2_q2 * t135;
-    let t141 = c_a2_q1 * t140;
-    let t142 = s_a2_q1 * t140;
-    let t143 = s_a2_q2 * t129;
-    let t144 = c_a2_q2 * s_a2_q3 * t127 + t143;
-    let t145 = c_a2_q2 * t129;
-    let t146 = t145 + s_a2_q2 * t132;
-    let t147 = c_a2_q2 * (-t143 + c_a2_q2 * t132) - s_a2_q2 * (t145 - s_a2_q2 * s_a2_q3 * t127);
-    let t148 = p.a2_q2_origin_z * t140;
-    let t149 = p.a2_q2_origin_z * t134;
-    let t150 = 2.0 * t148;
-    let t151 = (c_a2_q2 * t146 - s_a2_q2 * t144) - p.a2_q2_origin_z * t137;
-    let t152 = (p.a2_q1_inertia_xx + t125) + ((c_a2_q2 * t144 + s_a2_q2 * t146) + t150 + t149);
-    let t153 = (p.a2_q1_inertia_yy + t125) + (t131 + t150 + t149);
-    let t154 = p.a2_q1_mass + t133;
-    let t155 = p.a2_mount_x * t154;
-    let t156 = p.a2_mount_y * t154;
-    let t157 = t62 + (t140 + t134);
-    let t158 = c_a2_q1 * t151;
-    let t159 = s_a2_q1 * t151;
-    let t160 = p.a2_mount_x * t138;
-    let t161 = p.a2_mount_y * t139;
-    let t162 = p.a2_mount_z * t157;
-    let t163 = t154 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t49);
-    let t164 = 2.0 * (t160 + t161 + t162);
+    let t136 = -t107 + c_a2_q2 * t135;
+    let t137 = c_a2_q1 * t136;
+    let t138 = s_a2_q1 * t136;
+    let t139 = -t109 - s_a2_q2 * t135;
+    let t140 = c_a2_q1 * t139;
+    let t141 = s_a2_q1 * t139;
+    let t142 = s_a2_q2 * t129;
+    let t143 = c_a2_q2 * s_a2_q3 * t127 + t142;
+    let t144 = c_a2_q2 * t129;
+    let t145 = t144 + s_a2_q2 * t132;
+    let t146 = c_a2_q2 * (-t142 + c_a2_q2 * t132) - s_a2_q2 * (t144 - s_a2_q2 * s_a2_q3 * t127);
+    let t147 = p.a2_q2_origin_z * t139;
+    let t148 = p.a2_q2_origin_z * t134;
+    let t149 = 2.0 * t147;
+    let t150 = (c_a2_q2 * t145 - s_a2_q2 * t143) - p.a2_q2_origin_z * t136;
+    let t151 = (p.a2_q1_inertia_xx + t125) + ((c_a2_q2 * t143 + s_a2_q2 * t145) + t149 + t148);
+    let t152 = (p.a2_q1_inertia_yy + t125) + (t131 + t149 + t148);
+    let t153 = p.a2_q1_mass + t133;
+    let t154 = p.a2_mount_x * t153;
+    let t155 = p.a2_mount_y * t153;
+    let t156 = t62 + (t139 + t134);
+    let t157 = c_a2_q1 * t150;
+    let t158 = s_a2_q1 * t150;
+    let t159 = p.a2_mount_x * t137;
+    let t160 = p.a2_mount_y * t138;
+    let t161 = p.a2_mount_z * t156;
+    let t162 = t153 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t49);
+    let t163 = 2.0 * (t159 + t160 + t161);
+    let t164 = p.a2_mount_z * t137;
     let t165 = p.a2_mount_z * t138;
-    let t166 = p.a2_mount_z * t139;
-    let t167 = p.a1_q3_origin_x * t45;
-    let t168 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
-    let t169 = 2.0 * t101;
-    let t170 = (p.a1_q2_inertia_yy + t86) + (t100 + t169 + t167);
-    let t171 = (p.a1_q2_inertia_zz + t86) + (t169 + c_a1_q3 * c_a1_q3 * t123 + t167);
-    let t172 = p.a1_q2_mass + p.a1_q3_mass;
-    let t173 = p.a1_q2_origin_z * t172;
-    let t174 = t41 + (t45 + t87);
-    let t175 = c_a1_q2 * t174;
-    let t176 = -t89 + t175;
-    let t177 = c_a1_q1 * t176;
-    let t178 = s_a1_q1 * t176;
-    let t179 = -t91 - s_a1_q2 * t174;
-    let t180 = c_a1_q1 * t179;
-    let t181 = s_a1_q1 * t179;
-    let t182 = s_a1_q2 * t168;
-    let t183 = c_a1_q2 * s_a1_q3 * t124 + t182;
-    let t184 = c_a1_q2 * t168;
-    let t185 = t184 + s_a1_q2 * t171;
-    let t186 = c_a1_q2 * (-t182 + c_a1_q2 * t171) - s_a1_q2 * (t184 - s_a1_q2 * s_a1_q3 * t124);
-    let t187 = p.a1_q2_origin_z * t179;
-    let t188 = p.a1_q2_origin_z * t173;
-    let t189 = 2.0 * t187;
-    let t190 = (c_a1_q2 * t185 - s_a1_q2 * t183) - p.a1_q2_origin_z * t176;
-    let t191 = (p.a1_q1_inertia_xx + t122) + ((c_a1_q2 * t183 + s_a1_q2 * t185) + t189 + t188);
-    let t192 = (p.a1_q1_inertia_yy + t122) + (t170 + t189 + t188);
-    let t193 = p.a1_q1_mass + t172;
-    let t194 = p.a1_mount_x * t193;
-    let t195 = p.a1_mount_y * t193;
-    let t196 = t33 + (t179 + t173);
-    let t197 = c_a1_q1 * t190;
-    let t198 = s_a1_q1 * t190;
-    let t199 = p.a1_mount_x * t177;
-    let t200 = p.a1_mount_y * t178;
-    let t201 = p.a1_mount_z * t196;
-    let t202 = t193 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t20);
-    let t203 = 2.0 * (t199 + t200 + t201);
-    let t204 = p.a1_mount_z * t177;
-    let t205 = p.a1_mount_z * t178;
-    let t206 = (p.platform_inertia_xx
-            + ((t152 * t53 + t153 * t55) - 2.0 * t160 + t164 - p.a2_mount_x * t155 + t163))
-        + ((t191 * t24 + t192 * t26) - 2.0 * t199 + t203 - p.a1_mount_x * t194 + t202);
-    let t207 = ((t152 * t54 - t153 * t54) - p.a2_mount_y * t155 - p.a2_mount_x * t139
-            - p.a2_mount_y * t138)
-        + ((t191 * t25 - t192 * t25) - p.a1_mount_y * t194 - p.a1_mount_x * t178
-                - p.a1_mount_y * t177);
-    let t208 = (t158 - p.a2_mount_z * t155 - p.a2_mount_x * t157 - t165)
-        + (t197 - p.a1_mount_z * t194 - p.a1_mount_x * t196 - t204);
-    let t209 = (p.platform_inertia_yy
-            + ((t152 * t55 + t153 * t53) - 2.0 * t161 + t164 + t163 - p.a2_mount_y * t156))
-        + ((t191 * t26 + t192 * t24) - 2.0 * t200 + t203 + t202 - p.a1_mount_y * t195);
-    let t210 = (t159 - p.a2_mount_z * t156 - p.a2_mount_y * t157 - t166)
-        + (t198 - p.a1_mount_z * t195 - p.a1_mount_y * t196 - t205);
-    let t211 = (p.platform_inertia_zz + (t147 - 2.0 * t162 + t164 + t163 - t154 * t49))
-        + (t186 - 2.0 * t201 + t203 + t202 - t193 * t20);
-    let t212 = (p.platform_mass + t154) + t193;
-    let t213 = (t138 + t155) + (t177 + t194);
-    let t214 = (t139 + t156) + (t178 + t195);
-    let t215 = c_roll * t214;
-    let t216 = (t157 + p.a2_mount_z * t154) + (t196 + p.a1_mount_z * t193);
-    let t217 = c_pitch * t213;
-    let t218 = s_pitch * t216;
-    let t219 = t217 + t218;
-    let t220 = c_pitch * t216 - s_pitch * t213;
-    let t221 = s_pitch * t208;
-    let t222 = c_pitch * t206 + t221;
-    let t223 = c_pitch * t207 + s_pitch * t210;
-    let t224 = c_pitch * t208;
-    let t225 = t224 + s_pitch * t211;
-    let t226 = c_pitch * t210 - s_pitch * t207;
-    let t227 = t215 - s_roll * t220;
-    let t228 = c_roll * t226 + s_roll * t209;
-    let t229 = -s_roll * t214 - c_roll * t220;
-    let t230 = -t217 - t218;
-    let t231 = s_roll * t230;
-    let t232 = t197 - t204;
-    let t233 = t198 - t205;
-    let t234 = t186 + (t199 + t200);
-    let t235 = c_pitch * t178;
-    let t236 = s_pitch * t178;
-    let t237 = c_roll * t177 - s_roll * t236;
-    let t238 = t89 - t175;
-    let t239 = t170 + t187;
-    let t240 = p.a1_mount_x * t181 - p.a1_mount_y * t180;
-    let t241 = -s_a1_q1 * t239 + (p.a1_mount_y * t238 - p.a1_mount_z * t181);
-    let t242 = c_a1_q1 * t239 + (p.a1_mount_z * t180 - p.a1_mount_x * t238);
-    let t243 = c_pitch * t180 + s_pitch * t238;
-    let t244 = c_pitch * t238 - s_pitch * t180;
-    let t245 = c_roll * t181 - s_roll * t244;
-    let t246 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
-    let t247 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
-    let t248 = t158 - t165;
-    let t249 = t159 - t166;
-    let t250 = t147 + (t160 + t161);
-    let t251 = c_pitch * t139;
-    let t252 = s_pitch * t139;
-    let t253 = c_roll * t138 - s_roll * t252;
-    let t254 = t107 - t136;
-    let t255 = t131 + t148;
-    let t256 = p.a2_mount_x * t142 - p.a2_mount_y * t141;
-    let t257 = -s_a2_q1 * t255 + (p.a2_mount_y * t254 - p.a2_mount_z * t142);
-    let t258 = c_a2_q1 * t255 + (p.a2_mount_z * t141 - p.a2_mount_x * t254);
-    let t259 = c_pitch * t141 + s_pitch * t254;
-    let t260 = c_pitch * t254 - s_pitch * t141;
-    let t261 = c_roll * t142 - s_roll * t260;
-    let t262 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
-    let t263 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
-    let t264 = yaw_dot * t0;
-    let t265 = yaw_dot * t1;
-    let t266 = s_pitch * t265 - pitch_dot * w_platform_z;
-    let t267 = -c_pitch * t265 + pitch_dot * w_platform_x;
-    let t268 = (p.a1_mount_z * t264 - p.a1_mount_y * t267)
+    let t166 = p.a1_q3_origin_x * t45;
+    let t167 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
+    let t168 = 2.0 * t101;
+    let t169 = (p.a1_q2_inertia_yy + t86) + (t100 + t168 + t166);
+    let t170 = (p.a1_q2_inertia_zz + t86) + (t168 + c_a1_q3 * c_a1_q3 * t123 + t166);
+    let t171 = p.a1_q2_mass + p.a1_q3_mass;
+    let t172 = p.a1_q2_origin_z * t171;
+    let t173 = t41 + (t45 + t87);
+    let t174 = -t89 + c_a1_q2 * t173;
+    let t175 = c_a1_q1 * t174;
+    let t176 = s_a1_q1 * t174;
+    let t177 = -t91 - s_a1_q2 * t173;
+    let t178 = c_a1_q1 * t177;
+    let t179 = s_a1_q1 * t177;
+    let t180 = s_a1_q2 * t167;
+    let t181 = c_a1_q2 * s_a1_q3 * t124 + t180;
+    let t182 = c_a1_q2 * t167;
+    let t183 = t182 + s_a1_q2 * t170;
+    let t184 = c_a1_q2 * (-t180 + c_a1_q2 * t170) - s_a1_q2 * (t182 - s_a1_q2 * s_a1_q3 * t124);
+    let t185 = p.a1_q2_origin_z * t177;
+    let t186 = p.a1_q2_origin_z * t172;
+    let t187 = 2.0 * t185;
+    let t188 = (c_a1_q2 * t183 - s_a1_q2 * t181) - p.a1_q2_origin_z * t174;
+    let t189 = (p.a1_q1_inertia_xx + t122) + ((c_a1_q2 * t181 + s_a1_q2 * t183) + t187 + t186);
+    let t190 = (p.a1_q1_inertia_yy + t122) + (t169 + t187 + t186);
+    let t191 = p.a1_q1_mass + t171;
+    let t192 = p.a1_mount_x * t191;
+    let t193 = p.a1_mount_y * t191;
+    let t194 = t33 + (t177 + t172);
+    let t195 = c_a1_q1 * t188;
+    let t196 = s_a1_q1 * t188;
+    let t197 = p.a1_mount_x * t175;
+    let t198 = p.a1_mount_y * t176;
+    let t199 = p.a1_mount_z * t194;
+    let t200 = t191 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t20);
+    let t201 = 2.0 * (t197 + t198 + t199);
+    let t202 = p.a1_mount_z * t175;
+    let t203 = p.a1_mount_z * t176;
+    let t204 = (p.platform_inertia_xx
+            + ((t151 * t53 + t152 * t55) - 2.0 * t159 + t163 - p.a2_mount_x * t154 + t162))
+        + ((t189 * t24 + t190 * t26) - 2.0 * t197 + t201 - p.a1_mount_x * t192 + t200);
+    let t205 = ((t151 * t54 - t152 * t54) - p.a2_mount_y * t154 - p.a2_mount_x * t138
+            - p.a2_mount_y * t137)
+        + ((t189 * t25 - t190 * t25) - p.a1_mount_y * t192 - p.a1_mount_x * t176
+                - p.a1_mount_y * t175);
+    let t206 = (t157 - p.a2_mount_z * t154 - p.a2_mount_x * t156 - t164)
+        + (t195 - p.a1_mount_z * t192 - p.a1_mount_x * t194 - t202);
+    let t207 = (p.platform_inertia_yy
+            + ((t151 * t55 + t152 * t53) - 2.0 * t160 + t163 + t162 - p.a2_mount_y * t155))
+        + ((t189 * t26 + t190 * t24) - 2.0 * t198 + t201 + t200 - p.a1_mount_y * t193);
+    let t208 = (t158 - p.a2_mount_z * t155 - p.a2_mount_y * t156 - t165)
+        + (t196 - p.a1_mount_z * t193 - p.a1_mount_y * t194 - t203);
+    let t209 = (p.platform_inertia_zz + (t146 - 2.0 * t161 + t163 + t162 - t153 * t49))
+        + (t184 - 2.0 * t199 + t201 + t200 - t191 * t20);
+    let t210 = (p.platform_mass + t153) + t191;
+    let t211 = (t137 + t154) + (t175 + t192);
+    let t212 = (t138 + t155) + (t176 + t193);
+    let t213 = c_roll * t212;
+    let t214 = (t156 + p.a2_mount_z * t153) + (t194 + p.a1_mount_z * t191);
+    let t215 = c_pitch * t211 + s_pitch * t214;
+    let t216 = c_pitch * t214 - s_pitch * t211;
+    let t217 = s_pitch * t206;
+    let t218 = c_pitch * t204 + t217;
+    let t219 = c_pitch * t205 + s_pitch * t208;
+    let t220 = c_pitch * t206;
+    let t221 = t220 + s_pitch * t209;
+    let t222 = c_pitch * t208 - s_pitch * t205;
+    let t223 = t213 - s_roll * t216;
+    let t224 = c_roll * t222 + s_roll * t207;
+    let t225 = -s_roll * t212 - c_roll * t216;
+    let t226 = -t215;
+    let t227 = s_roll * t226;
+    let t228 = t195 - t202;
+    let t229 = t196 - t203;
+    let t230 = t184 + (t197 + t198);
+    let t231 = c_pitch * t176;
+    let t232 = s_pitch * t176;
+    let t233 = c_roll * t175 - s_roll * t232;
+    let t234 = -t174;
+    let t235 = t169 + t185;
+    let t236 = p.a1_mount_x * t179 - p.a1_mount_y * t178;
+    let t237 = -s_a1_q1 * t235 + (p.a1_mount_y * t234 - p.a1_mount_z * t179);
+    let t238 = c_a1_q1 * t235 + (p.a1_mount_z * t178 - p.a1_mount_x * t234);
+    let t239 = c_pitch * t178 + s_pitch * t234;
+    let t240 = c_pitch * t234 - s_pitch * t178;
+    let t241 = c_roll * t179 - s_roll * t240;
+    let t242 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
+    let t243 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
+    let t244 = t157 - t164;
+    let t245 = t158 - t165;
+    let t246 = t146 + (t159 + t160);
+    let t247 = c_pitch * t138;
+    let t248 = s_pitch * t138;
+    let t249 = c_roll * t137 - s_roll * t248;
+    let t250 = -t136;
+    let t251 = t131 + t147;
+    let t252 = p.a2_mount_x * t141 - p.a2_mount_y * t140;
+    let t253 = -s_a2_q1 * t251 + (p.a2_mount_y * t250 - p.a2_mount_z * t141);
+    let t254 = c_a2_q1 * t251 + (p.a2_mount_z * t140 - p.a2_mount_x * t250);
+    let t255 = c_pitch * t140 + s_pitch * t250;
+    let t256 = c_pitch * t250 - s_pitch * t140;
+    let t257 = c_roll * t141 - s_roll * t256;
+    let t258 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
+    let t259 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
+    let t260 = yaw_dot * t0;
+    let t261 = yaw_dot * t1;
+    let t262 = s_pitch * t261 - pitch_dot * w_platform_z;
+    let t263 = -c_pitch * t261 + pitch_dot * w_platform_x;
+    let t264 = (p.a1_mount_z * t260 - p.a1_mount_y * t263)
         + (w_platform_y * t23 - w_platform_z * t22);
-    let t269 = (p.a1_mount_x * t267 - p.a1_mount_z * t266)
+    let t265 = (p.a1_mount_x * t263 - p.a1_mount_z * t262)
         + (w_platform_z * t21 - w_platform_x * t23);
-    let t270 = (-p.a1_mount_x * t264 + p.a1_mount_y * t266)
+    let t266 = (-p.a1_mount_x * t260 + p.a1_mount_y * t262)
         + (w_platform_x * t22 - w_platform_y * t21);
-    let t271 = (s_a1_q1 * t264 + c_a1_q1 * t266) + a1_q1_dot * w_a1_q1_y;
-    let t272 = (c_a1_q1 * t264 - s_a1_q1 * t266) - a1_q1_dot * w_a1_q1_x;
-    let t273 = c_a1_q1 * t268 + s_a1_q1 * t269;
-    let t274 = c_a1_q1 * t269 - s_a1_q1 * t268;
-    let t275 = p.a1_q2_origin_z * t30 + (t273 + p.a1_q2_origin_z * t272);
-    let t276 = p.a1_q2_origin_z * t31 + (t274 - p.a1_q2_origin_z * t271);
-    let t277 = t270 + (-p.a1_q2_origin_z * t29 - p.a1_q2_origin_z * t27);
-    let t278 = (s_a1_q2 * t271 + c_a1_q2 * t267) + a1_q2_dot * w_a1_q2_x;
-    let t279 = c_a1_q2 * t275 - s_a1_q2 * t277;
-    let t280 = s_a1_q2 * t275 + c_a1_q2 * t277;
-    let t281 = t279 + (-p.a1_q3_origin_x * t35 - p.a1_q3_origin_x * t38);
-    let t282 = p.a1_q3_origin_x * t34 + (t280 - p.a1_q3_origin_x * t272);
-    let t283 = (s_a1_q3 * ((c_a1_q2 * t271 - s_a1_q2 * t267) - a1_q2_dot * w_a1_q2_z)
-            + c_a1_q3 * t278)
+    let t267 = (s_a1_q1 * t260 + c_a1_q1 * t262) + a1_q1_dot * w_a1_q1_y;
+    let t268 = (c_a1_q1 * t260 - s_a1_q1 * t262) - a1_q1_dot * w_a1_q1_x;
+    let t269 = c_a1_q1 * t264 + s_a1_q1 * t265;
+    let t270 = c_a1_q1 * t265 - s_a1_q1 * t264;
+    let t271 = p.a1_q2_origin_z * t30 + (t269 + p.a1_q2_origin_z * t268);
+    let t272 = p.a1_q2_origin_z * t31 + (t270 - p.a1_q2_origin_z * t267);
+    let t273 = t266 + (-p.a1_q2_origin_z * t29 - p.a1_q2_origin_z * t27);
+    let t274 = (s_a1_q2 * t267 + c_a1_q2 * t263) + a1_q2_dot * w_a1_q2_x;
+    let t275 = c_a1_q2 * t271 - s_a1_q2 * t273;
+    let t276 = s_a1_q2 * t271 + c_a1_q2 * t273;
+    let t277 = t275 + (-p.a1_q3_origin_x * t35 - p.a1_q3_origin_x * t38);
+    let t278 = p.a1_q3_origin_x * t34 + (t276 - p.a1_q3_origin_x * t268);
+    let t279 = (s_a1_q3 * ((c_a1_q2 * t267 - s_a1_q2 * t263) - a1_q2_dot * w_a1_q2_z)
+            + c_a1_q3 * t274)
         + a1_q3_dot * w_a1_q3_x;
-    let t284 = (p.a2_mount_z * t264 - p.a2_mount_y * t267)
+    let t280 = (p.a2_mount_z * t260 - p.a2_mount_y * t263)
         + (w_platform_y * t52 - w_platform_z * t51);
-    let t285 = (p.a2_mount_x * t267 - p.a2_mount_z * t266)
+    let t281 = (p.a2_mount_x * t263 - p.a2_mount_z * t262)
         + (w_platform_z * t50 - w_platform_x * t52);
-    let t286 = (-p.a2_mount_x * t264 + p.a2_mount_y * t266)
+    let t282 = (-p.a2_mount_x * t260 + p.a2_mount_y * t262)
         + (w_platform_x * t51 - w_platform_y * t50);
-    let t287 = (s_a2_q1 * t264 + c_a2_q1 * t266) + a2_q1_dot * w_a2_q1_y;
-    let t288 = (c_a2_q1 * t264 - s_a2_q1 * t266) - a2_q1_dot * w_a2_q1_x;
-    let t289 = c_a2_q1 * t284 + s_a2_q1 * t285;
-    let t290 = c_a2_q1 * t285 - s_a2_q1 * t284;
-    let t291 = p.a2_q2_origin_z * t59 + (t289 + p.a2_q2_origin_z * t288);
-    let t292 = p.a2_q2_origin_z * t60 + (t290 - p.a2_q2_origin_z * t287);
-    let t293 = t286 + (-p.a2_q2_origin_z * t58 - p.a2_q2_origin_z * t56);
-    let t294 = (s_a2_q2 * t287 + c_a2_q2 * t267) + a2_q2_dot * w_a2_q2_x;
-    let t295 = c_a2_q2 * t291 - s_a2_q2 * t293;
-    let t296 = s_a2_q2 * t291 + c_a2_q2 * t293;
-    let t297 = t295 + (-p.a2_q3_origin_x * t64 - p.a2_q3_origin_x * t67);
-    let t298 = p.a2_q3_origin_x * t63 + (t296 - p.a2_q3_origin_x * t288);
-    let t299 = (s_a2_q3 * ((c_a2_q2 * t287 - s_a2_q2 * t267) - a2_q2_dot * w_a2_q2_z)
-            + c_a2_q3 * t294)
+    let t283 = (s_a2_q1 * t260 + c_a2_q1 * t262) + a2_q1_dot * w_a2_q1_y;
+    let t284 = (c_a2_q1 * t260 - s_a2_q1 * t262) - a2_q1_dot * w_a2_q1_x;
+    let t285 = c_a2_q1 * t280 + s_a2_q1 * t281;
+    let t286 = c_a2_q1 * t281 - s_a2_q1 * t280;
+    let t287 = p.a2_q2_origin_z * t59 + (t285 + p.a2_q2_origin_z * t284);
+    let t288 = p.a2_q2_origin_z * t60 + (t286 - p.a2_q2_origin_z * t283);
+    let t289 = t282 + (-p.a2_q2_origin_z * t58 - p.a2_q2_origin_z * t56);
+    let t290 = (s_a2_q2 * t283 + c_a2_q2 * t263) + a2_q2_dot * w_a2_q2_x;
+    let t291 = c_a2_q2 * t287 - s_a2_q2 * t289;
+    let t292 = s_a2_q2 * t287 + c_a2_q2 * t289;
+    let t293 = t291 + (-p.a2_q3_origin_x * t64 - p.a2_q3_origin_x * t67);
+    let t294 = p.a2_q3_origin_x * t63 + (t292 - p.a2_q3_origin_x * t284);
+    let t295 = (s_a2_q3 * ((c_a2_q2 * t283 - s_a2_q2 * t263) - a2_q2_dot * w_a2_q2_z)
+            + c_a2_q3 * t290)
         + a2_q3_dot * w_a2_q3_x;
-    let t300 = p.a1_q1_com_z * t30 + (t273 + p.a1_q1_com_z * t272);
-    let t301 = p.a1_q1_com_z * t31 + (t274 - p.a1_q1_com_z * t271);
-    let t302 = p.a1_q2_com_x * t36 + (t276 + p.a1_q2_com_x * t278);
-    let t303 = p.a1_q2_com_x * t34 + (t280 - p.a1_q2_com_x * t272);
-    let t304 = (c_a1_q3 * t281 - s_a1_q3 * t282)
+    let t296 = p.a1_q1_com_z * t30 + (t269 + p.a1_q1_com_z * t268);
+    let t297 = p.a1_q1_com_z * t31 + (t270 - p.a1_q1_com_z * t267);
+    let t298 = p.a1_q2_com_x * t36 + (t272 + p.a1_q2_com_x * t274);
+    let t299 = p.a1_q2_com_x * t34 + (t276 - p.a1_q2_com_x * t268);
+    let t300 = (c_a1_q3 * t277 - s_a1_q3 * t278)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t305 = p.a1_q3_com_x * t43
-        + ((p.a1_q3_origin_x * t36 + (t276 + p.a1_q3_origin_x * t278)) + p.a1_q3_com_x * t283);
-    let t306 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t281 + c_a1_q3 * t282) - p.a1_q3_com_x * t272);
-    let t307 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
-    let t308 = -t306 * t48 + (p.a1_q3_inertia_yy * t272 - p.a1_q3_inertia_zz * t42);
-    let t309 = t305 * t48 + (p.a1_q3_inertia_zz * t283 + p.a1_q3_inertia_yy * t43);
-    let t310 = p.a2_q1_com_z * t59 + (t289 + p.a2_q1_com_z * t288);
-    let t311 = p.a2_q1_com_z * t60 + (t290 - p.a2_q1_com_z * t287);
-    let t312 = p.a2_q2_com_x * t65 + (t292 + p.a2_q2_com_x * t294);
-    let t313 = p.a2_q2_com_x * t63 + (t296 - p.a2_q2_com_x * t288);
-    let t314 = (c_a2_q3 * t297 - s_a2_q3 * t298)
+    let t301 = p.a1_q3_com_x * t43
+        + ((p.a1_q3_origin_x * t36 + (t272 + p.a1_q3_origin_x * t274)) + p.a1_q3_com_x * t279);
+    let t302 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t277 + c_a1_q3 * t278) - p.a1_q3_com_x * t268);
+    let t303 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
+    let t304 = -t302 * t48 + (p.a1_q3_inertia_yy * t268 - p.a1_q3_inertia_zz * t42);
+    let t305 = t301 * t48 + (p.a1_q3_inertia_zz * t279 + p.a1_q3_inertia_yy * t43);
+    let t306 = p.a2_q1_com_z * t59 + (t285 + p.a2_q1_com_z * t284);
+    let t307 = p.a2_q1_com_z * t60 + (t286 - p.a2_q1_com_z * t283);
+    let t308 = p.a2_q2_com_x * t65 + (t288 + p.a2_q2_com_x * t290);
+    let t309 = p.a2_q2_com_x * t63 + (t292 - p.a2_q2_com_x * t284);
+    let t310 = (c_a2_q3 * t293 - s_a2_q3 * t294)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t315 = p.a2_q3_com_x * t72
-        + ((p.a2_q3_origin_x * t65 + (t292 + p.a2_q3_origin_x * t294)) + p.a2_q3_com_x * t299);
-    let t316 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t297 + c_a2_q3 * t298) - p.a2_q3_com_x * t288);
-    let t317 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
-    let t318 = -t316 * t77 + (p.a2_q3_inertia_yy * t288 - p.a2_q3_inertia_zz * t71);
-    let t319 = t315 * t77 + (p.a2_q3_inertia_zz * t299 + p.a2_q3_inertia_yy * t72);
-    let t320 = t316 * t75 - t314 * t76;
-    let t321 = p.a2_q2_mass * (t295 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
-        + (t314 * t75 + t316 * t76);
-    let t322 = p.a2_q2_mass * t312 + p.a2_q3_mass * t315;
-    let t323 = p.a2_q2_mass * t313 + t320;
-    let t324 = (p.a2_q2_inertia_zz * t66 - p.a2_q2_inertia_yy * t66)
-        + (c_a2_q3 * t317 + s_a2_q3 * t319);
-    let t325 = (-t313 * t70 + (p.a2_q2_inertia_yy * t288 - p.a2_q2_inertia_zz * t63))
-        + (t318 - p.a2_q3_origin_x * t320);
-    let t326 = (t312 * t70 + (p.a2_q2_inertia_zz * t294 + p.a2_q2_inertia_yy * t65))
-        + ((c_a2_q3 * t319 - s_a2_q3 * t317) + t315 * t74);
-    let t327 = c_a2_q2 * t321 + s_a2_q2 * t323;
-    let t328 = p.a2_q1_mass * t310 + t327;
-    let t329 = p.a2_q1_mass * t311 + t322;
-    let t330 = p.a2_q1_mass * (t286 + (-p.a2_q1_com_z * t58 - p.a2_q1_com_z * t56))
-        + (c_a2_q2 * t323 - s_a2_q2 * t321);
-    let t331 = (-t311 * t62 + (p.a2_q1_inertia_xx * t287 - p.a2_q1_inertia_yy * t60))
-        + ((c_a2_q2 * t324 + s_a2_q2 * t326) - p.a2_q2_origin_z * t322);
-    let t332 = (t310 * t62 + (p.a2_q1_inertia_yy * t288 + p.a2_q1_inertia_xx * t59))
-        + (t325 + p.a2_q2_origin_z * t327);
-    let t333 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
-        + (c_a2_q2 * t326 - s_a2_q2 * t324);
-    let t334 = c_a2_q1 * t328 - s_a2_q1 * t329;
-    let t335 = s_a2_q1 * t328 + c_a2_q1 * t329;
-    let t336 = t306 * t46 - t304 * t47;
-    let t337 = p.a1_q2_mass * (t279 + (-p.a1_q2_com_x * t35 - p.a1_q2_com_x * t38))
-        + (t304 * t46 + t306 * t47);
-    let t338 = p.a1_q2_mass * t302 + p.a1_q3_mass * t305;
-    let t339 = p.a1_q2_mass * t303 + t336;
-    let t340 = (p.a1_q2_inertia_zz * t37 - p.a1_q2_inertia_yy * t37)
-        + (c_a1_q3 * t307 + s_a1_q3 * t309);
-    let t341 = (-t303 * t41 + (p.a1_q2_inertia_yy * t272 - p.a1_q2_inertia_zz * t34))
-        + (t308 - p.a1_q3_origin_x * t336);
-    let t342 = (t302 * t41 + (p.a1_q2_inertia_zz * t278 + p.a1_q2_inertia_yy * t36))
-        + ((c_a1_q3 * t309 - s_a1_q3 * t307) + t305 * t45);
-    let t343 = c_a1_q2 * t337 + s_a1_q2 * t339;
-    let t344 = p.a1_q1_mass * t300 + t343;
-    let t345 = p.a1_q1_mass * t301 + t338;
-    let t346 = p.a1_q1_mass * (t270 + (-p.a1_q1_com_z * t29 - p.a1_q1_com_z * t27))
-        + (c_a1_q2 * t339 - s_a1_q2 * t337);
-    let t347 = (-t301 * t33 + (p.a1_q1_inertia_xx * t271 - p.a1_q1_inertia_yy * t31))
-        + ((c_a1_q2 * t340 + s_a1_q2 * t342) - p.a1_q2_origin_z * t338);
-    let t348 = (t300 * t33 + (p.a1_q1_inertia_yy * t272 + p.a1_q1_inertia_xx * t30))
-        + (t341 + p.a1_q2_origin_z * t343);
-    let t349 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
-        + (c_a1_q2 * t342 - s_a1_q2 * t340);
-    let t350 = c_a1_q1 * t344 - s_a1_q1 * t345;
-    let t351 = s_a1_q1 * t344 + c_a1_q1 * t345;
-    let t352 = t334 + t350;
-    let t353 = t335 + t351;
-    let t354 = t330 + t346;
-    let t355 = ((p.platform_inertia_xx * t266
+    let t311 = p.a2_q3_com_x * t72
+        + ((p.a2_q3_origin_x * t65 + (t288 + p.a2_q3_origin_x * t290)) + p.a2_q3_com_x * t295);
+    let t312 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t293 + c_a2_q3 * t294) - p.a2_q3_com_x * t284);
+    let t313 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
+    let t314 = -t312 * t77 + (p.a2_q3_inertia_yy * t284 - p.a2_q3_inertia_zz * t71);
+    let t315 = t311 * t77 + (p.a2_q3_inertia_zz * t295 + p.a2_q3_inertia_yy * t72);
+    let t316 = t312 * t75 - t310 * t76;
+    let t317 = p.a2_q2_mass * (t291 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
+        + (t310 * t75 + t312 * t76);
+    let t318 = p.a2_q2_mass * t308 + p.a2_q3_mass * t311;
+    let t319 = p.a2_q2_mass * t309 + t316;
+    let t320 = (p.a2_q2_inertia_zz * t66 - p.a2_q2_inertia_yy * t66)
+        + (c_a2_q3 * t313 + s_a2_q3 * t315);
+    let t321 = (-t309 * t70 + (p.a2_q2_inertia_yy * t284 - p.a2_q2_inertia_zz * t63))
+        + (t314 - p.a2_q3_origin_x * t316);
+    let t322 = (t308 * t70 + (p.a2_q2_inertia_zz * t290 + p.a2_q2_inertia_yy * t65))
+        + ((c_a2_q3 * t315 - s_a2_q3 * t313) + t311 * t74);
+    let t323 = c_a2_q2 * t317 + s_a2_q2 * t319;
+    let t324 = p.a2_q1_mass * t306 + t323;
+    let t325 = p.a2_q1_mass * t307 + t318;
+    let t326 = p.a2_q1_mass * (t282 + (-p.a2_q1_com_z * t58 - p.a2_q1_com_z * t56))
+        + (c_a2_q2 * t319 - s_a2_q2 * t317);
+    let t327 = (-t307 * t62 + (p.a2_q1_inertia_xx * t283 - p.a2_q1_inertia_yy * t60))
+        + ((c_a2_q2 * t320 + s_a2_q2 * t322) - p.a2_q2_origin_z * t318);
+    let t328 = (t306 * t62 + (p.a2_q1_inertia_yy * t284 + p.a2_q1_inertia_xx * t59))
+        + (t321 + p.a2_q2_origin_z * t323);
+    let t329 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
+        + (c_a2_q2 * t322 - s_a2_q2 * t320);
+    let t330 = c_a2_q1 * t324 - s_a2_q1 * t325;
+    let t331 = s_a2_q1 * t324 + c_a2_q1 * t325;
+    let t332 = t302 * t46 - t300 * t47;
+    let t333 = p.a1_q2_mass * (t275 + (-p.a1_q2_com_x * t35 - p.a1_q2_com_x * t38))
+        + (t300 * t46 + t302 * t47);
+    let t334 = p.a1_q2_mass * t298 + p.a1_q3_mass * t301;
+    let t335 = p.a1_q2_mass * t299 + t332;
+    let t336 = (p.a1_q2_inertia_zz * t37 - p.a1_q2_inertia_yy * t37)
+        + (c_a1_q3 * t303 + s_a1_q3 * t305);
+    let t337 = (-t299 * t41 + (p.a1_q2_inertia_yy * t268 - p.a1_q2_inertia_zz * t34))
+        + (t304 - p.a1_q3_origin_x * t332);
+    let t338 = (t298 * t41 + (p.a1_q2_inertia_zz * t274 + p.a1_q2_inertia_yy * t36))
+        + ((c_a1_q3 * t305 - s_a1_q3 * t303) + t301 * t45);
+    let t339 = c_a1_q2 * t333 + s_a1_q2 * t335;
+    let t340 = p.a1_q1_mass * t296 + t339;
+    let t341 = p.a1_q1_mass * t297 + t334;
+    let t342 = p.a1_q1_mass * (t266 + (-p.a1_q1_com_z * t29 - p.a1_q1_com_z * t27))
+        + (c_a1_q2 * t335 - s_a1_q2 * t333);
+    let t343 = (-t297 * t33 + (p.a1_q1_inertia_xx * t267 - p.a1_q1_inertia_yy * t31))
+        + ((c_a1_q2 * t336 + s_a1_q2 * t338) - p.a1_q2_origin_z * t334);
+    let t344 = (t296 * t33 + (p.a1_q1_inertia_yy * t268 + p.a1_q1_inertia_xx * t30))
+        + (t337 + p.a1_q2_origin_z * t339);
+    let t345 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
+        + (c_a1_q2 * t338 - s_a1_q2 * t336);
+    let t346 = c_a1_q1 * t340 - s_a1_q1 * t341;
+    let t347 = s_a1_q1 * t340 + c_a1_q1 * t341;
+    let t348 = t330 + t346;
+    let t349 = t331 + t347;
+    let t350 = t326 + t342;
+    let t351 = ((p.platform_inertia_xx * t262
                 + (p.platform_inertia_zz * t9 - p.platform_inertia_yy * t9))
-            + ((c_a2_q1 * t331 - s_a2_q1 * t332) + (p.a2_mount_y * t330 - p.a2_mount_z * t335)))
-        + ((c_a1_q1 * t347 - s_a1_q1 * t348) + (p.a1_mount_y * t346 - p.a1_mount_z * t351));
-    let t356 = ((p.platform_inertia_yy * t264
+            + ((c_a2_q1 * t327 - s_a2_q1 * t328) + (p.a2_mount_y * t326 - p.a2_mount_z * t331)))
+        + ((c_a1_q1 * t343 - s_a1_q1 * t344) + (p.a1_mount_y * t342 - p.a1_mount_z * t347));
+    let t352 = ((p.platform_inertia_yy * t260
                 + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
-            + ((s_a2_q1 * t331 + c_a2_q1 * t332) + (p.a2_mount_z * t334 - p.a2_mount_x * t330)))
-        + ((s_a1_q1 * t347 + c_a1_q1 * t348) + (p.a1_mount_z * t350 - p.a1_mount_x * t346));
-    let t357 = ((p.platform_inertia_zz * t267
+            + ((s_a2_q1 * t327 + c_a2_q1 * t328) + (p.a2_mount_z * t330 - p.a2_mount_x * t326)))
+        + ((s_a1_q1 * t343 + c_a1_q1 * t344) + (p.a1_mount_z * t346 - p.a1_mount_x * t342));
+    let t353 = ((p.platform_inertia_zz * t263
                 + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
-            + (t333 + (p.a2_mount_x * t335 - p.a2_mount_y * t334)))
-        + (t349 + (p.a1_mount_x * t351 - p.a1_mount_y * t350));
-    let t358 = c_pitch * t352 + s_pitch * t354;
-    let t359 = c_pitch * t354 - s_pitch * t352;
-    let t360 = c_roll * t353 - s_roll * t359;
-    let mut h_0_0 = t212;
+            + (t329 + (p.a2_mount_x * t331 - p.a2_mount_y * t330)))
+        + (t345 + (p.a1_mount_x * t347 - p.a1_mount_y * t346));
+    let t354 = c_pitch * t348 + s_pitch * t350;
+    let t355 = c_pitch * t350 - s_pitch * t348;
+    let t356 = c_roll * t349 - s_roll * t355;
+    let mut h_0_0 = t210;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t212;
+    let mut h_1_1 = t210;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t212;
-    let mut h_3_0 = -s_yaw * t219 - c_yaw * t227;
-    let mut h_3_1 = c_yaw * t219 - s_yaw * t227;
+    let mut h_2_2 = t210;
+    let mut h_3_0 = -s_yaw * t215 - c_yaw * t223;
+    let mut h_3_1 = c_yaw * t215 - s_yaw * t223;
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t228
-        + c_roll * (s_roll * t226
-                + c_roll * (c_pitch * (-t221 + c_pitch * t211) - s_pitch * (t224 - s_pitch * t206)));
-    let mut h_4_0 = -s_yaw * t229;
-    let mut h_4_1 = c_yaw * t229;
-    let mut h_4_2 = t227;
-    let mut h_4_3 = s_roll * t223 + c_roll * (c_pitch * t225 - s_pitch * t222);
-    let mut h_4_4 = c_pitch * t222 + s_pitch * t225;
-    let mut h_5_0 = c_yaw * t220 + s_yaw * t231;
-    let mut h_5_1 = s_yaw * t220 - c_yaw * t231;
-    let mut h_5_2 = c_roll * t230;
-    let mut h_5_3 = t228;
-    let mut h_5_4 = t223;
-    let mut h_5_5 = t209;
-    let h_6_0 = -c_yaw * t235 - s_yaw * t237;
-    let h_6_1 = c_yaw * t237 - s_yaw * t235;
-    let h_6_2 = s_roll * t177 + c_roll * t236;
-    let h_6_3 = s_roll * t233 + c_roll * (c_pitch * t234 - s_pitch * t232);
-    let h_6_4 = c_pitch * t232 + s_pitch * t234;
-    let h_6_5 = t233;
-    let h_6_6 = t186;
-    let mut h_7_0 = c_yaw * t243 - s_yaw * t245;
-    let mut h_7_1 = s_yaw * t243 + c_yaw * t245;
-    let mut h_7_2 = s_roll * t181 + c_roll * t244;
-    let mut h_7_3 = s_roll * t242 + c_roll * (c_pitch * t240 - s_pitch * t241);
-    let mut h_7_4 = c_pitch * t241 + s_pitch * t240;
-    let mut h_7_5 = t242;
-    let mut h_7_7 = t170;
+    let mut h_3_3 = s_roll * t224
+        + c_roll * (s_roll * t222
+                + c_roll * (c_pitch * (-t217 + c_pitch * t209) - s_pitch * (t220 - s_pitch * t204)));
+    let mut h_4_0 = -s_yaw * t225;
+    let mut h_4_1 = c_yaw * t225;
+    let mut h_4_2 = t223;
+    let mut h_4_3 = s_roll * t219 + c_roll * (c_pitch * t221 - s_pitch * t218);
+    let mut h_4_4 = c_pitch * t218 + s_pitch * t221;
+    let mut h_5_0 = c_yaw * t216 + s_yaw * t227;
+    let mut h_5_1 = s_yaw * t216 - c_yaw * t227;
+    let mut h_5_2 = c_roll * t226;
+    let mut h_5_3 = t224;
+    let mut h_5_4 = t219;
+    let mut h_5_5 = t207;
+    let h_6_0 = -c_yaw * t231 - s_yaw * t233;
+    let h_6_1 = c_yaw * t233 - s_yaw * t231;
+    let h_6_2 = s_roll * t175 + c_roll * t232;
+    let h_6_3 = s_roll * t229 + c_roll * (c_pitch * t230 - s_pitch * t228);
+    let h_6_4 = c_pitch * t228 + s_pitch * t230;
+    let h_6_5 = t229;
+    let h_6_6 = t184;
+    let mut h_7_0 = c_yaw * t239 - s_yaw * t241;
+    let mut h_7_1 = s_yaw * t239 + c_yaw * t241;
+    let mut h_7_2 = s_roll * t179 + c_roll * t240;
+    let mut h_7_3 = s_roll * t238 + c_roll * (c_pitch * t236 - s_pitch * t237);
+    let mut h_7_4 = c_pitch * t237 + s_pitch * t236;
+    let mut h_7_5 = t238;
+    let mut h_7_7 = t169;
     let h_8_0 = c_yaw * t95 - s_yaw * t97;
     let h_8_1 = c_yaw * t97 + s_yaw * t95;
     let h_8_2 = c_roll * t96 + s_roll * t94;
-    let h_8_3 = s_roll * t247 + c_roll * (c_pitch * t98 - s_pitch * t246);
-    let h_8_4 = s_pitch * t98 + c_pitch * t246;
-    let h_8_5 = t247;
+    let h_8_3 = s_roll * t243 + c_roll * (c_pitch * t98 - s_pitch * t242);
+    let h_8_4 = s_pitch * t98 + c_pitch * t242;
+    let h_8_5 = t243;
     let h_8_7 = t102;
     let h_8_8 = t100;
-    let h_9_0 = -c_yaw * t251 - s_yaw * t253;
-    let h_9_1 = c_yaw * t253 - s_yaw * t251;
-    let h_9_2 = s_roll * t138 + c_roll * t252;
-    let h_9_3 = s_roll * t249 + c_roll * (c_pitch * t250 - s_pitch * t248);
-    let h_9_4 = c_pitch * t248 + s_pitch * t250;
-    let h_9_5 = t249;
-    let h_9_9 = t147;
-    let mut h_10_0 = c_yaw * t259 - s_yaw * t261;
-    let mut h_10_1 = s_yaw * t259 + c_yaw * t261;
-    let mut h_10_2 = s_roll * t142 + c_roll * t260;
-    let mut h_10_3 = s_roll * t258 + c_roll * (c_pitch * t256 - s_pitch * t257);
-    let mut h_10_4 = c_pitch * t257 + s_pitch * t256;
-    let mut h_10_5 = t258;
+    let h_9_0 = -c_yaw * t247 - s_yaw * t249;
+    let h_9_1 = c_yaw * t249 - s_yaw * t247;
+    let h_9_2 = s_roll * t137 + c_roll * t248;
+    let h_9_3 = s_roll * t245 + c_roll * (c_pitch * t246 - s_pitch * t244);
+    let h_9_4 = c_pitch * t244 + s_pitch * t246;
+    let h_9_5 = t245;
+    let h_9_9 = t146;
+    let mut h_10_0 = c_yaw * t255 - s_yaw * t257;
+    let mut h_10_1 = s_yaw * t255 + c_yaw * t257;
+    let mut h_10_2 = s_roll * t141 + c_roll * t256;
+    let mut h_10_3 = s_roll * t254 + c_roll * (c_pitch * t252 - s_pitch * t253);
+    let mut h_10_4 = c_pitch * t253 + s_pitch * t252;
+    let mut h_10_5 = t254;
     let mut h_10_10 = t131;
     let h_11_0 = c_yaw * t113 - s_yaw * t115;
     let h_11_1 = c_yaw * t115 + s_yaw * t113;
     let h_11_2 = c_roll * t114 + s_roll * t112;
-    let h_11_3 = s_roll * t263 + c_roll * (c_pitch * t116 - s_pitch * t262);
-    let h_11_4 = s_pitch * t116 + c_pitch * t262;
-    let h_11_5 = t263;
+    let h_11_3 = s_roll * t259 + c_roll * (c_pitch * t116 - s_pitch * t258);
+    let h_11_4 = s_pitch * t116 + c_pitch * t258;
+    let h_11_5 = t259;
     let h_11_10 = t120;
     let h_11_11 = t118;
     let inv_d_11 = 1.0 / h_11_11;
@@ -3286,19 +3274,19 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t358 - s_yaw * t360) + tau_x;
-    let mut x_1 = -(s_yaw * t358 + c_yaw * t360) + tau_y;
-    let mut x_2 = -((-t85 - t83 - t81 - t79) + (s_roll * t353 + c_roll * t359))
-        - (-p.gravity_z * t212 + (-t84 - t82 - t80 - t78)) + tau_z;
-    let mut x_3 = -(s_roll * t356 + c_roll * (c_pitch * t357 - s_pitch * t355)) + tau_yaw;
+    let mut x_0 = -(c_yaw * t354 - s_yaw * t356) + tau_x;
+    let mut x_1 = -(s_yaw * t354 + c_yaw * t356) + tau_y;
+    let mut x_2 = -((-t85 - t83 - t81 - t79) + (s_roll * t349 + c_roll * t355))
+        - (-p.gravity_z * t210 + (-t84 - t82 - t80 - t78)) + tau_z;
+    let mut x_3 = -(s_roll * t352 + c_roll * (c_pitch * t353 - s_pitch * t351)) + tau_yaw;
     let mut x_4 = -((p.rear_right_point_z * t4 * t85 + p.rear_left_point_z * t4 * t83
                 + p.front_right_point_z * t4 * t81 + p.front_left_point_z * t4 * t79
                 - p.rear_right_point_x * t6 * t85 - c_roll * p.rear_right_point_y * t85
                 - p.rear_left_point_x * t6 * t83 - c_roll * p.rear_left_point_y * t83
                 - p.front_right_point_x * t6 * t81 - c_roll * p.front_right_point_y * t81
                 - p.front_left_point_x * t6 * t79 - c_roll * p.front_left_point_y * t79)
-            + (c_pitch * t355 + s_pitch * t357))
-        - (-(p.gravity_z * t215 - t220 * t2)
+            + (c_pitch * t351 + s_pitch * t353))
+        - (-(p.gravity_z * t213 - t216 * t2)
                 + (c_roll * (-p.rear_right_point_y * t84 - p.rear_left_point_y * t82
                             - p.front_right_point_y * t80 - p.front_left_point_y * t78)
                         - s_roll * (t84 * t18 + t82 * t16 + t80 * t14 + t78 * t12 - t84 * t19
@@ -3308,8 +3296,8 @@ pub fn forward_dynamics(
                 + p.rear_left_point_x * t3 * t83 + p.rear_left_point_z * t5 * t83
                 + p.front_right_point_x * t3 * t81 + p.front_right_point_z * t5 * t81
                 + p.front_left_point_x * t3 * t79 + p.front_left_point_z * t5 * t79)
-            + t356)
-        - (-(-t11 * t213 - t10 * t216)
+            + t352)
+        - (-(-t11 * t211 - t10 * t214)
                 + (c_pitch * (c_roll * p.rear_right_point_x * t84
                             + c_roll * p.rear_left_point_x * t82
                             + c_roll * p.front_right_point_x * t80
@@ -3319,12 +3307,12 @@ pub fn forward_dynamics(
                                 - c_roll * p.front_right_point_z * t80
                                 - c_roll * p.front_left_point_z * t78)))
         + tau_pitch;
-    let mut x_6 = -t349 + (t10 * s_a1_q1 + c_a1_q1 * t2) * t176 + tau_a1_q1;
-    let mut x_7 = -t341 + (-t40 * t174 - t39 * t88) + tau_a1_q2;
-    let mut x_8 = -t308 - (t39 * s_a1_q3 + t40 * c_a1_q3) * t48 + tau_a1_q3;
-    let mut x_9 = -t333 + (t10 * s_a2_q1 + c_a2_q1 * t2) * t137 + tau_a2_q1;
-    let mut x_10 = -t325 + (-t69 * t135 - t68 * t106) + tau_a2_q2;
-    let mut x_11 = -t318 - (t68 * s_a2_q3 + t69 * c_a2_q3) * t77 + tau_a2_q3;
+    let mut x_6 = -t345 + (t10 * s_a1_q1 + c_a1_q1 * t2) * t174 + tau_a1_q1;
+    let mut x_7 = -t337 + (-t40 * t173 - t39 * t88) + tau_a1_q2;
+    let mut x_8 = -t304 - (t39 * s_a1_q3 + t40 * c_a1_q3) * t48 + tau_a1_q3;
+    let mut x_9 = -t329 + (t10 * s_a2_q1 + c_a2_q1 * t2) * t136 + tau_a2_q1;
+    let mut x_10 = -t321 + (-t69 * t135 - t68 * t106) + tau_a2_q2;
+    let mut x_11 = -t314 - (t68 * s_a2_q3 + t69 * c_a2_q3) * t77 + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
     x_4 -= l_11_4 * x_11;
@@ -3528,2339 +3516,2295 @@ pub fn inverse_dynamics_derivatives(
     let t10 = roll_dot * s_pitch;
     let t11 = pitch_dot * s_pitch;
     let w_platform_x = t6 - yaw_dot * t8;
-    let t12 = t10;
-    let t13 = yaw_dot * t4;
-    let w_platform_z = t12 + t13;
-    let t14 = s_pitch * w_platform_z;
+    let w_platform_z = t10 + yaw_dot * t4;
+    let t12 = s_pitch * w_platform_z;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t15 = s_pitch * w_platform_y;
-    let t16 = c_pitch * w_platform_y;
-    let t17 = w_platform_x * p.platform_inertia_xx;
-    let t18 = w_platform_z * p.platform_inertia_xx;
-    let t19 = w_platform_y * p.platform_inertia_xx;
-    let t20 = w_platform_y * p.platform_inertia_yy;
-    let t21 = w_platform_x * p.platform_inertia_yy;
-    let t22 = w_platform_z * p.platform_inertia_yy;
-    let t23 = w_platform_z * p.platform_inertia_zz;
-    let t24 = w_platform_x * p.platform_inertia_zz;
-    let t25 = w_platform_y * p.platform_inertia_zz;
-    let t26 = s_pitch * p.front_left_point_x;
-    let t27 = c_roll * p.front_left_point_x;
-    let t28 = c_roll * p.front_left_point_y;
-    let t29 = c_pitch * p.front_left_point_z;
-    let t30 = c_roll * p.front_left_point_z;
-    let t31 = p.front_left_point_z * t4;
-    let t32 = p.front_left_point_x * t8;
-    let t33 = s_pitch * p.front_right_point_x;
-    let t34 = c_roll * p.front_right_point_x;
-    let t35 = c_roll * p.front_right_point_y;
-    let t36 = c_pitch * p.front_right_point_z;
-    let t37 = c_roll * p.front_right_point_z;
-    let t38 = p.front_right_point_z * t4;
-    let t39 = p.front_right_point_x * t8;
-    let t40 = s_pitch * p.rear_left_point_x;
-    let t41 = c_roll * p.rear_left_point_x;
-    let t42 = c_roll * p.rear_left_point_y;
-    let t43 = c_pitch * p.rear_left_point_z;
-    let t44 = c_roll * p.rear_left_point_z;
-    let t45 = p.rear_left_point_z * t4;
-    let t46 = p.rear_left_point_x * t8;
-    let t47 = s_pitch * p.rear_right_point_x;
-    let t48 = c_roll * p.rear_right_point_x;
-    let t49 = c_roll * p.rear_right_point_y;
-    let t50 = c_pitch * p.rear_right_point_z;
-    let t51 = c_roll * p.rear_right_point_z;
-    let t52 = p.rear_right_point_z * t4;
-    let t53 = p.rear_right_point_x * t8;
-    let t54 = w_platform_x * p.a1_mount_y;
-    let t55 = p.a1_mount_z * p.a1_mount_z;
-    let t56 = w_platform_y * p.a1_mount_z;
-    let t57 = w_platform_z * p.a1_mount_y;
-    let t58 = t56 - t57;
-    let t59 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t60 = t54;
-    let t61 = w_platform_y * p.a1_mount_x;
-    let t62 = t60 - t61;
+    let t13 = s_pitch * w_platform_y;
+    let t14 = c_pitch * w_platform_y;
+    let t15 = w_platform_x * p.platform_inertia_xx;
+    let t16 = w_platform_z * p.platform_inertia_xx;
+    let t17 = w_platform_y * p.platform_inertia_xx;
+    let t18 = w_platform_y * p.platform_inertia_yy;
+    let t19 = w_platform_x * p.platform_inertia_yy;
+    let t20 = w_platform_z * p.platform_inertia_yy;
+    let t21 = w_platform_z * p.platform_inertia_zz;
+    let t22 = w_platform_x * p.platform_inertia_zz;
+    let t23 = w_platform_y * p.platform_inertia_zz;
+    let t24 = s_pitch * p.front_left_point_x;
+    let t25 = c_roll * p.front_left_point_x;
+    let t26 = c_roll * p.front_left_point_y;
+    let t27 = c_pitch * p.front_left_point_z;
+    let t28 = c_roll * p.front_left_point_z;
+    let t29 = p.front_left_point_z * t4;
+    let t30 = p.front_left_point_x * t8;
+    let t31 = s_pitch * p.front_right_point_x;
+    let t32 = c_roll * p.front_right_point_x;
+    let t33 = c_roll * p.front_right_point_y;
+    let t34 = c_pitch * p.front_right_point_z;
+    let t35 = c_roll * p.front_right_point_z;
+    let t36 = p.front_right_point_z * t4;
+    let t37 = p.front_right_point_x * t8;
+    let t38 = s_pitch * p.rear_left_point_x;
+    let t39 = c_roll * p.rear_left_point_x;
+    let t40 = c_roll * p.rear_left_point_y;
+    let t41 = c_pitch * p.rear_left_point_z;
+    let t42 = c_roll * p.rear_left_point_z;
+    let t43 = p.rear_left_point_z * t4;
+    let t44 = p.rear_left_point_x * t8;
+    let t45 = s_pitch * p.rear_right_point_x;
+    let t46 = c_roll * p.rear_right_point_x;
+    let t47 = c_roll * p.rear_right_point_y;
+    let t48 = c_pitch * p.rear_right_point_z;
+    let t49 = c_roll * p.rear_right_point_z;
+    let t50 = p.rear_right_point_z * t4;
+    let t51 = p.rear_right_point_x * t8;
+    let t52 = w_platform_x * p.a1_mount_y;
+    let t53 = p.a1_mount_z * p.a1_mount_z;
+    let t54 = w_platform_y * p.a1_mount_z;
+    let t55 = w_platform_z * p.a1_mount_y;
+    let t56 = t54 - t55;
+    let t57 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t58 = t52;
+    let t59 = w_platform_y * p.a1_mount_x;
+    let t60 = t58 - t59;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t63 = c_pitch * c_a1_q1;
-    let t64 = c_a1_q1 * c_a1_q1;
-    let t65 = c_pitch * s_a1_q1;
-    let t66 = c_a1_q1 * s_a1_q1;
-    let t67 = s_a1_q1 * s_a1_q1;
-    let t68 = w_platform_x * c_a1_q1;
-    let t69 = w_platform_y * s_a1_q1;
-    let w_a1_q1_x = t68 + t69;
+    let t61 = c_pitch * c_a1_q1;
+    let t62 = c_a1_q1 * c_a1_q1;
+    let t63 = c_pitch * s_a1_q1;
+    let t64 = c_a1_q1 * s_a1_q1;
+    let t65 = s_a1_q1 * s_a1_q1;
+    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t70 = s_roll * s_a1_q1 - c_a1_q1 * t8;
-    let t71 = s_a1_q1 * t8 + s_roll * c_a1_q1;
-    let t72 = p.a1_q1_mass * p.a1_q1_com_z;
-    let t73 = w_a1_q1_y * p.a1_q1_com_z;
-    let t74 = w_a1_q1_z * p.a1_q1_com_z;
-    let t75 = w_a1_q1_x * p.a1_q1_com_z;
-    let t76 = w_a1_q1_x * p.a1_q1_inertia_xx;
-    let t77 = w_a1_q1_y * p.a1_q1_inertia_xx;
-    let t78 = w_a1_q1_z * p.a1_q1_inertia_xx;
-    let t79 = w_a1_q1_y * p.a1_q1_inertia_yy;
-    let t80 = w_a1_q1_x * p.a1_q1_inertia_yy;
-    let t81 = w_a1_q1_z * p.a1_q1_inertia_yy;
-    let t82 = w_a1_q1_y * p.a1_q2_origin_z;
-    let t83 = w_a1_q1_z * p.a1_q2_origin_z;
-    let t84 = w_a1_q1_x * p.a1_q2_origin_z;
+    let t66 = s_roll * s_a1_q1 - c_a1_q1 * t8;
+    let t67 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+    let t68 = p.a1_q1_mass * p.a1_q1_com_z;
+    let t69 = w_a1_q1_y * p.a1_q1_com_z;
+    let t70 = w_a1_q1_z * p.a1_q1_com_z;
+    let t71 = w_a1_q1_x * p.a1_q1_com_z;
+    let t72 = w_a1_q1_x * p.a1_q1_inertia_xx;
+    let t73 = w_a1_q1_y * p.a1_q1_inertia_xx;
+    let t74 = w_a1_q1_z * p.a1_q1_inertia_xx;
+    let t75 = w_a1_q1_y * p.a1_q1_inertia_yy;
+    let t76 = w_a1_q1_x * p.a1_q1_inertia_yy;
+    let t77 = w_a1_q1_z * p.a1_q1_inertia_yy;
+    let t78 = w_a1_q1_y * p.a1_q2_origin_z;
+    let t79 = w_a1_q1_z * p.a1_q2_origin_z;
+    let t80 = w_a1_q1_x * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t85 = w_a1_q1_y * c_a1_q2;
-    let t86 = s_a1_q1 * c_a1_q2;
-    let t87 = w_a1_q1_y * s_a1_q2;
-    let t88 = s_a1_q1 * s_a1_q2;
+    let t81 = w_a1_q1_y * c_a1_q2;
+    let t82 = s_a1_q1 * c_a1_q2;
+    let t83 = w_a1_q1_y * s_a1_q2;
+    let t84 = s_a1_q1 * s_a1_q2;
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let t89 = w_a1_q1_x * s_a1_q2;
-    let t90 = w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_z = t89 + t90;
+    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t91 = t70 * c_a1_q2 - s_a1_q2 * t4;
-    let t92 = t70 * s_a1_q2 + c_a1_q2 * t4;
-    let t93 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t94 = w_a1_q2_x * p.a1_q2_com_x;
-    let t95 = w_a1_q2_z * p.a1_q2_com_x;
-    let t96 = w_a1_q2_y * p.a1_q2_com_x;
-    let t97 = w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t98 = w_a1_q2_x * p.a1_q2_inertia_yy;
-    let t99 = w_a1_q2_z * p.a1_q2_inertia_yy;
-    let t100 = w_a1_q2_z * p.a1_q2_inertia_zz;
-    let t101 = w_a1_q2_x * p.a1_q2_inertia_zz;
-    let t102 = w_a1_q2_y * p.a1_q2_inertia_zz;
-    let t103 = w_a1_q2_y * p.a1_q3_origin_x;
-    let t104 = w_a1_q2_z * p.a1_q3_origin_x;
-    let t105 = w_a1_q2_x * p.a1_q3_origin_x;
+    let t85 = t66 * c_a1_q2 - s_a1_q2 * t4;
+    let t86 = t66 * s_a1_q2 + c_a1_q2 * t4;
+    let t87 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t88 = w_a1_q2_x * p.a1_q2_com_x;
+    let t89 = w_a1_q2_z * p.a1_q2_com_x;
+    let t90 = w_a1_q2_y * p.a1_q2_com_x;
+    let t91 = w_a1_q2_y * p.a1_q2_inertia_yy;
+    let t92 = w_a1_q2_x * p.a1_q2_inertia_yy;
+    let t93 = w_a1_q2_z * p.a1_q2_inertia_yy;
+    let t94 = w_a1_q2_z * p.a1_q2_inertia_zz;
+    let t95 = w_a1_q2_x * p.a1_q2_inertia_zz;
+    let t96 = w_a1_q2_y * p.a1_q2_inertia_zz;
+    let t97 = w_a1_q2_y * p.a1_q3_origin_x;
+    let t98 = w_a1_q2_z * p.a1_q3_origin_x;
+    let t99 = w_a1_q2_x * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t106 = c_a1_q2 * s_a1_q3;
-    let t107 = s_a1_q2 * s_a1_q3;
-    let t108 = w_a1_q2_x * c_a1_q3;
-    let w_a1_q3_x = t108 - w_a1_q2_z * s_a1_q3;
-    let t109 = w_a1_q2_x * s_a1_q3;
-    let t110 = w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_z = t109 + t110;
+    let t100 = c_a1_q2 * s_a1_q3;
+    let t101 = s_a1_q2 * s_a1_q3;
+    let t102 = w_a1_q2_x * c_a1_q3;
+    let w_a1_q3_x = t102 - w_a1_q2_z * s_a1_q3;
+    let t103 = w_a1_q2_x * s_a1_q3;
+    let w_a1_q3_z = t103 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t111 = t91 * c_a1_q3 - t92 * s_a1_q3;
-    let t112 = t91 * s_a1_q3 + t92 * c_a1_q3;
-    let t113 = c_a1_q3 * p.a1_q3_mass;
-    let t114 = s_a1_q3 * p.a1_q3_mass;
-    let t115 = p.a1_q3_origin_x * p.a1_q3_mass;
-    let t116 = p.a1_q3_mass * p.a1_q3_com_x;
-    let t117 = w_a1_q3_x * p.a1_q3_com_x;
-    let t118 = w_a1_q3_z * p.a1_q3_com_x;
-    let t119 = w_a1_q3_y * p.a1_q3_com_x;
-    let t120 = w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t121 = w_a1_q3_x * p.a1_q3_inertia_yy;
-    let t122 = w_a1_q3_z * p.a1_q3_inertia_yy;
-    let t123 = w_a1_q3_z * p.a1_q3_inertia_zz;
-    let t124 = w_a1_q3_x * p.a1_q3_inertia_zz;
-    let t125 = w_a1_q3_y * p.a1_q3_inertia_zz;
-    let t126 = w_platform_x * p.a2_mount_y;
-    let t127 = p.a2_mount_z * p.a2_mount_z;
-    let t128 = w_platform_y * p.a2_mount_z;
-    let t129 = w_platform_z * p.a2_mount_y;
-    let t130 = t128 - t129;
-    let t131 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t132 = t126;
-    let t133 = w_platform_y * p.a2_mount_x;
-    let t134 = t132 - t133;
+    let t104 = t85 * c_a1_q3 - t86 * s_a1_q3;
+    let t105 = t85 * s_a1_q3 + t86 * c_a1_q3;
+    let t106 = c_a1_q3 * p.a1_q3_mass;
+    let t107 = s_a1_q3 * p.a1_q3_mass;
+    let t108 = p.a1_q3_origin_x * p.a1_q3_mass;
+    let t109 = p.a1_q3_mass * p.a1_q3_com_x;
+    let t110 = w_a1_q3_x * p.a1_q3_com_x;
+    let t111 = w_a1_q3_z * p.a1_q3_com_x;
+    let t112 = w_a1_q3_y * p.a1_q3_com_x;
+    let t113 = w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t114 = w_a1_q3_x * p.a1_q3_inertia_yy;
+    let t115 = w_a1_q3_z * p.a1_q3_inertia_yy;
+    let t116 = w_a1_q3_z * p.a1_q3_inertia_zz;
+    let t117 = w_a1_q3_x * p.a1_q3_inertia_zz;
+    let t118 = w_a1_q3_y * p.a1_q3_inertia_zz;
+    let t119 = w_platform_x * p.a2_mount_y;
+    let t120 = p.a2_mount_z * p.a2_mount_z;
+    let t121 = w_platform_y * p.a2_mount_z;
+    let t122 = w_platform_z * p.a2_mount_y;
+    let t123 = t121 - t122;
+    let t124 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t125 = t119;
+    let t126 = w_platform_y * p.a2_mount_x;
+    let t127 = t125 - t126;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t135 = c_pitch * c_a2_q1;
-    let t136 = c_a2_q1 * c_a2_q1;
-    let t137 = c_pitch * s_a2_q1;
-    let t138 = c_a2_q1 * s_a2_q1;
-    let t139 = s_a2_q1 * s_a2_q1;
-    let t140 = w_platform_x * c_a2_q1;
-    let t141 = w_platform_y * s_a2_q1;
-    let w_a2_q1_x = t140 + t141;
+    let t128 = c_pitch * c_a2_q1;
+    let t129 = c_a2_q1 * c_a2_q1;
+    let t130 = c_pitch * s_a2_q1;
+    let t131 = c_a2_q1 * s_a2_q1;
+    let t132 = s_a2_q1 * s_a2_q1;
+    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t142 = s_roll * s_a2_q1 - c_a2_q1 * t8;
-    let t143 = s_a2_q1 * t8 + s_roll * c_a2_q1;
-    let t144 = p.a2_q1_mass * p.a2_q1_com_z;
-    let t145 = w_a2_q1_y * p.a2_q1_com_z;
-    let t146 = w_a2_q1_z * p.a2_q1_com_z;
-    let t147 = w_a2_q1_x * p.a2_q1_com_z;
-    let t148 = w_a2_q1_x * p.a2_q1_inertia_xx;
-    let t149 = w_a2_q1_y * p.a2_q1_inertia_xx;
-    let t150 = w_a2_q1_z * p.a2_q1_inertia_xx;
-    let t151 = w_a2_q1_y * p.a2_q1_inertia_yy;
-    let t152 = w_a2_q1_x * p.a2_q1_inertia_yy;
-    let t153 = w_a2_q1_z * p.a2_q1_inertia_yy;
-    let t154 = w_a2_q1_y * p.a2_q2_origin_z;
-    let t155 = w_a2_q1_z * p.a2_q2_origin_z;
-    let t156 = w_a2_q1_x * p.a2_q2_origin_z;
+    let t133 = s_roll * s_a2_q1 - c_a2_q1 * t8;
+    let t134 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+    let t135 = p.a2_q1_mass * p.a2_q1_com_z;
+    let t136 = w_a2_q1_y * p.a2_q1_com_z;
+    let t137 = w_a2_q1_z * p.a2_q1_com_z;
+    let t138 = w_a2_q1_x * p.a2_q1_com_z;
+    let t139 = w_a2_q1_x * p.a2_q1_inertia_xx;
+    let t140 = w_a2_q1_y * p.a2_q1_inertia_xx;
+    let t141 = w_a2_q1_z * p.a2_q1_inertia_xx;
+    let t142 = w_a2_q1_y * p.a2_q1_inertia_yy;
+    let t143 = w_a2_q1_x * p.a2_q1_inertia_yy;
+    let t144 = w_a2_q1_z * p.a2_q1_inertia_yy;
+    let t145 = w_a2_q1_y * p.a2_q2_origin_z;
+    let t146 = w_a2_q1_z * p.a2_q2_origin_z;
+    let t147 = w_a2_q1_x * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t157 = w_a2_q1_y * c_a2_q2;
-    let t158 = s_a2_q1 * c_a2_q2;
-    let t159 = w_a2_q1_y * s_a2_q2;
-    let t160 = s_a2_q1 * s_a2_q2;
+    let t148 = w_a2_q1_y * c_a2_q2;
+    let t149 = s_a2_q1 * c_a2_q2;
+    let t150 = w_a2_q1_y * s_a2_q2;
+    let t151 = s_a2_q1 * s_a2_q2;
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let t161 = w_a2_q1_x * s_a2_q2;
-    let t162 = w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_z = t161 + t162;
+    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t163 = t142 * c_a2_q2 - s_a2_q2 * t4;
-    let t164 = t142 * s_a2_q2 + c_a2_q2 * t4;
-    let t165 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t166 = w_a2_q2_x * p.a2_q2_com_x;
-    let t167 = w_a2_q2_z * p.a2_q2_com_x;
-    let t168 = w_a2_q2_y * p.a2_q2_com_x;
-    let t169 = w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t170 = w_a2_q2_x * p.a2_q2_inertia_yy;
-    let t171 = w_a2_q2_z * p.a2_q2_inertia_yy;
-    let t172 = w_a2_q2_z * p.a2_q2_inertia_zz;
-    let t173 = w_a2_q2_x * p.a2_q2_inertia_zz;
-    let t174 = w_a2_q2_y * p.a2_q2_inertia_zz;
-    let t175 = w_a2_q2_y * p.a2_q3_origin_x;
-    let t176 = w_a2_q2_z * p.a2_q3_origin_x;
-    let t177 = w_a2_q2_x * p.a2_q3_origin_x;
+    let t152 = t133 * c_a2_q2 - s_a2_q2 * t4;
+    let t153 = t133 * s_a2_q2 + c_a2_q2 * t4;
+    let t154 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t155 = w_a2_q2_x * p.a2_q2_com_x;
+    let t156 = w_a2_q2_z * p.a2_q2_com_x;
+    let t157 = w_a2_q2_y * p.a2_q2_com_x;
+    let t158 = w_a2_q2_y * p.a2_q2_inertia_yy;
+    let t159 = w_a2_q2_x * p.a2_q2_inertia_yy;
+    let t160 = w_a2_q2_z * p.a2_q2_inertia_yy;
+    let t161 = w_a2_q2_z * p.a2_q2_inertia_zz;
+    let t162 = w_a2_q2_x * p.a2_q2_inertia_zz;
+    let t163 = w_a2_q2_y * p.a2_q2_inertia_zz;
+    let t164 = w_a2_q2_y * p.a2_q3_origin_x;
+    let t165 = w_a2_q2_z * p.a2_q3_origin_x;
+    let t166 = w_a2_q2_x * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t178 = c_a2_q2 * s_a2_q3;
-    let t179 = s_a2_q2 * s_a2_q3;
-    let t180 = w_a2_q2_x * c_a2_q3;
-    let w_a2_q3_x = t180 - w_a2_q2_z * s_a2_q3;
-    let t181 = w_a2_q2_x * s_a2_q3;
-    let t182 = w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_z = t181 + t182;
+    let t167 = c_a2_q2 * s_a2_q3;
+    let t168 = s_a2_q2 * s_a2_q3;
+    let t169 = w_a2_q2_x * c_a2_q3;
+    let w_a2_q3_x = t169 - w_a2_q2_z * s_a2_q3;
+    let t170 = w_a2_q2_x * s_a2_q3;
+    let w_a2_q3_z = t170 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t183 = t163 * c_a2_q3 - t164 * s_a2_q3;
-    let t184 = t163 * s_a2_q3 + t164 * c_a2_q3;
-    let t185 = c_a2_q3 * p.a2_q3_mass;
-    let t186 = s_a2_q3 * p.a2_q3_mass;
-    let t187 = p.a2_q3_origin_x * p.a2_q3_mass;
-    let t188 = p.a2_q3_mass * p.a2_q3_com_x;
-    let t189 = w_a2_q3_x * p.a2_q3_com_x;
-    let t190 = w_a2_q3_z * p.a2_q3_com_x;
-    let t191 = w_a2_q3_y * p.a2_q3_com_x;
-    let t192 = w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t193 = w_a2_q3_x * p.a2_q3_inertia_yy;
-    let t194 = w_a2_q3_z * p.a2_q3_inertia_yy;
-    let t195 = w_a2_q3_z * p.a2_q3_inertia_zz;
-    let t196 = w_a2_q3_x * p.a2_q3_inertia_zz;
-    let t197 = w_a2_q3_y * p.a2_q3_inertia_zz;
-    let t198 = p.front_left_point_y * p.front_left_stiffness;
-    let t199 = p.front_left_stiffness * (-(z + (s_roll * p.front_left_point_y + t31 - t32))
+    let t171 = t152 * c_a2_q3 - t153 * s_a2_q3;
+    let t172 = t152 * s_a2_q3 + t153 * c_a2_q3;
+    let t173 = c_a2_q3 * p.a2_q3_mass;
+    let t174 = s_a2_q3 * p.a2_q3_mass;
+    let t175 = p.a2_q3_origin_x * p.a2_q3_mass;
+    let t176 = p.a2_q3_mass * p.a2_q3_com_x;
+    let t177 = w_a2_q3_x * p.a2_q3_com_x;
+    let t178 = w_a2_q3_z * p.a2_q3_com_x;
+    let t179 = w_a2_q3_y * p.a2_q3_com_x;
+    let t180 = w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t181 = w_a2_q3_x * p.a2_q3_inertia_yy;
+    let t182 = w_a2_q3_z * p.a2_q3_inertia_yy;
+    let t183 = w_a2_q3_z * p.a2_q3_inertia_zz;
+    let t184 = w_a2_q3_x * p.a2_q3_inertia_zz;
+    let t185 = w_a2_q3_y * p.a2_q3_inertia_zz;
+    let t186 = p.front_left_point_y * p.front_left_stiffness;
+    let t187 = p.front_left_stiffness * (-(z + (s_roll * p.front_left_point_y + t29 - t30))
             + p.front_left_free_length + h_front_left);
-    let t200 = p.front_left_damping * (hd_front_left
+    let t188 = p.front_left_damping * (hd_front_left
             - (z_dot
                     + (p.front_left_point_y * t1
-                            + (-t2 * t29 - pitch_dot * p.front_left_point_z * t8)
-                            - (pitch_dot * p.front_left_point_x * t4 - t2 * t26))));
-    let t201 = p.front_right_point_y * p.front_right_stiffness;
-    let t202 = p.front_right_stiffness * (-(z + (s_roll * p.front_right_point_y + t38 - t39))
+                            + (-t2 * t27 - pitch_dot * p.front_left_point_z * t8)
+                            - (pitch_dot * p.front_left_point_x * t4 - t2 * t24))));
+    let t189 = p.front_right_point_y * p.front_right_stiffness;
+    let t190 = p.front_right_stiffness * (-(z + (s_roll * p.front_right_point_y + t36 - t37))
             + p.front_right_free_length + h_front_right);
-    let t203 = p.front_right_damping * (hd_front_right
+    let t191 = p.front_right_damping * (hd_front_right
             - (z_dot
                     + (p.front_right_point_y * t1
-                            + (-t2 * t36 - pitch_dot * p.front_right_point_z * t8)
-                            - (pitch_dot * p.front_right_point_x * t4 - t2 * t33))));
-    let t204 = p.rear_left_point_y * p.rear_left_stiffness;
-    let t205 = p.rear_left_stiffness * (-(z + (s_roll * p.rear_left_point_y + t45 - t46))
+                            + (-t2 * t34 - pitch_dot * p.front_right_point_z * t8)
+                            - (pitch_dot * p.front_right_point_x * t4 - t2 * t31))));
+    let t192 = p.rear_left_point_y * p.rear_left_stiffness;
+    let t193 = p.rear_left_stiffness * (-(z + (s_roll * p.rear_left_point_y + t43 - t44))
             + p.rear_left_free_length + h_rear_left);
-    let t206 = p.rear_left_damping * (hd_rear_left
+    let t194 = p.rear_left_damping * (hd_rear_left
             - (z_dot
                     + (p.rear_left_point_y * t1
-                            + (-t2 * t43 - pitch_dot * p.rear_left_point_z * t8)
-                            - (pitch_dot * p.rear_left_point_x * t4 - t2 * t40))));
-    let t207 = p.rear_right_point_y * p.rear_right_stiffness;
-    let t208 = p.rear_right_stiffness * (-(z + (s_roll * p.rear_right_point_y + t52 - t53))
+                            + (-t2 * t41 - pitch_dot * p.rear_left_point_z * t8)
+                            - (pitch_dot * p.rear_left_point_x * t4 - t2 * t38))));
+    let t195 = p.rear_right_point_y * p.rear_right_stiffness;
+    let t196 = p.rear_right_stiffness * (-(z + (s_roll * p.rear_right_point_y + t50 - t51))
             + p.rear_right_free_length + h_rear_right);
-    let t209 = p.rear_right_damping * (hd_rear_right
+    let t197 = p.rear_right_damping * (hd_rear_right
             - (z_dot
                     + (p.rear_right_point_y * t1
-                            + (-t2 * t50 - pitch_dot * p.rear_right_point_z * t8)
-                            - (pitch_dot * p.rear_right_point_x * t4 - t2 * t47))));
-    let t210 = -p.a2_mount_y * t8 - s_roll * p.a2_mount_x;
-    let t211 = s_roll * p.a2_mount_z - p.a2_mount_y * t4;
-    let t212 = p.a2_mount_x * t4 + p.a2_mount_z * t8;
-    let t213 = -p.a1_mount_y * t8 - s_roll * p.a1_mount_x;
-    let t214 = s_roll * p.a1_mount_z - p.a1_mount_y * t4;
-    let t215 = p.a1_mount_x * t4 + p.a1_mount_z * t8;
-    let t216 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t217 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t218 = s_a2_q2 * t135 + s_pitch * c_a2_q2;
-    let t219 = c_a2_q2 * t135 - s_pitch * s_a2_q2;
-    let t220 = s_a2_q3 * t219 + c_a2_q3 * t218;
-    let t221 = s_a1_q2 * t63 + s_pitch * c_a1_q2;
-    let t222 = c_a1_q2 * t63 - s_pitch * s_a1_q2;
-    let t223 = s_a1_q3 * t222 + c_a1_q3 * t221;
-    let t224 = s_a2_q3 * t158 + c_a2_q3 * t160;
-    let t225 = s_a1_q3 * t86 + c_a1_q3 * t88;
-    let t226 = -t107 + c_a1_q2 * c_a1_q3;
-    let t227 = p.a1_q2_com_x * t93;
-    let t228 = c_a1_q3 * t116;
-    let t229 = s_a1_q3 * t116;
-    let t230 = s_a1_q2 * t229;
-    let t231 = -c_a1_q2 * t228 + t230;
-    let t232 = c_a1_q2 * t229;
-    let t233 = -s_a1_q2 * t228 - t232;
-    let t234 = s_a1_q1 * t233;
-    let t235 = c_a1_q1 * t233;
-    let t236 = s_pitch * t231 + t233 * t63;
-    let t237 = c_pitch * t231 - s_pitch * t235;
-    let t238 = c_roll * t234 - s_roll * t237;
-    let t239 = p.a1_mount_x * t234 - p.a1_mount_y * t235;
-    let t240 = p.a1_q3_com_x * t116;
-    let t241 = p.a1_q3_inertia_yy + t240;
-    let t242 = p.a1_q3_origin_x * t228;
-    let t243 = t241 + t242;
-    let t244 = p.a1_q2_origin_z * t233 + t243;
-    let t245 = -t179 + c_a2_q2 * c_a2_q3;
-    let t246 = p.a2_q2_com_x * t165;
-    let t247 = c_a2_q3 * t188;
-    let t248 = s_a2_q3 * t188;
-    let t249 = s_a2_q2 * t248;
-    let t250 = -c_a2_q2 * t247 + t249;
-    let t251 = c_a2_q2 * t248;
-    let t252 = -s_a2_q2 * t247 - t251;
-    let t253 = s_a2_q1 * t252;
-    let t254 = c_a2_q1 * t252;
-    let t255 = s_pitch * t250 + t252 * t135;
-    let t256 = c_pitch * t250 - s_pitch * t254;
-    let t257 = c_roll * t253 - s_roll * t256;
-    let t258 = p.a2_mount_x * t253 - p.a2_mount_y * t254;
-    let t259 = p.a2_q3_com_x * t188;
-    let t260 = p.a2_q3_inertia_yy + t259;
-    let t261 = p.a2_q3_origin_x * t247;
-    let t262 = t260 + t261;
-    let t263 = p.a2_q2_origin_z * t252 + t262;
-    let t264 = p.a1_q1_com_z * t72;
-    let t265 = p.a1_q3_inertia_zz + t240;
-    let t266 = s_a1_q3 * t265;
-    let t267 = p.a2_q1_com_z * t144;
-    let t268 = p.a2_q3_inertia_zz + t259;
-    let t269 = s_a2_q3 * t268;
-    let t270 = p.a2_q3_origin_x * t187;
-    let t271 = c_a2_q3 * t269 + p.a2_q3_origin_x * t248;
-    let t272 = 2.0 * t261;
-    let t273 = (p.a2_q2_inertia_yy + t246) + (t260 + t272 + t270);
-    let t274 = (p.a2_q2_inertia_zz + t246) + (t272 + c_a2_q3 * c_a2_q3 * t268 + t270);
-    let t275 = p.a2_q2_mass + p.a2_q3_mass;
-    let t276 = p.a2_q2_origin_z * t275;
-    let t277 = t165 + (t187 + t247);
-    let t278 = c_a2_q2 * t277;
-    let t279 = -t249 + t278;
-    let t280 = c_a2_q1 * t279;
-    let t281 = s_a2_q1 * t279;
-    let t282 = -t251 - s_a2_q2 * t277;
-    let t283 = s_a2_q1 * t282;
-    let t284 = c_a2_q1 * t282;
-    let t285 = s_a2_q2 * t271;
-    let t286 = t178 * t269 + t285;
-    let t287 = c_a2_q2 * t271;
-    let t288 = t287 + s_a2_q2 * t274;
-    let t289 = c_a2_q2 * (-t285 + c_a2_q2 * t274) - s_a2_q2 * (t287 - t179 * t269);
-    let t290 = p.a2_q2_origin_z * t282;
-    let t291 = p.a2_q2_origin_z * t276;
-    let t292 = 2.0 * t290;
-    let t293 = (c_a2_q2 * t288 - s_a2_q2 * t286) - p.a2_q2_origin_z * t279;
-    let t294 = (p.a2_q1_inertia_xx + t267) + ((c_a2_q2 * t286 + s_a2_q2 * t288) + t292 + t291);
-    let t295 = (p.a2_q1_inertia_yy + t267) + (t273 + t292 + t291);
-    let t296 = p.a2_q1_mass + t275;
-    let t297 = p.a2_mount_x * t296;
-    let t298 = p.a2_mount_y * t296;
-    let t299 = t144 + (t282 + t276);
-    let t300 = c_a2_q1 * t293;
-    let t301 = s_a2_q1 * t293;
-    let t302 = p.a2_mount_x * t280;
-    let t303 = p.a2_mount_y * t281;
-    let t304 = p.a2_mount_z * t299;
-    let t305 = t296 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t127);
-    let t306 = 2.0 * (t302 + t303 + t304);
-    let t307 = p.a2_mount_z * t280;
-    let t308 = p.a2_mount_z * t281;
-    let t309 = p.a1_q3_origin_x * t115;
-    let t310 = c_a1_q3 * t266 + p.a1_q3_origin_x * t229;
-    let t311 = 2.0 * t242;
-    let t312 = (p.a1_q2_inertia_yy + t227) + (t241 + t311 + t309);
-    let t313 = (p.a1_q2_inertia_zz + t227) + (t311 + c_a1_q3 * c_a1_q3 * t265 + t309);
-    let t314 = p.a1_q2_mass + p.a1_q3_mass;
-    let t315 = p.a1_q2_origin_z * t314;
-    let t316 = t93 + (t115 + t228);
-    let t317 = c_a1_q2 * t316;
-    let t318 = -t230 + t317;
-    let t319 = c_a1_q1 * t318;
-    let t320 = s_a1_q1 * t318;
-    let t321 = -t232 - s_a1_q2 * t316;
-    let t322 = s_a1_q1 * t321;
-    let t323 = c_a1_q1 * t321;
-    let t324 = s_a1_q2 * t310;
-    let t325 = t106 * t266 + t324;
-    let t326 = c_a1_q2 * t310;
-    let t327 = t326 + s_a1_q2 * t313;
-    let t328 = c_a1_q2 * (-t324 + c_a1_q2 * t313) - s_a1_q2 * (t326 - t107 * t266);
-    let t329 = p.a1_q2_origin_z * t321;
-    let t330 = p.a1_q2_origin_z * t315;
-    let t331 = 2.0 * t329;
-    let t332 = (c_a1_q2 * t327 - s_a1_q2 * t325) - p.a1_q2_origin_z * t318;
-    let t333 = (p.a1_q1_inertia_xx + t264) + ((c_a1_q2 * t325 + s_a1_q2 * t327) + t331 + t330);
-    let t334 = (p.a1_q1_inertia_yy + t264) + (t312 + t331 + t330);
-    let t335 = p.a1_q1_mass + t314;
-    let t336 = p.a1_mount_x * t335;
-    let t337 = p.a1_mount_y * t335;
-    let t338 = t72 + (t321 + t315);
-    let t339 = c_a1_q1 * t332;
-    let t340 = s_a1_q1 * t332;
-    let t341 = p.a1_mount_x * t319;
-    let t342 = p.a1_mount_y * t320;
-    let t343 = p.a1_mount_z * t338;
-    let t344 = t335 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t55);
-    let t345 = 2.0 * (t341 + t342 + t343);
-    let t346 = p.a1_mount_z * t319;
-    let t347 = p.a1_mount_z * t320;
-    let t348 = (p.platform_inertia_xx
-            + ((t294 * t136 + t295 * t139) - 2.0 * t302 + t306 - p.a2_mount_x * t297 + t305))
-        + ((t333 * t64 + t334 * t67) - 2.0 * t341 + t345 - p.a1_mount_x * t336 + t344);
-    let t349 = ((t294 * t138 - t295 * t138) - p.a2_mount_y * t297 - p.a2_mount_x * t281
-            - p.a2_mount_y * t280)
-        + ((t333 * t66 - t334 * t66) - p.a1_mount_y * t336 - p.a1_mount_x * t320
-                - p.a1_mount_y * t319);
-    let t350 = (t300 - p.a2_mount_z * t297 - p.a2_mount_x * t299 - t307)
-        + (t339 - p.a1_mount_z * t336 - p.a1_mount_x * t338 - t346);
-    let t351 = (p.platform_inertia_yy
-            + ((t294 * t139 + t295 * t136) - 2.0 * t303 + t306 + t305 - p.a2_mount_y * t298))
-        + ((t333 * t67 + t334 * t64) - 2.0 * t342 + t345 + t344 - p.a1_mount_y * t337);
-    let t352 = (t301 - p.a2_mount_z * t298 - p.a2_mount_y * t299 - t308)
-        + (t340 - p.a1_mount_z * t337 - p.a1_mount_y * t338 - t347);
-    let t353 = (p.platform_inertia_zz + (t289 - 2.0 * t304 + t306 + t305 - t296 * t127))
-        + (t328 - 2.0 * t343 + t345 + t344 - t335 * t55);
-    let t354 = (p.platform_mass + t296) + t335;
-    let t355 = (t280 + t297) + (t319 + t336);
-    let t356 = (t281 + t298) + (t320 + t337);
-    let t357 = (t299 + p.a2_mount_z * t296) + (t338 + p.a1_mount_z * t335);
-    let t358 = c_pitch * t355;
-    let t359 = s_pitch * t357;
-    let t360 = t358 + t359;
-    let t361 = c_pitch * t357 - s_pitch * t355;
-    let t362 = s_pitch * t350;
-    let t363 = c_pitch * t348 + t362;
-    let t364 = c_pitch * t349 + s_pitch * t352;
-    let t365 = c_pitch * t350;
-    let t366 = t365 + s_pitch * t353;
-    let t367 = c_pitch * t352 - s_pitch * t349;
-    let t368 = c_roll * t356 - s_roll * t361;
-    let t369 = c_roll * t367 + s_roll * t351;
-    let t370 = -s_roll * t356 - c_roll * t361;
-    let t371 = -t358 - t359;
-    let t372 = s_roll * t371;
-    let t373 = t339 - t346;
-    let t374 = t340 - t347;
-    let t375 = t328 + (t341 + t342);
-    let t376 = t318 * t65;
-    let t377 = s_pitch * t320;
-    let t378 = c_roll * t319 - s_roll * t377;
-    let t379 = t230 - t317;
-    let t380 = t312 + t329;
-    let t381 = p.a1_mount_x * t322 - p.a1_mount_y * t323;
-    let t382 = -s_a1_q1 * t380 + (p.a1_mount_y * t379 - p.a1_mount_z * t322);
-    let t383 = c_a1_q1 * t380 + (p.a1_mount_z * t323 - p.a1_mount_x * t379);
-    let t384 = t321 * t63 + s_pitch * t379;
-    let t385 = c_pitch * t379 - s_pitch * t323;
-    let t386 = c_roll * t322 - s_roll * t385;
-    let t387 = -s_a1_q1 * t244 + (p.a1_mount_y * t231 - p.a1_mount_z * t234);
-    let t388 = c_a1_q1 * t244 + (p.a1_mount_z * t235 - p.a1_mount_x * t231);
-    let t389 = t300 - t307;
-    let t390 = t301 - t308;
-    let t391 = t289 + (t302 + t303);
-    let t392 = t279 * t137;
-    let t393 = s_pitch * t281;
-    let t394 = c_roll * t280 - s_roll * t393;
-    let t395 = t249 - t278;
-    let t396 = t273 + t290;
-    let t397 = p.a2_mount_x * t283 - p.a2_mount_y * t284;
-    let t398 = -s_a2_q1 * t396 + (p.a2_mount_y * t395 - p.a2_mount_z * t283);
-    let t399 = c_a2_q1 * t396 + (p.a2_mount_z * t284 - p.a2_mount_x * t395);
-    let t400 = t282 * t135 + s_pitch * t395;
-    let t401 = c_pitch * t395 - s_pitch * t284;
-    let t402 = c_roll * t283 - s_roll * t401;
-    let t403 = -s_a2_q1 * t263 + (p.a2_mount_y * t250 - p.a2_mount_z * t253);
-    let t404 = c_a2_q1 * t263 + (p.a2_mount_z * t254 - p.a2_mount_x * t250);
-    let t405 = p.rear_right_point_x * t9;
-    let t406 = p.rear_right_damping * t405;
-    let t407 = p.rear_right_point_x * t4;
-    let t408 = p.rear_right_damping * t407;
-    let t409 = p.rear_right_point_z * t8;
-    let t410 = p.rear_right_damping * t409;
-    let t411 = p.rear_right_point_z * t5;
-    let t412 = p.rear_right_damping * t411;
-    let t413 = p.rear_left_point_x * t9;
-    let t414 = p.rear_left_damping * t413;
-    let t415 = p.rear_left_point_x * t4;
-    let t416 = p.rear_left_damping * t415;
-    let t417 = p.rear_left_point_z * t8;
-    let t418 = p.rear_left_damping * t417;
-    let t419 = p.rear_left_point_z * t5;
-    let t420 = p.rear_left_damping * t419;
-    let t421 = p.front_right_point_x * t9;
-    let t422 = p.front_right_damping * t421;
-    let t423 = p.front_right_point_x * t4;
-    let t424 = p.front_right_damping * t423;
-    let t425 = p.front_right_point_z * t8;
-    let t426 = p.front_right_damping * t425;
-    let t427 = p.front_right_point_z * t5;
-    let t428 = p.front_right_damping * t427;
-    let t429 = p.front_left_point_x * t9;
-    let t430 = p.front_left_damping * t429;
-    let t431 = p.front_left_point_x * t4;
-    let t432 = p.front_left_damping * t431;
-    let t433 = p.front_left_point_z * t8;
-    let t434 = p.front_left_damping * t433;
-    let t435 = p.front_left_point_z * t5;
-    let t436 = p.front_left_damping * t435;
-    let t437 = roll_dot * t0;
-    let t438 = pitch_dot * w_platform_x;
-    let t439 = w_platform_x * t59;
-    let t440 = a1_q1_dot * w_a1_q1_y;
-    let t441 = w_a1_q1_z * t82;
-    let t442 = a1_q2_dot * w_a1_q2_x;
-    let t443 = w_a1_q2_x * t104;
-    let t444 = w_platform_x * t131;
-    let t445 = a2_q1_dot * w_a2_q1_y;
-    let t446 = w_a2_q1_z * t154;
-    let t447 = a2_q2_dot * w_a2_q2_x;
-    let t448 = w_a2_q2_x * t176;
-    let t449 = w_platform_x * t20;
-    let t450 = w_a1_q1_z * t73;
-    let t451 = w_a1_q2_z * t94;
-    let t452 = w_a1_q2_x * t97;
-    let t453 = w_a1_q3_z * t117;
-    let t454 = w_a1_q3_y * t123 - w_a1_q3_z * t120;
-    let t455 = w_a1_q3_x * t120;
-    let t456 = w_a2_q1_z * t145;
-    let t457 = w_a2_q2_z * t166;
-    let t458 = w_a2_q2_x * t169;
-    let t459 = w_a2_q3_z * t189;
-    let t460 = w_a2_q3_y * t195 - w_a2_q3_z * t192;
-    let t461 = w_a2_q3_x * t192;
-    let t462 = c_a2_q3 * t460;
-    let t463 = s_a2_q3 * t460;
-    let t464 = c_a1_q3 * t454;
-    let t465 = s_a1_q3 * t454;
-    let t466 = t208 * t48 + t205 * t41 + t202 * t34 + t199 * t27;
-    let t467 = -t208 * t51 - t205 * t44 - t202 * t37 - t199 * t30;
-    let t468 = -p.rear_right_point_y * t208 - p.rear_left_point_y * t205
-        - p.front_right_point_y * t202 - p.front_left_point_y * t199;
-    let t469 = t208 * t47 + t205 * t40 + t202 * t33 + t199 * t26 - t208 * t50 - t205 * t43
-        - t202 * t36 - t199 * t29;
-    let t470 = -p.gravity_z + z_ddot;
-    let t471 = c_yaw * x_ddot;
-    let t472 = s_yaw * y_ddot;
-    let t473 = t471 + t472;
-    let t474 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t475 = s_roll * yaw_ddot;
-    let t476 = -yaw_dot * t2 + c_roll * yaw_ddot;
-    let t477 = c_roll * t474;
-    let t478 = s_roll * t470;
-    let t479 = t477 + t478;
-    let t480 = c_roll * t470 - s_roll * t474;
-    let t481 = c_pitch * roll_ddot - s_pitch * t476;
-    let t482 = s_pitch * roll_ddot;
-    let t483 = c_pitch * t476;
-    let t484 = -pitch_dot * w_platform_z + t481;
-    let t485 = t438 + (t482 + t483);
-    let t486 = c_pitch * t473 - s_pitch * t480;
-    let t487 = s_pitch * t473;
-    let t488 = c_pitch * t480;
-    let t489 = t487 + t488;
-    let t490 = (t437 + t475) + pitch_ddot;
-    let t491 = (w_platform_y * t62 - w_platform_z * t59)
-        + (t486 + (p.a1_mount_z * t490 - p.a1_mount_y * t485));
-    let t492 = (w_platform_z * t58 - w_platform_x * t62)
-        + (t479 + (p.a1_mount_x * t485 - p.a1_mount_z * t484));
-    let t493 = (t439 - w_platform_y * t58) + (t489 + (p.a1_mount_y * t484 - p.a1_mount_x * t490));
-    let t494 = c_a1_q1 * t484;
-    let t495 = s_a1_q1 * t490;
-    let t496 = c_a1_q1 * t490 - s_a1_q1 * t484;
-    let t497 = t440 + (t494 + t495);
-    let t498 = -a1_q1_dot * w_a1_q1_x + t496;
-    let t499 = c_a1_q1 * t491;
-    let t500 = s_a1_q1 * t492;
-    let t501 = t499 + t500;
-    let t502 = c_a1_q1 * t492 - s_a1_q1 * t491;
-    let t503 = t485 + a1_q1_ddot;
-    let t504 = w_a1_q1_x * t83 + (t501 + p.a1_q2_origin_z * t498);
-    let t505 = t441 + (t502 - p.a1_q2_origin_z * t497);
-    let t506 = (-w_a1_q1_y * t82 - w_a1_q1_x * t84) + t493;
-    let t507 = c_a1_q2 * t497 - s_a1_q2 * t503;
-    let t508 = s_a1_q2 * t497;
-    let t509 = c_a1_q2 * t503;
-    let t510 = -a1_q2_dot * w_a1_q2_z + t507;
-    let t511 = t442 + (t508 + t509);
-    let t512 = c_a1_q2 * t504 - s_a1_q2 * t506;
-    let t513 = s_a1_q2 * t504;
-    let t514 = c_a1_q2 * t506;
-    let t515 = t513 + t514;
-    let t516 = t498 + a1_q2_ddot;
-    let t517 = (-w_a1_q2_z * t104 - w_a1_q2_y * t103) + t512;
-    let t518 = t443 + (t515 - p.a1_q3_origin_x * t516);
-    let t519 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t510 + c_a1_q3 * t511);
-    let t520 = c_a1_q3 * t517 - s_a1_q3 * t518;
-    let t521 = s_a1_q3 * t517;
-    let t522 = c_a1_q3 * t518;
-    let t523 = t516 + a1_q3_ddot;
-    let t524 = (w_platform_y * t134 - w_platform_z * t131)
-        + (t486 + (p.a2_mount_z * t490 - p.a2_mount_y * t485));
-    let t525 = (w_platform_z * t130 - w_platform_x * t134)
-        + (t479 + (p.a2_mount_x * t485 - p.a2_mount_z * t484));
-    let t526 = (t444 - w_platform_y * t130) + (t489 + (p.a2_mount_y * t484 - p.a2_mount_x * t490));
-    let t527 = c_a2_q1 * t484;
-    let t528 = s_a2_q1 * t490;
-    let t529 = c_a2_q1 * t490 - s_a2_q1 * t484;
-    let t530 = t445 + (t527 + t528);
-    let t531 = -a2_q1_dot * w_a2_q1_x + t529;
-    let t532 = c_a2_q1 * t524;
-    let t533 = s_a2_q1 * t525;
-    let t534 = t532 + t533;
-    let t535 = c_a2_q1 * t525 - s_a2_q1 * t524;
-    let t536 = t485 + a2_q1_ddot;
-    let t537 = w_a2_q1_x * t155 + (t534 + p.a2_q2_origin_z * t531);
-    let t538 = t446 + (t535 - p.a2_q2_origin_z * t530);
-    let t539 = (-w_a2_q1_y * t154 - w_a2_q1_x * t156) + t526;
-    let t540 = c_a2_q2 * t530 - s_a2_q2 * t536;
-    let t541 = s_a2_q2 * t530;
-    let t542 = c_a2_q2 * t536;
-    let t543 = -a2_q2_dot * w_a2_q2_z + t540;
-    let t544 = t447 + (t541 + t542);
-    let t545 = c_a2_q2 * t537 - s_a2_q2 * t539;
-    let t546 = s_a2_q2 * t537;
-    let t547 = c_a2_q2 * t539;
-    let t548 = t546 + t547;
-    let t549 = t531 + a2_q2_ddot;
-    let t550 = (-w_a2_q2_z * t176 - w_a2_q2_y * t175) + t545;
-    let t551 = t448 + (t548 - p.a2_q3_origin_x * t549);
-    let t552 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t543 + c_a2_q3 * t544);
-    let t553 = c_a2_q3 * t550 - s_a2_q3 * t551;
-    let t554 = s_a2_q3 * t550;
-    let t555 = c_a2_q3 * t551;
-    let t556 = t549 + a2_q3_ddot;
-    let t557 = p.platform_mass * t486;
-    let t558 = w_a1_q1_x * t74 + (t501 + p.a1_q1_com_z * t498);
-    let t559 = t450 + (t502 - p.a1_q1_com_z * t497);
-    let t560 = w_a1_q2_y * t94 + (t505 + p.a1_q2_com_x * t511);
-    let t561 = t451 + (t515 - p.a1_q2_com_x * t516);
-    let t562 = (-w_a1_q3_z * t118 - w_a1_q3_y * t119) + t520;
-    let t563 = w_a1_q3_y * t117
-        + ((w_a1_q2_x * t103 + (t505 + p.a1_q3_origin_x * t511)) + p.a1_q3_com_x * t519);
-    let t564 = t453 + ((t521 + t522) - p.a1_q3_com_x * t523);
-    let t565 = -t564 * t116 + (-w_a1_q3_x * t123 + p.a1_q3_inertia_yy * t523);
-    let t566 = t563 * t116 + (t455 + p.a1_q3_inertia_zz * t519);
-    let t567 = w_a2_q1_x * t146 + (t534 + p.a2_q1_com_z * t531);
-    let t568 = t456 + (t535 - p.a2_q1_com_z * t530);
-    let t569 = w_a2_q2_y * t166 + (t538 + p.a2_q2_com_x * t544);
-    let t570 = t457 + (t548 - p.a2_q2_com_x * t549);
-    let t571 = (-w_a2_q3_z * t190 - w_a2_q3_y * t191) + t553;
-    let t572 = w_a2_q3_y * t189
-        + ((w_a2_q2_x * t175 + (t538 + p.a2_q3_origin_x * t544)) + p.a2_q3_com_x * t552);
-    let t573 = t459 + ((t554 + t555) - p.a2_q3_com_x * t556);
-    let t574 = -t573 * t188 + (-w_a2_q3_x * t195 + p.a2_q3_inertia_yy * t556);
-    let t575 = t572 * t188 + (t461 + p.a2_q3_inertia_zz * t552);
-    let t576 = t571 * t185;
-    let t577 = t573 * t186;
-    let t578 = t573 * t185;
-    let t579 = t571 * t186;
+                            + (-t2 * t48 - pitch_dot * p.rear_right_point_z * t8)
+                            - (pitch_dot * p.rear_right_point_x * t4 - t2 * t45))));
+    let t198 = -p.a2_mount_y * t8 - s_roll * p.a2_mount_x;
+    let t199 = s_roll * p.a2_mount_z - p.a2_mount_y * t4;
+    let t200 = p.a2_mount_x * t4 + p.a2_mount_z * t8;
+    let t201 = -p.a1_mount_y * t8 - s_roll * p.a1_mount_x;
+    let t202 = s_roll * p.a1_mount_z - p.a1_mount_y * t4;
+    let t203 = p.a1_mount_x * t4 + p.a1_mount_z * t8;
+    let t204 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t205 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t206 = s_a2_q2 * t128 + s_pitch * c_a2_q2;
+    let t207 = c_a2_q2 * t128 - s_pitch * s_a2_q2;
+    let t208 = s_a2_q3 * t207 + c_a2_q3 * t206;
+    let t209 = s_a1_q2 * t61 + s_pitch * c_a1_q2;
+    let t210 = c_a1_q2 * t61 - s_pitch * s_a1_q2;
+    let t211 = s_a1_q3 * t210 + c_a1_q3 * t209;
+    let t212 = s_a2_q3 * t149 + c_a2_q3 * t151;
+    let t213 = s_a1_q3 * t82 + c_a1_q3 * t84;
+    let t214 = -t101 + c_a1_q2 * c_a1_q3;
+    let t215 = p.a1_q2_com_x * t87;
+    let t216 = c_a1_q3 * t109;
+    let t217 = s_a1_q3 * t109;
+    let t218 = s_a1_q2 * t217;
+    let t219 = -c_a1_q2 * t216 + t218;
+    let t220 = c_a1_q2 * t217;
+    let t221 = -s_a1_q2 * t216 - t220;
+    let t222 = s_a1_q1 * t221;
+    let t223 = c_a1_q1 * t221;
+    let t224 = s_pitch * t219 + t221 * t61;
+    let t225 = c_pitch * t219 - s_pitch * t223;
+    let t226 = c_roll * t222 - s_roll * t225;
+    let t227 = p.a1_mount_x * t222 - p.a1_mount_y * t223;
+    let t228 = p.a1_q3_com_x * t109;
+    let t229 = p.a1_q3_inertia_yy + t228;
+    let t230 = p.a1_q3_origin_x * t216;
+    let t231 = t229 + t230;
+    let t232 = p.a1_q2_origin_z * t221 + t231;
+    let t233 = -t168 + c_a2_q2 * c_a2_q3;
+    let t234 = p.a2_q2_com_x * t154;
+    let t235 = c_a2_q3 * t176;
+    let t236 = s_a2_q3 * t176;
+    let t237 = s_a2_q2 * t236;
+    let t238 = -c_a2_q2 * t235 + t237;
+    let t239 = c_a2_q2 * t236;
+    let t240 = -s_a2_q2 * t235 - t239;
+    let t241 = s_a2_q1 * t240;
+    let t242 = c_a2_q1 * t240;
+    let t243 = s_pitch * t238 + t240 * t128;
+    let t244 = c_pitch * t238 - s_pitch * t242;
+    let t245 = c_roll * t241 - s_roll * t244;
+    let t246 = p.a2_mount_x * t241 - p.a2_mount_y * t242;
+    let t247 = p.a2_q3_com_x * t176;
+    let t248 = p.a2_q3_inertia_yy + t247;
+    let t249 = p.a2_q3_origin_x * t235;
+    let t250 = t248 + t249;
+    let t251 = p.a2_q2_origin_z * t240 + t250;
+    let t252 = p.a1_q1_com_z * t68;
+    let t253 = p.a1_q3_inertia_zz + t228;
+    let t254 = s_a1_q3 * t253;
+    let t255 = p.a2_q1_com_z * t135;
+    let t256 = p.a2_q3_inertia_zz + t247;
+    let t257 = s_a2_q3 * t256;
+    let t258 = p.a2_q3_origin_x * t175;
+    let t259 = c_a2_q3 * t257 + p.a2_q3_origin_x * t236;
+    let t260 = 2.0 * t249;
+    let t261 = (p.a2_q2_inertia_yy + t234) + (t248 + t260 + t258);
+    let t262 = (p.a2_q2_inertia_zz + t234) + (t260 + c_a2_q3 * c_a2_q3 * t256 + t258);
+    let t263 = p.a2_q2_mass + p.a2_q3_mass;
+    let t264 = p.a2_q2_origin_z * t263;
+    let t265 = t154 + (t175 + t235);
+    let t266 = -t237 + c_a2_q2 * t265;
+    let t267 = c_a2_q1 * t266;
+    let t268 = s_a2_q1 * t266;
+    let t269 = -t239 - s_a2_q2 * t265;
+    let t270 = s_a2_q1 * t269;
+    let t271 = c_a2_q1 * t269;
+    let t272 = s_a2_q2 * t259;
+    let t273 = t167 * t257 + t272;
+    let t274 = c_a2_q2 * t259;
+    let t275 = t274 + s_a2_q2 * t262;
+    let t276 = c_a2_q2 * (-t272 + c_a2_q2 * t262) - s_a2_q2 * (t274 - t168 * t257);
+    let t277 = p.a2_q2_origin_z * t269;
+    let t278 = p.a2_q2_origin_z * t264;
+    let t279 = 2.0 * t277;
+    let t280 = (c_a2_q2 * t275 - s_a2_q2 * t273) - p.a2_q2_origin_z * t266;
+    let t281 = (p.a2_q1_inertia_xx + t255) + ((c_a2_q2 * t273 + s_a2_q2 * t275) + t279 + t278);
+    let t282 = (p.a2_q1_inertia_yy + t255) + (t261 + t279 + t278);
+    let t283 = p.a2_q1_mass + t263;
+    let t284 = p.a2_mount_x * t283;
+    let t285 = p.a2_mount_y * t283;
+    let t286 = t135 + (t269 + t264);
+    let t287 = c_a2_q1 * t280;
+    let t288 = s_a2_q1 * t280;
+    let t289 = p.a2_mount_x * t267;
+    let t290 = p.a2_mount_y * t268;
+    let t291 = p.a2_mount_z * t286;
+    let t292 = t283 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t120);
+    let t293 = 2.0 * (t289 + t290 + t291);
+    let t294 = p.a2_mount_z * t267;
+    let t295 = p.a2_mount_z * t268;
+    let t296 = p.a1_q3_origin_x * t108;
+    let t297 = c_a1_q3 * t254 + p.a1_q3_origin_x * t217;
+    let t298 = 2.0 * t230;
+    let t299 = (p.a1_q2_inertia_yy + t215) + (t229 + t298 + t296);
+    let t300 = (p.a1_q2_inertia_zz + t215) + (t298 + c_a1_q3 * c_a1_q3 * t253 + t296);
+    let t301 = p.a1_q2_mass + p.a1_q3_mass;
+    let t302 = p.a1_q2_origin_z * t301;
+    let t303 = t87 + (t108 + t216);
+    let t304 = -t218 + c_a1_q2 * t303;
+    let t305 = c_a1_q1 * t304;
+    let t306 = s_a1_q1 * t304;
+    let t307 = -t220 - s_a1_q2 * t303;
+    let t308 = s_a1_q1 * t307;
+    let t309 = c_a1_q1 * t307;
+    let t310 = s_a1_q2 * t297;
+    let t311 = t100 * t254 + t310;
+    let t312 = c_a1_q2 * t297;
+    let t313 = t312 + s_a1_q2 * t300;
+    let t314 = c_a1_q2 * (-t310 + c_a1_q2 * t300) - s_a1_q2 * (t312 - t101 * t254);
+    let t315 = p.a1_q2_origin_z * t307;
+    let t316 = p.a1_q2_origin_z * t302;
+    let t317 = 2.0 * t315;
+    let t318 = (c_a1_q2 * t313 - s_a1_q2 * t311) - p.a1_q2_origin_z * t304;
+    let t319 = (p.a1_q1_inertia_xx + t252) + ((c_a1_q2 * t311 + s_a1_q2 * t313) + t317 + t316);
+    let t320 = (p.a1_q1_inertia_yy + t252) + (t299 + t317 + t316);
+    let t321 = p.a1_q1_mass + t301;
+    let t322 = p.a1_mount_x * t321;
+    let t323 = p.a1_mount_y * t321;
+    let t324 = t68 + (t307 + t302);
+    let t325 = c_a1_q1 * t318;
+    let t326 = s_a1_q1 * t318;
+    let t327 = p.a1_mount_x * t305;
+    let t328 = p.a1_mount_y * t306;
+    let t329 = p.a1_mount_z * t324;
+    let t330 = t321 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t53);
+    let t331 = 2.0 * (t327 + t328 + t329);
+    let t332 = p.a1_mount_z * t305;
+    let t333 = p.a1_mount_z * t306;
+    let t334 = (p.platform_inertia_xx
+            + ((t281 * t129 + t282 * t132) - 2.0 * t289 + t293 - p.a2_mount_x * t284 + t292))
+        + ((t319 * t62 + t320 * t65) - 2.0 * t327 + t331 - p.a1_mount_x * t322 + t330);
+    let t335 = ((t281 * t131 - t282 * t131) - p.a2_mount_y * t284 - p.a2_mount_x * t268
+            - p.a2_mount_y * t267)
+        + ((t319 * t64 - t320 * t64) - p.a1_mount_y * t322 - p.a1_mount_x * t306
+                - p.a1_mount_y * t305);
+    let t336 = (t287 - p.a2_mount_z * t284 - p.a2_mount_x * t286 - t294)
+        + (t325 - p.a1_mount_z * t322 - p.a1_mount_x * t324 - t332);
+    let t337 = (p.platform_inertia_yy
+            + ((t281 * t132 + t282 * t129) - 2.0 * t290 + t293 + t292 - p.a2_mount_y * t285))
+        + ((t319 * t65 + t320 * t62) - 2.0 * t328 + t331 + t330 - p.a1_mount_y * t323);
+    let t338 = (t288 - p.a2_mount_z * t285 - p.a2_mount_y * t286 - t295)
+        + (t326 - p.a1_mount_z * t323 - p.a1_mount_y * t324 - t333);
+    let t339 = (p.platform_inertia_zz + (t276 - 2.0 * t291 + t293 + t292 - t283 * t120))
+        + (t314 - 2.0 * t329 + t331 + t330 - t321 * t53);
+    let t340 = (p.platform_mass + t283) + t321;
+    let t341 = (t267 + t284) + (t305 + t322);
+    let t342 = (t268 + t285) + (t306 + t323);
+    let t343 = (t286 + p.a2_mount_z * t283) + (t324 + p.a1_mount_z * t321);
+    let t344 = c_pitch * t341 + s_pitch * t343;
+    let t345 = c_pitch * t343 - s_pitch * t341;
+    let t346 = s_pitch * t336;
+    let t347 = c_pitch * t334 + t346;
+    let t348 = c_pitch * t335 + s_pitch * t338;
+    let t349 = c_pitch * t336;
+    let t350 = t349 + s_pitch * t339;
+    let t351 = c_pitch * t338 - s_pitch * t335;
+    let t352 = c_roll * t342 - s_roll * t345;
+    let t353 = c_roll * t351 + s_roll * t337;
+    let t354 = -s_roll * t342 - c_roll * t345;
+    let t355 = -t344;
+    let t356 = s_roll * t355;
+    let t357 = t325 - t332;
+    let t358 = t326 - t333;
+    let t359 = t314 + (t327 + t328);
+    let t360 = t304 * t63;
+    let t361 = s_pitch * t306;
+    let t362 = c_roll * t305 - s_roll * t361;
+    let t363 = -t304;
+    let t364 = t299 + t315;
+    let t365 = p.a1_mount_x * t308 - p.a1_mount_y * t309;
+    let t366 = -s_a1_q1 * t364 + (p.a1_mount_y * t363 - p.a1_mount_z * t308);
+    let t367 = c_a1_q1 * t364 + (p.a1_mount_z * t309 - p.a1_mount_x * t363);
+    let t368 = t307 * t61 + s_pitch * t363;
+    let t369 = c_pitch * t363 - s_pitch * t309;
+    let t370 = c_roll * t308 - s_roll * t369;
+    let t371 = -s_a1_q1 * t232 + (p.a1_mount_y * t219 - p.a1_mount_z * t222);
+    let t372 = c_a1_q1 * t232 + (p.a1_mount_z * t223 - p.a1_mount_x * t219);
+    let t373 = t287 - t294;
+    let t374 = t288 - t295;
+    let t375 = t276 + (t289 + t290);
+    let t376 = t266 * t130;
+    let t377 = s_pitch * t268;
+    let t378 = c_roll * t267 - s_roll * t377;
+    let t379 = -t266;
+    let t380 = t261 + t277;
+    let t381 = p.a2_mount_x * t270 - p.a2_mount_y * t271;
+    let t382 = -s_a2_q1 * t380 + (p.a2_mount_y * t379 - p.a2_mount_z * t270);
+    let t383 = c_a2_q1 * t380 + (p.a2_mount_z * t271 - p.a2_mount_x * t379);
+    let t384 = t269 * t128 + s_pitch * t379;
+    let t385 = c_pitch * t379 - s_pitch * t271;
+    let t386 = c_roll * t270 - s_roll * t385;
+    let t387 = -s_a2_q1 * t251 + (p.a2_mount_y * t238 - p.a2_mount_z * t241);
+    let t388 = c_a2_q1 * t251 + (p.a2_mount_z * t242 - p.a2_mount_x * t238);
+    let t389 = p.rear_right_point_x * t9;
+    let t390 = p.rear_right_damping * t389;
+    let t391 = p.rear_right_point_x * t4;
+    let t392 = p.rear_right_damping * t391;
+    let t393 = p.rear_right_point_z * t8;
+    let t394 = p.rear_right_damping * t393;
+    let t395 = p.rear_right_point_z * t5;
+    let t396 = p.rear_right_damping * t395;
+    let t397 = p.rear_left_point_x * t9;
+    let t398 = p.rear_left_damping * t397;
+    let t399 = p.rear_left_point_x * t4;
+    let t400 = p.rear_left_damping * t399;
+    let t401 = p.rear_left_point_z * t8;
+    let t402 = p.rear_left_damping * t401;
+    let t403 = p.rear_left_point_z * t5;
+    let t404 = p.rear_left_damping * t403;
+    let t405 = p.front_right_point_x * t9;
+    let t406 = p.front_right_damping * t405;
+    let t407 = p.front_right_point_x * t4;
+    let t408 = p.front_right_damping * t407;
+    let t409 = p.front_right_point_z * t8;
+    let t410 = p.front_right_damping * t409;
+    let t411 = p.front_right_point_z * t5;
+    let t412 = p.front_right_damping * t411;
+    let t413 = p.front_left_point_x * t9;
+    let t414 = p.front_left_damping * t413;
+    let t415 = p.front_left_point_x * t4;
+    let t416 = p.front_left_damping * t415;
+    let t417 = p.front_left_point_z * t8;
+    let t418 = p.front_left_damping * t417;
+    let t419 = p.front_left_point_z * t5;
+    let t420 = p.front_left_damping * t419;
+    let t421 = pitch_dot * w_platform_x;
+    let t422 = w_platform_x * t57;
+    let t423 = a1_q1_dot * w_a1_q1_y;
+    let t424 = w_a1_q1_z * t78;
+    let t425 = a1_q2_dot * w_a1_q2_x;
+    let t426 = w_a1_q2_x * t98;
+    let t427 = w_platform_x * t124;
+    let t428 = a2_q1_dot * w_a2_q1_y;
+    let t429 = w_a2_q1_z * t145;
+    let t430 = a2_q2_dot * w_a2_q2_x;
+    let t431 = w_a2_q2_x * t165;
+    let t432 = w_platform_x * t18;
+    let t433 = w_a1_q1_z * t69;
+    let t434 = w_a1_q2_z * t88;
+    let t435 = w_a1_q2_x * t91;
+    let t436 = w_a1_q3_z * t110;
+    let t437 = w_a1_q3_y * t116 - w_a1_q3_z * t113;
+    let t438 = w_a1_q3_x * t113;
+    let t439 = w_a2_q1_z * t136;
+    let t440 = w_a2_q2_z * t155;
+    let t441 = w_a2_q2_x * t158;
+    let t442 = w_a2_q3_z * t177;
+    let t443 = w_a2_q3_y * t183 - w_a2_q3_z * t180;
+    let t444 = w_a2_q3_x * t180;
+    let t445 = c_a2_q3 * t443;
+    let t446 = s_a2_q3 * t443;
+    let t447 = c_a1_q3 * t437;
+    let t448 = s_a1_q3 * t437;
+    let t449 = t196 * t46 + t193 * t39 + t190 * t32 + t187 * t25;
+    let t450 = -t196 * t49 - t193 * t42 - t190 * t35 - t187 * t28;
+    let t451 = -p.rear_right_point_y * t196 - p.rear_left_point_y * t193
+        - p.front_right_point_y * t190 - p.front_left_point_y * t187;
+    let t452 = t196 * t45 + t193 * t38 + t190 * t31 + t187 * t24 - t196 * t48 - t193 * t41
+        - t190 * t34 - t187 * t27;
+    let t453 = -p.gravity_z + z_ddot;
+    let t454 = c_yaw * x_ddot + s_yaw * y_ddot;
+    let t455 = c_yaw * y_ddot - s_yaw * x_ddot;
+    let t456 = roll_dot * t0 + s_roll * yaw_ddot;
+    let t457 = -yaw_dot * t2 + c_roll * yaw_ddot;
+    let t458 = c_roll * t455 + s_roll * t453;
+    let t459 = c_roll * t453 - s_roll * t455;
+    let t460 = c_pitch * roll_ddot - s_pitch * t457;
+    let t461 = s_pitch * roll_ddot + c_pitch * t457;
+    let t462 = -pitch_dot * w_platform_z + t460;
+    let t463 = t421 + t461;
+    let t464 = c_pitch * t454 - s_pitch * t459;
+    let t465 = s_pitch * t454 + c_pitch * t459;
+    let t466 = t456 + pitch_ddot;
+    let t467 = (w_platform_y * t60 - w_platform_z * t57)
+        + (t464 + (p.a1_mount_z * t466 - p.a1_mount_y * t463));
+    let t468 = (w_platform_z * t56 - w_platform_x * t60)
+        + (t458 + (p.a1_mount_x * t463 - p.a1_mount_z * t462));
+    let t469 = (t422 - w_platform_y * t56) + (t465 + (p.a1_mount_y * t462 - p.a1_mount_x * t466));
+    let t470 = c_a1_q1 * t462 + s_a1_q1 * t466;
+    let t471 = c_a1_q1 * t466 - s_a1_q1 * t462;
+    let t472 = t423 + t470;
+    let t473 = -a1_q1_dot * w_a1_q1_x + t471;
+    let t474 = c_a1_q1 * t467 + s_a1_q1 * t468;
+    let t475 = c_a1_q1 * t468 - s_a1_q1 * t467;
+    let t476 = t463 + a1_q1_ddot;
+    let t477 = w_a1_q1_x * t79 + (t474 + p.a1_q2_origin_z * t473);
+    let t478 = t424 + (t475 - p.a1_q2_origin_z * t472);
+    let t479 = (-w_a1_q1_y * t78 - w_a1_q1_x * t80) + t469;
+    let t480 = c_a1_q2 * t472 - s_a1_q2 * t476;
+    let t481 = s_a1_q2 * t472 + c_a1_q2 * t476;
+    let t482 = -a1_q2_dot * w_a1_q2_z + t480;
+    let t483 = t425 + t481;
+    let t484 = c_a1_q2 * t477 - s_a1_q2 * t479;
+    let t485 = s_a1_q2 * t477 + c_a1_q2 * t479;
+    let t486 = t473 + a1_q2_ddot;
+    let t487 = (-w_a1_q2_z * t98 - w_a1_q2_y * t97) + t484;
+    let t488 = t426 + (t485 - p.a1_q3_origin_x * t486);
+    let t489 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t482 + c_a1_q3 * t483);
+    let t490 = c_a1_q3 * t487 - s_a1_q3 * t488;
+    let t491 = s_a1_q3 * t487 + c_a1_q3 * t488;
+    let t492 = t486 + a1_q3_ddot;
+    let t493 = (w_platform_y * t127 - w_platform_z * t124)
+        + (t464 + (p.a2_mount_z * t466 - p.a2_mount_y * t463));
+    let t494 = (w_platform_z * t123 - w_platform_x * t127)
+        + (t458 + (p.a2_mount_x * t463 - p.a2_mount_z * t462));
+    let t495 = (t427 - w_platform_y * t123) + (t465 + (p.a2_mount_y * t462 - p.a2_mount_x * t466));
+    let t496 = c_a2_q1 * t462 + s_a2_q1 * t466;
+    let t497 = c_a2_q1 * t466 - s_a2_q1 * t462;
+    let t498 = t428 + t496;
+    let t499 = -a2_q1_dot * w_a2_q1_x + t497;
+    let t500 = c_a2_q1 * t493 + s_a2_q1 * t494;
+    let t501 = c_a2_q1 * t494 - s_a2_q1 * t493;
+    let t502 = t463 + a2_q1_ddot;
+    let t503 = w_a2_q1_x * t146 + (t500 + p.a2_q2_origin_z * t499);
+    let t504 = t429 + (t501 - p.a2_q2_origin_z * t498);
+    let t505 = (-w_a2_q1_y * t145 - w_a2_q1_x * t147) + t495;
+    let t506 = c_a2_q2 * t498 - s_a2_q2 * t502;
+    let t507 = s_a2_q2 * t498 + c_a2_q2 * t502;
+    let t508 = -a2_q2_dot * w_a2_q2_z + t506;
+    let t509 = t430 + t507;
+    let t510 = c_a2_q2 * t503 - s_a2_q2 * t505;
+    let t511 = s_a2_q2 * t503 + c_a2_q2 * t505;
+    let t512 = t499 + a2_q2_ddot;
+    let t513 = (-w_a2_q2_z * t165 - w_a2_q2_y * t164) + t510;
+    let t514 = t431 + (t511 - p.a2_q3_origin_x * t512);
+    let t515 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t508 + c_a2_q3 * t509);
+    let t516 = c_a2_q3 * t513 - s_a2_q3 * t514;
+    let t517 = s_a2_q3 * t513 + c_a2_q3 * t514;
+    let t518 = t512 + a2_q3_ddot;
+    let t519 = p.platform_mass * t464;
+    let t520 = w_a1_q1_x * t70 + (t474 + p.a1_q1_com_z * t473);
+    let t521 = t433 + (t475 - p.a1_q1_com_z * t472);
+    let t522 = w_a1_q2_y * t88 + (t478 + p.a1_q2_com_x * t483);
+    let t523 = t434 + (t485 - p.a1_q2_com_x * t486);
+    let t524 = (-w_a1_q3_z * t111 - w_a1_q3_y * t112) + t490;
+    let t525 = w_a1_q3_y * t110
+        + ((w_a1_q2_x * t97 + (t478 + p.a1_q3_origin_x * t483)) + p.a1_q3_com_x * t489);
+    let t526 = t436 + (t491 - p.a1_q3_com_x * t492);
+    let t527 = -t526 * t109 + (-w_a1_q3_x * t116 + p.a1_q3_inertia_yy * t492);
+    let t528 = t525 * t109 + (t438 + p.a1_q3_inertia_zz * t489);
+    let t529 = w_a2_q1_x * t137 + (t500 + p.a2_q1_com_z * t499);
+    let t530 = t439 + (t501 - p.a2_q1_com_z * t498);
+    let t531 = w_a2_q2_y * t155 + (t504 + p.a2_q2_com_x * t509);
+    let t532 = t440 + (t511 - p.a2_q2_com_x * t512);
+    let t533 = (-w_a2_q3_z * t178 - w_a2_q3_y * t179) + t516;
+    let t534 = w_a2_q3_y * t177
+        + ((w_a2_q2_x * t164 + (t504 + p.a2_q3_origin_x * t509)) + p.a2_q3_com_x * t515);
+    let t535 = t442 + (t517 - p.a2_q3_com_x * t518);
+    let t536 = -t535 * t176 + (-w_a2_q3_x * t183 + p.a2_q3_inertia_yy * t518);
+    let t537 = t534 * t176 + (t444 + p.a2_q3_inertia_zz * t515);
+    let t538 = t533 * t173;
+    let t539 = t535 * t174;
+    let t540 = t535 * t173;
+    let t541 = t533 * t174;
+    let t542 = t540 - t541;
+    let t543 = s_a2_q3 * t537;
+    let t544 = c_a2_q3 * t537;
+    let t545 = p.a2_q2_mass * ((-w_a2_q2_z * t156 - w_a2_q2_y * t157) + t510) + (t538 + t539);
+    let t546 = p.a2_q2_mass * t531 + p.a2_q3_mass * t534;
+    let t547 = p.a2_q2_mass * t532 + t542;
+    let t548 = (w_a2_q2_y * t161 - w_a2_q2_z * t158) + (t445 + t543);
+    let t549 = (-t532 * t154 + (-w_a2_q2_x * t161 + p.a2_q2_inertia_yy * t512))
+        + (t536 - p.a2_q3_origin_x * t542);
+    let t550 = (t531 * t154 + (t441 + p.a2_q2_inertia_zz * t509)) + ((-t446 + t544) + t534 * t175);
+    let t551 = c_a2_q2 * t545;
+    let t552 = s_a2_q2 * t547;
+    let t553 = t551 + t552;
+    let t554 = c_a2_q2 * t547;
+    let t555 = s_a2_q2 * t545;
+    let t556 = c_a2_q2 * t548;
+    let t557 = s_a2_q2 * t550;
+    let t558 = c_a2_q2 * t550;
+    let t559 = s_a2_q2 * t548;
+    let t560 = p.a2_q1_mass * t529 + t553;
+    let t561 = p.a2_q1_mass * t530 + t546;
+    let t562 = p.a2_q1_mass * ((-w_a2_q1_y * t136 - w_a2_q1_x * t138) + t495) + (t554 - t555);
+    let t563 = (-t530 * t135 + (-w_a2_q1_z * t142 + p.a2_q1_inertia_xx * t498))
+        + ((t556 + t557) - p.a2_q2_origin_z * t546);
+    let t564 = (t529 * t135 + (w_a2_q1_z * t139 + p.a2_q1_inertia_yy * t499))
+        + (t549 + p.a2_q2_origin_z * t553);
+    let t565 = (w_a2_q1_x * t142 - w_a2_q1_y * t139) + (t558 - t559);
+    let t566 = c_a2_q1 * t560;
+    let t567 = s_a2_q1 * t561;
+    let t568 = t566 - t567;
+    let t569 = s_a2_q1 * t560;
+    let t570 = c_a2_q1 * t561;
+    let t571 = t569 + t570;
+    let t572 = c_a2_q1 * t563;
+    let t573 = s_a2_q1 * t564;
+    let t574 = s_a2_q1 * t563;
+    let t575 = c_a2_q1 * t564;
+    let t576 = t524 * t106;
+    let t577 = t526 * t107;
+    let t578 = t526 * t106;
+    let t579 = t524 * t107;
     let t580 = t578 - t579;
-    let t581 = s_a2_q3 * t575;
-    let t582 = c_a2_q3 * t575;
-    let t583 = p.a2_q2_mass * ((-w_a2_q2_z * t167 - w_a2_q2_y * t168) + t545) + (t576 + t577);
-    let t584 = p.a2_q2_mass * t569 + p.a2_q3_mass * t572;
-    let t585 = p.a2_q2_mass * t570 + t580;
-    let t586 = (w_a2_q2_y * t172 - w_a2_q2_z * t169) + (t462 + t581);
-    let t587 = (-t570 * t165 + (-w_a2_q2_x * t172 + p.a2_q2_inertia_yy * t549))
-        + (t574 - p.a2_q3_origin_x * t580);
-    let t588 = (t569 * t165 + (t458 + p.a2_q2_inertia_zz * t544)) + ((-t463 + t582) + t572 * t187);
-    let t589 = c_a2_q2 * t583;
-    let t590 = s_a2_q2 * t585;
+    let t581 = s_a1_q3 * t528;
+    let t582 = c_a1_q3 * t528;
+    let t583 = p.a1_q2_mass * ((-w_a1_q2_z * t89 - w_a1_q2_y * t90) + t484) + (t576 + t577);
+    let t584 = p.a1_q2_mass * t522 + p.a1_q3_mass * t525;
+    let t585 = p.a1_q2_mass * t523 + t580;
+    let t586 = (w_a1_q2_y * t94 - w_a1_q2_z * t91) + (t447 + t581);
+    let t587 = (-t523 * t87 + (-w_a1_q2_x * t94 + p.a1_q2_inertia_yy * t486))
+        + (t527 - p.a1_q3_origin_x * t580);
+    let t588 = (t522 * t87 + (t435 + p.a1_q2_inertia_zz * t483)) + ((-t448 + t582) + t525 * t108);
+    let t589 = c_a1_q2 * t583;
+    let t590 = s_a1_q2 * t585;
     let t591 = t589 + t590;
-    let t592 = c_a2_q2 * t585;
-    let t593 = s_a2_q2 * t583;
-    let t594 = c_a2_q2 * t586;
-    let t595 = s_a2_q2 * t588;
-    let t596 = c_a2_q2 * t588;
-    let t597 = s_a2_q2 * t586;
-    let t598 = p.a2_q1_mass * t567 + t591;
-    let t599 = p.a2_q1_mass * t568 + t584;
-    let t600 = p.a2_q1_mass * ((-w_a2_q1_y * t145 - w_a2_q1_x * t147) + t526) + (t592 - t593);
-    let t601 = (-t568 * t144 + (-w_a2_q1_z * t151 + p.a2_q1_inertia_xx * t530))
-        + ((t594 + t595) - p.a2_q2_origin_z * t584);
-    let t602 = (t567 * t144 + (w_a2_q1_z * t148 + p.a2_q1_inertia_yy * t531))
-        + (t587 + p.a2_q2_origin_z * t591);
-    let t603 = (w_a2_q1_x * t151 - w_a2_q1_y * t148) + (t596 - t597);
-    let t604 = c_a2_q1 * t598;
-    let t605 = s_a2_q1 * t599;
+    let t592 = c_a1_q2 * t585;
+    let t593 = s_a1_q2 * t583;
+    let t594 = c_a1_q2 * t586;
+    let t595 = s_a1_q2 * t588;
+    let t596 = c_a1_q2 * t588;
+    let t597 = s_a1_q2 * t586;
+    let t598 = p.a1_q1_mass * t520 + t591;
+    let t599 = p.a1_q1_mass * t521 + t584;
+    let t600 = p.a1_q1_mass * ((-w_a1_q1_y * t69 - w_a1_q1_x * t71) + t469) + (t592 - t593);
+    let t601 = (-t521 * t68 + (-w_a1_q1_z * t75 + p.a1_q1_inertia_xx * t472))
+        + ((t594 + t595) - p.a1_q2_origin_z * t584);
+    let t602 = (t520 * t68 + (w_a1_q1_z * t72 + p.a1_q1_inertia_yy * t473))
+        + (t587 + p.a1_q2_origin_z * t591);
+    let t603 = (w_a1_q1_x * t75 - w_a1_q1_y * t72) + (t596 - t597);
+    let t604 = c_a1_q1 * t598;
+    let t605 = s_a1_q1 * t599;
     let t606 = t604 - t605;
-    let t607 = s_a2_q1 * t598;
-    let t608 = c_a2_q1 * t599;
+    let t607 = s_a1_q1 * t598;
+    let t608 = c_a1_q1 * t599;
     let t609 = t607 + t608;
-    let t610 = c_a2_q1 * t601;
-    let t611 = s_a2_q1 * t602;
-    let t612 = s_a2_q1 * t601;
-    let t613 = c_a2_q1 * t602;
-    let t614 = t562 * t113;
-    let t615 = t564 * t114;
-    let t616 = t564 * t113;
-    let t617 = t562 * t114;
-    let t618 = t616 - t617;
-    let t619 = s_a1_q3 * t566;
-    let t620 = c_a1_q3 * t566;
-    let t621 = p.a1_q2_mass * ((-w_a1_q2_z * t95 - w_a1_q2_y * t96) + t512) + (t614 + t615);
-    let t622 = p.a1_q2_mass * t560 + p.a1_q3_mass * t563;
-    let t623 = p.a1_q2_mass * t561 + t618;
-    let t624 = (w_a1_q2_y * t100 - w_a1_q2_z * t97) + (t464 + t619);
-    let t625 = (-t561 * t93 + (-w_a1_q2_x * t100 + p.a1_q2_inertia_yy * t516))
-        + (t565 - p.a1_q3_origin_x * t618);
-    let t626 = (t560 * t93 + (t452 + p.a1_q2_inertia_zz * t511)) + ((-t465 + t620) + t563 * t115);
-    let t627 = c_a1_q2 * t621;
-    let t628 = s_a1_q2 * t623;
-    let t629 = t627 + t628;
-    let t630 = c_a1_q2 * t623;
-    let t631 = s_a1_q2 * t621;
-    let t632 = c_a1_q2 * t624;
-    let t633 = s_a1_q2 * t626;
-    let t634 = c_a1_q2 * t626;
-    let t635 = s_a1_q2 * t624;
-    let t636 = p.a1_q1_mass * t558 + t629;
-    let t637 = p.a1_q1_mass * t559 + t622;
-    let t638 = p.a1_q1_mass * ((-w_a1_q1_y * t73 - w_a1_q1_x * t75) + t493) + (t630 - t631);
-    let t639 = (-t559 * t72 + (-w_a1_q1_z * t79 + p.a1_q1_inertia_xx * t497))
-        + ((t632 + t633) - p.a1_q2_origin_z * t622);
-    let t640 = (t558 * t72 + (w_a1_q1_z * t76 + p.a1_q1_inertia_yy * t498))
-        + (t625 + p.a1_q2_origin_z * t629);
-    let t641 = (w_a1_q1_x * t79 - w_a1_q1_y * t76) + (t634 - t635);
-    let t642 = c_a1_q1 * t636;
-    let t643 = s_a1_q1 * t637;
-    let t644 = t642 - t643;
-    let t645 = s_a1_q1 * t636;
-    let t646 = c_a1_q1 * t637;
-    let t647 = t645 + t646;
-    let t648 = c_a1_q1 * t639;
-    let t649 = s_a1_q1 * t640;
-    let t650 = s_a1_q1 * t639;
-    let t651 = c_a1_q1 * t640;
-    let t652 = (t557 + t606) + t644;
-    let t653 = (p.platform_mass * t479 + t609) + t647;
-    let t654 = (p.platform_mass * t489 + t600) + t638;
-    let t655 = (((w_platform_y * t23 - w_platform_z * t20) + p.platform_inertia_xx * t484)
-            + ((t610 - t611) + (p.a2_mount_y * t600 - p.a2_mount_z * t609)))
-        + ((t648 - t649) + (p.a1_mount_y * t638 - p.a1_mount_z * t647));
-    let t656 = (((w_platform_z * t17 - w_platform_x * t23) + p.platform_inertia_yy * t490)
-            + ((t612 + t613) + (p.a2_mount_z * t606 - p.a2_mount_x * t600)))
-        + ((t650 + t651) + (p.a1_mount_z * t644 - p.a1_mount_x * t638));
-    let t657 = (((t449 - w_platform_y * t17) + p.platform_inertia_zz * t485)
-            + (t603 + (p.a2_mount_x * t609 - p.a2_mount_y * t606)))
-        + (t641 + (p.a1_mount_x * t647 - p.a1_mount_y * t644));
-    let t658 = c_pitch * t652;
-    let t659 = s_pitch * t654;
-    let t660 = t658 + t659;
-    let t661 = c_pitch * t654;
-    let t662 = s_pitch * t652;
-    let t663 = t661 - t662;
-    let t664 = c_pitch * t655;
-    let t665 = s_pitch * t657;
-    let t666 = c_pitch * t657;
-    let t667 = s_pitch * t655;
-    let t668 = t666 - t667;
-    let t669 = c_roll * t653;
-    let t670 = s_roll * t663;
-    let t671 = t669 - t670;
-    let t672 = s_roll * t653;
-    let t673 = c_roll * t663;
-    let t674 = c_yaw * t660;
-    let t675 = s_yaw * t671;
-    let t676 = s_yaw * t660;
-    let t677 = c_yaw * t671;
-    let t678 = p.rear_right_stiffness * t47;
-    let t679 = p.rear_left_stiffness * t40;
-    let t680 = p.front_right_stiffness * t33;
-    let t681 = p.front_left_stiffness * t26;
-    let t682 = p.rear_right_stiffness * t50;
-    let t683 = p.rear_left_stiffness * t43;
-    let t684 = p.front_right_stiffness * t36;
-    let t685 = p.front_left_stiffness * t29;
-    let t686 = p.rear_right_stiffness * t48;
-    let t687 = p.rear_left_stiffness * t41;
-    let t688 = p.front_right_stiffness * t34;
-    let t689 = p.front_left_stiffness * t27;
-    let t690 = p.rear_right_stiffness * t51;
-    let t691 = p.rear_left_stiffness * t44;
-    let t692 = p.front_right_stiffness * t37;
-    let t693 = p.front_left_stiffness * t30;
-    let t694 = -t471 - t472;
-    let t695 = c_roll * t694;
-    let t696 = c_pitch * t474 + t694 * t9;
-    let t697 = c_a2_q1 * t696 + s_a2_q1 * t695;
-    let t698 = s_pitch * t474 - t694 * t5;
-    let t699 = c_a2_q2 * t697 - s_a2_q2 * t698;
-    let t700 = s_a2_q2 * t697 + c_a2_q2 * t698;
-    let t701 = c_a2_q3 * t699 - s_a2_q3 * t700;
-    let t702 = s_a2_q3 * t699 + c_a2_q3 * t700;
-    let t703 = p.a2_q2_mass * t699 + (t701 * t185 + t702 * t186);
-    let t704 = t702 * t185 - t701 * t186;
-    let t705 = p.a2_q2_mass * t700 + t704;
-    let t706 = c_a2_q2 * t703 + s_a2_q2 * t705;
-    let t707 = p.a2_q1_mass * t697 + t706;
-    let t708 = c_a2_q1 * t695 - s_a2_q1 * t696;
-    let t709 = p.a2_q2_mass * t708 + p.a2_q3_mass * t708;
-    let t710 = p.a2_q1_mass * t708 + t709;
-    let t711 = c_a2_q1 * t707 - s_a2_q1 * t710;
-    let t712 = c_a1_q1 * t696 + s_a1_q1 * t695;
-    let t713 = c_a1_q2 * t712 - s_a1_q2 * t698;
-    let t714 = s_a1_q2 * t712 + c_a1_q2 * t698;
-    let t715 = c_a1_q3 * t713 - s_a1_q3 * t714;
-    let t716 = s_a1_q3 * t713 + c_a1_q3 * t714;
-    let t717 = p.a1_q2_mass * t713 + (t715 * t113 + t716 * t114);
-    let t718 = t716 * t113 - t715 * t114;
-    let t719 = p.a1_q2_mass * t714 + t718;
-    let t720 = c_a1_q2 * t717 + s_a1_q2 * t719;
-    let t721 = p.a1_q1_mass * t712 + t720;
-    let t722 = c_a1_q1 * t695 - s_a1_q1 * t696;
-    let t723 = p.a1_q2_mass * t722 + p.a1_q3_mass * t722;
-    let t724 = p.a1_q1_mass * t722 + t723;
-    let t725 = c_a1_q1 * t721 - s_a1_q1 * t724;
-    let t726 = (p.platform_mass * t696 + t711) + t725;
-    let t727 = p.a2_q1_mass * t698 + (c_a2_q2 * t705 - s_a2_q2 * t703);
-    let t728 = p.a1_q1_mass * t698 + (c_a1_q2 * t719 - s_a1_q2 * t717);
-    let t729 = (p.platform_mass * t698 + t727) + t728;
-    let t730 = c_pitch * t726 + s_pitch * t729;
-    let t731 = s_a2_q1 * t707 + c_a2_q1 * t710;
-    let t732 = s_a1_q1 * t721 + c_a1_q1 * t724;
-    let t733 = (p.platform_mass * t695 + t731) + t732;
-    let t734 = c_pitch * t729 - s_pitch * t726;
-    let t735 = c_roll * t733 - s_roll * t734;
-    let t736 = t708 * t188;
-    let t737 = t708 * t165 + (c_a2_q3 * t736 + t708 * t187);
-    let t738 = -t708 * t144 + ((t736 * t178 + s_a2_q2 * t737) - p.a2_q2_origin_z * t709);
-    let t739 = t702 * t188;
-    let t740 = -t700 * t165 + (-t739 - p.a2_q3_origin_x * t704);
-    let t741 = t697 * t144 + (t740 + p.a2_q2_origin_z * t706);
-    let t742 = t722 * t116;
-    let t743 = t722 * t93 + (c_a1_q3 * t742 + t722 * t115);
-    let t744 = -t722 * t72 + ((t742 * t106 + s_a1_q2 * t743) - p.a1_q2_origin_z * t723);
-    let t745 = t716 * t116;
-    let t746 = -t714 * t93 + (-t745 - p.a1_q3_origin_x * t718);
-    let t747 = t712 * t72 + (t746 + p.a1_q2_origin_z * t720);
-    let t748 = ((s_a2_q1 * t738 + c_a2_q1 * t741) + (p.a2_mount_z * t711 - p.a2_mount_x * t727))
-        + ((s_a1_q1 * t744 + c_a1_q1 * t747) + (p.a1_mount_z * t725 - p.a1_mount_x * t728));
-    let t749 = c_a2_q2 * t737 - t736 * t179;
-    let t750 = c_a1_q2 * t743 - t742 * t107;
-    let t751 = (t749 + (p.a2_mount_x * t731 - p.a2_mount_y * t711))
-        + (t750 + (p.a1_mount_x * t732 - p.a1_mount_y * t725));
-    let t752 = ((c_a2_q1 * t738 - s_a2_q1 * t741) + (p.a2_mount_y * t727 - p.a2_mount_z * t731))
-        + ((c_a1_q1 * t744 - s_a1_q1 * t747) + (p.a1_mount_y * t728 - p.a1_mount_z * t732));
-    let t753 = -t477 - t478;
-    let t754 = c_pitch * t753;
-    let t755 = s_pitch * t753;
-    let t756 = t755;
-    let t757 = yaw_dot * t9;
-    let t758 = s_a2_q1 * t0;
-    let t759 = c_a2_q1 * t757 + t758;
-    let t760 = yaw_dot * t5;
-    let t761 = p.a2_mount_x * t0;
-    let t762 = p.a2_mount_y * t757 - t761;
-    let t763 = -p.a2_mount_x * t760 - p.a2_mount_z * t757;
-    let t764 = -t437 - t475;
-    let t765 = pitch_dot * t757 + c_pitch * t764;
-    let t766 = ((t134 * t0 + w_platform_y * t762) - (w_platform_z * t763 - t131 * t760))
-        + (-t756 + (p.a2_mount_z * t476 - p.a2_mount_y * t765));
-    let t767 = p.a2_mount_z * t0;
-    let t768 = t767 + p.a2_mount_y * t760;
-    let t769 = pitch_dot * t760 - s_pitch * t764;
-    let t770 = ((w_platform_z * t768 - t130 * t760) - (t134 * t757 + w_platform_x * t762))
-        + (t480 + (p.a2_mount_x * t765 - p.a2_mount_z * t769));
-    let t771 = c_a2_q1 * t766 + s_a2_q1 * t770;
-    let t772 = -a2_q1_dot * t759 + (c_a2_q1 * t476 - s_a2_q1 * t769);
-    let t773 = (t759 * t146 - t760 * t147) + (t771 + p.a2_q1_com_z * t772);
-    let t774 = s_a2_q2 * t759 - c_a2_q2 * t760;
-    let t775 = c_a2_q1 * t0;
-    let t776 = t775 - s_a2_q1 * t757;
-    let t777 = (t759 * t155 - t760 * t156) + (t771 + p.a2_q2_origin_z * t772);
-    let t778 = t754;
-    let t779 = ((t131 * t757 + w_platform_x * t763) - (t130 * t0 + w_platform_y * t768))
-        + (t778 + (p.a2_mount_y * t769 - p.a2_mount_x * t476));
-    let t780 = (-2.0 * t776 * t154 - 2.0 * t759 * t156) + t779;
-    let t781 = c_a2_q2 * t777 - s_a2_q2 * t780;
-    let t782 = c_a2_q2 * t759 + s_a2_q2 * t760;
-    let t783 = s_a2_q3 * t782 + c_a2_q3 * t774;
-    let t784 = t781 + (-2.0 * t774 * t176 - 2.0 * t776 * t175);
-    let t785 = s_a2_q2 * t777 + c_a2_q2 * t780;
-    let t786 = (t782 * t176 + t774 * t177) + (t785 - p.a2_q3_origin_x * t772);
-    let t787 = (-2.0 * t783 * t190 - 2.0 * t776 * t191) + (c_a2_q3 * t784 - s_a2_q3 * t786);
-    let t788 = c_a2_q3 * t782 - s_a2_q3 * t774;
-    let t789 = t189;
-    let t790 = (t788 * t190 + t783 * t189)
-        + ((s_a2_q3 * t784 + c_a2_q3 * t786) - p.a2_q3_com_x * t772);
-    let t791 = p.a2_q2_mass * ((-2.0 * t774 * t167 - 2.0 * t776 * t168) + t781)
-        + (t787 * t185 + t790 * t186);
-    let t792 = (t782 * t167 + t774 * t166) + (t785 - p.a2_q2_com_x * t772);
-    let t793 = t790 * t185 - t787 * t186;
-    let t794 = p.a2_q2_mass * t792 + t793;
-    let t795 = c_a2_q2 * t791 + s_a2_q2 * t794;
-    let t796 = p.a2_q1_mass * t773 + t795;
-    let t797 = c_a2_q1 * t770 - s_a2_q1 * t766;
-    let t798 = a2_q1_dot * t776 + (c_a2_q1 * t769 + s_a2_q1 * t476);
-    let t799 = (t776 * t146 - t760 * t145) + (t797 - p.a2_q1_com_z * t798);
-    let t800 = (t776 * t155 - t760 * t154) + (t797 - p.a2_q2_origin_z * t798);
-    let t801 = a2_q2_dot * t782 + (s_a2_q2 * t798 + c_a2_q2 * t765);
-    let t802 = (t782 * t168 + t776 * t166) + (t800 + p.a2_q2_com_x * t801);
-    let t803 = a2_q3_dot * t788
-        + (s_a2_q3 * (-a2_q2_dot * t774 + (c_a2_q2 * t798 - s_a2_q2 * t765)) + c_a2_q3 * t801);
-    let t804 = (t788 * t191 + t776 * t189)
-        + (((t782 * t175 + t776 * t177) + (t800 + p.a2_q3_origin_x * t801)) + p.a2_q3_com_x * t803);
-    let t805 = p.a2_q2_mass * t802 + p.a2_q3_mass * t804;
-    let t806 = p.a2_q1_mass * t799 + t805;
-    let t807 = c_a2_q1 * t796 - s_a2_q1 * t806;
-    let t808 = s_a1_q1 * t0;
-    let t809 = c_a1_q1 * t757 + t808;
-    let t810 = p.a1_mount_x * t0;
-    let t811 = p.a1_mount_y * t757 - t810;
-    let t812 = -p.a1_mount_x * t760 - p.a1_mount_z * t757;
-    let t813 = ((t62 * t0 + w_platform_y * t811) - (w_platform_z * t812 - t59 * t760))
-        + (-t756 + (p.a1_mount_z * t476 - p.a1_mount_y * t765));
-    let t814 = p.a1_mount_z * t0;
-    let t815 = t814 + p.a1_mount_y * t760;
-    let t816 = ((w_platform_z * t815 - t58 * t760) - (t62 * t757 + w_platform_x * t811))
-        + (t480 + (p.a1_mount_x * t765 - p.a1_mount_z * t769));
-    let t817 = c_a1_q1 * t813 + s_a1_q1 * t816;
-    let t818 = -a1_q1_dot * t809 + (c_a1_q1 * t476 - s_a1_q1 * t769);
-    let t819 = (t809 * t74 - t760 * t75) + (t817 + p.a1_q1_com_z * t818);
-    let t820 = s_a1_q2 * t809 - c_a1_q2 * t760;
-    let t821 = c_a1_q1 * t0;
-    let t822 = t821 - s_a1_q1 * t757;
-    let t823 = (t809 * t83 - t760 * t84) + (t817 + p.a1_q2_origin_z * t818);
-    let t824 = ((t59 * t757 + w_platform_x * t812) - (t58 * t0 + w_platform_y * t815))
-        + (t778 + (p.a1_mount_y * t769 - p.a1_mount_x * t476));
-    let t825 = (-2.0 * t822 * t82 - 2.0 * t809 * t84) + t824;
-    let t826 = c_a1_q2 * t823 - s_a1_q2 * t825;
-    let t827 = c_a1_q2 * t809 + s_a1_q2 * t760;
-    let t828 = s_a1_q3 * t827 + c_a1_q3 * t820;
-    let t829 = t826 + (-2.0 * t820 * t104 - 2.0 * t822 * t103);
-    let t830 = s_a1_q2 * t823 + c_a1_q2 * t825;
-    let t831 = (t827 * t104 + t820 * t105) + (t830 - p.a1_q3_origin_x * t818);
-    let t832 = (-2.0 * t828 * t118 - 2.0 * t822 * t119) + (c_a1_q3 * t829 - s_a1_q3 * t831);
-    let t833 = c_a1_q3 * t827 - s_a1_q3 * t820;
-    let t834 = t117;
-    let t835 = (t833 * t118 + t828 * t117)
-        + ((s_a1_q3 * t829 + c_a1_q3 * t831) - p.a1_q3_com_x * t818);
-    let t836 = p.a1_q2_mass * ((-2.0 * t820 * t95 - 2.0 * t822 * t96) + t826)
-        + (t832 * t113 + t835 * t114);
-    let t837 = (t827 * t95 + t820 * t94) + (t830 - p.a1_q2_com_x * t818);
-    let t838 = t835 * t113 - t832 * t114;
-    let t839 = p.a1_q2_mass * t837 + t838;
-    let t840 = c_a1_q2 * t836 + s_a1_q2 * t839;
-    let t841 = p.a1_q1_mass * t819 + t840;
-    let t842 = c_a1_q1 * t816 - s_a1_q1 * t813;
-    let t843 = a1_q1_dot * t822 + (c_a1_q1 * t769 + s_a1_q1 * t476);
-    let t844 = (t822 * t74 - t760 * t73) + (t842 - p.a1_q1_com_z * t843);
-    let t845 = (t822 * t83 - t760 * t82) + (t842 - p.a1_q2_origin_z * t843);
-    let t846 = a1_q2_dot * t827 + (s_a1_q2 * t843 + c_a1_q2 * t765);
-    let t847 = (t827 * t96 + t822 * t94) + (t845 + p.a1_q2_com_x * t846);
-    let t848 = a1_q3_dot * t833
-        + (s_a1_q3 * (-a1_q2_dot * t820 + (c_a1_q2 * t843 - s_a1_q2 * t765)) + c_a1_q3 * t846);
-    let t849 = (t833 * t119 + t822 * t117)
-        + (((t827 * t103 + t822 * t105) + (t845 + p.a1_q3_origin_x * t846)) + p.a1_q3_com_x * t848);
-    let t850 = p.a1_q2_mass * t847 + p.a1_q3_mass * t849;
-    let t851 = p.a1_q1_mass * t844 + t850;
-    let t852 = c_a1_q1 * t841 - s_a1_q1 * t851;
-    let t853 = (-p.platform_mass * t755 + t807) + t852;
-    let t854 = p.a2_q1_mass * (t779 + (-2.0 * t776 * t145 - 2.0 * t759 * t147))
-        + (c_a2_q2 * t794 - s_a2_q2 * t791);
-    let t855 = p.a1_q1_mass * (t824 + (-2.0 * t822 * t73 - 2.0 * t809 * t75))
-        + (c_a1_q2 * t839 - s_a1_q2 * t836);
-    let t856 = (p.platform_mass * t754 + t854) + t855;
-    let t857 = c_pitch * t853 + s_pitch * t856;
-    let t858 = s_a2_q1 * t796 + c_a2_q1 * t806;
-    let t859 = s_a1_q1 * t841 + c_a1_q1 * t851;
-    let t860 = (p.platform_mass * t480 + t858) + t859;
-    let t861 = c_pitch * t856 - s_pitch * t853;
-    let t862 = (-t672 + c_roll * t860) - (t673 + s_roll * t861);
-    let t863 = -p.rear_right_point_y * t2
+    let t610 = c_a1_q1 * t601;
+    let t611 = s_a1_q1 * t602;
+    let t612 = s_a1_q1 * t601;
+    let t613 = c_a1_q1 * t602;
+    let t614 = (t519 + t568) + t606;
+    let t615 = (p.platform_mass * t458 + t571) + t609;
+    let t616 = (p.platform_mass * t465 + t562) + t600;
+    let t617 = (((w_platform_y * t21 - w_platform_z * t18) + p.platform_inertia_xx * t462)
+            + ((t572 - t573) + (p.a2_mount_y * t562 - p.a2_mount_z * t571)))
+        + ((t610 - t611) + (p.a1_mount_y * t600 - p.a1_mount_z * t609));
+    let t618 = (((w_platform_z * t15 - w_platform_x * t21) + p.platform_inertia_yy * t466)
+            + ((t574 + t575) + (p.a2_mount_z * t568 - p.a2_mount_x * t562)))
+        + ((t612 + t613) + (p.a1_mount_z * t606 - p.a1_mount_x * t600));
+    let t619 = (((t432 - w_platform_y * t15) + p.platform_inertia_zz * t463)
+            + (t565 + (p.a2_mount_x * t571 - p.a2_mount_y * t568)))
+        + (t603 + (p.a1_mount_x * t609 - p.a1_mount_y * t606));
+    let t620 = c_pitch * t614;
+    let t621 = s_pitch * t616;
+    let t622 = t620 + t621;
+    let t623 = c_pitch * t616;
+    let t624 = s_pitch * t614;
+    let t625 = t623 - t624;
+    let t626 = c_pitch * t617;
+    let t627 = s_pitch * t619;
+    let t628 = c_pitch * t619;
+    let t629 = s_pitch * t617;
+    let t630 = t628 - t629;
+    let t631 = c_roll * t615;
+    let t632 = s_roll * t625;
+    let t633 = t631 - t632;
+    let t634 = s_roll * t615;
+    let t635 = c_roll * t625;
+    let t636 = c_yaw * t622;
+    let t637 = s_yaw * t633;
+    let t638 = s_yaw * t622;
+    let t639 = c_yaw * t633;
+    let t640 = p.rear_right_stiffness * t45;
+    let t641 = p.rear_left_stiffness * t38;
+    let t642 = p.front_right_stiffness * t31;
+    let t643 = p.front_left_stiffness * t24;
+    let t644 = p.rear_right_stiffness * t48;
+    let t645 = p.rear_left_stiffness * t41;
+    let t646 = p.front_right_stiffness * t34;
+    let t647 = p.front_left_stiffness * t27;
+    let t648 = p.rear_right_stiffness * t46;
+    let t649 = p.rear_left_stiffness * t39;
+    let t650 = p.front_right_stiffness * t32;
+    let t651 = p.front_left_stiffness * t25;
+    let t652 = p.rear_right_stiffness * t49;
+    let t653 = p.rear_left_stiffness * t42;
+    let t654 = p.front_right_stiffness * t35;
+    let t655 = p.front_left_stiffness * t28;
+    let t656 = -t454;
+    let t657 = c_roll * t656;
+    let t658 = c_pitch * t455 + t656 * t9;
+    let t659 = c_a2_q1 * t658 + s_a2_q1 * t657;
+    let t660 = s_pitch * t455 - t656 * t5;
+    let t661 = c_a2_q2 * t659 - s_a2_q2 * t660;
+    let t662 = s_a2_q2 * t659 + c_a2_q2 * t660;
+    let t663 = c_a2_q3 * t661 - s_a2_q3 * t662;
+    let t664 = s_a2_q3 * t661 + c_a2_q3 * t662;
+    let t665 = p.a2_q2_mass * t661 + (t663 * t173 + t664 * t174);
+    let t666 = t664 * t173 - t663 * t174;
+    let t667 = p.a2_q2_mass * t662 + t666;
+    let t668 = c_a2_q2 * t665 + s_a2_q2 * t667;
+    let t669 = p.a2_q1_mass * t659 + t668;
+    let t670 = c_a2_q1 * t657 - s_a2_q1 * t658;
+    let t671 = p.a2_q2_mass * t670 + p.a2_q3_mass * t670;
+    let t672 = p.a2_q1_mass * t670 + t671;
+    let t673 = c_a2_q1 * t669 - s_a2_q1 * t672;
+    let t674 = c_a1_q1 * t658 + s_a1_q1 * t657;
+    let t675 = c_a1_q2 * t674 - s_a1_q2 * t660;
+    let t676 = s_a1_q2 * t674 + c_a1_q2 * t660;
+    let t677 = c_a1_q3 * t675 - s_a1_q3 * t676;
+    let t678 = s_a1_q3 * t675 + c_a1_q3 * t676;
+    let t679 = p.a1_q2_mass * t675 + (t677 * t106 + t678 * t107);
+    let t680 = t678 * t106 - t677 * t107;
+    let t681 = p.a1_q2_mass * t676 + t680;
+    let t682 = c_a1_q2 * t679 + s_a1_q2 * t681;
+    let t683 = p.a1_q1_mass * t674 + t682;
+    let t684 = c_a1_q1 * t657 - s_a1_q1 * t658;
+    let t685 = p.a1_q2_mass * t684 + p.a1_q3_mass * t684;
+    let t686 = p.a1_q1_mass * t684 + t685;
+    let t687 = c_a1_q1 * t683 - s_a1_q1 * t686;
+    let t688 = (p.platform_mass * t658 + t673) + t687;
+    let t689 = p.a2_q1_mass * t660 + (c_a2_q2 * t667 - s_a2_q2 * t665);
+    let t690 = p.a1_q1_mass * t660 + (c_a1_q2 * t681 - s_a1_q2 * t679);
+    let t691 = (p.platform_mass * t660 + t689) + t690;
+    let t692 = c_pitch * t688 + s_pitch * t691;
+    let t693 = s_a2_q1 * t669 + c_a2_q1 * t672;
+    let t694 = s_a1_q1 * t683 + c_a1_q1 * t686;
+    let t695 = (p.platform_mass * t657 + t693) + t694;
+    let t696 = c_pitch * t691 - s_pitch * t688;
+    let t697 = c_roll * t695 - s_roll * t696;
+    let t698 = t670 * t176;
+    let t699 = t670 * t154 + (c_a2_q3 * t698 + t670 * t175);
+    let t700 = -t670 * t135 + ((t698 * t167 + s_a2_q2 * t699) - p.a2_q2_origin_z * t671);
+    let t701 = t664 * t176;
+    let t702 = -t662 * t154 + (-t701 - p.a2_q3_origin_x * t666);
+    let t703 = t659 * t135 + (t702 + p.a2_q2_origin_z * t668);
+    let t704 = t684 * t109;
+    let t705 = t684 * t87 + (c_a1_q3 * t704 + t684 * t108);
+    let t706 = -t684 * t68 + ((t704 * t100 + s_a1_q2 * t705) - p.a1_q2_origin_z * t685);
+    let t707 = t678 * t109;
+    let t708 = -t676 * t87 + (-t707 - p.a1_q3_origin_x * t680);
+    let t709 = t674 * t68 + (t708 + p.a1_q2_origin_z * t682);
+    let t710 = ((s_a2_q1 * t700 + c_a2_q1 * t703) + (p.a2_mount_z * t673 - p.a2_mount_x * t689))
+        + ((s_a1_q1 * t706 + c_a1_q1 * t709) + (p.a1_mount_z * t687 - p.a1_mount_x * t690));
+    let t711 = c_a2_q2 * t699 - t698 * t168;
+    let t712 = c_a1_q2 * t705 - t704 * t101;
+    let t713 = (t711 + (p.a2_mount_x * t693 - p.a2_mount_y * t673))
+        + (t712 + (p.a1_mount_x * t694 - p.a1_mount_y * t687));
+    let t714 = ((c_a2_q1 * t700 - s_a2_q1 * t703) + (p.a2_mount_y * t689 - p.a2_mount_z * t693))
+        + ((c_a1_q1 * t706 - s_a1_q1 * t709) + (p.a1_mount_y * t690 - p.a1_mount_z * t694));
+    let t715 = -t458;
+    let t716 = c_pitch * t715;
+    let t717 = s_pitch * t715;
+    let t718 = t717;
+    let t719 = yaw_dot * t9;
+    let t720 = s_a2_q1 * t0;
+    let t721 = c_a2_q1 * t719 + t720;
+    let t722 = yaw_dot * t5;
+    let t723 = p.a2_mount_x * t0;
+    let t724 = p.a2_mount_y * t719 - t723;
+    let t725 = -p.a2_mount_x * t722 - p.a2_mount_z * t719;
+    let t726 = -t456;
+    let t727 = pitch_dot * t719 + c_pitch * t726;
+    let t728 = ((t127 * t0 + w_platform_y * t724) - (w_platform_z * t725 - t124 * t722))
+        + (-t718 + (p.a2_mount_z * t457 - p.a2_mount_y * t727));
+    let t729 = p.a2_mount_z * t0;
+    let t730 = t729 + p.a2_mount_y * t722;
+    let t731 = pitch_dot * t722 - s_pitch * t726;
+    let t732 = ((w_platform_z * t730 - t123 * t722) - (t127 * t719 + w_platform_x * t724))
+        + (t459 + (p.a2_mount_x * t727 - p.a2_mount_z * t731));
+    let t733 = c_a2_q1 * t728 + s_a2_q1 * t732;
+    let t734 = -a2_q1_dot * t721 + (c_a2_q1 * t457 - s_a2_q1 * t731);
+    let t735 = (t721 * t137 - t722 * t138) + (t733 + p.a2_q1_com_z * t734);
+    let t736 = s_a2_q2 * t721 - c_a2_q2 * t722;
+    let t737 = c_a2_q1 * t0;
+    let t738 = t737 - s_a2_q1 * t719;
+    let t739 = (t721 * t146 - t722 * t147) + (t733 + p.a2_q2_origin_z * t734);
+    let t740 = t716;
+    let t741 = ((t124 * t719 + w_platform_x * t725) - (t123 * t0 + w_platform_y * t730))
+        + (t740 + (p.a2_mount_y * t731 - p.a2_mount_x * t457));
+    let t742 = (-2.0 * t738 * t145 - 2.0 * t721 * t147) + t741;
+    let t743 = c_a2_q2 * t739 - s_a2_q2 * t742;
+    let t744 = c_a2_q2 * t721 + s_a2_q2 * t722;
+    let t745 = s_a2_q3 * t744 + c_a2_q3 * t736;
+    let t746 = t743 + (-2.0 * t736 * t165 - 2.0 * t738 * t164);
+    let t747 = s_a2_q2 * t739 + c_a2_q2 * t742;
+    let t748 = (t744 * t165 + t736 * t166) + (t747 - p.a2_q3_origin_x * t734);
+    let t749 = (-2.0 * t745 * t178 - 2.0 * t738 * t179) + (c_a2_q3 * t746 - s_a2_q3 * t748);
+    let t750 = c_a2_q3 * t744 - s_a2_q3 * t736;
+    let t751 = t177;
+    let t752 = (t750 * t178 + t745 * t177)
+        + ((s_a2_q3 * t746 + c_a2_q3 * t748) - p.a2_q3_com_x * t734);
+    let t753 = p.a2_q2_mass * ((-2.0 * t736 * t156 - 2.0 * t738 * t157) + t743)
+        + (t749 * t173 + t752 * t174);
+    let t754 = (t744 * t156 + t736 * t155) + (t747 - p.a2_q2_com_x * t734);
+    let t755 = t752 * t173 - t749 * t174;
+    let t756 = p.a2_q2_mass * t754 + t755;
+    let t757 = c_a2_q2 * t753 + s_a2_q2 * t756;
+    let t758 = p.a2_q1_mass * t735 + t757;
+    let t759 = c_a2_q1 * t732 - s_a2_q1 * t728;
+    let t760 = a2_q1_dot * t738 + (c_a2_q1 * t731 + s_a2_q1 * t457);
+    let t761 = (t738 * t137 - t722 * t136) + (t759 - p.a2_q1_com_z * t760);
+    let t762 = (t738 * t146 - t722 * t145) + (t759 - p.a2_q2_origin_z * t760);
+    let t763 = a2_q2_dot * t744 + (s_a2_q2 * t760 + c_a2_q2 * t727);
+    let t764 = (t744 * t157 + t738 * t155) + (t762 + p.a2_q2_com_x * t763);
+    let t765 = a2_q3_dot * t750
+        + (s_a2_q3 * (-a2_q2_dot * t736 + (c_a2_q2 * t760 - s_a2_q2 * t727)) + c_a2_q3 * t763);
+    let t766 = (t750 * t179 + t738 * t177)
+        + (((t744 * t164 + t738 * t166) + (t762 + p.a2_q3_origin_x * t763)) + p.a2_q3_com_x * t765);
+    let t767 = p.a2_q2_mass * t764 + p.a2_q3_mass * t766;
+    let t768 = p.a2_q1_mass * t761 + t767;
+    let t769 = c_a2_q1 * t758 - s_a2_q1 * t768;
+    let t770 = s_a1_q1 * t0;
+    let t771 = c_a1_q1 * t719 + t770;
+    let t772 = p.a1_mount_x * t0;
+    let t773 = p.a1_mount_y * t719 - t772;
+    let t774 = -p.a1_mount_x * t722 - p.a1_mount_z * t719;
+    let t775 = ((t60 * t0 + w_platform_y * t773) - (w_platform_z * t774 - t57 * t722))
+        + (-t718 + (p.a1_mount_z * t457 - p.a1_mount_y * t727));
+    let t776 = p.a1_mount_z * t0;
+    let t777 = t776 + p.a1_mount_y * t722;
+    let t778 = ((w_platform_z * t777 - t56 * t722) - (t60 * t719 + w_platform_x * t773))
+        + (t459 + (p.a1_mount_x * t727 - p.a1_mount_z * t731));
+    let t779 = c_a1_q1 * t775 + s_a1_q1 * t778;
+    let t780 = -a1_q1_dot * t771 + (c_a1_q1 * t457 - s_a1_q1 * t731);
+    let t781 = (t771 * t70 - t722 * t71) + (t779 + p.a1_q1_com_z * t780);
+    let t782 = s_a1_q2 * t771 - c_a1_q2 * t722;
+    let t783 = c_a1_q1 * t0;
+    let t784 = t783 - s_a1_q1 * t719;
+    let t785 = (t771 * t79 - t722 * t80) + (t779 + p.a1_q2_origin_z * t780);
+    let t786 = ((t57 * t719 + w_platform_x * t774) - (t56 * t0 + w_platform_y * t777))
+        + (t740 + (p.a1_mount_y * t731 - p.a1_mount_x * t457));
+    let t787 = (-2.0 * t784 * t78 - 2.0 * t771 * t80) + t786;
+    let t788 = c_a1_q2 * t785 - s_a1_q2 * t787;
+    let t789 = c_a1_q2 * t771 + s_a1_q2 * t722;
+    let t790 = s_a1_q3 * t789 + c_a1_q3 * t782;
+    let t791 = t788 + (-2.0 * t782 * t98 - 2.0 * t784 * t97);
+    let t792 = s_a1_q2 * t785 + c_a1_q2 * t787;
+    let t793 = (t789 * t98 + t782 * t99) + (t792 - p.a1_q3_origin_x * t780);
+    let t794 = (-2.0 * t790 * t111 - 2.0 * t784 * t112) + (c_a1_q3 * t791 - s_a1_q3 * t793);
+    let t795 = c_a1_q3 * t789 - s_a1_q3 * t782;
+    let t796 = t110;
+    let t797 = (t795 * t111 + t790 * t110)
+        + ((s_a1_q3 * t791 + c_a1_q3 * t793) - p.a1_q3_com_x * t780);
+    let t798 = p.a1_q2_mass * ((-2.0 * t782 * t89 - 2.0 * t784 * t90) + t788)
+        + (t794 * t106 + t797 * t107);
+    let t799 = (t789 * t89 + t782 * t88) + (t792 - p.a1_q2_com_x * t780);
+    let t800 = t797 * t106 - t794 * t107;
+    let t801 = p.a1_q2_mass * t799 + t800;
+    let t802 = c_a1_q2 * t798 + s_a1_q2 * t801;
+    let t803 = p.a1_q1_mass * t781 + t802;
+    let t804 = c_a1_q1 * t778 - s_a1_q1 * t775;
+    let t805 = a1_q1_dot * t784 + (c_a1_q1 * t731 + s_a1_q1 * t457);
+    let t806 = (t784 * t70 - t722 * t69) + (t804 - p.a1_q1_com_z * t805);
+    let t807 = (t784 * t79 - t722 * t78) + (t804 - p.a1_q2_origin_z * t805);
+    let t808 = a1_q2_dot * t789 + (s_a1_q2 * t805 + c_a1_q2 * t727);
+    let t809 = (t789 * t90 + t784 * t88) + (t807 + p.a1_q2_com_x * t808);
+    let t810 = a1_q3_dot * t795
+        + (s_a1_q3 * (-a1_q2_dot * t782 + (c_a1_q2 * t805 - s_a1_q2 * t727)) + c_a1_q3 * t808);
+    let t811 = (t795 * t112 + t784 * t110)
+        + (((t789 * t97 + t784 * t99) + (t807 + p.a1_q3_origin_x * t808)) + p.a1_q3_com_x * t810);
+    let t812 = p.a1_q2_mass * t809 + p.a1_q3_mass * t811;
+    let t813 = p.a1_q1_mass * t806 + t812;
+    let t814 = c_a1_q1 * t803 - s_a1_q1 * t813;
+    let t815 = (-p.platform_mass * t717 + t769) + t814;
+    let t816 = p.a2_q1_mass * (t741 + (-2.0 * t738 * t136 - 2.0 * t721 * t138))
+        + (c_a2_q2 * t756 - s_a2_q2 * t753);
+    let t817 = p.a1_q1_mass * (t786 + (-2.0 * t784 * t69 - 2.0 * t771 * t71))
+        + (c_a1_q2 * t801 - s_a1_q2 * t798);
+    let t818 = (p.platform_mass * t716 + t816) + t817;
+    let t819 = c_pitch * t815 + s_pitch * t818;
+    let t820 = s_a2_q1 * t758 + c_a2_q1 * t768;
+    let t821 = s_a1_q1 * t803 + c_a1_q1 * t813;
+    let t822 = (p.platform_mass * t459 + t820) + t821;
+    let t823 = c_pitch * t818 - s_pitch * t815;
+    let t824 = (-t634 + c_roll * t822) - (t635 + s_roll * t823);
+    let t825 = -p.rear_right_point_y * t2
         + (-c_roll * p.rear_right_point_z * t6 + s_roll * p.rear_right_point_z * t11)
         - (-s_roll * p.rear_right_point_x * t7 - c_roll * p.rear_right_point_x * t10);
-    let t864 = -p.rear_left_point_y * t2
+    let t826 = -p.rear_left_point_y * t2
         + (-c_roll * p.rear_left_point_z * t6 + s_roll * p.rear_left_point_z * t11)
         - (-s_roll * p.rear_left_point_x * t7 - c_roll * p.rear_left_point_x * t10);
-    let t865 = -p.front_right_point_y * t2
+    let t827 = -p.front_right_point_y * t2
         + (-c_roll * p.front_right_point_z * t6 + s_roll * p.front_right_point_z * t11)
         - (-s_roll * p.front_right_point_x * t7 - c_roll * p.front_right_point_x * t10);
-    let t866 = -p.front_left_point_y * t2
+    let t828 = -p.front_left_point_y * t2
         + (-c_roll * p.front_left_point_z * t6 + s_roll * p.front_left_point_z * t11)
         - (-s_roll * p.front_left_point_x * t7 - c_roll * p.front_left_point_x * t10);
-    let t867 = t405 - t411 + t49;
-    let t868 = t413 - t419 + t42;
-    let t869 = t421 - t427 + t35;
-    let t870 = t429 - t435 + t28;
-    let t871 = (t783 * t197 + t776 * t195) - (t783 * t192 + t776 * t194);
-    let t872 = t804 * t188 + ((t788 * t192 + t776 * t193) + p.a2_q3_inertia_zz * t803);
-    let t873 = ((t774 * t174 + t776 * t172) - (t774 * t169 + t776 * t171))
-        + (c_a2_q3 * t871 + s_a2_q3 * t872);
-    let t874 = (t802 * t165 + ((t782 * t169 + t776 * t170) + p.a2_q2_inertia_zz * t801))
-        + ((-s_a2_q3 * t871 + c_a2_q3 * t872) + t804 * t187);
-    let t875 = (-t799 * t144 + (-(t776 * t153 - t760 * t151) + p.a2_q1_inertia_xx * t798))
-        + ((c_a2_q2 * t873 + s_a2_q2 * t874) - p.a2_q2_origin_z * t805);
-    let t876 = -t790 * t188 + (-(t788 * t195 + t783 * t196) + p.a2_q3_inertia_yy * t772);
-    let t877 = (-t792 * t165 + (-(t782 * t172 + t774 * t173) + p.a2_q2_inertia_yy * t772))
-        + (t876 - p.a2_q3_origin_x * t793);
-    let t878 = (t773 * t144 + ((t759 * t150 - t760 * t148) + p.a2_q1_inertia_yy * t772))
-        + (t877 + p.a2_q2_origin_z * t795);
-    let t879 = (t828 * t125 + t822 * t123) - (t828 * t120 + t822 * t122);
-    let t880 = t849 * t116 + ((t833 * t120 + t822 * t121) + p.a1_q3_inertia_zz * t848);
-    let t881 = ((t820 * t102 + t822 * t100) - (t820 * t97 + t822 * t99))
-        + (c_a1_q3 * t879 + s_a1_q3 * t880);
-    let t882 = (t847 * t93 + ((t827 * t97 + t822 * t98) + p.a1_q2_inertia_zz * t846))
-        + ((-s_a1_q3 * t879 + c_a1_q3 * t880) + t849 * t115);
-    let t883 = (-t844 * t72 + (-(t822 * t81 - t760 * t79) + p.a1_q1_inertia_xx * t843))
-        + ((c_a1_q2 * t881 + s_a1_q2 * t882) - p.a1_q2_origin_z * t850);
-    let t884 = -t835 * t116 + (-(t833 * t123 + t828 * t124) + p.a1_q3_inertia_yy * t818);
-    let t885 = (-t837 * t93 + (-(t827 * t100 + t820 * t101) + p.a1_q2_inertia_yy * t818))
-        + (t884 - p.a1_q3_origin_x * t838);
-    let t886 = (t819 * t72 + ((t809 * t78 - t760 * t76) + p.a1_q1_inertia_yy * t818))
-        + (t885 + p.a1_q2_origin_z * t840);
-    let t887 = ((((t757 * t18 - t760 * t17) - (t757 * t23 - t760 * t24))
-                + p.platform_inertia_yy * t476)
-            + ((s_a2_q1 * t875 + c_a2_q1 * t878) + (p.a2_mount_z * t807 - p.a2_mount_x * t854)))
-        + ((s_a1_q1 * t883 + c_a1_q1 * t886) + (p.a1_mount_z * t852 - p.a1_mount_x * t855));
-    let t888 = ((t759 * t151 + t776 * t152) - (t759 * t149 + t776 * t148))
-        + (c_a2_q2 * t874 - s_a2_q2 * t873);
-    let t889 = ((t809 * t79 + t822 * t80) - (t809 * t77 + t822 * t76))
-        + (c_a1_q2 * t882 - s_a1_q2 * t881);
-    let t890 = ((((t757 * t20 + t0 * t21) - (t757 * t19 + t0 * t17)) + p.platform_inertia_zz * t765)
-            + (t888 + (p.a2_mount_x * t858 - p.a2_mount_y * t807)))
-        + (t889 + (p.a1_mount_x * t859 - p.a1_mount_y * t852));
-    let t891 = ((((t0 * t23 - t760 * t25) - (t0 * t22 - t760 * t20)) + p.platform_inertia_xx * t769)
-            + ((c_a2_q1 * t875 - s_a2_q1 * t878) + (p.a2_mount_y * t854 - p.a2_mount_z * t858)))
-        + ((c_a1_q1 * t883 - s_a1_q1 * t886) + (p.a1_mount_y * t855 - p.a1_mount_z * t859));
-    let t892 = t52 * t209;
-    let t893 = t45 * t206;
-    let t894 = t38 * t203;
-    let t895 = t31 * t200;
-    let t896 = t53 * t209;
-    let t897 = p.rear_right_damping * t49;
-    let t898 = t46 * t206;
-    let t899 = p.rear_left_damping * t42;
-    let t900 = t39 * t203;
-    let t901 = p.front_right_damping * t35;
-    let t902 = t32 * t200;
-    let t903 = p.front_left_damping * t28;
-    let t904 = p.rear_right_point_x * t5 * t209;
-    let t905 = p.rear_right_point_z * t9 * t209;
-    let t906 = p.rear_left_point_x * t5 * t206;
-    let t907 = p.rear_left_point_z * t9 * t206;
-    let t908 = p.front_right_point_x * t5 * t203;
-    let t909 = p.front_right_point_z * t9 * t203;
-    let t910 = p.front_left_point_x * t5 * t200;
-    let t911 = p.front_left_point_z * t9 * t200;
-    let t912 = p.rear_right_point_x * t208;
-    let t913 = p.rear_left_point_x * t205;
-    let t914 = p.front_right_point_x * t202;
-    let t915 = p.front_left_point_x * t199;
-    let t916 = p.rear_right_point_z * t208;
-    let t917 = p.rear_left_point_z * t205;
-    let t918 = p.front_right_point_z * t202;
-    let t919 = p.front_left_point_z * t199;
-    let t920 = -t487 - t488;
-    let t921 = -t12 - t13;
-    let t922 = s_a1_q1 * t921;
-    let t923 = s_a2_q1 * t921;
-    let t924 = c_a1_q1 * t921;
-    let t925 = c_a2_q1 * t921;
-    let t926 = w_platform_y * t921;
-    let t927 = w_platform_x * p.a2_mount_x;
-    let t928 = t927 - p.a2_mount_z * t921;
-    let t929 = t481 + pitch_dot * t921;
-    let t930 = (p.a2_mount_y * t926 - (t444 + w_platform_z * t928)) + (t920 - p.a2_mount_y * t929);
-    let t931 = -t438 + (-t482 - t483);
-    let t932 = ((w_platform_x * t130 - w_platform_z * t126) - (t134 * t921 + t921 * t126))
-        + (p.a2_mount_x * t929 - p.a2_mount_z * t931);
-    let t933 = c_a2_q1 * t930 + s_a2_q1 * t932;
-    let t934 = -a2_q1_dot * t925 - s_a2_q1 * t931;
-    let t935 = (t146 * t925 + w_platform_x * t147) + (t933 + p.a2_q1_com_z * t934);
-    let t936 = w_platform_x * c_a2_q2;
-    let t937 = s_a2_q2 * t925 + t936;
-    let t938 = (t155 * t925 + w_platform_x * t156) + (t933 + p.a2_q2_origin_z * t934);
-    let t939 = ((t131 * t921 + w_platform_x * t928) + w_platform_y * t126)
-        + (t486 + p.a2_mount_y * t931);
-    let t940 = (2.0 * t923 * t154 - 2.0 * t925 * t156) + t939;
-    let t941 = c_a2_q2 * t938 - s_a2_q2 * t940;
-    let t942 = w_platform_x * s_a2_q2;
-    let t943 = c_a2_q2 * t925 - t942;
-    let t944 = s_a2_q3 * t943 + c_a2_q3 * t937;
-    let t945 = t941 + (-2.0 * t937 * t176 + 2.0 * t923 * t175);
-    let t946 = s_a2_q2 * t938 + c_a2_q2 * t940;
-    let t947 = (t943 * t176 + t937 * t177) + (t946 - p.a2_q3_origin_x * t934);
-    let t948 = (-2.0 * t944 * t190 + 2.0 * t923 * t191) + (c_a2_q3 * t945 - s_a2_q3 * t947);
-    let t949 = c_a2_q3 * t943 - s_a2_q3 * t937;
-    let t950 = (t949 * t190 + t944 * t189)
-        + ((s_a2_q3 * t945 + c_a2_q3 * t947) - p.a2_q3_com_x * t934);
-    let t951 = p.a2_q2_mass * ((-2.0 * t937 * t167 + 2.0 * t923 * t168) + t941)
-        + (t948 * t185 + t950 * t186);
-    let t952 = (t943 * t167 + t937 * t166) + (t946 - p.a2_q2_com_x * t934);
-    let t953 = t950 * t185 - t948 * t186;
-    let t954 = p.a2_q2_mass * t952 + t953;
-    let t955 = c_a2_q2 * t951 + s_a2_q2 * t954;
-    let t956 = p.a2_q1_mass * t935 + t955;
-    let t957 = c_a2_q1 * t932 - s_a2_q1 * t930;
-    let t958 = -a2_q1_dot * t923 + c_a2_q1 * t931;
-    let t959 = (w_platform_x * t145 - t923 * t146) + (t957 - p.a2_q1_com_z * t958);
-    let t960 = (w_platform_x * t154 - t923 * t155) + (t957 - p.a2_q2_origin_z * t958);
-    let t961 = a2_q2_dot * t943 + (s_a2_q2 * t958 + c_a2_q2 * t929);
-    let t962 = (t943 * t168 - t923 * t166) + (t960 + p.a2_q2_com_x * t961);
-    let t963 = a2_q3_dot * t949
-        + (s_a2_q3 * (-a2_q2_dot * t937 + (c_a2_q2 * t958 - s_a2_q2 * t929)) + c_a2_q3 * t961);
-    let t964 = (t949 * t191 - t923 * t189)
-        + (((t943 * t175 - t923 * t177) + (t960 + p.a2_q3_origin_x * t961)) + p.a2_q3_com_x * t963);
-    let t965 = p.a2_q2_mass * t962 + p.a2_q3_mass * t964;
-    let t966 = p.a2_q1_mass * t959 + t965;
-    let t967 = c_a2_q1 * t956 - s_a2_q1 * t966;
-    let t968 = w_platform_x * p.a1_mount_x;
-    let t969 = t968 - p.a1_mount_z * t921;
-    let t970 = (p.a1_mount_y * t926 - (t439 + w_platform_z * t969)) + (t920 - p.a1_mount_y * t929);
-    let t971 = ((w_platform_x * t58 - w_platform_z * t54) - (t62 * t921 + t921 * t54))
-        + (p.a1_mount_x * t929 - p.a1_mount_z * t931);
-    let t972 = c_a1_q1 * t970 + s_a1_q1 * t971;
-    let t973 = -a1_q1_dot * t924 - s_a1_q1 * t931;
-    let t974 = (t74 * t924 + w_platform_x * t75) + (t972 + p.a1_q1_com_z * t973);
-    let t975 = w_platform_x * c_a1_q2;
-    let t976 = s_a1_q2 * t924 + t975;
-    let t977 = (t83 * t924 + w_platform_x * t84) + (t972 + p.a1_q2_origin_z * t973);
-    let t978 = ((t59 * t921 + w_platform_x * t969) + w_platform_y * t54)
-        + (t486 + p.a1_mount_y * t931);
-    let t979 = (2.0 * t922 * t82 - 2.0 * t924 * t84) + t978;
-    let t980 = c_a1_q2 * t977 - s_a1_q2 * t979;
-    let t981 = w_platform_x * s_a1_q2;
-    let t982 = c_a1_q2 * t924 - t981;
-    let t983 = s_a1_q3 * t982 + c_a1_q3 * t976;
-    let t984 = t980 + (-2.0 * t976 * t104 + 2.0 * t922 * t103);
-    let t985 = s_a1_q2 * t977 + c_a1_q2 * t979;
-    let t986 = (t982 * t104 + t976 * t105) + (t985 - p.a1_q3_origin_x * t973);
-    let t987 = (-2.0 * t983 * t118 + 2.0 * t922 * t119) + (c_a1_q3 * t984 - s_a1_q3 * t986);
-    let t988 = c_a1_q3 * t982 - s_a1_q3 * t976;
-    let t989 = (t988 * t118 + t983 * t117)
-        + ((s_a1_q3 * t984 + c_a1_q3 * t986) - p.a1_q3_com_x * t973);
-    let t990 = p.a1_q2_mass * ((-2.0 * t976 * t95 + 2.0 * t922 * t96) + t980)
-        + (t987 * t113 + t989 * t114);
-    let t991 = (t982 * t95 + t976 * t94) + (t985 - p.a1_q2_com_x * t973);
-    let t992 = t989 * t113 - t987 * t114;
-    let t993 = p.a1_q2_mass * t991 + t992;
-    let t994 = c_a1_q2 * t990 + s_a1_q2 * t993;
-    let t995 = p.a1_q1_mass * t974 + t994;
-    let t996 = c_a1_q1 * t971 - s_a1_q1 * t970;
-    let t997 = -a1_q1_dot * t922 + c_a1_q1 * t931;
-    let t998 = (w_platform_x * t73 - t922 * t74) + (t996 - p.a1_q1_com_z * t997);
-    let t999 = (w_platform_x * t82 - t922 * t83) + (t996 - p.a1_q2_origin_z * t997);
-    let t1000 = a1_q2_dot * t982 + (s_a1_q2 * t997 + c_a1_q2 * t929);
-    let t1001 = (t982 * t96 - t922 * t94) + (t999 + p.a1_q2_com_x * t1000);
-    let t1002 = a1_q3_dot * t988
-        + (s_a1_q3 * (-a1_q2_dot * t976 + (c_a1_q2 * t997 - s_a1_q2 * t929)) + c_a1_q3 * t1000);
-    let t1003 = (t988 * t119 - t922 * t117)
-        + (((t982 * t103 - t922 * t105) + (t999 + p.a1_q3_origin_x * t1000))
-                + p.a1_q3_com_x * t1002);
-    let t1004 = p.a1_q2_mass * t1001 + p.a1_q3_mass * t1003;
-    let t1005 = p.a1_q1_mass * t998 + t1004;
-    let t1006 = c_a1_q1 * t995 - s_a1_q1 * t1005;
-    let t1007 = (p.platform_mass * t920 + t967) + t1006;
-    let t1008 = p.a2_q1_mass * (t939 + (2.0 * t923 * t145 - 2.0 * t925 * t147))
-        + (c_a2_q2 * t954 - s_a2_q2 * t951);
-    let t1009 = p.a1_q1_mass * (t978 + (2.0 * t922 * t73 - 2.0 * t924 * t75))
-        + (c_a1_q2 * t993 - s_a1_q2 * t990);
-    let t1010 = (t557 + t1008) + t1009;
-    let t1011 = (-t662 + c_pitch * t1007) + (t661 + s_pitch * t1010);
-    let t1012 = s_a2_q1 * t956 + c_a2_q1 * t966;
-    let t1013 = s_a1_q1 * t995 + c_a1_q1 * t1005;
-    let t1014 = t1012 + t1013;
-    let t1015 = (-t659 + c_pitch * t1010) - (t658 + s_pitch * t1007);
-    let t1016 = c_roll * t1014 - s_roll * t1015;
-    let t1017 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t3)
+    let t829 = t389 - t395 + t47;
+    let t830 = t397 - t403 + t40;
+    let t831 = t405 - t411 + t33;
+    let t832 = t413 - t419 + t26;
+    let t833 = (t745 * t185 + t738 * t183) - (t745 * t180 + t738 * t182);
+    let t834 = t766 * t176 + ((t750 * t180 + t738 * t181) + p.a2_q3_inertia_zz * t765);
+    let t835 = ((t736 * t163 + t738 * t161) - (t736 * t158 + t738 * t160))
+        + (c_a2_q3 * t833 + s_a2_q3 * t834);
+    let t836 = (t764 * t154 + ((t744 * t158 + t738 * t159) + p.a2_q2_inertia_zz * t763))
+        + ((-s_a2_q3 * t833 + c_a2_q3 * t834) + t766 * t175);
+    let t837 = (-t761 * t135 + (-(t738 * t144 - t722 * t142) + p.a2_q1_inertia_xx * t760))
+        + ((c_a2_q2 * t835 + s_a2_q2 * t836) - p.a2_q2_origin_z * t767);
+    let t838 = -t752 * t176 + (-(t750 * t183 + t745 * t184) + p.a2_q3_inertia_yy * t734);
+    let t839 = (-t754 * t154 + (-(t744 * t161 + t736 * t162) + p.a2_q2_inertia_yy * t734))
+        + (t838 - p.a2_q3_origin_x * t755);
+    let t840 = (t735 * t135 + ((t721 * t141 - t722 * t139) + p.a2_q1_inertia_yy * t734))
+        + (t839 + p.a2_q2_origin_z * t757);
+    let t841 = (t790 * t118 + t784 * t116) - (t790 * t113 + t784 * t115);
+    let t842 = t811 * t109 + ((t795 * t113 + t784 * t114) + p.a1_q3_inertia_zz * t810);
+    let t843 = ((t782 * t96 + t784 * t94) - (t782 * t91 + t784 * t93))
+        + (c_a1_q3 * t841 + s_a1_q3 * t842);
+    let t844 = (t809 * t87 + ((t789 * t91 + t784 * t92) + p.a1_q2_inertia_zz * t808))
+        + ((-s_a1_q3 * t841 + c_a1_q3 * t842) + t811 * t108);
+    let t845 = (-t806 * t68 + (-(t784 * t77 - t722 * t75) + p.a1_q1_inertia_xx * t805))
+        + ((c_a1_q2 * t843 + s_a1_q2 * t844) - p.a1_q2_origin_z * t812);
+    let t846 = -t797 * t109 + (-(t795 * t116 + t790 * t117) + p.a1_q3_inertia_yy * t780);
+    let t847 = (-t799 * t87 + (-(t789 * t94 + t782 * t95) + p.a1_q2_inertia_yy * t780))
+        + (t846 - p.a1_q3_origin_x * t800);
+    let t848 = (t781 * t68 + ((t771 * t74 - t722 * t72) + p.a1_q1_inertia_yy * t780))
+        + (t847 + p.a1_q2_origin_z * t802);
+    let t849 = ((((t719 * t16 - t722 * t15) - (t719 * t21 - t722 * t22))
+                + p.platform_inertia_yy * t457)
+            + ((s_a2_q1 * t837 + c_a2_q1 * t840) + (p.a2_mount_z * t769 - p.a2_mount_x * t816)))
+        + ((s_a1_q1 * t845 + c_a1_q1 * t848) + (p.a1_mount_z * t814 - p.a1_mount_x * t817));
+    let t850 = ((t721 * t142 + t738 * t143) - (t721 * t140 + t738 * t139))
+        + (c_a2_q2 * t836 - s_a2_q2 * t835);
+    let t851 = ((t771 * t75 + t784 * t76) - (t771 * t73 + t784 * t72))
+        + (c_a1_q2 * t844 - s_a1_q2 * t843);
+    let t852 = ((((t719 * t18 + t0 * t19) - (t719 * t17 + t0 * t15)) + p.platform_inertia_zz * t727)
+            + (t850 + (p.a2_mount_x * t820 - p.a2_mount_y * t769)))
+        + (t851 + (p.a1_mount_x * t821 - p.a1_mount_y * t814));
+    let t853 = ((((t0 * t21 - t722 * t23) - (t0 * t20 - t722 * t18)) + p.platform_inertia_xx * t731)
+            + ((c_a2_q1 * t837 - s_a2_q1 * t840) + (p.a2_mount_y * t816 - p.a2_mount_z * t820)))
+        + ((c_a1_q1 * t845 - s_a1_q1 * t848) + (p.a1_mount_y * t817 - p.a1_mount_z * t821));
+    let t854 = t50 * t197;
+    let t855 = t43 * t194;
+    let t856 = t36 * t191;
+    let t857 = t29 * t188;
+    let t858 = t51 * t197;
+    let t859 = p.rear_right_damping * t47;
+    let t860 = t44 * t194;
+    let t861 = p.rear_left_damping * t40;
+    let t862 = t37 * t191;
+    let t863 = p.front_right_damping * t33;
+    let t864 = t30 * t188;
+    let t865 = p.front_left_damping * t26;
+    let t866 = p.rear_right_point_x * t5 * t197;
+    let t867 = p.rear_right_point_z * t9 * t197;
+    let t868 = p.rear_left_point_x * t5 * t194;
+    let t869 = p.rear_left_point_z * t9 * t194;
+    let t870 = p.front_right_point_x * t5 * t191;
+    let t871 = p.front_right_point_z * t9 * t191;
+    let t872 = p.front_left_point_x * t5 * t188;
+    let t873 = p.front_left_point_z * t9 * t188;
+    let t874 = p.rear_right_point_x * t196;
+    let t875 = p.rear_left_point_x * t193;
+    let t876 = p.front_right_point_x * t190;
+    let t877 = p.front_left_point_x * t187;
+    let t878 = p.rear_right_point_z * t196;
+    let t879 = p.rear_left_point_z * t193;
+    let t880 = p.front_right_point_z * t190;
+    let t881 = p.front_left_point_z * t187;
+    let t882 = -t465;
+    let t883 = -w_platform_z;
+    let t884 = s_a1_q1 * t883;
+    let t885 = s_a2_q1 * t883;
+    let t886 = c_a1_q1 * t883;
+    let t887 = c_a2_q1 * t883;
+    let t888 = w_platform_y * t883;
+    let t889 = w_platform_x * p.a2_mount_x;
+    let t890 = t889 - p.a2_mount_z * t883;
+    let t891 = t460 + pitch_dot * t883;
+    let t892 = (p.a2_mount_y * t888 - (t427 + w_platform_z * t890)) + (t882 - p.a2_mount_y * t891);
+    let t893 = -t421 - t461;
+    let t894 = ((w_platform_x * t123 - w_platform_z * t119) - (t127 * t883 + t883 * t119))
+        + (p.a2_mount_x * t891 - p.a2_mount_z * t893);
+    let t895 = c_a2_q1 * t892 + s_a2_q1 * t894;
+    let t896 = -a2_q1_dot * t887 - s_a2_q1 * t893;
+    let t897 = (t137 * t887 + w_platform_x * t138) + (t895 + p.a2_q1_com_z * t896);
+    let t898 = w_platform_x * c_a2_q2;
+    let t899 = s_a2_q2 * t887 + t898;
+    let t900 = (t146 * t887 + w_platform_x * t147) + (t895 + p.a2_q2_origin_z * t896);
+    let t901 = ((t124 * t883 + w_platform_x * t890) + w_platform_y * t119)
+        + (t464 + p.a2_mount_y * t893);
+    let t902 = (2.0 * t885 * t145 - 2.0 * t887 * t147) + t901;
+    let t903 = c_a2_q2 * t900 - s_a2_q2 * t902;
+    let t904 = w_platform_x * s_a2_q2;
+    let t905 = c_a2_q2 * t887 - t904;
+    let t906 = s_a2_q3 * t905 + c_a2_q3 * t899;
+    let t907 = t903 + (-2.0 * t899 * t165 + 2.0 * t885 * t164);
+    let t908 = s_a2_q2 * t900 + c_a2_q2 * t902;
+    let t909 = (t905 * t165 + t899 * t166) + (t908 - p.a2_q3_origin_x * t896);
+    let t910 = (-2.0 * t906 * t178 + 2.0 * t885 * t179) + (c_a2_q3 * t907 - s_a2_q3 * t909);
+    let t911 = c_a2_q3 * t905 - s_a2_q3 * t899;
+    let t912 = (t911 * t178 + t906 * t177)
+        + ((s_a2_q3 * t907 + c_a2_q3 * t909) - p.a2_q3_com_x * t896);
+    let t913 = p.a2_q2_mass * ((-2.0 * t899 * t156 + 2.0 * t885 * t157) + t903)
+        + (t910 * t173 + t912 * t174);
+    let t914 = (t905 * t156 + t899 * t155) + (t908 - p.a2_q2_com_x * t896);
+    let t915 = t912 * t173 - t910 * t174;
+    let t916 = p.a2_q2_mass * t914 + t915;
+    let t917 = c_a2_q2 * t913 + s_a2_q2 * t916;
+    let t918 = p.a2_q1_mass * t897 + t917;
+    let t919 = c_a2_q1 * t894 - s_a2_q1 * t892;
+    let t920 = -a2_q1_dot * t885 + c_a2_q1 * t893;
+    let t921 = (w_platform_x * t136 - t885 * t137) + (t919 - p.a2_q1_com_z * t920);
+    let t922 = (w_platform_x * t145 - t885 * t146) + (t919 - p.a2_q2_origin_z * t920);
+    let t923 = a2_q2_dot * t905 + (s_a2_q2 * t920 + c_a2_q2 * t891);
+    let t924 = (t905 * t157 - t885 * t155) + (t922 + p.a2_q2_com_x * t923);
+    let t925 = a2_q3_dot * t911
+        + (s_a2_q3 * (-a2_q2_dot * t899 + (c_a2_q2 * t920 - s_a2_q2 * t891)) + c_a2_q3 * t923);
+    let t926 = (t911 * t179 - t885 * t177)
+        + (((t905 * t164 - t885 * t166) + (t922 + p.a2_q3_origin_x * t923)) + p.a2_q3_com_x * t925);
+    let t927 = p.a2_q2_mass * t924 + p.a2_q3_mass * t926;
+    let t928 = p.a2_q1_mass * t921 + t927;
+    let t929 = c_a2_q1 * t918 - s_a2_q1 * t928;
+    let t930 = w_platform_x * p.a1_mount_x;
+    let t931 = t930 - p.a1_mount_z * t883;
+    let t932 = (p.a1_mount_y * t888 - (t422 + w_platform_z * t931)) + (t882 - p.a1_mount_y * t891);
+    let t933 = ((w_platform_x * t56 - w_platform_z * t52) - (t60 * t883 + t883 * t52))
+        + (p.a1_mount_x * t891 - p.a1_mount_z * t893);
+    let t934 = c_a1_q1 * t932 + s_a1_q1 * t933;
+    let t935 = -a1_q1_dot * t886 - s_a1_q1 * t893;
+    let t936 = (t70 * t886 + w_platform_x * t71) + (t934 + p.a1_q1_com_z * t935);
+    let t937 = w_platform_x * c_a1_q2;
+    let t938 = s_a1_q2 * t886 + t937;
+    let t939 = (t79 * t886 + w_platform_x * t80) + (t934 + p.a1_q2_origin_z * t935);
+    let t940 = ((t57 * t883 + w_platform_x * t931) + w_platform_y * t52)
+        + (t464 + p.a1_mount_y * t893);
+    let t941 = (2.0 * t884 * t78 - 2.0 * t886 * t80) + t940;
+    let t942 = c_a1_q2 * t939 - s_a1_q2 * t941;
+    let t943 = w_platform_x * s_a1_q2;
+    let t944 = c_a1_q2 * t886 - t943;
+    let t945 = s_a1_q3 * t944 + c_a1_q3 * t938;
+    let t946 = t942 + (-2.0 * t938 * t98 + 2.0 * t884 * t97);
+    let t947 = s_a1_q2 * t939 + c_a1_q2 * t941;
+    let t948 = (t944 * t98 + t938 * t99) + (t947 - p.a1_q3_origin_x * t935);
+    let t949 = (-2.0 * t945 * t111 + 2.0 * t884 * t112) + (c_a1_q3 * t946 - s_a1_q3 * t948);
+    let t950 = c_a1_q3 * t944 - s_a1_q3 * t938;
+    let t951 = (t950 * t111 + t945 * t110)
+        + ((s_a1_q3 * t946 + c_a1_q3 * t948) - p.a1_q3_com_x * t935);
+    let t952 = p.a1_q2_mass * ((-2.0 * t938 * t89 + 2.0 * t884 * t90) + t942)
+        + (t949 * t106 + t951 * t107);
+    let t953 = (t944 * t89 + t938 * t88) + (t947 - p.a1_q2_com_x * t935);
+    let t954 = t951 * t106 - t949 * t107;
+    let t955 = p.a1_q2_mass * t953 + t954;
+    let t956 = c_a1_q2 * t952 + s_a1_q2 * t955;
+    let t957 = p.a1_q1_mass * t936 + t956;
+    let t958 = c_a1_q1 * t933 - s_a1_q1 * t932;
+    let t959 = -a1_q1_dot * t884 + c_a1_q1 * t893;
+    let t960 = (w_platform_x * t69 - t884 * t70) + (t958 - p.a1_q1_com_z * t959);
+    let t961 = (w_platform_x * t78 - t884 * t79) + (t958 - p.a1_q2_origin_z * t959);
+    let t962 = a1_q2_dot * t944 + (s_a1_q2 * t959 + c_a1_q2 * t891);
+    let t963 = (t944 * t90 - t884 * t88) + (t961 + p.a1_q2_com_x * t962);
+    let t964 = a1_q3_dot * t950
+        + (s_a1_q3 * (-a1_q2_dot * t938 + (c_a1_q2 * t959 - s_a1_q2 * t891)) + c_a1_q3 * t962);
+    let t965 = (t950 * t112 - t884 * t110)
+        + (((t944 * t97 - t884 * t99) + (t961 + p.a1_q3_origin_x * t962)) + p.a1_q3_com_x * t964);
+    let t966 = p.a1_q2_mass * t963 + p.a1_q3_mass * t965;
+    let t967 = p.a1_q1_mass * t960 + t966;
+    let t968 = c_a1_q1 * t957 - s_a1_q1 * t967;
+    let t969 = (p.platform_mass * t882 + t929) + t968;
+    let t970 = p.a2_q1_mass * (t901 + (2.0 * t885 * t136 - 2.0 * t887 * t138))
+        + (c_a2_q2 * t916 - s_a2_q2 * t913);
+    let t971 = p.a1_q1_mass * (t940 + (2.0 * t884 * t69 - 2.0 * t886 * t71))
+        + (c_a1_q2 * t955 - s_a1_q2 * t952);
+    let t972 = (t519 + t970) + t971;
+    let t973 = (-t624 + c_pitch * t969) + (t623 + s_pitch * t972);
+    let t974 = s_a2_q1 * t918 + c_a2_q1 * t928;
+    let t975 = s_a1_q1 * t957 + c_a1_q1 * t967;
+    let t976 = t974 + t975;
+    let t977 = (-t621 + c_pitch * t972) - (t620 + s_pitch * t969);
+    let t978 = c_roll * t976 - s_roll * t977;
+    let t979 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t3)
         - (-s_pitch * p.rear_right_point_x * t3 - c_pitch * p.rear_right_point_x * t2);
-    let t1018 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t3)
+    let t980 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t3)
         - (-s_pitch * p.rear_left_point_x * t3 - c_pitch * p.rear_left_point_x * t2);
-    let t1019 = (s_pitch * p.front_right_point_z * t2 - c_pitch * p.front_right_point_z * t3)
+    let t981 = (s_pitch * p.front_right_point_z * t2 - c_pitch * p.front_right_point_z * t3)
         - (-s_pitch * p.front_right_point_x * t3 - c_pitch * p.front_right_point_x * t2);
-    let t1020 = (s_pitch * p.front_left_point_z * t2 - c_pitch * p.front_left_point_z * t3)
+    let t982 = (s_pitch * p.front_left_point_z * t2 - c_pitch * p.front_left_point_z * t3)
         - (-s_pitch * p.front_left_point_x * t3 - c_pitch * p.front_left_point_x * t2);
-    let t1021 = -t407 - t409;
-    let t1022 = -t415 - t417;
-    let t1023 = -t423 - t425;
-    let t1024 = -t431 - t433;
-    let t1025 = (t944 * t197 - t923 * t195) - (t944 * t192 - t923 * t194);
-    let t1026 = t964 * t188 + ((t949 * t192 - t923 * t193) + p.a2_q3_inertia_zz * t963);
-    let t1027 = ((t937 * t174 - t923 * t172) - (t937 * t169 - t923 * t171))
-        + (c_a2_q3 * t1025 + s_a2_q3 * t1026);
-    let t1028 = (t962 * t165 + ((t943 * t169 - t923 * t170) + p.a2_q2_inertia_zz * t961))
-        + ((-s_a2_q3 * t1025 + c_a2_q3 * t1026) + t964 * t187);
-    let t1029 = (-t959 * t144 + (-(w_platform_x * t151 - t923 * t153) + p.a2_q1_inertia_xx * t958))
-        + ((c_a2_q2 * t1027 + s_a2_q2 * t1028) - p.a2_q2_origin_z * t965);
-    let t1030 = -t950 * t188 + (-(t949 * t195 + t944 * t196) + p.a2_q3_inertia_yy * t934);
-    let t1031 = (-t952 * t165 + (-(t943 * t172 + t937 * t173) + p.a2_q2_inertia_yy * t934))
-        + (t1030 - p.a2_q3_origin_x * t953);
-    let t1032 = (t935 * t144 + ((t925 * t150 + w_platform_x * t148) + p.a2_q1_inertia_yy * t934))
-        + (t1031 + p.a2_q2_origin_z * t955);
-    let t1033 = (t983 * t125 - t922 * t123) - (t983 * t120 - t922 * t122);
-    let t1034 = t1003 * t116 + ((t988 * t120 - t922 * t121) + p.a1_q3_inertia_zz * t1002);
-    let t1035 = ((t976 * t102 - t922 * t100) - (t976 * t97 - t922 * t99))
-        + (c_a1_q3 * t1033 + s_a1_q3 * t1034);
-    let t1036 = (t1001 * t93 + ((t982 * t97 - t922 * t98) + p.a1_q2_inertia_zz * t1000))
-        + ((-s_a1_q3 * t1033 + c_a1_q3 * t1034) + t1003 * t115);
-    let t1037 = (-t998 * t72 + (-(w_platform_x * t79 - t922 * t81) + p.a1_q1_inertia_xx * t997))
-        + ((c_a1_q2 * t1035 + s_a1_q2 * t1036) - p.a1_q2_origin_z * t1004);
-    let t1038 = -t989 * t116 + (-(t988 * t123 + t983 * t124) + p.a1_q3_inertia_yy * t973);
-    let t1039 = (-t991 * t93 + (-(t982 * t100 + t976 * t101) + p.a1_q2_inertia_yy * t973))
-        + (t1038 - p.a1_q3_origin_x * t992);
-    let t1040 = (t974 * t72 + ((t924 * t78 + w_platform_x * t76) + p.a1_q1_inertia_yy * t973))
-        + (t1039 + p.a1_q2_origin_z * t994);
-    let t1041 = (((w_platform_x * t17 + t921 * t18) - (t921 * t23 + w_platform_x * t24))
-            + ((s_a2_q1 * t1029 + c_a2_q1 * t1032) + (p.a2_mount_z * t967 - p.a2_mount_x * t1008)))
-        + ((s_a1_q1 * t1037 + c_a1_q1 * t1040) + (p.a1_mount_z * t1006 - p.a1_mount_x * t1009));
-    let t1042 = ((t151 * t925 - t923 * t152) - (t925 * t149 - t923 * t148))
-        + (c_a2_q2 * t1028 - s_a2_q2 * t1027);
-    let t1043 = ((t79 * t924 - t922 * t80) - (t924 * t77 - t922 * t76))
-        + (c_a1_q2 * t1036 - s_a1_q2 * t1035);
-    let t1044 = (((t921 * t20 - t921 * t19) + p.platform_inertia_zz * t929)
-            + (t1042 + (p.a2_mount_x * t1012 - p.a2_mount_y * t967)))
-        + (t1043 + (p.a1_mount_x * t1013 - p.a1_mount_y * t1006));
-    let t1045 = (((-t449 + w_platform_y * t24) + p.platform_inertia_xx * t931)
-            + ((c_a2_q1 * t1029 - s_a2_q1 * t1032) + (p.a2_mount_y * t1008 - p.a2_mount_z * t1012)))
-        + ((c_a1_q1 * t1037 - s_a1_q1 * t1040) + (p.a1_mount_y * t1009 - p.a1_mount_z * t1013));
-    let t1046 = -t440 + (-t494 - t495);
-    let t1047 = t450 + (t502 + p.a1_q1_com_z * t1046);
-    let t1048 = -t68 - t69;
-    let t1049 = t441 + (t502 + p.a1_q2_origin_z * t1046);
-    let t1050 = -2.0 * t1048 * t82 - 2.0 * w_a1_q1_x * t82;
-    let t1051 = c_a1_q2 * t1049 - s_a1_q2 * t1050;
-    let t1052 = s_a1_q3 * t85 + c_a1_q3 * t87;
-    let t1053 = t1051 + (-2.0 * t104 * t87 - 2.0 * t1048 * t103);
-    let t1054 = s_a1_q2 * t1049 + c_a1_q2 * t1050;
-    let t1055 = (t104 * t85 + t105 * t87) + (t1054 - p.a1_q3_origin_x * t1046);
-    let t1056 = (-2.0 * t1052 * t118 - 2.0 * t1048 * t119) + (c_a1_q3 * t1053 - s_a1_q3 * t1055);
-    let t1057 = c_a1_q3 * t85 - s_a1_q3 * t87;
-    let t1058 = (t1057 * t118 + t1052 * t117)
-        + ((s_a1_q3 * t1053 + c_a1_q3 * t1055) - p.a1_q3_com_x * t1046);
-    let t1059 = p.a1_q2_mass * ((-2.0 * t95 * t87 - 2.0 * t1048 * t96) + t1051)
-        + (t1056 * t113 + t1058 * t114);
-    let t1060 = (t95 * t85 + t94 * t87) + (t1054 - p.a1_q2_com_x * t1046);
-    let t1061 = t1058 * t113 - t1056 * t114;
-    let t1062 = p.a1_q2_mass * t1060 + t1061;
-    let t1063 = c_a1_q2 * t1059 + s_a1_q2 * t1062;
-    let t1064 = p.a1_q1_mass * t1047 + t1063;
-    let t1065 = -t499 - t500;
-    let t1066 = t496 + a1_q1_dot * t1048;
-    let t1067 = t1048 * t74 + (t1065 - p.a1_q1_com_z * t1066);
-    let t1068 = t1048 * t83 + (t1065 - p.a1_q2_origin_z * t1066);
-    let t1069 = a1_q2_dot * t85 + s_a1_q2 * t1066;
-    let t1070 = (t96 * t85 + t1048 * t94) + (t1068 + p.a1_q2_com_x * t1069);
-    let t1071 = a1_q3_dot * t1057
-        + (s_a1_q3 * (-a1_q2_dot * t87 + c_a1_q2 * t1066) + c_a1_q3 * t1069);
-    let t1072 = (t1057 * t119 + t1048 * t117)
-        + (((t103 * t85 + t1048 * t105) + (t1068 + p.a1_q3_origin_x * t1069))
-                + p.a1_q3_com_x * t1071);
-    let t1073 = p.a1_q2_mass * t1070 + p.a1_q3_mass * t1072;
-    let t1074 = p.a1_q1_mass * t1067 + t1073;
-    let t1075 = (-t645 + c_a1_q1 * t1064) - (t646 + s_a1_q1 * t1074);
-    let t1076 = p.a1_q1_mass * (-2.0 * t1048 * t73 - 2.0 * w_a1_q1_x * t73)
-        + (c_a1_q2 * t1062 - s_a1_q2 * t1059);
-    let t1077 = c_pitch * t1075 + s_pitch * t1076;
-    let t1078 = (t642 + s_a1_q1 * t1064) + (-t643 + c_a1_q1 * t1074);
-    let t1079 = c_pitch * t1076 - s_pitch * t1075;
-    let t1080 = c_roll * t1078 - s_roll * t1079;
-    let t1081 = (t1052 * t125 + t1048 * t123) - (t1052 * t120 + t1048 * t122);
-    let t1082 = t1072 * t116 + ((t1057 * t120 + t1048 * t121) + p.a1_q3_inertia_zz * t1071);
-    let t1083 = ((t87 * t102 + t1048 * t100) - (t97 * t87 + t1048 * t99))
-        + (c_a1_q3 * t1081 + s_a1_q3 * t1082);
-    let t1084 = (t1070 * t93 + ((t97 * t85 + t1048 * t98) + p.a1_q2_inertia_zz * t1069))
-        + ((-s_a1_q3 * t1081 + c_a1_q3 * t1082) + t1072 * t115);
-    let t1085 = (-t1067 * t72 + (-t1048 * t81 + p.a1_q1_inertia_xx * t1066))
-        + ((c_a1_q2 * t1083 + s_a1_q2 * t1084) - p.a1_q2_origin_z * t1073);
-    let t1086 = -t1058 * t116 + (-(t1057 * t123 + t1052 * t124) + p.a1_q3_inertia_yy * t1046);
-    let t1087 = (-t1060 * t93 + (-(t100 * t85 + t87 * t101) + p.a1_q2_inertia_yy * t1046))
-        + (t1086 - p.a1_q3_origin_x * t1061);
-    let t1088 = (t1047 * t72 + (w_a1_q1_z * t77 + p.a1_q1_inertia_yy * t1046))
-        + (t1087 + p.a1_q2_origin_z * t1063);
-    let t1089 = ((t648 + s_a1_q1 * t1085) + (-t649 + c_a1_q1 * t1088))
-        + (p.a1_mount_z * t1075 - p.a1_mount_x * t1076);
-    let t1090 = ((w_a1_q1_y * t79 + t1048 * t80) - (w_a1_q1_y * t77 + t1048 * t76))
-        + (c_a1_q2 * t1084 - s_a1_q2 * t1083);
-    let t1091 = t1090 + (p.a1_mount_x * t1078 - p.a1_mount_y * t1075);
-    let t1092 = ((-t650 + c_a1_q1 * t1085) - (t651 + s_a1_q1 * t1088))
-        + (p.a1_mount_y * t1076 - p.a1_mount_z * t1078);
-    let t1093 = -t513 - t514;
-    let t1094 = -t89 - t90;
-    let t1095 = t108 + s_a1_q3 * t1094;
-    let t1096 = -2.0 * t443 + t1093;
-    let t1097 = t512 + (t1094 * t104 + w_a1_q2_x * t105);
-    let t1098 = -2.0 * t1095 * t118 + (c_a1_q3 * t1096 - s_a1_q3 * t1097);
-    let t1099 = -t109 + c_a1_q3 * t1094;
-    let t1100 = (t1099 * t118 + t1095 * t117) + (s_a1_q3 * t1096 + c_a1_q3 * t1097);
-    let t1101 = p.a1_q2_mass * (-2.0 * t451 + t1093) + (t1098 * t113 + t1100 * t114);
-    let t1102 = t512 + (t1094 * t95 + w_a1_q2_x * t94);
-    let t1103 = t1100 * t113 - t1098 * t114;
-    let t1104 = p.a1_q2_mass * t1102 + t1103;
-    let t1105 = (-t631 + c_a1_q2 * t1101) + (t630 + s_a1_q2 * t1104);
-    let t1106 = t507 + a1_q2_dot * t1094;
-    let t1107 = t1094 * t96 + p.a1_q2_com_x * t1106;
-    let t1108 = a1_q3_dot * t1099 + (s_a1_q3 * (-t442 + (-t508 - t509)) + c_a1_q3 * t1106);
-    let t1109 = t1099 * t119 + ((t1094 * t103 + p.a1_q3_origin_x * t1106) + p.a1_q3_com_x * t1108);
-    let t1110 = p.a1_q2_mass * t1107 + p.a1_q3_mass * t1109;
-    let t1111 = c_a1_q1 * t1105 - s_a1_q1 * t1110;
-    let t1112 = (-t628 + c_a1_q2 * t1104) - (t627 + s_a1_q2 * t1101);
-    let t1113 = c_pitch * t1111 + s_pitch * t1112;
-    let t1114 = s_a1_q1 * t1105 + c_a1_q1 * t1110;
-    let t1115 = c_pitch * t1112 - s_pitch * t1111;
-    let t1116 = c_roll * t1114 - s_roll * t1115;
-    let t1117 = t1095 * t125 - t1095 * t120;
-    let t1118 = t1109 * t116 + (t1099 * t120 + p.a1_q3_inertia_zz * t1108);
-    let t1119 = (-t452 + w_a1_q2_y * t101) + (c_a1_q3 * t1117 + s_a1_q3 * t1118);
-    let t1120 = (t1107 * t93 + (t1094 * t97 + p.a1_q2_inertia_zz * t1106))
-        + ((-s_a1_q3 * t1117 + c_a1_q3 * t1118) + t1109 * t115);
-    let t1121 = ((-t635 + c_a1_q2 * t1119) + (t634 + s_a1_q2 * t1120)) - p.a1_q2_origin_z * t1110;
-    let t1122 = -t1100 * t116 - (t1099 * t123 + t1095 * t124);
-    let t1123 = (-t1102 * t93 - (t1094 * t100 + w_a1_q2_x * t101))
-        + (t1122 - p.a1_q3_origin_x * t1103);
-    let t1124 = t1123 + p.a1_q2_origin_z * t1105;
-    let t1125 = (s_a1_q1 * t1121 + c_a1_q1 * t1124) + (p.a1_mount_z * t1111 - p.a1_mount_x * t1112);
-    let t1126 = (-t633 + c_a1_q2 * t1120) - (t632 + s_a1_q2 * t1119);
-    let t1127 = t1126 + (p.a1_mount_x * t1114 - p.a1_mount_y * t1111);
-    let t1128 = (c_a1_q1 * t1121 - s_a1_q1 * t1124) + (p.a1_mount_y * t1112 - p.a1_mount_z * t1114);
-    let t1129 = -2.0 * t453 + (-t521 - t522);
-    let t1130 = -t109 - t110;
-    let t1131 = t520 + (t1130 * t118 + w_a1_q3_x * t117);
-    let t1132 = (-t617 + t1129 * t113) + (t616 + t1131 * t114);
-    let t1133 = (-t615 + t1131 * t113) - (t614 + t1129 * t114);
-    let t1134 = c_a1_q2 * t1132 + s_a1_q2 * t1133;
-    let t1135 = (c_a1_q3 * t510 - s_a1_q3 * t511) + a1_q3_dot * t1130;
-    let t1136 = t1130 * t119 + p.a1_q3_com_x * t1135;
-    let t1137 = p.a1_q3_mass * t1136;
-    let t1138 = c_a1_q1 * t1134 - s_a1_q1 * t1137;
-    let t1139 = c_a1_q2 * t1133 - s_a1_q2 * t1132;
-    let t1140 = c_pitch * t1138 + s_pitch * t1139;
-    let t1141 = s_a1_q1 * t1134 + c_a1_q1 * t1137;
-    let t1142 = c_pitch * t1139 - s_pitch * t1138;
-    let t1143 = c_roll * t1141 - s_roll * t1142;
-    let t1144 = -t455 + w_a1_q3_y * t124;
-    let t1145 = t1136 * t116 + (t1130 * t120 + p.a1_q3_inertia_zz * t1135);
-    let t1146 = (-t465 + c_a1_q3 * t1144) + (t620 + s_a1_q3 * t1145);
-    let t1147 = (-(t464 + s_a1_q3 * t1144) + (-t619 + c_a1_q3 * t1145)) + t1136 * t115;
-    let t1148 = (c_a1_q2 * t1146 + s_a1_q2 * t1147) - p.a1_q2_origin_z * t1137;
-    let t1149 = -t1131 * t116 - (t1130 * t123 + w_a1_q3_x * t124);
-    let t1150 = t1149 - p.a1_q3_origin_x * t1133;
-    let t1151 = t1150 + p.a1_q2_origin_z * t1134;
-    let t1152 = (s_a1_q1 * t1148 + c_a1_q1 * t1151) + (p.a1_mount_z * t1138 - p.a1_mount_x * t1139);
-    let t1153 = c_a1_q2 * t1147 - s_a1_q2 * t1146;
-    let t1154 = t1153 + (p.a1_mount_x * t1141 - p.a1_mount_y * t1138);
-    let t1155 = (c_a1_q1 * t1148 - s_a1_q1 * t1151) + (p.a1_mount_y * t1139 - p.a1_mount_z * t1141);
-    let t1156 = -t445 + (-t527 - t528);
-    let t1157 = t456 + (t535 + p.a2_q1_com_z * t1156);
-    let t1158 = -t140 - t141;
-    let t1159 = t446 + (t535 + p.a2_q2_origin_z * t1156);
-    let t1160 = -2.0 * t1158 * t154 - 2.0 * w_a2_q1_x * t154;
-    let t1161 = c_a2_q2 * t1159 - s_a2_q2 * t1160;
-    let t1162 = s_a2_q3 * t157 + c_a2_q3 * t159;
-    let t1163 = t1161 + (-2.0 * t176 * t159 - 2.0 * t1158 * t175);
-    let t1164 = s_a2_q2 * t1159 + c_a2_q2 * t1160;
-    let t1165 = (t176 * t157 + t177 * t159) + (t1164 - p.a2_q3_origin_x * t1156);
-    let t1166 = (-2.0 * t1162 * t190 - 2.0 * t1158 * t191) + (c_a2_q3 * t1163 - s_a2_q3 * t1165);
-    let t1167 = c_a2_q3 * t157 - s_a2_q3 * t159;
-    let t1168 = (t1167 * t190 + t1162 * t189)
-        + ((s_a2_q3 * t1163 + c_a2_q3 * t1165) - p.a2_q3_com_x * t1156);
-    let t1169 = p.a2_q2_mass * ((-2.0 * t167 * t159 - 2.0 * t1158 * t168) + t1161)
-        + (t1166 * t185 + t1168 * t186);
-    let t1170 = (t167 * t157 + t166 * t159) + (t1164 - p.a2_q2_com_x * t1156);
-    let t1171 = t1168 * t185 - t1166 * t186;
-    let t1172 = p.a2_q2_mass * t1170 + t1171;
-    let t1173 = c_a2_q2 * t1169 + s_a2_q2 * t1172;
-    let t1174 = p.a2_q1_mass * t1157 + t1173;
-    let t1175 = -t532 - t533;
-    let t1176 = t529 + a2_q1_dot * t1158;
-    let t1177 = t1158 * t146 + (t1175 - p.a2_q1_com_z * t1176);
-    let t1178 = t1158 * t155 + (t1175 - p.a2_q2_origin_z * t1176);
-    let t1179 = a2_q2_dot * t157 + s_a2_q2 * t1176;
-    let t1180 = (t168 * t157 + t1158 * t166) + (t1178 + p.a2_q2_com_x * t1179);
-    let t1181 = a2_q3_dot * t1167
-        + (s_a2_q3 * (-a2_q2_dot * t159 + c_a2_q2 * t1176) + c_a2_q3 * t1179);
-    let t1182 = (t1167 * t191 + t1158 * t189)
-        + (((t175 * t157 + t1158 * t177) + (t1178 + p.a2_q3_origin_x * t1179))
-                + p.a2_q3_com_x * t1181);
-    let t1183 = p.a2_q2_mass * t1180 + p.a2_q3_mass * t1182;
-    let t1184 = p.a2_q1_mass * t1177 + t1183;
-    let t1185 = (-t607 + c_a2_q1 * t1174) - (t608 + s_a2_q1 * t1184);
-    let t1186 = p.a2_q1_mass * (-2.0 * t1158 * t145 - 2.0 * w_a2_q1_x * t145)
-        + (c_a2_q2 * t1172 - s_a2_q2 * t1169);
-    let t1187 = c_pitch * t1185 + s_pitch * t1186;
-    let t1188 = (t604 + s_a2_q1 * t1174) + (-t605 + c_a2_q1 * t1184);
-    let t1189 = c_pitch * t1186 - s_pitch * t1185;
-    let t1190 = c_roll * t1188 - s_roll * t1189;
-    let t1191 = (t1162 * t197 + t1158 * t195) - (t1162 * t192 + t1158 * t194);
-    let t1192 = t1182 * t188 + ((t1167 * t192 + t1158 * t193) + p.a2_q3_inertia_zz * t1181);
-    let t1193 = ((t159 * t174 + t1158 * t172) - (t169 * t159 + t1158 * t171))
-        + (c_a2_q3 * t1191 + s_a2_q3 * t1192);
-    let t1194 = (t1180 * t165 + ((t169 * t157 + t1158 * t170) + p.a2_q2_inertia_zz * t1179))
-        + ((-s_a2_q3 * t1191 + c_a2_q3 * t1192) + t1182 * t187);
-    let t1195 = (-t1177 * t144 + (-t1158 * t153 + p.a2_q1_inertia_xx * t1176))
-        + ((c_a2_q2 * t1193 + s_a2_q2 * t1194) - p.a2_q2_origin_z * t1183);
-    let t1196 = -t1168 * t188 + (-(t1167 * t195 + t1162 * t196) + p.a2_q3_inertia_yy * t1156);
-    let t1197 = (-t1170 * t165 + (-(t172 * t157 + t159 * t173) + p.a2_q2_inertia_yy * t1156))
-        + (t1196 - p.a2_q3_origin_x * t1171);
-    let t1198 = (t1157 * t144 + (w_a2_q1_z * t149 + p.a2_q1_inertia_yy * t1156))
-        + (t1197 + p.a2_q2_origin_z * t1173);
-    let t1199 = ((t610 + s_a2_q1 * t1195) + (-t611 + c_a2_q1 * t1198))
-        + (p.a2_mount_z * t1185 - p.a2_mount_x * t1186);
-    let t1200 = ((w_a2_q1_y * t151 + t1158 * t152) - (w_a2_q1_y * t149 + t1158 * t148))
-        + (c_a2_q2 * t1194 - s_a2_q2 * t1193);
-    let t1201 = t1200 + (p.a2_mount_x * t1188 - p.a2_mount_y * t1185);
-    let t1202 = ((-t612 + c_a2_q1 * t1195) - (t613 + s_a2_q1 * t1198))
-        + (p.a2_mount_y * t1186 - p.a2_mount_z * t1188);
-    let t1203 = -t546 - t547;
-    let t1204 = -t161 - t162;
-    let t1205 = t180 + s_a2_q3 * t1204;
-    let t1206 = -2.0 * t448 + t1203;
-    let t1207 = t545 + (t1204 * t176 + w_a2_q2_x * t177);
-    let t1208 = -2.0 * t1205 * t190 + (c_a2_q3 * t1206 - s_a2_q3 * t1207);
-    let t1209 = -t181 + c_a2_q3 * t1204;
-    let t1210 = (t1209 * t190 + t1205 * t189) + (s_a2_q3 * t1206 + c_a2_q3 * t1207);
-    let t1211 = p.a2_q2_mass * (-2.0 * t457 + t1203) + (t1208 * t185 + t1210 * t186);
-    let t1212 = t545 + (t1204 * t167 + w_a2_q2_x * t166);
-    let t1213 = t1210 * t185 - t1208 * t186;
-    let t1214 = p.a2_q2_mass * t1212 + t1213;
-    let t1215 = (-t593 + c_a2_q2 * t1211) + (t592 + s_a2_q2 * t1214);
-    let t1216 = t540 + a2_q2_dot * t1204;
-    let t1217 = t1204 * t168 + p.a2_q2_com_x * t1216;
-    let t1218 = a2_q3_dot * t1209 + (s_a2_q3 * (-t447 + (-t541 - t542)) + c_a2_q3 * t1216);
-    let t1219 = t1209 * t191 + ((t1204 * t175 + p.a2_q3_origin_x * t1216) + p.a2_q3_com_x * t1218);
-    let t1220 = p.a2_q2_mass * t1217 + p.a2_q3_mass * t1219;
-    let t1221 = c_a2_q1 * t1215 - s_a2_q1 * t1220;
-    let t1222 = (-t590 + c_a2_q2 * t1214) - (t589 + s_a2_q2 * t1211);
-    let t1223 = c_pitch * t1221 + s_pitch * t1222;
-    let t1224 = s_a2_q1 * t1215 + c_a2_q1 * t1220;
-    let t1225 = c_pitch * t1222 - s_pitch * t1221;
-    let t1226 = c_roll * t1224 - s_roll * t1225;
-    let t1227 = t1205 * t197 - t1205 * t192;
-    let t1228 = t1219 * t188 + (t1209 * t192 + p.a2_q3_inertia_zz * t1218);
-    let t1229 = (-t458 + w_a2_q2_y * t173) + (c_a2_q3 * t1227 + s_a2_q3 * t1228);
-    let t1230 = (t1217 * t165 + (t1204 * t169 + p.a2_q2_inertia_zz * t1216))
-        + ((-s_a2_q3 * t1227 + c_a2_q3 * t1228) + t1219 * t187);
-    let t1231 = ((-t597 + c_a2_q2 * t1229) + (t596 + s_a2_q2 * t1230)) - p.a2_q2_origin_z * t1220;
-    let t1232 = -t1210 * t188 - (t1209 * t195 + t1205 * t196);
-    let t1233 = (-t1212 * t165 - (t1204 * t172 + w_a2_q2_x * t173))
-        + (t1232 - p.a2_q3_origin_x * t1213);
-    let t1234 = t1233 + p.a2_q2_origin_z * t1215;
-    let t1235 = (s_a2_q1 * t1231 + c_a2_q1 * t1234) + (p.a2_mount_z * t1221 - p.a2_mount_x * t1222);
-    let t1236 = (-t595 + c_a2_q2 * t1230) - (t594 + s_a2_q2 * t1229);
-    let t1237 = t1236 + (p.a2_mount_x * t1224 - p.a2_mount_y * t1221);
-    let t1238 = (c_a2_q1 * t1231 - s_a2_q1 * t1234) + (p.a2_mount_y * t1222 - p.a2_mount_z * t1224);
-    let t1239 = -2.0 * t459 + (-t554 - t555);
-    let t1240 = -t181 - t182;
-    let t1241 = t553 + (t1240 * t190 + w_a2_q3_x * t189);
-    let t1242 = (-t579 + t1239 * t185) + (t578 + t1241 * t186);
-    let t1243 = (-t577 + t1241 * t185) - (t576 + t1239 * t186);
-    let t1244 = c_a2_q2 * t1242 + s_a2_q2 * t1243;
-    let t1245 = (c_a2_q3 * t543 - s_a2_q3 * t544) + a2_q3_dot * t1240;
-    let t1246 = t1240 * t191 + p.a2_q3_com_x * t1245;
-    let t1247 = p.a2_q3_mass * t1246;
-    let t1248 = c_a2_q1 * t1244 - s_a2_q1 * t1247;
-    let t1249 = c_a2_q2 * t1243 - s_a2_q2 * t1242;
-    let t1250 = c_pitch * t1248 + s_pitch * t1249;
-    let t1251 = s_a2_q1 * t1244 + c_a2_q1 * t1247;
-    let t1252 = c_pitch * t1249 - s_pitch * t1248;
-    let t1253 = c_roll * t1251 - s_roll * t1252;
-    let t1254 = -t461 + w_a2_q3_y * t196;
-    let t1255 = t1246 * t188 + (t1240 * t192 + p.a2_q3_inertia_zz * t1245);
-    let t1256 = (-t463 + c_a2_q3 * t1254) + (t582 + s_a2_q3 * t1255);
-    let t1257 = (-(t462 + s_a2_q3 * t1254) + (-t581 + c_a2_q3 * t1255)) + t1246 * t187;
-    let t1258 = (c_a2_q2 * t1256 + s_a2_q2 * t1257) - p.a2_q2_origin_z * t1247;
-    let t1259 = -t1241 * t188 - (t1240 * t195 + w_a2_q3_x * t196);
-    let t1260 = t1259 - p.a2_q3_origin_x * t1243;
-    let t1261 = t1260 + p.a2_q2_origin_z * t1244;
-    let t1262 = (s_a2_q1 * t1258 + c_a2_q1 * t1261) + (p.a2_mount_z * t1248 - p.a2_mount_x * t1249);
-    let t1263 = c_a2_q2 * t1257 - s_a2_q2 * t1256;
-    let t1264 = t1263 + (p.a2_mount_x * t1251 - p.a2_mount_y * t1248);
-    let t1265 = (c_a2_q1 * t1258 - s_a2_q1 * t1261) + (p.a2_mount_y * t1249 - p.a2_mount_z * t1251);
-    let t1266 = -pitch_dot * t8 - c_pitch * t2;
-    let t1267 = ((s_roll * t134 + w_platform_y * t210) - (t131 * t4 + w_platform_z * t212))
-        + (p.a2_mount_z * t1 - p.a2_mount_y * t1266);
-    let t1268 = s_pitch * t2 - pitch_dot * t4;
-    let t1269 = ((t130 * t4 + w_platform_z * t211) - (w_platform_x * t210 - t134 * t8))
-        + (p.a2_mount_x * t1266 - p.a2_mount_z * t1268);
-    let t1270 = c_a2_q1 * t1267 + s_a2_q1 * t1269;
-    let t1271 = -a2_q1_dot * t142 + (c_a2_q1 * t1 - s_a2_q1 * t1268);
-    let t1272 = (t142 * t146 + t4 * t147) + (t1270 + p.a2_q1_com_z * t1271);
-    let t1273 = (t142 * t155 + t4 * t156) + (t1270 + p.a2_q2_origin_z * t1271);
-    let t1274 = ((w_platform_x * t212 - t131 * t8) - (s_roll * t130 + w_platform_y * t211))
-        + (p.a2_mount_y * t1268 - p.a2_mount_x * t1);
-    let t1275 = (-2.0 * t143 * t154 - 2.0 * t142 * t156) + t1274;
-    let t1276 = c_a2_q2 * t1273 - s_a2_q2 * t1275;
-    let t1277 = t1276 + (-2.0 * t164 * t176 - 2.0 * t143 * t175);
-    let t1278 = s_a2_q2 * t1273 + c_a2_q2 * t1275;
-    let t1279 = (t163 * t176 + t164 * t177) + (t1278 - p.a2_q3_origin_x * t1271);
-    let t1280 = (-2.0 * t184 * t190 - 2.0 * t143 * t191) + (c_a2_q3 * t1277 - s_a2_q3 * t1279);
-    let t1281 = (t183 * t190 + t184 * t189)
-        + ((s_a2_q3 * t1277 + c_a2_q3 * t1279) - p.a2_q3_com_x * t1271);
-    let t1282 = p.a2_q2_mass * ((-2.0 * t164 * t167 - 2.0 * t143 * t168) + t1276)
-        + (t1280 * t185 + t1281 * t186);
-    let t1283 = (t163 * t167 + t164 * t166) + (t1278 - p.a2_q2_com_x * t1271);
-    let t1284 = t1281 * t185 - t1280 * t186;
-    let t1285 = p.a2_q2_mass * t1283 + t1284;
-    let t1286 = c_a2_q2 * t1282 + s_a2_q2 * t1285;
-    let t1287 = p.a2_q1_mass * t1272 + t1286;
-    let t1288 = c_a2_q1 * t1269 - s_a2_q1 * t1267;
-    let t1289 = a2_q1_dot * t143 + (c_a2_q1 * t1268 + s_a2_q1 * t1);
-    let t1290 = (t143 * t146 + t4 * t145) + (t1288 - p.a2_q1_com_z * t1289);
-    let t1291 = (t143 * t155 + t4 * t154) + (t1288 - p.a2_q2_origin_z * t1289);
-    let t1292 = a2_q2_dot * t163 + (s_a2_q2 * t1289 + c_a2_q2 * t1266);
-    let t1293 = (t163 * t168 + t143 * t166) + (t1291 + p.a2_q2_com_x * t1292);
-    let t1294 = a2_q3_dot * t183
-        + (s_a2_q3 * (-a2_q2_dot * t164 + (c_a2_q2 * t1289 - s_a2_q2 * t1266)) + c_a2_q3 * t1292);
-    let t1295 = (t183 * t191 + t143 * t189)
-        + (((t163 * t175 + t143 * t177) + (t1291 + p.a2_q3_origin_x * t1292))
-                + p.a2_q3_com_x * t1294);
-    let t1296 = p.a2_q2_mass * t1293 + p.a2_q3_mass * t1295;
-    let t1297 = p.a2_q1_mass * t1290 + t1296;
-    let t1298 = c_a2_q1 * t1287 - s_a2_q1 * t1297;
-    let t1299 = ((s_roll * t62 + w_platform_y * t213) - (t59 * t4 + w_platform_z * t215))
-        + (p.a1_mount_z * t1 - p.a1_mount_y * t1266);
-    let t1300 = ((t58 * t4 + w_platform_z * t214) - (w_platform_x * t213 - t62 * t8))
-        + (p.a1_mount_x * t1266 - p.a1_mount_z * t1268);
-    let t1301 = c_a1_q1 * t1299 + s_a1_q1 * t1300;
-    let t1302 = -a1_q1_dot * t70 + (c_a1_q1 * t1 - s_a1_q1 * t1268);
-    let t1303 = (t70 * t74 + t4 * t75) + (t1301 + p.a1_q1_com_z * t1302);
-    let t1304 = (t70 * t83 + t4 * t84) + (t1301 + p.a1_q2_origin_z * t1302);
-    let t1305 = ((w_platform_x * t215 - t59 * t8) - (s_roll * t58 + w_platform_y * t214))
-        + (p.a1_mount_y * t1268 - p.a1_mount_x * t1);
-    let t1306 = (-2.0 * t71 * t82 - 2.0 * t70 * t84) + t1305;
-    let t1307 = c_a1_q2 * t1304 - s_a1_q2 * t1306;
-    let t1308 = t1307 + (-2.0 * t92 * t104 - 2.0 * t71 * t103);
-    let t1309 = s_a1_q2 * t1304 + c_a1_q2 * t1306;
-    let t1310 = (t91 * t104 + t92 * t105) + (t1309 - p.a1_q3_origin_x * t1302);
-    let t1311 = (-2.0 * t112 * t118 - 2.0 * t71 * t119) + (c_a1_q3 * t1308 - s_a1_q3 * t1310);
-    let t1312 = (t111 * t118 + t112 * t117)
-        + ((s_a1_q3 * t1308 + c_a1_q3 * t1310) - p.a1_q3_com_x * t1302);
-    let t1313 = p.a1_q2_mass * ((-2.0 * t92 * t95 - 2.0 * t71 * t96) + t1307)
-        + (t1311 * t113 + t1312 * t114);
-    let t1314 = (t91 * t95 + t92 * t94) + (t1309 - p.a1_q2_com_x * t1302);
-    let t1315 = t1312 * t113 - t1311 * t114;
-    let t1316 = p.a1_q2_mass * t1314 + t1315;
-    let t1317 = c_a1_q2 * t1313 + s_a1_q2 * t1316;
-    let t1318 = p.a1_q1_mass * t1303 + t1317;
-    let t1319 = c_a1_q1 * t1300 - s_a1_q1 * t1299;
-    let t1320 = a1_q1_dot * t71 + (c_a1_q1 * t1268 + s_a1_q1 * t1);
-    let t1321 = (t71 * t74 + t4 * t73) + (t1319 - p.a1_q1_com_z * t1320);
-    let t1322 = (t71 * t83 + t4 * t82) + (t1319 - p.a1_q2_origin_z * t1320);
-    let t1323 = a1_q2_dot * t91 + (s_a1_q2 * t1320 + c_a1_q2 * t1266);
-    let t1324 = (t91 * t96 + t71 * t94) + (t1322 + p.a1_q2_com_x * t1323);
-    let t1325 = a1_q3_dot * t111
-        + (s_a1_q3 * (-a1_q2_dot * t92 + (c_a1_q2 * t1320 - s_a1_q2 * t1266)) + c_a1_q3 * t1323);
-    let t1326 = (t111 * t119 + t71 * t117)
-        + (((t91 * t103 + t71 * t105) + (t1322 + p.a1_q3_origin_x * t1323)) + p.a1_q3_com_x * t1325);
-    let t1327 = p.a1_q2_mass * t1324 + p.a1_q3_mass * t1326;
-    let t1328 = p.a1_q1_mass * t1321 + t1327;
-    let t1329 = c_a1_q1 * t1318 - s_a1_q1 * t1328;
-    let t1330 = t1298 + t1329;
-    let t1331 = p.a2_q1_mass * (t1274 + (-2.0 * t143 * t145 - 2.0 * t142 * t147))
-        + (c_a2_q2 * t1285 - s_a2_q2 * t1282);
-    let t1332 = p.a1_q1_mass * (t1305 + (-2.0 * t71 * t73 - 2.0 * t70 * t75))
-        + (c_a1_q2 * t1316 - s_a1_q2 * t1313);
-    let t1333 = t1331 + t1332;
-    let t1334 = c_pitch * t1330 + s_pitch * t1333;
-    let t1335 = s_a2_q1 * t1287 + c_a2_q1 * t1297;
-    let t1336 = s_a1_q1 * t1318 + c_a1_q1 * t1328;
-    let t1337 = t1335 + t1336;
-    let t1338 = c_pitch * t1333 - s_pitch * t1330;
-    let t1339 = c_roll * t1337 - s_roll * t1338;
-    let t1340 = (t184 * t197 + t143 * t195) - (t184 * t192 + t143 * t194);
-    let t1341 = t1295 * t188 + ((t183 * t192 + t143 * t193) + p.a2_q3_inertia_zz * t1294);
-    let t1342 = ((t164 * t174 + t143 * t172) - (t164 * t169 + t143 * t171))
-        + (c_a2_q3 * t1340 + s_a2_q3 * t1341);
-    let t1343 = (t1293 * t165 + ((t163 * t169 + t143 * t170) + p.a2_q2_inertia_zz * t1292))
-        + ((-s_a2_q3 * t1340 + c_a2_q3 * t1341) + t1295 * t187);
-    let t1344 = (-t1290 * t144 + (-(t143 * t153 + t4 * t151) + p.a2_q1_inertia_xx * t1289))
-        + ((c_a2_q2 * t1342 + s_a2_q2 * t1343) - p.a2_q2_origin_z * t1296);
-    let t1345 = -t1281 * t188 + (-(t183 * t195 + t184 * t196) + p.a2_q3_inertia_yy * t1271);
-    let t1346 = (-t1283 * t165 + (-(t163 * t172 + t164 * t173) + p.a2_q2_inertia_yy * t1271))
-        + (t1345 - p.a2_q3_origin_x * t1284);
-    let t1347 = (t1272 * t144 + ((t142 * t150 + t4 * t148) + p.a2_q1_inertia_yy * t1271))
-        + (t1346 + p.a2_q2_origin_z * t1286);
-    let t1348 = (t112 * t125 + t71 * t123) - (t112 * t120 + t71 * t122);
-    let t1349 = t1326 * t116 + ((t111 * t120 + t71 * t121) + p.a1_q3_inertia_zz * t1325);
-    let t1350 = ((t92 * t102 + t71 * t100) - (t92 * t97 + t71 * t99))
-        + (c_a1_q3 * t1348 + s_a1_q3 * t1349);
-    let t1351 = (t1324 * t93 + ((t91 * t97 + t71 * t98) + p.a1_q2_inertia_zz * t1323))
-        + ((-s_a1_q3 * t1348 + c_a1_q3 * t1349) + t1326 * t115);
-    let t1352 = (-t1321 * t72 + (-(t71 * t81 + t4 * t79) + p.a1_q1_inertia_xx * t1320))
-        + ((c_a1_q2 * t1350 + s_a1_q2 * t1351) - p.a1_q2_origin_z * t1327);
-    let t1353 = -t1312 * t116 + (-(t111 * t123 + t112 * t124) + p.a1_q3_inertia_yy * t1302);
-    let t1354 = (-t1314 * t93 + (-(t91 * t100 + t92 * t101) + p.a1_q2_inertia_yy * t1302))
-        + (t1353 - p.a1_q3_origin_x * t1315);
-    let t1355 = (t1303 * t72 + ((t70 * t78 + t4 * t76) + p.a1_q1_inertia_yy * t1302))
-        + (t1354 + p.a1_q2_origin_z * t1317);
-    let t1356 = ((((t4 * t17 - t8 * t18) - (t4 * t24 - t8 * t23)) + p.platform_inertia_yy * t1)
-            + ((s_a2_q1 * t1344 + c_a2_q1 * t1347) + (p.a2_mount_z * t1298 - p.a2_mount_x * t1331)))
-        + ((s_a1_q1 * t1352 + c_a1_q1 * t1355) + (p.a1_mount_z * t1329 - p.a1_mount_x * t1332));
-    let t1357 = ((t142 * t151 + t143 * t152) - (t142 * t149 + t143 * t148))
-        + (c_a2_q2 * t1343 - s_a2_q2 * t1342);
-    let t1358 = ((t70 * t79 + t71 * t80) - (t70 * t77 + t71 * t76))
-        + (c_a1_q2 * t1351 - s_a1_q2 * t1350);
-    let t1359 = ((((s_roll * t21 - t8 * t20) - (s_roll * t17 - t8 * t19))
-                + p.platform_inertia_zz * t1266)
-            + (t1357 + (p.a2_mount_x * t1335 - p.a2_mount_y * t1298)))
-        + (t1358 + (p.a1_mount_x * t1336 - p.a1_mount_y * t1329));
-    let t1360 = ((((t4 * t25 + s_roll * t23) - (t4 * t20 + s_roll * t22))
-                + p.platform_inertia_xx * t1268)
-            + ((c_a2_q1 * t1344 - s_a2_q1 * t1347) + (p.a2_mount_y * t1331 - p.a2_mount_z * t1335)))
-        + ((c_a1_q1 * t1352 - s_a1_q1 * t1355) + (p.a1_mount_y * t1332 - p.a1_mount_z * t1336));
-    let t1361 = t7 - t760;
-    let t1362 = (p.a2_mount_y * t16 - (s_pitch * t131 + w_platform_z * t216))
-        + (t767 - p.a2_mount_y * t1361);
-    let t1363 = t757 - t11;
-    let t1364 = ((s_pitch * t130 - p.a2_mount_y * t14) - (c_pitch * t134 + c_pitch * t126))
-        + (p.a2_mount_x * t1361 - p.a2_mount_z * t1363);
-    let t1365 = c_a2_q1 * t1362 + s_a2_q1 * t1364;
-    let t1366 = -a2_q1_dot * t135 + (t775 - s_a2_q1 * t1363);
-    let t1367 = (t135 * t146 + s_pitch * t147) + (t1365 + p.a2_q1_com_z * t1366);
-    let t1368 = (t135 * t155 + s_pitch * t156) + (t1365 + p.a2_q2_origin_z * t1366);
-    let t1369 = ((c_pitch * t131 + w_platform_x * t216) + p.a2_mount_y * t15)
-        + (-t761 + p.a2_mount_y * t1363);
-    let t1370 = (2.0 * t137 * t154 - 2.0 * t135 * t156) + t1369;
-    let t1371 = c_a2_q2 * t1368 - s_a2_q2 * t1370;
-    let t1372 = t1371 + (-2.0 * t218 * t176 + 2.0 * t137 * t175);
-    let t1373 = s_a2_q2 * t1368 + c_a2_q2 * t1370;
-    let t1374 = (t219 * t176 + t218 * t177) + (t1373 - p.a2_q3_origin_x * t1366);
-    let t1375 = (-2.0 * t220 * t190 + 2.0 * t137 * t191) + (c_a2_q3 * t1372 - s_a2_q3 * t1374);
-    let t1376 = c_a2_q3 * t219 - s_a2_q3 * t218;
-    let t1377 = (t1376 * t190 + t220 * t189)
-        + ((s_a2_q3 * t1372 + c_a2_q3 * t1374) - p.a2_q3_com_x * t1366);
-    let t1378 = p.a2_q2_mass * ((-2.0 * t218 * t167 + 2.0 * t137 * t168) + t1371)
-        + (t1375 * t185 + t1377 * t186);
-    let t1379 = (t219 * t167 + t218 * t166) + (t1373 - p.a2_q2_com_x * t1366);
-    let t1380 = t1377 * t185 - t1375 * t186;
-    let t1381 = p.a2_q2_mass * t1379 + t1380;
-    let t1382 = c_a2_q2 * t1378 + s_a2_q2 * t1381;
-    let t1383 = p.a2_q1_mass * t1367 + t1382;
-    let t1384 = c_a2_q1 * t1364 - s_a2_q1 * t1362;
-    let t1385 = -a2_q1_dot * t137 + (t758 + c_a2_q1 * t1363);
-    let t1386 = (s_pitch * t145 - t137 * t146) + (t1384 - p.a2_q1_com_z * t1385);
-    let t1387 = (s_pitch * t154 - t137 * t155) + (t1384 - p.a2_q2_origin_z * t1385);
-    let t1388 = a2_q2_dot * t219 + (s_a2_q2 * t1385 + c_a2_q2 * t1361);
-    let t1389 = (t219 * t168 - t137 * t166) + (t1387 + p.a2_q2_com_x * t1388);
-    let t1390 = a2_q3_dot * t1376
-        + (s_a2_q3 * (-a2_q2_dot * t218 + (c_a2_q2 * t1385 - s_a2_q2 * t1361)) + c_a2_q3 * t1388);
-    let t1391 = (t1376 * t191 - t137 * t189)
-        + (((t219 * t175 - t137 * t177) + (t1387 + p.a2_q3_origin_x * t1388))
-                + p.a2_q3_com_x * t1390);
-    let t1392 = p.a2_q2_mass * t1389 + p.a2_q3_mass * t1391;
-    let t1393 = p.a2_q1_mass * t1386 + t1392;
-    let t1394 = c_a2_q1 * t1383 - s_a2_q1 * t1393;
-    let t1395 = (p.a1_mount_y * t16 - (s_pitch * t59 + w_platform_z * t217))
-        + (t814 - p.a1_mount_y * t1361);
-    let t1396 = ((s_pitch * t58 - p.a1_mount_y * t14) - (c_pitch * t62 + c_pitch * t54))
-        + (p.a1_mount_x * t1361 - p.a1_mount_z * t1363);
-    let t1397 = c_a1_q1 * t1395 + s_a1_q1 * t1396;
-    let t1398 = -a1_q1_dot * t63 + (t821 - s_a1_q1 * t1363);
-    let t1399 = (t63 * t74 + s_pitch * t75) + (t1397 + p.a1_q1_com_z * t1398);
-    let t1400 = (t63 * t83 + s_pitch * t84) + (t1397 + p.a1_q2_origin_z * t1398);
-    let t1401 = ((c_pitch * t59 + w_platform_x * t217) + p.a1_mount_y * t15)
-        + (-t810 + p.a1_mount_y * t1363);
-    let t1402 = (2.0 * t65 * t82 - 2.0 * t63 * t84) + t1401;
-    let t1403 = c_a1_q2 * t1400 - s_a1_q2 * t1402;
-    let t1404 = t1403 + (-2.0 * t221 * t104 + 2.0 * t65 * t103);
-    let t1405 = s_a1_q2 * t1400 + c_a1_q2 * t1402;
-    let t1406 = (t222 * t104 + t221 * t105) + (t1405 - p.a1_q3_origin_x * t1398);
-    let t1407 = (-2.0 * t223 * t118 + 2.0 * t65 * t119) + (c_a1_q3 * t1404 - s_a1_q3 * t1406);
-    let t1408 = c_a1_q3 * t222 - s_a1_q3 * t221;
-    let t1409 = (t1408 * t118 + t223 * t117)
-        + ((s_a1_q3 * t1404 + c_a1_q3 * t1406) - p.a1_q3_com_x * t1398);
-    let t1410 = p.a1_q2_mass * ((-2.0 * t221 * t95 + 2.0 * t65 * t96) + t1403)
-        + (t1407 * t113 + t1409 * t114);
-    let t1411 = (t222 * t95 + t221 * t94) + (t1405 - p.a1_q2_com_x * t1398);
-    let t1412 = t1409 * t113 - t1407 * t114;
-    let t1413 = p.a1_q2_mass * t1411 + t1412;
-    let t1414 = c_a1_q2 * t1410 + s_a1_q2 * t1413;
-    let t1415 = p.a1_q1_mass * t1399 + t1414;
-    let t1416 = c_a1_q1 * t1396 - s_a1_q1 * t1395;
-    let t1417 = -a1_q1_dot * t65 + (t808 + c_a1_q1 * t1363);
-    let t1418 = (s_pitch * t73 - t65 * t74) + (t1416 - p.a1_q1_com_z * t1417);
-    let t1419 = (s_pitch * t82 - t65 * t83) + (t1416 - p.a1_q2_origin_z * t1417);
-    let t1420 = a1_q2_dot * t222 + (s_a1_q2 * t1417 + c_a1_q2 * t1361);
-    let t1421 = (t222 * t96 - t65 * t94) + (t1419 + p.a1_q2_com_x * t1420);
-    let t1422 = a1_q3_dot * t1408
-        + (s_a1_q3 * (-a1_q2_dot * t221 + (c_a1_q2 * t1417 - s_a1_q2 * t1361)) + c_a1_q3 * t1420);
-    let t1423 = (t1408 * t119 - t65 * t117)
-        + (((t222 * t103 - t65 * t105) + (t1419 + p.a1_q3_origin_x * t1420))
-                + p.a1_q3_com_x * t1422);
-    let t1424 = p.a1_q2_mass * t1421 + p.a1_q3_mass * t1423;
-    let t1425 = p.a1_q1_mass * t1418 + t1424;
-    let t1426 = c_a1_q1 * t1415 - s_a1_q1 * t1425;
-    let t1427 = t1394 + t1426;
-    let t1428 = p.a2_q1_mass * (t1369 + (2.0 * t137 * t145 - 2.0 * t135 * t147))
-        + (c_a2_q2 * t1381 - s_a2_q2 * t1378);
-    let t1429 = p.a1_q1_mass * (t1401 + (2.0 * t65 * t73 - 2.0 * t63 * t75))
-        + (c_a1_q2 * t1413 - s_a1_q2 * t1410);
-    let t1430 = t1428 + t1429;
-    let t1431 = c_pitch * t1427 + s_pitch * t1430;
-    let t1432 = s_a2_q1 * t1383 + c_a2_q1 * t1393;
-    let t1433 = s_a1_q1 * t1415 + c_a1_q1 * t1425;
-    let t1434 = t1432 + t1433;
-    let t1435 = c_pitch * t1430 - s_pitch * t1427;
-    let t1436 = c_roll * t1434 - s_roll * t1435;
-    let t1437 = (t220 * t197 - t137 * t195) - (t220 * t192 - t137 * t194);
-    let t1438 = t1391 * t188 + ((t1376 * t192 - t137 * t193) + p.a2_q3_inertia_zz * t1390);
-    let t1439 = ((t218 * t174 - t137 * t172) - (t218 * t169 - t137 * t171))
-        + (c_a2_q3 * t1437 + s_a2_q3 * t1438);
-    let t1440 = (t1389 * t165 + ((t219 * t169 - t137 * t170) + p.a2_q2_inertia_zz * t1388))
-        + ((-s_a2_q3 * t1437 + c_a2_q3 * t1438) + t1391 * t187);
-    let t1441 = (-t1386 * t144 + (-(s_pitch * t151 - t137 * t153) + p.a2_q1_inertia_xx * t1385))
-        + ((c_a2_q2 * t1439 + s_a2_q2 * t1440) - p.a2_q2_origin_z * t1392);
-    let t1442 = -t1377 * t188 + (-(t1376 * t195 + t220 * t196) + p.a2_q3_inertia_yy * t1366);
-    let t1443 = (-t1379 * t165 + (-(t219 * t172 + t218 * t173) + p.a2_q2_inertia_yy * t1366))
-        + (t1442 - p.a2_q3_origin_x * t1380);
-    let t1444 = (t1367 * t144 + ((t135 * t150 + s_pitch * t148) + p.a2_q1_inertia_yy * t1366))
-        + (t1443 + p.a2_q2_origin_z * t1382);
-    let t1445 = (t223 * t125 - t65 * t123) - (t223 * t120 - t65 * t122);
-    let t1446 = t1423 * t116 + ((t1408 * t120 - t65 * t121) + p.a1_q3_inertia_zz * t1422);
-    let t1447 = ((t221 * t102 - t65 * t100) - (t221 * t97 - t65 * t99))
-        + (c_a1_q3 * t1445 + s_a1_q3 * t1446);
-    let t1448 = (t1421 * t93 + ((t222 * t97 - t65 * t98) + p.a1_q2_inertia_zz * t1420))
-        + ((-s_a1_q3 * t1445 + c_a1_q3 * t1446) + t1423 * t115);
-    let t1449 = (-t1418 * t72 + (-(s_pitch * t79 - t65 * t81) + p.a1_q1_inertia_xx * t1417))
-        + ((c_a1_q2 * t1447 + s_a1_q2 * t1448) - p.a1_q2_origin_z * t1424);
-    let t1450 = -t1409 * t116 + (-(t1408 * t123 + t223 * t124) + p.a1_q3_inertia_yy * t1398);
-    let t1451 = (-t1411 * t93 + (-(t222 * t100 + t221 * t101) + p.a1_q2_inertia_yy * t1398))
-        + (t1450 - p.a1_q3_origin_x * t1412);
-    let t1452 = (t1399 * t72 + ((t63 * t78 + s_pitch * t76) + p.a1_q1_inertia_yy * t1398))
-        + (t1451 + p.a1_q2_origin_z * t1414);
-    let t1453 = ((((c_pitch * t18 + s_pitch * t17) - (c_pitch * t23 + s_pitch * t24))
+    let t983 = -t391 - t393;
+    let t984 = -t399 - t401;
+    let t985 = -t407 - t409;
+    let t986 = -t415 - t417;
+    let t987 = (t906 * t185 - t885 * t183) - (t906 * t180 - t885 * t182);
+    let t988 = t926 * t176 + ((t911 * t180 - t885 * t181) + p.a2_q3_inertia_zz * t925);
+    let t989 = ((t899 * t163 - t885 * t161) - (t899 * t158 - t885 * t160))
+        + (c_a2_q3 * t987 + s_a2_q3 * t988);
+    let t990 = (t924 * t154 + ((t905 * t158 - t885 * t159) + p.a2_q2_inertia_zz * t923))
+        + ((-s_a2_q3 * t987 + c_a2_q3 * t988) + t926 * t175);
+    let t991 = (-t921 * t135 + (-(w_platform_x * t142 - t885 * t144) + p.a2_q1_inertia_xx * t920))
+        + ((c_a2_q2 * t989 + s_a2_q2 * t990) - p.a2_q2_origin_z * t927);
+    let t992 = -t912 * t176 + (-(t911 * t183 + t906 * t184) + p.a2_q3_inertia_yy * t896);
+    let t993 = (-t914 * t154 + (-(t905 * t161 + t899 * t162) + p.a2_q2_inertia_yy * t896))
+        + (t992 - p.a2_q3_origin_x * t915);
+    let t994 = (t897 * t135 + ((t887 * t141 + w_platform_x * t139) + p.a2_q1_inertia_yy * t896))
+        + (t993 + p.a2_q2_origin_z * t917);
+    let t995 = (t945 * t118 - t884 * t116) - (t945 * t113 - t884 * t115);
+    let t996 = t965 * t109 + ((t950 * t113 - t884 * t114) + p.a1_q3_inertia_zz * t964);
+    let t997 = ((t938 * t96 - t884 * t94) - (t938 * t91 - t884 * t93))
+        + (c_a1_q3 * t995 + s_a1_q3 * t996);
+    let t998 = (t963 * t87 + ((t944 * t91 - t884 * t92) + p.a1_q2_inertia_zz * t962))
+        + ((-s_a1_q3 * t995 + c_a1_q3 * t996) + t965 * t108);
+    let t999 = (-t960 * t68 + (-(w_platform_x * t75 - t884 * t77) + p.a1_q1_inertia_xx * t959))
+        + ((c_a1_q2 * t997 + s_a1_q2 * t998) - p.a1_q2_origin_z * t966);
+    let t1000 = -t951 * t109 + (-(t950 * t116 + t945 * t117) + p.a1_q3_inertia_yy * t935);
+    let t1001 = (-t953 * t87 + (-(t944 * t94 + t938 * t95) + p.a1_q2_inertia_yy * t935))
+        + (t1000 - p.a1_q3_origin_x * t954);
+    let t1002 = (t936 * t68 + ((t886 * t74 + w_platform_x * t72) + p.a1_q1_inertia_yy * t935))
+        + (t1001 + p.a1_q2_origin_z * t956);
+    let t1003 = (((w_platform_x * t15 + t883 * t16) - (t883 * t21 + w_platform_x * t22))
+            + ((s_a2_q1 * t991 + c_a2_q1 * t994) + (p.a2_mount_z * t929 - p.a2_mount_x * t970)))
+        + ((s_a1_q1 * t999 + c_a1_q1 * t1002) + (p.a1_mount_z * t968 - p.a1_mount_x * t971));
+    let t1004 = ((t142 * t887 - t885 * t143) - (t887 * t140 - t885 * t139))
+        + (c_a2_q2 * t990 - s_a2_q2 * t989);
+    let t1005 = ((t75 * t886 - t884 * t76) - (t886 * t73 - t884 * t72))
+        + (c_a1_q2 * t998 - s_a1_q2 * t997);
+    let t1006 = (((t883 * t18 - t883 * t17) + p.platform_inertia_zz * t891)
+            + (t1004 + (p.a2_mount_x * t974 - p.a2_mount_y * t929)))
+        + (t1005 + (p.a1_mount_x * t975 - p.a1_mount_y * t968));
+    let t1007 = (((-t432 + w_platform_y * t22) + p.platform_inertia_xx * t893)
+            + ((c_a2_q1 * t991 - s_a2_q1 * t994) + (p.a2_mount_y * t970 - p.a2_mount_z * t974)))
+        + ((c_a1_q1 * t999 - s_a1_q1 * t1002) + (p.a1_mount_y * t971 - p.a1_mount_z * t975));
+    let t1008 = -t423 - t470;
+    let t1009 = t433 + (t475 + p.a1_q1_com_z * t1008);
+    let t1010 = -w_a1_q1_x;
+    let t1011 = t424 + (t475 + p.a1_q2_origin_z * t1008);
+    let t1012 = -2.0 * t1010 * t78 - 2.0 * w_a1_q1_x * t78;
+    let t1013 = c_a1_q2 * t1011 - s_a1_q2 * t1012;
+    let t1014 = s_a1_q3 * t81 + c_a1_q3 * t83;
+    let t1015 = t1013 + (-2.0 * t98 * t83 - 2.0 * t1010 * t97);
+    let t1016 = s_a1_q2 * t1011 + c_a1_q2 * t1012;
+    let t1017 = (t98 * t81 + t99 * t83) + (t1016 - p.a1_q3_origin_x * t1008);
+    let t1018 = (-2.0 * t1014 * t111 - 2.0 * t1010 * t112) + (c_a1_q3 * t1015 - s_a1_q3 * t1017);
+    let t1019 = c_a1_q3 * t81 - s_a1_q3 * t83;
+    let t1020 = (t1019 * t111 + t1014 * t110)
+        + ((s_a1_q3 * t1015 + c_a1_q3 * t1017) - p.a1_q3_com_x * t1008);
+    let t1021 = p.a1_q2_mass * ((-2.0 * t89 * t83 - 2.0 * t1010 * t90) + t1013)
+        + (t1018 * t106 + t1020 * t107);
+    let t1022 = (t89 * t81 + t88 * t83) + (t1016 - p.a1_q2_com_x * t1008);
+    let t1023 = t1020 * t106 - t1018 * t107;
+    let t1024 = p.a1_q2_mass * t1022 + t1023;
+    let t1025 = c_a1_q2 * t1021 + s_a1_q2 * t1024;
+    let t1026 = p.a1_q1_mass * t1009 + t1025;
+    let t1027 = -t474;
+    let t1028 = t471 + a1_q1_dot * t1010;
+    let t1029 = t1010 * t70 + (t1027 - p.a1_q1_com_z * t1028);
+    let t1030 = t1010 * t79 + (t1027 - p.a1_q2_origin_z * t1028);
+    let t1031 = a1_q2_dot * t81 + s_a1_q2 * t1028;
+    let t1032 = (t90 * t81 + t1010 * t88) + (t1030 + p.a1_q2_com_x * t1031);
+    let t1033 = a1_q3_dot * t1019
+        + (s_a1_q3 * (-a1_q2_dot * t83 + c_a1_q2 * t1028) + c_a1_q3 * t1031);
+    let t1034 = (t1019 * t112 + t1010 * t110)
+        + (((t97 * t81 + t1010 * t99) + (t1030 + p.a1_q3_origin_x * t1031)) + p.a1_q3_com_x * t1033);
+    let t1035 = p.a1_q2_mass * t1032 + p.a1_q3_mass * t1034;
+    let t1036 = p.a1_q1_mass * t1029 + t1035;
+    let t1037 = (-t607 + c_a1_q1 * t1026) - (t608 + s_a1_q1 * t1036);
+    let t1038 = p.a1_q1_mass * (-2.0 * t1010 * t69 - 2.0 * w_a1_q1_x * t69)
+        + (c_a1_q2 * t1024 - s_a1_q2 * t1021);
+    let t1039 = c_pitch * t1037 + s_pitch * t1038;
+    let t1040 = (t604 + s_a1_q1 * t1026) + (-t605 + c_a1_q1 * t1036);
+    let t1041 = c_pitch * t1038 - s_pitch * t1037;
+    let t1042 = c_roll * t1040 - s_roll * t1041;
+    let t1043 = (t1014 * t118 + t1010 * t116) - (t1014 * t113 + t1010 * t115);
+    let t1044 = t1034 * t109 + ((t1019 * t113 + t1010 * t114) + p.a1_q3_inertia_zz * t1033);
+    let t1045 = ((t83 * t96 + t1010 * t94) - (t91 * t83 + t1010 * t93))
+        + (c_a1_q3 * t1043 + s_a1_q3 * t1044);
+    let t1046 = (t1032 * t87 + ((t91 * t81 + t1010 * t92) + p.a1_q2_inertia_zz * t1031))
+        + ((-s_a1_q3 * t1043 + c_a1_q3 * t1044) + t1034 * t108);
+    let t1047 = (-t1029 * t68 + (-t1010 * t77 + p.a1_q1_inertia_xx * t1028))
+        + ((c_a1_q2 * t1045 + s_a1_q2 * t1046) - p.a1_q2_origin_z * t1035);
+    let t1048 = -t1020 * t109 + (-(t1019 * t116 + t1014 * t117) + p.a1_q3_inertia_yy * t1008);
+    let t1049 = (-t1022 * t87 + (-(t94 * t81 + t83 * t95) + p.a1_q2_inertia_yy * t1008))
+        + (t1048 - p.a1_q3_origin_x * t1023);
+    let t1050 = (t1009 * t68 + (w_a1_q1_z * t73 + p.a1_q1_inertia_yy * t1008))
+        + (t1049 + p.a1_q2_origin_z * t1025);
+    let t1051 = ((t610 + s_a1_q1 * t1047) + (-t611 + c_a1_q1 * t1050))
+        + (p.a1_mount_z * t1037 - p.a1_mount_x * t1038);
+    let t1052 = ((w_a1_q1_y * t75 + t1010 * t76) - (w_a1_q1_y * t73 + t1010 * t72))
+        + (c_a1_q2 * t1046 - s_a1_q2 * t1045);
+    let t1053 = t1052 + (p.a1_mount_x * t1040 - p.a1_mount_y * t1037);
+    let t1054 = ((-t612 + c_a1_q1 * t1047) - (t613 + s_a1_q1 * t1050))
+        + (p.a1_mount_y * t1038 - p.a1_mount_z * t1040);
+    let t1055 = -t485;
+    let t1056 = -w_a1_q2_z;
+    let t1057 = t102 + s_a1_q3 * t1056;
+    let t1058 = -2.0 * t426 + t1055;
+    let t1059 = t484 + (t1056 * t98 + w_a1_q2_x * t99);
+    let t1060 = -2.0 * t1057 * t111 + (c_a1_q3 * t1058 - s_a1_q3 * t1059);
+    let t1061 = -t103 + c_a1_q3 * t1056;
+    let t1062 = (t1061 * t111 + t1057 * t110) + (s_a1_q3 * t1058 + c_a1_q3 * t1059);
+    let t1063 = p.a1_q2_mass * (-2.0 * t434 + t1055) + (t1060 * t106 + t1062 * t107);
+    let t1064 = t484 + (t1056 * t89 + w_a1_q2_x * t88);
+    let t1065 = t1062 * t106 - t1060 * t107;
+    let t1066 = p.a1_q2_mass * t1064 + t1065;
+    let t1067 = (-t593 + c_a1_q2 * t1063) + (t592 + s_a1_q2 * t1066);
+    let t1068 = t480 + a1_q2_dot * t1056;
+    let t1069 = t1056 * t90 + p.a1_q2_com_x * t1068;
+    let t1070 = a1_q3_dot * t1061 + (s_a1_q3 * (-t425 - t481) + c_a1_q3 * t1068);
+    let t1071 = t1061 * t112 + ((t1056 * t97 + p.a1_q3_origin_x * t1068) + p.a1_q3_com_x * t1070);
+    let t1072 = p.a1_q2_mass * t1069 + p.a1_q3_mass * t1071;
+    let t1073 = c_a1_q1 * t1067 - s_a1_q1 * t1072;
+    let t1074 = (-t590 + c_a1_q2 * t1066) - (t589 + s_a1_q2 * t1063);
+    let t1075 = c_pitch * t1073 + s_pitch * t1074;
+    let t1076 = s_a1_q1 * t1067 + c_a1_q1 * t1072;
+    let t1077 = c_pitch * t1074 - s_pitch * t1073;
+    let t1078 = c_roll * t1076 - s_roll * t1077;
+    let t1079 = t1057 * t118 - t1057 * t113;
+    let t1080 = t1071 * t109 + (t1061 * t113 + p.a1_q3_inertia_zz * t1070);
+    let t1081 = (-t435 + w_a1_q2_y * t95) + (c_a1_q3 * t1079 + s_a1_q3 * t1080);
+    let t1082 = (t1069 * t87 + (t1056 * t91 + p.a1_q2_inertia_zz * t1068))
+        + ((-s_a1_q3 * t1079 + c_a1_q3 * t1080) + t1071 * t108);
+    let t1083 = ((-t597 + c_a1_q2 * t1081) + (t596 + s_a1_q2 * t1082)) - p.a1_q2_origin_z * t1072;
+    let t1084 = -t1062 * t109 - (t1061 * t116 + t1057 * t117);
+    let t1085 = (-t1064 * t87 - (t1056 * t94 + w_a1_q2_x * t95))
+        + (t1084 - p.a1_q3_origin_x * t1065);
+    let t1086 = t1085 + p.a1_q2_origin_z * t1067;
+    let t1087 = (s_a1_q1 * t1083 + c_a1_q1 * t1086) + (p.a1_mount_z * t1073 - p.a1_mount_x * t1074);
+    let t1088 = (-t595 + c_a1_q2 * t1082) - (t594 + s_a1_q2 * t1081);
+    let t1089 = t1088 + (p.a1_mount_x * t1076 - p.a1_mount_y * t1073);
+    let t1090 = (c_a1_q1 * t1083 - s_a1_q1 * t1086) + (p.a1_mount_y * t1074 - p.a1_mount_z * t1076);
+    let t1091 = -2.0 * t436 - t491;
+    let t1092 = -w_a1_q3_z;
+    let t1093 = t490 + (t1092 * t111 + w_a1_q3_x * t110);
+    let t1094 = (-t579 + t1091 * t106) + (t578 + t1093 * t107);
+    let t1095 = (-t577 + t1093 * t106) - (t576 + t1091 * t107);
+    let t1096 = c_a1_q2 * t1094 + s_a1_q2 * t1095;
+    let t1097 = (c_a1_q3 * t482 - s_a1_q3 * t483) + a1_q3_dot * t1092;
+    let t1098 = t1092 * t112 + p.a1_q3_com_x * t1097;
+    let t1099 = p.a1_q3_mass * t1098;
+    let t1100 = c_a1_q1 * t1096 - s_a1_q1 * t1099;
+    let t1101 = c_a1_q2 * t1095 - s_a1_q2 * t1094;
+    let t1102 = c_pitch * t1100 + s_pitch * t1101;
+    let t1103 = s_a1_q1 * t1096 + c_a1_q1 * t1099;
+    let t1104 = c_pitch * t1101 - s_pitch * t1100;
+    let t1105 = c_roll * t1103 - s_roll * t1104;
+    let t1106 = -t438 + w_a1_q3_y * t117;
+    let t1107 = t1098 * t109 + (t1092 * t113 + p.a1_q3_inertia_zz * t1097);
+    let t1108 = (-t448 + c_a1_q3 * t1106) + (t582 + s_a1_q3 * t1107);
+    let t1109 = (-(t447 + s_a1_q3 * t1106) + (-t581 + c_a1_q3 * t1107)) + t1098 * t108;
+    let t1110 = (c_a1_q2 * t1108 + s_a1_q2 * t1109) - p.a1_q2_origin_z * t1099;
+    let t1111 = -t1093 * t109 - (t1092 * t116 + w_a1_q3_x * t117);
+    let t1112 = t1111 - p.a1_q3_origin_x * t1095;
+    let t1113 = t1112 + p.a1_q2_origin_z * t1096;
+    let t1114 = (s_a1_q1 * t1110 + c_a1_q1 * t1113) + (p.a1_mount_z * t1100 - p.a1_mount_x * t1101);
+    let t1115 = c_a1_q2 * t1109 - s_a1_q2 * t1108;
+    let t1116 = t1115 + (p.a1_mount_x * t1103 - p.a1_mount_y * t1100);
+    let t1117 = (c_a1_q1 * t1110 - s_a1_q1 * t1113) + (p.a1_mount_y * t1101 - p.a1_mount_z * t1103);
+    let t1118 = -t428 - t496;
+    let t1119 = t439 + (t501 + p.a2_q1_com_z * t1118);
+    let t1120 = -w_a2_q1_x;
+    let t1121 = t429 + (t501 + p.a2_q2_origin_z * t1118);
+    let t1122 = -2.0 * t1120 * t145 - 2.0 * w_a2_q1_x * t145;
+    let t1123 = c_a2_q2 * t1121 - s_a2_q2 * t1122;
+    let t1124 = s_a2_q3 * t148 + c_a2_q3 * t150;
+    let t1125 = t1123 + (-2.0 * t165 * t150 - 2.0 * t1120 * t164);
+    let t1126 = s_a2_q2 * t1121 + c_a2_q2 * t1122;
+    let t1127 = (t165 * t148 + t166 * t150) + (t1126 - p.a2_q3_origin_x * t1118);
+    let t1128 = (-2.0 * t1124 * t178 - 2.0 * t1120 * t179) + (c_a2_q3 * t1125 - s_a2_q3 * t1127);
+    let t1129 = c_a2_q3 * t148 - s_a2_q3 * t150;
+    let t1130 = (t1129 * t178 + t1124 * t177)
+        + ((s_a2_q3 * t1125 + c_a2_q3 * t1127) - p.a2_q3_com_x * t1118);
+    let t1131 = p.a2_q2_mass * ((-2.0 * t156 * t150 - 2.0 * t1120 * t157) + t1123)
+        + (t1128 * t173 + t1130 * t174);
+    let t1132 = (t156 * t148 + t155 * t150) + (t1126 - p.a2_q2_com_x * t1118);
+    let t1133 = t1130 * t173 - t1128 * t174;
+    let t1134 = p.a2_q2_mass * t1132 + t1133;
+    let t1135 = c_a2_q2 * t1131 + s_a2_q2 * t1134;
+    let t1136 = p.a2_q1_mass * t1119 + t1135;
+    let t1137 = -t500;
+    let t1138 = t497 + a2_q1_dot * t1120;
+    let t1139 = t1120 * t137 + (t1137 - p.a2_q1_com_z * t1138);
+    let t1140 = t1120 * t146 + (t1137 - p.a2_q2_origin_z * t1138);
+    let t1141 = a2_q2_dot * t148 + s_a2_q2 * t1138;
+    let t1142 = (t157 * t148 + t1120 * t155) + (t1140 + p.a2_q2_com_x * t1141);
+    let t1143 = a2_q3_dot * t1129
+        + (s_a2_q3 * (-a2_q2_dot * t150 + c_a2_q2 * t1138) + c_a2_q3 * t1141);
+    let t1144 = (t1129 * t179 + t1120 * t177)
+        + (((t164 * t148 + t1120 * t166) + (t1140 + p.a2_q3_origin_x * t1141))
+                + p.a2_q3_com_x * t1143);
+    let t1145 = p.a2_q2_mass * t1142 + p.a2_q3_mass * t1144;
+    let t1146 = p.a2_q1_mass * t1139 + t1145;
+    let t1147 = (-t569 + c_a2_q1 * t1136) - (t570 + s_a2_q1 * t1146);
+    let t1148 = p.a2_q1_mass * (-2.0 * t1120 * t136 - 2.0 * w_a2_q1_x * t136)
+        + (c_a2_q2 * t1134 - s_a2_q2 * t1131);
+    let t1149 = c_pitch * t1147 + s_pitch * t1148;
+    let t1150 = (t566 + s_a2_q1 * t1136) + (-t567 + c_a2_q1 * t1146);
+    let t1151 = c_pitch * t1148 - s_pitch * t1147;
+    let t1152 = c_roll * t1150 - s_roll * t1151;
+    let t1153 = (t1124 * t185 + t1120 * t183) - (t1124 * t180 + t1120 * t182);
+    let t1154 = t1144 * t176 + ((t1129 * t180 + t1120 * t181) + p.a2_q3_inertia_zz * t1143);
+    let t1155 = ((t150 * t163 + t1120 * t161) - (t158 * t150 + t1120 * t160))
+        + (c_a2_q3 * t1153 + s_a2_q3 * t1154);
+    let t1156 = (t1142 * t154 + ((t158 * t148 + t1120 * t159) + p.a2_q2_inertia_zz * t1141))
+        + ((-s_a2_q3 * t1153 + c_a2_q3 * t1154) + t1144 * t175);
+    let t1157 = (-t1139 * t135 + (-t1120 * t144 + p.a2_q1_inertia_xx * t1138))
+        + ((c_a2_q2 * t1155 + s_a2_q2 * t1156) - p.a2_q2_origin_z * t1145);
+    let t1158 = -t1130 * t176 + (-(t1129 * t183 + t1124 * t184) + p.a2_q3_inertia_yy * t1118);
+    let t1159 = (-t1132 * t154 + (-(t161 * t148 + t150 * t162) + p.a2_q2_inertia_yy * t1118))
+        + (t1158 - p.a2_q3_origin_x * t1133);
+    let t1160 = (t1119 * t135 + (w_a2_q1_z * t140 + p.a2_q1_inertia_yy * t1118))
+        + (t1159 + p.a2_q2_origin_z * t1135);
+    let t1161 = ((t572 + s_a2_q1 * t1157) + (-t573 + c_a2_q1 * t1160))
+        + (p.a2_mount_z * t1147 - p.a2_mount_x * t1148);
+    let t1162 = ((w_a2_q1_y * t142 + t1120 * t143) - (w_a2_q1_y * t140 + t1120 * t139))
+        + (c_a2_q2 * t1156 - s_a2_q2 * t1155);
+    let t1163 = t1162 + (p.a2_mount_x * t1150 - p.a2_mount_y * t1147);
+    let t1164 = ((-t574 + c_a2_q1 * t1157) - (t575 + s_a2_q1 * t1160))
+        + (p.a2_mount_y * t1148 - p.a2_mount_z * t1150);
+    let t1165 = -t511;
+    let t1166 = -w_a2_q2_z;
+    let t1167 = t169 + s_a2_q3 * t1166;
+    let t1168 = -2.0 * t431 + t1165;
+    let t1169 = t510 + (t1166 * t165 + w_a2_q2_x * t166);
+    let t1170 = -2.0 * t1167 * t178 + (c_a2_q3 * t1168 - s_a2_q3 * t1169);
+    let t1171 = -t170 + c_a2_q3 * t1166;
+    let t1172 = (t1171 * t178 + t1167 * t177) + (s_a2_q3 * t1168 + c_a2_q3 * t1169);
+    let t1173 = p.a2_q2_mass * (-2.0 * t440 + t1165) + (t1170 * t173 + t1172 * t174);
+    let t1174 = t510 + (t1166 * t156 + w_a2_q2_x * t155);
+    let t1175 = t1172 * t173 - t1170 * t174;
+    let t1176 = p.a2_q2_mass * t1174 + t1175;
+    let t1177 = (-t555 + c_a2_q2 * t1173) + (t554 + s_a2_q2 * t1176);
+    let t1178 = t506 + a2_q2_dot * t1166;
+    let t1179 = t1166 * t157 + p.a2_q2_com_x * t1178;
+    let t1180 = a2_q3_dot * t1171 + (s_a2_q3 * (-t430 - t507) + c_a2_q3 * t1178);
+    let t1181 = t1171 * t179 + ((t1166 * t164 + p.a2_q3_origin_x * t1178) + p.a2_q3_com_x * t1180);
+    let t1182 = p.a2_q2_mass * t1179 + p.a2_q3_mass * t1181;
+    let t1183 = c_a2_q1 * t1177 - s_a2_q1 * t1182;
+    let t1184 = (-t552 + c_a2_q2 * t1176) - (t551 + s_a2_q2 * t1173);
+    let t1185 = c_pitch * t1183 + s_pitch * t1184;
+    let t1186 = s_a2_q1 * t1177 + c_a2_q1 * t1182;
+    let t1187 = c_pitch * t1184 - s_pitch * t1183;
+    let t1188 = c_roll * t1186 - s_roll * t1187;
+    let t1189 = t1167 * t185 - t1167 * t180;
+    let t1190 = t1181 * t176 + (t1171 * t180 + p.a2_q3_inertia_zz * t1180);
+    let t1191 = (-t441 + w_a2_q2_y * t162) + (c_a2_q3 * t1189 + s_a2_q3 * t1190);
+    let t1192 = (t1179 * t154 + (t1166 * t158 + p.a2_q2_inertia_zz * t1178))
+        + ((-s_a2_q3 * t1189 + c_a2_q3 * t1190) + t1181 * t175);
+    let t1193 = ((-t559 + c_a2_q2 * t1191) + (t558 + s_a2_q2 * t1192)) - p.a2_q2_origin_z * t1182;
+    let t1194 = -t1172 * t176 - (t1171 * t183 + t1167 * t184);
+    let t1195 = (-t1174 * t154 - (t1166 * t161 + w_a2_q2_x * t162))
+        + (t1194 - p.a2_q3_origin_x * t1175);
+    let t1196 = t1195 + p.a2_q2_origin_z * t1177;
+    let t1197 = (s_a2_q1 * t1193 + c_a2_q1 * t1196) + (p.a2_mount_z * t1183 - p.a2_mount_x * t1184);
+    let t1198 = (-t557 + c_a2_q2 * t1192) - (t556 + s_a2_q2 * t1191);
+    let t1199 = t1198 + (p.a2_mount_x * t1186 - p.a2_mount_y * t1183);
+    let t1200 = (c_a2_q1 * t1193 - s_a2_q1 * t1196) + (p.a2_mount_y * t1184 - p.a2_mount_z * t1186);
+    let t1201 = -2.0 * t442 - t517;
+    let t1202 = -w_a2_q3_z;
+    let t1203 = t516 + (t1202 * t178 + w_a2_q3_x * t177);
+    let t1204 = (-t541 + t1201 * t173) + (t540 + t1203 * t174);
+    let t1205 = (-t539 + t1203 * t173) - (t538 + t1201 * t174);
+    let t1206 = c_a2_q2 * t1204 + s_a2_q2 * t1205;
+    let t1207 = (c_a2_q3 * t508 - s_a2_q3 * t509) + a2_q3_dot * t1202;
+    let t1208 = t1202 * t179 + p.a2_q3_com_x * t1207;
+    let t1209 = p.a2_q3_mass * t1208;
+    let t1210 = c_a2_q1 * t1206 - s_a2_q1 * t1209;
+    let t1211 = c_a2_q2 * t1205 - s_a2_q2 * t1204;
+    let t1212 = c_pitch * t1210 + s_pitch * t1211;
+    let t1213 = s_a2_q1 * t1206 + c_a2_q1 * t1209;
+    let t1214 = c_pitch * t1211 - s_pitch * t1210;
+    let t1215 = c_roll * t1213 - s_roll * t1214;
+    let t1216 = -t444 + w_a2_q3_y * t184;
+    let t1217 = t1208 * t176 + (t1202 * t180 + p.a2_q3_inertia_zz * t1207);
+    let t1218 = (-t446 + c_a2_q3 * t1216) + (t544 + s_a2_q3 * t1217);
+    let t1219 = (-(t445 + s_a2_q3 * t1216) + (-t543 + c_a2_q3 * t1217)) + t1208 * t175;
+    let t1220 = (c_a2_q2 * t1218 + s_a2_q2 * t1219) - p.a2_q2_origin_z * t1209;
+    let t1221 = -t1203 * t176 - (t1202 * t183 + w_a2_q3_x * t184);
+    let t1222 = t1221 - p.a2_q3_origin_x * t1205;
+    let t1223 = t1222 + p.a2_q2_origin_z * t1206;
+    let t1224 = (s_a2_q1 * t1220 + c_a2_q1 * t1223) + (p.a2_mount_z * t1210 - p.a2_mount_x * t1211);
+    let t1225 = c_a2_q2 * t1219 - s_a2_q2 * t1218;
+    let t1226 = t1225 + (p.a2_mount_x * t1213 - p.a2_mount_y * t1210);
+    let t1227 = (c_a2_q1 * t1220 - s_a2_q1 * t1223) + (p.a2_mount_y * t1211 - p.a2_mount_z * t1213);
+    let t1228 = -pitch_dot * t8 - c_pitch * t2;
+    let t1229 = ((s_roll * t127 + w_platform_y * t198) - (t124 * t4 + w_platform_z * t200))
+        + (p.a2_mount_z * t1 - p.a2_mount_y * t1228);
+    let t1230 = s_pitch * t2 - pitch_dot * t4;
+    let t1231 = ((t123 * t4 + w_platform_z * t199) - (w_platform_x * t198 - t127 * t8))
+        + (p.a2_mount_x * t1228 - p.a2_mount_z * t1230);
+    let t1232 = c_a2_q1 * t1229 + s_a2_q1 * t1231;
+    let t1233 = -a2_q1_dot * t133 + (c_a2_q1 * t1 - s_a2_q1 * t1230);
+    let t1234 = (t133 * t137 + t4 * t138) + (t1232 + p.a2_q1_com_z * t1233);
+    let t1235 = (t133 * t146 + t4 * t147) + (t1232 + p.a2_q2_origin_z * t1233);
+    let t1236 = ((w_platform_x * t200 - t124 * t8) - (s_roll * t123 + w_platform_y * t199))
+        + (p.a2_mount_y * t1230 - p.a2_mount_x * t1);
+    let t1237 = (-2.0 * t134 * t145 - 2.0 * t133 * t147) + t1236;
+    let t1238 = c_a2_q2 * t1235 - s_a2_q2 * t1237;
+    let t1239 = t1238 + (-2.0 * t153 * t165 - 2.0 * t134 * t164);
+    let t1240 = s_a2_q2 * t1235 + c_a2_q2 * t1237;
+    let t1241 = (t152 * t165 + t153 * t166) + (t1240 - p.a2_q3_origin_x * t1233);
+    let t1242 = (-2.0 * t172 * t178 - 2.0 * t134 * t179) + (c_a2_q3 * t1239 - s_a2_q3 * t1241);
+    let t1243 = (t171 * t178 + t172 * t177)
+        + ((s_a2_q3 * t1239 + c_a2_q3 * t1241) - p.a2_q3_com_x * t1233);
+    let t1244 = p.a2_q2_mass * ((-2.0 * t153 * t156 - 2.0 * t134 * t157) + t1238)
+        + (t1242 * t173 + t1243 * t174);
+    let t1245 = (t152 * t156 + t153 * t155) + (t1240 - p.a2_q2_com_x * t1233);
+    let t1246 = t1243 * t173 - t1242 * t174;
+    let t1247 = p.a2_q2_mass * t1245 + t1246;
+    let t1248 = c_a2_q2 * t1244 + s_a2_q2 * t1247;
+    let t1249 = p.a2_q1_mass * t1234 + t1248;
+    let t1250 = c_a2_q1 * t1231 - s_a2_q1 * t1229;
+    let t1251 = a2_q1_dot * t134 + (c_a2_q1 * t1230 + s_a2_q1 * t1);
+    let t1252 = (t134 * t137 + t4 * t136) + (t1250 - p.a2_q1_com_z * t1251);
+    let t1253 = (t134 * t146 + t4 * t145) + (t1250 - p.a2_q2_origin_z * t1251);
+    let t1254 = a2_q2_dot * t152 + (s_a2_q2 * t1251 + c_a2_q2 * t1228);
+    let t1255 = (t152 * t157 + t134 * t155) + (t1253 + p.a2_q2_com_x * t1254);
+    let t1256 = a2_q3_dot * t171
+        + (s_a2_q3 * (-a2_q2_dot * t153 + (c_a2_q2 * t1251 - s_a2_q2 * t1228)) + c_a2_q3 * t1254);
+    let t1257 = (t171 * t179 + t134 * t177)
+        + (((t152 * t164 + t134 * t166) + (t1253 + p.a2_q3_origin_x * t1254))
+                + p.a2_q3_com_x * t1256);
+    let t1258 = p.a2_q2_mass * t1255 + p.a2_q3_mass * t1257;
+    let t1259 = p.a2_q1_mass * t1252 + t1258;
+    let t1260 = c_a2_q1 * t1249 - s_a2_q1 * t1259;
+    let t1261 = ((s_roll * t60 + w_platform_y * t201) - (t57 * t4 + w_platform_z * t203))
+        + (p.a1_mount_z * t1 - p.a1_mount_y * t1228);
+    let t1262 = ((t56 * t4 + w_platform_z * t202) - (w_platform_x * t201 - t60 * t8))
+        + (p.a1_mount_x * t1228 - p.a1_mount_z * t1230);
+    let t1263 = c_a1_q1 * t1261 + s_a1_q1 * t1262;
+    let t1264 = -a1_q1_dot * t66 + (c_a1_q1 * t1 - s_a1_q1 * t1230);
+    let t1265 = (t66 * t70 + t4 * t71) + (t1263 + p.a1_q1_com_z * t1264);
+    let t1266 = (t66 * t79 + t4 * t80) + (t1263 + p.a1_q2_origin_z * t1264);
+    let t1267 = ((w_platform_x * t203 - t57 * t8) - (s_roll * t56 + w_platform_y * t202))
+        + (p.a1_mount_y * t1230 - p.a1_mount_x * t1);
+    let t1268 = (-2.0 * t67 * t78 - 2.0 * t66 * t80) + t1267;
+    let t1269 = c_a1_q2 * t1266 - s_a1_q2 * t1268;
+    let t1270 = t1269 + (-2.0 * t86 * t98 - 2.0 * t67 * t97);
+    let t1271 = s_a1_q2 * t1266 + c_a1_q2 * t1268;
+    let t1272 = (t85 * t98 + t86 * t99) + (t1271 - p.a1_q3_origin_x * t1264);
+    let t1273 = (-2.0 * t105 * t111 - 2.0 * t67 * t112) + (c_a1_q3 * t1270 - s_a1_q3 * t1272);
+    let t1274 = (t104 * t111 + t105 * t110)
+        + ((s_a1_q3 * t1270 + c_a1_q3 * t1272) - p.a1_q3_com_x * t1264);
+    let t1275 = p.a1_q2_mass * ((-2.0 * t86 * t89 - 2.0 * t67 * t90) + t1269)
+        + (t1273 * t106 + t1274 * t107);
+    let t1276 = (t85 * t89 + t86 * t88) + (t1271 - p.a1_q2_com_x * t1264);
+    let t1277 = t1274 * t106 - t1273 * t107;
+    let t1278 = p.a1_q2_mass * t1276 + t1277;
+    let t1279 = c_a1_q2 * t1275 + s_a1_q2 * t1278;
+    let t1280 = p.a1_q1_mass * t1265 + t1279;
+    let t1281 = c_a1_q1 * t1262 - s_a1_q1 * t1261;
+    let t1282 = a1_q1_dot * t67 + (c_a1_q1 * t1230 + s_a1_q1 * t1);
+    let t1283 = (t67 * t70 + t4 * t69) + (t1281 - p.a1_q1_com_z * t1282);
+    let t1284 = (t67 * t79 + t4 * t78) + (t1281 - p.a1_q2_origin_z * t1282);
+    let t1285 = a1_q2_dot * t85 + (s_a1_q2 * t1282 + c_a1_q2 * t1228);
+    let t1286 = (t85 * t90 + t67 * t88) + (t1284 + p.a1_q2_com_x * t1285);
+    let t1287 = a1_q3_dot * t104
+        + (s_a1_q3 * (-a1_q2_dot * t86 + (c_a1_q2 * t1282 - s_a1_q2 * t1228)) + c_a1_q3 * t1285);
+    let t1288 = (t104 * t112 + t67 * t110)
+        + (((t85 * t97 + t67 * t99) + (t1284 + p.a1_q3_origin_x * t1285)) + p.a1_q3_com_x * t1287);
+    let t1289 = p.a1_q2_mass * t1286 + p.a1_q3_mass * t1288;
+    let t1290 = p.a1_q1_mass * t1283 + t1289;
+    let t1291 = c_a1_q1 * t1280 - s_a1_q1 * t1290;
+    let t1292 = t1260 + t1291;
+    let t1293 = p.a2_q1_mass * (t1236 + (-2.0 * t134 * t136 - 2.0 * t133 * t138))
+        + (c_a2_q2 * t1247 - s_a2_q2 * t1244);
+    let t1294 = p.a1_q1_mass * (t1267 + (-2.0 * t67 * t69 - 2.0 * t66 * t71))
+        + (c_a1_q2 * t1278 - s_a1_q2 * t1275);
+    let t1295 = t1293 + t1294;
+    let t1296 = c_pitch * t1292 + s_pitch * t1295;
+    let t1297 = s_a2_q1 * t1249 + c_a2_q1 * t1259;
+    let t1298 = s_a1_q1 * t1280 + c_a1_q1 * t1290;
+    let t1299 = t1297 + t1298;
+    let t1300 = c_pitch * t1295 - s_pitch * t1292;
+    let t1301 = c_roll * t1299 - s_roll * t1300;
+    let t1302 = (t172 * t185 + t134 * t183) - (t172 * t180 + t134 * t182);
+    let t1303 = t1257 * t176 + ((t171 * t180 + t134 * t181) + p.a2_q3_inertia_zz * t1256);
+    let t1304 = ((t153 * t163 + t134 * t161) - (t153 * t158 + t134 * t160))
+        + (c_a2_q3 * t1302 + s_a2_q3 * t1303);
+    let t1305 = (t1255 * t154 + ((t152 * t158 + t134 * t159) + p.a2_q2_inertia_zz * t1254))
+        + ((-s_a2_q3 * t1302 + c_a2_q3 * t1303) + t1257 * t175);
+    let t1306 = (-t1252 * t135 + (-(t134 * t144 + t4 * t142) + p.a2_q1_inertia_xx * t1251))
+        + ((c_a2_q2 * t1304 + s_a2_q2 * t1305) - p.a2_q2_origin_z * t1258);
+    let t1307 = -t1243 * t176 + (-(t171 * t183 + t172 * t184) + p.a2_q3_inertia_yy * t1233);
+    let t1308 = (-t1245 * t154 + (-(t152 * t161 + t153 * t162) + p.a2_q2_inertia_yy * t1233))
+        + (t1307 - p.a2_q3_origin_x * t1246);
+    let t1309 = (t1234 * t135 + ((t133 * t141 + t4 * t139) + p.a2_q1_inertia_yy * t1233))
+        + (t1308 + p.a2_q2_origin_z * t1248);
+    let t1310 = (t105 * t118 + t67 * t116) - (t105 * t113 + t67 * t115);
+    let t1311 = t1288 * t109 + ((t104 * t113 + t67 * t114) + p.a1_q3_inertia_zz * t1287);
+    let t1312 = ((t86 * t96 + t67 * t94) - (t86 * t91 + t67 * t93))
+        + (c_a1_q3 * t1310 + s_a1_q3 * t1311);
+    let t1313 = (t1286 * t87 + ((t85 * t91 + t67 * t92) + p.a1_q2_inertia_zz * t1285))
+        + ((-s_a1_q3 * t1310 + c_a1_q3 * t1311) + t1288 * t108);
+    let t1314 = (-t1283 * t68 + (-(t67 * t77 + t4 * t75) + p.a1_q1_inertia_xx * t1282))
+        + ((c_a1_q2 * t1312 + s_a1_q2 * t1313) - p.a1_q2_origin_z * t1289);
+    let t1315 = -t1274 * t109 + (-(t104 * t116 + t105 * t117) + p.a1_q3_inertia_yy * t1264);
+    let t1316 = (-t1276 * t87 + (-(t85 * t94 + t86 * t95) + p.a1_q2_inertia_yy * t1264))
+        + (t1315 - p.a1_q3_origin_x * t1277);
+    let t1317 = (t1265 * t68 + ((t66 * t74 + t4 * t72) + p.a1_q1_inertia_yy * t1264))
+        + (t1316 + p.a1_q2_origin_z * t1279);
+    let t1318 = ((((t4 * t15 - t8 * t16) - (t4 * t22 - t8 * t21)) + p.platform_inertia_yy * t1)
+            + ((s_a2_q1 * t1306 + c_a2_q1 * t1309) + (p.a2_mount_z * t1260 - p.a2_mount_x * t1293)))
+        + ((s_a1_q1 * t1314 + c_a1_q1 * t1317) + (p.a1_mount_z * t1291 - p.a1_mount_x * t1294));
+    let t1319 = ((t133 * t142 + t134 * t143) - (t133 * t140 + t134 * t139))
+        + (c_a2_q2 * t1305 - s_a2_q2 * t1304);
+    let t1320 = ((t66 * t75 + t67 * t76) - (t66 * t73 + t67 * t72))
+        + (c_a1_q2 * t1313 - s_a1_q2 * t1312);
+    let t1321 = ((((s_roll * t19 - t8 * t18) - (s_roll * t15 - t8 * t17))
+                + p.platform_inertia_zz * t1228)
+            + (t1319 + (p.a2_mount_x * t1297 - p.a2_mount_y * t1260)))
+        + (t1320 + (p.a1_mount_x * t1298 - p.a1_mount_y * t1291));
+    let t1322 = ((((t4 * t23 + s_roll * t21) - (t4 * t18 + s_roll * t20))
+                + p.platform_inertia_xx * t1230)
+            + ((c_a2_q1 * t1306 - s_a2_q1 * t1309) + (p.a2_mount_y * t1293 - p.a2_mount_z * t1297)))
+        + ((c_a1_q1 * t1314 - s_a1_q1 * t1317) + (p.a1_mount_y * t1294 - p.a1_mount_z * t1298));
+    let t1323 = t7 - t722;
+    let t1324 = (p.a2_mount_y * t14 - (s_pitch * t124 + w_platform_z * t204))
+        + (t729 - p.a2_mount_y * t1323);
+    let t1325 = t719 - t11;
+    let t1326 = ((s_pitch * t123 - p.a2_mount_y * t12) - (c_pitch * t127 + c_pitch * t119))
+        + (p.a2_mount_x * t1323 - p.a2_mount_z * t1325);
+    let t1327 = c_a2_q1 * t1324 + s_a2_q1 * t1326;
+    let t1328 = -a2_q1_dot * t128 + (t737 - s_a2_q1 * t1325);
+    let t1329 = (t128 * t137 + s_pitch * t138) + (t1327 + p.a2_q1_com_z * t1328);
+    let t1330 = (t128 * t146 + s_pitch * t147) + (t1327 + p.a2_q2_origin_z * t1328);
+    let t1331 = ((c_pitch * t124 + w_platform_x * t204) + p.a2_mount_y * t13)
+        + (-t723 + p.a2_mount_y * t1325);
+    let t1332 = (2.0 * t130 * t145 - 2.0 * t128 * t147) + t1331;
+    let t1333 = c_a2_q2 * t1330 - s_a2_q2 * t1332;
+    let t1334 = t1333 + (-2.0 * t206 * t165 + 2.0 * t130 * t164);
+    let t1335 = s_a2_q2 * t1330 + c_a2_q2 * t1332;
+    let t1336 = (t207 * t165 + t206 * t166) + (t1335 - p.a2_q3_origin_x * t1328);
+    let t1337 = (-2.0 * t208 * t178 + 2.0 * t130 * t179) + (c_a2_q3 * t1334 - s_a2_q3 * t1336);
+    let t1338 = c_a2_q3 * t207 - s_a2_q3 * t206;
+    let t1339 = (t1338 * t178 + t208 * t177)
+        + ((s_a2_q3 * t1334 + c_a2_q3 * t1336) - p.a2_q3_com_x * t1328);
+    let t1340 = p.a2_q2_mass * ((-2.0 * t206 * t156 + 2.0 * t130 * t157) + t1333)
+        + (t1337 * t173 + t1339 * t174);
+    let t1341 = (t207 * t156 + t206 * t155) + (t1335 - p.a2_q2_com_x * t1328);
+    let t1342 = t1339 * t173 - t1337 * t174;
+    let t1343 = p.a2_q2_mass * t1341 + t1342;
+    let t1344 = c_a2_q2 * t1340 + s_a2_q2 * t1343;
+    let t1345 = p.a2_q1_mass * t1329 + t1344;
+    let t1346 = c_a2_q1 * t1326 - s_a2_q1 * t1324;
+    let t1347 = -a2_q1_dot * t130 + (t720 + c_a2_q1 * t1325);
+    let t1348 = (s_pitch * t136 - t130 * t137) + (t1346 - p.a2_q1_com_z * t1347);
+    let t1349 = (s_pitch * t145 - t130 * t146) + (t1346 - p.a2_q2_origin_z * t1347);
+    let t1350 = a2_q2_dot * t207 + (s_a2_q2 * t1347 + c_a2_q2 * t1323);
+    let t1351 = (t207 * t157 - t130 * t155) + (t1349 + p.a2_q2_com_x * t1350);
+    let t1352 = a2_q3_dot * t1338
+        + (s_a2_q3 * (-a2_q2_dot * t206 + (c_a2_q2 * t1347 - s_a2_q2 * t1323)) + c_a2_q3 * t1350);
+    let t1353 = (t1338 * t179 - t130 * t177)
+        + (((t207 * t164 - t130 * t166) + (t1349 + p.a2_q3_origin_x * t1350))
+                + p.a2_q3_com_x * t1352);
+    let t1354 = p.a2_q2_mass * t1351 + p.a2_q3_mass * t1353;
+    let t1355 = p.a2_q1_mass * t1348 + t1354;
+    let t1356 = c_a2_q1 * t1345 - s_a2_q1 * t1355;
+    let t1357 = (p.a1_mount_y * t14 - (s_pitch * t57 + w_platform_z * t205))
+        + (t776 - p.a1_mount_y * t1323);
+    let t1358 = ((s_pitch * t56 - p.a1_mount_y * t12) - (c_pitch * t60 + c_pitch * t52))
+        + (p.a1_mount_x * t1323 - p.a1_mount_z * t1325);
+    let t1359 = c_a1_q1 * t1357 + s_a1_q1 * t1358;
+    let t1360 = -a1_q1_dot * t61 + (t783 - s_a1_q1 * t1325);
+    let t1361 = (t61 * t70 + s_pitch * t71) + (t1359 + p.a1_q1_com_z * t1360);
+    let t1362 = (t61 * t79 + s_pitch * t80) + (t1359 + p.a1_q2_origin_z * t1360);
+    let t1363 = ((c_pitch * t57 + w_platform_x * t205) + p.a1_mount_y * t13)
+        + (-t772 + p.a1_mount_y * t1325);
+    let t1364 = (2.0 * t63 * t78 - 2.0 * t61 * t80) + t1363;
+    let t1365 = c_a1_q2 * t1362 - s_a1_q2 * t1364;
+    let t1366 = t1365 + (-2.0 * t209 * t98 + 2.0 * t63 * t97);
+    let t1367 = s_a1_q2 * t1362 + c_a1_q2 * t1364;
+    let t1368 = (t210 * t98 + t209 * t99) + (t1367 - p.a1_q3_origin_x * t1360);
+    let t1369 = (-2.0 * t211 * t111 + 2.0 * t63 * t112) + (c_a1_q3 * t1366 - s_a1_q3 * t1368);
+    let t1370 = c_a1_q3 * t210 - s_a1_q3 * t209;
+    let t1371 = (t1370 * t111 + t211 * t110)
+        + ((s_a1_q3 * t1366 + c_a1_q3 * t1368) - p.a1_q3_com_x * t1360);
+    let t1372 = p.a1_q2_mass * ((-2.0 * t209 * t89 + 2.0 * t63 * t90) + t1365)
+        + (t1369 * t106 + t1371 * t107);
+    let t1373 = (t210 * t89 + t209 * t88) + (t1367 - p.a1_q2_com_x * t1360);
+    let t1374 = t1371 * t106 - t1369 * t107;
+    let t1375 = p.a1_q2_mass * t1373 + t1374;
+    let t1376 = c_a1_q2 * t1372 + s_a1_q2 * t1375;
+    let t1377 = p.a1_q1_mass * t1361 + t1376;
+    let t1378 = c_a1_q1 * t1358 - s_a1_q1 * t1357;
+    let t1379 = -a1_q1_dot * t63 + (t770 + c_a1_q1 * t1325);
+    let t1380 = (s_pitch * t69 - t63 * t70) + (t1378 - p.a1_q1_com_z * t1379);
+    let t1381 = (s_pitch * t78 - t63 * t79) + (t1378 - p.a1_q2_origin_z * t1379);
+    let t1382 = a1_q2_dot * t210 + (s_a1_q2 * t1379 + c_a1_q2 * t1323);
+    let t1383 = (t210 * t90 - t63 * t88) + (t1381 + p.a1_q2_com_x * t1382);
+    let t1384 = a1_q3_dot * t1370
+        + (s_a1_q3 * (-a1_q2_dot * t209 + (c_a1_q2 * t1379 - s_a1_q2 * t1323)) + c_a1_q3 * t1382);
+    let t1385 = (t1370 * t112 - t63 * t110)
+        + (((t210 * t97 - t63 * t99) + (t1381 + p.a1_q3_origin_x * t1382)) + p.a1_q3_com_x * t1384);
+    let t1386 = p.a1_q2_mass * t1383 + p.a1_q3_mass * t1385;
+    let t1387 = p.a1_q1_mass * t1380 + t1386;
+    let t1388 = c_a1_q1 * t1377 - s_a1_q1 * t1387;
+    let t1389 = t1356 + t1388;
+    let t1390 = p.a2_q1_mass * (t1331 + (2.0 * t130 * t136 - 2.0 * t128 * t138))
+        + (c_a2_q2 * t1343 - s_a2_q2 * t1340);
+    let t1391 = p.a1_q1_mass * (t1363 + (2.0 * t63 * t69 - 2.0 * t61 * t71))
+        + (c_a1_q2 * t1375 - s_a1_q2 * t1372);
+    let t1392 = t1390 + t1391;
+    let t1393 = c_pitch * t1389 + s_pitch * t1392;
+    let t1394 = s_a2_q1 * t1345 + c_a2_q1 * t1355;
+    let t1395 = s_a1_q1 * t1377 + c_a1_q1 * t1387;
+    let t1396 = t1394 + t1395;
+    let t1397 = c_pitch * t1392 - s_pitch * t1389;
+    let t1398 = c_roll * t1396 - s_roll * t1397;
+    let t1399 = (t208 * t185 - t130 * t183) - (t208 * t180 - t130 * t182);
+    let t1400 = t1353 * t176 + ((t1338 * t180 - t130 * t181) + p.a2_q3_inertia_zz * t1352);
+    let t1401 = ((t206 * t163 - t130 * t161) - (t206 * t158 - t130 * t160))
+        + (c_a2_q3 * t1399 + s_a2_q3 * t1400);
+    let t1402 = (t1351 * t154 + ((t207 * t158 - t130 * t159) + p.a2_q2_inertia_zz * t1350))
+        + ((-s_a2_q3 * t1399 + c_a2_q3 * t1400) + t1353 * t175);
+    let t1403 = (-t1348 * t135 + (-(s_pitch * t142 - t130 * t144) + p.a2_q1_inertia_xx * t1347))
+        + ((c_a2_q2 * t1401 + s_a2_q2 * t1402) - p.a2_q2_origin_z * t1354);
+    let t1404 = -t1339 * t176 + (-(t1338 * t183 + t208 * t184) + p.a2_q3_inertia_yy * t1328);
+    let t1405 = (-t1341 * t154 + (-(t207 * t161 + t206 * t162) + p.a2_q2_inertia_yy * t1328))
+        + (t1404 - p.a2_q3_origin_x * t1342);
+    let t1406 = (t1329 * t135 + ((t128 * t141 + s_pitch * t139) + p.a2_q1_inertia_yy * t1328))
+        + (t1405 + p.a2_q2_origin_z * t1344);
+    let t1407 = (t211 * t118 - t63 * t116) - (t211 * t113 - t63 * t115);
+    let t1408 = t1385 * t109 + ((t1370 * t113 - t63 * t114) + p.a1_q3_inertia_zz * t1384);
+    let t1409 = ((t209 * t96 - t63 * t94) - (t209 * t91 - t63 * t93))
+        + (c_a1_q3 * t1407 + s_a1_q3 * t1408);
+    let t1410 = (t1383 * t87 + ((t210 * t91 - t63 * t92) + p.a1_q2_inertia_zz * t1382))
+        + ((-s_a1_q3 * t1407 + c_a1_q3 * t1408) + t1385 * t108);
+    let t1411 = (-t1380 * t68 + (-(s_pitch * t75 - t63 * t77) + p.a1_q1_inertia_xx * t1379))
+        + ((c_a1_q2 * t1409 + s_a1_q2 * t1410) - p.a1_q2_origin_z * t1386);
+    let t1412 = -t1371 * t109 + (-(t1370 * t116 + t211 * t117) + p.a1_q3_inertia_yy * t1360);
+    let t1413 = (-t1373 * t87 + (-(t210 * t94 + t209 * t95) + p.a1_q2_inertia_yy * t1360))
+        + (t1412 - p.a1_q3_origin_x * t1374);
+    let t1414 = (t1361 * t68 + ((t61 * t74 + s_pitch * t72) + p.a1_q1_inertia_yy * t1360))
+        + (t1413 + p.a1_q2_origin_z * t1376);
+    let t1415 = ((((c_pitch * t16 + s_pitch * t15) - (c_pitch * t21 + s_pitch * t22))
                 + p.platform_inertia_yy * t0)
-            + ((s_a2_q1 * t1441 + c_a2_q1 * t1444) + (p.a2_mount_z * t1394 - p.a2_mount_x * t1428)))
-        + ((s_a1_q1 * t1449 + c_a1_q1 * t1452) + (p.a1_mount_z * t1426 - p.a1_mount_x * t1429));
-    let t1454 = ((t151 * t135 - t137 * t152) - (t135 * t149 - t137 * t148))
-        + (c_a2_q2 * t1440 - s_a2_q2 * t1439);
-    let t1455 = ((t79 * t63 - t65 * t80) - (t63 * t77 - t65 * t76))
-        + (c_a1_q2 * t1448 - s_a1_q2 * t1447);
-    let t1456 = (((c_pitch * t20 - c_pitch * t19) + p.platform_inertia_zz * t1361)
-            + (t1454 + (p.a2_mount_x * t1432 - p.a2_mount_y * t1394)))
-        + (t1455 + (p.a1_mount_x * t1433 - p.a1_mount_y * t1426));
-    let t1457 = (((p.platform_inertia_zz * t15 - s_pitch * t20) + p.platform_inertia_xx * t1363)
-            + ((c_a2_q1 * t1441 - s_a2_q1 * t1444) + (p.a2_mount_y * t1428 - p.a2_mount_z * t1432)))
-        + ((c_a1_q1 * t1449 - s_a1_q1 * t1452) + (p.a1_mount_y * t1429 - p.a1_mount_z * t1433));
-    let t1458 = -t132 + (-t133 + t134);
-    let t1459 = t927 + w_platform_z * p.a2_mount_z;
-    let t1460 = c_a2_q1 * t1458 + 2.0 * s_a2_q1 * t1459;
-    let t1461 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
-    let t1462 = s_a2_q1 * t146 + (t1460 + p.a2_q1_com_z * t1461);
-    let t1463 = s_a2_q1 * t155 + (t1460 + p.a2_q2_origin_z * t1461);
-    let t1464 = -t129 - (t128 + t130);
-    let t1465 = (-2.0 * c_a2_q1 * t154 - 2.0 * s_a2_q1 * t156) + t1464;
-    let t1466 = c_a2_q2 * t1463 - s_a2_q2 * t1465;
-    let t1467 = t1466 + (-2.0 * t176 * t160 - 2.0 * c_a2_q1 * t175);
-    let t1468 = s_a2_q2 * t1463 + c_a2_q2 * t1465;
-    let t1469 = (t176 * t158 + t177 * t160) + (t1468 - p.a2_q3_origin_x * t1461);
-    let t1470 = (-2.0 * t224 * t190 - 2.0 * c_a2_q1 * t191) + (c_a2_q3 * t1467 - s_a2_q3 * t1469);
-    let t1471 = c_a2_q3 * t158 - s_a2_q3 * t160;
-    let t1472 = (t1471 * t190 + t224 * t189)
-        + ((s_a2_q3 * t1467 + c_a2_q3 * t1469) - p.a2_q3_com_x * t1461);
-    let t1473 = p.a2_q2_mass * ((-2.0 * t167 * t160 - 2.0 * c_a2_q1 * t168) + t1466)
-        + (t1470 * t185 + t1472 * t186);
-    let t1474 = (t167 * t158 + t166 * t160) + (t1468 - p.a2_q2_com_x * t1461);
-    let t1475 = t1472 * t185 - t1470 * t186;
-    let t1476 = p.a2_q2_mass * t1474 + t1475;
-    let t1477 = c_a2_q2 * t1473 + s_a2_q2 * t1476;
-    let t1478 = p.a2_q1_mass * t1462 + t1477;
-    let t1479 = 2.0 * c_a2_q1 * t1459 - s_a2_q1 * t1458;
-    let t1480 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
-    let t1481 = c_a2_q1 * t146 + (t1479 - p.a2_q1_com_z * t1480);
-    let t1482 = c_a2_q1 * t155 + (t1479 - p.a2_q2_origin_z * t1480);
-    let t1483 = a2_q2_dot * t158 + (t936 + s_a2_q2 * t1480);
-    let t1484 = (t168 * t158 + c_a2_q1 * t166) + (t1482 + p.a2_q2_com_x * t1483);
-    let t1485 = a2_q3_dot * t1471
-        + (s_a2_q3 * (-a2_q2_dot * t160 + (-t942 + c_a2_q2 * t1480)) + c_a2_q3 * t1483);
-    let t1486 = (t1471 * t191 + c_a2_q1 * t189)
-        + (((t175 * t158 + c_a2_q1 * t177) + (t1482 + p.a2_q3_origin_x * t1483))
-                + p.a2_q3_com_x * t1485);
-    let t1487 = p.a2_q2_mass * t1484 + p.a2_q3_mass * t1486;
-    let t1488 = p.a2_q1_mass * t1481 + t1487;
-    let t1489 = c_a2_q1 * t1478 - s_a2_q1 * t1488;
-    let t1490 = -t60 + (-t61 + t62);
-    let t1491 = t968 + w_platform_z * p.a1_mount_z;
-    let t1492 = c_a1_q1 * t1490 + 2.0 * s_a1_q1 * t1491;
-    let t1493 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
-    let t1494 = s_a1_q1 * t74 + (t1492 + p.a1_q1_com_z * t1493);
-    let t1495 = s_a1_q1 * t83 + (t1492 + p.a1_q2_origin_z * t1493);
-    let t1496 = -t57 - (t56 + t58);
-    let t1497 = (-2.0 * c_a1_q1 * t82 - 2.0 * s_a1_q1 * t84) + t1496;
-    let t1498 = c_a1_q2 * t1495 - s_a1_q2 * t1497;
-    let t1499 = t1498 + (-2.0 * t104 * t88 - 2.0 * c_a1_q1 * t103);
-    let t1500 = s_a1_q2 * t1495 + c_a1_q2 * t1497;
-    let t1501 = (t104 * t86 + t105 * t88) + (t1500 - p.a1_q3_origin_x * t1493);
-    let t1502 = (-2.0 * t225 * t118 - 2.0 * c_a1_q1 * t119) + (c_a1_q3 * t1499 - s_a1_q3 * t1501);
-    let t1503 = c_a1_q3 * t86 - s_a1_q3 * t88;
-    let t1504 = (t1503 * t118 + t225 * t117)
-        + ((s_a1_q3 * t1499 + c_a1_q3 * t1501) - p.a1_q3_com_x * t1493);
-    let t1505 = p.a1_q2_mass * ((-2.0 * t95 * t88 - 2.0 * c_a1_q1 * t96) + t1498)
-        + (t1502 * t113 + t1504 * t114);
-    let t1506 = (t95 * t86 + t94 * t88) + (t1500 - p.a1_q2_com_x * t1493);
-    let t1507 = t1504 * t113 - t1502 * t114;
-    let t1508 = p.a1_q2_mass * t1506 + t1507;
-    let t1509 = c_a1_q2 * t1505 + s_a1_q2 * t1508;
-    let t1510 = p.a1_q1_mass * t1494 + t1509;
-    let t1511 = 2.0 * c_a1_q1 * t1491 - s_a1_q1 * t1490;
-    let t1512 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
-    let t1513 = c_a1_q1 * t74 + (t1511 - p.a1_q1_com_z * t1512);
-    let t1514 = c_a1_q1 * t83 + (t1511 - p.a1_q2_origin_z * t1512);
-    let t1515 = a1_q2_dot * t86 + (t975 + s_a1_q2 * t1512);
-    let t1516 = (t96 * t86 + c_a1_q1 * t94) + (t1514 + p.a1_q2_com_x * t1515);
-    let t1517 = a1_q3_dot * t1503
-        + (s_a1_q3 * (-a1_q2_dot * t88 + (-t981 + c_a1_q2 * t1512)) + c_a1_q3 * t1515);
-    let t1518 = (t1503 * t119 + c_a1_q1 * t117)
-        + (((t103 * t86 + c_a1_q1 * t105) + (t1514 + p.a1_q3_origin_x * t1515))
-                + p.a1_q3_com_x * t1517);
-    let t1519 = p.a1_q2_mass * t1516 + p.a1_q3_mass * t1518;
-    let t1520 = p.a1_q1_mass * t1513 + t1519;
-    let t1521 = c_a1_q1 * t1510 - s_a1_q1 * t1520;
-    let t1522 = t1489 + t1521;
-    let t1523 = p.a2_q1_mass * (t1464 + (-2.0 * c_a2_q1 * t145 - 2.0 * s_a2_q1 * t147))
-        + (c_a2_q2 * t1476 - s_a2_q2 * t1473);
-    let t1524 = p.a1_q1_mass * (t1496 + (-2.0 * c_a1_q1 * t73 - 2.0 * s_a1_q1 * t75))
-        + (c_a1_q2 * t1508 - s_a1_q2 * t1505);
-    let t1525 = t1523 + t1524;
-    let t1526 = c_pitch * t1522 + s_pitch * t1525;
-    let t1527 = s_a2_q1 * t1478 + c_a2_q1 * t1488;
-    let t1528 = s_a1_q1 * t1510 + c_a1_q1 * t1520;
-    let t1529 = t1527 + t1528;
-    let t1530 = c_pitch * t1525 - s_pitch * t1522;
-    let t1531 = c_roll * t1529 - s_roll * t1530;
-    let t1532 = (t224 * t197 + c_a2_q1 * t195) - (t224 * t192 + c_a2_q1 * t194);
-    let t1533 = t1486 * t188 + ((t1471 * t192 + c_a2_q1 * t193) + p.a2_q3_inertia_zz * t1485);
-    let t1534 = ((t160 * t174 + c_a2_q1 * t172) - (t169 * t160 + c_a2_q1 * t171))
-        + (c_a2_q3 * t1532 + s_a2_q3 * t1533);
-    let t1535 = (t1484 * t165 + ((t169 * t158 + c_a2_q1 * t170) + p.a2_q2_inertia_zz * t1483))
-        + ((-s_a2_q3 * t1532 + c_a2_q3 * t1533) + t1486 * t187);
-    let t1536 = (-t1481 * t144 + (-c_a2_q1 * t153 + p.a2_q1_inertia_xx * t1480))
-        + ((c_a2_q2 * t1534 + s_a2_q2 * t1535) - p.a2_q2_origin_z * t1487);
-    let t1537 = -t1472 * t188 + (-(t1471 * t195 + t224 * t196) + p.a2_q3_inertia_yy * t1461);
-    let t1538 = (-t1474 * t165 + (-(t172 * t158 + t160 * t173) + p.a2_q2_inertia_yy * t1461))
-        + (t1537 - p.a2_q3_origin_x * t1475);
-    let t1539 = (t1462 * t144 + (s_a2_q1 * t150 + p.a2_q1_inertia_yy * t1461))
-        + (t1538 + p.a2_q2_origin_z * t1477);
-    let t1540 = (t225 * t125 + c_a1_q1 * t123) - (t225 * t120 + c_a1_q1 * t122);
-    let t1541 = t1518 * t116 + ((t1503 * t120 + c_a1_q1 * t121) + p.a1_q3_inertia_zz * t1517);
-    let t1542 = ((t88 * t102 + c_a1_q1 * t100) - (t97 * t88 + c_a1_q1 * t99))
-        + (c_a1_q3 * t1540 + s_a1_q3 * t1541);
-    let t1543 = (t1516 * t93 + ((t97 * t86 + c_a1_q1 * t98) + p.a1_q2_inertia_zz * t1515))
-        + ((-s_a1_q3 * t1540 + c_a1_q3 * t1541) + t1518 * t115);
-    let t1544 = (-t1513 * t72 + (-c_a1_q1 * t81 + p.a1_q1_inertia_xx * t1512))
-        + ((c_a1_q2 * t1542 + s_a1_q2 * t1543) - p.a1_q2_origin_z * t1519);
-    let t1545 = -t1504 * t116 + (-(t1503 * t123 + t225 * t124) + p.a1_q3_inertia_yy * t1493);
-    let t1546 = (-t1506 * t93 + (-(t100 * t86 + t88 * t101) + p.a1_q2_inertia_yy * t1493))
-        + (t1545 - p.a1_q3_origin_x * t1507);
-    let t1547 = (t1494 * t72 + (s_a1_q1 * t78 + p.a1_q1_inertia_yy * t1493))
-        + (t1546 + p.a1_q2_origin_z * t1509);
-    let t1548 = ((s_a2_q1 * t1536 + c_a2_q1 * t1539) + (p.a2_mount_z * t1489 - p.a2_mount_x * t1523))
-        + ((s_a1_q1 * t1544 + c_a1_q1 * t1547) + (p.a1_mount_z * t1521 - p.a1_mount_x * t1524));
-    let t1549 = ((s_a2_q1 * t151 + c_a2_q1 * t152) - (s_a2_q1 * t149 + c_a2_q1 * t148))
-        + (c_a2_q2 * t1535 - s_a2_q2 * t1534);
-    let t1550 = ((s_a1_q1 * t79 + c_a1_q1 * t80) - (s_a1_q1 * t77 + c_a1_q1 * t76))
-        + (c_a1_q2 * t1543 - s_a1_q2 * t1542);
-    let t1551 = ((t24 + (-t17 + t21)) + (t1549 + (p.a2_mount_x * t1527 - p.a2_mount_y * t1489)))
-        + (t1550 + (p.a1_mount_x * t1528 - p.a1_mount_y * t1521));
-    let t1552 = ((-t18 + (t23 - t22))
-            + ((c_a2_q1 * t1536 - s_a2_q1 * t1539) + (p.a2_mount_y * t1523 - p.a2_mount_z * t1527)))
-        + ((c_a1_q1 * t1544 - s_a1_q1 * t1547) + (p.a1_mount_y * t1524 - p.a1_mount_z * t1528));
-    let t1553 = c_a1_q2 * t104;
-    let t1554 = (c_a1_q2 * t105 - s_a1_q2 * t104) + w_a1_q1_x * p.a1_q3_origin_x;
-    let t1555 = -2.0 * t226 * t118 + (-2.0 * c_a1_q3 * t1553 - s_a1_q3 * t1554);
-    let t1556 = -t106 - s_a1_q2 * c_a1_q3;
-    let t1557 = (t1556 * t118 + t226 * t117)
-        + ((-2.0 * s_a1_q3 * t1553 + c_a1_q3 * t1554) + w_a1_q1_x * p.a1_q3_com_x);
-    let t1558 = -2.0 * p.a1_q2_mass * c_a1_q2 * t95 + (t1555 * t113 + t1557 * t114);
-    let t1559 = (c_a1_q2 * t94 - s_a1_q2 * t95) + w_a1_q1_x * p.a1_q2_com_x;
-    let t1560 = t1557 * t113 - t1555 * t114;
-    let t1561 = p.a1_q2_mass * t1559 + t1560;
-    let t1562 = c_a1_q2 * t1558 + s_a1_q2 * t1561;
-    let t1563 = t87 - a1_q2_dot * s_a1_q2;
-    let t1564 = -s_a1_q2 * t96 + p.a1_q2_com_x * t1563;
-    let t1565 = a1_q3_dot * t1556 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t85) + c_a1_q3 * t1563);
-    let t1566 = t1556 * t119
-        + ((-s_a1_q2 * t103 + p.a1_q3_origin_x * t1563) + p.a1_q3_com_x * t1565);
-    let t1567 = p.a1_q2_mass * t1564 + p.a1_q3_mass * t1566;
-    let t1568 = c_a1_q1 * t1562 - s_a1_q1 * t1567;
-    let t1569 = c_a1_q2 * t1561 - s_a1_q2 * t1558;
-    let t1570 = c_pitch * t1568 + s_pitch * t1569;
-    let t1571 = s_a1_q1 * t1562 + c_a1_q1 * t1567;
-    let t1572 = c_pitch * t1569 - s_pitch * t1568;
-    let t1573 = c_roll * t1571 - s_roll * t1572;
-    let t1574 = t226 * t125 - t226 * t120;
-    let t1575 = t1566 * t116 + (t1556 * t120 + p.a1_q3_inertia_zz * t1565);
-    let t1576 = (c_a1_q2 * t102 - c_a1_q2 * t97) + (c_a1_q3 * t1574 + s_a1_q3 * t1575);
-    let t1577 = (t1564 * t93 + (-s_a1_q2 * t97 + p.a1_q2_inertia_zz * t1563))
-        + ((-s_a1_q3 * t1574 + c_a1_q3 * t1575) + t1566 * t115);
-    let t1578 = (-t79 + t77) + ((c_a1_q2 * t1576 + s_a1_q2 * t1577) - p.a1_q2_origin_z * t1567);
-    let t1579 = -t1557 * t116 + (-(t1556 * t123 + t226 * t124) - w_a1_q1_x * p.a1_q3_inertia_yy);
-    let t1580 = (-t1559 * t93
-            + (-(c_a1_q2 * t101 - s_a1_q2 * t100) - w_a1_q1_x * p.a1_q2_inertia_yy))
-        + (t1579 - p.a1_q3_origin_x * t1560);
-    let t1581 = (t76 - t80) + (t1580 + p.a1_q2_origin_z * t1562);
-    let t1582 = (s_a1_q1 * t1578 + c_a1_q1 * t1581) + (p.a1_mount_z * t1568 - p.a1_mount_x * t1569);
-    let t1583 = c_a1_q2 * t1577 - s_a1_q2 * t1576;
-    let t1584 = t1583 + (p.a1_mount_x * t1571 - p.a1_mount_y * t1568);
-    let t1585 = (c_a1_q1 * t1578 - s_a1_q1 * t1581) + (p.a1_mount_y * t1569 - p.a1_mount_z * t1571);
-    let t1586 = -2.0 * t119 - 2.0 * c_a1_q3 * t103;
-    let t1587 = s_a1_q3 * t103;
-    let t1588 = -2.0 * w_a1_q2_y * t93 + (t1586 * t113 - 2.0 * t1587 * t114);
-    let t1589 = -2.0 * t1587 * t113 - t1586 * t114;
-    let t1590 = c_a1_q2 * t1588 + s_a1_q2 * t1589;
-    let t1591 = t834 + (2.0 * t105 + t834);
-    let t1592 = 2.0 * w_a1_q2_x * t93 + p.a1_q3_mass * t1591;
-    let t1593 = c_a1_q1 * t1590 - s_a1_q1 * t1592;
-    let t1594 = c_a1_q2 * t1589 - s_a1_q2 * t1588;
-    let t1595 = c_pitch * t1593 + s_pitch * t1594;
-    let t1596 = s_a1_q1 * t1590 + c_a1_q1 * t1592;
-    let t1597 = c_pitch * t1594 - s_pitch * t1593;
-    let t1598 = c_roll * t1596 - s_roll * t1597;
-    let t1599 = t123 - t122;
-    let t1600 = c_a1_q3 * t1599;
-    let t1601 = t121 + t124;
-    let t1602 = t1591 * t116 + t1601;
-    let t1603 = (t100 - t99) + (t1600 + s_a1_q3 * t1602);
-    let t1604 = s_a1_q3 * t1599;
-    let t1605 = (2.0 * t93 * t94 + (t98 + t101)) + ((-t1604 + c_a1_q3 * t1602) + t1591 * t115);
-    let t1606 = (c_a1_q2 * t1603 + s_a1_q2 * t1605) - p.a1_q2_origin_z * t1592;
-    let t1607 = 2.0 * t1587 * t116;
-    let t1608 = t1607 - p.a1_q3_origin_x * t1589;
-    let t1609 = t1608 + p.a1_q2_origin_z * t1590;
-    let t1610 = (s_a1_q1 * t1606 + c_a1_q1 * t1609) + (p.a1_mount_z * t1593 - p.a1_mount_x * t1594);
-    let t1611 = c_a1_q2 * t1605 - s_a1_q2 * t1603;
-    let t1612 = t1611 + (p.a1_mount_x * t1596 - p.a1_mount_y * t1593);
-    let t1613 = (c_a1_q1 * t1606 - s_a1_q1 * t1609) + (p.a1_mount_y * t1594 - p.a1_mount_z * t1596);
-    let t1614 = c_a1_q3 * w_a1_q3_y * t116;
-    let t1615 = s_a1_q3 * w_a1_q3_y * t116;
-    let t1616 = p.a1_q3_origin_x * t1615;
-    let t1617 = -2.0 * c_a1_q2 * t1614 + 2.0 * s_a1_q2 * t1615;
-    let t1618 = w_a1_q3_x * t116;
-    let t1619 = c_a1_q1 * t1617 - 2.0 * s_a1_q1 * t1618;
-    let t1620 = 2.0 * c_a1_q2 * t1615 + 2.0 * s_a1_q2 * t1614;
-    let t1621 = c_pitch * t1619 + s_pitch * t1620;
-    let t1622 = s_a1_q1 * t1617 + 2.0 * c_a1_q1 * t1618;
-    let t1623 = c_pitch * t1620 - s_pitch * t1619;
-    let t1624 = c_roll * t1622 - s_roll * t1623;
-    let t1625 = t1601 + 2.0 * t116 * t117;
-    let t1626 = t1600 + s_a1_q3 * t1625;
-    let t1627 = (-t1604 + c_a1_q3 * t1625) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t116;
-    let t1628 = (c_a1_q2 * t1626 + s_a1_q2 * t1627) - 2.0 * p.a1_q2_origin_z * t1618;
-    let t1629 = -2.0 * t1616 + p.a1_q2_origin_z * t1617;
-    let t1630 = (s_a1_q1 * t1628 + c_a1_q1 * t1629) + (p.a1_mount_z * t1619 - p.a1_mount_x * t1620);
-    let t1631 = c_a1_q2 * t1627 - s_a1_q2 * t1626;
-    let t1632 = t1631 + (p.a1_mount_x * t1622 - p.a1_mount_y * t1619);
-    let t1633 = (c_a1_q1 * t1628 - s_a1_q1 * t1629) + (p.a1_mount_y * t1620 - p.a1_mount_z * t1622);
-    let t1634 = c_a2_q2 * t176;
-    let t1635 = (c_a2_q2 * t177 - s_a2_q2 * t176) + w_a2_q1_x * p.a2_q3_origin_x;
-    let t1636 = -2.0 * t245 * t190 + (-2.0 * c_a2_q3 * t1634 - s_a2_q3 * t1635);
-    let t1637 = -t178 - s_a2_q2 * c_a2_q3;
-    let t1638 = (t1637 * t190 + t245 * t189)
-        + ((-2.0 * s_a2_q3 * t1634 + c_a2_q3 * t1635) + w_a2_q1_x * p.a2_q3_com_x);
-    let t1639 = -2.0 * p.a2_q2_mass * c_a2_q2 * t167 + (t1636 * t185 + t1638 * t186);
-    let t1640 = (c_a2_q2 * t166 - s_a2_q2 * t167) + w_a2_q1_x * p.a2_q2_com_x;
-    let t1641 = t1638 * t185 - t1636 * t186;
-    let t1642 = p.a2_q2_mass * t1640 + t1641;
-    let t1643 = c_a2_q2 * t1639 + s_a2_q2 * t1642;
-    let t1644 = t159 - a2_q2_dot * s_a2_q2;
-    let t1645 = -s_a2_q2 * t168 + p.a2_q2_com_x * t1644;
-    let t1646 = a2_q3_dot * t1637 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t157) + c_a2_q3 * t1644);
-    let t1647 = t1637 * t191
-        + ((-s_a2_q2 * t175 + p.a2_q3_origin_x * t1644) + p.a2_q3_com_x * t1646);
-    let t1648 = p.a2_q2_mass * t1645 + p.a2_q3_mass * t1647;
-    let t1649 = c_a2_q1 * t1643 - s_a2_q1 * t1648;
-    let t1650 = c_a2_q2 * t1642 - s_a2_q2 * t1639;
-    let t1651 = c_pitch * t1649 + s_pitch * t1650;
-    let t1652 = s_a2_q1 * t1643 + c_a2_q1 * t1648;
-    let t1653 = c_pitch * t1650 - s_pitch * t1649;
-    let t1654 = c_roll * t1652 - s_roll * t1653;
-    let t1655 = t245 * t197 - t245 * t192;
-    let t1656 = t1647 * t188 + (t1637 * t192 + p.a2_q3_inertia_zz * t1646);
-    let t1657 = (c_a2_q2 * t174 - c_a2_q2 * t169) + (c_a2_q3 * t1655 + s_a2_q3 * t1656);
-    let t1658 = (t1645 * t165 + (-s_a2_q2 * t169 + p.a2_q2_inertia_zz * t1644))
-        + ((-s_a2_q3 * t1655 + c_a2_q3 * t1656) + t1647 * t187);
-    let t1659 = (-t151 + t149) + ((c_a2_q2 * t1657 + s_a2_q2 * t1658) - p.a2_q2_origin_z * t1648);
-    let t1660 = -t1638 * t188 + (-(t1637 * t195 + t245 * t196) - w_a2_q1_x * p.a2_q3_inertia_yy);
-    let t1661 = (-t1640 * t165
-            + (-(c_a2_q2 * t173 - s_a2_q2 * t172) - w_a2_q1_x * p.a2_q2_inertia_yy))
-        + (t1660 - p.a2_q3_origin_x * t1641);
-    let t1662 = (t148 - t152) + (t1661 + p.a2_q2_origin_z * t1643);
-    let t1663 = (s_a2_q1 * t1659 + c_a2_q1 * t1662) + (p.a2_mount_z * t1649 - p.a2_mount_x * t1650);
-    let t1664 = c_a2_q2 * t1658 - s_a2_q2 * t1657;
-    let t1665 = t1664 + (p.a2_mount_x * t1652 - p.a2_mount_y * t1649);
-    let t1666 = (c_a2_q1 * t1659 - s_a2_q1 * t1662) + (p.a2_mount_y * t1650 - p.a2_mount_z * t1652);
-    let t1667 = -2.0 * t191 - 2.0 * c_a2_q3 * t175;
-    let t1668 = s_a2_q3 * t175;
-    let t1669 = -2.0 * w_a2_q2_y * t165 + (t1667 * t185 - 2.0 * t1668 * t186);
-    let t1670 = -2.0 * t1668 * t185 - t1667 * t186;
-    let t1671 = c_a2_q2 * t1669 + s_a2_q2 * t1670;
-    let t1672 = t789 + (2.0 * t177 + t789);
-    let t1673 = 2.0 * w_a2_q2_x * t165 + p.a2_q3_mass * t1672;
-    let t1674 = c_a2_q1 * t1671 - s_a2_q1 * t1673;
-    let t1675 = c_a2_q2 * t1670 - s_a2_q2 * t1669;
-    let t1676 = c_pitch * t1674 + s_pitch * t1675;
-    let t1677 = s_a2_q1 * t1671 + c_a2_q1 * t1673;
-    let t1678 = c_pitch * t1675 - s_pitch * t1674;
-    let t1679 = c_roll * t1677 - s_roll * t1678;
-    let t1680 = t195 - t194;
-    let t1681 = c_a2_q3 * t1680;
-    let t1682 = t193 + t196;
-    let t1683 = t1672 * t188 + t1682;
-    let t1684 = (t172 - t171) + (t1681 + s_a2_q3 * t1683);
-    let t1685 = s_a2_q3 * t1680;
-    let t1686 = (2.0 * t165 * t166 + (t170 + t173)) + ((-t1685 + c_a2_q3 * t1683) + t1672 * t187);
-    let t1687 = (c_a2_q2 * t1684 + s_a2_q2 * t1686) - p.a2_q2_origin_z * t1673;
-    let t1688 = 2.0 * t1668 * t188;
-    let t1689 = t1688 - p.a2_q3_origin_x * t1670;
-    let t1690 = t1689 + p.a2_q2_origin_z * t1671;
-    let t1691 = (s_a2_q1 * t1687 + c_a2_q1 * t1690) + (p.a2_mount_z * t1674 - p.a2_mount_x * t1675);
-    let t1692 = c_a2_q2 * t1686 - s_a2_q2 * t1684;
-    let t1693 = t1692 + (p.a2_mount_x * t1677 - p.a2_mount_y * t1674);
-    let t1694 = (c_a2_q1 * t1687 - s_a2_q1 * t1690) + (p.a2_mount_y * t1675 - p.a2_mount_z * t1677);
-    let t1695 = c_a2_q3 * w_a2_q3_y * t188;
-    let t1696 = s_a2_q3 * w_a2_q3_y * t188;
-    let t1697 = p.a2_q3_origin_x * t1696;
-    let t1698 = -2.0 * c_a2_q2 * t1695 + 2.0 * s_a2_q2 * t1696;
-    let t1699 = w_a2_q3_x * t188;
-    let t1700 = c_a2_q1 * t1698 - 2.0 * s_a2_q1 * t1699;
-    let t1701 = 2.0 * c_a2_q2 * t1696 + 2.0 * s_a2_q2 * t1695;
-    let t1702 = c_pitch * t1700 + s_pitch * t1701;
-    let t1703 = s_a2_q1 * t1698 + 2.0 * c_a2_q1 * t1699;
-    let t1704 = c_pitch * t1701 - s_pitch * t1700;
-    let t1705 = c_roll * t1703 - s_roll * t1704;
-    let t1706 = t1682 + 2.0 * t188 * t189;
-    let t1707 = t1681 + s_a2_q3 * t1706;
-    let t1708 = (-t1685 + c_a2_q3 * t1706) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t188;
-    let t1709 = (c_a2_q2 * t1707 + s_a2_q2 * t1708) - 2.0 * p.a2_q2_origin_z * t1699;
-    let t1710 = -2.0 * t1697 + p.a2_q2_origin_z * t1698;
-    let t1711 = (s_a2_q1 * t1709 + c_a2_q1 * t1710) + (p.a2_mount_z * t1700 - p.a2_mount_x * t1701);
-    let t1712 = c_a2_q2 * t1708 - s_a2_q2 * t1707;
-    let t1713 = t1712 + (p.a2_mount_x * t1703 - p.a2_mount_y * t1700);
-    let t1714 = (c_a2_q1 * t1709 - s_a2_q1 * t1710) + (p.a2_mount_y * t1701 - p.a2_mount_z * t1703);
-    tau[0] = t674 - t675;
-    tau[1] = t676 + t677;
-    tau[2] = (-t209 - t206 - t203 - t200) + (-t208 - t205 - t202 - t199) + (t672 + t673);
-    tau[3] = s_roll * t656 + c_roll * t668;
-    tau[4] = (t411 * t209 + t419 * t206 + t427 * t203 + t435 * t200 - t405 * t209 - t209 * t49
-            - t413 * t206 - t206 * t42 - t421 * t203 - t203 * t35 - t429 * t200 - t200 * t28)
-        + (c_roll * t468 - s_roll * t469) + (t664 + t665);
-    tau[5] = (t407 * t209 + t409 * t209 + t415 * t206 + t417 * t206 + t423 * t203 + t425 * t203
-            + t431 * t200 + t433 * t200)
-        + (c_pitch * t466 - s_pitch * t467) + t656;
-    tau[6] = t641;
-    tau[7] = t625;
-    tau[8] = t565;
-    tau[9] = t603;
-    tau[10] = t587;
-    tau[11] = t574;
+            + ((s_a2_q1 * t1403 + c_a2_q1 * t1406) + (p.a2_mount_z * t1356 - p.a2_mount_x * t1390)))
+        + ((s_a1_q1 * t1411 + c_a1_q1 * t1414) + (p.a1_mount_z * t1388 - p.a1_mount_x * t1391));
+    let t1416 = ((t142 * t128 - t130 * t143) - (t128 * t140 - t130 * t139))
+        + (c_a2_q2 * t1402 - s_a2_q2 * t1401);
+    let t1417 = ((t75 * t61 - t63 * t76) - (t61 * t73 - t63 * t72))
+        + (c_a1_q2 * t1410 - s_a1_q2 * t1409);
+    let t1418 = (((c_pitch * t18 - c_pitch * t17) + p.platform_inertia_zz * t1323)
+            + (t1416 + (p.a2_mount_x * t1394 - p.a2_mount_y * t1356)))
+        + (t1417 + (p.a1_mount_x * t1395 - p.a1_mount_y * t1388));
+    let t1419 = (((p.platform_inertia_zz * t13 - s_pitch * t18) + p.platform_inertia_xx * t1325)
+            + ((c_a2_q1 * t1403 - s_a2_q1 * t1406) + (p.a2_mount_y * t1390 - p.a2_mount_z * t1394)))
+        + ((c_a1_q1 * t1411 - s_a1_q1 * t1414) + (p.a1_mount_y * t1391 - p.a1_mount_z * t1395));
+    let t1420 = -t125 + (-t126 + t127);
+    let t1421 = t889 + w_platform_z * p.a2_mount_z;
+    let t1422 = c_a2_q1 * t1420 + 2.0 * s_a2_q1 * t1421;
+    let t1423 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
+    let t1424 = s_a2_q1 * t137 + (t1422 + p.a2_q1_com_z * t1423);
+    let t1425 = s_a2_q1 * t146 + (t1422 + p.a2_q2_origin_z * t1423);
+    let t1426 = -t122 - (t121 + t123);
+    let t1427 = (-2.0 * c_a2_q1 * t145 - 2.0 * s_a2_q1 * t147) + t1426;
+    let t1428 = c_a2_q2 * t1425 - s_a2_q2 * t1427;
+    let t1429 = t1428 + (-2.0 * t165 * t151 - 2.0 * c_a2_q1 * t164);
+    let t1430 = s_a2_q2 * t1425 + c_a2_q2 * t1427;
+    let t1431 = (t165 * t149 + t166 * t151) + (t1430 - p.a2_q3_origin_x * t1423);
+    let t1432 = (-2.0 * t212 * t178 - 2.0 * c_a2_q1 * t179) + (c_a2_q3 * t1429 - s_a2_q3 * t1431);
+    let t1433 = c_a2_q3 * t149 - s_a2_q3 * t151;
+    let t1434 = (t1433 * t178 + t212 * t177)
+        + ((s_a2_q3 * t1429 + c_a2_q3 * t1431) - p.a2_q3_com_x * t1423);
+    let t1435 = p.a2_q2_mass * ((-2.0 * t156 * t151 - 2.0 * c_a2_q1 * t157) + t1428)
+        + (t1432 * t173 + t1434 * t174);
+    let t1436 = (t156 * t149 + t155 * t151) + (t1430 - p.a2_q2_com_x * t1423);
+    let t1437 = t1434 * t173 - t1432 * t174;
+    let t1438 = p.a2_q2_mass * t1436 + t1437;
+    let t1439 = c_a2_q2 * t1435 + s_a2_q2 * t1438;
+    let t1440 = p.a2_q1_mass * t1424 + t1439;
+    let t1441 = 2.0 * c_a2_q1 * t1421 - s_a2_q1 * t1420;
+    let t1442 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
+    let t1443 = c_a2_q1 * t137 + (t1441 - p.a2_q1_com_z * t1442);
+    let t1444 = c_a2_q1 * t146 + (t1441 - p.a2_q2_origin_z * t1442);
+    let t1445 = a2_q2_dot * t149 + (t898 + s_a2_q2 * t1442);
+    let t1446 = (t157 * t149 + c_a2_q1 * t155) + (t1444 + p.a2_q2_com_x * t1445);
+    let t1447 = a2_q3_dot * t1433
+        + (s_a2_q3 * (-a2_q2_dot * t151 + (-t904 + c_a2_q2 * t1442)) + c_a2_q3 * t1445);
+    let t1448 = (t1433 * t179 + c_a2_q1 * t177)
+        + (((t164 * t149 + c_a2_q1 * t166) + (t1444 + p.a2_q3_origin_x * t1445))
+                + p.a2_q3_com_x * t1447);
+    let t1449 = p.a2_q2_mass * t1446 + p.a2_q3_mass * t1448;
+    let t1450 = p.a2_q1_mass * t1443 + t1449;
+    let t1451 = c_a2_q1 * t1440 - s_a2_q1 * t1450;
+    let t1452 = -t58 + (-t59 + t60);
+    let t1453 = t930 + w_platform_z * p.a1_mount_z;
+    let t1454 = c_a1_q1 * t1452 + 2.0 * s_a1_q1 * t1453;
+    let t1455 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
+    let t1456 = s_a1_q1 * t70 + (t1454 + p.a1_q1_com_z * t1455);
+    let t1457 = s_a1_q1 * t79 + (t1454 + p.a1_q2_origin_z * t1455);
+    let t1458 = -t55 - (t54 + t56);
+    let t1459 = (-2.0 * c_a1_q1 * t78 - 2.0 * s_a1_q1 * t80) + t1458;
+    let t1460 = c_a1_q2 * t1457 - s_a1_q2 * t1459;
+    let t1461 = t1460 + (-2.0 * t98 * t84 - 2.0 * c_a1_q1 * t97);
+    let t1462 = s_a1_q2 * t1457 + c_a1_q2 * t1459;
+    let t1463 = (t98 * t82 + t99 * t84) + (t1462 - p.a1_q3_origin_x * t1455);
+    let t1464 = (-2.0 * t213 * t111 - 2.0 * c_a1_q1 * t112) + (c_a1_q3 * t1461 - s_a1_q3 * t1463);
+    let t1465 = c_a1_q3 * t82 - s_a1_q3 * t84;
+    let t1466 = (t1465 * t111 + t213 * t110)
+        + ((s_a1_q3 * t1461 + c_a1_q3 * t1463) - p.a1_q3_com_x * t1455);
+    let t1467 = p.a1_q2_mass * ((-2.0 * t89 * t84 - 2.0 * c_a1_q1 * t90) + t1460)
+        + (t1464 * t106 + t1466 * t107);
+    let t1468 = (t89 * t82 + t88 * t84) + (t1462 - p.a1_q2_com_x * t1455);
+    let t1469 = t1466 * t106 - t1464 * t107;
+    let t1470 = p.a1_q2_mass * t1468 + t1469;
+    let t1471 = c_a1_q2 * t1467 + s_a1_q2 * t1470;
+    let t1472 = p.a1_q1_mass * t1456 + t1471;
+    let t1473 = 2.0 * c_a1_q1 * t1453 - s_a1_q1 * t1452;
+    let t1474 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
+    let t1475 = c_a1_q1 * t70 + (t1473 - p.a1_q1_com_z * t1474);
+    let t1476 = c_a1_q1 * t79 + (t1473 - p.a1_q2_origin_z * t1474);
+    let t1477 = a1_q2_dot * t82 + (t937 + s_a1_q2 * t1474);
+    let t1478 = (t90 * t82 + c_a1_q1 * t88) + (t1476 + p.a1_q2_com_x * t1477);
+    let t1479 = a1_q3_dot * t1465
+        + (s_a1_q3 * (-a1_q2_dot * t84 + (-t943 + c_a1_q2 * t1474)) + c_a1_q3 * t1477);
+    let t1480 = (t1465 * t112 + c_a1_q1 * t110)
+        + (((t97 * t82 + c_a1_q1 * t99) + (t1476 + p.a1_q3_origin_x * t1477))
+                + p.a1_q3_com_x * t1479);
+    let t1481 = p.a1_q2_mass * t1478 + p.a1_q3_mass * t1480;
+    let t1482 = p.a1_q1_mass * t1475 + t1481;
+    let t1483 = c_a1_q1 * t1472 - s_a1_q1 * t1482;
+    let t1484 = t1451 + t1483;
+    let t1485 = p.a2_q1_mass * (t1426 + (-2.0 * c_a2_q1 * t136 - 2.0 * s_a2_q1 * t138))
+        + (c_a2_q2 * t1438 - s_a2_q2 * t1435);
+    let t1486 = p.a1_q1_mass * (t1458 + (-2.0 * c_a1_q1 * t69 - 2.0 * s_a1_q1 * t71))
+        + (c_a1_q2 * t1470 - s_a1_q2 * t1467);
+    let t1487 = t1485 + t1486;
+    let t1488 = c_pitch * t1484 + s_pitch * t1487;
+    let t1489 = s_a2_q1 * t1440 + c_a2_q1 * t1450;
+    let t1490 = s_a1_q1 * t1472 + c_a1_q1 * t1482;
+    let t1491 = t1489 + t1490;
+    let t1492 = c_pitch * t1487 - s_pitch * t1484;
+    let t1493 = c_roll * t1491 - s_roll * t1492;
+    let t1494 = (t212 * t185 + c_a2_q1 * t183) - (t212 * t180 + c_a2_q1 * t182);
+    let t1495 = t1448 * t176 + ((t1433 * t180 + c_a2_q1 * t181) + p.a2_q3_inertia_zz * t1447);
+    let t1496 = ((t151 * t163 + c_a2_q1 * t161) - (t158 * t151 + c_a2_q1 * t160))
+        + (c_a2_q3 * t1494 + s_a2_q3 * t1495);
+    let t1497 = (t1446 * t154 + ((t158 * t149 + c_a2_q1 * t159) + p.a2_q2_inertia_zz * t1445))
+        + ((-s_a2_q3 * t1494 + c_a2_q3 * t1495) + t1448 * t175);
+    let t1498 = (-t1443 * t135 + (-c_a2_q1 * t144 + p.a2_q1_inertia_xx * t1442))
+        + ((c_a2_q2 * t1496 + s_a2_q2 * t1497) - p.a2_q2_origin_z * t1449);
+    let t1499 = -t1434 * t176 + (-(t1433 * t183 + t212 * t184) + p.a2_q3_inertia_yy * t1423);
+    let t1500 = (-t1436 * t154 + (-(t161 * t149 + t151 * t162) + p.a2_q2_inertia_yy * t1423))
+        + (t1499 - p.a2_q3_origin_x * t1437);
+    let t1501 = (t1424 * t135 + (s_a2_q1 * t141 + p.a2_q1_inertia_yy * t1423))
+        + (t1500 + p.a2_q2_origin_z * t1439);
+    let t1502 = (t213 * t118 + c_a1_q1 * t116) - (t213 * t113 + c_a1_q1 * t115);
+    let t1503 = t1480 * t109 + ((t1465 * t113 + c_a1_q1 * t114) + p.a1_q3_inertia_zz * t1479);
+    let t1504 = ((t84 * t96 + c_a1_q1 * t94) - (t91 * t84 + c_a1_q1 * t93))
+        + (c_a1_q3 * t1502 + s_a1_q3 * t1503);
+    let t1505 = (t1478 * t87 + ((t91 * t82 + c_a1_q1 * t92) + p.a1_q2_inertia_zz * t1477))
+        + ((-s_a1_q3 * t1502 + c_a1_q3 * t1503) + t1480 * t108);
+    let t1506 = (-t1475 * t68 + (-c_a1_q1 * t77 + p.a1_q1_inertia_xx * t1474))
+        + ((c_a1_q2 * t1504 + s_a1_q2 * t1505) - p.a1_q2_origin_z * t1481);
+    let t1507 = -t1466 * t109 + (-(t1465 * t116 + t213 * t117) + p.a1_q3_inertia_yy * t1455);
+    let t1508 = (-t1468 * t87 + (-(t94 * t82 + t84 * t95) + p.a1_q2_inertia_yy * t1455))
+        + (t1507 - p.a1_q3_origin_x * t1469);
+    let t1509 = (t1456 * t68 + (s_a1_q1 * t74 + p.a1_q1_inertia_yy * t1455))
+        + (t1508 + p.a1_q2_origin_z * t1471);
+    let t1510 = ((s_a2_q1 * t1498 + c_a2_q1 * t1501) + (p.a2_mount_z * t1451 - p.a2_mount_x * t1485))
+        + ((s_a1_q1 * t1506 + c_a1_q1 * t1509) + (p.a1_mount_z * t1483 - p.a1_mount_x * t1486));
+    let t1511 = ((s_a2_q1 * t142 + c_a2_q1 * t143) - (s_a2_q1 * t140 + c_a2_q1 * t139))
+        + (c_a2_q2 * t1497 - s_a2_q2 * t1496);
+    let t1512 = ((s_a1_q1 * t75 + c_a1_q1 * t76) - (s_a1_q1 * t73 + c_a1_q1 * t72))
+        + (c_a1_q2 * t1505 - s_a1_q2 * t1504);
+    let t1513 = ((t22 + (-t15 + t19)) + (t1511 + (p.a2_mount_x * t1489 - p.a2_mount_y * t1451)))
+        + (t1512 + (p.a1_mount_x * t1490 - p.a1_mount_y * t1483));
+    let t1514 = ((-t16 + (t21 - t20))
+            + ((c_a2_q1 * t1498 - s_a2_q1 * t1501) + (p.a2_mount_y * t1485 - p.a2_mount_z * t1489)))
+        + ((c_a1_q1 * t1506 - s_a1_q1 * t1509) + (p.a1_mount_y * t1486 - p.a1_mount_z * t1490));
+    let t1515 = c_a1_q2 * t98;
+    let t1516 = (c_a1_q2 * t99 - s_a1_q2 * t98) + w_a1_q1_x * p.a1_q3_origin_x;
+    let t1517 = -2.0 * t214 * t111 + (-2.0 * c_a1_q3 * t1515 - s_a1_q3 * t1516);
+    let t1518 = -t100 - s_a1_q2 * c_a1_q3;
+    let t1519 = (t1518 * t111 + t214 * t110)
+        + ((-2.0 * s_a1_q3 * t1515 + c_a1_q3 * t1516) + w_a1_q1_x * p.a1_q3_com_x);
+    let t1520 = -2.0 * p.a1_q2_mass * c_a1_q2 * t89 + (t1517 * t106 + t1519 * t107);
+    let t1521 = (c_a1_q2 * t88 - s_a1_q2 * t89) + w_a1_q1_x * p.a1_q2_com_x;
+    let t1522 = t1519 * t106 - t1517 * t107;
+    let t1523 = p.a1_q2_mass * t1521 + t1522;
+    let t1524 = c_a1_q2 * t1520 + s_a1_q2 * t1523;
+    let t1525 = t83 - a1_q2_dot * s_a1_q2;
+    let t1526 = -s_a1_q2 * t90 + p.a1_q2_com_x * t1525;
+    let t1527 = a1_q3_dot * t1518 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t81) + c_a1_q3 * t1525);
+    let t1528 = t1518 * t112
+        + ((-s_a1_q2 * t97 + p.a1_q3_origin_x * t1525) + p.a1_q3_com_x * t1527);
+    let t1529 = p.a1_q2_mass * t1526 + p.a1_q3_mass * t1528;
+    let t1530 = c_a1_q1 * t1524 - s_a1_q1 * t1529;
+    let t1531 = c_a1_q2 * t1523 - s_a1_q2 * t1520;
+    let t1532 = c_pitch * t1530 + s_pitch * t1531;
+    let t1533 = s_a1_q1 * t1524 + c_a1_q1 * t1529;
+    let t1534 = c_pitch * t1531 - s_pitch * t1530;
+    let t1535 = c_roll * t1533 - s_roll * t1534;
+    let t1536 = t214 * t118 - t214 * t113;
+    let t1537 = t1528 * t109 + (t1518 * t113 + p.a1_q3_inertia_zz * t1527);
+    let t1538 = (c_a1_q2 * t96 - c_a1_q2 * t91) + (c_a1_q3 * t1536 + s_a1_q3 * t1537);
+    let t1539 = (t1526 * t87 + (-s_a1_q2 * t91 + p.a1_q2_inertia_zz * t1525))
+        + ((-s_a1_q3 * t1536 + c_a1_q3 * t1537) + t1528 * t108);
+    let t1540 = (-t75 + t73) + ((c_a1_q2 * t1538 + s_a1_q2 * t1539) - p.a1_q2_origin_z * t1529);
+    let t1541 = -t1519 * t109 + (-(t1518 * t116 + t214 * t117) - w_a1_q1_x * p.a1_q3_inertia_yy);
+    let t1542 = (-t1521 * t87 + (-(c_a1_q2 * t95 - s_a1_q2 * t94) - w_a1_q1_x * p.a1_q2_inertia_yy))
+        + (t1541 - p.a1_q3_origin_x * t1522);
+    let t1543 = (t72 - t76) + (t1542 + p.a1_q2_origin_z * t1524);
+    let t1544 = (s_a1_q1 * t1540 + c_a1_q1 * t1543) + (p.a1_mount_z * t1530 - p.a1_mount_x * t1531);
+    let t1545 = c_a1_q2 * t1539 - s_a1_q2 * t1538;
+    let t1546 = t1545 + (p.a1_mount_x * t1533 - p.a1_mount_y * t1530);
+    let t1547 = (c_a1_q1 * t1540 - s_a1_q1 * t1543) + (p.a1_mount_y * t1531 - p.a1_mount_z * t1533);
+    let t1548 = -2.0 * t112 - 2.0 * c_a1_q3 * t97;
+    let t1549 = s_a1_q3 * t97;
+    let t1550 = -2.0 * w_a1_q2_y * t87 + (t1548 * t106 - 2.0 * t1549 * t107);
+    let t1551 = -2.0 * t1549 * t106 - t1548 * t107;
+    let t1552 = c_a1_q2 * t1550 + s_a1_q2 * t1551;
+    let t1553 = t796 + (2.0 * t99 + t796);
+    let t1554 = 2.0 * w_a1_q2_x * t87 + p.a1_q3_mass * t1553;
+    let t1555 = c_a1_q1 * t1552 - s_a1_q1 * t1554;
+    let t1556 = c_a1_q2 * t1551 - s_a1_q2 * t1550;
+    let t1557 = c_pitch * t1555 + s_pitch * t1556;
+    let t1558 = s_a1_q1 * t1552 + c_a1_q1 * t1554;
+    let t1559 = c_pitch * t1556 - s_pitch * t1555;
+    let t1560 = c_roll * t1558 - s_roll * t1559;
+    let t1561 = t116 - t115;
+    let t1562 = c_a1_q3 * t1561;
+    let t1563 = t114 + t117;
+    let t1564 = t1553 * t109 + t1563;
+    let t1565 = (t94 - t93) + (t1562 + s_a1_q3 * t1564);
+    let t1566 = s_a1_q3 * t1561;
+    let t1567 = (2.0 * t87 * t88 + (t92 + t95)) + ((-t1566 + c_a1_q3 * t1564) + t1553 * t108);
+    let t1568 = (c_a1_q2 * t1565 + s_a1_q2 * t1567) - p.a1_q2_origin_z * t1554;
+    let t1569 = 2.0 * t1549 * t109;
+    let t1570 = t1569 - p.a1_q3_origin_x * t1551;
+    let t1571 = t1570 + p.a1_q2_origin_z * t1552;
+    let t1572 = (s_a1_q1 * t1568 + c_a1_q1 * t1571) + (p.a1_mount_z * t1555 - p.a1_mount_x * t1556);
+    let t1573 = c_a1_q2 * t1567 - s_a1_q2 * t1565;
+    let t1574 = t1573 + (p.a1_mount_x * t1558 - p.a1_mount_y * t1555);
+    let t1575 = (c_a1_q1 * t1568 - s_a1_q1 * t1571) + (p.a1_mount_y * t1556 - p.a1_mount_z * t1558);
+    let t1576 = c_a1_q3 * w_a1_q3_y * t109;
+    let t1577 = s_a1_q3 * w_a1_q3_y * t109;
+    let t1578 = p.a1_q3_origin_x * t1577;
+    let t1579 = -2.0 * c_a1_q2 * t1576 + 2.0 * s_a1_q2 * t1577;
+    let t1580 = w_a1_q3_x * t109;
+    let t1581 = c_a1_q1 * t1579 - 2.0 * s_a1_q1 * t1580;
+    let t1582 = 2.0 * c_a1_q2 * t1577 + 2.0 * s_a1_q2 * t1576;
+    let t1583 = c_pitch * t1581 + s_pitch * t1582;
+    let t1584 = s_a1_q1 * t1579 + 2.0 * c_a1_q1 * t1580;
+    let t1585 = c_pitch * t1582 - s_pitch * t1581;
+    let t1586 = c_roll * t1584 - s_roll * t1585;
+    let t1587 = t1563 + 2.0 * t109 * t110;
+    let t1588 = t1562 + s_a1_q3 * t1587;
+    let t1589 = (-t1566 + c_a1_q3 * t1587) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t109;
+    let t1590 = (c_a1_q2 * t1588 + s_a1_q2 * t1589) - 2.0 * p.a1_q2_origin_z * t1580;
+    let t1591 = -2.0 * t1578 + p.a1_q2_origin_z * t1579;
+    let t1592 = (s_a1_q1 * t1590 + c_a1_q1 * t1591) + (p.a1_mount_z * t1581 - p.a1_mount_x * t1582);
+    let t1593 = c_a1_q2 * t1589 - s_a1_q2 * t1588;
+    let t1594 = t1593 + (p.a1_mount_x * t1584 - p.a1_mount_y * t1581);
+    let t1595 = (c_a1_q1 * t1590 - s_a1_q1 * t1591) + (p.a1_mount_y * t1582 - p.a1_mount_z * t1584);
+    let t1596 = c_a2_q2 * t165;
+    let t1597 = (c_a2_q2 * t166 - s_a2_q2 * t165) + w_a2_q1_x * p.a2_q3_origin_x;
+    let t1598 = -2.0 * t233 * t178 + (-2.0 * c_a2_q3 * t1596 - s_a2_q3 * t1597);
+    let t1599 = -t167 - s_a2_q2 * c_a2_q3;
+    let t1600 = (t1599 * t178 + t233 * t177)
+        + ((-2.0 * s_a2_q3 * t1596 + c_a2_q3 * t1597) + w_a2_q1_x * p.a2_q3_com_x);
+    let t1601 = -2.0 * p.a2_q2_mass * c_a2_q2 * t156 + (t1598 * t173 + t1600 * t174);
+    let t1602 = (c_a2_q2 * t155 - s_a2_q2 * t156) + w_a2_q1_x * p.a2_q2_com_x;
+    let t1603 = t1600 * t173 - t1598 * t174;
+    let t1604 = p.a2_q2_mass * t1602 + t1603;
+    let t1605 = c_a2_q2 * t1601 + s_a2_q2 * t1604;
+    let t1606 = t150 - a2_q2_dot * s_a2_q2;
+    let t1607 = -s_a2_q2 * t157 + p.a2_q2_com_x * t1606;
+    let t1608 = a2_q3_dot * t1599 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t148) + c_a2_q3 * t1606);
+    let t1609 = t1599 * t179
+        + ((-s_a2_q2 * t164 + p.a2_q3_origin_x * t1606) + p.a2_q3_com_x * t1608);
+    let t1610 = p.a2_q2_mass * t1607 + p.a2_q3_mass * t1609;
+    let t1611 = c_a2_q1 * t1605 - s_a2_q1 * t1610;
+    let t1612 = c_a2_q2 * t1604 - s_a2_q2 * t1601;
+    let t1613 = c_pitch * t1611 + s_pitch * t1612;
+    let t1614 = s_a2_q1 * t1605 + c_a2_q1 * t1610;
+    let t1615 = c_pitch * t1612 - s_pitch * t1611;
+    let t1616 = c_roll * t1614 - s_roll * t1615;
+    let t1617 = t233 * t185 - t233 * t180;
+    let t1618 = t1609 * t176 + (t1599 * t180 + p.a2_q3_inertia_zz * t1608);
+    let t1619 = (c_a2_q2 * t163 - c_a2_q2 * t158) + (c_a2_q3 * t1617 + s_a2_q3 * t1618);
+    let t1620 = (t1607 * t154 + (-s_a2_q2 * t158 + p.a2_q2_inertia_zz * t1606))
+        + ((-s_a2_q3 * t1617 + c_a2_q3 * t1618) + t1609 * t175);
+    let t1621 = (-t142 + t140) + ((c_a2_q2 * t1619 + s_a2_q2 * t1620) - p.a2_q2_origin_z * t1610);
+    let t1622 = -t1600 * t176 + (-(t1599 * t183 + t233 * t184) - w_a2_q1_x * p.a2_q3_inertia_yy);
+    let t1623 = (-t1602 * t154
+            + (-(c_a2_q2 * t162 - s_a2_q2 * t161) - w_a2_q1_x * p.a2_q2_inertia_yy))
+        + (t1622 - p.a2_q3_origin_x * t1603);
+    let t1624 = (t139 - t143) + (t1623 + p.a2_q2_origin_z * t1605);
+    let t1625 = (s_a2_q1 * t1621 + c_a2_q1 * t1624) + (p.a2_mount_z * t1611 - p.a2_mount_x * t1612);
+    let t1626 = c_a2_q2 * t1620 - s_a2_q2 * t1619;
+    let t1627 = t1626 + (p.a2_mount_x * t1614 - p.a2_mount_y * t1611);
+    let t1628 = (c_a2_q1 * t1621 - s_a2_q1 * t1624) + (p.a2_mount_y * t1612 - p.a2_mount_z * t1614);
+    let t1629 = -2.0 * t179 - 2.0 * c_a2_q3 * t164;
+    let t1630 = s_a2_q3 * t164;
+    let t1631 = -2.0 * w_a2_q2_y * t154 + (t1629 * t173 - 2.0 * t1630 * t174);
+    let t1632 = -2.0 * t1630 * t173 - t1629 * t174;
+    let t1633 = c_a2_q2 * t1631 + s_a2_q2 * t1632;
+    let t1634 = t751 + (2.0 * t166 + t751);
+    let t1635 = 2.0 * w_a2_q2_x * t154 + p.a2_q3_mass * t1634;
+    let t1636 = c_a2_q1 * t1633 - s_a2_q1 * t1635;
+    let t1637 = c_a2_q2 * t1632 - s_a2_q2 * t1631;
+    let t1638 = c_pitch * t1636 + s_pitch * t1637;
+    let t1639 = s_a2_q1 * t1633 + c_a2_q1 * t1635;
+    let t1640 = c_pitch * t1637 - s_pitch * t1636;
+    let t1641 = c_roll * t1639 - s_roll * t1640;
+    let t1642 = t183 - t182;
+    let t1643 = c_a2_q3 * t1642;
+    let t1644 = t181 + t184;
+    let t1645 = t1634 * t176 + t1644;
+    let t1646 = (t161 - t160) + (t1643 + s_a2_q3 * t1645);
+    let t1647 = s_a2_q3 * t1642;
+    let t1648 = (2.0 * t154 * t155 + (t159 + t162)) + ((-t1647 + c_a2_q3 * t1645) + t1634 * t175);
+    let t1649 = (c_a2_q2 * t1646 + s_a2_q2 * t1648) - p.a2_q2_origin_z * t1635;
+    let t1650 = 2.0 * t1630 * t176;
+    let t1651 = t1650 - p.a2_q3_origin_x * t1632;
+    let t1652 = t1651 + p.a2_q2_origin_z * t1633;
+    let t1653 = (s_a2_q1 * t1649 + c_a2_q1 * t1652) + (p.a2_mount_z * t1636 - p.a2_mount_x * t1637);
+    let t1654 = c_a2_q2 * t1648 - s_a2_q2 * t1646;
+    let t1655 = t1654 + (p.a2_mount_x * t1639 - p.a2_mount_y * t1636);
+    let t1656 = (c_a2_q1 * t1649 - s_a2_q1 * t1652) + (p.a2_mount_y * t1637 - p.a2_mount_z * t1639);
+    let t1657 = c_a2_q3 * w_a2_q3_y * t176;
+    let t1658 = s_a2_q3 * w_a2_q3_y * t176;
+    let t1659 = p.a2_q3_origin_x * t1658;
+    let t1660 = -2.0 * c_a2_q2 * t1657 + 2.0 * s_a2_q2 * t1658;
+    let t1661 = w_a2_q3_x * t176;
+    let t1662 = c_a2_q1 * t1660 - 2.0 * s_a2_q1 * t1661;
+    let t1663 = 2.0 * c_a2_q2 * t1658 + 2.0 * s_a2_q2 * t1657;
+    let t1664 = c_pitch * t1662 + s_pitch * t1663;
+    let t1665 = s_a2_q1 * t1660 + 2.0 * c_a2_q1 * t1661;
+    let t1666 = c_pitch * t1663 - s_pitch * t1662;
+    let t1667 = c_roll * t1665 - s_roll * t1666;
+    let t1668 = t1644 + 2.0 * t176 * t177;
+    let t1669 = t1643 + s_a2_q3 * t1668;
+    let t1670 = (-t1647 + c_a2_q3 * t1668) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t176;
+    let t1671 = (c_a2_q2 * t1669 + s_a2_q2 * t1670) - 2.0 * p.a2_q2_origin_z * t1661;
+    let t1672 = -2.0 * t1659 + p.a2_q2_origin_z * t1660;
+    let t1673 = (s_a2_q1 * t1671 + c_a2_q1 * t1672) + (p.a2_mount_z * t1662 - p.a2_mount_x * t1663);
+    let t1674 = c_a2_q2 * t1670 - s_a2_q2 * t1669;
+    let t1675 = t1674 + (p.a2_mount_x * t1665 - p.a2_mount_y * t1662);
+    let t1676 = (c_a2_q1 * t1671 - s_a2_q1 * t1672) + (p.a2_mount_y * t1663 - p.a2_mount_z * t1665);
+    tau[0] = t636 - t637;
+    tau[1] = t638 + t639;
+    tau[2] = (-t197 - t194 - t191 - t188) + (-t196 - t193 - t190 - t187) + (t634 + t635);
+    tau[3] = s_roll * t618 + c_roll * t630;
+    tau[4] = (t395 * t197 + t403 * t194 + t411 * t191 + t419 * t188 - t389 * t197 - t197 * t47
+            - t397 * t194 - t194 * t40 - t405 * t191 - t191 * t33 - t413 * t188 - t188 * t26)
+        + (c_roll * t451 - s_roll * t452) + (t626 + t627);
+    tau[5] = (t391 * t197 + t393 * t197 + t399 * t194 + t401 * t194 + t407 * t191 + t409 * t191
+            + t415 * t188 + t417 * t188)
+        + (c_pitch * t449 - s_pitch * t450) + t618;
+    tau[6] = t603;
+    tau[7] = t587;
+    tau[8] = t527;
+    tau[9] = t565;
+    tau[10] = t549;
+    tau[11] = t536;
     *dtau_dq = [[0.0; DOF]; DOF];
-    dtau_dq[0][3] = (-t676 + c_yaw * t730) - (t677 + s_yaw * t735);
-    dtau_dq[0][4] = c_yaw * t857 - s_yaw * t862;
-    dtau_dq[0][5] = c_yaw * t1011 - s_yaw * t1016;
-    dtau_dq[0][6] = c_yaw * t1077 - s_yaw * t1080;
-    dtau_dq[0][7] = c_yaw * t1113 - s_yaw * t1116;
-    dtau_dq[0][8] = c_yaw * t1140 - s_yaw * t1143;
-    dtau_dq[0][9] = c_yaw * t1187 - s_yaw * t1190;
-    dtau_dq[0][10] = c_yaw * t1223 - s_yaw * t1226;
-    dtau_dq[0][11] = c_yaw * t1250 - s_yaw * t1253;
-    dtau_dq[1][3] = (t674 + s_yaw * t730) + (-t675 + c_yaw * t735);
-    dtau_dq[1][4] = s_yaw * t857 + c_yaw * t862;
-    dtau_dq[1][5] = s_yaw * t1011 + c_yaw * t1016;
-    dtau_dq[1][6] = s_yaw * t1077 + c_yaw * t1080;
-    dtau_dq[1][7] = s_yaw * t1113 + c_yaw * t1116;
-    dtau_dq[1][8] = s_yaw * t1140 + c_yaw * t1143;
-    dtau_dq[1][9] = s_yaw * t1187 + c_yaw * t1190;
-    dtau_dq[1][10] = s_yaw * t1223 + c_yaw * t1226;
-    dtau_dq[1][11] = s_yaw * t1250 + c_yaw * t1253;
+    dtau_dq[0][3] = (-t638 + c_yaw * t692) - (t639 + s_yaw * t697);
+    dtau_dq[0][4] = c_yaw * t819 - s_yaw * t824;
+    dtau_dq[0][5] = c_yaw * t973 - s_yaw * t978;
+    dtau_dq[0][6] = c_yaw * t1039 - s_yaw * t1042;
+    dtau_dq[0][7] = c_yaw * t1075 - s_yaw * t1078;
+    dtau_dq[0][8] = c_yaw * t1102 - s_yaw * t1105;
+    dtau_dq[0][9] = c_yaw * t1149 - s_yaw * t1152;
+    dtau_dq[0][10] = c_yaw * t1185 - s_yaw * t1188;
+    dtau_dq[0][11] = c_yaw * t1212 - s_yaw * t1215;
+    dtau_dq[1][3] = (t636 + s_yaw * t692) + (-t637 + c_yaw * t697);
+    dtau_dq[1][4] = s_yaw * t819 + c_yaw * t824;
+    dtau_dq[1][5] = s_yaw * t973 + c_yaw * t978;
+    dtau_dq[1][6] = s_yaw * t1039 + c_yaw * t1042;
+    dtau_dq[1][7] = s_yaw * t1075 + c_yaw * t1078;
+    dtau_dq[1][8] = s_yaw * t1102 + c_yaw * t1105;
+    dtau_dq[1][9] = s_yaw * t1149 + c_yaw * t1152;
+    dtau_dq[1][10] = s_yaw * t1185 + c_yaw * t1188;
+    dtau_dq[1][11] = s_yaw * t1212 + c_yaw * t1215;
     dtau_dq[2][2] = p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
         + p.rear_right_stiffness;
-    dtau_dq[2][3] = s_roll * t733 + c_roll * t734;
-    dtau_dq[2][4] = (p.rear_right_damping * t863 + p.rear_left_damping * t864
-            + p.front_right_damping * t865 + p.front_left_damping * t866)
-        + (p.rear_right_stiffness * t867 + p.rear_left_stiffness * t868
-                + p.front_right_stiffness * t869 + p.front_left_stiffness * t870)
-        + ((t669 + s_roll * t860) + (-t670 + c_roll * t861));
-    dtau_dq[2][5] = (p.rear_right_damping * t1017 + p.rear_left_damping * t1018
-            + p.front_right_damping * t1019 + p.front_left_damping * t1020)
-        + (p.rear_right_stiffness * t1021 + p.rear_left_stiffness * t1022
-                + p.front_right_stiffness * t1023 + p.front_left_stiffness * t1024)
-        + (s_roll * t1014 + c_roll * t1015);
-    dtau_dq[2][6] = s_roll * t1078 + c_roll * t1079;
-    dtau_dq[2][7] = s_roll * t1114 + c_roll * t1115;
-    dtau_dq[2][8] = s_roll * t1141 + c_roll * t1142;
-    dtau_dq[2][9] = s_roll * t1188 + c_roll * t1189;
-    dtau_dq[2][10] = s_roll * t1224 + c_roll * t1225;
-    dtau_dq[2][11] = s_roll * t1251 + c_roll * t1252;
-    dtau_dq[3][3] = s_roll * t748 + c_roll * (c_pitch * t751 - s_pitch * t752);
-    dtau_dq[3][4] = (c_roll * t656 + s_roll * t887)
-        + (-s_roll * t668 + c_roll * (c_pitch * t890 - s_pitch * t891));
-    dtau_dq[3][5] = s_roll * t1041
-        + c_roll * ((-t665 + c_pitch * t1044) - (t664 + s_pitch * t1045));
-    dtau_dq[3][6] = s_roll * t1089 + c_roll * (c_pitch * t1091 - s_pitch * t1092);
-    dtau_dq[3][7] = s_roll * t1125 + c_roll * (c_pitch * t1127 - s_pitch * t1128);
-    dtau_dq[3][8] = s_roll * t1152 + c_roll * (c_pitch * t1154 - s_pitch * t1155);
-    dtau_dq[3][9] = s_roll * t1199 + c_roll * (c_pitch * t1201 - s_pitch * t1202);
-    dtau_dq[3][10] = s_roll * t1235 + c_roll * (c_pitch * t1237 - s_pitch * t1238);
-    dtau_dq[3][11] = s_roll * t1262 + c_roll * (c_pitch * t1264 - s_pitch * t1265);
-    dtau_dq[4][2] = c_roll * (t207 + t204 + t201 + t198)
-        - s_roll * (-t678 - t679 - t680 - t681 + t682 + t683 + t684 + t685);
-    dtau_dq[4][3] = c_pitch * t752 + s_pitch * t751;
-    dtau_dq[4][4] = ((t892 - t863 * t412) + (t893 - t864 * t420) + (t894 - t865 * t428)
-            + (t895 - t866 * t436) - (t896 - t863 * t406)
-            - (-s_roll * p.rear_right_point_y * t209 - t863 * t897) - (t898 - t864 * t414)
-            - (-s_roll * p.rear_left_point_y * t206 - t864 * t899) - (t900 - t865 * t422)
-            - (-s_roll * p.front_right_point_y * t203 - t865 * t901) - (t902 - t866 * t430)
-            - (-s_roll * p.front_left_point_y * t200 - t866 * t903))
-        + ((c_roll * (t867 * t207 + t868 * t204 + t869 * t201 + t870 * t198) - s_roll * t468)
-                - (c_roll * t469
-                        + s_roll * (-t678 * t867 - t679 * t868 - t680 * t869 - t681 * t870
-                                + t682 * t867 + t683 * t868 + t684 * t869 + t685 * t870)))
-        + (c_pitch * t891 + s_pitch * t890);
-    dtau_dq[4][5] = ((-t905 - t1017 * t412) + (-t907 - t1018 * t420) + (-t909 - t1019 * t428)
-            + (-t911 - t1020 * t436) - (t904 - t1017 * t406) + t897 * t1017 - (t906 - t1018 * t414)
-            + t899 * t1018 - (t908 - t1019 * t422) + t901 * t1019 - (t910 - t1020 * t430)
-            + t903 * t1020)
-        + (c_roll * (t1021 * t207 + t1022 * t204 + t1023 * t201 + t1024 * t198)
-                - s_roll * ((c_pitch * t912 - t678 * t1021) + (c_pitch * t913 - t679 * t1022)
-                        + (c_pitch * t914 - t680 * t1023) + (c_pitch * t915 - t681 * t1024)
-                        - (-s_pitch * t916 - t682 * t1021) - (-s_pitch * t917 - t683 * t1022)
-                        - (-s_pitch * t918 - t684 * t1023) - (-s_pitch * t919 - t685 * t1024)))
-        + ((-t667 + c_pitch * t1045) + (t666 + s_pitch * t1044));
-    dtau_dq[4][6] = c_pitch * t1092 + s_pitch * t1091;
-    dtau_dq[4][7] = c_pitch * t1128 + s_pitch * t1127;
-    dtau_dq[4][8] = c_pitch * t1155 + s_pitch * t1154;
-    dtau_dq[4][9] = c_pitch * t1202 + s_pitch * t1201;
-    dtau_dq[4][10] = c_pitch * t1238 + s_pitch * t1237;
-    dtau_dq[4][11] = c_pitch * t1265 + s_pitch * t1264;
-    dtau_dq[5][2] = c_pitch * (-t686 - t687 - t688 - t689) - s_pitch * (t690 + t691 + t692 + t693);
-    dtau_dq[5][3] = t748;
-    dtau_dq[5][4] = t887
-        + ((-t863 * t408 - t904) + (-t863 * t410 - t905) + (-t864 * t416 - t906)
-                + (-t864 * t418 - t907) + (-t865 * t424 - t908) + (-t865 * t426 - t909)
-                + (-t866 * t432 - t910) + (-t866 * t434 - t911))
-        + (c_pitch * ((-s_roll * t912 - t686 * t867) + (-s_roll * t913 - t687 * t868)
-                    + (-s_roll * t914 - t688 * t869) + (-s_roll * t915 - t689 * t870))
-                - s_pitch * (-(-s_roll * t916 - t690 * t867) - (-s_roll * t917 - t691 * t868)
-                        - (-s_roll * t918 - t692 * t869) - (-s_roll * t919 - t693 * t870)));
-    dtau_dq[5][5] = t1041
-        + ((-t896 - t1017 * t408) + (t892 - t1017 * t410) + (-t898 - t1018 * t416)
-                + (t893 - t1018 * t418) + (-t900 - t1019 * t424) + (t894 - t1019 * t426)
-                + (-t902 - t1020 * t432) + (t895 - t1020 * t434))
-        + ((c_pitch * (-t686 * t1021 - t687 * t1022 - t688 * t1023 - t689 * t1024)
-                    - s_pitch * t466)
-                - (c_pitch * t467
-                        + s_pitch * (t690 * t1021 + t691 * t1022 + t692 * t1023 + t693 * t1024)));
-    dtau_dq[5][6] = t1089;
-    dtau_dq[5][7] = t1125;
-    dtau_dq[5][8] = t1152;
-    dtau_dq[5][9] = t1199;
-    dtau_dq[5][10] = t1235;
-    dtau_dq[5][11] = t1262;
-    dtau_dq[6][3] = t750;
-    dtau_dq[6][4] = t889;
-    dtau_dq[6][5] = t1043;
-    dtau_dq[6][6] = t1090;
-    dtau_dq[6][7] = t1126;
-    dtau_dq[6][8] = t1153;
-    dtau_dq[7][3] = t746;
-    dtau_dq[7][4] = t885;
-    dtau_dq[7][5] = t1039;
-    dtau_dq[7][6] = t1087;
-    dtau_dq[7][7] = t1123;
-    dtau_dq[7][8] = t1150;
-    dtau_dq[8][3] = -t745;
-    dtau_dq[8][4] = t884;
-    dtau_dq[8][5] = t1038;
-    dtau_dq[8][6] = t1086;
-    dtau_dq[8][7] = t1122;
-    dtau_dq[8][8] = t1149;
-    dtau_dq[9][3] = t749;
-    dtau_dq[9][4] = t888;
-    dtau_dq[9][5] = t1042;
-    dtau_dq[9][9] = t1200;
-    dtau_dq[9][10] = t1236;
-    dtau_dq[9][11] = t1263;
-    dtau_dq[10][3] = t740;
-    dtau_dq[10][4] = t877;
-    dtau_dq[10][5] = t1031;
-    dtau_dq[10][9] = t1197;
-    dtau_dq[10][10] = t1233;
-    dtau_dq[10][11] = t1260;
-    dtau_dq[11][3] = -t739;
-    dtau_dq[11][4] = t876;
-    dtau_dq[11][5] = t1030;
-    dtau_dq[11][9] = t1196;
-    dtau_dq[11][10] = t1232;
-    dtau_dq[11][11] = t1259;
+    dtau_dq[2][3] = s_roll * t695 + c_roll * t696;
+    dtau_dq[2][4] = (p.rear_right_damping * t825 + p.rear_left_damping * t826
+            + p.front_right_damping * t827 + p.front_left_damping * t828)
+        + (p.rear_right_stiffness * t829 + p.rear_left_stiffness * t830
+                + p.front_right_stiffness * t831 + p.front_left_stiffness * t832)
+        + ((t631 + s_roll * t822) + (-t632 + c_roll * t823));
+    dtau_dq[2][5] = (p.rear_right_damping * t979 + p.rear_left_damping * t980
+            + p.front_right_damping * t981 + p.front_left_damping * t982)
+        + (p.rear_right_stiffness * t983 + p.rear_left_stiffness * t984
+                + p.front_right_stiffness * t985 + p.front_left_stiffness * t986)
+        + (s_roll * t976 + c_roll * t977);
+    dtau_dq[2][6] = s_roll * t1040 + c_roll * t1041;
+    dtau_dq[2][7] = s_roll * t1076 + c_roll * t1077;
+    dtau_dq[2][8] = s_roll * t1103 + c_roll * t1104;
+    dtau_dq[2][9] = s_roll * t1150 + c_roll * t1151;
+    dtau_dq[2][10] = s_roll * t1186 + c_roll * t1187;
+    dtau_dq[2][11] = s_roll * t1213 + c_roll * t1214;
+    dtau_dq[3][3] = s_roll * t710 + c_roll * (c_pitch * t713 - s_pitch * t714);
+    dtau_dq[3][4] = (c_roll * t618 + s_roll * t849)
+        + (-s_roll * t630 + c_roll * (c_pitch * t852 - s_pitch * t853));
+    dtau_dq[3][5] = s_roll * t1003
+        + c_roll * ((-t627 + c_pitch * t1006) - (t626 + s_pitch * t1007));
+    dtau_dq[3][6] = s_roll * t1051 + c_roll * (c_pitch * t1053 - s_pitch * t1054);
+    dtau_dq[3][7] = s_roll * t1087 + c_roll * (c_pitch * t1089 - s_pitch * t1090);
+    dtau_dq[3][8] = s_roll * t1114 + c_roll * (c_pitch * t1116 - s_pitch * t1117);
+    dtau_dq[3][9] = s_roll * t1161 + c_roll * (c_pitch * t1163 - s_pitch * t1164);
+    dtau_dq[3][10] = s_roll * t1197 + c_roll * (c_pitch * t1199 - s_pitch * t1200);
+    dtau_dq[3][11] = s_roll * t1224 + c_roll * (c_pitch * t1226 - s_pitch * t1227);
+    dtau_dq[4][2] = c_roll * (t195 + t192 + t189 + t186)
+        - s_roll * (-t640 - t641 - t642 - t643 + t644 + t645 + t646 + t647);
+    dtau_dq[4][3] = c_pitch * t714 + s_pitch * t713;
+    dtau_dq[4][4] = ((t854 - t825 * t396) + (t855 - t826 * t404) + (t856 - t827 * t412)
+            + (t857 - t828 * t420) - (t858 - t825 * t390)
+            - (-s_roll * p.rear_right_point_y * t197 - t825 * t859) - (t860 - t826 * t398)
+            - (-s_roll * p.rear_left_point_y * t194 - t826 * t861) - (t862 - t827 * t406)
+            - (-s_roll * p.front_right_point_y * t191 - t827 * t863) - (t864 - t828 * t414)
+            - (-s_roll * p.front_left_point_y * t188 - t828 * t865))
+        + ((c_roll * (t829 * t195 + t830 * t192 + t831 * t189 + t832 * t186) - s_roll * t451)
+                - (c_roll * t452
+                        + s_roll * (-t640 * t829 - t641 * t830 - t642 * t831 - t643 * t832
+                                + t644 * t829 + t645 * t830 + t646 * t831 + t647 * t832)))
+        + (c_pitch * t853 + s_pitch * t852);
+    dtau_dq[4][5] = ((-t867 - t979 * t396) + (-t869 - t980 * t404) + (-t871 - t981 * t412)
+            + (-t873 - t982 * t420) - (t866 - t979 * t390) + t859 * t979 - (t868 - t980 * t398)
+            + t861 * t980 - (t870 - t981 * t406) + t863 * t981 - (t872 - t982 * t414) + t865 * t982)
+        + (c_roll * (t983 * t195 + t984 * t192 + t985 * t189 + t986 * t186)
+                - s_roll * ((c_pitch * t874 - t640 * t983) + (c_pitch * t875 - t641 * t984)
+                        + (c_pitch * t876 - t642 * t985) + (c_pitch * t877 - t643 * t986)
+                        - (-s_pitch * t878 - t644 * t983) - (-s_pitch * t879 - t645 * t984)
+                        - (-s_pitch * t880 - t646 * t985) - (-s_pitch * t881 - t647 * t986)))
+        + ((-t629 + c_pitch * t1007) + (t628 + s_pitch * t1006));
+    dtau_dq[4][6] = c_pitch * t1054 + s_pitch * t1053;
+    dtau_dq[4][7] = c_pitch * t1090 + s_pitch * t1089;
+    dtau_dq[4][8] = c_pitch * t1117 + s_pitch * t1116;
+    dtau_dq[4][9] = c_pitch * t1164 + s_pitch * t1163;
+    dtau_dq[4][10] = c_pitch * t1200 + s_pitch * t1199;
+    dtau_dq[4][11] = c_pitch * t1227 + s_pitch * t1226;
+    dtau_dq[5][2] = c_pitch * (-t648 - t649 - t650 - t651) - s_pitch * (t652 + t653 + t654 + t655);
+    dtau_dq[5][3] = t710;
+    dtau_dq[5][4] = t849
+        + ((-t825 * t392 - t866) + (-t825 * t394 - t867) + (-t826 * t400 - t868)
+                + (-t826 * t402 - t869) + (-t827 * t408 - t870) + (-t827 * t410 - t871)
+                + (-t828 * t416 - t872) + (-t828 * t418 - t873))
+        + (c_pitch * ((-s_roll * t874 - t648 * t829) + (-s_roll * t875 - t649 * t830)
+                    + (-s_roll * t876 - t650 * t831) + (-s_roll * t877 - t651 * t832))
+                - s_pitch * (-(-s_roll * t878 - t652 * t829) - (-s_roll * t879 - t653 * t830)
+                        - (-s_roll * t880 - t654 * t831) - (-s_roll * t881 - t655 * t832)));
+    dtau_dq[5][5] = t1003
+        + ((-t858 - t979 * t392) + (t854 - t979 * t394) + (-t860 - t980 * t400)
+                + (t855 - t980 * t402) + (-t862 - t981 * t408) + (t856 - t981 * t410)
+                + (-t864 - t982 * t416) + (t857 - t982 * t418))
+        + ((c_pitch * (-t648 * t983 - t649 * t984 - t650 * t985 - t651 * t986) - s_pitch * t449)
+                - (c_pitch * t450
+                        + s_pitch * (t652 * t983 + t653 * t984 + t654 * t985 + t655 * t986)));
+    dtau_dq[5][6] = t1051;
+    dtau_dq[5][7] = t1087;
+    dtau_dq[5][8] = t1114;
+    dtau_dq[5][9] = t1161;
+    dtau_dq[5][10] = t1197;
+    dtau_dq[5][11] = t1224;
+    dtau_dq[6][3] = t712;
+    dtau_dq[6][4] = t851;
+    dtau_dq[6][5] = t1005;
+    dtau_dq[6][6] = t1052;
+    dtau_dq[6][7] = t1088;
+    dtau_dq[6][8] = t1115;
+    dtau_dq[7][3] = t708;
+    dtau_dq[7][4] = t847;
+    dtau_dq[7][5] = t1001;
+    dtau_dq[7][6] = t1049;
+    dtau_dq[7][7] = t1085;
+    dtau_dq[7][8] = t1112;
+    dtau_dq[8][3] = -t707;
+    dtau_dq[8][4] = t846;
+    dtau_dq[8][5] = t1000;
+    dtau_dq[8][6] = t1048;
+    dtau_dq[8][7] = t1084;
+    dtau_dq[8][8] = t1111;
+    dtau_dq[9][3] = t711;
+    dtau_dq[9][4] = t850;
+    dtau_dq[9][5] = t1004;
+    dtau_dq[9][9] = t1162;
+    dtau_dq[9][10] = t1198;
+    dtau_dq[9][11] = t1225;
+    dtau_dq[10][3] = t702;
+    dtau_dq[10][4] = t839;
+    dtau_dq[10][5] = t993;
+    dtau_dq[10][9] = t1159;
+    dtau_dq[10][10] = t1195;
+    dtau_dq[10][11] = t1222;
+    dtau_dq[11][3] = -t701;
+    dtau_dq[11][4] = t838;
+    dtau_dq[11][5] = t992;
+    dtau_dq[11][9] = t1158;
+    dtau_dq[11][10] = t1194;
+    dtau_dq[11][11] = t1221;
     *dtau_dqd = [[0.0; DOF]; DOF];
-    dtau_dqd[0][3] = c_yaw * t1334 - s_yaw * t1339;
-    dtau_dqd[0][4] = c_yaw * t1431 - s_yaw * t1436;
-    dtau_dqd[0][5] = c_yaw * t1526 - s_yaw * t1531;
-    dtau_dqd[0][6] = c_yaw * t1570 - s_yaw * t1573;
-    dtau_dqd[0][7] = c_yaw * t1595 - s_yaw * t1598;
-    dtau_dqd[0][8] = c_yaw * t1621 - s_yaw * t1624;
-    dtau_dqd[0][9] = c_yaw * t1651 - s_yaw * t1654;
-    dtau_dqd[0][10] = c_yaw * t1676 - s_yaw * t1679;
-    dtau_dqd[0][11] = c_yaw * t1702 - s_yaw * t1705;
-    dtau_dqd[1][3] = s_yaw * t1334 + c_yaw * t1339;
-    dtau_dqd[1][4] = s_yaw * t1431 + c_yaw * t1436;
-    dtau_dqd[1][5] = s_yaw * t1526 + c_yaw * t1531;
-    dtau_dqd[1][6] = s_yaw * t1570 + c_yaw * t1573;
-    dtau_dqd[1][7] = s_yaw * t1595 + c_yaw * t1598;
-    dtau_dqd[1][8] = s_yaw * t1621 + c_yaw * t1624;
-    dtau_dqd[1][9] = s_yaw * t1651 + c_yaw * t1654;
-    dtau_dqd[1][10] = s_yaw * t1676 + c_yaw * t1679;
-    dtau_dqd[1][11] = s_yaw * t1702 + c_yaw * t1705;
+    dtau_dqd[0][3] = c_yaw * t1296 - s_yaw * t1301;
+    dtau_dqd[0][4] = c_yaw * t1393 - s_yaw * t1398;
+    dtau_dqd[0][5] = c_yaw * t1488 - s_yaw * t1493;
+    dtau_dqd[0][6] = c_yaw * t1532 - s_yaw * t1535;
+    dtau_dqd[0][7] = c_yaw * t1557 - s_yaw * t1560;
+    dtau_dqd[0][8] = c_yaw * t1583 - s_yaw * t1586;
+    dtau_dqd[0][9] = c_yaw * t1613 - s_yaw * t1616;
+    dtau_dqd[0][10] = c_yaw * t1638 - s_yaw * t1641;
+    dtau_dqd[0][11] = c_yaw * t1664 - s_yaw * t1667;
+    dtau_dqd[1][3] = s_yaw * t1296 + c_yaw * t1301;
+    dtau_dqd[1][4] = s_yaw * t1393 + c_yaw * t1398;
+    dtau_dqd[1][5] = s_yaw * t1488 + c_yaw * t1493;
+    dtau_dqd[1][6] = s_yaw * t1532 + c_yaw * t1535;
+    dtau_dqd[1][7] = s_yaw * t1557 + c_yaw * t1560;
+    dtau_dqd[1][8] = s_yaw * t1583 + c_yaw * t1586;
+    dtau_dqd[1][9] = s_yaw * t1613 + c_yaw * t1616;
+    dtau_dqd[1][10] = s_yaw * t1638 + c_yaw * t1641;
+    dtau_dqd[1][11] = s_yaw * t1664 + c_yaw * t1667;
     dtau_dqd[2][2] = p.front_left_damping + p.front_right_damping + p.rear_left_damping
         + p.rear_right_damping;
-    dtau_dqd[2][3] = s_roll * t1337 + c_roll * t1338;
-    dtau_dqd[2][4] = (p.rear_right_damping * t867 + p.rear_left_damping * t868
-            + p.front_right_damping * t869 + p.front_left_damping * t870)
-        + (s_roll * t1434 + c_roll * t1435);
-    dtau_dqd[2][5] = (p.rear_right_damping * t1021 + p.rear_left_damping * t1022
-            + p.front_right_damping * t1023 + p.front_left_damping * t1024)
-        + (s_roll * t1529 + c_roll * t1530);
-    dtau_dqd[2][6] = s_roll * t1571 + c_roll * t1572;
-    dtau_dqd[2][7] = s_roll * t1596 + c_roll * t1597;
-    dtau_dqd[2][8] = s_roll * t1622 + c_roll * t1623;
-    dtau_dqd[2][9] = s_roll * t1652 + c_roll * t1653;
-    dtau_dqd[2][10] = s_roll * t1677 + c_roll * t1678;
-    dtau_dqd[2][11] = s_roll * t1703 + c_roll * t1704;
-    dtau_dqd[3][3] = s_roll * t1356 + c_roll * (c_pitch * t1359 - s_pitch * t1360);
-    dtau_dqd[3][4] = s_roll * t1453 + c_roll * (c_pitch * t1456 - s_pitch * t1457);
-    dtau_dqd[3][5] = s_roll * t1548 + c_roll * (c_pitch * t1551 - s_pitch * t1552);
-    dtau_dqd[3][6] = s_roll * t1582 + c_roll * (c_pitch * t1584 - s_pitch * t1585);
-    dtau_dqd[3][7] = s_roll * t1610 + c_roll * (c_pitch * t1612 - s_pitch * t1613);
-    dtau_dqd[3][8] = s_roll * t1630 + c_roll * (c_pitch * t1632 - s_pitch * t1633);
-    dtau_dqd[3][9] = s_roll * t1663 + c_roll * (c_pitch * t1665 - s_pitch * t1666);
-    dtau_dqd[3][10] = s_roll * t1691 + c_roll * (c_pitch * t1693 - s_pitch * t1694);
-    dtau_dqd[3][11] = s_roll * t1711 + c_roll * (c_pitch * t1713 - s_pitch * t1714);
-    dtau_dqd[4][2] = -t412 - t420 - t428 - t436 + t406 + t897 + t414 + t899 + t422 + t901 + t430
-        + t903;
-    dtau_dqd[4][3] = c_pitch * t1360 + s_pitch * t1359;
-    dtau_dqd[4][4] = (-t867 * t412 - t868 * t420 - t869 * t428 - t870 * t436 + t867 * t406
-            + t867 * t897 + t868 * t414 + t868 * t899 + t869 * t422 + t869 * t901 + t870 * t430
-            + t870 * t903)
-        + (c_pitch * t1457 + s_pitch * t1456);
-    dtau_dqd[4][5] = (-t1021 * t412 - t1022 * t420 - t1023 * t428 - t1024 * t436 + t1021 * t406
-            + t897 * t1021 + t1022 * t414 + t899 * t1022 + t1023 * t422 + t901 * t1023
-            + t1024 * t430 + t903 * t1024)
-        + (c_pitch * t1552 + s_pitch * t1551);
-    dtau_dqd[4][6] = c_pitch * t1585 + s_pitch * t1584;
-    dtau_dqd[4][7] = c_pitch * t1613 + s_pitch * t1612;
-    dtau_dqd[4][8] = c_pitch * t1633 + s_pitch * t1632;
-    dtau_dqd[4][9] = c_pitch * t1666 + s_pitch * t1665;
-    dtau_dqd[4][10] = c_pitch * t1694 + s_pitch * t1693;
-    dtau_dqd[4][11] = c_pitch * t1714 + s_pitch * t1713;
-    dtau_dqd[5][2] = -t408 - t410 - t416 - t418 - t424 - t426 - t432 - t434;
-    dtau_dqd[5][3] = t1356;
-    dtau_dqd[5][4] = t1453
-        + (-t867 * t408 - t867 * t410 - t868 * t416 - t868 * t418 - t869 * t424 - t869 * t426
-                - t870 * t432 - t870 * t434);
-    dtau_dqd[5][5] = t1548
-        + (-t1021 * t408 - t1021 * t410 - t1022 * t416 - t1022 * t418 - t1023 * t424 - t1023 * t426
-                - t1024 * t432 - t1024 * t434);
-    dtau_dqd[5][6] = t1582;
-    dtau_dqd[5][7] = t1610;
-    dtau_dqd[5][8] = t1630;
-    dtau_dqd[5][9] = t1663;
-    dtau_dqd[5][10] = t1691;
-    dtau_dqd[5][11] = t1711;
-    dtau_dqd[6][3] = t1358;
-    dtau_dqd[6][4] = t1455;
-    dtau_dqd[6][5] = t1550;
-    dtau_dqd[6][6] = t1583;
-    dtau_dqd[6][7] = t1611;
-    dtau_dqd[6][8] = t1631;
-    dtau_dqd[7][3] = t1354;
-    dtau_dqd[7][4] = t1451;
-    dtau_dqd[7][5] = t1546;
-    dtau_dqd[7][6] = t1580;
-    dtau_dqd[7][7] = t1608;
-    dtau_dqd[7][8] = -2.0 * t1616;
-    dtau_dqd[8][3] = t1353;
-    dtau_dqd[8][4] = t1450;
-    dtau_dqd[8][5] = t1545;
-    dtau_dqd[8][6] = t1579;
-    dtau_dqd[8][7] = t1607;
-    dtau_dqd[9][3] = t1357;
-    dtau_dqd[9][4] = t1454;
-    dtau_dqd[9][5] = t1549;
-    dtau_dqd[9][9] = t1664;
-    dtau_dqd[9][10] = t1692;
-    dtau_dqd[9][11] = t1712;
-    dtau_dqd[10][3] = t1346;
-    dtau_dqd[10][4] = t1443;
-    dtau_dqd[10][5] = t1538;
-    dtau_dqd[10][9] = t1661;
-    dtau_dqd[10][10] = t1689;
-    dtau_dqd[10][11] = -2.0 * t1697;
-    dtau_dqd[11][3] = t1345;
-    dtau_dqd[11][4] = t1442;
-    dtau_dqd[11][5] = t1537;
-    dtau_dqd[11][9] = t1660;
-    dtau_dqd[11][10] = t1688;
+    dtau_dqd[2][3] = s_roll * t1299 + c_roll * t1300;
+    dtau_dqd[2][4] = (p.rear_right_damping * t829 + p.rear_left_damping * t830
+            + p.front_right_damping * t831 + p.front_left_damping * t832)
+        + (s_roll * t1396 + c_roll * t1397);
+    dtau_dqd[2][5] = (p.rear_right_damping * t983 + p.rear_left_damping * t984
+            + p.front_right_damping * t985 + p.front_left_damping * t986)
+        + (s_roll * t1491 + c_roll * t1492);
+    dtau_dqd[2][6] = s_roll * t1533 + c_roll * t1534;
+    dtau_dqd[2][7] = s_roll * t1558 + c_roll * t1559;
+    dtau_dqd[2][8] = s_roll * t1584 + c_roll * t1585;
+    dtau_dqd[2][9] = s_roll * t1614 + c_roll * t1615;
+    dtau_dqd[2][10] = s_roll * t1639 + c_roll * t1640;
+    dtau_dqd[2][11] = s_roll * t1665 + c_roll * t1666;
+    dtau_dqd[3][3] = s_roll * t1318 + c_roll * (c_pitch * t1321 - s_pitch * t1322);
+    dtau_dqd[3][4] = s_roll * t1415 + c_roll * (c_pitch * t1418 - s_pitch * t1419);
+    dtau_dqd[3][5] = s_roll * t1510 + c_roll * (c_pitch * t1513 - s_pitch * t1514);
+    dtau_dqd[3][6] = s_roll * t1544 + c_roll * (c_pitch * t1546 - s_pitch * t1547);
+    dtau_dqd[3][7] = s_roll * t1572 + c_roll * (c_pitch * t1574 - s_pitch * t1575);
+    dtau_dqd[3][8] = s_roll * t1592 + c_roll * (c_pitch * t1594 - s_pitch * t1595);
+    dtau_dqd[3][9] = s_roll * t1625 + c_roll * (c_pitch * t1627 - s_pitch * t1628);
+    dtau_dqd[3][10] = s_roll * t1653 + c_roll * (c_pitch * t1655 - s_pitch * t1656);
+    dtau_dqd[3][11] = s_roll * t1673 + c_roll * (c_pitch * t1675 - s_pitch * t1676);
+    dtau_dqd[4][2] = -t396 - t404 - t412 - t420 + t390 + t859 + t398 + t861 + t406 + t863 + t414
+        + t865;
+    dtau_dqd[4][3] = c_pitch * t1322 + s_pitch * t1321;
+    dtau_dqd[4][4] = (-t829 * t396 - t830 * t404 - t831 * t412 - t832 * t420 + t829 * t390
+            + t829 * t859 + t830 * t398 + t830 * t861 + t831 * t406 + t831 * t863 + t832 * t414
+            + t832 * t865)
+        + (c_pitch * t1419 + s_pitch * t1418);
+    dtau_dqd[4][5] = (-t983 * t396 - t984 * t404 - t985 * t412 - t986 * t420 + t983 * t390
+            + t859 * t983 + t984 * t398 + t861 * t984 + t985 * t406 + t863 * t985 + t986 * t414
+            + t865 * t986)
+        + (c_pitch * t1514 + s_pitch * t1513);
+    dtau_dqd[4][6] = c_pitch * t1547 + s_pitch * t1546;
+    dtau_dqd[4][7] = c_pitch * t1575 + s_pitch * t1574;
+    dtau_dqd[4][8] = c_pitch * t1595 + s_pitch * t1594;
+    dtau_dqd[4][9] = c_pitch * t1628 + s_pitch * t1627;
+    dtau_dqd[4][10] = c_pitch * t1656 + s_pitch * t1655;
+    dtau_dqd[4][11] = c_pitch * t1676 + s_pitch * t1675;
+    dtau_dqd[5][2] = -t392 - t394 - t400 - t402 - t408 - t410 - t416 - t418;
+    dtau_dqd[5][3] = t1318;
+    dtau_dqd[5][4] = t1415
+        + (-t829 * t392 - t829 * t394 - t830 * t400 - t830 * t402 - t831 * t408 - t831 * t410
+                - t832 * t416 - t832 * t418);
+    dtau_dqd[5][5] = t1510
+        + (-t983 * t392 - t983 * t394 - t984 * t400 - t984 * t402 - t985 * t408 - t985 * t410
+                - t986 * t416 - t986 * t418);
+    dtau_dqd[5][6] = t1544;
+    dtau_dqd[5][7] = t1572;
+    dtau_dqd[5][8] = t1592;
+    dtau_dqd[5][9] = t1625;
+    dtau_dqd[5][10] = t1653;
+    dtau_dqd[5][11] = t1673;
+    dtau_dqd[6][3] = t1320;
+    dtau_dqd[6][4] = t1417;
+    dtau_dqd[6][5] = t1512;
+    dtau_dqd[6][6] = t1545;
+    dtau_dqd[6][7] = t1573;
+    dtau_dqd[6][8] = t1593;
+    dtau_dqd[7][3] = t1316;
+    dtau_dqd[7][4] = t1413;
+    dtau_dqd[7][5] = t1508;
+    dtau_dqd[7][6] = t1542;
+    dtau_dqd[7][7] = t1570;
+    dtau_dqd[7][8] = -2.0 * t1578;
+    dtau_dqd[8][3] = t1315;
+    dtau_dqd[8][4] = t1412;
+    dtau_dqd[8][5] = t1507;
+    dtau_dqd[8][6] = t1541;
+    dtau_dqd[8][7] = t1569;
+    dtau_dqd[9][3] = t1319;
+    dtau_dqd[9][4] = t1416;
+    dtau_dqd[9][5] = t1511;
+    dtau_dqd[9][9] = t1626;
+    dtau_dqd[9][10] = t1654;
+    dtau_dqd[9][11] = t1674;
+    dtau_dqd[10][3] = t1308;
+    dtau_dqd[10][4] = t1405;
+    dtau_dqd[10][5] = t1500;
+    dtau_dqd[10][9] = t1623;
+    dtau_dqd[10][10] = t1651;
+    dtau_dqd[10][11] = -2.0 * t1659;
+    dtau_dqd[11][3] = t1307;
+    dtau_dqd[11][4] = t1404;
+    dtau_dqd[11][5] = t1499;
+    dtau_dqd[11][9] = t1622;
+    dtau_dqd[11][10] = t1650;
     *dtau_dqdd = [[0.0; DOF]; DOF];
-    dtau_dqdd[0][0] = t354;
-    dtau_dqdd[0][3] = -s_yaw * t360 - c_yaw * t368;
-    dtau_dqdd[0][4] = -s_yaw * t370;
-    dtau_dqdd[0][5] = c_yaw * t361 + s_yaw * t372;
-    dtau_dqdd[0][6] = -c_yaw * t376 - s_yaw * t378;
-    dtau_dqdd[0][7] = c_yaw * t384 - s_yaw * t386;
-    dtau_dqdd[0][8] = c_yaw * t236 - s_yaw * t238;
-    dtau_dqdd[0][9] = -c_yaw * t392 - s_yaw * t394;
-    dtau_dqdd[0][10] = c_yaw * t400 - s_yaw * t402;
-    dtau_dqdd[0][11] = c_yaw * t255 - s_yaw * t257;
-    dtau_dqdd[1][1] = t354;
-    dtau_dqdd[1][3] = c_yaw * t360 - s_yaw * t368;
-    dtau_dqdd[1][4] = c_yaw * t370;
-    dtau_dqdd[1][5] = s_yaw * t361 - c_yaw * t372;
-    dtau_dqdd[1][6] = c_yaw * t378 - s_yaw * t376;
-    dtau_dqdd[1][7] = s_yaw * t384 + c_yaw * t386;
-    dtau_dqdd[1][8] = c_yaw * t238 + s_yaw * t236;
-    dtau_dqdd[1][9] = c_yaw * t394 - s_yaw * t392;
-    dtau_dqdd[1][10] = s_yaw * t400 + c_yaw * t402;
-    dtau_dqdd[1][11] = c_yaw * t257 + s_yaw * t255;
-    dtau_dqdd[2][2] = t354;
-    dtau_dqdd[2][4] = t368;
-    dtau_dqdd[2][5] = c_roll * t371;
-    dtau_dqdd[2][6] = s_roll * t319 + c_roll * t377;
-    dtau_dqdd[2][7] = s_roll * t322 + c_roll * t385;
-    dtau_dqdd[2][8] = c_roll * t237 + s_roll * t234;
-    dtau_dqdd[2][9] = s_roll * t280 + c_roll * t393;
-    dtau_dqdd[2][10] = s_roll * t283 + c_roll * t401;
-    dtau_dqdd[2][11] = c_roll * t256 + s_roll * t253;
-    dtau_dqdd[3][3] = s_roll * t369
-        + c_roll * (s_roll * t367
-                + c_roll * (c_pitch * (-t362 + c_pitch * t353) - s_pitch * (t365 - s_pitch * t348)));
-    dtau_dqdd[3][4] = s_roll * t364 + c_roll * (c_pitch * t366 - s_pitch * t363);
-    dtau_dqdd[3][5] = t369;
-    dtau_dqdd[3][6] = s_roll * t374 + c_roll * (c_pitch * t375 - s_pitch * t373);
-    dtau_dqdd[3][7] = s_roll * t383 + c_roll * (c_pitch * t381 - s_pitch * t382);
-    dtau_dqdd[3][8] = s_roll * t388 + c_roll * (c_pitch * t239 - s_pitch * t387);
-    dtau_dqdd[3][9] = s_roll * t390 + c_roll * (c_pitch * t391 - s_pitch * t389);
-    dtau_dqdd[3][10] = s_roll * t399 + c_roll * (c_pitch * t397 - s_pitch * t398);
-    dtau_dqdd[3][11] = s_roll * t404 + c_roll * (c_pitch * t258 - s_pitch * t403);
-    dtau_dqdd[4][4] = c_pitch * t363 + s_pitch * t366;
-    dtau_dqdd[4][5] = t364;
-    dtau_dqdd[4][6] = c_pitch * t373 + s_pitch * t375;
-    dtau_dqdd[4][7] = c_pitch * t382 + s_pitch * t381;
-    dtau_dqdd[4][8] = s_pitch * t239 + c_pitch * t387;
-    dtau_dqdd[4][9] = c_pitch * t389 + s_pitch * t391;
-    dtau_dqdd[4][10] = c_pitch * t398 + s_pitch * t397;
-    dtau_dqdd[4][11] = s_pitch * t258 + c_pitch * t403;
-    dtau_dqdd[5][5] = t351;
-    dtau_dqdd[5][6] = t374;
-    dtau_dqdd[5][7] = t383;
-    dtau_dqdd[5][8] = t388;
-    dtau_dqdd[5][9] = t390;
-    dtau_dqdd[5][10] = t399;
-    dtau_dqdd[5][11] = t404;
-    dtau_dqdd[6][6] = t328;
-    dtau_dqdd[7][7] = t312;
-    dtau_dqdd[7][8] = t243;
-    dtau_dqdd[8][8] = t241;
-    dtau_dqdd[9][9] = t289;
-    dtau_dqdd[10][10] = t273;
-    dtau_dqdd[10][11] = t262;
-    dtau_dqdd[11][11] = t260;
+    dtau_dqdd[0][0] = t340;
+    dtau_dqdd[0][3] = -s_yaw * t344 - c_yaw * t352;
+    dtau_dqdd[0][4] = -s_yaw * t354;
+    dtau_dqdd[0][5] = c_yaw * t345 + s_yaw * t356;
+    dtau_dqdd[0][6] = -c_yaw * t360 - s_yaw * t362;
+    dtau_dqdd[0][7] = c_yaw * t368 - s_yaw * t370;
+    dtau_dqdd[0][8] = c_yaw * t224 - s_yaw * t226;
+    dtau_dqdd[0][9] = -c_yaw * t376 - s_yaw * t378;
+    dtau_dqdd[0][10] = c_yaw * t384 - s_yaw * t386;
+    dtau_dqdd[0][11] = c_yaw * t243 - s_yaw * t245;
+    dtau_dqdd[1][1] = t340;
+    dtau_dqdd[1][3] = c_yaw * t344 - s_yaw * t352;
+    dtau_dqdd[1][4] = c_yaw * t354;
+    dtau_dqdd[1][5] = s_yaw * t345 - c_yaw * t356;
+    dtau_dqdd[1][6] = c_yaw * t362 - s_yaw * t360;
+    dtau_dqdd[1][7] = s_yaw * t368 + c_yaw * t370;
+    dtau_dqdd[1][8] = c_yaw * t226 + s_yaw * t224;
+    dtau_dqdd[1][9] = c_yaw * t378 - s_yaw * t376;
+    dtau_dqdd[1][10] = s_yaw * t384 + c_yaw * t386;
+    dtau_dqdd[1][11] = c_yaw * t245 + s_yaw * t243;
+    dtau_dqdd[2][2] = t340;
+    dtau_dqdd[2][4] = t352;
+    dtau_dqdd[2][5] = c_roll * t355;
+    dtau_dqdd[2][6] = s_roll * t305 + c_roll * t361;
+    dtau_dqdd[2][7] = s_roll * t308 + c_roll * t369;
+    dtau_dqdd[2][8] = c_roll * t225 + s_roll * t222;
+    dtau_dqdd[2][9] = s_roll * t267 + c_roll * t377;
+    dtau_dqdd[2][10] = s_roll * t270 + c_roll * t385;
+    dtau_dqdd[2][11] = c_roll * t244 + s_roll * t241;
+    dtau_dqdd[3][3] = s_roll * t353
+        + c_roll * (s_roll * t351
+                + c_roll * (c_pitch * (-t346 + c_pitch * t339) - s_pitch * (t349 - s_pitch * t334)));
+    dtau_dqdd[3][4] = s_roll * t348 + c_roll * (c_pitch * t350 - s_pitch * t347);
+    dtau_dqdd[3][5] = t353;
+    dtau_dqdd[3][6] = s_roll * t358 + c_roll * (c_pitch * t359 - s_pitch * t357);
+    dtau_dqdd[3][7] = s_roll * t367 + c_roll * (c_pitch * t365 - s_pitch * t366);
+    dtau_dqdd[3][8] = s_roll * t372 + c_roll * (c_pitch * t227 - s_pitch * t371);
+    dtau_dqdd[3][9] = s_roll * t374 + c_roll * (c_pitch * t375 - s_pitch * t373);
+    dtau_dqdd[3][10] = s_roll * t383 + c_roll * (c_pitch * t381 - s_pitch * t382);
+    dtau_dqdd[3][11] = s_roll * t388 + c_roll * (c_pitch * t246 - s_pitch * t387);
+    dtau_dqdd[4][4] = c_pitch * t347 + s_pitch * t350;
+    dtau_dqdd[4][5] = t348;
+    dtau_dqdd[4][6] = c_pitch * t357 + s_pitch * t359;
+    dtau_dqdd[4][7] = c_pitch * t366 + s_pitch * t365;
+    dtau_dqdd[4][8] = s_pitch * t227 + c_pitch * t371;
+    dtau_dqdd[4][9] = c_pitch * t373 + s_pitch * t375;
+    dtau_dqdd[4][10] = c_pitch * t382 + s_pitch * t381;
+    dtau_dqdd[4][11] = s_pitch * t246 + c_pitch * t387;
+    dtau_dqdd[5][5] = t337;
+    dtau_dqdd[5][6] = t358;
+    dtau_dqdd[5][7] = t367;
+    dtau_dqdd[5][8] = t372;
+    dtau_dqdd[5][9] = t374;
+    dtau_dqdd[5][10] = t383;
+    dtau_dqdd[5][11] = t388;
+    dtau_dqdd[6][6] = t314;
+    dtau_dqdd[7][7] = t299;
+    dtau_dqdd[7][8] = t231;
+    dtau_dqdd[8][8] = t229;
+    dtau_dqdd[9][9] = t276;
+    dtau_dqdd[10][10] = t261;
+    dtau_dqdd[10][11] = t250;
+    dtau_dqdd[11][11] = t248;
     dtau_dqdd[3][0] = dtau_dqdd[0][3];
     dtau_dqdd[4][0] = dtau_dqdd[0][4];
     dtau_dqdd[5][0] = dtau_dqdd[0][5];
@@ -5984,1464 +5928,1448 @@ pub fn forward_dynamics_derivatives(
     let t11 = roll_dot * s_pitch;
     let t12 = pitch_dot * s_pitch;
     let w_platform_x = t7 - yaw_dot * t9;
-    let t13 = t11;
-    let t14 = yaw_dot * t5;
-    let w_platform_z = t13 + t14;
-    let t15 = s_pitch * w_platform_z;
+    let w_platform_z = t11 + yaw_dot * t5;
+    let t13 = s_pitch * w_platform_z;
     let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t16 = s_pitch * w_platform_y;
-    let t17 = c_pitch * w_platform_y;
-    let t18 = p.gravity_z * t9;
-    let t19 = p.gravity_z * t5;
-    let t20 = w_platform_x * p.platform_inertia_xx;
-    let t21 = w_platform_z * p.platform_inertia_xx;
-    let t22 = w_platform_y * p.platform_inertia_xx;
-    let t23 = w_platform_y * p.platform_inertia_yy;
-    let t24 = w_platform_x * p.platform_inertia_yy;
-    let t25 = w_platform_z * p.platform_inertia_yy;
-    let t26 = w_platform_z * p.platform_inertia_zz;
-    let t27 = w_platform_x * p.platform_inertia_zz;
-    let t28 = w_platform_y * p.platform_inertia_zz;
-    let t29 = s_pitch * p.front_left_point_x;
-    let t30 = c_roll * p.front_left_point_x;
-    let t31 = c_roll * p.front_left_point_y;
-    let t32 = c_pitch * p.front_left_point_z;
-    let t33 = c_roll * p.front_left_point_z;
-    let t34 = p.front_left_point_z * t5;
-    let t35 = p.front_left_point_x * t9;
-    let t36 = s_pitch * p.front_right_point_x;
-    let t37 = c_roll * p.front_right_point_x;
-    let t38 = c_roll * p.front_right_point_y;
-    let t39 = c_pitch * p.front_right_point_z;
-    let t40 = c_roll * p.front_right_point_z;
-    let t41 = p.front_right_point_z * t5;
-    let t42 = p.front_right_point_x * t9;
-    let t43 = s_pitch * p.rear_left_point_x;
-    let t44 = c_roll * p.rear_left_point_x;
-    let t45 = c_roll * p.rear_left_point_y;
-    let t46 = c_pitch * p.rear_left_point_z;
-    let t47 = c_roll * p.rear_left_point_z;
-    let t48 = p.rear_left_point_z * t5;
-    let t49 = p.rear_left_point_x * t9;
-    let t50 = s_pitch * p.rear_right_point_x;
-    let t51 = c_roll * p.rear_right_point_x;
-    let t52 = c_roll * p.rear_right_point_y;
-    let t53 = c_pitch * p.rear_right_point_z;
-    let t54 = c_roll * p.rear_right_point_z;
-    let t55 = p.rear_right_point_z * t5;
-    let t56 = p.rear_right_point_x * t9;
-    let t57 = w_platform_x * p.a1_mount_y;
-    let t58 = p.a1_mount_z * p.a1_mount_z;
-    let t59 = w_platform_y * p.a1_mount_z;
-    let t60 = w_platform_z * p.a1_mount_y;
-    let t61 = t59 - t60;
-    let t62 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t63 = t57;
-    let t64 = w_platform_y * p.a1_mount_x;
-    let t65 = t63 - t64;
+    let t14 = s_pitch * w_platform_y;
+    let t15 = c_pitch * w_platform_y;
+    let t16 = p.gravity_z * t9;
+    let t17 = p.gravity_z * t5;
+    let t18 = w_platform_x * p.platform_inertia_xx;
+    let t19 = w_platform_z * p.platform_inertia_xx;
+    let t20 = w_platform_y * p.platform_inertia_xx;
+    let t21 = w_platform_y * p.platform_inertia_yy;
+    let t22 = w_platform_x * p.platform_inertia_yy;
+    let t23 = w_platform_z * p.platform_inertia_yy;
+    let t24 = w_platform_z * p.platform_inertia_zz;
+    let t25 = w_platform_x * p.platform_inertia_zz;
+    let t26 = w_platform_y * p.platform_inertia_zz;
+    let t27 = s_pitch * p.front_left_point_x;
+    let t28 = c_roll * p.front_left_point_x;
+    let t29 = c_roll * p.front_left_point_y;
+    let t30 = c_pitch * p.front_left_point_z;
+    let t31 = c_roll * p.front_left_point_z;
+    let t32 = p.front_left_point_z * t5;
+    let t33 = p.front_left_point_x * t9;
+    let t34 = s_pitch * p.front_right_point_x;
+    let t35 = c_roll * p.front_right_point_x;
+    let t36 = c_roll * p.front_right_point_y;
+    let t37 = c_pitch * p.front_right_point_z;
+    let t38 = c_roll * p.front_right_point_z;
+    let t39 = p.front_right_point_z * t5;
+    let t40 = p.front_right_point_x * t9;
+    let t41 = s_pitch * p.rear_left_point_x;
+    let t42 = c_roll * p.rear_left_point_x;
+    let t43 = c_roll * p.rear_left_point_y;
+    let t44 = c_pitch * p.rear_left_point_z;
+    let t45 = c_roll * p.rear_left_point_z;
+    let t46 = p.rear_left_point_z * t5;
+    let t47 = p.rear_left_point_x * t9;
+    let t48 = s_pitch * p.rear_right_point_x;
+    let t49 = c_roll * p.rear_right_point_x;
+    let t50 = c_roll * p.rear_right_point_y;
+    let t51 = c_pitch * p.rear_right_point_z;
+    let t52 = c_roll * p.rear_right_point_z;
+    let t53 = p.rear_right_point_z * t5;
+    let t54 = p.rear_right_point_x * t9;
+    let t55 = w_platform_x * p.a1_mount_y;
+    let t56 = p.a1_mount_z * p.a1_mount_z;
+    let t57 = w_platform_y * p.a1_mount_z;
+    let t58 = w_platform_z * p.a1_mount_y;
+    let t59 = t57 - t58;
+    let t60 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+    let t61 = t55;
+    let t62 = w_platform_y * p.a1_mount_x;
+    let t63 = t61 - t62;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t66 = c_pitch * c_a1_q1;
-    let t67 = c_a1_q1 * c_a1_q1;
-    let t68 = c_pitch * s_a1_q1;
-    let t69 = c_a1_q1 * s_a1_q1;
-    let t70 = s_a1_q1 * s_a1_q1;
-    let t71 = w_platform_x * c_a1_q1;
-    let t72 = w_platform_y * s_a1_q1;
-    let w_a1_q1_x = t71 + t72;
+    let t64 = c_pitch * c_a1_q1;
+    let t65 = c_a1_q1 * c_a1_q1;
+    let t66 = c_pitch * s_a1_q1;
+    let t67 = c_a1_q1 * s_a1_q1;
+    let t68 = s_a1_q1 * s_a1_q1;
+    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
     let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
     let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t73 = s_a1_q1 * t3 - t18 * c_a1_q1;
-    let t74 = s_roll * s_a1_q1 - c_a1_q1 * t9;
-    let t75 = s_a1_q1 * t9 + s_roll * c_a1_q1;
-    let t76 = p.a1_q1_mass * p.a1_q1_com_z;
-    let t77 = w_a1_q1_y * p.a1_q1_com_z;
-    let t78 = w_a1_q1_z * p.a1_q1_com_z;
-    let t79 = w_a1_q1_x * p.a1_q1_com_z;
-    let t80 = w_a1_q1_x * p.a1_q1_inertia_xx;
-    let t81 = w_a1_q1_y * p.a1_q1_inertia_xx;
-    let t82 = w_a1_q1_z * p.a1_q1_inertia_xx;
-    let t83 = w_a1_q1_y * p.a1_q1_inertia_yy;
-    let t84 = w_a1_q1_x * p.a1_q1_inertia_yy;
-    let t85 = w_a1_q1_z * p.a1_q1_inertia_yy;
-    let t86 = w_a1_q1_y * p.a1_q2_origin_z;
-    let t87 = w_a1_q1_z * p.a1_q2_origin_z;
-    let t88 = w_a1_q1_x * p.a1_q2_origin_z;
+    let t69 = s_a1_q1 * t3 - t16 * c_a1_q1;
+    let t70 = s_roll * s_a1_q1 - c_a1_q1 * t9;
+    let t71 = s_a1_q1 * t9 + s_roll * c_a1_q1;
+    let t72 = p.a1_q1_mass * p.a1_q1_com_z;
+    let t73 = w_a1_q1_y * p.a1_q1_com_z;
+    let t74 = w_a1_q1_z * p.a1_q1_com_z;
+    let t75 = w_a1_q1_x * p.a1_q1_com_z;
+    let t76 = w_a1_q1_x * p.a1_q1_inertia_xx;
+    let t77 = w_a1_q1_y * p.a1_q1_inertia_xx;
+    let t78 = w_a1_q1_z * p.a1_q1_inertia_xx;
+    let t79 = w_a1_q1_y * p.a1_q1_inertia_yy;
+    let t80 = w_a1_q1_x * p.a1_q1_inertia_yy;
+    let t81 = w_a1_q1_z * p.a1_q1_inertia_yy;
+    let t82 = w_a1_q1_y * p.a1_q2_origin_z;
+    let t83 = w_a1_q1_z * p.a1_q2_origin_z;
+    let t84 = w_a1_q1_x * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t89 = w_a1_q1_y * c_a1_q2;
-    let t90 = s_a1_q1 * c_a1_q2;
-    let t91 = w_a1_q1_y * s_a1_q2;
-    let t92 = s_a1_q1 * s_a1_q2;
+    let t85 = w_a1_q1_y * c_a1_q2;
+    let t86 = s_a1_q1 * c_a1_q2;
+    let t87 = w_a1_q1_y * s_a1_q2;
+    let t88 = s_a1_q1 * s_a1_q2;
     let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let t93 = w_a1_q1_x * s_a1_q2;
-    let t94 = w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_z = t93 + t94;
+    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
     let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t95 = t73 * c_a1_q2 - t19 * s_a1_q2;
-    let t96 = t73 * s_a1_q2 + t19 * c_a1_q2;
-    let t97 = t74 * c_a1_q2 - s_a1_q2 * t5;
-    let t98 = t74 * s_a1_q2 + c_a1_q2 * t5;
-    let t99 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t100 = w_a1_q2_x * p.a1_q2_com_x;
-    let t101 = w_a1_q2_z * p.a1_q2_com_x;
-    let t102 = w_a1_q2_y * p.a1_q2_com_x;
-    let t103 = w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t104 = w_a1_q2_x * p.a1_q2_inertia_yy;
-    let t105 = w_a1_q2_z * p.a1_q2_inertia_yy;
-    let t106 = w_a1_q2_z * p.a1_q2_inertia_zz;
-    let t107 = w_a1_q2_x * p.a1_q2_inertia_zz;
-    let t108 = w_a1_q2_y * p.a1_q2_inertia_zz;
-    let t109 = w_a1_q2_y * p.a1_q3_origin_x;
-    let t110 = w_a1_q2_z * p.a1_q3_origin_x;
-    let t111 = w_a1_q2_x * p.a1_q3_origin_x;
+    let t89 = t69 * c_a1_q2 - t17 * s_a1_q2;
+    let t90 = t69 * s_a1_q2 + t17 * c_a1_q2;
+    let t91 = t70 * c_a1_q2 - s_a1_q2 * t5;
+    let t92 = t70 * s_a1_q2 + c_a1_q2 * t5;
+    let t93 = p.a1_q2_mass * p.a1_q2_com_x;
+    let t94 = w_a1_q2_x * p.a1_q2_com_x;
+    let t95 = w_a1_q2_z * p.a1_q2_com_x;
+    let t96 = w_a1_q2_y * p.a1_q2_com_x;
+    let t97 = w_a1_q2_y * p.a1_q2_inertia_yy;
+    let t98 = w_a1_q2_x * p.a1_q2_inertia_yy;
+    let t99 = w_a1_q2_z * p.a1_q2_inertia_yy;
+    let t100 = w_a1_q2_z * p.a1_q2_inertia_zz;
+    let t101 = w_a1_q2_x * p.a1_q2_inertia_zz;
+    let t102 = w_a1_q2_y * p.a1_q2_inertia_zz;
+    let t103 = w_a1_q2_y * p.a1_q3_origin_x;
+    let t104 = w_a1_q2_z * p.a1_q3_origin_x;
+    let t105 = w_a1_q2_x * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t112 = c_a1_q2 * s_a1_q3;
-    let t113 = s_a1_q2 * s_a1_q3;
-    let t114 = w_a1_q2_x * c_a1_q3;
-    let w_a1_q3_x = t114 - w_a1_q2_z * s_a1_q3;
-    let t115 = w_a1_q2_x * s_a1_q3;
-    let t116 = w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_z = t115 + t116;
+    let t106 = c_a1_q2 * s_a1_q3;
+    let t107 = s_a1_q2 * s_a1_q3;
+    let t108 = w_a1_q2_x * c_a1_q3;
+    let w_a1_q3_x = t108 - w_a1_q2_z * s_a1_q3;
+    let t109 = w_a1_q2_x * s_a1_q3;
+    let w_a1_q3_z = t109 + w_a1_q2_z * c_a1_q3;
     let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t117 = t97 * c_a1_q3 - t98 * s_a1_q3;
-    let t118 = t97 * s_a1_q3 + t98 * c_a1_q3;
-    let t119 = c_a1_q3 * p.a1_q3_mass;
-    let t120 = s_a1_q3 * p.a1_q3_mass;
-    let t121 = p.a1_q3_origin_x * p.a1_q3_mass;
-    let t122 = p.a1_q3_mass * p.a1_q3_com_x;
-    let t123 = w_a1_q3_x * p.a1_q3_com_x;
-    let t124 = w_a1_q3_z * p.a1_q3_com_x;
-    let t125 = w_a1_q3_y * p.a1_q3_com_x;
-    let t126 = w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t127 = w_a1_q3_x * p.a1_q3_inertia_yy;
-    let t128 = w_a1_q3_z * p.a1_q3_inertia_yy;
-    let t129 = w_a1_q3_z * p.a1_q3_inertia_zz;
-    let t130 = w_a1_q3_x * p.a1_q3_inertia_zz;
-    let t131 = w_a1_q3_y * p.a1_q3_inertia_zz;
-    let t132 = w_platform_x * p.a2_mount_y;
-    let t133 = p.a2_mount_z * p.a2_mount_z;
-    let t134 = w_platform_y * p.a2_mount_z;
-    let t135 = w_platform_z * p.a2_mount_y;
-    let t136 = t134 - t135;
-    let t137 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t138 = t132;
-    let t139 = w_platform_y * p.a2_mount_x;
-    let t140 = t138 - t139;
+    let t110 = t91 * c_a1_q3 - t92 * s_a1_q3;
+    let t111 = t91 * s_a1_q3 + t92 * c_a1_q3;
+    let t112 = c_a1_q3 * p.a1_q3_mass;
+    let t113 = s_a1_q3 * p.a1_q3_mass;
+    let t114 = p.a1_q3_origin_x * p.a1_q3_mass;
+    let t115 = p.a1_q3_mass * p.a1_q3_com_x;
+    let t116 = w_a1_q3_x * p.a1_q3_com_x;
+    let t117 = w_a1_q3_z * p.a1_q3_com_x;
+    let t118 = w_a1_q3_y * p.a1_q3_com_x;
+    let t119 = w_a1_q3_y * p.a1_q3_inertia_yy;
+    let t120 = w_a1_q3_x * p.a1_q3_inertia_yy;
+    let t121 = w_a1_q3_z * p.a1_q3_inertia_yy;
+    let t122 = w_a1_q3_z * p.a1_q3_inertia_zz;
+    let t123 = w_a1_q3_x * p.a1_q3_inertia_zz;
+    let t124 = w_a1_q3_y * p.a1_q3_inertia_zz;
+    let t125 = w_platform_x * p.a2_mount_y;
+    let t126 = p.a2_mount_z * p.a2_mount_z;
+    let t127 = w_platform_y * p.a2_mount_z;
+    let t128 = w_platform_z * p.a2_mount_y;
+    let t129 = t127 - t128;
+    let t130 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+    let t131 = t125;
+    let t132 = w_platform_y * p.a2_mount_x;
+    let t133 = t131 - t132;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t141 = c_pitch * c_a2_q1;
-    let t142 = c_a2_q1 * c_a2_q1;
-    let t143 = c_pitch * s_a2_q1;
-    let t144 = c_a2_q1 * s_a2_q1;
-    let t145 = s_a2_q1 * s_a2_q1;
-    let t146 = w_platform_x * c_a2_q1;
-    let t147 = w_platform_y * s_a2_q1;
-    let w_a2_q1_x = t146 + t147;
+    let t134 = c_pitch * c_a2_q1;
+    let t135 = c_a2_q1 * c_a2_q1;
+    let t136 = c_pitch * s_a2_q1;
+    let t137 = c_a2_q1 * s_a2_q1;
+    let t138 = s_a2_q1 * s_a2_q1;
+    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
     let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
     let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t148 = s_a2_q1 * t3 - t18 * c_a2_q1;
-    let t149 = s_roll * s_a2_q1 - c_a2_q1 * t9;
-    let t150 = s_a2_q1 * t9 + s_roll * c_a2_q1;
-    let t151 = p.a2_q1_mass * p.a2_q1_com_z;
-    let t152 = w_a2_q1_y * p.a2_q1_com_z;
-    let t153 = w_a2_q1_z * p.a2_q1_com_z;
-    let t154 = w_a2_q1_x * p.a2_q1_com_z;
-    let t155 = w_a2_q1_x * p.a2_q1_inertia_xx;
-    let t156 = w_a2_q1_y * p.a2_q1_inertia_xx;
-    let t157 = w_a2_q1_z * p.a2_q1_inertia_xx;
-    let t158 = w_a2_q1_y * p.a2_q1_inertia_yy;
-    let t159 = w_a2_q1_x * p.a2_q1_inertia_yy;
-    let t160 = w_a2_q1_z * p.a2_q1_inertia_yy;
-    let t161 = w_a2_q1_y * p.a2_q2_origin_z;
-    let t162 = w_a2_q1_z * p.a2_q2_origin_z;
-    let t163 = w_a2_q1_x * p.a2_q2_origin_z;
+    let t139 = s_a2_q1 * t3 - t16 * c_a2_q1;
+    let t140 = s_roll * s_a2_q1 - c_a2_q1 * t9;
+    let t141 = s_a2_q1 * t9 + s_roll * c_a2_q1;
+    let t142 = p.a2_q1_mass * p.a2_q1_com_z;
+    let t143 = w_a2_q1_y * p.a2_q1_com_z;
+    let t144 = w_a2_q1_z * p.a2_q1_com_z;
+    let t145 = w_a2_q1_x * p.a2_q1_com_z;
+    let t146 = w_a2_q1_x * p.a2_q1_inertia_xx;
+    let t147 = w_a2_q1_y * p.a2_q1_inertia_xx;
+    let t148 = w_a2_q1_z * p.a2_q1_inertia_xx;
+    let t149 = w_a2_q1_y * p.a2_q1_inertia_yy;
+    let t150 = w_a2_q1_x * p.a2_q1_inertia_yy;
+    let t151 = w_a2_q1_z * p.a2_q1_inertia_yy;
+    let t152 = w_a2_q1_y * p.a2_q2_origin_z;
+    let t153 = w_a2_q1_z * p.a2_q2_origin_z;
+    let t154 = w_a2_q1_x * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t164 = w_a2_q1_y * c_a2_q2;
-    let t165 = s_a2_q1 * c_a2_q2;
-    let t166 = w_a2_q1_y * s_a2_q2;
-    let t167 = s_a2_q1 * s_a2_q2;
+    let t155 = w_a2_q1_y * c_a2_q2;
+    let t156 = s_a2_q1 * c_a2_q2;
+    let t157 = w_a2_q1_y * s_a2_q2;
+    let t158 = s_a2_q1 * s_a2_q2;
     let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let t168 = w_a2_q1_x * s_a2_q2;
-    let t169 = w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_z = t168 + t169;
+    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
     let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t170 = t148 * c_a2_q2 - t19 * s_a2_q2;
-    let t171 = t148 * s_a2_q2 + t19 * c_a2_q2;
-    let t172 = t149 * c_a2_q2 - s_a2_q2 * t5;
-    let t173 = t149 * s_a2_q2 + c_a2_q2 * t5;
-    let t174 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t175 = w_a2_q2_x * p.a2_q2_com_x;
-    let t176 = w_a2_q2_z * p.a2_q2_com_x;
-    let t177 = w_a2_q2_y * p.a2_q2_com_x;
-    let t178 = w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t179 = w_a2_q2_x * p.a2_q2_inertia_yy;
-    let t180 = w_a2_q2_z * p.a2_q2_inertia_yy;
-    let t181 = w_a2_q2_z * p.a2_q2_inertia_zz;
-    let t182 = w_a2_q2_x * p.a2_q2_inertia_zz;
-    let t183 = w_a2_q2_y * p.a2_q2_inertia_zz;
-    let t184 = w_a2_q2_y * p.a2_q3_origin_x;
-    let t185 = w_a2_q2_z * p.a2_q3_origin_x;
-    let t186 = w_a2_q2_x * p.a2_q3_origin_x;
+    let t159 = t139 * c_a2_q2 - t17 * s_a2_q2;
+    let t160 = t139 * s_a2_q2 + t17 * c_a2_q2;
+    let t161 = t140 * c_a2_q2 - s_a2_q2 * t5;
+    let t162 = t140 * s_a2_q2 + c_a2_q2 * t5;
+    let t163 = p.a2_q2_mass * p.a2_q2_com_x;
+    let t164 = w_a2_q2_x * p.a2_q2_com_x;
+    let t165 = w_a2_q2_z * p.a2_q2_com_x;
+    let t166 = w_a2_q2_y * p.a2_q2_com_x;
+    let t167 = w_a2_q2_y * p.a2_q2_inertia_yy;
+    let t168 = w_a2_q2_x * p.a2_q2_inertia_yy;
+    let t169 = w_a2_q2_z * p.a2_q2_inertia_yy;
+    let t170 = w_a2_q2_z * p.a2_q2_inertia_zz;
+    let t171 = w_a2_q2_x * p.a2_q2_inertia_zz;
+    let t172 = w_a2_q2_y * p.a2_q2_inertia_zz;
+    let t173 = w_a2_q2_y * p.a2_q3_origin_x;
+    let t174 = w_a2_q2_z * p.a2_q3_origin_x;
+    let t175 = w_a2_q2_x * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t187 = c_a2_q2 * s_a2_q3;
-    let t188 = s_a2_q2 * s_a2_q3;
-    let t189 = w_a2_q2_x * c_a2_q3;
-    let w_a2_q3_x = t189 - w_a2_q2_z * s_a2_q3;
-    let t190 = w_a2_q2_x * s_a2_q3;
-    let t191 = w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_z = t190 + t191;
+    let t176 = c_a2_q2 * s_a2_q3;
+    let t177 = s_a2_q2 * s_a2_q3;
+    let t178 = w_a2_q2_x * c_a2_q3;
+    let w_a2_q3_x = t178 - w_a2_q2_z * s_a2_q3;
+    let t179 = w_a2_q2_x * s_a2_q3;
+    let w_a2_q3_z = t179 + w_a2_q2_z * c_a2_q3;
     let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t192 = t172 * c_a2_q3 - t173 * s_a2_q3;
-    let t193 = t172 * s_a2_q3 + t173 * c_a2_q3;
-    let t194 = c_a2_q3 * p.a2_q3_mass;
-    let t195 = s_a2_q3 * p.a2_q3_mass;
-    let t196 = p.a2_q3_origin_x * p.a2_q3_mass;
-    let t197 = p.a2_q3_mass * p.a2_q3_com_x;
-    let t198 = w_a2_q3_x * p.a2_q3_com_x;
-    let t199 = w_a2_q3_z * p.a2_q3_com_x;
-    let t200 = w_a2_q3_y * p.a2_q3_com_x;
-    let t201 = w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t202 = w_a2_q3_x * p.a2_q3_inertia_yy;
-    let t203 = w_a2_q3_z * p.a2_q3_inertia_yy;
-    let t204 = w_a2_q3_z * p.a2_q3_inertia_zz;
-    let t205 = w_a2_q3_x * p.a2_q3_inertia_zz;
-    let t206 = w_a2_q3_y * p.a2_q3_inertia_zz;
-    let t207 = p.front_left_point_y * p.front_left_stiffness;
-    let t208 = p.front_left_stiffness * (-(z + (s_roll * p.front_left_point_y + t34 - t35))
+    let t180 = t161 * c_a2_q3 - t162 * s_a2_q3;
+    let t181 = t161 * s_a2_q3 + t162 * c_a2_q3;
+    let t182 = c_a2_q3 * p.a2_q3_mass;
+    let t183 = s_a2_q3 * p.a2_q3_mass;
+    let t184 = p.a2_q3_origin_x * p.a2_q3_mass;
+    let t185 = p.a2_q3_mass * p.a2_q3_com_x;
+    let t186 = w_a2_q3_x * p.a2_q3_com_x;
+    let t187 = w_a2_q3_z * p.a2_q3_com_x;
+    let t188 = w_a2_q3_y * p.a2_q3_com_x;
+    let t189 = w_a2_q3_y * p.a2_q3_inertia_yy;
+    let t190 = w_a2_q3_x * p.a2_q3_inertia_yy;
+    let t191 = w_a2_q3_z * p.a2_q3_inertia_yy;
+    let t192 = w_a2_q3_z * p.a2_q3_inertia_zz;
+    let t193 = w_a2_q3_x * p.a2_q3_inertia_zz;
+    let t194 = w_a2_q3_y * p.a2_q3_inertia_zz;
+    let t195 = p.front_left_point_y * p.front_left_stiffness;
+    let t196 = p.front_left_stiffness * (-(z + (s_roll * p.front_left_point_y + t32 - t33))
             + p.front_left_free_length + h_front_left);
-    let t209 = p.front_left_damping * (hd_front_left
+    let t197 = p.front_left_damping * (hd_front_left
             - (z_dot
                     + (p.front_left_point_y * t1
-                            + (-t2 * t32 - pitch_dot * p.front_left_point_z * t9)
-                            - (pitch_dot * p.front_left_point_x * t5 - t2 * t29))));
-    let t210 = p.front_right_point_y * p.front_right_stiffness;
-    let t211 = p.front_right_stiffness * (-(z + (s_roll * p.front_right_point_y + t41 - t42))
+                            + (-t2 * t30 - pitch_dot * p.front_left_point_z * t9)
+                            - (pitch_dot * p.front_left_point_x * t5 - t2 * t27))));
+    let t198 = p.front_right_point_y * p.front_right_stiffness;
+    let t199 = p.front_right_stiffness * (-(z + (s_roll * p.front_right_point_y + t39 - t40))
             + p.front_right_free_length + h_front_right);
-    let t212 = p.front_right_damping * (hd_front_right
+    let t200 = p.front_right_damping * (hd_front_right
             - (z_dot
                     + (p.front_right_point_y * t1
-                            + (-t2 * t39 - pitch_dot * p.front_right_point_z * t9)
-                            - (pitch_dot * p.front_right_point_x * t5 - t2 * t36))));
-    let t213 = p.rear_left_point_y * p.rear_left_stiffness;
-    let t214 = p.rear_left_stiffness * (-(z + (s_roll * p.rear_left_point_y + t48 - t49))
+                            + (-t2 * t37 - pitch_dot * p.front_right_point_z * t9)
+                            - (pitch_dot * p.front_right_point_x * t5 - t2 * t34))));
+    let t201 = p.rear_left_point_y * p.rear_left_stiffness;
+    let t202 = p.rear_left_stiffness * (-(z + (s_roll * p.rear_left_point_y + t46 - t47))
             + p.rear_left_free_length + h_rear_left);
-    let t215 = p.rear_left_damping * (hd_rear_left
+    let t203 = p.rear_left_damping * (hd_rear_left
             - (z_dot
                     + (p.rear_left_point_y * t1
-                            + (-t2 * t46 - pitch_dot * p.rear_left_point_z * t9)
-                            - (pitch_dot * p.rear_left_point_x * t5 - t2 * t43))));
-    let t216 = p.rear_right_point_y * p.rear_right_stiffness;
-    let t217 = p.rear_right_stiffness * (-(z + (s_roll * p.rear_right_point_y + t55 - t56))
+                            + (-t2 * t44 - pitch_dot * p.rear_left_point_z * t9)
+                            - (pitch_dot * p.rear_left_point_x * t5 - t2 * t41))));
+    let t204 = p.rear_right_point_y * p.rear_right_stiffness;
+    let t205 = p.rear_right_stiffness * (-(z + (s_roll * p.rear_right_point_y + t53 - t54))
             + p.rear_right_free_length + h_rear_right);
-    let t218 = p.rear_right_damping * (hd_rear_right
+    let t206 = p.rear_right_damping * (hd_rear_right
             - (z_dot
                     + (p.rear_right_point_y * t1
-                            + (-t2 * t53 - pitch_dot * p.rear_right_point_z * t9)
-                            - (pitch_dot * p.rear_right_point_x * t5 - t2 * t50))));
-    let t219 = -p.a2_mount_y * t9 - s_roll * p.a2_mount_x;
-    let t220 = s_roll * p.a2_mount_z - p.a2_mount_y * t5;
-    let t221 = p.a2_mount_x * t5 + p.a2_mount_z * t9;
-    let t222 = -p.a1_mount_y * t9 - s_roll * p.a1_mount_x;
-    let t223 = s_roll * p.a1_mount_z - p.a1_mount_y * t5;
-    let t224 = p.a1_mount_x * t5 + p.a1_mount_z * t9;
-    let t225 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t226 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t227 = s_a2_q2 * t141 + s_pitch * c_a2_q2;
-    let t228 = c_a2_q2 * t141 - s_pitch * s_a2_q2;
-    let t229 = s_a2_q3 * t228 + c_a2_q3 * t227;
-    let t230 = s_a1_q2 * t66 + s_pitch * c_a1_q2;
-    let t231 = c_a1_q2 * t66 - s_pitch * s_a1_q2;
-    let t232 = s_a1_q3 * t231 + c_a1_q3 * t230;
-    let t233 = s_a2_q3 * t165 + c_a2_q3 * t167;
-    let t234 = s_a1_q3 * t90 + c_a1_q3 * t92;
-    let t235 = -t113 + c_a1_q2 * c_a1_q3;
-    let t236 = p.a1_q2_com_x * t99;
-    let t237 = c_a1_q3 * t122;
-    let t238 = s_a1_q3 * t122;
-    let t239 = s_a1_q2 * t238;
-    let t240 = -c_a1_q2 * t237 + t239;
-    let t241 = c_a1_q2 * t238;
-    let t242 = -s_a1_q2 * t237 - t241;
-    let t243 = s_a1_q1 * t242;
-    let t244 = c_a1_q1 * t242;
-    let t245 = s_pitch * t240 + t242 * t66;
-    let t246 = c_pitch * t240 - s_pitch * t244;
-    let t247 = c_roll * t243 - s_roll * t246;
-    let t248 = p.a1_mount_x * t243 - p.a1_mount_y * t244;
-    let t249 = p.a1_q3_com_x * t122;
-    let t250 = p.a1_q3_inertia_yy + t249;
-    let t251 = p.a1_q3_origin_x * t237;
-    let t252 = t250 + t251;
-    let t253 = p.a1_q2_origin_z * t242 + t252;
-    let t254 = -t188 + c_a2_q2 * c_a2_q3;
-    let t255 = p.a2_q2_com_x * t174;
-    let t256 = c_a2_q3 * t197;
-    let t257 = s_a2_q3 * t197;
-    let t258 = s_a2_q2 * t257;
-    let t259 = -c_a2_q2 * t256 + t258;
-    let t260 = c_a2_q2 * t257;
-    let t261 = -s_a2_q2 * t256 - t260;
-    let t262 = s_a2_q1 * t261;
-    let t263 = c_a2_q1 * t261;
-    let t264 = s_pitch * t259 + t261 * t141;
-    let t265 = c_pitch * t259 - s_pitch * t263;
-    let t266 = c_roll * t262 - s_roll * t265;
-    let t267 = p.a2_mount_x * t262 - p.a2_mount_y * t263;
-    let t268 = p.a2_q3_com_x * t197;
-    let t269 = p.a2_q3_inertia_yy + t268;
-    let t270 = p.a2_q3_origin_x * t256;
-    let t271 = t269 + t270;
-    let t272 = p.a2_q2_origin_z * t261 + t271;
-    let t273 = p.a1_q1_com_z * t76;
-    let t274 = p.a1_q3_inertia_zz + t249;
-    let t275 = s_a1_q3 * t274;
-    let t276 = p.a2_q1_com_z * t151;
-    let t277 = p.a2_q3_inertia_zz + t268;
-    let t278 = s_a2_q3 * t277;
-    let t279 = p.a2_q3_origin_x * t196;
-    let t280 = c_a2_q3 * t278 + p.a2_q3_origin_x * t257;
-    let t281 = 2.0 * t270;
-    let t282 = (p.a2_q2_inertia_yy + t255) + (t269 + t281 + t279);
-    let t283 = (p.a2_q2_inertia_zz + t255) + (t281 + c_a2_q3 * c_a2_q3 * t277 + t279);
-    let t284 = p.a2_q2_mass + p.a2_q3_mass;
-    let t285 = p.a2_q2_origin_z * t284;
-    let t286 = t174 + (t196 + t256);
-    let t287 = c_a2_q2 * t286;
-    let t288 = -t258 + t287;
-    let t289 = c_a2_q1 * t288;
-    let t290 = s_a2_q1 * t288;
-    let t291 = -t260 - s_a2_q2 * t286;
-    let t292 = s_a2_q1 * t291;
-    let t293 = c_a2_q1 * t291;
-    let t294 = s_a2_q2 * t280;
-    let t295 = t187 * t278 + t294;
-    let t296 = c_a2_q2 * t280;
-    let t297 = t296 + s_a2_q2 * t283;
-    let t298 = c_a2_q2 * (-t294 + c_a2_q2 * t283) - s_a2_q2 * (t296 - t188 * t278);
-    let t299 = p.a2_q2_origin_z * t291;
-    let t300 = p.a2_q2_origin_z * t285;
-    let t301 = 2.0 * t299;
-    let t302 = (c_a2_q2 * t297 - s_a2_q2 * t295) - p.a2_q2_origin_z * t288;
-    let t303 = (p.a2_q1_inertia_xx + t276) + ((c_a2_q2 * t295 + s_a2_q2 * t297) + t301 + t300);
-    let t304 = (p.a2_q1_inertia_yy + t276) + (t282 + t301 + t300);
-    let t305 = p.a2_q1_mass + t284;
-    let t306 = p.a2_mount_x * t305;
-    let t307 = p.a2_mount_y * t305;
-    let t308 = t151 + (t291 + t285);
-    let t309 = c_a2_q1 * t302;
-    let t310 = s_a2_q1 * t302;
-    let t311 = p.a2_mount_x * t289;
-    let t312 = p.a2_mount_y * t290;
-    let t313 = p.a2_mount_z * t308;
-    let t314 = t305 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t133);
-    let t315 = 2.0 * (t311 + t312 + t313);
-    let t316 = p.a2_mount_z * t289;
-    let t317 = p.a2_mount_z * t290;
-    let t318 = p.a1_q3_origin_x * t121;
-    let t319 = c_a1_q3 * t275 + p.a1_q3_origin_x * t238;
-    let t320 = 2.0 * t251;
-    let t321 = (p.a1_q2_inertia_yy + t236) + (t250 + t320 + t318);
-    let t322 = (p.a1_q2_inertia_zz + t236) + (t320 + c_a1_q3 * c_a1_q3 * t274 + t318);
-    let t323 = p.a1_q2_mass + p.a1_q3_mass;
-    let t324 = p.a1_q2_origin_z * t323;
-    let t325 = t99 + (t121 + t237);
-    let t326 = c_a1_q2 * t325;
-    let t327 = -t239 + t326;
-    let t328 = c_a1_q1 * t327;
-    let t329 = s_a1_q1 * t327;
-    let t330 = -t241 - s_a1_q2 * t325;
-    let t331 = s_a1_q1 * t330;
-    let t332 = c_a1_q1 * t330;
-    let t333 = s_a1_q2 * t319;
-    let t334 = t112 * t275 + t333;
-    let t335 = c_a1_q2 * t319;
-    let t336 = t335 + s_a1_q2 * t322;
-    let t337 = c_a1_q2 * (-t333 + c_a1_q2 * t322) - s_a1_q2 * (t335 - t113 * t275);
-    let t338 = p.a1_q2_origin_z * t330;
-    let t339 = p.a1_q2_origin_z * t324;
-    let t340 = 2.0 * t338;
-    let t341 = (c_a1_q2 * t336 - s_a1_q2 * t334) - p.a1_q2_origin_z * t327;
-    let t342 = (p.a1_q1_inertia_xx + t273) + ((c_a1_q2 * t334 + s_a1_q2 * t336) + t340 + t339);
-    let t343 = (p.a1_q1_inertia_yy + t273) + (t321 + t340 + t339);
-    let t344 = p.a1_q1_mass + t323;
-    let t345 = p.a1_mount_x * t344;
-    let t346 = p.a1_mount_y * t344;
-    let t347 = t76 + (t330 + t324);
-    let t348 = c_a1_q1 * t341;
-    let t349 = s_a1_q1 * t341;
-    let t350 = p.a1_mount_x * t328;
-    let t351 = p.a1_mount_y * t329;
-    let t352 = p.a1_mount_z * t347;
-    let t353 = t344 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t58);
-    let t354 = 2.0 * (t350 + t351 + t352);
-    let t355 = p.a1_mount_z * t328;
-    let t356 = p.a1_mount_z * t329;
-    let t357 = (p.platform_inertia_xx
-            + ((t303 * t142 + t304 * t145) - 2.0 * t311 + t315 - p.a2_mount_x * t306 + t314))
-        + ((t342 * t67 + t343 * t70) - 2.0 * t350 + t354 - p.a1_mount_x * t345 + t353);
-    let t358 = ((t303 * t144 - t304 * t144) - p.a2_mount_y * t306 - p.a2_mount_x * t290
-            - p.a2_mount_y * t289)
-        + ((t342 * t69 - t343 * t69) - p.a1_mount_y * t345 - p.a1_mount_x * t329
-                - p.a1_mount_y * t328);
-    let t359 = (t309 - p.a2_mount_z * t306 - p.a2_mount_x * t308 - t316)
-        + (t348 - p.a1_mount_z * t345 - p.a1_mount_x * t347 - t355);
-    let t360 = (p.platform_inertia_yy
-            + ((t303 * t145 + t304 * t142) - 2.0 * t312 + t315 + t314 - p.a2_mount_y * t307))
-        + ((t342 * t70 + t343 * t67) - 2.0 * t351 + t354 + t353 - p.a1_mount_y * t346);
-    let t361 = (t310 - p.a2_mount_z * t307 - p.a2_mount_y * t308 - t317)
-        + (t349 - p.a1_mount_z * t346 - p.a1_mount_y * t347 - t356);
-    let t362 = (p.platform_inertia_zz + (t298 - 2.0 * t313 + t315 + t314 - t305 * t133))
-        + (t337 - 2.0 * t352 + t354 + t353 - t344 * t58);
-    let t363 = (p.platform_mass + t305) + t344;
-    let t364 = (t289 + t306) + (t328 + t345);
-    let t365 = (t290 + t307) + (t329 + t346);
-    let t366 = c_roll * t365;
-    let t367 = (t308 + p.a2_mount_z * t305) + (t347 + p.a1_mount_z * t344);
-    let t368 = c_pitch * t364;
-    let t369 = s_pitch * t367;
-    let t370 = t368 + t369;
-    let t371 = c_pitch * t367 - s_pitch * t364;
-    let t372 = s_pitch * t359;
-    let t373 = c_pitch * t357 + t372;
-    let t374 = c_pitch * t358 + s_pitch * t361;
-    let t375 = c_pitch * t359;
-    let t376 = t375 + s_pitch * t362;
-    let t377 = c_pitch * t361 - s_pitch * t358;
-    let t378 = t366 - s_roll * t371;
-    let t379 = c_roll * t377 + s_roll * t360;
-    let t380 = -s_roll * t365 - c_roll * t371;
-    let t381 = -t368 - t369;
-    let t382 = s_roll * t381;
-    let t383 = t348 - t355;
-    let t384 = t349 - t356;
-    let t385 = t337 + (t350 + t351);
-    let t386 = t327 * t68;
-    let t387 = s_pitch * t329;
-    let t388 = c_roll * t328 - s_roll * t387;
-    let t389 = t239 - t326;
-    let t390 = t321 + t338;
-    let t391 = p.a1_mount_x * t331 - p.a1_mount_y * t332;
-    let t392 = -s_a1_q1 * t390 + (p.a1_mount_y * t389 - p.a1_mount_z * t331);
-    let t393 = c_a1_q1 * t390 + (p.a1_mount_z * t332 - p.a1_mount_x * t389);
-    let t394 = t330 * t66 + s_pitch * t389;
-    let t395 = c_pitch * t389 - s_pitch * t332;
-    let t396 = c_roll * t331 - s_roll * t395;
-    let t397 = -s_a1_q1 * t253 + (p.a1_mount_y * t240 - p.a1_mount_z * t243);
-    let t398 = c_a1_q1 * t253 + (p.a1_mount_z * t244 - p.a1_mount_x * t240);
-    let t399 = t309 - t316;
-    let t400 = t310 - t317;
-    let t401 = t298 + (t311 + t312);
-    let t402 = t288 * t143;
-    let t403 = s_pitch * t290;
-    let t404 = c_roll * t289 - s_roll * t403;
-    let t405 = t258 - t287;
-    let t406 = t282 + t299;
-    let t407 = p.a2_mount_x * t292 - p.a2_mount_y * t293;
-    let t408 = -s_a2_q1 * t406 + (p.a2_mount_y * t405 - p.a2_mount_z * t292);
-    let t409 = c_a2_q1 * t406 + (p.a2_mount_z * t293 - p.a2_mount_x * t405);
-    let t410 = t291 * t141 + s_pitch * t405;
-    let t411 = c_pitch * t405 - s_pitch * t293;
-    let t412 = c_roll * t292 - s_roll * t411;
-    let t413 = -s_a2_q1 * t272 + (p.a2_mount_y * t259 - p.a2_mount_z * t262);
-    let t414 = c_a2_q1 * t272 + (p.a2_mount_z * t263 - p.a2_mount_x * t259);
-    let t415 = p.rear_right_point_x * t10;
-    let t416 = p.rear_right_damping * t415;
-    let t417 = p.rear_right_point_x * t5;
-    let t418 = p.rear_right_damping * t417;
-    let t419 = p.rear_right_point_z * t9;
-    let t420 = p.rear_right_damping * t419;
-    let t421 = p.rear_right_point_z * t6;
-    let t422 = p.rear_right_damping * t421;
-    let t423 = p.rear_left_point_x * t10;
-    let t424 = p.rear_left_damping * t423;
-    let t425 = p.rear_left_point_x * t5;
-    let t426 = p.rear_left_damping * t425;
-    let t427 = p.rear_left_point_z * t9;
-    let t428 = p.rear_left_damping * t427;
-    let t429 = p.rear_left_point_z * t6;
-    let t430 = p.rear_left_damping * t429;
-    let t431 = p.front_right_point_x * t10;
-    let t432 = p.front_right_damping * t431;
-    let t433 = p.front_right_point_x * t5;
-    let t434 = p.front_right_damping * t433;
-    let t435 = p.front_right_point_z * t9;
-    let t436 = p.front_right_damping * t435;
-    let t437 = p.front_right_point_z * t6;
-    let t438 = p.front_right_damping * t437;
-    let t439 = p.front_left_point_x * t10;
-    let t440 = p.front_left_damping * t439;
-    let t441 = p.front_left_point_x * t5;
-    let t442 = p.front_left_damping * t441;
-    let t443 = p.front_left_point_z * t9;
-    let t444 = p.front_left_damping * t443;
-    let t445 = p.front_left_point_z * t6;
-    let t446 = p.front_left_damping * t445;
-    let t447 = roll_dot * t0;
-    let t448 = yaw_dot * t2;
-    let t449 = pitch_dot * w_platform_z;
-    let t450 = pitch_dot * w_platform_x;
-    let t451 = s_pitch * t448 - t449;
-    let t452 = -c_pitch * t448 + t450;
-    let t453 = w_platform_y * t65 - w_platform_z * t62;
-    let t454 = w_platform_z * t61 - w_platform_x * t65;
-    let t455 = w_platform_x * t62;
-    let t456 = t455 - w_platform_y * t61;
-    let t457 = (p.a1_mount_z * t447 - p.a1_mount_y * t452) + t453;
-    let t458 = (p.a1_mount_x * t452 - p.a1_mount_z * t451) + t454;
-    let t459 = (-p.a1_mount_x * t447 + p.a1_mount_y * t451) + t456;
-    let t460 = a1_q1_dot * w_a1_q1_y;
-    let t461 = a1_q1_dot * w_a1_q1_x;
-    let t462 = (s_a1_q1 * t447 + c_a1_q1 * t451) + t460;
-    let t463 = (c_a1_q1 * t447 - s_a1_q1 * t451) - t461;
-    let t464 = c_a1_q1 * t457 + s_a1_q1 * t458;
-    let t465 = c_a1_q1 * t458 - s_a1_q1 * t457;
-    let t466 = w_a1_q1_x * t87;
-    let t467 = w_a1_q1_z * t86;
-    let t468 = -w_a1_q1_y * t86 - w_a1_q1_x * t88;
-    let t469 = t466 + (t464 + p.a1_q2_origin_z * t463);
-    let t470 = t467 + (t465 - p.a1_q2_origin_z * t462);
-    let t471 = t459 + t468;
-    let t472 = a1_q2_dot * w_a1_q2_z;
-    let t473 = a1_q2_dot * w_a1_q2_x;
-    let t474 = (s_a1_q2 * t462 + c_a1_q2 * t452) + t473;
-    let t475 = c_a1_q2 * t469 - s_a1_q2 * t471;
-    let t476 = s_a1_q2 * t469 + c_a1_q2 * t471;
-    let t477 = -w_a1_q2_z * t110 - w_a1_q2_y * t109;
-    let t478 = w_a1_q2_x * t109;
-    let t479 = w_a1_q2_x * t110;
-    let t480 = t475 + t477;
-    let t481 = t479 + (t476 - p.a1_q3_origin_x * t463);
-    let t482 = a1_q3_dot * w_a1_q3_x;
-    let t483 = (s_a1_q3 * ((c_a1_q2 * t462 - s_a1_q2 * t452) - t472) + c_a1_q3 * t474) + t482;
-    let t484 = w_platform_y * t140 - w_platform_z * t137;
-    let t485 = w_platform_z * t136 - w_platform_x * t140;
-    let t486 = w_platform_x * t137;
-    let t487 = t486 - w_platform_y * t136;
-    let t488 = (p.a2_mount_z * t447 - p.a2_mount_y * t452) + t484;
-    let t489 = (p.a2_mount_x * t452 - p.a2_mount_z * t451) + t485;
-    let t490 = (-p.a2_mount_x * t447 + p.a2_mount_y * t451) + t487;
-    let t491 = a2_q1_dot * w_a2_q1_y;
-    let t492 = a2_q1_dot * w_a2_q1_x;
-    let t493 = (s_a2_q1 * t447 + c_a2_q1 * t451) + t491;
-    let t494 = (c_a2_q1 * t447 - s_a2_q1 * t451) - t492;
-    let t495 = c_a2_q1 * t488 + s_a2_q1 * t489;
-    let t496 = c_a2_q1 * t489 - s_a2_q1 * t488;
-    let t497 = w_a2_q1_x * t162;
-    let t498 = w_a2_q1_z * t161;
-    let t499 = -w_a2_q1_y * t161 - w_a2_q1_x * t163;
-    let t500 = t497 + (t495 + p.a2_q2_origin_z * t494);
-    let t501 = t498 + (t496 - p.a2_q2_origin_z * t493);
-    let t502 = t490 + t499;
-    let t503 = a2_q2_dot * w_a2_q2_z;
-    let t504 = a2_q2_dot * w_a2_q2_x;
-    let t505 = (s_a2_q2 * t493 + c_a2_q2 * t452) + t504;
-    let t506 = c_a2_q2 * t500 - s_a2_q2 * t502;
-    let t507 = s_a2_q2 * t500 + c_a2_q2 * t502;
-    let t508 = -w_a2_q2_z * t185 - w_a2_q2_y * t184;
-    let t509 = w_a2_q2_x * t184;
-    let t510 = w_a2_q2_x * t185;
-    let t511 = t506 + t508;
-    let t512 = t510 + (t507 - p.a2_q3_origin_x * t494);
-    let t513 = a2_q3_dot * w_a2_q3_x;
-    let t514 = (s_a2_q3 * ((c_a2_q2 * t493 - s_a2_q2 * t452) - t503) + c_a2_q3 * t505) + t513;
-    let t515 = w_platform_y * t26 - w_platform_z * t23;
-    let t516 = w_platform_z * t20 - w_platform_x * t26;
-    let t517 = w_platform_x * t23;
-    let t518 = t517 - w_platform_y * t20;
-    let t519 = w_a1_q1_x * t78;
-    let t520 = w_a1_q1_z * t77;
-    let t521 = -w_a1_q1_y * t77 - w_a1_q1_x * t79;
-    let t522 = t519 + (t464 + p.a1_q1_com_z * t463);
-    let t523 = t520 + (t465 - p.a1_q1_com_z * t462);
-    let t524 = w_a1_q1_z * t83;
-    let t525 = w_a1_q1_z * t80;
-    let t526 = w_a1_q1_x * t83 - w_a1_q1_y * t80;
-    let t527 = -w_a1_q2_z * t101 - w_a1_q2_y * t102;
-    let t528 = w_a1_q2_y * t100;
-    let t529 = w_a1_q2_z * t100;
-    let t530 = t528 + (t470 + p.a1_q2_com_x * t474);
-    let t531 = t529 + (t476 - p.a1_q2_com_x * t463);
-    let t532 = w_a1_q2_y * t106 - w_a1_q2_z * t103;
-    let t533 = w_a1_q2_x * t106;
-    let t534 = w_a1_q2_x * t103;
-    let t535 = -w_a1_q3_z * t124 - w_a1_q3_y * t125;
-    let t536 = w_a1_q3_y * t123;
-    let t537 = w_a1_q3_z * t123;
-    let t538 = (c_a1_q3 * t480 - s_a1_q3 * t481) + t535;
-    let t539 = t536 + ((t478 + (t470 + p.a1_q3_origin_x * t474)) + p.a1_q3_com_x * t483);
-    let t540 = t537 + ((s_a1_q3 * t480 + c_a1_q3 * t481) - p.a1_q3_com_x * t463);
-    let t541 = w_a1_q3_y * t129 - w_a1_q3_z * t126;
-    let t542 = w_a1_q3_x * t129;
-    let t543 = w_a1_q3_x * t126;
-    let t544 = -t540 * t122 + (p.a1_q3_inertia_yy * t463 - t542);
-    let t545 = t539 * t122 + (p.a1_q3_inertia_zz * t483 + t543);
-    let t546 = w_a2_q1_x * t153;
-    let t547 = w_a2_q1_z * t152;
-    let t548 = -w_a2_q1_y * t152 - w_a2_q1_x * t154;
-    let t549 = t546 + (t495 + p.a2_q1_com_z * t494);
-    let t550 = t547 + (t496 - p.a2_q1_com_z * t493);
-    let t551 = w_a2_q1_z * t158;
-    let t552 = w_a2_q1_z * t155;
-    let t553 = w_a2_q1_x * t158 - w_a2_q1_y * t155;
-    let t554 = -w_a2_q2_z * t176 - w_a2_q2_y * t177;
-    let t555 = w_a2_q2_y * t175;
-    let t556 = w_a2_q2_z * t175;
-    let t557 = t555 + (t501 + p.a2_q2_com_x * t505);
-    let t558 = t556 + (t507 - p.a2_q2_com_x * t494);
-    let t559 = w_a2_q2_y * t181 - w_a2_q2_z * t178;
-    let t560 = w_a2_q2_x * t181;
-    let t561 = w_a2_q2_x * t178;
-    let t562 = -w_a2_q3_z * t199 - w_a2_q3_y * t200;
-    let t563 = w_a2_q3_y * t198;
-    let t564 = w_a2_q3_z * t198;
-    let t565 = (c_a2_q3 * t511 - s_a2_q3 * t512) + t562;
-    let t566 = t563 + ((t509 + (t501 + p.a2_q3_origin_x * t505)) + p.a2_q3_com_x * t514);
-    let t567 = t564 + ((s_a2_q3 * t511 + c_a2_q3 * t512) - p.a2_q3_com_x * t494);
-    let t568 = w_a2_q3_y * t204 - w_a2_q3_z * t201;
-    let t569 = w_a2_q3_x * t204;
-    let t570 = w_a2_q3_x * t201;
-    let t571 = -t567 * t197 + (p.a2_q3_inertia_yy * t494 - t569);
-    let t572 = t566 * t197 + (p.a2_q3_inertia_zz * t514 + t570);
-    let t573 = t567 * t194 - t565 * t195;
-    let t574 = c_a2_q3 * t568;
-    let t575 = s_a2_q3 * t568;
-    let t576 = p.a2_q2_mass * (t506 + t554) + (t565 * t194 + t567 * t195);
-    let t577 = p.a2_q2_mass * t557 + p.a2_q3_mass * t566;
-    let t578 = p.a2_q2_mass * t558 + t573;
-    let t579 = t559 + (t574 + s_a2_q3 * t572);
-    let t580 = (-t558 * t174 + (p.a2_q2_inertia_yy * t494 - t560))
-        + (t571 - p.a2_q3_origin_x * t573);
-    let t581 = (t557 * t174 + (p.a2_q2_inertia_zz * t505 + t561))
-        + ((c_a2_q3 * t572 - t575) + t566 * t196);
-    let t582 = c_a2_q2 * t576 + s_a2_q2 * t578;
-    let t583 = p.a2_q1_mass * t549 + t582;
-    let t584 = p.a2_q1_mass * t550 + t577;
-    let t585 = p.a2_q1_mass * (t490 + t548) + (c_a2_q2 * t578 - s_a2_q2 * t576);
-    let t586 = (-t550 * t151 + (p.a2_q1_inertia_xx * t493 - t551))
-        + ((c_a2_q2 * t579 + s_a2_q2 * t581) - p.a2_q2_origin_z * t577);
-    let t587 = (t549 * t151 + (p.a2_q1_inertia_yy * t494 + t552))
-        + (t580 + p.a2_q2_origin_z * t582);
-    let t588 = t553 + (c_a2_q2 * t581 - s_a2_q2 * t579);
-    let t589 = c_a2_q1 * t583 - s_a2_q1 * t584;
-    let t590 = s_a2_q1 * t583 + c_a2_q1 * t584;
-    let t591 = t540 * t119 - t538 * t120;
-    let t592 = c_a1_q3 * t541;
-    let t593 = s_a1_q3 * t541;
-    let t594 = p.a1_q2_mass * (t475 + t527) + (t538 * t119 + t540 * t120);
-    let t595 = p.a1_q2_mass * t530 + p.a1_q3_mass * t539;
-    let t596 = p.a1_q2_mass * t531 + t591;
-    let t597 = t532 + (t592 + s_a1_q3 * t545);
-    let t598 = (-t531 * t99 + (p.a1_q2_inertia_yy * t463 - t533))
-        + (t544 - p.a1_q3_origin_x * t591);
-    let t599 = (t530 * t99 + (p.a1_q2_inertia_zz * t474 + t534))
-        + ((c_a1_q3 * t545 - t593) + t539 * t121);
-    let t600 = c_a1_q2 * t594 + s_a1_q2 * t596;
-    let t601 = p.a1_q1_mass * t522 + t600;
-    let t602 = p.a1_q1_mass * t523 + t595;
-    let t603 = p.a1_q1_mass * (t459 + t521) + (c_a1_q2 * t596 - s_a1_q2 * t594);
-    let t604 = (-t523 * t76 + (p.a1_q1_inertia_xx * t462 - t524))
-        + ((c_a1_q2 * t597 + s_a1_q2 * t599) - p.a1_q2_origin_z * t595);
-    let t605 = (t522 * t76 + (p.a1_q1_inertia_yy * t463 + t525)) + (t598 + p.a1_q2_origin_z * t600);
-    let t606 = t526 + (c_a1_q2 * t599 - s_a1_q2 * t597);
-    let t607 = c_a1_q1 * t601 - s_a1_q1 * t602;
-    let t608 = s_a1_q1 * t601 + c_a1_q1 * t602;
-    let t609 = t589 + t607;
-    let t610 = t590 + t608;
-    let t611 = t585 + t603;
-    let t612 = ((p.platform_inertia_xx * t451 + t515)
-            + ((c_a2_q1 * t586 - s_a2_q1 * t587) + (p.a2_mount_y * t585 - p.a2_mount_z * t590)))
-        + ((c_a1_q1 * t604 - s_a1_q1 * t605) + (p.a1_mount_y * t603 - p.a1_mount_z * t608));
-    let t613 = ((p.platform_inertia_yy * t447 + t516)
-            + ((s_a2_q1 * t586 + c_a2_q1 * t587) + (p.a2_mount_z * t589 - p.a2_mount_x * t585)))
-        + ((s_a1_q1 * t604 + c_a1_q1 * t605) + (p.a1_mount_z * t607 - p.a1_mount_x * t603));
-    let t614 = ((p.platform_inertia_zz * t452 + t518)
-            + (t588 + (p.a2_mount_x * t590 - p.a2_mount_y * t589)))
-        + (t606 + (p.a1_mount_x * t608 - p.a1_mount_y * t607));
-    let t615 = c_pitch * t609 + s_pitch * t611;
-    let t616 = c_pitch * t611 - s_pitch * t609;
-    let t617 = c_roll * t610 - s_roll * t616;
-    let t618 = t217 * t51 + t214 * t44 + t211 * t37 + t208 * t30;
-    let t619 = -t217 * t54 - t214 * t47 - t211 * t40 - t208 * t33;
-    let t620 = -p.rear_right_point_y * t217 - p.rear_left_point_y * t214
-        - p.front_right_point_y * t211 - p.front_left_point_y * t208;
-    let t621 = t217 * t50 + t214 * t43 + t211 * t36 + t208 * t29 - t217 * t53 - t214 * t46
-        - t211 * t39 - t208 * t32;
-    let t814 = p.rear_right_stiffness * t50;
-    let t815 = p.rear_left_stiffness * t43;
-    let t816 = p.front_right_stiffness * t36;
-    let t817 = p.front_left_stiffness * t29;
-    let t818 = p.rear_right_stiffness * t53;
-    let t819 = p.rear_left_stiffness * t46;
-    let t820 = p.front_right_stiffness * t39;
-    let t821 = p.front_left_stiffness * t32;
-    let t822 = p.rear_right_stiffness * t51;
-    let t823 = p.rear_left_stiffness * t44;
-    let t824 = p.front_right_stiffness * t37;
-    let t825 = p.front_left_stiffness * t30;
-    let t826 = p.rear_right_stiffness * t54;
-    let t827 = p.rear_left_stiffness * t47;
-    let t828 = p.front_right_stiffness * t40;
-    let t829 = p.front_left_stiffness * t33;
-    let t893 = yaw_dot * t10;
-    let t894 = s_a2_q1 * t0;
-    let t895 = c_a2_q1 * t893 + t894;
-    let t896 = yaw_dot * t6;
-    let t897 = p.a2_mount_x * t0;
-    let t898 = p.a2_mount_y * t893 - t897;
-    let t899 = -p.a2_mount_x * t896 - p.a2_mount_z * t893;
-    let t903 = p.a2_mount_z * t0;
-    let t904 = t903 + p.a2_mount_y * t896;
-    let t910 = s_a2_q2 * t895 - c_a2_q2 * t896;
-    let t911 = c_a2_q1 * t0;
-    let t912 = t911 - s_a2_q1 * t893;
-    let t918 = c_a2_q2 * t895 + s_a2_q2 * t896;
-    let t919 = s_a2_q3 * t918 + c_a2_q3 * t910;
-    let t924 = c_a2_q3 * t918 - s_a2_q3 * t910;
-    let t925 = t198;
-    let t944 = s_a1_q1 * t0;
-    let t945 = c_a1_q1 * t893 + t944;
-    let t946 = p.a1_mount_x * t0;
-    let t947 = p.a1_mount_y * t893 - t946;
-    let t948 = -p.a1_mount_x * t896 - p.a1_mount_z * t893;
-    let t950 = p.a1_mount_z * t0;
-    let t951 = t950 + p.a1_mount_y * t896;
-    let t956 = s_a1_q2 * t945 - c_a1_q2 * t896;
-    let t957 = c_a1_q1 * t0;
-    let t958 = t957 - s_a1_q1 * t893;
-    let t963 = c_a1_q2 * t945 + s_a1_q2 * t896;
-    let t964 = s_a1_q3 * t963 + c_a1_q3 * t956;
-    let t969 = c_a1_q3 * t963 - s_a1_q3 * t956;
-    let t970 = t123;
-    let t999 = -p.rear_right_point_y * t2
+                            + (-t2 * t51 - pitch_dot * p.rear_right_point_z * t9)
+                            - (pitch_dot * p.rear_right_point_x * t5 - t2 * t48))));
+    let t207 = -p.a2_mount_y * t9 - s_roll * p.a2_mount_x;
+    let t208 = s_roll * p.a2_mount_z - p.a2_mount_y * t5;
+    let t209 = p.a2_mount_x * t5 + p.a2_mount_z * t9;
+    let t210 = -p.a1_mount_y * t9 - s_roll * p.a1_mount_x;
+    let t211 = s_roll * p.a1_mount_z - p.a1_mount_y * t5;
+    let t212 = p.a1_mount_x * t5 + p.a1_mount_z * t9;
+    let t213 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+    let t214 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+    let t215 = s_a2_q2 * t134 + s_pitch * c_a2_q2;
+    let t216 = c_a2_q2 * t134 - s_pitch * s_a2_q2;
+    let t217 = s_a2_q3 * t216 + c_a2_q3 * t215;
+    let t218 = s_a1_q2 * t64 + s_pitch * c_a1_q2;
+    let t219 = c_a1_q2 * t64 - s_pitch * s_a1_q2;
+    let t220 = s_a1_q3 * t219 + c_a1_q3 * t218;
+    let t221 = s_a2_q3 * t156 + c_a2_q3 * t158;
+    let t222 = s_a1_q3 * t86 + c_a1_q3 * t88;
+    let t223 = -t107 + c_a1_q2 * c_a1_q3;
+    let t224 = p.a1_q2_com_x * t93;
+    let t225 = c_a1_q3 * t115;
+    let t226 = s_a1_q3 * t115;
+    let t227 = s_a1_q2 * t226;
+    let t228 = -c_a1_q2 * t225 + t227;
+    let t229 = c_a1_q2 * t226;
+    let t230 = -s_a1_q2 * t225 - t229;
+    let t231 = s_a1_q1 * t230;
+    let t232 = c_a1_q1 * t230;
+    let t233 = s_pitch * t228 + t230 * t64;
+    let t234 = c_pitch * t228 - s_pitch * t232;
+    let t235 = c_roll * t231 - s_roll * t234;
+    let t236 = p.a1_mount_x * t231 - p.a1_mount_y * t232;
+    let t237 = p.a1_q3_com_x * t115;
+    let t238 = p.a1_q3_inertia_yy + t237;
+    let t239 = p.a1_q3_origin_x * t225;
+    let t240 = t238 + t239;
+    let t241 = p.a1_q2_origin_z * t230 + t240;
+    let t242 = -t177 + c_a2_q2 * c_a2_q3;
+    let t243 = p.a2_q2_com_x * t163;
+    let t244 = c_a2_q3 * t185;
+    let t245 = s_a2_q3 * t185;
+    let t246 = s_a2_q2 * t245;
+    let t247 = -c_a2_q2 * t244 + t246;
+    let t248 = c_a2_q2 * t245;
+    let t249 = -s_a2_q2 * t244 - t248;
+    let t250 = s_a2_q1 * t249;
+    let t251 = c_a2_q1 * t249;
+    let t252 = s_pitch * t247 + t249 * t134;
+    let t253 = c_pitch * t247 - s_pitch * t251;
+    let t254 = c_roll * t250 - s_roll * t253;
+    let t255 = p.a2_mount_x * t250 - p.a2_mount_y * t251;
+    let t256 = p.a2_q3_com_x * t185;
+    let t257 = p.a2_q3_inertia_yy + t256;
+    let t258 = p.a2_q3_origin_x * t244;
+    let t259 = t257 + t258;
+    let t260 = p.a2_q2_origin_z * t249 + t259;
+    let t261 = p.a1_q1_com_z * t72;
+    let t262 = p.a1_q3_inertia_zz + t237;
+    let t263 = s_a1_q3 * t262;
+    let t264 = p.a2_q1_com_z * t142;
+    let t265 = p.a2_q3_inertia_zz + t256;
+    let t266 = s_a2_q3 * t265;
+    let t267 = p.a2_q3_origin_x * t184;
+    let t268 = c_a2_q3 * t266 + p.a2_q3_origin_x * t245;
+    let t269 = 2.0 * t258;
+    let t270 = (p.a2_q2_inertia_yy + t243) + (t257 + t269 + t267);
+    let t271 = (p.a2_q2_inertia_zz + t243) + (t269 + c_a2_q3 * c_a2_q3 * t265 + t267);
+    let t272 = p.a2_q2_mass + p.a2_q3_mass;
+    let t273 = p.a2_q2_origin_z * t272;
+    let t274 = t163 + (t184 + t244);
+    let t275 = -t246 + c_a2_q2 * t274;
+    let t276 = c_a2_q1 * t275;
+    let t277 = s_a2_q1 * t275;
+    let t278 = -t248 - s_a2_q2 * t274;
+    let t279 = s_a2_q1 * t278;
+    let t280 = c_a2_q1 * t278;
+    let t281 = s_a2_q2 * t268;
+    let t282 = t176 * t266 + t281;
+    let t283 = c_a2_q2 * t268;
+    let t284 = t283 + s_a2_q2 * t271;
+    let t285 = c_a2_q2 * (-t281 + c_a2_q2 * t271) - s_a2_q2 * (t283 - t177 * t266);
+    let t286 = p.a2_q2_origin_z * t278;
+    let t287 = p.a2_q2_origin_z * t273;
+    let t288 = 2.0 * t286;
+    let t289 = (c_a2_q2 * t284 - s_a2_q2 * t282) - p.a2_q2_origin_z * t275;
+    let t290 = (p.a2_q1_inertia_xx + t264) + ((c_a2_q2 * t282 + s_a2_q2 * t284) + t288 + t287);
+    let t291 = (p.a2_q1_inertia_yy + t264) + (t270 + t288 + t287);
+    let t292 = p.a2_q1_mass + t272;
+    let t293 = p.a2_mount_x * t292;
+    let t294 = p.a2_mount_y * t292;
+    let t295 = t142 + (t278 + t273);
+    let t296 = c_a2_q1 * t289;
+    let t297 = s_a2_q1 * t289;
+    let t298 = p.a2_mount_x * t276;
+    let t299 = p.a2_mount_y * t277;
+    let t300 = p.a2_mount_z * t295;
+    let t301 = t292 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t126);
+    let t302 = 2.0 * (t298 + t299 + t300);
+    let t303 = p.a2_mount_z * t276;
+    let t304 = p.a2_mount_z * t277;
+    let t305 = p.a1_q3_origin_x * t114;
+    let t306 = c_a1_q3 * t263 + p.a1_q3_origin_x * t226;
+    let t307 = 2.0 * t239;
+    let t308 = (p.a1_q2_inertia_yy + t224) + (t238 + t307 + t305);
+    let t309 = (p.a1_q2_inertia_zz + t224) + (t307 + c_a1_q3 * c_a1_q3 * t262 + t305);
+    let t310 = p.a1_q2_mass + p.a1_q3_mass;
+    let t311 = p.a1_q2_origin_z * t310;
+    let t312 = t93 + (t114 + t225);
+    let t313 = -t227 + c_a1_q2 * t312;
+    let t314 = c_a1_q1 * t313;
+    let t315 = s_a1_q1 * t313;
+    let t316 = -t229 - s_a1_q2 * t312;
+    let t317 = s_a1_q1 * t316;
+    let t318 = c_a1_q1 * t316;
+    let t319 = s_a1_q2 * t306;
+    let t320 = t106 * t263 + t319;
+    let t321 = c_a1_q2 * t306;
+    let t322 = t321 + s_a1_q2 * t309;
+    let t323 = c_a1_q2 * (-t319 + c_a1_q2 * t309) - s_a1_q2 * (t321 - t107 * t263);
+    let t324 = p.a1_q2_origin_z * t316;
+    let t325 = p.a1_q2_origin_z * t311;
+    let t326 = 2.0 * t324;
+    let t327 = (c_a1_q2 * t322 - s_a1_q2 * t320) - p.a1_q2_origin_z * t313;
+    let t328 = (p.a1_q1_inertia_xx + t261) + ((c_a1_q2 * t320 + s_a1_q2 * t322) + t326 + t325);
+    let t329 = (p.a1_q1_inertia_yy + t261) + (t308 + t326 + t325);
+    let t330 = p.a1_q1_mass + t310;
+    let t331 = p.a1_mount_x * t330;
+    let t332 = p.a1_mount_y * t330;
+    let t333 = t72 + (t316 + t311);
+    let t334 = c_a1_q1 * t327;
+    let t335 = s_a1_q1 * t327;
+    let t336 = p.a1_mount_x * t314;
+    let t337 = p.a1_mount_y * t315;
+    let t338 = p.a1_mount_z * t333;
+    let t339 = t330 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t56);
+    let t340 = 2.0 * (t336 + t337 + t338);
+    let t341 = p.a1_mount_z * t314;
+    let t342 = p.a1_mount_z * t315;
+    let t343 = (p.platform_inertia_xx
+            + ((t290 * t135 + t291 * t138) - 2.0 * t298 + t302 - p.a2_mount_x * t293 + t301))
+        + ((t328 * t65 + t329 * t68) - 2.0 * t336 + t340 - p.a1_mount_x * t331 + t339);
+    let t344 = ((t290 * t137 - t291 * t137) - p.a2_mount_y * t293 - p.a2_mount_x * t277
+            - p.a2_mount_y * t276)
+        + ((t328 * t67 - t329 * t67) - p.a1_mount_y * t331 - p.a1_mount_x * t315
+                - p.a1_mount_y * t314);
+    let t345 = (t296 - p.a2_mount_z * t293 - p.a2_mount_x * t295 - t303)
+        + (t334 - p.a1_mount_z * t331 - p.a1_mount_x * t333 - t341);
+    let t346 = (p.platform_inertia_yy
+            + ((t290 * t138 + t291 * t135) - 2.0 * t299 + t302 + t301 - p.a2_mount_y * t294))
+        + ((t328 * t68 + t329 * t65) - 2.0 * t337 + t340 + t339 - p.a1_mount_y * t332);
+    let t347 = (t297 - p.a2_mount_z * t294 - p.a2_mount_y * t295 - t304)
+        + (t335 - p.a1_mount_z * t332 - p.a1_mount_y * t333 - t342);
+    let t348 = (p.platform_inertia_zz + (t285 - 2.0 * t300 + t302 + t301 - t292 * t126))
+        + (t323 - 2.0 * t338 + t340 + t339 - t330 * t56);
+    let t349 = (p.platform_mass + t292) + t330;
+    let t350 = (t276 + t293) + (t314 + t331);
+    let t351 = (t277 + t294) + (t315 + t332);
+    let t352 = c_roll * t351;
+    let t353 = (t295 + p.a2_mount_z * t292) + (t333 + p.a1_mount_z * t330);
+    let t354 = c_pitch * t350 + s_pitch * t353;
+    let t355 = c_pitch * t353 - s_pitch * t350;
+    let t356 = s_pitch * t345;
+    let t357 = c_pitch * t343 + t356;
+    let t358 = c_pitch * t344 + s_pitch * t347;
+    let t359 = c_pitch * t345;
+    let t360 = t359 + s_pitch * t348;
+    let t361 = c_pitch * t347 - s_pitch * t344;
+    let t362 = t352 - s_roll * t355;
+    let t363 = c_roll * t361 + s_roll * t346;
+    let t364 = -s_roll * t351 - c_roll * t355;
+    let t365 = -t354;
+    let t366 = s_roll * t365;
+    let t367 = t334 - t341;
+    let t368 = t335 - t342;
+    let t369 = t323 + (t336 + t337);
+    let t370 = t313 * t66;
+    let t371 = s_pitch * t315;
+    let t372 = c_roll * t314 - s_roll * t371;
+    let t373 = -t313;
+    let t374 = t308 + t324;
+    let t375 = p.a1_mount_x * t317 - p.a1_mount_y * t318;
+    let t376 = -s_a1_q1 * t374 + (p.a1_mount_y * t373 - p.a1_mount_z * t317);
+    let t377 = c_a1_q1 * t374 + (p.a1_mount_z * t318 - p.a1_mount_x * t373);
+    let t378 = t316 * t64 + s_pitch * t373;
+    let t379 = c_pitch * t373 - s_pitch * t318;
+    let t380 = c_roll * t317 - s_roll * t379;
+    let t381 = -s_a1_q1 * t241 + (p.a1_mount_y * t228 - p.a1_mount_z * t231);
+    let t382 = c_a1_q1 * t241 + (p.a1_mount_z * t232 - p.a1_mount_x * t228);
+    let t383 = t296 - t303;
+    let t384 = t297 - t304;
+    let t385 = t285 + (t298 + t299);
+    let t386 = t275 * t136;
+    let t387 = s_pitch * t277;
+    let t388 = c_roll * t276 - s_roll * t387;
+    let t389 = -t275;
+    let t390 = t270 + t286;
+    let t391 = p.a2_mount_x * t279 - p.a2_mount_y * t280;
+    let t392 = -s_a2_q1 * t390 + (p.a2_mount_y * t389 - p.a2_mount_z * t279);
+    let t393 = c_a2_q1 * t390 + (p.a2_mount_z * t280 - p.a2_mount_x * t389);
+    let t394 = t278 * t134 + s_pitch * t389;
+    let t395 = c_pitch * t389 - s_pitch * t280;
+    let t396 = c_roll * t279 - s_roll * t395;
+    let t397 = -s_a2_q1 * t260 + (p.a2_mount_y * t247 - p.a2_mount_z * t250);
+    let t398 = c_a2_q1 * t260 + (p.a2_mount_z * t251 - p.a2_mount_x * t247);
+    let t399 = p.rear_right_point_x * t10;
+    let t400 = p.rear_right_damping * t399;
+    let t401 = p.rear_right_point_x * t5;
+    let t402 = p.rear_right_damping * t401;
+    let t403 = p.rear_right_point_z * t9;
+    let t404 = p.rear_right_damping * t403;
+    let t405 = p.rear_right_point_z * t6;
+    let t406 = p.rear_right_damping * t405;
+    let t407 = p.rear_left_point_x * t10;
+    let t408 = p.rear_left_damping * t407;
+    let t409 = p.rear_left_point_x * t5;
+    let t410 = p.rear_left_damping * t409;
+    let t411 = p.rear_left_point_z * t9;
+    let t412 = p.rear_left_damping * t411;
+    let t413 = p.rear_left_point_z * t6;
+    let t414 = p.rear_left_damping * t413;
+    let t415 = p.front_right_point_x * t10;
+    let t416 = p.front_right_damping * t415;
+    let t417 = p.front_right_point_x * t5;
+    let t418 = p.front_right_damping * t417;
+    let t419 = p.front_right_point_z * t9;
+    let t420 = p.front_right_damping * t419;
+    let t421 = p.front_right_point_z * t6;
+    let t422 = p.front_right_damping * t421;
+    let t423 = p.front_left_point_x * t10;
+    let t424 = p.front_left_damping * t423;
+    let t425 = p.front_left_point_x * t5;
+    let t426 = p.front_left_damping * t425;
+    let t427 = p.front_left_point_z * t9;
+    let t428 = p.front_left_damping * t427;
+    let t429 = p.front_left_point_z * t6;
+    let t430 = p.front_left_damping * t429;
+    let t431 = roll_dot * t0;
+    let t432 = yaw_dot * t2;
+    let t433 = pitch_dot * w_platform_z;
+    let t434 = pitch_dot * w_platform_x;
+    let t435 = s_pitch * t432 - t433;
+    let t436 = -c_pitch * t432 + t434;
+    let t437 = w_platform_y * t63 - w_platform_z * t60;
+    let t438 = w_platform_z * t59 - w_platform_x * t63;
+    let t439 = w_platform_x * t60;
+    let t440 = t439 - w_platform_y * t59;
+    let t441 = (p.a1_mount_z * t431 - p.a1_mount_y * t436) + t437;
+    let t442 = (p.a1_mount_x * t436 - p.a1_mount_z * t435) + t438;
+    let t443 = (-p.a1_mount_x * t431 + p.a1_mount_y * t435) + t440;
+    let t444 = a1_q1_dot * w_a1_q1_y;
+    let t445 = a1_q1_dot * w_a1_q1_x;
+    let t446 = (s_a1_q1 * t431 + c_a1_q1 * t435) + t444;
+    let t447 = (c_a1_q1 * t431 - s_a1_q1 * t435) - t445;
+    let t448 = c_a1_q1 * t441 + s_a1_q1 * t442;
+    let t449 = c_a1_q1 * t442 - s_a1_q1 * t441;
+    let t450 = w_a1_q1_x * t83;
+    let t451 = w_a1_q1_z * t82;
+    let t452 = -w_a1_q1_y * t82 - w_a1_q1_x * t84;
+    let t453 = t450 + (t448 + p.a1_q2_origin_z * t447);
+    let t454 = t451 + (t449 - p.a1_q2_origin_z * t446);
+    let t455 = t443 + t452;
+    let t456 = a1_q2_dot * w_a1_q2_z;
+    let t457 = a1_q2_dot * w_a1_q2_x;
+    let t458 = (s_a1_q2 * t446 + c_a1_q2 * t436) + t457;
+    let t459 = c_a1_q2 * t453 - s_a1_q2 * t455;
+    let t460 = s_a1_q2 * t453 + c_a1_q2 * t455;
+    let t461 = -w_a1_q2_z * t104 - w_a1_q2_y * t103;
+    let t462 = w_a1_q2_x * t103;
+    let t463 = w_a1_q2_x * t104;
+    let t464 = t459 + t461;
+    let t465 = t463 + (t460 - p.a1_q3_origin_x * t447);
+    let t466 = a1_q3_dot * w_a1_q3_x;
+    let t467 = (s_a1_q3 * ((c_a1_q2 * t446 - s_a1_q2 * t436) - t456) + c_a1_q3 * t458) + t466;
+    let t468 = w_platform_y * t133 - w_platform_z * t130;
+    let t469 = w_platform_z * t129 - w_platform_x * t133;
+    let t470 = w_platform_x * t130;
+    let t471 = t470 - w_platform_y * t129;
+    let t472 = (p.a2_mount_z * t431 - p.a2_mount_y * t436) + t468;
+    let t473 = (p.a2_mount_x * t436 - p.a2_mount_z * t435) + t469;
+    let t474 = (-p.a2_mount_x * t431 + p.a2_mount_y * t435) + t471;
+    let t475 = a2_q1_dot * w_a2_q1_y;
+    let t476 = a2_q1_dot * w_a2_q1_x;
+    let t477 = (s_a2_q1 * t431 + c_a2_q1 * t435) + t475;
+    let t478 = (c_a2_q1 * t431 - s_a2_q1 * t435) - t476;
+    let t479 = c_a2_q1 * t472 + s_a2_q1 * t473;
+    let t480 = c_a2_q1 * t473 - s_a2_q1 * t472;
+    let t481 = w_a2_q1_x * t153;
+    let t482 = w_a2_q1_z * t152;
+    let t483 = -w_a2_q1_y * t152 - w_a2_q1_x * t154;
+    let t484 = t481 + (t479 + p.a2_q2_origin_z * t478);
+    let t485 = t482 + (t480 - p.a2_q2_origin_z * t477);
+    let t486 = t474 + t483;
+    let t487 = a2_q2_dot * w_a2_q2_z;
+    let t488 = a2_q2_dot * w_a2_q2_x;
+    let t489 = (s_a2_q2 * t477 + c_a2_q2 * t436) + t488;
+    let t490 = c_a2_q2 * t484 - s_a2_q2 * t486;
+    let t491 = s_a2_q2 * t484 + c_a2_q2 * t486;
+    let t492 = -w_a2_q2_z * t174 - w_a2_q2_y * t173;
+    let t493 = w_a2_q2_x * t173;
+    let t494 = w_a2_q2_x * t174;
+    let t495 = t490 + t492;
+    let t496 = t494 + (t491 - p.a2_q3_origin_x * t478);
+    let t497 = a2_q3_dot * w_a2_q3_x;
+    let t498 = (s_a2_q3 * ((c_a2_q2 * t477 - s_a2_q2 * t436) - t487) + c_a2_q3 * t489) + t497;
+    let t499 = w_platform_y * t24 - w_platform_z * t21;
+    let t500 = w_platform_z * t18 - w_platform_x * t24;
+    let t501 = w_platform_x * t21;
+    let t502 = t501 - w_platform_y * t18;
+    let t503 = w_a1_q1_x * t74;
+    let t504 = w_a1_q1_z * t73;
+    let t505 = -w_a1_q1_y * t73 - w_a1_q1_x * t75;
+    let t506 = t503 + (t448 + p.a1_q1_com_z * t447);
+    let t507 = t504 + (t449 - p.a1_q1_com_z * t446);
+    let t508 = w_a1_q1_z * t79;
+    let t509 = w_a1_q1_z * t76;
+    let t510 = w_a1_q1_x * t79 - w_a1_q1_y * t76;
+    let t511 = -w_a1_q2_z * t95 - w_a1_q2_y * t96;
+    let t512 = w_a1_q2_y * t94;
+    let t513 = w_a1_q2_z * t94;
+    let t514 = t512 + (t454 + p.a1_q2_com_x * t458);
+    let t515 = t513 + (t460 - p.a1_q2_com_x * t447);
+    let t516 = w_a1_q2_y * t100 - w_a1_q2_z * t97;
+    let t517 = w_a1_q2_x * t100;
+    let t518 = w_a1_q2_x * t97;
+    let t519 = -w_a1_q3_z * t117 - w_a1_q3_y * t118;
+    let t520 = w_a1_q3_y * t116;
+    let t521 = w_a1_q3_z * t116;
+    let t522 = (c_a1_q3 * t464 - s_a1_q3 * t465) + t519;
+    let t523 = t520 + ((t462 + (t454 + p.a1_q3_origin_x * t458)) + p.a1_q3_com_x * t467);
+    let t524 = t521 + ((s_a1_q3 * t464 + c_a1_q3 * t465) - p.a1_q3_com_x * t447);
+    let t525 = w_a1_q3_y * t122 - w_a1_q3_z * t119;
+    let t526 = w_a1_q3_x * t122;
+    let t527 = w_a1_q3_x * t119;
+    let t528 = -t524 * t115 + (p.a1_q3_inertia_yy * t447 - t526);
+    let t529 = t523 * t115 + (p.a1_q3_inertia_zz * t467 + t527);
+    let t530 = w_a2_q1_x * t144;
+    let t531 = w_a2_q1_z * t143;
+    let t532 = -w_a2_q1_y * t143 - w_a2_q1_x * t145;
+    let t533 = t530 + (t479 + p.a2_q1_com_z * t478);
+    let t534 = t531 + (t480 - p.a2_q1_com_z * t477);
+    let t535 = w_a2_q1_z * t149;
+    let t536 = w_a2_q1_z * t146;
+    let t537 = w_a2_q1_x * t149 - w_a2_q1_y * t146;
+    let t538 = -w_a2_q2_z * t165 - w_a2_q2_y * t166;
+    let t539 = w_a2_q2_y * t164;
+    let t540 = w_a2_q2_z * t164;
+    let t541 = t539 + (t485 + p.a2_q2_com_x * t489);
+    let t542 = t540 + (t491 - p.a2_q2_com_x * t478);
+    let t543 = w_a2_q2_y * t170 - w_a2_q2_z * t167;
+    let t544 = w_a2_q2_x * t170;
+    let t545 = w_a2_q2_x * t167;
+    let t546 = -w_a2_q3_z * t187 - w_a2_q3_y * t188;
+    let t547 = w_a2_q3_y * t186;
+    let t548 = w_a2_q3_z * t186;
+    let t549 = (c_a2_q3 * t495 - s_a2_q3 * t496) + t546;
+    let t550 = t547 + ((t493 + (t485 + p.a2_q3_origin_x * t489)) + p.a2_q3_com_x * t498);
+    let t551 = t548 + ((s_a2_q3 * t495 + c_a2_q3 * t496) - p.a2_q3_com_x * t478);
+    let t552 = w_a2_q3_y * t192 - w_a2_q3_z * t189;
+    let t553 = w_a2_q3_x * t192;
+    let t554 = w_a2_q3_x * t189;
+    let t555 = -t551 * t185 + (p.a2_q3_inertia_yy * t478 - t553);
+    let t556 = t550 * t185 + (p.a2_q3_inertia_zz * t498 + t554);
+    let t557 = t551 * t182 - t549 * t183;
+    let t558 = c_a2_q3 * t552;
+    let t559 = s_a2_q3 * t552;
+    let t560 = p.a2_q2_mass * (t490 + t538) + (t549 * t182 + t551 * t183);
+    let t561 = p.a2_q2_mass * t541 + p.a2_q3_mass * t550;
+    let t562 = p.a2_q2_mass * t542 + t557;
+    let t563 = t543 + (t558 + s_a2_q3 * t556);
+    let t564 = (-t542 * t163 + (p.a2_q2_inertia_yy * t478 - t544))
+        + (t555 - p.a2_q3_origin_x * t557);
+    let t565 = (t541 * t163 + (p.a2_q2_inertia_zz * t489 + t545))
+        + ((c_a2_q3 * t556 - t559) + t550 * t184);
+    let t566 = c_a2_q2 * t560 + s_a2_q2 * t562;
+    let t567 = p.a2_q1_mass * t533 + t566;
+    let t568 = p.a2_q1_mass * t534 + t561;
+    let t569 = p.a2_q1_mass * (t474 + t532) + (c_a2_q2 * t562 - s_a2_q2 * t560);
+    let t570 = (-t534 * t142 + (p.a2_q1_inertia_xx * t477 - t535))
+        + ((c_a2_q2 * t563 + s_a2_q2 * t565) - p.a2_q2_origin_z * t561);
+    let t571 = (t533 * t142 + (p.a2_q1_inertia_yy * t478 + t536))
+        + (t564 + p.a2_q2_origin_z * t566);
+    let t572 = t537 + (c_a2_q2 * t565 - s_a2_q2 * t563);
+    let t573 = c_a2_q1 * t567 - s_a2_q1 * t568;
+    let t574 = s_a2_q1 * t567 + c_a2_q1 * t568;
+    let t575 = t524 * t112 - t522 * t113;
+    let t576 = c_a1_q3 * t525;
+    let t577 = s_a1_q3 * t525;
+    let t578 = p.a1_q2_mass * (t459 + t511) + (t522 * t112 + t524 * t113);
+    let t579 = p.a1_q2_mass * t514 + p.a1_q3_mass * t523;
+    let t580 = p.a1_q2_mass * t515 + t575;
+    let t581 = t516 + (t576 + s_a1_q3 * t529);
+    let t582 = (-t515 * t93 + (p.a1_q2_inertia_yy * t447 - t517))
+        + (t528 - p.a1_q3_origin_x * t575);
+    let t583 = (t514 * t93 + (p.a1_q2_inertia_zz * t458 + t518))
+        + ((c_a1_q3 * t529 - t577) + t523 * t114);
+    let t584 = c_a1_q2 * t578 + s_a1_q2 * t580;
+    let t585 = p.a1_q1_mass * t506 + t584;
+    let t586 = p.a1_q1_mass * t507 + t579;
+    let t587 = p.a1_q1_mass * (t443 + t505) + (c_a1_q2 * t580 - s_a1_q2 * t578);
+    let t588 = (-t507 * t72 + (p.a1_q1_inertia_xx * t446 - t508))
+        + ((c_a1_q2 * t581 + s_a1_q2 * t583) - p.a1_q2_origin_z * t579);
+    let t589 = (t506 * t72 + (p.a1_q1_inertia_yy * t447 + t509)) + (t582 + p.a1_q2_origin_z * t584);
+    let t590 = t510 + (c_a1_q2 * t583 - s_a1_q2 * t581);
+    let t591 = c_a1_q1 * t585 - s_a1_q1 * t586;
+    let t592 = s_a1_q1 * t585 + c_a1_q1 * t586;
+    let t593 = t573 + t591;
+    let t594 = t574 + t592;
+    let t595 = t569 + t587;
+    let t596 = ((p.platform_inertia_xx * t435 + t499)
+            + ((c_a2_q1 * t570 - s_a2_q1 * t571) + (p.a2_mount_y * t569 - p.a2_mount_z * t574)))
+        + ((c_a1_q1 * t588 - s_a1_q1 * t589) + (p.a1_mount_y * t587 - p.a1_mount_z * t592));
+    let t597 = ((p.platform_inertia_yy * t431 + t500)
+            + ((s_a2_q1 * t570 + c_a2_q1 * t571) + (p.a2_mount_z * t573 - p.a2_mount_x * t569)))
+        + ((s_a1_q1 * t588 + c_a1_q1 * t589) + (p.a1_mount_z * t591 - p.a1_mount_x * t587));
+    let t598 = ((p.platform_inertia_zz * t436 + t502)
+            + (t572 + (p.a2_mount_x * t574 - p.a2_mount_y * t573)))
+        + (t590 + (p.a1_mount_x * t592 - p.a1_mount_y * t591));
+    let t599 = c_pitch * t593 + s_pitch * t595;
+    let t600 = c_pitch * t595 - s_pitch * t593;
+    let t601 = c_roll * t594 - s_roll * t600;
+    let t602 = t205 * t49 + t202 * t42 + t199 * t35 + t196 * t28;
+    let t603 = -t205 * t52 - t202 * t45 - t199 * t38 - t196 * t31;
+    let t604 = -p.rear_right_point_y * t205 - p.rear_left_point_y * t202
+        - p.front_right_point_y * t199 - p.front_left_point_y * t196;
+    let t605 = t205 * t48 + t202 * t41 + t199 * t34 + t196 * t27 - t205 * t51 - t202 * t44
+        - t199 * t37 - t196 * t30;
+    let t777 = p.rear_right_stiffness * t48;
+    let t778 = p.rear_left_stiffness * t41;
+    let t779 = p.front_right_stiffness * t34;
+    let t780 = p.front_left_stiffness * t27;
+    let t781 = p.rear_right_stiffness * t51;
+    let t782 = p.rear_left_stiffness * t44;
+    let t783 = p.front_right_stiffness * t37;
+    let t784 = p.front_left_stiffness * t30;
+    let t785 = p.rear_right_stiffness * t49;
+    let t786 = p.rear_left_stiffness * t42;
+    let t787 = p.front_right_stiffness * t35;
+    let t788 = p.front_left_stiffness * t28;
+    let t789 = p.rear_right_stiffness * t52;
+    let t790 = p.rear_left_stiffness * t45;
+    let t791 = p.front_right_stiffness * t38;
+    let t792 = p.front_left_stiffness * t31;
+    let t856 = yaw_dot * t10;
+    let t857 = s_a2_q1 * t0;
+    let t858 = c_a2_q1 * t856 + t857;
+    let t859 = yaw_dot * t6;
+    let t860 = p.a2_mount_x * t0;
+    let t861 = p.a2_mount_y * t856 - t860;
+    let t862 = -p.a2_mount_x * t859 - p.a2_mount_z * t856;
+    let t866 = p.a2_mount_z * t0;
+    let t867 = t866 + p.a2_mount_y * t859;
+    let t873 = s_a2_q2 * t858 - c_a2_q2 * t859;
+    let t874 = c_a2_q1 * t0;
+    let t875 = t874 - s_a2_q1 * t856;
+    let t881 = c_a2_q2 * t858 + s_a2_q2 * t859;
+    let t882 = s_a2_q3 * t881 + c_a2_q3 * t873;
+    let t887 = c_a2_q3 * t881 - s_a2_q3 * t873;
+    let t888 = t186;
+    let t907 = s_a1_q1 * t0;
+    let t908 = c_a1_q1 * t856 + t907;
+    let t909 = p.a1_mount_x * t0;
+    let t910 = p.a1_mount_y * t856 - t909;
+    let t911 = -p.a1_mount_x * t859 - p.a1_mount_z * t856;
+    let t913 = p.a1_mount_z * t0;
+    let t914 = t913 + p.a1_mount_y * t859;
+    let t919 = s_a1_q2 * t908 - c_a1_q2 * t859;
+    let t920 = c_a1_q1 * t0;
+    let t921 = t920 - s_a1_q1 * t856;
+    let t926 = c_a1_q2 * t908 + s_a1_q2 * t859;
+    let t927 = s_a1_q3 * t926 + c_a1_q3 * t919;
+    let t932 = c_a1_q3 * t926 - s_a1_q3 * t919;
+    let t933 = t116;
+    let t962 = -p.rear_right_point_y * t2
         + (-c_roll * p.rear_right_point_z * t7 + s_roll * p.rear_right_point_z * t12)
         - (-s_roll * p.rear_right_point_x * t8 - c_roll * p.rear_right_point_x * t11);
-    let t1000 = -p.rear_left_point_y * t2
+    let t963 = -p.rear_left_point_y * t2
         + (-c_roll * p.rear_left_point_z * t7 + s_roll * p.rear_left_point_z * t12)
         - (-s_roll * p.rear_left_point_x * t8 - c_roll * p.rear_left_point_x * t11);
-    let t1001 = -p.front_right_point_y * t2
+    let t964 = -p.front_right_point_y * t2
         + (-c_roll * p.front_right_point_z * t7 + s_roll * p.front_right_point_z * t12)
         - (-s_roll * p.front_right_point_x * t8 - c_roll * p.front_right_point_x * t11);
-    let t1002 = -p.front_left_point_y * t2
+    let t965 = -p.front_left_point_y * t2
         + (-c_roll * p.front_left_point_z * t7 + s_roll * p.front_left_point_z * t12)
         - (-s_roll * p.front_left_point_x * t8 - c_roll * p.front_left_point_x * t11);
-    let t1003 = t415 - t421 + t52;
-    let t1004 = t423 - t429 + t45;
-    let t1005 = t431 - t437 + t38;
-    let t1006 = t439 - t445 + t31;
-    let t1007 = (t919 * t206 + t912 * t204) - (t919 * t201 + t912 * t203);
-    let t1015 = (t964 * t131 + t958 * t129) - (t964 * t126 + t958 * t128);
-    let t1028 = t55 * t218;
-    let t1029 = t48 * t215;
-    let t1030 = t41 * t212;
-    let t1031 = t34 * t209;
-    let t1032 = t56 * t218;
-    let t1033 = p.rear_right_damping * t52;
-    let t1034 = t49 * t215;
-    let t1035 = p.rear_left_damping * t45;
-    let t1036 = t42 * t212;
-    let t1037 = p.front_right_damping * t38;
-    let t1038 = t35 * t209;
-    let t1039 = p.front_left_damping * t31;
-    let t1040 = p.rear_right_point_x * t6 * t218;
-    let t1041 = p.rear_right_point_z * t10 * t218;
-    let t1042 = p.rear_left_point_x * t6 * t215;
-    let t1043 = p.rear_left_point_z * t10 * t215;
-    let t1044 = p.front_right_point_x * t6 * t212;
-    let t1045 = p.front_right_point_z * t10 * t212;
-    let t1046 = p.front_left_point_x * t6 * t209;
-    let t1047 = p.front_left_point_z * t10 * t209;
-    let t1048 = p.rear_right_point_x * t217;
-    let t1049 = p.rear_left_point_x * t214;
-    let t1050 = p.front_right_point_x * t211;
-    let t1051 = p.front_left_point_x * t208;
-    let t1052 = p.rear_right_point_z * t217;
-    let t1053 = p.rear_left_point_z * t214;
-    let t1054 = p.front_right_point_z * t211;
-    let t1055 = p.front_left_point_z * t208;
-    let t1057 = -t13 - t14;
-    let t1058 = s_a1_q1 * t1057;
-    let t1059 = s_a2_q1 * t1057;
-    let t1060 = c_a1_q1 * t1057;
-    let t1061 = c_a2_q1 * t1057;
-    let t1062 = w_platform_y * t1057;
-    let t1063 = w_platform_x * p.a2_mount_x;
-    let t1064 = t1063 - p.a2_mount_z * t1057;
-    let t1072 = w_platform_x * c_a2_q2;
-    let t1073 = s_a2_q2 * t1061 + t1072;
-    let t1078 = w_platform_x * s_a2_q2;
-    let t1079 = c_a2_q2 * t1061 - t1078;
-    let t1080 = s_a2_q3 * t1079 + c_a2_q3 * t1073;
-    let t1085 = c_a2_q3 * t1079 - s_a2_q3 * t1073;
-    let t1104 = w_platform_x * p.a1_mount_x;
-    let t1105 = t1104 - p.a1_mount_z * t1057;
-    let t1111 = w_platform_x * c_a1_q2;
-    let t1112 = s_a1_q2 * t1060 + t1111;
-    let t1117 = w_platform_x * s_a1_q2;
-    let t1118 = c_a1_q2 * t1060 - t1117;
-    let t1119 = s_a1_q3 * t1118 + c_a1_q3 * t1112;
-    let t1124 = c_a1_q3 * t1118 - s_a1_q3 * t1112;
-    let t1153 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t4)
+    let t966 = t399 - t405 + t50;
+    let t967 = t407 - t413 + t43;
+    let t968 = t415 - t421 + t36;
+    let t969 = t423 - t429 + t29;
+    let t970 = (t882 * t194 + t875 * t192) - (t882 * t189 + t875 * t191);
+    let t978 = (t927 * t124 + t921 * t122) - (t927 * t119 + t921 * t121);
+    let t991 = t53 * t206;
+    let t992 = t46 * t203;
+    let t993 = t39 * t200;
+    let t994 = t32 * t197;
+    let t995 = t54 * t206;
+    let t996 = p.rear_right_damping * t50;
+    let t997 = t47 * t203;
+    let t998 = p.rear_left_damping * t43;
+    let t999 = t40 * t200;
+    let t1000 = p.front_right_damping * t36;
+    let t1001 = t33 * t197;
+    let t1002 = p.front_left_damping * t29;
+    let t1003 = p.rear_right_point_x * t6 * t206;
+    let t1004 = p.rear_right_point_z * t10 * t206;
+    let t1005 = p.rear_left_point_x * t6 * t203;
+    let t1006 = p.rear_left_point_z * t10 * t203;
+    let t1007 = p.front_right_point_x * t6 * t200;
+    let t1008 = p.front_right_point_z * t10 * t200;
+    let t1009 = p.front_left_point_x * t6 * t197;
+    let t1010 = p.front_left_point_z * t10 * t197;
+    let t1011 = p.rear_right_point_x * t205;
+    let t1012 = p.rear_left_point_x * t202;
+    let t1013 = p.front_right_point_x * t199;
+    let t1014 = p.front_left_point_x * t196;
+    let t1015 = p.rear_right_point_z * t205;
+    let t1016 = p.rear_left_point_z * t202;
+    let t1017 = p.front_right_point_z * t199;
+    let t1018 = p.front_left_point_z * t196;
+    let t1020 = -w_platform_z;
+    let t1021 = s_a1_q1 * t1020;
+    let t1022 = s_a2_q1 * t1020;
+    let t1023 = c_a1_q1 * t1020;
+    let t1024 = c_a2_q1 * t1020;
+    let t1025 = w_platform_y * t1020;
+    let t1026 = w_platform_x * p.a2_mount_x;
+    let t1027 = t1026 - p.a2_mount_z * t1020;
+    let t1035 = w_platform_x * c_a2_q2;
+    let t1036 = s_a2_q2 * t1024 + t1035;
+    let t1041 = w_platform_x * s_a2_q2;
+    let t1042 = c_a2_q2 * t1024 - t1041;
+    let t1043 = s_a2_q3 * t1042 + c_a2_q3 * t1036;
+    let t1048 = c_a2_q3 * t1042 - s_a2_q3 * t1036;
+    let t1067 = w_platform_x * p.a1_mount_x;
+    let t1068 = t1067 - p.a1_mount_z * t1020;
+    let t1074 = w_platform_x * c_a1_q2;
+    let t1075 = s_a1_q2 * t1023 + t1074;
+    let t1080 = w_platform_x * s_a1_q2;
+    let t1081 = c_a1_q2 * t1023 - t1080;
+    let t1082 = s_a1_q3 * t1081 + c_a1_q3 * t1075;
+    let t1087 = c_a1_q3 * t1081 - s_a1_q3 * t1075;
+    let t1116 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t4)
         - (-s_pitch * p.rear_right_point_x * t4 - c_pitch * p.rear_right_point_x * t2);
-    let t1154 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t4)
+    let t1117 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t4)
         - (-s_pitch * p.rear_left_point_x * t4 - c_pitch * p.rear_left_point_x * t2);
-    let t1155 = (s_pitch * p.front_right_point_z * t2 - c_pitch * p.front_right_point_z * t4)
+    let t1118 = (s_pitch * p.front_right_point_z * t2 - c_pitch * p.front_right_point_z * t4)
         - (-s_pitch * p.front_right_point_x * t4 - c_pitch * p.front_right_point_x * t2);
-    let t1156 = (s_pitch * p.front_left_point_z * t2 - c_pitch * p.front_left_point_z * t4)
+    let t1119 = (s_pitch * p.front_left_point_z * t2 - c_pitch * p.front_left_point_z * t4)
         - (-s_pitch * p.front_left_point_x * t4 - c_pitch * p.front_left_point_x * t2);
-    let t1157 = -t417 - t419;
-    let t1158 = -t425 - t427;
-    let t1159 = -t433 - t435;
-    let t1160 = -t441 - t443;
-    let t1161 = (t1080 * t206 - t1059 * t204) - (t1080 * t201 - t1059 * t203);
-    let t1169 = (t1119 * t131 - t1058 * t129) - (t1119 * t126 - t1058 * t128);
-    let t1184 = -t71 - t72;
-    let t1186 = -2.0 * t1184 * t86 - 2.0 * w_a1_q1_x * t86;
-    let t1188 = s_a1_q3 * t89 + c_a1_q3 * t91;
-    let t1193 = c_a1_q3 * t89 - s_a1_q3 * t91;
-    let t1217 = (t1188 * t131 + t1184 * t129) - (t1188 * t126 + t1184 * t128);
-    let t1230 = -t93 - t94;
-    let t1231 = t114 + s_a1_q3 * t1230;
-    let t1235 = -t115 + c_a1_q3 * t1230;
-    let t1253 = t1231 * t131 - t1231 * t126;
-    let t1266 = -t115 - t116;
-    let t1280 = -t543 + w_a1_q3_y * t130;
-    let t1294 = -t146 - t147;
-    let t1296 = -2.0 * t1294 * t161 - 2.0 * w_a2_q1_x * t161;
-    let t1298 = s_a2_q3 * t164 + c_a2_q3 * t166;
-    let t1303 = c_a2_q3 * t164 - s_a2_q3 * t166;
-    let t1327 = (t1298 * t206 + t1294 * t204) - (t1298 * t201 + t1294 * t203);
-    let t1340 = -t168 - t169;
-    let t1341 = t189 + s_a2_q3 * t1340;
-    let t1345 = -t190 + c_a2_q3 * t1340;
-    let t1363 = t1341 * t206 - t1341 * t201;
-    let t1376 = -t190 - t191;
-    let t1390 = -t570 + w_a2_q3_y * t205;
-    let t1402 = -pitch_dot * t9 - c_pitch * t2;
-    let t1403 = ((s_roll * t140 + w_platform_y * t219) - (t137 * t5 + w_platform_z * t221))
-        + (p.a2_mount_z * t1 - p.a2_mount_y * t1402);
-    let t1404 = s_pitch * t2 - pitch_dot * t5;
-    let t1405 = ((t136 * t5 + w_platform_z * t220) - (w_platform_x * t219 - t140 * t9))
-        + (p.a2_mount_x * t1402 - p.a2_mount_z * t1404);
-    let t1406 = c_a2_q1 * t1403 + s_a2_q1 * t1405;
-    let t1407 = -a2_q1_dot * t149 + (c_a2_q1 * t1 - s_a2_q1 * t1404);
-    let t1408 = (t149 * t153 + t5 * t154) + (t1406 + p.a2_q1_com_z * t1407);
-    let t1409 = (t149 * t162 + t5 * t163) + (t1406 + p.a2_q2_origin_z * t1407);
-    let t1410 = ((w_platform_x * t221 - t137 * t9) - (s_roll * t136 + w_platform_y * t220))
-        + (p.a2_mount_y * t1404 - p.a2_mount_x * t1);
-    let t1411 = (-2.0 * t150 * t161 - 2.0 * t149 * t163) + t1410;
-    let t1412 = c_a2_q2 * t1409 - s_a2_q2 * t1411;
-    let t1413 = t1412 + (-2.0 * t173 * t185 - 2.0 * t150 * t184);
-    let t1414 = s_a2_q2 * t1409 + c_a2_q2 * t1411;
-    let t1415 = (t172 * t185 + t173 * t186) + (t1414 - p.a2_q3_origin_x * t1407);
-    let t1416 = (-2.0 * t193 * t199 - 2.0 * t150 * t200) + (c_a2_q3 * t1413 - s_a2_q3 * t1415);
-    let t1417 = (t192 * t199 + t193 * t198)
-        + ((s_a2_q3 * t1413 + c_a2_q3 * t1415) - p.a2_q3_com_x * t1407);
-    let t1418 = p.a2_q2_mass * ((-2.0 * t173 * t176 - 2.0 * t150 * t177) + t1412)
-        + (t1416 * t194 + t1417 * t195);
-    let t1419 = (t172 * t176 + t173 * t175) + (t1414 - p.a2_q2_com_x * t1407);
-    let t1420 = t1417 * t194 - t1416 * t195;
-    let t1421 = p.a2_q2_mass * t1419 + t1420;
-    let t1422 = c_a2_q2 * t1418 + s_a2_q2 * t1421;
-    let t1423 = p.a2_q1_mass * t1408 + t1422;
-    let t1424 = c_a2_q1 * t1405 - s_a2_q1 * t1403;
-    let t1425 = a2_q1_dot * t150 + (c_a2_q1 * t1404 + s_a2_q1 * t1);
-    let t1426 = (t150 * t153 + t5 * t152) + (t1424 - p.a2_q1_com_z * t1425);
-    let t1427 = (t150 * t162 + t5 * t161) + (t1424 - p.a2_q2_origin_z * t1425);
-    let t1428 = a2_q2_dot * t172 + (s_a2_q2 * t1425 + c_a2_q2 * t1402);
-    let t1429 = (t172 * t177 + t150 * t175) + (t1427 + p.a2_q2_com_x * t1428);
-    let t1430 = a2_q3_dot * t192
-        + (s_a2_q3 * (-a2_q2_dot * t173 + (c_a2_q2 * t1425 - s_a2_q2 * t1402)) + c_a2_q3 * t1428);
-    let t1431 = (t192 * t200 + t150 * t198)
-        + (((t172 * t184 + t150 * t186) + (t1427 + p.a2_q3_origin_x * t1428))
-                + p.a2_q3_com_x * t1430);
-    let t1432 = p.a2_q2_mass * t1429 + p.a2_q3_mass * t1431;
-    let t1433 = p.a2_q1_mass * t1426 + t1432;
-    let t1434 = c_a2_q1 * t1423 - s_a2_q1 * t1433;
-    let t1435 = ((s_roll * t65 + w_platform_y * t222) - (t62 * t5 + w_platform_z * t224))
-        + (p.a1_mount_z * t1 - p.a1_mount_y * t1402);
-    let t1436 = ((t61 * t5 + w_platform_z * t223) - (w_platform_x * t222 - t65 * t9))
-        + (p.a1_mount_x * t1402 - p.a1_mount_z * t1404);
-    let t1437 = c_a1_q1 * t1435 + s_a1_q1 * t1436;
-    let t1438 = -a1_q1_dot * t74 + (c_a1_q1 * t1 - s_a1_q1 * t1404);
-    let t1439 = (t74 * t78 + t5 * t79) + (t1437 + p.a1_q1_com_z * t1438);
-    let t1440 = (t74 * t87 + t5 * t88) + (t1437 + p.a1_q2_origin_z * t1438);
-    let t1441 = ((w_platform_x * t224 - t62 * t9) - (s_roll * t61 + w_platform_y * t223))
-        + (p.a1_mount_y * t1404 - p.a1_mount_x * t1);
-    let t1442 = (-2.0 * t75 * t86 - 2.0 * t74 * t88) + t1441;
-    let t1443 = c_a1_q2 * t1440 - s_a1_q2 * t1442;
-    let t1444 = t1443 + (-2.0 * t98 * t110 - 2.0 * t75 * t109);
-    let t1445 = s_a1_q2 * t1440 + c_a1_q2 * t1442;
-    let t1446 = (t97 * t110 + t98 * t111) + (t1445 - p.a1_q3_origin_x * t1438);
-    let t1447 = (-2.0 * t118 * t124 - 2.0 * t75 * t125) + (c_a1_q3 * t1444 - s_a1_q3 * t1446);
-    let t1448 = (t117 * t124 + t118 * t123)
-        + ((s_a1_q3 * t1444 + c_a1_q3 * t1446) - p.a1_q3_com_x * t1438);
-    let t1449 = p.a1_q2_mass * ((-2.0 * t98 * t101 - 2.0 * t75 * t102) + t1443)
-        + (t1447 * t119 + t1448 * t120);
-    let t1450 = (t97 * t101 + t98 * t100) + (t1445 - p.a1_q2_com_x * t1438);
-    let t1451 = t1448 * t119 - t1447 * t120;
-    let t1452 = p.a1_q2_mass * t1450 + t1451;
-    let t1453 = c_a1_q2 * t1449 + s_a1_q2 * t1452;
-    let t1454 = p.a1_q1_mass * t1439 + t1453;
-    let t1455 = c_a1_q1 * t1436 - s_a1_q1 * t1435;
-    let t1456 = a1_q1_dot * t75 + (c_a1_q1 * t1404 + s_a1_q1 * t1);
-    let t1457 = (t75 * t78 + t5 * t77) + (t1455 - p.a1_q1_com_z * t1456);
-    let t1458 = (t75 * t87 + t5 * t86) + (t1455 - p.a1_q2_origin_z * t1456);
-    let t1459 = a1_q2_dot * t97 + (s_a1_q2 * t1456 + c_a1_q2 * t1402);
-    let t1460 = (t97 * t102 + t75 * t100) + (t1458 + p.a1_q2_com_x * t1459);
-    let t1461 = a1_q3_dot * t117
-        + (s_a1_q3 * (-a1_q2_dot * t98 + (c_a1_q2 * t1456 - s_a1_q2 * t1402)) + c_a1_q3 * t1459);
-    let t1462 = (t117 * t125 + t75 * t123)
-        + (((t97 * t109 + t75 * t111) + (t1458 + p.a1_q3_origin_x * t1459)) + p.a1_q3_com_x * t1461);
-    let t1463 = p.a1_q2_mass * t1460 + p.a1_q3_mass * t1462;
-    let t1464 = p.a1_q1_mass * t1457 + t1463;
-    let t1465 = c_a1_q1 * t1454 - s_a1_q1 * t1464;
-    let t1466 = t1434 + t1465;
-    let t1467 = p.a2_q1_mass * (t1410 + (-2.0 * t150 * t152 - 2.0 * t149 * t154))
-        + (c_a2_q2 * t1421 - s_a2_q2 * t1418);
-    let t1468 = p.a1_q1_mass * (t1441 + (-2.0 * t75 * t77 - 2.0 * t74 * t79))
-        + (c_a1_q2 * t1452 - s_a1_q2 * t1449);
-    let t1469 = t1467 + t1468;
-    let t1470 = c_pitch * t1466 + s_pitch * t1469;
-    let t1471 = s_a2_q1 * t1423 + c_a2_q1 * t1433;
-    let t1472 = s_a1_q1 * t1454 + c_a1_q1 * t1464;
-    let t1473 = t1471 + t1472;
-    let t1474 = c_pitch * t1469 - s_pitch * t1466;
-    let t1475 = c_roll * t1473 - s_roll * t1474;
-    let t1476 = (t193 * t206 + t150 * t204) - (t193 * t201 + t150 * t203);
-    let t1477 = t1431 * t197 + ((t192 * t201 + t150 * t202) + p.a2_q3_inertia_zz * t1430);
-    let t1478 = ((t173 * t183 + t150 * t181) - (t173 * t178 + t150 * t180))
-        + (c_a2_q3 * t1476 + s_a2_q3 * t1477);
-    let t1479 = (t1429 * t174 + ((t172 * t178 + t150 * t179) + p.a2_q2_inertia_zz * t1428))
-        + ((-s_a2_q3 * t1476 + c_a2_q3 * t1477) + t1431 * t196);
-    let t1480 = (-t1426 * t151 + (-(t150 * t160 + t5 * t158) + p.a2_q1_inertia_xx * t1425))
-        + ((c_a2_q2 * t1478 + s_a2_q2 * t1479) - p.a2_q2_origin_z * t1432);
-    let t1481 = -t1417 * t197 + (-(t192 * t204 + t193 * t205) + p.a2_q3_inertia_yy * t1407);
-    let t1482 = (-t1419 * t174 + (-(t172 * t181 + t173 * t182) + p.a2_q2_inertia_yy * t1407))
-        + (t1481 - p.a2_q3_origin_x * t1420);
-    let t1483 = (t1408 * t151 + ((t149 * t157 + t5 * t155) + p.a2_q1_inertia_yy * t1407))
-        + (t1482 + p.a2_q2_origin_z * t1422);
-    let t1484 = (t118 * t131 + t75 * t129) - (t118 * t126 + t75 * t128);
-    let t1485 = t1462 * t122 + ((t117 * t126 + t75 * t127) + p.a1_q3_inertia_zz * t1461);
-    let t1486 = ((t98 * t108 + t75 * t106) - (t98 * t103 + t75 * t105))
-        + (c_a1_q3 * t1484 + s_a1_q3 * t1485);
-    let t1487 = (t1460 * t99 + ((t97 * t103 + t75 * t104) + p.a1_q2_inertia_zz * t1459))
-        + ((-s_a1_q3 * t1484 + c_a1_q3 * t1485) + t1462 * t121);
-    let t1488 = (-t1457 * t76 + (-(t75 * t85 + t5 * t83) + p.a1_q1_inertia_xx * t1456))
-        + ((c_a1_q2 * t1486 + s_a1_q2 * t1487) - p.a1_q2_origin_z * t1463);
-    let t1489 = -t1448 * t122 + (-(t117 * t129 + t118 * t130) + p.a1_q3_inertia_yy * t1438);
-    let t1490 = (-t1450 * t99 + (-(t97 * t106 + t98 * t107) + p.a1_q2_inertia_yy * t1438))
-        + (t1489 - p.a1_q3_origin_x * t1451);
-    let t1491 = (t1439 * t76 + ((t74 * t82 + t5 * t80) + p.a1_q1_inertia_yy * t1438))
-        + (t1490 + p.a1_q2_origin_z * t1453);
-    let t1492 = ((((t5 * t20 - t9 * t21) - (t5 * t27 - t9 * t26)) + p.platform_inertia_yy * t1)
-            + ((s_a2_q1 * t1480 + c_a2_q1 * t1483) + (p.a2_mount_z * t1434 - p.a2_mount_x * t1467)))
-        + ((s_a1_q1 * t1488 + c_a1_q1 * t1491) + (p.a1_mount_z * t1465 - p.a1_mount_x * t1468));
-    let t1493 = ((t149 * t158 + t150 * t159) - (t149 * t156 + t150 * t155))
-        + (c_a2_q2 * t1479 - s_a2_q2 * t1478);
-    let t1494 = ((t74 * t83 + t75 * t84) - (t74 * t81 + t75 * t80))
-        + (c_a1_q2 * t1487 - s_a1_q2 * t1486);
-    let t1495 = ((((s_roll * t24 - t9 * t23) - (s_roll * t20 - t9 * t22))
-                + p.platform_inertia_zz * t1402)
-            + (t1493 + (p.a2_mount_x * t1471 - p.a2_mount_y * t1434)))
-        + (t1494 + (p.a1_mount_x * t1472 - p.a1_mount_y * t1465));
-    let t1496 = ((((t5 * t28 + s_roll * t26) - (t5 * t23 + s_roll * t25))
-                + p.platform_inertia_xx * t1404)
-            + ((c_a2_q1 * t1480 - s_a2_q1 * t1483) + (p.a2_mount_y * t1467 - p.a2_mount_z * t1471)))
-        + ((c_a1_q1 * t1488 - s_a1_q1 * t1491) + (p.a1_mount_y * t1468 - p.a1_mount_z * t1472));
-    let t1497 = t8 - t896;
-    let t1498 = (p.a2_mount_y * t17 - (s_pitch * t137 + w_platform_z * t225))
-        + (t903 - p.a2_mount_y * t1497);
-    let t1499 = t893 - t12;
-    let t1500 = ((s_pitch * t136 - p.a2_mount_y * t15) - (c_pitch * t140 + c_pitch * t132))
-        + (p.a2_mount_x * t1497 - p.a2_mount_z * t1499);
-    let t1501 = c_a2_q1 * t1498 + s_a2_q1 * t1500;
-    let t1502 = -a2_q1_dot * t141 + (t911 - s_a2_q1 * t1499);
-    let t1503 = (t141 * t153 + s_pitch * t154) + (t1501 + p.a2_q1_com_z * t1502);
-    let t1504 = (t141 * t162 + s_pitch * t163) + (t1501 + p.a2_q2_origin_z * t1502);
-    let t1505 = ((c_pitch * t137 + w_platform_x * t225) + p.a2_mount_y * t16)
-        + (-t897 + p.a2_mount_y * t1499);
-    let t1506 = (2.0 * t143 * t161 - 2.0 * t141 * t163) + t1505;
-    let t1507 = c_a2_q2 * t1504 - s_a2_q2 * t1506;
-    let t1508 = t1507 + (-2.0 * t227 * t185 + 2.0 * t143 * t184);
-    let t1509 = s_a2_q2 * t1504 + c_a2_q2 * t1506;
-    let t1510 = (t228 * t185 + t227 * t186) + (t1509 - p.a2_q3_origin_x * t1502);
-    let t1511 = (-2.0 * t229 * t199 + 2.0 * t143 * t200) + (c_a2_q3 * t1508 - s_a2_q3 * t1510);
-    let t1512 = c_a2_q3 * t228 - s_a2_q3 * t227;
-    let t1513 = (t1512 * t199 + t229 * t198)
-        + ((s_a2_q3 * t1508 + c_a2_q3 * t1510) - p.a2_q3_com_x * t1502);
-    let t1514 = p.a2_q2_mass * ((-2.0 * t227 * t176 + 2.0 * t143 * t177) + t1507)
-        + (t1511 * t194 + t1513 * t195);
-    let t1515 = (t228 * t176 + t227 * t175) + (t1509 - p.a2_q2_com_x * t1502);
-    let t1516 = t1513 * t194 - t1511 * t195;
-    let t1517 = p.a2_q2_mass * t1515 + t1516;
-    let t1518 = c_a2_q2 * t1514 + s_a2_q2 * t1517;
-    let t1519 = p.a2_q1_mass * t1503 + t1518;
-    let t1520 = c_a2_q1 * t1500 - s_a2_q1 * t1498;
-    let t1521 = -a2_q1_dot * t143 + (t894 + c_a2_q1 * t1499);
-    let t1522 = (s_pitch * t152 - t143 * t153) + (t1520 - p.a2_q1_com_z * t1521);
-    let t1523 = (s_pitch * t161 - t143 * t162) + (t1520 - p.a2_q2_origin_z * t1521);
-    let t1524 = a2_q2_dot * t228 + (s_a2_q2 * t1521 + c_a2_q2 * t1497);
-    let t1525 = (t228 * t177 - t143 * t175) + (t1523 + p.a2_q2_com_x * t1524);
-    let t1526 = a2_q3_dot * t1512
-        + (s_a2_q3 * (-a2_q2_dot * t227 + (c_a2_q2 * t1521 - s_a2_q2 * t1497)) + c_a2_q3 * t1524);
-    let t1527 = (t1512 * t200 - t143 * t198)
-        + (((t228 * t184 - t143 * t186) + (t1523 + p.a2_q3_origin_x * t1524))
-                + p.a2_q3_com_x * t1526);
-    let t1528 = p.a2_q2_mass * t1525 + p.a2_q3_mass * t1527;
-    let t1529 = p.a2_q1_mass * t1522 + t1528;
-    let t1530 = c_a2_q1 * t1519 - s_a2_q1 * t1529;
-    let t1531 = (p.a1_mount_y * t17 - (s_pitch * t62 + w_platform_z * t226))
-        + (t950 - p.a1_mount_y * t1497);
-    let t1532 = ((s_pitch * t61 - p.a1_mount_y * t15) - (c_pitch * t65 + c_pitch * t57))
-        + (p.a1_mount_x * t1497 - p.a1_mount_z * t1499);
-    let t1533 = c_a1_q1 * t1531 + s_a1_q1 * t1532;
-    let t1534 = -a1_q1_dot * t66 + (t957 - s_a1_q1 * t1499);
-    let t1535 = (t66 * t78 + s_pitch * t79) + (t1533 + p.a1_q1_com_z * t1534);
-    let t1536 = (t66 * t87 + s_pitch * t88) + (t1533 + p.a1_q2_origin_z * t1534);
-    let t1537 = ((c_pitch * t62 + w_platform_x * t226) + p.a1_mount_y * t16)
-        + (-t946 + p.a1_mount_y * t1499);
-    let t1538 = (2.0 * t68 * t86 - 2.0 * t66 * t88) + t1537;
-    let t1539 = c_a1_q2 * t1536 - s_a1_q2 * t1538;
-    let t1540 = t1539 + (-2.0 * t230 * t110 + 2.0 * t68 * t109);
-    let t1541 = s_a1_q2 * t1536 + c_a1_q2 * t1538;
-    let t1542 = (t231 * t110 + t230 * t111) + (t1541 - p.a1_q3_origin_x * t1534);
-    let t1543 = (-2.0 * t232 * t124 + 2.0 * t68 * t125) + (c_a1_q3 * t1540 - s_a1_q3 * t1542);
-    let t1544 = c_a1_q3 * t231 - s_a1_q3 * t230;
-    let t1545 = (t1544 * t124 + t232 * t123)
-        + ((s_a1_q3 * t1540 + c_a1_q3 * t1542) - p.a1_q3_com_x * t1534);
-    let t1546 = p.a1_q2_mass * ((-2.0 * t230 * t101 + 2.0 * t68 * t102) + t1539)
-        + (t1543 * t119 + t1545 * t120);
-    let t1547 = (t231 * t101 + t230 * t100) + (t1541 - p.a1_q2_com_x * t1534);
-    let t1548 = t1545 * t119 - t1543 * t120;
-    let t1549 = p.a1_q2_mass * t1547 + t1548;
-    let t1550 = c_a1_q2 * t1546 + s_a1_q2 * t1549;
-    let t1551 = p.a1_q1_mass * t1535 + t1550;
-    let t1552 = c_a1_q1 * t1532 - s_a1_q1 * t1531;
-    let t1553 = -a1_q1_dot * t68 + (t944 + c_a1_q1 * t1499);
-    let t1554 = (s_pitch * t77 - t68 * t78) + (t1552 - p.a1_q1_com_z * t1553);
-    let t1555 = (s_pitch * t86 - t68 * t87) + (t1552 - p.a1_q2_origin_z * t1553);
-    let t1556 = a1_q2_dot * t231 + (s_a1_q2 * t1553 + c_a1_q2 * t1497);
-    let t1557 = (t231 * t102 - t68 * t100) + (t1555 + p.a1_q2_com_x * t1556);
-    let t1558 = a1_q3_dot * t1544
-        + (s_a1_q3 * (-a1_q2_dot * t230 + (c_a1_q2 * t1553 - s_a1_q2 * t1497)) + c_a1_q3 * t1556);
-    let t1559 = (t1544 * t125 - t68 * t123)
-        + (((t231 * t109 - t68 * t111) + (t1555 + p.a1_q3_origin_x * t1556))
-                + p.a1_q3_com_x * t1558);
-    let t1560 = p.a1_q2_mass * t1557 + p.a1_q3_mass * t1559;
-    let t1561 = p.a1_q1_mass * t1554 + t1560;
-    let t1562 = c_a1_q1 * t1551 - s_a1_q1 * t1561;
-    let t1563 = t1530 + t1562;
-    let t1564 = p.a2_q1_mass * (t1505 + (2.0 * t143 * t152 - 2.0 * t141 * t154))
-        + (c_a2_q2 * t1517 - s_a2_q2 * t1514);
-    let t1565 = p.a1_q1_mass * (t1537 + (2.0 * t68 * t77 - 2.0 * t66 * t79))
-        + (c_a1_q2 * t1549 - s_a1_q2 * t1546);
-    let t1566 = t1564 + t1565;
-    let t1567 = c_pitch * t1563 + s_pitch * t1566;
-    let t1568 = s_a2_q1 * t1519 + c_a2_q1 * t1529;
-    let t1569 = s_a1_q1 * t1551 + c_a1_q1 * t1561;
-    let t1570 = t1568 + t1569;
-    let t1571 = c_pitch * t1566 - s_pitch * t1563;
-    let t1572 = c_roll * t1570 - s_roll * t1571;
-    let t1573 = (t229 * t206 - t143 * t204) - (t229 * t201 - t143 * t203);
-    let t1574 = t1527 * t197 + ((t1512 * t201 - t143 * t202) + p.a2_q3_inertia_zz * t1526);
-    let t1575 = ((t227 * t183 - t143 * t181) - (t227 * t178 - t143 * t180))
-        + (c_a2_q3 * t1573 + s_a2_q3 * t1574);
-    let t1576 = (t1525 * t174 + ((t228 * t178 - t143 * t179) + p.a2_q2_inertia_zz * t1524))
-        + ((-s_a2_q3 * t1573 + c_a2_q3 * t1574) + t1527 * t196);
-    let t1577 = (-t1522 * t151 + (-(s_pitch * t158 - t143 * t160) + p.a2_q1_inertia_xx * t1521))
-        + ((c_a2_q2 * t1575 + s_a2_q2 * t1576) - p.a2_q2_origin_z * t1528);
-    let t1578 = -t1513 * t197 + (-(t1512 * t204 + t229 * t205) + p.a2_q3_inertia_yy * t1502);
-    let t1579 = (-t1515 * t174 + (-(t228 * t181 + t227 * t182) + p.a2_q2_inertia_yy * t1502))
-        + (t1578 - p.a2_q3_origin_x * t1516);
-    let t1580 = (t1503 * t151 + ((t141 * t157 + s_pitch * t155) + p.a2_q1_inertia_yy * t1502))
-        + (t1579 + p.a2_q2_origin_z * t1518);
-    let t1581 = (t232 * t131 - t68 * t129) - (t232 * t126 - t68 * t128);
-    let t1582 = t1559 * t122 + ((t1544 * t126 - t68 * t127) + p.a1_q3_inertia_zz * t1558);
-    let t1583 = ((t230 * t108 - t68 * t106) - (t230 * t103 - t68 * t105))
-        + (c_a1_q3 * t1581 + s_a1_q3 * t1582);
-    let t1584 = (t1557 * t99 + ((t231 * t103 - t68 * t104) + p.a1_q2_inertia_zz * t1556))
-        + ((-s_a1_q3 * t1581 + c_a1_q3 * t1582) + t1559 * t121);
-    let t1585 = (-t1554 * t76 + (-(s_pitch * t83 - t68 * t85) + p.a1_q1_inertia_xx * t1553))
-        + ((c_a1_q2 * t1583 + s_a1_q2 * t1584) - p.a1_q2_origin_z * t1560);
-    let t1586 = -t1545 * t122 + (-(t1544 * t129 + t232 * t130) + p.a1_q3_inertia_yy * t1534);
-    let t1587 = (-t1547 * t99 + (-(t231 * t106 + t230 * t107) + p.a1_q2_inertia_yy * t1534))
-        + (t1586 - p.a1_q3_origin_x * t1548);
-    let t1588 = (t1535 * t76 + ((t66 * t82 + s_pitch * t80) + p.a1_q1_inertia_yy * t1534))
-        + (t1587 + p.a1_q2_origin_z * t1550);
-    let t1589 = ((((c_pitch * t21 + s_pitch * t20) - (c_pitch * t26 + s_pitch * t27))
+    let t1120 = -t401 - t403;
+    let t1121 = -t409 - t411;
+    let t1122 = -t417 - t419;
+    let t1123 = -t425 - t427;
+    let t1124 = (t1043 * t194 - t1022 * t192) - (t1043 * t189 - t1022 * t191);
+    let t1132 = (t1082 * t124 - t1021 * t122) - (t1082 * t119 - t1021 * t121);
+    let t1147 = -w_a1_q1_x;
+    let t1149 = -2.0 * t1147 * t82 - 2.0 * w_a1_q1_x * t82;
+    let t1151 = s_a1_q3 * t85 + c_a1_q3 * t87;
+    let t1156 = c_a1_q3 * t85 - s_a1_q3 * t87;
+    let t1180 = (t1151 * t124 + t1147 * t122) - (t1151 * t119 + t1147 * t121);
+    let t1193 = -w_a1_q2_z;
+    let t1194 = t108 + s_a1_q3 * t1193;
+    let t1198 = -t109 + c_a1_q3 * t1193;
+    let t1216 = t1194 * t124 - t1194 * t119;
+    let t1229 = -w_a1_q3_z;
+    let t1243 = -t527 + w_a1_q3_y * t123;
+    let t1257 = -w_a2_q1_x;
+    let t1259 = -2.0 * t1257 * t152 - 2.0 * w_a2_q1_x * t152;
+    let t1261 = s_a2_q3 * t155 + c_a2_q3 * t157;
+    let t1266 = c_a2_q3 * t155 - s_a2_q3 * t157;
+    let t1290 = (t1261 * t194 + t1257 * t192) - (t1261 * t189 + t1257 * t191);
+    let t1303 = -w_a2_q2_z;
+    let t1304 = t178 + s_a2_q3 * t1303;
+    let t1308 = -t179 + c_a2_q3 * t1303;
+    let t1326 = t1304 * t194 - t1304 * t189;
+    let t1339 = -w_a2_q3_z;
+    let t1353 = -t554 + w_a2_q3_y * t193;
+    let t1365 = -pitch_dot * t9 - c_pitch * t2;
+    let t1366 = ((s_roll * t133 + w_platform_y * t207) - (t130 * t5 + w_platform_z * t209))
+        + (p.a2_mount_z * t1 - p.a2_mount_y * t1365);
+    let t1367 = s_pitch * t2 - pitch_dot * t5;
+    let t1368 = ((t129 * t5 + w_platform_z * t208) - (w_platform_x * t207 - t133 * t9))
+        + (p.a2_mount_x * t1365 - p.a2_mount_z * t1367);
+    let t1369 = c_a2_q1 * t1366 + s_a2_q1 * t1368;
+    let t1370 = -a2_q1_dot * t140 + (c_a2_q1 * t1 - s_a2_q1 * t1367);
+    let t1371 = (t140 * t144 + t5 * t145) + (t1369 + p.a2_q1_com_z * t1370);
+    let t1372 = (t140 * t153 + t5 * t154) + (t1369 + p.a2_q2_origin_z * t1370);
+    let t1373 = ((w_platform_x * t209 - t130 * t9) - (s_roll * t129 + w_platform_y * t208))
+        + (p.a2_mount_y * t1367 - p.a2_mount_x * t1);
+    let t1374 = (-2.0 * t141 * t152 - 2.0 * t140 * t154) + t1373;
+    let t1375 = c_a2_q2 * t1372 - s_a2_q2 * t1374;
+    let t1376 = t1375 + (-2.0 * t162 * t174 - 2.0 * t141 * t173);
+    let t1377 = s_a2_q2 * t1372 + c_a2_q2 * t1374;
+    let t1378 = (t161 * t174 + t162 * t175) + (t1377 - p.a2_q3_origin_x * t1370);
+    let t1379 = (-2.0 * t181 * t187 - 2.0 * t141 * t188) + (c_a2_q3 * t1376 - s_a2_q3 * t1378);
+    let t1380 = (t180 * t187 + t181 * t186)
+        + ((s_a2_q3 * t1376 + c_a2_q3 * t1378) - p.a2_q3_com_x * t1370);
+    let t1381 = p.a2_q2_mass * ((-2.0 * t162 * t165 - 2.0 * t141 * t166) + t1375)
+        + (t1379 * t182 + t1380 * t183);
+    let t1382 = (t161 * t165 + t162 * t164) + (t1377 - p.a2_q2_com_x * t1370);
+    let t1383 = t1380 * t182 - t1379 * t183;
+    let t1384 = p.a2_q2_mass * t1382 + t1383;
+    let t1385 = c_a2_q2 * t1381 + s_a2_q2 * t1384;
+    let t1386 = p.a2_q1_mass * t1371 + t1385;
+    let t1387 = c_a2_q1 * t1368 - s_a2_q1 * t1366;
+    let t1388 = a2_q1_dot * t141 + (c_a2_q1 * t1367 + s_a2_q1 * t1);
+    let t1389 = (t141 * t144 + t5 * t143) + (t1387 - p.a2_q1_com_z * t1388);
+    let t1390 = (t141 * t153 + t5 * t152) + (t1387 - p.a2_q2_origin_z * t1388);
+    let t1391 = a2_q2_dot * t161 + (s_a2_q2 * t1388 + c_a2_q2 * t1365);
+    let t1392 = (t161 * t166 + t141 * t164) + (t1390 + p.a2_q2_com_x * t1391);
+    let t1393 = a2_q3_dot * t180
+        + (s_a2_q3 * (-a2_q2_dot * t162 + (c_a2_q2 * t1388 - s_a2_q2 * t1365)) + c_a2_q3 * t1391);
+    let t1394 = (t180 * t188 + t141 * t186)
+        + (((t161 * t173 + t141 * t175) + (t1390 + p.a2_q3_origin_x * t1391))
+                + p.a2_q3_com_x * t1393);
+    let t1395 = p.a2_q2_mass * t1392 + p.a2_q3_mass * t1394;
+    let t1396 = p.a2_q1_mass * t1389 + t1395;
+    let t1397 = c_a2_q1 * t1386 - s_a2_q1 * t1396;
+    let t1398 = ((s_roll * t63 + w_platform_y * t210) - (t60 * t5 + w_platform_z * t212))
+        + (p.a1_mount_z * t1 - p.a1_mount_y * t1365);
+    let t1399 = ((t59 * t5 + w_platform_z * t211) - (w_platform_x * t210 - t63 * t9))
+        + (p.a1_mount_x * t1365 - p.a1_mount_z * t1367);
+    let t1400 = c_a1_q1 * t1398 + s_a1_q1 * t1399;
+    let t1401 = -a1_q1_dot * t70 + (c_a1_q1 * t1 - s_a1_q1 * t1367);
+    let t1402 = (t70 * t74 + t5 * t75) + (t1400 + p.a1_q1_com_z * t1401);
+    let t1403 = (t70 * t83 + t5 * t84) + (t1400 + p.a1_q2_origin_z * t1401);
+    let t1404 = ((w_platform_x * t212 - t60 * t9) - (s_roll * t59 + w_platform_y * t211))
+        + (p.a1_mount_y * t1367 - p.a1_mount_x * t1);
+    let t1405 = (-2.0 * t71 * t82 - 2.0 * t70 * t84) + t1404;
+    let t1406 = c_a1_q2 * t1403 - s_a1_q2 * t1405;
+    let t1407 = t1406 + (-2.0 * t92 * t104 - 2.0 * t71 * t103);
+    let t1408 = s_a1_q2 * t1403 + c_a1_q2 * t1405;
+    let t1409 = (t91 * t104 + t92 * t105) + (t1408 - p.a1_q3_origin_x * t1401);
+    let t1410 = (-2.0 * t111 * t117 - 2.0 * t71 * t118) + (c_a1_q3 * t1407 - s_a1_q3 * t1409);
+    let t1411 = (t110 * t117 + t111 * t116)
+        + ((s_a1_q3 * t1407 + c_a1_q3 * t1409) - p.a1_q3_com_x * t1401);
+    let t1412 = p.a1_q2_mass * ((-2.0 * t92 * t95 - 2.0 * t71 * t96) + t1406)
+        + (t1410 * t112 + t1411 * t113);
+    let t1413 = (t91 * t95 + t92 * t94) + (t1408 - p.a1_q2_com_x * t1401);
+    let t1414 = t1411 * t112 - t1410 * t113;
+    let t1415 = p.a1_q2_mass * t1413 + t1414;
+    let t1416 = c_a1_q2 * t1412 + s_a1_q2 * t1415;
+    let t1417 = p.a1_q1_mass * t1402 + t1416;
+    let t1418 = c_a1_q1 * t1399 - s_a1_q1 * t1398;
+    let t1419 = a1_q1_dot * t71 + (c_a1_q1 * t1367 + s_a1_q1 * t1);
+    let t1420 = (t71 * t74 + t5 * t73) + (t1418 - p.a1_q1_com_z * t1419);
+    let t1421 = (t71 * t83 + t5 * t82) + (t1418 - p.a1_q2_origin_z * t1419);
+    let t1422 = a1_q2_dot * t91 + (s_a1_q2 * t1419 + c_a1_q2 * t1365);
+    let t1423 = (t91 * t96 + t71 * t94) + (t1421 + p.a1_q2_com_x * t1422);
+    let t1424 = a1_q3_dot * t110
+        + (s_a1_q3 * (-a1_q2_dot * t92 + (c_a1_q2 * t1419 - s_a1_q2 * t1365)) + c_a1_q3 * t1422);
+    let t1425 = (t110 * t118 + t71 * t116)
+        + (((t91 * t103 + t71 * t105) + (t1421 + p.a1_q3_origin_x * t1422)) + p.a1_q3_com_x * t1424);
+    let t1426 = p.a1_q2_mass * t1423 + p.a1_q3_mass * t1425;
+    let t1427 = p.a1_q1_mass * t1420 + t1426;
+    let t1428 = c_a1_q1 * t1417 - s_a1_q1 * t1427;
+    let t1429 = t1397 + t1428;
+    let t1430 = p.a2_q1_mass * (t1373 + (-2.0 * t141 * t143 - 2.0 * t140 * t145))
+        + (c_a2_q2 * t1384 - s_a2_q2 * t1381);
+    let t1431 = p.a1_q1_mass * (t1404 + (-2.0 * t71 * t73 - 2.0 * t70 * t75))
+        + (c_a1_q2 * t1415 - s_a1_q2 * t1412);
+    let t1432 = t1430 + t1431;
+    let t1433 = c_pitch * t1429 + s_pitch * t1432;
+    let t1434 = s_a2_q1 * t1386 + c_a2_q1 * t1396;
+    let t1435 = s_a1_q1 * t1417 + c_a1_q1 * t1427;
+    let t1436 = t1434 + t1435;
+    let t1437 = c_pitch * t1432 - s_pitch * t1429;
+    let t1438 = c_roll * t1436 - s_roll * t1437;
+    let t1439 = (t181 * t194 + t141 * t192) - (t181 * t189 + t141 * t191);
+    let t1440 = t1394 * t185 + ((t180 * t189 + t141 * t190) + p.a2_q3_inertia_zz * t1393);
+    let t1441 = ((t162 * t172 + t141 * t170) - (t162 * t167 + t141 * t169))
+        + (c_a2_q3 * t1439 + s_a2_q3 * t1440);
+    let t1442 = (t1392 * t163 + ((t161 * t167 + t141 * t168) + p.a2_q2_inertia_zz * t1391))
+        + ((-s_a2_q3 * t1439 + c_a2_q3 * t1440) + t1394 * t184);
+    let t1443 = (-t1389 * t142 + (-(t141 * t151 + t5 * t149) + p.a2_q1_inertia_xx * t1388))
+        + ((c_a2_q2 * t1441 + s_a2_q2 * t1442) - p.a2_q2_origin_z * t1395);
+    let t1444 = -t1380 * t185 + (-(t180 * t192 + t181 * t193) + p.a2_q3_inertia_yy * t1370);
+    let t1445 = (-t1382 * t163 + (-(t161 * t170 + t162 * t171) + p.a2_q2_inertia_yy * t1370))
+        + (t1444 - p.a2_q3_origin_x * t1383);
+    let t1446 = (t1371 * t142 + ((t140 * t148 + t5 * t146) + p.a2_q1_inertia_yy * t1370))
+        + (t1445 + p.a2_q2_origin_z * t1385);
+    let t1447 = (t111 * t124 + t71 * t122) - (t111 * t119 + t71 * t121);
+    let t1448 = t1425 * t115 + ((t110 * t119 + t71 * t120) + p.a1_q3_inertia_zz * t1424);
+    let t1449 = ((t92 * t102 + t71 * t100) - (t92 * t97 + t71 * t99))
+        + (c_a1_q3 * t1447 + s_a1_q3 * t1448);
+    let t1450 = (t1423 * t93 + ((t91 * t97 + t71 * t98) + p.a1_q2_inertia_zz * t1422))
+        + ((-s_a1_q3 * t1447 + c_a1_q3 * t1448) + t1425 * t114);
+    let t1451 = (-t1420 * t72 + (-(t71 * t81 + t5 * t79) + p.a1_q1_inertia_xx * t1419))
+        + ((c_a1_q2 * t1449 + s_a1_q2 * t1450) - p.a1_q2_origin_z * t1426);
+    let t1452 = -t1411 * t115 + (-(t110 * t122 + t111 * t123) + p.a1_q3_inertia_yy * t1401);
+    let t1453 = (-t1413 * t93 + (-(t91 * t100 + t92 * t101) + p.a1_q2_inertia_yy * t1401))
+        + (t1452 - p.a1_q3_origin_x * t1414);
+    let t1454 = (t1402 * t72 + ((t70 * t78 + t5 * t76) + p.a1_q1_inertia_yy * t1401))
+        + (t1453 + p.a1_q2_origin_z * t1416);
+    let t1455 = ((((t5 * t18 - t9 * t19) - (t5 * t25 - t9 * t24)) + p.platform_inertia_yy * t1)
+            + ((s_a2_q1 * t1443 + c_a2_q1 * t1446) + (p.a2_mount_z * t1397 - p.a2_mount_x * t1430)))
+        + ((s_a1_q1 * t1451 + c_a1_q1 * t1454) + (p.a1_mount_z * t1428 - p.a1_mount_x * t1431));
+    let t1456 = ((t140 * t149 + t141 * t150) - (t140 * t147 + t141 * t146))
+        + (c_a2_q2 * t1442 - s_a2_q2 * t1441);
+    let t1457 = ((t70 * t79 + t71 * t80) - (t70 * t77 + t71 * t76))
+        + (c_a1_q2 * t1450 - s_a1_q2 * t1449);
+    let t1458 = ((((s_roll * t22 - t9 * t21) - (s_roll * t18 - t9 * t20))
+                + p.platform_inertia_zz * t1365)
+            + (t1456 + (p.a2_mount_x * t1434 - p.a2_mount_y * t1397)))
+        + (t1457 + (p.a1_mount_x * t1435 - p.a1_mount_y * t1428));
+    let t1459 = ((((t5 * t26 + s_roll * t24) - (t5 * t21 + s_roll * t23))
+                + p.platform_inertia_xx * t1367)
+            + ((c_a2_q1 * t1443 - s_a2_q1 * t1446) + (p.a2_mount_y * t1430 - p.a2_mount_z * t1434)))
+        + ((c_a1_q1 * t1451 - s_a1_q1 * t1454) + (p.a1_mount_y * t1431 - p.a1_mount_z * t1435));
+    let t1460 = t8 - t859;
+    let t1461 = (p.a2_mount_y * t15 - (s_pitch * t130 + w_platform_z * t213))
+        + (t866 - p.a2_mount_y * t1460);
+    let t1462 = t856 - t12;
+    let t1463 = ((s_pitch * t129 - p.a2_mount_y * t13) - (c_pitch * t133 + c_pitch * t125))
+        + (p.a2_mount_x * t1460 - p.a2_mount_z * t1462);
+    let t1464 = c_a2_q1 * t1461 + s_a2_q1 * t1463;
+    let t1465 = -a2_q1_dot * t134 + (t874 - s_a2_q1 * t1462);
+    let t1466 = (t134 * t144 + s_pitch * t145) + (t1464 + p.a2_q1_com_z * t1465);
+    let t1467 = (t134 * t153 + s_pitch * t154) + (t1464 + p.a2_q2_origin_z * t1465);
+    let t1468 = ((c_pitch * t130 + w_platform_x * t213) + p.a2_mount_y * t14)
+        + (-t860 + p.a2_mount_y * t1462);
+    let t1469 = (2.0 * t136 * t152 - 2.0 * t134 * t154) + t1468;
+    let t1470 = c_a2_q2 * t1467 - s_a2_q2 * t1469;
+    let t1471 = t1470 + (-2.0 * t215 * t174 + 2.0 * t136 * t173);
+    let t1472 = s_a2_q2 * t1467 + c_a2_q2 * t1469;
+    let t1473 = (t216 * t174 + t215 * t175) + (t1472 - p.a2_q3_origin_x * t1465);
+    let t1474 = (-2.0 * t217 * t187 + 2.0 * t136 * t188) + (c_a2_q3 * t1471 - s_a2_q3 * t1473);
+    let t1475 = c_a2_q3 * t216 - s_a2_q3 * t215;
+    let t1476 = (t1475 * t187 + t217 * t186)
+        + ((s_a2_q3 * t1471 + c_a2_q3 * t1473) - p.a2_q3_com_x * t1465);
+    let t1477 = p.a2_q2_mass * ((-2.0 * t215 * t165 + 2.0 * t136 * t166) + t1470)
+        + (t1474 * t182 + t1476 * t183);
+    let t1478 = (t216 * t165 + t215 * t164) + (t1472 - p.a2_q2_com_x * t1465);
+    let t1479 = t1476 * t182 - t1474 * t183;
+    let t1480 = p.a2_q2_mass * t1478 + t1479;
+    let t1481 = c_a2_q2 * t1477 + s_a2_q2 * t1480;
+    let t1482 = p.a2_q1_mass * t1466 + t1481;
+    let t1483 = c_a2_q1 * t1463 - s_a2_q1 * t1461;
+    let t1484 = -a2_q1_dot * t136 + (t857 + c_a2_q1 * t1462);
+    let t1485 = (s_pitch * t143 - t136 * t144) + (t1483 - p.a2_q1_com_z * t1484);
+    let t1486 = (s_pitch * t152 - t136 * t153) + (t1483 - p.a2_q2_origin_z * t1484);
+    let t1487 = a2_q2_dot * t216 + (s_a2_q2 * t1484 + c_a2_q2 * t1460);
+    let t1488 = (t216 * t166 - t136 * t164) + (t1486 + p.a2_q2_com_x * t1487);
+    let t1489 = a2_q3_dot * t1475
+        + (s_a2_q3 * (-a2_q2_dot * t215 + (c_a2_q2 * t1484 - s_a2_q2 * t1460)) + c_a2_q3 * t1487);
+    let t1490 = (t1475 * t188 - t136 * t186)
+        + (((t216 * t173 - t136 * t175) + (t1486 + p.a2_q3_origin_x * t1487))
+                + p.a2_q3_com_x * t1489);
+    let t1491 = p.a2_q2_mass * t1488 + p.a2_q3_mass * t1490;
+    let t1492 = p.a2_q1_mass * t1485 + t1491;
+    let t1493 = c_a2_q1 * t1482 - s_a2_q1 * t1492;
+    let t1494 = (p.a1_mount_y * t15 - (s_pitch * t60 + w_platform_z * t214))
+        + (t913 - p.a1_mount_y * t1460);
+    let t1495 = ((s_pitch * t59 - p.a1_mount_y * t13) - (c_pitch * t63 + c_pitch * t55))
+        + (p.a1_mount_x * t1460 - p.a1_mount_z * t1462);
+    let t1496 = c_a1_q1 * t1494 + s_a1_q1 * t1495;
+    let t1497 = -a1_q1_dot * t64 + (t920 - s_a1_q1 * t1462);
+    let t1498 = (t64 * t74 + s_pitch * t75) + (t1496 + p.a1_q1_com_z * t1497);
+    let t1499 = (t64 * t83 + s_pitch * t84) + (t1496 + p.a1_q2_origin_z * t1497);
+    let t1500 = ((c_pitch * t60 + w_platform_x * t214) + p.a1_mount_y * t14)
+        + (-t909 + p.a1_mount_y * t1462);
+    let t1501 = (2.0 * t66 * t82 - 2.0 * t64 * t84) + t1500;
+    let t1502 = c_a1_q2 * t1499 - s_a1_q2 * t1501;
+    let t1503 = t1502 + (-2.0 * t218 * t104 + 2.0 * t66 * t103);
+    let t1504 = s_a1_q2 * t1499 + c_a1_q2 * t1501;
+    let t1505 = (t219 * t104 + t218 * t105) + (t1504 - p.a1_q3_origin_x * t1497);
+    let t1506 = (-2.0 * t220 * t117 + 2.0 * t66 * t118) + (c_a1_q3 * t1503 - s_a1_q3 * t1505);
+    let t1507 = c_a1_q3 * t219 - s_a1_q3 * t218;
+    let t1508 = (t1507 * t117 + t220 * t116)
+        + ((s_a1_q3 * t1503 + c_a1_q3 * t1505) - p.a1_q3_com_x * t1497);
+    let t1509 = p.a1_q2_mass * ((-2.0 * t218 * t95 + 2.0 * t66 * t96) + t1502)
+        + (t1506 * t112 + t1508 * t113);
+    let t1510 = (t219 * t95 + t218 * t94) + (t1504 - p.a1_q2_com_x * t1497);
+    let t1511 = t1508 * t112 - t1506 * t113;
+    let t1512 = p.a1_q2_mass * t1510 + t1511;
+    let t1513 = c_a1_q2 * t1509 + s_a1_q2 * t1512;
+    let t1514 = p.a1_q1_mass * t1498 + t1513;
+    let t1515 = c_a1_q1 * t1495 - s_a1_q1 * t1494;
+    let t1516 = -a1_q1_dot * t66 + (t907 + c_a1_q1 * t1462);
+    let t1517 = (s_pitch * t73 - t66 * t74) + (t1515 - p.a1_q1_com_z * t1516);
+    let t1518 = (s_pitch * t82 - t66 * t83) + (t1515 - p.a1_q2_origin_z * t1516);
+    let t1519 = a1_q2_dot * t219 + (s_a1_q2 * t1516 + c_a1_q2 * t1460);
+    let t1520 = (t219 * t96 - t66 * t94) + (t1518 + p.a1_q2_com_x * t1519);
+    let t1521 = a1_q3_dot * t1507
+        + (s_a1_q3 * (-a1_q2_dot * t218 + (c_a1_q2 * t1516 - s_a1_q2 * t1460)) + c_a1_q3 * t1519);
+    let t1522 = (t1507 * t118 - t66 * t116)
+        + (((t219 * t103 - t66 * t105) + (t1518 + p.a1_q3_origin_x * t1519))
+                + p.a1_q3_com_x * t1521);
+    let t1523 = p.a1_q2_mass * t1520 + p.a1_q3_mass * t1522;
+    let t1524 = p.a1_q1_mass * t1517 + t1523;
+    let t1525 = c_a1_q1 * t1514 - s_a1_q1 * t1524;
+    let t1526 = t1493 + t1525;
+    let t1527 = p.a2_q1_mass * (t1468 + (2.0 * t136 * t143 - 2.0 * t134 * t145))
+        + (c_a2_q2 * t1480 - s_a2_q2 * t1477);
+    let t1528 = p.a1_q1_mass * (t1500 + (2.0 * t66 * t73 - 2.0 * t64 * t75))
+        + (c_a1_q2 * t1512 - s_a1_q2 * t1509);
+    let t1529 = t1527 + t1528;
+    let t1530 = c_pitch * t1526 + s_pitch * t1529;
+    let t1531 = s_a2_q1 * t1482 + c_a2_q1 * t1492;
+    let t1532 = s_a1_q1 * t1514 + c_a1_q1 * t1524;
+    let t1533 = t1531 + t1532;
+    let t1534 = c_pitch * t1529 - s_pitch * t1526;
+    let t1535 = c_roll * t1533 - s_roll * t1534;
+    let t1536 = (t217 * t194 - t136 * t192) - (t217 * t189 - t136 * t191);
+    let t1537 = t1490 * t185 + ((t1475 * t189 - t136 * t190) + p.a2_q3_inertia_zz * t1489);
+    let t1538 = ((t215 * t172 - t136 * t170) - (t215 * t167 - t136 * t169))
+        + (c_a2_q3 * t1536 + s_a2_q3 * t1537);
+    let t1539 = (t1488 * t163 + ((t216 * t167 - t136 * t168) + p.a2_q2_inertia_zz * t1487))
+        + ((-s_a2_q3 * t1536 + c_a2_q3 * t1537) + t1490 * t184);
+    let t1540 = (-t1485 * t142 + (-(s_pitch * t149 - t136 * t151) + p.a2_q1_inertia_xx * t1484))
+        + ((c_a2_q2 * t1538 + s_a2_q2 * t1539) - p.a2_q2_origin_z * t1491);
+    let t1541 = -t1476 * t185 + (-(t1475 * t192 + t217 * t193) + p.a2_q3_inertia_yy * t1465);
+    let t1542 = (-t1478 * t163 + (-(t216 * t170 + t215 * t171) + p.a2_q2_inertia_yy * t1465))
+        + (t1541 - p.a2_q3_origin_x * t1479);
+    let t1543 = (t1466 * t142 + ((t134 * t148 + s_pitch * t146) + p.a2_q1_inertia_yy * t1465))
+        + (t1542 + p.a2_q2_origin_z * t1481);
+    let t1544 = (t220 * t124 - t66 * t122) - (t220 * t119 - t66 * t121);
+    let t1545 = t1522 * t115 + ((t1507 * t119 - t66 * t120) + p.a1_q3_inertia_zz * t1521);
+    let t1546 = ((t218 * t102 - t66 * t100) - (t218 * t97 - t66 * t99))
+        + (c_a1_q3 * t1544 + s_a1_q3 * t1545);
+    let t1547 = (t1520 * t93 + ((t219 * t97 - t66 * t98) + p.a1_q2_inertia_zz * t1519))
+        + ((-s_a1_q3 * t1544 + c_a1_q3 * t1545) + t1522 * t114);
+    let t1548 = (-t1517 * t72 + (-(s_pitch * t79 - t66 * t81) + p.a1_q1_inertia_xx * t1516))
+        + ((c_a1_q2 * t1546 + s_a1_q2 * t1547) - p.a1_q2_origin_z * t1523);
+    let t1549 = -t1508 * t115 + (-(t1507 * t122 + t220 * t123) + p.a1_q3_inertia_yy * t1497);
+    let t1550 = (-t1510 * t93 + (-(t219 * t100 + t218 * t101) + p.a1_q2_inertia_yy * t1497))
+        + (t1549 - p.a1_q3_origin_x * t1511);
+    let t1551 = (t1498 * t72 + ((t64 * t78 + s_pitch * t76) + p.a1_q1_inertia_yy * t1497))
+        + (t1550 + p.a1_q2_origin_z * t1513);
+    let t1552 = ((((c_pitch * t19 + s_pitch * t18) - (c_pitch * t24 + s_pitch * t25))
                 + p.platform_inertia_yy * t0)
-            + ((s_a2_q1 * t1577 + c_a2_q1 * t1580) + (p.a2_mount_z * t1530 - p.a2_mount_x * t1564)))
-        + ((s_a1_q1 * t1585 + c_a1_q1 * t1588) + (p.a1_mount_z * t1562 - p.a1_mount_x * t1565));
-    let t1590 = ((t158 * t141 - t143 * t159) - (t141 * t156 - t143 * t155))
-        + (c_a2_q2 * t1576 - s_a2_q2 * t1575);
-    let t1591 = ((t83 * t66 - t68 * t84) - (t66 * t81 - t68 * t80))
-        + (c_a1_q2 * t1584 - s_a1_q2 * t1583);
-    let t1592 = (((c_pitch * t23 - c_pitch * t22) + p.platform_inertia_zz * t1497)
-            + (t1590 + (p.a2_mount_x * t1568 - p.a2_mount_y * t1530)))
-        + (t1591 + (p.a1_mount_x * t1569 - p.a1_mount_y * t1562));
-    let t1593 = (((p.platform_inertia_zz * t16 - s_pitch * t23) + p.platform_inertia_xx * t1499)
-            + ((c_a2_q1 * t1577 - s_a2_q1 * t1580) + (p.a2_mount_y * t1564 - p.a2_mount_z * t1568)))
-        + ((c_a1_q1 * t1585 - s_a1_q1 * t1588) + (p.a1_mount_y * t1565 - p.a1_mount_z * t1569));
-    let t1594 = -t138 + (-t139 + t140);
-    let t1595 = t1063 + w_platform_z * p.a2_mount_z;
-    let t1596 = c_a2_q1 * t1594 + 2.0 * s_a2_q1 * t1595;
-    let t1597 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
-    let t1598 = s_a2_q1 * t153 + (t1596 + p.a2_q1_com_z * t1597);
-    let t1599 = s_a2_q1 * t162 + (t1596 + p.a2_q2_origin_z * t1597);
-    let t1600 = -t135 - (t134 + t136);
-    let t1601 = (-2.0 * c_a2_q1 * t161 - 2.0 * s_a2_q1 * t163) + t1600;
-    let t1602 = c_a2_q2 * t1599 - s_a2_q2 * t1601;
-    let t1603 = t1602 + (-2.0 * t185 * t167 - 2.0 * c_a2_q1 * t184);
-    let t1604 = s_a2_q2 * t1599 + c_a2_q2 * t1601;
-    let t1605 = (t185 * t165 + t186 * t167) + (t1604 - p.a2_q3_origin_x * t1597);
-    let t1606 = (-2.0 * t233 * t199 - 2.0 * c_a2_q1 * t200) + (c_a2_q3 * t1603 - s_a2_q3 * t1605);
-    let t1607 = c_a2_q3 * t165 - s_a2_q3 * t167;
-    let t1608 = (t1607 * t199 + t233 * t198)
-        + ((s_a2_q3 * t1603 + c_a2_q3 * t1605) - p.a2_q3_com_x * t1597);
-    let t1609 = p.a2_q2_mass * ((-2.0 * t176 * t167 - 2.0 * c_a2_q1 * t177) + t1602)
-        + (t1606 * t194 + t1608 * t195);
-    let t1610 = (t176 * t165 + t175 * t167) + (t1604 - p.a2_q2_com_x * t1597);
-    let t1611 = t1608 * t194 - t1606 * t195;
-    let t1612 = p.a2_q2_mass * t1610 + t1611;
-    let t1613 = c_a2_q2 * t1609 + s_a2_q2 * t1612;
-    let t1614 = p.a2_q1_mass * t1598 + t1613;
-    let t1615 = 2.0 * c_a2_q1 * t1595 - s_a2_q1 * t1594;
-    let t1616 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
-    let t1617 = c_a2_q1 * t153 + (t1615 - p.a2_q1_com_z * t1616);
-    let t1618 = c_a2_q1 * t162 + (t1615 - p.a2_q2_origin_z * t1616);
-    let t1619 = a2_q2_dot * t165 + (t1072 + s_a2_q2 * t1616);
-    let t1620 = (t177 * t165 + c_a2_q1 * t175) + (t1618 + p.a2_q2_com_x * t1619);
-    let t1621 = a2_q3_dot * t1607
-        + (s_a2_q3 * (-a2_q2_dot * t167 + (-t1078 + c_a2_q2 * t1616)) + c_a2_q3 * t1619);
-    let t1622 = (t1607 * t200 + c_a2_q1 * t198)
-        + (((t184 * t165 + c_a2_q1 * t186) + (t1618 + p.a2_q3_origin_x * t1619))
-                + p.a2_q3_com_x * t1621);
-    let t1623 = p.a2_q2_mass * t1620 + p.a2_q3_mass * t1622;
-    let t1624 = p.a2_q1_mass * t1617 + t1623;
-    let t1625 = c_a2_q1 * t1614 - s_a2_q1 * t1624;
-    let t1626 = -t63 + (-t64 + t65);
-    let t1627 = t1104 + w_platform_z * p.a1_mount_z;
-    let t1628 = c_a1_q1 * t1626 + 2.0 * s_a1_q1 * t1627;
-    let t1629 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
-    let t1630 = s_a1_q1 * t78 + (t1628 + p.a1_q1_com_z * t1629);
-    let t1631 = s_a1_q1 * t87 + (t1628 + p.a1_q2_origin_z * t1629);
-    let t1632 = -t60 - (t59 + t61);
-    let t1633 = (-2.0 * c_a1_q1 * t86 - 2.0 * s_a1_q1 * t88) + t1632;
-    let t1634 = c_a1_q2 * t1631 - s_a1_q2 * t1633;
-    let t1635 = t1634 + (-2.0 * t110 * t92 - 2.0 * c_a1_q1 * t109);
-    let t1636 = s_a1_q2 * t1631 + c_a1_q2 * t1633;
-    let t1637 = (t110 * t90 + t111 * t92) + (t1636 - p.a1_q3_origin_x * t1629);
-    let t1638 = (-2.0 * t234 * t124 - 2.0 * c_a1_q1 * t125) + (c_a1_q3 * t1635 - s_a1_q3 * t1637);
-    let t1639 = c_a1_q3 * t90 - s_a1_q3 * t92;
-    let t1640 = (t1639 * t124 + t234 * t123)
-        + ((s_a1_q3 * t1635 + c_a1_q3 * t1637) - p.a1_q3_com_x * t1629);
-    let t1641 = p.a1_q2_mass * ((-2.0 * t101 * t92 - 2.0 * c_a1_q1 * t102) + t1634)
-        + (t1638 * t119 + t1640 * t120);
-    let t1642 = (t101 * t90 + t100 * t92) + (t1636 - p.a1_q2_com_x * t1629);
-    let t1643 = t1640 * t119 - t1638 * t120;
-    let t1644 = p.a1_q2_mass * t1642 + t1643;
-    let t1645 = c_a1_q2 * t1641 + s_a1_q2 * t1644;
-    let t1646 = p.a1_q1_mass * t1630 + t1645;
-    let t1647 = 2.0 * c_a1_q1 * t1627 - s_a1_q1 * t1626;
-    let t1648 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
-    let t1649 = c_a1_q1 * t78 + (t1647 - p.a1_q1_com_z * t1648);
-    let t1650 = c_a1_q1 * t87 + (t1647 - p.a1_q2_origin_z * t1648);
-    let t1651 = a1_q2_dot * t90 + (t1111 + s_a1_q2 * t1648);
-    let t1652 = (t102 * t90 + c_a1_q1 * t100) + (t1650 + p.a1_q2_com_x * t1651);
-    let t1653 = a1_q3_dot * t1639
-        + (s_a1_q3 * (-a1_q2_dot * t92 + (-t1117 + c_a1_q2 * t1648)) + c_a1_q3 * t1651);
-    let t1654 = (t1639 * t125 + c_a1_q1 * t123)
-        + (((t109 * t90 + c_a1_q1 * t111) + (t1650 + p.a1_q3_origin_x * t1651))
-                + p.a1_q3_com_x * t1653);
-    let t1655 = p.a1_q2_mass * t1652 + p.a1_q3_mass * t1654;
-    let t1656 = p.a1_q1_mass * t1649 + t1655;
-    let t1657 = c_a1_q1 * t1646 - s_a1_q1 * t1656;
-    let t1658 = t1625 + t1657;
-    let t1659 = p.a2_q1_mass * (t1600 + (-2.0 * c_a2_q1 * t152 - 2.0 * s_a2_q1 * t154))
-        + (c_a2_q2 * t1612 - s_a2_q2 * t1609);
-    let t1660 = p.a1_q1_mass * (t1632 + (-2.0 * c_a1_q1 * t77 - 2.0 * s_a1_q1 * t79))
-        + (c_a1_q2 * t1644 - s_a1_q2 * t1641);
-    let t1661 = t1659 + t1660;
-    let t1662 = c_pitch * t1658 + s_pitch * t1661;
-    let t1663 = s_a2_q1 * t1614 + c_a2_q1 * t1624;
-    let t1664 = s_a1_q1 * t1646 + c_a1_q1 * t1656;
-    let t1665 = t1663 + t1664;
-    let t1666 = c_pitch * t1661 - s_pitch * t1658;
-    let t1667 = c_roll * t1665 - s_roll * t1666;
-    let t1668 = (t233 * t206 + c_a2_q1 * t204) - (t233 * t201 + c_a2_q1 * t203);
-    let t1669 = t1622 * t197 + ((t1607 * t201 + c_a2_q1 * t202) + p.a2_q3_inertia_zz * t1621);
-    let t1670 = ((t167 * t183 + c_a2_q1 * t181) - (t178 * t167 + c_a2_q1 * t180))
-        + (c_a2_q3 * t1668 + s_a2_q3 * t1669);
-    let t1671 = (t1620 * t174 + ((t178 * t165 + c_a2_q1 * t179) + p.a2_q2_inertia_zz * t1619))
-        + ((-s_a2_q3 * t1668 + c_a2_q3 * t1669) + t1622 * t196);
-    let t1672 = (-t1617 * t151 + (-c_a2_q1 * t160 + p.a2_q1_inertia_xx * t1616))
-        + ((c_a2_q2 * t1670 + s_a2_q2 * t1671) - p.a2_q2_origin_z * t1623);
-    let t1673 = -t1608 * t197 + (-(t1607 * t204 + t233 * t205) + p.a2_q3_inertia_yy * t1597);
-    let t1674 = (-t1610 * t174 + (-(t181 * t165 + t167 * t182) + p.a2_q2_inertia_yy * t1597))
-        + (t1673 - p.a2_q3_origin_x * t1611);
-    let t1675 = (t1598 * t151 + (s_a2_q1 * t157 + p.a2_q1_inertia_yy * t1597))
-        + (t1674 + p.a2_q2_origin_z * t1613);
-    let t1676 = (t234 * t131 + c_a1_q1 * t129) - (t234 * t126 + c_a1_q1 * t128);
-    let t1677 = t1654 * t122 + ((t1639 * t126 + c_a1_q1 * t127) + p.a1_q3_inertia_zz * t1653);
-    let t1678 = ((t92 * t108 + c_a1_q1 * t106) - (t103 * t92 + c_a1_q1 * t105))
-        + (c_a1_q3 * t1676 + s_a1_q3 * t1677);
-    let t1679 = (t1652 * t99 + ((t103 * t90 + c_a1_q1 * t104) + p.a1_q2_inertia_zz * t1651))
-        + ((-s_a1_q3 * t1676 + c_a1_q3 * t1677) + t1654 * t121);
-    let t1680 = (-t1649 * t76 + (-c_a1_q1 * t85 + p.a1_q1_inertia_xx * t1648))
-        + ((c_a1_q2 * t1678 + s_a1_q2 * t1679) - p.a1_q2_origin_z * t1655);
-    let t1681 = -t1640 * t122 + (-(t1639 * t129 + t234 * t130) + p.a1_q3_inertia_yy * t1629);
-    let t1682 = (-t1642 * t99 + (-(t106 * t90 + t92 * t107) + p.a1_q2_inertia_yy * t1629))
-        + (t1681 - p.a1_q3_origin_x * t1643);
-    let t1683 = (t1630 * t76 + (s_a1_q1 * t82 + p.a1_q1_inertia_yy * t1629))
-        + (t1682 + p.a1_q2_origin_z * t1645);
-    let t1684 = ((s_a2_q1 * t1672 + c_a2_q1 * t1675) + (p.a2_mount_z * t1625 - p.a2_mount_x * t1659))
-        + ((s_a1_q1 * t1680 + c_a1_q1 * t1683) + (p.a1_mount_z * t1657 - p.a1_mount_x * t1660));
-    let t1685 = ((s_a2_q1 * t158 + c_a2_q1 * t159) - (s_a2_q1 * t156 + c_a2_q1 * t155))
-        + (c_a2_q2 * t1671 - s_a2_q2 * t1670);
-    let t1686 = ((s_a1_q1 * t83 + c_a1_q1 * t84) - (s_a1_q1 * t81 + c_a1_q1 * t80))
-        + (c_a1_q2 * t1679 - s_a1_q2 * t1678);
-    let t1687 = ((t27 + (-t20 + t24)) + (t1685 + (p.a2_mount_x * t1663 - p.a2_mount_y * t1625)))
-        + (t1686 + (p.a1_mount_x * t1664 - p.a1_mount_y * t1657));
-    let t1688 = ((-t21 + (t26 - t25))
-            + ((c_a2_q1 * t1672 - s_a2_q1 * t1675) + (p.a2_mount_y * t1659 - p.a2_mount_z * t1663)))
-        + ((c_a1_q1 * t1680 - s_a1_q1 * t1683) + (p.a1_mount_y * t1660 - p.a1_mount_z * t1664));
-    let t1689 = c_a1_q2 * t110;
-    let t1690 = (c_a1_q2 * t111 - s_a1_q2 * t110) + w_a1_q1_x * p.a1_q3_origin_x;
-    let t1691 = -2.0 * t235 * t124 + (-2.0 * c_a1_q3 * t1689 - s_a1_q3 * t1690);
-    let t1692 = -t112 - s_a1_q2 * c_a1_q3;
-    let t1693 = (t1692 * t124 + t235 * t123)
-        + ((-2.0 * s_a1_q3 * t1689 + c_a1_q3 * t1690) + w_a1_q1_x * p.a1_q3_com_x);
-    let t1694 = -2.0 * p.a1_q2_mass * c_a1_q2 * t101 + (t1691 * t119 + t1693 * t120);
-    let t1695 = (c_a1_q2 * t100 - s_a1_q2 * t101) + w_a1_q1_x * p.a1_q2_com_x;
-    let t1696 = t1693 * t119 - t1691 * t120;
-    let t1697 = p.a1_q2_mass * t1695 + t1696;
-    let t1698 = c_a1_q2 * t1694 + s_a1_q2 * t1697;
-    let t1699 = t91 - a1_q2_dot * s_a1_q2;
-    let t1700 = -s_a1_q2 * t102 + p.a1_q2_com_x * t1699;
-    let t1701 = a1_q3_dot * t1692 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t89) + c_a1_q3 * t1699);
-    let t1702 = t1692 * t125
-        + ((-s_a1_q2 * t109 + p.a1_q3_origin_x * t1699) + p.a1_q3_com_x * t1701);
-    let t1703 = p.a1_q2_mass * t1700 + p.a1_q3_mass * t1702;
-    let t1704 = c_a1_q1 * t1698 - s_a1_q1 * t1703;
-    let t1705 = c_a1_q2 * t1697 - s_a1_q2 * t1694;
-    let t1706 = c_pitch * t1704 + s_pitch * t1705;
-    let t1707 = s_a1_q1 * t1698 + c_a1_q1 * t1703;
-    let t1708 = c_pitch * t1705 - s_pitch * t1704;
-    let t1709 = c_roll * t1707 - s_roll * t1708;
-    let t1710 = t235 * t131 - t235 * t126;
-    let t1711 = t1702 * t122 + (t1692 * t126 + p.a1_q3_inertia_zz * t1701);
-    let t1712 = (c_a1_q2 * t108 - c_a1_q2 * t103) + (c_a1_q3 * t1710 + s_a1_q3 * t1711);
-    let t1713 = (t1700 * t99 + (-s_a1_q2 * t103 + p.a1_q2_inertia_zz * t1699))
-        + ((-s_a1_q3 * t1710 + c_a1_q3 * t1711) + t1702 * t121);
-    let t1714 = (-t83 + t81) + ((c_a1_q2 * t1712 + s_a1_q2 * t1713) - p.a1_q2_origin_z * t1703);
-    let t1715 = -t1693 * t122 + (-(t1692 * t129 + t235 * t130) - w_a1_q1_x * p.a1_q3_inertia_yy);
-    let t1716 = (-t1695 * t99
-            + (-(c_a1_q2 * t107 - s_a1_q2 * t106) - w_a1_q1_x * p.a1_q2_inertia_yy))
-        + (t1715 - p.a1_q3_origin_x * t1696);
-    let t1717 = (t80 - t84) + (t1716 + p.a1_q2_origin_z * t1698);
-    let t1718 = (s_a1_q1 * t1714 + c_a1_q1 * t1717) + (p.a1_mount_z * t1704 - p.a1_mount_x * t1705);
-    let t1719 = c_a1_q2 * t1713 - s_a1_q2 * t1712;
-    let t1720 = t1719 + (p.a1_mount_x * t1707 - p.a1_mount_y * t1704);
-    let t1721 = (c_a1_q1 * t1714 - s_a1_q1 * t1717) + (p.a1_mount_y * t1705 - p.a1_mount_z * t1707);
-    let t1722 = -2.0 * t125 - 2.0 * c_a1_q3 * t109;
-    let t1723 = s_a1_q3 * t109;
-    let t1724 = -2.0 * w_a1_q2_y * t99 + (t1722 * t119 - 2.0 * t1723 * t120);
-    let t1725 = -2.0 * t1723 * t119 - t1722 * t120;
-    let t1726 = c_a1_q2 * t1724 + s_a1_q2 * t1725;
-    let t1727 = t970 + (2.0 * t111 + t970);
-    let t1728 = 2.0 * w_a1_q2_x * t99 + p.a1_q3_mass * t1727;
-    let t1729 = c_a1_q1 * t1726 - s_a1_q1 * t1728;
-    let t1730 = c_a1_q2 * t1725 - s_a1_q2 * t1724;
-    let t1731 = c_pitch * t1729 + s_pitch * t1730;
-    let t1732 = s_a1_q1 * t1726 + c_a1_q1 * t1728;
-    let t1733 = c_pitch * t1730 - s_pitch * t1729;
-    let t1734 = c_roll * t1732 - s_roll * t1733;
-    let t1735 = t129 - t128;
-    let t1736 = c_a1_q3 * t1735;
-    let t1737 = t127 + t130;
-    let t1738 = t1727 * t122 + t1737;
-    let t1739 = (t106 - t105) + (t1736 + s_a1_q3 * t1738);
-    let t1740 = s_a1_q3 * t1735;
-    let t1741 = (2.0 * t99 * t100 + (t104 + t107)) + ((-t1740 + c_a1_q3 * t1738) + t1727 * t121);
-    let t1742 = (c_a1_q2 * t1739 + s_a1_q2 * t1741) - p.a1_q2_origin_z * t1728;
-    let t1743 = 2.0 * t1723 * t122;
-    let t1744 = t1743 - p.a1_q3_origin_x * t1725;
-    let t1745 = t1744 + p.a1_q2_origin_z * t1726;
-    let t1746 = (s_a1_q1 * t1742 + c_a1_q1 * t1745) + (p.a1_mount_z * t1729 - p.a1_mount_x * t1730);
-    let t1747 = c_a1_q2 * t1741 - s_a1_q2 * t1739;
-    let t1748 = t1747 + (p.a1_mount_x * t1732 - p.a1_mount_y * t1729);
-    let t1749 = (c_a1_q1 * t1742 - s_a1_q1 * t1745) + (p.a1_mount_y * t1730 - p.a1_mount_z * t1732);
-    let t1750 = c_a1_q3 * w_a1_q3_y * t122;
-    let t1751 = s_a1_q3 * w_a1_q3_y * t122;
-    let t1752 = p.a1_q3_origin_x * t1751;
-    let t1753 = -2.0 * c_a1_q2 * t1750 + 2.0 * s_a1_q2 * t1751;
-    let t1754 = w_a1_q3_x * t122;
-    let t1755 = c_a1_q1 * t1753 - 2.0 * s_a1_q1 * t1754;
-    let t1756 = 2.0 * c_a1_q2 * t1751 + 2.0 * s_a1_q2 * t1750;
-    let t1757 = c_pitch * t1755 + s_pitch * t1756;
-    let t1758 = s_a1_q1 * t1753 + 2.0 * c_a1_q1 * t1754;
-    let t1759 = c_pitch * t1756 - s_pitch * t1755;
-    let t1760 = c_roll * t1758 - s_roll * t1759;
-    let t1761 = t1737 + 2.0 * t122 * t123;
-    let t1762 = t1736 + s_a1_q3 * t1761;
-    let t1763 = (-t1740 + c_a1_q3 * t1761) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t122;
-    let t1764 = (c_a1_q2 * t1762 + s_a1_q2 * t1763) - 2.0 * p.a1_q2_origin_z * t1754;
-    let t1765 = -2.0 * t1752 + p.a1_q2_origin_z * t1753;
-    let t1766 = (s_a1_q1 * t1764 + c_a1_q1 * t1765) + (p.a1_mount_z * t1755 - p.a1_mount_x * t1756);
-    let t1767 = c_a1_q2 * t1763 - s_a1_q2 * t1762;
-    let t1768 = t1767 + (p.a1_mount_x * t1758 - p.a1_mount_y * t1755);
-    let t1769 = (c_a1_q1 * t1764 - s_a1_q1 * t1765) + (p.a1_mount_y * t1756 - p.a1_mount_z * t1758);
-    let t1770 = c_a2_q2 * t185;
-    let t1771 = (c_a2_q2 * t186 - s_a2_q2 * t185) + w_a2_q1_x * p.a2_q3_origin_x;
-    let t1772 = -2.0 * t254 * t199 + (-2.0 * c_a2_q3 * t1770 - s_a2_q3 * t1771);
-    let t1773 = -t187 - s_a2_q2 * c_a2_q3;
-    let t1774 = (t1773 * t199 + t254 * t198)
-        + ((-2.0 * s_a2_q3 * t1770 + c_a2_q3 * t1771) + w_a2_q1_x * p.a2_q3_com_x);
-    let t1775 = -2.0 * p.a2_q2_mass * c_a2_q2 * t176 + (t1772 * t194 + t1774 * t195);
-    let t1776 = (c_a2_q2 * t175 - s_a2_q2 * t176) + w_a2_q1_x * p.a2_q2_com_x;
-    let t1777 = t1774 * t194 - t1772 * t195;
-    let t1778 = p.a2_q2_mass * t1776 + t1777;
-    let t1779 = c_a2_q2 * t1775 + s_a2_q2 * t1778;
-    let t1780 = t166 - a2_q2_dot * s_a2_q2;
-    let t1781 = -s_a2_q2 * t177 + p.a2_q2_com_x * t1780;
-    let t1782 = a2_q3_dot * t1773 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t164) + c_a2_q3 * t1780);
-    let t1783 = t1773 * t200
-        + ((-s_a2_q2 * t184 + p.a2_q3_origin_x * t1780) + p.a2_q3_com_x * t1782);
-    let t1784 = p.a2_q2_mass * t1781 + p.a2_q3_mass * t1783;
-    let t1785 = c_a2_q1 * t1779 - s_a2_q1 * t1784;
-    let t1786 = c_a2_q2 * t1778 - s_a2_q2 * t1775;
-    let t1787 = c_pitch * t1785 + s_pitch * t1786;
-    let t1788 = s_a2_q1 * t1779 + c_a2_q1 * t1784;
-    let t1789 = c_pitch * t1786 - s_pitch * t1785;
-    let t1790 = c_roll * t1788 - s_roll * t1789;
-    let t1791 = t254 * t206 - t254 * t201;
-    let t1792 = t1783 * t197 + (t1773 * t201 + p.a2_q3_inertia_zz * t1782);
-    let t1793 = (c_a2_q2 * t183 - c_a2_q2 * t178) + (c_a2_q3 * t1791 + s_a2_q3 * t1792);
-    let t1794 = (t1781 * t174 + (-s_a2_q2 * t178 + p.a2_q2_inertia_zz * t1780))
-        + ((-s_a2_q3 * t1791 + c_a2_q3 * t1792) + t1783 * t196);
-    let t1795 = (-t158 + t156) + ((c_a2_q2 * t1793 + s_a2_q2 * t1794) - p.a2_q2_origin_z * t1784);
-    let t1796 = -t1774 * t197 + (-(t1773 * t204 + t254 * t205) - w_a2_q1_x * p.a2_q3_inertia_yy);
-    let t1797 = (-t1776 * t174
-            + (-(c_a2_q2 * t182 - s_a2_q2 * t181) - w_a2_q1_x * p.a2_q2_inertia_yy))
-        + (t1796 - p.a2_q3_origin_x * t1777);
-    let t1798 = (t155 - t159) + (t1797 + p.a2_q2_origin_z * t1779);
-    let t1799 = (s_a2_q1 * t1795 + c_a2_q1 * t1798) + (p.a2_mount_z * t1785 - p.a2_mount_x * t1786);
-    let t1800 = c_a2_q2 * t1794 - s_a2_q2 * t1793;
-    let t1801 = t1800 + (p.a2_mount_x * t1788 - p.a2_mount_y * t1785);
-    let t1802 = (c_a2_q1 * t1795 - s_a2_q1 * t1798) + (p.a2_mount_y * t1786 - p.a2_mount_z * t1788);
-    let t1803 = -2.0 * t200 - 2.0 * c_a2_q3 * t184;
-    let t1804 = s_a2_q3 * t184;
-    let t1805 = -2.0 * w_a2_q2_y * t174 + (t1803 * t194 - 2.0 * t1804 * t195);
-    let t1806 = -2.0 * t1804 * t194 - t1803 * t195;
-    let t1807 = c_a2_q2 * t1805 + s_a2_q2 * t1806;
-    let t1808 = t925 + (2.0 * t186 + t925);
-    let t1809 = 2.0 * w_a2_q2_x * t174 + p.a2_q3_mass * t1808;
-    let t1810 = c_a2_q1 * t1807 - s_a2_q1 * t1809;
-    let t1811 = c_a2_q2 * t1806 - s_a2_q2 * t1805;
-    let t1812 = c_pitch * t1810 + s_pitch * t1811;
-    let t1813 = s_a2_q1 * t1807 + c_a2_q1 * t1809;
-    let t1814 = c_pitch * t1811 - s_pitch * t1810;
-    let t1815 = c_roll * t1813 - s_roll * t1814;
-    let t1816 = t204 - t203;
-    let t1817 = c_a2_q3 * t1816;
-    let t1818 = t202 + t205;
-    let t1819 = t1808 * t197 + t1818;
-    let t1820 = (t181 - t180) + (t1817 + s_a2_q3 * t1819);
-    let t1821 = s_a2_q3 * t1816;
-    let t1822 = (2.0 * t174 * t175 + (t179 + t182)) + ((-t1821 + c_a2_q3 * t1819) + t1808 * t196);
-    let t1823 = (c_a2_q2 * t1820 + s_a2_q2 * t1822) - p.a2_q2_origin_z * t1809;
-    let t1824 = 2.0 * t1804 * t197;
-    let t1825 = t1824 - p.a2_q3_origin_x * t1806;
-    let t1826 = t1825 + p.a2_q2_origin_z * t1807;
-    let t1827 = (s_a2_q1 * t1823 + c_a2_q1 * t1826) + (p.a2_mount_z * t1810 - p.a2_mount_x * t1811);
-    let t1828 = c_a2_q2 * t1822 - s_a2_q2 * t1820;
-    let t1829 = t1828 + (p.a2_mount_x * t1813 - p.a2_mount_y * t1810);
-    let t1830 = (c_a2_q1 * t1823 - s_a2_q1 * t1826) + (p.a2_mount_y * t1811 - p.a2_mount_z * t1813);
-    let t1831 = c_a2_q3 * w_a2_q3_y * t197;
-    let t1832 = s_a2_q3 * w_a2_q3_y * t197;
-    let t1833 = p.a2_q3_origin_x * t1832;
-    let t1834 = -2.0 * c_a2_q2 * t1831 + 2.0 * s_a2_q2 * t1832;
-    let t1835 = w_a2_q3_x * t197;
-    let t1836 = c_a2_q1 * t1834 - 2.0 * s_a2_q1 * t1835;
-    let t1837 = 2.0 * c_a2_q2 * t1832 + 2.0 * s_a2_q2 * t1831;
-    let t1838 = c_pitch * t1836 + s_pitch * t1837;
-    let t1839 = s_a2_q1 * t1834 + 2.0 * c_a2_q1 * t1835;
-    let t1840 = c_pitch * t1837 - s_pitch * t1836;
-    let t1841 = c_roll * t1839 - s_roll * t1840;
-    let t1842 = t1818 + 2.0 * t197 * t198;
-    let t1843 = t1817 + s_a2_q3 * t1842;
-    let t1844 = (-t1821 + c_a2_q3 * t1842) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t197;
-    let t1845 = (c_a2_q2 * t1843 + s_a2_q2 * t1844) - 2.0 * p.a2_q2_origin_z * t1835;
-    let t1846 = -2.0 * t1833 + p.a2_q2_origin_z * t1834;
-    let t1847 = (s_a2_q1 * t1845 + c_a2_q1 * t1846) + (p.a2_mount_z * t1836 - p.a2_mount_x * t1837);
-    let t1848 = c_a2_q2 * t1844 - s_a2_q2 * t1843;
-    let t1849 = t1848 + (p.a2_mount_x * t1839 - p.a2_mount_y * t1836);
-    let t1850 = (c_a2_q1 * t1845 - s_a2_q1 * t1846) + (p.a2_mount_y * t1837 - p.a2_mount_z * t1839);
-    let mut h_0_0 = t363;
+            + ((s_a2_q1 * t1540 + c_a2_q1 * t1543) + (p.a2_mount_z * t1493 - p.a2_mount_x * t1527)))
+        + ((s_a1_q1 * t1548 + c_a1_q1 * t1551) + (p.a1_mount_z * t1525 - p.a1_mount_x * t1528));
+    let t1553 = ((t149 * t134 - t136 * t150) - (t134 * t147 - t136 * t146))
+        + (c_a2_q2 * t1539 - s_a2_q2 * t1538);
+    let t1554 = ((t79 * t64 - t66 * t80) - (t64 * t77 - t66 * t76))
+        + (c_a1_q2 * t1547 - s_a1_q2 * t1546);
+    let t1555 = (((c_pitch * t21 - c_pitch * t20) + p.platform_inertia_zz * t1460)
+            + (t1553 + (p.a2_mount_x * t1531 - p.a2_mount_y * t1493)))
+        + (t1554 + (p.a1_mount_x * t1532 - p.a1_mount_y * t1525));
+    let t1556 = (((p.platform_inertia_zz * t14 - s_pitch * t21) + p.platform_inertia_xx * t1462)
+            + ((c_a2_q1 * t1540 - s_a2_q1 * t1543) + (p.a2_mount_y * t1527 - p.a2_mount_z * t1531)))
+        + ((c_a1_q1 * t1548 - s_a1_q1 * t1551) + (p.a1_mount_y * t1528 - p.a1_mount_z * t1532));
+    let t1557 = -t131 + (-t132 + t133);
+    let t1558 = t1026 + w_platform_z * p.a2_mount_z;
+    let t1559 = c_a2_q1 * t1557 + 2.0 * s_a2_q1 * t1558;
+    let t1560 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
+    let t1561 = s_a2_q1 * t144 + (t1559 + p.a2_q1_com_z * t1560);
+    let t1562 = s_a2_q1 * t153 + (t1559 + p.a2_q2_origin_z * t1560);
+    let t1563 = -t128 - (t127 + t129);
+    let t1564 = (-2.0 * c_a2_q1 * t152 - 2.0 * s_a2_q1 * t154) + t1563;
+    let t1565 = c_a2_q2 * t1562 - s_a2_q2 * t1564;
+    let t1566 = t1565 + (-2.0 * t174 * t158 - 2.0 * c_a2_q1 * t173);
+    let t1567 = s_a2_q2 * t1562 + c_a2_q2 * t1564;
+    let t1568 = (t174 * t156 + t175 * t158) + (t1567 - p.a2_q3_origin_x * t1560);
+    let t1569 = (-2.0 * t221 * t187 - 2.0 * c_a2_q1 * t188) + (c_a2_q3 * t1566 - s_a2_q3 * t1568);
+    let t1570 = c_a2_q3 * t156 - s_a2_q3 * t158;
+    let t1571 = (t1570 * t187 + t221 * t186)
+        + ((s_a2_q3 * t1566 + c_a2_q3 * t1568) - p.a2_q3_com_x * t1560);
+    let t1572 = p.a2_q2_mass * ((-2.0 * t165 * t158 - 2.0 * c_a2_q1 * t166) + t1565)
+        + (t1569 * t182 + t1571 * t183);
+    let t1573 = (t165 * t156 + t164 * t158) + (t1567 - p.a2_q2_com_x * t1560);
+    let t1574 = t1571 * t182 - t1569 * t183;
+    let t1575 = p.a2_q2_mass * t1573 + t1574;
+    let t1576 = c_a2_q2 * t1572 + s_a2_q2 * t1575;
+    let t1577 = p.a2_q1_mass * t1561 + t1576;
+    let t1578 = 2.0 * c_a2_q1 * t1558 - s_a2_q1 * t1557;
+    let t1579 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
+    let t1580 = c_a2_q1 * t144 + (t1578 - p.a2_q1_com_z * t1579);
+    let t1581 = c_a2_q1 * t153 + (t1578 - p.a2_q2_origin_z * t1579);
+    let t1582 = a2_q2_dot * t156 + (t1035 + s_a2_q2 * t1579);
+    let t1583 = (t166 * t156 + c_a2_q1 * t164) + (t1581 + p.a2_q2_com_x * t1582);
+    let t1584 = a2_q3_dot * t1570
+        + (s_a2_q3 * (-a2_q2_dot * t158 + (-t1041 + c_a2_q2 * t1579)) + c_a2_q3 * t1582);
+    let t1585 = (t1570 * t188 + c_a2_q1 * t186)
+        + (((t173 * t156 + c_a2_q1 * t175) + (t1581 + p.a2_q3_origin_x * t1582))
+                + p.a2_q3_com_x * t1584);
+    let t1586 = p.a2_q2_mass * t1583 + p.a2_q3_mass * t1585;
+    let t1587 = p.a2_q1_mass * t1580 + t1586;
+    let t1588 = c_a2_q1 * t1577 - s_a2_q1 * t1587;
+    let t1589 = -t61 + (-t62 + t63);
+    let t1590 = t1067 + w_platform_z * p.a1_mount_z;
+    let t1591 = c_a1_q1 * t1589 + 2.0 * s_a1_q1 * t1590;
+    let t1592 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
+    let t1593 = s_a1_q1 * t74 + (t1591 + p.a1_q1_com_z * t1592);
+    let t1594 = s_a1_q1 * t83 + (t1591 + p.a1_q2_origin_z * t1592);
+    let t1595 = -t58 - (t57 + t59);
+    let t1596 = (-2.0 * c_a1_q1 * t82 - 2.0 * s_a1_q1 * t84) + t1595;
+    let t1597 = c_a1_q2 * t1594 - s_a1_q2 * t1596;
+    let t1598 = t1597 + (-2.0 * t104 * t88 - 2.0 * c_a1_q1 * t103);
+    let t1599 = s_a1_q2 * t1594 + c_a1_q2 * t1596;
+    let t1600 = (t104 * t86 + t105 * t88) + (t1599 - p.a1_q3_origin_x * t1592);
+    let t1601 = (-2.0 * t222 * t117 - 2.0 * c_a1_q1 * t118) + (c_a1_q3 * t1598 - s_a1_q3 * t1600);
+    let t1602 = c_a1_q3 * t86 - s_a1_q3 * t88;
+    let t1603 = (t1602 * t117 + t222 * t116)
+        + ((s_a1_q3 * t1598 + c_a1_q3 * t1600) - p.a1_q3_com_x * t1592);
+    let t1604 = p.a1_q2_mass * ((-2.0 * t95 * t88 - 2.0 * c_a1_q1 * t96) + t1597)
+        + (t1601 * t112 + t1603 * t113);
+    let t1605 = (t95 * t86 + t94 * t88) + (t1599 - p.a1_q2_com_x * t1592);
+    let t1606 = t1603 * t112 - t1601 * t113;
+    let t1607 = p.a1_q2_mass * t1605 + t1606;
+    let t1608 = c_a1_q2 * t1604 + s_a1_q2 * t1607;
+    let t1609 = p.a1_q1_mass * t1593 + t1608;
+    let t1610 = 2.0 * c_a1_q1 * t1590 - s_a1_q1 * t1589;
+    let t1611 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
+    let t1612 = c_a1_q1 * t74 + (t1610 - p.a1_q1_com_z * t1611);
+    let t1613 = c_a1_q1 * t83 + (t1610 - p.a1_q2_origin_z * t1611);
+    let t1614 = a1_q2_dot * t86 + (t1074 + s_a1_q2 * t1611);
+    let t1615 = (t96 * t86 + c_a1_q1 * t94) + (t1613 + p.a1_q2_com_x * t1614);
+    let t1616 = a1_q3_dot * t1602
+        + (s_a1_q3 * (-a1_q2_dot * t88 + (-t1080 + c_a1_q2 * t1611)) + c_a1_q3 * t1614);
+    let t1617 = (t1602 * t118 + c_a1_q1 * t116)
+        + (((t103 * t86 + c_a1_q1 * t105) + (t1613 + p.a1_q3_origin_x * t1614))
+                + p.a1_q3_com_x * t1616);
+    let t1618 = p.a1_q2_mass * t1615 + p.a1_q3_mass * t1617;
+    let t1619 = p.a1_q1_mass * t1612 + t1618;
+    let t1620 = c_a1_q1 * t1609 - s_a1_q1 * t1619;
+    let t1621 = t1588 + t1620;
+    let t1622 = p.a2_q1_mass * (t1563 + (-2.0 * c_a2_q1 * t143 - 2.0 * s_a2_q1 * t145))
+        + (c_a2_q2 * t1575 - s_a2_q2 * t1572);
+    let t1623 = p.a1_q1_mass * (t1595 + (-2.0 * c_a1_q1 * t73 - 2.0 * s_a1_q1 * t75))
+        + (c_a1_q2 * t1607 - s_a1_q2 * t1604);
+    let t1624 = t1622 + t1623;
+    let t1625 = c_pitch * t1621 + s_pitch * t1624;
+    let t1626 = s_a2_q1 * t1577 + c_a2_q1 * t1587;
+    let t1627 = s_a1_q1 * t1609 + c_a1_q1 * t1619;
+    let t1628 = t1626 + t1627;
+    let t1629 = c_pitch * t1624 - s_pitch * t1621;
+    let t1630 = c_roll * t1628 - s_roll * t1629;
+    let t1631 = (t221 * t194 + c_a2_q1 * t192) - (t221 * t189 + c_a2_q1 * t191);
+    let t1632 = t1585 * t185 + ((t1570 * t189 + c_a2_q1 * t190) + p.a2_q3_inertia_zz * t1584);
+    let t1633 = ((t158 * t172 + c_a2_q1 * t170) - (t167 * t158 + c_a2_q1 * t169))
+        + (c_a2_q3 * t1631 + s_a2_q3 * t1632);
+    let t1634 = (t1583 * t163 + ((t167 * t156 + c_a2_q1 * t168) + p.a2_q2_inertia_zz * t1582))
+        + ((-s_a2_q3 * t1631 + c_a2_q3 * t1632) + t1585 * t184);
+    let t1635 = (-t1580 * t142 + (-c_a2_q1 * t151 + p.a2_q1_inertia_xx * t1579))
+        + ((c_a2_q2 * t1633 + s_a2_q2 * t1634) - p.a2_q2_origin_z * t1586);
+    let t1636 = -t1571 * t185 + (-(t1570 * t192 + t221 * t193) + p.a2_q3_inertia_yy * t1560);
+    let t1637 = (-t1573 * t163 + (-(t170 * t156 + t158 * t171) + p.a2_q2_inertia_yy * t1560))
+        + (t1636 - p.a2_q3_origin_x * t1574);
+    let t1638 = (t1561 * t142 + (s_a2_q1 * t148 + p.a2_q1_inertia_yy * t1560))
+        + (t1637 + p.a2_q2_origin_z * t1576);
+    let t1639 = (t222 * t124 + c_a1_q1 * t122) - (t222 * t119 + c_a1_q1 * t121);
+    let t1640 = t1617 * t115 + ((t1602 * t119 + c_a1_q1 * t120) + p.a1_q3_inertia_zz * t1616);
+    let t1641 = ((t88 * t102 + c_a1_q1 * t100) - (t97 * t88 + c_a1_q1 * t99))
+        + (c_a1_q3 * t1639 + s_a1_q3 * t1640);
+    let t1642 = (t1615 * t93 + ((t97 * t86 + c_a1_q1 * t98) + p.a1_q2_inertia_zz * t1614))
+        + ((-s_a1_q3 * t1639 + c_a1_q3 * t1640) + t1617 * t114);
+    let t1643 = (-t1612 * t72 + (-c_a1_q1 * t81 + p.a1_q1_inertia_xx * t1611))
+        + ((c_a1_q2 * t1641 + s_a1_q2 * t1642) - p.a1_q2_origin_z * t1618);
+    let t1644 = -t1603 * t115 + (-(t1602 * t122 + t222 * t123) + p.a1_q3_inertia_yy * t1592);
+    let t1645 = (-t1605 * t93 + (-(t100 * t86 + t88 * t101) + p.a1_q2_inertia_yy * t1592))
+        + (t1644 - p.a1_q3_origin_x * t1606);
+    let t1646 = (t1593 * t72 + (s_a1_q1 * t78 + p.a1_q1_inertia_yy * t1592))
+        + (t1645 + p.a1_q2_origin_z * t1608);
+    let t1647 = ((s_a2_q1 * t1635 + c_a2_q1 * t1638) + (p.a2_mount_z * t1588 - p.a2_mount_x * t1622))
+        + ((s_a1_q1 * t1643 + c_a1_q1 * t1646) + (p.a1_mount_z * t1620 - p.a1_mount_x * t1623));
+    let t1648 = ((s_a2_q1 * t149 + c_a2_q1 * t150) - (s_a2_q1 * t147 + c_a2_q1 * t146))
+        + (c_a2_q2 * t1634 - s_a2_q2 * t1633);
+    let t1649 = ((s_a1_q1 * t79 + c_a1_q1 * t80) - (s_a1_q1 * t77 + c_a1_q1 * t76))
+        + (c_a1_q2 * t1642 - s_a1_q2 * t1641);
+    let t1650 = ((t25 + (-t18 + t22)) + (t1648 + (p.a2_mount_x * t1626 - p.a2_mount_y * t1588)))
+        + (t1649 + (p.a1_mount_x * t1627 - p.a1_mount_y * t1620));
+    let t1651 = ((-t19 + (t24 - t23))
+            + ((c_a2_q1 * t1635 - s_a2_q1 * t1638) + (p.a2_mount_y * t1622 - p.a2_mount_z * t1626)))
+        + ((c_a1_q1 * t1643 - s_a1_q1 * t1646) + (p.a1_mount_y * t1623 - p.a1_mount_z * t1627));
+    let t1652 = c_a1_q2 * t104;
+    let t1653 = (c_a1_q2 * t105 - s_a1_q2 * t104) + w_a1_q1_x * p.a1_q3_origin_x;
+    let t1654 = -2.0 * t223 * t117 + (-2.0 * c_a1_q3 * t1652 - s_a1_q3 * t1653);
+    let t1655 = -t106 - s_a1_q2 * c_a1_q3;
+    let t1656 = (t1655 * t117 + t223 * t116)
+        + ((-2.0 * s_a1_q3 * t1652 + c_a1_q3 * t1653) + w_a1_q1_x * p.a1_q3_com_x);
+    let t1657 = -2.0 * p.a1_q2_mass * c_a1_q2 * t95 + (t1654 * t112 + t1656 * t113);
+    let t1658 = (c_a1_q2 * t94 - s_a1_q2 * t95) + w_a1_q1_x * p.a1_q2_com_x;
+    let t1659 = t1656 * t112 - t1654 * t113;
+    let t1660 = p.a1_q2_mass * t1658 + t1659;
+    let t1661 = c_a1_q2 * t1657 + s_a1_q2 * t1660;
+    let t1662 = t87 - a1_q2_dot * s_a1_q2;
+    let t1663 = -s_a1_q2 * t96 + p.a1_q2_com_x * t1662;
+    let t1664 = a1_q3_dot * t1655 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t85) + c_a1_q3 * t1662);
+    let t1665 = t1655 * t118
+        + ((-s_a1_q2 * t103 + p.a1_q3_origin_x * t1662) + p.a1_q3_com_x * t1664);
+    let t1666 = p.a1_q2_mass * t1663 + p.a1_q3_mass * t1665;
+    let t1667 = c_a1_q1 * t1661 - s_a1_q1 * t1666;
+    let t1668 = c_a1_q2 * t1660 - s_a1_q2 * t1657;
+    let t1669 = c_pitch * t1667 + s_pitch * t1668;
+    let t1670 = s_a1_q1 * t1661 + c_a1_q1 * t1666;
+    let t1671 = c_pitch * t1668 - s_pitch * t1667;
+    let t1672 = c_roll * t1670 - s_roll * t1671;
+    let t1673 = t223 * t124 - t223 * t119;
+    let t1674 = t1665 * t115 + (t1655 * t119 + p.a1_q3_inertia_zz * t1664);
+    let t1675 = (c_a1_q2 * t102 - c_a1_q2 * t97) + (c_a1_q3 * t1673 + s_a1_q3 * t1674);
+    let t1676 = (t1663 * t93 + (-s_a1_q2 * t97 + p.a1_q2_inertia_zz * t1662))
+        + ((-s_a1_q3 * t1673 + c_a1_q3 * t1674) + t1665 * t114);
+    let t1677 = (-t79 + t77) + ((c_a1_q2 * t1675 + s_a1_q2 * t1676) - p.a1_q2_origin_z * t1666);
+    let t1678 = -t1656 * t115 + (-(t1655 * t122 + t223 * t123) - w_a1_q1_x * p.a1_q3_inertia_yy);
+    let t1679 = (-t1658 * t93
+            + (-(c_a1_q2 * t101 - s_a1_q2 * t100) - w_a1_q1_x * p.a1_q2_inertia_yy))
+        + (t1678 - p.a1_q3_origin_x * t1659);
+    let t1680 = (t76 - t80) + (t1679 + p.a1_q2_origin_z * t1661);
+    let t1681 = (s_a1_q1 * t1677 + c_a1_q1 * t1680) + (p.a1_mount_z * t1667 - p.a1_mount_x * t1668);
+    let t1682 = c_a1_q2 * t1676 - s_a1_q2 * t1675;
+    let t1683 = t1682 + (p.a1_mount_x * t1670 - p.a1_mount_y * t1667);
+    let t1684 = (c_a1_q1 * t1677 - s_a1_q1 * t1680) + (p.a1_mount_y * t1668 - p.a1_mount_z * t1670);
+    let t1685 = -2.0 * t118 - 2.0 * c_a1_q3 * t103;
+    let t1686 = s_a1_q3 * t103;
+    let t1687 = -2.0 * w_a1_q2_y * t93 + (t1685 * t112 - 2.0 * t1686 * t113);
+    let t1688 = -2.0 * t1686 * t112 - t1685 * t113;
+    let t1689 = c_a1_q2 * t1687 + s_a1_q2 * t1688;
+    let t1690 = t933 + (2.0 * t105 + t933);
+    let t1691 = 2.0 * w_a1_q2_x * t93 + p.a1_q3_mass * t1690;
+    let t1692 = c_a1_q1 * t1689 - s_a1_q1 * t1691;
+    let t1693 = c_a1_q2 * t1688 - s_a1_q2 * t1687;
+    let t1694 = c_pitch * t1692 + s_pitch * t1693;
+    let t1695 = s_a1_q1 * t1689 + c_a1_q1 * t1691;
+    let t1696 = c_pitch * t1693 - s_pitch * t1692;
+    let t1697 = c_roll * t1695 - s_roll * t1696;
+    let t1698 = t122 - t121;
+    let t1699 = c_a1_q3 * t1698;
+    let t1700 = t120 + t123;
+    let t1701 = t1690 * t115 + t1700;
+    let t1702 = (t100 - t99) + (t1699 + s_a1_q3 * t1701);
+    let t1703 = s_a1_q3 * t1698;
+    let t1704 = (2.0 * t93 * t94 + (t98 + t101)) + ((-t1703 + c_a1_q3 * t1701) + t1690 * t114);
+    let t1705 = (c_a1_q2 * t1702 + s_a1_q2 * t1704) - p.a1_q2_origin_z * t1691;
+    let t1706 = 2.0 * t1686 * t115;
+    let t1707 = t1706 - p.a1_q3_origin_x * t1688;
+    let t1708 = t1707 + p.a1_q2_origin_z * t1689;
+    let t1709 = (s_a1_q1 * t1705 + c_a1_q1 * t1708) + (p.a1_mount_z * t1692 - p.a1_mount_x * t1693);
+    let t1710 = c_a1_q2 * t1704 - s_a1_q2 * t1702;
+    let t1711 = t1710 + (p.a1_mount_x * t1695 - p.a1_mount_y * t1692);
+    let t1712 = (c_a1_q1 * t1705 - s_a1_q1 * t1708) + (p.a1_mount_y * t1693 - p.a1_mount_z * t1695);
+    let t1713 = c_a1_q3 * w_a1_q3_y * t115;
+    let t1714 = s_a1_q3 * w_a1_q3_y * t115;
+    let t1715 = p.a1_q3_origin_x * t1714;
+    let t1716 = -2.0 * c_a1_q2 * t1713 + 2.0 * s_a1_q2 * t1714;
+    let t1717 = w_a1_q3_x * t115;
+    let t1718 = c_a1_q1 * t1716 - 2.0 * s_a1_q1 * t1717;
+    let t1719 = 2.0 * c_a1_q2 * t1714 + 2.0 * s_a1_q2 * t1713;
+    let t1720 = c_pitch * t1718 + s_pitch * t1719;
+    let t1721 = s_a1_q1 * t1716 + 2.0 * c_a1_q1 * t1717;
+    let t1722 = c_pitch * t1719 - s_pitch * t1718;
+    let t1723 = c_roll * t1721 - s_roll * t1722;
+    let t1724 = t1700 + 2.0 * t115 * t116;
+    let t1725 = t1699 + s_a1_q3 * t1724;
+    let t1726 = (-t1703 + c_a1_q3 * t1724) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t115;
+    let t1727 = (c_a1_q2 * t1725 + s_a1_q2 * t1726) - 2.0 * p.a1_q2_origin_z * t1717;
+    let t1728 = -2.0 * t1715 + p.a1_q2_origin_z * t1716;
+    let t1729 = (s_a1_q1 * t1727 + c_a1_q1 * t1728) + (p.a1_mount_z * t1718 - p.a1_mount_x * t1719);
+    let t1730 = c_a1_q2 * t1726 - s_a1_q2 * t1725;
+    let t1731 = t1730 + (p.a1_mount_x * t1721 - p.a1_mount_y * t1718);
+    let t1732 = (c_a1_q1 * t1727 - s_a1_q1 * t1728) + (p.a1_mount_y * t1719 - p.a1_mount_z * t1721);
+    let t1733 = c_a2_q2 * t174;
+    let t1734 = (c_a2_q2 * t175 - s_a2_q2 * t174) + w_a2_q1_x * p.a2_q3_origin_x;
+    let t1735 = -2.0 * t242 * t187 + (-2.0 * c_a2_q3 * t1733 - s_a2_q3 * t1734);
+    let t1736 = -t176 - s_a2_q2 * c_a2_q3;
+    let t1737 = (t1736 * t187 + t242 * t186)
+        + ((-2.0 * s_a2_q3 * t1733 + c_a2_q3 * t1734) + w_a2_q1_x * p.a2_q3_com_x);
+    let t1738 = -2.0 * p.a2_q2_mass * c_a2_q2 * t165 + (t1735 * t182 + t1737 * t183);
+    let t1739 = (c_a2_q2 * t164 - s_a2_q2 * t165) + w_a2_q1_x * p.a2_q2_com_x;
+    let t1740 = t1737 * t182 - t1735 * t183;
+    let t1741 = p.a2_q2_mass * t1739 + t1740;
+    let t1742 = c_a2_q2 * t1738 + s_a2_q2 * t1741;
+    let t1743 = t157 - a2_q2_dot * s_a2_q2;
+    let t1744 = -s_a2_q2 * t166 + p.a2_q2_com_x * t1743;
+    let t1745 = a2_q3_dot * t1736 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t155) + c_a2_q3 * t1743);
+    let t1746 = t1736 * t188
+        + ((-s_a2_q2 * t173 + p.a2_q3_origin_x * t1743) + p.a2_q3_com_x * t1745);
+    let t1747 = p.a2_q2_mass * t1744 + p.a2_q3_mass * t1746;
+    let t1748 = c_a2_q1 * t1742 - s_a2_q1 * t1747;
+    let t1749 = c_a2_q2 * t1741 - s_a2_q2 * t1738;
+    let t1750 = c_pitch * t1748 + s_pitch * t1749;
+    let t1751 = s_a2_q1 * t1742 + c_a2_q1 * t1747;
+    let t1752 = c_pitch * t1749 - s_pitch * t1748;
+    let t1753 = c_roll * t1751 - s_roll * t1752;
+    let t1754 = t242 * t194 - t242 * t189;
+    let t1755 = t1746 * t185 + (t1736 * t189 + p.a2_q3_inertia_zz * t1745);
+    let t1756 = (c_a2_q2 * t172 - c_a2_q2 * t167) + (c_a2_q3 * t1754 + s_a2_q3 * t1755);
+    let t1757 = (t1744 * t163 + (-s_a2_q2 * t167 + p.a2_q2_inertia_zz * t1743))
+        + ((-s_a2_q3 * t1754 + c_a2_q3 * t1755) + t1746 * t184);
+    let t1758 = (-t149 + t147) + ((c_a2_q2 * t1756 + s_a2_q2 * t1757) - p.a2_q2_origin_z * t1747);
+    let t1759 = -t1737 * t185 + (-(t1736 * t192 + t242 * t193) - w_a2_q1_x * p.a2_q3_inertia_yy);
+    let t1760 = (-t1739 * t163
+            + (-(c_a2_q2 * t171 - s_a2_q2 * t170) - w_a2_q1_x * p.a2_q2_inertia_yy))
+        + (t1759 - p.a2_q3_origin_x * t1740);
+    let t1761 = (t146 - t150) + (t1760 + p.a2_q2_origin_z * t1742);
+    let t1762 = (s_a2_q1 * t1758 + c_a2_q1 * t1761) + (p.a2_mount_z * t1748 - p.a2_mount_x * t1749);
+    let t1763 = c_a2_q2 * t1757 - s_a2_q2 * t1756;
+    let t1764 = t1763 + (p.a2_mount_x * t1751 - p.a2_mount_y * t1748);
+    let t1765 = (c_a2_q1 * t1758 - s_a2_q1 * t1761) + (p.a2_mount_y * t1749 - p.a2_mount_z * t1751);
+    let t1766 = -2.0 * t188 - 2.0 * c_a2_q3 * t173;
+    let t1767 = s_a2_q3 * t173;
+    let t1768 = -2.0 * w_a2_q2_y * t163 + (t1766 * t182 - 2.0 * t1767 * t183);
+    let t1769 = -2.0 * t1767 * t182 - t1766 * t183;
+    let t1770 = c_a2_q2 * t1768 + s_a2_q2 * t1769;
+    let t1771 = t888 + (2.0 * t175 + t888);
+    let t1772 = 2.0 * w_a2_q2_x * t163 + p.a2_q3_mass * t1771;
+    let t1773 = c_a2_q1 * t1770 - s_a2_q1 * t1772;
+    let t1774 = c_a2_q2 * t1769 - s_a2_q2 * t1768;
+    let t1775 = c_pitch * t1773 + s_pitch * t1774;
+    let t1776 = s_a2_q1 * t1770 + c_a2_q1 * t1772;
+    let t1777 = c_pitch * t1774 - s_pitch * t1773;
+    let t1778 = c_roll * t1776 - s_roll * t1777;
+    let t1779 = t192 - t191;
+    let t1780 = c_a2_q3 * t1779;
+    let t1781 = t190 + t193;
+    let t1782 = t1771 * t185 + t1781;
+    let t1783 = (t170 - t169) + (t1780 + s_a2_q3 * t1782);
+    let t1784 = s_a2_q3 * t1779;
+    let t1785 = (2.0 * t163 * t164 + (t168 + t171)) + ((-t1784 + c_a2_q3 * t1782) + t1771 * t184);
+    let t1786 = (c_a2_q2 * t1783 + s_a2_q2 * t1785) - p.a2_q2_origin_z * t1772;
+    let t1787 = 2.0 * t1767 * t185;
+    let t1788 = t1787 - p.a2_q3_origin_x * t1769;
+    let t1789 = t1788 + p.a2_q2_origin_z * t1770;
+    let t1790 = (s_a2_q1 * t1786 + c_a2_q1 * t1789) + (p.a2_mount_z * t1773 - p.a2_mount_x * t1774);
+    let t1791 = c_a2_q2 * t1785 - s_a2_q2 * t1783;
+    let t1792 = t1791 + (p.a2_mount_x * t1776 - p.a2_mount_y * t1773);
+    let t1793 = (c_a2_q1 * t1786 - s_a2_q1 * t1789) + (p.a2_mount_y * t1774 - p.a2_mount_z * t1776);
+    let t1794 = c_a2_q3 * w_a2_q3_y * t185;
+    let t1795 = s_a2_q3 * w_a2_q3_y * t185;
+    let t1796 = p.a2_q3_origin_x * t1795;
+    let t1797 = -2.0 * c_a2_q2 * t1794 + 2.0 * s_a2_q2 * t1795;
+    let t1798 = w_a2_q3_x * t185;
+    let t1799 = c_a2_q1 * t1797 - 2.0 * s_a2_q1 * t1798;
+    let t1800 = 2.0 * c_a2_q2 * t1795 + 2.0 * s_a2_q2 * t1794;
+    let t1801 = c_pitch * t1799 + s_pitch * t1800;
+    let t1802 = s_a2_q1 * t1797 + 2.0 * c_a2_q1 * t1798;
+    let t1803 = c_pitch * t1800 - s_pitch * t1799;
+    let t1804 = c_roll * t1802 - s_roll * t1803;
+    let t1805 = t1781 + 2.0 * t185 * t186;
+    let t1806 = t1780 + s_a2_q3 * t1805;
+    let t1807 = (-t1784 + c_a2_q3 * t1805) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t185;
+    let t1808 = (c_a2_q2 * t1806 + s_a2_q2 * t1807) - 2.0 * p.a2_q2_origin_z * t1798;
+    let t1809 = -2.0 * t1796 + p.a2_q2_origin_z * t1797;
+    let t1810 = (s_a2_q1 * t1808 + c_a2_q1 * t1809) + (p.a2_mount_z * t1799 - p.a2_mount_x * t1800);
+    let t1811 = c_a2_q2 * t1807 - s_a2_q2 * t1806;
+    let t1812 = t1811 + (p.a2_mount_x * t1802 - p.a2_mount_y * t1799);
+    let t1813 = (c_a2_q1 * t1808 - s_a2_q1 * t1809) + (p.a2_mount_y * t1800 - p.a2_mount_z * t1802);
+    let mut h_0_0 = t349;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t363;
+    let mut h_1_1 = t349;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t363;
-    let mut h_3_0 = -s_yaw * t370 - c_yaw * t378;
-    let mut h_3_1 = c_yaw * t370 - s_yaw * t378;
+    let mut h_2_2 = t349;
+    let mut h_3_0 = -s_yaw * t354 - c_yaw * t362;
+    let mut h_3_1 = c_yaw * t354 - s_yaw * t362;
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t379
-        + c_roll * (s_roll * t377
-                + c_roll * (c_pitch * (-t372 + c_pitch * t362) - s_pitch * (t375 - s_pitch * t357)));
-    let mut h_4_0 = -s_yaw * t380;
-    let mut h_4_1 = c_yaw * t380;
-    let mut h_4_2 = t378;
-    let mut h_4_3 = s_roll * t374 + c_roll * (c_pitch * t376 - s_pitch * t373);
-    let mut h_4_4 = c_pitch * t373 + s_pitch * t376;
-    let mut h_5_0 = c_yaw * t371 + s_yaw * t382;
-    let mut h_5_1 = s_yaw * t371 - c_yaw * t382;
-    let mut h_5_2 = c_roll * t381;
-    let mut h_5_3 = t379;
-    let mut h_5_4 = t374;
-    let mut h_5_5 = t360;
-    let h_6_0 = -c_yaw * t386 - s_yaw * t388;
-    let h_6_1 = c_yaw * t388 - s_yaw * t386;
-    let h_6_2 = s_roll * t328 + c_roll * t387;
-    let h_6_3 = s_roll * t384 + c_roll * (c_pitch * t385 - s_pitch * t383);
-    let h_6_4 = c_pitch * t383 + s_pitch * t385;
-    let h_6_5 = t384;
-    let h_6_6 = t337;
-    let mut h_7_0 = c_yaw * t394 - s_yaw * t396;
-    let mut h_7_1 = s_yaw * t394 + c_yaw * t396;
-    let mut h_7_2 = s_roll * t331 + c_roll * t395;
-    let mut h_7_3 = s_roll * t393 + c_roll * (c_pitch * t391 - s_pitch * t392);
-    let mut h_7_4 = c_pitch * t392 + s_pitch * t391;
-    let mut h_7_5 = t393;
-    let mut h_7_7 = t321;
-    let h_8_0 = c_yaw * t245 - s_yaw * t247;
-    let h_8_1 = c_yaw * t247 + s_yaw * t245;
-    let h_8_2 = c_roll * t246 + s_roll * t243;
-    let h_8_3 = s_roll * t398 + c_roll * (c_pitch * t248 - s_pitch * t397);
-    let h_8_4 = s_pitch * t248 + c_pitch * t397;
-    let h_8_5 = t398;
-    let h_8_7 = t252;
-    let h_8_8 = t250;
-    let h_9_0 = -c_yaw * t402 - s_yaw * t404;
-    let h_9_1 = c_yaw * t404 - s_yaw * t402;
-    let h_9_2 = s_roll * t289 + c_roll * t403;
-    let h_9_3 = s_roll * t400 + c_roll * (c_pitch * t401 - s_pitch * t399);
-    let h_9_4 = c_pitch * t399 + s_pitch * t401;
-    let h_9_5 = t400;
-    let h_9_9 = t298;
-    let mut h_10_0 = c_yaw * t410 - s_yaw * t412;
-    let mut h_10_1 = s_yaw * t410 + c_yaw * t412;
-    let mut h_10_2 = s_roll * t292 + c_roll * t411;
-    let mut h_10_3 = s_roll * t409 + c_roll * (c_pitch * t407 - s_pitch * t408);
-    let mut h_10_4 = c_pitch * t408 + s_pitch * t407;
-    let mut h_10_5 = t409;
-    let mut h_10_10 = t282;
-    let h_11_0 = c_yaw * t264 - s_yaw * t266;
-    let h_11_1 = c_yaw * t266 + s_yaw * t264;
-    let h_11_2 = c_roll * t265 + s_roll * t262;
-    let h_11_3 = s_roll * t414 + c_roll * (c_pitch * t267 - s_pitch * t413);
-    let h_11_4 = s_pitch * t267 + c_pitch * t413;
-    let h_11_5 = t414;
-    let h_11_10 = t271;
-    let h_11_11 = t269;
+    let mut h_3_3 = s_roll * t363
+        + c_roll * (s_roll * t361
+                + c_roll * (c_pitch * (-t356 + c_pitch * t348) - s_pitch * (t359 - s_pitch * t343)));
+    let mut h_4_0 = -s_yaw * t364;
+    let mut h_4_1 = c_yaw * t364;
+    let mut h_4_2 = t362;
+    let mut h_4_3 = s_roll * t358 + c_roll * (c_pitch * t360 - s_pitch * t357);
+    let mut h_4_4 = c_pitch * t357 + s_pitch * t360;
+    let mut h_5_0 = c_yaw * t355 + s_yaw * t366;
+    let mut h_5_1 = s_yaw * t355 - c_yaw * t366;
+    let mut h_5_2 = c_roll * t365;
+    let mut h_5_3 = t363;
+    let mut h_5_4 = t358;
+    let mut h_5_5 = t346;
+    let h_6_0 = -c_yaw * t370 - s_yaw * t372;
+    let h_6_1 = c_yaw * t372 - s_yaw * t370;
+    let h_6_2 = s_roll * t314 + c_roll * t371;
+    let h_6_3 = s_roll * t368 + c_roll * (c_pitch * t369 - s_pitch * t367);
+    let h_6_4 = c_pitch * t367 + s_pitch * t369;
+    let h_6_5 = t368;
+    let h_6_6 = t323;
+    let mut h_7_0 = c_yaw * t378 - s_yaw * t380;
+    let mut h_7_1 = s_yaw * t378 + c_yaw * t380;
+    let mut h_7_2 = s_roll * t317 + c_roll * t379;
+    let mut h_7_3 = s_roll * t377 + c_roll * (c_pitch * t375 - s_pitch * t376);
+    let mut h_7_4 = c_pitch * t376 + s_pitch * t375;
+    let mut h_7_5 = t377;
+    let mut h_7_7 = t308;
+    let h_8_0 = c_yaw * t233 - s_yaw * t235;
+    let h_8_1 = c_yaw * t235 + s_yaw * t233;
+    let h_8_2 = c_roll * t234 + s_roll * t231;
+    let h_8_3 = s_roll * t382 + c_roll * (c_pitch * t236 - s_pitch * t381);
+    let h_8_4 = s_pitch * t236 + c_pitch * t381;
+    let h_8_5 = t382;
+    let h_8_7 = t240;
+    let h_8_8 = t238;
+    let h_9_0 = -c_yaw * t386 - s_yaw * t388;
+    let h_9_1 = c_yaw * t388 - s_yaw * t386;
+    let h_9_2 = s_roll * t276 + c_roll * t387;
+    let h_9_3 = s_roll * t384 + c_roll * (c_pitch * t385 - s_pitch * t383);
+    let h_9_4 = c_pitch * t383 + s_pitch * t385;
+    let h_9_5 = t384;
+    let h_9_9 = t285;
+    let mut h_10_0 = c_yaw * t394 - s_yaw * t396;
+    let mut h_10_1 = s_yaw * t394 + c_yaw * t396;
+    let mut h_10_2 = s_roll * t279 + c_roll * t395;
+    let mut h_10_3 = s_roll * t393 + c_roll * (c_pitch * t391 - s_pitch * t392);
+    let mut h_10_4 = c_pitch * t392 + s_pitch * t391;
+    let mut h_10_5 = t393;
+    let mut h_10_10 = t270;
+    let h_11_0 = c_yaw * t252 - s_yaw * t254;
+    let h_11_1 = c_yaw * t254 + s_yaw * t252;
+    let h_11_2 = c_roll * t253 + s_roll * t250;
+    let h_11_3 = s_roll * t398 + c_roll * (c_pitch * t255 - s_pitch * t397);
+    let h_11_4 = s_pitch * t255 + c_pitch * t397;
+    let h_11_5 = t398;
+    let h_11_10 = t259;
+    let h_11_11 = t257;
     let inv_d_11 = 1.0 / h_11_11;
     let l_11_10 = h_11_10 * inv_d_11;
     h_10_10 -= l_11_10 * h_11_10;
@@ -7682,26 +7610,26 @@ pub fn forward_dynamics_derivatives(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t615 - s_yaw * t617) + tau_x;
-    let mut x_1 = -(s_yaw * t615 + c_yaw * t617) + tau_y;
-    let mut x_2 = -((-t218 - t215 - t212 - t209) + (s_roll * t610 + c_roll * t616))
-        - (-p.gravity_z * t363 + (-t217 - t214 - t211 - t208)) + tau_z;
-    let mut x_3 = -(s_roll * t613 + c_roll * (c_pitch * t614 - s_pitch * t612)) + tau_yaw;
-    let mut x_4 = -((t421 * t218 + t429 * t215 + t437 * t212 + t445 * t209 - t415 * t218
-                - t218 * t52 - t423 * t215 - t215 * t45 - t431 * t212 - t212 * t38 - t439 * t209
-                - t209 * t31)
-            + (c_pitch * t612 + s_pitch * t614))
-        - (-(p.gravity_z * t366 - t371 * t3) + (c_roll * t620 - s_roll * t621)) + tau_roll;
-    let mut x_5 = -((t417 * t218 + t419 * t218 + t425 * t215 + t427 * t215 + t433 * t212
-                + t435 * t212 + t441 * t209 + t443 * t209)
-            + t613)
-        - (-(-t19 * t364 - t18 * t367) + (c_pitch * t618 - s_pitch * t619)) + tau_pitch;
-    let mut x_6 = -t606 + (t18 * s_a1_q1 + c_a1_q1 * t3) * t327 + tau_a1_q1;
-    let mut x_7 = -t598 + (-t96 * t325 - t95 * t238) + tau_a1_q2;
-    let mut x_8 = -t544 - (t95 * s_a1_q3 + t96 * c_a1_q3) * t122 + tau_a1_q3;
-    let mut x_9 = -t588 + (t18 * s_a2_q1 + c_a2_q1 * t3) * t288 + tau_a2_q1;
-    let mut x_10 = -t580 + (-t171 * t286 - t170 * t257) + tau_a2_q2;
-    let mut x_11 = -t571 - (t170 * s_a2_q3 + t171 * c_a2_q3) * t197 + tau_a2_q3;
+    let mut x_0 = -(c_yaw * t599 - s_yaw * t601) + tau_x;
+    let mut x_1 = -(s_yaw * t599 + c_yaw * t601) + tau_y;
+    let mut x_2 = -((-t206 - t203 - t200 - t197) + (s_roll * t594 + c_roll * t600))
+        - (-p.gravity_z * t349 + (-t205 - t202 - t199 - t196)) + tau_z;
+    let mut x_3 = -(s_roll * t597 + c_roll * (c_pitch * t598 - s_pitch * t596)) + tau_yaw;
+    let mut x_4 = -((t405 * t206 + t413 * t203 + t421 * t200 + t429 * t197 - t399 * t206
+                - t206 * t50 - t407 * t203 - t203 * t43 - t415 * t200 - t200 * t36 - t423 * t197
+                - t197 * t29)
+            + (c_pitch * t596 + s_pitch * t598))
+        - (-(p.gravity_z * t352 - t355 * t3) + (c_roll * t604 - s_roll * t605)) + tau_roll;
+    let mut x_5 = -((t401 * t206 + t403 * t206 + t409 * t203 + t411 * t203 + t417 * t200
+                + t419 * t200 + t425 * t197 + t427 * t197)
+            + t597)
+        - (-(-t17 * t350 - t16 * t353) + (c_pitch * t602 - s_pitch * t603)) + tau_pitch;
+    let mut x_6 = -t590 + (t16 * s_a1_q1 + c_a1_q1 * t3) * t313 + tau_a1_q1;
+    let mut x_7 = -t582 + (-t90 * t312 - t89 * t226) + tau_a1_q2;
+    let mut x_8 = -t528 - (t89 * s_a1_q3 + t90 * c_a1_q3) * t115 + tau_a1_q3;
+    let mut x_9 = -t572 + (t16 * s_a2_q1 + c_a2_q1 * t3) * t275 + tau_a2_q1;
+    let mut x_10 = -t564 + (-t160 * t274 - t159 * t245) + tau_a2_q2;
+    let mut x_11 = -t555 - (t159 * s_a2_q3 + t160 * c_a2_q3) * t185 + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
     x_4 -= l_11_4 * x_11;
@@ -7844,777 +7772,756 @@ pub fn forward_dynamics_derivatives(
     let a2_q1_ddot = qdd[9];
     let a2_q2_ddot = qdd[10];
     let a2_q3_ddot = qdd[11];
-    let t622 = -p.gravity_z + z_ddot;
-    let t623 = c_yaw * x_ddot;
-    let t624 = s_yaw * y_ddot;
-    let t625 = t623 + t624;
-    let t626 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t627 = s_roll * yaw_ddot;
-    let t628 = -t448 + c_roll * yaw_ddot;
-    let t629 = c_roll * t626;
-    let t630 = s_roll * t622;
-    let t631 = t629 + t630;
-    let t632 = c_roll * t622 - s_roll * t626;
-    let t633 = c_pitch * roll_ddot - s_pitch * t628;
-    let t634 = s_pitch * roll_ddot;
-    let t635 = c_pitch * t628;
-    let t636 = -t449 + t633;
-    let t637 = t450 + (t634 + t635);
-    let t638 = c_pitch * t625 - s_pitch * t632;
-    let t639 = s_pitch * t625;
-    let t640 = c_pitch * t632;
-    let t641 = t639 + t640;
-    let t642 = (t447 + t627) + pitch_ddot;
-    let t643 = t453 + (t638 + (p.a1_mount_z * t642 - p.a1_mount_y * t637));
-    let t644 = t454 + (t631 + (p.a1_mount_x * t637 - p.a1_mount_z * t636));
-    let t645 = t456 + (t641 + (p.a1_mount_y * t636 - p.a1_mount_x * t642));
-    let t646 = c_a1_q1 * t636;
-    let t647 = s_a1_q1 * t642;
-    let t648 = c_a1_q1 * t642 - s_a1_q1 * t636;
-    let t649 = t460 + (t646 + t647);
-    let t650 = -t461 + t648;
-    let t651 = c_a1_q1 * t643;
-    let t652 = s_a1_q1 * t644;
-    let t653 = t651 + t652;
-    let t654 = c_a1_q1 * t644 - s_a1_q1 * t643;
-    let t655 = t637 + a1_q1_ddot;
-    let t656 = t466 + (t653 + p.a1_q2_origin_z * t650);
-    let t657 = t467 + (t654 - p.a1_q2_origin_z * t649);
-    let t658 = t468 + t645;
-    let t659 = c_a1_q2 * t649 - s_a1_q2 * t655;
-    let t660 = s_a1_q2 * t649;
-    let t661 = c_a1_q2 * t655;
-    let t662 = -t472 + t659;
-    let t663 = t473 + (t660 + t661);
-    let t664 = c_a1_q2 * t656 - s_a1_q2 * t658;
-    let t665 = s_a1_q2 * t656;
-    let t666 = c_a1_q2 * t658;
-    let t667 = t665 + t666;
-    let t668 = t650 + a1_q2_ddot;
-    let t669 = t477 + t664;
-    let t670 = t479 + (t667 - p.a1_q3_origin_x * t668);
-    let t671 = t482 + (s_a1_q3 * t662 + c_a1_q3 * t663);
-    let t672 = c_a1_q3 * t669 - s_a1_q3 * t670;
-    let t673 = s_a1_q3 * t669;
-    let t674 = c_a1_q3 * t670;
-    let t675 = t668 + a1_q3_ddot;
-    let t676 = t484 + (t638 + (p.a2_mount_z * t642 - p.a2_mount_y * t637));
-    let t677 = t485 + (t631 + (p.a2_mount_x * t637 - p.a2_mount_z * t636));
-    let t678 = t487 + (t641 + (p.a2_mount_y * t636 - p.a2_mount_x * t642));
-    let t679 = c_a2_q1 * t636;
-    let t680 = s_a2_q1 * t642;
-    let t681 = c_a2_q1 * t642 - s_a2_q1 * t636;
-    let t682 = t491 + (t679 + t680);
-    let t683 = -t492 + t681;
-    let t684 = c_a2_q1 * t676;
-    let t685 = s_a2_q1 * t677;
-    let t686 = t684 + t685;
-    let t687 = c_a2_q1 * t677 - s_a2_q1 * t676;
-    let t688 = t637 + a2_q1_ddot;
-    let t689 = t497 + (t686 + p.a2_q2_origin_z * t683);
-    let t690 = t498 + (t687 - p.a2_q2_origin_z * t682);
-    let t691 = t499 + t678;
-    let t692 = c_a2_q2 * t682 - s_a2_q2 * t688;
-    let t693 = s_a2_q2 * t682;
-    let t694 = c_a2_q2 * t688;
-    let t695 = -t503 + t692;
-    let t696 = t504 + (t693 + t694);
-    let t697 = c_a2_q2 * t689 - s_a2_q2 * t691;
-    let t698 = s_a2_q2 * t689;
-    let t699 = c_a2_q2 * t691;
-    let t700 = t698 + t699;
-    let t701 = t683 + a2_q2_ddot;
-    let t702 = t508 + t697;
-    let t703 = t510 + (t700 - p.a2_q3_origin_x * t701);
-    let t704 = t513 + (s_a2_q3 * t695 + c_a2_q3 * t696);
-    let t705 = c_a2_q3 * t702 - s_a2_q3 * t703;
-    let t706 = s_a2_q3 * t702;
-    let t707 = c_a2_q3 * t703;
-    let t708 = t701 + a2_q3_ddot;
-    let t709 = p.platform_mass * t638;
-    let t710 = t519 + (t653 + p.a1_q1_com_z * t650);
-    let t711 = t520 + (t654 - p.a1_q1_com_z * t649);
-    let t712 = t528 + (t657 + p.a1_q2_com_x * t663);
-    let t713 = t529 + (t667 - p.a1_q2_com_x * t668);
-    let t714 = t535 + t672;
-    let t715 = t536 + ((t478 + (t657 + p.a1_q3_origin_x * t663)) + p.a1_q3_com_x * t671);
-    let t716 = t537 + ((t673 + t674) - p.a1_q3_com_x * t675);
-    let t717 = t715 * t122 + (t543 + p.a1_q3_inertia_zz * t671);
-    let t718 = t546 + (t686 + p.a2_q1_com_z * t683);
-    let t719 = t547 + (t687 - p.a2_q1_com_z * t682);
-    let t720 = t555 + (t690 + p.a2_q2_com_x * t696);
-    let t721 = t556 + (t700 - p.a2_q2_com_x * t701);
-    let t722 = t562 + t705;
-    let t723 = t563 + ((t509 + (t690 + p.a2_q3_origin_x * t696)) + p.a2_q3_com_x * t704);
-    let t724 = t564 + ((t706 + t707) - p.a2_q3_com_x * t708);
-    let t725 = t723 * t197 + (t570 + p.a2_q3_inertia_zz * t704);
-    let t726 = t722 * t194;
-    let t727 = t724 * t195;
-    let t728 = t724 * t194;
-    let t729 = t722 * t195;
-    let t730 = t728 - t729;
-    let t731 = s_a2_q3 * t725;
-    let t732 = c_a2_q3 * t725;
-    let t733 = p.a2_q2_mass * (t554 + t697) + (t726 + t727);
-    let t734 = p.a2_q2_mass * t720 + p.a2_q3_mass * t723;
-    let t735 = p.a2_q2_mass * t721 + t730;
-    let t736 = t559 + (t574 + t731);
-    let t737 = (t720 * t174 + (t561 + p.a2_q2_inertia_zz * t696)) + ((-t575 + t732) + t723 * t196);
-    let t738 = c_a2_q2 * t733;
-    let t739 = s_a2_q2 * t735;
-    let t740 = t738 + t739;
-    let t741 = c_a2_q2 * t735;
-    let t742 = s_a2_q2 * t733;
-    let t743 = c_a2_q2 * t736;
-    let t744 = s_a2_q2 * t737;
-    let t745 = c_a2_q2 * t737;
-    let t746 = s_a2_q2 * t736;
-    let t747 = p.a2_q1_mass * t718 + t740;
-    let t748 = p.a2_q1_mass * t719 + t734;
-    let t749 = p.a2_q1_mass * (t548 + t678) + (t741 - t742);
-    let t750 = (-t719 * t151 + (-t551 + p.a2_q1_inertia_xx * t682))
-        + ((t743 + t744) - p.a2_q2_origin_z * t734);
-    let t751 = (t718 * t151 + (t552 + p.a2_q1_inertia_yy * t683))
-        + (((-t721 * t174 + (-t560 + p.a2_q2_inertia_yy * t701))
-                    + ((-t724 * t197 + (-t569 + p.a2_q3_inertia_yy * t708))
-                            - p.a2_q3_origin_x * t730))
-                + p.a2_q2_origin_z * t740);
-    let t752 = c_a2_q1 * t747;
-    let t753 = s_a2_q1 * t748;
-    let t754 = t752 - t753;
-    let t755 = s_a2_q1 * t747;
-    let t756 = c_a2_q1 * t748;
-    let t757 = t755 + t756;
-    let t758 = c_a2_q1 * t750;
-    let t759 = s_a2_q1 * t751;
-    let t760 = s_a2_q1 * t750;
-    let t761 = c_a2_q1 * t751;
-    let t762 = t714 * t119;
-    let t763 = t716 * t120;
-    let t764 = t716 * t119;
-    let t765 = t714 * t120;
-    let t766 = t764 - t765;
-    let t767 = s_a1_q3 * t717;
-    let t768 = c_a1_q3 * t717;
-    let t769 = p.a1_q2_mass * (t527 + t664) + (t762 + t763);
-    let t770 = p.a1_q2_mass * t712 + p.a1_q3_mass * t715;
-    let t771 = p.a1_q2_mass * t713 + t766;
-    let t772 = t532 + (t592 + t767);
-    let t773 = (t712 * t99 + (t534 + p.a1_q2_inertia_zz * t663)) + ((-t593 + t768) + t715 * t121);
-    let t774 = c_a1_q2 * t769;
-    let t775 = s_a1_q2 * t771;
-    let t776 = t774 + t775;
-    let t777 = c_a1_q2 * t771;
-    let t778 = s_a1_q2 * t769;
-    let t779 = c_a1_q2 * t772;
-    let t780 = s_a1_q2 * t773;
-    let t781 = c_a1_q2 * t773;
-    let t782 = s_a1_q2 * t772;
-    let t783 = p.a1_q1_mass * t710 + t776;
-    let t784 = p.a1_q1_mass * t711 + t770;
-    let t785 = p.a1_q1_mass * (t521 + t645) + (t777 - t778);
-    let t786 = (-t711 * t76 + (-t524 + p.a1_q1_inertia_xx * t649))
-        + ((t779 + t780) - p.a1_q2_origin_z * t770);
-    let t787 = (t710 * t76 + (t525 + p.a1_q1_inertia_yy * t650))
-        + (((-t713 * t99 + (-t533 + p.a1_q2_inertia_yy * t668))
-                    + ((-t716 * t122 + (-t542 + p.a1_q3_inertia_yy * t675))
-                            - p.a1_q3_origin_x * t766))
-                + p.a1_q2_origin_z * t776);
-    let t788 = c_a1_q1 * t783;
-    let t789 = s_a1_q1 * t784;
-    let t790 = t788 - t789;
-    let t791 = s_a1_q1 * t783;
-    let t792 = c_a1_q1 * t784;
-    let t793 = t791 + t792;
-    let t794 = c_a1_q1 * t786;
-    let t795 = s_a1_q1 * t787;
-    let t796 = s_a1_q1 * t786;
-    let t797 = c_a1_q1 * t787;
-    let t798 = (t709 + t754) + t790;
-    let t799 = (p.platform_mass * t631 + t757) + t793;
-    let t800 = (p.platform_mass * t641 + t749) + t785;
-    let t801 = ((t515 + p.platform_inertia_xx * t636)
-            + ((t758 - t759) + (p.a2_mount_y * t749 - p.a2_mount_z * t757)))
-        + ((t794 - t795) + (p.a1_mount_y * t785 - p.a1_mount_z * t793));
-    let t802 = ((t518 + p.platform_inertia_zz * t637)
-            + ((t553 + (t745 - t746)) + (p.a2_mount_x * t757 - p.a2_mount_y * t754)))
-        + ((t526 + (t781 - t782)) + (p.a1_mount_x * t793 - p.a1_mount_y * t790));
-    let t803 = c_pitch * t798;
-    let t804 = s_pitch * t800;
-    let t805 = t803 + t804;
-    let t806 = c_pitch * t800;
-    let t807 = s_pitch * t798;
-    let t808 = t806 - t807;
-    let t809 = c_pitch * t802;
-    let t810 = s_pitch * t801;
-    let t811 = c_roll * t799;
-    let t812 = s_roll * t808;
-    let t813 = t811 - t812;
-    let t830 = -t623 - t624;
-    let t831 = c_roll * t830;
-    let t832 = c_pitch * t626 + t830 * t10;
-    let t833 = c_a2_q1 * t832 + s_a2_q1 * t831;
-    let t834 = s_pitch * t626 - t830 * t6;
-    let t835 = c_a2_q2 * t833 - s_a2_q2 * t834;
-    let t836 = s_a2_q2 * t833 + c_a2_q2 * t834;
-    let t837 = c_a2_q3 * t835 - s_a2_q3 * t836;
-    let t838 = s_a2_q3 * t835 + c_a2_q3 * t836;
-    let t839 = p.a2_q2_mass * t835 + (t837 * t194 + t838 * t195);
-    let t840 = t838 * t194 - t837 * t195;
-    let t841 = p.a2_q2_mass * t836 + t840;
-    let t842 = c_a2_q2 * t839 + s_a2_q2 * t841;
-    let t843 = p.a2_q1_mass * t833 + t842;
-    let t844 = c_a2_q1 * t831 - s_a2_q1 * t832;
-    let t845 = p.a2_q2_mass * t844 + p.a2_q3_mass * t844;
-    let t846 = p.a2_q1_mass * t844 + t845;
-    let t847 = c_a2_q1 * t843 - s_a2_q1 * t846;
-    let t848 = c_a1_q1 * t832 + s_a1_q1 * t831;
-    let t849 = c_a1_q2 * t848 - s_a1_q2 * t834;
-    let t850 = s_a1_q2 * t848 + c_a1_q2 * t834;
-    let t851 = c_a1_q3 * t849 - s_a1_q3 * t850;
-    let t852 = s_a1_q3 * t849 + c_a1_q3 * t850;
-    let t853 = p.a1_q2_mass * t849 + (t851 * t119 + t852 * t120);
-    let t854 = t852 * t119 - t851 * t120;
-    let t855 = p.a1_q2_mass * t850 + t854;
-    let t856 = c_a1_q2 * t853 + s_a1_q2 * t855;
-    let t857 = p.a1_q1_mass * t848 + t856;
-    let t858 = c_a1_q1 * t831 - s_a1_q1 * t832;
-    let t859 = p.a1_q2_mass * t858 + p.a1_q3_mass * t858;
-    let t860 = p.a1_q1_mass * t858 + t859;
-    let t861 = c_a1_q1 * t857 - s_a1_q1 * t860;
-    let t862 = (p.platform_mass * t832 + t847) + t861;
-    let t863 = p.a2_q1_mass * t834 + (c_a2_q2 * t841 - s_a2_q2 * t839);
-    let t864 = p.a1_q1_mass * t834 + (c_a1_q2 * t855 - s_a1_q2 * t853);
-    let t865 = (p.platform_mass * t834 + t863) + t864;
-    let t866 = c_pitch * t862 + s_pitch * t865;
-    let t867 = s_a2_q1 * t843 + c_a2_q1 * t846;
-    let t868 = s_a1_q1 * t857 + c_a1_q1 * t860;
-    let t869 = (p.platform_mass * t831 + t867) + t868;
-    let t870 = c_pitch * t865 - s_pitch * t862;
-    let t871 = c_roll * t869 - s_roll * t870;
-    let t872 = t844 * t197;
-    let t873 = t844 * t174 + (c_a2_q3 * t872 + t844 * t196);
-    let t874 = -t844 * t151 + ((t872 * t187 + s_a2_q2 * t873) - p.a2_q2_origin_z * t845);
-    let t875 = t838 * t197;
-    let t876 = -t836 * t174 + (-t875 - p.a2_q3_origin_x * t840);
-    let t877 = t833 * t151 + (t876 + p.a2_q2_origin_z * t842);
-    let t878 = t858 * t122;
-    let t879 = t858 * t99 + (c_a1_q3 * t878 + t858 * t121);
-    let t880 = -t858 * t76 + ((t878 * t112 + s_a1_q2 * t879) - p.a1_q2_origin_z * t859);
-    let t881 = t852 * t122;
-    let t882 = -t850 * t99 + (-t881 - p.a1_q3_origin_x * t854);
-    let t883 = t848 * t76 + (t882 + p.a1_q2_origin_z * t856);
-    let t884 = ((s_a2_q1 * t874 + c_a2_q1 * t877) + (p.a2_mount_z * t847 - p.a2_mount_x * t863))
-        + ((s_a1_q1 * t880 + c_a1_q1 * t883) + (p.a1_mount_z * t861 - p.a1_mount_x * t864));
-    let t885 = c_a2_q2 * t873 - t872 * t188;
-    let t886 = c_a1_q2 * t879 - t878 * t113;
-    let t887 = (t885 + (p.a2_mount_x * t867 - p.a2_mount_y * t847))
-        + (t886 + (p.a1_mount_x * t868 - p.a1_mount_y * t861));
-    let t888 = ((c_a2_q1 * t874 - s_a2_q1 * t877) + (p.a2_mount_y * t863 - p.a2_mount_z * t867))
-        + ((c_a1_q1 * t880 - s_a1_q1 * t883) + (p.a1_mount_y * t864 - p.a1_mount_z * t868));
-    let t889 = -t629 - t630;
-    let t890 = c_pitch * t889;
-    let t891 = s_pitch * t889;
-    let t892 = t891;
-    let t900 = -t447 - t627;
-    let t901 = pitch_dot * t893 + c_pitch * t900;
-    let t902 = ((t140 * t0 + w_platform_y * t898) - (w_platform_z * t899 - t137 * t896))
-        + (-t892 + (p.a2_mount_z * t628 - p.a2_mount_y * t901));
-    let t905 = pitch_dot * t896 - s_pitch * t900;
-    let t906 = ((w_platform_z * t904 - t136 * t896) - (t140 * t893 + w_platform_x * t898))
-        + (t632 + (p.a2_mount_x * t901 - p.a2_mount_z * t905));
-    let t907 = c_a2_q1 * t902 + s_a2_q1 * t906;
-    let t908 = -a2_q1_dot * t895 + (c_a2_q1 * t628 - s_a2_q1 * t905);
-    let t909 = (t895 * t153 - t896 * t154) + (t907 + p.a2_q1_com_z * t908);
-    let t913 = (t895 * t162 - t896 * t163) + (t907 + p.a2_q2_origin_z * t908);
-    let t914 = t890;
-    let t915 = ((t137 * t893 + w_platform_x * t899) - (t136 * t0 + w_platform_y * t904))
-        + (t914 + (p.a2_mount_y * t905 - p.a2_mount_x * t628));
-    let t916 = (-2.0 * t912 * t161 - 2.0 * t895 * t163) + t915;
-    let t917 = c_a2_q2 * t913 - s_a2_q2 * t916;
-    let t920 = t917 + (-2.0 * t910 * t185 - 2.0 * t912 * t184);
-    let t921 = s_a2_q2 * t913 + c_a2_q2 * t916;
-    let t922 = (t918 * t185 + t910 * t186) + (t921 - p.a2_q3_origin_x * t908);
-    let t923 = (-2.0 * t919 * t199 - 2.0 * t912 * t200) + (c_a2_q3 * t920 - s_a2_q3 * t922);
-    let t926 = (t924 * t199 + t919 * t198)
-        + ((s_a2_q3 * t920 + c_a2_q3 * t922) - p.a2_q3_com_x * t908);
-    let t927 = p.a2_q2_mass * ((-2.0 * t910 * t176 - 2.0 * t912 * t177) + t917)
-        + (t923 * t194 + t926 * t195);
-    let t928 = (t918 * t176 + t910 * t175) + (t921 - p.a2_q2_com_x * t908);
-    let t929 = t926 * t194 - t923 * t195;
-    let t930 = p.a2_q2_mass * t928 + t929;
-    let t931 = c_a2_q2 * t927 + s_a2_q2 * t930;
-    let t932 = p.a2_q1_mass * t909 + t931;
-    let t933 = c_a2_q1 * t906 - s_a2_q1 * t902;
-    let t934 = a2_q1_dot * t912 + (c_a2_q1 * t905 + s_a2_q1 * t628);
-    let t935 = (t912 * t153 - t896 * t152) + (t933 - p.a2_q1_com_z * t934);
-    let t936 = (t912 * t162 - t896 * t161) + (t933 - p.a2_q2_origin_z * t934);
-    let t937 = a2_q2_dot * t918 + (s_a2_q2 * t934 + c_a2_q2 * t901);
-    let t938 = (t918 * t177 + t912 * t175) + (t936 + p.a2_q2_com_x * t937);
-    let t939 = a2_q3_dot * t924
-        + (s_a2_q3 * (-a2_q2_dot * t910 + (c_a2_q2 * t934 - s_a2_q2 * t901)) + c_a2_q3 * t937);
-    let t940 = (t924 * t200 + t912 * t198)
-        + (((t918 * t184 + t912 * t186) + (t936 + p.a2_q3_origin_x * t937)) + p.a2_q3_com_x * t939);
-    let t941 = p.a2_q2_mass * t938 + p.a2_q3_mass * t940;
-    let t942 = p.a2_q1_mass * t935 + t941;
-    let t943 = c_a2_q1 * t932 - s_a2_q1 * t942;
-    let t949 = ((t65 * t0 + w_platform_y * t947) - (w_platform_z * t948 - t62 * t896))
-        + (-t892 + (p.a1_mount_z * t628 - p.a1_mount_y * t901));
-    let t952 = ((w_platform_z * t951 - t61 * t896) - (t65 * t893 + w_platform_x * t947))
-        + (t632 + (p.a1_mount_x * t901 - p.a1_mount_z * t905));
-    let t953 = c_a1_q1 * t949 + s_a1_q1 * t952;
-    let t954 = -a1_q1_dot * t945 + (c_a1_q1 * t628 - s_a1_q1 * t905);
-    let t955 = (t945 * t78 - t896 * t79) + (t953 + p.a1_q1_com_z * t954);
-    let t959 = (t945 * t87 - t896 * t88) + (t953 + p.a1_q2_origin_z * t954);
-    let t960 = ((t62 * t893 + w_platform_x * t948) - (t61 * t0 + w_platform_y * t951))
-        + (t914 + (p.a1_mount_y * t905 - p.a1_mount_x * t628));
-    let t961 = (-2.0 * t958 * t86 - 2.0 * t945 * t88) + t960;
-    let t962 = c_a1_q2 * t959 - s_a1_q2 * t961;
-    let t965 = t962 + (-2.0 * t956 * t110 - 2.0 * t958 * t109);
-    let t966 = s_a1_q2 * t959 + c_a1_q2 * t961;
-    let t967 = (t963 * t110 + t956 * t111) + (t966 - p.a1_q3_origin_x * t954);
-    let t968 = (-2.0 * t964 * t124 - 2.0 * t958 * t125) + (c_a1_q3 * t965 - s_a1_q3 * t967);
-    let t971 = (t969 * t124 + t964 * t123)
-        + ((s_a1_q3 * t965 + c_a1_q3 * t967) - p.a1_q3_com_x * t954);
-    let t972 = p.a1_q2_mass * ((-2.0 * t956 * t101 - 2.0 * t958 * t102) + t962)
-        + (t968 * t119 + t971 * t120);
-    let t973 = (t963 * t101 + t956 * t100) + (t966 - p.a1_q2_com_x * t954);
-    let t974 = t971 * t119 - t968 * t120;
-    let t975 = p.a1_q2_mass * t973 + t974;
-    let t976 = c_a1_q2 * t972 + s_a1_q2 * t975;
-    let t977 = p.a1_q1_mass * t955 + t976;
-    let t978 = c_a1_q1 * t952 - s_a1_q1 * t949;
-    let t979 = a1_q1_dot * t958 + (c_a1_q1 * t905 + s_a1_q1 * t628);
-    let t980 = (t958 * t78 - t896 * t77) + (t978 - p.a1_q1_com_z * t979);
-    let t981 = (t958 * t87 - t896 * t86) + (t978 - p.a1_q2_origin_z * t979);
-    let t982 = a1_q2_dot * t963 + (s_a1_q2 * t979 + c_a1_q2 * t901);
-    let t983 = (t963 * t102 + t958 * t100) + (t981 + p.a1_q2_com_x * t982);
-    let t984 = a1_q3_dot * t969
-        + (s_a1_q3 * (-a1_q2_dot * t956 + (c_a1_q2 * t979 - s_a1_q2 * t901)) + c_a1_q3 * t982);
-    let t985 = (t969 * t125 + t958 * t123)
-        + (((t963 * t109 + t958 * t111) + (t981 + p.a1_q3_origin_x * t982)) + p.a1_q3_com_x * t984);
-    let t986 = p.a1_q2_mass * t983 + p.a1_q3_mass * t985;
-    let t987 = p.a1_q1_mass * t980 + t986;
-    let t988 = c_a1_q1 * t977 - s_a1_q1 * t987;
-    let t989 = (-p.platform_mass * t891 + t943) + t988;
-    let t990 = p.a2_q1_mass * (t915 + (-2.0 * t912 * t152 - 2.0 * t895 * t154))
-        + (c_a2_q2 * t930 - s_a2_q2 * t927);
-    let t991 = p.a1_q1_mass * (t960 + (-2.0 * t958 * t77 - 2.0 * t945 * t79))
-        + (c_a1_q2 * t975 - s_a1_q2 * t972);
-    let t992 = (p.platform_mass * t890 + t990) + t991;
-    let t993 = c_pitch * t989 + s_pitch * t992;
-    let t994 = s_a2_q1 * t932 + c_a2_q1 * t942;
-    let t995 = s_a1_q1 * t977 + c_a1_q1 * t987;
-    let t996 = (p.platform_mass * t632 + t994) + t995;
-    let t997 = c_pitch * t992 - s_pitch * t989;
-    let t998 = (-s_roll * t799 + c_roll * t996) - (c_roll * t808 + s_roll * t997);
-    let t1008 = t940 * t197 + ((t924 * t201 + t912 * t202) + p.a2_q3_inertia_zz * t939);
-    let t1009 = ((t910 * t183 + t912 * t181) - (t910 * t178 + t912 * t180))
-        + (c_a2_q3 * t1007 + s_a2_q3 * t1008);
-    let t1010 = (t938 * t174 + ((t918 * t178 + t912 * t179) + p.a2_q2_inertia_zz * t937))
-        + ((-s_a2_q3 * t1007 + c_a2_q3 * t1008) + t940 * t196);
-    let t1011 = (-t935 * t151 + (-(t912 * t160 - t896 * t158) + p.a2_q1_inertia_xx * t934))
-        + ((c_a2_q2 * t1009 + s_a2_q2 * t1010) - p.a2_q2_origin_z * t941);
-    let t1012 = -t926 * t197 + (-(t924 * t204 + t919 * t205) + p.a2_q3_inertia_yy * t908);
-    let t1013 = (-t928 * t174 + (-(t918 * t181 + t910 * t182) + p.a2_q2_inertia_yy * t908))
-        + (t1012 - p.a2_q3_origin_x * t929);
-    let t1014 = (t909 * t151 + ((t895 * t157 - t896 * t155) + p.a2_q1_inertia_yy * t908))
-        + (t1013 + p.a2_q2_origin_z * t931);
-    let t1016 = t985 * t122 + ((t969 * t126 + t958 * t127) + p.a1_q3_inertia_zz * t984);
-    let t1017 = ((t956 * t108 + t958 * t106) - (t956 * t103 + t958 * t105))
-        + (c_a1_q3 * t1015 + s_a1_q3 * t1016);
-    let t1018 = (t983 * t99 + ((t963 * t103 + t958 * t104) + p.a1_q2_inertia_zz * t982))
-        + ((-s_a1_q3 * t1015 + c_a1_q3 * t1016) + t985 * t121);
-    let t1019 = (-t980 * t76 + (-(t958 * t85 - t896 * t83) + p.a1_q1_inertia_xx * t979))
-        + ((c_a1_q2 * t1017 + s_a1_q2 * t1018) - p.a1_q2_origin_z * t986);
-    let t1020 = -t971 * t122 + (-(t969 * t129 + t964 * t130) + p.a1_q3_inertia_yy * t954);
-    let t1021 = (-t973 * t99 + (-(t963 * t106 + t956 * t107) + p.a1_q2_inertia_yy * t954))
-        + (t1020 - p.a1_q3_origin_x * t974);
-    let t1022 = (t955 * t76 + ((t945 * t82 - t896 * t80) + p.a1_q1_inertia_yy * t954))
-        + (t1021 + p.a1_q2_origin_z * t976);
-    let t1023 = ((((t893 * t21 - t896 * t20) - (t893 * t26 - t896 * t27))
-                + p.platform_inertia_yy * t628)
-            + ((s_a2_q1 * t1011 + c_a2_q1 * t1014) + (p.a2_mount_z * t943 - p.a2_mount_x * t990)))
-        + ((s_a1_q1 * t1019 + c_a1_q1 * t1022) + (p.a1_mount_z * t988 - p.a1_mount_x * t991));
-    let t1024 = ((t895 * t158 + t912 * t159) - (t895 * t156 + t912 * t155))
-        + (c_a2_q2 * t1010 - s_a2_q2 * t1009);
-    let t1025 = ((t945 * t83 + t958 * t84) - (t945 * t81 + t958 * t80))
-        + (c_a1_q2 * t1018 - s_a1_q2 * t1017);
-    let t1026 = ((((t893 * t23 + t0 * t24) - (t893 * t22 + t0 * t20)) + p.platform_inertia_zz * t901)
-            + (t1024 + (p.a2_mount_x * t994 - p.a2_mount_y * t943)))
-        + (t1025 + (p.a1_mount_x * t995 - p.a1_mount_y * t988));
-    let t1027 = ((((t0 * t26 - t896 * t28) - (t0 * t25 - t896 * t23)) + p.platform_inertia_xx * t905)
-            + ((c_a2_q1 * t1011 - s_a2_q1 * t1014) + (p.a2_mount_y * t990 - p.a2_mount_z * t994)))
-        + ((c_a1_q1 * t1019 - s_a1_q1 * t1022) + (p.a1_mount_y * t991 - p.a1_mount_z * t995));
-    let t1056 = -t639 - t640;
-    let t1065 = t633 + pitch_dot * t1057;
-    let t1066 = (p.a2_mount_y * t1062 - (t486 + w_platform_z * t1064))
-        + (t1056 - p.a2_mount_y * t1065);
-    let t1067 = -t450 + (-t634 - t635);
-    let t1068 = ((w_platform_x * t136 - w_platform_z * t132) - (t140 * t1057 + t1057 * t132))
-        + (p.a2_mount_x * t1065 - p.a2_mount_z * t1067);
-    let t1069 = c_a2_q1 * t1066 + s_a2_q1 * t1068;
-    let t1070 = -a2_q1_dot * t1061 - s_a2_q1 * t1067;
-    let t1071 = (t153 * t1061 + w_platform_x * t154) + (t1069 + p.a2_q1_com_z * t1070);
-    let t1074 = (t162 * t1061 + w_platform_x * t163) + (t1069 + p.a2_q2_origin_z * t1070);
-    let t1075 = ((t137 * t1057 + w_platform_x * t1064) + w_platform_y * t132)
-        + (t638 + p.a2_mount_y * t1067);
-    let t1076 = (2.0 * t1059 * t161 - 2.0 * t1061 * t163) + t1075;
-    let t1077 = c_a2_q2 * t1074 - s_a2_q2 * t1076;
-    let t1081 = t1077 + (-2.0 * t1073 * t185 + 2.0 * t1059 * t184);
-    let t1082 = s_a2_q2 * t1074 + c_a2_q2 * t1076;
-    let t1083 = (t1079 * t185 + t1073 * t186) + (t1082 - p.a2_q3_origin_x * t1070);
-    let t1084 = (-2.0 * t1080 * t199 + 2.0 * t1059 * t200) + (c_a2_q3 * t1081 - s_a2_q3 * t1083);
-    let t1086 = (t1085 * t199 + t1080 * t198)
-        + ((s_a2_q3 * t1081 + c_a2_q3 * t1083) - p.a2_q3_com_x * t1070);
-    let t1087 = p.a2_q2_mass * ((-2.0 * t1073 * t176 + 2.0 * t1059 * t177) + t1077)
-        + (t1084 * t194 + t1086 * t195);
-    let t1088 = (t1079 * t176 + t1073 * t175) + (t1082 - p.a2_q2_com_x * t1070);
-    let t1089 = t1086 * t194 - t1084 * t195;
-    let t1090 = p.a2_q2_mass * t1088 + t1089;
-    let t1091 = c_a2_q2 * t1087 + s_a2_q2 * t1090;
-    let t1092 = p.a2_q1_mass * t1071 + t1091;
-    let t1093 = c_a2_q1 * t1068 - s_a2_q1 * t1066;
-    let t1094 = -a2_q1_dot * t1059 + c_a2_q1 * t1067;
-    let t1095 = (w_platform_x * t152 - t1059 * t153) + (t1093 - p.a2_q1_com_z * t1094);
-    let t1096 = (w_platform_x * t161 - t1059 * t162) + (t1093 - p.a2_q2_origin_z * t1094);
-    let t1097 = a2_q2_dot * t1079 + (s_a2_q2 * t1094 + c_a2_q2 * t1065);
-    let t1098 = (t1079 * t177 - t1059 * t175) + (t1096 + p.a2_q2_com_x * t1097);
-    let t1099 = a2_q3_dot * t1085
-        + (s_a2_q3 * (-a2_q2_dot * t1073 + (c_a2_q2 * t1094 - s_a2_q2 * t1065)) + c_a2_q3 * t1097);
-    let t1100 = (t1085 * t200 - t1059 * t198)
-        + (((t1079 * t184 - t1059 * t186) + (t1096 + p.a2_q3_origin_x * t1097))
-                + p.a2_q3_com_x * t1099);
-    let t1101 = p.a2_q2_mass * t1098 + p.a2_q3_mass * t1100;
-    let t1102 = p.a2_q1_mass * t1095 + t1101;
-    let t1103 = c_a2_q1 * t1092 - s_a2_q1 * t1102;
-    let t1106 = (p.a1_mount_y * t1062 - (t455 + w_platform_z * t1105))
-        + (t1056 - p.a1_mount_y * t1065);
-    let t1107 = ((w_platform_x * t61 - w_platform_z * t57) - (t65 * t1057 + t1057 * t57))
-        + (p.a1_mount_x * t1065 - p.a1_mount_z * t1067);
-    let t1108 = c_a1_q1 * t1106 + s_a1_q1 * t1107;
-    let t1109 = -a1_q1_dot * t1060 - s_a1_q1 * t1067;
-    let t1110 = (t78 * t1060 + w_platform_x * t79) + (t1108 + p.a1_q1_com_z * t1109);
-    let t1113 = (t87 * t1060 + w_platform_x * t88) + (t1108 + p.a1_q2_origin_z * t1109);
-    let t1114 = ((t62 * t1057 + w_platform_x * t1105) + w_platform_y * t57)
-        + (t638 + p.a1_mount_y * t1067);
-    let t1115 = (2.0 * t1058 * t86 - 2.0 * t1060 * t88) + t1114;
-    let t1116 = c_a1_q2 * t1113 - s_a1_q2 * t1115;
-    let t1120 = t1116 + (-2.0 * t1112 * t110 + 2.0 * t1058 * t109);
-    let t1121 = s_a1_q2 * t1113 + c_a1_q2 * t1115;
-    let t1122 = (t1118 * t110 + t1112 * t111) + (t1121 - p.a1_q3_origin_x * t1109);
-    let t1123 = (-2.0 * t1119 * t124 + 2.0 * t1058 * t125) + (c_a1_q3 * t1120 - s_a1_q3 * t1122);
-    let t1125 = (t1124 * t124 + t1119 * t123)
-        + ((s_a1_q3 * t1120 + c_a1_q3 * t1122) - p.a1_q3_com_x * t1109);
-    let t1126 = p.a1_q2_mass * ((-2.0 * t1112 * t101 + 2.0 * t1058 * t102) + t1116)
-        + (t1123 * t119 + t1125 * t120);
-    let t1127 = (t1118 * t101 + t1112 * t100) + (t1121 - p.a1_q2_com_x * t1109);
-    let t1128 = t1125 * t119 - t1123 * t120;
-    let t1129 = p.a1_q2_mass * t1127 + t1128;
-    let t1130 = c_a1_q2 * t1126 + s_a1_q2 * t1129;
-    let t1131 = p.a1_q1_mass * t1110 + t1130;
-    let t1132 = c_a1_q1 * t1107 - s_a1_q1 * t1106;
-    let t1133 = -a1_q1_dot * t1058 + c_a1_q1 * t1067;
-    let t1134 = (w_platform_x * t77 - t1058 * t78) + (t1132 - p.a1_q1_com_z * t1133);
-    let t1135 = (w_platform_x * t86 - t1058 * t87) + (t1132 - p.a1_q2_origin_z * t1133);
-    let t1136 = a1_q2_dot * t1118 + (s_a1_q2 * t1133 + c_a1_q2 * t1065);
-    let t1137 = (t1118 * t102 - t1058 * t100) + (t1135 + p.a1_q2_com_x * t1136);
-    let t1138 = a1_q3_dot * t1124
-        + (s_a1_q3 * (-a1_q2_dot * t1112 + (c_a1_q2 * t1133 - s_a1_q2 * t1065)) + c_a1_q3 * t1136);
-    let t1139 = (t1124 * t125 - t1058 * t123)
-        + (((t1118 * t109 - t1058 * t111) + (t1135 + p.a1_q3_origin_x * t1136))
-                + p.a1_q3_com_x * t1138);
-    let t1140 = p.a1_q2_mass * t1137 + p.a1_q3_mass * t1139;
-    let t1141 = p.a1_q1_mass * t1134 + t1140;
-    let t1142 = c_a1_q1 * t1131 - s_a1_q1 * t1141;
-    let t1143 = (p.platform_mass * t1056 + t1103) + t1142;
-    let t1144 = p.a2_q1_mass * (t1075 + (2.0 * t1059 * t152 - 2.0 * t1061 * t154))
-        + (c_a2_q2 * t1090 - s_a2_q2 * t1087);
-    let t1145 = p.a1_q1_mass * (t1114 + (2.0 * t1058 * t77 - 2.0 * t1060 * t79))
-        + (c_a1_q2 * t1129 - s_a1_q2 * t1126);
-    let t1146 = (t709 + t1144) + t1145;
-    let t1147 = (-t807 + c_pitch * t1143) + (t806 + s_pitch * t1146);
-    let t1148 = s_a2_q1 * t1092 + c_a2_q1 * t1102;
-    let t1149 = s_a1_q1 * t1131 + c_a1_q1 * t1141;
-    let t1150 = t1148 + t1149;
-    let t1151 = (-t804 + c_pitch * t1146) - (t803 + s_pitch * t1143);
-    let t1152 = c_roll * t1150 - s_roll * t1151;
-    let t1162 = t1100 * t197 + ((t1085 * t201 - t1059 * t202) + p.a2_q3_inertia_zz * t1099);
-    let t1163 = ((t1073 * t183 - t1059 * t181) - (t1073 * t178 - t1059 * t180))
-        + (c_a2_q3 * t1161 + s_a2_q3 * t1162);
-    let t1164 = (t1098 * t174 + ((t1079 * t178 - t1059 * t179) + p.a2_q2_inertia_zz * t1097))
-        + ((-s_a2_q3 * t1161 + c_a2_q3 * t1162) + t1100 * t196);
-    let t1165 = (-t1095 * t151
-            + (-(w_platform_x * t158 - t1059 * t160) + p.a2_q1_inertia_xx * t1094))
-        + ((c_a2_q2 * t1163 + s_a2_q2 * t1164) - p.a2_q2_origin_z * t1101);
-    let t1166 = -t1086 * t197 + (-(t1085 * t204 + t1080 * t205) + p.a2_q3_inertia_yy * t1070);
-    let t1167 = (-t1088 * t174 + (-(t1079 * t181 + t1073 * t182) + p.a2_q2_inertia_yy * t1070))
-        + (t1166 - p.a2_q3_origin_x * t1089);
-    let t1168 = (t1071 * t151 + ((t1061 * t157 + w_platform_x * t155) + p.a2_q1_inertia_yy * t1070))
-        + (t1167 + p.a2_q2_origin_z * t1091);
-    let t1170 = t1139 * t122 + ((t1124 * t126 - t1058 * t127) + p.a1_q3_inertia_zz * t1138);
-    let t1171 = ((t1112 * t108 - t1058 * t106) - (t1112 * t103 - t1058 * t105))
-        + (c_a1_q3 * t1169 + s_a1_q3 * t1170);
-    let t1172 = (t1137 * t99 + ((t1118 * t103 - t1058 * t104) + p.a1_q2_inertia_zz * t1136))
-        + ((-s_a1_q3 * t1169 + c_a1_q3 * t1170) + t1139 * t121);
-    let t1173 = (-t1134 * t76 + (-(w_platform_x * t83 - t1058 * t85) + p.a1_q1_inertia_xx * t1133))
-        + ((c_a1_q2 * t1171 + s_a1_q2 * t1172) - p.a1_q2_origin_z * t1140);
-    let t1174 = -t1125 * t122 + (-(t1124 * t129 + t1119 * t130) + p.a1_q3_inertia_yy * t1109);
-    let t1175 = (-t1127 * t99 + (-(t1118 * t106 + t1112 * t107) + p.a1_q2_inertia_yy * t1109))
-        + (t1174 - p.a1_q3_origin_x * t1128);
-    let t1176 = (t1110 * t76 + ((t1060 * t82 + w_platform_x * t80) + p.a1_q1_inertia_yy * t1109))
-        + (t1175 + p.a1_q2_origin_z * t1130);
-    let t1177 = (((w_platform_x * t20 + t1057 * t21) - (t1057 * t26 + w_platform_x * t27))
-            + ((s_a2_q1 * t1165 + c_a2_q1 * t1168) + (p.a2_mount_z * t1103 - p.a2_mount_x * t1144)))
-        + ((s_a1_q1 * t1173 + c_a1_q1 * t1176) + (p.a1_mount_z * t1142 - p.a1_mount_x * t1145));
-    let t1178 = ((t158 * t1061 - t1059 * t159) - (t1061 * t156 - t1059 * t155))
-        + (c_a2_q2 * t1164 - s_a2_q2 * t1163);
-    let t1179 = ((t83 * t1060 - t1058 * t84) - (t1060 * t81 - t1058 * t80))
-        + (c_a1_q2 * t1172 - s_a1_q2 * t1171);
-    let t1180 = (((t1057 * t23 - t1057 * t22) + p.platform_inertia_zz * t1065)
-            + (t1178 + (p.a2_mount_x * t1148 - p.a2_mount_y * t1103)))
-        + (t1179 + (p.a1_mount_x * t1149 - p.a1_mount_y * t1142));
-    let t1181 = (((-t517 + w_platform_y * t27) + p.platform_inertia_xx * t1067)
-            + ((c_a2_q1 * t1165 - s_a2_q1 * t1168) + (p.a2_mount_y * t1144 - p.a2_mount_z * t1148)))
-        + ((c_a1_q1 * t1173 - s_a1_q1 * t1176) + (p.a1_mount_y * t1145 - p.a1_mount_z * t1149));
-    let t1182 = -t460 + (-t646 - t647);
-    let t1183 = t520 + (t654 + p.a1_q1_com_z * t1182);
-    let t1185 = t467 + (t654 + p.a1_q2_origin_z * t1182);
-    let t1187 = c_a1_q2 * t1185 - s_a1_q2 * t1186;
-    let t1189 = t1187 + (-2.0 * t110 * t91 - 2.0 * t1184 * t109);
-    let t1190 = s_a1_q2 * t1185 + c_a1_q2 * t1186;
-    let t1191 = (t110 * t89 + t111 * t91) + (t1190 - p.a1_q3_origin_x * t1182);
-    let t1192 = (-2.0 * t1188 * t124 - 2.0 * t1184 * t125) + (c_a1_q3 * t1189 - s_a1_q3 * t1191);
-    let t1194 = (t1193 * t124 + t1188 * t123)
-        + ((s_a1_q3 * t1189 + c_a1_q3 * t1191) - p.a1_q3_com_x * t1182);
-    let t1195 = p.a1_q2_mass * ((-2.0 * t101 * t91 - 2.0 * t1184 * t102) + t1187)
-        + (t1192 * t119 + t1194 * t120);
-    let t1196 = (t101 * t89 + t100 * t91) + (t1190 - p.a1_q2_com_x * t1182);
-    let t1197 = t1194 * t119 - t1192 * t120;
-    let t1198 = p.a1_q2_mass * t1196 + t1197;
-    let t1199 = c_a1_q2 * t1195 + s_a1_q2 * t1198;
-    let t1200 = p.a1_q1_mass * t1183 + t1199;
-    let t1201 = -t651 - t652;
-    let t1202 = t648 + a1_q1_dot * t1184;
-    let t1203 = t1184 * t78 + (t1201 - p.a1_q1_com_z * t1202);
-    let t1204 = t1184 * t87 + (t1201 - p.a1_q2_origin_z * t1202);
-    let t1205 = a1_q2_dot * t89 + s_a1_q2 * t1202;
-    let t1206 = (t102 * t89 + t1184 * t100) + (t1204 + p.a1_q2_com_x * t1205);
-    let t1207 = a1_q3_dot * t1193
-        + (s_a1_q3 * (-a1_q2_dot * t91 + c_a1_q2 * t1202) + c_a1_q3 * t1205);
-    let t1208 = (t1193 * t125 + t1184 * t123)
-        + (((t109 * t89 + t1184 * t111) + (t1204 + p.a1_q3_origin_x * t1205))
-                + p.a1_q3_com_x * t1207);
+    let t606 = -p.gravity_z + z_ddot;
+    let t607 = c_yaw * x_ddot + s_yaw * y_ddot;
+    let t608 = c_yaw * y_ddot - s_yaw * x_ddot;
+    let t609 = t431 + s_roll * yaw_ddot;
+    let t610 = -t432 + c_roll * yaw_ddot;
+    let t611 = c_roll * t608 + s_roll * t606;
+    let t612 = c_roll * t606 - s_roll * t608;
+    let t613 = c_pitch * roll_ddot - s_pitch * t610;
+    let t614 = s_pitch * roll_ddot + c_pitch * t610;
+    let t615 = -t433 + t613;
+    let t616 = t434 + t614;
+    let t617 = c_pitch * t607 - s_pitch * t612;
+    let t618 = s_pitch * t607 + c_pitch * t612;
+    let t619 = t609 + pitch_ddot;
+    let t620 = t437 + (t617 + (p.a1_mount_z * t619 - p.a1_mount_y * t616));
+    let t621 = t438 + (t611 + (p.a1_mount_x * t616 - p.a1_mount_z * t615));
+    let t622 = t440 + (t618 + (p.a1_mount_y * t615 - p.a1_mount_x * t619));
+    let t623 = c_a1_q1 * t615 + s_a1_q1 * t619;
+    let t624 = c_a1_q1 * t619 - s_a1_q1 * t615;
+    let t625 = t444 + t623;
+    let t626 = -t445 + t624;
+    let t627 = c_a1_q1 * t620 + s_a1_q1 * t621;
+    let t628 = c_a1_q1 * t621 - s_a1_q1 * t620;
+    let t629 = t616 + a1_q1_ddot;
+    let t630 = t450 + (t627 + p.a1_q2_origin_z * t626);
+    let t631 = t451 + (t628 - p.a1_q2_origin_z * t625);
+    let t632 = t452 + t622;
+    let t633 = c_a1_q2 * t625 - s_a1_q2 * t629;
+    let t634 = s_a1_q2 * t625 + c_a1_q2 * t629;
+    let t635 = -t456 + t633;
+    let t636 = t457 + t634;
+    let t637 = c_a1_q2 * t630 - s_a1_q2 * t632;
+    let t638 = s_a1_q2 * t630 + c_a1_q2 * t632;
+    let t639 = t626 + a1_q2_ddot;
+    let t640 = t461 + t637;
+    let t641 = t463 + (t638 - p.a1_q3_origin_x * t639);
+    let t642 = t466 + (s_a1_q3 * t635 + c_a1_q3 * t636);
+    let t643 = c_a1_q3 * t640 - s_a1_q3 * t641;
+    let t644 = s_a1_q3 * t640 + c_a1_q3 * t641;
+    let t645 = t639 + a1_q3_ddot;
+    let t646 = t468 + (t617 + (p.a2_mount_z * t619 - p.a2_mount_y * t616));
+    let t647 = t469 + (t611 + (p.a2_mount_x * t616 - p.a2_mount_z * t615));
+    let t648 = t471 + (t618 + (p.a2_mount_y * t615 - p.a2_mount_x * t619));
+    let t649 = c_a2_q1 * t615 + s_a2_q1 * t619;
+    let t650 = c_a2_q1 * t619 - s_a2_q1 * t615;
+    let t651 = t475 + t649;
+    let t652 = -t476 + t650;
+    let t653 = c_a2_q1 * t646 + s_a2_q1 * t647;
+    let t654 = c_a2_q1 * t647 - s_a2_q1 * t646;
+    let t655 = t616 + a2_q1_ddot;
+    let t656 = t481 + (t653 + p.a2_q2_origin_z * t652);
+    let t657 = t482 + (t654 - p.a2_q2_origin_z * t651);
+    let t658 = t483 + t648;
+    let t659 = c_a2_q2 * t651 - s_a2_q2 * t655;
+    let t660 = s_a2_q2 * t651 + c_a2_q2 * t655;
+    let t661 = -t487 + t659;
+    let t662 = t488 + t660;
+    let t663 = c_a2_q2 * t656 - s_a2_q2 * t658;
+    let t664 = s_a2_q2 * t656 + c_a2_q2 * t658;
+    let t665 = t652 + a2_q2_ddot;
+    let t666 = t492 + t663;
+    let t667 = t494 + (t664 - p.a2_q3_origin_x * t665);
+    let t668 = t497 + (s_a2_q3 * t661 + c_a2_q3 * t662);
+    let t669 = c_a2_q3 * t666 - s_a2_q3 * t667;
+    let t670 = s_a2_q3 * t666 + c_a2_q3 * t667;
+    let t671 = t665 + a2_q3_ddot;
+    let t672 = p.platform_mass * t617;
+    let t673 = t503 + (t627 + p.a1_q1_com_z * t626);
+    let t674 = t504 + (t628 - p.a1_q1_com_z * t625);
+    let t675 = t512 + (t631 + p.a1_q2_com_x * t636);
+    let t676 = t513 + (t638 - p.a1_q2_com_x * t639);
+    let t677 = t519 + t643;
+    let t678 = t520 + ((t462 + (t631 + p.a1_q3_origin_x * t636)) + p.a1_q3_com_x * t642);
+    let t679 = t521 + (t644 - p.a1_q3_com_x * t645);
+    let t680 = t678 * t115 + (t527 + p.a1_q3_inertia_zz * t642);
+    let t681 = t530 + (t653 + p.a2_q1_com_z * t652);
+    let t682 = t531 + (t654 - p.a2_q1_com_z * t651);
+    let t683 = t539 + (t657 + p.a2_q2_com_x * t662);
+    let t684 = t540 + (t664 - p.a2_q2_com_x * t665);
+    let t685 = t546 + t669;
+    let t686 = t547 + ((t493 + (t657 + p.a2_q3_origin_x * t662)) + p.a2_q3_com_x * t668);
+    let t687 = t548 + (t670 - p.a2_q3_com_x * t671);
+    let t688 = t686 * t185 + (t554 + p.a2_q3_inertia_zz * t668);
+    let t689 = t685 * t182;
+    let t690 = t687 * t183;
+    let t691 = t687 * t182;
+    let t692 = t685 * t183;
+    let t693 = t691 - t692;
+    let t694 = s_a2_q3 * t688;
+    let t695 = c_a2_q3 * t688;
+    let t696 = p.a2_q2_mass * (t538 + t663) + (t689 + t690);
+    let t697 = p.a2_q2_mass * t683 + p.a2_q3_mass * t686;
+    let t698 = p.a2_q2_mass * t684 + t693;
+    let t699 = t543 + (t558 + t694);
+    let t700 = (t683 * t163 + (t545 + p.a2_q2_inertia_zz * t662)) + ((-t559 + t695) + t686 * t184);
+    let t701 = c_a2_q2 * t696;
+    let t702 = s_a2_q2 * t698;
+    let t703 = t701 + t702;
+    let t704 = c_a2_q2 * t698;
+    let t705 = s_a2_q2 * t696;
+    let t706 = c_a2_q2 * t699;
+    let t707 = s_a2_q2 * t700;
+    let t708 = c_a2_q2 * t700;
+    let t709 = s_a2_q2 * t699;
+    let t710 = p.a2_q1_mass * t681 + t703;
+    let t711 = p.a2_q1_mass * t682 + t697;
+    let t712 = p.a2_q1_mass * (t532 + t648) + (t704 - t705);
+    let t713 = (-t682 * t142 + (-t535 + p.a2_q1_inertia_xx * t651))
+        + ((t706 + t707) - p.a2_q2_origin_z * t697);
+    let t714 = (t681 * t142 + (t536 + p.a2_q1_inertia_yy * t652))
+        + (((-t684 * t163 + (-t544 + p.a2_q2_inertia_yy * t665))
+                    + ((-t687 * t185 + (-t553 + p.a2_q3_inertia_yy * t671))
+                            - p.a2_q3_origin_x * t693))
+                + p.a2_q2_origin_z * t703);
+    let t715 = c_a2_q1 * t710;
+    let t716 = s_a2_q1 * t711;
+    let t717 = t715 - t716;
+    let t718 = s_a2_q1 * t710;
+    let t719 = c_a2_q1 * t711;
+    let t720 = t718 + t719;
+    let t721 = c_a2_q1 * t713;
+    let t722 = s_a2_q1 * t714;
+    let t723 = s_a2_q1 * t713;
+    let t724 = c_a2_q1 * t714;
+    let t725 = t677 * t112;
+    let t726 = t679 * t113;
+    let t727 = t679 * t112;
+    let t728 = t677 * t113;
+    let t729 = t727 - t728;
+    let t730 = s_a1_q3 * t680;
+    let t731 = c_a1_q3 * t680;
+    let t732 = p.a1_q2_mass * (t511 + t637) + (t725 + t726);
+    let t733 = p.a1_q2_mass * t675 + p.a1_q3_mass * t678;
+    let t734 = p.a1_q2_mass * t676 + t729;
+    let t735 = t516 + (t576 + t730);
+    let t736 = (t675 * t93 + (t518 + p.a1_q2_inertia_zz * t636)) + ((-t577 + t731) + t678 * t114);
+    let t737 = c_a1_q2 * t732;
+    let t738 = s_a1_q2 * t734;
+    let t739 = t737 + t738;
+    let t740 = c_a1_q2 * t734;
+    let t741 = s_a1_q2 * t732;
+    let t742 = c_a1_q2 * t735;
+    let t743 = s_a1_q2 * t736;
+    let t744 = c_a1_q2 * t736;
+    let t745 = s_a1_q2 * t735;
+    let t746 = p.a1_q1_mass * t673 + t739;
+    let t747 = p.a1_q1_mass * t674 + t733;
+    let t748 = p.a1_q1_mass * (t505 + t622) + (t740 - t741);
+    let t749 = (-t674 * t72 + (-t508 + p.a1_q1_inertia_xx * t625))
+        + ((t742 + t743) - p.a1_q2_origin_z * t733);
+    let t750 = (t673 * t72 + (t509 + p.a1_q1_inertia_yy * t626))
+        + (((-t676 * t93 + (-t517 + p.a1_q2_inertia_yy * t639))
+                    + ((-t679 * t115 + (-t526 + p.a1_q3_inertia_yy * t645))
+                            - p.a1_q3_origin_x * t729))
+                + p.a1_q2_origin_z * t739);
+    let t751 = c_a1_q1 * t746;
+    let t752 = s_a1_q1 * t747;
+    let t753 = t751 - t752;
+    let t754 = s_a1_q1 * t746;
+    let t755 = c_a1_q1 * t747;
+    let t756 = t754 + t755;
+    let t757 = c_a1_q1 * t749;
+    let t758 = s_a1_q1 * t750;
+    let t759 = s_a1_q1 * t749;
+    let t760 = c_a1_q1 * t750;
+    let t761 = (t672 + t717) + t753;
+    let t762 = (p.platform_mass * t611 + t720) + t756;
+    let t763 = (p.platform_mass * t618 + t712) + t748;
+    let t764 = ((t499 + p.platform_inertia_xx * t615)
+            + ((t721 - t722) + (p.a2_mount_y * t712 - p.a2_mount_z * t720)))
+        + ((t757 - t758) + (p.a1_mount_y * t748 - p.a1_mount_z * t756));
+    let t765 = ((t502 + p.platform_inertia_zz * t616)
+            + ((t537 + (t708 - t709)) + (p.a2_mount_x * t720 - p.a2_mount_y * t717)))
+        + ((t510 + (t744 - t745)) + (p.a1_mount_x * t756 - p.a1_mount_y * t753));
+    let t766 = c_pitch * t761;
+    let t767 = s_pitch * t763;
+    let t768 = t766 + t767;
+    let t769 = c_pitch * t763;
+    let t770 = s_pitch * t761;
+    let t771 = t769 - t770;
+    let t772 = c_pitch * t765;
+    let t773 = s_pitch * t764;
+    let t774 = c_roll * t762;
+    let t775 = s_roll * t771;
+    let t776 = t774 - t775;
+    let t793 = -t607;
+    let t794 = c_roll * t793;
+    let t795 = c_pitch * t608 + t793 * t10;
+    let t796 = c_a2_q1 * t795 + s_a2_q1 * t794;
+    let t797 = s_pitch * t608 - t793 * t6;
+    let t798 = c_a2_q2 * t796 - s_a2_q2 * t797;
+    let t799 = s_a2_q2 * t796 + c_a2_q2 * t797;
+    let t800 = c_a2_q3 * t798 - s_a2_q3 * t799;
+    let t801 = s_a2_q3 * t798 + c_a2_q3 * t799;
+    let t802 = p.a2_q2_mass * t798 + (t800 * t182 + t801 * t183);
+    let t803 = t801 * t182 - t800 * t183;
+    let t804 = p.a2_q2_mass * t799 + t803;
+    let t805 = c_a2_q2 * t802 + s_a2_q2 * t804;
+    let t806 = p.a2_q1_mass * t796 + t805;
+    let t807 = c_a2_q1 * t794 - s_a2_q1 * t795;
+    let t808 = p.a2_q2_mass * t807 + p.a2_q3_mass * t807;
+    let t809 = p.a2_q1_mass * t807 + t808;
+    let t810 = c_a2_q1 * t806 - s_a2_q1 * t809;
+    let t811 = c_a1_q1 * t795 + s_a1_q1 * t794;
+    let t812 = c_a1_q2 * t811 - s_a1_q2 * t797;
+    let t813 = s_a1_q2 * t811 + c_a1_q2 * t797;
+    let t814 = c_a1_q3 * t812 - s_a1_q3 * t813;
+    let t815 = s_a1_q3 * t812 + c_a1_q3 * t813;
+    let t816 = p.a1_q2_mass * t812 + (t814 * t112 + t815 * t113);
+    let t817 = t815 * t112 - t814 * t113;
+    let t818 = p.a1_q2_mass * t813 + t817;
+    let t819 = c_a1_q2 * t816 + s_a1_q2 * t818;
+    let t820 = p.a1_q1_mass * t811 + t819;
+    let t821 = c_a1_q1 * t794 - s_a1_q1 * t795;
+    let t822 = p.a1_q2_mass * t821 + p.a1_q3_mass * t821;
+    let t823 = p.a1_q1_mass * t821 + t822;
+    let t824 = c_a1_q1 * t820 - s_a1_q1 * t823;
+    let t825 = (p.platform_mass * t795 + t810) + t824;
+    let t826 = p.a2_q1_mass * t797 + (c_a2_q2 * t804 - s_a2_q2 * t802);
+    let t827 = p.a1_q1_mass * t797 + (c_a1_q2 * t818 - s_a1_q2 * t816);
+    let t828 = (p.platform_mass * t797 + t826) + t827;
+    let t829 = c_pitch * t825 + s_pitch * t828;
+    let t830 = s_a2_q1 * t806 + c_a2_q1 * t809;
+    let t831 = s_a1_q1 * t820 + c_a1_q1 * t823;
+    let t832 = (p.platform_mass * t794 + t830) + t831;
+    let t833 = c_pitch * t828 - s_pitch * t825;
+    let t834 = c_roll * t832 - s_roll * t833;
+    let t835 = t807 * t185;
+    let t836 = t807 * t163 + (c_a2_q3 * t835 + t807 * t184);
+    let t837 = -t807 * t142 + ((t835 * t176 + s_a2_q2 * t836) - p.a2_q2_origin_z * t808);
+    let t838 = t801 * t185;
+    let t839 = -t799 * t163 + (-t838 - p.a2_q3_origin_x * t803);
+    let t840 = t796 * t142 + (t839 + p.a2_q2_origin_z * t805);
+    let t841 = t821 * t115;
+    let t842 = t821 * t93 + (c_a1_q3 * t841 + t821 * t114);
+    let t843 = -t821 * t72 + ((t841 * t106 + s_a1_q2 * t842) - p.a1_q2_origin_z * t822);
+    let t844 = t815 * t115;
+    let t845 = -t813 * t93 + (-t844 - p.a1_q3_origin_x * t817);
+    let t846 = t811 * t72 + (t845 + p.a1_q2_origin_z * t819);
+    let t847 = ((s_a2_q1 * t837 + c_a2_q1 * t840) + (p.a2_mount_z * t810 - p.a2_mount_x * t826))
+        + ((s_a1_q1 * t843 + c_a1_q1 * t846) + (p.a1_mount_z * t824 - p.a1_mount_x * t827));
+    let t848 = c_a2_q2 * t836 - t835 * t177;
+    let t849 = c_a1_q2 * t842 - t841 * t107;
+    let t850 = (t848 + (p.a2_mount_x * t830 - p.a2_mount_y * t810))
+        + (t849 + (p.a1_mount_x * t831 - p.a1_mount_y * t824));
+    let t851 = ((c_a2_q1 * t837 - s_a2_q1 * t840) + (p.a2_mount_y * t826 - p.a2_mount_z * t830))
+        + ((c_a1_q1 * t843 - s_a1_q1 * t846) + (p.a1_mount_y * t827 - p.a1_mount_z * t831));
+    let t852 = -t611;
+    let t853 = c_pitch * t852;
+    let t854 = s_pitch * t852;
+    let t855 = t854;
+    let t863 = -t609;
+    let t864 = pitch_dot * t856 + c_pitch * t863;
+    let t865 = ((t133 * t0 + w_platform_y * t861) - (w_platform_z * t862 - t130 * t859))
+        + (-t855 + (p.a2_mount_z * t610 - p.a2_mount_y * t864));
+    let t868 = pitch_dot * t859 - s_pitch * t863;
+    let t869 = ((w_platform_z * t867 - t129 * t859) - (t133 * t856 + w_platform_x * t861))
+        + (t612 + (p.a2_mount_x * t864 - p.a2_mount_z * t868));
+    let t870 = c_a2_q1 * t865 + s_a2_q1 * t869;
+    let t871 = -a2_q1_dot * t858 + (c_a2_q1 * t610 - s_a2_q1 * t868);
+    let t872 = (t858 * t144 - t859 * t145) + (t870 + p.a2_q1_com_z * t871);
+    let t876 = (t858 * t153 - t859 * t154) + (t870 + p.a2_q2_origin_z * t871);
+    let t877 = t853;
+    let t878 = ((t130 * t856 + w_platform_x * t862) - (t129 * t0 + w_platform_y * t867))
+        + (t877 + (p.a2_mount_y * t868 - p.a2_mount_x * t610));
+    let t879 = (-2.0 * t875 * t152 - 2.0 * t858 * t154) + t878;
+    let t880 = c_a2_q2 * t876 - s_a2_q2 * t879;
+    let t883 = t880 + (-2.0 * t873 * t174 - 2.0 * t875 * t173);
+    let t884 = s_a2_q2 * t876 + c_a2_q2 * t879;
+    let t885 = (t881 * t174 + t873 * t175) + (t884 - p.a2_q3_origin_x * t871);
+    let t886 = (-2.0 * t882 * t187 - 2.0 * t875 * t188) + (c_a2_q3 * t883 - s_a2_q3 * t885);
+    let t889 = (t887 * t187 + t882 * t186)
+        + ((s_a2_q3 * t883 + c_a2_q3 * t885) - p.a2_q3_com_x * t871);
+    let t890 = p.a2_q2_mass * ((-2.0 * t873 * t165 - 2.0 * t875 * t166) + t880)
+        + (t886 * t182 + t889 * t183);
+    let t891 = (t881 * t165 + t873 * t164) + (t884 - p.a2_q2_com_x * t871);
+    let t892 = t889 * t182 - t886 * t183;
+    let t893 = p.a2_q2_mass * t891 + t892;
+    let t894 = c_a2_q2 * t890 + s_a2_q2 * t893;
+    let t895 = p.a2_q1_mass * t872 + t894;
+    let t896 = c_a2_q1 * t869 - s_a2_q1 * t865;
+    let t897 = a2_q1_dot * t875 + (c_a2_q1 * t868 + s_a2_q1 * t610);
+    let t898 = (t875 * t144 - t859 * t143) + (t896 - p.a2_q1_com_z * t897);
+    let t899 = (t875 * t153 - t859 * t152) + (t896 - p.a2_q2_origin_z * t897);
+    let t900 = a2_q2_dot * t881 + (s_a2_q2 * t897 + c_a2_q2 * t864);
+    let t901 = (t881 * t166 + t875 * t164) + (t899 + p.a2_q2_com_x * t900);
+    let t902 = a2_q3_dot * t887
+        + (s_a2_q3 * (-a2_q2_dot * t873 + (c_a2_q2 * t897 - s_a2_q2 * t864)) + c_a2_q3 * t900);
+    let t903 = (t887 * t188 + t875 * t186)
+        + (((t881 * t173 + t875 * t175) + (t899 + p.a2_q3_origin_x * t900)) + p.a2_q3_com_x * t902);
+    let t904 = p.a2_q2_mass * t901 + p.a2_q3_mass * t903;
+    let t905 = p.a2_q1_mass * t898 + t904;
+    let t906 = c_a2_q1 * t895 - s_a2_q1 * t905;
+    let t912 = ((t63 * t0 + w_platform_y * t910) - (w_platform_z * t911 - t60 * t859))
+        + (-t855 + (p.a1_mount_z * t610 - p.a1_mount_y * t864));
+    let t915 = ((w_platform_z * t914 - t59 * t859) - (t63 * t856 + w_platform_x * t910))
+        + (t612 + (p.a1_mount_x * t864 - p.a1_mount_z * t868));
+    let t916 = c_a1_q1 * t912 + s_a1_q1 * t915;
+    let t917 = -a1_q1_dot * t908 + (c_a1_q1 * t610 - s_a1_q1 * t868);
+    let t918 = (t908 * t74 - t859 * t75) + (t916 + p.a1_q1_com_z * t917);
+    let t922 = (t908 * t83 - t859 * t84) + (t916 + p.a1_q2_origin_z * t917);
+    let t923 = ((t60 * t856 + w_platform_x * t911) - (t59 * t0 + w_platform_y * t914))
+        + (t877 + (p.a1_mount_y * t868 - p.a1_mount_x * t610));
+    let t924 = (-2.0 * t921 * t82 - 2.0 * t908 * t84) + t923;
+    let t925 = c_a1_q2 * t922 - s_a1_q2 * t924;
+    let t928 = t925 + (-2.0 * t919 * t104 - 2.0 * t921 * t103);
+    let t929 = s_a1_q2 * t922 + c_a1_q2 * t924;
+    let t930 = (t926 * t104 + t919 * t105) + (t929 - p.a1_q3_origin_x * t917);
+    let t931 = (-2.0 * t927 * t117 - 2.0 * t921 * t118) + (c_a1_q3 * t928 - s_a1_q3 * t930);
+    let t934 = (t932 * t117 + t927 * t116)
+        + ((s_a1_q3 * t928 + c_a1_q3 * t930) - p.a1_q3_com_x * t917);
+    let t935 = p.a1_q2_mass * ((-2.0 * t919 * t95 - 2.0 * t921 * t96) + t925)
+        + (t931 * t112 + t934 * t113);
+    let t936 = (t926 * t95 + t919 * t94) + (t929 - p.a1_q2_com_x * t917);
+    let t937 = t934 * t112 - t931 * t113;
+    let t938 = p.a1_q2_mass * t936 + t937;
+    let t939 = c_a1_q2 * t935 + s_a1_q2 * t938;
+    let t940 = p.a1_q1_mass * t918 + t939;
+    let t941 = c_a1_q1 * t915 - s_a1_q1 * t912;
+    let t942 = a1_q1_dot * t921 + (c_a1_q1 * t868 + s_a1_q1 * t610);
+    let t943 = (t921 * t74 - t859 * t73) + (t941 - p.a1_q1_com_z * t942);
+    let t944 = (t921 * t83 - t859 * t82) + (t941 - p.a1_q2_origin_z * t942);
+    let t945 = a1_q2_dot * t926 + (s_a1_q2 * t942 + c_a1_q2 * t864);
+    let t946 = (t926 * t96 + t921 * t94) + (t944 + p.a1_q2_com_x * t945);
+    let t947 = a1_q3_dot * t932
+        + (s_a1_q3 * (-a1_q2_dot * t919 + (c_a1_q2 * t942 - s_a1_q2 * t864)) + c_a1_q3 * t945);
+    let t948 = (t932 * t118 + t921 * t116)
+        + (((t926 * t103 + t921 * t105) + (t944 + p.a1_q3_origin_x * t945)) + p.a1_q3_com_x * t947);
+    let t949 = p.a1_q2_mass * t946 + p.a1_q3_mass * t948;
+    let t950 = p.a1_q1_mass * t943 + t949;
+    let t951 = c_a1_q1 * t940 - s_a1_q1 * t950;
+    let t952 = (-p.platform_mass * t854 + t906) + t951;
+    let t953 = p.a2_q1_mass * (t878 + (-2.0 * t875 * t143 - 2.0 * t858 * t145))
+        + (c_a2_q2 * t893 - s_a2_q2 * t890);
+    let t954 = p.a1_q1_mass * (t923 + (-2.0 * t921 * t73 - 2.0 * t908 * t75))
+        + (c_a1_q2 * t938 - s_a1_q2 * t935);
+    let t955 = (p.platform_mass * t853 + t953) + t954;
+    let t956 = c_pitch * t952 + s_pitch * t955;
+    let t957 = s_a2_q1 * t895 + c_a2_q1 * t905;
+    let t958 = s_a1_q1 * t940 + c_a1_q1 * t950;
+    let t959 = (p.platform_mass * t612 + t957) + t958;
+    let t960 = c_pitch * t955 - s_pitch * t952;
+    let t961 = (-s_roll * t762 + c_roll * t959) - (c_roll * t771 + s_roll * t960);
+    let t971 = t903 * t185 + ((t887 * t189 + t875 * t190) + p.a2_q3_inertia_zz * t902);
+    let t972 = ((t873 * t172 + t875 * t170) - (t873 * t167 + t875 * t169))
+        + (c_a2_q3 * t970 + s_a2_q3 * t971);
+    let t973 = (t901 * t163 + ((t881 * t167 + t875 * t168) + p.a2_q2_inertia_zz * t900))
+        + ((-s_a2_q3 * t970 + c_a2_q3 * t971) + t903 * t184);
+    let t974 = (-t898 * t142 + (-(t875 * t151 - t859 * t149) + p.a2_q1_inertia_xx * t897))
+        + ((c_a2_q2 * t972 + s_a2_q2 * t973) - p.a2_q2_origin_z * t904);
+    let t975 = -t889 * t185 + (-(t887 * t192 + t882 * t193) + p.a2_q3_inertia_yy * t871);
+    let t976 = (-t891 * t163 + (-(t881 * t170 + t873 * t171) + p.a2_q2_inertia_yy * t871))
+        + (t975 - p.a2_q3_origin_x * t892);
+    let t977 = (t872 * t142 + ((t858 * t148 - t859 * t146) + p.a2_q1_inertia_yy * t871))
+        + (t976 + p.a2_q2_origin_z * t894);
+    let t979 = t948 * t115 + ((t932 * t119 + t921 * t120) + p.a1_q3_inertia_zz * t947);
+    let t980 = ((t919 * t102 + t921 * t100) - (t919 * t97 + t921 * t99))
+        + (c_a1_q3 * t978 + s_a1_q3 * t979);
+    let t981 = (t946 * t93 + ((t926 * t97 + t921 * t98) + p.a1_q2_inertia_zz * t945))
+        + ((-s_a1_q3 * t978 + c_a1_q3 * t979) + t948 * t114);
+    let t982 = (-t943 * t72 + (-(t921 * t81 - t859 * t79) + p.a1_q1_inertia_xx * t942))
+        + ((c_a1_q2 * t980 + s_a1_q2 * t981) - p.a1_q2_origin_z * t949);
+    let t983 = -t934 * t115 + (-(t932 * t122 + t927 * t123) + p.a1_q3_inertia_yy * t917);
+    let t984 = (-t936 * t93 + (-(t926 * t100 + t919 * t101) + p.a1_q2_inertia_yy * t917))
+        + (t983 - p.a1_q3_origin_x * t937);
+    let t985 = (t918 * t72 + ((t908 * t78 - t859 * t76) + p.a1_q1_inertia_yy * t917))
+        + (t984 + p.a1_q2_origin_z * t939);
+    let t986 = ((((t856 * t19 - t859 * t18) - (t856 * t24 - t859 * t25))
+                + p.platform_inertia_yy * t610)
+            + ((s_a2_q1 * t974 + c_a2_q1 * t977) + (p.a2_mount_z * t906 - p.a2_mount_x * t953)))
+        + ((s_a1_q1 * t982 + c_a1_q1 * t985) + (p.a1_mount_z * t951 - p.a1_mount_x * t954));
+    let t987 = ((t858 * t149 + t875 * t150) - (t858 * t147 + t875 * t146))
+        + (c_a2_q2 * t973 - s_a2_q2 * t972);
+    let t988 = ((t908 * t79 + t921 * t80) - (t908 * t77 + t921 * t76))
+        + (c_a1_q2 * t981 - s_a1_q2 * t980);
+    let t989 = ((((t856 * t21 + t0 * t22) - (t856 * t20 + t0 * t18)) + p.platform_inertia_zz * t864)
+            + (t987 + (p.a2_mount_x * t957 - p.a2_mount_y * t906)))
+        + (t988 + (p.a1_mount_x * t958 - p.a1_mount_y * t951));
+    let t990 = ((((t0 * t24 - t859 * t26) - (t0 * t23 - t859 * t21)) + p.platform_inertia_xx * t868)
+            + ((c_a2_q1 * t974 - s_a2_q1 * t977) + (p.a2_mount_y * t953 - p.a2_mount_z * t957)))
+        + ((c_a1_q1 * t982 - s_a1_q1 * t985) + (p.a1_mount_y * t954 - p.a1_mount_z * t958));
+    let t1019 = -t618;
+    let t1028 = t613 + pitch_dot * t1020;
+    let t1029 = (p.a2_mount_y * t1025 - (t470 + w_platform_z * t1027))
+        + (t1019 - p.a2_mount_y * t1028);
+    let t1030 = -t434 - t614;
+    let t1031 = ((w_platform_x * t129 - w_platform_z * t125) - (t133 * t1020 + t1020 * t125))
+        + (p.a2_mount_x * t1028 - p.a2_mount_z * t1030);
+    let t1032 = c_a2_q1 * t1029 + s_a2_q1 * t1031;
+    let t1033 = -a2_q1_dot * t1024 - s_a2_q1 * t1030;
+    let t1034 = (t144 * t1024 + w_platform_x * t145) + (t1032 + p.a2_q1_com_z * t1033);
+    let t1037 = (t153 * t1024 + w_platform_x * t154) + (t1032 + p.a2_q2_origin_z * t1033);
+    let t1038 = ((t130 * t1020 + w_platform_x * t1027) + w_platform_y * t125)
+        + (t617 + p.a2_mount_y * t1030);
+    let t1039 = (2.0 * t1022 * t152 - 2.0 * t1024 * t154) + t1038;
+    let t1040 = c_a2_q2 * t1037 - s_a2_q2 * t1039;
+    let t1044 = t1040 + (-2.0 * t1036 * t174 + 2.0 * t1022 * t173);
+    let t1045 = s_a2_q2 * t1037 + c_a2_q2 * t1039;
+    let t1046 = (t1042 * t174 + t1036 * t175) + (t1045 - p.a2_q3_origin_x * t1033);
+    let t1047 = (-2.0 * t1043 * t187 + 2.0 * t1022 * t188) + (c_a2_q3 * t1044 - s_a2_q3 * t1046);
+    let t1049 = (t1048 * t187 + t1043 * t186)
+        + ((s_a2_q3 * t1044 + c_a2_q3 * t1046) - p.a2_q3_com_x * t1033);
+    let t1050 = p.a2_q2_mass * ((-2.0 * t1036 * t165 + 2.0 * t1022 * t166) + t1040)
+        + (t1047 * t182 + t1049 * t183);
+    let t1051 = (t1042 * t165 + t1036 * t164) + (t1045 - p.a2_q2_com_x * t1033);
+    let t1052 = t1049 * t182 - t1047 * t183;
+    let t1053 = p.a2_q2_mass * t1051 + t1052;
+    let t1054 = c_a2_q2 * t1050 + s_a2_q2 * t1053;
+    let t1055 = p.a2_q1_mass * t1034 + t1054;
+    let t1056 = c_a2_q1 * t1031 - s_a2_q1 * t1029;
+    let t1057 = -a2_q1_dot * t1022 + c_a2_q1 * t1030;
+    let t1058 = (w_platform_x * t143 - t1022 * t144) + (t1056 - p.a2_q1_com_z * t1057);
+    let t1059 = (w_platform_x * t152 - t1022 * t153) + (t1056 - p.a2_q2_origin_z * t1057);
+    let t1060 = a2_q2_dot * t1042 + (s_a2_q2 * t1057 + c_a2_q2 * t1028);
+    let t1061 = (t1042 * t166 - t1022 * t164) + (t1059 + p.a2_q2_com_x * t1060);
+    let t1062 = a2_q3_dot * t1048
+        + (s_a2_q3 * (-a2_q2_dot * t1036 + (c_a2_q2 * t1057 - s_a2_q2 * t1028)) + c_a2_q3 * t1060);
+    let t1063 = (t1048 * t188 - t1022 * t186)
+        + (((t1042 * t173 - t1022 * t175) + (t1059 + p.a2_q3_origin_x * t1060))
+                + p.a2_q3_com_x * t1062);
+    let t1064 = p.a2_q2_mass * t1061 + p.a2_q3_mass * t1063;
+    let t1065 = p.a2_q1_mass * t1058 + t1064;
+    let t1066 = c_a2_q1 * t1055 - s_a2_q1 * t1065;
+    let t1069 = (p.a1_mount_y * t1025 - (t439 + w_platform_z * t1068))
+        + (t1019 - p.a1_mount_y * t1028);
+    let t1070 = ((w_platform_x * t59 - w_platform_z * t55) - (t63 * t1020 + t1020 * t55))
+        + (p.a1_mount_x * t1028 - p.a1_mount_z * t1030);
+    let t1071 = c_a1_q1 * t1069 + s_a1_q1 * t1070;
+    let t1072 = -a1_q1_dot * t1023 - s_a1_q1 * t1030;
+    let t1073 = (t74 * t1023 + w_platform_x * t75) + (t1071 + p.a1_q1_com_z * t1072);
+    let t1076 = (t83 * t1023 + w_platform_x * t84) + (t1071 + p.a1_q2_origin_z * t1072);
+    let t1077 = ((t60 * t1020 + w_platform_x * t1068) + w_platform_y * t55)
+        + (t617 + p.a1_mount_y * t1030);
+    let t1078 = (2.0 * t1021 * t82 - 2.0 * t1023 * t84) + t1077;
+    let t1079 = c_a1_q2 * t1076 - s_a1_q2 * t1078;
+    let t1083 = t1079 + (-2.0 * t1075 * t104 + 2.0 * t1021 * t103);
+    let t1084 = s_a1_q2 * t1076 + c_a1_q2 * t1078;
+    let t1085 = (t1081 * t104 + t1075 * t105) + (t1084 - p.a1_q3_origin_x * t1072);
+    let t1086 = (-2.0 * t1082 * t117 + 2.0 * t1021 * t118) + (c_a1_q3 * t1083 - s_a1_q3 * t1085);
+    let t1088 = (t1087 * t117 + t1082 * t116)
+        + ((s_a1_q3 * t1083 + c_a1_q3 * t1085) - p.a1_q3_com_x * t1072);
+    let t1089 = p.a1_q2_mass * ((-2.0 * t1075 * t95 + 2.0 * t1021 * t96) + t1079)
+        + (t1086 * t112 + t1088 * t113);
+    let t1090 = (t1081 * t95 + t1075 * t94) + (t1084 - p.a1_q2_com_x * t1072);
+    let t1091 = t1088 * t112 - t1086 * t113;
+    let t1092 = p.a1_q2_mass * t1090 + t1091;
+    let t1093 = c_a1_q2 * t1089 + s_a1_q2 * t1092;
+    let t1094 = p.a1_q1_mass * t1073 + t1093;
+    let t1095 = c_a1_q1 * t1070 - s_a1_q1 * t1069;
+    let t1096 = -a1_q1_dot * t1021 + c_a1_q1 * t1030;
+    let t1097 = (w_platform_x * t73 - t1021 * t74) + (t1095 - p.a1_q1_com_z * t1096);
+    let t1098 = (w_platform_x * t82 - t1021 * t83) + (t1095 - p.a1_q2_origin_z * t1096);
+    let t1099 = a1_q2_dot * t1081 + (s_a1_q2 * t1096 + c_a1_q2 * t1028);
+    let t1100 = (t1081 * t96 - t1021 * t94) + (t1098 + p.a1_q2_com_x * t1099);
+    let t1101 = a1_q3_dot * t1087
+        + (s_a1_q3 * (-a1_q2_dot * t1075 + (c_a1_q2 * t1096 - s_a1_q2 * t1028)) + c_a1_q3 * t1099);
+    let t1102 = (t1087 * t118 - t1021 * t116)
+        + (((t1081 * t103 - t1021 * t105) + (t1098 + p.a1_q3_origin_x * t1099))
+                + p.a1_q3_com_x * t1101);
+    let t1103 = p.a1_q2_mass * t1100 + p.a1_q3_mass * t1102;
+    let t1104 = p.a1_q1_mass * t1097 + t1103;
+    let t1105 = c_a1_q1 * t1094 - s_a1_q1 * t1104;
+    let t1106 = (p.platform_mass * t1019 + t1066) + t1105;
+    let t1107 = p.a2_q1_mass * (t1038 + (2.0 * t1022 * t143 - 2.0 * t1024 * t145))
+        + (c_a2_q2 * t1053 - s_a2_q2 * t1050);
+    let t1108 = p.a1_q1_mass * (t1077 + (2.0 * t1021 * t73 - 2.0 * t1023 * t75))
+        + (c_a1_q2 * t1092 - s_a1_q2 * t1089);
+    let t1109 = (t672 + t1107) + t1108;
+    let t1110 = (-t770 + c_pitch * t1106) + (t769 + s_pitch * t1109);
+    let t1111 = s_a2_q1 * t1055 + c_a2_q1 * t1065;
+    let t1112 = s_a1_q1 * t1094 + c_a1_q1 * t1104;
+    let t1113 = t1111 + t1112;
+    let t1114 = (-t767 + c_pitch * t1109) - (t766 + s_pitch * t1106);
+    let t1115 = c_roll * t1113 - s_roll * t1114;
+    let t1125 = t1063 * t185 + ((t1048 * t189 - t1022 * t190) + p.a2_q3_inertia_zz * t1062);
+    let t1126 = ((t1036 * t172 - t1022 * t170) - (t1036 * t167 - t1022 * t169))
+        + (c_a2_q3 * t1124 + s_a2_q3 * t1125);
+    let t1127 = (t1061 * t163 + ((t1042 * t167 - t1022 * t168) + p.a2_q2_inertia_zz * t1060))
+        + ((-s_a2_q3 * t1124 + c_a2_q3 * t1125) + t1063 * t184);
+    let t1128 = (-t1058 * t142
+            + (-(w_platform_x * t149 - t1022 * t151) + p.a2_q1_inertia_xx * t1057))
+        + ((c_a2_q2 * t1126 + s_a2_q2 * t1127) - p.a2_q2_origin_z * t1064);
+    let t1129 = -t1049 * t185 + (-(t1048 * t192 + t1043 * t193) + p.a2_q3_inertia_yy * t1033);
+    let t1130 = (-t1051 * t163 + (-(t1042 * t170 + t1036 * t171) + p.a2_q2_inertia_yy * t1033))
+        + (t1129 - p.a2_q3_origin_x * t1052);
+    let t1131 = (t1034 * t142 + ((t1024 * t148 + w_platform_x * t146) + p.a2_q1_inertia_yy * t1033))
+        + (t1130 + p.a2_q2_origin_z * t1054);
+    let t1133 = t1102 * t115 + ((t1087 * t119 - t1021 * t120) + p.a1_q3_inertia_zz * t1101);
+    let t1134 = ((t1075 * t102 - t1021 * t100) - (t1075 * t97 - t1021 * t99))
+        + (c_a1_q3 * t1132 + s_a1_q3 * t1133);
+    let t1135 = (t1100 * t93 + ((t1081 * t97 - t1021 * t98) + p.a1_q2_inertia_zz * t1099))
+        + ((-s_a1_q3 * t1132 + c_a1_q3 * t1133) + t1102 * t114);
+    let t1136 = (-t1097 * t72 + (-(w_platform_x * t79 - t1021 * t81) + p.a1_q1_inertia_xx * t1096))
+        + ((c_a1_q2 * t1134 + s_a1_q2 * t1135) - p.a1_q2_origin_z * t1103);
+    let t1137 = -t1088 * t115 + (-(t1087 * t122 + t1082 * t123) + p.a1_q3_inertia_yy * t1072);
+    let t1138 = (-t1090 * t93 + (-(t1081 * t100 + t1075 * t101) + p.a1_q2_inertia_yy * t1072))
+        + (t1137 - p.a1_q3_origin_x * t1091);
+    let t1139 = (t1073 * t72 + ((t1023 * t78 + w_platform_x * t76) + p.a1_q1_inertia_yy * t1072))
+        + (t1138 + p.a1_q2_origin_z * t1093);
+    let t1140 = (((w_platform_x * t18 + t1020 * t19) - (t1020 * t24 + w_platform_x * t25))
+            + ((s_a2_q1 * t1128 + c_a2_q1 * t1131) + (p.a2_mount_z * t1066 - p.a2_mount_x * t1107)))
+        + ((s_a1_q1 * t1136 + c_a1_q1 * t1139) + (p.a1_mount_z * t1105 - p.a1_mount_x * t1108));
+    let t1141 = ((t149 * t1024 - t1022 * t150) - (t1024 * t147 - t1022 * t146))
+        + (c_a2_q2 * t1127 - s_a2_q2 * t1126);
+    let t1142 = ((t79 * t1023 - t1021 * t80) - (t1023 * t77 - t1021 * t76))
+        + (c_a1_q2 * t1135 - s_a1_q2 * t1134);
+    let t1143 = (((t1020 * t21 - t1020 * t20) + p.platform_inertia_zz * t1028)
+            + (t1141 + (p.a2_mount_x * t1111 - p.a2_mount_y * t1066)))
+        + (t1142 + (p.a1_mount_x * t1112 - p.a1_mount_y * t1105));
+    let t1144 = (((-t501 + w_platform_y * t25) + p.platform_inertia_xx * t1030)
+            + ((c_a2_q1 * t1128 - s_a2_q1 * t1131) + (p.a2_mount_y * t1107 - p.a2_mount_z * t1111)))
+        + ((c_a1_q1 * t1136 - s_a1_q1 * t1139) + (p.a1_mount_y * t1108 - p.a1_mount_z * t1112));
+    let t1145 = -t444 - t623;
+    let t1146 = t504 + (t628 + p.a1_q1_com_z * t1145);
+    let t1148 = t451 + (t628 + p.a1_q2_origin_z * t1145);
+    let t1150 = c_a1_q2 * t1148 - s_a1_q2 * t1149;
+    let t1152 = t1150 + (-2.0 * t104 * t87 - 2.0 * t1147 * t103);
+    let t1153 = s_a1_q2 * t1148 + c_a1_q2 * t1149;
+    let t1154 = (t104 * t85 + t105 * t87) + (t1153 - p.a1_q3_origin_x * t1145);
+    let t1155 = (-2.0 * t1151 * t117 - 2.0 * t1147 * t118) + (c_a1_q3 * t1152 - s_a1_q3 * t1154);
+    let t1157 = (t1156 * t117 + t1151 * t116)
+        + ((s_a1_q3 * t1152 + c_a1_q3 * t1154) - p.a1_q3_com_x * t1145);
+    let t1158 = p.a1_q2_mass * ((-2.0 * t95 * t87 - 2.0 * t1147 * t96) + t1150)
+        + (t1155 * t112 + t1157 * t113);
+    let t1159 = (t95 * t85 + t94 * t87) + (t1153 - p.a1_q2_com_x * t1145);
+    let t1160 = t1157 * t112 - t1155 * t113;
+    let t1161 = p.a1_q2_mass * t1159 + t1160;
+    let t1162 = c_a1_q2 * t1158 + s_a1_q2 * t1161;
+    let t1163 = p.a1_q1_mass * t1146 + t1162;
+    let t1164 = -t627;
+    let t1165 = t624 + a1_q1_dot * t1147;
+    let t1166 = t1147 * t74 + (t1164 - p.a1_q1_com_z * t1165);
+    let t1167 = t1147 * t83 + (t1164 - p.a1_q2_origin_z * t1165);
+    let t1168 = a1_q2_dot * t85 + s_a1_q2 * t1165;
+    let t1169 = (t96 * t85 + t1147 * t94) + (t1167 + p.a1_q2_com_x * t1168);
+    let t1170 = a1_q3_dot * t1156
+        + (s_a1_q3 * (-a1_q2_dot * t87 + c_a1_q2 * t1165) + c_a1_q3 * t1168);
+    let t1171 = (t1156 * t118 + t1147 * t116)
+        + (((t103 * t85 + t1147 * t105) + (t1167 + p.a1_q3_origin_x * t1168))
+                + p.a1_q3_com_x * t1170);
+    let t1172 = p.a1_q2_mass * t1169 + p.a1_q3_mass * t1171;
+    let t1173 = p.a1_q1_mass * t1166 + t1172;
+    let t1174 = (-t754 + c_a1_q1 * t1163) - (t755 + s_a1_q1 * t1173);
+    let t1175 = p.a1_q1_mass * (-2.0 * t1147 * t73 - 2.0 * w_a1_q1_x * t73)
+        + (c_a1_q2 * t1161 - s_a1_q2 * t1158);
+    let t1176 = c_pitch * t1174 + s_pitch * t1175;
+    let t1177 = (t751 + s_a1_q1 * t1163) + (-t752 + c_a1_q1 * t1173);
+    let t1178 = c_pitch * t1175 - s_pitch * t1174;
+    let t1179 = c_roll * t1177 - s_roll * t1178;
+    let t1181 = t1171 * t115 + ((t1156 * t119 + t1147 * t120) + p.a1_q3_inertia_zz * t1170);
+    let t1182 = ((t87 * t102 + t1147 * t100) - (t97 * t87 + t1147 * t99))
+        + (c_a1_q3 * t1180 + s_a1_q3 * t1181);
+    let t1183 = (t1169 * t93 + ((t97 * t85 + t1147 * t98) + p.a1_q2_inertia_zz * t1168))
+        + ((-s_a1_q3 * t1180 + c_a1_q3 * t1181) + t1171 * t114);
+    let t1184 = (-t1166 * t72 + (-t1147 * t81 + p.a1_q1_inertia_xx * t1165))
+        + ((c_a1_q2 * t1182 + s_a1_q2 * t1183) - p.a1_q2_origin_z * t1172);
+    let t1185 = -t1157 * t115 + (-(t1156 * t122 + t1151 * t123) + p.a1_q3_inertia_yy * t1145);
+    let t1186 = (-t1159 * t93 + (-(t100 * t85 + t87 * t101) + p.a1_q2_inertia_yy * t1145))
+        + (t1185 - p.a1_q3_origin_x * t1160);
+    let t1187 = (t1146 * t72 + (w_a1_q1_z * t77 + p.a1_q1_inertia_yy * t1145))
+        + (t1186 + p.a1_q2_origin_z * t1162);
+    let t1188 = ((t757 + s_a1_q1 * t1184) + (-t758 + c_a1_q1 * t1187))
+        + (p.a1_mount_z * t1174 - p.a1_mount_x * t1175);
+    let t1189 = ((w_a1_q1_y * t79 + t1147 * t80) - (w_a1_q1_y * t77 + t1147 * t76))
+        + (c_a1_q2 * t1183 - s_a1_q2 * t1182);
+    let t1190 = t1189 + (p.a1_mount_x * t1177 - p.a1_mount_y * t1174);
+    let t1191 = ((-t759 + c_a1_q1 * t1184) - (t760 + s_a1_q1 * t1187))
+        + (p.a1_mount_y * t1175 - p.a1_mount_z * t1177);
+    let t1192 = -t638;
+    let t1195 = -2.0 * t463 + t1192;
+    let t1196 = t637 + (t1193 * t104 + w_a1_q2_x * t105);
+    let t1197 = -2.0 * t1194 * t117 + (c_a1_q3 * t1195 - s_a1_q3 * t1196);
+    let t1199 = (t1198 * t117 + t1194 * t116) + (s_a1_q3 * t1195 + c_a1_q3 * t1196);
+    let t1200 = p.a1_q2_mass * (-2.0 * t513 + t1192) + (t1197 * t112 + t1199 * t113);
+    let t1201 = t637 + (t1193 * t95 + w_a1_q2_x * t94);
+    let t1202 = t1199 * t112 - t1197 * t113;
+    let t1203 = p.a1_q2_mass * t1201 + t1202;
+    let t1204 = (-t741 + c_a1_q2 * t1200) + (t740 + s_a1_q2 * t1203);
+    let t1205 = t633 + a1_q2_dot * t1193;
+    let t1206 = t1193 * t96 + p.a1_q2_com_x * t1205;
+    let t1207 = a1_q3_dot * t1198 + (s_a1_q3 * (-t457 - t634) + c_a1_q3 * t1205);
+    let t1208 = t1198 * t118 + ((t1193 * t103 + p.a1_q3_origin_x * t1205) + p.a1_q3_com_x * t1207);
     let t1209 = p.a1_q2_mass * t1206 + p.a1_q3_mass * t1208;
-    let t1210 = p.a1_q1_mass * t1203 + t1209;
-    let t1211 = (-t791 + c_a1_q1 * t1200) - (t792 + s_a1_q1 * t1210);
-    let t1212 = p.a1_q1_mass * (-2.0 * t1184 * t77 - 2.0 * w_a1_q1_x * t77)
-        + (c_a1_q2 * t1198 - s_a1_q2 * t1195);
-    let t1213 = c_pitch * t1211 + s_pitch * t1212;
-    let t1214 = (t788 + s_a1_q1 * t1200) + (-t789 + c_a1_q1 * t1210);
-    let t1215 = c_pitch * t1212 - s_pitch * t1211;
-    let t1216 = c_roll * t1214 - s_roll * t1215;
-    let t1218 = t1208 * t122 + ((t1193 * t126 + t1184 * t127) + p.a1_q3_inertia_zz * t1207);
-    let t1219 = ((t91 * t108 + t1184 * t106) - (t103 * t91 + t1184 * t105))
-        + (c_a1_q3 * t1217 + s_a1_q3 * t1218);
-    let t1220 = (t1206 * t99 + ((t103 * t89 + t1184 * t104) + p.a1_q2_inertia_zz * t1205))
-        + ((-s_a1_q3 * t1217 + c_a1_q3 * t1218) + t1208 * t121);
-    let t1221 = (-t1203 * t76 + (-t1184 * t85 + p.a1_q1_inertia_xx * t1202))
-        + ((c_a1_q2 * t1219 + s_a1_q2 * t1220) - p.a1_q2_origin_z * t1209);
-    let t1222 = -t1194 * t122 + (-(t1193 * t129 + t1188 * t130) + p.a1_q3_inertia_yy * t1182);
-    let t1223 = (-t1196 * t99 + (-(t106 * t89 + t91 * t107) + p.a1_q2_inertia_yy * t1182))
-        + (t1222 - p.a1_q3_origin_x * t1197);
-    let t1224 = (t1183 * t76 + (w_a1_q1_z * t81 + p.a1_q1_inertia_yy * t1182))
-        + (t1223 + p.a1_q2_origin_z * t1199);
-    let t1225 = ((t794 + s_a1_q1 * t1221) + (-t795 + c_a1_q1 * t1224))
-        + (p.a1_mount_z * t1211 - p.a1_mount_x * t1212);
-    let t1226 = ((w_a1_q1_y * t83 + t1184 * t84) - (w_a1_q1_y * t81 + t1184 * t80))
-        + (c_a1_q2 * t1220 - s_a1_q2 * t1219);
-    let t1227 = t1226 + (p.a1_mount_x * t1214 - p.a1_mount_y * t1211);
-    let t1228 = ((-t796 + c_a1_q1 * t1221) - (t797 + s_a1_q1 * t1224))
-        + (p.a1_mount_y * t1212 - p.a1_mount_z * t1214);
-    let t1229 = -t665 - t666;
-    let t1232 = -2.0 * t479 + t1229;
-    let t1233 = t664 + (t1230 * t110 + w_a1_q2_x * t111);
-    let t1234 = -2.0 * t1231 * t124 + (c_a1_q3 * t1232 - s_a1_q3 * t1233);
-    let t1236 = (t1235 * t124 + t1231 * t123) + (s_a1_q3 * t1232 + c_a1_q3 * t1233);
-    let t1237 = p.a1_q2_mass * (-2.0 * t529 + t1229) + (t1234 * t119 + t1236 * t120);
-    let t1238 = t664 + (t1230 * t101 + w_a1_q2_x * t100);
-    let t1239 = t1236 * t119 - t1234 * t120;
-    let t1240 = p.a1_q2_mass * t1238 + t1239;
-    let t1241 = (-t778 + c_a1_q2 * t1237) + (t777 + s_a1_q2 * t1240);
-    let t1242 = t659 + a1_q2_dot * t1230;
-    let t1243 = t1230 * t102 + p.a1_q2_com_x * t1242;
-    let t1244 = a1_q3_dot * t1235 + (s_a1_q3 * (-t473 + (-t660 - t661)) + c_a1_q3 * t1242);
-    let t1245 = t1235 * t125 + ((t1230 * t109 + p.a1_q3_origin_x * t1242) + p.a1_q3_com_x * t1244);
-    let t1246 = p.a1_q2_mass * t1243 + p.a1_q3_mass * t1245;
-    let t1247 = c_a1_q1 * t1241 - s_a1_q1 * t1246;
-    let t1248 = (-t775 + c_a1_q2 * t1240) - (t774 + s_a1_q2 * t1237);
-    let t1249 = c_pitch * t1247 + s_pitch * t1248;
-    let t1250 = s_a1_q1 * t1241 + c_a1_q1 * t1246;
-    let t1251 = c_pitch * t1248 - s_pitch * t1247;
-    let t1252 = c_roll * t1250 - s_roll * t1251;
-    let t1254 = t1245 * t122 + (t1235 * t126 + p.a1_q3_inertia_zz * t1244);
-    let t1255 = (-t534 + w_a1_q2_y * t107) + (c_a1_q3 * t1253 + s_a1_q3 * t1254);
-    let t1256 = (t1243 * t99 + (t1230 * t103 + p.a1_q2_inertia_zz * t1242))
-        + ((-s_a1_q3 * t1253 + c_a1_q3 * t1254) + t1245 * t121);
-    let t1257 = ((-t782 + c_a1_q2 * t1255) + (t781 + s_a1_q2 * t1256)) - p.a1_q2_origin_z * t1246;
-    let t1258 = -t1236 * t122 - (t1235 * t129 + t1231 * t130);
-    let t1259 = (-t1238 * t99 - (t1230 * t106 + w_a1_q2_x * t107))
-        + (t1258 - p.a1_q3_origin_x * t1239);
-    let t1260 = t1259 + p.a1_q2_origin_z * t1241;
-    let t1261 = (s_a1_q1 * t1257 + c_a1_q1 * t1260) + (p.a1_mount_z * t1247 - p.a1_mount_x * t1248);
-    let t1262 = (-t780 + c_a1_q2 * t1256) - (t779 + s_a1_q2 * t1255);
-    let t1263 = t1262 + (p.a1_mount_x * t1250 - p.a1_mount_y * t1247);
-    let t1264 = (c_a1_q1 * t1257 - s_a1_q1 * t1260) + (p.a1_mount_y * t1248 - p.a1_mount_z * t1250);
-    let t1265 = -2.0 * t537 + (-t673 - t674);
-    let t1267 = t672 + (t1266 * t124 + w_a1_q3_x * t123);
-    let t1268 = (-t765 + t1265 * t119) + (t764 + t1267 * t120);
-    let t1269 = (-t763 + t1267 * t119) - (t762 + t1265 * t120);
-    let t1270 = c_a1_q2 * t1268 + s_a1_q2 * t1269;
-    let t1271 = (c_a1_q3 * t662 - s_a1_q3 * t663) + a1_q3_dot * t1266;
-    let t1272 = t1266 * t125 + p.a1_q3_com_x * t1271;
-    let t1273 = p.a1_q3_mass * t1272;
-    let t1274 = c_a1_q1 * t1270 - s_a1_q1 * t1273;
-    let t1275 = c_a1_q2 * t1269 - s_a1_q2 * t1268;
-    let t1276 = c_pitch * t1274 + s_pitch * t1275;
-    let t1277 = s_a1_q1 * t1270 + c_a1_q1 * t1273;
-    let t1278 = c_pitch * t1275 - s_pitch * t1274;
-    let t1279 = c_roll * t1277 - s_roll * t1278;
-    let t1281 = t1272 * t122 + (t1266 * t126 + p.a1_q3_inertia_zz * t1271);
-    let t1282 = (-t593 + c_a1_q3 * t1280) + (t768 + s_a1_q3 * t1281);
-    let t1283 = (-(t592 + s_a1_q3 * t1280) + (-t767 + c_a1_q3 * t1281)) + t1272 * t121;
-    let t1284 = (c_a1_q2 * t1282 + s_a1_q2 * t1283) - p.a1_q2_origin_z * t1273;
-    let t1285 = -t1267 * t122 - (t1266 * t129 + w_a1_q3_x * t130);
-    let t1286 = t1285 - p.a1_q3_origin_x * t1269;
-    let t1287 = t1286 + p.a1_q2_origin_z * t1270;
-    let t1288 = (s_a1_q1 * t1284 + c_a1_q1 * t1287) + (p.a1_mount_z * t1274 - p.a1_mount_x * t1275);
-    let t1289 = c_a1_q2 * t1283 - s_a1_q2 * t1282;
-    let t1290 = t1289 + (p.a1_mount_x * t1277 - p.a1_mount_y * t1274);
-    let t1291 = (c_a1_q1 * t1284 - s_a1_q1 * t1287) + (p.a1_mount_y * t1275 - p.a1_mount_z * t1277);
-    let t1292 = -t491 + (-t679 - t680);
-    let t1293 = t547 + (t687 + p.a2_q1_com_z * t1292);
-    let t1295 = t498 + (t687 + p.a2_q2_origin_z * t1292);
-    let t1297 = c_a2_q2 * t1295 - s_a2_q2 * t1296;
-    let t1299 = t1297 + (-2.0 * t185 * t166 - 2.0 * t1294 * t184);
-    let t1300 = s_a2_q2 * t1295 + c_a2_q2 * t1296;
-    let t1301 = (t185 * t164 + t186 * t166) + (t1300 - p.a2_q3_origin_x * t1292);
-    let t1302 = (-2.0 * t1298 * t199 - 2.0 * t1294 * t200) + (c_a2_q3 * t1299 - s_a2_q3 * t1301);
-    let t1304 = (t1303 * t199 + t1298 * t198)
-        + ((s_a2_q3 * t1299 + c_a2_q3 * t1301) - p.a2_q3_com_x * t1292);
-    let t1305 = p.a2_q2_mass * ((-2.0 * t176 * t166 - 2.0 * t1294 * t177) + t1297)
-        + (t1302 * t194 + t1304 * t195);
-    let t1306 = (t176 * t164 + t175 * t166) + (t1300 - p.a2_q2_com_x * t1292);
-    let t1307 = t1304 * t194 - t1302 * t195;
-    let t1308 = p.a2_q2_mass * t1306 + t1307;
-    let t1309 = c_a2_q2 * t1305 + s_a2_q2 * t1308;
-    let t1310 = p.a2_q1_mass * t1293 + t1309;
-    let t1311 = -t684 - t685;
-    let t1312 = t681 + a2_q1_dot * t1294;
-    let t1313 = t1294 * t153 + (t1311 - p.a2_q1_com_z * t1312);
-    let t1314 = t1294 * t162 + (t1311 - p.a2_q2_origin_z * t1312);
-    let t1315 = a2_q2_dot * t164 + s_a2_q2 * t1312;
-    let t1316 = (t177 * t164 + t1294 * t175) + (t1314 + p.a2_q2_com_x * t1315);
-    let t1317 = a2_q3_dot * t1303
-        + (s_a2_q3 * (-a2_q2_dot * t166 + c_a2_q2 * t1312) + c_a2_q3 * t1315);
-    let t1318 = (t1303 * t200 + t1294 * t198)
-        + (((t184 * t164 + t1294 * t186) + (t1314 + p.a2_q3_origin_x * t1315))
-                + p.a2_q3_com_x * t1317);
+    let t1210 = c_a1_q1 * t1204 - s_a1_q1 * t1209;
+    let t1211 = (-t738 + c_a1_q2 * t1203) - (t737 + s_a1_q2 * t1200);
+    let t1212 = c_pitch * t1210 + s_pitch * t1211;
+    let t1213 = s_a1_q1 * t1204 + c_a1_q1 * t1209;
+    let t1214 = c_pitch * t1211 - s_pitch * t1210;
+    let t1215 = c_roll * t1213 - s_roll * t1214;
+    let t1217 = t1208 * t115 + (t1198 * t119 + p.a1_q3_inertia_zz * t1207);
+    let t1218 = (-t518 + w_a1_q2_y * t101) + (c_a1_q3 * t1216 + s_a1_q3 * t1217);
+    let t1219 = (t1206 * t93 + (t1193 * t97 + p.a1_q2_inertia_zz * t1205))
+        + ((-s_a1_q3 * t1216 + c_a1_q3 * t1217) + t1208 * t114);
+    let t1220 = ((-t745 + c_a1_q2 * t1218) + (t744 + s_a1_q2 * t1219)) - p.a1_q2_origin_z * t1209;
+    let t1221 = -t1199 * t115 - (t1198 * t122 + t1194 * t123);
+    let t1222 = (-t1201 * t93 - (t1193 * t100 + w_a1_q2_x * t101))
+        + (t1221 - p.a1_q3_origin_x * t1202);
+    let t1223 = t1222 + p.a1_q2_origin_z * t1204;
+    let t1224 = (s_a1_q1 * t1220 + c_a1_q1 * t1223) + (p.a1_mount_z * t1210 - p.a1_mount_x * t1211);
+    let t1225 = (-t743 + c_a1_q2 * t1219) - (t742 + s_a1_q2 * t1218);
+    let t1226 = t1225 + (p.a1_mount_x * t1213 - p.a1_mount_y * t1210);
+    let t1227 = (c_a1_q1 * t1220 - s_a1_q1 * t1223) + (p.a1_mount_y * t1211 - p.a1_mount_z * t1213);
+    let t1228 = -2.0 * t521 - t644;
+    let t1230 = t643 + (t1229 * t117 + w_a1_q3_x * t116);
+    let t1231 = (-t728 + t1228 * t112) + (t727 + t1230 * t113);
+    let t1232 = (-t726 + t1230 * t112) - (t725 + t1228 * t113);
+    let t1233 = c_a1_q2 * t1231 + s_a1_q2 * t1232;
+    let t1234 = (c_a1_q3 * t635 - s_a1_q3 * t636) + a1_q3_dot * t1229;
+    let t1235 = t1229 * t118 + p.a1_q3_com_x * t1234;
+    let t1236 = p.a1_q3_mass * t1235;
+    let t1237 = c_a1_q1 * t1233 - s_a1_q1 * t1236;
+    let t1238 = c_a1_q2 * t1232 - s_a1_q2 * t1231;
+    let t1239 = c_pitch * t1237 + s_pitch * t1238;
+    let t1240 = s_a1_q1 * t1233 + c_a1_q1 * t1236;
+    let t1241 = c_pitch * t1238 - s_pitch * t1237;
+    let t1242 = c_roll * t1240 - s_roll * t1241;
+    let t1244 = t1235 * t115 + (t1229 * t119 + p.a1_q3_inertia_zz * t1234);
+    let t1245 = (-t577 + c_a1_q3 * t1243) + (t731 + s_a1_q3 * t1244);
+    let t1246 = (-(t576 + s_a1_q3 * t1243) + (-t730 + c_a1_q3 * t1244)) + t1235 * t114;
+    let t1247 = (c_a1_q2 * t1245 + s_a1_q2 * t1246) - p.a1_q2_origin_z * t1236;
+    let t1248 = -t1230 * t115 - (t1229 * t122 + w_a1_q3_x * t123);
+    let t1249 = t1248 - p.a1_q3_origin_x * t1232;
+    let t1250 = t1249 + p.a1_q2_origin_z * t1233;
+    let t1251 = (s_a1_q1 * t1247 + c_a1_q1 * t1250) + (p.a1_mount_z * t1237 - p.a1_mount_x * t1238);
+    let t1252 = c_a1_q2 * t1246 - s_a1_q2 * t1245;
+    let t1253 = t1252 + (p.a1_mount_x * t1240 - p.a1_mount_y * t1237);
+    let t1254 = (c_a1_q1 * t1247 - s_a1_q1 * t1250) + (p.a1_mount_y * t1238 - p.a1_mount_z * t1240);
+    let t1255 = -t475 - t649;
+    let t1256 = t531 + (t654 + p.a2_q1_com_z * t1255);
+    let t1258 = t482 + (t654 + p.a2_q2_origin_z * t1255);
+    let t1260 = c_a2_q2 * t1258 - s_a2_q2 * t1259;
+    let t1262 = t1260 + (-2.0 * t174 * t157 - 2.0 * t1257 * t173);
+    let t1263 = s_a2_q2 * t1258 + c_a2_q2 * t1259;
+    let t1264 = (t174 * t155 + t175 * t157) + (t1263 - p.a2_q3_origin_x * t1255);
+    let t1265 = (-2.0 * t1261 * t187 - 2.0 * t1257 * t188) + (c_a2_q3 * t1262 - s_a2_q3 * t1264);
+    let t1267 = (t1266 * t187 + t1261 * t186)
+        + ((s_a2_q3 * t1262 + c_a2_q3 * t1264) - p.a2_q3_com_x * t1255);
+    let t1268 = p.a2_q2_mass * ((-2.0 * t165 * t157 - 2.0 * t1257 * t166) + t1260)
+        + (t1265 * t182 + t1267 * t183);
+    let t1269 = (t165 * t155 + t164 * t157) + (t1263 - p.a2_q2_com_x * t1255);
+    let t1270 = t1267 * t182 - t1265 * t183;
+    let t1271 = p.a2_q2_mass * t1269 + t1270;
+    let t1272 = c_a2_q2 * t1268 + s_a2_q2 * t1271;
+    let t1273 = p.a2_q1_mass * t1256 + t1272;
+    let t1274 = -t653;
+    let t1275 = t650 + a2_q1_dot * t1257;
+    let t1276 = t1257 * t144 + (t1274 - p.a2_q1_com_z * t1275);
+    let t1277 = t1257 * t153 + (t1274 - p.a2_q2_origin_z * t1275);
+    let t1278 = a2_q2_dot * t155 + s_a2_q2 * t1275;
+    let t1279 = (t166 * t155 + t1257 * t164) + (t1277 + p.a2_q2_com_x * t1278);
+    let t1280 = a2_q3_dot * t1266
+        + (s_a2_q3 * (-a2_q2_dot * t157 + c_a2_q2 * t1275) + c_a2_q3 * t1278);
+    let t1281 = (t1266 * t188 + t1257 * t186)
+        + (((t173 * t155 + t1257 * t175) + (t1277 + p.a2_q3_origin_x * t1278))
+                + p.a2_q3_com_x * t1280);
+    let t1282 = p.a2_q2_mass * t1279 + p.a2_q3_mass * t1281;
+    let t1283 = p.a2_q1_mass * t1276 + t1282;
+    let t1284 = (-t718 + c_a2_q1 * t1273) - (t719 + s_a2_q1 * t1283);
+    let t1285 = p.a2_q1_mass * (-2.0 * t1257 * t143 - 2.0 * w_a2_q1_x * t143)
+        + (c_a2_q2 * t1271 - s_a2_q2 * t1268);
+    let t1286 = c_pitch * t1284 + s_pitch * t1285;
+    let t1287 = (t715 + s_a2_q1 * t1273) + (-t716 + c_a2_q1 * t1283);
+    let t1288 = c_pitch * t1285 - s_pitch * t1284;
+    let t1289 = c_roll * t1287 - s_roll * t1288;
+    let t1291 = t1281 * t185 + ((t1266 * t189 + t1257 * t190) + p.a2_q3_inertia_zz * t1280);
+    let t1292 = ((t157 * t172 + t1257 * t170) - (t167 * t157 + t1257 * t169))
+        + (c_a2_q3 * t1290 + s_a2_q3 * t1291);
+    let t1293 = (t1279 * t163 + ((t167 * t155 + t1257 * t168) + p.a2_q2_inertia_zz * t1278))
+        + ((-s_a2_q3 * t1290 + c_a2_q3 * t1291) + t1281 * t184);
+    let t1294 = (-t1276 * t142 + (-t1257 * t151 + p.a2_q1_inertia_xx * t1275))
+        + ((c_a2_q2 * t1292 + s_a2_q2 * t1293) - p.a2_q2_origin_z * t1282);
+    let t1295 = -t1267 * t185 + (-(t1266 * t192 + t1261 * t193) + p.a2_q3_inertia_yy * t1255);
+    let t1296 = (-t1269 * t163 + (-(t170 * t155 + t157 * t171) + p.a2_q2_inertia_yy * t1255))
+        + (t1295 - p.a2_q3_origin_x * t1270);
+    let t1297 = (t1256 * t142 + (w_a2_q1_z * t147 + p.a2_q1_inertia_yy * t1255))
+        + (t1296 + p.a2_q2_origin_z * t1272);
+    let t1298 = ((t721 + s_a2_q1 * t1294) + (-t722 + c_a2_q1 * t1297))
+        + (p.a2_mount_z * t1284 - p.a2_mount_x * t1285);
+    let t1299 = ((w_a2_q1_y * t149 + t1257 * t150) - (w_a2_q1_y * t147 + t1257 * t146))
+        + (c_a2_q2 * t1293 - s_a2_q2 * t1292);
+    let t1300 = t1299 + (p.a2_mount_x * t1287 - p.a2_mount_y * t1284);
+    let t1301 = ((-t723 + c_a2_q1 * t1294) - (t724 + s_a2_q1 * t1297))
+        + (p.a2_mount_y * t1285 - p.a2_mount_z * t1287);
+    let t1302 = -t664;
+    let t1305 = -2.0 * t494 + t1302;
+    let t1306 = t663 + (t1303 * t174 + w_a2_q2_x * t175);
+    let t1307 = -2.0 * t1304 * t187 + (c_a2_q3 * t1305 - s_a2_q3 * t1306);
+    let t1309 = (t1308 * t187 + t1304 * t186) + (s_a2_q3 * t1305 + c_a2_q3 * t1306);
+    let t1310 = p.a2_q2_mass * (-2.0 * t540 + t1302) + (t1307 * t182 + t1309 * t183);
+    let t1311 = t663 + (t1303 * t165 + w_a2_q2_x * t164);
+    let t1312 = t1309 * t182 - t1307 * t183;
+    let t1313 = p.a2_q2_mass * t1311 + t1312;
+    let t1314 = (-t705 + c_a2_q2 * t1310) + (t704 + s_a2_q2 * t1313);
+    let t1315 = t659 + a2_q2_dot * t1303;
+    let t1316 = t1303 * t166 + p.a2_q2_com_x * t1315;
+    let t1317 = a2_q3_dot * t1308 + (s_a2_q3 * (-t488 - t660) + c_a2_q3 * t1315);
+    let t1318 = t1308 * t188 + ((t1303 * t173 + p.a2_q3_origin_x * t1315) + p.a2_q3_com_x * t1317);
     let t1319 = p.a2_q2_mass * t1316 + p.a2_q3_mass * t1318;
-    let t1320 = p.a2_q1_mass * t1313 + t1319;
-    let t1321 = (-t755 + c_a2_q1 * t1310) - (t756 + s_a2_q1 * t1320);
-    let t1322 = p.a2_q1_mass * (-2.0 * t1294 * t152 - 2.0 * w_a2_q1_x * t152)
-        + (c_a2_q2 * t1308 - s_a2_q2 * t1305);
-    let t1323 = c_pitch * t1321 + s_pitch * t1322;
-    let t1324 = (t752 + s_a2_q1 * t1310) + (-t753 + c_a2_q1 * t1320);
-    let t1325 = c_pitch * t1322 - s_pitch * t1321;
-    let t1326 = c_roll * t1324 - s_roll * t1325;
-    let t1328 = t1318 * t197 + ((t1303 * t201 + t1294 * t202) + p.a2_q3_inertia_zz * t1317);
-    let t1329 = ((t166 * t183 + t1294 * t181) - (t178 * t166 + t1294 * t180))
-        + (c_a2_q3 * t1327 + s_a2_q3 * t1328);
-    let t1330 = (t1316 * t174 + ((t178 * t164 + t1294 * t179) + p.a2_q2_inertia_zz * t1315))
-        + ((-s_a2_q3 * t1327 + c_a2_q3 * t1328) + t1318 * t196);
-    let t1331 = (-t1313 * t151 + (-t1294 * t160 + p.a2_q1_inertia_xx * t1312))
-        + ((c_a2_q2 * t1329 + s_a2_q2 * t1330) - p.a2_q2_origin_z * t1319);
-    let t1332 = -t1304 * t197 + (-(t1303 * t204 + t1298 * t205) + p.a2_q3_inertia_yy * t1292);
-    let t1333 = (-t1306 * t174 + (-(t181 * t164 + t166 * t182) + p.a2_q2_inertia_yy * t1292))
-        + (t1332 - p.a2_q3_origin_x * t1307);
-    let t1334 = (t1293 * t151 + (w_a2_q1_z * t156 + p.a2_q1_inertia_yy * t1292))
-        + (t1333 + p.a2_q2_origin_z * t1309);
-    let t1335 = ((t758 + s_a2_q1 * t1331) + (-t759 + c_a2_q1 * t1334))
-        + (p.a2_mount_z * t1321 - p.a2_mount_x * t1322);
-    let t1336 = ((w_a2_q1_y * t158 + t1294 * t159) - (w_a2_q1_y * t156 + t1294 * t155))
-        + (c_a2_q2 * t1330 - s_a2_q2 * t1329);
-    let t1337 = t1336 + (p.a2_mount_x * t1324 - p.a2_mount_y * t1321);
-    let t1338 = ((-t760 + c_a2_q1 * t1331) - (t761 + s_a2_q1 * t1334))
-        + (p.a2_mount_y * t1322 - p.a2_mount_z * t1324);
-    let t1339 = -t698 - t699;
-    let t1342 = -2.0 * t510 + t1339;
-    let t1343 = t697 + (t1340 * t185 + w_a2_q2_x * t186);
-    let t1344 = -2.0 * t1341 * t199 + (c_a2_q3 * t1342 - s_a2_q3 * t1343);
-    let t1346 = (t1345 * t199 + t1341 * t198) + (s_a2_q3 * t1342 + c_a2_q3 * t1343);
-    let t1347 = p.a2_q2_mass * (-2.0 * t556 + t1339) + (t1344 * t194 + t1346 * t195);
-    let t1348 = t697 + (t1340 * t176 + w_a2_q2_x * t175);
-    let t1349 = t1346 * t194 - t1344 * t195;
-    let t1350 = p.a2_q2_mass * t1348 + t1349;
-    let t1351 = (-t742 + c_a2_q2 * t1347) + (t741 + s_a2_q2 * t1350);
-    let t1352 = t692 + a2_q2_dot * t1340;
-    let t1353 = t1340 * t177 + p.a2_q2_com_x * t1352;
-    let t1354 = a2_q3_dot * t1345 + (s_a2_q3 * (-t504 + (-t693 - t694)) + c_a2_q3 * t1352);
-    let t1355 = t1345 * t200 + ((t1340 * t184 + p.a2_q3_origin_x * t1352) + p.a2_q3_com_x * t1354);
-    let t1356 = p.a2_q2_mass * t1353 + p.a2_q3_mass * t1355;
-    let t1357 = c_a2_q1 * t1351 - s_a2_q1 * t1356;
-    let t1358 = (-t739 + c_a2_q2 * t1350) - (t738 + s_a2_q2 * t1347);
-    let t1359 = c_pitch * t1357 + s_pitch * t1358;
-    let t1360 = s_a2_q1 * t1351 + c_a2_q1 * t1356;
-    let t1361 = c_pitch * t1358 - s_pitch * t1357;
-    let t1362 = c_roll * t1360 - s_roll * t1361;
-    let t1364 = t1355 * t197 + (t1345 * t201 + p.a2_q3_inertia_zz * t1354);
-    let t1365 = (-t561 + w_a2_q2_y * t182) + (c_a2_q3 * t1363 + s_a2_q3 * t1364);
-    let t1366 = (t1353 * t174 + (t1340 * t178 + p.a2_q2_inertia_zz * t1352))
-        + ((-s_a2_q3 * t1363 + c_a2_q3 * t1364) + t1355 * t196);
-    let t1367 = ((-t746 + c_a2_q2 * t1365) + (t745 + s_a2_q2 * t1366)) - p.a2_q2_origin_z * t1356;
-    let t1368 = -t1346 * t197 - (t1345 * t204 + t1341 * t205);
-    let t1369 = (-t1348 * t174 - (t1340 * t181 + w_a2_q2_x * t182))
-        + (t1368 - p.a2_q3_origin_x * t1349);
-    let t1370 = t1369 + p.a2_q2_origin_z * t1351;
-    let t1371 = (s_a2_q1 * t1367 + c_a2_q1 * t1370) + (p.a2_mount_z * t1357 - p.a2_mount_x * t1358);
-    let t1372 = (-t744 + c_a2_q2 * t1366) - (t743 + s_a2_q2 * t1365);
-    let t1373 = t1372 + (p.a2_mount_x * t1360 - p.a2_mount_y * t1357);
-    let t1374 = (c_a2_q1 * t1367 - s_a2_q1 * t1370) + (p.a2_mount_y * t1358 - p.a2_mount_z * t1360);
-    let t1375 = -2.0 * t564 + (-t706 - t707);
-    let t1377 = t705 + (t1376 * t199 + w_a2_q3_x * t198);
-    let t1378 = (-t729 + t1375 * t194) + (t728 + t1377 * t195);
-    let t1379 = (-t727 + t1377 * t194) - (t726 + t1375 * t195);
-    let t1380 = c_a2_q2 * t1378 + s_a2_q2 * t1379;
-    let t1381 = (c_a2_q3 * t695 - s_a2_q3 * t696) + a2_q3_dot * t1376;
-    let t1382 = t1376 * t200 + p.a2_q3_com_x * t1381;
-    let t1383 = p.a2_q3_mass * t1382;
-    let t1384 = c_a2_q1 * t1380 - s_a2_q1 * t1383;
-    let t1385 = c_a2_q2 * t1379 - s_a2_q2 * t1378;
-    let t1386 = c_pitch * t1384 + s_pitch * t1385;
-    let t1387 = s_a2_q1 * t1380 + c_a2_q1 * t1383;
-    let t1388 = c_pitch * t1385 - s_pitch * t1384;
-    let t1389 = c_roll * t1387 - s_roll * t1388;
-    let t1391 = t1382 * t197 + (t1376 * t201 + p.a2_q3_inertia_zz * t1381);
-    let t1392 = (-t575 + c_a2_q3 * t1390) + (t732 + s_a2_q3 * t1391);
-    let t1393 = (-(t574 + s_a2_q3 * t1390) + (-t731 + c_a2_q3 * t1391)) + t1382 * t196;
-    let t1394 = (c_a2_q2 * t1392 + s_a2_q2 * t1393) - p.a2_q2_origin_z * t1383;
-    let t1395 = -t1377 * t197 - (t1376 * t204 + w_a2_q3_x * t205);
-    let t1396 = t1395 - p.a2_q3_origin_x * t1379;
-    let t1397 = t1396 + p.a2_q2_origin_z * t1380;
-    let t1398 = (s_a2_q1 * t1394 + c_a2_q1 * t1397) + (p.a2_mount_z * t1384 - p.a2_mount_x * t1385);
-    let t1399 = c_a2_q2 * t1393 - s_a2_q2 * t1392;
-    let t1400 = t1399 + (p.a2_mount_x * t1387 - p.a2_mount_y * t1384);
-    let t1401 = (c_a2_q1 * t1394 - s_a2_q1 * t1397) + (p.a2_mount_y * t1385 - p.a2_mount_z * t1387);
+    let t1320 = c_a2_q1 * t1314 - s_a2_q1 * t1319;
+    let t1321 = (-t702 + c_a2_q2 * t1313) - (t701 + s_a2_q2 * t1310);
+    let t1322 = c_pitch * t1320 + s_pitch * t1321;
+    let t1323 = s_a2_q1 * t1314 + c_a2_q1 * t1319;
+    let t1324 = c_pitch * t1321 - s_pitch * t1320;
+    let t1325 = c_roll * t1323 - s_roll * t1324;
+    let t1327 = t1318 * t185 + (t1308 * t189 + p.a2_q3_inertia_zz * t1317);
+    let t1328 = (-t545 + w_a2_q2_y * t171) + (c_a2_q3 * t1326 + s_a2_q3 * t1327);
+    let t1329 = (t1316 * t163 + (t1303 * t167 + p.a2_q2_inertia_zz * t1315))
+        + ((-s_a2_q3 * t1326 + c_a2_q3 * t1327) + t1318 * t184);
+    let t1330 = ((-t709 + c_a2_q2 * t1328) + (t708 + s_a2_q2 * t1329)) - p.a2_q2_origin_z * t1319;
+    let t1331 = -t1309 * t185 - (t1308 * t192 + t1304 * t193);
+    let t1332 = (-t1311 * t163 - (t1303 * t170 + w_a2_q2_x * t171))
+        + (t1331 - p.a2_q3_origin_x * t1312);
+    let t1333 = t1332 + p.a2_q2_origin_z * t1314;
+    let t1334 = (s_a2_q1 * t1330 + c_a2_q1 * t1333) + (p.a2_mount_z * t1320 - p.a2_mount_x * t1321);
+    let t1335 = (-t707 + c_a2_q2 * t1329) - (t706 + s_a2_q2 * t1328);
+    let t1336 = t1335 + (p.a2_mount_x * t1323 - p.a2_mount_y * t1320);
+    let t1337 = (c_a2_q1 * t1330 - s_a2_q1 * t1333) + (p.a2_mount_y * t1321 - p.a2_mount_z * t1323);
+    let t1338 = -2.0 * t548 - t670;
+    let t1340 = t669 + (t1339 * t187 + w_a2_q3_x * t186);
+    let t1341 = (-t692 + t1338 * t182) + (t691 + t1340 * t183);
+    let t1342 = (-t690 + t1340 * t182) - (t689 + t1338 * t183);
+    let t1343 = c_a2_q2 * t1341 + s_a2_q2 * t1342;
+    let t1344 = (c_a2_q3 * t661 - s_a2_q3 * t662) + a2_q3_dot * t1339;
+    let t1345 = t1339 * t188 + p.a2_q3_com_x * t1344;
+    let t1346 = p.a2_q3_mass * t1345;
+    let t1347 = c_a2_q1 * t1343 - s_a2_q1 * t1346;
+    let t1348 = c_a2_q2 * t1342 - s_a2_q2 * t1341;
+    let t1349 = c_pitch * t1347 + s_pitch * t1348;
+    let t1350 = s_a2_q1 * t1343 + c_a2_q1 * t1346;
+    let t1351 = c_pitch * t1348 - s_pitch * t1347;
+    let t1352 = c_roll * t1350 - s_roll * t1351;
+    let t1354 = t1345 * t185 + (t1339 * t189 + p.a2_q3_inertia_zz * t1344);
+    let t1355 = (-t559 + c_a2_q3 * t1353) + (t695 + s_a2_q3 * t1354);
+    let t1356 = (-(t558 + s_a2_q3 * t1353) + (-t694 + c_a2_q3 * t1354)) + t1345 * t184;
+    let t1357 = (c_a2_q2 * t1355 + s_a2_q2 * t1356) - p.a2_q2_origin_z * t1346;
+    let t1358 = -t1340 * t185 - (t1339 * t192 + w_a2_q3_x * t193);
+    let t1359 = t1358 - p.a2_q3_origin_x * t1342;
+    let t1360 = t1359 + p.a2_q2_origin_z * t1343;
+    let t1361 = (s_a2_q1 * t1357 + c_a2_q1 * t1360) + (p.a2_mount_z * t1347 - p.a2_mount_x * t1348);
+    let t1362 = c_a2_q2 * t1356 - s_a2_q2 * t1355;
+    let t1363 = t1362 + (p.a2_mount_x * t1350 - p.a2_mount_y * t1347);
+    let t1364 = (c_a2_q1 * t1357 - s_a2_q1 * t1360) + (p.a2_mount_y * t1348 - p.a2_mount_z * t1350);
     *dqdd_dq = [[0.0; DOF]; DOF];
     {
         let mut x_2 = p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
             + p.rear_right_stiffness;
-        let mut x_4 = c_roll * (t216 + t213 + t210 + t207)
-            - s_roll * (-t814 - t815 - t816 - t817 + t818 + t819 + t820 + t821);
-        let mut x_5 = c_pitch * (-t822 - t823 - t824 - t825)
-            - s_pitch * (t826 + t827 + t828 + t829);
+        let mut x_4 = c_roll * (t204 + t201 + t198 + t195)
+            - s_roll * (-t777 - t778 - t779 - t780 + t781 + t782 + t783 + t784);
+        let mut x_5 = c_pitch * (-t785 - t786 - t787 - t788)
+            - s_pitch * (t789 + t790 + t791 + t792);
         x_4 -= l_5_4 * x_5;
         let mut x_3 = -l_5_3 * x_5;
         x_2 -= l_5_2 * x_5;
@@ -8703,18 +8610,18 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][2] = -x_11;
     }
     {
-        let mut x_0 = (-s_yaw * t805 + c_yaw * t866) - (c_yaw * t813 + s_yaw * t871);
-        let mut x_1 = (c_yaw * t805 + s_yaw * t866) + (-s_yaw * t813 + c_yaw * t871);
-        let mut x_2 = s_roll * t869 + c_roll * t870;
-        let mut x_3 = s_roll * t884 + c_roll * (c_pitch * t887 - s_pitch * t888);
-        let mut x_4 = c_pitch * t888 + s_pitch * t887;
-        let mut x_5 = t884;
-        let mut x_6 = t886;
-        let mut x_7 = t882;
-        let mut x_8 = -t881;
-        let mut x_9 = t885;
-        let mut x_10 = t876;
-        let mut x_11 = -t875;
+        let mut x_0 = (-s_yaw * t768 + c_yaw * t829) - (c_yaw * t776 + s_yaw * t834);
+        let mut x_1 = (c_yaw * t768 + s_yaw * t829) + (-s_yaw * t776 + c_yaw * t834);
+        let mut x_2 = s_roll * t832 + c_roll * t833;
+        let mut x_3 = s_roll * t847 + c_roll * (c_pitch * t850 - s_pitch * t851);
+        let mut x_4 = c_pitch * t851 + s_pitch * t850;
+        let mut x_5 = t847;
+        let mut x_6 = t849;
+        let mut x_7 = t845;
+        let mut x_8 = -t844;
+        let mut x_9 = t848;
+        let mut x_10 = t839;
+        let mut x_11 = -t838;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -8847,45 +8754,43 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][3] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t993 - s_yaw * t998;
-        let mut x_1 = s_yaw * t993 + c_yaw * t998;
-        let mut x_2 = (p.rear_right_damping * t999 + p.rear_left_damping * t1000
-                + p.front_right_damping * t1001 + p.front_left_damping * t1002)
-            + (p.rear_right_stiffness * t1003 + p.rear_left_stiffness * t1004
-                    + p.front_right_stiffness * t1005 + p.front_left_stiffness * t1006)
-            + ((t811 + s_roll * t996) + (-t812 + c_roll * t997));
-        let mut x_3 = (c_roll * (((t516 + p.platform_inertia_yy * t642)
-                        + ((t760 + t761) + (p.a2_mount_z * t754 - p.a2_mount_x * t749)))
-                    + ((t796 + t797) + (p.a1_mount_z * t790 - p.a1_mount_x * t785)))
-                + s_roll * t1023)
-            + (-s_roll * (t809 - t810) + c_roll * (c_pitch * t1026 - s_pitch * t1027));
-        let mut x_4 = ((t1028 - t999 * t422) + (t1029 - t1000 * t430) + (t1030 - t1001 * t438)
-                + (t1031 - t1002 * t446) - (t1032 - t999 * t416)
-                - (-s_roll * p.rear_right_point_y * t218 - t999 * t1033) - (t1034 - t1000 * t424)
-                - (-s_roll * p.rear_left_point_y * t215 - t1000 * t1035) - (t1036 - t1001 * t432)
-                - (-s_roll * p.front_right_point_y * t212 - t1001 * t1037) - (t1038 - t1002 * t440)
-                - (-s_roll * p.front_left_point_y * t209 - t1002 * t1039))
-            + ((c_roll * (t1003 * t216 + t1004 * t213 + t1005 * t210 + t1006 * t207)
-                        - s_roll * t620)
-                    - (c_roll * t621
-                            + s_roll * (-t814 * t1003 - t815 * t1004 - t816 * t1005 - t817 * t1006
-                                    + t818 * t1003 + t819 * t1004 + t820 * t1005 + t821 * t1006)))
-            + (c_pitch * t1027 + s_pitch * t1026);
-        let mut x_5 = t1023
-            + ((-t999 * t418 - t1040) + (-t999 * t420 - t1041) + (-t1000 * t426 - t1042)
-                    + (-t1000 * t428 - t1043) + (-t1001 * t434 - t1044) + (-t1001 * t436 - t1045)
-                    + (-t1002 * t442 - t1046) + (-t1002 * t444 - t1047))
-            + (c_pitch * ((-s_roll * t1048 - t822 * t1003) + (-s_roll * t1049 - t823 * t1004)
-                        + (-s_roll * t1050 - t824 * t1005) + (-s_roll * t1051 - t825 * t1006))
-                    - s_pitch * (-(-s_roll * t1052 - t826 * t1003)
-                            - (-s_roll * t1053 - t827 * t1004) - (-s_roll * t1054 - t828 * t1005)
-                            - (-s_roll * t1055 - t829 * t1006)));
-        let mut x_6 = t1025;
-        let mut x_7 = t1021;
-        let mut x_8 = t1020;
-        let mut x_9 = t1024;
-        let mut x_10 = t1013;
-        let mut x_11 = t1012;
+        let mut x_0 = c_yaw * t956 - s_yaw * t961;
+        let mut x_1 = s_yaw * t956 + c_yaw * t961;
+        let mut x_2 = (p.rear_right_damping * t962 + p.rear_left_damping * t963
+                + p.front_right_damping * t964 + p.front_left_damping * t965)
+            + (p.rear_right_stiffness * t966 + p.rear_left_stiffness * t967
+                    + p.front_right_stiffness * t968 + p.front_left_stiffness * t969)
+            + ((t774 + s_roll * t959) + (-t775 + c_roll * t960));
+        let mut x_3 = (c_roll * (((t500 + p.platform_inertia_yy * t619)
+                        + ((t723 + t724) + (p.a2_mount_z * t717 - p.a2_mount_x * t712)))
+                    + ((t759 + t760) + (p.a1_mount_z * t753 - p.a1_mount_x * t748)))
+                + s_roll * t986)
+            + (-s_roll * (t772 - t773) + c_roll * (c_pitch * t989 - s_pitch * t990));
+        let mut x_4 = ((t991 - t962 * t406) + (t992 - t963 * t414) + (t993 - t964 * t422)
+                + (t994 - t965 * t430) - (t995 - t962 * t400)
+                - (-s_roll * p.rear_right_point_y * t206 - t962 * t996) - (t997 - t963 * t408)
+                - (-s_roll * p.rear_left_point_y * t203 - t963 * t998) - (t999 - t964 * t416)
+                - (-s_roll * p.front_right_point_y * t200 - t964 * t1000) - (t1001 - t965 * t424)
+                - (-s_roll * p.front_left_point_y * t197 - t965 * t1002))
+            + ((c_roll * (t966 * t204 + t967 * t201 + t968 * t198 + t969 * t195) - s_roll * t604)
+                    - (c_roll * t605
+                            + s_roll * (-t777 * t966 - t778 * t967 - t779 * t968 - t780 * t969
+                                    + t781 * t966 + t782 * t967 + t783 * t968 + t784 * t969)))
+            + (c_pitch * t990 + s_pitch * t989);
+        let mut x_5 = t986
+            + ((-t962 * t402 - t1003) + (-t962 * t404 - t1004) + (-t963 * t410 - t1005)
+                    + (-t963 * t412 - t1006) + (-t964 * t418 - t1007) + (-t964 * t420 - t1008)
+                    + (-t965 * t426 - t1009) + (-t965 * t428 - t1010))
+            + (c_pitch * ((-s_roll * t1011 - t785 * t966) + (-s_roll * t1012 - t786 * t967)
+                        + (-s_roll * t1013 - t787 * t968) + (-s_roll * t1014 - t788 * t969))
+                    - s_pitch * (-(-s_roll * t1015 - t789 * t966) - (-s_roll * t1016 - t790 * t967)
+                            - (-s_roll * t1017 - t791 * t968) - (-s_roll * t1018 - t792 * t969)));
+        let mut x_6 = t988;
+        let mut x_7 = t984;
+        let mut x_8 = t983;
+        let mut x_9 = t987;
+        let mut x_10 = t976;
+        let mut x_11 = t975;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9018,39 +8923,39 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][4] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1147 - s_yaw * t1152;
-        let mut x_1 = s_yaw * t1147 + c_yaw * t1152;
-        let mut x_2 = (p.rear_right_damping * t1153 + p.rear_left_damping * t1154
-                + p.front_right_damping * t1155 + p.front_left_damping * t1156)
-            + (p.rear_right_stiffness * t1157 + p.rear_left_stiffness * t1158
-                    + p.front_right_stiffness * t1159 + p.front_left_stiffness * t1160)
-            + (s_roll * t1150 + c_roll * t1151);
-        let mut x_3 = s_roll * t1177
-            + c_roll * ((-s_pitch * t802 + c_pitch * t1180) - (c_pitch * t801 + s_pitch * t1181));
-        let mut x_4 = ((-t1041 - t1153 * t422) + (-t1043 - t1154 * t430) + (-t1045 - t1155 * t438)
-                + (-t1047 - t1156 * t446) - (t1040 - t1153 * t416) + t1033 * t1153
-                - (t1042 - t1154 * t424) + t1035 * t1154 - (t1044 - t1155 * t432) + t1037 * t1155
-                - (t1046 - t1156 * t440) + t1039 * t1156)
-            + (c_roll * (t1157 * t216 + t1158 * t213 + t1159 * t210 + t1160 * t207)
-                    - s_roll * ((c_pitch * t1048 - t814 * t1157) + (c_pitch * t1049 - t815 * t1158)
-                            + (c_pitch * t1050 - t816 * t1159) + (c_pitch * t1051 - t817 * t1160)
-                            - (-s_pitch * t1052 - t818 * t1157) - (-s_pitch * t1053 - t819 * t1158)
-                            - (-s_pitch * t1054 - t820 * t1159) - (-s_pitch * t1055 - t821 * t1160)))
-            + ((-t810 + c_pitch * t1181) + (t809 + s_pitch * t1180));
-        let mut x_5 = t1177
-            + ((-t1032 - t1153 * t418) + (t1028 - t1153 * t420) + (-t1034 - t1154 * t426)
-                    + (t1029 - t1154 * t428) + (-t1036 - t1155 * t434) + (t1030 - t1155 * t436)
-                    + (-t1038 - t1156 * t442) + (t1031 - t1156 * t444))
-            + ((c_pitch * (-t822 * t1157 - t823 * t1158 - t824 * t1159 - t825 * t1160)
-                        - s_pitch * t618)
-                    - (c_pitch * t619
-                            + s_pitch * (t826 * t1157 + t827 * t1158 + t828 * t1159 + t829 * t1160)));
-        let mut x_6 = t1179;
-        let mut x_7 = t1175;
-        let mut x_8 = t1174;
-        let mut x_9 = t1178;
-        let mut x_10 = t1167;
-        let mut x_11 = t1166;
+        let mut x_0 = c_yaw * t1110 - s_yaw * t1115;
+        let mut x_1 = s_yaw * t1110 + c_yaw * t1115;
+        let mut x_2 = (p.rear_right_damping * t1116 + p.rear_left_damping * t1117
+                + p.front_right_damping * t1118 + p.front_left_damping * t1119)
+            + (p.rear_right_stiffness * t1120 + p.rear_left_stiffness * t1121
+                    + p.front_right_stiffness * t1122 + p.front_left_stiffness * t1123)
+            + (s_roll * t1113 + c_roll * t1114);
+        let mut x_3 = s_roll * t1140
+            + c_roll * ((-s_pitch * t765 + c_pitch * t1143) - (c_pitch * t764 + s_pitch * t1144));
+        let mut x_4 = ((-t1004 - t1116 * t406) + (-t1006 - t1117 * t414) + (-t1008 - t1118 * t422)
+                + (-t1010 - t1119 * t430) - (t1003 - t1116 * t400) + t996 * t1116
+                - (t1005 - t1117 * t408) + t998 * t1117 - (t1007 - t1118 * t416) + t1000 * t1118
+                - (t1009 - t1119 * t424) + t1002 * t1119)
+            + (c_roll * (t1120 * t204 + t1121 * t201 + t1122 * t198 + t1123 * t195)
+                    - s_roll * ((c_pitch * t1011 - t777 * t1120) + (c_pitch * t1012 - t778 * t1121)
+                            + (c_pitch * t1013 - t779 * t1122) + (c_pitch * t1014 - t780 * t1123)
+                            - (-s_pitch * t1015 - t781 * t1120) - (-s_pitch * t1016 - t782 * t1121)
+                            - (-s_pitch * t1017 - t783 * t1122) - (-s_pitch * t1018 - t784 * t1123)))
+            + ((-t773 + c_pitch * t1144) + (t772 + s_pitch * t1143));
+        let mut x_5 = t1140
+            + ((-t995 - t1116 * t402) + (t991 - t1116 * t404) + (-t997 - t1117 * t410)
+                    + (t992 - t1117 * t412) + (-t999 - t1118 * t418) + (t993 - t1118 * t420)
+                    + (-t1001 - t1119 * t426) + (t994 - t1119 * t428))
+            + ((c_pitch * (-t785 * t1120 - t786 * t1121 - t787 * t1122 - t788 * t1123)
+                        - s_pitch * t602)
+                    - (c_pitch * t603
+                            + s_pitch * (t789 * t1120 + t790 * t1121 + t791 * t1122 + t792 * t1123)));
+        let mut x_6 = t1142;
+        let mut x_7 = t1138;
+        let mut x_8 = t1137;
+        let mut x_9 = t1141;
+        let mut x_10 = t1130;
+        let mut x_11 = t1129;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9183,15 +9088,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][5] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1213 - s_yaw * t1216;
-        let mut x_1 = s_yaw * t1213 + c_yaw * t1216;
-        let mut x_2 = s_roll * t1214 + c_roll * t1215;
-        let mut x_3 = s_roll * t1225 + c_roll * (c_pitch * t1227 - s_pitch * t1228);
-        let mut x_4 = c_pitch * t1228 + s_pitch * t1227;
-        let mut x_5 = t1225;
-        let mut x_6 = t1226;
-        let mut x_7 = t1223;
-        let mut x_8 = t1222;
+        let mut x_0 = c_yaw * t1176 - s_yaw * t1179;
+        let mut x_1 = s_yaw * t1176 + c_yaw * t1179;
+        let mut x_2 = s_roll * t1177 + c_roll * t1178;
+        let mut x_3 = s_roll * t1188 + c_roll * (c_pitch * t1190 - s_pitch * t1191);
+        let mut x_4 = c_pitch * t1191 + s_pitch * t1190;
+        let mut x_5 = t1188;
+        let mut x_6 = t1189;
+        let mut x_7 = t1186;
+        let mut x_8 = t1185;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -9302,15 +9207,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][6] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1249 - s_yaw * t1252;
-        let mut x_1 = s_yaw * t1249 + c_yaw * t1252;
-        let mut x_2 = s_roll * t1250 + c_roll * t1251;
-        let mut x_3 = s_roll * t1261 + c_roll * (c_pitch * t1263 - s_pitch * t1264);
-        let mut x_4 = c_pitch * t1264 + s_pitch * t1263;
-        let mut x_5 = t1261;
-        let mut x_6 = t1262;
-        let mut x_7 = t1259;
-        let mut x_8 = t1258;
+        let mut x_0 = c_yaw * t1212 - s_yaw * t1215;
+        let mut x_1 = s_yaw * t1212 + c_yaw * t1215;
+        let mut x_2 = s_roll * t1213 + c_roll * t1214;
+        let mut x_3 = s_roll * t1224 + c_roll * (c_pitch * t1226 - s_pitch * t1227);
+        let mut x_4 = c_pitch * t1227 + s_pitch * t1226;
+        let mut x_5 = t1224;
+        let mut x_6 = t1225;
+        let mut x_7 = t1222;
+        let mut x_8 = t1221;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -9421,15 +9326,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][7] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1276 - s_yaw * t1279;
-        let mut x_1 = s_yaw * t1276 + c_yaw * t1279;
-        let mut x_2 = s_roll * t1277 + c_roll * t1278;
-        let mut x_3 = s_roll * t1288 + c_roll * (c_pitch * t1290 - s_pitch * t1291);
-        let mut x_4 = c_pitch * t1291 + s_pitch * t1290;
-        let mut x_5 = t1288;
-        let mut x_6 = t1289;
-        let mut x_7 = t1286;
-        let mut x_8 = t1285;
+        let mut x_0 = c_yaw * t1239 - s_yaw * t1242;
+        let mut x_1 = s_yaw * t1239 + c_yaw * t1242;
+        let mut x_2 = s_roll * t1240 + c_roll * t1241;
+        let mut x_3 = s_roll * t1251 + c_roll * (c_pitch * t1253 - s_pitch * t1254);
+        let mut x_4 = c_pitch * t1254 + s_pitch * t1253;
+        let mut x_5 = t1251;
+        let mut x_6 = t1252;
+        let mut x_7 = t1249;
+        let mut x_8 = t1248;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -9540,15 +9445,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][8] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1323 - s_yaw * t1326;
-        let mut x_1 = s_yaw * t1323 + c_yaw * t1326;
-        let mut x_2 = s_roll * t1324 + c_roll * t1325;
-        let mut x_3 = s_roll * t1335 + c_roll * (c_pitch * t1337 - s_pitch * t1338);
-        let mut x_4 = c_pitch * t1338 + s_pitch * t1337;
-        let mut x_5 = t1335;
-        let mut x_9 = t1336;
-        let mut x_10 = t1333;
-        let mut x_11 = t1332;
+        let mut x_0 = c_yaw * t1286 - s_yaw * t1289;
+        let mut x_1 = s_yaw * t1286 + c_yaw * t1289;
+        let mut x_2 = s_roll * t1287 + c_roll * t1288;
+        let mut x_3 = s_roll * t1298 + c_roll * (c_pitch * t1300 - s_pitch * t1301);
+        let mut x_4 = c_pitch * t1301 + s_pitch * t1300;
+        let mut x_5 = t1298;
+        let mut x_9 = t1299;
+        let mut x_10 = t1296;
+        let mut x_11 = t1295;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9659,15 +9564,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][9] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1359 - s_yaw * t1362;
-        let mut x_1 = s_yaw * t1359 + c_yaw * t1362;
-        let mut x_2 = s_roll * t1360 + c_roll * t1361;
-        let mut x_3 = s_roll * t1371 + c_roll * (c_pitch * t1373 - s_pitch * t1374);
-        let mut x_4 = c_pitch * t1374 + s_pitch * t1373;
-        let mut x_5 = t1371;
-        let mut x_9 = t1372;
-        let mut x_10 = t1369;
-        let mut x_11 = t1368;
+        let mut x_0 = c_yaw * t1322 - s_yaw * t1325;
+        let mut x_1 = s_yaw * t1322 + c_yaw * t1325;
+        let mut x_2 = s_roll * t1323 + c_roll * t1324;
+        let mut x_3 = s_roll * t1334 + c_roll * (c_pitch * t1336 - s_pitch * t1337);
+        let mut x_4 = c_pitch * t1337 + s_pitch * t1336;
+        let mut x_5 = t1334;
+        let mut x_9 = t1335;
+        let mut x_10 = t1332;
+        let mut x_11 = t1331;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9778,15 +9683,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][10] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1386 - s_yaw * t1389;
-        let mut x_1 = s_yaw * t1386 + c_yaw * t1389;
-        let mut x_2 = s_roll * t1387 + c_roll * t1388;
-        let mut x_3 = s_roll * t1398 + c_roll * (c_pitch * t1400 - s_pitch * t1401);
-        let mut x_4 = c_pitch * t1401 + s_pitch * t1400;
-        let mut x_5 = t1398;
-        let mut x_9 = t1399;
-        let mut x_10 = t1396;
-        let mut x_11 = t1395;
+        let mut x_0 = c_yaw * t1349 - s_yaw * t1352;
+        let mut x_1 = s_yaw * t1349 + c_yaw * t1352;
+        let mut x_2 = s_roll * t1350 + c_roll * t1351;
+        let mut x_3 = s_roll * t1361 + c_roll * (c_pitch * t1363 - s_pitch * t1364);
+        let mut x_4 = c_pitch * t1364 + s_pitch * t1363;
+        let mut x_5 = t1361;
+        let mut x_9 = t1362;
+        let mut x_10 = t1359;
+        let mut x_11 = t1358;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9900,9 +9805,9 @@ pub fn forward_dynamics_derivatives(
     {
         let mut x_2 = p.front_left_damping + p.front_right_damping + p.rear_left_damping
             + p.rear_right_damping;
-        let mut x_4 = -t422 - t430 - t438 - t446 + t416 + t1033 + t424 + t1035 + t432 + t1037 + t440
-            + t1039;
-        let mut x_5 = -t418 - t420 - t426 - t428 - t434 - t436 - t442 - t444;
+        let mut x_4 = -t406 - t414 - t422 - t430 + t400 + t996 + t408 + t998 + t416 + t1000 + t424
+            + t1002;
+        let mut x_5 = -t402 - t404 - t410 - t412 - t418 - t420 - t426 - t428;
         x_4 -= l_5_4 * x_5;
         let mut x_3 = -l_5_3 * x_5;
         x_2 -= l_5_2 * x_5;
@@ -9991,18 +9896,18 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][2] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1470 - s_yaw * t1475;
-        let mut x_1 = s_yaw * t1470 + c_yaw * t1475;
-        let mut x_2 = s_roll * t1473 + c_roll * t1474;
-        let mut x_3 = s_roll * t1492 + c_roll * (c_pitch * t1495 - s_pitch * t1496);
-        let mut x_4 = c_pitch * t1496 + s_pitch * t1495;
-        let mut x_5 = t1492;
-        let mut x_6 = t1494;
-        let mut x_7 = t1490;
-        let mut x_8 = t1489;
-        let mut x_9 = t1493;
-        let mut x_10 = t1482;
-        let mut x_11 = t1481;
+        let mut x_0 = c_yaw * t1433 - s_yaw * t1438;
+        let mut x_1 = s_yaw * t1433 + c_yaw * t1438;
+        let mut x_2 = s_roll * t1436 + c_roll * t1437;
+        let mut x_3 = s_roll * t1455 + c_roll * (c_pitch * t1458 - s_pitch * t1459);
+        let mut x_4 = c_pitch * t1459 + s_pitch * t1458;
+        let mut x_5 = t1455;
+        let mut x_6 = t1457;
+        let mut x_7 = t1453;
+        let mut x_8 = t1452;
+        let mut x_9 = t1456;
+        let mut x_10 = t1445;
+        let mut x_11 = t1444;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10135,25 +10040,25 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][3] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1567 - s_yaw * t1572;
-        let mut x_1 = s_yaw * t1567 + c_yaw * t1572;
-        let mut x_2 = (p.rear_right_damping * t1003 + p.rear_left_damping * t1004
-                + p.front_right_damping * t1005 + p.front_left_damping * t1006)
-            + (s_roll * t1570 + c_roll * t1571);
-        let mut x_3 = s_roll * t1589 + c_roll * (c_pitch * t1592 - s_pitch * t1593);
-        let mut x_4 = (-t1003 * t422 - t1004 * t430 - t1005 * t438 - t1006 * t446 + t1003 * t416
-                + t1003 * t1033 + t1004 * t424 + t1004 * t1035 + t1005 * t432 + t1005 * t1037
-                + t1006 * t440 + t1006 * t1039)
-            + (c_pitch * t1593 + s_pitch * t1592);
-        let mut x_5 = t1589
-            + (-t1003 * t418 - t1003 * t420 - t1004 * t426 - t1004 * t428 - t1005 * t434
-                    - t1005 * t436 - t1006 * t442 - t1006 * t444);
-        let mut x_6 = t1591;
-        let mut x_7 = t1587;
-        let mut x_8 = t1586;
-        let mut x_9 = t1590;
-        let mut x_10 = t1579;
-        let mut x_11 = t1578;
+        let mut x_0 = c_yaw * t1530 - s_yaw * t1535;
+        let mut x_1 = s_yaw * t1530 + c_yaw * t1535;
+        let mut x_2 = (p.rear_right_damping * t966 + p.rear_left_damping * t967
+                + p.front_right_damping * t968 + p.front_left_damping * t969)
+            + (s_roll * t1533 + c_roll * t1534);
+        let mut x_3 = s_roll * t1552 + c_roll * (c_pitch * t1555 - s_pitch * t1556);
+        let mut x_4 = (-t966 * t406 - t967 * t414 - t968 * t422 - t969 * t430 + t966 * t400
+                + t966 * t996 + t967 * t408 + t967 * t998 + t968 * t416 + t968 * t1000 + t969 * t424
+                + t969 * t1002)
+            + (c_pitch * t1556 + s_pitch * t1555);
+        let mut x_5 = t1552
+            + (-t966 * t402 - t966 * t404 - t967 * t410 - t967 * t412 - t968 * t418 - t968 * t420
+                    - t969 * t426 - t969 * t428);
+        let mut x_6 = t1554;
+        let mut x_7 = t1550;
+        let mut x_8 = t1549;
+        let mut x_9 = t1553;
+        let mut x_10 = t1542;
+        let mut x_11 = t1541;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10286,25 +10191,25 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][4] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1662 - s_yaw * t1667;
-        let mut x_1 = s_yaw * t1662 + c_yaw * t1667;
-        let mut x_2 = (p.rear_right_damping * t1157 + p.rear_left_damping * t1158
-                + p.front_right_damping * t1159 + p.front_left_damping * t1160)
-            + (s_roll * t1665 + c_roll * t1666);
-        let mut x_3 = s_roll * t1684 + c_roll * (c_pitch * t1687 - s_pitch * t1688);
-        let mut x_4 = (-t1157 * t422 - t1158 * t430 - t1159 * t438 - t1160 * t446 + t1157 * t416
-                + t1033 * t1157 + t1158 * t424 + t1035 * t1158 + t1159 * t432 + t1037 * t1159
-                + t1160 * t440 + t1039 * t1160)
-            + (c_pitch * t1688 + s_pitch * t1687);
-        let mut x_5 = t1684
-            + (-t1157 * t418 - t1157 * t420 - t1158 * t426 - t1158 * t428 - t1159 * t434
-                    - t1159 * t436 - t1160 * t442 - t1160 * t444);
-        let mut x_6 = t1686;
-        let mut x_7 = t1682;
-        let mut x_8 = t1681;
-        let mut x_9 = t1685;
-        let mut x_10 = t1674;
-        let mut x_11 = t1673;
+        let mut x_0 = c_yaw * t1625 - s_yaw * t1630;
+        let mut x_1 = s_yaw * t1625 + c_yaw * t1630;
+        let mut x_2 = (p.rear_right_damping * t1120 + p.rear_left_damping * t1121
+                + p.front_right_damping * t1122 + p.front_left_damping * t1123)
+            + (s_roll * t1628 + c_roll * t1629);
+        let mut x_3 = s_roll * t1647 + c_roll * (c_pitch * t1650 - s_pitch * t1651);
+        let mut x_4 = (-t1120 * t406 - t1121 * t414 - t1122 * t422 - t1123 * t430 + t1120 * t400
+                + t996 * t1120 + t1121 * t408 + t998 * t1121 + t1122 * t416 + t1000 * t1122
+                + t1123 * t424 + t1002 * t1123)
+            + (c_pitch * t1651 + s_pitch * t1650);
+        let mut x_5 = t1647
+            + (-t1120 * t402 - t1120 * t404 - t1121 * t410 - t1121 * t412 - t1122 * t418
+                    - t1122 * t420 - t1123 * t426 - t1123 * t428);
+        let mut x_6 = t1649;
+        let mut x_7 = t1645;
+        let mut x_8 = t1644;
+        let mut x_9 = t1648;
+        let mut x_10 = t1637;
+        let mut x_11 = t1636;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10437,15 +10342,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][5] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1706 - s_yaw * t1709;
-        let mut x_1 = s_yaw * t1706 + c_yaw * t1709;
-        let mut x_2 = s_roll * t1707 + c_roll * t1708;
-        let mut x_3 = s_roll * t1718 + c_roll * (c_pitch * t1720 - s_pitch * t1721);
-        let mut x_4 = c_pitch * t1721 + s_pitch * t1720;
-        let mut x_5 = t1718;
-        let mut x_6 = t1719;
-        let mut x_7 = t1716;
-        let mut x_8 = t1715;
+        let mut x_0 = c_yaw * t1669 - s_yaw * t1672;
+        let mut x_1 = s_yaw * t1669 + c_yaw * t1672;
+        let mut x_2 = s_roll * t1670 + c_roll * t1671;
+        let mut x_3 = s_roll * t1681 + c_roll * (c_pitch * t1683 - s_pitch * t1684);
+        let mut x_4 = c_pitch * t1684 + s_pitch * t1683;
+        let mut x_5 = t1681;
+        let mut x_6 = t1682;
+        let mut x_7 = t1679;
+        let mut x_8 = t1678;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -10556,15 +10461,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][6] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1731 - s_yaw * t1734;
-        let mut x_1 = s_yaw * t1731 + c_yaw * t1734;
-        let mut x_2 = s_roll * t1732 + c_roll * t1733;
-        let mut x_3 = s_roll * t1746 + c_roll * (c_pitch * t1748 - s_pitch * t1749);
-        let mut x_4 = c_pitch * t1749 + s_pitch * t1748;
-        let mut x_5 = t1746;
-        let mut x_6 = t1747;
-        let mut x_7 = t1744;
-        let mut x_8 = t1743;
+        let mut x_0 = c_yaw * t1694 - s_yaw * t1697;
+        let mut x_1 = s_yaw * t1694 + c_yaw * t1697;
+        let mut x_2 = s_roll * t1695 + c_roll * t1696;
+        let mut x_3 = s_roll * t1709 + c_roll * (c_pitch * t1711 - s_pitch * t1712);
+        let mut x_4 = c_pitch * t1712 + s_pitch * t1711;
+        let mut x_5 = t1709;
+        let mut x_6 = t1710;
+        let mut x_7 = t1707;
+        let mut x_8 = t1706;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -10675,14 +10580,14 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][7] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1757 - s_yaw * t1760;
-        let mut x_1 = s_yaw * t1757 + c_yaw * t1760;
-        let mut x_2 = s_roll * t1758 + c_roll * t1759;
-        let mut x_3 = s_roll * t1766 + c_roll * (c_pitch * t1768 - s_pitch * t1769);
-        let mut x_4 = c_pitch * t1769 + s_pitch * t1768;
-        let mut x_5 = t1766;
-        let mut x_6 = t1767;
-        let mut x_7 = -2.0 * t1752;
+        let mut x_0 = c_yaw * t1720 - s_yaw * t1723;
+        let mut x_1 = s_yaw * t1720 + c_yaw * t1723;
+        let mut x_2 = s_roll * t1721 + c_roll * t1722;
+        let mut x_3 = s_roll * t1729 + c_roll * (c_pitch * t1731 - s_pitch * t1732);
+        let mut x_4 = c_pitch * t1732 + s_pitch * t1731;
+        let mut x_5 = t1729;
+        let mut x_6 = t1730;
+        let mut x_7 = -2.0 * t1715;
         x_5 -= l_7_5 * x_7;
         x_4 -= l_7_4 * x_7;
         x_3 -= l_7_3 * x_7;
@@ -10785,15 +10690,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][8] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1787 - s_yaw * t1790;
-        let mut x_1 = s_yaw * t1787 + c_yaw * t1790;
-        let mut x_2 = s_roll * t1788 + c_roll * t1789;
-        let mut x_3 = s_roll * t1799 + c_roll * (c_pitch * t1801 - s_pitch * t1802);
-        let mut x_4 = c_pitch * t1802 + s_pitch * t1801;
-        let mut x_5 = t1799;
-        let mut x_9 = t1800;
-        let mut x_10 = t1797;
-        let mut x_11 = t1796;
+        let mut x_0 = c_yaw * t1750 - s_yaw * t1753;
+        let mut x_1 = s_yaw * t1750 + c_yaw * t1753;
+        let mut x_2 = s_roll * t1751 + c_roll * t1752;
+        let mut x_3 = s_roll * t1762 + c_roll * (c_pitch * t1764 - s_pitch * t1765);
+        let mut x_4 = c_pitch * t1765 + s_pitch * t1764;
+        let mut x_5 = t1762;
+        let mut x_9 = t1763;
+        let mut x_10 = t1760;
+        let mut x_11 = t1759;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10904,15 +10809,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][9] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1812 - s_yaw * t1815;
-        let mut x_1 = s_yaw * t1812 + c_yaw * t1815;
-        let mut x_2 = s_roll * t1813 + c_roll * t1814;
-        let mut x_3 = s_roll * t1827 + c_roll * (c_pitch * t1829 - s_pitch * t1830);
-        let mut x_4 = c_pitch * t1830 + s_pitch * t1829;
-        let mut x_5 = t1827;
-        let mut x_9 = t1828;
-        let mut x_10 = t1825;
-        let mut x_11 = t1824;
+        let mut x_0 = c_yaw * t1775 - s_yaw * t1778;
+        let mut x_1 = s_yaw * t1775 + c_yaw * t1778;
+        let mut x_2 = s_roll * t1776 + c_roll * t1777;
+        let mut x_3 = s_roll * t1790 + c_roll * (c_pitch * t1792 - s_pitch * t1793);
+        let mut x_4 = c_pitch * t1793 + s_pitch * t1792;
+        let mut x_5 = t1790;
+        let mut x_9 = t1791;
+        let mut x_10 = t1788;
+        let mut x_11 = t1787;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -11023,14 +10928,14 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][10] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1838 - s_yaw * t1841;
-        let mut x_1 = s_yaw * t1838 + c_yaw * t1841;
-        let mut x_2 = s_roll * t1839 + c_roll * t1840;
-        let mut x_3 = s_roll * t1847 + c_roll * (c_pitch * t1849 - s_pitch * t1850);
-        let mut x_4 = c_pitch * t1850 + s_pitch * t1849;
-        let mut x_5 = t1847;
-        let mut x_9 = t1848;
-        let mut x_10 = -2.0 * t1833;
+        let mut x_0 = c_yaw * t1801 - s_yaw * t1804;
+        let mut x_1 = s_yaw * t1801 + c_yaw * t1804;
+        let mut x_2 = s_roll * t1802 + c_roll * t1803;
+        let mut x_3 = s_roll * t1810 + c_roll * (c_pitch * t1812 - s_pitch * t1813);
+        let mut x_4 = c_pitch * t1813 + s_pitch * t1812;
+        let mut x_5 = t1810;
+        let mut x_9 = t1811;
+        let mut x_10 = -2.0 * t1796;
         x_5 -= l_10_5 * x_10;
         x_4 -= l_10_4 * x_10;
         x_3 -= l_10_3 * x_10;
