@@ -98,11 +98,16 @@ pub fn emit(
     }
     let context = Context::new(model, derivation);
     let mut functions = String::new();
-    let mut ops = Vec::new();
+    let mut reports = Vec::new();
     for spec in specs(derivation) {
-        let (text, count) = context.function(&spec);
+        let (text, ops) = context.function(&spec);
         functions.push_str(&text);
-        ops.push((spec.name, count));
+        reports.push(FunctionReport {
+            name: spec.name,
+            ops,
+            // The text is the function from its doc comment to its closing brace.
+            lines: text.lines().count(),
+        });
     }
     let format_start = std::time::Instant::now();
     let tail = format_items(context.tail(model))?;
@@ -115,14 +120,7 @@ pub fn emit(
     let head = format_items(context.head(model, derivation, &imports))?;
     let body = separate_items(&format!("{head}{rest}"));
     let format_time = format_start.elapsed();
-    let functions: Vec<FunctionReport> = ops
-        .into_iter()
-        .map(|(name, ops)| FunctionReport {
-            name,
-            ops,
-            lines: function_lines(&body, name),
-        })
-        .collect();
+    let functions = reports;
     let banner = banner(model, derivation, command_path, model_hash, &functions);
     Ok(Emitted {
         source: crate::workspace::seal(&banner, &format!("\n{body}")),
@@ -214,24 +212,6 @@ fn banner(
         lines.push(format!("//   {:<18} {}", f.name, f.ops));
     }
     lines.join("\n") + "\n"
-}
-
-/// Lines of the function `name` in formatted source: from its doc comment to its closing brace.
-fn function_lines(source: &str, name: &str) -> usize {
-    let lines: Vec<&str> = source.lines().collect();
-    let signature = format!("pub fn {name}(");
-    let Some(start) = lines.iter().position(|l| l.starts_with(&signature)) else {
-        return 0;
-    };
-    let first = (0..start)
-        .rev()
-        .take_while(|&i| lines[i].starts_with("///"))
-        .last()
-        .unwrap_or(start);
-    let end = (start..lines.len())
-        .find(|&i| lines[i] == "}")
-        .unwrap_or(start);
-    end + 1 - first
 }
 
 /// Names and values shared by every function of the module.

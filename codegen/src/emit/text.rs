@@ -183,14 +183,33 @@ pub(super) fn count_ops(code: &str) -> OpCount {
         if line.starts_with("//") {
             continue;
         }
-        if line.starts_with("+ ") || line.starts_with("- ") {
+        let bytes = line.as_bytes();
+        // A continuation line starts with its operator.
+        if bytes.len() > 1 && matches!(bytes[0], b'+' | b'-') && bytes[1] == b' ' {
             ops.add += 1;
         }
-        let count = |pattern: &str| line.matches(pattern).count();
-        ops.add += count(" + ") + count(" - ") + count(" += ") + count(" -= ");
-        ops.mul += count(" * ") + count(" *= ");
-        ops.div += count(" / ") + count(" /= ");
-        ops.trig += 2 * count("sincos(") + calls(line, "sin") + calls(line, "cos");
+        for i in 1..bytes.len().saturating_sub(1) {
+            if bytes[i - 1] != b' ' {
+                continue;
+            }
+            // ` + `, ` - `, ` * `, ` / ` and the compound ` += `, ` -= `, ` *= `, ` /= `.
+            let after = bytes[i + 1];
+            let next = bytes.get(i + 2).copied();
+            let binary = after == b' ' || (after == b'=' && next == Some(b' '));
+            if !binary {
+                continue;
+            }
+            match bytes[i] {
+                b'+' | b'-' => ops.add += 1,
+                b'*' => ops.mul += 1,
+                b'/' => ops.div += 1,
+                _ => {}
+            }
+        }
+        if line.contains("sin") || line.contains("cos") {
+            ops.trig +=
+                2 * line.matches("sincos(").count() + calls(line, "sin") + calls(line, "cos");
+        }
     }
     ops
 }
