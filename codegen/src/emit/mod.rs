@@ -12,6 +12,7 @@ mod factorization;
 mod functions;
 mod module;
 mod pairs;
+mod rewrite;
 mod schedule;
 mod text;
 

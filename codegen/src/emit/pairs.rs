@@ -1,148 +1,211 @@
-//! Products that share two factors compute the pair once.
+//! Products that share two factors, and sums that share two terms, compute the pair once.
 //!
 //! The engine flattens small products into the products that use them (so like factors merge),
 //! which loses the sharing of a pair such as `c_roll * s_pitch` across the many products that
-//! contain it. Here, per function, the pair of factors that the most products have in common is
-//! given a temporary of its own, and again while a pair is shared by two products or more
-//! (greedy, as in common-subexpression elimination of sums). Each use saves one multiplication.
+//! contain it; sums meet the same with pairs of terms such as `t45 - t46`. Here, per function,
+//! the pair that the most products (or sums) have in common is given a temporary of its own,
+//! and again while a pair is shared by two or more (greedy, as in common-subexpression
+//! elimination). Each further use saves one multiplication (or addition).
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+use std::hash::Hash;
 
 use rustc_hash::FxHashMap as HashMap;
 
 use crate::expr::{Arena, Id, Node};
 
-/// A factor of a product as it is written: a node, or one of the shared pairs.
+/// What the lists are made of: factors of products (a node) or unit terms of sums (a node
+/// and whether it is subtracted).
+pub(super) trait Item: Copy + Ord {
+    /// What names a pair: the same for every list that can share it.
+    type Key: Copy + Ord + Hash;
+    /// The pair that `self` and `other` form, and whether a list holding them takes it negated.
+    fn pair(self, other: Self) -> (Self::Key, bool);
+}
+
+/// A factor: the pair `(a, b)`, `a <= b`, is `a * b`.
+impl Item for Id {
+    type Key = (Id, Id);
+    fn pair(self, other: Id) -> ((Id, Id), bool) {
+        ((self.min(other), self.max(other)), false)
+    }
+}
+
+/// A unit term `±node`: the pair `(a, b, minus)`, `a < b`, is `a + b` or, with `minus`,
+/// `a - b`; a sum where `a` is subtracted takes it negated.
+impl Item for (Id, bool) {
+    type Key = (Id, Id, bool);
+    fn pair(self, other: Self) -> ((Id, Id, bool), bool) {
+        let (x, y) = if self.0 <= other.0 {
+            (self, other)
+        } else {
+            (other, self)
+        };
+        ((x.0, y.0, x.1 != y.1), x.1)
+    }
+}
+
+/// An entry of a list as it is written: one of its items, or a shared pair.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub(super) enum Factor {
-    /// A node of the arena.
-    Node(Id),
-    /// The shared pair with this index.
-    Pair(usize),
+pub(super) enum Slot<T> {
+    /// An item of the original list.
+    Item(T),
+    /// The shared pair with this index, negated or not.
+    Pair {
+        /// Index into [`Shared::pairs`].
+        index: usize,
+        /// Whether the list takes the pair's negation.
+        negated: bool,
+    },
 }
 
 /// The shared pairs of one function.
-#[derive(Default)]
-pub(super) struct SharedPairs {
-    /// Each pair `(a, b)`, `a <= b`.
-    pub(super) pairs: Vec<(Id, Id)>,
-    /// For every product that uses a pair: its numerator factors as written, one entry per
-    /// power.
-    pub(super) factors: HashMap<Id, Vec<Factor>>,
+pub(super) struct Shared<T: Item> {
+    /// Each pair, by its key.
+    pub(super) pairs: Vec<T::Key>,
+    /// For every node whose list uses a pair: the list as written.
+    pub(super) lists: HashMap<Id, Vec<Slot<T>>>,
 }
 
-/// Finds the shared pairs among the numerators of `products` (product nodes).
-///
-/// Pair counts are kept up to date as pairs are taken (taking one only ever lowers the counts of
-/// others), and the most shared pair is found through a heap whose stale entries are refreshed
-/// when they come up.
-pub(super) fn share(arena: &Arena, products: &[Id]) -> SharedPairs {
-    let mut lists: Vec<(Id, Vec<Factor>)> = products
-        .iter()
-        .map(|&p| (p, numerator(arena, p)))
-        .filter(|(_, list)| list.len() >= 2)
-        .collect();
-    let mut counts: HashMap<(Id, Id), usize> = HashMap::default();
-    let mut members: HashMap<(Id, Id), Vec<usize>> = HashMap::default();
-    for (index, (_, list)) in lists.iter().enumerate() {
-        for pair in distinct_pairs(list) {
-            *counts.entry(pair).or_default() += 1;
-            members.entry(pair).or_default().push(index);
+impl<T: Item> Default for Shared<T> {
+    fn default() -> Self {
+        Shared {
+            pairs: Vec::new(),
+            lists: HashMap::default(),
         }
     }
-    // Max count first; among equal counts the smallest pair, so every run chooses the same.
-    let mut heap: BinaryHeap<(usize, Reverse<(Id, Id)>)> = counts
+}
+
+/// The shared pairs among the numerators of `products` (product nodes).
+pub(super) fn share_factors(arena: &Arena, products: &[Id]) -> Shared<Id> {
+    let lists = products.iter().map(|&p| {
+        let Node::Product { factors, .. } = arena.node(p) else {
+            return (p, Vec::new());
+        };
+        let mut list = Vec::new();
+        for &(base, e) in factors.iter().filter(|f| f.1 > 0) {
+            list.extend(std::iter::repeat_n(Slot::Item(base), e as usize));
+        }
+        (p, list)
+    });
+    share(lists.collect())
+}
+
+/// The shared pairs among the unit terms (coefficient ±1) of `sums` (sum nodes).
+pub(super) fn share_terms(arena: &Arena, sums: &[Id]) -> Shared<(Id, bool)> {
+    let lists = sums.iter().map(|&s| {
+        let Node::Sum { terms, .. } = arena.node(s) else {
+            return (s, Vec::new());
+        };
+        let list = terms
+            .iter()
+            .map(|&(t, c)| (t, Arena::number(c)))
+            .filter(|(_, c)| c.abs() == 1.0)
+            .map(|(t, c)| Slot::Item((t, c < 0.0)))
+            .collect();
+        (s, list)
+    });
+    share(lists.collect())
+}
+
+/// Greedy sharing over `lists`. Pair counts are kept up to date as pairs are taken (taking one
+/// only ever lowers the counts of others), and the most shared pair comes from a heap whose
+/// stale entries are refreshed when they come up; ties go to the smallest key, so every run
+/// chooses the same.
+fn share<T: Item>(lists: Vec<(Id, Vec<Slot<T>>)>) -> Shared<T> {
+    let mut lists: Vec<(Id, Vec<Slot<T>>)> =
+        lists.into_iter().filter(|(_, l)| l.len() >= 2).collect();
+    let mut counts: HashMap<T::Key, usize> = HashMap::default();
+    let mut members: HashMap<T::Key, Vec<usize>> = HashMap::default();
+    for (index, (_, list)) in lists.iter().enumerate() {
+        for key in distinct_pairs(list) {
+            *counts.entry(key).or_default() += 1;
+            members.entry(key).or_default().push(index);
+        }
+    }
+    let mut heap: BinaryHeap<(usize, Reverse<T::Key>)> = counts
         .iter()
         .filter(|&(_, &n)| n >= 2)
-        .map(|(&pair, &n)| (n, Reverse(pair)))
+        .map(|(&key, &n)| (n, Reverse(key)))
         .collect();
-    let mut shared = SharedPairs::default();
+    let mut shared = Shared::default();
     let mut changed = vec![false; lists.len()];
-    while let Some((n, Reverse(pair))) = heap.pop() {
-        let current = counts[&pair];
+    while let Some((n, Reverse(key))) = heap.pop() {
+        let current = counts[&key];
         if current != n {
             if current >= 2 {
-                heap.push((current, Reverse(pair)));
+                heap.push((current, Reverse(key)));
             }
             continue;
         }
-        let k = shared.pairs.len();
-        shared.pairs.push(pair);
-        for &index in &members[&pair] {
-            let list = &mut lists[index].1;
+        let index = shared.pairs.len();
+        shared.pairs.push(key);
+        for &member in &members[&key] {
+            let list = &mut lists[member].1;
             let before = distinct_pairs(list);
-            if !take(list, pair.0, pair.1) {
+            let Some(negated) = take(list, key) else {
                 continue;
-            }
-            list.push(Factor::Pair(k));
+            };
+            list.push(Slot::Pair { index, negated });
             list.sort();
-            changed[index] = true;
+            changed[member] = true;
             let after = distinct_pairs(list);
-            for gone in before.iter().filter(|p| !after.contains(p)) {
+            for gone in before.iter().filter(|k| !after.contains(k)) {
                 if let Some(c) = counts.get_mut(gone) {
                     *c -= 1;
                 }
             }
         }
     }
-    for ((product, list), changed) in lists.into_iter().zip(changed) {
+    for ((node, list), changed) in lists.into_iter().zip(changed) {
         if changed {
-            shared.factors.insert(product, list);
+            shared.lists.insert(node, list);
         }
     }
     shared
 }
 
-/// The distinct pairs `(a, b)`, `a <= b`, of the nodes of `list`.
-fn distinct_pairs(list: &[Factor]) -> Vec<(Id, Id)> {
-    let nodes: Vec<Id> = list
-        .iter()
-        .filter_map(|f| match f {
-            Factor::Node(id) => Some(*id),
-            Factor::Pair(_) => None,
+/// The items of a list, without its pairs.
+fn items<T: Item>(list: &[Slot<T>]) -> Vec<T> {
+    list.iter()
+        .filter_map(|s| match s {
+            Slot::Item(x) => Some(*x),
+            Slot::Pair { .. } => None,
         })
-        .collect();
-    let mut pairs = Vec::new();
-    for i in 0..nodes.len() {
-        for j in i + 1..nodes.len() {
-            let pair = (nodes[i].min(nodes[j]), nodes[i].max(nodes[j]));
-            if !pairs.contains(&pair) {
-                pairs.push(pair);
+        .collect()
+}
+
+/// The distinct pairs the items of `list` form.
+fn distinct_pairs<T: Item>(list: &[Slot<T>]) -> Vec<T::Key> {
+    let items = items(list);
+    let mut keys = Vec::new();
+    for i in 0..items.len() {
+        for j in i + 1..items.len() {
+            let key = items[i].pair(items[j]).0;
+            if !keys.contains(&key) {
+                keys.push(key);
             }
         }
     }
-    pairs
+    keys
 }
 
-/// The numerator of a product, one entry per power.
-fn numerator(arena: &Arena, product: Id) -> Vec<Factor> {
-    let Node::Product { factors, .. } = arena.node(product) else {
-        return Vec::new();
-    };
-    let mut list = Vec::new();
-    for &(base, e) in factors.iter().filter(|f| f.1 > 0) {
-        list.extend(std::iter::repeat_n(Factor::Node(base), e as usize));
+/// Removes two items that form `key` from `list`; whether the list takes the pair negated.
+fn take<T: Item>(list: &mut Vec<Slot<T>>, key: T::Key) -> Option<bool> {
+    for i in 0..list.len() {
+        let Slot::Item(x) = list[i] else { continue };
+        for j in i + 1..list.len() {
+            let Slot::Item(y) = list[j] else { continue };
+            let (k, negated) = x.pair(y);
+            if k == key {
+                list.remove(j);
+                list.remove(i);
+                return Some(negated);
+            }
+        }
     }
-    list
-}
-
-/// Removes one `a` and one `b` from `list` when it has both (two `a` when `a == b`).
-fn take(list: &mut Vec<Factor>, a: Id, b: Id) -> bool {
-    let Some(i) = list.iter().position(|&f| f == Factor::Node(a)) else {
-        return false;
-    };
-    let j = list
-        .iter()
-        .enumerate()
-        .position(|(k, &f)| k != i && f == Factor::Node(b));
-    let Some(j) = j else {
-        return false;
-    };
-    let (first, second) = (i.max(j), i.min(j));
-    list.remove(first);
-    list.remove(second);
-    true
+    None
 }
 
 #[cfg(test)]
@@ -158,13 +221,30 @@ mod tests {
         let p2 = arena.product(&[a, b, d]);
         let p3 = arena.power_product(2.0, &[(a, 1), (b, 1), (e, 2)]);
         let lonely = arena.product(&[c, d, e]);
-        let shared = share(&arena, &[p1, p2, p3, lonely]);
+        let shared = share_factors(&arena, &[p1, p2, p3, lonely]);
         assert_eq!(shared.pairs, vec![(a, b)]);
-        assert_eq!(shared.factors[&p1], vec![Factor::Node(c), Factor::Pair(0)]);
-        assert_eq!(
-            shared.factors[&p3],
-            vec![Factor::Node(e), Factor::Node(e), Factor::Pair(0)]
-        );
-        assert!(!shared.factors.contains_key(&lonely));
+        let pair = Slot::Pair {
+            index: 0,
+            negated: false,
+        };
+        assert_eq!(shared.lists[&p1], vec![Slot::Item(c), pair]);
+        assert_eq!(shared.lists[&p3], vec![Slot::Item(e), Slot::Item(e), pair]);
+        assert!(!shared.lists.contains_key(&lonely));
+    }
+
+    #[test]
+    fn terms_pair_up_with_their_relative_sign() {
+        let mut arena = Arena::new();
+        let [a, b, c, d] = [0, 1, 2, 3].map(|i| arena.symbol(Symbol::Coordinate(i)));
+        // a - b appears as is, negated (-a + b), and not at all in a + b.
+        let s1 = arena.linear_combination(&[(a, 1.0), (b, -1.0), (c, 1.0)]);
+        let s2 = arena.linear_combination(&[(a, -1.0), (b, 1.0), (d, 1.0)]);
+        let s3 = arena.linear_combination(&[(a, 1.0), (b, 1.0), (d, 2.0)]);
+        let shared = share_terms(&arena, &[s1, s2, s3]);
+        assert_eq!(shared.pairs, vec![(a, b, true)]);
+        let pair = |negated| Slot::Pair { index: 0, negated };
+        assert_eq!(shared.lists[&s1], vec![Slot::Item((c, false)), pair(false)]);
+        assert_eq!(shared.lists[&s2], vec![Slot::Item((d, false)), pair(true)]);
+        assert!(!shared.lists.contains_key(&s3));
     }
 }

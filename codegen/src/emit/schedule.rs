@@ -4,7 +4,8 @@
 use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 
 use super::Context;
-use super::pairs::{Factor, SharedPairs};
+use super::pairs::Slot;
+use super::rewrite::{PairRef, Rewrites};
 use super::text::{float, signed_float};
 use crate::diff::reachable_from;
 use crate::expr::{Arena, Id, Node, Symbol};
@@ -19,16 +20,10 @@ pub(super) struct Schedule {
     pub(super) symbols: Vec<Symbol>,
     /// Whether the accelerations are computed in the function, so bound late.
     defer_accelerations: bool,
-    /// `k · Π f` written as `k * u` where the plan also computes `u = Π f` (earlier): one
-    /// multiplication instead of one per factor. Maps the scaled node to `u`.
-    scaled: HashMap<Id, Id>,
-    /// `-S` written as the negation of `S` where the plan computes `S` (earlier). Maps the
-    /// negated sum to `S`.
-    negated: HashMap<Id, Id>,
-    /// Pairs of factors shared by several products, each computed once.
-    pairs: SharedPairs,
+    /// Nodes written otherwise than as themselves, to reuse what the function computes anyway.
+    rewrites: Rewrites,
     /// The temporary of each shared pair.
-    pair_names: Vec<String>,
+    pair_names: HashMap<PairRef, String>,
 }
 
 impl Schedule {
@@ -50,86 +45,36 @@ impl Schedule {
         for &id in &reachable {
             in_plan[id.index()] = true;
         }
-        let mut scaled: HashMap<Id, Id> = HashMap::default();
-        for &id in &reachable {
-            if let Some(unit) = unit_product(arena, id).filter(|u| in_plan[u.index()] && *u < id) {
-                scaled.insert(id, unit);
-            }
-        }
-        let mut negated: HashMap<Id, Id> = HashMap::default();
-        for &id in &reachable {
-            if let Some(base) = negation(arena, id).filter(|b| in_plan[b.index()] && *b < id) {
-                negated.insert(id, base);
-            }
-        }
-        let products: Vec<Id> = reachable
-            .iter()
-            .copied()
-            .filter(|id| {
-                matches!(arena.node(*id), Node::Product { .. }) && !scaled.contains_key(id)
-            })
-            .collect();
-        let pairs = super::pairs::share(arena, &products);
-        // Per node, by index: how often it is used as written, and whether it is written as a
-        // factor more than once in one product (so it needs a name).
+        let rewrites = Rewrites::find(arena, &reachable);
+        // Per node, by index: how often it is read as written, and whether one node writes it
+        // more than once (a square), so it needs a name.
         let mut uses = vec![0usize; arena.len()];
         let mut powered = vec![false; arena.len()];
-        let mut count_distinct = |list: &mut Vec<Id>| {
-            list.sort();
-            for w in list.windows(2) {
+        let mut count = |mut operands: Vec<Id>| {
+            operands.sort();
+            for w in operands.windows(2) {
                 if w[0] == w[1] {
                     powered[w[0].index()] = true;
                 }
             }
-            list.dedup();
-            for x in list.iter() {
+            operands.dedup();
+            for x in operands {
                 uses[x.index()] += 1;
             }
         };
         for &id in &reachable {
-            let mut operands: Vec<Id> = if let Some(&unit) = scaled.get(&id) {
-                vec![unit]
-            } else if let Some(&base) = negated.get(&id) {
-                vec![base]
-            } else if let Some(list) = pairs.factors.get(&id) {
-                let mut written: Vec<Id> = list
-                    .iter()
-                    .filter_map(|f| match f {
-                        Factor::Node(x) => Some(*x),
-                        Factor::Pair(_) => None,
-                    })
-                    .collect();
-                if let Node::Product { factors, .. } = arena.node(id) {
-                    written.extend(factors.iter().filter(|f| f.1 < 0).map(|f| f.0));
-                }
-                written
-            } else {
-                let mut written = Vec::new();
-                if let Node::Product { factors, .. } = arena.node(id) {
-                    for &(b, e) in factors {
-                        written.extend(std::iter::repeat_n(b, e.unsigned_abs() as usize));
-                    }
-                } else {
-                    arena.for_each_operand(id, |op| written.push(op));
-                }
-                written
-            };
-            count_distinct(&mut operands);
+            count(rewrites.written_operands(arena, id));
         }
-        for &(a, b) in &pairs.pairs {
-            count_distinct(&mut vec![a, b]);
+        // Each pair is written right after the later of its two nodes.
+        let mut pending_pairs: Vec<(Id, PairRef, Id)> = Vec::new();
+        for (pair, a, b) in rewrites.all_pairs() {
+            count(vec![a, b]);
+            pending_pairs.push((a.max(b), pair, a.min(b)));
         }
+        pending_pairs.sort();
         for &r in &roots {
             uses[r.index()] += 1;
         }
-        // Each pair is written right after the later of its two factors.
-        let mut pending_pairs: Vec<(Id, usize)> = pairs
-            .pairs
-            .iter()
-            .enumerate()
-            .map(|(k, &(_, b))| (b, k))
-            .collect();
-        pending_pairs.sort();
         let mut next_pair = 0;
         let mut schedule = Schedule {
             temporaries: HashMap::default(),
@@ -137,49 +82,39 @@ impl Schedule {
             deferred: Vec::new(),
             symbols: Vec::new(),
             defer_accelerations,
-            scaled,
-            negated,
-            pair_names: vec![String::new(); pairs.pairs.len()],
-            pairs,
+            rewrites,
+            pair_names: HashMap::default(),
         };
         let mut taken: HashSet<String> = HashSet::default();
         let mut counter = 0;
         // Nodes that need an acceleration; operands come before their users in id order.
         let mut late = vec![false; arena.len()];
-        let mut late_pairs = vec![false; schedule.pairs.pairs.len()];
+        let mut late_pairs: HashMap<PairRef, bool> = HashMap::default();
         for &id in reachable
             .iter()
             .chain(std::iter::once(&Id::from_index(arena.len())))
         {
             while next_pair < pending_pairs.len() && pending_pairs[next_pair].0 < id {
-                let k = pending_pairs[next_pair].1;
+                let (b, pair, a) = pending_pairs[next_pair];
                 next_pair += 1;
-                let (a, b) = schedule.pairs.pairs[k];
                 let name = temporary_name(ctx, None, &mut taken, &mut counter);
-                let mut value = String::new();
-                schedule.write_factor(ctx, a, &mut value);
-                value.push_str(" * ");
-                schedule.write_factor(ctx, b, &mut value);
-                let statement = format!("let {name} = {value};");
-                late_pairs[k] = late[a.index()] || late[b.index()];
-                if defer_accelerations && late_pairs[k] {
+                let statement = format!("let {name} = {};", schedule.pair_value(ctx, pair));
+                let is_late = late[a.index()] || late[b.index()];
+                late_pairs.insert(pair, is_late);
+                if defer_accelerations && is_late {
                     schedule.deferred.push(statement);
                 } else {
                     schedule.statements.push(statement);
                 }
-                schedule.pair_names[k] = name;
+                schedule.pair_names.insert(pair, name);
             }
             if id.index() == arena.len() {
                 break;
             }
             let node = arena.node(id);
             let mut needs_acceleration = matches!(node, Node::Symbol(Symbol::Acceleration(_)));
-            if let Some(list) = schedule.pairs.factors.get(&id) {
-                for f in list {
-                    if let Factor::Pair(k) = f {
-                        needs_acceleration |= late_pairs[*k];
-                    }
-                }
+            for pair in schedule.rewrites.pairs_of(id) {
+                needs_acceleration |= late_pairs[&pair];
             }
             arena.for_each_operand(id, |op| needs_acceleration |= late[op.index()]);
             late[id.index()] = needs_acceleration;
@@ -303,55 +238,249 @@ impl Schedule {
         out
     }
 
-    /// The terms of a sum whose group has the sign `sign`. A term that is a sum written inline
-    /// with coefficient ±1 keeps its parentheses (the shape of the sum, which is what lets the
-    /// additions run in parallel) but gives its constant to `constant`, so every constant of the
-    /// group is added once, at the end.
-    fn write_terms(
-        &self,
-        ctx: &Context,
-        terms: &[(Id, u64)],
-        sign: f64,
-        constant: &mut f64,
-        out: &mut String,
-    ) {
-        for (k, &(t, c)) in terms.iter().enumerate() {
-            let mut c = Arena::number(c);
-            let mut t = t;
-            if let Some(&base) = self
-                .negated
-                .get(&t)
-                .filter(|_| !self.temporaries.contains_key(&t))
-            {
-                (t, c) = (base, -c);
+    /// The value of a shared pair: `a * b`, `a + b` or `a - b`.
+    fn pair_value(&self, ctx: &Context, pair: PairRef) -> String {
+        let (a, b, operator) = match pair {
+            PairRef::Factor(k) => {
+                let (a, b) = self.rewrites.factors.pairs[k];
+                (a, b, " * ")
             }
-            out.push_str(match (k == 0, c < 0.0) {
+            PairRef::Term(k) => {
+                let (a, b, minus) = self.rewrites.terms.pairs[k];
+                (a, b, if minus { " - " } else { " + " })
+            }
+        };
+        let mut value = String::new();
+        self.write_factor(ctx, a, &mut value);
+        value.push_str(operator);
+        self.write_factor(ctx, b, &mut value);
+        value
+    }
+
+    /// The terms of the sum `id` as written: its own, or with the shared pairs it takes.
+    fn sum_entries(&self, ctx: &Context, id: Id) -> Vec<(Entry, f64)> {
+        let Node::Sum { terms, .. } = ctx.arena.node(id) else {
+            return Vec::new();
+        };
+        let own = terms.iter().map(|&(t, c)| (t, Arena::number(c)));
+        let Some(list) = self.rewrites.terms.lists.get(&id) else {
+            return own.map(|(t, c)| (Entry::Node(t), c)).collect();
+        };
+        let mut entries: Vec<(Entry, f64)> = own
+            .filter(|(_, c)| c.abs() != 1.0)
+            .map(|(t, c)| (Entry::Node(t), c))
+            .collect();
+        let sign = |minus: bool| if minus { -1.0 } else { 1.0 };
+        entries.extend(list.iter().map(|slot| match *slot {
+            Slot::Item((t, minus)) => (Entry::Node(t), sign(minus)),
+            Slot::Pair { index, negated } => (Entry::Pair(PairRef::Term(index)), sign(negated)),
+        }));
+        entries
+    }
+
+    /// The terms of the sum `id`, whose group has the sign `sign`. A term that is a sum written
+    /// inline with coefficient ±1 keeps its parentheses (the shape of the sum, which is what
+    /// lets the additions run in parallel) but gives its constant to `constant`, so every
+    /// constant of the group is added once, at the end.
+    ///
+    /// Terms that carry the same factor `k` (`|k| != 1`) are written `k * (a ± b ...)`: one
+    /// multiplication for the group instead of one per term.
+    fn write_terms(&self, ctx: &Context, id: Id, sign: f64, constant: &mut f64, out: &mut String) {
+        let entries: Vec<(Entry, f64)> = self
+            .sum_entries(ctx, id)
+            .into_iter()
+            .map(|(entry, c)| match entry {
+                Entry::Node(t) if !self.temporaries.contains_key(&t) => {
+                    match self.rewrites.negated.get(&t) {
+                        Some(&base) => (Entry::Node(base), -c),
+                        None => (entry, c),
+                    }
+                }
+                _ => (entry, c),
+            })
+            .collect();
+        let scales: Vec<Option<(f64, f64, Unit)>> = entries
+            .iter()
+            .map(|&(e, c)| self.scale(ctx, e, c))
+            .collect();
+        let shares_scale = |k: f64| scales.iter().flatten().filter(|s| s.0 == k).count() >= 2;
+        let mut first = true;
+        let mut push_sign = |out: &mut String, negative: bool| {
+            out.push_str(match (std::mem::take(&mut first), negative) {
                 (true, false) => "",
                 (true, true) => "-",
                 (false, false) => " + ",
                 (false, true) => " - ",
             });
-            if c.abs() != 1.0 {
-                out.push_str(&float(c.abs()));
-                out.push_str(" * ");
-                self.write_factor(ctx, t, out);
+        };
+        let mut groups: Vec<(f64, Vec<(f64, Unit)>)> = Vec::new();
+        for (&(entry, c), scale) in entries.iter().zip(&scales) {
+            if let Some((k, s, unit)) = *scale
+                && shares_scale(k)
+            {
+                match groups.iter_mut().find(|g| g.0 == k) {
+                    Some(group) => group.1.push((s, unit)),
+                    None => groups.push((k, vec![(s, unit)])),
+                }
                 continue;
             }
-            match ctx.arena.node(t) {
-                Node::Sum {
-                    constant: inner,
-                    terms: inner_terms,
-                } if !self.temporaries.contains_key(&t)
-                    && inner_terms.len() >= 2
-                    && Arena::number(*inner) != 0.0 =>
-                {
-                    *constant += sign * c * Arena::number(*inner);
-                    out.push('(');
-                    self.write_terms(ctx, inner_terms, sign * c, constant, out);
-                    out.push(')');
+            push_sign(out, c < 0.0);
+            self.write_entry(ctx, entry, c, sign, constant, out);
+        }
+        for (k, units) in groups {
+            let lead = units[0].0;
+            push_sign(out, lead < 0.0);
+            out.push_str(&float(k));
+            out.push_str(" * (");
+            for (i, &(s, unit)) in units.iter().enumerate() {
+                if i > 0 {
+                    out.push_str(if s * lead < 0.0 { " - " } else { " + " });
                 }
-                _ => self.write_factor(ctx, t, out),
+                match unit {
+                    Unit::Factor(t) => self.write_factor(ctx, t, out),
+                    Unit::Product(t) => self.write_product(ctx, t, false, out),
+                }
             }
+            out.push(')');
+        }
+    }
+
+    /// One term after its sign: a shared pair, `|c| * t`, a nested sum (its constant lifted,
+    /// see [`Schedule::write_terms`]) or the node.
+    fn write_entry(
+        &self,
+        ctx: &Context,
+        entry: Entry,
+        c: f64,
+        sign: f64,
+        constant: &mut f64,
+        out: &mut String,
+    ) {
+        let t = match entry {
+            Entry::Pair(pair) => {
+                out.push_str(&self.pair_names[&pair]);
+                return;
+            }
+            Entry::Node(t) => t,
+        };
+        if c.abs() != 1.0 {
+            out.push_str(&float(c.abs()));
+            out.push_str(" * ");
+            self.write_factor(ctx, t, out);
+            return;
+        }
+        match ctx.arena.node(t) {
+            Node::Sum {
+                constant: inner,
+                terms: inner_terms,
+            } if !self.temporaries.contains_key(&t)
+                && !self.rewrites.negated.contains_key(&t)
+                && inner_terms.len() >= 2
+                && Arena::number(*inner) != 0.0 =>
+            {
+                *constant += sign * c * Arena::number(*inner);
+                out.push('(');
+                self.write_terms(ctx, t, sign * c, constant, out);
+                out.push(')');
+            }
+            _ => self.write_factor(ctx, t, out),
+        }
+    }
+
+    /// A term as `±k · unit` with `|k| != 1`: `(k, sign, unit)`; `None` for a term with no such
+    /// factor.
+    fn scale(&self, ctx: &Context, entry: Entry, c: f64) -> Option<(f64, f64, Unit)> {
+        let Entry::Node(t) = entry else {
+            return None;
+        };
+        if c.abs() != 1.0 {
+            return Some((c.abs(), c.signum(), Unit::Factor(t)));
+        }
+        if self.temporaries.contains_key(&t) {
+            return None;
+        }
+        let Node::Product { coefficient, .. } = ctx.arena.node(t) else {
+            return None;
+        };
+        let k = Arena::number(*coefficient);
+        if k.abs() == 1.0 {
+            return None;
+        }
+        let unit = match self.rewrites.scaled.get(&t) {
+            Some(&u) => Unit::Factor(u),
+            None => Unit::Product(t),
+        };
+        Some((k.abs(), c.signum() * k.signum(), unit))
+    }
+
+    /// A product, with its numeric coefficient and sign or (`with_coefficient` false) without.
+    fn write_product(&self, ctx: &Context, id: Id, with_coefficient: bool, out: &mut String) {
+        let Node::Product {
+            coefficient,
+            factors,
+        } = ctx.arena.node(id)
+        else {
+            return;
+        };
+        let coefficient = if with_coefficient {
+            Arena::number(*coefficient)
+        } else {
+            1.0
+        };
+        if coefficient < 0.0 {
+            out.push('-');
+        }
+        let mut first = true;
+        let mut separator = |out: &mut String| {
+            if !std::mem::take(&mut first) {
+                out.push_str(" * ");
+            }
+        };
+        if coefficient.abs() != 1.0 {
+            separator(out);
+            out.push_str(&float(coefficient.abs()));
+        }
+        if let Some(list) = self.rewrites.factors.lists.get(&id) {
+            for slot in list {
+                separator(out);
+                match slot {
+                    Slot::Item(base) => self.write_factor(ctx, *base, out),
+                    Slot::Pair { index, .. } => {
+                        out.push_str(&self.pair_names[&PairRef::Factor(*index)]);
+                    }
+                }
+            }
+        } else {
+            for &(base, e) in factors.iter().filter(|f| f.1 > 0) {
+                for _ in 0..e {
+                    separator(out);
+                    self.write_factor(ctx, base, out);
+                }
+            }
+        }
+        if first {
+            out.push_str("1.0");
+        }
+        let denominator: Vec<(Id, i32)> = factors.iter().filter(|f| f.1 < 0).copied().collect();
+        let count: u32 = denominator.iter().map(|f| f.1.unsigned_abs()).sum();
+        if count == 0 {
+            return;
+        }
+        out.push_str(" / ");
+        if count > 1 {
+            out.push('(');
+        }
+        let mut first = true;
+        for (base, e) in denominator {
+            for _ in 0..e.unsigned_abs() {
+                if !std::mem::take(&mut first) {
+                    out.push_str(" * ");
+                }
+                self.write_factor(ctx, base, out);
+            }
+        }
+        if count > 1 {
+            out.push(')');
         }
     }
 
@@ -368,122 +497,45 @@ impl Schedule {
                 self.write_expr(ctx, *a, out);
                 out.push(')');
             }
-            Node::Sum { .. } if self.negated.contains_key(&id) => {
+            Node::Sum { .. } if self.rewrites.negated.contains_key(&id) => {
                 out.push('-');
-                self.write_factor(ctx, self.negated[&id], out);
+                self.write_factor(ctx, self.rewrites.negated[&id], out);
             }
-            Node::Sum { constant, terms } => {
+            Node::Sum { constant, .. } => {
                 let mut constant = Arena::number(*constant);
-                self.write_terms(ctx, terms, 1.0, &mut constant, out);
+                self.write_terms(ctx, id, 1.0, &mut constant, out);
                 if constant != 0.0 {
                     out.push_str(if constant < 0.0 { " - " } else { " + " });
                     out.push_str(&float(constant.abs()));
                 }
             }
-            Node::Product { coefficient, .. } if self.scaled.contains_key(&id) => {
+            Node::Product { coefficient, .. } if self.rewrites.scaled.contains_key(&id) => {
                 let coefficient = Arena::number(*coefficient);
                 out.push_str(&signed_float(coefficient));
                 out.push_str(" * ");
-                self.write_factor(ctx, self.scaled[&id], out);
+                self.write_factor(ctx, self.rewrites.scaled[&id], out);
             }
-            Node::Product {
-                coefficient,
-                factors,
-            } => {
-                let coefficient = Arena::number(*coefficient);
-                if coefficient < 0.0 {
-                    out.push('-');
-                }
-                let mut first = true;
-                let mut separator = |out: &mut String| {
-                    if !std::mem::take(&mut first) {
-                        out.push_str(" * ");
-                    }
-                };
-                if coefficient.abs() != 1.0 {
-                    separator(out);
-                    out.push_str(&float(coefficient.abs()));
-                }
-                if let Some(list) = self.pairs.factors.get(&id) {
-                    for f in list {
-                        separator(out);
-                        match f {
-                            Factor::Node(base) => self.write_factor(ctx, *base, out),
-                            Factor::Pair(k) => out.push_str(&self.pair_names[*k]),
-                        }
-                    }
-                } else {
-                    for &(base, e) in factors.iter().filter(|f| f.1 > 0) {
-                        for _ in 0..e {
-                            separator(out);
-                            self.write_factor(ctx, base, out);
-                        }
-                    }
-                }
-                if first {
-                    out.push_str("1.0");
-                }
-                let denominator: Vec<(Id, i32)> =
-                    factors.iter().filter(|f| f.1 < 0).copied().collect();
-                let count: u32 = denominator.iter().map(|f| f.1.unsigned_abs()).sum();
-                if count == 0 {
-                    return;
-                }
-                out.push_str(" / ");
-                if count > 1 {
-                    out.push('(');
-                }
-                let mut first = true;
-                for (base, e) in denominator {
-                    for _ in 0..e.unsigned_abs() {
-                        if !std::mem::take(&mut first) {
-                            out.push_str(" * ");
-                        }
-                        self.write_factor(ctx, base, out);
-                    }
-                }
-                if count > 1 {
-                    out.push(')');
-                }
-            }
+            Node::Product { .. } => self.write_product(ctx, id, true, out),
         }
     }
 }
 
-/// For `k · Π f` with `|k| != 1` and at least two factors, the node `Π f` when the arena has it.
-fn unit_product(arena: &Arena, id: Id) -> Option<Id> {
-    let Node::Product {
-        coefficient,
-        factors,
-    } = arena.node(id)
-    else {
-        return None;
-    };
-    let factor_count: u32 = factors.iter().map(|f| f.1.unsigned_abs()).sum();
-    if Arena::number(*coefficient).abs() == 1.0 || factor_count < 2 {
-        return None;
-    }
-    arena.find(&Node::Product {
-        coefficient: 1f64.to_bits(),
-        factors: factors.clone(),
-    })
+/// What a group of terms with a common factor multiplies.
+#[derive(Clone, Copy)]
+enum Unit {
+    /// A node, written as a factor.
+    Factor(Id),
+    /// A product written without its coefficient.
+    Product(Id),
 }
 
-/// For a sum `S`, the node `-S` when the arena has it.
-fn negation(arena: &Arena, id: Id) -> Option<Id> {
-    let Node::Sum { constant, terms } = arena.node(id) else {
-        return None;
-    };
-    let flip = |b: u64| (-Arena::number(b)).to_bits();
-    let constant = if Arena::number(*constant) == 0.0 {
-        *constant
-    } else {
-        flip(*constant)
-    };
-    arena.find(&Node::Sum {
-        constant,
-        terms: terms.iter().map(|&(t, c)| (t, flip(c))).collect(),
-    })
+/// A term of a sum as written.
+#[derive(Clone, Copy)]
+enum Entry {
+    /// A node.
+    Node(Id),
+    /// A shared pair of terms.
+    Pair(PairRef),
 }
 
 /// `cos(a)` for `sin(a)` and the other way round, when the arena has it.

@@ -9,7 +9,7 @@
 //   velocity_terms         0 add     4 mul   0 div   1 sin/cos
 //   gravity_terms          0 add     3 mul   0 div   1 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy         4 add    13 mul   0 div   2 sin/cos
+//   kinetic_energy         4 add    11 mul   0 div   2 sin/cos
 //   potential_energy       0 add     3 mul   0 div   1 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
 //   dynamics_terms         2 add     8 mul   0 div   2 sin/cos
@@ -17,7 +17,7 @@
 //   forward_dynamics       7 add    14 mul   2 div   2 sin/cos
 //   inverse_dynamics_derivatives    12 add    25 mul   0 div   2 sin/cos
 //   forward_dynamics_derivatives    17 add    41 mul   2 div   2 sin/cos
-// Content sha256: dfcfebe12746f74e9c4d0bea4989ecc2fee608e0f1acbe5b3cd3f9a40d177462
+// Content sha256: 2fc5e56b40e5cc47799818660bc241e6f622aea142ca5c4aa02233c1aec74317
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin, sincos};
@@ -172,8 +172,8 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let t0 = cart_x_dot * cart_x_dot;
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
     let t1 = cart_x_dot * c_cart_theta + cart_theta_dot * p.cart_theta_com_z;
-    0.5 * cart_theta_dot * cart_theta_dot * p.cart_theta_inertia_yy + 0.5 * p.cart_x_mass * t0
-        + 0.5 * p.cart_theta_mass * (t1 * t1 + s_cart_theta * s_cart_theta * t0)
+    0.5 * (cart_theta_dot * cart_theta_dot * p.cart_theta_inertia_yy + p.cart_x_mass * t0
+            + p.cart_theta_mass * (t1 * t1 + s_cart_theta * s_cart_theta * t0))
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).

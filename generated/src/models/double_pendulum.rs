@@ -9,15 +9,15 @@
 //   velocity_terms         4 add    13 mul   0 div   2 sin/cos
 //   gravity_terms          4 add    12 mul   0 div   4 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy         6 add    18 mul   0 div   2 sin/cos
+//   kinetic_energy         6 add    15 mul   0 div   2 sin/cos
 //   potential_energy       3 add     9 mul   0 div   4 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
 //   dynamics_terms        14 add    30 mul   0 div   4 sin/cos
 //   inverse_dynamics      14 add    23 mul   0 div   4 sin/cos
 //   forward_dynamics      21 add    36 mul   2 div   4 sin/cos
-//   inverse_dynamics_derivatives    32 add    60 mul   0 div   4 sin/cos
-//   forward_dynamics_derivatives    46 add    90 mul   2 div   4 sin/cos
-// Content sha256: 5abf6a892b2b99a34d9d423e63c2e171add04fdb62db199570219c74a32638b5
+//   inverse_dynamics_derivatives    32 add    59 mul   0 div   4 sin/cos
+//   forward_dynamics_derivatives    46 add    89 mul   2 div   4 sin/cos
+// Content sha256: fef8e965c52531d0a2abba2b6df772b21119289a3356295604db7e682a687eb0
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -198,9 +198,9 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
     let v_arm_q2_x = s_arm_q2 * t1;
     let t2 = -c_arm_q2 * t1 - w_arm_q2_y * p.arm_q2_com_x;
-    0.5 * p.arm_q1_inertia_yy * t0 + 0.5 * w_arm_q2_y * w_arm_q2_y * p.arm_q2_inertia_yy
-        + 0.5 * p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x * t0
-        + 0.5 * p.arm_q2_mass * (v_arm_q2_x * v_arm_q2_x + t2 * t2)
+    0.5 * (p.arm_q1_inertia_yy * t0 + w_arm_q2_y * w_arm_q2_y * p.arm_q2_inertia_yy
+            + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x * t0
+            + p.arm_q2_mass * (v_arm_q2_x * v_arm_q2_x + t2 * t2))
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -418,7 +418,7 @@ pub fn inverse_dynamics_derivatives(
     dtau_dq[1][1] = -t21;
     *dtau_dqd = [[0.0; DOF]; DOF];
     dtau_dqd[0][0] = t22
-        - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * c_arm_q2 * t4 - 2.0 * t8) * t6);
+        - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * (c_arm_q2 * t4 + t8)) * t6);
     dtau_dqd[0][1] = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * t7;
     dtau_dqd[1][0] = t22;
     dtau_dqdd[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
@@ -523,7 +523,7 @@ pub fn forward_dynamics_derivatives(
     *dqdd_dqd = [[0.0; DOF]; DOF];
     {
         let mut x_0 = t23
-            - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * c_arm_q2 * t3 - 2.0 * t9) * t6);
+            - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * (c_arm_q2 * t3 + t9)) * t6);
         let mut x_1 = t23;
         x_0 -= l_1_0 * x_1;
         x_0 *= inv_d_0;

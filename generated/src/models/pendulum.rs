@@ -9,13 +9,13 @@
 //   velocity_terms         0 add     0 mul   0 div   0 sin/cos
 //   gravity_terms          0 add     3 mul   0 div   1 sin/cos
 //   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy         1 add     7 mul   0 div   0 sin/cos
+//   kinetic_energy         1 add     6 mul   0 div   0 sin/cos
 //   potential_energy       0 add     3 mul   0 div   1 sin/cos
 //   dissipation            0 add     0 mul   0 div   0 sin/cos
 //   dynamics_terms         1 add     4 mul   0 div   1 sin/cos
 //   inverse_dynamics       2 add     5 mul   0 div   1 sin/cos
 //   forward_dynamics       2 add     5 mul   1 div   1 sin/cos
-// Content sha256: df6b987e155471d729ffd9a9e1d252d7fb9a9d5603175be3431bd764b9f0ccff
+// Content sha256: 183e234109016ebb161658b391e36869b1173d3931fe70434c72f88b19b37fce
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -137,7 +137,7 @@ pub fn platform_jacobian(_p: &Params, _q: &[f64; DOF], jb: &mut [[f64; DOF]; 6])
 pub fn kinetic_energy(p: &Params, _q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let arm_q_dot = qd[0];
     let t0 = arm_q_dot * arm_q_dot;
-    0.5 * p.arm_q_inertia_yy * t0 + 0.5 * p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x * t0
+    0.5 * (p.arm_q_inertia_yy * t0 + p.arm_q_mass * p.arm_q_com_x * p.arm_q_com_x * t0)
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).

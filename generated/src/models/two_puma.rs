@@ -5,19 +5,19 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 63 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix          255 add   352 mul   0 div  18 sin/cos
+//   mass_matrix          241 add   352 mul   0 div  18 sin/cos
 //   velocity_terms       309 add   469 mul   0 div  18 sin/cos
 //   gravity_terms         86 add   129 mul   0 div  16 sin/cos
 //   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy       104 add   166 mul   0 div  18 sin/cos
-//   potential_energy      54 add    69 mul   0 div  16 sin/cos
-//   dissipation           27 add    51 mul   0 div   4 sin/cos
-//   dynamics_terms       622 add   901 mul   0 div  18 sin/cos
+//   kinetic_energy       104 add   153 mul   0 div  18 sin/cos
+//   potential_energy      54 add    66 mul   0 div  16 sin/cos
+//   dissipation           27 add    48 mul   0 div   4 sin/cos
+//   dynamics_terms       608 add   901 mul   0 div  18 sin/cos
 //   inverse_dynamics     380 add   536 mul   0 div  18 sin/cos
-//   forward_dynamics     924 add  1247 mul  12 div  18 sin/cos
-//   inverse_dynamics_derivatives  3298 add  4459 mul   0 div  18 sin/cos
-//   forward_dynamics_derivatives  6243 add  7908 mul  12 div  18 sin/cos
-// Content sha256: 5fb277ea7b1dcb8dde0ff0bb0176a6bc3c399c7b42444783aae77487471a918e
+//   forward_dynamics     910 add  1247 mul  12 div  18 sin/cos
+//   inverse_dynamics_derivatives  3284 add  4393 mul   0 div  18 sin/cos
+//   forward_dynamics_derivatives  6229 add  7842 mul  12 div  18 sin/cos
+// Content sha256: ce0b5d9effee08fcd0da19f48cc007b28c475a770b2c606202ff8767df4d0121
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -541,209 +541,203 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t55 = p.a2_q1_com_z * t12;
     let t56 = p.a2_q3_inertia_zz + t47;
     let t57 = s_a2_q3 * t56;
-    let t58 = p.a2_q3_origin_x * t14;
-    let t59 = c_a2_q3 * t57 + p.a2_q3_origin_x * t36;
-    let t60 = 2.0 * t49;
-    let t61 = (p.a2_q2_inertia_yy + t34) + (t48 + t60 + t58);
-    let t62 = (p.a2_q2_inertia_zz + t34) + (t60 + c_a2_q3 * c_a2_q3 * t56 + t58);
-    let t63 = p.a2_q2_mass + p.a2_q3_mass;
-    let t64 = p.a2_q2_origin_z * t63;
-    let t65 = t13 + (t14 + t35);
-    let t66 = -t37 + c_a2_q2 * t65;
-    let t67 = c_a2_q1 * t66;
-    let t68 = s_a2_q1 * t66;
-    let t69 = -t39 - s_a2_q2 * t65;
-    let t70 = c_a2_q1 * t69;
-    let t71 = s_a2_q1 * t69;
-    let t72 = s_a2_q2 * t59;
-    let t73 = c_a2_q2 * s_a2_q3 * t57 + t72;
-    let t74 = c_a2_q2 * t59;
-    let t75 = t74 + s_a2_q2 * t62;
-    let t76 = c_a2_q2 * (-t72 + c_a2_q2 * t62) - s_a2_q2 * (t74 - s_a2_q2 * s_a2_q3 * t57);
-    let t77 = p.a2_q2_origin_z * t69;
-    let t78 = p.a2_q2_origin_z * t64;
-    let t79 = 2.0 * t77;
-    let t80 = (c_a2_q2 * t75 - s_a2_q2 * t73) - p.a2_q2_origin_z * t66;
-    let t81 = (p.a2_q1_inertia_xx + t55) + ((c_a2_q2 * t73 + s_a2_q2 * t75) + t79 + t78);
-    let t82 = (p.a2_q1_inertia_yy + t55) + (t61 + t79 + t78);
-    let t83 = p.a2_q1_mass + t63;
-    let t84 = p.a2_mount_x * t83;
-    let t85 = p.a2_mount_y * t83;
-    let t86 = t12 + (t69 + t64);
-    let t87 = c_a2_q1 * t80;
-    let t88 = s_a2_q1 * t80;
-    let t89 = p.a2_mount_x * t67;
-    let t90 = p.a2_mount_y * t68;
-    let t91 = p.a2_mount_z * t86;
-    let t92 = t83 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t8);
-    let t93 = 2.0 * (t89 + t90 + t91);
-    let t94 = p.a2_mount_z * t67;
-    let t95 = p.a2_mount_z * t68;
-    let t96 = p.a1_q3_origin_x * t6;
-    let t97 = c_a1_q3 * t54 + p.a1_q3_origin_x * t18;
-    let t98 = 2.0 * t31;
-    let t99 = (p.a1_q2_inertia_yy + t16) + (t30 + t98 + t96);
-    let t100 = (p.a1_q2_inertia_zz + t16) + (t98 + c_a1_q3 * c_a1_q3 * t53 + t96);
-    let t101 = p.a1_q2_mass + p.a1_q3_mass;
-    let t102 = p.a1_q2_origin_z * t101;
-    let t103 = t5 + (t6 + t17);
-    let t104 = -t19 + c_a1_q2 * t103;
-    let t105 = c_a1_q1 * t104;
-    let t106 = s_a1_q1 * t104;
-    let t107 = -t21 - s_a1_q2 * t103;
-    let t108 = c_a1_q1 * t107;
-    let t109 = s_a1_q1 * t107;
-    let t110 = s_a1_q2 * t97;
-    let t111 = c_a1_q2 * s_a1_q3 * t54 + t110;
-    let t112 = c_a1_q2 * t97;
-    let t113 = t112 + s_a1_q2 * t100;
-    let t114 = c_a1_q2 * (-t110 + c_a1_q2 * t100) - s_a1_q2 * (t112 - s_a1_q2 * s_a1_q3 * t54);
-    let t115 = p.a1_q2_origin_z * t107;
-    let t116 = p.a1_q2_origin_z * t102;
-    let t117 = 2.0 * t115;
-    let t118 = (c_a1_q2 * t113 - s_a1_q2 * t111) - p.a1_q2_origin_z * t104;
-    let t119 = (p.a1_q1_inertia_xx + t52) + ((c_a1_q2 * t111 + s_a1_q2 * t113) + t117 + t116);
-    let t120 = (p.a1_q1_inertia_yy + t52) + (t99 + t117 + t116);
-    let t121 = p.a1_q1_mass + t101;
-    let t122 = p.a1_mount_x * t121;
-    let t123 = p.a1_mount_y * t121;
-    let t124 = t4 + (t107 + t102);
-    let t125 = c_a1_q1 * t118;
-    let t126 = s_a1_q1 * t118;
-    let t127 = p.a1_mount_x * t105;
-    let t128 = p.a1_mount_y * t106;
-    let t129 = p.a1_mount_z * t124;
-    let t130 = t121 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t0);
-    let t131 = 2.0 * (t127 + t128 + t129);
-    let t132 = p.a1_mount_z * t105;
-    let t133 = p.a1_mount_z * t106;
-    let t134 = (p.platform_inertia_xx
-            + ((t81 * t9 + t82 * t11) - 2.0 * t89 + t93 - p.a2_mount_x * t84 + t92))
-        + ((t119 * t1 + t120 * t3) - 2.0 * t127 + t131 - p.a1_mount_x * t122 + t130);
-    let t135 = ((t81 * t10 - t82 * t10) - p.a2_mount_y * t84 - p.a2_mount_x * t68
-            - p.a2_mount_y * t67)
-        + ((t119 * t2 - t120 * t2) - p.a1_mount_y * t122 - p.a1_mount_x * t106
-                - p.a1_mount_y * t105);
-    let t136 = (t87 - p.a2_mount_z * t84 - p.a2_mount_x * t86 - t94)
-        + (t125 - p.a1_mount_z * t122 - p.a1_mount_x * t124 - t132);
-    let t137 = (p.platform_inertia_yy
-            + ((t81 * t11 + t82 * t9) - 2.0 * t90 + t93 + t92 - p.a2_mount_y * t85))
-        + ((t119 * t3 + t120 * t1) - 2.0 * t128 + t131 + t130 - p.a1_mount_y * t123);
-    let t138 = (t88 - p.a2_mount_z * t85 - p.a2_mount_y * t86 - t95)
-        + (t126 - p.a1_mount_z * t123 - p.a1_mount_y * t124 - t133);
-    let t139 = (p.platform_inertia_zz + (t76 - 2.0 * t91 + t93 + t92 - t83 * t8))
-        + (t114 - 2.0 * t129 + t131 + t130 - t121 * t0);
-    let t140 = (p.platform_mass + t83) + t121;
-    let t141 = (t67 + t84) + (t105 + t122);
-    let t142 = (t68 + t85) + (t106 + t123);
-    let t143 = (t86 + p.a2_mount_z * t83) + (t124 + p.a1_mount_z * t121);
-    let t144 = c_pitch * t141 + s_pitch * t143;
-    let t145 = c_pitch * t143 - s_pitch * t141;
-    let t146 = s_pitch * t136;
-    let t147 = c_pitch * t134 + t146;
-    let t148 = c_pitch * t135 + s_pitch * t138;
-    let t149 = c_pitch * t136;
-    let t150 = t149 + s_pitch * t139;
-    let t151 = c_pitch * t138 - s_pitch * t135;
-    let t152 = c_roll * t142 - s_roll * t145;
-    let t153 = c_roll * t151 + s_roll * t137;
-    let t154 = -s_roll * t142 - c_roll * t145;
-    let t155 = -t144;
-    let t156 = s_roll * t155;
-    let t157 = t125 - t132;
-    let t158 = t126 - t133;
-    let t159 = t114 + (t127 + t128);
-    let t160 = c_pitch * t106;
-    let t161 = s_pitch * t106;
-    let t162 = c_roll * t105 - s_roll * t161;
-    let t163 = -t104;
-    let t164 = t99 + t115;
-    let t165 = p.a1_mount_x * t109 - p.a1_mount_y * t108;
-    let t166 = -s_a1_q1 * t164 + (p.a1_mount_y * t163 - p.a1_mount_z * t109);
-    let t167 = c_a1_q1 * t164 + (p.a1_mount_z * t108 - p.a1_mount_x * t163);
-    let t168 = c_pitch * t108 + s_pitch * t163;
-    let t169 = c_pitch * t163 - s_pitch * t108;
-    let t170 = c_roll * t109 - s_roll * t169;
-    let t171 = -s_a1_q1 * t33 + (p.a1_mount_y * t20 - p.a1_mount_z * t24);
-    let t172 = c_a1_q1 * t33 + (p.a1_mount_z * t23 - p.a1_mount_x * t20);
-    let t173 = t87 - t94;
-    let t174 = t88 - t95;
-    let t175 = t76 + (t89 + t90);
-    let t176 = c_pitch * t68;
-    let t177 = s_pitch * t68;
-    let t178 = c_roll * t67 - s_roll * t177;
-    let t179 = -t66;
-    let t180 = t61 + t77;
-    let t181 = p.a2_mount_x * t71 - p.a2_mount_y * t70;
-    let t182 = -s_a2_q1 * t180 + (p.a2_mount_y * t179 - p.a2_mount_z * t71);
-    let t183 = c_a2_q1 * t180 + (p.a2_mount_z * t70 - p.a2_mount_x * t179);
-    let t184 = c_pitch * t70 + s_pitch * t179;
-    let t185 = c_pitch * t179 - s_pitch * t70;
-    let t186 = c_roll * t71 - s_roll * t185;
-    let t187 = -s_a2_q1 * t51 + (p.a2_mount_y * t38 - p.a2_mount_z * t42);
-    let t188 = c_a2_q1 * t51 + (p.a2_mount_z * t41 - p.a2_mount_x * t38);
+    let t58 = c_a2_q3 * t57 + p.a2_q3_origin_x * t36;
+    let t59 = p.a2_q3_origin_x * t14 + 2.0 * t49;
+    let t60 = (p.a2_q2_inertia_yy + t34) + (t48 + t59);
+    let t61 = (p.a2_q2_inertia_zz + t34) + (c_a2_q3 * c_a2_q3 * t56 + t59);
+    let t62 = p.a2_q2_mass + p.a2_q3_mass;
+    let t63 = p.a2_q2_origin_z * t62;
+    let t64 = t13 + (t14 + t35);
+    let t65 = -t37 + c_a2_q2 * t64;
+    let t66 = c_a2_q1 * t65;
+    let t67 = s_a2_q1 * t65;
+    let t68 = -t39 - s_a2_q2 * t64;
+    let t69 = c_a2_q1 * t68;
+    let t70 = s_a2_q1 * t68;
+    let t71 = s_a2_q2 * t58;
+    let t72 = c_a2_q2 * s_a2_q3 * t57 + t71;
+    let t73 = c_a2_q2 * t58;
+    let t74 = t73 + s_a2_q2 * t61;
+    let t75 = c_a2_q2 * (-t71 + c_a2_q2 * t61) - s_a2_q2 * (t73 - s_a2_q2 * s_a2_q3 * t57);
+    let t76 = p.a2_q2_origin_z * t68;
+    let t77 = p.a2_q2_origin_z * t63 + 2.0 * t76;
+    let t78 = (c_a2_q2 * t74 - s_a2_q2 * t72) - p.a2_q2_origin_z * t65;
+    let t79 = (p.a2_q1_inertia_xx + t55) + ((c_a2_q2 * t72 + s_a2_q2 * t74) + t77);
+    let t80 = (p.a2_q1_inertia_yy + t55) + (t60 + t77);
+    let t81 = p.a2_q1_mass + t62;
+    let t82 = p.a2_mount_x * t81;
+    let t83 = p.a2_mount_y * t81;
+    let t84 = t12 + (t68 + t63);
+    let t85 = p.a2_mount_x * t66;
+    let t86 = p.a2_mount_y * t67;
+    let t87 = t85 + t86;
+    let t88 = p.a2_mount_z * t84;
+    let t89 = t81 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t8)
+        + 2.0 * (t88 + t87);
+    let t90 = c_a2_q1 * t78 - p.a2_mount_z * t66;
+    let t91 = s_a2_q1 * t78 - p.a2_mount_z * t67;
+    let t92 = c_a1_q3 * t54 + p.a1_q3_origin_x * t18;
+    let t93 = p.a1_q3_origin_x * t6 + 2.0 * t31;
+    let t94 = (p.a1_q2_inertia_yy + t16) + (t30 + t93);
+    let t95 = (p.a1_q2_inertia_zz + t16) + (c_a1_q3 * c_a1_q3 * t53 + t93);
+    let t96 = p.a1_q2_mass + p.a1_q3_mass;
+    let t97 = p.a1_q2_origin_z * t96;
+    let t98 = t5 + (t6 + t17);
+    let t99 = -t19 + c_a1_q2 * t98;
+    let t100 = c_a1_q1 * t99;
+    let t101 = s_a1_q1 * t99;
+    let t102 = -t21 - s_a1_q2 * t98;
+    let t103 = c_a1_q1 * t102;
+    let t104 = s_a1_q1 * t102;
+    let t105 = s_a1_q2 * t92;
+    let t106 = c_a1_q2 * s_a1_q3 * t54 + t105;
+    let t107 = c_a1_q2 * t92;
+    let t108 = t107 + s_a1_q2 * t95;
+    let t109 = c_a1_q2 * (-t105 + c_a1_q2 * t95) - s_a1_q2 * (t107 - s_a1_q2 * s_a1_q3 * t54);
+    let t110 = p.a1_q2_origin_z * t102;
+    let t111 = p.a1_q2_origin_z * t97 + 2.0 * t110;
+    let t112 = (c_a1_q2 * t108 - s_a1_q2 * t106) - p.a1_q2_origin_z * t99;
+    let t113 = (p.a1_q1_inertia_xx + t52) + ((c_a1_q2 * t106 + s_a1_q2 * t108) + t111);
+    let t114 = (p.a1_q1_inertia_yy + t52) + (t94 + t111);
+    let t115 = p.a1_q1_mass + t96;
+    let t116 = p.a1_mount_x * t115;
+    let t117 = p.a1_mount_y * t115;
+    let t118 = t4 + (t102 + t97);
+    let t119 = p.a1_mount_x * t100;
+    let t120 = p.a1_mount_y * t101;
+    let t121 = t119 + t120;
+    let t122 = p.a1_mount_z * t118;
+    let t123 = t115 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t0)
+        + 2.0 * (t122 + t121);
+    let t124 = c_a1_q1 * t112 - p.a1_mount_z * t100;
+    let t125 = s_a1_q1 * t112 - p.a1_mount_z * t101;
+    let t126 = (p.platform_inertia_xx
+            + ((t79 * t9 + t80 * t11) - p.a2_mount_x * t82 - 2.0 * t85 + t89))
+        + ((t113 * t1 + t114 * t3) - p.a1_mount_x * t116 - 2.0 * t119 + t123);
+    let t127 = ((t79 * t10 - t80 * t10) - p.a2_mount_y * t82 - p.a2_mount_x * t67
+            - p.a2_mount_y * t66)
+        + ((t113 * t2 - t114 * t2) - p.a1_mount_y * t116 - p.a1_mount_x * t101
+                - p.a1_mount_y * t100);
+    let t128 = (-p.a2_mount_z * t82 - p.a2_mount_x * t84 + t90)
+        + (-p.a1_mount_z * t116 - p.a1_mount_x * t118 + t124);
+    let t129 = (p.platform_inertia_yy
+            + ((t79 * t11 + t80 * t9) - p.a2_mount_y * t83 - 2.0 * t86 + t89))
+        + ((t113 * t3 + t114 * t1) - p.a1_mount_y * t117 - 2.0 * t120 + t123);
+    let t130 = (-p.a2_mount_z * t83 - p.a2_mount_y * t84 + t91)
+        + (-p.a1_mount_z * t117 - p.a1_mount_y * t118 + t125);
+    let t131 = (p.platform_inertia_zz + (t75 - t81 * t8 - 2.0 * t88 + t89))
+        + (t109 - t115 * t0 - 2.0 * t122 + t123);
+    let t132 = (p.platform_mass + t81) + t115;
+    let t133 = (t66 + t82) + (t100 + t116);
+    let t134 = (t67 + t83) + (t101 + t117);
+    let t135 = (t84 + p.a2_mount_z * t81) + (t118 + p.a1_mount_z * t115);
+    let t136 = c_pitch * t133 + s_pitch * t135;
+    let t137 = c_pitch * t135 - s_pitch * t133;
+    let t138 = s_pitch * t128;
+    let t139 = c_pitch * t126 + t138;
+    let t140 = c_pitch * t127 + s_pitch * t130;
+    let t141 = c_pitch * t128;
+    let t142 = t141 + s_pitch * t131;
+    let t143 = c_pitch * t130 - s_pitch * t127;
+    let t144 = c_roll * t134 - s_roll * t137;
+    let t145 = c_roll * t143 + s_roll * t129;
+    let t146 = -s_roll * t134 - c_roll * t137;
+    let t147 = -t136;
+    let t148 = s_roll * t147;
+    let t149 = t124;
+    let t150 = t125;
+    let t151 = t109 + (t121);
+    let t152 = c_pitch * t101;
+    let t153 = s_pitch * t101;
+    let t154 = c_roll * t100 - s_roll * t153;
+    let t155 = -t99;
+    let t156 = t94 + t110;
+    let t157 = p.a1_mount_x * t104 - p.a1_mount_y * t103;
+    let t158 = -s_a1_q1 * t156 + (p.a1_mount_y * t155 - p.a1_mount_z * t104);
+    let t159 = c_a1_q1 * t156 + (p.a1_mount_z * t103 - p.a1_mount_x * t155);
+    let t160 = c_pitch * t103 + s_pitch * t155;
+    let t161 = c_pitch * t155 - s_pitch * t103;
+    let t162 = c_roll * t104 - s_roll * t161;
+    let t163 = -s_a1_q1 * t33 + (p.a1_mount_y * t20 - p.a1_mount_z * t24);
+    let t164 = c_a1_q1 * t33 + (p.a1_mount_z * t23 - p.a1_mount_x * t20);
+    let t165 = t90;
+    let t166 = t91;
+    let t167 = t75 + (t87);
+    let t168 = c_pitch * t67;
+    let t169 = s_pitch * t67;
+    let t170 = c_roll * t66 - s_roll * t169;
+    let t171 = -t65;
+    let t172 = t60 + t76;
+    let t173 = p.a2_mount_x * t70 - p.a2_mount_y * t69;
+    let t174 = -s_a2_q1 * t172 + (p.a2_mount_y * t171 - p.a2_mount_z * t70);
+    let t175 = c_a2_q1 * t172 + (p.a2_mount_z * t69 - p.a2_mount_x * t171);
+    let t176 = c_pitch * t69 + s_pitch * t171;
+    let t177 = c_pitch * t171 - s_pitch * t69;
+    let t178 = c_roll * t70 - s_roll * t177;
+    let t179 = -s_a2_q1 * t51 + (p.a2_mount_y * t38 - p.a2_mount_z * t42);
+    let t180 = c_a2_q1 * t51 + (p.a2_mount_z * t41 - p.a2_mount_x * t38);
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = t140;
-    h[0][3] = -s_yaw * t144 - c_yaw * t152;
-    h[0][4] = -s_yaw * t154;
-    h[0][5] = c_yaw * t145 + s_yaw * t156;
-    h[0][6] = -c_yaw * t160 - s_yaw * t162;
-    h[0][7] = c_yaw * t168 - s_yaw * t170;
+    h[0][0] = t132;
+    h[0][3] = -s_yaw * t136 - c_yaw * t144;
+    h[0][4] = -s_yaw * t146;
+    h[0][5] = c_yaw * t137 + s_yaw * t148;
+    h[0][6] = -c_yaw * t152 - s_yaw * t154;
+    h[0][7] = c_yaw * t160 - s_yaw * t162;
     h[0][8] = c_yaw * t25 - s_yaw * t27;
-    h[0][9] = -c_yaw * t176 - s_yaw * t178;
-    h[0][10] = c_yaw * t184 - s_yaw * t186;
+    h[0][9] = -c_yaw * t168 - s_yaw * t170;
+    h[0][10] = c_yaw * t176 - s_yaw * t178;
     h[0][11] = c_yaw * t43 - s_yaw * t45;
-    h[1][1] = t140;
-    h[1][3] = c_yaw * t144 - s_yaw * t152;
-    h[1][4] = c_yaw * t154;
-    h[1][5] = s_yaw * t145 - c_yaw * t156;
-    h[1][6] = c_yaw * t162 - s_yaw * t160;
-    h[1][7] = s_yaw * t168 + c_yaw * t170;
+    h[1][1] = t132;
+    h[1][3] = c_yaw * t136 - s_yaw * t144;
+    h[1][4] = c_yaw * t146;
+    h[1][5] = s_yaw * t137 - c_yaw * t148;
+    h[1][6] = c_yaw * t154 - s_yaw * t152;
+    h[1][7] = s_yaw * t160 + c_yaw * t162;
     h[1][8] = c_yaw * t27 + s_yaw * t25;
-    h[1][9] = c_yaw * t178 - s_yaw * t176;
-    h[1][10] = s_yaw * t184 + c_yaw * t186;
+    h[1][9] = c_yaw * t170 - s_yaw * t168;
+    h[1][10] = s_yaw * t176 + c_yaw * t178;
     h[1][11] = c_yaw * t45 + s_yaw * t43;
-    h[2][2] = t140;
-    h[2][4] = t152;
-    h[2][5] = c_roll * t155;
-    h[2][6] = s_roll * t105 + c_roll * t161;
-    h[2][7] = s_roll * t109 + c_roll * t169;
+    h[2][2] = t132;
+    h[2][4] = t144;
+    h[2][5] = c_roll * t147;
+    h[2][6] = s_roll * t100 + c_roll * t153;
+    h[2][7] = s_roll * t104 + c_roll * t161;
     h[2][8] = c_roll * t26 + s_roll * t24;
-    h[2][9] = s_roll * t67 + c_roll * t177;
-    h[2][10] = s_roll * t71 + c_roll * t185;
+    h[2][9] = s_roll * t66 + c_roll * t169;
+    h[2][10] = s_roll * t70 + c_roll * t177;
     h[2][11] = c_roll * t44 + s_roll * t42;
-    h[3][3] = s_roll * t153
-        + c_roll * (s_roll * t151
-                + c_roll * (c_pitch * (-t146 + c_pitch * t139) - s_pitch * (t149 - s_pitch * t134)));
-    h[3][4] = s_roll * t148 + c_roll * (c_pitch * t150 - s_pitch * t147);
-    h[3][5] = t153;
-    h[3][6] = s_roll * t158 + c_roll * (c_pitch * t159 - s_pitch * t157);
-    h[3][7] = s_roll * t167 + c_roll * (c_pitch * t165 - s_pitch * t166);
-    h[3][8] = s_roll * t172 + c_roll * (c_pitch * t28 - s_pitch * t171);
-    h[3][9] = s_roll * t174 + c_roll * (c_pitch * t175 - s_pitch * t173);
-    h[3][10] = s_roll * t183 + c_roll * (c_pitch * t181 - s_pitch * t182);
-    h[3][11] = s_roll * t188 + c_roll * (c_pitch * t46 - s_pitch * t187);
-    h[4][4] = c_pitch * t147 + s_pitch * t150;
-    h[4][5] = t148;
-    h[4][6] = c_pitch * t157 + s_pitch * t159;
-    h[4][7] = c_pitch * t166 + s_pitch * t165;
-    h[4][8] = s_pitch * t28 + c_pitch * t171;
-    h[4][9] = c_pitch * t173 + s_pitch * t175;
-    h[4][10] = c_pitch * t182 + s_pitch * t181;
-    h[4][11] = s_pitch * t46 + c_pitch * t187;
-    h[5][5] = t137;
-    h[5][6] = t158;
-    h[5][7] = t167;
-    h[5][8] = t172;
-    h[5][9] = t174;
-    h[5][10] = t183;
-    h[5][11] = t188;
-    h[6][6] = t114;
-    h[7][7] = t99;
+    h[3][3] = s_roll * t145
+        + c_roll * (s_roll * t143
+                + c_roll * (c_pitch * (-t138 + c_pitch * t131) - s_pitch * (t141 - s_pitch * t126)));
+    h[3][4] = s_roll * t140 + c_roll * (c_pitch * t142 - s_pitch * t139);
+    h[3][5] = t145;
+    h[3][6] = s_roll * t150 + c_roll * (c_pitch * t151 - s_pitch * t149);
+    h[3][7] = s_roll * t159 + c_roll * (c_pitch * t157 - s_pitch * t158);
+    h[3][8] = s_roll * t164 + c_roll * (c_pitch * t28 - s_pitch * t163);
+    h[3][9] = s_roll * t166 + c_roll * (c_pitch * t167 - s_pitch * t165);
+    h[3][10] = s_roll * t175 + c_roll * (c_pitch * t173 - s_pitch * t174);
+    h[3][11] = s_roll * t180 + c_roll * (c_pitch * t46 - s_pitch * t179);
+    h[4][4] = c_pitch * t139 + s_pitch * t142;
+    h[4][5] = t140;
+    h[4][6] = c_pitch * t149 + s_pitch * t151;
+    h[4][7] = c_pitch * t158 + s_pitch * t157;
+    h[4][8] = s_pitch * t28 + c_pitch * t163;
+    h[4][9] = c_pitch * t165 + s_pitch * t167;
+    h[4][10] = c_pitch * t174 + s_pitch * t173;
+    h[4][11] = s_pitch * t46 + c_pitch * t179;
+    h[5][5] = t129;
+    h[5][6] = t150;
+    h[5][7] = t159;
+    h[5][8] = t164;
+    h[5][9] = t166;
+    h[5][10] = t175;
+    h[5][11] = t180;
+    h[6][6] = t109;
+    h[7][7] = t94;
     h[7][8] = t32;
     h[8][8] = t30;
-    h[9][9] = t76;
-    h[10][10] = t61;
+    h[9][9] = t75;
+    h[10][10] = t60;
     h[10][11] = t50;
     h[11][11] = t48;
     h[3][0] = h[0][3];
@@ -1295,29 +1289,29 @@ pub fn kinetic_energy(p: &Params, q: &[f64; DOF], qd: &[f64; DOF]) -> f64 {
     let t21 = v_a2_q2_z - w_a2_q2_y * p.a2_q2_com_x;
     let t22 = (v_a2_q2_y + w_a2_q2_z * p.a2_q3_origin_x) + w_a2_q3_z * p.a2_q3_com_x;
     let t23 = (v_a2_q2_x * s_a2_q3 + c_a2_q3 * t11) - w_a2_q3_y * p.a2_q3_com_x;
-    0.5 * (w_platform_x * w_platform_x * p.platform_inertia_xx
-            + w_platform_y * w_platform_y * p.platform_inertia_yy
-            + w_platform_z * w_platform_z * p.platform_inertia_zz)
-        + 0.5 * (w_a1_q1_x * w_a1_q1_x * p.a1_q1_inertia_xx
-                + w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy)
-        + 0.5 * (w_a1_q2_y * w_a1_q2_y * p.a1_q2_inertia_yy
-                + w_a1_q2_z * w_a1_q2_z * p.a1_q2_inertia_zz)
-        + 0.5 * (w_a1_q3_y * w_a1_q3_y * p.a1_q3_inertia_yy
-                + w_a1_q3_z * w_a1_q3_z * p.a1_q3_inertia_zz)
-        + 0.5 * (w_a2_q1_x * w_a2_q1_x * p.a2_q1_inertia_xx
-                + w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy)
-        + 0.5 * (w_a2_q2_y * w_a2_q2_y * p.a2_q2_inertia_yy
-                + w_a2_q2_z * w_a2_q2_z * p.a2_q2_inertia_zz)
-        + 0.5 * (w_a2_q3_y * w_a2_q3_y * p.a2_q3_inertia_yy
-                + w_a2_q3_z * w_a2_q3_z * p.a2_q3_inertia_zz)
-        + 0.5 * p.platform_mass * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
-                + v_platform_z * v_platform_z)
-        + 0.5 * p.a1_q1_mass * (t12 * t12 + t13 * t13 + v_a1_q1_z * v_a1_q1_z)
-        + 0.5 * p.a1_q2_mass * (v_a1_q2_x * v_a1_q2_x + t14 * t14 + t15 * t15)
-        + 0.5 * p.a1_q3_mass * (v_a1_q3_x * v_a1_q3_x + t16 * t16 + t17 * t17)
-        + 0.5 * p.a2_q1_mass * (t18 * t18 + t19 * t19 + v_a2_q1_z * v_a2_q1_z)
-        + 0.5 * p.a2_q2_mass * (v_a2_q2_x * v_a2_q2_x + t20 * t20 + t21 * t21)
-        + 0.5 * p.a2_q3_mass * (v_a2_q3_x * v_a2_q3_x + t22 * t22 + t23 * t23)
+    0.5 * ((w_platform_x * w_platform_x * p.platform_inertia_xx
+                + w_platform_y * w_platform_y * p.platform_inertia_yy
+                + w_platform_z * w_platform_z * p.platform_inertia_zz)
+            + (w_a1_q1_x * w_a1_q1_x * p.a1_q1_inertia_xx
+                    + w_a1_q1_y * w_a1_q1_y * p.a1_q1_inertia_yy)
+            + (w_a1_q2_y * w_a1_q2_y * p.a1_q2_inertia_yy
+                    + w_a1_q2_z * w_a1_q2_z * p.a1_q2_inertia_zz)
+            + (w_a1_q3_y * w_a1_q3_y * p.a1_q3_inertia_yy
+                    + w_a1_q3_z * w_a1_q3_z * p.a1_q3_inertia_zz)
+            + (w_a2_q1_x * w_a2_q1_x * p.a2_q1_inertia_xx
+                    + w_a2_q1_y * w_a2_q1_y * p.a2_q1_inertia_yy)
+            + (w_a2_q2_y * w_a2_q2_y * p.a2_q2_inertia_yy
+                    + w_a2_q2_z * w_a2_q2_z * p.a2_q2_inertia_zz)
+            + (w_a2_q3_y * w_a2_q3_y * p.a2_q3_inertia_yy
+                    + w_a2_q3_z * w_a2_q3_z * p.a2_q3_inertia_zz)
+            + p.platform_mass * (v_platform_x * v_platform_x + v_platform_y * v_platform_y
+                    + v_platform_z * v_platform_z)
+            + p.a1_q1_mass * (t12 * t12 + t13 * t13 + v_a1_q1_z * v_a1_q1_z)
+            + p.a1_q2_mass * (v_a1_q2_x * v_a1_q2_x + t14 * t14 + t15 * t15)
+            + p.a1_q3_mass * (v_a1_q3_x * v_a1_q3_x + t16 * t16 + t17 * t17)
+            + p.a2_q1_mass * (t18 * t18 + t19 * t19 + v_a2_q1_z * v_a2_q1_z)
+            + p.a2_q2_mass * (v_a2_q2_x * v_a2_q2_x + t20 * t20 + t21 * t21)
+            + p.a2_q3_mass * (v_a2_q3_x * v_a2_q3_x + t22 * t22 + t23 * t23))
 }
 
 /// Potential energy `U(q)` of gravity and the suspension springs (paper eqs 12-16).
@@ -1374,10 +1368,7 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
             + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
                     - p.rear_right_point_x * t4))
         + p.rear_right_free_length + h_rear_right;
-    (0.5 * p.front_left_stiffness * deflection_front_left * deflection_front_left
-            + 0.5 * p.front_right_stiffness * deflection_front_right * deflection_front_right
-            + 0.5 * p.rear_left_stiffness * deflection_rear_left * deflection_rear_left
-            + 0.5 * p.rear_right_stiffness * deflection_rear_right * deflection_rear_right)
+    (0.5 * (p.front_left_stiffness * deflection_front_left * deflection_front_left + p.front_right_stiffness * deflection_front_right * deflection_front_right + p.rear_left_stiffness * deflection_rear_left * deflection_rear_left + p.rear_right_stiffness * deflection_rear_right * deflection_rear_right))
         + (-p.platform_mass * t0 - p.a1_q1_mass * (t7 + t6 * p.a1_q1_com_z)
                 - p.a1_q2_mass * (t10 + t9 * p.a1_q2_com_x)
                 - p.a1_q3_mass * ((t10 + t9 * p.a1_q3_origin_x)
@@ -1431,10 +1422,10 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
                                 - s_pitch * p.rear_right_point_z * t2)
                         - (c_pitch * p.rear_right_point_x * t2
                                 - s_pitch * p.rear_right_point_x * t1)));
-    0.5 * p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
-        + 0.5 * p.front_right_damping * deflection_rate_front_right * deflection_rate_front_right
-        + 0.5 * p.rear_left_damping * deflection_rate_rear_left * deflection_rate_rear_left
-        + 0.5 * p.rear_right_damping * deflection_rate_rear_right * deflection_rate_rear_right
+    0.5 * (p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
+            + p.front_right_damping * deflection_rate_front_right * deflection_rate_front_right
+            + p.rear_left_damping * deflection_rate_rear_left * deflection_rate_rear_left
+            + p.rear_right_damping * deflection_rate_rear_right * deflection_rate_rear_right)
 }
 
 /// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
@@ -1664,346 +1655,340 @@ pub fn dynamics_terms(
     let t125 = p.a2_q1_com_z * t62;
     let t126 = p.a2_q3_inertia_zz + t117;
     let t127 = s_a2_q3 * t126;
-    let t128 = p.a2_q3_origin_x * t74;
-    let t129 = c_a2_q3 * t127 + p.a2_q3_origin_x * t106;
-    let t130 = 2.0 * t119;
-    let t131 = (p.a2_q2_inertia_yy + t104) + (t118 + t130 + t128);
-    let t132 = (p.a2_q2_inertia_zz + t104) + (t130 + c_a2_q3 * c_a2_q3 * t126 + t128);
-    let t133 = p.a2_q2_mass + p.a2_q3_mass;
-    let t134 = p.a2_q2_origin_z * t133;
-    let t135 = t70 + (t74 + t105);
-    let t136 = -t107 + c_a2_q2 * t135;
-    let t137 = c_a2_q1 * t136;
-    let t138 = s_a2_q1 * t136;
-    let t139 = -t109 - s_a2_q2 * t135;
-    let t140 = c_a2_q1 * t139;
-    let t141 = s_a2_q1 * t139;
-    let t142 = s_a2_q2 * t129;
-    let t143 = c_a2_q2 * s_a2_q3 * t127 + t142;
-    let t144 = c_a2_q2 * t129;
-    let t145 = t144 + s_a2_q2 * t132;
-    let t146 = c_a2_q2 * (-t142 + c_a2_q2 * t132) - s_a2_q2 * (t144 - s_a2_q2 * s_a2_q3 * t127);
-    let t147 = p.a2_q2_origin_z * t139;
-    let t148 = p.a2_q2_origin_z * t134;
-    let t149 = 2.0 * t147;
-    let t150 = (c_a2_q2 * t145 - s_a2_q2 * t143) - p.a2_q2_origin_z * t136;
-    let t151 = (p.a2_q1_inertia_xx + t125) + ((c_a2_q2 * t143 + s_a2_q2 * t145) + t149 + t148);
-    let t152 = (p.a2_q1_inertia_yy + t125) + (t131 + t149 + t148);
-    let t153 = p.a2_q1_mass + t133;
-    let t154 = p.a2_mount_x * t153;
-    let t155 = p.a2_mount_y * t153;
-    let t156 = t62 + (t139 + t134);
-    let t157 = c_a2_q1 * t150;
-    let t158 = s_a2_q1 * t150;
-    let t159 = p.a2_mount_x * t137;
-    let t160 = p.a2_mount_y * t138;
-    let t161 = p.a2_mount_z * t156;
-    let t162 = t153 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t49);
-    let t163 = 2.0 * (t159 + t160 + t161);
-    let t164 = p.a2_mount_z * t137;
-    let t165 = p.a2_mount_z * t138;
-    let t166 = p.a1_q3_origin_x * t45;
-    let t167 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
-    let t168 = 2.0 * t101;
-    let t169 = (p.a1_q2_inertia_yy + t86) + (t100 + t168 + t166);
-    let t170 = (p.a1_q2_inertia_zz + t86) + (t168 + c_a1_q3 * c_a1_q3 * t123 + t166);
-    let t171 = p.a1_q2_mass + p.a1_q3_mass;
-    let t172 = p.a1_q2_origin_z * t171;
-    let t173 = t41 + (t45 + t87);
-    let t174 = -t89 + c_a1_q2 * t173;
-    let t175 = c_a1_q1 * t174;
-    let t176 = s_a1_q1 * t174;
-    let t177 = -t91 - s_a1_q2 * t173;
-    let t178 = c_a1_q1 * t177;
-    let t179 = s_a1_q1 * t177;
-    let t180 = s_a1_q2 * t167;
-    let t181 = c_a1_q2 * s_a1_q3 * t124 + t180;
-    let t182 = c_a1_q2 * t167;
-    let t183 = t182 + s_a1_q2 * t170;
-    let t184 = c_a1_q2 * (-t180 + c_a1_q2 * t170) - s_a1_q2 * (t182 - s_a1_q2 * s_a1_q3 * t124);
-    let t185 = p.a1_q2_origin_z * t177;
-    let t186 = p.a1_q2_origin_z * t172;
-    let t187 = 2.0 * t185;
-    let t188 = (c_a1_q2 * t183 - s_a1_q2 * t181) - p.a1_q2_origin_z * t174;
-    let t189 = (p.a1_q1_inertia_xx + t122) + ((c_a1_q2 * t181 + s_a1_q2 * t183) + t187 + t186);
-    let t190 = (p.a1_q1_inertia_yy + t122) + (t169 + t187 + t186);
-    let t191 = p.a1_q1_mass + t171;
-    let t192 = p.a1_mount_x * t191;
-    let t193 = p.a1_mount_y * t191;
-    let t194 = t33 + (t177 + t172);
-    let t195 = c_a1_q1 * t188;
-    let t196 = s_a1_q1 * t188;
-    let t197 = p.a1_mount_x * t175;
-    let t198 = p.a1_mount_y * t176;
-    let t199 = p.a1_mount_z * t194;
-    let t200 = t191 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t20);
-    let t201 = 2.0 * (t197 + t198 + t199);
-    let t202 = p.a1_mount_z * t175;
-    let t203 = p.a1_mount_z * t176;
-    let t204 = (p.platform_inertia_xx
-            + ((t151 * t53 + t152 * t55) - 2.0 * t159 + t163 - p.a2_mount_x * t154 + t162))
-        + ((t189 * t24 + t190 * t26) - 2.0 * t197 + t201 - p.a1_mount_x * t192 + t200);
-    let t205 = ((t151 * t54 - t152 * t54) - p.a2_mount_y * t154 - p.a2_mount_x * t138
-            - p.a2_mount_y * t137)
-        + ((t189 * t25 - t190 * t25) - p.a1_mount_y * t192 - p.a1_mount_x * t176
-                - p.a1_mount_y * t175);
-    let t206 = (t157 - p.a2_mount_z * t154 - p.a2_mount_x * t156 - t164)
-        + (t195 - p.a1_mount_z * t192 - p.a1_mount_x * t194 - t202);
-    let t207 = (p.platform_inertia_yy
-            + ((t151 * t55 + t152 * t53) - 2.0 * t160 + t163 + t162 - p.a2_mount_y * t155))
-        + ((t189 * t26 + t190 * t24) - 2.0 * t198 + t201 + t200 - p.a1_mount_y * t193);
-    let t208 = (t158 - p.a2_mount_z * t155 - p.a2_mount_y * t156 - t165)
-        + (t196 - p.a1_mount_z * t193 - p.a1_mount_y * t194 - t203);
-    let t209 = (p.platform_inertia_zz + (t146 - 2.0 * t161 + t163 + t162 - t153 * t49))
-        + (t184 - 2.0 * t199 + t201 + t200 - t191 * t20);
-    let t210 = (p.platform_mass + t153) + t191;
-    let t211 = (t137 + t154) + (t175 + t192);
-    let t212 = (t138 + t155) + (t176 + t193);
-    let t213 = c_roll * t212;
-    let t214 = (t156 + p.a2_mount_z * t153) + (t194 + p.a1_mount_z * t191);
-    let t215 = c_pitch * t211 + s_pitch * t214;
-    let t216 = c_pitch * t214 - s_pitch * t211;
-    let t217 = s_pitch * t206;
-    let t218 = c_pitch * t204 + t217;
-    let t219 = c_pitch * t205 + s_pitch * t208;
-    let t220 = c_pitch * t206;
-    let t221 = t220 + s_pitch * t209;
-    let t222 = c_pitch * t208 - s_pitch * t205;
-    let t223 = t213 - s_roll * t216;
-    let t224 = c_roll * t222 + s_roll * t207;
-    let t225 = -s_roll * t212 - c_roll * t216;
-    let t226 = -t215;
-    let t227 = s_roll * t226;
-    let t228 = t195 - t202;
-    let t229 = t196 - t203;
-    let t230 = t184 + (t197 + t198);
-    let t231 = c_pitch * t176;
-    let t232 = s_pitch * t176;
-    let t233 = c_roll * t175 - s_roll * t232;
-    let t234 = -t174;
-    let t235 = t169 + t185;
-    let t236 = p.a1_mount_x * t179 - p.a1_mount_y * t178;
-    let t237 = -s_a1_q1 * t235 + (p.a1_mount_y * t234 - p.a1_mount_z * t179);
-    let t238 = c_a1_q1 * t235 + (p.a1_mount_z * t178 - p.a1_mount_x * t234);
-    let t239 = c_pitch * t178 + s_pitch * t234;
-    let t240 = c_pitch * t234 - s_pitch * t178;
-    let t241 = c_roll * t179 - s_roll * t240;
-    let t242 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
-    let t243 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
-    let t244 = t157 - t164;
-    let t245 = t158 - t165;
-    let t246 = t146 + (t159 + t160);
-    let t247 = c_pitch * t138;
-    let t248 = s_pitch * t138;
-    let t249 = c_roll * t137 - s_roll * t248;
-    let t250 = -t136;
-    let t251 = t131 + t147;
-    let t252 = p.a2_mount_x * t141 - p.a2_mount_y * t140;
-    let t253 = -s_a2_q1 * t251 + (p.a2_mount_y * t250 - p.a2_mount_z * t141);
-    let t254 = c_a2_q1 * t251 + (p.a2_mount_z * t140 - p.a2_mount_x * t250);
-    let t255 = c_pitch * t140 + s_pitch * t250;
-    let t256 = c_pitch * t250 - s_pitch * t140;
-    let t257 = c_roll * t141 - s_roll * t256;
-    let t258 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
-    let t259 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
-    let t260 = yaw_dot * t0;
-    let t261 = yaw_dot * t1;
-    let t262 = s_pitch * t261 - pitch_dot * w_platform_z;
-    let t263 = -c_pitch * t261 + pitch_dot * w_platform_x;
-    let t264 = (p.a1_mount_z * t260 - p.a1_mount_y * t263)
+    let t128 = c_a2_q3 * t127 + p.a2_q3_origin_x * t106;
+    let t129 = p.a2_q3_origin_x * t74 + 2.0 * t119;
+    let t130 = (p.a2_q2_inertia_yy + t104) + (t118 + t129);
+    let t131 = (p.a2_q2_inertia_zz + t104) + (c_a2_q3 * c_a2_q3 * t126 + t129);
+    let t132 = p.a2_q2_mass + p.a2_q3_mass;
+    let t133 = p.a2_q2_origin_z * t132;
+    let t134 = t70 + (t74 + t105);
+    let t135 = -t107 + c_a2_q2 * t134;
+    let t136 = c_a2_q1 * t135;
+    let t137 = s_a2_q1 * t135;
+    let t138 = -t109 - s_a2_q2 * t134;
+    let t139 = c_a2_q1 * t138;
+    let t140 = s_a2_q1 * t138;
+    let t141 = s_a2_q2 * t128;
+    let t142 = c_a2_q2 * s_a2_q3 * t127 + t141;
+    let t143 = c_a2_q2 * t128;
+    let t144 = t143 + s_a2_q2 * t131;
+    let t145 = c_a2_q2 * (-t141 + c_a2_q2 * t131) - s_a2_q2 * (t143 - s_a2_q2 * s_a2_q3 * t127);
+    let t146 = p.a2_q2_origin_z * t138;
+    let t147 = p.a2_q2_origin_z * t133 + 2.0 * t146;
+    let t148 = (c_a2_q2 * t144 - s_a2_q2 * t142) - p.a2_q2_origin_z * t135;
+    let t149 = (p.a2_q1_inertia_xx + t125) + ((c_a2_q2 * t142 + s_a2_q2 * t144) + t147);
+    let t150 = (p.a2_q1_inertia_yy + t125) + (t130 + t147);
+    let t151 = p.a2_q1_mass + t132;
+    let t152 = p.a2_mount_x * t151;
+    let t153 = p.a2_mount_y * t151;
+    let t154 = t62 + (t138 + t133);
+    let t155 = p.a2_mount_x * t136;
+    let t156 = p.a2_mount_y * t137;
+    let t157 = t155 + t156;
+    let t158 = p.a2_mount_z * t154;
+    let t159 = t151 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t49)
+        + 2.0 * (t158 + t157);
+    let t160 = c_a2_q1 * t148 - p.a2_mount_z * t136;
+    let t161 = s_a2_q1 * t148 - p.a2_mount_z * t137;
+    let t162 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
+    let t163 = p.a1_q3_origin_x * t45 + 2.0 * t101;
+    let t164 = (p.a1_q2_inertia_yy + t86) + (t100 + t163);
+    let t165 = (p.a1_q2_inertia_zz + t86) + (c_a1_q3 * c_a1_q3 * t123 + t163);
+    let t166 = p.a1_q2_mass + p.a1_q3_mass;
+    let t167 = p.a1_q2_origin_z * t166;
+    let t168 = t41 + (t45 + t87);
+    let t169 = -t89 + c_a1_q2 * t168;
+    let t170 = c_a1_q1 * t169;
+    let t171 = s_a1_q1 * t169;
+    let t172 = -t91 - s_a1_q2 * t168;
+    let t173 = c_a1_q1 * t172;
+    let t174 = s_a1_q1 * t172;
+    let t175 = s_a1_q2 * t162;
+    let t176 = c_a1_q2 * s_a1_q3 * t124 + t175;
+    let t177 = c_a1_q2 * t162;
+    let t178 = t177 + s_a1_q2 * t165;
+    let t179 = c_a1_q2 * (-t175 + c_a1_q2 * t165) - s_a1_q2 * (t177 - s_a1_q2 * s_a1_q3 * t124);
+    let t180 = p.a1_q2_origin_z * t172;
+    let t181 = p.a1_q2_origin_z * t167 + 2.0 * t180;
+    let t182 = (c_a1_q2 * t178 - s_a1_q2 * t176) - p.a1_q2_origin_z * t169;
+    let t183 = (p.a1_q1_inertia_xx + t122) + ((c_a1_q2 * t176 + s_a1_q2 * t178) + t181);
+    let t184 = (p.a1_q1_inertia_yy + t122) + (t164 + t181);
+    let t185 = p.a1_q1_mass + t166;
+    let t186 = p.a1_mount_x * t185;
+    let t187 = p.a1_mount_y * t185;
+    let t188 = t33 + (t172 + t167);
+    let t189 = p.a1_mount_x * t170;
+    let t190 = p.a1_mount_y * t171;
+    let t191 = t189 + t190;
+    let t192 = p.a1_mount_z * t188;
+    let t193 = t185 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t20)
+        + 2.0 * (t192 + t191);
+    let t194 = c_a1_q1 * t182 - p.a1_mount_z * t170;
+    let t195 = s_a1_q1 * t182 - p.a1_mount_z * t171;
+    let t196 = (p.platform_inertia_xx
+            + ((t149 * t53 + t150 * t55) - p.a2_mount_x * t152 - 2.0 * t155 + t159))
+        + ((t183 * t24 + t184 * t26) - p.a1_mount_x * t186 - 2.0 * t189 + t193);
+    let t197 = ((t149 * t54 - t150 * t54) - p.a2_mount_y * t152 - p.a2_mount_x * t137
+            - p.a2_mount_y * t136)
+        + ((t183 * t25 - t184 * t25) - p.a1_mount_y * t186 - p.a1_mount_x * t171
+                - p.a1_mount_y * t170);
+    let t198 = (-p.a2_mount_z * t152 - p.a2_mount_x * t154 + t160)
+        + (-p.a1_mount_z * t186 - p.a1_mount_x * t188 + t194);
+    let t199 = (p.platform_inertia_yy
+            + ((t149 * t55 + t150 * t53) - p.a2_mount_y * t153 - 2.0 * t156 + t159))
+        + ((t183 * t26 + t184 * t24) - p.a1_mount_y * t187 - 2.0 * t190 + t193);
+    let t200 = (-p.a2_mount_z * t153 - p.a2_mount_y * t154 + t161)
+        + (-p.a1_mount_z * t187 - p.a1_mount_y * t188 + t195);
+    let t201 = (p.platform_inertia_zz + (t145 - t151 * t49 - 2.0 * t158 + t159))
+        + (t179 - t185 * t20 - 2.0 * t192 + t193);
+    let t202 = (p.platform_mass + t151) + t185;
+    let t203 = (t136 + t152) + (t170 + t186);
+    let t204 = (t137 + t153) + (t171 + t187);
+    let t205 = c_roll * t204;
+    let t206 = (t154 + p.a2_mount_z * t151) + (t188 + p.a1_mount_z * t185);
+    let t207 = c_pitch * t203 + s_pitch * t206;
+    let t208 = c_pitch * t206 - s_pitch * t203;
+    let t209 = s_pitch * t198;
+    let t210 = c_pitch * t196 + t209;
+    let t211 = c_pitch * t197 + s_pitch * t200;
+    let t212 = c_pitch * t198;
+    let t213 = t212 + s_pitch * t201;
+    let t214 = c_pitch * t200 - s_pitch * t197;
+    let t215 = t205 - s_roll * t208;
+    let t216 = c_roll * t214 + s_roll * t199;
+    let t217 = -s_roll * t204 - c_roll * t208;
+    let t218 = -t207;
+    let t219 = s_roll * t218;
+    let t220 = t194;
+    let t221 = t195;
+    let t222 = t179 + (t191);
+    let t223 = c_pitch * t171;
+    let t224 = s_pitch * t171;
+    let t225 = c_roll * t170 - s_roll * t224;
+    let t226 = -t169;
+    let t227 = t164 + t180;
+    let t228 = p.a1_mount_x * t174 - p.a1_mount_y * t173;
+    let t229 = -s_a1_q1 * t227 + (p.a1_mount_y * t226 - p.a1_mount_z * t174);
+    let t230 = c_a1_q1 * t227 + (p.a1_mount_z * t173 - p.a1_mount_x * t226);
+    let t231 = c_pitch * t173 + s_pitch * t226;
+    let t232 = c_pitch * t226 - s_pitch * t173;
+    let t233 = c_roll * t174 - s_roll * t232;
+    let t234 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
+    let t235 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
+    let t236 = t160;
+    let t237 = t161;
+    let t238 = t145 + (t157);
+    let t239 = c_pitch * t137;
+    let t240 = s_pitch * t137;
+    let t241 = c_roll * t136 - s_roll * t240;
+    let t242 = -t135;
+    let t243 = t130 + t146;
+    let t244 = p.a2_mount_x * t140 - p.a2_mount_y * t139;
+    let t245 = -s_a2_q1 * t243 + (p.a2_mount_y * t242 - p.a2_mount_z * t140);
+    let t246 = c_a2_q1 * t243 + (p.a2_mount_z * t139 - p.a2_mount_x * t242);
+    let t247 = c_pitch * t139 + s_pitch * t242;
+    let t248 = c_pitch * t242 - s_pitch * t139;
+    let t249 = c_roll * t140 - s_roll * t248;
+    let t250 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
+    let t251 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
+    let t252 = yaw_dot * t0;
+    let t253 = yaw_dot * t1;
+    let t254 = s_pitch * t253 - pitch_dot * w_platform_z;
+    let t255 = -c_pitch * t253 + pitch_dot * w_platform_x;
+    let t256 = (p.a1_mount_z * t252 - p.a1_mount_y * t255)
         + (w_platform_y * t23 - w_platform_z * t22);
-    let t265 = (p.a1_mount_x * t263 - p.a1_mount_z * t262)
+    let t257 = (p.a1_mount_x * t255 - p.a1_mount_z * t254)
         + (w_platform_z * t21 - w_platform_x * t23);
-    let t266 = (-p.a1_mount_x * t260 + p.a1_mount_y * t262)
+    let t258 = (-p.a1_mount_x * t252 + p.a1_mount_y * t254)
         + (w_platform_x * t22 - w_platform_y * t21);
-    let t267 = (s_a1_q1 * t260 + c_a1_q1 * t262) + a1_q1_dot * w_a1_q1_y;
-    let t268 = (c_a1_q1 * t260 - s_a1_q1 * t262) - a1_q1_dot * w_a1_q1_x;
-    let t269 = c_a1_q1 * t264 + s_a1_q1 * t265;
-    let t270 = c_a1_q1 * t265 - s_a1_q1 * t264;
-    let t271 = p.a1_q2_origin_z * t30 + (t269 + p.a1_q2_origin_z * t268);
-    let t272 = p.a1_q2_origin_z * t31 + (t270 - p.a1_q2_origin_z * t267);
-    let t273 = t266 + (-p.a1_q2_origin_z * t29 - p.a1_q2_origin_z * t27);
-    let t274 = (s_a1_q2 * t267 + c_a1_q2 * t263) + a1_q2_dot * w_a1_q2_x;
-    let t275 = c_a1_q2 * t271 - s_a1_q2 * t273;
-    let t276 = s_a1_q2 * t271 + c_a1_q2 * t273;
-    let t277 = t275 + (-p.a1_q3_origin_x * t35 - p.a1_q3_origin_x * t38);
-    let t278 = p.a1_q3_origin_x * t34 + (t276 - p.a1_q3_origin_x * t268);
-    let t279 = (s_a1_q3 * ((c_a1_q2 * t267 - s_a1_q2 * t263) - a1_q2_dot * w_a1_q2_z)
-            + c_a1_q3 * t274)
+    let t259 = (s_a1_q1 * t252 + c_a1_q1 * t254) + a1_q1_dot * w_a1_q1_y;
+    let t260 = (c_a1_q1 * t252 - s_a1_q1 * t254) - a1_q1_dot * w_a1_q1_x;
+    let t261 = c_a1_q1 * t256 + s_a1_q1 * t257;
+    let t262 = c_a1_q1 * t257 - s_a1_q1 * t256;
+    let t263 = p.a1_q2_origin_z * t30 + (t261 + p.a1_q2_origin_z * t260);
+    let t264 = p.a1_q2_origin_z * t31 + (t262 - p.a1_q2_origin_z * t259);
+    let t265 = t258 + (-p.a1_q2_origin_z * t29 - p.a1_q2_origin_z * t27);
+    let t266 = (s_a1_q2 * t259 + c_a1_q2 * t255) + a1_q2_dot * w_a1_q2_x;
+    let t267 = c_a1_q2 * t263 - s_a1_q2 * t265;
+    let t268 = s_a1_q2 * t263 + c_a1_q2 * t265;
+    let t269 = t267 + (-p.a1_q3_origin_x * t35 - p.a1_q3_origin_x * t38);
+    let t270 = p.a1_q3_origin_x * t34 + (t268 - p.a1_q3_origin_x * t260);
+    let t271 = (s_a1_q3 * ((c_a1_q2 * t259 - s_a1_q2 * t255) - a1_q2_dot * w_a1_q2_z)
+            + c_a1_q3 * t266)
         + a1_q3_dot * w_a1_q3_x;
-    let t280 = (p.a2_mount_z * t260 - p.a2_mount_y * t263)
+    let t272 = (p.a2_mount_z * t252 - p.a2_mount_y * t255)
         + (w_platform_y * t52 - w_platform_z * t51);
-    let t281 = (p.a2_mount_x * t263 - p.a2_mount_z * t262)
+    let t273 = (p.a2_mount_x * t255 - p.a2_mount_z * t254)
         + (w_platform_z * t50 - w_platform_x * t52);
-    let t282 = (-p.a2_mount_x * t260 + p.a2_mount_y * t262)
+    let t274 = (-p.a2_mount_x * t252 + p.a2_mount_y * t254)
         + (w_platform_x * t51 - w_platform_y * t50);
-    let t283 = (s_a2_q1 * t260 + c_a2_q1 * t262) + a2_q1_dot * w_a2_q1_y;
-    let t284 = (c_a2_q1 * t260 - s_a2_q1 * t262) - a2_q1_dot * w_a2_q1_x;
-    let t285 = c_a2_q1 * t280 + s_a2_q1 * t281;
-    let t286 = c_a2_q1 * t281 - s_a2_q1 * t280;
-    let t287 = p.a2_q2_origin_z * t59 + (t285 + p.a2_q2_origin_z * t284);
-    let t288 = p.a2_q2_origin_z * t60 + (t286 - p.a2_q2_origin_z * t283);
-    let t289 = t282 + (-p.a2_q2_origin_z * t58 - p.a2_q2_origin_z * t56);
-    let t290 = (s_a2_q2 * t283 + c_a2_q2 * t263) + a2_q2_dot * w_a2_q2_x;
-    let t291 = c_a2_q2 * t287 - s_a2_q2 * t289;
-    let t292 = s_a2_q2 * t287 + c_a2_q2 * t289;
-    let t293 = t291 + (-p.a2_q3_origin_x * t64 - p.a2_q3_origin_x * t67);
-    let t294 = p.a2_q3_origin_x * t63 + (t292 - p.a2_q3_origin_x * t284);
-    let t295 = (s_a2_q3 * ((c_a2_q2 * t283 - s_a2_q2 * t263) - a2_q2_dot * w_a2_q2_z)
-            + c_a2_q3 * t290)
+    let t275 = (s_a2_q1 * t252 + c_a2_q1 * t254) + a2_q1_dot * w_a2_q1_y;
+    let t276 = (c_a2_q1 * t252 - s_a2_q1 * t254) - a2_q1_dot * w_a2_q1_x;
+    let t277 = c_a2_q1 * t272 + s_a2_q1 * t273;
+    let t278 = c_a2_q1 * t273 - s_a2_q1 * t272;
+    let t279 = p.a2_q2_origin_z * t59 + (t277 + p.a2_q2_origin_z * t276);
+    let t280 = p.a2_q2_origin_z * t60 + (t278 - p.a2_q2_origin_z * t275);
+    let t281 = t274 + (-p.a2_q2_origin_z * t58 - p.a2_q2_origin_z * t56);
+    let t282 = (s_a2_q2 * t275 + c_a2_q2 * t255) + a2_q2_dot * w_a2_q2_x;
+    let t283 = c_a2_q2 * t279 - s_a2_q2 * t281;
+    let t284 = s_a2_q2 * t279 + c_a2_q2 * t281;
+    let t285 = t283 + (-p.a2_q3_origin_x * t64 - p.a2_q3_origin_x * t67);
+    let t286 = p.a2_q3_origin_x * t63 + (t284 - p.a2_q3_origin_x * t276);
+    let t287 = (s_a2_q3 * ((c_a2_q2 * t275 - s_a2_q2 * t255) - a2_q2_dot * w_a2_q2_z)
+            + c_a2_q3 * t282)
         + a2_q3_dot * w_a2_q3_x;
-    let t296 = p.a1_q1_com_z * t30 + (t269 + p.a1_q1_com_z * t268);
-    let t297 = p.a1_q1_com_z * t31 + (t270 - p.a1_q1_com_z * t267);
-    let t298 = p.a1_q2_com_x * t36 + (t272 + p.a1_q2_com_x * t274);
-    let t299 = p.a1_q2_com_x * t34 + (t276 - p.a1_q2_com_x * t268);
-    let t300 = (c_a1_q3 * t277 - s_a1_q3 * t278)
+    let t288 = p.a1_q1_com_z * t30 + (t261 + p.a1_q1_com_z * t260);
+    let t289 = p.a1_q1_com_z * t31 + (t262 - p.a1_q1_com_z * t259);
+    let t290 = p.a1_q2_com_x * t36 + (t264 + p.a1_q2_com_x * t266);
+    let t291 = p.a1_q2_com_x * t34 + (t268 - p.a1_q2_com_x * t260);
+    let t292 = (c_a1_q3 * t269 - s_a1_q3 * t270)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t301 = p.a1_q3_com_x * t43
-        + ((p.a1_q3_origin_x * t36 + (t272 + p.a1_q3_origin_x * t274)) + p.a1_q3_com_x * t279);
-    let t302 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t277 + c_a1_q3 * t278) - p.a1_q3_com_x * t268);
-    let t303 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
-    let t304 = -t302 * t48 + (p.a1_q3_inertia_yy * t268 - p.a1_q3_inertia_zz * t42);
-    let t305 = t301 * t48 + (p.a1_q3_inertia_zz * t279 + p.a1_q3_inertia_yy * t43);
-    let t306 = p.a2_q1_com_z * t59 + (t285 + p.a2_q1_com_z * t284);
-    let t307 = p.a2_q1_com_z * t60 + (t286 - p.a2_q1_com_z * t283);
-    let t308 = p.a2_q2_com_x * t65 + (t288 + p.a2_q2_com_x * t290);
-    let t309 = p.a2_q2_com_x * t63 + (t292 - p.a2_q2_com_x * t284);
-    let t310 = (c_a2_q3 * t293 - s_a2_q3 * t294)
+    let t293 = p.a1_q3_com_x * t43
+        + ((p.a1_q3_origin_x * t36 + (t264 + p.a1_q3_origin_x * t266)) + p.a1_q3_com_x * t271);
+    let t294 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t269 + c_a1_q3 * t270) - p.a1_q3_com_x * t260);
+    let t295 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
+    let t296 = -t294 * t48 + (p.a1_q3_inertia_yy * t260 - p.a1_q3_inertia_zz * t42);
+    let t297 = t293 * t48 + (p.a1_q3_inertia_zz * t271 + p.a1_q3_inertia_yy * t43);
+    let t298 = p.a2_q1_com_z * t59 + (t277 + p.a2_q1_com_z * t276);
+    let t299 = p.a2_q1_com_z * t60 + (t278 - p.a2_q1_com_z * t275);
+    let t300 = p.a2_q2_com_x * t65 + (t280 + p.a2_q2_com_x * t282);
+    let t301 = p.a2_q2_com_x * t63 + (t284 - p.a2_q2_com_x * t276);
+    let t302 = (c_a2_q3 * t285 - s_a2_q3 * t286)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t311 = p.a2_q3_com_x * t72
-        + ((p.a2_q3_origin_x * t65 + (t288 + p.a2_q3_origin_x * t290)) + p.a2_q3_com_x * t295);
-    let t312 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t293 + c_a2_q3 * t294) - p.a2_q3_com_x * t284);
-    let t313 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
-    let t314 = -t312 * t77 + (p.a2_q3_inertia_yy * t284 - p.a2_q3_inertia_zz * t71);
-    let t315 = t311 * t77 + (p.a2_q3_inertia_zz * t295 + p.a2_q3_inertia_yy * t72);
-    let t316 = t312 * t75 - t310 * t76;
-    let t317 = p.a2_q2_mass * (t291 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
-        + (t310 * t75 + t312 * t76);
-    let t318 = p.a2_q2_mass * t308 + p.a2_q3_mass * t311;
-    let t319 = p.a2_q2_mass * t309 + t316;
-    let t320 = (p.a2_q2_inertia_zz * t66 - p.a2_q2_inertia_yy * t66)
-        + (c_a2_q3 * t313 + s_a2_q3 * t315);
-    let t321 = (-t309 * t70 + (p.a2_q2_inertia_yy * t284 - p.a2_q2_inertia_zz * t63))
-        + (t314 - p.a2_q3_origin_x * t316);
-    let t322 = (t308 * t70 + (p.a2_q2_inertia_zz * t290 + p.a2_q2_inertia_yy * t65))
-        + ((c_a2_q3 * t315 - s_a2_q3 * t313) + t311 * t74);
-    let t323 = c_a2_q2 * t317 + s_a2_q2 * t319;
-    let t324 = p.a2_q1_mass * t306 + t323;
-    let t325 = p.a2_q1_mass * t307 + t318;
-    let t326 = p.a2_q1_mass * (t282 + (-p.a2_q1_com_z * t58 - p.a2_q1_com_z * t56))
-        + (c_a2_q2 * t319 - s_a2_q2 * t317);
-    let t327 = (-t307 * t62 + (p.a2_q1_inertia_xx * t283 - p.a2_q1_inertia_yy * t60))
-        + ((c_a2_q2 * t320 + s_a2_q2 * t322) - p.a2_q2_origin_z * t318);
-    let t328 = (t306 * t62 + (p.a2_q1_inertia_yy * t284 + p.a2_q1_inertia_xx * t59))
-        + (t321 + p.a2_q2_origin_z * t323);
-    let t329 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
-        + (c_a2_q2 * t322 - s_a2_q2 * t320);
-    let t330 = c_a2_q1 * t324 - s_a2_q1 * t325;
-    let t331 = s_a2_q1 * t324 + c_a2_q1 * t325;
-    let t332 = t302 * t46 - t300 * t47;
-    let t333 = p.a1_q2_mass * (t275 + (-p.a1_q2_com_x * t35 - p.a1_q2_com_x * t38))
-        + (t300 * t46 + t302 * t47);
-    let t334 = p.a1_q2_mass * t298 + p.a1_q3_mass * t301;
-    let t335 = p.a1_q2_mass * t299 + t332;
-    let t336 = (p.a1_q2_inertia_zz * t37 - p.a1_q2_inertia_yy * t37)
-        + (c_a1_q3 * t303 + s_a1_q3 * t305);
-    let t337 = (-t299 * t41 + (p.a1_q2_inertia_yy * t268 - p.a1_q2_inertia_zz * t34))
-        + (t304 - p.a1_q3_origin_x * t332);
-    let t338 = (t298 * t41 + (p.a1_q2_inertia_zz * t274 + p.a1_q2_inertia_yy * t36))
-        + ((c_a1_q3 * t305 - s_a1_q3 * t303) + t301 * t45);
-    let t339 = c_a1_q2 * t333 + s_a1_q2 * t335;
-    let t340 = p.a1_q1_mass * t296 + t339;
-    let t341 = p.a1_q1_mass * t297 + t334;
-    let t342 = p.a1_q1_mass * (t266 + (-p.a1_q1_com_z * t29 - p.a1_q1_com_z * t27))
-        + (c_a1_q2 * t335 - s_a1_q2 * t333);
-    let t343 = (-t297 * t33 + (p.a1_q1_inertia_xx * t267 - p.a1_q1_inertia_yy * t31))
-        + ((c_a1_q2 * t336 + s_a1_q2 * t338) - p.a1_q2_origin_z * t334);
-    let t344 = (t296 * t33 + (p.a1_q1_inertia_yy * t268 + p.a1_q1_inertia_xx * t30))
-        + (t337 + p.a1_q2_origin_z * t339);
-    let t345 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
-        + (c_a1_q2 * t338 - s_a1_q2 * t336);
-    let t346 = c_a1_q1 * t340 - s_a1_q1 * t341;
-    let t347 = s_a1_q1 * t340 + c_a1_q1 * t341;
-    let t348 = t330 + t346;
-    let t349 = t331 + t347;
-    let t350 = t326 + t342;
-    let t351 = ((p.platform_inertia_xx * t262
+    let t303 = p.a2_q3_com_x * t72
+        + ((p.a2_q3_origin_x * t65 + (t280 + p.a2_q3_origin_x * t282)) + p.a2_q3_com_x * t287);
+    let t304 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t285 + c_a2_q3 * t286) - p.a2_q3_com_x * t276);
+    let t305 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
+    let t306 = -t304 * t77 + (p.a2_q3_inertia_yy * t276 - p.a2_q3_inertia_zz * t71);
+    let t307 = t303 * t77 + (p.a2_q3_inertia_zz * t287 + p.a2_q3_inertia_yy * t72);
+    let t308 = t304 * t75 - t302 * t76;
+    let t309 = p.a2_q2_mass * (t283 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
+        + (t302 * t75 + t304 * t76);
+    let t310 = p.a2_q2_mass * t300 + p.a2_q3_mass * t303;
+    let t311 = p.a2_q2_mass * t301 + t308;
+    let t312 = (p.a2_q2_inertia_zz * t66 - p.a2_q2_inertia_yy * t66)
+        + (c_a2_q3 * t305 + s_a2_q3 * t307);
+    let t313 = (-t301 * t70 + (p.a2_q2_inertia_yy * t276 - p.a2_q2_inertia_zz * t63))
+        + (t306 - p.a2_q3_origin_x * t308);
+    let t314 = (t300 * t70 + (p.a2_q2_inertia_zz * t282 + p.a2_q2_inertia_yy * t65))
+        + ((c_a2_q3 * t307 - s_a2_q3 * t305) + t303 * t74);
+    let t315 = c_a2_q2 * t309 + s_a2_q2 * t311;
+    let t316 = p.a2_q1_mass * t298 + t315;
+    let t317 = p.a2_q1_mass * t299 + t310;
+    let t318 = p.a2_q1_mass * (t274 + (-p.a2_q1_com_z * t58 - p.a2_q1_com_z * t56))
+        + (c_a2_q2 * t311 - s_a2_q2 * t309);
+    let t319 = (-t299 * t62 + (p.a2_q1_inertia_xx * t275 - p.a2_q1_inertia_yy * t60))
+        + ((c_a2_q2 * t312 + s_a2_q2 * t314) - p.a2_q2_origin_z * t310);
+    let t320 = (t298 * t62 + (p.a2_q1_inertia_yy * t276 + p.a2_q1_inertia_xx * t59))
+        + (t313 + p.a2_q2_origin_z * t315);
+    let t321 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
+        + (c_a2_q2 * t314 - s_a2_q2 * t312);
+    let t322 = c_a2_q1 * t316 - s_a2_q1 * t317;
+    let t323 = s_a2_q1 * t316 + c_a2_q1 * t317;
+    let t324 = t294 * t46 - t292 * t47;
+    let t325 = p.a1_q2_mass * (t267 + (-p.a1_q2_com_x * t35 - p.a1_q2_com_x * t38))
+        + (t292 * t46 + t294 * t47);
+    let t326 = p.a1_q2_mass * t290 + p.a1_q3_mass * t293;
+    let t327 = p.a1_q2_mass * t291 + t324;
+    let t328 = (p.a1_q2_inertia_zz * t37 - p.a1_q2_inertia_yy * t37)
+        + (c_a1_q3 * t295 + s_a1_q3 * t297);
+    let t329 = (-t291 * t41 + (p.a1_q2_inertia_yy * t260 - p.a1_q2_inertia_zz * t34))
+        + (t296 - p.a1_q3_origin_x * t324);
+    let t330 = (t290 * t41 + (p.a1_q2_inertia_zz * t266 + p.a1_q2_inertia_yy * t36))
+        + ((c_a1_q3 * t297 - s_a1_q3 * t295) + t293 * t45);
+    let t331 = c_a1_q2 * t325 + s_a1_q2 * t327;
+    let t332 = p.a1_q1_mass * t288 + t331;
+    let t333 = p.a1_q1_mass * t289 + t326;
+    let t334 = p.a1_q1_mass * (t258 + (-p.a1_q1_com_z * t29 - p.a1_q1_com_z * t27))
+        + (c_a1_q2 * t327 - s_a1_q2 * t325);
+    let t335 = (-t289 * t33 + (p.a1_q1_inertia_xx * t259 - p.a1_q1_inertia_yy * t31))
+        + ((c_a1_q2 * t328 + s_a1_q2 * t330) - p.a1_q2_origin_z * t326);
+    let t336 = (t288 * t33 + (p.a1_q1_inertia_yy * t260 + p.a1_q1_inertia_xx * t30))
+        + (t329 + p.a1_q2_origin_z * t331);
+    let t337 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
+        + (c_a1_q2 * t330 - s_a1_q2 * t328);
+    let t338 = c_a1_q1 * t332 - s_a1_q1 * t333;
+    let t339 = s_a1_q1 * t332 + c_a1_q1 * t333;
+    let t340 = t322 + t338;
+    let t341 = t323 + t339;
+    let t342 = t318 + t334;
+    let t343 = ((p.platform_inertia_xx * t254
                 + (p.platform_inertia_zz * t9 - p.platform_inertia_yy * t9))
-            + ((c_a2_q1 * t327 - s_a2_q1 * t328) + (p.a2_mount_y * t326 - p.a2_mount_z * t331)))
-        + ((c_a1_q1 * t343 - s_a1_q1 * t344) + (p.a1_mount_y * t342 - p.a1_mount_z * t347));
-    let t352 = ((p.platform_inertia_yy * t260
+            + ((c_a2_q1 * t319 - s_a2_q1 * t320) + (p.a2_mount_y * t318 - p.a2_mount_z * t323)))
+        + ((c_a1_q1 * t335 - s_a1_q1 * t336) + (p.a1_mount_y * t334 - p.a1_mount_z * t339));
+    let t344 = ((p.platform_inertia_yy * t252
                 + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
-            + ((s_a2_q1 * t327 + c_a2_q1 * t328) + (p.a2_mount_z * t330 - p.a2_mount_x * t326)))
-        + ((s_a1_q1 * t343 + c_a1_q1 * t344) + (p.a1_mount_z * t346 - p.a1_mount_x * t342));
-    let t353 = ((p.platform_inertia_zz * t263
+            + ((s_a2_q1 * t319 + c_a2_q1 * t320) + (p.a2_mount_z * t322 - p.a2_mount_x * t318)))
+        + ((s_a1_q1 * t335 + c_a1_q1 * t336) + (p.a1_mount_z * t338 - p.a1_mount_x * t334));
+    let t345 = ((p.platform_inertia_zz * t255
                 + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
-            + (t329 + (p.a2_mount_x * t331 - p.a2_mount_y * t330)))
-        + (t345 + (p.a1_mount_x * t347 - p.a1_mount_y * t346));
-    let t354 = c_pitch * t348 + s_pitch * t350;
-    let t355 = c_pitch * t350 - s_pitch * t348;
-    let t356 = c_roll * t349 - s_roll * t355;
+            + (t321 + (p.a2_mount_x * t323 - p.a2_mount_y * t322)))
+        + (t337 + (p.a1_mount_x * t339 - p.a1_mount_y * t338));
+    let t346 = c_pitch * t340 + s_pitch * t342;
+    let t347 = c_pitch * t342 - s_pitch * t340;
+    let t348 = c_roll * t341 - s_roll * t347;
     *h = [[0.0; DOF]; DOF];
-    h[0][0] = t210;
-    h[0][3] = -s_yaw * t215 - c_yaw * t223;
-    h[0][4] = -s_yaw * t225;
-    h[0][5] = c_yaw * t216 + s_yaw * t227;
-    h[0][6] = -c_yaw * t231 - s_yaw * t233;
-    h[0][7] = c_yaw * t239 - s_yaw * t241;
+    h[0][0] = t202;
+    h[0][3] = -s_yaw * t207 - c_yaw * t215;
+    h[0][4] = -s_yaw * t217;
+    h[0][5] = c_yaw * t208 + s_yaw * t219;
+    h[0][6] = -c_yaw * t223 - s_yaw * t225;
+    h[0][7] = c_yaw * t231 - s_yaw * t233;
     h[0][8] = c_yaw * t95 - s_yaw * t97;
-    h[0][9] = -c_yaw * t247 - s_yaw * t249;
-    h[0][10] = c_yaw * t255 - s_yaw * t257;
+    h[0][9] = -c_yaw * t239 - s_yaw * t241;
+    h[0][10] = c_yaw * t247 - s_yaw * t249;
     h[0][11] = c_yaw * t113 - s_yaw * t115;
-    h[1][1] = t210;
-    h[1][3] = c_yaw * t215 - s_yaw * t223;
-    h[1][4] = c_yaw * t225;
-    h[1][5] = s_yaw * t216 - c_yaw * t227;
-    h[1][6] = c_yaw * t233 - s_yaw * t231;
-    h[1][7] = s_yaw * t239 + c_yaw * t241;
+    h[1][1] = t202;
+    h[1][3] = c_yaw * t207 - s_yaw * t215;
+    h[1][4] = c_yaw * t217;
+    h[1][5] = s_yaw * t208 - c_yaw * t219;
+    h[1][6] = c_yaw * t225 - s_yaw * t223;
+    h[1][7] = s_yaw * t231 + c_yaw * t233;
     h[1][8] = c_yaw * t97 + s_yaw * t95;
-    h[1][9] = c_yaw * t249 - s_yaw * t247;
-    h[1][10] = s_yaw * t255 + c_yaw * t257;
+    h[1][9] = c_yaw * t241 - s_yaw * t239;
+    h[1][10] = s_yaw * t247 + c_yaw * t249;
     h[1][11] = c_yaw * t115 + s_yaw * t113;
-    h[2][2] = t210;
-    h[2][4] = t223;
-    h[2][5] = c_roll * t226;
-    h[2][6] = s_roll * t175 + c_roll * t232;
-    h[2][7] = s_roll * t179 + c_roll * t240;
+    h[2][2] = t202;
+    h[2][4] = t215;
+    h[2][5] = c_roll * t218;
+    h[2][6] = s_roll * t170 + c_roll * t224;
+    h[2][7] = s_roll * t174 + c_roll * t232;
     h[2][8] = c_roll * t96 + s_roll * t94;
-    h[2][9] = s_roll * t137 + c_roll * t248;
-    h[2][10] = s_roll * t141 + c_roll * t256;
+    h[2][9] = s_roll * t136 + c_roll * t240;
+    h[2][10] = s_roll * t140 + c_roll * t248;
     h[2][11] = c_roll * t114 + s_roll * t112;
-    h[3][3] = s_roll * t224
-        + c_roll * (s_roll * t222
-                + c_roll * (c_pitch * (-t217 + c_pitch * t209) - s_pitch * (t220 - s_pitch * t204)));
-    h[3][4] = s_roll * t219 + c_roll * (c_pitch * t221 - s_pitch * t218);
-    h[3][5] = t224;
-    h[3][6] = s_roll * t229 + c_roll * (c_pitch * t230 - s_pitch * t228);
-    h[3][7] = s_roll * t238 + c_roll * (c_pitch * t236 - s_pitch * t237);
-    h[3][8] = s_roll * t243 + c_roll * (c_pitch * t98 - s_pitch * t242);
-    h[3][9] = s_roll * t245 + c_roll * (c_pitch * t246 - s_pitch * t244);
-    h[3][10] = s_roll * t254 + c_roll * (c_pitch * t252 - s_pitch * t253);
-    h[3][11] = s_roll * t259 + c_roll * (c_pitch * t116 - s_pitch * t258);
-    h[4][4] = c_pitch * t218 + s_pitch * t221;
-    h[4][5] = t219;
-    h[4][6] = c_pitch * t228 + s_pitch * t230;
-    h[4][7] = c_pitch * t237 + s_pitch * t236;
-    h[4][8] = s_pitch * t98 + c_pitch * t242;
-    h[4][9] = c_pitch * t244 + s_pitch * t246;
-    h[4][10] = c_pitch * t253 + s_pitch * t252;
-    h[4][11] = s_pitch * t116 + c_pitch * t258;
-    h[5][5] = t207;
-    h[5][6] = t229;
-    h[5][7] = t238;
-    h[5][8] = t243;
-    h[5][9] = t245;
-    h[5][10] = t254;
-    h[5][11] = t259;
-    h[6][6] = t184;
-    h[7][7] = t169;
+    h[3][3] = s_roll * t216
+        + c_roll * (s_roll * t214
+                + c_roll * (c_pitch * (-t209 + c_pitch * t201) - s_pitch * (t212 - s_pitch * t196)));
+    h[3][4] = s_roll * t211 + c_roll * (c_pitch * t213 - s_pitch * t210);
+    h[3][5] = t216;
+    h[3][6] = s_roll * t221 + c_roll * (c_pitch * t222 - s_pitch * t220);
+    h[3][7] = s_roll * t230 + c_roll * (c_pitch * t228 - s_pitch * t229);
+    h[3][8] = s_roll * t235 + c_roll * (c_pitch * t98 - s_pitch * t234);
+    h[3][9] = s_roll * t237 + c_roll * (c_pitch * t238 - s_pitch * t236);
+    h[3][10] = s_roll * t246 + c_roll * (c_pitch * t244 - s_pitch * t245);
+    h[3][11] = s_roll * t251 + c_roll * (c_pitch * t116 - s_pitch * t250);
+    h[4][4] = c_pitch * t210 + s_pitch * t213;
+    h[4][5] = t211;
+    h[4][6] = c_pitch * t220 + s_pitch * t222;
+    h[4][7] = c_pitch * t229 + s_pitch * t228;
+    h[4][8] = s_pitch * t98 + c_pitch * t234;
+    h[4][9] = c_pitch * t236 + s_pitch * t238;
+    h[4][10] = c_pitch * t245 + s_pitch * t244;
+    h[4][11] = s_pitch * t116 + c_pitch * t250;
+    h[5][5] = t199;
+    h[5][6] = t221;
+    h[5][7] = t230;
+    h[5][8] = t235;
+    h[5][9] = t237;
+    h[5][10] = t246;
+    h[5][11] = t251;
+    h[6][6] = t179;
+    h[7][7] = t164;
     h[7][8] = t102;
     h[8][8] = t100;
-    h[9][9] = t146;
-    h[10][10] = t131;
+    h[9][9] = t145;
+    h[10][10] = t130;
     h[10][11] = t120;
     h[11][11] = t118;
     h[3][0] = h[0][3];
@@ -2055,46 +2040,46 @@ pub fn dynamics_terms(
     h[11][5] = h[5][11];
     h[8][7] = h[7][8];
     h[11][10] = h[10][11];
-    c[0] = c_yaw * t354 - s_yaw * t356;
-    c[1] = s_yaw * t354 + c_yaw * t356;
-    c[2] = (-t85 - t83 - t81 - t79) + (s_roll * t349 + c_roll * t355);
-    c[3] = s_roll * t352 + c_roll * (c_pitch * t353 - s_pitch * t351);
+    c[0] = c_yaw * t346 - s_yaw * t348;
+    c[1] = s_yaw * t346 + c_yaw * t348;
+    c[2] = (-t85 - t83 - t81 - t79) + (s_roll * t341 + c_roll * t347);
+    c[3] = s_roll * t344 + c_roll * (c_pitch * t345 - s_pitch * t343);
     c[4] = (p.rear_right_point_z * t4 * t85 + p.rear_left_point_z * t4 * t83
             + p.front_right_point_z * t4 * t81 + p.front_left_point_z * t4 * t79
             - p.rear_right_point_x * t6 * t85 - c_roll * p.rear_right_point_y * t85
             - p.rear_left_point_x * t6 * t83 - c_roll * p.rear_left_point_y * t83
             - p.front_right_point_x * t6 * t81 - c_roll * p.front_right_point_y * t81
             - p.front_left_point_x * t6 * t79 - c_roll * p.front_left_point_y * t79)
-        + (c_pitch * t351 + s_pitch * t353);
+        + (c_pitch * t343 + s_pitch * t345);
     c[5] = (p.rear_right_point_x * t3 * t85 + p.rear_right_point_z * t5 * t85
             + p.rear_left_point_x * t3 * t83 + p.rear_left_point_z * t5 * t83
             + p.front_right_point_x * t3 * t81 + p.front_right_point_z * t5 * t81
             + p.front_left_point_x * t3 * t79 + p.front_left_point_z * t5 * t79)
-        + t352;
-    c[6] = t345;
-    c[7] = t337;
-    c[8] = t304;
-    c[9] = t329;
-    c[10] = t321;
-    c[11] = t314;
+        + t344;
+    c[6] = t337;
+    c[7] = t329;
+    c[8] = t296;
+    c[9] = t321;
+    c[10] = t313;
+    c[11] = t306;
     *g = [0.0; DOF];
-    g[2] = -p.gravity_z * t210 + (-t84 - t82 - t80 - t78);
-    g[4] = -(p.gravity_z * t213 - t216 * t2)
+    g[2] = -p.gravity_z * t202 + (-t84 - t82 - t80 - t78);
+    g[4] = -(p.gravity_z * t205 - t208 * t2)
         + (c_roll * (-p.rear_right_point_y * t84 - p.rear_left_point_y * t82
                     - p.front_right_point_y * t80 - p.front_left_point_y * t78)
                 - s_roll * (t84 * t18 + t82 * t16 + t80 * t14 + t78 * t12 - t84 * t19 - t82 * t17
                         - t80 * t15 - t78 * t13));
-    g[5] = -(-t11 * t211 - t10 * t214)
+    g[5] = -(-t11 * t203 - t10 * t206)
         + (c_pitch * (c_roll * p.rear_right_point_x * t84 + c_roll * p.rear_left_point_x * t82
                     + c_roll * p.front_right_point_x * t80 + c_roll * p.front_left_point_x * t78)
                 - s_pitch * (-c_roll * p.rear_right_point_z * t84
                         - c_roll * p.rear_left_point_z * t82 - c_roll * p.front_right_point_z * t80
                         - c_roll * p.front_left_point_z * t78));
-    g[6] = -(t10 * s_a1_q1 + c_a1_q1 * t2) * t174;
-    g[7] = -(-t40 * t173 - t39 * t88);
+    g[6] = -(t10 * s_a1_q1 + c_a1_q1 * t2) * t169;
+    g[7] = -(-t40 * t168 - t39 * t88);
     g[8] = (t39 * s_a1_q3 + t40 * c_a1_q3) * t48;
-    g[9] = -(t10 * s_a2_q1 + c_a2_q1 * t2) * t136;
-    g[10] = -(-t69 * t135 - t68 * t106);
+    g[9] = -(t10 * s_a2_q1 + c_a2_q1 * t2) * t135;
+    g[10] = -(-t69 * t134 - t68 * t106);
     g[11] = (t68 * s_a2_q3 + t69 * c_a2_q3) * t77;
 }
 
@@ -2689,349 +2674,343 @@ pub fn forward_dynamics(
     let t125 = p.a2_q1_com_z * t62;
     let t126 = p.a2_q3_inertia_zz + t117;
     let t127 = s_a2_q3 * t126;
-    let t128 = p.a2_q3_origin_x * t74;
-    let t129 = c_a2_q3 * t127 + p.a2_q3_origin_x * t106;
-    let t130 = 2.0 * t119;
-    let t131 = (p.a2_q2_inertia_yy + t104) + (t118 + t130 + t128);
-    let t132 = (p.a2_q2_inertia_zz + t104) + (t130 + c_a2_q3 * c_a2_q3 * t126 + t128);
-    let t133 = p.a2_q2_mass + p.a2_q3_mass;
-    let t134 = p.a2_q2_origin_z * t133;
-    let t135 = t70 + (t74 + t105);
-    let t136 = -t107 + c_a2_q2 * t135;
-    let t137 = c_a2_q1 * t136;
-    let t138 = s_a2_q1 * t136;
-    let t139 = -t109 - s_a2_q2 * t135;
-    let t140 = c_a2_q1 * t139;
-    let t141 = s_a2_q1 * t139;
-    let t142 = s_a2_q2 * t129;
-    let t143 = c_a2_q2 * s_a2_q3 * t127 + t142;
-    let t144 = c_a2_q2 * t129;
-    let t145 = t144 + s_a2_q2 * t132;
-    let t146 = c_a2_q2 * (-t142 + c_a2_q2 * t132) - s_a2_q2 * (t144 - s_a2_q2 * s_a2_q3 * t127);
-    let t147 = p.a2_q2_origin_z * t139;
-    let t148 = p.a2_q2_origin_z * t134;
-    let t149 = 2.0 * t147;
-    let t150 = (c_a2_q2 * t145 - s_a2_q2 * t143) - p.a2_q2_origin_z * t136;
-    let t151 = (p.a2_q1_inertia_xx + t125) + ((c_a2_q2 * t143 + s_a2_q2 * t145) + t149 + t148);
-    let t152 = (p.a2_q1_inertia_yy + t125) + (t131 + t149 + t148);
-    let t153 = p.a2_q1_mass + t133;
-    let t154 = p.a2_mount_x * t153;
-    let t155 = p.a2_mount_y * t153;
-    let t156 = t62 + (t139 + t134);
-    let t157 = c_a2_q1 * t150;
-    let t158 = s_a2_q1 * t150;
-    let t159 = p.a2_mount_x * t137;
-    let t160 = p.a2_mount_y * t138;
-    let t161 = p.a2_mount_z * t156;
-    let t162 = t153 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t49);
-    let t163 = 2.0 * (t159 + t160 + t161);
-    let t164 = p.a2_mount_z * t137;
-    let t165 = p.a2_mount_z * t138;
-    let t166 = p.a1_q3_origin_x * t45;
-    let t167 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
-    let t168 = 2.0 * t101;
-    let t169 = (p.a1_q2_inertia_yy + t86) + (t100 + t168 + t166);
-    let t170 = (p.a1_q2_inertia_zz + t86) + (t168 + c_a1_q3 * c_a1_q3 * t123 + t166);
-    let t171 = p.a1_q2_mass + p.a1_q3_mass;
-    let t172 = p.a1_q2_origin_z * t171;
-    let t173 = t41 + (t45 + t87);
-    let t174 = -t89 + c_a1_q2 * t173;
-    let t175 = c_a1_q1 * t174;
-    let t176 = s_a1_q1 * t174;
-    let t177 = -t91 - s_a1_q2 * t173;
-    let t178 = c_a1_q1 * t177;
-    let t179 = s_a1_q1 * t177;
-    let t180 = s_a1_q2 * t167;
-    let t181 = c_a1_q2 * s_a1_q3 * t124 + t180;
-    let t182 = c_a1_q2 * t167;
-    let t183 = t182 + s_a1_q2 * t170;
-    let t184 = c_a1_q2 * (-t180 + c_a1_q2 * t170) - s_a1_q2 * (t182 - s_a1_q2 * s_a1_q3 * t124);
-    let t185 = p.a1_q2_origin_z * t177;
-    let t186 = p.a1_q2_origin_z * t172;
-    let t187 = 2.0 * t185;
-    let t188 = (c_a1_q2 * t183 - s_a1_q2 * t181) - p.a1_q2_origin_z * t174;
-    let t189 = (p.a1_q1_inertia_xx + t122) + ((c_a1_q2 * t181 + s_a1_q2 * t183) + t187 + t186);
-    let t190 = (p.a1_q1_inertia_yy + t122) + (t169 + t187 + t186);
-    let t191 = p.a1_q1_mass + t171;
-    let t192 = p.a1_mount_x * t191;
-    let t193 = p.a1_mount_y * t191;
-    let t194 = t33 + (t177 + t172);
-    let t195 = c_a1_q1 * t188;
-    let t196 = s_a1_q1 * t188;
-    let t197 = p.a1_mount_x * t175;
-    let t198 = p.a1_mount_y * t176;
-    let t199 = p.a1_mount_z * t194;
-    let t200 = t191 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t20);
-    let t201 = 2.0 * (t197 + t198 + t199);
-    let t202 = p.a1_mount_z * t175;
-    let t203 = p.a1_mount_z * t176;
-    let t204 = (p.platform_inertia_xx
-            + ((t151 * t53 + t152 * t55) - 2.0 * t159 + t163 - p.a2_mount_x * t154 + t162))
-        + ((t189 * t24 + t190 * t26) - 2.0 * t197 + t201 - p.a1_mount_x * t192 + t200);
-    let t205 = ((t151 * t54 - t152 * t54) - p.a2_mount_y * t154 - p.a2_mount_x * t138
-            - p.a2_mount_y * t137)
-        + ((t189 * t25 - t190 * t25) - p.a1_mount_y * t192 - p.a1_mount_x * t176
-                - p.a1_mount_y * t175);
-    let t206 = (t157 - p.a2_mount_z * t154 - p.a2_mount_x * t156 - t164)
-        + (t195 - p.a1_mount_z * t192 - p.a1_mount_x * t194 - t202);
-    let t207 = (p.platform_inertia_yy
-            + ((t151 * t55 + t152 * t53) - 2.0 * t160 + t163 + t162 - p.a2_mount_y * t155))
-        + ((t189 * t26 + t190 * t24) - 2.0 * t198 + t201 + t200 - p.a1_mount_y * t193);
-    let t208 = (t158 - p.a2_mount_z * t155 - p.a2_mount_y * t156 - t165)
-        + (t196 - p.a1_mount_z * t193 - p.a1_mount_y * t194 - t203);
-    let t209 = (p.platform_inertia_zz + (t146 - 2.0 * t161 + t163 + t162 - t153 * t49))
-        + (t184 - 2.0 * t199 + t201 + t200 - t191 * t20);
-    let t210 = (p.platform_mass + t153) + t191;
-    let t211 = (t137 + t154) + (t175 + t192);
-    let t212 = (t138 + t155) + (t176 + t193);
-    let t213 = c_roll * t212;
-    let t214 = (t156 + p.a2_mount_z * t153) + (t194 + p.a1_mount_z * t191);
-    let t215 = c_pitch * t211 + s_pitch * t214;
-    let t216 = c_pitch * t214 - s_pitch * t211;
-    let t217 = s_pitch * t206;
-    let t218 = c_pitch * t204 + t217;
-    let t219 = c_pitch * t205 + s_pitch * t208;
-    let t220 = c_pitch * t206;
-    let t221 = t220 + s_pitch * t209;
-    let t222 = c_pitch * t208 - s_pitch * t205;
-    let t223 = t213 - s_roll * t216;
-    let t224 = c_roll * t222 + s_roll * t207;
-    let t225 = -s_roll * t212 - c_roll * t216;
-    let t226 = -t215;
-    let t227 = s_roll * t226;
-    let t228 = t195 - t202;
-    let t229 = t196 - t203;
-    let t230 = t184 + (t197 + t198);
-    let t231 = c_pitch * t176;
-    let t232 = s_pitch * t176;
-    let t233 = c_roll * t175 - s_roll * t232;
-    let t234 = -t174;
-    let t235 = t169 + t185;
-    let t236 = p.a1_mount_x * t179 - p.a1_mount_y * t178;
-    let t237 = -s_a1_q1 * t235 + (p.a1_mount_y * t234 - p.a1_mount_z * t179);
-    let t238 = c_a1_q1 * t235 + (p.a1_mount_z * t178 - p.a1_mount_x * t234);
-    let t239 = c_pitch * t178 + s_pitch * t234;
-    let t240 = c_pitch * t234 - s_pitch * t178;
-    let t241 = c_roll * t179 - s_roll * t240;
-    let t242 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
-    let t243 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
-    let t244 = t157 - t164;
-    let t245 = t158 - t165;
-    let t246 = t146 + (t159 + t160);
-    let t247 = c_pitch * t138;
-    let t248 = s_pitch * t138;
-    let t249 = c_roll * t137 - s_roll * t248;
-    let t250 = -t136;
-    let t251 = t131 + t147;
-    let t252 = p.a2_mount_x * t141 - p.a2_mount_y * t140;
-    let t253 = -s_a2_q1 * t251 + (p.a2_mount_y * t250 - p.a2_mount_z * t141);
-    let t254 = c_a2_q1 * t251 + (p.a2_mount_z * t140 - p.a2_mount_x * t250);
-    let t255 = c_pitch * t140 + s_pitch * t250;
-    let t256 = c_pitch * t250 - s_pitch * t140;
-    let t257 = c_roll * t141 - s_roll * t256;
-    let t258 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
-    let t259 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
-    let t260 = yaw_dot * t0;
-    let t261 = yaw_dot * t1;
-    let t262 = s_pitch * t261 - pitch_dot * w_platform_z;
-    let t263 = -c_pitch * t261 + pitch_dot * w_platform_x;
-    let t264 = (p.a1_mount_z * t260 - p.a1_mount_y * t263)
+    let t128 = c_a2_q3 * t127 + p.a2_q3_origin_x * t106;
+    let t129 = p.a2_q3_origin_x * t74 + 2.0 * t119;
+    let t130 = (p.a2_q2_inertia_yy + t104) + (t118 + t129);
+    let t131 = (p.a2_q2_inertia_zz + t104) + (c_a2_q3 * c_a2_q3 * t126 + t129);
+    let t132 = p.a2_q2_mass + p.a2_q3_mass;
+    let t133 = p.a2_q2_origin_z * t132;
+    let t134 = t70 + (t74 + t105);
+    let t135 = -t107 + c_a2_q2 * t134;
+    let t136 = c_a2_q1 * t135;
+    let t137 = s_a2_q1 * t135;
+    let t138 = -t109 - s_a2_q2 * t134;
+    let t139 = c_a2_q1 * t138;
+    let t140 = s_a2_q1 * t138;
+    let t141 = s_a2_q2 * t128;
+    let t142 = c_a2_q2 * s_a2_q3 * t127 + t141;
+    let t143 = c_a2_q2 * t128;
+    let t144 = t143 + s_a2_q2 * t131;
+    let t145 = c_a2_q2 * (-t141 + c_a2_q2 * t131) - s_a2_q2 * (t143 - s_a2_q2 * s_a2_q3 * t127);
+    let t146 = p.a2_q2_origin_z * t138;
+    let t147 = p.a2_q2_origin_z * t133 + 2.0 * t146;
+    let t148 = (c_a2_q2 * t144 - s_a2_q2 * t142) - p.a2_q2_origin_z * t135;
+    let t149 = (p.a2_q1_inertia_xx + t125) + ((c_a2_q2 * t142 + s_a2_q2 * t144) + t147);
+    let t150 = (p.a2_q1_inertia_yy + t125) + (t130 + t147);
+    let t151 = p.a2_q1_mass + t132;
+    let t152 = p.a2_mount_x * t151;
+    let t153 = p.a2_mount_y * t151;
+    let t154 = t62 + (t138 + t133);
+    let t155 = p.a2_mount_x * t136;
+    let t156 = p.a2_mount_y * t137;
+    let t157 = t155 + t156;
+    let t158 = p.a2_mount_z * t154;
+    let t159 = t151 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t49)
+        + 2.0 * (t158 + t157);
+    let t160 = c_a2_q1 * t148 - p.a2_mount_z * t136;
+    let t161 = s_a2_q1 * t148 - p.a2_mount_z * t137;
+    let t162 = c_a1_q3 * t124 + p.a1_q3_origin_x * t88;
+    let t163 = p.a1_q3_origin_x * t45 + 2.0 * t101;
+    let t164 = (p.a1_q2_inertia_yy + t86) + (t100 + t163);
+    let t165 = (p.a1_q2_inertia_zz + t86) + (c_a1_q3 * c_a1_q3 * t123 + t163);
+    let t166 = p.a1_q2_mass + p.a1_q3_mass;
+    let t167 = p.a1_q2_origin_z * t166;
+    let t168 = t41 + (t45 + t87);
+    let t169 = -t89 + c_a1_q2 * t168;
+    let t170 = c_a1_q1 * t169;
+    let t171 = s_a1_q1 * t169;
+    let t172 = -t91 - s_a1_q2 * t168;
+    let t173 = c_a1_q1 * t172;
+    let t174 = s_a1_q1 * t172;
+    let t175 = s_a1_q2 * t162;
+    let t176 = c_a1_q2 * s_a1_q3 * t124 + t175;
+    let t177 = c_a1_q2 * t162;
+    let t178 = t177 + s_a1_q2 * t165;
+    let t179 = c_a1_q2 * (-t175 + c_a1_q2 * t165) - s_a1_q2 * (t177 - s_a1_q2 * s_a1_q3 * t124);
+    let t180 = p.a1_q2_origin_z * t172;
+    let t181 = p.a1_q2_origin_z * t167 + 2.0 * t180;
+    let t182 = (c_a1_q2 * t178 - s_a1_q2 * t176) - p.a1_q2_origin_z * t169;
+    let t183 = (p.a1_q1_inertia_xx + t122) + ((c_a1_q2 * t176 + s_a1_q2 * t178) + t181);
+    let t184 = (p.a1_q1_inertia_yy + t122) + (t164 + t181);
+    let t185 = p.a1_q1_mass + t166;
+    let t186 = p.a1_mount_x * t185;
+    let t187 = p.a1_mount_y * t185;
+    let t188 = t33 + (t172 + t167);
+    let t189 = p.a1_mount_x * t170;
+    let t190 = p.a1_mount_y * t171;
+    let t191 = t189 + t190;
+    let t192 = p.a1_mount_z * t188;
+    let t193 = t185 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t20)
+        + 2.0 * (t192 + t191);
+    let t194 = c_a1_q1 * t182 - p.a1_mount_z * t170;
+    let t195 = s_a1_q1 * t182 - p.a1_mount_z * t171;
+    let t196 = (p.platform_inertia_xx
+            + ((t149 * t53 + t150 * t55) - p.a2_mount_x * t152 - 2.0 * t155 + t159))
+        + ((t183 * t24 + t184 * t26) - p.a1_mount_x * t186 - 2.0 * t189 + t193);
+    let t197 = ((t149 * t54 - t150 * t54) - p.a2_mount_y * t152 - p.a2_mount_x * t137
+            - p.a2_mount_y * t136)
+        + ((t183 * t25 - t184 * t25) - p.a1_mount_y * t186 - p.a1_mount_x * t171
+                - p.a1_mount_y * t170);
+    let t198 = (-p.a2_mount_z * t152 - p.a2_mount_x * t154 + t160)
+        + (-p.a1_mount_z * t186 - p.a1_mount_x * t188 + t194);
+    let t199 = (p.platform_inertia_yy
+            + ((t149 * t55 + t150 * t53) - p.a2_mount_y * t153 - 2.0 * t156 + t159))
+        + ((t183 * t26 + t184 * t24) - p.a1_mount_y * t187 - 2.0 * t190 + t193);
+    let t200 = (-p.a2_mount_z * t153 - p.a2_mount_y * t154 + t161)
+        + (-p.a1_mount_z * t187 - p.a1_mount_y * t188 + t195);
+    let t201 = (p.platform_inertia_zz + (t145 - t151 * t49 - 2.0 * t158 + t159))
+        + (t179 - t185 * t20 - 2.0 * t192 + t193);
+    let t202 = (p.platform_mass + t151) + t185;
+    let t203 = (t136 + t152) + (t170 + t186);
+    let t204 = (t137 + t153) + (t171 + t187);
+    let t205 = c_roll * t204;
+    let t206 = (t154 + p.a2_mount_z * t151) + (t188 + p.a1_mount_z * t185);
+    let t207 = c_pitch * t203 + s_pitch * t206;
+    let t208 = c_pitch * t206 - s_pitch * t203;
+    let t209 = s_pitch * t198;
+    let t210 = c_pitch * t196 + t209;
+    let t211 = c_pitch * t197 + s_pitch * t200;
+    let t212 = c_pitch * t198;
+    let t213 = t212 + s_pitch * t201;
+    let t214 = c_pitch * t200 - s_pitch * t197;
+    let t215 = t205 - s_roll * t208;
+    let t216 = c_roll * t214 + s_roll * t199;
+    let t217 = -s_roll * t204 - c_roll * t208;
+    let t218 = -t207;
+    let t219 = s_roll * t218;
+    let t220 = t194;
+    let t221 = t195;
+    let t222 = t179 + (t191);
+    let t223 = c_pitch * t171;
+    let t224 = s_pitch * t171;
+    let t225 = c_roll * t170 - s_roll * t224;
+    let t226 = -t169;
+    let t227 = t164 + t180;
+    let t228 = p.a1_mount_x * t174 - p.a1_mount_y * t173;
+    let t229 = -s_a1_q1 * t227 + (p.a1_mount_y * t226 - p.a1_mount_z * t174);
+    let t230 = c_a1_q1 * t227 + (p.a1_mount_z * t173 - p.a1_mount_x * t226);
+    let t231 = c_pitch * t173 + s_pitch * t226;
+    let t232 = c_pitch * t226 - s_pitch * t173;
+    let t233 = c_roll * t174 - s_roll * t232;
+    let t234 = -s_a1_q1 * t103 + (p.a1_mount_y * t90 - p.a1_mount_z * t94);
+    let t235 = c_a1_q1 * t103 + (p.a1_mount_z * t93 - p.a1_mount_x * t90);
+    let t236 = t160;
+    let t237 = t161;
+    let t238 = t145 + (t157);
+    let t239 = c_pitch * t137;
+    let t240 = s_pitch * t137;
+    let t241 = c_roll * t136 - s_roll * t240;
+    let t242 = -t135;
+    let t243 = t130 + t146;
+    let t244 = p.a2_mount_x * t140 - p.a2_mount_y * t139;
+    let t245 = -s_a2_q1 * t243 + (p.a2_mount_y * t242 - p.a2_mount_z * t140);
+    let t246 = c_a2_q1 * t243 + (p.a2_mount_z * t139 - p.a2_mount_x * t242);
+    let t247 = c_pitch * t139 + s_pitch * t242;
+    let t248 = c_pitch * t242 - s_pitch * t139;
+    let t249 = c_roll * t140 - s_roll * t248;
+    let t250 = -s_a2_q1 * t121 + (p.a2_mount_y * t108 - p.a2_mount_z * t112);
+    let t251 = c_a2_q1 * t121 + (p.a2_mount_z * t111 - p.a2_mount_x * t108);
+    let t252 = yaw_dot * t0;
+    let t253 = yaw_dot * t1;
+    let t254 = s_pitch * t253 - pitch_dot * w_platform_z;
+    let t255 = -c_pitch * t253 + pitch_dot * w_platform_x;
+    let t256 = (p.a1_mount_z * t252 - p.a1_mount_y * t255)
         + (w_platform_y * t23 - w_platform_z * t22);
-    let t265 = (p.a1_mount_x * t263 - p.a1_mount_z * t262)
+    let t257 = (p.a1_mount_x * t255 - p.a1_mount_z * t254)
         + (w_platform_z * t21 - w_platform_x * t23);
-    let t266 = (-p.a1_mount_x * t260 + p.a1_mount_y * t262)
+    let t258 = (-p.a1_mount_x * t252 + p.a1_mount_y * t254)
         + (w_platform_x * t22 - w_platform_y * t21);
-    let t267 = (s_a1_q1 * t260 + c_a1_q1 * t262) + a1_q1_dot * w_a1_q1_y;
-    let t268 = (c_a1_q1 * t260 - s_a1_q1 * t262) - a1_q1_dot * w_a1_q1_x;
-    let t269 = c_a1_q1 * t264 + s_a1_q1 * t265;
-    let t270 = c_a1_q1 * t265 - s_a1_q1 * t264;
-    let t271 = p.a1_q2_origin_z * t30 + (t269 + p.a1_q2_origin_z * t268);
-    let t272 = p.a1_q2_origin_z * t31 + (t270 - p.a1_q2_origin_z * t267);
-    let t273 = t266 + (-p.a1_q2_origin_z * t29 - p.a1_q2_origin_z * t27);
-    let t274 = (s_a1_q2 * t267 + c_a1_q2 * t263) + a1_q2_dot * w_a1_q2_x;
-    let t275 = c_a1_q2 * t271 - s_a1_q2 * t273;
-    let t276 = s_a1_q2 * t271 + c_a1_q2 * t273;
-    let t277 = t275 + (-p.a1_q3_origin_x * t35 - p.a1_q3_origin_x * t38);
-    let t278 = p.a1_q3_origin_x * t34 + (t276 - p.a1_q3_origin_x * t268);
-    let t279 = (s_a1_q3 * ((c_a1_q2 * t267 - s_a1_q2 * t263) - a1_q2_dot * w_a1_q2_z)
-            + c_a1_q3 * t274)
+    let t259 = (s_a1_q1 * t252 + c_a1_q1 * t254) + a1_q1_dot * w_a1_q1_y;
+    let t260 = (c_a1_q1 * t252 - s_a1_q1 * t254) - a1_q1_dot * w_a1_q1_x;
+    let t261 = c_a1_q1 * t256 + s_a1_q1 * t257;
+    let t262 = c_a1_q1 * t257 - s_a1_q1 * t256;
+    let t263 = p.a1_q2_origin_z * t30 + (t261 + p.a1_q2_origin_z * t260);
+    let t264 = p.a1_q2_origin_z * t31 + (t262 - p.a1_q2_origin_z * t259);
+    let t265 = t258 + (-p.a1_q2_origin_z * t29 - p.a1_q2_origin_z * t27);
+    let t266 = (s_a1_q2 * t259 + c_a1_q2 * t255) + a1_q2_dot * w_a1_q2_x;
+    let t267 = c_a1_q2 * t263 - s_a1_q2 * t265;
+    let t268 = s_a1_q2 * t263 + c_a1_q2 * t265;
+    let t269 = t267 + (-p.a1_q3_origin_x * t35 - p.a1_q3_origin_x * t38);
+    let t270 = p.a1_q3_origin_x * t34 + (t268 - p.a1_q3_origin_x * t260);
+    let t271 = (s_a1_q3 * ((c_a1_q2 * t259 - s_a1_q2 * t255) - a1_q2_dot * w_a1_q2_z)
+            + c_a1_q3 * t266)
         + a1_q3_dot * w_a1_q3_x;
-    let t280 = (p.a2_mount_z * t260 - p.a2_mount_y * t263)
+    let t272 = (p.a2_mount_z * t252 - p.a2_mount_y * t255)
         + (w_platform_y * t52 - w_platform_z * t51);
-    let t281 = (p.a2_mount_x * t263 - p.a2_mount_z * t262)
+    let t273 = (p.a2_mount_x * t255 - p.a2_mount_z * t254)
         + (w_platform_z * t50 - w_platform_x * t52);
-    let t282 = (-p.a2_mount_x * t260 + p.a2_mount_y * t262)
+    let t274 = (-p.a2_mount_x * t252 + p.a2_mount_y * t254)
         + (w_platform_x * t51 - w_platform_y * t50);
-    let t283 = (s_a2_q1 * t260 + c_a2_q1 * t262) + a2_q1_dot * w_a2_q1_y;
-    let t284 = (c_a2_q1 * t260 - s_a2_q1 * t262) - a2_q1_dot * w_a2_q1_x;
-    let t285 = c_a2_q1 * t280 + s_a2_q1 * t281;
-    let t286 = c_a2_q1 * t281 - s_a2_q1 * t280;
-    let t287 = p.a2_q2_origin_z * t59 + (t285 + p.a2_q2_origin_z * t284);
-    let t288 = p.a2_q2_origin_z * t60 + (t286 - p.a2_q2_origin_z * t283);
-    let t289 = t282 + (-p.a2_q2_origin_z * t58 - p.a2_q2_origin_z * t56);
-    let t290 = (s_a2_q2 * t283 + c_a2_q2 * t263) + a2_q2_dot * w_a2_q2_x;
-    let t291 = c_a2_q2 * t287 - s_a2_q2 * t289;
-    let t292 = s_a2_q2 * t287 + c_a2_q2 * t289;
-    let t293 = t291 + (-p.a2_q3_origin_x * t64 - p.a2_q3_origin_x * t67);
-    let t294 = p.a2_q3_origin_x * t63 + (t292 - p.a2_q3_origin_x * t284);
-    let t295 = (s_a2_q3 * ((c_a2_q2 * t283 - s_a2_q2 * t263) - a2_q2_dot * w_a2_q2_z)
-            + c_a2_q3 * t290)
+    let t275 = (s_a2_q1 * t252 + c_a2_q1 * t254) + a2_q1_dot * w_a2_q1_y;
+    let t276 = (c_a2_q1 * t252 - s_a2_q1 * t254) - a2_q1_dot * w_a2_q1_x;
+    let t277 = c_a2_q1 * t272 + s_a2_q1 * t273;
+    let t278 = c_a2_q1 * t273 - s_a2_q1 * t272;
+    let t279 = p.a2_q2_origin_z * t59 + (t277 + p.a2_q2_origin_z * t276);
+    let t280 = p.a2_q2_origin_z * t60 + (t278 - p.a2_q2_origin_z * t275);
+    let t281 = t274 + (-p.a2_q2_origin_z * t58 - p.a2_q2_origin_z * t56);
+    let t282 = (s_a2_q2 * t275 + c_a2_q2 * t255) + a2_q2_dot * w_a2_q2_x;
+    let t283 = c_a2_q2 * t279 - s_a2_q2 * t281;
+    let t284 = s_a2_q2 * t279 + c_a2_q2 * t281;
+    let t285 = t283 + (-p.a2_q3_origin_x * t64 - p.a2_q3_origin_x * t67);
+    let t286 = p.a2_q3_origin_x * t63 + (t284 - p.a2_q3_origin_x * t276);
+    let t287 = (s_a2_q3 * ((c_a2_q2 * t275 - s_a2_q2 * t255) - a2_q2_dot * w_a2_q2_z)
+            + c_a2_q3 * t282)
         + a2_q3_dot * w_a2_q3_x;
-    let t296 = p.a1_q1_com_z * t30 + (t269 + p.a1_q1_com_z * t268);
-    let t297 = p.a1_q1_com_z * t31 + (t270 - p.a1_q1_com_z * t267);
-    let t298 = p.a1_q2_com_x * t36 + (t272 + p.a1_q2_com_x * t274);
-    let t299 = p.a1_q2_com_x * t34 + (t276 - p.a1_q2_com_x * t268);
-    let t300 = (c_a1_q3 * t277 - s_a1_q3 * t278)
+    let t288 = p.a1_q1_com_z * t30 + (t261 + p.a1_q1_com_z * t260);
+    let t289 = p.a1_q1_com_z * t31 + (t262 - p.a1_q1_com_z * t259);
+    let t290 = p.a1_q2_com_x * t36 + (t264 + p.a1_q2_com_x * t266);
+    let t291 = p.a1_q2_com_x * t34 + (t268 - p.a1_q2_com_x * t260);
+    let t292 = (c_a1_q3 * t269 - s_a1_q3 * t270)
         + (-w_a1_q3_z * w_a1_q3_z * p.a1_q3_com_x - w_a1_q3_y * w_a1_q3_y * p.a1_q3_com_x);
-    let t301 = p.a1_q3_com_x * t43
-        + ((p.a1_q3_origin_x * t36 + (t272 + p.a1_q3_origin_x * t274)) + p.a1_q3_com_x * t279);
-    let t302 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t277 + c_a1_q3 * t278) - p.a1_q3_com_x * t268);
-    let t303 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
-    let t304 = -t302 * t48 + (p.a1_q3_inertia_yy * t268 - p.a1_q3_inertia_zz * t42);
-    let t305 = t301 * t48 + (p.a1_q3_inertia_zz * t279 + p.a1_q3_inertia_yy * t43);
-    let t306 = p.a2_q1_com_z * t59 + (t285 + p.a2_q1_com_z * t284);
-    let t307 = p.a2_q1_com_z * t60 + (t286 - p.a2_q1_com_z * t283);
-    let t308 = p.a2_q2_com_x * t65 + (t288 + p.a2_q2_com_x * t290);
-    let t309 = p.a2_q2_com_x * t63 + (t292 - p.a2_q2_com_x * t284);
-    let t310 = (c_a2_q3 * t293 - s_a2_q3 * t294)
+    let t293 = p.a1_q3_com_x * t43
+        + ((p.a1_q3_origin_x * t36 + (t264 + p.a1_q3_origin_x * t266)) + p.a1_q3_com_x * t271);
+    let t294 = p.a1_q3_com_x * t42 + ((s_a1_q3 * t269 + c_a1_q3 * t270) - p.a1_q3_com_x * t260);
+    let t295 = p.a1_q3_inertia_zz * t44 - p.a1_q3_inertia_yy * t44;
+    let t296 = -t294 * t48 + (p.a1_q3_inertia_yy * t260 - p.a1_q3_inertia_zz * t42);
+    let t297 = t293 * t48 + (p.a1_q3_inertia_zz * t271 + p.a1_q3_inertia_yy * t43);
+    let t298 = p.a2_q1_com_z * t59 + (t277 + p.a2_q1_com_z * t276);
+    let t299 = p.a2_q1_com_z * t60 + (t278 - p.a2_q1_com_z * t275);
+    let t300 = p.a2_q2_com_x * t65 + (t280 + p.a2_q2_com_x * t282);
+    let t301 = p.a2_q2_com_x * t63 + (t284 - p.a2_q2_com_x * t276);
+    let t302 = (c_a2_q3 * t285 - s_a2_q3 * t286)
         + (-w_a2_q3_z * w_a2_q3_z * p.a2_q3_com_x - w_a2_q3_y * w_a2_q3_y * p.a2_q3_com_x);
-    let t311 = p.a2_q3_com_x * t72
-        + ((p.a2_q3_origin_x * t65 + (t288 + p.a2_q3_origin_x * t290)) + p.a2_q3_com_x * t295);
-    let t312 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t293 + c_a2_q3 * t294) - p.a2_q3_com_x * t284);
-    let t313 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
-    let t314 = -t312 * t77 + (p.a2_q3_inertia_yy * t284 - p.a2_q3_inertia_zz * t71);
-    let t315 = t311 * t77 + (p.a2_q3_inertia_zz * t295 + p.a2_q3_inertia_yy * t72);
-    let t316 = t312 * t75 - t310 * t76;
-    let t317 = p.a2_q2_mass * (t291 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
-        + (t310 * t75 + t312 * t76);
-    let t318 = p.a2_q2_mass * t308 + p.a2_q3_mass * t311;
-    let t319 = p.a2_q2_mass * t309 + t316;
-    let t320 = (p.a2_q2_inertia_zz * t66 - p.a2_q2_inertia_yy * t66)
-        + (c_a2_q3 * t313 + s_a2_q3 * t315);
-    let t321 = (-t309 * t70 + (p.a2_q2_inertia_yy * t284 - p.a2_q2_inertia_zz * t63))
-        + (t314 - p.a2_q3_origin_x * t316);
-    let t322 = (t308 * t70 + (p.a2_q2_inertia_zz * t290 + p.a2_q2_inertia_yy * t65))
-        + ((c_a2_q3 * t315 - s_a2_q3 * t313) + t311 * t74);
-    let t323 = c_a2_q2 * t317 + s_a2_q2 * t319;
-    let t324 = p.a2_q1_mass * t306 + t323;
-    let t325 = p.a2_q1_mass * t307 + t318;
-    let t326 = p.a2_q1_mass * (t282 + (-p.a2_q1_com_z * t58 - p.a2_q1_com_z * t56))
-        + (c_a2_q2 * t319 - s_a2_q2 * t317);
-    let t327 = (-t307 * t62 + (p.a2_q1_inertia_xx * t283 - p.a2_q1_inertia_yy * t60))
-        + ((c_a2_q2 * t320 + s_a2_q2 * t322) - p.a2_q2_origin_z * t318);
-    let t328 = (t306 * t62 + (p.a2_q1_inertia_yy * t284 + p.a2_q1_inertia_xx * t59))
-        + (t321 + p.a2_q2_origin_z * t323);
-    let t329 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
-        + (c_a2_q2 * t322 - s_a2_q2 * t320);
-    let t330 = c_a2_q1 * t324 - s_a2_q1 * t325;
-    let t331 = s_a2_q1 * t324 + c_a2_q1 * t325;
-    let t332 = t302 * t46 - t300 * t47;
-    let t333 = p.a1_q2_mass * (t275 + (-p.a1_q2_com_x * t35 - p.a1_q2_com_x * t38))
-        + (t300 * t46 + t302 * t47);
-    let t334 = p.a1_q2_mass * t298 + p.a1_q3_mass * t301;
-    let t335 = p.a1_q2_mass * t299 + t332;
-    let t336 = (p.a1_q2_inertia_zz * t37 - p.a1_q2_inertia_yy * t37)
-        + (c_a1_q3 * t303 + s_a1_q3 * t305);
-    let t337 = (-t299 * t41 + (p.a1_q2_inertia_yy * t268 - p.a1_q2_inertia_zz * t34))
-        + (t304 - p.a1_q3_origin_x * t332);
-    let t338 = (t298 * t41 + (p.a1_q2_inertia_zz * t274 + p.a1_q2_inertia_yy * t36))
-        + ((c_a1_q3 * t305 - s_a1_q3 * t303) + t301 * t45);
-    let t339 = c_a1_q2 * t333 + s_a1_q2 * t335;
-    let t340 = p.a1_q1_mass * t296 + t339;
-    let t341 = p.a1_q1_mass * t297 + t334;
-    let t342 = p.a1_q1_mass * (t266 + (-p.a1_q1_com_z * t29 - p.a1_q1_com_z * t27))
-        + (c_a1_q2 * t335 - s_a1_q2 * t333);
-    let t343 = (-t297 * t33 + (p.a1_q1_inertia_xx * t267 - p.a1_q1_inertia_yy * t31))
-        + ((c_a1_q2 * t336 + s_a1_q2 * t338) - p.a1_q2_origin_z * t334);
-    let t344 = (t296 * t33 + (p.a1_q1_inertia_yy * t268 + p.a1_q1_inertia_xx * t30))
-        + (t337 + p.a1_q2_origin_z * t339);
-    let t345 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
-        + (c_a1_q2 * t338 - s_a1_q2 * t336);
-    let t346 = c_a1_q1 * t340 - s_a1_q1 * t341;
-    let t347 = s_a1_q1 * t340 + c_a1_q1 * t341;
-    let t348 = t330 + t346;
-    let t349 = t331 + t347;
-    let t350 = t326 + t342;
-    let t351 = ((p.platform_inertia_xx * t262
+    let t303 = p.a2_q3_com_x * t72
+        + ((p.a2_q3_origin_x * t65 + (t280 + p.a2_q3_origin_x * t282)) + p.a2_q3_com_x * t287);
+    let t304 = p.a2_q3_com_x * t71 + ((s_a2_q3 * t285 + c_a2_q3 * t286) - p.a2_q3_com_x * t276);
+    let t305 = p.a2_q3_inertia_zz * t73 - p.a2_q3_inertia_yy * t73;
+    let t306 = -t304 * t77 + (p.a2_q3_inertia_yy * t276 - p.a2_q3_inertia_zz * t71);
+    let t307 = t303 * t77 + (p.a2_q3_inertia_zz * t287 + p.a2_q3_inertia_yy * t72);
+    let t308 = t304 * t75 - t302 * t76;
+    let t309 = p.a2_q2_mass * (t283 + (-p.a2_q2_com_x * t64 - p.a2_q2_com_x * t67))
+        + (t302 * t75 + t304 * t76);
+    let t310 = p.a2_q2_mass * t300 + p.a2_q3_mass * t303;
+    let t311 = p.a2_q2_mass * t301 + t308;
+    let t312 = (p.a2_q2_inertia_zz * t66 - p.a2_q2_inertia_yy * t66)
+        + (c_a2_q3 * t305 + s_a2_q3 * t307);
+    let t313 = (-t301 * t70 + (p.a2_q2_inertia_yy * t276 - p.a2_q2_inertia_zz * t63))
+        + (t306 - p.a2_q3_origin_x * t308);
+    let t314 = (t300 * t70 + (p.a2_q2_inertia_zz * t282 + p.a2_q2_inertia_yy * t65))
+        + ((c_a2_q3 * t307 - s_a2_q3 * t305) + t303 * t74);
+    let t315 = c_a2_q2 * t309 + s_a2_q2 * t311;
+    let t316 = p.a2_q1_mass * t298 + t315;
+    let t317 = p.a2_q1_mass * t299 + t310;
+    let t318 = p.a2_q1_mass * (t274 + (-p.a2_q1_com_z * t58 - p.a2_q1_com_z * t56))
+        + (c_a2_q2 * t311 - s_a2_q2 * t309);
+    let t319 = (-t299 * t62 + (p.a2_q1_inertia_xx * t275 - p.a2_q1_inertia_yy * t60))
+        + ((c_a2_q2 * t312 + s_a2_q2 * t314) - p.a2_q2_origin_z * t310);
+    let t320 = (t298 * t62 + (p.a2_q1_inertia_yy * t276 + p.a2_q1_inertia_xx * t59))
+        + (t313 + p.a2_q2_origin_z * t315);
+    let t321 = (p.a2_q1_inertia_yy * t57 - p.a2_q1_inertia_xx * t57)
+        + (c_a2_q2 * t314 - s_a2_q2 * t312);
+    let t322 = c_a2_q1 * t316 - s_a2_q1 * t317;
+    let t323 = s_a2_q1 * t316 + c_a2_q1 * t317;
+    let t324 = t294 * t46 - t292 * t47;
+    let t325 = p.a1_q2_mass * (t267 + (-p.a1_q2_com_x * t35 - p.a1_q2_com_x * t38))
+        + (t292 * t46 + t294 * t47);
+    let t326 = p.a1_q2_mass * t290 + p.a1_q3_mass * t293;
+    let t327 = p.a1_q2_mass * t291 + t324;
+    let t328 = (p.a1_q2_inertia_zz * t37 - p.a1_q2_inertia_yy * t37)
+        + (c_a1_q3 * t295 + s_a1_q3 * t297);
+    let t329 = (-t291 * t41 + (p.a1_q2_inertia_yy * t260 - p.a1_q2_inertia_zz * t34))
+        + (t296 - p.a1_q3_origin_x * t324);
+    let t330 = (t290 * t41 + (p.a1_q2_inertia_zz * t266 + p.a1_q2_inertia_yy * t36))
+        + ((c_a1_q3 * t297 - s_a1_q3 * t295) + t293 * t45);
+    let t331 = c_a1_q2 * t325 + s_a1_q2 * t327;
+    let t332 = p.a1_q1_mass * t288 + t331;
+    let t333 = p.a1_q1_mass * t289 + t326;
+    let t334 = p.a1_q1_mass * (t258 + (-p.a1_q1_com_z * t29 - p.a1_q1_com_z * t27))
+        + (c_a1_q2 * t327 - s_a1_q2 * t325);
+    let t335 = (-t289 * t33 + (p.a1_q1_inertia_xx * t259 - p.a1_q1_inertia_yy * t31))
+        + ((c_a1_q2 * t328 + s_a1_q2 * t330) - p.a1_q2_origin_z * t326);
+    let t336 = (t288 * t33 + (p.a1_q1_inertia_yy * t260 + p.a1_q1_inertia_xx * t30))
+        + (t329 + p.a1_q2_origin_z * t331);
+    let t337 = (p.a1_q1_inertia_yy * t28 - p.a1_q1_inertia_xx * t28)
+        + (c_a1_q2 * t330 - s_a1_q2 * t328);
+    let t338 = c_a1_q1 * t332 - s_a1_q1 * t333;
+    let t339 = s_a1_q1 * t332 + c_a1_q1 * t333;
+    let t340 = t322 + t338;
+    let t341 = t323 + t339;
+    let t342 = t318 + t334;
+    let t343 = ((p.platform_inertia_xx * t254
                 + (p.platform_inertia_zz * t9 - p.platform_inertia_yy * t9))
-            + ((c_a2_q1 * t327 - s_a2_q1 * t328) + (p.a2_mount_y * t326 - p.a2_mount_z * t331)))
-        + ((c_a1_q1 * t343 - s_a1_q1 * t344) + (p.a1_mount_y * t342 - p.a1_mount_z * t347));
-    let t352 = ((p.platform_inertia_yy * t260
+            + ((c_a2_q1 * t319 - s_a2_q1 * t320) + (p.a2_mount_y * t318 - p.a2_mount_z * t323)))
+        + ((c_a1_q1 * t335 - s_a1_q1 * t336) + (p.a1_mount_y * t334 - p.a1_mount_z * t339));
+    let t344 = ((p.platform_inertia_yy * t252
                 + (p.platform_inertia_xx * t7 - p.platform_inertia_zz * t7))
-            + ((s_a2_q1 * t327 + c_a2_q1 * t328) + (p.a2_mount_z * t330 - p.a2_mount_x * t326)))
-        + ((s_a1_q1 * t343 + c_a1_q1 * t344) + (p.a1_mount_z * t346 - p.a1_mount_x * t342));
-    let t353 = ((p.platform_inertia_zz * t263
+            + ((s_a2_q1 * t319 + c_a2_q1 * t320) + (p.a2_mount_z * t322 - p.a2_mount_x * t318)))
+        + ((s_a1_q1 * t335 + c_a1_q1 * t336) + (p.a1_mount_z * t338 - p.a1_mount_x * t334));
+    let t345 = ((p.platform_inertia_zz * t255
                 + (p.platform_inertia_yy * t8 - p.platform_inertia_xx * t8))
-            + (t329 + (p.a2_mount_x * t331 - p.a2_mount_y * t330)))
-        + (t345 + (p.a1_mount_x * t347 - p.a1_mount_y * t346));
-    let t354 = c_pitch * t348 + s_pitch * t350;
-    let t355 = c_pitch * t350 - s_pitch * t348;
-    let t356 = c_roll * t349 - s_roll * t355;
-    let mut h_0_0 = t210;
+            + (t321 + (p.a2_mount_x * t323 - p.a2_mount_y * t322)))
+        + (t337 + (p.a1_mount_x * t339 - p.a1_mount_y * t338));
+    let t346 = c_pitch * t340 + s_pitch * t342;
+    let t347 = c_pitch * t342 - s_pitch * t340;
+    let t348 = c_roll * t341 - s_roll * t347;
+    let mut h_0_0 = t202;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t210;
+    let mut h_1_1 = t202;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t210;
-    let mut h_3_0 = -s_yaw * t215 - c_yaw * t223;
-    let mut h_3_1 = c_yaw * t215 - s_yaw * t223;
+    let mut h_2_2 = t202;
+    let mut h_3_0 = -s_yaw * t207 - c_yaw * t215;
+    let mut h_3_1 = c_yaw * t207 - s_yaw * t215;
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t224
-        + c_roll * (s_roll * t222
-                + c_roll * (c_pitch * (-t217 + c_pitch * t209) - s_pitch * (t220 - s_pitch * t204)));
-    let mut h_4_0 = -s_yaw * t225;
-    let mut h_4_1 = c_yaw * t225;
-    let mut h_4_2 = t223;
-    let mut h_4_3 = s_roll * t219 + c_roll * (c_pitch * t221 - s_pitch * t218);
-    let mut h_4_4 = c_pitch * t218 + s_pitch * t221;
-    let mut h_5_0 = c_yaw * t216 + s_yaw * t227;
-    let mut h_5_1 = s_yaw * t216 - c_yaw * t227;
-    let mut h_5_2 = c_roll * t226;
-    let mut h_5_3 = t224;
-    let mut h_5_4 = t219;
-    let mut h_5_5 = t207;
-    let h_6_0 = -c_yaw * t231 - s_yaw * t233;
-    let h_6_1 = c_yaw * t233 - s_yaw * t231;
-    let h_6_2 = s_roll * t175 + c_roll * t232;
-    let h_6_3 = s_roll * t229 + c_roll * (c_pitch * t230 - s_pitch * t228);
-    let h_6_4 = c_pitch * t228 + s_pitch * t230;
-    let h_6_5 = t229;
-    let h_6_6 = t184;
-    let mut h_7_0 = c_yaw * t239 - s_yaw * t241;
-    let mut h_7_1 = s_yaw * t239 + c_yaw * t241;
-    let mut h_7_2 = s_roll * t179 + c_roll * t240;
-    let mut h_7_3 = s_roll * t238 + c_roll * (c_pitch * t236 - s_pitch * t237);
-    let mut h_7_4 = c_pitch * t237 + s_pitch * t236;
-    let mut h_7_5 = t238;
-    let mut h_7_7 = t169;
+    let mut h_3_3 = s_roll * t216
+        + c_roll * (s_roll * t214
+                + c_roll * (c_pitch * (-t209 + c_pitch * t201) - s_pitch * (t212 - s_pitch * t196)));
+    let mut h_4_0 = -s_yaw * t217;
+    let mut h_4_1 = c_yaw * t217;
+    let mut h_4_2 = t215;
+    let mut h_4_3 = s_roll * t211 + c_roll * (c_pitch * t213 - s_pitch * t210);
+    let mut h_4_4 = c_pitch * t210 + s_pitch * t213;
+    let mut h_5_0 = c_yaw * t208 + s_yaw * t219;
+    let mut h_5_1 = s_yaw * t208 - c_yaw * t219;
+    let mut h_5_2 = c_roll * t218;
+    let mut h_5_3 = t216;
+    let mut h_5_4 = t211;
+    let mut h_5_5 = t199;
+    let h_6_0 = -c_yaw * t223 - s_yaw * t225;
+    let h_6_1 = c_yaw * t225 - s_yaw * t223;
+    let h_6_2 = s_roll * t170 + c_roll * t224;
+    let h_6_3 = s_roll * t221 + c_roll * (c_pitch * t222 - s_pitch * t220);
+    let h_6_4 = c_pitch * t220 + s_pitch * t222;
+    let h_6_5 = t221;
+    let h_6_6 = t179;
+    let mut h_7_0 = c_yaw * t231 - s_yaw * t233;
+    let mut h_7_1 = s_yaw * t231 + c_yaw * t233;
+    let mut h_7_2 = s_roll * t174 + c_roll * t232;
+    let mut h_7_3 = s_roll * t230 + c_roll * (c_pitch * t228 - s_pitch * t229);
+    let mut h_7_4 = c_pitch * t229 + s_pitch * t228;
+    let mut h_7_5 = t230;
+    let mut h_7_7 = t164;
     let h_8_0 = c_yaw * t95 - s_yaw * t97;
     let h_8_1 = c_yaw * t97 + s_yaw * t95;
     let h_8_2 = c_roll * t96 + s_roll * t94;
-    let h_8_3 = s_roll * t243 + c_roll * (c_pitch * t98 - s_pitch * t242);
-    let h_8_4 = s_pitch * t98 + c_pitch * t242;
-    let h_8_5 = t243;
+    let h_8_3 = s_roll * t235 + c_roll * (c_pitch * t98 - s_pitch * t234);
+    let h_8_4 = s_pitch * t98 + c_pitch * t234;
+    let h_8_5 = t235;
     let h_8_7 = t102;
     let h_8_8 = t100;
-    let h_9_0 = -c_yaw * t247 - s_yaw * t249;
-    let h_9_1 = c_yaw * t249 - s_yaw * t247;
-    let h_9_2 = s_roll * t137 + c_roll * t248;
-    let h_9_3 = s_roll * t245 + c_roll * (c_pitch * t246 - s_pitch * t244);
-    let h_9_4 = c_pitch * t244 + s_pitch * t246;
-    let h_9_5 = t245;
-    let h_9_9 = t146;
-    let mut h_10_0 = c_yaw * t255 - s_yaw * t257;
-    let mut h_10_1 = s_yaw * t255 + c_yaw * t257;
-    let mut h_10_2 = s_roll * t141 + c_roll * t256;
-    let mut h_10_3 = s_roll * t254 + c_roll * (c_pitch * t252 - s_pitch * t253);
-    let mut h_10_4 = c_pitch * t253 + s_pitch * t252;
-    let mut h_10_5 = t254;
-    let mut h_10_10 = t131;
+    let h_9_0 = -c_yaw * t239 - s_yaw * t241;
+    let h_9_1 = c_yaw * t241 - s_yaw * t239;
+    let h_9_2 = s_roll * t136 + c_roll * t240;
+    let h_9_3 = s_roll * t237 + c_roll * (c_pitch * t238 - s_pitch * t236);
+    let h_9_4 = c_pitch * t236 + s_pitch * t238;
+    let h_9_5 = t237;
+    let h_9_9 = t145;
+    let mut h_10_0 = c_yaw * t247 - s_yaw * t249;
+    let mut h_10_1 = s_yaw * t247 + c_yaw * t249;
+    let mut h_10_2 = s_roll * t140 + c_roll * t248;
+    let mut h_10_3 = s_roll * t246 + c_roll * (c_pitch * t244 - s_pitch * t245);
+    let mut h_10_4 = c_pitch * t245 + s_pitch * t244;
+    let mut h_10_5 = t246;
+    let mut h_10_10 = t130;
     let h_11_0 = c_yaw * t113 - s_yaw * t115;
     let h_11_1 = c_yaw * t115 + s_yaw * t113;
     let h_11_2 = c_roll * t114 + s_roll * t112;
-    let h_11_3 = s_roll * t259 + c_roll * (c_pitch * t116 - s_pitch * t258);
-    let h_11_4 = s_pitch * t116 + c_pitch * t258;
-    let h_11_5 = t259;
+    let h_11_3 = s_roll * t251 + c_roll * (c_pitch * t116 - s_pitch * t250);
+    let h_11_4 = s_pitch * t116 + c_pitch * t250;
+    let h_11_5 = t251;
     let h_11_10 = t120;
     let h_11_11 = t118;
     let inv_d_11 = 1.0 / h_11_11;
@@ -3274,19 +3253,19 @@ pub fn forward_dynamics(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t354 - s_yaw * t356) + tau_x;
-    let mut x_1 = -(s_yaw * t354 + c_yaw * t356) + tau_y;
-    let mut x_2 = -((-t85 - t83 - t81 - t79) + (s_roll * t349 + c_roll * t355))
-        - (-p.gravity_z * t210 + (-t84 - t82 - t80 - t78)) + tau_z;
-    let mut x_3 = -(s_roll * t352 + c_roll * (c_pitch * t353 - s_pitch * t351)) + tau_yaw;
+    let mut x_0 = -(c_yaw * t346 - s_yaw * t348) + tau_x;
+    let mut x_1 = -(s_yaw * t346 + c_yaw * t348) + tau_y;
+    let mut x_2 = -((-t85 - t83 - t81 - t79) + (s_roll * t341 + c_roll * t347))
+        - (-p.gravity_z * t202 + (-t84 - t82 - t80 - t78)) + tau_z;
+    let mut x_3 = -(s_roll * t344 + c_roll * (c_pitch * t345 - s_pitch * t343)) + tau_yaw;
     let mut x_4 = -((p.rear_right_point_z * t4 * t85 + p.rear_left_point_z * t4 * t83
                 + p.front_right_point_z * t4 * t81 + p.front_left_point_z * t4 * t79
                 - p.rear_right_point_x * t6 * t85 - c_roll * p.rear_right_point_y * t85
                 - p.rear_left_point_x * t6 * t83 - c_roll * p.rear_left_point_y * t83
                 - p.front_right_point_x * t6 * t81 - c_roll * p.front_right_point_y * t81
                 - p.front_left_point_x * t6 * t79 - c_roll * p.front_left_point_y * t79)
-            + (c_pitch * t351 + s_pitch * t353))
-        - (-(p.gravity_z * t213 - t216 * t2)
+            + (c_pitch * t343 + s_pitch * t345))
+        - (-(p.gravity_z * t205 - t208 * t2)
                 + (c_roll * (-p.rear_right_point_y * t84 - p.rear_left_point_y * t82
                             - p.front_right_point_y * t80 - p.front_left_point_y * t78)
                         - s_roll * (t84 * t18 + t82 * t16 + t80 * t14 + t78 * t12 - t84 * t19
@@ -3296,8 +3275,8 @@ pub fn forward_dynamics(
                 + p.rear_left_point_x * t3 * t83 + p.rear_left_point_z * t5 * t83
                 + p.front_right_point_x * t3 * t81 + p.front_right_point_z * t5 * t81
                 + p.front_left_point_x * t3 * t79 + p.front_left_point_z * t5 * t79)
-            + t352)
-        - (-(-t11 * t211 - t10 * t214)
+            + t344)
+        - (-(-t11 * t203 - t10 * t206)
                 + (c_pitch * (c_roll * p.rear_right_point_x * t84
                             + c_roll * p.rear_left_point_x * t82
                             + c_roll * p.front_right_point_x * t80
@@ -3307,12 +3286,12 @@ pub fn forward_dynamics(
                                 - c_roll * p.front_right_point_z * t80
                                 - c_roll * p.front_left_point_z * t78)))
         + tau_pitch;
-    let mut x_6 = -t345 + (t10 * s_a1_q1 + c_a1_q1 * t2) * t174 + tau_a1_q1;
-    let mut x_7 = -t337 + (-t40 * t173 - t39 * t88) + tau_a1_q2;
-    let mut x_8 = -t304 - (t39 * s_a1_q3 + t40 * c_a1_q3) * t48 + tau_a1_q3;
-    let mut x_9 = -t329 + (t10 * s_a2_q1 + c_a2_q1 * t2) * t136 + tau_a2_q1;
-    let mut x_10 = -t321 + (-t69 * t135 - t68 * t106) + tau_a2_q2;
-    let mut x_11 = -t314 - (t68 * s_a2_q3 + t69 * c_a2_q3) * t77 + tau_a2_q3;
+    let mut x_6 = -t337 + (t10 * s_a1_q1 + c_a1_q1 * t2) * t169 + tau_a1_q1;
+    let mut x_7 = -t329 + (-t40 * t168 - t39 * t88) + tau_a1_q2;
+    let mut x_8 = -t296 - (t39 * s_a1_q3 + t40 * c_a1_q3) * t48 + tau_a1_q3;
+    let mut x_9 = -t321 + (t10 * s_a2_q1 + c_a2_q1 * t2) * t135 + tau_a2_q1;
+    let mut x_10 = -t313 + (-t69 * t134 - t68 * t106) + tau_a2_q2;
+    let mut x_11 = -t306 - (t68 * s_a2_q3 + t69 * c_a2_q3) * t77 + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
     x_4 -= l_11_4 * x_11;
@@ -3808,2001 +3787,1994 @@ pub fn inverse_dynamics_derivatives(
     let t255 = p.a2_q1_com_z * t135;
     let t256 = p.a2_q3_inertia_zz + t247;
     let t257 = s_a2_q3 * t256;
-    let t258 = p.a2_q3_origin_x * t175;
-    let t259 = c_a2_q3 * t257 + p.a2_q3_origin_x * t236;
-    let t260 = 2.0 * t249;
-    let t261 = (p.a2_q2_inertia_yy + t234) + (t248 + t260 + t258);
-    let t262 = (p.a2_q2_inertia_zz + t234) + (t260 + c_a2_q3 * c_a2_q3 * t256 + t258);
-    let t263 = p.a2_q2_mass + p.a2_q3_mass;
-    let t264 = p.a2_q2_origin_z * t263;
-    let t265 = t154 + (t175 + t235);
-    let t266 = -t237 + c_a2_q2 * t265;
-    let t267 = c_a2_q1 * t266;
-    let t268 = s_a2_q1 * t266;
-    let t269 = -t239 - s_a2_q2 * t265;
-    let t270 = s_a2_q1 * t269;
-    let t271 = c_a2_q1 * t269;
-    let t272 = s_a2_q2 * t259;
-    let t273 = t167 * t257 + t272;
-    let t274 = c_a2_q2 * t259;
-    let t275 = t274 + s_a2_q2 * t262;
-    let t276 = c_a2_q2 * (-t272 + c_a2_q2 * t262) - s_a2_q2 * (t274 - t168 * t257);
-    let t277 = p.a2_q2_origin_z * t269;
-    let t278 = p.a2_q2_origin_z * t264;
-    let t279 = 2.0 * t277;
-    let t280 = (c_a2_q2 * t275 - s_a2_q2 * t273) - p.a2_q2_origin_z * t266;
-    let t281 = (p.a2_q1_inertia_xx + t255) + ((c_a2_q2 * t273 + s_a2_q2 * t275) + t279 + t278);
-    let t282 = (p.a2_q1_inertia_yy + t255) + (t261 + t279 + t278);
-    let t283 = p.a2_q1_mass + t263;
-    let t284 = p.a2_mount_x * t283;
-    let t285 = p.a2_mount_y * t283;
-    let t286 = t135 + (t269 + t264);
-    let t287 = c_a2_q1 * t280;
-    let t288 = s_a2_q1 * t280;
-    let t289 = p.a2_mount_x * t267;
-    let t290 = p.a2_mount_y * t268;
-    let t291 = p.a2_mount_z * t286;
-    let t292 = t283 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t120);
-    let t293 = 2.0 * (t289 + t290 + t291);
-    let t294 = p.a2_mount_z * t267;
-    let t295 = p.a2_mount_z * t268;
-    let t296 = p.a1_q3_origin_x * t108;
-    let t297 = c_a1_q3 * t254 + p.a1_q3_origin_x * t217;
-    let t298 = 2.0 * t230;
-    let t299 = (p.a1_q2_inertia_yy + t215) + (t229 + t298 + t296);
-    let t300 = (p.a1_q2_inertia_zz + t215) + (t298 + c_a1_q3 * c_a1_q3 * t253 + t296);
-    let t301 = p.a1_q2_mass + p.a1_q3_mass;
-    let t302 = p.a1_q2_origin_z * t301;
-    let t303 = t87 + (t108 + t216);
-    let t304 = -t218 + c_a1_q2 * t303;
-    let t305 = c_a1_q1 * t304;
-    let t306 = s_a1_q1 * t304;
-    let t307 = -t220 - s_a1_q2 * t303;
-    let t308 = s_a1_q1 * t307;
-    let t309 = c_a1_q1 * t307;
-    let t310 = s_a1_q2 * t297;
-    let t311 = t100 * t254 + t310;
-    let t312 = c_a1_q2 * t297;
-    let t313 = t312 + s_a1_q2 * t300;
-    let t314 = c_a1_q2 * (-t310 + c_a1_q2 * t300) - s_a1_q2 * (t312 - t101 * t254);
-    let t315 = p.a1_q2_origin_z * t307;
-    let t316 = p.a1_q2_origin_z * t302;
-    let t317 = 2.0 * t315;
-    let t318 = (c_a1_q2 * t313 - s_a1_q2 * t311) - p.a1_q2_origin_z * t304;
-    let t319 = (p.a1_q1_inertia_xx + t252) + ((c_a1_q2 * t311 + s_a1_q2 * t313) + t317 + t316);
-    let t320 = (p.a1_q1_inertia_yy + t252) + (t299 + t317 + t316);
-    let t321 = p.a1_q1_mass + t301;
-    let t322 = p.a1_mount_x * t321;
-    let t323 = p.a1_mount_y * t321;
-    let t324 = t68 + (t307 + t302);
-    let t325 = c_a1_q1 * t318;
-    let t326 = s_a1_q1 * t318;
-    let t327 = p.a1_mount_x * t305;
-    let t328 = p.a1_mount_y * t306;
-    let t329 = p.a1_mount_z * t324;
-    let t330 = t321 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t53);
-    let t331 = 2.0 * (t327 + t328 + t329);
-    let t332 = p.a1_mount_z * t305;
-    let t333 = p.a1_mount_z * t306;
-    let t334 = (p.platform_inertia_xx
-            + ((t281 * t129 + t282 * t132) - 2.0 * t289 + t293 - p.a2_mount_x * t284 + t292))
-        + ((t319 * t62 + t320 * t65) - 2.0 * t327 + t331 - p.a1_mount_x * t322 + t330);
-    let t335 = ((t281 * t131 - t282 * t131) - p.a2_mount_y * t284 - p.a2_mount_x * t268
-            - p.a2_mount_y * t267)
-        + ((t319 * t64 - t320 * t64) - p.a1_mount_y * t322 - p.a1_mount_x * t306
-                - p.a1_mount_y * t305);
-    let t336 = (t287 - p.a2_mount_z * t284 - p.a2_mount_x * t286 - t294)
-        + (t325 - p.a1_mount_z * t322 - p.a1_mount_x * t324 - t332);
-    let t337 = (p.platform_inertia_yy
-            + ((t281 * t132 + t282 * t129) - 2.0 * t290 + t293 + t292 - p.a2_mount_y * t285))
-        + ((t319 * t65 + t320 * t62) - 2.0 * t328 + t331 + t330 - p.a1_mount_y * t323);
-    let t338 = (t288 - p.a2_mount_z * t285 - p.a2_mount_y * t286 - t295)
-        + (t326 - p.a1_mount_z * t323 - p.a1_mount_y * t324 - t333);
-    let t339 = (p.platform_inertia_zz + (t276 - 2.0 * t291 + t293 + t292 - t283 * t120))
-        + (t314 - 2.0 * t329 + t331 + t330 - t321 * t53);
-    let t340 = (p.platform_mass + t283) + t321;
-    let t341 = (t267 + t284) + (t305 + t322);
-    let t342 = (t268 + t285) + (t306 + t323);
-    let t343 = (t286 + p.a2_mount_z * t283) + (t324 + p.a1_mount_z * t321);
-    let t344 = c_pitch * t341 + s_pitch * t343;
-    let t345 = c_pitch * t343 - s_pitch * t341;
-    let t346 = s_pitch * t336;
-    let t347 = c_pitch * t334 + t346;
-    let t348 = c_pitch * t335 + s_pitch * t338;
-    let t349 = c_pitch * t336;
-    let t350 = t349 + s_pitch * t339;
-    let t351 = c_pitch * t338 - s_pitch * t335;
-    let t352 = c_roll * t342 - s_roll * t345;
-    let t353 = c_roll * t351 + s_roll * t337;
-    let t354 = -s_roll * t342 - c_roll * t345;
-    let t355 = -t344;
-    let t356 = s_roll * t355;
-    let t357 = t325 - t332;
-    let t358 = t326 - t333;
-    let t359 = t314 + (t327 + t328);
-    let t360 = t304 * t63;
-    let t361 = s_pitch * t306;
-    let t362 = c_roll * t305 - s_roll * t361;
-    let t363 = -t304;
-    let t364 = t299 + t315;
-    let t365 = p.a1_mount_x * t308 - p.a1_mount_y * t309;
-    let t366 = -s_a1_q1 * t364 + (p.a1_mount_y * t363 - p.a1_mount_z * t308);
-    let t367 = c_a1_q1 * t364 + (p.a1_mount_z * t309 - p.a1_mount_x * t363);
-    let t368 = t307 * t61 + s_pitch * t363;
-    let t369 = c_pitch * t363 - s_pitch * t309;
-    let t370 = c_roll * t308 - s_roll * t369;
-    let t371 = -s_a1_q1 * t232 + (p.a1_mount_y * t219 - p.a1_mount_z * t222);
-    let t372 = c_a1_q1 * t232 + (p.a1_mount_z * t223 - p.a1_mount_x * t219);
-    let t373 = t287 - t294;
-    let t374 = t288 - t295;
-    let t375 = t276 + (t289 + t290);
-    let t376 = t266 * t130;
-    let t377 = s_pitch * t268;
-    let t378 = c_roll * t267 - s_roll * t377;
-    let t379 = -t266;
-    let t380 = t261 + t277;
-    let t381 = p.a2_mount_x * t270 - p.a2_mount_y * t271;
-    let t382 = -s_a2_q1 * t380 + (p.a2_mount_y * t379 - p.a2_mount_z * t270);
-    let t383 = c_a2_q1 * t380 + (p.a2_mount_z * t271 - p.a2_mount_x * t379);
-    let t384 = t269 * t128 + s_pitch * t379;
-    let t385 = c_pitch * t379 - s_pitch * t271;
-    let t386 = c_roll * t270 - s_roll * t385;
-    let t387 = -s_a2_q1 * t251 + (p.a2_mount_y * t238 - p.a2_mount_z * t241);
-    let t388 = c_a2_q1 * t251 + (p.a2_mount_z * t242 - p.a2_mount_x * t238);
-    let t389 = p.rear_right_point_x * t9;
-    let t390 = p.rear_right_damping * t389;
-    let t391 = p.rear_right_point_x * t4;
-    let t392 = p.rear_right_damping * t391;
-    let t393 = p.rear_right_point_z * t8;
-    let t394 = p.rear_right_damping * t393;
-    let t395 = p.rear_right_point_z * t5;
-    let t396 = p.rear_right_damping * t395;
-    let t397 = p.rear_left_point_x * t9;
-    let t398 = p.rear_left_damping * t397;
-    let t399 = p.rear_left_point_x * t4;
-    let t400 = p.rear_left_damping * t399;
-    let t401 = p.rear_left_point_z * t8;
-    let t402 = p.rear_left_damping * t401;
-    let t403 = p.rear_left_point_z * t5;
-    let t404 = p.rear_left_damping * t403;
-    let t405 = p.front_right_point_x * t9;
-    let t406 = p.front_right_damping * t405;
-    let t407 = p.front_right_point_x * t4;
-    let t408 = p.front_right_damping * t407;
-    let t409 = p.front_right_point_z * t8;
-    let t410 = p.front_right_damping * t409;
-    let t411 = p.front_right_point_z * t5;
-    let t412 = p.front_right_damping * t411;
-    let t413 = p.front_left_point_x * t9;
-    let t414 = p.front_left_damping * t413;
-    let t415 = p.front_left_point_x * t4;
-    let t416 = p.front_left_damping * t415;
-    let t417 = p.front_left_point_z * t8;
-    let t418 = p.front_left_damping * t417;
-    let t419 = p.front_left_point_z * t5;
-    let t420 = p.front_left_damping * t419;
-    let t421 = pitch_dot * w_platform_x;
-    let t422 = w_platform_x * t57;
-    let t423 = a1_q1_dot * w_a1_q1_y;
-    let t424 = w_a1_q1_z * t78;
-    let t425 = a1_q2_dot * w_a1_q2_x;
-    let t426 = w_a1_q2_x * t98;
-    let t427 = w_platform_x * t124;
-    let t428 = a2_q1_dot * w_a2_q1_y;
-    let t429 = w_a2_q1_z * t145;
-    let t430 = a2_q2_dot * w_a2_q2_x;
-    let t431 = w_a2_q2_x * t165;
-    let t432 = w_platform_x * t18;
-    let t433 = w_a1_q1_z * t69;
-    let t434 = w_a1_q2_z * t88;
-    let t435 = w_a1_q2_x * t91;
-    let t436 = w_a1_q3_z * t110;
-    let t437 = w_a1_q3_y * t116 - w_a1_q3_z * t113;
-    let t438 = w_a1_q3_x * t113;
-    let t439 = w_a2_q1_z * t136;
-    let t440 = w_a2_q2_z * t155;
-    let t441 = w_a2_q2_x * t158;
-    let t442 = w_a2_q3_z * t177;
-    let t443 = w_a2_q3_y * t183 - w_a2_q3_z * t180;
-    let t444 = w_a2_q3_x * t180;
-    let t445 = c_a2_q3 * t443;
-    let t446 = s_a2_q3 * t443;
-    let t447 = c_a1_q3 * t437;
-    let t448 = s_a1_q3 * t437;
-    let t449 = t196 * t46 + t193 * t39 + t190 * t32 + t187 * t25;
-    let t450 = -t196 * t49 - t193 * t42 - t190 * t35 - t187 * t28;
-    let t451 = -p.rear_right_point_y * t196 - p.rear_left_point_y * t193
+    let t258 = c_a2_q3 * t257 + p.a2_q3_origin_x * t236;
+    let t259 = p.a2_q3_origin_x * t175 + 2.0 * t249;
+    let t260 = (p.a2_q2_inertia_yy + t234) + (t248 + t259);
+    let t261 = (p.a2_q2_inertia_zz + t234) + (c_a2_q3 * c_a2_q3 * t256 + t259);
+    let t262 = p.a2_q2_mass + p.a2_q3_mass;
+    let t263 = p.a2_q2_origin_z * t262;
+    let t264 = t154 + (t175 + t235);
+    let t265 = -t237 + c_a2_q2 * t264;
+    let t266 = c_a2_q1 * t265;
+    let t267 = s_a2_q1 * t265;
+    let t268 = -t239 - s_a2_q2 * t264;
+    let t269 = s_a2_q1 * t268;
+    let t270 = c_a2_q1 * t268;
+    let t271 = s_a2_q2 * t258;
+    let t272 = t167 * t257 + t271;
+    let t273 = c_a2_q2 * t258;
+    let t274 = t273 + s_a2_q2 * t261;
+    let t275 = c_a2_q2 * (-t271 + c_a2_q2 * t261) - s_a2_q2 * (t273 - t168 * t257);
+    let t276 = p.a2_q2_origin_z * t268;
+    let t277 = p.a2_q2_origin_z * t263 + 2.0 * t276;
+    let t278 = (c_a2_q2 * t274 - s_a2_q2 * t272) - p.a2_q2_origin_z * t265;
+    let t279 = (p.a2_q1_inertia_xx + t255) + ((c_a2_q2 * t272 + s_a2_q2 * t274) + t277);
+    let t280 = (p.a2_q1_inertia_yy + t255) + (t260 + t277);
+    let t281 = p.a2_q1_mass + t262;
+    let t282 = p.a2_mount_x * t281;
+    let t283 = p.a2_mount_y * t281;
+    let t284 = t135 + (t268 + t263);
+    let t285 = p.a2_mount_x * t266;
+    let t286 = p.a2_mount_y * t267;
+    let t287 = t285 + t286;
+    let t288 = p.a2_mount_z * t284;
+    let t289 = t281 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t120)
+        + 2.0 * (t288 + t287);
+    let t290 = c_a2_q1 * t278 - p.a2_mount_z * t266;
+    let t291 = s_a2_q1 * t278 - p.a2_mount_z * t267;
+    let t292 = c_a1_q3 * t254 + p.a1_q3_origin_x * t217;
+    let t293 = p.a1_q3_origin_x * t108 + 2.0 * t230;
+    let t294 = (p.a1_q2_inertia_yy + t215) + (t229 + t293);
+    let t295 = (p.a1_q2_inertia_zz + t215) + (c_a1_q3 * c_a1_q3 * t253 + t293);
+    let t296 = p.a1_q2_mass + p.a1_q3_mass;
+    let t297 = p.a1_q2_origin_z * t296;
+    let t298 = t87 + (t108 + t216);
+    let t299 = -t218 + c_a1_q2 * t298;
+    let t300 = c_a1_q1 * t299;
+    let t301 = s_a1_q1 * t299;
+    let t302 = -t220 - s_a1_q2 * t298;
+    let t303 = s_a1_q1 * t302;
+    let t304 = c_a1_q1 * t302;
+    let t305 = s_a1_q2 * t292;
+    let t306 = t100 * t254 + t305;
+    let t307 = c_a1_q2 * t292;
+    let t308 = t307 + s_a1_q2 * t295;
+    let t309 = c_a1_q2 * (-t305 + c_a1_q2 * t295) - s_a1_q2 * (t307 - t101 * t254);
+    let t310 = p.a1_q2_origin_z * t302;
+    let t311 = p.a1_q2_origin_z * t297 + 2.0 * t310;
+    let t312 = (c_a1_q2 * t308 - s_a1_q2 * t306) - p.a1_q2_origin_z * t299;
+    let t313 = (p.a1_q1_inertia_xx + t252) + ((c_a1_q2 * t306 + s_a1_q2 * t308) + t311);
+    let t314 = (p.a1_q1_inertia_yy + t252) + (t294 + t311);
+    let t315 = p.a1_q1_mass + t296;
+    let t316 = p.a1_mount_x * t315;
+    let t317 = p.a1_mount_y * t315;
+    let t318 = t68 + (t302 + t297);
+    let t319 = p.a1_mount_x * t300;
+    let t320 = p.a1_mount_y * t301;
+    let t321 = t319 + t320;
+    let t322 = p.a1_mount_z * t318;
+    let t323 = t315 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t53)
+        + 2.0 * (t322 + t321);
+    let t324 = c_a1_q1 * t312 - p.a1_mount_z * t300;
+    let t325 = s_a1_q1 * t312 - p.a1_mount_z * t301;
+    let t326 = (p.platform_inertia_xx
+            + ((t279 * t129 + t280 * t132) - p.a2_mount_x * t282 - 2.0 * t285 + t289))
+        + ((t313 * t62 + t314 * t65) - p.a1_mount_x * t316 - 2.0 * t319 + t323);
+    let t327 = ((t279 * t131 - t280 * t131) - p.a2_mount_y * t282 - p.a2_mount_x * t267
+            - p.a2_mount_y * t266)
+        + ((t313 * t64 - t314 * t64) - p.a1_mount_y * t316 - p.a1_mount_x * t301
+                - p.a1_mount_y * t300);
+    let t328 = (-p.a2_mount_z * t282 - p.a2_mount_x * t284 + t290)
+        + (-p.a1_mount_z * t316 - p.a1_mount_x * t318 + t324);
+    let t329 = (p.platform_inertia_yy
+            + ((t279 * t132 + t280 * t129) - p.a2_mount_y * t283 - 2.0 * t286 + t289))
+        + ((t313 * t65 + t314 * t62) - p.a1_mount_y * t317 - 2.0 * t320 + t323);
+    let t330 = (-p.a2_mount_z * t283 - p.a2_mount_y * t284 + t291)
+        + (-p.a1_mount_z * t317 - p.a1_mount_y * t318 + t325);
+    let t331 = (p.platform_inertia_zz + (t275 - t281 * t120 - 2.0 * t288 + t289))
+        + (t309 - t315 * t53 - 2.0 * t322 + t323);
+    let t332 = (p.platform_mass + t281) + t315;
+    let t333 = (t266 + t282) + (t300 + t316);
+    let t334 = (t267 + t283) + (t301 + t317);
+    let t335 = (t284 + p.a2_mount_z * t281) + (t318 + p.a1_mount_z * t315);
+    let t336 = c_pitch * t333 + s_pitch * t335;
+    let t337 = c_pitch * t335 - s_pitch * t333;
+    let t338 = s_pitch * t328;
+    let t339 = c_pitch * t326 + t338;
+    let t340 = c_pitch * t327 + s_pitch * t330;
+    let t341 = c_pitch * t328;
+    let t342 = t341 + s_pitch * t331;
+    let t343 = c_pitch * t330 - s_pitch * t327;
+    let t344 = c_roll * t334 - s_roll * t337;
+    let t345 = c_roll * t343 + s_roll * t329;
+    let t346 = -s_roll * t334 - c_roll * t337;
+    let t347 = -t336;
+    let t348 = s_roll * t347;
+    let t349 = t324;
+    let t350 = t325;
+    let t351 = t309 + (t321);
+    let t352 = t299 * t63;
+    let t353 = s_pitch * t301;
+    let t354 = c_roll * t300 - s_roll * t353;
+    let t355 = -t299;
+    let t356 = t294 + t310;
+    let t357 = p.a1_mount_x * t303 - p.a1_mount_y * t304;
+    let t358 = -s_a1_q1 * t356 + (p.a1_mount_y * t355 - p.a1_mount_z * t303);
+    let t359 = c_a1_q1 * t356 + (p.a1_mount_z * t304 - p.a1_mount_x * t355);
+    let t360 = t302 * t61 + s_pitch * t355;
+    let t361 = c_pitch * t355 - s_pitch * t304;
+    let t362 = c_roll * t303 - s_roll * t361;
+    let t363 = -s_a1_q1 * t232 + (p.a1_mount_y * t219 - p.a1_mount_z * t222);
+    let t364 = c_a1_q1 * t232 + (p.a1_mount_z * t223 - p.a1_mount_x * t219);
+    let t365 = t290;
+    let t366 = t291;
+    let t367 = t275 + (t287);
+    let t368 = t265 * t130;
+    let t369 = s_pitch * t267;
+    let t370 = c_roll * t266 - s_roll * t369;
+    let t371 = -t265;
+    let t372 = t260 + t276;
+    let t373 = p.a2_mount_x * t269 - p.a2_mount_y * t270;
+    let t374 = -s_a2_q1 * t372 + (p.a2_mount_y * t371 - p.a2_mount_z * t269);
+    let t375 = c_a2_q1 * t372 + (p.a2_mount_z * t270 - p.a2_mount_x * t371);
+    let t376 = t268 * t128 + s_pitch * t371;
+    let t377 = c_pitch * t371 - s_pitch * t270;
+    let t378 = c_roll * t269 - s_roll * t377;
+    let t379 = -s_a2_q1 * t251 + (p.a2_mount_y * t238 - p.a2_mount_z * t241);
+    let t380 = c_a2_q1 * t251 + (p.a2_mount_z * t242 - p.a2_mount_x * t238);
+    let t381 = p.rear_right_point_x * t9;
+    let t382 = p.rear_right_damping * t381;
+    let t383 = p.rear_right_point_x * t4;
+    let t384 = p.rear_right_damping * t383;
+    let t385 = p.rear_right_point_z * t8;
+    let t386 = p.rear_right_damping * t385;
+    let t387 = p.rear_right_point_z * t5;
+    let t388 = p.rear_right_damping * t387;
+    let t389 = p.rear_left_point_x * t9;
+    let t390 = p.rear_left_damping * t389;
+    let t391 = p.rear_left_point_x * t4;
+    let t392 = p.rear_left_damping * t391;
+    let t393 = p.rear_left_point_z * t8;
+    let t394 = p.rear_left_damping * t393;
+    let t395 = p.rear_left_point_z * t5;
+    let t396 = p.rear_left_damping * t395;
+    let t397 = p.front_right_point_x * t9;
+    let t398 = p.front_right_damping * t397;
+    let t399 = p.front_right_point_x * t4;
+    let t400 = p.front_right_damping * t399;
+    let t401 = p.front_right_point_z * t8;
+    let t402 = p.front_right_damping * t401;
+    let t403 = p.front_right_point_z * t5;
+    let t404 = p.front_right_damping * t403;
+    let t405 = p.front_left_point_x * t9;
+    let t406 = p.front_left_damping * t405;
+    let t407 = p.front_left_point_x * t4;
+    let t408 = p.front_left_damping * t407;
+    let t409 = p.front_left_point_z * t8;
+    let t410 = p.front_left_damping * t409;
+    let t411 = p.front_left_point_z * t5;
+    let t412 = p.front_left_damping * t411;
+    let t413 = pitch_dot * w_platform_x;
+    let t414 = w_platform_x * t57;
+    let t415 = a1_q1_dot * w_a1_q1_y;
+    let t416 = w_a1_q1_z * t78;
+    let t417 = a1_q2_dot * w_a1_q2_x;
+    let t418 = w_a1_q2_x * t98;
+    let t419 = w_platform_x * t124;
+    let t420 = a2_q1_dot * w_a2_q1_y;
+    let t421 = w_a2_q1_z * t145;
+    let t422 = a2_q2_dot * w_a2_q2_x;
+    let t423 = w_a2_q2_x * t165;
+    let t424 = w_platform_x * t18;
+    let t425 = w_a1_q1_z * t69;
+    let t426 = w_a1_q2_z * t88;
+    let t427 = w_a1_q2_x * t91;
+    let t428 = w_a1_q3_z * t110;
+    let t429 = w_a1_q3_y * t116 - w_a1_q3_z * t113;
+    let t430 = w_a1_q3_x * t113;
+    let t431 = w_a2_q1_z * t136;
+    let t432 = w_a2_q2_z * t155;
+    let t433 = w_a2_q2_x * t158;
+    let t434 = w_a2_q3_z * t177;
+    let t435 = w_a2_q3_y * t183 - w_a2_q3_z * t180;
+    let t436 = w_a2_q3_x * t180;
+    let t437 = c_a2_q3 * t435;
+    let t438 = s_a2_q3 * t435;
+    let t439 = c_a1_q3 * t429;
+    let t440 = s_a1_q3 * t429;
+    let t441 = t196 * t46 + t193 * t39 + t190 * t32 + t187 * t25;
+    let t442 = -t196 * t49 - t193 * t42 - t190 * t35 - t187 * t28;
+    let t443 = -p.rear_right_point_y * t196 - p.rear_left_point_y * t193
         - p.front_right_point_y * t190 - p.front_left_point_y * t187;
-    let t452 = t196 * t45 + t193 * t38 + t190 * t31 + t187 * t24 - t196 * t48 - t193 * t41
+    let t444 = t196 * t45 + t193 * t38 + t190 * t31 + t187 * t24 - t196 * t48 - t193 * t41
         - t190 * t34 - t187 * t27;
-    let t453 = -p.gravity_z + z_ddot;
-    let t454 = c_yaw * x_ddot + s_yaw * y_ddot;
-    let t455 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t456 = roll_dot * t0 + s_roll * yaw_ddot;
-    let t457 = -yaw_dot * t2 + c_roll * yaw_ddot;
-    let t458 = c_roll * t455 + s_roll * t453;
-    let t459 = c_roll * t453 - s_roll * t455;
-    let t460 = c_pitch * roll_ddot - s_pitch * t457;
-    let t461 = s_pitch * roll_ddot + c_pitch * t457;
-    let t462 = -pitch_dot * w_platform_z + t460;
-    let t463 = t421 + t461;
-    let t464 = c_pitch * t454 - s_pitch * t459;
-    let t465 = s_pitch * t454 + c_pitch * t459;
-    let t466 = t456 + pitch_ddot;
-    let t467 = (w_platform_y * t60 - w_platform_z * t57)
-        + (t464 + (p.a1_mount_z * t466 - p.a1_mount_y * t463));
-    let t468 = (w_platform_z * t56 - w_platform_x * t60)
-        + (t458 + (p.a1_mount_x * t463 - p.a1_mount_z * t462));
-    let t469 = (t422 - w_platform_y * t56) + (t465 + (p.a1_mount_y * t462 - p.a1_mount_x * t466));
-    let t470 = c_a1_q1 * t462 + s_a1_q1 * t466;
-    let t471 = c_a1_q1 * t466 - s_a1_q1 * t462;
-    let t472 = t423 + t470;
-    let t473 = -a1_q1_dot * w_a1_q1_x + t471;
-    let t474 = c_a1_q1 * t467 + s_a1_q1 * t468;
-    let t475 = c_a1_q1 * t468 - s_a1_q1 * t467;
-    let t476 = t463 + a1_q1_ddot;
-    let t477 = w_a1_q1_x * t79 + (t474 + p.a1_q2_origin_z * t473);
-    let t478 = t424 + (t475 - p.a1_q2_origin_z * t472);
-    let t479 = (-w_a1_q1_y * t78 - w_a1_q1_x * t80) + t469;
-    let t480 = c_a1_q2 * t472 - s_a1_q2 * t476;
-    let t481 = s_a1_q2 * t472 + c_a1_q2 * t476;
-    let t482 = -a1_q2_dot * w_a1_q2_z + t480;
-    let t483 = t425 + t481;
-    let t484 = c_a1_q2 * t477 - s_a1_q2 * t479;
-    let t485 = s_a1_q2 * t477 + c_a1_q2 * t479;
-    let t486 = t473 + a1_q2_ddot;
-    let t487 = (-w_a1_q2_z * t98 - w_a1_q2_y * t97) + t484;
-    let t488 = t426 + (t485 - p.a1_q3_origin_x * t486);
-    let t489 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t482 + c_a1_q3 * t483);
-    let t490 = c_a1_q3 * t487 - s_a1_q3 * t488;
-    let t491 = s_a1_q3 * t487 + c_a1_q3 * t488;
-    let t492 = t486 + a1_q3_ddot;
-    let t493 = (w_platform_y * t127 - w_platform_z * t124)
-        + (t464 + (p.a2_mount_z * t466 - p.a2_mount_y * t463));
-    let t494 = (w_platform_z * t123 - w_platform_x * t127)
-        + (t458 + (p.a2_mount_x * t463 - p.a2_mount_z * t462));
-    let t495 = (t427 - w_platform_y * t123) + (t465 + (p.a2_mount_y * t462 - p.a2_mount_x * t466));
-    let t496 = c_a2_q1 * t462 + s_a2_q1 * t466;
-    let t497 = c_a2_q1 * t466 - s_a2_q1 * t462;
-    let t498 = t428 + t496;
-    let t499 = -a2_q1_dot * w_a2_q1_x + t497;
-    let t500 = c_a2_q1 * t493 + s_a2_q1 * t494;
-    let t501 = c_a2_q1 * t494 - s_a2_q1 * t493;
-    let t502 = t463 + a2_q1_ddot;
-    let t503 = w_a2_q1_x * t146 + (t500 + p.a2_q2_origin_z * t499);
-    let t504 = t429 + (t501 - p.a2_q2_origin_z * t498);
-    let t505 = (-w_a2_q1_y * t145 - w_a2_q1_x * t147) + t495;
-    let t506 = c_a2_q2 * t498 - s_a2_q2 * t502;
-    let t507 = s_a2_q2 * t498 + c_a2_q2 * t502;
-    let t508 = -a2_q2_dot * w_a2_q2_z + t506;
-    let t509 = t430 + t507;
-    let t510 = c_a2_q2 * t503 - s_a2_q2 * t505;
-    let t511 = s_a2_q2 * t503 + c_a2_q2 * t505;
-    let t512 = t499 + a2_q2_ddot;
-    let t513 = (-w_a2_q2_z * t165 - w_a2_q2_y * t164) + t510;
-    let t514 = t431 + (t511 - p.a2_q3_origin_x * t512);
-    let t515 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t508 + c_a2_q3 * t509);
-    let t516 = c_a2_q3 * t513 - s_a2_q3 * t514;
-    let t517 = s_a2_q3 * t513 + c_a2_q3 * t514;
-    let t518 = t512 + a2_q3_ddot;
-    let t519 = p.platform_mass * t464;
-    let t520 = w_a1_q1_x * t70 + (t474 + p.a1_q1_com_z * t473);
-    let t521 = t433 + (t475 - p.a1_q1_com_z * t472);
-    let t522 = w_a1_q2_y * t88 + (t478 + p.a1_q2_com_x * t483);
-    let t523 = t434 + (t485 - p.a1_q2_com_x * t486);
-    let t524 = (-w_a1_q3_z * t111 - w_a1_q3_y * t112) + t490;
-    let t525 = w_a1_q3_y * t110
-        + ((w_a1_q2_x * t97 + (t478 + p.a1_q3_origin_x * t483)) + p.a1_q3_com_x * t489);
-    let t526 = t436 + (t491 - p.a1_q3_com_x * t492);
-    let t527 = -t526 * t109 + (-w_a1_q3_x * t116 + p.a1_q3_inertia_yy * t492);
-    let t528 = t525 * t109 + (t438 + p.a1_q3_inertia_zz * t489);
-    let t529 = w_a2_q1_x * t137 + (t500 + p.a2_q1_com_z * t499);
-    let t530 = t439 + (t501 - p.a2_q1_com_z * t498);
-    let t531 = w_a2_q2_y * t155 + (t504 + p.a2_q2_com_x * t509);
-    let t532 = t440 + (t511 - p.a2_q2_com_x * t512);
-    let t533 = (-w_a2_q3_z * t178 - w_a2_q3_y * t179) + t516;
-    let t534 = w_a2_q3_y * t177
-        + ((w_a2_q2_x * t164 + (t504 + p.a2_q3_origin_x * t509)) + p.a2_q3_com_x * t515);
-    let t535 = t442 + (t517 - p.a2_q3_com_x * t518);
-    let t536 = -t535 * t176 + (-w_a2_q3_x * t183 + p.a2_q3_inertia_yy * t518);
-    let t537 = t534 * t176 + (t444 + p.a2_q3_inertia_zz * t515);
-    let t538 = t533 * t173;
-    let t539 = t535 * t174;
-    let t540 = t535 * t173;
-    let t541 = t533 * t174;
-    let t542 = t540 - t541;
-    let t543 = s_a2_q3 * t537;
-    let t544 = c_a2_q3 * t537;
-    let t545 = p.a2_q2_mass * ((-w_a2_q2_z * t156 - w_a2_q2_y * t157) + t510) + (t538 + t539);
-    let t546 = p.a2_q2_mass * t531 + p.a2_q3_mass * t534;
-    let t547 = p.a2_q2_mass * t532 + t542;
-    let t548 = (w_a2_q2_y * t161 - w_a2_q2_z * t158) + (t445 + t543);
-    let t549 = (-t532 * t154 + (-w_a2_q2_x * t161 + p.a2_q2_inertia_yy * t512))
-        + (t536 - p.a2_q3_origin_x * t542);
-    let t550 = (t531 * t154 + (t441 + p.a2_q2_inertia_zz * t509)) + ((-t446 + t544) + t534 * t175);
-    let t551 = c_a2_q2 * t545;
-    let t552 = s_a2_q2 * t547;
-    let t553 = t551 + t552;
-    let t554 = c_a2_q2 * t547;
-    let t555 = s_a2_q2 * t545;
-    let t556 = c_a2_q2 * t548;
-    let t557 = s_a2_q2 * t550;
-    let t558 = c_a2_q2 * t550;
-    let t559 = s_a2_q2 * t548;
-    let t560 = p.a2_q1_mass * t529 + t553;
-    let t561 = p.a2_q1_mass * t530 + t546;
-    let t562 = p.a2_q1_mass * ((-w_a2_q1_y * t136 - w_a2_q1_x * t138) + t495) + (t554 - t555);
-    let t563 = (-t530 * t135 + (-w_a2_q1_z * t142 + p.a2_q1_inertia_xx * t498))
-        + ((t556 + t557) - p.a2_q2_origin_z * t546);
-    let t564 = (t529 * t135 + (w_a2_q1_z * t139 + p.a2_q1_inertia_yy * t499))
-        + (t549 + p.a2_q2_origin_z * t553);
-    let t565 = (w_a2_q1_x * t142 - w_a2_q1_y * t139) + (t558 - t559);
-    let t566 = c_a2_q1 * t560;
-    let t567 = s_a2_q1 * t561;
-    let t568 = t566 - t567;
-    let t569 = s_a2_q1 * t560;
-    let t570 = c_a2_q1 * t561;
-    let t571 = t569 + t570;
-    let t572 = c_a2_q1 * t563;
-    let t573 = s_a2_q1 * t564;
-    let t574 = s_a2_q1 * t563;
-    let t575 = c_a2_q1 * t564;
-    let t576 = t524 * t106;
-    let t577 = t526 * t107;
-    let t578 = t526 * t106;
-    let t579 = t524 * t107;
-    let t580 = t578 - t579;
-    let t581 = s_a1_q3 * t528;
-    let t582 = c_a1_q3 * t528;
-    let t583 = p.a1_q2_mass * ((-w_a1_q2_z * t89 - w_a1_q2_y * t90) + t484) + (t576 + t577);
-    let t584 = p.a1_q2_mass * t522 + p.a1_q3_mass * t525;
-    let t585 = p.a1_q2_mass * t523 + t580;
-    let t586 = (w_a1_q2_y * t94 - w_a1_q2_z * t91) + (t447 + t581);
-    let t587 = (-t523 * t87 + (-w_a1_q2_x * t94 + p.a1_q2_inertia_yy * t486))
-        + (t527 - p.a1_q3_origin_x * t580);
-    let t588 = (t522 * t87 + (t435 + p.a1_q2_inertia_zz * t483)) + ((-t448 + t582) + t525 * t108);
-    let t589 = c_a1_q2 * t583;
-    let t590 = s_a1_q2 * t585;
-    let t591 = t589 + t590;
-    let t592 = c_a1_q2 * t585;
-    let t593 = s_a1_q2 * t583;
-    let t594 = c_a1_q2 * t586;
-    let t595 = s_a1_q2 * t588;
-    let t596 = c_a1_q2 * t588;
-    let t597 = s_a1_q2 * t586;
-    let t598 = p.a1_q1_mass * t520 + t591;
-    let t599 = p.a1_q1_mass * t521 + t584;
-    let t600 = p.a1_q1_mass * ((-w_a1_q1_y * t69 - w_a1_q1_x * t71) + t469) + (t592 - t593);
-    let t601 = (-t521 * t68 + (-w_a1_q1_z * t75 + p.a1_q1_inertia_xx * t472))
-        + ((t594 + t595) - p.a1_q2_origin_z * t584);
-    let t602 = (t520 * t68 + (w_a1_q1_z * t72 + p.a1_q1_inertia_yy * t473))
-        + (t587 + p.a1_q2_origin_z * t591);
-    let t603 = (w_a1_q1_x * t75 - w_a1_q1_y * t72) + (t596 - t597);
-    let t604 = c_a1_q1 * t598;
-    let t605 = s_a1_q1 * t599;
-    let t606 = t604 - t605;
-    let t607 = s_a1_q1 * t598;
-    let t608 = c_a1_q1 * t599;
-    let t609 = t607 + t608;
-    let t610 = c_a1_q1 * t601;
-    let t611 = s_a1_q1 * t602;
-    let t612 = s_a1_q1 * t601;
-    let t613 = c_a1_q1 * t602;
-    let t614 = (t519 + t568) + t606;
-    let t615 = (p.platform_mass * t458 + t571) + t609;
-    let t616 = (p.platform_mass * t465 + t562) + t600;
-    let t617 = (((w_platform_y * t21 - w_platform_z * t18) + p.platform_inertia_xx * t462)
-            + ((t572 - t573) + (p.a2_mount_y * t562 - p.a2_mount_z * t571)))
-        + ((t610 - t611) + (p.a1_mount_y * t600 - p.a1_mount_z * t609));
-    let t618 = (((w_platform_z * t15 - w_platform_x * t21) + p.platform_inertia_yy * t466)
-            + ((t574 + t575) + (p.a2_mount_z * t568 - p.a2_mount_x * t562)))
-        + ((t612 + t613) + (p.a1_mount_z * t606 - p.a1_mount_x * t600));
-    let t619 = (((t432 - w_platform_y * t15) + p.platform_inertia_zz * t463)
-            + (t565 + (p.a2_mount_x * t571 - p.a2_mount_y * t568)))
-        + (t603 + (p.a1_mount_x * t609 - p.a1_mount_y * t606));
-    let t620 = c_pitch * t614;
-    let t621 = s_pitch * t616;
-    let t622 = t620 + t621;
-    let t623 = c_pitch * t616;
-    let t624 = s_pitch * t614;
+    let t445 = -p.gravity_z + z_ddot;
+    let t446 = c_yaw * x_ddot + s_yaw * y_ddot;
+    let t447 = c_yaw * y_ddot - s_yaw * x_ddot;
+    let t448 = roll_dot * t0 + s_roll * yaw_ddot;
+    let t449 = -yaw_dot * t2 + c_roll * yaw_ddot;
+    let t450 = c_roll * t447 + s_roll * t445;
+    let t451 = c_roll * t445 - s_roll * t447;
+    let t452 = c_pitch * roll_ddot - s_pitch * t449;
+    let t453 = s_pitch * roll_ddot + c_pitch * t449;
+    let t454 = -pitch_dot * w_platform_z + t452;
+    let t455 = t413 + t453;
+    let t456 = c_pitch * t446 - s_pitch * t451;
+    let t457 = s_pitch * t446 + c_pitch * t451;
+    let t458 = t448 + pitch_ddot;
+    let t459 = (w_platform_y * t60 - w_platform_z * t57)
+        + (t456 + (p.a1_mount_z * t458 - p.a1_mount_y * t455));
+    let t460 = (w_platform_z * t56 - w_platform_x * t60)
+        + (t450 + (p.a1_mount_x * t455 - p.a1_mount_z * t454));
+    let t461 = (t414 - w_platform_y * t56) + (t457 + (p.a1_mount_y * t454 - p.a1_mount_x * t458));
+    let t462 = c_a1_q1 * t454 + s_a1_q1 * t458;
+    let t463 = c_a1_q1 * t458 - s_a1_q1 * t454;
+    let t464 = t415 + t462;
+    let t465 = -a1_q1_dot * w_a1_q1_x + t463;
+    let t466 = c_a1_q1 * t459 + s_a1_q1 * t460;
+    let t467 = c_a1_q1 * t460 - s_a1_q1 * t459;
+    let t468 = t455 + a1_q1_ddot;
+    let t469 = w_a1_q1_x * t79 + (t466 + p.a1_q2_origin_z * t465);
+    let t470 = t416 + (t467 - p.a1_q2_origin_z * t464);
+    let t471 = (-w_a1_q1_y * t78 - w_a1_q1_x * t80) + t461;
+    let t472 = c_a1_q2 * t464 - s_a1_q2 * t468;
+    let t473 = s_a1_q2 * t464 + c_a1_q2 * t468;
+    let t474 = -a1_q2_dot * w_a1_q2_z + t472;
+    let t475 = t417 + t473;
+    let t476 = c_a1_q2 * t469 - s_a1_q2 * t471;
+    let t477 = s_a1_q2 * t469 + c_a1_q2 * t471;
+    let t478 = t465 + a1_q2_ddot;
+    let t479 = (-w_a1_q2_z * t98 - w_a1_q2_y * t97) + t476;
+    let t480 = t418 + (t477 - p.a1_q3_origin_x * t478);
+    let t481 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t474 + c_a1_q3 * t475);
+    let t482 = c_a1_q3 * t479 - s_a1_q3 * t480;
+    let t483 = s_a1_q3 * t479 + c_a1_q3 * t480;
+    let t484 = t478 + a1_q3_ddot;
+    let t485 = (w_platform_y * t127 - w_platform_z * t124)
+        + (t456 + (p.a2_mount_z * t458 - p.a2_mount_y * t455));
+    let t486 = (w_platform_z * t123 - w_platform_x * t127)
+        + (t450 + (p.a2_mount_x * t455 - p.a2_mount_z * t454));
+    let t487 = (t419 - w_platform_y * t123) + (t457 + (p.a2_mount_y * t454 - p.a2_mount_x * t458));
+    let t488 = c_a2_q1 * t454 + s_a2_q1 * t458;
+    let t489 = c_a2_q1 * t458 - s_a2_q1 * t454;
+    let t490 = t420 + t488;
+    let t491 = -a2_q1_dot * w_a2_q1_x + t489;
+    let t492 = c_a2_q1 * t485 + s_a2_q1 * t486;
+    let t493 = c_a2_q1 * t486 - s_a2_q1 * t485;
+    let t494 = t455 + a2_q1_ddot;
+    let t495 = w_a2_q1_x * t146 + (t492 + p.a2_q2_origin_z * t491);
+    let t496 = t421 + (t493 - p.a2_q2_origin_z * t490);
+    let t497 = (-w_a2_q1_y * t145 - w_a2_q1_x * t147) + t487;
+    let t498 = c_a2_q2 * t490 - s_a2_q2 * t494;
+    let t499 = s_a2_q2 * t490 + c_a2_q2 * t494;
+    let t500 = -a2_q2_dot * w_a2_q2_z + t498;
+    let t501 = t422 + t499;
+    let t502 = c_a2_q2 * t495 - s_a2_q2 * t497;
+    let t503 = s_a2_q2 * t495 + c_a2_q2 * t497;
+    let t504 = t491 + a2_q2_ddot;
+    let t505 = (-w_a2_q2_z * t165 - w_a2_q2_y * t164) + t502;
+    let t506 = t423 + (t503 - p.a2_q3_origin_x * t504);
+    let t507 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t500 + c_a2_q3 * t501);
+    let t508 = c_a2_q3 * t505 - s_a2_q3 * t506;
+    let t509 = s_a2_q3 * t505 + c_a2_q3 * t506;
+    let t510 = t504 + a2_q3_ddot;
+    let t511 = p.platform_mass * t456;
+    let t512 = w_a1_q1_x * t70 + (t466 + p.a1_q1_com_z * t465);
+    let t513 = t425 + (t467 - p.a1_q1_com_z * t464);
+    let t514 = w_a1_q2_y * t88 + (t470 + p.a1_q2_com_x * t475);
+    let t515 = t426 + (t477 - p.a1_q2_com_x * t478);
+    let t516 = (-w_a1_q3_z * t111 - w_a1_q3_y * t112) + t482;
+    let t517 = w_a1_q3_y * t110
+        + ((w_a1_q2_x * t97 + (t470 + p.a1_q3_origin_x * t475)) + p.a1_q3_com_x * t481);
+    let t518 = t428 + (t483 - p.a1_q3_com_x * t484);
+    let t519 = -t518 * t109 + (-w_a1_q3_x * t116 + p.a1_q3_inertia_yy * t484);
+    let t520 = t517 * t109 + (t430 + p.a1_q3_inertia_zz * t481);
+    let t521 = w_a2_q1_x * t137 + (t492 + p.a2_q1_com_z * t491);
+    let t522 = t431 + (t493 - p.a2_q1_com_z * t490);
+    let t523 = w_a2_q2_y * t155 + (t496 + p.a2_q2_com_x * t501);
+    let t524 = t432 + (t503 - p.a2_q2_com_x * t504);
+    let t525 = (-w_a2_q3_z * t178 - w_a2_q3_y * t179) + t508;
+    let t526 = w_a2_q3_y * t177
+        + ((w_a2_q2_x * t164 + (t496 + p.a2_q3_origin_x * t501)) + p.a2_q3_com_x * t507);
+    let t527 = t434 + (t509 - p.a2_q3_com_x * t510);
+    let t528 = -t527 * t176 + (-w_a2_q3_x * t183 + p.a2_q3_inertia_yy * t510);
+    let t529 = t526 * t176 + (t436 + p.a2_q3_inertia_zz * t507);
+    let t530 = t525 * t173;
+    let t531 = t527 * t174;
+    let t532 = t527 * t173;
+    let t533 = t525 * t174;
+    let t534 = t532 - t533;
+    let t535 = s_a2_q3 * t529;
+    let t536 = c_a2_q3 * t529;
+    let t537 = p.a2_q2_mass * ((-w_a2_q2_z * t156 - w_a2_q2_y * t157) + t502) + (t530 + t531);
+    let t538 = p.a2_q2_mass * t523 + p.a2_q3_mass * t526;
+    let t539 = p.a2_q2_mass * t524 + t534;
+    let t540 = (w_a2_q2_y * t161 - w_a2_q2_z * t158) + (t437 + t535);
+    let t541 = (-t524 * t154 + (-w_a2_q2_x * t161 + p.a2_q2_inertia_yy * t504))
+        + (t528 - p.a2_q3_origin_x * t534);
+    let t542 = (t523 * t154 + (t433 + p.a2_q2_inertia_zz * t501)) + ((-t438 + t536) + t526 * t175);
+    let t543 = c_a2_q2 * t537;
+    let t544 = s_a2_q2 * t539;
+    let t545 = t543 + t544;
+    let t546 = c_a2_q2 * t539;
+    let t547 = s_a2_q2 * t537;
+    let t548 = c_a2_q2 * t540;
+    let t549 = s_a2_q2 * t542;
+    let t550 = c_a2_q2 * t542;
+    let t551 = s_a2_q2 * t540;
+    let t552 = p.a2_q1_mass * t521 + t545;
+    let t553 = p.a2_q1_mass * t522 + t538;
+    let t554 = p.a2_q1_mass * ((-w_a2_q1_y * t136 - w_a2_q1_x * t138) + t487) + (t546 - t547);
+    let t555 = (-t522 * t135 + (-w_a2_q1_z * t142 + p.a2_q1_inertia_xx * t490))
+        + ((t548 + t549) - p.a2_q2_origin_z * t538);
+    let t556 = (t521 * t135 + (w_a2_q1_z * t139 + p.a2_q1_inertia_yy * t491))
+        + (t541 + p.a2_q2_origin_z * t545);
+    let t557 = (w_a2_q1_x * t142 - w_a2_q1_y * t139) + (t550 - t551);
+    let t558 = c_a2_q1 * t552;
+    let t559 = s_a2_q1 * t553;
+    let t560 = t558 - t559;
+    let t561 = s_a2_q1 * t552;
+    let t562 = c_a2_q1 * t553;
+    let t563 = t561 + t562;
+    let t564 = c_a2_q1 * t555;
+    let t565 = s_a2_q1 * t556;
+    let t566 = s_a2_q1 * t555;
+    let t567 = c_a2_q1 * t556;
+    let t568 = t516 * t106;
+    let t569 = t518 * t107;
+    let t570 = t518 * t106;
+    let t571 = t516 * t107;
+    let t572 = t570 - t571;
+    let t573 = s_a1_q3 * t520;
+    let t574 = c_a1_q3 * t520;
+    let t575 = p.a1_q2_mass * ((-w_a1_q2_z * t89 - w_a1_q2_y * t90) + t476) + (t568 + t569);
+    let t576 = p.a1_q2_mass * t514 + p.a1_q3_mass * t517;
+    let t577 = p.a1_q2_mass * t515 + t572;
+    let t578 = (w_a1_q2_y * t94 - w_a1_q2_z * t91) + (t439 + t573);
+    let t579 = (-t515 * t87 + (-w_a1_q2_x * t94 + p.a1_q2_inertia_yy * t478))
+        + (t519 - p.a1_q3_origin_x * t572);
+    let t580 = (t514 * t87 + (t427 + p.a1_q2_inertia_zz * t475)) + ((-t440 + t574) + t517 * t108);
+    let t581 = c_a1_q2 * t575;
+    let t582 = s_a1_q2 * t577;
+    let t583 = t581 + t582;
+    let t584 = c_a1_q2 * t577;
+    let t585 = s_a1_q2 * t575;
+    let t586 = c_a1_q2 * t578;
+    let t587 = s_a1_q2 * t580;
+    let t588 = c_a1_q2 * t580;
+    let t589 = s_a1_q2 * t578;
+    let t590 = p.a1_q1_mass * t512 + t583;
+    let t591 = p.a1_q1_mass * t513 + t576;
+    let t592 = p.a1_q1_mass * ((-w_a1_q1_y * t69 - w_a1_q1_x * t71) + t461) + (t584 - t585);
+    let t593 = (-t513 * t68 + (-w_a1_q1_z * t75 + p.a1_q1_inertia_xx * t464))
+        + ((t586 + t587) - p.a1_q2_origin_z * t576);
+    let t594 = (t512 * t68 + (w_a1_q1_z * t72 + p.a1_q1_inertia_yy * t465))
+        + (t579 + p.a1_q2_origin_z * t583);
+    let t595 = (w_a1_q1_x * t75 - w_a1_q1_y * t72) + (t588 - t589);
+    let t596 = c_a1_q1 * t590;
+    let t597 = s_a1_q1 * t591;
+    let t598 = t596 - t597;
+    let t599 = s_a1_q1 * t590;
+    let t600 = c_a1_q1 * t591;
+    let t601 = t599 + t600;
+    let t602 = c_a1_q1 * t593;
+    let t603 = s_a1_q1 * t594;
+    let t604 = s_a1_q1 * t593;
+    let t605 = c_a1_q1 * t594;
+    let t606 = (t511 + t560) + t598;
+    let t607 = (p.platform_mass * t450 + t563) + t601;
+    let t608 = (p.platform_mass * t457 + t554) + t592;
+    let t609 = (((w_platform_y * t21 - w_platform_z * t18) + p.platform_inertia_xx * t454)
+            + ((t564 - t565) + (p.a2_mount_y * t554 - p.a2_mount_z * t563)))
+        + ((t602 - t603) + (p.a1_mount_y * t592 - p.a1_mount_z * t601));
+    let t610 = (((w_platform_z * t15 - w_platform_x * t21) + p.platform_inertia_yy * t458)
+            + ((t566 + t567) + (p.a2_mount_z * t560 - p.a2_mount_x * t554)))
+        + ((t604 + t605) + (p.a1_mount_z * t598 - p.a1_mount_x * t592));
+    let t611 = (((t424 - w_platform_y * t15) + p.platform_inertia_zz * t455)
+            + (t557 + (p.a2_mount_x * t563 - p.a2_mount_y * t560)))
+        + (t595 + (p.a1_mount_x * t601 - p.a1_mount_y * t598));
+    let t612 = c_pitch * t606;
+    let t613 = s_pitch * t608;
+    let t614 = t612 + t613;
+    let t615 = c_pitch * t608;
+    let t616 = s_pitch * t606;
+    let t617 = t615 - t616;
+    let t618 = c_pitch * t609;
+    let t619 = s_pitch * t611;
+    let t620 = c_pitch * t611;
+    let t621 = s_pitch * t609;
+    let t622 = t620 - t621;
+    let t623 = c_roll * t607;
+    let t624 = s_roll * t617;
     let t625 = t623 - t624;
-    let t626 = c_pitch * t617;
-    let t627 = s_pitch * t619;
-    let t628 = c_pitch * t619;
-    let t629 = s_pitch * t617;
-    let t630 = t628 - t629;
-    let t631 = c_roll * t615;
-    let t632 = s_roll * t625;
-    let t633 = t631 - t632;
-    let t634 = s_roll * t615;
-    let t635 = c_roll * t625;
-    let t636 = c_yaw * t622;
-    let t637 = s_yaw * t633;
-    let t638 = s_yaw * t622;
-    let t639 = c_yaw * t633;
-    let t640 = p.rear_right_stiffness * t45;
-    let t641 = p.rear_left_stiffness * t38;
-    let t642 = p.front_right_stiffness * t31;
-    let t643 = p.front_left_stiffness * t24;
-    let t644 = p.rear_right_stiffness * t48;
-    let t645 = p.rear_left_stiffness * t41;
-    let t646 = p.front_right_stiffness * t34;
-    let t647 = p.front_left_stiffness * t27;
-    let t648 = p.rear_right_stiffness * t46;
-    let t649 = p.rear_left_stiffness * t39;
-    let t650 = p.front_right_stiffness * t32;
-    let t651 = p.front_left_stiffness * t25;
-    let t652 = p.rear_right_stiffness * t49;
-    let t653 = p.rear_left_stiffness * t42;
-    let t654 = p.front_right_stiffness * t35;
-    let t655 = p.front_left_stiffness * t28;
-    let t656 = -t454;
-    let t657 = c_roll * t656;
-    let t658 = c_pitch * t455 + t656 * t9;
-    let t659 = c_a2_q1 * t658 + s_a2_q1 * t657;
-    let t660 = s_pitch * t455 - t656 * t5;
-    let t661 = c_a2_q2 * t659 - s_a2_q2 * t660;
-    let t662 = s_a2_q2 * t659 + c_a2_q2 * t660;
-    let t663 = c_a2_q3 * t661 - s_a2_q3 * t662;
-    let t664 = s_a2_q3 * t661 + c_a2_q3 * t662;
-    let t665 = p.a2_q2_mass * t661 + (t663 * t173 + t664 * t174);
-    let t666 = t664 * t173 - t663 * t174;
-    let t667 = p.a2_q2_mass * t662 + t666;
-    let t668 = c_a2_q2 * t665 + s_a2_q2 * t667;
-    let t669 = p.a2_q1_mass * t659 + t668;
-    let t670 = c_a2_q1 * t657 - s_a2_q1 * t658;
-    let t671 = p.a2_q2_mass * t670 + p.a2_q3_mass * t670;
-    let t672 = p.a2_q1_mass * t670 + t671;
-    let t673 = c_a2_q1 * t669 - s_a2_q1 * t672;
-    let t674 = c_a1_q1 * t658 + s_a1_q1 * t657;
-    let t675 = c_a1_q2 * t674 - s_a1_q2 * t660;
-    let t676 = s_a1_q2 * t674 + c_a1_q2 * t660;
-    let t677 = c_a1_q3 * t675 - s_a1_q3 * t676;
-    let t678 = s_a1_q3 * t675 + c_a1_q3 * t676;
-    let t679 = p.a1_q2_mass * t675 + (t677 * t106 + t678 * t107);
-    let t680 = t678 * t106 - t677 * t107;
-    let t681 = p.a1_q2_mass * t676 + t680;
-    let t682 = c_a1_q2 * t679 + s_a1_q2 * t681;
-    let t683 = p.a1_q1_mass * t674 + t682;
-    let t684 = c_a1_q1 * t657 - s_a1_q1 * t658;
-    let t685 = p.a1_q2_mass * t684 + p.a1_q3_mass * t684;
-    let t686 = p.a1_q1_mass * t684 + t685;
-    let t687 = c_a1_q1 * t683 - s_a1_q1 * t686;
-    let t688 = (p.platform_mass * t658 + t673) + t687;
-    let t689 = p.a2_q1_mass * t660 + (c_a2_q2 * t667 - s_a2_q2 * t665);
-    let t690 = p.a1_q1_mass * t660 + (c_a1_q2 * t681 - s_a1_q2 * t679);
-    let t691 = (p.platform_mass * t660 + t689) + t690;
-    let t692 = c_pitch * t688 + s_pitch * t691;
-    let t693 = s_a2_q1 * t669 + c_a2_q1 * t672;
-    let t694 = s_a1_q1 * t683 + c_a1_q1 * t686;
-    let t695 = (p.platform_mass * t657 + t693) + t694;
-    let t696 = c_pitch * t691 - s_pitch * t688;
-    let t697 = c_roll * t695 - s_roll * t696;
-    let t698 = t670 * t176;
-    let t699 = t670 * t154 + (c_a2_q3 * t698 + t670 * t175);
-    let t700 = -t670 * t135 + ((t698 * t167 + s_a2_q2 * t699) - p.a2_q2_origin_z * t671);
-    let t701 = t664 * t176;
-    let t702 = -t662 * t154 + (-t701 - p.a2_q3_origin_x * t666);
-    let t703 = t659 * t135 + (t702 + p.a2_q2_origin_z * t668);
-    let t704 = t684 * t109;
-    let t705 = t684 * t87 + (c_a1_q3 * t704 + t684 * t108);
-    let t706 = -t684 * t68 + ((t704 * t100 + s_a1_q2 * t705) - p.a1_q2_origin_z * t685);
-    let t707 = t678 * t109;
-    let t708 = -t676 * t87 + (-t707 - p.a1_q3_origin_x * t680);
-    let t709 = t674 * t68 + (t708 + p.a1_q2_origin_z * t682);
-    let t710 = ((s_a2_q1 * t700 + c_a2_q1 * t703) + (p.a2_mount_z * t673 - p.a2_mount_x * t689))
-        + ((s_a1_q1 * t706 + c_a1_q1 * t709) + (p.a1_mount_z * t687 - p.a1_mount_x * t690));
-    let t711 = c_a2_q2 * t699 - t698 * t168;
-    let t712 = c_a1_q2 * t705 - t704 * t101;
-    let t713 = (t711 + (p.a2_mount_x * t693 - p.a2_mount_y * t673))
-        + (t712 + (p.a1_mount_x * t694 - p.a1_mount_y * t687));
-    let t714 = ((c_a2_q1 * t700 - s_a2_q1 * t703) + (p.a2_mount_y * t689 - p.a2_mount_z * t693))
-        + ((c_a1_q1 * t706 - s_a1_q1 * t709) + (p.a1_mount_y * t690 - p.a1_mount_z * t694));
-    let t715 = -t458;
-    let t716 = c_pitch * t715;
-    let t717 = s_pitch * t715;
-    let t718 = t717;
-    let t719 = yaw_dot * t9;
-    let t720 = s_a2_q1 * t0;
-    let t721 = c_a2_q1 * t719 + t720;
-    let t722 = yaw_dot * t5;
-    let t723 = p.a2_mount_x * t0;
-    let t724 = p.a2_mount_y * t719 - t723;
-    let t725 = -p.a2_mount_x * t722 - p.a2_mount_z * t719;
-    let t726 = -t456;
-    let t727 = pitch_dot * t719 + c_pitch * t726;
-    let t728 = ((t127 * t0 + w_platform_y * t724) - (w_platform_z * t725 - t124 * t722))
-        + (-t718 + (p.a2_mount_z * t457 - p.a2_mount_y * t727));
-    let t729 = p.a2_mount_z * t0;
-    let t730 = t729 + p.a2_mount_y * t722;
-    let t731 = pitch_dot * t722 - s_pitch * t726;
-    let t732 = ((w_platform_z * t730 - t123 * t722) - (t127 * t719 + w_platform_x * t724))
-        + (t459 + (p.a2_mount_x * t727 - p.a2_mount_z * t731));
-    let t733 = c_a2_q1 * t728 + s_a2_q1 * t732;
-    let t734 = -a2_q1_dot * t721 + (c_a2_q1 * t457 - s_a2_q1 * t731);
-    let t735 = (t721 * t137 - t722 * t138) + (t733 + p.a2_q1_com_z * t734);
-    let t736 = s_a2_q2 * t721 - c_a2_q2 * t722;
-    let t737 = c_a2_q1 * t0;
-    let t738 = t737 - s_a2_q1 * t719;
-    let t739 = (t721 * t146 - t722 * t147) + (t733 + p.a2_q2_origin_z * t734);
-    let t740 = t716;
-    let t741 = ((t124 * t719 + w_platform_x * t725) - (t123 * t0 + w_platform_y * t730))
-        + (t740 + (p.a2_mount_y * t731 - p.a2_mount_x * t457));
-    let t742 = (-2.0 * t738 * t145 - 2.0 * t721 * t147) + t741;
-    let t743 = c_a2_q2 * t739 - s_a2_q2 * t742;
-    let t744 = c_a2_q2 * t721 + s_a2_q2 * t722;
-    let t745 = s_a2_q3 * t744 + c_a2_q3 * t736;
-    let t746 = t743 + (-2.0 * t736 * t165 - 2.0 * t738 * t164);
-    let t747 = s_a2_q2 * t739 + c_a2_q2 * t742;
-    let t748 = (t744 * t165 + t736 * t166) + (t747 - p.a2_q3_origin_x * t734);
-    let t749 = (-2.0 * t745 * t178 - 2.0 * t738 * t179) + (c_a2_q3 * t746 - s_a2_q3 * t748);
-    let t750 = c_a2_q3 * t744 - s_a2_q3 * t736;
-    let t751 = t177;
-    let t752 = (t750 * t178 + t745 * t177)
-        + ((s_a2_q3 * t746 + c_a2_q3 * t748) - p.a2_q3_com_x * t734);
-    let t753 = p.a2_q2_mass * ((-2.0 * t736 * t156 - 2.0 * t738 * t157) + t743)
-        + (t749 * t173 + t752 * t174);
-    let t754 = (t744 * t156 + t736 * t155) + (t747 - p.a2_q2_com_x * t734);
-    let t755 = t752 * t173 - t749 * t174;
-    let t756 = p.a2_q2_mass * t754 + t755;
-    let t757 = c_a2_q2 * t753 + s_a2_q2 * t756;
-    let t758 = p.a2_q1_mass * t735 + t757;
-    let t759 = c_a2_q1 * t732 - s_a2_q1 * t728;
-    let t760 = a2_q1_dot * t738 + (c_a2_q1 * t731 + s_a2_q1 * t457);
-    let t761 = (t738 * t137 - t722 * t136) + (t759 - p.a2_q1_com_z * t760);
-    let t762 = (t738 * t146 - t722 * t145) + (t759 - p.a2_q2_origin_z * t760);
-    let t763 = a2_q2_dot * t744 + (s_a2_q2 * t760 + c_a2_q2 * t727);
-    let t764 = (t744 * t157 + t738 * t155) + (t762 + p.a2_q2_com_x * t763);
-    let t765 = a2_q3_dot * t750
-        + (s_a2_q3 * (-a2_q2_dot * t736 + (c_a2_q2 * t760 - s_a2_q2 * t727)) + c_a2_q3 * t763);
-    let t766 = (t750 * t179 + t738 * t177)
-        + (((t744 * t164 + t738 * t166) + (t762 + p.a2_q3_origin_x * t763)) + p.a2_q3_com_x * t765);
-    let t767 = p.a2_q2_mass * t764 + p.a2_q3_mass * t766;
-    let t768 = p.a2_q1_mass * t761 + t767;
-    let t769 = c_a2_q1 * t758 - s_a2_q1 * t768;
-    let t770 = s_a1_q1 * t0;
-    let t771 = c_a1_q1 * t719 + t770;
-    let t772 = p.a1_mount_x * t0;
-    let t773 = p.a1_mount_y * t719 - t772;
-    let t774 = -p.a1_mount_x * t722 - p.a1_mount_z * t719;
-    let t775 = ((t60 * t0 + w_platform_y * t773) - (w_platform_z * t774 - t57 * t722))
-        + (-t718 + (p.a1_mount_z * t457 - p.a1_mount_y * t727));
-    let t776 = p.a1_mount_z * t0;
-    let t777 = t776 + p.a1_mount_y * t722;
-    let t778 = ((w_platform_z * t777 - t56 * t722) - (t60 * t719 + w_platform_x * t773))
-        + (t459 + (p.a1_mount_x * t727 - p.a1_mount_z * t731));
-    let t779 = c_a1_q1 * t775 + s_a1_q1 * t778;
-    let t780 = -a1_q1_dot * t771 + (c_a1_q1 * t457 - s_a1_q1 * t731);
-    let t781 = (t771 * t70 - t722 * t71) + (t779 + p.a1_q1_com_z * t780);
-    let t782 = s_a1_q2 * t771 - c_a1_q2 * t722;
-    let t783 = c_a1_q1 * t0;
-    let t784 = t783 - s_a1_q1 * t719;
-    let t785 = (t771 * t79 - t722 * t80) + (t779 + p.a1_q2_origin_z * t780);
-    let t786 = ((t57 * t719 + w_platform_x * t774) - (t56 * t0 + w_platform_y * t777))
-        + (t740 + (p.a1_mount_y * t731 - p.a1_mount_x * t457));
-    let t787 = (-2.0 * t784 * t78 - 2.0 * t771 * t80) + t786;
-    let t788 = c_a1_q2 * t785 - s_a1_q2 * t787;
-    let t789 = c_a1_q2 * t771 + s_a1_q2 * t722;
-    let t790 = s_a1_q3 * t789 + c_a1_q3 * t782;
-    let t791 = t788 + (-2.0 * t782 * t98 - 2.0 * t784 * t97);
-    let t792 = s_a1_q2 * t785 + c_a1_q2 * t787;
-    let t793 = (t789 * t98 + t782 * t99) + (t792 - p.a1_q3_origin_x * t780);
-    let t794 = (-2.0 * t790 * t111 - 2.0 * t784 * t112) + (c_a1_q3 * t791 - s_a1_q3 * t793);
-    let t795 = c_a1_q3 * t789 - s_a1_q3 * t782;
-    let t796 = t110;
-    let t797 = (t795 * t111 + t790 * t110)
-        + ((s_a1_q3 * t791 + c_a1_q3 * t793) - p.a1_q3_com_x * t780);
-    let t798 = p.a1_q2_mass * ((-2.0 * t782 * t89 - 2.0 * t784 * t90) + t788)
-        + (t794 * t106 + t797 * t107);
-    let t799 = (t789 * t89 + t782 * t88) + (t792 - p.a1_q2_com_x * t780);
-    let t800 = t797 * t106 - t794 * t107;
-    let t801 = p.a1_q2_mass * t799 + t800;
-    let t802 = c_a1_q2 * t798 + s_a1_q2 * t801;
-    let t803 = p.a1_q1_mass * t781 + t802;
-    let t804 = c_a1_q1 * t778 - s_a1_q1 * t775;
-    let t805 = a1_q1_dot * t784 + (c_a1_q1 * t731 + s_a1_q1 * t457);
-    let t806 = (t784 * t70 - t722 * t69) + (t804 - p.a1_q1_com_z * t805);
-    let t807 = (t784 * t79 - t722 * t78) + (t804 - p.a1_q2_origin_z * t805);
-    let t808 = a1_q2_dot * t789 + (s_a1_q2 * t805 + c_a1_q2 * t727);
-    let t809 = (t789 * t90 + t784 * t88) + (t807 + p.a1_q2_com_x * t808);
-    let t810 = a1_q3_dot * t795
-        + (s_a1_q3 * (-a1_q2_dot * t782 + (c_a1_q2 * t805 - s_a1_q2 * t727)) + c_a1_q3 * t808);
-    let t811 = (t795 * t112 + t784 * t110)
-        + (((t789 * t97 + t784 * t99) + (t807 + p.a1_q3_origin_x * t808)) + p.a1_q3_com_x * t810);
-    let t812 = p.a1_q2_mass * t809 + p.a1_q3_mass * t811;
-    let t813 = p.a1_q1_mass * t806 + t812;
-    let t814 = c_a1_q1 * t803 - s_a1_q1 * t813;
-    let t815 = (-p.platform_mass * t717 + t769) + t814;
-    let t816 = p.a2_q1_mass * (t741 + (-2.0 * t738 * t136 - 2.0 * t721 * t138))
-        + (c_a2_q2 * t756 - s_a2_q2 * t753);
-    let t817 = p.a1_q1_mass * (t786 + (-2.0 * t784 * t69 - 2.0 * t771 * t71))
-        + (c_a1_q2 * t801 - s_a1_q2 * t798);
-    let t818 = (p.platform_mass * t716 + t816) + t817;
-    let t819 = c_pitch * t815 + s_pitch * t818;
-    let t820 = s_a2_q1 * t758 + c_a2_q1 * t768;
-    let t821 = s_a1_q1 * t803 + c_a1_q1 * t813;
-    let t822 = (p.platform_mass * t459 + t820) + t821;
-    let t823 = c_pitch * t818 - s_pitch * t815;
-    let t824 = (-t634 + c_roll * t822) - (t635 + s_roll * t823);
-    let t825 = -p.rear_right_point_y * t2
+    let t626 = s_roll * t607;
+    let t627 = c_roll * t617;
+    let t628 = c_yaw * t614;
+    let t629 = s_yaw * t625;
+    let t630 = s_yaw * t614;
+    let t631 = c_yaw * t625;
+    let t632 = p.rear_right_stiffness * t45;
+    let t633 = p.rear_left_stiffness * t38;
+    let t634 = p.front_right_stiffness * t31;
+    let t635 = p.front_left_stiffness * t24;
+    let t636 = p.rear_right_stiffness * t48;
+    let t637 = p.rear_left_stiffness * t41;
+    let t638 = p.front_right_stiffness * t34;
+    let t639 = p.front_left_stiffness * t27;
+    let t640 = p.rear_right_stiffness * t46;
+    let t641 = p.rear_left_stiffness * t39;
+    let t642 = p.front_right_stiffness * t32;
+    let t643 = p.front_left_stiffness * t25;
+    let t644 = p.rear_right_stiffness * t49;
+    let t645 = p.rear_left_stiffness * t42;
+    let t646 = p.front_right_stiffness * t35;
+    let t647 = p.front_left_stiffness * t28;
+    let t648 = -t446;
+    let t649 = c_roll * t648;
+    let t650 = c_pitch * t447 + t648 * t9;
+    let t651 = c_a2_q1 * t650 + s_a2_q1 * t649;
+    let t652 = s_pitch * t447 - t648 * t5;
+    let t653 = c_a2_q2 * t651 - s_a2_q2 * t652;
+    let t654 = s_a2_q2 * t651 + c_a2_q2 * t652;
+    let t655 = c_a2_q3 * t653 - s_a2_q3 * t654;
+    let t656 = s_a2_q3 * t653 + c_a2_q3 * t654;
+    let t657 = p.a2_q2_mass * t653 + (t655 * t173 + t656 * t174);
+    let t658 = t656 * t173 - t655 * t174;
+    let t659 = p.a2_q2_mass * t654 + t658;
+    let t660 = c_a2_q2 * t657 + s_a2_q2 * t659;
+    let t661 = p.a2_q1_mass * t651 + t660;
+    let t662 = c_a2_q1 * t649 - s_a2_q1 * t650;
+    let t663 = p.a2_q2_mass * t662 + p.a2_q3_mass * t662;
+    let t664 = p.a2_q1_mass * t662 + t663;
+    let t665 = c_a2_q1 * t661 - s_a2_q1 * t664;
+    let t666 = c_a1_q1 * t650 + s_a1_q1 * t649;
+    let t667 = c_a1_q2 * t666 - s_a1_q2 * t652;
+    let t668 = s_a1_q2 * t666 + c_a1_q2 * t652;
+    let t669 = c_a1_q3 * t667 - s_a1_q3 * t668;
+    let t670 = s_a1_q3 * t667 + c_a1_q3 * t668;
+    let t671 = p.a1_q2_mass * t667 + (t669 * t106 + t670 * t107);
+    let t672 = t670 * t106 - t669 * t107;
+    let t673 = p.a1_q2_mass * t668 + t672;
+    let t674 = c_a1_q2 * t671 + s_a1_q2 * t673;
+    let t675 = p.a1_q1_mass * t666 + t674;
+    let t676 = c_a1_q1 * t649 - s_a1_q1 * t650;
+    let t677 = p.a1_q2_mass * t676 + p.a1_q3_mass * t676;
+    let t678 = p.a1_q1_mass * t676 + t677;
+    let t679 = c_a1_q1 * t675 - s_a1_q1 * t678;
+    let t680 = (p.platform_mass * t650 + t665) + t679;
+    let t681 = p.a2_q1_mass * t652 + (c_a2_q2 * t659 - s_a2_q2 * t657);
+    let t682 = p.a1_q1_mass * t652 + (c_a1_q2 * t673 - s_a1_q2 * t671);
+    let t683 = (p.platform_mass * t652 + t681) + t682;
+    let t684 = c_pitch * t680 + s_pitch * t683;
+    let t685 = s_a2_q1 * t661 + c_a2_q1 * t664;
+    let t686 = s_a1_q1 * t675 + c_a1_q1 * t678;
+    let t687 = (p.platform_mass * t649 + t685) + t686;
+    let t688 = c_pitch * t683 - s_pitch * t680;
+    let t689 = c_roll * t687 - s_roll * t688;
+    let t690 = t662 * t176;
+    let t691 = t662 * t154 + (c_a2_q3 * t690 + t662 * t175);
+    let t692 = -t662 * t135 + ((t690 * t167 + s_a2_q2 * t691) - p.a2_q2_origin_z * t663);
+    let t693 = t656 * t176;
+    let t694 = -t654 * t154 + (-t693 - p.a2_q3_origin_x * t658);
+    let t695 = t651 * t135 + (t694 + p.a2_q2_origin_z * t660);
+    let t696 = t676 * t109;
+    let t697 = t676 * t87 + (c_a1_q3 * t696 + t676 * t108);
+    let t698 = -t676 * t68 + ((t696 * t100 + s_a1_q2 * t697) - p.a1_q2_origin_z * t677);
+    let t699 = t670 * t109;
+    let t700 = -t668 * t87 + (-t699 - p.a1_q3_origin_x * t672);
+    let t701 = t666 * t68 + (t700 + p.a1_q2_origin_z * t674);
+    let t702 = ((s_a2_q1 * t692 + c_a2_q1 * t695) + (p.a2_mount_z * t665 - p.a2_mount_x * t681))
+        + ((s_a1_q1 * t698 + c_a1_q1 * t701) + (p.a1_mount_z * t679 - p.a1_mount_x * t682));
+    let t703 = c_a2_q2 * t691 - t690 * t168;
+    let t704 = c_a1_q2 * t697 - t696 * t101;
+    let t705 = (t703 + (p.a2_mount_x * t685 - p.a2_mount_y * t665))
+        + (t704 + (p.a1_mount_x * t686 - p.a1_mount_y * t679));
+    let t706 = ((c_a2_q1 * t692 - s_a2_q1 * t695) + (p.a2_mount_y * t681 - p.a2_mount_z * t685))
+        + ((c_a1_q1 * t698 - s_a1_q1 * t701) + (p.a1_mount_y * t682 - p.a1_mount_z * t686));
+    let t707 = -t450;
+    let t708 = c_pitch * t707;
+    let t709 = s_pitch * t707;
+    let t710 = t709;
+    let t711 = yaw_dot * t9;
+    let t712 = s_a2_q1 * t0;
+    let t713 = c_a2_q1 * t711 + t712;
+    let t714 = yaw_dot * t5;
+    let t715 = p.a2_mount_x * t0;
+    let t716 = p.a2_mount_y * t711 - t715;
+    let t717 = -p.a2_mount_x * t714 - p.a2_mount_z * t711;
+    let t718 = -t448;
+    let t719 = pitch_dot * t711 + c_pitch * t718;
+    let t720 = ((t127 * t0 + w_platform_y * t716) - (w_platform_z * t717 - t124 * t714))
+        + (-t710 + (p.a2_mount_z * t449 - p.a2_mount_y * t719));
+    let t721 = p.a2_mount_z * t0;
+    let t722 = t721 + p.a2_mount_y * t714;
+    let t723 = pitch_dot * t714 - s_pitch * t718;
+    let t724 = ((w_platform_z * t722 - t123 * t714) - (t127 * t711 + w_platform_x * t716))
+        + (t451 + (p.a2_mount_x * t719 - p.a2_mount_z * t723));
+    let t725 = c_a2_q1 * t720 + s_a2_q1 * t724;
+    let t726 = -a2_q1_dot * t713 + (c_a2_q1 * t449 - s_a2_q1 * t723);
+    let t727 = (t713 * t137 - t714 * t138) + (t725 + p.a2_q1_com_z * t726);
+    let t728 = s_a2_q2 * t713 - c_a2_q2 * t714;
+    let t729 = c_a2_q1 * t0;
+    let t730 = t729 - s_a2_q1 * t711;
+    let t731 = (t713 * t146 - t714 * t147) + (t725 + p.a2_q2_origin_z * t726);
+    let t732 = t708;
+    let t733 = ((t124 * t711 + w_platform_x * t717) - (t123 * t0 + w_platform_y * t722))
+        + (t732 + (p.a2_mount_y * t723 - p.a2_mount_x * t449));
+    let t734 = (-2.0 * (t730 * t145 + t713 * t147)) + t733;
+    let t735 = c_a2_q2 * t731 - s_a2_q2 * t734;
+    let t736 = c_a2_q2 * t713 + s_a2_q2 * t714;
+    let t737 = s_a2_q3 * t736 + c_a2_q3 * t728;
+    let t738 = t735 + (-2.0 * (t728 * t165 + t730 * t164));
+    let t739 = s_a2_q2 * t731 + c_a2_q2 * t734;
+    let t740 = (t736 * t165 + t728 * t166) + (t739 - p.a2_q3_origin_x * t726);
+    let t741 = (-2.0 * (t737 * t178 + t730 * t179)) + (c_a2_q3 * t738 - s_a2_q3 * t740);
+    let t742 = c_a2_q3 * t736 - s_a2_q3 * t728;
+    let t743 = t177;
+    let t744 = (t742 * t178 + t737 * t177)
+        + ((s_a2_q3 * t738 + c_a2_q3 * t740) - p.a2_q3_com_x * t726);
+    let t745 = p.a2_q2_mass * ((-2.0 * (t728 * t156 + t730 * t157)) + t735)
+        + (t741 * t173 + t744 * t174);
+    let t746 = (t736 * t156 + t728 * t155) + (t739 - p.a2_q2_com_x * t726);
+    let t747 = t744 * t173 - t741 * t174;
+    let t748 = p.a2_q2_mass * t746 + t747;
+    let t749 = c_a2_q2 * t745 + s_a2_q2 * t748;
+    let t750 = p.a2_q1_mass * t727 + t749;
+    let t751 = c_a2_q1 * t724 - s_a2_q1 * t720;
+    let t752 = a2_q1_dot * t730 + (c_a2_q1 * t723 + s_a2_q1 * t449);
+    let t753 = (t730 * t137 - t714 * t136) + (t751 - p.a2_q1_com_z * t752);
+    let t754 = (t730 * t146 - t714 * t145) + (t751 - p.a2_q2_origin_z * t752);
+    let t755 = a2_q2_dot * t736 + (s_a2_q2 * t752 + c_a2_q2 * t719);
+    let t756 = (t736 * t157 + t730 * t155) + (t754 + p.a2_q2_com_x * t755);
+    let t757 = a2_q3_dot * t742
+        + (s_a2_q3 * (-a2_q2_dot * t728 + (c_a2_q2 * t752 - s_a2_q2 * t719)) + c_a2_q3 * t755);
+    let t758 = (t742 * t179 + t730 * t177)
+        + (((t736 * t164 + t730 * t166) + (t754 + p.a2_q3_origin_x * t755)) + p.a2_q3_com_x * t757);
+    let t759 = p.a2_q2_mass * t756 + p.a2_q3_mass * t758;
+    let t760 = p.a2_q1_mass * t753 + t759;
+    let t761 = c_a2_q1 * t750 - s_a2_q1 * t760;
+    let t762 = s_a1_q1 * t0;
+    let t763 = c_a1_q1 * t711 + t762;
+    let t764 = p.a1_mount_x * t0;
+    let t765 = p.a1_mount_y * t711 - t764;
+    let t766 = -p.a1_mount_x * t714 - p.a1_mount_z * t711;
+    let t767 = ((t60 * t0 + w_platform_y * t765) - (w_platform_z * t766 - t57 * t714))
+        + (-t710 + (p.a1_mount_z * t449 - p.a1_mount_y * t719));
+    let t768 = p.a1_mount_z * t0;
+    let t769 = t768 + p.a1_mount_y * t714;
+    let t770 = ((w_platform_z * t769 - t56 * t714) - (t60 * t711 + w_platform_x * t765))
+        + (t451 + (p.a1_mount_x * t719 - p.a1_mount_z * t723));
+    let t771 = c_a1_q1 * t767 + s_a1_q1 * t770;
+    let t772 = -a1_q1_dot * t763 + (c_a1_q1 * t449 - s_a1_q1 * t723);
+    let t773 = (t763 * t70 - t714 * t71) + (t771 + p.a1_q1_com_z * t772);
+    let t774 = s_a1_q2 * t763 - c_a1_q2 * t714;
+    let t775 = c_a1_q1 * t0;
+    let t776 = t775 - s_a1_q1 * t711;
+    let t777 = (t763 * t79 - t714 * t80) + (t771 + p.a1_q2_origin_z * t772);
+    let t778 = ((t57 * t711 + w_platform_x * t766) - (t56 * t0 + w_platform_y * t769))
+        + (t732 + (p.a1_mount_y * t723 - p.a1_mount_x * t449));
+    let t779 = (-2.0 * (t776 * t78 + t763 * t80)) + t778;
+    let t780 = c_a1_q2 * t777 - s_a1_q2 * t779;
+    let t781 = c_a1_q2 * t763 + s_a1_q2 * t714;
+    let t782 = s_a1_q3 * t781 + c_a1_q3 * t774;
+    let t783 = t780 + (-2.0 * (t774 * t98 + t776 * t97));
+    let t784 = s_a1_q2 * t777 + c_a1_q2 * t779;
+    let t785 = (t781 * t98 + t774 * t99) + (t784 - p.a1_q3_origin_x * t772);
+    let t786 = (-2.0 * (t782 * t111 + t776 * t112)) + (c_a1_q3 * t783 - s_a1_q3 * t785);
+    let t787 = c_a1_q3 * t781 - s_a1_q3 * t774;
+    let t788 = t110;
+    let t789 = (t787 * t111 + t782 * t110)
+        + ((s_a1_q3 * t783 + c_a1_q3 * t785) - p.a1_q3_com_x * t772);
+    let t790 = p.a1_q2_mass * ((-2.0 * (t774 * t89 + t776 * t90)) + t780)
+        + (t786 * t106 + t789 * t107);
+    let t791 = (t781 * t89 + t774 * t88) + (t784 - p.a1_q2_com_x * t772);
+    let t792 = t789 * t106 - t786 * t107;
+    let t793 = p.a1_q2_mass * t791 + t792;
+    let t794 = c_a1_q2 * t790 + s_a1_q2 * t793;
+    let t795 = p.a1_q1_mass * t773 + t794;
+    let t796 = c_a1_q1 * t770 - s_a1_q1 * t767;
+    let t797 = a1_q1_dot * t776 + (c_a1_q1 * t723 + s_a1_q1 * t449);
+    let t798 = (t776 * t70 - t714 * t69) + (t796 - p.a1_q1_com_z * t797);
+    let t799 = (t776 * t79 - t714 * t78) + (t796 - p.a1_q2_origin_z * t797);
+    let t800 = a1_q2_dot * t781 + (s_a1_q2 * t797 + c_a1_q2 * t719);
+    let t801 = (t781 * t90 + t776 * t88) + (t799 + p.a1_q2_com_x * t800);
+    let t802 = a1_q3_dot * t787
+        + (s_a1_q3 * (-a1_q2_dot * t774 + (c_a1_q2 * t797 - s_a1_q2 * t719)) + c_a1_q3 * t800);
+    let t803 = (t787 * t112 + t776 * t110)
+        + (((t781 * t97 + t776 * t99) + (t799 + p.a1_q3_origin_x * t800)) + p.a1_q3_com_x * t802);
+    let t804 = p.a1_q2_mass * t801 + p.a1_q3_mass * t803;
+    let t805 = p.a1_q1_mass * t798 + t804;
+    let t806 = c_a1_q1 * t795 - s_a1_q1 * t805;
+    let t807 = (-p.platform_mass * t709 + t761) + t806;
+    let t808 = p.a2_q1_mass * (t733 + (-2.0 * (t730 * t136 + t713 * t138)))
+        + (c_a2_q2 * t748 - s_a2_q2 * t745);
+    let t809 = p.a1_q1_mass * (t778 + (-2.0 * (t776 * t69 + t763 * t71)))
+        + (c_a1_q2 * t793 - s_a1_q2 * t790);
+    let t810 = (p.platform_mass * t708 + t808) + t809;
+    let t811 = c_pitch * t807 + s_pitch * t810;
+    let t812 = s_a2_q1 * t750 + c_a2_q1 * t760;
+    let t813 = s_a1_q1 * t795 + c_a1_q1 * t805;
+    let t814 = (p.platform_mass * t451 + t812) + t813;
+    let t815 = c_pitch * t810 - s_pitch * t807;
+    let t816 = (-t626 + c_roll * t814) - (t627 + s_roll * t815);
+    let t817 = -p.rear_right_point_y * t2
         + (-c_roll * p.rear_right_point_z * t6 + s_roll * p.rear_right_point_z * t11)
         - (-s_roll * p.rear_right_point_x * t7 - c_roll * p.rear_right_point_x * t10);
-    let t826 = -p.rear_left_point_y * t2
+    let t818 = -p.rear_left_point_y * t2
         + (-c_roll * p.rear_left_point_z * t6 + s_roll * p.rear_left_point_z * t11)
         - (-s_roll * p.rear_left_point_x * t7 - c_roll * p.rear_left_point_x * t10);
-    let t827 = -p.front_right_point_y * t2
+    let t819 = -p.front_right_point_y * t2
         + (-c_roll * p.front_right_point_z * t6 + s_roll * p.front_right_point_z * t11)
         - (-s_roll * p.front_right_point_x * t7 - c_roll * p.front_right_point_x * t10);
-    let t828 = -p.front_left_point_y * t2
+    let t820 = -p.front_left_point_y * t2
         + (-c_roll * p.front_left_point_z * t6 + s_roll * p.front_left_point_z * t11)
         - (-s_roll * p.front_left_point_x * t7 - c_roll * p.front_left_point_x * t10);
-    let t829 = t389 - t395 + t47;
-    let t830 = t397 - t403 + t40;
-    let t831 = t405 - t411 + t33;
-    let t832 = t413 - t419 + t26;
-    let t833 = (t745 * t185 + t738 * t183) - (t745 * t180 + t738 * t182);
-    let t834 = t766 * t176 + ((t750 * t180 + t738 * t181) + p.a2_q3_inertia_zz * t765);
-    let t835 = ((t736 * t163 + t738 * t161) - (t736 * t158 + t738 * t160))
-        + (c_a2_q3 * t833 + s_a2_q3 * t834);
-    let t836 = (t764 * t154 + ((t744 * t158 + t738 * t159) + p.a2_q2_inertia_zz * t763))
-        + ((-s_a2_q3 * t833 + c_a2_q3 * t834) + t766 * t175);
-    let t837 = (-t761 * t135 + (-(t738 * t144 - t722 * t142) + p.a2_q1_inertia_xx * t760))
-        + ((c_a2_q2 * t835 + s_a2_q2 * t836) - p.a2_q2_origin_z * t767);
-    let t838 = -t752 * t176 + (-(t750 * t183 + t745 * t184) + p.a2_q3_inertia_yy * t734);
-    let t839 = (-t754 * t154 + (-(t744 * t161 + t736 * t162) + p.a2_q2_inertia_yy * t734))
-        + (t838 - p.a2_q3_origin_x * t755);
-    let t840 = (t735 * t135 + ((t721 * t141 - t722 * t139) + p.a2_q1_inertia_yy * t734))
-        + (t839 + p.a2_q2_origin_z * t757);
-    let t841 = (t790 * t118 + t784 * t116) - (t790 * t113 + t784 * t115);
-    let t842 = t811 * t109 + ((t795 * t113 + t784 * t114) + p.a1_q3_inertia_zz * t810);
-    let t843 = ((t782 * t96 + t784 * t94) - (t782 * t91 + t784 * t93))
-        + (c_a1_q3 * t841 + s_a1_q3 * t842);
-    let t844 = (t809 * t87 + ((t789 * t91 + t784 * t92) + p.a1_q2_inertia_zz * t808))
-        + ((-s_a1_q3 * t841 + c_a1_q3 * t842) + t811 * t108);
-    let t845 = (-t806 * t68 + (-(t784 * t77 - t722 * t75) + p.a1_q1_inertia_xx * t805))
-        + ((c_a1_q2 * t843 + s_a1_q2 * t844) - p.a1_q2_origin_z * t812);
-    let t846 = -t797 * t109 + (-(t795 * t116 + t790 * t117) + p.a1_q3_inertia_yy * t780);
-    let t847 = (-t799 * t87 + (-(t789 * t94 + t782 * t95) + p.a1_q2_inertia_yy * t780))
-        + (t846 - p.a1_q3_origin_x * t800);
-    let t848 = (t781 * t68 + ((t771 * t74 - t722 * t72) + p.a1_q1_inertia_yy * t780))
-        + (t847 + p.a1_q2_origin_z * t802);
-    let t849 = ((((t719 * t16 - t722 * t15) - (t719 * t21 - t722 * t22))
-                + p.platform_inertia_yy * t457)
-            + ((s_a2_q1 * t837 + c_a2_q1 * t840) + (p.a2_mount_z * t769 - p.a2_mount_x * t816)))
-        + ((s_a1_q1 * t845 + c_a1_q1 * t848) + (p.a1_mount_z * t814 - p.a1_mount_x * t817));
-    let t850 = ((t721 * t142 + t738 * t143) - (t721 * t140 + t738 * t139))
-        + (c_a2_q2 * t836 - s_a2_q2 * t835);
-    let t851 = ((t771 * t75 + t784 * t76) - (t771 * t73 + t784 * t72))
-        + (c_a1_q2 * t844 - s_a1_q2 * t843);
-    let t852 = ((((t719 * t18 + t0 * t19) - (t719 * t17 + t0 * t15)) + p.platform_inertia_zz * t727)
-            + (t850 + (p.a2_mount_x * t820 - p.a2_mount_y * t769)))
-        + (t851 + (p.a1_mount_x * t821 - p.a1_mount_y * t814));
-    let t853 = ((((t0 * t21 - t722 * t23) - (t0 * t20 - t722 * t18)) + p.platform_inertia_xx * t731)
-            + ((c_a2_q1 * t837 - s_a2_q1 * t840) + (p.a2_mount_y * t816 - p.a2_mount_z * t820)))
-        + ((c_a1_q1 * t845 - s_a1_q1 * t848) + (p.a1_mount_y * t817 - p.a1_mount_z * t821));
-    let t854 = t50 * t197;
-    let t855 = t43 * t194;
-    let t856 = t36 * t191;
-    let t857 = t29 * t188;
-    let t858 = t51 * t197;
-    let t859 = p.rear_right_damping * t47;
-    let t860 = t44 * t194;
-    let t861 = p.rear_left_damping * t40;
-    let t862 = t37 * t191;
-    let t863 = p.front_right_damping * t33;
-    let t864 = t30 * t188;
-    let t865 = p.front_left_damping * t26;
-    let t866 = p.rear_right_point_x * t5 * t197;
-    let t867 = p.rear_right_point_z * t9 * t197;
-    let t868 = p.rear_left_point_x * t5 * t194;
-    let t869 = p.rear_left_point_z * t9 * t194;
-    let t870 = p.front_right_point_x * t5 * t191;
-    let t871 = p.front_right_point_z * t9 * t191;
-    let t872 = p.front_left_point_x * t5 * t188;
-    let t873 = p.front_left_point_z * t9 * t188;
-    let t874 = p.rear_right_point_x * t196;
-    let t875 = p.rear_left_point_x * t193;
-    let t876 = p.front_right_point_x * t190;
-    let t877 = p.front_left_point_x * t187;
-    let t878 = p.rear_right_point_z * t196;
-    let t879 = p.rear_left_point_z * t193;
-    let t880 = p.front_right_point_z * t190;
-    let t881 = p.front_left_point_z * t187;
-    let t882 = -t465;
-    let t883 = -w_platform_z;
-    let t884 = s_a1_q1 * t883;
-    let t885 = s_a2_q1 * t883;
-    let t886 = c_a1_q1 * t883;
-    let t887 = c_a2_q1 * t883;
-    let t888 = w_platform_y * t883;
-    let t889 = w_platform_x * p.a2_mount_x;
-    let t890 = t889 - p.a2_mount_z * t883;
-    let t891 = t460 + pitch_dot * t883;
-    let t892 = (p.a2_mount_y * t888 - (t427 + w_platform_z * t890)) + (t882 - p.a2_mount_y * t891);
-    let t893 = -t421 - t461;
-    let t894 = ((w_platform_x * t123 - w_platform_z * t119) - (t127 * t883 + t883 * t119))
-        + (p.a2_mount_x * t891 - p.a2_mount_z * t893);
-    let t895 = c_a2_q1 * t892 + s_a2_q1 * t894;
-    let t896 = -a2_q1_dot * t887 - s_a2_q1 * t893;
-    let t897 = (t137 * t887 + w_platform_x * t138) + (t895 + p.a2_q1_com_z * t896);
-    let t898 = w_platform_x * c_a2_q2;
-    let t899 = s_a2_q2 * t887 + t898;
-    let t900 = (t146 * t887 + w_platform_x * t147) + (t895 + p.a2_q2_origin_z * t896);
-    let t901 = ((t124 * t883 + w_platform_x * t890) + w_platform_y * t119)
-        + (t464 + p.a2_mount_y * t893);
-    let t902 = (2.0 * t885 * t145 - 2.0 * t887 * t147) + t901;
-    let t903 = c_a2_q2 * t900 - s_a2_q2 * t902;
-    let t904 = w_platform_x * s_a2_q2;
-    let t905 = c_a2_q2 * t887 - t904;
-    let t906 = s_a2_q3 * t905 + c_a2_q3 * t899;
-    let t907 = t903 + (-2.0 * t899 * t165 + 2.0 * t885 * t164);
-    let t908 = s_a2_q2 * t900 + c_a2_q2 * t902;
-    let t909 = (t905 * t165 + t899 * t166) + (t908 - p.a2_q3_origin_x * t896);
-    let t910 = (-2.0 * t906 * t178 + 2.0 * t885 * t179) + (c_a2_q3 * t907 - s_a2_q3 * t909);
-    let t911 = c_a2_q3 * t905 - s_a2_q3 * t899;
-    let t912 = (t911 * t178 + t906 * t177)
-        + ((s_a2_q3 * t907 + c_a2_q3 * t909) - p.a2_q3_com_x * t896);
-    let t913 = p.a2_q2_mass * ((-2.0 * t899 * t156 + 2.0 * t885 * t157) + t903)
-        + (t910 * t173 + t912 * t174);
-    let t914 = (t905 * t156 + t899 * t155) + (t908 - p.a2_q2_com_x * t896);
-    let t915 = t912 * t173 - t910 * t174;
-    let t916 = p.a2_q2_mass * t914 + t915;
-    let t917 = c_a2_q2 * t913 + s_a2_q2 * t916;
-    let t918 = p.a2_q1_mass * t897 + t917;
-    let t919 = c_a2_q1 * t894 - s_a2_q1 * t892;
-    let t920 = -a2_q1_dot * t885 + c_a2_q1 * t893;
-    let t921 = (w_platform_x * t136 - t885 * t137) + (t919 - p.a2_q1_com_z * t920);
-    let t922 = (w_platform_x * t145 - t885 * t146) + (t919 - p.a2_q2_origin_z * t920);
-    let t923 = a2_q2_dot * t905 + (s_a2_q2 * t920 + c_a2_q2 * t891);
-    let t924 = (t905 * t157 - t885 * t155) + (t922 + p.a2_q2_com_x * t923);
-    let t925 = a2_q3_dot * t911
-        + (s_a2_q3 * (-a2_q2_dot * t899 + (c_a2_q2 * t920 - s_a2_q2 * t891)) + c_a2_q3 * t923);
-    let t926 = (t911 * t179 - t885 * t177)
-        + (((t905 * t164 - t885 * t166) + (t922 + p.a2_q3_origin_x * t923)) + p.a2_q3_com_x * t925);
-    let t927 = p.a2_q2_mass * t924 + p.a2_q3_mass * t926;
-    let t928 = p.a2_q1_mass * t921 + t927;
-    let t929 = c_a2_q1 * t918 - s_a2_q1 * t928;
-    let t930 = w_platform_x * p.a1_mount_x;
-    let t931 = t930 - p.a1_mount_z * t883;
-    let t932 = (p.a1_mount_y * t888 - (t422 + w_platform_z * t931)) + (t882 - p.a1_mount_y * t891);
-    let t933 = ((w_platform_x * t56 - w_platform_z * t52) - (t60 * t883 + t883 * t52))
-        + (p.a1_mount_x * t891 - p.a1_mount_z * t893);
-    let t934 = c_a1_q1 * t932 + s_a1_q1 * t933;
-    let t935 = -a1_q1_dot * t886 - s_a1_q1 * t893;
-    let t936 = (t70 * t886 + w_platform_x * t71) + (t934 + p.a1_q1_com_z * t935);
-    let t937 = w_platform_x * c_a1_q2;
-    let t938 = s_a1_q2 * t886 + t937;
-    let t939 = (t79 * t886 + w_platform_x * t80) + (t934 + p.a1_q2_origin_z * t935);
-    let t940 = ((t57 * t883 + w_platform_x * t931) + w_platform_y * t52)
-        + (t464 + p.a1_mount_y * t893);
-    let t941 = (2.0 * t884 * t78 - 2.0 * t886 * t80) + t940;
-    let t942 = c_a1_q2 * t939 - s_a1_q2 * t941;
-    let t943 = w_platform_x * s_a1_q2;
-    let t944 = c_a1_q2 * t886 - t943;
-    let t945 = s_a1_q3 * t944 + c_a1_q3 * t938;
-    let t946 = t942 + (-2.0 * t938 * t98 + 2.0 * t884 * t97);
-    let t947 = s_a1_q2 * t939 + c_a1_q2 * t941;
-    let t948 = (t944 * t98 + t938 * t99) + (t947 - p.a1_q3_origin_x * t935);
-    let t949 = (-2.0 * t945 * t111 + 2.0 * t884 * t112) + (c_a1_q3 * t946 - s_a1_q3 * t948);
-    let t950 = c_a1_q3 * t944 - s_a1_q3 * t938;
-    let t951 = (t950 * t111 + t945 * t110)
-        + ((s_a1_q3 * t946 + c_a1_q3 * t948) - p.a1_q3_com_x * t935);
-    let t952 = p.a1_q2_mass * ((-2.0 * t938 * t89 + 2.0 * t884 * t90) + t942)
-        + (t949 * t106 + t951 * t107);
-    let t953 = (t944 * t89 + t938 * t88) + (t947 - p.a1_q2_com_x * t935);
-    let t954 = t951 * t106 - t949 * t107;
-    let t955 = p.a1_q2_mass * t953 + t954;
-    let t956 = c_a1_q2 * t952 + s_a1_q2 * t955;
-    let t957 = p.a1_q1_mass * t936 + t956;
-    let t958 = c_a1_q1 * t933 - s_a1_q1 * t932;
-    let t959 = -a1_q1_dot * t884 + c_a1_q1 * t893;
-    let t960 = (w_platform_x * t69 - t884 * t70) + (t958 - p.a1_q1_com_z * t959);
-    let t961 = (w_platform_x * t78 - t884 * t79) + (t958 - p.a1_q2_origin_z * t959);
-    let t962 = a1_q2_dot * t944 + (s_a1_q2 * t959 + c_a1_q2 * t891);
-    let t963 = (t944 * t90 - t884 * t88) + (t961 + p.a1_q2_com_x * t962);
-    let t964 = a1_q3_dot * t950
-        + (s_a1_q3 * (-a1_q2_dot * t938 + (c_a1_q2 * t959 - s_a1_q2 * t891)) + c_a1_q3 * t962);
-    let t965 = (t950 * t112 - t884 * t110)
-        + (((t944 * t97 - t884 * t99) + (t961 + p.a1_q3_origin_x * t962)) + p.a1_q3_com_x * t964);
-    let t966 = p.a1_q2_mass * t963 + p.a1_q3_mass * t965;
-    let t967 = p.a1_q1_mass * t960 + t966;
-    let t968 = c_a1_q1 * t957 - s_a1_q1 * t967;
-    let t969 = (p.platform_mass * t882 + t929) + t968;
-    let t970 = p.a2_q1_mass * (t901 + (2.0 * t885 * t136 - 2.0 * t887 * t138))
-        + (c_a2_q2 * t916 - s_a2_q2 * t913);
-    let t971 = p.a1_q1_mass * (t940 + (2.0 * t884 * t69 - 2.0 * t886 * t71))
-        + (c_a1_q2 * t955 - s_a1_q2 * t952);
-    let t972 = (t519 + t970) + t971;
-    let t973 = (-t624 + c_pitch * t969) + (t623 + s_pitch * t972);
-    let t974 = s_a2_q1 * t918 + c_a2_q1 * t928;
-    let t975 = s_a1_q1 * t957 + c_a1_q1 * t967;
-    let t976 = t974 + t975;
-    let t977 = (-t621 + c_pitch * t972) - (t620 + s_pitch * t969);
-    let t978 = c_roll * t976 - s_roll * t977;
-    let t979 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t3)
+    let t821 = t381 - t387 + t47;
+    let t822 = t389 - t395 + t40;
+    let t823 = t397 - t403 + t33;
+    let t824 = t405 - t411 + t26;
+    let t825 = (t737 * t185 + t730 * t183) - (t737 * t180 + t730 * t182);
+    let t826 = t758 * t176 + ((t742 * t180 + t730 * t181) + p.a2_q3_inertia_zz * t757);
+    let t827 = ((t728 * t163 + t730 * t161) - (t728 * t158 + t730 * t160))
+        + (c_a2_q3 * t825 + s_a2_q3 * t826);
+    let t828 = (t756 * t154 + ((t736 * t158 + t730 * t159) + p.a2_q2_inertia_zz * t755))
+        + ((-s_a2_q3 * t825 + c_a2_q3 * t826) + t758 * t175);
+    let t829 = (-t753 * t135 + (-(t730 * t144 - t714 * t142) + p.a2_q1_inertia_xx * t752))
+        + ((c_a2_q2 * t827 + s_a2_q2 * t828) - p.a2_q2_origin_z * t759);
+    let t830 = -t744 * t176 + (-(t742 * t183 + t737 * t184) + p.a2_q3_inertia_yy * t726);
+    let t831 = (-t746 * t154 + (-(t736 * t161 + t728 * t162) + p.a2_q2_inertia_yy * t726))
+        + (t830 - p.a2_q3_origin_x * t747);
+    let t832 = (t727 * t135 + ((t713 * t141 - t714 * t139) + p.a2_q1_inertia_yy * t726))
+        + (t831 + p.a2_q2_origin_z * t749);
+    let t833 = (t782 * t118 + t776 * t116) - (t782 * t113 + t776 * t115);
+    let t834 = t803 * t109 + ((t787 * t113 + t776 * t114) + p.a1_q3_inertia_zz * t802);
+    let t835 = ((t774 * t96 + t776 * t94) - (t774 * t91 + t776 * t93))
+        + (c_a1_q3 * t833 + s_a1_q3 * t834);
+    let t836 = (t801 * t87 + ((t781 * t91 + t776 * t92) + p.a1_q2_inertia_zz * t800))
+        + ((-s_a1_q3 * t833 + c_a1_q3 * t834) + t803 * t108);
+    let t837 = (-t798 * t68 + (-(t776 * t77 - t714 * t75) + p.a1_q1_inertia_xx * t797))
+        + ((c_a1_q2 * t835 + s_a1_q2 * t836) - p.a1_q2_origin_z * t804);
+    let t838 = -t789 * t109 + (-(t787 * t116 + t782 * t117) + p.a1_q3_inertia_yy * t772);
+    let t839 = (-t791 * t87 + (-(t781 * t94 + t774 * t95) + p.a1_q2_inertia_yy * t772))
+        + (t838 - p.a1_q3_origin_x * t792);
+    let t840 = (t773 * t68 + ((t763 * t74 - t714 * t72) + p.a1_q1_inertia_yy * t772))
+        + (t839 + p.a1_q2_origin_z * t794);
+    let t841 = ((((t711 * t16 - t714 * t15) - (t711 * t21 - t714 * t22))
+                + p.platform_inertia_yy * t449)
+            + ((s_a2_q1 * t829 + c_a2_q1 * t832) + (p.a2_mount_z * t761 - p.a2_mount_x * t808)))
+        + ((s_a1_q1 * t837 + c_a1_q1 * t840) + (p.a1_mount_z * t806 - p.a1_mount_x * t809));
+    let t842 = ((t713 * t142 + t730 * t143) - (t713 * t140 + t730 * t139))
+        + (c_a2_q2 * t828 - s_a2_q2 * t827);
+    let t843 = ((t763 * t75 + t776 * t76) - (t763 * t73 + t776 * t72))
+        + (c_a1_q2 * t836 - s_a1_q2 * t835);
+    let t844 = ((((t711 * t18 + t0 * t19) - (t711 * t17 + t0 * t15)) + p.platform_inertia_zz * t719)
+            + (t842 + (p.a2_mount_x * t812 - p.a2_mount_y * t761)))
+        + (t843 + (p.a1_mount_x * t813 - p.a1_mount_y * t806));
+    let t845 = ((((t0 * t21 - t714 * t23) - (t0 * t20 - t714 * t18)) + p.platform_inertia_xx * t723)
+            + ((c_a2_q1 * t829 - s_a2_q1 * t832) + (p.a2_mount_y * t808 - p.a2_mount_z * t812)))
+        + ((c_a1_q1 * t837 - s_a1_q1 * t840) + (p.a1_mount_y * t809 - p.a1_mount_z * t813));
+    let t846 = t50 * t197;
+    let t847 = t43 * t194;
+    let t848 = t36 * t191;
+    let t849 = t29 * t188;
+    let t850 = t51 * t197;
+    let t851 = p.rear_right_damping * t47;
+    let t852 = t44 * t194;
+    let t853 = p.rear_left_damping * t40;
+    let t854 = t37 * t191;
+    let t855 = p.front_right_damping * t33;
+    let t856 = t30 * t188;
+    let t857 = p.front_left_damping * t26;
+    let t858 = p.rear_right_point_x * t5 * t197;
+    let t859 = p.rear_right_point_z * t9 * t197;
+    let t860 = p.rear_left_point_x * t5 * t194;
+    let t861 = p.rear_left_point_z * t9 * t194;
+    let t862 = p.front_right_point_x * t5 * t191;
+    let t863 = p.front_right_point_z * t9 * t191;
+    let t864 = p.front_left_point_x * t5 * t188;
+    let t865 = p.front_left_point_z * t9 * t188;
+    let t866 = p.rear_right_point_x * t196;
+    let t867 = p.rear_left_point_x * t193;
+    let t868 = p.front_right_point_x * t190;
+    let t869 = p.front_left_point_x * t187;
+    let t870 = p.rear_right_point_z * t196;
+    let t871 = p.rear_left_point_z * t193;
+    let t872 = p.front_right_point_z * t190;
+    let t873 = p.front_left_point_z * t187;
+    let t874 = -t457;
+    let t875 = -w_platform_z;
+    let t876 = s_a1_q1 * t875;
+    let t877 = s_a2_q1 * t875;
+    let t878 = c_a1_q1 * t875;
+    let t879 = c_a2_q1 * t875;
+    let t880 = w_platform_y * t875;
+    let t881 = w_platform_x * p.a2_mount_x;
+    let t882 = t881 - p.a2_mount_z * t875;
+    let t883 = t452 + pitch_dot * t875;
+    let t884 = (p.a2_mount_y * t880 - (t419 + w_platform_z * t882)) + (t874 - p.a2_mount_y * t883);
+    let t885 = -t413 - t453;
+    let t886 = ((w_platform_x * t123 - w_platform_z * t119) - (t127 * t875 + t875 * t119))
+        + (p.a2_mount_x * t883 - p.a2_mount_z * t885);
+    let t887 = c_a2_q1 * t884 + s_a2_q1 * t886;
+    let t888 = -a2_q1_dot * t879 - s_a2_q1 * t885;
+    let t889 = (t137 * t879 + w_platform_x * t138) + (t887 + p.a2_q1_com_z * t888);
+    let t890 = w_platform_x * c_a2_q2;
+    let t891 = s_a2_q2 * t879 + t890;
+    let t892 = (t146 * t879 + w_platform_x * t147) + (t887 + p.a2_q2_origin_z * t888);
+    let t893 = ((t124 * t875 + w_platform_x * t882) + w_platform_y * t119)
+        + (t456 + p.a2_mount_y * t885);
+    let t894 = (2.0 * (t877 * t145 - t879 * t147)) + t893;
+    let t895 = c_a2_q2 * t892 - s_a2_q2 * t894;
+    let t896 = w_platform_x * s_a2_q2;
+    let t897 = c_a2_q2 * t879 - t896;
+    let t898 = s_a2_q3 * t897 + c_a2_q3 * t891;
+    let t899 = t895 + (-2.0 * (t891 * t165 - t877 * t164));
+    let t900 = s_a2_q2 * t892 + c_a2_q2 * t894;
+    let t901 = (t897 * t165 + t891 * t166) + (t900 - p.a2_q3_origin_x * t888);
+    let t902 = (-2.0 * (t898 * t178 - t877 * t179)) + (c_a2_q3 * t899 - s_a2_q3 * t901);
+    let t903 = c_a2_q3 * t897 - s_a2_q3 * t891;
+    let t904 = (t903 * t178 + t898 * t177)
+        + ((s_a2_q3 * t899 + c_a2_q3 * t901) - p.a2_q3_com_x * t888);
+    let t905 = p.a2_q2_mass * ((-2.0 * (t891 * t156 - t877 * t157)) + t895)
+        + (t902 * t173 + t904 * t174);
+    let t906 = (t897 * t156 + t891 * t155) + (t900 - p.a2_q2_com_x * t888);
+    let t907 = t904 * t173 - t902 * t174;
+    let t908 = p.a2_q2_mass * t906 + t907;
+    let t909 = c_a2_q2 * t905 + s_a2_q2 * t908;
+    let t910 = p.a2_q1_mass * t889 + t909;
+    let t911 = c_a2_q1 * t886 - s_a2_q1 * t884;
+    let t912 = -a2_q1_dot * t877 + c_a2_q1 * t885;
+    let t913 = (w_platform_x * t136 - t877 * t137) + (t911 - p.a2_q1_com_z * t912);
+    let t914 = (w_platform_x * t145 - t877 * t146) + (t911 - p.a2_q2_origin_z * t912);
+    let t915 = a2_q2_dot * t897 + (s_a2_q2 * t912 + c_a2_q2 * t883);
+    let t916 = (t897 * t157 - t877 * t155) + (t914 + p.a2_q2_com_x * t915);
+    let t917 = a2_q3_dot * t903
+        + (s_a2_q3 * (-a2_q2_dot * t891 + (c_a2_q2 * t912 - s_a2_q2 * t883)) + c_a2_q3 * t915);
+    let t918 = (t903 * t179 - t877 * t177)
+        + (((t897 * t164 - t877 * t166) + (t914 + p.a2_q3_origin_x * t915)) + p.a2_q3_com_x * t917);
+    let t919 = p.a2_q2_mass * t916 + p.a2_q3_mass * t918;
+    let t920 = p.a2_q1_mass * t913 + t919;
+    let t921 = c_a2_q1 * t910 - s_a2_q1 * t920;
+    let t922 = w_platform_x * p.a1_mount_x;
+    let t923 = t922 - p.a1_mount_z * t875;
+    let t924 = (p.a1_mount_y * t880 - (t414 + w_platform_z * t923)) + (t874 - p.a1_mount_y * t883);
+    let t925 = ((w_platform_x * t56 - w_platform_z * t52) - (t60 * t875 + t875 * t52))
+        + (p.a1_mount_x * t883 - p.a1_mount_z * t885);
+    let t926 = c_a1_q1 * t924 + s_a1_q1 * t925;
+    let t927 = -a1_q1_dot * t878 - s_a1_q1 * t885;
+    let t928 = (t70 * t878 + w_platform_x * t71) + (t926 + p.a1_q1_com_z * t927);
+    let t929 = w_platform_x * c_a1_q2;
+    let t930 = s_a1_q2 * t878 + t929;
+    let t931 = (t79 * t878 + w_platform_x * t80) + (t926 + p.a1_q2_origin_z * t927);
+    let t932 = ((t57 * t875 + w_platform_x * t923) + w_platform_y * t52)
+        + (t456 + p.a1_mount_y * t885);
+    let t933 = (2.0 * (t876 * t78 - t878 * t80)) + t932;
+    let t934 = c_a1_q2 * t931 - s_a1_q2 * t933;
+    let t935 = w_platform_x * s_a1_q2;
+    let t936 = c_a1_q2 * t878 - t935;
+    let t937 = s_a1_q3 * t936 + c_a1_q3 * t930;
+    let t938 = t934 + (-2.0 * (t930 * t98 - t876 * t97));
+    let t939 = s_a1_q2 * t931 + c_a1_q2 * t933;
+    let t940 = (t936 * t98 + t930 * t99) + (t939 - p.a1_q3_origin_x * t927);
+    let t941 = (-2.0 * (t937 * t111 - t876 * t112)) + (c_a1_q3 * t938 - s_a1_q3 * t940);
+    let t942 = c_a1_q3 * t936 - s_a1_q3 * t930;
+    let t943 = (t942 * t111 + t937 * t110)
+        + ((s_a1_q3 * t938 + c_a1_q3 * t940) - p.a1_q3_com_x * t927);
+    let t944 = p.a1_q2_mass * ((-2.0 * (t930 * t89 - t876 * t90)) + t934)
+        + (t941 * t106 + t943 * t107);
+    let t945 = (t936 * t89 + t930 * t88) + (t939 - p.a1_q2_com_x * t927);
+    let t946 = t943 * t106 - t941 * t107;
+    let t947 = p.a1_q2_mass * t945 + t946;
+    let t948 = c_a1_q2 * t944 + s_a1_q2 * t947;
+    let t949 = p.a1_q1_mass * t928 + t948;
+    let t950 = c_a1_q1 * t925 - s_a1_q1 * t924;
+    let t951 = -a1_q1_dot * t876 + c_a1_q1 * t885;
+    let t952 = (w_platform_x * t69 - t876 * t70) + (t950 - p.a1_q1_com_z * t951);
+    let t953 = (w_platform_x * t78 - t876 * t79) + (t950 - p.a1_q2_origin_z * t951);
+    let t954 = a1_q2_dot * t936 + (s_a1_q2 * t951 + c_a1_q2 * t883);
+    let t955 = (t936 * t90 - t876 * t88) + (t953 + p.a1_q2_com_x * t954);
+    let t956 = a1_q3_dot * t942
+        + (s_a1_q3 * (-a1_q2_dot * t930 + (c_a1_q2 * t951 - s_a1_q2 * t883)) + c_a1_q3 * t954);
+    let t957 = (t942 * t112 - t876 * t110)
+        + (((t936 * t97 - t876 * t99) + (t953 + p.a1_q3_origin_x * t954)) + p.a1_q3_com_x * t956);
+    let t958 = p.a1_q2_mass * t955 + p.a1_q3_mass * t957;
+    let t959 = p.a1_q1_mass * t952 + t958;
+    let t960 = c_a1_q1 * t949 - s_a1_q1 * t959;
+    let t961 = (p.platform_mass * t874 + t921) + t960;
+    let t962 = p.a2_q1_mass * (t893 + (2.0 * (t877 * t136 - t879 * t138)))
+        + (c_a2_q2 * t908 - s_a2_q2 * t905);
+    let t963 = p.a1_q1_mass * (t932 + (2.0 * (t876 * t69 - t878 * t71)))
+        + (c_a1_q2 * t947 - s_a1_q2 * t944);
+    let t964 = (t511 + t962) + t963;
+    let t965 = (-t616 + c_pitch * t961) + (t615 + s_pitch * t964);
+    let t966 = s_a2_q1 * t910 + c_a2_q1 * t920;
+    let t967 = s_a1_q1 * t949 + c_a1_q1 * t959;
+    let t968 = t966 + t967;
+    let t969 = (-t613 + c_pitch * t964) - (t612 + s_pitch * t961);
+    let t970 = c_roll * t968 - s_roll * t969;
+    let t971 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t3)
         - (-s_pitch * p.rear_right_point_x * t3 - c_pitch * p.rear_right_point_x * t2);
-    let t980 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t3)
+    let t972 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t3)
         - (-s_pitch * p.rear_left_point_x * t3 - c_pitch * p.rear_left_point_x * t2);
-    let t981 = (s_pitch * p.front_right_point_z * t2 - c_pitch * p.front_right_point_z * t3)
+    let t973 = (s_pitch * p.front_right_point_z * t2 - c_pitch * p.front_right_point_z * t3)
         - (-s_pitch * p.front_right_point_x * t3 - c_pitch * p.front_right_point_x * t2);
-    let t982 = (s_pitch * p.front_left_point_z * t2 - c_pitch * p.front_left_point_z * t3)
+    let t974 = (s_pitch * p.front_left_point_z * t2 - c_pitch * p.front_left_point_z * t3)
         - (-s_pitch * p.front_left_point_x * t3 - c_pitch * p.front_left_point_x * t2);
-    let t983 = -t391 - t393;
-    let t984 = -t399 - t401;
-    let t985 = -t407 - t409;
-    let t986 = -t415 - t417;
-    let t987 = (t906 * t185 - t885 * t183) - (t906 * t180 - t885 * t182);
-    let t988 = t926 * t176 + ((t911 * t180 - t885 * t181) + p.a2_q3_inertia_zz * t925);
-    let t989 = ((t899 * t163 - t885 * t161) - (t899 * t158 - t885 * t160))
-        + (c_a2_q3 * t987 + s_a2_q3 * t988);
-    let t990 = (t924 * t154 + ((t905 * t158 - t885 * t159) + p.a2_q2_inertia_zz * t923))
-        + ((-s_a2_q3 * t987 + c_a2_q3 * t988) + t926 * t175);
-    let t991 = (-t921 * t135 + (-(w_platform_x * t142 - t885 * t144) + p.a2_q1_inertia_xx * t920))
-        + ((c_a2_q2 * t989 + s_a2_q2 * t990) - p.a2_q2_origin_z * t927);
-    let t992 = -t912 * t176 + (-(t911 * t183 + t906 * t184) + p.a2_q3_inertia_yy * t896);
-    let t993 = (-t914 * t154 + (-(t905 * t161 + t899 * t162) + p.a2_q2_inertia_yy * t896))
-        + (t992 - p.a2_q3_origin_x * t915);
-    let t994 = (t897 * t135 + ((t887 * t141 + w_platform_x * t139) + p.a2_q1_inertia_yy * t896))
-        + (t993 + p.a2_q2_origin_z * t917);
-    let t995 = (t945 * t118 - t884 * t116) - (t945 * t113 - t884 * t115);
-    let t996 = t965 * t109 + ((t950 * t113 - t884 * t114) + p.a1_q3_inertia_zz * t964);
-    let t997 = ((t938 * t96 - t884 * t94) - (t938 * t91 - t884 * t93))
-        + (c_a1_q3 * t995 + s_a1_q3 * t996);
-    let t998 = (t963 * t87 + ((t944 * t91 - t884 * t92) + p.a1_q2_inertia_zz * t962))
-        + ((-s_a1_q3 * t995 + c_a1_q3 * t996) + t965 * t108);
-    let t999 = (-t960 * t68 + (-(w_platform_x * t75 - t884 * t77) + p.a1_q1_inertia_xx * t959))
-        + ((c_a1_q2 * t997 + s_a1_q2 * t998) - p.a1_q2_origin_z * t966);
-    let t1000 = -t951 * t109 + (-(t950 * t116 + t945 * t117) + p.a1_q3_inertia_yy * t935);
-    let t1001 = (-t953 * t87 + (-(t944 * t94 + t938 * t95) + p.a1_q2_inertia_yy * t935))
-        + (t1000 - p.a1_q3_origin_x * t954);
-    let t1002 = (t936 * t68 + ((t886 * t74 + w_platform_x * t72) + p.a1_q1_inertia_yy * t935))
-        + (t1001 + p.a1_q2_origin_z * t956);
-    let t1003 = (((w_platform_x * t15 + t883 * t16) - (t883 * t21 + w_platform_x * t22))
-            + ((s_a2_q1 * t991 + c_a2_q1 * t994) + (p.a2_mount_z * t929 - p.a2_mount_x * t970)))
-        + ((s_a1_q1 * t999 + c_a1_q1 * t1002) + (p.a1_mount_z * t968 - p.a1_mount_x * t971));
-    let t1004 = ((t142 * t887 - t885 * t143) - (t887 * t140 - t885 * t139))
-        + (c_a2_q2 * t990 - s_a2_q2 * t989);
-    let t1005 = ((t75 * t886 - t884 * t76) - (t886 * t73 - t884 * t72))
-        + (c_a1_q2 * t998 - s_a1_q2 * t997);
-    let t1006 = (((t883 * t18 - t883 * t17) + p.platform_inertia_zz * t891)
-            + (t1004 + (p.a2_mount_x * t974 - p.a2_mount_y * t929)))
-        + (t1005 + (p.a1_mount_x * t975 - p.a1_mount_y * t968));
-    let t1007 = (((-t432 + w_platform_y * t22) + p.platform_inertia_xx * t893)
-            + ((c_a2_q1 * t991 - s_a2_q1 * t994) + (p.a2_mount_y * t970 - p.a2_mount_z * t974)))
-        + ((c_a1_q1 * t999 - s_a1_q1 * t1002) + (p.a1_mount_y * t971 - p.a1_mount_z * t975));
-    let t1008 = -t423 - t470;
-    let t1009 = t433 + (t475 + p.a1_q1_com_z * t1008);
-    let t1010 = -w_a1_q1_x;
-    let t1011 = t424 + (t475 + p.a1_q2_origin_z * t1008);
-    let t1012 = -2.0 * t1010 * t78 - 2.0 * w_a1_q1_x * t78;
-    let t1013 = c_a1_q2 * t1011 - s_a1_q2 * t1012;
-    let t1014 = s_a1_q3 * t81 + c_a1_q3 * t83;
-    let t1015 = t1013 + (-2.0 * t98 * t83 - 2.0 * t1010 * t97);
-    let t1016 = s_a1_q2 * t1011 + c_a1_q2 * t1012;
-    let t1017 = (t98 * t81 + t99 * t83) + (t1016 - p.a1_q3_origin_x * t1008);
-    let t1018 = (-2.0 * t1014 * t111 - 2.0 * t1010 * t112) + (c_a1_q3 * t1015 - s_a1_q3 * t1017);
-    let t1019 = c_a1_q3 * t81 - s_a1_q3 * t83;
-    let t1020 = (t1019 * t111 + t1014 * t110)
-        + ((s_a1_q3 * t1015 + c_a1_q3 * t1017) - p.a1_q3_com_x * t1008);
-    let t1021 = p.a1_q2_mass * ((-2.0 * t89 * t83 - 2.0 * t1010 * t90) + t1013)
-        + (t1018 * t106 + t1020 * t107);
-    let t1022 = (t89 * t81 + t88 * t83) + (t1016 - p.a1_q2_com_x * t1008);
-    let t1023 = t1020 * t106 - t1018 * t107;
-    let t1024 = p.a1_q2_mass * t1022 + t1023;
-    let t1025 = c_a1_q2 * t1021 + s_a1_q2 * t1024;
-    let t1026 = p.a1_q1_mass * t1009 + t1025;
-    let t1027 = -t474;
-    let t1028 = t471 + a1_q1_dot * t1010;
-    let t1029 = t1010 * t70 + (t1027 - p.a1_q1_com_z * t1028);
-    let t1030 = t1010 * t79 + (t1027 - p.a1_q2_origin_z * t1028);
-    let t1031 = a1_q2_dot * t81 + s_a1_q2 * t1028;
-    let t1032 = (t90 * t81 + t1010 * t88) + (t1030 + p.a1_q2_com_x * t1031);
-    let t1033 = a1_q3_dot * t1019
-        + (s_a1_q3 * (-a1_q2_dot * t83 + c_a1_q2 * t1028) + c_a1_q3 * t1031);
-    let t1034 = (t1019 * t112 + t1010 * t110)
-        + (((t97 * t81 + t1010 * t99) + (t1030 + p.a1_q3_origin_x * t1031)) + p.a1_q3_com_x * t1033);
-    let t1035 = p.a1_q2_mass * t1032 + p.a1_q3_mass * t1034;
-    let t1036 = p.a1_q1_mass * t1029 + t1035;
-    let t1037 = (-t607 + c_a1_q1 * t1026) - (t608 + s_a1_q1 * t1036);
-    let t1038 = p.a1_q1_mass * (-2.0 * t1010 * t69 - 2.0 * w_a1_q1_x * t69)
-        + (c_a1_q2 * t1024 - s_a1_q2 * t1021);
-    let t1039 = c_pitch * t1037 + s_pitch * t1038;
-    let t1040 = (t604 + s_a1_q1 * t1026) + (-t605 + c_a1_q1 * t1036);
-    let t1041 = c_pitch * t1038 - s_pitch * t1037;
-    let t1042 = c_roll * t1040 - s_roll * t1041;
-    let t1043 = (t1014 * t118 + t1010 * t116) - (t1014 * t113 + t1010 * t115);
-    let t1044 = t1034 * t109 + ((t1019 * t113 + t1010 * t114) + p.a1_q3_inertia_zz * t1033);
-    let t1045 = ((t83 * t96 + t1010 * t94) - (t91 * t83 + t1010 * t93))
-        + (c_a1_q3 * t1043 + s_a1_q3 * t1044);
-    let t1046 = (t1032 * t87 + ((t91 * t81 + t1010 * t92) + p.a1_q2_inertia_zz * t1031))
-        + ((-s_a1_q3 * t1043 + c_a1_q3 * t1044) + t1034 * t108);
-    let t1047 = (-t1029 * t68 + (-t1010 * t77 + p.a1_q1_inertia_xx * t1028))
-        + ((c_a1_q2 * t1045 + s_a1_q2 * t1046) - p.a1_q2_origin_z * t1035);
-    let t1048 = -t1020 * t109 + (-(t1019 * t116 + t1014 * t117) + p.a1_q3_inertia_yy * t1008);
-    let t1049 = (-t1022 * t87 + (-(t94 * t81 + t83 * t95) + p.a1_q2_inertia_yy * t1008))
-        + (t1048 - p.a1_q3_origin_x * t1023);
-    let t1050 = (t1009 * t68 + (w_a1_q1_z * t73 + p.a1_q1_inertia_yy * t1008))
-        + (t1049 + p.a1_q2_origin_z * t1025);
-    let t1051 = ((t610 + s_a1_q1 * t1047) + (-t611 + c_a1_q1 * t1050))
-        + (p.a1_mount_z * t1037 - p.a1_mount_x * t1038);
-    let t1052 = ((w_a1_q1_y * t75 + t1010 * t76) - (w_a1_q1_y * t73 + t1010 * t72))
-        + (c_a1_q2 * t1046 - s_a1_q2 * t1045);
-    let t1053 = t1052 + (p.a1_mount_x * t1040 - p.a1_mount_y * t1037);
-    let t1054 = ((-t612 + c_a1_q1 * t1047) - (t613 + s_a1_q1 * t1050))
-        + (p.a1_mount_y * t1038 - p.a1_mount_z * t1040);
-    let t1055 = -t485;
-    let t1056 = -w_a1_q2_z;
-    let t1057 = t102 + s_a1_q3 * t1056;
-    let t1058 = -2.0 * t426 + t1055;
-    let t1059 = t484 + (t1056 * t98 + w_a1_q2_x * t99);
-    let t1060 = -2.0 * t1057 * t111 + (c_a1_q3 * t1058 - s_a1_q3 * t1059);
-    let t1061 = -t103 + c_a1_q3 * t1056;
-    let t1062 = (t1061 * t111 + t1057 * t110) + (s_a1_q3 * t1058 + c_a1_q3 * t1059);
-    let t1063 = p.a1_q2_mass * (-2.0 * t434 + t1055) + (t1060 * t106 + t1062 * t107);
-    let t1064 = t484 + (t1056 * t89 + w_a1_q2_x * t88);
-    let t1065 = t1062 * t106 - t1060 * t107;
-    let t1066 = p.a1_q2_mass * t1064 + t1065;
-    let t1067 = (-t593 + c_a1_q2 * t1063) + (t592 + s_a1_q2 * t1066);
-    let t1068 = t480 + a1_q2_dot * t1056;
-    let t1069 = t1056 * t90 + p.a1_q2_com_x * t1068;
-    let t1070 = a1_q3_dot * t1061 + (s_a1_q3 * (-t425 - t481) + c_a1_q3 * t1068);
-    let t1071 = t1061 * t112 + ((t1056 * t97 + p.a1_q3_origin_x * t1068) + p.a1_q3_com_x * t1070);
-    let t1072 = p.a1_q2_mass * t1069 + p.a1_q3_mass * t1071;
-    let t1073 = c_a1_q1 * t1067 - s_a1_q1 * t1072;
-    let t1074 = (-t590 + c_a1_q2 * t1066) - (t589 + s_a1_q2 * t1063);
-    let t1075 = c_pitch * t1073 + s_pitch * t1074;
-    let t1076 = s_a1_q1 * t1067 + c_a1_q1 * t1072;
-    let t1077 = c_pitch * t1074 - s_pitch * t1073;
-    let t1078 = c_roll * t1076 - s_roll * t1077;
-    let t1079 = t1057 * t118 - t1057 * t113;
-    let t1080 = t1071 * t109 + (t1061 * t113 + p.a1_q3_inertia_zz * t1070);
-    let t1081 = (-t435 + w_a1_q2_y * t95) + (c_a1_q3 * t1079 + s_a1_q3 * t1080);
-    let t1082 = (t1069 * t87 + (t1056 * t91 + p.a1_q2_inertia_zz * t1068))
-        + ((-s_a1_q3 * t1079 + c_a1_q3 * t1080) + t1071 * t108);
-    let t1083 = ((-t597 + c_a1_q2 * t1081) + (t596 + s_a1_q2 * t1082)) - p.a1_q2_origin_z * t1072;
-    let t1084 = -t1062 * t109 - (t1061 * t116 + t1057 * t117);
-    let t1085 = (-t1064 * t87 - (t1056 * t94 + w_a1_q2_x * t95))
-        + (t1084 - p.a1_q3_origin_x * t1065);
-    let t1086 = t1085 + p.a1_q2_origin_z * t1067;
-    let t1087 = (s_a1_q1 * t1083 + c_a1_q1 * t1086) + (p.a1_mount_z * t1073 - p.a1_mount_x * t1074);
-    let t1088 = (-t595 + c_a1_q2 * t1082) - (t594 + s_a1_q2 * t1081);
-    let t1089 = t1088 + (p.a1_mount_x * t1076 - p.a1_mount_y * t1073);
-    let t1090 = (c_a1_q1 * t1083 - s_a1_q1 * t1086) + (p.a1_mount_y * t1074 - p.a1_mount_z * t1076);
-    let t1091 = -2.0 * t436 - t491;
-    let t1092 = -w_a1_q3_z;
-    let t1093 = t490 + (t1092 * t111 + w_a1_q3_x * t110);
-    let t1094 = (-t579 + t1091 * t106) + (t578 + t1093 * t107);
-    let t1095 = (-t577 + t1093 * t106) - (t576 + t1091 * t107);
-    let t1096 = c_a1_q2 * t1094 + s_a1_q2 * t1095;
-    let t1097 = (c_a1_q3 * t482 - s_a1_q3 * t483) + a1_q3_dot * t1092;
-    let t1098 = t1092 * t112 + p.a1_q3_com_x * t1097;
-    let t1099 = p.a1_q3_mass * t1098;
-    let t1100 = c_a1_q1 * t1096 - s_a1_q1 * t1099;
-    let t1101 = c_a1_q2 * t1095 - s_a1_q2 * t1094;
-    let t1102 = c_pitch * t1100 + s_pitch * t1101;
-    let t1103 = s_a1_q1 * t1096 + c_a1_q1 * t1099;
-    let t1104 = c_pitch * t1101 - s_pitch * t1100;
-    let t1105 = c_roll * t1103 - s_roll * t1104;
-    let t1106 = -t438 + w_a1_q3_y * t117;
-    let t1107 = t1098 * t109 + (t1092 * t113 + p.a1_q3_inertia_zz * t1097);
-    let t1108 = (-t448 + c_a1_q3 * t1106) + (t582 + s_a1_q3 * t1107);
-    let t1109 = (-(t447 + s_a1_q3 * t1106) + (-t581 + c_a1_q3 * t1107)) + t1098 * t108;
-    let t1110 = (c_a1_q2 * t1108 + s_a1_q2 * t1109) - p.a1_q2_origin_z * t1099;
-    let t1111 = -t1093 * t109 - (t1092 * t116 + w_a1_q3_x * t117);
-    let t1112 = t1111 - p.a1_q3_origin_x * t1095;
-    let t1113 = t1112 + p.a1_q2_origin_z * t1096;
-    let t1114 = (s_a1_q1 * t1110 + c_a1_q1 * t1113) + (p.a1_mount_z * t1100 - p.a1_mount_x * t1101);
-    let t1115 = c_a1_q2 * t1109 - s_a1_q2 * t1108;
-    let t1116 = t1115 + (p.a1_mount_x * t1103 - p.a1_mount_y * t1100);
-    let t1117 = (c_a1_q1 * t1110 - s_a1_q1 * t1113) + (p.a1_mount_y * t1101 - p.a1_mount_z * t1103);
-    let t1118 = -t428 - t496;
-    let t1119 = t439 + (t501 + p.a2_q1_com_z * t1118);
-    let t1120 = -w_a2_q1_x;
-    let t1121 = t429 + (t501 + p.a2_q2_origin_z * t1118);
-    let t1122 = -2.0 * t1120 * t145 - 2.0 * w_a2_q1_x * t145;
-    let t1123 = c_a2_q2 * t1121 - s_a2_q2 * t1122;
-    let t1124 = s_a2_q3 * t148 + c_a2_q3 * t150;
-    let t1125 = t1123 + (-2.0 * t165 * t150 - 2.0 * t1120 * t164);
-    let t1126 = s_a2_q2 * t1121 + c_a2_q2 * t1122;
-    let t1127 = (t165 * t148 + t166 * t150) + (t1126 - p.a2_q3_origin_x * t1118);
-    let t1128 = (-2.0 * t1124 * t178 - 2.0 * t1120 * t179) + (c_a2_q3 * t1125 - s_a2_q3 * t1127);
-    let t1129 = c_a2_q3 * t148 - s_a2_q3 * t150;
-    let t1130 = (t1129 * t178 + t1124 * t177)
-        + ((s_a2_q3 * t1125 + c_a2_q3 * t1127) - p.a2_q3_com_x * t1118);
-    let t1131 = p.a2_q2_mass * ((-2.0 * t156 * t150 - 2.0 * t1120 * t157) + t1123)
-        + (t1128 * t173 + t1130 * t174);
-    let t1132 = (t156 * t148 + t155 * t150) + (t1126 - p.a2_q2_com_x * t1118);
-    let t1133 = t1130 * t173 - t1128 * t174;
-    let t1134 = p.a2_q2_mass * t1132 + t1133;
-    let t1135 = c_a2_q2 * t1131 + s_a2_q2 * t1134;
-    let t1136 = p.a2_q1_mass * t1119 + t1135;
-    let t1137 = -t500;
-    let t1138 = t497 + a2_q1_dot * t1120;
-    let t1139 = t1120 * t137 + (t1137 - p.a2_q1_com_z * t1138);
-    let t1140 = t1120 * t146 + (t1137 - p.a2_q2_origin_z * t1138);
-    let t1141 = a2_q2_dot * t148 + s_a2_q2 * t1138;
-    let t1142 = (t157 * t148 + t1120 * t155) + (t1140 + p.a2_q2_com_x * t1141);
-    let t1143 = a2_q3_dot * t1129
-        + (s_a2_q3 * (-a2_q2_dot * t150 + c_a2_q2 * t1138) + c_a2_q3 * t1141);
-    let t1144 = (t1129 * t179 + t1120 * t177)
-        + (((t164 * t148 + t1120 * t166) + (t1140 + p.a2_q3_origin_x * t1141))
-                + p.a2_q3_com_x * t1143);
-    let t1145 = p.a2_q2_mass * t1142 + p.a2_q3_mass * t1144;
-    let t1146 = p.a2_q1_mass * t1139 + t1145;
-    let t1147 = (-t569 + c_a2_q1 * t1136) - (t570 + s_a2_q1 * t1146);
-    let t1148 = p.a2_q1_mass * (-2.0 * t1120 * t136 - 2.0 * w_a2_q1_x * t136)
-        + (c_a2_q2 * t1134 - s_a2_q2 * t1131);
-    let t1149 = c_pitch * t1147 + s_pitch * t1148;
-    let t1150 = (t566 + s_a2_q1 * t1136) + (-t567 + c_a2_q1 * t1146);
-    let t1151 = c_pitch * t1148 - s_pitch * t1147;
-    let t1152 = c_roll * t1150 - s_roll * t1151;
-    let t1153 = (t1124 * t185 + t1120 * t183) - (t1124 * t180 + t1120 * t182);
-    let t1154 = t1144 * t176 + ((t1129 * t180 + t1120 * t181) + p.a2_q3_inertia_zz * t1143);
-    let t1155 = ((t150 * t163 + t1120 * t161) - (t158 * t150 + t1120 * t160))
-        + (c_a2_q3 * t1153 + s_a2_q3 * t1154);
-    let t1156 = (t1142 * t154 + ((t158 * t148 + t1120 * t159) + p.a2_q2_inertia_zz * t1141))
-        + ((-s_a2_q3 * t1153 + c_a2_q3 * t1154) + t1144 * t175);
-    let t1157 = (-t1139 * t135 + (-t1120 * t144 + p.a2_q1_inertia_xx * t1138))
-        + ((c_a2_q2 * t1155 + s_a2_q2 * t1156) - p.a2_q2_origin_z * t1145);
-    let t1158 = -t1130 * t176 + (-(t1129 * t183 + t1124 * t184) + p.a2_q3_inertia_yy * t1118);
-    let t1159 = (-t1132 * t154 + (-(t161 * t148 + t150 * t162) + p.a2_q2_inertia_yy * t1118))
-        + (t1158 - p.a2_q3_origin_x * t1133);
-    let t1160 = (t1119 * t135 + (w_a2_q1_z * t140 + p.a2_q1_inertia_yy * t1118))
-        + (t1159 + p.a2_q2_origin_z * t1135);
-    let t1161 = ((t572 + s_a2_q1 * t1157) + (-t573 + c_a2_q1 * t1160))
-        + (p.a2_mount_z * t1147 - p.a2_mount_x * t1148);
-    let t1162 = ((w_a2_q1_y * t142 + t1120 * t143) - (w_a2_q1_y * t140 + t1120 * t139))
-        + (c_a2_q2 * t1156 - s_a2_q2 * t1155);
-    let t1163 = t1162 + (p.a2_mount_x * t1150 - p.a2_mount_y * t1147);
-    let t1164 = ((-t574 + c_a2_q1 * t1157) - (t575 + s_a2_q1 * t1160))
-        + (p.a2_mount_y * t1148 - p.a2_mount_z * t1150);
-    let t1165 = -t511;
-    let t1166 = -w_a2_q2_z;
-    let t1167 = t169 + s_a2_q3 * t1166;
-    let t1168 = -2.0 * t431 + t1165;
-    let t1169 = t510 + (t1166 * t165 + w_a2_q2_x * t166);
-    let t1170 = -2.0 * t1167 * t178 + (c_a2_q3 * t1168 - s_a2_q3 * t1169);
-    let t1171 = -t170 + c_a2_q3 * t1166;
-    let t1172 = (t1171 * t178 + t1167 * t177) + (s_a2_q3 * t1168 + c_a2_q3 * t1169);
-    let t1173 = p.a2_q2_mass * (-2.0 * t440 + t1165) + (t1170 * t173 + t1172 * t174);
-    let t1174 = t510 + (t1166 * t156 + w_a2_q2_x * t155);
-    let t1175 = t1172 * t173 - t1170 * t174;
-    let t1176 = p.a2_q2_mass * t1174 + t1175;
-    let t1177 = (-t555 + c_a2_q2 * t1173) + (t554 + s_a2_q2 * t1176);
-    let t1178 = t506 + a2_q2_dot * t1166;
-    let t1179 = t1166 * t157 + p.a2_q2_com_x * t1178;
-    let t1180 = a2_q3_dot * t1171 + (s_a2_q3 * (-t430 - t507) + c_a2_q3 * t1178);
-    let t1181 = t1171 * t179 + ((t1166 * t164 + p.a2_q3_origin_x * t1178) + p.a2_q3_com_x * t1180);
-    let t1182 = p.a2_q2_mass * t1179 + p.a2_q3_mass * t1181;
-    let t1183 = c_a2_q1 * t1177 - s_a2_q1 * t1182;
-    let t1184 = (-t552 + c_a2_q2 * t1176) - (t551 + s_a2_q2 * t1173);
-    let t1185 = c_pitch * t1183 + s_pitch * t1184;
-    let t1186 = s_a2_q1 * t1177 + c_a2_q1 * t1182;
-    let t1187 = c_pitch * t1184 - s_pitch * t1183;
-    let t1188 = c_roll * t1186 - s_roll * t1187;
-    let t1189 = t1167 * t185 - t1167 * t180;
-    let t1190 = t1181 * t176 + (t1171 * t180 + p.a2_q3_inertia_zz * t1180);
-    let t1191 = (-t441 + w_a2_q2_y * t162) + (c_a2_q3 * t1189 + s_a2_q3 * t1190);
-    let t1192 = (t1179 * t154 + (t1166 * t158 + p.a2_q2_inertia_zz * t1178))
-        + ((-s_a2_q3 * t1189 + c_a2_q3 * t1190) + t1181 * t175);
-    let t1193 = ((-t559 + c_a2_q2 * t1191) + (t558 + s_a2_q2 * t1192)) - p.a2_q2_origin_z * t1182;
-    let t1194 = -t1172 * t176 - (t1171 * t183 + t1167 * t184);
-    let t1195 = (-t1174 * t154 - (t1166 * t161 + w_a2_q2_x * t162))
-        + (t1194 - p.a2_q3_origin_x * t1175);
-    let t1196 = t1195 + p.a2_q2_origin_z * t1177;
-    let t1197 = (s_a2_q1 * t1193 + c_a2_q1 * t1196) + (p.a2_mount_z * t1183 - p.a2_mount_x * t1184);
-    let t1198 = (-t557 + c_a2_q2 * t1192) - (t556 + s_a2_q2 * t1191);
-    let t1199 = t1198 + (p.a2_mount_x * t1186 - p.a2_mount_y * t1183);
-    let t1200 = (c_a2_q1 * t1193 - s_a2_q1 * t1196) + (p.a2_mount_y * t1184 - p.a2_mount_z * t1186);
-    let t1201 = -2.0 * t442 - t517;
-    let t1202 = -w_a2_q3_z;
-    let t1203 = t516 + (t1202 * t178 + w_a2_q3_x * t177);
-    let t1204 = (-t541 + t1201 * t173) + (t540 + t1203 * t174);
-    let t1205 = (-t539 + t1203 * t173) - (t538 + t1201 * t174);
-    let t1206 = c_a2_q2 * t1204 + s_a2_q2 * t1205;
-    let t1207 = (c_a2_q3 * t508 - s_a2_q3 * t509) + a2_q3_dot * t1202;
-    let t1208 = t1202 * t179 + p.a2_q3_com_x * t1207;
-    let t1209 = p.a2_q3_mass * t1208;
-    let t1210 = c_a2_q1 * t1206 - s_a2_q1 * t1209;
-    let t1211 = c_a2_q2 * t1205 - s_a2_q2 * t1204;
-    let t1212 = c_pitch * t1210 + s_pitch * t1211;
-    let t1213 = s_a2_q1 * t1206 + c_a2_q1 * t1209;
-    let t1214 = c_pitch * t1211 - s_pitch * t1210;
-    let t1215 = c_roll * t1213 - s_roll * t1214;
-    let t1216 = -t444 + w_a2_q3_y * t184;
-    let t1217 = t1208 * t176 + (t1202 * t180 + p.a2_q3_inertia_zz * t1207);
-    let t1218 = (-t446 + c_a2_q3 * t1216) + (t544 + s_a2_q3 * t1217);
-    let t1219 = (-(t445 + s_a2_q3 * t1216) + (-t543 + c_a2_q3 * t1217)) + t1208 * t175;
-    let t1220 = (c_a2_q2 * t1218 + s_a2_q2 * t1219) - p.a2_q2_origin_z * t1209;
-    let t1221 = -t1203 * t176 - (t1202 * t183 + w_a2_q3_x * t184);
-    let t1222 = t1221 - p.a2_q3_origin_x * t1205;
-    let t1223 = t1222 + p.a2_q2_origin_z * t1206;
-    let t1224 = (s_a2_q1 * t1220 + c_a2_q1 * t1223) + (p.a2_mount_z * t1210 - p.a2_mount_x * t1211);
-    let t1225 = c_a2_q2 * t1219 - s_a2_q2 * t1218;
-    let t1226 = t1225 + (p.a2_mount_x * t1213 - p.a2_mount_y * t1210);
-    let t1227 = (c_a2_q1 * t1220 - s_a2_q1 * t1223) + (p.a2_mount_y * t1211 - p.a2_mount_z * t1213);
-    let t1228 = -pitch_dot * t8 - c_pitch * t2;
-    let t1229 = ((s_roll * t127 + w_platform_y * t198) - (t124 * t4 + w_platform_z * t200))
-        + (p.a2_mount_z * t1 - p.a2_mount_y * t1228);
-    let t1230 = s_pitch * t2 - pitch_dot * t4;
-    let t1231 = ((t123 * t4 + w_platform_z * t199) - (w_platform_x * t198 - t127 * t8))
-        + (p.a2_mount_x * t1228 - p.a2_mount_z * t1230);
-    let t1232 = c_a2_q1 * t1229 + s_a2_q1 * t1231;
-    let t1233 = -a2_q1_dot * t133 + (c_a2_q1 * t1 - s_a2_q1 * t1230);
-    let t1234 = (t133 * t137 + t4 * t138) + (t1232 + p.a2_q1_com_z * t1233);
-    let t1235 = (t133 * t146 + t4 * t147) + (t1232 + p.a2_q2_origin_z * t1233);
-    let t1236 = ((w_platform_x * t200 - t124 * t8) - (s_roll * t123 + w_platform_y * t199))
-        + (p.a2_mount_y * t1230 - p.a2_mount_x * t1);
-    let t1237 = (-2.0 * t134 * t145 - 2.0 * t133 * t147) + t1236;
-    let t1238 = c_a2_q2 * t1235 - s_a2_q2 * t1237;
-    let t1239 = t1238 + (-2.0 * t153 * t165 - 2.0 * t134 * t164);
-    let t1240 = s_a2_q2 * t1235 + c_a2_q2 * t1237;
-    let t1241 = (t152 * t165 + t153 * t166) + (t1240 - p.a2_q3_origin_x * t1233);
-    let t1242 = (-2.0 * t172 * t178 - 2.0 * t134 * t179) + (c_a2_q3 * t1239 - s_a2_q3 * t1241);
-    let t1243 = (t171 * t178 + t172 * t177)
-        + ((s_a2_q3 * t1239 + c_a2_q3 * t1241) - p.a2_q3_com_x * t1233);
-    let t1244 = p.a2_q2_mass * ((-2.0 * t153 * t156 - 2.0 * t134 * t157) + t1238)
-        + (t1242 * t173 + t1243 * t174);
-    let t1245 = (t152 * t156 + t153 * t155) + (t1240 - p.a2_q2_com_x * t1233);
-    let t1246 = t1243 * t173 - t1242 * t174;
-    let t1247 = p.a2_q2_mass * t1245 + t1246;
-    let t1248 = c_a2_q2 * t1244 + s_a2_q2 * t1247;
-    let t1249 = p.a2_q1_mass * t1234 + t1248;
-    let t1250 = c_a2_q1 * t1231 - s_a2_q1 * t1229;
-    let t1251 = a2_q1_dot * t134 + (c_a2_q1 * t1230 + s_a2_q1 * t1);
-    let t1252 = (t134 * t137 + t4 * t136) + (t1250 - p.a2_q1_com_z * t1251);
-    let t1253 = (t134 * t146 + t4 * t145) + (t1250 - p.a2_q2_origin_z * t1251);
-    let t1254 = a2_q2_dot * t152 + (s_a2_q2 * t1251 + c_a2_q2 * t1228);
-    let t1255 = (t152 * t157 + t134 * t155) + (t1253 + p.a2_q2_com_x * t1254);
-    let t1256 = a2_q3_dot * t171
-        + (s_a2_q3 * (-a2_q2_dot * t153 + (c_a2_q2 * t1251 - s_a2_q2 * t1228)) + c_a2_q3 * t1254);
-    let t1257 = (t171 * t179 + t134 * t177)
-        + (((t152 * t164 + t134 * t166) + (t1253 + p.a2_q3_origin_x * t1254))
-                + p.a2_q3_com_x * t1256);
-    let t1258 = p.a2_q2_mass * t1255 + p.a2_q3_mass * t1257;
-    let t1259 = p.a2_q1_mass * t1252 + t1258;
-    let t1260 = c_a2_q1 * t1249 - s_a2_q1 * t1259;
-    let t1261 = ((s_roll * t60 + w_platform_y * t201) - (t57 * t4 + w_platform_z * t203))
-        + (p.a1_mount_z * t1 - p.a1_mount_y * t1228);
-    let t1262 = ((t56 * t4 + w_platform_z * t202) - (w_platform_x * t201 - t60 * t8))
-        + (p.a1_mount_x * t1228 - p.a1_mount_z * t1230);
-    let t1263 = c_a1_q1 * t1261 + s_a1_q1 * t1262;
-    let t1264 = -a1_q1_dot * t66 + (c_a1_q1 * t1 - s_a1_q1 * t1230);
-    let t1265 = (t66 * t70 + t4 * t71) + (t1263 + p.a1_q1_com_z * t1264);
-    let t1266 = (t66 * t79 + t4 * t80) + (t1263 + p.a1_q2_origin_z * t1264);
-    let t1267 = ((w_platform_x * t203 - t57 * t8) - (s_roll * t56 + w_platform_y * t202))
-        + (p.a1_mount_y * t1230 - p.a1_mount_x * t1);
-    let t1268 = (-2.0 * t67 * t78 - 2.0 * t66 * t80) + t1267;
-    let t1269 = c_a1_q2 * t1266 - s_a1_q2 * t1268;
-    let t1270 = t1269 + (-2.0 * t86 * t98 - 2.0 * t67 * t97);
-    let t1271 = s_a1_q2 * t1266 + c_a1_q2 * t1268;
-    let t1272 = (t85 * t98 + t86 * t99) + (t1271 - p.a1_q3_origin_x * t1264);
-    let t1273 = (-2.0 * t105 * t111 - 2.0 * t67 * t112) + (c_a1_q3 * t1270 - s_a1_q3 * t1272);
-    let t1274 = (t104 * t111 + t105 * t110)
-        + ((s_a1_q3 * t1270 + c_a1_q3 * t1272) - p.a1_q3_com_x * t1264);
-    let t1275 = p.a1_q2_mass * ((-2.0 * t86 * t89 - 2.0 * t67 * t90) + t1269)
-        + (t1273 * t106 + t1274 * t107);
-    let t1276 = (t85 * t89 + t86 * t88) + (t1271 - p.a1_q2_com_x * t1264);
-    let t1277 = t1274 * t106 - t1273 * t107;
-    let t1278 = p.a1_q2_mass * t1276 + t1277;
-    let t1279 = c_a1_q2 * t1275 + s_a1_q2 * t1278;
-    let t1280 = p.a1_q1_mass * t1265 + t1279;
-    let t1281 = c_a1_q1 * t1262 - s_a1_q1 * t1261;
-    let t1282 = a1_q1_dot * t67 + (c_a1_q1 * t1230 + s_a1_q1 * t1);
-    let t1283 = (t67 * t70 + t4 * t69) + (t1281 - p.a1_q1_com_z * t1282);
-    let t1284 = (t67 * t79 + t4 * t78) + (t1281 - p.a1_q2_origin_z * t1282);
-    let t1285 = a1_q2_dot * t85 + (s_a1_q2 * t1282 + c_a1_q2 * t1228);
-    let t1286 = (t85 * t90 + t67 * t88) + (t1284 + p.a1_q2_com_x * t1285);
-    let t1287 = a1_q3_dot * t104
-        + (s_a1_q3 * (-a1_q2_dot * t86 + (c_a1_q2 * t1282 - s_a1_q2 * t1228)) + c_a1_q3 * t1285);
-    let t1288 = (t104 * t112 + t67 * t110)
-        + (((t85 * t97 + t67 * t99) + (t1284 + p.a1_q3_origin_x * t1285)) + p.a1_q3_com_x * t1287);
-    let t1289 = p.a1_q2_mass * t1286 + p.a1_q3_mass * t1288;
-    let t1290 = p.a1_q1_mass * t1283 + t1289;
-    let t1291 = c_a1_q1 * t1280 - s_a1_q1 * t1290;
-    let t1292 = t1260 + t1291;
-    let t1293 = p.a2_q1_mass * (t1236 + (-2.0 * t134 * t136 - 2.0 * t133 * t138))
-        + (c_a2_q2 * t1247 - s_a2_q2 * t1244);
-    let t1294 = p.a1_q1_mass * (t1267 + (-2.0 * t67 * t69 - 2.0 * t66 * t71))
-        + (c_a1_q2 * t1278 - s_a1_q2 * t1275);
-    let t1295 = t1293 + t1294;
-    let t1296 = c_pitch * t1292 + s_pitch * t1295;
-    let t1297 = s_a2_q1 * t1249 + c_a2_q1 * t1259;
-    let t1298 = s_a1_q1 * t1280 + c_a1_q1 * t1290;
-    let t1299 = t1297 + t1298;
-    let t1300 = c_pitch * t1295 - s_pitch * t1292;
-    let t1301 = c_roll * t1299 - s_roll * t1300;
-    let t1302 = (t172 * t185 + t134 * t183) - (t172 * t180 + t134 * t182);
-    let t1303 = t1257 * t176 + ((t171 * t180 + t134 * t181) + p.a2_q3_inertia_zz * t1256);
-    let t1304 = ((t153 * t163 + t134 * t161) - (t153 * t158 + t134 * t160))
-        + (c_a2_q3 * t1302 + s_a2_q3 * t1303);
-    let t1305 = (t1255 * t154 + ((t152 * t158 + t134 * t159) + p.a2_q2_inertia_zz * t1254))
-        + ((-s_a2_q3 * t1302 + c_a2_q3 * t1303) + t1257 * t175);
-    let t1306 = (-t1252 * t135 + (-(t134 * t144 + t4 * t142) + p.a2_q1_inertia_xx * t1251))
-        + ((c_a2_q2 * t1304 + s_a2_q2 * t1305) - p.a2_q2_origin_z * t1258);
-    let t1307 = -t1243 * t176 + (-(t171 * t183 + t172 * t184) + p.a2_q3_inertia_yy * t1233);
-    let t1308 = (-t1245 * t154 + (-(t152 * t161 + t153 * t162) + p.a2_q2_inertia_yy * t1233))
-        + (t1307 - p.a2_q3_origin_x * t1246);
-    let t1309 = (t1234 * t135 + ((t133 * t141 + t4 * t139) + p.a2_q1_inertia_yy * t1233))
-        + (t1308 + p.a2_q2_origin_z * t1248);
-    let t1310 = (t105 * t118 + t67 * t116) - (t105 * t113 + t67 * t115);
-    let t1311 = t1288 * t109 + ((t104 * t113 + t67 * t114) + p.a1_q3_inertia_zz * t1287);
-    let t1312 = ((t86 * t96 + t67 * t94) - (t86 * t91 + t67 * t93))
-        + (c_a1_q3 * t1310 + s_a1_q3 * t1311);
-    let t1313 = (t1286 * t87 + ((t85 * t91 + t67 * t92) + p.a1_q2_inertia_zz * t1285))
-        + ((-s_a1_q3 * t1310 + c_a1_q3 * t1311) + t1288 * t108);
-    let t1314 = (-t1283 * t68 + (-(t67 * t77 + t4 * t75) + p.a1_q1_inertia_xx * t1282))
-        + ((c_a1_q2 * t1312 + s_a1_q2 * t1313) - p.a1_q2_origin_z * t1289);
-    let t1315 = -t1274 * t109 + (-(t104 * t116 + t105 * t117) + p.a1_q3_inertia_yy * t1264);
-    let t1316 = (-t1276 * t87 + (-(t85 * t94 + t86 * t95) + p.a1_q2_inertia_yy * t1264))
-        + (t1315 - p.a1_q3_origin_x * t1277);
-    let t1317 = (t1265 * t68 + ((t66 * t74 + t4 * t72) + p.a1_q1_inertia_yy * t1264))
-        + (t1316 + p.a1_q2_origin_z * t1279);
-    let t1318 = ((((t4 * t15 - t8 * t16) - (t4 * t22 - t8 * t21)) + p.platform_inertia_yy * t1)
-            + ((s_a2_q1 * t1306 + c_a2_q1 * t1309) + (p.a2_mount_z * t1260 - p.a2_mount_x * t1293)))
-        + ((s_a1_q1 * t1314 + c_a1_q1 * t1317) + (p.a1_mount_z * t1291 - p.a1_mount_x * t1294));
-    let t1319 = ((t133 * t142 + t134 * t143) - (t133 * t140 + t134 * t139))
-        + (c_a2_q2 * t1305 - s_a2_q2 * t1304);
-    let t1320 = ((t66 * t75 + t67 * t76) - (t66 * t73 + t67 * t72))
-        + (c_a1_q2 * t1313 - s_a1_q2 * t1312);
-    let t1321 = ((((s_roll * t19 - t8 * t18) - (s_roll * t15 - t8 * t17))
-                + p.platform_inertia_zz * t1228)
-            + (t1319 + (p.a2_mount_x * t1297 - p.a2_mount_y * t1260)))
-        + (t1320 + (p.a1_mount_x * t1298 - p.a1_mount_y * t1291));
-    let t1322 = ((((t4 * t23 + s_roll * t21) - (t4 * t18 + s_roll * t20))
-                + p.platform_inertia_xx * t1230)
-            + ((c_a2_q1 * t1306 - s_a2_q1 * t1309) + (p.a2_mount_y * t1293 - p.a2_mount_z * t1297)))
-        + ((c_a1_q1 * t1314 - s_a1_q1 * t1317) + (p.a1_mount_y * t1294 - p.a1_mount_z * t1298));
-    let t1323 = t7 - t722;
-    let t1324 = (p.a2_mount_y * t14 - (s_pitch * t124 + w_platform_z * t204))
-        + (t729 - p.a2_mount_y * t1323);
-    let t1325 = t719 - t11;
-    let t1326 = ((s_pitch * t123 - p.a2_mount_y * t12) - (c_pitch * t127 + c_pitch * t119))
-        + (p.a2_mount_x * t1323 - p.a2_mount_z * t1325);
-    let t1327 = c_a2_q1 * t1324 + s_a2_q1 * t1326;
-    let t1328 = -a2_q1_dot * t128 + (t737 - s_a2_q1 * t1325);
-    let t1329 = (t128 * t137 + s_pitch * t138) + (t1327 + p.a2_q1_com_z * t1328);
-    let t1330 = (t128 * t146 + s_pitch * t147) + (t1327 + p.a2_q2_origin_z * t1328);
-    let t1331 = ((c_pitch * t124 + w_platform_x * t204) + p.a2_mount_y * t13)
-        + (-t723 + p.a2_mount_y * t1325);
-    let t1332 = (2.0 * t130 * t145 - 2.0 * t128 * t147) + t1331;
-    let t1333 = c_a2_q2 * t1330 - s_a2_q2 * t1332;
-    let t1334 = t1333 + (-2.0 * t206 * t165 + 2.0 * t130 * t164);
-    let t1335 = s_a2_q2 * t1330 + c_a2_q2 * t1332;
-    let t1336 = (t207 * t165 + t206 * t166) + (t1335 - p.a2_q3_origin_x * t1328);
-    let t1337 = (-2.0 * t208 * t178 + 2.0 * t130 * t179) + (c_a2_q3 * t1334 - s_a2_q3 * t1336);
-    let t1338 = c_a2_q3 * t207 - s_a2_q3 * t206;
-    let t1339 = (t1338 * t178 + t208 * t177)
-        + ((s_a2_q3 * t1334 + c_a2_q3 * t1336) - p.a2_q3_com_x * t1328);
-    let t1340 = p.a2_q2_mass * ((-2.0 * t206 * t156 + 2.0 * t130 * t157) + t1333)
-        + (t1337 * t173 + t1339 * t174);
-    let t1341 = (t207 * t156 + t206 * t155) + (t1335 - p.a2_q2_com_x * t1328);
-    let t1342 = t1339 * t173 - t1337 * t174;
-    let t1343 = p.a2_q2_mass * t1341 + t1342;
-    let t1344 = c_a2_q2 * t1340 + s_a2_q2 * t1343;
-    let t1345 = p.a2_q1_mass * t1329 + t1344;
-    let t1346 = c_a2_q1 * t1326 - s_a2_q1 * t1324;
-    let t1347 = -a2_q1_dot * t130 + (t720 + c_a2_q1 * t1325);
-    let t1348 = (s_pitch * t136 - t130 * t137) + (t1346 - p.a2_q1_com_z * t1347);
-    let t1349 = (s_pitch * t145 - t130 * t146) + (t1346 - p.a2_q2_origin_z * t1347);
-    let t1350 = a2_q2_dot * t207 + (s_a2_q2 * t1347 + c_a2_q2 * t1323);
-    let t1351 = (t207 * t157 - t130 * t155) + (t1349 + p.a2_q2_com_x * t1350);
-    let t1352 = a2_q3_dot * t1338
-        + (s_a2_q3 * (-a2_q2_dot * t206 + (c_a2_q2 * t1347 - s_a2_q2 * t1323)) + c_a2_q3 * t1350);
-    let t1353 = (t1338 * t179 - t130 * t177)
-        + (((t207 * t164 - t130 * t166) + (t1349 + p.a2_q3_origin_x * t1350))
-                + p.a2_q3_com_x * t1352);
-    let t1354 = p.a2_q2_mass * t1351 + p.a2_q3_mass * t1353;
-    let t1355 = p.a2_q1_mass * t1348 + t1354;
-    let t1356 = c_a2_q1 * t1345 - s_a2_q1 * t1355;
-    let t1357 = (p.a1_mount_y * t14 - (s_pitch * t57 + w_platform_z * t205))
-        + (t776 - p.a1_mount_y * t1323);
-    let t1358 = ((s_pitch * t56 - p.a1_mount_y * t12) - (c_pitch * t60 + c_pitch * t52))
-        + (p.a1_mount_x * t1323 - p.a1_mount_z * t1325);
-    let t1359 = c_a1_q1 * t1357 + s_a1_q1 * t1358;
-    let t1360 = -a1_q1_dot * t61 + (t783 - s_a1_q1 * t1325);
-    let t1361 = (t61 * t70 + s_pitch * t71) + (t1359 + p.a1_q1_com_z * t1360);
-    let t1362 = (t61 * t79 + s_pitch * t80) + (t1359 + p.a1_q2_origin_z * t1360);
-    let t1363 = ((c_pitch * t57 + w_platform_x * t205) + p.a1_mount_y * t13)
-        + (-t772 + p.a1_mount_y * t1325);
-    let t1364 = (2.0 * t63 * t78 - 2.0 * t61 * t80) + t1363;
-    let t1365 = c_a1_q2 * t1362 - s_a1_q2 * t1364;
-    let t1366 = t1365 + (-2.0 * t209 * t98 + 2.0 * t63 * t97);
-    let t1367 = s_a1_q2 * t1362 + c_a1_q2 * t1364;
-    let t1368 = (t210 * t98 + t209 * t99) + (t1367 - p.a1_q3_origin_x * t1360);
-    let t1369 = (-2.0 * t211 * t111 + 2.0 * t63 * t112) + (c_a1_q3 * t1366 - s_a1_q3 * t1368);
-    let t1370 = c_a1_q3 * t210 - s_a1_q3 * t209;
-    let t1371 = (t1370 * t111 + t211 * t110)
-        + ((s_a1_q3 * t1366 + c_a1_q3 * t1368) - p.a1_q3_com_x * t1360);
-    let t1372 = p.a1_q2_mass * ((-2.0 * t209 * t89 + 2.0 * t63 * t90) + t1365)
-        + (t1369 * t106 + t1371 * t107);
-    let t1373 = (t210 * t89 + t209 * t88) + (t1367 - p.a1_q2_com_x * t1360);
-    let t1374 = t1371 * t106 - t1369 * t107;
-    let t1375 = p.a1_q2_mass * t1373 + t1374;
-    let t1376 = c_a1_q2 * t1372 + s_a1_q2 * t1375;
-    let t1377 = p.a1_q1_mass * t1361 + t1376;
-    let t1378 = c_a1_q1 * t1358 - s_a1_q1 * t1357;
-    let t1379 = -a1_q1_dot * t63 + (t770 + c_a1_q1 * t1325);
-    let t1380 = (s_pitch * t69 - t63 * t70) + (t1378 - p.a1_q1_com_z * t1379);
-    let t1381 = (s_pitch * t78 - t63 * t79) + (t1378 - p.a1_q2_origin_z * t1379);
-    let t1382 = a1_q2_dot * t210 + (s_a1_q2 * t1379 + c_a1_q2 * t1323);
-    let t1383 = (t210 * t90 - t63 * t88) + (t1381 + p.a1_q2_com_x * t1382);
-    let t1384 = a1_q3_dot * t1370
-        + (s_a1_q3 * (-a1_q2_dot * t209 + (c_a1_q2 * t1379 - s_a1_q2 * t1323)) + c_a1_q3 * t1382);
-    let t1385 = (t1370 * t112 - t63 * t110)
-        + (((t210 * t97 - t63 * t99) + (t1381 + p.a1_q3_origin_x * t1382)) + p.a1_q3_com_x * t1384);
-    let t1386 = p.a1_q2_mass * t1383 + p.a1_q3_mass * t1385;
-    let t1387 = p.a1_q1_mass * t1380 + t1386;
-    let t1388 = c_a1_q1 * t1377 - s_a1_q1 * t1387;
-    let t1389 = t1356 + t1388;
-    let t1390 = p.a2_q1_mass * (t1331 + (2.0 * t130 * t136 - 2.0 * t128 * t138))
-        + (c_a2_q2 * t1343 - s_a2_q2 * t1340);
-    let t1391 = p.a1_q1_mass * (t1363 + (2.0 * t63 * t69 - 2.0 * t61 * t71))
-        + (c_a1_q2 * t1375 - s_a1_q2 * t1372);
-    let t1392 = t1390 + t1391;
-    let t1393 = c_pitch * t1389 + s_pitch * t1392;
-    let t1394 = s_a2_q1 * t1345 + c_a2_q1 * t1355;
-    let t1395 = s_a1_q1 * t1377 + c_a1_q1 * t1387;
-    let t1396 = t1394 + t1395;
-    let t1397 = c_pitch * t1392 - s_pitch * t1389;
-    let t1398 = c_roll * t1396 - s_roll * t1397;
-    let t1399 = (t208 * t185 - t130 * t183) - (t208 * t180 - t130 * t182);
-    let t1400 = t1353 * t176 + ((t1338 * t180 - t130 * t181) + p.a2_q3_inertia_zz * t1352);
-    let t1401 = ((t206 * t163 - t130 * t161) - (t206 * t158 - t130 * t160))
-        + (c_a2_q3 * t1399 + s_a2_q3 * t1400);
-    let t1402 = (t1351 * t154 + ((t207 * t158 - t130 * t159) + p.a2_q2_inertia_zz * t1350))
-        + ((-s_a2_q3 * t1399 + c_a2_q3 * t1400) + t1353 * t175);
-    let t1403 = (-t1348 * t135 + (-(s_pitch * t142 - t130 * t144) + p.a2_q1_inertia_xx * t1347))
-        + ((c_a2_q2 * t1401 + s_a2_q2 * t1402) - p.a2_q2_origin_z * t1354);
-    let t1404 = -t1339 * t176 + (-(t1338 * t183 + t208 * t184) + p.a2_q3_inertia_yy * t1328);
-    let t1405 = (-t1341 * t154 + (-(t207 * t161 + t206 * t162) + p.a2_q2_inertia_yy * t1328))
-        + (t1404 - p.a2_q3_origin_x * t1342);
-    let t1406 = (t1329 * t135 + ((t128 * t141 + s_pitch * t139) + p.a2_q1_inertia_yy * t1328))
-        + (t1405 + p.a2_q2_origin_z * t1344);
-    let t1407 = (t211 * t118 - t63 * t116) - (t211 * t113 - t63 * t115);
-    let t1408 = t1385 * t109 + ((t1370 * t113 - t63 * t114) + p.a1_q3_inertia_zz * t1384);
-    let t1409 = ((t209 * t96 - t63 * t94) - (t209 * t91 - t63 * t93))
-        + (c_a1_q3 * t1407 + s_a1_q3 * t1408);
-    let t1410 = (t1383 * t87 + ((t210 * t91 - t63 * t92) + p.a1_q2_inertia_zz * t1382))
-        + ((-s_a1_q3 * t1407 + c_a1_q3 * t1408) + t1385 * t108);
-    let t1411 = (-t1380 * t68 + (-(s_pitch * t75 - t63 * t77) + p.a1_q1_inertia_xx * t1379))
-        + ((c_a1_q2 * t1409 + s_a1_q2 * t1410) - p.a1_q2_origin_z * t1386);
-    let t1412 = -t1371 * t109 + (-(t1370 * t116 + t211 * t117) + p.a1_q3_inertia_yy * t1360);
-    let t1413 = (-t1373 * t87 + (-(t210 * t94 + t209 * t95) + p.a1_q2_inertia_yy * t1360))
-        + (t1412 - p.a1_q3_origin_x * t1374);
-    let t1414 = (t1361 * t68 + ((t61 * t74 + s_pitch * t72) + p.a1_q1_inertia_yy * t1360))
-        + (t1413 + p.a1_q2_origin_z * t1376);
-    let t1415 = ((((c_pitch * t16 + s_pitch * t15) - (c_pitch * t21 + s_pitch * t22))
+    let t975 = -t383 - t385;
+    let t976 = -t391 - t393;
+    let t977 = -t399 - t401;
+    let t978 = -t407 - t409;
+    let t979 = (t898 * t185 - t877 * t183) - (t898 * t180 - t877 * t182);
+    let t980 = t918 * t176 + ((t903 * t180 - t877 * t181) + p.a2_q3_inertia_zz * t917);
+    let t981 = ((t891 * t163 - t877 * t161) - (t891 * t158 - t877 * t160))
+        + (c_a2_q3 * t979 + s_a2_q3 * t980);
+    let t982 = (t916 * t154 + ((t897 * t158 - t877 * t159) + p.a2_q2_inertia_zz * t915))
+        + ((-s_a2_q3 * t979 + c_a2_q3 * t980) + t918 * t175);
+    let t983 = (-t913 * t135 + (-(w_platform_x * t142 - t877 * t144) + p.a2_q1_inertia_xx * t912))
+        + ((c_a2_q2 * t981 + s_a2_q2 * t982) - p.a2_q2_origin_z * t919);
+    let t984 = -t904 * t176 + (-(t903 * t183 + t898 * t184) + p.a2_q3_inertia_yy * t888);
+    let t985 = (-t906 * t154 + (-(t897 * t161 + t891 * t162) + p.a2_q2_inertia_yy * t888))
+        + (t984 - p.a2_q3_origin_x * t907);
+    let t986 = (t889 * t135 + ((t879 * t141 + w_platform_x * t139) + p.a2_q1_inertia_yy * t888))
+        + (t985 + p.a2_q2_origin_z * t909);
+    let t987 = (t937 * t118 - t876 * t116) - (t937 * t113 - t876 * t115);
+    let t988 = t957 * t109 + ((t942 * t113 - t876 * t114) + p.a1_q3_inertia_zz * t956);
+    let t989 = ((t930 * t96 - t876 * t94) - (t930 * t91 - t876 * t93))
+        + (c_a1_q3 * t987 + s_a1_q3 * t988);
+    let t990 = (t955 * t87 + ((t936 * t91 - t876 * t92) + p.a1_q2_inertia_zz * t954))
+        + ((-s_a1_q3 * t987 + c_a1_q3 * t988) + t957 * t108);
+    let t991 = (-t952 * t68 + (-(w_platform_x * t75 - t876 * t77) + p.a1_q1_inertia_xx * t951))
+        + ((c_a1_q2 * t989 + s_a1_q2 * t990) - p.a1_q2_origin_z * t958);
+    let t992 = -t943 * t109 + (-(t942 * t116 + t937 * t117) + p.a1_q3_inertia_yy * t927);
+    let t993 = (-t945 * t87 + (-(t936 * t94 + t930 * t95) + p.a1_q2_inertia_yy * t927))
+        + (t992 - p.a1_q3_origin_x * t946);
+    let t994 = (t928 * t68 + ((t878 * t74 + w_platform_x * t72) + p.a1_q1_inertia_yy * t927))
+        + (t993 + p.a1_q2_origin_z * t948);
+    let t995 = (((w_platform_x * t15 + t875 * t16) - (t875 * t21 + w_platform_x * t22))
+            + ((s_a2_q1 * t983 + c_a2_q1 * t986) + (p.a2_mount_z * t921 - p.a2_mount_x * t962)))
+        + ((s_a1_q1 * t991 + c_a1_q1 * t994) + (p.a1_mount_z * t960 - p.a1_mount_x * t963));
+    let t996 = ((t142 * t879 - t877 * t143) - (t879 * t140 - t877 * t139))
+        + (c_a2_q2 * t982 - s_a2_q2 * t981);
+    let t997 = ((t75 * t878 - t876 * t76) - (t878 * t73 - t876 * t72))
+        + (c_a1_q2 * t990 - s_a1_q2 * t989);
+    let t998 = (((t875 * t18 - t875 * t17) + p.platform_inertia_zz * t883)
+            + (t996 + (p.a2_mount_x * t966 - p.a2_mount_y * t921)))
+        + (t997 + (p.a1_mount_x * t967 - p.a1_mount_y * t960));
+    let t999 = (((-t424 + w_platform_y * t22) + p.platform_inertia_xx * t885)
+            + ((c_a2_q1 * t983 - s_a2_q1 * t986) + (p.a2_mount_y * t962 - p.a2_mount_z * t966)))
+        + ((c_a1_q1 * t991 - s_a1_q1 * t994) + (p.a1_mount_y * t963 - p.a1_mount_z * t967));
+    let t1000 = -t415 - t462;
+    let t1001 = t425 + (t467 + p.a1_q1_com_z * t1000);
+    let t1002 = -w_a1_q1_x;
+    let t1003 = t416 + (t467 + p.a1_q2_origin_z * t1000);
+    let t1004 = -2.0 * (t1002 * t78 + w_a1_q1_x * t78);
+    let t1005 = c_a1_q2 * t1003 - s_a1_q2 * t1004;
+    let t1006 = s_a1_q3 * t81 + c_a1_q3 * t83;
+    let t1007 = t1005 + (-2.0 * (t98 * t83 + t1002 * t97));
+    let t1008 = s_a1_q2 * t1003 + c_a1_q2 * t1004;
+    let t1009 = (t98 * t81 + t99 * t83) + (t1008 - p.a1_q3_origin_x * t1000);
+    let t1010 = (-2.0 * (t1006 * t111 + t1002 * t112)) + (c_a1_q3 * t1007 - s_a1_q3 * t1009);
+    let t1011 = c_a1_q3 * t81 - s_a1_q3 * t83;
+    let t1012 = (t1011 * t111 + t1006 * t110)
+        + ((s_a1_q3 * t1007 + c_a1_q3 * t1009) - p.a1_q3_com_x * t1000);
+    let t1013 = p.a1_q2_mass * ((-2.0 * (t89 * t83 + t1002 * t90)) + t1005)
+        + (t1010 * t106 + t1012 * t107);
+    let t1014 = (t89 * t81 + t88 * t83) + (t1008 - p.a1_q2_com_x * t1000);
+    let t1015 = t1012 * t106 - t1010 * t107;
+    let t1016 = p.a1_q2_mass * t1014 + t1015;
+    let t1017 = c_a1_q2 * t1013 + s_a1_q2 * t1016;
+    let t1018 = p.a1_q1_mass * t1001 + t1017;
+    let t1019 = -t466;
+    let t1020 = t463 + a1_q1_dot * t1002;
+    let t1021 = t1002 * t70 + (t1019 - p.a1_q1_com_z * t1020);
+    let t1022 = t1002 * t79 + (t1019 - p.a1_q2_origin_z * t1020);
+    let t1023 = a1_q2_dot * t81 + s_a1_q2 * t1020;
+    let t1024 = (t90 * t81 + t1002 * t88) + (t1022 + p.a1_q2_com_x * t1023);
+    let t1025 = a1_q3_dot * t1011
+        + (s_a1_q3 * (-a1_q2_dot * t83 + c_a1_q2 * t1020) + c_a1_q3 * t1023);
+    let t1026 = (t1011 * t112 + t1002 * t110)
+        + (((t97 * t81 + t1002 * t99) + (t1022 + p.a1_q3_origin_x * t1023)) + p.a1_q3_com_x * t1025);
+    let t1027 = p.a1_q2_mass * t1024 + p.a1_q3_mass * t1026;
+    let t1028 = p.a1_q1_mass * t1021 + t1027;
+    let t1029 = (-t599 + c_a1_q1 * t1018) - (t600 + s_a1_q1 * t1028);
+    let t1030 = p.a1_q1_mass * (-2.0 * (t1002 * t69 + w_a1_q1_x * t69))
+        + (c_a1_q2 * t1016 - s_a1_q2 * t1013);
+    let t1031 = c_pitch * t1029 + s_pitch * t1030;
+    let t1032 = (t596 + s_a1_q1 * t1018) + (-t597 + c_a1_q1 * t1028);
+    let t1033 = c_pitch * t1030 - s_pitch * t1029;
+    let t1034 = c_roll * t1032 - s_roll * t1033;
+    let t1035 = (t1006 * t118 + t1002 * t116) - (t1006 * t113 + t1002 * t115);
+    let t1036 = t1026 * t109 + ((t1011 * t113 + t1002 * t114) + p.a1_q3_inertia_zz * t1025);
+    let t1037 = ((t83 * t96 + t1002 * t94) - (t91 * t83 + t1002 * t93))
+        + (c_a1_q3 * t1035 + s_a1_q3 * t1036);
+    let t1038 = (t1024 * t87 + ((t91 * t81 + t1002 * t92) + p.a1_q2_inertia_zz * t1023))
+        + ((-s_a1_q3 * t1035 + c_a1_q3 * t1036) + t1026 * t108);
+    let t1039 = (-t1021 * t68 + (-t1002 * t77 + p.a1_q1_inertia_xx * t1020))
+        + ((c_a1_q2 * t1037 + s_a1_q2 * t1038) - p.a1_q2_origin_z * t1027);
+    let t1040 = -t1012 * t109 + (-(t1011 * t116 + t1006 * t117) + p.a1_q3_inertia_yy * t1000);
+    let t1041 = (-t1014 * t87 + (-(t94 * t81 + t83 * t95) + p.a1_q2_inertia_yy * t1000))
+        + (t1040 - p.a1_q3_origin_x * t1015);
+    let t1042 = (t1001 * t68 + (w_a1_q1_z * t73 + p.a1_q1_inertia_yy * t1000))
+        + (t1041 + p.a1_q2_origin_z * t1017);
+    let t1043 = ((t602 + s_a1_q1 * t1039) + (-t603 + c_a1_q1 * t1042))
+        + (p.a1_mount_z * t1029 - p.a1_mount_x * t1030);
+    let t1044 = ((w_a1_q1_y * t75 + t1002 * t76) - (w_a1_q1_y * t73 + t1002 * t72))
+        + (c_a1_q2 * t1038 - s_a1_q2 * t1037);
+    let t1045 = t1044 + (p.a1_mount_x * t1032 - p.a1_mount_y * t1029);
+    let t1046 = ((-t604 + c_a1_q1 * t1039) - (t605 + s_a1_q1 * t1042))
+        + (p.a1_mount_y * t1030 - p.a1_mount_z * t1032);
+    let t1047 = -t477;
+    let t1048 = -w_a1_q2_z;
+    let t1049 = t102 + s_a1_q3 * t1048;
+    let t1050 = -2.0 * t418 + t1047;
+    let t1051 = t476 + (t1048 * t98 + w_a1_q2_x * t99);
+    let t1052 = -2.0 * t1049 * t111 + (c_a1_q3 * t1050 - s_a1_q3 * t1051);
+    let t1053 = -t103 + c_a1_q3 * t1048;
+    let t1054 = (t1053 * t111 + t1049 * t110) + (s_a1_q3 * t1050 + c_a1_q3 * t1051);
+    let t1055 = p.a1_q2_mass * (-2.0 * t426 + t1047) + (t1052 * t106 + t1054 * t107);
+    let t1056 = t476 + (t1048 * t89 + w_a1_q2_x * t88);
+    let t1057 = t1054 * t106 - t1052 * t107;
+    let t1058 = p.a1_q2_mass * t1056 + t1057;
+    let t1059 = (-t585 + c_a1_q2 * t1055) + (t584 + s_a1_q2 * t1058);
+    let t1060 = t472 + a1_q2_dot * t1048;
+    let t1061 = t1048 * t90 + p.a1_q2_com_x * t1060;
+    let t1062 = a1_q3_dot * t1053 + (s_a1_q3 * (-t417 - t473) + c_a1_q3 * t1060);
+    let t1063 = t1053 * t112 + ((t1048 * t97 + p.a1_q3_origin_x * t1060) + p.a1_q3_com_x * t1062);
+    let t1064 = p.a1_q2_mass * t1061 + p.a1_q3_mass * t1063;
+    let t1065 = c_a1_q1 * t1059 - s_a1_q1 * t1064;
+    let t1066 = (-t582 + c_a1_q2 * t1058) - (t581 + s_a1_q2 * t1055);
+    let t1067 = c_pitch * t1065 + s_pitch * t1066;
+    let t1068 = s_a1_q1 * t1059 + c_a1_q1 * t1064;
+    let t1069 = c_pitch * t1066 - s_pitch * t1065;
+    let t1070 = c_roll * t1068 - s_roll * t1069;
+    let t1071 = t1049 * t118 - t1049 * t113;
+    let t1072 = t1063 * t109 + (t1053 * t113 + p.a1_q3_inertia_zz * t1062);
+    let t1073 = (-t427 + w_a1_q2_y * t95) + (c_a1_q3 * t1071 + s_a1_q3 * t1072);
+    let t1074 = (t1061 * t87 + (t1048 * t91 + p.a1_q2_inertia_zz * t1060))
+        + ((-s_a1_q3 * t1071 + c_a1_q3 * t1072) + t1063 * t108);
+    let t1075 = ((-t589 + c_a1_q2 * t1073) + (t588 + s_a1_q2 * t1074)) - p.a1_q2_origin_z * t1064;
+    let t1076 = -t1054 * t109 - (t1053 * t116 + t1049 * t117);
+    let t1077 = (-t1056 * t87 - (t1048 * t94 + w_a1_q2_x * t95))
+        + (t1076 - p.a1_q3_origin_x * t1057);
+    let t1078 = t1077 + p.a1_q2_origin_z * t1059;
+    let t1079 = (s_a1_q1 * t1075 + c_a1_q1 * t1078) + (p.a1_mount_z * t1065 - p.a1_mount_x * t1066);
+    let t1080 = (-t587 + c_a1_q2 * t1074) - (t586 + s_a1_q2 * t1073);
+    let t1081 = t1080 + (p.a1_mount_x * t1068 - p.a1_mount_y * t1065);
+    let t1082 = (c_a1_q1 * t1075 - s_a1_q1 * t1078) + (p.a1_mount_y * t1066 - p.a1_mount_z * t1068);
+    let t1083 = -2.0 * t428 - t483;
+    let t1084 = -w_a1_q3_z;
+    let t1085 = t482 + (t1084 * t111 + w_a1_q3_x * t110);
+    let t1086 = (-t571 + t1083 * t106) + (t570 + t1085 * t107);
+    let t1087 = (-t569 + t1085 * t106) - (t568 + t1083 * t107);
+    let t1088 = c_a1_q2 * t1086 + s_a1_q2 * t1087;
+    let t1089 = (c_a1_q3 * t474 - s_a1_q3 * t475) + a1_q3_dot * t1084;
+    let t1090 = t1084 * t112 + p.a1_q3_com_x * t1089;
+    let t1091 = p.a1_q3_mass * t1090;
+    let t1092 = c_a1_q1 * t1088 - s_a1_q1 * t1091;
+    let t1093 = c_a1_q2 * t1087 - s_a1_q2 * t1086;
+    let t1094 = c_pitch * t1092 + s_pitch * t1093;
+    let t1095 = s_a1_q1 * t1088 + c_a1_q1 * t1091;
+    let t1096 = c_pitch * t1093 - s_pitch * t1092;
+    let t1097 = c_roll * t1095 - s_roll * t1096;
+    let t1098 = -t430 + w_a1_q3_y * t117;
+    let t1099 = t1090 * t109 + (t1084 * t113 + p.a1_q3_inertia_zz * t1089);
+    let t1100 = (-t440 + c_a1_q3 * t1098) + (t574 + s_a1_q3 * t1099);
+    let t1101 = (-(t439 + s_a1_q3 * t1098) + (-t573 + c_a1_q3 * t1099)) + t1090 * t108;
+    let t1102 = (c_a1_q2 * t1100 + s_a1_q2 * t1101) - p.a1_q2_origin_z * t1091;
+    let t1103 = -t1085 * t109 - (t1084 * t116 + w_a1_q3_x * t117);
+    let t1104 = t1103 - p.a1_q3_origin_x * t1087;
+    let t1105 = t1104 + p.a1_q2_origin_z * t1088;
+    let t1106 = (s_a1_q1 * t1102 + c_a1_q1 * t1105) + (p.a1_mount_z * t1092 - p.a1_mount_x * t1093);
+    let t1107 = c_a1_q2 * t1101 - s_a1_q2 * t1100;
+    let t1108 = t1107 + (p.a1_mount_x * t1095 - p.a1_mount_y * t1092);
+    let t1109 = (c_a1_q1 * t1102 - s_a1_q1 * t1105) + (p.a1_mount_y * t1093 - p.a1_mount_z * t1095);
+    let t1110 = -t420 - t488;
+    let t1111 = t431 + (t493 + p.a2_q1_com_z * t1110);
+    let t1112 = -w_a2_q1_x;
+    let t1113 = t421 + (t493 + p.a2_q2_origin_z * t1110);
+    let t1114 = -2.0 * (t1112 * t145 + w_a2_q1_x * t145);
+    let t1115 = c_a2_q2 * t1113 - s_a2_q2 * t1114;
+    let t1116 = s_a2_q3 * t148 + c_a2_q3 * t150;
+    let t1117 = t1115 + (-2.0 * (t165 * t150 + t1112 * t164));
+    let t1118 = s_a2_q2 * t1113 + c_a2_q2 * t1114;
+    let t1119 = (t165 * t148 + t166 * t150) + (t1118 - p.a2_q3_origin_x * t1110);
+    let t1120 = (-2.0 * (t1116 * t178 + t1112 * t179)) + (c_a2_q3 * t1117 - s_a2_q3 * t1119);
+    let t1121 = c_a2_q3 * t148 - s_a2_q3 * t150;
+    let t1122 = (t1121 * t178 + t1116 * t177)
+        + ((s_a2_q3 * t1117 + c_a2_q3 * t1119) - p.a2_q3_com_x * t1110);
+    let t1123 = p.a2_q2_mass * ((-2.0 * (t156 * t150 + t1112 * t157)) + t1115)
+        + (t1120 * t173 + t1122 * t174);
+    let t1124 = (t156 * t148 + t155 * t150) + (t1118 - p.a2_q2_com_x * t1110);
+    let t1125 = t1122 * t173 - t1120 * t174;
+    let t1126 = p.a2_q2_mass * t1124 + t1125;
+    let t1127 = c_a2_q2 * t1123 + s_a2_q2 * t1126;
+    let t1128 = p.a2_q1_mass * t1111 + t1127;
+    let t1129 = -t492;
+    let t1130 = t489 + a2_q1_dot * t1112;
+    let t1131 = t1112 * t137 + (t1129 - p.a2_q1_com_z * t1130);
+    let t1132 = t1112 * t146 + (t1129 - p.a2_q2_origin_z * t1130);
+    let t1133 = a2_q2_dot * t148 + s_a2_q2 * t1130;
+    let t1134 = (t157 * t148 + t1112 * t155) + (t1132 + p.a2_q2_com_x * t1133);
+    let t1135 = a2_q3_dot * t1121
+        + (s_a2_q3 * (-a2_q2_dot * t150 + c_a2_q2 * t1130) + c_a2_q3 * t1133);
+    let t1136 = (t1121 * t179 + t1112 * t177)
+        + (((t164 * t148 + t1112 * t166) + (t1132 + p.a2_q3_origin_x * t1133))
+                + p.a2_q3_com_x * t1135);
+    let t1137 = p.a2_q2_mass * t1134 + p.a2_q3_mass * t1136;
+    let t1138 = p.a2_q1_mass * t1131 + t1137;
+    let t1139 = (-t561 + c_a2_q1 * t1128) - (t562 + s_a2_q1 * t1138);
+    let t1140 = p.a2_q1_mass * (-2.0 * (t1112 * t136 + w_a2_q1_x * t136))
+        + (c_a2_q2 * t1126 - s_a2_q2 * t1123);
+    let t1141 = c_pitch * t1139 + s_pitch * t1140;
+    let t1142 = (t558 + s_a2_q1 * t1128) + (-t559 + c_a2_q1 * t1138);
+    let t1143 = c_pitch * t1140 - s_pitch * t1139;
+    let t1144 = c_roll * t1142 - s_roll * t1143;
+    let t1145 = (t1116 * t185 + t1112 * t183) - (t1116 * t180 + t1112 * t182);
+    let t1146 = t1136 * t176 + ((t1121 * t180 + t1112 * t181) + p.a2_q3_inertia_zz * t1135);
+    let t1147 = ((t150 * t163 + t1112 * t161) - (t158 * t150 + t1112 * t160))
+        + (c_a2_q3 * t1145 + s_a2_q3 * t1146);
+    let t1148 = (t1134 * t154 + ((t158 * t148 + t1112 * t159) + p.a2_q2_inertia_zz * t1133))
+        + ((-s_a2_q3 * t1145 + c_a2_q3 * t1146) + t1136 * t175);
+    let t1149 = (-t1131 * t135 + (-t1112 * t144 + p.a2_q1_inertia_xx * t1130))
+        + ((c_a2_q2 * t1147 + s_a2_q2 * t1148) - p.a2_q2_origin_z * t1137);
+    let t1150 = -t1122 * t176 + (-(t1121 * t183 + t1116 * t184) + p.a2_q3_inertia_yy * t1110);
+    let t1151 = (-t1124 * t154 + (-(t161 * t148 + t150 * t162) + p.a2_q2_inertia_yy * t1110))
+        + (t1150 - p.a2_q3_origin_x * t1125);
+    let t1152 = (t1111 * t135 + (w_a2_q1_z * t140 + p.a2_q1_inertia_yy * t1110))
+        + (t1151 + p.a2_q2_origin_z * t1127);
+    let t1153 = ((t564 + s_a2_q1 * t1149) + (-t565 + c_a2_q1 * t1152))
+        + (p.a2_mount_z * t1139 - p.a2_mount_x * t1140);
+    let t1154 = ((w_a2_q1_y * t142 + t1112 * t143) - (w_a2_q1_y * t140 + t1112 * t139))
+        + (c_a2_q2 * t1148 - s_a2_q2 * t1147);
+    let t1155 = t1154 + (p.a2_mount_x * t1142 - p.a2_mount_y * t1139);
+    let t1156 = ((-t566 + c_a2_q1 * t1149) - (t567 + s_a2_q1 * t1152))
+        + (p.a2_mount_y * t1140 - p.a2_mount_z * t1142);
+    let t1157 = -t503;
+    let t1158 = -w_a2_q2_z;
+    let t1159 = t169 + s_a2_q3 * t1158;
+    let t1160 = -2.0 * t423 + t1157;
+    let t1161 = t502 + (t1158 * t165 + w_a2_q2_x * t166);
+    let t1162 = -2.0 * t1159 * t178 + (c_a2_q3 * t1160 - s_a2_q3 * t1161);
+    let t1163 = -t170 + c_a2_q3 * t1158;
+    let t1164 = (t1163 * t178 + t1159 * t177) + (s_a2_q3 * t1160 + c_a2_q3 * t1161);
+    let t1165 = p.a2_q2_mass * (-2.0 * t432 + t1157) + (t1162 * t173 + t1164 * t174);
+    let t1166 = t502 + (t1158 * t156 + w_a2_q2_x * t155);
+    let t1167 = t1164 * t173 - t1162 * t174;
+    let t1168 = p.a2_q2_mass * t1166 + t1167;
+    let t1169 = (-t547 + c_a2_q2 * t1165) + (t546 + s_a2_q2 * t1168);
+    let t1170 = t498 + a2_q2_dot * t1158;
+    let t1171 = t1158 * t157 + p.a2_q2_com_x * t1170;
+    let t1172 = a2_q3_dot * t1163 + (s_a2_q3 * (-t422 - t499) + c_a2_q3 * t1170);
+    let t1173 = t1163 * t179 + ((t1158 * t164 + p.a2_q3_origin_x * t1170) + p.a2_q3_com_x * t1172);
+    let t1174 = p.a2_q2_mass * t1171 + p.a2_q3_mass * t1173;
+    let t1175 = c_a2_q1 * t1169 - s_a2_q1 * t1174;
+    let t1176 = (-t544 + c_a2_q2 * t1168) - (t543 + s_a2_q2 * t1165);
+    let t1177 = c_pitch * t1175 + s_pitch * t1176;
+    let t1178 = s_a2_q1 * t1169 + c_a2_q1 * t1174;
+    let t1179 = c_pitch * t1176 - s_pitch * t1175;
+    let t1180 = c_roll * t1178 - s_roll * t1179;
+    let t1181 = t1159 * t185 - t1159 * t180;
+    let t1182 = t1173 * t176 + (t1163 * t180 + p.a2_q3_inertia_zz * t1172);
+    let t1183 = (-t433 + w_a2_q2_y * t162) + (c_a2_q3 * t1181 + s_a2_q3 * t1182);
+    let t1184 = (t1171 * t154 + (t1158 * t158 + p.a2_q2_inertia_zz * t1170))
+        + ((-s_a2_q3 * t1181 + c_a2_q3 * t1182) + t1173 * t175);
+    let t1185 = ((-t551 + c_a2_q2 * t1183) + (t550 + s_a2_q2 * t1184)) - p.a2_q2_origin_z * t1174;
+    let t1186 = -t1164 * t176 - (t1163 * t183 + t1159 * t184);
+    let t1187 = (-t1166 * t154 - (t1158 * t161 + w_a2_q2_x * t162))
+        + (t1186 - p.a2_q3_origin_x * t1167);
+    let t1188 = t1187 + p.a2_q2_origin_z * t1169;
+    let t1189 = (s_a2_q1 * t1185 + c_a2_q1 * t1188) + (p.a2_mount_z * t1175 - p.a2_mount_x * t1176);
+    let t1190 = (-t549 + c_a2_q2 * t1184) - (t548 + s_a2_q2 * t1183);
+    let t1191 = t1190 + (p.a2_mount_x * t1178 - p.a2_mount_y * t1175);
+    let t1192 = (c_a2_q1 * t1185 - s_a2_q1 * t1188) + (p.a2_mount_y * t1176 - p.a2_mount_z * t1178);
+    let t1193 = -2.0 * t434 - t509;
+    let t1194 = -w_a2_q3_z;
+    let t1195 = t508 + (t1194 * t178 + w_a2_q3_x * t177);
+    let t1196 = (-t533 + t1193 * t173) + (t532 + t1195 * t174);
+    let t1197 = (-t531 + t1195 * t173) - (t530 + t1193 * t174);
+    let t1198 = c_a2_q2 * t1196 + s_a2_q2 * t1197;
+    let t1199 = (c_a2_q3 * t500 - s_a2_q3 * t501) + a2_q3_dot * t1194;
+    let t1200 = t1194 * t179 + p.a2_q3_com_x * t1199;
+    let t1201 = p.a2_q3_mass * t1200;
+    let t1202 = c_a2_q1 * t1198 - s_a2_q1 * t1201;
+    let t1203 = c_a2_q2 * t1197 - s_a2_q2 * t1196;
+    let t1204 = c_pitch * t1202 + s_pitch * t1203;
+    let t1205 = s_a2_q1 * t1198 + c_a2_q1 * t1201;
+    let t1206 = c_pitch * t1203 - s_pitch * t1202;
+    let t1207 = c_roll * t1205 - s_roll * t1206;
+    let t1208 = -t436 + w_a2_q3_y * t184;
+    let t1209 = t1200 * t176 + (t1194 * t180 + p.a2_q3_inertia_zz * t1199);
+    let t1210 = (-t438 + c_a2_q3 * t1208) + (t536 + s_a2_q3 * t1209);
+    let t1211 = (-(t437 + s_a2_q3 * t1208) + (-t535 + c_a2_q3 * t1209)) + t1200 * t175;
+    let t1212 = (c_a2_q2 * t1210 + s_a2_q2 * t1211) - p.a2_q2_origin_z * t1201;
+    let t1213 = -t1195 * t176 - (t1194 * t183 + w_a2_q3_x * t184);
+    let t1214 = t1213 - p.a2_q3_origin_x * t1197;
+    let t1215 = t1214 + p.a2_q2_origin_z * t1198;
+    let t1216 = (s_a2_q1 * t1212 + c_a2_q1 * t1215) + (p.a2_mount_z * t1202 - p.a2_mount_x * t1203);
+    let t1217 = c_a2_q2 * t1211 - s_a2_q2 * t1210;
+    let t1218 = t1217 + (p.a2_mount_x * t1205 - p.a2_mount_y * t1202);
+    let t1219 = (c_a2_q1 * t1212 - s_a2_q1 * t1215) + (p.a2_mount_y * t1203 - p.a2_mount_z * t1205);
+    let t1220 = -pitch_dot * t8 - c_pitch * t2;
+    let t1221 = ((s_roll * t127 + w_platform_y * t198) - (t124 * t4 + w_platform_z * t200))
+        + (p.a2_mount_z * t1 - p.a2_mount_y * t1220);
+    let t1222 = s_pitch * t2 - pitch_dot * t4;
+    let t1223 = ((t123 * t4 + w_platform_z * t199) - (w_platform_x * t198 - t127 * t8))
+        + (p.a2_mount_x * t1220 - p.a2_mount_z * t1222);
+    let t1224 = c_a2_q1 * t1221 + s_a2_q1 * t1223;
+    let t1225 = -a2_q1_dot * t133 + (c_a2_q1 * t1 - s_a2_q1 * t1222);
+    let t1226 = (t133 * t137 + t4 * t138) + (t1224 + p.a2_q1_com_z * t1225);
+    let t1227 = (t133 * t146 + t4 * t147) + (t1224 + p.a2_q2_origin_z * t1225);
+    let t1228 = ((w_platform_x * t200 - t124 * t8) - (s_roll * t123 + w_platform_y * t199))
+        + (p.a2_mount_y * t1222 - p.a2_mount_x * t1);
+    let t1229 = (-2.0 * (t134 * t145 + t133 * t147)) + t1228;
+    let t1230 = c_a2_q2 * t1227 - s_a2_q2 * t1229;
+    let t1231 = t1230 + (-2.0 * (t153 * t165 + t134 * t164));
+    let t1232 = s_a2_q2 * t1227 + c_a2_q2 * t1229;
+    let t1233 = (t152 * t165 + t153 * t166) + (t1232 - p.a2_q3_origin_x * t1225);
+    let t1234 = (-2.0 * (t172 * t178 + t134 * t179)) + (c_a2_q3 * t1231 - s_a2_q3 * t1233);
+    let t1235 = (t171 * t178 + t172 * t177)
+        + ((s_a2_q3 * t1231 + c_a2_q3 * t1233) - p.a2_q3_com_x * t1225);
+    let t1236 = p.a2_q2_mass * ((-2.0 * (t153 * t156 + t134 * t157)) + t1230)
+        + (t1234 * t173 + t1235 * t174);
+    let t1237 = (t152 * t156 + t153 * t155) + (t1232 - p.a2_q2_com_x * t1225);
+    let t1238 = t1235 * t173 - t1234 * t174;
+    let t1239 = p.a2_q2_mass * t1237 + t1238;
+    let t1240 = c_a2_q2 * t1236 + s_a2_q2 * t1239;
+    let t1241 = p.a2_q1_mass * t1226 + t1240;
+    let t1242 = c_a2_q1 * t1223 - s_a2_q1 * t1221;
+    let t1243 = a2_q1_dot * t134 + (c_a2_q1 * t1222 + s_a2_q1 * t1);
+    let t1244 = (t134 * t137 + t4 * t136) + (t1242 - p.a2_q1_com_z * t1243);
+    let t1245 = (t134 * t146 + t4 * t145) + (t1242 - p.a2_q2_origin_z * t1243);
+    let t1246 = a2_q2_dot * t152 + (s_a2_q2 * t1243 + c_a2_q2 * t1220);
+    let t1247 = (t152 * t157 + t134 * t155) + (t1245 + p.a2_q2_com_x * t1246);
+    let t1248 = a2_q3_dot * t171
+        + (s_a2_q3 * (-a2_q2_dot * t153 + (c_a2_q2 * t1243 - s_a2_q2 * t1220)) + c_a2_q3 * t1246);
+    let t1249 = (t171 * t179 + t134 * t177)
+        + (((t152 * t164 + t134 * t166) + (t1245 + p.a2_q3_origin_x * t1246))
+                + p.a2_q3_com_x * t1248);
+    let t1250 = p.a2_q2_mass * t1247 + p.a2_q3_mass * t1249;
+    let t1251 = p.a2_q1_mass * t1244 + t1250;
+    let t1252 = c_a2_q1 * t1241 - s_a2_q1 * t1251;
+    let t1253 = ((s_roll * t60 + w_platform_y * t201) - (t57 * t4 + w_platform_z * t203))
+        + (p.a1_mount_z * t1 - p.a1_mount_y * t1220);
+    let t1254 = ((t56 * t4 + w_platform_z * t202) - (w_platform_x * t201 - t60 * t8))
+        + (p.a1_mount_x * t1220 - p.a1_mount_z * t1222);
+    let t1255 = c_a1_q1 * t1253 + s_a1_q1 * t1254;
+    let t1256 = -a1_q1_dot * t66 + (c_a1_q1 * t1 - s_a1_q1 * t1222);
+    let t1257 = (t66 * t70 + t4 * t71) + (t1255 + p.a1_q1_com_z * t1256);
+    let t1258 = (t66 * t79 + t4 * t80) + (t1255 + p.a1_q2_origin_z * t1256);
+    let t1259 = ((w_platform_x * t203 - t57 * t8) - (s_roll * t56 + w_platform_y * t202))
+        + (p.a1_mount_y * t1222 - p.a1_mount_x * t1);
+    let t1260 = (-2.0 * (t67 * t78 + t66 * t80)) + t1259;
+    let t1261 = c_a1_q2 * t1258 - s_a1_q2 * t1260;
+    let t1262 = t1261 + (-2.0 * (t86 * t98 + t67 * t97));
+    let t1263 = s_a1_q2 * t1258 + c_a1_q2 * t1260;
+    let t1264 = (t85 * t98 + t86 * t99) + (t1263 - p.a1_q3_origin_x * t1256);
+    let t1265 = (-2.0 * (t105 * t111 + t67 * t112)) + (c_a1_q3 * t1262 - s_a1_q3 * t1264);
+    let t1266 = (t104 * t111 + t105 * t110)
+        + ((s_a1_q3 * t1262 + c_a1_q3 * t1264) - p.a1_q3_com_x * t1256);
+    let t1267 = p.a1_q2_mass * ((-2.0 * (t86 * t89 + t67 * t90)) + t1261)
+        + (t1265 * t106 + t1266 * t107);
+    let t1268 = (t85 * t89 + t86 * t88) + (t1263 - p.a1_q2_com_x * t1256);
+    let t1269 = t1266 * t106 - t1265 * t107;
+    let t1270 = p.a1_q2_mass * t1268 + t1269;
+    let t1271 = c_a1_q2 * t1267 + s_a1_q2 * t1270;
+    let t1272 = p.a1_q1_mass * t1257 + t1271;
+    let t1273 = c_a1_q1 * t1254 - s_a1_q1 * t1253;
+    let t1274 = a1_q1_dot * t67 + (c_a1_q1 * t1222 + s_a1_q1 * t1);
+    let t1275 = (t67 * t70 + t4 * t69) + (t1273 - p.a1_q1_com_z * t1274);
+    let t1276 = (t67 * t79 + t4 * t78) + (t1273 - p.a1_q2_origin_z * t1274);
+    let t1277 = a1_q2_dot * t85 + (s_a1_q2 * t1274 + c_a1_q2 * t1220);
+    let t1278 = (t85 * t90 + t67 * t88) + (t1276 + p.a1_q2_com_x * t1277);
+    let t1279 = a1_q3_dot * t104
+        + (s_a1_q3 * (-a1_q2_dot * t86 + (c_a1_q2 * t1274 - s_a1_q2 * t1220)) + c_a1_q3 * t1277);
+    let t1280 = (t104 * t112 + t67 * t110)
+        + (((t85 * t97 + t67 * t99) + (t1276 + p.a1_q3_origin_x * t1277)) + p.a1_q3_com_x * t1279);
+    let t1281 = p.a1_q2_mass * t1278 + p.a1_q3_mass * t1280;
+    let t1282 = p.a1_q1_mass * t1275 + t1281;
+    let t1283 = c_a1_q1 * t1272 - s_a1_q1 * t1282;
+    let t1284 = t1252 + t1283;
+    let t1285 = p.a2_q1_mass * (t1228 + (-2.0 * (t134 * t136 + t133 * t138)))
+        + (c_a2_q2 * t1239 - s_a2_q2 * t1236);
+    let t1286 = p.a1_q1_mass * (t1259 + (-2.0 * (t67 * t69 + t66 * t71)))
+        + (c_a1_q2 * t1270 - s_a1_q2 * t1267);
+    let t1287 = t1285 + t1286;
+    let t1288 = c_pitch * t1284 + s_pitch * t1287;
+    let t1289 = s_a2_q1 * t1241 + c_a2_q1 * t1251;
+    let t1290 = s_a1_q1 * t1272 + c_a1_q1 * t1282;
+    let t1291 = t1289 + t1290;
+    let t1292 = c_pitch * t1287 - s_pitch * t1284;
+    let t1293 = c_roll * t1291 - s_roll * t1292;
+    let t1294 = (t172 * t185 + t134 * t183) - (t172 * t180 + t134 * t182);
+    let t1295 = t1249 * t176 + ((t171 * t180 + t134 * t181) + p.a2_q3_inertia_zz * t1248);
+    let t1296 = ((t153 * t163 + t134 * t161) - (t153 * t158 + t134 * t160))
+        + (c_a2_q3 * t1294 + s_a2_q3 * t1295);
+    let t1297 = (t1247 * t154 + ((t152 * t158 + t134 * t159) + p.a2_q2_inertia_zz * t1246))
+        + ((-s_a2_q3 * t1294 + c_a2_q3 * t1295) + t1249 * t175);
+    let t1298 = (-t1244 * t135 + (-(t134 * t144 + t4 * t142) + p.a2_q1_inertia_xx * t1243))
+        + ((c_a2_q2 * t1296 + s_a2_q2 * t1297) - p.a2_q2_origin_z * t1250);
+    let t1299 = -t1235 * t176 + (-(t171 * t183 + t172 * t184) + p.a2_q3_inertia_yy * t1225);
+    let t1300 = (-t1237 * t154 + (-(t152 * t161 + t153 * t162) + p.a2_q2_inertia_yy * t1225))
+        + (t1299 - p.a2_q3_origin_x * t1238);
+    let t1301 = (t1226 * t135 + ((t133 * t141 + t4 * t139) + p.a2_q1_inertia_yy * t1225))
+        + (t1300 + p.a2_q2_origin_z * t1240);
+    let t1302 = (t105 * t118 + t67 * t116) - (t105 * t113 + t67 * t115);
+    let t1303 = t1280 * t109 + ((t104 * t113 + t67 * t114) + p.a1_q3_inertia_zz * t1279);
+    let t1304 = ((t86 * t96 + t67 * t94) - (t86 * t91 + t67 * t93))
+        + (c_a1_q3 * t1302 + s_a1_q3 * t1303);
+    let t1305 = (t1278 * t87 + ((t85 * t91 + t67 * t92) + p.a1_q2_inertia_zz * t1277))
+        + ((-s_a1_q3 * t1302 + c_a1_q3 * t1303) + t1280 * t108);
+    let t1306 = (-t1275 * t68 + (-(t67 * t77 + t4 * t75) + p.a1_q1_inertia_xx * t1274))
+        + ((c_a1_q2 * t1304 + s_a1_q2 * t1305) - p.a1_q2_origin_z * t1281);
+    let t1307 = -t1266 * t109 + (-(t104 * t116 + t105 * t117) + p.a1_q3_inertia_yy * t1256);
+    let t1308 = (-t1268 * t87 + (-(t85 * t94 + t86 * t95) + p.a1_q2_inertia_yy * t1256))
+        + (t1307 - p.a1_q3_origin_x * t1269);
+    let t1309 = (t1257 * t68 + ((t66 * t74 + t4 * t72) + p.a1_q1_inertia_yy * t1256))
+        + (t1308 + p.a1_q2_origin_z * t1271);
+    let t1310 = ((((t4 * t15 - t8 * t16) - (t4 * t22 - t8 * t21)) + p.platform_inertia_yy * t1)
+            + ((s_a2_q1 * t1298 + c_a2_q1 * t1301) + (p.a2_mount_z * t1252 - p.a2_mount_x * t1285)))
+        + ((s_a1_q1 * t1306 + c_a1_q1 * t1309) + (p.a1_mount_z * t1283 - p.a1_mount_x * t1286));
+    let t1311 = ((t133 * t142 + t134 * t143) - (t133 * t140 + t134 * t139))
+        + (c_a2_q2 * t1297 - s_a2_q2 * t1296);
+    let t1312 = ((t66 * t75 + t67 * t76) - (t66 * t73 + t67 * t72))
+        + (c_a1_q2 * t1305 - s_a1_q2 * t1304);
+    let t1313 = ((((s_roll * t19 - t8 * t18) - (s_roll * t15 - t8 * t17))
+                + p.platform_inertia_zz * t1220)
+            + (t1311 + (p.a2_mount_x * t1289 - p.a2_mount_y * t1252)))
+        + (t1312 + (p.a1_mount_x * t1290 - p.a1_mount_y * t1283));
+    let t1314 = ((((t4 * t23 + s_roll * t21) - (t4 * t18 + s_roll * t20))
+                + p.platform_inertia_xx * t1222)
+            + ((c_a2_q1 * t1298 - s_a2_q1 * t1301) + (p.a2_mount_y * t1285 - p.a2_mount_z * t1289)))
+        + ((c_a1_q1 * t1306 - s_a1_q1 * t1309) + (p.a1_mount_y * t1286 - p.a1_mount_z * t1290));
+    let t1315 = t7 - t714;
+    let t1316 = (p.a2_mount_y * t14 - (s_pitch * t124 + w_platform_z * t204))
+        + (t721 - p.a2_mount_y * t1315);
+    let t1317 = t711 - t11;
+    let t1318 = ((s_pitch * t123 - p.a2_mount_y * t12) - (c_pitch * t127 + c_pitch * t119))
+        + (p.a2_mount_x * t1315 - p.a2_mount_z * t1317);
+    let t1319 = c_a2_q1 * t1316 + s_a2_q1 * t1318;
+    let t1320 = -a2_q1_dot * t128 + (t729 - s_a2_q1 * t1317);
+    let t1321 = (t128 * t137 + s_pitch * t138) + (t1319 + p.a2_q1_com_z * t1320);
+    let t1322 = (t128 * t146 + s_pitch * t147) + (t1319 + p.a2_q2_origin_z * t1320);
+    let t1323 = ((c_pitch * t124 + w_platform_x * t204) + p.a2_mount_y * t13)
+        + (-t715 + p.a2_mount_y * t1317);
+    let t1324 = (2.0 * (t130 * t145 - t128 * t147)) + t1323;
+    let t1325 = c_a2_q2 * t1322 - s_a2_q2 * t1324;
+    let t1326 = t1325 + (-2.0 * (t206 * t165 - t130 * t164));
+    let t1327 = s_a2_q2 * t1322 + c_a2_q2 * t1324;
+    let t1328 = (t207 * t165 + t206 * t166) + (t1327 - p.a2_q3_origin_x * t1320);
+    let t1329 = (-2.0 * (t208 * t178 - t130 * t179)) + (c_a2_q3 * t1326 - s_a2_q3 * t1328);
+    let t1330 = c_a2_q3 * t207 - s_a2_q3 * t206;
+    let t1331 = (t1330 * t178 + t208 * t177)
+        + ((s_a2_q3 * t1326 + c_a2_q3 * t1328) - p.a2_q3_com_x * t1320);
+    let t1332 = p.a2_q2_mass * ((-2.0 * (t206 * t156 - t130 * t157)) + t1325)
+        + (t1329 * t173 + t1331 * t174);
+    let t1333 = (t207 * t156 + t206 * t155) + (t1327 - p.a2_q2_com_x * t1320);
+    let t1334 = t1331 * t173 - t1329 * t174;
+    let t1335 = p.a2_q2_mass * t1333 + t1334;
+    let t1336 = c_a2_q2 * t1332 + s_a2_q2 * t1335;
+    let t1337 = p.a2_q1_mass * t1321 + t1336;
+    let t1338 = c_a2_q1 * t1318 - s_a2_q1 * t1316;
+    let t1339 = -a2_q1_dot * t130 + (t712 + c_a2_q1 * t1317);
+    let t1340 = (s_pitch * t136 - t130 * t137) + (t1338 - p.a2_q1_com_z * t1339);
+    let t1341 = (s_pitch * t145 - t130 * t146) + (t1338 - p.a2_q2_origin_z * t1339);
+    let t1342 = a2_q2_dot * t207 + (s_a2_q2 * t1339 + c_a2_q2 * t1315);
+    let t1343 = (t207 * t157 - t130 * t155) + (t1341 + p.a2_q2_com_x * t1342);
+    let t1344 = a2_q3_dot * t1330
+        + (s_a2_q3 * (-a2_q2_dot * t206 + (c_a2_q2 * t1339 - s_a2_q2 * t1315)) + c_a2_q3 * t1342);
+    let t1345 = (t1330 * t179 - t130 * t177)
+        + (((t207 * t164 - t130 * t166) + (t1341 + p.a2_q3_origin_x * t1342))
+                + p.a2_q3_com_x * t1344);
+    let t1346 = p.a2_q2_mass * t1343 + p.a2_q3_mass * t1345;
+    let t1347 = p.a2_q1_mass * t1340 + t1346;
+    let t1348 = c_a2_q1 * t1337 - s_a2_q1 * t1347;
+    let t1349 = (p.a1_mount_y * t14 - (s_pitch * t57 + w_platform_z * t205))
+        + (t768 - p.a1_mount_y * t1315);
+    let t1350 = ((s_pitch * t56 - p.a1_mount_y * t12) - (c_pitch * t60 + c_pitch * t52))
+        + (p.a1_mount_x * t1315 - p.a1_mount_z * t1317);
+    let t1351 = c_a1_q1 * t1349 + s_a1_q1 * t1350;
+    let t1352 = -a1_q1_dot * t61 + (t775 - s_a1_q1 * t1317);
+    let t1353 = (t61 * t70 + s_pitch * t71) + (t1351 + p.a1_q1_com_z * t1352);
+    let t1354 = (t61 * t79 + s_pitch * t80) + (t1351 + p.a1_q2_origin_z * t1352);
+    let t1355 = ((c_pitch * t57 + w_platform_x * t205) + p.a1_mount_y * t13)
+        + (-t764 + p.a1_mount_y * t1317);
+    let t1356 = (2.0 * (t63 * t78 - t61 * t80)) + t1355;
+    let t1357 = c_a1_q2 * t1354 - s_a1_q2 * t1356;
+    let t1358 = t1357 + (-2.0 * (t209 * t98 - t63 * t97));
+    let t1359 = s_a1_q2 * t1354 + c_a1_q2 * t1356;
+    let t1360 = (t210 * t98 + t209 * t99) + (t1359 - p.a1_q3_origin_x * t1352);
+    let t1361 = (-2.0 * (t211 * t111 - t63 * t112)) + (c_a1_q3 * t1358 - s_a1_q3 * t1360);
+    let t1362 = c_a1_q3 * t210 - s_a1_q3 * t209;
+    let t1363 = (t1362 * t111 + t211 * t110)
+        + ((s_a1_q3 * t1358 + c_a1_q3 * t1360) - p.a1_q3_com_x * t1352);
+    let t1364 = p.a1_q2_mass * ((-2.0 * (t209 * t89 - t63 * t90)) + t1357)
+        + (t1361 * t106 + t1363 * t107);
+    let t1365 = (t210 * t89 + t209 * t88) + (t1359 - p.a1_q2_com_x * t1352);
+    let t1366 = t1363 * t106 - t1361 * t107;
+    let t1367 = p.a1_q2_mass * t1365 + t1366;
+    let t1368 = c_a1_q2 * t1364 + s_a1_q2 * t1367;
+    let t1369 = p.a1_q1_mass * t1353 + t1368;
+    let t1370 = c_a1_q1 * t1350 - s_a1_q1 * t1349;
+    let t1371 = -a1_q1_dot * t63 + (t762 + c_a1_q1 * t1317);
+    let t1372 = (s_pitch * t69 - t63 * t70) + (t1370 - p.a1_q1_com_z * t1371);
+    let t1373 = (s_pitch * t78 - t63 * t79) + (t1370 - p.a1_q2_origin_z * t1371);
+    let t1374 = a1_q2_dot * t210 + (s_a1_q2 * t1371 + c_a1_q2 * t1315);
+    let t1375 = (t210 * t90 - t63 * t88) + (t1373 + p.a1_q2_com_x * t1374);
+    let t1376 = a1_q3_dot * t1362
+        + (s_a1_q3 * (-a1_q2_dot * t209 + (c_a1_q2 * t1371 - s_a1_q2 * t1315)) + c_a1_q3 * t1374);
+    let t1377 = (t1362 * t112 - t63 * t110)
+        + (((t210 * t97 - t63 * t99) + (t1373 + p.a1_q3_origin_x * t1374)) + p.a1_q3_com_x * t1376);
+    let t1378 = p.a1_q2_mass * t1375 + p.a1_q3_mass * t1377;
+    let t1379 = p.a1_q1_mass * t1372 + t1378;
+    let t1380 = c_a1_q1 * t1369 - s_a1_q1 * t1379;
+    let t1381 = t1348 + t1380;
+    let t1382 = p.a2_q1_mass * (t1323 + (2.0 * (t130 * t136 - t128 * t138)))
+        + (c_a2_q2 * t1335 - s_a2_q2 * t1332);
+    let t1383 = p.a1_q1_mass * (t1355 + (2.0 * (t63 * t69 - t61 * t71)))
+        + (c_a1_q2 * t1367 - s_a1_q2 * t1364);
+    let t1384 = t1382 + t1383;
+    let t1385 = c_pitch * t1381 + s_pitch * t1384;
+    let t1386 = s_a2_q1 * t1337 + c_a2_q1 * t1347;
+    let t1387 = s_a1_q1 * t1369 + c_a1_q1 * t1379;
+    let t1388 = t1386 + t1387;
+    let t1389 = c_pitch * t1384 - s_pitch * t1381;
+    let t1390 = c_roll * t1388 - s_roll * t1389;
+    let t1391 = (t208 * t185 - t130 * t183) - (t208 * t180 - t130 * t182);
+    let t1392 = t1345 * t176 + ((t1330 * t180 - t130 * t181) + p.a2_q3_inertia_zz * t1344);
+    let t1393 = ((t206 * t163 - t130 * t161) - (t206 * t158 - t130 * t160))
+        + (c_a2_q3 * t1391 + s_a2_q3 * t1392);
+    let t1394 = (t1343 * t154 + ((t207 * t158 - t130 * t159) + p.a2_q2_inertia_zz * t1342))
+        + ((-s_a2_q3 * t1391 + c_a2_q3 * t1392) + t1345 * t175);
+    let t1395 = (-t1340 * t135 + (-(s_pitch * t142 - t130 * t144) + p.a2_q1_inertia_xx * t1339))
+        + ((c_a2_q2 * t1393 + s_a2_q2 * t1394) - p.a2_q2_origin_z * t1346);
+    let t1396 = -t1331 * t176 + (-(t1330 * t183 + t208 * t184) + p.a2_q3_inertia_yy * t1320);
+    let t1397 = (-t1333 * t154 + (-(t207 * t161 + t206 * t162) + p.a2_q2_inertia_yy * t1320))
+        + (t1396 - p.a2_q3_origin_x * t1334);
+    let t1398 = (t1321 * t135 + ((t128 * t141 + s_pitch * t139) + p.a2_q1_inertia_yy * t1320))
+        + (t1397 + p.a2_q2_origin_z * t1336);
+    let t1399 = (t211 * t118 - t63 * t116) - (t211 * t113 - t63 * t115);
+    let t1400 = t1377 * t109 + ((t1362 * t113 - t63 * t114) + p.a1_q3_inertia_zz * t1376);
+    let t1401 = ((t209 * t96 - t63 * t94) - (t209 * t91 - t63 * t93))
+        + (c_a1_q3 * t1399 + s_a1_q3 * t1400);
+    let t1402 = (t1375 * t87 + ((t210 * t91 - t63 * t92) + p.a1_q2_inertia_zz * t1374))
+        + ((-s_a1_q3 * t1399 + c_a1_q3 * t1400) + t1377 * t108);
+    let t1403 = (-t1372 * t68 + (-(s_pitch * t75 - t63 * t77) + p.a1_q1_inertia_xx * t1371))
+        + ((c_a1_q2 * t1401 + s_a1_q2 * t1402) - p.a1_q2_origin_z * t1378);
+    let t1404 = -t1363 * t109 + (-(t1362 * t116 + t211 * t117) + p.a1_q3_inertia_yy * t1352);
+    let t1405 = (-t1365 * t87 + (-(t210 * t94 + t209 * t95) + p.a1_q2_inertia_yy * t1352))
+        + (t1404 - p.a1_q3_origin_x * t1366);
+    let t1406 = (t1353 * t68 + ((t61 * t74 + s_pitch * t72) + p.a1_q1_inertia_yy * t1352))
+        + (t1405 + p.a1_q2_origin_z * t1368);
+    let t1407 = ((((c_pitch * t16 + s_pitch * t15) - (c_pitch * t21 + s_pitch * t22))
                 + p.platform_inertia_yy * t0)
-            + ((s_a2_q1 * t1403 + c_a2_q1 * t1406) + (p.a2_mount_z * t1356 - p.a2_mount_x * t1390)))
-        + ((s_a1_q1 * t1411 + c_a1_q1 * t1414) + (p.a1_mount_z * t1388 - p.a1_mount_x * t1391));
-    let t1416 = ((t142 * t128 - t130 * t143) - (t128 * t140 - t130 * t139))
-        + (c_a2_q2 * t1402 - s_a2_q2 * t1401);
-    let t1417 = ((t75 * t61 - t63 * t76) - (t61 * t73 - t63 * t72))
-        + (c_a1_q2 * t1410 - s_a1_q2 * t1409);
-    let t1418 = (((c_pitch * t18 - c_pitch * t17) + p.platform_inertia_zz * t1323)
-            + (t1416 + (p.a2_mount_x * t1394 - p.a2_mount_y * t1356)))
-        + (t1417 + (p.a1_mount_x * t1395 - p.a1_mount_y * t1388));
-    let t1419 = (((p.platform_inertia_zz * t13 - s_pitch * t18) + p.platform_inertia_xx * t1325)
-            + ((c_a2_q1 * t1403 - s_a2_q1 * t1406) + (p.a2_mount_y * t1390 - p.a2_mount_z * t1394)))
-        + ((c_a1_q1 * t1411 - s_a1_q1 * t1414) + (p.a1_mount_y * t1391 - p.a1_mount_z * t1395));
-    let t1420 = -t125 + (-t126 + t127);
-    let t1421 = t889 + w_platform_z * p.a2_mount_z;
-    let t1422 = c_a2_q1 * t1420 + 2.0 * s_a2_q1 * t1421;
-    let t1423 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
-    let t1424 = s_a2_q1 * t137 + (t1422 + p.a2_q1_com_z * t1423);
-    let t1425 = s_a2_q1 * t146 + (t1422 + p.a2_q2_origin_z * t1423);
-    let t1426 = -t122 - (t121 + t123);
-    let t1427 = (-2.0 * c_a2_q1 * t145 - 2.0 * s_a2_q1 * t147) + t1426;
-    let t1428 = c_a2_q2 * t1425 - s_a2_q2 * t1427;
-    let t1429 = t1428 + (-2.0 * t165 * t151 - 2.0 * c_a2_q1 * t164);
-    let t1430 = s_a2_q2 * t1425 + c_a2_q2 * t1427;
-    let t1431 = (t165 * t149 + t166 * t151) + (t1430 - p.a2_q3_origin_x * t1423);
-    let t1432 = (-2.0 * t212 * t178 - 2.0 * c_a2_q1 * t179) + (c_a2_q3 * t1429 - s_a2_q3 * t1431);
-    let t1433 = c_a2_q3 * t149 - s_a2_q3 * t151;
-    let t1434 = (t1433 * t178 + t212 * t177)
-        + ((s_a2_q3 * t1429 + c_a2_q3 * t1431) - p.a2_q3_com_x * t1423);
-    let t1435 = p.a2_q2_mass * ((-2.0 * t156 * t151 - 2.0 * c_a2_q1 * t157) + t1428)
-        + (t1432 * t173 + t1434 * t174);
-    let t1436 = (t156 * t149 + t155 * t151) + (t1430 - p.a2_q2_com_x * t1423);
-    let t1437 = t1434 * t173 - t1432 * t174;
-    let t1438 = p.a2_q2_mass * t1436 + t1437;
-    let t1439 = c_a2_q2 * t1435 + s_a2_q2 * t1438;
-    let t1440 = p.a2_q1_mass * t1424 + t1439;
-    let t1441 = 2.0 * c_a2_q1 * t1421 - s_a2_q1 * t1420;
-    let t1442 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
-    let t1443 = c_a2_q1 * t137 + (t1441 - p.a2_q1_com_z * t1442);
-    let t1444 = c_a2_q1 * t146 + (t1441 - p.a2_q2_origin_z * t1442);
-    let t1445 = a2_q2_dot * t149 + (t898 + s_a2_q2 * t1442);
-    let t1446 = (t157 * t149 + c_a2_q1 * t155) + (t1444 + p.a2_q2_com_x * t1445);
-    let t1447 = a2_q3_dot * t1433
-        + (s_a2_q3 * (-a2_q2_dot * t151 + (-t904 + c_a2_q2 * t1442)) + c_a2_q3 * t1445);
-    let t1448 = (t1433 * t179 + c_a2_q1 * t177)
-        + (((t164 * t149 + c_a2_q1 * t166) + (t1444 + p.a2_q3_origin_x * t1445))
-                + p.a2_q3_com_x * t1447);
-    let t1449 = p.a2_q2_mass * t1446 + p.a2_q3_mass * t1448;
-    let t1450 = p.a2_q1_mass * t1443 + t1449;
-    let t1451 = c_a2_q1 * t1440 - s_a2_q1 * t1450;
-    let t1452 = -t58 + (-t59 + t60);
-    let t1453 = t930 + w_platform_z * p.a1_mount_z;
-    let t1454 = c_a1_q1 * t1452 + 2.0 * s_a1_q1 * t1453;
-    let t1455 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
-    let t1456 = s_a1_q1 * t70 + (t1454 + p.a1_q1_com_z * t1455);
-    let t1457 = s_a1_q1 * t79 + (t1454 + p.a1_q2_origin_z * t1455);
-    let t1458 = -t55 - (t54 + t56);
-    let t1459 = (-2.0 * c_a1_q1 * t78 - 2.0 * s_a1_q1 * t80) + t1458;
-    let t1460 = c_a1_q2 * t1457 - s_a1_q2 * t1459;
-    let t1461 = t1460 + (-2.0 * t98 * t84 - 2.0 * c_a1_q1 * t97);
-    let t1462 = s_a1_q2 * t1457 + c_a1_q2 * t1459;
-    let t1463 = (t98 * t82 + t99 * t84) + (t1462 - p.a1_q3_origin_x * t1455);
-    let t1464 = (-2.0 * t213 * t111 - 2.0 * c_a1_q1 * t112) + (c_a1_q3 * t1461 - s_a1_q3 * t1463);
-    let t1465 = c_a1_q3 * t82 - s_a1_q3 * t84;
-    let t1466 = (t1465 * t111 + t213 * t110)
-        + ((s_a1_q3 * t1461 + c_a1_q3 * t1463) - p.a1_q3_com_x * t1455);
-    let t1467 = p.a1_q2_mass * ((-2.0 * t89 * t84 - 2.0 * c_a1_q1 * t90) + t1460)
-        + (t1464 * t106 + t1466 * t107);
-    let t1468 = (t89 * t82 + t88 * t84) + (t1462 - p.a1_q2_com_x * t1455);
-    let t1469 = t1466 * t106 - t1464 * t107;
-    let t1470 = p.a1_q2_mass * t1468 + t1469;
-    let t1471 = c_a1_q2 * t1467 + s_a1_q2 * t1470;
-    let t1472 = p.a1_q1_mass * t1456 + t1471;
-    let t1473 = 2.0 * c_a1_q1 * t1453 - s_a1_q1 * t1452;
-    let t1474 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
-    let t1475 = c_a1_q1 * t70 + (t1473 - p.a1_q1_com_z * t1474);
-    let t1476 = c_a1_q1 * t79 + (t1473 - p.a1_q2_origin_z * t1474);
-    let t1477 = a1_q2_dot * t82 + (t937 + s_a1_q2 * t1474);
-    let t1478 = (t90 * t82 + c_a1_q1 * t88) + (t1476 + p.a1_q2_com_x * t1477);
-    let t1479 = a1_q3_dot * t1465
-        + (s_a1_q3 * (-a1_q2_dot * t84 + (-t943 + c_a1_q2 * t1474)) + c_a1_q3 * t1477);
-    let t1480 = (t1465 * t112 + c_a1_q1 * t110)
-        + (((t97 * t82 + c_a1_q1 * t99) + (t1476 + p.a1_q3_origin_x * t1477))
-                + p.a1_q3_com_x * t1479);
-    let t1481 = p.a1_q2_mass * t1478 + p.a1_q3_mass * t1480;
-    let t1482 = p.a1_q1_mass * t1475 + t1481;
-    let t1483 = c_a1_q1 * t1472 - s_a1_q1 * t1482;
-    let t1484 = t1451 + t1483;
-    let t1485 = p.a2_q1_mass * (t1426 + (-2.0 * c_a2_q1 * t136 - 2.0 * s_a2_q1 * t138))
-        + (c_a2_q2 * t1438 - s_a2_q2 * t1435);
-    let t1486 = p.a1_q1_mass * (t1458 + (-2.0 * c_a1_q1 * t69 - 2.0 * s_a1_q1 * t71))
-        + (c_a1_q2 * t1470 - s_a1_q2 * t1467);
-    let t1487 = t1485 + t1486;
-    let t1488 = c_pitch * t1484 + s_pitch * t1487;
-    let t1489 = s_a2_q1 * t1440 + c_a2_q1 * t1450;
-    let t1490 = s_a1_q1 * t1472 + c_a1_q1 * t1482;
-    let t1491 = t1489 + t1490;
-    let t1492 = c_pitch * t1487 - s_pitch * t1484;
-    let t1493 = c_roll * t1491 - s_roll * t1492;
-    let t1494 = (t212 * t185 + c_a2_q1 * t183) - (t212 * t180 + c_a2_q1 * t182);
-    let t1495 = t1448 * t176 + ((t1433 * t180 + c_a2_q1 * t181) + p.a2_q3_inertia_zz * t1447);
-    let t1496 = ((t151 * t163 + c_a2_q1 * t161) - (t158 * t151 + c_a2_q1 * t160))
-        + (c_a2_q3 * t1494 + s_a2_q3 * t1495);
-    let t1497 = (t1446 * t154 + ((t158 * t149 + c_a2_q1 * t159) + p.a2_q2_inertia_zz * t1445))
-        + ((-s_a2_q3 * t1494 + c_a2_q3 * t1495) + t1448 * t175);
-    let t1498 = (-t1443 * t135 + (-c_a2_q1 * t144 + p.a2_q1_inertia_xx * t1442))
-        + ((c_a2_q2 * t1496 + s_a2_q2 * t1497) - p.a2_q2_origin_z * t1449);
-    let t1499 = -t1434 * t176 + (-(t1433 * t183 + t212 * t184) + p.a2_q3_inertia_yy * t1423);
-    let t1500 = (-t1436 * t154 + (-(t161 * t149 + t151 * t162) + p.a2_q2_inertia_yy * t1423))
-        + (t1499 - p.a2_q3_origin_x * t1437);
-    let t1501 = (t1424 * t135 + (s_a2_q1 * t141 + p.a2_q1_inertia_yy * t1423))
-        + (t1500 + p.a2_q2_origin_z * t1439);
-    let t1502 = (t213 * t118 + c_a1_q1 * t116) - (t213 * t113 + c_a1_q1 * t115);
-    let t1503 = t1480 * t109 + ((t1465 * t113 + c_a1_q1 * t114) + p.a1_q3_inertia_zz * t1479);
-    let t1504 = ((t84 * t96 + c_a1_q1 * t94) - (t91 * t84 + c_a1_q1 * t93))
-        + (c_a1_q3 * t1502 + s_a1_q3 * t1503);
-    let t1505 = (t1478 * t87 + ((t91 * t82 + c_a1_q1 * t92) + p.a1_q2_inertia_zz * t1477))
-        + ((-s_a1_q3 * t1502 + c_a1_q3 * t1503) + t1480 * t108);
-    let t1506 = (-t1475 * t68 + (-c_a1_q1 * t77 + p.a1_q1_inertia_xx * t1474))
-        + ((c_a1_q2 * t1504 + s_a1_q2 * t1505) - p.a1_q2_origin_z * t1481);
-    let t1507 = -t1466 * t109 + (-(t1465 * t116 + t213 * t117) + p.a1_q3_inertia_yy * t1455);
-    let t1508 = (-t1468 * t87 + (-(t94 * t82 + t84 * t95) + p.a1_q2_inertia_yy * t1455))
-        + (t1507 - p.a1_q3_origin_x * t1469);
-    let t1509 = (t1456 * t68 + (s_a1_q1 * t74 + p.a1_q1_inertia_yy * t1455))
-        + (t1508 + p.a1_q2_origin_z * t1471);
-    let t1510 = ((s_a2_q1 * t1498 + c_a2_q1 * t1501) + (p.a2_mount_z * t1451 - p.a2_mount_x * t1485))
-        + ((s_a1_q1 * t1506 + c_a1_q1 * t1509) + (p.a1_mount_z * t1483 - p.a1_mount_x * t1486));
-    let t1511 = ((s_a2_q1 * t142 + c_a2_q1 * t143) - (s_a2_q1 * t140 + c_a2_q1 * t139))
-        + (c_a2_q2 * t1497 - s_a2_q2 * t1496);
-    let t1512 = ((s_a1_q1 * t75 + c_a1_q1 * t76) - (s_a1_q1 * t73 + c_a1_q1 * t72))
-        + (c_a1_q2 * t1505 - s_a1_q2 * t1504);
-    let t1513 = ((t22 + (-t15 + t19)) + (t1511 + (p.a2_mount_x * t1489 - p.a2_mount_y * t1451)))
-        + (t1512 + (p.a1_mount_x * t1490 - p.a1_mount_y * t1483));
-    let t1514 = ((-t16 + (t21 - t20))
-            + ((c_a2_q1 * t1498 - s_a2_q1 * t1501) + (p.a2_mount_y * t1485 - p.a2_mount_z * t1489)))
-        + ((c_a1_q1 * t1506 - s_a1_q1 * t1509) + (p.a1_mount_y * t1486 - p.a1_mount_z * t1490));
-    let t1515 = c_a1_q2 * t98;
-    let t1516 = (c_a1_q2 * t99 - s_a1_q2 * t98) + w_a1_q1_x * p.a1_q3_origin_x;
-    let t1517 = -2.0 * t214 * t111 + (-2.0 * c_a1_q3 * t1515 - s_a1_q3 * t1516);
-    let t1518 = -t100 - s_a1_q2 * c_a1_q3;
-    let t1519 = (t1518 * t111 + t214 * t110)
-        + ((-2.0 * s_a1_q3 * t1515 + c_a1_q3 * t1516) + w_a1_q1_x * p.a1_q3_com_x);
-    let t1520 = -2.0 * p.a1_q2_mass * c_a1_q2 * t89 + (t1517 * t106 + t1519 * t107);
-    let t1521 = (c_a1_q2 * t88 - s_a1_q2 * t89) + w_a1_q1_x * p.a1_q2_com_x;
-    let t1522 = t1519 * t106 - t1517 * t107;
-    let t1523 = p.a1_q2_mass * t1521 + t1522;
-    let t1524 = c_a1_q2 * t1520 + s_a1_q2 * t1523;
-    let t1525 = t83 - a1_q2_dot * s_a1_q2;
-    let t1526 = -s_a1_q2 * t90 + p.a1_q2_com_x * t1525;
-    let t1527 = a1_q3_dot * t1518 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t81) + c_a1_q3 * t1525);
-    let t1528 = t1518 * t112
-        + ((-s_a1_q2 * t97 + p.a1_q3_origin_x * t1525) + p.a1_q3_com_x * t1527);
-    let t1529 = p.a1_q2_mass * t1526 + p.a1_q3_mass * t1528;
-    let t1530 = c_a1_q1 * t1524 - s_a1_q1 * t1529;
-    let t1531 = c_a1_q2 * t1523 - s_a1_q2 * t1520;
-    let t1532 = c_pitch * t1530 + s_pitch * t1531;
-    let t1533 = s_a1_q1 * t1524 + c_a1_q1 * t1529;
-    let t1534 = c_pitch * t1531 - s_pitch * t1530;
-    let t1535 = c_roll * t1533 - s_roll * t1534;
-    let t1536 = t214 * t118 - t214 * t113;
-    let t1537 = t1528 * t109 + (t1518 * t113 + p.a1_q3_inertia_zz * t1527);
-    let t1538 = (c_a1_q2 * t96 - c_a1_q2 * t91) + (c_a1_q3 * t1536 + s_a1_q3 * t1537);
-    let t1539 = (t1526 * t87 + (-s_a1_q2 * t91 + p.a1_q2_inertia_zz * t1525))
-        + ((-s_a1_q3 * t1536 + c_a1_q3 * t1537) + t1528 * t108);
-    let t1540 = (-t75 + t73) + ((c_a1_q2 * t1538 + s_a1_q2 * t1539) - p.a1_q2_origin_z * t1529);
-    let t1541 = -t1519 * t109 + (-(t1518 * t116 + t214 * t117) - w_a1_q1_x * p.a1_q3_inertia_yy);
-    let t1542 = (-t1521 * t87 + (-(c_a1_q2 * t95 - s_a1_q2 * t94) - w_a1_q1_x * p.a1_q2_inertia_yy))
-        + (t1541 - p.a1_q3_origin_x * t1522);
-    let t1543 = (t72 - t76) + (t1542 + p.a1_q2_origin_z * t1524);
-    let t1544 = (s_a1_q1 * t1540 + c_a1_q1 * t1543) + (p.a1_mount_z * t1530 - p.a1_mount_x * t1531);
-    let t1545 = c_a1_q2 * t1539 - s_a1_q2 * t1538;
-    let t1546 = t1545 + (p.a1_mount_x * t1533 - p.a1_mount_y * t1530);
-    let t1547 = (c_a1_q1 * t1540 - s_a1_q1 * t1543) + (p.a1_mount_y * t1531 - p.a1_mount_z * t1533);
-    let t1548 = -2.0 * t112 - 2.0 * c_a1_q3 * t97;
-    let t1549 = s_a1_q3 * t97;
-    let t1550 = -2.0 * w_a1_q2_y * t87 + (t1548 * t106 - 2.0 * t1549 * t107);
-    let t1551 = -2.0 * t1549 * t106 - t1548 * t107;
-    let t1552 = c_a1_q2 * t1550 + s_a1_q2 * t1551;
-    let t1553 = t796 + (2.0 * t99 + t796);
-    let t1554 = 2.0 * w_a1_q2_x * t87 + p.a1_q3_mass * t1553;
-    let t1555 = c_a1_q1 * t1552 - s_a1_q1 * t1554;
-    let t1556 = c_a1_q2 * t1551 - s_a1_q2 * t1550;
-    let t1557 = c_pitch * t1555 + s_pitch * t1556;
-    let t1558 = s_a1_q1 * t1552 + c_a1_q1 * t1554;
-    let t1559 = c_pitch * t1556 - s_pitch * t1555;
-    let t1560 = c_roll * t1558 - s_roll * t1559;
-    let t1561 = t116 - t115;
-    let t1562 = c_a1_q3 * t1561;
-    let t1563 = t114 + t117;
-    let t1564 = t1553 * t109 + t1563;
-    let t1565 = (t94 - t93) + (t1562 + s_a1_q3 * t1564);
-    let t1566 = s_a1_q3 * t1561;
-    let t1567 = (2.0 * t87 * t88 + (t92 + t95)) + ((-t1566 + c_a1_q3 * t1564) + t1553 * t108);
-    let t1568 = (c_a1_q2 * t1565 + s_a1_q2 * t1567) - p.a1_q2_origin_z * t1554;
-    let t1569 = 2.0 * t1549 * t109;
-    let t1570 = t1569 - p.a1_q3_origin_x * t1551;
-    let t1571 = t1570 + p.a1_q2_origin_z * t1552;
-    let t1572 = (s_a1_q1 * t1568 + c_a1_q1 * t1571) + (p.a1_mount_z * t1555 - p.a1_mount_x * t1556);
-    let t1573 = c_a1_q2 * t1567 - s_a1_q2 * t1565;
-    let t1574 = t1573 + (p.a1_mount_x * t1558 - p.a1_mount_y * t1555);
-    let t1575 = (c_a1_q1 * t1568 - s_a1_q1 * t1571) + (p.a1_mount_y * t1556 - p.a1_mount_z * t1558);
-    let t1576 = c_a1_q3 * w_a1_q3_y * t109;
-    let t1577 = s_a1_q3 * w_a1_q3_y * t109;
-    let t1578 = p.a1_q3_origin_x * t1577;
-    let t1579 = -2.0 * c_a1_q2 * t1576 + 2.0 * s_a1_q2 * t1577;
-    let t1580 = w_a1_q3_x * t109;
-    let t1581 = c_a1_q1 * t1579 - 2.0 * s_a1_q1 * t1580;
-    let t1582 = 2.0 * c_a1_q2 * t1577 + 2.0 * s_a1_q2 * t1576;
-    let t1583 = c_pitch * t1581 + s_pitch * t1582;
-    let t1584 = s_a1_q1 * t1579 + 2.0 * c_a1_q1 * t1580;
-    let t1585 = c_pitch * t1582 - s_pitch * t1581;
-    let t1586 = c_roll * t1584 - s_roll * t1585;
-    let t1587 = t1563 + 2.0 * t109 * t110;
-    let t1588 = t1562 + s_a1_q3 * t1587;
-    let t1589 = (-t1566 + c_a1_q3 * t1587) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t109;
-    let t1590 = (c_a1_q2 * t1588 + s_a1_q2 * t1589) - 2.0 * p.a1_q2_origin_z * t1580;
-    let t1591 = -2.0 * t1578 + p.a1_q2_origin_z * t1579;
-    let t1592 = (s_a1_q1 * t1590 + c_a1_q1 * t1591) + (p.a1_mount_z * t1581 - p.a1_mount_x * t1582);
-    let t1593 = c_a1_q2 * t1589 - s_a1_q2 * t1588;
-    let t1594 = t1593 + (p.a1_mount_x * t1584 - p.a1_mount_y * t1581);
-    let t1595 = (c_a1_q1 * t1590 - s_a1_q1 * t1591) + (p.a1_mount_y * t1582 - p.a1_mount_z * t1584);
-    let t1596 = c_a2_q2 * t165;
-    let t1597 = (c_a2_q2 * t166 - s_a2_q2 * t165) + w_a2_q1_x * p.a2_q3_origin_x;
-    let t1598 = -2.0 * t233 * t178 + (-2.0 * c_a2_q3 * t1596 - s_a2_q3 * t1597);
-    let t1599 = -t167 - s_a2_q2 * c_a2_q3;
-    let t1600 = (t1599 * t178 + t233 * t177)
-        + ((-2.0 * s_a2_q3 * t1596 + c_a2_q3 * t1597) + w_a2_q1_x * p.a2_q3_com_x);
-    let t1601 = -2.0 * p.a2_q2_mass * c_a2_q2 * t156 + (t1598 * t173 + t1600 * t174);
-    let t1602 = (c_a2_q2 * t155 - s_a2_q2 * t156) + w_a2_q1_x * p.a2_q2_com_x;
-    let t1603 = t1600 * t173 - t1598 * t174;
-    let t1604 = p.a2_q2_mass * t1602 + t1603;
-    let t1605 = c_a2_q2 * t1601 + s_a2_q2 * t1604;
-    let t1606 = t150 - a2_q2_dot * s_a2_q2;
-    let t1607 = -s_a2_q2 * t157 + p.a2_q2_com_x * t1606;
-    let t1608 = a2_q3_dot * t1599 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t148) + c_a2_q3 * t1606);
-    let t1609 = t1599 * t179
-        + ((-s_a2_q2 * t164 + p.a2_q3_origin_x * t1606) + p.a2_q3_com_x * t1608);
-    let t1610 = p.a2_q2_mass * t1607 + p.a2_q3_mass * t1609;
-    let t1611 = c_a2_q1 * t1605 - s_a2_q1 * t1610;
-    let t1612 = c_a2_q2 * t1604 - s_a2_q2 * t1601;
-    let t1613 = c_pitch * t1611 + s_pitch * t1612;
-    let t1614 = s_a2_q1 * t1605 + c_a2_q1 * t1610;
-    let t1615 = c_pitch * t1612 - s_pitch * t1611;
-    let t1616 = c_roll * t1614 - s_roll * t1615;
-    let t1617 = t233 * t185 - t233 * t180;
-    let t1618 = t1609 * t176 + (t1599 * t180 + p.a2_q3_inertia_zz * t1608);
-    let t1619 = (c_a2_q2 * t163 - c_a2_q2 * t158) + (c_a2_q3 * t1617 + s_a2_q3 * t1618);
-    let t1620 = (t1607 * t154 + (-s_a2_q2 * t158 + p.a2_q2_inertia_zz * t1606))
-        + ((-s_a2_q3 * t1617 + c_a2_q3 * t1618) + t1609 * t175);
-    let t1621 = (-t142 + t140) + ((c_a2_q2 * t1619 + s_a2_q2 * t1620) - p.a2_q2_origin_z * t1610);
-    let t1622 = -t1600 * t176 + (-(t1599 * t183 + t233 * t184) - w_a2_q1_x * p.a2_q3_inertia_yy);
-    let t1623 = (-t1602 * t154
+            + ((s_a2_q1 * t1395 + c_a2_q1 * t1398) + (p.a2_mount_z * t1348 - p.a2_mount_x * t1382)))
+        + ((s_a1_q1 * t1403 + c_a1_q1 * t1406) + (p.a1_mount_z * t1380 - p.a1_mount_x * t1383));
+    let t1408 = ((t142 * t128 - t130 * t143) - (t128 * t140 - t130 * t139))
+        + (c_a2_q2 * t1394 - s_a2_q2 * t1393);
+    let t1409 = ((t75 * t61 - t63 * t76) - (t61 * t73 - t63 * t72))
+        + (c_a1_q2 * t1402 - s_a1_q2 * t1401);
+    let t1410 = (((c_pitch * t18 - c_pitch * t17) + p.platform_inertia_zz * t1315)
+            + (t1408 + (p.a2_mount_x * t1386 - p.a2_mount_y * t1348)))
+        + (t1409 + (p.a1_mount_x * t1387 - p.a1_mount_y * t1380));
+    let t1411 = (((p.platform_inertia_zz * t13 - s_pitch * t18) + p.platform_inertia_xx * t1317)
+            + ((c_a2_q1 * t1395 - s_a2_q1 * t1398) + (p.a2_mount_y * t1382 - p.a2_mount_z * t1386)))
+        + ((c_a1_q1 * t1403 - s_a1_q1 * t1406) + (p.a1_mount_y * t1383 - p.a1_mount_z * t1387));
+    let t1412 = -t125 + (-t126 + t127);
+    let t1413 = t881 + w_platform_z * p.a2_mount_z;
+    let t1414 = c_a2_q1 * t1412 + 2.0 * s_a2_q1 * t1413;
+    let t1415 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
+    let t1416 = s_a2_q1 * t137 + (t1414 + p.a2_q1_com_z * t1415);
+    let t1417 = s_a2_q1 * t146 + (t1414 + p.a2_q2_origin_z * t1415);
+    let t1418 = -t122 - (t121 + t123);
+    let t1419 = (-2.0 * (c_a2_q1 * t145 + s_a2_q1 * t147)) + t1418;
+    let t1420 = c_a2_q2 * t1417 - s_a2_q2 * t1419;
+    let t1421 = t1420 + (-2.0 * (t165 * t151 + c_a2_q1 * t164));
+    let t1422 = s_a2_q2 * t1417 + c_a2_q2 * t1419;
+    let t1423 = (t165 * t149 + t166 * t151) + (t1422 - p.a2_q3_origin_x * t1415);
+    let t1424 = (-2.0 * (t212 * t178 + c_a2_q1 * t179)) + (c_a2_q3 * t1421 - s_a2_q3 * t1423);
+    let t1425 = c_a2_q3 * t149 - s_a2_q3 * t151;
+    let t1426 = (t1425 * t178 + t212 * t177)
+        + ((s_a2_q3 * t1421 + c_a2_q3 * t1423) - p.a2_q3_com_x * t1415);
+    let t1427 = p.a2_q2_mass * ((-2.0 * (t156 * t151 + c_a2_q1 * t157)) + t1420)
+        + (t1424 * t173 + t1426 * t174);
+    let t1428 = (t156 * t149 + t155 * t151) + (t1422 - p.a2_q2_com_x * t1415);
+    let t1429 = t1426 * t173 - t1424 * t174;
+    let t1430 = p.a2_q2_mass * t1428 + t1429;
+    let t1431 = c_a2_q2 * t1427 + s_a2_q2 * t1430;
+    let t1432 = p.a2_q1_mass * t1416 + t1431;
+    let t1433 = 2.0 * c_a2_q1 * t1413 - s_a2_q1 * t1412;
+    let t1434 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
+    let t1435 = c_a2_q1 * t137 + (t1433 - p.a2_q1_com_z * t1434);
+    let t1436 = c_a2_q1 * t146 + (t1433 - p.a2_q2_origin_z * t1434);
+    let t1437 = a2_q2_dot * t149 + (t890 + s_a2_q2 * t1434);
+    let t1438 = (t157 * t149 + c_a2_q1 * t155) + (t1436 + p.a2_q2_com_x * t1437);
+    let t1439 = a2_q3_dot * t1425
+        + (s_a2_q3 * (-a2_q2_dot * t151 + (-t896 + c_a2_q2 * t1434)) + c_a2_q3 * t1437);
+    let t1440 = (t1425 * t179 + c_a2_q1 * t177)
+        + (((t164 * t149 + c_a2_q1 * t166) + (t1436 + p.a2_q3_origin_x * t1437))
+                + p.a2_q3_com_x * t1439);
+    let t1441 = p.a2_q2_mass * t1438 + p.a2_q3_mass * t1440;
+    let t1442 = p.a2_q1_mass * t1435 + t1441;
+    let t1443 = c_a2_q1 * t1432 - s_a2_q1 * t1442;
+    let t1444 = -t58 + (-t59 + t60);
+    let t1445 = t922 + w_platform_z * p.a1_mount_z;
+    let t1446 = c_a1_q1 * t1444 + 2.0 * s_a1_q1 * t1445;
+    let t1447 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
+    let t1448 = s_a1_q1 * t70 + (t1446 + p.a1_q1_com_z * t1447);
+    let t1449 = s_a1_q1 * t79 + (t1446 + p.a1_q2_origin_z * t1447);
+    let t1450 = -t55 - (t54 + t56);
+    let t1451 = (-2.0 * (c_a1_q1 * t78 + s_a1_q1 * t80)) + t1450;
+    let t1452 = c_a1_q2 * t1449 - s_a1_q2 * t1451;
+    let t1453 = t1452 + (-2.0 * (t98 * t84 + c_a1_q1 * t97));
+    let t1454 = s_a1_q2 * t1449 + c_a1_q2 * t1451;
+    let t1455 = (t98 * t82 + t99 * t84) + (t1454 - p.a1_q3_origin_x * t1447);
+    let t1456 = (-2.0 * (t213 * t111 + c_a1_q1 * t112)) + (c_a1_q3 * t1453 - s_a1_q3 * t1455);
+    let t1457 = c_a1_q3 * t82 - s_a1_q3 * t84;
+    let t1458 = (t1457 * t111 + t213 * t110)
+        + ((s_a1_q3 * t1453 + c_a1_q3 * t1455) - p.a1_q3_com_x * t1447);
+    let t1459 = p.a1_q2_mass * ((-2.0 * (t89 * t84 + c_a1_q1 * t90)) + t1452)
+        + (t1456 * t106 + t1458 * t107);
+    let t1460 = (t89 * t82 + t88 * t84) + (t1454 - p.a1_q2_com_x * t1447);
+    let t1461 = t1458 * t106 - t1456 * t107;
+    let t1462 = p.a1_q2_mass * t1460 + t1461;
+    let t1463 = c_a1_q2 * t1459 + s_a1_q2 * t1462;
+    let t1464 = p.a1_q1_mass * t1448 + t1463;
+    let t1465 = 2.0 * c_a1_q1 * t1445 - s_a1_q1 * t1444;
+    let t1466 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
+    let t1467 = c_a1_q1 * t70 + (t1465 - p.a1_q1_com_z * t1466);
+    let t1468 = c_a1_q1 * t79 + (t1465 - p.a1_q2_origin_z * t1466);
+    let t1469 = a1_q2_dot * t82 + (t929 + s_a1_q2 * t1466);
+    let t1470 = (t90 * t82 + c_a1_q1 * t88) + (t1468 + p.a1_q2_com_x * t1469);
+    let t1471 = a1_q3_dot * t1457
+        + (s_a1_q3 * (-a1_q2_dot * t84 + (-t935 + c_a1_q2 * t1466)) + c_a1_q3 * t1469);
+    let t1472 = (t1457 * t112 + c_a1_q1 * t110)
+        + (((t97 * t82 + c_a1_q1 * t99) + (t1468 + p.a1_q3_origin_x * t1469))
+                + p.a1_q3_com_x * t1471);
+    let t1473 = p.a1_q2_mass * t1470 + p.a1_q3_mass * t1472;
+    let t1474 = p.a1_q1_mass * t1467 + t1473;
+    let t1475 = c_a1_q1 * t1464 - s_a1_q1 * t1474;
+    let t1476 = t1443 + t1475;
+    let t1477 = p.a2_q1_mass * (t1418 + (-2.0 * (c_a2_q1 * t136 + s_a2_q1 * t138)))
+        + (c_a2_q2 * t1430 - s_a2_q2 * t1427);
+    let t1478 = p.a1_q1_mass * (t1450 + (-2.0 * (c_a1_q1 * t69 + s_a1_q1 * t71)))
+        + (c_a1_q2 * t1462 - s_a1_q2 * t1459);
+    let t1479 = t1477 + t1478;
+    let t1480 = c_pitch * t1476 + s_pitch * t1479;
+    let t1481 = s_a2_q1 * t1432 + c_a2_q1 * t1442;
+    let t1482 = s_a1_q1 * t1464 + c_a1_q1 * t1474;
+    let t1483 = t1481 + t1482;
+    let t1484 = c_pitch * t1479 - s_pitch * t1476;
+    let t1485 = c_roll * t1483 - s_roll * t1484;
+    let t1486 = (t212 * t185 + c_a2_q1 * t183) - (t212 * t180 + c_a2_q1 * t182);
+    let t1487 = t1440 * t176 + ((t1425 * t180 + c_a2_q1 * t181) + p.a2_q3_inertia_zz * t1439);
+    let t1488 = ((t151 * t163 + c_a2_q1 * t161) - (t158 * t151 + c_a2_q1 * t160))
+        + (c_a2_q3 * t1486 + s_a2_q3 * t1487);
+    let t1489 = (t1438 * t154 + ((t158 * t149 + c_a2_q1 * t159) + p.a2_q2_inertia_zz * t1437))
+        + ((-s_a2_q3 * t1486 + c_a2_q3 * t1487) + t1440 * t175);
+    let t1490 = (-t1435 * t135 + (-c_a2_q1 * t144 + p.a2_q1_inertia_xx * t1434))
+        + ((c_a2_q2 * t1488 + s_a2_q2 * t1489) - p.a2_q2_origin_z * t1441);
+    let t1491 = -t1426 * t176 + (-(t1425 * t183 + t212 * t184) + p.a2_q3_inertia_yy * t1415);
+    let t1492 = (-t1428 * t154 + (-(t161 * t149 + t151 * t162) + p.a2_q2_inertia_yy * t1415))
+        + (t1491 - p.a2_q3_origin_x * t1429);
+    let t1493 = (t1416 * t135 + (s_a2_q1 * t141 + p.a2_q1_inertia_yy * t1415))
+        + (t1492 + p.a2_q2_origin_z * t1431);
+    let t1494 = (t213 * t118 + c_a1_q1 * t116) - (t213 * t113 + c_a1_q1 * t115);
+    let t1495 = t1472 * t109 + ((t1457 * t113 + c_a1_q1 * t114) + p.a1_q3_inertia_zz * t1471);
+    let t1496 = ((t84 * t96 + c_a1_q1 * t94) - (t91 * t84 + c_a1_q1 * t93))
+        + (c_a1_q3 * t1494 + s_a1_q3 * t1495);
+    let t1497 = (t1470 * t87 + ((t91 * t82 + c_a1_q1 * t92) + p.a1_q2_inertia_zz * t1469))
+        + ((-s_a1_q3 * t1494 + c_a1_q3 * t1495) + t1472 * t108);
+    let t1498 = (-t1467 * t68 + (-c_a1_q1 * t77 + p.a1_q1_inertia_xx * t1466))
+        + ((c_a1_q2 * t1496 + s_a1_q2 * t1497) - p.a1_q2_origin_z * t1473);
+    let t1499 = -t1458 * t109 + (-(t1457 * t116 + t213 * t117) + p.a1_q3_inertia_yy * t1447);
+    let t1500 = (-t1460 * t87 + (-(t94 * t82 + t84 * t95) + p.a1_q2_inertia_yy * t1447))
+        + (t1499 - p.a1_q3_origin_x * t1461);
+    let t1501 = (t1448 * t68 + (s_a1_q1 * t74 + p.a1_q1_inertia_yy * t1447))
+        + (t1500 + p.a1_q2_origin_z * t1463);
+    let t1502 = ((s_a2_q1 * t1490 + c_a2_q1 * t1493) + (p.a2_mount_z * t1443 - p.a2_mount_x * t1477))
+        + ((s_a1_q1 * t1498 + c_a1_q1 * t1501) + (p.a1_mount_z * t1475 - p.a1_mount_x * t1478));
+    let t1503 = ((s_a2_q1 * t142 + c_a2_q1 * t143) - (s_a2_q1 * t140 + c_a2_q1 * t139))
+        + (c_a2_q2 * t1489 - s_a2_q2 * t1488);
+    let t1504 = ((s_a1_q1 * t75 + c_a1_q1 * t76) - (s_a1_q1 * t73 + c_a1_q1 * t72))
+        + (c_a1_q2 * t1497 - s_a1_q2 * t1496);
+    let t1505 = ((t22 + (-t15 + t19)) + (t1503 + (p.a2_mount_x * t1481 - p.a2_mount_y * t1443)))
+        + (t1504 + (p.a1_mount_x * t1482 - p.a1_mount_y * t1475));
+    let t1506 = ((-t16 + (t21 - t20))
+            + ((c_a2_q1 * t1490 - s_a2_q1 * t1493) + (p.a2_mount_y * t1477 - p.a2_mount_z * t1481)))
+        + ((c_a1_q1 * t1498 - s_a1_q1 * t1501) + (p.a1_mount_y * t1478 - p.a1_mount_z * t1482));
+    let t1507 = c_a1_q2 * t98;
+    let t1508 = (c_a1_q2 * t99 - s_a1_q2 * t98) + w_a1_q1_x * p.a1_q3_origin_x;
+    let t1509 = -2.0 * t214 * t111 + (-2.0 * c_a1_q3 * t1507 - s_a1_q3 * t1508);
+    let t1510 = -t100 - s_a1_q2 * c_a1_q3;
+    let t1511 = (t1510 * t111 + t214 * t110)
+        + ((-2.0 * s_a1_q3 * t1507 + c_a1_q3 * t1508) + w_a1_q1_x * p.a1_q3_com_x);
+    let t1512 = -2.0 * p.a1_q2_mass * c_a1_q2 * t89 + (t1509 * t106 + t1511 * t107);
+    let t1513 = (c_a1_q2 * t88 - s_a1_q2 * t89) + w_a1_q1_x * p.a1_q2_com_x;
+    let t1514 = t1511 * t106 - t1509 * t107;
+    let t1515 = p.a1_q2_mass * t1513 + t1514;
+    let t1516 = c_a1_q2 * t1512 + s_a1_q2 * t1515;
+    let t1517 = t83 - a1_q2_dot * s_a1_q2;
+    let t1518 = -s_a1_q2 * t90 + p.a1_q2_com_x * t1517;
+    let t1519 = a1_q3_dot * t1510 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t81) + c_a1_q3 * t1517);
+    let t1520 = t1510 * t112
+        + ((-s_a1_q2 * t97 + p.a1_q3_origin_x * t1517) + p.a1_q3_com_x * t1519);
+    let t1521 = p.a1_q2_mass * t1518 + p.a1_q3_mass * t1520;
+    let t1522 = c_a1_q1 * t1516 - s_a1_q1 * t1521;
+    let t1523 = c_a1_q2 * t1515 - s_a1_q2 * t1512;
+    let t1524 = c_pitch * t1522 + s_pitch * t1523;
+    let t1525 = s_a1_q1 * t1516 + c_a1_q1 * t1521;
+    let t1526 = c_pitch * t1523 - s_pitch * t1522;
+    let t1527 = c_roll * t1525 - s_roll * t1526;
+    let t1528 = t214 * t118 - t214 * t113;
+    let t1529 = t1520 * t109 + (t1510 * t113 + p.a1_q3_inertia_zz * t1519);
+    let t1530 = (c_a1_q2 * t96 - c_a1_q2 * t91) + (c_a1_q3 * t1528 + s_a1_q3 * t1529);
+    let t1531 = (t1518 * t87 + (-s_a1_q2 * t91 + p.a1_q2_inertia_zz * t1517))
+        + ((-s_a1_q3 * t1528 + c_a1_q3 * t1529) + t1520 * t108);
+    let t1532 = (-t75 + t73) + ((c_a1_q2 * t1530 + s_a1_q2 * t1531) - p.a1_q2_origin_z * t1521);
+    let t1533 = -t1511 * t109 + (-(t1510 * t116 + t214 * t117) - w_a1_q1_x * p.a1_q3_inertia_yy);
+    let t1534 = (-t1513 * t87 + (-(c_a1_q2 * t95 - s_a1_q2 * t94) - w_a1_q1_x * p.a1_q2_inertia_yy))
+        + (t1533 - p.a1_q3_origin_x * t1514);
+    let t1535 = (t72 - t76) + (t1534 + p.a1_q2_origin_z * t1516);
+    let t1536 = (s_a1_q1 * t1532 + c_a1_q1 * t1535) + (p.a1_mount_z * t1522 - p.a1_mount_x * t1523);
+    let t1537 = c_a1_q2 * t1531 - s_a1_q2 * t1530;
+    let t1538 = t1537 + (p.a1_mount_x * t1525 - p.a1_mount_y * t1522);
+    let t1539 = (c_a1_q1 * t1532 - s_a1_q1 * t1535) + (p.a1_mount_y * t1523 - p.a1_mount_z * t1525);
+    let t1540 = -2.0 * (t112 + c_a1_q3 * t97);
+    let t1541 = s_a1_q3 * t97;
+    let t1542 = -2.0 * w_a1_q2_y * t87 + (t1540 * t106 - 2.0 * t1541 * t107);
+    let t1543 = -2.0 * t1541 * t106 - t1540 * t107;
+    let t1544 = c_a1_q2 * t1542 + s_a1_q2 * t1543;
+    let t1545 = t788 + (2.0 * t99 + t788);
+    let t1546 = 2.0 * w_a1_q2_x * t87 + p.a1_q3_mass * t1545;
+    let t1547 = c_a1_q1 * t1544 - s_a1_q1 * t1546;
+    let t1548 = c_a1_q2 * t1543 - s_a1_q2 * t1542;
+    let t1549 = c_pitch * t1547 + s_pitch * t1548;
+    let t1550 = s_a1_q1 * t1544 + c_a1_q1 * t1546;
+    let t1551 = c_pitch * t1548 - s_pitch * t1547;
+    let t1552 = c_roll * t1550 - s_roll * t1551;
+    let t1553 = t116 - t115;
+    let t1554 = c_a1_q3 * t1553;
+    let t1555 = t114 + t117;
+    let t1556 = t1545 * t109 + t1555;
+    let t1557 = (t94 - t93) + (t1554 + s_a1_q3 * t1556);
+    let t1558 = s_a1_q3 * t1553;
+    let t1559 = (2.0 * t87 * t88 + (t92 + t95)) + ((-t1558 + c_a1_q3 * t1556) + t1545 * t108);
+    let t1560 = (c_a1_q2 * t1557 + s_a1_q2 * t1559) - p.a1_q2_origin_z * t1546;
+    let t1561 = 2.0 * t1541 * t109;
+    let t1562 = t1561 - p.a1_q3_origin_x * t1543;
+    let t1563 = t1562 + p.a1_q2_origin_z * t1544;
+    let t1564 = (s_a1_q1 * t1560 + c_a1_q1 * t1563) + (p.a1_mount_z * t1547 - p.a1_mount_x * t1548);
+    let t1565 = c_a1_q2 * t1559 - s_a1_q2 * t1557;
+    let t1566 = t1565 + (p.a1_mount_x * t1550 - p.a1_mount_y * t1547);
+    let t1567 = (c_a1_q1 * t1560 - s_a1_q1 * t1563) + (p.a1_mount_y * t1548 - p.a1_mount_z * t1550);
+    let t1568 = c_a1_q3 * w_a1_q3_y * t109;
+    let t1569 = s_a1_q3 * w_a1_q3_y * t109;
+    let t1570 = p.a1_q3_origin_x * t1569;
+    let t1571 = -2.0 * (c_a1_q2 * t1568 - s_a1_q2 * t1569);
+    let t1572 = w_a1_q3_x * t109;
+    let t1573 = c_a1_q1 * t1571 - 2.0 * s_a1_q1 * t1572;
+    let t1574 = 2.0 * (c_a1_q2 * t1569 + s_a1_q2 * t1568);
+    let t1575 = c_pitch * t1573 + s_pitch * t1574;
+    let t1576 = s_a1_q1 * t1571 + 2.0 * c_a1_q1 * t1572;
+    let t1577 = c_pitch * t1574 - s_pitch * t1573;
+    let t1578 = c_roll * t1576 - s_roll * t1577;
+    let t1579 = t1555 + 2.0 * t109 * t110;
+    let t1580 = t1554 + s_a1_q3 * t1579;
+    let t1581 = (-t1558 + c_a1_q3 * t1579) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t109;
+    let t1582 = (c_a1_q2 * t1580 + s_a1_q2 * t1581) - 2.0 * p.a1_q2_origin_z * t1572;
+    let t1583 = -2.0 * t1570 + p.a1_q2_origin_z * t1571;
+    let t1584 = (s_a1_q1 * t1582 + c_a1_q1 * t1583) + (p.a1_mount_z * t1573 - p.a1_mount_x * t1574);
+    let t1585 = c_a1_q2 * t1581 - s_a1_q2 * t1580;
+    let t1586 = t1585 + (p.a1_mount_x * t1576 - p.a1_mount_y * t1573);
+    let t1587 = (c_a1_q1 * t1582 - s_a1_q1 * t1583) + (p.a1_mount_y * t1574 - p.a1_mount_z * t1576);
+    let t1588 = c_a2_q2 * t165;
+    let t1589 = (c_a2_q2 * t166 - s_a2_q2 * t165) + w_a2_q1_x * p.a2_q3_origin_x;
+    let t1590 = -2.0 * t233 * t178 + (-2.0 * c_a2_q3 * t1588 - s_a2_q3 * t1589);
+    let t1591 = -t167 - s_a2_q2 * c_a2_q3;
+    let t1592 = (t1591 * t178 + t233 * t177)
+        + ((-2.0 * s_a2_q3 * t1588 + c_a2_q3 * t1589) + w_a2_q1_x * p.a2_q3_com_x);
+    let t1593 = -2.0 * p.a2_q2_mass * c_a2_q2 * t156 + (t1590 * t173 + t1592 * t174);
+    let t1594 = (c_a2_q2 * t155 - s_a2_q2 * t156) + w_a2_q1_x * p.a2_q2_com_x;
+    let t1595 = t1592 * t173 - t1590 * t174;
+    let t1596 = p.a2_q2_mass * t1594 + t1595;
+    let t1597 = c_a2_q2 * t1593 + s_a2_q2 * t1596;
+    let t1598 = t150 - a2_q2_dot * s_a2_q2;
+    let t1599 = -s_a2_q2 * t157 + p.a2_q2_com_x * t1598;
+    let t1600 = a2_q3_dot * t1591 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t148) + c_a2_q3 * t1598);
+    let t1601 = t1591 * t179
+        + ((-s_a2_q2 * t164 + p.a2_q3_origin_x * t1598) + p.a2_q3_com_x * t1600);
+    let t1602 = p.a2_q2_mass * t1599 + p.a2_q3_mass * t1601;
+    let t1603 = c_a2_q1 * t1597 - s_a2_q1 * t1602;
+    let t1604 = c_a2_q2 * t1596 - s_a2_q2 * t1593;
+    let t1605 = c_pitch * t1603 + s_pitch * t1604;
+    let t1606 = s_a2_q1 * t1597 + c_a2_q1 * t1602;
+    let t1607 = c_pitch * t1604 - s_pitch * t1603;
+    let t1608 = c_roll * t1606 - s_roll * t1607;
+    let t1609 = t233 * t185 - t233 * t180;
+    let t1610 = t1601 * t176 + (t1591 * t180 + p.a2_q3_inertia_zz * t1600);
+    let t1611 = (c_a2_q2 * t163 - c_a2_q2 * t158) + (c_a2_q3 * t1609 + s_a2_q3 * t1610);
+    let t1612 = (t1599 * t154 + (-s_a2_q2 * t158 + p.a2_q2_inertia_zz * t1598))
+        + ((-s_a2_q3 * t1609 + c_a2_q3 * t1610) + t1601 * t175);
+    let t1613 = (-t142 + t140) + ((c_a2_q2 * t1611 + s_a2_q2 * t1612) - p.a2_q2_origin_z * t1602);
+    let t1614 = -t1592 * t176 + (-(t1591 * t183 + t233 * t184) - w_a2_q1_x * p.a2_q3_inertia_yy);
+    let t1615 = (-t1594 * t154
             + (-(c_a2_q2 * t162 - s_a2_q2 * t161) - w_a2_q1_x * p.a2_q2_inertia_yy))
-        + (t1622 - p.a2_q3_origin_x * t1603);
-    let t1624 = (t139 - t143) + (t1623 + p.a2_q2_origin_z * t1605);
-    let t1625 = (s_a2_q1 * t1621 + c_a2_q1 * t1624) + (p.a2_mount_z * t1611 - p.a2_mount_x * t1612);
-    let t1626 = c_a2_q2 * t1620 - s_a2_q2 * t1619;
-    let t1627 = t1626 + (p.a2_mount_x * t1614 - p.a2_mount_y * t1611);
-    let t1628 = (c_a2_q1 * t1621 - s_a2_q1 * t1624) + (p.a2_mount_y * t1612 - p.a2_mount_z * t1614);
-    let t1629 = -2.0 * t179 - 2.0 * c_a2_q3 * t164;
-    let t1630 = s_a2_q3 * t164;
-    let t1631 = -2.0 * w_a2_q2_y * t154 + (t1629 * t173 - 2.0 * t1630 * t174);
-    let t1632 = -2.0 * t1630 * t173 - t1629 * t174;
-    let t1633 = c_a2_q2 * t1631 + s_a2_q2 * t1632;
-    let t1634 = t751 + (2.0 * t166 + t751);
-    let t1635 = 2.0 * w_a2_q2_x * t154 + p.a2_q3_mass * t1634;
-    let t1636 = c_a2_q1 * t1633 - s_a2_q1 * t1635;
-    let t1637 = c_a2_q2 * t1632 - s_a2_q2 * t1631;
-    let t1638 = c_pitch * t1636 + s_pitch * t1637;
-    let t1639 = s_a2_q1 * t1633 + c_a2_q1 * t1635;
-    let t1640 = c_pitch * t1637 - s_pitch * t1636;
-    let t1641 = c_roll * t1639 - s_roll * t1640;
-    let t1642 = t183 - t182;
-    let t1643 = c_a2_q3 * t1642;
-    let t1644 = t181 + t184;
-    let t1645 = t1634 * t176 + t1644;
-    let t1646 = (t161 - t160) + (t1643 + s_a2_q3 * t1645);
-    let t1647 = s_a2_q3 * t1642;
-    let t1648 = (2.0 * t154 * t155 + (t159 + t162)) + ((-t1647 + c_a2_q3 * t1645) + t1634 * t175);
-    let t1649 = (c_a2_q2 * t1646 + s_a2_q2 * t1648) - p.a2_q2_origin_z * t1635;
-    let t1650 = 2.0 * t1630 * t176;
-    let t1651 = t1650 - p.a2_q3_origin_x * t1632;
-    let t1652 = t1651 + p.a2_q2_origin_z * t1633;
-    let t1653 = (s_a2_q1 * t1649 + c_a2_q1 * t1652) + (p.a2_mount_z * t1636 - p.a2_mount_x * t1637);
-    let t1654 = c_a2_q2 * t1648 - s_a2_q2 * t1646;
-    let t1655 = t1654 + (p.a2_mount_x * t1639 - p.a2_mount_y * t1636);
-    let t1656 = (c_a2_q1 * t1649 - s_a2_q1 * t1652) + (p.a2_mount_y * t1637 - p.a2_mount_z * t1639);
-    let t1657 = c_a2_q3 * w_a2_q3_y * t176;
-    let t1658 = s_a2_q3 * w_a2_q3_y * t176;
-    let t1659 = p.a2_q3_origin_x * t1658;
-    let t1660 = -2.0 * c_a2_q2 * t1657 + 2.0 * s_a2_q2 * t1658;
-    let t1661 = w_a2_q3_x * t176;
-    let t1662 = c_a2_q1 * t1660 - 2.0 * s_a2_q1 * t1661;
-    let t1663 = 2.0 * c_a2_q2 * t1658 + 2.0 * s_a2_q2 * t1657;
-    let t1664 = c_pitch * t1662 + s_pitch * t1663;
-    let t1665 = s_a2_q1 * t1660 + 2.0 * c_a2_q1 * t1661;
-    let t1666 = c_pitch * t1663 - s_pitch * t1662;
-    let t1667 = c_roll * t1665 - s_roll * t1666;
-    let t1668 = t1644 + 2.0 * t176 * t177;
-    let t1669 = t1643 + s_a2_q3 * t1668;
-    let t1670 = (-t1647 + c_a2_q3 * t1668) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t176;
-    let t1671 = (c_a2_q2 * t1669 + s_a2_q2 * t1670) - 2.0 * p.a2_q2_origin_z * t1661;
-    let t1672 = -2.0 * t1659 + p.a2_q2_origin_z * t1660;
-    let t1673 = (s_a2_q1 * t1671 + c_a2_q1 * t1672) + (p.a2_mount_z * t1662 - p.a2_mount_x * t1663);
-    let t1674 = c_a2_q2 * t1670 - s_a2_q2 * t1669;
-    let t1675 = t1674 + (p.a2_mount_x * t1665 - p.a2_mount_y * t1662);
-    let t1676 = (c_a2_q1 * t1671 - s_a2_q1 * t1672) + (p.a2_mount_y * t1663 - p.a2_mount_z * t1665);
-    tau[0] = t636 - t637;
-    tau[1] = t638 + t639;
-    tau[2] = (-t197 - t194 - t191 - t188) + (-t196 - t193 - t190 - t187) + (t634 + t635);
-    tau[3] = s_roll * t618 + c_roll * t630;
-    tau[4] = (t395 * t197 + t403 * t194 + t411 * t191 + t419 * t188 - t389 * t197 - t197 * t47
-            - t397 * t194 - t194 * t40 - t405 * t191 - t191 * t33 - t413 * t188 - t188 * t26)
-        + (c_roll * t451 - s_roll * t452) + (t626 + t627);
-    tau[5] = (t391 * t197 + t393 * t197 + t399 * t194 + t401 * t194 + t407 * t191 + t409 * t191
-            + t415 * t188 + t417 * t188)
-        + (c_pitch * t449 - s_pitch * t450) + t618;
-    tau[6] = t603;
-    tau[7] = t587;
-    tau[8] = t527;
-    tau[9] = t565;
-    tau[10] = t549;
-    tau[11] = t536;
+        + (t1614 - p.a2_q3_origin_x * t1595);
+    let t1616 = (t139 - t143) + (t1615 + p.a2_q2_origin_z * t1597);
+    let t1617 = (s_a2_q1 * t1613 + c_a2_q1 * t1616) + (p.a2_mount_z * t1603 - p.a2_mount_x * t1604);
+    let t1618 = c_a2_q2 * t1612 - s_a2_q2 * t1611;
+    let t1619 = t1618 + (p.a2_mount_x * t1606 - p.a2_mount_y * t1603);
+    let t1620 = (c_a2_q1 * t1613 - s_a2_q1 * t1616) + (p.a2_mount_y * t1604 - p.a2_mount_z * t1606);
+    let t1621 = -2.0 * (t179 + c_a2_q3 * t164);
+    let t1622 = s_a2_q3 * t164;
+    let t1623 = -2.0 * w_a2_q2_y * t154 + (t1621 * t173 - 2.0 * t1622 * t174);
+    let t1624 = -2.0 * t1622 * t173 - t1621 * t174;
+    let t1625 = c_a2_q2 * t1623 + s_a2_q2 * t1624;
+    let t1626 = t743 + (2.0 * t166 + t743);
+    let t1627 = 2.0 * w_a2_q2_x * t154 + p.a2_q3_mass * t1626;
+    let t1628 = c_a2_q1 * t1625 - s_a2_q1 * t1627;
+    let t1629 = c_a2_q2 * t1624 - s_a2_q2 * t1623;
+    let t1630 = c_pitch * t1628 + s_pitch * t1629;
+    let t1631 = s_a2_q1 * t1625 + c_a2_q1 * t1627;
+    let t1632 = c_pitch * t1629 - s_pitch * t1628;
+    let t1633 = c_roll * t1631 - s_roll * t1632;
+    let t1634 = t183 - t182;
+    let t1635 = c_a2_q3 * t1634;
+    let t1636 = t181 + t184;
+    let t1637 = t1626 * t176 + t1636;
+    let t1638 = (t161 - t160) + (t1635 + s_a2_q3 * t1637);
+    let t1639 = s_a2_q3 * t1634;
+    let t1640 = (2.0 * t154 * t155 + (t159 + t162)) + ((-t1639 + c_a2_q3 * t1637) + t1626 * t175);
+    let t1641 = (c_a2_q2 * t1638 + s_a2_q2 * t1640) - p.a2_q2_origin_z * t1627;
+    let t1642 = 2.0 * t1622 * t176;
+    let t1643 = t1642 - p.a2_q3_origin_x * t1624;
+    let t1644 = t1643 + p.a2_q2_origin_z * t1625;
+    let t1645 = (s_a2_q1 * t1641 + c_a2_q1 * t1644) + (p.a2_mount_z * t1628 - p.a2_mount_x * t1629);
+    let t1646 = c_a2_q2 * t1640 - s_a2_q2 * t1638;
+    let t1647 = t1646 + (p.a2_mount_x * t1631 - p.a2_mount_y * t1628);
+    let t1648 = (c_a2_q1 * t1641 - s_a2_q1 * t1644) + (p.a2_mount_y * t1629 - p.a2_mount_z * t1631);
+    let t1649 = c_a2_q3 * w_a2_q3_y * t176;
+    let t1650 = s_a2_q3 * w_a2_q3_y * t176;
+    let t1651 = p.a2_q3_origin_x * t1650;
+    let t1652 = -2.0 * (c_a2_q2 * t1649 - s_a2_q2 * t1650);
+    let t1653 = w_a2_q3_x * t176;
+    let t1654 = c_a2_q1 * t1652 - 2.0 * s_a2_q1 * t1653;
+    let t1655 = 2.0 * (c_a2_q2 * t1650 + s_a2_q2 * t1649);
+    let t1656 = c_pitch * t1654 + s_pitch * t1655;
+    let t1657 = s_a2_q1 * t1652 + 2.0 * c_a2_q1 * t1653;
+    let t1658 = c_pitch * t1655 - s_pitch * t1654;
+    let t1659 = c_roll * t1657 - s_roll * t1658;
+    let t1660 = t1636 + 2.0 * t176 * t177;
+    let t1661 = t1635 + s_a2_q3 * t1660;
+    let t1662 = (-t1639 + c_a2_q3 * t1660) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t176;
+    let t1663 = (c_a2_q2 * t1661 + s_a2_q2 * t1662) - 2.0 * p.a2_q2_origin_z * t1653;
+    let t1664 = -2.0 * t1651 + p.a2_q2_origin_z * t1652;
+    let t1665 = (s_a2_q1 * t1663 + c_a2_q1 * t1664) + (p.a2_mount_z * t1654 - p.a2_mount_x * t1655);
+    let t1666 = c_a2_q2 * t1662 - s_a2_q2 * t1661;
+    let t1667 = t1666 + (p.a2_mount_x * t1657 - p.a2_mount_y * t1654);
+    let t1668 = (c_a2_q1 * t1663 - s_a2_q1 * t1664) + (p.a2_mount_y * t1655 - p.a2_mount_z * t1657);
+    tau[0] = t628 - t629;
+    tau[1] = t630 + t631;
+    tau[2] = (-t197 - t194 - t191 - t188) + (-t196 - t193 - t190 - t187) + (t626 + t627);
+    tau[3] = s_roll * t610 + c_roll * t622;
+    tau[4] = (t387 * t197 + t395 * t194 + t403 * t191 + t411 * t188 - t381 * t197 - t197 * t47
+            - t389 * t194 - t194 * t40 - t397 * t191 - t191 * t33 - t405 * t188 - t188 * t26)
+        + (c_roll * t443 - s_roll * t444) + (t618 + t619);
+    tau[5] = (t383 * t197 + t385 * t197 + t391 * t194 + t393 * t194 + t399 * t191 + t401 * t191
+            + t407 * t188 + t409 * t188)
+        + (c_pitch * t441 - s_pitch * t442) + t610;
+    tau[6] = t595;
+    tau[7] = t579;
+    tau[8] = t519;
+    tau[9] = t557;
+    tau[10] = t541;
+    tau[11] = t528;
     *dtau_dq = [[0.0; DOF]; DOF];
-    dtau_dq[0][3] = (-t638 + c_yaw * t692) - (t639 + s_yaw * t697);
-    dtau_dq[0][4] = c_yaw * t819 - s_yaw * t824;
-    dtau_dq[0][5] = c_yaw * t973 - s_yaw * t978;
-    dtau_dq[0][6] = c_yaw * t1039 - s_yaw * t1042;
-    dtau_dq[0][7] = c_yaw * t1075 - s_yaw * t1078;
-    dtau_dq[0][8] = c_yaw * t1102 - s_yaw * t1105;
-    dtau_dq[0][9] = c_yaw * t1149 - s_yaw * t1152;
-    dtau_dq[0][10] = c_yaw * t1185 - s_yaw * t1188;
-    dtau_dq[0][11] = c_yaw * t1212 - s_yaw * t1215;
-    dtau_dq[1][3] = (t636 + s_yaw * t692) + (-t637 + c_yaw * t697);
-    dtau_dq[1][4] = s_yaw * t819 + c_yaw * t824;
-    dtau_dq[1][5] = s_yaw * t973 + c_yaw * t978;
-    dtau_dq[1][6] = s_yaw * t1039 + c_yaw * t1042;
-    dtau_dq[1][7] = s_yaw * t1075 + c_yaw * t1078;
-    dtau_dq[1][8] = s_yaw * t1102 + c_yaw * t1105;
-    dtau_dq[1][9] = s_yaw * t1149 + c_yaw * t1152;
-    dtau_dq[1][10] = s_yaw * t1185 + c_yaw * t1188;
-    dtau_dq[1][11] = s_yaw * t1212 + c_yaw * t1215;
+    dtau_dq[0][3] = (-t630 + c_yaw * t684) - (t631 + s_yaw * t689);
+    dtau_dq[0][4] = c_yaw * t811 - s_yaw * t816;
+    dtau_dq[0][5] = c_yaw * t965 - s_yaw * t970;
+    dtau_dq[0][6] = c_yaw * t1031 - s_yaw * t1034;
+    dtau_dq[0][7] = c_yaw * t1067 - s_yaw * t1070;
+    dtau_dq[0][8] = c_yaw * t1094 - s_yaw * t1097;
+    dtau_dq[0][9] = c_yaw * t1141 - s_yaw * t1144;
+    dtau_dq[0][10] = c_yaw * t1177 - s_yaw * t1180;
+    dtau_dq[0][11] = c_yaw * t1204 - s_yaw * t1207;
+    dtau_dq[1][3] = (t628 + s_yaw * t684) + (-t629 + c_yaw * t689);
+    dtau_dq[1][4] = s_yaw * t811 + c_yaw * t816;
+    dtau_dq[1][5] = s_yaw * t965 + c_yaw * t970;
+    dtau_dq[1][6] = s_yaw * t1031 + c_yaw * t1034;
+    dtau_dq[1][7] = s_yaw * t1067 + c_yaw * t1070;
+    dtau_dq[1][8] = s_yaw * t1094 + c_yaw * t1097;
+    dtau_dq[1][9] = s_yaw * t1141 + c_yaw * t1144;
+    dtau_dq[1][10] = s_yaw * t1177 + c_yaw * t1180;
+    dtau_dq[1][11] = s_yaw * t1204 + c_yaw * t1207;
     dtau_dq[2][2] = p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
         + p.rear_right_stiffness;
-    dtau_dq[2][3] = s_roll * t695 + c_roll * t696;
-    dtau_dq[2][4] = (p.rear_right_damping * t825 + p.rear_left_damping * t826
-            + p.front_right_damping * t827 + p.front_left_damping * t828)
-        + (p.rear_right_stiffness * t829 + p.rear_left_stiffness * t830
-                + p.front_right_stiffness * t831 + p.front_left_stiffness * t832)
-        + ((t631 + s_roll * t822) + (-t632 + c_roll * t823));
-    dtau_dq[2][5] = (p.rear_right_damping * t979 + p.rear_left_damping * t980
-            + p.front_right_damping * t981 + p.front_left_damping * t982)
-        + (p.rear_right_stiffness * t983 + p.rear_left_stiffness * t984
-                + p.front_right_stiffness * t985 + p.front_left_stiffness * t986)
-        + (s_roll * t976 + c_roll * t977);
-    dtau_dq[2][6] = s_roll * t1040 + c_roll * t1041;
-    dtau_dq[2][7] = s_roll * t1076 + c_roll * t1077;
-    dtau_dq[2][8] = s_roll * t1103 + c_roll * t1104;
-    dtau_dq[2][9] = s_roll * t1150 + c_roll * t1151;
-    dtau_dq[2][10] = s_roll * t1186 + c_roll * t1187;
-    dtau_dq[2][11] = s_roll * t1213 + c_roll * t1214;
-    dtau_dq[3][3] = s_roll * t710 + c_roll * (c_pitch * t713 - s_pitch * t714);
-    dtau_dq[3][4] = (c_roll * t618 + s_roll * t849)
-        + (-s_roll * t630 + c_roll * (c_pitch * t852 - s_pitch * t853));
-    dtau_dq[3][5] = s_roll * t1003
-        + c_roll * ((-t627 + c_pitch * t1006) - (t626 + s_pitch * t1007));
-    dtau_dq[3][6] = s_roll * t1051 + c_roll * (c_pitch * t1053 - s_pitch * t1054);
-    dtau_dq[3][7] = s_roll * t1087 + c_roll * (c_pitch * t1089 - s_pitch * t1090);
-    dtau_dq[3][8] = s_roll * t1114 + c_roll * (c_pitch * t1116 - s_pitch * t1117);
-    dtau_dq[3][9] = s_roll * t1161 + c_roll * (c_pitch * t1163 - s_pitch * t1164);
-    dtau_dq[3][10] = s_roll * t1197 + c_roll * (c_pitch * t1199 - s_pitch * t1200);
-    dtau_dq[3][11] = s_roll * t1224 + c_roll * (c_pitch * t1226 - s_pitch * t1227);
+    dtau_dq[2][3] = s_roll * t687 + c_roll * t688;
+    dtau_dq[2][4] = (p.rear_right_damping * t817 + p.rear_left_damping * t818
+            + p.front_right_damping * t819 + p.front_left_damping * t820)
+        + (p.rear_right_stiffness * t821 + p.rear_left_stiffness * t822
+                + p.front_right_stiffness * t823 + p.front_left_stiffness * t824)
+        + ((t623 + s_roll * t814) + (-t624 + c_roll * t815));
+    dtau_dq[2][5] = (p.rear_right_damping * t971 + p.rear_left_damping * t972
+            + p.front_right_damping * t973 + p.front_left_damping * t974)
+        + (p.rear_right_stiffness * t975 + p.rear_left_stiffness * t976
+                + p.front_right_stiffness * t977 + p.front_left_stiffness * t978)
+        + (s_roll * t968 + c_roll * t969);
+    dtau_dq[2][6] = s_roll * t1032 + c_roll * t1033;
+    dtau_dq[2][7] = s_roll * t1068 + c_roll * t1069;
+    dtau_dq[2][8] = s_roll * t1095 + c_roll * t1096;
+    dtau_dq[2][9] = s_roll * t1142 + c_roll * t1143;
+    dtau_dq[2][10] = s_roll * t1178 + c_roll * t1179;
+    dtau_dq[2][11] = s_roll * t1205 + c_roll * t1206;
+    dtau_dq[3][3] = s_roll * t702 + c_roll * (c_pitch * t705 - s_pitch * t706);
+    dtau_dq[3][4] = (c_roll * t610 + s_roll * t841)
+        + (-s_roll * t622 + c_roll * (c_pitch * t844 - s_pitch * t845));
+    dtau_dq[3][5] = s_roll * t995 + c_roll * ((-t619 + c_pitch * t998) - (t618 + s_pitch * t999));
+    dtau_dq[3][6] = s_roll * t1043 + c_roll * (c_pitch * t1045 - s_pitch * t1046);
+    dtau_dq[3][7] = s_roll * t1079 + c_roll * (c_pitch * t1081 - s_pitch * t1082);
+    dtau_dq[3][8] = s_roll * t1106 + c_roll * (c_pitch * t1108 - s_pitch * t1109);
+    dtau_dq[3][9] = s_roll * t1153 + c_roll * (c_pitch * t1155 - s_pitch * t1156);
+    dtau_dq[3][10] = s_roll * t1189 + c_roll * (c_pitch * t1191 - s_pitch * t1192);
+    dtau_dq[3][11] = s_roll * t1216 + c_roll * (c_pitch * t1218 - s_pitch * t1219);
     dtau_dq[4][2] = c_roll * (t195 + t192 + t189 + t186)
-        - s_roll * (-t640 - t641 - t642 - t643 + t644 + t645 + t646 + t647);
-    dtau_dq[4][3] = c_pitch * t714 + s_pitch * t713;
-    dtau_dq[4][4] = ((t854 - t825 * t396) + (t855 - t826 * t404) + (t856 - t827 * t412)
-            + (t857 - t828 * t420) - (t858 - t825 * t390)
-            - (-s_roll * p.rear_right_point_y * t197 - t825 * t859) - (t860 - t826 * t398)
-            - (-s_roll * p.rear_left_point_y * t194 - t826 * t861) - (t862 - t827 * t406)
-            - (-s_roll * p.front_right_point_y * t191 - t827 * t863) - (t864 - t828 * t414)
-            - (-s_roll * p.front_left_point_y * t188 - t828 * t865))
-        + ((c_roll * (t829 * t195 + t830 * t192 + t831 * t189 + t832 * t186) - s_roll * t451)
-                - (c_roll * t452
-                        + s_roll * (-t640 * t829 - t641 * t830 - t642 * t831 - t643 * t832
-                                + t644 * t829 + t645 * t830 + t646 * t831 + t647 * t832)))
-        + (c_pitch * t853 + s_pitch * t852);
-    dtau_dq[4][5] = ((-t867 - t979 * t396) + (-t869 - t980 * t404) + (-t871 - t981 * t412)
-            + (-t873 - t982 * t420) - (t866 - t979 * t390) + t859 * t979 - (t868 - t980 * t398)
-            + t861 * t980 - (t870 - t981 * t406) + t863 * t981 - (t872 - t982 * t414) + t865 * t982)
-        + (c_roll * (t983 * t195 + t984 * t192 + t985 * t189 + t986 * t186)
-                - s_roll * ((c_pitch * t874 - t640 * t983) + (c_pitch * t875 - t641 * t984)
-                        + (c_pitch * t876 - t642 * t985) + (c_pitch * t877 - t643 * t986)
-                        - (-s_pitch * t878 - t644 * t983) - (-s_pitch * t879 - t645 * t984)
-                        - (-s_pitch * t880 - t646 * t985) - (-s_pitch * t881 - t647 * t986)))
-        + ((-t629 + c_pitch * t1007) + (t628 + s_pitch * t1006));
-    dtau_dq[4][6] = c_pitch * t1054 + s_pitch * t1053;
-    dtau_dq[4][7] = c_pitch * t1090 + s_pitch * t1089;
-    dtau_dq[4][8] = c_pitch * t1117 + s_pitch * t1116;
-    dtau_dq[4][9] = c_pitch * t1164 + s_pitch * t1163;
-    dtau_dq[4][10] = c_pitch * t1200 + s_pitch * t1199;
-    dtau_dq[4][11] = c_pitch * t1227 + s_pitch * t1226;
-    dtau_dq[5][2] = c_pitch * (-t648 - t649 - t650 - t651) - s_pitch * (t652 + t653 + t654 + t655);
-    dtau_dq[5][3] = t710;
-    dtau_dq[5][4] = t849
-        + ((-t825 * t392 - t866) + (-t825 * t394 - t867) + (-t826 * t400 - t868)
-                + (-t826 * t402 - t869) + (-t827 * t408 - t870) + (-t827 * t410 - t871)
-                + (-t828 * t416 - t872) + (-t828 * t418 - t873))
-        + (c_pitch * ((-s_roll * t874 - t648 * t829) + (-s_roll * t875 - t649 * t830)
-                    + (-s_roll * t876 - t650 * t831) + (-s_roll * t877 - t651 * t832))
-                - s_pitch * (-(-s_roll * t878 - t652 * t829) - (-s_roll * t879 - t653 * t830)
-                        - (-s_roll * t880 - t654 * t831) - (-s_roll * t881 - t655 * t832)));
-    dtau_dq[5][5] = t1003
-        + ((-t858 - t979 * t392) + (t854 - t979 * t394) + (-t860 - t980 * t400)
-                + (t855 - t980 * t402) + (-t862 - t981 * t408) + (t856 - t981 * t410)
-                + (-t864 - t982 * t416) + (t857 - t982 * t418))
-        + ((c_pitch * (-t648 * t983 - t649 * t984 - t650 * t985 - t651 * t986) - s_pitch * t449)
-                - (c_pitch * t450
-                        + s_pitch * (t652 * t983 + t653 * t984 + t654 * t985 + t655 * t986)));
-    dtau_dq[5][6] = t1051;
-    dtau_dq[5][7] = t1087;
-    dtau_dq[5][8] = t1114;
-    dtau_dq[5][9] = t1161;
-    dtau_dq[5][10] = t1197;
-    dtau_dq[5][11] = t1224;
-    dtau_dq[6][3] = t712;
-    dtau_dq[6][4] = t851;
-    dtau_dq[6][5] = t1005;
-    dtau_dq[6][6] = t1052;
-    dtau_dq[6][7] = t1088;
-    dtau_dq[6][8] = t1115;
-    dtau_dq[7][3] = t708;
-    dtau_dq[7][4] = t847;
-    dtau_dq[7][5] = t1001;
-    dtau_dq[7][6] = t1049;
-    dtau_dq[7][7] = t1085;
-    dtau_dq[7][8] = t1112;
-    dtau_dq[8][3] = -t707;
-    dtau_dq[8][4] = t846;
-    dtau_dq[8][5] = t1000;
-    dtau_dq[8][6] = t1048;
-    dtau_dq[8][7] = t1084;
-    dtau_dq[8][8] = t1111;
-    dtau_dq[9][3] = t711;
-    dtau_dq[9][4] = t850;
-    dtau_dq[9][5] = t1004;
-    dtau_dq[9][9] = t1162;
-    dtau_dq[9][10] = t1198;
-    dtau_dq[9][11] = t1225;
-    dtau_dq[10][3] = t702;
-    dtau_dq[10][4] = t839;
-    dtau_dq[10][5] = t993;
-    dtau_dq[10][9] = t1159;
-    dtau_dq[10][10] = t1195;
-    dtau_dq[10][11] = t1222;
-    dtau_dq[11][3] = -t701;
-    dtau_dq[11][4] = t838;
-    dtau_dq[11][5] = t992;
-    dtau_dq[11][9] = t1158;
-    dtau_dq[11][10] = t1194;
-    dtau_dq[11][11] = t1221;
+        - s_roll * (-t632 - t633 - t634 - t635 + t636 + t637 + t638 + t639);
+    dtau_dq[4][3] = c_pitch * t706 + s_pitch * t705;
+    dtau_dq[4][4] = ((t846 - t817 * t388) + (t847 - t818 * t396) + (t848 - t819 * t404)
+            + (t849 - t820 * t412) - (t850 - t817 * t382)
+            - (-s_roll * p.rear_right_point_y * t197 - t817 * t851) - (t852 - t818 * t390)
+            - (-s_roll * p.rear_left_point_y * t194 - t818 * t853) - (t854 - t819 * t398)
+            - (-s_roll * p.front_right_point_y * t191 - t819 * t855) - (t856 - t820 * t406)
+            - (-s_roll * p.front_left_point_y * t188 - t820 * t857))
+        + ((c_roll * (t821 * t195 + t822 * t192 + t823 * t189 + t824 * t186) - s_roll * t443)
+                - (c_roll * t444
+                        + s_roll * (-t632 * t821 - t633 * t822 - t634 * t823 - t635 * t824
+                                + t636 * t821 + t637 * t822 + t638 * t823 + t639 * t824)))
+        + (c_pitch * t845 + s_pitch * t844);
+    dtau_dq[4][5] = ((-t859 - t971 * t388) + (-t861 - t972 * t396) + (-t863 - t973 * t404)
+            + (-t865 - t974 * t412) - (t858 - t971 * t382) + t851 * t971 - (t860 - t972 * t390)
+            + t853 * t972 - (t862 - t973 * t398) + t855 * t973 - (t864 - t974 * t406) + t857 * t974)
+        + (c_roll * (t975 * t195 + t976 * t192 + t977 * t189 + t978 * t186)
+                - s_roll * ((c_pitch * t866 - t632 * t975) + (c_pitch * t867 - t633 * t976)
+                        + (c_pitch * t868 - t634 * t977) + (c_pitch * t869 - t635 * t978)
+                        - (-s_pitch * t870 - t636 * t975) - (-s_pitch * t871 - t637 * t976)
+                        - (-s_pitch * t872 - t638 * t977) - (-s_pitch * t873 - t639 * t978)))
+        + ((-t621 + c_pitch * t999) + (t620 + s_pitch * t998));
+    dtau_dq[4][6] = c_pitch * t1046 + s_pitch * t1045;
+    dtau_dq[4][7] = c_pitch * t1082 + s_pitch * t1081;
+    dtau_dq[4][8] = c_pitch * t1109 + s_pitch * t1108;
+    dtau_dq[4][9] = c_pitch * t1156 + s_pitch * t1155;
+    dtau_dq[4][10] = c_pitch * t1192 + s_pitch * t1191;
+    dtau_dq[4][11] = c_pitch * t1219 + s_pitch * t1218;
+    dtau_dq[5][2] = c_pitch * (-t640 - t641 - t642 - t643) - s_pitch * (t644 + t645 + t646 + t647);
+    dtau_dq[5][3] = t702;
+    dtau_dq[5][4] = t841
+        + ((-t817 * t384 - t858) + (-t817 * t386 - t859) + (-t818 * t392 - t860)
+                + (-t818 * t394 - t861) + (-t819 * t400 - t862) + (-t819 * t402 - t863)
+                + (-t820 * t408 - t864) + (-t820 * t410 - t865))
+        + (c_pitch * ((-s_roll * t866 - t640 * t821) + (-s_roll * t867 - t641 * t822)
+                    + (-s_roll * t868 - t642 * t823) + (-s_roll * t869 - t643 * t824))
+                - s_pitch * (-(-s_roll * t870 - t644 * t821) - (-s_roll * t871 - t645 * t822)
+                        - (-s_roll * t872 - t646 * t823) - (-s_roll * t873 - t647 * t824)));
+    dtau_dq[5][5] = t995
+        + ((-t850 - t971 * t384) + (t846 - t971 * t386) + (-t852 - t972 * t392)
+                + (t847 - t972 * t394) + (-t854 - t973 * t400) + (t848 - t973 * t402)
+                + (-t856 - t974 * t408) + (t849 - t974 * t410))
+        + ((c_pitch * (-t640 * t975 - t641 * t976 - t642 * t977 - t643 * t978) - s_pitch * t441)
+                - (c_pitch * t442
+                        + s_pitch * (t644 * t975 + t645 * t976 + t646 * t977 + t647 * t978)));
+    dtau_dq[5][6] = t1043;
+    dtau_dq[5][7] = t1079;
+    dtau_dq[5][8] = t1106;
+    dtau_dq[5][9] = t1153;
+    dtau_dq[5][10] = t1189;
+    dtau_dq[5][11] = t1216;
+    dtau_dq[6][3] = t704;
+    dtau_dq[6][4] = t843;
+    dtau_dq[6][5] = t997;
+    dtau_dq[6][6] = t1044;
+    dtau_dq[6][7] = t1080;
+    dtau_dq[6][8] = t1107;
+    dtau_dq[7][3] = t700;
+    dtau_dq[7][4] = t839;
+    dtau_dq[7][5] = t993;
+    dtau_dq[7][6] = t1041;
+    dtau_dq[7][7] = t1077;
+    dtau_dq[7][8] = t1104;
+    dtau_dq[8][3] = -t699;
+    dtau_dq[8][4] = t838;
+    dtau_dq[8][5] = t992;
+    dtau_dq[8][6] = t1040;
+    dtau_dq[8][7] = t1076;
+    dtau_dq[8][8] = t1103;
+    dtau_dq[9][3] = t703;
+    dtau_dq[9][4] = t842;
+    dtau_dq[9][5] = t996;
+    dtau_dq[9][9] = t1154;
+    dtau_dq[9][10] = t1190;
+    dtau_dq[9][11] = t1217;
+    dtau_dq[10][3] = t694;
+    dtau_dq[10][4] = t831;
+    dtau_dq[10][5] = t985;
+    dtau_dq[10][9] = t1151;
+    dtau_dq[10][10] = t1187;
+    dtau_dq[10][11] = t1214;
+    dtau_dq[11][3] = -t693;
+    dtau_dq[11][4] = t830;
+    dtau_dq[11][5] = t984;
+    dtau_dq[11][9] = t1150;
+    dtau_dq[11][10] = t1186;
+    dtau_dq[11][11] = t1213;
     *dtau_dqd = [[0.0; DOF]; DOF];
-    dtau_dqd[0][3] = c_yaw * t1296 - s_yaw * t1301;
-    dtau_dqd[0][4] = c_yaw * t1393 - s_yaw * t1398;
-    dtau_dqd[0][5] = c_yaw * t1488 - s_yaw * t1493;
-    dtau_dqd[0][6] = c_yaw * t1532 - s_yaw * t1535;
-    dtau_dqd[0][7] = c_yaw * t1557 - s_yaw * t1560;
-    dtau_dqd[0][8] = c_yaw * t1583 - s_yaw * t1586;
-    dtau_dqd[0][9] = c_yaw * t1613 - s_yaw * t1616;
-    dtau_dqd[0][10] = c_yaw * t1638 - s_yaw * t1641;
-    dtau_dqd[0][11] = c_yaw * t1664 - s_yaw * t1667;
-    dtau_dqd[1][3] = s_yaw * t1296 + c_yaw * t1301;
-    dtau_dqd[1][4] = s_yaw * t1393 + c_yaw * t1398;
-    dtau_dqd[1][5] = s_yaw * t1488 + c_yaw * t1493;
-    dtau_dqd[1][6] = s_yaw * t1532 + c_yaw * t1535;
-    dtau_dqd[1][7] = s_yaw * t1557 + c_yaw * t1560;
-    dtau_dqd[1][8] = s_yaw * t1583 + c_yaw * t1586;
-    dtau_dqd[1][9] = s_yaw * t1613 + c_yaw * t1616;
-    dtau_dqd[1][10] = s_yaw * t1638 + c_yaw * t1641;
-    dtau_dqd[1][11] = s_yaw * t1664 + c_yaw * t1667;
+    dtau_dqd[0][3] = c_yaw * t1288 - s_yaw * t1293;
+    dtau_dqd[0][4] = c_yaw * t1385 - s_yaw * t1390;
+    dtau_dqd[0][5] = c_yaw * t1480 - s_yaw * t1485;
+    dtau_dqd[0][6] = c_yaw * t1524 - s_yaw * t1527;
+    dtau_dqd[0][7] = c_yaw * t1549 - s_yaw * t1552;
+    dtau_dqd[0][8] = c_yaw * t1575 - s_yaw * t1578;
+    dtau_dqd[0][9] = c_yaw * t1605 - s_yaw * t1608;
+    dtau_dqd[0][10] = c_yaw * t1630 - s_yaw * t1633;
+    dtau_dqd[0][11] = c_yaw * t1656 - s_yaw * t1659;
+    dtau_dqd[1][3] = s_yaw * t1288 + c_yaw * t1293;
+    dtau_dqd[1][4] = s_yaw * t1385 + c_yaw * t1390;
+    dtau_dqd[1][5] = s_yaw * t1480 + c_yaw * t1485;
+    dtau_dqd[1][6] = s_yaw * t1524 + c_yaw * t1527;
+    dtau_dqd[1][7] = s_yaw * t1549 + c_yaw * t1552;
+    dtau_dqd[1][8] = s_yaw * t1575 + c_yaw * t1578;
+    dtau_dqd[1][9] = s_yaw * t1605 + c_yaw * t1608;
+    dtau_dqd[1][10] = s_yaw * t1630 + c_yaw * t1633;
+    dtau_dqd[1][11] = s_yaw * t1656 + c_yaw * t1659;
     dtau_dqd[2][2] = p.front_left_damping + p.front_right_damping + p.rear_left_damping
         + p.rear_right_damping;
-    dtau_dqd[2][3] = s_roll * t1299 + c_roll * t1300;
-    dtau_dqd[2][4] = (p.rear_right_damping * t829 + p.rear_left_damping * t830
-            + p.front_right_damping * t831 + p.front_left_damping * t832)
-        + (s_roll * t1396 + c_roll * t1397);
-    dtau_dqd[2][5] = (p.rear_right_damping * t983 + p.rear_left_damping * t984
-            + p.front_right_damping * t985 + p.front_left_damping * t986)
-        + (s_roll * t1491 + c_roll * t1492);
-    dtau_dqd[2][6] = s_roll * t1533 + c_roll * t1534;
-    dtau_dqd[2][7] = s_roll * t1558 + c_roll * t1559;
-    dtau_dqd[2][8] = s_roll * t1584 + c_roll * t1585;
-    dtau_dqd[2][9] = s_roll * t1614 + c_roll * t1615;
-    dtau_dqd[2][10] = s_roll * t1639 + c_roll * t1640;
-    dtau_dqd[2][11] = s_roll * t1665 + c_roll * t1666;
-    dtau_dqd[3][3] = s_roll * t1318 + c_roll * (c_pitch * t1321 - s_pitch * t1322);
-    dtau_dqd[3][4] = s_roll * t1415 + c_roll * (c_pitch * t1418 - s_pitch * t1419);
-    dtau_dqd[3][5] = s_roll * t1510 + c_roll * (c_pitch * t1513 - s_pitch * t1514);
-    dtau_dqd[3][6] = s_roll * t1544 + c_roll * (c_pitch * t1546 - s_pitch * t1547);
-    dtau_dqd[3][7] = s_roll * t1572 + c_roll * (c_pitch * t1574 - s_pitch * t1575);
-    dtau_dqd[3][8] = s_roll * t1592 + c_roll * (c_pitch * t1594 - s_pitch * t1595);
-    dtau_dqd[3][9] = s_roll * t1625 + c_roll * (c_pitch * t1627 - s_pitch * t1628);
-    dtau_dqd[3][10] = s_roll * t1653 + c_roll * (c_pitch * t1655 - s_pitch * t1656);
-    dtau_dqd[3][11] = s_roll * t1673 + c_roll * (c_pitch * t1675 - s_pitch * t1676);
-    dtau_dqd[4][2] = -t396 - t404 - t412 - t420 + t390 + t859 + t398 + t861 + t406 + t863 + t414
-        + t865;
-    dtau_dqd[4][3] = c_pitch * t1322 + s_pitch * t1321;
-    dtau_dqd[4][4] = (-t829 * t396 - t830 * t404 - t831 * t412 - t832 * t420 + t829 * t390
-            + t829 * t859 + t830 * t398 + t830 * t861 + t831 * t406 + t831 * t863 + t832 * t414
-            + t832 * t865)
-        + (c_pitch * t1419 + s_pitch * t1418);
-    dtau_dqd[4][5] = (-t983 * t396 - t984 * t404 - t985 * t412 - t986 * t420 + t983 * t390
-            + t859 * t983 + t984 * t398 + t861 * t984 + t985 * t406 + t863 * t985 + t986 * t414
-            + t865 * t986)
-        + (c_pitch * t1514 + s_pitch * t1513);
-    dtau_dqd[4][6] = c_pitch * t1547 + s_pitch * t1546;
-    dtau_dqd[4][7] = c_pitch * t1575 + s_pitch * t1574;
-    dtau_dqd[4][8] = c_pitch * t1595 + s_pitch * t1594;
-    dtau_dqd[4][9] = c_pitch * t1628 + s_pitch * t1627;
-    dtau_dqd[4][10] = c_pitch * t1656 + s_pitch * t1655;
-    dtau_dqd[4][11] = c_pitch * t1676 + s_pitch * t1675;
-    dtau_dqd[5][2] = -t392 - t394 - t400 - t402 - t408 - t410 - t416 - t418;
-    dtau_dqd[5][3] = t1318;
-    dtau_dqd[5][4] = t1415
-        + (-t829 * t392 - t829 * t394 - t830 * t400 - t830 * t402 - t831 * t408 - t831 * t410
-                - t832 * t416 - t832 * t418);
-    dtau_dqd[5][5] = t1510
-        + (-t983 * t392 - t983 * t394 - t984 * t400 - t984 * t402 - t985 * t408 - t985 * t410
-                - t986 * t416 - t986 * t418);
-    dtau_dqd[5][6] = t1544;
-    dtau_dqd[5][7] = t1572;
-    dtau_dqd[5][8] = t1592;
-    dtau_dqd[5][9] = t1625;
-    dtau_dqd[5][10] = t1653;
-    dtau_dqd[5][11] = t1673;
-    dtau_dqd[6][3] = t1320;
-    dtau_dqd[6][4] = t1417;
-    dtau_dqd[6][5] = t1512;
-    dtau_dqd[6][6] = t1545;
-    dtau_dqd[6][7] = t1573;
-    dtau_dqd[6][8] = t1593;
-    dtau_dqd[7][3] = t1316;
-    dtau_dqd[7][4] = t1413;
-    dtau_dqd[7][5] = t1508;
-    dtau_dqd[7][6] = t1542;
-    dtau_dqd[7][7] = t1570;
-    dtau_dqd[7][8] = -2.0 * t1578;
-    dtau_dqd[8][3] = t1315;
-    dtau_dqd[8][4] = t1412;
-    dtau_dqd[8][5] = t1507;
-    dtau_dqd[8][6] = t1541;
-    dtau_dqd[8][7] = t1569;
-    dtau_dqd[9][3] = t1319;
-    dtau_dqd[9][4] = t1416;
-    dtau_dqd[9][5] = t1511;
-    dtau_dqd[9][9] = t1626;
-    dtau_dqd[9][10] = t1654;
-    dtau_dqd[9][11] = t1674;
-    dtau_dqd[10][3] = t1308;
-    dtau_dqd[10][4] = t1405;
-    dtau_dqd[10][5] = t1500;
-    dtau_dqd[10][9] = t1623;
-    dtau_dqd[10][10] = t1651;
-    dtau_dqd[10][11] = -2.0 * t1659;
-    dtau_dqd[11][3] = t1307;
-    dtau_dqd[11][4] = t1404;
-    dtau_dqd[11][5] = t1499;
-    dtau_dqd[11][9] = t1622;
-    dtau_dqd[11][10] = t1650;
+    dtau_dqd[2][3] = s_roll * t1291 + c_roll * t1292;
+    dtau_dqd[2][4] = (p.rear_right_damping * t821 + p.rear_left_damping * t822
+            + p.front_right_damping * t823 + p.front_left_damping * t824)
+        + (s_roll * t1388 + c_roll * t1389);
+    dtau_dqd[2][5] = (p.rear_right_damping * t975 + p.rear_left_damping * t976
+            + p.front_right_damping * t977 + p.front_left_damping * t978)
+        + (s_roll * t1483 + c_roll * t1484);
+    dtau_dqd[2][6] = s_roll * t1525 + c_roll * t1526;
+    dtau_dqd[2][7] = s_roll * t1550 + c_roll * t1551;
+    dtau_dqd[2][8] = s_roll * t1576 + c_roll * t1577;
+    dtau_dqd[2][9] = s_roll * t1606 + c_roll * t1607;
+    dtau_dqd[2][10] = s_roll * t1631 + c_roll * t1632;
+    dtau_dqd[2][11] = s_roll * t1657 + c_roll * t1658;
+    dtau_dqd[3][3] = s_roll * t1310 + c_roll * (c_pitch * t1313 - s_pitch * t1314);
+    dtau_dqd[3][4] = s_roll * t1407 + c_roll * (c_pitch * t1410 - s_pitch * t1411);
+    dtau_dqd[3][5] = s_roll * t1502 + c_roll * (c_pitch * t1505 - s_pitch * t1506);
+    dtau_dqd[3][6] = s_roll * t1536 + c_roll * (c_pitch * t1538 - s_pitch * t1539);
+    dtau_dqd[3][7] = s_roll * t1564 + c_roll * (c_pitch * t1566 - s_pitch * t1567);
+    dtau_dqd[3][8] = s_roll * t1584 + c_roll * (c_pitch * t1586 - s_pitch * t1587);
+    dtau_dqd[3][9] = s_roll * t1617 + c_roll * (c_pitch * t1619 - s_pitch * t1620);
+    dtau_dqd[3][10] = s_roll * t1645 + c_roll * (c_pitch * t1647 - s_pitch * t1648);
+    dtau_dqd[3][11] = s_roll * t1665 + c_roll * (c_pitch * t1667 - s_pitch * t1668);
+    dtau_dqd[4][2] = -t388 - t396 - t404 - t412 + t382 + t851 + t390 + t853 + t398 + t855 + t406
+        + t857;
+    dtau_dqd[4][3] = c_pitch * t1314 + s_pitch * t1313;
+    dtau_dqd[4][4] = (-t821 * t388 - t822 * t396 - t823 * t404 - t824 * t412 + t821 * t382
+            + t821 * t851 + t822 * t390 + t822 * t853 + t823 * t398 + t823 * t855 + t824 * t406
+            + t824 * t857)
+        + (c_pitch * t1411 + s_pitch * t1410);
+    dtau_dqd[4][5] = (-t975 * t388 - t976 * t396 - t977 * t404 - t978 * t412 + t975 * t382
+            + t851 * t975 + t976 * t390 + t853 * t976 + t977 * t398 + t855 * t977 + t978 * t406
+            + t857 * t978)
+        + (c_pitch * t1506 + s_pitch * t1505);
+    dtau_dqd[4][6] = c_pitch * t1539 + s_pitch * t1538;
+    dtau_dqd[4][7] = c_pitch * t1567 + s_pitch * t1566;
+    dtau_dqd[4][8] = c_pitch * t1587 + s_pitch * t1586;
+    dtau_dqd[4][9] = c_pitch * t1620 + s_pitch * t1619;
+    dtau_dqd[4][10] = c_pitch * t1648 + s_pitch * t1647;
+    dtau_dqd[4][11] = c_pitch * t1668 + s_pitch * t1667;
+    dtau_dqd[5][2] = -t384 - t386 - t392 - t394 - t400 - t402 - t408 - t410;
+    dtau_dqd[5][3] = t1310;
+    dtau_dqd[5][4] = t1407
+        + (-t821 * t384 - t821 * t386 - t822 * t392 - t822 * t394 - t823 * t400 - t823 * t402
+                - t824 * t408 - t824 * t410);
+    dtau_dqd[5][5] = t1502
+        + (-t975 * t384 - t975 * t386 - t976 * t392 - t976 * t394 - t977 * t400 - t977 * t402
+                - t978 * t408 - t978 * t410);
+    dtau_dqd[5][6] = t1536;
+    dtau_dqd[5][7] = t1564;
+    dtau_dqd[5][8] = t1584;
+    dtau_dqd[5][9] = t1617;
+    dtau_dqd[5][10] = t1645;
+    dtau_dqd[5][11] = t1665;
+    dtau_dqd[6][3] = t1312;
+    dtau_dqd[6][4] = t1409;
+    dtau_dqd[6][5] = t1504;
+    dtau_dqd[6][6] = t1537;
+    dtau_dqd[6][7] = t1565;
+    dtau_dqd[6][8] = t1585;
+    dtau_dqd[7][3] = t1308;
+    dtau_dqd[7][4] = t1405;
+    dtau_dqd[7][5] = t1500;
+    dtau_dqd[7][6] = t1534;
+    dtau_dqd[7][7] = t1562;
+    dtau_dqd[7][8] = -2.0 * t1570;
+    dtau_dqd[8][3] = t1307;
+    dtau_dqd[8][4] = t1404;
+    dtau_dqd[8][5] = t1499;
+    dtau_dqd[8][6] = t1533;
+    dtau_dqd[8][7] = t1561;
+    dtau_dqd[9][3] = t1311;
+    dtau_dqd[9][4] = t1408;
+    dtau_dqd[9][5] = t1503;
+    dtau_dqd[9][9] = t1618;
+    dtau_dqd[9][10] = t1646;
+    dtau_dqd[9][11] = t1666;
+    dtau_dqd[10][3] = t1300;
+    dtau_dqd[10][4] = t1397;
+    dtau_dqd[10][5] = t1492;
+    dtau_dqd[10][9] = t1615;
+    dtau_dqd[10][10] = t1643;
+    dtau_dqd[10][11] = -2.0 * t1651;
+    dtau_dqd[11][3] = t1299;
+    dtau_dqd[11][4] = t1396;
+    dtau_dqd[11][5] = t1491;
+    dtau_dqd[11][9] = t1614;
+    dtau_dqd[11][10] = t1642;
     *dtau_dqdd = [[0.0; DOF]; DOF];
-    dtau_dqdd[0][0] = t340;
-    dtau_dqdd[0][3] = -s_yaw * t344 - c_yaw * t352;
-    dtau_dqdd[0][4] = -s_yaw * t354;
-    dtau_dqdd[0][5] = c_yaw * t345 + s_yaw * t356;
-    dtau_dqdd[0][6] = -c_yaw * t360 - s_yaw * t362;
-    dtau_dqdd[0][7] = c_yaw * t368 - s_yaw * t370;
+    dtau_dqdd[0][0] = t332;
+    dtau_dqdd[0][3] = -s_yaw * t336 - c_yaw * t344;
+    dtau_dqdd[0][4] = -s_yaw * t346;
+    dtau_dqdd[0][5] = c_yaw * t337 + s_yaw * t348;
+    dtau_dqdd[0][6] = -c_yaw * t352 - s_yaw * t354;
+    dtau_dqdd[0][7] = c_yaw * t360 - s_yaw * t362;
     dtau_dqdd[0][8] = c_yaw * t224 - s_yaw * t226;
-    dtau_dqdd[0][9] = -c_yaw * t376 - s_yaw * t378;
-    dtau_dqdd[0][10] = c_yaw * t384 - s_yaw * t386;
+    dtau_dqdd[0][9] = -c_yaw * t368 - s_yaw * t370;
+    dtau_dqdd[0][10] = c_yaw * t376 - s_yaw * t378;
     dtau_dqdd[0][11] = c_yaw * t243 - s_yaw * t245;
-    dtau_dqdd[1][1] = t340;
-    dtau_dqdd[1][3] = c_yaw * t344 - s_yaw * t352;
-    dtau_dqdd[1][4] = c_yaw * t354;
-    dtau_dqdd[1][5] = s_yaw * t345 - c_yaw * t356;
-    dtau_dqdd[1][6] = c_yaw * t362 - s_yaw * t360;
-    dtau_dqdd[1][7] = s_yaw * t368 + c_yaw * t370;
+    dtau_dqdd[1][1] = t332;
+    dtau_dqdd[1][3] = c_yaw * t336 - s_yaw * t344;
+    dtau_dqdd[1][4] = c_yaw * t346;
+    dtau_dqdd[1][5] = s_yaw * t337 - c_yaw * t348;
+    dtau_dqdd[1][6] = c_yaw * t354 - s_yaw * t352;
+    dtau_dqdd[1][7] = s_yaw * t360 + c_yaw * t362;
     dtau_dqdd[1][8] = c_yaw * t226 + s_yaw * t224;
-    dtau_dqdd[1][9] = c_yaw * t378 - s_yaw * t376;
-    dtau_dqdd[1][10] = s_yaw * t384 + c_yaw * t386;
+    dtau_dqdd[1][9] = c_yaw * t370 - s_yaw * t368;
+    dtau_dqdd[1][10] = s_yaw * t376 + c_yaw * t378;
     dtau_dqdd[1][11] = c_yaw * t245 + s_yaw * t243;
-    dtau_dqdd[2][2] = t340;
-    dtau_dqdd[2][4] = t352;
-    dtau_dqdd[2][5] = c_roll * t355;
-    dtau_dqdd[2][6] = s_roll * t305 + c_roll * t361;
-    dtau_dqdd[2][7] = s_roll * t308 + c_roll * t369;
+    dtau_dqdd[2][2] = t332;
+    dtau_dqdd[2][4] = t344;
+    dtau_dqdd[2][5] = c_roll * t347;
+    dtau_dqdd[2][6] = s_roll * t300 + c_roll * t353;
+    dtau_dqdd[2][7] = s_roll * t303 + c_roll * t361;
     dtau_dqdd[2][8] = c_roll * t225 + s_roll * t222;
-    dtau_dqdd[2][9] = s_roll * t267 + c_roll * t377;
-    dtau_dqdd[2][10] = s_roll * t270 + c_roll * t385;
+    dtau_dqdd[2][9] = s_roll * t266 + c_roll * t369;
+    dtau_dqdd[2][10] = s_roll * t269 + c_roll * t377;
     dtau_dqdd[2][11] = c_roll * t244 + s_roll * t241;
-    dtau_dqdd[3][3] = s_roll * t353
-        + c_roll * (s_roll * t351
-                + c_roll * (c_pitch * (-t346 + c_pitch * t339) - s_pitch * (t349 - s_pitch * t334)));
-    dtau_dqdd[3][4] = s_roll * t348 + c_roll * (c_pitch * t350 - s_pitch * t347);
-    dtau_dqdd[3][5] = t353;
-    dtau_dqdd[3][6] = s_roll * t358 + c_roll * (c_pitch * t359 - s_pitch * t357);
-    dtau_dqdd[3][7] = s_roll * t367 + c_roll * (c_pitch * t365 - s_pitch * t366);
-    dtau_dqdd[3][8] = s_roll * t372 + c_roll * (c_pitch * t227 - s_pitch * t371);
-    dtau_dqdd[3][9] = s_roll * t374 + c_roll * (c_pitch * t375 - s_pitch * t373);
-    dtau_dqdd[3][10] = s_roll * t383 + c_roll * (c_pitch * t381 - s_pitch * t382);
-    dtau_dqdd[3][11] = s_roll * t388 + c_roll * (c_pitch * t246 - s_pitch * t387);
-    dtau_dqdd[4][4] = c_pitch * t347 + s_pitch * t350;
-    dtau_dqdd[4][5] = t348;
-    dtau_dqdd[4][6] = c_pitch * t357 + s_pitch * t359;
-    dtau_dqdd[4][7] = c_pitch * t366 + s_pitch * t365;
-    dtau_dqdd[4][8] = s_pitch * t227 + c_pitch * t371;
-    dtau_dqdd[4][9] = c_pitch * t373 + s_pitch * t375;
-    dtau_dqdd[4][10] = c_pitch * t382 + s_pitch * t381;
-    dtau_dqdd[4][11] = s_pitch * t246 + c_pitch * t387;
-    dtau_dqdd[5][5] = t337;
-    dtau_dqdd[5][6] = t358;
-    dtau_dqdd[5][7] = t367;
-    dtau_dqdd[5][8] = t372;
-    dtau_dqdd[5][9] = t374;
-    dtau_dqdd[5][10] = t383;
-    dtau_dqdd[5][11] = t388;
-    dtau_dqdd[6][6] = t314;
-    dtau_dqdd[7][7] = t299;
+    dtau_dqdd[3][3] = s_roll * t345
+        + c_roll * (s_roll * t343
+                + c_roll * (c_pitch * (-t338 + c_pitch * t331) - s_pitch * (t341 - s_pitch * t326)));
+    dtau_dqdd[3][4] = s_roll * t340 + c_roll * (c_pitch * t342 - s_pitch * t339);
+    dtau_dqdd[3][5] = t345;
+    dtau_dqdd[3][6] = s_roll * t350 + c_roll * (c_pitch * t351 - s_pitch * t349);
+    dtau_dqdd[3][7] = s_roll * t359 + c_roll * (c_pitch * t357 - s_pitch * t358);
+    dtau_dqdd[3][8] = s_roll * t364 + c_roll * (c_pitch * t227 - s_pitch * t363);
+    dtau_dqdd[3][9] = s_roll * t366 + c_roll * (c_pitch * t367 - s_pitch * t365);
+    dtau_dqdd[3][10] = s_roll * t375 + c_roll * (c_pitch * t373 - s_pitch * t374);
+    dtau_dqdd[3][11] = s_roll * t380 + c_roll * (c_pitch * t246 - s_pitch * t379);
+    dtau_dqdd[4][4] = c_pitch * t339 + s_pitch * t342;
+    dtau_dqdd[4][5] = t340;
+    dtau_dqdd[4][6] = c_pitch * t349 + s_pitch * t351;
+    dtau_dqdd[4][7] = c_pitch * t358 + s_pitch * t357;
+    dtau_dqdd[4][8] = s_pitch * t227 + c_pitch * t363;
+    dtau_dqdd[4][9] = c_pitch * t365 + s_pitch * t367;
+    dtau_dqdd[4][10] = c_pitch * t374 + s_pitch * t373;
+    dtau_dqdd[4][11] = s_pitch * t246 + c_pitch * t379;
+    dtau_dqdd[5][5] = t329;
+    dtau_dqdd[5][6] = t350;
+    dtau_dqdd[5][7] = t359;
+    dtau_dqdd[5][8] = t364;
+    dtau_dqdd[5][9] = t366;
+    dtau_dqdd[5][10] = t375;
+    dtau_dqdd[5][11] = t380;
+    dtau_dqdd[6][6] = t309;
+    dtau_dqdd[7][7] = t294;
     dtau_dqdd[7][8] = t231;
     dtau_dqdd[8][8] = t229;
-    dtau_dqdd[9][9] = t276;
-    dtau_dqdd[10][10] = t261;
+    dtau_dqdd[9][9] = t275;
+    dtau_dqdd[10][10] = t260;
     dtau_dqdd[10][11] = t250;
     dtau_dqdd[11][11] = t248;
     dtau_dqdd[3][0] = dtau_dqdd[0][3];
@@ -6228,1146 +6200,1140 @@ pub fn forward_dynamics_derivatives(
     let t264 = p.a2_q1_com_z * t142;
     let t265 = p.a2_q3_inertia_zz + t256;
     let t266 = s_a2_q3 * t265;
-    let t267 = p.a2_q3_origin_x * t184;
-    let t268 = c_a2_q3 * t266 + p.a2_q3_origin_x * t245;
-    let t269 = 2.0 * t258;
-    let t270 = (p.a2_q2_inertia_yy + t243) + (t257 + t269 + t267);
-    let t271 = (p.a2_q2_inertia_zz + t243) + (t269 + c_a2_q3 * c_a2_q3 * t265 + t267);
-    let t272 = p.a2_q2_mass + p.a2_q3_mass;
-    let t273 = p.a2_q2_origin_z * t272;
-    let t274 = t163 + (t184 + t244);
-    let t275 = -t246 + c_a2_q2 * t274;
-    let t276 = c_a2_q1 * t275;
-    let t277 = s_a2_q1 * t275;
-    let t278 = -t248 - s_a2_q2 * t274;
-    let t279 = s_a2_q1 * t278;
-    let t280 = c_a2_q1 * t278;
-    let t281 = s_a2_q2 * t268;
-    let t282 = t176 * t266 + t281;
-    let t283 = c_a2_q2 * t268;
-    let t284 = t283 + s_a2_q2 * t271;
-    let t285 = c_a2_q2 * (-t281 + c_a2_q2 * t271) - s_a2_q2 * (t283 - t177 * t266);
-    let t286 = p.a2_q2_origin_z * t278;
-    let t287 = p.a2_q2_origin_z * t273;
-    let t288 = 2.0 * t286;
-    let t289 = (c_a2_q2 * t284 - s_a2_q2 * t282) - p.a2_q2_origin_z * t275;
-    let t290 = (p.a2_q1_inertia_xx + t264) + ((c_a2_q2 * t282 + s_a2_q2 * t284) + t288 + t287);
-    let t291 = (p.a2_q1_inertia_yy + t264) + (t270 + t288 + t287);
-    let t292 = p.a2_q1_mass + t272;
-    let t293 = p.a2_mount_x * t292;
-    let t294 = p.a2_mount_y * t292;
-    let t295 = t142 + (t278 + t273);
-    let t296 = c_a2_q1 * t289;
-    let t297 = s_a2_q1 * t289;
-    let t298 = p.a2_mount_x * t276;
-    let t299 = p.a2_mount_y * t277;
-    let t300 = p.a2_mount_z * t295;
-    let t301 = t292 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t126);
-    let t302 = 2.0 * (t298 + t299 + t300);
-    let t303 = p.a2_mount_z * t276;
-    let t304 = p.a2_mount_z * t277;
-    let t305 = p.a1_q3_origin_x * t114;
-    let t306 = c_a1_q3 * t263 + p.a1_q3_origin_x * t226;
-    let t307 = 2.0 * t239;
-    let t308 = (p.a1_q2_inertia_yy + t224) + (t238 + t307 + t305);
-    let t309 = (p.a1_q2_inertia_zz + t224) + (t307 + c_a1_q3 * c_a1_q3 * t262 + t305);
-    let t310 = p.a1_q2_mass + p.a1_q3_mass;
-    let t311 = p.a1_q2_origin_z * t310;
-    let t312 = t93 + (t114 + t225);
-    let t313 = -t227 + c_a1_q2 * t312;
-    let t314 = c_a1_q1 * t313;
-    let t315 = s_a1_q1 * t313;
-    let t316 = -t229 - s_a1_q2 * t312;
-    let t317 = s_a1_q1 * t316;
-    let t318 = c_a1_q1 * t316;
-    let t319 = s_a1_q2 * t306;
-    let t320 = t106 * t263 + t319;
-    let t321 = c_a1_q2 * t306;
-    let t322 = t321 + s_a1_q2 * t309;
-    let t323 = c_a1_q2 * (-t319 + c_a1_q2 * t309) - s_a1_q2 * (t321 - t107 * t263);
-    let t324 = p.a1_q2_origin_z * t316;
-    let t325 = p.a1_q2_origin_z * t311;
-    let t326 = 2.0 * t324;
-    let t327 = (c_a1_q2 * t322 - s_a1_q2 * t320) - p.a1_q2_origin_z * t313;
-    let t328 = (p.a1_q1_inertia_xx + t261) + ((c_a1_q2 * t320 + s_a1_q2 * t322) + t326 + t325);
-    let t329 = (p.a1_q1_inertia_yy + t261) + (t308 + t326 + t325);
-    let t330 = p.a1_q1_mass + t310;
-    let t331 = p.a1_mount_x * t330;
-    let t332 = p.a1_mount_y * t330;
-    let t333 = t72 + (t316 + t311);
-    let t334 = c_a1_q1 * t327;
-    let t335 = s_a1_q1 * t327;
-    let t336 = p.a1_mount_x * t314;
-    let t337 = p.a1_mount_y * t315;
-    let t338 = p.a1_mount_z * t333;
-    let t339 = t330 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t56);
-    let t340 = 2.0 * (t336 + t337 + t338);
-    let t341 = p.a1_mount_z * t314;
-    let t342 = p.a1_mount_z * t315;
-    let t343 = (p.platform_inertia_xx
-            + ((t290 * t135 + t291 * t138) - 2.0 * t298 + t302 - p.a2_mount_x * t293 + t301))
-        + ((t328 * t65 + t329 * t68) - 2.0 * t336 + t340 - p.a1_mount_x * t331 + t339);
-    let t344 = ((t290 * t137 - t291 * t137) - p.a2_mount_y * t293 - p.a2_mount_x * t277
-            - p.a2_mount_y * t276)
-        + ((t328 * t67 - t329 * t67) - p.a1_mount_y * t331 - p.a1_mount_x * t315
-                - p.a1_mount_y * t314);
-    let t345 = (t296 - p.a2_mount_z * t293 - p.a2_mount_x * t295 - t303)
-        + (t334 - p.a1_mount_z * t331 - p.a1_mount_x * t333 - t341);
-    let t346 = (p.platform_inertia_yy
-            + ((t290 * t138 + t291 * t135) - 2.0 * t299 + t302 + t301 - p.a2_mount_y * t294))
-        + ((t328 * t68 + t329 * t65) - 2.0 * t337 + t340 + t339 - p.a1_mount_y * t332);
-    let t347 = (t297 - p.a2_mount_z * t294 - p.a2_mount_y * t295 - t304)
-        + (t335 - p.a1_mount_z * t332 - p.a1_mount_y * t333 - t342);
-    let t348 = (p.platform_inertia_zz + (t285 - 2.0 * t300 + t302 + t301 - t292 * t126))
-        + (t323 - 2.0 * t338 + t340 + t339 - t330 * t56);
-    let t349 = (p.platform_mass + t292) + t330;
-    let t350 = (t276 + t293) + (t314 + t331);
-    let t351 = (t277 + t294) + (t315 + t332);
-    let t352 = c_roll * t351;
-    let t353 = (t295 + p.a2_mount_z * t292) + (t333 + p.a1_mount_z * t330);
-    let t354 = c_pitch * t350 + s_pitch * t353;
-    let t355 = c_pitch * t353 - s_pitch * t350;
-    let t356 = s_pitch * t345;
-    let t357 = c_pitch * t343 + t356;
-    let t358 = c_pitch * t344 + s_pitch * t347;
-    let t359 = c_pitch * t345;
-    let t360 = t359 + s_pitch * t348;
-    let t361 = c_pitch * t347 - s_pitch * t344;
-    let t362 = t352 - s_roll * t355;
-    let t363 = c_roll * t361 + s_roll * t346;
-    let t364 = -s_roll * t351 - c_roll * t355;
-    let t365 = -t354;
-    let t366 = s_roll * t365;
-    let t367 = t334 - t341;
-    let t368 = t335 - t342;
-    let t369 = t323 + (t336 + t337);
-    let t370 = t313 * t66;
-    let t371 = s_pitch * t315;
-    let t372 = c_roll * t314 - s_roll * t371;
-    let t373 = -t313;
-    let t374 = t308 + t324;
-    let t375 = p.a1_mount_x * t317 - p.a1_mount_y * t318;
-    let t376 = -s_a1_q1 * t374 + (p.a1_mount_y * t373 - p.a1_mount_z * t317);
-    let t377 = c_a1_q1 * t374 + (p.a1_mount_z * t318 - p.a1_mount_x * t373);
-    let t378 = t316 * t64 + s_pitch * t373;
-    let t379 = c_pitch * t373 - s_pitch * t318;
-    let t380 = c_roll * t317 - s_roll * t379;
-    let t381 = -s_a1_q1 * t241 + (p.a1_mount_y * t228 - p.a1_mount_z * t231);
-    let t382 = c_a1_q1 * t241 + (p.a1_mount_z * t232 - p.a1_mount_x * t228);
-    let t383 = t296 - t303;
-    let t384 = t297 - t304;
-    let t385 = t285 + (t298 + t299);
-    let t386 = t275 * t136;
-    let t387 = s_pitch * t277;
-    let t388 = c_roll * t276 - s_roll * t387;
-    let t389 = -t275;
-    let t390 = t270 + t286;
-    let t391 = p.a2_mount_x * t279 - p.a2_mount_y * t280;
-    let t392 = -s_a2_q1 * t390 + (p.a2_mount_y * t389 - p.a2_mount_z * t279);
-    let t393 = c_a2_q1 * t390 + (p.a2_mount_z * t280 - p.a2_mount_x * t389);
-    let t394 = t278 * t134 + s_pitch * t389;
-    let t395 = c_pitch * t389 - s_pitch * t280;
-    let t396 = c_roll * t279 - s_roll * t395;
-    let t397 = -s_a2_q1 * t260 + (p.a2_mount_y * t247 - p.a2_mount_z * t250);
-    let t398 = c_a2_q1 * t260 + (p.a2_mount_z * t251 - p.a2_mount_x * t247);
-    let t399 = p.rear_right_point_x * t10;
-    let t400 = p.rear_right_damping * t399;
-    let t401 = p.rear_right_point_x * t5;
-    let t402 = p.rear_right_damping * t401;
-    let t403 = p.rear_right_point_z * t9;
-    let t404 = p.rear_right_damping * t403;
-    let t405 = p.rear_right_point_z * t6;
-    let t406 = p.rear_right_damping * t405;
-    let t407 = p.rear_left_point_x * t10;
-    let t408 = p.rear_left_damping * t407;
-    let t409 = p.rear_left_point_x * t5;
-    let t410 = p.rear_left_damping * t409;
-    let t411 = p.rear_left_point_z * t9;
-    let t412 = p.rear_left_damping * t411;
-    let t413 = p.rear_left_point_z * t6;
-    let t414 = p.rear_left_damping * t413;
-    let t415 = p.front_right_point_x * t10;
-    let t416 = p.front_right_damping * t415;
-    let t417 = p.front_right_point_x * t5;
-    let t418 = p.front_right_damping * t417;
-    let t419 = p.front_right_point_z * t9;
-    let t420 = p.front_right_damping * t419;
-    let t421 = p.front_right_point_z * t6;
-    let t422 = p.front_right_damping * t421;
-    let t423 = p.front_left_point_x * t10;
-    let t424 = p.front_left_damping * t423;
-    let t425 = p.front_left_point_x * t5;
-    let t426 = p.front_left_damping * t425;
-    let t427 = p.front_left_point_z * t9;
-    let t428 = p.front_left_damping * t427;
-    let t429 = p.front_left_point_z * t6;
-    let t430 = p.front_left_damping * t429;
-    let t431 = roll_dot * t0;
-    let t432 = yaw_dot * t2;
-    let t433 = pitch_dot * w_platform_z;
-    let t434 = pitch_dot * w_platform_x;
-    let t435 = s_pitch * t432 - t433;
-    let t436 = -c_pitch * t432 + t434;
-    let t437 = w_platform_y * t63 - w_platform_z * t60;
-    let t438 = w_platform_z * t59 - w_platform_x * t63;
-    let t439 = w_platform_x * t60;
-    let t440 = t439 - w_platform_y * t59;
-    let t441 = (p.a1_mount_z * t431 - p.a1_mount_y * t436) + t437;
-    let t442 = (p.a1_mount_x * t436 - p.a1_mount_z * t435) + t438;
-    let t443 = (-p.a1_mount_x * t431 + p.a1_mount_y * t435) + t440;
-    let t444 = a1_q1_dot * w_a1_q1_y;
-    let t445 = a1_q1_dot * w_a1_q1_x;
-    let t446 = (s_a1_q1 * t431 + c_a1_q1 * t435) + t444;
-    let t447 = (c_a1_q1 * t431 - s_a1_q1 * t435) - t445;
-    let t448 = c_a1_q1 * t441 + s_a1_q1 * t442;
-    let t449 = c_a1_q1 * t442 - s_a1_q1 * t441;
-    let t450 = w_a1_q1_x * t83;
-    let t451 = w_a1_q1_z * t82;
-    let t452 = -w_a1_q1_y * t82 - w_a1_q1_x * t84;
-    let t453 = t450 + (t448 + p.a1_q2_origin_z * t447);
-    let t454 = t451 + (t449 - p.a1_q2_origin_z * t446);
-    let t455 = t443 + t452;
-    let t456 = a1_q2_dot * w_a1_q2_z;
-    let t457 = a1_q2_dot * w_a1_q2_x;
-    let t458 = (s_a1_q2 * t446 + c_a1_q2 * t436) + t457;
-    let t459 = c_a1_q2 * t453 - s_a1_q2 * t455;
-    let t460 = s_a1_q2 * t453 + c_a1_q2 * t455;
-    let t461 = -w_a1_q2_z * t104 - w_a1_q2_y * t103;
-    let t462 = w_a1_q2_x * t103;
-    let t463 = w_a1_q2_x * t104;
-    let t464 = t459 + t461;
-    let t465 = t463 + (t460 - p.a1_q3_origin_x * t447);
-    let t466 = a1_q3_dot * w_a1_q3_x;
-    let t467 = (s_a1_q3 * ((c_a1_q2 * t446 - s_a1_q2 * t436) - t456) + c_a1_q3 * t458) + t466;
-    let t468 = w_platform_y * t133 - w_platform_z * t130;
-    let t469 = w_platform_z * t129 - w_platform_x * t133;
-    let t470 = w_platform_x * t130;
-    let t471 = t470 - w_platform_y * t129;
-    let t472 = (p.a2_mount_z * t431 - p.a2_mount_y * t436) + t468;
-    let t473 = (p.a2_mount_x * t436 - p.a2_mount_z * t435) + t469;
-    let t474 = (-p.a2_mount_x * t431 + p.a2_mount_y * t435) + t471;
-    let t475 = a2_q1_dot * w_a2_q1_y;
-    let t476 = a2_q1_dot * w_a2_q1_x;
-    let t477 = (s_a2_q1 * t431 + c_a2_q1 * t435) + t475;
-    let t478 = (c_a2_q1 * t431 - s_a2_q1 * t435) - t476;
-    let t479 = c_a2_q1 * t472 + s_a2_q1 * t473;
-    let t480 = c_a2_q1 * t473 - s_a2_q1 * t472;
-    let t481 = w_a2_q1_x * t153;
-    let t482 = w_a2_q1_z * t152;
-    let t483 = -w_a2_q1_y * t152 - w_a2_q1_x * t154;
-    let t484 = t481 + (t479 + p.a2_q2_origin_z * t478);
-    let t485 = t482 + (t480 - p.a2_q2_origin_z * t477);
-    let t486 = t474 + t483;
-    let t487 = a2_q2_dot * w_a2_q2_z;
-    let t488 = a2_q2_dot * w_a2_q2_x;
-    let t489 = (s_a2_q2 * t477 + c_a2_q2 * t436) + t488;
-    let t490 = c_a2_q2 * t484 - s_a2_q2 * t486;
-    let t491 = s_a2_q2 * t484 + c_a2_q2 * t486;
-    let t492 = -w_a2_q2_z * t174 - w_a2_q2_y * t173;
-    let t493 = w_a2_q2_x * t173;
-    let t494 = w_a2_q2_x * t174;
-    let t495 = t490 + t492;
-    let t496 = t494 + (t491 - p.a2_q3_origin_x * t478);
-    let t497 = a2_q3_dot * w_a2_q3_x;
-    let t498 = (s_a2_q3 * ((c_a2_q2 * t477 - s_a2_q2 * t436) - t487) + c_a2_q3 * t489) + t497;
-    let t499 = w_platform_y * t24 - w_platform_z * t21;
-    let t500 = w_platform_z * t18 - w_platform_x * t24;
-    let t501 = w_platform_x * t21;
-    let t502 = t501 - w_platform_y * t18;
-    let t503 = w_a1_q1_x * t74;
-    let t504 = w_a1_q1_z * t73;
-    let t505 = -w_a1_q1_y * t73 - w_a1_q1_x * t75;
-    let t506 = t503 + (t448 + p.a1_q1_com_z * t447);
-    let t507 = t504 + (t449 - p.a1_q1_com_z * t446);
-    let t508 = w_a1_q1_z * t79;
-    let t509 = w_a1_q1_z * t76;
-    let t510 = w_a1_q1_x * t79 - w_a1_q1_y * t76;
-    let t511 = -w_a1_q2_z * t95 - w_a1_q2_y * t96;
-    let t512 = w_a1_q2_y * t94;
-    let t513 = w_a1_q2_z * t94;
-    let t514 = t512 + (t454 + p.a1_q2_com_x * t458);
-    let t515 = t513 + (t460 - p.a1_q2_com_x * t447);
-    let t516 = w_a1_q2_y * t100 - w_a1_q2_z * t97;
-    let t517 = w_a1_q2_x * t100;
-    let t518 = w_a1_q2_x * t97;
-    let t519 = -w_a1_q3_z * t117 - w_a1_q3_y * t118;
-    let t520 = w_a1_q3_y * t116;
-    let t521 = w_a1_q3_z * t116;
-    let t522 = (c_a1_q3 * t464 - s_a1_q3 * t465) + t519;
-    let t523 = t520 + ((t462 + (t454 + p.a1_q3_origin_x * t458)) + p.a1_q3_com_x * t467);
-    let t524 = t521 + ((s_a1_q3 * t464 + c_a1_q3 * t465) - p.a1_q3_com_x * t447);
-    let t525 = w_a1_q3_y * t122 - w_a1_q3_z * t119;
-    let t526 = w_a1_q3_x * t122;
-    let t527 = w_a1_q3_x * t119;
-    let t528 = -t524 * t115 + (p.a1_q3_inertia_yy * t447 - t526);
-    let t529 = t523 * t115 + (p.a1_q3_inertia_zz * t467 + t527);
-    let t530 = w_a2_q1_x * t144;
-    let t531 = w_a2_q1_z * t143;
-    let t532 = -w_a2_q1_y * t143 - w_a2_q1_x * t145;
-    let t533 = t530 + (t479 + p.a2_q1_com_z * t478);
-    let t534 = t531 + (t480 - p.a2_q1_com_z * t477);
-    let t535 = w_a2_q1_z * t149;
-    let t536 = w_a2_q1_z * t146;
-    let t537 = w_a2_q1_x * t149 - w_a2_q1_y * t146;
-    let t538 = -w_a2_q2_z * t165 - w_a2_q2_y * t166;
-    let t539 = w_a2_q2_y * t164;
-    let t540 = w_a2_q2_z * t164;
-    let t541 = t539 + (t485 + p.a2_q2_com_x * t489);
-    let t542 = t540 + (t491 - p.a2_q2_com_x * t478);
-    let t543 = w_a2_q2_y * t170 - w_a2_q2_z * t167;
-    let t544 = w_a2_q2_x * t170;
-    let t545 = w_a2_q2_x * t167;
-    let t546 = -w_a2_q3_z * t187 - w_a2_q3_y * t188;
-    let t547 = w_a2_q3_y * t186;
-    let t548 = w_a2_q3_z * t186;
-    let t549 = (c_a2_q3 * t495 - s_a2_q3 * t496) + t546;
-    let t550 = t547 + ((t493 + (t485 + p.a2_q3_origin_x * t489)) + p.a2_q3_com_x * t498);
-    let t551 = t548 + ((s_a2_q3 * t495 + c_a2_q3 * t496) - p.a2_q3_com_x * t478);
-    let t552 = w_a2_q3_y * t192 - w_a2_q3_z * t189;
-    let t553 = w_a2_q3_x * t192;
-    let t554 = w_a2_q3_x * t189;
-    let t555 = -t551 * t185 + (p.a2_q3_inertia_yy * t478 - t553);
-    let t556 = t550 * t185 + (p.a2_q3_inertia_zz * t498 + t554);
-    let t557 = t551 * t182 - t549 * t183;
-    let t558 = c_a2_q3 * t552;
-    let t559 = s_a2_q3 * t552;
-    let t560 = p.a2_q2_mass * (t490 + t538) + (t549 * t182 + t551 * t183);
-    let t561 = p.a2_q2_mass * t541 + p.a2_q3_mass * t550;
-    let t562 = p.a2_q2_mass * t542 + t557;
-    let t563 = t543 + (t558 + s_a2_q3 * t556);
-    let t564 = (-t542 * t163 + (p.a2_q2_inertia_yy * t478 - t544))
-        + (t555 - p.a2_q3_origin_x * t557);
-    let t565 = (t541 * t163 + (p.a2_q2_inertia_zz * t489 + t545))
-        + ((c_a2_q3 * t556 - t559) + t550 * t184);
-    let t566 = c_a2_q2 * t560 + s_a2_q2 * t562;
-    let t567 = p.a2_q1_mass * t533 + t566;
-    let t568 = p.a2_q1_mass * t534 + t561;
-    let t569 = p.a2_q1_mass * (t474 + t532) + (c_a2_q2 * t562 - s_a2_q2 * t560);
-    let t570 = (-t534 * t142 + (p.a2_q1_inertia_xx * t477 - t535))
-        + ((c_a2_q2 * t563 + s_a2_q2 * t565) - p.a2_q2_origin_z * t561);
-    let t571 = (t533 * t142 + (p.a2_q1_inertia_yy * t478 + t536))
-        + (t564 + p.a2_q2_origin_z * t566);
-    let t572 = t537 + (c_a2_q2 * t565 - s_a2_q2 * t563);
-    let t573 = c_a2_q1 * t567 - s_a2_q1 * t568;
-    let t574 = s_a2_q1 * t567 + c_a2_q1 * t568;
-    let t575 = t524 * t112 - t522 * t113;
-    let t576 = c_a1_q3 * t525;
-    let t577 = s_a1_q3 * t525;
-    let t578 = p.a1_q2_mass * (t459 + t511) + (t522 * t112 + t524 * t113);
-    let t579 = p.a1_q2_mass * t514 + p.a1_q3_mass * t523;
-    let t580 = p.a1_q2_mass * t515 + t575;
-    let t581 = t516 + (t576 + s_a1_q3 * t529);
-    let t582 = (-t515 * t93 + (p.a1_q2_inertia_yy * t447 - t517))
-        + (t528 - p.a1_q3_origin_x * t575);
-    let t583 = (t514 * t93 + (p.a1_q2_inertia_zz * t458 + t518))
-        + ((c_a1_q3 * t529 - t577) + t523 * t114);
-    let t584 = c_a1_q2 * t578 + s_a1_q2 * t580;
-    let t585 = p.a1_q1_mass * t506 + t584;
-    let t586 = p.a1_q1_mass * t507 + t579;
-    let t587 = p.a1_q1_mass * (t443 + t505) + (c_a1_q2 * t580 - s_a1_q2 * t578);
-    let t588 = (-t507 * t72 + (p.a1_q1_inertia_xx * t446 - t508))
-        + ((c_a1_q2 * t581 + s_a1_q2 * t583) - p.a1_q2_origin_z * t579);
-    let t589 = (t506 * t72 + (p.a1_q1_inertia_yy * t447 + t509)) + (t582 + p.a1_q2_origin_z * t584);
-    let t590 = t510 + (c_a1_q2 * t583 - s_a1_q2 * t581);
-    let t591 = c_a1_q1 * t585 - s_a1_q1 * t586;
-    let t592 = s_a1_q1 * t585 + c_a1_q1 * t586;
-    let t593 = t573 + t591;
-    let t594 = t574 + t592;
-    let t595 = t569 + t587;
-    let t596 = ((p.platform_inertia_xx * t435 + t499)
-            + ((c_a2_q1 * t570 - s_a2_q1 * t571) + (p.a2_mount_y * t569 - p.a2_mount_z * t574)))
-        + ((c_a1_q1 * t588 - s_a1_q1 * t589) + (p.a1_mount_y * t587 - p.a1_mount_z * t592));
-    let t597 = ((p.platform_inertia_yy * t431 + t500)
-            + ((s_a2_q1 * t570 + c_a2_q1 * t571) + (p.a2_mount_z * t573 - p.a2_mount_x * t569)))
-        + ((s_a1_q1 * t588 + c_a1_q1 * t589) + (p.a1_mount_z * t591 - p.a1_mount_x * t587));
-    let t598 = ((p.platform_inertia_zz * t436 + t502)
-            + (t572 + (p.a2_mount_x * t574 - p.a2_mount_y * t573)))
-        + (t590 + (p.a1_mount_x * t592 - p.a1_mount_y * t591));
-    let t599 = c_pitch * t593 + s_pitch * t595;
-    let t600 = c_pitch * t595 - s_pitch * t593;
-    let t601 = c_roll * t594 - s_roll * t600;
-    let t602 = t205 * t49 + t202 * t42 + t199 * t35 + t196 * t28;
-    let t603 = -t205 * t52 - t202 * t45 - t199 * t38 - t196 * t31;
-    let t604 = -p.rear_right_point_y * t205 - p.rear_left_point_y * t202
+    let t267 = c_a2_q3 * t266 + p.a2_q3_origin_x * t245;
+    let t268 = p.a2_q3_origin_x * t184 + 2.0 * t258;
+    let t269 = (p.a2_q2_inertia_yy + t243) + (t257 + t268);
+    let t270 = (p.a2_q2_inertia_zz + t243) + (c_a2_q3 * c_a2_q3 * t265 + t268);
+    let t271 = p.a2_q2_mass + p.a2_q3_mass;
+    let t272 = p.a2_q2_origin_z * t271;
+    let t273 = t163 + (t184 + t244);
+    let t274 = -t246 + c_a2_q2 * t273;
+    let t275 = c_a2_q1 * t274;
+    let t276 = s_a2_q1 * t274;
+    let t277 = -t248 - s_a2_q2 * t273;
+    let t278 = s_a2_q1 * t277;
+    let t279 = c_a2_q1 * t277;
+    let t280 = s_a2_q2 * t267;
+    let t281 = t176 * t266 + t280;
+    let t282 = c_a2_q2 * t267;
+    let t283 = t282 + s_a2_q2 * t270;
+    let t284 = c_a2_q2 * (-t280 + c_a2_q2 * t270) - s_a2_q2 * (t282 - t177 * t266);
+    let t285 = p.a2_q2_origin_z * t277;
+    let t286 = p.a2_q2_origin_z * t272 + 2.0 * t285;
+    let t287 = (c_a2_q2 * t283 - s_a2_q2 * t281) - p.a2_q2_origin_z * t274;
+    let t288 = (p.a2_q1_inertia_xx + t264) + ((c_a2_q2 * t281 + s_a2_q2 * t283) + t286);
+    let t289 = (p.a2_q1_inertia_yy + t264) + (t269 + t286);
+    let t290 = p.a2_q1_mass + t271;
+    let t291 = p.a2_mount_x * t290;
+    let t292 = p.a2_mount_y * t290;
+    let t293 = t142 + (t277 + t272);
+    let t294 = p.a2_mount_x * t275;
+    let t295 = p.a2_mount_y * t276;
+    let t296 = t294 + t295;
+    let t297 = p.a2_mount_z * t293;
+    let t298 = t290 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t126)
+        + 2.0 * (t297 + t296);
+    let t299 = c_a2_q1 * t287 - p.a2_mount_z * t275;
+    let t300 = s_a2_q1 * t287 - p.a2_mount_z * t276;
+    let t301 = c_a1_q3 * t263 + p.a1_q3_origin_x * t226;
+    let t302 = p.a1_q3_origin_x * t114 + 2.0 * t239;
+    let t303 = (p.a1_q2_inertia_yy + t224) + (t238 + t302);
+    let t304 = (p.a1_q2_inertia_zz + t224) + (c_a1_q3 * c_a1_q3 * t262 + t302);
+    let t305 = p.a1_q2_mass + p.a1_q3_mass;
+    let t306 = p.a1_q2_origin_z * t305;
+    let t307 = t93 + (t114 + t225);
+    let t308 = -t227 + c_a1_q2 * t307;
+    let t309 = c_a1_q1 * t308;
+    let t310 = s_a1_q1 * t308;
+    let t311 = -t229 - s_a1_q2 * t307;
+    let t312 = s_a1_q1 * t311;
+    let t313 = c_a1_q1 * t311;
+    let t314 = s_a1_q2 * t301;
+    let t315 = t106 * t263 + t314;
+    let t316 = c_a1_q2 * t301;
+    let t317 = t316 + s_a1_q2 * t304;
+    let t318 = c_a1_q2 * (-t314 + c_a1_q2 * t304) - s_a1_q2 * (t316 - t107 * t263);
+    let t319 = p.a1_q2_origin_z * t311;
+    let t320 = p.a1_q2_origin_z * t306 + 2.0 * t319;
+    let t321 = (c_a1_q2 * t317 - s_a1_q2 * t315) - p.a1_q2_origin_z * t308;
+    let t322 = (p.a1_q1_inertia_xx + t261) + ((c_a1_q2 * t315 + s_a1_q2 * t317) + t320);
+    let t323 = (p.a1_q1_inertia_yy + t261) + (t303 + t320);
+    let t324 = p.a1_q1_mass + t305;
+    let t325 = p.a1_mount_x * t324;
+    let t326 = p.a1_mount_y * t324;
+    let t327 = t72 + (t311 + t306);
+    let t328 = p.a1_mount_x * t309;
+    let t329 = p.a1_mount_y * t310;
+    let t330 = t328 + t329;
+    let t331 = p.a1_mount_z * t327;
+    let t332 = t324 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t56)
+        + 2.0 * (t331 + t330);
+    let t333 = c_a1_q1 * t321 - p.a1_mount_z * t309;
+    let t334 = s_a1_q1 * t321 - p.a1_mount_z * t310;
+    let t335 = (p.platform_inertia_xx
+            + ((t288 * t135 + t289 * t138) - p.a2_mount_x * t291 - 2.0 * t294 + t298))
+        + ((t322 * t65 + t323 * t68) - p.a1_mount_x * t325 - 2.0 * t328 + t332);
+    let t336 = ((t288 * t137 - t289 * t137) - p.a2_mount_y * t291 - p.a2_mount_x * t276
+            - p.a2_mount_y * t275)
+        + ((t322 * t67 - t323 * t67) - p.a1_mount_y * t325 - p.a1_mount_x * t310
+                - p.a1_mount_y * t309);
+    let t337 = (-p.a2_mount_z * t291 - p.a2_mount_x * t293 + t299)
+        + (-p.a1_mount_z * t325 - p.a1_mount_x * t327 + t333);
+    let t338 = (p.platform_inertia_yy
+            + ((t288 * t138 + t289 * t135) - p.a2_mount_y * t292 - 2.0 * t295 + t298))
+        + ((t322 * t68 + t323 * t65) - p.a1_mount_y * t326 - 2.0 * t329 + t332);
+    let t339 = (-p.a2_mount_z * t292 - p.a2_mount_y * t293 + t300)
+        + (-p.a1_mount_z * t326 - p.a1_mount_y * t327 + t334);
+    let t340 = (p.platform_inertia_zz + (t284 - t290 * t126 - 2.0 * t297 + t298))
+        + (t318 - t324 * t56 - 2.0 * t331 + t332);
+    let t341 = (p.platform_mass + t290) + t324;
+    let t342 = (t275 + t291) + (t309 + t325);
+    let t343 = (t276 + t292) + (t310 + t326);
+    let t344 = c_roll * t343;
+    let t345 = (t293 + p.a2_mount_z * t290) + (t327 + p.a1_mount_z * t324);
+    let t346 = c_pitch * t342 + s_pitch * t345;
+    let t347 = c_pitch * t345 - s_pitch * t342;
+    let t348 = s_pitch * t337;
+    let t349 = c_pitch * t335 + t348;
+    let t350 = c_pitch * t336 + s_pitch * t339;
+    let t351 = c_pitch * t337;
+    let t352 = t351 + s_pitch * t340;
+    let t353 = c_pitch * t339 - s_pitch * t336;
+    let t354 = t344 - s_roll * t347;
+    let t355 = c_roll * t353 + s_roll * t338;
+    let t356 = -s_roll * t343 - c_roll * t347;
+    let t357 = -t346;
+    let t358 = s_roll * t357;
+    let t359 = t333;
+    let t360 = t334;
+    let t361 = t318 + (t330);
+    let t362 = t308 * t66;
+    let t363 = s_pitch * t310;
+    let t364 = c_roll * t309 - s_roll * t363;
+    let t365 = -t308;
+    let t366 = t303 + t319;
+    let t367 = p.a1_mount_x * t312 - p.a1_mount_y * t313;
+    let t368 = -s_a1_q1 * t366 + (p.a1_mount_y * t365 - p.a1_mount_z * t312);
+    let t369 = c_a1_q1 * t366 + (p.a1_mount_z * t313 - p.a1_mount_x * t365);
+    let t370 = t311 * t64 + s_pitch * t365;
+    let t371 = c_pitch * t365 - s_pitch * t313;
+    let t372 = c_roll * t312 - s_roll * t371;
+    let t373 = -s_a1_q1 * t241 + (p.a1_mount_y * t228 - p.a1_mount_z * t231);
+    let t374 = c_a1_q1 * t241 + (p.a1_mount_z * t232 - p.a1_mount_x * t228);
+    let t375 = t299;
+    let t376 = t300;
+    let t377 = t284 + (t296);
+    let t378 = t274 * t136;
+    let t379 = s_pitch * t276;
+    let t380 = c_roll * t275 - s_roll * t379;
+    let t381 = -t274;
+    let t382 = t269 + t285;
+    let t383 = p.a2_mount_x * t278 - p.a2_mount_y * t279;
+    let t384 = -s_a2_q1 * t382 + (p.a2_mount_y * t381 - p.a2_mount_z * t278);
+    let t385 = c_a2_q1 * t382 + (p.a2_mount_z * t279 - p.a2_mount_x * t381);
+    let t386 = t277 * t134 + s_pitch * t381;
+    let t387 = c_pitch * t381 - s_pitch * t279;
+    let t388 = c_roll * t278 - s_roll * t387;
+    let t389 = -s_a2_q1 * t260 + (p.a2_mount_y * t247 - p.a2_mount_z * t250);
+    let t390 = c_a2_q1 * t260 + (p.a2_mount_z * t251 - p.a2_mount_x * t247);
+    let t391 = p.rear_right_point_x * t10;
+    let t392 = p.rear_right_damping * t391;
+    let t393 = p.rear_right_point_x * t5;
+    let t394 = p.rear_right_damping * t393;
+    let t395 = p.rear_right_point_z * t9;
+    let t396 = p.rear_right_damping * t395;
+    let t397 = p.rear_right_point_z * t6;
+    let t398 = p.rear_right_damping * t397;
+    let t399 = p.rear_left_point_x * t10;
+    let t400 = p.rear_left_damping * t399;
+    let t401 = p.rear_left_point_x * t5;
+    let t402 = p.rear_left_damping * t401;
+    let t403 = p.rear_left_point_z * t9;
+    let t404 = p.rear_left_damping * t403;
+    let t405 = p.rear_left_point_z * t6;
+    let t406 = p.rear_left_damping * t405;
+    let t407 = p.front_right_point_x * t10;
+    let t408 = p.front_right_damping * t407;
+    let t409 = p.front_right_point_x * t5;
+    let t410 = p.front_right_damping * t409;
+    let t411 = p.front_right_point_z * t9;
+    let t412 = p.front_right_damping * t411;
+    let t413 = p.front_right_point_z * t6;
+    let t414 = p.front_right_damping * t413;
+    let t415 = p.front_left_point_x * t10;
+    let t416 = p.front_left_damping * t415;
+    let t417 = p.front_left_point_x * t5;
+    let t418 = p.front_left_damping * t417;
+    let t419 = p.front_left_point_z * t9;
+    let t420 = p.front_left_damping * t419;
+    let t421 = p.front_left_point_z * t6;
+    let t422 = p.front_left_damping * t421;
+    let t423 = roll_dot * t0;
+    let t424 = yaw_dot * t2;
+    let t425 = pitch_dot * w_platform_z;
+    let t426 = pitch_dot * w_platform_x;
+    let t427 = s_pitch * t424 - t425;
+    let t428 = -c_pitch * t424 + t426;
+    let t429 = w_platform_y * t63 - w_platform_z * t60;
+    let t430 = w_platform_z * t59 - w_platform_x * t63;
+    let t431 = w_platform_x * t60;
+    let t432 = t431 - w_platform_y * t59;
+    let t433 = (p.a1_mount_z * t423 - p.a1_mount_y * t428) + t429;
+    let t434 = (p.a1_mount_x * t428 - p.a1_mount_z * t427) + t430;
+    let t435 = (-p.a1_mount_x * t423 + p.a1_mount_y * t427) + t432;
+    let t436 = a1_q1_dot * w_a1_q1_y;
+    let t437 = a1_q1_dot * w_a1_q1_x;
+    let t438 = (s_a1_q1 * t423 + c_a1_q1 * t427) + t436;
+    let t439 = (c_a1_q1 * t423 - s_a1_q1 * t427) - t437;
+    let t440 = c_a1_q1 * t433 + s_a1_q1 * t434;
+    let t441 = c_a1_q1 * t434 - s_a1_q1 * t433;
+    let t442 = w_a1_q1_x * t83;
+    let t443 = w_a1_q1_z * t82;
+    let t444 = -w_a1_q1_y * t82 - w_a1_q1_x * t84;
+    let t445 = t442 + (t440 + p.a1_q2_origin_z * t439);
+    let t446 = t443 + (t441 - p.a1_q2_origin_z * t438);
+    let t447 = t435 + t444;
+    let t448 = a1_q2_dot * w_a1_q2_z;
+    let t449 = a1_q2_dot * w_a1_q2_x;
+    let t450 = (s_a1_q2 * t438 + c_a1_q2 * t428) + t449;
+    let t451 = c_a1_q2 * t445 - s_a1_q2 * t447;
+    let t452 = s_a1_q2 * t445 + c_a1_q2 * t447;
+    let t453 = -w_a1_q2_z * t104 - w_a1_q2_y * t103;
+    let t454 = w_a1_q2_x * t103;
+    let t455 = w_a1_q2_x * t104;
+    let t456 = t451 + t453;
+    let t457 = t455 + (t452 - p.a1_q3_origin_x * t439);
+    let t458 = a1_q3_dot * w_a1_q3_x;
+    let t459 = (s_a1_q3 * ((c_a1_q2 * t438 - s_a1_q2 * t428) - t448) + c_a1_q3 * t450) + t458;
+    let t460 = w_platform_y * t133 - w_platform_z * t130;
+    let t461 = w_platform_z * t129 - w_platform_x * t133;
+    let t462 = w_platform_x * t130;
+    let t463 = t462 - w_platform_y * t129;
+    let t464 = (p.a2_mount_z * t423 - p.a2_mount_y * t428) + t460;
+    let t465 = (p.a2_mount_x * t428 - p.a2_mount_z * t427) + t461;
+    let t466 = (-p.a2_mount_x * t423 + p.a2_mount_y * t427) + t463;
+    let t467 = a2_q1_dot * w_a2_q1_y;
+    let t468 = a2_q1_dot * w_a2_q1_x;
+    let t469 = (s_a2_q1 * t423 + c_a2_q1 * t427) + t467;
+    let t470 = (c_a2_q1 * t423 - s_a2_q1 * t427) - t468;
+    let t471 = c_a2_q1 * t464 + s_a2_q1 * t465;
+    let t472 = c_a2_q1 * t465 - s_a2_q1 * t464;
+    let t473 = w_a2_q1_x * t153;
+    let t474 = w_a2_q1_z * t152;
+    let t475 = -w_a2_q1_y * t152 - w_a2_q1_x * t154;
+    let t476 = t473 + (t471 + p.a2_q2_origin_z * t470);
+    let t477 = t474 + (t472 - p.a2_q2_origin_z * t469);
+    let t478 = t466 + t475;
+    let t479 = a2_q2_dot * w_a2_q2_z;
+    let t480 = a2_q2_dot * w_a2_q2_x;
+    let t481 = (s_a2_q2 * t469 + c_a2_q2 * t428) + t480;
+    let t482 = c_a2_q2 * t476 - s_a2_q2 * t478;
+    let t483 = s_a2_q2 * t476 + c_a2_q2 * t478;
+    let t484 = -w_a2_q2_z * t174 - w_a2_q2_y * t173;
+    let t485 = w_a2_q2_x * t173;
+    let t486 = w_a2_q2_x * t174;
+    let t487 = t482 + t484;
+    let t488 = t486 + (t483 - p.a2_q3_origin_x * t470);
+    let t489 = a2_q3_dot * w_a2_q3_x;
+    let t490 = (s_a2_q3 * ((c_a2_q2 * t469 - s_a2_q2 * t428) - t479) + c_a2_q3 * t481) + t489;
+    let t491 = w_platform_y * t24 - w_platform_z * t21;
+    let t492 = w_platform_z * t18 - w_platform_x * t24;
+    let t493 = w_platform_x * t21;
+    let t494 = t493 - w_platform_y * t18;
+    let t495 = w_a1_q1_x * t74;
+    let t496 = w_a1_q1_z * t73;
+    let t497 = -w_a1_q1_y * t73 - w_a1_q1_x * t75;
+    let t498 = t495 + (t440 + p.a1_q1_com_z * t439);
+    let t499 = t496 + (t441 - p.a1_q1_com_z * t438);
+    let t500 = w_a1_q1_z * t79;
+    let t501 = w_a1_q1_z * t76;
+    let t502 = w_a1_q1_x * t79 - w_a1_q1_y * t76;
+    let t503 = -w_a1_q2_z * t95 - w_a1_q2_y * t96;
+    let t504 = w_a1_q2_y * t94;
+    let t505 = w_a1_q2_z * t94;
+    let t506 = t504 + (t446 + p.a1_q2_com_x * t450);
+    let t507 = t505 + (t452 - p.a1_q2_com_x * t439);
+    let t508 = w_a1_q2_y * t100 - w_a1_q2_z * t97;
+    let t509 = w_a1_q2_x * t100;
+    let t510 = w_a1_q2_x * t97;
+    let t511 = -w_a1_q3_z * t117 - w_a1_q3_y * t118;
+    let t512 = w_a1_q3_y * t116;
+    let t513 = w_a1_q3_z * t116;
+    let t514 = (c_a1_q3 * t456 - s_a1_q3 * t457) + t511;
+    let t515 = t512 + ((t454 + (t446 + p.a1_q3_origin_x * t450)) + p.a1_q3_com_x * t459);
+    let t516 = t513 + ((s_a1_q3 * t456 + c_a1_q3 * t457) - p.a1_q3_com_x * t439);
+    let t517 = w_a1_q3_y * t122 - w_a1_q3_z * t119;
+    let t518 = w_a1_q3_x * t122;
+    let t519 = w_a1_q3_x * t119;
+    let t520 = -t516 * t115 + (p.a1_q3_inertia_yy * t439 - t518);
+    let t521 = t515 * t115 + (p.a1_q3_inertia_zz * t459 + t519);
+    let t522 = w_a2_q1_x * t144;
+    let t523 = w_a2_q1_z * t143;
+    let t524 = -w_a2_q1_y * t143 - w_a2_q1_x * t145;
+    let t525 = t522 + (t471 + p.a2_q1_com_z * t470);
+    let t526 = t523 + (t472 - p.a2_q1_com_z * t469);
+    let t527 = w_a2_q1_z * t149;
+    let t528 = w_a2_q1_z * t146;
+    let t529 = w_a2_q1_x * t149 - w_a2_q1_y * t146;
+    let t530 = -w_a2_q2_z * t165 - w_a2_q2_y * t166;
+    let t531 = w_a2_q2_y * t164;
+    let t532 = w_a2_q2_z * t164;
+    let t533 = t531 + (t477 + p.a2_q2_com_x * t481);
+    let t534 = t532 + (t483 - p.a2_q2_com_x * t470);
+    let t535 = w_a2_q2_y * t170 - w_a2_q2_z * t167;
+    let t536 = w_a2_q2_x * t170;
+    let t537 = w_a2_q2_x * t167;
+    let t538 = -w_a2_q3_z * t187 - w_a2_q3_y * t188;
+    let t539 = w_a2_q3_y * t186;
+    let t540 = w_a2_q3_z * t186;
+    let t541 = (c_a2_q3 * t487 - s_a2_q3 * t488) + t538;
+    let t542 = t539 + ((t485 + (t477 + p.a2_q3_origin_x * t481)) + p.a2_q3_com_x * t490);
+    let t543 = t540 + ((s_a2_q3 * t487 + c_a2_q3 * t488) - p.a2_q3_com_x * t470);
+    let t544 = w_a2_q3_y * t192 - w_a2_q3_z * t189;
+    let t545 = w_a2_q3_x * t192;
+    let t546 = w_a2_q3_x * t189;
+    let t547 = -t543 * t185 + (p.a2_q3_inertia_yy * t470 - t545);
+    let t548 = t542 * t185 + (p.a2_q3_inertia_zz * t490 + t546);
+    let t549 = t543 * t182 - t541 * t183;
+    let t550 = c_a2_q3 * t544;
+    let t551 = s_a2_q3 * t544;
+    let t552 = p.a2_q2_mass * (t482 + t530) + (t541 * t182 + t543 * t183);
+    let t553 = p.a2_q2_mass * t533 + p.a2_q3_mass * t542;
+    let t554 = p.a2_q2_mass * t534 + t549;
+    let t555 = t535 + (t550 + s_a2_q3 * t548);
+    let t556 = (-t534 * t163 + (p.a2_q2_inertia_yy * t470 - t536))
+        + (t547 - p.a2_q3_origin_x * t549);
+    let t557 = (t533 * t163 + (p.a2_q2_inertia_zz * t481 + t537))
+        + ((c_a2_q3 * t548 - t551) + t542 * t184);
+    let t558 = c_a2_q2 * t552 + s_a2_q2 * t554;
+    let t559 = p.a2_q1_mass * t525 + t558;
+    let t560 = p.a2_q1_mass * t526 + t553;
+    let t561 = p.a2_q1_mass * (t466 + t524) + (c_a2_q2 * t554 - s_a2_q2 * t552);
+    let t562 = (-t526 * t142 + (p.a2_q1_inertia_xx * t469 - t527))
+        + ((c_a2_q2 * t555 + s_a2_q2 * t557) - p.a2_q2_origin_z * t553);
+    let t563 = (t525 * t142 + (p.a2_q1_inertia_yy * t470 + t528))
+        + (t556 + p.a2_q2_origin_z * t558);
+    let t564 = t529 + (c_a2_q2 * t557 - s_a2_q2 * t555);
+    let t565 = c_a2_q1 * t559 - s_a2_q1 * t560;
+    let t566 = s_a2_q1 * t559 + c_a2_q1 * t560;
+    let t567 = t516 * t112 - t514 * t113;
+    let t568 = c_a1_q3 * t517;
+    let t569 = s_a1_q3 * t517;
+    let t570 = p.a1_q2_mass * (t451 + t503) + (t514 * t112 + t516 * t113);
+    let t571 = p.a1_q2_mass * t506 + p.a1_q3_mass * t515;
+    let t572 = p.a1_q2_mass * t507 + t567;
+    let t573 = t508 + (t568 + s_a1_q3 * t521);
+    let t574 = (-t507 * t93 + (p.a1_q2_inertia_yy * t439 - t509))
+        + (t520 - p.a1_q3_origin_x * t567);
+    let t575 = (t506 * t93 + (p.a1_q2_inertia_zz * t450 + t510))
+        + ((c_a1_q3 * t521 - t569) + t515 * t114);
+    let t576 = c_a1_q2 * t570 + s_a1_q2 * t572;
+    let t577 = p.a1_q1_mass * t498 + t576;
+    let t578 = p.a1_q1_mass * t499 + t571;
+    let t579 = p.a1_q1_mass * (t435 + t497) + (c_a1_q2 * t572 - s_a1_q2 * t570);
+    let t580 = (-t499 * t72 + (p.a1_q1_inertia_xx * t438 - t500))
+        + ((c_a1_q2 * t573 + s_a1_q2 * t575) - p.a1_q2_origin_z * t571);
+    let t581 = (t498 * t72 + (p.a1_q1_inertia_yy * t439 + t501)) + (t574 + p.a1_q2_origin_z * t576);
+    let t582 = t502 + (c_a1_q2 * t575 - s_a1_q2 * t573);
+    let t583 = c_a1_q1 * t577 - s_a1_q1 * t578;
+    let t584 = s_a1_q1 * t577 + c_a1_q1 * t578;
+    let t585 = t565 + t583;
+    let t586 = t566 + t584;
+    let t587 = t561 + t579;
+    let t588 = ((p.platform_inertia_xx * t427 + t491)
+            + ((c_a2_q1 * t562 - s_a2_q1 * t563) + (p.a2_mount_y * t561 - p.a2_mount_z * t566)))
+        + ((c_a1_q1 * t580 - s_a1_q1 * t581) + (p.a1_mount_y * t579 - p.a1_mount_z * t584));
+    let t589 = ((p.platform_inertia_yy * t423 + t492)
+            + ((s_a2_q1 * t562 + c_a2_q1 * t563) + (p.a2_mount_z * t565 - p.a2_mount_x * t561)))
+        + ((s_a1_q1 * t580 + c_a1_q1 * t581) + (p.a1_mount_z * t583 - p.a1_mount_x * t579));
+    let t590 = ((p.platform_inertia_zz * t428 + t494)
+            + (t564 + (p.a2_mount_x * t566 - p.a2_mount_y * t565)))
+        + (t582 + (p.a1_mount_x * t584 - p.a1_mount_y * t583));
+    let t591 = c_pitch * t585 + s_pitch * t587;
+    let t592 = c_pitch * t587 - s_pitch * t585;
+    let t593 = c_roll * t586 - s_roll * t592;
+    let t594 = t205 * t49 + t202 * t42 + t199 * t35 + t196 * t28;
+    let t595 = -t205 * t52 - t202 * t45 - t199 * t38 - t196 * t31;
+    let t596 = -p.rear_right_point_y * t205 - p.rear_left_point_y * t202
         - p.front_right_point_y * t199 - p.front_left_point_y * t196;
-    let t605 = t205 * t48 + t202 * t41 + t199 * t34 + t196 * t27 - t205 * t51 - t202 * t44
+    let t597 = t205 * t48 + t202 * t41 + t199 * t34 + t196 * t27 - t205 * t51 - t202 * t44
         - t199 * t37 - t196 * t30;
-    let t777 = p.rear_right_stiffness * t48;
-    let t778 = p.rear_left_stiffness * t41;
-    let t779 = p.front_right_stiffness * t34;
-    let t780 = p.front_left_stiffness * t27;
-    let t781 = p.rear_right_stiffness * t51;
-    let t782 = p.rear_left_stiffness * t44;
-    let t783 = p.front_right_stiffness * t37;
-    let t784 = p.front_left_stiffness * t30;
-    let t785 = p.rear_right_stiffness * t49;
-    let t786 = p.rear_left_stiffness * t42;
-    let t787 = p.front_right_stiffness * t35;
-    let t788 = p.front_left_stiffness * t28;
-    let t789 = p.rear_right_stiffness * t52;
-    let t790 = p.rear_left_stiffness * t45;
-    let t791 = p.front_right_stiffness * t38;
-    let t792 = p.front_left_stiffness * t31;
-    let t856 = yaw_dot * t10;
-    let t857 = s_a2_q1 * t0;
-    let t858 = c_a2_q1 * t856 + t857;
-    let t859 = yaw_dot * t6;
-    let t860 = p.a2_mount_x * t0;
-    let t861 = p.a2_mount_y * t856 - t860;
-    let t862 = -p.a2_mount_x * t859 - p.a2_mount_z * t856;
-    let t866 = p.a2_mount_z * t0;
-    let t867 = t866 + p.a2_mount_y * t859;
-    let t873 = s_a2_q2 * t858 - c_a2_q2 * t859;
-    let t874 = c_a2_q1 * t0;
-    let t875 = t874 - s_a2_q1 * t856;
-    let t881 = c_a2_q2 * t858 + s_a2_q2 * t859;
-    let t882 = s_a2_q3 * t881 + c_a2_q3 * t873;
-    let t887 = c_a2_q3 * t881 - s_a2_q3 * t873;
-    let t888 = t186;
-    let t907 = s_a1_q1 * t0;
-    let t908 = c_a1_q1 * t856 + t907;
-    let t909 = p.a1_mount_x * t0;
-    let t910 = p.a1_mount_y * t856 - t909;
-    let t911 = -p.a1_mount_x * t859 - p.a1_mount_z * t856;
-    let t913 = p.a1_mount_z * t0;
-    let t914 = t913 + p.a1_mount_y * t859;
-    let t919 = s_a1_q2 * t908 - c_a1_q2 * t859;
-    let t920 = c_a1_q1 * t0;
-    let t921 = t920 - s_a1_q1 * t856;
-    let t926 = c_a1_q2 * t908 + s_a1_q2 * t859;
-    let t927 = s_a1_q3 * t926 + c_a1_q3 * t919;
-    let t932 = c_a1_q3 * t926 - s_a1_q3 * t919;
-    let t933 = t116;
-    let t962 = -p.rear_right_point_y * t2
+    let t769 = p.rear_right_stiffness * t48;
+    let t770 = p.rear_left_stiffness * t41;
+    let t771 = p.front_right_stiffness * t34;
+    let t772 = p.front_left_stiffness * t27;
+    let t773 = p.rear_right_stiffness * t51;
+    let t774 = p.rear_left_stiffness * t44;
+    let t775 = p.front_right_stiffness * t37;
+    let t776 = p.front_left_stiffness * t30;
+    let t777 = p.rear_right_stiffness * t49;
+    let t778 = p.rear_left_stiffness * t42;
+    let t779 = p.front_right_stiffness * t35;
+    let t780 = p.front_left_stiffness * t28;
+    let t781 = p.rear_right_stiffness * t52;
+    let t782 = p.rear_left_stiffness * t45;
+    let t783 = p.front_right_stiffness * t38;
+    let t784 = p.front_left_stiffness * t31;
+    let t848 = yaw_dot * t10;
+    let t849 = s_a2_q1 * t0;
+    let t850 = c_a2_q1 * t848 + t849;
+    let t851 = yaw_dot * t6;
+    let t852 = p.a2_mount_x * t0;
+    let t853 = p.a2_mount_y * t848 - t852;
+    let t854 = -p.a2_mount_x * t851 - p.a2_mount_z * t848;
+    let t858 = p.a2_mount_z * t0;
+    let t859 = t858 + p.a2_mount_y * t851;
+    let t865 = s_a2_q2 * t850 - c_a2_q2 * t851;
+    let t866 = c_a2_q1 * t0;
+    let t867 = t866 - s_a2_q1 * t848;
+    let t873 = c_a2_q2 * t850 + s_a2_q2 * t851;
+    let t874 = s_a2_q3 * t873 + c_a2_q3 * t865;
+    let t879 = c_a2_q3 * t873 - s_a2_q3 * t865;
+    let t880 = t186;
+    let t899 = s_a1_q1 * t0;
+    let t900 = c_a1_q1 * t848 + t899;
+    let t901 = p.a1_mount_x * t0;
+    let t902 = p.a1_mount_y * t848 - t901;
+    let t903 = -p.a1_mount_x * t851 - p.a1_mount_z * t848;
+    let t905 = p.a1_mount_z * t0;
+    let t906 = t905 + p.a1_mount_y * t851;
+    let t911 = s_a1_q2 * t900 - c_a1_q2 * t851;
+    let t912 = c_a1_q1 * t0;
+    let t913 = t912 - s_a1_q1 * t848;
+    let t918 = c_a1_q2 * t900 + s_a1_q2 * t851;
+    let t919 = s_a1_q3 * t918 + c_a1_q3 * t911;
+    let t924 = c_a1_q3 * t918 - s_a1_q3 * t911;
+    let t925 = t116;
+    let t954 = -p.rear_right_point_y * t2
         + (-c_roll * p.rear_right_point_z * t7 + s_roll * p.rear_right_point_z * t12)
         - (-s_roll * p.rear_right_point_x * t8 - c_roll * p.rear_right_point_x * t11);
-    let t963 = -p.rear_left_point_y * t2
+    let t955 = -p.rear_left_point_y * t2
         + (-c_roll * p.rear_left_point_z * t7 + s_roll * p.rear_left_point_z * t12)
         - (-s_roll * p.rear_left_point_x * t8 - c_roll * p.rear_left_point_x * t11);
-    let t964 = -p.front_right_point_y * t2
+    let t956 = -p.front_right_point_y * t2
         + (-c_roll * p.front_right_point_z * t7 + s_roll * p.front_right_point_z * t12)
         - (-s_roll * p.front_right_point_x * t8 - c_roll * p.front_right_point_x * t11);
-    let t965 = -p.front_left_point_y * t2
+    let t957 = -p.front_left_point_y * t2
         + (-c_roll * p.front_left_point_z * t7 + s_roll * p.front_left_point_z * t12)
         - (-s_roll * p.front_left_point_x * t8 - c_roll * p.front_left_point_x * t11);
-    let t966 = t399 - t405 + t50;
-    let t967 = t407 - t413 + t43;
-    let t968 = t415 - t421 + t36;
-    let t969 = t423 - t429 + t29;
-    let t970 = (t882 * t194 + t875 * t192) - (t882 * t189 + t875 * t191);
-    let t978 = (t927 * t124 + t921 * t122) - (t927 * t119 + t921 * t121);
-    let t991 = t53 * t206;
-    let t992 = t46 * t203;
-    let t993 = t39 * t200;
-    let t994 = t32 * t197;
-    let t995 = t54 * t206;
-    let t996 = p.rear_right_damping * t50;
-    let t997 = t47 * t203;
-    let t998 = p.rear_left_damping * t43;
-    let t999 = t40 * t200;
-    let t1000 = p.front_right_damping * t36;
-    let t1001 = t33 * t197;
-    let t1002 = p.front_left_damping * t29;
-    let t1003 = p.rear_right_point_x * t6 * t206;
-    let t1004 = p.rear_right_point_z * t10 * t206;
-    let t1005 = p.rear_left_point_x * t6 * t203;
-    let t1006 = p.rear_left_point_z * t10 * t203;
-    let t1007 = p.front_right_point_x * t6 * t200;
-    let t1008 = p.front_right_point_z * t10 * t200;
-    let t1009 = p.front_left_point_x * t6 * t197;
-    let t1010 = p.front_left_point_z * t10 * t197;
-    let t1011 = p.rear_right_point_x * t205;
-    let t1012 = p.rear_left_point_x * t202;
-    let t1013 = p.front_right_point_x * t199;
-    let t1014 = p.front_left_point_x * t196;
-    let t1015 = p.rear_right_point_z * t205;
-    let t1016 = p.rear_left_point_z * t202;
-    let t1017 = p.front_right_point_z * t199;
-    let t1018 = p.front_left_point_z * t196;
-    let t1020 = -w_platform_z;
-    let t1021 = s_a1_q1 * t1020;
-    let t1022 = s_a2_q1 * t1020;
-    let t1023 = c_a1_q1 * t1020;
-    let t1024 = c_a2_q1 * t1020;
-    let t1025 = w_platform_y * t1020;
-    let t1026 = w_platform_x * p.a2_mount_x;
-    let t1027 = t1026 - p.a2_mount_z * t1020;
-    let t1035 = w_platform_x * c_a2_q2;
-    let t1036 = s_a2_q2 * t1024 + t1035;
-    let t1041 = w_platform_x * s_a2_q2;
-    let t1042 = c_a2_q2 * t1024 - t1041;
-    let t1043 = s_a2_q3 * t1042 + c_a2_q3 * t1036;
-    let t1048 = c_a2_q3 * t1042 - s_a2_q3 * t1036;
-    let t1067 = w_platform_x * p.a1_mount_x;
-    let t1068 = t1067 - p.a1_mount_z * t1020;
-    let t1074 = w_platform_x * c_a1_q2;
-    let t1075 = s_a1_q2 * t1023 + t1074;
-    let t1080 = w_platform_x * s_a1_q2;
-    let t1081 = c_a1_q2 * t1023 - t1080;
-    let t1082 = s_a1_q3 * t1081 + c_a1_q3 * t1075;
-    let t1087 = c_a1_q3 * t1081 - s_a1_q3 * t1075;
-    let t1116 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t4)
+    let t958 = t391 - t397 + t50;
+    let t959 = t399 - t405 + t43;
+    let t960 = t407 - t413 + t36;
+    let t961 = t415 - t421 + t29;
+    let t962 = (t874 * t194 + t867 * t192) - (t874 * t189 + t867 * t191);
+    let t970 = (t919 * t124 + t913 * t122) - (t919 * t119 + t913 * t121);
+    let t983 = t53 * t206;
+    let t984 = t46 * t203;
+    let t985 = t39 * t200;
+    let t986 = t32 * t197;
+    let t987 = t54 * t206;
+    let t988 = p.rear_right_damping * t50;
+    let t989 = t47 * t203;
+    let t990 = p.rear_left_damping * t43;
+    let t991 = t40 * t200;
+    let t992 = p.front_right_damping * t36;
+    let t993 = t33 * t197;
+    let t994 = p.front_left_damping * t29;
+    let t995 = p.rear_right_point_x * t6 * t206;
+    let t996 = p.rear_right_point_z * t10 * t206;
+    let t997 = p.rear_left_point_x * t6 * t203;
+    let t998 = p.rear_left_point_z * t10 * t203;
+    let t999 = p.front_right_point_x * t6 * t200;
+    let t1000 = p.front_right_point_z * t10 * t200;
+    let t1001 = p.front_left_point_x * t6 * t197;
+    let t1002 = p.front_left_point_z * t10 * t197;
+    let t1003 = p.rear_right_point_x * t205;
+    let t1004 = p.rear_left_point_x * t202;
+    let t1005 = p.front_right_point_x * t199;
+    let t1006 = p.front_left_point_x * t196;
+    let t1007 = p.rear_right_point_z * t205;
+    let t1008 = p.rear_left_point_z * t202;
+    let t1009 = p.front_right_point_z * t199;
+    let t1010 = p.front_left_point_z * t196;
+    let t1012 = -w_platform_z;
+    let t1013 = s_a1_q1 * t1012;
+    let t1014 = s_a2_q1 * t1012;
+    let t1015 = c_a1_q1 * t1012;
+    let t1016 = c_a2_q1 * t1012;
+    let t1017 = w_platform_y * t1012;
+    let t1018 = w_platform_x * p.a2_mount_x;
+    let t1019 = t1018 - p.a2_mount_z * t1012;
+    let t1027 = w_platform_x * c_a2_q2;
+    let t1028 = s_a2_q2 * t1016 + t1027;
+    let t1033 = w_platform_x * s_a2_q2;
+    let t1034 = c_a2_q2 * t1016 - t1033;
+    let t1035 = s_a2_q3 * t1034 + c_a2_q3 * t1028;
+    let t1040 = c_a2_q3 * t1034 - s_a2_q3 * t1028;
+    let t1059 = w_platform_x * p.a1_mount_x;
+    let t1060 = t1059 - p.a1_mount_z * t1012;
+    let t1066 = w_platform_x * c_a1_q2;
+    let t1067 = s_a1_q2 * t1015 + t1066;
+    let t1072 = w_platform_x * s_a1_q2;
+    let t1073 = c_a1_q2 * t1015 - t1072;
+    let t1074 = s_a1_q3 * t1073 + c_a1_q3 * t1067;
+    let t1079 = c_a1_q3 * t1073 - s_a1_q3 * t1067;
+    let t1108 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t4)
         - (-s_pitch * p.rear_right_point_x * t4 - c_pitch * p.rear_right_point_x * t2);
-    let t1117 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t4)
+    let t1109 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t4)
         - (-s_pitch * p.rear_left_point_x * t4 - c_pitch * p.rear_left_point_x * t2);
-    let t1118 = (s_pitch * p.front_right_point_z * t2 - c_pitch * p.front_right_point_z * t4)
+    let t1110 = (s_pitch * p.front_right_point_z * t2 - c_pitch * p.front_right_point_z * t4)
         - (-s_pitch * p.front_right_point_x * t4 - c_pitch * p.front_right_point_x * t2);
-    let t1119 = (s_pitch * p.front_left_point_z * t2 - c_pitch * p.front_left_point_z * t4)
+    let t1111 = (s_pitch * p.front_left_point_z * t2 - c_pitch * p.front_left_point_z * t4)
         - (-s_pitch * p.front_left_point_x * t4 - c_pitch * p.front_left_point_x * t2);
-    let t1120 = -t401 - t403;
-    let t1121 = -t409 - t411;
-    let t1122 = -t417 - t419;
-    let t1123 = -t425 - t427;
-    let t1124 = (t1043 * t194 - t1022 * t192) - (t1043 * t189 - t1022 * t191);
-    let t1132 = (t1082 * t124 - t1021 * t122) - (t1082 * t119 - t1021 * t121);
-    let t1147 = -w_a1_q1_x;
-    let t1149 = -2.0 * t1147 * t82 - 2.0 * w_a1_q1_x * t82;
-    let t1151 = s_a1_q3 * t85 + c_a1_q3 * t87;
-    let t1156 = c_a1_q3 * t85 - s_a1_q3 * t87;
-    let t1180 = (t1151 * t124 + t1147 * t122) - (t1151 * t119 + t1147 * t121);
-    let t1193 = -w_a1_q2_z;
-    let t1194 = t108 + s_a1_q3 * t1193;
-    let t1198 = -t109 + c_a1_q3 * t1193;
-    let t1216 = t1194 * t124 - t1194 * t119;
-    let t1229 = -w_a1_q3_z;
-    let t1243 = -t527 + w_a1_q3_y * t123;
-    let t1257 = -w_a2_q1_x;
-    let t1259 = -2.0 * t1257 * t152 - 2.0 * w_a2_q1_x * t152;
-    let t1261 = s_a2_q3 * t155 + c_a2_q3 * t157;
-    let t1266 = c_a2_q3 * t155 - s_a2_q3 * t157;
-    let t1290 = (t1261 * t194 + t1257 * t192) - (t1261 * t189 + t1257 * t191);
-    let t1303 = -w_a2_q2_z;
-    let t1304 = t178 + s_a2_q3 * t1303;
-    let t1308 = -t179 + c_a2_q3 * t1303;
-    let t1326 = t1304 * t194 - t1304 * t189;
-    let t1339 = -w_a2_q3_z;
-    let t1353 = -t554 + w_a2_q3_y * t193;
-    let t1365 = -pitch_dot * t9 - c_pitch * t2;
-    let t1366 = ((s_roll * t133 + w_platform_y * t207) - (t130 * t5 + w_platform_z * t209))
-        + (p.a2_mount_z * t1 - p.a2_mount_y * t1365);
-    let t1367 = s_pitch * t2 - pitch_dot * t5;
-    let t1368 = ((t129 * t5 + w_platform_z * t208) - (w_platform_x * t207 - t133 * t9))
-        + (p.a2_mount_x * t1365 - p.a2_mount_z * t1367);
-    let t1369 = c_a2_q1 * t1366 + s_a2_q1 * t1368;
-    let t1370 = -a2_q1_dot * t140 + (c_a2_q1 * t1 - s_a2_q1 * t1367);
-    let t1371 = (t140 * t144 + t5 * t145) + (t1369 + p.a2_q1_com_z * t1370);
-    let t1372 = (t140 * t153 + t5 * t154) + (t1369 + p.a2_q2_origin_z * t1370);
-    let t1373 = ((w_platform_x * t209 - t130 * t9) - (s_roll * t129 + w_platform_y * t208))
-        + (p.a2_mount_y * t1367 - p.a2_mount_x * t1);
-    let t1374 = (-2.0 * t141 * t152 - 2.0 * t140 * t154) + t1373;
-    let t1375 = c_a2_q2 * t1372 - s_a2_q2 * t1374;
-    let t1376 = t1375 + (-2.0 * t162 * t174 - 2.0 * t141 * t173);
-    let t1377 = s_a2_q2 * t1372 + c_a2_q2 * t1374;
-    let t1378 = (t161 * t174 + t162 * t175) + (t1377 - p.a2_q3_origin_x * t1370);
-    let t1379 = (-2.0 * t181 * t187 - 2.0 * t141 * t188) + (c_a2_q3 * t1376 - s_a2_q3 * t1378);
-    let t1380 = (t180 * t187 + t181 * t186)
-        + ((s_a2_q3 * t1376 + c_a2_q3 * t1378) - p.a2_q3_com_x * t1370);
-    let t1381 = p.a2_q2_mass * ((-2.0 * t162 * t165 - 2.0 * t141 * t166) + t1375)
-        + (t1379 * t182 + t1380 * t183);
-    let t1382 = (t161 * t165 + t162 * t164) + (t1377 - p.a2_q2_com_x * t1370);
-    let t1383 = t1380 * t182 - t1379 * t183;
-    let t1384 = p.a2_q2_mass * t1382 + t1383;
-    let t1385 = c_a2_q2 * t1381 + s_a2_q2 * t1384;
-    let t1386 = p.a2_q1_mass * t1371 + t1385;
-    let t1387 = c_a2_q1 * t1368 - s_a2_q1 * t1366;
-    let t1388 = a2_q1_dot * t141 + (c_a2_q1 * t1367 + s_a2_q1 * t1);
-    let t1389 = (t141 * t144 + t5 * t143) + (t1387 - p.a2_q1_com_z * t1388);
-    let t1390 = (t141 * t153 + t5 * t152) + (t1387 - p.a2_q2_origin_z * t1388);
-    let t1391 = a2_q2_dot * t161 + (s_a2_q2 * t1388 + c_a2_q2 * t1365);
-    let t1392 = (t161 * t166 + t141 * t164) + (t1390 + p.a2_q2_com_x * t1391);
-    let t1393 = a2_q3_dot * t180
-        + (s_a2_q3 * (-a2_q2_dot * t162 + (c_a2_q2 * t1388 - s_a2_q2 * t1365)) + c_a2_q3 * t1391);
-    let t1394 = (t180 * t188 + t141 * t186)
-        + (((t161 * t173 + t141 * t175) + (t1390 + p.a2_q3_origin_x * t1391))
-                + p.a2_q3_com_x * t1393);
-    let t1395 = p.a2_q2_mass * t1392 + p.a2_q3_mass * t1394;
-    let t1396 = p.a2_q1_mass * t1389 + t1395;
-    let t1397 = c_a2_q1 * t1386 - s_a2_q1 * t1396;
-    let t1398 = ((s_roll * t63 + w_platform_y * t210) - (t60 * t5 + w_platform_z * t212))
-        + (p.a1_mount_z * t1 - p.a1_mount_y * t1365);
-    let t1399 = ((t59 * t5 + w_platform_z * t211) - (w_platform_x * t210 - t63 * t9))
-        + (p.a1_mount_x * t1365 - p.a1_mount_z * t1367);
-    let t1400 = c_a1_q1 * t1398 + s_a1_q1 * t1399;
-    let t1401 = -a1_q1_dot * t70 + (c_a1_q1 * t1 - s_a1_q1 * t1367);
-    let t1402 = (t70 * t74 + t5 * t75) + (t1400 + p.a1_q1_com_z * t1401);
-    let t1403 = (t70 * t83 + t5 * t84) + (t1400 + p.a1_q2_origin_z * t1401);
-    let t1404 = ((w_platform_x * t212 - t60 * t9) - (s_roll * t59 + w_platform_y * t211))
-        + (p.a1_mount_y * t1367 - p.a1_mount_x * t1);
-    let t1405 = (-2.0 * t71 * t82 - 2.0 * t70 * t84) + t1404;
-    let t1406 = c_a1_q2 * t1403 - s_a1_q2 * t1405;
-    let t1407 = t1406 + (-2.0 * t92 * t104 - 2.0 * t71 * t103);
-    let t1408 = s_a1_q2 * t1403 + c_a1_q2 * t1405;
-    let t1409 = (t91 * t104 + t92 * t105) + (t1408 - p.a1_q3_origin_x * t1401);
-    let t1410 = (-2.0 * t111 * t117 - 2.0 * t71 * t118) + (c_a1_q3 * t1407 - s_a1_q3 * t1409);
-    let t1411 = (t110 * t117 + t111 * t116)
-        + ((s_a1_q3 * t1407 + c_a1_q3 * t1409) - p.a1_q3_com_x * t1401);
-    let t1412 = p.a1_q2_mass * ((-2.0 * t92 * t95 - 2.0 * t71 * t96) + t1406)
-        + (t1410 * t112 + t1411 * t113);
-    let t1413 = (t91 * t95 + t92 * t94) + (t1408 - p.a1_q2_com_x * t1401);
-    let t1414 = t1411 * t112 - t1410 * t113;
-    let t1415 = p.a1_q2_mass * t1413 + t1414;
-    let t1416 = c_a1_q2 * t1412 + s_a1_q2 * t1415;
-    let t1417 = p.a1_q1_mass * t1402 + t1416;
-    let t1418 = c_a1_q1 * t1399 - s_a1_q1 * t1398;
-    let t1419 = a1_q1_dot * t71 + (c_a1_q1 * t1367 + s_a1_q1 * t1);
-    let t1420 = (t71 * t74 + t5 * t73) + (t1418 - p.a1_q1_com_z * t1419);
-    let t1421 = (t71 * t83 + t5 * t82) + (t1418 - p.a1_q2_origin_z * t1419);
-    let t1422 = a1_q2_dot * t91 + (s_a1_q2 * t1419 + c_a1_q2 * t1365);
-    let t1423 = (t91 * t96 + t71 * t94) + (t1421 + p.a1_q2_com_x * t1422);
-    let t1424 = a1_q3_dot * t110
-        + (s_a1_q3 * (-a1_q2_dot * t92 + (c_a1_q2 * t1419 - s_a1_q2 * t1365)) + c_a1_q3 * t1422);
-    let t1425 = (t110 * t118 + t71 * t116)
-        + (((t91 * t103 + t71 * t105) + (t1421 + p.a1_q3_origin_x * t1422)) + p.a1_q3_com_x * t1424);
-    let t1426 = p.a1_q2_mass * t1423 + p.a1_q3_mass * t1425;
-    let t1427 = p.a1_q1_mass * t1420 + t1426;
-    let t1428 = c_a1_q1 * t1417 - s_a1_q1 * t1427;
-    let t1429 = t1397 + t1428;
-    let t1430 = p.a2_q1_mass * (t1373 + (-2.0 * t141 * t143 - 2.0 * t140 * t145))
-        + (c_a2_q2 * t1384 - s_a2_q2 * t1381);
-    let t1431 = p.a1_q1_mass * (t1404 + (-2.0 * t71 * t73 - 2.0 * t70 * t75))
-        + (c_a1_q2 * t1415 - s_a1_q2 * t1412);
-    let t1432 = t1430 + t1431;
-    let t1433 = c_pitch * t1429 + s_pitch * t1432;
-    let t1434 = s_a2_q1 * t1386 + c_a2_q1 * t1396;
-    let t1435 = s_a1_q1 * t1417 + c_a1_q1 * t1427;
-    let t1436 = t1434 + t1435;
-    let t1437 = c_pitch * t1432 - s_pitch * t1429;
-    let t1438 = c_roll * t1436 - s_roll * t1437;
-    let t1439 = (t181 * t194 + t141 * t192) - (t181 * t189 + t141 * t191);
-    let t1440 = t1394 * t185 + ((t180 * t189 + t141 * t190) + p.a2_q3_inertia_zz * t1393);
-    let t1441 = ((t162 * t172 + t141 * t170) - (t162 * t167 + t141 * t169))
-        + (c_a2_q3 * t1439 + s_a2_q3 * t1440);
-    let t1442 = (t1392 * t163 + ((t161 * t167 + t141 * t168) + p.a2_q2_inertia_zz * t1391))
-        + ((-s_a2_q3 * t1439 + c_a2_q3 * t1440) + t1394 * t184);
-    let t1443 = (-t1389 * t142 + (-(t141 * t151 + t5 * t149) + p.a2_q1_inertia_xx * t1388))
-        + ((c_a2_q2 * t1441 + s_a2_q2 * t1442) - p.a2_q2_origin_z * t1395);
-    let t1444 = -t1380 * t185 + (-(t180 * t192 + t181 * t193) + p.a2_q3_inertia_yy * t1370);
-    let t1445 = (-t1382 * t163 + (-(t161 * t170 + t162 * t171) + p.a2_q2_inertia_yy * t1370))
-        + (t1444 - p.a2_q3_origin_x * t1383);
-    let t1446 = (t1371 * t142 + ((t140 * t148 + t5 * t146) + p.a2_q1_inertia_yy * t1370))
-        + (t1445 + p.a2_q2_origin_z * t1385);
-    let t1447 = (t111 * t124 + t71 * t122) - (t111 * t119 + t71 * t121);
-    let t1448 = t1425 * t115 + ((t110 * t119 + t71 * t120) + p.a1_q3_inertia_zz * t1424);
-    let t1449 = ((t92 * t102 + t71 * t100) - (t92 * t97 + t71 * t99))
-        + (c_a1_q3 * t1447 + s_a1_q3 * t1448);
-    let t1450 = (t1423 * t93 + ((t91 * t97 + t71 * t98) + p.a1_q2_inertia_zz * t1422))
-        + ((-s_a1_q3 * t1447 + c_a1_q3 * t1448) + t1425 * t114);
-    let t1451 = (-t1420 * t72 + (-(t71 * t81 + t5 * t79) + p.a1_q1_inertia_xx * t1419))
-        + ((c_a1_q2 * t1449 + s_a1_q2 * t1450) - p.a1_q2_origin_z * t1426);
-    let t1452 = -t1411 * t115 + (-(t110 * t122 + t111 * t123) + p.a1_q3_inertia_yy * t1401);
-    let t1453 = (-t1413 * t93 + (-(t91 * t100 + t92 * t101) + p.a1_q2_inertia_yy * t1401))
-        + (t1452 - p.a1_q3_origin_x * t1414);
-    let t1454 = (t1402 * t72 + ((t70 * t78 + t5 * t76) + p.a1_q1_inertia_yy * t1401))
-        + (t1453 + p.a1_q2_origin_z * t1416);
-    let t1455 = ((((t5 * t18 - t9 * t19) - (t5 * t25 - t9 * t24)) + p.platform_inertia_yy * t1)
-            + ((s_a2_q1 * t1443 + c_a2_q1 * t1446) + (p.a2_mount_z * t1397 - p.a2_mount_x * t1430)))
-        + ((s_a1_q1 * t1451 + c_a1_q1 * t1454) + (p.a1_mount_z * t1428 - p.a1_mount_x * t1431));
-    let t1456 = ((t140 * t149 + t141 * t150) - (t140 * t147 + t141 * t146))
-        + (c_a2_q2 * t1442 - s_a2_q2 * t1441);
-    let t1457 = ((t70 * t79 + t71 * t80) - (t70 * t77 + t71 * t76))
-        + (c_a1_q2 * t1450 - s_a1_q2 * t1449);
-    let t1458 = ((((s_roll * t22 - t9 * t21) - (s_roll * t18 - t9 * t20))
-                + p.platform_inertia_zz * t1365)
-            + (t1456 + (p.a2_mount_x * t1434 - p.a2_mount_y * t1397)))
-        + (t1457 + (p.a1_mount_x * t1435 - p.a1_mount_y * t1428));
-    let t1459 = ((((t5 * t26 + s_roll * t24) - (t5 * t21 + s_roll * t23))
-                + p.platform_inertia_xx * t1367)
-            + ((c_a2_q1 * t1443 - s_a2_q1 * t1446) + (p.a2_mount_y * t1430 - p.a2_mount_z * t1434)))
-        + ((c_a1_q1 * t1451 - s_a1_q1 * t1454) + (p.a1_mount_y * t1431 - p.a1_mount_z * t1435));
-    let t1460 = t8 - t859;
-    let t1461 = (p.a2_mount_y * t15 - (s_pitch * t130 + w_platform_z * t213))
-        + (t866 - p.a2_mount_y * t1460);
-    let t1462 = t856 - t12;
-    let t1463 = ((s_pitch * t129 - p.a2_mount_y * t13) - (c_pitch * t133 + c_pitch * t125))
-        + (p.a2_mount_x * t1460 - p.a2_mount_z * t1462);
-    let t1464 = c_a2_q1 * t1461 + s_a2_q1 * t1463;
-    let t1465 = -a2_q1_dot * t134 + (t874 - s_a2_q1 * t1462);
-    let t1466 = (t134 * t144 + s_pitch * t145) + (t1464 + p.a2_q1_com_z * t1465);
-    let t1467 = (t134 * t153 + s_pitch * t154) + (t1464 + p.a2_q2_origin_z * t1465);
-    let t1468 = ((c_pitch * t130 + w_platform_x * t213) + p.a2_mount_y * t14)
-        + (-t860 + p.a2_mount_y * t1462);
-    let t1469 = (2.0 * t136 * t152 - 2.0 * t134 * t154) + t1468;
-    let t1470 = c_a2_q2 * t1467 - s_a2_q2 * t1469;
-    let t1471 = t1470 + (-2.0 * t215 * t174 + 2.0 * t136 * t173);
-    let t1472 = s_a2_q2 * t1467 + c_a2_q2 * t1469;
-    let t1473 = (t216 * t174 + t215 * t175) + (t1472 - p.a2_q3_origin_x * t1465);
-    let t1474 = (-2.0 * t217 * t187 + 2.0 * t136 * t188) + (c_a2_q3 * t1471 - s_a2_q3 * t1473);
-    let t1475 = c_a2_q3 * t216 - s_a2_q3 * t215;
-    let t1476 = (t1475 * t187 + t217 * t186)
-        + ((s_a2_q3 * t1471 + c_a2_q3 * t1473) - p.a2_q3_com_x * t1465);
-    let t1477 = p.a2_q2_mass * ((-2.0 * t215 * t165 + 2.0 * t136 * t166) + t1470)
-        + (t1474 * t182 + t1476 * t183);
-    let t1478 = (t216 * t165 + t215 * t164) + (t1472 - p.a2_q2_com_x * t1465);
-    let t1479 = t1476 * t182 - t1474 * t183;
-    let t1480 = p.a2_q2_mass * t1478 + t1479;
-    let t1481 = c_a2_q2 * t1477 + s_a2_q2 * t1480;
-    let t1482 = p.a2_q1_mass * t1466 + t1481;
-    let t1483 = c_a2_q1 * t1463 - s_a2_q1 * t1461;
-    let t1484 = -a2_q1_dot * t136 + (t857 + c_a2_q1 * t1462);
-    let t1485 = (s_pitch * t143 - t136 * t144) + (t1483 - p.a2_q1_com_z * t1484);
-    let t1486 = (s_pitch * t152 - t136 * t153) + (t1483 - p.a2_q2_origin_z * t1484);
-    let t1487 = a2_q2_dot * t216 + (s_a2_q2 * t1484 + c_a2_q2 * t1460);
-    let t1488 = (t216 * t166 - t136 * t164) + (t1486 + p.a2_q2_com_x * t1487);
-    let t1489 = a2_q3_dot * t1475
-        + (s_a2_q3 * (-a2_q2_dot * t215 + (c_a2_q2 * t1484 - s_a2_q2 * t1460)) + c_a2_q3 * t1487);
-    let t1490 = (t1475 * t188 - t136 * t186)
-        + (((t216 * t173 - t136 * t175) + (t1486 + p.a2_q3_origin_x * t1487))
-                + p.a2_q3_com_x * t1489);
-    let t1491 = p.a2_q2_mass * t1488 + p.a2_q3_mass * t1490;
-    let t1492 = p.a2_q1_mass * t1485 + t1491;
-    let t1493 = c_a2_q1 * t1482 - s_a2_q1 * t1492;
-    let t1494 = (p.a1_mount_y * t15 - (s_pitch * t60 + w_platform_z * t214))
-        + (t913 - p.a1_mount_y * t1460);
-    let t1495 = ((s_pitch * t59 - p.a1_mount_y * t13) - (c_pitch * t63 + c_pitch * t55))
-        + (p.a1_mount_x * t1460 - p.a1_mount_z * t1462);
-    let t1496 = c_a1_q1 * t1494 + s_a1_q1 * t1495;
-    let t1497 = -a1_q1_dot * t64 + (t920 - s_a1_q1 * t1462);
-    let t1498 = (t64 * t74 + s_pitch * t75) + (t1496 + p.a1_q1_com_z * t1497);
-    let t1499 = (t64 * t83 + s_pitch * t84) + (t1496 + p.a1_q2_origin_z * t1497);
-    let t1500 = ((c_pitch * t60 + w_platform_x * t214) + p.a1_mount_y * t14)
-        + (-t909 + p.a1_mount_y * t1462);
-    let t1501 = (2.0 * t66 * t82 - 2.0 * t64 * t84) + t1500;
-    let t1502 = c_a1_q2 * t1499 - s_a1_q2 * t1501;
-    let t1503 = t1502 + (-2.0 * t218 * t104 + 2.0 * t66 * t103);
-    let t1504 = s_a1_q2 * t1499 + c_a1_q2 * t1501;
-    let t1505 = (t219 * t104 + t218 * t105) + (t1504 - p.a1_q3_origin_x * t1497);
-    let t1506 = (-2.0 * t220 * t117 + 2.0 * t66 * t118) + (c_a1_q3 * t1503 - s_a1_q3 * t1505);
-    let t1507 = c_a1_q3 * t219 - s_a1_q3 * t218;
-    let t1508 = (t1507 * t117 + t220 * t116)
-        + ((s_a1_q3 * t1503 + c_a1_q3 * t1505) - p.a1_q3_com_x * t1497);
-    let t1509 = p.a1_q2_mass * ((-2.0 * t218 * t95 + 2.0 * t66 * t96) + t1502)
-        + (t1506 * t112 + t1508 * t113);
-    let t1510 = (t219 * t95 + t218 * t94) + (t1504 - p.a1_q2_com_x * t1497);
-    let t1511 = t1508 * t112 - t1506 * t113;
-    let t1512 = p.a1_q2_mass * t1510 + t1511;
-    let t1513 = c_a1_q2 * t1509 + s_a1_q2 * t1512;
-    let t1514 = p.a1_q1_mass * t1498 + t1513;
-    let t1515 = c_a1_q1 * t1495 - s_a1_q1 * t1494;
-    let t1516 = -a1_q1_dot * t66 + (t907 + c_a1_q1 * t1462);
-    let t1517 = (s_pitch * t73 - t66 * t74) + (t1515 - p.a1_q1_com_z * t1516);
-    let t1518 = (s_pitch * t82 - t66 * t83) + (t1515 - p.a1_q2_origin_z * t1516);
-    let t1519 = a1_q2_dot * t219 + (s_a1_q2 * t1516 + c_a1_q2 * t1460);
-    let t1520 = (t219 * t96 - t66 * t94) + (t1518 + p.a1_q2_com_x * t1519);
-    let t1521 = a1_q3_dot * t1507
-        + (s_a1_q3 * (-a1_q2_dot * t218 + (c_a1_q2 * t1516 - s_a1_q2 * t1460)) + c_a1_q3 * t1519);
-    let t1522 = (t1507 * t118 - t66 * t116)
-        + (((t219 * t103 - t66 * t105) + (t1518 + p.a1_q3_origin_x * t1519))
-                + p.a1_q3_com_x * t1521);
-    let t1523 = p.a1_q2_mass * t1520 + p.a1_q3_mass * t1522;
-    let t1524 = p.a1_q1_mass * t1517 + t1523;
-    let t1525 = c_a1_q1 * t1514 - s_a1_q1 * t1524;
-    let t1526 = t1493 + t1525;
-    let t1527 = p.a2_q1_mass * (t1468 + (2.0 * t136 * t143 - 2.0 * t134 * t145))
-        + (c_a2_q2 * t1480 - s_a2_q2 * t1477);
-    let t1528 = p.a1_q1_mass * (t1500 + (2.0 * t66 * t73 - 2.0 * t64 * t75))
-        + (c_a1_q2 * t1512 - s_a1_q2 * t1509);
-    let t1529 = t1527 + t1528;
-    let t1530 = c_pitch * t1526 + s_pitch * t1529;
-    let t1531 = s_a2_q1 * t1482 + c_a2_q1 * t1492;
-    let t1532 = s_a1_q1 * t1514 + c_a1_q1 * t1524;
-    let t1533 = t1531 + t1532;
-    let t1534 = c_pitch * t1529 - s_pitch * t1526;
-    let t1535 = c_roll * t1533 - s_roll * t1534;
-    let t1536 = (t217 * t194 - t136 * t192) - (t217 * t189 - t136 * t191);
-    let t1537 = t1490 * t185 + ((t1475 * t189 - t136 * t190) + p.a2_q3_inertia_zz * t1489);
-    let t1538 = ((t215 * t172 - t136 * t170) - (t215 * t167 - t136 * t169))
-        + (c_a2_q3 * t1536 + s_a2_q3 * t1537);
-    let t1539 = (t1488 * t163 + ((t216 * t167 - t136 * t168) + p.a2_q2_inertia_zz * t1487))
-        + ((-s_a2_q3 * t1536 + c_a2_q3 * t1537) + t1490 * t184);
-    let t1540 = (-t1485 * t142 + (-(s_pitch * t149 - t136 * t151) + p.a2_q1_inertia_xx * t1484))
-        + ((c_a2_q2 * t1538 + s_a2_q2 * t1539) - p.a2_q2_origin_z * t1491);
-    let t1541 = -t1476 * t185 + (-(t1475 * t192 + t217 * t193) + p.a2_q3_inertia_yy * t1465);
-    let t1542 = (-t1478 * t163 + (-(t216 * t170 + t215 * t171) + p.a2_q2_inertia_yy * t1465))
-        + (t1541 - p.a2_q3_origin_x * t1479);
-    let t1543 = (t1466 * t142 + ((t134 * t148 + s_pitch * t146) + p.a2_q1_inertia_yy * t1465))
-        + (t1542 + p.a2_q2_origin_z * t1481);
-    let t1544 = (t220 * t124 - t66 * t122) - (t220 * t119 - t66 * t121);
-    let t1545 = t1522 * t115 + ((t1507 * t119 - t66 * t120) + p.a1_q3_inertia_zz * t1521);
-    let t1546 = ((t218 * t102 - t66 * t100) - (t218 * t97 - t66 * t99))
-        + (c_a1_q3 * t1544 + s_a1_q3 * t1545);
-    let t1547 = (t1520 * t93 + ((t219 * t97 - t66 * t98) + p.a1_q2_inertia_zz * t1519))
-        + ((-s_a1_q3 * t1544 + c_a1_q3 * t1545) + t1522 * t114);
-    let t1548 = (-t1517 * t72 + (-(s_pitch * t79 - t66 * t81) + p.a1_q1_inertia_xx * t1516))
-        + ((c_a1_q2 * t1546 + s_a1_q2 * t1547) - p.a1_q2_origin_z * t1523);
-    let t1549 = -t1508 * t115 + (-(t1507 * t122 + t220 * t123) + p.a1_q3_inertia_yy * t1497);
-    let t1550 = (-t1510 * t93 + (-(t219 * t100 + t218 * t101) + p.a1_q2_inertia_yy * t1497))
-        + (t1549 - p.a1_q3_origin_x * t1511);
-    let t1551 = (t1498 * t72 + ((t64 * t78 + s_pitch * t76) + p.a1_q1_inertia_yy * t1497))
-        + (t1550 + p.a1_q2_origin_z * t1513);
-    let t1552 = ((((c_pitch * t19 + s_pitch * t18) - (c_pitch * t24 + s_pitch * t25))
+    let t1112 = -t393 - t395;
+    let t1113 = -t401 - t403;
+    let t1114 = -t409 - t411;
+    let t1115 = -t417 - t419;
+    let t1116 = (t1035 * t194 - t1014 * t192) - (t1035 * t189 - t1014 * t191);
+    let t1124 = (t1074 * t124 - t1013 * t122) - (t1074 * t119 - t1013 * t121);
+    let t1139 = -w_a1_q1_x;
+    let t1141 = -2.0 * (t1139 * t82 + w_a1_q1_x * t82);
+    let t1143 = s_a1_q3 * t85 + c_a1_q3 * t87;
+    let t1148 = c_a1_q3 * t85 - s_a1_q3 * t87;
+    let t1172 = (t1143 * t124 + t1139 * t122) - (t1143 * t119 + t1139 * t121);
+    let t1185 = -w_a1_q2_z;
+    let t1186 = t108 + s_a1_q3 * t1185;
+    let t1190 = -t109 + c_a1_q3 * t1185;
+    let t1208 = t1186 * t124 - t1186 * t119;
+    let t1221 = -w_a1_q3_z;
+    let t1235 = -t519 + w_a1_q3_y * t123;
+    let t1249 = -w_a2_q1_x;
+    let t1251 = -2.0 * (t1249 * t152 + w_a2_q1_x * t152);
+    let t1253 = s_a2_q3 * t155 + c_a2_q3 * t157;
+    let t1258 = c_a2_q3 * t155 - s_a2_q3 * t157;
+    let t1282 = (t1253 * t194 + t1249 * t192) - (t1253 * t189 + t1249 * t191);
+    let t1295 = -w_a2_q2_z;
+    let t1296 = t178 + s_a2_q3 * t1295;
+    let t1300 = -t179 + c_a2_q3 * t1295;
+    let t1318 = t1296 * t194 - t1296 * t189;
+    let t1331 = -w_a2_q3_z;
+    let t1345 = -t546 + w_a2_q3_y * t193;
+    let t1357 = -pitch_dot * t9 - c_pitch * t2;
+    let t1358 = ((s_roll * t133 + w_platform_y * t207) - (t130 * t5 + w_platform_z * t209))
+        + (p.a2_mount_z * t1 - p.a2_mount_y * t1357);
+    let t1359 = s_pitch * t2 - pitch_dot * t5;
+    let t1360 = ((t129 * t5 + w_platform_z * t208) - (w_platform_x * t207 - t133 * t9))
+        + (p.a2_mount_x * t1357 - p.a2_mount_z * t1359);
+    let t1361 = c_a2_q1 * t1358 + s_a2_q1 * t1360;
+    let t1362 = -a2_q1_dot * t140 + (c_a2_q1 * t1 - s_a2_q1 * t1359);
+    let t1363 = (t140 * t144 + t5 * t145) + (t1361 + p.a2_q1_com_z * t1362);
+    let t1364 = (t140 * t153 + t5 * t154) + (t1361 + p.a2_q2_origin_z * t1362);
+    let t1365 = ((w_platform_x * t209 - t130 * t9) - (s_roll * t129 + w_platform_y * t208))
+        + (p.a2_mount_y * t1359 - p.a2_mount_x * t1);
+    let t1366 = (-2.0 * (t141 * t152 + t140 * t154)) + t1365;
+    let t1367 = c_a2_q2 * t1364 - s_a2_q2 * t1366;
+    let t1368 = t1367 + (-2.0 * (t162 * t174 + t141 * t173));
+    let t1369 = s_a2_q2 * t1364 + c_a2_q2 * t1366;
+    let t1370 = (t161 * t174 + t162 * t175) + (t1369 - p.a2_q3_origin_x * t1362);
+    let t1371 = (-2.0 * (t181 * t187 + t141 * t188)) + (c_a2_q3 * t1368 - s_a2_q3 * t1370);
+    let t1372 = (t180 * t187 + t181 * t186)
+        + ((s_a2_q3 * t1368 + c_a2_q3 * t1370) - p.a2_q3_com_x * t1362);
+    let t1373 = p.a2_q2_mass * ((-2.0 * (t162 * t165 + t141 * t166)) + t1367)
+        + (t1371 * t182 + t1372 * t183);
+    let t1374 = (t161 * t165 + t162 * t164) + (t1369 - p.a2_q2_com_x * t1362);
+    let t1375 = t1372 * t182 - t1371 * t183;
+    let t1376 = p.a2_q2_mass * t1374 + t1375;
+    let t1377 = c_a2_q2 * t1373 + s_a2_q2 * t1376;
+    let t1378 = p.a2_q1_mass * t1363 + t1377;
+    let t1379 = c_a2_q1 * t1360 - s_a2_q1 * t1358;
+    let t1380 = a2_q1_dot * t141 + (c_a2_q1 * t1359 + s_a2_q1 * t1);
+    let t1381 = (t141 * t144 + t5 * t143) + (t1379 - p.a2_q1_com_z * t1380);
+    let t1382 = (t141 * t153 + t5 * t152) + (t1379 - p.a2_q2_origin_z * t1380);
+    let t1383 = a2_q2_dot * t161 + (s_a2_q2 * t1380 + c_a2_q2 * t1357);
+    let t1384 = (t161 * t166 + t141 * t164) + (t1382 + p.a2_q2_com_x * t1383);
+    let t1385 = a2_q3_dot * t180
+        + (s_a2_q3 * (-a2_q2_dot * t162 + (c_a2_q2 * t1380 - s_a2_q2 * t1357)) + c_a2_q3 * t1383);
+    let t1386 = (t180 * t188 + t141 * t186)
+        + (((t161 * t173 + t141 * t175) + (t1382 + p.a2_q3_origin_x * t1383))
+                + p.a2_q3_com_x * t1385);
+    let t1387 = p.a2_q2_mass * t1384 + p.a2_q3_mass * t1386;
+    let t1388 = p.a2_q1_mass * t1381 + t1387;
+    let t1389 = c_a2_q1 * t1378 - s_a2_q1 * t1388;
+    let t1390 = ((s_roll * t63 + w_platform_y * t210) - (t60 * t5 + w_platform_z * t212))
+        + (p.a1_mount_z * t1 - p.a1_mount_y * t1357);
+    let t1391 = ((t59 * t5 + w_platform_z * t211) - (w_platform_x * t210 - t63 * t9))
+        + (p.a1_mount_x * t1357 - p.a1_mount_z * t1359);
+    let t1392 = c_a1_q1 * t1390 + s_a1_q1 * t1391;
+    let t1393 = -a1_q1_dot * t70 + (c_a1_q1 * t1 - s_a1_q1 * t1359);
+    let t1394 = (t70 * t74 + t5 * t75) + (t1392 + p.a1_q1_com_z * t1393);
+    let t1395 = (t70 * t83 + t5 * t84) + (t1392 + p.a1_q2_origin_z * t1393);
+    let t1396 = ((w_platform_x * t212 - t60 * t9) - (s_roll * t59 + w_platform_y * t211))
+        + (p.a1_mount_y * t1359 - p.a1_mount_x * t1);
+    let t1397 = (-2.0 * (t71 * t82 + t70 * t84)) + t1396;
+    let t1398 = c_a1_q2 * t1395 - s_a1_q2 * t1397;
+    let t1399 = t1398 + (-2.0 * (t92 * t104 + t71 * t103));
+    let t1400 = s_a1_q2 * t1395 + c_a1_q2 * t1397;
+    let t1401 = (t91 * t104 + t92 * t105) + (t1400 - p.a1_q3_origin_x * t1393);
+    let t1402 = (-2.0 * (t111 * t117 + t71 * t118)) + (c_a1_q3 * t1399 - s_a1_q3 * t1401);
+    let t1403 = (t110 * t117 + t111 * t116)
+        + ((s_a1_q3 * t1399 + c_a1_q3 * t1401) - p.a1_q3_com_x * t1393);
+    let t1404 = p.a1_q2_mass * ((-2.0 * (t92 * t95 + t71 * t96)) + t1398)
+        + (t1402 * t112 + t1403 * t113);
+    let t1405 = (t91 * t95 + t92 * t94) + (t1400 - p.a1_q2_com_x * t1393);
+    let t1406 = t1403 * t112 - t1402 * t113;
+    let t1407 = p.a1_q2_mass * t1405 + t1406;
+    let t1408 = c_a1_q2 * t1404 + s_a1_q2 * t1407;
+    let t1409 = p.a1_q1_mass * t1394 + t1408;
+    let t1410 = c_a1_q1 * t1391 - s_a1_q1 * t1390;
+    let t1411 = a1_q1_dot * t71 + (c_a1_q1 * t1359 + s_a1_q1 * t1);
+    let t1412 = (t71 * t74 + t5 * t73) + (t1410 - p.a1_q1_com_z * t1411);
+    let t1413 = (t71 * t83 + t5 * t82) + (t1410 - p.a1_q2_origin_z * t1411);
+    let t1414 = a1_q2_dot * t91 + (s_a1_q2 * t1411 + c_a1_q2 * t1357);
+    let t1415 = (t91 * t96 + t71 * t94) + (t1413 + p.a1_q2_com_x * t1414);
+    let t1416 = a1_q3_dot * t110
+        + (s_a1_q3 * (-a1_q2_dot * t92 + (c_a1_q2 * t1411 - s_a1_q2 * t1357)) + c_a1_q3 * t1414);
+    let t1417 = (t110 * t118 + t71 * t116)
+        + (((t91 * t103 + t71 * t105) + (t1413 + p.a1_q3_origin_x * t1414)) + p.a1_q3_com_x * t1416);
+    let t1418 = p.a1_q2_mass * t1415 + p.a1_q3_mass * t1417;
+    let t1419 = p.a1_q1_mass * t1412 + t1418;
+    let t1420 = c_a1_q1 * t1409 - s_a1_q1 * t1419;
+    let t1421 = t1389 + t1420;
+    let t1422 = p.a2_q1_mass * (t1365 + (-2.0 * (t141 * t143 + t140 * t145)))
+        + (c_a2_q2 * t1376 - s_a2_q2 * t1373);
+    let t1423 = p.a1_q1_mass * (t1396 + (-2.0 * (t71 * t73 + t70 * t75)))
+        + (c_a1_q2 * t1407 - s_a1_q2 * t1404);
+    let t1424 = t1422 + t1423;
+    let t1425 = c_pitch * t1421 + s_pitch * t1424;
+    let t1426 = s_a2_q1 * t1378 + c_a2_q1 * t1388;
+    let t1427 = s_a1_q1 * t1409 + c_a1_q1 * t1419;
+    let t1428 = t1426 + t1427;
+    let t1429 = c_pitch * t1424 - s_pitch * t1421;
+    let t1430 = c_roll * t1428 - s_roll * t1429;
+    let t1431 = (t181 * t194 + t141 * t192) - (t181 * t189 + t141 * t191);
+    let t1432 = t1386 * t185 + ((t180 * t189 + t141 * t190) + p.a2_q3_inertia_zz * t1385);
+    let t1433 = ((t162 * t172 + t141 * t170) - (t162 * t167 + t141 * t169))
+        + (c_a2_q3 * t1431 + s_a2_q3 * t1432);
+    let t1434 = (t1384 * t163 + ((t161 * t167 + t141 * t168) + p.a2_q2_inertia_zz * t1383))
+        + ((-s_a2_q3 * t1431 + c_a2_q3 * t1432) + t1386 * t184);
+    let t1435 = (-t1381 * t142 + (-(t141 * t151 + t5 * t149) + p.a2_q1_inertia_xx * t1380))
+        + ((c_a2_q2 * t1433 + s_a2_q2 * t1434) - p.a2_q2_origin_z * t1387);
+    let t1436 = -t1372 * t185 + (-(t180 * t192 + t181 * t193) + p.a2_q3_inertia_yy * t1362);
+    let t1437 = (-t1374 * t163 + (-(t161 * t170 + t162 * t171) + p.a2_q2_inertia_yy * t1362))
+        + (t1436 - p.a2_q3_origin_x * t1375);
+    let t1438 = (t1363 * t142 + ((t140 * t148 + t5 * t146) + p.a2_q1_inertia_yy * t1362))
+        + (t1437 + p.a2_q2_origin_z * t1377);
+    let t1439 = (t111 * t124 + t71 * t122) - (t111 * t119 + t71 * t121);
+    let t1440 = t1417 * t115 + ((t110 * t119 + t71 * t120) + p.a1_q3_inertia_zz * t1416);
+    let t1441 = ((t92 * t102 + t71 * t100) - (t92 * t97 + t71 * t99))
+        + (c_a1_q3 * t1439 + s_a1_q3 * t1440);
+    let t1442 = (t1415 * t93 + ((t91 * t97 + t71 * t98) + p.a1_q2_inertia_zz * t1414))
+        + ((-s_a1_q3 * t1439 + c_a1_q3 * t1440) + t1417 * t114);
+    let t1443 = (-t1412 * t72 + (-(t71 * t81 + t5 * t79) + p.a1_q1_inertia_xx * t1411))
+        + ((c_a1_q2 * t1441 + s_a1_q2 * t1442) - p.a1_q2_origin_z * t1418);
+    let t1444 = -t1403 * t115 + (-(t110 * t122 + t111 * t123) + p.a1_q3_inertia_yy * t1393);
+    let t1445 = (-t1405 * t93 + (-(t91 * t100 + t92 * t101) + p.a1_q2_inertia_yy * t1393))
+        + (t1444 - p.a1_q3_origin_x * t1406);
+    let t1446 = (t1394 * t72 + ((t70 * t78 + t5 * t76) + p.a1_q1_inertia_yy * t1393))
+        + (t1445 + p.a1_q2_origin_z * t1408);
+    let t1447 = ((((t5 * t18 - t9 * t19) - (t5 * t25 - t9 * t24)) + p.platform_inertia_yy * t1)
+            + ((s_a2_q1 * t1435 + c_a2_q1 * t1438) + (p.a2_mount_z * t1389 - p.a2_mount_x * t1422)))
+        + ((s_a1_q1 * t1443 + c_a1_q1 * t1446) + (p.a1_mount_z * t1420 - p.a1_mount_x * t1423));
+    let t1448 = ((t140 * t149 + t141 * t150) - (t140 * t147 + t141 * t146))
+        + (c_a2_q2 * t1434 - s_a2_q2 * t1433);
+    let t1449 = ((t70 * t79 + t71 * t80) - (t70 * t77 + t71 * t76))
+        + (c_a1_q2 * t1442 - s_a1_q2 * t1441);
+    let t1450 = ((((s_roll * t22 - t9 * t21) - (s_roll * t18 - t9 * t20))
+                + p.platform_inertia_zz * t1357)
+            + (t1448 + (p.a2_mount_x * t1426 - p.a2_mount_y * t1389)))
+        + (t1449 + (p.a1_mount_x * t1427 - p.a1_mount_y * t1420));
+    let t1451 = ((((t5 * t26 + s_roll * t24) - (t5 * t21 + s_roll * t23))
+                + p.platform_inertia_xx * t1359)
+            + ((c_a2_q1 * t1435 - s_a2_q1 * t1438) + (p.a2_mount_y * t1422 - p.a2_mount_z * t1426)))
+        + ((c_a1_q1 * t1443 - s_a1_q1 * t1446) + (p.a1_mount_y * t1423 - p.a1_mount_z * t1427));
+    let t1452 = t8 - t851;
+    let t1453 = (p.a2_mount_y * t15 - (s_pitch * t130 + w_platform_z * t213))
+        + (t858 - p.a2_mount_y * t1452);
+    let t1454 = t848 - t12;
+    let t1455 = ((s_pitch * t129 - p.a2_mount_y * t13) - (c_pitch * t133 + c_pitch * t125))
+        + (p.a2_mount_x * t1452 - p.a2_mount_z * t1454);
+    let t1456 = c_a2_q1 * t1453 + s_a2_q1 * t1455;
+    let t1457 = -a2_q1_dot * t134 + (t866 - s_a2_q1 * t1454);
+    let t1458 = (t134 * t144 + s_pitch * t145) + (t1456 + p.a2_q1_com_z * t1457);
+    let t1459 = (t134 * t153 + s_pitch * t154) + (t1456 + p.a2_q2_origin_z * t1457);
+    let t1460 = ((c_pitch * t130 + w_platform_x * t213) + p.a2_mount_y * t14)
+        + (-t852 + p.a2_mount_y * t1454);
+    let t1461 = (2.0 * (t136 * t152 - t134 * t154)) + t1460;
+    let t1462 = c_a2_q2 * t1459 - s_a2_q2 * t1461;
+    let t1463 = t1462 + (-2.0 * (t215 * t174 - t136 * t173));
+    let t1464 = s_a2_q2 * t1459 + c_a2_q2 * t1461;
+    let t1465 = (t216 * t174 + t215 * t175) + (t1464 - p.a2_q3_origin_x * t1457);
+    let t1466 = (-2.0 * (t217 * t187 - t136 * t188)) + (c_a2_q3 * t1463 - s_a2_q3 * t1465);
+    let t1467 = c_a2_q3 * t216 - s_a2_q3 * t215;
+    let t1468 = (t1467 * t187 + t217 * t186)
+        + ((s_a2_q3 * t1463 + c_a2_q3 * t1465) - p.a2_q3_com_x * t1457);
+    let t1469 = p.a2_q2_mass * ((-2.0 * (t215 * t165 - t136 * t166)) + t1462)
+        + (t1466 * t182 + t1468 * t183);
+    let t1470 = (t216 * t165 + t215 * t164) + (t1464 - p.a2_q2_com_x * t1457);
+    let t1471 = t1468 * t182 - t1466 * t183;
+    let t1472 = p.a2_q2_mass * t1470 + t1471;
+    let t1473 = c_a2_q2 * t1469 + s_a2_q2 * t1472;
+    let t1474 = p.a2_q1_mass * t1458 + t1473;
+    let t1475 = c_a2_q1 * t1455 - s_a2_q1 * t1453;
+    let t1476 = -a2_q1_dot * t136 + (t849 + c_a2_q1 * t1454);
+    let t1477 = (s_pitch * t143 - t136 * t144) + (t1475 - p.a2_q1_com_z * t1476);
+    let t1478 = (s_pitch * t152 - t136 * t153) + (t1475 - p.a2_q2_origin_z * t1476);
+    let t1479 = a2_q2_dot * t216 + (s_a2_q2 * t1476 + c_a2_q2 * t1452);
+    let t1480 = (t216 * t166 - t136 * t164) + (t1478 + p.a2_q2_com_x * t1479);
+    let t1481 = a2_q3_dot * t1467
+        + (s_a2_q3 * (-a2_q2_dot * t215 + (c_a2_q2 * t1476 - s_a2_q2 * t1452)) + c_a2_q3 * t1479);
+    let t1482 = (t1467 * t188 - t136 * t186)
+        + (((t216 * t173 - t136 * t175) + (t1478 + p.a2_q3_origin_x * t1479))
+                + p.a2_q3_com_x * t1481);
+    let t1483 = p.a2_q2_mass * t1480 + p.a2_q3_mass * t1482;
+    let t1484 = p.a2_q1_mass * t1477 + t1483;
+    let t1485 = c_a2_q1 * t1474 - s_a2_q1 * t1484;
+    let t1486 = (p.a1_mount_y * t15 - (s_pitch * t60 + w_platform_z * t214))
+        + (t905 - p.a1_mount_y * t1452);
+    let t1487 = ((s_pitch * t59 - p.a1_mount_y * t13) - (c_pitch * t63 + c_pitch * t55))
+        + (p.a1_mount_x * t1452 - p.a1_mount_z * t1454);
+    let t1488 = c_a1_q1 * t1486 + s_a1_q1 * t1487;
+    let t1489 = -a1_q1_dot * t64 + (t912 - s_a1_q1 * t1454);
+    let t1490 = (t64 * t74 + s_pitch * t75) + (t1488 + p.a1_q1_com_z * t1489);
+    let t1491 = (t64 * t83 + s_pitch * t84) + (t1488 + p.a1_q2_origin_z * t1489);
+    let t1492 = ((c_pitch * t60 + w_platform_x * t214) + p.a1_mount_y * t14)
+        + (-t901 + p.a1_mount_y * t1454);
+    let t1493 = (2.0 * (t66 * t82 - t64 * t84)) + t1492;
+    let t1494 = c_a1_q2 * t1491 - s_a1_q2 * t1493;
+    let t1495 = t1494 + (-2.0 * (t218 * t104 - t66 * t103));
+    let t1496 = s_a1_q2 * t1491 + c_a1_q2 * t1493;
+    let t1497 = (t219 * t104 + t218 * t105) + (t1496 - p.a1_q3_origin_x * t1489);
+    let t1498 = (-2.0 * (t220 * t117 - t66 * t118)) + (c_a1_q3 * t1495 - s_a1_q3 * t1497);
+    let t1499 = c_a1_q3 * t219 - s_a1_q3 * t218;
+    let t1500 = (t1499 * t117 + t220 * t116)
+        + ((s_a1_q3 * t1495 + c_a1_q3 * t1497) - p.a1_q3_com_x * t1489);
+    let t1501 = p.a1_q2_mass * ((-2.0 * (t218 * t95 - t66 * t96)) + t1494)
+        + (t1498 * t112 + t1500 * t113);
+    let t1502 = (t219 * t95 + t218 * t94) + (t1496 - p.a1_q2_com_x * t1489);
+    let t1503 = t1500 * t112 - t1498 * t113;
+    let t1504 = p.a1_q2_mass * t1502 + t1503;
+    let t1505 = c_a1_q2 * t1501 + s_a1_q2 * t1504;
+    let t1506 = p.a1_q1_mass * t1490 + t1505;
+    let t1507 = c_a1_q1 * t1487 - s_a1_q1 * t1486;
+    let t1508 = -a1_q1_dot * t66 + (t899 + c_a1_q1 * t1454);
+    let t1509 = (s_pitch * t73 - t66 * t74) + (t1507 - p.a1_q1_com_z * t1508);
+    let t1510 = (s_pitch * t82 - t66 * t83) + (t1507 - p.a1_q2_origin_z * t1508);
+    let t1511 = a1_q2_dot * t219 + (s_a1_q2 * t1508 + c_a1_q2 * t1452);
+    let t1512 = (t219 * t96 - t66 * t94) + (t1510 + p.a1_q2_com_x * t1511);
+    let t1513 = a1_q3_dot * t1499
+        + (s_a1_q3 * (-a1_q2_dot * t218 + (c_a1_q2 * t1508 - s_a1_q2 * t1452)) + c_a1_q3 * t1511);
+    let t1514 = (t1499 * t118 - t66 * t116)
+        + (((t219 * t103 - t66 * t105) + (t1510 + p.a1_q3_origin_x * t1511))
+                + p.a1_q3_com_x * t1513);
+    let t1515 = p.a1_q2_mass * t1512 + p.a1_q3_mass * t1514;
+    let t1516 = p.a1_q1_mass * t1509 + t1515;
+    let t1517 = c_a1_q1 * t1506 - s_a1_q1 * t1516;
+    let t1518 = t1485 + t1517;
+    let t1519 = p.a2_q1_mass * (t1460 + (2.0 * (t136 * t143 - t134 * t145)))
+        + (c_a2_q2 * t1472 - s_a2_q2 * t1469);
+    let t1520 = p.a1_q1_mass * (t1492 + (2.0 * (t66 * t73 - t64 * t75)))
+        + (c_a1_q2 * t1504 - s_a1_q2 * t1501);
+    let t1521 = t1519 + t1520;
+    let t1522 = c_pitch * t1518 + s_pitch * t1521;
+    let t1523 = s_a2_q1 * t1474 + c_a2_q1 * t1484;
+    let t1524 = s_a1_q1 * t1506 + c_a1_q1 * t1516;
+    let t1525 = t1523 + t1524;
+    let t1526 = c_pitch * t1521 - s_pitch * t1518;
+    let t1527 = c_roll * t1525 - s_roll * t1526;
+    let t1528 = (t217 * t194 - t136 * t192) - (t217 * t189 - t136 * t191);
+    let t1529 = t1482 * t185 + ((t1467 * t189 - t136 * t190) + p.a2_q3_inertia_zz * t1481);
+    let t1530 = ((t215 * t172 - t136 * t170) - (t215 * t167 - t136 * t169))
+        + (c_a2_q3 * t1528 + s_a2_q3 * t1529);
+    let t1531 = (t1480 * t163 + ((t216 * t167 - t136 * t168) + p.a2_q2_inertia_zz * t1479))
+        + ((-s_a2_q3 * t1528 + c_a2_q3 * t1529) + t1482 * t184);
+    let t1532 = (-t1477 * t142 + (-(s_pitch * t149 - t136 * t151) + p.a2_q1_inertia_xx * t1476))
+        + ((c_a2_q2 * t1530 + s_a2_q2 * t1531) - p.a2_q2_origin_z * t1483);
+    let t1533 = -t1468 * t185 + (-(t1467 * t192 + t217 * t193) + p.a2_q3_inertia_yy * t1457);
+    let t1534 = (-t1470 * t163 + (-(t216 * t170 + t215 * t171) + p.a2_q2_inertia_yy * t1457))
+        + (t1533 - p.a2_q3_origin_x * t1471);
+    let t1535 = (t1458 * t142 + ((t134 * t148 + s_pitch * t146) + p.a2_q1_inertia_yy * t1457))
+        + (t1534 + p.a2_q2_origin_z * t1473);
+    let t1536 = (t220 * t124 - t66 * t122) - (t220 * t119 - t66 * t121);
+    let t1537 = t1514 * t115 + ((t1499 * t119 - t66 * t120) + p.a1_q3_inertia_zz * t1513);
+    let t1538 = ((t218 * t102 - t66 * t100) - (t218 * t97 - t66 * t99))
+        + (c_a1_q3 * t1536 + s_a1_q3 * t1537);
+    let t1539 = (t1512 * t93 + ((t219 * t97 - t66 * t98) + p.a1_q2_inertia_zz * t1511))
+        + ((-s_a1_q3 * t1536 + c_a1_q3 * t1537) + t1514 * t114);
+    let t1540 = (-t1509 * t72 + (-(s_pitch * t79 - t66 * t81) + p.a1_q1_inertia_xx * t1508))
+        + ((c_a1_q2 * t1538 + s_a1_q2 * t1539) - p.a1_q2_origin_z * t1515);
+    let t1541 = -t1500 * t115 + (-(t1499 * t122 + t220 * t123) + p.a1_q3_inertia_yy * t1489);
+    let t1542 = (-t1502 * t93 + (-(t219 * t100 + t218 * t101) + p.a1_q2_inertia_yy * t1489))
+        + (t1541 - p.a1_q3_origin_x * t1503);
+    let t1543 = (t1490 * t72 + ((t64 * t78 + s_pitch * t76) + p.a1_q1_inertia_yy * t1489))
+        + (t1542 + p.a1_q2_origin_z * t1505);
+    let t1544 = ((((c_pitch * t19 + s_pitch * t18) - (c_pitch * t24 + s_pitch * t25))
                 + p.platform_inertia_yy * t0)
-            + ((s_a2_q1 * t1540 + c_a2_q1 * t1543) + (p.a2_mount_z * t1493 - p.a2_mount_x * t1527)))
-        + ((s_a1_q1 * t1548 + c_a1_q1 * t1551) + (p.a1_mount_z * t1525 - p.a1_mount_x * t1528));
-    let t1553 = ((t149 * t134 - t136 * t150) - (t134 * t147 - t136 * t146))
-        + (c_a2_q2 * t1539 - s_a2_q2 * t1538);
-    let t1554 = ((t79 * t64 - t66 * t80) - (t64 * t77 - t66 * t76))
-        + (c_a1_q2 * t1547 - s_a1_q2 * t1546);
-    let t1555 = (((c_pitch * t21 - c_pitch * t20) + p.platform_inertia_zz * t1460)
-            + (t1553 + (p.a2_mount_x * t1531 - p.a2_mount_y * t1493)))
-        + (t1554 + (p.a1_mount_x * t1532 - p.a1_mount_y * t1525));
-    let t1556 = (((p.platform_inertia_zz * t14 - s_pitch * t21) + p.platform_inertia_xx * t1462)
-            + ((c_a2_q1 * t1540 - s_a2_q1 * t1543) + (p.a2_mount_y * t1527 - p.a2_mount_z * t1531)))
-        + ((c_a1_q1 * t1548 - s_a1_q1 * t1551) + (p.a1_mount_y * t1528 - p.a1_mount_z * t1532));
-    let t1557 = -t131 + (-t132 + t133);
-    let t1558 = t1026 + w_platform_z * p.a2_mount_z;
-    let t1559 = c_a2_q1 * t1557 + 2.0 * s_a2_q1 * t1558;
-    let t1560 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
-    let t1561 = s_a2_q1 * t144 + (t1559 + p.a2_q1_com_z * t1560);
-    let t1562 = s_a2_q1 * t153 + (t1559 + p.a2_q2_origin_z * t1560);
-    let t1563 = -t128 - (t127 + t129);
-    let t1564 = (-2.0 * c_a2_q1 * t152 - 2.0 * s_a2_q1 * t154) + t1563;
-    let t1565 = c_a2_q2 * t1562 - s_a2_q2 * t1564;
-    let t1566 = t1565 + (-2.0 * t174 * t158 - 2.0 * c_a2_q1 * t173);
-    let t1567 = s_a2_q2 * t1562 + c_a2_q2 * t1564;
-    let t1568 = (t174 * t156 + t175 * t158) + (t1567 - p.a2_q3_origin_x * t1560);
-    let t1569 = (-2.0 * t221 * t187 - 2.0 * c_a2_q1 * t188) + (c_a2_q3 * t1566 - s_a2_q3 * t1568);
-    let t1570 = c_a2_q3 * t156 - s_a2_q3 * t158;
-    let t1571 = (t1570 * t187 + t221 * t186)
-        + ((s_a2_q3 * t1566 + c_a2_q3 * t1568) - p.a2_q3_com_x * t1560);
-    let t1572 = p.a2_q2_mass * ((-2.0 * t165 * t158 - 2.0 * c_a2_q1 * t166) + t1565)
-        + (t1569 * t182 + t1571 * t183);
-    let t1573 = (t165 * t156 + t164 * t158) + (t1567 - p.a2_q2_com_x * t1560);
-    let t1574 = t1571 * t182 - t1569 * t183;
-    let t1575 = p.a2_q2_mass * t1573 + t1574;
-    let t1576 = c_a2_q2 * t1572 + s_a2_q2 * t1575;
-    let t1577 = p.a2_q1_mass * t1561 + t1576;
-    let t1578 = 2.0 * c_a2_q1 * t1558 - s_a2_q1 * t1557;
-    let t1579 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
-    let t1580 = c_a2_q1 * t144 + (t1578 - p.a2_q1_com_z * t1579);
-    let t1581 = c_a2_q1 * t153 + (t1578 - p.a2_q2_origin_z * t1579);
-    let t1582 = a2_q2_dot * t156 + (t1035 + s_a2_q2 * t1579);
-    let t1583 = (t166 * t156 + c_a2_q1 * t164) + (t1581 + p.a2_q2_com_x * t1582);
-    let t1584 = a2_q3_dot * t1570
-        + (s_a2_q3 * (-a2_q2_dot * t158 + (-t1041 + c_a2_q2 * t1579)) + c_a2_q3 * t1582);
-    let t1585 = (t1570 * t188 + c_a2_q1 * t186)
-        + (((t173 * t156 + c_a2_q1 * t175) + (t1581 + p.a2_q3_origin_x * t1582))
-                + p.a2_q3_com_x * t1584);
-    let t1586 = p.a2_q2_mass * t1583 + p.a2_q3_mass * t1585;
-    let t1587 = p.a2_q1_mass * t1580 + t1586;
-    let t1588 = c_a2_q1 * t1577 - s_a2_q1 * t1587;
-    let t1589 = -t61 + (-t62 + t63);
-    let t1590 = t1067 + w_platform_z * p.a1_mount_z;
-    let t1591 = c_a1_q1 * t1589 + 2.0 * s_a1_q1 * t1590;
-    let t1592 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
-    let t1593 = s_a1_q1 * t74 + (t1591 + p.a1_q1_com_z * t1592);
-    let t1594 = s_a1_q1 * t83 + (t1591 + p.a1_q2_origin_z * t1592);
-    let t1595 = -t58 - (t57 + t59);
-    let t1596 = (-2.0 * c_a1_q1 * t82 - 2.0 * s_a1_q1 * t84) + t1595;
-    let t1597 = c_a1_q2 * t1594 - s_a1_q2 * t1596;
-    let t1598 = t1597 + (-2.0 * t104 * t88 - 2.0 * c_a1_q1 * t103);
-    let t1599 = s_a1_q2 * t1594 + c_a1_q2 * t1596;
-    let t1600 = (t104 * t86 + t105 * t88) + (t1599 - p.a1_q3_origin_x * t1592);
-    let t1601 = (-2.0 * t222 * t117 - 2.0 * c_a1_q1 * t118) + (c_a1_q3 * t1598 - s_a1_q3 * t1600);
-    let t1602 = c_a1_q3 * t86 - s_a1_q3 * t88;
-    let t1603 = (t1602 * t117 + t222 * t116)
-        + ((s_a1_q3 * t1598 + c_a1_q3 * t1600) - p.a1_q3_com_x * t1592);
-    let t1604 = p.a1_q2_mass * ((-2.0 * t95 * t88 - 2.0 * c_a1_q1 * t96) + t1597)
-        + (t1601 * t112 + t1603 * t113);
-    let t1605 = (t95 * t86 + t94 * t88) + (t1599 - p.a1_q2_com_x * t1592);
-    let t1606 = t1603 * t112 - t1601 * t113;
-    let t1607 = p.a1_q2_mass * t1605 + t1606;
-    let t1608 = c_a1_q2 * t1604 + s_a1_q2 * t1607;
-    let t1609 = p.a1_q1_mass * t1593 + t1608;
-    let t1610 = 2.0 * c_a1_q1 * t1590 - s_a1_q1 * t1589;
-    let t1611 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
-    let t1612 = c_a1_q1 * t74 + (t1610 - p.a1_q1_com_z * t1611);
-    let t1613 = c_a1_q1 * t83 + (t1610 - p.a1_q2_origin_z * t1611);
-    let t1614 = a1_q2_dot * t86 + (t1074 + s_a1_q2 * t1611);
-    let t1615 = (t96 * t86 + c_a1_q1 * t94) + (t1613 + p.a1_q2_com_x * t1614);
-    let t1616 = a1_q3_dot * t1602
-        + (s_a1_q3 * (-a1_q2_dot * t88 + (-t1080 + c_a1_q2 * t1611)) + c_a1_q3 * t1614);
-    let t1617 = (t1602 * t118 + c_a1_q1 * t116)
-        + (((t103 * t86 + c_a1_q1 * t105) + (t1613 + p.a1_q3_origin_x * t1614))
-                + p.a1_q3_com_x * t1616);
-    let t1618 = p.a1_q2_mass * t1615 + p.a1_q3_mass * t1617;
-    let t1619 = p.a1_q1_mass * t1612 + t1618;
-    let t1620 = c_a1_q1 * t1609 - s_a1_q1 * t1619;
-    let t1621 = t1588 + t1620;
-    let t1622 = p.a2_q1_mass * (t1563 + (-2.0 * c_a2_q1 * t143 - 2.0 * s_a2_q1 * t145))
-        + (c_a2_q2 * t1575 - s_a2_q2 * t1572);
-    let t1623 = p.a1_q1_mass * (t1595 + (-2.0 * c_a1_q1 * t73 - 2.0 * s_a1_q1 * t75))
-        + (c_a1_q2 * t1607 - s_a1_q2 * t1604);
-    let t1624 = t1622 + t1623;
-    let t1625 = c_pitch * t1621 + s_pitch * t1624;
-    let t1626 = s_a2_q1 * t1577 + c_a2_q1 * t1587;
-    let t1627 = s_a1_q1 * t1609 + c_a1_q1 * t1619;
-    let t1628 = t1626 + t1627;
-    let t1629 = c_pitch * t1624 - s_pitch * t1621;
-    let t1630 = c_roll * t1628 - s_roll * t1629;
-    let t1631 = (t221 * t194 + c_a2_q1 * t192) - (t221 * t189 + c_a2_q1 * t191);
-    let t1632 = t1585 * t185 + ((t1570 * t189 + c_a2_q1 * t190) + p.a2_q3_inertia_zz * t1584);
-    let t1633 = ((t158 * t172 + c_a2_q1 * t170) - (t167 * t158 + c_a2_q1 * t169))
-        + (c_a2_q3 * t1631 + s_a2_q3 * t1632);
-    let t1634 = (t1583 * t163 + ((t167 * t156 + c_a2_q1 * t168) + p.a2_q2_inertia_zz * t1582))
-        + ((-s_a2_q3 * t1631 + c_a2_q3 * t1632) + t1585 * t184);
-    let t1635 = (-t1580 * t142 + (-c_a2_q1 * t151 + p.a2_q1_inertia_xx * t1579))
-        + ((c_a2_q2 * t1633 + s_a2_q2 * t1634) - p.a2_q2_origin_z * t1586);
-    let t1636 = -t1571 * t185 + (-(t1570 * t192 + t221 * t193) + p.a2_q3_inertia_yy * t1560);
-    let t1637 = (-t1573 * t163 + (-(t170 * t156 + t158 * t171) + p.a2_q2_inertia_yy * t1560))
-        + (t1636 - p.a2_q3_origin_x * t1574);
-    let t1638 = (t1561 * t142 + (s_a2_q1 * t148 + p.a2_q1_inertia_yy * t1560))
-        + (t1637 + p.a2_q2_origin_z * t1576);
-    let t1639 = (t222 * t124 + c_a1_q1 * t122) - (t222 * t119 + c_a1_q1 * t121);
-    let t1640 = t1617 * t115 + ((t1602 * t119 + c_a1_q1 * t120) + p.a1_q3_inertia_zz * t1616);
-    let t1641 = ((t88 * t102 + c_a1_q1 * t100) - (t97 * t88 + c_a1_q1 * t99))
-        + (c_a1_q3 * t1639 + s_a1_q3 * t1640);
-    let t1642 = (t1615 * t93 + ((t97 * t86 + c_a1_q1 * t98) + p.a1_q2_inertia_zz * t1614))
-        + ((-s_a1_q3 * t1639 + c_a1_q3 * t1640) + t1617 * t114);
-    let t1643 = (-t1612 * t72 + (-c_a1_q1 * t81 + p.a1_q1_inertia_xx * t1611))
-        + ((c_a1_q2 * t1641 + s_a1_q2 * t1642) - p.a1_q2_origin_z * t1618);
-    let t1644 = -t1603 * t115 + (-(t1602 * t122 + t222 * t123) + p.a1_q3_inertia_yy * t1592);
-    let t1645 = (-t1605 * t93 + (-(t100 * t86 + t88 * t101) + p.a1_q2_inertia_yy * t1592))
-        + (t1644 - p.a1_q3_origin_x * t1606);
-    let t1646 = (t1593 * t72 + (s_a1_q1 * t78 + p.a1_q1_inertia_yy * t1592))
-        + (t1645 + p.a1_q2_origin_z * t1608);
-    let t1647 = ((s_a2_q1 * t1635 + c_a2_q1 * t1638) + (p.a2_mount_z * t1588 - p.a2_mount_x * t1622))
-        + ((s_a1_q1 * t1643 + c_a1_q1 * t1646) + (p.a1_mount_z * t1620 - p.a1_mount_x * t1623));
-    let t1648 = ((s_a2_q1 * t149 + c_a2_q1 * t150) - (s_a2_q1 * t147 + c_a2_q1 * t146))
-        + (c_a2_q2 * t1634 - s_a2_q2 * t1633);
-    let t1649 = ((s_a1_q1 * t79 + c_a1_q1 * t80) - (s_a1_q1 * t77 + c_a1_q1 * t76))
-        + (c_a1_q2 * t1642 - s_a1_q2 * t1641);
-    let t1650 = ((t25 + (-t18 + t22)) + (t1648 + (p.a2_mount_x * t1626 - p.a2_mount_y * t1588)))
-        + (t1649 + (p.a1_mount_x * t1627 - p.a1_mount_y * t1620));
-    let t1651 = ((-t19 + (t24 - t23))
-            + ((c_a2_q1 * t1635 - s_a2_q1 * t1638) + (p.a2_mount_y * t1622 - p.a2_mount_z * t1626)))
-        + ((c_a1_q1 * t1643 - s_a1_q1 * t1646) + (p.a1_mount_y * t1623 - p.a1_mount_z * t1627));
-    let t1652 = c_a1_q2 * t104;
-    let t1653 = (c_a1_q2 * t105 - s_a1_q2 * t104) + w_a1_q1_x * p.a1_q3_origin_x;
-    let t1654 = -2.0 * t223 * t117 + (-2.0 * c_a1_q3 * t1652 - s_a1_q3 * t1653);
-    let t1655 = -t106 - s_a1_q2 * c_a1_q3;
-    let t1656 = (t1655 * t117 + t223 * t116)
-        + ((-2.0 * s_a1_q3 * t1652 + c_a1_q3 * t1653) + w_a1_q1_x * p.a1_q3_com_x);
-    let t1657 = -2.0 * p.a1_q2_mass * c_a1_q2 * t95 + (t1654 * t112 + t1656 * t113);
-    let t1658 = (c_a1_q2 * t94 - s_a1_q2 * t95) + w_a1_q1_x * p.a1_q2_com_x;
-    let t1659 = t1656 * t112 - t1654 * t113;
-    let t1660 = p.a1_q2_mass * t1658 + t1659;
-    let t1661 = c_a1_q2 * t1657 + s_a1_q2 * t1660;
-    let t1662 = t87 - a1_q2_dot * s_a1_q2;
-    let t1663 = -s_a1_q2 * t96 + p.a1_q2_com_x * t1662;
-    let t1664 = a1_q3_dot * t1655 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t85) + c_a1_q3 * t1662);
-    let t1665 = t1655 * t118
-        + ((-s_a1_q2 * t103 + p.a1_q3_origin_x * t1662) + p.a1_q3_com_x * t1664);
-    let t1666 = p.a1_q2_mass * t1663 + p.a1_q3_mass * t1665;
-    let t1667 = c_a1_q1 * t1661 - s_a1_q1 * t1666;
-    let t1668 = c_a1_q2 * t1660 - s_a1_q2 * t1657;
-    let t1669 = c_pitch * t1667 + s_pitch * t1668;
-    let t1670 = s_a1_q1 * t1661 + c_a1_q1 * t1666;
-    let t1671 = c_pitch * t1668 - s_pitch * t1667;
-    let t1672 = c_roll * t1670 - s_roll * t1671;
-    let t1673 = t223 * t124 - t223 * t119;
-    let t1674 = t1665 * t115 + (t1655 * t119 + p.a1_q3_inertia_zz * t1664);
-    let t1675 = (c_a1_q2 * t102 - c_a1_q2 * t97) + (c_a1_q3 * t1673 + s_a1_q3 * t1674);
-    let t1676 = (t1663 * t93 + (-s_a1_q2 * t97 + p.a1_q2_inertia_zz * t1662))
-        + ((-s_a1_q3 * t1673 + c_a1_q3 * t1674) + t1665 * t114);
-    let t1677 = (-t79 + t77) + ((c_a1_q2 * t1675 + s_a1_q2 * t1676) - p.a1_q2_origin_z * t1666);
-    let t1678 = -t1656 * t115 + (-(t1655 * t122 + t223 * t123) - w_a1_q1_x * p.a1_q3_inertia_yy);
-    let t1679 = (-t1658 * t93
+            + ((s_a2_q1 * t1532 + c_a2_q1 * t1535) + (p.a2_mount_z * t1485 - p.a2_mount_x * t1519)))
+        + ((s_a1_q1 * t1540 + c_a1_q1 * t1543) + (p.a1_mount_z * t1517 - p.a1_mount_x * t1520));
+    let t1545 = ((t149 * t134 - t136 * t150) - (t134 * t147 - t136 * t146))
+        + (c_a2_q2 * t1531 - s_a2_q2 * t1530);
+    let t1546 = ((t79 * t64 - t66 * t80) - (t64 * t77 - t66 * t76))
+        + (c_a1_q2 * t1539 - s_a1_q2 * t1538);
+    let t1547 = (((c_pitch * t21 - c_pitch * t20) + p.platform_inertia_zz * t1452)
+            + (t1545 + (p.a2_mount_x * t1523 - p.a2_mount_y * t1485)))
+        + (t1546 + (p.a1_mount_x * t1524 - p.a1_mount_y * t1517));
+    let t1548 = (((p.platform_inertia_zz * t14 - s_pitch * t21) + p.platform_inertia_xx * t1454)
+            + ((c_a2_q1 * t1532 - s_a2_q1 * t1535) + (p.a2_mount_y * t1519 - p.a2_mount_z * t1523)))
+        + ((c_a1_q1 * t1540 - s_a1_q1 * t1543) + (p.a1_mount_y * t1520 - p.a1_mount_z * t1524));
+    let t1549 = -t131 + (-t132 + t133);
+    let t1550 = t1018 + w_platform_z * p.a2_mount_z;
+    let t1551 = c_a2_q1 * t1549 + 2.0 * s_a2_q1 * t1550;
+    let t1552 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
+    let t1553 = s_a2_q1 * t144 + (t1551 + p.a2_q1_com_z * t1552);
+    let t1554 = s_a2_q1 * t153 + (t1551 + p.a2_q2_origin_z * t1552);
+    let t1555 = -t128 - (t127 + t129);
+    let t1556 = (-2.0 * (c_a2_q1 * t152 + s_a2_q1 * t154)) + t1555;
+    let t1557 = c_a2_q2 * t1554 - s_a2_q2 * t1556;
+    let t1558 = t1557 + (-2.0 * (t174 * t158 + c_a2_q1 * t173));
+    let t1559 = s_a2_q2 * t1554 + c_a2_q2 * t1556;
+    let t1560 = (t174 * t156 + t175 * t158) + (t1559 - p.a2_q3_origin_x * t1552);
+    let t1561 = (-2.0 * (t221 * t187 + c_a2_q1 * t188)) + (c_a2_q3 * t1558 - s_a2_q3 * t1560);
+    let t1562 = c_a2_q3 * t156 - s_a2_q3 * t158;
+    let t1563 = (t1562 * t187 + t221 * t186)
+        + ((s_a2_q3 * t1558 + c_a2_q3 * t1560) - p.a2_q3_com_x * t1552);
+    let t1564 = p.a2_q2_mass * ((-2.0 * (t165 * t158 + c_a2_q1 * t166)) + t1557)
+        + (t1561 * t182 + t1563 * t183);
+    let t1565 = (t165 * t156 + t164 * t158) + (t1559 - p.a2_q2_com_x * t1552);
+    let t1566 = t1563 * t182 - t1561 * t183;
+    let t1567 = p.a2_q2_mass * t1565 + t1566;
+    let t1568 = c_a2_q2 * t1564 + s_a2_q2 * t1567;
+    let t1569 = p.a2_q1_mass * t1553 + t1568;
+    let t1570 = 2.0 * c_a2_q1 * t1550 - s_a2_q1 * t1549;
+    let t1571 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
+    let t1572 = c_a2_q1 * t144 + (t1570 - p.a2_q1_com_z * t1571);
+    let t1573 = c_a2_q1 * t153 + (t1570 - p.a2_q2_origin_z * t1571);
+    let t1574 = a2_q2_dot * t156 + (t1027 + s_a2_q2 * t1571);
+    let t1575 = (t166 * t156 + c_a2_q1 * t164) + (t1573 + p.a2_q2_com_x * t1574);
+    let t1576 = a2_q3_dot * t1562
+        + (s_a2_q3 * (-a2_q2_dot * t158 + (-t1033 + c_a2_q2 * t1571)) + c_a2_q3 * t1574);
+    let t1577 = (t1562 * t188 + c_a2_q1 * t186)
+        + (((t173 * t156 + c_a2_q1 * t175) + (t1573 + p.a2_q3_origin_x * t1574))
+                + p.a2_q3_com_x * t1576);
+    let t1578 = p.a2_q2_mass * t1575 + p.a2_q3_mass * t1577;
+    let t1579 = p.a2_q1_mass * t1572 + t1578;
+    let t1580 = c_a2_q1 * t1569 - s_a2_q1 * t1579;
+    let t1581 = -t61 + (-t62 + t63);
+    let t1582 = t1059 + w_platform_z * p.a1_mount_z;
+    let t1583 = c_a1_q1 * t1581 + 2.0 * s_a1_q1 * t1582;
+    let t1584 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
+    let t1585 = s_a1_q1 * t74 + (t1583 + p.a1_q1_com_z * t1584);
+    let t1586 = s_a1_q1 * t83 + (t1583 + p.a1_q2_origin_z * t1584);
+    let t1587 = -t58 - (t57 + t59);
+    let t1588 = (-2.0 * (c_a1_q1 * t82 + s_a1_q1 * t84)) + t1587;
+    let t1589 = c_a1_q2 * t1586 - s_a1_q2 * t1588;
+    let t1590 = t1589 + (-2.0 * (t104 * t88 + c_a1_q1 * t103));
+    let t1591 = s_a1_q2 * t1586 + c_a1_q2 * t1588;
+    let t1592 = (t104 * t86 + t105 * t88) + (t1591 - p.a1_q3_origin_x * t1584);
+    let t1593 = (-2.0 * (t222 * t117 + c_a1_q1 * t118)) + (c_a1_q3 * t1590 - s_a1_q3 * t1592);
+    let t1594 = c_a1_q3 * t86 - s_a1_q3 * t88;
+    let t1595 = (t1594 * t117 + t222 * t116)
+        + ((s_a1_q3 * t1590 + c_a1_q3 * t1592) - p.a1_q3_com_x * t1584);
+    let t1596 = p.a1_q2_mass * ((-2.0 * (t95 * t88 + c_a1_q1 * t96)) + t1589)
+        + (t1593 * t112 + t1595 * t113);
+    let t1597 = (t95 * t86 + t94 * t88) + (t1591 - p.a1_q2_com_x * t1584);
+    let t1598 = t1595 * t112 - t1593 * t113;
+    let t1599 = p.a1_q2_mass * t1597 + t1598;
+    let t1600 = c_a1_q2 * t1596 + s_a1_q2 * t1599;
+    let t1601 = p.a1_q1_mass * t1585 + t1600;
+    let t1602 = 2.0 * c_a1_q1 * t1582 - s_a1_q1 * t1581;
+    let t1603 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
+    let t1604 = c_a1_q1 * t74 + (t1602 - p.a1_q1_com_z * t1603);
+    let t1605 = c_a1_q1 * t83 + (t1602 - p.a1_q2_origin_z * t1603);
+    let t1606 = a1_q2_dot * t86 + (t1066 + s_a1_q2 * t1603);
+    let t1607 = (t96 * t86 + c_a1_q1 * t94) + (t1605 + p.a1_q2_com_x * t1606);
+    let t1608 = a1_q3_dot * t1594
+        + (s_a1_q3 * (-a1_q2_dot * t88 + (-t1072 + c_a1_q2 * t1603)) + c_a1_q3 * t1606);
+    let t1609 = (t1594 * t118 + c_a1_q1 * t116)
+        + (((t103 * t86 + c_a1_q1 * t105) + (t1605 + p.a1_q3_origin_x * t1606))
+                + p.a1_q3_com_x * t1608);
+    let t1610 = p.a1_q2_mass * t1607 + p.a1_q3_mass * t1609;
+    let t1611 = p.a1_q1_mass * t1604 + t1610;
+    let t1612 = c_a1_q1 * t1601 - s_a1_q1 * t1611;
+    let t1613 = t1580 + t1612;
+    let t1614 = p.a2_q1_mass * (t1555 + (-2.0 * (c_a2_q1 * t143 + s_a2_q1 * t145)))
+        + (c_a2_q2 * t1567 - s_a2_q2 * t1564);
+    let t1615 = p.a1_q1_mass * (t1587 + (-2.0 * (c_a1_q1 * t73 + s_a1_q1 * t75)))
+        + (c_a1_q2 * t1599 - s_a1_q2 * t1596);
+    let t1616 = t1614 + t1615;
+    let t1617 = c_pitch * t1613 + s_pitch * t1616;
+    let t1618 = s_a2_q1 * t1569 + c_a2_q1 * t1579;
+    let t1619 = s_a1_q1 * t1601 + c_a1_q1 * t1611;
+    let t1620 = t1618 + t1619;
+    let t1621 = c_pitch * t1616 - s_pitch * t1613;
+    let t1622 = c_roll * t1620 - s_roll * t1621;
+    let t1623 = (t221 * t194 + c_a2_q1 * t192) - (t221 * t189 + c_a2_q1 * t191);
+    let t1624 = t1577 * t185 + ((t1562 * t189 + c_a2_q1 * t190) + p.a2_q3_inertia_zz * t1576);
+    let t1625 = ((t158 * t172 + c_a2_q1 * t170) - (t167 * t158 + c_a2_q1 * t169))
+        + (c_a2_q3 * t1623 + s_a2_q3 * t1624);
+    let t1626 = (t1575 * t163 + ((t167 * t156 + c_a2_q1 * t168) + p.a2_q2_inertia_zz * t1574))
+        + ((-s_a2_q3 * t1623 + c_a2_q3 * t1624) + t1577 * t184);
+    let t1627 = (-t1572 * t142 + (-c_a2_q1 * t151 + p.a2_q1_inertia_xx * t1571))
+        + ((c_a2_q2 * t1625 + s_a2_q2 * t1626) - p.a2_q2_origin_z * t1578);
+    let t1628 = -t1563 * t185 + (-(t1562 * t192 + t221 * t193) + p.a2_q3_inertia_yy * t1552);
+    let t1629 = (-t1565 * t163 + (-(t170 * t156 + t158 * t171) + p.a2_q2_inertia_yy * t1552))
+        + (t1628 - p.a2_q3_origin_x * t1566);
+    let t1630 = (t1553 * t142 + (s_a2_q1 * t148 + p.a2_q1_inertia_yy * t1552))
+        + (t1629 + p.a2_q2_origin_z * t1568);
+    let t1631 = (t222 * t124 + c_a1_q1 * t122) - (t222 * t119 + c_a1_q1 * t121);
+    let t1632 = t1609 * t115 + ((t1594 * t119 + c_a1_q1 * t120) + p.a1_q3_inertia_zz * t1608);
+    let t1633 = ((t88 * t102 + c_a1_q1 * t100) - (t97 * t88 + c_a1_q1 * t99))
+        + (c_a1_q3 * t1631 + s_a1_q3 * t1632);
+    let t1634 = (t1607 * t93 + ((t97 * t86 + c_a1_q1 * t98) + p.a1_q2_inertia_zz * t1606))
+        + ((-s_a1_q3 * t1631 + c_a1_q3 * t1632) + t1609 * t114);
+    let t1635 = (-t1604 * t72 + (-c_a1_q1 * t81 + p.a1_q1_inertia_xx * t1603))
+        + ((c_a1_q2 * t1633 + s_a1_q2 * t1634) - p.a1_q2_origin_z * t1610);
+    let t1636 = -t1595 * t115 + (-(t1594 * t122 + t222 * t123) + p.a1_q3_inertia_yy * t1584);
+    let t1637 = (-t1597 * t93 + (-(t100 * t86 + t88 * t101) + p.a1_q2_inertia_yy * t1584))
+        + (t1636 - p.a1_q3_origin_x * t1598);
+    let t1638 = (t1585 * t72 + (s_a1_q1 * t78 + p.a1_q1_inertia_yy * t1584))
+        + (t1637 + p.a1_q2_origin_z * t1600);
+    let t1639 = ((s_a2_q1 * t1627 + c_a2_q1 * t1630) + (p.a2_mount_z * t1580 - p.a2_mount_x * t1614))
+        + ((s_a1_q1 * t1635 + c_a1_q1 * t1638) + (p.a1_mount_z * t1612 - p.a1_mount_x * t1615));
+    let t1640 = ((s_a2_q1 * t149 + c_a2_q1 * t150) - (s_a2_q1 * t147 + c_a2_q1 * t146))
+        + (c_a2_q2 * t1626 - s_a2_q2 * t1625);
+    let t1641 = ((s_a1_q1 * t79 + c_a1_q1 * t80) - (s_a1_q1 * t77 + c_a1_q1 * t76))
+        + (c_a1_q2 * t1634 - s_a1_q2 * t1633);
+    let t1642 = ((t25 + (-t18 + t22)) + (t1640 + (p.a2_mount_x * t1618 - p.a2_mount_y * t1580)))
+        + (t1641 + (p.a1_mount_x * t1619 - p.a1_mount_y * t1612));
+    let t1643 = ((-t19 + (t24 - t23))
+            + ((c_a2_q1 * t1627 - s_a2_q1 * t1630) + (p.a2_mount_y * t1614 - p.a2_mount_z * t1618)))
+        + ((c_a1_q1 * t1635 - s_a1_q1 * t1638) + (p.a1_mount_y * t1615 - p.a1_mount_z * t1619));
+    let t1644 = c_a1_q2 * t104;
+    let t1645 = (c_a1_q2 * t105 - s_a1_q2 * t104) + w_a1_q1_x * p.a1_q3_origin_x;
+    let t1646 = -2.0 * t223 * t117 + (-2.0 * c_a1_q3 * t1644 - s_a1_q3 * t1645);
+    let t1647 = -t106 - s_a1_q2 * c_a1_q3;
+    let t1648 = (t1647 * t117 + t223 * t116)
+        + ((-2.0 * s_a1_q3 * t1644 + c_a1_q3 * t1645) + w_a1_q1_x * p.a1_q3_com_x);
+    let t1649 = -2.0 * p.a1_q2_mass * c_a1_q2 * t95 + (t1646 * t112 + t1648 * t113);
+    let t1650 = (c_a1_q2 * t94 - s_a1_q2 * t95) + w_a1_q1_x * p.a1_q2_com_x;
+    let t1651 = t1648 * t112 - t1646 * t113;
+    let t1652 = p.a1_q2_mass * t1650 + t1651;
+    let t1653 = c_a1_q2 * t1649 + s_a1_q2 * t1652;
+    let t1654 = t87 - a1_q2_dot * s_a1_q2;
+    let t1655 = -s_a1_q2 * t96 + p.a1_q2_com_x * t1654;
+    let t1656 = a1_q3_dot * t1647 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t85) + c_a1_q3 * t1654);
+    let t1657 = t1647 * t118
+        + ((-s_a1_q2 * t103 + p.a1_q3_origin_x * t1654) + p.a1_q3_com_x * t1656);
+    let t1658 = p.a1_q2_mass * t1655 + p.a1_q3_mass * t1657;
+    let t1659 = c_a1_q1 * t1653 - s_a1_q1 * t1658;
+    let t1660 = c_a1_q2 * t1652 - s_a1_q2 * t1649;
+    let t1661 = c_pitch * t1659 + s_pitch * t1660;
+    let t1662 = s_a1_q1 * t1653 + c_a1_q1 * t1658;
+    let t1663 = c_pitch * t1660 - s_pitch * t1659;
+    let t1664 = c_roll * t1662 - s_roll * t1663;
+    let t1665 = t223 * t124 - t223 * t119;
+    let t1666 = t1657 * t115 + (t1647 * t119 + p.a1_q3_inertia_zz * t1656);
+    let t1667 = (c_a1_q2 * t102 - c_a1_q2 * t97) + (c_a1_q3 * t1665 + s_a1_q3 * t1666);
+    let t1668 = (t1655 * t93 + (-s_a1_q2 * t97 + p.a1_q2_inertia_zz * t1654))
+        + ((-s_a1_q3 * t1665 + c_a1_q3 * t1666) + t1657 * t114);
+    let t1669 = (-t79 + t77) + ((c_a1_q2 * t1667 + s_a1_q2 * t1668) - p.a1_q2_origin_z * t1658);
+    let t1670 = -t1648 * t115 + (-(t1647 * t122 + t223 * t123) - w_a1_q1_x * p.a1_q3_inertia_yy);
+    let t1671 = (-t1650 * t93
             + (-(c_a1_q2 * t101 - s_a1_q2 * t100) - w_a1_q1_x * p.a1_q2_inertia_yy))
-        + (t1678 - p.a1_q3_origin_x * t1659);
-    let t1680 = (t76 - t80) + (t1679 + p.a1_q2_origin_z * t1661);
-    let t1681 = (s_a1_q1 * t1677 + c_a1_q1 * t1680) + (p.a1_mount_z * t1667 - p.a1_mount_x * t1668);
-    let t1682 = c_a1_q2 * t1676 - s_a1_q2 * t1675;
-    let t1683 = t1682 + (p.a1_mount_x * t1670 - p.a1_mount_y * t1667);
-    let t1684 = (c_a1_q1 * t1677 - s_a1_q1 * t1680) + (p.a1_mount_y * t1668 - p.a1_mount_z * t1670);
-    let t1685 = -2.0 * t118 - 2.0 * c_a1_q3 * t103;
-    let t1686 = s_a1_q3 * t103;
-    let t1687 = -2.0 * w_a1_q2_y * t93 + (t1685 * t112 - 2.0 * t1686 * t113);
-    let t1688 = -2.0 * t1686 * t112 - t1685 * t113;
-    let t1689 = c_a1_q2 * t1687 + s_a1_q2 * t1688;
-    let t1690 = t933 + (2.0 * t105 + t933);
-    let t1691 = 2.0 * w_a1_q2_x * t93 + p.a1_q3_mass * t1690;
-    let t1692 = c_a1_q1 * t1689 - s_a1_q1 * t1691;
-    let t1693 = c_a1_q2 * t1688 - s_a1_q2 * t1687;
-    let t1694 = c_pitch * t1692 + s_pitch * t1693;
-    let t1695 = s_a1_q1 * t1689 + c_a1_q1 * t1691;
-    let t1696 = c_pitch * t1693 - s_pitch * t1692;
-    let t1697 = c_roll * t1695 - s_roll * t1696;
-    let t1698 = t122 - t121;
-    let t1699 = c_a1_q3 * t1698;
-    let t1700 = t120 + t123;
-    let t1701 = t1690 * t115 + t1700;
-    let t1702 = (t100 - t99) + (t1699 + s_a1_q3 * t1701);
-    let t1703 = s_a1_q3 * t1698;
-    let t1704 = (2.0 * t93 * t94 + (t98 + t101)) + ((-t1703 + c_a1_q3 * t1701) + t1690 * t114);
-    let t1705 = (c_a1_q2 * t1702 + s_a1_q2 * t1704) - p.a1_q2_origin_z * t1691;
-    let t1706 = 2.0 * t1686 * t115;
-    let t1707 = t1706 - p.a1_q3_origin_x * t1688;
-    let t1708 = t1707 + p.a1_q2_origin_z * t1689;
-    let t1709 = (s_a1_q1 * t1705 + c_a1_q1 * t1708) + (p.a1_mount_z * t1692 - p.a1_mount_x * t1693);
-    let t1710 = c_a1_q2 * t1704 - s_a1_q2 * t1702;
-    let t1711 = t1710 + (p.a1_mount_x * t1695 - p.a1_mount_y * t1692);
-    let t1712 = (c_a1_q1 * t1705 - s_a1_q1 * t1708) + (p.a1_mount_y * t1693 - p.a1_mount_z * t1695);
-    let t1713 = c_a1_q3 * w_a1_q3_y * t115;
-    let t1714 = s_a1_q3 * w_a1_q3_y * t115;
-    let t1715 = p.a1_q3_origin_x * t1714;
-    let t1716 = -2.0 * c_a1_q2 * t1713 + 2.0 * s_a1_q2 * t1714;
-    let t1717 = w_a1_q3_x * t115;
-    let t1718 = c_a1_q1 * t1716 - 2.0 * s_a1_q1 * t1717;
-    let t1719 = 2.0 * c_a1_q2 * t1714 + 2.0 * s_a1_q2 * t1713;
-    let t1720 = c_pitch * t1718 + s_pitch * t1719;
-    let t1721 = s_a1_q1 * t1716 + 2.0 * c_a1_q1 * t1717;
-    let t1722 = c_pitch * t1719 - s_pitch * t1718;
-    let t1723 = c_roll * t1721 - s_roll * t1722;
-    let t1724 = t1700 + 2.0 * t115 * t116;
-    let t1725 = t1699 + s_a1_q3 * t1724;
-    let t1726 = (-t1703 + c_a1_q3 * t1724) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t115;
-    let t1727 = (c_a1_q2 * t1725 + s_a1_q2 * t1726) - 2.0 * p.a1_q2_origin_z * t1717;
-    let t1728 = -2.0 * t1715 + p.a1_q2_origin_z * t1716;
-    let t1729 = (s_a1_q1 * t1727 + c_a1_q1 * t1728) + (p.a1_mount_z * t1718 - p.a1_mount_x * t1719);
-    let t1730 = c_a1_q2 * t1726 - s_a1_q2 * t1725;
-    let t1731 = t1730 + (p.a1_mount_x * t1721 - p.a1_mount_y * t1718);
-    let t1732 = (c_a1_q1 * t1727 - s_a1_q1 * t1728) + (p.a1_mount_y * t1719 - p.a1_mount_z * t1721);
-    let t1733 = c_a2_q2 * t174;
-    let t1734 = (c_a2_q2 * t175 - s_a2_q2 * t174) + w_a2_q1_x * p.a2_q3_origin_x;
-    let t1735 = -2.0 * t242 * t187 + (-2.0 * c_a2_q3 * t1733 - s_a2_q3 * t1734);
-    let t1736 = -t176 - s_a2_q2 * c_a2_q3;
-    let t1737 = (t1736 * t187 + t242 * t186)
-        + ((-2.0 * s_a2_q3 * t1733 + c_a2_q3 * t1734) + w_a2_q1_x * p.a2_q3_com_x);
-    let t1738 = -2.0 * p.a2_q2_mass * c_a2_q2 * t165 + (t1735 * t182 + t1737 * t183);
-    let t1739 = (c_a2_q2 * t164 - s_a2_q2 * t165) + w_a2_q1_x * p.a2_q2_com_x;
-    let t1740 = t1737 * t182 - t1735 * t183;
-    let t1741 = p.a2_q2_mass * t1739 + t1740;
-    let t1742 = c_a2_q2 * t1738 + s_a2_q2 * t1741;
-    let t1743 = t157 - a2_q2_dot * s_a2_q2;
-    let t1744 = -s_a2_q2 * t166 + p.a2_q2_com_x * t1743;
-    let t1745 = a2_q3_dot * t1736 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t155) + c_a2_q3 * t1743);
-    let t1746 = t1736 * t188
-        + ((-s_a2_q2 * t173 + p.a2_q3_origin_x * t1743) + p.a2_q3_com_x * t1745);
-    let t1747 = p.a2_q2_mass * t1744 + p.a2_q3_mass * t1746;
-    let t1748 = c_a2_q1 * t1742 - s_a2_q1 * t1747;
-    let t1749 = c_a2_q2 * t1741 - s_a2_q2 * t1738;
-    let t1750 = c_pitch * t1748 + s_pitch * t1749;
-    let t1751 = s_a2_q1 * t1742 + c_a2_q1 * t1747;
-    let t1752 = c_pitch * t1749 - s_pitch * t1748;
-    let t1753 = c_roll * t1751 - s_roll * t1752;
-    let t1754 = t242 * t194 - t242 * t189;
-    let t1755 = t1746 * t185 + (t1736 * t189 + p.a2_q3_inertia_zz * t1745);
-    let t1756 = (c_a2_q2 * t172 - c_a2_q2 * t167) + (c_a2_q3 * t1754 + s_a2_q3 * t1755);
-    let t1757 = (t1744 * t163 + (-s_a2_q2 * t167 + p.a2_q2_inertia_zz * t1743))
-        + ((-s_a2_q3 * t1754 + c_a2_q3 * t1755) + t1746 * t184);
-    let t1758 = (-t149 + t147) + ((c_a2_q2 * t1756 + s_a2_q2 * t1757) - p.a2_q2_origin_z * t1747);
-    let t1759 = -t1737 * t185 + (-(t1736 * t192 + t242 * t193) - w_a2_q1_x * p.a2_q3_inertia_yy);
-    let t1760 = (-t1739 * t163
+        + (t1670 - p.a1_q3_origin_x * t1651);
+    let t1672 = (t76 - t80) + (t1671 + p.a1_q2_origin_z * t1653);
+    let t1673 = (s_a1_q1 * t1669 + c_a1_q1 * t1672) + (p.a1_mount_z * t1659 - p.a1_mount_x * t1660);
+    let t1674 = c_a1_q2 * t1668 - s_a1_q2 * t1667;
+    let t1675 = t1674 + (p.a1_mount_x * t1662 - p.a1_mount_y * t1659);
+    let t1676 = (c_a1_q1 * t1669 - s_a1_q1 * t1672) + (p.a1_mount_y * t1660 - p.a1_mount_z * t1662);
+    let t1677 = -2.0 * (t118 + c_a1_q3 * t103);
+    let t1678 = s_a1_q3 * t103;
+    let t1679 = -2.0 * w_a1_q2_y * t93 + (t1677 * t112 - 2.0 * t1678 * t113);
+    let t1680 = -2.0 * t1678 * t112 - t1677 * t113;
+    let t1681 = c_a1_q2 * t1679 + s_a1_q2 * t1680;
+    let t1682 = t925 + (2.0 * t105 + t925);
+    let t1683 = 2.0 * w_a1_q2_x * t93 + p.a1_q3_mass * t1682;
+    let t1684 = c_a1_q1 * t1681 - s_a1_q1 * t1683;
+    let t1685 = c_a1_q2 * t1680 - s_a1_q2 * t1679;
+    let t1686 = c_pitch * t1684 + s_pitch * t1685;
+    let t1687 = s_a1_q1 * t1681 + c_a1_q1 * t1683;
+    let t1688 = c_pitch * t1685 - s_pitch * t1684;
+    let t1689 = c_roll * t1687 - s_roll * t1688;
+    let t1690 = t122 - t121;
+    let t1691 = c_a1_q3 * t1690;
+    let t1692 = t120 + t123;
+    let t1693 = t1682 * t115 + t1692;
+    let t1694 = (t100 - t99) + (t1691 + s_a1_q3 * t1693);
+    let t1695 = s_a1_q3 * t1690;
+    let t1696 = (2.0 * t93 * t94 + (t98 + t101)) + ((-t1695 + c_a1_q3 * t1693) + t1682 * t114);
+    let t1697 = (c_a1_q2 * t1694 + s_a1_q2 * t1696) - p.a1_q2_origin_z * t1683;
+    let t1698 = 2.0 * t1678 * t115;
+    let t1699 = t1698 - p.a1_q3_origin_x * t1680;
+    let t1700 = t1699 + p.a1_q2_origin_z * t1681;
+    let t1701 = (s_a1_q1 * t1697 + c_a1_q1 * t1700) + (p.a1_mount_z * t1684 - p.a1_mount_x * t1685);
+    let t1702 = c_a1_q2 * t1696 - s_a1_q2 * t1694;
+    let t1703 = t1702 + (p.a1_mount_x * t1687 - p.a1_mount_y * t1684);
+    let t1704 = (c_a1_q1 * t1697 - s_a1_q1 * t1700) + (p.a1_mount_y * t1685 - p.a1_mount_z * t1687);
+    let t1705 = c_a1_q3 * w_a1_q3_y * t115;
+    let t1706 = s_a1_q3 * w_a1_q3_y * t115;
+    let t1707 = p.a1_q3_origin_x * t1706;
+    let t1708 = -2.0 * (c_a1_q2 * t1705 - s_a1_q2 * t1706);
+    let t1709 = w_a1_q3_x * t115;
+    let t1710 = c_a1_q1 * t1708 - 2.0 * s_a1_q1 * t1709;
+    let t1711 = 2.0 * (c_a1_q2 * t1706 + s_a1_q2 * t1705);
+    let t1712 = c_pitch * t1710 + s_pitch * t1711;
+    let t1713 = s_a1_q1 * t1708 + 2.0 * c_a1_q1 * t1709;
+    let t1714 = c_pitch * t1711 - s_pitch * t1710;
+    let t1715 = c_roll * t1713 - s_roll * t1714;
+    let t1716 = t1692 + 2.0 * t115 * t116;
+    let t1717 = t1691 + s_a1_q3 * t1716;
+    let t1718 = (-t1695 + c_a1_q3 * t1716) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t115;
+    let t1719 = (c_a1_q2 * t1717 + s_a1_q2 * t1718) - 2.0 * p.a1_q2_origin_z * t1709;
+    let t1720 = -2.0 * t1707 + p.a1_q2_origin_z * t1708;
+    let t1721 = (s_a1_q1 * t1719 + c_a1_q1 * t1720) + (p.a1_mount_z * t1710 - p.a1_mount_x * t1711);
+    let t1722 = c_a1_q2 * t1718 - s_a1_q2 * t1717;
+    let t1723 = t1722 + (p.a1_mount_x * t1713 - p.a1_mount_y * t1710);
+    let t1724 = (c_a1_q1 * t1719 - s_a1_q1 * t1720) + (p.a1_mount_y * t1711 - p.a1_mount_z * t1713);
+    let t1725 = c_a2_q2 * t174;
+    let t1726 = (c_a2_q2 * t175 - s_a2_q2 * t174) + w_a2_q1_x * p.a2_q3_origin_x;
+    let t1727 = -2.0 * t242 * t187 + (-2.0 * c_a2_q3 * t1725 - s_a2_q3 * t1726);
+    let t1728 = -t176 - s_a2_q2 * c_a2_q3;
+    let t1729 = (t1728 * t187 + t242 * t186)
+        + ((-2.0 * s_a2_q3 * t1725 + c_a2_q3 * t1726) + w_a2_q1_x * p.a2_q3_com_x);
+    let t1730 = -2.0 * p.a2_q2_mass * c_a2_q2 * t165 + (t1727 * t182 + t1729 * t183);
+    let t1731 = (c_a2_q2 * t164 - s_a2_q2 * t165) + w_a2_q1_x * p.a2_q2_com_x;
+    let t1732 = t1729 * t182 - t1727 * t183;
+    let t1733 = p.a2_q2_mass * t1731 + t1732;
+    let t1734 = c_a2_q2 * t1730 + s_a2_q2 * t1733;
+    let t1735 = t157 - a2_q2_dot * s_a2_q2;
+    let t1736 = -s_a2_q2 * t166 + p.a2_q2_com_x * t1735;
+    let t1737 = a2_q3_dot * t1728 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t155) + c_a2_q3 * t1735);
+    let t1738 = t1728 * t188
+        + ((-s_a2_q2 * t173 + p.a2_q3_origin_x * t1735) + p.a2_q3_com_x * t1737);
+    let t1739 = p.a2_q2_mass * t1736 + p.a2_q3_mass * t1738;
+    let t1740 = c_a2_q1 * t1734 - s_a2_q1 * t1739;
+    let t1741 = c_a2_q2 * t1733 - s_a2_q2 * t1730;
+    let t1742 = c_pitch * t1740 + s_pitch * t1741;
+    let t1743 = s_a2_q1 * t1734 + c_a2_q1 * t1739;
+    let t1744 = c_pitch * t1741 - s_pitch * t1740;
+    let t1745 = c_roll * t1743 - s_roll * t1744;
+    let t1746 = t242 * t194 - t242 * t189;
+    let t1747 = t1738 * t185 + (t1728 * t189 + p.a2_q3_inertia_zz * t1737);
+    let t1748 = (c_a2_q2 * t172 - c_a2_q2 * t167) + (c_a2_q3 * t1746 + s_a2_q3 * t1747);
+    let t1749 = (t1736 * t163 + (-s_a2_q2 * t167 + p.a2_q2_inertia_zz * t1735))
+        + ((-s_a2_q3 * t1746 + c_a2_q3 * t1747) + t1738 * t184);
+    let t1750 = (-t149 + t147) + ((c_a2_q2 * t1748 + s_a2_q2 * t1749) - p.a2_q2_origin_z * t1739);
+    let t1751 = -t1729 * t185 + (-(t1728 * t192 + t242 * t193) - w_a2_q1_x * p.a2_q3_inertia_yy);
+    let t1752 = (-t1731 * t163
             + (-(c_a2_q2 * t171 - s_a2_q2 * t170) - w_a2_q1_x * p.a2_q2_inertia_yy))
-        + (t1759 - p.a2_q3_origin_x * t1740);
-    let t1761 = (t146 - t150) + (t1760 + p.a2_q2_origin_z * t1742);
-    let t1762 = (s_a2_q1 * t1758 + c_a2_q1 * t1761) + (p.a2_mount_z * t1748 - p.a2_mount_x * t1749);
-    let t1763 = c_a2_q2 * t1757 - s_a2_q2 * t1756;
-    let t1764 = t1763 + (p.a2_mount_x * t1751 - p.a2_mount_y * t1748);
-    let t1765 = (c_a2_q1 * t1758 - s_a2_q1 * t1761) + (p.a2_mount_y * t1749 - p.a2_mount_z * t1751);
-    let t1766 = -2.0 * t188 - 2.0 * c_a2_q3 * t173;
-    let t1767 = s_a2_q3 * t173;
-    let t1768 = -2.0 * w_a2_q2_y * t163 + (t1766 * t182 - 2.0 * t1767 * t183);
-    let t1769 = -2.0 * t1767 * t182 - t1766 * t183;
-    let t1770 = c_a2_q2 * t1768 + s_a2_q2 * t1769;
-    let t1771 = t888 + (2.0 * t175 + t888);
-    let t1772 = 2.0 * w_a2_q2_x * t163 + p.a2_q3_mass * t1771;
-    let t1773 = c_a2_q1 * t1770 - s_a2_q1 * t1772;
-    let t1774 = c_a2_q2 * t1769 - s_a2_q2 * t1768;
-    let t1775 = c_pitch * t1773 + s_pitch * t1774;
-    let t1776 = s_a2_q1 * t1770 + c_a2_q1 * t1772;
-    let t1777 = c_pitch * t1774 - s_pitch * t1773;
-    let t1778 = c_roll * t1776 - s_roll * t1777;
-    let t1779 = t192 - t191;
-    let t1780 = c_a2_q3 * t1779;
-    let t1781 = t190 + t193;
-    let t1782 = t1771 * t185 + t1781;
-    let t1783 = (t170 - t169) + (t1780 + s_a2_q3 * t1782);
-    let t1784 = s_a2_q3 * t1779;
-    let t1785 = (2.0 * t163 * t164 + (t168 + t171)) + ((-t1784 + c_a2_q3 * t1782) + t1771 * t184);
-    let t1786 = (c_a2_q2 * t1783 + s_a2_q2 * t1785) - p.a2_q2_origin_z * t1772;
-    let t1787 = 2.0 * t1767 * t185;
-    let t1788 = t1787 - p.a2_q3_origin_x * t1769;
-    let t1789 = t1788 + p.a2_q2_origin_z * t1770;
-    let t1790 = (s_a2_q1 * t1786 + c_a2_q1 * t1789) + (p.a2_mount_z * t1773 - p.a2_mount_x * t1774);
-    let t1791 = c_a2_q2 * t1785 - s_a2_q2 * t1783;
-    let t1792 = t1791 + (p.a2_mount_x * t1776 - p.a2_mount_y * t1773);
-    let t1793 = (c_a2_q1 * t1786 - s_a2_q1 * t1789) + (p.a2_mount_y * t1774 - p.a2_mount_z * t1776);
-    let t1794 = c_a2_q3 * w_a2_q3_y * t185;
-    let t1795 = s_a2_q3 * w_a2_q3_y * t185;
-    let t1796 = p.a2_q3_origin_x * t1795;
-    let t1797 = -2.0 * c_a2_q2 * t1794 + 2.0 * s_a2_q2 * t1795;
-    let t1798 = w_a2_q3_x * t185;
-    let t1799 = c_a2_q1 * t1797 - 2.0 * s_a2_q1 * t1798;
-    let t1800 = 2.0 * c_a2_q2 * t1795 + 2.0 * s_a2_q2 * t1794;
-    let t1801 = c_pitch * t1799 + s_pitch * t1800;
-    let t1802 = s_a2_q1 * t1797 + 2.0 * c_a2_q1 * t1798;
-    let t1803 = c_pitch * t1800 - s_pitch * t1799;
-    let t1804 = c_roll * t1802 - s_roll * t1803;
-    let t1805 = t1781 + 2.0 * t185 * t186;
-    let t1806 = t1780 + s_a2_q3 * t1805;
-    let t1807 = (-t1784 + c_a2_q3 * t1805) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t185;
-    let t1808 = (c_a2_q2 * t1806 + s_a2_q2 * t1807) - 2.0 * p.a2_q2_origin_z * t1798;
-    let t1809 = -2.0 * t1796 + p.a2_q2_origin_z * t1797;
-    let t1810 = (s_a2_q1 * t1808 + c_a2_q1 * t1809) + (p.a2_mount_z * t1799 - p.a2_mount_x * t1800);
-    let t1811 = c_a2_q2 * t1807 - s_a2_q2 * t1806;
-    let t1812 = t1811 + (p.a2_mount_x * t1802 - p.a2_mount_y * t1799);
-    let t1813 = (c_a2_q1 * t1808 - s_a2_q1 * t1809) + (p.a2_mount_y * t1800 - p.a2_mount_z * t1802);
-    let mut h_0_0 = t349;
+        + (t1751 - p.a2_q3_origin_x * t1732);
+    let t1753 = (t146 - t150) + (t1752 + p.a2_q2_origin_z * t1734);
+    let t1754 = (s_a2_q1 * t1750 + c_a2_q1 * t1753) + (p.a2_mount_z * t1740 - p.a2_mount_x * t1741);
+    let t1755 = c_a2_q2 * t1749 - s_a2_q2 * t1748;
+    let t1756 = t1755 + (p.a2_mount_x * t1743 - p.a2_mount_y * t1740);
+    let t1757 = (c_a2_q1 * t1750 - s_a2_q1 * t1753) + (p.a2_mount_y * t1741 - p.a2_mount_z * t1743);
+    let t1758 = -2.0 * (t188 + c_a2_q3 * t173);
+    let t1759 = s_a2_q3 * t173;
+    let t1760 = -2.0 * w_a2_q2_y * t163 + (t1758 * t182 - 2.0 * t1759 * t183);
+    let t1761 = -2.0 * t1759 * t182 - t1758 * t183;
+    let t1762 = c_a2_q2 * t1760 + s_a2_q2 * t1761;
+    let t1763 = t880 + (2.0 * t175 + t880);
+    let t1764 = 2.0 * w_a2_q2_x * t163 + p.a2_q3_mass * t1763;
+    let t1765 = c_a2_q1 * t1762 - s_a2_q1 * t1764;
+    let t1766 = c_a2_q2 * t1761 - s_a2_q2 * t1760;
+    let t1767 = c_pitch * t1765 + s_pitch * t1766;
+    let t1768 = s_a2_q1 * t1762 + c_a2_q1 * t1764;
+    let t1769 = c_pitch * t1766 - s_pitch * t1765;
+    let t1770 = c_roll * t1768 - s_roll * t1769;
+    let t1771 = t192 - t191;
+    let t1772 = c_a2_q3 * t1771;
+    let t1773 = t190 + t193;
+    let t1774 = t1763 * t185 + t1773;
+    let t1775 = (t170 - t169) + (t1772 + s_a2_q3 * t1774);
+    let t1776 = s_a2_q3 * t1771;
+    let t1777 = (2.0 * t163 * t164 + (t168 + t171)) + ((-t1776 + c_a2_q3 * t1774) + t1763 * t184);
+    let t1778 = (c_a2_q2 * t1775 + s_a2_q2 * t1777) - p.a2_q2_origin_z * t1764;
+    let t1779 = 2.0 * t1759 * t185;
+    let t1780 = t1779 - p.a2_q3_origin_x * t1761;
+    let t1781 = t1780 + p.a2_q2_origin_z * t1762;
+    let t1782 = (s_a2_q1 * t1778 + c_a2_q1 * t1781) + (p.a2_mount_z * t1765 - p.a2_mount_x * t1766);
+    let t1783 = c_a2_q2 * t1777 - s_a2_q2 * t1775;
+    let t1784 = t1783 + (p.a2_mount_x * t1768 - p.a2_mount_y * t1765);
+    let t1785 = (c_a2_q1 * t1778 - s_a2_q1 * t1781) + (p.a2_mount_y * t1766 - p.a2_mount_z * t1768);
+    let t1786 = c_a2_q3 * w_a2_q3_y * t185;
+    let t1787 = s_a2_q3 * w_a2_q3_y * t185;
+    let t1788 = p.a2_q3_origin_x * t1787;
+    let t1789 = -2.0 * (c_a2_q2 * t1786 - s_a2_q2 * t1787);
+    let t1790 = w_a2_q3_x * t185;
+    let t1791 = c_a2_q1 * t1789 - 2.0 * s_a2_q1 * t1790;
+    let t1792 = 2.0 * (c_a2_q2 * t1787 + s_a2_q2 * t1786);
+    let t1793 = c_pitch * t1791 + s_pitch * t1792;
+    let t1794 = s_a2_q1 * t1789 + 2.0 * c_a2_q1 * t1790;
+    let t1795 = c_pitch * t1792 - s_pitch * t1791;
+    let t1796 = c_roll * t1794 - s_roll * t1795;
+    let t1797 = t1773 + 2.0 * t185 * t186;
+    let t1798 = t1772 + s_a2_q3 * t1797;
+    let t1799 = (-t1776 + c_a2_q3 * t1797) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t185;
+    let t1800 = (c_a2_q2 * t1798 + s_a2_q2 * t1799) - 2.0 * p.a2_q2_origin_z * t1790;
+    let t1801 = -2.0 * t1788 + p.a2_q2_origin_z * t1789;
+    let t1802 = (s_a2_q1 * t1800 + c_a2_q1 * t1801) + (p.a2_mount_z * t1791 - p.a2_mount_x * t1792);
+    let t1803 = c_a2_q2 * t1799 - s_a2_q2 * t1798;
+    let t1804 = t1803 + (p.a2_mount_x * t1794 - p.a2_mount_y * t1791);
+    let t1805 = (c_a2_q1 * t1800 - s_a2_q1 * t1801) + (p.a2_mount_y * t1792 - p.a2_mount_z * t1794);
+    let mut h_0_0 = t341;
     let mut h_1_0 = 0.0;
-    let mut h_1_1 = t349;
+    let mut h_1_1 = t341;
     let mut h_2_0 = 0.0;
     let mut h_2_1 = 0.0;
-    let mut h_2_2 = t349;
-    let mut h_3_0 = -s_yaw * t354 - c_yaw * t362;
-    let mut h_3_1 = c_yaw * t354 - s_yaw * t362;
+    let mut h_2_2 = t341;
+    let mut h_3_0 = -s_yaw * t346 - c_yaw * t354;
+    let mut h_3_1 = c_yaw * t346 - s_yaw * t354;
     let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t363
-        + c_roll * (s_roll * t361
-                + c_roll * (c_pitch * (-t356 + c_pitch * t348) - s_pitch * (t359 - s_pitch * t343)));
-    let mut h_4_0 = -s_yaw * t364;
-    let mut h_4_1 = c_yaw * t364;
-    let mut h_4_2 = t362;
-    let mut h_4_3 = s_roll * t358 + c_roll * (c_pitch * t360 - s_pitch * t357);
-    let mut h_4_4 = c_pitch * t357 + s_pitch * t360;
-    let mut h_5_0 = c_yaw * t355 + s_yaw * t366;
-    let mut h_5_1 = s_yaw * t355 - c_yaw * t366;
-    let mut h_5_2 = c_roll * t365;
-    let mut h_5_3 = t363;
-    let mut h_5_4 = t358;
-    let mut h_5_5 = t346;
-    let h_6_0 = -c_yaw * t370 - s_yaw * t372;
-    let h_6_1 = c_yaw * t372 - s_yaw * t370;
-    let h_6_2 = s_roll * t314 + c_roll * t371;
-    let h_6_3 = s_roll * t368 + c_roll * (c_pitch * t369 - s_pitch * t367);
-    let h_6_4 = c_pitch * t367 + s_pitch * t369;
-    let h_6_5 = t368;
-    let h_6_6 = t323;
-    let mut h_7_0 = c_yaw * t378 - s_yaw * t380;
-    let mut h_7_1 = s_yaw * t378 + c_yaw * t380;
-    let mut h_7_2 = s_roll * t317 + c_roll * t379;
-    let mut h_7_3 = s_roll * t377 + c_roll * (c_pitch * t375 - s_pitch * t376);
-    let mut h_7_4 = c_pitch * t376 + s_pitch * t375;
-    let mut h_7_5 = t377;
-    let mut h_7_7 = t308;
+    let mut h_3_3 = s_roll * t355
+        + c_roll * (s_roll * t353
+                + c_roll * (c_pitch * (-t348 + c_pitch * t340) - s_pitch * (t351 - s_pitch * t335)));
+    let mut h_4_0 = -s_yaw * t356;
+    let mut h_4_1 = c_yaw * t356;
+    let mut h_4_2 = t354;
+    let mut h_4_3 = s_roll * t350 + c_roll * (c_pitch * t352 - s_pitch * t349);
+    let mut h_4_4 = c_pitch * t349 + s_pitch * t352;
+    let mut h_5_0 = c_yaw * t347 + s_yaw * t358;
+    let mut h_5_1 = s_yaw * t347 - c_yaw * t358;
+    let mut h_5_2 = c_roll * t357;
+    let mut h_5_3 = t355;
+    let mut h_5_4 = t350;
+    let mut h_5_5 = t338;
+    let h_6_0 = -c_yaw * t362 - s_yaw * t364;
+    let h_6_1 = c_yaw * t364 - s_yaw * t362;
+    let h_6_2 = s_roll * t309 + c_roll * t363;
+    let h_6_3 = s_roll * t360 + c_roll * (c_pitch * t361 - s_pitch * t359);
+    let h_6_4 = c_pitch * t359 + s_pitch * t361;
+    let h_6_5 = t360;
+    let h_6_6 = t318;
+    let mut h_7_0 = c_yaw * t370 - s_yaw * t372;
+    let mut h_7_1 = s_yaw * t370 + c_yaw * t372;
+    let mut h_7_2 = s_roll * t312 + c_roll * t371;
+    let mut h_7_3 = s_roll * t369 + c_roll * (c_pitch * t367 - s_pitch * t368);
+    let mut h_7_4 = c_pitch * t368 + s_pitch * t367;
+    let mut h_7_5 = t369;
+    let mut h_7_7 = t303;
     let h_8_0 = c_yaw * t233 - s_yaw * t235;
     let h_8_1 = c_yaw * t235 + s_yaw * t233;
     let h_8_2 = c_roll * t234 + s_roll * t231;
-    let h_8_3 = s_roll * t382 + c_roll * (c_pitch * t236 - s_pitch * t381);
-    let h_8_4 = s_pitch * t236 + c_pitch * t381;
-    let h_8_5 = t382;
+    let h_8_3 = s_roll * t374 + c_roll * (c_pitch * t236 - s_pitch * t373);
+    let h_8_4 = s_pitch * t236 + c_pitch * t373;
+    let h_8_5 = t374;
     let h_8_7 = t240;
     let h_8_8 = t238;
-    let h_9_0 = -c_yaw * t386 - s_yaw * t388;
-    let h_9_1 = c_yaw * t388 - s_yaw * t386;
-    let h_9_2 = s_roll * t276 + c_roll * t387;
-    let h_9_3 = s_roll * t384 + c_roll * (c_pitch * t385 - s_pitch * t383);
-    let h_9_4 = c_pitch * t383 + s_pitch * t385;
-    let h_9_5 = t384;
-    let h_9_9 = t285;
-    let mut h_10_0 = c_yaw * t394 - s_yaw * t396;
-    let mut h_10_1 = s_yaw * t394 + c_yaw * t396;
-    let mut h_10_2 = s_roll * t279 + c_roll * t395;
-    let mut h_10_3 = s_roll * t393 + c_roll * (c_pitch * t391 - s_pitch * t392);
-    let mut h_10_4 = c_pitch * t392 + s_pitch * t391;
-    let mut h_10_5 = t393;
-    let mut h_10_10 = t270;
+    let h_9_0 = -c_yaw * t378 - s_yaw * t380;
+    let h_9_1 = c_yaw * t380 - s_yaw * t378;
+    let h_9_2 = s_roll * t275 + c_roll * t379;
+    let h_9_3 = s_roll * t376 + c_roll * (c_pitch * t377 - s_pitch * t375);
+    let h_9_4 = c_pitch * t375 + s_pitch * t377;
+    let h_9_5 = t376;
+    let h_9_9 = t284;
+    let mut h_10_0 = c_yaw * t386 - s_yaw * t388;
+    let mut h_10_1 = s_yaw * t386 + c_yaw * t388;
+    let mut h_10_2 = s_roll * t278 + c_roll * t387;
+    let mut h_10_3 = s_roll * t385 + c_roll * (c_pitch * t383 - s_pitch * t384);
+    let mut h_10_4 = c_pitch * t384 + s_pitch * t383;
+    let mut h_10_5 = t385;
+    let mut h_10_10 = t269;
     let h_11_0 = c_yaw * t252 - s_yaw * t254;
     let h_11_1 = c_yaw * t254 + s_yaw * t252;
     let h_11_2 = c_roll * t253 + s_roll * t250;
-    let h_11_3 = s_roll * t398 + c_roll * (c_pitch * t255 - s_pitch * t397);
-    let h_11_4 = s_pitch * t255 + c_pitch * t397;
-    let h_11_5 = t398;
+    let h_11_3 = s_roll * t390 + c_roll * (c_pitch * t255 - s_pitch * t389);
+    let h_11_4 = s_pitch * t255 + c_pitch * t389;
+    let h_11_5 = t390;
     let h_11_10 = t259;
     let h_11_11 = t257;
     let inv_d_11 = 1.0 / h_11_11;
@@ -7610,26 +7576,26 @@ pub fn forward_dynamics_derivatives(
     let l_1_0 = h_1_0 * inv_d_1;
     h_0_0 -= l_1_0 * h_1_0;
     let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t599 - s_yaw * t601) + tau_x;
-    let mut x_1 = -(s_yaw * t599 + c_yaw * t601) + tau_y;
-    let mut x_2 = -((-t206 - t203 - t200 - t197) + (s_roll * t594 + c_roll * t600))
-        - (-p.gravity_z * t349 + (-t205 - t202 - t199 - t196)) + tau_z;
-    let mut x_3 = -(s_roll * t597 + c_roll * (c_pitch * t598 - s_pitch * t596)) + tau_yaw;
-    let mut x_4 = -((t405 * t206 + t413 * t203 + t421 * t200 + t429 * t197 - t399 * t206
-                - t206 * t50 - t407 * t203 - t203 * t43 - t415 * t200 - t200 * t36 - t423 * t197
+    let mut x_0 = -(c_yaw * t591 - s_yaw * t593) + tau_x;
+    let mut x_1 = -(s_yaw * t591 + c_yaw * t593) + tau_y;
+    let mut x_2 = -((-t206 - t203 - t200 - t197) + (s_roll * t586 + c_roll * t592))
+        - (-p.gravity_z * t341 + (-t205 - t202 - t199 - t196)) + tau_z;
+    let mut x_3 = -(s_roll * t589 + c_roll * (c_pitch * t590 - s_pitch * t588)) + tau_yaw;
+    let mut x_4 = -((t397 * t206 + t405 * t203 + t413 * t200 + t421 * t197 - t391 * t206
+                - t206 * t50 - t399 * t203 - t203 * t43 - t407 * t200 - t200 * t36 - t415 * t197
                 - t197 * t29)
-            + (c_pitch * t596 + s_pitch * t598))
-        - (-(p.gravity_z * t352 - t355 * t3) + (c_roll * t604 - s_roll * t605)) + tau_roll;
-    let mut x_5 = -((t401 * t206 + t403 * t206 + t409 * t203 + t411 * t203 + t417 * t200
-                + t419 * t200 + t425 * t197 + t427 * t197)
-            + t597)
-        - (-(-t17 * t350 - t16 * t353) + (c_pitch * t602 - s_pitch * t603)) + tau_pitch;
-    let mut x_6 = -t590 + (t16 * s_a1_q1 + c_a1_q1 * t3) * t313 + tau_a1_q1;
-    let mut x_7 = -t582 + (-t90 * t312 - t89 * t226) + tau_a1_q2;
-    let mut x_8 = -t528 - (t89 * s_a1_q3 + t90 * c_a1_q3) * t115 + tau_a1_q3;
-    let mut x_9 = -t572 + (t16 * s_a2_q1 + c_a2_q1 * t3) * t275 + tau_a2_q1;
-    let mut x_10 = -t564 + (-t160 * t274 - t159 * t245) + tau_a2_q2;
-    let mut x_11 = -t555 - (t159 * s_a2_q3 + t160 * c_a2_q3) * t185 + tau_a2_q3;
+            + (c_pitch * t588 + s_pitch * t590))
+        - (-(p.gravity_z * t344 - t347 * t3) + (c_roll * t596 - s_roll * t597)) + tau_roll;
+    let mut x_5 = -((t393 * t206 + t395 * t206 + t401 * t203 + t403 * t203 + t409 * t200
+                + t411 * t200 + t417 * t197 + t419 * t197)
+            + t589)
+        - (-(-t17 * t342 - t16 * t345) + (c_pitch * t594 - s_pitch * t595)) + tau_pitch;
+    let mut x_6 = -t582 + (t16 * s_a1_q1 + c_a1_q1 * t3) * t308 + tau_a1_q1;
+    let mut x_7 = -t574 + (-t90 * t307 - t89 * t226) + tau_a1_q2;
+    let mut x_8 = -t520 - (t89 * s_a1_q3 + t90 * c_a1_q3) * t115 + tau_a1_q3;
+    let mut x_9 = -t564 + (t16 * s_a2_q1 + c_a2_q1 * t3) * t274 + tau_a2_q1;
+    let mut x_10 = -t556 + (-t160 * t273 - t159 * t245) + tau_a2_q2;
+    let mut x_11 = -t547 - (t159 * s_a2_q3 + t160 * c_a2_q3) * t185 + tau_a2_q3;
     x_10 -= l_11_10 * x_11;
     x_5 -= l_11_5 * x_11;
     x_4 -= l_11_4 * x_11;
@@ -7772,756 +7738,756 @@ pub fn forward_dynamics_derivatives(
     let a2_q1_ddot = qdd[9];
     let a2_q2_ddot = qdd[10];
     let a2_q3_ddot = qdd[11];
-    let t606 = -p.gravity_z + z_ddot;
-    let t607 = c_yaw * x_ddot + s_yaw * y_ddot;
-    let t608 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t609 = t431 + s_roll * yaw_ddot;
-    let t610 = -t432 + c_roll * yaw_ddot;
-    let t611 = c_roll * t608 + s_roll * t606;
-    let t612 = c_roll * t606 - s_roll * t608;
-    let t613 = c_pitch * roll_ddot - s_pitch * t610;
-    let t614 = s_pitch * roll_ddot + c_pitch * t610;
-    let t615 = -t433 + t613;
-    let t616 = t434 + t614;
-    let t617 = c_pitch * t607 - s_pitch * t612;
-    let t618 = s_pitch * t607 + c_pitch * t612;
-    let t619 = t609 + pitch_ddot;
-    let t620 = t437 + (t617 + (p.a1_mount_z * t619 - p.a1_mount_y * t616));
-    let t621 = t438 + (t611 + (p.a1_mount_x * t616 - p.a1_mount_z * t615));
-    let t622 = t440 + (t618 + (p.a1_mount_y * t615 - p.a1_mount_x * t619));
-    let t623 = c_a1_q1 * t615 + s_a1_q1 * t619;
-    let t624 = c_a1_q1 * t619 - s_a1_q1 * t615;
-    let t625 = t444 + t623;
-    let t626 = -t445 + t624;
-    let t627 = c_a1_q1 * t620 + s_a1_q1 * t621;
-    let t628 = c_a1_q1 * t621 - s_a1_q1 * t620;
-    let t629 = t616 + a1_q1_ddot;
-    let t630 = t450 + (t627 + p.a1_q2_origin_z * t626);
-    let t631 = t451 + (t628 - p.a1_q2_origin_z * t625);
-    let t632 = t452 + t622;
-    let t633 = c_a1_q2 * t625 - s_a1_q2 * t629;
-    let t634 = s_a1_q2 * t625 + c_a1_q2 * t629;
-    let t635 = -t456 + t633;
-    let t636 = t457 + t634;
-    let t637 = c_a1_q2 * t630 - s_a1_q2 * t632;
-    let t638 = s_a1_q2 * t630 + c_a1_q2 * t632;
-    let t639 = t626 + a1_q2_ddot;
-    let t640 = t461 + t637;
-    let t641 = t463 + (t638 - p.a1_q3_origin_x * t639);
-    let t642 = t466 + (s_a1_q3 * t635 + c_a1_q3 * t636);
-    let t643 = c_a1_q3 * t640 - s_a1_q3 * t641;
-    let t644 = s_a1_q3 * t640 + c_a1_q3 * t641;
-    let t645 = t639 + a1_q3_ddot;
-    let t646 = t468 + (t617 + (p.a2_mount_z * t619 - p.a2_mount_y * t616));
-    let t647 = t469 + (t611 + (p.a2_mount_x * t616 - p.a2_mount_z * t615));
-    let t648 = t471 + (t618 + (p.a2_mount_y * t615 - p.a2_mount_x * t619));
-    let t649 = c_a2_q1 * t615 + s_a2_q1 * t619;
-    let t650 = c_a2_q1 * t619 - s_a2_q1 * t615;
-    let t651 = t475 + t649;
-    let t652 = -t476 + t650;
-    let t653 = c_a2_q1 * t646 + s_a2_q1 * t647;
-    let t654 = c_a2_q1 * t647 - s_a2_q1 * t646;
-    let t655 = t616 + a2_q1_ddot;
-    let t656 = t481 + (t653 + p.a2_q2_origin_z * t652);
-    let t657 = t482 + (t654 - p.a2_q2_origin_z * t651);
-    let t658 = t483 + t648;
-    let t659 = c_a2_q2 * t651 - s_a2_q2 * t655;
-    let t660 = s_a2_q2 * t651 + c_a2_q2 * t655;
-    let t661 = -t487 + t659;
-    let t662 = t488 + t660;
-    let t663 = c_a2_q2 * t656 - s_a2_q2 * t658;
-    let t664 = s_a2_q2 * t656 + c_a2_q2 * t658;
-    let t665 = t652 + a2_q2_ddot;
-    let t666 = t492 + t663;
-    let t667 = t494 + (t664 - p.a2_q3_origin_x * t665);
-    let t668 = t497 + (s_a2_q3 * t661 + c_a2_q3 * t662);
-    let t669 = c_a2_q3 * t666 - s_a2_q3 * t667;
-    let t670 = s_a2_q3 * t666 + c_a2_q3 * t667;
-    let t671 = t665 + a2_q3_ddot;
-    let t672 = p.platform_mass * t617;
-    let t673 = t503 + (t627 + p.a1_q1_com_z * t626);
-    let t674 = t504 + (t628 - p.a1_q1_com_z * t625);
-    let t675 = t512 + (t631 + p.a1_q2_com_x * t636);
-    let t676 = t513 + (t638 - p.a1_q2_com_x * t639);
-    let t677 = t519 + t643;
-    let t678 = t520 + ((t462 + (t631 + p.a1_q3_origin_x * t636)) + p.a1_q3_com_x * t642);
-    let t679 = t521 + (t644 - p.a1_q3_com_x * t645);
-    let t680 = t678 * t115 + (t527 + p.a1_q3_inertia_zz * t642);
-    let t681 = t530 + (t653 + p.a2_q1_com_z * t652);
-    let t682 = t531 + (t654 - p.a2_q1_com_z * t651);
-    let t683 = t539 + (t657 + p.a2_q2_com_x * t662);
-    let t684 = t540 + (t664 - p.a2_q2_com_x * t665);
-    let t685 = t546 + t669;
-    let t686 = t547 + ((t493 + (t657 + p.a2_q3_origin_x * t662)) + p.a2_q3_com_x * t668);
-    let t687 = t548 + (t670 - p.a2_q3_com_x * t671);
-    let t688 = t686 * t185 + (t554 + p.a2_q3_inertia_zz * t668);
-    let t689 = t685 * t182;
-    let t690 = t687 * t183;
-    let t691 = t687 * t182;
-    let t692 = t685 * t183;
-    let t693 = t691 - t692;
-    let t694 = s_a2_q3 * t688;
-    let t695 = c_a2_q3 * t688;
-    let t696 = p.a2_q2_mass * (t538 + t663) + (t689 + t690);
-    let t697 = p.a2_q2_mass * t683 + p.a2_q3_mass * t686;
-    let t698 = p.a2_q2_mass * t684 + t693;
-    let t699 = t543 + (t558 + t694);
-    let t700 = (t683 * t163 + (t545 + p.a2_q2_inertia_zz * t662)) + ((-t559 + t695) + t686 * t184);
-    let t701 = c_a2_q2 * t696;
-    let t702 = s_a2_q2 * t698;
-    let t703 = t701 + t702;
-    let t704 = c_a2_q2 * t698;
-    let t705 = s_a2_q2 * t696;
-    let t706 = c_a2_q2 * t699;
-    let t707 = s_a2_q2 * t700;
-    let t708 = c_a2_q2 * t700;
-    let t709 = s_a2_q2 * t699;
-    let t710 = p.a2_q1_mass * t681 + t703;
-    let t711 = p.a2_q1_mass * t682 + t697;
-    let t712 = p.a2_q1_mass * (t532 + t648) + (t704 - t705);
-    let t713 = (-t682 * t142 + (-t535 + p.a2_q1_inertia_xx * t651))
-        + ((t706 + t707) - p.a2_q2_origin_z * t697);
-    let t714 = (t681 * t142 + (t536 + p.a2_q1_inertia_yy * t652))
-        + (((-t684 * t163 + (-t544 + p.a2_q2_inertia_yy * t665))
-                    + ((-t687 * t185 + (-t553 + p.a2_q3_inertia_yy * t671))
-                            - p.a2_q3_origin_x * t693))
-                + p.a2_q2_origin_z * t703);
-    let t715 = c_a2_q1 * t710;
-    let t716 = s_a2_q1 * t711;
-    let t717 = t715 - t716;
-    let t718 = s_a2_q1 * t710;
-    let t719 = c_a2_q1 * t711;
-    let t720 = t718 + t719;
-    let t721 = c_a2_q1 * t713;
-    let t722 = s_a2_q1 * t714;
-    let t723 = s_a2_q1 * t713;
-    let t724 = c_a2_q1 * t714;
-    let t725 = t677 * t112;
-    let t726 = t679 * t113;
-    let t727 = t679 * t112;
-    let t728 = t677 * t113;
-    let t729 = t727 - t728;
-    let t730 = s_a1_q3 * t680;
-    let t731 = c_a1_q3 * t680;
-    let t732 = p.a1_q2_mass * (t511 + t637) + (t725 + t726);
-    let t733 = p.a1_q2_mass * t675 + p.a1_q3_mass * t678;
-    let t734 = p.a1_q2_mass * t676 + t729;
-    let t735 = t516 + (t576 + t730);
-    let t736 = (t675 * t93 + (t518 + p.a1_q2_inertia_zz * t636)) + ((-t577 + t731) + t678 * t114);
-    let t737 = c_a1_q2 * t732;
-    let t738 = s_a1_q2 * t734;
-    let t739 = t737 + t738;
-    let t740 = c_a1_q2 * t734;
-    let t741 = s_a1_q2 * t732;
-    let t742 = c_a1_q2 * t735;
-    let t743 = s_a1_q2 * t736;
-    let t744 = c_a1_q2 * t736;
-    let t745 = s_a1_q2 * t735;
-    let t746 = p.a1_q1_mass * t673 + t739;
-    let t747 = p.a1_q1_mass * t674 + t733;
-    let t748 = p.a1_q1_mass * (t505 + t622) + (t740 - t741);
-    let t749 = (-t674 * t72 + (-t508 + p.a1_q1_inertia_xx * t625))
-        + ((t742 + t743) - p.a1_q2_origin_z * t733);
-    let t750 = (t673 * t72 + (t509 + p.a1_q1_inertia_yy * t626))
-        + (((-t676 * t93 + (-t517 + p.a1_q2_inertia_yy * t639))
-                    + ((-t679 * t115 + (-t526 + p.a1_q3_inertia_yy * t645))
-                            - p.a1_q3_origin_x * t729))
-                + p.a1_q2_origin_z * t739);
-    let t751 = c_a1_q1 * t746;
-    let t752 = s_a1_q1 * t747;
-    let t753 = t751 - t752;
-    let t754 = s_a1_q1 * t746;
-    let t755 = c_a1_q1 * t747;
-    let t756 = t754 + t755;
-    let t757 = c_a1_q1 * t749;
-    let t758 = s_a1_q1 * t750;
-    let t759 = s_a1_q1 * t749;
-    let t760 = c_a1_q1 * t750;
-    let t761 = (t672 + t717) + t753;
-    let t762 = (p.platform_mass * t611 + t720) + t756;
-    let t763 = (p.platform_mass * t618 + t712) + t748;
-    let t764 = ((t499 + p.platform_inertia_xx * t615)
-            + ((t721 - t722) + (p.a2_mount_y * t712 - p.a2_mount_z * t720)))
-        + ((t757 - t758) + (p.a1_mount_y * t748 - p.a1_mount_z * t756));
-    let t765 = ((t502 + p.platform_inertia_zz * t616)
-            + ((t537 + (t708 - t709)) + (p.a2_mount_x * t720 - p.a2_mount_y * t717)))
-        + ((t510 + (t744 - t745)) + (p.a1_mount_x * t756 - p.a1_mount_y * t753));
-    let t766 = c_pitch * t761;
-    let t767 = s_pitch * t763;
-    let t768 = t766 + t767;
-    let t769 = c_pitch * t763;
-    let t770 = s_pitch * t761;
-    let t771 = t769 - t770;
-    let t772 = c_pitch * t765;
-    let t773 = s_pitch * t764;
-    let t774 = c_roll * t762;
-    let t775 = s_roll * t771;
-    let t776 = t774 - t775;
-    let t793 = -t607;
-    let t794 = c_roll * t793;
-    let t795 = c_pitch * t608 + t793 * t10;
-    let t796 = c_a2_q1 * t795 + s_a2_q1 * t794;
-    let t797 = s_pitch * t608 - t793 * t6;
-    let t798 = c_a2_q2 * t796 - s_a2_q2 * t797;
-    let t799 = s_a2_q2 * t796 + c_a2_q2 * t797;
-    let t800 = c_a2_q3 * t798 - s_a2_q3 * t799;
-    let t801 = s_a2_q3 * t798 + c_a2_q3 * t799;
-    let t802 = p.a2_q2_mass * t798 + (t800 * t182 + t801 * t183);
-    let t803 = t801 * t182 - t800 * t183;
-    let t804 = p.a2_q2_mass * t799 + t803;
-    let t805 = c_a2_q2 * t802 + s_a2_q2 * t804;
-    let t806 = p.a2_q1_mass * t796 + t805;
-    let t807 = c_a2_q1 * t794 - s_a2_q1 * t795;
-    let t808 = p.a2_q2_mass * t807 + p.a2_q3_mass * t807;
-    let t809 = p.a2_q1_mass * t807 + t808;
-    let t810 = c_a2_q1 * t806 - s_a2_q1 * t809;
-    let t811 = c_a1_q1 * t795 + s_a1_q1 * t794;
-    let t812 = c_a1_q2 * t811 - s_a1_q2 * t797;
-    let t813 = s_a1_q2 * t811 + c_a1_q2 * t797;
-    let t814 = c_a1_q3 * t812 - s_a1_q3 * t813;
-    let t815 = s_a1_q3 * t812 + c_a1_q3 * t813;
-    let t816 = p.a1_q2_mass * t812 + (t814 * t112 + t815 * t113);
-    let t817 = t815 * t112 - t814 * t113;
-    let t818 = p.a1_q2_mass * t813 + t817;
-    let t819 = c_a1_q2 * t816 + s_a1_q2 * t818;
-    let t820 = p.a1_q1_mass * t811 + t819;
-    let t821 = c_a1_q1 * t794 - s_a1_q1 * t795;
-    let t822 = p.a1_q2_mass * t821 + p.a1_q3_mass * t821;
-    let t823 = p.a1_q1_mass * t821 + t822;
-    let t824 = c_a1_q1 * t820 - s_a1_q1 * t823;
-    let t825 = (p.platform_mass * t795 + t810) + t824;
-    let t826 = p.a2_q1_mass * t797 + (c_a2_q2 * t804 - s_a2_q2 * t802);
-    let t827 = p.a1_q1_mass * t797 + (c_a1_q2 * t818 - s_a1_q2 * t816);
-    let t828 = (p.platform_mass * t797 + t826) + t827;
-    let t829 = c_pitch * t825 + s_pitch * t828;
-    let t830 = s_a2_q1 * t806 + c_a2_q1 * t809;
-    let t831 = s_a1_q1 * t820 + c_a1_q1 * t823;
-    let t832 = (p.platform_mass * t794 + t830) + t831;
-    let t833 = c_pitch * t828 - s_pitch * t825;
-    let t834 = c_roll * t832 - s_roll * t833;
-    let t835 = t807 * t185;
-    let t836 = t807 * t163 + (c_a2_q3 * t835 + t807 * t184);
-    let t837 = -t807 * t142 + ((t835 * t176 + s_a2_q2 * t836) - p.a2_q2_origin_z * t808);
-    let t838 = t801 * t185;
-    let t839 = -t799 * t163 + (-t838 - p.a2_q3_origin_x * t803);
-    let t840 = t796 * t142 + (t839 + p.a2_q2_origin_z * t805);
-    let t841 = t821 * t115;
-    let t842 = t821 * t93 + (c_a1_q3 * t841 + t821 * t114);
-    let t843 = -t821 * t72 + ((t841 * t106 + s_a1_q2 * t842) - p.a1_q2_origin_z * t822);
-    let t844 = t815 * t115;
-    let t845 = -t813 * t93 + (-t844 - p.a1_q3_origin_x * t817);
-    let t846 = t811 * t72 + (t845 + p.a1_q2_origin_z * t819);
-    let t847 = ((s_a2_q1 * t837 + c_a2_q1 * t840) + (p.a2_mount_z * t810 - p.a2_mount_x * t826))
-        + ((s_a1_q1 * t843 + c_a1_q1 * t846) + (p.a1_mount_z * t824 - p.a1_mount_x * t827));
-    let t848 = c_a2_q2 * t836 - t835 * t177;
-    let t849 = c_a1_q2 * t842 - t841 * t107;
-    let t850 = (t848 + (p.a2_mount_x * t830 - p.a2_mount_y * t810))
-        + (t849 + (p.a1_mount_x * t831 - p.a1_mount_y * t824));
-    let t851 = ((c_a2_q1 * t837 - s_a2_q1 * t840) + (p.a2_mount_y * t826 - p.a2_mount_z * t830))
-        + ((c_a1_q1 * t843 - s_a1_q1 * t846) + (p.a1_mount_y * t827 - p.a1_mount_z * t831));
-    let t852 = -t611;
-    let t853 = c_pitch * t852;
-    let t854 = s_pitch * t852;
-    let t855 = t854;
-    let t863 = -t609;
-    let t864 = pitch_dot * t856 + c_pitch * t863;
-    let t865 = ((t133 * t0 + w_platform_y * t861) - (w_platform_z * t862 - t130 * t859))
-        + (-t855 + (p.a2_mount_z * t610 - p.a2_mount_y * t864));
-    let t868 = pitch_dot * t859 - s_pitch * t863;
-    let t869 = ((w_platform_z * t867 - t129 * t859) - (t133 * t856 + w_platform_x * t861))
-        + (t612 + (p.a2_mount_x * t864 - p.a2_mount_z * t868));
-    let t870 = c_a2_q1 * t865 + s_a2_q1 * t869;
-    let t871 = -a2_q1_dot * t858 + (c_a2_q1 * t610 - s_a2_q1 * t868);
-    let t872 = (t858 * t144 - t859 * t145) + (t870 + p.a2_q1_com_z * t871);
-    let t876 = (t858 * t153 - t859 * t154) + (t870 + p.a2_q2_origin_z * t871);
-    let t877 = t853;
-    let t878 = ((t130 * t856 + w_platform_x * t862) - (t129 * t0 + w_platform_y * t867))
-        + (t877 + (p.a2_mount_y * t868 - p.a2_mount_x * t610));
-    let t879 = (-2.0 * t875 * t152 - 2.0 * t858 * t154) + t878;
-    let t880 = c_a2_q2 * t876 - s_a2_q2 * t879;
-    let t883 = t880 + (-2.0 * t873 * t174 - 2.0 * t875 * t173);
-    let t884 = s_a2_q2 * t876 + c_a2_q2 * t879;
-    let t885 = (t881 * t174 + t873 * t175) + (t884 - p.a2_q3_origin_x * t871);
-    let t886 = (-2.0 * t882 * t187 - 2.0 * t875 * t188) + (c_a2_q3 * t883 - s_a2_q3 * t885);
-    let t889 = (t887 * t187 + t882 * t186)
-        + ((s_a2_q3 * t883 + c_a2_q3 * t885) - p.a2_q3_com_x * t871);
-    let t890 = p.a2_q2_mass * ((-2.0 * t873 * t165 - 2.0 * t875 * t166) + t880)
-        + (t886 * t182 + t889 * t183);
-    let t891 = (t881 * t165 + t873 * t164) + (t884 - p.a2_q2_com_x * t871);
-    let t892 = t889 * t182 - t886 * t183;
-    let t893 = p.a2_q2_mass * t891 + t892;
-    let t894 = c_a2_q2 * t890 + s_a2_q2 * t893;
-    let t895 = p.a2_q1_mass * t872 + t894;
-    let t896 = c_a2_q1 * t869 - s_a2_q1 * t865;
-    let t897 = a2_q1_dot * t875 + (c_a2_q1 * t868 + s_a2_q1 * t610);
-    let t898 = (t875 * t144 - t859 * t143) + (t896 - p.a2_q1_com_z * t897);
-    let t899 = (t875 * t153 - t859 * t152) + (t896 - p.a2_q2_origin_z * t897);
-    let t900 = a2_q2_dot * t881 + (s_a2_q2 * t897 + c_a2_q2 * t864);
-    let t901 = (t881 * t166 + t875 * t164) + (t899 + p.a2_q2_com_x * t900);
-    let t902 = a2_q3_dot * t887
-        + (s_a2_q3 * (-a2_q2_dot * t873 + (c_a2_q2 * t897 - s_a2_q2 * t864)) + c_a2_q3 * t900);
-    let t903 = (t887 * t188 + t875 * t186)
-        + (((t881 * t173 + t875 * t175) + (t899 + p.a2_q3_origin_x * t900)) + p.a2_q3_com_x * t902);
-    let t904 = p.a2_q2_mass * t901 + p.a2_q3_mass * t903;
-    let t905 = p.a2_q1_mass * t898 + t904;
-    let t906 = c_a2_q1 * t895 - s_a2_q1 * t905;
-    let t912 = ((t63 * t0 + w_platform_y * t910) - (w_platform_z * t911 - t60 * t859))
-        + (-t855 + (p.a1_mount_z * t610 - p.a1_mount_y * t864));
-    let t915 = ((w_platform_z * t914 - t59 * t859) - (t63 * t856 + w_platform_x * t910))
-        + (t612 + (p.a1_mount_x * t864 - p.a1_mount_z * t868));
-    let t916 = c_a1_q1 * t912 + s_a1_q1 * t915;
-    let t917 = -a1_q1_dot * t908 + (c_a1_q1 * t610 - s_a1_q1 * t868);
-    let t918 = (t908 * t74 - t859 * t75) + (t916 + p.a1_q1_com_z * t917);
-    let t922 = (t908 * t83 - t859 * t84) + (t916 + p.a1_q2_origin_z * t917);
-    let t923 = ((t60 * t856 + w_platform_x * t911) - (t59 * t0 + w_platform_y * t914))
-        + (t877 + (p.a1_mount_y * t868 - p.a1_mount_x * t610));
-    let t924 = (-2.0 * t921 * t82 - 2.0 * t908 * t84) + t923;
-    let t925 = c_a1_q2 * t922 - s_a1_q2 * t924;
-    let t928 = t925 + (-2.0 * t919 * t104 - 2.0 * t921 * t103);
-    let t929 = s_a1_q2 * t922 + c_a1_q2 * t924;
-    let t930 = (t926 * t104 + t919 * t105) + (t929 - p.a1_q3_origin_x * t917);
-    let t931 = (-2.0 * t927 * t117 - 2.0 * t921 * t118) + (c_a1_q3 * t928 - s_a1_q3 * t930);
-    let t934 = (t932 * t117 + t927 * t116)
-        + ((s_a1_q3 * t928 + c_a1_q3 * t930) - p.a1_q3_com_x * t917);
-    let t935 = p.a1_q2_mass * ((-2.0 * t919 * t95 - 2.0 * t921 * t96) + t925)
-        + (t931 * t112 + t934 * t113);
-    let t936 = (t926 * t95 + t919 * t94) + (t929 - p.a1_q2_com_x * t917);
-    let t937 = t934 * t112 - t931 * t113;
-    let t938 = p.a1_q2_mass * t936 + t937;
-    let t939 = c_a1_q2 * t935 + s_a1_q2 * t938;
-    let t940 = p.a1_q1_mass * t918 + t939;
-    let t941 = c_a1_q1 * t915 - s_a1_q1 * t912;
-    let t942 = a1_q1_dot * t921 + (c_a1_q1 * t868 + s_a1_q1 * t610);
-    let t943 = (t921 * t74 - t859 * t73) + (t941 - p.a1_q1_com_z * t942);
-    let t944 = (t921 * t83 - t859 * t82) + (t941 - p.a1_q2_origin_z * t942);
-    let t945 = a1_q2_dot * t926 + (s_a1_q2 * t942 + c_a1_q2 * t864);
-    let t946 = (t926 * t96 + t921 * t94) + (t944 + p.a1_q2_com_x * t945);
-    let t947 = a1_q3_dot * t932
-        + (s_a1_q3 * (-a1_q2_dot * t919 + (c_a1_q2 * t942 - s_a1_q2 * t864)) + c_a1_q3 * t945);
-    let t948 = (t932 * t118 + t921 * t116)
-        + (((t926 * t103 + t921 * t105) + (t944 + p.a1_q3_origin_x * t945)) + p.a1_q3_com_x * t947);
-    let t949 = p.a1_q2_mass * t946 + p.a1_q3_mass * t948;
-    let t950 = p.a1_q1_mass * t943 + t949;
-    let t951 = c_a1_q1 * t940 - s_a1_q1 * t950;
-    let t952 = (-p.platform_mass * t854 + t906) + t951;
-    let t953 = p.a2_q1_mass * (t878 + (-2.0 * t875 * t143 - 2.0 * t858 * t145))
-        + (c_a2_q2 * t893 - s_a2_q2 * t890);
-    let t954 = p.a1_q1_mass * (t923 + (-2.0 * t921 * t73 - 2.0 * t908 * t75))
-        + (c_a1_q2 * t938 - s_a1_q2 * t935);
-    let t955 = (p.platform_mass * t853 + t953) + t954;
-    let t956 = c_pitch * t952 + s_pitch * t955;
-    let t957 = s_a2_q1 * t895 + c_a2_q1 * t905;
-    let t958 = s_a1_q1 * t940 + c_a1_q1 * t950;
-    let t959 = (p.platform_mass * t612 + t957) + t958;
-    let t960 = c_pitch * t955 - s_pitch * t952;
-    let t961 = (-s_roll * t762 + c_roll * t959) - (c_roll * t771 + s_roll * t960);
-    let t971 = t903 * t185 + ((t887 * t189 + t875 * t190) + p.a2_q3_inertia_zz * t902);
-    let t972 = ((t873 * t172 + t875 * t170) - (t873 * t167 + t875 * t169))
-        + (c_a2_q3 * t970 + s_a2_q3 * t971);
-    let t973 = (t901 * t163 + ((t881 * t167 + t875 * t168) + p.a2_q2_inertia_zz * t900))
-        + ((-s_a2_q3 * t970 + c_a2_q3 * t971) + t903 * t184);
-    let t974 = (-t898 * t142 + (-(t875 * t151 - t859 * t149) + p.a2_q1_inertia_xx * t897))
-        + ((c_a2_q2 * t972 + s_a2_q2 * t973) - p.a2_q2_origin_z * t904);
-    let t975 = -t889 * t185 + (-(t887 * t192 + t882 * t193) + p.a2_q3_inertia_yy * t871);
-    let t976 = (-t891 * t163 + (-(t881 * t170 + t873 * t171) + p.a2_q2_inertia_yy * t871))
-        + (t975 - p.a2_q3_origin_x * t892);
-    let t977 = (t872 * t142 + ((t858 * t148 - t859 * t146) + p.a2_q1_inertia_yy * t871))
-        + (t976 + p.a2_q2_origin_z * t894);
-    let t979 = t948 * t115 + ((t932 * t119 + t921 * t120) + p.a1_q3_inertia_zz * t947);
-    let t980 = ((t919 * t102 + t921 * t100) - (t919 * t97 + t921 * t99))
-        + (c_a1_q3 * t978 + s_a1_q3 * t979);
-    let t981 = (t946 * t93 + ((t926 * t97 + t921 * t98) + p.a1_q2_inertia_zz * t945))
-        + ((-s_a1_q3 * t978 + c_a1_q3 * t979) + t948 * t114);
-    let t982 = (-t943 * t72 + (-(t921 * t81 - t859 * t79) + p.a1_q1_inertia_xx * t942))
-        + ((c_a1_q2 * t980 + s_a1_q2 * t981) - p.a1_q2_origin_z * t949);
-    let t983 = -t934 * t115 + (-(t932 * t122 + t927 * t123) + p.a1_q3_inertia_yy * t917);
-    let t984 = (-t936 * t93 + (-(t926 * t100 + t919 * t101) + p.a1_q2_inertia_yy * t917))
-        + (t983 - p.a1_q3_origin_x * t937);
-    let t985 = (t918 * t72 + ((t908 * t78 - t859 * t76) + p.a1_q1_inertia_yy * t917))
-        + (t984 + p.a1_q2_origin_z * t939);
-    let t986 = ((((t856 * t19 - t859 * t18) - (t856 * t24 - t859 * t25))
-                + p.platform_inertia_yy * t610)
-            + ((s_a2_q1 * t974 + c_a2_q1 * t977) + (p.a2_mount_z * t906 - p.a2_mount_x * t953)))
-        + ((s_a1_q1 * t982 + c_a1_q1 * t985) + (p.a1_mount_z * t951 - p.a1_mount_x * t954));
-    let t987 = ((t858 * t149 + t875 * t150) - (t858 * t147 + t875 * t146))
-        + (c_a2_q2 * t973 - s_a2_q2 * t972);
-    let t988 = ((t908 * t79 + t921 * t80) - (t908 * t77 + t921 * t76))
-        + (c_a1_q2 * t981 - s_a1_q2 * t980);
-    let t989 = ((((t856 * t21 + t0 * t22) - (t856 * t20 + t0 * t18)) + p.platform_inertia_zz * t864)
-            + (t987 + (p.a2_mount_x * t957 - p.a2_mount_y * t906)))
-        + (t988 + (p.a1_mount_x * t958 - p.a1_mount_y * t951));
-    let t990 = ((((t0 * t24 - t859 * t26) - (t0 * t23 - t859 * t21)) + p.platform_inertia_xx * t868)
-            + ((c_a2_q1 * t974 - s_a2_q1 * t977) + (p.a2_mount_y * t953 - p.a2_mount_z * t957)))
-        + ((c_a1_q1 * t982 - s_a1_q1 * t985) + (p.a1_mount_y * t954 - p.a1_mount_z * t958));
-    let t1019 = -t618;
-    let t1028 = t613 + pitch_dot * t1020;
-    let t1029 = (p.a2_mount_y * t1025 - (t470 + w_platform_z * t1027))
-        + (t1019 - p.a2_mount_y * t1028);
-    let t1030 = -t434 - t614;
-    let t1031 = ((w_platform_x * t129 - w_platform_z * t125) - (t133 * t1020 + t1020 * t125))
-        + (p.a2_mount_x * t1028 - p.a2_mount_z * t1030);
-    let t1032 = c_a2_q1 * t1029 + s_a2_q1 * t1031;
-    let t1033 = -a2_q1_dot * t1024 - s_a2_q1 * t1030;
-    let t1034 = (t144 * t1024 + w_platform_x * t145) + (t1032 + p.a2_q1_com_z * t1033);
-    let t1037 = (t153 * t1024 + w_platform_x * t154) + (t1032 + p.a2_q2_origin_z * t1033);
-    let t1038 = ((t130 * t1020 + w_platform_x * t1027) + w_platform_y * t125)
-        + (t617 + p.a2_mount_y * t1030);
-    let t1039 = (2.0 * t1022 * t152 - 2.0 * t1024 * t154) + t1038;
-    let t1040 = c_a2_q2 * t1037 - s_a2_q2 * t1039;
-    let t1044 = t1040 + (-2.0 * t1036 * t174 + 2.0 * t1022 * t173);
-    let t1045 = s_a2_q2 * t1037 + c_a2_q2 * t1039;
-    let t1046 = (t1042 * t174 + t1036 * t175) + (t1045 - p.a2_q3_origin_x * t1033);
-    let t1047 = (-2.0 * t1043 * t187 + 2.0 * t1022 * t188) + (c_a2_q3 * t1044 - s_a2_q3 * t1046);
-    let t1049 = (t1048 * t187 + t1043 * t186)
-        + ((s_a2_q3 * t1044 + c_a2_q3 * t1046) - p.a2_q3_com_x * t1033);
-    let t1050 = p.a2_q2_mass * ((-2.0 * t1036 * t165 + 2.0 * t1022 * t166) + t1040)
-        + (t1047 * t182 + t1049 * t183);
-    let t1051 = (t1042 * t165 + t1036 * t164) + (t1045 - p.a2_q2_com_x * t1033);
-    let t1052 = t1049 * t182 - t1047 * t183;
-    let t1053 = p.a2_q2_mass * t1051 + t1052;
-    let t1054 = c_a2_q2 * t1050 + s_a2_q2 * t1053;
-    let t1055 = p.a2_q1_mass * t1034 + t1054;
-    let t1056 = c_a2_q1 * t1031 - s_a2_q1 * t1029;
-    let t1057 = -a2_q1_dot * t1022 + c_a2_q1 * t1030;
-    let t1058 = (w_platform_x * t143 - t1022 * t144) + (t1056 - p.a2_q1_com_z * t1057);
-    let t1059 = (w_platform_x * t152 - t1022 * t153) + (t1056 - p.a2_q2_origin_z * t1057);
-    let t1060 = a2_q2_dot * t1042 + (s_a2_q2 * t1057 + c_a2_q2 * t1028);
-    let t1061 = (t1042 * t166 - t1022 * t164) + (t1059 + p.a2_q2_com_x * t1060);
-    let t1062 = a2_q3_dot * t1048
-        + (s_a2_q3 * (-a2_q2_dot * t1036 + (c_a2_q2 * t1057 - s_a2_q2 * t1028)) + c_a2_q3 * t1060);
-    let t1063 = (t1048 * t188 - t1022 * t186)
-        + (((t1042 * t173 - t1022 * t175) + (t1059 + p.a2_q3_origin_x * t1060))
-                + p.a2_q3_com_x * t1062);
-    let t1064 = p.a2_q2_mass * t1061 + p.a2_q3_mass * t1063;
-    let t1065 = p.a2_q1_mass * t1058 + t1064;
-    let t1066 = c_a2_q1 * t1055 - s_a2_q1 * t1065;
-    let t1069 = (p.a1_mount_y * t1025 - (t439 + w_platform_z * t1068))
-        + (t1019 - p.a1_mount_y * t1028);
-    let t1070 = ((w_platform_x * t59 - w_platform_z * t55) - (t63 * t1020 + t1020 * t55))
-        + (p.a1_mount_x * t1028 - p.a1_mount_z * t1030);
-    let t1071 = c_a1_q1 * t1069 + s_a1_q1 * t1070;
-    let t1072 = -a1_q1_dot * t1023 - s_a1_q1 * t1030;
-    let t1073 = (t74 * t1023 + w_platform_x * t75) + (t1071 + p.a1_q1_com_z * t1072);
-    let t1076 = (t83 * t1023 + w_platform_x * t84) + (t1071 + p.a1_q2_origin_z * t1072);
-    let t1077 = ((t60 * t1020 + w_platform_x * t1068) + w_platform_y * t55)
-        + (t617 + p.a1_mount_y * t1030);
-    let t1078 = (2.0 * t1021 * t82 - 2.0 * t1023 * t84) + t1077;
-    let t1079 = c_a1_q2 * t1076 - s_a1_q2 * t1078;
-    let t1083 = t1079 + (-2.0 * t1075 * t104 + 2.0 * t1021 * t103);
-    let t1084 = s_a1_q2 * t1076 + c_a1_q2 * t1078;
-    let t1085 = (t1081 * t104 + t1075 * t105) + (t1084 - p.a1_q3_origin_x * t1072);
-    let t1086 = (-2.0 * t1082 * t117 + 2.0 * t1021 * t118) + (c_a1_q3 * t1083 - s_a1_q3 * t1085);
-    let t1088 = (t1087 * t117 + t1082 * t116)
-        + ((s_a1_q3 * t1083 + c_a1_q3 * t1085) - p.a1_q3_com_x * t1072);
-    let t1089 = p.a1_q2_mass * ((-2.0 * t1075 * t95 + 2.0 * t1021 * t96) + t1079)
-        + (t1086 * t112 + t1088 * t113);
-    let t1090 = (t1081 * t95 + t1075 * t94) + (t1084 - p.a1_q2_com_x * t1072);
-    let t1091 = t1088 * t112 - t1086 * t113;
-    let t1092 = p.a1_q2_mass * t1090 + t1091;
-    let t1093 = c_a1_q2 * t1089 + s_a1_q2 * t1092;
-    let t1094 = p.a1_q1_mass * t1073 + t1093;
-    let t1095 = c_a1_q1 * t1070 - s_a1_q1 * t1069;
-    let t1096 = -a1_q1_dot * t1021 + c_a1_q1 * t1030;
-    let t1097 = (w_platform_x * t73 - t1021 * t74) + (t1095 - p.a1_q1_com_z * t1096);
-    let t1098 = (w_platform_x * t82 - t1021 * t83) + (t1095 - p.a1_q2_origin_z * t1096);
-    let t1099 = a1_q2_dot * t1081 + (s_a1_q2 * t1096 + c_a1_q2 * t1028);
-    let t1100 = (t1081 * t96 - t1021 * t94) + (t1098 + p.a1_q2_com_x * t1099);
-    let t1101 = a1_q3_dot * t1087
-        + (s_a1_q3 * (-a1_q2_dot * t1075 + (c_a1_q2 * t1096 - s_a1_q2 * t1028)) + c_a1_q3 * t1099);
-    let t1102 = (t1087 * t118 - t1021 * t116)
-        + (((t1081 * t103 - t1021 * t105) + (t1098 + p.a1_q3_origin_x * t1099))
-                + p.a1_q3_com_x * t1101);
-    let t1103 = p.a1_q2_mass * t1100 + p.a1_q3_mass * t1102;
-    let t1104 = p.a1_q1_mass * t1097 + t1103;
-    let t1105 = c_a1_q1 * t1094 - s_a1_q1 * t1104;
-    let t1106 = (p.platform_mass * t1019 + t1066) + t1105;
-    let t1107 = p.a2_q1_mass * (t1038 + (2.0 * t1022 * t143 - 2.0 * t1024 * t145))
-        + (c_a2_q2 * t1053 - s_a2_q2 * t1050);
-    let t1108 = p.a1_q1_mass * (t1077 + (2.0 * t1021 * t73 - 2.0 * t1023 * t75))
-        + (c_a1_q2 * t1092 - s_a1_q2 * t1089);
-    let t1109 = (t672 + t1107) + t1108;
-    let t1110 = (-t770 + c_pitch * t1106) + (t769 + s_pitch * t1109);
-    let t1111 = s_a2_q1 * t1055 + c_a2_q1 * t1065;
-    let t1112 = s_a1_q1 * t1094 + c_a1_q1 * t1104;
-    let t1113 = t1111 + t1112;
-    let t1114 = (-t767 + c_pitch * t1109) - (t766 + s_pitch * t1106);
-    let t1115 = c_roll * t1113 - s_roll * t1114;
-    let t1125 = t1063 * t185 + ((t1048 * t189 - t1022 * t190) + p.a2_q3_inertia_zz * t1062);
-    let t1126 = ((t1036 * t172 - t1022 * t170) - (t1036 * t167 - t1022 * t169))
-        + (c_a2_q3 * t1124 + s_a2_q3 * t1125);
-    let t1127 = (t1061 * t163 + ((t1042 * t167 - t1022 * t168) + p.a2_q2_inertia_zz * t1060))
-        + ((-s_a2_q3 * t1124 + c_a2_q3 * t1125) + t1063 * t184);
-    let t1128 = (-t1058 * t142
-            + (-(w_platform_x * t149 - t1022 * t151) + p.a2_q1_inertia_xx * t1057))
-        + ((c_a2_q2 * t1126 + s_a2_q2 * t1127) - p.a2_q2_origin_z * t1064);
-    let t1129 = -t1049 * t185 + (-(t1048 * t192 + t1043 * t193) + p.a2_q3_inertia_yy * t1033);
-    let t1130 = (-t1051 * t163 + (-(t1042 * t170 + t1036 * t171) + p.a2_q2_inertia_yy * t1033))
-        + (t1129 - p.a2_q3_origin_x * t1052);
-    let t1131 = (t1034 * t142 + ((t1024 * t148 + w_platform_x * t146) + p.a2_q1_inertia_yy * t1033))
-        + (t1130 + p.a2_q2_origin_z * t1054);
-    let t1133 = t1102 * t115 + ((t1087 * t119 - t1021 * t120) + p.a1_q3_inertia_zz * t1101);
-    let t1134 = ((t1075 * t102 - t1021 * t100) - (t1075 * t97 - t1021 * t99))
-        + (c_a1_q3 * t1132 + s_a1_q3 * t1133);
-    let t1135 = (t1100 * t93 + ((t1081 * t97 - t1021 * t98) + p.a1_q2_inertia_zz * t1099))
-        + ((-s_a1_q3 * t1132 + c_a1_q3 * t1133) + t1102 * t114);
-    let t1136 = (-t1097 * t72 + (-(w_platform_x * t79 - t1021 * t81) + p.a1_q1_inertia_xx * t1096))
-        + ((c_a1_q2 * t1134 + s_a1_q2 * t1135) - p.a1_q2_origin_z * t1103);
-    let t1137 = -t1088 * t115 + (-(t1087 * t122 + t1082 * t123) + p.a1_q3_inertia_yy * t1072);
-    let t1138 = (-t1090 * t93 + (-(t1081 * t100 + t1075 * t101) + p.a1_q2_inertia_yy * t1072))
-        + (t1137 - p.a1_q3_origin_x * t1091);
-    let t1139 = (t1073 * t72 + ((t1023 * t78 + w_platform_x * t76) + p.a1_q1_inertia_yy * t1072))
-        + (t1138 + p.a1_q2_origin_z * t1093);
-    let t1140 = (((w_platform_x * t18 + t1020 * t19) - (t1020 * t24 + w_platform_x * t25))
-            + ((s_a2_q1 * t1128 + c_a2_q1 * t1131) + (p.a2_mount_z * t1066 - p.a2_mount_x * t1107)))
-        + ((s_a1_q1 * t1136 + c_a1_q1 * t1139) + (p.a1_mount_z * t1105 - p.a1_mount_x * t1108));
-    let t1141 = ((t149 * t1024 - t1022 * t150) - (t1024 * t147 - t1022 * t146))
-        + (c_a2_q2 * t1127 - s_a2_q2 * t1126);
-    let t1142 = ((t79 * t1023 - t1021 * t80) - (t1023 * t77 - t1021 * t76))
-        + (c_a1_q2 * t1135 - s_a1_q2 * t1134);
-    let t1143 = (((t1020 * t21 - t1020 * t20) + p.platform_inertia_zz * t1028)
-            + (t1141 + (p.a2_mount_x * t1111 - p.a2_mount_y * t1066)))
-        + (t1142 + (p.a1_mount_x * t1112 - p.a1_mount_y * t1105));
-    let t1144 = (((-t501 + w_platform_y * t25) + p.platform_inertia_xx * t1030)
-            + ((c_a2_q1 * t1128 - s_a2_q1 * t1131) + (p.a2_mount_y * t1107 - p.a2_mount_z * t1111)))
-        + ((c_a1_q1 * t1136 - s_a1_q1 * t1139) + (p.a1_mount_y * t1108 - p.a1_mount_z * t1112));
-    let t1145 = -t444 - t623;
-    let t1146 = t504 + (t628 + p.a1_q1_com_z * t1145);
-    let t1148 = t451 + (t628 + p.a1_q2_origin_z * t1145);
-    let t1150 = c_a1_q2 * t1148 - s_a1_q2 * t1149;
-    let t1152 = t1150 + (-2.0 * t104 * t87 - 2.0 * t1147 * t103);
-    let t1153 = s_a1_q2 * t1148 + c_a1_q2 * t1149;
-    let t1154 = (t104 * t85 + t105 * t87) + (t1153 - p.a1_q3_origin_x * t1145);
-    let t1155 = (-2.0 * t1151 * t117 - 2.0 * t1147 * t118) + (c_a1_q3 * t1152 - s_a1_q3 * t1154);
-    let t1157 = (t1156 * t117 + t1151 * t116)
-        + ((s_a1_q3 * t1152 + c_a1_q3 * t1154) - p.a1_q3_com_x * t1145);
-    let t1158 = p.a1_q2_mass * ((-2.0 * t95 * t87 - 2.0 * t1147 * t96) + t1150)
-        + (t1155 * t112 + t1157 * t113);
-    let t1159 = (t95 * t85 + t94 * t87) + (t1153 - p.a1_q2_com_x * t1145);
-    let t1160 = t1157 * t112 - t1155 * t113;
-    let t1161 = p.a1_q2_mass * t1159 + t1160;
-    let t1162 = c_a1_q2 * t1158 + s_a1_q2 * t1161;
-    let t1163 = p.a1_q1_mass * t1146 + t1162;
-    let t1164 = -t627;
-    let t1165 = t624 + a1_q1_dot * t1147;
-    let t1166 = t1147 * t74 + (t1164 - p.a1_q1_com_z * t1165);
-    let t1167 = t1147 * t83 + (t1164 - p.a1_q2_origin_z * t1165);
-    let t1168 = a1_q2_dot * t85 + s_a1_q2 * t1165;
-    let t1169 = (t96 * t85 + t1147 * t94) + (t1167 + p.a1_q2_com_x * t1168);
-    let t1170 = a1_q3_dot * t1156
-        + (s_a1_q3 * (-a1_q2_dot * t87 + c_a1_q2 * t1165) + c_a1_q3 * t1168);
-    let t1171 = (t1156 * t118 + t1147 * t116)
-        + (((t103 * t85 + t1147 * t105) + (t1167 + p.a1_q3_origin_x * t1168))
-                + p.a1_q3_com_x * t1170);
-    let t1172 = p.a1_q2_mass * t1169 + p.a1_q3_mass * t1171;
-    let t1173 = p.a1_q1_mass * t1166 + t1172;
-    let t1174 = (-t754 + c_a1_q1 * t1163) - (t755 + s_a1_q1 * t1173);
-    let t1175 = p.a1_q1_mass * (-2.0 * t1147 * t73 - 2.0 * w_a1_q1_x * t73)
-        + (c_a1_q2 * t1161 - s_a1_q2 * t1158);
-    let t1176 = c_pitch * t1174 + s_pitch * t1175;
-    let t1177 = (t751 + s_a1_q1 * t1163) + (-t752 + c_a1_q1 * t1173);
-    let t1178 = c_pitch * t1175 - s_pitch * t1174;
-    let t1179 = c_roll * t1177 - s_roll * t1178;
-    let t1181 = t1171 * t115 + ((t1156 * t119 + t1147 * t120) + p.a1_q3_inertia_zz * t1170);
-    let t1182 = ((t87 * t102 + t1147 * t100) - (t97 * t87 + t1147 * t99))
-        + (c_a1_q3 * t1180 + s_a1_q3 * t1181);
-    let t1183 = (t1169 * t93 + ((t97 * t85 + t1147 * t98) + p.a1_q2_inertia_zz * t1168))
-        + ((-s_a1_q3 * t1180 + c_a1_q3 * t1181) + t1171 * t114);
-    let t1184 = (-t1166 * t72 + (-t1147 * t81 + p.a1_q1_inertia_xx * t1165))
-        + ((c_a1_q2 * t1182 + s_a1_q2 * t1183) - p.a1_q2_origin_z * t1172);
-    let t1185 = -t1157 * t115 + (-(t1156 * t122 + t1151 * t123) + p.a1_q3_inertia_yy * t1145);
-    let t1186 = (-t1159 * t93 + (-(t100 * t85 + t87 * t101) + p.a1_q2_inertia_yy * t1145))
-        + (t1185 - p.a1_q3_origin_x * t1160);
-    let t1187 = (t1146 * t72 + (w_a1_q1_z * t77 + p.a1_q1_inertia_yy * t1145))
-        + (t1186 + p.a1_q2_origin_z * t1162);
-    let t1188 = ((t757 + s_a1_q1 * t1184) + (-t758 + c_a1_q1 * t1187))
-        + (p.a1_mount_z * t1174 - p.a1_mount_x * t1175);
-    let t1189 = ((w_a1_q1_y * t79 + t1147 * t80) - (w_a1_q1_y * t77 + t1147 * t76))
-        + (c_a1_q2 * t1183 - s_a1_q2 * t1182);
-    let t1190 = t1189 + (p.a1_mount_x * t1177 - p.a1_mount_y * t1174);
-    let t1191 = ((-t759 + c_a1_q1 * t1184) - (t760 + s_a1_q1 * t1187))
-        + (p.a1_mount_y * t1175 - p.a1_mount_z * t1177);
-    let t1192 = -t638;
-    let t1195 = -2.0 * t463 + t1192;
-    let t1196 = t637 + (t1193 * t104 + w_a1_q2_x * t105);
-    let t1197 = -2.0 * t1194 * t117 + (c_a1_q3 * t1195 - s_a1_q3 * t1196);
-    let t1199 = (t1198 * t117 + t1194 * t116) + (s_a1_q3 * t1195 + c_a1_q3 * t1196);
-    let t1200 = p.a1_q2_mass * (-2.0 * t513 + t1192) + (t1197 * t112 + t1199 * t113);
-    let t1201 = t637 + (t1193 * t95 + w_a1_q2_x * t94);
-    let t1202 = t1199 * t112 - t1197 * t113;
-    let t1203 = p.a1_q2_mass * t1201 + t1202;
-    let t1204 = (-t741 + c_a1_q2 * t1200) + (t740 + s_a1_q2 * t1203);
-    let t1205 = t633 + a1_q2_dot * t1193;
-    let t1206 = t1193 * t96 + p.a1_q2_com_x * t1205;
-    let t1207 = a1_q3_dot * t1198 + (s_a1_q3 * (-t457 - t634) + c_a1_q3 * t1205);
-    let t1208 = t1198 * t118 + ((t1193 * t103 + p.a1_q3_origin_x * t1205) + p.a1_q3_com_x * t1207);
-    let t1209 = p.a1_q2_mass * t1206 + p.a1_q3_mass * t1208;
-    let t1210 = c_a1_q1 * t1204 - s_a1_q1 * t1209;
-    let t1211 = (-t738 + c_a1_q2 * t1203) - (t737 + s_a1_q2 * t1200);
-    let t1212 = c_pitch * t1210 + s_pitch * t1211;
-    let t1213 = s_a1_q1 * t1204 + c_a1_q1 * t1209;
-    let t1214 = c_pitch * t1211 - s_pitch * t1210;
-    let t1215 = c_roll * t1213 - s_roll * t1214;
-    let t1217 = t1208 * t115 + (t1198 * t119 + p.a1_q3_inertia_zz * t1207);
-    let t1218 = (-t518 + w_a1_q2_y * t101) + (c_a1_q3 * t1216 + s_a1_q3 * t1217);
-    let t1219 = (t1206 * t93 + (t1193 * t97 + p.a1_q2_inertia_zz * t1205))
-        + ((-s_a1_q3 * t1216 + c_a1_q3 * t1217) + t1208 * t114);
-    let t1220 = ((-t745 + c_a1_q2 * t1218) + (t744 + s_a1_q2 * t1219)) - p.a1_q2_origin_z * t1209;
-    let t1221 = -t1199 * t115 - (t1198 * t122 + t1194 * t123);
-    let t1222 = (-t1201 * t93 - (t1193 * t100 + w_a1_q2_x * t101))
-        + (t1221 - p.a1_q3_origin_x * t1202);
-    let t1223 = t1222 + p.a1_q2_origin_z * t1204;
-    let t1224 = (s_a1_q1 * t1220 + c_a1_q1 * t1223) + (p.a1_mount_z * t1210 - p.a1_mount_x * t1211);
-    let t1225 = (-t743 + c_a1_q2 * t1219) - (t742 + s_a1_q2 * t1218);
-    let t1226 = t1225 + (p.a1_mount_x * t1213 - p.a1_mount_y * t1210);
-    let t1227 = (c_a1_q1 * t1220 - s_a1_q1 * t1223) + (p.a1_mount_y * t1211 - p.a1_mount_z * t1213);
-    let t1228 = -2.0 * t521 - t644;
-    let t1230 = t643 + (t1229 * t117 + w_a1_q3_x * t116);
-    let t1231 = (-t728 + t1228 * t112) + (t727 + t1230 * t113);
-    let t1232 = (-t726 + t1230 * t112) - (t725 + t1228 * t113);
-    let t1233 = c_a1_q2 * t1231 + s_a1_q2 * t1232;
-    let t1234 = (c_a1_q3 * t635 - s_a1_q3 * t636) + a1_q3_dot * t1229;
-    let t1235 = t1229 * t118 + p.a1_q3_com_x * t1234;
-    let t1236 = p.a1_q3_mass * t1235;
-    let t1237 = c_a1_q1 * t1233 - s_a1_q1 * t1236;
-    let t1238 = c_a1_q2 * t1232 - s_a1_q2 * t1231;
-    let t1239 = c_pitch * t1237 + s_pitch * t1238;
-    let t1240 = s_a1_q1 * t1233 + c_a1_q1 * t1236;
-    let t1241 = c_pitch * t1238 - s_pitch * t1237;
-    let t1242 = c_roll * t1240 - s_roll * t1241;
-    let t1244 = t1235 * t115 + (t1229 * t119 + p.a1_q3_inertia_zz * t1234);
-    let t1245 = (-t577 + c_a1_q3 * t1243) + (t731 + s_a1_q3 * t1244);
-    let t1246 = (-(t576 + s_a1_q3 * t1243) + (-t730 + c_a1_q3 * t1244)) + t1235 * t114;
-    let t1247 = (c_a1_q2 * t1245 + s_a1_q2 * t1246) - p.a1_q2_origin_z * t1236;
-    let t1248 = -t1230 * t115 - (t1229 * t122 + w_a1_q3_x * t123);
-    let t1249 = t1248 - p.a1_q3_origin_x * t1232;
-    let t1250 = t1249 + p.a1_q2_origin_z * t1233;
-    let t1251 = (s_a1_q1 * t1247 + c_a1_q1 * t1250) + (p.a1_mount_z * t1237 - p.a1_mount_x * t1238);
-    let t1252 = c_a1_q2 * t1246 - s_a1_q2 * t1245;
-    let t1253 = t1252 + (p.a1_mount_x * t1240 - p.a1_mount_y * t1237);
-    let t1254 = (c_a1_q1 * t1247 - s_a1_q1 * t1250) + (p.a1_mount_y * t1238 - p.a1_mount_z * t1240);
-    let t1255 = -t475 - t649;
-    let t1256 = t531 + (t654 + p.a2_q1_com_z * t1255);
-    let t1258 = t482 + (t654 + p.a2_q2_origin_z * t1255);
-    let t1260 = c_a2_q2 * t1258 - s_a2_q2 * t1259;
-    let t1262 = t1260 + (-2.0 * t174 * t157 - 2.0 * t1257 * t173);
-    let t1263 = s_a2_q2 * t1258 + c_a2_q2 * t1259;
-    let t1264 = (t174 * t155 + t175 * t157) + (t1263 - p.a2_q3_origin_x * t1255);
-    let t1265 = (-2.0 * t1261 * t187 - 2.0 * t1257 * t188) + (c_a2_q3 * t1262 - s_a2_q3 * t1264);
-    let t1267 = (t1266 * t187 + t1261 * t186)
-        + ((s_a2_q3 * t1262 + c_a2_q3 * t1264) - p.a2_q3_com_x * t1255);
-    let t1268 = p.a2_q2_mass * ((-2.0 * t165 * t157 - 2.0 * t1257 * t166) + t1260)
-        + (t1265 * t182 + t1267 * t183);
-    let t1269 = (t165 * t155 + t164 * t157) + (t1263 - p.a2_q2_com_x * t1255);
-    let t1270 = t1267 * t182 - t1265 * t183;
-    let t1271 = p.a2_q2_mass * t1269 + t1270;
-    let t1272 = c_a2_q2 * t1268 + s_a2_q2 * t1271;
-    let t1273 = p.a2_q1_mass * t1256 + t1272;
-    let t1274 = -t653;
-    let t1275 = t650 + a2_q1_dot * t1257;
-    let t1276 = t1257 * t144 + (t1274 - p.a2_q1_com_z * t1275);
-    let t1277 = t1257 * t153 + (t1274 - p.a2_q2_origin_z * t1275);
-    let t1278 = a2_q2_dot * t155 + s_a2_q2 * t1275;
-    let t1279 = (t166 * t155 + t1257 * t164) + (t1277 + p.a2_q2_com_x * t1278);
-    let t1280 = a2_q3_dot * t1266
-        + (s_a2_q3 * (-a2_q2_dot * t157 + c_a2_q2 * t1275) + c_a2_q3 * t1278);
-    let t1281 = (t1266 * t188 + t1257 * t186)
-        + (((t173 * t155 + t1257 * t175) + (t1277 + p.a2_q3_origin_x * t1278))
-                + p.a2_q3_com_x * t1280);
-    let t1282 = p.a2_q2_mass * t1279 + p.a2_q3_mass * t1281;
-    let t1283 = p.a2_q1_mass * t1276 + t1282;
-    let t1284 = (-t718 + c_a2_q1 * t1273) - (t719 + s_a2_q1 * t1283);
-    let t1285 = p.a2_q1_mass * (-2.0 * t1257 * t143 - 2.0 * w_a2_q1_x * t143)
-        + (c_a2_q2 * t1271 - s_a2_q2 * t1268);
-    let t1286 = c_pitch * t1284 + s_pitch * t1285;
-    let t1287 = (t715 + s_a2_q1 * t1273) + (-t716 + c_a2_q1 * t1283);
-    let t1288 = c_pitch * t1285 - s_pitch * t1284;
-    let t1289 = c_roll * t1287 - s_roll * t1288;
-    let t1291 = t1281 * t185 + ((t1266 * t189 + t1257 * t190) + p.a2_q3_inertia_zz * t1280);
-    let t1292 = ((t157 * t172 + t1257 * t170) - (t167 * t157 + t1257 * t169))
-        + (c_a2_q3 * t1290 + s_a2_q3 * t1291);
-    let t1293 = (t1279 * t163 + ((t167 * t155 + t1257 * t168) + p.a2_q2_inertia_zz * t1278))
-        + ((-s_a2_q3 * t1290 + c_a2_q3 * t1291) + t1281 * t184);
-    let t1294 = (-t1276 * t142 + (-t1257 * t151 + p.a2_q1_inertia_xx * t1275))
-        + ((c_a2_q2 * t1292 + s_a2_q2 * t1293) - p.a2_q2_origin_z * t1282);
-    let t1295 = -t1267 * t185 + (-(t1266 * t192 + t1261 * t193) + p.a2_q3_inertia_yy * t1255);
-    let t1296 = (-t1269 * t163 + (-(t170 * t155 + t157 * t171) + p.a2_q2_inertia_yy * t1255))
-        + (t1295 - p.a2_q3_origin_x * t1270);
-    let t1297 = (t1256 * t142 + (w_a2_q1_z * t147 + p.a2_q1_inertia_yy * t1255))
-        + (t1296 + p.a2_q2_origin_z * t1272);
-    let t1298 = ((t721 + s_a2_q1 * t1294) + (-t722 + c_a2_q1 * t1297))
-        + (p.a2_mount_z * t1284 - p.a2_mount_x * t1285);
-    let t1299 = ((w_a2_q1_y * t149 + t1257 * t150) - (w_a2_q1_y * t147 + t1257 * t146))
-        + (c_a2_q2 * t1293 - s_a2_q2 * t1292);
-    let t1300 = t1299 + (p.a2_mount_x * t1287 - p.a2_mount_y * t1284);
-    let t1301 = ((-t723 + c_a2_q1 * t1294) - (t724 + s_a2_q1 * t1297))
-        + (p.a2_mount_y * t1285 - p.a2_mount_z * t1287);
-    let t1302 = -t664;
-    let t1305 = -2.0 * t494 + t1302;
-    let t1306 = t663 + (t1303 * t174 + w_a2_q2_x * t175);
-    let t1307 = -2.0 * t1304 * t187 + (c_a2_q3 * t1305 - s_a2_q3 * t1306);
-    let t1309 = (t1308 * t187 + t1304 * t186) + (s_a2_q3 * t1305 + c_a2_q3 * t1306);
-    let t1310 = p.a2_q2_mass * (-2.0 * t540 + t1302) + (t1307 * t182 + t1309 * t183);
-    let t1311 = t663 + (t1303 * t165 + w_a2_q2_x * t164);
-    let t1312 = t1309 * t182 - t1307 * t183;
-    let t1313 = p.a2_q2_mass * t1311 + t1312;
-    let t1314 = (-t705 + c_a2_q2 * t1310) + (t704 + s_a2_q2 * t1313);
-    let t1315 = t659 + a2_q2_dot * t1303;
-    let t1316 = t1303 * t166 + p.a2_q2_com_x * t1315;
-    let t1317 = a2_q3_dot * t1308 + (s_a2_q3 * (-t488 - t660) + c_a2_q3 * t1315);
-    let t1318 = t1308 * t188 + ((t1303 * t173 + p.a2_q3_origin_x * t1315) + p.a2_q3_com_x * t1317);
-    let t1319 = p.a2_q2_mass * t1316 + p.a2_q3_mass * t1318;
-    let t1320 = c_a2_q1 * t1314 - s_a2_q1 * t1319;
-    let t1321 = (-t702 + c_a2_q2 * t1313) - (t701 + s_a2_q2 * t1310);
-    let t1322 = c_pitch * t1320 + s_pitch * t1321;
-    let t1323 = s_a2_q1 * t1314 + c_a2_q1 * t1319;
-    let t1324 = c_pitch * t1321 - s_pitch * t1320;
-    let t1325 = c_roll * t1323 - s_roll * t1324;
-    let t1327 = t1318 * t185 + (t1308 * t189 + p.a2_q3_inertia_zz * t1317);
-    let t1328 = (-t545 + w_a2_q2_y * t171) + (c_a2_q3 * t1326 + s_a2_q3 * t1327);
-    let t1329 = (t1316 * t163 + (t1303 * t167 + p.a2_q2_inertia_zz * t1315))
-        + ((-s_a2_q3 * t1326 + c_a2_q3 * t1327) + t1318 * t184);
-    let t1330 = ((-t709 + c_a2_q2 * t1328) + (t708 + s_a2_q2 * t1329)) - p.a2_q2_origin_z * t1319;
-    let t1331 = -t1309 * t185 - (t1308 * t192 + t1304 * t193);
-    let t1332 = (-t1311 * t163 - (t1303 * t170 + w_a2_q2_x * t171))
-        + (t1331 - p.a2_q3_origin_x * t1312);
-    let t1333 = t1332 + p.a2_q2_origin_z * t1314;
-    let t1334 = (s_a2_q1 * t1330 + c_a2_q1 * t1333) + (p.a2_mount_z * t1320 - p.a2_mount_x * t1321);
-    let t1335 = (-t707 + c_a2_q2 * t1329) - (t706 + s_a2_q2 * t1328);
-    let t1336 = t1335 + (p.a2_mount_x * t1323 - p.a2_mount_y * t1320);
-    let t1337 = (c_a2_q1 * t1330 - s_a2_q1 * t1333) + (p.a2_mount_y * t1321 - p.a2_mount_z * t1323);
-    let t1338 = -2.0 * t548 - t670;
-    let t1340 = t669 + (t1339 * t187 + w_a2_q3_x * t186);
-    let t1341 = (-t692 + t1338 * t182) + (t691 + t1340 * t183);
-    let t1342 = (-t690 + t1340 * t182) - (t689 + t1338 * t183);
-    let t1343 = c_a2_q2 * t1341 + s_a2_q2 * t1342;
-    let t1344 = (c_a2_q3 * t661 - s_a2_q3 * t662) + a2_q3_dot * t1339;
-    let t1345 = t1339 * t188 + p.a2_q3_com_x * t1344;
-    let t1346 = p.a2_q3_mass * t1345;
-    let t1347 = c_a2_q1 * t1343 - s_a2_q1 * t1346;
-    let t1348 = c_a2_q2 * t1342 - s_a2_q2 * t1341;
-    let t1349 = c_pitch * t1347 + s_pitch * t1348;
-    let t1350 = s_a2_q1 * t1343 + c_a2_q1 * t1346;
-    let t1351 = c_pitch * t1348 - s_pitch * t1347;
-    let t1352 = c_roll * t1350 - s_roll * t1351;
-    let t1354 = t1345 * t185 + (t1339 * t189 + p.a2_q3_inertia_zz * t1344);
-    let t1355 = (-t559 + c_a2_q3 * t1353) + (t695 + s_a2_q3 * t1354);
-    let t1356 = (-(t558 + s_a2_q3 * t1353) + (-t694 + c_a2_q3 * t1354)) + t1345 * t184;
-    let t1357 = (c_a2_q2 * t1355 + s_a2_q2 * t1356) - p.a2_q2_origin_z * t1346;
-    let t1358 = -t1340 * t185 - (t1339 * t192 + w_a2_q3_x * t193);
-    let t1359 = t1358 - p.a2_q3_origin_x * t1342;
-    let t1360 = t1359 + p.a2_q2_origin_z * t1343;
-    let t1361 = (s_a2_q1 * t1357 + c_a2_q1 * t1360) + (p.a2_mount_z * t1347 - p.a2_mount_x * t1348);
-    let t1362 = c_a2_q2 * t1356 - s_a2_q2 * t1355;
-    let t1363 = t1362 + (p.a2_mount_x * t1350 - p.a2_mount_y * t1347);
-    let t1364 = (c_a2_q1 * t1357 - s_a2_q1 * t1360) + (p.a2_mount_y * t1348 - p.a2_mount_z * t1350);
+    let t598 = -p.gravity_z + z_ddot;
+    let t599 = c_yaw * x_ddot + s_yaw * y_ddot;
+    let t600 = c_yaw * y_ddot - s_yaw * x_ddot;
+    let t601 = t423 + s_roll * yaw_ddot;
+    let t602 = -t424 + c_roll * yaw_ddot;
+    let t603 = c_roll * t600 + s_roll * t598;
+    let t604 = c_roll * t598 - s_roll * t600;
+    let t605 = c_pitch * roll_ddot - s_pitch * t602;
+    let t606 = s_pitch * roll_ddot + c_pitch * t602;
+    let t607 = -t425 + t605;
+    let t608 = t426 + t606;
+    let t609 = c_pitch * t599 - s_pitch * t604;
+    let t610 = s_pitch * t599 + c_pitch * t604;
+    let t611 = t601 + pitch_ddot;
+    let t612 = t429 + (t609 + (p.a1_mount_z * t611 - p.a1_mount_y * t608));
+    let t613 = t430 + (t603 + (p.a1_mount_x * t608 - p.a1_mount_z * t607));
+    let t614 = t432 + (t610 + (p.a1_mount_y * t607 - p.a1_mount_x * t611));
+    let t615 = c_a1_q1 * t607 + s_a1_q1 * t611;
+    let t616 = c_a1_q1 * t611 - s_a1_q1 * t607;
+    let t617 = t436 + t615;
+    let t618 = -t437 + t616;
+    let t619 = c_a1_q1 * t612 + s_a1_q1 * t613;
+    let t620 = c_a1_q1 * t613 - s_a1_q1 * t612;
+    let t621 = t608 + a1_q1_ddot;
+    let t622 = t442 + (t619 + p.a1_q2_origin_z * t618);
+    let t623 = t443 + (t620 - p.a1_q2_origin_z * t617);
+    let t624 = t444 + t614;
+    let t625 = c_a1_q2 * t617 - s_a1_q2 * t621;
+    let t626 = s_a1_q2 * t617 + c_a1_q2 * t621;
+    let t627 = -t448 + t625;
+    let t628 = t449 + t626;
+    let t629 = c_a1_q2 * t622 - s_a1_q2 * t624;
+    let t630 = s_a1_q2 * t622 + c_a1_q2 * t624;
+    let t631 = t618 + a1_q2_ddot;
+    let t632 = t453 + t629;
+    let t633 = t455 + (t630 - p.a1_q3_origin_x * t631);
+    let t634 = t458 + (s_a1_q3 * t627 + c_a1_q3 * t628);
+    let t635 = c_a1_q3 * t632 - s_a1_q3 * t633;
+    let t636 = s_a1_q3 * t632 + c_a1_q3 * t633;
+    let t637 = t631 + a1_q3_ddot;
+    let t638 = t460 + (t609 + (p.a2_mount_z * t611 - p.a2_mount_y * t608));
+    let t639 = t461 + (t603 + (p.a2_mount_x * t608 - p.a2_mount_z * t607));
+    let t640 = t463 + (t610 + (p.a2_mount_y * t607 - p.a2_mount_x * t611));
+    let t641 = c_a2_q1 * t607 + s_a2_q1 * t611;
+    let t642 = c_a2_q1 * t611 - s_a2_q1 * t607;
+    let t643 = t467 + t641;
+    let t644 = -t468 + t642;
+    let t645 = c_a2_q1 * t638 + s_a2_q1 * t639;
+    let t646 = c_a2_q1 * t639 - s_a2_q1 * t638;
+    let t647 = t608 + a2_q1_ddot;
+    let t648 = t473 + (t645 + p.a2_q2_origin_z * t644);
+    let t649 = t474 + (t646 - p.a2_q2_origin_z * t643);
+    let t650 = t475 + t640;
+    let t651 = c_a2_q2 * t643 - s_a2_q2 * t647;
+    let t652 = s_a2_q2 * t643 + c_a2_q2 * t647;
+    let t653 = -t479 + t651;
+    let t654 = t480 + t652;
+    let t655 = c_a2_q2 * t648 - s_a2_q2 * t650;
+    let t656 = s_a2_q2 * t648 + c_a2_q2 * t650;
+    let t657 = t644 + a2_q2_ddot;
+    let t658 = t484 + t655;
+    let t659 = t486 + (t656 - p.a2_q3_origin_x * t657);
+    let t660 = t489 + (s_a2_q3 * t653 + c_a2_q3 * t654);
+    let t661 = c_a2_q3 * t658 - s_a2_q3 * t659;
+    let t662 = s_a2_q3 * t658 + c_a2_q3 * t659;
+    let t663 = t657 + a2_q3_ddot;
+    let t664 = p.platform_mass * t609;
+    let t665 = t495 + (t619 + p.a1_q1_com_z * t618);
+    let t666 = t496 + (t620 - p.a1_q1_com_z * t617);
+    let t667 = t504 + (t623 + p.a1_q2_com_x * t628);
+    let t668 = t505 + (t630 - p.a1_q2_com_x * t631);
+    let t669 = t511 + t635;
+    let t670 = t512 + ((t454 + (t623 + p.a1_q3_origin_x * t628)) + p.a1_q3_com_x * t634);
+    let t671 = t513 + (t636 - p.a1_q3_com_x * t637);
+    let t672 = t670 * t115 + (t519 + p.a1_q3_inertia_zz * t634);
+    let t673 = t522 + (t645 + p.a2_q1_com_z * t644);
+    let t674 = t523 + (t646 - p.a2_q1_com_z * t643);
+    let t675 = t531 + (t649 + p.a2_q2_com_x * t654);
+    let t676 = t532 + (t656 - p.a2_q2_com_x * t657);
+    let t677 = t538 + t661;
+    let t678 = t539 + ((t485 + (t649 + p.a2_q3_origin_x * t654)) + p.a2_q3_com_x * t660);
+    let t679 = t540 + (t662 - p.a2_q3_com_x * t663);
+    let t680 = t678 * t185 + (t546 + p.a2_q3_inertia_zz * t660);
+    let t681 = t677 * t182;
+    let t682 = t679 * t183;
+    let t683 = t679 * t182;
+    let t684 = t677 * t183;
+    let t685 = t683 - t684;
+    let t686 = s_a2_q3 * t680;
+    let t687 = c_a2_q3 * t680;
+    let t688 = p.a2_q2_mass * (t530 + t655) + (t681 + t682);
+    let t689 = p.a2_q2_mass * t675 + p.a2_q3_mass * t678;
+    let t690 = p.a2_q2_mass * t676 + t685;
+    let t691 = t535 + (t550 + t686);
+    let t692 = (t675 * t163 + (t537 + p.a2_q2_inertia_zz * t654)) + ((-t551 + t687) + t678 * t184);
+    let t693 = c_a2_q2 * t688;
+    let t694 = s_a2_q2 * t690;
+    let t695 = t693 + t694;
+    let t696 = c_a2_q2 * t690;
+    let t697 = s_a2_q2 * t688;
+    let t698 = c_a2_q2 * t691;
+    let t699 = s_a2_q2 * t692;
+    let t700 = c_a2_q2 * t692;
+    let t701 = s_a2_q2 * t691;
+    let t702 = p.a2_q1_mass * t673 + t695;
+    let t703 = p.a2_q1_mass * t674 + t689;
+    let t704 = p.a2_q1_mass * (t524 + t640) + (t696 - t697);
+    let t705 = (-t674 * t142 + (-t527 + p.a2_q1_inertia_xx * t643))
+        + ((t698 + t699) - p.a2_q2_origin_z * t689);
+    let t706 = (t673 * t142 + (t528 + p.a2_q1_inertia_yy * t644))
+        + (((-t676 * t163 + (-t536 + p.a2_q2_inertia_yy * t657))
+                    + ((-t679 * t185 + (-t545 + p.a2_q3_inertia_yy * t663))
+                            - p.a2_q3_origin_x * t685))
+                + p.a2_q2_origin_z * t695);
+    let t707 = c_a2_q1 * t702;
+    let t708 = s_a2_q1 * t703;
+    let t709 = t707 - t708;
+    let t710 = s_a2_q1 * t702;
+    let t711 = c_a2_q1 * t703;
+    let t712 = t710 + t711;
+    let t713 = c_a2_q1 * t705;
+    let t714 = s_a2_q1 * t706;
+    let t715 = s_a2_q1 * t705;
+    let t716 = c_a2_q1 * t706;
+    let t717 = t669 * t112;
+    let t718 = t671 * t113;
+    let t719 = t671 * t112;
+    let t720 = t669 * t113;
+    let t721 = t719 - t720;
+    let t722 = s_a1_q3 * t672;
+    let t723 = c_a1_q3 * t672;
+    let t724 = p.a1_q2_mass * (t503 + t629) + (t717 + t718);
+    let t725 = p.a1_q2_mass * t667 + p.a1_q3_mass * t670;
+    let t726 = p.a1_q2_mass * t668 + t721;
+    let t727 = t508 + (t568 + t722);
+    let t728 = (t667 * t93 + (t510 + p.a1_q2_inertia_zz * t628)) + ((-t569 + t723) + t670 * t114);
+    let t729 = c_a1_q2 * t724;
+    let t730 = s_a1_q2 * t726;
+    let t731 = t729 + t730;
+    let t732 = c_a1_q2 * t726;
+    let t733 = s_a1_q2 * t724;
+    let t734 = c_a1_q2 * t727;
+    let t735 = s_a1_q2 * t728;
+    let t736 = c_a1_q2 * t728;
+    let t737 = s_a1_q2 * t727;
+    let t738 = p.a1_q1_mass * t665 + t731;
+    let t739 = p.a1_q1_mass * t666 + t725;
+    let t740 = p.a1_q1_mass * (t497 + t614) + (t732 - t733);
+    let t741 = (-t666 * t72 + (-t500 + p.a1_q1_inertia_xx * t617))
+        + ((t734 + t735) - p.a1_q2_origin_z * t725);
+    let t742 = (t665 * t72 + (t501 + p.a1_q1_inertia_yy * t618))
+        + (((-t668 * t93 + (-t509 + p.a1_q2_inertia_yy * t631))
+                    + ((-t671 * t115 + (-t518 + p.a1_q3_inertia_yy * t637))
+                            - p.a1_q3_origin_x * t721))
+                + p.a1_q2_origin_z * t731);
+    let t743 = c_a1_q1 * t738;
+    let t744 = s_a1_q1 * t739;
+    let t745 = t743 - t744;
+    let t746 = s_a1_q1 * t738;
+    let t747 = c_a1_q1 * t739;
+    let t748 = t746 + t747;
+    let t749 = c_a1_q1 * t741;
+    let t750 = s_a1_q1 * t742;
+    let t751 = s_a1_q1 * t741;
+    let t752 = c_a1_q1 * t742;
+    let t753 = (t664 + t709) + t745;
+    let t754 = (p.platform_mass * t603 + t712) + t748;
+    let t755 = (p.platform_mass * t610 + t704) + t740;
+    let t756 = ((t491 + p.platform_inertia_xx * t607)
+            + ((t713 - t714) + (p.a2_mount_y * t704 - p.a2_mount_z * t712)))
+        + ((t749 - t750) + (p.a1_mount_y * t740 - p.a1_mount_z * t748));
+    let t757 = ((t494 + p.platform_inertia_zz * t608)
+            + ((t529 + (t700 - t701)) + (p.a2_mount_x * t712 - p.a2_mount_y * t709)))
+        + ((t502 + (t736 - t737)) + (p.a1_mount_x * t748 - p.a1_mount_y * t745));
+    let t758 = c_pitch * t753;
+    let t759 = s_pitch * t755;
+    let t760 = t758 + t759;
+    let t761 = c_pitch * t755;
+    let t762 = s_pitch * t753;
+    let t763 = t761 - t762;
+    let t764 = c_pitch * t757;
+    let t765 = s_pitch * t756;
+    let t766 = c_roll * t754;
+    let t767 = s_roll * t763;
+    let t768 = t766 - t767;
+    let t785 = -t599;
+    let t786 = c_roll * t785;
+    let t787 = c_pitch * t600 + t785 * t10;
+    let t788 = c_a2_q1 * t787 + s_a2_q1 * t786;
+    let t789 = s_pitch * t600 - t785 * t6;
+    let t790 = c_a2_q2 * t788 - s_a2_q2 * t789;
+    let t791 = s_a2_q2 * t788 + c_a2_q2 * t789;
+    let t792 = c_a2_q3 * t790 - s_a2_q3 * t791;
+    let t793 = s_a2_q3 * t790 + c_a2_q3 * t791;
+    let t794 = p.a2_q2_mass * t790 + (t792 * t182 + t793 * t183);
+    let t795 = t793 * t182 - t792 * t183;
+    let t796 = p.a2_q2_mass * t791 + t795;
+    let t797 = c_a2_q2 * t794 + s_a2_q2 * t796;
+    let t798 = p.a2_q1_mass * t788 + t797;
+    let t799 = c_a2_q1 * t786 - s_a2_q1 * t787;
+    let t800 = p.a2_q2_mass * t799 + p.a2_q3_mass * t799;
+    let t801 = p.a2_q1_mass * t799 + t800;
+    let t802 = c_a2_q1 * t798 - s_a2_q1 * t801;
+    let t803 = c_a1_q1 * t787 + s_a1_q1 * t786;
+    let t804 = c_a1_q2 * t803 - s_a1_q2 * t789;
+    let t805 = s_a1_q2 * t803 + c_a1_q2 * t789;
+    let t806 = c_a1_q3 * t804 - s_a1_q3 * t805;
+    let t807 = s_a1_q3 * t804 + c_a1_q3 * t805;
+    let t808 = p.a1_q2_mass * t804 + (t806 * t112 + t807 * t113);
+    let t809 = t807 * t112 - t806 * t113;
+    let t810 = p.a1_q2_mass * t805 + t809;
+    let t811 = c_a1_q2 * t808 + s_a1_q2 * t810;
+    let t812 = p.a1_q1_mass * t803 + t811;
+    let t813 = c_a1_q1 * t786 - s_a1_q1 * t787;
+    let t814 = p.a1_q2_mass * t813 + p.a1_q3_mass * t813;
+    let t815 = p.a1_q1_mass * t813 + t814;
+    let t816 = c_a1_q1 * t812 - s_a1_q1 * t815;
+    let t817 = (p.platform_mass * t787 + t802) + t816;
+    let t818 = p.a2_q1_mass * t789 + (c_a2_q2 * t796 - s_a2_q2 * t794);
+    let t819 = p.a1_q1_mass * t789 + (c_a1_q2 * t810 - s_a1_q2 * t808);
+    let t820 = (p.platform_mass * t789 + t818) + t819;
+    let t821 = c_pitch * t817 + s_pitch * t820;
+    let t822 = s_a2_q1 * t798 + c_a2_q1 * t801;
+    let t823 = s_a1_q1 * t812 + c_a1_q1 * t815;
+    let t824 = (p.platform_mass * t786 + t822) + t823;
+    let t825 = c_pitch * t820 - s_pitch * t817;
+    let t826 = c_roll * t824 - s_roll * t825;
+    let t827 = t799 * t185;
+    let t828 = t799 * t163 + (c_a2_q3 * t827 + t799 * t184);
+    let t829 = -t799 * t142 + ((t827 * t176 + s_a2_q2 * t828) - p.a2_q2_origin_z * t800);
+    let t830 = t793 * t185;
+    let t831 = -t791 * t163 + (-t830 - p.a2_q3_origin_x * t795);
+    let t832 = t788 * t142 + (t831 + p.a2_q2_origin_z * t797);
+    let t833 = t813 * t115;
+    let t834 = t813 * t93 + (c_a1_q3 * t833 + t813 * t114);
+    let t835 = -t813 * t72 + ((t833 * t106 + s_a1_q2 * t834) - p.a1_q2_origin_z * t814);
+    let t836 = t807 * t115;
+    let t837 = -t805 * t93 + (-t836 - p.a1_q3_origin_x * t809);
+    let t838 = t803 * t72 + (t837 + p.a1_q2_origin_z * t811);
+    let t839 = ((s_a2_q1 * t829 + c_a2_q1 * t832) + (p.a2_mount_z * t802 - p.a2_mount_x * t818))
+        + ((s_a1_q1 * t835 + c_a1_q1 * t838) + (p.a1_mount_z * t816 - p.a1_mount_x * t819));
+    let t840 = c_a2_q2 * t828 - t827 * t177;
+    let t841 = c_a1_q2 * t834 - t833 * t107;
+    let t842 = (t840 + (p.a2_mount_x * t822 - p.a2_mount_y * t802))
+        + (t841 + (p.a1_mount_x * t823 - p.a1_mount_y * t816));
+    let t843 = ((c_a2_q1 * t829 - s_a2_q1 * t832) + (p.a2_mount_y * t818 - p.a2_mount_z * t822))
+        + ((c_a1_q1 * t835 - s_a1_q1 * t838) + (p.a1_mount_y * t819 - p.a1_mount_z * t823));
+    let t844 = -t603;
+    let t845 = c_pitch * t844;
+    let t846 = s_pitch * t844;
+    let t847 = t846;
+    let t855 = -t601;
+    let t856 = pitch_dot * t848 + c_pitch * t855;
+    let t857 = ((t133 * t0 + w_platform_y * t853) - (w_platform_z * t854 - t130 * t851))
+        + (-t847 + (p.a2_mount_z * t602 - p.a2_mount_y * t856));
+    let t860 = pitch_dot * t851 - s_pitch * t855;
+    let t861 = ((w_platform_z * t859 - t129 * t851) - (t133 * t848 + w_platform_x * t853))
+        + (t604 + (p.a2_mount_x * t856 - p.a2_mount_z * t860));
+    let t862 = c_a2_q1 * t857 + s_a2_q1 * t861;
+    let t863 = -a2_q1_dot * t850 + (c_a2_q1 * t602 - s_a2_q1 * t860);
+    let t864 = (t850 * t144 - t851 * t145) + (t862 + p.a2_q1_com_z * t863);
+    let t868 = (t850 * t153 - t851 * t154) + (t862 + p.a2_q2_origin_z * t863);
+    let t869 = t845;
+    let t870 = ((t130 * t848 + w_platform_x * t854) - (t129 * t0 + w_platform_y * t859))
+        + (t869 + (p.a2_mount_y * t860 - p.a2_mount_x * t602));
+    let t871 = (-2.0 * (t867 * t152 + t850 * t154)) + t870;
+    let t872 = c_a2_q2 * t868 - s_a2_q2 * t871;
+    let t875 = t872 + (-2.0 * (t865 * t174 + t867 * t173));
+    let t876 = s_a2_q2 * t868 + c_a2_q2 * t871;
+    let t877 = (t873 * t174 + t865 * t175) + (t876 - p.a2_q3_origin_x * t863);
+    let t878 = (-2.0 * (t874 * t187 + t867 * t188)) + (c_a2_q3 * t875 - s_a2_q3 * t877);
+    let t881 = (t879 * t187 + t874 * t186)
+        + ((s_a2_q3 * t875 + c_a2_q3 * t877) - p.a2_q3_com_x * t863);
+    let t882 = p.a2_q2_mass * ((-2.0 * (t865 * t165 + t867 * t166)) + t872)
+        + (t878 * t182 + t881 * t183);
+    let t883 = (t873 * t165 + t865 * t164) + (t876 - p.a2_q2_com_x * t863);
+    let t884 = t881 * t182 - t878 * t183;
+    let t885 = p.a2_q2_mass * t883 + t884;
+    let t886 = c_a2_q2 * t882 + s_a2_q2 * t885;
+    let t887 = p.a2_q1_mass * t864 + t886;
+    let t888 = c_a2_q1 * t861 - s_a2_q1 * t857;
+    let t889 = a2_q1_dot * t867 + (c_a2_q1 * t860 + s_a2_q1 * t602);
+    let t890 = (t867 * t144 - t851 * t143) + (t888 - p.a2_q1_com_z * t889);
+    let t891 = (t867 * t153 - t851 * t152) + (t888 - p.a2_q2_origin_z * t889);
+    let t892 = a2_q2_dot * t873 + (s_a2_q2 * t889 + c_a2_q2 * t856);
+    let t893 = (t873 * t166 + t867 * t164) + (t891 + p.a2_q2_com_x * t892);
+    let t894 = a2_q3_dot * t879
+        + (s_a2_q3 * (-a2_q2_dot * t865 + (c_a2_q2 * t889 - s_a2_q2 * t856)) + c_a2_q3 * t892);
+    let t895 = (t879 * t188 + t867 * t186)
+        + (((t873 * t173 + t867 * t175) + (t891 + p.a2_q3_origin_x * t892)) + p.a2_q3_com_x * t894);
+    let t896 = p.a2_q2_mass * t893 + p.a2_q3_mass * t895;
+    let t897 = p.a2_q1_mass * t890 + t896;
+    let t898 = c_a2_q1 * t887 - s_a2_q1 * t897;
+    let t904 = ((t63 * t0 + w_platform_y * t902) - (w_platform_z * t903 - t60 * t851))
+        + (-t847 + (p.a1_mount_z * t602 - p.a1_mount_y * t856));
+    let t907 = ((w_platform_z * t906 - t59 * t851) - (t63 * t848 + w_platform_x * t902))
+        + (t604 + (p.a1_mount_x * t856 - p.a1_mount_z * t860));
+    let t908 = c_a1_q1 * t904 + s_a1_q1 * t907;
+    let t909 = -a1_q1_dot * t900 + (c_a1_q1 * t602 - s_a1_q1 * t860);
+    let t910 = (t900 * t74 - t851 * t75) + (t908 + p.a1_q1_com_z * t909);
+    let t914 = (t900 * t83 - t851 * t84) + (t908 + p.a1_q2_origin_z * t909);
+    let t915 = ((t60 * t848 + w_platform_x * t903) - (t59 * t0 + w_platform_y * t906))
+        + (t869 + (p.a1_mount_y * t860 - p.a1_mount_x * t602));
+    let t916 = (-2.0 * (t913 * t82 + t900 * t84)) + t915;
+    let t917 = c_a1_q2 * t914 - s_a1_q2 * t916;
+    let t920 = t917 + (-2.0 * (t911 * t104 + t913 * t103));
+    let t921 = s_a1_q2 * t914 + c_a1_q2 * t916;
+    let t922 = (t918 * t104 + t911 * t105) + (t921 - p.a1_q3_origin_x * t909);
+    let t923 = (-2.0 * (t919 * t117 + t913 * t118)) + (c_a1_q3 * t920 - s_a1_q3 * t922);
+    let t926 = (t924 * t117 + t919 * t116)
+        + ((s_a1_q3 * t920 + c_a1_q3 * t922) - p.a1_q3_com_x * t909);
+    let t927 = p.a1_q2_mass * ((-2.0 * (t911 * t95 + t913 * t96)) + t917)
+        + (t923 * t112 + t926 * t113);
+    let t928 = (t918 * t95 + t911 * t94) + (t921 - p.a1_q2_com_x * t909);
+    let t929 = t926 * t112 - t923 * t113;
+    let t930 = p.a1_q2_mass * t928 + t929;
+    let t931 = c_a1_q2 * t927 + s_a1_q2 * t930;
+    let t932 = p.a1_q1_mass * t910 + t931;
+    let t933 = c_a1_q1 * t907 - s_a1_q1 * t904;
+    let t934 = a1_q1_dot * t913 + (c_a1_q1 * t860 + s_a1_q1 * t602);
+    let t935 = (t913 * t74 - t851 * t73) + (t933 - p.a1_q1_com_z * t934);
+    let t936 = (t913 * t83 - t851 * t82) + (t933 - p.a1_q2_origin_z * t934);
+    let t937 = a1_q2_dot * t918 + (s_a1_q2 * t934 + c_a1_q2 * t856);
+    let t938 = (t918 * t96 + t913 * t94) + (t936 + p.a1_q2_com_x * t937);
+    let t939 = a1_q3_dot * t924
+        + (s_a1_q3 * (-a1_q2_dot * t911 + (c_a1_q2 * t934 - s_a1_q2 * t856)) + c_a1_q3 * t937);
+    let t940 = (t924 * t118 + t913 * t116)
+        + (((t918 * t103 + t913 * t105) + (t936 + p.a1_q3_origin_x * t937)) + p.a1_q3_com_x * t939);
+    let t941 = p.a1_q2_mass * t938 + p.a1_q3_mass * t940;
+    let t942 = p.a1_q1_mass * t935 + t941;
+    let t943 = c_a1_q1 * t932 - s_a1_q1 * t942;
+    let t944 = (-p.platform_mass * t846 + t898) + t943;
+    let t945 = p.a2_q1_mass * (t870 + (-2.0 * (t867 * t143 + t850 * t145)))
+        + (c_a2_q2 * t885 - s_a2_q2 * t882);
+    let t946 = p.a1_q1_mass * (t915 + (-2.0 * (t913 * t73 + t900 * t75)))
+        + (c_a1_q2 * t930 - s_a1_q2 * t927);
+    let t947 = (p.platform_mass * t845 + t945) + t946;
+    let t948 = c_pitch * t944 + s_pitch * t947;
+    let t949 = s_a2_q1 * t887 + c_a2_q1 * t897;
+    let t950 = s_a1_q1 * t932 + c_a1_q1 * t942;
+    let t951 = (p.platform_mass * t604 + t949) + t950;
+    let t952 = c_pitch * t947 - s_pitch * t944;
+    let t953 = (-s_roll * t754 + c_roll * t951) - (c_roll * t763 + s_roll * t952);
+    let t963 = t895 * t185 + ((t879 * t189 + t867 * t190) + p.a2_q3_inertia_zz * t894);
+    let t964 = ((t865 * t172 + t867 * t170) - (t865 * t167 + t867 * t169))
+        + (c_a2_q3 * t962 + s_a2_q3 * t963);
+    let t965 = (t893 * t163 + ((t873 * t167 + t867 * t168) + p.a2_q2_inertia_zz * t892))
+        + ((-s_a2_q3 * t962 + c_a2_q3 * t963) + t895 * t184);
+    let t966 = (-t890 * t142 + (-(t867 * t151 - t851 * t149) + p.a2_q1_inertia_xx * t889))
+        + ((c_a2_q2 * t964 + s_a2_q2 * t965) - p.a2_q2_origin_z * t896);
+    let t967 = -t881 * t185 + (-(t879 * t192 + t874 * t193) + p.a2_q3_inertia_yy * t863);
+    let t968 = (-t883 * t163 + (-(t873 * t170 + t865 * t171) + p.a2_q2_inertia_yy * t863))
+        + (t967 - p.a2_q3_origin_x * t884);
+    let t969 = (t864 * t142 + ((t850 * t148 - t851 * t146) + p.a2_q1_inertia_yy * t863))
+        + (t968 + p.a2_q2_origin_z * t886);
+    let t971 = t940 * t115 + ((t924 * t119 + t913 * t120) + p.a1_q3_inertia_zz * t939);
+    let t972 = ((t911 * t102 + t913 * t100) - (t911 * t97 + t913 * t99))
+        + (c_a1_q3 * t970 + s_a1_q3 * t971);
+    let t973 = (t938 * t93 + ((t918 * t97 + t913 * t98) + p.a1_q2_inertia_zz * t937))
+        + ((-s_a1_q3 * t970 + c_a1_q3 * t971) + t940 * t114);
+    let t974 = (-t935 * t72 + (-(t913 * t81 - t851 * t79) + p.a1_q1_inertia_xx * t934))
+        + ((c_a1_q2 * t972 + s_a1_q2 * t973) - p.a1_q2_origin_z * t941);
+    let t975 = -t926 * t115 + (-(t924 * t122 + t919 * t123) + p.a1_q3_inertia_yy * t909);
+    let t976 = (-t928 * t93 + (-(t918 * t100 + t911 * t101) + p.a1_q2_inertia_yy * t909))
+        + (t975 - p.a1_q3_origin_x * t929);
+    let t977 = (t910 * t72 + ((t900 * t78 - t851 * t76) + p.a1_q1_inertia_yy * t909))
+        + (t976 + p.a1_q2_origin_z * t931);
+    let t978 = ((((t848 * t19 - t851 * t18) - (t848 * t24 - t851 * t25))
+                + p.platform_inertia_yy * t602)
+            + ((s_a2_q1 * t966 + c_a2_q1 * t969) + (p.a2_mount_z * t898 - p.a2_mount_x * t945)))
+        + ((s_a1_q1 * t974 + c_a1_q1 * t977) + (p.a1_mount_z * t943 - p.a1_mount_x * t946));
+    let t979 = ((t850 * t149 + t867 * t150) - (t850 * t147 + t867 * t146))
+        + (c_a2_q2 * t965 - s_a2_q2 * t964);
+    let t980 = ((t900 * t79 + t913 * t80) - (t900 * t77 + t913 * t76))
+        + (c_a1_q2 * t973 - s_a1_q2 * t972);
+    let t981 = ((((t848 * t21 + t0 * t22) - (t848 * t20 + t0 * t18)) + p.platform_inertia_zz * t856)
+            + (t979 + (p.a2_mount_x * t949 - p.a2_mount_y * t898)))
+        + (t980 + (p.a1_mount_x * t950 - p.a1_mount_y * t943));
+    let t982 = ((((t0 * t24 - t851 * t26) - (t0 * t23 - t851 * t21)) + p.platform_inertia_xx * t860)
+            + ((c_a2_q1 * t966 - s_a2_q1 * t969) + (p.a2_mount_y * t945 - p.a2_mount_z * t949)))
+        + ((c_a1_q1 * t974 - s_a1_q1 * t977) + (p.a1_mount_y * t946 - p.a1_mount_z * t950));
+    let t1011 = -t610;
+    let t1020 = t605 + pitch_dot * t1012;
+    let t1021 = (p.a2_mount_y * t1017 - (t462 + w_platform_z * t1019))
+        + (t1011 - p.a2_mount_y * t1020);
+    let t1022 = -t426 - t606;
+    let t1023 = ((w_platform_x * t129 - w_platform_z * t125) - (t133 * t1012 + t1012 * t125))
+        + (p.a2_mount_x * t1020 - p.a2_mount_z * t1022);
+    let t1024 = c_a2_q1 * t1021 + s_a2_q1 * t1023;
+    let t1025 = -a2_q1_dot * t1016 - s_a2_q1 * t1022;
+    let t1026 = (t144 * t1016 + w_platform_x * t145) + (t1024 + p.a2_q1_com_z * t1025);
+    let t1029 = (t153 * t1016 + w_platform_x * t154) + (t1024 + p.a2_q2_origin_z * t1025);
+    let t1030 = ((t130 * t1012 + w_platform_x * t1019) + w_platform_y * t125)
+        + (t609 + p.a2_mount_y * t1022);
+    let t1031 = (2.0 * (t1014 * t152 - t1016 * t154)) + t1030;
+    let t1032 = c_a2_q2 * t1029 - s_a2_q2 * t1031;
+    let t1036 = t1032 + (-2.0 * (t1028 * t174 - t1014 * t173));
+    let t1037 = s_a2_q2 * t1029 + c_a2_q2 * t1031;
+    let t1038 = (t1034 * t174 + t1028 * t175) + (t1037 - p.a2_q3_origin_x * t1025);
+    let t1039 = (-2.0 * (t1035 * t187 - t1014 * t188)) + (c_a2_q3 * t1036 - s_a2_q3 * t1038);
+    let t1041 = (t1040 * t187 + t1035 * t186)
+        + ((s_a2_q3 * t1036 + c_a2_q3 * t1038) - p.a2_q3_com_x * t1025);
+    let t1042 = p.a2_q2_mass * ((-2.0 * (t1028 * t165 - t1014 * t166)) + t1032)
+        + (t1039 * t182 + t1041 * t183);
+    let t1043 = (t1034 * t165 + t1028 * t164) + (t1037 - p.a2_q2_com_x * t1025);
+    let t1044 = t1041 * t182 - t1039 * t183;
+    let t1045 = p.a2_q2_mass * t1043 + t1044;
+    let t1046 = c_a2_q2 * t1042 + s_a2_q2 * t1045;
+    let t1047 = p.a2_q1_mass * t1026 + t1046;
+    let t1048 = c_a2_q1 * t1023 - s_a2_q1 * t1021;
+    let t1049 = -a2_q1_dot * t1014 + c_a2_q1 * t1022;
+    let t1050 = (w_platform_x * t143 - t1014 * t144) + (t1048 - p.a2_q1_com_z * t1049);
+    let t1051 = (w_platform_x * t152 - t1014 * t153) + (t1048 - p.a2_q2_origin_z * t1049);
+    let t1052 = a2_q2_dot * t1034 + (s_a2_q2 * t1049 + c_a2_q2 * t1020);
+    let t1053 = (t1034 * t166 - t1014 * t164) + (t1051 + p.a2_q2_com_x * t1052);
+    let t1054 = a2_q3_dot * t1040
+        + (s_a2_q3 * (-a2_q2_dot * t1028 + (c_a2_q2 * t1049 - s_a2_q2 * t1020)) + c_a2_q3 * t1052);
+    let t1055 = (t1040 * t188 - t1014 * t186)
+        + (((t1034 * t173 - t1014 * t175) + (t1051 + p.a2_q3_origin_x * t1052))
+                + p.a2_q3_com_x * t1054);
+    let t1056 = p.a2_q2_mass * t1053 + p.a2_q3_mass * t1055;
+    let t1057 = p.a2_q1_mass * t1050 + t1056;
+    let t1058 = c_a2_q1 * t1047 - s_a2_q1 * t1057;
+    let t1061 = (p.a1_mount_y * t1017 - (t431 + w_platform_z * t1060))
+        + (t1011 - p.a1_mount_y * t1020);
+    let t1062 = ((w_platform_x * t59 - w_platform_z * t55) - (t63 * t1012 + t1012 * t55))
+        + (p.a1_mount_x * t1020 - p.a1_mount_z * t1022);
+    let t1063 = c_a1_q1 * t1061 + s_a1_q1 * t1062;
+    let t1064 = -a1_q1_dot * t1015 - s_a1_q1 * t1022;
+    let t1065 = (t74 * t1015 + w_platform_x * t75) + (t1063 + p.a1_q1_com_z * t1064);
+    let t1068 = (t83 * t1015 + w_platform_x * t84) + (t1063 + p.a1_q2_origin_z * t1064);
+    let t1069 = ((t60 * t1012 + w_platform_x * t1060) + w_platform_y * t55)
+        + (t609 + p.a1_mount_y * t1022);
+    let t1070 = (2.0 * (t1013 * t82 - t1015 * t84)) + t1069;
+    let t1071 = c_a1_q2 * t1068 - s_a1_q2 * t1070;
+    let t1075 = t1071 + (-2.0 * (t1067 * t104 - t1013 * t103));
+    let t1076 = s_a1_q2 * t1068 + c_a1_q2 * t1070;
+    let t1077 = (t1073 * t104 + t1067 * t105) + (t1076 - p.a1_q3_origin_x * t1064);
+    let t1078 = (-2.0 * (t1074 * t117 - t1013 * t118)) + (c_a1_q3 * t1075 - s_a1_q3 * t1077);
+    let t1080 = (t1079 * t117 + t1074 * t116)
+        + ((s_a1_q3 * t1075 + c_a1_q3 * t1077) - p.a1_q3_com_x * t1064);
+    let t1081 = p.a1_q2_mass * ((-2.0 * (t1067 * t95 - t1013 * t96)) + t1071)
+        + (t1078 * t112 + t1080 * t113);
+    let t1082 = (t1073 * t95 + t1067 * t94) + (t1076 - p.a1_q2_com_x * t1064);
+    let t1083 = t1080 * t112 - t1078 * t113;
+    let t1084 = p.a1_q2_mass * t1082 + t1083;
+    let t1085 = c_a1_q2 * t1081 + s_a1_q2 * t1084;
+    let t1086 = p.a1_q1_mass * t1065 + t1085;
+    let t1087 = c_a1_q1 * t1062 - s_a1_q1 * t1061;
+    let t1088 = -a1_q1_dot * t1013 + c_a1_q1 * t1022;
+    let t1089 = (w_platform_x * t73 - t1013 * t74) + (t1087 - p.a1_q1_com_z * t1088);
+    let t1090 = (w_platform_x * t82 - t1013 * t83) + (t1087 - p.a1_q2_origin_z * t1088);
+    let t1091 = a1_q2_dot * t1073 + (s_a1_q2 * t1088 + c_a1_q2 * t1020);
+    let t1092 = (t1073 * t96 - t1013 * t94) + (t1090 + p.a1_q2_com_x * t1091);
+    let t1093 = a1_q3_dot * t1079
+        + (s_a1_q3 * (-a1_q2_dot * t1067 + (c_a1_q2 * t1088 - s_a1_q2 * t1020)) + c_a1_q3 * t1091);
+    let t1094 = (t1079 * t118 - t1013 * t116)
+        + (((t1073 * t103 - t1013 * t105) + (t1090 + p.a1_q3_origin_x * t1091))
+                + p.a1_q3_com_x * t1093);
+    let t1095 = p.a1_q2_mass * t1092 + p.a1_q3_mass * t1094;
+    let t1096 = p.a1_q1_mass * t1089 + t1095;
+    let t1097 = c_a1_q1 * t1086 - s_a1_q1 * t1096;
+    let t1098 = (p.platform_mass * t1011 + t1058) + t1097;
+    let t1099 = p.a2_q1_mass * (t1030 + (2.0 * (t1014 * t143 - t1016 * t145)))
+        + (c_a2_q2 * t1045 - s_a2_q2 * t1042);
+    let t1100 = p.a1_q1_mass * (t1069 + (2.0 * (t1013 * t73 - t1015 * t75)))
+        + (c_a1_q2 * t1084 - s_a1_q2 * t1081);
+    let t1101 = (t664 + t1099) + t1100;
+    let t1102 = (-t762 + c_pitch * t1098) + (t761 + s_pitch * t1101);
+    let t1103 = s_a2_q1 * t1047 + c_a2_q1 * t1057;
+    let t1104 = s_a1_q1 * t1086 + c_a1_q1 * t1096;
+    let t1105 = t1103 + t1104;
+    let t1106 = (-t759 + c_pitch * t1101) - (t758 + s_pitch * t1098);
+    let t1107 = c_roll * t1105 - s_roll * t1106;
+    let t1117 = t1055 * t185 + ((t1040 * t189 - t1014 * t190) + p.a2_q3_inertia_zz * t1054);
+    let t1118 = ((t1028 * t172 - t1014 * t170) - (t1028 * t167 - t1014 * t169))
+        + (c_a2_q3 * t1116 + s_a2_q3 * t1117);
+    let t1119 = (t1053 * t163 + ((t1034 * t167 - t1014 * t168) + p.a2_q2_inertia_zz * t1052))
+        + ((-s_a2_q3 * t1116 + c_a2_q3 * t1117) + t1055 * t184);
+    let t1120 = (-t1050 * t142
+            + (-(w_platform_x * t149 - t1014 * t151) + p.a2_q1_inertia_xx * t1049))
+        + ((c_a2_q2 * t1118 + s_a2_q2 * t1119) - p.a2_q2_origin_z * t1056);
+    let t1121 = -t1041 * t185 + (-(t1040 * t192 + t1035 * t193) + p.a2_q3_inertia_yy * t1025);
+    let t1122 = (-t1043 * t163 + (-(t1034 * t170 + t1028 * t171) + p.a2_q2_inertia_yy * t1025))
+        + (t1121 - p.a2_q3_origin_x * t1044);
+    let t1123 = (t1026 * t142 + ((t1016 * t148 + w_platform_x * t146) + p.a2_q1_inertia_yy * t1025))
+        + (t1122 + p.a2_q2_origin_z * t1046);
+    let t1125 = t1094 * t115 + ((t1079 * t119 - t1013 * t120) + p.a1_q3_inertia_zz * t1093);
+    let t1126 = ((t1067 * t102 - t1013 * t100) - (t1067 * t97 - t1013 * t99))
+        + (c_a1_q3 * t1124 + s_a1_q3 * t1125);
+    let t1127 = (t1092 * t93 + ((t1073 * t97 - t1013 * t98) + p.a1_q2_inertia_zz * t1091))
+        + ((-s_a1_q3 * t1124 + c_a1_q3 * t1125) + t1094 * t114);
+    let t1128 = (-t1089 * t72 + (-(w_platform_x * t79 - t1013 * t81) + p.a1_q1_inertia_xx * t1088))
+        + ((c_a1_q2 * t1126 + s_a1_q2 * t1127) - p.a1_q2_origin_z * t1095);
+    let t1129 = -t1080 * t115 + (-(t1079 * t122 + t1074 * t123) + p.a1_q3_inertia_yy * t1064);
+    let t1130 = (-t1082 * t93 + (-(t1073 * t100 + t1067 * t101) + p.a1_q2_inertia_yy * t1064))
+        + (t1129 - p.a1_q3_origin_x * t1083);
+    let t1131 = (t1065 * t72 + ((t1015 * t78 + w_platform_x * t76) + p.a1_q1_inertia_yy * t1064))
+        + (t1130 + p.a1_q2_origin_z * t1085);
+    let t1132 = (((w_platform_x * t18 + t1012 * t19) - (t1012 * t24 + w_platform_x * t25))
+            + ((s_a2_q1 * t1120 + c_a2_q1 * t1123) + (p.a2_mount_z * t1058 - p.a2_mount_x * t1099)))
+        + ((s_a1_q1 * t1128 + c_a1_q1 * t1131) + (p.a1_mount_z * t1097 - p.a1_mount_x * t1100));
+    let t1133 = ((t149 * t1016 - t1014 * t150) - (t1016 * t147 - t1014 * t146))
+        + (c_a2_q2 * t1119 - s_a2_q2 * t1118);
+    let t1134 = ((t79 * t1015 - t1013 * t80) - (t1015 * t77 - t1013 * t76))
+        + (c_a1_q2 * t1127 - s_a1_q2 * t1126);
+    let t1135 = (((t1012 * t21 - t1012 * t20) + p.platform_inertia_zz * t1020)
+            + (t1133 + (p.a2_mount_x * t1103 - p.a2_mount_y * t1058)))
+        + (t1134 + (p.a1_mount_x * t1104 - p.a1_mount_y * t1097));
+    let t1136 = (((-t493 + w_platform_y * t25) + p.platform_inertia_xx * t1022)
+            + ((c_a2_q1 * t1120 - s_a2_q1 * t1123) + (p.a2_mount_y * t1099 - p.a2_mount_z * t1103)))
+        + ((c_a1_q1 * t1128 - s_a1_q1 * t1131) + (p.a1_mount_y * t1100 - p.a1_mount_z * t1104));
+    let t1137 = -t436 - t615;
+    let t1138 = t496 + (t620 + p.a1_q1_com_z * t1137);
+    let t1140 = t443 + (t620 + p.a1_q2_origin_z * t1137);
+    let t1142 = c_a1_q2 * t1140 - s_a1_q2 * t1141;
+    let t1144 = t1142 + (-2.0 * (t104 * t87 + t1139 * t103));
+    let t1145 = s_a1_q2 * t1140 + c_a1_q2 * t1141;
+    let t1146 = (t104 * t85 + t105 * t87) + (t1145 - p.a1_q3_origin_x * t1137);
+    let t1147 = (-2.0 * (t1143 * t117 + t1139 * t118)) + (c_a1_q3 * t1144 - s_a1_q3 * t1146);
+    let t1149 = (t1148 * t117 + t1143 * t116)
+        + ((s_a1_q3 * t1144 + c_a1_q3 * t1146) - p.a1_q3_com_x * t1137);
+    let t1150 = p.a1_q2_mass * ((-2.0 * (t95 * t87 + t1139 * t96)) + t1142)
+        + (t1147 * t112 + t1149 * t113);
+    let t1151 = (t95 * t85 + t94 * t87) + (t1145 - p.a1_q2_com_x * t1137);
+    let t1152 = t1149 * t112 - t1147 * t113;
+    let t1153 = p.a1_q2_mass * t1151 + t1152;
+    let t1154 = c_a1_q2 * t1150 + s_a1_q2 * t1153;
+    let t1155 = p.a1_q1_mass * t1138 + t1154;
+    let t1156 = -t619;
+    let t1157 = t616 + a1_q1_dot * t1139;
+    let t1158 = t1139 * t74 + (t1156 - p.a1_q1_com_z * t1157);
+    let t1159 = t1139 * t83 + (t1156 - p.a1_q2_origin_z * t1157);
+    let t1160 = a1_q2_dot * t85 + s_a1_q2 * t1157;
+    let t1161 = (t96 * t85 + t1139 * t94) + (t1159 + p.a1_q2_com_x * t1160);
+    let t1162 = a1_q3_dot * t1148
+        + (s_a1_q3 * (-a1_q2_dot * t87 + c_a1_q2 * t1157) + c_a1_q3 * t1160);
+    let t1163 = (t1148 * t118 + t1139 * t116)
+        + (((t103 * t85 + t1139 * t105) + (t1159 + p.a1_q3_origin_x * t1160))
+                + p.a1_q3_com_x * t1162);
+    let t1164 = p.a1_q2_mass * t1161 + p.a1_q3_mass * t1163;
+    let t1165 = p.a1_q1_mass * t1158 + t1164;
+    let t1166 = (-t746 + c_a1_q1 * t1155) - (t747 + s_a1_q1 * t1165);
+    let t1167 = p.a1_q1_mass * (-2.0 * (t1139 * t73 + w_a1_q1_x * t73))
+        + (c_a1_q2 * t1153 - s_a1_q2 * t1150);
+    let t1168 = c_pitch * t1166 + s_pitch * t1167;
+    let t1169 = (t743 + s_a1_q1 * t1155) + (-t744 + c_a1_q1 * t1165);
+    let t1170 = c_pitch * t1167 - s_pitch * t1166;
+    let t1171 = c_roll * t1169 - s_roll * t1170;
+    let t1173 = t1163 * t115 + ((t1148 * t119 + t1139 * t120) + p.a1_q3_inertia_zz * t1162);
+    let t1174 = ((t87 * t102 + t1139 * t100) - (t97 * t87 + t1139 * t99))
+        + (c_a1_q3 * t1172 + s_a1_q3 * t1173);
+    let t1175 = (t1161 * t93 + ((t97 * t85 + t1139 * t98) + p.a1_q2_inertia_zz * t1160))
+        + ((-s_a1_q3 * t1172 + c_a1_q3 * t1173) + t1163 * t114);
+    let t1176 = (-t1158 * t72 + (-t1139 * t81 + p.a1_q1_inertia_xx * t1157))
+        + ((c_a1_q2 * t1174 + s_a1_q2 * t1175) - p.a1_q2_origin_z * t1164);
+    let t1177 = -t1149 * t115 + (-(t1148 * t122 + t1143 * t123) + p.a1_q3_inertia_yy * t1137);
+    let t1178 = (-t1151 * t93 + (-(t100 * t85 + t87 * t101) + p.a1_q2_inertia_yy * t1137))
+        + (t1177 - p.a1_q3_origin_x * t1152);
+    let t1179 = (t1138 * t72 + (w_a1_q1_z * t77 + p.a1_q1_inertia_yy * t1137))
+        + (t1178 + p.a1_q2_origin_z * t1154);
+    let t1180 = ((t749 + s_a1_q1 * t1176) + (-t750 + c_a1_q1 * t1179))
+        + (p.a1_mount_z * t1166 - p.a1_mount_x * t1167);
+    let t1181 = ((w_a1_q1_y * t79 + t1139 * t80) - (w_a1_q1_y * t77 + t1139 * t76))
+        + (c_a1_q2 * t1175 - s_a1_q2 * t1174);
+    let t1182 = t1181 + (p.a1_mount_x * t1169 - p.a1_mount_y * t1166);
+    let t1183 = ((-t751 + c_a1_q1 * t1176) - (t752 + s_a1_q1 * t1179))
+        + (p.a1_mount_y * t1167 - p.a1_mount_z * t1169);
+    let t1184 = -t630;
+    let t1187 = -2.0 * t455 + t1184;
+    let t1188 = t629 + (t1185 * t104 + w_a1_q2_x * t105);
+    let t1189 = -2.0 * t1186 * t117 + (c_a1_q3 * t1187 - s_a1_q3 * t1188);
+    let t1191 = (t1190 * t117 + t1186 * t116) + (s_a1_q3 * t1187 + c_a1_q3 * t1188);
+    let t1192 = p.a1_q2_mass * (-2.0 * t505 + t1184) + (t1189 * t112 + t1191 * t113);
+    let t1193 = t629 + (t1185 * t95 + w_a1_q2_x * t94);
+    let t1194 = t1191 * t112 - t1189 * t113;
+    let t1195 = p.a1_q2_mass * t1193 + t1194;
+    let t1196 = (-t733 + c_a1_q2 * t1192) + (t732 + s_a1_q2 * t1195);
+    let t1197 = t625 + a1_q2_dot * t1185;
+    let t1198 = t1185 * t96 + p.a1_q2_com_x * t1197;
+    let t1199 = a1_q3_dot * t1190 + (s_a1_q3 * (-t449 - t626) + c_a1_q3 * t1197);
+    let t1200 = t1190 * t118 + ((t1185 * t103 + p.a1_q3_origin_x * t1197) + p.a1_q3_com_x * t1199);
+    let t1201 = p.a1_q2_mass * t1198 + p.a1_q3_mass * t1200;
+    let t1202 = c_a1_q1 * t1196 - s_a1_q1 * t1201;
+    let t1203 = (-t730 + c_a1_q2 * t1195) - (t729 + s_a1_q2 * t1192);
+    let t1204 = c_pitch * t1202 + s_pitch * t1203;
+    let t1205 = s_a1_q1 * t1196 + c_a1_q1 * t1201;
+    let t1206 = c_pitch * t1203 - s_pitch * t1202;
+    let t1207 = c_roll * t1205 - s_roll * t1206;
+    let t1209 = t1200 * t115 + (t1190 * t119 + p.a1_q3_inertia_zz * t1199);
+    let t1210 = (-t510 + w_a1_q2_y * t101) + (c_a1_q3 * t1208 + s_a1_q3 * t1209);
+    let t1211 = (t1198 * t93 + (t1185 * t97 + p.a1_q2_inertia_zz * t1197))
+        + ((-s_a1_q3 * t1208 + c_a1_q3 * t1209) + t1200 * t114);
+    let t1212 = ((-t737 + c_a1_q2 * t1210) + (t736 + s_a1_q2 * t1211)) - p.a1_q2_origin_z * t1201;
+    let t1213 = -t1191 * t115 - (t1190 * t122 + t1186 * t123);
+    let t1214 = (-t1193 * t93 - (t1185 * t100 + w_a1_q2_x * t101))
+        + (t1213 - p.a1_q3_origin_x * t1194);
+    let t1215 = t1214 + p.a1_q2_origin_z * t1196;
+    let t1216 = (s_a1_q1 * t1212 + c_a1_q1 * t1215) + (p.a1_mount_z * t1202 - p.a1_mount_x * t1203);
+    let t1217 = (-t735 + c_a1_q2 * t1211) - (t734 + s_a1_q2 * t1210);
+    let t1218 = t1217 + (p.a1_mount_x * t1205 - p.a1_mount_y * t1202);
+    let t1219 = (c_a1_q1 * t1212 - s_a1_q1 * t1215) + (p.a1_mount_y * t1203 - p.a1_mount_z * t1205);
+    let t1220 = -2.0 * t513 - t636;
+    let t1222 = t635 + (t1221 * t117 + w_a1_q3_x * t116);
+    let t1223 = (-t720 + t1220 * t112) + (t719 + t1222 * t113);
+    let t1224 = (-t718 + t1222 * t112) - (t717 + t1220 * t113);
+    let t1225 = c_a1_q2 * t1223 + s_a1_q2 * t1224;
+    let t1226 = (c_a1_q3 * t627 - s_a1_q3 * t628) + a1_q3_dot * t1221;
+    let t1227 = t1221 * t118 + p.a1_q3_com_x * t1226;
+    let t1228 = p.a1_q3_mass * t1227;
+    let t1229 = c_a1_q1 * t1225 - s_a1_q1 * t1228;
+    let t1230 = c_a1_q2 * t1224 - s_a1_q2 * t1223;
+    let t1231 = c_pitch * t1229 + s_pitch * t1230;
+    let t1232 = s_a1_q1 * t1225 + c_a1_q1 * t1228;
+    let t1233 = c_pitch * t1230 - s_pitch * t1229;
+    let t1234 = c_roll * t1232 - s_roll * t1233;
+    let t1236 = t1227 * t115 + (t1221 * t119 + p.a1_q3_inertia_zz * t1226);
+    let t1237 = (-t569 + c_a1_q3 * t1235) + (t723 + s_a1_q3 * t1236);
+    let t1238 = (-(t568 + s_a1_q3 * t1235) + (-t722 + c_a1_q3 * t1236)) + t1227 * t114;
+    let t1239 = (c_a1_q2 * t1237 + s_a1_q2 * t1238) - p.a1_q2_origin_z * t1228;
+    let t1240 = -t1222 * t115 - (t1221 * t122 + w_a1_q3_x * t123);
+    let t1241 = t1240 - p.a1_q3_origin_x * t1224;
+    let t1242 = t1241 + p.a1_q2_origin_z * t1225;
+    let t1243 = (s_a1_q1 * t1239 + c_a1_q1 * t1242) + (p.a1_mount_z * t1229 - p.a1_mount_x * t1230);
+    let t1244 = c_a1_q2 * t1238 - s_a1_q2 * t1237;
+    let t1245 = t1244 + (p.a1_mount_x * t1232 - p.a1_mount_y * t1229);
+    let t1246 = (c_a1_q1 * t1239 - s_a1_q1 * t1242) + (p.a1_mount_y * t1230 - p.a1_mount_z * t1232);
+    let t1247 = -t467 - t641;
+    let t1248 = t523 + (t646 + p.a2_q1_com_z * t1247);
+    let t1250 = t474 + (t646 + p.a2_q2_origin_z * t1247);
+    let t1252 = c_a2_q2 * t1250 - s_a2_q2 * t1251;
+    let t1254 = t1252 + (-2.0 * (t174 * t157 + t1249 * t173));
+    let t1255 = s_a2_q2 * t1250 + c_a2_q2 * t1251;
+    let t1256 = (t174 * t155 + t175 * t157) + (t1255 - p.a2_q3_origin_x * t1247);
+    let t1257 = (-2.0 * (t1253 * t187 + t1249 * t188)) + (c_a2_q3 * t1254 - s_a2_q3 * t1256);
+    let t1259 = (t1258 * t187 + t1253 * t186)
+        + ((s_a2_q3 * t1254 + c_a2_q3 * t1256) - p.a2_q3_com_x * t1247);
+    let t1260 = p.a2_q2_mass * ((-2.0 * (t165 * t157 + t1249 * t166)) + t1252)
+        + (t1257 * t182 + t1259 * t183);
+    let t1261 = (t165 * t155 + t164 * t157) + (t1255 - p.a2_q2_com_x * t1247);
+    let t1262 = t1259 * t182 - t1257 * t183;
+    let t1263 = p.a2_q2_mass * t1261 + t1262;
+    let t1264 = c_a2_q2 * t1260 + s_a2_q2 * t1263;
+    let t1265 = p.a2_q1_mass * t1248 + t1264;
+    let t1266 = -t645;
+    let t1267 = t642 + a2_q1_dot * t1249;
+    let t1268 = t1249 * t144 + (t1266 - p.a2_q1_com_z * t1267);
+    let t1269 = t1249 * t153 + (t1266 - p.a2_q2_origin_z * t1267);
+    let t1270 = a2_q2_dot * t155 + s_a2_q2 * t1267;
+    let t1271 = (t166 * t155 + t1249 * t164) + (t1269 + p.a2_q2_com_x * t1270);
+    let t1272 = a2_q3_dot * t1258
+        + (s_a2_q3 * (-a2_q2_dot * t157 + c_a2_q2 * t1267) + c_a2_q3 * t1270);
+    let t1273 = (t1258 * t188 + t1249 * t186)
+        + (((t173 * t155 + t1249 * t175) + (t1269 + p.a2_q3_origin_x * t1270))
+                + p.a2_q3_com_x * t1272);
+    let t1274 = p.a2_q2_mass * t1271 + p.a2_q3_mass * t1273;
+    let t1275 = p.a2_q1_mass * t1268 + t1274;
+    let t1276 = (-t710 + c_a2_q1 * t1265) - (t711 + s_a2_q1 * t1275);
+    let t1277 = p.a2_q1_mass * (-2.0 * (t1249 * t143 + w_a2_q1_x * t143))
+        + (c_a2_q2 * t1263 - s_a2_q2 * t1260);
+    let t1278 = c_pitch * t1276 + s_pitch * t1277;
+    let t1279 = (t707 + s_a2_q1 * t1265) + (-t708 + c_a2_q1 * t1275);
+    let t1280 = c_pitch * t1277 - s_pitch * t1276;
+    let t1281 = c_roll * t1279 - s_roll * t1280;
+    let t1283 = t1273 * t185 + ((t1258 * t189 + t1249 * t190) + p.a2_q3_inertia_zz * t1272);
+    let t1284 = ((t157 * t172 + t1249 * t170) - (t167 * t157 + t1249 * t169))
+        + (c_a2_q3 * t1282 + s_a2_q3 * t1283);
+    let t1285 = (t1271 * t163 + ((t167 * t155 + t1249 * t168) + p.a2_q2_inertia_zz * t1270))
+        + ((-s_a2_q3 * t1282 + c_a2_q3 * t1283) + t1273 * t184);
+    let t1286 = (-t1268 * t142 + (-t1249 * t151 + p.a2_q1_inertia_xx * t1267))
+        + ((c_a2_q2 * t1284 + s_a2_q2 * t1285) - p.a2_q2_origin_z * t1274);
+    let t1287 = -t1259 * t185 + (-(t1258 * t192 + t1253 * t193) + p.a2_q3_inertia_yy * t1247);
+    let t1288 = (-t1261 * t163 + (-(t170 * t155 + t157 * t171) + p.a2_q2_inertia_yy * t1247))
+        + (t1287 - p.a2_q3_origin_x * t1262);
+    let t1289 = (t1248 * t142 + (w_a2_q1_z * t147 + p.a2_q1_inertia_yy * t1247))
+        + (t1288 + p.a2_q2_origin_z * t1264);
+    let t1290 = ((t713 + s_a2_q1 * t1286) + (-t714 + c_a2_q1 * t1289))
+        + (p.a2_mount_z * t1276 - p.a2_mount_x * t1277);
+    let t1291 = ((w_a2_q1_y * t149 + t1249 * t150) - (w_a2_q1_y * t147 + t1249 * t146))
+        + (c_a2_q2 * t1285 - s_a2_q2 * t1284);
+    let t1292 = t1291 + (p.a2_mount_x * t1279 - p.a2_mount_y * t1276);
+    let t1293 = ((-t715 + c_a2_q1 * t1286) - (t716 + s_a2_q1 * t1289))
+        + (p.a2_mount_y * t1277 - p.a2_mount_z * t1279);
+    let t1294 = -t656;
+    let t1297 = -2.0 * t486 + t1294;
+    let t1298 = t655 + (t1295 * t174 + w_a2_q2_x * t175);
+    let t1299 = -2.0 * t1296 * t187 + (c_a2_q3 * t1297 - s_a2_q3 * t1298);
+    let t1301 = (t1300 * t187 + t1296 * t186) + (s_a2_q3 * t1297 + c_a2_q3 * t1298);
+    let t1302 = p.a2_q2_mass * (-2.0 * t532 + t1294) + (t1299 * t182 + t1301 * t183);
+    let t1303 = t655 + (t1295 * t165 + w_a2_q2_x * t164);
+    let t1304 = t1301 * t182 - t1299 * t183;
+    let t1305 = p.a2_q2_mass * t1303 + t1304;
+    let t1306 = (-t697 + c_a2_q2 * t1302) + (t696 + s_a2_q2 * t1305);
+    let t1307 = t651 + a2_q2_dot * t1295;
+    let t1308 = t1295 * t166 + p.a2_q2_com_x * t1307;
+    let t1309 = a2_q3_dot * t1300 + (s_a2_q3 * (-t480 - t652) + c_a2_q3 * t1307);
+    let t1310 = t1300 * t188 + ((t1295 * t173 + p.a2_q3_origin_x * t1307) + p.a2_q3_com_x * t1309);
+    let t1311 = p.a2_q2_mass * t1308 + p.a2_q3_mass * t1310;
+    let t1312 = c_a2_q1 * t1306 - s_a2_q1 * t1311;
+    let t1313 = (-t694 + c_a2_q2 * t1305) - (t693 + s_a2_q2 * t1302);
+    let t1314 = c_pitch * t1312 + s_pitch * t1313;
+    let t1315 = s_a2_q1 * t1306 + c_a2_q1 * t1311;
+    let t1316 = c_pitch * t1313 - s_pitch * t1312;
+    let t1317 = c_roll * t1315 - s_roll * t1316;
+    let t1319 = t1310 * t185 + (t1300 * t189 + p.a2_q3_inertia_zz * t1309);
+    let t1320 = (-t537 + w_a2_q2_y * t171) + (c_a2_q3 * t1318 + s_a2_q3 * t1319);
+    let t1321 = (t1308 * t163 + (t1295 * t167 + p.a2_q2_inertia_zz * t1307))
+        + ((-s_a2_q3 * t1318 + c_a2_q3 * t1319) + t1310 * t184);
+    let t1322 = ((-t701 + c_a2_q2 * t1320) + (t700 + s_a2_q2 * t1321)) - p.a2_q2_origin_z * t1311;
+    let t1323 = -t1301 * t185 - (t1300 * t192 + t1296 * t193);
+    let t1324 = (-t1303 * t163 - (t1295 * t170 + w_a2_q2_x * t171))
+        + (t1323 - p.a2_q3_origin_x * t1304);
+    let t1325 = t1324 + p.a2_q2_origin_z * t1306;
+    let t1326 = (s_a2_q1 * t1322 + c_a2_q1 * t1325) + (p.a2_mount_z * t1312 - p.a2_mount_x * t1313);
+    let t1327 = (-t699 + c_a2_q2 * t1321) - (t698 + s_a2_q2 * t1320);
+    let t1328 = t1327 + (p.a2_mount_x * t1315 - p.a2_mount_y * t1312);
+    let t1329 = (c_a2_q1 * t1322 - s_a2_q1 * t1325) + (p.a2_mount_y * t1313 - p.a2_mount_z * t1315);
+    let t1330 = -2.0 * t540 - t662;
+    let t1332 = t661 + (t1331 * t187 + w_a2_q3_x * t186);
+    let t1333 = (-t684 + t1330 * t182) + (t683 + t1332 * t183);
+    let t1334 = (-t682 + t1332 * t182) - (t681 + t1330 * t183);
+    let t1335 = c_a2_q2 * t1333 + s_a2_q2 * t1334;
+    let t1336 = (c_a2_q3 * t653 - s_a2_q3 * t654) + a2_q3_dot * t1331;
+    let t1337 = t1331 * t188 + p.a2_q3_com_x * t1336;
+    let t1338 = p.a2_q3_mass * t1337;
+    let t1339 = c_a2_q1 * t1335 - s_a2_q1 * t1338;
+    let t1340 = c_a2_q2 * t1334 - s_a2_q2 * t1333;
+    let t1341 = c_pitch * t1339 + s_pitch * t1340;
+    let t1342 = s_a2_q1 * t1335 + c_a2_q1 * t1338;
+    let t1343 = c_pitch * t1340 - s_pitch * t1339;
+    let t1344 = c_roll * t1342 - s_roll * t1343;
+    let t1346 = t1337 * t185 + (t1331 * t189 + p.a2_q3_inertia_zz * t1336);
+    let t1347 = (-t551 + c_a2_q3 * t1345) + (t687 + s_a2_q3 * t1346);
+    let t1348 = (-(t550 + s_a2_q3 * t1345) + (-t686 + c_a2_q3 * t1346)) + t1337 * t184;
+    let t1349 = (c_a2_q2 * t1347 + s_a2_q2 * t1348) - p.a2_q2_origin_z * t1338;
+    let t1350 = -t1332 * t185 - (t1331 * t192 + w_a2_q3_x * t193);
+    let t1351 = t1350 - p.a2_q3_origin_x * t1334;
+    let t1352 = t1351 + p.a2_q2_origin_z * t1335;
+    let t1353 = (s_a2_q1 * t1349 + c_a2_q1 * t1352) + (p.a2_mount_z * t1339 - p.a2_mount_x * t1340);
+    let t1354 = c_a2_q2 * t1348 - s_a2_q2 * t1347;
+    let t1355 = t1354 + (p.a2_mount_x * t1342 - p.a2_mount_y * t1339);
+    let t1356 = (c_a2_q1 * t1349 - s_a2_q1 * t1352) + (p.a2_mount_y * t1340 - p.a2_mount_z * t1342);
     *dqdd_dq = [[0.0; DOF]; DOF];
     {
         let mut x_2 = p.front_left_stiffness + p.front_right_stiffness + p.rear_left_stiffness
             + p.rear_right_stiffness;
         let mut x_4 = c_roll * (t204 + t201 + t198 + t195)
-            - s_roll * (-t777 - t778 - t779 - t780 + t781 + t782 + t783 + t784);
-        let mut x_5 = c_pitch * (-t785 - t786 - t787 - t788)
-            - s_pitch * (t789 + t790 + t791 + t792);
+            - s_roll * (-t769 - t770 - t771 - t772 + t773 + t774 + t775 + t776);
+        let mut x_5 = c_pitch * (-t777 - t778 - t779 - t780)
+            - s_pitch * (t781 + t782 + t783 + t784);
         x_4 -= l_5_4 * x_5;
         let mut x_3 = -l_5_3 * x_5;
         x_2 -= l_5_2 * x_5;
@@ -8610,18 +8576,18 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][2] = -x_11;
     }
     {
-        let mut x_0 = (-s_yaw * t768 + c_yaw * t829) - (c_yaw * t776 + s_yaw * t834);
-        let mut x_1 = (c_yaw * t768 + s_yaw * t829) + (-s_yaw * t776 + c_yaw * t834);
-        let mut x_2 = s_roll * t832 + c_roll * t833;
-        let mut x_3 = s_roll * t847 + c_roll * (c_pitch * t850 - s_pitch * t851);
-        let mut x_4 = c_pitch * t851 + s_pitch * t850;
-        let mut x_5 = t847;
-        let mut x_6 = t849;
-        let mut x_7 = t845;
-        let mut x_8 = -t844;
-        let mut x_9 = t848;
-        let mut x_10 = t839;
-        let mut x_11 = -t838;
+        let mut x_0 = (-s_yaw * t760 + c_yaw * t821) - (c_yaw * t768 + s_yaw * t826);
+        let mut x_1 = (c_yaw * t760 + s_yaw * t821) + (-s_yaw * t768 + c_yaw * t826);
+        let mut x_2 = s_roll * t824 + c_roll * t825;
+        let mut x_3 = s_roll * t839 + c_roll * (c_pitch * t842 - s_pitch * t843);
+        let mut x_4 = c_pitch * t843 + s_pitch * t842;
+        let mut x_5 = t839;
+        let mut x_6 = t841;
+        let mut x_7 = t837;
+        let mut x_8 = -t836;
+        let mut x_9 = t840;
+        let mut x_10 = t831;
+        let mut x_11 = -t830;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -8754,43 +8720,43 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][3] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t956 - s_yaw * t961;
-        let mut x_1 = s_yaw * t956 + c_yaw * t961;
-        let mut x_2 = (p.rear_right_damping * t962 + p.rear_left_damping * t963
-                + p.front_right_damping * t964 + p.front_left_damping * t965)
-            + (p.rear_right_stiffness * t966 + p.rear_left_stiffness * t967
-                    + p.front_right_stiffness * t968 + p.front_left_stiffness * t969)
-            + ((t774 + s_roll * t959) + (-t775 + c_roll * t960));
-        let mut x_3 = (c_roll * (((t500 + p.platform_inertia_yy * t619)
-                        + ((t723 + t724) + (p.a2_mount_z * t717 - p.a2_mount_x * t712)))
-                    + ((t759 + t760) + (p.a1_mount_z * t753 - p.a1_mount_x * t748)))
-                + s_roll * t986)
-            + (-s_roll * (t772 - t773) + c_roll * (c_pitch * t989 - s_pitch * t990));
-        let mut x_4 = ((t991 - t962 * t406) + (t992 - t963 * t414) + (t993 - t964 * t422)
-                + (t994 - t965 * t430) - (t995 - t962 * t400)
-                - (-s_roll * p.rear_right_point_y * t206 - t962 * t996) - (t997 - t963 * t408)
-                - (-s_roll * p.rear_left_point_y * t203 - t963 * t998) - (t999 - t964 * t416)
-                - (-s_roll * p.front_right_point_y * t200 - t964 * t1000) - (t1001 - t965 * t424)
-                - (-s_roll * p.front_left_point_y * t197 - t965 * t1002))
-            + ((c_roll * (t966 * t204 + t967 * t201 + t968 * t198 + t969 * t195) - s_roll * t604)
-                    - (c_roll * t605
-                            + s_roll * (-t777 * t966 - t778 * t967 - t779 * t968 - t780 * t969
-                                    + t781 * t966 + t782 * t967 + t783 * t968 + t784 * t969)))
-            + (c_pitch * t990 + s_pitch * t989);
-        let mut x_5 = t986
-            + ((-t962 * t402 - t1003) + (-t962 * t404 - t1004) + (-t963 * t410 - t1005)
-                    + (-t963 * t412 - t1006) + (-t964 * t418 - t1007) + (-t964 * t420 - t1008)
-                    + (-t965 * t426 - t1009) + (-t965 * t428 - t1010))
-            + (c_pitch * ((-s_roll * t1011 - t785 * t966) + (-s_roll * t1012 - t786 * t967)
-                        + (-s_roll * t1013 - t787 * t968) + (-s_roll * t1014 - t788 * t969))
-                    - s_pitch * (-(-s_roll * t1015 - t789 * t966) - (-s_roll * t1016 - t790 * t967)
-                            - (-s_roll * t1017 - t791 * t968) - (-s_roll * t1018 - t792 * t969)));
-        let mut x_6 = t988;
-        let mut x_7 = t984;
-        let mut x_8 = t983;
-        let mut x_9 = t987;
-        let mut x_10 = t976;
-        let mut x_11 = t975;
+        let mut x_0 = c_yaw * t948 - s_yaw * t953;
+        let mut x_1 = s_yaw * t948 + c_yaw * t953;
+        let mut x_2 = (p.rear_right_damping * t954 + p.rear_left_damping * t955
+                + p.front_right_damping * t956 + p.front_left_damping * t957)
+            + (p.rear_right_stiffness * t958 + p.rear_left_stiffness * t959
+                    + p.front_right_stiffness * t960 + p.front_left_stiffness * t961)
+            + ((t766 + s_roll * t951) + (-t767 + c_roll * t952));
+        let mut x_3 = (c_roll * (((t492 + p.platform_inertia_yy * t611)
+                        + ((t715 + t716) + (p.a2_mount_z * t709 - p.a2_mount_x * t704)))
+                    + ((t751 + t752) + (p.a1_mount_z * t745 - p.a1_mount_x * t740)))
+                + s_roll * t978)
+            + (-s_roll * (t764 - t765) + c_roll * (c_pitch * t981 - s_pitch * t982));
+        let mut x_4 = ((t983 - t954 * t398) + (t984 - t955 * t406) + (t985 - t956 * t414)
+                + (t986 - t957 * t422) - (t987 - t954 * t392)
+                - (-s_roll * p.rear_right_point_y * t206 - t954 * t988) - (t989 - t955 * t400)
+                - (-s_roll * p.rear_left_point_y * t203 - t955 * t990) - (t991 - t956 * t408)
+                - (-s_roll * p.front_right_point_y * t200 - t956 * t992) - (t993 - t957 * t416)
+                - (-s_roll * p.front_left_point_y * t197 - t957 * t994))
+            + ((c_roll * (t958 * t204 + t959 * t201 + t960 * t198 + t961 * t195) - s_roll * t596)
+                    - (c_roll * t597
+                            + s_roll * (-t769 * t958 - t770 * t959 - t771 * t960 - t772 * t961
+                                    + t773 * t958 + t774 * t959 + t775 * t960 + t776 * t961)))
+            + (c_pitch * t982 + s_pitch * t981);
+        let mut x_5 = t978
+            + ((-t954 * t394 - t995) + (-t954 * t396 - t996) + (-t955 * t402 - t997)
+                    + (-t955 * t404 - t998) + (-t956 * t410 - t999) + (-t956 * t412 - t1000)
+                    + (-t957 * t418 - t1001) + (-t957 * t420 - t1002))
+            + (c_pitch * ((-s_roll * t1003 - t777 * t958) + (-s_roll * t1004 - t778 * t959)
+                        + (-s_roll * t1005 - t779 * t960) + (-s_roll * t1006 - t780 * t961))
+                    - s_pitch * (-(-s_roll * t1007 - t781 * t958) - (-s_roll * t1008 - t782 * t959)
+                            - (-s_roll * t1009 - t783 * t960) - (-s_roll * t1010 - t784 * t961)));
+        let mut x_6 = t980;
+        let mut x_7 = t976;
+        let mut x_8 = t975;
+        let mut x_9 = t979;
+        let mut x_10 = t968;
+        let mut x_11 = t967;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -8923,39 +8889,39 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][4] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1110 - s_yaw * t1115;
-        let mut x_1 = s_yaw * t1110 + c_yaw * t1115;
-        let mut x_2 = (p.rear_right_damping * t1116 + p.rear_left_damping * t1117
-                + p.front_right_damping * t1118 + p.front_left_damping * t1119)
-            + (p.rear_right_stiffness * t1120 + p.rear_left_stiffness * t1121
-                    + p.front_right_stiffness * t1122 + p.front_left_stiffness * t1123)
-            + (s_roll * t1113 + c_roll * t1114);
-        let mut x_3 = s_roll * t1140
-            + c_roll * ((-s_pitch * t765 + c_pitch * t1143) - (c_pitch * t764 + s_pitch * t1144));
-        let mut x_4 = ((-t1004 - t1116 * t406) + (-t1006 - t1117 * t414) + (-t1008 - t1118 * t422)
-                + (-t1010 - t1119 * t430) - (t1003 - t1116 * t400) + t996 * t1116
-                - (t1005 - t1117 * t408) + t998 * t1117 - (t1007 - t1118 * t416) + t1000 * t1118
-                - (t1009 - t1119 * t424) + t1002 * t1119)
-            + (c_roll * (t1120 * t204 + t1121 * t201 + t1122 * t198 + t1123 * t195)
-                    - s_roll * ((c_pitch * t1011 - t777 * t1120) + (c_pitch * t1012 - t778 * t1121)
-                            + (c_pitch * t1013 - t779 * t1122) + (c_pitch * t1014 - t780 * t1123)
-                            - (-s_pitch * t1015 - t781 * t1120) - (-s_pitch * t1016 - t782 * t1121)
-                            - (-s_pitch * t1017 - t783 * t1122) - (-s_pitch * t1018 - t784 * t1123)))
-            + ((-t773 + c_pitch * t1144) + (t772 + s_pitch * t1143));
-        let mut x_5 = t1140
-            + ((-t995 - t1116 * t402) + (t991 - t1116 * t404) + (-t997 - t1117 * t410)
-                    + (t992 - t1117 * t412) + (-t999 - t1118 * t418) + (t993 - t1118 * t420)
-                    + (-t1001 - t1119 * t426) + (t994 - t1119 * t428))
-            + ((c_pitch * (-t785 * t1120 - t786 * t1121 - t787 * t1122 - t788 * t1123)
-                        - s_pitch * t602)
-                    - (c_pitch * t603
-                            + s_pitch * (t789 * t1120 + t790 * t1121 + t791 * t1122 + t792 * t1123)));
-        let mut x_6 = t1142;
-        let mut x_7 = t1138;
-        let mut x_8 = t1137;
-        let mut x_9 = t1141;
-        let mut x_10 = t1130;
-        let mut x_11 = t1129;
+        let mut x_0 = c_yaw * t1102 - s_yaw * t1107;
+        let mut x_1 = s_yaw * t1102 + c_yaw * t1107;
+        let mut x_2 = (p.rear_right_damping * t1108 + p.rear_left_damping * t1109
+                + p.front_right_damping * t1110 + p.front_left_damping * t1111)
+            + (p.rear_right_stiffness * t1112 + p.rear_left_stiffness * t1113
+                    + p.front_right_stiffness * t1114 + p.front_left_stiffness * t1115)
+            + (s_roll * t1105 + c_roll * t1106);
+        let mut x_3 = s_roll * t1132
+            + c_roll * ((-s_pitch * t757 + c_pitch * t1135) - (c_pitch * t756 + s_pitch * t1136));
+        let mut x_4 = ((-t996 - t1108 * t398) + (-t998 - t1109 * t406) + (-t1000 - t1110 * t414)
+                + (-t1002 - t1111 * t422) - (t995 - t1108 * t392) + t988 * t1108
+                - (t997 - t1109 * t400) + t990 * t1109 - (t999 - t1110 * t408) + t992 * t1110
+                - (t1001 - t1111 * t416) + t994 * t1111)
+            + (c_roll * (t1112 * t204 + t1113 * t201 + t1114 * t198 + t1115 * t195)
+                    - s_roll * ((c_pitch * t1003 - t769 * t1112) + (c_pitch * t1004 - t770 * t1113)
+                            + (c_pitch * t1005 - t771 * t1114) + (c_pitch * t1006 - t772 * t1115)
+                            - (-s_pitch * t1007 - t773 * t1112) - (-s_pitch * t1008 - t774 * t1113)
+                            - (-s_pitch * t1009 - t775 * t1114) - (-s_pitch * t1010 - t776 * t1115)))
+            + ((-t765 + c_pitch * t1136) + (t764 + s_pitch * t1135));
+        let mut x_5 = t1132
+            + ((-t987 - t1108 * t394) + (t983 - t1108 * t396) + (-t989 - t1109 * t402)
+                    + (t984 - t1109 * t404) + (-t991 - t1110 * t410) + (t985 - t1110 * t412)
+                    + (-t993 - t1111 * t418) + (t986 - t1111 * t420))
+            + ((c_pitch * (-t777 * t1112 - t778 * t1113 - t779 * t1114 - t780 * t1115)
+                        - s_pitch * t594)
+                    - (c_pitch * t595
+                            + s_pitch * (t781 * t1112 + t782 * t1113 + t783 * t1114 + t784 * t1115)));
+        let mut x_6 = t1134;
+        let mut x_7 = t1130;
+        let mut x_8 = t1129;
+        let mut x_9 = t1133;
+        let mut x_10 = t1122;
+        let mut x_11 = t1121;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9088,15 +9054,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][5] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1176 - s_yaw * t1179;
-        let mut x_1 = s_yaw * t1176 + c_yaw * t1179;
-        let mut x_2 = s_roll * t1177 + c_roll * t1178;
-        let mut x_3 = s_roll * t1188 + c_roll * (c_pitch * t1190 - s_pitch * t1191);
-        let mut x_4 = c_pitch * t1191 + s_pitch * t1190;
-        let mut x_5 = t1188;
-        let mut x_6 = t1189;
-        let mut x_7 = t1186;
-        let mut x_8 = t1185;
+        let mut x_0 = c_yaw * t1168 - s_yaw * t1171;
+        let mut x_1 = s_yaw * t1168 + c_yaw * t1171;
+        let mut x_2 = s_roll * t1169 + c_roll * t1170;
+        let mut x_3 = s_roll * t1180 + c_roll * (c_pitch * t1182 - s_pitch * t1183);
+        let mut x_4 = c_pitch * t1183 + s_pitch * t1182;
+        let mut x_5 = t1180;
+        let mut x_6 = t1181;
+        let mut x_7 = t1178;
+        let mut x_8 = t1177;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -9207,15 +9173,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][6] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1212 - s_yaw * t1215;
-        let mut x_1 = s_yaw * t1212 + c_yaw * t1215;
-        let mut x_2 = s_roll * t1213 + c_roll * t1214;
-        let mut x_3 = s_roll * t1224 + c_roll * (c_pitch * t1226 - s_pitch * t1227);
-        let mut x_4 = c_pitch * t1227 + s_pitch * t1226;
-        let mut x_5 = t1224;
-        let mut x_6 = t1225;
-        let mut x_7 = t1222;
-        let mut x_8 = t1221;
+        let mut x_0 = c_yaw * t1204 - s_yaw * t1207;
+        let mut x_1 = s_yaw * t1204 + c_yaw * t1207;
+        let mut x_2 = s_roll * t1205 + c_roll * t1206;
+        let mut x_3 = s_roll * t1216 + c_roll * (c_pitch * t1218 - s_pitch * t1219);
+        let mut x_4 = c_pitch * t1219 + s_pitch * t1218;
+        let mut x_5 = t1216;
+        let mut x_6 = t1217;
+        let mut x_7 = t1214;
+        let mut x_8 = t1213;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -9326,15 +9292,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][7] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1239 - s_yaw * t1242;
-        let mut x_1 = s_yaw * t1239 + c_yaw * t1242;
-        let mut x_2 = s_roll * t1240 + c_roll * t1241;
-        let mut x_3 = s_roll * t1251 + c_roll * (c_pitch * t1253 - s_pitch * t1254);
-        let mut x_4 = c_pitch * t1254 + s_pitch * t1253;
-        let mut x_5 = t1251;
-        let mut x_6 = t1252;
-        let mut x_7 = t1249;
-        let mut x_8 = t1248;
+        let mut x_0 = c_yaw * t1231 - s_yaw * t1234;
+        let mut x_1 = s_yaw * t1231 + c_yaw * t1234;
+        let mut x_2 = s_roll * t1232 + c_roll * t1233;
+        let mut x_3 = s_roll * t1243 + c_roll * (c_pitch * t1245 - s_pitch * t1246);
+        let mut x_4 = c_pitch * t1246 + s_pitch * t1245;
+        let mut x_5 = t1243;
+        let mut x_6 = t1244;
+        let mut x_7 = t1241;
+        let mut x_8 = t1240;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -9445,15 +9411,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][8] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1286 - s_yaw * t1289;
-        let mut x_1 = s_yaw * t1286 + c_yaw * t1289;
-        let mut x_2 = s_roll * t1287 + c_roll * t1288;
-        let mut x_3 = s_roll * t1298 + c_roll * (c_pitch * t1300 - s_pitch * t1301);
-        let mut x_4 = c_pitch * t1301 + s_pitch * t1300;
-        let mut x_5 = t1298;
-        let mut x_9 = t1299;
-        let mut x_10 = t1296;
-        let mut x_11 = t1295;
+        let mut x_0 = c_yaw * t1278 - s_yaw * t1281;
+        let mut x_1 = s_yaw * t1278 + c_yaw * t1281;
+        let mut x_2 = s_roll * t1279 + c_roll * t1280;
+        let mut x_3 = s_roll * t1290 + c_roll * (c_pitch * t1292 - s_pitch * t1293);
+        let mut x_4 = c_pitch * t1293 + s_pitch * t1292;
+        let mut x_5 = t1290;
+        let mut x_9 = t1291;
+        let mut x_10 = t1288;
+        let mut x_11 = t1287;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9564,15 +9530,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][9] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1322 - s_yaw * t1325;
-        let mut x_1 = s_yaw * t1322 + c_yaw * t1325;
-        let mut x_2 = s_roll * t1323 + c_roll * t1324;
-        let mut x_3 = s_roll * t1334 + c_roll * (c_pitch * t1336 - s_pitch * t1337);
-        let mut x_4 = c_pitch * t1337 + s_pitch * t1336;
-        let mut x_5 = t1334;
-        let mut x_9 = t1335;
-        let mut x_10 = t1332;
-        let mut x_11 = t1331;
+        let mut x_0 = c_yaw * t1314 - s_yaw * t1317;
+        let mut x_1 = s_yaw * t1314 + c_yaw * t1317;
+        let mut x_2 = s_roll * t1315 + c_roll * t1316;
+        let mut x_3 = s_roll * t1326 + c_roll * (c_pitch * t1328 - s_pitch * t1329);
+        let mut x_4 = c_pitch * t1329 + s_pitch * t1328;
+        let mut x_5 = t1326;
+        let mut x_9 = t1327;
+        let mut x_10 = t1324;
+        let mut x_11 = t1323;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9683,15 +9649,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[11][10] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1349 - s_yaw * t1352;
-        let mut x_1 = s_yaw * t1349 + c_yaw * t1352;
-        let mut x_2 = s_roll * t1350 + c_roll * t1351;
-        let mut x_3 = s_roll * t1361 + c_roll * (c_pitch * t1363 - s_pitch * t1364);
-        let mut x_4 = c_pitch * t1364 + s_pitch * t1363;
-        let mut x_5 = t1361;
-        let mut x_9 = t1362;
-        let mut x_10 = t1359;
-        let mut x_11 = t1358;
+        let mut x_0 = c_yaw * t1341 - s_yaw * t1344;
+        let mut x_1 = s_yaw * t1341 + c_yaw * t1344;
+        let mut x_2 = s_roll * t1342 + c_roll * t1343;
+        let mut x_3 = s_roll * t1353 + c_roll * (c_pitch * t1355 - s_pitch * t1356);
+        let mut x_4 = c_pitch * t1356 + s_pitch * t1355;
+        let mut x_5 = t1353;
+        let mut x_9 = t1354;
+        let mut x_10 = t1351;
+        let mut x_11 = t1350;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -9805,9 +9771,9 @@ pub fn forward_dynamics_derivatives(
     {
         let mut x_2 = p.front_left_damping + p.front_right_damping + p.rear_left_damping
             + p.rear_right_damping;
-        let mut x_4 = -t406 - t414 - t422 - t430 + t400 + t996 + t408 + t998 + t416 + t1000 + t424
-            + t1002;
-        let mut x_5 = -t402 - t404 - t410 - t412 - t418 - t420 - t426 - t428;
+        let mut x_4 = -t398 - t406 - t414 - t422 + t392 + t988 + t400 + t990 + t408 + t992 + t416
+            + t994;
+        let mut x_5 = -t394 - t396 - t402 - t404 - t410 - t412 - t418 - t420;
         x_4 -= l_5_4 * x_5;
         let mut x_3 = -l_5_3 * x_5;
         x_2 -= l_5_2 * x_5;
@@ -9896,18 +9862,18 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][2] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1433 - s_yaw * t1438;
-        let mut x_1 = s_yaw * t1433 + c_yaw * t1438;
-        let mut x_2 = s_roll * t1436 + c_roll * t1437;
-        let mut x_3 = s_roll * t1455 + c_roll * (c_pitch * t1458 - s_pitch * t1459);
-        let mut x_4 = c_pitch * t1459 + s_pitch * t1458;
-        let mut x_5 = t1455;
-        let mut x_6 = t1457;
-        let mut x_7 = t1453;
-        let mut x_8 = t1452;
-        let mut x_9 = t1456;
-        let mut x_10 = t1445;
-        let mut x_11 = t1444;
+        let mut x_0 = c_yaw * t1425 - s_yaw * t1430;
+        let mut x_1 = s_yaw * t1425 + c_yaw * t1430;
+        let mut x_2 = s_roll * t1428 + c_roll * t1429;
+        let mut x_3 = s_roll * t1447 + c_roll * (c_pitch * t1450 - s_pitch * t1451);
+        let mut x_4 = c_pitch * t1451 + s_pitch * t1450;
+        let mut x_5 = t1447;
+        let mut x_6 = t1449;
+        let mut x_7 = t1445;
+        let mut x_8 = t1444;
+        let mut x_9 = t1448;
+        let mut x_10 = t1437;
+        let mut x_11 = t1436;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10040,25 +10006,25 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][3] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1530 - s_yaw * t1535;
-        let mut x_1 = s_yaw * t1530 + c_yaw * t1535;
-        let mut x_2 = (p.rear_right_damping * t966 + p.rear_left_damping * t967
-                + p.front_right_damping * t968 + p.front_left_damping * t969)
-            + (s_roll * t1533 + c_roll * t1534);
-        let mut x_3 = s_roll * t1552 + c_roll * (c_pitch * t1555 - s_pitch * t1556);
-        let mut x_4 = (-t966 * t406 - t967 * t414 - t968 * t422 - t969 * t430 + t966 * t400
-                + t966 * t996 + t967 * t408 + t967 * t998 + t968 * t416 + t968 * t1000 + t969 * t424
-                + t969 * t1002)
-            + (c_pitch * t1556 + s_pitch * t1555);
-        let mut x_5 = t1552
-            + (-t966 * t402 - t966 * t404 - t967 * t410 - t967 * t412 - t968 * t418 - t968 * t420
-                    - t969 * t426 - t969 * t428);
-        let mut x_6 = t1554;
-        let mut x_7 = t1550;
-        let mut x_8 = t1549;
-        let mut x_9 = t1553;
-        let mut x_10 = t1542;
-        let mut x_11 = t1541;
+        let mut x_0 = c_yaw * t1522 - s_yaw * t1527;
+        let mut x_1 = s_yaw * t1522 + c_yaw * t1527;
+        let mut x_2 = (p.rear_right_damping * t958 + p.rear_left_damping * t959
+                + p.front_right_damping * t960 + p.front_left_damping * t961)
+            + (s_roll * t1525 + c_roll * t1526);
+        let mut x_3 = s_roll * t1544 + c_roll * (c_pitch * t1547 - s_pitch * t1548);
+        let mut x_4 = (-t958 * t398 - t959 * t406 - t960 * t414 - t961 * t422 + t958 * t392
+                + t958 * t988 + t959 * t400 + t959 * t990 + t960 * t408 + t960 * t992 + t961 * t416
+                + t961 * t994)
+            + (c_pitch * t1548 + s_pitch * t1547);
+        let mut x_5 = t1544
+            + (-t958 * t394 - t958 * t396 - t959 * t402 - t959 * t404 - t960 * t410 - t960 * t412
+                    - t961 * t418 - t961 * t420);
+        let mut x_6 = t1546;
+        let mut x_7 = t1542;
+        let mut x_8 = t1541;
+        let mut x_9 = t1545;
+        let mut x_10 = t1534;
+        let mut x_11 = t1533;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10191,25 +10157,25 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][4] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1625 - s_yaw * t1630;
-        let mut x_1 = s_yaw * t1625 + c_yaw * t1630;
-        let mut x_2 = (p.rear_right_damping * t1120 + p.rear_left_damping * t1121
-                + p.front_right_damping * t1122 + p.front_left_damping * t1123)
-            + (s_roll * t1628 + c_roll * t1629);
-        let mut x_3 = s_roll * t1647 + c_roll * (c_pitch * t1650 - s_pitch * t1651);
-        let mut x_4 = (-t1120 * t406 - t1121 * t414 - t1122 * t422 - t1123 * t430 + t1120 * t400
-                + t996 * t1120 + t1121 * t408 + t998 * t1121 + t1122 * t416 + t1000 * t1122
-                + t1123 * t424 + t1002 * t1123)
-            + (c_pitch * t1651 + s_pitch * t1650);
-        let mut x_5 = t1647
-            + (-t1120 * t402 - t1120 * t404 - t1121 * t410 - t1121 * t412 - t1122 * t418
-                    - t1122 * t420 - t1123 * t426 - t1123 * t428);
-        let mut x_6 = t1649;
-        let mut x_7 = t1645;
-        let mut x_8 = t1644;
-        let mut x_9 = t1648;
-        let mut x_10 = t1637;
-        let mut x_11 = t1636;
+        let mut x_0 = c_yaw * t1617 - s_yaw * t1622;
+        let mut x_1 = s_yaw * t1617 + c_yaw * t1622;
+        let mut x_2 = (p.rear_right_damping * t1112 + p.rear_left_damping * t1113
+                + p.front_right_damping * t1114 + p.front_left_damping * t1115)
+            + (s_roll * t1620 + c_roll * t1621);
+        let mut x_3 = s_roll * t1639 + c_roll * (c_pitch * t1642 - s_pitch * t1643);
+        let mut x_4 = (-t1112 * t398 - t1113 * t406 - t1114 * t414 - t1115 * t422 + t1112 * t392
+                + t988 * t1112 + t1113 * t400 + t990 * t1113 + t1114 * t408 + t992 * t1114
+                + t1115 * t416 + t994 * t1115)
+            + (c_pitch * t1643 + s_pitch * t1642);
+        let mut x_5 = t1639
+            + (-t1112 * t394 - t1112 * t396 - t1113 * t402 - t1113 * t404 - t1114 * t410
+                    - t1114 * t412 - t1115 * t418 - t1115 * t420);
+        let mut x_6 = t1641;
+        let mut x_7 = t1637;
+        let mut x_8 = t1636;
+        let mut x_9 = t1640;
+        let mut x_10 = t1629;
+        let mut x_11 = t1628;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10342,15 +10308,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][5] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1669 - s_yaw * t1672;
-        let mut x_1 = s_yaw * t1669 + c_yaw * t1672;
-        let mut x_2 = s_roll * t1670 + c_roll * t1671;
-        let mut x_3 = s_roll * t1681 + c_roll * (c_pitch * t1683 - s_pitch * t1684);
-        let mut x_4 = c_pitch * t1684 + s_pitch * t1683;
-        let mut x_5 = t1681;
-        let mut x_6 = t1682;
-        let mut x_7 = t1679;
-        let mut x_8 = t1678;
+        let mut x_0 = c_yaw * t1661 - s_yaw * t1664;
+        let mut x_1 = s_yaw * t1661 + c_yaw * t1664;
+        let mut x_2 = s_roll * t1662 + c_roll * t1663;
+        let mut x_3 = s_roll * t1673 + c_roll * (c_pitch * t1675 - s_pitch * t1676);
+        let mut x_4 = c_pitch * t1676 + s_pitch * t1675;
+        let mut x_5 = t1673;
+        let mut x_6 = t1674;
+        let mut x_7 = t1671;
+        let mut x_8 = t1670;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -10461,15 +10427,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][6] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1694 - s_yaw * t1697;
-        let mut x_1 = s_yaw * t1694 + c_yaw * t1697;
-        let mut x_2 = s_roll * t1695 + c_roll * t1696;
-        let mut x_3 = s_roll * t1709 + c_roll * (c_pitch * t1711 - s_pitch * t1712);
-        let mut x_4 = c_pitch * t1712 + s_pitch * t1711;
-        let mut x_5 = t1709;
-        let mut x_6 = t1710;
-        let mut x_7 = t1707;
-        let mut x_8 = t1706;
+        let mut x_0 = c_yaw * t1686 - s_yaw * t1689;
+        let mut x_1 = s_yaw * t1686 + c_yaw * t1689;
+        let mut x_2 = s_roll * t1687 + c_roll * t1688;
+        let mut x_3 = s_roll * t1701 + c_roll * (c_pitch * t1703 - s_pitch * t1704);
+        let mut x_4 = c_pitch * t1704 + s_pitch * t1703;
+        let mut x_5 = t1701;
+        let mut x_6 = t1702;
+        let mut x_7 = t1699;
+        let mut x_8 = t1698;
         x_7 -= l_8_7 * x_8;
         x_5 -= l_8_5 * x_8;
         x_4 -= l_8_4 * x_8;
@@ -10580,14 +10546,14 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][7] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1720 - s_yaw * t1723;
-        let mut x_1 = s_yaw * t1720 + c_yaw * t1723;
-        let mut x_2 = s_roll * t1721 + c_roll * t1722;
-        let mut x_3 = s_roll * t1729 + c_roll * (c_pitch * t1731 - s_pitch * t1732);
-        let mut x_4 = c_pitch * t1732 + s_pitch * t1731;
-        let mut x_5 = t1729;
-        let mut x_6 = t1730;
-        let mut x_7 = -2.0 * t1715;
+        let mut x_0 = c_yaw * t1712 - s_yaw * t1715;
+        let mut x_1 = s_yaw * t1712 + c_yaw * t1715;
+        let mut x_2 = s_roll * t1713 + c_roll * t1714;
+        let mut x_3 = s_roll * t1721 + c_roll * (c_pitch * t1723 - s_pitch * t1724);
+        let mut x_4 = c_pitch * t1724 + s_pitch * t1723;
+        let mut x_5 = t1721;
+        let mut x_6 = t1722;
+        let mut x_7 = -2.0 * t1707;
         x_5 -= l_7_5 * x_7;
         x_4 -= l_7_4 * x_7;
         x_3 -= l_7_3 * x_7;
@@ -10690,15 +10656,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][8] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1750 - s_yaw * t1753;
-        let mut x_1 = s_yaw * t1750 + c_yaw * t1753;
-        let mut x_2 = s_roll * t1751 + c_roll * t1752;
-        let mut x_3 = s_roll * t1762 + c_roll * (c_pitch * t1764 - s_pitch * t1765);
-        let mut x_4 = c_pitch * t1765 + s_pitch * t1764;
-        let mut x_5 = t1762;
-        let mut x_9 = t1763;
-        let mut x_10 = t1760;
-        let mut x_11 = t1759;
+        let mut x_0 = c_yaw * t1742 - s_yaw * t1745;
+        let mut x_1 = s_yaw * t1742 + c_yaw * t1745;
+        let mut x_2 = s_roll * t1743 + c_roll * t1744;
+        let mut x_3 = s_roll * t1754 + c_roll * (c_pitch * t1756 - s_pitch * t1757);
+        let mut x_4 = c_pitch * t1757 + s_pitch * t1756;
+        let mut x_5 = t1754;
+        let mut x_9 = t1755;
+        let mut x_10 = t1752;
+        let mut x_11 = t1751;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10809,15 +10775,15 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][9] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1775 - s_yaw * t1778;
-        let mut x_1 = s_yaw * t1775 + c_yaw * t1778;
-        let mut x_2 = s_roll * t1776 + c_roll * t1777;
-        let mut x_3 = s_roll * t1790 + c_roll * (c_pitch * t1792 - s_pitch * t1793);
-        let mut x_4 = c_pitch * t1793 + s_pitch * t1792;
-        let mut x_5 = t1790;
-        let mut x_9 = t1791;
-        let mut x_10 = t1788;
-        let mut x_11 = t1787;
+        let mut x_0 = c_yaw * t1767 - s_yaw * t1770;
+        let mut x_1 = s_yaw * t1767 + c_yaw * t1770;
+        let mut x_2 = s_roll * t1768 + c_roll * t1769;
+        let mut x_3 = s_roll * t1782 + c_roll * (c_pitch * t1784 - s_pitch * t1785);
+        let mut x_4 = c_pitch * t1785 + s_pitch * t1784;
+        let mut x_5 = t1782;
+        let mut x_9 = t1783;
+        let mut x_10 = t1780;
+        let mut x_11 = t1779;
         x_10 -= l_11_10 * x_11;
         x_5 -= l_11_5 * x_11;
         x_4 -= l_11_4 * x_11;
@@ -10928,14 +10894,14 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[11][10] = -x_11;
     }
     {
-        let mut x_0 = c_yaw * t1801 - s_yaw * t1804;
-        let mut x_1 = s_yaw * t1801 + c_yaw * t1804;
-        let mut x_2 = s_roll * t1802 + c_roll * t1803;
-        let mut x_3 = s_roll * t1810 + c_roll * (c_pitch * t1812 - s_pitch * t1813);
-        let mut x_4 = c_pitch * t1813 + s_pitch * t1812;
-        let mut x_5 = t1810;
-        let mut x_9 = t1811;
-        let mut x_10 = -2.0 * t1796;
+        let mut x_0 = c_yaw * t1793 - s_yaw * t1796;
+        let mut x_1 = s_yaw * t1793 + c_yaw * t1796;
+        let mut x_2 = s_roll * t1794 + c_roll * t1795;
+        let mut x_3 = s_roll * t1802 + c_roll * (c_pitch * t1804 - s_pitch * t1805);
+        let mut x_4 = c_pitch * t1805 + s_pitch * t1804;
+        let mut x_5 = t1802;
+        let mut x_9 = t1803;
+        let mut x_10 = -2.0 * t1788;
         x_5 -= l_10_5 * x_10;
         x_4 -= l_10_4 * x_10;
         x_3 -= l_10_3 * x_10;
