@@ -104,7 +104,7 @@ impl Factorization {
         }
         Solved {
             code: s.code.into_iter().map(Statement::Line).collect(),
-            has_zeros: s.non_zero.iter().any(|&nz| !nz),
+            zeros: (0..n).filter(|&k| !s.non_zero[k]).collect(),
         }
     }
 }
@@ -112,8 +112,8 @@ impl Factorization {
 /// A solve's code.
 pub(super) struct Solved {
     pub(super) code: Vec<Statement>,
-    /// Whether some entry of the solution is a structural zero (never written).
-    pub(super) has_zeros: bool,
+    /// The entries of the solution that are structural zeros (never written).
+    pub(super) zeros: Vec<usize>,
 }
 
 /// A solve being written: its statements and which `x_i` are not structurally zero.

@@ -351,14 +351,15 @@ impl Context<'_> {
                 inverse,
             } => self.linearized_solve(schedule, matrix, rhs, partials, inverse),
             Output::Vector(name, entries) => {
+                // Every entry stored once, structural zeros included.
                 let mut code = Vec::new();
-                if entries.iter().any(|&id| self.arena.is_zero(id)) {
-                    code.push(format!("*{name} = [0.0; DOF];"));
-                }
                 for (i, &id) in entries.iter().enumerate() {
-                    if !self.arena.is_zero(id) {
-                        code.push(format!("{name}[{i}] = {};", schedule.expr(self, id)));
-                    }
+                    let value = if self.arena.is_zero(id) {
+                        "0.0".to_string()
+                    } else {
+                        schedule.expr(self, id)
+                    };
+                    code.push(format!("{name}[{i}] = {value};"));
                 }
                 Written {
                     arguments: vec![format!("{name}: &mut [f64; DOF]")],
@@ -372,23 +373,30 @@ impl Context<'_> {
                     Shape::Symmetric | Shape::Square => "DOF",
                     Shape::SixRows => "6",
                 };
+                // Every entry is stored once: no zeroing first, no copy read back for the
+                // mirrored half (an entry written inline is named first, for both halves).
                 let mut code = Vec::new();
-                if rows.iter().flatten().any(|&id| self.arena.is_zero(id)) {
-                    code.push(format!("*{name} = [[0.0; DOF]; {row_len}];"));
-                }
-                let mut mirrored = Vec::new();
                 for (i, row) in rows.iter().enumerate() {
                     for (j, &id) in row.iter().enumerate() {
-                        if self.arena.is_zero(id) || (symmetric && j < i) {
+                        if symmetric && j < i {
                             continue;
                         }
-                        code.push(format!("{name}[{i}][{j}] = {};", schedule.expr(self, id)));
-                        if symmetric && j > i {
-                            mirrored.push(format!("{name}[{j}][{i}] = {name}[{i}][{j}];"));
+                        let mut value = if self.arena.is_zero(id) {
+                            "0.0".to_string()
+                        } else {
+                            schedule.expr(self, id)
+                        };
+                        let mirrored = symmetric && j > i;
+                        if mirrored && !is_name(&value) && value != "0.0" {
+                            code.push(format!("let {name}_{i}_{j} = {value};"));
+                            value = format!("{name}_{i}_{j}");
+                        }
+                        code.push(format!("{name}[{i}][{j}] = {value};"));
+                        if mirrored {
+                            code.push(format!("{name}[{j}][{i}] = {value};"));
                         }
                     }
                 }
-                code.extend(mirrored);
                 Written {
                     arguments: vec![format!("{name}: &mut [[f64; DOF]; {row_len}]")],
                     returns: false,
@@ -411,11 +419,9 @@ impl Context<'_> {
             .map(|&b| (!self.arena.is_zero(b)).then(|| schedule.expr(self, b)))
             .collect();
         let solved = factors.solve(&rhs, |k, x| format!("{out}[{k}] = {x};"));
-        let mut code = Vec::new();
-        if solved.has_zeros {
-            code.push(Statement::Line(format!("*{out} = [0.0; DOF];")));
-        }
-        code.extend(solved.code);
+        let mut code = solved.code;
+        let zeros = solved.zeros.iter().map(|k| format!("{out}[{k}] = 0.0;"));
+        code.extend(zeros.map(Statement::Line));
         code
     }
 
@@ -443,15 +449,19 @@ impl Context<'_> {
                             column: &dyn Fn(usize) -> Vec<Option<String>>,
                             negate: bool,
                             code: &mut Vec<Statement>| {
-            code.push(Statement::Line(format!("*{out} = [[0.0; DOF]; DOF];")));
             let sign = if negate { "-" } else { "" };
             for j in 0..n {
                 let b = column(j);
-                if b.iter().all(Option::is_none) {
-                    continue;
+                let zeros: Vec<usize> = if b.iter().all(Option::is_none) {
+                    (0..n).collect()
+                } else {
+                    let solved = factors.solve(&b, |i, x| format!("{out}[{i}][{j}] = {sign}{x};"));
+                    code.push(Statement::Block(solved.code));
+                    solved.zeros
+                };
+                for i in zeros {
+                    code.push(Statement::Line(format!("{out}[{i}][{j}] = 0.0;")));
                 }
-                let solved = factors.solve(&b, |i, x| format!("{out}[{i}][{j}] = {sign}{x};"));
-                code.push(Statement::Block(solved.code));
             }
         };
         for (name, rows) in partials {
@@ -476,6 +486,13 @@ impl Context<'_> {
             code,
         }
     }
+}
+
+/// Whether `value` is a plain name (a temporary or an input), cheap to write twice.
+fn is_name(value: &str) -> bool {
+    value
+        .chars()
+        .all(|c| c.is_alphanumeric() || c == '_' || c == '.')
 }
 
 fn input_of(s: Symbol) -> Option<Input> {

@@ -17,7 +17,7 @@
 //   forward_dynamics       7 add    14 mul   2 div   2 sin/cos
 //   inverse_dynamics_derivatives    12 add    25 mul   0 div   2 sin/cos
 //   forward_dynamics_derivatives    17 add    41 mul   2 div   2 sin/cos
-// Content sha256: 2fc5e56b40e5cc47799818660bc241e6f622aea142ca5c4aa02233c1aec74317
+// Content sha256: 4229b7cca99294f5977d061b9cd5f4b213a10cf8b792b476592640d8415c6721
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin, sincos};
@@ -127,9 +127,10 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let c_cart_theta = cos(cart_theta);
     let t0 = p.cart_theta_mass * p.cart_theta_com_z;
     h[0][0] = p.cart_x_mass + p.cart_theta_mass;
-    h[0][1] = c_cart_theta * t0;
+    let h_0_1 = c_cart_theta * t0;
+    h[0][1] = h_0_1;
+    h[1][0] = h_0_1;
     h[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t0;
-    h[1][0] = h[0][1];
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -144,8 +145,8 @@ pub fn velocity_terms(
     let cart_theta = q[1];
     let cart_theta_dot = qd[1];
     let s_cart_theta = sin(cart_theta);
-    *c = [0.0; DOF];
     c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * p.cart_theta_mass * p.cart_theta_com_z;
+    c[1] = 0.0;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -153,14 +154,25 @@ pub fn velocity_terms(
 pub fn gravity_terms(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS], g: &mut [f64; DOF]) {
     let cart_theta = q[1];
     let s_cart_theta = sin(cart_theta);
-    *g = [0.0; DOF];
+    g[0] = 0.0;
     g[1] = p.gravity_z * s_cart_theta * p.cart_theta_mass * p.cart_theta_com_z;
 }
 
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
 #[inline]
 pub fn platform_jacobian(_p: &Params, _q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-    *jb = [[0.0; DOF]; 6];
+    jb[0][0] = 0.0;
+    jb[0][1] = 0.0;
+    jb[1][0] = 0.0;
+    jb[1][1] = 0.0;
+    jb[2][0] = 0.0;
+    jb[2][1] = 0.0;
+    jb[3][0] = 0.0;
+    jb[3][1] = 0.0;
+    jb[4][0] = 0.0;
+    jb[4][1] = 0.0;
+    jb[5][0] = 0.0;
+    jb[5][1] = 0.0;
 }
 
 /// Kinetic energy `T(q, qd)` of the platform and every link (paper eqs 4-11).
@@ -213,12 +225,13 @@ pub fn dynamics_terms(
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
     let t0 = p.cart_theta_mass * p.cart_theta_com_z;
     h[0][0] = p.cart_x_mass + p.cart_theta_mass;
-    h[0][1] = c_cart_theta * t0;
+    let h_0_1 = c_cart_theta * t0;
+    h[0][1] = h_0_1;
+    h[1][0] = h_0_1;
     h[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t0;
-    h[1][0] = h[0][1];
-    *c = [0.0; DOF];
     c[0] = -s_cart_theta * cart_theta_dot * cart_theta_dot * t0;
-    *g = [0.0; DOF];
+    c[1] = 0.0;
+    g[0] = 0.0;
     g[1] = p.gravity_z * s_cart_theta * t0;
 }
 
@@ -311,15 +324,19 @@ pub fn inverse_dynamics_derivatives(
     let t7 = -t4;
     tau[0] = p.cart_x_mass * cart_x_ddot + (t5 * t0 + t6 * t1);
     tau[1] = p.cart_theta_inertia_yy * cart_theta_ddot + t5 * t2;
-    *dtau_dq = [[0.0; DOF]; DOF];
+    dtau_dq[0][0] = 0.0;
     dtau_dq[0][1] = (-t5 * t1 + t7 * t0) + (t6 * t0 + t3 * t1);
+    dtau_dq[1][0] = 0.0;
     dtau_dq[1][1] = t7 * t2;
-    *dtau_dqd = [[0.0; DOF]; DOF];
+    dtau_dqd[0][0] = 0.0;
     dtau_dqd[0][1] = -2.0 * cart_theta_dot * s_cart_theta * t2;
+    dtau_dqd[1][0] = 0.0;
+    dtau_dqd[1][1] = 0.0;
     dtau_dqdd[0][0] = p.cart_x_mass + p.cart_theta_mass;
-    dtau_dqdd[0][1] = c_cart_theta * t2;
+    let dtau_dqdd_0_1 = c_cart_theta * t2;
+    dtau_dqdd[0][1] = dtau_dqdd_0_1;
+    dtau_dqdd[1][0] = dtau_dqdd_0_1;
     dtau_dqdd[1][1] = p.cart_theta_inertia_yy + p.cart_theta_com_z * t2;
-    dtau_dqdd[1][0] = dtau_dqdd[0][1];
 }
 
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.
@@ -367,7 +384,8 @@ pub fn forward_dynamics_derivatives(
     let t5 = t1 + c_cart_theta * cart_x_ddot;
     let t6 = -p.gravity_z * c_cart_theta + s_cart_theta * cart_x_ddot;
     let t7 = -t6;
-    *dqdd_dq = [[0.0; DOF]; DOF];
+    dqdd_dq[0][0] = 0.0;
+    dqdd_dq[1][0] = 0.0;
     {
         let mut x_0 = (-(t5 + p.cart_theta_com_z * cart_theta_ddot) * t3 + t7 * t2)
             + ((-p.cart_theta_com_z * t0 + t6) * t2 + t5 * t3);
@@ -379,7 +397,8 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[0][1] = -x_0;
         dqdd_dq[1][1] = -x_1;
     }
-    *dqdd_dqd = [[0.0; DOF]; DOF];
+    dqdd_dqd[0][0] = 0.0;
+    dqdd_dqd[1][0] = 0.0;
     {
         let mut x_0 = -2.0 * cart_theta_dot * s_cart_theta * t4;
         x_0 *= inv_d_0;
@@ -387,7 +406,6 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[0][1] = -x_0;
         dqdd_dqd[1][1] = -x_1;
     }
-    *dqdd_dtau = [[0.0; DOF]; DOF];
     {
         let mut x_0 = 1.0;
         x_0 *= inv_d_0;

@@ -17,7 +17,7 @@
 //   forward_dynamics      21 add    36 mul   2 div   4 sin/cos
 //   inverse_dynamics_derivatives    32 add    59 mul   0 div   4 sin/cos
 //   forward_dynamics_derivatives    46 add    89 mul   2 div   4 sin/cos
-// Content sha256: fef8e965c52531d0a2abba2b6df772b21119289a3356295604db7e682a687eb0
+// Content sha256: 37d76df9bfe7825f6c9d90c62d6de68b2d3ad928931a3a1055a6b947404d1a9c
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -136,9 +136,10 @@ pub fn mass_matrix(p: &Params, q: &[f64; DOF], h: &mut [[f64; DOF]; DOF]) {
     let t2 = p.arm_q2_origin_x * c_arm_q2 * t0;
     h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_mass * p.arm_q1_com_x * p.arm_q1_com_x)
         + (t1 + 2.0 * t2 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    h[0][1] = t1 + t2;
+    let h_0_1 = t1 + t2;
+    h[0][1] = h_0_1;
+    h[1][0] = h_0_1;
     h[1][1] = t1;
-    h[1][0] = h[0][1];
 }
 
 /// Velocity terms `C(q, qd)` (paper eqs 35-37): Coriolis and centrifugal terms and the suspension dampers, which see the road rates.
@@ -183,7 +184,18 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS], g: &mut
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
 #[inline]
 pub fn platform_jacobian(_p: &Params, _q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-    *jb = [[0.0; DOF]; 6];
+    jb[0][0] = 0.0;
+    jb[0][1] = 0.0;
+    jb[1][0] = 0.0;
+    jb[1][1] = 0.0;
+    jb[2][0] = 0.0;
+    jb[2][1] = 0.0;
+    jb[3][0] = 0.0;
+    jb[3][1] = 0.0;
+    jb[4][0] = 0.0;
+    jb[4][1] = 0.0;
+    jb[5][0] = 0.0;
+    jb[5][1] = 0.0;
 }
 
 /// Kinetic energy `T(q, qd)` of the platform and every link (paper eqs 4-11).
@@ -260,9 +272,10 @@ pub fn dynamics_terms(
     let t10 = t9 * t5;
     h[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
         + (t6 + 2.0 * t8 + p.arm_q2_origin_x * t4);
-    h[0][1] = t6 + t8;
+    let h_0_1 = t6 + t8;
+    h[0][1] = h_0_1;
+    h[1][0] = h_0_1;
     h[1][1] = t6;
-    h[1][0] = h[0][1];
     c[0] = t10
         - p.arm_q2_origin_x * (-s_arm_q2 * p.arm_q2_mass * (-p.arm_q2_origin_x * c_arm_q2 * t0
                     - w_arm_q2_y * w_arm_q2_y * p.arm_q2_com_x)
@@ -416,16 +429,17 @@ pub fn inverse_dynamics_derivatives(
     dtau_dq[0][1] = -t21 - p.arm_q2_origin_x * ((-t16 * t6 + t13 * t5) - (t17 * t5 + (-t14) * t6));
     dtau_dq[1][0] = -t20;
     dtau_dq[1][1] = -t21;
-    *dtau_dqd = [[0.0; DOF]; DOF];
     dtau_dqd[0][0] = t22
         - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * (c_arm_q2 * t4 + t8)) * t6);
     dtau_dqd[0][1] = -2.0 * p.arm_q2_origin_x * s_arm_q2 * w_arm_q2_y * t7;
     dtau_dqd[1][0] = t22;
+    dtau_dqd[1][1] = 0.0;
     dtau_dqdd[0][0] = (p.arm_q1_inertia_yy + p.arm_q1_com_x * t3)
         + (t9 + 2.0 * t10 + p.arm_q2_origin_x * p.arm_q2_origin_x * p.arm_q2_mass);
-    dtau_dqdd[0][1] = t9 + t10;
+    let dtau_dqdd_0_1 = t9 + t10;
+    dtau_dqdd[0][1] = dtau_dqdd_0_1;
+    dtau_dqdd[1][0] = dtau_dqdd_0_1;
     dtau_dqdd[1][1] = t9;
-    dtau_dqdd[1][0] = dtau_dqdd[0][1];
 }
 
 /// Forward dynamics `qdd = H⁻¹ (tau - C - G)` and its partial derivatives: `dqdd_dq[i][j] = ∂qdd_i/∂q_j`, `dqdd_dqd[i][j] = ∂qdd_i/∂qd_j` and `dqdd_dtau = H⁻¹`, at the road inputs given (parameters of the linearization point, not differentiated). From `∂qdd/∂x = -H⁻¹ ∂tau/∂x` with `∂tau/∂x` evaluated at the `qdd` just computed: one factorization of `H` serves the dynamics and every column.
@@ -496,7 +510,6 @@ pub fn forward_dynamics_derivatives(
     let t18 = c_arm_q2 * t17 - s_arm_q2 * t16;
     let t19 = s_arm_q2 * t17 + c_arm_q2 * t16;
     let t22 = t18 * t8;
-    *dqdd_dq = [[0.0; DOF]; DOF];
     {
         let mut x_0 = -t1 * t2 + (-t21 - p.arm_q2_origin_x * (t20 * t5 - t4 * t6));
         let mut x_1 = -t21;
@@ -520,7 +533,6 @@ pub fn forward_dynamics_derivatives(
         dqdd_dq[0][1] = -x_0;
         dqdd_dq[1][1] = -x_1;
     }
-    *dqdd_dqd = [[0.0; DOF]; DOF];
     {
         let mut x_0 = t23
             - p.arm_q2_origin_x * (-2.0 * v_arm_q2_x * t5 - (-2.0 * (c_arm_q2 * t3 + t9)) * t6);
@@ -539,7 +551,6 @@ pub fn forward_dynamics_derivatives(
         dqdd_dqd[0][1] = -x_0;
         dqdd_dqd[1][1] = -x_1;
     }
-    *dqdd_dtau = [[0.0; DOF]; DOF];
     {
         let mut x_0 = 1.0;
         x_0 *= inv_d_0;

@@ -15,7 +15,7 @@
 //   dynamics_terms         1 add     4 mul   0 div   1 sin/cos
 //   inverse_dynamics       2 add     5 mul   0 div   1 sin/cos
 //   forward_dynamics       2 add     5 mul   1 div   1 sin/cos
-// Content sha256: 183e234109016ebb161658b391e36869b1173d3931fe70434c72f88b19b37fce
+// Content sha256: 383798ead7f06ff4cd60eacd986d202fbf52e8ba11c4ff95e172c783ae5fba28
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};
@@ -115,7 +115,7 @@ pub fn velocity_terms(
     _road_rate: &[f64; CORNERS],
     c: &mut [f64; DOF],
 ) {
-    *c = [0.0; DOF];
+    c[0] = 0.0;
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -129,7 +129,12 @@ pub fn gravity_terms(p: &Params, q: &[f64; DOF], _road: &[f64; CORNERS], g: &mut
 /// Platform Jacobian `J_b` (paper eq. 32), 6 x N: `[v; ω] = J_b qd` with `v` the platform CM velocity and `ω` its angular velocity, both in the inertial frame. A force `F` at the CM and a torque `τ` (inertial frame) enter as `Q = J_bᵀ [F; τ]` (paper eq. 31). All zero on a fixed base.
 #[inline]
 pub fn platform_jacobian(_p: &Params, _q: &[f64; DOF], jb: &mut [[f64; DOF]; 6]) {
-    *jb = [[0.0; DOF]; 6];
+    jb[0][0] = 0.0;
+    jb[1][0] = 0.0;
+    jb[2][0] = 0.0;
+    jb[3][0] = 0.0;
+    jb[4][0] = 0.0;
+    jb[5][0] = 0.0;
 }
 
 /// Kinetic energy `T(q, qd)` of the platform and every link (paper eqs 4-11).
@@ -176,7 +181,7 @@ pub fn dynamics_terms(
     let c_arm_q = cos(arm_q);
     let t0 = p.arm_q_mass * p.arm_q_com_x;
     h[0][0] = p.arm_q_inertia_yy + p.arm_q_com_x * t0;
-    *c = [0.0; DOF];
+    c[0] = 0.0;
     g[0] = p.gravity_z * c_arm_q * t0;
 }
 

@@ -105,12 +105,13 @@ fn evaluate_ours(root: &Path, members: &[Member]) -> Result<Vec<(String, f64)>> 
     std::fs::write(
         dir.join("Cargo.toml"),
         format!(
-            "[package]\nname = \"scaling-eval\"\nversion = \"0.0.0\"\nedition = \"2024\"\n\n[dependencies]\ngenerated = {{ path = {:?} }}\n\n[workspace]\n\n[profile.release]\ncodegen-units = 16\n",
+            "[package]\nname = \"scaling-eval\"\nversion = \"0.0.0\"\nedition = \"2024\"\n\n[dependencies]\ngenerated = {{ path = {:?} }}\nlibm = \"0.2\"\n\n[workspace]\n\n[profile.release]\ncodegen-units = 16\n",
             generated.display().to_string()
         ),
     )?;
+    // The family's modules call the same libm functions as the generated crate's `math`.
     let mut main = String::from(
-        "mod trig {\n    pub fn sin(x: f64) -> f64 { x.sin() }\n    pub fn cos(x: f64) -> f64 { x.cos() }\n}\n",
+        "#[allow(dead_code)]\nmod trig {\n    pub fn sin(x: f64) -> f64 { libm::sin(x) }\n    pub fn cos(x: f64) -> f64 { libm::cos(x) }\n    pub fn sincos(x: f64) -> (f64, f64) { libm::sincos(x) }\n}\n",
     );
     main.push_str(TIMING);
     let mut calls = String::new();
