@@ -44,6 +44,56 @@ fn states() -> Vec<([f64; 12], [f64; 12])> {
 
 fn time_model<M: Linearization<12, 4>>(label: &str) {
     let p = M::Params::default();
+    // Called through function pointers, as a library's functions are: no call is inlined into
+    // its timing loop, so the times do not depend on how the compiler lays out each loop.
+    type Matrix = [[f64; 12]; 12];
+    type Vector = [f64; 12];
+    type Road = [f64; 4];
+    let mass_matrix: fn(&M::Params, &Vector, &mut Matrix) = black_box(M::mass_matrix);
+    let velocity_terms: fn(&M::Params, &Vector, &Vector, &Road, &mut Vector) =
+        black_box(M::velocity_terms);
+    let gravity_terms: fn(&M::Params, &Vector, &Road, &mut Vector) = black_box(M::gravity_terms);
+    #[allow(clippy::type_complexity)]
+    let dynamics_terms: fn(
+        &M::Params,
+        &Vector,
+        &Vector,
+        &Road,
+        &Road,
+        &mut Matrix,
+        &mut Vector,
+        &mut Vector,
+    ) = black_box(M::dynamics_terms);
+    let forward_dynamics: fn(&M::Params, &Vector, &Vector, &Vector, &Road, &Road, &mut Vector) =
+        black_box(M::forward_dynamics);
+    let inverse_dynamics: fn(&M::Params, &Vector, &Vector, &Vector, &Road, &Road, &mut Vector) =
+        black_box(M::inverse_dynamics);
+    #[allow(clippy::type_complexity)]
+    let inverse_dynamics_derivatives: fn(
+        &M::Params,
+        &Vector,
+        &Vector,
+        &Vector,
+        &Road,
+        &Road,
+        &mut Vector,
+        &mut Matrix,
+        &mut Matrix,
+        &mut Matrix,
+    ) = black_box(M::inverse_dynamics_derivatives);
+    #[allow(clippy::type_complexity)]
+    let forward_dynamics_derivatives: fn(
+        &M::Params,
+        &Vector,
+        &Vector,
+        &Vector,
+        &Road,
+        &Road,
+        &mut Vector,
+        &mut Matrix,
+        &mut Matrix,
+        &mut Matrix,
+    ) = black_box(M::forward_dynamics_derivatives);
     let s = states();
     let (road, rate) = ([0.01, -0.02, 0.015, 0.0], [0.1, 0.2, -0.1, 0.0]);
     let (mut h, mut c, mut g, mut out) = ([[0.0; 12]; 12], [0.0; 12], [0.0; 12], [0.0; 12]);
@@ -53,7 +103,7 @@ fn time_model<M: Linearization<12, 4>>(label: &str) {
     report(
         "mass_matrix",
         median_ns(|i| {
-            M::mass_matrix(black_box(&p), black_box(&s[i % STATES].0), &mut h);
+            mass_matrix(black_box(&p), black_box(&s[i % STATES].0), &mut h);
             black_box(&h);
         }),
     );
@@ -61,14 +111,14 @@ fn time_model<M: Linearization<12, 4>>(label: &str) {
         "c_plus_g",
         median_ns(|i| {
             let (q, qd) = &s[i % STATES];
-            M::velocity_terms(
+            velocity_terms(
                 black_box(&p),
                 black_box(q),
                 black_box(qd),
                 black_box(&rate),
                 &mut c,
             );
-            M::gravity_terms(black_box(&p), black_box(q), black_box(&road), &mut g);
+            gravity_terms(black_box(&p), black_box(q), black_box(&road), &mut g);
             black_box((&c, &g));
         }),
     );
@@ -76,15 +126,15 @@ fn time_model<M: Linearization<12, 4>>(label: &str) {
         "h_c_g_separately",
         median_ns(|i| {
             let (q, qd) = &s[i % STATES];
-            M::mass_matrix(black_box(&p), black_box(q), &mut h);
-            M::velocity_terms(
+            mass_matrix(black_box(&p), black_box(q), &mut h);
+            velocity_terms(
                 black_box(&p),
                 black_box(q),
                 black_box(qd),
                 black_box(&rate),
                 &mut c,
             );
-            M::gravity_terms(black_box(&p), black_box(q), black_box(&road), &mut g);
+            gravity_terms(black_box(&p), black_box(q), black_box(&road), &mut g);
             black_box((&h, &c, &g));
         }),
     );
@@ -92,7 +142,7 @@ fn time_model<M: Linearization<12, 4>>(label: &str) {
         "h_c_g_fused",
         median_ns(|i| {
             let (q, qd) = &s[i % STATES];
-            M::dynamics_terms(
+            dynamics_terms(
                 black_box(&p),
                 black_box(q),
                 black_box(qd),
@@ -109,7 +159,7 @@ fn time_model<M: Linearization<12, 4>>(label: &str) {
         "forward_dynamics",
         median_ns(|i| {
             let (q, qd) = &s[i % STATES];
-            M::forward_dynamics(
+            forward_dynamics(
                 black_box(&p),
                 black_box(q),
                 black_box(qd),
@@ -125,7 +175,7 @@ fn time_model<M: Linearization<12, 4>>(label: &str) {
         "inverse_dynamics",
         median_ns(|i| {
             let (q, qd) = &s[i % STATES];
-            M::inverse_dynamics(
+            inverse_dynamics(
                 black_box(&p),
                 black_box(q),
                 black_box(qd),
@@ -141,7 +191,7 @@ fn time_model<M: Linearization<12, 4>>(label: &str) {
         "inverse_dynamics_derivatives",
         median_ns(|i| {
             let (q, qd) = &s[i % STATES];
-            M::inverse_dynamics_derivatives(
+            inverse_dynamics_derivatives(
                 black_box(&p),
                 black_box(q),
                 black_box(qd),
@@ -160,7 +210,7 @@ fn time_model<M: Linearization<12, 4>>(label: &str) {
         "forward_dynamics_derivatives",
         median_ns(|i| {
             let (q, qd) = &s[i % STATES];
-            M::forward_dynamics_derivatives(
+            forward_dynamics_derivatives(
                 black_box(&p),
                 black_box(q),
                 black_box(qd),
