@@ -254,9 +254,10 @@ fn report(g: &codegen::Generated, total: std::time::Duration) {
         ms(t.format),
         ms(total),
     );
+    let width = g.functions.iter().map(|f| f.name.len()).max().unwrap_or(0);
     for f in &g.functions {
         println!(
-            "  {:<18} {}  = {:>5} ops, {:>5} lines",
+            "  {:<width$} {}  = {:>5} ops, {:>5} lines",
             f.name,
             f.ops,
             f.ops.arithmetic(),

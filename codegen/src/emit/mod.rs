@@ -209,8 +209,9 @@ fn banner(
         },
         "// Operation counts:".to_string(),
     ];
+    let width = functions.iter().map(|f| f.name.len()).max().unwrap_or(0);
     for f in functions {
-        lines.push(format!("//   {:<18} {}", f.name, f.ops));
+        lines.push(format!("//   {:<width$} {}", f.name, f.ops));
     }
     lines.join("\n") + "\n"
 }

@@ -5,16 +5,16 @@
 // Road corners (R = 0): none
 // Parameters: 9 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix            2 add     3 mul   0 div   1 sin/cos
-//   velocity_terms         0 add     4 mul   0 div   1 sin/cos
-//   gravity_terms          0 add     3 mul   0 div   1 sin/cos
-//   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy         4 add    11 mul   0 div   2 sin/cos
-//   potential_energy       0 add     3 mul   0 div   1 sin/cos
-//   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms         2 add     8 mul   0 div   2 sin/cos
-//   inverse_dynamics       7 add    14 mul   0 div   2 sin/cos
-//   forward_dynamics       7 add    14 mul   2 div   2 sin/cos
+//   mass_matrix                      2 add     3 mul   0 div   1 sin/cos
+//   velocity_terms                   0 add     4 mul   0 div   1 sin/cos
+//   gravity_terms                    0 add     3 mul   0 div   1 sin/cos
+//   platform_jacobian                0 add     0 mul   0 div   0 sin/cos
+//   kinetic_energy                   4 add    11 mul   0 div   2 sin/cos
+//   potential_energy                 0 add     3 mul   0 div   1 sin/cos
+//   dissipation                      0 add     0 mul   0 div   0 sin/cos
+//   dynamics_terms                   2 add     8 mul   0 div   2 sin/cos
+//   inverse_dynamics                 7 add    14 mul   0 div   2 sin/cos
+//   forward_dynamics                 7 add    14 mul   2 div   2 sin/cos
 //   inverse_dynamics_derivatives    12 add    25 mul   0 div   2 sin/cos
 //   forward_dynamics_derivatives    17 add    41 mul   2 div   2 sin/cos
 // Content sha256: 4229b7cca99294f5977d061b9cd5f4b213a10cf8b792b476592640d8415c6721

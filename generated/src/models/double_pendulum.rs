@@ -5,16 +5,16 @@
 // Road corners (R = 0): none
 // Parameters: 10 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix            6 add     9 mul   0 div   1 sin/cos
-//   velocity_terms         4 add    13 mul   0 div   2 sin/cos
-//   gravity_terms          4 add    12 mul   0 div   4 sin/cos
-//   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy         6 add    15 mul   0 div   2 sin/cos
-//   potential_energy       3 add     9 mul   0 div   4 sin/cos
-//   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms        14 add    30 mul   0 div   4 sin/cos
-//   inverse_dynamics      14 add    23 mul   0 div   4 sin/cos
-//   forward_dynamics      21 add    36 mul   2 div   4 sin/cos
+//   mass_matrix                      6 add     9 mul   0 div   1 sin/cos
+//   velocity_terms                   4 add    13 mul   0 div   2 sin/cos
+//   gravity_terms                    4 add    12 mul   0 div   4 sin/cos
+//   platform_jacobian                0 add     0 mul   0 div   0 sin/cos
+//   kinetic_energy                   6 add    15 mul   0 div   2 sin/cos
+//   potential_energy                 3 add     9 mul   0 div   4 sin/cos
+//   dissipation                      0 add     0 mul   0 div   0 sin/cos
+//   dynamics_terms                  14 add    30 mul   0 div   4 sin/cos
+//   inverse_dynamics                14 add    23 mul   0 div   4 sin/cos
+//   forward_dynamics                21 add    36 mul   2 div   4 sin/cos
 //   inverse_dynamics_derivatives    32 add    59 mul   0 div   4 sin/cos
 //   forward_dynamics_derivatives    46 add    89 mul   2 div   4 sin/cos
 // Content sha256: 37d76df9bfe7825f6c9d90c62d6de68b2d3ad928931a3a1055a6b947404d1a9c

@@ -5,16 +5,16 @@
 // Road corners (R = 0): none
 // Parameters: 6 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix            1 add     2 mul   0 div   0 sin/cos
-//   velocity_terms         0 add     0 mul   0 div   0 sin/cos
-//   gravity_terms          0 add     3 mul   0 div   1 sin/cos
-//   platform_jacobian      0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy         1 add     6 mul   0 div   0 sin/cos
-//   potential_energy       0 add     3 mul   0 div   1 sin/cos
-//   dissipation            0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms         1 add     4 mul   0 div   1 sin/cos
-//   inverse_dynamics       2 add     5 mul   0 div   1 sin/cos
-//   forward_dynamics       2 add     5 mul   1 div   1 sin/cos
+//   mass_matrix           1 add     2 mul   0 div   0 sin/cos
+//   velocity_terms        0 add     0 mul   0 div   0 sin/cos
+//   gravity_terms         0 add     3 mul   0 div   1 sin/cos
+//   platform_jacobian     0 add     0 mul   0 div   0 sin/cos
+//   kinetic_energy        1 add     6 mul   0 div   0 sin/cos
+//   potential_energy      0 add     3 mul   0 div   1 sin/cos
+//   dissipation           0 add     0 mul   0 div   0 sin/cos
+//   dynamics_terms        1 add     4 mul   0 div   1 sin/cos
+//   inverse_dynamics      2 add     5 mul   0 div   1 sin/cos
+//   forward_dynamics      2 add     5 mul   1 div   1 sin/cos
 // Content sha256: 383798ead7f06ff4cd60eacd986d202fbf52e8ba11c4ff95e172c783ae5fba28
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.

@@ -5,16 +5,16 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 63 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix          241 add   352 mul   0 div  18 sin/cos
-//   velocity_terms       309 add   469 mul   0 div  18 sin/cos
-//   gravity_terms         86 add   129 mul   0 div  16 sin/cos
-//   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy       104 add   153 mul   0 div  18 sin/cos
-//   potential_energy      54 add    66 mul   0 div  16 sin/cos
-//   dissipation           27 add    48 mul   0 div   4 sin/cos
-//   dynamics_terms       608 add   901 mul   0 div  18 sin/cos
-//   inverse_dynamics     380 add   536 mul   0 div  18 sin/cos
-//   forward_dynamics     910 add  1247 mul  12 div  18 sin/cos
+//   mass_matrix                    241 add   352 mul   0 div  18 sin/cos
+//   velocity_terms                 309 add   469 mul   0 div  18 sin/cos
+//   gravity_terms                   86 add   129 mul   0 div  16 sin/cos
+//   platform_jacobian                0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                 104 add   153 mul   0 div  18 sin/cos
+//   potential_energy                54 add    66 mul   0 div  16 sin/cos
+//   dissipation                     27 add    48 mul   0 div   4 sin/cos
+//   dynamics_terms                 608 add   901 mul   0 div  18 sin/cos
+//   inverse_dynamics               380 add   536 mul   0 div  18 sin/cos
+//   forward_dynamics               910 add  1247 mul  12 div  18 sin/cos
 //   inverse_dynamics_derivatives  3284 add  4393 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  6229 add  7842 mul  12 div  18 sin/cos
 // Content sha256: c653ad76fc03dee1d435e0ee3e0342e17ee0e6b90f10f02660dea3a4eec9d35a

@@ -5,16 +5,16 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: baked in as constants (bake_parameters = true)
 // Operation counts:
-//   mass_matrix          200 add   304 mul   0 div  18 sin/cos
-//   velocity_terms       271 add   314 mul   0 div  18 sin/cos
-//   gravity_terms         57 add    79 mul   0 div  16 sin/cos
-//   platform_jacobian      0 add     2 mul   0 div   4 sin/cos
-//   kinetic_energy       102 add   129 mul   0 div  18 sin/cos
-//   potential_energy      51 add    44 mul   0 div  16 sin/cos
-//   dissipation           19 add    14 mul   0 div   4 sin/cos
-//   dynamics_terms       516 add   669 mul   0 div  18 sin/cos
-//   inverse_dynamics     328 add   348 mul   0 div  18 sin/cos
-//   forward_dynamics     818 add  1015 mul  12 div  18 sin/cos
+//   mass_matrix                    200 add   304 mul   0 div  18 sin/cos
+//   velocity_terms                 271 add   314 mul   0 div  18 sin/cos
+//   gravity_terms                   57 add    79 mul   0 div  16 sin/cos
+//   platform_jacobian                0 add     2 mul   0 div   4 sin/cos
+//   kinetic_energy                 102 add   129 mul   0 div  18 sin/cos
+//   potential_energy                51 add    44 mul   0 div  16 sin/cos
+//   dissipation                     19 add    14 mul   0 div   4 sin/cos
+//   dynamics_terms                 516 add   669 mul   0 div  18 sin/cos
+//   inverse_dynamics               328 add   348 mul   0 div  18 sin/cos
+//   forward_dynamics               818 add  1015 mul  12 div  18 sin/cos
 //   inverse_dynamics_derivatives  2744 add  3244 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  5680 add  6669 mul  12 div  18 sin/cos
 // Content sha256: 47d2509d2ea170cbfa8dab4c330e71413e2024def2a49018d8a4fa8c9de3e901
