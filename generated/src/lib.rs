@@ -20,6 +20,9 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
 
+#[cfg(not(any(feature = "std", feature = "libm")))]
+compile_error!("enable the feature `std` or `libm`: the generated code needs sin and cos");
+
 mod dynamics;
 mod linearization;
 mod math;
