@@ -320,3 +320,66 @@ fn discrete_linearization_is_the_jacobian_of_one_step() {
     }
     report("two_puma discrete_linearization");
 }
+
+/// The linearization in a control loop: LQR designed on `discrete_linearization` of the
+/// cart-pole at its upright equilibrium balances the nonlinear model, which falls without it.
+/// (With the gain's sign turned, the same loop throws the pole over: the check can fail.)
+#[test]
+fn lqr_on_the_linearization_balances_the_cart_pole() {
+    use cart_pole::{CORNERS, DOF, STATES};
+    type Square = SMatrix<f64, STATES, STATES>;
+    let p = cart_pole::Params::default();
+    let dt = 0.01;
+    let (road, road_rate) = ([0.0; CORNERS], [0.0; CORNERS]);
+    let (mut next, mut a, mut b) = ([0.0; STATES], [[0.0; STATES]; STATES], [[0.0; DOF]; STATES]);
+    cart_pole::discrete_linearization(
+        &p,
+        &[0.0; DOF],
+        &[0.0; DOF],
+        &[0.0; DOF],
+        &road,
+        &road_rate,
+        dt,
+        &mut next,
+        &mut a,
+        &mut b,
+    );
+    assert!(
+        next.iter().all(|&x| x.abs() < 1e-15),
+        "upright is an equilibrium"
+    );
+    let a = Square::from_fn(|i, j| a[i][j]);
+    // The only actuator pushes the cart: the first column of B.
+    let b = SMatrix::<f64, STATES, 1>::from_fn(|i, _| b[i][0]);
+    let (q, r) = (Square::identity(), SMatrix::<f64, 1, 1>::new(0.1));
+    let mut riccati = Square::identity();
+    for _ in 0..5000 {
+        let gain =
+            (r + b.transpose() * riccati * b).try_inverse().unwrap() * b.transpose() * riccati * a;
+        riccati = q + a.transpose() * riccati * (a - b * gain);
+    }
+    let gain =
+        (r + b.transpose() * riccati * b).try_inverse().unwrap() * b.transpose() * riccati * a;
+    let run = |controlled: bool| -> f64 {
+        let (mut q, mut qd) = ([0.0, 0.2], [0.0; DOF]);
+        let mut largest = 0.0f64;
+        for _ in 0..1000 {
+            let state = SMatrix::<f64, STATES, 1>::from_column_slice(&[q[0], q[1], qd[0], qd[1]]);
+            let push = if controlled { -(gain * state)[0] } else { 0.0 };
+            let mut qdd = [0.0; DOF];
+            cart_pole::forward_dynamics(&p, &q, &qd, &[push, 0.0], &road, &road_rate, &mut qdd);
+            for i in 0..DOF {
+                qd[i] += dt * qdd[i];
+                q[i] += dt * qd[i];
+            }
+            largest = largest.max(q[1].abs());
+            if largest > 1.5 {
+                break;
+            }
+        }
+        if controlled { q[1].abs() } else { largest }
+    };
+    assert!(run(false) > 1.0, "the pole should fall without control");
+    let left = run(true);
+    assert!(left < 1e-4, "LQR left the pole at {left} rad after 10 s");
+}
