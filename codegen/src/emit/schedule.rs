@@ -41,122 +41,27 @@ impl Schedule {
     fn plan(ctx: &Context, roots: Vec<Id>, defer_accelerations: bool) -> Schedule {
         let arena = ctx.arena;
         let reachable = reachable_from(arena, &roots);
-        let mut in_plan = vec![false; arena.len()];
-        for &id in &reachable {
-            in_plan[id.index()] = true;
-        }
         let rewrites = Rewrites::find(arena, &reachable);
-        // Per node, by index: how often it is read as written, and whether one node writes it
-        // more than once (a square), so it needs a name.
-        let mut uses = vec![0usize; arena.len()];
-        let mut powered = vec![false; arena.len()];
-        let mut count = |mut operands: Vec<Id>| {
-            operands.sort();
-            for w in operands.windows(2) {
-                if w[0] == w[1] {
-                    powered[w[0].index()] = true;
-                }
-            }
-            operands.dedup();
-            for x in operands {
-                uses[x.index()] += 1;
-            }
-        };
-        for &id in &reachable {
-            count(rewrites.written_operands(arena, id));
-        }
-        // Each pair is written right after the later of its two nodes.
-        let mut pending_pairs: Vec<(Id, PairRef, Id)> = Vec::new();
-        for (pair, a, b) in rewrites.all_pairs() {
-            count(vec![a, b]);
-            pending_pairs.push((a.max(b), pair, a.min(b)));
-        }
+        let uses = Uses::count(arena, &reachable, &roots, &rewrites);
+        // Each shared pair is written right after the later of its two nodes.
+        let mut pending_pairs: Vec<(Id, PairRef, Id)> = rewrites
+            .all_pairs()
+            .into_iter()
+            .map(|(pair, a, b)| (a.max(b), pair, a.min(b)))
+            .collect();
         pending_pairs.sort();
-        for &r in &roots {
-            uses[r.index()] += 1;
+        let mut planner = Planner::new(ctx, &reachable, uses, defer_accelerations, rewrites);
+        let mut pending = pending_pairs.into_iter().peekable();
+        for &id in &reachable {
+            while let Some((b, pair, a)) = pending.next_if(|p| p.0 < id) {
+                planner.pair(pair, a, b);
+            }
+            planner.node(id);
         }
-        let mut next_pair = 0;
-        let mut schedule = Schedule {
-            temporaries: HashMap::default(),
-            statements: Vec::new(),
-            deferred: Vec::new(),
-            symbols: Vec::new(),
-            defer_accelerations,
-            rewrites,
-            pair_names: HashMap::default(),
-        };
-        let mut taken: HashSet<String> = HashSet::default();
-        let mut counter = 0;
-        // Nodes that need an acceleration; operands come before their users in id order.
-        let mut late = vec![false; arena.len()];
-        let mut late_pairs: HashMap<PairRef, bool> = HashMap::default();
-        for &id in reachable
-            .iter()
-            .chain(std::iter::once(&Id::from_index(arena.len())))
-        {
-            while next_pair < pending_pairs.len() && pending_pairs[next_pair].0 < id {
-                let (b, pair, a) = pending_pairs[next_pair];
-                next_pair += 1;
-                let name = temporary_name(ctx, None, &mut taken, &mut counter);
-                let statement = format!("let {name} = {};", schedule.pair_value(ctx, pair));
-                let is_late = late[a.index()] || late[b.index()];
-                late_pairs.insert(pair, is_late);
-                if defer_accelerations && is_late {
-                    schedule.deferred.push(statement);
-                } else {
-                    schedule.statements.push(statement);
-                }
-                schedule.pair_names.insert(pair, name);
-            }
-            if id.index() == arena.len() {
-                break;
-            }
-            let node = arena.node(id);
-            let mut needs_acceleration = matches!(node, Node::Symbol(Symbol::Acceleration(_)));
-            for pair in schedule.rewrites.pairs_of(id) {
-                needs_acceleration |= late_pairs[&pair];
-            }
-            arena.for_each_operand(id, |op| needs_acceleration |= late[op.index()]);
-            late[id.index()] = needs_acceleration;
-            if let Node::Symbol(s) = node {
-                schedule.symbols.push(*s);
-                continue;
-            }
-            if matches!(node, Node::Const(_)) {
-                continue;
-            }
-            let needs_temp = uses[id.index()] >= 2
-                || powered[id.index()]
-                || matches!(node, Node::Sin(_) | Node::Cos(_));
-            if !needs_temp {
-                continue;
-            }
-            if schedule.temporaries.contains_key(&id) {
-                continue; // the second of a sine-cosine pair
-            }
-            let name = temporary_name(ctx, Some(id), &mut taken, &mut counter);
-            let statement = match partner(arena, id).filter(|p| in_plan[p.index()]) {
-                // sin and cos of one angle from one call, which shares the range reduction.
-                Some(other) => {
-                    let other_name = temporary_name(ctx, Some(other), &mut taken, &mut counter);
-                    let angle = schedule.expr(ctx, arena.operands(id)[0]);
-                    let statement = if matches!(node, Node::Sin(_)) {
-                        format!("let ({name}, {other_name}) = sincos({angle});")
-                    } else {
-                        format!("let ({other_name}, {name}) = sincos({angle});")
-                    };
-                    schedule.temporaries.insert(other, other_name);
-                    statement
-                }
-                None => format!("let {name} = {};", schedule.inline(ctx, id)),
-            };
-            if defer_accelerations && needs_acceleration {
-                schedule.deferred.push(statement);
-            } else {
-                schedule.statements.push(statement);
-            }
-            schedule.temporaries.insert(id, name);
+        for (b, pair, a) in pending {
+            planner.pair(pair, a, b);
         }
+        let mut schedule = planner.schedule;
         schedule.symbols.sort();
         schedule.symbols.dedup();
         schedule
@@ -517,6 +422,157 @@ impl Schedule {
             }
             Node::Product { .. } => self.write_product(ctx, id, true, out),
         }
+    }
+}
+
+/// How often each node is read as written, and whether one node writes it more than once (a
+/// square), so it needs a name. Indexed by node.
+struct Uses {
+    count: Vec<usize>,
+    powered: Vec<bool>,
+}
+
+impl Uses {
+    fn count(arena: &Arena, reachable: &[Id], roots: &[Id], rewrites: &Rewrites) -> Uses {
+        let mut uses = Uses {
+            count: vec![0; arena.len()],
+            powered: vec![false; arena.len()],
+        };
+        for &id in reachable {
+            uses.add(rewrites.written_operands(arena, id));
+        }
+        for (_, a, b) in rewrites.all_pairs() {
+            uses.add(vec![a, b]);
+        }
+        for &r in roots {
+            uses.count[r.index()] += 1;
+        }
+        uses
+    }
+
+    /// One node's operands as it writes them.
+    fn add(&mut self, mut operands: Vec<Id>) {
+        operands.sort();
+        for w in operands.windows(2) {
+            if w[0] == w[1] {
+                self.powered[w[0].index()] = true;
+            }
+        }
+        operands.dedup();
+        for x in operands {
+            self.count[x.index()] += 1;
+        }
+    }
+}
+
+/// The plan being built, node by node in id order.
+struct Planner<'c, 'a> {
+    ctx: &'c Context<'a>,
+    schedule: Schedule,
+    uses: Uses,
+    in_plan: Vec<bool>,
+    taken: HashSet<String>,
+    counter: usize,
+    /// Nodes (and pairs) that need an acceleration; operands come before their users.
+    late: Vec<bool>,
+    late_pairs: HashMap<PairRef, bool>,
+}
+
+impl<'c, 'a> Planner<'c, 'a> {
+    fn new(
+        ctx: &'c Context<'a>,
+        reachable: &[Id],
+        uses: Uses,
+        defer_accelerations: bool,
+        rewrites: Rewrites,
+    ) -> Self {
+        let mut in_plan = vec![false; ctx.arena.len()];
+        for &id in reachable {
+            in_plan[id.index()] = true;
+        }
+        Planner {
+            ctx,
+            schedule: Schedule {
+                temporaries: HashMap::default(),
+                statements: Vec::new(),
+                deferred: Vec::new(),
+                symbols: Vec::new(),
+                defer_accelerations,
+                rewrites,
+                pair_names: HashMap::default(),
+            },
+            uses,
+            in_plan,
+            taken: HashSet::default(),
+            counter: 0,
+            late: vec![false; ctx.arena.len()],
+            late_pairs: HashMap::default(),
+        }
+    }
+
+    /// A statement, in the first stage or, when it needs the computed accelerations, the second.
+    fn push(&mut self, statement: String, late: bool) {
+        if self.schedule.defer_accelerations && late {
+            self.schedule.deferred.push(statement);
+        } else {
+            self.schedule.statements.push(statement);
+        }
+    }
+
+    /// The temporary of a shared pair of the nodes `a` and `b`.
+    fn pair(&mut self, pair: PairRef, a: Id, b: Id) {
+        let name = temporary_name(self.ctx, None, &mut self.taken, &mut self.counter);
+        let statement = format!("let {name} = {};", self.schedule.pair_value(self.ctx, pair));
+        let late = self.late[a.index()] || self.late[b.index()];
+        self.late_pairs.insert(pair, late);
+        self.push(statement, late);
+        self.schedule.pair_names.insert(pair, name);
+    }
+
+    /// The node `id`: a symbol to bind, nothing (used once: written where it is used), or a
+    /// temporary.
+    fn node(&mut self, id: Id) {
+        let arena = self.ctx.arena;
+        let node = arena.node(id);
+        let mut late = matches!(node, Node::Symbol(Symbol::Acceleration(_)));
+        for pair in self.schedule.rewrites.pairs_of(id) {
+            late |= self.late_pairs[&pair];
+        }
+        arena.for_each_operand(id, |op| late |= self.late[op.index()]);
+        self.late[id.index()] = late;
+        if let Node::Symbol(s) = node {
+            self.schedule.symbols.push(*s);
+            return;
+        }
+        let needs_temp = self.uses.count[id.index()] >= 2
+            || self.uses.powered[id.index()]
+            || matches!(node, Node::Sin(_) | Node::Cos(_));
+        // A constant is written as itself; the second of a sine-cosine pair has its name.
+        if matches!(node, Node::Const(_))
+            || !needs_temp
+            || self.schedule.temporaries.contains_key(&id)
+        {
+            return;
+        }
+        let name = temporary_name(self.ctx, Some(id), &mut self.taken, &mut self.counter);
+        let statement = match partner(arena, id).filter(|p| self.in_plan[p.index()]) {
+            // sin and cos of one angle from one call, which shares the range reduction.
+            Some(other) => {
+                let other_name =
+                    temporary_name(self.ctx, Some(other), &mut self.taken, &mut self.counter);
+                let angle = self.schedule.expr(self.ctx, arena.operands(id)[0]);
+                let statement = if matches!(node, Node::Sin(_)) {
+                    format!("let ({name}, {other_name}) = sincos({angle});")
+                } else {
+                    format!("let ({other_name}, {name}) = sincos({angle});")
+                };
+                self.schedule.temporaries.insert(other, other_name);
+                statement
+            }
+            None => format!("let {name} = {};", self.schedule.inline(self.ctx, id)),
+        };
+        self.push(statement, late);
+        self.schedule.temporaries.insert(id, name);
     }
 }
 
