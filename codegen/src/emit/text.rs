@@ -116,7 +116,7 @@ fn open_parenthesis(text: &str, indent: usize, lead: usize, lines: &mut Vec<(usi
     lines.extend(inner);
 }
 
-/// The longest parenthesized group at depth 0 that holds an operator (so opening it helps).
+/// The longest parenthesized group at depth 0 that can be broken inside (so opening it helps).
 fn top_level_group(text: &str) -> Option<(usize, usize)> {
     let mut depth = 0;
     let mut open = 0;
@@ -132,11 +132,7 @@ fn top_level_group(text: &str) -> Option<(usize, usize)> {
             b')' | b']' => {
                 depth -= 1;
                 let longer = best.is_none_or(|(o, c)| i - open > c - o);
-                if depth == 0
-                    && b == b')'
-                    && longer
-                    && split_at_operators(&text[open + 1..i]).len() > 1
-                {
+                if depth == 0 && b == b')' && longer && can_break(&text[open + 1..i]) {
                     best = Some((open, i));
                 }
             }
@@ -144,6 +140,11 @@ fn top_level_group(text: &str) -> Option<(usize, usize)> {
         }
     }
     best
+}
+
+/// Whether `text` has a top-level `+`/`-` to break at, or a group that has one.
+fn can_break(text: &str) -> bool {
+    split_at_operators(text).len() > 1 || top_level_group(text).is_some()
 }
 
 /// `line` cut before every binary `+` or `-` outside parentheses and brackets; unary minus is

@@ -17,7 +17,7 @@
 //   forward_dynamics               910 add  1247 mul  12 div  18 sin/cos
 //   inverse_dynamics_derivatives  3284 add  4393 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  6229 add  7842 mul  12 div  18 sin/cos
-// Content sha256: c653ad76fc03dee1d435e0ee3e0342e17ee0e6b90f10f02660dea3a4eec9d35a
+// Content sha256: 7e34f577b47cb1b5cd2d840d91243f341ada02941b64dc1dffae8b96af26691c
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -1503,7 +1503,10 @@ pub fn potential_energy(p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f6
             + (s_roll * p.rear_right_point_y + p.rear_right_point_z * t3
                     - p.rear_right_point_x * t4))
         + p.rear_right_free_length + h_rear_right;
-    (0.5 * (p.front_left_stiffness * deflection_front_left * deflection_front_left + p.front_right_stiffness * deflection_front_right * deflection_front_right + p.rear_left_stiffness * deflection_rear_left * deflection_rear_left + p.rear_right_stiffness * deflection_rear_right * deflection_rear_right))
+    (0.5 * (p.front_left_stiffness * deflection_front_left * deflection_front_left
+                + p.front_right_stiffness * deflection_front_right * deflection_front_right
+                + p.rear_left_stiffness * deflection_rear_left * deflection_rear_left
+                + p.rear_right_stiffness * deflection_rear_right * deflection_rear_right))
         + (-p.platform_mass * t0 - p.a1_q1_mass * (t7 + t6 * p.a1_q1_com_z)
                 - p.a1_q2_mass * (t10 + t9 * p.a1_q2_com_x)
                 - p.a1_q3_mass * ((t10 + t9 * p.a1_q3_origin_x)

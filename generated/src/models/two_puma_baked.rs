@@ -17,7 +17,7 @@
 //   forward_dynamics               818 add  1015 mul  12 div  18 sin/cos
 //   inverse_dynamics_derivatives  2744 add  3244 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  5680 add  6669 mul  12 div  18 sin/cos
-// Content sha256: 47d2509d2ea170cbfa8dab4c330e71413e2024def2a49018d8a4fa8c9de3e901
+// Content sha256: eb3c8a9bef4828d8e3c903f76f0bd538a6045162db83b3f3528e7f7fe880f22f
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -722,7 +722,8 @@ pub fn gravity_terms(_p: &Params, q: &[f64; DOF], road: &[f64; CORNERS], g: &mut
     g[1] = 0.0;
     g[2] = -t25 + 32961.6;
     g[3] = 0.0;
-    g[4] = -(-9.81 * (c_roll * (s_a2_q1 * t14 + s_a1_q1 * t16) - s_roll * (c_pitch * t18 - s_pitch * t17)))
+    g[4] = -(-9.81 * (c_roll * (s_a2_q1 * t14 + s_a1_q1 * t16)
+                - s_roll * (c_pitch * t18 - s_pitch * t17)))
         + (0.5 * c_roll * (-t23 + t22 - t20 + t19) - s_roll * (s_pitch * t26 + 0.1 * c_pitch * t25));
     g[5] = -(9.81 * (t18 * t1 + t17 * t0)) + (t26 * t0 - 0.1 * t25 * t1);
     g[6] = -(-9.81 * (s_a1_q1 * t1 + s_roll * c_a1_q1)) * t16;
@@ -974,7 +975,10 @@ pub fn potential_energy(_p: &Params, q: &[f64; DOF], road: &[f64; CORNERS]) -> f
     let deflection_rear_left = -(z + (-t6 + t4)) + h_rear_left + 0.5;
     let deflection_rear_right = -(z + (-t6 + t5)) + h_rear_right + 0.5;
     let t19 = 4.905 * t0;
-    (90000.0 * (deflection_front_left * deflection_front_left + deflection_front_right * deflection_front_right + deflection_rear_left * deflection_rear_left + deflection_rear_right * deflection_rear_right))
+    (90000.0 * (deflection_front_left * deflection_front_left
+                + deflection_front_right * deflection_front_right
+                + deflection_rear_left * deflection_rear_left
+                + deflection_rear_right * deflection_rear_right))
         + (29430.0 * z - 80.0 * ((-t19 + t10) + (-t19 + t15))
                 - 50.0 * ((0.5 * t12 + t14)
                         + (0.5 * (t12 * c_a1_q3 - (t11 * s_a1_q2 - 9.81 * c_a1_q2 * t0) * s_a1_q3)
