@@ -43,10 +43,72 @@ pub trait Linearization<const N: usize, const R: usize>: Dynamics<N, R> {
 }
 
 /// Implements [`Linearization`] for a generated model's type by delegating to the module's free
-/// functions of the same names; the modules of models with derivatives end with it.
+/// functions of the same names, and gives the module `STATES` and `discrete_linearization`; the
+/// modules of models with derivatives end with it, so this code is written once, here.
 #[macro_export]
 macro_rules! impl_linearization {
     ($model:ident) => {
+        /// Number of states `x = [q; qd]` of the discrete-time linearization.
+        pub const STATES: usize = 2 * DOF;
+
+        /// Discrete-time linearization for a fixed step `dt`, what a model-predictive or LQR
+        /// controller plugs in: `x⁺ ≈ next + a (x - x̄) + b (u - ū)` for the state `x = [q; qd]`
+        /// and the input `u = tau` (generalized forces, see `generalized_forces`), around the
+        /// point `x̄ = [q; qd]`, `ū = tau` given; the road heights and rates are held at the
+        /// values given. The step is semi-implicit (symplectic) Euler,
+        /// `qd⁺ = qd + dt qdd(q, qd, tau)` then `q⁺ = q + dt qd⁺`, which `next` holds at the
+        /// point; `a` and `b` are its exact Jacobians:
+        /// `a = [[I + dt² ∂qdd/∂q, dt (I + dt ∂qdd/∂qd)], [dt ∂qdd/∂q, I + dt ∂qdd/∂qd]]`,
+        /// `b = [[dt² H⁻¹], [dt H⁻¹]]`, from `forward_dynamics_derivatives`.
+        #[allow(clippy::too_many_arguments)]
+        pub fn discrete_linearization(
+            p: &Params,
+            q: &[f64; DOF],
+            qd: &[f64; DOF],
+            tau: &[f64; DOF],
+            road: &[f64; CORNERS],
+            road_rate: &[f64; CORNERS],
+            dt: f64,
+            next: &mut [f64; STATES],
+            a: &mut [[f64; STATES]; STATES],
+            b: &mut [[f64; DOF]; STATES],
+        ) {
+            let mut qdd = [0.0; DOF];
+            let mut dqdd_dq = [[0.0; DOF]; DOF];
+            let mut dqdd_dqd = [[0.0; DOF]; DOF];
+            let mut dqdd_dtau = [[0.0; DOF]; DOF];
+            forward_dynamics_derivatives(
+                p,
+                q,
+                qd,
+                tau,
+                road,
+                road_rate,
+                &mut qdd,
+                &mut dqdd_dq,
+                &mut dqdd_dqd,
+                &mut dqdd_dtau,
+            );
+            for i in 0..DOF {
+                let speed = qd[i] + dt * qdd[i];
+                next[i] = q[i] + dt * speed;
+                next[DOF + i] = speed;
+                for j in 0..DOF {
+                    let identity = if i == j { 1.0 } else { 0.0 };
+                    // The speed rows first; the position rows are q + dt times them.
+                    let speed_q = dt * dqdd_dq[i][j];
+                    let speed_qd = identity + dt * dqdd_dqd[i][j];
+                    let speed_tau = dt * dqdd_dtau[i][j];
+                    a[DOF + i][j] = speed_q;
+                    a[DOF + i][DOF + j] = speed_qd;
+                    a[i][j] = identity + dt * speed_q;
+                    a[i][DOF + j] = dt * speed_qd;
+                    b[DOF + i][j] = speed_tau;
+                    b[i][j] = dt * speed_tau;
+                }
+            }
+        }
+
         impl $crate::Linearization<DOF, CORNERS> for $model {
             #[allow(clippy::too_many_arguments)]
             fn inverse_dynamics_derivatives(

@@ -116,7 +116,7 @@ pub fn emit(
     let rest = format!("{functions}{tail}");
     let imports: Vec<&str> = ["cos", "sin", "sincos"]
         .into_iter()
-        .filter(|name| calls(&rest, name))
+        .filter(|name| text::calls(&rest, name) > 0)
         .collect();
     let head = format_items(context.head(model, derivation, &imports))?;
     let body = separate_items(&format!("{head}{rest}"));
@@ -127,15 +127,6 @@ pub fn emit(
         source: crate::workspace::seal(&banner, &format!("\n{body}")),
         functions,
         format_time,
-    })
-}
-
-/// Whether `source` calls the function `name` (as a whole word).
-fn calls(source: &str, name: &str) -> bool {
-    let pattern = format!("{name}(");
-    source.match_indices(&pattern).any(|(i, _)| {
-        let before = source[..i].chars().next_back();
-        !before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '.')
     })
 }
 

@@ -215,7 +215,7 @@ pub(super) fn count_ops(code: &str) -> OpCount {
     ops
 }
 
-/// How often `line` calls the function `name` (as a whole word).
+/// How often `line` calls the function `name` (as a whole word, not a method).
 pub(super) fn calls(line: &str, name: &str) -> usize {
     let pattern = format!("{name}(");
     line.match_indices(&pattern)

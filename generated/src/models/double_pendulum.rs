@@ -17,7 +17,7 @@
 //   forward_dynamics                21 add    36 mul   2 div   4 sin/cos
 //   inverse_dynamics_derivatives    32 add    59 mul   0 div   4 sin/cos
 //   forward_dynamics_derivatives    46 add    89 mul   2 div   4 sin/cos
-// Content sha256: 37d76df9bfe7825f6c9d90c62d6de68b2d3ad928931a3a1055a6b947404d1a9c
+// Content sha256: 15b7ea0a1a7f1b00cd71a6173cd78696e30dc00ecf019a4100da033da1365f5f
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -576,57 +576,5 @@ pub fn euler_singularity_margin(_q: &[f64; DOF]) -> f64 {
 }
 
 crate::impl_dynamics!(DoublePendulum, "double_pendulum");
-
-/// Number of states `x = [q; qd]` of the discrete-time linearization.
-pub const STATES: usize = 2 * DOF;
-
-/// Discrete-time linearization for a fixed step `dt`, what a model-predictive or LQR controller plugs in: `x⁺ ≈ next + a (x - x̄) + b (u - ū)` for the state `x = [q; qd]` and the input `u = tau` (generalized forces, see `crate::generalized_forces`), around the point `x̄ = [q; qd]`, `ū = tau` given; the road heights and rates are held at the values given. The step is semi-implicit (symplectic) Euler, `qd⁺ = qd + dt qdd(q, qd, tau)` then `q⁺ = q + dt qd⁺`, which `next` holds at the point; `a` and `b` are its exact Jacobians: `a = [[I + dt² ∂qdd/∂q, dt (I + dt ∂qdd/∂qd)], [dt ∂qdd/∂q, I + dt ∂qdd/∂qd]]`, `b = [[dt² H⁻¹], [dt H⁻¹]]`, from `forward_dynamics_derivatives`.
-#[allow(clippy::too_many_arguments)]
-pub fn discrete_linearization(
-    p: &Params,
-    q: &[f64; DOF],
-    qd: &[f64; DOF],
-    tau: &[f64; DOF],
-    road: &[f64; CORNERS],
-    road_rate: &[f64; CORNERS],
-    dt: f64,
-    next: &mut [f64; STATES],
-    a: &mut [[f64; STATES]; STATES],
-    b: &mut [[f64; DOF]; STATES],
-) {
-    let mut qdd = [0.0; DOF];
-    let mut dqdd_dq = [[0.0; DOF]; DOF];
-    let mut dqdd_dqd = [[0.0; DOF]; DOF];
-    let mut dqdd_dtau = [[0.0; DOF]; DOF];
-    forward_dynamics_derivatives(
-        p,
-        q,
-        qd,
-        tau,
-        road,
-        road_rate,
-        &mut qdd,
-        &mut dqdd_dq,
-        &mut dqdd_dqd,
-        &mut dqdd_dtau,
-    );
-    for i in 0..DOF {
-        let speed = qd[i] + dt * qdd[i];
-        next[i] = q[i] + dt * speed;
-        next[DOF + i] = speed;
-        for j in 0..DOF {
-            let identity = if i == j { 1.0 } else { 0.0 };
-            let speed_q = dt * dqdd_dq[i][j];
-            let speed_qd = identity + dt * dqdd_dqd[i][j];
-            let speed_tau = dt * dqdd_dtau[i][j];
-            a[DOF + i][j] = speed_q;
-            a[DOF + i][DOF + j] = speed_qd;
-            a[i][j] = identity + dt * speed_q;
-            a[i][DOF + j] = dt * speed_qd;
-            b[DOF + i][j] = speed_tau;
-            b[i][j] = dt * speed_tau;
-        }
-    }
-}
 
 crate::impl_linearization!(DoublePendulum);

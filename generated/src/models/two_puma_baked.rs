@@ -17,7 +17,7 @@
 //   forward_dynamics               818 add  1015 mul  12 div  18 sin/cos
 //   inverse_dynamics_derivatives  2744 add  3244 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  5680 add  6669 mul  12 div  18 sin/cos
-// Content sha256: eb3c8a9bef4828d8e3c903f76f0bd538a6045162db83b3f3528e7f7fe880f22f
+// Content sha256: 40c34d79567a5b6e535df99875d60e3bbf12be8a7f2396a04e6fe6a01c4668d0
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -11388,57 +11388,5 @@ pub fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
 }
 
 crate::impl_dynamics!(TwoPumaBaked, "two_puma_baked");
-
-/// Number of states `x = [q; qd]` of the discrete-time linearization.
-pub const STATES: usize = 2 * DOF;
-
-/// Discrete-time linearization for a fixed step `dt`, what a model-predictive or LQR controller plugs in: `x⁺ ≈ next + a (x - x̄) + b (u - ū)` for the state `x = [q; qd]` and the input `u = tau` (generalized forces, see `crate::generalized_forces`), around the point `x̄ = [q; qd]`, `ū = tau` given; the road heights and rates are held at the values given. The step is semi-implicit (symplectic) Euler, `qd⁺ = qd + dt qdd(q, qd, tau)` then `q⁺ = q + dt qd⁺`, which `next` holds at the point; `a` and `b` are its exact Jacobians: `a = [[I + dt² ∂qdd/∂q, dt (I + dt ∂qdd/∂qd)], [dt ∂qdd/∂q, I + dt ∂qdd/∂qd]]`, `b = [[dt² H⁻¹], [dt H⁻¹]]`, from `forward_dynamics_derivatives`.
-#[allow(clippy::too_many_arguments)]
-pub fn discrete_linearization(
-    p: &Params,
-    q: &[f64; DOF],
-    qd: &[f64; DOF],
-    tau: &[f64; DOF],
-    road: &[f64; CORNERS],
-    road_rate: &[f64; CORNERS],
-    dt: f64,
-    next: &mut [f64; STATES],
-    a: &mut [[f64; STATES]; STATES],
-    b: &mut [[f64; DOF]; STATES],
-) {
-    let mut qdd = [0.0; DOF];
-    let mut dqdd_dq = [[0.0; DOF]; DOF];
-    let mut dqdd_dqd = [[0.0; DOF]; DOF];
-    let mut dqdd_dtau = [[0.0; DOF]; DOF];
-    forward_dynamics_derivatives(
-        p,
-        q,
-        qd,
-        tau,
-        road,
-        road_rate,
-        &mut qdd,
-        &mut dqdd_dq,
-        &mut dqdd_dqd,
-        &mut dqdd_dtau,
-    );
-    for i in 0..DOF {
-        let speed = qd[i] + dt * qdd[i];
-        next[i] = q[i] + dt * speed;
-        next[DOF + i] = speed;
-        for j in 0..DOF {
-            let identity = if i == j { 1.0 } else { 0.0 };
-            let speed_q = dt * dqdd_dq[i][j];
-            let speed_qd = identity + dt * dqdd_dqd[i][j];
-            let speed_tau = dt * dqdd_dtau[i][j];
-            a[DOF + i][j] = speed_q;
-            a[DOF + i][DOF + j] = speed_qd;
-            a[i][j] = identity + dt * speed_q;
-            a[i][DOF + j] = dt * speed_qd;
-            b[DOF + i][j] = speed_tau;
-            b[i][j] = dt * speed_tau;
-        }
-    }
-}
 
 crate::impl_linearization!(TwoPumaBaked);
