@@ -427,6 +427,34 @@ impl Arena {
         self.eval_cached(id, leaf, &mut cache)
     }
 
+    /// Evaluates every node of the arena at once, in id order (operands come first), with
+    /// `leaf` giving the value of every symbol: `values[id.index()]`. Iterative, so the depth
+    /// of an expression never meets the stack.
+    pub fn eval_all(&self, leaf: &dyn Fn(Symbol) -> f64) -> Vec<f64> {
+        let mut values: Vec<f64> = Vec::with_capacity(self.len());
+        for node in &self.nodes {
+            let v = match node {
+                Node::Const(b) => value(*b),
+                Node::Symbol(s) => leaf(*s),
+                Node::Sum { constant, terms } => {
+                    terms.iter().fold(value(*constant), |acc, &(t, c)| {
+                        acc + value(c) * values[t.index()]
+                    })
+                }
+                Node::Product {
+                    coefficient,
+                    factors,
+                } => factors.iter().fold(value(*coefficient), |acc, &(f, e)| {
+                    acc * values[f.index()].powi(e)
+                }),
+                Node::Sin(a) => values[a.index()].sin(),
+                Node::Cos(a) => values[a.index()].cos(),
+            };
+            values.push(v);
+        }
+        values
+    }
+
     fn eval_cached(
         &self,
         id: Id,

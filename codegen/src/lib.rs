@@ -10,6 +10,7 @@
 
 #![warn(missing_docs)]
 
+pub mod check;
 pub mod composite;
 pub mod diagnostic;
 pub mod diff;
@@ -89,6 +90,7 @@ pub fn generate_in(text: &str, path: &str, dir: &std::path::Path) -> Result<Gene
     let model = model::parse_in(text, path, dir)?;
     let parsed = Instant::now();
     let derivation = lagrange::derive(&model);
+    check::derived_equations(text, path, &model, &derivation)?;
     let derived = Instant::now();
     let hash = hex(&Sha256::digest(text.as_bytes()));
     let emitted = emit::emit(&model, &derivation, path, &hash)?;

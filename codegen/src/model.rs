@@ -38,6 +38,9 @@ pub struct Model {
     /// What was accepted but changed, as `path:line:column: message` (a joint axis that was
     /// not of unit length and was normalized).
     pub warnings: Vec<String>,
+    /// Where the model file names each coordinate (byte range), in coordinate order: for the
+    /// errors that only the derived equations reveal, such as a coordinate that moves no inertia.
+    pub coordinate_spans: Vec<Range<usize>>,
 }
 
 /// The platform: a rigid body with six coordinates, CM position then Euler angles (paper eq. 3).
@@ -211,7 +214,7 @@ pub fn parse_in(text: &str, path: &str, dir: &Path) -> Result<Model, ModelError>
         .map_err(|e| located(e.span().unwrap_or(0..0), e.message().trim_end().to_string()))?;
     let mut notes = Vec::new();
     let mut model = raw
-        .validate(&mut notes, dir)
+        .validate(text, &mut notes, dir)
         .map_err(|Located { span, message }| located(span, message))?;
     model.warnings = notes
         .into_iter()
@@ -252,6 +255,12 @@ fn fail<T>(span: Range<usize>, message: impl Into<String>) -> Result<T, Located>
     })
 }
 
+/// A vector as written: any number of components, checked to be three by [`vec3`] so that a
+/// fourth is an error rather than dropped.
+type RawVec3 = Spanned<Vec<f64>>;
+/// A matrix as written, checked to be 3 x 3 by [`mat3`].
+type RawMat3 = Spanned<Vec<Vec<f64>>>;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawModel {
@@ -259,7 +268,7 @@ struct RawModel {
     #[serde(default)]
     #[allow(dead_code)]
     description: Option<String>,
-    gravity: Spanned<Vec3>,
+    gravity: RawVec3,
     #[serde(default)]
     bake_parameters: bool,
     #[serde(default)]
@@ -275,16 +284,16 @@ struct RawModel {
 #[serde(deny_unknown_fields)]
 struct RawPlatform {
     mass: Spanned<f64>,
-    inertia: Spanned<Mat3>,
+    inertia: RawMat3,
     euler_order: Spanned<String>,
-    coordinates: Option<Spanned<[String; 6]>>,
+    coordinates: Option<Spanned<Vec<Spanned<String>>>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawCorner {
     name: Spanned<String>,
-    point: Spanned<Vec3>,
+    point: RawVec3,
     stiffness: Spanned<f64>,
     damping: Spanned<f64>,
     free_length: Spanned<f64>,
@@ -294,9 +303,9 @@ struct RawCorner {
 #[serde(deny_unknown_fields)]
 struct RawArm {
     name: Spanned<String>,
-    mount: Spanned<Vec3>,
+    mount: RawVec3,
     #[serde(default)]
-    mount_rpy: Option<Spanned<Vec3>>,
+    mount_rpy: Option<RawVec3>,
     #[serde(default, rename = "joint")]
     joints: Option<Spanned<Vec<RawJoint>>>,
     #[serde(default)]
@@ -317,10 +326,10 @@ struct RawUrdf {
 struct RawJoint {
     name: Spanned<String>,
     kind: Spanned<String>,
-    axis: Spanned<Vec3>,
-    origin: Spanned<Vec3>,
+    axis: RawVec3,
+    origin: RawVec3,
     #[serde(default)]
-    origin_rpy: Option<Spanned<Vec3>>,
+    origin_rpy: Option<RawVec3>,
     link: RawLink,
 }
 
@@ -328,15 +337,26 @@ struct RawJoint {
 #[serde(deny_unknown_fields)]
 struct RawLink {
     mass: Spanned<f64>,
-    com: Spanned<Vec3>,
-    inertia: Spanned<Mat3>,
+    com: RawVec3,
+    inertia: RawMat3,
 }
 
 impl RawModel {
-    fn validate(self, warnings: &mut Vec<Located>, dir: &Path) -> Result<Model, Located> {
-        let name = identifier(&self.name, "model name")?;
+    fn validate(
+        self,
+        text: &str,
+        warnings: &mut Vec<Located>,
+        dir: &Path,
+    ) -> Result<Model, Located> {
+        let name = check_model_name(&self.name)?;
         let gravity = finite_vec(&self.gravity, "gravity")?;
-        let platform = self.platform.map(RawPlatform::validate).transpose()?;
+        let (platform, mut coordinate_spans) = match self.platform.map(RawPlatform::validate) {
+            Some(result) => {
+                let (platform, spans) = result?;
+                (Some(platform), spans.to_vec())
+            }
+            None => (None, Vec::new()),
+        };
         let mut corners = Vec::with_capacity(self.corners.len());
         let mut corner_names: Vec<String> = Vec::new();
         for raw in self.corners {
@@ -358,7 +378,8 @@ impl RawModel {
         let mut arm_names: Vec<String> = Vec::new();
         for raw in self.arms {
             let span = raw.name.span();
-            let arm = raw.validate(warnings, dir)?;
+            let (arm, joint_spans) = raw.validate(warnings, dir)?;
+            coordinate_spans.extend(joint_spans);
             if arm_names.contains(&arm.name) {
                 return fail(span, format!("arm name `{}` is used twice", arm.name));
             }
@@ -374,6 +395,7 @@ impl RawModel {
             corners,
             arms,
             warnings: Vec::new(),
+            coordinate_spans,
         };
         let names = model.coordinate_names();
         if names.is_empty() {
@@ -383,10 +405,16 @@ impl RawModel {
             );
         }
         for (i, n) in names.iter().enumerate() {
-            if names[..i].contains(n) {
+            if let Some(first) = names[..i].iter().position(|m| m == n) {
+                let first_line = text[..model.coordinate_spans[first].start]
+                    .matches('\n')
+                    .count()
+                    + 1;
                 return fail(
-                    self.name.span(),
-                    format!("coordinate name `{n}` is used twice"),
+                    model.coordinate_spans[i].clone(),
+                    format!(
+                        "coordinate name `{n}` is used twice (arm coordinates are `<arm>_<joint>`; the first is named on line {first_line})"
+                    ),
                 );
             }
         }
@@ -395,16 +423,30 @@ impl RawModel {
 }
 
 impl RawPlatform {
-    fn validate(self) -> Result<Platform, Located> {
+    /// The platform, with the source span of each coordinate's name (for errors about them).
+    fn validate(self) -> Result<(Platform, [Range<usize>; 6]), Located> {
         let mass = positive(&self.mass, "platform mass")?;
         let inertia = inertia(&self.inertia)?;
         let euler_order = euler_order(&self.euler_order)?;
-        let coordinate_names = match self.coordinates {
+        let (coordinate_names, spans) = match self.coordinates {
             Some(names) => {
-                for n in names.get_ref() {
-                    check_identifier(n, names.span(), "coordinate name")?;
+                let list = names.get_ref();
+                if list.len() != 6 {
+                    return fail(
+                        names.span(),
+                        format!(
+                            "the platform has 6 coordinates (3 positions, then the 3 Euler angles); `coordinates` names {}",
+                            list.len()
+                        ),
+                    );
                 }
-                names.into_inner()
+                for n in list {
+                    check_identifier(n.get_ref(), n.span(), "coordinate name")?;
+                }
+                (
+                    std::array::from_fn(|i| list[i].get_ref().clone()),
+                    std::array::from_fn(|i| list[i].span()),
+                )
             }
             None => {
                 let angle = |a: Axis| match a {
@@ -413,15 +455,19 @@ impl RawPlatform {
                     Axis::Z => "yaw",
                 };
                 let [a, b, c] = euler_order.0;
-                ["x", "y", "z", angle(a), angle(b), angle(c)].map(String::from)
+                (
+                    ["x", "y", "z", angle(a), angle(b), angle(c)].map(String::from),
+                    std::array::from_fn(|_| self.euler_order.span()),
+                )
             }
         };
-        Ok(Platform {
+        let platform = Platform {
             mass,
             inertia,
             euler_order,
             coordinate_names,
-        })
+        };
+        Ok((platform, spans))
     }
 }
 
@@ -438,13 +484,23 @@ impl RawCorner {
 }
 
 impl RawArm {
-    fn validate(self, warnings: &mut Vec<Located>, dir: &Path) -> Result<Arm, Located> {
+    /// The arm, with the source span that names each of its joints.
+    fn validate(
+        self,
+        warnings: &mut Vec<Located>,
+        dir: &Path,
+    ) -> Result<(Arm, Vec<Range<usize>>), Located> {
         let name = identifier(&self.name, "arm name")?;
         let mount = finite_vec(&self.mount, "mount point")?;
         let mount_rotation = rotation(self.mount_rpy.as_ref())?;
-        let joints = match (self.joints, self.urdf) {
+        let (joints, spans) = match (self.joints, self.urdf) {
             (Some(joints), None) => toml_joints(&name, joints, warnings)?,
-            (None, Some(urdf)) => urdf_joints(urdf, dir, warnings)?,
+            (None, Some(urdf)) => {
+                let span = urdf.span();
+                let joints = urdf_joints(urdf, dir, warnings)?;
+                let spans = vec![span; joints.len()];
+                (joints, spans)
+            }
             (Some(joints), Some(_)) => {
                 return fail(
                     joints.span(),
@@ -460,27 +516,29 @@ impl RawArm {
                 );
             }
         };
-        Ok(Arm {
+        let arm = Arm {
             name,
             mount,
             mount_rotation,
             joints,
-        })
+        };
+        Ok((arm, spans))
     }
 }
 
-/// The joints an arm lists in the model file.
+/// The joints an arm lists in the model file, with the spans of their names.
 fn toml_joints(
     arm: &str,
     joints: Spanned<Vec<RawJoint>>,
     warnings: &mut Vec<Located>,
-) -> Result<Vec<Joint>, Located> {
+) -> Result<(Vec<Joint>, Vec<Range<usize>>), Located> {
     let span = joints.span();
     let raw_joints = joints.into_inner();
     if raw_joints.is_empty() {
         return fail(span, format!("arm `{arm}` has no joints"));
     }
     let mut out: Vec<Joint> = Vec::with_capacity(raw_joints.len());
+    let mut spans = Vec::with_capacity(raw_joints.len());
     for raw in raw_joints {
         let span = raw.name.span();
         let joint = raw.validate(warnings)?;
@@ -491,8 +549,9 @@ fn toml_joints(
             );
         }
         out.push(joint);
+        spans.push(span);
     }
-    Ok(out)
+    Ok((out, spans))
 }
 
 /// The joints of the URDF chain an arm names, validated like the model file's own.
@@ -540,15 +599,13 @@ impl RawJoint {
             }
         };
         let axis = finite_vec(&self.axis, "joint axis")?;
-        let length = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
-        if length < 1e-9 {
+        let Some((unit, length)) = unit_vector(axis) else {
             return fail(
                 self.axis.span(),
                 "the joint axis must not be the zero vector",
             );
-        }
+        };
         if (length - 1.0).abs() > 1e-12 {
-            let unit = axis.map(|a| a / length);
             warnings.push(Located {
                 span: self.axis.span(),
                 message: format!(
@@ -559,7 +616,7 @@ impl RawJoint {
         Ok(Joint {
             name: identifier(&self.name, "joint name")?,
             kind,
-            axis: axis.map(|a| a / length),
+            axis: unit,
             origin: finite_vec(&self.origin, "joint origin")?,
             origin_rotation: rotation(self.origin_rpy.as_ref())?,
             link: Link {
@@ -571,23 +628,56 @@ impl RawJoint {
     }
 }
 
+/// `v / |v|` and `|v|`, `None` for a vector too short to give a direction. The length is taken
+/// of `v` scaled by its largest component, so that neither huge components (whose squares
+/// overflow) nor tiny ones (whose squares underflow) lose the direction.
+pub fn unit_vector(v: Vec3) -> Option<(Vec3, f64)> {
+    let largest = v.iter().fold(0.0_f64, |m, c| m.max(c.abs()));
+    if largest == 0.0 || !largest.is_finite() {
+        return None;
+    }
+    let scaled = v.map(|c| c / largest);
+    let norm = scaled.iter().map(|c| c * c).sum::<f64>().sqrt();
+    let length = largest * norm;
+    if length < 1e-9 {
+        return None;
+    }
+    Some((scaled.map(|c| c / norm), length))
+}
+
 fn identifier(value: &Spanned<String>, what: &str) -> Result<String, Located> {
     check_identifier(value.get_ref(), value.span(), what)?;
     Ok(value.get_ref().clone())
 }
 
-fn check_identifier(name: &str, span: Range<usize>, what: &str) -> Result<(), Located> {
-    let mut chars = name.chars();
-    let starts_well = chars
+/// Whether `name` is a name of the model file: lower-case words of letters and digits joined
+/// by single underscores, the first starting with a letter (`front_left`, `a1_q2`). No leading,
+/// trailing or doubled underscore: those are not snake_case to rustc (a warning in every
+/// generated file) and `__` would make the model's type name empty.
+pub fn is_snake_case(name: &str) -> bool {
+    let mut words = name.split('_');
+    let first_starts_with_letter = words
         .next()
-        .is_some_and(|c| c.is_ascii_lowercase() || c == '_');
-    if !starts_well || !chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_') {
+        .and_then(|w| w.chars().next())
+        .is_some_and(|c| c.is_ascii_lowercase());
+    first_starts_with_letter
+        && name.split('_').all(|w| {
+            !w.is_empty()
+                && w.chars()
+                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit())
+        })
+}
+
+fn check_identifier(name: &str, span: Range<usize>, what: &str) -> Result<(), Located> {
+    if !is_snake_case(name) {
         return fail(
             span,
-            format!("{what} `{name}` must be snake_case (a-z, 0-9, _), starting with a letter"),
+            format!(
+                "{what} `{name}` must be snake_case: lower-case letters and digits in words joined by single underscores, starting with a letter (like `front_left`)"
+            ),
         );
     }
-    if RUST_KEYWORDS.contains(&name) || name == "_" {
+    if RUST_KEYWORDS.contains(&name) {
         return fail(
             span,
             format!("{what} `{name}` is a Rust keyword; choose another name"),
@@ -595,6 +685,40 @@ fn check_identifier(name: &str, span: Range<usize>, what: &str) -> Result<(), Lo
     }
     Ok(())
 }
+
+/// The model name names a module of the generated crate and, in CamelCase, the model's type
+/// in that module, which must not be a type the module also uses.
+fn check_model_name(value: &Spanned<String>) -> Result<String, Located> {
+    let name = identifier(value, "model name")?;
+    if RESERVED_MODEL_NAMES.contains(&name.as_str()) {
+        let type_name = crate::emit::camel_case(&name);
+        return fail(
+            value.span(),
+            format!(
+                "model name `{name}` would name the model's type `{type_name}`, which its generated module already uses; choose another name"
+            ),
+        );
+    }
+    Ok(name)
+}
+
+/// Model names whose CamelCase is a type or trait the generated module names (`Params`, the
+/// derives, `Option`), or whose module would hide a crate of the standard library.
+const RESERVED_MODEL_NAMES: &[&str] = &[
+    "params",
+    "default",
+    "clone",
+    "copy",
+    "debug",
+    "partial_eq",
+    "eq",
+    "option",
+    "some",
+    "none",
+    "std",
+    "core",
+    "alloc",
+];
 
 fn finite(value: &Spanned<f64>, what: &str) -> Result<f64, Located> {
     let v = *value.get_ref();
@@ -626,19 +750,51 @@ fn non_negative(value: &Spanned<f64>, what: &str) -> Result<f64, Located> {
     Ok(v)
 }
 
-fn finite_vec(value: &Spanned<Vec3>, what: &str) -> Result<Vec3, Located> {
-    if value.get_ref().iter().any(|v| !v.is_finite()) {
+/// Three finite components, as a vector of the model must have.
+fn finite_vec(value: &RawVec3, what: &str) -> Result<Vec3, Located> {
+    let components = value.get_ref();
+    let Ok(v) = <Vec3>::try_from(components.as_slice()) else {
+        return fail(
+            value.span(),
+            format!(
+                "the {what} must have 3 components (x, y, z), got {}",
+                components.len()
+            ),
+        );
+    };
+    if v.iter().any(|c| !c.is_finite()) {
         return fail(
             value.span(),
             format!("every component of the {what} must be a finite number"),
         );
     }
-    Ok(*value.get_ref())
+    Ok(v)
 }
 
-fn inertia(value: &Spanned<Mat3>) -> Result<Mat3, Located> {
-    check_inertia(value.get_ref(), value.span())?;
-    Ok(*value.get_ref())
+/// A 3 x 3 matrix, row by row.
+fn mat3(value: &RawMat3, what: &str) -> Result<Mat3, Located> {
+    let rows = value.get_ref();
+    let shape_error = || {
+        let shape: Vec<String> = rows.iter().map(|r| r.len().to_string()).collect();
+        fail(
+            value.span(),
+            format!(
+                "the {what} must be a 3 x 3 matrix (three rows of three numbers), got {} rows of [{}] numbers",
+                rows.len(),
+                shape.join(", ")
+            ),
+        )
+    };
+    if rows.len() != 3 || rows.iter().any(|r| r.len() != 3) {
+        return shape_error();
+    }
+    Ok(std::array::from_fn(|i| std::array::from_fn(|j| rows[i][j])))
+}
+
+fn inertia(value: &RawMat3) -> Result<Mat3, Located> {
+    let m = mat3(value, "inertia")?;
+    check_inertia(&m, value.span())?;
+    Ok(m)
 }
 
 /// A physically possible inertia matrix: finite, symmetric, principal moments not negative and
@@ -711,7 +867,7 @@ fn euler_order(value: &Spanned<String>) -> Result<EulerOrder, Located> {
 }
 
 /// The rotation `Rz(yaw) Ry(pitch) Rx(roll)` of URDF's roll-pitch-yaw, identity when absent.
-fn rotation(rpy: Option<&Spanned<Vec3>>) -> Result<Mat3, Located> {
+fn rotation(rpy: Option<&RawVec3>) -> Result<Mat3, Located> {
     let Some(rpy) = rpy else { return Ok(IDENTITY) };
     let [r, p, y] = finite_vec(rpy, "roll-pitch-yaw")?;
     let (sr, cr, sp, cp, sy, cy) = (r.sin(), r.cos(), p.sin(), p.cos(), y.sin(), y.cos());

@@ -24,6 +24,7 @@ pub fn chain(file: &Path, base: &str, tip: &str) -> Result<Chain, String> {
         .map_err(|e| format!("cannot read the URDF file {}: {e}", file.display()))?;
     let robot = urdf_rs::read_from_string(&text)
         .map_err(|e| format!("{} is not a valid URDF file: {e}", file.display()))?;
+    check_tree(&robot)?;
     let path = joints_between(&robot, base, tip)?;
     let mut warnings = Vec::new();
     let base_link = link(&robot, base)?;
@@ -34,8 +35,15 @@ pub fn chain(file: &Path, base: &str, tip: &str) -> Result<Chain, String> {
     // The transform from the frame of the last moving link (or the mount) to the current link.
     let mut pending = (IDENTITY, [0.0; 3]);
     for joint in path {
+        finite(&joint.origin.xyz.0, || {
+            format!("the origin xyz of joint `{}`", joint.name)
+        })?;
+        finite(&joint.origin.rpy.0, || {
+            format!("the origin rpy of joint `{}`", joint.name)
+        })?;
         pending = compose(&pending, &(rpy(&joint.origin.rpy.0), joint.origin.xyz.0));
         let child = link(&robot, &joint.child.link)?;
+        check_inertial(child)?;
         let (mass, com, inertia) = inertial(child);
         let kind = match &joint.joint_type {
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
@@ -67,7 +75,7 @@ pub fn chain(file: &Path, base: &str, tip: &str) -> Result<Chain, String> {
         joints.push(Joint {
             name: joint.name.clone(),
             kind,
-            axis: normalized(joint.axis.xyz.0)?,
+            axis: normalized(joint)?,
             origin: pending.1,
             origin_rotation: pending.0,
             link: Link { mass, com, inertia },
@@ -156,12 +164,64 @@ fn merge(link: &mut Link, pending: &(Mat3, Vec3), mass: f64, com: Vec3, inertia:
     link.com = c;
 }
 
-fn normalized(v: Vec3) -> Result<Vec3, String> {
-    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    if n < 1e-9 {
-        return Err("a joint axis in the URDF file is the zero vector".into());
+fn normalized(joint: &urdf_rs::Joint) -> Result<Vec3, String> {
+    let axis = joint.axis.xyz.0;
+    finite(&axis, || format!("the axis of joint `{}`", joint.name))?;
+    crate::model::unit_vector(axis)
+        .map(|(unit, _)| unit)
+        .ok_or_else(|| format!("the axis of joint `{}` is the zero vector", joint.name))
+}
+
+/// Every number of `values` finite; `what` names them for the error.
+fn finite(values: &[f64], what: impl Fn() -> String) -> Result<(), String> {
+    match values.iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(format!("{} must be finite numbers, got {v}", what())),
+        None => Ok(()),
     }
-    Ok(v.map(|x| x / n))
+}
+
+/// The inertial element of `link` holds finite numbers and a mass that is not negative.
+fn check_inertial(link: &urdf_rs::Link) -> Result<(), String> {
+    let i = &link.inertial;
+    let m = &i.inertia;
+    let name = &link.name;
+    finite(&[i.mass.value], || format!("the mass of link `{name}`"))?;
+    if i.mass.value < 0.0 {
+        return Err(format!(
+            "the mass of link `{name}` is negative ({})",
+            i.mass.value
+        ));
+    }
+    finite(&i.origin.xyz.0, || {
+        format!("the inertial origin xyz of link `{name}`")
+    })?;
+    finite(&i.origin.rpy.0, || {
+        format!("the inertial origin rpy of link `{name}`")
+    })?;
+    finite(&[m.ixx, m.ixy, m.ixz, m.iyy, m.iyz, m.izz], || {
+        format!("the inertia of link `{name}`")
+    })
+}
+
+/// Each link is the child of at most one joint: a URDF file is a tree.
+fn check_tree(robot: &urdf_rs::Robot) -> Result<(), String> {
+    for link in &robot.links {
+        let parents: Vec<&str> = robot
+            .joints
+            .iter()
+            .filter(|j| j.child.link == link.name)
+            .map(|j| j.name.as_str())
+            .collect();
+        if parents.len() > 1 {
+            return Err(format!(
+                "link `{}` is the child of {} joints (`{}`); in a URDF tree every link has one parent joint",
+                link.name,
+                parents.len(),
+                parents.join("`, `")
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// URDF's roll-pitch-yaw: `Rz(yaw) Ry(pitch) Rx(roll)`; exactly the identity for zero angles.

@@ -132,12 +132,16 @@ proptest! {
         for e in &edits {
             text = apply(&text, e);
         }
-        // Whatever the loader accepts, the generator turns into Rust or a clear error, never a
-        // panic (huge values baked in can overflow to infinity).
+        // Whatever the loader accepts, the generator turns into Rust or an error located in
+        // the file (huge values baked in can overflow to infinity; a zeroed inertia can leave
+        // a coordinate without any), never a panic.
         if codegen::model::parse(&text, "mutated.toml").is_ok() {
             match codegen::generate(&text, "mutated.toml") {
                 Ok(g) => prop_assert!(g.source.starts_with("// @generated")),
-                Err(e) => prop_assert!(e.to_string().contains("not finite"), "{e}"),
+                Err(codegen::Error::Model(codegen::ModelError::Invalid(e))) => {
+                    prop_assert!(e.path == "mutated.toml" && e.line >= 1, "{e}");
+                }
+                Err(e) => prop_assert!(false, "an error without a location: {e}"),
             }
         }
     }

@@ -7,6 +7,8 @@
 //! another model is still handled. A solve skips the entries of its right-hand side that are
 //! structurally zero, and whatever stays zero from them.
 
+use rustc_hash::FxHashMap as HashMap;
+
 use super::Context;
 use super::schedule::Schedule;
 use super::text::Statement;
@@ -16,6 +18,23 @@ use crate::expr::Id;
 pub(super) struct Factorization {
     /// `pattern[i][j]` (lower triangle, `j <= i`): non-zero in `H` or after fill-in.
     pattern: Vec<Vec<bool>>,
+    /// The local of each entry of `H` as it is eliminated, of `L`, of `D⁻¹` and of the solution:
+    /// asked of the function's allocator (as `h_i_j`, `l_k_i`, `inv_d_k`, `x_i`), so they never
+    /// meet a name of the user's.
+    names: HashMap<(Factor, usize, usize), String>,
+}
+
+/// The kinds of local a factorization and its solves write.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+enum Factor {
+    /// An entry of `H`, updated in place.
+    H,
+    /// An entry of `L`.
+    L,
+    /// An entry of `D⁻¹`.
+    InvD,
+    /// An entry of the solution.
+    X,
 }
 
 impl Factorization {
@@ -27,6 +46,12 @@ impl Factorization {
     ) -> (Factorization, Vec<Statement>) {
         let n = matrix.len();
         let pattern = fill_pattern(ctx, matrix);
+        let f = Factorization {
+            names: local_names(&pattern, schedule),
+            pattern,
+        };
+        let pattern = &f.pattern;
+        let (h, l, inv_d) = (|i, j| f.h(i, j), |k, i| f.l(k, i), |k| f.inv_d(k));
         let mut code = Vec::new();
         // The lower triangle, updated in place as columns are eliminated.
         let updated = |i: usize, j: usize| (i + 1..n).any(|k| pattern[k][i] && pattern[k][j]);
@@ -59,7 +84,28 @@ impl Factorization {
             }
         }
         let code = code.into_iter().map(Statement::Line).collect();
-        (Factorization { pattern }, code)
+        (f, code)
+    }
+
+    fn name(&self, kind: Factor, i: usize, j: usize) -> String {
+        self.names[&(kind, i, j)].clone()
+    }
+
+    /// Entry `(i, j)` of `H` (either triangle) as it is eliminated.
+    fn h(&self, i: usize, j: usize) -> String {
+        self.name(Factor::H, i.max(j), i.min(j))
+    }
+
+    fn l(&self, k: usize, i: usize) -> String {
+        self.name(Factor::L, k, i)
+    }
+
+    fn inv_d(&self, k: usize) -> String {
+        self.name(Factor::InvD, k, k)
+    }
+
+    fn x(&self, i: usize) -> String {
+        self.name(Factor::X, i, i)
     }
 
     /// Code that solves `H x = rhs` with the factors and hands each `x_i` to `write`;
@@ -72,9 +118,11 @@ impl Factorization {
     ) -> Solved {
         let n = rhs.len();
         let mut s = Solving {
+            factors: self,
             code: Vec::new(),
             non_zero: rhs.iter().map(Option::is_some).collect(),
         };
+        let (x, l, inv_d) = (|i| self.x(i), |k, i| self.l(k, i), |k| self.inv_d(k));
         // Every non-zero x_i is scaled by D⁻¹ below, so every one is mutable.
         for (i, value) in rhs.iter().enumerate() {
             if let Some(value) = value {
@@ -117,16 +165,17 @@ pub(super) struct Solved {
 }
 
 /// A solve being written: its statements and which `x_i` are not structurally zero.
-struct Solving {
+struct Solving<'f> {
+    factors: &'f Factorization,
     code: Vec<String>,
     non_zero: Vec<bool>,
 }
 
-impl Solving {
+impl Solving<'_> {
     /// `x_target -= l · x_source`, or its first value when `x_target` was still zero (mutable
     /// when it changes again later).
     fn subtract(&mut self, target: usize, source: usize, l: String, changes_later: bool) {
-        let (xt, xs) = (x(target), x(source));
+        let (xt, xs) = (self.factors.x(target), self.factors.x(source));
         if self.non_zero[target] {
             self.code.push(format!("{xt} -= {l} * {xs};"));
         } else {
@@ -137,20 +186,31 @@ impl Solving {
     }
 }
 
-fn h(i: usize, j: usize) -> String {
-    format!("h_{}_{}", i.max(j), i.min(j))
-}
-
-fn l(k: usize, i: usize) -> String {
-    format!("l_{k}_{i}")
-}
-
-fn x(i: usize) -> String {
-    format!("x_{i}")
-}
-
-fn inv_d(k: usize) -> String {
-    format!("inv_d_{k}")
+/// The locals of a factorization with `pattern` and of its solves, in a fixed order.
+fn local_names(
+    pattern: &[Vec<bool>],
+    schedule: &Schedule,
+) -> HashMap<(Factor, usize, usize), String> {
+    let n = pattern.len();
+    let mut names = HashMap::default();
+    let mut add = |kind: Factor, i: usize, j: usize, wanted: String| {
+        names.insert((kind, i, j), schedule.fresh_name(&wanted));
+    };
+    for (i, row) in pattern.iter().enumerate() {
+        for j in (0..=i).filter(|&j| row[j]) {
+            add(Factor::H, i, j, format!("h_{i}_{j}"));
+        }
+    }
+    for k in (0..n).rev() {
+        add(Factor::InvD, k, k, format!("inv_d_{k}"));
+        for i in (0..k).rev().filter(|&i| pattern[k][i]) {
+            add(Factor::L, k, i, format!("l_{k}_{i}"));
+        }
+    }
+    for i in 0..n {
+        add(Factor::X, i, i, format!("x_{i}"));
+    }
+    names
 }
 
 /// `pattern[i][j]` (lower triangle, `j <= i`): whether the entry is non-zero in `H` or becomes

@@ -288,7 +288,7 @@ impl Context<'_> {
             args.push(format!("{unused}{arg}: &{ty}"));
         }
         let mut body: Vec<Statement> = schedule
-            .bindings(self)
+            .bindings()
             .into_iter()
             .chain(schedule.statements.iter().cloned())
             .map(Statement::Line)
@@ -322,6 +322,7 @@ impl Context<'_> {
             out.push_str(&format!("){ret} {{\n"));
         }
         let start = out.len();
+        let body = super::scopes::bounded(body);
         render(&mut out, &body, 1);
         out.push_str("}\n");
         let ops = count_ops(&out[start..]);
@@ -388,8 +389,9 @@ impl Context<'_> {
                         };
                         let mirrored = symmetric && j > i;
                         if mirrored && !is_name(&value) && value != "0.0" {
-                            code.push(format!("let {name}_{i}_{j} = {value};"));
-                            value = format!("{name}_{i}_{j}");
+                            let local = schedule.fresh_name(&format!("{name}_{i}_{j}"));
+                            code.push(format!("let {local} = {value};"));
+                            value = local;
                         }
                         code.push(format!("{name}[{i}][{j}] = {value};"));
                         if mirrored {
@@ -440,7 +442,7 @@ impl Context<'_> {
         let (factors, mut code) = Factorization::emit(self, schedule, matrix);
         code.extend(self.vector_solve(&factors, schedule, rhs, "qdd"));
         let lines = schedule
-            .deferred_bindings(self)
+            .deferred_bindings()
             .into_iter()
             .chain(schedule.deferred.iter().cloned());
         code.extend(lines.map(Statement::Line));

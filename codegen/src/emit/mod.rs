@@ -11,9 +11,11 @@
 mod factorization;
 mod functions;
 mod module;
+mod names;
 mod pairs;
 mod rewrite;
 mod schedule;
+mod scopes;
 mod text;
 
 use std::fmt;

@@ -1,9 +1,12 @@
 //! The evaluation plan of one function and the Rust expressions of its nodes.
 
+use std::cell::RefCell;
+
 // FxHash: the keys are small integers and nodes, hashed millions of times per model.
-use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
+use rustc_hash::FxHashMap as HashMap;
 
 use super::Context;
+use super::names::Names;
 use super::pairs::Slot;
 use super::rewrite::{PairRef, Rewrites};
 use super::text::{float, signed_float};
@@ -24,6 +27,10 @@ pub(super) struct Schedule {
     rewrites: Rewrites,
     /// The temporary of each shared pair.
     pair_names: HashMap<PairRef, String>,
+    /// The local each input element the function reads is bound to.
+    symbol_names: HashMap<Symbol, String>,
+    /// Every local name of the function, given out once each (see [`super::names`]).
+    names: RefCell<Names>,
 }
 
 impl Schedule {
@@ -51,6 +58,7 @@ impl Schedule {
             .collect();
         pending_pairs.sort();
         let mut planner = Planner::new(ctx, &reachable, uses, defer_accelerations, rewrites);
+        planner.name_symbols(&reachable);
         let mut pending = pending_pairs.into_iter().peekable();
         for &id in &reachable {
             while let Some((b, pair, a)) = pending.next_if(|p| p.0 < id) {
@@ -68,18 +76,16 @@ impl Schedule {
     }
 
     /// `let` bindings that give every input element the function reads a readable name.
-    pub(super) fn bindings(&self, ctx: &Context) -> Vec<String> {
-        self.bind(ctx, |s| {
-            !(self.defer_accelerations && matches!(s, Symbol::Acceleration(_)))
-        })
+    pub(super) fn bindings(&self) -> Vec<String> {
+        self.bind(|s| !(self.defer_accelerations && matches!(s, Symbol::Acceleration(_))))
     }
 
     /// The bindings of the accelerations from `qdd`, for a staged plan once `qdd` is written.
-    pub(super) fn deferred_bindings(&self, ctx: &Context) -> Vec<String> {
-        self.bind(ctx, |s| matches!(s, Symbol::Acceleration(_)))
+    pub(super) fn deferred_bindings(&self) -> Vec<String> {
+        self.bind(|s| matches!(s, Symbol::Acceleration(_)))
     }
 
-    fn bind(&self, ctx: &Context, wanted: impl Fn(Symbol) -> bool) -> Vec<String> {
+    fn bind(&self, wanted: impl Fn(Symbol) -> bool) -> Vec<String> {
         self.symbols
             .iter()
             .filter(|&&s| wanted(s))
@@ -93,9 +99,15 @@ impl Schedule {
                     Symbol::Force(i) => format!("tau[{i}]"),
                     Symbol::Param(_) => return None,
                 };
-                Some(format!("let {} = {source};", ctx.symbol_name(s)))
+                Some(format!("let {} = {source};", self.symbol_names[&s]))
             })
             .collect()
+    }
+
+    /// A local name for the code written around the schedule (factors, mirrored entries):
+    /// `wanted`, or a variant of it that no other local of the function has.
+    pub(super) fn fresh_name(&self, wanted: &str) -> String {
+        self.names.borrow_mut().fresh(wanted)
     }
 
     /// The expression for `id` where it is used: its temporary, its symbol, or the node inline.
@@ -112,12 +124,13 @@ impl Schedule {
         }
         match ctx.arena.node(id) {
             Node::Const(b) => out.push_str(&signed_float(Arena::number(*b))),
-            Node::Symbol(s) => {
-                if matches!(s, Symbol::Param(_)) {
+            Node::Symbol(s) => match self.symbol_names.get(s) {
+                Some(local) => out.push_str(local),
+                None => {
                     out.push_str("p.");
+                    out.push_str(&ctx.symbol_name(*s));
                 }
-                out.push_str(&ctx.symbol_name(*s));
-            }
+            },
             _ => self.write_inline(ctx, id, out),
         }
     }
@@ -471,8 +484,6 @@ struct Planner<'c, 'a> {
     schedule: Schedule,
     uses: Uses,
     in_plan: Vec<bool>,
-    taken: HashSet<String>,
-    counter: usize,
     /// Nodes (and pairs) that need an acceleration; operands come before their users.
     late: Vec<bool>,
     late_pairs: HashMap<PairRef, bool>,
@@ -500,13 +511,32 @@ impl<'c, 'a> Planner<'c, 'a> {
                 defer_accelerations,
                 rewrites,
                 pair_names: HashMap::default(),
+                symbol_names: HashMap::default(),
+                names: RefCell::new(Names::new()),
             },
             uses,
             in_plan,
-            taken: HashSet::default(),
-            counter: 0,
             late: vec![false; ctx.arena.len()],
             late_pairs: HashMap::default(),
+        }
+    }
+
+    /// Binds every input element the plan reads to a local named after it, before any
+    /// temporary is named, so that the user's names keep their spelling where they can.
+    fn name_symbols(&mut self, reachable: &[Id]) {
+        let mut symbols: Vec<Symbol> = reachable
+            .iter()
+            .filter_map(|&id| match self.ctx.arena.node(id) {
+                Node::Symbol(s) if !matches!(s, Symbol::Param(_)) => Some(*s),
+                _ => None,
+            })
+            .collect();
+        symbols.sort();
+        symbols.dedup();
+        let names = self.schedule.names.get_mut();
+        for s in symbols {
+            let local = names.fresh(&self.ctx.symbol_name(s));
+            self.schedule.symbol_names.insert(s, local);
         }
     }
 
@@ -521,7 +551,7 @@ impl<'c, 'a> Planner<'c, 'a> {
 
     /// The temporary of a shared pair of the nodes `a` and `b`.
     fn pair(&mut self, pair: PairRef, a: Id, b: Id) {
-        let name = temporary_name(self.ctx, None, &mut self.taken, &mut self.counter);
+        let name = temporary_name(self.ctx, None, self.schedule.names.get_mut());
         let statement = format!("let {name} = {};", self.schedule.pair_value(self.ctx, pair));
         let late = self.late[a.index()] || self.late[b.index()];
         self.late_pairs.insert(pair, late);
@@ -554,12 +584,12 @@ impl<'c, 'a> Planner<'c, 'a> {
         {
             return;
         }
-        let name = temporary_name(self.ctx, Some(id), &mut self.taken, &mut self.counter);
+        let name = temporary_name(self.ctx, Some(id), self.schedule.names.get_mut());
         let statement = match partner(arena, id).filter(|p| self.in_plan[p.index()]) {
             // sin and cos of one angle from one call, which shares the range reduction.
             Some(other) => {
                 let other_name =
-                    temporary_name(self.ctx, Some(other), &mut self.taken, &mut self.counter);
+                    temporary_name(self.ctx, Some(other), self.schedule.names.get_mut());
                 let angle = self.schedule.expr(self.ctx, arena.operands(id)[0]);
                 let statement = if matches!(node, Node::Sin(_)) {
                     format!("let ({name}, {other_name}) = sincos({angle});")
@@ -604,13 +634,8 @@ fn partner(arena: &Arena, id: Id) -> Option<Id> {
 }
 
 /// The name of a node's temporary (`None`: a shared pair): from its hint or its angle where it
-/// has one, else the next `t<k>`.
-fn temporary_name(
-    ctx: &Context,
-    id: Option<Id>,
-    taken: &mut HashSet<String>,
-    counter: &mut usize,
-) -> String {
+/// has one, else the next `t<k>`; never one the function has already.
+fn temporary_name(ctx: &Context, id: Option<Id>, names: &mut Names) -> String {
     let arena = ctx.arena;
     let base = match id.map(|id| (id, arena.node(id))) {
         None => None,
@@ -629,20 +654,8 @@ fn temporary_name(
             _ => arena.hint_of(id).map(str::to_string),
         },
     };
-    let name = match base {
-        Some(b) if !taken.contains(&b) => b,
-        Some(b) => (2..)
-            .map(|k| format!("{b}_{k}"))
-            .find(|n| !taken.contains(n))
-            .unwrap_or_default(),
-        None => loop {
-            let n = format!("t{counter}");
-            *counter += 1;
-            if !taken.contains(&n) {
-                break n;
-            }
-        },
-    };
-    taken.insert(name.clone());
-    name
+    match base {
+        Some(b) => names.fresh(&b),
+        None => names.temporary(),
+    }
 }

@@ -17,6 +17,12 @@ pub(super) enum Statement {
     Line(String),
     /// `{ ... }`: a scope of its own, so the names inside can be reused by the next block.
     Block(Vec<Statement>),
+    /// `let (a, mut b) = { ...; (a, b) };`: statements in a scope of their own that hand the
+    /// names `outputs` (with whether each is mutable after) to the statements after it.
+    Scope {
+        outputs: Vec<(String, bool)>,
+        body: Vec<Statement>,
+    },
 }
 
 /// Appends `statements` at `indent` levels.
@@ -31,8 +37,82 @@ pub(super) fn render(out: &mut String, statements: &[Statement], indent: usize) 
                 push_indent(out, indent);
                 out.push_str("}\n");
             }
+            Statement::Scope { outputs, body } => render_scope(out, outputs, body, indent),
         }
     }
+}
+
+/// `let (a, mut b) = {`, the body, `(a, b)` and `};`, the lists broken as rustfmt would.
+fn render_scope(out: &mut String, outputs: &[(String, bool)], body: &[Statement], indent: usize) {
+    let pattern: Vec<String> = outputs
+        .iter()
+        .map(|(name, mutable)| {
+            let m = if *mutable { "mut " } else { "" };
+            format!("{m}{name}")
+        })
+        .collect();
+    let values: Vec<String> = outputs.iter().map(|(name, _)| name.clone()).collect();
+    let comment =
+        "// A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.";
+    match pattern.len() {
+        0 => {
+            push_indent(out, indent);
+            out.push_str("{\n");
+            push_indent(out, indent + 1);
+            out.push_str(comment);
+            out.push('\n');
+            render(out, body, indent + 1);
+            push_indent(out, indent);
+            out.push_str("}\n");
+        }
+        _ => {
+            let single = pattern.len() == 1;
+            list(out, "let ", &pattern, " = {", single, indent);
+            push_indent(out, indent + 1);
+            out.push_str(comment);
+            out.push('\n');
+            render(out, body, indent + 1);
+            list(out, "", &values, "", single, indent + 1);
+            push_indent(out, indent);
+            out.push_str("};\n");
+        }
+    }
+}
+
+/// `{head}(a, b, c){tail}` (or `{head}a{tail}` for one `single` item), broken into one
+/// indented, packed run of items when it does not fit.
+fn list(out: &mut String, head: &str, items: &[String], tail: &str, single: bool, indent: usize) {
+    if single {
+        write_line(out, &format!("{head}{}{tail}", items[0]), indent);
+        return;
+    }
+    let line = format!("{head}({}){tail}", items.join(", "));
+    if fits(&line, indent, 0) {
+        write_line(out, &line, indent);
+        return;
+    }
+    push_indent(out, indent);
+    out.push_str(head);
+    out.push_str("(\n");
+    let mut current = String::new();
+    for item in items {
+        let candidate = if current.is_empty() {
+            format!("{item},")
+        } else {
+            format!("{current} {item},")
+        };
+        if !current.is_empty() && !fits(&candidate, indent + 1, 0) {
+            write_line(out, &current, indent + 1);
+            current = format!("{item},");
+        } else {
+            current = candidate;
+        }
+    }
+    write_line(out, &current, indent + 1);
+    push_indent(out, indent);
+    out.push(')');
+    out.push_str(tail);
+    out.push('\n');
 }
 
 fn push_indent(out: &mut String, indent: usize) {

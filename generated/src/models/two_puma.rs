@@ -17,7 +17,7 @@
 //   forward_dynamics               910 add  1247 mul  12 div  18 sin/cos
 //   inverse_dynamics_derivatives  3284 add  4393 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  6229 add  7842 mul  12 div  18 sin/cos
-// Content sha256: d71dc91ecaaf647114e4a5e05e4347de6492cba9087da2ada6962a84b62a66f9
+// Content sha256: fa61ddd423880cc0bbd7f352c19c73a1e83b69d9d2316bb9600f5749890c30fc
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -3650,1111 +3650,1211 @@ pub fn inverse_dynamics_derivatives(
     dtau_dqd: &mut [[f64; DOF]; DOF],
     dtau_dqdd: &mut [[f64; DOF]; DOF],
 ) {
-    let z = q[2];
-    let yaw = q[3];
-    let roll = q[4];
-    let pitch = q[5];
-    let a1_q1 = q[6];
-    let a1_q2 = q[7];
-    let a1_q3 = q[8];
-    let a2_q1 = q[9];
-    let a2_q2 = q[10];
-    let a2_q3 = q[11];
-    let z_dot = qd[2];
-    let yaw_dot = qd[3];
-    let roll_dot = qd[4];
-    let pitch_dot = qd[5];
-    let a1_q1_dot = qd[6];
-    let a1_q2_dot = qd[7];
-    let a1_q3_dot = qd[8];
-    let a2_q1_dot = qd[9];
-    let a2_q2_dot = qd[10];
-    let a2_q3_dot = qd[11];
-    let h_front_left = road[0];
-    let h_front_right = road[1];
-    let h_rear_left = road[2];
-    let h_rear_right = road[3];
-    let hd_front_left = road_rate[0];
-    let hd_front_right = road_rate[1];
-    let hd_rear_left = road_rate[2];
-    let hd_rear_right = road_rate[3];
-    let x_ddot = qdd[0];
-    let y_ddot = qdd[1];
-    let z_ddot = qdd[2];
-    let yaw_ddot = qdd[3];
-    let roll_ddot = qdd[4];
-    let pitch_ddot = qdd[5];
-    let a1_q1_ddot = qdd[6];
-    let a1_q2_ddot = qdd[7];
-    let a1_q3_ddot = qdd[8];
-    let a2_q1_ddot = qdd[9];
-    let a2_q2_ddot = qdd[10];
-    let a2_q3_ddot = qdd[11];
-    let (s_yaw, c_yaw) = sincos(yaw);
-    let (s_roll, c_roll) = sincos(roll);
-    let t0 = yaw_dot * c_roll;
-    let t1 = roll_dot * c_roll;
-    let t2 = roll_dot * s_roll;
-    let t3 = c_roll * pitch_dot;
-    let (s_pitch, c_pitch) = sincos(pitch);
-    let t4 = c_roll * c_pitch;
-    let t5 = s_roll * c_pitch;
-    let t6 = roll_dot * c_pitch;
-    let t7 = pitch_dot * c_pitch;
-    let t8 = c_roll * s_pitch;
-    let t9 = s_roll * s_pitch;
-    let t10 = roll_dot * s_pitch;
-    let t11 = pitch_dot * s_pitch;
-    let w_platform_x = t6 - yaw_dot * t8;
-    let w_platform_z = t10 + yaw_dot * t4;
-    let t12 = s_pitch * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t13 = s_pitch * w_platform_y;
-    let t14 = c_pitch * w_platform_y;
-    let t15 = w_platform_x * p.platform_inertia_xx;
-    let t16 = w_platform_z * p.platform_inertia_xx;
-    let t17 = w_platform_y * p.platform_inertia_xx;
-    let t18 = w_platform_y * p.platform_inertia_yy;
-    let t19 = w_platform_x * p.platform_inertia_yy;
-    let t20 = w_platform_z * p.platform_inertia_yy;
-    let t21 = w_platform_z * p.platform_inertia_zz;
-    let t22 = w_platform_x * p.platform_inertia_zz;
-    let t23 = w_platform_y * p.platform_inertia_zz;
-    let t24 = s_pitch * p.front_left_point_x;
-    let t25 = c_roll * p.front_left_point_x;
-    let t26 = c_roll * p.front_left_point_y;
-    let t27 = c_pitch * p.front_left_point_z;
-    let t28 = c_roll * p.front_left_point_z;
-    let t29 = p.front_left_point_z * t4;
-    let t30 = p.front_left_point_x * t8;
-    let t31 = s_pitch * p.front_right_point_x;
-    let t32 = c_roll * p.front_right_point_x;
-    let t33 = c_roll * p.front_right_point_y;
-    let t34 = c_pitch * p.front_right_point_z;
-    let t35 = c_roll * p.front_right_point_z;
-    let t36 = p.front_right_point_z * t4;
-    let t37 = p.front_right_point_x * t8;
-    let t38 = s_pitch * p.rear_left_point_x;
-    let t39 = c_roll * p.rear_left_point_x;
-    let t40 = c_roll * p.rear_left_point_y;
-    let t41 = c_pitch * p.rear_left_point_z;
-    let t42 = c_roll * p.rear_left_point_z;
-    let t43 = p.rear_left_point_z * t4;
-    let t44 = p.rear_left_point_x * t8;
-    let t45 = s_pitch * p.rear_right_point_x;
-    let t46 = c_roll * p.rear_right_point_x;
-    let t47 = c_roll * p.rear_right_point_y;
-    let t48 = c_pitch * p.rear_right_point_z;
-    let t49 = c_roll * p.rear_right_point_z;
-    let t50 = p.rear_right_point_z * t4;
-    let t51 = p.rear_right_point_x * t8;
-    let t52 = w_platform_x * p.a1_mount_y;
-    let t53 = p.a1_mount_z * p.a1_mount_z;
-    let t54 = w_platform_y * p.a1_mount_z;
-    let t55 = w_platform_z * p.a1_mount_y;
-    let t56 = t54 - t55;
-    let t57 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t58 = t52;
-    let t59 = w_platform_y * p.a1_mount_x;
-    let t60 = t58 - t59;
-    let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t61 = c_pitch * c_a1_q1;
-    let t62 = c_a1_q1 * c_a1_q1;
-    let t63 = c_pitch * s_a1_q1;
-    let t64 = c_a1_q1 * s_a1_q1;
-    let t65 = s_a1_q1 * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
-    let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t66 = s_roll * s_a1_q1 - c_a1_q1 * t8;
-    let t67 = s_a1_q1 * t8 + s_roll * c_a1_q1;
-    let t68 = p.a1_q1_mass * p.a1_q1_com_z;
-    let t69 = w_a1_q1_y * p.a1_q1_com_z;
-    let t70 = w_a1_q1_z * p.a1_q1_com_z;
-    let t71 = w_a1_q1_x * p.a1_q1_com_z;
-    let t72 = w_a1_q1_x * p.a1_q1_inertia_xx;
-    let t73 = w_a1_q1_y * p.a1_q1_inertia_xx;
-    let t74 = w_a1_q1_z * p.a1_q1_inertia_xx;
-    let t75 = w_a1_q1_y * p.a1_q1_inertia_yy;
-    let t76 = w_a1_q1_x * p.a1_q1_inertia_yy;
-    let t77 = w_a1_q1_z * p.a1_q1_inertia_yy;
-    let t78 = w_a1_q1_y * p.a1_q2_origin_z;
-    let t79 = w_a1_q1_z * p.a1_q2_origin_z;
-    let t80 = w_a1_q1_x * p.a1_q2_origin_z;
-    let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t81 = w_a1_q1_y * c_a1_q2;
-    let t82 = s_a1_q1 * c_a1_q2;
-    let t83 = w_a1_q1_y * s_a1_q2;
-    let t84 = s_a1_q1 * s_a1_q2;
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t85 = t66 * c_a1_q2 - s_a1_q2 * t4;
-    let t86 = t66 * s_a1_q2 + c_a1_q2 * t4;
-    let t87 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t88 = w_a1_q2_x * p.a1_q2_com_x;
-    let t89 = w_a1_q2_z * p.a1_q2_com_x;
-    let t90 = w_a1_q2_y * p.a1_q2_com_x;
-    let t91 = w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t92 = w_a1_q2_x * p.a1_q2_inertia_yy;
-    let t93 = w_a1_q2_z * p.a1_q2_inertia_yy;
-    let t94 = w_a1_q2_z * p.a1_q2_inertia_zz;
-    let t95 = w_a1_q2_x * p.a1_q2_inertia_zz;
-    let t96 = w_a1_q2_y * p.a1_q2_inertia_zz;
-    let t97 = w_a1_q2_y * p.a1_q3_origin_x;
-    let t98 = w_a1_q2_z * p.a1_q3_origin_x;
-    let t99 = w_a1_q2_x * p.a1_q3_origin_x;
-    let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t100 = c_a1_q2 * s_a1_q3;
-    let t101 = s_a1_q2 * s_a1_q3;
-    let t102 = w_a1_q2_x * c_a1_q3;
-    let w_a1_q3_x = t102 - w_a1_q2_z * s_a1_q3;
-    let t103 = w_a1_q2_x * s_a1_q3;
-    let w_a1_q3_z = t103 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t104 = t85 * c_a1_q3 - t86 * s_a1_q3;
-    let t105 = t85 * s_a1_q3 + t86 * c_a1_q3;
-    let t106 = c_a1_q3 * p.a1_q3_mass;
-    let t107 = s_a1_q3 * p.a1_q3_mass;
-    let t108 = p.a1_q3_origin_x * p.a1_q3_mass;
-    let t109 = p.a1_q3_mass * p.a1_q3_com_x;
-    let t110 = w_a1_q3_x * p.a1_q3_com_x;
-    let t111 = w_a1_q3_z * p.a1_q3_com_x;
-    let t112 = w_a1_q3_y * p.a1_q3_com_x;
-    let t113 = w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t114 = w_a1_q3_x * p.a1_q3_inertia_yy;
-    let t115 = w_a1_q3_z * p.a1_q3_inertia_yy;
-    let t116 = w_a1_q3_z * p.a1_q3_inertia_zz;
-    let t117 = w_a1_q3_x * p.a1_q3_inertia_zz;
-    let t118 = w_a1_q3_y * p.a1_q3_inertia_zz;
-    let t119 = w_platform_x * p.a2_mount_y;
-    let t120 = p.a2_mount_z * p.a2_mount_z;
-    let t121 = w_platform_y * p.a2_mount_z;
-    let t122 = w_platform_z * p.a2_mount_y;
-    let t123 = t121 - t122;
-    let t124 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t125 = t119;
-    let t126 = w_platform_y * p.a2_mount_x;
-    let t127 = t125 - t126;
-    let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t128 = c_pitch * c_a2_q1;
-    let t129 = c_a2_q1 * c_a2_q1;
-    let t130 = c_pitch * s_a2_q1;
-    let t131 = c_a2_q1 * s_a2_q1;
-    let t132 = s_a2_q1 * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
-    let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t133 = s_roll * s_a2_q1 - c_a2_q1 * t8;
-    let t134 = s_a2_q1 * t8 + s_roll * c_a2_q1;
-    let t135 = p.a2_q1_mass * p.a2_q1_com_z;
-    let t136 = w_a2_q1_y * p.a2_q1_com_z;
-    let t137 = w_a2_q1_z * p.a2_q1_com_z;
-    let t138 = w_a2_q1_x * p.a2_q1_com_z;
-    let t139 = w_a2_q1_x * p.a2_q1_inertia_xx;
-    let t140 = w_a2_q1_y * p.a2_q1_inertia_xx;
-    let t141 = w_a2_q1_z * p.a2_q1_inertia_xx;
-    let t142 = w_a2_q1_y * p.a2_q1_inertia_yy;
-    let t143 = w_a2_q1_x * p.a2_q1_inertia_yy;
-    let t144 = w_a2_q1_z * p.a2_q1_inertia_yy;
-    let t145 = w_a2_q1_y * p.a2_q2_origin_z;
-    let t146 = w_a2_q1_z * p.a2_q2_origin_z;
-    let t147 = w_a2_q1_x * p.a2_q2_origin_z;
-    let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t148 = w_a2_q1_y * c_a2_q2;
-    let t149 = s_a2_q1 * c_a2_q2;
-    let t150 = w_a2_q1_y * s_a2_q2;
-    let t151 = s_a2_q1 * s_a2_q2;
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t152 = t133 * c_a2_q2 - s_a2_q2 * t4;
-    let t153 = t133 * s_a2_q2 + c_a2_q2 * t4;
-    let t154 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t155 = w_a2_q2_x * p.a2_q2_com_x;
-    let t156 = w_a2_q2_z * p.a2_q2_com_x;
-    let t157 = w_a2_q2_y * p.a2_q2_com_x;
-    let t158 = w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t159 = w_a2_q2_x * p.a2_q2_inertia_yy;
-    let t160 = w_a2_q2_z * p.a2_q2_inertia_yy;
-    let t161 = w_a2_q2_z * p.a2_q2_inertia_zz;
-    let t162 = w_a2_q2_x * p.a2_q2_inertia_zz;
-    let t163 = w_a2_q2_y * p.a2_q2_inertia_zz;
-    let t164 = w_a2_q2_y * p.a2_q3_origin_x;
-    let t165 = w_a2_q2_z * p.a2_q3_origin_x;
-    let t166 = w_a2_q2_x * p.a2_q3_origin_x;
-    let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t167 = c_a2_q2 * s_a2_q3;
-    let t168 = s_a2_q2 * s_a2_q3;
-    let t169 = w_a2_q2_x * c_a2_q3;
-    let w_a2_q3_x = t169 - w_a2_q2_z * s_a2_q3;
-    let t170 = w_a2_q2_x * s_a2_q3;
-    let w_a2_q3_z = t170 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t171 = t152 * c_a2_q3 - t153 * s_a2_q3;
-    let t172 = t152 * s_a2_q3 + t153 * c_a2_q3;
-    let t173 = c_a2_q3 * p.a2_q3_mass;
-    let t174 = s_a2_q3 * p.a2_q3_mass;
-    let t175 = p.a2_q3_origin_x * p.a2_q3_mass;
-    let t176 = p.a2_q3_mass * p.a2_q3_com_x;
-    let t177 = w_a2_q3_x * p.a2_q3_com_x;
-    let t178 = w_a2_q3_z * p.a2_q3_com_x;
-    let t179 = w_a2_q3_y * p.a2_q3_com_x;
-    let t180 = w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t181 = w_a2_q3_x * p.a2_q3_inertia_yy;
-    let t182 = w_a2_q3_z * p.a2_q3_inertia_yy;
-    let t183 = w_a2_q3_z * p.a2_q3_inertia_zz;
-    let t184 = w_a2_q3_x * p.a2_q3_inertia_zz;
-    let t185 = w_a2_q3_y * p.a2_q3_inertia_zz;
-    let t186 = p.front_left_point_y * p.front_left_stiffness;
-    let t187 = p.front_left_stiffness * (-(z + (s_roll * p.front_left_point_y + t29 - t30))
-            + p.front_left_free_length + h_front_left);
-    let t188 = p.front_left_damping * (hd_front_left
-            - (z_dot
-                    + (p.front_left_point_y * t1
-                            + (-t2 * t27 - pitch_dot * p.front_left_point_z * t8)
-                            - (pitch_dot * p.front_left_point_x * t4 - t2 * t24))));
-    let t189 = p.front_right_point_y * p.front_right_stiffness;
-    let t190 = p.front_right_stiffness * (-(z + (s_roll * p.front_right_point_y + t36 - t37))
-            + p.front_right_free_length + h_front_right);
-    let t191 = p.front_right_damping * (hd_front_right
-            - (z_dot
-                    + (p.front_right_point_y * t1
-                            + (-t2 * t34 - pitch_dot * p.front_right_point_z * t8)
-                            - (pitch_dot * p.front_right_point_x * t4 - t2 * t31))));
-    let t192 = p.rear_left_point_y * p.rear_left_stiffness;
-    let t193 = p.rear_left_stiffness * (-(z + (s_roll * p.rear_left_point_y + t43 - t44))
-            + p.rear_left_free_length + h_rear_left);
-    let t194 = p.rear_left_damping * (hd_rear_left
-            - (z_dot
-                    + (p.rear_left_point_y * t1
-                            + (-t2 * t41 - pitch_dot * p.rear_left_point_z * t8)
-                            - (pitch_dot * p.rear_left_point_x * t4 - t2 * t38))));
-    let t195 = p.rear_right_point_y * p.rear_right_stiffness;
-    let t196 = p.rear_right_stiffness * (-(z + (s_roll * p.rear_right_point_y + t50 - t51))
-            + p.rear_right_free_length + h_rear_right);
-    let t197 = p.rear_right_damping * (hd_rear_right
-            - (z_dot
-                    + (p.rear_right_point_y * t1
-                            + (-t2 * t48 - pitch_dot * p.rear_right_point_z * t8)
-                            - (pitch_dot * p.rear_right_point_x * t4 - t2 * t45))));
-    let t198 = -p.a2_mount_y * t8 - s_roll * p.a2_mount_x;
-    let t199 = s_roll * p.a2_mount_z - p.a2_mount_y * t4;
-    let t200 = p.a2_mount_x * t4 + p.a2_mount_z * t8;
-    let t201 = -p.a1_mount_y * t8 - s_roll * p.a1_mount_x;
-    let t202 = s_roll * p.a1_mount_z - p.a1_mount_y * t4;
-    let t203 = p.a1_mount_x * t4 + p.a1_mount_z * t8;
-    let t204 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t205 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t206 = s_a2_q2 * t128 + s_pitch * c_a2_q2;
-    let t207 = c_a2_q2 * t128 - s_pitch * s_a2_q2;
-    let t208 = s_a2_q3 * t207 + c_a2_q3 * t206;
-    let t209 = s_a1_q2 * t61 + s_pitch * c_a1_q2;
-    let t210 = c_a1_q2 * t61 - s_pitch * s_a1_q2;
-    let t211 = s_a1_q3 * t210 + c_a1_q3 * t209;
-    let t212 = s_a2_q3 * t149 + c_a2_q3 * t151;
-    let t213 = s_a1_q3 * t82 + c_a1_q3 * t84;
-    let t214 = -t101 + c_a1_q2 * c_a1_q3;
-    let t215 = p.a1_q2_com_x * t87;
-    let t216 = c_a1_q3 * t109;
-    let t217 = s_a1_q3 * t109;
-    let t218 = s_a1_q2 * t217;
-    let t219 = -c_a1_q2 * t216 + t218;
-    let t220 = c_a1_q2 * t217;
-    let t221 = -s_a1_q2 * t216 - t220;
-    let t222 = s_a1_q1 * t221;
-    let t223 = c_a1_q1 * t221;
-    let t224 = s_pitch * t219 + t221 * t61;
-    let t225 = c_pitch * t219 - s_pitch * t223;
-    let t226 = c_roll * t222 - s_roll * t225;
-    let t227 = p.a1_mount_x * t222 - p.a1_mount_y * t223;
-    let t228 = p.a1_q3_com_x * t109;
-    let t229 = p.a1_q3_inertia_yy + t228;
-    let t230 = p.a1_q3_origin_x * t216;
-    let t231 = t229 + t230;
-    let t232 = p.a1_q2_origin_z * t221 + t231;
-    let t233 = -t168 + c_a2_q2 * c_a2_q3;
-    let t234 = p.a2_q2_com_x * t154;
-    let t235 = c_a2_q3 * t176;
-    let t236 = s_a2_q3 * t176;
-    let t237 = s_a2_q2 * t236;
-    let t238 = -c_a2_q2 * t235 + t237;
-    let t239 = c_a2_q2 * t236;
-    let t240 = -s_a2_q2 * t235 - t239;
-    let t241 = s_a2_q1 * t240;
-    let t242 = c_a2_q1 * t240;
-    let t243 = s_pitch * t238 + t240 * t128;
-    let t244 = c_pitch * t238 - s_pitch * t242;
-    let t245 = c_roll * t241 - s_roll * t244;
-    let t246 = p.a2_mount_x * t241 - p.a2_mount_y * t242;
-    let t247 = p.a2_q3_com_x * t176;
-    let t248 = p.a2_q3_inertia_yy + t247;
-    let t249 = p.a2_q3_origin_x * t235;
-    let t250 = t248 + t249;
-    let t251 = p.a2_q2_origin_z * t240 + t250;
-    let t252 = p.a1_q1_com_z * t68;
-    let t253 = p.a1_q3_inertia_zz + t228;
-    let t254 = s_a1_q3 * t253;
-    let t255 = p.a2_q1_com_z * t135;
-    let t256 = p.a2_q3_inertia_zz + t247;
-    let t257 = s_a2_q3 * t256;
-    let t258 = c_a2_q3 * t257 + p.a2_q3_origin_x * t236;
-    let t259 = p.a2_q3_origin_x * t175 + 2.0 * t249;
-    let t260 = (p.a2_q2_inertia_yy + t234) + (t248 + t259);
-    let t261 = (p.a2_q2_inertia_zz + t234) + (c_a2_q3 * c_a2_q3 * t256 + t259);
-    let t262 = p.a2_q2_mass + p.a2_q3_mass;
-    let t263 = p.a2_q2_origin_z * t262;
-    let t264 = t154 + (t175 + t235);
-    let t265 = -t237 + c_a2_q2 * t264;
-    let t266 = c_a2_q1 * t265;
-    let t267 = s_a2_q1 * t265;
-    let t268 = -t239 - s_a2_q2 * t264;
-    let t269 = s_a2_q1 * t268;
-    let t270 = c_a2_q1 * t268;
-    let t271 = s_a2_q2 * t258;
-    let t272 = t167 * t257 + t271;
-    let t273 = c_a2_q2 * t258;
-    let t274 = t273 + s_a2_q2 * t261;
-    let t275 = c_a2_q2 * (-t271 + c_a2_q2 * t261) - s_a2_q2 * (t273 - t168 * t257);
-    let t276 = p.a2_q2_origin_z * t268;
-    let t277 = p.a2_q2_origin_z * t263 + 2.0 * t276;
-    let t278 = (c_a2_q2 * t274 - s_a2_q2 * t272) - p.a2_q2_origin_z * t265;
-    let t279 = (p.a2_q1_inertia_xx + t255) + ((c_a2_q2 * t272 + s_a2_q2 * t274) + t277);
-    let t280 = (p.a2_q1_inertia_yy + t255) + (t260 + t277);
-    let t281 = p.a2_q1_mass + t262;
-    let t282 = p.a2_mount_x * t281;
-    let t283 = p.a2_mount_y * t281;
-    let t284 = t135 + (t268 + t263);
-    let t285 = p.a2_mount_x * t266;
-    let t286 = p.a2_mount_y * t267;
-    let t287 = t285 + t286;
-    let t288 = p.a2_mount_z * t284;
-    let t289 = t281 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t120)
-        + 2.0 * (t288 + t287);
-    let t290 = c_a2_q1 * t278 - p.a2_mount_z * t266;
-    let t291 = s_a2_q1 * t278 - p.a2_mount_z * t267;
-    let t292 = c_a1_q3 * t254 + p.a1_q3_origin_x * t217;
-    let t293 = p.a1_q3_origin_x * t108 + 2.0 * t230;
-    let t294 = (p.a1_q2_inertia_yy + t215) + (t229 + t293);
-    let t295 = (p.a1_q2_inertia_zz + t215) + (c_a1_q3 * c_a1_q3 * t253 + t293);
-    let t296 = p.a1_q2_mass + p.a1_q3_mass;
-    let t297 = p.a1_q2_origin_z * t296;
-    let t298 = t87 + (t108 + t216);
-    let t299 = -t218 + c_a1_q2 * t298;
-    let t300 = c_a1_q1 * t299;
-    let t301 = s_a1_q1 * t299;
-    let t302 = -t220 - s_a1_q2 * t298;
-    let t303 = s_a1_q1 * t302;
-    let t304 = c_a1_q1 * t302;
-    let t305 = s_a1_q2 * t292;
-    let t306 = t100 * t254 + t305;
-    let t307 = c_a1_q2 * t292;
-    let t308 = t307 + s_a1_q2 * t295;
-    let t309 = c_a1_q2 * (-t305 + c_a1_q2 * t295) - s_a1_q2 * (t307 - t101 * t254);
-    let t310 = p.a1_q2_origin_z * t302;
-    let t311 = p.a1_q2_origin_z * t297 + 2.0 * t310;
-    let t312 = (c_a1_q2 * t308 - s_a1_q2 * t306) - p.a1_q2_origin_z * t299;
-    let t313 = (p.a1_q1_inertia_xx + t252) + ((c_a1_q2 * t306 + s_a1_q2 * t308) + t311);
-    let t314 = (p.a1_q1_inertia_yy + t252) + (t294 + t311);
-    let t315 = p.a1_q1_mass + t296;
-    let t316 = p.a1_mount_x * t315;
-    let t317 = p.a1_mount_y * t315;
-    let t318 = t68 + (t302 + t297);
-    let t319 = p.a1_mount_x * t300;
-    let t320 = p.a1_mount_y * t301;
-    let t321 = t319 + t320;
-    let t322 = p.a1_mount_z * t318;
-    let t323 = t315 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t53)
-        + 2.0 * (t322 + t321);
-    let t324 = c_a1_q1 * t312 - p.a1_mount_z * t300;
-    let t325 = s_a1_q1 * t312 - p.a1_mount_z * t301;
-    let t326 = (p.platform_inertia_xx
-            + ((t279 * t129 + t280 * t132) - p.a2_mount_x * t282 - 2.0 * t285 + t289))
-        + ((t313 * t62 + t314 * t65) - p.a1_mount_x * t316 - 2.0 * t319 + t323);
-    let t327 = ((t279 * t131 - t280 * t131) - p.a2_mount_y * t282 - p.a2_mount_x * t267
-            - p.a2_mount_y * t266)
-        + ((t313 * t64 - t314 * t64) - p.a1_mount_y * t316 - p.a1_mount_x * t301
-                - p.a1_mount_y * t300);
-    let t328 = (-p.a2_mount_z * t282 - p.a2_mount_x * t284 + t290)
-        + (-p.a1_mount_z * t316 - p.a1_mount_x * t318 + t324);
-    let t329 = (p.platform_inertia_yy
-            + ((t279 * t132 + t280 * t129) - p.a2_mount_y * t283 - 2.0 * t286 + t289))
-        + ((t313 * t65 + t314 * t62) - p.a1_mount_y * t317 - 2.0 * t320 + t323);
-    let t330 = (-p.a2_mount_z * t283 - p.a2_mount_y * t284 + t291)
-        + (-p.a1_mount_z * t317 - p.a1_mount_y * t318 + t325);
-    let t331 = (p.platform_inertia_zz + (t275 - t281 * t120 - 2.0 * t288 + t289))
-        + (t309 - t315 * t53 - 2.0 * t322 + t323);
-    let t332 = (p.platform_mass + t281) + t315;
-    let t333 = (t266 + t282) + (t300 + t316);
-    let t334 = (t267 + t283) + (t301 + t317);
-    let t335 = (t284 + p.a2_mount_z * t281) + (t318 + p.a1_mount_z * t315);
-    let t336 = c_pitch * t333 + s_pitch * t335;
-    let t337 = c_pitch * t335 - s_pitch * t333;
-    let t338 = s_pitch * t328;
-    let t339 = c_pitch * t326 + t338;
-    let t340 = c_pitch * t327 + s_pitch * t330;
-    let t341 = c_pitch * t328;
-    let t342 = t341 + s_pitch * t331;
-    let t343 = c_pitch * t330 - s_pitch * t327;
-    let t344 = c_roll * t334 - s_roll * t337;
-    let t345 = c_roll * t343 + s_roll * t329;
-    let t346 = -s_roll * t334 - c_roll * t337;
-    let t347 = -t336;
-    let t348 = s_roll * t347;
-    let t349 = t324;
-    let t350 = t325;
-    let t351 = t309 + (t321);
-    let t352 = t299 * t63;
-    let t353 = s_pitch * t301;
-    let t354 = c_roll * t300 - s_roll * t353;
-    let t355 = -t299;
-    let t356 = t294 + t310;
-    let t357 = p.a1_mount_x * t303 - p.a1_mount_y * t304;
-    let t358 = -s_a1_q1 * t356 + (p.a1_mount_y * t355 - p.a1_mount_z * t303);
-    let t359 = c_a1_q1 * t356 + (p.a1_mount_z * t304 - p.a1_mount_x * t355);
-    let t360 = t302 * t61 + s_pitch * t355;
-    let t361 = c_pitch * t355 - s_pitch * t304;
-    let t362 = c_roll * t303 - s_roll * t361;
-    let t363 = -s_a1_q1 * t232 + (p.a1_mount_y * t219 - p.a1_mount_z * t222);
-    let t364 = c_a1_q1 * t232 + (p.a1_mount_z * t223 - p.a1_mount_x * t219);
-    let t365 = t290;
-    let t366 = t291;
-    let t367 = t275 + (t287);
-    let t368 = t265 * t130;
-    let t369 = s_pitch * t267;
-    let t370 = c_roll * t266 - s_roll * t369;
-    let t371 = -t265;
-    let t372 = t260 + t276;
-    let t373 = p.a2_mount_x * t269 - p.a2_mount_y * t270;
-    let t374 = -s_a2_q1 * t372 + (p.a2_mount_y * t371 - p.a2_mount_z * t269);
-    let t375 = c_a2_q1 * t372 + (p.a2_mount_z * t270 - p.a2_mount_x * t371);
-    let t376 = t268 * t128 + s_pitch * t371;
-    let t377 = c_pitch * t371 - s_pitch * t270;
-    let t378 = c_roll * t269 - s_roll * t377;
-    let t379 = -s_a2_q1 * t251 + (p.a2_mount_y * t238 - p.a2_mount_z * t241);
-    let t380 = c_a2_q1 * t251 + (p.a2_mount_z * t242 - p.a2_mount_x * t238);
-    let t381 = p.rear_right_point_x * t9;
-    let t382 = p.rear_right_damping * t381;
-    let t383 = p.rear_right_point_x * t4;
-    let t384 = p.rear_right_damping * t383;
-    let t385 = p.rear_right_point_z * t8;
-    let t386 = p.rear_right_damping * t385;
-    let t387 = p.rear_right_point_z * t5;
-    let t388 = p.rear_right_damping * t387;
-    let t389 = p.rear_left_point_x * t9;
-    let t390 = p.rear_left_damping * t389;
-    let t391 = p.rear_left_point_x * t4;
-    let t392 = p.rear_left_damping * t391;
-    let t393 = p.rear_left_point_z * t8;
-    let t394 = p.rear_left_damping * t393;
-    let t395 = p.rear_left_point_z * t5;
-    let t396 = p.rear_left_damping * t395;
-    let t397 = p.front_right_point_x * t9;
-    let t398 = p.front_right_damping * t397;
-    let t399 = p.front_right_point_x * t4;
-    let t400 = p.front_right_damping * t399;
-    let t401 = p.front_right_point_z * t8;
-    let t402 = p.front_right_damping * t401;
-    let t403 = p.front_right_point_z * t5;
-    let t404 = p.front_right_damping * t403;
-    let t405 = p.front_left_point_x * t9;
-    let t406 = p.front_left_damping * t405;
-    let t407 = p.front_left_point_x * t4;
-    let t408 = p.front_left_damping * t407;
-    let t409 = p.front_left_point_z * t8;
-    let t410 = p.front_left_damping * t409;
-    let t411 = p.front_left_point_z * t5;
-    let t412 = p.front_left_damping * t411;
-    let t413 = pitch_dot * w_platform_x;
-    let t414 = w_platform_x * t57;
-    let t415 = a1_q1_dot * w_a1_q1_y;
-    let t416 = w_a1_q1_z * t78;
-    let t417 = a1_q2_dot * w_a1_q2_x;
-    let t418 = w_a1_q2_x * t98;
-    let t419 = w_platform_x * t124;
-    let t420 = a2_q1_dot * w_a2_q1_y;
-    let t421 = w_a2_q1_z * t145;
-    let t422 = a2_q2_dot * w_a2_q2_x;
-    let t423 = w_a2_q2_x * t165;
-    let t424 = w_platform_x * t18;
-    let t425 = w_a1_q1_z * t69;
-    let t426 = w_a1_q2_z * t88;
-    let t427 = w_a1_q2_x * t91;
-    let t428 = w_a1_q3_z * t110;
-    let t429 = w_a1_q3_y * t116 - w_a1_q3_z * t113;
-    let t430 = w_a1_q3_x * t113;
-    let t431 = w_a2_q1_z * t136;
-    let t432 = w_a2_q2_z * t155;
-    let t433 = w_a2_q2_x * t158;
-    let t434 = w_a2_q3_z * t177;
-    let t435 = w_a2_q3_y * t183 - w_a2_q3_z * t180;
-    let t436 = w_a2_q3_x * t180;
-    let t437 = c_a2_q3 * t435;
-    let t438 = s_a2_q3 * t435;
-    let t439 = c_a1_q3 * t429;
-    let t440 = s_a1_q3 * t429;
-    let t441 = t196 * t46 + t193 * t39 + t190 * t32 + t187 * t25;
-    let t442 = -t196 * t49 - t193 * t42 - t190 * t35 - t187 * t28;
-    let t443 = -p.rear_right_point_y * t196 - p.rear_left_point_y * t193
-        - p.front_right_point_y * t190 - p.front_left_point_y * t187;
-    let t444 = t196 * t45 + t193 * t38 + t190 * t31 + t187 * t24 - t196 * t48 - t193 * t41
-        - t190 * t34 - t187 * t27;
-    let t445 = -p.gravity_z + z_ddot;
-    let t446 = c_yaw * x_ddot + s_yaw * y_ddot;
-    let t447 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t448 = roll_dot * t0 + s_roll * yaw_ddot;
-    let t449 = -yaw_dot * t2 + c_roll * yaw_ddot;
-    let t450 = c_roll * t447 + s_roll * t445;
-    let t451 = c_roll * t445 - s_roll * t447;
-    let t452 = c_pitch * roll_ddot - s_pitch * t449;
-    let t453 = s_pitch * roll_ddot + c_pitch * t449;
-    let t454 = -pitch_dot * w_platform_z + t452;
-    let t455 = t413 + t453;
-    let t456 = c_pitch * t446 - s_pitch * t451;
-    let t457 = s_pitch * t446 + c_pitch * t451;
-    let t458 = t448 + pitch_ddot;
-    let t459 = (w_platform_y * t60 - w_platform_z * t57)
-        + (t456 + (p.a1_mount_z * t458 - p.a1_mount_y * t455));
-    let t460 = (w_platform_z * t56 - w_platform_x * t60)
-        + (t450 + (p.a1_mount_x * t455 - p.a1_mount_z * t454));
-    let t461 = (t414 - w_platform_y * t56) + (t457 + (p.a1_mount_y * t454 - p.a1_mount_x * t458));
-    let t462 = c_a1_q1 * t454 + s_a1_q1 * t458;
-    let t463 = c_a1_q1 * t458 - s_a1_q1 * t454;
-    let t464 = t415 + t462;
-    let t465 = -a1_q1_dot * w_a1_q1_x + t463;
-    let t466 = c_a1_q1 * t459 + s_a1_q1 * t460;
-    let t467 = c_a1_q1 * t460 - s_a1_q1 * t459;
-    let t468 = t455 + a1_q1_ddot;
-    let t469 = w_a1_q1_x * t79 + (t466 + p.a1_q2_origin_z * t465);
-    let t470 = t416 + (t467 - p.a1_q2_origin_z * t464);
-    let t471 = (-w_a1_q1_y * t78 - w_a1_q1_x * t80) + t461;
-    let t472 = c_a1_q2 * t464 - s_a1_q2 * t468;
-    let t473 = s_a1_q2 * t464 + c_a1_q2 * t468;
-    let t474 = -a1_q2_dot * w_a1_q2_z + t472;
-    let t475 = t417 + t473;
-    let t476 = c_a1_q2 * t469 - s_a1_q2 * t471;
-    let t477 = s_a1_q2 * t469 + c_a1_q2 * t471;
-    let t478 = t465 + a1_q2_ddot;
-    let t479 = (-w_a1_q2_z * t98 - w_a1_q2_y * t97) + t476;
-    let t480 = t418 + (t477 - p.a1_q3_origin_x * t478);
-    let t481 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t474 + c_a1_q3 * t475);
-    let t482 = c_a1_q3 * t479 - s_a1_q3 * t480;
-    let t483 = s_a1_q3 * t479 + c_a1_q3 * t480;
-    let t484 = t478 + a1_q3_ddot;
-    let t485 = (w_platform_y * t127 - w_platform_z * t124)
-        + (t456 + (p.a2_mount_z * t458 - p.a2_mount_y * t455));
-    let t486 = (w_platform_z * t123 - w_platform_x * t127)
-        + (t450 + (p.a2_mount_x * t455 - p.a2_mount_z * t454));
-    let t487 = (t419 - w_platform_y * t123) + (t457 + (p.a2_mount_y * t454 - p.a2_mount_x * t458));
-    let t488 = c_a2_q1 * t454 + s_a2_q1 * t458;
-    let t489 = c_a2_q1 * t458 - s_a2_q1 * t454;
-    let t490 = t420 + t488;
-    let t491 = -a2_q1_dot * w_a2_q1_x + t489;
-    let t492 = c_a2_q1 * t485 + s_a2_q1 * t486;
-    let t493 = c_a2_q1 * t486 - s_a2_q1 * t485;
-    let t494 = t455 + a2_q1_ddot;
-    let t495 = w_a2_q1_x * t146 + (t492 + p.a2_q2_origin_z * t491);
-    let t496 = t421 + (t493 - p.a2_q2_origin_z * t490);
-    let t497 = (-w_a2_q1_y * t145 - w_a2_q1_x * t147) + t487;
-    let t498 = c_a2_q2 * t490 - s_a2_q2 * t494;
-    let t499 = s_a2_q2 * t490 + c_a2_q2 * t494;
-    let t500 = -a2_q2_dot * w_a2_q2_z + t498;
-    let t501 = t422 + t499;
-    let t502 = c_a2_q2 * t495 - s_a2_q2 * t497;
-    let t503 = s_a2_q2 * t495 + c_a2_q2 * t497;
-    let t504 = t491 + a2_q2_ddot;
-    let t505 = (-w_a2_q2_z * t165 - w_a2_q2_y * t164) + t502;
-    let t506 = t423 + (t503 - p.a2_q3_origin_x * t504);
-    let t507 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t500 + c_a2_q3 * t501);
-    let t508 = c_a2_q3 * t505 - s_a2_q3 * t506;
-    let t509 = s_a2_q3 * t505 + c_a2_q3 * t506;
-    let t510 = t504 + a2_q3_ddot;
-    let t511 = p.platform_mass * t456;
-    let t512 = w_a1_q1_x * t70 + (t466 + p.a1_q1_com_z * t465);
-    let t513 = t425 + (t467 - p.a1_q1_com_z * t464);
-    let t514 = w_a1_q2_y * t88 + (t470 + p.a1_q2_com_x * t475);
-    let t515 = t426 + (t477 - p.a1_q2_com_x * t478);
-    let t516 = (-w_a1_q3_z * t111 - w_a1_q3_y * t112) + t482;
-    let t517 = w_a1_q3_y * t110
-        + ((w_a1_q2_x * t97 + (t470 + p.a1_q3_origin_x * t475)) + p.a1_q3_com_x * t481);
-    let t518 = t428 + (t483 - p.a1_q3_com_x * t484);
-    let t519 = -t518 * t109 + (-w_a1_q3_x * t116 + p.a1_q3_inertia_yy * t484);
-    let t520 = t517 * t109 + (t430 + p.a1_q3_inertia_zz * t481);
-    let t521 = w_a2_q1_x * t137 + (t492 + p.a2_q1_com_z * t491);
-    let t522 = t431 + (t493 - p.a2_q1_com_z * t490);
-    let t523 = w_a2_q2_y * t155 + (t496 + p.a2_q2_com_x * t501);
-    let t524 = t432 + (t503 - p.a2_q2_com_x * t504);
-    let t525 = (-w_a2_q3_z * t178 - w_a2_q3_y * t179) + t508;
-    let t526 = w_a2_q3_y * t177
-        + ((w_a2_q2_x * t164 + (t496 + p.a2_q3_origin_x * t501)) + p.a2_q3_com_x * t507);
-    let t527 = t434 + (t509 - p.a2_q3_com_x * t510);
-    let t528 = -t527 * t176 + (-w_a2_q3_x * t183 + p.a2_q3_inertia_yy * t510);
-    let t529 = t526 * t176 + (t436 + p.a2_q3_inertia_zz * t507);
-    let t530 = t525 * t173;
-    let t531 = t527 * t174;
-    let t532 = t527 * t173;
-    let t533 = t525 * t174;
-    let t534 = t532 - t533;
-    let t535 = s_a2_q3 * t529;
-    let t536 = c_a2_q3 * t529;
-    let t537 = p.a2_q2_mass * ((-w_a2_q2_z * t156 - w_a2_q2_y * t157) + t502) + (t530 + t531);
-    let t538 = p.a2_q2_mass * t523 + p.a2_q3_mass * t526;
-    let t539 = p.a2_q2_mass * t524 + t534;
-    let t540 = (w_a2_q2_y * t161 - w_a2_q2_z * t158) + (t437 + t535);
-    let t541 = (-t524 * t154 + (-w_a2_q2_x * t161 + p.a2_q2_inertia_yy * t504))
-        + (t528 - p.a2_q3_origin_x * t534);
-    let t542 = (t523 * t154 + (t433 + p.a2_q2_inertia_zz * t501)) + ((-t438 + t536) + t526 * t175);
-    let t543 = c_a2_q2 * t537;
-    let t544 = s_a2_q2 * t539;
-    let t545 = t543 + t544;
-    let t546 = c_a2_q2 * t539;
-    let t547 = s_a2_q2 * t537;
-    let t548 = c_a2_q2 * t540;
-    let t549 = s_a2_q2 * t542;
-    let t550 = c_a2_q2 * t542;
-    let t551 = s_a2_q2 * t540;
-    let t552 = p.a2_q1_mass * t521 + t545;
-    let t553 = p.a2_q1_mass * t522 + t538;
-    let t554 = p.a2_q1_mass * ((-w_a2_q1_y * t136 - w_a2_q1_x * t138) + t487) + (t546 - t547);
-    let t555 = (-t522 * t135 + (-w_a2_q1_z * t142 + p.a2_q1_inertia_xx * t490))
-        + ((t548 + t549) - p.a2_q2_origin_z * t538);
-    let t556 = (t521 * t135 + (w_a2_q1_z * t139 + p.a2_q1_inertia_yy * t491))
-        + (t541 + p.a2_q2_origin_z * t545);
-    let t557 = (w_a2_q1_x * t142 - w_a2_q1_y * t139) + (t550 - t551);
-    let t558 = c_a2_q1 * t552;
-    let t559 = s_a2_q1 * t553;
-    let t560 = t558 - t559;
-    let t561 = s_a2_q1 * t552;
-    let t562 = c_a2_q1 * t553;
-    let t563 = t561 + t562;
-    let t564 = c_a2_q1 * t555;
-    let t565 = s_a2_q1 * t556;
-    let t566 = s_a2_q1 * t555;
-    let t567 = c_a2_q1 * t556;
-    let t568 = t516 * t106;
-    let t569 = t518 * t107;
-    let t570 = t518 * t106;
-    let t571 = t516 * t107;
-    let t572 = t570 - t571;
-    let t573 = s_a1_q3 * t520;
-    let t574 = c_a1_q3 * t520;
-    let t575 = p.a1_q2_mass * ((-w_a1_q2_z * t89 - w_a1_q2_y * t90) + t476) + (t568 + t569);
-    let t576 = p.a1_q2_mass * t514 + p.a1_q3_mass * t517;
-    let t577 = p.a1_q2_mass * t515 + t572;
-    let t578 = (w_a1_q2_y * t94 - w_a1_q2_z * t91) + (t439 + t573);
-    let t579 = (-t515 * t87 + (-w_a1_q2_x * t94 + p.a1_q2_inertia_yy * t478))
-        + (t519 - p.a1_q3_origin_x * t572);
-    let t580 = (t514 * t87 + (t427 + p.a1_q2_inertia_zz * t475)) + ((-t440 + t574) + t517 * t108);
-    let t581 = c_a1_q2 * t575;
-    let t582 = s_a1_q2 * t577;
-    let t583 = t581 + t582;
-    let t584 = c_a1_q2 * t577;
-    let t585 = s_a1_q2 * t575;
-    let t586 = c_a1_q2 * t578;
-    let t587 = s_a1_q2 * t580;
-    let t588 = c_a1_q2 * t580;
-    let t589 = s_a1_q2 * t578;
-    let t590 = p.a1_q1_mass * t512 + t583;
-    let t591 = p.a1_q1_mass * t513 + t576;
-    let t592 = p.a1_q1_mass * ((-w_a1_q1_y * t69 - w_a1_q1_x * t71) + t461) + (t584 - t585);
-    let t593 = (-t513 * t68 + (-w_a1_q1_z * t75 + p.a1_q1_inertia_xx * t464))
-        + ((t586 + t587) - p.a1_q2_origin_z * t576);
-    let t594 = (t512 * t68 + (w_a1_q1_z * t72 + p.a1_q1_inertia_yy * t465))
-        + (t579 + p.a1_q2_origin_z * t583);
-    let t595 = (w_a1_q1_x * t75 - w_a1_q1_y * t72) + (t588 - t589);
-    let t596 = c_a1_q1 * t590;
-    let t597 = s_a1_q1 * t591;
-    let t598 = t596 - t597;
-    let t599 = s_a1_q1 * t590;
-    let t600 = c_a1_q1 * t591;
-    let t601 = t599 + t600;
-    let t602 = c_a1_q1 * t593;
-    let t603 = s_a1_q1 * t594;
-    let t604 = s_a1_q1 * t593;
-    let t605 = c_a1_q1 * t594;
-    let t606 = (t511 + t560) + t598;
-    let t607 = (p.platform_mass * t450 + t563) + t601;
-    let t608 = (p.platform_mass * t457 + t554) + t592;
-    let t609 = (((w_platform_y * t21 - w_platform_z * t18) + p.platform_inertia_xx * t454)
-            + ((t564 - t565) + (p.a2_mount_y * t554 - p.a2_mount_z * t563)))
-        + ((t602 - t603) + (p.a1_mount_y * t592 - p.a1_mount_z * t601));
-    let t610 = (((w_platform_z * t15 - w_platform_x * t21) + p.platform_inertia_yy * t458)
-            + ((t566 + t567) + (p.a2_mount_z * t560 - p.a2_mount_x * t554)))
-        + ((t604 + t605) + (p.a1_mount_z * t598 - p.a1_mount_x * t592));
-    let t611 = (((t424 - w_platform_y * t15) + p.platform_inertia_zz * t455)
-            + (t557 + (p.a2_mount_x * t563 - p.a2_mount_y * t560)))
-        + (t595 + (p.a1_mount_x * t601 - p.a1_mount_y * t598));
-    let t612 = c_pitch * t606;
-    let t613 = s_pitch * t608;
-    let t614 = t612 + t613;
-    let t615 = c_pitch * t608;
-    let t616 = s_pitch * t606;
-    let t617 = t615 - t616;
-    let t618 = c_pitch * t609;
-    let t619 = s_pitch * t611;
-    let t620 = c_pitch * t611;
-    let t621 = s_pitch * t609;
-    let t622 = t620 - t621;
-    let t623 = c_roll * t607;
-    let t624 = s_roll * t617;
-    let t625 = t623 - t624;
-    let t626 = s_roll * t607;
-    let t627 = c_roll * t617;
-    let t628 = c_yaw * t614;
-    let t629 = s_yaw * t625;
-    let t630 = s_yaw * t614;
-    let t631 = c_yaw * t625;
-    let t632 = p.rear_right_stiffness * t45;
-    let t633 = p.rear_left_stiffness * t38;
-    let t634 = p.front_right_stiffness * t31;
-    let t635 = p.front_left_stiffness * t24;
-    let t636 = p.rear_right_stiffness * t48;
-    let t637 = p.rear_left_stiffness * t41;
-    let t638 = p.front_right_stiffness * t34;
-    let t639 = p.front_left_stiffness * t27;
-    let t640 = p.rear_right_stiffness * t46;
-    let t641 = p.rear_left_stiffness * t39;
-    let t642 = p.front_right_stiffness * t32;
-    let t643 = p.front_left_stiffness * t25;
-    let t644 = p.rear_right_stiffness * t49;
-    let t645 = p.rear_left_stiffness * t42;
-    let t646 = p.front_right_stiffness * t35;
-    let t647 = p.front_left_stiffness * t28;
-    let t648 = -t446;
-    let t649 = c_roll * t648;
-    let t650 = c_pitch * t447 + t648 * t9;
-    let t651 = c_a2_q1 * t650 + s_a2_q1 * t649;
-    let t652 = s_pitch * t447 - t648 * t5;
-    let t653 = c_a2_q2 * t651 - s_a2_q2 * t652;
-    let t654 = s_a2_q2 * t651 + c_a2_q2 * t652;
-    let t655 = c_a2_q3 * t653 - s_a2_q3 * t654;
-    let t656 = s_a2_q3 * t653 + c_a2_q3 * t654;
-    let t657 = p.a2_q2_mass * t653 + (t655 * t173 + t656 * t174);
-    let t658 = t656 * t173 - t655 * t174;
-    let t659 = p.a2_q2_mass * t654 + t658;
-    let t660 = c_a2_q2 * t657 + s_a2_q2 * t659;
-    let t661 = p.a2_q1_mass * t651 + t660;
-    let t662 = c_a2_q1 * t649 - s_a2_q1 * t650;
-    let t663 = p.a2_q2_mass * t662 + p.a2_q3_mass * t662;
-    let t664 = p.a2_q1_mass * t662 + t663;
-    let t665 = c_a2_q1 * t661 - s_a2_q1 * t664;
-    let t666 = c_a1_q1 * t650 + s_a1_q1 * t649;
-    let t667 = c_a1_q2 * t666 - s_a1_q2 * t652;
-    let t668 = s_a1_q2 * t666 + c_a1_q2 * t652;
-    let t669 = c_a1_q3 * t667 - s_a1_q3 * t668;
-    let t670 = s_a1_q3 * t667 + c_a1_q3 * t668;
-    let t671 = p.a1_q2_mass * t667 + (t669 * t106 + t670 * t107);
-    let t672 = t670 * t106 - t669 * t107;
-    let t673 = p.a1_q2_mass * t668 + t672;
-    let t674 = c_a1_q2 * t671 + s_a1_q2 * t673;
-    let t675 = p.a1_q1_mass * t666 + t674;
-    let t676 = c_a1_q1 * t649 - s_a1_q1 * t650;
-    let t677 = p.a1_q2_mass * t676 + p.a1_q3_mass * t676;
-    let t678 = p.a1_q1_mass * t676 + t677;
-    let t679 = c_a1_q1 * t675 - s_a1_q1 * t678;
-    let t680 = (p.platform_mass * t650 + t665) + t679;
-    let t681 = p.a2_q1_mass * t652 + (c_a2_q2 * t659 - s_a2_q2 * t657);
-    let t682 = p.a1_q1_mass * t652 + (c_a1_q2 * t673 - s_a1_q2 * t671);
-    let t683 = (p.platform_mass * t652 + t681) + t682;
-    let t684 = c_pitch * t680 + s_pitch * t683;
-    let t685 = s_a2_q1 * t661 + c_a2_q1 * t664;
-    let t686 = s_a1_q1 * t675 + c_a1_q1 * t678;
-    let t687 = (p.platform_mass * t649 + t685) + t686;
-    let t688 = c_pitch * t683 - s_pitch * t680;
-    let t689 = c_roll * t687 - s_roll * t688;
-    let t690 = t662 * t176;
-    let t691 = t662 * t154 + (c_a2_q3 * t690 + t662 * t175);
-    let t692 = -t662 * t135 + ((t690 * t167 + s_a2_q2 * t691) - p.a2_q2_origin_z * t663);
-    let t693 = t656 * t176;
-    let t694 = -t654 * t154 + (-t693 - p.a2_q3_origin_x * t658);
-    let t695 = t651 * t135 + (t694 + p.a2_q2_origin_z * t660);
-    let t696 = t676 * t109;
-    let t697 = t676 * t87 + (c_a1_q3 * t696 + t676 * t108);
-    let t698 = -t676 * t68 + ((t696 * t100 + s_a1_q2 * t697) - p.a1_q2_origin_z * t677);
-    let t699 = t670 * t109;
-    let t700 = -t668 * t87 + (-t699 - p.a1_q3_origin_x * t672);
-    let t701 = t666 * t68 + (t700 + p.a1_q2_origin_z * t674);
-    let t702 = ((s_a2_q1 * t692 + c_a2_q1 * t695) + (p.a2_mount_z * t665 - p.a2_mount_x * t681))
-        + ((s_a1_q1 * t698 + c_a1_q1 * t701) + (p.a1_mount_z * t679 - p.a1_mount_x * t682));
-    let t703 = c_a2_q2 * t691 - t690 * t168;
-    let t704 = c_a1_q2 * t697 - t696 * t101;
-    let t705 = (t703 + (p.a2_mount_x * t685 - p.a2_mount_y * t665))
-        + (t704 + (p.a1_mount_x * t686 - p.a1_mount_y * t679));
-    let t706 = ((c_a2_q1 * t692 - s_a2_q1 * t695) + (p.a2_mount_y * t681 - p.a2_mount_z * t685))
-        + ((c_a1_q1 * t698 - s_a1_q1 * t701) + (p.a1_mount_y * t682 - p.a1_mount_z * t686));
-    let t707 = -t450;
-    let t708 = c_pitch * t707;
-    let t709 = s_pitch * t707;
-    let t710 = t709;
-    let t711 = yaw_dot * t9;
-    let t712 = s_a2_q1 * t0;
-    let t713 = c_a2_q1 * t711 + t712;
-    let t714 = yaw_dot * t5;
-    let t715 = p.a2_mount_x * t0;
-    let t716 = p.a2_mount_y * t711 - t715;
-    let t717 = -p.a2_mount_x * t714 - p.a2_mount_z * t711;
-    let t718 = -t448;
-    let t719 = pitch_dot * t711 + c_pitch * t718;
-    let t720 = ((t127 * t0 + w_platform_y * t716) - (w_platform_z * t717 - t124 * t714))
-        + (-t710 + (p.a2_mount_z * t449 - p.a2_mount_y * t719));
-    let t721 = p.a2_mount_z * t0;
-    let t722 = t721 + p.a2_mount_y * t714;
-    let t723 = pitch_dot * t714 - s_pitch * t718;
-    let t724 = ((w_platform_z * t722 - t123 * t714) - (t127 * t711 + w_platform_x * t716))
-        + (t451 + (p.a2_mount_x * t719 - p.a2_mount_z * t723));
-    let t725 = c_a2_q1 * t720 + s_a2_q1 * t724;
-    let t726 = -a2_q1_dot * t713 + (c_a2_q1 * t449 - s_a2_q1 * t723);
-    let t727 = (t713 * t137 - t714 * t138) + (t725 + p.a2_q1_com_z * t726);
-    let t728 = s_a2_q2 * t713 - c_a2_q2 * t714;
-    let t729 = c_a2_q1 * t0;
-    let t730 = t729 - s_a2_q1 * t711;
-    let t731 = (t713 * t146 - t714 * t147) + (t725 + p.a2_q2_origin_z * t726);
-    let t732 = t708;
-    let t733 = ((t124 * t711 + w_platform_x * t717) - (t123 * t0 + w_platform_y * t722))
-        + (t732 + (p.a2_mount_y * t723 - p.a2_mount_x * t449));
-    let t734 = (-2.0 * (t730 * t145 + t713 * t147)) + t733;
-    let t735 = c_a2_q2 * t731 - s_a2_q2 * t734;
-    let t736 = c_a2_q2 * t713 + s_a2_q2 * t714;
-    let t737 = s_a2_q3 * t736 + c_a2_q3 * t728;
-    let t738 = t735 + (-2.0 * (t728 * t165 + t730 * t164));
-    let t739 = s_a2_q2 * t731 + c_a2_q2 * t734;
-    let t740 = (t736 * t165 + t728 * t166) + (t739 - p.a2_q3_origin_x * t726);
-    let t741 = (-2.0 * (t737 * t178 + t730 * t179)) + (c_a2_q3 * t738 - s_a2_q3 * t740);
-    let t742 = c_a2_q3 * t736 - s_a2_q3 * t728;
-    let t743 = t177;
-    let t744 = (t742 * t178 + t737 * t177)
-        + ((s_a2_q3 * t738 + c_a2_q3 * t740) - p.a2_q3_com_x * t726);
-    let t745 = p.a2_q2_mass * ((-2.0 * (t728 * t156 + t730 * t157)) + t735)
-        + (t741 * t173 + t744 * t174);
-    let t746 = (t736 * t156 + t728 * t155) + (t739 - p.a2_q2_com_x * t726);
-    let t747 = t744 * t173 - t741 * t174;
-    let t748 = p.a2_q2_mass * t746 + t747;
-    let t749 = c_a2_q2 * t745 + s_a2_q2 * t748;
-    let t750 = p.a2_q1_mass * t727 + t749;
-    let t751 = c_a2_q1 * t724 - s_a2_q1 * t720;
-    let t752 = a2_q1_dot * t730 + (c_a2_q1 * t723 + s_a2_q1 * t449);
-    let t753 = (t730 * t137 - t714 * t136) + (t751 - p.a2_q1_com_z * t752);
-    let t754 = (t730 * t146 - t714 * t145) + (t751 - p.a2_q2_origin_z * t752);
-    let t755 = a2_q2_dot * t736 + (s_a2_q2 * t752 + c_a2_q2 * t719);
-    let t756 = (t736 * t157 + t730 * t155) + (t754 + p.a2_q2_com_x * t755);
-    let t757 = a2_q3_dot * t742
-        + (s_a2_q3 * (-a2_q2_dot * t728 + (c_a2_q2 * t752 - s_a2_q2 * t719)) + c_a2_q3 * t755);
-    let t758 = (t742 * t179 + t730 * t177)
-        + (((t736 * t164 + t730 * t166) + (t754 + p.a2_q3_origin_x * t755)) + p.a2_q3_com_x * t757);
-    let t759 = p.a2_q2_mass * t756 + p.a2_q3_mass * t758;
-    let t760 = p.a2_q1_mass * t753 + t759;
-    let t761 = c_a2_q1 * t750 - s_a2_q1 * t760;
-    let t762 = s_a1_q1 * t0;
-    let t763 = c_a1_q1 * t711 + t762;
-    let t764 = p.a1_mount_x * t0;
-    let t765 = p.a1_mount_y * t711 - t764;
-    let t766 = -p.a1_mount_x * t714 - p.a1_mount_z * t711;
-    let t767 = ((t60 * t0 + w_platform_y * t765) - (w_platform_z * t766 - t57 * t714))
-        + (-t710 + (p.a1_mount_z * t449 - p.a1_mount_y * t719));
-    let t768 = p.a1_mount_z * t0;
-    let t769 = t768 + p.a1_mount_y * t714;
-    let t770 = ((w_platform_z * t769 - t56 * t714) - (t60 * t711 + w_platform_x * t765))
-        + (t451 + (p.a1_mount_x * t719 - p.a1_mount_z * t723));
-    let t771 = c_a1_q1 * t767 + s_a1_q1 * t770;
-    let t772 = -a1_q1_dot * t763 + (c_a1_q1 * t449 - s_a1_q1 * t723);
-    let t773 = (t763 * t70 - t714 * t71) + (t771 + p.a1_q1_com_z * t772);
-    let t774 = s_a1_q2 * t763 - c_a1_q2 * t714;
-    let t775 = c_a1_q1 * t0;
-    let t776 = t775 - s_a1_q1 * t711;
-    let t777 = (t763 * t79 - t714 * t80) + (t771 + p.a1_q2_origin_z * t772);
-    let t778 = ((t57 * t711 + w_platform_x * t766) - (t56 * t0 + w_platform_y * t769))
-        + (t732 + (p.a1_mount_y * t723 - p.a1_mount_x * t449));
-    let t779 = (-2.0 * (t776 * t78 + t763 * t80)) + t778;
-    let t780 = c_a1_q2 * t777 - s_a1_q2 * t779;
-    let t781 = c_a1_q2 * t763 + s_a1_q2 * t714;
-    let t782 = s_a1_q3 * t781 + c_a1_q3 * t774;
-    let t783 = t780 + (-2.0 * (t774 * t98 + t776 * t97));
-    let t784 = s_a1_q2 * t777 + c_a1_q2 * t779;
-    let t785 = (t781 * t98 + t774 * t99) + (t784 - p.a1_q3_origin_x * t772);
-    let t786 = (-2.0 * (t782 * t111 + t776 * t112)) + (c_a1_q3 * t783 - s_a1_q3 * t785);
-    let t787 = c_a1_q3 * t781 - s_a1_q3 * t774;
-    let t788 = t110;
-    let t789 = (t787 * t111 + t782 * t110)
-        + ((s_a1_q3 * t783 + c_a1_q3 * t785) - p.a1_q3_com_x * t772);
-    let t790 = p.a1_q2_mass * ((-2.0 * (t774 * t89 + t776 * t90)) + t780)
-        + (t786 * t106 + t789 * t107);
-    let t791 = (t781 * t89 + t774 * t88) + (t784 - p.a1_q2_com_x * t772);
-    let t792 = t789 * t106 - t786 * t107;
-    let t793 = p.a1_q2_mass * t791 + t792;
-    let t794 = c_a1_q2 * t790 + s_a1_q2 * t793;
-    let t795 = p.a1_q1_mass * t773 + t794;
-    let t796 = c_a1_q1 * t770 - s_a1_q1 * t767;
-    let t797 = a1_q1_dot * t776 + (c_a1_q1 * t723 + s_a1_q1 * t449);
-    let t798 = (t776 * t70 - t714 * t69) + (t796 - p.a1_q1_com_z * t797);
-    let t799 = (t776 * t79 - t714 * t78) + (t796 - p.a1_q2_origin_z * t797);
-    let t800 = a1_q2_dot * t781 + (s_a1_q2 * t797 + c_a1_q2 * t719);
-    let t801 = (t781 * t90 + t776 * t88) + (t799 + p.a1_q2_com_x * t800);
-    let t802 = a1_q3_dot * t787
-        + (s_a1_q3 * (-a1_q2_dot * t774 + (c_a1_q2 * t797 - s_a1_q2 * t719)) + c_a1_q3 * t800);
-    let t803 = (t787 * t112 + t776 * t110)
-        + (((t781 * t97 + t776 * t99) + (t799 + p.a1_q3_origin_x * t800)) + p.a1_q3_com_x * t802);
-    let t804 = p.a1_q2_mass * t801 + p.a1_q3_mass * t803;
-    let t805 = p.a1_q1_mass * t798 + t804;
-    let t806 = c_a1_q1 * t795 - s_a1_q1 * t805;
-    let t807 = (-p.platform_mass * t709 + t761) + t806;
-    let t808 = p.a2_q1_mass * (t733 + (-2.0 * (t730 * t136 + t713 * t138)))
-        + (c_a2_q2 * t748 - s_a2_q2 * t745);
-    let t809 = p.a1_q1_mass * (t778 + (-2.0 * (t776 * t69 + t763 * t71)))
-        + (c_a1_q2 * t793 - s_a1_q2 * t790);
-    let t810 = (p.platform_mass * t708 + t808) + t809;
-    let t811 = c_pitch * t807 + s_pitch * t810;
-    let t812 = s_a2_q1 * t750 + c_a2_q1 * t760;
-    let t813 = s_a1_q1 * t795 + c_a1_q1 * t805;
-    let t814 = (p.platform_mass * t451 + t812) + t813;
-    let t815 = c_pitch * t810 - s_pitch * t807;
-    let t816 = (-t626 + c_roll * t814) - (t627 + s_roll * t815);
-    let t817 = -p.rear_right_point_y * t2
-        + (-c_roll * p.rear_right_point_z * t6 + s_roll * p.rear_right_point_z * t11)
-        - (-s_roll * p.rear_right_point_x * t7 - c_roll * p.rear_right_point_x * t10);
-    let t818 = -p.rear_left_point_y * t2
-        + (-c_roll * p.rear_left_point_z * t6 + s_roll * p.rear_left_point_z * t11)
-        - (-s_roll * p.rear_left_point_x * t7 - c_roll * p.rear_left_point_x * t10);
-    let t819 = -p.front_right_point_y * t2
-        + (-c_roll * p.front_right_point_z * t6 + s_roll * p.front_right_point_z * t11)
-        - (-s_roll * p.front_right_point_x * t7 - c_roll * p.front_right_point_x * t10);
-    let t820 = -p.front_left_point_y * t2
-        + (-c_roll * p.front_left_point_z * t6 + s_roll * p.front_left_point_z * t11)
-        - (-s_roll * p.front_left_point_x * t7 - c_roll * p.front_left_point_x * t10);
-    let t821 = t381 - t387 + t47;
-    let t822 = t389 - t395 + t40;
-    let t823 = t397 - t403 + t33;
-    let t824 = t405 - t411 + t26;
-    let t825 = (t737 * t185 + t730 * t183) - (t737 * t180 + t730 * t182);
-    let t826 = t758 * t176 + ((t742 * t180 + t730 * t181) + p.a2_q3_inertia_zz * t757);
-    let t827 = ((t728 * t163 + t730 * t161) - (t728 * t158 + t730 * t160))
-        + (c_a2_q3 * t825 + s_a2_q3 * t826);
-    let t828 = (t756 * t154 + ((t736 * t158 + t730 * t159) + p.a2_q2_inertia_zz * t755))
-        + ((-s_a2_q3 * t825 + c_a2_q3 * t826) + t758 * t175);
-    let t829 = (-t753 * t135 + (-(t730 * t144 - t714 * t142) + p.a2_q1_inertia_xx * t752))
-        + ((c_a2_q2 * t827 + s_a2_q2 * t828) - p.a2_q2_origin_z * t759);
-    let t830 = -t744 * t176 + (-(t742 * t183 + t737 * t184) + p.a2_q3_inertia_yy * t726);
-    let t831 = (-t746 * t154 + (-(t736 * t161 + t728 * t162) + p.a2_q2_inertia_yy * t726))
-        + (t830 - p.a2_q3_origin_x * t747);
-    let t832 = (t727 * t135 + ((t713 * t141 - t714 * t139) + p.a2_q1_inertia_yy * t726))
-        + (t831 + p.a2_q2_origin_z * t749);
-    let t833 = (t782 * t118 + t776 * t116) - (t782 * t113 + t776 * t115);
-    let t834 = t803 * t109 + ((t787 * t113 + t776 * t114) + p.a1_q3_inertia_zz * t802);
-    let t835 = ((t774 * t96 + t776 * t94) - (t774 * t91 + t776 * t93))
-        + (c_a1_q3 * t833 + s_a1_q3 * t834);
-    let t836 = (t801 * t87 + ((t781 * t91 + t776 * t92) + p.a1_q2_inertia_zz * t800))
-        + ((-s_a1_q3 * t833 + c_a1_q3 * t834) + t803 * t108);
-    let t837 = (-t798 * t68 + (-(t776 * t77 - t714 * t75) + p.a1_q1_inertia_xx * t797))
-        + ((c_a1_q2 * t835 + s_a1_q2 * t836) - p.a1_q2_origin_z * t804);
-    let t838 = -t789 * t109 + (-(t787 * t116 + t782 * t117) + p.a1_q3_inertia_yy * t772);
-    let t839 = (-t791 * t87 + (-(t781 * t94 + t774 * t95) + p.a1_q2_inertia_yy * t772))
-        + (t838 - p.a1_q3_origin_x * t792);
-    let t840 = (t773 * t68 + ((t763 * t74 - t714 * t72) + p.a1_q1_inertia_yy * t772))
-        + (t839 + p.a1_q2_origin_z * t794);
-    let t841 = ((((t711 * t16 - t714 * t15) - (t711 * t21 - t714 * t22))
-                + p.platform_inertia_yy * t449)
-            + ((s_a2_q1 * t829 + c_a2_q1 * t832) + (p.a2_mount_z * t761 - p.a2_mount_x * t808)))
-        + ((s_a1_q1 * t837 + c_a1_q1 * t840) + (p.a1_mount_z * t806 - p.a1_mount_x * t809));
-    let t842 = ((t713 * t142 + t730 * t143) - (t713 * t140 + t730 * t139))
-        + (c_a2_q2 * t828 - s_a2_q2 * t827);
-    let t843 = ((t763 * t75 + t776 * t76) - (t763 * t73 + t776 * t72))
-        + (c_a1_q2 * t836 - s_a1_q2 * t835);
-    let t844 = ((((t711 * t18 + t0 * t19) - (t711 * t17 + t0 * t15)) + p.platform_inertia_zz * t719)
-            + (t842 + (p.a2_mount_x * t812 - p.a2_mount_y * t761)))
-        + (t843 + (p.a1_mount_x * t813 - p.a1_mount_y * t806));
-    let t845 = ((((t0 * t21 - t714 * t23) - (t0 * t20 - t714 * t18)) + p.platform_inertia_xx * t723)
-            + ((c_a2_q1 * t829 - s_a2_q1 * t832) + (p.a2_mount_y * t808 - p.a2_mount_z * t812)))
-        + ((c_a1_q1 * t837 - s_a1_q1 * t840) + (p.a1_mount_y * t809 - p.a1_mount_z * t813));
-    let t846 = t50 * t197;
-    let t847 = t43 * t194;
-    let t848 = t36 * t191;
-    let t849 = t29 * t188;
-    let t850 = t51 * t197;
-    let t851 = p.rear_right_damping * t47;
-    let t852 = t44 * t194;
-    let t853 = p.rear_left_damping * t40;
-    let t854 = t37 * t191;
-    let t855 = p.front_right_damping * t33;
-    let t856 = t30 * t188;
-    let t857 = p.front_left_damping * t26;
-    let t858 = p.rear_right_point_x * t5 * t197;
-    let t859 = p.rear_right_point_z * t9 * t197;
-    let t860 = p.rear_left_point_x * t5 * t194;
-    let t861 = p.rear_left_point_z * t9 * t194;
-    let t862 = p.front_right_point_x * t5 * t191;
-    let t863 = p.front_right_point_z * t9 * t191;
-    let t864 = p.front_left_point_x * t5 * t188;
-    let t865 = p.front_left_point_z * t9 * t188;
-    let t866 = p.rear_right_point_x * t196;
-    let t867 = p.rear_left_point_x * t193;
-    let t868 = p.front_right_point_x * t190;
-    let t869 = p.front_left_point_x * t187;
-    let t870 = p.rear_right_point_z * t196;
-    let t871 = p.rear_left_point_z * t193;
-    let t872 = p.front_right_point_z * t190;
-    let t873 = p.front_left_point_z * t187;
-    let t874 = -t457;
-    let t875 = -w_platform_z;
-    let t876 = s_a1_q1 * t875;
-    let t877 = s_a2_q1 * t875;
-    let t878 = c_a1_q1 * t875;
-    let t879 = c_a2_q1 * t875;
-    let t880 = w_platform_y * t875;
-    let t881 = w_platform_x * p.a2_mount_x;
-    let t882 = t881 - p.a2_mount_z * t875;
-    let t883 = t452 + pitch_dot * t875;
-    let t884 = (p.a2_mount_y * t880 - (t419 + w_platform_z * t882)) + (t874 - p.a2_mount_y * t883);
-    let t885 = -t413 - t453;
-    let t886 = ((w_platform_x * t123 - w_platform_z * t119) - (t127 * t875 + t875 * t119))
-        + (p.a2_mount_x * t883 - p.a2_mount_z * t885);
-    let t887 = c_a2_q1 * t884 + s_a2_q1 * t886;
-    let t888 = -a2_q1_dot * t879 - s_a2_q1 * t885;
-    let t889 = (t137 * t879 + w_platform_x * t138) + (t887 + p.a2_q1_com_z * t888);
-    let t890 = w_platform_x * c_a2_q2;
-    let t891 = s_a2_q2 * t879 + t890;
-    let t892 = (t146 * t879 + w_platform_x * t147) + (t887 + p.a2_q2_origin_z * t888);
-    let t893 = ((t124 * t875 + w_platform_x * t882) + w_platform_y * t119)
-        + (t456 + p.a2_mount_y * t885);
-    let t894 = (2.0 * (t877 * t145 - t879 * t147)) + t893;
-    let t895 = c_a2_q2 * t892 - s_a2_q2 * t894;
-    let t896 = w_platform_x * s_a2_q2;
-    let t897 = c_a2_q2 * t879 - t896;
-    let t898 = s_a2_q3 * t897 + c_a2_q3 * t891;
-    let t899 = t895 + (-2.0 * (t891 * t165 - t877 * t164));
-    let t900 = s_a2_q2 * t892 + c_a2_q2 * t894;
-    let t901 = (t897 * t165 + t891 * t166) + (t900 - p.a2_q3_origin_x * t888);
-    let t902 = (-2.0 * (t898 * t178 - t877 * t179)) + (c_a2_q3 * t899 - s_a2_q3 * t901);
-    let t903 = c_a2_q3 * t897 - s_a2_q3 * t891;
-    let t904 = (t903 * t178 + t898 * t177)
-        + ((s_a2_q3 * t899 + c_a2_q3 * t901) - p.a2_q3_com_x * t888);
-    let t905 = p.a2_q2_mass * ((-2.0 * (t891 * t156 - t877 * t157)) + t895)
-        + (t902 * t173 + t904 * t174);
-    let t906 = (t897 * t156 + t891 * t155) + (t900 - p.a2_q2_com_x * t888);
-    let t907 = t904 * t173 - t902 * t174;
-    let t908 = p.a2_q2_mass * t906 + t907;
-    let t909 = c_a2_q2 * t905 + s_a2_q2 * t908;
-    let t910 = p.a2_q1_mass * t889 + t909;
-    let t911 = c_a2_q1 * t886 - s_a2_q1 * t884;
-    let t912 = -a2_q1_dot * t877 + c_a2_q1 * t885;
-    let t913 = (w_platform_x * t136 - t877 * t137) + (t911 - p.a2_q1_com_z * t912);
-    let t914 = (w_platform_x * t145 - t877 * t146) + (t911 - p.a2_q2_origin_z * t912);
-    let t915 = a2_q2_dot * t897 + (s_a2_q2 * t912 + c_a2_q2 * t883);
-    let t916 = (t897 * t157 - t877 * t155) + (t914 + p.a2_q2_com_x * t915);
-    let t917 = a2_q3_dot * t903
-        + (s_a2_q3 * (-a2_q2_dot * t891 + (c_a2_q2 * t912 - s_a2_q2 * t883)) + c_a2_q3 * t915);
-    let t918 = (t903 * t179 - t877 * t177)
-        + (((t897 * t164 - t877 * t166) + (t914 + p.a2_q3_origin_x * t915)) + p.a2_q3_com_x * t917);
-    let t919 = p.a2_q2_mass * t916 + p.a2_q3_mass * t918;
-    let t920 = p.a2_q1_mass * t913 + t919;
-    let t921 = c_a2_q1 * t910 - s_a2_q1 * t920;
-    let t922 = w_platform_x * p.a1_mount_x;
-    let t923 = t922 - p.a1_mount_z * t875;
-    let t924 = (p.a1_mount_y * t880 - (t414 + w_platform_z * t923)) + (t874 - p.a1_mount_y * t883);
-    let t925 = ((w_platform_x * t56 - w_platform_z * t52) - (t60 * t875 + t875 * t52))
-        + (p.a1_mount_x * t883 - p.a1_mount_z * t885);
-    let t926 = c_a1_q1 * t924 + s_a1_q1 * t925;
-    let t927 = -a1_q1_dot * t878 - s_a1_q1 * t885;
-    let t928 = (t70 * t878 + w_platform_x * t71) + (t926 + p.a1_q1_com_z * t927);
-    let t929 = w_platform_x * c_a1_q2;
+    let (
+        pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, s_yaw, c_yaw,
+        s_roll, c_roll, t0, t1, t2, t3, s_pitch, c_pitch, t4, t7, t8, t11, w_platform_x,
+        w_platform_z, t12, w_platform_y, t13, t14, t15, t16, t17, t18, t19, t20, t21, t22, t23, t26,
+        t33, t40, t47, t52, t54, t55, t56, t57, t58, t59, t60, s_a1_q1, c_a1_q1, t61, t63,
+        w_a1_q1_x, w_a1_q1_y, w_a1_q1_z, t66, t67, t68, t69, t70, t71, t72, t73, t74, t75, t76, t77,
+        t78, t79, t80, s_a1_q2, c_a1_q2, t81, t82, t83, t84, w_a1_q2_x, w_a1_q2_z, w_a1_q2_y, t85,
+        t86, t87, t88, t89, t90, t91, t92, t93, t94, t95, t96, t97, t98, t99, s_a1_q3, c_a1_q3,
+        t100, t102, w_a1_q3_x, t103, w_a1_q3_z, w_a1_q3_y, t104, t105, t106, t107, t108, t109, t110,
+        t111, t112, t113, t114, t115, t116, t117, t118, t119, t121, t122, t123, t124, t125, t126,
+        t127, s_a2_q1, c_a2_q1, t128, t130, w_a2_q1_x, w_a2_q1_y, w_a2_q1_z, t133, t134, t135, t136,
+        t137, t138, t139, t140, t141, t142, t143, t144, t145, t146, t147, s_a2_q2, c_a2_q2, t148,
+        t149, t150, t151, w_a2_q2_x, w_a2_q2_z, w_a2_q2_y, t152, t153, t154, t155, t156, t157, t158,
+        t159, t160, t161, t162, t163, t164, t165, t166, s_a2_q3, c_a2_q3, t167, t169, w_a2_q3_x,
+        t170, w_a2_q3_z, w_a2_q3_y, t171, t172, t173, t174, t175, t176, t177, t178, t179, t180,
+        t181, t182, t183, t184, t185, t186, t187, t188, t189, t190, t191, t192, t193, t194, t195,
+        t196, t197, t198, t199, t200, t201, t202, t203, t204, t205, t206, t207, t208, t209, t210,
+        t211, t212, t213, t214, t222, t224, t225, t226, t227, t229, t231, t233, t241, t243, t244,
+        t245, t246, t248, t250, t260, t266, t269, t275, t294, t300, t303, t309, t326, t329, t331,
+        t332, t336, t337, t338, t339, t340, t341, t342, t343, t344, t345, t346, t347, t348, t349,
+        t350, t351, t352, t353, t354, t357, t358, t359, t360, t361, t362, t363, t364, t365, t366,
+        t367, t368, t369, t370, t373, t374, t375, t376, t377, t378, t379, t380, t381, t382, t383,
+        t384, t385, t386, t387, t388, t389, t390, t391, t392, t393, t394, t395, t396, t397, t398,
+        t399, t400, t401, t402, t403, t404, t405, t406, t407, t408, t409, t410, t411, t412, t415,
+        t416, t417, t418, t420, t421, t422, t423, t424, t425, t426, t427, t428, t430, t431, t432,
+        t433, t434, t436, t437, t438, t439, t440, t441, t442, t443, t444, t456, t462, t463, t466,
+        t467, t472, t473, t474, t475, t476, t477, t482, t483, t488, t489, t492, t493, t498, t499,
+        t500, t501, t502, t503, t508, t509, t511, t519, t528, t530, t531, t532, t533, t535, t536,
+        t541, t543, t544, t546, t547, t548, t549, t550, t551, t557, t558, t559, t561, t562, t564,
+        t565, t566, t567, t568, t569, t570, t571, t573, t574, t579, t581, t582, t584, t585, t586,
+        t587, t588, t589, t595, t596, t597, t599, t600, t602, t603, t604, t605, t610, t612, t613,
+        t615, t616, t618, t619, t620, t621, t622, t623, t624, t626, t627, t628, t629, t630, t631,
+        t632, t633, t634, t635, t636, t637, t638, t639, t640, t641, t642, t643, t644, t645, t646,
+        t647, t684, t687, t688, t689, t693, t694, t699, t700, t702, t703, t704, t705, t706, t711,
+        t712, t714, t715, t721, t729, t743, t762, t764, t768, t775, t788, t811, t814, t815, t816,
+        t817, t818, t819, t820, t821, t822, t823, t824, t830, t831, t838, t839, t841, t842, t843,
+        t844, t845, t846, t847, t848, t849, t850, t851, t852, t853, t854, t855, t856, t857, t858,
+        t859, t860, t861, t862, t863, t864, t865, t866, t867, t868, t869, t870, t871, t872, t873,
+        t874, t875, t876, t877, t878, t879, t881, t883, t885, t888, t889, t890, t891, t893, t896,
+        t897, t898, t903, t904, t905, t906, t907, t908, t909, t910, t912, t913, t915, t916, t917,
+        t918, t919, t920, t921, t922, t923, t924, t925, t926, t927, t928, t929,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let z = q[2];
+        let yaw = q[3];
+        let roll = q[4];
+        let pitch = q[5];
+        let a1_q1 = q[6];
+        let a1_q2 = q[7];
+        let a1_q3 = q[8];
+        let a2_q1 = q[9];
+        let a2_q2 = q[10];
+        let a2_q3 = q[11];
+        let z_dot = qd[2];
+        let yaw_dot = qd[3];
+        let roll_dot = qd[4];
+        let pitch_dot = qd[5];
+        let a1_q1_dot = qd[6];
+        let a1_q2_dot = qd[7];
+        let a1_q3_dot = qd[8];
+        let a2_q1_dot = qd[9];
+        let a2_q2_dot = qd[10];
+        let a2_q3_dot = qd[11];
+        let h_front_left = road[0];
+        let h_front_right = road[1];
+        let h_rear_left = road[2];
+        let h_rear_right = road[3];
+        let hd_front_left = road_rate[0];
+        let hd_front_right = road_rate[1];
+        let hd_rear_left = road_rate[2];
+        let hd_rear_right = road_rate[3];
+        let x_ddot = qdd[0];
+        let y_ddot = qdd[1];
+        let z_ddot = qdd[2];
+        let yaw_ddot = qdd[3];
+        let roll_ddot = qdd[4];
+        let pitch_ddot = qdd[5];
+        let a1_q1_ddot = qdd[6];
+        let a1_q2_ddot = qdd[7];
+        let a1_q3_ddot = qdd[8];
+        let a2_q1_ddot = qdd[9];
+        let a2_q2_ddot = qdd[10];
+        let a2_q3_ddot = qdd[11];
+        let (s_yaw, c_yaw) = sincos(yaw);
+        let (s_roll, c_roll) = sincos(roll);
+        let t0 = yaw_dot * c_roll;
+        let t1 = roll_dot * c_roll;
+        let t2 = roll_dot * s_roll;
+        let t3 = c_roll * pitch_dot;
+        let (s_pitch, c_pitch) = sincos(pitch);
+        let t4 = c_roll * c_pitch;
+        let t5 = s_roll * c_pitch;
+        let t6 = roll_dot * c_pitch;
+        let t7 = pitch_dot * c_pitch;
+        let t8 = c_roll * s_pitch;
+        let t9 = s_roll * s_pitch;
+        let t10 = roll_dot * s_pitch;
+        let t11 = pitch_dot * s_pitch;
+        let w_platform_x = t6 - yaw_dot * t8;
+        let w_platform_z = t10 + yaw_dot * t4;
+        let t12 = s_pitch * w_platform_z;
+        let w_platform_y = yaw_dot * s_roll + pitch_dot;
+        let t13 = s_pitch * w_platform_y;
+        let t14 = c_pitch * w_platform_y;
+        let t15 = w_platform_x * p.platform_inertia_xx;
+        let t16 = w_platform_z * p.platform_inertia_xx;
+        let t17 = w_platform_y * p.platform_inertia_xx;
+        let t18 = w_platform_y * p.platform_inertia_yy;
+        let t19 = w_platform_x * p.platform_inertia_yy;
+        let t20 = w_platform_z * p.platform_inertia_yy;
+        let t21 = w_platform_z * p.platform_inertia_zz;
+        let t22 = w_platform_x * p.platform_inertia_zz;
+        let t23 = w_platform_y * p.platform_inertia_zz;
+        let t24 = s_pitch * p.front_left_point_x;
+        let t25 = c_roll * p.front_left_point_x;
+        let t26 = c_roll * p.front_left_point_y;
+        let t27 = c_pitch * p.front_left_point_z;
+        let t28 = c_roll * p.front_left_point_z;
+        let t29 = p.front_left_point_z * t4;
+        let t30 = p.front_left_point_x * t8;
+        let t31 = s_pitch * p.front_right_point_x;
+        let t32 = c_roll * p.front_right_point_x;
+        let t33 = c_roll * p.front_right_point_y;
+        let t34 = c_pitch * p.front_right_point_z;
+        let t35 = c_roll * p.front_right_point_z;
+        let t36 = p.front_right_point_z * t4;
+        let t37 = p.front_right_point_x * t8;
+        let t38 = s_pitch * p.rear_left_point_x;
+        let t39 = c_roll * p.rear_left_point_x;
+        let t40 = c_roll * p.rear_left_point_y;
+        let t41 = c_pitch * p.rear_left_point_z;
+        let t42 = c_roll * p.rear_left_point_z;
+        let t43 = p.rear_left_point_z * t4;
+        let t44 = p.rear_left_point_x * t8;
+        let t45 = s_pitch * p.rear_right_point_x;
+        let t46 = c_roll * p.rear_right_point_x;
+        let t47 = c_roll * p.rear_right_point_y;
+        let t48 = c_pitch * p.rear_right_point_z;
+        let t49 = c_roll * p.rear_right_point_z;
+        let t50 = p.rear_right_point_z * t4;
+        let t51 = p.rear_right_point_x * t8;
+        let t52 = w_platform_x * p.a1_mount_y;
+        let t53 = p.a1_mount_z * p.a1_mount_z;
+        let t54 = w_platform_y * p.a1_mount_z;
+        let t55 = w_platform_z * p.a1_mount_y;
+        let t56 = t54 - t55;
+        let t57 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+        let t58 = t52;
+        let t59 = w_platform_y * p.a1_mount_x;
+        let t60 = t58 - t59;
+        let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+        let t61 = c_pitch * c_a1_q1;
+        let t62 = c_a1_q1 * c_a1_q1;
+        let t63 = c_pitch * s_a1_q1;
+        let t64 = c_a1_q1 * s_a1_q1;
+        let t65 = s_a1_q1 * s_a1_q1;
+        let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+        let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+        let w_a1_q1_z = w_platform_z + a1_q1_dot;
+        let t66 = s_roll * s_a1_q1 - c_a1_q1 * t8;
+        let t67 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+        let t68 = p.a1_q1_mass * p.a1_q1_com_z;
+        let t69 = w_a1_q1_y * p.a1_q1_com_z;
+        let t70 = w_a1_q1_z * p.a1_q1_com_z;
+        let t71 = w_a1_q1_x * p.a1_q1_com_z;
+        let t72 = w_a1_q1_x * p.a1_q1_inertia_xx;
+        let t73 = w_a1_q1_y * p.a1_q1_inertia_xx;
+        let t74 = w_a1_q1_z * p.a1_q1_inertia_xx;
+        let t75 = w_a1_q1_y * p.a1_q1_inertia_yy;
+        let t76 = w_a1_q1_x * p.a1_q1_inertia_yy;
+        let t77 = w_a1_q1_z * p.a1_q1_inertia_yy;
+        let t78 = w_a1_q1_y * p.a1_q2_origin_z;
+        let t79 = w_a1_q1_z * p.a1_q2_origin_z;
+        let t80 = w_a1_q1_x * p.a1_q2_origin_z;
+        let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
+        let t81 = w_a1_q1_y * c_a1_q2;
+        let t82 = s_a1_q1 * c_a1_q2;
+        let t83 = w_a1_q1_y * s_a1_q2;
+        let t84 = s_a1_q1 * s_a1_q2;
+        let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
+        let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+        let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+        let t85 = t66 * c_a1_q2 - s_a1_q2 * t4;
+        let t86 = t66 * s_a1_q2 + c_a1_q2 * t4;
+        let t87 = p.a1_q2_mass * p.a1_q2_com_x;
+        let t88 = w_a1_q2_x * p.a1_q2_com_x;
+        let t89 = w_a1_q2_z * p.a1_q2_com_x;
+        let t90 = w_a1_q2_y * p.a1_q2_com_x;
+        let t91 = w_a1_q2_y * p.a1_q2_inertia_yy;
+        let t92 = w_a1_q2_x * p.a1_q2_inertia_yy;
+        let t93 = w_a1_q2_z * p.a1_q2_inertia_yy;
+        let t94 = w_a1_q2_z * p.a1_q2_inertia_zz;
+        let t95 = w_a1_q2_x * p.a1_q2_inertia_zz;
+        let t96 = w_a1_q2_y * p.a1_q2_inertia_zz;
+        let t97 = w_a1_q2_y * p.a1_q3_origin_x;
+        let t98 = w_a1_q2_z * p.a1_q3_origin_x;
+        let t99 = w_a1_q2_x * p.a1_q3_origin_x;
+        let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+        let t100 = c_a1_q2 * s_a1_q3;
+        let t101 = s_a1_q2 * s_a1_q3;
+        let t102 = w_a1_q2_x * c_a1_q3;
+        let w_a1_q3_x = t102 - w_a1_q2_z * s_a1_q3;
+        let t103 = w_a1_q2_x * s_a1_q3;
+        let w_a1_q3_z = t103 + w_a1_q2_z * c_a1_q3;
+        let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+        let t104 = t85 * c_a1_q3 - t86 * s_a1_q3;
+        let t105 = t85 * s_a1_q3 + t86 * c_a1_q3;
+        let t106 = c_a1_q3 * p.a1_q3_mass;
+        let t107 = s_a1_q3 * p.a1_q3_mass;
+        let t108 = p.a1_q3_origin_x * p.a1_q3_mass;
+        let t109 = p.a1_q3_mass * p.a1_q3_com_x;
+        let t110 = w_a1_q3_x * p.a1_q3_com_x;
+        let t111 = w_a1_q3_z * p.a1_q3_com_x;
+        let t112 = w_a1_q3_y * p.a1_q3_com_x;
+        let t113 = w_a1_q3_y * p.a1_q3_inertia_yy;
+        let t114 = w_a1_q3_x * p.a1_q3_inertia_yy;
+        let t115 = w_a1_q3_z * p.a1_q3_inertia_yy;
+        let t116 = w_a1_q3_z * p.a1_q3_inertia_zz;
+        let t117 = w_a1_q3_x * p.a1_q3_inertia_zz;
+        let t118 = w_a1_q3_y * p.a1_q3_inertia_zz;
+        let t119 = w_platform_x * p.a2_mount_y;
+        let t120 = p.a2_mount_z * p.a2_mount_z;
+        let t121 = w_platform_y * p.a2_mount_z;
+        let t122 = w_platform_z * p.a2_mount_y;
+        let t123 = t121 - t122;
+        let t124 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+        let t125 = t119;
+        let t126 = w_platform_y * p.a2_mount_x;
+        let t127 = t125 - t126;
+        let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+        let t128 = c_pitch * c_a2_q1;
+        let t129 = c_a2_q1 * c_a2_q1;
+        let t130 = c_pitch * s_a2_q1;
+        let t131 = c_a2_q1 * s_a2_q1;
+        let t132 = s_a2_q1 * s_a2_q1;
+        let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+        let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+        let w_a2_q1_z = w_platform_z + a2_q1_dot;
+        let t133 = s_roll * s_a2_q1 - c_a2_q1 * t8;
+        let t134 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+        let t135 = p.a2_q1_mass * p.a2_q1_com_z;
+        let t136 = w_a2_q1_y * p.a2_q1_com_z;
+        let t137 = w_a2_q1_z * p.a2_q1_com_z;
+        let t138 = w_a2_q1_x * p.a2_q1_com_z;
+        let t139 = w_a2_q1_x * p.a2_q1_inertia_xx;
+        let t140 = w_a2_q1_y * p.a2_q1_inertia_xx;
+        let t141 = w_a2_q1_z * p.a2_q1_inertia_xx;
+        let t142 = w_a2_q1_y * p.a2_q1_inertia_yy;
+        let t143 = w_a2_q1_x * p.a2_q1_inertia_yy;
+        let t144 = w_a2_q1_z * p.a2_q1_inertia_yy;
+        let t145 = w_a2_q1_y * p.a2_q2_origin_z;
+        let t146 = w_a2_q1_z * p.a2_q2_origin_z;
+        let t147 = w_a2_q1_x * p.a2_q2_origin_z;
+        let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
+        let t148 = w_a2_q1_y * c_a2_q2;
+        let t149 = s_a2_q1 * c_a2_q2;
+        let t150 = w_a2_q1_y * s_a2_q2;
+        let t151 = s_a2_q1 * s_a2_q2;
+        let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
+        let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+        let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+        let t152 = t133 * c_a2_q2 - s_a2_q2 * t4;
+        let t153 = t133 * s_a2_q2 + c_a2_q2 * t4;
+        let t154 = p.a2_q2_mass * p.a2_q2_com_x;
+        let t155 = w_a2_q2_x * p.a2_q2_com_x;
+        let t156 = w_a2_q2_z * p.a2_q2_com_x;
+        let t157 = w_a2_q2_y * p.a2_q2_com_x;
+        let t158 = w_a2_q2_y * p.a2_q2_inertia_yy;
+        let t159 = w_a2_q2_x * p.a2_q2_inertia_yy;
+        let t160 = w_a2_q2_z * p.a2_q2_inertia_yy;
+        let t161 = w_a2_q2_z * p.a2_q2_inertia_zz;
+        let t162 = w_a2_q2_x * p.a2_q2_inertia_zz;
+        let t163 = w_a2_q2_y * p.a2_q2_inertia_zz;
+        let t164 = w_a2_q2_y * p.a2_q3_origin_x;
+        let t165 = w_a2_q2_z * p.a2_q3_origin_x;
+        let t166 = w_a2_q2_x * p.a2_q3_origin_x;
+        let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+        let t167 = c_a2_q2 * s_a2_q3;
+        let t168 = s_a2_q2 * s_a2_q3;
+        let t169 = w_a2_q2_x * c_a2_q3;
+        let w_a2_q3_x = t169 - w_a2_q2_z * s_a2_q3;
+        let t170 = w_a2_q2_x * s_a2_q3;
+        let w_a2_q3_z = t170 + w_a2_q2_z * c_a2_q3;
+        let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+        let t171 = t152 * c_a2_q3 - t153 * s_a2_q3;
+        let t172 = t152 * s_a2_q3 + t153 * c_a2_q3;
+        let t173 = c_a2_q3 * p.a2_q3_mass;
+        let t174 = s_a2_q3 * p.a2_q3_mass;
+        let t175 = p.a2_q3_origin_x * p.a2_q3_mass;
+        let t176 = p.a2_q3_mass * p.a2_q3_com_x;
+        let t177 = w_a2_q3_x * p.a2_q3_com_x;
+        let t178 = w_a2_q3_z * p.a2_q3_com_x;
+        let t179 = w_a2_q3_y * p.a2_q3_com_x;
+        let t180 = w_a2_q3_y * p.a2_q3_inertia_yy;
+        let t181 = w_a2_q3_x * p.a2_q3_inertia_yy;
+        let t182 = w_a2_q3_z * p.a2_q3_inertia_yy;
+        let t183 = w_a2_q3_z * p.a2_q3_inertia_zz;
+        let t184 = w_a2_q3_x * p.a2_q3_inertia_zz;
+        let t185 = w_a2_q3_y * p.a2_q3_inertia_zz;
+        let t186 = p.front_left_point_y * p.front_left_stiffness;
+        let t187 = p.front_left_stiffness * (-(z + (s_roll * p.front_left_point_y + t29 - t30))
+                + p.front_left_free_length + h_front_left);
+        let t188 = p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (p.front_left_point_y * t1
+                                + (-t2 * t27 - pitch_dot * p.front_left_point_z * t8)
+                                - (pitch_dot * p.front_left_point_x * t4 - t2 * t24))));
+        let t189 = p.front_right_point_y * p.front_right_stiffness;
+        let t190 = p.front_right_stiffness * (-(z + (s_roll * p.front_right_point_y + t36 - t37))
+                + p.front_right_free_length + h_front_right);
+        let t191 = p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (p.front_right_point_y * t1
+                                + (-t2 * t34 - pitch_dot * p.front_right_point_z * t8)
+                                - (pitch_dot * p.front_right_point_x * t4 - t2 * t31))));
+        let t192 = p.rear_left_point_y * p.rear_left_stiffness;
+        let t193 = p.rear_left_stiffness * (-(z + (s_roll * p.rear_left_point_y + t43 - t44))
+                + p.rear_left_free_length + h_rear_left);
+        let t194 = p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (p.rear_left_point_y * t1
+                                + (-t2 * t41 - pitch_dot * p.rear_left_point_z * t8)
+                                - (pitch_dot * p.rear_left_point_x * t4 - t2 * t38))));
+        let t195 = p.rear_right_point_y * p.rear_right_stiffness;
+        let t196 = p.rear_right_stiffness * (-(z + (s_roll * p.rear_right_point_y + t50 - t51))
+                + p.rear_right_free_length + h_rear_right);
+        let t197 = p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (p.rear_right_point_y * t1
+                                + (-t2 * t48 - pitch_dot * p.rear_right_point_z * t8)
+                                - (pitch_dot * p.rear_right_point_x * t4 - t2 * t45))));
+        let t198 = -p.a2_mount_y * t8 - s_roll * p.a2_mount_x;
+        let t199 = s_roll * p.a2_mount_z - p.a2_mount_y * t4;
+        let t200 = p.a2_mount_x * t4 + p.a2_mount_z * t8;
+        let t201 = -p.a1_mount_y * t8 - s_roll * p.a1_mount_x;
+        let t202 = s_roll * p.a1_mount_z - p.a1_mount_y * t4;
+        let t203 = p.a1_mount_x * t4 + p.a1_mount_z * t8;
+        let t204 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+        let t205 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+        let t206 = s_a2_q2 * t128 + s_pitch * c_a2_q2;
+        let t207 = c_a2_q2 * t128 - s_pitch * s_a2_q2;
+        let t208 = s_a2_q3 * t207 + c_a2_q3 * t206;
+        let t209 = s_a1_q2 * t61 + s_pitch * c_a1_q2;
+        let t210 = c_a1_q2 * t61 - s_pitch * s_a1_q2;
+        let t211 = s_a1_q3 * t210 + c_a1_q3 * t209;
+        let t212 = s_a2_q3 * t149 + c_a2_q3 * t151;
+        let t213 = s_a1_q3 * t82 + c_a1_q3 * t84;
+        let t214 = -t101 + c_a1_q2 * c_a1_q3;
+        let t215 = p.a1_q2_com_x * t87;
+        let t216 = c_a1_q3 * t109;
+        let t217 = s_a1_q3 * t109;
+        let t218 = s_a1_q2 * t217;
+        let t219 = -c_a1_q2 * t216 + t218;
+        let t220 = c_a1_q2 * t217;
+        let t221 = -s_a1_q2 * t216 - t220;
+        let t222 = s_a1_q1 * t221;
+        let t223 = c_a1_q1 * t221;
+        let t224 = s_pitch * t219 + t221 * t61;
+        let t225 = c_pitch * t219 - s_pitch * t223;
+        let t226 = c_roll * t222 - s_roll * t225;
+        let t227 = p.a1_mount_x * t222 - p.a1_mount_y * t223;
+        let t228 = p.a1_q3_com_x * t109;
+        let t229 = p.a1_q3_inertia_yy + t228;
+        let t230 = p.a1_q3_origin_x * t216;
+        let t231 = t229 + t230;
+        let t232 = p.a1_q2_origin_z * t221 + t231;
+        let t233 = -t168 + c_a2_q2 * c_a2_q3;
+        let t234 = p.a2_q2_com_x * t154;
+        let t235 = c_a2_q3 * t176;
+        let t236 = s_a2_q3 * t176;
+        let t237 = s_a2_q2 * t236;
+        let t238 = -c_a2_q2 * t235 + t237;
+        let t239 = c_a2_q2 * t236;
+        let t240 = -s_a2_q2 * t235 - t239;
+        let t241 = s_a2_q1 * t240;
+        let t242 = c_a2_q1 * t240;
+        let t243 = s_pitch * t238 + t240 * t128;
+        let t244 = c_pitch * t238 - s_pitch * t242;
+        let t245 = c_roll * t241 - s_roll * t244;
+        let t246 = p.a2_mount_x * t241 - p.a2_mount_y * t242;
+        let t247 = p.a2_q3_com_x * t176;
+        let t248 = p.a2_q3_inertia_yy + t247;
+        let t249 = p.a2_q3_origin_x * t235;
+        let t250 = t248 + t249;
+        let t251 = p.a2_q2_origin_z * t240 + t250;
+        let t252 = p.a1_q1_com_z * t68;
+        let t253 = p.a1_q3_inertia_zz + t228;
+        let t254 = s_a1_q3 * t253;
+        let t255 = p.a2_q1_com_z * t135;
+        let t256 = p.a2_q3_inertia_zz + t247;
+        let t257 = s_a2_q3 * t256;
+        let t258 = c_a2_q3 * t257 + p.a2_q3_origin_x * t236;
+        let t259 = p.a2_q3_origin_x * t175 + 2.0 * t249;
+        let t260 = (p.a2_q2_inertia_yy + t234) + (t248 + t259);
+        let t261 = (p.a2_q2_inertia_zz + t234) + (c_a2_q3 * c_a2_q3 * t256 + t259);
+        let t262 = p.a2_q2_mass + p.a2_q3_mass;
+        let t263 = p.a2_q2_origin_z * t262;
+        let t264 = t154 + (t175 + t235);
+        let t265 = -t237 + c_a2_q2 * t264;
+        let t266 = c_a2_q1 * t265;
+        let t267 = s_a2_q1 * t265;
+        let t268 = -t239 - s_a2_q2 * t264;
+        let t269 = s_a2_q1 * t268;
+        let t270 = c_a2_q1 * t268;
+        let t271 = s_a2_q2 * t258;
+        let t272 = t167 * t257 + t271;
+        let t273 = c_a2_q2 * t258;
+        let t274 = t273 + s_a2_q2 * t261;
+        let t275 = c_a2_q2 * (-t271 + c_a2_q2 * t261) - s_a2_q2 * (t273 - t168 * t257);
+        let t276 = p.a2_q2_origin_z * t268;
+        let t277 = p.a2_q2_origin_z * t263 + 2.0 * t276;
+        let t278 = (c_a2_q2 * t274 - s_a2_q2 * t272) - p.a2_q2_origin_z * t265;
+        let t279 = (p.a2_q1_inertia_xx + t255) + ((c_a2_q2 * t272 + s_a2_q2 * t274) + t277);
+        let t280 = (p.a2_q1_inertia_yy + t255) + (t260 + t277);
+        let t281 = p.a2_q1_mass + t262;
+        let t282 = p.a2_mount_x * t281;
+        let t283 = p.a2_mount_y * t281;
+        let t284 = t135 + (t268 + t263);
+        let t285 = p.a2_mount_x * t266;
+        let t286 = p.a2_mount_y * t267;
+        let t287 = t285 + t286;
+        let t288 = p.a2_mount_z * t284;
+        let t289 = t281 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t120)
+            + 2.0 * (t288 + t287);
+        let t290 = c_a2_q1 * t278 - p.a2_mount_z * t266;
+        let t291 = s_a2_q1 * t278 - p.a2_mount_z * t267;
+        let t292 = c_a1_q3 * t254 + p.a1_q3_origin_x * t217;
+        let t293 = p.a1_q3_origin_x * t108 + 2.0 * t230;
+        let t294 = (p.a1_q2_inertia_yy + t215) + (t229 + t293);
+        let t295 = (p.a1_q2_inertia_zz + t215) + (c_a1_q3 * c_a1_q3 * t253 + t293);
+        let t296 = p.a1_q2_mass + p.a1_q3_mass;
+        let t297 = p.a1_q2_origin_z * t296;
+        let t298 = t87 + (t108 + t216);
+        let t299 = -t218 + c_a1_q2 * t298;
+        let t300 = c_a1_q1 * t299;
+        let t301 = s_a1_q1 * t299;
+        let t302 = -t220 - s_a1_q2 * t298;
+        let t303 = s_a1_q1 * t302;
+        let t304 = c_a1_q1 * t302;
+        let t305 = s_a1_q2 * t292;
+        let t306 = t100 * t254 + t305;
+        let t307 = c_a1_q2 * t292;
+        let t308 = t307 + s_a1_q2 * t295;
+        let t309 = c_a1_q2 * (-t305 + c_a1_q2 * t295) - s_a1_q2 * (t307 - t101 * t254);
+        let t310 = p.a1_q2_origin_z * t302;
+        let t311 = p.a1_q2_origin_z * t297 + 2.0 * t310;
+        let t312 = (c_a1_q2 * t308 - s_a1_q2 * t306) - p.a1_q2_origin_z * t299;
+        let t313 = (p.a1_q1_inertia_xx + t252) + ((c_a1_q2 * t306 + s_a1_q2 * t308) + t311);
+        let t314 = (p.a1_q1_inertia_yy + t252) + (t294 + t311);
+        let t315 = p.a1_q1_mass + t296;
+        let t316 = p.a1_mount_x * t315;
+        let t317 = p.a1_mount_y * t315;
+        let t318 = t68 + (t302 + t297);
+        let t319 = p.a1_mount_x * t300;
+        let t320 = p.a1_mount_y * t301;
+        let t321 = t319 + t320;
+        let t322 = p.a1_mount_z * t318;
+        let t323 = t315 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t53)
+            + 2.0 * (t322 + t321);
+        let t324 = c_a1_q1 * t312 - p.a1_mount_z * t300;
+        let t325 = s_a1_q1 * t312 - p.a1_mount_z * t301;
+        let t326 = (p.platform_inertia_xx
+                + ((t279 * t129 + t280 * t132) - p.a2_mount_x * t282 - 2.0 * t285 + t289))
+            + ((t313 * t62 + t314 * t65) - p.a1_mount_x * t316 - 2.0 * t319 + t323);
+        let t327 = ((t279 * t131 - t280 * t131) - p.a2_mount_y * t282 - p.a2_mount_x * t267
+                - p.a2_mount_y * t266)
+            + ((t313 * t64 - t314 * t64) - p.a1_mount_y * t316 - p.a1_mount_x * t301
+                    - p.a1_mount_y * t300);
+        let t328 = (-p.a2_mount_z * t282 - p.a2_mount_x * t284 + t290)
+            + (-p.a1_mount_z * t316 - p.a1_mount_x * t318 + t324);
+        let t329 = (p.platform_inertia_yy
+                + ((t279 * t132 + t280 * t129) - p.a2_mount_y * t283 - 2.0 * t286 + t289))
+            + ((t313 * t65 + t314 * t62) - p.a1_mount_y * t317 - 2.0 * t320 + t323);
+        let t330 = (-p.a2_mount_z * t283 - p.a2_mount_y * t284 + t291)
+            + (-p.a1_mount_z * t317 - p.a1_mount_y * t318 + t325);
+        let t331 = (p.platform_inertia_zz + (t275 - t281 * t120 - 2.0 * t288 + t289))
+            + (t309 - t315 * t53 - 2.0 * t322 + t323);
+        let t332 = (p.platform_mass + t281) + t315;
+        let t333 = (t266 + t282) + (t300 + t316);
+        let t334 = (t267 + t283) + (t301 + t317);
+        let t335 = (t284 + p.a2_mount_z * t281) + (t318 + p.a1_mount_z * t315);
+        let t336 = c_pitch * t333 + s_pitch * t335;
+        let t337 = c_pitch * t335 - s_pitch * t333;
+        let t338 = s_pitch * t328;
+        let t339 = c_pitch * t326 + t338;
+        let t340 = c_pitch * t327 + s_pitch * t330;
+        let t341 = c_pitch * t328;
+        let t342 = t341 + s_pitch * t331;
+        let t343 = c_pitch * t330 - s_pitch * t327;
+        let t344 = c_roll * t334 - s_roll * t337;
+        let t345 = c_roll * t343 + s_roll * t329;
+        let t346 = -s_roll * t334 - c_roll * t337;
+        let t347 = -t336;
+        let t348 = s_roll * t347;
+        let t349 = t324;
+        let t350 = t325;
+        let t351 = t309 + (t321);
+        let t352 = t299 * t63;
+        let t353 = s_pitch * t301;
+        let t354 = c_roll * t300 - s_roll * t353;
+        let t355 = -t299;
+        let t356 = t294 + t310;
+        let t357 = p.a1_mount_x * t303 - p.a1_mount_y * t304;
+        let t358 = -s_a1_q1 * t356 + (p.a1_mount_y * t355 - p.a1_mount_z * t303);
+        let t359 = c_a1_q1 * t356 + (p.a1_mount_z * t304 - p.a1_mount_x * t355);
+        let t360 = t302 * t61 + s_pitch * t355;
+        let t361 = c_pitch * t355 - s_pitch * t304;
+        let t362 = c_roll * t303 - s_roll * t361;
+        let t363 = -s_a1_q1 * t232 + (p.a1_mount_y * t219 - p.a1_mount_z * t222);
+        let t364 = c_a1_q1 * t232 + (p.a1_mount_z * t223 - p.a1_mount_x * t219);
+        let t365 = t290;
+        let t366 = t291;
+        let t367 = t275 + (t287);
+        let t368 = t265 * t130;
+        let t369 = s_pitch * t267;
+        let t370 = c_roll * t266 - s_roll * t369;
+        let t371 = -t265;
+        let t372 = t260 + t276;
+        let t373 = p.a2_mount_x * t269 - p.a2_mount_y * t270;
+        let t374 = -s_a2_q1 * t372 + (p.a2_mount_y * t371 - p.a2_mount_z * t269);
+        let t375 = c_a2_q1 * t372 + (p.a2_mount_z * t270 - p.a2_mount_x * t371);
+        let t376 = t268 * t128 + s_pitch * t371;
+        let t377 = c_pitch * t371 - s_pitch * t270;
+        let t378 = c_roll * t269 - s_roll * t377;
+        let t379 = -s_a2_q1 * t251 + (p.a2_mount_y * t238 - p.a2_mount_z * t241);
+        let t380 = c_a2_q1 * t251 + (p.a2_mount_z * t242 - p.a2_mount_x * t238);
+        let t381 = p.rear_right_point_x * t9;
+        let t382 = p.rear_right_damping * t381;
+        let t383 = p.rear_right_point_x * t4;
+        let t384 = p.rear_right_damping * t383;
+        let t385 = p.rear_right_point_z * t8;
+        let t386 = p.rear_right_damping * t385;
+        let t387 = p.rear_right_point_z * t5;
+        let t388 = p.rear_right_damping * t387;
+        let t389 = p.rear_left_point_x * t9;
+        let t390 = p.rear_left_damping * t389;
+        let t391 = p.rear_left_point_x * t4;
+        let t392 = p.rear_left_damping * t391;
+        let t393 = p.rear_left_point_z * t8;
+        let t394 = p.rear_left_damping * t393;
+        let t395 = p.rear_left_point_z * t5;
+        let t396 = p.rear_left_damping * t395;
+        let t397 = p.front_right_point_x * t9;
+        let t398 = p.front_right_damping * t397;
+        let t399 = p.front_right_point_x * t4;
+        let t400 = p.front_right_damping * t399;
+        let t401 = p.front_right_point_z * t8;
+        let t402 = p.front_right_damping * t401;
+        let t403 = p.front_right_point_z * t5;
+        let t404 = p.front_right_damping * t403;
+        let t405 = p.front_left_point_x * t9;
+        let t406 = p.front_left_damping * t405;
+        let t407 = p.front_left_point_x * t4;
+        let t408 = p.front_left_damping * t407;
+        let t409 = p.front_left_point_z * t8;
+        let t410 = p.front_left_damping * t409;
+        let t411 = p.front_left_point_z * t5;
+        let t412 = p.front_left_damping * t411;
+        let t413 = pitch_dot * w_platform_x;
+        let t414 = w_platform_x * t57;
+        let t415 = a1_q1_dot * w_a1_q1_y;
+        let t416 = w_a1_q1_z * t78;
+        let t417 = a1_q2_dot * w_a1_q2_x;
+        let t418 = w_a1_q2_x * t98;
+        let t419 = w_platform_x * t124;
+        let t420 = a2_q1_dot * w_a2_q1_y;
+        let t421 = w_a2_q1_z * t145;
+        let t422 = a2_q2_dot * w_a2_q2_x;
+        let t423 = w_a2_q2_x * t165;
+        let t424 = w_platform_x * t18;
+        let t425 = w_a1_q1_z * t69;
+        let t426 = w_a1_q2_z * t88;
+        let t427 = w_a1_q2_x * t91;
+        let t428 = w_a1_q3_z * t110;
+        let t429 = w_a1_q3_y * t116 - w_a1_q3_z * t113;
+        let t430 = w_a1_q3_x * t113;
+        let t431 = w_a2_q1_z * t136;
+        let t432 = w_a2_q2_z * t155;
+        let t433 = w_a2_q2_x * t158;
+        let t434 = w_a2_q3_z * t177;
+        let t435 = w_a2_q3_y * t183 - w_a2_q3_z * t180;
+        let t436 = w_a2_q3_x * t180;
+        let t437 = c_a2_q3 * t435;
+        let t438 = s_a2_q3 * t435;
+        let t439 = c_a1_q3 * t429;
+        let t440 = s_a1_q3 * t429;
+        let t441 = t196 * t46 + t193 * t39 + t190 * t32 + t187 * t25;
+        let t442 = -t196 * t49 - t193 * t42 - t190 * t35 - t187 * t28;
+        let t443 = -p.rear_right_point_y * t196 - p.rear_left_point_y * t193
+            - p.front_right_point_y * t190 - p.front_left_point_y * t187;
+        let t444 = t196 * t45 + t193 * t38 + t190 * t31 + t187 * t24 - t196 * t48 - t193 * t41
+            - t190 * t34 - t187 * t27;
+        let t445 = -p.gravity_z + z_ddot;
+        let t446 = c_yaw * x_ddot + s_yaw * y_ddot;
+        let t447 = c_yaw * y_ddot - s_yaw * x_ddot;
+        let t448 = roll_dot * t0 + s_roll * yaw_ddot;
+        let t449 = -yaw_dot * t2 + c_roll * yaw_ddot;
+        let t450 = c_roll * t447 + s_roll * t445;
+        let t451 = c_roll * t445 - s_roll * t447;
+        let t452 = c_pitch * roll_ddot - s_pitch * t449;
+        let t453 = s_pitch * roll_ddot + c_pitch * t449;
+        let t454 = -pitch_dot * w_platform_z + t452;
+        let t455 = t413 + t453;
+        let t456 = c_pitch * t446 - s_pitch * t451;
+        let t457 = s_pitch * t446 + c_pitch * t451;
+        let t458 = t448 + pitch_ddot;
+        let t459 = (w_platform_y * t60 - w_platform_z * t57)
+            + (t456 + (p.a1_mount_z * t458 - p.a1_mount_y * t455));
+        let t460 = (w_platform_z * t56 - w_platform_x * t60)
+            + (t450 + (p.a1_mount_x * t455 - p.a1_mount_z * t454));
+        let t461 = (t414 - w_platform_y * t56)
+            + (t457 + (p.a1_mount_y * t454 - p.a1_mount_x * t458));
+        let t462 = c_a1_q1 * t454 + s_a1_q1 * t458;
+        let t463 = c_a1_q1 * t458 - s_a1_q1 * t454;
+        let t464 = t415 + t462;
+        let t465 = -a1_q1_dot * w_a1_q1_x + t463;
+        let t466 = c_a1_q1 * t459 + s_a1_q1 * t460;
+        let t467 = c_a1_q1 * t460 - s_a1_q1 * t459;
+        let t468 = t455 + a1_q1_ddot;
+        let t469 = w_a1_q1_x * t79 + (t466 + p.a1_q2_origin_z * t465);
+        let t470 = t416 + (t467 - p.a1_q2_origin_z * t464);
+        let t471 = (-w_a1_q1_y * t78 - w_a1_q1_x * t80) + t461;
+        let t472 = c_a1_q2 * t464 - s_a1_q2 * t468;
+        let t473 = s_a1_q2 * t464 + c_a1_q2 * t468;
+        let t474 = -a1_q2_dot * w_a1_q2_z + t472;
+        let t475 = t417 + t473;
+        let t476 = c_a1_q2 * t469 - s_a1_q2 * t471;
+        let t477 = s_a1_q2 * t469 + c_a1_q2 * t471;
+        let t478 = t465 + a1_q2_ddot;
+        let t479 = (-w_a1_q2_z * t98 - w_a1_q2_y * t97) + t476;
+        let t480 = t418 + (t477 - p.a1_q3_origin_x * t478);
+        let t481 = a1_q3_dot * w_a1_q3_x + (s_a1_q3 * t474 + c_a1_q3 * t475);
+        let t482 = c_a1_q3 * t479 - s_a1_q3 * t480;
+        let t483 = s_a1_q3 * t479 + c_a1_q3 * t480;
+        let t484 = t478 + a1_q3_ddot;
+        let t485 = (w_platform_y * t127 - w_platform_z * t124)
+            + (t456 + (p.a2_mount_z * t458 - p.a2_mount_y * t455));
+        let t486 = (w_platform_z * t123 - w_platform_x * t127)
+            + (t450 + (p.a2_mount_x * t455 - p.a2_mount_z * t454));
+        let t487 = (t419 - w_platform_y * t123)
+            + (t457 + (p.a2_mount_y * t454 - p.a2_mount_x * t458));
+        let t488 = c_a2_q1 * t454 + s_a2_q1 * t458;
+        let t489 = c_a2_q1 * t458 - s_a2_q1 * t454;
+        let t490 = t420 + t488;
+        let t491 = -a2_q1_dot * w_a2_q1_x + t489;
+        let t492 = c_a2_q1 * t485 + s_a2_q1 * t486;
+        let t493 = c_a2_q1 * t486 - s_a2_q1 * t485;
+        let t494 = t455 + a2_q1_ddot;
+        let t495 = w_a2_q1_x * t146 + (t492 + p.a2_q2_origin_z * t491);
+        let t496 = t421 + (t493 - p.a2_q2_origin_z * t490);
+        let t497 = (-w_a2_q1_y * t145 - w_a2_q1_x * t147) + t487;
+        let t498 = c_a2_q2 * t490 - s_a2_q2 * t494;
+        let t499 = s_a2_q2 * t490 + c_a2_q2 * t494;
+        let t500 = -a2_q2_dot * w_a2_q2_z + t498;
+        let t501 = t422 + t499;
+        let t502 = c_a2_q2 * t495 - s_a2_q2 * t497;
+        let t503 = s_a2_q2 * t495 + c_a2_q2 * t497;
+        let t504 = t491 + a2_q2_ddot;
+        let t505 = (-w_a2_q2_z * t165 - w_a2_q2_y * t164) + t502;
+        let t506 = t423 + (t503 - p.a2_q3_origin_x * t504);
+        let t507 = a2_q3_dot * w_a2_q3_x + (s_a2_q3 * t500 + c_a2_q3 * t501);
+        let t508 = c_a2_q3 * t505 - s_a2_q3 * t506;
+        let t509 = s_a2_q3 * t505 + c_a2_q3 * t506;
+        let t510 = t504 + a2_q3_ddot;
+        let t511 = p.platform_mass * t456;
+        let t512 = w_a1_q1_x * t70 + (t466 + p.a1_q1_com_z * t465);
+        let t513 = t425 + (t467 - p.a1_q1_com_z * t464);
+        let t514 = w_a1_q2_y * t88 + (t470 + p.a1_q2_com_x * t475);
+        let t515 = t426 + (t477 - p.a1_q2_com_x * t478);
+        let t516 = (-w_a1_q3_z * t111 - w_a1_q3_y * t112) + t482;
+        let t517 = w_a1_q3_y * t110
+            + ((w_a1_q2_x * t97 + (t470 + p.a1_q3_origin_x * t475)) + p.a1_q3_com_x * t481);
+        let t518 = t428 + (t483 - p.a1_q3_com_x * t484);
+        let t519 = -t518 * t109 + (-w_a1_q3_x * t116 + p.a1_q3_inertia_yy * t484);
+        let t520 = t517 * t109 + (t430 + p.a1_q3_inertia_zz * t481);
+        let t521 = w_a2_q1_x * t137 + (t492 + p.a2_q1_com_z * t491);
+        let t522 = t431 + (t493 - p.a2_q1_com_z * t490);
+        let t523 = w_a2_q2_y * t155 + (t496 + p.a2_q2_com_x * t501);
+        let t524 = t432 + (t503 - p.a2_q2_com_x * t504);
+        let t525 = (-w_a2_q3_z * t178 - w_a2_q3_y * t179) + t508;
+        let t526 = w_a2_q3_y * t177
+            + ((w_a2_q2_x * t164 + (t496 + p.a2_q3_origin_x * t501)) + p.a2_q3_com_x * t507);
+        let t527 = t434 + (t509 - p.a2_q3_com_x * t510);
+        let t528 = -t527 * t176 + (-w_a2_q3_x * t183 + p.a2_q3_inertia_yy * t510);
+        let t529 = t526 * t176 + (t436 + p.a2_q3_inertia_zz * t507);
+        let t530 = t525 * t173;
+        let t531 = t527 * t174;
+        let t532 = t527 * t173;
+        let t533 = t525 * t174;
+        let t534 = t532 - t533;
+        let t535 = s_a2_q3 * t529;
+        let t536 = c_a2_q3 * t529;
+        let t537 = p.a2_q2_mass * ((-w_a2_q2_z * t156 - w_a2_q2_y * t157) + t502) + (t530 + t531);
+        let t538 = p.a2_q2_mass * t523 + p.a2_q3_mass * t526;
+        let t539 = p.a2_q2_mass * t524 + t534;
+        let t540 = (w_a2_q2_y * t161 - w_a2_q2_z * t158) + (t437 + t535);
+        let t541 = (-t524 * t154 + (-w_a2_q2_x * t161 + p.a2_q2_inertia_yy * t504))
+            + (t528 - p.a2_q3_origin_x * t534);
+        let t542 = (t523 * t154 + (t433 + p.a2_q2_inertia_zz * t501))
+            + ((-t438 + t536) + t526 * t175);
+        let t543 = c_a2_q2 * t537;
+        let t544 = s_a2_q2 * t539;
+        let t545 = t543 + t544;
+        let t546 = c_a2_q2 * t539;
+        let t547 = s_a2_q2 * t537;
+        let t548 = c_a2_q2 * t540;
+        let t549 = s_a2_q2 * t542;
+        let t550 = c_a2_q2 * t542;
+        let t551 = s_a2_q2 * t540;
+        let t552 = p.a2_q1_mass * t521 + t545;
+        let t553 = p.a2_q1_mass * t522 + t538;
+        let t554 = p.a2_q1_mass * ((-w_a2_q1_y * t136 - w_a2_q1_x * t138) + t487) + (t546 - t547);
+        let t555 = (-t522 * t135 + (-w_a2_q1_z * t142 + p.a2_q1_inertia_xx * t490))
+            + ((t548 + t549) - p.a2_q2_origin_z * t538);
+        let t556 = (t521 * t135 + (w_a2_q1_z * t139 + p.a2_q1_inertia_yy * t491))
+            + (t541 + p.a2_q2_origin_z * t545);
+        let t557 = (w_a2_q1_x * t142 - w_a2_q1_y * t139) + (t550 - t551);
+        let t558 = c_a2_q1 * t552;
+        let t559 = s_a2_q1 * t553;
+        let t560 = t558 - t559;
+        let t561 = s_a2_q1 * t552;
+        let t562 = c_a2_q1 * t553;
+        let t563 = t561 + t562;
+        let t564 = c_a2_q1 * t555;
+        let t565 = s_a2_q1 * t556;
+        let t566 = s_a2_q1 * t555;
+        let t567 = c_a2_q1 * t556;
+        let t568 = t516 * t106;
+        let t569 = t518 * t107;
+        let t570 = t518 * t106;
+        let t571 = t516 * t107;
+        let t572 = t570 - t571;
+        let t573 = s_a1_q3 * t520;
+        let t574 = c_a1_q3 * t520;
+        let t575 = p.a1_q2_mass * ((-w_a1_q2_z * t89 - w_a1_q2_y * t90) + t476) + (t568 + t569);
+        let t576 = p.a1_q2_mass * t514 + p.a1_q3_mass * t517;
+        let t577 = p.a1_q2_mass * t515 + t572;
+        let t578 = (w_a1_q2_y * t94 - w_a1_q2_z * t91) + (t439 + t573);
+        let t579 = (-t515 * t87 + (-w_a1_q2_x * t94 + p.a1_q2_inertia_yy * t478))
+            + (t519 - p.a1_q3_origin_x * t572);
+        let t580 = (t514 * t87 + (t427 + p.a1_q2_inertia_zz * t475))
+            + ((-t440 + t574) + t517 * t108);
+        let t581 = c_a1_q2 * t575;
+        let t582 = s_a1_q2 * t577;
+        let t583 = t581 + t582;
+        let t584 = c_a1_q2 * t577;
+        let t585 = s_a1_q2 * t575;
+        let t586 = c_a1_q2 * t578;
+        let t587 = s_a1_q2 * t580;
+        let t588 = c_a1_q2 * t580;
+        let t589 = s_a1_q2 * t578;
+        let t590 = p.a1_q1_mass * t512 + t583;
+        let t591 = p.a1_q1_mass * t513 + t576;
+        let t592 = p.a1_q1_mass * ((-w_a1_q1_y * t69 - w_a1_q1_x * t71) + t461) + (t584 - t585);
+        let t593 = (-t513 * t68 + (-w_a1_q1_z * t75 + p.a1_q1_inertia_xx * t464))
+            + ((t586 + t587) - p.a1_q2_origin_z * t576);
+        let t594 = (t512 * t68 + (w_a1_q1_z * t72 + p.a1_q1_inertia_yy * t465))
+            + (t579 + p.a1_q2_origin_z * t583);
+        let t595 = (w_a1_q1_x * t75 - w_a1_q1_y * t72) + (t588 - t589);
+        let t596 = c_a1_q1 * t590;
+        let t597 = s_a1_q1 * t591;
+        let t598 = t596 - t597;
+        let t599 = s_a1_q1 * t590;
+        let t600 = c_a1_q1 * t591;
+        let t601 = t599 + t600;
+        let t602 = c_a1_q1 * t593;
+        let t603 = s_a1_q1 * t594;
+        let t604 = s_a1_q1 * t593;
+        let t605 = c_a1_q1 * t594;
+        let t606 = (t511 + t560) + t598;
+        let t607 = (p.platform_mass * t450 + t563) + t601;
+        let t608 = (p.platform_mass * t457 + t554) + t592;
+        let t609 = (((w_platform_y * t21 - w_platform_z * t18) + p.platform_inertia_xx * t454)
+                + ((t564 - t565) + (p.a2_mount_y * t554 - p.a2_mount_z * t563)))
+            + ((t602 - t603) + (p.a1_mount_y * t592 - p.a1_mount_z * t601));
+        let t610 = (((w_platform_z * t15 - w_platform_x * t21) + p.platform_inertia_yy * t458)
+                + ((t566 + t567) + (p.a2_mount_z * t560 - p.a2_mount_x * t554)))
+            + ((t604 + t605) + (p.a1_mount_z * t598 - p.a1_mount_x * t592));
+        let t611 = (((t424 - w_platform_y * t15) + p.platform_inertia_zz * t455)
+                + (t557 + (p.a2_mount_x * t563 - p.a2_mount_y * t560)))
+            + (t595 + (p.a1_mount_x * t601 - p.a1_mount_y * t598));
+        let t612 = c_pitch * t606;
+        let t613 = s_pitch * t608;
+        let t614 = t612 + t613;
+        let t615 = c_pitch * t608;
+        let t616 = s_pitch * t606;
+        let t617 = t615 - t616;
+        let t618 = c_pitch * t609;
+        let t619 = s_pitch * t611;
+        let t620 = c_pitch * t611;
+        let t621 = s_pitch * t609;
+        let t622 = t620 - t621;
+        let t623 = c_roll * t607;
+        let t624 = s_roll * t617;
+        let t625 = t623 - t624;
+        let t626 = s_roll * t607;
+        let t627 = c_roll * t617;
+        let t628 = c_yaw * t614;
+        let t629 = s_yaw * t625;
+        let t630 = s_yaw * t614;
+        let t631 = c_yaw * t625;
+        let t632 = p.rear_right_stiffness * t45;
+        let t633 = p.rear_left_stiffness * t38;
+        let t634 = p.front_right_stiffness * t31;
+        let t635 = p.front_left_stiffness * t24;
+        let t636 = p.rear_right_stiffness * t48;
+        let t637 = p.rear_left_stiffness * t41;
+        let t638 = p.front_right_stiffness * t34;
+        let t639 = p.front_left_stiffness * t27;
+        let t640 = p.rear_right_stiffness * t46;
+        let t641 = p.rear_left_stiffness * t39;
+        let t642 = p.front_right_stiffness * t32;
+        let t643 = p.front_left_stiffness * t25;
+        let t644 = p.rear_right_stiffness * t49;
+        let t645 = p.rear_left_stiffness * t42;
+        let t646 = p.front_right_stiffness * t35;
+        let t647 = p.front_left_stiffness * t28;
+        let t648 = -t446;
+        let t649 = c_roll * t648;
+        let t650 = c_pitch * t447 + t648 * t9;
+        let t651 = c_a2_q1 * t650 + s_a2_q1 * t649;
+        let t652 = s_pitch * t447 - t648 * t5;
+        let t653 = c_a2_q2 * t651 - s_a2_q2 * t652;
+        let t654 = s_a2_q2 * t651 + c_a2_q2 * t652;
+        let t655 = c_a2_q3 * t653 - s_a2_q3 * t654;
+        let t656 = s_a2_q3 * t653 + c_a2_q3 * t654;
+        let t657 = p.a2_q2_mass * t653 + (t655 * t173 + t656 * t174);
+        let t658 = t656 * t173 - t655 * t174;
+        let t659 = p.a2_q2_mass * t654 + t658;
+        let t660 = c_a2_q2 * t657 + s_a2_q2 * t659;
+        let t661 = p.a2_q1_mass * t651 + t660;
+        let t662 = c_a2_q1 * t649 - s_a2_q1 * t650;
+        let t663 = p.a2_q2_mass * t662 + p.a2_q3_mass * t662;
+        let t664 = p.a2_q1_mass * t662 + t663;
+        let t665 = c_a2_q1 * t661 - s_a2_q1 * t664;
+        let t666 = c_a1_q1 * t650 + s_a1_q1 * t649;
+        let t667 = c_a1_q2 * t666 - s_a1_q2 * t652;
+        let t668 = s_a1_q2 * t666 + c_a1_q2 * t652;
+        let t669 = c_a1_q3 * t667 - s_a1_q3 * t668;
+        let t670 = s_a1_q3 * t667 + c_a1_q3 * t668;
+        let t671 = p.a1_q2_mass * t667 + (t669 * t106 + t670 * t107);
+        let t672 = t670 * t106 - t669 * t107;
+        let t673 = p.a1_q2_mass * t668 + t672;
+        let t674 = c_a1_q2 * t671 + s_a1_q2 * t673;
+        let t675 = p.a1_q1_mass * t666 + t674;
+        let t676 = c_a1_q1 * t649 - s_a1_q1 * t650;
+        let t677 = p.a1_q2_mass * t676 + p.a1_q3_mass * t676;
+        let t678 = p.a1_q1_mass * t676 + t677;
+        let t679 = c_a1_q1 * t675 - s_a1_q1 * t678;
+        let t680 = (p.platform_mass * t650 + t665) + t679;
+        let t681 = p.a2_q1_mass * t652 + (c_a2_q2 * t659 - s_a2_q2 * t657);
+        let t682 = p.a1_q1_mass * t652 + (c_a1_q2 * t673 - s_a1_q2 * t671);
+        let t683 = (p.platform_mass * t652 + t681) + t682;
+        let t684 = c_pitch * t680 + s_pitch * t683;
+        let t685 = s_a2_q1 * t661 + c_a2_q1 * t664;
+        let t686 = s_a1_q1 * t675 + c_a1_q1 * t678;
+        let t687 = (p.platform_mass * t649 + t685) + t686;
+        let t688 = c_pitch * t683 - s_pitch * t680;
+        let t689 = c_roll * t687 - s_roll * t688;
+        let t690 = t662 * t176;
+        let t691 = t662 * t154 + (c_a2_q3 * t690 + t662 * t175);
+        let t692 = -t662 * t135 + ((t690 * t167 + s_a2_q2 * t691) - p.a2_q2_origin_z * t663);
+        let t693 = t656 * t176;
+        let t694 = -t654 * t154 + (-t693 - p.a2_q3_origin_x * t658);
+        let t695 = t651 * t135 + (t694 + p.a2_q2_origin_z * t660);
+        let t696 = t676 * t109;
+        let t697 = t676 * t87 + (c_a1_q3 * t696 + t676 * t108);
+        let t698 = -t676 * t68 + ((t696 * t100 + s_a1_q2 * t697) - p.a1_q2_origin_z * t677);
+        let t699 = t670 * t109;
+        let t700 = -t668 * t87 + (-t699 - p.a1_q3_origin_x * t672);
+        let t701 = t666 * t68 + (t700 + p.a1_q2_origin_z * t674);
+        let t702 = ((s_a2_q1 * t692 + c_a2_q1 * t695) + (p.a2_mount_z * t665 - p.a2_mount_x * t681))
+            + ((s_a1_q1 * t698 + c_a1_q1 * t701) + (p.a1_mount_z * t679 - p.a1_mount_x * t682));
+        let t703 = c_a2_q2 * t691 - t690 * t168;
+        let t704 = c_a1_q2 * t697 - t696 * t101;
+        let t705 = (t703 + (p.a2_mount_x * t685 - p.a2_mount_y * t665))
+            + (t704 + (p.a1_mount_x * t686 - p.a1_mount_y * t679));
+        let t706 = ((c_a2_q1 * t692 - s_a2_q1 * t695) + (p.a2_mount_y * t681 - p.a2_mount_z * t685))
+            + ((c_a1_q1 * t698 - s_a1_q1 * t701) + (p.a1_mount_y * t682 - p.a1_mount_z * t686));
+        let t707 = -t450;
+        let t708 = c_pitch * t707;
+        let t709 = s_pitch * t707;
+        let t710 = t709;
+        let t711 = yaw_dot * t9;
+        let t712 = s_a2_q1 * t0;
+        let t713 = c_a2_q1 * t711 + t712;
+        let t714 = yaw_dot * t5;
+        let t715 = p.a2_mount_x * t0;
+        let t716 = p.a2_mount_y * t711 - t715;
+        let t717 = -p.a2_mount_x * t714 - p.a2_mount_z * t711;
+        let t718 = -t448;
+        let t719 = pitch_dot * t711 + c_pitch * t718;
+        let t720 = ((t127 * t0 + w_platform_y * t716) - (w_platform_z * t717 - t124 * t714))
+            + (-t710 + (p.a2_mount_z * t449 - p.a2_mount_y * t719));
+        let t721 = p.a2_mount_z * t0;
+        let t722 = t721 + p.a2_mount_y * t714;
+        let t723 = pitch_dot * t714 - s_pitch * t718;
+        let t724 = ((w_platform_z * t722 - t123 * t714) - (t127 * t711 + w_platform_x * t716))
+            + (t451 + (p.a2_mount_x * t719 - p.a2_mount_z * t723));
+        let t725 = c_a2_q1 * t720 + s_a2_q1 * t724;
+        let t726 = -a2_q1_dot * t713 + (c_a2_q1 * t449 - s_a2_q1 * t723);
+        let t727 = (t713 * t137 - t714 * t138) + (t725 + p.a2_q1_com_z * t726);
+        let t728 = s_a2_q2 * t713 - c_a2_q2 * t714;
+        let t729 = c_a2_q1 * t0;
+        let t730 = t729 - s_a2_q1 * t711;
+        let t731 = (t713 * t146 - t714 * t147) + (t725 + p.a2_q2_origin_z * t726);
+        let t732 = t708;
+        let t733 = ((t124 * t711 + w_platform_x * t717) - (t123 * t0 + w_platform_y * t722))
+            + (t732 + (p.a2_mount_y * t723 - p.a2_mount_x * t449));
+        let t734 = (-2.0 * (t730 * t145 + t713 * t147)) + t733;
+        let t735 = c_a2_q2 * t731 - s_a2_q2 * t734;
+        let t736 = c_a2_q2 * t713 + s_a2_q2 * t714;
+        let t737 = s_a2_q3 * t736 + c_a2_q3 * t728;
+        let t738 = t735 + (-2.0 * (t728 * t165 + t730 * t164));
+        let t739 = s_a2_q2 * t731 + c_a2_q2 * t734;
+        let t740 = (t736 * t165 + t728 * t166) + (t739 - p.a2_q3_origin_x * t726);
+        let t741 = (-2.0 * (t737 * t178 + t730 * t179)) + (c_a2_q3 * t738 - s_a2_q3 * t740);
+        let t742 = c_a2_q3 * t736 - s_a2_q3 * t728;
+        let t743 = t177;
+        let t744 = (t742 * t178 + t737 * t177)
+            + ((s_a2_q3 * t738 + c_a2_q3 * t740) - p.a2_q3_com_x * t726);
+        let t745 = p.a2_q2_mass * ((-2.0 * (t728 * t156 + t730 * t157)) + t735)
+            + (t741 * t173 + t744 * t174);
+        let t746 = (t736 * t156 + t728 * t155) + (t739 - p.a2_q2_com_x * t726);
+        let t747 = t744 * t173 - t741 * t174;
+        let t748 = p.a2_q2_mass * t746 + t747;
+        let t749 = c_a2_q2 * t745 + s_a2_q2 * t748;
+        let t750 = p.a2_q1_mass * t727 + t749;
+        let t751 = c_a2_q1 * t724 - s_a2_q1 * t720;
+        let t752 = a2_q1_dot * t730 + (c_a2_q1 * t723 + s_a2_q1 * t449);
+        let t753 = (t730 * t137 - t714 * t136) + (t751 - p.a2_q1_com_z * t752);
+        let t754 = (t730 * t146 - t714 * t145) + (t751 - p.a2_q2_origin_z * t752);
+        let t755 = a2_q2_dot * t736 + (s_a2_q2 * t752 + c_a2_q2 * t719);
+        let t756 = (t736 * t157 + t730 * t155) + (t754 + p.a2_q2_com_x * t755);
+        let t757 = a2_q3_dot * t742
+            + (s_a2_q3 * (-a2_q2_dot * t728 + (c_a2_q2 * t752 - s_a2_q2 * t719)) + c_a2_q3 * t755);
+        let t758 = (t742 * t179 + t730 * t177)
+            + (((t736 * t164 + t730 * t166) + (t754 + p.a2_q3_origin_x * t755))
+                    + p.a2_q3_com_x * t757);
+        let t759 = p.a2_q2_mass * t756 + p.a2_q3_mass * t758;
+        let t760 = p.a2_q1_mass * t753 + t759;
+        let t761 = c_a2_q1 * t750 - s_a2_q1 * t760;
+        let t762 = s_a1_q1 * t0;
+        let t763 = c_a1_q1 * t711 + t762;
+        let t764 = p.a1_mount_x * t0;
+        let t765 = p.a1_mount_y * t711 - t764;
+        let t766 = -p.a1_mount_x * t714 - p.a1_mount_z * t711;
+        let t767 = ((t60 * t0 + w_platform_y * t765) - (w_platform_z * t766 - t57 * t714))
+            + (-t710 + (p.a1_mount_z * t449 - p.a1_mount_y * t719));
+        let t768 = p.a1_mount_z * t0;
+        let t769 = t768 + p.a1_mount_y * t714;
+        let t770 = ((w_platform_z * t769 - t56 * t714) - (t60 * t711 + w_platform_x * t765))
+            + (t451 + (p.a1_mount_x * t719 - p.a1_mount_z * t723));
+        let t771 = c_a1_q1 * t767 + s_a1_q1 * t770;
+        let t772 = -a1_q1_dot * t763 + (c_a1_q1 * t449 - s_a1_q1 * t723);
+        let t773 = (t763 * t70 - t714 * t71) + (t771 + p.a1_q1_com_z * t772);
+        let t774 = s_a1_q2 * t763 - c_a1_q2 * t714;
+        let t775 = c_a1_q1 * t0;
+        let t776 = t775 - s_a1_q1 * t711;
+        let t777 = (t763 * t79 - t714 * t80) + (t771 + p.a1_q2_origin_z * t772);
+        let t778 = ((t57 * t711 + w_platform_x * t766) - (t56 * t0 + w_platform_y * t769))
+            + (t732 + (p.a1_mount_y * t723 - p.a1_mount_x * t449));
+        let t779 = (-2.0 * (t776 * t78 + t763 * t80)) + t778;
+        let t780 = c_a1_q2 * t777 - s_a1_q2 * t779;
+        let t781 = c_a1_q2 * t763 + s_a1_q2 * t714;
+        let t782 = s_a1_q3 * t781 + c_a1_q3 * t774;
+        let t783 = t780 + (-2.0 * (t774 * t98 + t776 * t97));
+        let t784 = s_a1_q2 * t777 + c_a1_q2 * t779;
+        let t785 = (t781 * t98 + t774 * t99) + (t784 - p.a1_q3_origin_x * t772);
+        let t786 = (-2.0 * (t782 * t111 + t776 * t112)) + (c_a1_q3 * t783 - s_a1_q3 * t785);
+        let t787 = c_a1_q3 * t781 - s_a1_q3 * t774;
+        let t788 = t110;
+        let t789 = (t787 * t111 + t782 * t110)
+            + ((s_a1_q3 * t783 + c_a1_q3 * t785) - p.a1_q3_com_x * t772);
+        let t790 = p.a1_q2_mass * ((-2.0 * (t774 * t89 + t776 * t90)) + t780)
+            + (t786 * t106 + t789 * t107);
+        let t791 = (t781 * t89 + t774 * t88) + (t784 - p.a1_q2_com_x * t772);
+        let t792 = t789 * t106 - t786 * t107;
+        let t793 = p.a1_q2_mass * t791 + t792;
+        let t794 = c_a1_q2 * t790 + s_a1_q2 * t793;
+        let t795 = p.a1_q1_mass * t773 + t794;
+        let t796 = c_a1_q1 * t770 - s_a1_q1 * t767;
+        let t797 = a1_q1_dot * t776 + (c_a1_q1 * t723 + s_a1_q1 * t449);
+        let t798 = (t776 * t70 - t714 * t69) + (t796 - p.a1_q1_com_z * t797);
+        let t799 = (t776 * t79 - t714 * t78) + (t796 - p.a1_q2_origin_z * t797);
+        let t800 = a1_q2_dot * t781 + (s_a1_q2 * t797 + c_a1_q2 * t719);
+        let t801 = (t781 * t90 + t776 * t88) + (t799 + p.a1_q2_com_x * t800);
+        let t802 = a1_q3_dot * t787
+            + (s_a1_q3 * (-a1_q2_dot * t774 + (c_a1_q2 * t797 - s_a1_q2 * t719)) + c_a1_q3 * t800);
+        let t803 = (t787 * t112 + t776 * t110)
+            + (((t781 * t97 + t776 * t99) + (t799 + p.a1_q3_origin_x * t800))
+                    + p.a1_q3_com_x * t802);
+        let t804 = p.a1_q2_mass * t801 + p.a1_q3_mass * t803;
+        let t805 = p.a1_q1_mass * t798 + t804;
+        let t806 = c_a1_q1 * t795 - s_a1_q1 * t805;
+        let t807 = (-p.platform_mass * t709 + t761) + t806;
+        let t808 = p.a2_q1_mass * (t733 + (-2.0 * (t730 * t136 + t713 * t138)))
+            + (c_a2_q2 * t748 - s_a2_q2 * t745);
+        let t809 = p.a1_q1_mass * (t778 + (-2.0 * (t776 * t69 + t763 * t71)))
+            + (c_a1_q2 * t793 - s_a1_q2 * t790);
+        let t810 = (p.platform_mass * t708 + t808) + t809;
+        let t811 = c_pitch * t807 + s_pitch * t810;
+        let t812 = s_a2_q1 * t750 + c_a2_q1 * t760;
+        let t813 = s_a1_q1 * t795 + c_a1_q1 * t805;
+        let t814 = (p.platform_mass * t451 + t812) + t813;
+        let t815 = c_pitch * t810 - s_pitch * t807;
+        let t816 = (-t626 + c_roll * t814) - (t627 + s_roll * t815);
+        let t817 = -p.rear_right_point_y * t2
+            + (-c_roll * p.rear_right_point_z * t6 + s_roll * p.rear_right_point_z * t11)
+            - (-s_roll * p.rear_right_point_x * t7 - c_roll * p.rear_right_point_x * t10);
+        let t818 = -p.rear_left_point_y * t2
+            + (-c_roll * p.rear_left_point_z * t6 + s_roll * p.rear_left_point_z * t11)
+            - (-s_roll * p.rear_left_point_x * t7 - c_roll * p.rear_left_point_x * t10);
+        let t819 = -p.front_right_point_y * t2
+            + (-c_roll * p.front_right_point_z * t6 + s_roll * p.front_right_point_z * t11)
+            - (-s_roll * p.front_right_point_x * t7 - c_roll * p.front_right_point_x * t10);
+        let t820 = -p.front_left_point_y * t2
+            + (-c_roll * p.front_left_point_z * t6 + s_roll * p.front_left_point_z * t11)
+            - (-s_roll * p.front_left_point_x * t7 - c_roll * p.front_left_point_x * t10);
+        let t821 = t381 - t387 + t47;
+        let t822 = t389 - t395 + t40;
+        let t823 = t397 - t403 + t33;
+        let t824 = t405 - t411 + t26;
+        let t825 = (t737 * t185 + t730 * t183) - (t737 * t180 + t730 * t182);
+        let t826 = t758 * t176 + ((t742 * t180 + t730 * t181) + p.a2_q3_inertia_zz * t757);
+        let t827 = ((t728 * t163 + t730 * t161) - (t728 * t158 + t730 * t160))
+            + (c_a2_q3 * t825 + s_a2_q3 * t826);
+        let t828 = (t756 * t154 + ((t736 * t158 + t730 * t159) + p.a2_q2_inertia_zz * t755))
+            + ((-s_a2_q3 * t825 + c_a2_q3 * t826) + t758 * t175);
+        let t829 = (-t753 * t135 + (-(t730 * t144 - t714 * t142) + p.a2_q1_inertia_xx * t752))
+            + ((c_a2_q2 * t827 + s_a2_q2 * t828) - p.a2_q2_origin_z * t759);
+        let t830 = -t744 * t176 + (-(t742 * t183 + t737 * t184) + p.a2_q3_inertia_yy * t726);
+        let t831 = (-t746 * t154 + (-(t736 * t161 + t728 * t162) + p.a2_q2_inertia_yy * t726))
+            + (t830 - p.a2_q3_origin_x * t747);
+        let t832 = (t727 * t135 + ((t713 * t141 - t714 * t139) + p.a2_q1_inertia_yy * t726))
+            + (t831 + p.a2_q2_origin_z * t749);
+        let t833 = (t782 * t118 + t776 * t116) - (t782 * t113 + t776 * t115);
+        let t834 = t803 * t109 + ((t787 * t113 + t776 * t114) + p.a1_q3_inertia_zz * t802);
+        let t835 = ((t774 * t96 + t776 * t94) - (t774 * t91 + t776 * t93))
+            + (c_a1_q3 * t833 + s_a1_q3 * t834);
+        let t836 = (t801 * t87 + ((t781 * t91 + t776 * t92) + p.a1_q2_inertia_zz * t800))
+            + ((-s_a1_q3 * t833 + c_a1_q3 * t834) + t803 * t108);
+        let t837 = (-t798 * t68 + (-(t776 * t77 - t714 * t75) + p.a1_q1_inertia_xx * t797))
+            + ((c_a1_q2 * t835 + s_a1_q2 * t836) - p.a1_q2_origin_z * t804);
+        let t838 = -t789 * t109 + (-(t787 * t116 + t782 * t117) + p.a1_q3_inertia_yy * t772);
+        let t839 = (-t791 * t87 + (-(t781 * t94 + t774 * t95) + p.a1_q2_inertia_yy * t772))
+            + (t838 - p.a1_q3_origin_x * t792);
+        let t840 = (t773 * t68 + ((t763 * t74 - t714 * t72) + p.a1_q1_inertia_yy * t772))
+            + (t839 + p.a1_q2_origin_z * t794);
+        let t841 = ((((t711 * t16 - t714 * t15) - (t711 * t21 - t714 * t22))
+                    + p.platform_inertia_yy * t449)
+                + ((s_a2_q1 * t829 + c_a2_q1 * t832) + (p.a2_mount_z * t761 - p.a2_mount_x * t808)))
+            + ((s_a1_q1 * t837 + c_a1_q1 * t840) + (p.a1_mount_z * t806 - p.a1_mount_x * t809));
+        let t842 = ((t713 * t142 + t730 * t143) - (t713 * t140 + t730 * t139))
+            + (c_a2_q2 * t828 - s_a2_q2 * t827);
+        let t843 = ((t763 * t75 + t776 * t76) - (t763 * t73 + t776 * t72))
+            + (c_a1_q2 * t836 - s_a1_q2 * t835);
+        let t844 = ((((t711 * t18 + t0 * t19) - (t711 * t17 + t0 * t15))
+                    + p.platform_inertia_zz * t719)
+                + (t842 + (p.a2_mount_x * t812 - p.a2_mount_y * t761)))
+            + (t843 + (p.a1_mount_x * t813 - p.a1_mount_y * t806));
+        let t845 = ((((t0 * t21 - t714 * t23) - (t0 * t20 - t714 * t18))
+                    + p.platform_inertia_xx * t723)
+                + ((c_a2_q1 * t829 - s_a2_q1 * t832) + (p.a2_mount_y * t808 - p.a2_mount_z * t812)))
+            + ((c_a1_q1 * t837 - s_a1_q1 * t840) + (p.a1_mount_y * t809 - p.a1_mount_z * t813));
+        let t846 = t50 * t197;
+        let t847 = t43 * t194;
+        let t848 = t36 * t191;
+        let t849 = t29 * t188;
+        let t850 = t51 * t197;
+        let t851 = p.rear_right_damping * t47;
+        let t852 = t44 * t194;
+        let t853 = p.rear_left_damping * t40;
+        let t854 = t37 * t191;
+        let t855 = p.front_right_damping * t33;
+        let t856 = t30 * t188;
+        let t857 = p.front_left_damping * t26;
+        let t858 = p.rear_right_point_x * t5 * t197;
+        let t859 = p.rear_right_point_z * t9 * t197;
+        let t860 = p.rear_left_point_x * t5 * t194;
+        let t861 = p.rear_left_point_z * t9 * t194;
+        let t862 = p.front_right_point_x * t5 * t191;
+        let t863 = p.front_right_point_z * t9 * t191;
+        let t864 = p.front_left_point_x * t5 * t188;
+        let t865 = p.front_left_point_z * t9 * t188;
+        let t866 = p.rear_right_point_x * t196;
+        let t867 = p.rear_left_point_x * t193;
+        let t868 = p.front_right_point_x * t190;
+        let t869 = p.front_left_point_x * t187;
+        let t870 = p.rear_right_point_z * t196;
+        let t871 = p.rear_left_point_z * t193;
+        let t872 = p.front_right_point_z * t190;
+        let t873 = p.front_left_point_z * t187;
+        let t874 = -t457;
+        let t875 = -w_platform_z;
+        let t876 = s_a1_q1 * t875;
+        let t877 = s_a2_q1 * t875;
+        let t878 = c_a1_q1 * t875;
+        let t879 = c_a2_q1 * t875;
+        let t880 = w_platform_y * t875;
+        let t881 = w_platform_x * p.a2_mount_x;
+        let t882 = t881 - p.a2_mount_z * t875;
+        let t883 = t452 + pitch_dot * t875;
+        let t884 = (p.a2_mount_y * t880 - (t419 + w_platform_z * t882))
+            + (t874 - p.a2_mount_y * t883);
+        let t885 = -t413 - t453;
+        let t886 = ((w_platform_x * t123 - w_platform_z * t119) - (t127 * t875 + t875 * t119))
+            + (p.a2_mount_x * t883 - p.a2_mount_z * t885);
+        let t887 = c_a2_q1 * t884 + s_a2_q1 * t886;
+        let t888 = -a2_q1_dot * t879 - s_a2_q1 * t885;
+        let t889 = (t137 * t879 + w_platform_x * t138) + (t887 + p.a2_q1_com_z * t888);
+        let t890 = w_platform_x * c_a2_q2;
+        let t891 = s_a2_q2 * t879 + t890;
+        let t892 = (t146 * t879 + w_platform_x * t147) + (t887 + p.a2_q2_origin_z * t888);
+        let t893 = ((t124 * t875 + w_platform_x * t882) + w_platform_y * t119)
+            + (t456 + p.a2_mount_y * t885);
+        let t894 = (2.0 * (t877 * t145 - t879 * t147)) + t893;
+        let t895 = c_a2_q2 * t892 - s_a2_q2 * t894;
+        let t896 = w_platform_x * s_a2_q2;
+        let t897 = c_a2_q2 * t879 - t896;
+        let t898 = s_a2_q3 * t897 + c_a2_q3 * t891;
+        let t899 = t895 + (-2.0 * (t891 * t165 - t877 * t164));
+        let t900 = s_a2_q2 * t892 + c_a2_q2 * t894;
+        let t901 = (t897 * t165 + t891 * t166) + (t900 - p.a2_q3_origin_x * t888);
+        let t902 = (-2.0 * (t898 * t178 - t877 * t179)) + (c_a2_q3 * t899 - s_a2_q3 * t901);
+        let t903 = c_a2_q3 * t897 - s_a2_q3 * t891;
+        let t904 = (t903 * t178 + t898 * t177)
+            + ((s_a2_q3 * t899 + c_a2_q3 * t901) - p.a2_q3_com_x * t888);
+        let t905 = p.a2_q2_mass * ((-2.0 * (t891 * t156 - t877 * t157)) + t895)
+            + (t902 * t173 + t904 * t174);
+        let t906 = (t897 * t156 + t891 * t155) + (t900 - p.a2_q2_com_x * t888);
+        let t907 = t904 * t173 - t902 * t174;
+        let t908 = p.a2_q2_mass * t906 + t907;
+        let t909 = c_a2_q2 * t905 + s_a2_q2 * t908;
+        let t910 = p.a2_q1_mass * t889 + t909;
+        let t911 = c_a2_q1 * t886 - s_a2_q1 * t884;
+        let t912 = -a2_q1_dot * t877 + c_a2_q1 * t885;
+        let t913 = (w_platform_x * t136 - t877 * t137) + (t911 - p.a2_q1_com_z * t912);
+        let t914 = (w_platform_x * t145 - t877 * t146) + (t911 - p.a2_q2_origin_z * t912);
+        let t915 = a2_q2_dot * t897 + (s_a2_q2 * t912 + c_a2_q2 * t883);
+        let t916 = (t897 * t157 - t877 * t155) + (t914 + p.a2_q2_com_x * t915);
+        let t917 = a2_q3_dot * t903
+            + (s_a2_q3 * (-a2_q2_dot * t891 + (c_a2_q2 * t912 - s_a2_q2 * t883)) + c_a2_q3 * t915);
+        let t918 = (t903 * t179 - t877 * t177)
+            + (((t897 * t164 - t877 * t166) + (t914 + p.a2_q3_origin_x * t915))
+                    + p.a2_q3_com_x * t917);
+        let t919 = p.a2_q2_mass * t916 + p.a2_q3_mass * t918;
+        let t920 = p.a2_q1_mass * t913 + t919;
+        let t921 = c_a2_q1 * t910 - s_a2_q1 * t920;
+        let t922 = w_platform_x * p.a1_mount_x;
+        let t923 = t922 - p.a1_mount_z * t875;
+        let t924 = (p.a1_mount_y * t880 - (t414 + w_platform_z * t923))
+            + (t874 - p.a1_mount_y * t883);
+        let t925 = ((w_platform_x * t56 - w_platform_z * t52) - (t60 * t875 + t875 * t52))
+            + (p.a1_mount_x * t883 - p.a1_mount_z * t885);
+        let t926 = c_a1_q1 * t924 + s_a1_q1 * t925;
+        let t927 = -a1_q1_dot * t878 - s_a1_q1 * t885;
+        let t928 = (t70 * t878 + w_platform_x * t71) + (t926 + p.a1_q1_com_z * t927);
+        let t929 = w_platform_x * c_a1_q2;
+        (
+            pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, s_yaw,
+            c_yaw, s_roll, c_roll, t0, t1, t2, t3, s_pitch, c_pitch, t4, t7, t8, t11, w_platform_x,
+            w_platform_z, t12, w_platform_y, t13, t14, t15, t16, t17, t18, t19, t20, t21, t22, t23,
+            t26, t33, t40, t47, t52, t54, t55, t56, t57, t58, t59, t60, s_a1_q1, c_a1_q1, t61, t63,
+            w_a1_q1_x, w_a1_q1_y, w_a1_q1_z, t66, t67, t68, t69, t70, t71, t72, t73, t74, t75, t76,
+            t77, t78, t79, t80, s_a1_q2, c_a1_q2, t81, t82, t83, t84, w_a1_q2_x, w_a1_q2_z,
+            w_a1_q2_y, t85, t86, t87, t88, t89, t90, t91, t92, t93, t94, t95, t96, t97, t98, t99,
+            s_a1_q3, c_a1_q3, t100, t102, w_a1_q3_x, t103, w_a1_q3_z, w_a1_q3_y, t104, t105, t106,
+            t107, t108, t109, t110, t111, t112, t113, t114, t115, t116, t117, t118, t119, t121,
+            t122, t123, t124, t125, t126, t127, s_a2_q1, c_a2_q1, t128, t130, w_a2_q1_x, w_a2_q1_y,
+            w_a2_q1_z, t133, t134, t135, t136, t137, t138, t139, t140, t141, t142, t143, t144, t145,
+            t146, t147, s_a2_q2, c_a2_q2, t148, t149, t150, t151, w_a2_q2_x, w_a2_q2_z, w_a2_q2_y,
+            t152, t153, t154, t155, t156, t157, t158, t159, t160, t161, t162, t163, t164, t165,
+            t166, s_a2_q3, c_a2_q3, t167, t169, w_a2_q3_x, t170, w_a2_q3_z, w_a2_q3_y, t171, t172,
+            t173, t174, t175, t176, t177, t178, t179, t180, t181, t182, t183, t184, t185, t186,
+            t187, t188, t189, t190, t191, t192, t193, t194, t195, t196, t197, t198, t199, t200,
+            t201, t202, t203, t204, t205, t206, t207, t208, t209, t210, t211, t212, t213, t214,
+            t222, t224, t225, t226, t227, t229, t231, t233, t241, t243, t244, t245, t246, t248,
+            t250, t260, t266, t269, t275, t294, t300, t303, t309, t326, t329, t331, t332, t336,
+            t337, t338, t339, t340, t341, t342, t343, t344, t345, t346, t347, t348, t349, t350,
+            t351, t352, t353, t354, t357, t358, t359, t360, t361, t362, t363, t364, t365, t366,
+            t367, t368, t369, t370, t373, t374, t375, t376, t377, t378, t379, t380, t381, t382,
+            t383, t384, t385, t386, t387, t388, t389, t390, t391, t392, t393, t394, t395, t396,
+            t397, t398, t399, t400, t401, t402, t403, t404, t405, t406, t407, t408, t409, t410,
+            t411, t412, t415, t416, t417, t418, t420, t421, t422, t423, t424, t425, t426, t427,
+            t428, t430, t431, t432, t433, t434, t436, t437, t438, t439, t440, t441, t442, t443,
+            t444, t456, t462, t463, t466, t467, t472, t473, t474, t475, t476, t477, t482, t483,
+            t488, t489, t492, t493, t498, t499, t500, t501, t502, t503, t508, t509, t511, t519,
+            t528, t530, t531, t532, t533, t535, t536, t541, t543, t544, t546, t547, t548, t549,
+            t550, t551, t557, t558, t559, t561, t562, t564, t565, t566, t567, t568, t569, t570,
+            t571, t573, t574, t579, t581, t582, t584, t585, t586, t587, t588, t589, t595, t596,
+            t597, t599, t600, t602, t603, t604, t605, t610, t612, t613, t615, t616, t618, t619,
+            t620, t621, t622, t623, t624, t626, t627, t628, t629, t630, t631, t632, t633, t634,
+            t635, t636, t637, t638, t639, t640, t641, t642, t643, t644, t645, t646, t647, t684,
+            t687, t688, t689, t693, t694, t699, t700, t702, t703, t704, t705, t706, t711, t712,
+            t714, t715, t721, t729, t743, t762, t764, t768, t775, t788, t811, t814, t815, t816,
+            t817, t818, t819, t820, t821, t822, t823, t824, t830, t831, t838, t839, t841, t842,
+            t843, t844, t845, t846, t847, t848, t849, t850, t851, t852, t853, t854, t855, t856,
+            t857, t858, t859, t860, t861, t862, t863, t864, t865, t866, t867, t868, t869, t870,
+            t871, t872, t873, t874, t875, t876, t877, t878, t879, t881, t883, t885, t888, t889,
+            t890, t891, t893, t896, t897, t898, t903, t904, t905, t906, t907, t908, t909, t910,
+            t912, t913, t915, t916, t917, t918, t919, t920, t921, t922, t923, t924, t925, t926,
+            t927, t928, t929,
+        )
+    };
     let t930 = s_a1_q2 * t878 + t929;
     let t931 = (t79 * t878 + w_platform_x * t80) + (t926 + p.a1_q2_origin_z * t927);
     let t932 = ((t57 * t875 + w_platform_x * t923) + w_platform_y * t52)
@@ -6227,2613 +6327,2797 @@ pub fn forward_dynamics_derivatives(
     dqdd_dqd: &mut [[f64; DOF]; DOF],
     dqdd_dtau: &mut [[f64; DOF]; DOF],
 ) {
-    let z = q[2];
-    let yaw = q[3];
-    let roll = q[4];
-    let pitch = q[5];
-    let a1_q1 = q[6];
-    let a1_q2 = q[7];
-    let a1_q3 = q[8];
-    let a2_q1 = q[9];
-    let a2_q2 = q[10];
-    let a2_q3 = q[11];
-    let z_dot = qd[2];
-    let yaw_dot = qd[3];
-    let roll_dot = qd[4];
-    let pitch_dot = qd[5];
-    let a1_q1_dot = qd[6];
-    let a1_q2_dot = qd[7];
-    let a1_q3_dot = qd[8];
-    let a2_q1_dot = qd[9];
-    let a2_q2_dot = qd[10];
-    let a2_q3_dot = qd[11];
-    let h_front_left = road[0];
-    let h_front_right = road[1];
-    let h_rear_left = road[2];
-    let h_rear_right = road[3];
-    let hd_front_left = road_rate[0];
-    let hd_front_right = road_rate[1];
-    let hd_rear_left = road_rate[2];
-    let hd_rear_right = road_rate[3];
-    let tau_x = tau[0];
-    let tau_y = tau[1];
-    let tau_z = tau[2];
-    let tau_yaw = tau[3];
-    let tau_roll = tau[4];
-    let tau_pitch = tau[5];
-    let tau_a1_q1 = tau[6];
-    let tau_a1_q2 = tau[7];
-    let tau_a1_q3 = tau[8];
-    let tau_a2_q1 = tau[9];
-    let tau_a2_q2 = tau[10];
-    let tau_a2_q3 = tau[11];
-    let (s_yaw, c_yaw) = sincos(yaw);
-    let (s_roll, c_roll) = sincos(roll);
-    let t0 = yaw_dot * c_roll;
-    let t1 = roll_dot * c_roll;
-    let t2 = roll_dot * s_roll;
-    let t3 = p.gravity_z * s_roll;
-    let t4 = c_roll * pitch_dot;
-    let (s_pitch, c_pitch) = sincos(pitch);
-    let t5 = c_roll * c_pitch;
-    let t6 = s_roll * c_pitch;
-    let t7 = roll_dot * c_pitch;
-    let t8 = pitch_dot * c_pitch;
-    let t9 = c_roll * s_pitch;
-    let t10 = s_roll * s_pitch;
-    let t11 = roll_dot * s_pitch;
-    let t12 = pitch_dot * s_pitch;
-    let w_platform_x = t7 - yaw_dot * t9;
-    let w_platform_z = t11 + yaw_dot * t5;
-    let t13 = s_pitch * w_platform_z;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t14 = s_pitch * w_platform_y;
-    let t15 = c_pitch * w_platform_y;
-    let t16 = p.gravity_z * t9;
-    let t17 = p.gravity_z * t5;
-    let t18 = w_platform_x * p.platform_inertia_xx;
-    let t19 = w_platform_z * p.platform_inertia_xx;
-    let t20 = w_platform_y * p.platform_inertia_xx;
-    let t21 = w_platform_y * p.platform_inertia_yy;
-    let t22 = w_platform_x * p.platform_inertia_yy;
-    let t23 = w_platform_z * p.platform_inertia_yy;
-    let t24 = w_platform_z * p.platform_inertia_zz;
-    let t25 = w_platform_x * p.platform_inertia_zz;
-    let t26 = w_platform_y * p.platform_inertia_zz;
-    let t27 = s_pitch * p.front_left_point_x;
-    let t28 = c_roll * p.front_left_point_x;
-    let t29 = c_roll * p.front_left_point_y;
-    let t30 = c_pitch * p.front_left_point_z;
-    let t31 = c_roll * p.front_left_point_z;
-    let t32 = p.front_left_point_z * t5;
-    let t33 = p.front_left_point_x * t9;
-    let t34 = s_pitch * p.front_right_point_x;
-    let t35 = c_roll * p.front_right_point_x;
-    let t36 = c_roll * p.front_right_point_y;
-    let t37 = c_pitch * p.front_right_point_z;
-    let t38 = c_roll * p.front_right_point_z;
-    let t39 = p.front_right_point_z * t5;
-    let t40 = p.front_right_point_x * t9;
-    let t41 = s_pitch * p.rear_left_point_x;
-    let t42 = c_roll * p.rear_left_point_x;
-    let t43 = c_roll * p.rear_left_point_y;
-    let t44 = c_pitch * p.rear_left_point_z;
-    let t45 = c_roll * p.rear_left_point_z;
-    let t46 = p.rear_left_point_z * t5;
-    let t47 = p.rear_left_point_x * t9;
-    let t48 = s_pitch * p.rear_right_point_x;
-    let t49 = c_roll * p.rear_right_point_x;
-    let t50 = c_roll * p.rear_right_point_y;
-    let t51 = c_pitch * p.rear_right_point_z;
-    let t52 = c_roll * p.rear_right_point_z;
-    let t53 = p.rear_right_point_z * t5;
-    let t54 = p.rear_right_point_x * t9;
-    let t55 = w_platform_x * p.a1_mount_y;
-    let t56 = p.a1_mount_z * p.a1_mount_z;
-    let t57 = w_platform_y * p.a1_mount_z;
-    let t58 = w_platform_z * p.a1_mount_y;
-    let t59 = t57 - t58;
-    let t60 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
-    let t61 = t55;
-    let t62 = w_platform_y * p.a1_mount_x;
-    let t63 = t61 - t62;
-    let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t64 = c_pitch * c_a1_q1;
-    let t65 = c_a1_q1 * c_a1_q1;
-    let t66 = c_pitch * s_a1_q1;
-    let t67 = c_a1_q1 * s_a1_q1;
-    let t68 = s_a1_q1 * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
-    let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t69 = s_a1_q1 * t3 - t16 * c_a1_q1;
-    let t70 = s_roll * s_a1_q1 - c_a1_q1 * t9;
-    let t71 = s_a1_q1 * t9 + s_roll * c_a1_q1;
-    let t72 = p.a1_q1_mass * p.a1_q1_com_z;
-    let t73 = w_a1_q1_y * p.a1_q1_com_z;
-    let t74 = w_a1_q1_z * p.a1_q1_com_z;
-    let t75 = w_a1_q1_x * p.a1_q1_com_z;
-    let t76 = w_a1_q1_x * p.a1_q1_inertia_xx;
-    let t77 = w_a1_q1_y * p.a1_q1_inertia_xx;
-    let t78 = w_a1_q1_z * p.a1_q1_inertia_xx;
-    let t79 = w_a1_q1_y * p.a1_q1_inertia_yy;
-    let t80 = w_a1_q1_x * p.a1_q1_inertia_yy;
-    let t81 = w_a1_q1_z * p.a1_q1_inertia_yy;
-    let t82 = w_a1_q1_y * p.a1_q2_origin_z;
-    let t83 = w_a1_q1_z * p.a1_q2_origin_z;
-    let t84 = w_a1_q1_x * p.a1_q2_origin_z;
-    let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t85 = w_a1_q1_y * c_a1_q2;
-    let t86 = s_a1_q1 * c_a1_q2;
-    let t87 = w_a1_q1_y * s_a1_q2;
-    let t88 = s_a1_q1 * s_a1_q2;
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
-    let t89 = t69 * c_a1_q2 - t17 * s_a1_q2;
-    let t90 = t69 * s_a1_q2 + t17 * c_a1_q2;
-    let t91 = t70 * c_a1_q2 - s_a1_q2 * t5;
-    let t92 = t70 * s_a1_q2 + c_a1_q2 * t5;
-    let t93 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t94 = w_a1_q2_x * p.a1_q2_com_x;
-    let t95 = w_a1_q2_z * p.a1_q2_com_x;
-    let t96 = w_a1_q2_y * p.a1_q2_com_x;
-    let t97 = w_a1_q2_y * p.a1_q2_inertia_yy;
-    let t98 = w_a1_q2_x * p.a1_q2_inertia_yy;
-    let t99 = w_a1_q2_z * p.a1_q2_inertia_yy;
-    let t100 = w_a1_q2_z * p.a1_q2_inertia_zz;
-    let t101 = w_a1_q2_x * p.a1_q2_inertia_zz;
-    let t102 = w_a1_q2_y * p.a1_q2_inertia_zz;
-    let t103 = w_a1_q2_y * p.a1_q3_origin_x;
-    let t104 = w_a1_q2_z * p.a1_q3_origin_x;
-    let t105 = w_a1_q2_x * p.a1_q3_origin_x;
-    let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t106 = c_a1_q2 * s_a1_q3;
-    let t107 = s_a1_q2 * s_a1_q3;
-    let t108 = w_a1_q2_x * c_a1_q3;
-    let w_a1_q3_x = t108 - w_a1_q2_z * s_a1_q3;
-    let t109 = w_a1_q2_x * s_a1_q3;
-    let w_a1_q3_z = t109 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
-    let t110 = t91 * c_a1_q3 - t92 * s_a1_q3;
-    let t111 = t91 * s_a1_q3 + t92 * c_a1_q3;
-    let t112 = c_a1_q3 * p.a1_q3_mass;
-    let t113 = s_a1_q3 * p.a1_q3_mass;
-    let t114 = p.a1_q3_origin_x * p.a1_q3_mass;
-    let t115 = p.a1_q3_mass * p.a1_q3_com_x;
-    let t116 = w_a1_q3_x * p.a1_q3_com_x;
-    let t117 = w_a1_q3_z * p.a1_q3_com_x;
-    let t118 = w_a1_q3_y * p.a1_q3_com_x;
-    let t119 = w_a1_q3_y * p.a1_q3_inertia_yy;
-    let t120 = w_a1_q3_x * p.a1_q3_inertia_yy;
-    let t121 = w_a1_q3_z * p.a1_q3_inertia_yy;
-    let t122 = w_a1_q3_z * p.a1_q3_inertia_zz;
-    let t123 = w_a1_q3_x * p.a1_q3_inertia_zz;
-    let t124 = w_a1_q3_y * p.a1_q3_inertia_zz;
-    let t125 = w_platform_x * p.a2_mount_y;
-    let t126 = p.a2_mount_z * p.a2_mount_z;
-    let t127 = w_platform_y * p.a2_mount_z;
-    let t128 = w_platform_z * p.a2_mount_y;
-    let t129 = t127 - t128;
-    let t130 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
-    let t131 = t125;
-    let t132 = w_platform_y * p.a2_mount_x;
-    let t133 = t131 - t132;
-    let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t134 = c_pitch * c_a2_q1;
-    let t135 = c_a2_q1 * c_a2_q1;
-    let t136 = c_pitch * s_a2_q1;
-    let t137 = c_a2_q1 * s_a2_q1;
-    let t138 = s_a2_q1 * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
-    let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t139 = s_a2_q1 * t3 - t16 * c_a2_q1;
-    let t140 = s_roll * s_a2_q1 - c_a2_q1 * t9;
-    let t141 = s_a2_q1 * t9 + s_roll * c_a2_q1;
-    let t142 = p.a2_q1_mass * p.a2_q1_com_z;
-    let t143 = w_a2_q1_y * p.a2_q1_com_z;
-    let t144 = w_a2_q1_z * p.a2_q1_com_z;
-    let t145 = w_a2_q1_x * p.a2_q1_com_z;
-    let t146 = w_a2_q1_x * p.a2_q1_inertia_xx;
-    let t147 = w_a2_q1_y * p.a2_q1_inertia_xx;
-    let t148 = w_a2_q1_z * p.a2_q1_inertia_xx;
-    let t149 = w_a2_q1_y * p.a2_q1_inertia_yy;
-    let t150 = w_a2_q1_x * p.a2_q1_inertia_yy;
-    let t151 = w_a2_q1_z * p.a2_q1_inertia_yy;
-    let t152 = w_a2_q1_y * p.a2_q2_origin_z;
-    let t153 = w_a2_q1_z * p.a2_q2_origin_z;
-    let t154 = w_a2_q1_x * p.a2_q2_origin_z;
-    let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t155 = w_a2_q1_y * c_a2_q2;
-    let t156 = s_a2_q1 * c_a2_q2;
-    let t157 = w_a2_q1_y * s_a2_q2;
-    let t158 = s_a2_q1 * s_a2_q2;
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
-    let t159 = t139 * c_a2_q2 - t17 * s_a2_q2;
-    let t160 = t139 * s_a2_q2 + t17 * c_a2_q2;
-    let t161 = t140 * c_a2_q2 - s_a2_q2 * t5;
-    let t162 = t140 * s_a2_q2 + c_a2_q2 * t5;
-    let t163 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t164 = w_a2_q2_x * p.a2_q2_com_x;
-    let t165 = w_a2_q2_z * p.a2_q2_com_x;
-    let t166 = w_a2_q2_y * p.a2_q2_com_x;
-    let t167 = w_a2_q2_y * p.a2_q2_inertia_yy;
-    let t168 = w_a2_q2_x * p.a2_q2_inertia_yy;
-    let t169 = w_a2_q2_z * p.a2_q2_inertia_yy;
-    let t170 = w_a2_q2_z * p.a2_q2_inertia_zz;
-    let t171 = w_a2_q2_x * p.a2_q2_inertia_zz;
-    let t172 = w_a2_q2_y * p.a2_q2_inertia_zz;
-    let t173 = w_a2_q2_y * p.a2_q3_origin_x;
-    let t174 = w_a2_q2_z * p.a2_q3_origin_x;
-    let t175 = w_a2_q2_x * p.a2_q3_origin_x;
-    let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t176 = c_a2_q2 * s_a2_q3;
-    let t177 = s_a2_q2 * s_a2_q3;
-    let t178 = w_a2_q2_x * c_a2_q3;
-    let w_a2_q3_x = t178 - w_a2_q2_z * s_a2_q3;
-    let t179 = w_a2_q2_x * s_a2_q3;
-    let w_a2_q3_z = t179 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
-    let t180 = t161 * c_a2_q3 - t162 * s_a2_q3;
-    let t181 = t161 * s_a2_q3 + t162 * c_a2_q3;
-    let t182 = c_a2_q3 * p.a2_q3_mass;
-    let t183 = s_a2_q3 * p.a2_q3_mass;
-    let t184 = p.a2_q3_origin_x * p.a2_q3_mass;
-    let t185 = p.a2_q3_mass * p.a2_q3_com_x;
-    let t186 = w_a2_q3_x * p.a2_q3_com_x;
-    let t187 = w_a2_q3_z * p.a2_q3_com_x;
-    let t188 = w_a2_q3_y * p.a2_q3_com_x;
-    let t189 = w_a2_q3_y * p.a2_q3_inertia_yy;
-    let t190 = w_a2_q3_x * p.a2_q3_inertia_yy;
-    let t191 = w_a2_q3_z * p.a2_q3_inertia_yy;
-    let t192 = w_a2_q3_z * p.a2_q3_inertia_zz;
-    let t193 = w_a2_q3_x * p.a2_q3_inertia_zz;
-    let t194 = w_a2_q3_y * p.a2_q3_inertia_zz;
-    let t195 = p.front_left_point_y * p.front_left_stiffness;
-    let t196 = p.front_left_stiffness * (-(z + (s_roll * p.front_left_point_y + t32 - t33))
-            + p.front_left_free_length + h_front_left);
-    let t197 = p.front_left_damping * (hd_front_left
-            - (z_dot
-                    + (p.front_left_point_y * t1
-                            + (-t2 * t30 - pitch_dot * p.front_left_point_z * t9)
-                            - (pitch_dot * p.front_left_point_x * t5 - t2 * t27))));
-    let t198 = p.front_right_point_y * p.front_right_stiffness;
-    let t199 = p.front_right_stiffness * (-(z + (s_roll * p.front_right_point_y + t39 - t40))
-            + p.front_right_free_length + h_front_right);
-    let t200 = p.front_right_damping * (hd_front_right
-            - (z_dot
-                    + (p.front_right_point_y * t1
-                            + (-t2 * t37 - pitch_dot * p.front_right_point_z * t9)
-                            - (pitch_dot * p.front_right_point_x * t5 - t2 * t34))));
-    let t201 = p.rear_left_point_y * p.rear_left_stiffness;
-    let t202 = p.rear_left_stiffness * (-(z + (s_roll * p.rear_left_point_y + t46 - t47))
-            + p.rear_left_free_length + h_rear_left);
-    let t203 = p.rear_left_damping * (hd_rear_left
-            - (z_dot
-                    + (p.rear_left_point_y * t1
-                            + (-t2 * t44 - pitch_dot * p.rear_left_point_z * t9)
-                            - (pitch_dot * p.rear_left_point_x * t5 - t2 * t41))));
-    let t204 = p.rear_right_point_y * p.rear_right_stiffness;
-    let t205 = p.rear_right_stiffness * (-(z + (s_roll * p.rear_right_point_y + t53 - t54))
-            + p.rear_right_free_length + h_rear_right);
-    let t206 = p.rear_right_damping * (hd_rear_right
-            - (z_dot
-                    + (p.rear_right_point_y * t1
-                            + (-t2 * t51 - pitch_dot * p.rear_right_point_z * t9)
-                            - (pitch_dot * p.rear_right_point_x * t5 - t2 * t48))));
-    let t207 = -p.a2_mount_y * t9 - s_roll * p.a2_mount_x;
-    let t208 = s_roll * p.a2_mount_z - p.a2_mount_y * t5;
-    let t209 = p.a2_mount_x * t5 + p.a2_mount_z * t9;
-    let t210 = -p.a1_mount_y * t9 - s_roll * p.a1_mount_x;
-    let t211 = s_roll * p.a1_mount_z - p.a1_mount_y * t5;
-    let t212 = p.a1_mount_x * t5 + p.a1_mount_z * t9;
-    let t213 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
-    let t214 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
-    let t215 = s_a2_q2 * t134 + s_pitch * c_a2_q2;
-    let t216 = c_a2_q2 * t134 - s_pitch * s_a2_q2;
-    let t217 = s_a2_q3 * t216 + c_a2_q3 * t215;
-    let t218 = s_a1_q2 * t64 + s_pitch * c_a1_q2;
-    let t219 = c_a1_q2 * t64 - s_pitch * s_a1_q2;
-    let t220 = s_a1_q3 * t219 + c_a1_q3 * t218;
-    let t221 = s_a2_q3 * t156 + c_a2_q3 * t158;
-    let t222 = s_a1_q3 * t86 + c_a1_q3 * t88;
-    let t223 = -t107 + c_a1_q2 * c_a1_q3;
-    let t224 = p.a1_q2_com_x * t93;
-    let t225 = c_a1_q3 * t115;
-    let t226 = s_a1_q3 * t115;
-    let t227 = s_a1_q2 * t226;
-    let t228 = -c_a1_q2 * t225 + t227;
-    let t229 = c_a1_q2 * t226;
-    let t230 = -s_a1_q2 * t225 - t229;
-    let t231 = s_a1_q1 * t230;
-    let t232 = c_a1_q1 * t230;
-    let t233 = s_pitch * t228 + t230 * t64;
-    let t234 = c_pitch * t228 - s_pitch * t232;
-    let t235 = c_roll * t231 - s_roll * t234;
-    let t236 = p.a1_mount_x * t231 - p.a1_mount_y * t232;
-    let t237 = p.a1_q3_com_x * t115;
-    let t238 = p.a1_q3_inertia_yy + t237;
-    let t239 = p.a1_q3_origin_x * t225;
-    let t240 = t238 + t239;
-    let t241 = p.a1_q2_origin_z * t230 + t240;
-    let t242 = -t177 + c_a2_q2 * c_a2_q3;
-    let t243 = p.a2_q2_com_x * t163;
-    let t244 = c_a2_q3 * t185;
-    let t245 = s_a2_q3 * t185;
-    let t246 = s_a2_q2 * t245;
-    let t247 = -c_a2_q2 * t244 + t246;
-    let t248 = c_a2_q2 * t245;
-    let t249 = -s_a2_q2 * t244 - t248;
-    let t250 = s_a2_q1 * t249;
-    let t251 = c_a2_q1 * t249;
-    let t252 = s_pitch * t247 + t249 * t134;
-    let t253 = c_pitch * t247 - s_pitch * t251;
-    let t254 = c_roll * t250 - s_roll * t253;
-    let t255 = p.a2_mount_x * t250 - p.a2_mount_y * t251;
-    let t256 = p.a2_q3_com_x * t185;
-    let t257 = p.a2_q3_inertia_yy + t256;
-    let t258 = p.a2_q3_origin_x * t244;
-    let t259 = t257 + t258;
-    let t260 = p.a2_q2_origin_z * t249 + t259;
-    let t261 = p.a1_q1_com_z * t72;
-    let t262 = p.a1_q3_inertia_zz + t237;
-    let t263 = s_a1_q3 * t262;
-    let t264 = p.a2_q1_com_z * t142;
-    let t265 = p.a2_q3_inertia_zz + t256;
-    let t266 = s_a2_q3 * t265;
-    let t267 = c_a2_q3 * t266 + p.a2_q3_origin_x * t245;
-    let t268 = p.a2_q3_origin_x * t184 + 2.0 * t258;
-    let t269 = (p.a2_q2_inertia_yy + t243) + (t257 + t268);
-    let t270 = (p.a2_q2_inertia_zz + t243) + (c_a2_q3 * c_a2_q3 * t265 + t268);
-    let t271 = p.a2_q2_mass + p.a2_q3_mass;
-    let t272 = p.a2_q2_origin_z * t271;
-    let t273 = t163 + (t184 + t244);
-    let t274 = -t246 + c_a2_q2 * t273;
-    let t275 = c_a2_q1 * t274;
-    let t276 = s_a2_q1 * t274;
-    let t277 = -t248 - s_a2_q2 * t273;
-    let t278 = s_a2_q1 * t277;
-    let t279 = c_a2_q1 * t277;
-    let t280 = s_a2_q2 * t267;
-    let t281 = t176 * t266 + t280;
-    let t282 = c_a2_q2 * t267;
-    let t283 = t282 + s_a2_q2 * t270;
-    let t284 = c_a2_q2 * (-t280 + c_a2_q2 * t270) - s_a2_q2 * (t282 - t177 * t266);
-    let t285 = p.a2_q2_origin_z * t277;
-    let t286 = p.a2_q2_origin_z * t272 + 2.0 * t285;
-    let t287 = (c_a2_q2 * t283 - s_a2_q2 * t281) - p.a2_q2_origin_z * t274;
-    let t288 = (p.a2_q1_inertia_xx + t264) + ((c_a2_q2 * t281 + s_a2_q2 * t283) + t286);
-    let t289 = (p.a2_q1_inertia_yy + t264) + (t269 + t286);
-    let t290 = p.a2_q1_mass + t271;
-    let t291 = p.a2_mount_x * t290;
-    let t292 = p.a2_mount_y * t290;
-    let t293 = t142 + (t277 + t272);
-    let t294 = p.a2_mount_x * t275;
-    let t295 = p.a2_mount_y * t276;
-    let t296 = t294 + t295;
-    let t297 = p.a2_mount_z * t293;
-    let t298 = t290 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t126)
-        + 2.0 * (t297 + t296);
-    let t299 = c_a2_q1 * t287 - p.a2_mount_z * t275;
-    let t300 = s_a2_q1 * t287 - p.a2_mount_z * t276;
-    let t301 = c_a1_q3 * t263 + p.a1_q3_origin_x * t226;
-    let t302 = p.a1_q3_origin_x * t114 + 2.0 * t239;
-    let t303 = (p.a1_q2_inertia_yy + t224) + (t238 + t302);
-    let t304 = (p.a1_q2_inertia_zz + t224) + (c_a1_q3 * c_a1_q3 * t262 + t302);
-    let t305 = p.a1_q2_mass + p.a1_q3_mass;
-    let t306 = p.a1_q2_origin_z * t305;
-    let t307 = t93 + (t114 + t225);
-    let t308 = -t227 + c_a1_q2 * t307;
-    let t309 = c_a1_q1 * t308;
-    let t310 = s_a1_q1 * t308;
-    let t311 = -t229 - s_a1_q2 * t307;
-    let t312 = s_a1_q1 * t311;
-    let t313 = c_a1_q1 * t311;
-    let t314 = s_a1_q2 * t301;
-    let t315 = t106 * t263 + t314;
-    let t316 = c_a1_q2 * t301;
-    let t317 = t316 + s_a1_q2 * t304;
-    let t318 = c_a1_q2 * (-t314 + c_a1_q2 * t304) - s_a1_q2 * (t316 - t107 * t263);
-    let t319 = p.a1_q2_origin_z * t311;
-    let t320 = p.a1_q2_origin_z * t306 + 2.0 * t319;
-    let t321 = (c_a1_q2 * t317 - s_a1_q2 * t315) - p.a1_q2_origin_z * t308;
-    let t322 = (p.a1_q1_inertia_xx + t261) + ((c_a1_q2 * t315 + s_a1_q2 * t317) + t320);
-    let t323 = (p.a1_q1_inertia_yy + t261) + (t303 + t320);
-    let t324 = p.a1_q1_mass + t305;
-    let t325 = p.a1_mount_x * t324;
-    let t326 = p.a1_mount_y * t324;
-    let t327 = t72 + (t311 + t306);
-    let t328 = p.a1_mount_x * t309;
-    let t329 = p.a1_mount_y * t310;
-    let t330 = t328 + t329;
-    let t331 = p.a1_mount_z * t327;
-    let t332 = t324 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t56)
-        + 2.0 * (t331 + t330);
-    let t333 = c_a1_q1 * t321 - p.a1_mount_z * t309;
-    let t334 = s_a1_q1 * t321 - p.a1_mount_z * t310;
-    let t335 = (p.platform_inertia_xx
-            + ((t288 * t135 + t289 * t138) - p.a2_mount_x * t291 - 2.0 * t294 + t298))
-        + ((t322 * t65 + t323 * t68) - p.a1_mount_x * t325 - 2.0 * t328 + t332);
-    let t336 = ((t288 * t137 - t289 * t137) - p.a2_mount_y * t291 - p.a2_mount_x * t276
-            - p.a2_mount_y * t275)
-        + ((t322 * t67 - t323 * t67) - p.a1_mount_y * t325 - p.a1_mount_x * t310
-                - p.a1_mount_y * t309);
-    let t337 = (-p.a2_mount_z * t291 - p.a2_mount_x * t293 + t299)
-        + (-p.a1_mount_z * t325 - p.a1_mount_x * t327 + t333);
-    let t338 = (p.platform_inertia_yy
-            + ((t288 * t138 + t289 * t135) - p.a2_mount_y * t292 - 2.0 * t295 + t298))
-        + ((t322 * t68 + t323 * t65) - p.a1_mount_y * t326 - 2.0 * t329 + t332);
-    let t339 = (-p.a2_mount_z * t292 - p.a2_mount_y * t293 + t300)
-        + (-p.a1_mount_z * t326 - p.a1_mount_y * t327 + t334);
-    let t340 = (p.platform_inertia_zz + (t284 - t290 * t126 - 2.0 * t297 + t298))
-        + (t318 - t324 * t56 - 2.0 * t331 + t332);
-    let t341 = (p.platform_mass + t290) + t324;
-    let t342 = (t275 + t291) + (t309 + t325);
-    let t343 = (t276 + t292) + (t310 + t326);
-    let t344 = c_roll * t343;
-    let t345 = (t293 + p.a2_mount_z * t290) + (t327 + p.a1_mount_z * t324);
-    let t346 = c_pitch * t342 + s_pitch * t345;
-    let t347 = c_pitch * t345 - s_pitch * t342;
-    let t348 = s_pitch * t337;
-    let t349 = c_pitch * t335 + t348;
-    let t350 = c_pitch * t336 + s_pitch * t339;
-    let t351 = c_pitch * t337;
-    let t352 = t351 + s_pitch * t340;
-    let t353 = c_pitch * t339 - s_pitch * t336;
-    let t354 = t344 - s_roll * t347;
-    let t355 = c_roll * t353 + s_roll * t338;
-    let t356 = -s_roll * t343 - c_roll * t347;
-    let t357 = -t346;
-    let t358 = s_roll * t357;
-    let t359 = t333;
-    let t360 = t334;
-    let t361 = t318 + (t330);
-    let t362 = t308 * t66;
-    let t363 = s_pitch * t310;
-    let t364 = c_roll * t309 - s_roll * t363;
-    let t365 = -t308;
-    let t366 = t303 + t319;
-    let t367 = p.a1_mount_x * t312 - p.a1_mount_y * t313;
-    let t368 = -s_a1_q1 * t366 + (p.a1_mount_y * t365 - p.a1_mount_z * t312);
-    let t369 = c_a1_q1 * t366 + (p.a1_mount_z * t313 - p.a1_mount_x * t365);
-    let t370 = t311 * t64 + s_pitch * t365;
-    let t371 = c_pitch * t365 - s_pitch * t313;
-    let t372 = c_roll * t312 - s_roll * t371;
-    let t373 = -s_a1_q1 * t241 + (p.a1_mount_y * t228 - p.a1_mount_z * t231);
-    let t374 = c_a1_q1 * t241 + (p.a1_mount_z * t232 - p.a1_mount_x * t228);
-    let t375 = t299;
-    let t376 = t300;
-    let t377 = t284 + (t296);
-    let t378 = t274 * t136;
-    let t379 = s_pitch * t276;
-    let t380 = c_roll * t275 - s_roll * t379;
-    let t381 = -t274;
-    let t382 = t269 + t285;
-    let t383 = p.a2_mount_x * t278 - p.a2_mount_y * t279;
-    let t384 = -s_a2_q1 * t382 + (p.a2_mount_y * t381 - p.a2_mount_z * t278);
-    let t385 = c_a2_q1 * t382 + (p.a2_mount_z * t279 - p.a2_mount_x * t381);
-    let t386 = t277 * t134 + s_pitch * t381;
-    let t387 = c_pitch * t381 - s_pitch * t279;
-    let t388 = c_roll * t278 - s_roll * t387;
-    let t389 = -s_a2_q1 * t260 + (p.a2_mount_y * t247 - p.a2_mount_z * t250);
-    let t390 = c_a2_q1 * t260 + (p.a2_mount_z * t251 - p.a2_mount_x * t247);
-    let t391 = p.rear_right_point_x * t10;
-    let t392 = p.rear_right_damping * t391;
-    let t393 = p.rear_right_point_x * t5;
-    let t394 = p.rear_right_damping * t393;
-    let t395 = p.rear_right_point_z * t9;
-    let t396 = p.rear_right_damping * t395;
-    let t397 = p.rear_right_point_z * t6;
-    let t398 = p.rear_right_damping * t397;
-    let t399 = p.rear_left_point_x * t10;
-    let t400 = p.rear_left_damping * t399;
-    let t401 = p.rear_left_point_x * t5;
-    let t402 = p.rear_left_damping * t401;
-    let t403 = p.rear_left_point_z * t9;
-    let t404 = p.rear_left_damping * t403;
-    let t405 = p.rear_left_point_z * t6;
-    let t406 = p.rear_left_damping * t405;
-    let t407 = p.front_right_point_x * t10;
-    let t408 = p.front_right_damping * t407;
-    let t409 = p.front_right_point_x * t5;
-    let t410 = p.front_right_damping * t409;
-    let t411 = p.front_right_point_z * t9;
-    let t412 = p.front_right_damping * t411;
-    let t413 = p.front_right_point_z * t6;
-    let t414 = p.front_right_damping * t413;
-    let t415 = p.front_left_point_x * t10;
-    let t416 = p.front_left_damping * t415;
-    let t417 = p.front_left_point_x * t5;
-    let t418 = p.front_left_damping * t417;
-    let t419 = p.front_left_point_z * t9;
-    let t420 = p.front_left_damping * t419;
-    let t421 = p.front_left_point_z * t6;
-    let t422 = p.front_left_damping * t421;
-    let t423 = roll_dot * t0;
-    let t424 = yaw_dot * t2;
-    let t425 = pitch_dot * w_platform_z;
-    let t426 = pitch_dot * w_platform_x;
-    let t427 = s_pitch * t424 - t425;
-    let t428 = -c_pitch * t424 + t426;
-    let t429 = w_platform_y * t63 - w_platform_z * t60;
-    let t430 = w_platform_z * t59 - w_platform_x * t63;
-    let t431 = w_platform_x * t60;
-    let t432 = t431 - w_platform_y * t59;
-    let t433 = (p.a1_mount_z * t423 - p.a1_mount_y * t428) + t429;
-    let t434 = (p.a1_mount_x * t428 - p.a1_mount_z * t427) + t430;
-    let t435 = (-p.a1_mount_x * t423 + p.a1_mount_y * t427) + t432;
-    let t436 = a1_q1_dot * w_a1_q1_y;
-    let t437 = a1_q1_dot * w_a1_q1_x;
-    let t438 = (s_a1_q1 * t423 + c_a1_q1 * t427) + t436;
-    let t439 = (c_a1_q1 * t423 - s_a1_q1 * t427) - t437;
-    let t440 = c_a1_q1 * t433 + s_a1_q1 * t434;
-    let t441 = c_a1_q1 * t434 - s_a1_q1 * t433;
-    let t442 = w_a1_q1_x * t83;
-    let t443 = w_a1_q1_z * t82;
-    let t444 = -w_a1_q1_y * t82 - w_a1_q1_x * t84;
-    let t445 = t442 + (t440 + p.a1_q2_origin_z * t439);
-    let t446 = t443 + (t441 - p.a1_q2_origin_z * t438);
-    let t447 = t435 + t444;
-    let t448 = a1_q2_dot * w_a1_q2_z;
-    let t449 = a1_q2_dot * w_a1_q2_x;
-    let t450 = (s_a1_q2 * t438 + c_a1_q2 * t428) + t449;
-    let t451 = c_a1_q2 * t445 - s_a1_q2 * t447;
-    let t452 = s_a1_q2 * t445 + c_a1_q2 * t447;
-    let t453 = -w_a1_q2_z * t104 - w_a1_q2_y * t103;
-    let t454 = w_a1_q2_x * t103;
-    let t455 = w_a1_q2_x * t104;
-    let t456 = t451 + t453;
-    let t457 = t455 + (t452 - p.a1_q3_origin_x * t439);
-    let t458 = a1_q3_dot * w_a1_q3_x;
-    let t459 = (s_a1_q3 * ((c_a1_q2 * t438 - s_a1_q2 * t428) - t448) + c_a1_q3 * t450) + t458;
-    let t460 = w_platform_y * t133 - w_platform_z * t130;
-    let t461 = w_platform_z * t129 - w_platform_x * t133;
-    let t462 = w_platform_x * t130;
-    let t463 = t462 - w_platform_y * t129;
-    let t464 = (p.a2_mount_z * t423 - p.a2_mount_y * t428) + t460;
-    let t465 = (p.a2_mount_x * t428 - p.a2_mount_z * t427) + t461;
-    let t466 = (-p.a2_mount_x * t423 + p.a2_mount_y * t427) + t463;
-    let t467 = a2_q1_dot * w_a2_q1_y;
-    let t468 = a2_q1_dot * w_a2_q1_x;
-    let t469 = (s_a2_q1 * t423 + c_a2_q1 * t427) + t467;
-    let t470 = (c_a2_q1 * t423 - s_a2_q1 * t427) - t468;
-    let t471 = c_a2_q1 * t464 + s_a2_q1 * t465;
-    let t472 = c_a2_q1 * t465 - s_a2_q1 * t464;
-    let t473 = w_a2_q1_x * t153;
-    let t474 = w_a2_q1_z * t152;
-    let t475 = -w_a2_q1_y * t152 - w_a2_q1_x * t154;
-    let t476 = t473 + (t471 + p.a2_q2_origin_z * t470);
-    let t477 = t474 + (t472 - p.a2_q2_origin_z * t469);
-    let t478 = t466 + t475;
-    let t479 = a2_q2_dot * w_a2_q2_z;
-    let t480 = a2_q2_dot * w_a2_q2_x;
-    let t481 = (s_a2_q2 * t469 + c_a2_q2 * t428) + t480;
-    let t482 = c_a2_q2 * t476 - s_a2_q2 * t478;
-    let t483 = s_a2_q2 * t476 + c_a2_q2 * t478;
-    let t484 = -w_a2_q2_z * t174 - w_a2_q2_y * t173;
-    let t485 = w_a2_q2_x * t173;
-    let t486 = w_a2_q2_x * t174;
-    let t487 = t482 + t484;
-    let t488 = t486 + (t483 - p.a2_q3_origin_x * t470);
-    let t489 = a2_q3_dot * w_a2_q3_x;
-    let t490 = (s_a2_q3 * ((c_a2_q2 * t469 - s_a2_q2 * t428) - t479) + c_a2_q3 * t481) + t489;
-    let t491 = w_platform_y * t24 - w_platform_z * t21;
-    let t492 = w_platform_z * t18 - w_platform_x * t24;
-    let t493 = w_platform_x * t21;
-    let t494 = t493 - w_platform_y * t18;
-    let t495 = w_a1_q1_x * t74;
-    let t496 = w_a1_q1_z * t73;
-    let t497 = -w_a1_q1_y * t73 - w_a1_q1_x * t75;
-    let t498 = t495 + (t440 + p.a1_q1_com_z * t439);
-    let t499 = t496 + (t441 - p.a1_q1_com_z * t438);
-    let t500 = w_a1_q1_z * t79;
-    let t501 = w_a1_q1_z * t76;
-    let t502 = w_a1_q1_x * t79 - w_a1_q1_y * t76;
-    let t503 = -w_a1_q2_z * t95 - w_a1_q2_y * t96;
-    let t504 = w_a1_q2_y * t94;
-    let t505 = w_a1_q2_z * t94;
-    let t506 = t504 + (t446 + p.a1_q2_com_x * t450);
-    let t507 = t505 + (t452 - p.a1_q2_com_x * t439);
-    let t508 = w_a1_q2_y * t100 - w_a1_q2_z * t97;
-    let t509 = w_a1_q2_x * t100;
-    let t510 = w_a1_q2_x * t97;
-    let t511 = -w_a1_q3_z * t117 - w_a1_q3_y * t118;
-    let t512 = w_a1_q3_y * t116;
-    let t513 = w_a1_q3_z * t116;
-    let t514 = (c_a1_q3 * t456 - s_a1_q3 * t457) + t511;
-    let t515 = t512 + ((t454 + (t446 + p.a1_q3_origin_x * t450)) + p.a1_q3_com_x * t459);
-    let t516 = t513 + ((s_a1_q3 * t456 + c_a1_q3 * t457) - p.a1_q3_com_x * t439);
-    let t517 = w_a1_q3_y * t122 - w_a1_q3_z * t119;
-    let t518 = w_a1_q3_x * t122;
-    let t519 = w_a1_q3_x * t119;
-    let t520 = -t516 * t115 + (p.a1_q3_inertia_yy * t439 - t518);
-    let t521 = t515 * t115 + (p.a1_q3_inertia_zz * t459 + t519);
-    let t522 = w_a2_q1_x * t144;
-    let t523 = w_a2_q1_z * t143;
-    let t524 = -w_a2_q1_y * t143 - w_a2_q1_x * t145;
-    let t525 = t522 + (t471 + p.a2_q1_com_z * t470);
-    let t526 = t523 + (t472 - p.a2_q1_com_z * t469);
-    let t527 = w_a2_q1_z * t149;
-    let t528 = w_a2_q1_z * t146;
-    let t529 = w_a2_q1_x * t149 - w_a2_q1_y * t146;
-    let t530 = -w_a2_q2_z * t165 - w_a2_q2_y * t166;
-    let t531 = w_a2_q2_y * t164;
-    let t532 = w_a2_q2_z * t164;
-    let t533 = t531 + (t477 + p.a2_q2_com_x * t481);
-    let t534 = t532 + (t483 - p.a2_q2_com_x * t470);
-    let t535 = w_a2_q2_y * t170 - w_a2_q2_z * t167;
-    let t536 = w_a2_q2_x * t170;
-    let t537 = w_a2_q2_x * t167;
-    let t538 = -w_a2_q3_z * t187 - w_a2_q3_y * t188;
-    let t539 = w_a2_q3_y * t186;
-    let t540 = w_a2_q3_z * t186;
-    let t541 = (c_a2_q3 * t487 - s_a2_q3 * t488) + t538;
-    let t542 = t539 + ((t485 + (t477 + p.a2_q3_origin_x * t481)) + p.a2_q3_com_x * t490);
-    let t543 = t540 + ((s_a2_q3 * t487 + c_a2_q3 * t488) - p.a2_q3_com_x * t470);
-    let t544 = w_a2_q3_y * t192 - w_a2_q3_z * t189;
-    let t545 = w_a2_q3_x * t192;
-    let t546 = w_a2_q3_x * t189;
-    let t547 = -t543 * t185 + (p.a2_q3_inertia_yy * t470 - t545);
-    let t548 = t542 * t185 + (p.a2_q3_inertia_zz * t490 + t546);
-    let t549 = t543 * t182 - t541 * t183;
-    let t550 = c_a2_q3 * t544;
-    let t551 = s_a2_q3 * t544;
-    let t552 = p.a2_q2_mass * (t482 + t530) + (t541 * t182 + t543 * t183);
-    let t553 = p.a2_q2_mass * t533 + p.a2_q3_mass * t542;
-    let t554 = p.a2_q2_mass * t534 + t549;
-    let t555 = t535 + (t550 + s_a2_q3 * t548);
-    let t556 = (-t534 * t163 + (p.a2_q2_inertia_yy * t470 - t536))
-        + (t547 - p.a2_q3_origin_x * t549);
-    let t557 = (t533 * t163 + (p.a2_q2_inertia_zz * t481 + t537))
-        + ((c_a2_q3 * t548 - t551) + t542 * t184);
-    let t558 = c_a2_q2 * t552 + s_a2_q2 * t554;
-    let t559 = p.a2_q1_mass * t525 + t558;
-    let t560 = p.a2_q1_mass * t526 + t553;
-    let t561 = p.a2_q1_mass * (t466 + t524) + (c_a2_q2 * t554 - s_a2_q2 * t552);
-    let t562 = (-t526 * t142 + (p.a2_q1_inertia_xx * t469 - t527))
-        + ((c_a2_q2 * t555 + s_a2_q2 * t557) - p.a2_q2_origin_z * t553);
-    let t563 = (t525 * t142 + (p.a2_q1_inertia_yy * t470 + t528))
-        + (t556 + p.a2_q2_origin_z * t558);
-    let t564 = t529 + (c_a2_q2 * t557 - s_a2_q2 * t555);
-    let t565 = c_a2_q1 * t559 - s_a2_q1 * t560;
-    let t566 = s_a2_q1 * t559 + c_a2_q1 * t560;
-    let t567 = t516 * t112 - t514 * t113;
-    let t568 = c_a1_q3 * t517;
-    let t569 = s_a1_q3 * t517;
-    let t570 = p.a1_q2_mass * (t451 + t503) + (t514 * t112 + t516 * t113);
-    let t571 = p.a1_q2_mass * t506 + p.a1_q3_mass * t515;
-    let t572 = p.a1_q2_mass * t507 + t567;
-    let t573 = t508 + (t568 + s_a1_q3 * t521);
-    let t574 = (-t507 * t93 + (p.a1_q2_inertia_yy * t439 - t509))
-        + (t520 - p.a1_q3_origin_x * t567);
-    let t575 = (t506 * t93 + (p.a1_q2_inertia_zz * t450 + t510))
-        + ((c_a1_q3 * t521 - t569) + t515 * t114);
-    let t576 = c_a1_q2 * t570 + s_a1_q2 * t572;
-    let t577 = p.a1_q1_mass * t498 + t576;
-    let t578 = p.a1_q1_mass * t499 + t571;
-    let t579 = p.a1_q1_mass * (t435 + t497) + (c_a1_q2 * t572 - s_a1_q2 * t570);
-    let t580 = (-t499 * t72 + (p.a1_q1_inertia_xx * t438 - t500))
-        + ((c_a1_q2 * t573 + s_a1_q2 * t575) - p.a1_q2_origin_z * t571);
-    let t581 = (t498 * t72 + (p.a1_q1_inertia_yy * t439 + t501)) + (t574 + p.a1_q2_origin_z * t576);
-    let t582 = t502 + (c_a1_q2 * t575 - s_a1_q2 * t573);
-    let t583 = c_a1_q1 * t577 - s_a1_q1 * t578;
-    let t584 = s_a1_q1 * t577 + c_a1_q1 * t578;
-    let t585 = t565 + t583;
-    let t586 = t566 + t584;
-    let t587 = t561 + t579;
-    let t588 = ((p.platform_inertia_xx * t427 + t491)
-            + ((c_a2_q1 * t562 - s_a2_q1 * t563) + (p.a2_mount_y * t561 - p.a2_mount_z * t566)))
-        + ((c_a1_q1 * t580 - s_a1_q1 * t581) + (p.a1_mount_y * t579 - p.a1_mount_z * t584));
-    let t589 = ((p.platform_inertia_yy * t423 + t492)
-            + ((s_a2_q1 * t562 + c_a2_q1 * t563) + (p.a2_mount_z * t565 - p.a2_mount_x * t561)))
-        + ((s_a1_q1 * t580 + c_a1_q1 * t581) + (p.a1_mount_z * t583 - p.a1_mount_x * t579));
-    let t590 = ((p.platform_inertia_zz * t428 + t494)
-            + (t564 + (p.a2_mount_x * t566 - p.a2_mount_y * t565)))
-        + (t582 + (p.a1_mount_x * t584 - p.a1_mount_y * t583));
-    let t591 = c_pitch * t585 + s_pitch * t587;
-    let t592 = c_pitch * t587 - s_pitch * t585;
-    let t593 = c_roll * t586 - s_roll * t592;
-    let t594 = t205 * t49 + t202 * t42 + t199 * t35 + t196 * t28;
-    let t595 = -t205 * t52 - t202 * t45 - t199 * t38 - t196 * t31;
-    let t596 = -p.rear_right_point_y * t205 - p.rear_left_point_y * t202
-        - p.front_right_point_y * t199 - p.front_left_point_y * t196;
-    let t597 = t205 * t48 + t202 * t41 + t199 * t34 + t196 * t27 - t205 * t51 - t202 * t44
-        - t199 * t37 - t196 * t30;
-    let t769 = p.rear_right_stiffness * t48;
-    let t770 = p.rear_left_stiffness * t41;
-    let t771 = p.front_right_stiffness * t34;
-    let t772 = p.front_left_stiffness * t27;
-    let t773 = p.rear_right_stiffness * t51;
-    let t774 = p.rear_left_stiffness * t44;
-    let t775 = p.front_right_stiffness * t37;
-    let t776 = p.front_left_stiffness * t30;
-    let t777 = p.rear_right_stiffness * t49;
-    let t778 = p.rear_left_stiffness * t42;
-    let t779 = p.front_right_stiffness * t35;
-    let t780 = p.front_left_stiffness * t28;
-    let t781 = p.rear_right_stiffness * t52;
-    let t782 = p.rear_left_stiffness * t45;
-    let t783 = p.front_right_stiffness * t38;
-    let t784 = p.front_left_stiffness * t31;
-    let t848 = yaw_dot * t10;
-    let t849 = s_a2_q1 * t0;
-    let t850 = c_a2_q1 * t848 + t849;
-    let t851 = yaw_dot * t6;
-    let t852 = p.a2_mount_x * t0;
-    let t853 = p.a2_mount_y * t848 - t852;
-    let t854 = -p.a2_mount_x * t851 - p.a2_mount_z * t848;
-    let t858 = p.a2_mount_z * t0;
-    let t859 = t858 + p.a2_mount_y * t851;
-    let t865 = s_a2_q2 * t850 - c_a2_q2 * t851;
-    let t866 = c_a2_q1 * t0;
-    let t867 = t866 - s_a2_q1 * t848;
-    let t873 = c_a2_q2 * t850 + s_a2_q2 * t851;
-    let t874 = s_a2_q3 * t873 + c_a2_q3 * t865;
-    let t879 = c_a2_q3 * t873 - s_a2_q3 * t865;
-    let t880 = t186;
-    let t899 = s_a1_q1 * t0;
-    let t900 = c_a1_q1 * t848 + t899;
-    let t901 = p.a1_mount_x * t0;
-    let t902 = p.a1_mount_y * t848 - t901;
-    let t903 = -p.a1_mount_x * t851 - p.a1_mount_z * t848;
-    let t905 = p.a1_mount_z * t0;
-    let t906 = t905 + p.a1_mount_y * t851;
-    let t911 = s_a1_q2 * t900 - c_a1_q2 * t851;
-    let t912 = c_a1_q1 * t0;
-    let t913 = t912 - s_a1_q1 * t848;
-    let t918 = c_a1_q2 * t900 + s_a1_q2 * t851;
-    let t919 = s_a1_q3 * t918 + c_a1_q3 * t911;
-    let t924 = c_a1_q3 * t918 - s_a1_q3 * t911;
-    let t925 = t116;
-    let t954 = -p.rear_right_point_y * t2
-        + (-c_roll * p.rear_right_point_z * t7 + s_roll * p.rear_right_point_z * t12)
-        - (-s_roll * p.rear_right_point_x * t8 - c_roll * p.rear_right_point_x * t11);
-    let t955 = -p.rear_left_point_y * t2
-        + (-c_roll * p.rear_left_point_z * t7 + s_roll * p.rear_left_point_z * t12)
-        - (-s_roll * p.rear_left_point_x * t8 - c_roll * p.rear_left_point_x * t11);
-    let t956 = -p.front_right_point_y * t2
-        + (-c_roll * p.front_right_point_z * t7 + s_roll * p.front_right_point_z * t12)
-        - (-s_roll * p.front_right_point_x * t8 - c_roll * p.front_right_point_x * t11);
-    let t957 = -p.front_left_point_y * t2
-        + (-c_roll * p.front_left_point_z * t7 + s_roll * p.front_left_point_z * t12)
-        - (-s_roll * p.front_left_point_x * t8 - c_roll * p.front_left_point_x * t11);
-    let t958 = t391 - t397 + t50;
-    let t959 = t399 - t405 + t43;
-    let t960 = t407 - t413 + t36;
-    let t961 = t415 - t421 + t29;
-    let t962 = (t874 * t194 + t867 * t192) - (t874 * t189 + t867 * t191);
-    let t970 = (t919 * t124 + t913 * t122) - (t919 * t119 + t913 * t121);
-    let t983 = t53 * t206;
-    let t984 = t46 * t203;
-    let t985 = t39 * t200;
-    let t986 = t32 * t197;
-    let t987 = t54 * t206;
-    let t988 = p.rear_right_damping * t50;
-    let t989 = t47 * t203;
-    let t990 = p.rear_left_damping * t43;
-    let t991 = t40 * t200;
-    let t992 = p.front_right_damping * t36;
-    let t993 = t33 * t197;
-    let t994 = p.front_left_damping * t29;
-    let t995 = p.rear_right_point_x * t6 * t206;
-    let t996 = p.rear_right_point_z * t10 * t206;
-    let t997 = p.rear_left_point_x * t6 * t203;
-    let t998 = p.rear_left_point_z * t10 * t203;
-    let t999 = p.front_right_point_x * t6 * t200;
-    let t1000 = p.front_right_point_z * t10 * t200;
-    let t1001 = p.front_left_point_x * t6 * t197;
-    let t1002 = p.front_left_point_z * t10 * t197;
-    let t1003 = p.rear_right_point_x * t205;
-    let t1004 = p.rear_left_point_x * t202;
-    let t1005 = p.front_right_point_x * t199;
-    let t1006 = p.front_left_point_x * t196;
-    let t1007 = p.rear_right_point_z * t205;
-    let t1008 = p.rear_left_point_z * t202;
-    let t1009 = p.front_right_point_z * t199;
-    let t1010 = p.front_left_point_z * t196;
-    let t1012 = -w_platform_z;
-    let t1013 = s_a1_q1 * t1012;
-    let t1014 = s_a2_q1 * t1012;
-    let t1015 = c_a1_q1 * t1012;
-    let t1016 = c_a2_q1 * t1012;
-    let t1017 = w_platform_y * t1012;
-    let t1018 = w_platform_x * p.a2_mount_x;
-    let t1019 = t1018 - p.a2_mount_z * t1012;
-    let t1027 = w_platform_x * c_a2_q2;
-    let t1028 = s_a2_q2 * t1016 + t1027;
-    let t1033 = w_platform_x * s_a2_q2;
-    let t1034 = c_a2_q2 * t1016 - t1033;
-    let t1035 = s_a2_q3 * t1034 + c_a2_q3 * t1028;
-    let t1040 = c_a2_q3 * t1034 - s_a2_q3 * t1028;
-    let t1059 = w_platform_x * p.a1_mount_x;
-    let t1060 = t1059 - p.a1_mount_z * t1012;
-    let t1066 = w_platform_x * c_a1_q2;
-    let t1067 = s_a1_q2 * t1015 + t1066;
-    let t1072 = w_platform_x * s_a1_q2;
-    let t1073 = c_a1_q2 * t1015 - t1072;
-    let t1074 = s_a1_q3 * t1073 + c_a1_q3 * t1067;
-    let t1079 = c_a1_q3 * t1073 - s_a1_q3 * t1067;
-    let t1108 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t4)
-        - (-s_pitch * p.rear_right_point_x * t4 - c_pitch * p.rear_right_point_x * t2);
-    let t1109 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t4)
-        - (-s_pitch * p.rear_left_point_x * t4 - c_pitch * p.rear_left_point_x * t2);
-    let t1110 = (s_pitch * p.front_right_point_z * t2 - c_pitch * p.front_right_point_z * t4)
-        - (-s_pitch * p.front_right_point_x * t4 - c_pitch * p.front_right_point_x * t2);
-    let t1111 = (s_pitch * p.front_left_point_z * t2 - c_pitch * p.front_left_point_z * t4)
-        - (-s_pitch * p.front_left_point_x * t4 - c_pitch * p.front_left_point_x * t2);
-    let t1112 = -t393 - t395;
-    let t1113 = -t401 - t403;
-    let t1114 = -t409 - t411;
-    let t1115 = -t417 - t419;
-    let t1116 = (t1035 * t194 - t1014 * t192) - (t1035 * t189 - t1014 * t191);
-    let t1124 = (t1074 * t124 - t1013 * t122) - (t1074 * t119 - t1013 * t121);
-    let t1139 = -w_a1_q1_x;
-    let t1141 = -2.0 * (t1139 * t82 + w_a1_q1_x * t82);
-    let t1143 = s_a1_q3 * t85 + c_a1_q3 * t87;
-    let t1148 = c_a1_q3 * t85 - s_a1_q3 * t87;
-    let t1172 = (t1143 * t124 + t1139 * t122) - (t1143 * t119 + t1139 * t121);
-    let t1185 = -w_a1_q2_z;
-    let t1186 = t108 + s_a1_q3 * t1185;
-    let t1190 = -t109 + c_a1_q3 * t1185;
-    let t1208 = t1186 * t124 - t1186 * t119;
-    let t1221 = -w_a1_q3_z;
-    let t1235 = -t519 + w_a1_q3_y * t123;
-    let t1249 = -w_a2_q1_x;
-    let t1251 = -2.0 * (t1249 * t152 + w_a2_q1_x * t152);
-    let t1253 = s_a2_q3 * t155 + c_a2_q3 * t157;
-    let t1258 = c_a2_q3 * t155 - s_a2_q3 * t157;
-    let t1282 = (t1253 * t194 + t1249 * t192) - (t1253 * t189 + t1249 * t191);
-    let t1295 = -w_a2_q2_z;
-    let t1296 = t178 + s_a2_q3 * t1295;
-    let t1300 = -t179 + c_a2_q3 * t1295;
-    let t1318 = t1296 * t194 - t1296 * t189;
-    let t1331 = -w_a2_q3_z;
-    let t1345 = -t546 + w_a2_q3_y * t193;
-    let t1357 = -pitch_dot * t9 - c_pitch * t2;
-    let t1358 = ((s_roll * t133 + w_platform_y * t207) - (t130 * t5 + w_platform_z * t209))
-        + (p.a2_mount_z * t1 - p.a2_mount_y * t1357);
-    let t1359 = s_pitch * t2 - pitch_dot * t5;
-    let t1360 = ((t129 * t5 + w_platform_z * t208) - (w_platform_x * t207 - t133 * t9))
-        + (p.a2_mount_x * t1357 - p.a2_mount_z * t1359);
-    let t1361 = c_a2_q1 * t1358 + s_a2_q1 * t1360;
-    let t1362 = -a2_q1_dot * t140 + (c_a2_q1 * t1 - s_a2_q1 * t1359);
-    let t1363 = (t140 * t144 + t5 * t145) + (t1361 + p.a2_q1_com_z * t1362);
-    let t1364 = (t140 * t153 + t5 * t154) + (t1361 + p.a2_q2_origin_z * t1362);
-    let t1365 = ((w_platform_x * t209 - t130 * t9) - (s_roll * t129 + w_platform_y * t208))
-        + (p.a2_mount_y * t1359 - p.a2_mount_x * t1);
-    let t1366 = (-2.0 * (t141 * t152 + t140 * t154)) + t1365;
-    let t1367 = c_a2_q2 * t1364 - s_a2_q2 * t1366;
-    let t1368 = t1367 + (-2.0 * (t162 * t174 + t141 * t173));
-    let t1369 = s_a2_q2 * t1364 + c_a2_q2 * t1366;
-    let t1370 = (t161 * t174 + t162 * t175) + (t1369 - p.a2_q3_origin_x * t1362);
-    let t1371 = (-2.0 * (t181 * t187 + t141 * t188)) + (c_a2_q3 * t1368 - s_a2_q3 * t1370);
-    let t1372 = (t180 * t187 + t181 * t186)
-        + ((s_a2_q3 * t1368 + c_a2_q3 * t1370) - p.a2_q3_com_x * t1362);
-    let t1373 = p.a2_q2_mass * ((-2.0 * (t162 * t165 + t141 * t166)) + t1367)
-        + (t1371 * t182 + t1372 * t183);
-    let t1374 = (t161 * t165 + t162 * t164) + (t1369 - p.a2_q2_com_x * t1362);
-    let t1375 = t1372 * t182 - t1371 * t183;
-    let t1376 = p.a2_q2_mass * t1374 + t1375;
-    let t1377 = c_a2_q2 * t1373 + s_a2_q2 * t1376;
-    let t1378 = p.a2_q1_mass * t1363 + t1377;
-    let t1379 = c_a2_q1 * t1360 - s_a2_q1 * t1358;
-    let t1380 = a2_q1_dot * t141 + (c_a2_q1 * t1359 + s_a2_q1 * t1);
-    let t1381 = (t141 * t144 + t5 * t143) + (t1379 - p.a2_q1_com_z * t1380);
-    let t1382 = (t141 * t153 + t5 * t152) + (t1379 - p.a2_q2_origin_z * t1380);
-    let t1383 = a2_q2_dot * t161 + (s_a2_q2 * t1380 + c_a2_q2 * t1357);
-    let t1384 = (t161 * t166 + t141 * t164) + (t1382 + p.a2_q2_com_x * t1383);
-    let t1385 = a2_q3_dot * t180
-        + (s_a2_q3 * (-a2_q2_dot * t162 + (c_a2_q2 * t1380 - s_a2_q2 * t1357)) + c_a2_q3 * t1383);
-    let t1386 = (t180 * t188 + t141 * t186)
-        + (((t161 * t173 + t141 * t175) + (t1382 + p.a2_q3_origin_x * t1383))
-                + p.a2_q3_com_x * t1385);
-    let t1387 = p.a2_q2_mass * t1384 + p.a2_q3_mass * t1386;
-    let t1388 = p.a2_q1_mass * t1381 + t1387;
-    let t1389 = c_a2_q1 * t1378 - s_a2_q1 * t1388;
-    let t1390 = ((s_roll * t63 + w_platform_y * t210) - (t60 * t5 + w_platform_z * t212))
-        + (p.a1_mount_z * t1 - p.a1_mount_y * t1357);
-    let t1391 = ((t59 * t5 + w_platform_z * t211) - (w_platform_x * t210 - t63 * t9))
-        + (p.a1_mount_x * t1357 - p.a1_mount_z * t1359);
-    let t1392 = c_a1_q1 * t1390 + s_a1_q1 * t1391;
-    let t1393 = -a1_q1_dot * t70 + (c_a1_q1 * t1 - s_a1_q1 * t1359);
-    let t1394 = (t70 * t74 + t5 * t75) + (t1392 + p.a1_q1_com_z * t1393);
-    let t1395 = (t70 * t83 + t5 * t84) + (t1392 + p.a1_q2_origin_z * t1393);
-    let t1396 = ((w_platform_x * t212 - t60 * t9) - (s_roll * t59 + w_platform_y * t211))
-        + (p.a1_mount_y * t1359 - p.a1_mount_x * t1);
-    let t1397 = (-2.0 * (t71 * t82 + t70 * t84)) + t1396;
-    let t1398 = c_a1_q2 * t1395 - s_a1_q2 * t1397;
-    let t1399 = t1398 + (-2.0 * (t92 * t104 + t71 * t103));
-    let t1400 = s_a1_q2 * t1395 + c_a1_q2 * t1397;
-    let t1401 = (t91 * t104 + t92 * t105) + (t1400 - p.a1_q3_origin_x * t1393);
-    let t1402 = (-2.0 * (t111 * t117 + t71 * t118)) + (c_a1_q3 * t1399 - s_a1_q3 * t1401);
-    let t1403 = (t110 * t117 + t111 * t116)
-        + ((s_a1_q3 * t1399 + c_a1_q3 * t1401) - p.a1_q3_com_x * t1393);
-    let t1404 = p.a1_q2_mass * ((-2.0 * (t92 * t95 + t71 * t96)) + t1398)
-        + (t1402 * t112 + t1403 * t113);
-    let t1405 = (t91 * t95 + t92 * t94) + (t1400 - p.a1_q2_com_x * t1393);
-    let t1406 = t1403 * t112 - t1402 * t113;
-    let t1407 = p.a1_q2_mass * t1405 + t1406;
-    let t1408 = c_a1_q2 * t1404 + s_a1_q2 * t1407;
-    let t1409 = p.a1_q1_mass * t1394 + t1408;
-    let t1410 = c_a1_q1 * t1391 - s_a1_q1 * t1390;
-    let t1411 = a1_q1_dot * t71 + (c_a1_q1 * t1359 + s_a1_q1 * t1);
-    let t1412 = (t71 * t74 + t5 * t73) + (t1410 - p.a1_q1_com_z * t1411);
-    let t1413 = (t71 * t83 + t5 * t82) + (t1410 - p.a1_q2_origin_z * t1411);
-    let t1414 = a1_q2_dot * t91 + (s_a1_q2 * t1411 + c_a1_q2 * t1357);
-    let t1415 = (t91 * t96 + t71 * t94) + (t1413 + p.a1_q2_com_x * t1414);
-    let t1416 = a1_q3_dot * t110
-        + (s_a1_q3 * (-a1_q2_dot * t92 + (c_a1_q2 * t1411 - s_a1_q2 * t1357)) + c_a1_q3 * t1414);
-    let t1417 = (t110 * t118 + t71 * t116)
-        + (((t91 * t103 + t71 * t105) + (t1413 + p.a1_q3_origin_x * t1414)) + p.a1_q3_com_x * t1416);
-    let t1418 = p.a1_q2_mass * t1415 + p.a1_q3_mass * t1417;
-    let t1419 = p.a1_q1_mass * t1412 + t1418;
-    let t1420 = c_a1_q1 * t1409 - s_a1_q1 * t1419;
-    let t1421 = t1389 + t1420;
-    let t1422 = p.a2_q1_mass * (t1365 + (-2.0 * (t141 * t143 + t140 * t145)))
-        + (c_a2_q2 * t1376 - s_a2_q2 * t1373);
-    let t1423 = p.a1_q1_mass * (t1396 + (-2.0 * (t71 * t73 + t70 * t75)))
-        + (c_a1_q2 * t1407 - s_a1_q2 * t1404);
-    let t1424 = t1422 + t1423;
-    let t1425 = c_pitch * t1421 + s_pitch * t1424;
-    let t1426 = s_a2_q1 * t1378 + c_a2_q1 * t1388;
-    let t1427 = s_a1_q1 * t1409 + c_a1_q1 * t1419;
-    let t1428 = t1426 + t1427;
-    let t1429 = c_pitch * t1424 - s_pitch * t1421;
-    let t1430 = c_roll * t1428 - s_roll * t1429;
-    let t1431 = (t181 * t194 + t141 * t192) - (t181 * t189 + t141 * t191);
-    let t1432 = t1386 * t185 + ((t180 * t189 + t141 * t190) + p.a2_q3_inertia_zz * t1385);
-    let t1433 = ((t162 * t172 + t141 * t170) - (t162 * t167 + t141 * t169))
-        + (c_a2_q3 * t1431 + s_a2_q3 * t1432);
-    let t1434 = (t1384 * t163 + ((t161 * t167 + t141 * t168) + p.a2_q2_inertia_zz * t1383))
-        + ((-s_a2_q3 * t1431 + c_a2_q3 * t1432) + t1386 * t184);
-    let t1435 = (-t1381 * t142 + (-(t141 * t151 + t5 * t149) + p.a2_q1_inertia_xx * t1380))
-        + ((c_a2_q2 * t1433 + s_a2_q2 * t1434) - p.a2_q2_origin_z * t1387);
-    let t1436 = -t1372 * t185 + (-(t180 * t192 + t181 * t193) + p.a2_q3_inertia_yy * t1362);
-    let t1437 = (-t1374 * t163 + (-(t161 * t170 + t162 * t171) + p.a2_q2_inertia_yy * t1362))
-        + (t1436 - p.a2_q3_origin_x * t1375);
-    let t1438 = (t1363 * t142 + ((t140 * t148 + t5 * t146) + p.a2_q1_inertia_yy * t1362))
-        + (t1437 + p.a2_q2_origin_z * t1377);
-    let t1439 = (t111 * t124 + t71 * t122) - (t111 * t119 + t71 * t121);
-    let t1440 = t1417 * t115 + ((t110 * t119 + t71 * t120) + p.a1_q3_inertia_zz * t1416);
-    let t1441 = ((t92 * t102 + t71 * t100) - (t92 * t97 + t71 * t99))
-        + (c_a1_q3 * t1439 + s_a1_q3 * t1440);
-    let t1442 = (t1415 * t93 + ((t91 * t97 + t71 * t98) + p.a1_q2_inertia_zz * t1414))
-        + ((-s_a1_q3 * t1439 + c_a1_q3 * t1440) + t1417 * t114);
-    let t1443 = (-t1412 * t72 + (-(t71 * t81 + t5 * t79) + p.a1_q1_inertia_xx * t1411))
-        + ((c_a1_q2 * t1441 + s_a1_q2 * t1442) - p.a1_q2_origin_z * t1418);
-    let t1444 = -t1403 * t115 + (-(t110 * t122 + t111 * t123) + p.a1_q3_inertia_yy * t1393);
-    let t1445 = (-t1405 * t93 + (-(t91 * t100 + t92 * t101) + p.a1_q2_inertia_yy * t1393))
-        + (t1444 - p.a1_q3_origin_x * t1406);
-    let t1446 = (t1394 * t72 + ((t70 * t78 + t5 * t76) + p.a1_q1_inertia_yy * t1393))
-        + (t1445 + p.a1_q2_origin_z * t1408);
-    let t1447 = ((((t5 * t18 - t9 * t19) - (t5 * t25 - t9 * t24)) + p.platform_inertia_yy * t1)
-            + ((s_a2_q1 * t1435 + c_a2_q1 * t1438) + (p.a2_mount_z * t1389 - p.a2_mount_x * t1422)))
-        + ((s_a1_q1 * t1443 + c_a1_q1 * t1446) + (p.a1_mount_z * t1420 - p.a1_mount_x * t1423));
-    let t1448 = ((t140 * t149 + t141 * t150) - (t140 * t147 + t141 * t146))
-        + (c_a2_q2 * t1434 - s_a2_q2 * t1433);
-    let t1449 = ((t70 * t79 + t71 * t80) - (t70 * t77 + t71 * t76))
-        + (c_a1_q2 * t1442 - s_a1_q2 * t1441);
-    let t1450 = ((((s_roll * t22 - t9 * t21) - (s_roll * t18 - t9 * t20))
-                + p.platform_inertia_zz * t1357)
-            + (t1448 + (p.a2_mount_x * t1426 - p.a2_mount_y * t1389)))
-        + (t1449 + (p.a1_mount_x * t1427 - p.a1_mount_y * t1420));
-    let t1451 = ((((t5 * t26 + s_roll * t24) - (t5 * t21 + s_roll * t23))
-                + p.platform_inertia_xx * t1359)
-            + ((c_a2_q1 * t1435 - s_a2_q1 * t1438) + (p.a2_mount_y * t1422 - p.a2_mount_z * t1426)))
-        + ((c_a1_q1 * t1443 - s_a1_q1 * t1446) + (p.a1_mount_y * t1423 - p.a1_mount_z * t1427));
-    let t1452 = t8 - t851;
-    let t1453 = (p.a2_mount_y * t15 - (s_pitch * t130 + w_platform_z * t213))
-        + (t858 - p.a2_mount_y * t1452);
-    let t1454 = t848 - t12;
-    let t1455 = ((s_pitch * t129 - p.a2_mount_y * t13) - (c_pitch * t133 + c_pitch * t125))
-        + (p.a2_mount_x * t1452 - p.a2_mount_z * t1454);
-    let t1456 = c_a2_q1 * t1453 + s_a2_q1 * t1455;
-    let t1457 = -a2_q1_dot * t134 + (t866 - s_a2_q1 * t1454);
-    let t1458 = (t134 * t144 + s_pitch * t145) + (t1456 + p.a2_q1_com_z * t1457);
-    let t1459 = (t134 * t153 + s_pitch * t154) + (t1456 + p.a2_q2_origin_z * t1457);
-    let t1460 = ((c_pitch * t130 + w_platform_x * t213) + p.a2_mount_y * t14)
-        + (-t852 + p.a2_mount_y * t1454);
-    let t1461 = (2.0 * (t136 * t152 - t134 * t154)) + t1460;
-    let t1462 = c_a2_q2 * t1459 - s_a2_q2 * t1461;
-    let t1463 = t1462 + (-2.0 * (t215 * t174 - t136 * t173));
-    let t1464 = s_a2_q2 * t1459 + c_a2_q2 * t1461;
-    let t1465 = (t216 * t174 + t215 * t175) + (t1464 - p.a2_q3_origin_x * t1457);
-    let t1466 = (-2.0 * (t217 * t187 - t136 * t188)) + (c_a2_q3 * t1463 - s_a2_q3 * t1465);
-    let t1467 = c_a2_q3 * t216 - s_a2_q3 * t215;
-    let t1468 = (t1467 * t187 + t217 * t186)
-        + ((s_a2_q3 * t1463 + c_a2_q3 * t1465) - p.a2_q3_com_x * t1457);
-    let t1469 = p.a2_q2_mass * ((-2.0 * (t215 * t165 - t136 * t166)) + t1462)
-        + (t1466 * t182 + t1468 * t183);
-    let t1470 = (t216 * t165 + t215 * t164) + (t1464 - p.a2_q2_com_x * t1457);
-    let t1471 = t1468 * t182 - t1466 * t183;
-    let t1472 = p.a2_q2_mass * t1470 + t1471;
-    let t1473 = c_a2_q2 * t1469 + s_a2_q2 * t1472;
-    let t1474 = p.a2_q1_mass * t1458 + t1473;
-    let t1475 = c_a2_q1 * t1455 - s_a2_q1 * t1453;
-    let t1476 = -a2_q1_dot * t136 + (t849 + c_a2_q1 * t1454);
-    let t1477 = (s_pitch * t143 - t136 * t144) + (t1475 - p.a2_q1_com_z * t1476);
-    let t1478 = (s_pitch * t152 - t136 * t153) + (t1475 - p.a2_q2_origin_z * t1476);
-    let t1479 = a2_q2_dot * t216 + (s_a2_q2 * t1476 + c_a2_q2 * t1452);
-    let t1480 = (t216 * t166 - t136 * t164) + (t1478 + p.a2_q2_com_x * t1479);
-    let t1481 = a2_q3_dot * t1467
-        + (s_a2_q3 * (-a2_q2_dot * t215 + (c_a2_q2 * t1476 - s_a2_q2 * t1452)) + c_a2_q3 * t1479);
-    let t1482 = (t1467 * t188 - t136 * t186)
-        + (((t216 * t173 - t136 * t175) + (t1478 + p.a2_q3_origin_x * t1479))
-                + p.a2_q3_com_x * t1481);
-    let t1483 = p.a2_q2_mass * t1480 + p.a2_q3_mass * t1482;
-    let t1484 = p.a2_q1_mass * t1477 + t1483;
-    let t1485 = c_a2_q1 * t1474 - s_a2_q1 * t1484;
-    let t1486 = (p.a1_mount_y * t15 - (s_pitch * t60 + w_platform_z * t214))
-        + (t905 - p.a1_mount_y * t1452);
-    let t1487 = ((s_pitch * t59 - p.a1_mount_y * t13) - (c_pitch * t63 + c_pitch * t55))
-        + (p.a1_mount_x * t1452 - p.a1_mount_z * t1454);
-    let t1488 = c_a1_q1 * t1486 + s_a1_q1 * t1487;
-    let t1489 = -a1_q1_dot * t64 + (t912 - s_a1_q1 * t1454);
-    let t1490 = (t64 * t74 + s_pitch * t75) + (t1488 + p.a1_q1_com_z * t1489);
-    let t1491 = (t64 * t83 + s_pitch * t84) + (t1488 + p.a1_q2_origin_z * t1489);
-    let t1492 = ((c_pitch * t60 + w_platform_x * t214) + p.a1_mount_y * t14)
-        + (-t901 + p.a1_mount_y * t1454);
-    let t1493 = (2.0 * (t66 * t82 - t64 * t84)) + t1492;
-    let t1494 = c_a1_q2 * t1491 - s_a1_q2 * t1493;
-    let t1495 = t1494 + (-2.0 * (t218 * t104 - t66 * t103));
-    let t1496 = s_a1_q2 * t1491 + c_a1_q2 * t1493;
-    let t1497 = (t219 * t104 + t218 * t105) + (t1496 - p.a1_q3_origin_x * t1489);
-    let t1498 = (-2.0 * (t220 * t117 - t66 * t118)) + (c_a1_q3 * t1495 - s_a1_q3 * t1497);
-    let t1499 = c_a1_q3 * t219 - s_a1_q3 * t218;
-    let t1500 = (t1499 * t117 + t220 * t116)
-        + ((s_a1_q3 * t1495 + c_a1_q3 * t1497) - p.a1_q3_com_x * t1489);
-    let t1501 = p.a1_q2_mass * ((-2.0 * (t218 * t95 - t66 * t96)) + t1494)
-        + (t1498 * t112 + t1500 * t113);
-    let t1502 = (t219 * t95 + t218 * t94) + (t1496 - p.a1_q2_com_x * t1489);
-    let t1503 = t1500 * t112 - t1498 * t113;
-    let t1504 = p.a1_q2_mass * t1502 + t1503;
-    let t1505 = c_a1_q2 * t1501 + s_a1_q2 * t1504;
-    let t1506 = p.a1_q1_mass * t1490 + t1505;
-    let t1507 = c_a1_q1 * t1487 - s_a1_q1 * t1486;
-    let t1508 = -a1_q1_dot * t66 + (t899 + c_a1_q1 * t1454);
-    let t1509 = (s_pitch * t73 - t66 * t74) + (t1507 - p.a1_q1_com_z * t1508);
-    let t1510 = (s_pitch * t82 - t66 * t83) + (t1507 - p.a1_q2_origin_z * t1508);
-    let t1511 = a1_q2_dot * t219 + (s_a1_q2 * t1508 + c_a1_q2 * t1452);
-    let t1512 = (t219 * t96 - t66 * t94) + (t1510 + p.a1_q2_com_x * t1511);
-    let t1513 = a1_q3_dot * t1499
-        + (s_a1_q3 * (-a1_q2_dot * t218 + (c_a1_q2 * t1508 - s_a1_q2 * t1452)) + c_a1_q3 * t1511);
-    let t1514 = (t1499 * t118 - t66 * t116)
-        + (((t219 * t103 - t66 * t105) + (t1510 + p.a1_q3_origin_x * t1511))
-                + p.a1_q3_com_x * t1513);
-    let t1515 = p.a1_q2_mass * t1512 + p.a1_q3_mass * t1514;
-    let t1516 = p.a1_q1_mass * t1509 + t1515;
-    let t1517 = c_a1_q1 * t1506 - s_a1_q1 * t1516;
-    let t1518 = t1485 + t1517;
-    let t1519 = p.a2_q1_mass * (t1460 + (2.0 * (t136 * t143 - t134 * t145)))
-        + (c_a2_q2 * t1472 - s_a2_q2 * t1469);
-    let t1520 = p.a1_q1_mass * (t1492 + (2.0 * (t66 * t73 - t64 * t75)))
-        + (c_a1_q2 * t1504 - s_a1_q2 * t1501);
-    let t1521 = t1519 + t1520;
-    let t1522 = c_pitch * t1518 + s_pitch * t1521;
-    let t1523 = s_a2_q1 * t1474 + c_a2_q1 * t1484;
-    let t1524 = s_a1_q1 * t1506 + c_a1_q1 * t1516;
-    let t1525 = t1523 + t1524;
-    let t1526 = c_pitch * t1521 - s_pitch * t1518;
-    let t1527 = c_roll * t1525 - s_roll * t1526;
-    let t1528 = (t217 * t194 - t136 * t192) - (t217 * t189 - t136 * t191);
-    let t1529 = t1482 * t185 + ((t1467 * t189 - t136 * t190) + p.a2_q3_inertia_zz * t1481);
-    let t1530 = ((t215 * t172 - t136 * t170) - (t215 * t167 - t136 * t169))
-        + (c_a2_q3 * t1528 + s_a2_q3 * t1529);
-    let t1531 = (t1480 * t163 + ((t216 * t167 - t136 * t168) + p.a2_q2_inertia_zz * t1479))
-        + ((-s_a2_q3 * t1528 + c_a2_q3 * t1529) + t1482 * t184);
-    let t1532 = (-t1477 * t142 + (-(s_pitch * t149 - t136 * t151) + p.a2_q1_inertia_xx * t1476))
-        + ((c_a2_q2 * t1530 + s_a2_q2 * t1531) - p.a2_q2_origin_z * t1483);
-    let t1533 = -t1468 * t185 + (-(t1467 * t192 + t217 * t193) + p.a2_q3_inertia_yy * t1457);
-    let t1534 = (-t1470 * t163 + (-(t216 * t170 + t215 * t171) + p.a2_q2_inertia_yy * t1457))
-        + (t1533 - p.a2_q3_origin_x * t1471);
-    let t1535 = (t1458 * t142 + ((t134 * t148 + s_pitch * t146) + p.a2_q1_inertia_yy * t1457))
-        + (t1534 + p.a2_q2_origin_z * t1473);
-    let t1536 = (t220 * t124 - t66 * t122) - (t220 * t119 - t66 * t121);
-    let t1537 = t1514 * t115 + ((t1499 * t119 - t66 * t120) + p.a1_q3_inertia_zz * t1513);
-    let t1538 = ((t218 * t102 - t66 * t100) - (t218 * t97 - t66 * t99))
-        + (c_a1_q3 * t1536 + s_a1_q3 * t1537);
-    let t1539 = (t1512 * t93 + ((t219 * t97 - t66 * t98) + p.a1_q2_inertia_zz * t1511))
-        + ((-s_a1_q3 * t1536 + c_a1_q3 * t1537) + t1514 * t114);
-    let t1540 = (-t1509 * t72 + (-(s_pitch * t79 - t66 * t81) + p.a1_q1_inertia_xx * t1508))
-        + ((c_a1_q2 * t1538 + s_a1_q2 * t1539) - p.a1_q2_origin_z * t1515);
-    let t1541 = -t1500 * t115 + (-(t1499 * t122 + t220 * t123) + p.a1_q3_inertia_yy * t1489);
-    let t1542 = (-t1502 * t93 + (-(t219 * t100 + t218 * t101) + p.a1_q2_inertia_yy * t1489))
-        + (t1541 - p.a1_q3_origin_x * t1503);
-    let t1543 = (t1490 * t72 + ((t64 * t78 + s_pitch * t76) + p.a1_q1_inertia_yy * t1489))
-        + (t1542 + p.a1_q2_origin_z * t1505);
-    let t1544 = ((((c_pitch * t19 + s_pitch * t18) - (c_pitch * t24 + s_pitch * t25))
-                + p.platform_inertia_yy * t0)
-            + ((s_a2_q1 * t1532 + c_a2_q1 * t1535) + (p.a2_mount_z * t1485 - p.a2_mount_x * t1519)))
-        + ((s_a1_q1 * t1540 + c_a1_q1 * t1543) + (p.a1_mount_z * t1517 - p.a1_mount_x * t1520));
-    let t1545 = ((t149 * t134 - t136 * t150) - (t134 * t147 - t136 * t146))
-        + (c_a2_q2 * t1531 - s_a2_q2 * t1530);
-    let t1546 = ((t79 * t64 - t66 * t80) - (t64 * t77 - t66 * t76))
-        + (c_a1_q2 * t1539 - s_a1_q2 * t1538);
-    let t1547 = (((c_pitch * t21 - c_pitch * t20) + p.platform_inertia_zz * t1452)
-            + (t1545 + (p.a2_mount_x * t1523 - p.a2_mount_y * t1485)))
-        + (t1546 + (p.a1_mount_x * t1524 - p.a1_mount_y * t1517));
-    let t1548 = (((p.platform_inertia_zz * t14 - s_pitch * t21) + p.platform_inertia_xx * t1454)
-            + ((c_a2_q1 * t1532 - s_a2_q1 * t1535) + (p.a2_mount_y * t1519 - p.a2_mount_z * t1523)))
-        + ((c_a1_q1 * t1540 - s_a1_q1 * t1543) + (p.a1_mount_y * t1520 - p.a1_mount_z * t1524));
-    let t1549 = -t131 + (-t132 + t133);
-    let t1550 = t1018 + w_platform_z * p.a2_mount_z;
-    let t1551 = c_a2_q1 * t1549 + 2.0 * s_a2_q1 * t1550;
-    let t1552 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
-    let t1553 = s_a2_q1 * t144 + (t1551 + p.a2_q1_com_z * t1552);
-    let t1554 = s_a2_q1 * t153 + (t1551 + p.a2_q2_origin_z * t1552);
-    let t1555 = -t128 - (t127 + t129);
-    let t1556 = (-2.0 * (c_a2_q1 * t152 + s_a2_q1 * t154)) + t1555;
-    let t1557 = c_a2_q2 * t1554 - s_a2_q2 * t1556;
-    let t1558 = t1557 + (-2.0 * (t174 * t158 + c_a2_q1 * t173));
-    let t1559 = s_a2_q2 * t1554 + c_a2_q2 * t1556;
-    let t1560 = (t174 * t156 + t175 * t158) + (t1559 - p.a2_q3_origin_x * t1552);
-    let t1561 = (-2.0 * (t221 * t187 + c_a2_q1 * t188)) + (c_a2_q3 * t1558 - s_a2_q3 * t1560);
-    let t1562 = c_a2_q3 * t156 - s_a2_q3 * t158;
-    let t1563 = (t1562 * t187 + t221 * t186)
-        + ((s_a2_q3 * t1558 + c_a2_q3 * t1560) - p.a2_q3_com_x * t1552);
-    let t1564 = p.a2_q2_mass * ((-2.0 * (t165 * t158 + c_a2_q1 * t166)) + t1557)
-        + (t1561 * t182 + t1563 * t183);
-    let t1565 = (t165 * t156 + t164 * t158) + (t1559 - p.a2_q2_com_x * t1552);
-    let t1566 = t1563 * t182 - t1561 * t183;
-    let t1567 = p.a2_q2_mass * t1565 + t1566;
-    let t1568 = c_a2_q2 * t1564 + s_a2_q2 * t1567;
-    let t1569 = p.a2_q1_mass * t1553 + t1568;
-    let t1570 = 2.0 * c_a2_q1 * t1550 - s_a2_q1 * t1549;
-    let t1571 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
-    let t1572 = c_a2_q1 * t144 + (t1570 - p.a2_q1_com_z * t1571);
-    let t1573 = c_a2_q1 * t153 + (t1570 - p.a2_q2_origin_z * t1571);
-    let t1574 = a2_q2_dot * t156 + (t1027 + s_a2_q2 * t1571);
-    let t1575 = (t166 * t156 + c_a2_q1 * t164) + (t1573 + p.a2_q2_com_x * t1574);
-    let t1576 = a2_q3_dot * t1562
-        + (s_a2_q3 * (-a2_q2_dot * t158 + (-t1033 + c_a2_q2 * t1571)) + c_a2_q3 * t1574);
-    let t1577 = (t1562 * t188 + c_a2_q1 * t186)
-        + (((t173 * t156 + c_a2_q1 * t175) + (t1573 + p.a2_q3_origin_x * t1574))
-                + p.a2_q3_com_x * t1576);
-    let t1578 = p.a2_q2_mass * t1575 + p.a2_q3_mass * t1577;
-    let t1579 = p.a2_q1_mass * t1572 + t1578;
-    let t1580 = c_a2_q1 * t1569 - s_a2_q1 * t1579;
-    let t1581 = -t61 + (-t62 + t63);
-    let t1582 = t1059 + w_platform_z * p.a1_mount_z;
-    let t1583 = c_a1_q1 * t1581 + 2.0 * s_a1_q1 * t1582;
-    let t1584 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
-    let t1585 = s_a1_q1 * t74 + (t1583 + p.a1_q1_com_z * t1584);
-    let t1586 = s_a1_q1 * t83 + (t1583 + p.a1_q2_origin_z * t1584);
-    let t1587 = -t58 - (t57 + t59);
-    let t1588 = (-2.0 * (c_a1_q1 * t82 + s_a1_q1 * t84)) + t1587;
-    let t1589 = c_a1_q2 * t1586 - s_a1_q2 * t1588;
-    let t1590 = t1589 + (-2.0 * (t104 * t88 + c_a1_q1 * t103));
-    let t1591 = s_a1_q2 * t1586 + c_a1_q2 * t1588;
-    let t1592 = (t104 * t86 + t105 * t88) + (t1591 - p.a1_q3_origin_x * t1584);
-    let t1593 = (-2.0 * (t222 * t117 + c_a1_q1 * t118)) + (c_a1_q3 * t1590 - s_a1_q3 * t1592);
-    let t1594 = c_a1_q3 * t86 - s_a1_q3 * t88;
-    let t1595 = (t1594 * t117 + t222 * t116)
-        + ((s_a1_q3 * t1590 + c_a1_q3 * t1592) - p.a1_q3_com_x * t1584);
-    let t1596 = p.a1_q2_mass * ((-2.0 * (t95 * t88 + c_a1_q1 * t96)) + t1589)
-        + (t1593 * t112 + t1595 * t113);
-    let t1597 = (t95 * t86 + t94 * t88) + (t1591 - p.a1_q2_com_x * t1584);
-    let t1598 = t1595 * t112 - t1593 * t113;
-    let t1599 = p.a1_q2_mass * t1597 + t1598;
-    let t1600 = c_a1_q2 * t1596 + s_a1_q2 * t1599;
-    let t1601 = p.a1_q1_mass * t1585 + t1600;
-    let t1602 = 2.0 * c_a1_q1 * t1582 - s_a1_q1 * t1581;
-    let t1603 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
-    let t1604 = c_a1_q1 * t74 + (t1602 - p.a1_q1_com_z * t1603);
-    let t1605 = c_a1_q1 * t83 + (t1602 - p.a1_q2_origin_z * t1603);
-    let t1606 = a1_q2_dot * t86 + (t1066 + s_a1_q2 * t1603);
-    let t1607 = (t96 * t86 + c_a1_q1 * t94) + (t1605 + p.a1_q2_com_x * t1606);
-    let t1608 = a1_q3_dot * t1594
-        + (s_a1_q3 * (-a1_q2_dot * t88 + (-t1072 + c_a1_q2 * t1603)) + c_a1_q3 * t1606);
-    let t1609 = (t1594 * t118 + c_a1_q1 * t116)
-        + (((t103 * t86 + c_a1_q1 * t105) + (t1605 + p.a1_q3_origin_x * t1606))
-                + p.a1_q3_com_x * t1608);
-    let t1610 = p.a1_q2_mass * t1607 + p.a1_q3_mass * t1609;
-    let t1611 = p.a1_q1_mass * t1604 + t1610;
-    let t1612 = c_a1_q1 * t1601 - s_a1_q1 * t1611;
-    let t1613 = t1580 + t1612;
-    let t1614 = p.a2_q1_mass * (t1555 + (-2.0 * (c_a2_q1 * t143 + s_a2_q1 * t145)))
-        + (c_a2_q2 * t1567 - s_a2_q2 * t1564);
-    let t1615 = p.a1_q1_mass * (t1587 + (-2.0 * (c_a1_q1 * t73 + s_a1_q1 * t75)))
-        + (c_a1_q2 * t1599 - s_a1_q2 * t1596);
-    let t1616 = t1614 + t1615;
-    let t1617 = c_pitch * t1613 + s_pitch * t1616;
-    let t1618 = s_a2_q1 * t1569 + c_a2_q1 * t1579;
-    let t1619 = s_a1_q1 * t1601 + c_a1_q1 * t1611;
-    let t1620 = t1618 + t1619;
-    let t1621 = c_pitch * t1616 - s_pitch * t1613;
-    let t1622 = c_roll * t1620 - s_roll * t1621;
-    let t1623 = (t221 * t194 + c_a2_q1 * t192) - (t221 * t189 + c_a2_q1 * t191);
-    let t1624 = t1577 * t185 + ((t1562 * t189 + c_a2_q1 * t190) + p.a2_q3_inertia_zz * t1576);
-    let t1625 = ((t158 * t172 + c_a2_q1 * t170) - (t167 * t158 + c_a2_q1 * t169))
-        + (c_a2_q3 * t1623 + s_a2_q3 * t1624);
-    let t1626 = (t1575 * t163 + ((t167 * t156 + c_a2_q1 * t168) + p.a2_q2_inertia_zz * t1574))
-        + ((-s_a2_q3 * t1623 + c_a2_q3 * t1624) + t1577 * t184);
-    let t1627 = (-t1572 * t142 + (-c_a2_q1 * t151 + p.a2_q1_inertia_xx * t1571))
-        + ((c_a2_q2 * t1625 + s_a2_q2 * t1626) - p.a2_q2_origin_z * t1578);
-    let t1628 = -t1563 * t185 + (-(t1562 * t192 + t221 * t193) + p.a2_q3_inertia_yy * t1552);
-    let t1629 = (-t1565 * t163 + (-(t170 * t156 + t158 * t171) + p.a2_q2_inertia_yy * t1552))
-        + (t1628 - p.a2_q3_origin_x * t1566);
-    let t1630 = (t1553 * t142 + (s_a2_q1 * t148 + p.a2_q1_inertia_yy * t1552))
-        + (t1629 + p.a2_q2_origin_z * t1568);
-    let t1631 = (t222 * t124 + c_a1_q1 * t122) - (t222 * t119 + c_a1_q1 * t121);
-    let t1632 = t1609 * t115 + ((t1594 * t119 + c_a1_q1 * t120) + p.a1_q3_inertia_zz * t1608);
-    let t1633 = ((t88 * t102 + c_a1_q1 * t100) - (t97 * t88 + c_a1_q1 * t99))
-        + (c_a1_q3 * t1631 + s_a1_q3 * t1632);
-    let t1634 = (t1607 * t93 + ((t97 * t86 + c_a1_q1 * t98) + p.a1_q2_inertia_zz * t1606))
-        + ((-s_a1_q3 * t1631 + c_a1_q3 * t1632) + t1609 * t114);
-    let t1635 = (-t1604 * t72 + (-c_a1_q1 * t81 + p.a1_q1_inertia_xx * t1603))
-        + ((c_a1_q2 * t1633 + s_a1_q2 * t1634) - p.a1_q2_origin_z * t1610);
-    let t1636 = -t1595 * t115 + (-(t1594 * t122 + t222 * t123) + p.a1_q3_inertia_yy * t1584);
-    let t1637 = (-t1597 * t93 + (-(t100 * t86 + t88 * t101) + p.a1_q2_inertia_yy * t1584))
-        + (t1636 - p.a1_q3_origin_x * t1598);
-    let t1638 = (t1585 * t72 + (s_a1_q1 * t78 + p.a1_q1_inertia_yy * t1584))
-        + (t1637 + p.a1_q2_origin_z * t1600);
-    let t1639 = ((s_a2_q1 * t1627 + c_a2_q1 * t1630) + (p.a2_mount_z * t1580 - p.a2_mount_x * t1614))
-        + ((s_a1_q1 * t1635 + c_a1_q1 * t1638) + (p.a1_mount_z * t1612 - p.a1_mount_x * t1615));
-    let t1640 = ((s_a2_q1 * t149 + c_a2_q1 * t150) - (s_a2_q1 * t147 + c_a2_q1 * t146))
-        + (c_a2_q2 * t1626 - s_a2_q2 * t1625);
-    let t1641 = ((s_a1_q1 * t79 + c_a1_q1 * t80) - (s_a1_q1 * t77 + c_a1_q1 * t76))
-        + (c_a1_q2 * t1634 - s_a1_q2 * t1633);
-    let t1642 = ((t25 + (-t18 + t22)) + (t1640 + (p.a2_mount_x * t1618 - p.a2_mount_y * t1580)))
-        + (t1641 + (p.a1_mount_x * t1619 - p.a1_mount_y * t1612));
-    let t1643 = ((-t19 + (t24 - t23))
-            + ((c_a2_q1 * t1627 - s_a2_q1 * t1630) + (p.a2_mount_y * t1614 - p.a2_mount_z * t1618)))
-        + ((c_a1_q1 * t1635 - s_a1_q1 * t1638) + (p.a1_mount_y * t1615 - p.a1_mount_z * t1619));
-    let t1644 = c_a1_q2 * t104;
-    let t1645 = (c_a1_q2 * t105 - s_a1_q2 * t104) + w_a1_q1_x * p.a1_q3_origin_x;
-    let t1646 = -2.0 * t223 * t117 + (-2.0 * c_a1_q3 * t1644 - s_a1_q3 * t1645);
-    let t1647 = -t106 - s_a1_q2 * c_a1_q3;
-    let t1648 = (t1647 * t117 + t223 * t116)
-        + ((-2.0 * s_a1_q3 * t1644 + c_a1_q3 * t1645) + w_a1_q1_x * p.a1_q3_com_x);
-    let t1649 = -2.0 * p.a1_q2_mass * c_a1_q2 * t95 + (t1646 * t112 + t1648 * t113);
-    let t1650 = (c_a1_q2 * t94 - s_a1_q2 * t95) + w_a1_q1_x * p.a1_q2_com_x;
-    let t1651 = t1648 * t112 - t1646 * t113;
-    let t1652 = p.a1_q2_mass * t1650 + t1651;
-    let t1653 = c_a1_q2 * t1649 + s_a1_q2 * t1652;
-    let t1654 = t87 - a1_q2_dot * s_a1_q2;
-    let t1655 = -s_a1_q2 * t96 + p.a1_q2_com_x * t1654;
-    let t1656 = a1_q3_dot * t1647 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t85) + c_a1_q3 * t1654);
-    let t1657 = t1647 * t118
-        + ((-s_a1_q2 * t103 + p.a1_q3_origin_x * t1654) + p.a1_q3_com_x * t1656);
-    let t1658 = p.a1_q2_mass * t1655 + p.a1_q3_mass * t1657;
-    let t1659 = c_a1_q1 * t1653 - s_a1_q1 * t1658;
-    let t1660 = c_a1_q2 * t1652 - s_a1_q2 * t1649;
-    let t1661 = c_pitch * t1659 + s_pitch * t1660;
-    let t1662 = s_a1_q1 * t1653 + c_a1_q1 * t1658;
-    let t1663 = c_pitch * t1660 - s_pitch * t1659;
-    let t1664 = c_roll * t1662 - s_roll * t1663;
-    let t1665 = t223 * t124 - t223 * t119;
-    let t1666 = t1657 * t115 + (t1647 * t119 + p.a1_q3_inertia_zz * t1656);
-    let t1667 = (c_a1_q2 * t102 - c_a1_q2 * t97) + (c_a1_q3 * t1665 + s_a1_q3 * t1666);
-    let t1668 = (t1655 * t93 + (-s_a1_q2 * t97 + p.a1_q2_inertia_zz * t1654))
-        + ((-s_a1_q3 * t1665 + c_a1_q3 * t1666) + t1657 * t114);
-    let t1669 = (-t79 + t77) + ((c_a1_q2 * t1667 + s_a1_q2 * t1668) - p.a1_q2_origin_z * t1658);
-    let t1670 = -t1648 * t115 + (-(t1647 * t122 + t223 * t123) - w_a1_q1_x * p.a1_q3_inertia_yy);
-    let t1671 = (-t1650 * t93
-            + (-(c_a1_q2 * t101 - s_a1_q2 * t100) - w_a1_q1_x * p.a1_q2_inertia_yy))
-        + (t1670 - p.a1_q3_origin_x * t1651);
-    let t1672 = (t76 - t80) + (t1671 + p.a1_q2_origin_z * t1653);
-    let t1673 = (s_a1_q1 * t1669 + c_a1_q1 * t1672) + (p.a1_mount_z * t1659 - p.a1_mount_x * t1660);
-    let t1674 = c_a1_q2 * t1668 - s_a1_q2 * t1667;
-    let t1675 = t1674 + (p.a1_mount_x * t1662 - p.a1_mount_y * t1659);
-    let t1676 = (c_a1_q1 * t1669 - s_a1_q1 * t1672) + (p.a1_mount_y * t1660 - p.a1_mount_z * t1662);
-    let t1677 = -2.0 * (t118 + c_a1_q3 * t103);
-    let t1678 = s_a1_q3 * t103;
-    let t1679 = -2.0 * w_a1_q2_y * t93 + (t1677 * t112 - 2.0 * t1678 * t113);
-    let t1680 = -2.0 * t1678 * t112 - t1677 * t113;
-    let t1681 = c_a1_q2 * t1679 + s_a1_q2 * t1680;
-    let t1682 = t925 + (2.0 * t105 + t925);
-    let t1683 = 2.0 * w_a1_q2_x * t93 + p.a1_q3_mass * t1682;
-    let t1684 = c_a1_q1 * t1681 - s_a1_q1 * t1683;
-    let t1685 = c_a1_q2 * t1680 - s_a1_q2 * t1679;
-    let t1686 = c_pitch * t1684 + s_pitch * t1685;
-    let t1687 = s_a1_q1 * t1681 + c_a1_q1 * t1683;
-    let t1688 = c_pitch * t1685 - s_pitch * t1684;
-    let t1689 = c_roll * t1687 - s_roll * t1688;
-    let t1690 = t122 - t121;
-    let t1691 = c_a1_q3 * t1690;
-    let t1692 = t120 + t123;
-    let t1693 = t1682 * t115 + t1692;
-    let t1694 = (t100 - t99) + (t1691 + s_a1_q3 * t1693);
-    let t1695 = s_a1_q3 * t1690;
-    let t1696 = (2.0 * t93 * t94 + (t98 + t101)) + ((-t1695 + c_a1_q3 * t1693) + t1682 * t114);
-    let t1697 = (c_a1_q2 * t1694 + s_a1_q2 * t1696) - p.a1_q2_origin_z * t1683;
-    let t1698 = 2.0 * t1678 * t115;
-    let t1699 = t1698 - p.a1_q3_origin_x * t1680;
-    let t1700 = t1699 + p.a1_q2_origin_z * t1681;
-    let t1701 = (s_a1_q1 * t1697 + c_a1_q1 * t1700) + (p.a1_mount_z * t1684 - p.a1_mount_x * t1685);
-    let t1702 = c_a1_q2 * t1696 - s_a1_q2 * t1694;
-    let t1703 = t1702 + (p.a1_mount_x * t1687 - p.a1_mount_y * t1684);
-    let t1704 = (c_a1_q1 * t1697 - s_a1_q1 * t1700) + (p.a1_mount_y * t1685 - p.a1_mount_z * t1687);
-    let t1705 = c_a1_q3 * w_a1_q3_y * t115;
-    let t1706 = s_a1_q3 * w_a1_q3_y * t115;
-    let t1707 = p.a1_q3_origin_x * t1706;
-    let t1708 = -2.0 * (c_a1_q2 * t1705 - s_a1_q2 * t1706);
-    let t1709 = w_a1_q3_x * t115;
-    let t1710 = c_a1_q1 * t1708 - 2.0 * s_a1_q1 * t1709;
-    let t1711 = 2.0 * (c_a1_q2 * t1706 + s_a1_q2 * t1705);
-    let t1712 = c_pitch * t1710 + s_pitch * t1711;
-    let t1713 = s_a1_q1 * t1708 + 2.0 * c_a1_q1 * t1709;
-    let t1714 = c_pitch * t1711 - s_pitch * t1710;
-    let t1715 = c_roll * t1713 - s_roll * t1714;
-    let t1716 = t1692 + 2.0 * t115 * t116;
-    let t1717 = t1691 + s_a1_q3 * t1716;
-    let t1718 = (-t1695 + c_a1_q3 * t1716) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t115;
-    let t1719 = (c_a1_q2 * t1717 + s_a1_q2 * t1718) - 2.0 * p.a1_q2_origin_z * t1709;
-    let t1720 = -2.0 * t1707 + p.a1_q2_origin_z * t1708;
-    let t1721 = (s_a1_q1 * t1719 + c_a1_q1 * t1720) + (p.a1_mount_z * t1710 - p.a1_mount_x * t1711);
-    let t1722 = c_a1_q2 * t1718 - s_a1_q2 * t1717;
-    let t1723 = t1722 + (p.a1_mount_x * t1713 - p.a1_mount_y * t1710);
-    let t1724 = (c_a1_q1 * t1719 - s_a1_q1 * t1720) + (p.a1_mount_y * t1711 - p.a1_mount_z * t1713);
-    let t1725 = c_a2_q2 * t174;
-    let t1726 = (c_a2_q2 * t175 - s_a2_q2 * t174) + w_a2_q1_x * p.a2_q3_origin_x;
-    let t1727 = -2.0 * t242 * t187 + (-2.0 * c_a2_q3 * t1725 - s_a2_q3 * t1726);
-    let t1728 = -t176 - s_a2_q2 * c_a2_q3;
-    let t1729 = (t1728 * t187 + t242 * t186)
-        + ((-2.0 * s_a2_q3 * t1725 + c_a2_q3 * t1726) + w_a2_q1_x * p.a2_q3_com_x);
-    let t1730 = -2.0 * p.a2_q2_mass * c_a2_q2 * t165 + (t1727 * t182 + t1729 * t183);
-    let t1731 = (c_a2_q2 * t164 - s_a2_q2 * t165) + w_a2_q1_x * p.a2_q2_com_x;
-    let t1732 = t1729 * t182 - t1727 * t183;
-    let t1733 = p.a2_q2_mass * t1731 + t1732;
-    let t1734 = c_a2_q2 * t1730 + s_a2_q2 * t1733;
-    let t1735 = t157 - a2_q2_dot * s_a2_q2;
-    let t1736 = -s_a2_q2 * t166 + p.a2_q2_com_x * t1735;
-    let t1737 = a2_q3_dot * t1728 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t155) + c_a2_q3 * t1735);
-    let t1738 = t1728 * t188
-        + ((-s_a2_q2 * t173 + p.a2_q3_origin_x * t1735) + p.a2_q3_com_x * t1737);
-    let t1739 = p.a2_q2_mass * t1736 + p.a2_q3_mass * t1738;
-    let t1740 = c_a2_q1 * t1734 - s_a2_q1 * t1739;
-    let t1741 = c_a2_q2 * t1733 - s_a2_q2 * t1730;
-    let t1742 = c_pitch * t1740 + s_pitch * t1741;
-    let t1743 = s_a2_q1 * t1734 + c_a2_q1 * t1739;
-    let t1744 = c_pitch * t1741 - s_pitch * t1740;
-    let t1745 = c_roll * t1743 - s_roll * t1744;
-    let t1746 = t242 * t194 - t242 * t189;
-    let t1747 = t1738 * t185 + (t1728 * t189 + p.a2_q3_inertia_zz * t1737);
-    let t1748 = (c_a2_q2 * t172 - c_a2_q2 * t167) + (c_a2_q3 * t1746 + s_a2_q3 * t1747);
-    let t1749 = (t1736 * t163 + (-s_a2_q2 * t167 + p.a2_q2_inertia_zz * t1735))
-        + ((-s_a2_q3 * t1746 + c_a2_q3 * t1747) + t1738 * t184);
-    let t1750 = (-t149 + t147) + ((c_a2_q2 * t1748 + s_a2_q2 * t1749) - p.a2_q2_origin_z * t1739);
-    let t1751 = -t1729 * t185 + (-(t1728 * t192 + t242 * t193) - w_a2_q1_x * p.a2_q3_inertia_yy);
-    let t1752 = (-t1731 * t163
-            + (-(c_a2_q2 * t171 - s_a2_q2 * t170) - w_a2_q1_x * p.a2_q2_inertia_yy))
-        + (t1751 - p.a2_q3_origin_x * t1732);
-    let t1753 = (t146 - t150) + (t1752 + p.a2_q2_origin_z * t1734);
-    let t1754 = (s_a2_q1 * t1750 + c_a2_q1 * t1753) + (p.a2_mount_z * t1740 - p.a2_mount_x * t1741);
-    let t1755 = c_a2_q2 * t1749 - s_a2_q2 * t1748;
-    let t1756 = t1755 + (p.a2_mount_x * t1743 - p.a2_mount_y * t1740);
-    let t1757 = (c_a2_q1 * t1750 - s_a2_q1 * t1753) + (p.a2_mount_y * t1741 - p.a2_mount_z * t1743);
-    let t1758 = -2.0 * (t188 + c_a2_q3 * t173);
-    let t1759 = s_a2_q3 * t173;
-    let t1760 = -2.0 * w_a2_q2_y * t163 + (t1758 * t182 - 2.0 * t1759 * t183);
-    let t1761 = -2.0 * t1759 * t182 - t1758 * t183;
-    let t1762 = c_a2_q2 * t1760 + s_a2_q2 * t1761;
-    let t1763 = t880 + (2.0 * t175 + t880);
-    let t1764 = 2.0 * w_a2_q2_x * t163 + p.a2_q3_mass * t1763;
-    let t1765 = c_a2_q1 * t1762 - s_a2_q1 * t1764;
-    let t1766 = c_a2_q2 * t1761 - s_a2_q2 * t1760;
-    let t1767 = c_pitch * t1765 + s_pitch * t1766;
-    let t1768 = s_a2_q1 * t1762 + c_a2_q1 * t1764;
-    let t1769 = c_pitch * t1766 - s_pitch * t1765;
-    let t1770 = c_roll * t1768 - s_roll * t1769;
-    let t1771 = t192 - t191;
-    let t1772 = c_a2_q3 * t1771;
-    let t1773 = t190 + t193;
-    let t1774 = t1763 * t185 + t1773;
-    let t1775 = (t170 - t169) + (t1772 + s_a2_q3 * t1774);
-    let t1776 = s_a2_q3 * t1771;
-    let t1777 = (2.0 * t163 * t164 + (t168 + t171)) + ((-t1776 + c_a2_q3 * t1774) + t1763 * t184);
-    let t1778 = (c_a2_q2 * t1775 + s_a2_q2 * t1777) - p.a2_q2_origin_z * t1764;
-    let t1779 = 2.0 * t1759 * t185;
-    let t1780 = t1779 - p.a2_q3_origin_x * t1761;
-    let t1781 = t1780 + p.a2_q2_origin_z * t1762;
-    let t1782 = (s_a2_q1 * t1778 + c_a2_q1 * t1781) + (p.a2_mount_z * t1765 - p.a2_mount_x * t1766);
-    let t1783 = c_a2_q2 * t1777 - s_a2_q2 * t1775;
-    let t1784 = t1783 + (p.a2_mount_x * t1768 - p.a2_mount_y * t1765);
-    let t1785 = (c_a2_q1 * t1778 - s_a2_q1 * t1781) + (p.a2_mount_y * t1766 - p.a2_mount_z * t1768);
-    let t1786 = c_a2_q3 * w_a2_q3_y * t185;
-    let t1787 = s_a2_q3 * w_a2_q3_y * t185;
-    let t1788 = p.a2_q3_origin_x * t1787;
-    let t1789 = -2.0 * (c_a2_q2 * t1786 - s_a2_q2 * t1787);
-    let t1790 = w_a2_q3_x * t185;
-    let t1791 = c_a2_q1 * t1789 - 2.0 * s_a2_q1 * t1790;
-    let t1792 = 2.0 * (c_a2_q2 * t1787 + s_a2_q2 * t1786);
-    let t1793 = c_pitch * t1791 + s_pitch * t1792;
-    let t1794 = s_a2_q1 * t1789 + 2.0 * c_a2_q1 * t1790;
-    let t1795 = c_pitch * t1792 - s_pitch * t1791;
-    let t1796 = c_roll * t1794 - s_roll * t1795;
-    let t1797 = t1773 + 2.0 * t185 * t186;
-    let t1798 = t1772 + s_a2_q3 * t1797;
-    let t1799 = (-t1776 + c_a2_q3 * t1797) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t185;
-    let t1800 = (c_a2_q2 * t1798 + s_a2_q2 * t1799) - 2.0 * p.a2_q2_origin_z * t1790;
-    let t1801 = -2.0 * t1788 + p.a2_q2_origin_z * t1789;
-    let t1802 = (s_a2_q1 * t1800 + c_a2_q1 * t1801) + (p.a2_mount_z * t1791 - p.a2_mount_x * t1792);
-    let t1803 = c_a2_q2 * t1799 - s_a2_q2 * t1798;
-    let t1804 = t1803 + (p.a2_mount_x * t1794 - p.a2_mount_y * t1791);
-    let t1805 = (c_a2_q1 * t1800 - s_a2_q1 * t1801) + (p.a2_mount_y * t1792 - p.a2_mount_z * t1794);
-    let mut h_0_0 = t341;
-    let mut h_1_0 = 0.0;
-    let mut h_1_1 = t341;
-    let mut h_2_0 = 0.0;
-    let mut h_2_1 = 0.0;
-    let mut h_2_2 = t341;
-    let mut h_3_0 = -s_yaw * t346 - c_yaw * t354;
-    let mut h_3_1 = c_yaw * t346 - s_yaw * t354;
-    let mut h_3_2 = 0.0;
-    let mut h_3_3 = s_roll * t355
-        + c_roll * (s_roll * t353
-                + c_roll * (c_pitch * (-t348 + c_pitch * t340) - s_pitch * (t351 - s_pitch * t335)));
-    let mut h_4_0 = -s_yaw * t356;
-    let mut h_4_1 = c_yaw * t356;
-    let mut h_4_2 = t354;
-    let mut h_4_3 = s_roll * t350 + c_roll * (c_pitch * t352 - s_pitch * t349);
-    let mut h_4_4 = c_pitch * t349 + s_pitch * t352;
-    let mut h_5_0 = c_yaw * t347 + s_yaw * t358;
-    let mut h_5_1 = s_yaw * t347 - c_yaw * t358;
-    let mut h_5_2 = c_roll * t357;
-    let mut h_5_3 = t355;
-    let mut h_5_4 = t350;
-    let mut h_5_5 = t338;
-    let h_6_0 = -c_yaw * t362 - s_yaw * t364;
-    let h_6_1 = c_yaw * t364 - s_yaw * t362;
-    let h_6_2 = s_roll * t309 + c_roll * t363;
-    let h_6_3 = s_roll * t360 + c_roll * (c_pitch * t361 - s_pitch * t359);
-    let h_6_4 = c_pitch * t359 + s_pitch * t361;
-    let h_6_5 = t360;
-    let h_6_6 = t318;
-    let mut h_7_0 = c_yaw * t370 - s_yaw * t372;
-    let mut h_7_1 = s_yaw * t370 + c_yaw * t372;
-    let mut h_7_2 = s_roll * t312 + c_roll * t371;
-    let mut h_7_3 = s_roll * t369 + c_roll * (c_pitch * t367 - s_pitch * t368);
-    let mut h_7_4 = c_pitch * t368 + s_pitch * t367;
-    let mut h_7_5 = t369;
-    let mut h_7_7 = t303;
-    let h_8_0 = c_yaw * t233 - s_yaw * t235;
-    let h_8_1 = c_yaw * t235 + s_yaw * t233;
-    let h_8_2 = c_roll * t234 + s_roll * t231;
-    let h_8_3 = s_roll * t374 + c_roll * (c_pitch * t236 - s_pitch * t373);
-    let h_8_4 = s_pitch * t236 + c_pitch * t373;
-    let h_8_5 = t374;
-    let h_8_7 = t240;
-    let h_8_8 = t238;
-    let h_9_0 = -c_yaw * t378 - s_yaw * t380;
-    let h_9_1 = c_yaw * t380 - s_yaw * t378;
-    let h_9_2 = s_roll * t275 + c_roll * t379;
-    let h_9_3 = s_roll * t376 + c_roll * (c_pitch * t377 - s_pitch * t375);
-    let h_9_4 = c_pitch * t375 + s_pitch * t377;
-    let h_9_5 = t376;
-    let h_9_9 = t284;
-    let mut h_10_0 = c_yaw * t386 - s_yaw * t388;
-    let mut h_10_1 = s_yaw * t386 + c_yaw * t388;
-    let mut h_10_2 = s_roll * t278 + c_roll * t387;
-    let mut h_10_3 = s_roll * t385 + c_roll * (c_pitch * t383 - s_pitch * t384);
-    let mut h_10_4 = c_pitch * t384 + s_pitch * t383;
-    let mut h_10_5 = t385;
-    let mut h_10_10 = t269;
-    let h_11_0 = c_yaw * t252 - s_yaw * t254;
-    let h_11_1 = c_yaw * t254 + s_yaw * t252;
-    let h_11_2 = c_roll * t253 + s_roll * t250;
-    let h_11_3 = s_roll * t390 + c_roll * (c_pitch * t255 - s_pitch * t389);
-    let h_11_4 = s_pitch * t255 + c_pitch * t389;
-    let h_11_5 = t390;
-    let h_11_10 = t259;
-    let h_11_11 = t257;
-    let inv_d_11 = 1.0 / h_11_11;
-    let l_11_10 = h_11_10 * inv_d_11;
-    h_10_10 -= l_11_10 * h_11_10;
-    h_10_5 -= l_11_10 * h_11_5;
-    h_10_4 -= l_11_10 * h_11_4;
-    h_10_3 -= l_11_10 * h_11_3;
-    h_10_2 -= l_11_10 * h_11_2;
-    h_10_1 -= l_11_10 * h_11_1;
-    h_10_0 -= l_11_10 * h_11_0;
-    let l_11_5 = h_11_5 * inv_d_11;
-    h_5_5 -= l_11_5 * h_11_5;
-    h_5_4 -= l_11_5 * h_11_4;
-    h_5_3 -= l_11_5 * h_11_3;
-    h_5_2 -= l_11_5 * h_11_2;
-    h_5_1 -= l_11_5 * h_11_1;
-    h_5_0 -= l_11_5 * h_11_0;
-    let l_11_4 = h_11_4 * inv_d_11;
-    h_4_4 -= l_11_4 * h_11_4;
-    h_4_3 -= l_11_4 * h_11_3;
-    h_4_2 -= l_11_4 * h_11_2;
-    h_4_1 -= l_11_4 * h_11_1;
-    h_4_0 -= l_11_4 * h_11_0;
-    let l_11_3 = h_11_3 * inv_d_11;
-    h_3_3 -= l_11_3 * h_11_3;
-    h_3_2 -= l_11_3 * h_11_2;
-    h_3_1 -= l_11_3 * h_11_1;
-    h_3_0 -= l_11_3 * h_11_0;
-    let l_11_2 = h_11_2 * inv_d_11;
-    h_2_2 -= l_11_2 * h_11_2;
-    h_2_1 -= l_11_2 * h_11_1;
-    h_2_0 -= l_11_2 * h_11_0;
-    let l_11_1 = h_11_1 * inv_d_11;
-    h_1_1 -= l_11_1 * h_11_1;
-    h_1_0 -= l_11_1 * h_11_0;
-    let l_11_0 = h_11_0 * inv_d_11;
-    h_0_0 -= l_11_0 * h_11_0;
-    let inv_d_10 = 1.0 / h_10_10;
-    let l_10_5 = h_10_5 * inv_d_10;
-    h_5_5 -= l_10_5 * h_10_5;
-    h_5_4 -= l_10_5 * h_10_4;
-    h_5_3 -= l_10_5 * h_10_3;
-    h_5_2 -= l_10_5 * h_10_2;
-    h_5_1 -= l_10_5 * h_10_1;
-    h_5_0 -= l_10_5 * h_10_0;
-    let l_10_4 = h_10_4 * inv_d_10;
-    h_4_4 -= l_10_4 * h_10_4;
-    h_4_3 -= l_10_4 * h_10_3;
-    h_4_2 -= l_10_4 * h_10_2;
-    h_4_1 -= l_10_4 * h_10_1;
-    h_4_0 -= l_10_4 * h_10_0;
-    let l_10_3 = h_10_3 * inv_d_10;
-    h_3_3 -= l_10_3 * h_10_3;
-    h_3_2 -= l_10_3 * h_10_2;
-    h_3_1 -= l_10_3 * h_10_1;
-    h_3_0 -= l_10_3 * h_10_0;
-    let l_10_2 = h_10_2 * inv_d_10;
-    h_2_2 -= l_10_2 * h_10_2;
-    h_2_1 -= l_10_2 * h_10_1;
-    h_2_0 -= l_10_2 * h_10_0;
-    let l_10_1 = h_10_1 * inv_d_10;
-    h_1_1 -= l_10_1 * h_10_1;
-    h_1_0 -= l_10_1 * h_10_0;
-    let l_10_0 = h_10_0 * inv_d_10;
-    h_0_0 -= l_10_0 * h_10_0;
-    let inv_d_9 = 1.0 / h_9_9;
-    let l_9_5 = h_9_5 * inv_d_9;
-    h_5_5 -= l_9_5 * h_9_5;
-    h_5_4 -= l_9_5 * h_9_4;
-    h_5_3 -= l_9_5 * h_9_3;
-    h_5_2 -= l_9_5 * h_9_2;
-    h_5_1 -= l_9_5 * h_9_1;
-    h_5_0 -= l_9_5 * h_9_0;
-    let l_9_4 = h_9_4 * inv_d_9;
-    h_4_4 -= l_9_4 * h_9_4;
-    h_4_3 -= l_9_4 * h_9_3;
-    h_4_2 -= l_9_4 * h_9_2;
-    h_4_1 -= l_9_4 * h_9_1;
-    h_4_0 -= l_9_4 * h_9_0;
-    let l_9_3 = h_9_3 * inv_d_9;
-    h_3_3 -= l_9_3 * h_9_3;
-    h_3_2 -= l_9_3 * h_9_2;
-    h_3_1 -= l_9_3 * h_9_1;
-    h_3_0 -= l_9_3 * h_9_0;
-    let l_9_2 = h_9_2 * inv_d_9;
-    h_2_2 -= l_9_2 * h_9_2;
-    h_2_1 -= l_9_2 * h_9_1;
-    h_2_0 -= l_9_2 * h_9_0;
-    let l_9_1 = h_9_1 * inv_d_9;
-    h_1_1 -= l_9_1 * h_9_1;
-    h_1_0 -= l_9_1 * h_9_0;
-    let l_9_0 = h_9_0 * inv_d_9;
-    h_0_0 -= l_9_0 * h_9_0;
-    let inv_d_8 = 1.0 / h_8_8;
-    let l_8_7 = h_8_7 * inv_d_8;
-    h_7_7 -= l_8_7 * h_8_7;
-    h_7_5 -= l_8_7 * h_8_5;
-    h_7_4 -= l_8_7 * h_8_4;
-    h_7_3 -= l_8_7 * h_8_3;
-    h_7_2 -= l_8_7 * h_8_2;
-    h_7_1 -= l_8_7 * h_8_1;
-    h_7_0 -= l_8_7 * h_8_0;
-    let l_8_5 = h_8_5 * inv_d_8;
-    h_5_5 -= l_8_5 * h_8_5;
-    h_5_4 -= l_8_5 * h_8_4;
-    h_5_3 -= l_8_5 * h_8_3;
-    h_5_2 -= l_8_5 * h_8_2;
-    h_5_1 -= l_8_5 * h_8_1;
-    h_5_0 -= l_8_5 * h_8_0;
-    let l_8_4 = h_8_4 * inv_d_8;
-    h_4_4 -= l_8_4 * h_8_4;
-    h_4_3 -= l_8_4 * h_8_3;
-    h_4_2 -= l_8_4 * h_8_2;
-    h_4_1 -= l_8_4 * h_8_1;
-    h_4_0 -= l_8_4 * h_8_0;
-    let l_8_3 = h_8_3 * inv_d_8;
-    h_3_3 -= l_8_3 * h_8_3;
-    h_3_2 -= l_8_3 * h_8_2;
-    h_3_1 -= l_8_3 * h_8_1;
-    h_3_0 -= l_8_3 * h_8_0;
-    let l_8_2 = h_8_2 * inv_d_8;
-    h_2_2 -= l_8_2 * h_8_2;
-    h_2_1 -= l_8_2 * h_8_1;
-    h_2_0 -= l_8_2 * h_8_0;
-    let l_8_1 = h_8_1 * inv_d_8;
-    h_1_1 -= l_8_1 * h_8_1;
-    h_1_0 -= l_8_1 * h_8_0;
-    let l_8_0 = h_8_0 * inv_d_8;
-    h_0_0 -= l_8_0 * h_8_0;
-    let inv_d_7 = 1.0 / h_7_7;
-    let l_7_5 = h_7_5 * inv_d_7;
-    h_5_5 -= l_7_5 * h_7_5;
-    h_5_4 -= l_7_5 * h_7_4;
-    h_5_3 -= l_7_5 * h_7_3;
-    h_5_2 -= l_7_5 * h_7_2;
-    h_5_1 -= l_7_5 * h_7_1;
-    h_5_0 -= l_7_5 * h_7_0;
-    let l_7_4 = h_7_4 * inv_d_7;
-    h_4_4 -= l_7_4 * h_7_4;
-    h_4_3 -= l_7_4 * h_7_3;
-    h_4_2 -= l_7_4 * h_7_2;
-    h_4_1 -= l_7_4 * h_7_1;
-    h_4_0 -= l_7_4 * h_7_0;
-    let l_7_3 = h_7_3 * inv_d_7;
-    h_3_3 -= l_7_3 * h_7_3;
-    h_3_2 -= l_7_3 * h_7_2;
-    h_3_1 -= l_7_3 * h_7_1;
-    h_3_0 -= l_7_3 * h_7_0;
-    let l_7_2 = h_7_2 * inv_d_7;
-    h_2_2 -= l_7_2 * h_7_2;
-    h_2_1 -= l_7_2 * h_7_1;
-    h_2_0 -= l_7_2 * h_7_0;
-    let l_7_1 = h_7_1 * inv_d_7;
-    h_1_1 -= l_7_1 * h_7_1;
-    h_1_0 -= l_7_1 * h_7_0;
-    let l_7_0 = h_7_0 * inv_d_7;
-    h_0_0 -= l_7_0 * h_7_0;
-    let inv_d_6 = 1.0 / h_6_6;
-    let l_6_5 = h_6_5 * inv_d_6;
-    h_5_5 -= l_6_5 * h_6_5;
-    h_5_4 -= l_6_5 * h_6_4;
-    h_5_3 -= l_6_5 * h_6_3;
-    h_5_2 -= l_6_5 * h_6_2;
-    h_5_1 -= l_6_5 * h_6_1;
-    h_5_0 -= l_6_5 * h_6_0;
-    let l_6_4 = h_6_4 * inv_d_6;
-    h_4_4 -= l_6_4 * h_6_4;
-    h_4_3 -= l_6_4 * h_6_3;
-    h_4_2 -= l_6_4 * h_6_2;
-    h_4_1 -= l_6_4 * h_6_1;
-    h_4_0 -= l_6_4 * h_6_0;
-    let l_6_3 = h_6_3 * inv_d_6;
-    h_3_3 -= l_6_3 * h_6_3;
-    h_3_2 -= l_6_3 * h_6_2;
-    h_3_1 -= l_6_3 * h_6_1;
-    h_3_0 -= l_6_3 * h_6_0;
-    let l_6_2 = h_6_2 * inv_d_6;
-    h_2_2 -= l_6_2 * h_6_2;
-    h_2_1 -= l_6_2 * h_6_1;
-    h_2_0 -= l_6_2 * h_6_0;
-    let l_6_1 = h_6_1 * inv_d_6;
-    h_1_1 -= l_6_1 * h_6_1;
-    h_1_0 -= l_6_1 * h_6_0;
-    let l_6_0 = h_6_0 * inv_d_6;
-    h_0_0 -= l_6_0 * h_6_0;
-    let inv_d_5 = 1.0 / h_5_5;
-    let l_5_4 = h_5_4 * inv_d_5;
-    h_4_4 -= l_5_4 * h_5_4;
-    h_4_3 -= l_5_4 * h_5_3;
-    h_4_2 -= l_5_4 * h_5_2;
-    h_4_1 -= l_5_4 * h_5_1;
-    h_4_0 -= l_5_4 * h_5_0;
-    let l_5_3 = h_5_3 * inv_d_5;
-    h_3_3 -= l_5_3 * h_5_3;
-    h_3_2 -= l_5_3 * h_5_2;
-    h_3_1 -= l_5_3 * h_5_1;
-    h_3_0 -= l_5_3 * h_5_0;
-    let l_5_2 = h_5_2 * inv_d_5;
-    h_2_2 -= l_5_2 * h_5_2;
-    h_2_1 -= l_5_2 * h_5_1;
-    h_2_0 -= l_5_2 * h_5_0;
-    let l_5_1 = h_5_1 * inv_d_5;
-    h_1_1 -= l_5_1 * h_5_1;
-    h_1_0 -= l_5_1 * h_5_0;
-    let l_5_0 = h_5_0 * inv_d_5;
-    h_0_0 -= l_5_0 * h_5_0;
-    let inv_d_4 = 1.0 / h_4_4;
-    let l_4_3 = h_4_3 * inv_d_4;
-    h_3_3 -= l_4_3 * h_4_3;
-    h_3_2 -= l_4_3 * h_4_2;
-    h_3_1 -= l_4_3 * h_4_1;
-    h_3_0 -= l_4_3 * h_4_0;
-    let l_4_2 = h_4_2 * inv_d_4;
-    h_2_2 -= l_4_2 * h_4_2;
-    h_2_1 -= l_4_2 * h_4_1;
-    h_2_0 -= l_4_2 * h_4_0;
-    let l_4_1 = h_4_1 * inv_d_4;
-    h_1_1 -= l_4_1 * h_4_1;
-    h_1_0 -= l_4_1 * h_4_0;
-    let l_4_0 = h_4_0 * inv_d_4;
-    h_0_0 -= l_4_0 * h_4_0;
-    let inv_d_3 = 1.0 / h_3_3;
-    let l_3_2 = h_3_2 * inv_d_3;
-    h_2_2 -= l_3_2 * h_3_2;
-    h_2_1 -= l_3_2 * h_3_1;
-    h_2_0 -= l_3_2 * h_3_0;
-    let l_3_1 = h_3_1 * inv_d_3;
-    h_1_1 -= l_3_1 * h_3_1;
-    h_1_0 -= l_3_1 * h_3_0;
-    let l_3_0 = h_3_0 * inv_d_3;
-    h_0_0 -= l_3_0 * h_3_0;
-    let inv_d_2 = 1.0 / h_2_2;
-    let l_2_1 = h_2_1 * inv_d_2;
-    h_1_1 -= l_2_1 * h_2_1;
-    h_1_0 -= l_2_1 * h_2_0;
-    let l_2_0 = h_2_0 * inv_d_2;
-    h_0_0 -= l_2_0 * h_2_0;
-    let inv_d_1 = 1.0 / h_1_1;
-    let l_1_0 = h_1_0 * inv_d_1;
-    h_0_0 -= l_1_0 * h_1_0;
-    let inv_d_0 = 1.0 / h_0_0;
-    let mut x_0 = -(c_yaw * t591 - s_yaw * t593) + tau_x;
-    let mut x_1 = -(s_yaw * t591 + c_yaw * t593) + tau_y;
-    let mut x_2 = -((-t206 - t203 - t200 - t197) + (s_roll * t586 + c_roll * t592))
-        - (-p.gravity_z * t341 + (-t205 - t202 - t199 - t196)) + tau_z;
-    let mut x_3 = -(s_roll * t589 + c_roll * (c_pitch * t590 - s_pitch * t588)) + tau_yaw;
-    let mut x_4 = -((t397 * t206 + t405 * t203 + t413 * t200 + t421 * t197 - t391 * t206
-                - t206 * t50 - t399 * t203 - t203 * t43 - t407 * t200 - t200 * t36 - t415 * t197
-                - t197 * t29)
-            + (c_pitch * t588 + s_pitch * t590))
-        - (-(p.gravity_z * t344 - t347 * t3) + (c_roll * t596 - s_roll * t597)) + tau_roll;
-    let mut x_5 = -((t393 * t206 + t395 * t206 + t401 * t203 + t403 * t203 + t409 * t200
-                + t411 * t200 + t417 * t197 + t419 * t197)
-            + t589)
-        - (-(-t17 * t342 - t16 * t345) + (c_pitch * t594 - s_pitch * t595)) + tau_pitch;
-    let mut x_6 = -t582 + (t16 * s_a1_q1 + c_a1_q1 * t3) * t308 + tau_a1_q1;
-    let mut x_7 = -t574 + (-t90 * t307 - t89 * t226) + tau_a1_q2;
-    let mut x_8 = -t520 - (t89 * s_a1_q3 + t90 * c_a1_q3) * t115 + tau_a1_q3;
-    let mut x_9 = -t564 + (t16 * s_a2_q1 + c_a2_q1 * t3) * t274 + tau_a2_q1;
-    let mut x_10 = -t556 + (-t160 * t273 - t159 * t245) + tau_a2_q2;
-    let mut x_11 = -t547 - (t159 * s_a2_q3 + t160 * c_a2_q3) * t185 + tau_a2_q3;
-    x_10 -= l_11_10 * x_11;
-    x_5 -= l_11_5 * x_11;
-    x_4 -= l_11_4 * x_11;
-    x_3 -= l_11_3 * x_11;
-    x_2 -= l_11_2 * x_11;
-    x_1 -= l_11_1 * x_11;
-    x_0 -= l_11_0 * x_11;
-    x_5 -= l_10_5 * x_10;
-    x_4 -= l_10_4 * x_10;
-    x_3 -= l_10_3 * x_10;
-    x_2 -= l_10_2 * x_10;
-    x_1 -= l_10_1 * x_10;
-    x_0 -= l_10_0 * x_10;
-    x_5 -= l_9_5 * x_9;
-    x_4 -= l_9_4 * x_9;
-    x_3 -= l_9_3 * x_9;
-    x_2 -= l_9_2 * x_9;
-    x_1 -= l_9_1 * x_9;
-    x_0 -= l_9_0 * x_9;
-    x_7 -= l_8_7 * x_8;
-    x_5 -= l_8_5 * x_8;
-    x_4 -= l_8_4 * x_8;
-    x_3 -= l_8_3 * x_8;
-    x_2 -= l_8_2 * x_8;
-    x_1 -= l_8_1 * x_8;
-    x_0 -= l_8_0 * x_8;
-    x_5 -= l_7_5 * x_7;
-    x_4 -= l_7_4 * x_7;
-    x_3 -= l_7_3 * x_7;
-    x_2 -= l_7_2 * x_7;
-    x_1 -= l_7_1 * x_7;
-    x_0 -= l_7_0 * x_7;
-    x_5 -= l_6_5 * x_6;
-    x_4 -= l_6_4 * x_6;
-    x_3 -= l_6_3 * x_6;
-    x_2 -= l_6_2 * x_6;
-    x_1 -= l_6_1 * x_6;
-    x_0 -= l_6_0 * x_6;
-    x_4 -= l_5_4 * x_5;
-    x_3 -= l_5_3 * x_5;
-    x_2 -= l_5_2 * x_5;
-    x_1 -= l_5_1 * x_5;
-    x_0 -= l_5_0 * x_5;
-    x_3 -= l_4_3 * x_4;
-    x_2 -= l_4_2 * x_4;
-    x_1 -= l_4_1 * x_4;
-    x_0 -= l_4_0 * x_4;
-    x_2 -= l_3_2 * x_3;
-    x_1 -= l_3_1 * x_3;
-    x_0 -= l_3_0 * x_3;
-    x_1 -= l_2_1 * x_2;
-    x_0 -= l_2_0 * x_2;
-    x_0 -= l_1_0 * x_1;
-    x_0 *= inv_d_0;
-    x_1 *= inv_d_1;
-    x_2 *= inv_d_2;
-    x_3 *= inv_d_3;
-    x_4 *= inv_d_4;
-    x_5 *= inv_d_5;
-    x_6 *= inv_d_6;
-    x_7 *= inv_d_7;
-    x_8 *= inv_d_8;
-    x_9 *= inv_d_9;
-    x_10 *= inv_d_10;
-    x_11 *= inv_d_11;
-    x_1 -= l_1_0 * x_0;
-    x_2 -= l_2_0 * x_0;
-    x_2 -= l_2_1 * x_1;
-    x_3 -= l_3_0 * x_0;
-    x_3 -= l_3_1 * x_1;
-    x_3 -= l_3_2 * x_2;
-    x_4 -= l_4_0 * x_0;
-    x_4 -= l_4_1 * x_1;
-    x_4 -= l_4_2 * x_2;
-    x_4 -= l_4_3 * x_3;
-    x_5 -= l_5_0 * x_0;
-    x_5 -= l_5_1 * x_1;
-    x_5 -= l_5_2 * x_2;
-    x_5 -= l_5_3 * x_3;
-    x_5 -= l_5_4 * x_4;
-    x_6 -= l_6_0 * x_0;
-    x_6 -= l_6_1 * x_1;
-    x_6 -= l_6_2 * x_2;
-    x_6 -= l_6_3 * x_3;
-    x_6 -= l_6_4 * x_4;
-    x_6 -= l_6_5 * x_5;
-    x_7 -= l_7_0 * x_0;
-    x_7 -= l_7_1 * x_1;
-    x_7 -= l_7_2 * x_2;
-    x_7 -= l_7_3 * x_3;
-    x_7 -= l_7_4 * x_4;
-    x_7 -= l_7_5 * x_5;
-    x_8 -= l_8_0 * x_0;
-    x_8 -= l_8_1 * x_1;
-    x_8 -= l_8_2 * x_2;
-    x_8 -= l_8_3 * x_3;
-    x_8 -= l_8_4 * x_4;
-    x_8 -= l_8_5 * x_5;
-    x_8 -= l_8_7 * x_7;
-    x_9 -= l_9_0 * x_0;
-    x_9 -= l_9_1 * x_1;
-    x_9 -= l_9_2 * x_2;
-    x_9 -= l_9_3 * x_3;
-    x_9 -= l_9_4 * x_4;
-    x_9 -= l_9_5 * x_5;
-    x_10 -= l_10_0 * x_0;
-    x_10 -= l_10_1 * x_1;
-    x_10 -= l_10_2 * x_2;
-    x_10 -= l_10_3 * x_3;
-    x_10 -= l_10_4 * x_4;
-    x_10 -= l_10_5 * x_5;
-    x_11 -= l_11_0 * x_0;
-    x_11 -= l_11_1 * x_1;
-    x_11 -= l_11_2 * x_2;
-    x_11 -= l_11_3 * x_3;
-    x_11 -= l_11_4 * x_4;
-    x_11 -= l_11_5 * x_5;
-    x_11 -= l_11_10 * x_10;
-    qdd[0] = x_0;
-    qdd[1] = x_1;
-    qdd[2] = x_2;
-    qdd[3] = x_3;
-    qdd[4] = x_4;
-    qdd[5] = x_5;
-    qdd[6] = x_6;
-    qdd[7] = x_7;
-    qdd[8] = x_8;
-    qdd[9] = x_9;
-    qdd[10] = x_10;
-    qdd[11] = x_11;
-    let x_ddot = qdd[0];
-    let y_ddot = qdd[1];
-    let z_ddot = qdd[2];
-    let yaw_ddot = qdd[3];
-    let roll_ddot = qdd[4];
-    let pitch_ddot = qdd[5];
-    let a1_q1_ddot = qdd[6];
-    let a1_q2_ddot = qdd[7];
-    let a1_q3_ddot = qdd[8];
-    let a2_q1_ddot = qdd[9];
-    let a2_q2_ddot = qdd[10];
-    let a2_q3_ddot = qdd[11];
-    let t598 = -p.gravity_z + z_ddot;
-    let t599 = c_yaw * x_ddot + s_yaw * y_ddot;
-    let t600 = c_yaw * y_ddot - s_yaw * x_ddot;
-    let t601 = t423 + s_roll * yaw_ddot;
-    let t602 = -t424 + c_roll * yaw_ddot;
-    let t603 = c_roll * t600 + s_roll * t598;
-    let t604 = c_roll * t598 - s_roll * t600;
-    let t605 = c_pitch * roll_ddot - s_pitch * t602;
-    let t606 = s_pitch * roll_ddot + c_pitch * t602;
-    let t607 = -t425 + t605;
-    let t608 = t426 + t606;
-    let t609 = c_pitch * t599 - s_pitch * t604;
-    let t610 = s_pitch * t599 + c_pitch * t604;
-    let t611 = t601 + pitch_ddot;
-    let t612 = t429 + (t609 + (p.a1_mount_z * t611 - p.a1_mount_y * t608));
-    let t613 = t430 + (t603 + (p.a1_mount_x * t608 - p.a1_mount_z * t607));
-    let t614 = t432 + (t610 + (p.a1_mount_y * t607 - p.a1_mount_x * t611));
-    let t615 = c_a1_q1 * t607 + s_a1_q1 * t611;
-    let t616 = c_a1_q1 * t611 - s_a1_q1 * t607;
-    let t617 = t436 + t615;
-    let t618 = -t437 + t616;
-    let t619 = c_a1_q1 * t612 + s_a1_q1 * t613;
-    let t620 = c_a1_q1 * t613 - s_a1_q1 * t612;
-    let t621 = t608 + a1_q1_ddot;
-    let t622 = t442 + (t619 + p.a1_q2_origin_z * t618);
-    let t623 = t443 + (t620 - p.a1_q2_origin_z * t617);
-    let t624 = t444 + t614;
-    let t625 = c_a1_q2 * t617 - s_a1_q2 * t621;
-    let t626 = s_a1_q2 * t617 + c_a1_q2 * t621;
-    let t627 = -t448 + t625;
-    let t628 = t449 + t626;
-    let t629 = c_a1_q2 * t622 - s_a1_q2 * t624;
-    let t630 = s_a1_q2 * t622 + c_a1_q2 * t624;
-    let t631 = t618 + a1_q2_ddot;
-    let t632 = t453 + t629;
-    let t633 = t455 + (t630 - p.a1_q3_origin_x * t631);
-    let t634 = t458 + (s_a1_q3 * t627 + c_a1_q3 * t628);
-    let t635 = c_a1_q3 * t632 - s_a1_q3 * t633;
-    let t636 = s_a1_q3 * t632 + c_a1_q3 * t633;
-    let t637 = t631 + a1_q3_ddot;
-    let t638 = t460 + (t609 + (p.a2_mount_z * t611 - p.a2_mount_y * t608));
-    let t639 = t461 + (t603 + (p.a2_mount_x * t608 - p.a2_mount_z * t607));
-    let t640 = t463 + (t610 + (p.a2_mount_y * t607 - p.a2_mount_x * t611));
-    let t641 = c_a2_q1 * t607 + s_a2_q1 * t611;
-    let t642 = c_a2_q1 * t611 - s_a2_q1 * t607;
-    let t643 = t467 + t641;
-    let t644 = -t468 + t642;
-    let t645 = c_a2_q1 * t638 + s_a2_q1 * t639;
-    let t646 = c_a2_q1 * t639 - s_a2_q1 * t638;
-    let t647 = t608 + a2_q1_ddot;
-    let t648 = t473 + (t645 + p.a2_q2_origin_z * t644);
-    let t649 = t474 + (t646 - p.a2_q2_origin_z * t643);
-    let t650 = t475 + t640;
-    let t651 = c_a2_q2 * t643 - s_a2_q2 * t647;
-    let t652 = s_a2_q2 * t643 + c_a2_q2 * t647;
-    let t653 = -t479 + t651;
-    let t654 = t480 + t652;
-    let t655 = c_a2_q2 * t648 - s_a2_q2 * t650;
-    let t656 = s_a2_q2 * t648 + c_a2_q2 * t650;
-    let t657 = t644 + a2_q2_ddot;
-    let t658 = t484 + t655;
-    let t659 = t486 + (t656 - p.a2_q3_origin_x * t657);
-    let t660 = t489 + (s_a2_q3 * t653 + c_a2_q3 * t654);
-    let t661 = c_a2_q3 * t658 - s_a2_q3 * t659;
-    let t662 = s_a2_q3 * t658 + c_a2_q3 * t659;
-    let t663 = t657 + a2_q3_ddot;
-    let t664 = p.platform_mass * t609;
-    let t665 = t495 + (t619 + p.a1_q1_com_z * t618);
-    let t666 = t496 + (t620 - p.a1_q1_com_z * t617);
-    let t667 = t504 + (t623 + p.a1_q2_com_x * t628);
-    let t668 = t505 + (t630 - p.a1_q2_com_x * t631);
-    let t669 = t511 + t635;
-    let t670 = t512 + ((t454 + (t623 + p.a1_q3_origin_x * t628)) + p.a1_q3_com_x * t634);
-    let t671 = t513 + (t636 - p.a1_q3_com_x * t637);
-    let t672 = t670 * t115 + (t519 + p.a1_q3_inertia_zz * t634);
-    let t673 = t522 + (t645 + p.a2_q1_com_z * t644);
-    let t674 = t523 + (t646 - p.a2_q1_com_z * t643);
-    let t675 = t531 + (t649 + p.a2_q2_com_x * t654);
-    let t676 = t532 + (t656 - p.a2_q2_com_x * t657);
-    let t677 = t538 + t661;
-    let t678 = t539 + ((t485 + (t649 + p.a2_q3_origin_x * t654)) + p.a2_q3_com_x * t660);
-    let t679 = t540 + (t662 - p.a2_q3_com_x * t663);
-    let t680 = t678 * t185 + (t546 + p.a2_q3_inertia_zz * t660);
-    let t681 = t677 * t182;
-    let t682 = t679 * t183;
-    let t683 = t679 * t182;
-    let t684 = t677 * t183;
-    let t685 = t683 - t684;
-    let t686 = s_a2_q3 * t680;
-    let t687 = c_a2_q3 * t680;
-    let t688 = p.a2_q2_mass * (t530 + t655) + (t681 + t682);
-    let t689 = p.a2_q2_mass * t675 + p.a2_q3_mass * t678;
-    let t690 = p.a2_q2_mass * t676 + t685;
-    let t691 = t535 + (t550 + t686);
-    let t692 = (t675 * t163 + (t537 + p.a2_q2_inertia_zz * t654)) + ((-t551 + t687) + t678 * t184);
-    let t693 = c_a2_q2 * t688;
-    let t694 = s_a2_q2 * t690;
-    let t695 = t693 + t694;
-    let t696 = c_a2_q2 * t690;
-    let t697 = s_a2_q2 * t688;
-    let t698 = c_a2_q2 * t691;
-    let t699 = s_a2_q2 * t692;
-    let t700 = c_a2_q2 * t692;
-    let t701 = s_a2_q2 * t691;
-    let t702 = p.a2_q1_mass * t673 + t695;
-    let t703 = p.a2_q1_mass * t674 + t689;
-    let t704 = p.a2_q1_mass * (t524 + t640) + (t696 - t697);
-    let t705 = (-t674 * t142 + (-t527 + p.a2_q1_inertia_xx * t643))
-        + ((t698 + t699) - p.a2_q2_origin_z * t689);
-    let t706 = (t673 * t142 + (t528 + p.a2_q1_inertia_yy * t644))
-        + (((-t676 * t163 + (-t536 + p.a2_q2_inertia_yy * t657))
-                    + ((-t679 * t185 + (-t545 + p.a2_q3_inertia_yy * t663))
-                            - p.a2_q3_origin_x * t685))
-                + p.a2_q2_origin_z * t695);
-    let t707 = c_a2_q1 * t702;
-    let t708 = s_a2_q1 * t703;
-    let t709 = t707 - t708;
-    let t710 = s_a2_q1 * t702;
-    let t711 = c_a2_q1 * t703;
-    let t712 = t710 + t711;
-    let t713 = c_a2_q1 * t705;
-    let t714 = s_a2_q1 * t706;
-    let t715 = s_a2_q1 * t705;
-    let t716 = c_a2_q1 * t706;
-    let t717 = t669 * t112;
-    let t718 = t671 * t113;
-    let t719 = t671 * t112;
-    let t720 = t669 * t113;
-    let t721 = t719 - t720;
-    let t722 = s_a1_q3 * t672;
-    let t723 = c_a1_q3 * t672;
-    let t724 = p.a1_q2_mass * (t503 + t629) + (t717 + t718);
-    let t725 = p.a1_q2_mass * t667 + p.a1_q3_mass * t670;
-    let t726 = p.a1_q2_mass * t668 + t721;
-    let t727 = t508 + (t568 + t722);
-    let t728 = (t667 * t93 + (t510 + p.a1_q2_inertia_zz * t628)) + ((-t569 + t723) + t670 * t114);
-    let t729 = c_a1_q2 * t724;
-    let t730 = s_a1_q2 * t726;
-    let t731 = t729 + t730;
-    let t732 = c_a1_q2 * t726;
-    let t733 = s_a1_q2 * t724;
-    let t734 = c_a1_q2 * t727;
-    let t735 = s_a1_q2 * t728;
-    let t736 = c_a1_q2 * t728;
-    let t737 = s_a1_q2 * t727;
-    let t738 = p.a1_q1_mass * t665 + t731;
-    let t739 = p.a1_q1_mass * t666 + t725;
-    let t740 = p.a1_q1_mass * (t497 + t614) + (t732 - t733);
-    let t741 = (-t666 * t72 + (-t500 + p.a1_q1_inertia_xx * t617))
-        + ((t734 + t735) - p.a1_q2_origin_z * t725);
-    let t742 = (t665 * t72 + (t501 + p.a1_q1_inertia_yy * t618))
-        + (((-t668 * t93 + (-t509 + p.a1_q2_inertia_yy * t631))
-                    + ((-t671 * t115 + (-t518 + p.a1_q3_inertia_yy * t637))
-                            - p.a1_q3_origin_x * t721))
-                + p.a1_q2_origin_z * t731);
-    let t743 = c_a1_q1 * t738;
-    let t744 = s_a1_q1 * t739;
-    let t745 = t743 - t744;
-    let t746 = s_a1_q1 * t738;
-    let t747 = c_a1_q1 * t739;
-    let t748 = t746 + t747;
-    let t749 = c_a1_q1 * t741;
-    let t750 = s_a1_q1 * t742;
-    let t751 = s_a1_q1 * t741;
-    let t752 = c_a1_q1 * t742;
-    let t753 = (t664 + t709) + t745;
-    let t754 = (p.platform_mass * t603 + t712) + t748;
-    let t755 = (p.platform_mass * t610 + t704) + t740;
-    let t756 = ((t491 + p.platform_inertia_xx * t607)
-            + ((t713 - t714) + (p.a2_mount_y * t704 - p.a2_mount_z * t712)))
-        + ((t749 - t750) + (p.a1_mount_y * t740 - p.a1_mount_z * t748));
-    let t757 = ((t494 + p.platform_inertia_zz * t608)
-            + ((t529 + (t700 - t701)) + (p.a2_mount_x * t712 - p.a2_mount_y * t709)))
-        + ((t502 + (t736 - t737)) + (p.a1_mount_x * t748 - p.a1_mount_y * t745));
-    let t758 = c_pitch * t753;
-    let t759 = s_pitch * t755;
-    let t760 = t758 + t759;
-    let t761 = c_pitch * t755;
-    let t762 = s_pitch * t753;
-    let t763 = t761 - t762;
-    let t764 = c_pitch * t757;
-    let t765 = s_pitch * t756;
-    let t766 = c_roll * t754;
-    let t767 = s_roll * t763;
-    let t768 = t766 - t767;
-    let t785 = -t599;
-    let t786 = c_roll * t785;
-    let t787 = c_pitch * t600 + t785 * t10;
-    let t788 = c_a2_q1 * t787 + s_a2_q1 * t786;
-    let t789 = s_pitch * t600 - t785 * t6;
-    let t790 = c_a2_q2 * t788 - s_a2_q2 * t789;
-    let t791 = s_a2_q2 * t788 + c_a2_q2 * t789;
-    let t792 = c_a2_q3 * t790 - s_a2_q3 * t791;
-    let t793 = s_a2_q3 * t790 + c_a2_q3 * t791;
-    let t794 = p.a2_q2_mass * t790 + (t792 * t182 + t793 * t183);
-    let t795 = t793 * t182 - t792 * t183;
-    let t796 = p.a2_q2_mass * t791 + t795;
-    let t797 = c_a2_q2 * t794 + s_a2_q2 * t796;
-    let t798 = p.a2_q1_mass * t788 + t797;
-    let t799 = c_a2_q1 * t786 - s_a2_q1 * t787;
-    let t800 = p.a2_q2_mass * t799 + p.a2_q3_mass * t799;
-    let t801 = p.a2_q1_mass * t799 + t800;
-    let t802 = c_a2_q1 * t798 - s_a2_q1 * t801;
-    let t803 = c_a1_q1 * t787 + s_a1_q1 * t786;
-    let t804 = c_a1_q2 * t803 - s_a1_q2 * t789;
-    let t805 = s_a1_q2 * t803 + c_a1_q2 * t789;
-    let t806 = c_a1_q3 * t804 - s_a1_q3 * t805;
-    let t807 = s_a1_q3 * t804 + c_a1_q3 * t805;
-    let t808 = p.a1_q2_mass * t804 + (t806 * t112 + t807 * t113);
-    let t809 = t807 * t112 - t806 * t113;
-    let t810 = p.a1_q2_mass * t805 + t809;
-    let t811 = c_a1_q2 * t808 + s_a1_q2 * t810;
-    let t812 = p.a1_q1_mass * t803 + t811;
-    let t813 = c_a1_q1 * t786 - s_a1_q1 * t787;
-    let t814 = p.a1_q2_mass * t813 + p.a1_q3_mass * t813;
-    let t815 = p.a1_q1_mass * t813 + t814;
-    let t816 = c_a1_q1 * t812 - s_a1_q1 * t815;
-    let t817 = (p.platform_mass * t787 + t802) + t816;
-    let t818 = p.a2_q1_mass * t789 + (c_a2_q2 * t796 - s_a2_q2 * t794);
-    let t819 = p.a1_q1_mass * t789 + (c_a1_q2 * t810 - s_a1_q2 * t808);
-    let t820 = (p.platform_mass * t789 + t818) + t819;
-    let t821 = c_pitch * t817 + s_pitch * t820;
-    let t822 = s_a2_q1 * t798 + c_a2_q1 * t801;
-    let t823 = s_a1_q1 * t812 + c_a1_q1 * t815;
-    let t824 = (p.platform_mass * t786 + t822) + t823;
-    let t825 = c_pitch * t820 - s_pitch * t817;
-    let t826 = c_roll * t824 - s_roll * t825;
-    let t827 = t799 * t185;
-    let t828 = t799 * t163 + (c_a2_q3 * t827 + t799 * t184);
-    let t829 = -t799 * t142 + ((t827 * t176 + s_a2_q2 * t828) - p.a2_q2_origin_z * t800);
-    let t830 = t793 * t185;
-    let t831 = -t791 * t163 + (-t830 - p.a2_q3_origin_x * t795);
-    let t832 = t788 * t142 + (t831 + p.a2_q2_origin_z * t797);
-    let t833 = t813 * t115;
-    let t834 = t813 * t93 + (c_a1_q3 * t833 + t813 * t114);
-    let t835 = -t813 * t72 + ((t833 * t106 + s_a1_q2 * t834) - p.a1_q2_origin_z * t814);
-    let t836 = t807 * t115;
-    let t837 = -t805 * t93 + (-t836 - p.a1_q3_origin_x * t809);
-    let t838 = t803 * t72 + (t837 + p.a1_q2_origin_z * t811);
-    let t839 = ((s_a2_q1 * t829 + c_a2_q1 * t832) + (p.a2_mount_z * t802 - p.a2_mount_x * t818))
-        + ((s_a1_q1 * t835 + c_a1_q1 * t838) + (p.a1_mount_z * t816 - p.a1_mount_x * t819));
-    let t840 = c_a2_q2 * t828 - t827 * t177;
-    let t841 = c_a1_q2 * t834 - t833 * t107;
-    let t842 = (t840 + (p.a2_mount_x * t822 - p.a2_mount_y * t802))
-        + (t841 + (p.a1_mount_x * t823 - p.a1_mount_y * t816));
-    let t843 = ((c_a2_q1 * t829 - s_a2_q1 * t832) + (p.a2_mount_y * t818 - p.a2_mount_z * t822))
-        + ((c_a1_q1 * t835 - s_a1_q1 * t838) + (p.a1_mount_y * t819 - p.a1_mount_z * t823));
-    let t844 = -t603;
-    let t845 = c_pitch * t844;
-    let t846 = s_pitch * t844;
-    let t847 = t846;
-    let t855 = -t601;
-    let t856 = pitch_dot * t848 + c_pitch * t855;
-    let t857 = ((t133 * t0 + w_platform_y * t853) - (w_platform_z * t854 - t130 * t851))
-        + (-t847 + (p.a2_mount_z * t602 - p.a2_mount_y * t856));
-    let t860 = pitch_dot * t851 - s_pitch * t855;
-    let t861 = ((w_platform_z * t859 - t129 * t851) - (t133 * t848 + w_platform_x * t853))
-        + (t604 + (p.a2_mount_x * t856 - p.a2_mount_z * t860));
-    let t862 = c_a2_q1 * t857 + s_a2_q1 * t861;
-    let t863 = -a2_q1_dot * t850 + (c_a2_q1 * t602 - s_a2_q1 * t860);
-    let t864 = (t850 * t144 - t851 * t145) + (t862 + p.a2_q1_com_z * t863);
-    let t868 = (t850 * t153 - t851 * t154) + (t862 + p.a2_q2_origin_z * t863);
-    let t869 = t845;
-    let t870 = ((t130 * t848 + w_platform_x * t854) - (t129 * t0 + w_platform_y * t859))
-        + (t869 + (p.a2_mount_y * t860 - p.a2_mount_x * t602));
-    let t871 = (-2.0 * (t867 * t152 + t850 * t154)) + t870;
-    let t872 = c_a2_q2 * t868 - s_a2_q2 * t871;
-    let t875 = t872 + (-2.0 * (t865 * t174 + t867 * t173));
-    let t876 = s_a2_q2 * t868 + c_a2_q2 * t871;
-    let t877 = (t873 * t174 + t865 * t175) + (t876 - p.a2_q3_origin_x * t863);
-    let t878 = (-2.0 * (t874 * t187 + t867 * t188)) + (c_a2_q3 * t875 - s_a2_q3 * t877);
-    let t881 = (t879 * t187 + t874 * t186)
-        + ((s_a2_q3 * t875 + c_a2_q3 * t877) - p.a2_q3_com_x * t863);
-    let t882 = p.a2_q2_mass * ((-2.0 * (t865 * t165 + t867 * t166)) + t872)
-        + (t878 * t182 + t881 * t183);
-    let t883 = (t873 * t165 + t865 * t164) + (t876 - p.a2_q2_com_x * t863);
-    let t884 = t881 * t182 - t878 * t183;
-    let t885 = p.a2_q2_mass * t883 + t884;
-    let t886 = c_a2_q2 * t882 + s_a2_q2 * t885;
-    let t887 = p.a2_q1_mass * t864 + t886;
-    let t888 = c_a2_q1 * t861 - s_a2_q1 * t857;
-    let t889 = a2_q1_dot * t867 + (c_a2_q1 * t860 + s_a2_q1 * t602);
-    let t890 = (t867 * t144 - t851 * t143) + (t888 - p.a2_q1_com_z * t889);
-    let t891 = (t867 * t153 - t851 * t152) + (t888 - p.a2_q2_origin_z * t889);
-    let t892 = a2_q2_dot * t873 + (s_a2_q2 * t889 + c_a2_q2 * t856);
-    let t893 = (t873 * t166 + t867 * t164) + (t891 + p.a2_q2_com_x * t892);
-    let t894 = a2_q3_dot * t879
-        + (s_a2_q3 * (-a2_q2_dot * t865 + (c_a2_q2 * t889 - s_a2_q2 * t856)) + c_a2_q3 * t892);
-    let t895 = (t879 * t188 + t867 * t186)
-        + (((t873 * t173 + t867 * t175) + (t891 + p.a2_q3_origin_x * t892)) + p.a2_q3_com_x * t894);
-    let t896 = p.a2_q2_mass * t893 + p.a2_q3_mass * t895;
-    let t897 = p.a2_q1_mass * t890 + t896;
-    let t898 = c_a2_q1 * t887 - s_a2_q1 * t897;
-    let t904 = ((t63 * t0 + w_platform_y * t902) - (w_platform_z * t903 - t60 * t851))
-        + (-t847 + (p.a1_mount_z * t602 - p.a1_mount_y * t856));
-    let t907 = ((w_platform_z * t906 - t59 * t851) - (t63 * t848 + w_platform_x * t902))
-        + (t604 + (p.a1_mount_x * t856 - p.a1_mount_z * t860));
-    let t908 = c_a1_q1 * t904 + s_a1_q1 * t907;
-    let t909 = -a1_q1_dot * t900 + (c_a1_q1 * t602 - s_a1_q1 * t860);
-    let t910 = (t900 * t74 - t851 * t75) + (t908 + p.a1_q1_com_z * t909);
-    let t914 = (t900 * t83 - t851 * t84) + (t908 + p.a1_q2_origin_z * t909);
-    let t915 = ((t60 * t848 + w_platform_x * t903) - (t59 * t0 + w_platform_y * t906))
-        + (t869 + (p.a1_mount_y * t860 - p.a1_mount_x * t602));
-    let t916 = (-2.0 * (t913 * t82 + t900 * t84)) + t915;
-    let t917 = c_a1_q2 * t914 - s_a1_q2 * t916;
-    let t920 = t917 + (-2.0 * (t911 * t104 + t913 * t103));
-    let t921 = s_a1_q2 * t914 + c_a1_q2 * t916;
-    let t922 = (t918 * t104 + t911 * t105) + (t921 - p.a1_q3_origin_x * t909);
-    let t923 = (-2.0 * (t919 * t117 + t913 * t118)) + (c_a1_q3 * t920 - s_a1_q3 * t922);
-    let t926 = (t924 * t117 + t919 * t116)
-        + ((s_a1_q3 * t920 + c_a1_q3 * t922) - p.a1_q3_com_x * t909);
-    let t927 = p.a1_q2_mass * ((-2.0 * (t911 * t95 + t913 * t96)) + t917)
-        + (t923 * t112 + t926 * t113);
-    let t928 = (t918 * t95 + t911 * t94) + (t921 - p.a1_q2_com_x * t909);
-    let t929 = t926 * t112 - t923 * t113;
-    let t930 = p.a1_q2_mass * t928 + t929;
-    let t931 = c_a1_q2 * t927 + s_a1_q2 * t930;
-    let t932 = p.a1_q1_mass * t910 + t931;
-    let t933 = c_a1_q1 * t907 - s_a1_q1 * t904;
-    let t934 = a1_q1_dot * t913 + (c_a1_q1 * t860 + s_a1_q1 * t602);
-    let t935 = (t913 * t74 - t851 * t73) + (t933 - p.a1_q1_com_z * t934);
-    let t936 = (t913 * t83 - t851 * t82) + (t933 - p.a1_q2_origin_z * t934);
-    let t937 = a1_q2_dot * t918 + (s_a1_q2 * t934 + c_a1_q2 * t856);
-    let t938 = (t918 * t96 + t913 * t94) + (t936 + p.a1_q2_com_x * t937);
-    let t939 = a1_q3_dot * t924
-        + (s_a1_q3 * (-a1_q2_dot * t911 + (c_a1_q2 * t934 - s_a1_q2 * t856)) + c_a1_q3 * t937);
-    let t940 = (t924 * t118 + t913 * t116)
-        + (((t918 * t103 + t913 * t105) + (t936 + p.a1_q3_origin_x * t937)) + p.a1_q3_com_x * t939);
-    let t941 = p.a1_q2_mass * t938 + p.a1_q3_mass * t940;
-    let t942 = p.a1_q1_mass * t935 + t941;
-    let t943 = c_a1_q1 * t932 - s_a1_q1 * t942;
-    let t944 = (-p.platform_mass * t846 + t898) + t943;
-    let t945 = p.a2_q1_mass * (t870 + (-2.0 * (t867 * t143 + t850 * t145)))
-        + (c_a2_q2 * t885 - s_a2_q2 * t882);
-    let t946 = p.a1_q1_mass * (t915 + (-2.0 * (t913 * t73 + t900 * t75)))
-        + (c_a1_q2 * t930 - s_a1_q2 * t927);
-    let t947 = (p.platform_mass * t845 + t945) + t946;
-    let t948 = c_pitch * t944 + s_pitch * t947;
-    let t949 = s_a2_q1 * t887 + c_a2_q1 * t897;
-    let t950 = s_a1_q1 * t932 + c_a1_q1 * t942;
-    let t951 = (p.platform_mass * t604 + t949) + t950;
-    let t952 = c_pitch * t947 - s_pitch * t944;
-    let t953 = (-s_roll * t754 + c_roll * t951) - (c_roll * t763 + s_roll * t952);
-    let t963 = t895 * t185 + ((t879 * t189 + t867 * t190) + p.a2_q3_inertia_zz * t894);
-    let t964 = ((t865 * t172 + t867 * t170) - (t865 * t167 + t867 * t169))
-        + (c_a2_q3 * t962 + s_a2_q3 * t963);
-    let t965 = (t893 * t163 + ((t873 * t167 + t867 * t168) + p.a2_q2_inertia_zz * t892))
-        + ((-s_a2_q3 * t962 + c_a2_q3 * t963) + t895 * t184);
-    let t966 = (-t890 * t142 + (-(t867 * t151 - t851 * t149) + p.a2_q1_inertia_xx * t889))
-        + ((c_a2_q2 * t964 + s_a2_q2 * t965) - p.a2_q2_origin_z * t896);
-    let t967 = -t881 * t185 + (-(t879 * t192 + t874 * t193) + p.a2_q3_inertia_yy * t863);
-    let t968 = (-t883 * t163 + (-(t873 * t170 + t865 * t171) + p.a2_q2_inertia_yy * t863))
-        + (t967 - p.a2_q3_origin_x * t884);
-    let t969 = (t864 * t142 + ((t850 * t148 - t851 * t146) + p.a2_q1_inertia_yy * t863))
-        + (t968 + p.a2_q2_origin_z * t886);
-    let t971 = t940 * t115 + ((t924 * t119 + t913 * t120) + p.a1_q3_inertia_zz * t939);
-    let t972 = ((t911 * t102 + t913 * t100) - (t911 * t97 + t913 * t99))
-        + (c_a1_q3 * t970 + s_a1_q3 * t971);
-    let t973 = (t938 * t93 + ((t918 * t97 + t913 * t98) + p.a1_q2_inertia_zz * t937))
-        + ((-s_a1_q3 * t970 + c_a1_q3 * t971) + t940 * t114);
-    let t974 = (-t935 * t72 + (-(t913 * t81 - t851 * t79) + p.a1_q1_inertia_xx * t934))
-        + ((c_a1_q2 * t972 + s_a1_q2 * t973) - p.a1_q2_origin_z * t941);
-    let t975 = -t926 * t115 + (-(t924 * t122 + t919 * t123) + p.a1_q3_inertia_yy * t909);
-    let t976 = (-t928 * t93 + (-(t918 * t100 + t911 * t101) + p.a1_q2_inertia_yy * t909))
-        + (t975 - p.a1_q3_origin_x * t929);
-    let t977 = (t910 * t72 + ((t900 * t78 - t851 * t76) + p.a1_q1_inertia_yy * t909))
-        + (t976 + p.a1_q2_origin_z * t931);
-    let t978 = ((((t848 * t19 - t851 * t18) - (t848 * t24 - t851 * t25))
-                + p.platform_inertia_yy * t602)
-            + ((s_a2_q1 * t966 + c_a2_q1 * t969) + (p.a2_mount_z * t898 - p.a2_mount_x * t945)))
-        + ((s_a1_q1 * t974 + c_a1_q1 * t977) + (p.a1_mount_z * t943 - p.a1_mount_x * t946));
-    let t979 = ((t850 * t149 + t867 * t150) - (t850 * t147 + t867 * t146))
-        + (c_a2_q2 * t965 - s_a2_q2 * t964);
-    let t980 = ((t900 * t79 + t913 * t80) - (t900 * t77 + t913 * t76))
-        + (c_a1_q2 * t973 - s_a1_q2 * t972);
-    let t981 = ((((t848 * t21 + t0 * t22) - (t848 * t20 + t0 * t18)) + p.platform_inertia_zz * t856)
-            + (t979 + (p.a2_mount_x * t949 - p.a2_mount_y * t898)))
-        + (t980 + (p.a1_mount_x * t950 - p.a1_mount_y * t943));
-    let t982 = ((((t0 * t24 - t851 * t26) - (t0 * t23 - t851 * t21)) + p.platform_inertia_xx * t860)
-            + ((c_a2_q1 * t966 - s_a2_q1 * t969) + (p.a2_mount_y * t945 - p.a2_mount_z * t949)))
-        + ((c_a1_q1 * t974 - s_a1_q1 * t977) + (p.a1_mount_y * t946 - p.a1_mount_z * t950));
-    let t1011 = -t610;
-    let t1020 = t605 + pitch_dot * t1012;
-    let t1021 = (p.a2_mount_y * t1017 - (t462 + w_platform_z * t1019))
-        + (t1011 - p.a2_mount_y * t1020);
-    let t1022 = -t426 - t606;
-    let t1023 = ((w_platform_x * t129 - w_platform_z * t125) - (t133 * t1012 + t1012 * t125))
-        + (p.a2_mount_x * t1020 - p.a2_mount_z * t1022);
-    let t1024 = c_a2_q1 * t1021 + s_a2_q1 * t1023;
-    let t1025 = -a2_q1_dot * t1016 - s_a2_q1 * t1022;
-    let t1026 = (t144 * t1016 + w_platform_x * t145) + (t1024 + p.a2_q1_com_z * t1025);
-    let t1029 = (t153 * t1016 + w_platform_x * t154) + (t1024 + p.a2_q2_origin_z * t1025);
-    let t1030 = ((t130 * t1012 + w_platform_x * t1019) + w_platform_y * t125)
-        + (t609 + p.a2_mount_y * t1022);
-    let t1031 = (2.0 * (t1014 * t152 - t1016 * t154)) + t1030;
-    let t1032 = c_a2_q2 * t1029 - s_a2_q2 * t1031;
-    let t1036 = t1032 + (-2.0 * (t1028 * t174 - t1014 * t173));
-    let t1037 = s_a2_q2 * t1029 + c_a2_q2 * t1031;
-    let t1038 = (t1034 * t174 + t1028 * t175) + (t1037 - p.a2_q3_origin_x * t1025);
-    let t1039 = (-2.0 * (t1035 * t187 - t1014 * t188)) + (c_a2_q3 * t1036 - s_a2_q3 * t1038);
-    let t1041 = (t1040 * t187 + t1035 * t186)
-        + ((s_a2_q3 * t1036 + c_a2_q3 * t1038) - p.a2_q3_com_x * t1025);
-    let t1042 = p.a2_q2_mass * ((-2.0 * (t1028 * t165 - t1014 * t166)) + t1032)
-        + (t1039 * t182 + t1041 * t183);
-    let t1043 = (t1034 * t165 + t1028 * t164) + (t1037 - p.a2_q2_com_x * t1025);
-    let t1044 = t1041 * t182 - t1039 * t183;
-    let t1045 = p.a2_q2_mass * t1043 + t1044;
-    let t1046 = c_a2_q2 * t1042 + s_a2_q2 * t1045;
-    let t1047 = p.a2_q1_mass * t1026 + t1046;
-    let t1048 = c_a2_q1 * t1023 - s_a2_q1 * t1021;
-    let t1049 = -a2_q1_dot * t1014 + c_a2_q1 * t1022;
-    let t1050 = (w_platform_x * t143 - t1014 * t144) + (t1048 - p.a2_q1_com_z * t1049);
-    let t1051 = (w_platform_x * t152 - t1014 * t153) + (t1048 - p.a2_q2_origin_z * t1049);
-    let t1052 = a2_q2_dot * t1034 + (s_a2_q2 * t1049 + c_a2_q2 * t1020);
-    let t1053 = (t1034 * t166 - t1014 * t164) + (t1051 + p.a2_q2_com_x * t1052);
-    let t1054 = a2_q3_dot * t1040
-        + (s_a2_q3 * (-a2_q2_dot * t1028 + (c_a2_q2 * t1049 - s_a2_q2 * t1020)) + c_a2_q3 * t1052);
-    let t1055 = (t1040 * t188 - t1014 * t186)
-        + (((t1034 * t173 - t1014 * t175) + (t1051 + p.a2_q3_origin_x * t1052))
-                + p.a2_q3_com_x * t1054);
-    let t1056 = p.a2_q2_mass * t1053 + p.a2_q3_mass * t1055;
-    let t1057 = p.a2_q1_mass * t1050 + t1056;
-    let t1058 = c_a2_q1 * t1047 - s_a2_q1 * t1057;
-    let t1061 = (p.a1_mount_y * t1017 - (t431 + w_platform_z * t1060))
-        + (t1011 - p.a1_mount_y * t1020);
-    let t1062 = ((w_platform_x * t59 - w_platform_z * t55) - (t63 * t1012 + t1012 * t55))
-        + (p.a1_mount_x * t1020 - p.a1_mount_z * t1022);
-    let t1063 = c_a1_q1 * t1061 + s_a1_q1 * t1062;
-    let t1064 = -a1_q1_dot * t1015 - s_a1_q1 * t1022;
-    let t1065 = (t74 * t1015 + w_platform_x * t75) + (t1063 + p.a1_q1_com_z * t1064);
-    let t1068 = (t83 * t1015 + w_platform_x * t84) + (t1063 + p.a1_q2_origin_z * t1064);
-    let t1069 = ((t60 * t1012 + w_platform_x * t1060) + w_platform_y * t55)
-        + (t609 + p.a1_mount_y * t1022);
-    let t1070 = (2.0 * (t1013 * t82 - t1015 * t84)) + t1069;
-    let t1071 = c_a1_q2 * t1068 - s_a1_q2 * t1070;
-    let t1075 = t1071 + (-2.0 * (t1067 * t104 - t1013 * t103));
-    let t1076 = s_a1_q2 * t1068 + c_a1_q2 * t1070;
-    let t1077 = (t1073 * t104 + t1067 * t105) + (t1076 - p.a1_q3_origin_x * t1064);
-    let t1078 = (-2.0 * (t1074 * t117 - t1013 * t118)) + (c_a1_q3 * t1075 - s_a1_q3 * t1077);
-    let t1080 = (t1079 * t117 + t1074 * t116)
-        + ((s_a1_q3 * t1075 + c_a1_q3 * t1077) - p.a1_q3_com_x * t1064);
-    let t1081 = p.a1_q2_mass * ((-2.0 * (t1067 * t95 - t1013 * t96)) + t1071)
-        + (t1078 * t112 + t1080 * t113);
-    let t1082 = (t1073 * t95 + t1067 * t94) + (t1076 - p.a1_q2_com_x * t1064);
-    let t1083 = t1080 * t112 - t1078 * t113;
-    let t1084 = p.a1_q2_mass * t1082 + t1083;
-    let t1085 = c_a1_q2 * t1081 + s_a1_q2 * t1084;
-    let t1086 = p.a1_q1_mass * t1065 + t1085;
-    let t1087 = c_a1_q1 * t1062 - s_a1_q1 * t1061;
-    let t1088 = -a1_q1_dot * t1013 + c_a1_q1 * t1022;
-    let t1089 = (w_platform_x * t73 - t1013 * t74) + (t1087 - p.a1_q1_com_z * t1088);
-    let t1090 = (w_platform_x * t82 - t1013 * t83) + (t1087 - p.a1_q2_origin_z * t1088);
-    let t1091 = a1_q2_dot * t1073 + (s_a1_q2 * t1088 + c_a1_q2 * t1020);
-    let t1092 = (t1073 * t96 - t1013 * t94) + (t1090 + p.a1_q2_com_x * t1091);
-    let t1093 = a1_q3_dot * t1079
-        + (s_a1_q3 * (-a1_q2_dot * t1067 + (c_a1_q2 * t1088 - s_a1_q2 * t1020)) + c_a1_q3 * t1091);
-    let t1094 = (t1079 * t118 - t1013 * t116)
-        + (((t1073 * t103 - t1013 * t105) + (t1090 + p.a1_q3_origin_x * t1091))
-                + p.a1_q3_com_x * t1093);
-    let t1095 = p.a1_q2_mass * t1092 + p.a1_q3_mass * t1094;
-    let t1096 = p.a1_q1_mass * t1089 + t1095;
-    let t1097 = c_a1_q1 * t1086 - s_a1_q1 * t1096;
-    let t1098 = (p.platform_mass * t1011 + t1058) + t1097;
-    let t1099 = p.a2_q1_mass * (t1030 + (2.0 * (t1014 * t143 - t1016 * t145)))
-        + (c_a2_q2 * t1045 - s_a2_q2 * t1042);
-    let t1100 = p.a1_q1_mass * (t1069 + (2.0 * (t1013 * t73 - t1015 * t75)))
-        + (c_a1_q2 * t1084 - s_a1_q2 * t1081);
-    let t1101 = (t664 + t1099) + t1100;
-    let t1102 = (-t762 + c_pitch * t1098) + (t761 + s_pitch * t1101);
-    let t1103 = s_a2_q1 * t1047 + c_a2_q1 * t1057;
-    let t1104 = s_a1_q1 * t1086 + c_a1_q1 * t1096;
-    let t1105 = t1103 + t1104;
-    let t1106 = (-t759 + c_pitch * t1101) - (t758 + s_pitch * t1098);
-    let t1107 = c_roll * t1105 - s_roll * t1106;
-    let t1117 = t1055 * t185 + ((t1040 * t189 - t1014 * t190) + p.a2_q3_inertia_zz * t1054);
-    let t1118 = ((t1028 * t172 - t1014 * t170) - (t1028 * t167 - t1014 * t169))
-        + (c_a2_q3 * t1116 + s_a2_q3 * t1117);
-    let t1119 = (t1053 * t163 + ((t1034 * t167 - t1014 * t168) + p.a2_q2_inertia_zz * t1052))
-        + ((-s_a2_q3 * t1116 + c_a2_q3 * t1117) + t1055 * t184);
-    let t1120 = (-t1050 * t142
-            + (-(w_platform_x * t149 - t1014 * t151) + p.a2_q1_inertia_xx * t1049))
-        + ((c_a2_q2 * t1118 + s_a2_q2 * t1119) - p.a2_q2_origin_z * t1056);
-    let t1121 = -t1041 * t185 + (-(t1040 * t192 + t1035 * t193) + p.a2_q3_inertia_yy * t1025);
-    let t1122 = (-t1043 * t163 + (-(t1034 * t170 + t1028 * t171) + p.a2_q2_inertia_yy * t1025))
-        + (t1121 - p.a2_q3_origin_x * t1044);
-    let t1123 = (t1026 * t142 + ((t1016 * t148 + w_platform_x * t146) + p.a2_q1_inertia_yy * t1025))
-        + (t1122 + p.a2_q2_origin_z * t1046);
-    let t1125 = t1094 * t115 + ((t1079 * t119 - t1013 * t120) + p.a1_q3_inertia_zz * t1093);
-    let t1126 = ((t1067 * t102 - t1013 * t100) - (t1067 * t97 - t1013 * t99))
-        + (c_a1_q3 * t1124 + s_a1_q3 * t1125);
-    let t1127 = (t1092 * t93 + ((t1073 * t97 - t1013 * t98) + p.a1_q2_inertia_zz * t1091))
-        + ((-s_a1_q3 * t1124 + c_a1_q3 * t1125) + t1094 * t114);
-    let t1128 = (-t1089 * t72 + (-(w_platform_x * t79 - t1013 * t81) + p.a1_q1_inertia_xx * t1088))
-        + ((c_a1_q2 * t1126 + s_a1_q2 * t1127) - p.a1_q2_origin_z * t1095);
-    let t1129 = -t1080 * t115 + (-(t1079 * t122 + t1074 * t123) + p.a1_q3_inertia_yy * t1064);
-    let t1130 = (-t1082 * t93 + (-(t1073 * t100 + t1067 * t101) + p.a1_q2_inertia_yy * t1064))
-        + (t1129 - p.a1_q3_origin_x * t1083);
-    let t1131 = (t1065 * t72 + ((t1015 * t78 + w_platform_x * t76) + p.a1_q1_inertia_yy * t1064))
-        + (t1130 + p.a1_q2_origin_z * t1085);
-    let t1132 = (((w_platform_x * t18 + t1012 * t19) - (t1012 * t24 + w_platform_x * t25))
-            + ((s_a2_q1 * t1120 + c_a2_q1 * t1123) + (p.a2_mount_z * t1058 - p.a2_mount_x * t1099)))
-        + ((s_a1_q1 * t1128 + c_a1_q1 * t1131) + (p.a1_mount_z * t1097 - p.a1_mount_x * t1100));
-    let t1133 = ((t149 * t1016 - t1014 * t150) - (t1016 * t147 - t1014 * t146))
-        + (c_a2_q2 * t1119 - s_a2_q2 * t1118);
-    let t1134 = ((t79 * t1015 - t1013 * t80) - (t1015 * t77 - t1013 * t76))
-        + (c_a1_q2 * t1127 - s_a1_q2 * t1126);
-    let t1135 = (((t1012 * t21 - t1012 * t20) + p.platform_inertia_zz * t1020)
-            + (t1133 + (p.a2_mount_x * t1103 - p.a2_mount_y * t1058)))
-        + (t1134 + (p.a1_mount_x * t1104 - p.a1_mount_y * t1097));
-    let t1136 = (((-t493 + w_platform_y * t25) + p.platform_inertia_xx * t1022)
-            + ((c_a2_q1 * t1120 - s_a2_q1 * t1123) + (p.a2_mount_y * t1099 - p.a2_mount_z * t1103)))
-        + ((c_a1_q1 * t1128 - s_a1_q1 * t1131) + (p.a1_mount_y * t1100 - p.a1_mount_z * t1104));
-    let t1137 = -t436 - t615;
-    let t1138 = t496 + (t620 + p.a1_q1_com_z * t1137);
-    let t1140 = t443 + (t620 + p.a1_q2_origin_z * t1137);
-    let t1142 = c_a1_q2 * t1140 - s_a1_q2 * t1141;
-    let t1144 = t1142 + (-2.0 * (t104 * t87 + t1139 * t103));
-    let t1145 = s_a1_q2 * t1140 + c_a1_q2 * t1141;
-    let t1146 = (t104 * t85 + t105 * t87) + (t1145 - p.a1_q3_origin_x * t1137);
-    let t1147 = (-2.0 * (t1143 * t117 + t1139 * t118)) + (c_a1_q3 * t1144 - s_a1_q3 * t1146);
-    let t1149 = (t1148 * t117 + t1143 * t116)
-        + ((s_a1_q3 * t1144 + c_a1_q3 * t1146) - p.a1_q3_com_x * t1137);
-    let t1150 = p.a1_q2_mass * ((-2.0 * (t95 * t87 + t1139 * t96)) + t1142)
-        + (t1147 * t112 + t1149 * t113);
-    let t1151 = (t95 * t85 + t94 * t87) + (t1145 - p.a1_q2_com_x * t1137);
-    let t1152 = t1149 * t112 - t1147 * t113;
-    let t1153 = p.a1_q2_mass * t1151 + t1152;
-    let t1154 = c_a1_q2 * t1150 + s_a1_q2 * t1153;
-    let t1155 = p.a1_q1_mass * t1138 + t1154;
-    let t1156 = -t619;
-    let t1157 = t616 + a1_q1_dot * t1139;
-    let t1158 = t1139 * t74 + (t1156 - p.a1_q1_com_z * t1157);
-    let t1159 = t1139 * t83 + (t1156 - p.a1_q2_origin_z * t1157);
-    let t1160 = a1_q2_dot * t85 + s_a1_q2 * t1157;
-    let t1161 = (t96 * t85 + t1139 * t94) + (t1159 + p.a1_q2_com_x * t1160);
-    let t1162 = a1_q3_dot * t1148
-        + (s_a1_q3 * (-a1_q2_dot * t87 + c_a1_q2 * t1157) + c_a1_q3 * t1160);
-    let t1163 = (t1148 * t118 + t1139 * t116)
-        + (((t103 * t85 + t1139 * t105) + (t1159 + p.a1_q3_origin_x * t1160))
-                + p.a1_q3_com_x * t1162);
-    let t1164 = p.a1_q2_mass * t1161 + p.a1_q3_mass * t1163;
-    let t1165 = p.a1_q1_mass * t1158 + t1164;
-    let t1166 = (-t746 + c_a1_q1 * t1155) - (t747 + s_a1_q1 * t1165);
-    let t1167 = p.a1_q1_mass * (-2.0 * (t1139 * t73 + w_a1_q1_x * t73))
-        + (c_a1_q2 * t1153 - s_a1_q2 * t1150);
-    let t1168 = c_pitch * t1166 + s_pitch * t1167;
-    let t1169 = (t743 + s_a1_q1 * t1155) + (-t744 + c_a1_q1 * t1165);
-    let t1170 = c_pitch * t1167 - s_pitch * t1166;
-    let t1171 = c_roll * t1169 - s_roll * t1170;
-    let t1173 = t1163 * t115 + ((t1148 * t119 + t1139 * t120) + p.a1_q3_inertia_zz * t1162);
-    let t1174 = ((t87 * t102 + t1139 * t100) - (t97 * t87 + t1139 * t99))
-        + (c_a1_q3 * t1172 + s_a1_q3 * t1173);
-    let t1175 = (t1161 * t93 + ((t97 * t85 + t1139 * t98) + p.a1_q2_inertia_zz * t1160))
-        + ((-s_a1_q3 * t1172 + c_a1_q3 * t1173) + t1163 * t114);
-    let t1176 = (-t1158 * t72 + (-t1139 * t81 + p.a1_q1_inertia_xx * t1157))
-        + ((c_a1_q2 * t1174 + s_a1_q2 * t1175) - p.a1_q2_origin_z * t1164);
-    let t1177 = -t1149 * t115 + (-(t1148 * t122 + t1143 * t123) + p.a1_q3_inertia_yy * t1137);
-    let t1178 = (-t1151 * t93 + (-(t100 * t85 + t87 * t101) + p.a1_q2_inertia_yy * t1137))
-        + (t1177 - p.a1_q3_origin_x * t1152);
-    let t1179 = (t1138 * t72 + (w_a1_q1_z * t77 + p.a1_q1_inertia_yy * t1137))
-        + (t1178 + p.a1_q2_origin_z * t1154);
-    let t1180 = ((t749 + s_a1_q1 * t1176) + (-t750 + c_a1_q1 * t1179))
-        + (p.a1_mount_z * t1166 - p.a1_mount_x * t1167);
-    let t1181 = ((w_a1_q1_y * t79 + t1139 * t80) - (w_a1_q1_y * t77 + t1139 * t76))
-        + (c_a1_q2 * t1175 - s_a1_q2 * t1174);
-    let t1182 = t1181 + (p.a1_mount_x * t1169 - p.a1_mount_y * t1166);
-    let t1183 = ((-t751 + c_a1_q1 * t1176) - (t752 + s_a1_q1 * t1179))
-        + (p.a1_mount_y * t1167 - p.a1_mount_z * t1169);
-    let t1184 = -t630;
-    let t1187 = -2.0 * t455 + t1184;
-    let t1188 = t629 + (t1185 * t104 + w_a1_q2_x * t105);
-    let t1189 = -2.0 * t1186 * t117 + (c_a1_q3 * t1187 - s_a1_q3 * t1188);
-    let t1191 = (t1190 * t117 + t1186 * t116) + (s_a1_q3 * t1187 + c_a1_q3 * t1188);
-    let t1192 = p.a1_q2_mass * (-2.0 * t505 + t1184) + (t1189 * t112 + t1191 * t113);
-    let t1193 = t629 + (t1185 * t95 + w_a1_q2_x * t94);
-    let t1194 = t1191 * t112 - t1189 * t113;
-    let t1195 = p.a1_q2_mass * t1193 + t1194;
-    let t1196 = (-t733 + c_a1_q2 * t1192) + (t732 + s_a1_q2 * t1195);
-    let t1197 = t625 + a1_q2_dot * t1185;
-    let t1198 = t1185 * t96 + p.a1_q2_com_x * t1197;
-    let t1199 = a1_q3_dot * t1190 + (s_a1_q3 * (-t449 - t626) + c_a1_q3 * t1197);
-    let t1200 = t1190 * t118 + ((t1185 * t103 + p.a1_q3_origin_x * t1197) + p.a1_q3_com_x * t1199);
-    let t1201 = p.a1_q2_mass * t1198 + p.a1_q3_mass * t1200;
-    let t1202 = c_a1_q1 * t1196 - s_a1_q1 * t1201;
-    let t1203 = (-t730 + c_a1_q2 * t1195) - (t729 + s_a1_q2 * t1192);
-    let t1204 = c_pitch * t1202 + s_pitch * t1203;
-    let t1205 = s_a1_q1 * t1196 + c_a1_q1 * t1201;
-    let t1206 = c_pitch * t1203 - s_pitch * t1202;
-    let t1207 = c_roll * t1205 - s_roll * t1206;
-    let t1209 = t1200 * t115 + (t1190 * t119 + p.a1_q3_inertia_zz * t1199);
-    let t1210 = (-t510 + w_a1_q2_y * t101) + (c_a1_q3 * t1208 + s_a1_q3 * t1209);
-    let t1211 = (t1198 * t93 + (t1185 * t97 + p.a1_q2_inertia_zz * t1197))
-        + ((-s_a1_q3 * t1208 + c_a1_q3 * t1209) + t1200 * t114);
-    let t1212 = ((-t737 + c_a1_q2 * t1210) + (t736 + s_a1_q2 * t1211)) - p.a1_q2_origin_z * t1201;
-    let t1213 = -t1191 * t115 - (t1190 * t122 + t1186 * t123);
-    let t1214 = (-t1193 * t93 - (t1185 * t100 + w_a1_q2_x * t101))
-        + (t1213 - p.a1_q3_origin_x * t1194);
-    let t1215 = t1214 + p.a1_q2_origin_z * t1196;
-    let t1216 = (s_a1_q1 * t1212 + c_a1_q1 * t1215) + (p.a1_mount_z * t1202 - p.a1_mount_x * t1203);
-    let t1217 = (-t735 + c_a1_q2 * t1211) - (t734 + s_a1_q2 * t1210);
-    let t1218 = t1217 + (p.a1_mount_x * t1205 - p.a1_mount_y * t1202);
-    let t1219 = (c_a1_q1 * t1212 - s_a1_q1 * t1215) + (p.a1_mount_y * t1203 - p.a1_mount_z * t1205);
-    let t1220 = -2.0 * t513 - t636;
-    let t1222 = t635 + (t1221 * t117 + w_a1_q3_x * t116);
-    let t1223 = (-t720 + t1220 * t112) + (t719 + t1222 * t113);
-    let t1224 = (-t718 + t1222 * t112) - (t717 + t1220 * t113);
-    let t1225 = c_a1_q2 * t1223 + s_a1_q2 * t1224;
-    let t1226 = (c_a1_q3 * t627 - s_a1_q3 * t628) + a1_q3_dot * t1221;
-    let t1227 = t1221 * t118 + p.a1_q3_com_x * t1226;
-    let t1228 = p.a1_q3_mass * t1227;
-    let t1229 = c_a1_q1 * t1225 - s_a1_q1 * t1228;
-    let t1230 = c_a1_q2 * t1224 - s_a1_q2 * t1223;
-    let t1231 = c_pitch * t1229 + s_pitch * t1230;
-    let t1232 = s_a1_q1 * t1225 + c_a1_q1 * t1228;
-    let t1233 = c_pitch * t1230 - s_pitch * t1229;
-    let t1234 = c_roll * t1232 - s_roll * t1233;
-    let t1236 = t1227 * t115 + (t1221 * t119 + p.a1_q3_inertia_zz * t1226);
-    let t1237 = (-t569 + c_a1_q3 * t1235) + (t723 + s_a1_q3 * t1236);
-    let t1238 = (-(t568 + s_a1_q3 * t1235) + (-t722 + c_a1_q3 * t1236)) + t1227 * t114;
-    let t1239 = (c_a1_q2 * t1237 + s_a1_q2 * t1238) - p.a1_q2_origin_z * t1228;
-    let t1240 = -t1222 * t115 - (t1221 * t122 + w_a1_q3_x * t123);
-    let t1241 = t1240 - p.a1_q3_origin_x * t1224;
-    let t1242 = t1241 + p.a1_q2_origin_z * t1225;
-    let t1243 = (s_a1_q1 * t1239 + c_a1_q1 * t1242) + (p.a1_mount_z * t1229 - p.a1_mount_x * t1230);
-    let t1244 = c_a1_q2 * t1238 - s_a1_q2 * t1237;
-    let t1245 = t1244 + (p.a1_mount_x * t1232 - p.a1_mount_y * t1229);
-    let t1246 = (c_a1_q1 * t1239 - s_a1_q1 * t1242) + (p.a1_mount_y * t1230 - p.a1_mount_z * t1232);
-    let t1247 = -t467 - t641;
-    let t1248 = t523 + (t646 + p.a2_q1_com_z * t1247);
-    let t1250 = t474 + (t646 + p.a2_q2_origin_z * t1247);
-    let t1252 = c_a2_q2 * t1250 - s_a2_q2 * t1251;
-    let t1254 = t1252 + (-2.0 * (t174 * t157 + t1249 * t173));
-    let t1255 = s_a2_q2 * t1250 + c_a2_q2 * t1251;
-    let t1256 = (t174 * t155 + t175 * t157) + (t1255 - p.a2_q3_origin_x * t1247);
-    let t1257 = (-2.0 * (t1253 * t187 + t1249 * t188)) + (c_a2_q3 * t1254 - s_a2_q3 * t1256);
-    let t1259 = (t1258 * t187 + t1253 * t186)
-        + ((s_a2_q3 * t1254 + c_a2_q3 * t1256) - p.a2_q3_com_x * t1247);
-    let t1260 = p.a2_q2_mass * ((-2.0 * (t165 * t157 + t1249 * t166)) + t1252)
-        + (t1257 * t182 + t1259 * t183);
-    let t1261 = (t165 * t155 + t164 * t157) + (t1255 - p.a2_q2_com_x * t1247);
-    let t1262 = t1259 * t182 - t1257 * t183;
-    let t1263 = p.a2_q2_mass * t1261 + t1262;
-    let t1264 = c_a2_q2 * t1260 + s_a2_q2 * t1263;
-    let t1265 = p.a2_q1_mass * t1248 + t1264;
-    let t1266 = -t645;
-    let t1267 = t642 + a2_q1_dot * t1249;
-    let t1268 = t1249 * t144 + (t1266 - p.a2_q1_com_z * t1267);
-    let t1269 = t1249 * t153 + (t1266 - p.a2_q2_origin_z * t1267);
-    let t1270 = a2_q2_dot * t155 + s_a2_q2 * t1267;
-    let t1271 = (t166 * t155 + t1249 * t164) + (t1269 + p.a2_q2_com_x * t1270);
-    let t1272 = a2_q3_dot * t1258
-        + (s_a2_q3 * (-a2_q2_dot * t157 + c_a2_q2 * t1267) + c_a2_q3 * t1270);
-    let t1273 = (t1258 * t188 + t1249 * t186)
-        + (((t173 * t155 + t1249 * t175) + (t1269 + p.a2_q3_origin_x * t1270))
-                + p.a2_q3_com_x * t1272);
-    let t1274 = p.a2_q2_mass * t1271 + p.a2_q3_mass * t1273;
-    let t1275 = p.a2_q1_mass * t1268 + t1274;
-    let t1276 = (-t710 + c_a2_q1 * t1265) - (t711 + s_a2_q1 * t1275);
-    let t1277 = p.a2_q1_mass * (-2.0 * (t1249 * t143 + w_a2_q1_x * t143))
-        + (c_a2_q2 * t1263 - s_a2_q2 * t1260);
-    let t1278 = c_pitch * t1276 + s_pitch * t1277;
-    let t1279 = (t707 + s_a2_q1 * t1265) + (-t708 + c_a2_q1 * t1275);
-    let t1280 = c_pitch * t1277 - s_pitch * t1276;
-    let t1281 = c_roll * t1279 - s_roll * t1280;
-    let t1283 = t1273 * t185 + ((t1258 * t189 + t1249 * t190) + p.a2_q3_inertia_zz * t1272);
-    let t1284 = ((t157 * t172 + t1249 * t170) - (t167 * t157 + t1249 * t169))
-        + (c_a2_q3 * t1282 + s_a2_q3 * t1283);
-    let t1285 = (t1271 * t163 + ((t167 * t155 + t1249 * t168) + p.a2_q2_inertia_zz * t1270))
-        + ((-s_a2_q3 * t1282 + c_a2_q3 * t1283) + t1273 * t184);
-    let t1286 = (-t1268 * t142 + (-t1249 * t151 + p.a2_q1_inertia_xx * t1267))
-        + ((c_a2_q2 * t1284 + s_a2_q2 * t1285) - p.a2_q2_origin_z * t1274);
-    let t1287 = -t1259 * t185 + (-(t1258 * t192 + t1253 * t193) + p.a2_q3_inertia_yy * t1247);
-    let t1288 = (-t1261 * t163 + (-(t170 * t155 + t157 * t171) + p.a2_q2_inertia_yy * t1247))
-        + (t1287 - p.a2_q3_origin_x * t1262);
-    let t1289 = (t1248 * t142 + (w_a2_q1_z * t147 + p.a2_q1_inertia_yy * t1247))
-        + (t1288 + p.a2_q2_origin_z * t1264);
-    let t1290 = ((t713 + s_a2_q1 * t1286) + (-t714 + c_a2_q1 * t1289))
-        + (p.a2_mount_z * t1276 - p.a2_mount_x * t1277);
-    let t1291 = ((w_a2_q1_y * t149 + t1249 * t150) - (w_a2_q1_y * t147 + t1249 * t146))
-        + (c_a2_q2 * t1285 - s_a2_q2 * t1284);
-    let t1292 = t1291 + (p.a2_mount_x * t1279 - p.a2_mount_y * t1276);
-    let t1293 = ((-t715 + c_a2_q1 * t1286) - (t716 + s_a2_q1 * t1289))
-        + (p.a2_mount_y * t1277 - p.a2_mount_z * t1279);
-    let t1294 = -t656;
-    let t1297 = -2.0 * t486 + t1294;
-    let t1298 = t655 + (t1295 * t174 + w_a2_q2_x * t175);
-    let t1299 = -2.0 * t1296 * t187 + (c_a2_q3 * t1297 - s_a2_q3 * t1298);
-    let t1301 = (t1300 * t187 + t1296 * t186) + (s_a2_q3 * t1297 + c_a2_q3 * t1298);
-    let t1302 = p.a2_q2_mass * (-2.0 * t532 + t1294) + (t1299 * t182 + t1301 * t183);
-    let t1303 = t655 + (t1295 * t165 + w_a2_q2_x * t164);
-    let t1304 = t1301 * t182 - t1299 * t183;
-    let t1305 = p.a2_q2_mass * t1303 + t1304;
-    let t1306 = (-t697 + c_a2_q2 * t1302) + (t696 + s_a2_q2 * t1305);
-    let t1307 = t651 + a2_q2_dot * t1295;
-    let t1308 = t1295 * t166 + p.a2_q2_com_x * t1307;
-    let t1309 = a2_q3_dot * t1300 + (s_a2_q3 * (-t480 - t652) + c_a2_q3 * t1307);
-    let t1310 = t1300 * t188 + ((t1295 * t173 + p.a2_q3_origin_x * t1307) + p.a2_q3_com_x * t1309);
-    let t1311 = p.a2_q2_mass * t1308 + p.a2_q3_mass * t1310;
-    let t1312 = c_a2_q1 * t1306 - s_a2_q1 * t1311;
-    let t1313 = (-t694 + c_a2_q2 * t1305) - (t693 + s_a2_q2 * t1302);
-    let t1314 = c_pitch * t1312 + s_pitch * t1313;
-    let t1315 = s_a2_q1 * t1306 + c_a2_q1 * t1311;
-    let t1316 = c_pitch * t1313 - s_pitch * t1312;
-    let t1317 = c_roll * t1315 - s_roll * t1316;
-    let t1319 = t1310 * t185 + (t1300 * t189 + p.a2_q3_inertia_zz * t1309);
-    let t1320 = (-t537 + w_a2_q2_y * t171) + (c_a2_q3 * t1318 + s_a2_q3 * t1319);
-    let t1321 = (t1308 * t163 + (t1295 * t167 + p.a2_q2_inertia_zz * t1307))
-        + ((-s_a2_q3 * t1318 + c_a2_q3 * t1319) + t1310 * t184);
-    let t1322 = ((-t701 + c_a2_q2 * t1320) + (t700 + s_a2_q2 * t1321)) - p.a2_q2_origin_z * t1311;
-    let t1323 = -t1301 * t185 - (t1300 * t192 + t1296 * t193);
-    let t1324 = (-t1303 * t163 - (t1295 * t170 + w_a2_q2_x * t171))
-        + (t1323 - p.a2_q3_origin_x * t1304);
+    let (
+        pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, tau_x, tau_y,
+        tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3, tau_a2_q1, tau_a2_q2,
+        tau_a2_q3, s_yaw, c_yaw, s_roll, c_roll, t0, t3, s_pitch, c_pitch, t6, t10, w_platform_x,
+        w_platform_z, w_platform_y, t16, t17, t18, t19, t20, t21, t22, t23, t24, t25, t26, t29, t36,
+        t43, t50, t55, t57, t58, t59, t60, t61, t62, t63, s_a1_q1, c_a1_q1, w_a1_q1_x, w_a1_q1_y,
+        w_a1_q1_z, t72, t73, t74, t75, t76, t77, t78, t79, t80, t81, t82, t83, t84, s_a1_q2,
+        c_a1_q2, t85, t86, t87, t88, w_a1_q2_x, w_a1_q2_y, t89, t90, t93, t94, t95, t96, t97, t98,
+        t99, t100, t101, t102, t103, t104, t105, s_a1_q3, c_a1_q3, t106, t107, w_a1_q3_x, w_a1_q3_y,
+        t112, t113, t114, t115, t116, t117, t118, t119, t120, t121, t122, t123, t124, t125, t127,
+        t128, t129, t130, t133, s_a2_q1, c_a2_q1, w_a2_q1_x, w_a2_q1_y, w_a2_q1_z, t142, t143, t144,
+        t145, t146, t147, t148, t149, t150, t151, t152, t153, t154, s_a2_q2, c_a2_q2, t155, t156,
+        t157, t158, w_a2_q2_x, w_a2_q2_y, t159, t160, t163, t164, t165, t166, t167, t168, t169,
+        t170, t171, t172, t173, t174, t175, s_a2_q3, c_a2_q3, t176, t177, w_a2_q3_x, w_a2_q3_y,
+        t182, t183, t184, t185, t186, t187, t188, t189, t190, t191, t192, t193, t194, t195, t196,
+        t197, t198, t199, t200, t201, t202, t203, t204, t205, t206, t221, t222, t223, t226, t231,
+        t233, t234, t235, t236, t238, t240, t242, t245, t250, t252, t253, t254, t255, t257, t259,
+        t269, t273, t274, t275, t278, t284, t303, t307, t308, t309, t312, t318, t335, t338, t340,
+        t341, t342, t344, t345, t346, t347, t348, t349, t350, t351, t352, t353, t354, t355, t356,
+        t357, t358, t359, t360, t361, t362, t363, t364, t367, t368, t369, t370, t371, t372, t373,
+        t374, t375, t376, t377, t378, t379, t380, t383, t384, t385, t386, t387, t388, t389, t390,
+        t391, t392, t393, t394, t395, t396, t397, t398, t399, t400, t401, t402, t403, t404, t405,
+        t406, t407, t408, t409, t410, t411, t412, t413, t414, t415, t416, t417, t418, t419, t420,
+        t421, t422, t423, t424, t425, t426, t429, t430, t431, t432, t436, t437, t442, t443, t444,
+        t448, t449, t453, t454, t455, t458, t460, t461, t462, t463, t467, t468, t473, t474, t475,
+        t479, t480, t484, t485, t486, t489, t491, t492, t493, t494, t495, t496, t497, t500, t501,
+        t502, t503, t504, t505, t508, t509, t510, t511, t512, t513, t518, t519, t520, t522, t523,
+        t524, t527, t528, t529, t530, t531, t532, t535, t536, t537, t538, t539, t540, t545, t546,
+        t547, t550, t551, t556, t564, t568, t569, t574, t582, t586, t588, t589, t590, t591, t592,
+        t593, t594, t595, t596, t597, t769, t770, t771, t772, t773, t774, t775, t776, t777, t778,
+        t779, t780, t781, t782, t783, t784, t848, t850, t851, t853, t854, t859, t865, t867, t873,
+        t874, t879, t880, t900, t902, t903, t906, t911, t913, t918, t919, t924, t925, t954, t955,
+        t956, t957, t958, t959, t960, t961, t962, t970, t983, t984, t985, t986, t987, t988, t989,
+        t990, t991, t992, t993, t994, t995, t996, t997, t998, t999, t1000, t1001, t1002, t1003,
+        t1004, t1005, t1006, t1007, t1008, t1009, t1010, t1012, t1013, t1014, t1015, t1016, t1017,
+        t1019, t1027, t1028, t1033, t1034, t1035, t1040, t1059, t1060, t1066, t1067, t1072, t1073,
+        t1074, t1079, t1108, t1109, t1110, t1111, t1112, t1113, t1114, t1115, t1116, t1124, t1139,
+        t1141, t1143, t1148, t1172, t1185, t1186, t1190, t1208, t1221, t1235, t1249, t1251, t1253,
+        t1258, t1282, t1295, t1296, t1300, t1318, t1331, t1345, t1425, t1428, t1429, t1430, t1436,
+        t1437, t1444, t1445, t1447, t1448, t1449, t1450, t1451, t1522, t1525, t1526, t1527, t1533,
+        t1534, t1541, t1542, t1544, t1545, t1546, t1547, t1548, t1549, t1550,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let z = q[2];
+        let yaw = q[3];
+        let roll = q[4];
+        let pitch = q[5];
+        let a1_q1 = q[6];
+        let a1_q2 = q[7];
+        let a1_q3 = q[8];
+        let a2_q1 = q[9];
+        let a2_q2 = q[10];
+        let a2_q3 = q[11];
+        let z_dot = qd[2];
+        let yaw_dot = qd[3];
+        let roll_dot = qd[4];
+        let pitch_dot = qd[5];
+        let a1_q1_dot = qd[6];
+        let a1_q2_dot = qd[7];
+        let a1_q3_dot = qd[8];
+        let a2_q1_dot = qd[9];
+        let a2_q2_dot = qd[10];
+        let a2_q3_dot = qd[11];
+        let h_front_left = road[0];
+        let h_front_right = road[1];
+        let h_rear_left = road[2];
+        let h_rear_right = road[3];
+        let hd_front_left = road_rate[0];
+        let hd_front_right = road_rate[1];
+        let hd_rear_left = road_rate[2];
+        let hd_rear_right = road_rate[3];
+        let tau_x = tau[0];
+        let tau_y = tau[1];
+        let tau_z = tau[2];
+        let tau_yaw = tau[3];
+        let tau_roll = tau[4];
+        let tau_pitch = tau[5];
+        let tau_a1_q1 = tau[6];
+        let tau_a1_q2 = tau[7];
+        let tau_a1_q3 = tau[8];
+        let tau_a2_q1 = tau[9];
+        let tau_a2_q2 = tau[10];
+        let tau_a2_q3 = tau[11];
+        let (s_yaw, c_yaw) = sincos(yaw);
+        let (s_roll, c_roll) = sincos(roll);
+        let t0 = yaw_dot * c_roll;
+        let t1 = roll_dot * c_roll;
+        let t2 = roll_dot * s_roll;
+        let t3 = p.gravity_z * s_roll;
+        let t4 = c_roll * pitch_dot;
+        let (s_pitch, c_pitch) = sincos(pitch);
+        let t5 = c_roll * c_pitch;
+        let t6 = s_roll * c_pitch;
+        let t7 = roll_dot * c_pitch;
+        let t8 = pitch_dot * c_pitch;
+        let t9 = c_roll * s_pitch;
+        let t10 = s_roll * s_pitch;
+        let t11 = roll_dot * s_pitch;
+        let t12 = pitch_dot * s_pitch;
+        let w_platform_x = t7 - yaw_dot * t9;
+        let w_platform_z = t11 + yaw_dot * t5;
+        let t13 = s_pitch * w_platform_z;
+        let w_platform_y = yaw_dot * s_roll + pitch_dot;
+        let t14 = s_pitch * w_platform_y;
+        let t15 = c_pitch * w_platform_y;
+        let t16 = p.gravity_z * t9;
+        let t17 = p.gravity_z * t5;
+        let t18 = w_platform_x * p.platform_inertia_xx;
+        let t19 = w_platform_z * p.platform_inertia_xx;
+        let t20 = w_platform_y * p.platform_inertia_xx;
+        let t21 = w_platform_y * p.platform_inertia_yy;
+        let t22 = w_platform_x * p.platform_inertia_yy;
+        let t23 = w_platform_z * p.platform_inertia_yy;
+        let t24 = w_platform_z * p.platform_inertia_zz;
+        let t25 = w_platform_x * p.platform_inertia_zz;
+        let t26 = w_platform_y * p.platform_inertia_zz;
+        let t27 = s_pitch * p.front_left_point_x;
+        let t28 = c_roll * p.front_left_point_x;
+        let t29 = c_roll * p.front_left_point_y;
+        let t30 = c_pitch * p.front_left_point_z;
+        let t31 = c_roll * p.front_left_point_z;
+        let t32 = p.front_left_point_z * t5;
+        let t33 = p.front_left_point_x * t9;
+        let t34 = s_pitch * p.front_right_point_x;
+        let t35 = c_roll * p.front_right_point_x;
+        let t36 = c_roll * p.front_right_point_y;
+        let t37 = c_pitch * p.front_right_point_z;
+        let t38 = c_roll * p.front_right_point_z;
+        let t39 = p.front_right_point_z * t5;
+        let t40 = p.front_right_point_x * t9;
+        let t41 = s_pitch * p.rear_left_point_x;
+        let t42 = c_roll * p.rear_left_point_x;
+        let t43 = c_roll * p.rear_left_point_y;
+        let t44 = c_pitch * p.rear_left_point_z;
+        let t45 = c_roll * p.rear_left_point_z;
+        let t46 = p.rear_left_point_z * t5;
+        let t47 = p.rear_left_point_x * t9;
+        let t48 = s_pitch * p.rear_right_point_x;
+        let t49 = c_roll * p.rear_right_point_x;
+        let t50 = c_roll * p.rear_right_point_y;
+        let t51 = c_pitch * p.rear_right_point_z;
+        let t52 = c_roll * p.rear_right_point_z;
+        let t53 = p.rear_right_point_z * t5;
+        let t54 = p.rear_right_point_x * t9;
+        let t55 = w_platform_x * p.a1_mount_y;
+        let t56 = p.a1_mount_z * p.a1_mount_z;
+        let t57 = w_platform_y * p.a1_mount_z;
+        let t58 = w_platform_z * p.a1_mount_y;
+        let t59 = t57 - t58;
+        let t60 = w_platform_z * p.a1_mount_x - w_platform_x * p.a1_mount_z;
+        let t61 = t55;
+        let t62 = w_platform_y * p.a1_mount_x;
+        let t63 = t61 - t62;
+        let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
+        let t64 = c_pitch * c_a1_q1;
+        let t65 = c_a1_q1 * c_a1_q1;
+        let t66 = c_pitch * s_a1_q1;
+        let t67 = c_a1_q1 * s_a1_q1;
+        let t68 = s_a1_q1 * s_a1_q1;
+        let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
+        let w_a1_q1_y = w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1;
+        let w_a1_q1_z = w_platform_z + a1_q1_dot;
+        let t69 = s_a1_q1 * t3 - t16 * c_a1_q1;
+        let t70 = s_roll * s_a1_q1 - c_a1_q1 * t9;
+        let t71 = s_a1_q1 * t9 + s_roll * c_a1_q1;
+        let t72 = p.a1_q1_mass * p.a1_q1_com_z;
+        let t73 = w_a1_q1_y * p.a1_q1_com_z;
+        let t74 = w_a1_q1_z * p.a1_q1_com_z;
+        let t75 = w_a1_q1_x * p.a1_q1_com_z;
+        let t76 = w_a1_q1_x * p.a1_q1_inertia_xx;
+        let t77 = w_a1_q1_y * p.a1_q1_inertia_xx;
+        let t78 = w_a1_q1_z * p.a1_q1_inertia_xx;
+        let t79 = w_a1_q1_y * p.a1_q1_inertia_yy;
+        let t80 = w_a1_q1_x * p.a1_q1_inertia_yy;
+        let t81 = w_a1_q1_z * p.a1_q1_inertia_yy;
+        let t82 = w_a1_q1_y * p.a1_q2_origin_z;
+        let t83 = w_a1_q1_z * p.a1_q2_origin_z;
+        let t84 = w_a1_q1_x * p.a1_q2_origin_z;
+        let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
+        let t85 = w_a1_q1_y * c_a1_q2;
+        let t86 = s_a1_q1 * c_a1_q2;
+        let t87 = w_a1_q1_y * s_a1_q2;
+        let t88 = s_a1_q1 * s_a1_q2;
+        let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
+        let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
+        let w_a1_q2_y = w_a1_q1_y + a1_q2_dot;
+        let t89 = t69 * c_a1_q2 - t17 * s_a1_q2;
+        let t90 = t69 * s_a1_q2 + t17 * c_a1_q2;
+        let t91 = t70 * c_a1_q2 - s_a1_q2 * t5;
+        let t92 = t70 * s_a1_q2 + c_a1_q2 * t5;
+        let t93 = p.a1_q2_mass * p.a1_q2_com_x;
+        let t94 = w_a1_q2_x * p.a1_q2_com_x;
+        let t95 = w_a1_q2_z * p.a1_q2_com_x;
+        let t96 = w_a1_q2_y * p.a1_q2_com_x;
+        let t97 = w_a1_q2_y * p.a1_q2_inertia_yy;
+        let t98 = w_a1_q2_x * p.a1_q2_inertia_yy;
+        let t99 = w_a1_q2_z * p.a1_q2_inertia_yy;
+        let t100 = w_a1_q2_z * p.a1_q2_inertia_zz;
+        let t101 = w_a1_q2_x * p.a1_q2_inertia_zz;
+        let t102 = w_a1_q2_y * p.a1_q2_inertia_zz;
+        let t103 = w_a1_q2_y * p.a1_q3_origin_x;
+        let t104 = w_a1_q2_z * p.a1_q3_origin_x;
+        let t105 = w_a1_q2_x * p.a1_q3_origin_x;
+        let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
+        let t106 = c_a1_q2 * s_a1_q3;
+        let t107 = s_a1_q2 * s_a1_q3;
+        let t108 = w_a1_q2_x * c_a1_q3;
+        let w_a1_q3_x = t108 - w_a1_q2_z * s_a1_q3;
+        let t109 = w_a1_q2_x * s_a1_q3;
+        let w_a1_q3_z = t109 + w_a1_q2_z * c_a1_q3;
+        let w_a1_q3_y = w_a1_q2_y + a1_q3_dot;
+        let t110 = t91 * c_a1_q3 - t92 * s_a1_q3;
+        let t111 = t91 * s_a1_q3 + t92 * c_a1_q3;
+        let t112 = c_a1_q3 * p.a1_q3_mass;
+        let t113 = s_a1_q3 * p.a1_q3_mass;
+        let t114 = p.a1_q3_origin_x * p.a1_q3_mass;
+        let t115 = p.a1_q3_mass * p.a1_q3_com_x;
+        let t116 = w_a1_q3_x * p.a1_q3_com_x;
+        let t117 = w_a1_q3_z * p.a1_q3_com_x;
+        let t118 = w_a1_q3_y * p.a1_q3_com_x;
+        let t119 = w_a1_q3_y * p.a1_q3_inertia_yy;
+        let t120 = w_a1_q3_x * p.a1_q3_inertia_yy;
+        let t121 = w_a1_q3_z * p.a1_q3_inertia_yy;
+        let t122 = w_a1_q3_z * p.a1_q3_inertia_zz;
+        let t123 = w_a1_q3_x * p.a1_q3_inertia_zz;
+        let t124 = w_a1_q3_y * p.a1_q3_inertia_zz;
+        let t125 = w_platform_x * p.a2_mount_y;
+        let t126 = p.a2_mount_z * p.a2_mount_z;
+        let t127 = w_platform_y * p.a2_mount_z;
+        let t128 = w_platform_z * p.a2_mount_y;
+        let t129 = t127 - t128;
+        let t130 = w_platform_z * p.a2_mount_x - w_platform_x * p.a2_mount_z;
+        let t131 = t125;
+        let t132 = w_platform_y * p.a2_mount_x;
+        let t133 = t131 - t132;
+        let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
+        let t134 = c_pitch * c_a2_q1;
+        let t135 = c_a2_q1 * c_a2_q1;
+        let t136 = c_pitch * s_a2_q1;
+        let t137 = c_a2_q1 * s_a2_q1;
+        let t138 = s_a2_q1 * s_a2_q1;
+        let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
+        let w_a2_q1_y = w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1;
+        let w_a2_q1_z = w_platform_z + a2_q1_dot;
+        let t139 = s_a2_q1 * t3 - t16 * c_a2_q1;
+        let t140 = s_roll * s_a2_q1 - c_a2_q1 * t9;
+        let t141 = s_a2_q1 * t9 + s_roll * c_a2_q1;
+        let t142 = p.a2_q1_mass * p.a2_q1_com_z;
+        let t143 = w_a2_q1_y * p.a2_q1_com_z;
+        let t144 = w_a2_q1_z * p.a2_q1_com_z;
+        let t145 = w_a2_q1_x * p.a2_q1_com_z;
+        let t146 = w_a2_q1_x * p.a2_q1_inertia_xx;
+        let t147 = w_a2_q1_y * p.a2_q1_inertia_xx;
+        let t148 = w_a2_q1_z * p.a2_q1_inertia_xx;
+        let t149 = w_a2_q1_y * p.a2_q1_inertia_yy;
+        let t150 = w_a2_q1_x * p.a2_q1_inertia_yy;
+        let t151 = w_a2_q1_z * p.a2_q1_inertia_yy;
+        let t152 = w_a2_q1_y * p.a2_q2_origin_z;
+        let t153 = w_a2_q1_z * p.a2_q2_origin_z;
+        let t154 = w_a2_q1_x * p.a2_q2_origin_z;
+        let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
+        let t155 = w_a2_q1_y * c_a2_q2;
+        let t156 = s_a2_q1 * c_a2_q2;
+        let t157 = w_a2_q1_y * s_a2_q2;
+        let t158 = s_a2_q1 * s_a2_q2;
+        let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
+        let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
+        let w_a2_q2_y = w_a2_q1_y + a2_q2_dot;
+        let t159 = t139 * c_a2_q2 - t17 * s_a2_q2;
+        let t160 = t139 * s_a2_q2 + t17 * c_a2_q2;
+        let t161 = t140 * c_a2_q2 - s_a2_q2 * t5;
+        let t162 = t140 * s_a2_q2 + c_a2_q2 * t5;
+        let t163 = p.a2_q2_mass * p.a2_q2_com_x;
+        let t164 = w_a2_q2_x * p.a2_q2_com_x;
+        let t165 = w_a2_q2_z * p.a2_q2_com_x;
+        let t166 = w_a2_q2_y * p.a2_q2_com_x;
+        let t167 = w_a2_q2_y * p.a2_q2_inertia_yy;
+        let t168 = w_a2_q2_x * p.a2_q2_inertia_yy;
+        let t169 = w_a2_q2_z * p.a2_q2_inertia_yy;
+        let t170 = w_a2_q2_z * p.a2_q2_inertia_zz;
+        let t171 = w_a2_q2_x * p.a2_q2_inertia_zz;
+        let t172 = w_a2_q2_y * p.a2_q2_inertia_zz;
+        let t173 = w_a2_q2_y * p.a2_q3_origin_x;
+        let t174 = w_a2_q2_z * p.a2_q3_origin_x;
+        let t175 = w_a2_q2_x * p.a2_q3_origin_x;
+        let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
+        let t176 = c_a2_q2 * s_a2_q3;
+        let t177 = s_a2_q2 * s_a2_q3;
+        let t178 = w_a2_q2_x * c_a2_q3;
+        let w_a2_q3_x = t178 - w_a2_q2_z * s_a2_q3;
+        let t179 = w_a2_q2_x * s_a2_q3;
+        let w_a2_q3_z = t179 + w_a2_q2_z * c_a2_q3;
+        let w_a2_q3_y = w_a2_q2_y + a2_q3_dot;
+        let t180 = t161 * c_a2_q3 - t162 * s_a2_q3;
+        let t181 = t161 * s_a2_q3 + t162 * c_a2_q3;
+        let t182 = c_a2_q3 * p.a2_q3_mass;
+        let t183 = s_a2_q3 * p.a2_q3_mass;
+        let t184 = p.a2_q3_origin_x * p.a2_q3_mass;
+        let t185 = p.a2_q3_mass * p.a2_q3_com_x;
+        let t186 = w_a2_q3_x * p.a2_q3_com_x;
+        let t187 = w_a2_q3_z * p.a2_q3_com_x;
+        let t188 = w_a2_q3_y * p.a2_q3_com_x;
+        let t189 = w_a2_q3_y * p.a2_q3_inertia_yy;
+        let t190 = w_a2_q3_x * p.a2_q3_inertia_yy;
+        let t191 = w_a2_q3_z * p.a2_q3_inertia_yy;
+        let t192 = w_a2_q3_z * p.a2_q3_inertia_zz;
+        let t193 = w_a2_q3_x * p.a2_q3_inertia_zz;
+        let t194 = w_a2_q3_y * p.a2_q3_inertia_zz;
+        let t195 = p.front_left_point_y * p.front_left_stiffness;
+        let t196 = p.front_left_stiffness * (-(z + (s_roll * p.front_left_point_y + t32 - t33))
+                + p.front_left_free_length + h_front_left);
+        let t197 = p.front_left_damping * (hd_front_left
+                - (z_dot
+                        + (p.front_left_point_y * t1
+                                + (-t2 * t30 - pitch_dot * p.front_left_point_z * t9)
+                                - (pitch_dot * p.front_left_point_x * t5 - t2 * t27))));
+        let t198 = p.front_right_point_y * p.front_right_stiffness;
+        let t199 = p.front_right_stiffness * (-(z + (s_roll * p.front_right_point_y + t39 - t40))
+                + p.front_right_free_length + h_front_right);
+        let t200 = p.front_right_damping * (hd_front_right
+                - (z_dot
+                        + (p.front_right_point_y * t1
+                                + (-t2 * t37 - pitch_dot * p.front_right_point_z * t9)
+                                - (pitch_dot * p.front_right_point_x * t5 - t2 * t34))));
+        let t201 = p.rear_left_point_y * p.rear_left_stiffness;
+        let t202 = p.rear_left_stiffness * (-(z + (s_roll * p.rear_left_point_y + t46 - t47))
+                + p.rear_left_free_length + h_rear_left);
+        let t203 = p.rear_left_damping * (hd_rear_left
+                - (z_dot
+                        + (p.rear_left_point_y * t1
+                                + (-t2 * t44 - pitch_dot * p.rear_left_point_z * t9)
+                                - (pitch_dot * p.rear_left_point_x * t5 - t2 * t41))));
+        let t204 = p.rear_right_point_y * p.rear_right_stiffness;
+        let t205 = p.rear_right_stiffness * (-(z + (s_roll * p.rear_right_point_y + t53 - t54))
+                + p.rear_right_free_length + h_rear_right);
+        let t206 = p.rear_right_damping * (hd_rear_right
+                - (z_dot
+                        + (p.rear_right_point_y * t1
+                                + (-t2 * t51 - pitch_dot * p.rear_right_point_z * t9)
+                                - (pitch_dot * p.rear_right_point_x * t5 - t2 * t48))));
+        let t207 = -p.a2_mount_y * t9 - s_roll * p.a2_mount_x;
+        let t208 = s_roll * p.a2_mount_z - p.a2_mount_y * t5;
+        let t209 = p.a2_mount_x * t5 + p.a2_mount_z * t9;
+        let t210 = -p.a1_mount_y * t9 - s_roll * p.a1_mount_x;
+        let t211 = s_roll * p.a1_mount_z - p.a1_mount_y * t5;
+        let t212 = p.a1_mount_x * t5 + p.a1_mount_z * t9;
+        let t213 = s_pitch * p.a2_mount_x - c_pitch * p.a2_mount_z;
+        let t214 = s_pitch * p.a1_mount_x - c_pitch * p.a1_mount_z;
+        let t215 = s_a2_q2 * t134 + s_pitch * c_a2_q2;
+        let t216 = c_a2_q2 * t134 - s_pitch * s_a2_q2;
+        let t217 = s_a2_q3 * t216 + c_a2_q3 * t215;
+        let t218 = s_a1_q2 * t64 + s_pitch * c_a1_q2;
+        let t219 = c_a1_q2 * t64 - s_pitch * s_a1_q2;
+        let t220 = s_a1_q3 * t219 + c_a1_q3 * t218;
+        let t221 = s_a2_q3 * t156 + c_a2_q3 * t158;
+        let t222 = s_a1_q3 * t86 + c_a1_q3 * t88;
+        let t223 = -t107 + c_a1_q2 * c_a1_q3;
+        let t224 = p.a1_q2_com_x * t93;
+        let t225 = c_a1_q3 * t115;
+        let t226 = s_a1_q3 * t115;
+        let t227 = s_a1_q2 * t226;
+        let t228 = -c_a1_q2 * t225 + t227;
+        let t229 = c_a1_q2 * t226;
+        let t230 = -s_a1_q2 * t225 - t229;
+        let t231 = s_a1_q1 * t230;
+        let t232 = c_a1_q1 * t230;
+        let t233 = s_pitch * t228 + t230 * t64;
+        let t234 = c_pitch * t228 - s_pitch * t232;
+        let t235 = c_roll * t231 - s_roll * t234;
+        let t236 = p.a1_mount_x * t231 - p.a1_mount_y * t232;
+        let t237 = p.a1_q3_com_x * t115;
+        let t238 = p.a1_q3_inertia_yy + t237;
+        let t239 = p.a1_q3_origin_x * t225;
+        let t240 = t238 + t239;
+        let t241 = p.a1_q2_origin_z * t230 + t240;
+        let t242 = -t177 + c_a2_q2 * c_a2_q3;
+        let t243 = p.a2_q2_com_x * t163;
+        let t244 = c_a2_q3 * t185;
+        let t245 = s_a2_q3 * t185;
+        let t246 = s_a2_q2 * t245;
+        let t247 = -c_a2_q2 * t244 + t246;
+        let t248 = c_a2_q2 * t245;
+        let t249 = -s_a2_q2 * t244 - t248;
+        let t250 = s_a2_q1 * t249;
+        let t251 = c_a2_q1 * t249;
+        let t252 = s_pitch * t247 + t249 * t134;
+        let t253 = c_pitch * t247 - s_pitch * t251;
+        let t254 = c_roll * t250 - s_roll * t253;
+        let t255 = p.a2_mount_x * t250 - p.a2_mount_y * t251;
+        let t256 = p.a2_q3_com_x * t185;
+        let t257 = p.a2_q3_inertia_yy + t256;
+        let t258 = p.a2_q3_origin_x * t244;
+        let t259 = t257 + t258;
+        let t260 = p.a2_q2_origin_z * t249 + t259;
+        let t261 = p.a1_q1_com_z * t72;
+        let t262 = p.a1_q3_inertia_zz + t237;
+        let t263 = s_a1_q3 * t262;
+        let t264 = p.a2_q1_com_z * t142;
+        let t265 = p.a2_q3_inertia_zz + t256;
+        let t266 = s_a2_q3 * t265;
+        let t267 = c_a2_q3 * t266 + p.a2_q3_origin_x * t245;
+        let t268 = p.a2_q3_origin_x * t184 + 2.0 * t258;
+        let t269 = (p.a2_q2_inertia_yy + t243) + (t257 + t268);
+        let t270 = (p.a2_q2_inertia_zz + t243) + (c_a2_q3 * c_a2_q3 * t265 + t268);
+        let t271 = p.a2_q2_mass + p.a2_q3_mass;
+        let t272 = p.a2_q2_origin_z * t271;
+        let t273 = t163 + (t184 + t244);
+        let t274 = -t246 + c_a2_q2 * t273;
+        let t275 = c_a2_q1 * t274;
+        let t276 = s_a2_q1 * t274;
+        let t277 = -t248 - s_a2_q2 * t273;
+        let t278 = s_a2_q1 * t277;
+        let t279 = c_a2_q1 * t277;
+        let t280 = s_a2_q2 * t267;
+        let t281 = t176 * t266 + t280;
+        let t282 = c_a2_q2 * t267;
+        let t283 = t282 + s_a2_q2 * t270;
+        let t284 = c_a2_q2 * (-t280 + c_a2_q2 * t270) - s_a2_q2 * (t282 - t177 * t266);
+        let t285 = p.a2_q2_origin_z * t277;
+        let t286 = p.a2_q2_origin_z * t272 + 2.0 * t285;
+        let t287 = (c_a2_q2 * t283 - s_a2_q2 * t281) - p.a2_q2_origin_z * t274;
+        let t288 = (p.a2_q1_inertia_xx + t264) + ((c_a2_q2 * t281 + s_a2_q2 * t283) + t286);
+        let t289 = (p.a2_q1_inertia_yy + t264) + (t269 + t286);
+        let t290 = p.a2_q1_mass + t271;
+        let t291 = p.a2_mount_x * t290;
+        let t292 = p.a2_mount_y * t290;
+        let t293 = t142 + (t277 + t272);
+        let t294 = p.a2_mount_x * t275;
+        let t295 = p.a2_mount_y * t276;
+        let t296 = t294 + t295;
+        let t297 = p.a2_mount_z * t293;
+        let t298 = t290 * (p.a2_mount_x * p.a2_mount_x + p.a2_mount_y * p.a2_mount_y + t126)
+            + 2.0 * (t297 + t296);
+        let t299 = c_a2_q1 * t287 - p.a2_mount_z * t275;
+        let t300 = s_a2_q1 * t287 - p.a2_mount_z * t276;
+        let t301 = c_a1_q3 * t263 + p.a1_q3_origin_x * t226;
+        let t302 = p.a1_q3_origin_x * t114 + 2.0 * t239;
+        let t303 = (p.a1_q2_inertia_yy + t224) + (t238 + t302);
+        let t304 = (p.a1_q2_inertia_zz + t224) + (c_a1_q3 * c_a1_q3 * t262 + t302);
+        let t305 = p.a1_q2_mass + p.a1_q3_mass;
+        let t306 = p.a1_q2_origin_z * t305;
+        let t307 = t93 + (t114 + t225);
+        let t308 = -t227 + c_a1_q2 * t307;
+        let t309 = c_a1_q1 * t308;
+        let t310 = s_a1_q1 * t308;
+        let t311 = -t229 - s_a1_q2 * t307;
+        let t312 = s_a1_q1 * t311;
+        let t313 = c_a1_q1 * t311;
+        let t314 = s_a1_q2 * t301;
+        let t315 = t106 * t263 + t314;
+        let t316 = c_a1_q2 * t301;
+        let t317 = t316 + s_a1_q2 * t304;
+        let t318 = c_a1_q2 * (-t314 + c_a1_q2 * t304) - s_a1_q2 * (t316 - t107 * t263);
+        let t319 = p.a1_q2_origin_z * t311;
+        let t320 = p.a1_q2_origin_z * t306 + 2.0 * t319;
+        let t321 = (c_a1_q2 * t317 - s_a1_q2 * t315) - p.a1_q2_origin_z * t308;
+        let t322 = (p.a1_q1_inertia_xx + t261) + ((c_a1_q2 * t315 + s_a1_q2 * t317) + t320);
+        let t323 = (p.a1_q1_inertia_yy + t261) + (t303 + t320);
+        let t324 = p.a1_q1_mass + t305;
+        let t325 = p.a1_mount_x * t324;
+        let t326 = p.a1_mount_y * t324;
+        let t327 = t72 + (t311 + t306);
+        let t328 = p.a1_mount_x * t309;
+        let t329 = p.a1_mount_y * t310;
+        let t330 = t328 + t329;
+        let t331 = p.a1_mount_z * t327;
+        let t332 = t324 * (p.a1_mount_x * p.a1_mount_x + p.a1_mount_y * p.a1_mount_y + t56)
+            + 2.0 * (t331 + t330);
+        let t333 = c_a1_q1 * t321 - p.a1_mount_z * t309;
+        let t334 = s_a1_q1 * t321 - p.a1_mount_z * t310;
+        let t335 = (p.platform_inertia_xx
+                + ((t288 * t135 + t289 * t138) - p.a2_mount_x * t291 - 2.0 * t294 + t298))
+            + ((t322 * t65 + t323 * t68) - p.a1_mount_x * t325 - 2.0 * t328 + t332);
+        let t336 = ((t288 * t137 - t289 * t137) - p.a2_mount_y * t291 - p.a2_mount_x * t276
+                - p.a2_mount_y * t275)
+            + ((t322 * t67 - t323 * t67) - p.a1_mount_y * t325 - p.a1_mount_x * t310
+                    - p.a1_mount_y * t309);
+        let t337 = (-p.a2_mount_z * t291 - p.a2_mount_x * t293 + t299)
+            + (-p.a1_mount_z * t325 - p.a1_mount_x * t327 + t333);
+        let t338 = (p.platform_inertia_yy
+                + ((t288 * t138 + t289 * t135) - p.a2_mount_y * t292 - 2.0 * t295 + t298))
+            + ((t322 * t68 + t323 * t65) - p.a1_mount_y * t326 - 2.0 * t329 + t332);
+        let t339 = (-p.a2_mount_z * t292 - p.a2_mount_y * t293 + t300)
+            + (-p.a1_mount_z * t326 - p.a1_mount_y * t327 + t334);
+        let t340 = (p.platform_inertia_zz + (t284 - t290 * t126 - 2.0 * t297 + t298))
+            + (t318 - t324 * t56 - 2.0 * t331 + t332);
+        let t341 = (p.platform_mass + t290) + t324;
+        let t342 = (t275 + t291) + (t309 + t325);
+        let t343 = (t276 + t292) + (t310 + t326);
+        let t344 = c_roll * t343;
+        let t345 = (t293 + p.a2_mount_z * t290) + (t327 + p.a1_mount_z * t324);
+        let t346 = c_pitch * t342 + s_pitch * t345;
+        let t347 = c_pitch * t345 - s_pitch * t342;
+        let t348 = s_pitch * t337;
+        let t349 = c_pitch * t335 + t348;
+        let t350 = c_pitch * t336 + s_pitch * t339;
+        let t351 = c_pitch * t337;
+        let t352 = t351 + s_pitch * t340;
+        let t353 = c_pitch * t339 - s_pitch * t336;
+        let t354 = t344 - s_roll * t347;
+        let t355 = c_roll * t353 + s_roll * t338;
+        let t356 = -s_roll * t343 - c_roll * t347;
+        let t357 = -t346;
+        let t358 = s_roll * t357;
+        let t359 = t333;
+        let t360 = t334;
+        let t361 = t318 + (t330);
+        let t362 = t308 * t66;
+        let t363 = s_pitch * t310;
+        let t364 = c_roll * t309 - s_roll * t363;
+        let t365 = -t308;
+        let t366 = t303 + t319;
+        let t367 = p.a1_mount_x * t312 - p.a1_mount_y * t313;
+        let t368 = -s_a1_q1 * t366 + (p.a1_mount_y * t365 - p.a1_mount_z * t312);
+        let t369 = c_a1_q1 * t366 + (p.a1_mount_z * t313 - p.a1_mount_x * t365);
+        let t370 = t311 * t64 + s_pitch * t365;
+        let t371 = c_pitch * t365 - s_pitch * t313;
+        let t372 = c_roll * t312 - s_roll * t371;
+        let t373 = -s_a1_q1 * t241 + (p.a1_mount_y * t228 - p.a1_mount_z * t231);
+        let t374 = c_a1_q1 * t241 + (p.a1_mount_z * t232 - p.a1_mount_x * t228);
+        let t375 = t299;
+        let t376 = t300;
+        let t377 = t284 + (t296);
+        let t378 = t274 * t136;
+        let t379 = s_pitch * t276;
+        let t380 = c_roll * t275 - s_roll * t379;
+        let t381 = -t274;
+        let t382 = t269 + t285;
+        let t383 = p.a2_mount_x * t278 - p.a2_mount_y * t279;
+        let t384 = -s_a2_q1 * t382 + (p.a2_mount_y * t381 - p.a2_mount_z * t278);
+        let t385 = c_a2_q1 * t382 + (p.a2_mount_z * t279 - p.a2_mount_x * t381);
+        let t386 = t277 * t134 + s_pitch * t381;
+        let t387 = c_pitch * t381 - s_pitch * t279;
+        let t388 = c_roll * t278 - s_roll * t387;
+        let t389 = -s_a2_q1 * t260 + (p.a2_mount_y * t247 - p.a2_mount_z * t250);
+        let t390 = c_a2_q1 * t260 + (p.a2_mount_z * t251 - p.a2_mount_x * t247);
+        let t391 = p.rear_right_point_x * t10;
+        let t392 = p.rear_right_damping * t391;
+        let t393 = p.rear_right_point_x * t5;
+        let t394 = p.rear_right_damping * t393;
+        let t395 = p.rear_right_point_z * t9;
+        let t396 = p.rear_right_damping * t395;
+        let t397 = p.rear_right_point_z * t6;
+        let t398 = p.rear_right_damping * t397;
+        let t399 = p.rear_left_point_x * t10;
+        let t400 = p.rear_left_damping * t399;
+        let t401 = p.rear_left_point_x * t5;
+        let t402 = p.rear_left_damping * t401;
+        let t403 = p.rear_left_point_z * t9;
+        let t404 = p.rear_left_damping * t403;
+        let t405 = p.rear_left_point_z * t6;
+        let t406 = p.rear_left_damping * t405;
+        let t407 = p.front_right_point_x * t10;
+        let t408 = p.front_right_damping * t407;
+        let t409 = p.front_right_point_x * t5;
+        let t410 = p.front_right_damping * t409;
+        let t411 = p.front_right_point_z * t9;
+        let t412 = p.front_right_damping * t411;
+        let t413 = p.front_right_point_z * t6;
+        let t414 = p.front_right_damping * t413;
+        let t415 = p.front_left_point_x * t10;
+        let t416 = p.front_left_damping * t415;
+        let t417 = p.front_left_point_x * t5;
+        let t418 = p.front_left_damping * t417;
+        let t419 = p.front_left_point_z * t9;
+        let t420 = p.front_left_damping * t419;
+        let t421 = p.front_left_point_z * t6;
+        let t422 = p.front_left_damping * t421;
+        let t423 = roll_dot * t0;
+        let t424 = yaw_dot * t2;
+        let t425 = pitch_dot * w_platform_z;
+        let t426 = pitch_dot * w_platform_x;
+        let t427 = s_pitch * t424 - t425;
+        let t428 = -c_pitch * t424 + t426;
+        let t429 = w_platform_y * t63 - w_platform_z * t60;
+        let t430 = w_platform_z * t59 - w_platform_x * t63;
+        let t431 = w_platform_x * t60;
+        let t432 = t431 - w_platform_y * t59;
+        let t433 = (p.a1_mount_z * t423 - p.a1_mount_y * t428) + t429;
+        let t434 = (p.a1_mount_x * t428 - p.a1_mount_z * t427) + t430;
+        let t435 = (-p.a1_mount_x * t423 + p.a1_mount_y * t427) + t432;
+        let t436 = a1_q1_dot * w_a1_q1_y;
+        let t437 = a1_q1_dot * w_a1_q1_x;
+        let t438 = (s_a1_q1 * t423 + c_a1_q1 * t427) + t436;
+        let t439 = (c_a1_q1 * t423 - s_a1_q1 * t427) - t437;
+        let t440 = c_a1_q1 * t433 + s_a1_q1 * t434;
+        let t441 = c_a1_q1 * t434 - s_a1_q1 * t433;
+        let t442 = w_a1_q1_x * t83;
+        let t443 = w_a1_q1_z * t82;
+        let t444 = -w_a1_q1_y * t82 - w_a1_q1_x * t84;
+        let t445 = t442 + (t440 + p.a1_q2_origin_z * t439);
+        let t446 = t443 + (t441 - p.a1_q2_origin_z * t438);
+        let t447 = t435 + t444;
+        let t448 = a1_q2_dot * w_a1_q2_z;
+        let t449 = a1_q2_dot * w_a1_q2_x;
+        let t450 = (s_a1_q2 * t438 + c_a1_q2 * t428) + t449;
+        let t451 = c_a1_q2 * t445 - s_a1_q2 * t447;
+        let t452 = s_a1_q2 * t445 + c_a1_q2 * t447;
+        let t453 = -w_a1_q2_z * t104 - w_a1_q2_y * t103;
+        let t454 = w_a1_q2_x * t103;
+        let t455 = w_a1_q2_x * t104;
+        let t456 = t451 + t453;
+        let t457 = t455 + (t452 - p.a1_q3_origin_x * t439);
+        let t458 = a1_q3_dot * w_a1_q3_x;
+        let t459 = (s_a1_q3 * ((c_a1_q2 * t438 - s_a1_q2 * t428) - t448) + c_a1_q3 * t450) + t458;
+        let t460 = w_platform_y * t133 - w_platform_z * t130;
+        let t461 = w_platform_z * t129 - w_platform_x * t133;
+        let t462 = w_platform_x * t130;
+        let t463 = t462 - w_platform_y * t129;
+        let t464 = (p.a2_mount_z * t423 - p.a2_mount_y * t428) + t460;
+        let t465 = (p.a2_mount_x * t428 - p.a2_mount_z * t427) + t461;
+        let t466 = (-p.a2_mount_x * t423 + p.a2_mount_y * t427) + t463;
+        let t467 = a2_q1_dot * w_a2_q1_y;
+        let t468 = a2_q1_dot * w_a2_q1_x;
+        let t469 = (s_a2_q1 * t423 + c_a2_q1 * t427) + t467;
+        let t470 = (c_a2_q1 * t423 - s_a2_q1 * t427) - t468;
+        let t471 = c_a2_q1 * t464 + s_a2_q1 * t465;
+        let t472 = c_a2_q1 * t465 - s_a2_q1 * t464;
+        let t473 = w_a2_q1_x * t153;
+        let t474 = w_a2_q1_z * t152;
+        let t475 = -w_a2_q1_y * t152 - w_a2_q1_x * t154;
+        let t476 = t473 + (t471 + p.a2_q2_origin_z * t470);
+        let t477 = t474 + (t472 - p.a2_q2_origin_z * t469);
+        let t478 = t466 + t475;
+        let t479 = a2_q2_dot * w_a2_q2_z;
+        let t480 = a2_q2_dot * w_a2_q2_x;
+        let t481 = (s_a2_q2 * t469 + c_a2_q2 * t428) + t480;
+        let t482 = c_a2_q2 * t476 - s_a2_q2 * t478;
+        let t483 = s_a2_q2 * t476 + c_a2_q2 * t478;
+        let t484 = -w_a2_q2_z * t174 - w_a2_q2_y * t173;
+        let t485 = w_a2_q2_x * t173;
+        let t486 = w_a2_q2_x * t174;
+        let t487 = t482 + t484;
+        let t488 = t486 + (t483 - p.a2_q3_origin_x * t470);
+        let t489 = a2_q3_dot * w_a2_q3_x;
+        let t490 = (s_a2_q3 * ((c_a2_q2 * t469 - s_a2_q2 * t428) - t479) + c_a2_q3 * t481) + t489;
+        let t491 = w_platform_y * t24 - w_platform_z * t21;
+        let t492 = w_platform_z * t18 - w_platform_x * t24;
+        let t493 = w_platform_x * t21;
+        let t494 = t493 - w_platform_y * t18;
+        let t495 = w_a1_q1_x * t74;
+        let t496 = w_a1_q1_z * t73;
+        let t497 = -w_a1_q1_y * t73 - w_a1_q1_x * t75;
+        let t498 = t495 + (t440 + p.a1_q1_com_z * t439);
+        let t499 = t496 + (t441 - p.a1_q1_com_z * t438);
+        let t500 = w_a1_q1_z * t79;
+        let t501 = w_a1_q1_z * t76;
+        let t502 = w_a1_q1_x * t79 - w_a1_q1_y * t76;
+        let t503 = -w_a1_q2_z * t95 - w_a1_q2_y * t96;
+        let t504 = w_a1_q2_y * t94;
+        let t505 = w_a1_q2_z * t94;
+        let t506 = t504 + (t446 + p.a1_q2_com_x * t450);
+        let t507 = t505 + (t452 - p.a1_q2_com_x * t439);
+        let t508 = w_a1_q2_y * t100 - w_a1_q2_z * t97;
+        let t509 = w_a1_q2_x * t100;
+        let t510 = w_a1_q2_x * t97;
+        let t511 = -w_a1_q3_z * t117 - w_a1_q3_y * t118;
+        let t512 = w_a1_q3_y * t116;
+        let t513 = w_a1_q3_z * t116;
+        let t514 = (c_a1_q3 * t456 - s_a1_q3 * t457) + t511;
+        let t515 = t512 + ((t454 + (t446 + p.a1_q3_origin_x * t450)) + p.a1_q3_com_x * t459);
+        let t516 = t513 + ((s_a1_q3 * t456 + c_a1_q3 * t457) - p.a1_q3_com_x * t439);
+        let t517 = w_a1_q3_y * t122 - w_a1_q3_z * t119;
+        let t518 = w_a1_q3_x * t122;
+        let t519 = w_a1_q3_x * t119;
+        let t520 = -t516 * t115 + (p.a1_q3_inertia_yy * t439 - t518);
+        let t521 = t515 * t115 + (p.a1_q3_inertia_zz * t459 + t519);
+        let t522 = w_a2_q1_x * t144;
+        let t523 = w_a2_q1_z * t143;
+        let t524 = -w_a2_q1_y * t143 - w_a2_q1_x * t145;
+        let t525 = t522 + (t471 + p.a2_q1_com_z * t470);
+        let t526 = t523 + (t472 - p.a2_q1_com_z * t469);
+        let t527 = w_a2_q1_z * t149;
+        let t528 = w_a2_q1_z * t146;
+        let t529 = w_a2_q1_x * t149 - w_a2_q1_y * t146;
+        let t530 = -w_a2_q2_z * t165 - w_a2_q2_y * t166;
+        let t531 = w_a2_q2_y * t164;
+        let t532 = w_a2_q2_z * t164;
+        let t533 = t531 + (t477 + p.a2_q2_com_x * t481);
+        let t534 = t532 + (t483 - p.a2_q2_com_x * t470);
+        let t535 = w_a2_q2_y * t170 - w_a2_q2_z * t167;
+        let t536 = w_a2_q2_x * t170;
+        let t537 = w_a2_q2_x * t167;
+        let t538 = -w_a2_q3_z * t187 - w_a2_q3_y * t188;
+        let t539 = w_a2_q3_y * t186;
+        let t540 = w_a2_q3_z * t186;
+        let t541 = (c_a2_q3 * t487 - s_a2_q3 * t488) + t538;
+        let t542 = t539 + ((t485 + (t477 + p.a2_q3_origin_x * t481)) + p.a2_q3_com_x * t490);
+        let t543 = t540 + ((s_a2_q3 * t487 + c_a2_q3 * t488) - p.a2_q3_com_x * t470);
+        let t544 = w_a2_q3_y * t192 - w_a2_q3_z * t189;
+        let t545 = w_a2_q3_x * t192;
+        let t546 = w_a2_q3_x * t189;
+        let t547 = -t543 * t185 + (p.a2_q3_inertia_yy * t470 - t545);
+        let t548 = t542 * t185 + (p.a2_q3_inertia_zz * t490 + t546);
+        let t549 = t543 * t182 - t541 * t183;
+        let t550 = c_a2_q3 * t544;
+        let t551 = s_a2_q3 * t544;
+        let t552 = p.a2_q2_mass * (t482 + t530) + (t541 * t182 + t543 * t183);
+        let t553 = p.a2_q2_mass * t533 + p.a2_q3_mass * t542;
+        let t554 = p.a2_q2_mass * t534 + t549;
+        let t555 = t535 + (t550 + s_a2_q3 * t548);
+        let t556 = (-t534 * t163 + (p.a2_q2_inertia_yy * t470 - t536))
+            + (t547 - p.a2_q3_origin_x * t549);
+        let t557 = (t533 * t163 + (p.a2_q2_inertia_zz * t481 + t537))
+            + ((c_a2_q3 * t548 - t551) + t542 * t184);
+        let t558 = c_a2_q2 * t552 + s_a2_q2 * t554;
+        let t559 = p.a2_q1_mass * t525 + t558;
+        let t560 = p.a2_q1_mass * t526 + t553;
+        let t561 = p.a2_q1_mass * (t466 + t524) + (c_a2_q2 * t554 - s_a2_q2 * t552);
+        let t562 = (-t526 * t142 + (p.a2_q1_inertia_xx * t469 - t527))
+            + ((c_a2_q2 * t555 + s_a2_q2 * t557) - p.a2_q2_origin_z * t553);
+        let t563 = (t525 * t142 + (p.a2_q1_inertia_yy * t470 + t528))
+            + (t556 + p.a2_q2_origin_z * t558);
+        let t564 = t529 + (c_a2_q2 * t557 - s_a2_q2 * t555);
+        let t565 = c_a2_q1 * t559 - s_a2_q1 * t560;
+        let t566 = s_a2_q1 * t559 + c_a2_q1 * t560;
+        let t567 = t516 * t112 - t514 * t113;
+        let t568 = c_a1_q3 * t517;
+        let t569 = s_a1_q3 * t517;
+        let t570 = p.a1_q2_mass * (t451 + t503) + (t514 * t112 + t516 * t113);
+        let t571 = p.a1_q2_mass * t506 + p.a1_q3_mass * t515;
+        let t572 = p.a1_q2_mass * t507 + t567;
+        let t573 = t508 + (t568 + s_a1_q3 * t521);
+        let t574 = (-t507 * t93 + (p.a1_q2_inertia_yy * t439 - t509))
+            + (t520 - p.a1_q3_origin_x * t567);
+        let t575 = (t506 * t93 + (p.a1_q2_inertia_zz * t450 + t510))
+            + ((c_a1_q3 * t521 - t569) + t515 * t114);
+        let t576 = c_a1_q2 * t570 + s_a1_q2 * t572;
+        let t577 = p.a1_q1_mass * t498 + t576;
+        let t578 = p.a1_q1_mass * t499 + t571;
+        let t579 = p.a1_q1_mass * (t435 + t497) + (c_a1_q2 * t572 - s_a1_q2 * t570);
+        let t580 = (-t499 * t72 + (p.a1_q1_inertia_xx * t438 - t500))
+            + ((c_a1_q2 * t573 + s_a1_q2 * t575) - p.a1_q2_origin_z * t571);
+        let t581 = (t498 * t72 + (p.a1_q1_inertia_yy * t439 + t501))
+            + (t574 + p.a1_q2_origin_z * t576);
+        let t582 = t502 + (c_a1_q2 * t575 - s_a1_q2 * t573);
+        let t583 = c_a1_q1 * t577 - s_a1_q1 * t578;
+        let t584 = s_a1_q1 * t577 + c_a1_q1 * t578;
+        let t585 = t565 + t583;
+        let t586 = t566 + t584;
+        let t587 = t561 + t579;
+        let t588 = ((p.platform_inertia_xx * t427 + t491)
+                + ((c_a2_q1 * t562 - s_a2_q1 * t563) + (p.a2_mount_y * t561 - p.a2_mount_z * t566)))
+            + ((c_a1_q1 * t580 - s_a1_q1 * t581) + (p.a1_mount_y * t579 - p.a1_mount_z * t584));
+        let t589 = ((p.platform_inertia_yy * t423 + t492)
+                + ((s_a2_q1 * t562 + c_a2_q1 * t563) + (p.a2_mount_z * t565 - p.a2_mount_x * t561)))
+            + ((s_a1_q1 * t580 + c_a1_q1 * t581) + (p.a1_mount_z * t583 - p.a1_mount_x * t579));
+        let t590 = ((p.platform_inertia_zz * t428 + t494)
+                + (t564 + (p.a2_mount_x * t566 - p.a2_mount_y * t565)))
+            + (t582 + (p.a1_mount_x * t584 - p.a1_mount_y * t583));
+        let t591 = c_pitch * t585 + s_pitch * t587;
+        let t592 = c_pitch * t587 - s_pitch * t585;
+        let t593 = c_roll * t586 - s_roll * t592;
+        let t594 = t205 * t49 + t202 * t42 + t199 * t35 + t196 * t28;
+        let t595 = -t205 * t52 - t202 * t45 - t199 * t38 - t196 * t31;
+        let t596 = -p.rear_right_point_y * t205 - p.rear_left_point_y * t202
+            - p.front_right_point_y * t199 - p.front_left_point_y * t196;
+        let t597 = t205 * t48 + t202 * t41 + t199 * t34 + t196 * t27 - t205 * t51 - t202 * t44
+            - t199 * t37 - t196 * t30;
+        let t769 = p.rear_right_stiffness * t48;
+        let t770 = p.rear_left_stiffness * t41;
+        let t771 = p.front_right_stiffness * t34;
+        let t772 = p.front_left_stiffness * t27;
+        let t773 = p.rear_right_stiffness * t51;
+        let t774 = p.rear_left_stiffness * t44;
+        let t775 = p.front_right_stiffness * t37;
+        let t776 = p.front_left_stiffness * t30;
+        let t777 = p.rear_right_stiffness * t49;
+        let t778 = p.rear_left_stiffness * t42;
+        let t779 = p.front_right_stiffness * t35;
+        let t780 = p.front_left_stiffness * t28;
+        let t781 = p.rear_right_stiffness * t52;
+        let t782 = p.rear_left_stiffness * t45;
+        let t783 = p.front_right_stiffness * t38;
+        let t784 = p.front_left_stiffness * t31;
+        let t848 = yaw_dot * t10;
+        let t849 = s_a2_q1 * t0;
+        let t850 = c_a2_q1 * t848 + t849;
+        let t851 = yaw_dot * t6;
+        let t852 = p.a2_mount_x * t0;
+        let t853 = p.a2_mount_y * t848 - t852;
+        let t854 = -p.a2_mount_x * t851 - p.a2_mount_z * t848;
+        let t858 = p.a2_mount_z * t0;
+        let t859 = t858 + p.a2_mount_y * t851;
+        let t865 = s_a2_q2 * t850 - c_a2_q2 * t851;
+        let t866 = c_a2_q1 * t0;
+        let t867 = t866 - s_a2_q1 * t848;
+        let t873 = c_a2_q2 * t850 + s_a2_q2 * t851;
+        let t874 = s_a2_q3 * t873 + c_a2_q3 * t865;
+        let t879 = c_a2_q3 * t873 - s_a2_q3 * t865;
+        let t880 = t186;
+        let t899 = s_a1_q1 * t0;
+        let t900 = c_a1_q1 * t848 + t899;
+        let t901 = p.a1_mount_x * t0;
+        let t902 = p.a1_mount_y * t848 - t901;
+        let t903 = -p.a1_mount_x * t851 - p.a1_mount_z * t848;
+        let t905 = p.a1_mount_z * t0;
+        let t906 = t905 + p.a1_mount_y * t851;
+        let t911 = s_a1_q2 * t900 - c_a1_q2 * t851;
+        let t912 = c_a1_q1 * t0;
+        let t913 = t912 - s_a1_q1 * t848;
+        let t918 = c_a1_q2 * t900 + s_a1_q2 * t851;
+        let t919 = s_a1_q3 * t918 + c_a1_q3 * t911;
+        let t924 = c_a1_q3 * t918 - s_a1_q3 * t911;
+        let t925 = t116;
+        let t954 = -p.rear_right_point_y * t2
+            + (-c_roll * p.rear_right_point_z * t7 + s_roll * p.rear_right_point_z * t12)
+            - (-s_roll * p.rear_right_point_x * t8 - c_roll * p.rear_right_point_x * t11);
+        let t955 = -p.rear_left_point_y * t2
+            + (-c_roll * p.rear_left_point_z * t7 + s_roll * p.rear_left_point_z * t12)
+            - (-s_roll * p.rear_left_point_x * t8 - c_roll * p.rear_left_point_x * t11);
+        let t956 = -p.front_right_point_y * t2
+            + (-c_roll * p.front_right_point_z * t7 + s_roll * p.front_right_point_z * t12)
+            - (-s_roll * p.front_right_point_x * t8 - c_roll * p.front_right_point_x * t11);
+        let t957 = -p.front_left_point_y * t2
+            + (-c_roll * p.front_left_point_z * t7 + s_roll * p.front_left_point_z * t12)
+            - (-s_roll * p.front_left_point_x * t8 - c_roll * p.front_left_point_x * t11);
+        let t958 = t391 - t397 + t50;
+        let t959 = t399 - t405 + t43;
+        let t960 = t407 - t413 + t36;
+        let t961 = t415 - t421 + t29;
+        let t962 = (t874 * t194 + t867 * t192) - (t874 * t189 + t867 * t191);
+        let t970 = (t919 * t124 + t913 * t122) - (t919 * t119 + t913 * t121);
+        let t983 = t53 * t206;
+        let t984 = t46 * t203;
+        let t985 = t39 * t200;
+        let t986 = t32 * t197;
+        let t987 = t54 * t206;
+        let t988 = p.rear_right_damping * t50;
+        let t989 = t47 * t203;
+        let t990 = p.rear_left_damping * t43;
+        let t991 = t40 * t200;
+        let t992 = p.front_right_damping * t36;
+        let t993 = t33 * t197;
+        let t994 = p.front_left_damping * t29;
+        let t995 = p.rear_right_point_x * t6 * t206;
+        let t996 = p.rear_right_point_z * t10 * t206;
+        let t997 = p.rear_left_point_x * t6 * t203;
+        let t998 = p.rear_left_point_z * t10 * t203;
+        let t999 = p.front_right_point_x * t6 * t200;
+        let t1000 = p.front_right_point_z * t10 * t200;
+        let t1001 = p.front_left_point_x * t6 * t197;
+        let t1002 = p.front_left_point_z * t10 * t197;
+        let t1003 = p.rear_right_point_x * t205;
+        let t1004 = p.rear_left_point_x * t202;
+        let t1005 = p.front_right_point_x * t199;
+        let t1006 = p.front_left_point_x * t196;
+        let t1007 = p.rear_right_point_z * t205;
+        let t1008 = p.rear_left_point_z * t202;
+        let t1009 = p.front_right_point_z * t199;
+        let t1010 = p.front_left_point_z * t196;
+        let t1012 = -w_platform_z;
+        let t1013 = s_a1_q1 * t1012;
+        let t1014 = s_a2_q1 * t1012;
+        let t1015 = c_a1_q1 * t1012;
+        let t1016 = c_a2_q1 * t1012;
+        let t1017 = w_platform_y * t1012;
+        let t1018 = w_platform_x * p.a2_mount_x;
+        let t1019 = t1018 - p.a2_mount_z * t1012;
+        let t1027 = w_platform_x * c_a2_q2;
+        let t1028 = s_a2_q2 * t1016 + t1027;
+        let t1033 = w_platform_x * s_a2_q2;
+        let t1034 = c_a2_q2 * t1016 - t1033;
+        let t1035 = s_a2_q3 * t1034 + c_a2_q3 * t1028;
+        let t1040 = c_a2_q3 * t1034 - s_a2_q3 * t1028;
+        let t1059 = w_platform_x * p.a1_mount_x;
+        let t1060 = t1059 - p.a1_mount_z * t1012;
+        let t1066 = w_platform_x * c_a1_q2;
+        let t1067 = s_a1_q2 * t1015 + t1066;
+        let t1072 = w_platform_x * s_a1_q2;
+        let t1073 = c_a1_q2 * t1015 - t1072;
+        let t1074 = s_a1_q3 * t1073 + c_a1_q3 * t1067;
+        let t1079 = c_a1_q3 * t1073 - s_a1_q3 * t1067;
+        let t1108 = (s_pitch * p.rear_right_point_z * t2 - c_pitch * p.rear_right_point_z * t4)
+            - (-s_pitch * p.rear_right_point_x * t4 - c_pitch * p.rear_right_point_x * t2);
+        let t1109 = (s_pitch * p.rear_left_point_z * t2 - c_pitch * p.rear_left_point_z * t4)
+            - (-s_pitch * p.rear_left_point_x * t4 - c_pitch * p.rear_left_point_x * t2);
+        let t1110 = (s_pitch * p.front_right_point_z * t2 - c_pitch * p.front_right_point_z * t4)
+            - (-s_pitch * p.front_right_point_x * t4 - c_pitch * p.front_right_point_x * t2);
+        let t1111 = (s_pitch * p.front_left_point_z * t2 - c_pitch * p.front_left_point_z * t4)
+            - (-s_pitch * p.front_left_point_x * t4 - c_pitch * p.front_left_point_x * t2);
+        let t1112 = -t393 - t395;
+        let t1113 = -t401 - t403;
+        let t1114 = -t409 - t411;
+        let t1115 = -t417 - t419;
+        let t1116 = (t1035 * t194 - t1014 * t192) - (t1035 * t189 - t1014 * t191);
+        let t1124 = (t1074 * t124 - t1013 * t122) - (t1074 * t119 - t1013 * t121);
+        let t1139 = -w_a1_q1_x;
+        let t1141 = -2.0 * (t1139 * t82 + w_a1_q1_x * t82);
+        let t1143 = s_a1_q3 * t85 + c_a1_q3 * t87;
+        let t1148 = c_a1_q3 * t85 - s_a1_q3 * t87;
+        let t1172 = (t1143 * t124 + t1139 * t122) - (t1143 * t119 + t1139 * t121);
+        let t1185 = -w_a1_q2_z;
+        let t1186 = t108 + s_a1_q3 * t1185;
+        let t1190 = -t109 + c_a1_q3 * t1185;
+        let t1208 = t1186 * t124 - t1186 * t119;
+        let t1221 = -w_a1_q3_z;
+        let t1235 = -t519 + w_a1_q3_y * t123;
+        let t1249 = -w_a2_q1_x;
+        let t1251 = -2.0 * (t1249 * t152 + w_a2_q1_x * t152);
+        let t1253 = s_a2_q3 * t155 + c_a2_q3 * t157;
+        let t1258 = c_a2_q3 * t155 - s_a2_q3 * t157;
+        let t1282 = (t1253 * t194 + t1249 * t192) - (t1253 * t189 + t1249 * t191);
+        let t1295 = -w_a2_q2_z;
+        let t1296 = t178 + s_a2_q3 * t1295;
+        let t1300 = -t179 + c_a2_q3 * t1295;
+        let t1318 = t1296 * t194 - t1296 * t189;
+        let t1331 = -w_a2_q3_z;
+        let t1345 = -t546 + w_a2_q3_y * t193;
+        let t1357 = -pitch_dot * t9 - c_pitch * t2;
+        let t1358 = ((s_roll * t133 + w_platform_y * t207) - (t130 * t5 + w_platform_z * t209))
+            + (p.a2_mount_z * t1 - p.a2_mount_y * t1357);
+        let t1359 = s_pitch * t2 - pitch_dot * t5;
+        let t1360 = ((t129 * t5 + w_platform_z * t208) - (w_platform_x * t207 - t133 * t9))
+            + (p.a2_mount_x * t1357 - p.a2_mount_z * t1359);
+        let t1361 = c_a2_q1 * t1358 + s_a2_q1 * t1360;
+        let t1362 = -a2_q1_dot * t140 + (c_a2_q1 * t1 - s_a2_q1 * t1359);
+        let t1363 = (t140 * t144 + t5 * t145) + (t1361 + p.a2_q1_com_z * t1362);
+        let t1364 = (t140 * t153 + t5 * t154) + (t1361 + p.a2_q2_origin_z * t1362);
+        let t1365 = ((w_platform_x * t209 - t130 * t9) - (s_roll * t129 + w_platform_y * t208))
+            + (p.a2_mount_y * t1359 - p.a2_mount_x * t1);
+        let t1366 = (-2.0 * (t141 * t152 + t140 * t154)) + t1365;
+        let t1367 = c_a2_q2 * t1364 - s_a2_q2 * t1366;
+        let t1368 = t1367 + (-2.0 * (t162 * t174 + t141 * t173));
+        let t1369 = s_a2_q2 * t1364 + c_a2_q2 * t1366;
+        let t1370 = (t161 * t174 + t162 * t175) + (t1369 - p.a2_q3_origin_x * t1362);
+        let t1371 = (-2.0 * (t181 * t187 + t141 * t188)) + (c_a2_q3 * t1368 - s_a2_q3 * t1370);
+        let t1372 = (t180 * t187 + t181 * t186)
+            + ((s_a2_q3 * t1368 + c_a2_q3 * t1370) - p.a2_q3_com_x * t1362);
+        let t1373 = p.a2_q2_mass * ((-2.0 * (t162 * t165 + t141 * t166)) + t1367)
+            + (t1371 * t182 + t1372 * t183);
+        let t1374 = (t161 * t165 + t162 * t164) + (t1369 - p.a2_q2_com_x * t1362);
+        let t1375 = t1372 * t182 - t1371 * t183;
+        let t1376 = p.a2_q2_mass * t1374 + t1375;
+        let t1377 = c_a2_q2 * t1373 + s_a2_q2 * t1376;
+        let t1378 = p.a2_q1_mass * t1363 + t1377;
+        let t1379 = c_a2_q1 * t1360 - s_a2_q1 * t1358;
+        let t1380 = a2_q1_dot * t141 + (c_a2_q1 * t1359 + s_a2_q1 * t1);
+        let t1381 = (t141 * t144 + t5 * t143) + (t1379 - p.a2_q1_com_z * t1380);
+        let t1382 = (t141 * t153 + t5 * t152) + (t1379 - p.a2_q2_origin_z * t1380);
+        let t1383 = a2_q2_dot * t161 + (s_a2_q2 * t1380 + c_a2_q2 * t1357);
+        let t1384 = (t161 * t166 + t141 * t164) + (t1382 + p.a2_q2_com_x * t1383);
+        let t1385 = a2_q3_dot * t180
+            + (s_a2_q3 * (-a2_q2_dot * t162 + (c_a2_q2 * t1380 - s_a2_q2 * t1357))
+                    + c_a2_q3 * t1383);
+        let t1386 = (t180 * t188 + t141 * t186)
+            + (((t161 * t173 + t141 * t175) + (t1382 + p.a2_q3_origin_x * t1383))
+                    + p.a2_q3_com_x * t1385);
+        let t1387 = p.a2_q2_mass * t1384 + p.a2_q3_mass * t1386;
+        let t1388 = p.a2_q1_mass * t1381 + t1387;
+        let t1389 = c_a2_q1 * t1378 - s_a2_q1 * t1388;
+        let t1390 = ((s_roll * t63 + w_platform_y * t210) - (t60 * t5 + w_platform_z * t212))
+            + (p.a1_mount_z * t1 - p.a1_mount_y * t1357);
+        let t1391 = ((t59 * t5 + w_platform_z * t211) - (w_platform_x * t210 - t63 * t9))
+            + (p.a1_mount_x * t1357 - p.a1_mount_z * t1359);
+        let t1392 = c_a1_q1 * t1390 + s_a1_q1 * t1391;
+        let t1393 = -a1_q1_dot * t70 + (c_a1_q1 * t1 - s_a1_q1 * t1359);
+        let t1394 = (t70 * t74 + t5 * t75) + (t1392 + p.a1_q1_com_z * t1393);
+        let t1395 = (t70 * t83 + t5 * t84) + (t1392 + p.a1_q2_origin_z * t1393);
+        let t1396 = ((w_platform_x * t212 - t60 * t9) - (s_roll * t59 + w_platform_y * t211))
+            + (p.a1_mount_y * t1359 - p.a1_mount_x * t1);
+        let t1397 = (-2.0 * (t71 * t82 + t70 * t84)) + t1396;
+        let t1398 = c_a1_q2 * t1395 - s_a1_q2 * t1397;
+        let t1399 = t1398 + (-2.0 * (t92 * t104 + t71 * t103));
+        let t1400 = s_a1_q2 * t1395 + c_a1_q2 * t1397;
+        let t1401 = (t91 * t104 + t92 * t105) + (t1400 - p.a1_q3_origin_x * t1393);
+        let t1402 = (-2.0 * (t111 * t117 + t71 * t118)) + (c_a1_q3 * t1399 - s_a1_q3 * t1401);
+        let t1403 = (t110 * t117 + t111 * t116)
+            + ((s_a1_q3 * t1399 + c_a1_q3 * t1401) - p.a1_q3_com_x * t1393);
+        let t1404 = p.a1_q2_mass * ((-2.0 * (t92 * t95 + t71 * t96)) + t1398)
+            + (t1402 * t112 + t1403 * t113);
+        let t1405 = (t91 * t95 + t92 * t94) + (t1400 - p.a1_q2_com_x * t1393);
+        let t1406 = t1403 * t112 - t1402 * t113;
+        let t1407 = p.a1_q2_mass * t1405 + t1406;
+        let t1408 = c_a1_q2 * t1404 + s_a1_q2 * t1407;
+        let t1409 = p.a1_q1_mass * t1394 + t1408;
+        let t1410 = c_a1_q1 * t1391 - s_a1_q1 * t1390;
+        let t1411 = a1_q1_dot * t71 + (c_a1_q1 * t1359 + s_a1_q1 * t1);
+        let t1412 = (t71 * t74 + t5 * t73) + (t1410 - p.a1_q1_com_z * t1411);
+        let t1413 = (t71 * t83 + t5 * t82) + (t1410 - p.a1_q2_origin_z * t1411);
+        let t1414 = a1_q2_dot * t91 + (s_a1_q2 * t1411 + c_a1_q2 * t1357);
+        let t1415 = (t91 * t96 + t71 * t94) + (t1413 + p.a1_q2_com_x * t1414);
+        let t1416 = a1_q3_dot * t110
+            + (s_a1_q3 * (-a1_q2_dot * t92 + (c_a1_q2 * t1411 - s_a1_q2 * t1357)) + c_a1_q3 * t1414);
+        let t1417 = (t110 * t118 + t71 * t116)
+            + (((t91 * t103 + t71 * t105) + (t1413 + p.a1_q3_origin_x * t1414))
+                    + p.a1_q3_com_x * t1416);
+        let t1418 = p.a1_q2_mass * t1415 + p.a1_q3_mass * t1417;
+        let t1419 = p.a1_q1_mass * t1412 + t1418;
+        let t1420 = c_a1_q1 * t1409 - s_a1_q1 * t1419;
+        let t1421 = t1389 + t1420;
+        let t1422 = p.a2_q1_mass * (t1365 + (-2.0 * (t141 * t143 + t140 * t145)))
+            + (c_a2_q2 * t1376 - s_a2_q2 * t1373);
+        let t1423 = p.a1_q1_mass * (t1396 + (-2.0 * (t71 * t73 + t70 * t75)))
+            + (c_a1_q2 * t1407 - s_a1_q2 * t1404);
+        let t1424 = t1422 + t1423;
+        let t1425 = c_pitch * t1421 + s_pitch * t1424;
+        let t1426 = s_a2_q1 * t1378 + c_a2_q1 * t1388;
+        let t1427 = s_a1_q1 * t1409 + c_a1_q1 * t1419;
+        let t1428 = t1426 + t1427;
+        let t1429 = c_pitch * t1424 - s_pitch * t1421;
+        let t1430 = c_roll * t1428 - s_roll * t1429;
+        let t1431 = (t181 * t194 + t141 * t192) - (t181 * t189 + t141 * t191);
+        let t1432 = t1386 * t185 + ((t180 * t189 + t141 * t190) + p.a2_q3_inertia_zz * t1385);
+        let t1433 = ((t162 * t172 + t141 * t170) - (t162 * t167 + t141 * t169))
+            + (c_a2_q3 * t1431 + s_a2_q3 * t1432);
+        let t1434 = (t1384 * t163 + ((t161 * t167 + t141 * t168) + p.a2_q2_inertia_zz * t1383))
+            + ((-s_a2_q3 * t1431 + c_a2_q3 * t1432) + t1386 * t184);
+        let t1435 = (-t1381 * t142 + (-(t141 * t151 + t5 * t149) + p.a2_q1_inertia_xx * t1380))
+            + ((c_a2_q2 * t1433 + s_a2_q2 * t1434) - p.a2_q2_origin_z * t1387);
+        let t1436 = -t1372 * t185 + (-(t180 * t192 + t181 * t193) + p.a2_q3_inertia_yy * t1362);
+        let t1437 = (-t1374 * t163 + (-(t161 * t170 + t162 * t171) + p.a2_q2_inertia_yy * t1362))
+            + (t1436 - p.a2_q3_origin_x * t1375);
+        let t1438 = (t1363 * t142 + ((t140 * t148 + t5 * t146) + p.a2_q1_inertia_yy * t1362))
+            + (t1437 + p.a2_q2_origin_z * t1377);
+        let t1439 = (t111 * t124 + t71 * t122) - (t111 * t119 + t71 * t121);
+        let t1440 = t1417 * t115 + ((t110 * t119 + t71 * t120) + p.a1_q3_inertia_zz * t1416);
+        let t1441 = ((t92 * t102 + t71 * t100) - (t92 * t97 + t71 * t99))
+            + (c_a1_q3 * t1439 + s_a1_q3 * t1440);
+        let t1442 = (t1415 * t93 + ((t91 * t97 + t71 * t98) + p.a1_q2_inertia_zz * t1414))
+            + ((-s_a1_q3 * t1439 + c_a1_q3 * t1440) + t1417 * t114);
+        let t1443 = (-t1412 * t72 + (-(t71 * t81 + t5 * t79) + p.a1_q1_inertia_xx * t1411))
+            + ((c_a1_q2 * t1441 + s_a1_q2 * t1442) - p.a1_q2_origin_z * t1418);
+        let t1444 = -t1403 * t115 + (-(t110 * t122 + t111 * t123) + p.a1_q3_inertia_yy * t1393);
+        let t1445 = (-t1405 * t93 + (-(t91 * t100 + t92 * t101) + p.a1_q2_inertia_yy * t1393))
+            + (t1444 - p.a1_q3_origin_x * t1406);
+        let t1446 = (t1394 * t72 + ((t70 * t78 + t5 * t76) + p.a1_q1_inertia_yy * t1393))
+            + (t1445 + p.a1_q2_origin_z * t1408);
+        let t1447 = ((((t5 * t18 - t9 * t19) - (t5 * t25 - t9 * t24)) + p.platform_inertia_yy * t1)
+                + ((s_a2_q1 * t1435 + c_a2_q1 * t1438)
+                        + (p.a2_mount_z * t1389 - p.a2_mount_x * t1422)))
+            + ((s_a1_q1 * t1443 + c_a1_q1 * t1446) + (p.a1_mount_z * t1420 - p.a1_mount_x * t1423));
+        let t1448 = ((t140 * t149 + t141 * t150) - (t140 * t147 + t141 * t146))
+            + (c_a2_q2 * t1434 - s_a2_q2 * t1433);
+        let t1449 = ((t70 * t79 + t71 * t80) - (t70 * t77 + t71 * t76))
+            + (c_a1_q2 * t1442 - s_a1_q2 * t1441);
+        let t1450 = ((((s_roll * t22 - t9 * t21) - (s_roll * t18 - t9 * t20))
+                    + p.platform_inertia_zz * t1357)
+                + (t1448 + (p.a2_mount_x * t1426 - p.a2_mount_y * t1389)))
+            + (t1449 + (p.a1_mount_x * t1427 - p.a1_mount_y * t1420));
+        let t1451 = ((((t5 * t26 + s_roll * t24) - (t5 * t21 + s_roll * t23))
+                    + p.platform_inertia_xx * t1359)
+                + ((c_a2_q1 * t1435 - s_a2_q1 * t1438)
+                        + (p.a2_mount_y * t1422 - p.a2_mount_z * t1426)))
+            + ((c_a1_q1 * t1443 - s_a1_q1 * t1446) + (p.a1_mount_y * t1423 - p.a1_mount_z * t1427));
+        let t1452 = t8 - t851;
+        let t1453 = (p.a2_mount_y * t15 - (s_pitch * t130 + w_platform_z * t213))
+            + (t858 - p.a2_mount_y * t1452);
+        let t1454 = t848 - t12;
+        let t1455 = ((s_pitch * t129 - p.a2_mount_y * t13) - (c_pitch * t133 + c_pitch * t125))
+            + (p.a2_mount_x * t1452 - p.a2_mount_z * t1454);
+        let t1456 = c_a2_q1 * t1453 + s_a2_q1 * t1455;
+        let t1457 = -a2_q1_dot * t134 + (t866 - s_a2_q1 * t1454);
+        let t1458 = (t134 * t144 + s_pitch * t145) + (t1456 + p.a2_q1_com_z * t1457);
+        let t1459 = (t134 * t153 + s_pitch * t154) + (t1456 + p.a2_q2_origin_z * t1457);
+        let t1460 = ((c_pitch * t130 + w_platform_x * t213) + p.a2_mount_y * t14)
+            + (-t852 + p.a2_mount_y * t1454);
+        let t1461 = (2.0 * (t136 * t152 - t134 * t154)) + t1460;
+        let t1462 = c_a2_q2 * t1459 - s_a2_q2 * t1461;
+        let t1463 = t1462 + (-2.0 * (t215 * t174 - t136 * t173));
+        let t1464 = s_a2_q2 * t1459 + c_a2_q2 * t1461;
+        let t1465 = (t216 * t174 + t215 * t175) + (t1464 - p.a2_q3_origin_x * t1457);
+        let t1466 = (-2.0 * (t217 * t187 - t136 * t188)) + (c_a2_q3 * t1463 - s_a2_q3 * t1465);
+        let t1467 = c_a2_q3 * t216 - s_a2_q3 * t215;
+        let t1468 = (t1467 * t187 + t217 * t186)
+            + ((s_a2_q3 * t1463 + c_a2_q3 * t1465) - p.a2_q3_com_x * t1457);
+        let t1469 = p.a2_q2_mass * ((-2.0 * (t215 * t165 - t136 * t166)) + t1462)
+            + (t1466 * t182 + t1468 * t183);
+        let t1470 = (t216 * t165 + t215 * t164) + (t1464 - p.a2_q2_com_x * t1457);
+        let t1471 = t1468 * t182 - t1466 * t183;
+        let t1472 = p.a2_q2_mass * t1470 + t1471;
+        let t1473 = c_a2_q2 * t1469 + s_a2_q2 * t1472;
+        let t1474 = p.a2_q1_mass * t1458 + t1473;
+        let t1475 = c_a2_q1 * t1455 - s_a2_q1 * t1453;
+        let t1476 = -a2_q1_dot * t136 + (t849 + c_a2_q1 * t1454);
+        let t1477 = (s_pitch * t143 - t136 * t144) + (t1475 - p.a2_q1_com_z * t1476);
+        let t1478 = (s_pitch * t152 - t136 * t153) + (t1475 - p.a2_q2_origin_z * t1476);
+        let t1479 = a2_q2_dot * t216 + (s_a2_q2 * t1476 + c_a2_q2 * t1452);
+        let t1480 = (t216 * t166 - t136 * t164) + (t1478 + p.a2_q2_com_x * t1479);
+        let t1481 = a2_q3_dot * t1467
+            + (s_a2_q3 * (-a2_q2_dot * t215 + (c_a2_q2 * t1476 - s_a2_q2 * t1452))
+                    + c_a2_q3 * t1479);
+        let t1482 = (t1467 * t188 - t136 * t186)
+            + (((t216 * t173 - t136 * t175) + (t1478 + p.a2_q3_origin_x * t1479))
+                    + p.a2_q3_com_x * t1481);
+        let t1483 = p.a2_q2_mass * t1480 + p.a2_q3_mass * t1482;
+        let t1484 = p.a2_q1_mass * t1477 + t1483;
+        let t1485 = c_a2_q1 * t1474 - s_a2_q1 * t1484;
+        let t1486 = (p.a1_mount_y * t15 - (s_pitch * t60 + w_platform_z * t214))
+            + (t905 - p.a1_mount_y * t1452);
+        let t1487 = ((s_pitch * t59 - p.a1_mount_y * t13) - (c_pitch * t63 + c_pitch * t55))
+            + (p.a1_mount_x * t1452 - p.a1_mount_z * t1454);
+        let t1488 = c_a1_q1 * t1486 + s_a1_q1 * t1487;
+        let t1489 = -a1_q1_dot * t64 + (t912 - s_a1_q1 * t1454);
+        let t1490 = (t64 * t74 + s_pitch * t75) + (t1488 + p.a1_q1_com_z * t1489);
+        let t1491 = (t64 * t83 + s_pitch * t84) + (t1488 + p.a1_q2_origin_z * t1489);
+        let t1492 = ((c_pitch * t60 + w_platform_x * t214) + p.a1_mount_y * t14)
+            + (-t901 + p.a1_mount_y * t1454);
+        let t1493 = (2.0 * (t66 * t82 - t64 * t84)) + t1492;
+        let t1494 = c_a1_q2 * t1491 - s_a1_q2 * t1493;
+        let t1495 = t1494 + (-2.0 * (t218 * t104 - t66 * t103));
+        let t1496 = s_a1_q2 * t1491 + c_a1_q2 * t1493;
+        let t1497 = (t219 * t104 + t218 * t105) + (t1496 - p.a1_q3_origin_x * t1489);
+        let t1498 = (-2.0 * (t220 * t117 - t66 * t118)) + (c_a1_q3 * t1495 - s_a1_q3 * t1497);
+        let t1499 = c_a1_q3 * t219 - s_a1_q3 * t218;
+        let t1500 = (t1499 * t117 + t220 * t116)
+            + ((s_a1_q3 * t1495 + c_a1_q3 * t1497) - p.a1_q3_com_x * t1489);
+        let t1501 = p.a1_q2_mass * ((-2.0 * (t218 * t95 - t66 * t96)) + t1494)
+            + (t1498 * t112 + t1500 * t113);
+        let t1502 = (t219 * t95 + t218 * t94) + (t1496 - p.a1_q2_com_x * t1489);
+        let t1503 = t1500 * t112 - t1498 * t113;
+        let t1504 = p.a1_q2_mass * t1502 + t1503;
+        let t1505 = c_a1_q2 * t1501 + s_a1_q2 * t1504;
+        let t1506 = p.a1_q1_mass * t1490 + t1505;
+        let t1507 = c_a1_q1 * t1487 - s_a1_q1 * t1486;
+        let t1508 = -a1_q1_dot * t66 + (t899 + c_a1_q1 * t1454);
+        let t1509 = (s_pitch * t73 - t66 * t74) + (t1507 - p.a1_q1_com_z * t1508);
+        let t1510 = (s_pitch * t82 - t66 * t83) + (t1507 - p.a1_q2_origin_z * t1508);
+        let t1511 = a1_q2_dot * t219 + (s_a1_q2 * t1508 + c_a1_q2 * t1452);
+        let t1512 = (t219 * t96 - t66 * t94) + (t1510 + p.a1_q2_com_x * t1511);
+        let t1513 = a1_q3_dot * t1499
+            + (s_a1_q3 * (-a1_q2_dot * t218 + (c_a1_q2 * t1508 - s_a1_q2 * t1452))
+                    + c_a1_q3 * t1511);
+        let t1514 = (t1499 * t118 - t66 * t116)
+            + (((t219 * t103 - t66 * t105) + (t1510 + p.a1_q3_origin_x * t1511))
+                    + p.a1_q3_com_x * t1513);
+        let t1515 = p.a1_q2_mass * t1512 + p.a1_q3_mass * t1514;
+        let t1516 = p.a1_q1_mass * t1509 + t1515;
+        let t1517 = c_a1_q1 * t1506 - s_a1_q1 * t1516;
+        let t1518 = t1485 + t1517;
+        let t1519 = p.a2_q1_mass * (t1460 + (2.0 * (t136 * t143 - t134 * t145)))
+            + (c_a2_q2 * t1472 - s_a2_q2 * t1469);
+        let t1520 = p.a1_q1_mass * (t1492 + (2.0 * (t66 * t73 - t64 * t75)))
+            + (c_a1_q2 * t1504 - s_a1_q2 * t1501);
+        let t1521 = t1519 + t1520;
+        let t1522 = c_pitch * t1518 + s_pitch * t1521;
+        let t1523 = s_a2_q1 * t1474 + c_a2_q1 * t1484;
+        let t1524 = s_a1_q1 * t1506 + c_a1_q1 * t1516;
+        let t1525 = t1523 + t1524;
+        let t1526 = c_pitch * t1521 - s_pitch * t1518;
+        let t1527 = c_roll * t1525 - s_roll * t1526;
+        let t1528 = (t217 * t194 - t136 * t192) - (t217 * t189 - t136 * t191);
+        let t1529 = t1482 * t185 + ((t1467 * t189 - t136 * t190) + p.a2_q3_inertia_zz * t1481);
+        let t1530 = ((t215 * t172 - t136 * t170) - (t215 * t167 - t136 * t169))
+            + (c_a2_q3 * t1528 + s_a2_q3 * t1529);
+        let t1531 = (t1480 * t163 + ((t216 * t167 - t136 * t168) + p.a2_q2_inertia_zz * t1479))
+            + ((-s_a2_q3 * t1528 + c_a2_q3 * t1529) + t1482 * t184);
+        let t1532 = (-t1477 * t142 + (-(s_pitch * t149 - t136 * t151) + p.a2_q1_inertia_xx * t1476))
+            + ((c_a2_q2 * t1530 + s_a2_q2 * t1531) - p.a2_q2_origin_z * t1483);
+        let t1533 = -t1468 * t185 + (-(t1467 * t192 + t217 * t193) + p.a2_q3_inertia_yy * t1457);
+        let t1534 = (-t1470 * t163 + (-(t216 * t170 + t215 * t171) + p.a2_q2_inertia_yy * t1457))
+            + (t1533 - p.a2_q3_origin_x * t1471);
+        let t1535 = (t1458 * t142 + ((t134 * t148 + s_pitch * t146) + p.a2_q1_inertia_yy * t1457))
+            + (t1534 + p.a2_q2_origin_z * t1473);
+        let t1536 = (t220 * t124 - t66 * t122) - (t220 * t119 - t66 * t121);
+        let t1537 = t1514 * t115 + ((t1499 * t119 - t66 * t120) + p.a1_q3_inertia_zz * t1513);
+        let t1538 = ((t218 * t102 - t66 * t100) - (t218 * t97 - t66 * t99))
+            + (c_a1_q3 * t1536 + s_a1_q3 * t1537);
+        let t1539 = (t1512 * t93 + ((t219 * t97 - t66 * t98) + p.a1_q2_inertia_zz * t1511))
+            + ((-s_a1_q3 * t1536 + c_a1_q3 * t1537) + t1514 * t114);
+        let t1540 = (-t1509 * t72 + (-(s_pitch * t79 - t66 * t81) + p.a1_q1_inertia_xx * t1508))
+            + ((c_a1_q2 * t1538 + s_a1_q2 * t1539) - p.a1_q2_origin_z * t1515);
+        let t1541 = -t1500 * t115 + (-(t1499 * t122 + t220 * t123) + p.a1_q3_inertia_yy * t1489);
+        let t1542 = (-t1502 * t93 + (-(t219 * t100 + t218 * t101) + p.a1_q2_inertia_yy * t1489))
+            + (t1541 - p.a1_q3_origin_x * t1503);
+        let t1543 = (t1490 * t72 + ((t64 * t78 + s_pitch * t76) + p.a1_q1_inertia_yy * t1489))
+            + (t1542 + p.a1_q2_origin_z * t1505);
+        let t1544 = ((((c_pitch * t19 + s_pitch * t18) - (c_pitch * t24 + s_pitch * t25))
+                    + p.platform_inertia_yy * t0)
+                + ((s_a2_q1 * t1532 + c_a2_q1 * t1535)
+                        + (p.a2_mount_z * t1485 - p.a2_mount_x * t1519)))
+            + ((s_a1_q1 * t1540 + c_a1_q1 * t1543) + (p.a1_mount_z * t1517 - p.a1_mount_x * t1520));
+        let t1545 = ((t149 * t134 - t136 * t150) - (t134 * t147 - t136 * t146))
+            + (c_a2_q2 * t1531 - s_a2_q2 * t1530);
+        let t1546 = ((t79 * t64 - t66 * t80) - (t64 * t77 - t66 * t76))
+            + (c_a1_q2 * t1539 - s_a1_q2 * t1538);
+        let t1547 = (((c_pitch * t21 - c_pitch * t20) + p.platform_inertia_zz * t1452)
+                + (t1545 + (p.a2_mount_x * t1523 - p.a2_mount_y * t1485)))
+            + (t1546 + (p.a1_mount_x * t1524 - p.a1_mount_y * t1517));
+        let t1548 = (((p.platform_inertia_zz * t14 - s_pitch * t21) + p.platform_inertia_xx * t1454)
+                + ((c_a2_q1 * t1532 - s_a2_q1 * t1535)
+                        + (p.a2_mount_y * t1519 - p.a2_mount_z * t1523)))
+            + ((c_a1_q1 * t1540 - s_a1_q1 * t1543) + (p.a1_mount_y * t1520 - p.a1_mount_z * t1524));
+        let t1549 = -t131 + (-t132 + t133);
+        let t1550 = t1018 + w_platform_z * p.a2_mount_z;
+        (
+            pitch_dot, a1_q1_dot, a1_q2_dot, a1_q3_dot, a2_q1_dot, a2_q2_dot, a2_q3_dot, tau_x,
+            tau_y, tau_z, tau_yaw, tau_roll, tau_pitch, tau_a1_q1, tau_a1_q2, tau_a1_q3, tau_a2_q1,
+            tau_a2_q2, tau_a2_q3, s_yaw, c_yaw, s_roll, c_roll, t0, t3, s_pitch, c_pitch, t6, t10,
+            w_platform_x, w_platform_z, w_platform_y, t16, t17, t18, t19, t20, t21, t22, t23, t24,
+            t25, t26, t29, t36, t43, t50, t55, t57, t58, t59, t60, t61, t62, t63, s_a1_q1, c_a1_q1,
+            w_a1_q1_x, w_a1_q1_y, w_a1_q1_z, t72, t73, t74, t75, t76, t77, t78, t79, t80, t81, t82,
+            t83, t84, s_a1_q2, c_a1_q2, t85, t86, t87, t88, w_a1_q2_x, w_a1_q2_y, t89, t90, t93,
+            t94, t95, t96, t97, t98, t99, t100, t101, t102, t103, t104, t105, s_a1_q3, c_a1_q3,
+            t106, t107, w_a1_q3_x, w_a1_q3_y, t112, t113, t114, t115, t116, t117, t118, t119, t120,
+            t121, t122, t123, t124, t125, t127, t128, t129, t130, t133, s_a2_q1, c_a2_q1, w_a2_q1_x,
+            w_a2_q1_y, w_a2_q1_z, t142, t143, t144, t145, t146, t147, t148, t149, t150, t151, t152,
+            t153, t154, s_a2_q2, c_a2_q2, t155, t156, t157, t158, w_a2_q2_x, w_a2_q2_y, t159, t160,
+            t163, t164, t165, t166, t167, t168, t169, t170, t171, t172, t173, t174, t175, s_a2_q3,
+            c_a2_q3, t176, t177, w_a2_q3_x, w_a2_q3_y, t182, t183, t184, t185, t186, t187, t188,
+            t189, t190, t191, t192, t193, t194, t195, t196, t197, t198, t199, t200, t201, t202,
+            t203, t204, t205, t206, t221, t222, t223, t226, t231, t233, t234, t235, t236, t238,
+            t240, t242, t245, t250, t252, t253, t254, t255, t257, t259, t269, t273, t274, t275,
+            t278, t284, t303, t307, t308, t309, t312, t318, t335, t338, t340, t341, t342, t344,
+            t345, t346, t347, t348, t349, t350, t351, t352, t353, t354, t355, t356, t357, t358,
+            t359, t360, t361, t362, t363, t364, t367, t368, t369, t370, t371, t372, t373, t374,
+            t375, t376, t377, t378, t379, t380, t383, t384, t385, t386, t387, t388, t389, t390,
+            t391, t392, t393, t394, t395, t396, t397, t398, t399, t400, t401, t402, t403, t404,
+            t405, t406, t407, t408, t409, t410, t411, t412, t413, t414, t415, t416, t417, t418,
+            t419, t420, t421, t422, t423, t424, t425, t426, t429, t430, t431, t432, t436, t437,
+            t442, t443, t444, t448, t449, t453, t454, t455, t458, t460, t461, t462, t463, t467,
+            t468, t473, t474, t475, t479, t480, t484, t485, t486, t489, t491, t492, t493, t494,
+            t495, t496, t497, t500, t501, t502, t503, t504, t505, t508, t509, t510, t511, t512,
+            t513, t518, t519, t520, t522, t523, t524, t527, t528, t529, t530, t531, t532, t535,
+            t536, t537, t538, t539, t540, t545, t546, t547, t550, t551, t556, t564, t568, t569,
+            t574, t582, t586, t588, t589, t590, t591, t592, t593, t594, t595, t596, t597, t769,
+            t770, t771, t772, t773, t774, t775, t776, t777, t778, t779, t780, t781, t782, t783,
+            t784, t848, t850, t851, t853, t854, t859, t865, t867, t873, t874, t879, t880, t900,
+            t902, t903, t906, t911, t913, t918, t919, t924, t925, t954, t955, t956, t957, t958,
+            t959, t960, t961, t962, t970, t983, t984, t985, t986, t987, t988, t989, t990, t991,
+            t992, t993, t994, t995, t996, t997, t998, t999, t1000, t1001, t1002, t1003, t1004,
+            t1005, t1006, t1007, t1008, t1009, t1010, t1012, t1013, t1014, t1015, t1016, t1017,
+            t1019, t1027, t1028, t1033, t1034, t1035, t1040, t1059, t1060, t1066, t1067, t1072,
+            t1073, t1074, t1079, t1108, t1109, t1110, t1111, t1112, t1113, t1114, t1115, t1116,
+            t1124, t1139, t1141, t1143, t1148, t1172, t1185, t1186, t1190, t1208, t1221, t1235,
+            t1249, t1251, t1253, t1258, t1282, t1295, t1296, t1300, t1318, t1331, t1345, t1425,
+            t1428, t1429, t1430, t1436, t1437, t1444, t1445, t1447, t1448, t1449, t1450, t1451,
+            t1522, t1525, t1526, t1527, t1533, t1534, t1541, t1542, t1544, t1545, t1546, t1547,
+            t1548, t1549, t1550,
+        )
+    };
+    let (
+        t1617, t1620, t1621, t1622, t1628, t1629, t1636, t1637, t1639, t1640, t1641, t1642, t1643,
+        t1661, t1662, t1663, t1664, t1670, t1671, t1673, t1674, t1675, t1676, t1686, t1687, t1688,
+        t1689, t1698, t1699, t1701, t1702, t1703, t1704, t1707, t1712, t1713, t1714, t1715, t1721,
+        t1722, t1723, t1724, t1742, t1743, t1744, t1745, t1751, t1752, t1754, t1755, t1756, t1757,
+        t1767, t1768, t1769, t1770, t1779, t1780, t1782, t1783, t1784, t1785, t1788, t1793, t1794,
+        t1795, t1796, t1802, t1803, t1804, t1805, inv_d_11, l_11_10, l_11_5, l_11_4, l_11_3, l_11_2,
+        l_11_1, l_11_0, inv_d_10, l_10_5, l_10_4, l_10_3, l_10_2, l_10_1, l_10_0, inv_d_9, l_9_5,
+        l_9_4, l_9_3, l_9_2, l_9_1, l_9_0, inv_d_8, l_8_7, l_8_5, l_8_4, l_8_3, l_8_2, l_8_1, l_8_0,
+        inv_d_7, l_7_5, l_7_4, l_7_3, l_7_2, l_7_1, l_7_0, inv_d_6, l_6_5, l_6_4, l_6_3, l_6_2,
+        l_6_1, l_6_0, inv_d_5, l_5_4, l_5_3, l_5_2, l_5_1, l_5_0, inv_d_4, l_4_3, l_4_2, l_4_1,
+        l_4_0, inv_d_3, l_3_2, l_3_1, l_3_0, inv_d_2, l_2_1, l_2_0, inv_d_1, l_1_0, inv_d_0, t611,
+        t653, t654, t661, t662, t681, t682, t683, t684, t686, t687, t698, t699, t704, t709, t715,
+        t716, t740, t745, t751, t752, t756, t757, t760, t764, t765, t766, t767, t768, t821, t824,
+        t825, t826, t830, t831, t836, t837, t839, t840, t841, t842, t843, t948, t951, t952, t953,
+        t967, t968, t975, t976, t978, t979, t980, t981, t982, t1102, t1105, t1106, t1107, t1121,
+        t1122, t1129, t1130, t1132, t1133, t1134, t1135, t1136, t1168, t1169, t1170, t1171, t1177,
+        t1178, t1180, t1181, t1182, t1183, t1204, t1205, t1206, t1207, t1213, t1214, t1216, t1217,
+        t1218, t1219, t1231, t1232, t1233, t1234, t1240, t1241, t1243, t1244, t1245, t1246, t1278,
+        t1279, t1280, t1281, t1287, t1288, t1290, t1291, t1292, t1293, t1306, t1312, t1313, t1314,
+        t1315, t1316, t1317, t1320, t1321, t1322, t1323, t1324,
+    ) = {
+        // A scope of its own: rustc nests a debug-info scope per `let`; thousands overflow it.
+        let t1551 = c_a2_q1 * t1549 + 2.0 * s_a2_q1 * t1550;
+        let t1552 = -a2_q1_dot * s_a2_q1 + w_platform_z * s_a2_q1;
+        let t1553 = s_a2_q1 * t144 + (t1551 + p.a2_q1_com_z * t1552);
+        let t1554 = s_a2_q1 * t153 + (t1551 + p.a2_q2_origin_z * t1552);
+        let t1555 = -t128 - (t127 + t129);
+        let t1556 = (-2.0 * (c_a2_q1 * t152 + s_a2_q1 * t154)) + t1555;
+        let t1557 = c_a2_q2 * t1554 - s_a2_q2 * t1556;
+        let t1558 = t1557 + (-2.0 * (t174 * t158 + c_a2_q1 * t173));
+        let t1559 = s_a2_q2 * t1554 + c_a2_q2 * t1556;
+        let t1560 = (t174 * t156 + t175 * t158) + (t1559 - p.a2_q3_origin_x * t1552);
+        let t1561 = (-2.0 * (t221 * t187 + c_a2_q1 * t188)) + (c_a2_q3 * t1558 - s_a2_q3 * t1560);
+        let t1562 = c_a2_q3 * t156 - s_a2_q3 * t158;
+        let t1563 = (t1562 * t187 + t221 * t186)
+            + ((s_a2_q3 * t1558 + c_a2_q3 * t1560) - p.a2_q3_com_x * t1552);
+        let t1564 = p.a2_q2_mass * ((-2.0 * (t165 * t158 + c_a2_q1 * t166)) + t1557)
+            + (t1561 * t182 + t1563 * t183);
+        let t1565 = (t165 * t156 + t164 * t158) + (t1559 - p.a2_q2_com_x * t1552);
+        let t1566 = t1563 * t182 - t1561 * t183;
+        let t1567 = p.a2_q2_mass * t1565 + t1566;
+        let t1568 = c_a2_q2 * t1564 + s_a2_q2 * t1567;
+        let t1569 = p.a2_q1_mass * t1553 + t1568;
+        let t1570 = 2.0 * c_a2_q1 * t1550 - s_a2_q1 * t1549;
+        let t1571 = a2_q1_dot * c_a2_q1 - w_platform_z * c_a2_q1;
+        let t1572 = c_a2_q1 * t144 + (t1570 - p.a2_q1_com_z * t1571);
+        let t1573 = c_a2_q1 * t153 + (t1570 - p.a2_q2_origin_z * t1571);
+        let t1574 = a2_q2_dot * t156 + (t1027 + s_a2_q2 * t1571);
+        let t1575 = (t166 * t156 + c_a2_q1 * t164) + (t1573 + p.a2_q2_com_x * t1574);
+        let t1576 = a2_q3_dot * t1562
+            + (s_a2_q3 * (-a2_q2_dot * t158 + (-t1033 + c_a2_q2 * t1571)) + c_a2_q3 * t1574);
+        let t1577 = (t1562 * t188 + c_a2_q1 * t186)
+            + (((t173 * t156 + c_a2_q1 * t175) + (t1573 + p.a2_q3_origin_x * t1574))
+                    + p.a2_q3_com_x * t1576);
+        let t1578 = p.a2_q2_mass * t1575 + p.a2_q3_mass * t1577;
+        let t1579 = p.a2_q1_mass * t1572 + t1578;
+        let t1580 = c_a2_q1 * t1569 - s_a2_q1 * t1579;
+        let t1581 = -t61 + (-t62 + t63);
+        let t1582 = t1059 + w_platform_z * p.a1_mount_z;
+        let t1583 = c_a1_q1 * t1581 + 2.0 * s_a1_q1 * t1582;
+        let t1584 = -a1_q1_dot * s_a1_q1 + w_platform_z * s_a1_q1;
+        let t1585 = s_a1_q1 * t74 + (t1583 + p.a1_q1_com_z * t1584);
+        let t1586 = s_a1_q1 * t83 + (t1583 + p.a1_q2_origin_z * t1584);
+        let t1587 = -t58 - (t57 + t59);
+        let t1588 = (-2.0 * (c_a1_q1 * t82 + s_a1_q1 * t84)) + t1587;
+        let t1589 = c_a1_q2 * t1586 - s_a1_q2 * t1588;
+        let t1590 = t1589 + (-2.0 * (t104 * t88 + c_a1_q1 * t103));
+        let t1591 = s_a1_q2 * t1586 + c_a1_q2 * t1588;
+        let t1592 = (t104 * t86 + t105 * t88) + (t1591 - p.a1_q3_origin_x * t1584);
+        let t1593 = (-2.0 * (t222 * t117 + c_a1_q1 * t118)) + (c_a1_q3 * t1590 - s_a1_q3 * t1592);
+        let t1594 = c_a1_q3 * t86 - s_a1_q3 * t88;
+        let t1595 = (t1594 * t117 + t222 * t116)
+            + ((s_a1_q3 * t1590 + c_a1_q3 * t1592) - p.a1_q3_com_x * t1584);
+        let t1596 = p.a1_q2_mass * ((-2.0 * (t95 * t88 + c_a1_q1 * t96)) + t1589)
+            + (t1593 * t112 + t1595 * t113);
+        let t1597 = (t95 * t86 + t94 * t88) + (t1591 - p.a1_q2_com_x * t1584);
+        let t1598 = t1595 * t112 - t1593 * t113;
+        let t1599 = p.a1_q2_mass * t1597 + t1598;
+        let t1600 = c_a1_q2 * t1596 + s_a1_q2 * t1599;
+        let t1601 = p.a1_q1_mass * t1585 + t1600;
+        let t1602 = 2.0 * c_a1_q1 * t1582 - s_a1_q1 * t1581;
+        let t1603 = a1_q1_dot * c_a1_q1 - w_platform_z * c_a1_q1;
+        let t1604 = c_a1_q1 * t74 + (t1602 - p.a1_q1_com_z * t1603);
+        let t1605 = c_a1_q1 * t83 + (t1602 - p.a1_q2_origin_z * t1603);
+        let t1606 = a1_q2_dot * t86 + (t1066 + s_a1_q2 * t1603);
+        let t1607 = (t96 * t86 + c_a1_q1 * t94) + (t1605 + p.a1_q2_com_x * t1606);
+        let t1608 = a1_q3_dot * t1594
+            + (s_a1_q3 * (-a1_q2_dot * t88 + (-t1072 + c_a1_q2 * t1603)) + c_a1_q3 * t1606);
+        let t1609 = (t1594 * t118 + c_a1_q1 * t116)
+            + (((t103 * t86 + c_a1_q1 * t105) + (t1605 + p.a1_q3_origin_x * t1606))
+                    + p.a1_q3_com_x * t1608);
+        let t1610 = p.a1_q2_mass * t1607 + p.a1_q3_mass * t1609;
+        let t1611 = p.a1_q1_mass * t1604 + t1610;
+        let t1612 = c_a1_q1 * t1601 - s_a1_q1 * t1611;
+        let t1613 = t1580 + t1612;
+        let t1614 = p.a2_q1_mass * (t1555 + (-2.0 * (c_a2_q1 * t143 + s_a2_q1 * t145)))
+            + (c_a2_q2 * t1567 - s_a2_q2 * t1564);
+        let t1615 = p.a1_q1_mass * (t1587 + (-2.0 * (c_a1_q1 * t73 + s_a1_q1 * t75)))
+            + (c_a1_q2 * t1599 - s_a1_q2 * t1596);
+        let t1616 = t1614 + t1615;
+        let t1617 = c_pitch * t1613 + s_pitch * t1616;
+        let t1618 = s_a2_q1 * t1569 + c_a2_q1 * t1579;
+        let t1619 = s_a1_q1 * t1601 + c_a1_q1 * t1611;
+        let t1620 = t1618 + t1619;
+        let t1621 = c_pitch * t1616 - s_pitch * t1613;
+        let t1622 = c_roll * t1620 - s_roll * t1621;
+        let t1623 = (t221 * t194 + c_a2_q1 * t192) - (t221 * t189 + c_a2_q1 * t191);
+        let t1624 = t1577 * t185 + ((t1562 * t189 + c_a2_q1 * t190) + p.a2_q3_inertia_zz * t1576);
+        let t1625 = ((t158 * t172 + c_a2_q1 * t170) - (t167 * t158 + c_a2_q1 * t169))
+            + (c_a2_q3 * t1623 + s_a2_q3 * t1624);
+        let t1626 = (t1575 * t163 + ((t167 * t156 + c_a2_q1 * t168) + p.a2_q2_inertia_zz * t1574))
+            + ((-s_a2_q3 * t1623 + c_a2_q3 * t1624) + t1577 * t184);
+        let t1627 = (-t1572 * t142 + (-c_a2_q1 * t151 + p.a2_q1_inertia_xx * t1571))
+            + ((c_a2_q2 * t1625 + s_a2_q2 * t1626) - p.a2_q2_origin_z * t1578);
+        let t1628 = -t1563 * t185 + (-(t1562 * t192 + t221 * t193) + p.a2_q3_inertia_yy * t1552);
+        let t1629 = (-t1565 * t163 + (-(t170 * t156 + t158 * t171) + p.a2_q2_inertia_yy * t1552))
+            + (t1628 - p.a2_q3_origin_x * t1566);
+        let t1630 = (t1553 * t142 + (s_a2_q1 * t148 + p.a2_q1_inertia_yy * t1552))
+            + (t1629 + p.a2_q2_origin_z * t1568);
+        let t1631 = (t222 * t124 + c_a1_q1 * t122) - (t222 * t119 + c_a1_q1 * t121);
+        let t1632 = t1609 * t115 + ((t1594 * t119 + c_a1_q1 * t120) + p.a1_q3_inertia_zz * t1608);
+        let t1633 = ((t88 * t102 + c_a1_q1 * t100) - (t97 * t88 + c_a1_q1 * t99))
+            + (c_a1_q3 * t1631 + s_a1_q3 * t1632);
+        let t1634 = (t1607 * t93 + ((t97 * t86 + c_a1_q1 * t98) + p.a1_q2_inertia_zz * t1606))
+            + ((-s_a1_q3 * t1631 + c_a1_q3 * t1632) + t1609 * t114);
+        let t1635 = (-t1604 * t72 + (-c_a1_q1 * t81 + p.a1_q1_inertia_xx * t1603))
+            + ((c_a1_q2 * t1633 + s_a1_q2 * t1634) - p.a1_q2_origin_z * t1610);
+        let t1636 = -t1595 * t115 + (-(t1594 * t122 + t222 * t123) + p.a1_q3_inertia_yy * t1584);
+        let t1637 = (-t1597 * t93 + (-(t100 * t86 + t88 * t101) + p.a1_q2_inertia_yy * t1584))
+            + (t1636 - p.a1_q3_origin_x * t1598);
+        let t1638 = (t1585 * t72 + (s_a1_q1 * t78 + p.a1_q1_inertia_yy * t1584))
+            + (t1637 + p.a1_q2_origin_z * t1600);
+        let t1639 = ((s_a2_q1 * t1627 + c_a2_q1 * t1630)
+                + (p.a2_mount_z * t1580 - p.a2_mount_x * t1614))
+            + ((s_a1_q1 * t1635 + c_a1_q1 * t1638) + (p.a1_mount_z * t1612 - p.a1_mount_x * t1615));
+        let t1640 = ((s_a2_q1 * t149 + c_a2_q1 * t150) - (s_a2_q1 * t147 + c_a2_q1 * t146))
+            + (c_a2_q2 * t1626 - s_a2_q2 * t1625);
+        let t1641 = ((s_a1_q1 * t79 + c_a1_q1 * t80) - (s_a1_q1 * t77 + c_a1_q1 * t76))
+            + (c_a1_q2 * t1634 - s_a1_q2 * t1633);
+        let t1642 = ((t25 + (-t18 + t22)) + (t1640 + (p.a2_mount_x * t1618 - p.a2_mount_y * t1580)))
+            + (t1641 + (p.a1_mount_x * t1619 - p.a1_mount_y * t1612));
+        let t1643 = ((-t19 + (t24 - t23))
+                + ((c_a2_q1 * t1627 - s_a2_q1 * t1630)
+                        + (p.a2_mount_y * t1614 - p.a2_mount_z * t1618)))
+            + ((c_a1_q1 * t1635 - s_a1_q1 * t1638) + (p.a1_mount_y * t1615 - p.a1_mount_z * t1619));
+        let t1644 = c_a1_q2 * t104;
+        let t1645 = (c_a1_q2 * t105 - s_a1_q2 * t104) + w_a1_q1_x * p.a1_q3_origin_x;
+        let t1646 = -2.0 * t223 * t117 + (-2.0 * c_a1_q3 * t1644 - s_a1_q3 * t1645);
+        let t1647 = -t106 - s_a1_q2 * c_a1_q3;
+        let t1648 = (t1647 * t117 + t223 * t116)
+            + ((-2.0 * s_a1_q3 * t1644 + c_a1_q3 * t1645) + w_a1_q1_x * p.a1_q3_com_x);
+        let t1649 = -2.0 * p.a1_q2_mass * c_a1_q2 * t95 + (t1646 * t112 + t1648 * t113);
+        let t1650 = (c_a1_q2 * t94 - s_a1_q2 * t95) + w_a1_q1_x * p.a1_q2_com_x;
+        let t1651 = t1648 * t112 - t1646 * t113;
+        let t1652 = p.a1_q2_mass * t1650 + t1651;
+        let t1653 = c_a1_q2 * t1649 + s_a1_q2 * t1652;
+        let t1654 = t87 - a1_q2_dot * s_a1_q2;
+        let t1655 = -s_a1_q2 * t96 + p.a1_q2_com_x * t1654;
+        let t1656 = a1_q3_dot * t1647 + (s_a1_q3 * (-a1_q2_dot * c_a1_q2 + t85) + c_a1_q3 * t1654);
+        let t1657 = t1647 * t118
+            + ((-s_a1_q2 * t103 + p.a1_q3_origin_x * t1654) + p.a1_q3_com_x * t1656);
+        let t1658 = p.a1_q2_mass * t1655 + p.a1_q3_mass * t1657;
+        let t1659 = c_a1_q1 * t1653 - s_a1_q1 * t1658;
+        let t1660 = c_a1_q2 * t1652 - s_a1_q2 * t1649;
+        let t1661 = c_pitch * t1659 + s_pitch * t1660;
+        let t1662 = s_a1_q1 * t1653 + c_a1_q1 * t1658;
+        let t1663 = c_pitch * t1660 - s_pitch * t1659;
+        let t1664 = c_roll * t1662 - s_roll * t1663;
+        let t1665 = t223 * t124 - t223 * t119;
+        let t1666 = t1657 * t115 + (t1647 * t119 + p.a1_q3_inertia_zz * t1656);
+        let t1667 = (c_a1_q2 * t102 - c_a1_q2 * t97) + (c_a1_q3 * t1665 + s_a1_q3 * t1666);
+        let t1668 = (t1655 * t93 + (-s_a1_q2 * t97 + p.a1_q2_inertia_zz * t1654))
+            + ((-s_a1_q3 * t1665 + c_a1_q3 * t1666) + t1657 * t114);
+        let t1669 = (-t79 + t77) + ((c_a1_q2 * t1667 + s_a1_q2 * t1668) - p.a1_q2_origin_z * t1658);
+        let t1670 = -t1648 * t115
+            + (-(t1647 * t122 + t223 * t123) - w_a1_q1_x * p.a1_q3_inertia_yy);
+        let t1671 = (-t1650 * t93
+                + (-(c_a1_q2 * t101 - s_a1_q2 * t100) - w_a1_q1_x * p.a1_q2_inertia_yy))
+            + (t1670 - p.a1_q3_origin_x * t1651);
+        let t1672 = (t76 - t80) + (t1671 + p.a1_q2_origin_z * t1653);
+        let t1673 = (s_a1_q1 * t1669 + c_a1_q1 * t1672)
+            + (p.a1_mount_z * t1659 - p.a1_mount_x * t1660);
+        let t1674 = c_a1_q2 * t1668 - s_a1_q2 * t1667;
+        let t1675 = t1674 + (p.a1_mount_x * t1662 - p.a1_mount_y * t1659);
+        let t1676 = (c_a1_q1 * t1669 - s_a1_q1 * t1672)
+            + (p.a1_mount_y * t1660 - p.a1_mount_z * t1662);
+        let t1677 = -2.0 * (t118 + c_a1_q3 * t103);
+        let t1678 = s_a1_q3 * t103;
+        let t1679 = -2.0 * w_a1_q2_y * t93 + (t1677 * t112 - 2.0 * t1678 * t113);
+        let t1680 = -2.0 * t1678 * t112 - t1677 * t113;
+        let t1681 = c_a1_q2 * t1679 + s_a1_q2 * t1680;
+        let t1682 = t925 + (2.0 * t105 + t925);
+        let t1683 = 2.0 * w_a1_q2_x * t93 + p.a1_q3_mass * t1682;
+        let t1684 = c_a1_q1 * t1681 - s_a1_q1 * t1683;
+        let t1685 = c_a1_q2 * t1680 - s_a1_q2 * t1679;
+        let t1686 = c_pitch * t1684 + s_pitch * t1685;
+        let t1687 = s_a1_q1 * t1681 + c_a1_q1 * t1683;
+        let t1688 = c_pitch * t1685 - s_pitch * t1684;
+        let t1689 = c_roll * t1687 - s_roll * t1688;
+        let t1690 = t122 - t121;
+        let t1691 = c_a1_q3 * t1690;
+        let t1692 = t120 + t123;
+        let t1693 = t1682 * t115 + t1692;
+        let t1694 = (t100 - t99) + (t1691 + s_a1_q3 * t1693);
+        let t1695 = s_a1_q3 * t1690;
+        let t1696 = (2.0 * t93 * t94 + (t98 + t101)) + ((-t1695 + c_a1_q3 * t1693) + t1682 * t114);
+        let t1697 = (c_a1_q2 * t1694 + s_a1_q2 * t1696) - p.a1_q2_origin_z * t1683;
+        let t1698 = 2.0 * t1678 * t115;
+        let t1699 = t1698 - p.a1_q3_origin_x * t1680;
+        let t1700 = t1699 + p.a1_q2_origin_z * t1681;
+        let t1701 = (s_a1_q1 * t1697 + c_a1_q1 * t1700)
+            + (p.a1_mount_z * t1684 - p.a1_mount_x * t1685);
+        let t1702 = c_a1_q2 * t1696 - s_a1_q2 * t1694;
+        let t1703 = t1702 + (p.a1_mount_x * t1687 - p.a1_mount_y * t1684);
+        let t1704 = (c_a1_q1 * t1697 - s_a1_q1 * t1700)
+            + (p.a1_mount_y * t1685 - p.a1_mount_z * t1687);
+        let t1705 = c_a1_q3 * w_a1_q3_y * t115;
+        let t1706 = s_a1_q3 * w_a1_q3_y * t115;
+        let t1707 = p.a1_q3_origin_x * t1706;
+        let t1708 = -2.0 * (c_a1_q2 * t1705 - s_a1_q2 * t1706);
+        let t1709 = w_a1_q3_x * t115;
+        let t1710 = c_a1_q1 * t1708 - 2.0 * s_a1_q1 * t1709;
+        let t1711 = 2.0 * (c_a1_q2 * t1706 + s_a1_q2 * t1705);
+        let t1712 = c_pitch * t1710 + s_pitch * t1711;
+        let t1713 = s_a1_q1 * t1708 + 2.0 * c_a1_q1 * t1709;
+        let t1714 = c_pitch * t1711 - s_pitch * t1710;
+        let t1715 = c_roll * t1713 - s_roll * t1714;
+        let t1716 = t1692 + 2.0 * t115 * t116;
+        let t1717 = t1691 + s_a1_q3 * t1716;
+        let t1718 = (-t1695 + c_a1_q3 * t1716) + 2.0 * p.a1_q3_origin_x * w_a1_q3_x * t115;
+        let t1719 = (c_a1_q2 * t1717 + s_a1_q2 * t1718) - 2.0 * p.a1_q2_origin_z * t1709;
+        let t1720 = -2.0 * t1707 + p.a1_q2_origin_z * t1708;
+        let t1721 = (s_a1_q1 * t1719 + c_a1_q1 * t1720)
+            + (p.a1_mount_z * t1710 - p.a1_mount_x * t1711);
+        let t1722 = c_a1_q2 * t1718 - s_a1_q2 * t1717;
+        let t1723 = t1722 + (p.a1_mount_x * t1713 - p.a1_mount_y * t1710);
+        let t1724 = (c_a1_q1 * t1719 - s_a1_q1 * t1720)
+            + (p.a1_mount_y * t1711 - p.a1_mount_z * t1713);
+        let t1725 = c_a2_q2 * t174;
+        let t1726 = (c_a2_q2 * t175 - s_a2_q2 * t174) + w_a2_q1_x * p.a2_q3_origin_x;
+        let t1727 = -2.0 * t242 * t187 + (-2.0 * c_a2_q3 * t1725 - s_a2_q3 * t1726);
+        let t1728 = -t176 - s_a2_q2 * c_a2_q3;
+        let t1729 = (t1728 * t187 + t242 * t186)
+            + ((-2.0 * s_a2_q3 * t1725 + c_a2_q3 * t1726) + w_a2_q1_x * p.a2_q3_com_x);
+        let t1730 = -2.0 * p.a2_q2_mass * c_a2_q2 * t165 + (t1727 * t182 + t1729 * t183);
+        let t1731 = (c_a2_q2 * t164 - s_a2_q2 * t165) + w_a2_q1_x * p.a2_q2_com_x;
+        let t1732 = t1729 * t182 - t1727 * t183;
+        let t1733 = p.a2_q2_mass * t1731 + t1732;
+        let t1734 = c_a2_q2 * t1730 + s_a2_q2 * t1733;
+        let t1735 = t157 - a2_q2_dot * s_a2_q2;
+        let t1736 = -s_a2_q2 * t166 + p.a2_q2_com_x * t1735;
+        let t1737 = a2_q3_dot * t1728 + (s_a2_q3 * (-a2_q2_dot * c_a2_q2 + t155) + c_a2_q3 * t1735);
+        let t1738 = t1728 * t188
+            + ((-s_a2_q2 * t173 + p.a2_q3_origin_x * t1735) + p.a2_q3_com_x * t1737);
+        let t1739 = p.a2_q2_mass * t1736 + p.a2_q3_mass * t1738;
+        let t1740 = c_a2_q1 * t1734 - s_a2_q1 * t1739;
+        let t1741 = c_a2_q2 * t1733 - s_a2_q2 * t1730;
+        let t1742 = c_pitch * t1740 + s_pitch * t1741;
+        let t1743 = s_a2_q1 * t1734 + c_a2_q1 * t1739;
+        let t1744 = c_pitch * t1741 - s_pitch * t1740;
+        let t1745 = c_roll * t1743 - s_roll * t1744;
+        let t1746 = t242 * t194 - t242 * t189;
+        let t1747 = t1738 * t185 + (t1728 * t189 + p.a2_q3_inertia_zz * t1737);
+        let t1748 = (c_a2_q2 * t172 - c_a2_q2 * t167) + (c_a2_q3 * t1746 + s_a2_q3 * t1747);
+        let t1749 = (t1736 * t163 + (-s_a2_q2 * t167 + p.a2_q2_inertia_zz * t1735))
+            + ((-s_a2_q3 * t1746 + c_a2_q3 * t1747) + t1738 * t184);
+        let t1750 = (-t149 + t147)
+            + ((c_a2_q2 * t1748 + s_a2_q2 * t1749) - p.a2_q2_origin_z * t1739);
+        let t1751 = -t1729 * t185
+            + (-(t1728 * t192 + t242 * t193) - w_a2_q1_x * p.a2_q3_inertia_yy);
+        let t1752 = (-t1731 * t163
+                + (-(c_a2_q2 * t171 - s_a2_q2 * t170) - w_a2_q1_x * p.a2_q2_inertia_yy))
+            + (t1751 - p.a2_q3_origin_x * t1732);
+        let t1753 = (t146 - t150) + (t1752 + p.a2_q2_origin_z * t1734);
+        let t1754 = (s_a2_q1 * t1750 + c_a2_q1 * t1753)
+            + (p.a2_mount_z * t1740 - p.a2_mount_x * t1741);
+        let t1755 = c_a2_q2 * t1749 - s_a2_q2 * t1748;
+        let t1756 = t1755 + (p.a2_mount_x * t1743 - p.a2_mount_y * t1740);
+        let t1757 = (c_a2_q1 * t1750 - s_a2_q1 * t1753)
+            + (p.a2_mount_y * t1741 - p.a2_mount_z * t1743);
+        let t1758 = -2.0 * (t188 + c_a2_q3 * t173);
+        let t1759 = s_a2_q3 * t173;
+        let t1760 = -2.0 * w_a2_q2_y * t163 + (t1758 * t182 - 2.0 * t1759 * t183);
+        let t1761 = -2.0 * t1759 * t182 - t1758 * t183;
+        let t1762 = c_a2_q2 * t1760 + s_a2_q2 * t1761;
+        let t1763 = t880 + (2.0 * t175 + t880);
+        let t1764 = 2.0 * w_a2_q2_x * t163 + p.a2_q3_mass * t1763;
+        let t1765 = c_a2_q1 * t1762 - s_a2_q1 * t1764;
+        let t1766 = c_a2_q2 * t1761 - s_a2_q2 * t1760;
+        let t1767 = c_pitch * t1765 + s_pitch * t1766;
+        let t1768 = s_a2_q1 * t1762 + c_a2_q1 * t1764;
+        let t1769 = c_pitch * t1766 - s_pitch * t1765;
+        let t1770 = c_roll * t1768 - s_roll * t1769;
+        let t1771 = t192 - t191;
+        let t1772 = c_a2_q3 * t1771;
+        let t1773 = t190 + t193;
+        let t1774 = t1763 * t185 + t1773;
+        let t1775 = (t170 - t169) + (t1772 + s_a2_q3 * t1774);
+        let t1776 = s_a2_q3 * t1771;
+        let t1777 = (2.0 * t163 * t164 + (t168 + t171))
+            + ((-t1776 + c_a2_q3 * t1774) + t1763 * t184);
+        let t1778 = (c_a2_q2 * t1775 + s_a2_q2 * t1777) - p.a2_q2_origin_z * t1764;
+        let t1779 = 2.0 * t1759 * t185;
+        let t1780 = t1779 - p.a2_q3_origin_x * t1761;
+        let t1781 = t1780 + p.a2_q2_origin_z * t1762;
+        let t1782 = (s_a2_q1 * t1778 + c_a2_q1 * t1781)
+            + (p.a2_mount_z * t1765 - p.a2_mount_x * t1766);
+        let t1783 = c_a2_q2 * t1777 - s_a2_q2 * t1775;
+        let t1784 = t1783 + (p.a2_mount_x * t1768 - p.a2_mount_y * t1765);
+        let t1785 = (c_a2_q1 * t1778 - s_a2_q1 * t1781)
+            + (p.a2_mount_y * t1766 - p.a2_mount_z * t1768);
+        let t1786 = c_a2_q3 * w_a2_q3_y * t185;
+        let t1787 = s_a2_q3 * w_a2_q3_y * t185;
+        let t1788 = p.a2_q3_origin_x * t1787;
+        let t1789 = -2.0 * (c_a2_q2 * t1786 - s_a2_q2 * t1787);
+        let t1790 = w_a2_q3_x * t185;
+        let t1791 = c_a2_q1 * t1789 - 2.0 * s_a2_q1 * t1790;
+        let t1792 = 2.0 * (c_a2_q2 * t1787 + s_a2_q2 * t1786);
+        let t1793 = c_pitch * t1791 + s_pitch * t1792;
+        let t1794 = s_a2_q1 * t1789 + 2.0 * c_a2_q1 * t1790;
+        let t1795 = c_pitch * t1792 - s_pitch * t1791;
+        let t1796 = c_roll * t1794 - s_roll * t1795;
+        let t1797 = t1773 + 2.0 * t185 * t186;
+        let t1798 = t1772 + s_a2_q3 * t1797;
+        let t1799 = (-t1776 + c_a2_q3 * t1797) + 2.0 * p.a2_q3_origin_x * w_a2_q3_x * t185;
+        let t1800 = (c_a2_q2 * t1798 + s_a2_q2 * t1799) - 2.0 * p.a2_q2_origin_z * t1790;
+        let t1801 = -2.0 * t1788 + p.a2_q2_origin_z * t1789;
+        let t1802 = (s_a2_q1 * t1800 + c_a2_q1 * t1801)
+            + (p.a2_mount_z * t1791 - p.a2_mount_x * t1792);
+        let t1803 = c_a2_q2 * t1799 - s_a2_q2 * t1798;
+        let t1804 = t1803 + (p.a2_mount_x * t1794 - p.a2_mount_y * t1791);
+        let t1805 = (c_a2_q1 * t1800 - s_a2_q1 * t1801)
+            + (p.a2_mount_y * t1792 - p.a2_mount_z * t1794);
+        let mut h_0_0 = t341;
+        let mut h_1_0 = 0.0;
+        let mut h_1_1 = t341;
+        let mut h_2_0 = 0.0;
+        let mut h_2_1 = 0.0;
+        let mut h_2_2 = t341;
+        let mut h_3_0 = -s_yaw * t346 - c_yaw * t354;
+        let mut h_3_1 = c_yaw * t346 - s_yaw * t354;
+        let mut h_3_2 = 0.0;
+        let mut h_3_3 = s_roll * t355
+            + c_roll * (s_roll * t353
+                    + c_roll * (c_pitch * (-t348 + c_pitch * t340)
+                            - s_pitch * (t351 - s_pitch * t335)));
+        let mut h_4_0 = -s_yaw * t356;
+        let mut h_4_1 = c_yaw * t356;
+        let mut h_4_2 = t354;
+        let mut h_4_3 = s_roll * t350 + c_roll * (c_pitch * t352 - s_pitch * t349);
+        let mut h_4_4 = c_pitch * t349 + s_pitch * t352;
+        let mut h_5_0 = c_yaw * t347 + s_yaw * t358;
+        let mut h_5_1 = s_yaw * t347 - c_yaw * t358;
+        let mut h_5_2 = c_roll * t357;
+        let mut h_5_3 = t355;
+        let mut h_5_4 = t350;
+        let mut h_5_5 = t338;
+        let h_6_0 = -c_yaw * t362 - s_yaw * t364;
+        let h_6_1 = c_yaw * t364 - s_yaw * t362;
+        let h_6_2 = s_roll * t309 + c_roll * t363;
+        let h_6_3 = s_roll * t360 + c_roll * (c_pitch * t361 - s_pitch * t359);
+        let h_6_4 = c_pitch * t359 + s_pitch * t361;
+        let h_6_5 = t360;
+        let h_6_6 = t318;
+        let mut h_7_0 = c_yaw * t370 - s_yaw * t372;
+        let mut h_7_1 = s_yaw * t370 + c_yaw * t372;
+        let mut h_7_2 = s_roll * t312 + c_roll * t371;
+        let mut h_7_3 = s_roll * t369 + c_roll * (c_pitch * t367 - s_pitch * t368);
+        let mut h_7_4 = c_pitch * t368 + s_pitch * t367;
+        let mut h_7_5 = t369;
+        let mut h_7_7 = t303;
+        let h_8_0 = c_yaw * t233 - s_yaw * t235;
+        let h_8_1 = c_yaw * t235 + s_yaw * t233;
+        let h_8_2 = c_roll * t234 + s_roll * t231;
+        let h_8_3 = s_roll * t374 + c_roll * (c_pitch * t236 - s_pitch * t373);
+        let h_8_4 = s_pitch * t236 + c_pitch * t373;
+        let h_8_5 = t374;
+        let h_8_7 = t240;
+        let h_8_8 = t238;
+        let h_9_0 = -c_yaw * t378 - s_yaw * t380;
+        let h_9_1 = c_yaw * t380 - s_yaw * t378;
+        let h_9_2 = s_roll * t275 + c_roll * t379;
+        let h_9_3 = s_roll * t376 + c_roll * (c_pitch * t377 - s_pitch * t375);
+        let h_9_4 = c_pitch * t375 + s_pitch * t377;
+        let h_9_5 = t376;
+        let h_9_9 = t284;
+        let mut h_10_0 = c_yaw * t386 - s_yaw * t388;
+        let mut h_10_1 = s_yaw * t386 + c_yaw * t388;
+        let mut h_10_2 = s_roll * t278 + c_roll * t387;
+        let mut h_10_3 = s_roll * t385 + c_roll * (c_pitch * t383 - s_pitch * t384);
+        let mut h_10_4 = c_pitch * t384 + s_pitch * t383;
+        let mut h_10_5 = t385;
+        let mut h_10_10 = t269;
+        let h_11_0 = c_yaw * t252 - s_yaw * t254;
+        let h_11_1 = c_yaw * t254 + s_yaw * t252;
+        let h_11_2 = c_roll * t253 + s_roll * t250;
+        let h_11_3 = s_roll * t390 + c_roll * (c_pitch * t255 - s_pitch * t389);
+        let h_11_4 = s_pitch * t255 + c_pitch * t389;
+        let h_11_5 = t390;
+        let h_11_10 = t259;
+        let h_11_11 = t257;
+        let inv_d_11 = 1.0 / h_11_11;
+        let l_11_10 = h_11_10 * inv_d_11;
+        h_10_10 -= l_11_10 * h_11_10;
+        h_10_5 -= l_11_10 * h_11_5;
+        h_10_4 -= l_11_10 * h_11_4;
+        h_10_3 -= l_11_10 * h_11_3;
+        h_10_2 -= l_11_10 * h_11_2;
+        h_10_1 -= l_11_10 * h_11_1;
+        h_10_0 -= l_11_10 * h_11_0;
+        let l_11_5 = h_11_5 * inv_d_11;
+        h_5_5 -= l_11_5 * h_11_5;
+        h_5_4 -= l_11_5 * h_11_4;
+        h_5_3 -= l_11_5 * h_11_3;
+        h_5_2 -= l_11_5 * h_11_2;
+        h_5_1 -= l_11_5 * h_11_1;
+        h_5_0 -= l_11_5 * h_11_0;
+        let l_11_4 = h_11_4 * inv_d_11;
+        h_4_4 -= l_11_4 * h_11_4;
+        h_4_3 -= l_11_4 * h_11_3;
+        h_4_2 -= l_11_4 * h_11_2;
+        h_4_1 -= l_11_4 * h_11_1;
+        h_4_0 -= l_11_4 * h_11_0;
+        let l_11_3 = h_11_3 * inv_d_11;
+        h_3_3 -= l_11_3 * h_11_3;
+        h_3_2 -= l_11_3 * h_11_2;
+        h_3_1 -= l_11_3 * h_11_1;
+        h_3_0 -= l_11_3 * h_11_0;
+        let l_11_2 = h_11_2 * inv_d_11;
+        h_2_2 -= l_11_2 * h_11_2;
+        h_2_1 -= l_11_2 * h_11_1;
+        h_2_0 -= l_11_2 * h_11_0;
+        let l_11_1 = h_11_1 * inv_d_11;
+        h_1_1 -= l_11_1 * h_11_1;
+        h_1_0 -= l_11_1 * h_11_0;
+        let l_11_0 = h_11_0 * inv_d_11;
+        h_0_0 -= l_11_0 * h_11_0;
+        let inv_d_10 = 1.0 / h_10_10;
+        let l_10_5 = h_10_5 * inv_d_10;
+        h_5_5 -= l_10_5 * h_10_5;
+        h_5_4 -= l_10_5 * h_10_4;
+        h_5_3 -= l_10_5 * h_10_3;
+        h_5_2 -= l_10_5 * h_10_2;
+        h_5_1 -= l_10_5 * h_10_1;
+        h_5_0 -= l_10_5 * h_10_0;
+        let l_10_4 = h_10_4 * inv_d_10;
+        h_4_4 -= l_10_4 * h_10_4;
+        h_4_3 -= l_10_4 * h_10_3;
+        h_4_2 -= l_10_4 * h_10_2;
+        h_4_1 -= l_10_4 * h_10_1;
+        h_4_0 -= l_10_4 * h_10_0;
+        let l_10_3 = h_10_3 * inv_d_10;
+        h_3_3 -= l_10_3 * h_10_3;
+        h_3_2 -= l_10_3 * h_10_2;
+        h_3_1 -= l_10_3 * h_10_1;
+        h_3_0 -= l_10_3 * h_10_0;
+        let l_10_2 = h_10_2 * inv_d_10;
+        h_2_2 -= l_10_2 * h_10_2;
+        h_2_1 -= l_10_2 * h_10_1;
+        h_2_0 -= l_10_2 * h_10_0;
+        let l_10_1 = h_10_1 * inv_d_10;
+        h_1_1 -= l_10_1 * h_10_1;
+        h_1_0 -= l_10_1 * h_10_0;
+        let l_10_0 = h_10_0 * inv_d_10;
+        h_0_0 -= l_10_0 * h_10_0;
+        let inv_d_9 = 1.0 / h_9_9;
+        let l_9_5 = h_9_5 * inv_d_9;
+        h_5_5 -= l_9_5 * h_9_5;
+        h_5_4 -= l_9_5 * h_9_4;
+        h_5_3 -= l_9_5 * h_9_3;
+        h_5_2 -= l_9_5 * h_9_2;
+        h_5_1 -= l_9_5 * h_9_1;
+        h_5_0 -= l_9_5 * h_9_0;
+        let l_9_4 = h_9_4 * inv_d_9;
+        h_4_4 -= l_9_4 * h_9_4;
+        h_4_3 -= l_9_4 * h_9_3;
+        h_4_2 -= l_9_4 * h_9_2;
+        h_4_1 -= l_9_4 * h_9_1;
+        h_4_0 -= l_9_4 * h_9_0;
+        let l_9_3 = h_9_3 * inv_d_9;
+        h_3_3 -= l_9_3 * h_9_3;
+        h_3_2 -= l_9_3 * h_9_2;
+        h_3_1 -= l_9_3 * h_9_1;
+        h_3_0 -= l_9_3 * h_9_0;
+        let l_9_2 = h_9_2 * inv_d_9;
+        h_2_2 -= l_9_2 * h_9_2;
+        h_2_1 -= l_9_2 * h_9_1;
+        h_2_0 -= l_9_2 * h_9_0;
+        let l_9_1 = h_9_1 * inv_d_9;
+        h_1_1 -= l_9_1 * h_9_1;
+        h_1_0 -= l_9_1 * h_9_0;
+        let l_9_0 = h_9_0 * inv_d_9;
+        h_0_0 -= l_9_0 * h_9_0;
+        let inv_d_8 = 1.0 / h_8_8;
+        let l_8_7 = h_8_7 * inv_d_8;
+        h_7_7 -= l_8_7 * h_8_7;
+        h_7_5 -= l_8_7 * h_8_5;
+        h_7_4 -= l_8_7 * h_8_4;
+        h_7_3 -= l_8_7 * h_8_3;
+        h_7_2 -= l_8_7 * h_8_2;
+        h_7_1 -= l_8_7 * h_8_1;
+        h_7_0 -= l_8_7 * h_8_0;
+        let l_8_5 = h_8_5 * inv_d_8;
+        h_5_5 -= l_8_5 * h_8_5;
+        h_5_4 -= l_8_5 * h_8_4;
+        h_5_3 -= l_8_5 * h_8_3;
+        h_5_2 -= l_8_5 * h_8_2;
+        h_5_1 -= l_8_5 * h_8_1;
+        h_5_0 -= l_8_5 * h_8_0;
+        let l_8_4 = h_8_4 * inv_d_8;
+        h_4_4 -= l_8_4 * h_8_4;
+        h_4_3 -= l_8_4 * h_8_3;
+        h_4_2 -= l_8_4 * h_8_2;
+        h_4_1 -= l_8_4 * h_8_1;
+        h_4_0 -= l_8_4 * h_8_0;
+        let l_8_3 = h_8_3 * inv_d_8;
+        h_3_3 -= l_8_3 * h_8_3;
+        h_3_2 -= l_8_3 * h_8_2;
+        h_3_1 -= l_8_3 * h_8_1;
+        h_3_0 -= l_8_3 * h_8_0;
+        let l_8_2 = h_8_2 * inv_d_8;
+        h_2_2 -= l_8_2 * h_8_2;
+        h_2_1 -= l_8_2 * h_8_1;
+        h_2_0 -= l_8_2 * h_8_0;
+        let l_8_1 = h_8_1 * inv_d_8;
+        h_1_1 -= l_8_1 * h_8_1;
+        h_1_0 -= l_8_1 * h_8_0;
+        let l_8_0 = h_8_0 * inv_d_8;
+        h_0_0 -= l_8_0 * h_8_0;
+        let inv_d_7 = 1.0 / h_7_7;
+        let l_7_5 = h_7_5 * inv_d_7;
+        h_5_5 -= l_7_5 * h_7_5;
+        h_5_4 -= l_7_5 * h_7_4;
+        h_5_3 -= l_7_5 * h_7_3;
+        h_5_2 -= l_7_5 * h_7_2;
+        h_5_1 -= l_7_5 * h_7_1;
+        h_5_0 -= l_7_5 * h_7_0;
+        let l_7_4 = h_7_4 * inv_d_7;
+        h_4_4 -= l_7_4 * h_7_4;
+        h_4_3 -= l_7_4 * h_7_3;
+        h_4_2 -= l_7_4 * h_7_2;
+        h_4_1 -= l_7_4 * h_7_1;
+        h_4_0 -= l_7_4 * h_7_0;
+        let l_7_3 = h_7_3 * inv_d_7;
+        h_3_3 -= l_7_3 * h_7_3;
+        h_3_2 -= l_7_3 * h_7_2;
+        h_3_1 -= l_7_3 * h_7_1;
+        h_3_0 -= l_7_3 * h_7_0;
+        let l_7_2 = h_7_2 * inv_d_7;
+        h_2_2 -= l_7_2 * h_7_2;
+        h_2_1 -= l_7_2 * h_7_1;
+        h_2_0 -= l_7_2 * h_7_0;
+        let l_7_1 = h_7_1 * inv_d_7;
+        h_1_1 -= l_7_1 * h_7_1;
+        h_1_0 -= l_7_1 * h_7_0;
+        let l_7_0 = h_7_0 * inv_d_7;
+        h_0_0 -= l_7_0 * h_7_0;
+        let inv_d_6 = 1.0 / h_6_6;
+        let l_6_5 = h_6_5 * inv_d_6;
+        h_5_5 -= l_6_5 * h_6_5;
+        h_5_4 -= l_6_5 * h_6_4;
+        h_5_3 -= l_6_5 * h_6_3;
+        h_5_2 -= l_6_5 * h_6_2;
+        h_5_1 -= l_6_5 * h_6_1;
+        h_5_0 -= l_6_5 * h_6_0;
+        let l_6_4 = h_6_4 * inv_d_6;
+        h_4_4 -= l_6_4 * h_6_4;
+        h_4_3 -= l_6_4 * h_6_3;
+        h_4_2 -= l_6_4 * h_6_2;
+        h_4_1 -= l_6_4 * h_6_1;
+        h_4_0 -= l_6_4 * h_6_0;
+        let l_6_3 = h_6_3 * inv_d_6;
+        h_3_3 -= l_6_3 * h_6_3;
+        h_3_2 -= l_6_3 * h_6_2;
+        h_3_1 -= l_6_3 * h_6_1;
+        h_3_0 -= l_6_3 * h_6_0;
+        let l_6_2 = h_6_2 * inv_d_6;
+        h_2_2 -= l_6_2 * h_6_2;
+        h_2_1 -= l_6_2 * h_6_1;
+        h_2_0 -= l_6_2 * h_6_0;
+        let l_6_1 = h_6_1 * inv_d_6;
+        h_1_1 -= l_6_1 * h_6_1;
+        h_1_0 -= l_6_1 * h_6_0;
+        let l_6_0 = h_6_0 * inv_d_6;
+        h_0_0 -= l_6_0 * h_6_0;
+        let inv_d_5 = 1.0 / h_5_5;
+        let l_5_4 = h_5_4 * inv_d_5;
+        h_4_4 -= l_5_4 * h_5_4;
+        h_4_3 -= l_5_4 * h_5_3;
+        h_4_2 -= l_5_4 * h_5_2;
+        h_4_1 -= l_5_4 * h_5_1;
+        h_4_0 -= l_5_4 * h_5_0;
+        let l_5_3 = h_5_3 * inv_d_5;
+        h_3_3 -= l_5_3 * h_5_3;
+        h_3_2 -= l_5_3 * h_5_2;
+        h_3_1 -= l_5_3 * h_5_1;
+        h_3_0 -= l_5_3 * h_5_0;
+        let l_5_2 = h_5_2 * inv_d_5;
+        h_2_2 -= l_5_2 * h_5_2;
+        h_2_1 -= l_5_2 * h_5_1;
+        h_2_0 -= l_5_2 * h_5_0;
+        let l_5_1 = h_5_1 * inv_d_5;
+        h_1_1 -= l_5_1 * h_5_1;
+        h_1_0 -= l_5_1 * h_5_0;
+        let l_5_0 = h_5_0 * inv_d_5;
+        h_0_0 -= l_5_0 * h_5_0;
+        let inv_d_4 = 1.0 / h_4_4;
+        let l_4_3 = h_4_3 * inv_d_4;
+        h_3_3 -= l_4_3 * h_4_3;
+        h_3_2 -= l_4_3 * h_4_2;
+        h_3_1 -= l_4_3 * h_4_1;
+        h_3_0 -= l_4_3 * h_4_0;
+        let l_4_2 = h_4_2 * inv_d_4;
+        h_2_2 -= l_4_2 * h_4_2;
+        h_2_1 -= l_4_2 * h_4_1;
+        h_2_0 -= l_4_2 * h_4_0;
+        let l_4_1 = h_4_1 * inv_d_4;
+        h_1_1 -= l_4_1 * h_4_1;
+        h_1_0 -= l_4_1 * h_4_0;
+        let l_4_0 = h_4_0 * inv_d_4;
+        h_0_0 -= l_4_0 * h_4_0;
+        let inv_d_3 = 1.0 / h_3_3;
+        let l_3_2 = h_3_2 * inv_d_3;
+        h_2_2 -= l_3_2 * h_3_2;
+        h_2_1 -= l_3_2 * h_3_1;
+        h_2_0 -= l_3_2 * h_3_0;
+        let l_3_1 = h_3_1 * inv_d_3;
+        h_1_1 -= l_3_1 * h_3_1;
+        h_1_0 -= l_3_1 * h_3_0;
+        let l_3_0 = h_3_0 * inv_d_3;
+        h_0_0 -= l_3_0 * h_3_0;
+        let inv_d_2 = 1.0 / h_2_2;
+        let l_2_1 = h_2_1 * inv_d_2;
+        h_1_1 -= l_2_1 * h_2_1;
+        h_1_0 -= l_2_1 * h_2_0;
+        let l_2_0 = h_2_0 * inv_d_2;
+        h_0_0 -= l_2_0 * h_2_0;
+        let inv_d_1 = 1.0 / h_1_1;
+        let l_1_0 = h_1_0 * inv_d_1;
+        h_0_0 -= l_1_0 * h_1_0;
+        let inv_d_0 = 1.0 / h_0_0;
+        let mut x_0 = -(c_yaw * t591 - s_yaw * t593) + tau_x;
+        let mut x_1 = -(s_yaw * t591 + c_yaw * t593) + tau_y;
+        let mut x_2 = -((-t206 - t203 - t200 - t197) + (s_roll * t586 + c_roll * t592))
+            - (-p.gravity_z * t341 + (-t205 - t202 - t199 - t196)) + tau_z;
+        let mut x_3 = -(s_roll * t589 + c_roll * (c_pitch * t590 - s_pitch * t588)) + tau_yaw;
+        let mut x_4 = -((t397 * t206 + t405 * t203 + t413 * t200 + t421 * t197 - t391 * t206
+                    - t206 * t50 - t399 * t203 - t203 * t43 - t407 * t200 - t200 * t36 - t415 * t197
+                    - t197 * t29)
+                + (c_pitch * t588 + s_pitch * t590))
+            - (-(p.gravity_z * t344 - t347 * t3) + (c_roll * t596 - s_roll * t597)) + tau_roll;
+        let mut x_5 = -((t393 * t206 + t395 * t206 + t401 * t203 + t403 * t203 + t409 * t200
+                    + t411 * t200 + t417 * t197 + t419 * t197)
+                + t589)
+            - (-(-t17 * t342 - t16 * t345) + (c_pitch * t594 - s_pitch * t595)) + tau_pitch;
+        let mut x_6 = -t582 + (t16 * s_a1_q1 + c_a1_q1 * t3) * t308 + tau_a1_q1;
+        let mut x_7 = -t574 + (-t90 * t307 - t89 * t226) + tau_a1_q2;
+        let mut x_8 = -t520 - (t89 * s_a1_q3 + t90 * c_a1_q3) * t115 + tau_a1_q3;
+        let mut x_9 = -t564 + (t16 * s_a2_q1 + c_a2_q1 * t3) * t274 + tau_a2_q1;
+        let mut x_10 = -t556 + (-t160 * t273 - t159 * t245) + tau_a2_q2;
+        let mut x_11 = -t547 - (t159 * s_a2_q3 + t160 * c_a2_q3) * t185 + tau_a2_q3;
+        x_10 -= l_11_10 * x_11;
+        x_5 -= l_11_5 * x_11;
+        x_4 -= l_11_4 * x_11;
+        x_3 -= l_11_3 * x_11;
+        x_2 -= l_11_2 * x_11;
+        x_1 -= l_11_1 * x_11;
+        x_0 -= l_11_0 * x_11;
+        x_5 -= l_10_5 * x_10;
+        x_4 -= l_10_4 * x_10;
+        x_3 -= l_10_3 * x_10;
+        x_2 -= l_10_2 * x_10;
+        x_1 -= l_10_1 * x_10;
+        x_0 -= l_10_0 * x_10;
+        x_5 -= l_9_5 * x_9;
+        x_4 -= l_9_4 * x_9;
+        x_3 -= l_9_3 * x_9;
+        x_2 -= l_9_2 * x_9;
+        x_1 -= l_9_1 * x_9;
+        x_0 -= l_9_0 * x_9;
+        x_7 -= l_8_7 * x_8;
+        x_5 -= l_8_5 * x_8;
+        x_4 -= l_8_4 * x_8;
+        x_3 -= l_8_3 * x_8;
+        x_2 -= l_8_2 * x_8;
+        x_1 -= l_8_1 * x_8;
+        x_0 -= l_8_0 * x_8;
+        x_5 -= l_7_5 * x_7;
+        x_4 -= l_7_4 * x_7;
+        x_3 -= l_7_3 * x_7;
+        x_2 -= l_7_2 * x_7;
+        x_1 -= l_7_1 * x_7;
+        x_0 -= l_7_0 * x_7;
+        x_5 -= l_6_5 * x_6;
+        x_4 -= l_6_4 * x_6;
+        x_3 -= l_6_3 * x_6;
+        x_2 -= l_6_2 * x_6;
+        x_1 -= l_6_1 * x_6;
+        x_0 -= l_6_0 * x_6;
+        x_4 -= l_5_4 * x_5;
+        x_3 -= l_5_3 * x_5;
+        x_2 -= l_5_2 * x_5;
+        x_1 -= l_5_1 * x_5;
+        x_0 -= l_5_0 * x_5;
+        x_3 -= l_4_3 * x_4;
+        x_2 -= l_4_2 * x_4;
+        x_1 -= l_4_1 * x_4;
+        x_0 -= l_4_0 * x_4;
+        x_2 -= l_3_2 * x_3;
+        x_1 -= l_3_1 * x_3;
+        x_0 -= l_3_0 * x_3;
+        x_1 -= l_2_1 * x_2;
+        x_0 -= l_2_0 * x_2;
+        x_0 -= l_1_0 * x_1;
+        x_0 *= inv_d_0;
+        x_1 *= inv_d_1;
+        x_2 *= inv_d_2;
+        x_3 *= inv_d_3;
+        x_4 *= inv_d_4;
+        x_5 *= inv_d_5;
+        x_6 *= inv_d_6;
+        x_7 *= inv_d_7;
+        x_8 *= inv_d_8;
+        x_9 *= inv_d_9;
+        x_10 *= inv_d_10;
+        x_11 *= inv_d_11;
+        x_1 -= l_1_0 * x_0;
+        x_2 -= l_2_0 * x_0;
+        x_2 -= l_2_1 * x_1;
+        x_3 -= l_3_0 * x_0;
+        x_3 -= l_3_1 * x_1;
+        x_3 -= l_3_2 * x_2;
+        x_4 -= l_4_0 * x_0;
+        x_4 -= l_4_1 * x_1;
+        x_4 -= l_4_2 * x_2;
+        x_4 -= l_4_3 * x_3;
+        x_5 -= l_5_0 * x_0;
+        x_5 -= l_5_1 * x_1;
+        x_5 -= l_5_2 * x_2;
+        x_5 -= l_5_3 * x_3;
+        x_5 -= l_5_4 * x_4;
+        x_6 -= l_6_0 * x_0;
+        x_6 -= l_6_1 * x_1;
+        x_6 -= l_6_2 * x_2;
+        x_6 -= l_6_3 * x_3;
+        x_6 -= l_6_4 * x_4;
+        x_6 -= l_6_5 * x_5;
+        x_7 -= l_7_0 * x_0;
+        x_7 -= l_7_1 * x_1;
+        x_7 -= l_7_2 * x_2;
+        x_7 -= l_7_3 * x_3;
+        x_7 -= l_7_4 * x_4;
+        x_7 -= l_7_5 * x_5;
+        x_8 -= l_8_0 * x_0;
+        x_8 -= l_8_1 * x_1;
+        x_8 -= l_8_2 * x_2;
+        x_8 -= l_8_3 * x_3;
+        x_8 -= l_8_4 * x_4;
+        x_8 -= l_8_5 * x_5;
+        x_8 -= l_8_7 * x_7;
+        x_9 -= l_9_0 * x_0;
+        x_9 -= l_9_1 * x_1;
+        x_9 -= l_9_2 * x_2;
+        x_9 -= l_9_3 * x_3;
+        x_9 -= l_9_4 * x_4;
+        x_9 -= l_9_5 * x_5;
+        x_10 -= l_10_0 * x_0;
+        x_10 -= l_10_1 * x_1;
+        x_10 -= l_10_2 * x_2;
+        x_10 -= l_10_3 * x_3;
+        x_10 -= l_10_4 * x_4;
+        x_10 -= l_10_5 * x_5;
+        x_11 -= l_11_0 * x_0;
+        x_11 -= l_11_1 * x_1;
+        x_11 -= l_11_2 * x_2;
+        x_11 -= l_11_3 * x_3;
+        x_11 -= l_11_4 * x_4;
+        x_11 -= l_11_5 * x_5;
+        x_11 -= l_11_10 * x_10;
+        qdd[0] = x_0;
+        qdd[1] = x_1;
+        qdd[2] = x_2;
+        qdd[3] = x_3;
+        qdd[4] = x_4;
+        qdd[5] = x_5;
+        qdd[6] = x_6;
+        qdd[7] = x_7;
+        qdd[8] = x_8;
+        qdd[9] = x_9;
+        qdd[10] = x_10;
+        qdd[11] = x_11;
+        let x_ddot = qdd[0];
+        let y_ddot = qdd[1];
+        let z_ddot = qdd[2];
+        let yaw_ddot = qdd[3];
+        let roll_ddot = qdd[4];
+        let pitch_ddot = qdd[5];
+        let a1_q1_ddot = qdd[6];
+        let a1_q2_ddot = qdd[7];
+        let a1_q3_ddot = qdd[8];
+        let a2_q1_ddot = qdd[9];
+        let a2_q2_ddot = qdd[10];
+        let a2_q3_ddot = qdd[11];
+        let t598 = -p.gravity_z + z_ddot;
+        let t599 = c_yaw * x_ddot + s_yaw * y_ddot;
+        let t600 = c_yaw * y_ddot - s_yaw * x_ddot;
+        let t601 = t423 + s_roll * yaw_ddot;
+        let t602 = -t424 + c_roll * yaw_ddot;
+        let t603 = c_roll * t600 + s_roll * t598;
+        let t604 = c_roll * t598 - s_roll * t600;
+        let t605 = c_pitch * roll_ddot - s_pitch * t602;
+        let t606 = s_pitch * roll_ddot + c_pitch * t602;
+        let t607 = -t425 + t605;
+        let t608 = t426 + t606;
+        let t609 = c_pitch * t599 - s_pitch * t604;
+        let t610 = s_pitch * t599 + c_pitch * t604;
+        let t611 = t601 + pitch_ddot;
+        let t612 = t429 + (t609 + (p.a1_mount_z * t611 - p.a1_mount_y * t608));
+        let t613 = t430 + (t603 + (p.a1_mount_x * t608 - p.a1_mount_z * t607));
+        let t614 = t432 + (t610 + (p.a1_mount_y * t607 - p.a1_mount_x * t611));
+        let t615 = c_a1_q1 * t607 + s_a1_q1 * t611;
+        let t616 = c_a1_q1 * t611 - s_a1_q1 * t607;
+        let t617 = t436 + t615;
+        let t618 = -t437 + t616;
+        let t619 = c_a1_q1 * t612 + s_a1_q1 * t613;
+        let t620 = c_a1_q1 * t613 - s_a1_q1 * t612;
+        let t621 = t608 + a1_q1_ddot;
+        let t622 = t442 + (t619 + p.a1_q2_origin_z * t618);
+        let t623 = t443 + (t620 - p.a1_q2_origin_z * t617);
+        let t624 = t444 + t614;
+        let t625 = c_a1_q2 * t617 - s_a1_q2 * t621;
+        let t626 = s_a1_q2 * t617 + c_a1_q2 * t621;
+        let t627 = -t448 + t625;
+        let t628 = t449 + t626;
+        let t629 = c_a1_q2 * t622 - s_a1_q2 * t624;
+        let t630 = s_a1_q2 * t622 + c_a1_q2 * t624;
+        let t631 = t618 + a1_q2_ddot;
+        let t632 = t453 + t629;
+        let t633 = t455 + (t630 - p.a1_q3_origin_x * t631);
+        let t634 = t458 + (s_a1_q3 * t627 + c_a1_q3 * t628);
+        let t635 = c_a1_q3 * t632 - s_a1_q3 * t633;
+        let t636 = s_a1_q3 * t632 + c_a1_q3 * t633;
+        let t637 = t631 + a1_q3_ddot;
+        let t638 = t460 + (t609 + (p.a2_mount_z * t611 - p.a2_mount_y * t608));
+        let t639 = t461 + (t603 + (p.a2_mount_x * t608 - p.a2_mount_z * t607));
+        let t640 = t463 + (t610 + (p.a2_mount_y * t607 - p.a2_mount_x * t611));
+        let t641 = c_a2_q1 * t607 + s_a2_q1 * t611;
+        let t642 = c_a2_q1 * t611 - s_a2_q1 * t607;
+        let t643 = t467 + t641;
+        let t644 = -t468 + t642;
+        let t645 = c_a2_q1 * t638 + s_a2_q1 * t639;
+        let t646 = c_a2_q1 * t639 - s_a2_q1 * t638;
+        let t647 = t608 + a2_q1_ddot;
+        let t648 = t473 + (t645 + p.a2_q2_origin_z * t644);
+        let t649 = t474 + (t646 - p.a2_q2_origin_z * t643);
+        let t650 = t475 + t640;
+        let t651 = c_a2_q2 * t643 - s_a2_q2 * t647;
+        let t652 = s_a2_q2 * t643 + c_a2_q2 * t647;
+        let t653 = -t479 + t651;
+        let t654 = t480 + t652;
+        let t655 = c_a2_q2 * t648 - s_a2_q2 * t650;
+        let t656 = s_a2_q2 * t648 + c_a2_q2 * t650;
+        let t657 = t644 + a2_q2_ddot;
+        let t658 = t484 + t655;
+        let t659 = t486 + (t656 - p.a2_q3_origin_x * t657);
+        let t660 = t489 + (s_a2_q3 * t653 + c_a2_q3 * t654);
+        let t661 = c_a2_q3 * t658 - s_a2_q3 * t659;
+        let t662 = s_a2_q3 * t658 + c_a2_q3 * t659;
+        let t663 = t657 + a2_q3_ddot;
+        let t664 = p.platform_mass * t609;
+        let t665 = t495 + (t619 + p.a1_q1_com_z * t618);
+        let t666 = t496 + (t620 - p.a1_q1_com_z * t617);
+        let t667 = t504 + (t623 + p.a1_q2_com_x * t628);
+        let t668 = t505 + (t630 - p.a1_q2_com_x * t631);
+        let t669 = t511 + t635;
+        let t670 = t512 + ((t454 + (t623 + p.a1_q3_origin_x * t628)) + p.a1_q3_com_x * t634);
+        let t671 = t513 + (t636 - p.a1_q3_com_x * t637);
+        let t672 = t670 * t115 + (t519 + p.a1_q3_inertia_zz * t634);
+        let t673 = t522 + (t645 + p.a2_q1_com_z * t644);
+        let t674 = t523 + (t646 - p.a2_q1_com_z * t643);
+        let t675 = t531 + (t649 + p.a2_q2_com_x * t654);
+        let t676 = t532 + (t656 - p.a2_q2_com_x * t657);
+        let t677 = t538 + t661;
+        let t678 = t539 + ((t485 + (t649 + p.a2_q3_origin_x * t654)) + p.a2_q3_com_x * t660);
+        let t679 = t540 + (t662 - p.a2_q3_com_x * t663);
+        let t680 = t678 * t185 + (t546 + p.a2_q3_inertia_zz * t660);
+        let t681 = t677 * t182;
+        let t682 = t679 * t183;
+        let t683 = t679 * t182;
+        let t684 = t677 * t183;
+        let t685 = t683 - t684;
+        let t686 = s_a2_q3 * t680;
+        let t687 = c_a2_q3 * t680;
+        let t688 = p.a2_q2_mass * (t530 + t655) + (t681 + t682);
+        let t689 = p.a2_q2_mass * t675 + p.a2_q3_mass * t678;
+        let t690 = p.a2_q2_mass * t676 + t685;
+        let t691 = t535 + (t550 + t686);
+        let t692 = (t675 * t163 + (t537 + p.a2_q2_inertia_zz * t654))
+            + ((-t551 + t687) + t678 * t184);
+        let t693 = c_a2_q2 * t688;
+        let t694 = s_a2_q2 * t690;
+        let t695 = t693 + t694;
+        let t696 = c_a2_q2 * t690;
+        let t697 = s_a2_q2 * t688;
+        let t698 = c_a2_q2 * t691;
+        let t699 = s_a2_q2 * t692;
+        let t700 = c_a2_q2 * t692;
+        let t701 = s_a2_q2 * t691;
+        let t702 = p.a2_q1_mass * t673 + t695;
+        let t703 = p.a2_q1_mass * t674 + t689;
+        let t704 = p.a2_q1_mass * (t524 + t640) + (t696 - t697);
+        let t705 = (-t674 * t142 + (-t527 + p.a2_q1_inertia_xx * t643))
+            + ((t698 + t699) - p.a2_q2_origin_z * t689);
+        let t706 = (t673 * t142 + (t528 + p.a2_q1_inertia_yy * t644))
+            + (((-t676 * t163 + (-t536 + p.a2_q2_inertia_yy * t657))
+                        + ((-t679 * t185 + (-t545 + p.a2_q3_inertia_yy * t663))
+                                - p.a2_q3_origin_x * t685))
+                    + p.a2_q2_origin_z * t695);
+        let t707 = c_a2_q1 * t702;
+        let t708 = s_a2_q1 * t703;
+        let t709 = t707 - t708;
+        let t710 = s_a2_q1 * t702;
+        let t711 = c_a2_q1 * t703;
+        let t712 = t710 + t711;
+        let t713 = c_a2_q1 * t705;
+        let t714 = s_a2_q1 * t706;
+        let t715 = s_a2_q1 * t705;
+        let t716 = c_a2_q1 * t706;
+        let t717 = t669 * t112;
+        let t718 = t671 * t113;
+        let t719 = t671 * t112;
+        let t720 = t669 * t113;
+        let t721 = t719 - t720;
+        let t722 = s_a1_q3 * t672;
+        let t723 = c_a1_q3 * t672;
+        let t724 = p.a1_q2_mass * (t503 + t629) + (t717 + t718);
+        let t725 = p.a1_q2_mass * t667 + p.a1_q3_mass * t670;
+        let t726 = p.a1_q2_mass * t668 + t721;
+        let t727 = t508 + (t568 + t722);
+        let t728 = (t667 * t93 + (t510 + p.a1_q2_inertia_zz * t628))
+            + ((-t569 + t723) + t670 * t114);
+        let t729 = c_a1_q2 * t724;
+        let t730 = s_a1_q2 * t726;
+        let t731 = t729 + t730;
+        let t732 = c_a1_q2 * t726;
+        let t733 = s_a1_q2 * t724;
+        let t734 = c_a1_q2 * t727;
+        let t735 = s_a1_q2 * t728;
+        let t736 = c_a1_q2 * t728;
+        let t737 = s_a1_q2 * t727;
+        let t738 = p.a1_q1_mass * t665 + t731;
+        let t739 = p.a1_q1_mass * t666 + t725;
+        let t740 = p.a1_q1_mass * (t497 + t614) + (t732 - t733);
+        let t741 = (-t666 * t72 + (-t500 + p.a1_q1_inertia_xx * t617))
+            + ((t734 + t735) - p.a1_q2_origin_z * t725);
+        let t742 = (t665 * t72 + (t501 + p.a1_q1_inertia_yy * t618))
+            + (((-t668 * t93 + (-t509 + p.a1_q2_inertia_yy * t631))
+                        + ((-t671 * t115 + (-t518 + p.a1_q3_inertia_yy * t637))
+                                - p.a1_q3_origin_x * t721))
+                    + p.a1_q2_origin_z * t731);
+        let t743 = c_a1_q1 * t738;
+        let t744 = s_a1_q1 * t739;
+        let t745 = t743 - t744;
+        let t746 = s_a1_q1 * t738;
+        let t747 = c_a1_q1 * t739;
+        let t748 = t746 + t747;
+        let t749 = c_a1_q1 * t741;
+        let t750 = s_a1_q1 * t742;
+        let t751 = s_a1_q1 * t741;
+        let t752 = c_a1_q1 * t742;
+        let t753 = (t664 + t709) + t745;
+        let t754 = (p.platform_mass * t603 + t712) + t748;
+        let t755 = (p.platform_mass * t610 + t704) + t740;
+        let t756 = ((t491 + p.platform_inertia_xx * t607)
+                + ((t713 - t714) + (p.a2_mount_y * t704 - p.a2_mount_z * t712)))
+            + ((t749 - t750) + (p.a1_mount_y * t740 - p.a1_mount_z * t748));
+        let t757 = ((t494 + p.platform_inertia_zz * t608)
+                + ((t529 + (t700 - t701)) + (p.a2_mount_x * t712 - p.a2_mount_y * t709)))
+            + ((t502 + (t736 - t737)) + (p.a1_mount_x * t748 - p.a1_mount_y * t745));
+        let t758 = c_pitch * t753;
+        let t759 = s_pitch * t755;
+        let t760 = t758 + t759;
+        let t761 = c_pitch * t755;
+        let t762 = s_pitch * t753;
+        let t763 = t761 - t762;
+        let t764 = c_pitch * t757;
+        let t765 = s_pitch * t756;
+        let t766 = c_roll * t754;
+        let t767 = s_roll * t763;
+        let t768 = t766 - t767;
+        let t785 = -t599;
+        let t786 = c_roll * t785;
+        let t787 = c_pitch * t600 + t785 * t10;
+        let t788 = c_a2_q1 * t787 + s_a2_q1 * t786;
+        let t789 = s_pitch * t600 - t785 * t6;
+        let t790 = c_a2_q2 * t788 - s_a2_q2 * t789;
+        let t791 = s_a2_q2 * t788 + c_a2_q2 * t789;
+        let t792 = c_a2_q3 * t790 - s_a2_q3 * t791;
+        let t793 = s_a2_q3 * t790 + c_a2_q3 * t791;
+        let t794 = p.a2_q2_mass * t790 + (t792 * t182 + t793 * t183);
+        let t795 = t793 * t182 - t792 * t183;
+        let t796 = p.a2_q2_mass * t791 + t795;
+        let t797 = c_a2_q2 * t794 + s_a2_q2 * t796;
+        let t798 = p.a2_q1_mass * t788 + t797;
+        let t799 = c_a2_q1 * t786 - s_a2_q1 * t787;
+        let t800 = p.a2_q2_mass * t799 + p.a2_q3_mass * t799;
+        let t801 = p.a2_q1_mass * t799 + t800;
+        let t802 = c_a2_q1 * t798 - s_a2_q1 * t801;
+        let t803 = c_a1_q1 * t787 + s_a1_q1 * t786;
+        let t804 = c_a1_q2 * t803 - s_a1_q2 * t789;
+        let t805 = s_a1_q2 * t803 + c_a1_q2 * t789;
+        let t806 = c_a1_q3 * t804 - s_a1_q3 * t805;
+        let t807 = s_a1_q3 * t804 + c_a1_q3 * t805;
+        let t808 = p.a1_q2_mass * t804 + (t806 * t112 + t807 * t113);
+        let t809 = t807 * t112 - t806 * t113;
+        let t810 = p.a1_q2_mass * t805 + t809;
+        let t811 = c_a1_q2 * t808 + s_a1_q2 * t810;
+        let t812 = p.a1_q1_mass * t803 + t811;
+        let t813 = c_a1_q1 * t786 - s_a1_q1 * t787;
+        let t814 = p.a1_q2_mass * t813 + p.a1_q3_mass * t813;
+        let t815 = p.a1_q1_mass * t813 + t814;
+        let t816 = c_a1_q1 * t812 - s_a1_q1 * t815;
+        let t817 = (p.platform_mass * t787 + t802) + t816;
+        let t818 = p.a2_q1_mass * t789 + (c_a2_q2 * t796 - s_a2_q2 * t794);
+        let t819 = p.a1_q1_mass * t789 + (c_a1_q2 * t810 - s_a1_q2 * t808);
+        let t820 = (p.platform_mass * t789 + t818) + t819;
+        let t821 = c_pitch * t817 + s_pitch * t820;
+        let t822 = s_a2_q1 * t798 + c_a2_q1 * t801;
+        let t823 = s_a1_q1 * t812 + c_a1_q1 * t815;
+        let t824 = (p.platform_mass * t786 + t822) + t823;
+        let t825 = c_pitch * t820 - s_pitch * t817;
+        let t826 = c_roll * t824 - s_roll * t825;
+        let t827 = t799 * t185;
+        let t828 = t799 * t163 + (c_a2_q3 * t827 + t799 * t184);
+        let t829 = -t799 * t142 + ((t827 * t176 + s_a2_q2 * t828) - p.a2_q2_origin_z * t800);
+        let t830 = t793 * t185;
+        let t831 = -t791 * t163 + (-t830 - p.a2_q3_origin_x * t795);
+        let t832 = t788 * t142 + (t831 + p.a2_q2_origin_z * t797);
+        let t833 = t813 * t115;
+        let t834 = t813 * t93 + (c_a1_q3 * t833 + t813 * t114);
+        let t835 = -t813 * t72 + ((t833 * t106 + s_a1_q2 * t834) - p.a1_q2_origin_z * t814);
+        let t836 = t807 * t115;
+        let t837 = -t805 * t93 + (-t836 - p.a1_q3_origin_x * t809);
+        let t838 = t803 * t72 + (t837 + p.a1_q2_origin_z * t811);
+        let t839 = ((s_a2_q1 * t829 + c_a2_q1 * t832) + (p.a2_mount_z * t802 - p.a2_mount_x * t818))
+            + ((s_a1_q1 * t835 + c_a1_q1 * t838) + (p.a1_mount_z * t816 - p.a1_mount_x * t819));
+        let t840 = c_a2_q2 * t828 - t827 * t177;
+        let t841 = c_a1_q2 * t834 - t833 * t107;
+        let t842 = (t840 + (p.a2_mount_x * t822 - p.a2_mount_y * t802))
+            + (t841 + (p.a1_mount_x * t823 - p.a1_mount_y * t816));
+        let t843 = ((c_a2_q1 * t829 - s_a2_q1 * t832) + (p.a2_mount_y * t818 - p.a2_mount_z * t822))
+            + ((c_a1_q1 * t835 - s_a1_q1 * t838) + (p.a1_mount_y * t819 - p.a1_mount_z * t823));
+        let t844 = -t603;
+        let t845 = c_pitch * t844;
+        let t846 = s_pitch * t844;
+        let t847 = t846;
+        let t855 = -t601;
+        let t856 = pitch_dot * t848 + c_pitch * t855;
+        let t857 = ((t133 * t0 + w_platform_y * t853) - (w_platform_z * t854 - t130 * t851))
+            + (-t847 + (p.a2_mount_z * t602 - p.a2_mount_y * t856));
+        let t860 = pitch_dot * t851 - s_pitch * t855;
+        let t861 = ((w_platform_z * t859 - t129 * t851) - (t133 * t848 + w_platform_x * t853))
+            + (t604 + (p.a2_mount_x * t856 - p.a2_mount_z * t860));
+        let t862 = c_a2_q1 * t857 + s_a2_q1 * t861;
+        let t863 = -a2_q1_dot * t850 + (c_a2_q1 * t602 - s_a2_q1 * t860);
+        let t864 = (t850 * t144 - t851 * t145) + (t862 + p.a2_q1_com_z * t863);
+        let t868 = (t850 * t153 - t851 * t154) + (t862 + p.a2_q2_origin_z * t863);
+        let t869 = t845;
+        let t870 = ((t130 * t848 + w_platform_x * t854) - (t129 * t0 + w_platform_y * t859))
+            + (t869 + (p.a2_mount_y * t860 - p.a2_mount_x * t602));
+        let t871 = (-2.0 * (t867 * t152 + t850 * t154)) + t870;
+        let t872 = c_a2_q2 * t868 - s_a2_q2 * t871;
+        let t875 = t872 + (-2.0 * (t865 * t174 + t867 * t173));
+        let t876 = s_a2_q2 * t868 + c_a2_q2 * t871;
+        let t877 = (t873 * t174 + t865 * t175) + (t876 - p.a2_q3_origin_x * t863);
+        let t878 = (-2.0 * (t874 * t187 + t867 * t188)) + (c_a2_q3 * t875 - s_a2_q3 * t877);
+        let t881 = (t879 * t187 + t874 * t186)
+            + ((s_a2_q3 * t875 + c_a2_q3 * t877) - p.a2_q3_com_x * t863);
+        let t882 = p.a2_q2_mass * ((-2.0 * (t865 * t165 + t867 * t166)) + t872)
+            + (t878 * t182 + t881 * t183);
+        let t883 = (t873 * t165 + t865 * t164) + (t876 - p.a2_q2_com_x * t863);
+        let t884 = t881 * t182 - t878 * t183;
+        let t885 = p.a2_q2_mass * t883 + t884;
+        let t886 = c_a2_q2 * t882 + s_a2_q2 * t885;
+        let t887 = p.a2_q1_mass * t864 + t886;
+        let t888 = c_a2_q1 * t861 - s_a2_q1 * t857;
+        let t889 = a2_q1_dot * t867 + (c_a2_q1 * t860 + s_a2_q1 * t602);
+        let t890 = (t867 * t144 - t851 * t143) + (t888 - p.a2_q1_com_z * t889);
+        let t891 = (t867 * t153 - t851 * t152) + (t888 - p.a2_q2_origin_z * t889);
+        let t892 = a2_q2_dot * t873 + (s_a2_q2 * t889 + c_a2_q2 * t856);
+        let t893 = (t873 * t166 + t867 * t164) + (t891 + p.a2_q2_com_x * t892);
+        let t894 = a2_q3_dot * t879
+            + (s_a2_q3 * (-a2_q2_dot * t865 + (c_a2_q2 * t889 - s_a2_q2 * t856)) + c_a2_q3 * t892);
+        let t895 = (t879 * t188 + t867 * t186)
+            + (((t873 * t173 + t867 * t175) + (t891 + p.a2_q3_origin_x * t892))
+                    + p.a2_q3_com_x * t894);
+        let t896 = p.a2_q2_mass * t893 + p.a2_q3_mass * t895;
+        let t897 = p.a2_q1_mass * t890 + t896;
+        let t898 = c_a2_q1 * t887 - s_a2_q1 * t897;
+        let t904 = ((t63 * t0 + w_platform_y * t902) - (w_platform_z * t903 - t60 * t851))
+            + (-t847 + (p.a1_mount_z * t602 - p.a1_mount_y * t856));
+        let t907 = ((w_platform_z * t906 - t59 * t851) - (t63 * t848 + w_platform_x * t902))
+            + (t604 + (p.a1_mount_x * t856 - p.a1_mount_z * t860));
+        let t908 = c_a1_q1 * t904 + s_a1_q1 * t907;
+        let t909 = -a1_q1_dot * t900 + (c_a1_q1 * t602 - s_a1_q1 * t860);
+        let t910 = (t900 * t74 - t851 * t75) + (t908 + p.a1_q1_com_z * t909);
+        let t914 = (t900 * t83 - t851 * t84) + (t908 + p.a1_q2_origin_z * t909);
+        let t915 = ((t60 * t848 + w_platform_x * t903) - (t59 * t0 + w_platform_y * t906))
+            + (t869 + (p.a1_mount_y * t860 - p.a1_mount_x * t602));
+        let t916 = (-2.0 * (t913 * t82 + t900 * t84)) + t915;
+        let t917 = c_a1_q2 * t914 - s_a1_q2 * t916;
+        let t920 = t917 + (-2.0 * (t911 * t104 + t913 * t103));
+        let t921 = s_a1_q2 * t914 + c_a1_q2 * t916;
+        let t922 = (t918 * t104 + t911 * t105) + (t921 - p.a1_q3_origin_x * t909);
+        let t923 = (-2.0 * (t919 * t117 + t913 * t118)) + (c_a1_q3 * t920 - s_a1_q3 * t922);
+        let t926 = (t924 * t117 + t919 * t116)
+            + ((s_a1_q3 * t920 + c_a1_q3 * t922) - p.a1_q3_com_x * t909);
+        let t927 = p.a1_q2_mass * ((-2.0 * (t911 * t95 + t913 * t96)) + t917)
+            + (t923 * t112 + t926 * t113);
+        let t928 = (t918 * t95 + t911 * t94) + (t921 - p.a1_q2_com_x * t909);
+        let t929 = t926 * t112 - t923 * t113;
+        let t930 = p.a1_q2_mass * t928 + t929;
+        let t931 = c_a1_q2 * t927 + s_a1_q2 * t930;
+        let t932 = p.a1_q1_mass * t910 + t931;
+        let t933 = c_a1_q1 * t907 - s_a1_q1 * t904;
+        let t934 = a1_q1_dot * t913 + (c_a1_q1 * t860 + s_a1_q1 * t602);
+        let t935 = (t913 * t74 - t851 * t73) + (t933 - p.a1_q1_com_z * t934);
+        let t936 = (t913 * t83 - t851 * t82) + (t933 - p.a1_q2_origin_z * t934);
+        let t937 = a1_q2_dot * t918 + (s_a1_q2 * t934 + c_a1_q2 * t856);
+        let t938 = (t918 * t96 + t913 * t94) + (t936 + p.a1_q2_com_x * t937);
+        let t939 = a1_q3_dot * t924
+            + (s_a1_q3 * (-a1_q2_dot * t911 + (c_a1_q2 * t934 - s_a1_q2 * t856)) + c_a1_q3 * t937);
+        let t940 = (t924 * t118 + t913 * t116)
+            + (((t918 * t103 + t913 * t105) + (t936 + p.a1_q3_origin_x * t937))
+                    + p.a1_q3_com_x * t939);
+        let t941 = p.a1_q2_mass * t938 + p.a1_q3_mass * t940;
+        let t942 = p.a1_q1_mass * t935 + t941;
+        let t943 = c_a1_q1 * t932 - s_a1_q1 * t942;
+        let t944 = (-p.platform_mass * t846 + t898) + t943;
+        let t945 = p.a2_q1_mass * (t870 + (-2.0 * (t867 * t143 + t850 * t145)))
+            + (c_a2_q2 * t885 - s_a2_q2 * t882);
+        let t946 = p.a1_q1_mass * (t915 + (-2.0 * (t913 * t73 + t900 * t75)))
+            + (c_a1_q2 * t930 - s_a1_q2 * t927);
+        let t947 = (p.platform_mass * t845 + t945) + t946;
+        let t948 = c_pitch * t944 + s_pitch * t947;
+        let t949 = s_a2_q1 * t887 + c_a2_q1 * t897;
+        let t950 = s_a1_q1 * t932 + c_a1_q1 * t942;
+        let t951 = (p.platform_mass * t604 + t949) + t950;
+        let t952 = c_pitch * t947 - s_pitch * t944;
+        let t953 = (-s_roll * t754 + c_roll * t951) - (c_roll * t763 + s_roll * t952);
+        let t963 = t895 * t185 + ((t879 * t189 + t867 * t190) + p.a2_q3_inertia_zz * t894);
+        let t964 = ((t865 * t172 + t867 * t170) - (t865 * t167 + t867 * t169))
+            + (c_a2_q3 * t962 + s_a2_q3 * t963);
+        let t965 = (t893 * t163 + ((t873 * t167 + t867 * t168) + p.a2_q2_inertia_zz * t892))
+            + ((-s_a2_q3 * t962 + c_a2_q3 * t963) + t895 * t184);
+        let t966 = (-t890 * t142 + (-(t867 * t151 - t851 * t149) + p.a2_q1_inertia_xx * t889))
+            + ((c_a2_q2 * t964 + s_a2_q2 * t965) - p.a2_q2_origin_z * t896);
+        let t967 = -t881 * t185 + (-(t879 * t192 + t874 * t193) + p.a2_q3_inertia_yy * t863);
+        let t968 = (-t883 * t163 + (-(t873 * t170 + t865 * t171) + p.a2_q2_inertia_yy * t863))
+            + (t967 - p.a2_q3_origin_x * t884);
+        let t969 = (t864 * t142 + ((t850 * t148 - t851 * t146) + p.a2_q1_inertia_yy * t863))
+            + (t968 + p.a2_q2_origin_z * t886);
+        let t971 = t940 * t115 + ((t924 * t119 + t913 * t120) + p.a1_q3_inertia_zz * t939);
+        let t972 = ((t911 * t102 + t913 * t100) - (t911 * t97 + t913 * t99))
+            + (c_a1_q3 * t970 + s_a1_q3 * t971);
+        let t973 = (t938 * t93 + ((t918 * t97 + t913 * t98) + p.a1_q2_inertia_zz * t937))
+            + ((-s_a1_q3 * t970 + c_a1_q3 * t971) + t940 * t114);
+        let t974 = (-t935 * t72 + (-(t913 * t81 - t851 * t79) + p.a1_q1_inertia_xx * t934))
+            + ((c_a1_q2 * t972 + s_a1_q2 * t973) - p.a1_q2_origin_z * t941);
+        let t975 = -t926 * t115 + (-(t924 * t122 + t919 * t123) + p.a1_q3_inertia_yy * t909);
+        let t976 = (-t928 * t93 + (-(t918 * t100 + t911 * t101) + p.a1_q2_inertia_yy * t909))
+            + (t975 - p.a1_q3_origin_x * t929);
+        let t977 = (t910 * t72 + ((t900 * t78 - t851 * t76) + p.a1_q1_inertia_yy * t909))
+            + (t976 + p.a1_q2_origin_z * t931);
+        let t978 = ((((t848 * t19 - t851 * t18) - (t848 * t24 - t851 * t25))
+                    + p.platform_inertia_yy * t602)
+                + ((s_a2_q1 * t966 + c_a2_q1 * t969) + (p.a2_mount_z * t898 - p.a2_mount_x * t945)))
+            + ((s_a1_q1 * t974 + c_a1_q1 * t977) + (p.a1_mount_z * t943 - p.a1_mount_x * t946));
+        let t979 = ((t850 * t149 + t867 * t150) - (t850 * t147 + t867 * t146))
+            + (c_a2_q2 * t965 - s_a2_q2 * t964);
+        let t980 = ((t900 * t79 + t913 * t80) - (t900 * t77 + t913 * t76))
+            + (c_a1_q2 * t973 - s_a1_q2 * t972);
+        let t981 = ((((t848 * t21 + t0 * t22) - (t848 * t20 + t0 * t18))
+                    + p.platform_inertia_zz * t856)
+                + (t979 + (p.a2_mount_x * t949 - p.a2_mount_y * t898)))
+            + (t980 + (p.a1_mount_x * t950 - p.a1_mount_y * t943));
+        let t982 = ((((t0 * t24 - t851 * t26) - (t0 * t23 - t851 * t21))
+                    + p.platform_inertia_xx * t860)
+                + ((c_a2_q1 * t966 - s_a2_q1 * t969) + (p.a2_mount_y * t945 - p.a2_mount_z * t949)))
+            + ((c_a1_q1 * t974 - s_a1_q1 * t977) + (p.a1_mount_y * t946 - p.a1_mount_z * t950));
+        let t1011 = -t610;
+        let t1020 = t605 + pitch_dot * t1012;
+        let t1021 = (p.a2_mount_y * t1017 - (t462 + w_platform_z * t1019))
+            + (t1011 - p.a2_mount_y * t1020);
+        let t1022 = -t426 - t606;
+        let t1023 = ((w_platform_x * t129 - w_platform_z * t125) - (t133 * t1012 + t1012 * t125))
+            + (p.a2_mount_x * t1020 - p.a2_mount_z * t1022);
+        let t1024 = c_a2_q1 * t1021 + s_a2_q1 * t1023;
+        let t1025 = -a2_q1_dot * t1016 - s_a2_q1 * t1022;
+        let t1026 = (t144 * t1016 + w_platform_x * t145) + (t1024 + p.a2_q1_com_z * t1025);
+        let t1029 = (t153 * t1016 + w_platform_x * t154) + (t1024 + p.a2_q2_origin_z * t1025);
+        let t1030 = ((t130 * t1012 + w_platform_x * t1019) + w_platform_y * t125)
+            + (t609 + p.a2_mount_y * t1022);
+        let t1031 = (2.0 * (t1014 * t152 - t1016 * t154)) + t1030;
+        let t1032 = c_a2_q2 * t1029 - s_a2_q2 * t1031;
+        let t1036 = t1032 + (-2.0 * (t1028 * t174 - t1014 * t173));
+        let t1037 = s_a2_q2 * t1029 + c_a2_q2 * t1031;
+        let t1038 = (t1034 * t174 + t1028 * t175) + (t1037 - p.a2_q3_origin_x * t1025);
+        let t1039 = (-2.0 * (t1035 * t187 - t1014 * t188)) + (c_a2_q3 * t1036 - s_a2_q3 * t1038);
+        let t1041 = (t1040 * t187 + t1035 * t186)
+            + ((s_a2_q3 * t1036 + c_a2_q3 * t1038) - p.a2_q3_com_x * t1025);
+        let t1042 = p.a2_q2_mass * ((-2.0 * (t1028 * t165 - t1014 * t166)) + t1032)
+            + (t1039 * t182 + t1041 * t183);
+        let t1043 = (t1034 * t165 + t1028 * t164) + (t1037 - p.a2_q2_com_x * t1025);
+        let t1044 = t1041 * t182 - t1039 * t183;
+        let t1045 = p.a2_q2_mass * t1043 + t1044;
+        let t1046 = c_a2_q2 * t1042 + s_a2_q2 * t1045;
+        let t1047 = p.a2_q1_mass * t1026 + t1046;
+        let t1048 = c_a2_q1 * t1023 - s_a2_q1 * t1021;
+        let t1049 = -a2_q1_dot * t1014 + c_a2_q1 * t1022;
+        let t1050 = (w_platform_x * t143 - t1014 * t144) + (t1048 - p.a2_q1_com_z * t1049);
+        let t1051 = (w_platform_x * t152 - t1014 * t153) + (t1048 - p.a2_q2_origin_z * t1049);
+        let t1052 = a2_q2_dot * t1034 + (s_a2_q2 * t1049 + c_a2_q2 * t1020);
+        let t1053 = (t1034 * t166 - t1014 * t164) + (t1051 + p.a2_q2_com_x * t1052);
+        let t1054 = a2_q3_dot * t1040
+            + (s_a2_q3 * (-a2_q2_dot * t1028 + (c_a2_q2 * t1049 - s_a2_q2 * t1020))
+                    + c_a2_q3 * t1052);
+        let t1055 = (t1040 * t188 - t1014 * t186)
+            + (((t1034 * t173 - t1014 * t175) + (t1051 + p.a2_q3_origin_x * t1052))
+                    + p.a2_q3_com_x * t1054);
+        let t1056 = p.a2_q2_mass * t1053 + p.a2_q3_mass * t1055;
+        let t1057 = p.a2_q1_mass * t1050 + t1056;
+        let t1058 = c_a2_q1 * t1047 - s_a2_q1 * t1057;
+        let t1061 = (p.a1_mount_y * t1017 - (t431 + w_platform_z * t1060))
+            + (t1011 - p.a1_mount_y * t1020);
+        let t1062 = ((w_platform_x * t59 - w_platform_z * t55) - (t63 * t1012 + t1012 * t55))
+            + (p.a1_mount_x * t1020 - p.a1_mount_z * t1022);
+        let t1063 = c_a1_q1 * t1061 + s_a1_q1 * t1062;
+        let t1064 = -a1_q1_dot * t1015 - s_a1_q1 * t1022;
+        let t1065 = (t74 * t1015 + w_platform_x * t75) + (t1063 + p.a1_q1_com_z * t1064);
+        let t1068 = (t83 * t1015 + w_platform_x * t84) + (t1063 + p.a1_q2_origin_z * t1064);
+        let t1069 = ((t60 * t1012 + w_platform_x * t1060) + w_platform_y * t55)
+            + (t609 + p.a1_mount_y * t1022);
+        let t1070 = (2.0 * (t1013 * t82 - t1015 * t84)) + t1069;
+        let t1071 = c_a1_q2 * t1068 - s_a1_q2 * t1070;
+        let t1075 = t1071 + (-2.0 * (t1067 * t104 - t1013 * t103));
+        let t1076 = s_a1_q2 * t1068 + c_a1_q2 * t1070;
+        let t1077 = (t1073 * t104 + t1067 * t105) + (t1076 - p.a1_q3_origin_x * t1064);
+        let t1078 = (-2.0 * (t1074 * t117 - t1013 * t118)) + (c_a1_q3 * t1075 - s_a1_q3 * t1077);
+        let t1080 = (t1079 * t117 + t1074 * t116)
+            + ((s_a1_q3 * t1075 + c_a1_q3 * t1077) - p.a1_q3_com_x * t1064);
+        let t1081 = p.a1_q2_mass * ((-2.0 * (t1067 * t95 - t1013 * t96)) + t1071)
+            + (t1078 * t112 + t1080 * t113);
+        let t1082 = (t1073 * t95 + t1067 * t94) + (t1076 - p.a1_q2_com_x * t1064);
+        let t1083 = t1080 * t112 - t1078 * t113;
+        let t1084 = p.a1_q2_mass * t1082 + t1083;
+        let t1085 = c_a1_q2 * t1081 + s_a1_q2 * t1084;
+        let t1086 = p.a1_q1_mass * t1065 + t1085;
+        let t1087 = c_a1_q1 * t1062 - s_a1_q1 * t1061;
+        let t1088 = -a1_q1_dot * t1013 + c_a1_q1 * t1022;
+        let t1089 = (w_platform_x * t73 - t1013 * t74) + (t1087 - p.a1_q1_com_z * t1088);
+        let t1090 = (w_platform_x * t82 - t1013 * t83) + (t1087 - p.a1_q2_origin_z * t1088);
+        let t1091 = a1_q2_dot * t1073 + (s_a1_q2 * t1088 + c_a1_q2 * t1020);
+        let t1092 = (t1073 * t96 - t1013 * t94) + (t1090 + p.a1_q2_com_x * t1091);
+        let t1093 = a1_q3_dot * t1079
+            + (s_a1_q3 * (-a1_q2_dot * t1067 + (c_a1_q2 * t1088 - s_a1_q2 * t1020))
+                    + c_a1_q3 * t1091);
+        let t1094 = (t1079 * t118 - t1013 * t116)
+            + (((t1073 * t103 - t1013 * t105) + (t1090 + p.a1_q3_origin_x * t1091))
+                    + p.a1_q3_com_x * t1093);
+        let t1095 = p.a1_q2_mass * t1092 + p.a1_q3_mass * t1094;
+        let t1096 = p.a1_q1_mass * t1089 + t1095;
+        let t1097 = c_a1_q1 * t1086 - s_a1_q1 * t1096;
+        let t1098 = (p.platform_mass * t1011 + t1058) + t1097;
+        let t1099 = p.a2_q1_mass * (t1030 + (2.0 * (t1014 * t143 - t1016 * t145)))
+            + (c_a2_q2 * t1045 - s_a2_q2 * t1042);
+        let t1100 = p.a1_q1_mass * (t1069 + (2.0 * (t1013 * t73 - t1015 * t75)))
+            + (c_a1_q2 * t1084 - s_a1_q2 * t1081);
+        let t1101 = (t664 + t1099) + t1100;
+        let t1102 = (-t762 + c_pitch * t1098) + (t761 + s_pitch * t1101);
+        let t1103 = s_a2_q1 * t1047 + c_a2_q1 * t1057;
+        let t1104 = s_a1_q1 * t1086 + c_a1_q1 * t1096;
+        let t1105 = t1103 + t1104;
+        let t1106 = (-t759 + c_pitch * t1101) - (t758 + s_pitch * t1098);
+        let t1107 = c_roll * t1105 - s_roll * t1106;
+        let t1117 = t1055 * t185 + ((t1040 * t189 - t1014 * t190) + p.a2_q3_inertia_zz * t1054);
+        let t1118 = ((t1028 * t172 - t1014 * t170) - (t1028 * t167 - t1014 * t169))
+            + (c_a2_q3 * t1116 + s_a2_q3 * t1117);
+        let t1119 = (t1053 * t163 + ((t1034 * t167 - t1014 * t168) + p.a2_q2_inertia_zz * t1052))
+            + ((-s_a2_q3 * t1116 + c_a2_q3 * t1117) + t1055 * t184);
+        let t1120 = (-t1050 * t142
+                + (-(w_platform_x * t149 - t1014 * t151) + p.a2_q1_inertia_xx * t1049))
+            + ((c_a2_q2 * t1118 + s_a2_q2 * t1119) - p.a2_q2_origin_z * t1056);
+        let t1121 = -t1041 * t185 + (-(t1040 * t192 + t1035 * t193) + p.a2_q3_inertia_yy * t1025);
+        let t1122 = (-t1043 * t163 + (-(t1034 * t170 + t1028 * t171) + p.a2_q2_inertia_yy * t1025))
+            + (t1121 - p.a2_q3_origin_x * t1044);
+        let t1123 = (t1026 * t142
+                + ((t1016 * t148 + w_platform_x * t146) + p.a2_q1_inertia_yy * t1025))
+            + (t1122 + p.a2_q2_origin_z * t1046);
+        let t1125 = t1094 * t115 + ((t1079 * t119 - t1013 * t120) + p.a1_q3_inertia_zz * t1093);
+        let t1126 = ((t1067 * t102 - t1013 * t100) - (t1067 * t97 - t1013 * t99))
+            + (c_a1_q3 * t1124 + s_a1_q3 * t1125);
+        let t1127 = (t1092 * t93 + ((t1073 * t97 - t1013 * t98) + p.a1_q2_inertia_zz * t1091))
+            + ((-s_a1_q3 * t1124 + c_a1_q3 * t1125) + t1094 * t114);
+        let t1128 = (-t1089 * t72
+                + (-(w_platform_x * t79 - t1013 * t81) + p.a1_q1_inertia_xx * t1088))
+            + ((c_a1_q2 * t1126 + s_a1_q2 * t1127) - p.a1_q2_origin_z * t1095);
+        let t1129 = -t1080 * t115 + (-(t1079 * t122 + t1074 * t123) + p.a1_q3_inertia_yy * t1064);
+        let t1130 = (-t1082 * t93 + (-(t1073 * t100 + t1067 * t101) + p.a1_q2_inertia_yy * t1064))
+            + (t1129 - p.a1_q3_origin_x * t1083);
+        let t1131 = (t1065 * t72 + ((t1015 * t78 + w_platform_x * t76) + p.a1_q1_inertia_yy * t1064))
+            + (t1130 + p.a1_q2_origin_z * t1085);
+        let t1132 = (((w_platform_x * t18 + t1012 * t19) - (t1012 * t24 + w_platform_x * t25))
+                + ((s_a2_q1 * t1120 + c_a2_q1 * t1123)
+                        + (p.a2_mount_z * t1058 - p.a2_mount_x * t1099)))
+            + ((s_a1_q1 * t1128 + c_a1_q1 * t1131) + (p.a1_mount_z * t1097 - p.a1_mount_x * t1100));
+        let t1133 = ((t149 * t1016 - t1014 * t150) - (t1016 * t147 - t1014 * t146))
+            + (c_a2_q2 * t1119 - s_a2_q2 * t1118);
+        let t1134 = ((t79 * t1015 - t1013 * t80) - (t1015 * t77 - t1013 * t76))
+            + (c_a1_q2 * t1127 - s_a1_q2 * t1126);
+        let t1135 = (((t1012 * t21 - t1012 * t20) + p.platform_inertia_zz * t1020)
+                + (t1133 + (p.a2_mount_x * t1103 - p.a2_mount_y * t1058)))
+            + (t1134 + (p.a1_mount_x * t1104 - p.a1_mount_y * t1097));
+        let t1136 = (((-t493 + w_platform_y * t25) + p.platform_inertia_xx * t1022)
+                + ((c_a2_q1 * t1120 - s_a2_q1 * t1123)
+                        + (p.a2_mount_y * t1099 - p.a2_mount_z * t1103)))
+            + ((c_a1_q1 * t1128 - s_a1_q1 * t1131) + (p.a1_mount_y * t1100 - p.a1_mount_z * t1104));
+        let t1137 = -t436 - t615;
+        let t1138 = t496 + (t620 + p.a1_q1_com_z * t1137);
+        let t1140 = t443 + (t620 + p.a1_q2_origin_z * t1137);
+        let t1142 = c_a1_q2 * t1140 - s_a1_q2 * t1141;
+        let t1144 = t1142 + (-2.0 * (t104 * t87 + t1139 * t103));
+        let t1145 = s_a1_q2 * t1140 + c_a1_q2 * t1141;
+        let t1146 = (t104 * t85 + t105 * t87) + (t1145 - p.a1_q3_origin_x * t1137);
+        let t1147 = (-2.0 * (t1143 * t117 + t1139 * t118)) + (c_a1_q3 * t1144 - s_a1_q3 * t1146);
+        let t1149 = (t1148 * t117 + t1143 * t116)
+            + ((s_a1_q3 * t1144 + c_a1_q3 * t1146) - p.a1_q3_com_x * t1137);
+        let t1150 = p.a1_q2_mass * ((-2.0 * (t95 * t87 + t1139 * t96)) + t1142)
+            + (t1147 * t112 + t1149 * t113);
+        let t1151 = (t95 * t85 + t94 * t87) + (t1145 - p.a1_q2_com_x * t1137);
+        let t1152 = t1149 * t112 - t1147 * t113;
+        let t1153 = p.a1_q2_mass * t1151 + t1152;
+        let t1154 = c_a1_q2 * t1150 + s_a1_q2 * t1153;
+        let t1155 = p.a1_q1_mass * t1138 + t1154;
+        let t1156 = -t619;
+        let t1157 = t616 + a1_q1_dot * t1139;
+        let t1158 = t1139 * t74 + (t1156 - p.a1_q1_com_z * t1157);
+        let t1159 = t1139 * t83 + (t1156 - p.a1_q2_origin_z * t1157);
+        let t1160 = a1_q2_dot * t85 + s_a1_q2 * t1157;
+        let t1161 = (t96 * t85 + t1139 * t94) + (t1159 + p.a1_q2_com_x * t1160);
+        let t1162 = a1_q3_dot * t1148
+            + (s_a1_q3 * (-a1_q2_dot * t87 + c_a1_q2 * t1157) + c_a1_q3 * t1160);
+        let t1163 = (t1148 * t118 + t1139 * t116)
+            + (((t103 * t85 + t1139 * t105) + (t1159 + p.a1_q3_origin_x * t1160))
+                    + p.a1_q3_com_x * t1162);
+        let t1164 = p.a1_q2_mass * t1161 + p.a1_q3_mass * t1163;
+        let t1165 = p.a1_q1_mass * t1158 + t1164;
+        let t1166 = (-t746 + c_a1_q1 * t1155) - (t747 + s_a1_q1 * t1165);
+        let t1167 = p.a1_q1_mass * (-2.0 * (t1139 * t73 + w_a1_q1_x * t73))
+            + (c_a1_q2 * t1153 - s_a1_q2 * t1150);
+        let t1168 = c_pitch * t1166 + s_pitch * t1167;
+        let t1169 = (t743 + s_a1_q1 * t1155) + (-t744 + c_a1_q1 * t1165);
+        let t1170 = c_pitch * t1167 - s_pitch * t1166;
+        let t1171 = c_roll * t1169 - s_roll * t1170;
+        let t1173 = t1163 * t115 + ((t1148 * t119 + t1139 * t120) + p.a1_q3_inertia_zz * t1162);
+        let t1174 = ((t87 * t102 + t1139 * t100) - (t97 * t87 + t1139 * t99))
+            + (c_a1_q3 * t1172 + s_a1_q3 * t1173);
+        let t1175 = (t1161 * t93 + ((t97 * t85 + t1139 * t98) + p.a1_q2_inertia_zz * t1160))
+            + ((-s_a1_q3 * t1172 + c_a1_q3 * t1173) + t1163 * t114);
+        let t1176 = (-t1158 * t72 + (-t1139 * t81 + p.a1_q1_inertia_xx * t1157))
+            + ((c_a1_q2 * t1174 + s_a1_q2 * t1175) - p.a1_q2_origin_z * t1164);
+        let t1177 = -t1149 * t115 + (-(t1148 * t122 + t1143 * t123) + p.a1_q3_inertia_yy * t1137);
+        let t1178 = (-t1151 * t93 + (-(t100 * t85 + t87 * t101) + p.a1_q2_inertia_yy * t1137))
+            + (t1177 - p.a1_q3_origin_x * t1152);
+        let t1179 = (t1138 * t72 + (w_a1_q1_z * t77 + p.a1_q1_inertia_yy * t1137))
+            + (t1178 + p.a1_q2_origin_z * t1154);
+        let t1180 = ((t749 + s_a1_q1 * t1176) + (-t750 + c_a1_q1 * t1179))
+            + (p.a1_mount_z * t1166 - p.a1_mount_x * t1167);
+        let t1181 = ((w_a1_q1_y * t79 + t1139 * t80) - (w_a1_q1_y * t77 + t1139 * t76))
+            + (c_a1_q2 * t1175 - s_a1_q2 * t1174);
+        let t1182 = t1181 + (p.a1_mount_x * t1169 - p.a1_mount_y * t1166);
+        let t1183 = ((-t751 + c_a1_q1 * t1176) - (t752 + s_a1_q1 * t1179))
+            + (p.a1_mount_y * t1167 - p.a1_mount_z * t1169);
+        let t1184 = -t630;
+        let t1187 = -2.0 * t455 + t1184;
+        let t1188 = t629 + (t1185 * t104 + w_a1_q2_x * t105);
+        let t1189 = -2.0 * t1186 * t117 + (c_a1_q3 * t1187 - s_a1_q3 * t1188);
+        let t1191 = (t1190 * t117 + t1186 * t116) + (s_a1_q3 * t1187 + c_a1_q3 * t1188);
+        let t1192 = p.a1_q2_mass * (-2.0 * t505 + t1184) + (t1189 * t112 + t1191 * t113);
+        let t1193 = t629 + (t1185 * t95 + w_a1_q2_x * t94);
+        let t1194 = t1191 * t112 - t1189 * t113;
+        let t1195 = p.a1_q2_mass * t1193 + t1194;
+        let t1196 = (-t733 + c_a1_q2 * t1192) + (t732 + s_a1_q2 * t1195);
+        let t1197 = t625 + a1_q2_dot * t1185;
+        let t1198 = t1185 * t96 + p.a1_q2_com_x * t1197;
+        let t1199 = a1_q3_dot * t1190 + (s_a1_q3 * (-t449 - t626) + c_a1_q3 * t1197);
+        let t1200 = t1190 * t118
+            + ((t1185 * t103 + p.a1_q3_origin_x * t1197) + p.a1_q3_com_x * t1199);
+        let t1201 = p.a1_q2_mass * t1198 + p.a1_q3_mass * t1200;
+        let t1202 = c_a1_q1 * t1196 - s_a1_q1 * t1201;
+        let t1203 = (-t730 + c_a1_q2 * t1195) - (t729 + s_a1_q2 * t1192);
+        let t1204 = c_pitch * t1202 + s_pitch * t1203;
+        let t1205 = s_a1_q1 * t1196 + c_a1_q1 * t1201;
+        let t1206 = c_pitch * t1203 - s_pitch * t1202;
+        let t1207 = c_roll * t1205 - s_roll * t1206;
+        let t1209 = t1200 * t115 + (t1190 * t119 + p.a1_q3_inertia_zz * t1199);
+        let t1210 = (-t510 + w_a1_q2_y * t101) + (c_a1_q3 * t1208 + s_a1_q3 * t1209);
+        let t1211 = (t1198 * t93 + (t1185 * t97 + p.a1_q2_inertia_zz * t1197))
+            + ((-s_a1_q3 * t1208 + c_a1_q3 * t1209) + t1200 * t114);
+        let t1212 = ((-t737 + c_a1_q2 * t1210) + (t736 + s_a1_q2 * t1211))
+            - p.a1_q2_origin_z * t1201;
+        let t1213 = -t1191 * t115 - (t1190 * t122 + t1186 * t123);
+        let t1214 = (-t1193 * t93 - (t1185 * t100 + w_a1_q2_x * t101))
+            + (t1213 - p.a1_q3_origin_x * t1194);
+        let t1215 = t1214 + p.a1_q2_origin_z * t1196;
+        let t1216 = (s_a1_q1 * t1212 + c_a1_q1 * t1215)
+            + (p.a1_mount_z * t1202 - p.a1_mount_x * t1203);
+        let t1217 = (-t735 + c_a1_q2 * t1211) - (t734 + s_a1_q2 * t1210);
+        let t1218 = t1217 + (p.a1_mount_x * t1205 - p.a1_mount_y * t1202);
+        let t1219 = (c_a1_q1 * t1212 - s_a1_q1 * t1215)
+            + (p.a1_mount_y * t1203 - p.a1_mount_z * t1205);
+        let t1220 = -2.0 * t513 - t636;
+        let t1222 = t635 + (t1221 * t117 + w_a1_q3_x * t116);
+        let t1223 = (-t720 + t1220 * t112) + (t719 + t1222 * t113);
+        let t1224 = (-t718 + t1222 * t112) - (t717 + t1220 * t113);
+        let t1225 = c_a1_q2 * t1223 + s_a1_q2 * t1224;
+        let t1226 = (c_a1_q3 * t627 - s_a1_q3 * t628) + a1_q3_dot * t1221;
+        let t1227 = t1221 * t118 + p.a1_q3_com_x * t1226;
+        let t1228 = p.a1_q3_mass * t1227;
+        let t1229 = c_a1_q1 * t1225 - s_a1_q1 * t1228;
+        let t1230 = c_a1_q2 * t1224 - s_a1_q2 * t1223;
+        let t1231 = c_pitch * t1229 + s_pitch * t1230;
+        let t1232 = s_a1_q1 * t1225 + c_a1_q1 * t1228;
+        let t1233 = c_pitch * t1230 - s_pitch * t1229;
+        let t1234 = c_roll * t1232 - s_roll * t1233;
+        let t1236 = t1227 * t115 + (t1221 * t119 + p.a1_q3_inertia_zz * t1226);
+        let t1237 = (-t569 + c_a1_q3 * t1235) + (t723 + s_a1_q3 * t1236);
+        let t1238 = (-(t568 + s_a1_q3 * t1235) + (-t722 + c_a1_q3 * t1236)) + t1227 * t114;
+        let t1239 = (c_a1_q2 * t1237 + s_a1_q2 * t1238) - p.a1_q2_origin_z * t1228;
+        let t1240 = -t1222 * t115 - (t1221 * t122 + w_a1_q3_x * t123);
+        let t1241 = t1240 - p.a1_q3_origin_x * t1224;
+        let t1242 = t1241 + p.a1_q2_origin_z * t1225;
+        let t1243 = (s_a1_q1 * t1239 + c_a1_q1 * t1242)
+            + (p.a1_mount_z * t1229 - p.a1_mount_x * t1230);
+        let t1244 = c_a1_q2 * t1238 - s_a1_q2 * t1237;
+        let t1245 = t1244 + (p.a1_mount_x * t1232 - p.a1_mount_y * t1229);
+        let t1246 = (c_a1_q1 * t1239 - s_a1_q1 * t1242)
+            + (p.a1_mount_y * t1230 - p.a1_mount_z * t1232);
+        let t1247 = -t467 - t641;
+        let t1248 = t523 + (t646 + p.a2_q1_com_z * t1247);
+        let t1250 = t474 + (t646 + p.a2_q2_origin_z * t1247);
+        let t1252 = c_a2_q2 * t1250 - s_a2_q2 * t1251;
+        let t1254 = t1252 + (-2.0 * (t174 * t157 + t1249 * t173));
+        let t1255 = s_a2_q2 * t1250 + c_a2_q2 * t1251;
+        let t1256 = (t174 * t155 + t175 * t157) + (t1255 - p.a2_q3_origin_x * t1247);
+        let t1257 = (-2.0 * (t1253 * t187 + t1249 * t188)) + (c_a2_q3 * t1254 - s_a2_q3 * t1256);
+        let t1259 = (t1258 * t187 + t1253 * t186)
+            + ((s_a2_q3 * t1254 + c_a2_q3 * t1256) - p.a2_q3_com_x * t1247);
+        let t1260 = p.a2_q2_mass * ((-2.0 * (t165 * t157 + t1249 * t166)) + t1252)
+            + (t1257 * t182 + t1259 * t183);
+        let t1261 = (t165 * t155 + t164 * t157) + (t1255 - p.a2_q2_com_x * t1247);
+        let t1262 = t1259 * t182 - t1257 * t183;
+        let t1263 = p.a2_q2_mass * t1261 + t1262;
+        let t1264 = c_a2_q2 * t1260 + s_a2_q2 * t1263;
+        let t1265 = p.a2_q1_mass * t1248 + t1264;
+        let t1266 = -t645;
+        let t1267 = t642 + a2_q1_dot * t1249;
+        let t1268 = t1249 * t144 + (t1266 - p.a2_q1_com_z * t1267);
+        let t1269 = t1249 * t153 + (t1266 - p.a2_q2_origin_z * t1267);
+        let t1270 = a2_q2_dot * t155 + s_a2_q2 * t1267;
+        let t1271 = (t166 * t155 + t1249 * t164) + (t1269 + p.a2_q2_com_x * t1270);
+        let t1272 = a2_q3_dot * t1258
+            + (s_a2_q3 * (-a2_q2_dot * t157 + c_a2_q2 * t1267) + c_a2_q3 * t1270);
+        let t1273 = (t1258 * t188 + t1249 * t186)
+            + (((t173 * t155 + t1249 * t175) + (t1269 + p.a2_q3_origin_x * t1270))
+                    + p.a2_q3_com_x * t1272);
+        let t1274 = p.a2_q2_mass * t1271 + p.a2_q3_mass * t1273;
+        let t1275 = p.a2_q1_mass * t1268 + t1274;
+        let t1276 = (-t710 + c_a2_q1 * t1265) - (t711 + s_a2_q1 * t1275);
+        let t1277 = p.a2_q1_mass * (-2.0 * (t1249 * t143 + w_a2_q1_x * t143))
+            + (c_a2_q2 * t1263 - s_a2_q2 * t1260);
+        let t1278 = c_pitch * t1276 + s_pitch * t1277;
+        let t1279 = (t707 + s_a2_q1 * t1265) + (-t708 + c_a2_q1 * t1275);
+        let t1280 = c_pitch * t1277 - s_pitch * t1276;
+        let t1281 = c_roll * t1279 - s_roll * t1280;
+        let t1283 = t1273 * t185 + ((t1258 * t189 + t1249 * t190) + p.a2_q3_inertia_zz * t1272);
+        let t1284 = ((t157 * t172 + t1249 * t170) - (t167 * t157 + t1249 * t169))
+            + (c_a2_q3 * t1282 + s_a2_q3 * t1283);
+        let t1285 = (t1271 * t163 + ((t167 * t155 + t1249 * t168) + p.a2_q2_inertia_zz * t1270))
+            + ((-s_a2_q3 * t1282 + c_a2_q3 * t1283) + t1273 * t184);
+        let t1286 = (-t1268 * t142 + (-t1249 * t151 + p.a2_q1_inertia_xx * t1267))
+            + ((c_a2_q2 * t1284 + s_a2_q2 * t1285) - p.a2_q2_origin_z * t1274);
+        let t1287 = -t1259 * t185 + (-(t1258 * t192 + t1253 * t193) + p.a2_q3_inertia_yy * t1247);
+        let t1288 = (-t1261 * t163 + (-(t170 * t155 + t157 * t171) + p.a2_q2_inertia_yy * t1247))
+            + (t1287 - p.a2_q3_origin_x * t1262);
+        let t1289 = (t1248 * t142 + (w_a2_q1_z * t147 + p.a2_q1_inertia_yy * t1247))
+            + (t1288 + p.a2_q2_origin_z * t1264);
+        let t1290 = ((t713 + s_a2_q1 * t1286) + (-t714 + c_a2_q1 * t1289))
+            + (p.a2_mount_z * t1276 - p.a2_mount_x * t1277);
+        let t1291 = ((w_a2_q1_y * t149 + t1249 * t150) - (w_a2_q1_y * t147 + t1249 * t146))
+            + (c_a2_q2 * t1285 - s_a2_q2 * t1284);
+        let t1292 = t1291 + (p.a2_mount_x * t1279 - p.a2_mount_y * t1276);
+        let t1293 = ((-t715 + c_a2_q1 * t1286) - (t716 + s_a2_q1 * t1289))
+            + (p.a2_mount_y * t1277 - p.a2_mount_z * t1279);
+        let t1294 = -t656;
+        let t1297 = -2.0 * t486 + t1294;
+        let t1298 = t655 + (t1295 * t174 + w_a2_q2_x * t175);
+        let t1299 = -2.0 * t1296 * t187 + (c_a2_q3 * t1297 - s_a2_q3 * t1298);
+        let t1301 = (t1300 * t187 + t1296 * t186) + (s_a2_q3 * t1297 + c_a2_q3 * t1298);
+        let t1302 = p.a2_q2_mass * (-2.0 * t532 + t1294) + (t1299 * t182 + t1301 * t183);
+        let t1303 = t655 + (t1295 * t165 + w_a2_q2_x * t164);
+        let t1304 = t1301 * t182 - t1299 * t183;
+        let t1305 = p.a2_q2_mass * t1303 + t1304;
+        let t1306 = (-t697 + c_a2_q2 * t1302) + (t696 + s_a2_q2 * t1305);
+        let t1307 = t651 + a2_q2_dot * t1295;
+        let t1308 = t1295 * t166 + p.a2_q2_com_x * t1307;
+        let t1309 = a2_q3_dot * t1300 + (s_a2_q3 * (-t480 - t652) + c_a2_q3 * t1307);
+        let t1310 = t1300 * t188
+            + ((t1295 * t173 + p.a2_q3_origin_x * t1307) + p.a2_q3_com_x * t1309);
+        let t1311 = p.a2_q2_mass * t1308 + p.a2_q3_mass * t1310;
+        let t1312 = c_a2_q1 * t1306 - s_a2_q1 * t1311;
+        let t1313 = (-t694 + c_a2_q2 * t1305) - (t693 + s_a2_q2 * t1302);
+        let t1314 = c_pitch * t1312 + s_pitch * t1313;
+        let t1315 = s_a2_q1 * t1306 + c_a2_q1 * t1311;
+        let t1316 = c_pitch * t1313 - s_pitch * t1312;
+        let t1317 = c_roll * t1315 - s_roll * t1316;
+        let t1319 = t1310 * t185 + (t1300 * t189 + p.a2_q3_inertia_zz * t1309);
+        let t1320 = (-t537 + w_a2_q2_y * t171) + (c_a2_q3 * t1318 + s_a2_q3 * t1319);
+        let t1321 = (t1308 * t163 + (t1295 * t167 + p.a2_q2_inertia_zz * t1307))
+            + ((-s_a2_q3 * t1318 + c_a2_q3 * t1319) + t1310 * t184);
+        let t1322 = ((-t701 + c_a2_q2 * t1320) + (t700 + s_a2_q2 * t1321))
+            - p.a2_q2_origin_z * t1311;
+        let t1323 = -t1301 * t185 - (t1300 * t192 + t1296 * t193);
+        let t1324 = (-t1303 * t163 - (t1295 * t170 + w_a2_q2_x * t171))
+            + (t1323 - p.a2_q3_origin_x * t1304);
+        (
+            t1617, t1620, t1621, t1622, t1628, t1629, t1636, t1637, t1639, t1640, t1641, t1642,
+            t1643, t1661, t1662, t1663, t1664, t1670, t1671, t1673, t1674, t1675, t1676, t1686,
+            t1687, t1688, t1689, t1698, t1699, t1701, t1702, t1703, t1704, t1707, t1712, t1713,
+            t1714, t1715, t1721, t1722, t1723, t1724, t1742, t1743, t1744, t1745, t1751, t1752,
+            t1754, t1755, t1756, t1757, t1767, t1768, t1769, t1770, t1779, t1780, t1782, t1783,
+            t1784, t1785, t1788, t1793, t1794, t1795, t1796, t1802, t1803, t1804, t1805, inv_d_11,
+            l_11_10, l_11_5, l_11_4, l_11_3, l_11_2, l_11_1, l_11_0, inv_d_10, l_10_5, l_10_4,
+            l_10_3, l_10_2, l_10_1, l_10_0, inv_d_9, l_9_5, l_9_4, l_9_3, l_9_2, l_9_1, l_9_0,
+            inv_d_8, l_8_7, l_8_5, l_8_4, l_8_3, l_8_2, l_8_1, l_8_0, inv_d_7, l_7_5, l_7_4, l_7_3,
+            l_7_2, l_7_1, l_7_0, inv_d_6, l_6_5, l_6_4, l_6_3, l_6_2, l_6_1, l_6_0, inv_d_5, l_5_4,
+            l_5_3, l_5_2, l_5_1, l_5_0, inv_d_4, l_4_3, l_4_2, l_4_1, l_4_0, inv_d_3, l_3_2, l_3_1,
+            l_3_0, inv_d_2, l_2_1, l_2_0, inv_d_1, l_1_0, inv_d_0, t611, t653, t654, t661, t662,
+            t681, t682, t683, t684, t686, t687, t698, t699, t704, t709, t715, t716, t740, t745,
+            t751, t752, t756, t757, t760, t764, t765, t766, t767, t768, t821, t824, t825, t826,
+            t830, t831, t836, t837, t839, t840, t841, t842, t843, t948, t951, t952, t953, t967,
+            t968, t975, t976, t978, t979, t980, t981, t982, t1102, t1105, t1106, t1107, t1121,
+            t1122, t1129, t1130, t1132, t1133, t1134, t1135, t1136, t1168, t1169, t1170, t1171,
+            t1177, t1178, t1180, t1181, t1182, t1183, t1204, t1205, t1206, t1207, t1213, t1214,
+            t1216, t1217, t1218, t1219, t1231, t1232, t1233, t1234, t1240, t1241, t1243, t1244,
+            t1245, t1246, t1278, t1279, t1280, t1281, t1287, t1288, t1290, t1291, t1292, t1293,
+            t1306, t1312, t1313, t1314, t1315, t1316, t1317, t1320, t1321, t1322, t1323, t1324,
+        )
+    };
     let t1325 = t1324 + p.a2_q2_origin_z * t1306;
     let t1326 = (s_a2_q1 * t1322 + c_a2_q1 * t1325) + (p.a2_mount_z * t1312 - p.a2_mount_x * t1313);
     let t1327 = (-t699 + c_a2_q2 * t1321) - (t698 + s_a2_q2 * t1320);
