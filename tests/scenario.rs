@@ -332,6 +332,51 @@ fn scenario_mistakes_are_located_and_hinted() {
             "unknown variant `euler`",
             None,
         ),
+        (
+            text.replace("tolerance = 1e-10", "tolerance = 1e-300"),
+            "the integrator's tolerance 1e-300 is below what f64 arithmetic can deliver",
+            None,
+        ),
+        (
+            text.replace("max_step = 0.005", "max_step = 1e-300"),
+            "is below the resolution of the time over this run",
+            None,
+        ),
+        (
+            text.replace("output_interval = 0.01", "output_interval = 1e-9"),
+            "more than a run writes",
+            None,
+        ),
+        (
+            text.replace("rates = { x = 2.0 }", "rates = { x = nan }"),
+            "`nan` is not a finite number",
+            None,
+        ),
+        (
+            text.replace(
+                "wavelength = 0.6, speed = 2.0, offset = 1.0 }\nfront_right",
+                "wavelength = inf, speed = 2.0, offset = 1.0 }\nfront_right",
+            ),
+            "`inf` is not a finite number",
+            None,
+        ),
+        (
+            format!("{text}\n[parameters]\na1_q1_mass = -80.0\n"),
+            "parameter `a1_q1_mass` must be positive, got -80",
+            None,
+        ),
+        (
+            format!(
+                "{text}\n[[force]]\ncoordinate = \"a1_q1\"\nvalue = 1.0\nstart = 2.0\nend = 1.0\n"
+            ),
+            "a force's window must end after it starts",
+            None,
+        ),
+        (
+            format!("{text}\n[[force]]\nplatform_force = [0.0, 0.0, -500.0, 1.0]\n"),
+            "`platform_force` must have 3 components (x, y, z), got 4",
+            None,
+        ),
     ];
     for (broken, message, help) in cases {
         let scenario = Scenario::parse(broken, "paper.toml");
@@ -352,4 +397,38 @@ fn scenario_mistakes_are_located_and_hinted() {
         let hint = miette::Diagnostic::help(&err).map(|h| h.to_string());
         assert_eq!(hint.as_deref(), help, "{text}");
     }
+}
+
+#[test]
+fn a_road_table_without_a_header_is_refused() {
+    let root = verification::root();
+    let dir = root.join("target/scenario-tests");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("no_header.csv"), "0.0,0.0\n1.0,0.05\n").unwrap();
+    let text = std::fs::read_to_string(root.join("models/two_puma.paper.toml"))
+        .unwrap()
+        .replace(
+            "rear_right = { kind = \"sinusoid\", amplitude = 0.16, wavelength = 0.6, speed = 2.0, offset = -1.0 }",
+            "rear_right = { kind = \"table\", file = \"no_header.csv\" }",
+        );
+    let scenario = Scenario::parse(text, "paper.toml").unwrap();
+    let err = simulation::run(&scenario, &dir, false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("road table `no_header.csv`: line 1 must be a header such as `t,h`"),
+        "{err}"
+    );
+}
+
+#[test]
+fn samples_stop_at_the_duration_and_the_last_one_is_at_its_end() {
+    let root = verification::root();
+    let text = std::fs::read_to_string(root.join("models/two_puma.paper.toml"))
+        .unwrap()
+        .replace("duration = 5.0", "duration = 1.0")
+        .replace("output_interval = 0.01", "output_interval = 0.6");
+    let scenario = Scenario::parse(text, "paper.toml").unwrap();
+    let report = simulation::run(&scenario, &root.join("models"), false).unwrap();
+    assert_eq!(report.column("t").unwrap(), [0.0, 0.6, 1.0]);
 }

@@ -133,3 +133,28 @@ mod tests {
         assert_eq!(line_column("ab\ncdé\nf", 8), (3, 1));
     }
 }
+
+/// The first number of the TOML `text` that is not finite (`nan`, `inf`, or a literal too
+/// large for f64), with its span and how it is written; `None` when there is none or the text
+/// does not parse (the typed parse reports that).
+pub fn first_non_finite(text: &str) -> Option<(Range<usize>, String)> {
+    let table = toml::de::DeTable::parse(text).ok()?;
+    first_in_table(table.get_ref())
+}
+
+fn first_in_table(table: &toml::de::DeTable<'_>) -> Option<(Range<usize>, String)> {
+    table.values().find_map(first_in_value)
+}
+
+fn first_in_value(value: &toml::Spanned<toml::de::DeValue<'_>>) -> Option<(Range<usize>, String)> {
+    match value.get_ref() {
+        toml::de::DeValue::Float(f) => {
+            let written = f.as_str();
+            let parsed: Option<f64> = written.replace('_', "").parse().ok();
+            (!parsed.is_some_and(f64::is_finite)).then(|| (value.span(), written.to_string()))
+        }
+        toml::de::DeValue::Array(items) => items.iter().find_map(first_in_value),
+        toml::de::DeValue::Table(table) => first_in_table(table),
+        _ => None,
+    }
+}

@@ -137,8 +137,9 @@ impl<const N: usize> Adaptive<N> {
         }
     }
 
-    /// Advances `(t, y)` to exactly `t_end`, in as many accepted steps as the tolerance needs.
-    pub fn advance<E>(
+    /// Advances `(t, y)` to exactly `t_end`, in as many accepted steps as the tolerance needs;
+    /// fails when the step no longer advances the time or [`STEP_BUDGET`] attempts are spent.
+    pub fn advance<E: From<StepFailure>>(
         &mut self,
         f: &mut impl FnMut(f64, &State<N>) -> Derivative<N, E>,
         t: &mut f64,
@@ -149,6 +150,15 @@ impl<const N: usize> Adaptive<N> {
             let remaining = t_end - *t;
             let natural = self.step.min(self.max_step);
             let h = natural.min(remaining);
+            // A step that leaves t unchanged (and is not the sliver that lands on t_end)
+            // would be tried forever.
+            if h < remaining && *t + h == *t {
+                return Err(StepFailure::Underflow { t: *t, step: h }.into());
+            }
+            if self.accepted + self.rejected >= STEP_BUDGET {
+                let attempts = self.accepted + self.rejected;
+                return Err(StepFailure::Budget { t: *t, attempts }.into());
+            }
             let (candidate, error) = dopri_step(f, *t, y, h, self.tolerance)?;
             // Step size control with the usual safety factor and bounds on the change.
             let factor = if error == 0.0 {
@@ -171,6 +181,29 @@ impl<const N: usize> Adaptive<N> {
         }
         Ok(())
     }
+}
+
+/// The most step attempts one adaptive integrator makes (two_puma's paper scenario needs a few
+/// thousand): a bound on the work of a run that cannot progress.
+pub const STEP_BUDGET: usize = 50_000_000;
+
+/// Why an adaptive integration stopped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepFailure {
+    /// The step fell below what changes `t`.
+    Underflow {
+        /// Time, s.
+        t: f64,
+        /// The step, s.
+        step: f64,
+    },
+    /// [`STEP_BUDGET`] attempts were made.
+    Budget {
+        /// Time reached, s.
+        t: f64,
+        /// Attempts made.
+        attempts: usize,
+    },
 }
 
 /// An integrator with its state between calls: what [`Integrator`] describes, ready to run.
@@ -200,7 +233,7 @@ impl<const N: usize> Stepper<N> {
     }
 
     /// Advances `(t, y)` to exactly `t_end`.
-    pub fn advance<E>(
+    pub fn advance<E: From<StepFailure>>(
         &mut self,
         f: &mut impl FnMut(f64, &State<N>) -> Derivative<N, E>,
         t: &mut f64,
@@ -216,6 +249,9 @@ impl<const N: usize> Stepper<N> {
                     } else {
                         *step
                     };
+                    if *t + h == *t {
+                        return Err(StepFailure::Underflow { t: *t, step: h }.into());
+                    }
                     *y = rk4_step(f, *t, y, h)?;
                     *t = if h == t_end - *t { t_end } else { *t + h };
                     *steps += 1;
@@ -284,13 +320,30 @@ mod tests {
     use super::*;
 
     /// The harmonic oscillator q'' = -ω² q, whose solution is known exactly.
-    fn oscillator(omega: f64) -> impl FnMut(f64, &State<1>) -> Derivative<1, ()> {
+    fn oscillator(omega: f64) -> impl FnMut(f64, &State<1>) -> Derivative<1, StepFailure> {
         move |_t, y| {
             Ok(State {
                 q: y.qd,
                 qd: [-omega * omega * y.q[0]],
             })
         }
+    }
+
+    #[test]
+    fn a_step_that_cannot_advance_the_time_is_an_error_not_an_endless_loop() {
+        let mut f = oscillator(5.0);
+        let mut y = State {
+            q: [1.0],
+            qd: [0.0],
+        };
+        // At t = 1e6 a step of 1e-12 s does not change t.
+        let mut t = 1e6;
+        let mut integrator = Adaptive::new(1e-300, 1e-12);
+        let failure = integrator.advance(&mut f, &mut t, &mut y, 1e6 + 1.0);
+        assert!(
+            matches!(failure, Err(StepFailure::Underflow { .. })),
+            "{failure:?}"
+        );
     }
 
     #[test]

@@ -84,6 +84,31 @@ pub enum SimError {
         /// Time, s.
         t: f64,
     },
+    /// The adaptive integrator's step shrank until it no longer advances the time: the motion
+    /// is too stiff or discontinuous for the tolerance.
+    StepUnderflow {
+        /// Time, s.
+        t: f64,
+        /// The step it needed, s.
+        step: f64,
+    },
+    /// The integrator took more step attempts than a run allows
+    /// ([`integrate::STEP_BUDGET`]).
+    StepBudget {
+        /// Time reached, s.
+        t: f64,
+        /// Attempts made.
+        attempts: usize,
+    },
+}
+
+impl From<integrate::StepFailure> for SimError {
+    fn from(failure: integrate::StepFailure) -> Self {
+        match failure {
+            integrate::StepFailure::Underflow { t, step } => SimError::StepUnderflow { t, step },
+            integrate::StepFailure::Budget { t, attempts } => SimError::StepBudget { t, attempts },
+        }
+    }
 }
 
 impl fmt::Display for SimError {
@@ -96,6 +121,14 @@ impl fmt::Display for SimError {
             SimError::NotFinite { t } => write!(
                 f,
                 "at t = {t} s the state or its acceleration is not finite"
+            ),
+            SimError::StepUnderflow { t, step } => write!(
+                f,
+                "at t = {t} s the integrator's step fell to {step:e} s, too small to advance the time: the motion is too stiff or abrupt for the tolerance (loosen it, or use fixed-step rk4)"
+            ),
+            SimError::StepBudget { t, attempts } => write!(
+                f,
+                "the integrator made {attempts} step attempts and reached only t = {t} s: stopped (loosen the tolerance or shorten the run)"
             ),
             SimError::InvalidRun => write!(
                 f,
@@ -329,9 +362,18 @@ where
         let mut t = t0;
         let mut state = state;
         self.enforce(t, &mut state);
-        let samples = (duration / interval).round() as usize;
-        for k in 0..=samples {
-            let target = t0 + interval * k as f64;
+        // Samples on the grid t0 + k interval up to the duration (never past it), and one at
+        // the end when the duration is not a multiple of the interval.
+        let on_grid = (duration / interval * (1.0 + 1e-12)).floor() as usize;
+        let end = t0 + duration;
+        let last_on_grid = t0 + interval * on_grid as f64;
+        let extra = usize::from(end - last_on_grid > 1e-9 * interval);
+        for k in 0..=on_grid + extra {
+            let target = if k > on_grid {
+                end
+            } else {
+                (t0 + interval * k as f64).min(end)
+            };
             self.advance(&mut stepper, &mut t, &mut state, target)?;
             let evaluation = self.evaluate(t, &state)?;
             observe(&Sample {

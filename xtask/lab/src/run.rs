@@ -1,5 +1,6 @@
 //! Running a scenario on a generated model: the initial state, the integration, the samples.
 
+use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -134,6 +135,9 @@ pub fn simulate<M: Dynamics<N, R>, const N: usize, const R: usize>(
 
     let samples = (scenario.duration / scenario.interval).round() as u64;
     let bar = progress_bar(progress, samples + 1);
+    // Without a terminal the bar is hidden; a line now and then says the run is alive.
+    let quiet_progress = progress && !std::io::stderr().is_terminal();
+    let mut reported = 0;
     let mut rows = Vec::with_capacity(samples as usize + 1);
     let start = Instant::now();
     let run = sim
@@ -155,6 +159,7 @@ pub fn simulate<M: Dynamics<N, R>, const N: usize, const R: usize>(
                 );
                 rows.push(row);
                 bar.inc(1);
+                report_progress(quiet_progress, sample.t, scenario.duration, &mut reported);
             },
         )
         .map_err(|e| anyhow!("the simulation stopped: {e}"))?;
@@ -197,6 +202,15 @@ where
     }
     sim.enforce(0.0, &mut state);
     Ok(state)
+}
+
+/// Prints `simulated t of duration` to stderr at every further tenth of the run, when `wanted`.
+fn report_progress(wanted: bool, t: f64, duration: f64, reported: &mut u32) {
+    let tenths = (10.0 * t / duration).floor() as u32;
+    if wanted && tenths > *reported && tenths < 10 {
+        *reported = tenths;
+        eprintln!("simulating: t = {t:.3} s of {duration} s ({}0%)", tenths);
+    }
 }
 
 /// A progress bar on stderr when it is a terminal and not in CI; hidden otherwise.

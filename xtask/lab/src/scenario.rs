@@ -197,9 +197,9 @@ struct RawForce {
     #[serde(default)]
     value: Option<f64>,
     #[serde(default)]
-    platform_force: Option<[f64; 3]>,
+    platform_force: Option<Vec<f64>>,
     #[serde(default)]
-    platform_torque: Option<[f64; 3]>,
+    platform_torque: Option<Vec<f64>>,
     #[serde(default)]
     start: Option<f64>,
     #[serde(default)]
@@ -230,6 +230,16 @@ impl Scenario {
                 ));
             }
         };
+        if let Some((span, value)) = codegen::diagnostic::first_non_finite(&text) {
+            return Err(locate(
+                &text,
+                path,
+                span,
+                format!(
+                    "`{value}` is not a finite number; every number of a scenario must be finite"
+                ),
+            ));
+        }
         Ok(Scenario {
             path: path.to_string(),
             text,
@@ -297,6 +307,7 @@ impl Scenario {
                 max_step: in_integrator(max_step, "the integrator's max_step")?,
             },
         };
+        self.check_work(&integrator, duration, interval, span)?;
         let coordinate = |name: &Spanned<String>| {
             coordinates
                 .iter()
@@ -361,7 +372,14 @@ impl Scenario {
                     parameters,
                 ));
             }
-            overrides.push((name.get_ref().clone(), *value.get_ref()));
+            let v = *value.get_ref();
+            if let Some(rule) = parameter_rule(name.get_ref(), v) {
+                return Err(self.error(
+                    value.span(),
+                    format!("parameter `{}` {rule}, got {v}", name.get_ref()),
+                ));
+            }
+            overrides.push((name.get_ref().clone(), v));
         }
         let road = self.roads(corners, base)?;
         let mut prescribed: [Option<Trajectory>; N] = std::array::from_fn(|_| None);
@@ -384,6 +402,57 @@ impl Scenario {
             prescribed,
             forces,
         })
+    }
+
+    /// Rejects a run whose integrator cannot meet what it is asked or whose work is unbounded
+    /// in practice: a tolerance below what f64 arithmetic delivers, a step below the resolution
+    /// of the time itself, more steps or output rows than a run can hold.
+    fn check_work(
+        &self,
+        integrator: &Integrator,
+        duration: f64,
+        interval: f64,
+        span: Range<usize>,
+    ) -> Result<(), ScenarioError> {
+        let raw = &self.raw;
+        // Below a step of 1e-12 of the time, t + step rounds to a few bits of the step.
+        let resolution = 1e-12 * duration.max(1.0);
+        let step = match *integrator {
+            Integrator::Rk4 { step } => step,
+            Integrator::Adaptive {
+                tolerance,
+                max_step,
+            } => {
+                if tolerance < MIN_TOLERANCE {
+                    return Err(self.error(
+                        span,
+                        format!("the integrator's tolerance {tolerance:e} is below what f64 arithmetic can deliver; use at least {MIN_TOLERANCE:e}"),
+                    ));
+                }
+                max_step
+            }
+        };
+        if step < resolution {
+            return Err(self.error(
+                span,
+                format!("the integrator's step {step:e} s is below the resolution of the time over this run ({resolution:e} s): steps would not advance it"),
+            ));
+        }
+        if let Integrator::Rk4 { step } = *integrator
+            && duration / step > MAX_STEPS
+        {
+            return Err(self.error(
+                span,
+                format!("{duration} s in steps of {step} s is {:.1e} steps, more than a run takes ({MAX_STEPS:e}); use a longer step or a shorter duration", duration / step),
+            ));
+        }
+        if duration / interval > MAX_ROWS {
+            return Err(self.error(
+                raw.output_interval.span(),
+                format!("{duration} s at an output interval of {interval} s is {:.1e} rows, more than a run writes ({MAX_ROWS:e}); use a longer interval", duration / interval),
+            ));
+        }
+        Ok(())
     }
 
     fn roads<const R: usize>(
@@ -489,7 +558,22 @@ impl Scenario {
     ) -> Result<Force, ScenarioError> {
         let f = raw.get_ref();
         let span = raw.span();
-        let load = match (&f.coordinate, f.value, f.platform_force, f.platform_torque) {
+        let three = |v: &Option<Vec<f64>>, what: &str| -> Result<Option<[f64; 3]>, ScenarioError> {
+            match v {
+                None => Ok(None),
+                Some(v) => <[f64; 3]>::try_from(v.as_slice()).map(Some).map_err(|_| {
+                    self.error(
+                        span.clone(),
+                        format!("`{what}` must have 3 components (x, y, z), got {}", v.len()),
+                    )
+                }),
+            }
+        };
+        let (platform_force, platform_torque) = (
+            three(&f.platform_force, "platform_force")?,
+            three(&f.platform_torque, "platform_torque")?,
+        );
+        let load = match (&f.coordinate, f.value, platform_force, platform_torque) {
             (Some(name), Some(value), None, None) => {
                 let index = coordinate(&Spanned::new(span.clone(), name.clone()))?;
                 Load::Coordinate { index, value }
@@ -507,11 +591,16 @@ impl Scenario {
                 ));
             }
         };
-        Ok(Force {
-            start: f.start.unwrap_or(0.0),
-            end: f.end.unwrap_or(duration),
-            load,
-        })
+        let (start, end) = (f.start.unwrap_or(0.0), f.end.unwrap_or(duration));
+        if end <= start {
+            return Err(self.error(
+                span,
+                format!(
+                    "a force's window must end after it starts: start = {start} s, end = {end} s"
+                ),
+            ));
+        }
+        Ok(Force { start, end, load })
     }
 }
 
@@ -519,6 +608,13 @@ impl Scenario {
 fn read_table(path: &Path) -> Result<(Vec<f64>, Vec<f64>), String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let header = text.lines().next().unwrap_or_default();
+    if header.split(',').any(|f| f.trim().parse::<f64>().is_ok()) {
+        return Err(format!(
+            "line 1 must be a header such as `t,h`, but it holds a number (`{}`)",
+            header.trim()
+        ));
+    }
     let mut times = Vec::new();
     let mut heights = Vec::new();
     for (n, line) in text.lines().enumerate().skip(1) {
@@ -541,6 +637,27 @@ fn read_table(path: &Path) -> Result<(Vec<f64>, Vec<f64>), String> {
         return Err("no rows after the header".into());
     }
     Ok((times, heights))
+}
+
+/// The smallest adaptive tolerance a run accepts: a few units of f64's rounding error.
+const MIN_TOLERANCE: f64 = 1e-14;
+/// The most fixed steps a run takes.
+const MAX_STEPS: f64 = 1e8;
+/// The most output rows a run writes (every row is held for the figures).
+const MAX_ROWS: f64 = 1e6;
+
+/// What is wrong with `value` for the parameter `name`, by the kind of value its name says it
+/// is (the generated `Params` names every field `<body>_mass`, `<corner>_stiffness`, ...).
+fn parameter_rule(name: &str, value: f64) -> Option<&'static str> {
+    let positive = ["_mass", "_stiffness", "_free_length"];
+    let not_negative = ["_damping", "_inertia_xx", "_inertia_yy", "_inertia_zz"];
+    if positive.iter().any(|s| name.ends_with(s)) && value <= 0.0 {
+        return Some("must be positive");
+    }
+    if not_negative.iter().any(|s| name.ends_with(s)) && value < 0.0 {
+        return Some("must not be negative");
+    }
+    None
 }
 
 fn locate(text: &str, path: &str, span: Range<usize>, message: String) -> ScenarioError {
