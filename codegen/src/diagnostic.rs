@@ -112,28 +112,6 @@ fn suggestion(message: &str) -> Option<String> {
     nearest(unknown, candidates).map(|best| format!("did you mean `{best}`?"))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_nearest_key_is_suggested() {
-        let m = "unknown field `dampin`, expected one of `name`, `point`, `stiffness`, `damping`, `free_length`";
-        assert_eq!(suggestion(m).as_deref(), Some("did you mean `damping`?"));
-        let m = "unknown field `colour`, expected one of `name`, `point`";
-        assert_eq!(suggestion(m), None, "nothing close: no suggestion");
-        let m = "unknown variant `revolut`, expected `revolute` or `prismatic`";
-        assert_eq!(suggestion(m).as_deref(), Some("did you mean `revolute`?"));
-    }
-
-    #[test]
-    fn positions_are_one_based_characters() {
-        assert_eq!(line_column("ab\ncdé\nf", 0), (1, 1));
-        assert_eq!(line_column("ab\ncdé\nf", 3), (2, 1));
-        assert_eq!(line_column("ab\ncdé\nf", 8), (3, 1));
-    }
-}
-
 /// The first number of the TOML `text` that is not finite (`nan`, `inf`, or a literal too
 /// large for f64), with its span and how it is written; `None` when there is none or the text
 /// does not parse (the typed parse reports that).
@@ -156,5 +134,27 @@ fn first_in_value(value: &toml::Spanned<toml::de::DeValue<'_>>) -> Option<(Range
         toml::de::DeValue::Array(items) => items.iter().find_map(first_in_value),
         toml::de::DeValue::Table(table) => first_in_table(table),
         _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_nearest_key_is_suggested() {
+        let m = "unknown field `dampin`, expected one of `name`, `point`, `stiffness`, `damping`, `free_length`";
+        assert_eq!(suggestion(m).as_deref(), Some("did you mean `damping`?"));
+        let m = "unknown field `colour`, expected one of `name`, `point`";
+        assert_eq!(suggestion(m), None, "nothing close: no suggestion");
+        let m = "unknown variant `revolut`, expected `revolute` or `prismatic`";
+        assert_eq!(suggestion(m).as_deref(), Some("did you mean `revolute`?"));
+    }
+
+    #[test]
+    fn positions_are_one_based_characters() {
+        assert_eq!(line_column("ab\ncdé\nf", 0), (1, 1));
+        assert_eq!(line_column("ab\ncdé\nf", 3), (2, 1));
+        assert_eq!(line_column("ab\ncdé\nf", 8), (3, 1));
     }
 }

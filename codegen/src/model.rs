@@ -191,11 +191,34 @@ pub enum ModelError {
 /// Reads and validates a model file.
 pub fn load(path: &Path) -> Result<Model, ModelError> {
     let display = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Read {
-        path: display.clone(),
+    let text = read_source(path, &display)?;
+    parse_in(&text, &display, path.parent().unwrap_or(Path::new(".")))
+}
+
+/// The text of a model (or scenario) file; a byte that is not UTF-8 is an error at its line
+/// and column. `display` names the file in errors.
+pub fn read_source(path: &Path, display: &str) -> Result<String, ModelError> {
+    let bytes = std::fs::read(path).map_err(|source| ModelError::Read {
+        path: display.to_string(),
         source,
     })?;
-    parse_in(&text, &display, path.parent().unwrap_or(Path::new(".")))
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.into_bytes();
+        // Everything before the bad byte is valid text, so its line and column are exact.
+        let before = String::from_utf8_lossy(&bytes[..at]).into_owned();
+        let text = format!("{before}{}", String::from_utf8_lossy(&bytes[at..]));
+        let message = format!(
+            "byte 0x{:02x} is not UTF-8; the file must be UTF-8 text",
+            bytes[at]
+        );
+        ModelError::Invalid(Box::new(SourceError::new(
+            &text,
+            display,
+            before.len()..before.len() + 1,
+            message,
+        )))
+    })
 }
 
 /// Parses and validates model text; `path` only labels the errors, and URDF files are looked
@@ -954,6 +977,25 @@ link = { mass = 2.0, com = [0.5, 0.0, 0.0], inertia = [[0.0, 0.0, 0.0], [0.0, 0.
             e.contains("m.toml:3:11: every component of the gravity"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_huge_axis_keeps_its_direction() {
+        for scale in [1e200, 1e-3, 1.0] {
+            let (unit, _) = unit_vector([scale, scale, 0.0]).unwrap();
+            let half = std::f64::consts::FRAC_1_SQRT_2;
+            assert!(
+                (unit[0] - half).abs() < 1e-15 && (unit[1] - half).abs() < 1e-15,
+                "{unit:?}"
+            );
+        }
+        assert!(unit_vector([0.0; 3]).is_none());
+        let m = parse(
+            &PENDULUM.replace("axis = [0.0, 1.0, 0.0]", "axis = [0.0, 1e200, 1e200]"),
+            "m.toml",
+        )
+        .unwrap();
+        assert!((m.arms[0].joints[0].axis[1] - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-15);
     }
 
     #[test]

@@ -175,7 +175,7 @@ fn normalized(joint: &urdf_rs::Joint) -> Result<Vec3, String> {
 /// Every number of `values` finite; `what` names them for the error.
 fn finite(values: &[f64], what: impl Fn() -> String) -> Result<(), String> {
     match values.iter().find(|v| !v.is_finite()) {
-        Some(v) => Err(format!("{} must be finite numbers, got {v}", what())),
+        Some(v) => Err(format!("{} must be finite, got {v}", what())),
         None => Ok(()),
     }
 }

@@ -43,10 +43,7 @@ pub fn display_path(root: &Path, file: &Path) -> String {
 /// generated module of `models/<name>.toml` is always `generated/src/models/<name>.rs`.
 pub fn generate_file(root: &Path, file: &Path) -> Result<Generated, Error> {
     let path = display_path(root, file);
-    let text = std::fs::read_to_string(file).map_err(|source| crate::ModelError::Read {
-        path: path.clone(),
-        source,
-    })?;
+    let text = crate::model::read_source(file, &path)?;
     let generated = crate::generate_in(&text, &path, file.parent().unwrap_or(root))?;
     let stem = file
         .file_stem()
@@ -70,25 +67,31 @@ pub fn model_names(root: &Path) -> std::io::Result<Vec<String>> {
         .collect())
 }
 
-/// The last line of every generated file's banner starts with this, then the SHA-256 of
-/// everything after that line: a file whose content no longer matches was edited by hand.
+/// The last line of every generated file's banner starts with this, then the SHA-256 of the
+/// banner above it and everything after that line: a file whose banner or content no longer
+/// matches was edited by hand.
 pub const CONTENT_HASH: &str = "// Content sha256: ";
 
 /// `banner` (ending in a newline), the content-hash line, then `body`.
 pub fn seal(banner: &str, body: &str) -> String {
-    format!("{banner}{CONTENT_HASH}{}\n{body}", sha256_hex(body))
+    format!(
+        "{banner}{CONTENT_HASH}{}\n{body}",
+        sha256_hex(&format!("{banner}{body}"))
+    )
 }
 
-/// Whether a generated file's content no longer matches the hash in its banner (or it has none).
+/// Whether a generated file's banner or content no longer matches the hash in its banner (or
+/// it has none).
 pub fn edited_by_hand(text: &str) -> bool {
     let Some(start) = text.find(CONTENT_HASH) else {
         return true;
     };
+    let banner = &text[..start];
     let after = &text[start + CONTENT_HASH.len()..];
     let Some((hash, body)) = after.split_once('\n') else {
         return true;
     };
-    hash != sha256_hex(body)
+    hash != sha256_hex(&format!("{banner}{body}"))
 }
 
 fn sha256_hex(text: &str) -> String {
@@ -189,15 +192,63 @@ pub fn stale_files(root: &Path) -> Result<Vec<String>, Error> {
 }
 
 /// Writes a sibling temporary file and renames it over `target`, so a reader never sees a
-/// half-written file.
+/// half-written file. The temporary's name is unique to this process and call, so two
+/// generators at once never write into each other's.
 pub fn write_atomically(target: &Path, content: &str) -> std::io::Result<()> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
     let dir = target.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
     let name = target
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let temporary = dir.join(format!(".{name}.tmp"));
+    let unique = format!(
+        "{}.{}",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    );
+    let temporary = dir.join(format!(".{name}.{unique}.tmp"));
     std::fs::write(&temporary, content)?;
-    std::fs::rename(&temporary, target)
+    std::fs::rename(&temporary, target).inspect_err(|_| {
+        let _ = std::fs::remove_file(&temporary);
+    })
+}
+
+/// An exclusive lock on the workspace's generated files, held while it lives: a second
+/// `cargo xtask gen` waits for the first instead of racing it.
+pub struct GenerationLock(#[allow(dead_code)] std::fs::File);
+
+impl GenerationLock {
+    /// Waits for and takes the lock (a file under `target/`, outside every generated folder).
+    pub fn acquire(root: &Path) -> std::io::Result<GenerationLock> {
+        let dir = root.join("target");
+        std::fs::create_dir_all(&dir)?;
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(dir.join(".xtask-gen.lock"))?;
+        file.lock()?;
+        Ok(GenerationLock(file))
+    }
+}
+
+/// A model file given on the command line must be `models/<name>.toml` of this workspace: its
+/// module is `generated/src/models/<name>.rs`, declared from the files in `models/`, so a file
+/// elsewhere would overwrite the module of a model of the same name, or never be declared.
+pub fn check_in_models(root: &Path, file: &Path) -> Result<(), String> {
+    let models = root.join(MODELS_DIR);
+    let canonical = |p: &Path| p.canonicalize().unwrap_or_else(|_| p.to_path_buf());
+    let parent = file.parent().map(canonical);
+    let is_scenario = file
+        .file_stem()
+        .is_some_and(|s| s.to_string_lossy().contains('.'));
+    if parent.as_deref() != Some(canonical(&models).as_path()) || is_scenario {
+        return Err(format!(
+            "{}: a model file must be `{MODELS_DIR}/<name>.toml` of this workspace (its module is `{GENERATED_DIR}/<name>.rs`); copy it into `{MODELS_DIR}/`",
+            file.display()
+        ));
+    }
+    Ok(())
 }

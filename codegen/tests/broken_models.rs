@@ -1,4 +1,4 @@
-//! The corpus of broken model files in tests/broken/: each must be rejected, without a panic,
+//! The corpus of broken model files in tests/broken/: each must be rejected by the generator, without a panic,
 //! with exactly the message listed in tests/broken/expected.txt (file:line:column: what is
 //! wrong), which is what a user sees.
 
@@ -22,8 +22,12 @@ fn every_broken_model_gets_its_message() {
     let mut mismatches = Vec::new();
     for file in &files {
         let path = format!("tests/broken/{file}");
-        let text = std::fs::read_to_string(corpus().join(file)).unwrap();
-        let message = match codegen::model::parse(&text, &path) {
+        // Read and generated as `cargo xtask gen` does, so the checks of the derived equations
+        // (a coordinate without inertia, an overflow once folded) are in the corpus too.
+        let generated = codegen::model::read_source(&corpus().join(file), &path)
+            .map_err(codegen::Error::from)
+            .and_then(|text| codegen::generate_in(&text, &path, &corpus()));
+        let message = match generated {
             Ok(_) => format!("{path}: accepted"),
             Err(e) => {
                 let help = miette::Diagnostic::help(&e)

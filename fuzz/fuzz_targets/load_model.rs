@@ -7,7 +7,10 @@ use libfuzzer_sys::fuzz_target;
 fuzz_target!(|data: &[u8]| {
     if let Ok(text) = std::str::from_utf8(data) {
         if codegen::model::parse(text, "fuzz.toml").is_ok() {
-            let _ = codegen::generate(text, "fuzz.toml");
+            match codegen::generate(text, "fuzz.toml") {
+                Ok(_) | Err(codegen::Error::Model(codegen::ModelError::Invalid(_))) => {}
+                Err(e) => panic!("an error without a location: {e}"),
+            }
         }
     }
 });

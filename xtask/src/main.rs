@@ -143,6 +143,11 @@ fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
             .map(|m| std::env::current_dir().map(|d| d.join(m)))
             .collect::<Result<_, _>>()?
     };
+    for file in &files {
+        workspace::check_in_models(root, file).map_err(anyhow::Error::msg)?;
+    }
+    // One generator at a time writes the generated files; a second waits here.
+    let _lock = workspace::GenerationLock::acquire(root).context("locking the generated files")?;
     // Everything is generated in memory first, so a bad model leaves every file untouched.
     let mut outputs = Vec::new();
     for file in &files {
@@ -331,6 +336,46 @@ mod tests {
             .map(|e| e.file_name())
             .collect();
         assert_eq!(leftovers.len(), 2, "{leftovers:?}");
+    }
+
+    #[test]
+    fn a_model_outside_models_is_refused() {
+        let s = Scratch::new("outside");
+        std::fs::create_dir_all(s.0.join("other")).unwrap();
+        let stray = s.write("other/pendulum.toml", PENDULUM);
+        let err = generate(&s.0, &[stray], WRITE).unwrap_err().to_string();
+        assert!(
+            err.contains("a model file must be `models/<name>.toml`"),
+            "{err}"
+        );
+        assert!(!s.0.join("generated/src/models/pendulum.rs").exists());
+    }
+
+    #[test]
+    fn two_generators_at_once_both_succeed() {
+        let s = Scratch::new("concurrent");
+        let good = s.write("models/pendulum.toml", PENDULUM);
+        let runs: Vec<_> = (0..4)
+            .map(|_| {
+                let (root, model) = (s.0.clone(), good.clone());
+                std::thread::spawn(move || {
+                    generate(&root, &[model], WRITE).map_err(|e| e.to_string())
+                })
+            })
+            .collect();
+        for run in runs {
+            assert_eq!(run.join().unwrap(), Ok(ExitCode::SUCCESS));
+        }
+        assert!(!workspace::edited_by_hand(
+            &s.read("generated/src/models/pendulum.rs")
+        ));
+    }
+
+    #[test]
+    fn an_edit_of_the_banner_counts_as_a_hand_edit() {
+        let sealed = codegen::workspace::seal("// banner: N = 1\n", "body\n");
+        assert!(!workspace::edited_by_hand(&sealed));
+        assert!(workspace::edited_by_hand(&sealed.replace("N = 1", "N = 2")));
     }
 
     #[test]

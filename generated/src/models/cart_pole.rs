@@ -17,7 +17,7 @@
 //   forward_dynamics                 7 add    14 mul   2 div   2 sin/cos
 //   inverse_dynamics_derivatives    12 add    25 mul   0 div   2 sin/cos
 //   forward_dynamics_derivatives    17 add    41 mul   2 div   2 sin/cos
-// Content sha256: e5ba7a6aca0a0c3a35f3817d6af4713e4adec6c22cdf8642e5d7b53b136fb5ae
+// Content sha256: 836fee9e62098c2c55a974727d86cb77b2953cbe8638dda365ae5ef7105d37f8
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin, sincos};

@@ -17,7 +17,7 @@
 //   forward_dynamics                21 add    36 mul   2 div   4 sin/cos
 //   inverse_dynamics_derivatives    32 add    59 mul   0 div   4 sin/cos
 //   forward_dynamics_derivatives    46 add    89 mul   2 div   4 sin/cos
-// Content sha256: 15b7ea0a1a7f1b00cd71a6173cd78696e30dc00ecf019a4100da033da1365f5f
+// Content sha256: a8c7701472fb8d94232c3aee86502be16c4eb87f29a1e8a099757c99116ceffe
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};

@@ -17,7 +17,7 @@
 //   forward_dynamics              1784 add  2244 mul  15 div  24 sin/cos
 //   inverse_dynamics_derivatives  6265 add  7529 mul   0 div  24 sin/cos
 //   forward_dynamics_derivatives 10661 add 12675 mul  15 div  24 sin/cos
-// Content sha256: 07c30bf6e66e01a0d96265e9b7767650516e74f96c57330e44a88792e86cf63f
+// Content sha256: fee06556b0ea2bd732a211004663a82598ccf90add90a3d4189ef9dbff527c2e
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `hostile_names` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};

@@ -15,7 +15,7 @@
 //   dynamics_terms        1 add     4 mul   0 div   1 sin/cos
 //   inverse_dynamics      2 add     5 mul   0 div   1 sin/cos
 //   forward_dynamics      2 add     5 mul   1 div   1 sin/cos
-// Content sha256: 383798ead7f06ff4cd60eacd986d202fbf52e8ba11c4ff95e172c783ae5fba28
+// Content sha256: 4c3a3068e60f89a3c733df416dbdf1c48de25630df52b049d2441884d93d9496
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin};

@@ -17,7 +17,7 @@
 //   forward_dynamics              1784 add  2244 mul  15 div  24 sin/cos
 //   inverse_dynamics_derivatives  6265 add  7529 mul   0 div  24 sin/cos
 //   forward_dynamics_derivatives 10661 add 12675 mul  15 div  24 sin/cos
-// Content sha256: f71b796bb8b949ccdf6ab1c83a1a66de52bd21f4482a6391417df0e3202e255e
+// Content sha256: dc5291b05f691d0f6dcba64e80cb8f9e8518407a625c6c8c9aecb38370a1067f
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `plain_names` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};

@@ -17,7 +17,7 @@
 //   forward_dynamics               910 add  1247 mul  12 div  18 sin/cos
 //   inverse_dynamics_derivatives  3284 add  4393 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  6229 add  7842 mul  12 div  18 sin/cos
-// Content sha256: fa61ddd423880cc0bbd7f352c19c73a1e83b69d9d2316bb9600f5749890c30fc
+// Content sha256: aa2f06fddf9b762e41d431a2ebb912e4d9327173cbcfe695937dfdd3af6c5f7a
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};

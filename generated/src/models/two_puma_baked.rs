@@ -17,7 +17,7 @@
 //   forward_dynamics               818 add  1015 mul  12 div  18 sin/cos
 //   inverse_dynamics_derivatives  2744 add  3244 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  5680 add  6669 mul  12 div  18 sin/cos
-// Content sha256: be6c30941360bed8a250308280a8052694a26521da8b79062e54dce5b954691a
+// Content sha256: e2dc61d0fde96f4294e96292a1f1de9d248b69ece6ab064a73b0d29f1155a247
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};

@@ -209,9 +209,12 @@ struct RawForce {
 impl Scenario {
     /// Reads and parses a scenario file.
     pub fn load(path: &Path, display: &str) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-            path: display.to_string(),
-            source,
+        let text = codegen::model::read_source(path, display).map_err(|e| match e {
+            codegen::ModelError::Read { source, .. } => ScenarioError::Read {
+                path: display.to_string(),
+                source,
+            },
+            codegen::ModelError::Invalid(located) => ScenarioError::Invalid(located),
         })?;
         Scenario::parse(text, display)
     }
