@@ -432,3 +432,36 @@ fn samples_stop_at_the_duration_and_the_last_one_is_at_its_end() {
     let report = simulation::run(&scenario, &root.join("models"), false).unwrap();
     assert_eq!(report.column("t").unwrap(), [0.0, 0.6, 1.0]);
 }
+
+#[test]
+fn a_long_run_streams_every_sample_and_holds_a_bounded_number() {
+    let text = r#"
+model = "pendulum"
+duration = 1.0
+output_interval = 5e-6
+
+[integrator]
+kind = "rk4"
+step = 5e-6
+
+[initial]
+kind = "explicit"
+q = { arm_q = 0.3 }
+"#;
+    let scenario = Scenario::parse(text.to_string(), "long.toml").unwrap();
+    let mut csv = Vec::new();
+    let report =
+        simulation::run_to(&scenario, &verification::root(), false, Some(&mut csv)).unwrap();
+    let csv = String::from_utf8(csv).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "t,arm_q,arm_q_rate");
+    assert_eq!(lines.len(), 1 + 200_001, "a header and every sample");
+    assert!(
+        lines[lines.len() - 1].starts_with("1e0,"),
+        "{}",
+        lines[lines.len() - 1]
+    );
+    assert_eq!(report.stride, 3);
+    assert!(report.rows.len() <= lab::run::KEPT_ROWS);
+    assert_eq!(report.rows[1][0], 3.0 * 5e-6);
+}

@@ -1,6 +1,6 @@
 //! Running a scenario on a generated model: the initial state, the integration, the samples.
 
-use std::io::IsTerminal as _;
+use std::io::{IsTerminal as _, Write as _};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -17,8 +17,11 @@ pub struct Report {
     /// Column names: `t`, every coordinate, every `<coordinate>_rate`, then `tau_<coordinate>`
     /// for every prescribed coordinate (the generalized force it needs).
     pub columns: Vec<String>,
-    /// One row per output sample.
+    /// One row per `stride`-th output sample (every sample of a run of at most
+    /// [`KEPT_ROWS`]); the CSV a run streams has every one.
     pub rows: Vec<Vec<f64>>,
+    /// How many samples each row of `rows` stands for.
+    pub stride: usize,
     /// The initial coordinates (the static equilibrium when the scenario asks for one).
     pub initial: Vec<f64>,
     /// Accepted integrator steps.
@@ -38,25 +41,45 @@ impl Report {
         Ok(self.rows.iter().map(|r| r[k]).collect())
     }
 
-    /// The CSV text of the table: a header line, then one line per sample at full precision.
+    /// The CSV text of the rows held: a header line, then one line per row at full precision.
     pub fn csv(&self) -> String {
         let mut out = self.columns.join(",");
         out.push('\n');
         for row in &self.rows {
-            let fields: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
-            out.push_str(&fields.join(","));
-            out.push('\n');
+            out.push_str(&csv_line(row));
         }
         out
     }
 }
 
+/// The most rows a [`Report`] holds (for the figures and the summary); a longer run keeps every
+/// k-th sample in memory and streams all of them to its CSV.
+pub const KEPT_ROWS: usize = 100_000;
+
+/// One CSV line of a row, at full precision.
+fn csv_line(row: &[f64]) -> String {
+    let fields: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
+    fields.join(",") + "\n"
+}
+
 /// Runs `scenario` on the compiled model it names; `base` is where relative files are found.
 pub fn run(scenario: &Scenario, base: &Path, progress: bool) -> Result<Report> {
+    run_to(scenario, base, progress, None)
+}
+
+/// [`run`], streaming every sample to `csv` (a header line, then one line per sample) as the
+/// run goes, so that a long run holds no more than [`KEPT_ROWS`] rows.
+pub fn run_to(
+    scenario: &Scenario,
+    base: &Path,
+    progress: bool,
+    csv: Option<&mut dyn std::io::Write>,
+) -> Result<Report> {
     let visitor = Run {
         scenario,
         base: base.to_path_buf(),
         progress,
+        csv,
     };
     generated::models::visit(scenario.model(), visitor).ok_or_else(|| {
         anyhow!(
@@ -67,13 +90,14 @@ pub fn run(scenario: &Scenario, base: &Path, progress: bool) -> Result<Report> {
     })?
 }
 
-struct Run<'a> {
+struct Run<'a, 'w> {
     scenario: &'a Scenario,
     base: PathBuf,
     progress: bool,
+    csv: Option<&'w mut dyn std::io::Write>,
 }
 
-impl ModelVisitor for Run<'_> {
+impl ModelVisitor for Run<'_, '_> {
     type Output = Result<Report>;
 
     fn visit<M: Dynamics<N, R>, const N: usize, const R: usize>(self) -> Result<Report> {
@@ -83,7 +107,7 @@ impl ModelVisitor for Run<'_> {
             M::Params::NAMES,
             &self.base,
         )?;
-        simulate::<M, N, R>(&resolved, self.progress)
+        simulate::<M, N, R>(&resolved, self.progress, self.csv)
     }
 }
 
@@ -107,6 +131,7 @@ fn applied<const N: usize>(forces: &[crate::scenario::Force], t: f64) -> Applied
 pub fn simulate<M: Dynamics<N, R>, const N: usize, const R: usize>(
     scenario: &Resolved<N, R>,
     progress: bool,
+    mut csv: Option<&mut dyn std::io::Write>,
 ) -> Result<Report> {
     let mut params = M::Params::default();
     for (name, value) in &scenario.parameters {
@@ -133,12 +158,18 @@ pub fn simulate<M: Dynamics<N, R>, const N: usize, const R: usize>(
             .map(|&i| format!("tau_{}", M::COORDINATES[i])),
     );
 
-    let samples = (scenario.duration / scenario.interval).round() as u64;
+    let samples = (scenario.duration / scenario.interval).ceil() as u64;
+    let stride = (samples as usize + 1).div_ceil(KEPT_ROWS).max(1);
+    if let Some(out) = csv.as_mut() {
+        writeln!(out, "{}", columns.join(","))?;
+    }
+    let mut written: std::io::Result<()> = Ok(());
+    let mut index = 0usize;
     let bar = progress_bar(progress, samples + 1);
     // Without a terminal the bar is hidden; a line now and then says the run is alive.
     let quiet_progress = progress && !std::io::stderr().is_terminal();
     let mut reported = 0;
-    let mut rows = Vec::with_capacity(samples as usize + 1);
+    let mut rows = Vec::with_capacity((samples as usize + 1).min(KEPT_ROWS));
     let start = Instant::now();
     let run = sim
         .run(
@@ -157,16 +188,29 @@ pub fn simulate<M: Dynamics<N, R>, const N: usize, const R: usize>(
                         .iter()
                         .map(|&i| sample.evaluation.prescribed_forces[i]),
                 );
-                rows.push(row);
+                if let Some(out) = csv.as_mut()
+                    && written.is_ok()
+                {
+                    written = out.write_all(csv_line(&row).as_bytes());
+                }
+                if index % stride == 0 {
+                    rows.push(row);
+                }
+                index += 1;
                 bar.inc(1);
                 report_progress(quiet_progress, sample.t, scenario.duration, &mut reported);
             },
         )
         .map_err(|e| anyhow!("the simulation stopped: {e}"))?;
     bar.finish_and_clear();
+    written.context("writing the CSV")?;
+    if let Some(out) = csv.as_mut() {
+        out.flush().context("writing the CSV")?;
+    }
     Ok(Report {
         columns,
         rows,
+        stride,
         initial: initial.q.to_vec(),
         steps: run.steps,
         wall: start.elapsed(),

@@ -646,8 +646,8 @@ fn read_table(path: &Path) -> Result<(Vec<f64>, Vec<f64>), String> {
 const MIN_TOLERANCE: f64 = 1e-14;
 /// The most fixed steps a run takes.
 const MAX_STEPS: f64 = 1e8;
-/// The most output rows a run writes (every row is held for the figures).
-const MAX_ROWS: f64 = 1e6;
+/// The most output rows a run writes (streamed to its CSV; about a gigabyte for two_puma).
+const MAX_ROWS: f64 = 1e7;
 
 /// What is wrong with `value` for the parameter `name`, by the kind of value its name says it
 /// is (the generated `Params` names every field `<body>_mass`, `<corner>_stiffness`, ...).

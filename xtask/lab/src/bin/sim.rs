@@ -79,7 +79,6 @@ fn simulate(
         );
     }
     let base = scenario_file.parent().unwrap_or(root).to_path_buf();
-    let report = lab::run::run(&scenario, &base, true)?;
     let stem = scenario_file
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -88,7 +87,21 @@ fn simulate(
         .map(|o| cwd.join(o))
         .unwrap_or_else(|| root.join("target/sim").join(stem));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    workspace::write_atomically(&out.join("trajectory.csv"), &report.csv())?;
+    // The rows stream into a temporary file, renamed into place once the run has finished.
+    let partial = out.join(".trajectory.csv.partial");
+    let file = std::fs::File::create(&partial)
+        .with_context(|| format!("creating {}", partial.display()))?;
+    let mut csv = std::io::BufWriter::new(file);
+    let report = lab::run::run_to(&scenario, &base, true, Some(&mut csv));
+    drop(csv);
+    let report = match report {
+        Ok(report) => report,
+        Err(e) => {
+            let _ = std::fs::remove_file(&partial);
+            return Err(e);
+        }
+    };
+    std::fs::rename(&partial, out.join("trajectory.csv"))?;
     let plots = lab::run::plot_report(&report, &generated.model, &out)?;
     summarize(&report, &generated.model);
     println!("wrote {}", out.join("trajectory.csv").display());
@@ -101,7 +114,7 @@ fn simulate(
 fn summarize(report: &lab::run::Report, model: &codegen::Model) {
     println!(
         "simulated {} samples in {:.1} ms ({} integrator steps)",
-        report.rows.len(),
+        report.rows.len() * report.stride,
         report.wall.as_secs_f64() * 1e3,
         report.steps
     );
