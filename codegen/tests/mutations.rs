@@ -146,3 +146,49 @@ proptest! {
         }
     }
 }
+
+/// models/urdf/puma_arm.urdf with the `k`-th number of its attributes replaced by `value`.
+fn urdf_with(k: usize, value: &str) -> String {
+    let text = include_str!("../../models/urdf/puma_arm.urdf");
+    let numbers: Vec<(usize, usize)> = text
+        .match_indices('"')
+        .collect::<Vec<_>>()
+        .chunks(2)
+        .filter_map(|pair| match pair {
+            [(a, _), (b, _)] => Some((a + 1, *b)),
+            _ => None,
+        })
+        .filter(|&(a, b)| {
+            text[a..b]
+                .split_whitespace()
+                .all(|w| w.parse::<f64>().is_ok())
+                && a < b
+        })
+        .collect();
+    let (a, b) = numbers[k % numbers.len()];
+    let mut words: Vec<String> = text[a..b].split_whitespace().map(String::from).collect();
+    let i = k / numbers.len() % words.len();
+    words[i] = value.to_string();
+    format!("{}{}{}", &text[..a], words.join(" "), &text[b..])
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+
+    /// Any number of the URDF file replaced (NaN, infinities, huge, tiny, negative): the model
+    /// generates or fails with an error located in the model file, never a panic.
+    #[test]
+    fn urdf_values_never_panic_the_generator(k in any::<usize>(), value in prop::sample::select(&["nan", "inf", "-inf", "1e308", "-1e308", "1e-320", "-1", "0", "1e200"][..])) {
+        let dir = std::env::temp_dir().join(format!("urdf-values-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("arm.urdf"), urdf_with(k, value)).unwrap();
+        let model = "name = \"m\"\ngravity = [0.0, 0.0, -9.81]\n\n[[arm]]\nname = \"arm\"\nmount = [0.0, 0.0, 0.0]\nurdf = { file = \"arm.urdf\", base = \"base_link\", tip = \"flange\" }\n";
+        match codegen::generate_in(model, "m.toml", &dir) {
+            Ok(g) => prop_assert!(g.source.starts_with("// @generated")),
+            Err(codegen::Error::Model(codegen::ModelError::Invalid(e))) => {
+                prop_assert!(e.path == "m.toml" && e.line >= 1, "{e}");
+            }
+            Err(e) => prop_assert!(false, "an error without a location: {e}"),
+        }
+    }
+}
