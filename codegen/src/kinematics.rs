@@ -63,6 +63,8 @@ pub struct Kinematics {
     pub tree: Vec<TreeFrame>,
     /// Whether the root is the platform's translated frame (coordinates 0, 1, 2 move it).
     pub floating: bool,
+    /// The index in [`Kinematics::tree`] of each arm's mount frame.
+    pub mounts: Vec<usize>,
 }
 
 /// One frame of the kinematic tree, for the recursive (Newton–Euler) terms: how it hangs from
@@ -208,6 +210,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
         }
     };
     let base_index = tree.len() - 1;
+    let mut mounts = Vec::with_capacity(model.arms.len());
     for arm in &model.arms {
         let doc = format!("mount point of arm `{}` in the platform frame, m", arm.name);
         let mount = Step {
@@ -217,6 +220,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             linear_rate: vector::zero_vector(arena),
         };
         let mut frame = base.child(arena, &mount);
+        mounts.push(tree.len());
         tree.push(TreeFrame {
             parent: Some(base_index),
             rotation: mount.rotation,
@@ -305,6 +309,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
         platform_jacobian,
         tree,
         floating: model.platform.is_some(),
+        mounts,
     }
 }
 

@@ -62,6 +62,11 @@ pub struct Derivation {
     pub forward_rhs: Vec<Id>,
     /// `∂τ/∂q` and `∂τ/∂qd` of `inverse_dynamics`, when the model asks for derivatives.
     pub derivatives: Option<InverseDynamicsDerivatives>,
+    /// Named frames, centre of mass.
+    pub task_space: crate::task_space::TaskSpace,
+    /// The force of each corner's spring-damper on the platform along the vertical,
+    /// `K δ + C δ̇` (paper eqs 15-18): the wheel's normal load; positive while it pushes up.
+    pub wheel_loads: Vec<Id>,
 }
 
 /// Derives the equations of motion of a validated model.
@@ -118,6 +123,17 @@ pub fn derive(model: &Model) -> Derivation {
     let derivatives = model
         .derivatives
         .then(|| inverse_dynamics_derivatives(&mut arena, &inverse_dynamics));
+    // Task space last, so that its nodes and parameters come after the dynamics'.
+    let task_space = crate::task_space::build(model, &kin, &mut arena, &mut params);
+    let wheel_loads = springs
+        .corners
+        .iter()
+        .map(|&[k, c, deflection, rate]| {
+            let spring = arena.mul(k, deflection);
+            let damper = arena.mul(c, rate);
+            arena.add(spring, damper)
+        })
+        .collect();
     Derivation {
         arena,
         params,
@@ -136,6 +152,8 @@ pub fn derive(model: &Model) -> Derivation {
         inverse_dynamics,
         forward_rhs,
         derivatives,
+        task_space,
+        wheel_loads,
     }
 }
 
@@ -183,6 +201,8 @@ fn gravity_energy(arena: &mut Arena, bodies: &[Body]) -> Id {
 struct SpringTerms {
     potential: Id,
     dissipation: Id,
+    /// Per corner: stiffness, damping, deflection and its rate.
+    corners: Vec<[Id; 4]>,
 }
 
 impl SpringTerms {
@@ -196,6 +216,7 @@ impl SpringTerms {
     ) -> SpringTerms {
         let mut potential = Vec::new();
         let mut dissipation = Vec::new();
+        let mut corners = Vec::new();
         let mut along_motion = motion_tangent(arena, model.dof(), model.corners.len());
         for (i, (corner, &height)) in model.corners.iter().zip(&kin.corner_heights).enumerate() {
             let name = &corner.name;
@@ -223,12 +244,14 @@ impl SpringTerms {
             arena.hint(deflection, format!("deflection_{name}"));
             let rate = along_motion.apply(arena, deflection);
             arena.hint(rate, format!("deflection_rate_{name}"));
+            corners.push([stiffness, damping, deflection, rate]);
             potential.push(arena.power_product(0.5, &[(stiffness, 1), (deflection, 2)]));
             dissipation.push(arena.power_product(0.5, &[(damping, 1), (rate, 2)]));
         }
         SpringTerms {
             potential: arena.sum(&potential),
             dissipation: arena.sum(&dissipation),
+            corners,
         }
     }
 }

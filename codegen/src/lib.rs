@@ -22,6 +22,7 @@ pub mod linearization;
 pub mod model;
 pub mod newton_euler;
 pub mod params;
+pub mod task_space;
 pub mod urdf;
 pub mod vector;
 pub mod workspace;

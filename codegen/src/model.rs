@@ -38,9 +38,37 @@ pub struct Model {
     /// What was accepted but changed, as `path:line:column: message` (a joint axis that was
     /// not of unit length and was normalized).
     pub warnings: Vec<String>,
+    /// Named frames fixed to bodies, for the task-space functions (poses, Jacobians).
+    pub frames: Vec<FrameSpec>,
     /// Where the model file names each coordinate (byte range), in coordinate order: for the
     /// errors that only the derived equations reveal, such as a coordinate that moves no inertia.
     pub coordinate_spans: Vec<Range<usize>>,
+}
+
+/// A named frame fixed to a body: what the task-space functions give the pose, Jacobian and
+/// bias acceleration of (a tool point, a URDF link).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameSpec {
+    /// Name of the frame, unique in the model.
+    pub name: String,
+    /// The body it is fixed to.
+    pub body: FrameBody,
+    /// Its origin in the body's frame, m.
+    pub position: Vec3,
+    /// Its axes in the body's frame.
+    pub rotation: Mat3,
+}
+
+/// The body a named frame is fixed to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameBody {
+    /// The platform's body frame (at its CM).
+    Platform,
+    /// An arm's mount frame (on the platform, or on the inertial frame for a fixed base);
+    /// the index of the arm.
+    Mount(usize),
+    /// The link moved by the joint of a coordinate; the coordinate's index.
+    Link(usize),
 }
 
 /// The platform: a rigid body with six coordinates, CM position then Euler angles (paper eq. 3).
@@ -109,6 +137,23 @@ pub struct Arm {
     pub mount_rotation: Mat3,
     /// The joints from the mount outwards.
     pub joints: Vec<Joint>,
+    /// For an arm from a URDF file: where each link of its chain is, in the frame of the body
+    /// it became part of (a link merged by fixed joints keeps its placement), so that it can be
+    /// named as a frame. Empty for an arm of `[[arm.joint]]` tables.
+    pub urdf_links: Vec<LinkPlacement>,
+}
+
+/// Where a URDF link sits once the chain is reduced to moving joints.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LinkPlacement {
+    /// The URDF link's name.
+    pub name: String,
+    /// The joint (index in the arm) whose link it is part of; `None`: the mount frame.
+    pub joint: Option<usize>,
+    /// Its origin in that frame, m.
+    pub position: Vec3,
+    /// Its axes in that frame.
+    pub rotation: Mat3,
 }
 
 /// How a joint moves its link.
@@ -301,6 +346,29 @@ struct RawModel {
     corners: Vec<RawCorner>,
     #[serde(default, rename = "arm")]
     arms: Vec<RawArm>,
+    #[serde(default, rename = "frame")]
+    frames: Vec<RawFrame>,
+}
+
+/// A `[[frame]]` table: a named frame on the platform (`body = "platform"`), on an arm's mount
+/// (`arm` alone), on the link of one of its joints (`arm` and `joint`), or on a link of its URDF
+/// file (`arm` and `link`), placed by `position` and `rpy` in that body's frame.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFrame {
+    name: Spanned<String>,
+    #[serde(default)]
+    body: Option<Spanned<String>>,
+    #[serde(default)]
+    arm: Option<Spanned<String>>,
+    #[serde(default)]
+    joint: Option<Spanned<String>>,
+    #[serde(default)]
+    link: Option<Spanned<String>>,
+    #[serde(default)]
+    position: Option<RawVec3>,
+    #[serde(default)]
+    rpy: Option<RawVec3>,
 }
 
 #[derive(Deserialize)]
@@ -409,6 +477,7 @@ impl RawModel {
             arm_names.push(arm.name.clone());
             arms.push(arm);
         }
+        let frames = validate_frames(self.frames, platform.is_some(), &arms)?;
         let model = Model {
             name,
             gravity,
@@ -417,6 +486,7 @@ impl RawModel {
             platform,
             corners,
             arms,
+            frames,
             warnings: Vec::new(),
             coordinate_spans,
         };
@@ -443,6 +513,146 @@ impl RawModel {
         }
         Ok(model)
     }
+}
+
+/// The `[[frame]]` tables, each on a body the model has, names unique.
+fn validate_frames(
+    raw: Vec<RawFrame>,
+    has_platform: bool,
+    arms: &[Arm],
+) -> Result<Vec<FrameSpec>, Located> {
+    let mut frames: Vec<FrameSpec> = Vec::with_capacity(raw.len());
+    for f in raw {
+        let name = identifier(&f.name, "frame name")?;
+        if frames.iter().any(|g| g.name == name) {
+            return fail(f.name.span(), format!("frame name `{name}` is used twice"));
+        }
+        let (body, placement) = frame_body(&f, has_platform, arms)?;
+        let position = match &f.position {
+            Some(p) => finite_vec(p, "frame position")?,
+            None => [0.0; 3],
+        };
+        let rotation = rotation(f.rpy.as_ref())?;
+        // The placement given is relative to the named link, itself placed in its body.
+        let (link_rotation, link_position) = placement;
+        let moved = mat_vec(&link_rotation, &position);
+        frames.push(FrameSpec {
+            name,
+            body,
+            position: std::array::from_fn(|i| link_position[i] + moved[i]),
+            rotation: mat_mul(&link_rotation, &rotation),
+        });
+    }
+    Ok(frames)
+}
+
+/// The body a `[[frame]]` names, and the placement in it of the URDF link it names (identity
+/// when it names none).
+fn frame_body(
+    f: &RawFrame,
+    has_platform: bool,
+    arms: &[Arm],
+) -> Result<(FrameBody, (Mat3, Vec3)), Located> {
+    let here = (IDENTITY, [0.0; 3]);
+    match (&f.body, &f.arm) {
+        (Some(body), None)
+            if body.get_ref() == "platform" && f.joint.is_none() && f.link.is_none() =>
+        {
+            if !has_platform {
+                return fail(body.span(), "the model has no platform to fix the frame to");
+            }
+            Ok((FrameBody::Platform, here))
+        }
+        (Some(body), None) => fail(
+            body.span(),
+            format!(
+                "unknown frame body `{}`: a frame is on `body = \"platform\"`, or on `arm = ...` with `joint = ...` or `link = ...`",
+                body.get_ref()
+            ),
+        ),
+        (None, Some(arm_name)) => {
+            let Some(index) = arms.iter().position(|a| &a.name == arm_name.get_ref()) else {
+                let known: Vec<&str> = arms.iter().map(|a| a.name.as_str()).collect();
+                return fail(
+                    arm_name.span(),
+                    format!(
+                        "the model has no arm `{}`; it has {}",
+                        arm_name.get_ref(),
+                        known.join(", ")
+                    ),
+                );
+            };
+            let arm = &arms[index];
+            // Coordinates: the platform's six, then every arm's joints in order.
+            let platform = if has_platform { 6 } else { 0 };
+            let first = platform + arms[..index].iter().map(|a| a.joints.len()).sum::<usize>();
+            match (&f.joint, &f.link) {
+                (None, None) => Ok((FrameBody::Mount(index), here)),
+                (Some(joint), None) => {
+                    let Some(j) = arm.joints.iter().position(|j| &j.name == joint.get_ref()) else {
+                        let known: Vec<&str> = arm.joints.iter().map(|j| j.name.as_str()).collect();
+                        return fail(
+                            joint.span(),
+                            format!(
+                                "arm `{}` has no joint `{}`; it has {}",
+                                arm.name,
+                                joint.get_ref(),
+                                known.join(", ")
+                            ),
+                        );
+                    };
+                    Ok((FrameBody::Link(first + j), here))
+                }
+                (None, Some(link)) => {
+                    let Some(placement) = arm.urdf_links.iter().find(|l| &l.name == link.get_ref())
+                    else {
+                        let message = if arm.urdf_links.is_empty() {
+                            format!(
+                                "arm `{}` is not from a URDF file, so it has no link `{}`: name a `joint`",
+                                arm.name,
+                                link.get_ref()
+                            )
+                        } else {
+                            let known: Vec<&str> =
+                                arm.urdf_links.iter().map(|l| l.name.as_str()).collect();
+                            format!(
+                                "the URDF chain of arm `{}` has no link `{}`; it has {}",
+                                arm.name,
+                                link.get_ref(),
+                                known.join(", ")
+                            )
+                        };
+                        return fail(link.span(), message);
+                    };
+                    let body = match placement.joint {
+                        None => FrameBody::Mount(index),
+                        Some(j) => FrameBody::Link(first + j),
+                    };
+                    Ok((body, (placement.rotation, placement.position)))
+                }
+                (Some(joint), Some(_)) => fail(
+                    joint.span(),
+                    "a frame names a `joint` or a `link`, not both",
+                ),
+            }
+        }
+        (Some(body), Some(_)) => fail(
+            body.span(),
+            "a frame is on `body = \"platform\"` or on an `arm`, not both",
+        ),
+        (None, None) => fail(
+            f.name.span(),
+            "a frame needs the body it is fixed to: `body = \"platform\"`, or `arm = ...` (with `joint = ...` or `link = ...`)",
+        ),
+    }
+}
+
+fn mat_vec(m: &Mat3, v: &Vec3) -> Vec3 {
+    std::array::from_fn(|i| (0..3).map(|k| m[i][k] * v[k]).sum())
+}
+
+fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
+    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
 }
 
 impl RawPlatform {
@@ -516,11 +726,13 @@ impl RawArm {
         let name = identifier(&self.name, "arm name")?;
         let mount = finite_vec(&self.mount, "mount point")?;
         let mount_rotation = rotation(self.mount_rpy.as_ref())?;
+        let mut urdf_links = Vec::new();
         let (joints, spans) = match (self.joints, self.urdf) {
             (Some(joints), None) => toml_joints(&name, joints, warnings)?,
             (None, Some(urdf)) => {
                 let span = urdf.span();
-                let joints = urdf_joints(urdf, dir, warnings)?;
+                let (joints, links) = urdf_joints(urdf, dir, warnings)?;
+                urdf_links = links;
                 let spans = vec![span; joints.len()];
                 (joints, spans)
             }
@@ -544,6 +756,7 @@ impl RawArm {
             mount,
             mount_rotation,
             joints,
+            urdf_links,
         };
         Ok((arm, spans))
     }
@@ -582,7 +795,7 @@ fn urdf_joints(
     urdf: Spanned<RawUrdf>,
     dir: &Path,
     warnings: &mut Vec<Located>,
-) -> Result<Vec<Joint>, Located> {
+) -> Result<(Vec<Joint>, Vec<LinkPlacement>), Located> {
     let span = urdf.span();
     let RawUrdf { file, base, tip } = urdf.into_inner();
     let chain = crate::urdf::chain(&dir.join(&file), &base, &tip)
@@ -606,7 +819,7 @@ fn urdf_joints(
         names.push(&joint.name);
         check_inertia(&joint.link.inertia, span.clone())?;
     }
-    Ok(chain.joints)
+    Ok((chain.joints, chain.links))
 }
 
 impl RawJoint {

@@ -8,12 +8,15 @@
 
 use std::path::Path;
 
-use crate::model::{IDENTITY, Joint, JointKind, Link, Mat3, Vec3};
+use crate::model::{IDENTITY, Joint, JointKind, Link, LinkPlacement, Mat3, Vec3};
 
 /// What the URDF chain became, with notes on what was dropped.
 pub struct Chain {
     /// The moving joints from the base outwards.
     pub joints: Vec<Joint>,
+    /// Every link of the chain, base included, placed in the frame of the body it became part
+    /// of.
+    pub links: Vec<LinkPlacement>,
     /// What was ignored or changed, for the user.
     pub warnings: Vec<String>,
 }
@@ -32,6 +35,12 @@ pub fn chain(file: &Path, base: &str, tip: &str) -> Result<Chain, String> {
         warnings.push(format!("the mass of the URDF base link `{base}` is ignored: it is part of what the arm is mounted on"));
     }
     let mut joints: Vec<Joint> = Vec::new();
+    let mut links = vec![LinkPlacement {
+        name: base.to_string(),
+        joint: None,
+        position: [0.0; 3],
+        rotation: IDENTITY,
+    }];
     // The transform from the frame of the last moving link (or the mount) to the current link.
     let mut pending = (IDENTITY, [0.0; 3]);
     for joint in path {
@@ -49,6 +58,12 @@ pub fn chain(file: &Path, base: &str, tip: &str) -> Result<Chain, String> {
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
             urdf_rs::JointType::Prismatic => JointKind::Prismatic,
             urdf_rs::JointType::Fixed => {
+                links.push(LinkPlacement {
+                    name: child.name.clone(),
+                    joint: joints.len().checked_sub(1),
+                    position: pending.1,
+                    rotation: pending.0,
+                });
                 match joints.last_mut() {
                     Some(last) => merge(&mut last.link, &pending, mass, com, inertia),
                     None if mass > 0.0 => warnings.push(format!(
@@ -81,13 +96,23 @@ pub fn chain(file: &Path, base: &str, tip: &str) -> Result<Chain, String> {
             link: Link { mass, com, inertia },
         });
         pending = (IDENTITY, [0.0; 3]);
+        links.push(LinkPlacement {
+            name: child.name.clone(),
+            joint: Some(joints.len() - 1),
+            position: [0.0; 3],
+            rotation: IDENTITY,
+        });
     }
     if joints.is_empty() {
         return Err(format!(
             "the chain from `{base}` to `{tip}` has no moving joint"
         ));
     }
-    Ok(Chain { joints, warnings })
+    Ok(Chain {
+        joints,
+        links,
+        warnings,
+    })
 }
 
 fn link<'a>(robot: &'a urdf_rs::Robot, name: &str) -> Result<&'a urdf_rs::Link, String> {

@@ -19,8 +19,19 @@ fn urdf_version() -> String {
             skipping = true;
             continue;
         }
-        if line.starts_with("[[arm]]") || line.starts_with("[[corner]]") {
+        if line.starts_with("[[arm]]")
+            || line.starts_with("[[corner]]")
+            || line.starts_with("[[frame]]")
+        {
             skipping = false;
+        }
+        // The tool frames name the URDF's flange link, which is where the TOML puts them.
+        if line.starts_with("joint = \"q3\"") {
+            out.push_str("link = \"flange\"\n");
+            continue;
+        }
+        if line.starts_with("position = [1.0, 0.0, 0.0]") {
+            continue;
         }
         if skipping {
             continue;
@@ -34,8 +45,10 @@ fn urdf_version() -> String {
     out
 }
 
+/// The module after its banner (whose hashes differ with the model file's text).
 fn body(source: &str) -> &str {
-    source.split_once(CONTENT_HASH).expect("sealed").1
+    let after = source.split_once(CONTENT_HASH).expect("sealed").1;
+    after.split_once('\n').expect("a hash line").1
 }
 
 #[test]
@@ -45,7 +58,21 @@ fn the_urdf_arm_generates_the_same_code_as_the_toml_arm() {
     assert!(!urdf.contains("[[arm.joint]]") && urdf.matches("urdf = ").count() == 2);
     let from_toml = codegen::generate_in(&toml, "models/two_puma.toml", &models()).unwrap();
     let from_urdf = codegen::generate_in(&urdf, "models/two_puma.toml", &models()).unwrap();
-    assert_eq!(from_toml.model.arms, from_urdf.model.arms, "the same arms");
+    let joints = |m: &codegen::Model| {
+        m.arms
+            .iter()
+            .map(|a| (a.mount, a.joints.clone()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        joints(&from_toml.model),
+        joints(&from_urdf.model),
+        "the same arms"
+    );
+    assert_eq!(
+        from_toml.model.frames, from_urdf.model.frames,
+        "the same frames"
+    );
     assert!(
         body(&from_toml.source) == body(&from_urdf.source),
         "the generated code differs"

@@ -24,6 +24,7 @@
 compile_error!("enable the feature `std` or `libm`: the generated code needs sin and cos");
 
 mod dynamics;
+mod kinematics;
 mod linearization;
 mod math;
 // Generated files are formatted by the generator (prettyplease); rustfmt would make them stale.
@@ -33,6 +34,7 @@ pub mod models;
 pub mod runtime;
 
 pub use dynamics::{Dynamics, ModelVisitor, Parameters, generalized_forces};
+pub use kinematics::Kinematics;
 pub use linearization::Linearization;
 
 /// The examples of the workspace README, compiled and run as doctests.

@@ -7,6 +7,7 @@ use super::{Context, OpCount};
 use crate::expr::{Id, Symbol};
 use crate::lagrange::Derivation;
 use crate::linearization::InverseDynamicsDerivatives;
+use crate::task_space::FrameTerms;
 
 /// Where the output of a function goes.
 pub(super) enum Output {
@@ -14,6 +15,13 @@ pub(super) enum Output {
     Scalar(Id),
     /// `out[i] = ...`.
     Vector(&'static str, Vec<Id>),
+    /// `out<index> = ...` for each `(index, value)`, `out` of type `&mut <ty>`: any fixed-size
+    /// array (`[[f64; 3]; FRAMES]`, `[f64; CORNERS]`, ...).
+    Array {
+        name: &'static str,
+        ty: &'static str,
+        entries: Vec<(String, Id)>,
+    },
     /// `out = H⁻¹ rhs` by an unrolled factorization of the symmetric `H` that skips its
     /// structural zeros.
     Solve {
@@ -54,6 +62,7 @@ impl Output {
         match self {
             Output::Scalar(id) => vec![*id],
             Output::Vector(_, v) => v.clone(),
+            Output::Array { entries, .. } => entries.iter().map(|&(_, id)| id).collect(),
             Output::Solve { matrix, rhs, .. } => {
                 let lower = matrix
                     .iter()
@@ -202,10 +211,147 @@ pub(super) fn specs(d: &Derivation) -> Vec<FunctionSpec> {
             }],
         },
     ];
+    specs.extend(task_space_specs(d));
     if let Some(derivatives) = &d.derivatives {
         specs.extend(derivative_specs(d, derivatives));
     }
     specs
+}
+
+/// `out[f][i]` for every frame `f` of `rows(f)` (a list of entries of one frame).
+fn per_frame(
+    d: &Derivation,
+    entries: impl Fn(&FrameTerms) -> Vec<(String, Id)>,
+) -> Vec<(String, Id)> {
+    d.task_space
+        .frames
+        .iter()
+        .enumerate()
+        .flat_map(|(f, frame)| {
+            entries(frame)
+                .into_iter()
+                .map(move |(index, id)| (format!("[{f}]{index}"), id))
+        })
+        .collect()
+}
+
+fn indexed(values: &[Id]) -> Vec<(String, Id)> {
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, &id)| (format!("[{i}]"), id))
+        .collect()
+}
+
+fn indexed_rows(rows: &[Vec<Id>]) -> Vec<(String, Id)> {
+    rows.iter()
+        .enumerate()
+        .flat_map(|(i, row)| {
+            row.iter()
+                .enumerate()
+                .map(move |(j, &id)| (format!("[{i}][{j}]"), id))
+        })
+        .collect()
+}
+
+/// The task-space functions: named frames, centre of mass, wheel loads.
+fn task_space_specs(d: &Derivation) -> Vec<FunctionSpec> {
+    use Input::*;
+    let ts = &d.task_space;
+    let position = || Output::Array {
+        name: "position",
+        ty: "[[f64; 3]; FRAMES]",
+        entries: per_frame(d, |f| indexed(&f.position)),
+    };
+    let rotation = || Output::Array {
+        name: "rotation",
+        ty: "[[[f64; 3]; 3]; FRAMES]",
+        entries: per_frame(d, |f| indexed_rows(&f.rotation.map(|r| r.to_vec()))),
+    };
+    let jacobian = || Output::Array {
+        name: "jacobian",
+        ty: "[[[f64; DOF]; 6]; FRAMES]",
+        entries: per_frame(d, |f| indexed_rows(&f.jacobian)),
+    };
+    let bias = || Output::Array {
+        name: "bias",
+        ty: "[[f64; 6]; FRAMES]",
+        entries: per_frame(d, |f| indexed(&f.bias)),
+    };
+    vec![
+        FunctionSpec {
+            name: "frame_poses",
+            doc: "Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.",
+            inputs: &[Coordinates],
+            outputs: vec![position(), rotation()],
+        },
+        FunctionSpec {
+            name: "frame_jacobians",
+            doc: "Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).",
+            inputs: &[Coordinates],
+            outputs: vec![jacobian()],
+        },
+        FunctionSpec {
+            name: "frame_velocities",
+            doc: "`[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.",
+            inputs: &[Coordinates, Speeds],
+            outputs: vec![Output::Array {
+                name: "velocity",
+                ty: "[[f64; 6]; FRAMES]",
+                entries: per_frame(d, |f| indexed(&f.velocity)),
+            }],
+        },
+        FunctionSpec {
+            name: "frame_bias_accelerations",
+            doc: "Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.",
+            inputs: &[Coordinates, Speeds],
+            outputs: vec![bias()],
+        },
+        FunctionSpec {
+            name: "frame_kinematics",
+            doc: "`frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.",
+            inputs: &[Coordinates, Speeds],
+            outputs: vec![position(), rotation(), jacobian(), bias()],
+        },
+        FunctionSpec {
+            name: "center_of_mass",
+            doc: "Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).",
+            inputs: &[Coordinates, Speeds],
+            outputs: vec![
+                Output::Array {
+                    name: "com",
+                    ty: "[f64; 3]",
+                    entries: indexed(&ts.com),
+                },
+                Output::Array {
+                    name: "com_jacobian",
+                    ty: "[[f64; DOF]; 3]",
+                    entries: indexed_rows(&ts.com_jacobian),
+                },
+                Output::Array {
+                    name: "com_bias",
+                    ty: "[f64; 3]",
+                    entries: indexed(&ts.com_bias),
+                },
+            ],
+        },
+        FunctionSpec {
+            name: "total_mass",
+            doc: "Total mass of the platform and every link, kg.",
+            inputs: &[],
+            outputs: vec![Output::Scalar(ts.total_mass)],
+        },
+        FunctionSpec {
+            name: "wheel_loads",
+            doc: "Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.",
+            inputs: &[Coordinates, Speeds, Road, RoadRate],
+            outputs: vec![Output::Array {
+                name: "loads",
+                ty: "[f64; CORNERS]",
+                entries: indexed(&d.wheel_loads),
+            }],
+        },
+    ]
 }
 
 /// The derivatives of the inverse and forward dynamics, for models that ask for them.
@@ -351,6 +497,26 @@ impl Context<'_> {
                 partials,
                 inverse,
             } => self.linearized_solve(schedule, matrix, rhs, partials, inverse),
+            Output::Array { name, ty, entries } => {
+                let code = entries
+                    .iter()
+                    .map(|(index, id)| {
+                        let value = if self.arena.is_zero(*id) {
+                            "0.0".to_string()
+                        } else {
+                            schedule.expr(self, *id)
+                        };
+                        Statement::Line(format!("{name}{index} = {value};"))
+                    })
+                    .collect();
+                // An array with no entry (no frames, no corners) is not written.
+                let unused = if entries.is_empty() { "_" } else { "" };
+                Written {
+                    arguments: vec![format!("{unused}{name}: &mut {ty}")],
+                    returns: false,
+                    code,
+                }
+            }
             Output::Vector(name, entries) => {
                 // Every entry stored once, structural zeros included.
                 let mut code = Vec::new();

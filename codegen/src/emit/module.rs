@@ -20,6 +20,8 @@ impl Context<'_> {
         let corner_count = index(d.corners);
         let coordinates = &self.coordinates;
         let corners = &self.corners;
+        let frame_count = index(model.frames.len());
+        let frames: Vec<&str> = model.frames.iter().map(|f| f.name.as_str()).collect();
         let params = self.params_struct(model);
         let imports: Vec<_> = imports.iter().map(|name| format_ident!("{name}")).collect();
         let trig_import = if imports.is_empty() {
@@ -41,6 +43,10 @@ impl Context<'_> {
             pub const COORDINATES: [&str; DOF] = [#(#coordinates),*];
             /// Names of the suspension corners, in the order of the road inputs.
             pub const CORNER_NAMES: [&str; CORNERS] = [#(#corners),*];
+            /// Number of named frames (the model file's `[[frame]]` tables).
+            pub const FRAMES: usize = #frame_count;
+            /// Names of the named frames, in the order of the task-space outputs.
+            pub const FRAME_NAMES: [&str; FRAMES] = [#(#frames),*];
 
             #params
 
@@ -64,6 +70,8 @@ impl Context<'_> {
             #singularity
 
             crate::impl_dynamics!(#model_type, #name);
+
+            crate::impl_kinematics!(#model_type);
 
             #linearization
         }

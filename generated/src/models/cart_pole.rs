@@ -15,9 +15,17 @@
 //   dynamics_terms                   2 add     8 mul   0 div   2 sin/cos
 //   inverse_dynamics                 7 add    14 mul   0 div   2 sin/cos
 //   forward_dynamics                 7 add    14 mul   2 div   2 sin/cos
+//   frame_poses                      0 add     0 mul   0 div   0 sin/cos
+//   frame_jacobians                  0 add     0 mul   0 div   0 sin/cos
+//   frame_velocities                 0 add     0 mul   0 div   0 sin/cos
+//   frame_bias_accelerations         0 add     0 mul   0 div   0 sin/cos
+//   frame_kinematics                 0 add     0 mul   0 div   0 sin/cos
+//   center_of_mass                   3 add    12 mul   5 div   2 sin/cos
+//   total_mass                       1 add     0 mul   0 div   0 sin/cos
+//   wheel_loads                      0 add     0 mul   0 div   0 sin/cos
 //   inverse_dynamics_derivatives    12 add    25 mul   0 div   2 sin/cos
 //   forward_dynamics_derivatives    17 add    41 mul   2 div   2 sin/cos
-// Content sha256: 836fee9e62098c2c55a974727d86cb77b2953cbe8638dda365ae5ef7105d37f8
+// Content sha256: d7edffe25b7276f41f4f340fdde45a4590d6cb53fdaf6940f86ce450695caef8
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin, sincos};
@@ -33,6 +41,12 @@ pub const COORDINATES: [&str; DOF] = ["cart_x", "cart_theta"];
 
 /// Names of the suspension corners, in the order of the road inputs.
 pub const CORNER_NAMES: [&str; CORNERS] = [];
+
+/// Number of named frames (the model file's `[[frame]]` tables).
+pub const FRAMES: usize = 0;
+
+/// Names of the named frames, in the order of the task-space outputs.
+pub const FRAME_NAMES: [&str; FRAMES] = [];
 
 /// Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -294,6 +308,104 @@ pub fn forward_dynamics(
     qdd[1] = x_1;
 }
 
+/// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
+#[inline]
+pub fn frame_poses(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _position: &mut [[f64; 3]; FRAMES],
+    _rotation: &mut [[[f64; 3]; 3]; FRAMES],
+) {
+}
+
+/// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
+#[inline]
+pub fn frame_jacobians(_p: &Params, _q: &[f64; DOF], _jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
+}
+
+/// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
+#[inline]
+pub fn frame_velocities(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _velocity: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
+#[inline]
+pub fn frame_bias_accelerations(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _bias: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
+#[inline]
+pub fn frame_kinematics(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _position: &mut [[f64; 3]; FRAMES],
+    _rotation: &mut [[[f64; 3]; 3]; FRAMES],
+    _jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
+    _bias: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
+#[inline]
+pub fn center_of_mass(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    com: &mut [f64; 3],
+    com_jacobian: &mut [[f64; DOF]; 3],
+    com_bias: &mut [f64; 3],
+) {
+    let cart_x = q[0];
+    let cart_theta = q[1];
+    let cart_theta_dot = qd[1];
+    let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
+    let t0 = s_cart_theta * p.cart_theta_com_z;
+    let t1 = p.cart_theta_mass * p.cart_theta_com_z;
+    let t2 = p.cart_x_mass + p.cart_theta_mass;
+    let t3 = c_cart_theta * t1 / t2;
+    com[0] = (cart_x * p.cart_x_mass + p.cart_theta_mass * (cart_x + t0)) / t2;
+    com[1] = 0.0;
+    com[2] = t3;
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[0][1] = t3;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 0.0;
+    com_jacobian[2][0] = 0.0;
+    com_jacobian[2][1] = -p.cart_theta_mass * t0 / t2;
+    com_bias[0] = -p.cart_theta_mass * cart_theta_dot * cart_theta_dot * t0 / t2;
+    com_bias[1] = 0.0;
+    com_bias[2] = -cart_theta_dot * c_cart_theta * cart_theta_dot * t1 / t2;
+}
+
+/// Total mass of the platform and every link, kg.
+#[inline]
+pub fn total_mass(p: &Params) -> f64 {
+    p.cart_x_mass + p.cart_theta_mass
+}
+
+/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
+#[inline]
+pub fn wheel_loads(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    _loads: &mut [f64; CORNERS],
+) {
+}
+
 /// Inverse dynamics `tau = H qdd + C + G` and its partial derivatives: `dtau_dq[i][j] = ∂tau_i/∂q_j`, `dtau_dqd[i][j] = ∂tau_i/∂qd_j` and `dtau_dqdd = H`, at the road inputs given (parameters of the linearization point, not differentiated). By forward-mode differentiation of the Newton–Euler recursion, sharing its intermediates.
 #[inline]
 #[allow(clippy::too_many_arguments)]
@@ -431,5 +543,7 @@ pub fn euler_singularity_margin(_q: &[f64; DOF]) -> f64 {
 }
 
 crate::impl_dynamics!(CartPole, "cart_pole");
+
+crate::impl_kinematics!(CartPole);
 
 crate::impl_linearization!(CartPole);

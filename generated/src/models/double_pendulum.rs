@@ -15,9 +15,17 @@
 //   dynamics_terms                  14 add    30 mul   0 div   4 sin/cos
 //   inverse_dynamics                14 add    23 mul   0 div   4 sin/cos
 //   forward_dynamics                21 add    36 mul   2 div   4 sin/cos
+//   frame_poses                      0 add     0 mul   0 div   0 sin/cos
+//   frame_jacobians                  0 add     0 mul   0 div   0 sin/cos
+//   frame_velocities                 0 add     0 mul   0 div   0 sin/cos
+//   frame_bias_accelerations         0 add     0 mul   0 div   0 sin/cos
+//   frame_kinematics                 0 add     0 mul   0 div   0 sin/cos
+//   center_of_mass                  27 add    42 mul   7 div   4 sin/cos
+//   total_mass                       1 add     0 mul   0 div   0 sin/cos
+//   wheel_loads                      0 add     0 mul   0 div   0 sin/cos
 //   inverse_dynamics_derivatives    32 add    59 mul   0 div   4 sin/cos
 //   forward_dynamics_derivatives    46 add    89 mul   2 div   4 sin/cos
-// Content sha256: a8c7701472fb8d94232c3aee86502be16c4eb87f29a1e8a099757c99116ceffe
+// Content sha256: de7138fc47b91e2c912098dc496751e06e469abca33c88f08f8cddc8554ca71c
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -33,6 +41,12 @@ pub const COORDINATES: [&str; DOF] = ["arm_q1", "arm_q2"];
 
 /// Names of the suspension corners, in the order of the road inputs.
 pub const CORNER_NAMES: [&str; CORNERS] = [];
+
+/// Number of named frames (the model file's `[[frame]]` tables).
+pub const FRAMES: usize = 0;
+
+/// Names of the named frames, in the order of the task-space outputs.
+pub const FRAME_NAMES: [&str; FRAMES] = [];
 
 /// Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -373,6 +387,130 @@ pub fn forward_dynamics(
     qdd[1] = x_1;
 }
 
+/// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
+#[inline]
+pub fn frame_poses(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _position: &mut [[f64; 3]; FRAMES],
+    _rotation: &mut [[[f64; 3]; 3]; FRAMES],
+) {
+}
+
+/// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
+#[inline]
+pub fn frame_jacobians(_p: &Params, _q: &[f64; DOF], _jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
+}
+
+/// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
+#[inline]
+pub fn frame_velocities(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _velocity: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
+#[inline]
+pub fn frame_bias_accelerations(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _bias: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
+#[inline]
+pub fn frame_kinematics(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _position: &mut [[f64; 3]; FRAMES],
+    _rotation: &mut [[[f64; 3]; 3]; FRAMES],
+    _jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
+    _bias: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
+#[inline]
+pub fn center_of_mass(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    com: &mut [f64; 3],
+    com_jacobian: &mut [[f64; DOF]; 3],
+    com_bias: &mut [f64; 3],
+) {
+    let arm_q1 = q[0];
+    let arm_q2 = q[1];
+    let arm_q1_dot = qd[0];
+    let arm_q2_dot = qd[1];
+    let t0 = arm_q1_dot * arm_q1_dot;
+    let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
+    let t1 = p.arm_q1_mass * p.arm_q1_com_x;
+    let t2 = arm_q1_dot * arm_q2_dot;
+    let t3 = arm_q2_dot * arm_q2_dot;
+    let t4 = c_arm_q1 * p.arm_q2_origin_x;
+    let t5 = s_arm_q1 * p.arm_q2_origin_x;
+    let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
+    let t6 = c_arm_q1 * c_arm_q2;
+    let t7 = s_arm_q1 * c_arm_q2;
+    let t8 = c_arm_q1 * s_arm_q2;
+    let t9 = s_arm_q1 * s_arm_q2;
+    let t10 = t6 - t9;
+    let t11 = (-t7 - t8) * p.arm_q2_com_x;
+    let t12 = p.arm_q1_mass + p.arm_q2_mass;
+    let t13 = t4;
+    let t14 = c_arm_q1 * t1;
+    let t15 = (p.arm_q2_mass * (-t5 + t11) - s_arm_q1 * t1) / t12;
+    let t16 = p.arm_q2_com_x * (-t10);
+    let t17 = arm_q1_dot * arm_q1_dot * t1;
+    let t18 = t2 * t9;
+    let t19 = t2 * t6;
+    let t20 = t2 * t8;
+    let t21 = t2 * t7;
+    com[0] = (t14 + p.arm_q2_mass * (t13 + t10 * p.arm_q2_com_x)) / t12;
+    com[1] = 0.0;
+    com[2] = t15;
+    com_jacobian[0][0] = t15;
+    com_jacobian[0][1] = p.arm_q2_mass * t11 / t12;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 0.0;
+    com_jacobian[2][0] = (-t14 + p.arm_q2_mass * (-t13 + t16)) / t12;
+    com_jacobian[2][1] = p.arm_q2_mass * t16 / t12;
+    com_bias[0] = (-c_arm_q1 * t17
+            + p.arm_q2_mass * (-t0 * t4
+                    + p.arm_q2_com_x * ((-(t0 * t6 - t18) - (-t18 + t6 * t3))
+                            - ((t19 - t0 * t9) + (t19 - t9 * t3))))) / t12;
+    com_bias[1] = 0.0;
+    com_bias[2] = (p.arm_q2_mass * (t0 * t5
+                + p.arm_q2_com_x * (-((-t0 * t7 - t20) - (t20 + t7 * t3))
+                        - ((-t21 - t8 * t3) - (t21 + t0 * t8))))
+            + s_arm_q1 * t17) / t12;
+}
+
+/// Total mass of the platform and every link, kg.
+#[inline]
+pub fn total_mass(p: &Params) -> f64 {
+    p.arm_q1_mass + p.arm_q2_mass
+}
+
+/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
+#[inline]
+pub fn wheel_loads(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    _loads: &mut [f64; CORNERS],
+) {
+}
+
 /// Inverse dynamics `tau = H qdd + C + G` and its partial derivatives: `dtau_dq[i][j] = ∂tau_i/∂q_j`, `dtau_dqd[i][j] = ∂tau_i/∂qd_j` and `dtau_dqdd = H`, at the road inputs given (parameters of the linearization point, not differentiated). By forward-mode differentiation of the Newton–Euler recursion, sharing its intermediates.
 #[inline]
 #[allow(clippy::too_many_arguments)]
@@ -576,5 +714,7 @@ pub fn euler_singularity_margin(_q: &[f64; DOF]) -> f64 {
 }
 
 crate::impl_dynamics!(DoublePendulum, "double_pendulum");
+
+crate::impl_kinematics!(DoublePendulum);
 
 crate::impl_linearization!(DoublePendulum);

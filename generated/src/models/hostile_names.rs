@@ -15,9 +15,17 @@
 //   dynamics_terms                1395 add  1798 mul   0 div  24 sin/cos
 //   inverse_dynamics               760 add   967 mul   0 div  24 sin/cos
 //   forward_dynamics              1784 add  2244 mul  15 div  24 sin/cos
+//   frame_poses                      0 add     0 mul   0 div   0 sin/cos
+//   frame_jacobians                  0 add     0 mul   0 div   0 sin/cos
+//   frame_velocities                 0 add     0 mul   0 div   0 sin/cos
+//   frame_bias_accelerations         0 add     0 mul   0 div   0 sin/cos
+//   frame_kinematics                 0 add     0 mul   0 div   0 sin/cos
+//   center_of_mass                1838 add  2646 mul  41 div  24 sin/cos
+//   total_mass                       9 add     0 mul   0 div   0 sin/cos
+//   wheel_loads                     24 add    33 mul   0 div   4 sin/cos
 //   inverse_dynamics_derivatives  6265 add  7529 mul   0 div  24 sin/cos
 //   forward_dynamics_derivatives 10661 add 12675 mul  15 div  24 sin/cos
-// Content sha256: fee06556b0ea2bd732a211004663a82598ccf90add90a3d4189ef9dbff527c2e
+// Content sha256: 3697b8a364160822779294ab36cb0e89fc4f7d87d0b7841b092dca5098c1c4d9
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `hostile_names` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -49,6 +57,12 @@ pub const COORDINATES: [&str; DOF] = [
 
 /// Names of the suspension corners, in the order of the road inputs.
 pub const CORNER_NAMES: [&str; CORNERS] = ["front", "rear"];
+
+/// Number of named frames (the model file's `[[frame]]` tables).
+pub const FRAMES: usize = 0;
+
+/// Names of the named frames, in the order of the task-space outputs.
+pub const FRAME_NAMES: [&str; FRAMES] = [];
 
 /// Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -6409,6 +6423,1411 @@ pub fn forward_dynamics(
     qdd[12] = x_12;
     qdd[13] = x_13;
     qdd[14] = x_14;
+}
+
+/// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
+#[inline]
+pub fn frame_poses(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _position: &mut [[f64; 3]; FRAMES],
+    _rotation: &mut [[[f64; 3]; 3]; FRAMES],
+) {
+}
+
+/// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
+#[inline]
+pub fn frame_jacobians(_p: &Params, _q: &[f64; DOF], _jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
+}
+
+/// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
+#[inline]
+pub fn frame_velocities(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _velocity: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
+#[inline]
+pub fn frame_bias_accelerations(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _bias: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
+#[inline]
+pub fn frame_kinematics(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _position: &mut [[f64; 3]; FRAMES],
+    _rotation: &mut [[[f64; 3]; 3]; FRAMES],
+    _jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
+    _bias: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
+#[inline]
+pub fn center_of_mass(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    com: &mut [f64; 3],
+    com_jacobian: &mut [[f64; DOF]; 3],
+    com_bias: &mut [f64; 3],
+) {
+    let t0 = q[0];
+    let x_0 = q[1];
+    let p_2 = q[2];
+    let yaw = q[3];
+    let cos_2 = q[4];
+    let sincos_2 = q[5];
+    let c_yaw = q[6];
+    let x_0_dot = q[7];
+    let h_front = q[8];
+    let tau_t0 = q[9];
+    let w_platform_x = q[10];
+    let road_rate_2 = q[11];
+    let s_c_yaw = q[12];
+    let inv_d_0 = q[13];
+    let deflection_front = q[14];
+    let yaw_dot = qd[3];
+    let cos_dot = qd[4];
+    let sincos_dot = qd[5];
+    let c_yaw_dot = qd[6];
+    let x_0_dot_dot = qd[7];
+    let h_front_dot = qd[8];
+    let tau_t0_dot = qd[9];
+    let w_platform_x_dot = qd[10];
+    let road_rate_dot = qd[11];
+    let s_c_yaw_dot = qd[12];
+    let inv_d_0_dot = qd[13];
+    let deflection_front_dot = qd[14];
+    let (s_yaw, c_yaw_2) = sincos(yaw);
+    let t1 = yaw_dot * c_yaw_2;
+    let t2 = yaw_dot * s_yaw;
+    let t3 = c_yaw_2 * cos_dot;
+    let t4 = s_yaw * cos_dot;
+    let (s_cos, c_cos) = sincos(cos_2);
+    let t5 = cos_dot * c_cos;
+    let t6 = c_yaw_2 * c_cos;
+    let t7 = s_yaw * c_cos;
+    let t8 = yaw_dot * c_cos;
+    let t9 = cos_dot * s_cos;
+    let t10 = c_yaw_2 * s_cos;
+    let t11 = s_yaw * s_cos;
+    let t12 = c_cos * sincos_dot;
+    let t13 = c_yaw_2 * sincos_dot;
+    let t14 = s_yaw * sincos_dot;
+    let (s_sincos, c_sincos) = sincos(sincos_2);
+    let t15 = sincos_dot * c_sincos;
+    let t16 = c_cos * c_sincos;
+    let t17 = s_cos * c_sincos;
+    let t18 = cos_dot * c_sincos;
+    let t19 = yaw_dot * c_sincos;
+    let t20 = c_yaw_2 * c_sincos;
+    let t21 = s_yaw * c_sincos;
+    let t22 = sincos_dot * s_sincos;
+    let t23 = c_cos * s_sincos;
+    let t24 = s_cos * s_sincos;
+    let t25 = cos_dot * s_sincos;
+    let t26 = yaw_dot * s_sincos;
+    let t27 = c_yaw_2 * s_sincos;
+    let t28 = s_yaw * s_sincos;
+    let t29 = t20 - s_sincos * t11;
+    let t30 = t27 + s_yaw * t17;
+    let t31 = t21 + s_sincos * t10;
+    let t32 = t28 - c_yaw_2 * t17;
+    let t33 = s_cos * c_yaw_dot;
+    let t34 = t29 * c_yaw_dot;
+    let t35 = t31 * c_yaw_dot;
+    let (s_c_yaw_2, c_c_yaw) = sincos(c_yaw);
+    let t36 = c_yaw_dot * c_c_yaw;
+    let t37 = c_yaw_dot * s_c_yaw_2;
+    let t38 = s_cos * s_c_yaw_2 - c_c_yaw * t23;
+    let t39 = s_c_yaw_2 * t23 + s_cos * c_c_yaw;
+    let t40 = c_c_yaw * p.c_yaw_com_x;
+    let t41 = s_c_yaw_2 * p.c_yaw_com_y;
+    let t42 = t29 * x_0_dot_dot;
+    let t43 = t30 * x_0_dot_dot;
+    let t44 = t31 * x_0_dot_dot;
+    let t45 = t32 * x_0_dot_dot;
+    let (s_x_0_dot, c_x_0_dot) = sincos(x_0_dot);
+    let t46 = x_0_dot_dot * c_x_0_dot;
+    let t47 = x_0_dot_dot * s_x_0_dot;
+    let t48 = -c_x_0_dot * t23 - s_x_0_dot * t16;
+    let t49 = c_x_0_dot * t16 - s_x_0_dot * t23;
+    let t50 = s_cos * h_front_dot;
+    let t51 = t30 * h_front_dot;
+    let t52 = t32 * h_front_dot;
+    let (s_h_front, c_h_front) = sincos(h_front);
+    let t53 = h_front_dot * c_h_front;
+    let t54 = h_front_dot * s_h_front;
+    let t55 = s_cos * c_h_front + s_h_front * t16;
+    let t56 = c_h_front * t16 - s_cos * s_h_front;
+    let t57 = s_h_front * p.h_front_com_y;
+    let t58 = c_h_front * p.h_front_com_z;
+    let t59 = s_cos * tau_t0_dot;
+    let t60 = t29 * tau_t0_dot;
+    let t61 = t31 * tau_t0_dot;
+    let (s_tau_t0, c_tau_t0) = sincos(tau_t0);
+    let t62 = tau_t0_dot * c_tau_t0;
+    let t63 = tau_t0_dot * s_tau_t0;
+    let t64 = s_cos * s_tau_t0 - c_tau_t0 * t23;
+    let t65 = s_tau_t0 * t23 + s_cos * c_tau_t0;
+    let t66 = c_tau_t0 * p.tau_t0_com_x;
+    let t67 = s_tau_t0 * p.tau_t0_com_y;
+    let t68 = t29 * w_platform_x_dot;
+    let t69 = t30 * w_platform_x_dot;
+    let t70 = t31 * w_platform_x_dot;
+    let t71 = t32 * w_platform_x_dot;
+    let (s_w_platform_x, c_w_platform_x) = sincos(w_platform_x);
+    let t72 = w_platform_x_dot * c_w_platform_x;
+    let t73 = w_platform_x_dot * s_w_platform_x;
+    let t74 = -c_w_platform_x * t23 - s_w_platform_x * t16;
+    let t75 = c_w_platform_x * t16 - s_w_platform_x * t23;
+    let t76 = s_cos * road_rate_dot;
+    let t77 = t30 * road_rate_dot;
+    let t78 = t32 * road_rate_dot;
+    let (s_road_rate, c_road_rate) = sincos(road_rate_2);
+    let t79 = road_rate_dot * c_road_rate;
+    let t80 = road_rate_dot * s_road_rate;
+    let t81 = s_cos * c_road_rate + s_road_rate * t16;
+    let t82 = c_road_rate * t16 - s_cos * s_road_rate;
+    let t83 = s_road_rate * p.road_rate_com_y;
+    let t84 = c_road_rate * p.road_rate_com_z;
+    let t85 = s_cos * s_c_yaw_dot;
+    let t86 = t29 * s_c_yaw_dot;
+    let t87 = t31 * s_c_yaw_dot;
+    let (s_s_c_yaw, c_s_c_yaw) = sincos(s_c_yaw);
+    let t88 = s_c_yaw_dot * c_s_c_yaw;
+    let t89 = s_c_yaw_dot * s_s_c_yaw;
+    let t90 = s_cos * s_s_c_yaw - c_s_c_yaw * t23;
+    let t91 = s_s_c_yaw * t23 + s_cos * c_s_c_yaw;
+    let t92 = c_s_c_yaw * p.s_c_yaw_com_x;
+    let t93 = s_s_c_yaw * p.s_c_yaw_com_y;
+    let t94 = t29 * inv_d_0_dot;
+    let t95 = t30 * inv_d_0_dot;
+    let t96 = t31 * inv_d_0_dot;
+    let t97 = t32 * inv_d_0_dot;
+    let (s_inv_d_0, c_inv_d_0) = sincos(inv_d_0);
+    let t98 = inv_d_0_dot * c_inv_d_0;
+    let t99 = inv_d_0_dot * s_inv_d_0;
+    let t100 = -c_inv_d_0 * t23 - s_inv_d_0 * t16;
+    let t101 = c_inv_d_0 * t16 - s_inv_d_0 * t23;
+    let t102 = s_cos * deflection_front_dot;
+    let t103 = t30 * deflection_front_dot;
+    let t104 = t32 * deflection_front_dot;
+    let (s_deflection_front, c_deflection_front) = sincos(deflection_front);
+    let t105 = deflection_front_dot * c_deflection_front;
+    let t106 = deflection_front_dot * s_deflection_front;
+    let t107 = s_cos * c_deflection_front + s_deflection_front * t16;
+    let t108 = c_deflection_front * t16 - s_cos * s_deflection_front;
+    let t109 = s_deflection_front * p.deflection_front_com_y;
+    let t110 = c_deflection_front * p.deflection_front_com_z;
+    let t111 = t30 * c_deflection_front + s_deflection_front * t7;
+    let t112 = -c_deflection_front * t7 + t30 * s_deflection_front;
+    let t113 = t29 * s_inv_d_0;
+    let t114 = t113 + t30 * c_inv_d_0;
+    let t115 = t29 * c_inv_d_0;
+    let t116 = t115 - t30 * s_inv_d_0;
+    let t117 = t30 * c_road_rate + s_road_rate * t7;
+    let t118 = -c_road_rate * t7 + t30 * s_road_rate;
+    let t119 = t29 * s_w_platform_x;
+    let t120 = t119 + t30 * c_w_platform_x;
+    let t121 = t29 * c_w_platform_x;
+    let t122 = t121 - t30 * s_w_platform_x;
+    let t123 = t30 * c_h_front + s_h_front * t7;
+    let t124 = -c_h_front * t7 + t30 * s_h_front;
+    let t125 = t29 * s_x_0_dot;
+    let t126 = t125 + t30 * c_x_0_dot;
+    let t127 = t29 * c_x_0_dot;
+    let t128 = t127 - t30 * s_x_0_dot;
+    let t129 = t29 * c_s_c_yaw - s_s_c_yaw * t7;
+    let t130 = -c_s_c_yaw * t7 - t29 * s_s_c_yaw;
+    let t131 = t29 * c_tau_t0 - s_tau_t0 * t7;
+    let t132 = -c_tau_t0 * t7 - t29 * s_tau_t0;
+    let t133 = t29 * c_c_yaw - s_c_yaw_2 * t7;
+    let t134 = -c_c_yaw * t7 - t29 * s_c_yaw_2;
+    let t135 = s_deflection_front * t6;
+    let t136 = t32 * c_deflection_front - t135;
+    let t137 = c_deflection_front * t6;
+    let t138 = t137 + t32 * s_deflection_front;
+    let t139 = t31 * s_inv_d_0;
+    let t140 = t139 + t32 * c_inv_d_0;
+    let t141 = t31 * c_inv_d_0;
+    let t142 = t141 - t32 * s_inv_d_0;
+    let t143 = s_road_rate * t6;
+    let t144 = t32 * c_road_rate - t143;
+    let t145 = c_road_rate * t6;
+    let t146 = t145 + t32 * s_road_rate;
+    let t147 = t31 * s_w_platform_x;
+    let t148 = t147 + t32 * c_w_platform_x;
+    let t149 = t31 * c_w_platform_x;
+    let t150 = t149 - t32 * s_w_platform_x;
+    let t151 = s_h_front * t6;
+    let t152 = t32 * c_h_front - t151;
+    let t153 = c_h_front * t6;
+    let t154 = t153 + t32 * s_h_front;
+    let t155 = t31 * s_x_0_dot;
+    let t156 = t155 + t32 * c_x_0_dot;
+    let t157 = t31 * c_x_0_dot;
+    let t158 = t157 - t32 * s_x_0_dot;
+    let t159 = s_s_c_yaw * t6;
+    let t160 = t31 * c_s_c_yaw + t159;
+    let t161 = c_s_c_yaw * t6;
+    let t162 = t161 - t31 * s_s_c_yaw;
+    let t163 = s_tau_t0 * t6;
+    let t164 = t31 * c_tau_t0 + t163;
+    let t165 = c_tau_t0 * t6;
+    let t166 = t165 - t31 * s_tau_t0;
+    let t167 = s_c_yaw_2 * t6;
+    let t168 = t31 * c_c_yaw + t167;
+    let t169 = c_c_yaw * t6;
+    let t170 = t169 - t31 * s_c_yaw_2;
+    let t171 = s_sincos * t9;
+    let t172 = c_cos * t15;
+    let t173 = c_cos * t22;
+    let t174 = c_sincos * t9;
+    let t175 = c_h_front * t8;
+    let t176 = yaw_dot * t17;
+    let t177 = yaw_dot * t24;
+    let t178 = s_h_front * t8;
+    let t179 = c_road_rate * t8;
+    let t180 = s_road_rate * t8;
+    let t181 = c_deflection_front * t8;
+    let t182 = s_deflection_front * t8;
+    let t183 = c_s_c_yaw * t8;
+    let t184 = s_s_c_yaw * t8;
+    let t185 = c_tau_t0 * t8;
+    let t186 = s_tau_t0 * t8;
+    let t187 = c_c_yaw * t8;
+    let t188 = s_c_yaw_2 * t8;
+    let t189 = t29 * p.c_mount_x + t30 * p.c_mount_z - p.c_mount_y * t7;
+    let t190 = p.c_mount_y * t6;
+    let t191 = t30 * p.c_yaw_origin_z;
+    let t192 = t29 * p.x_0_mount_x + t30 * p.x_0_mount_z - p.x_0_mount_y * t7;
+    let t193 = p.x_0_mount_y * t6;
+    let t194 = t30 * p.x_0_dot_origin_z;
+    let t195 = t29 * p.h_mount_x + t30 * p.h_mount_z - p.h_mount_y * t7;
+    let t196 = p.h_mount_y * t6;
+    let t197 = t30 * p.h_front_origin_z;
+    let t198 = t29 * p.tau_mount_x + t30 * p.tau_mount_z - p.tau_mount_y * t7;
+    let t199 = p.tau_mount_y * t6;
+    let t200 = t30 * p.tau_t0_origin_z;
+    let t201 = t30 * p.w_mount_z - p.w_mount_y * t7;
+    let t202 = p.w_mount_y * t6;
+    let t203 = t30 * p.w_platform_x_origin_z;
+    let t204 = t29 * p.road_mount_x + t30 * p.road_mount_z - p.road_mount_y * t7;
+    let t205 = p.road_mount_y * t6;
+    let t206 = t30 * p.road_rate_origin_z;
+    let t207 = t29 * p.s_mount_x + t30 * p.s_mount_z - p.s_mount_y * t7;
+    let t208 = p.s_mount_y * t6;
+    let t209 = t30 * p.s_c_yaw_origin_z;
+    let t210 = t29 * p.inv_mount_x + t30 * p.inv_mount_z - p.inv_mount_y * t7;
+    let t211 = p.inv_mount_y * t6;
+    let t212 = t30 * p.inv_d_0_origin_z;
+    let t213 = t29 * p.deflection_mount_x + t30 * p.deflection_mount_z - p.deflection_mount_y * t7;
+    let t214 = p.deflection_mount_y * t6;
+    let t215 = t30 * p.deflection_front_origin_z;
+    let t216 = p.c_yaw_com_x * t133 + p.c_yaw_com_y * t134 + t30 * p.c_yaw_com_z;
+    let t217 = p.x_0_dot_com_x * t128 + p.x_0_dot_com_z * t126 - p.x_0_dot_com_y * t7;
+    let t218 = p.x_0_dot_com_y * t6;
+    let t219 = t29 * p.h_front_com_x + p.h_front_com_y * t124 + p.h_front_com_z * t123;
+    let t220 = p.tau_t0_com_x * t131 + p.tau_t0_com_y * t132 + t30 * p.tau_t0_com_z;
+    let t221 = p.w_platform_x_com_x * t122 + p.w_platform_x_com_z * t120
+        - p.w_platform_x_com_y * t7;
+    let t222 = p.w_platform_x_com_y * t6;
+    let t223 = t29 * p.road_rate_com_x + p.road_rate_com_y * t118 + p.road_rate_com_z * t117;
+    let t224 = p.s_c_yaw_com_x * t129 + p.s_c_yaw_com_y * t130 + t30 * p.s_c_yaw_com_z;
+    let t225 = p.inv_d_0_com_x * t116 + p.inv_d_0_com_z * t114 - p.inv_d_0_com_y * t7;
+    let t226 = p.inv_d_0_com_y * t6;
+    let t227 = t29 * p.deflection_front_com_x + p.deflection_front_com_y * t112
+        + p.deflection_front_com_z * t111;
+    let t228 = p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass + p.tau_t0_mass
+        + p.w_platform_x_mass + p.road_rate_mass + p.s_c_yaw_mass + p.inv_d_0_mass
+        + p.deflection_front_mass;
+    let t229 = c_sincos * t2;
+    let t230 = c_yaw_2 * t22;
+    let t231 = (-t229 - t230) - (t1 * t24 + t5 * t28 + t15 * t11);
+    let t232 = c_yaw_2 * t15;
+    let t233 = s_sincos * t2;
+    let t234 = (t232 - t233) + (t1 * t17 + t5 * t21 - t22 * t11);
+    let t235 = c_sincos * t1;
+    let t236 = s_yaw * t22;
+    let t237 = (t235 - t236) + (t5 * t27 + t15 * t10 - t2 * t24);
+    let t238 = s_sincos * t1;
+    let t239 = s_yaw * t15;
+    let t240 = (t238 + t239) - (t5 * t20 - t2 * t17 - t22 * t10);
+    let t241 = -t31;
+    let t242 = -t32;
+    let t243 = s_x_0_dot * t242;
+    let t244 = c_x_0_dot * t242;
+    let t245 = s_w_platform_x * t242;
+    let t246 = c_w_platform_x * t242;
+    let t247 = s_inv_d_0 * t242;
+    let t248 = c_inv_d_0 * t242;
+    let t249 = s_yaw * t23;
+    let t250 = s_yaw * t16;
+    let t251 = -t30;
+    let t252 = c_yaw_2 * t23;
+    let t253 = c_yaw_2 * t16;
+    let t254 = t48 * p.x_0_dot_com_z + p.x_0_dot_com_x * (-t49);
+    let t255 = t74 * p.w_platform_x_com_z + p.w_platform_x_com_x * (-t75);
+    let t256 = t100 * p.inv_d_0_com_z + p.inv_d_0_com_x * (-t101);
+    let t257 = t22 * t2;
+    let t258 = s_cos * t1;
+    let t259 = s_sincos * t5;
+    let t260 = s_yaw * t5;
+    let t261 = s_cos * t15;
+    let t262 = sincos_dot * t11;
+    let t263 = (-(t1 * t19 - t257) - (-t257 + t15 * t13))
+        - ((t238 * t5 + t258 * t15 - t177 * t2) + (t259 * t1 + t260 * t15 - s_sincos * t4 * t9)
+                + (t261 * t1 + t239 * t5 - t262 * t22));
+    let t264 = t15 * t2;
+    let t265 = c_sincos * t5;
+    let t266 = s_cos * t22;
+    let t267 = ((-t264 - t22 * t13) - (t264 + t1 * t26))
+        + ((t235 * t5 - t176 * t2 - t258 * t22) + (t265 * t1 - s_yaw * t18 * t9 - t260 * t22)
+                - (t266 * t1 + t236 * t5 + t262 * t15));
+    let t268 = p.c_mount_y * t8;
+    let t269 = p.c_mount_y * t9;
+    let t270 = t231 * t37;
+    let t271 = c_cos * t1;
+    let t272 = c_cos * t36;
+    let t273 = c_yaw_dot * t7;
+    let t274 = s_c_yaw_2 * t9;
+    let t275 = s_yaw * t9;
+    let t276 = c_c_yaw * t9;
+    let t277 = c_cos * t37;
+    let t278 = t231 * t36;
+    let t279 = p.x_0_mount_y * t8;
+    let t280 = p.x_0_mount_y * t9;
+    let t281 = t231 * t47;
+    let t282 = t234 * t46;
+    let t283 = t231 * t46;
+    let t284 = t234 * t47;
+    let t285 = p.x_0_dot_com_y * t8;
+    let t286 = p.x_0_dot_com_y * t9;
+    let t287 = p.h_mount_y * t8;
+    let t288 = p.h_mount_y * t9;
+    let t289 = c_h_front * t9;
+    let t290 = c_cos * t54;
+    let t291 = h_front_dot * t7;
+    let t292 = t234 * t53;
+    let t293 = t234 * t54;
+    let t294 = c_cos * t53;
+    let t295 = s_h_front * t9;
+    let t296 = p.tau_mount_y * t8;
+    let t297 = p.tau_mount_y * t9;
+    let t298 = t231 * t63;
+    let t299 = c_cos * t62;
+    let t300 = tau_t0_dot * t7;
+    let t301 = s_tau_t0 * t9;
+    let t302 = c_tau_t0 * t9;
+    let t303 = c_cos * t63;
+    let t304 = t231 * t62;
+    let t305 = p.w_mount_y * t8;
+    let t306 = p.w_mount_y * t9;
+    let t307 = t231 * t73;
+    let t308 = t234 * t72;
+    let t309 = t231 * t72;
+    let t310 = t234 * t73;
+    let t311 = p.w_platform_x_com_y * t8;
+    let t312 = p.w_platform_x_com_y * t9;
+    let t313 = p.road_mount_y * t8;
+    let t314 = p.road_mount_y * t9;
+    let t315 = c_road_rate * t9;
+    let t316 = c_cos * t80;
+    let t317 = road_rate_dot * t7;
+    let t318 = t234 * t79;
+    let t319 = t234 * t80;
+    let t320 = c_cos * t79;
+    let t321 = s_road_rate * t9;
+    let t322 = p.s_mount_y * t8;
+    let t323 = p.s_mount_y * t9;
+    let t324 = t231 * t89;
+    let t325 = c_cos * t88;
+    let t326 = s_c_yaw_dot * t7;
+    let t327 = s_s_c_yaw * t9;
+    let t328 = c_s_c_yaw * t9;
+    let t329 = c_cos * t89;
+    let t330 = t231 * t88;
+    let t331 = p.inv_mount_y * t8;
+    let t332 = p.inv_mount_y * t9;
+    let t333 = t231 * t99;
+    let t334 = t234 * t98;
+    let t335 = t231 * t98;
+    let t336 = t234 * t99;
+    let t337 = p.inv_d_0_com_y * t8;
+    let t338 = p.inv_d_0_com_y * t9;
+    let t339 = p.deflection_mount_y * t8;
+    let t340 = p.deflection_mount_y * t9;
+    let t341 = c_deflection_front * t9;
+    let t342 = c_cos * t106;
+    let t343 = deflection_front_dot * t7;
+    let t344 = t234 * t105;
+    let t345 = t234 * t106;
+    let t346 = c_cos * t105;
+    let t347 = s_deflection_front * t9;
+    let t348 = t22 * t1;
+    let t349 = c_yaw_2 * t5;
+    let t350 = sincos_dot * t10;
+    let t351 = s_cos * t2;
+    let t352 = ((-t2 * t19 - t348) - (t348 + t15 * t14))
+        + ((t349 * t15 - t259 * t2 - s_sincos * t3 * t9) + (t232 * t5 - t261 * t2 - t350 * t22)
+                - (t177 * t1 + t233 * t5 + t351 * t15));
+    let t353 = t15 * t1;
+    let t354 = ((t353 - t2 * t26) + (t353 - t22 * t14))
+        - ((-t265 * t2 - c_yaw_2 * t18 * t9 - t349 * t22) - (t176 * t1 + t229 * t5 - t351 * t22)
+                - (t230 * t5 + t350 * t15 - t266 * t2));
+    let t355 = t237 * t37;
+    let t356 = c_yaw_dot * t6;
+    let t357 = c_cos * t2;
+    let t358 = c_yaw_2 * t9;
+    let t359 = t237 * t36;
+    let t360 = t237 * t47;
+    let t361 = t240 * t46;
+    let t362 = t237 * t46;
+    let t363 = t240 * t47;
+    let t364 = h_front_dot * t6;
+    let t365 = t240 * t53;
+    let t366 = t240 * t54;
+    let t367 = t237 * t63;
+    let t368 = tau_t0_dot * t6;
+    let t369 = t237 * t62;
+    let t370 = t237 * t73;
+    let t371 = t240 * t72;
+    let t372 = t237 * t72;
+    let t373 = t240 * t73;
+    let t374 = road_rate_dot * t6;
+    let t375 = t240 * t79;
+    let t376 = t240 * t80;
+    let t377 = t237 * t89;
+    let t378 = s_c_yaw_dot * t6;
+    let t379 = t237 * t88;
+    let t380 = t237 * t99;
+    let t381 = t240 * t98;
+    let t382 = t237 * t98;
+    let t383 = t240 * t99;
+    let t384 = deflection_front_dot * t6;
+    let t385 = t240 * t105;
+    let t386 = t240 * t106;
+    let t387 = t5 * t36;
+    let t388 = c_yaw_dot * t23;
+    let t389 = t5 * t37;
+    let t390 = c_x_0_dot * t12;
+    let t391 = c_x_0_dot * t9;
+    let t392 = c_cos * t47;
+    let t393 = x_0_dot_dot * t23;
+    let t394 = c_cos * t46;
+    let t395 = x_0_dot_dot * t16;
+    let t396 = s_x_0_dot * t9;
+    let t397 = s_x_0_dot * t12;
+    let t398 = t5 * t54;
+    let t399 = h_front_dot * t16;
+    let t400 = t5 * t53;
+    let t401 = t5 * t62;
+    let t402 = tau_t0_dot * t23;
+    let t403 = t5 * t63;
+    let t404 = c_w_platform_x * t12;
+    let t405 = c_w_platform_x * t9;
+    let t406 = c_cos * t73;
+    let t407 = w_platform_x_dot * t23;
+    let t408 = c_cos * t72;
+    let t409 = w_platform_x_dot * t16;
+    let t410 = s_w_platform_x * t9;
+    let t411 = s_w_platform_x * t12;
+    let t412 = t5 * t80;
+    let t413 = road_rate_dot * t16;
+    let t414 = t5 * t79;
+    let t415 = t5 * t88;
+    let t416 = s_c_yaw_dot * t23;
+    let t417 = t5 * t89;
+    let t418 = c_inv_d_0 * t12;
+    let t419 = c_inv_d_0 * t9;
+    let t420 = c_cos * t99;
+    let t421 = inv_d_0_dot * t23;
+    let t422 = c_cos * t98;
+    let t423 = inv_d_0_dot * t16;
+    let t424 = s_inv_d_0 * t9;
+    let t425 = s_inv_d_0 * t12;
+    let t426 = t5 * t106;
+    let t427 = deflection_front_dot * t16;
+    let t428 = t5 * t105;
+    com[0] = (t0 * p.platform_mass + p.c_yaw_mass * (((t0 + t189) + t191) + t216)
+            + p.x_0_dot_mass * (((t0 + t192) + t194) + t217)
+            + p.h_front_mass * (((t0 + t195) + t197) + t219)
+            + p.tau_t0_mass * (((t0 + t198) + t200) + t220)
+            + p.w_platform_x_mass * (((t0 + t201) + t203) + t221)
+            + p.road_rate_mass * (((t0 + t204) + t206) + t223)
+            + p.s_c_yaw_mass * (((t0 + t207) + t209) + t224)
+            + p.inv_d_0_mass * (((t0 + t210) + t212) + t225)
+            + p.deflection_front_mass * (((t0 + t213) + t215) + t227)) / t228;
+    com[1] = (x_0 * p.platform_mass
+            + p.c_yaw_mass * (((x_0 + (t31 * p.c_mount_x + t190 + t32 * p.c_mount_z))
+                        + t32 * p.c_yaw_origin_z)
+                    + (p.c_yaw_com_x * t168 + p.c_yaw_com_y * t170 + t32 * p.c_yaw_com_z))
+            + p.x_0_dot_mass * (((x_0 + (t31 * p.x_0_mount_x + t193 + t32 * p.x_0_mount_z))
+                        + t32 * p.x_0_dot_origin_z)
+                    + (p.x_0_dot_com_x * t158 + t218 + p.x_0_dot_com_z * t156))
+            + p.h_front_mass * (((x_0 + (t31 * p.h_mount_x + t196 + t32 * p.h_mount_z))
+                        + t32 * p.h_front_origin_z)
+                    + (t31 * p.h_front_com_x + p.h_front_com_y * t154 + p.h_front_com_z * t152))
+            + p.tau_t0_mass * (((x_0 + (t31 * p.tau_mount_x + t199 + t32 * p.tau_mount_z))
+                        + t32 * p.tau_t0_origin_z)
+                    + (p.tau_t0_com_x * t164 + p.tau_t0_com_y * t166 + t32 * p.tau_t0_com_z))
+            + p.w_platform_x_mass * (((x_0 + (t202 + t32 * p.w_mount_z))
+                        + t32 * p.w_platform_x_origin_z)
+                    + (p.w_platform_x_com_x * t150 + t222 + p.w_platform_x_com_z * t148))
+            + p.road_rate_mass * (((x_0 + (t31 * p.road_mount_x + t205 + t32 * p.road_mount_z))
+                        + t32 * p.road_rate_origin_z)
+                    + (t31 * p.road_rate_com_x + p.road_rate_com_y * t146
+                            + p.road_rate_com_z * t144))
+            + p.s_c_yaw_mass * (((x_0 + (t31 * p.s_mount_x + t208 + t32 * p.s_mount_z))
+                        + t32 * p.s_c_yaw_origin_z)
+                    + (p.s_c_yaw_com_x * t160 + p.s_c_yaw_com_y * t162 + t32 * p.s_c_yaw_com_z))
+            + p.inv_d_0_mass * (((x_0 + (t31 * p.inv_mount_x + t211 + t32 * p.inv_mount_z))
+                        + t32 * p.inv_d_0_origin_z)
+                    + (p.inv_d_0_com_x * t142 + t226 + p.inv_d_0_com_z * t140))
+            + p.deflection_front_mass * (((x_0
+                            + (t31 * p.deflection_mount_x + t214 + t32 * p.deflection_mount_z))
+                        + t32 * p.deflection_front_origin_z)
+                    + (t31 * p.deflection_front_com_x + p.deflection_front_com_y * t138
+                            + p.deflection_front_com_z * t136))) / t228;
+    com[2] = (p_2 * p.platform_mass
+            + p.c_yaw_mass * (((p_2 + (s_cos * p.c_mount_y + p.c_mount_z * t16 - p.c_mount_x * t23))
+                        + p.c_yaw_origin_z * t16)
+                    + (t38 * p.c_yaw_com_x + t39 * p.c_yaw_com_y + p.c_yaw_com_z * t16))
+            + p.x_0_dot_mass * (((p_2
+                            + (s_cos * p.x_0_mount_y + p.x_0_mount_z * t16 - p.x_0_mount_x * t23))
+                        + p.x_0_dot_origin_z * t16)
+                    + (t48 * p.x_0_dot_com_x + s_cos * p.x_0_dot_com_y + t49 * p.x_0_dot_com_z))
+            + p.h_front_mass * (((p_2
+                            + (s_cos * p.h_mount_y + p.h_mount_z * t16 - p.h_mount_x * t23))
+                        + p.h_front_origin_z * t16)
+                    + (t55 * p.h_front_com_y + t56 * p.h_front_com_z - p.h_front_com_x * t23))
+            + p.tau_t0_mass * (((p_2
+                            + (s_cos * p.tau_mount_y + p.tau_mount_z * t16 - p.tau_mount_x * t23))
+                        + p.tau_t0_origin_z * t16)
+                    + (t64 * p.tau_t0_com_x + t65 * p.tau_t0_com_y + p.tau_t0_com_z * t16))
+            + p.w_platform_x_mass * (((p_2 + (s_cos * p.w_mount_y + p.w_mount_z * t16))
+                        + p.w_platform_x_origin_z * t16)
+                    + (t74 * p.w_platform_x_com_x + s_cos * p.w_platform_x_com_y
+                            + t75 * p.w_platform_x_com_z))
+            + p.road_rate_mass * (((p_2
+                            + (s_cos * p.road_mount_y + p.road_mount_z * t16 - p.road_mount_x * t23))
+                        + p.road_rate_origin_z * t16)
+                    + (t81 * p.road_rate_com_y + t82 * p.road_rate_com_z - p.road_rate_com_x * t23))
+            + p.s_c_yaw_mass * (((p_2
+                            + (s_cos * p.s_mount_y + p.s_mount_z * t16 - p.s_mount_x * t23))
+                        + p.s_c_yaw_origin_z * t16)
+                    + (t90 * p.s_c_yaw_com_x + t91 * p.s_c_yaw_com_y + p.s_c_yaw_com_z * t16))
+            + p.inv_d_0_mass * (((p_2
+                            + (s_cos * p.inv_mount_y + p.inv_mount_z * t16 - p.inv_mount_x * t23))
+                        + p.inv_d_0_origin_z * t16)
+                    + (t100 * p.inv_d_0_com_x + s_cos * p.inv_d_0_com_y + t101 * p.inv_d_0_com_z))
+            + p.deflection_front_mass * (((p_2
+                            + (s_cos * p.deflection_mount_y + p.deflection_mount_z * t16
+                                    - p.deflection_mount_x * t23))
+                        + p.deflection_front_origin_z * t16)
+                    + (t107 * p.deflection_front_com_y + t108 * p.deflection_front_com_z
+                            - p.deflection_front_com_x * t23))) / t228;
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[0][1] = 0.0;
+    com_jacobian[0][2] = 0.0;
+    com_jacobian[0][3] = (p.c_yaw_mass * (((-t190 + p.c_mount_x * t241 + p.c_mount_z * t242)
+                    + p.c_yaw_origin_z * t242)
+                + (p.c_yaw_com_x * (-t167 + c_c_yaw * t241)
+                        + p.c_yaw_com_y * (-t169 - s_c_yaw_2 * t241) + p.c_yaw_com_z * t242))
+            + p.x_0_dot_mass * (((-t193 + p.x_0_mount_x * t241 + p.x_0_mount_z * t242)
+                        + p.x_0_dot_origin_z * t242)
+                    + (-t218 + p.x_0_dot_com_x * (c_x_0_dot * t241 - t243)
+                            + p.x_0_dot_com_z * (s_x_0_dot * t241 + t244)))
+            + p.h_front_mass * (((-t196 + p.h_mount_x * t241 + p.h_mount_z * t242)
+                        + p.h_front_origin_z * t242)
+                    + (p.h_front_com_x * t241 + p.h_front_com_y * (-t153 + s_h_front * t242)
+                            + p.h_front_com_z * (t151 + c_h_front * t242)))
+            + p.tau_t0_mass * (((-t199 + p.tau_mount_x * t241 + p.tau_mount_z * t242)
+                        + p.tau_t0_origin_z * t242)
+                    + (p.tau_t0_com_x * (-t163 + c_tau_t0 * t241)
+                            + p.tau_t0_com_y * (-t165 - s_tau_t0 * t241) + p.tau_t0_com_z * t242))
+            + p.w_platform_x_mass * (((-t202 + p.w_mount_z * t242) + p.w_platform_x_origin_z * t242)
+                    + (-t222 + p.w_platform_x_com_x * (c_w_platform_x * t241 - t245)
+                            + p.w_platform_x_com_z * (s_w_platform_x * t241 + t246)))
+            + p.road_rate_mass * (((-t205 + p.road_mount_x * t241 + p.road_mount_z * t242)
+                        + p.road_rate_origin_z * t242)
+                    + (p.road_rate_com_x * t241 + p.road_rate_com_y * (-t145 + s_road_rate * t242)
+                            + p.road_rate_com_z * (t143 + c_road_rate * t242)))
+            + p.s_c_yaw_mass * (((-t208 + p.s_mount_x * t241 + p.s_mount_z * t242)
+                        + p.s_c_yaw_origin_z * t242)
+                    + (p.s_c_yaw_com_x * (-t159 + c_s_c_yaw * t241)
+                            + p.s_c_yaw_com_y * (-t161 - s_s_c_yaw * t241) + p.s_c_yaw_com_z * t242))
+            + p.inv_d_0_mass * (((-t211 + p.inv_mount_x * t241 + p.inv_mount_z * t242)
+                        + p.inv_d_0_origin_z * t242)
+                    + (-t226 + p.inv_d_0_com_x * (c_inv_d_0 * t241 - t247)
+                            + p.inv_d_0_com_z * (s_inv_d_0 * t241 + t248)))
+            + p.deflection_front_mass * (((-t214 + p.deflection_mount_x * t241
+                            + p.deflection_mount_z * t242)
+                        + p.deflection_front_origin_z * t242)
+                    + (p.deflection_front_com_x * t241
+                            + p.deflection_front_com_y * (-t137 + s_deflection_front * t242)
+                            + p.deflection_front_com_z * (t135 + c_deflection_front * t242)))) / t228;
+    com_jacobian[0][4] = (p.c_yaw_mass * (((-p.c_mount_x * t249 + p.c_mount_z * t250
+                        + p.c_mount_y * t11)
+                    + p.c_yaw_origin_z * t250)
+                + (p.c_yaw_com_x * (-c_c_yaw * t249 + s_c_yaw_2 * t11)
+                        + p.c_yaw_com_y * (c_c_yaw * t11 + s_c_yaw_2 * t249) + p.c_yaw_com_z * t250))
+            + p.x_0_dot_mass * (((-p.x_0_mount_x * t249 + p.x_0_mount_z * t250 + p.x_0_mount_y * t11)
+                        + p.x_0_dot_origin_z * t250)
+                    + (p.x_0_dot_com_x * (-c_x_0_dot * t249 - s_x_0_dot * t250)
+                            + p.x_0_dot_com_z * (-s_x_0_dot * t249 + c_x_0_dot * t250)
+                            + p.x_0_dot_com_y * t11))
+            + p.h_front_mass * (((-p.h_mount_x * t249 + p.h_mount_z * t250 + p.h_mount_y * t11)
+                        + p.h_front_origin_z * t250)
+                    + (-p.h_front_com_x * t249
+                            + p.h_front_com_y * (c_h_front * t11 + s_h_front * t250)
+                            + p.h_front_com_z * (c_h_front * t250 - s_h_front * t11)))
+            + p.tau_t0_mass * (((-p.tau_mount_x * t249 + p.tau_mount_z * t250 + p.tau_mount_y * t11)
+                        + p.tau_t0_origin_z * t250)
+                    + (p.tau_t0_com_x * (-c_tau_t0 * t249 + s_tau_t0 * t11)
+                            + p.tau_t0_com_y * (c_tau_t0 * t11 + s_tau_t0 * t249)
+                            + p.tau_t0_com_z * t250))
+            + p.w_platform_x_mass * (((p.w_mount_z * t250 + p.w_mount_y * t11)
+                        + p.w_platform_x_origin_z * t250)
+                    + (p.w_platform_x_com_x * (-c_w_platform_x * t249 - s_w_platform_x * t250)
+                            + p.w_platform_x_com_z * (-s_w_platform_x * t249 + c_w_platform_x * t250)
+                            + p.w_platform_x_com_y * t11))
+            + p.road_rate_mass * (((-p.road_mount_x * t249 + p.road_mount_z * t250
+                            + p.road_mount_y * t11)
+                        + p.road_rate_origin_z * t250)
+                    + (-p.road_rate_com_x * t249
+                            + p.road_rate_com_y * (c_road_rate * t11 + s_road_rate * t250)
+                            + p.road_rate_com_z * (c_road_rate * t250 - s_road_rate * t11)))
+            + p.s_c_yaw_mass * (((-p.s_mount_x * t249 + p.s_mount_z * t250 + p.s_mount_y * t11)
+                        + p.s_c_yaw_origin_z * t250)
+                    + (p.s_c_yaw_com_x * (-c_s_c_yaw * t249 + s_s_c_yaw * t11)
+                            + p.s_c_yaw_com_y * (c_s_c_yaw * t11 + s_s_c_yaw * t249)
+                            + p.s_c_yaw_com_z * t250))
+            + p.inv_d_0_mass * (((-p.inv_mount_x * t249 + p.inv_mount_z * t250 + p.inv_mount_y * t11)
+                        + p.inv_d_0_origin_z * t250)
+                    + (p.inv_d_0_com_x * (-c_inv_d_0 * t249 - s_inv_d_0 * t250)
+                            + p.inv_d_0_com_z * (-s_inv_d_0 * t249 + c_inv_d_0 * t250)
+                            + p.inv_d_0_com_y * t11))
+            + p.deflection_front_mass * (((-p.deflection_mount_x * t249
+                            + p.deflection_mount_z * t250 + p.deflection_mount_y * t11)
+                        + p.deflection_front_origin_z * t250)
+                    + (-p.deflection_front_com_x * t249
+                            + p.deflection_front_com_y * (c_deflection_front * t11
+                                    + s_deflection_front * t250)
+                            + p.deflection_front_com_z * (c_deflection_front * t250
+                                    - s_deflection_front * t11)))) / t228;
+    com_jacobian[0][5] = (p.c_yaw_mass * (((p.c_mount_x * t251 + t29 * p.c_mount_z)
+                    + t29 * p.c_yaw_origin_z)
+                + (t251 * t40 - t251 * t41 + t29 * p.c_yaw_com_z))
+            + p.x_0_dot_mass * (((p.x_0_mount_x * t251 + t29 * p.x_0_mount_z)
+                        + t29 * p.x_0_dot_origin_z)
+                    + (p.x_0_dot_com_x * (-t125 + c_x_0_dot * t251)
+                            + p.x_0_dot_com_z * (t127 + s_x_0_dot * t251)))
+            + p.h_front_mass * (((p.h_mount_x * t251 + t29 * p.h_mount_z) + t29 * p.h_front_origin_z)
+                    + (p.h_front_com_x * t251 + t29 * t57 + t29 * t58))
+            + p.tau_t0_mass * (((p.tau_mount_x * t251 + t29 * p.tau_mount_z)
+                        + t29 * p.tau_t0_origin_z)
+                    + (t251 * t66 - t251 * t67 + t29 * p.tau_t0_com_z))
+            + p.w_platform_x_mass * ((t29 * p.w_mount_z + t29 * p.w_platform_x_origin_z)
+                    + (p.w_platform_x_com_x * (-t119 + c_w_platform_x * t251)
+                            + p.w_platform_x_com_z * (t121 + s_w_platform_x * t251)))
+            + p.road_rate_mass * (((p.road_mount_x * t251 + t29 * p.road_mount_z)
+                        + t29 * p.road_rate_origin_z)
+                    + (p.road_rate_com_x * t251 + t29 * t83 + t29 * t84))
+            + p.s_c_yaw_mass * (((p.s_mount_x * t251 + t29 * p.s_mount_z) + t29 * p.s_c_yaw_origin_z)
+                    + (t251 * t92 - t251 * t93 + t29 * p.s_c_yaw_com_z))
+            + p.inv_d_0_mass * (((p.inv_mount_x * t251 + t29 * p.inv_mount_z)
+                        + t29 * p.inv_d_0_origin_z)
+                    + (p.inv_d_0_com_x * (-t113 + c_inv_d_0 * t251)
+                            + p.inv_d_0_com_z * (t115 + s_inv_d_0 * t251)))
+            + p.deflection_front_mass * (((p.deflection_mount_x * t251 + t29 * p.deflection_mount_z)
+                        + t29 * p.deflection_front_origin_z)
+                    + (p.deflection_front_com_x * t251 + t29 * t109 + t29 * t110))) / t228;
+    com_jacobian[0][6] = p.c_yaw_mass * (p.c_yaw_com_x * t134 + p.c_yaw_com_y * (-t133)) / t228;
+    com_jacobian[0][7] = p.x_0_dot_mass * (p.x_0_dot_com_x * (-t126) + p.x_0_dot_com_z * t128) / t228;
+    com_jacobian[0][8] = p.h_front_mass * (p.h_front_com_y * t123 + p.h_front_com_z * (-t124)) / t228;
+    com_jacobian[0][9] = p.tau_t0_mass * (p.tau_t0_com_x * t132 + p.tau_t0_com_y * (-t131)) / t228;
+    com_jacobian[0][10] = p.w_platform_x_mass * (p.w_platform_x_com_x * (-t120)
+            + p.w_platform_x_com_z * t122) / t228;
+    com_jacobian[0][11] = p.road_rate_mass * (p.road_rate_com_y * t117 + p.road_rate_com_z * (-t118)) / t228;
+    com_jacobian[0][12] = p.s_c_yaw_mass * (p.s_c_yaw_com_x * t130 + p.s_c_yaw_com_y * (-t129)) / t228;
+    com_jacobian[0][13] = p.inv_d_0_mass * (p.inv_d_0_com_x * (-t114) + p.inv_d_0_com_z * t116) / t228;
+    com_jacobian[0][14] = p.deflection_front_mass * (p.deflection_front_com_y * t111
+            + p.deflection_front_com_z * (-t112)) / t228;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 1.0;
+    com_jacobian[1][2] = 0.0;
+    com_jacobian[1][3] = (p.c_yaw_mass * (t216 + (t189 + t191))
+            + p.x_0_dot_mass * (t217 + (t192 + t194)) + p.h_front_mass * (t219 + (t195 + t197))
+            + p.tau_t0_mass * (t220 + (t198 + t200)) + p.w_platform_x_mass * (t221 + (t201 + t203))
+            + p.road_rate_mass * (t223 + (t204 + t206)) + p.s_c_yaw_mass * (t224 + (t207 + t209))
+            + p.inv_d_0_mass * (t225 + (t210 + t212))
+            + p.deflection_front_mass * (t227 + (t213 + t215))) / t228;
+    com_jacobian[1][4] = (p.c_yaw_mass * (((p.c_mount_x * t252 - p.c_mount_y * t10
+                        - p.c_mount_z * t253)
+                    - p.c_yaw_origin_z * t253)
+                + (p.c_yaw_com_x * (c_c_yaw * t252 - s_c_yaw_2 * t10)
+                        + p.c_yaw_com_y * (-c_c_yaw * t10 - s_c_yaw_2 * t252) - p.c_yaw_com_z * t253))
+            + p.x_0_dot_mass * (((p.x_0_mount_x * t252 - p.x_0_mount_y * t10 - p.x_0_mount_z * t253)
+                        - p.x_0_dot_origin_z * t253)
+                    + (p.x_0_dot_com_x * (c_x_0_dot * t252 + s_x_0_dot * t253)
+                            - p.x_0_dot_com_y * t10
+                            + p.x_0_dot_com_z * (s_x_0_dot * t252 - c_x_0_dot * t253)))
+            + p.h_front_mass * (((p.h_mount_x * t252 - p.h_mount_y * t10 - p.h_mount_z * t253)
+                        - p.h_front_origin_z * t253)
+                    + (p.h_front_com_x * t252
+                            + p.h_front_com_y * (-c_h_front * t10 - s_h_front * t253)
+                            + p.h_front_com_z * (-c_h_front * t253 + s_h_front * t10)))
+            + p.tau_t0_mass * (((p.tau_mount_x * t252 - p.tau_mount_y * t10 - p.tau_mount_z * t253)
+                        - p.tau_t0_origin_z * t253)
+                    + (p.tau_t0_com_x * (c_tau_t0 * t252 - s_tau_t0 * t10)
+                            + p.tau_t0_com_y * (-c_tau_t0 * t10 - s_tau_t0 * t252)
+                            - p.tau_t0_com_z * t253))
+            + p.w_platform_x_mass * (((-p.w_mount_y * t10 - p.w_mount_z * t253)
+                        - p.w_platform_x_origin_z * t253)
+                    + (p.w_platform_x_com_x * (c_w_platform_x * t252 + s_w_platform_x * t253)
+                            - p.w_platform_x_com_y * t10
+                            + p.w_platform_x_com_z * (s_w_platform_x * t252 - c_w_platform_x * t253)))
+            + p.road_rate_mass * (((p.road_mount_x * t252 - p.road_mount_y * t10
+                            - p.road_mount_z * t253)
+                        - p.road_rate_origin_z * t253)
+                    + (p.road_rate_com_x * t252
+                            + p.road_rate_com_y * (-c_road_rate * t10 - s_road_rate * t253)
+                            + p.road_rate_com_z * (-c_road_rate * t253 + s_road_rate * t10)))
+            + p.s_c_yaw_mass * (((p.s_mount_x * t252 - p.s_mount_y * t10 - p.s_mount_z * t253)
+                        - p.s_c_yaw_origin_z * t253)
+                    + (p.s_c_yaw_com_x * (c_s_c_yaw * t252 - s_s_c_yaw * t10)
+                            + p.s_c_yaw_com_y * (-c_s_c_yaw * t10 - s_s_c_yaw * t252)
+                            - p.s_c_yaw_com_z * t253))
+            + p.inv_d_0_mass * (((p.inv_mount_x * t252 - p.inv_mount_y * t10 - p.inv_mount_z * t253)
+                        - p.inv_d_0_origin_z * t253)
+                    + (p.inv_d_0_com_x * (c_inv_d_0 * t252 + s_inv_d_0 * t253)
+                            - p.inv_d_0_com_y * t10
+                            + p.inv_d_0_com_z * (s_inv_d_0 * t252 - c_inv_d_0 * t253)))
+            + p.deflection_front_mass * (((p.deflection_mount_x * t252 - p.deflection_mount_y * t10
+                            - p.deflection_mount_z * t253)
+                        - p.deflection_front_origin_z * t253)
+                    + (p.deflection_front_com_x * t252
+                            + p.deflection_front_com_y * (-c_deflection_front * t10
+                                    - s_deflection_front * t253)
+                            + p.deflection_front_com_z * (-c_deflection_front * t253
+                                    + s_deflection_front * t10)))) / t228;
+    com_jacobian[1][5] = (p.c_yaw_mass * (((p.c_mount_x * t242 + t31 * p.c_mount_z)
+                    + t31 * p.c_yaw_origin_z)
+                + (t242 * t40 - t242 * t41 + t31 * p.c_yaw_com_z))
+            + p.x_0_dot_mass * (((p.x_0_mount_x * t242 + t31 * p.x_0_mount_z)
+                        + t31 * p.x_0_dot_origin_z)
+                    + (p.x_0_dot_com_x * (-t155 + t244) + p.x_0_dot_com_z * (t157 + t243)))
+            + p.h_front_mass * (((p.h_mount_x * t242 + t31 * p.h_mount_z) + t31 * p.h_front_origin_z)
+                    + (p.h_front_com_x * t242 + t31 * t57 + t31 * t58))
+            + p.tau_t0_mass * (((p.tau_mount_x * t242 + t31 * p.tau_mount_z)
+                        + t31 * p.tau_t0_origin_z)
+                    + (t242 * t66 - t242 * t67 + t31 * p.tau_t0_com_z))
+            + p.w_platform_x_mass * ((t31 * p.w_mount_z + t31 * p.w_platform_x_origin_z)
+                    + (p.w_platform_x_com_x * (-t147 + t246) + p.w_platform_x_com_z * (t149 + t245)))
+            + p.road_rate_mass * (((p.road_mount_x * t242 + t31 * p.road_mount_z)
+                        + t31 * p.road_rate_origin_z)
+                    + (p.road_rate_com_x * t242 + t31 * t83 + t31 * t84))
+            + p.s_c_yaw_mass * (((p.s_mount_x * t242 + t31 * p.s_mount_z) + t31 * p.s_c_yaw_origin_z)
+                    + (t242 * t92 - t242 * t93 + t31 * p.s_c_yaw_com_z))
+            + p.inv_d_0_mass * (((p.inv_mount_x * t242 + t31 * p.inv_mount_z)
+                        + t31 * p.inv_d_0_origin_z)
+                    + (p.inv_d_0_com_x * (-t139 + t248) + p.inv_d_0_com_z * (t141 + t247)))
+            + p.deflection_front_mass * (((p.deflection_mount_x * t242 + t31 * p.deflection_mount_z)
+                        + t31 * p.deflection_front_origin_z)
+                    + (p.deflection_front_com_x * t242 + t31 * t109 + t31 * t110))) / t228;
+    com_jacobian[1][6] = p.c_yaw_mass * (p.c_yaw_com_x * t170 + p.c_yaw_com_y * (-t168)) / t228;
+    com_jacobian[1][7] = p.x_0_dot_mass * (p.x_0_dot_com_x * (-t156) + p.x_0_dot_com_z * t158) / t228;
+    com_jacobian[1][8] = p.h_front_mass * (p.h_front_com_y * t152 + p.h_front_com_z * (-t154)) / t228;
+    com_jacobian[1][9] = p.tau_t0_mass * (p.tau_t0_com_x * t166 + p.tau_t0_com_y * (-t164)) / t228;
+    com_jacobian[1][10] = p.w_platform_x_mass * (p.w_platform_x_com_x * (-t148)
+            + p.w_platform_x_com_z * t150) / t228;
+    com_jacobian[1][11] = p.road_rate_mass * (p.road_rate_com_y * t144 + p.road_rate_com_z * (-t146)) / t228;
+    com_jacobian[1][12] = p.s_c_yaw_mass * (p.s_c_yaw_com_x * t162 + p.s_c_yaw_com_y * (-t160)) / t228;
+    com_jacobian[1][13] = p.inv_d_0_mass * (p.inv_d_0_com_x * (-t140) + p.inv_d_0_com_z * t142) / t228;
+    com_jacobian[1][14] = p.deflection_front_mass * (p.deflection_front_com_y * t136
+            + p.deflection_front_com_z * (-t138)) / t228;
+    com_jacobian[2][0] = 0.0;
+    com_jacobian[2][1] = 0.0;
+    com_jacobian[2][2] = 1.0;
+    com_jacobian[2][3] = 0.0;
+    com_jacobian[2][4] = (p.c_yaw_mass * (((c_cos * p.c_mount_y - p.c_mount_z * t17
+                        + p.c_mount_x * t24)
+                    - p.c_yaw_origin_z * t17)
+                + (p.c_yaw_com_x * (c_cos * s_c_yaw_2 + c_c_yaw * t24)
+                        + p.c_yaw_com_y * (c_cos * c_c_yaw - s_c_yaw_2 * t24) - p.c_yaw_com_z * t17))
+            + p.x_0_dot_mass * (((c_cos * p.x_0_mount_y - p.x_0_mount_z * t17 + p.x_0_mount_x * t24)
+                        - p.x_0_dot_origin_z * t17)
+                    + (c_cos * p.x_0_dot_com_y
+                            + p.x_0_dot_com_x * (c_x_0_dot * t24 + s_x_0_dot * t17)
+                            + p.x_0_dot_com_z * (-c_x_0_dot * t17 + s_x_0_dot * t24)))
+            + p.h_front_mass * (((c_cos * p.h_mount_y - p.h_mount_z * t17 + p.h_mount_x * t24)
+                        - p.h_front_origin_z * t17)
+                    + (p.h_front_com_y * (c_cos * c_h_front - s_h_front * t17)
+                            + p.h_front_com_z * (-c_cos * s_h_front - c_h_front * t17)
+                            + p.h_front_com_x * t24))
+            + p.tau_t0_mass * (((c_cos * p.tau_mount_y - p.tau_mount_z * t17 + p.tau_mount_x * t24)
+                        - p.tau_t0_origin_z * t17)
+                    + (p.tau_t0_com_x * (c_cos * s_tau_t0 + c_tau_t0 * t24)
+                            + p.tau_t0_com_y * (c_cos * c_tau_t0 - s_tau_t0 * t24)
+                            - p.tau_t0_com_z * t17))
+            + p.w_platform_x_mass * (((c_cos * p.w_mount_y - p.w_mount_z * t17)
+                        - p.w_platform_x_origin_z * t17)
+                    + (c_cos * p.w_platform_x_com_y
+                            + p.w_platform_x_com_x * (c_w_platform_x * t24 + s_w_platform_x * t17)
+                            + p.w_platform_x_com_z * (-c_w_platform_x * t17 + s_w_platform_x * t24)))
+            + p.road_rate_mass * (((c_cos * p.road_mount_y - p.road_mount_z * t17
+                            + p.road_mount_x * t24)
+                        - p.road_rate_origin_z * t17)
+                    + (p.road_rate_com_y * (c_cos * c_road_rate - s_road_rate * t17)
+                            + p.road_rate_com_z * (-c_cos * s_road_rate - c_road_rate * t17)
+                            + p.road_rate_com_x * t24))
+            + p.s_c_yaw_mass * (((c_cos * p.s_mount_y - p.s_mount_z * t17 + p.s_mount_x * t24)
+                        - p.s_c_yaw_origin_z * t17)
+                    + (p.s_c_yaw_com_x * (c_cos * s_s_c_yaw + c_s_c_yaw * t24)
+                            + p.s_c_yaw_com_y * (c_cos * c_s_c_yaw - s_s_c_yaw * t24)
+                            - p.s_c_yaw_com_z * t17))
+            + p.inv_d_0_mass * (((c_cos * p.inv_mount_y - p.inv_mount_z * t17 + p.inv_mount_x * t24)
+                        - p.inv_d_0_origin_z * t17)
+                    + (c_cos * p.inv_d_0_com_y
+                            + p.inv_d_0_com_x * (c_inv_d_0 * t24 + s_inv_d_0 * t17)
+                            + p.inv_d_0_com_z * (-c_inv_d_0 * t17 + s_inv_d_0 * t24)))
+            + p.deflection_front_mass * (((c_cos * p.deflection_mount_y - p.deflection_mount_z * t17
+                            + p.deflection_mount_x * t24)
+                        - p.deflection_front_origin_z * t17)
+                    + (p.deflection_front_com_y * (c_cos * c_deflection_front
+                                - s_deflection_front * t17)
+                            + p.deflection_front_com_z * (-c_cos * s_deflection_front
+                                    - c_deflection_front * t17)
+                            + p.deflection_front_com_x * t24))) / t228;
+    com_jacobian[2][5] = (p.c_yaw_mass * ((-p.c_yaw_origin_z * t23
+                    + (-p.c_mount_x * t16 - p.c_mount_z * t23))
+                + (-p.c_yaw_com_x * c_c_yaw * t16 + p.c_yaw_com_y * s_c_yaw_2 * t16
+                        - p.c_yaw_com_z * t23))
+            + p.x_0_dot_mass * ((-p.x_0_dot_origin_z * t23
+                        + (-p.x_0_mount_x * t16 - p.x_0_mount_z * t23))
+                    + t254)
+            + p.h_front_mass * ((-p.h_front_origin_z * t23
+                        + (-p.h_mount_x * t16 - p.h_mount_z * t23))
+                    + (-p.h_front_com_y * s_h_front * t23 - p.h_front_com_z * c_h_front * t23
+                            - p.h_front_com_x * t16))
+            + p.tau_t0_mass * ((-p.tau_t0_origin_z * t23
+                        + (-p.tau_mount_x * t16 - p.tau_mount_z * t23))
+                    + (-p.tau_t0_com_x * c_tau_t0 * t16 + p.tau_t0_com_y * s_tau_t0 * t16
+                            - p.tau_t0_com_z * t23))
+            + p.w_platform_x_mass * ((-p.w_mount_z * t23 - p.w_platform_x_origin_z * t23) + t255)
+            + p.road_rate_mass * ((-p.road_rate_origin_z * t23
+                        + (-p.road_mount_x * t16 - p.road_mount_z * t23))
+                    + (-p.road_rate_com_y * s_road_rate * t23
+                            - p.road_rate_com_z * c_road_rate * t23 - p.road_rate_com_x * t16))
+            + p.s_c_yaw_mass * ((-p.s_c_yaw_origin_z * t23
+                        + (-p.s_mount_x * t16 - p.s_mount_z * t23))
+                    + (-p.s_c_yaw_com_x * c_s_c_yaw * t16 + p.s_c_yaw_com_y * s_s_c_yaw * t16
+                            - p.s_c_yaw_com_z * t23))
+            + p.inv_d_0_mass * ((-p.inv_d_0_origin_z * t23
+                        + (-p.inv_mount_x * t16 - p.inv_mount_z * t23))
+                    + t256)
+            + p.deflection_front_mass * ((-p.deflection_front_origin_z * t23
+                        + (-p.deflection_mount_x * t16 - p.deflection_mount_z * t23))
+                    + (-p.deflection_front_com_y * s_deflection_front * t23
+                            - p.deflection_front_com_z * c_deflection_front * t23
+                            - p.deflection_front_com_x * t16))) / t228;
+    com_jacobian[2][6] = p.c_yaw_mass * (t39 * p.c_yaw_com_x + p.c_yaw_com_y * (-t38)) / t228;
+    com_jacobian[2][7] = p.x_0_dot_mass * t254 / t228;
+    com_jacobian[2][8] = p.h_front_mass * (t56 * p.h_front_com_y + p.h_front_com_z * (-t55)) / t228;
+    com_jacobian[2][9] = p.tau_t0_mass * (t65 * p.tau_t0_com_x + p.tau_t0_com_y * (-t64)) / t228;
+    com_jacobian[2][10] = p.w_platform_x_mass * t255 / t228;
+    com_jacobian[2][11] = p.road_rate_mass * (t82 * p.road_rate_com_y + p.road_rate_com_z * (-t81)) / t228;
+    com_jacobian[2][12] = p.s_c_yaw_mass * (t91 * p.s_c_yaw_com_x + p.s_c_yaw_com_y * (-t90)) / t228;
+    com_jacobian[2][13] = p.inv_d_0_mass * t256 / t228;
+    com_jacobian[2][14] = p.deflection_front_mass * (t108 * p.deflection_front_com_y
+            + p.deflection_front_com_z * (-t107)) / t228;
+    com_bias[0] = (p.c_yaw_mass * (((p.c_mount_x * t263 + p.c_mount_z * t267
+                        - ((-t268 * t2 - p.c_mount_y * t1 * t9)
+                                - (t269 * t1 + p.c_mount_y * t4 * t5)))
+                    + p.c_yaw_origin_z * t267)
+                + (p.c_yaw_com_x * (((c_c_yaw * t263 - t270) - (t270 + t36 * t34))
+                            - ((t271 * t36 - t188 * t2 - s_c_yaw_2 * t1 * t9)
+                                    + (t272 * t1 - s_yaw * t36 * t9 - t273 * t37)
+                                    - (t274 * t1 + s_c_yaw_2 * t4 * t5 + t275 * t36)))
+                        + p.c_yaw_com_y * (-((-t187 * t2 - c_c_yaw * t1 * t9 - t271 * t37)
+                                    - (t276 * t1 + c_c_yaw * t4 * t5 - t275 * t37)
+                                    - (t277 * t1 + t273 * t36 - s_yaw * t37 * t9))
+                                - ((t278 + s_c_yaw_2 * t263) + (t278 - t37 * t34)))
+                        + p.c_yaw_com_z * t267))
+            + p.x_0_dot_mass * (((p.x_0_mount_x * t263 + p.x_0_mount_z * t267
+                            - ((-t279 * t2 - p.x_0_mount_y * t1 * t9)
+                                    - (t280 * t1 + p.x_0_mount_y * t4 * t5)))
+                        + p.x_0_dot_origin_z * t267)
+                    + (p.x_0_dot_com_x * (((c_x_0_dot * t263 - t281) - (t281 + t46 * t42))
+                                - ((t282 + s_x_0_dot * t267) + (t282 - t47 * t43)))
+                            + p.x_0_dot_com_z * (((t283 + s_x_0_dot * t263) + (t283 - t47 * t42))
+                                    + ((c_x_0_dot * t267 - t284) - (t284 + t46 * t43)))
+                            - ((-t285 * t2 - p.x_0_dot_com_y * t1 * t9)
+                                    - (t286 * t1 + p.x_0_dot_com_y * t4 * t5))))
+            + p.h_front_mass * (((p.h_mount_x * t263 + p.h_mount_z * t267
+                            - ((-t287 * t2 - p.h_mount_y * t1 * t9)
+                                    - (t288 * t1 + p.h_mount_y * t4 * t5)))
+                        + p.h_front_origin_z * t267)
+                    + (p.h_front_com_x * t263
+                            + p.h_front_com_y * (-((-t175 * t2 - c_h_front * t1 * t9 - t271 * t54)
+                                        - (t289 * t1 + c_h_front * t4 * t5 - t275 * t54)
+                                        - (t290 * t1 + t291 * t53 - s_yaw * t54 * t9))
+                                    + ((t292 + s_h_front * t267) + (t292 - t54 * t51)))
+                            + p.h_front_com_z * (((c_h_front * t267 - t293) - (t293 + t53 * t51))
+                                    + ((t271 * t53 - t178 * t2 - s_h_front * t1 * t9)
+                                            + (t294 * t1 - s_yaw * t53 * t9 - t291 * t54)
+                                            - (t295 * t1 + s_h_front * t4 * t5 + t275 * t53)))))
+            + p.tau_t0_mass * (((p.tau_mount_x * t263 + p.tau_mount_z * t267
+                            - ((-t296 * t2 - p.tau_mount_y * t1 * t9)
+                                    - (t297 * t1 + p.tau_mount_y * t4 * t5)))
+                        + p.tau_t0_origin_z * t267)
+                    + (p.tau_t0_com_x * (((c_tau_t0 * t263 - t298) - (t298 + t62 * t60))
+                                - ((t271 * t62 - t186 * t2 - s_tau_t0 * t1 * t9)
+                                        + (t299 * t1 - s_yaw * t62 * t9 - t300 * t63)
+                                        - (t301 * t1 + s_tau_t0 * t4 * t5 + t275 * t62)))
+                            + p.tau_t0_com_y * (-((-t185 * t2 - c_tau_t0 * t1 * t9 - t271 * t63)
+                                        - (t302 * t1 + c_tau_t0 * t4 * t5 - t275 * t63)
+                                        - (t303 * t1 + t300 * t62 - s_yaw * t63 * t9))
+                                    - ((t304 + s_tau_t0 * t263) + (t304 - t63 * t60)))
+                            + p.tau_t0_com_z * t267))
+            + p.w_platform_x_mass * (((p.w_mount_z * t267
+                            - ((-t305 * t2 - p.w_mount_y * t1 * t9)
+                                    - (t306 * t1 + p.w_mount_y * t4 * t5)))
+                        + p.w_platform_x_origin_z * t267)
+                    + (p.w_platform_x_com_x * (((c_w_platform_x * t263 - t307) - (t307 + t72 * t68))
+                                - ((t308 + s_w_platform_x * t267) + (t308 - t73 * t69)))
+                            + p.w_platform_x_com_z * (((t309 + s_w_platform_x * t263)
+                                        + (t309 - t73 * t68))
+                                    + ((c_w_platform_x * t267 - t310) - (t310 + t72 * t69)))
+                            - ((-t311 * t2 - p.w_platform_x_com_y * t1 * t9)
+                                    - (t312 * t1 + p.w_platform_x_com_y * t4 * t5))))
+            + p.road_rate_mass * (((p.road_mount_x * t263 + p.road_mount_z * t267
+                            - ((-t313 * t2 - p.road_mount_y * t1 * t9)
+                                    - (t314 * t1 + p.road_mount_y * t4 * t5)))
+                        + p.road_rate_origin_z * t267)
+                    + (p.road_rate_com_x * t263
+                            + p.road_rate_com_y * (-((-t179 * t2 - c_road_rate * t1 * t9
+                                            - t271 * t80)
+                                        - (t315 * t1 + c_road_rate * t4 * t5 - t275 * t80)
+                                        - (t316 * t1 + t317 * t79 - s_yaw * t80 * t9))
+                                    + ((t318 + s_road_rate * t267) + (t318 - t80 * t77)))
+                            + p.road_rate_com_z * (((c_road_rate * t267 - t319) - (t319 + t79 * t77))
+                                    + ((t271 * t79 - t180 * t2 - s_road_rate * t1 * t9)
+                                            + (t320 * t1 - s_yaw * t79 * t9 - t317 * t80)
+                                            - (t321 * t1 + s_road_rate * t4 * t5 + t275 * t79)))))
+            + p.s_c_yaw_mass * (((p.s_mount_x * t263 + p.s_mount_z * t267
+                            - ((-t322 * t2 - p.s_mount_y * t1 * t9)
+                                    - (t323 * t1 + p.s_mount_y * t4 * t5)))
+                        + p.s_c_yaw_origin_z * t267)
+                    + (p.s_c_yaw_com_x * (((c_s_c_yaw * t263 - t324) - (t324 + t88 * t86))
+                                - ((t271 * t88 - t184 * t2 - s_s_c_yaw * t1 * t9)
+                                        + (t325 * t1 - s_yaw * t88 * t9 - t326 * t89)
+                                        - (t327 * t1 + s_s_c_yaw * t4 * t5 + t275 * t88)))
+                            + p.s_c_yaw_com_y * (-((-t183 * t2 - c_s_c_yaw * t1 * t9 - t271 * t89)
+                                        - (t328 * t1 + c_s_c_yaw * t4 * t5 - t275 * t89)
+                                        - (t329 * t1 + t326 * t88 - s_yaw * t89 * t9))
+                                    - ((t330 + s_s_c_yaw * t263) + (t330 - t89 * t86)))
+                            + p.s_c_yaw_com_z * t267))
+            + p.inv_d_0_mass * (((p.inv_mount_x * t263 + p.inv_mount_z * t267
+                            - ((-t331 * t2 - p.inv_mount_y * t1 * t9)
+                                    - (t332 * t1 + p.inv_mount_y * t4 * t5)))
+                        + p.inv_d_0_origin_z * t267)
+                    + (p.inv_d_0_com_x * (((c_inv_d_0 * t263 - t333) - (t333 + t98 * t94))
+                                - ((t334 + s_inv_d_0 * t267) + (t334 - t99 * t95)))
+                            + p.inv_d_0_com_z * (((t335 + s_inv_d_0 * t263) + (t335 - t99 * t94))
+                                    + ((c_inv_d_0 * t267 - t336) - (t336 + t98 * t95)))
+                            - ((-t337 * t2 - p.inv_d_0_com_y * t1 * t9)
+                                    - (t338 * t1 + p.inv_d_0_com_y * t4 * t5))))
+            + p.deflection_front_mass * (((p.deflection_mount_x * t263 + p.deflection_mount_z * t267
+                            - ((-t339 * t2 - p.deflection_mount_y * t1 * t9)
+                                    - (t340 * t1 + p.deflection_mount_y * t4 * t5)))
+                        + p.deflection_front_origin_z * t267)
+                    + (p.deflection_front_com_x * t263
+                            + p.deflection_front_com_y * (-((-t181 * t2
+                                            - c_deflection_front * t1 * t9 - t271 * t106)
+                                        - (t341 * t1 + c_deflection_front * t4 * t5 - t275 * t106)
+                                        - (t342 * t1 + t343 * t105 - s_yaw * t106 * t9))
+                                    + ((t344 + s_deflection_front * t267) + (t344 - t106 * t103)))
+                            + p.deflection_front_com_z * (((c_deflection_front * t267 - t345)
+                                        - (t345 + t105 * t103))
+                                    + ((t271 * t105 - t182 * t2 - s_deflection_front * t1 * t9)
+                                            + (t346 * t1 - s_yaw * t105 * t9 - t343 * t106)
+                                            - (t347 * t1 + s_deflection_front * t4 * t5
+                                                    + t275 * t105)))))) / t228;
+    com_bias[1] = (p.c_yaw_mass * (((p.c_mount_x * t352
+                        + (-(t268 * t1 - p.c_mount_y * t2 * t9)
+                                - (p.c_mount_y * t3 * t5 - t269 * t2))
+                        + p.c_mount_z * t354)
+                    + p.c_yaw_origin_z * t354)
+                + (p.c_yaw_com_x * (((c_c_yaw * t352 - t355) - (t355 + t36 * t35))
+                            + ((-t272 * t2 - c_yaw_2 * t36 * t9 - t356 * t37)
+                                    - (t188 * t1 + t357 * t36 - s_c_yaw_2 * t2 * t9)
+                                    - (s_c_yaw_2 * t3 * t5 + t358 * t36 - t274 * t2)))
+                        + p.c_yaw_com_y * ((-(t187 * t1 - c_c_yaw * t2 * t9 - t357 * t37)
+                                    - (c_c_yaw * t3 * t5 - t276 * t2 - t358 * t37)
+                                    - (t356 * t36 - t277 * t2 - c_yaw_2 * t37 * t9))
+                                - ((t359 + s_c_yaw_2 * t352) + (t359 - t37 * t35)))
+                        + p.c_yaw_com_z * t354))
+            + p.x_0_dot_mass * (((p.x_0_mount_x * t352
+                            + (-(t279 * t1 - p.x_0_mount_y * t2 * t9)
+                                    - (p.x_0_mount_y * t3 * t5 - t280 * t2))
+                            + p.x_0_mount_z * t354)
+                        + p.x_0_dot_origin_z * t354)
+                    + (p.x_0_dot_com_x * (((c_x_0_dot * t352 - t360) - (t360 + t46 * t44))
+                                - ((t361 + s_x_0_dot * t354) + (t361 - t47 * t45)))
+                            + (-(t285 * t1 - p.x_0_dot_com_y * t2 * t9)
+                                    - (p.x_0_dot_com_y * t3 * t5 - t286 * t2))
+                            + p.x_0_dot_com_z * (((t362 + s_x_0_dot * t352) + (t362 - t47 * t44))
+                                    + ((c_x_0_dot * t354 - t363) - (t363 + t46 * t45)))))
+            + p.h_front_mass * (((p.h_mount_x * t352
+                            + (-(t287 * t1 - p.h_mount_y * t2 * t9)
+                                    - (p.h_mount_y * t3 * t5 - t288 * t2))
+                            + p.h_mount_z * t354)
+                        + p.h_front_origin_z * t354)
+                    + (p.h_front_com_x * t352
+                            + p.h_front_com_y * ((-(t175 * t1 - c_h_front * t2 * t9 - t357 * t54)
+                                        - (c_h_front * t3 * t5 - t289 * t2 - t358 * t54)
+                                        - (t364 * t53 - t290 * t2 - c_yaw_2 * t54 * t9))
+                                    + ((t365 + s_h_front * t354) + (t365 - t54 * t52)))
+                            + p.h_front_com_z * (((c_h_front * t354 - t366) - (t366 + t53 * t52))
+                                    - ((-t294 * t2 - c_yaw_2 * t53 * t9 - t364 * t54)
+                                            - (t178 * t1 + t357 * t53 - s_h_front * t2 * t9)
+                                            - (s_h_front * t3 * t5 + t358 * t53 - t295 * t2)))))
+            + p.tau_t0_mass * (((p.tau_mount_x * t352
+                            + (-(t296 * t1 - p.tau_mount_y * t2 * t9)
+                                    - (p.tau_mount_y * t3 * t5 - t297 * t2))
+                            + p.tau_mount_z * t354)
+                        + p.tau_t0_origin_z * t354)
+                    + (p.tau_t0_com_x * (((c_tau_t0 * t352 - t367) - (t367 + t62 * t61))
+                                + ((-t299 * t2 - c_yaw_2 * t62 * t9 - t368 * t63)
+                                        - (t186 * t1 + t357 * t62 - s_tau_t0 * t2 * t9)
+                                        - (s_tau_t0 * t3 * t5 + t358 * t62 - t301 * t2)))
+                            + p.tau_t0_com_y * ((-(t185 * t1 - c_tau_t0 * t2 * t9 - t357 * t63)
+                                        - (c_tau_t0 * t3 * t5 - t302 * t2 - t358 * t63)
+                                        - (t368 * t62 - t303 * t2 - c_yaw_2 * t63 * t9))
+                                    - ((t369 + s_tau_t0 * t352) + (t369 - t63 * t61)))
+                            + p.tau_t0_com_z * t354))
+            + p.w_platform_x_mass * ((((-(t305 * t1 - p.w_mount_y * t2 * t9)
+                                - (p.w_mount_y * t3 * t5 - t306 * t2))
+                            + p.w_mount_z * t354)
+                        + p.w_platform_x_origin_z * t354)
+                    + (p.w_platform_x_com_x * (((c_w_platform_x * t352 - t370) - (t370 + t72 * t70))
+                                - ((t371 + s_w_platform_x * t354) + (t371 - t73 * t71)))
+                            + (-(t311 * t1 - p.w_platform_x_com_y * t2 * t9)
+                                    - (p.w_platform_x_com_y * t3 * t5 - t312 * t2))
+                            + p.w_platform_x_com_z * (((t372 + s_w_platform_x * t352)
+                                        + (t372 - t73 * t70))
+                                    + ((c_w_platform_x * t354 - t373) - (t373 + t72 * t71)))))
+            + p.road_rate_mass * (((p.road_mount_x * t352
+                            + (-(t313 * t1 - p.road_mount_y * t2 * t9)
+                                    - (p.road_mount_y * t3 * t5 - t314 * t2))
+                            + p.road_mount_z * t354)
+                        + p.road_rate_origin_z * t354)
+                    + (p.road_rate_com_x * t352
+                            + p.road_rate_com_y * ((-(t179 * t1 - c_road_rate * t2 * t9 - t357 * t80)
+                                        - (c_road_rate * t3 * t5 - t315 * t2 - t358 * t80)
+                                        - (t374 * t79 - t316 * t2 - c_yaw_2 * t80 * t9))
+                                    + ((t375 + s_road_rate * t354) + (t375 - t80 * t78)))
+                            + p.road_rate_com_z * (((c_road_rate * t354 - t376) - (t376 + t79 * t78))
+                                    - ((-t320 * t2 - c_yaw_2 * t79 * t9 - t374 * t80)
+                                            - (t180 * t1 + t357 * t79 - s_road_rate * t2 * t9)
+                                            - (s_road_rate * t3 * t5 + t358 * t79 - t321 * t2)))))
+            + p.s_c_yaw_mass * (((p.s_mount_x * t352
+                            + (-(t322 * t1 - p.s_mount_y * t2 * t9)
+                                    - (p.s_mount_y * t3 * t5 - t323 * t2))
+                            + p.s_mount_z * t354)
+                        + p.s_c_yaw_origin_z * t354)
+                    + (p.s_c_yaw_com_x * (((c_s_c_yaw * t352 - t377) - (t377 + t88 * t87))
+                                + ((-t325 * t2 - c_yaw_2 * t88 * t9 - t378 * t89)
+                                        - (t184 * t1 + t357 * t88 - s_s_c_yaw * t2 * t9)
+                                        - (s_s_c_yaw * t3 * t5 + t358 * t88 - t327 * t2)))
+                            + p.s_c_yaw_com_y * ((-(t183 * t1 - c_s_c_yaw * t2 * t9 - t357 * t89)
+                                        - (c_s_c_yaw * t3 * t5 - t328 * t2 - t358 * t89)
+                                        - (t378 * t88 - t329 * t2 - c_yaw_2 * t89 * t9))
+                                    - ((t379 + s_s_c_yaw * t352) + (t379 - t89 * t87)))
+                            + p.s_c_yaw_com_z * t354))
+            + p.inv_d_0_mass * (((p.inv_mount_x * t352
+                            + (-(t331 * t1 - p.inv_mount_y * t2 * t9)
+                                    - (p.inv_mount_y * t3 * t5 - t332 * t2))
+                            + p.inv_mount_z * t354)
+                        + p.inv_d_0_origin_z * t354)
+                    + (p.inv_d_0_com_x * (((c_inv_d_0 * t352 - t380) - (t380 + t98 * t96))
+                                - ((t381 + s_inv_d_0 * t354) + (t381 - t99 * t97)))
+                            + (-(t337 * t1 - p.inv_d_0_com_y * t2 * t9)
+                                    - (p.inv_d_0_com_y * t3 * t5 - t338 * t2))
+                            + p.inv_d_0_com_z * (((t382 + s_inv_d_0 * t352) + (t382 - t99 * t96))
+                                    + ((c_inv_d_0 * t354 - t383) - (t383 + t98 * t97)))))
+            + p.deflection_front_mass * (((p.deflection_mount_x * t352
+                            + (-(t339 * t1 - p.deflection_mount_y * t2 * t9)
+                                    - (p.deflection_mount_y * t3 * t5 - t340 * t2))
+                            + p.deflection_mount_z * t354)
+                        + p.deflection_front_origin_z * t354)
+                    + (p.deflection_front_com_x * t352
+                            + p.deflection_front_com_y * ((-(t181 * t1
+                                            - c_deflection_front * t2 * t9 - t357 * t106)
+                                        - (c_deflection_front * t3 * t5 - t341 * t2 - t358 * t106)
+                                        - (t384 * t105 - t342 * t2 - c_yaw_2 * t106 * t9))
+                                    + ((t385 + s_deflection_front * t354) + (t385 - t106 * t104)))
+                            + p.deflection_front_com_z * (((c_deflection_front * t354 - t386)
+                                        - (t386 + t105 * t104))
+                                    - ((-t346 * t2 - c_yaw_2 * t105 * t9 - t384 * t106)
+                                            - (t182 * t1 + t357 * t105
+                                                    - s_deflection_front * t2 * t9)
+                                            - (s_deflection_front * t3 * t5 + t358 * t105
+                                                    - t347 * t2)))))) / t228;
+    com_bias[2] = (p.c_yaw_mass * (((-cos_dot * p.c_mount_y * t9
+                        + (-(p.c_mount_z * t18 * t5 - p.c_mount_z * t9 * t22)
+                                - (p.c_mount_z * t12 * t15 - p.c_mount_z * t22 * t9))
+                        - ((-p.c_mount_x * t15 * t9 - p.c_mount_x * t12 * t22)
+                                - (p.c_mount_x * t25 * t5 + p.c_mount_x * t9 * t15)))
+                    + (-(p.c_yaw_origin_z * t18 * t5 - p.c_yaw_origin_z * t9 * t22)
+                            - (p.c_yaw_origin_z * t12 * t15 - p.c_yaw_origin_z * t22 * t9)))
+                + (p.c_yaw_com_x * (((t387 - cos_dot * s_c_yaw_2 * t9) + (t387 - t37 * t33))
+                            - ((-c_c_yaw * t15 * t9 - c_c_yaw * t12 * t22 - t172 * t37)
+                                    - (c_c_yaw * t25 * t5 + t276 * t15 - t171 * t37)
+                                    - (t277 * t15 + t388 * t36 - s_sincos * t37 * t9)))
+                        + p.c_yaw_com_y * (((t172 * t36 - s_c_yaw_2 * t15 * t9
+                                        - s_c_yaw_2 * t12 * t22)
+                                    + (t272 * t15 - s_sincos * t36 * t9 - t388 * t37)
+                                    - (s_c_yaw_2 * t25 * t5 + t274 * t15 + t171 * t36))
+                                + ((-cos_dot * c_c_yaw * t9 - t389) - (t389 + t36 * t33)))
+                        + (-(p.c_yaw_com_z * t18 * t5 - p.c_yaw_com_z * t9 * t22)
+                                - (p.c_yaw_com_z * t12 * t15 - p.c_yaw_com_z * t22 * t9))))
+            + p.x_0_dot_mass * (((-cos_dot * p.x_0_mount_y * t9
+                            + (-(p.x_0_mount_z * t18 * t5 - p.x_0_mount_z * t9 * t22)
+                                    - (p.x_0_mount_z * t12 * t15 - p.x_0_mount_z * t22 * t9))
+                            - ((-p.x_0_mount_x * t15 * t9 - p.x_0_mount_x * t12 * t22)
+                                    - (p.x_0_mount_x * t25 * t5 + p.x_0_mount_x * t9 * t15)))
+                        + (-(p.x_0_dot_origin_z * t18 * t5 - p.x_0_dot_origin_z * t9 * t22)
+                                - (p.x_0_dot_origin_z * t12 * t15 - p.x_0_dot_origin_z * t22 * t9)))
+                    + (p.x_0_dot_com_x * (-((-c_x_0_dot * t15 * t9 - t390 * t22 - t172 * t47)
+                                    - (c_x_0_dot * t25 * t5 + t391 * t15 - t171 * t47)
+                                    - (t392 * t15 + t393 * t46 - s_sincos * t47 * t9))
+                                - ((-c_sincos * t46 * t9 - t394 * t22 - t395 * t47)
+                                        - (s_x_0_dot * t18 * t5 + t174 * t46 - t396 * t22)
+                                        - (t397 * t15 + t173 * t46 - s_x_0_dot * t22 * t9)))
+                            - cos_dot * p.x_0_dot_com_y * t9
+                            + p.x_0_dot_com_z * ((-(c_x_0_dot * t18 * t5 - t391 * t22 - t174 * t47)
+                                        - (t390 * t15 - c_x_0_dot * t22 * t9 - t173 * t47)
+                                        - (t395 * t46 - c_sincos * t47 * t9 - t392 * t22))
+                                    - ((t172 * t46 - s_x_0_dot * t15 * t9 - t397 * t22)
+                                            + (t394 * t15 - s_sincos * t46 * t9 - t393 * t47)
+                                            - (s_x_0_dot * t25 * t5 + t396 * t15 + t171 * t46)))))
+            + p.h_front_mass * (((-cos_dot * p.h_mount_y * t9
+                            + (-(p.h_mount_z * t18 * t5 - p.h_mount_z * t9 * t22)
+                                    - (p.h_mount_z * t12 * t15 - p.h_mount_z * t22 * t9))
+                            - ((-p.h_mount_x * t15 * t9 - p.h_mount_x * t12 * t22)
+                                    - (p.h_mount_x * t25 * t5 + p.h_mount_x * t9 * t15)))
+                        + (-(p.h_front_origin_z * t18 * t5 - p.h_front_origin_z * t9 * t22)
+                                - (p.h_front_origin_z * t12 * t15 - p.h_front_origin_z * t22 * t9)))
+                    + (p.h_front_com_y * (((-cos_dot * c_h_front * t9 - t398) - (t398 + t53 * t50))
+                                + ((-c_sincos * t53 * t9 - t294 * t22 - t399 * t54)
+                                        - (s_h_front * t18 * t5 + t174 * t53 - t295 * t22)
+                                        - (s_h_front * t12 * t15 + t173 * t53
+                                                - s_h_front * t22 * t9)))
+                            + p.h_front_com_z * ((-(c_h_front * t18 * t5 - t289 * t22 - t174 * t54)
+                                        - (c_h_front * t12 * t15 - c_h_front * t22 * t9
+                                                - t173 * t54)
+                                        - (t399 * t53 - c_sincos * t54 * t9 - t290 * t22))
+                                    - ((t400 - cos_dot * s_h_front * t9) + (t400 - t54 * t50)))
+                            - ((-p.h_front_com_x * t15 * t9 - p.h_front_com_x * t12 * t22)
+                                    - (p.h_front_com_x * t25 * t5 + p.h_front_com_x * t9 * t15))))
+            + p.tau_t0_mass * (((-cos_dot * p.tau_mount_y * t9
+                            + (-(p.tau_mount_z * t18 * t5 - p.tau_mount_z * t9 * t22)
+                                    - (p.tau_mount_z * t12 * t15 - p.tau_mount_z * t22 * t9))
+                            - ((-p.tau_mount_x * t15 * t9 - p.tau_mount_x * t12 * t22)
+                                    - (p.tau_mount_x * t25 * t5 + p.tau_mount_x * t9 * t15)))
+                        + (-(p.tau_t0_origin_z * t18 * t5 - p.tau_t0_origin_z * t9 * t22)
+                                - (p.tau_t0_origin_z * t12 * t15 - p.tau_t0_origin_z * t22 * t9)))
+                    + (p.tau_t0_com_x * (((t401 - cos_dot * s_tau_t0 * t9) + (t401 - t63 * t59))
+                                - ((-c_tau_t0 * t15 * t9 - c_tau_t0 * t12 * t22 - t172 * t63)
+                                        - (c_tau_t0 * t25 * t5 + t302 * t15 - t171 * t63)
+                                        - (t303 * t15 + t402 * t62 - s_sincos * t63 * t9)))
+                            + p.tau_t0_com_y * (((t172 * t62 - s_tau_t0 * t15 * t9
+                                            - s_tau_t0 * t12 * t22)
+                                        + (t299 * t15 - s_sincos * t62 * t9 - t402 * t63)
+                                        - (s_tau_t0 * t25 * t5 + t301 * t15 + t171 * t62))
+                                    + ((-cos_dot * c_tau_t0 * t9 - t403) - (t403 + t62 * t59)))
+                            + (-(p.tau_t0_com_z * t18 * t5 - p.tau_t0_com_z * t9 * t22)
+                                    - (p.tau_t0_com_z * t12 * t15 - p.tau_t0_com_z * t22 * t9))))
+            + p.w_platform_x_mass * (((-cos_dot * p.w_mount_y * t9
+                            + (-(p.w_mount_z * t18 * t5 - p.w_mount_z * t9 * t22)
+                                    - (p.w_mount_z * t12 * t15 - p.w_mount_z * t22 * t9)))
+                        + (-(p.w_platform_x_origin_z * t18 * t5
+                                    - p.w_platform_x_origin_z * t9 * t22)
+                                - (p.w_platform_x_origin_z * t12 * t15
+                                        - p.w_platform_x_origin_z * t22 * t9)))
+                    + (p.w_platform_x_com_x * (-((-c_w_platform_x * t15 * t9 - t404 * t22
+                                        - t172 * t73)
+                                    - (c_w_platform_x * t25 * t5 + t405 * t15 - t171 * t73)
+                                    - (t406 * t15 + t407 * t72 - s_sincos * t73 * t9))
+                                - ((-c_sincos * t72 * t9 - t408 * t22 - t409 * t73)
+                                        - (s_w_platform_x * t18 * t5 + t174 * t72 - t410 * t22)
+                                        - (t411 * t15 + t173 * t72 - s_w_platform_x * t22 * t9)))
+                            - cos_dot * p.w_platform_x_com_y * t9
+                            + p.w_platform_x_com_z * ((-(c_w_platform_x * t18 * t5 - t405 * t22
+                                            - t174 * t73)
+                                        - (t404 * t15 - c_w_platform_x * t22 * t9 - t173 * t73)
+                                        - (t409 * t72 - c_sincos * t73 * t9 - t406 * t22))
+                                    - ((t172 * t72 - s_w_platform_x * t15 * t9 - t411 * t22)
+                                            + (t408 * t15 - s_sincos * t72 * t9 - t407 * t73)
+                                            - (s_w_platform_x * t25 * t5 + t410 * t15 + t171 * t72)))))
+            + p.road_rate_mass * (((-cos_dot * p.road_mount_y * t9
+                            + (-(p.road_mount_z * t18 * t5 - p.road_mount_z * t9 * t22)
+                                    - (p.road_mount_z * t12 * t15 - p.road_mount_z * t22 * t9))
+                            - ((-p.road_mount_x * t15 * t9 - p.road_mount_x * t12 * t22)
+                                    - (p.road_mount_x * t25 * t5 + p.road_mount_x * t9 * t15)))
+                        + (-(p.road_rate_origin_z * t18 * t5 - p.road_rate_origin_z * t9 * t22)
+                                - (p.road_rate_origin_z * t12 * t15
+                                        - p.road_rate_origin_z * t22 * t9)))
+                    + (p.road_rate_com_y * (((-cos_dot * c_road_rate * t9 - t412)
+                                    - (t412 + t79 * t76))
+                                + ((-c_sincos * t79 * t9 - t320 * t22 - t413 * t80)
+                                        - (s_road_rate * t18 * t5 + t174 * t79 - t321 * t22)
+                                        - (s_road_rate * t12 * t15 + t173 * t79
+                                                - s_road_rate * t22 * t9)))
+                            + p.road_rate_com_z * ((-(c_road_rate * t18 * t5 - t315 * t22
+                                            - t174 * t80)
+                                        - (c_road_rate * t12 * t15 - c_road_rate * t22 * t9
+                                                - t173 * t80)
+                                        - (t413 * t79 - c_sincos * t80 * t9 - t316 * t22))
+                                    - ((t414 - cos_dot * s_road_rate * t9) + (t414 - t80 * t76)))
+                            - ((-p.road_rate_com_x * t15 * t9 - p.road_rate_com_x * t12 * t22)
+                                    - (p.road_rate_com_x * t25 * t5 + p.road_rate_com_x * t9 * t15))))
+            + p.s_c_yaw_mass * (((-cos_dot * p.s_mount_y * t9
+                            + (-(p.s_mount_z * t18 * t5 - p.s_mount_z * t9 * t22)
+                                    - (p.s_mount_z * t12 * t15 - p.s_mount_z * t22 * t9))
+                            - ((-p.s_mount_x * t15 * t9 - p.s_mount_x * t12 * t22)
+                                    - (p.s_mount_x * t25 * t5 + p.s_mount_x * t9 * t15)))
+                        + (-(p.s_c_yaw_origin_z * t18 * t5 - p.s_c_yaw_origin_z * t9 * t22)
+                                - (p.s_c_yaw_origin_z * t12 * t15 - p.s_c_yaw_origin_z * t22 * t9)))
+                    + (p.s_c_yaw_com_x * (((t415 - cos_dot * s_s_c_yaw * t9) + (t415 - t89 * t85))
+                                - ((-c_s_c_yaw * t15 * t9 - c_s_c_yaw * t12 * t22 - t172 * t89)
+                                        - (c_s_c_yaw * t25 * t5 + t328 * t15 - t171 * t89)
+                                        - (t329 * t15 + t416 * t88 - s_sincos * t89 * t9)))
+                            + p.s_c_yaw_com_y * (((t172 * t88 - s_s_c_yaw * t15 * t9
+                                            - s_s_c_yaw * t12 * t22)
+                                        + (t325 * t15 - s_sincos * t88 * t9 - t416 * t89)
+                                        - (s_s_c_yaw * t25 * t5 + t327 * t15 + t171 * t88))
+                                    + ((-cos_dot * c_s_c_yaw * t9 - t417) - (t417 + t88 * t85)))
+                            + (-(p.s_c_yaw_com_z * t18 * t5 - p.s_c_yaw_com_z * t9 * t22)
+                                    - (p.s_c_yaw_com_z * t12 * t15 - p.s_c_yaw_com_z * t22 * t9))))
+            + p.inv_d_0_mass * (((-cos_dot * p.inv_mount_y * t9
+                            + (-(p.inv_mount_z * t18 * t5 - p.inv_mount_z * t9 * t22)
+                                    - (p.inv_mount_z * t12 * t15 - p.inv_mount_z * t22 * t9))
+                            - ((-p.inv_mount_x * t15 * t9 - p.inv_mount_x * t12 * t22)
+                                    - (p.inv_mount_x * t25 * t5 + p.inv_mount_x * t9 * t15)))
+                        + (-(p.inv_d_0_origin_z * t18 * t5 - p.inv_d_0_origin_z * t9 * t22)
+                                - (p.inv_d_0_origin_z * t12 * t15 - p.inv_d_0_origin_z * t22 * t9)))
+                    + (p.inv_d_0_com_x * (-((-c_inv_d_0 * t15 * t9 - t418 * t22 - t172 * t99)
+                                    - (c_inv_d_0 * t25 * t5 + t419 * t15 - t171 * t99)
+                                    - (t420 * t15 + t421 * t98 - s_sincos * t99 * t9))
+                                - ((-c_sincos * t98 * t9 - t422 * t22 - t423 * t99)
+                                        - (s_inv_d_0 * t18 * t5 + t174 * t98 - t424 * t22)
+                                        - (t425 * t15 + t173 * t98 - s_inv_d_0 * t22 * t9)))
+                            - cos_dot * p.inv_d_0_com_y * t9
+                            + p.inv_d_0_com_z * ((-(c_inv_d_0 * t18 * t5 - t419 * t22 - t174 * t99)
+                                        - (t418 * t15 - c_inv_d_0 * t22 * t9 - t173 * t99)
+                                        - (t423 * t98 - c_sincos * t99 * t9 - t420 * t22))
+                                    - ((t172 * t98 - s_inv_d_0 * t15 * t9 - t425 * t22)
+                                            + (t422 * t15 - s_sincos * t98 * t9 - t421 * t99)
+                                            - (s_inv_d_0 * t25 * t5 + t424 * t15 + t171 * t98)))))
+            + p.deflection_front_mass * (((-cos_dot * p.deflection_mount_y * t9
+                            + (-(p.deflection_mount_z * t18 * t5 - p.deflection_mount_z * t9 * t22)
+                                    - (p.deflection_mount_z * t12 * t15
+                                            - p.deflection_mount_z * t22 * t9))
+                            - ((-p.deflection_mount_x * t15 * t9
+                                        - p.deflection_mount_x * t12 * t22)
+                                    - (p.deflection_mount_x * t25 * t5
+                                            + p.deflection_mount_x * t9 * t15)))
+                        + (-(p.deflection_front_origin_z * t18 * t5
+                                    - p.deflection_front_origin_z * t9 * t22)
+                                - (p.deflection_front_origin_z * t12 * t15
+                                        - p.deflection_front_origin_z * t22 * t9)))
+                    + (p.deflection_front_com_y * (((-cos_dot * c_deflection_front * t9 - t426)
+                                    - (t426 + t105 * t102))
+                                + ((-c_sincos * t105 * t9 - t346 * t22 - t427 * t106)
+                                        - (s_deflection_front * t18 * t5 + t174 * t105 - t347 * t22)
+                                        - (s_deflection_front * t12 * t15 + t173 * t105
+                                                - s_deflection_front * t22 * t9)))
+                            + p.deflection_front_com_z * ((-(c_deflection_front * t18 * t5
+                                            - t341 * t22 - t174 * t106)
+                                        - (c_deflection_front * t12 * t15
+                                                - c_deflection_front * t22 * t9 - t173 * t106)
+                                        - (t427 * t105 - c_sincos * t106 * t9 - t342 * t22))
+                                    - ((t428 - cos_dot * s_deflection_front * t9)
+                                            + (t428 - t106 * t102)))
+                            - ((-p.deflection_front_com_x * t15 * t9
+                                        - p.deflection_front_com_x * t12 * t22)
+                                    - (p.deflection_front_com_x * t25 * t5
+                                            + p.deflection_front_com_x * t9 * t15))))) / t228;
+}
+
+/// Total mass of the platform and every link, kg.
+#[inline]
+pub fn total_mass(p: &Params) -> f64 {
+    p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass + p.tau_t0_mass
+        + p.w_platform_x_mass + p.road_rate_mass + p.s_c_yaw_mass + p.inv_d_0_mass
+        + p.deflection_front_mass
+}
+
+/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
+#[inline]
+pub fn wheel_loads(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    loads: &mut [f64; CORNERS],
+) {
+    let p_2 = q[2];
+    let cos_2 = q[4];
+    let sincos_2 = q[5];
+    let p_dot = qd[2];
+    let cos_dot = qd[4];
+    let sincos_dot = qd[5];
+    let h_front = road[0];
+    let h_rear = road[1];
+    let hd_front = road_rate[0];
+    let hd_rear = road_rate[1];
+    let (s_cos, c_cos) = sincos(cos_2);
+    let t0 = cos_dot * c_cos;
+    let t1 = cos_dot * s_cos;
+    let t2 = c_cos * sincos_dot;
+    let (s_sincos, c_sincos) = sincos(sincos_2);
+    let t3 = c_cos * c_sincos;
+    let t4 = c_cos * s_sincos;
+    loads[0] = p.front_damping * (hd_front
+            - (p_dot
+                    + (p.front_point_y * t0
+                            + (-c_sincos * p.front_point_z * t1 - s_sincos * p.front_point_z * t2)
+                            - (c_sincos * p.front_point_x * t2 - s_sincos * p.front_point_x * t1))))
+        + p.front_stiffness * (-(p_2
+                    + (s_cos * p.front_point_y + p.front_point_z * t3 - p.front_point_x * t4))
+                + p.front_free_length + h_front);
+    loads[1] = p.rear_damping * (hd_rear
+            - (p_dot
+                    + (p.rear_point_y * t0
+                            + (-c_sincos * p.rear_point_z * t1 - s_sincos * p.rear_point_z * t2)
+                            - (c_sincos * p.rear_point_x * t2 - s_sincos * p.rear_point_x * t1))))
+        + p.rear_stiffness * (-(p_2
+                    + (s_cos * p.rear_point_y + p.rear_point_z * t3 - p.rear_point_x * t4))
+                + p.rear_free_length + h_rear);
 }
 
 /// Inverse dynamics `tau = H qdd + C + G` and its partial derivatives: `dtau_dq[i][j] = ∂tau_i/∂q_j`, `dtau_dqd[i][j] = ∂tau_i/∂qd_j` and `dtau_dqdd = H`, at the road inputs given (parameters of the linearization point, not differentiated). By forward-mode differentiation of the Newton–Euler recursion, sharing its intermediates.
@@ -22113,5 +23532,7 @@ pub fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
 }
 
 crate::impl_dynamics!(HostileNames, "hostile_names");
+
+crate::impl_kinematics!(HostileNames);
 
 crate::impl_linearization!(HostileNames);

@@ -5,20 +5,28 @@
 // Road corners (R = 0): none
 // Parameters: 6 fields of `Params`, structural zeros folded
 // Operation counts:
-//   mass_matrix           1 add     2 mul   0 div   0 sin/cos
-//   velocity_terms        0 add     0 mul   0 div   0 sin/cos
-//   gravity_terms         0 add     3 mul   0 div   1 sin/cos
-//   platform_jacobian     0 add     0 mul   0 div   0 sin/cos
-//   kinetic_energy        1 add     6 mul   0 div   0 sin/cos
-//   potential_energy      0 add     3 mul   0 div   1 sin/cos
-//   dissipation           0 add     0 mul   0 div   0 sin/cos
-//   dynamics_terms        1 add     4 mul   0 div   1 sin/cos
-//   inverse_dynamics      2 add     5 mul   0 div   1 sin/cos
-//   forward_dynamics      2 add     5 mul   1 div   1 sin/cos
-// Content sha256: 4c3a3068e60f89a3c733df416dbdf1c48de25630df52b049d2441884d93d9496
+//   mass_matrix                  1 add     2 mul   0 div   0 sin/cos
+//   velocity_terms               0 add     0 mul   0 div   0 sin/cos
+//   gravity_terms                0 add     3 mul   0 div   1 sin/cos
+//   platform_jacobian            0 add     0 mul   0 div   0 sin/cos
+//   kinetic_energy               1 add     6 mul   0 div   0 sin/cos
+//   potential_energy             0 add     3 mul   0 div   1 sin/cos
+//   dissipation                  0 add     0 mul   0 div   0 sin/cos
+//   dynamics_terms               1 add     4 mul   0 div   1 sin/cos
+//   inverse_dynamics             2 add     5 mul   0 div   1 sin/cos
+//   forward_dynamics             2 add     5 mul   1 div   1 sin/cos
+//   frame_poses                  0 add     0 mul   0 div   0 sin/cos
+//   frame_jacobians              0 add     0 mul   0 div   0 sin/cos
+//   frame_velocities             0 add     0 mul   0 div   0 sin/cos
+//   frame_bias_accelerations     0 add     0 mul   0 div   0 sin/cos
+//   frame_kinematics             0 add     0 mul   0 div   0 sin/cos
+//   center_of_mass               0 add     7 mul   5 div   2 sin/cos
+//   total_mass                   0 add     0 mul   0 div   0 sin/cos
+//   wheel_loads                  0 add     0 mul   0 div   0 sin/cos
+// Content sha256: a8e11f89657bc6a4bdd578e7d6de94bd98bdcdffab40b3612c78f63a0871e744
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
-use crate::math::{cos, sin};
+use crate::math::{cos, sin, sincos};
 
 /// Number of generalized coordinates N.
 pub const DOF: usize = 1;
@@ -31,6 +39,12 @@ pub const COORDINATES: [&str; DOF] = ["arm_q"];
 
 /// Names of the suspension corners, in the order of the road inputs.
 pub const CORNER_NAMES: [&str; CORNERS] = [];
+
+/// Number of named frames (the model file's `[[frame]]` tables).
+pub const FRAMES: usize = 0;
+
+/// Names of the named frames, in the order of the task-space outputs.
+pub const FRAME_NAMES: [&str; FRAMES] = [];
 
 /// Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -225,6 +239,100 @@ pub fn forward_dynamics(
     qdd[0] = x_0;
 }
 
+/// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
+#[inline]
+pub fn frame_poses(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _position: &mut [[f64; 3]; FRAMES],
+    _rotation: &mut [[[f64; 3]; 3]; FRAMES],
+) {
+}
+
+/// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
+#[inline]
+pub fn frame_jacobians(_p: &Params, _q: &[f64; DOF], _jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
+}
+
+/// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
+#[inline]
+pub fn frame_velocities(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _velocity: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
+#[inline]
+pub fn frame_bias_accelerations(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _bias: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
+#[inline]
+pub fn frame_kinematics(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _position: &mut [[f64; 3]; FRAMES],
+    _rotation: &mut [[[f64; 3]; 3]; FRAMES],
+    _jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
+    _bias: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
+#[inline]
+pub fn center_of_mass(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    com: &mut [f64; 3],
+    com_jacobian: &mut [[f64; DOF]; 3],
+    com_bias: &mut [f64; 3],
+) {
+    let arm_q = q[0];
+    let arm_q_dot = qd[0];
+    let (s_arm_q, c_arm_q) = sincos(arm_q);
+    let t0 = p.arm_q_mass * p.arm_q_com_x;
+    let t1 = c_arm_q * t0;
+    let t2 = -s_arm_q * t0 / p.arm_q_mass;
+    let t3 = arm_q_dot * arm_q_dot * t0;
+    com[0] = t1 / p.arm_q_mass;
+    com[1] = 0.0;
+    com[2] = t2;
+    com_jacobian[0][0] = t2;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[2][0] = -t1 / p.arm_q_mass;
+    com_bias[0] = -c_arm_q * t3 / p.arm_q_mass;
+    com_bias[1] = 0.0;
+    com_bias[2] = s_arm_q * t3 / p.arm_q_mass;
+}
+
+/// Total mass of the platform and every link, kg.
+#[inline]
+pub fn total_mass(p: &Params) -> f64 {
+    p.arm_q_mass
+}
+
+/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
+#[inline]
+pub fn wheel_loads(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    _loads: &mut [f64; CORNERS],
+) {
+}
+
 /// Always 1: a fixed base has no Euler angles.
 #[inline]
 pub fn euler_singularity_margin(_q: &[f64; DOF]) -> f64 {
@@ -232,3 +340,5 @@ pub fn euler_singularity_margin(_q: &[f64; DOF]) -> f64 {
 }
 
 crate::impl_dynamics!(Pendulum, "pendulum");
+
+crate::impl_kinematics!(Pendulum);

@@ -15,9 +15,17 @@
 //   dynamics_terms                1395 add  1798 mul   0 div  24 sin/cos
 //   inverse_dynamics               760 add   967 mul   0 div  24 sin/cos
 //   forward_dynamics              1784 add  2244 mul  15 div  24 sin/cos
+//   frame_poses                      0 add     0 mul   0 div   0 sin/cos
+//   frame_jacobians                  0 add     0 mul   0 div   0 sin/cos
+//   frame_velocities                 0 add     0 mul   0 div   0 sin/cos
+//   frame_bias_accelerations         0 add     0 mul   0 div   0 sin/cos
+//   frame_kinematics                 0 add     0 mul   0 div   0 sin/cos
+//   center_of_mass                1838 add  2646 mul  41 div  24 sin/cos
+//   total_mass                       9 add     0 mul   0 div   0 sin/cos
+//   wheel_loads                     24 add    33 mul   0 div   4 sin/cos
 //   inverse_dynamics_derivatives  6265 add  7529 mul   0 div  24 sin/cos
 //   forward_dynamics_derivatives 10661 add 12675 mul  15 div  24 sin/cos
-// Content sha256: dc5291b05f691d0f6dcba64e80cb8f9e8518407a625c6c8c9aecb38370a1067f
+// Content sha256: 58f3d47a34ff7a4696d25555584b358e7e08c4395ff35a6ef7272c8e0312adfc
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `plain_names` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -49,6 +57,12 @@ pub const COORDINATES: [&str; DOF] = [
 
 /// Names of the suspension corners, in the order of the road inputs.
 pub const CORNER_NAMES: [&str; CORNERS] = ["corner_one", "corner_two"];
+
+/// Number of named frames (the model file's `[[frame]]` tables).
+pub const FRAMES: usize = 0;
+
+/// Names of the named frames, in the order of the task-space outputs.
+pub const FRAME_NAMES: [&str; FRAMES] = [];
 
 /// Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -6360,6 +6374,1399 @@ pub fn forward_dynamics(
     qdd[12] = x_12;
     qdd[13] = x_13;
     qdd[14] = x_14;
+}
+
+/// Pose of every named frame (`FRAME_NAMES`): `position[f]` its origin in the inertial frame, `rotation[f]` its axes in inertial coordinates (column `k` is axis `k`), so a point `r` of the frame is at `position[f] + rotation[f] r`.
+#[inline]
+pub fn frame_poses(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _position: &mut [[f64; 3]; FRAMES],
+    _rotation: &mut [[[f64; 3]; 3]; FRAMES],
+) {
+}
+
+/// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
+#[inline]
+pub fn frame_jacobians(_p: &Params, _q: &[f64; DOF], _jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
+}
+
+/// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
+#[inline]
+pub fn frame_velocities(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _velocity: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
+#[inline]
+pub fn frame_bias_accelerations(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _bias: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
+#[inline]
+pub fn frame_kinematics(
+    _p: &Params,
+    _q: &[f64; DOF],
+    _qd: &[f64; DOF],
+    _position: &mut [[f64; 3]; FRAMES],
+    _rotation: &mut [[[f64; 3]; 3]; FRAMES],
+    _jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
+    _bias: &mut [[f64; 6]; FRAMES],
+) {
+}
+
+/// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
+#[inline]
+pub fn center_of_mass(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    com: &mut [f64; 3],
+    com_jacobian: &mut [[f64; DOF]; 3],
+    com_bias: &mut [f64; 3],
+) {
+    let px = q[0];
+    let py = q[1];
+    let pz = q[2];
+    let ang_a = q[3];
+    let ang_b = q[4];
+    let ang_c = q[5];
+    let arm_a_j = q[6];
+    let arm_b_j = q[7];
+    let arm_c_j = q[8];
+    let arm_d_j = q[9];
+    let arm_e_j = q[10];
+    let arm_f_j = q[11];
+    let arm_g_j = q[12];
+    let arm_h_j = q[13];
+    let arm_i_j = q[14];
+    let ang_a_dot = qd[3];
+    let ang_b_dot = qd[4];
+    let ang_c_dot = qd[5];
+    let arm_a_j_dot = qd[6];
+    let arm_b_j_dot = qd[7];
+    let arm_c_j_dot = qd[8];
+    let arm_d_j_dot = qd[9];
+    let arm_e_j_dot = qd[10];
+    let arm_f_j_dot = qd[11];
+    let arm_g_j_dot = qd[12];
+    let arm_h_j_dot = qd[13];
+    let arm_i_j_dot = qd[14];
+    let (s_ang_a, c_ang_a) = sincos(ang_a);
+    let t0 = ang_a_dot * c_ang_a;
+    let t1 = ang_a_dot * s_ang_a;
+    let t2 = c_ang_a * ang_b_dot;
+    let t3 = s_ang_a * ang_b_dot;
+    let (s_ang_b, c_ang_b) = sincos(ang_b);
+    let t4 = ang_b_dot * c_ang_b;
+    let t5 = c_ang_a * c_ang_b;
+    let t6 = s_ang_a * c_ang_b;
+    let t7 = ang_a_dot * c_ang_b;
+    let t8 = ang_b_dot * s_ang_b;
+    let t9 = c_ang_a * s_ang_b;
+    let t10 = s_ang_a * s_ang_b;
+    let t11 = c_ang_b * ang_c_dot;
+    let t12 = c_ang_a * ang_c_dot;
+    let t13 = s_ang_a * ang_c_dot;
+    let (s_ang_c, c_ang_c) = sincos(ang_c);
+    let t14 = ang_c_dot * c_ang_c;
+    let t15 = c_ang_b * c_ang_c;
+    let t16 = s_ang_b * c_ang_c;
+    let t17 = ang_b_dot * c_ang_c;
+    let t18 = ang_a_dot * c_ang_c;
+    let t19 = c_ang_a * c_ang_c;
+    let t20 = s_ang_a * c_ang_c;
+    let t21 = ang_c_dot * s_ang_c;
+    let t22 = c_ang_b * s_ang_c;
+    let t23 = s_ang_b * s_ang_c;
+    let t24 = ang_b_dot * s_ang_c;
+    let t25 = ang_a_dot * s_ang_c;
+    let t26 = c_ang_a * s_ang_c;
+    let t27 = s_ang_a * s_ang_c;
+    let t28 = t19 - s_ang_c * t10;
+    let t29 = t26 + s_ang_a * t16;
+    let t30 = t20 + s_ang_c * t9;
+    let t31 = t27 - c_ang_a * t16;
+    let t32 = s_ang_b * arm_a_j_dot;
+    let t33 = t28 * arm_a_j_dot;
+    let t34 = t30 * arm_a_j_dot;
+    let (s_arm_a_j, c_arm_a_j) = sincos(arm_a_j);
+    let t35 = arm_a_j_dot * c_arm_a_j;
+    let t36 = arm_a_j_dot * s_arm_a_j;
+    let t37 = s_ang_b * s_arm_a_j - c_arm_a_j * t22;
+    let t38 = s_arm_a_j * t22 + s_ang_b * c_arm_a_j;
+    let t39 = c_arm_a_j * p.arm_a_j_com_x;
+    let t40 = s_arm_a_j * p.arm_a_j_com_y;
+    let t41 = t28 * arm_b_j_dot;
+    let t42 = t29 * arm_b_j_dot;
+    let t43 = t30 * arm_b_j_dot;
+    let t44 = t31 * arm_b_j_dot;
+    let (s_arm_b_j, c_arm_b_j) = sincos(arm_b_j);
+    let t45 = arm_b_j_dot * c_arm_b_j;
+    let t46 = arm_b_j_dot * s_arm_b_j;
+    let t47 = -c_arm_b_j * t22 - s_arm_b_j * t15;
+    let t48 = c_arm_b_j * t15 - s_arm_b_j * t22;
+    let t49 = s_ang_b * arm_c_j_dot;
+    let t50 = t29 * arm_c_j_dot;
+    let t51 = t31 * arm_c_j_dot;
+    let (s_arm_c_j, c_arm_c_j) = sincos(arm_c_j);
+    let t52 = arm_c_j_dot * c_arm_c_j;
+    let t53 = arm_c_j_dot * s_arm_c_j;
+    let t54 = s_ang_b * c_arm_c_j + s_arm_c_j * t15;
+    let t55 = c_arm_c_j * t15 - s_ang_b * s_arm_c_j;
+    let t56 = s_arm_c_j * p.arm_c_j_com_y;
+    let t57 = c_arm_c_j * p.arm_c_j_com_z;
+    let t58 = s_ang_b * arm_d_j_dot;
+    let t59 = t28 * arm_d_j_dot;
+    let t60 = t30 * arm_d_j_dot;
+    let (s_arm_d_j, c_arm_d_j) = sincos(arm_d_j);
+    let t61 = arm_d_j_dot * c_arm_d_j;
+    let t62 = arm_d_j_dot * s_arm_d_j;
+    let t63 = s_ang_b * s_arm_d_j - c_arm_d_j * t22;
+    let t64 = s_arm_d_j * t22 + s_ang_b * c_arm_d_j;
+    let t65 = c_arm_d_j * p.arm_d_j_com_x;
+    let t66 = s_arm_d_j * p.arm_d_j_com_y;
+    let t67 = t28 * arm_e_j_dot;
+    let t68 = t29 * arm_e_j_dot;
+    let t69 = t30 * arm_e_j_dot;
+    let t70 = t31 * arm_e_j_dot;
+    let (s_arm_e_j, c_arm_e_j) = sincos(arm_e_j);
+    let t71 = arm_e_j_dot * c_arm_e_j;
+    let t72 = arm_e_j_dot * s_arm_e_j;
+    let t73 = -c_arm_e_j * t22 - s_arm_e_j * t15;
+    let t74 = c_arm_e_j * t15 - s_arm_e_j * t22;
+    let t75 = s_ang_b * arm_f_j_dot;
+    let t76 = t29 * arm_f_j_dot;
+    let t77 = t31 * arm_f_j_dot;
+    let (s_arm_f_j, c_arm_f_j) = sincos(arm_f_j);
+    let t78 = arm_f_j_dot * c_arm_f_j;
+    let t79 = arm_f_j_dot * s_arm_f_j;
+    let t80 = s_ang_b * c_arm_f_j + s_arm_f_j * t15;
+    let t81 = c_arm_f_j * t15 - s_ang_b * s_arm_f_j;
+    let t82 = s_arm_f_j * p.arm_f_j_com_y;
+    let t83 = c_arm_f_j * p.arm_f_j_com_z;
+    let t84 = s_ang_b * arm_g_j_dot;
+    let t85 = t28 * arm_g_j_dot;
+    let t86 = t30 * arm_g_j_dot;
+    let (s_arm_g_j, c_arm_g_j) = sincos(arm_g_j);
+    let t87 = arm_g_j_dot * c_arm_g_j;
+    let t88 = arm_g_j_dot * s_arm_g_j;
+    let t89 = s_ang_b * s_arm_g_j - c_arm_g_j * t22;
+    let t90 = s_arm_g_j * t22 + s_ang_b * c_arm_g_j;
+    let t91 = c_arm_g_j * p.arm_g_j_com_x;
+    let t92 = s_arm_g_j * p.arm_g_j_com_y;
+    let t93 = t28 * arm_h_j_dot;
+    let t94 = t29 * arm_h_j_dot;
+    let t95 = t30 * arm_h_j_dot;
+    let t96 = t31 * arm_h_j_dot;
+    let (s_arm_h_j, c_arm_h_j) = sincos(arm_h_j);
+    let t97 = arm_h_j_dot * c_arm_h_j;
+    let t98 = arm_h_j_dot * s_arm_h_j;
+    let t99 = -c_arm_h_j * t22 - s_arm_h_j * t15;
+    let t100 = c_arm_h_j * t15 - s_arm_h_j * t22;
+    let t101 = s_ang_b * arm_i_j_dot;
+    let t102 = t29 * arm_i_j_dot;
+    let t103 = t31 * arm_i_j_dot;
+    let (s_arm_i_j, c_arm_i_j) = sincos(arm_i_j);
+    let t104 = arm_i_j_dot * c_arm_i_j;
+    let t105 = arm_i_j_dot * s_arm_i_j;
+    let t106 = s_ang_b * c_arm_i_j + s_arm_i_j * t15;
+    let t107 = c_arm_i_j * t15 - s_ang_b * s_arm_i_j;
+    let t108 = s_arm_i_j * p.arm_i_j_com_y;
+    let t109 = c_arm_i_j * p.arm_i_j_com_z;
+    let t110 = t29 * c_arm_i_j + s_arm_i_j * t6;
+    let t111 = -c_arm_i_j * t6 + t29 * s_arm_i_j;
+    let t112 = t28 * s_arm_h_j;
+    let t113 = t112 + t29 * c_arm_h_j;
+    let t114 = t28 * c_arm_h_j;
+    let t115 = t114 - t29 * s_arm_h_j;
+    let t116 = t29 * c_arm_f_j + s_arm_f_j * t6;
+    let t117 = -c_arm_f_j * t6 + t29 * s_arm_f_j;
+    let t118 = t28 * s_arm_e_j;
+    let t119 = t118 + t29 * c_arm_e_j;
+    let t120 = t28 * c_arm_e_j;
+    let t121 = t120 - t29 * s_arm_e_j;
+    let t122 = t29 * c_arm_c_j + s_arm_c_j * t6;
+    let t123 = -c_arm_c_j * t6 + t29 * s_arm_c_j;
+    let t124 = t28 * s_arm_b_j;
+    let t125 = t124 + t29 * c_arm_b_j;
+    let t126 = t28 * c_arm_b_j;
+    let t127 = t126 - t29 * s_arm_b_j;
+    let t128 = t28 * c_arm_g_j - s_arm_g_j * t6;
+    let t129 = -c_arm_g_j * t6 - t28 * s_arm_g_j;
+    let t130 = t28 * c_arm_d_j - s_arm_d_j * t6;
+    let t131 = -c_arm_d_j * t6 - t28 * s_arm_d_j;
+    let t132 = t28 * c_arm_a_j - s_arm_a_j * t6;
+    let t133 = -c_arm_a_j * t6 - t28 * s_arm_a_j;
+    let t134 = s_arm_i_j * t5;
+    let t135 = t31 * c_arm_i_j - t134;
+    let t136 = c_arm_i_j * t5;
+    let t137 = t136 + t31 * s_arm_i_j;
+    let t138 = t30 * s_arm_h_j;
+    let t139 = t138 + t31 * c_arm_h_j;
+    let t140 = t30 * c_arm_h_j;
+    let t141 = t140 - t31 * s_arm_h_j;
+    let t142 = s_arm_f_j * t5;
+    let t143 = t31 * c_arm_f_j - t142;
+    let t144 = c_arm_f_j * t5;
+    let t145 = t144 + t31 * s_arm_f_j;
+    let t146 = t30 * s_arm_e_j;
+    let t147 = t146 + t31 * c_arm_e_j;
+    let t148 = t30 * c_arm_e_j;
+    let t149 = t148 - t31 * s_arm_e_j;
+    let t150 = s_arm_c_j * t5;
+    let t151 = t31 * c_arm_c_j - t150;
+    let t152 = c_arm_c_j * t5;
+    let t153 = t152 + t31 * s_arm_c_j;
+    let t154 = t30 * s_arm_b_j;
+    let t155 = t154 + t31 * c_arm_b_j;
+    let t156 = t30 * c_arm_b_j;
+    let t157 = t156 - t31 * s_arm_b_j;
+    let t158 = s_arm_g_j * t5;
+    let t159 = t30 * c_arm_g_j + t158;
+    let t160 = c_arm_g_j * t5;
+    let t161 = t160 - t30 * s_arm_g_j;
+    let t162 = s_arm_d_j * t5;
+    let t163 = t30 * c_arm_d_j + t162;
+    let t164 = c_arm_d_j * t5;
+    let t165 = t164 - t30 * s_arm_d_j;
+    let t166 = s_arm_a_j * t5;
+    let t167 = t30 * c_arm_a_j + t166;
+    let t168 = c_arm_a_j * t5;
+    let t169 = t168 - t30 * s_arm_a_j;
+    let t170 = s_ang_c * t8;
+    let t171 = c_ang_b * t14;
+    let t172 = c_ang_b * t21;
+    let t173 = c_ang_c * t8;
+    let t174 = c_arm_c_j * t7;
+    let t175 = ang_a_dot * t16;
+    let t176 = ang_a_dot * t23;
+    let t177 = s_arm_c_j * t7;
+    let t178 = c_arm_f_j * t7;
+    let t179 = s_arm_f_j * t7;
+    let t180 = c_arm_i_j * t7;
+    let t181 = s_arm_i_j * t7;
+    let t182 = c_arm_g_j * t7;
+    let t183 = s_arm_g_j * t7;
+    let t184 = c_arm_d_j * t7;
+    let t185 = s_arm_d_j * t7;
+    let t186 = c_arm_a_j * t7;
+    let t187 = s_arm_a_j * t7;
+    let t188 = t28 * p.arm_a_mount_x + t29 * p.arm_a_mount_z - p.arm_a_mount_y * t6;
+    let t189 = p.arm_a_mount_y * t5;
+    let t190 = t29 * p.arm_a_j_origin_z;
+    let t191 = t28 * p.arm_b_mount_x + t29 * p.arm_b_mount_z - p.arm_b_mount_y * t6;
+    let t192 = p.arm_b_mount_y * t5;
+    let t193 = t29 * p.arm_b_j_origin_z;
+    let t194 = t28 * p.arm_c_mount_x + t29 * p.arm_c_mount_z - p.arm_c_mount_y * t6;
+    let t195 = p.arm_c_mount_y * t5;
+    let t196 = t29 * p.arm_c_j_origin_z;
+    let t197 = t28 * p.arm_d_mount_x + t29 * p.arm_d_mount_z - p.arm_d_mount_y * t6;
+    let t198 = p.arm_d_mount_y * t5;
+    let t199 = t29 * p.arm_d_j_origin_z;
+    let t200 = t29 * p.arm_e_mount_z - p.arm_e_mount_y * t6;
+    let t201 = p.arm_e_mount_y * t5;
+    let t202 = t29 * p.arm_e_j_origin_z;
+    let t203 = t28 * p.arm_f_mount_x + t29 * p.arm_f_mount_z - p.arm_f_mount_y * t6;
+    let t204 = p.arm_f_mount_y * t5;
+    let t205 = t29 * p.arm_f_j_origin_z;
+    let t206 = t28 * p.arm_g_mount_x + t29 * p.arm_g_mount_z - p.arm_g_mount_y * t6;
+    let t207 = p.arm_g_mount_y * t5;
+    let t208 = t29 * p.arm_g_j_origin_z;
+    let t209 = t28 * p.arm_h_mount_x + t29 * p.arm_h_mount_z - p.arm_h_mount_y * t6;
+    let t210 = p.arm_h_mount_y * t5;
+    let t211 = t29 * p.arm_h_j_origin_z;
+    let t212 = t28 * p.arm_i_mount_x + t29 * p.arm_i_mount_z - p.arm_i_mount_y * t6;
+    let t213 = p.arm_i_mount_y * t5;
+    let t214 = t29 * p.arm_i_j_origin_z;
+    let t215 = p.arm_a_j_com_x * t132 + p.arm_a_j_com_y * t133 + t29 * p.arm_a_j_com_z;
+    let t216 = p.arm_b_j_com_x * t127 + p.arm_b_j_com_z * t125 - p.arm_b_j_com_y * t6;
+    let t217 = p.arm_b_j_com_y * t5;
+    let t218 = t28 * p.arm_c_j_com_x + p.arm_c_j_com_y * t123 + p.arm_c_j_com_z * t122;
+    let t219 = p.arm_d_j_com_x * t130 + p.arm_d_j_com_y * t131 + t29 * p.arm_d_j_com_z;
+    let t220 = p.arm_e_j_com_x * t121 + p.arm_e_j_com_z * t119 - p.arm_e_j_com_y * t6;
+    let t221 = p.arm_e_j_com_y * t5;
+    let t222 = t28 * p.arm_f_j_com_x + p.arm_f_j_com_y * t117 + p.arm_f_j_com_z * t116;
+    let t223 = p.arm_g_j_com_x * t128 + p.arm_g_j_com_y * t129 + t29 * p.arm_g_j_com_z;
+    let t224 = p.arm_h_j_com_x * t115 + p.arm_h_j_com_z * t113 - p.arm_h_j_com_y * t6;
+    let t225 = p.arm_h_j_com_y * t5;
+    let t226 = t28 * p.arm_i_j_com_x + p.arm_i_j_com_y * t111 + p.arm_i_j_com_z * t110;
+    let t227 = p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass + p.arm_d_j_mass
+        + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass + p.arm_h_j_mass + p.arm_i_j_mass;
+    let t228 = c_ang_c * t1;
+    let t229 = c_ang_a * t21;
+    let t230 = (-t228 - t229) - (t0 * t23 + t4 * t27 + t14 * t10);
+    let t231 = c_ang_a * t14;
+    let t232 = s_ang_c * t1;
+    let t233 = (t231 - t232) + (t0 * t16 + t4 * t20 - t21 * t10);
+    let t234 = c_ang_c * t0;
+    let t235 = s_ang_a * t21;
+    let t236 = (t234 - t235) + (t4 * t26 + t14 * t9 - t1 * t23);
+    let t237 = s_ang_c * t0;
+    let t238 = s_ang_a * t14;
+    let t239 = (t237 + t238) - (t4 * t19 - t1 * t16 - t21 * t9);
+    let t240 = -t30;
+    let t241 = -t31;
+    let t242 = s_arm_b_j * t241;
+    let t243 = c_arm_b_j * t241;
+    let t244 = s_arm_e_j * t241;
+    let t245 = c_arm_e_j * t241;
+    let t246 = s_arm_h_j * t241;
+    let t247 = c_arm_h_j * t241;
+    let t248 = s_ang_a * t22;
+    let t249 = s_ang_a * t15;
+    let t250 = -t29;
+    let t251 = c_ang_a * t22;
+    let t252 = c_ang_a * t15;
+    let t253 = t47 * p.arm_b_j_com_z + p.arm_b_j_com_x * (-t48);
+    let t254 = t73 * p.arm_e_j_com_z + p.arm_e_j_com_x * (-t74);
+    let t255 = t99 * p.arm_h_j_com_z + p.arm_h_j_com_x * (-t100);
+    let t256 = t21 * t1;
+    let t257 = s_ang_b * t0;
+    let t258 = s_ang_c * t4;
+    let t259 = s_ang_a * t4;
+    let t260 = s_ang_b * t14;
+    let t261 = ang_c_dot * t10;
+    let t262 = (-(t0 * t18 - t256) - (-t256 + t14 * t12))
+        - ((t237 * t4 + t257 * t14 - t176 * t1) + (t258 * t0 + t259 * t14 - s_ang_c * t3 * t8)
+                + (t260 * t0 + t238 * t4 - t261 * t21));
+    let t263 = t14 * t1;
+    let t264 = c_ang_c * t4;
+    let t265 = s_ang_b * t21;
+    let t266 = ((-t263 - t21 * t12) - (t263 + t0 * t25))
+        + ((t234 * t4 - t175 * t1 - t257 * t21) + (t264 * t0 - s_ang_a * t17 * t8 - t259 * t21)
+                - (t265 * t0 + t235 * t4 + t261 * t14));
+    let t267 = p.arm_a_mount_y * t7;
+    let t268 = p.arm_a_mount_y * t8;
+    let t269 = t230 * t36;
+    let t270 = c_ang_b * t0;
+    let t271 = c_ang_b * t35;
+    let t272 = arm_a_j_dot * t6;
+    let t273 = s_arm_a_j * t8;
+    let t274 = s_ang_a * t8;
+    let t275 = c_arm_a_j * t8;
+    let t276 = c_ang_b * t36;
+    let t277 = t230 * t35;
+    let t278 = p.arm_b_mount_y * t7;
+    let t279 = p.arm_b_mount_y * t8;
+    let t280 = t230 * t46;
+    let t281 = t233 * t45;
+    let t282 = t230 * t45;
+    let t283 = t233 * t46;
+    let t284 = p.arm_b_j_com_y * t7;
+    let t285 = p.arm_b_j_com_y * t8;
+    let t286 = p.arm_c_mount_y * t7;
+    let t287 = p.arm_c_mount_y * t8;
+    let t288 = c_arm_c_j * t8;
+    let t289 = c_ang_b * t53;
+    let t290 = arm_c_j_dot * t6;
+    let t291 = t233 * t52;
+    let t292 = t233 * t53;
+    let t293 = c_ang_b * t52;
+    let t294 = s_arm_c_j * t8;
+    let t295 = p.arm_d_mount_y * t7;
+    let t296 = p.arm_d_mount_y * t8;
+    let t297 = t230 * t62;
+    let t298 = c_ang_b * t61;
+    let t299 = arm_d_j_dot * t6;
+    let t300 = s_arm_d_j * t8;
+    let t301 = c_arm_d_j * t8;
+    let t302 = c_ang_b * t62;
+    let t303 = t230 * t61;
+    let t304 = p.arm_e_mount_y * t7;
+    let t305 = p.arm_e_mount_y * t8;
+    let t306 = t230 * t72;
+    let t307 = t233 * t71;
+    let t308 = t230 * t71;
+    let t309 = t233 * t72;
+    let t310 = p.arm_e_j_com_y * t7;
+    let t311 = p.arm_e_j_com_y * t8;
+    let t312 = p.arm_f_mount_y * t7;
+    let t313 = p.arm_f_mount_y * t8;
+    let t314 = c_arm_f_j * t8;
+    let t315 = c_ang_b * t79;
+    let t316 = arm_f_j_dot * t6;
+    let t317 = t233 * t78;
+    let t318 = t233 * t79;
+    let t319 = c_ang_b * t78;
+    let t320 = s_arm_f_j * t8;
+    let t321 = p.arm_g_mount_y * t7;
+    let t322 = p.arm_g_mount_y * t8;
+    let t323 = t230 * t88;
+    let t324 = c_ang_b * t87;
+    let t325 = arm_g_j_dot * t6;
+    let t326 = s_arm_g_j * t8;
+    let t327 = c_arm_g_j * t8;
+    let t328 = c_ang_b * t88;
+    let t329 = t230 * t87;
+    let t330 = p.arm_h_mount_y * t7;
+    let t331 = p.arm_h_mount_y * t8;
+    let t332 = t230 * t98;
+    let t333 = t233 * t97;
+    let t334 = t230 * t97;
+    let t335 = t233 * t98;
+    let t336 = p.arm_h_j_com_y * t7;
+    let t337 = p.arm_h_j_com_y * t8;
+    let t338 = p.arm_i_mount_y * t7;
+    let t339 = p.arm_i_mount_y * t8;
+    let t340 = c_arm_i_j * t8;
+    let t341 = c_ang_b * t105;
+    let t342 = arm_i_j_dot * t6;
+    let t343 = t233 * t104;
+    let t344 = t233 * t105;
+    let t345 = c_ang_b * t104;
+    let t346 = s_arm_i_j * t8;
+    let t347 = t21 * t0;
+    let t348 = c_ang_a * t4;
+    let t349 = ang_c_dot * t9;
+    let t350 = s_ang_b * t1;
+    let t351 = ((-t1 * t18 - t347) - (t347 + t14 * t13))
+        + ((t348 * t14 - t258 * t1 - s_ang_c * t2 * t8) + (t231 * t4 - t260 * t1 - t349 * t21)
+                - (t176 * t0 + t232 * t4 + t350 * t14));
+    let t352 = t14 * t0;
+    let t353 = ((t352 - t1 * t25) + (t352 - t21 * t13))
+        - ((-t264 * t1 - c_ang_a * t17 * t8 - t348 * t21) - (t175 * t0 + t228 * t4 - t350 * t21)
+                - (t229 * t4 + t349 * t14 - t265 * t1));
+    let t354 = t236 * t36;
+    let t355 = arm_a_j_dot * t5;
+    let t356 = c_ang_b * t1;
+    let t357 = c_ang_a * t8;
+    let t358 = t236 * t35;
+    let t359 = t236 * t46;
+    let t360 = t239 * t45;
+    let t361 = t236 * t45;
+    let t362 = t239 * t46;
+    let t363 = arm_c_j_dot * t5;
+    let t364 = t239 * t52;
+    let t365 = t239 * t53;
+    let t366 = t236 * t62;
+    let t367 = arm_d_j_dot * t5;
+    let t368 = t236 * t61;
+    let t369 = t236 * t72;
+    let t370 = t239 * t71;
+    let t371 = t236 * t71;
+    let t372 = t239 * t72;
+    let t373 = arm_f_j_dot * t5;
+    let t374 = t239 * t78;
+    let t375 = t239 * t79;
+    let t376 = t236 * t88;
+    let t377 = arm_g_j_dot * t5;
+    let t378 = t236 * t87;
+    let t379 = t236 * t98;
+    let t380 = t239 * t97;
+    let t381 = t236 * t97;
+    let t382 = t239 * t98;
+    let t383 = arm_i_j_dot * t5;
+    let t384 = t239 * t104;
+    let t385 = t239 * t105;
+    let t386 = t4 * t35;
+    let t387 = arm_a_j_dot * t22;
+    let t388 = t4 * t36;
+    let t389 = c_arm_b_j * t11;
+    let t390 = c_arm_b_j * t8;
+    let t391 = c_ang_b * t46;
+    let t392 = arm_b_j_dot * t22;
+    let t393 = c_ang_b * t45;
+    let t394 = arm_b_j_dot * t15;
+    let t395 = s_arm_b_j * t8;
+    let t396 = s_arm_b_j * t11;
+    let t397 = t4 * t53;
+    let t398 = arm_c_j_dot * t15;
+    let t399 = t4 * t52;
+    let t400 = t4 * t61;
+    let t401 = arm_d_j_dot * t22;
+    let t402 = t4 * t62;
+    let t403 = c_arm_e_j * t11;
+    let t404 = c_arm_e_j * t8;
+    let t405 = c_ang_b * t72;
+    let t406 = arm_e_j_dot * t22;
+    let t407 = c_ang_b * t71;
+    let t408 = arm_e_j_dot * t15;
+    let t409 = s_arm_e_j * t8;
+    let t410 = s_arm_e_j * t11;
+    let t411 = t4 * t79;
+    let t412 = arm_f_j_dot * t15;
+    let t413 = t4 * t78;
+    let t414 = t4 * t87;
+    let t415 = arm_g_j_dot * t22;
+    let t416 = t4 * t88;
+    let t417 = c_arm_h_j * t11;
+    let t418 = c_arm_h_j * t8;
+    let t419 = c_ang_b * t98;
+    let t420 = arm_h_j_dot * t22;
+    let t421 = c_ang_b * t97;
+    let t422 = arm_h_j_dot * t15;
+    let t423 = s_arm_h_j * t8;
+    let t424 = s_arm_h_j * t11;
+    let t425 = t4 * t105;
+    let t426 = arm_i_j_dot * t15;
+    let t427 = t4 * t104;
+    com[0] = (px * p.platform_mass + p.arm_a_j_mass * (((px + t188) + t190) + t215)
+            + p.arm_b_j_mass * (((px + t191) + t193) + t216)
+            + p.arm_c_j_mass * (((px + t194) + t196) + t218)
+            + p.arm_d_j_mass * (((px + t197) + t199) + t219)
+            + p.arm_e_j_mass * (((px + t200) + t202) + t220)
+            + p.arm_f_j_mass * (((px + t203) + t205) + t222)
+            + p.arm_g_j_mass * (((px + t206) + t208) + t223)
+            + p.arm_h_j_mass * (((px + t209) + t211) + t224)
+            + p.arm_i_j_mass * (((px + t212) + t214) + t226)) / t227;
+    com[1] = (py * p.platform_mass
+            + p.arm_a_j_mass * (((py + (t30 * p.arm_a_mount_x + t189 + t31 * p.arm_a_mount_z))
+                        + t31 * p.arm_a_j_origin_z)
+                    + (p.arm_a_j_com_x * t167 + p.arm_a_j_com_y * t169 + t31 * p.arm_a_j_com_z))
+            + p.arm_b_j_mass * (((py + (t30 * p.arm_b_mount_x + t192 + t31 * p.arm_b_mount_z))
+                        + t31 * p.arm_b_j_origin_z)
+                    + (p.arm_b_j_com_x * t157 + t217 + p.arm_b_j_com_z * t155))
+            + p.arm_c_j_mass * (((py + (t30 * p.arm_c_mount_x + t195 + t31 * p.arm_c_mount_z))
+                        + t31 * p.arm_c_j_origin_z)
+                    + (t30 * p.arm_c_j_com_x + p.arm_c_j_com_y * t153 + p.arm_c_j_com_z * t151))
+            + p.arm_d_j_mass * (((py + (t30 * p.arm_d_mount_x + t198 + t31 * p.arm_d_mount_z))
+                        + t31 * p.arm_d_j_origin_z)
+                    + (p.arm_d_j_com_x * t163 + p.arm_d_j_com_y * t165 + t31 * p.arm_d_j_com_z))
+            + p.arm_e_j_mass * (((py + (t201 + t31 * p.arm_e_mount_z)) + t31 * p.arm_e_j_origin_z)
+                    + (p.arm_e_j_com_x * t149 + t221 + p.arm_e_j_com_z * t147))
+            + p.arm_f_j_mass * (((py + (t30 * p.arm_f_mount_x + t204 + t31 * p.arm_f_mount_z))
+                        + t31 * p.arm_f_j_origin_z)
+                    + (t30 * p.arm_f_j_com_x + p.arm_f_j_com_y * t145 + p.arm_f_j_com_z * t143))
+            + p.arm_g_j_mass * (((py + (t30 * p.arm_g_mount_x + t207 + t31 * p.arm_g_mount_z))
+                        + t31 * p.arm_g_j_origin_z)
+                    + (p.arm_g_j_com_x * t159 + p.arm_g_j_com_y * t161 + t31 * p.arm_g_j_com_z))
+            + p.arm_h_j_mass * (((py + (t30 * p.arm_h_mount_x + t210 + t31 * p.arm_h_mount_z))
+                        + t31 * p.arm_h_j_origin_z)
+                    + (p.arm_h_j_com_x * t141 + t225 + p.arm_h_j_com_z * t139))
+            + p.arm_i_j_mass * (((py + (t30 * p.arm_i_mount_x + t213 + t31 * p.arm_i_mount_z))
+                        + t31 * p.arm_i_j_origin_z)
+                    + (t30 * p.arm_i_j_com_x + p.arm_i_j_com_y * t137 + p.arm_i_j_com_z * t135))) / t227;
+    com[2] = (pz * p.platform_mass
+            + p.arm_a_j_mass * (((pz
+                            + (s_ang_b * p.arm_a_mount_y + p.arm_a_mount_z * t15
+                                    - p.arm_a_mount_x * t22))
+                        + p.arm_a_j_origin_z * t15)
+                    + (t37 * p.arm_a_j_com_x + t38 * p.arm_a_j_com_y + p.arm_a_j_com_z * t15))
+            + p.arm_b_j_mass * (((pz
+                            + (s_ang_b * p.arm_b_mount_y + p.arm_b_mount_z * t15
+                                    - p.arm_b_mount_x * t22))
+                        + p.arm_b_j_origin_z * t15)
+                    + (t47 * p.arm_b_j_com_x + s_ang_b * p.arm_b_j_com_y + t48 * p.arm_b_j_com_z))
+            + p.arm_c_j_mass * (((pz
+                            + (s_ang_b * p.arm_c_mount_y + p.arm_c_mount_z * t15
+                                    - p.arm_c_mount_x * t22))
+                        + p.arm_c_j_origin_z * t15)
+                    + (t54 * p.arm_c_j_com_y + t55 * p.arm_c_j_com_z - p.arm_c_j_com_x * t22))
+            + p.arm_d_j_mass * (((pz
+                            + (s_ang_b * p.arm_d_mount_y + p.arm_d_mount_z * t15
+                                    - p.arm_d_mount_x * t22))
+                        + p.arm_d_j_origin_z * t15)
+                    + (t63 * p.arm_d_j_com_x + t64 * p.arm_d_j_com_y + p.arm_d_j_com_z * t15))
+            + p.arm_e_j_mass * (((pz + (s_ang_b * p.arm_e_mount_y + p.arm_e_mount_z * t15))
+                        + p.arm_e_j_origin_z * t15)
+                    + (t73 * p.arm_e_j_com_x + s_ang_b * p.arm_e_j_com_y + t74 * p.arm_e_j_com_z))
+            + p.arm_f_j_mass * (((pz
+                            + (s_ang_b * p.arm_f_mount_y + p.arm_f_mount_z * t15
+                                    - p.arm_f_mount_x * t22))
+                        + p.arm_f_j_origin_z * t15)
+                    + (t80 * p.arm_f_j_com_y + t81 * p.arm_f_j_com_z - p.arm_f_j_com_x * t22))
+            + p.arm_g_j_mass * (((pz
+                            + (s_ang_b * p.arm_g_mount_y + p.arm_g_mount_z * t15
+                                    - p.arm_g_mount_x * t22))
+                        + p.arm_g_j_origin_z * t15)
+                    + (t89 * p.arm_g_j_com_x + t90 * p.arm_g_j_com_y + p.arm_g_j_com_z * t15))
+            + p.arm_h_j_mass * (((pz
+                            + (s_ang_b * p.arm_h_mount_y + p.arm_h_mount_z * t15
+                                    - p.arm_h_mount_x * t22))
+                        + p.arm_h_j_origin_z * t15)
+                    + (t99 * p.arm_h_j_com_x + s_ang_b * p.arm_h_j_com_y + t100 * p.arm_h_j_com_z))
+            + p.arm_i_j_mass * (((pz
+                            + (s_ang_b * p.arm_i_mount_y + p.arm_i_mount_z * t15
+                                    - p.arm_i_mount_x * t22))
+                        + p.arm_i_j_origin_z * t15)
+                    + (t106 * p.arm_i_j_com_y + t107 * p.arm_i_j_com_z - p.arm_i_j_com_x * t22))) / t227;
+    com_jacobian[0][0] = 1.0;
+    com_jacobian[0][1] = 0.0;
+    com_jacobian[0][2] = 0.0;
+    com_jacobian[0][3] = (p.arm_a_j_mass * (((-t189 + p.arm_a_mount_x * t240
+                        + p.arm_a_mount_z * t241)
+                    + p.arm_a_j_origin_z * t241)
+                + (p.arm_a_j_com_x * (-t166 + c_arm_a_j * t240)
+                        + p.arm_a_j_com_y * (-t168 - s_arm_a_j * t240) + p.arm_a_j_com_z * t241))
+            + p.arm_b_j_mass * (((-t192 + p.arm_b_mount_x * t240 + p.arm_b_mount_z * t241)
+                        + p.arm_b_j_origin_z * t241)
+                    + (-t217 + p.arm_b_j_com_x * (c_arm_b_j * t240 - t242)
+                            + p.arm_b_j_com_z * (s_arm_b_j * t240 + t243)))
+            + p.arm_c_j_mass * (((-t195 + p.arm_c_mount_x * t240 + p.arm_c_mount_z * t241)
+                        + p.arm_c_j_origin_z * t241)
+                    + (p.arm_c_j_com_x * t240 + p.arm_c_j_com_y * (-t152 + s_arm_c_j * t241)
+                            + p.arm_c_j_com_z * (t150 + c_arm_c_j * t241)))
+            + p.arm_d_j_mass * (((-t198 + p.arm_d_mount_x * t240 + p.arm_d_mount_z * t241)
+                        + p.arm_d_j_origin_z * t241)
+                    + (p.arm_d_j_com_x * (-t162 + c_arm_d_j * t240)
+                            + p.arm_d_j_com_y * (-t164 - s_arm_d_j * t240) + p.arm_d_j_com_z * t241))
+            + p.arm_e_j_mass * (((-t201 + p.arm_e_mount_z * t241) + p.arm_e_j_origin_z * t241)
+                    + (-t221 + p.arm_e_j_com_x * (c_arm_e_j * t240 - t244)
+                            + p.arm_e_j_com_z * (s_arm_e_j * t240 + t245)))
+            + p.arm_f_j_mass * (((-t204 + p.arm_f_mount_x * t240 + p.arm_f_mount_z * t241)
+                        + p.arm_f_j_origin_z * t241)
+                    + (p.arm_f_j_com_x * t240 + p.arm_f_j_com_y * (-t144 + s_arm_f_j * t241)
+                            + p.arm_f_j_com_z * (t142 + c_arm_f_j * t241)))
+            + p.arm_g_j_mass * (((-t207 + p.arm_g_mount_x * t240 + p.arm_g_mount_z * t241)
+                        + p.arm_g_j_origin_z * t241)
+                    + (p.arm_g_j_com_x * (-t158 + c_arm_g_j * t240)
+                            + p.arm_g_j_com_y * (-t160 - s_arm_g_j * t240) + p.arm_g_j_com_z * t241))
+            + p.arm_h_j_mass * (((-t210 + p.arm_h_mount_x * t240 + p.arm_h_mount_z * t241)
+                        + p.arm_h_j_origin_z * t241)
+                    + (-t225 + p.arm_h_j_com_x * (c_arm_h_j * t240 - t246)
+                            + p.arm_h_j_com_z * (s_arm_h_j * t240 + t247)))
+            + p.arm_i_j_mass * (((-t213 + p.arm_i_mount_x * t240 + p.arm_i_mount_z * t241)
+                        + p.arm_i_j_origin_z * t241)
+                    + (p.arm_i_j_com_x * t240 + p.arm_i_j_com_y * (-t136 + s_arm_i_j * t241)
+                            + p.arm_i_j_com_z * (t134 + c_arm_i_j * t241)))) / t227;
+    com_jacobian[0][4] = (p.arm_a_j_mass * (((-p.arm_a_mount_x * t248 + p.arm_a_mount_z * t249
+                        + p.arm_a_mount_y * t10)
+                    + p.arm_a_j_origin_z * t249)
+                + (p.arm_a_j_com_x * (-c_arm_a_j * t248 + s_arm_a_j * t10)
+                        + p.arm_a_j_com_y * (c_arm_a_j * t10 + s_arm_a_j * t248)
+                        + p.arm_a_j_com_z * t249))
+            + p.arm_b_j_mass * (((-p.arm_b_mount_x * t248 + p.arm_b_mount_z * t249
+                            + p.arm_b_mount_y * t10)
+                        + p.arm_b_j_origin_z * t249)
+                    + (p.arm_b_j_com_x * (-c_arm_b_j * t248 - s_arm_b_j * t249)
+                            + p.arm_b_j_com_z * (-s_arm_b_j * t248 + c_arm_b_j * t249)
+                            + p.arm_b_j_com_y * t10))
+            + p.arm_c_j_mass * (((-p.arm_c_mount_x * t248 + p.arm_c_mount_z * t249
+                            + p.arm_c_mount_y * t10)
+                        + p.arm_c_j_origin_z * t249)
+                    + (-p.arm_c_j_com_x * t248
+                            + p.arm_c_j_com_y * (c_arm_c_j * t10 + s_arm_c_j * t249)
+                            + p.arm_c_j_com_z * (c_arm_c_j * t249 - s_arm_c_j * t10)))
+            + p.arm_d_j_mass * (((-p.arm_d_mount_x * t248 + p.arm_d_mount_z * t249
+                            + p.arm_d_mount_y * t10)
+                        + p.arm_d_j_origin_z * t249)
+                    + (p.arm_d_j_com_x * (-c_arm_d_j * t248 + s_arm_d_j * t10)
+                            + p.arm_d_j_com_y * (c_arm_d_j * t10 + s_arm_d_j * t248)
+                            + p.arm_d_j_com_z * t249))
+            + p.arm_e_j_mass * (((p.arm_e_mount_z * t249 + p.arm_e_mount_y * t10)
+                        + p.arm_e_j_origin_z * t249)
+                    + (p.arm_e_j_com_x * (-c_arm_e_j * t248 - s_arm_e_j * t249)
+                            + p.arm_e_j_com_z * (-s_arm_e_j * t248 + c_arm_e_j * t249)
+                            + p.arm_e_j_com_y * t10))
+            + p.arm_f_j_mass * (((-p.arm_f_mount_x * t248 + p.arm_f_mount_z * t249
+                            + p.arm_f_mount_y * t10)
+                        + p.arm_f_j_origin_z * t249)
+                    + (-p.arm_f_j_com_x * t248
+                            + p.arm_f_j_com_y * (c_arm_f_j * t10 + s_arm_f_j * t249)
+                            + p.arm_f_j_com_z * (c_arm_f_j * t249 - s_arm_f_j * t10)))
+            + p.arm_g_j_mass * (((-p.arm_g_mount_x * t248 + p.arm_g_mount_z * t249
+                            + p.arm_g_mount_y * t10)
+                        + p.arm_g_j_origin_z * t249)
+                    + (p.arm_g_j_com_x * (-c_arm_g_j * t248 + s_arm_g_j * t10)
+                            + p.arm_g_j_com_y * (c_arm_g_j * t10 + s_arm_g_j * t248)
+                            + p.arm_g_j_com_z * t249))
+            + p.arm_h_j_mass * (((-p.arm_h_mount_x * t248 + p.arm_h_mount_z * t249
+                            + p.arm_h_mount_y * t10)
+                        + p.arm_h_j_origin_z * t249)
+                    + (p.arm_h_j_com_x * (-c_arm_h_j * t248 - s_arm_h_j * t249)
+                            + p.arm_h_j_com_z * (-s_arm_h_j * t248 + c_arm_h_j * t249)
+                            + p.arm_h_j_com_y * t10))
+            + p.arm_i_j_mass * (((-p.arm_i_mount_x * t248 + p.arm_i_mount_z * t249
+                            + p.arm_i_mount_y * t10)
+                        + p.arm_i_j_origin_z * t249)
+                    + (-p.arm_i_j_com_x * t248
+                            + p.arm_i_j_com_y * (c_arm_i_j * t10 + s_arm_i_j * t249)
+                            + p.arm_i_j_com_z * (c_arm_i_j * t249 - s_arm_i_j * t10)))) / t227;
+    com_jacobian[0][5] = (p.arm_a_j_mass * (((p.arm_a_mount_x * t250 + t28 * p.arm_a_mount_z)
+                    + t28 * p.arm_a_j_origin_z)
+                + (t250 * t39 - t250 * t40 + t28 * p.arm_a_j_com_z))
+            + p.arm_b_j_mass * (((p.arm_b_mount_x * t250 + t28 * p.arm_b_mount_z)
+                        + t28 * p.arm_b_j_origin_z)
+                    + (p.arm_b_j_com_x * (-t124 + c_arm_b_j * t250)
+                            + p.arm_b_j_com_z * (t126 + s_arm_b_j * t250)))
+            + p.arm_c_j_mass * (((p.arm_c_mount_x * t250 + t28 * p.arm_c_mount_z)
+                        + t28 * p.arm_c_j_origin_z)
+                    + (p.arm_c_j_com_x * t250 + t28 * t56 + t28 * t57))
+            + p.arm_d_j_mass * (((p.arm_d_mount_x * t250 + t28 * p.arm_d_mount_z)
+                        + t28 * p.arm_d_j_origin_z)
+                    + (t250 * t65 - t250 * t66 + t28 * p.arm_d_j_com_z))
+            + p.arm_e_j_mass * ((t28 * p.arm_e_mount_z + t28 * p.arm_e_j_origin_z)
+                    + (p.arm_e_j_com_x * (-t118 + c_arm_e_j * t250)
+                            + p.arm_e_j_com_z * (t120 + s_arm_e_j * t250)))
+            + p.arm_f_j_mass * (((p.arm_f_mount_x * t250 + t28 * p.arm_f_mount_z)
+                        + t28 * p.arm_f_j_origin_z)
+                    + (p.arm_f_j_com_x * t250 + t28 * t82 + t28 * t83))
+            + p.arm_g_j_mass * (((p.arm_g_mount_x * t250 + t28 * p.arm_g_mount_z)
+                        + t28 * p.arm_g_j_origin_z)
+                    + (t250 * t91 - t250 * t92 + t28 * p.arm_g_j_com_z))
+            + p.arm_h_j_mass * (((p.arm_h_mount_x * t250 + t28 * p.arm_h_mount_z)
+                        + t28 * p.arm_h_j_origin_z)
+                    + (p.arm_h_j_com_x * (-t112 + c_arm_h_j * t250)
+                            + p.arm_h_j_com_z * (t114 + s_arm_h_j * t250)))
+            + p.arm_i_j_mass * (((p.arm_i_mount_x * t250 + t28 * p.arm_i_mount_z)
+                        + t28 * p.arm_i_j_origin_z)
+                    + (p.arm_i_j_com_x * t250 + t28 * t108 + t28 * t109))) / t227;
+    com_jacobian[0][6] = p.arm_a_j_mass * (p.arm_a_j_com_x * t133 + p.arm_a_j_com_y * (-t132)) / t227;
+    com_jacobian[0][7] = p.arm_b_j_mass * (p.arm_b_j_com_x * (-t125) + p.arm_b_j_com_z * t127) / t227;
+    com_jacobian[0][8] = p.arm_c_j_mass * (p.arm_c_j_com_y * t122 + p.arm_c_j_com_z * (-t123)) / t227;
+    com_jacobian[0][9] = p.arm_d_j_mass * (p.arm_d_j_com_x * t131 + p.arm_d_j_com_y * (-t130)) / t227;
+    com_jacobian[0][10] = p.arm_e_j_mass * (p.arm_e_j_com_x * (-t119) + p.arm_e_j_com_z * t121) / t227;
+    com_jacobian[0][11] = p.arm_f_j_mass * (p.arm_f_j_com_y * t116 + p.arm_f_j_com_z * (-t117)) / t227;
+    com_jacobian[0][12] = p.arm_g_j_mass * (p.arm_g_j_com_x * t129 + p.arm_g_j_com_y * (-t128)) / t227;
+    com_jacobian[0][13] = p.arm_h_j_mass * (p.arm_h_j_com_x * (-t113) + p.arm_h_j_com_z * t115) / t227;
+    com_jacobian[0][14] = p.arm_i_j_mass * (p.arm_i_j_com_y * t110 + p.arm_i_j_com_z * (-t111)) / t227;
+    com_jacobian[1][0] = 0.0;
+    com_jacobian[1][1] = 1.0;
+    com_jacobian[1][2] = 0.0;
+    com_jacobian[1][3] = (p.arm_a_j_mass * (t215 + (t188 + t190))
+            + p.arm_b_j_mass * (t216 + (t191 + t193)) + p.arm_c_j_mass * (t218 + (t194 + t196))
+            + p.arm_d_j_mass * (t219 + (t197 + t199)) + p.arm_e_j_mass * (t220 + (t200 + t202))
+            + p.arm_f_j_mass * (t222 + (t203 + t205)) + p.arm_g_j_mass * (t223 + (t206 + t208))
+            + p.arm_h_j_mass * (t224 + (t209 + t211)) + p.arm_i_j_mass * (t226 + (t212 + t214))) / t227;
+    com_jacobian[1][4] = (p.arm_a_j_mass * (((p.arm_a_mount_x * t251 - p.arm_a_mount_y * t9
+                        - p.arm_a_mount_z * t252)
+                    - p.arm_a_j_origin_z * t252)
+                + (p.arm_a_j_com_x * (c_arm_a_j * t251 - s_arm_a_j * t9)
+                        + p.arm_a_j_com_y * (-c_arm_a_j * t9 - s_arm_a_j * t251)
+                        - p.arm_a_j_com_z * t252))
+            + p.arm_b_j_mass * (((p.arm_b_mount_x * t251 - p.arm_b_mount_y * t9
+                            - p.arm_b_mount_z * t252)
+                        - p.arm_b_j_origin_z * t252)
+                    + (p.arm_b_j_com_x * (c_arm_b_j * t251 + s_arm_b_j * t252)
+                            - p.arm_b_j_com_y * t9
+                            + p.arm_b_j_com_z * (s_arm_b_j * t251 - c_arm_b_j * t252)))
+            + p.arm_c_j_mass * (((p.arm_c_mount_x * t251 - p.arm_c_mount_y * t9
+                            - p.arm_c_mount_z * t252)
+                        - p.arm_c_j_origin_z * t252)
+                    + (p.arm_c_j_com_x * t251
+                            + p.arm_c_j_com_y * (-c_arm_c_j * t9 - s_arm_c_j * t252)
+                            + p.arm_c_j_com_z * (-c_arm_c_j * t252 + s_arm_c_j * t9)))
+            + p.arm_d_j_mass * (((p.arm_d_mount_x * t251 - p.arm_d_mount_y * t9
+                            - p.arm_d_mount_z * t252)
+                        - p.arm_d_j_origin_z * t252)
+                    + (p.arm_d_j_com_x * (c_arm_d_j * t251 - s_arm_d_j * t9)
+                            + p.arm_d_j_com_y * (-c_arm_d_j * t9 - s_arm_d_j * t251)
+                            - p.arm_d_j_com_z * t252))
+            + p.arm_e_j_mass * (((-p.arm_e_mount_y * t9 - p.arm_e_mount_z * t252)
+                        - p.arm_e_j_origin_z * t252)
+                    + (p.arm_e_j_com_x * (c_arm_e_j * t251 + s_arm_e_j * t252)
+                            - p.arm_e_j_com_y * t9
+                            + p.arm_e_j_com_z * (s_arm_e_j * t251 - c_arm_e_j * t252)))
+            + p.arm_f_j_mass * (((p.arm_f_mount_x * t251 - p.arm_f_mount_y * t9
+                            - p.arm_f_mount_z * t252)
+                        - p.arm_f_j_origin_z * t252)
+                    + (p.arm_f_j_com_x * t251
+                            + p.arm_f_j_com_y * (-c_arm_f_j * t9 - s_arm_f_j * t252)
+                            + p.arm_f_j_com_z * (-c_arm_f_j * t252 + s_arm_f_j * t9)))
+            + p.arm_g_j_mass * (((p.arm_g_mount_x * t251 - p.arm_g_mount_y * t9
+                            - p.arm_g_mount_z * t252)
+                        - p.arm_g_j_origin_z * t252)
+                    + (p.arm_g_j_com_x * (c_arm_g_j * t251 - s_arm_g_j * t9)
+                            + p.arm_g_j_com_y * (-c_arm_g_j * t9 - s_arm_g_j * t251)
+                            - p.arm_g_j_com_z * t252))
+            + p.arm_h_j_mass * (((p.arm_h_mount_x * t251 - p.arm_h_mount_y * t9
+                            - p.arm_h_mount_z * t252)
+                        - p.arm_h_j_origin_z * t252)
+                    + (p.arm_h_j_com_x * (c_arm_h_j * t251 + s_arm_h_j * t252)
+                            - p.arm_h_j_com_y * t9
+                            + p.arm_h_j_com_z * (s_arm_h_j * t251 - c_arm_h_j * t252)))
+            + p.arm_i_j_mass * (((p.arm_i_mount_x * t251 - p.arm_i_mount_y * t9
+                            - p.arm_i_mount_z * t252)
+                        - p.arm_i_j_origin_z * t252)
+                    + (p.arm_i_j_com_x * t251
+                            + p.arm_i_j_com_y * (-c_arm_i_j * t9 - s_arm_i_j * t252)
+                            + p.arm_i_j_com_z * (-c_arm_i_j * t252 + s_arm_i_j * t9)))) / t227;
+    com_jacobian[1][5] = (p.arm_a_j_mass * (((p.arm_a_mount_x * t241 + t30 * p.arm_a_mount_z)
+                    + t30 * p.arm_a_j_origin_z)
+                + (t241 * t39 - t241 * t40 + t30 * p.arm_a_j_com_z))
+            + p.arm_b_j_mass * (((p.arm_b_mount_x * t241 + t30 * p.arm_b_mount_z)
+                        + t30 * p.arm_b_j_origin_z)
+                    + (p.arm_b_j_com_x * (-t154 + t243) + p.arm_b_j_com_z * (t156 + t242)))
+            + p.arm_c_j_mass * (((p.arm_c_mount_x * t241 + t30 * p.arm_c_mount_z)
+                        + t30 * p.arm_c_j_origin_z)
+                    + (p.arm_c_j_com_x * t241 + t30 * t56 + t30 * t57))
+            + p.arm_d_j_mass * (((p.arm_d_mount_x * t241 + t30 * p.arm_d_mount_z)
+                        + t30 * p.arm_d_j_origin_z)
+                    + (t241 * t65 - t241 * t66 + t30 * p.arm_d_j_com_z))
+            + p.arm_e_j_mass * ((t30 * p.arm_e_mount_z + t30 * p.arm_e_j_origin_z)
+                    + (p.arm_e_j_com_x * (-t146 + t245) + p.arm_e_j_com_z * (t148 + t244)))
+            + p.arm_f_j_mass * (((p.arm_f_mount_x * t241 + t30 * p.arm_f_mount_z)
+                        + t30 * p.arm_f_j_origin_z)
+                    + (p.arm_f_j_com_x * t241 + t30 * t82 + t30 * t83))
+            + p.arm_g_j_mass * (((p.arm_g_mount_x * t241 + t30 * p.arm_g_mount_z)
+                        + t30 * p.arm_g_j_origin_z)
+                    + (t241 * t91 - t241 * t92 + t30 * p.arm_g_j_com_z))
+            + p.arm_h_j_mass * (((p.arm_h_mount_x * t241 + t30 * p.arm_h_mount_z)
+                        + t30 * p.arm_h_j_origin_z)
+                    + (p.arm_h_j_com_x * (-t138 + t247) + p.arm_h_j_com_z * (t140 + t246)))
+            + p.arm_i_j_mass * (((p.arm_i_mount_x * t241 + t30 * p.arm_i_mount_z)
+                        + t30 * p.arm_i_j_origin_z)
+                    + (p.arm_i_j_com_x * t241 + t30 * t108 + t30 * t109))) / t227;
+    com_jacobian[1][6] = p.arm_a_j_mass * (p.arm_a_j_com_x * t169 + p.arm_a_j_com_y * (-t167)) / t227;
+    com_jacobian[1][7] = p.arm_b_j_mass * (p.arm_b_j_com_x * (-t155) + p.arm_b_j_com_z * t157) / t227;
+    com_jacobian[1][8] = p.arm_c_j_mass * (p.arm_c_j_com_y * t151 + p.arm_c_j_com_z * (-t153)) / t227;
+    com_jacobian[1][9] = p.arm_d_j_mass * (p.arm_d_j_com_x * t165 + p.arm_d_j_com_y * (-t163)) / t227;
+    com_jacobian[1][10] = p.arm_e_j_mass * (p.arm_e_j_com_x * (-t147) + p.arm_e_j_com_z * t149) / t227;
+    com_jacobian[1][11] = p.arm_f_j_mass * (p.arm_f_j_com_y * t143 + p.arm_f_j_com_z * (-t145)) / t227;
+    com_jacobian[1][12] = p.arm_g_j_mass * (p.arm_g_j_com_x * t161 + p.arm_g_j_com_y * (-t159)) / t227;
+    com_jacobian[1][13] = p.arm_h_j_mass * (p.arm_h_j_com_x * (-t139) + p.arm_h_j_com_z * t141) / t227;
+    com_jacobian[1][14] = p.arm_i_j_mass * (p.arm_i_j_com_y * t135 + p.arm_i_j_com_z * (-t137)) / t227;
+    com_jacobian[2][0] = 0.0;
+    com_jacobian[2][1] = 0.0;
+    com_jacobian[2][2] = 1.0;
+    com_jacobian[2][3] = 0.0;
+    com_jacobian[2][4] = (p.arm_a_j_mass * (((c_ang_b * p.arm_a_mount_y - p.arm_a_mount_z * t16
+                        + p.arm_a_mount_x * t23)
+                    - p.arm_a_j_origin_z * t16)
+                + (p.arm_a_j_com_x * (c_ang_b * s_arm_a_j + c_arm_a_j * t23)
+                        + p.arm_a_j_com_y * (c_ang_b * c_arm_a_j - s_arm_a_j * t23)
+                        - p.arm_a_j_com_z * t16))
+            + p.arm_b_j_mass * (((c_ang_b * p.arm_b_mount_y - p.arm_b_mount_z * t16
+                            + p.arm_b_mount_x * t23)
+                        - p.arm_b_j_origin_z * t16)
+                    + (c_ang_b * p.arm_b_j_com_y
+                            + p.arm_b_j_com_x * (c_arm_b_j * t23 + s_arm_b_j * t16)
+                            + p.arm_b_j_com_z * (-c_arm_b_j * t16 + s_arm_b_j * t23)))
+            + p.arm_c_j_mass * (((c_ang_b * p.arm_c_mount_y - p.arm_c_mount_z * t16
+                            + p.arm_c_mount_x * t23)
+                        - p.arm_c_j_origin_z * t16)
+                    + (p.arm_c_j_com_y * (c_ang_b * c_arm_c_j - s_arm_c_j * t16)
+                            + p.arm_c_j_com_z * (-c_ang_b * s_arm_c_j - c_arm_c_j * t16)
+                            + p.arm_c_j_com_x * t23))
+            + p.arm_d_j_mass * (((c_ang_b * p.arm_d_mount_y - p.arm_d_mount_z * t16
+                            + p.arm_d_mount_x * t23)
+                        - p.arm_d_j_origin_z * t16)
+                    + (p.arm_d_j_com_x * (c_ang_b * s_arm_d_j + c_arm_d_j * t23)
+                            + p.arm_d_j_com_y * (c_ang_b * c_arm_d_j - s_arm_d_j * t23)
+                            - p.arm_d_j_com_z * t16))
+            + p.arm_e_j_mass * (((c_ang_b * p.arm_e_mount_y - p.arm_e_mount_z * t16)
+                        - p.arm_e_j_origin_z * t16)
+                    + (c_ang_b * p.arm_e_j_com_y
+                            + p.arm_e_j_com_x * (c_arm_e_j * t23 + s_arm_e_j * t16)
+                            + p.arm_e_j_com_z * (-c_arm_e_j * t16 + s_arm_e_j * t23)))
+            + p.arm_f_j_mass * (((c_ang_b * p.arm_f_mount_y - p.arm_f_mount_z * t16
+                            + p.arm_f_mount_x * t23)
+                        - p.arm_f_j_origin_z * t16)
+                    + (p.arm_f_j_com_y * (c_ang_b * c_arm_f_j - s_arm_f_j * t16)
+                            + p.arm_f_j_com_z * (-c_ang_b * s_arm_f_j - c_arm_f_j * t16)
+                            + p.arm_f_j_com_x * t23))
+            + p.arm_g_j_mass * (((c_ang_b * p.arm_g_mount_y - p.arm_g_mount_z * t16
+                            + p.arm_g_mount_x * t23)
+                        - p.arm_g_j_origin_z * t16)
+                    + (p.arm_g_j_com_x * (c_ang_b * s_arm_g_j + c_arm_g_j * t23)
+                            + p.arm_g_j_com_y * (c_ang_b * c_arm_g_j - s_arm_g_j * t23)
+                            - p.arm_g_j_com_z * t16))
+            + p.arm_h_j_mass * (((c_ang_b * p.arm_h_mount_y - p.arm_h_mount_z * t16
+                            + p.arm_h_mount_x * t23)
+                        - p.arm_h_j_origin_z * t16)
+                    + (c_ang_b * p.arm_h_j_com_y
+                            + p.arm_h_j_com_x * (c_arm_h_j * t23 + s_arm_h_j * t16)
+                            + p.arm_h_j_com_z * (-c_arm_h_j * t16 + s_arm_h_j * t23)))
+            + p.arm_i_j_mass * (((c_ang_b * p.arm_i_mount_y - p.arm_i_mount_z * t16
+                            + p.arm_i_mount_x * t23)
+                        - p.arm_i_j_origin_z * t16)
+                    + (p.arm_i_j_com_y * (c_ang_b * c_arm_i_j - s_arm_i_j * t16)
+                            + p.arm_i_j_com_z * (-c_ang_b * s_arm_i_j - c_arm_i_j * t16)
+                            + p.arm_i_j_com_x * t23))) / t227;
+    com_jacobian[2][5] = (p.arm_a_j_mass * ((-p.arm_a_j_origin_z * t22
+                    + (-p.arm_a_mount_x * t15 - p.arm_a_mount_z * t22))
+                + (-p.arm_a_j_com_x * c_arm_a_j * t15 + p.arm_a_j_com_y * s_arm_a_j * t15
+                        - p.arm_a_j_com_z * t22))
+            + p.arm_b_j_mass * ((-p.arm_b_j_origin_z * t22
+                        + (-p.arm_b_mount_x * t15 - p.arm_b_mount_z * t22))
+                    + t253)
+            + p.arm_c_j_mass * ((-p.arm_c_j_origin_z * t22
+                        + (-p.arm_c_mount_x * t15 - p.arm_c_mount_z * t22))
+                    + (-p.arm_c_j_com_y * s_arm_c_j * t22 - p.arm_c_j_com_z * c_arm_c_j * t22
+                            - p.arm_c_j_com_x * t15))
+            + p.arm_d_j_mass * ((-p.arm_d_j_origin_z * t22
+                        + (-p.arm_d_mount_x * t15 - p.arm_d_mount_z * t22))
+                    + (-p.arm_d_j_com_x * c_arm_d_j * t15 + p.arm_d_j_com_y * s_arm_d_j * t15
+                            - p.arm_d_j_com_z * t22))
+            + p.arm_e_j_mass * ((-p.arm_e_mount_z * t22 - p.arm_e_j_origin_z * t22) + t254)
+            + p.arm_f_j_mass * ((-p.arm_f_j_origin_z * t22
+                        + (-p.arm_f_mount_x * t15 - p.arm_f_mount_z * t22))
+                    + (-p.arm_f_j_com_y * s_arm_f_j * t22 - p.arm_f_j_com_z * c_arm_f_j * t22
+                            - p.arm_f_j_com_x * t15))
+            + p.arm_g_j_mass * ((-p.arm_g_j_origin_z * t22
+                        + (-p.arm_g_mount_x * t15 - p.arm_g_mount_z * t22))
+                    + (-p.arm_g_j_com_x * c_arm_g_j * t15 + p.arm_g_j_com_y * s_arm_g_j * t15
+                            - p.arm_g_j_com_z * t22))
+            + p.arm_h_j_mass * ((-p.arm_h_j_origin_z * t22
+                        + (-p.arm_h_mount_x * t15 - p.arm_h_mount_z * t22))
+                    + t255)
+            + p.arm_i_j_mass * ((-p.arm_i_j_origin_z * t22
+                        + (-p.arm_i_mount_x * t15 - p.arm_i_mount_z * t22))
+                    + (-p.arm_i_j_com_y * s_arm_i_j * t22 - p.arm_i_j_com_z * c_arm_i_j * t22
+                            - p.arm_i_j_com_x * t15))) / t227;
+    com_jacobian[2][6] = p.arm_a_j_mass * (t38 * p.arm_a_j_com_x + p.arm_a_j_com_y * (-t37)) / t227;
+    com_jacobian[2][7] = p.arm_b_j_mass * t253 / t227;
+    com_jacobian[2][8] = p.arm_c_j_mass * (t55 * p.arm_c_j_com_y + p.arm_c_j_com_z * (-t54)) / t227;
+    com_jacobian[2][9] = p.arm_d_j_mass * (t64 * p.arm_d_j_com_x + p.arm_d_j_com_y * (-t63)) / t227;
+    com_jacobian[2][10] = p.arm_e_j_mass * t254 / t227;
+    com_jacobian[2][11] = p.arm_f_j_mass * (t81 * p.arm_f_j_com_y + p.arm_f_j_com_z * (-t80)) / t227;
+    com_jacobian[2][12] = p.arm_g_j_mass * (t90 * p.arm_g_j_com_x + p.arm_g_j_com_y * (-t89)) / t227;
+    com_jacobian[2][13] = p.arm_h_j_mass * t255 / t227;
+    com_jacobian[2][14] = p.arm_i_j_mass * (t107 * p.arm_i_j_com_y + p.arm_i_j_com_z * (-t106)) / t227;
+    com_bias[0] = (p.arm_a_j_mass * (((p.arm_a_mount_x * t262 + p.arm_a_mount_z * t266
+                        - ((-t267 * t1 - p.arm_a_mount_y * t0 * t8)
+                                - (t268 * t0 + p.arm_a_mount_y * t3 * t4)))
+                    + p.arm_a_j_origin_z * t266)
+                + (p.arm_a_j_com_x * (((c_arm_a_j * t262 - t269) - (t269 + t35 * t33))
+                            - ((t270 * t35 - t187 * t1 - s_arm_a_j * t0 * t8)
+                                    + (t271 * t0 - s_ang_a * t35 * t8 - t272 * t36)
+                                    - (t273 * t0 + s_arm_a_j * t3 * t4 + t274 * t35)))
+                        + p.arm_a_j_com_y * (-((-t186 * t1 - c_arm_a_j * t0 * t8 - t270 * t36)
+                                    - (t275 * t0 + c_arm_a_j * t3 * t4 - t274 * t36)
+                                    - (t276 * t0 + t272 * t35 - s_ang_a * t36 * t8))
+                                - ((t277 + s_arm_a_j * t262) + (t277 - t36 * t33)))
+                        + p.arm_a_j_com_z * t266))
+            + p.arm_b_j_mass * (((p.arm_b_mount_x * t262 + p.arm_b_mount_z * t266
+                            - ((-t278 * t1 - p.arm_b_mount_y * t0 * t8)
+                                    - (t279 * t0 + p.arm_b_mount_y * t3 * t4)))
+                        + p.arm_b_j_origin_z * t266)
+                    + (p.arm_b_j_com_x * (((c_arm_b_j * t262 - t280) - (t280 + t45 * t41))
+                                - ((t281 + s_arm_b_j * t266) + (t281 - t46 * t42)))
+                            + p.arm_b_j_com_z * (((t282 + s_arm_b_j * t262) + (t282 - t46 * t41))
+                                    + ((c_arm_b_j * t266 - t283) - (t283 + t45 * t42)))
+                            - ((-t284 * t1 - p.arm_b_j_com_y * t0 * t8)
+                                    - (t285 * t0 + p.arm_b_j_com_y * t3 * t4))))
+            + p.arm_c_j_mass * (((p.arm_c_mount_x * t262 + p.arm_c_mount_z * t266
+                            - ((-t286 * t1 - p.arm_c_mount_y * t0 * t8)
+                                    - (t287 * t0 + p.arm_c_mount_y * t3 * t4)))
+                        + p.arm_c_j_origin_z * t266)
+                    + (p.arm_c_j_com_x * t262
+                            + p.arm_c_j_com_y * (-((-t174 * t1 - c_arm_c_j * t0 * t8 - t270 * t53)
+                                        - (t288 * t0 + c_arm_c_j * t3 * t4 - t274 * t53)
+                                        - (t289 * t0 + t290 * t52 - s_ang_a * t53 * t8))
+                                    + ((t291 + s_arm_c_j * t266) + (t291 - t53 * t50)))
+                            + p.arm_c_j_com_z * (((c_arm_c_j * t266 - t292) - (t292 + t52 * t50))
+                                    + ((t270 * t52 - t177 * t1 - s_arm_c_j * t0 * t8)
+                                            + (t293 * t0 - s_ang_a * t52 * t8 - t290 * t53)
+                                            - (t294 * t0 + s_arm_c_j * t3 * t4 + t274 * t52)))))
+            + p.arm_d_j_mass * (((p.arm_d_mount_x * t262 + p.arm_d_mount_z * t266
+                            - ((-t295 * t1 - p.arm_d_mount_y * t0 * t8)
+                                    - (t296 * t0 + p.arm_d_mount_y * t3 * t4)))
+                        + p.arm_d_j_origin_z * t266)
+                    + (p.arm_d_j_com_x * (((c_arm_d_j * t262 - t297) - (t297 + t61 * t59))
+                                - ((t270 * t61 - t185 * t1 - s_arm_d_j * t0 * t8)
+                                        + (t298 * t0 - s_ang_a * t61 * t8 - t299 * t62)
+                                        - (t300 * t0 + s_arm_d_j * t3 * t4 + t274 * t61)))
+                            + p.arm_d_j_com_y * (-((-t184 * t1 - c_arm_d_j * t0 * t8 - t270 * t62)
+                                        - (t301 * t0 + c_arm_d_j * t3 * t4 - t274 * t62)
+                                        - (t302 * t0 + t299 * t61 - s_ang_a * t62 * t8))
+                                    - ((t303 + s_arm_d_j * t262) + (t303 - t62 * t59)))
+                            + p.arm_d_j_com_z * t266))
+            + p.arm_e_j_mass * (((p.arm_e_mount_z * t266
+                            - ((-t304 * t1 - p.arm_e_mount_y * t0 * t8)
+                                    - (t305 * t0 + p.arm_e_mount_y * t3 * t4)))
+                        + p.arm_e_j_origin_z * t266)
+                    + (p.arm_e_j_com_x * (((c_arm_e_j * t262 - t306) - (t306 + t71 * t67))
+                                - ((t307 + s_arm_e_j * t266) + (t307 - t72 * t68)))
+                            + p.arm_e_j_com_z * (((t308 + s_arm_e_j * t262) + (t308 - t72 * t67))
+                                    + ((c_arm_e_j * t266 - t309) - (t309 + t71 * t68)))
+                            - ((-t310 * t1 - p.arm_e_j_com_y * t0 * t8)
+                                    - (t311 * t0 + p.arm_e_j_com_y * t3 * t4))))
+            + p.arm_f_j_mass * (((p.arm_f_mount_x * t262 + p.arm_f_mount_z * t266
+                            - ((-t312 * t1 - p.arm_f_mount_y * t0 * t8)
+                                    - (t313 * t0 + p.arm_f_mount_y * t3 * t4)))
+                        + p.arm_f_j_origin_z * t266)
+                    + (p.arm_f_j_com_x * t262
+                            + p.arm_f_j_com_y * (-((-t178 * t1 - c_arm_f_j * t0 * t8 - t270 * t79)
+                                        - (t314 * t0 + c_arm_f_j * t3 * t4 - t274 * t79)
+                                        - (t315 * t0 + t316 * t78 - s_ang_a * t79 * t8))
+                                    + ((t317 + s_arm_f_j * t266) + (t317 - t79 * t76)))
+                            + p.arm_f_j_com_z * (((c_arm_f_j * t266 - t318) - (t318 + t78 * t76))
+                                    + ((t270 * t78 - t179 * t1 - s_arm_f_j * t0 * t8)
+                                            + (t319 * t0 - s_ang_a * t78 * t8 - t316 * t79)
+                                            - (t320 * t0 + s_arm_f_j * t3 * t4 + t274 * t78)))))
+            + p.arm_g_j_mass * (((p.arm_g_mount_x * t262 + p.arm_g_mount_z * t266
+                            - ((-t321 * t1 - p.arm_g_mount_y * t0 * t8)
+                                    - (t322 * t0 + p.arm_g_mount_y * t3 * t4)))
+                        + p.arm_g_j_origin_z * t266)
+                    + (p.arm_g_j_com_x * (((c_arm_g_j * t262 - t323) - (t323 + t87 * t85))
+                                - ((t270 * t87 - t183 * t1 - s_arm_g_j * t0 * t8)
+                                        + (t324 * t0 - s_ang_a * t87 * t8 - t325 * t88)
+                                        - (t326 * t0 + s_arm_g_j * t3 * t4 + t274 * t87)))
+                            + p.arm_g_j_com_y * (-((-t182 * t1 - c_arm_g_j * t0 * t8 - t270 * t88)
+                                        - (t327 * t0 + c_arm_g_j * t3 * t4 - t274 * t88)
+                                        - (t328 * t0 + t325 * t87 - s_ang_a * t88 * t8))
+                                    - ((t329 + s_arm_g_j * t262) + (t329 - t88 * t85)))
+                            + p.arm_g_j_com_z * t266))
+            + p.arm_h_j_mass * (((p.arm_h_mount_x * t262 + p.arm_h_mount_z * t266
+                            - ((-t330 * t1 - p.arm_h_mount_y * t0 * t8)
+                                    - (t331 * t0 + p.arm_h_mount_y * t3 * t4)))
+                        + p.arm_h_j_origin_z * t266)
+                    + (p.arm_h_j_com_x * (((c_arm_h_j * t262 - t332) - (t332 + t97 * t93))
+                                - ((t333 + s_arm_h_j * t266) + (t333 - t98 * t94)))
+                            + p.arm_h_j_com_z * (((t334 + s_arm_h_j * t262) + (t334 - t98 * t93))
+                                    + ((c_arm_h_j * t266 - t335) - (t335 + t97 * t94)))
+                            - ((-t336 * t1 - p.arm_h_j_com_y * t0 * t8)
+                                    - (t337 * t0 + p.arm_h_j_com_y * t3 * t4))))
+            + p.arm_i_j_mass * (((p.arm_i_mount_x * t262 + p.arm_i_mount_z * t266
+                            - ((-t338 * t1 - p.arm_i_mount_y * t0 * t8)
+                                    - (t339 * t0 + p.arm_i_mount_y * t3 * t4)))
+                        + p.arm_i_j_origin_z * t266)
+                    + (p.arm_i_j_com_x * t262
+                            + p.arm_i_j_com_y * (-((-t180 * t1 - c_arm_i_j * t0 * t8 - t270 * t105)
+                                        - (t340 * t0 + c_arm_i_j * t3 * t4 - t274 * t105)
+                                        - (t341 * t0 + t342 * t104 - s_ang_a * t105 * t8))
+                                    + ((t343 + s_arm_i_j * t266) + (t343 - t105 * t102)))
+                            + p.arm_i_j_com_z * (((c_arm_i_j * t266 - t344) - (t344 + t104 * t102))
+                                    + ((t270 * t104 - t181 * t1 - s_arm_i_j * t0 * t8)
+                                            + (t345 * t0 - s_ang_a * t104 * t8 - t342 * t105)
+                                            - (t346 * t0 + s_arm_i_j * t3 * t4 + t274 * t104)))))) / t227;
+    com_bias[1] = (p.arm_a_j_mass * (((p.arm_a_mount_x * t351
+                        + (-(t267 * t0 - p.arm_a_mount_y * t1 * t8)
+                                - (p.arm_a_mount_y * t2 * t4 - t268 * t1))
+                        + p.arm_a_mount_z * t353)
+                    + p.arm_a_j_origin_z * t353)
+                + (p.arm_a_j_com_x * (((c_arm_a_j * t351 - t354) - (t354 + t35 * t34))
+                            + ((-t271 * t1 - c_ang_a * t35 * t8 - t355 * t36)
+                                    - (t187 * t0 + t356 * t35 - s_arm_a_j * t1 * t8)
+                                    - (s_arm_a_j * t2 * t4 + t357 * t35 - t273 * t1)))
+                        + p.arm_a_j_com_y * ((-(t186 * t0 - c_arm_a_j * t1 * t8 - t356 * t36)
+                                    - (c_arm_a_j * t2 * t4 - t275 * t1 - t357 * t36)
+                                    - (t355 * t35 - t276 * t1 - c_ang_a * t36 * t8))
+                                - ((t358 + s_arm_a_j * t351) + (t358 - t36 * t34)))
+                        + p.arm_a_j_com_z * t353))
+            + p.arm_b_j_mass * (((p.arm_b_mount_x * t351
+                            + (-(t278 * t0 - p.arm_b_mount_y * t1 * t8)
+                                    - (p.arm_b_mount_y * t2 * t4 - t279 * t1))
+                            + p.arm_b_mount_z * t353)
+                        + p.arm_b_j_origin_z * t353)
+                    + (p.arm_b_j_com_x * (((c_arm_b_j * t351 - t359) - (t359 + t45 * t43))
+                                - ((t360 + s_arm_b_j * t353) + (t360 - t46 * t44)))
+                            + (-(t284 * t0 - p.arm_b_j_com_y * t1 * t8)
+                                    - (p.arm_b_j_com_y * t2 * t4 - t285 * t1))
+                            + p.arm_b_j_com_z * (((t361 + s_arm_b_j * t351) + (t361 - t46 * t43))
+                                    + ((c_arm_b_j * t353 - t362) - (t362 + t45 * t44)))))
+            + p.arm_c_j_mass * (((p.arm_c_mount_x * t351
+                            + (-(t286 * t0 - p.arm_c_mount_y * t1 * t8)
+                                    - (p.arm_c_mount_y * t2 * t4 - t287 * t1))
+                            + p.arm_c_mount_z * t353)
+                        + p.arm_c_j_origin_z * t353)
+                    + (p.arm_c_j_com_x * t351
+                            + p.arm_c_j_com_y * ((-(t174 * t0 - c_arm_c_j * t1 * t8 - t356 * t53)
+                                        - (c_arm_c_j * t2 * t4 - t288 * t1 - t357 * t53)
+                                        - (t363 * t52 - t289 * t1 - c_ang_a * t53 * t8))
+                                    + ((t364 + s_arm_c_j * t353) + (t364 - t53 * t51)))
+                            + p.arm_c_j_com_z * (((c_arm_c_j * t353 - t365) - (t365 + t52 * t51))
+                                    - ((-t293 * t1 - c_ang_a * t52 * t8 - t363 * t53)
+                                            - (t177 * t0 + t356 * t52 - s_arm_c_j * t1 * t8)
+                                            - (s_arm_c_j * t2 * t4 + t357 * t52 - t294 * t1)))))
+            + p.arm_d_j_mass * (((p.arm_d_mount_x * t351
+                            + (-(t295 * t0 - p.arm_d_mount_y * t1 * t8)
+                                    - (p.arm_d_mount_y * t2 * t4 - t296 * t1))
+                            + p.arm_d_mount_z * t353)
+                        + p.arm_d_j_origin_z * t353)
+                    + (p.arm_d_j_com_x * (((c_arm_d_j * t351 - t366) - (t366 + t61 * t60))
+                                + ((-t298 * t1 - c_ang_a * t61 * t8 - t367 * t62)
+                                        - (t185 * t0 + t356 * t61 - s_arm_d_j * t1 * t8)
+                                        - (s_arm_d_j * t2 * t4 + t357 * t61 - t300 * t1)))
+                            + p.arm_d_j_com_y * ((-(t184 * t0 - c_arm_d_j * t1 * t8 - t356 * t62)
+                                        - (c_arm_d_j * t2 * t4 - t301 * t1 - t357 * t62)
+                                        - (t367 * t61 - t302 * t1 - c_ang_a * t62 * t8))
+                                    - ((t368 + s_arm_d_j * t351) + (t368 - t62 * t60)))
+                            + p.arm_d_j_com_z * t353))
+            + p.arm_e_j_mass * ((((-(t304 * t0 - p.arm_e_mount_y * t1 * t8)
+                                - (p.arm_e_mount_y * t2 * t4 - t305 * t1))
+                            + p.arm_e_mount_z * t353)
+                        + p.arm_e_j_origin_z * t353)
+                    + (p.arm_e_j_com_x * (((c_arm_e_j * t351 - t369) - (t369 + t71 * t69))
+                                - ((t370 + s_arm_e_j * t353) + (t370 - t72 * t70)))
+                            + (-(t310 * t0 - p.arm_e_j_com_y * t1 * t8)
+                                    - (p.arm_e_j_com_y * t2 * t4 - t311 * t1))
+                            + p.arm_e_j_com_z * (((t371 + s_arm_e_j * t351) + (t371 - t72 * t69))
+                                    + ((c_arm_e_j * t353 - t372) - (t372 + t71 * t70)))))
+            + p.arm_f_j_mass * (((p.arm_f_mount_x * t351
+                            + (-(t312 * t0 - p.arm_f_mount_y * t1 * t8)
+                                    - (p.arm_f_mount_y * t2 * t4 - t313 * t1))
+                            + p.arm_f_mount_z * t353)
+                        + p.arm_f_j_origin_z * t353)
+                    + (p.arm_f_j_com_x * t351
+                            + p.arm_f_j_com_y * ((-(t178 * t0 - c_arm_f_j * t1 * t8 - t356 * t79)
+                                        - (c_arm_f_j * t2 * t4 - t314 * t1 - t357 * t79)
+                                        - (t373 * t78 - t315 * t1 - c_ang_a * t79 * t8))
+                                    + ((t374 + s_arm_f_j * t353) + (t374 - t79 * t77)))
+                            + p.arm_f_j_com_z * (((c_arm_f_j * t353 - t375) - (t375 + t78 * t77))
+                                    - ((-t319 * t1 - c_ang_a * t78 * t8 - t373 * t79)
+                                            - (t179 * t0 + t356 * t78 - s_arm_f_j * t1 * t8)
+                                            - (s_arm_f_j * t2 * t4 + t357 * t78 - t320 * t1)))))
+            + p.arm_g_j_mass * (((p.arm_g_mount_x * t351
+                            + (-(t321 * t0 - p.arm_g_mount_y * t1 * t8)
+                                    - (p.arm_g_mount_y * t2 * t4 - t322 * t1))
+                            + p.arm_g_mount_z * t353)
+                        + p.arm_g_j_origin_z * t353)
+                    + (p.arm_g_j_com_x * (((c_arm_g_j * t351 - t376) - (t376 + t87 * t86))
+                                + ((-t324 * t1 - c_ang_a * t87 * t8 - t377 * t88)
+                                        - (t183 * t0 + t356 * t87 - s_arm_g_j * t1 * t8)
+                                        - (s_arm_g_j * t2 * t4 + t357 * t87 - t326 * t1)))
+                            + p.arm_g_j_com_y * ((-(t182 * t0 - c_arm_g_j * t1 * t8 - t356 * t88)
+                                        - (c_arm_g_j * t2 * t4 - t327 * t1 - t357 * t88)
+                                        - (t377 * t87 - t328 * t1 - c_ang_a * t88 * t8))
+                                    - ((t378 + s_arm_g_j * t351) + (t378 - t88 * t86)))
+                            + p.arm_g_j_com_z * t353))
+            + p.arm_h_j_mass * (((p.arm_h_mount_x * t351
+                            + (-(t330 * t0 - p.arm_h_mount_y * t1 * t8)
+                                    - (p.arm_h_mount_y * t2 * t4 - t331 * t1))
+                            + p.arm_h_mount_z * t353)
+                        + p.arm_h_j_origin_z * t353)
+                    + (p.arm_h_j_com_x * (((c_arm_h_j * t351 - t379) - (t379 + t97 * t95))
+                                - ((t380 + s_arm_h_j * t353) + (t380 - t98 * t96)))
+                            + (-(t336 * t0 - p.arm_h_j_com_y * t1 * t8)
+                                    - (p.arm_h_j_com_y * t2 * t4 - t337 * t1))
+                            + p.arm_h_j_com_z * (((t381 + s_arm_h_j * t351) + (t381 - t98 * t95))
+                                    + ((c_arm_h_j * t353 - t382) - (t382 + t97 * t96)))))
+            + p.arm_i_j_mass * (((p.arm_i_mount_x * t351
+                            + (-(t338 * t0 - p.arm_i_mount_y * t1 * t8)
+                                    - (p.arm_i_mount_y * t2 * t4 - t339 * t1))
+                            + p.arm_i_mount_z * t353)
+                        + p.arm_i_j_origin_z * t353)
+                    + (p.arm_i_j_com_x * t351
+                            + p.arm_i_j_com_y * ((-(t180 * t0 - c_arm_i_j * t1 * t8 - t356 * t105)
+                                        - (c_arm_i_j * t2 * t4 - t340 * t1 - t357 * t105)
+                                        - (t383 * t104 - t341 * t1 - c_ang_a * t105 * t8))
+                                    + ((t384 + s_arm_i_j * t353) + (t384 - t105 * t103)))
+                            + p.arm_i_j_com_z * (((c_arm_i_j * t353 - t385) - (t385 + t104 * t103))
+                                    - ((-t345 * t1 - c_ang_a * t104 * t8 - t383 * t105)
+                                            - (t181 * t0 + t356 * t104 - s_arm_i_j * t1 * t8)
+                                            - (s_arm_i_j * t2 * t4 + t357 * t104 - t346 * t1)))))) / t227;
+    com_bias[2] = (p.arm_a_j_mass * (((-ang_b_dot * p.arm_a_mount_y * t8
+                        + (-(p.arm_a_mount_z * t17 * t4 - p.arm_a_mount_z * t8 * t21)
+                                - (p.arm_a_mount_z * t11 * t14 - p.arm_a_mount_z * t21 * t8))
+                        - ((-p.arm_a_mount_x * t14 * t8 - p.arm_a_mount_x * t11 * t21)
+                                - (p.arm_a_mount_x * t24 * t4 + p.arm_a_mount_x * t8 * t14)))
+                    + (-(p.arm_a_j_origin_z * t17 * t4 - p.arm_a_j_origin_z * t8 * t21)
+                            - (p.arm_a_j_origin_z * t11 * t14 - p.arm_a_j_origin_z * t21 * t8)))
+                + (p.arm_a_j_com_x * (((t386 - ang_b_dot * s_arm_a_j * t8) + (t386 - t36 * t32))
+                            - ((-c_arm_a_j * t14 * t8 - c_arm_a_j * t11 * t21 - t171 * t36)
+                                    - (c_arm_a_j * t24 * t4 + t275 * t14 - t170 * t36)
+                                    - (t276 * t14 + t387 * t35 - s_ang_c * t36 * t8)))
+                        + p.arm_a_j_com_y * (((t171 * t35 - s_arm_a_j * t14 * t8
+                                        - s_arm_a_j * t11 * t21)
+                                    + (t271 * t14 - s_ang_c * t35 * t8 - t387 * t36)
+                                    - (s_arm_a_j * t24 * t4 + t273 * t14 + t170 * t35))
+                                + ((-ang_b_dot * c_arm_a_j * t8 - t388) - (t388 + t35 * t32)))
+                        + (-(p.arm_a_j_com_z * t17 * t4 - p.arm_a_j_com_z * t8 * t21)
+                                - (p.arm_a_j_com_z * t11 * t14 - p.arm_a_j_com_z * t21 * t8))))
+            + p.arm_b_j_mass * (((-ang_b_dot * p.arm_b_mount_y * t8
+                            + (-(p.arm_b_mount_z * t17 * t4 - p.arm_b_mount_z * t8 * t21)
+                                    - (p.arm_b_mount_z * t11 * t14 - p.arm_b_mount_z * t21 * t8))
+                            - ((-p.arm_b_mount_x * t14 * t8 - p.arm_b_mount_x * t11 * t21)
+                                    - (p.arm_b_mount_x * t24 * t4 + p.arm_b_mount_x * t8 * t14)))
+                        + (-(p.arm_b_j_origin_z * t17 * t4 - p.arm_b_j_origin_z * t8 * t21)
+                                - (p.arm_b_j_origin_z * t11 * t14 - p.arm_b_j_origin_z * t21 * t8)))
+                    + (p.arm_b_j_com_x * (-((-c_arm_b_j * t14 * t8 - t389 * t21 - t171 * t46)
+                                    - (c_arm_b_j * t24 * t4 + t390 * t14 - t170 * t46)
+                                    - (t391 * t14 + t392 * t45 - s_ang_c * t46 * t8))
+                                - ((-c_ang_c * t45 * t8 - t393 * t21 - t394 * t46)
+                                        - (s_arm_b_j * t17 * t4 + t173 * t45 - t395 * t21)
+                                        - (t396 * t14 + t172 * t45 - s_arm_b_j * t21 * t8)))
+                            - ang_b_dot * p.arm_b_j_com_y * t8
+                            + p.arm_b_j_com_z * ((-(c_arm_b_j * t17 * t4 - t390 * t21 - t173 * t46)
+                                        - (t389 * t14 - c_arm_b_j * t21 * t8 - t172 * t46)
+                                        - (t394 * t45 - c_ang_c * t46 * t8 - t391 * t21))
+                                    - ((t171 * t45 - s_arm_b_j * t14 * t8 - t396 * t21)
+                                            + (t393 * t14 - s_ang_c * t45 * t8 - t392 * t46)
+                                            - (s_arm_b_j * t24 * t4 + t395 * t14 + t170 * t45)))))
+            + p.arm_c_j_mass * (((-ang_b_dot * p.arm_c_mount_y * t8
+                            + (-(p.arm_c_mount_z * t17 * t4 - p.arm_c_mount_z * t8 * t21)
+                                    - (p.arm_c_mount_z * t11 * t14 - p.arm_c_mount_z * t21 * t8))
+                            - ((-p.arm_c_mount_x * t14 * t8 - p.arm_c_mount_x * t11 * t21)
+                                    - (p.arm_c_mount_x * t24 * t4 + p.arm_c_mount_x * t8 * t14)))
+                        + (-(p.arm_c_j_origin_z * t17 * t4 - p.arm_c_j_origin_z * t8 * t21)
+                                - (p.arm_c_j_origin_z * t11 * t14 - p.arm_c_j_origin_z * t21 * t8)))
+                    + (p.arm_c_j_com_y * (((-ang_b_dot * c_arm_c_j * t8 - t397)
+                                    - (t397 + t52 * t49))
+                                + ((-c_ang_c * t52 * t8 - t293 * t21 - t398 * t53)
+                                        - (s_arm_c_j * t17 * t4 + t173 * t52 - t294 * t21)
+                                        - (s_arm_c_j * t11 * t14 + t172 * t52
+                                                - s_arm_c_j * t21 * t8)))
+                            + p.arm_c_j_com_z * ((-(c_arm_c_j * t17 * t4 - t288 * t21 - t173 * t53)
+                                        - (c_arm_c_j * t11 * t14 - c_arm_c_j * t21 * t8
+                                                - t172 * t53)
+                                        - (t398 * t52 - c_ang_c * t53 * t8 - t289 * t21))
+                                    - ((t399 - ang_b_dot * s_arm_c_j * t8) + (t399 - t53 * t49)))
+                            - ((-p.arm_c_j_com_x * t14 * t8 - p.arm_c_j_com_x * t11 * t21)
+                                    - (p.arm_c_j_com_x * t24 * t4 + p.arm_c_j_com_x * t8 * t14))))
+            + p.arm_d_j_mass * (((-ang_b_dot * p.arm_d_mount_y * t8
+                            + (-(p.arm_d_mount_z * t17 * t4 - p.arm_d_mount_z * t8 * t21)
+                                    - (p.arm_d_mount_z * t11 * t14 - p.arm_d_mount_z * t21 * t8))
+                            - ((-p.arm_d_mount_x * t14 * t8 - p.arm_d_mount_x * t11 * t21)
+                                    - (p.arm_d_mount_x * t24 * t4 + p.arm_d_mount_x * t8 * t14)))
+                        + (-(p.arm_d_j_origin_z * t17 * t4 - p.arm_d_j_origin_z * t8 * t21)
+                                - (p.arm_d_j_origin_z * t11 * t14 - p.arm_d_j_origin_z * t21 * t8)))
+                    + (p.arm_d_j_com_x * (((t400 - ang_b_dot * s_arm_d_j * t8) + (t400 - t62 * t58))
+                                - ((-c_arm_d_j * t14 * t8 - c_arm_d_j * t11 * t21 - t171 * t62)
+                                        - (c_arm_d_j * t24 * t4 + t301 * t14 - t170 * t62)
+                                        - (t302 * t14 + t401 * t61 - s_ang_c * t62 * t8)))
+                            + p.arm_d_j_com_y * (((t171 * t61 - s_arm_d_j * t14 * t8
+                                            - s_arm_d_j * t11 * t21)
+                                        + (t298 * t14 - s_ang_c * t61 * t8 - t401 * t62)
+                                        - (s_arm_d_j * t24 * t4 + t300 * t14 + t170 * t61))
+                                    + ((-ang_b_dot * c_arm_d_j * t8 - t402) - (t402 + t61 * t58)))
+                            + (-(p.arm_d_j_com_z * t17 * t4 - p.arm_d_j_com_z * t8 * t21)
+                                    - (p.arm_d_j_com_z * t11 * t14 - p.arm_d_j_com_z * t21 * t8))))
+            + p.arm_e_j_mass * (((-ang_b_dot * p.arm_e_mount_y * t8
+                            + (-(p.arm_e_mount_z * t17 * t4 - p.arm_e_mount_z * t8 * t21)
+                                    - (p.arm_e_mount_z * t11 * t14 - p.arm_e_mount_z * t21 * t8)))
+                        + (-(p.arm_e_j_origin_z * t17 * t4 - p.arm_e_j_origin_z * t8 * t21)
+                                - (p.arm_e_j_origin_z * t11 * t14 - p.arm_e_j_origin_z * t21 * t8)))
+                    + (p.arm_e_j_com_x * (-((-c_arm_e_j * t14 * t8 - t403 * t21 - t171 * t72)
+                                    - (c_arm_e_j * t24 * t4 + t404 * t14 - t170 * t72)
+                                    - (t405 * t14 + t406 * t71 - s_ang_c * t72 * t8))
+                                - ((-c_ang_c * t71 * t8 - t407 * t21 - t408 * t72)
+                                        - (s_arm_e_j * t17 * t4 + t173 * t71 - t409 * t21)
+                                        - (t410 * t14 + t172 * t71 - s_arm_e_j * t21 * t8)))
+                            - ang_b_dot * p.arm_e_j_com_y * t8
+                            + p.arm_e_j_com_z * ((-(c_arm_e_j * t17 * t4 - t404 * t21 - t173 * t72)
+                                        - (t403 * t14 - c_arm_e_j * t21 * t8 - t172 * t72)
+                                        - (t408 * t71 - c_ang_c * t72 * t8 - t405 * t21))
+                                    - ((t171 * t71 - s_arm_e_j * t14 * t8 - t410 * t21)
+                                            + (t407 * t14 - s_ang_c * t71 * t8 - t406 * t72)
+                                            - (s_arm_e_j * t24 * t4 + t409 * t14 + t170 * t71)))))
+            + p.arm_f_j_mass * (((-ang_b_dot * p.arm_f_mount_y * t8
+                            + (-(p.arm_f_mount_z * t17 * t4 - p.arm_f_mount_z * t8 * t21)
+                                    - (p.arm_f_mount_z * t11 * t14 - p.arm_f_mount_z * t21 * t8))
+                            - ((-p.arm_f_mount_x * t14 * t8 - p.arm_f_mount_x * t11 * t21)
+                                    - (p.arm_f_mount_x * t24 * t4 + p.arm_f_mount_x * t8 * t14)))
+                        + (-(p.arm_f_j_origin_z * t17 * t4 - p.arm_f_j_origin_z * t8 * t21)
+                                - (p.arm_f_j_origin_z * t11 * t14 - p.arm_f_j_origin_z * t21 * t8)))
+                    + (p.arm_f_j_com_y * (((-ang_b_dot * c_arm_f_j * t8 - t411)
+                                    - (t411 + t78 * t75))
+                                + ((-c_ang_c * t78 * t8 - t319 * t21 - t412 * t79)
+                                        - (s_arm_f_j * t17 * t4 + t173 * t78 - t320 * t21)
+                                        - (s_arm_f_j * t11 * t14 + t172 * t78
+                                                - s_arm_f_j * t21 * t8)))
+                            + p.arm_f_j_com_z * ((-(c_arm_f_j * t17 * t4 - t314 * t21 - t173 * t79)
+                                        - (c_arm_f_j * t11 * t14 - c_arm_f_j * t21 * t8
+                                                - t172 * t79)
+                                        - (t412 * t78 - c_ang_c * t79 * t8 - t315 * t21))
+                                    - ((t413 - ang_b_dot * s_arm_f_j * t8) + (t413 - t79 * t75)))
+                            - ((-p.arm_f_j_com_x * t14 * t8 - p.arm_f_j_com_x * t11 * t21)
+                                    - (p.arm_f_j_com_x * t24 * t4 + p.arm_f_j_com_x * t8 * t14))))
+            + p.arm_g_j_mass * (((-ang_b_dot * p.arm_g_mount_y * t8
+                            + (-(p.arm_g_mount_z * t17 * t4 - p.arm_g_mount_z * t8 * t21)
+                                    - (p.arm_g_mount_z * t11 * t14 - p.arm_g_mount_z * t21 * t8))
+                            - ((-p.arm_g_mount_x * t14 * t8 - p.arm_g_mount_x * t11 * t21)
+                                    - (p.arm_g_mount_x * t24 * t4 + p.arm_g_mount_x * t8 * t14)))
+                        + (-(p.arm_g_j_origin_z * t17 * t4 - p.arm_g_j_origin_z * t8 * t21)
+                                - (p.arm_g_j_origin_z * t11 * t14 - p.arm_g_j_origin_z * t21 * t8)))
+                    + (p.arm_g_j_com_x * (((t414 - ang_b_dot * s_arm_g_j * t8) + (t414 - t88 * t84))
+                                - ((-c_arm_g_j * t14 * t8 - c_arm_g_j * t11 * t21 - t171 * t88)
+                                        - (c_arm_g_j * t24 * t4 + t327 * t14 - t170 * t88)
+                                        - (t328 * t14 + t415 * t87 - s_ang_c * t88 * t8)))
+                            + p.arm_g_j_com_y * (((t171 * t87 - s_arm_g_j * t14 * t8
+                                            - s_arm_g_j * t11 * t21)
+                                        + (t324 * t14 - s_ang_c * t87 * t8 - t415 * t88)
+                                        - (s_arm_g_j * t24 * t4 + t326 * t14 + t170 * t87))
+                                    + ((-ang_b_dot * c_arm_g_j * t8 - t416) - (t416 + t87 * t84)))
+                            + (-(p.arm_g_j_com_z * t17 * t4 - p.arm_g_j_com_z * t8 * t21)
+                                    - (p.arm_g_j_com_z * t11 * t14 - p.arm_g_j_com_z * t21 * t8))))
+            + p.arm_h_j_mass * (((-ang_b_dot * p.arm_h_mount_y * t8
+                            + (-(p.arm_h_mount_z * t17 * t4 - p.arm_h_mount_z * t8 * t21)
+                                    - (p.arm_h_mount_z * t11 * t14 - p.arm_h_mount_z * t21 * t8))
+                            - ((-p.arm_h_mount_x * t14 * t8 - p.arm_h_mount_x * t11 * t21)
+                                    - (p.arm_h_mount_x * t24 * t4 + p.arm_h_mount_x * t8 * t14)))
+                        + (-(p.arm_h_j_origin_z * t17 * t4 - p.arm_h_j_origin_z * t8 * t21)
+                                - (p.arm_h_j_origin_z * t11 * t14 - p.arm_h_j_origin_z * t21 * t8)))
+                    + (p.arm_h_j_com_x * (-((-c_arm_h_j * t14 * t8 - t417 * t21 - t171 * t98)
+                                    - (c_arm_h_j * t24 * t4 + t418 * t14 - t170 * t98)
+                                    - (t419 * t14 + t420 * t97 - s_ang_c * t98 * t8))
+                                - ((-c_ang_c * t97 * t8 - t421 * t21 - t422 * t98)
+                                        - (s_arm_h_j * t17 * t4 + t173 * t97 - t423 * t21)
+                                        - (t424 * t14 + t172 * t97 - s_arm_h_j * t21 * t8)))
+                            - ang_b_dot * p.arm_h_j_com_y * t8
+                            + p.arm_h_j_com_z * ((-(c_arm_h_j * t17 * t4 - t418 * t21 - t173 * t98)
+                                        - (t417 * t14 - c_arm_h_j * t21 * t8 - t172 * t98)
+                                        - (t422 * t97 - c_ang_c * t98 * t8 - t419 * t21))
+                                    - ((t171 * t97 - s_arm_h_j * t14 * t8 - t424 * t21)
+                                            + (t421 * t14 - s_ang_c * t97 * t8 - t420 * t98)
+                                            - (s_arm_h_j * t24 * t4 + t423 * t14 + t170 * t97)))))
+            + p.arm_i_j_mass * (((-ang_b_dot * p.arm_i_mount_y * t8
+                            + (-(p.arm_i_mount_z * t17 * t4 - p.arm_i_mount_z * t8 * t21)
+                                    - (p.arm_i_mount_z * t11 * t14 - p.arm_i_mount_z * t21 * t8))
+                            - ((-p.arm_i_mount_x * t14 * t8 - p.arm_i_mount_x * t11 * t21)
+                                    - (p.arm_i_mount_x * t24 * t4 + p.arm_i_mount_x * t8 * t14)))
+                        + (-(p.arm_i_j_origin_z * t17 * t4 - p.arm_i_j_origin_z * t8 * t21)
+                                - (p.arm_i_j_origin_z * t11 * t14 - p.arm_i_j_origin_z * t21 * t8)))
+                    + (p.arm_i_j_com_y * (((-ang_b_dot * c_arm_i_j * t8 - t425)
+                                    - (t425 + t104 * t101))
+                                + ((-c_ang_c * t104 * t8 - t345 * t21 - t426 * t105)
+                                        - (s_arm_i_j * t17 * t4 + t173 * t104 - t346 * t21)
+                                        - (s_arm_i_j * t11 * t14 + t172 * t104
+                                                - s_arm_i_j * t21 * t8)))
+                            + p.arm_i_j_com_z * ((-(c_arm_i_j * t17 * t4 - t340 * t21 - t173 * t105)
+                                        - (c_arm_i_j * t11 * t14 - c_arm_i_j * t21 * t8
+                                                - t172 * t105)
+                                        - (t426 * t104 - c_ang_c * t105 * t8 - t341 * t21))
+                                    - ((t427 - ang_b_dot * s_arm_i_j * t8) + (t427 - t105 * t101)))
+                            - ((-p.arm_i_j_com_x * t14 * t8 - p.arm_i_j_com_x * t11 * t21)
+                                    - (p.arm_i_j_com_x * t24 * t4 + p.arm_i_j_com_x * t8 * t14))))) / t227;
+}
+
+/// Total mass of the platform and every link, kg.
+#[inline]
+pub fn total_mass(p: &Params) -> f64 {
+    p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass + p.arm_d_j_mass
+        + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass + p.arm_h_j_mass + p.arm_i_j_mass
+}
+
+/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
+#[inline]
+pub fn wheel_loads(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    road: &[f64; CORNERS],
+    road_rate: &[f64; CORNERS],
+    loads: &mut [f64; CORNERS],
+) {
+    let pz = q[2];
+    let ang_b = q[4];
+    let ang_c = q[5];
+    let pz_dot = qd[2];
+    let ang_b_dot = qd[4];
+    let ang_c_dot = qd[5];
+    let h_corner_one = road[0];
+    let h_corner_two = road[1];
+    let hd_corner_one = road_rate[0];
+    let hd_corner_two = road_rate[1];
+    let (s_ang_b, c_ang_b) = sincos(ang_b);
+    let t0 = ang_b_dot * c_ang_b;
+    let t1 = ang_b_dot * s_ang_b;
+    let t2 = c_ang_b * ang_c_dot;
+    let (s_ang_c, c_ang_c) = sincos(ang_c);
+    let t3 = c_ang_b * c_ang_c;
+    let t4 = c_ang_b * s_ang_c;
+    loads[0] = p.corner_one_damping * (hd_corner_one
+            - (pz_dot
+                    + (p.corner_one_point_y * t0
+                            + (-c_ang_c * p.corner_one_point_z * t1
+                                    - s_ang_c * p.corner_one_point_z * t2)
+                            - (c_ang_c * p.corner_one_point_x * t2
+                                    - s_ang_c * p.corner_one_point_x * t1))))
+        + p.corner_one_stiffness * (-(pz
+                    + (s_ang_b * p.corner_one_point_y + p.corner_one_point_z * t3
+                            - p.corner_one_point_x * t4))
+                + p.corner_one_free_length + h_corner_one);
+    loads[1] = p.corner_two_damping * (hd_corner_two
+            - (pz_dot
+                    + (p.corner_two_point_y * t0
+                            + (-c_ang_c * p.corner_two_point_z * t1
+                                    - s_ang_c * p.corner_two_point_z * t2)
+                            - (c_ang_c * p.corner_two_point_x * t2
+                                    - s_ang_c * p.corner_two_point_x * t1))))
+        + p.corner_two_stiffness * (-(pz
+                    + (s_ang_b * p.corner_two_point_y + p.corner_two_point_z * t3
+                            - p.corner_two_point_x * t4))
+                + p.corner_two_free_length + h_corner_two);
 }
 
 /// Inverse dynamics `tau = H qdd + C + G` and its partial derivatives: `dtau_dq[i][j] = ∂tau_i/∂q_j`, `dtau_dqd[i][j] = ∂tau_i/∂qd_j` and `dtau_dqdd = H`, at the road inputs given (parameters of the linearization point, not differentiated). By forward-mode differentiation of the Newton–Euler recursion, sharing its intermediates.
@@ -21940,5 +23347,7 @@ pub fn euler_singularity_margin(q: &[f64; DOF]) -> f64 {
 }
 
 crate::impl_dynamics!(PlainNames, "plain_names");
+
+crate::impl_kinematics!(PlainNames);
 
 crate::impl_linearization!(PlainNames);

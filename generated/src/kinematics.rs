@@ -1,0 +1,154 @@
+//! The task-space trait every generated model implements: named frames, centre of mass, wheel
+//! loads, for controllers and the runtime that are generic over the model.
+
+use crate::Dynamics;
+
+/// Task-space kinematics of a model with `N` coordinates, `R` corners and `F` named frames.
+///
+/// Everything is in inertial axes, as Pinocchio's LOCAL_WORLD_ALIGNED: for frame `f`,
+/// `[v; ω] = J[f] qd` with `v` the velocity of its origin and `ω` its angular velocity, and
+/// `[a; α] = J[f] qdd + J̇[f] qd` with `a` the classical acceleration of its origin.
+pub trait Kinematics<const N: usize, const R: usize, const F: usize>: Dynamics<N, R> {
+    /// Names of the named frames, in the order of the outputs.
+    const FRAME_NAMES: [&'static str; F];
+
+    /// Origin (inertial frame) and axes (inertial coordinates, column `k` is axis `k`) of every
+    /// named frame.
+    fn frame_poses(
+        p: &Self::Params,
+        q: &[f64; N],
+        position: &mut [[f64; 3]; F],
+        rotation: &mut [[[f64; 3]; 3]; F],
+    );
+    /// The 6 x N Jacobian of every named frame.
+    fn frame_jacobians(p: &Self::Params, q: &[f64; N], jacobian: &mut [[[f64; N]; 6]; F]);
+    /// `J qd` of every named frame.
+    fn frame_velocities(
+        p: &Self::Params,
+        q: &[f64; N],
+        qd: &[f64; N],
+        velocity: &mut [[f64; 6]; F],
+    );
+    /// `J̇ qd` of every named frame: its accelerations at `qdd = 0`.
+    fn frame_bias_accelerations(
+        p: &Self::Params,
+        q: &[f64; N],
+        qd: &[f64; N],
+        bias: &mut [[f64; 6]; F],
+    );
+    /// Poses, Jacobians and bias accelerations in one call.
+    #[allow(clippy::too_many_arguments)]
+    fn frame_kinematics(
+        p: &Self::Params,
+        q: &[f64; N],
+        qd: &[f64; N],
+        position: &mut [[f64; 3]; F],
+        rotation: &mut [[[f64; 3]; 3]; F],
+        jacobian: &mut [[[f64; N]; 6]; F],
+        bias: &mut [[f64; 6]; F],
+    );
+    /// Centre of mass of the whole system, its 3 x N Jacobian and `J̇_com qd`.
+    fn center_of_mass(
+        p: &Self::Params,
+        q: &[f64; N],
+        qd: &[f64; N],
+        com: &mut [f64; 3],
+        com_jacobian: &mut [[f64; N]; 3],
+        com_bias: &mut [f64; 3],
+    );
+    /// Total mass, kg.
+    fn total_mass(p: &Self::Params) -> f64;
+    /// Each corner's spring-damper force along the vertical (the wheel's normal load), N.
+    fn wheel_loads(
+        p: &Self::Params,
+        q: &[f64; N],
+        qd: &[f64; N],
+        road: &[f64; R],
+        road_rate: &[f64; R],
+        loads: &mut [f64; R],
+    );
+}
+
+/// Implements [`Kinematics`] for a generated model's type by delegating to the module's free
+/// functions of the same names; every generated module ends with it.
+#[macro_export]
+macro_rules! impl_kinematics {
+    ($model:ident) => {
+        impl $crate::Kinematics<DOF, CORNERS, FRAMES> for $model {
+            const FRAME_NAMES: [&'static str; FRAMES] = FRAME_NAMES;
+
+            fn frame_poses(
+                p: &Params,
+                q: &[f64; DOF],
+                position: &mut [[f64; 3]; FRAMES],
+                rotation: &mut [[[f64; 3]; 3]; FRAMES],
+            ) {
+                frame_poses(p, q, position, rotation)
+            }
+
+            fn frame_jacobians(
+                p: &Params,
+                q: &[f64; DOF],
+                jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
+            ) {
+                frame_jacobians(p, q, jacobian)
+            }
+
+            fn frame_velocities(
+                p: &Params,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                velocity: &mut [[f64; 6]; FRAMES],
+            ) {
+                frame_velocities(p, q, qd, velocity)
+            }
+
+            fn frame_bias_accelerations(
+                p: &Params,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                bias: &mut [[f64; 6]; FRAMES],
+            ) {
+                frame_bias_accelerations(p, q, qd, bias)
+            }
+
+            fn frame_kinematics(
+                p: &Params,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                position: &mut [[f64; 3]; FRAMES],
+                rotation: &mut [[[f64; 3]; 3]; FRAMES],
+                jacobian: &mut [[[f64; DOF]; 6]; FRAMES],
+                bias: &mut [[f64; 6]; FRAMES],
+            ) {
+                frame_kinematics(p, q, qd, position, rotation, jacobian, bias)
+            }
+
+            fn center_of_mass(
+                p: &Params,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                com: &mut [f64; 3],
+                com_jacobian: &mut [[f64; DOF]; 3],
+                com_bias: &mut [f64; 3],
+            ) {
+                center_of_mass(p, q, qd, com, com_jacobian, com_bias)
+            }
+
+            fn total_mass(p: &Params) -> f64 {
+                total_mass(p)
+            }
+
+            fn wheel_loads(
+                p: &Params,
+                q: &[f64; DOF],
+                qd: &[f64; DOF],
+                road: &[f64; CORNERS],
+                road_rate: &[f64; CORNERS],
+                loads: &mut [f64; CORNERS],
+            ) {
+                wheel_loads(p, q, qd, road, road_rate, loads)
+            }
+        }
+    };
+}
