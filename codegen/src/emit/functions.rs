@@ -343,7 +343,7 @@ fn task_space_specs(d: &Derivation) -> Vec<FunctionSpec> {
         },
         FunctionSpec {
             name: "wheel_loads",
-            doc: "Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.",
+            doc: "Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.",
             inputs: &[Coordinates, Speeds, Road, RoadRate],
             outputs: vec![Output::Array {
                 name: "loads",

@@ -25,7 +25,7 @@
 //   wheel_loads                      0 add     0 mul   0 div   0 sin/cos
 //   inverse_dynamics_derivatives    12 add    25 mul   0 div   2 sin/cos
 //   forward_dynamics_derivatives    17 add    41 mul   2 div   2 sin/cos
-// Content sha256: d7edffe25b7276f41f4f340fdde45a4590d6cb53fdaf6940f86ce450695caef8
+// Content sha256: 1bd85fa873acc03e3a15c99b7b7069dd860f96b91c27c405c8539fa4cd268f7a
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin, sincos};
@@ -394,7 +394,7 @@ pub fn total_mass(p: &Params) -> f64 {
     p.cart_x_mass + p.cart_theta_mass
 }
 
-/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
+/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
 #[inline]
 pub fn wheel_loads(
     _p: &Params,

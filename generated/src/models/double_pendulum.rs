@@ -25,7 +25,7 @@
 //   wheel_loads                      0 add     0 mul   0 div   0 sin/cos
 //   inverse_dynamics_derivatives    32 add    59 mul   0 div   4 sin/cos
 //   forward_dynamics_derivatives    46 add    89 mul   2 div   4 sin/cos
-// Content sha256: de7138fc47b91e2c912098dc496751e06e469abca33c88f08f8cddc8554ca71c
+// Content sha256: 4416fc979960754ea40394db3105d16be2e11490082ef45815becfa446ceb34b
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -499,7 +499,7 @@ pub fn total_mass(p: &Params) -> f64 {
     p.arm_q1_mass + p.arm_q2_mass
 }
 
-/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
+/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
 #[inline]
 pub fn wheel_loads(
     _p: &Params,

@@ -25,7 +25,7 @@
 //   wheel_loads                     24 add    33 mul   0 div   4 sin/cos
 //   inverse_dynamics_derivatives  6265 add  7529 mul   0 div  24 sin/cos
 //   forward_dynamics_derivatives 10661 add 12675 mul  15 div  24 sin/cos
-// Content sha256: 3697b8a364160822779294ab36cb0e89fc4f7d87d0b7841b092dca5098c1c4d9
+// Content sha256: 8b4cf1b917bd4adc7103b5a81ad84e241a2b526928852493c4673c657069ee20
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `hostile_names` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -7785,7 +7785,7 @@ pub fn total_mass(p: &Params) -> f64 {
         + p.deflection_front_mass
 }
 
-/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
+/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
 #[inline]
 pub fn wheel_loads(
     p: &Params,

@@ -23,7 +23,7 @@
 //   center_of_mass               0 add     7 mul   5 div   2 sin/cos
 //   total_mass                   0 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                  0 add     0 mul   0 div   0 sin/cos
-// Content sha256: a8e11f89657bc6a4bdd578e7d6de94bd98bdcdffab40b3612c78f63a0871e744
+// Content sha256: 0c1bf90e1b7a5a12f8ae223543b75dbb9666ea998c249ca48f12c75c92e8cd22
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sin, sincos};
@@ -321,7 +321,7 @@ pub fn total_mass(p: &Params) -> f64 {
     p.arm_q_mass
 }
 
-/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
+/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
 #[inline]
 pub fn wheel_loads(
     _p: &Params,

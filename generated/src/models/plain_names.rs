@@ -25,7 +25,7 @@
 //   wheel_loads                     24 add    33 mul   0 div   4 sin/cos
 //   inverse_dynamics_derivatives  6265 add  7529 mul   0 div  24 sin/cos
 //   forward_dynamics_derivatives 10661 add 12675 mul  15 div  24 sin/cos
-// Content sha256: 58f3d47a34ff7a4696d25555584b358e7e08c4395ff35a6ef7272c8e0312adfc
+// Content sha256: db261c5ca838c32807022169074d56c047dabe0a24722bf45f9eb715b65256be
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `plain_names` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -7718,7 +7718,7 @@ pub fn total_mass(p: &Params) -> f64 {
         + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass + p.arm_h_j_mass + p.arm_i_j_mass
 }
 
-/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
+/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
 #[inline]
 pub fn wheel_loads(
     p: &Params,

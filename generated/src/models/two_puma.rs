@@ -25,7 +25,7 @@
 //   wheel_loads                     48 add    61 mul   0 div   4 sin/cos
 //   inverse_dynamics_derivatives  3284 add  4393 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  6229 add  7842 mul  12 div  18 sin/cos
-// Content sha256: 75d22a36e439daea73ac8af2e60763f386eb87bd121a0f8f0dc082f6136bf18e
+// Content sha256: 3dc7a484393a931cf014277857057d473a403428b993960eefeb9ba41b93bef7
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -6077,7 +6077,7 @@ pub fn total_mass(p: &Params) -> f64 {
         + p.a2_q3_mass
 }
 
-/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
+/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
 #[inline]
 pub fn wheel_loads(
     p: &Params,

@@ -25,7 +25,7 @@
 //   wheel_loads                     38 add    21 mul   0 div   4 sin/cos
 //   inverse_dynamics_derivatives  2744 add  3244 mul   0 div  18 sin/cos
 //   forward_dynamics_derivatives  5680 add  6669 mul  12 div  18 sin/cos
-// Content sha256: d0bac2fb20626c7ffaa728788616e1058479f24bd70200540a7f2a5b865be0de
+// Content sha256: 31023f4a12fe770b9683f9c6ac48317b053e4b6d416830de7711d93a9c8bc16f
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
 use crate::math::{cos, sincos};
@@ -5086,7 +5086,7 @@ pub fn total_mass(_p: &Params) -> f64 {
     3360.0
 }
 
-/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform up. A load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
+/// Force of each corner's spring-damper on the platform along the vertical, `K δ + C δ̇` with the deflection `δ = l0 - (z - h)` (paper eqs 15-18): the wheel's normal load, N, positive while the spring pushes the platform upwards; a load that falls to zero or below means the wheel has left the ground, where the linear spring model no longer holds.
 #[inline]
 pub fn wheel_loads(
     _p: &Params,

@@ -193,7 +193,7 @@ pub fn simulate<M: Dynamics<N, R>, const N: usize, const R: usize>(
                 {
                     written = out.write_all(csv_line(&row).as_bytes());
                 }
-                if index % stride == 0 {
+                if index.is_multiple_of(stride) {
                     rows.push(row);
                 }
                 index += 1;
