@@ -55,6 +55,8 @@ fn as_foreign_module(source: &str) -> String {
             "generated::impl_linearization!",
         )
         .replace("crate::Linearization", "generated::Linearization")
+        .replace("crate::impl_kinematics!", "generated::impl_kinematics!")
+        .replace("crate::Kinematics", "generated::Kinematics")
         .replace("crate::Parameters", "generated::Parameters")
 }
 

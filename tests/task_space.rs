@@ -4,8 +4,8 @@
 //! against Newton's law for the whole system, and two_puma's tool frames at `q = 0` against the
 //! arm's lengths.
 
+use generated::Kinematics;
 use generated::models::{double_pendulum, two_puma, two_puma_baked};
-use generated::{Dynamics, Kinematics};
 use verification::Rng;
 
 /// A state away from the Euler singularity, with the platform near its rest height.
@@ -64,8 +64,8 @@ where
             let v = jqd(&jacobian[f]);
             // Linear: the origin's velocity. Angular: ω× = Ṙ Rᵀ.
             let mut expected = [0.0; 6];
-            for i in 0..3 {
-                expected[i] = (ahead.0[f][i] - behind.0[f][i]) / (2.0 * h);
+            for (i, e) in expected.iter_mut().enumerate().take(3) {
+                *e = (ahead.0[f][i] - behind.0[f][i]) / (2.0 * h);
             }
             let r_dot: [[f64; 3]; 3] = std::array::from_fn(|i| {
                 std::array::from_fn(|j| (ahead.1[f][i][j] - behind.1[f][i][j]) / (2.0 * h))

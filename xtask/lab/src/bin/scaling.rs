@@ -121,6 +121,8 @@ fn evaluate_ours(root: &Path, members: &[Member]) -> Result<Vec<(String, f64)>> 
             .replace("crate::math::", "crate::trig::")
             .replace("crate::Dynamics", "generated::Dynamics")
             .replace("crate::impl_dynamics!", "generated::impl_dynamics!")
+            .replace("crate::impl_kinematics!", "generated::impl_kinematics!")
+            .replace("crate::Kinematics", "generated::Kinematics")
             .replace("crate::Parameters", "generated::Parameters")
             .replace("#![doc", "#![allow(clippy::all, unused)]\n#![doc");
         std::fs::write(dir.join(format!("src/{}.rs", m.name)), source)?;
