@@ -234,3 +234,118 @@ fn derivatives_match_pinocchio() {
         assert!(worst.iter().all(|&w| w < DERIVATIVE_TOLERANCE), "{worst:?}");
     }
 }
+
+/// The task-space functions against Pinocchio's oMf, getFrameJacobian(LOCAL_WORLD_ALIGNED),
+/// getFrameClassicalAcceleration at qdd = 0, centerOfMass, jacobianCenterOfMass and
+/// computeTotalMass, and the wheel loads against the springs and dampers of the golden data;
+/// returns the largest normwise relative deviation of each of poses, Jacobians, bias
+/// accelerations, centre of mass (with Jacobian and bias), total mass and wheel loads.
+fn task_space_deviation<M, const N: usize, const R: usize, const F: usize>(name: &str) -> [f64; 6]
+where
+    M: generated::Kinematics<N, R, F>,
+{
+    let data = golden(name);
+    let p = M::Params::default();
+    let mut worst = [0.0f64; 6];
+    let mut states = 0;
+    for s in &data.states {
+        let Some(want) = &s.task_space else { continue };
+        states += 1;
+        assert_eq!(want.frames.len(), F, "{name}: frames");
+        let q: [f64; N] = array(&s.q, "q");
+        let qd: [f64; N] = array(&s.qd, "qd");
+        let road: [f64; R] = array(&s.road, "road");
+        let road_rate: [f64; R] = array(&s.road_rate, "road_rate");
+        let (mut position, mut rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
+        let (mut jacobian, mut bias) = ([[[0.0; N]; 6]; F], [[0.0; 6]; F]);
+        M::frame_kinematics(
+            &p,
+            &q,
+            &qd,
+            &mut position,
+            &mut rotation,
+            &mut jacobian,
+            &mut bias,
+        );
+        for (f, frame) in want.frames.iter().enumerate() {
+            let pose: Vec<f64> = position[f]
+                .iter()
+                .chain(rotation[f].as_flattened())
+                .copied()
+                .collect();
+            let wanted: Vec<f64> = frame
+                .position
+                .iter()
+                .chain(frame.rotation.concat().iter())
+                .copied()
+                .collect();
+            worst[0] = worst[0].max(relative_deviation(&pose, &wanted));
+            worst[1] = worst[1].max(relative_deviation(
+                jacobian[f].as_flattened(),
+                &frame.jacobian.concat(),
+            ));
+            worst[2] = worst[2].max(relative_deviation(&bias[f], &frame.bias));
+        }
+        let (mut com, mut com_jacobian, mut com_bias) = ([0.0; 3], [[0.0; N]; 3], [0.0; 3]);
+        M::center_of_mass(&p, &q, &qd, &mut com, &mut com_jacobian, &mut com_bias);
+        worst[3] = worst[3]
+            .max(relative_deviation(&com, &want.com))
+            .max(relative_deviation(
+                com_jacobian.as_flattened(),
+                &want.com_jacobian.concat(),
+            ))
+            .max(relative_deviation(&com_bias, &want.com_bias));
+        worst[4] = worst[4].max(relative_deviation(&[M::total_mass(&p)], &[want.total_mass]));
+        let mut loads = [0.0; R];
+        M::wheel_loads(&p, &q, &qd, &road, &road_rate, &mut loads);
+        worst[5] = worst[5].max(relative_deviation(&loads, &want.wheel_loads));
+    }
+    assert!(
+        states >= 20,
+        "{name}: only {states} golden states with the task space"
+    );
+    println!(
+        "{name} task space vs {} ({states} states): poses {:.1e}, Jacobians {:.1e}, J̇ qd {:.1e}, centre of mass {:.1e}, total mass {:.1e}, wheel loads {:.1e}",
+        data.reference, worst[0], worst[1], worst[2], worst[3], worst[4], worst[5]
+    );
+    worst
+}
+
+#[test]
+fn task_space_matches_pinocchio() {
+    let all = [
+        task_space_deviation::<
+            two_puma::TwoPuma,
+            { two_puma::DOF },
+            { two_puma::CORNERS },
+            { two_puma::FRAMES },
+        >("two_puma"),
+        task_space_deviation::<
+            two_puma_baked::TwoPumaBaked,
+            { two_puma_baked::DOF },
+            { two_puma_baked::CORNERS },
+            { two_puma_baked::FRAMES },
+        >("two_puma_baked"),
+        task_space_deviation::<
+            pendulum::Pendulum,
+            { pendulum::DOF },
+            { pendulum::CORNERS },
+            { pendulum::FRAMES },
+        >("pendulum"),
+        task_space_deviation::<
+            double_pendulum::DoublePendulum,
+            { double_pendulum::DOF },
+            { double_pendulum::CORNERS },
+            { double_pendulum::FRAMES },
+        >("double_pendulum"),
+        task_space_deviation::<
+            cart_pole::CartPole,
+            { cart_pole::DOF },
+            { cart_pole::CORNERS },
+            { cart_pole::FRAMES },
+        >("cart_pole"),
+    ];
+    for worst in all {
+        assert!(worst.iter().all(|&w| w < 1e-12), "{worst:?}");
+    }
+}

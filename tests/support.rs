@@ -48,6 +48,40 @@ pub struct GoldenState {
     /// The derivatives at this state, for the first states of models with `derivatives = true`.
     #[serde(default)]
     pub derivatives: Option<GoldenDerivatives>,
+    /// The task space at this state, for the first states.
+    #[serde(default)]
+    pub task_space: Option<GoldenTaskSpace>,
+}
+
+/// Pinocchio's task space at one state: frames (oMf, LOCAL_WORLD_ALIGNED Jacobian, classical
+/// acceleration at qdd = 0), centre of mass, total mass, and the suspension's wheel loads.
+#[derive(Deserialize)]
+pub struct GoldenTaskSpace {
+    /// The model's frames in order.
+    pub frames: Vec<GoldenFrame>,
+    /// Centre of mass.
+    pub com: Vec<f64>,
+    /// Its acceleration at `qdd = 0`.
+    pub com_bias: Vec<f64>,
+    /// Its Jacobian, 3 x N.
+    pub com_jacobian: Vec<Vec<f64>>,
+    /// Total mass.
+    pub total_mass: f64,
+    /// Each corner's `K δ + C δ̇`.
+    pub wheel_loads: Vec<f64>,
+}
+
+/// One frame of [`GoldenTaskSpace`].
+#[derive(Deserialize)]
+pub struct GoldenFrame {
+    /// Origin in the inertial frame.
+    pub position: Vec<f64>,
+    /// Axes in inertial coordinates.
+    pub rotation: Vec<Vec<f64>>,
+    /// 6 x N, linear rows first.
+    pub jacobian: Vec<Vec<f64>>,
+    /// Classical linear acceleration and angular acceleration at `qdd = 0`.
+    pub bias: Vec<f64>,
 }
 
 /// Partial derivatives of the inverse dynamics (at `qdd`) and the forward dynamics (at `tau`),

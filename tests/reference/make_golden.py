@@ -10,6 +10,11 @@ Rigid-body terms come from Pinocchio (crba, nonLinearEffects, computeGeneralized
 springs and dampers are added from their definitions (paper eqs 15-18) through the Jacobians of
 the corner points.
 
+The first TASK_STATES states also carry the task space: every [[frame]]'s placement (oMf), its
+Jacobian (LOCAL_WORLD_ALIGNED) and classical acceleration at qdd = 0, the centre of mass with its
+Jacobian and acceleration at qdd = 0 (centerOfMass, jacobianCenterOfMass), the total mass, and the
+wheel loads (each corner's spring-damper force K d + C d').
+
 For models with `derivatives = true`, the first DERIVATIVE_STATES states also carry the partial
 derivatives of the inverse and forward dynamics: Pinocchio's computeRNEADerivatives and
 computeABADerivatives for the rigid body, plus the suspension's, written out from its
@@ -33,6 +38,9 @@ import pinocchio as pin
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 STATES = 120
 DERIVATIVE_STATES = 24
+TASK_STATES = 24
+# Checked against their twin under plain names (tests/names.rs), not against Pinocchio.
+SKIP = {"hostile_names", "plain_names"}
 SEED = 2011
 
 
@@ -79,7 +87,20 @@ def build(spec):
             link = joint["link"]
             model.appendBodyToJoint(jid, inertia(link["mass"], link["com"], link["inertia"]), pin.SE3.Identity())
             parent, placement = jid, pin.SE3.Identity()
-    return model, base, corners
+    frames = []
+    for f in spec.get("frame", []):
+        if f.get("body") == "platform":
+            parent, mount = base, pin.SE3.Identity()
+        else:
+            arm = next(a for a in spec["arm"] if a["name"] == f["arm"])
+            if "joint" in f:
+                parent, mount = model.getJointId(f"{arm['name']}_{f['joint']}"), pin.SE3.Identity()
+            else:
+                parent = base
+                mount = pin.SE3(rotation(arm.get("mount_rpy")), np.asarray(arm["mount"], dtype=float))
+        placement = mount * pin.SE3(rotation(f.get("rpy")), np.asarray(f.get("position", [0, 0, 0]), dtype=float))
+        frames.append(model.addFrame(pin.Frame(f["name"], parent, placement, pin.FrameType.OP_FRAME)))
+    return model, base, corners, frames
 
 
 def random_state(rng, model, has_platform, n_corners):
@@ -113,6 +134,7 @@ def evaluate(model, data, base, corners, q, qd, road, road_rate):
     T = pin.computeKineticEnergy(model, data, q, qd)
     U = pin.computePotentialEnergy(model, data, q)
     D = 0.0
+    loads = []
     pin.forwardKinematics(model, data, q, qd)
     pin.updateFramePlacements(model, data)
     for i, (fid, corner) in enumerate(corners):
@@ -125,6 +147,7 @@ def evaluate(model, data, base, corners, q, qd, road, road_rate):
         C += corner["damping"] * deflection_rate * (-Jz)
         U += 0.5 * corner["stiffness"] * deflection**2
         D += 0.5 * corner["damping"] * deflection_rate**2
+        loads.append(corner["stiffness"] * deflection + corner["damping"] * deflection_rate)
     if base:
         Jb = pin.computeJointJacobian(model, data, q, base)
         # computeJointJacobian is in the joint's LOCAL frame: rotate both halves to the world.
@@ -132,7 +155,34 @@ def evaluate(model, data, base, corners, q, qd, road, road_rate):
         Jb = np.vstack([R @ Jb[:3], R @ Jb[3:]])
     else:
         Jb = np.zeros((6, model.nv))
-    return H, C, G, Jb, T, U, D
+    return H, C, G, Jb, T, U, D, loads
+
+
+def task_space(model, data, frames, q, qd):
+    """Every frame's placement, Jacobian and classical acceleration at qdd = 0, and the centre of
+    mass with its Jacobian and acceleration at qdd = 0, all in inertial axes."""
+    zero = np.zeros(model.nv)
+    pin.forwardKinematics(model, data, q, qd, zero)
+    pin.updateFramePlacements(model, data)
+    out = {"frames": []}
+    for fid in frames:
+        J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        pin.forwardKinematics(model, data, q, qd, zero)
+        a = pin.getFrameClassicalAcceleration(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        placement = data.oMf[fid]
+        out["frames"].append({
+            "position": placement.translation.tolist(),
+            "rotation": placement.rotation.tolist(),
+            "jacobian": np.asarray(J).reshape(6, model.nv).tolist(),
+            "bias": np.concatenate([a.linear, a.angular]).tolist(),
+        })
+    pin.centerOfMass(model, data, q, qd, zero)
+    out["com"] = data.com[0].tolist()
+    out["com_bias"] = data.acom[0].tolist()
+    # A 3 x 1 matrix comes back from Eigen as a vector: reshape.
+    out["com_jacobian"] = np.asarray(pin.jacobianCenterOfMass(model, data, q)).reshape(3, model.nv).tolist()
+    out["total_mass"] = pin.computeTotalMass(model)
+    return out
 
 
 def corner_height_gradient(model, data, fid, q):
@@ -195,16 +245,16 @@ def main():
     out_dir = ROOT / "tests" / "golden"
     out_dir.mkdir(parents=True, exist_ok=True)
     for path in sorted((ROOT / "models").glob("*.toml")):
-        if "." in path.stem:
+        if "." in path.stem or path.stem in SKIP:
             continue
         spec = tomllib.loads(path.read_text())
-        model, base, corners = build(spec)
+        model, base, corners, frames = build(spec)
         data = model.createData()
         rng = np.random.default_rng(SEED)
         states = []
         for _ in range(STATES):
             q, qd, road, road_rate = random_state(rng, model, bool(spec.get("platform")), len(corners))
-            H, C, G, Jb, T, U, D = evaluate(model, data, base, corners, q, qd, road, road_rate)
+            H, C, G, Jb, T, U, D, loads = evaluate(model, data, base, corners, q, qd, road, road_rate)
             qdd = rng.normal(0.0, 1.0, model.nv)
             tau = rng.normal(0.0, 100.0, model.nv)
             rigid = pin.nonLinearEffects(model, data, q, qd)
@@ -217,6 +267,9 @@ def main():
                 "qdd": qdd.tolist(), "inverse_dynamics": inverse.tolist(),
                 "tau": tau.tolist(), "forward_dynamics": forward.tolist(),
             }
+            if len(states) < TASK_STATES:
+                state["task_space"] = task_space(model, data, frames, q, qd)
+                state["task_space"]["wheel_loads"] = loads
             if spec.get("derivatives") and len(states) < DERIVATIVE_STATES:
                 state["derivatives"] = derivatives(model, data, corners, q, qd, qdd, tau, road, road_rate)
             states.append(state)
