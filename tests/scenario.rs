@@ -465,3 +465,51 @@ q = { arm_q = 0.3 }
     assert!(report.rows.len() <= lab::run::KEPT_ROWS);
     assert_eq!(report.rows[1][0], 3.0 * 5e-6);
 }
+
+#[test]
+fn a_run_reports_the_tool_positions_and_wheel_loads_and_warns_when_a_wheel_lifts() {
+    let report = run_file("models/two_puma.paper.toml");
+    for column in [
+        "a1_tool_x",
+        "a2_tool_z",
+        "load_front_left",
+        "load_rear_right",
+    ] {
+        assert!(
+            report.columns.iter().any(|c| c == column),
+            "{:?}",
+            report.columns
+        );
+    }
+    // The paper's road lifts every wheel off in the linear model, and the run says so.
+    assert_eq!(report.warnings.len(), 4, "{:?}", report.warnings);
+    assert!(
+        report.warnings[3].contains("corner `rear_right` reached zero by t = "),
+        "{:?}",
+        report.warnings
+    );
+}
+
+#[test]
+fn on_flat_ground_the_wheels_carry_the_weight_at_the_start_and_stay_down() {
+    let root = verification::root();
+    let text = std::fs::read_to_string(root.join("models/two_puma.paper.toml")).unwrap();
+    let flat: String = text
+        .lines()
+        .filter(|l| !l.contains("kind = \"sinusoid\", amplitude = 0.") || l.starts_with("a"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(!flat.contains("front_left = {"), "the road is removed");
+    let scenario = Scenario::parse(flat, "flat.toml").unwrap();
+    let report = simulation::run(&scenario, &root.join("models"), false).unwrap();
+    let start: f64 = ["front_left", "front_right", "rear_left", "rear_right"]
+        .iter()
+        .map(|c| report.column(&format!("load_{c}")).unwrap()[0])
+        .sum();
+    let weight = (3000.0 + 2.0 * 180.0) * 9.81;
+    assert!(
+        (start - weight).abs() < 1e-6 * weight,
+        "{start} vs {weight}"
+    );
+    assert!(report.warnings.is_empty(), "{:?}", report.warnings);
+}

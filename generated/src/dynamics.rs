@@ -110,7 +110,9 @@ pub trait ModelVisitor {
     /// What the visit returns.
     type Output;
     /// Called with the chosen model.
-    fn visit<M: Dynamics<N, R>, const N: usize, const R: usize>(self) -> Self::Output;
+    fn visit<M: crate::Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
+        self,
+    ) -> Self::Output;
 }
 
 /// Implements [`Dynamics`] for a generated model's type by delegating every method to the free

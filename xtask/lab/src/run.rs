@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, anyhow};
 use generated::runtime::{Applied, Simulator, State, static_equilibrium};
-use generated::{Dynamics, ModelVisitor, Parameters};
+use generated::{Dynamics, Kinematics, ModelVisitor, Parameters};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::scenario::{Load, Resolved, Scenario, Start};
@@ -14,14 +14,19 @@ use crate::scenario::{Load, Resolved, Scenario, Start};
 /// The outcome of a run: a table of samples and what it took.
 #[derive(Clone, Debug)]
 pub struct Report {
-    /// Column names: `t`, every coordinate, every `<coordinate>_rate`, then `tau_<coordinate>`
-    /// for every prescribed coordinate (the generalized force it needs).
+    /// Column names: `t`, every coordinate, every `<coordinate>_rate`, `tau_<coordinate>` for
+    /// every prescribed coordinate (the generalized force it needs), `<frame>_x`, `_y`, `_z` for
+    /// every named frame (its origin, inertial frame), then `load_<corner>` for every corner
+    /// (the wheel's normal load).
     pub columns: Vec<String>,
     /// One row per `stride`-th output sample (every sample of a run of at most
     /// [`KEPT_ROWS`]); the CSV a run streams has every one.
     pub rows: Vec<Vec<f64>>,
     /// How many samples each row of `rows` stands for.
     pub stride: usize,
+    /// What the run noticed and the user must know: a wheel load that reached zero (the wheel
+    /// left the ground), with the corner and the time.
+    pub warnings: Vec<String>,
     /// The initial coordinates (the static equilibrium when the scenario asks for one).
     pub initial: Vec<f64>,
     /// Accepted integrator steps.
@@ -100,14 +105,16 @@ struct Run<'a, 'w> {
 impl ModelVisitor for Run<'_, '_> {
     type Output = Result<Report>;
 
-    fn visit<M: Dynamics<N, R>, const N: usize, const R: usize>(self) -> Result<Report> {
+    fn visit<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
+        self,
+    ) -> Result<Report> {
         let resolved: Resolved<N, R> = self.scenario.resolve(
             &M::COORDINATES,
             &M::CORNER_NAMES,
             M::Params::NAMES,
             &self.base,
         )?;
-        simulate::<M, N, R>(&resolved, self.progress, self.csv)
+        simulate::<M, N, R, F>(&resolved, self.progress, self.csv)
     }
 }
 
@@ -128,7 +135,7 @@ fn applied<const N: usize>(forces: &[crate::scenario::Force], t: f64) -> Applied
 }
 
 /// Runs a resolved scenario on `M`.
-pub fn simulate<M: Dynamics<N, R>, const N: usize, const R: usize>(
+pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
     scenario: &Resolved<N, R>,
     progress: bool,
     mut csv: Option<&mut dyn std::io::Write>,
@@ -157,6 +164,12 @@ pub fn simulate<M: Dynamics<N, R>, const N: usize, const R: usize>(
             .iter()
             .map(|&i| format!("tau_{}", M::COORDINATES[i])),
     );
+    for frame in M::FRAME_NAMES {
+        columns.extend(["x", "y", "z"].map(|axis| format!("{frame}_{axis}")));
+    }
+    columns.extend(M::CORNER_NAMES.iter().map(|c| format!("load_{c}")));
+    let (params, road) = (sim.params.clone(), scenario.road.clone());
+    let mut lifted: [Option<f64>; R] = [None; R];
 
     let samples = (scenario.duration / scenario.interval).ceil() as u64;
     let stride = (samples as usize + 1).div_ceil(KEPT_ROWS).max(1);
@@ -188,6 +201,20 @@ pub fn simulate<M: Dynamics<N, R>, const N: usize, const R: usize>(
                         .iter()
                         .map(|&i| sample.evaluation.prescribed_forces[i]),
                 );
+                let (q, qd) = (&sample.state.q, &sample.state.qd);
+                let (mut position, mut rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
+                M::frame_poses(&params, q, &mut position, &mut rotation);
+                row.extend(position.iter().flatten());
+                let at_t = road.clone().map(|r| r.height_and_rate(sample.t));
+                let (heights, rates) = (at_t.map(|h| h.0), at_t.map(|h| h.1));
+                let mut loads = [0.0; R];
+                M::wheel_loads(&params, q, qd, &heights, &rates, &mut loads);
+                row.extend(loads);
+                for (first, load) in lifted.iter_mut().zip(loads) {
+                    if load <= 0.0 && first.is_none() {
+                        *first = Some(sample.t);
+                    }
+                }
                 if let Some(out) = csv.as_mut()
                     && written.is_ok()
                 {
@@ -204,6 +231,13 @@ pub fn simulate<M: Dynamics<N, R>, const N: usize, const R: usize>(
         .map_err(|e| anyhow!("the simulation stopped: {e}"))?;
     bar.finish_and_clear();
     written.context("writing the CSV")?;
+    let warnings = lifted
+        .iter()
+        .zip(M::CORNER_NAMES)
+        .filter_map(|(t, corner)| {
+            t.map(|t| format!("the wheel load at corner `{corner}` reached zero by t = {t} s (the first output sample where it is not positive): the wheel has left the ground, and the linear spring model pulls it back down, which a real wheel cannot do"))
+        })
+        .collect();
     if let Some(out) = csv.as_mut() {
         out.flush().context("writing the CSV")?;
     }
@@ -211,6 +245,7 @@ pub fn simulate<M: Dynamics<N, R>, const N: usize, const R: usize>(
         columns,
         rows,
         stride,
+        warnings,
         initial: initial.q.to_vec(),
         steps: run.steps,
         wall: start.elapsed(),
@@ -340,6 +375,57 @@ pub fn plot_report(report: &Report, model: &codegen::Model, out: &Path) -> Resul
             "Generalized forces of the prescribed coordinates",
             "time (s)",
             "torque (N m) or force (N)",
+            &series,
+        )?;
+        written.push(path);
+    }
+    let frames: Vec<&str> = report
+        .columns
+        .iter()
+        .filter_map(|c| c.strip_suffix("_x"))
+        .filter(|f| report.columns.iter().any(|c| *c == format!("{f}_z")))
+        .filter(|f| model.frames.iter().any(|m| m.name == *f))
+        .collect();
+    if !frames.is_empty() {
+        let mut series = Vec::new();
+        for f in &frames {
+            let x = report.column(&format!("{f}_x"))?;
+            let z = report.column(&format!("{f}_z"))?;
+            series.push(Series {
+                label: f,
+                points: x.into_iter().zip(z).collect(),
+            });
+        }
+        let path = out.join("frame_paths.png");
+        line_plot(
+            &path,
+            "Paths of the named frames, side view",
+            "x (m)",
+            "z (m)",
+            &series,
+        )?;
+        written.push(path);
+    }
+    let load_columns: Vec<&String> = report
+        .columns
+        .iter()
+        .filter(|c| c.starts_with("load_"))
+        .collect();
+    if !load_columns.is_empty() {
+        let mut series = Vec::new();
+        for c in &load_columns {
+            let points = t.iter().copied().zip(report.column(c)?).collect();
+            series.push(Series {
+                label: c.trim_start_matches("load_"),
+                points,
+            });
+        }
+        let path = out.join("wheel_loads.png");
+        line_plot(
+            &path,
+            "Wheel loads (spring-damper force along the vertical)",
+            "time (s)",
+            "load (N)",
             &series,
         )?;
         written.push(path);

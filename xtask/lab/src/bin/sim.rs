@@ -102,6 +102,9 @@ fn simulate(
         }
     };
     std::fs::rename(&partial, out.join("trajectory.csv"))?;
+    for warning in &report.warnings {
+        eprintln!("warning: {warning}");
+    }
     let plots = lab::run::plot_report(&report, &generated.model, &out)?;
     summarize(&report, &generated.model);
     println!("wrote {}", out.join("trajectory.csv").display());
