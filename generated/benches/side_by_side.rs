@@ -5,8 +5,8 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use generated::Linearization;
 use generated::models::{two_puma, two_puma_baked};
+use generated::{Kinematics, Linearization};
 
 const STATES: usize = 16;
 
@@ -42,7 +42,7 @@ fn states() -> Vec<([f64; 12], [f64; 12])> {
         .collect()
 }
 
-fn time_model<M: Linearization<12, 4>>(label: &str) {
+fn time_model<M: Linearization<12, 4> + Kinematics<12, 4, 2>>(label: &str) {
     let p = M::Params::default();
     // Called through function pointers, as a library's functions are: no call is inlined into
     // its timing loop, so the times do not depend on how the compiler lays out each loop.
@@ -94,6 +94,32 @@ fn time_model<M: Linearization<12, 4>>(label: &str) {
         &mut Matrix,
         &mut Matrix,
     ) = black_box(M::forward_dynamics_derivatives);
+    type Positions = [[f64; 3]; 2];
+    type Rotations = [[[f64; 3]; 3]; 2];
+    type Jacobians = [[[f64; 12]; 6]; 2];
+    type Biases = [[f64; 6]; 2];
+    let frame_poses: fn(&M::Params, &Vector, &mut Positions, &mut Rotations) =
+        black_box(M::frame_poses);
+    let frame_jacobians: fn(&M::Params, &Vector, &mut Jacobians) = black_box(M::frame_jacobians);
+    #[allow(clippy::type_complexity)]
+    let frame_kinematics: fn(
+        &M::Params,
+        &Vector,
+        &Vector,
+        &mut Positions,
+        &mut Rotations,
+        &mut Jacobians,
+        &mut Biases,
+    ) = black_box(M::frame_kinematics);
+    #[allow(clippy::type_complexity)]
+    let center_of_mass: fn(
+        &M::Params,
+        &Vector,
+        &Vector,
+        &mut [f64; 3],
+        &mut [[f64; 12]; 3],
+        &mut [f64; 3],
+    ) = black_box(M::center_of_mass);
     let s = states();
     let (road, rate) = ([0.01, -0.02, 0.015, 0.0], [0.1, 0.2, -0.1, 0.0]);
     let (mut h, mut c, mut g, mut out) = ([[0.0; 12]; 12], [0.0; 12], [0.0; 12], [0.0; 12]);
@@ -223,6 +249,59 @@ fn time_model<M: Linearization<12, 4>>(label: &str) {
                 &mut d3,
             );
             black_box((&out, &d1, &d2, &d3));
+        }),
+    );
+    let (mut position, mut rotation) = ([[0.0; 3]; 2], [[[0.0; 3]; 3]; 2]);
+    let (mut jacobian, mut bias) = ([[[0.0; 12]; 6]; 2], [[0.0; 6]; 2]);
+    report(
+        "frame_poses",
+        median_ns(|i| {
+            frame_poses(
+                black_box(&p),
+                black_box(&s[i % STATES].0),
+                &mut position,
+                &mut rotation,
+            );
+            black_box((&position, &rotation));
+        }),
+    );
+    report(
+        "frame_jacobians",
+        median_ns(|i| {
+            frame_jacobians(black_box(&p), black_box(&s[i % STATES].0), &mut jacobian);
+            black_box(&jacobian);
+        }),
+    );
+    report(
+        "frame_kinematics",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            frame_kinematics(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                &mut position,
+                &mut rotation,
+                &mut jacobian,
+                &mut bias,
+            );
+            black_box((&position, &rotation, &jacobian, &bias));
+        }),
+    );
+    let (mut com, mut com_jacobian, mut com_bias) = ([0.0; 3], [[0.0; 12]; 3], [0.0; 3]);
+    report(
+        "center_of_mass",
+        median_ns(|i| {
+            let (q, qd) = &s[i % STATES];
+            center_of_mass(
+                black_box(&p),
+                black_box(q),
+                black_box(qd),
+                &mut com,
+                &mut com_jacobian,
+                &mut com_bias,
+            );
+            black_box((&com, &com_jacobian, &com_bias));
         }),
     );
 }

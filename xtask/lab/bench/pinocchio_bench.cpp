@@ -6,11 +6,18 @@
 //   pinocchio_bench MODEL.txt chain|freeflyer
 //
 // Prints "name nanoseconds" lines: crba, nle, crba_nle, aba, rnea, rnea_derivatives,
-// aba_derivatives.
+// aba_derivatives, and for the model's named frames frame_poses (forwardKinematics +
+// updateFramePlacements), frame_jacobians (computeFrameJacobian per frame), frame_kinematics
+// (forwardKinematics with qdd = 0 + updateFramePlacements + computeJointJacobians +
+// getFrameJacobian and getFrameClassicalAcceleration per frame) and com_jacobian
+// (jacobianCenterOfMass).
 
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/aba-derivatives.hpp>
+#include <pinocchio/algorithm/center-of-mass.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
@@ -48,9 +55,11 @@ static JointModel axis_joint(const std::string& kind, const Eigen::Vector3d& axi
 }
 
 // Records: "gravity gx gy gz", "platform mass I(9) euler", "arm mount(3) R(9)",
-// "joint kind axis(3) origin(3) R(9) mass com(3) I(9)".
-static Model build(const std::string& path, bool freeflyer) {
+// "joint kind axis(3) origin(3) R(9) mass com(3) I(9)", "frame k position(3) R(9)" (on the k-th
+// joint record's link, or on the platform for k = -1).
+static Model build(const std::string& path, bool freeflyer, std::vector<FrameIndex>& frames) {
   Model model;
+  std::vector<JointIndex> joints;
   std::ifstream file(path);
   std::string line;
   JointIndex base = 0, parent = 0;
@@ -103,8 +112,16 @@ static Model build(const std::string& path, bool freeflyer) {
       placement = placement * SE3(rotation, origin);
       JointIndex j = model.addJoint(parent, axis_joint(kind, axis), placement, "j" + std::to_string(model.njoints));
       model.appendBodyToJoint(j, Inertia(mass, com, inertia), SE3::Identity());
+      joints.push_back(j);
       parent = j;
       placement = SE3::Identity();
+    } else if (record == "frame") {
+      int k;
+      in >> k;
+      Eigen::Vector3d position = read_vector(in);
+      Eigen::Matrix3d rotation = read_matrix(in);
+      JointIndex on = k < 0 ? base : joints.at(k);
+      frames.push_back(model.addFrame(Frame("f" + std::to_string(frames.size()), on, SE3(rotation, position), OP_FRAME)));
     }
   }
   return model;
@@ -131,7 +148,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const bool freeflyer = std::string(argv[2]) == "freeflyer";
-  Model model = build(argv[1], freeflyer);
+  std::vector<FrameIndex> frames;
+  Model model = build(argv[1], freeflyer, frames);
   Data data(model);
   const int states = 16;
   std::vector<Eigen::VectorXd> q(states), v(states), a(states), tau(states);
@@ -165,6 +183,34 @@ int main(int argc, char** argv) {
   report("aba_derivatives", median_ns([&](int i) {
     computeABADerivatives(model, data, q[i % states], v[i % states], tau[i % states]);
     sink += data.ddq_dq(0, 0) + data.ddq_dv(0, 0) + data.Minv(0, 0);
+  }));
+  Data::Matrix6x J = Data::Matrix6x::Zero(6, model.nv);
+  report("frame_poses", median_ns([&](int i) {
+    forwardKinematics(model, data, q[i % states]);
+    updateFramePlacements(model, data);
+    sink += data.oMf[frames.back()].translation()[0];
+  }));
+  report("frame_jacobians", median_ns([&](int i) {
+    for (FrameIndex f : frames) {
+      computeFrameJacobian(model, data, q[i % states], f, LOCAL_WORLD_ALIGNED, J);
+      sink += J(0, 0);
+    }
+  }));
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(model.nv);
+  report("frame_kinematics", median_ns([&](int i) {
+    forwardKinematics(model, data, q[i % states], v[i % states], zero);
+    updateFramePlacements(model, data);
+    computeJointJacobians(model, data);
+    for (FrameIndex f : frames) {
+      J.setZero();
+      getFrameJacobian(model, data, f, LOCAL_WORLD_ALIGNED, J);
+      Motion a = getFrameClassicalAcceleration(model, data, f, LOCAL_WORLD_ALIGNED);
+      sink += J(0, 0) + a.linear()[0] + data.oMf[f].translation()[0];
+    }
+  }));
+  report("com_jacobian", median_ns([&](int i) {
+    jacobianCenterOfMass(model, data, q[i % states]);
+    sink += data.Jcom(0, 0) + data.com[0][0];
   }));
   std::fprintf(stderr, "nq = %d, nv = %d, checksum %g\n", model.nq, model.nv, sink);
   return 0;

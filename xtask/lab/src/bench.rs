@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::{Context, Result, bail};
-use codegen::model::{JointKind, Model};
+use codegen::model::{FrameBody, JointKind, Model};
 
 const PIN: &str = "pin==4.1.0";
 const EIGEN: &str = "cmeel-eigen==3.4.1";
@@ -87,6 +87,32 @@ pub fn describe(model: &Model) -> String {
                 numbers(j.link.inertia.as_flattened())
             );
         }
+    }
+    // Frames: on the k-th joint record's link, or (k = -1) on the platform (or the inertial
+    // frame of a fixed base), a mount's placement folded in.
+    let first_arm_coordinate = if model.platform.is_some() { 6 } else { 0 };
+    for f in &model.frames {
+        let (k, position, rotation) = match f.body {
+            FrameBody::Link(c) => ((c - first_arm_coordinate) as i64, f.position, f.rotation),
+            FrameBody::Platform => (-1, f.position, f.rotation),
+            FrameBody::Mount(a) => {
+                let arm = &model.arms[a];
+                let r = arm.mount_rotation;
+                let moved: [f64; 3] = std::array::from_fn(|i| {
+                    arm.mount[i] + (0..3).map(|k| r[i][k] * f.position[k]).sum::<f64>()
+                });
+                let turned: [[f64; 3]; 3] = std::array::from_fn(|i| {
+                    std::array::from_fn(|j| (0..3).map(|k| r[i][k] * f.rotation[k][j]).sum())
+                });
+                (-1, moved, turned)
+            }
+        };
+        let _ = writeln!(
+            out,
+            "frame {k} {} {}",
+            numbers(&position),
+            numbers(rotation.as_flattened())
+        );
     }
     out
 }
@@ -272,6 +298,25 @@ fn table(
             "forward_dynamics_derivatives",
             "aba_derivatives",
             "ABA derivatives",
+        ),
+        ("2 frame poses", "frame_poses", "frame_poses", "FK + frames"),
+        (
+            "2 frame Jacobians",
+            "frame_jacobians",
+            "frame_jacobians",
+            "frame Jacobian x2",
+        ),
+        (
+            "2 x pose + J + J̇qd",
+            "frame_kinematics",
+            "frame_kinematics",
+            "FK(q,v,0) + J + a",
+        ),
+        (
+            "CoM + J + J̇qd",
+            "center_of_mass",
+            "com_jacobian",
+            "jacobianCoM",
         ),
     ];
     let mut out = String::new();
