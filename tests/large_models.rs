@@ -43,31 +43,7 @@ fn chain(name: &str, links: usize, platform: bool, derivatives: bool) -> String 
     out
 }
 
-/// The module as a module of another crate: `crate::` paths of the generated crate become
-/// `generated::`, and sin and cos come from std.
-fn as_foreign_module(source: &str) -> String {
-    source
-        .replace("crate::math::", "crate::trig::")
-        .replace("crate::Dynamics", "generated::Dynamics")
-        .replace("crate::impl_dynamics!", "generated::impl_dynamics!")
-        .replace(
-            "crate::impl_linearization!",
-            "generated::impl_linearization!",
-        )
-        .replace("crate::Linearization", "generated::Linearization")
-        .replace("crate::impl_kinematics!", "generated::impl_kinematics!")
-        .replace("crate::Kinematics", "generated::Kinematics")
-        .replace("crate::Parameters", "generated::Parameters")
-}
-
 const MAIN: &str = r#"
-#[allow(dead_code)]
-mod trig {
-    pub fn sin(x: f64) -> f64 { x.sin() }
-    pub fn cos(x: f64) -> f64 { x.cos() }
-    pub fn sincos(x: f64) -> (f64, f64) { x.sin_cos() }
-}
-
 /// The worst |tau - ID(FD(tau))| / (1 + |tau|) over a few pseudo-random states.
 fn round_trip<M: generated::Dynamics<N, R>, const N: usize, const R: usize>() -> f64 {
     let p = M::Params::default();
@@ -99,6 +75,8 @@ fn a_40_link_chain_and_a_20_dof_model_with_derivatives_build_in_debug() {
         chain("chain40", 40, false, false),
         chain("platform_arm14", 14, true, true),
     ];
+    // Nothing left from an earlier layout of the generated modules.
+    let _ = std::fs::remove_dir_all(dir.join("src"));
     std::fs::create_dir_all(dir.join("src")).unwrap();
     let generated = root.join("generated");
     let manifest = format!(
@@ -106,13 +84,12 @@ fn a_40_link_chain_and_a_20_dof_model_with_derivatives_build_in_debug() {
         generated.display().to_string()
     );
     std::fs::write(dir.join("Cargo.toml"), manifest).unwrap();
-    let mut main = String::from(MAIN);
+    let mut main = format!("{}{MAIN}", lab::foreign::TRIG);
     let mut calls = String::new();
     for text in &models {
         let g = codegen::generate(text, "large.toml").expect("the model generates");
         let name = &g.model.name;
-        let source = as_foreign_module(&g.source);
-        std::fs::write(dir.join(format!("src/{name}.rs")), source).unwrap();
+        lab::foreign::write_module(&dir.join("src"), &g).unwrap();
         let ty = codegen::emit::camel_case(name);
         let _ = writeln!(main, "#[allow(dead_code)]\nmod {name};");
         let _ = writeln!(

@@ -67,10 +67,9 @@ pub struct Timings {
 pub struct Generated {
     /// The validated model.
     pub model: Model,
-    /// File name of the module inside `generated/src/models/`.
-    pub file_name: String,
-    /// The module's source, byte-for-byte deterministic.
-    pub source: String,
+    /// The module's files (a folder inside `generated/src/models/`), byte-for-byte
+    /// deterministic.
+    pub files: Vec<emit::EmittedFile>,
     /// Operation and line counts per generated function.
     pub functions: Vec<FunctionReport>,
     /// Number of nodes the symbolic engine built.
@@ -97,8 +96,7 @@ pub fn generate_in(text: &str, path: &str, dir: &std::path::Path) -> Result<Gene
     let emitted = emit::emit(&model, &derivation, path, &hash)?;
     let emitted_at = Instant::now();
     Ok(Generated {
-        file_name: format!("{}.rs", model.name),
-        source: emitted.source,
+        files: emitted.files,
         functions: emitted.functions,
         nodes: derivation.arena.len(),
         timings: Timings {
@@ -110,6 +108,14 @@ pub fn generate_in(text: &str, path: &str, dir: &std::path::Path) -> Result<Gene
         },
         model,
     })
+}
+
+impl Generated {
+    /// Every file's source, one after the other (`mod.rs` first): for searching the generated
+    /// code as a whole.
+    pub fn source(&self) -> String {
+        self.files.iter().map(|f| f.source.as_str()).collect()
+    }
 }
 
 fn hex(bytes: &[u8]) -> String {

@@ -40,7 +40,7 @@ pub fn display_path(root: &Path, file: &Path) -> String {
 }
 
 /// Reads and generates one model file. The model's `name` must be the file's stem, so that the
-/// generated module of `models/<name>.toml` is always `generated/src/models/<name>.rs`.
+/// generated module of `models/<name>.toml` is always `generated/src/models/<name>/`.
 pub fn generate_file(root: &Path, file: &Path) -> Result<Generated, Error> {
     let path = display_path(root, file);
     let text = crate::model::read_source(file, &path)?;
@@ -151,10 +151,10 @@ pub fn expected_files(root: &Path) -> Result<Vec<Expected>, Error> {
     for file in files {
         let generated = generate_file(root, &file)?;
         names.push(generated.model.name.clone());
-        expected.push(Expected {
-            path: format!("{GENERATED_DIR}/{}", generated.file_name),
-            content: generated.source,
-        });
+        expected.extend(generated.files.into_iter().map(|f| Expected {
+            path: format!("{GENERATED_DIR}/{}", f.path),
+            content: f.source,
+        }));
     }
     expected.push(Expected {
         path: format!("{GENERATED_DIR}/mod.rs"),
@@ -175,20 +175,37 @@ pub fn stale_files(root: &Path) -> Result<Vec<String>, Error> {
             Err(_) => problems.push(format!("{} is missing", e.path)),
         }
     }
-    if let Ok(entries) = std::fs::read_dir(root.join(GENERATED_DIR)) {
-        let mut orphans: Vec<String> = entries
-            .filter_map(|e| e.ok())
-            .map(|e| format!("{GENERATED_DIR}/{}", e.file_name().to_string_lossy()))
-            .filter(|p| !expected.iter().any(|e| &e.path == p))
-            .collect();
-        orphans.sort();
-        problems.extend(
-            orphans
-                .into_iter()
-                .map(|p| format!("{p} has no model file in {MODELS_DIR}/")),
-        );
-    }
+    let mut orphans: Vec<String> = files_under(&root.join(GENERATED_DIR))
+        .into_iter()
+        .map(|relative| format!("{GENERATED_DIR}/{relative}"))
+        .filter(|p| !expected.iter().any(|e| &e.path == p))
+        .collect();
+    orphans.sort();
+    problems.extend(orphans.into_iter().map(|p| {
+        format!("{p} has no model file in {MODELS_DIR}/ (or is not a file the generator writes)")
+    }));
     Ok(problems)
+}
+
+/// Every file in `dir` and its folders, as paths relative to `dir` with `/` separators.
+pub fn files_under(dir: &Path) -> Vec<String> {
+    let mut out = Vec::new();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return out;
+    };
+    for entry in entries.filter_map(|e| e.ok()) {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if entry.path().is_dir() {
+            out.extend(
+                files_under(&entry.path())
+                    .into_iter()
+                    .map(|inner| format!("{name}/{inner}")),
+            );
+        } else {
+            out.push(name);
+        }
+    }
+    out
 }
 
 /// Writes a sibling temporary file and renames it over `target`, so a reader never sees a
@@ -235,7 +252,7 @@ impl GenerationLock {
 }
 
 /// A model file given on the command line must be `models/<name>.toml` of this workspace: its
-/// module is `generated/src/models/<name>.rs`, declared from the files in `models/`, so a file
+/// module is `generated/src/models/<name>/`, declared from the files in `models/`, so a file
 /// elsewhere would overwrite the module of a model of the same name, or never be declared.
 pub fn check_in_models(root: &Path, file: &Path) -> Result<(), String> {
     let models = root.join(MODELS_DIR);
@@ -246,7 +263,7 @@ pub fn check_in_models(root: &Path, file: &Path) -> Result<(), String> {
         .is_some_and(|s| s.to_string_lossy().contains('.'));
     if parent.as_deref() != Some(canonical(&models).as_path()) || is_scenario {
         return Err(format!(
-            "{}: a model file must be `{MODELS_DIR}/<name>.toml` of this workspace (its module is `{GENERATED_DIR}/<name>.rs`); copy it into `{MODELS_DIR}/`",
+            "{}: a model file must be `{MODELS_DIR}/<name>.toml` of this workspace (its module is `{GENERATED_DIR}/<name>/`); copy it into `{MODELS_DIR}/`",
             file.display()
         ));
     }

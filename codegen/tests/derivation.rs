@@ -83,11 +83,11 @@ fn baked_code_reads_no_parameter() {
     );
     let generated = codegen::generate(&text, "models/two_puma.toml").unwrap();
     assert!(
-        !generated.source.contains("p."),
+        !generated.source().contains("p."),
         "baked code still reads a parameter"
     );
     assert!(
-        generated.source.contains("pub struct Params {}"),
+        generated.source().contains("pub struct Params {}"),
         "baked Params has fields"
     );
     let runtime = codegen::generate(
@@ -203,7 +203,7 @@ fn every_angle_gets_one_sincos_and_derivatives_only_on_request() {
     ))
     .unwrap();
     let generated = codegen::generate(&text, "models/two_puma.toml").unwrap();
-    let source = &generated.source;
+    let source = &generated.source();
     // Each of the nine angles: its sine and cosine from one call in the fused function.
     let fused = &source[source.find("pub fn dynamics_terms(").unwrap()..];
     let fused = &fused[..fused.find("\n}\n").unwrap()];
@@ -221,6 +221,6 @@ fn every_angle_gets_one_sincos_and_derivatives_only_on_request() {
         "models/two_puma.toml",
     )
     .unwrap();
-    assert!(!without.source.contains("derivatives("));
-    assert!(!without.source.contains("impl_linearization!"));
+    assert!(!without.source().contains("derivatives("));
+    assert!(!without.source().contains("impl_linearization!"));
 }

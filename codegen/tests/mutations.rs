@@ -137,7 +137,7 @@ proptest! {
         // a coordinate without any), never a panic.
         if codegen::model::parse(&text, "mutated.toml").is_ok() {
             match codegen::generate(&text, "mutated.toml") {
-                Ok(g) => prop_assert!(g.source.starts_with("// @generated")),
+                Ok(g) => prop_assert!(g.source().starts_with("// @generated")),
                 Err(codegen::Error::Model(codegen::ModelError::Invalid(e))) => {
                     prop_assert!(e.path == "mutated.toml" && e.line >= 1, "{e}");
                 }
@@ -184,7 +184,7 @@ proptest! {
         std::fs::write(dir.join("arm.urdf"), urdf_with(k, value)).unwrap();
         let model = "name = \"m\"\ngravity = [0.0, 0.0, -9.81]\n\n[[arm]]\nname = \"arm\"\nmount = [0.0, 0.0, 0.0]\nurdf = { file = \"arm.urdf\", base = \"base_link\", tip = \"flange\" }\n";
         match codegen::generate_in(model, "m.toml", &dir) {
-            Ok(g) => prop_assert!(g.source.starts_with("// @generated")),
+            Ok(g) => prop_assert!(g.source().starts_with("// @generated")),
             Err(codegen::Error::Model(codegen::ModelError::Invalid(e))) => {
                 prop_assert!(e.path == "m.toml" && e.line >= 1, "{e}");
             }

@@ -161,7 +161,9 @@ proptest! {
             return Ok(());
         }
         let generated = codegen::generate(&text, "m.toml").expect("a valid model generates");
-        prop_assert_eq!(collision(&generated.source), None, "{}", text);
+        for file in &generated.files {
+            prop_assert_eq!(collision(&file.source), None, "{}: {}", file.path, text);
+        }
     }
 }
 

@@ -45,10 +45,16 @@ fn urdf_version() -> String {
     out
 }
 
-/// The module after its banner (whose hashes differ with the model file's text).
-fn body(source: &str) -> &str {
-    let after = source.split_once(CONTENT_HASH).expect("sealed").1;
-    after.split_once('\n').expect("a hash line").1
+/// The module's files after their banners (whose hashes differ with the model file's text).
+fn body(generated: &codegen::Generated) -> Vec<String> {
+    generated
+        .files
+        .iter()
+        .map(|f| {
+            let after = f.source.split_once(CONTENT_HASH).expect("sealed").1;
+            after.split_once('\n').expect("a hash line").1.to_string()
+        })
+        .collect()
 }
 
 #[test]
@@ -74,7 +80,7 @@ fn the_urdf_arm_generates_the_same_code_as_the_toml_arm() {
         "the same frames"
     );
     assert!(
-        body(&from_toml.source) == body(&from_urdf.source),
+        body(&from_toml) == body(&from_urdf),
         "the generated code differs"
     );
 }

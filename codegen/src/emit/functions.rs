@@ -127,9 +127,10 @@ struct Written {
     code: Vec<Statement>,
 }
 
-pub(super) fn specs(d: &Derivation) -> Vec<FunctionSpec> {
+/// The functions of the equations of motion.
+fn specs(d: &Derivation) -> Vec<FunctionSpec> {
     use Input::*;
-    let mut specs = vec![
+    let specs = vec![
         FunctionSpec {
             name: "mass_matrix",
             doc: "Mass matrix `H(q)` (paper eq. 34), symmetric positive definite away from Euler singularities.",
@@ -211,11 +212,56 @@ pub(super) fn specs(d: &Derivation) -> Vec<FunctionSpec> {
             }],
         },
     ];
-    specs.extend(task_space_specs(d));
-    if let Some(derivatives) = &d.derivatives {
-        specs.extend(derivative_specs(d, derivatives));
-    }
     specs
+}
+
+/// The files of a model's module other than its `mod.rs`, each with the functions it holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Part {
+    /// H, C, G, J_b, the energies, inverse and forward dynamics.
+    Dynamics,
+    /// Named frames, centre of mass, wheel loads.
+    Kinematics,
+    /// The derivatives of the inverse and forward dynamics.
+    Derivatives,
+}
+
+impl Part {
+    /// The file's name in the model's folder, without `.rs`.
+    pub(super) fn module(self) -> &'static str {
+        match self {
+            Part::Dynamics => "dynamics",
+            Part::Kinematics => "kinematics",
+            Part::Derivatives => "derivatives",
+        }
+    }
+
+    /// The file's module documentation.
+    pub(super) fn doc(self) -> &'static str {
+        match self {
+            Part::Dynamics => {
+                "The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics."
+            }
+            Part::Kinematics => {
+                "The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads."
+            }
+            Part::Derivatives => {
+                "The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR)."
+            }
+        }
+    }
+}
+
+/// Every generated function, file by file.
+pub(super) fn parts(d: &Derivation) -> Vec<(Part, Vec<FunctionSpec>)> {
+    let mut parts = vec![
+        (Part::Dynamics, specs(d)),
+        (Part::Kinematics, task_space_specs(d)),
+    ];
+    if let Some(derivatives) = &d.derivatives {
+        parts.push((Part::Derivatives, derivative_specs(d, derivatives).into()));
+    }
+    parts
 }
 
 /// `out[f][i]` for every frame `f` of `rows(f)` (a list of entries of one frame).

@@ -26,7 +26,7 @@ use quote::quote;
 use crate::expr::{Arena, Symbol};
 use crate::lagrange::Derivation;
 use crate::model::Model;
-use functions::specs;
+use functions::{Part, parts};
 
 /// Operation counts of one generated function: every node is evaluated once.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -69,14 +69,24 @@ pub struct FunctionReport {
     pub lines: usize,
 }
 
-/// A generated module and what its functions cost.
-#[derive(Clone, Debug)]
-pub struct Emitted {
+/// One file of a generated model's folder.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct EmittedFile {
+    /// Path inside `generated/src/models/`, such as `two_puma/dynamics.rs`.
+    pub path: String,
     /// The formatted Rust source, banner included.
     pub source: String,
+}
+
+/// A generated module (a folder of files) and what its functions cost.
+#[derive(Clone, Debug)]
+pub struct Emitted {
+    /// `<model>/mod.rs` (constants, `Params`, the model type, the trait impls), then one file
+    /// per part: `dynamics.rs`, `kinematics.rs` and, with derivatives, `derivatives.rs`.
+    pub files: Vec<EmittedFile>,
     /// One report per generated function, in file order.
     pub functions: Vec<FunctionReport>,
-    /// Wall time of formatting the items around the functions and laying out the file.
+    /// Wall time of formatting the items around the functions and laying out the files.
     pub format_time: std::time::Duration,
 }
 
@@ -100,36 +110,129 @@ pub fn emit(
         ));
     }
     let context = Context::new(model, derivation);
-    let mut functions = String::new();
+    let folder = &model.name;
     let mut reports = Vec::new();
-    for spec in specs(derivation) {
-        let (text, ops) = context.function(&spec);
-        functions.push_str(&text);
-        reports.push(FunctionReport {
-            name: spec.name,
-            ops,
-            // The text is the function from its doc comment to its closing brace.
-            lines: text.lines().count(),
+    let mut part_files = Vec::new();
+    let mut modules = Vec::new();
+    for (part, specs) in parts(derivation) {
+        let mut functions = String::new();
+        let mut part_reports = Vec::new();
+        for spec in &specs {
+            let (text, ops) = context.function(spec);
+            functions.push_str(&text);
+            part_reports.push(FunctionReport {
+                name: spec.name,
+                ops,
+                // The text is the function from its doc comment to its closing brace.
+                lines: text.lines().count(),
+            });
+        }
+        let names: Vec<&'static str> = specs.iter().map(|s| s.name).collect();
+        modules.push((part, names));
+        let body = part_body(part, &functions);
+        let banner = banner(model, derivation, command_path, model_hash, &part_reports);
+        part_files.push(EmittedFile {
+            path: format!("{folder}/{}.rs", part.module()),
+            source: crate::workspace::seal(&banner, &format!("\n{body}")),
         });
+        reports.extend(part_reports);
     }
     let format_start = std::time::Instant::now();
     let tail = format_items(context.tail(model))?;
     // Import exactly the functions of crate::math that the module calls.
-    let rest = format!("{functions}{tail}");
     let imports: Vec<&str> = ["cos", "sin", "sincos"]
         .into_iter()
-        .filter(|name| text::calls(&rest, name) > 0)
+        .filter(|name| text::calls(&tail, name) > 0)
         .collect();
     let head = format_items(context.head(model, derivation, &imports))?;
-    let body = separate_items(&format!("{head}{rest}"));
+    let body = separate_items(&format!("{head}{}{tail}", submodules(&modules)));
     let format_time = format_start.elapsed();
-    let functions = reports;
-    let banner = banner(model, derivation, command_path, model_hash, &functions);
-    Ok(Emitted {
+    let mut banner = banner(model, derivation, command_path, model_hash, &[]);
+    let listed: Vec<String> = modules
+        .iter()
+        .map(|(part, _)| format!("{}.rs", part.module()))
+        .collect();
+    banner.push_str(&format!(
+        "// Functions: in {}, each file with the operation counts of its own\n",
+        listed.join(", ")
+    ));
+    let mut files = vec![EmittedFile {
+        path: format!("{folder}/mod.rs"),
         source: crate::workspace::seal(&banner, &format!("\n{body}")),
-        functions,
+    }];
+    files.extend(part_files);
+    Ok(Emitted {
+        files,
+        functions: reports,
         format_time,
     })
+}
+
+/// A part's file after its banner: its documentation, what it uses of the model's module and of
+/// `crate::math`, and its functions.
+fn part_body(part: Part, functions: &str) -> String {
+    let mut out = format!("//! {}\n\n", part.doc());
+    // What the code uses, not what the documentation mentions.
+    let code: String = functions
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("///"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let from_module: Vec<&str> = ["CORNERS", "DOF", "FRAMES", "Params"]
+        .into_iter()
+        .filter(|name| mentions(&code, name))
+        .collect();
+    out.push_str(&use_line("super", &from_module));
+    let math: Vec<&str> = ["cos", "sin", "sincos"]
+        .into_iter()
+        .filter(|name| text::calls(&code, name) > 0)
+        .collect();
+    out.push_str(&use_line("crate::math", &math));
+    out.push('\n');
+    out.push_str(&separate_items(functions));
+    out
+}
+
+/// `use path::name;` or `use path::{a, b};`, nothing for no name.
+fn use_line(path: &str, names: &[&str]) -> String {
+    match names {
+        [] => String::new(),
+        [one] => format!("use {path}::{one};\n"),
+        many => format!("use {path}::{{{}}};\n", many.join(", ")),
+    }
+}
+
+/// Whether `text` has `name` as a whole word.
+fn mentions(text: &str, name: &str) -> bool {
+    text.match_indices(name).any(|(i, _)| {
+        let before = text[..i].chars().next_back();
+        let after = text[i + name.len()..].chars().next();
+        let word = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || c == '_');
+        !word(before) && !word(after)
+    })
+}
+
+/// `mod dynamics;` ... and the re-export of every function, so that they are the model
+/// module's own (`two_puma::mass_matrix`).
+fn submodules(modules: &[(Part, Vec<&'static str>)]) -> String {
+    let mut out = String::new();
+    for (part, names) in modules {
+        let module = part.module();
+        out.push_str(&format!("mod {module};\n"));
+        let list = names.join(", ");
+        let line = format!("pub use {module}::{{{list}}};");
+        if line.len() <= text::WIDTH {
+            out.push_str(&line);
+            out.push('\n');
+        } else {
+            out.push_str(&format!("pub use {module}::{{\n"));
+            for name in names {
+                out.push_str(&format!("    {name},\n"));
+            }
+            out.push_str("};\n");
+        }
+    }
+    out
 }
 
 /// The items of `tokens` as prettyplease formats them.
@@ -200,8 +303,10 @@ fn banner(
                 d.params.list().len()
             )
         },
-        "// Operation counts:".to_string(),
     ];
+    if !functions.is_empty() {
+        lines.push("// Operation counts:".to_string());
+    }
     let width = functions.iter().map(|f| f.name.len()).max().unwrap_or(0);
     for f in functions {
         lines.push(format!("//   {:<width$} {}", f.name, f.ops));

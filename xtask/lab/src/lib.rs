@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod family;
+pub mod foreign;
 pub mod plot;
 pub mod run;
 pub mod scenario;

@@ -36,7 +36,7 @@ struct Member {
     generator: Duration,
     stages: codegen::Timings,
     ops: Vec<(&'static str, usize)>,
-    source: String,
+    generated: codegen::Generated,
     description: String,
 }
 
@@ -93,13 +93,14 @@ fn measure(arms: usize, links: usize) -> Result<Member> {
             .map(|f| (f.name, f.ops.arithmetic()))
             .collect(),
         description: lab::bench::describe(&generated.model),
-        source: generated.source,
+        generated,
     })
 }
 
 /// Times of the family's generated code: `(member, function) -> ns`.
 fn evaluate_ours(root: &Path, members: &[Member]) -> Result<Vec<(String, f64)>> {
     let dir = root.join("target/scaling/eval");
+    let _ = std::fs::remove_dir_all(dir.join("src"));
     std::fs::create_dir_all(dir.join("src"))?;
     let generated = root.join("generated");
     std::fs::write(
@@ -116,16 +117,7 @@ fn evaluate_ours(root: &Path, members: &[Member]) -> Result<Vec<(String, f64)>> 
     main.push_str(TIMING);
     let mut calls = String::new();
     for m in members {
-        let source = m
-            .source
-            .replace("crate::math::", "crate::trig::")
-            .replace("crate::Dynamics", "generated::Dynamics")
-            .replace("crate::impl_dynamics!", "generated::impl_dynamics!")
-            .replace("crate::impl_kinematics!", "generated::impl_kinematics!")
-            .replace("crate::Kinematics", "generated::Kinematics")
-            .replace("crate::Parameters", "generated::Parameters")
-            .replace("#![doc", "#![allow(clippy::all, unused)]\n#![doc");
-        std::fs::write(dir.join(format!("src/{}.rs", m.name)), source)?;
+        lab::foreign::write_module(&dir.join("src"), &m.generated)?;
         let _ = writeln!(main, "mod {};", m.name);
         let ty = codegen::emit::camel_case(&m.name);
         let _ = writeln!(

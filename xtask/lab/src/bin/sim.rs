@@ -60,9 +60,11 @@ fn simulate(
     let cwd = std::env::current_dir()?;
     let model_file = cwd.join(model_path);
     let generated = workspace::generate_file(root, &model_file)?;
-    let checked_in = std::fs::read_to_string(root.join(GENERATED_DIR).join(&generated.file_name))
-        .unwrap_or_default();
-    if checked_in != generated.source {
+    let fresh = generated.files.iter().all(|f| {
+        std::fs::read_to_string(root.join(GENERATED_DIR).join(&f.path))
+            .is_ok_and(|checked_in| checked_in == f.source)
+    });
+    if !fresh {
         anyhow::bail!(
             "the generated code of {} is stale or missing: run `{REGENERATE}` and rebuild",
             model_path.display()
