@@ -1,18 +1,22 @@
 //! Task space: the poses, Jacobians and bias accelerations of named frames, the system's centre
 //! of mass, and the wheel loads, as expressions in `q` and `qd`.
 //!
-//! Poses are built down the kinematic tree in inertial axes (`R = R_parent R_joint`,
-//! `p = p_parent + R_parent offset`), sharing the joint rotations the dynamics already built.
-//! Velocities are the time derivative of the position along the motion (`q̇ = qd`) and the
-//! angular velocity of the tree (each frame's, rotated into inertial axes); the Jacobian's
-//! column `j` is their coefficient of `qd_j`, and the bias acceleration `J̇ qd` their time
-//! derivative along the motion with `qdd = 0` (the classical acceleration of the origin).
-//! Everything is in inertial axes, as Pinocchio's LOCAL_WORLD_ALIGNED: `[v; ω] = J qd`.
+//! Everything is in inertial axes, as Pinocchio's LOCAL_WORLD_ALIGNED: `[v; ω] = J qd`. One
+//! pass down the kinematic tree gives, for every frame, its pose (`R = R_parent R_joint`,
+//! `p = p_parent + R_parent offset`, sharing the joint rotations the dynamics built), its joint's
+//! axis `a` in inertial axes, and its motion with `qdd = 0`:
+//! `ω = ω_parent + a qd`, `v = v_parent + ω_parent × r`, `α = α_parent + ω_parent × a qd`,
+//! `a_origin = a_parent + α_parent × r + ω_parent × (ω_parent × r)` (`r` from the parent's
+//! origin; a prismatic joint adds `a qd` to `v` and `2 ω_parent × a qd` to the acceleration).
+//! A frame's Jacobian column of a revolute joint is `[a × (p - p_joint); a]`, of a prismatic
+//! one `[a; 0]`; its `J̇ qd` is the classical acceleration of its origin and the angular
+//! acceleration from the same pass. The centre of mass's Jacobian column is the joint's, applied
+//! to the first moment and mass of the bodies beyond it (composite bodies), and its `J̇ qd` the
+//! mass-weighted classical accelerations of the bodies' centres of mass.
 
-use crate::diff::Tangent;
 use crate::expr::{Arena, Id, Symbol};
 use crate::kinematics::Kinematics;
-use crate::model::{FrameBody, Model};
+use crate::model::{FrameBody, JointKind, Model};
 use crate::params::Parameters;
 use crate::vector::{self, Matrix, Vector};
 
@@ -57,16 +61,13 @@ pub fn build(
 ) -> TaskSpace {
     let n = model.dof();
     let poses = world_poses(arena, kin);
-    let mut along_motion = motion(arena, n);
-    let mut per_speed: Vec<Tangent> = (0..n)
-        .map(|j| Tangent::partial(arena, Symbol::Speed(j)))
-        .collect();
+    let motion = world_motion(arena, kin, &poses);
     let mut frames = Vec::with_capacity(model.frames.len());
     for spec in &model.frames {
         let k = tree_index(kin, spec.body);
         let (body_rotation, body_position) = &poses[k];
         let doc = format!("origin of frame `{}` in its body's frame, m", spec.name);
-        let offset = params.vector(
+        let local = params.vector(
             arena,
             &format!("{}_position", spec.name),
             spec.position,
@@ -74,21 +75,12 @@ pub fn build(
         );
         let fixed = vector::constant_matrix(arena, spec.rotation);
         let rotation = vector::mul_matrix(arena, body_rotation, &fixed);
-        let moved = vector::mul_vector(arena, body_rotation, &offset);
-        let position = vector::add(arena, body_position, &moved);
-        let linear = position.map(|x| along_motion.apply(arena, x));
-        let angular = vector::mul_vector(arena, body_rotation, &kin.tree[k].omega);
-        let velocity = [
-            linear[0], linear[1], linear[2], angular[0], angular[1], angular[2],
-        ];
-        let jacobian = (0..6)
-            .map(|row| {
-                (0..n)
-                    .map(|j| per_speed[j].apply(arena, velocity[row]))
-                    .collect()
-            })
-            .collect();
-        let bias = velocity.map(|v| along_motion.apply(arena, v));
+        let offset = vector::mul_vector(arena, body_rotation, &local);
+        let position = vector::add(arena, body_position, &offset);
+        let point = motion[k].of_point(arena, &offset);
+        let velocity = six(&point.velocity, &motion[k].omega);
+        let bias = six(&point.acceleration, &motion[k].alpha);
+        let jacobian = point_jacobian(arena, kin, &poses, &motion, k, n, &position, true);
         frames.push(FrameTerms {
             position,
             rotation,
@@ -97,23 +89,166 @@ pub fn build(
             bias,
         });
     }
-    let (total_mass, com) = centre_of_mass(arena, kin, &poses);
-    let com_velocity = com.map(|x| along_motion.apply(arena, x));
-    let com_jacobian = (0..3)
-        .map(|row| {
-            (0..n)
-                .map(|j| per_speed[j].apply(arena, com_velocity[row]))
-                .collect()
-        })
-        .collect();
-    let com_bias = com_velocity.map(|v| along_motion.apply(arena, v));
+    let com = centre_of_mass(arena, kin, &poses, &motion, n);
     TaskSpace {
         frames,
-        total_mass,
-        com,
-        com_jacobian,
-        com_bias,
+        total_mass: com.total_mass,
+        com: com.position,
+        com_jacobian: com.jacobian,
+        com_bias: com.bias,
     }
+}
+
+fn six(linear: &Vector, angular: &Vector) -> [Id; 6] {
+    [
+        linear[0], linear[1], linear[2], angular[0], angular[1], angular[2],
+    ]
+}
+
+/// The motion of a tree frame with `qdd = 0`, inertial axes.
+#[derive(Clone, Copy)]
+struct Motion {
+    /// The joint's axis (zero for a frame without a joint).
+    axis: Vector,
+    /// Angular velocity.
+    omega: Vector,
+    /// Velocity of the origin.
+    velocity: Vector,
+    /// Angular acceleration.
+    alpha: Vector,
+    /// Classical acceleration of the origin.
+    acceleration: Vector,
+}
+
+/// The velocity and classical acceleration of a point.
+struct PointMotion {
+    velocity: Vector,
+    acceleration: Vector,
+}
+
+impl Motion {
+    /// The motion of the point at `offset` (inertial axes) from this frame's origin, fixed to it:
+    /// `v + ω × o` and `a + α × o + ω × (ω × o)`.
+    fn of_point(&self, arena: &mut Arena, offset: &Vector) -> PointMotion {
+        let swept = vector::cross(arena, &self.omega, offset);
+        let velocity = vector::add(arena, &self.velocity, &swept);
+        let tangential = vector::cross(arena, &self.alpha, offset);
+        let centripetal = vector::cross(arena, &self.omega, &swept);
+        let turned = vector::add(arena, &tangential, &centripetal);
+        let acceleration = vector::add(arena, &self.acceleration, &turned);
+        PointMotion {
+            velocity,
+            acceleration,
+        }
+    }
+}
+
+/// The motion of every tree frame, parents first.
+fn world_motion(arena: &mut Arena, kin: &Kinematics, poses: &[(Matrix, Vector)]) -> Vec<Motion> {
+    let mut motion: Vec<Motion> = Vec::with_capacity(kin.tree.len());
+    let zero = vector::zero_vector(arena);
+    for (k, frame) in kin.tree.iter().enumerate() {
+        let Some(parent) = frame.parent else {
+            let velocity = if kin.floating {
+                [0, 1, 2].map(|i| arena.symbol(Symbol::Speed(i)))
+            } else {
+                zero
+            };
+            motion.push(Motion {
+                axis: zero,
+                omega: zero,
+                velocity,
+                alpha: zero,
+                acceleration: zero,
+            });
+            continue;
+        };
+        let up = motion[parent];
+        let r = vector::mul_vector(arena, &poses[parent].0, &frame.offset);
+        let origin = up.of_point(arena, &r);
+        let mut next = Motion {
+            axis: zero,
+            omega: up.omega,
+            velocity: origin.velocity,
+            alpha: up.alpha,
+            acceleration: origin.acceleration,
+        };
+        if let Some(joint) = &frame.joint {
+            let axis = vector::mul_vector(arena, &poses[k].0, &joint.axis);
+            let qd = arena.symbol(Symbol::Speed(joint.coordinate));
+            let rate = vector::scale(arena, qd, &axis);
+            let turning = vector::cross(arena, &up.omega, &rate);
+            next.axis = axis;
+            match joint.kind {
+                JointKind::Revolute => {
+                    next.omega = vector::add(arena, &up.omega, &rate);
+                    next.alpha = vector::add(arena, &up.alpha, &turning);
+                }
+                JointKind::Prismatic => {
+                    next.velocity = vector::add(arena, &origin.velocity, &rate);
+                    let coriolis = vector::add(arena, &turning, &turning);
+                    next.acceleration = vector::add(arena, &origin.acceleration, &coriolis);
+                }
+            }
+        }
+        motion.push(next);
+    }
+    motion
+}
+
+/// The 6 x N (or, without `angular`, 3 x N) Jacobian of the point at `point` fixed to tree frame
+/// `k`: a column per joint on the path from the root, `[a × (point - p_joint); a]` for a
+/// revolute joint, `[a; 0]` for a prismatic one, the identity for the platform's position.
+#[allow(clippy::too_many_arguments)]
+fn point_jacobian(
+    arena: &mut Arena,
+    kin: &Kinematics,
+    poses: &[(Matrix, Vector)],
+    motion: &[Motion],
+    k: usize,
+    n: usize,
+    point: &Vector,
+    angular: bool,
+) -> Vec<Vec<Id>> {
+    let zero = arena.zero();
+    let one = arena.one();
+    let rows = if angular { 6 } else { 3 };
+    let mut jacobian = vec![vec![zero; n]; rows];
+    if kin.floating {
+        for (i, row) in jacobian.iter_mut().enumerate().take(3) {
+            row[i] = one;
+        }
+    }
+    let mut at = Some(k);
+    while let Some(frame) = at {
+        if let Some(joint) = &kin.tree[frame].joint {
+            let axis = motion[frame].axis;
+            let column = joint.coordinate;
+            match joint.kind {
+                JointKind::Revolute => {
+                    let lever = sub(arena, point, &poses[frame].1);
+                    let linear = vector::cross(arena, &axis, &lever);
+                    for i in 0..3 {
+                        jacobian[i][column] = linear[i];
+                        if angular {
+                            jacobian[3 + i][column] = axis[i];
+                        }
+                    }
+                }
+                JointKind::Prismatic => {
+                    for i in 0..3 {
+                        jacobian[i][column] = axis[i];
+                    }
+                }
+            }
+        }
+        at = kin.tree[frame].parent;
+    }
+    jacobian
+}
+
+fn sub(arena: &mut Arena, a: &Vector, b: &Vector) -> Vector {
+    [0, 1, 2].map(|i| arena.sub(a[i], b[i]))
 }
 
 /// `(R, p)` of every frame of the tree in the inertial frame, parents first. The root is the
@@ -159,34 +294,93 @@ fn tree_index(kin: &Kinematics, body: FrameBody) -> usize {
     .unwrap_or(0)
 }
 
-/// Total mass and centre of mass `Σ m_b (p_b + R_b c_b) / Σ m_b` of every body.
-fn centre_of_mass(arena: &mut Arena, kin: &Kinematics, poses: &[(Matrix, Vector)]) -> (Id, Vector) {
-    let mut masses = Vec::new();
-    let mut moments: [Vec<Id>; 3] = Default::default();
+/// The centre of mass and what it needs.
+struct CentreOfMass {
+    total_mass: Id,
+    position: Vector,
+    jacobian: Vec<Vec<Id>>,
+    bias: Vector,
+}
+
+/// Total mass `M`, centre of mass `c = Σ m_b c_b / M`, its Jacobian (a joint's column applied
+/// to the mass `m_s` and first moment `h_s` of the bodies beyond it: `(a × (h_s - m_s p)) / M`
+/// for a revolute joint, `m_s a / M` for a prismatic one) and `J̇ qd = Σ m_b a_b / M` with
+/// `a_b` the classical acceleration of body `b`'s centre of mass.
+fn centre_of_mass(
+    arena: &mut Arena,
+    kin: &Kinematics,
+    poses: &[(Matrix, Vector)],
+    motion: &[Motion],
+    n: usize,
+) -> CentreOfMass {
+    let frames = kin.tree.len();
+    let zero = arena.zero();
+    // Per tree frame: the mass and first moment of the bodies it and its descendants carry.
+    let mut mass = vec![Vec::new(); frames];
+    let mut moment: Vec<[Vec<Id>; 3]> = vec![Default::default(); frames];
+    let mut accelerations: [Vec<Id>; 3] = Default::default();
     for (k, frame) in kin.tree.iter().enumerate() {
         let Some(b) = frame.body else { continue };
         let body = &kin.bodies[b];
         let (r, p) = &poses[k];
-        let moved = vector::mul_vector(arena, r, &body.com);
-        let com = vector::add(arena, p, &moved);
-        masses.push(body.mass);
-        for (axis, moment) in moments.iter_mut().enumerate() {
-            moment.push(arena.mul(body.mass, com[axis]));
+        let offset = vector::mul_vector(arena, r, &body.com);
+        let com = vector::add(arena, p, &offset);
+        let weighted = vector::scale(arena, body.mass, &com);
+        let point = motion[k].of_point(arena, &offset);
+        for axis in 0..3 {
+            accelerations[axis].push(arena.mul(body.mass, point.acceleration[axis]));
+        }
+        let mut at = Some(k);
+        while let Some(f) = at {
+            mass[f].push(body.mass);
+            for axis in 0..3 {
+                moment[f][axis].push(weighted[axis]);
+            }
+            at = kin.tree[f].parent;
         }
     }
-    let total = arena.sum(&masses);
+    let total = arena.sum(&mass[0]);
     let inverse = arena.pow(total, -1);
-    let com = [0, 1, 2].map(|axis| {
-        let moment = arena.sum(&moments[axis]);
-        arena.mul(moment, inverse)
-    });
-    (total, com)
-}
-
-/// The time derivative along the motion with `qdd = 0`: `q_i → qd_i`.
-fn motion(arena: &mut Arena, n: usize) -> Tangent {
-    let seeds: Vec<(Symbol, Id)> = (0..n)
-        .map(|i| (Symbol::Coordinate(i), arena.symbol(Symbol::Speed(i))))
+    let per_mass = |arena: &mut Arena, x: Id| arena.mul(x, inverse);
+    let first_moment: Vec<Vector> = moment
+        .iter()
+        .map(|m| [0, 1, 2].map(|axis| arena.sum(&m[axis])))
         .collect();
-    Tangent::new(seeds)
+    let position = first_moment[0].map(|x| per_mass(arena, x));
+    let bias = [0, 1, 2].map(|axis| {
+        let sum = arena.sum(&accelerations[axis]);
+        per_mass(arena, sum)
+    });
+    let one = arena.one();
+    let mut jacobian = vec![vec![zero; n]; 3];
+    if kin.floating {
+        for (i, row) in jacobian.iter_mut().enumerate() {
+            row[i] = one;
+        }
+    }
+    for (k, frame) in kin.tree.iter().enumerate() {
+        let Some(joint) = &frame.joint else { continue };
+        if mass[k].is_empty() {
+            continue;
+        }
+        let subtree_mass = arena.sum(&mass[k]);
+        let axis = motion[k].axis;
+        let column: Vector = match joint.kind {
+            JointKind::Revolute => {
+                let at_joint = vector::scale(arena, subtree_mass, &poses[k].1);
+                let lever = sub(arena, &first_moment[k], &at_joint);
+                vector::cross(arena, &axis, &lever)
+            }
+            JointKind::Prismatic => vector::scale(arena, subtree_mass, &axis),
+        };
+        for i in 0..3 {
+            jacobian[i][joint.coordinate] = per_mass(arena, column[i]);
+        }
+    }
+    CentreOfMass {
+        total_mass: total,
+        position,
+        jacobian,
+        bias,
+    }
 }

@@ -10,10 +10,10 @@
 //   frame_velocities             0 add     0 mul   0 div   0 sin/cos
 //   frame_bias_accelerations     0 add     0 mul   0 div   0 sin/cos
 //   frame_kinematics             0 add     0 mul   0 div   0 sin/cos
-//   center_of_mass               3 add    12 mul   5 div   2 sin/cos
+//   center_of_mass               4 add    12 mul   5 div   2 sin/cos
 //   total_mass                   1 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                  0 add     0 mul   0 div   0 sin/cos
-// Content sha256: 6ec60a0a84ac1f289a944cbf727b64ee12c4b7271fccba8ae8062ae787431009
+// Content sha256: d2f97f0f6d04b72929b4c84bb1f8dbf435f9592d8b88a55a9ac4942fc09a49bf
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -82,22 +82,23 @@ pub fn center_of_mass(
     let cart_theta = q[1];
     let cart_theta_dot = qd[1];
     let (s_cart_theta, c_cart_theta) = sincos(cart_theta);
-    let t0 = s_cart_theta * p.cart_theta_com_z;
-    let t1 = p.cart_theta_mass * p.cart_theta_com_z;
+    let t0 = cart_theta_dot * p.cart_theta_mass;
+    let t1 = cart_theta_dot * p.cart_theta_com_z;
     let t2 = p.cart_x_mass + p.cart_theta_mass;
-    let t3 = c_cart_theta * t1 / t2;
-    com[0] = (cart_x * p.cart_x_mass + p.cart_theta_mass * (cart_x + t0)) / t2;
+    let t3 = p.cart_theta_mass * (cart_x + s_cart_theta * p.cart_theta_com_z);
+    let t4 = c_cart_theta * p.cart_theta_mass * p.cart_theta_com_z / t2;
+    com[0] = (cart_x * p.cart_x_mass + t3) / t2;
     com[1] = 0.0;
-    com[2] = t3;
+    com[2] = t4;
     com_jacobian[0][0] = 1.0;
-    com_jacobian[0][1] = t3;
+    com_jacobian[0][1] = t4;
     com_jacobian[1][0] = 0.0;
     com_jacobian[1][1] = 0.0;
     com_jacobian[2][0] = 0.0;
-    com_jacobian[2][1] = -p.cart_theta_mass * t0 / t2;
-    com_bias[0] = -p.cart_theta_mass * cart_theta_dot * cart_theta_dot * t0 / t2;
+    com_jacobian[2][1] = -(t3 - cart_x * p.cart_theta_mass) / t2;
+    com_bias[0] = -s_cart_theta * t1 * t0 / t2;
     com_bias[1] = 0.0;
-    com_bias[2] = -cart_theta_dot * c_cart_theta * cart_theta_dot * t1 / t2;
+    com_bias[2] = -c_cart_theta * t1 * t0 / t2;
 }
 
 /// Total mass of the platform and every link, kg.

@@ -10,10 +10,10 @@
 //   frame_velocities             0 add     0 mul   0 div   0 sin/cos
 //   frame_bias_accelerations     0 add     0 mul   0 div   0 sin/cos
 //   frame_kinematics             0 add     0 mul   0 div   0 sin/cos
-//   center_of_mass              27 add    42 mul   7 div   4 sin/cos
+//   center_of_mass              14 add    32 mul   7 div   4 sin/cos
 //   total_mass                   1 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                  0 add     0 mul   0 div   0 sin/cos
-// Content sha256: c2e6113ca30ab9bf95d578cfab5e20001d1dcce6ee0d1b1862c090f945674dff
+// Content sha256: de8c6762339b8181923539364e96a3f3a9b585a5879a0aa3b72a6e4da100abc7
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -82,48 +82,36 @@ pub fn center_of_mass(
     let arm_q2 = q[1];
     let arm_q1_dot = qd[0];
     let arm_q2_dot = qd[1];
-    let t0 = arm_q1_dot * arm_q1_dot;
     let (s_arm_q1, c_arm_q1) = sincos(arm_q1);
-    let t1 = p.arm_q1_mass * p.arm_q1_com_x;
-    let t2 = arm_q1_dot * arm_q2_dot;
-    let t3 = arm_q2_dot * arm_q2_dot;
-    let t4 = c_arm_q1 * p.arm_q2_origin_x;
-    let t5 = s_arm_q1 * p.arm_q2_origin_x;
+    let t0 = arm_q1_dot * p.arm_q1_mass;
+    let t1 = arm_q1_dot * p.arm_q1_com_x;
+    let t2 = p.arm_q1_mass * p.arm_q1_com_x;
+    let t3 = c_arm_q1 * p.arm_q2_origin_x;
+    let t4 = s_arm_q1 * p.arm_q2_origin_x;
     let (s_arm_q2, c_arm_q2) = sincos(arm_q2);
-    let t6 = c_arm_q1 * c_arm_q2;
-    let t7 = s_arm_q1 * c_arm_q2;
-    let t8 = c_arm_q1 * s_arm_q2;
-    let t9 = s_arm_q1 * s_arm_q2;
-    let t10 = t6 - t9;
-    let t11 = (-t7 - t8) * p.arm_q2_com_x;
-    let t12 = p.arm_q1_mass + p.arm_q2_mass;
-    let t13 = t4;
-    let t14 = c_arm_q1 * t1;
-    let t15 = (p.arm_q2_mass * (-t5 + t11) - s_arm_q1 * t1) / t12;
-    let t16 = p.arm_q2_com_x * (-t10);
-    let t17 = arm_q1_dot * arm_q1_dot * t1;
-    let t18 = t2 * t9;
-    let t19 = t2 * t6;
-    let t20 = t2 * t8;
-    let t21 = t2 * t7;
-    com[0] = (t14 + p.arm_q2_mass * (t13 + t10 * p.arm_q2_com_x)) / t12;
+    let w_arm_q2_y = arm_q1_dot + arm_q2_dot;
+    let t5 = -s_arm_q1 * c_arm_q2 - c_arm_q1 * s_arm_q2;
+    let t6 = c_arm_q1 * c_arm_q2 - s_arm_q1 * s_arm_q2;
+    let t7 = w_arm_q2_y * p.arm_q2_com_x;
+    let t8 = p.arm_q1_mass + p.arm_q2_mass;
+    let t9 = p.arm_q2_mass * (t3 + t6 * p.arm_q2_com_x);
+    let t10 = p.arm_q2_mass * (-t4 + t5 * p.arm_q2_com_x);
+    let t11 = c_arm_q1 * t2 + t9;
+    let t12 = (t10 - s_arm_q1 * t2) / t8;
+    com[0] = t11 / t8;
     com[1] = 0.0;
-    com[2] = t15;
-    com_jacobian[0][0] = t15;
-    com_jacobian[0][1] = p.arm_q2_mass * t11 / t12;
+    com[2] = t12;
+    com_jacobian[0][0] = t12;
+    com_jacobian[0][1] = (t10 + p.arm_q2_mass * t4) / t8;
     com_jacobian[1][0] = 0.0;
     com_jacobian[1][1] = 0.0;
-    com_jacobian[2][0] = (-t14 + p.arm_q2_mass * (-t13 + t16)) / t12;
-    com_jacobian[2][1] = p.arm_q2_mass * t16 / t12;
-    com_bias[0] = (-c_arm_q1 * t17
-            + p.arm_q2_mass * (-t0 * t4
-                    + p.arm_q2_com_x * ((-(t0 * t6 - t18) - (-t18 + t6 * t3))
-                            - ((t19 - t0 * t9) + (t19 - t9 * t3))))) / t12;
+    com_jacobian[2][0] = -t11 / t8;
+    com_jacobian[2][1] = -(t9 - p.arm_q2_mass * t3) / t8;
+    com_bias[0] = (p.arm_q2_mass * (-arm_q1_dot * arm_q1_dot * t3 - w_arm_q2_y * t6 * t7)
+            - c_arm_q1 * t1 * t0) / t8;
     com_bias[1] = 0.0;
-    com_bias[2] = (p.arm_q2_mass * (t0 * t5
-                + p.arm_q2_com_x * (-((-t0 * t7 - t20) - (t20 + t7 * t3))
-                        - ((-t21 - t8 * t3) - (t21 + t0 * t8))))
-            + s_arm_q1 * t17) / t12;
+    com_bias[2] = (s_arm_q1 * t1 * t0
+            + p.arm_q2_mass * (arm_q1_dot * arm_q1_dot * t4 - w_arm_q2_y * t5 * t7)) / t8;
 }
 
 /// Total mass of the platform and every link, kg.

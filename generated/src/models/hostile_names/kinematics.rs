@@ -10,10 +10,10 @@
 //   frame_velocities             0 add     0 mul   0 div   0 sin/cos
 //   frame_bias_accelerations     0 add     0 mul   0 div   0 sin/cos
 //   frame_kinematics             0 add     0 mul   0 div   0 sin/cos
-//   center_of_mass            1838 add  2646 mul  41 div  24 sin/cos
+//   center_of_mass             832 add  1047 mul  41 div  24 sin/cos
 //   total_mass                   9 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 24 add    33 mul   0 div   4 sin/cos
-// Content sha256: f5fdb7d4b13f97d371fec544d25c32d78ed13b5676f4aa586563082ff5f03933
+// Content sha256: 68e79a8d0ddf8617f17507e3c913870bac6584e55f5098c9e44482a636402163
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -106,1270 +106,528 @@ pub fn center_of_mass(
     let inv_d_0_dot = qd[13];
     let deflection_front_dot = qd[14];
     let (s_yaw, c_yaw_2) = sincos(yaw);
-    let t1 = yaw_dot * c_yaw_2;
-    let t2 = yaw_dot * s_yaw;
-    let t3 = c_yaw_2 * cos_dot;
-    let t4 = s_yaw * cos_dot;
+    let t1 = c_yaw_2 * cos_dot;
+    let t2 = s_yaw * cos_dot;
     let (s_cos, c_cos) = sincos(cos_2);
-    let t5 = cos_dot * c_cos;
-    let t6 = c_yaw_2 * c_cos;
-    let t7 = s_yaw * c_cos;
-    let t8 = yaw_dot * c_cos;
-    let t9 = cos_dot * s_cos;
-    let t10 = c_yaw_2 * s_cos;
-    let t11 = s_yaw * s_cos;
-    let t12 = c_cos * sincos_dot;
-    let t13 = c_yaw_2 * sincos_dot;
-    let t14 = s_yaw * sincos_dot;
+    let t3 = c_yaw_2 * c_cos;
+    let t4 = s_yaw * c_cos;
+    let t5 = c_yaw_2 * s_cos;
+    let t6 = s_yaw * s_cos;
+    let t7 = s_cos * sincos_dot;
     let (s_sincos, c_sincos) = sincos(sincos_2);
-    let t15 = sincos_dot * c_sincos;
-    let t16 = c_cos * c_sincos;
-    let t17 = s_cos * c_sincos;
-    let t18 = cos_dot * c_sincos;
-    let t19 = yaw_dot * c_sincos;
-    let t20 = c_yaw_2 * c_sincos;
-    let t21 = s_yaw * c_sincos;
-    let t22 = sincos_dot * s_sincos;
-    let t23 = c_cos * s_sincos;
-    let t24 = s_cos * s_sincos;
-    let t25 = cos_dot * s_sincos;
-    let t26 = yaw_dot * s_sincos;
-    let t27 = c_yaw_2 * s_sincos;
-    let t28 = s_yaw * s_sincos;
-    let t29 = t20 - s_sincos * t11;
-    let t30 = t27 + s_yaw * t17;
-    let t31 = t21 + s_sincos * t10;
-    let t32 = t28 - c_yaw_2 * t17;
-    let t33 = s_cos * c_yaw_dot;
-    let t34 = t29 * c_yaw_dot;
-    let t35 = t31 * c_yaw_dot;
+    let t8 = c_cos * c_sincos;
+    let t9 = c_cos * s_sincos;
+    let t10 = c_yaw_2 * c_sincos - s_sincos * t6;
+    let t11 = c_yaw_2 * s_sincos + c_sincos * t6;
+    let t12 = s_yaw * c_sincos + s_sincos * t5;
+    let t13 = s_yaw * s_sincos - c_sincos * t5;
+    let t14 = s_cos * p.c_mount_y + p.c_mount_z * t8 - p.c_mount_x * t9;
     let (s_c_yaw_2, c_c_yaw) = sincos(c_yaw);
-    let t36 = c_yaw_dot * c_c_yaw;
-    let t37 = c_yaw_dot * s_c_yaw_2;
-    let t38 = s_cos * s_c_yaw_2 - c_c_yaw * t23;
-    let t39 = s_c_yaw_2 * t23 + s_cos * c_c_yaw;
-    let t40 = c_c_yaw * p.c_yaw_com_x;
-    let t41 = s_c_yaw_2 * p.c_yaw_com_y;
-    let t42 = t29 * x_0_dot_dot;
-    let t43 = t30 * x_0_dot_dot;
-    let t44 = t31 * x_0_dot_dot;
-    let t45 = t32 * x_0_dot_dot;
+    let t15 = p.c_yaw_origin_z * t8;
+    let t16 = (p_2 + t14) + t15;
+    let t17 = s_cos * p.x_0_mount_y + p.x_0_mount_z * t8 - p.x_0_mount_x * t9;
+    let t18 = s_cos * x_0_dot_dot;
     let (s_x_0_dot, c_x_0_dot) = sincos(x_0_dot);
-    let t46 = x_0_dot_dot * c_x_0_dot;
-    let t47 = x_0_dot_dot * s_x_0_dot;
-    let t48 = -c_x_0_dot * t23 - s_x_0_dot * t16;
-    let t49 = c_x_0_dot * t16 - s_x_0_dot * t23;
-    let t50 = s_cos * h_front_dot;
-    let t51 = t30 * h_front_dot;
-    let t52 = t32 * h_front_dot;
+    let t19 = p.x_0_dot_origin_z * t8;
+    let t20 = (p_2 + t17) + t19;
+    let t21 = s_cos * p.h_mount_y + p.h_mount_z * t8 - p.h_mount_x * t9;
+    let t22 = t10 * h_front_dot;
+    let t23 = t12 * h_front_dot;
     let (s_h_front, c_h_front) = sincos(h_front);
-    let t53 = h_front_dot * c_h_front;
-    let t54 = h_front_dot * s_h_front;
-    let t55 = s_cos * c_h_front + s_h_front * t16;
-    let t56 = c_h_front * t16 - s_cos * s_h_front;
-    let t57 = s_h_front * p.h_front_com_y;
-    let t58 = c_h_front * p.h_front_com_z;
-    let t59 = s_cos * tau_t0_dot;
-    let t60 = t29 * tau_t0_dot;
-    let t61 = t31 * tau_t0_dot;
+    let t24 = p.h_front_origin_z * t8;
+    let t25 = (p_2 + t21) + t24;
+    let t26 = s_cos * p.tau_mount_y + p.tau_mount_z * t8 - p.tau_mount_x * t9;
     let (s_tau_t0, c_tau_t0) = sincos(tau_t0);
-    let t62 = tau_t0_dot * c_tau_t0;
-    let t63 = tau_t0_dot * s_tau_t0;
-    let t64 = s_cos * s_tau_t0 - c_tau_t0 * t23;
-    let t65 = s_tau_t0 * t23 + s_cos * c_tau_t0;
-    let t66 = c_tau_t0 * p.tau_t0_com_x;
-    let t67 = s_tau_t0 * p.tau_t0_com_y;
-    let t68 = t29 * w_platform_x_dot;
-    let t69 = t30 * w_platform_x_dot;
-    let t70 = t31 * w_platform_x_dot;
-    let t71 = t32 * w_platform_x_dot;
+    let t27 = p.tau_t0_origin_z * t8;
+    let t28 = (p_2 + t26) + t27;
+    let t29 = s_cos * p.w_mount_y + p.w_mount_z * t8;
+    let t30 = s_cos * w_platform_x_dot;
     let (s_w_platform_x, c_w_platform_x) = sincos(w_platform_x);
-    let t72 = w_platform_x_dot * c_w_platform_x;
-    let t73 = w_platform_x_dot * s_w_platform_x;
-    let t74 = -c_w_platform_x * t23 - s_w_platform_x * t16;
-    let t75 = c_w_platform_x * t16 - s_w_platform_x * t23;
-    let t76 = s_cos * road_rate_dot;
-    let t77 = t30 * road_rate_dot;
-    let t78 = t32 * road_rate_dot;
+    let t31 = p.w_platform_x_origin_z * t8;
+    let t32 = (p_2 + t29) + t31;
+    let t33 = s_cos * p.road_mount_y + p.road_mount_z * t8 - p.road_mount_x * t9;
+    let t34 = t10 * road_rate_dot;
+    let t35 = t12 * road_rate_dot;
     let (s_road_rate, c_road_rate) = sincos(road_rate_2);
-    let t79 = road_rate_dot * c_road_rate;
-    let t80 = road_rate_dot * s_road_rate;
-    let t81 = s_cos * c_road_rate + s_road_rate * t16;
-    let t82 = c_road_rate * t16 - s_cos * s_road_rate;
-    let t83 = s_road_rate * p.road_rate_com_y;
-    let t84 = c_road_rate * p.road_rate_com_z;
-    let t85 = s_cos * s_c_yaw_dot;
-    let t86 = t29 * s_c_yaw_dot;
-    let t87 = t31 * s_c_yaw_dot;
+    let t36 = p.road_rate_origin_z * t8;
+    let t37 = (p_2 + t33) + t36;
+    let t38 = s_cos * p.s_mount_y + p.s_mount_z * t8 - p.s_mount_x * t9;
     let (s_s_c_yaw, c_s_c_yaw) = sincos(s_c_yaw);
-    let t88 = s_c_yaw_dot * c_s_c_yaw;
-    let t89 = s_c_yaw_dot * s_s_c_yaw;
-    let t90 = s_cos * s_s_c_yaw - c_s_c_yaw * t23;
-    let t91 = s_s_c_yaw * t23 + s_cos * c_s_c_yaw;
-    let t92 = c_s_c_yaw * p.s_c_yaw_com_x;
-    let t93 = s_s_c_yaw * p.s_c_yaw_com_y;
-    let t94 = t29 * inv_d_0_dot;
-    let t95 = t30 * inv_d_0_dot;
-    let t96 = t31 * inv_d_0_dot;
-    let t97 = t32 * inv_d_0_dot;
+    let t39 = p.s_c_yaw_origin_z * t8;
+    let t40 = (p_2 + t38) + t39;
+    let t41 = s_cos * p.inv_mount_y + p.inv_mount_z * t8 - p.inv_mount_x * t9;
+    let t42 = s_cos * inv_d_0_dot;
     let (s_inv_d_0, c_inv_d_0) = sincos(inv_d_0);
-    let t98 = inv_d_0_dot * c_inv_d_0;
-    let t99 = inv_d_0_dot * s_inv_d_0;
-    let t100 = -c_inv_d_0 * t23 - s_inv_d_0 * t16;
-    let t101 = c_inv_d_0 * t16 - s_inv_d_0 * t23;
-    let t102 = s_cos * deflection_front_dot;
-    let t103 = t30 * deflection_front_dot;
-    let t104 = t32 * deflection_front_dot;
+    let t43 = p.inv_d_0_origin_z * t8;
+    let t44 = (p_2 + t41) + t43;
+    let t45 = s_cos * p.deflection_mount_y + p.deflection_mount_z * t8 - p.deflection_mount_x * t9;
+    let t46 = t10 * deflection_front_dot;
+    let t47 = t12 * deflection_front_dot;
     let (s_deflection_front, c_deflection_front) = sincos(deflection_front);
-    let t105 = deflection_front_dot * c_deflection_front;
-    let t106 = deflection_front_dot * s_deflection_front;
-    let t107 = s_cos * c_deflection_front + s_deflection_front * t16;
-    let t108 = c_deflection_front * t16 - s_cos * s_deflection_front;
-    let t109 = s_deflection_front * p.deflection_front_com_y;
-    let t110 = c_deflection_front * p.deflection_front_com_z;
-    let t111 = t30 * c_deflection_front + s_deflection_front * t7;
-    let t112 = -c_deflection_front * t7 + t30 * s_deflection_front;
-    let t113 = t29 * s_inv_d_0;
-    let t114 = t113 + t30 * c_inv_d_0;
-    let t115 = t29 * c_inv_d_0;
-    let t116 = t115 - t30 * s_inv_d_0;
-    let t117 = t30 * c_road_rate + s_road_rate * t7;
-    let t118 = -c_road_rate * t7 + t30 * s_road_rate;
-    let t119 = t29 * s_w_platform_x;
-    let t120 = t119 + t30 * c_w_platform_x;
-    let t121 = t29 * c_w_platform_x;
-    let t122 = t121 - t30 * s_w_platform_x;
-    let t123 = t30 * c_h_front + s_h_front * t7;
-    let t124 = -c_h_front * t7 + t30 * s_h_front;
-    let t125 = t29 * s_x_0_dot;
-    let t126 = t125 + t30 * c_x_0_dot;
-    let t127 = t29 * c_x_0_dot;
-    let t128 = t127 - t30 * s_x_0_dot;
-    let t129 = t29 * c_s_c_yaw - s_s_c_yaw * t7;
-    let t130 = -c_s_c_yaw * t7 - t29 * s_s_c_yaw;
-    let t131 = t29 * c_tau_t0 - s_tau_t0 * t7;
-    let t132 = -c_tau_t0 * t7 - t29 * s_tau_t0;
-    let t133 = t29 * c_c_yaw - s_c_yaw_2 * t7;
-    let t134 = -c_c_yaw * t7 - t29 * s_c_yaw_2;
-    let t135 = s_deflection_front * t6;
-    let t136 = t32 * c_deflection_front - t135;
-    let t137 = c_deflection_front * t6;
-    let t138 = t137 + t32 * s_deflection_front;
-    let t139 = t31 * s_inv_d_0;
-    let t140 = t139 + t32 * c_inv_d_0;
-    let t141 = t31 * c_inv_d_0;
-    let t142 = t141 - t32 * s_inv_d_0;
-    let t143 = s_road_rate * t6;
-    let t144 = t32 * c_road_rate - t143;
-    let t145 = c_road_rate * t6;
-    let t146 = t145 + t32 * s_road_rate;
-    let t147 = t31 * s_w_platform_x;
-    let t148 = t147 + t32 * c_w_platform_x;
-    let t149 = t31 * c_w_platform_x;
-    let t150 = t149 - t32 * s_w_platform_x;
-    let t151 = s_h_front * t6;
-    let t152 = t32 * c_h_front - t151;
-    let t153 = c_h_front * t6;
-    let t154 = t153 + t32 * s_h_front;
-    let t155 = t31 * s_x_0_dot;
-    let t156 = t155 + t32 * c_x_0_dot;
-    let t157 = t31 * c_x_0_dot;
-    let t158 = t157 - t32 * s_x_0_dot;
-    let t159 = s_s_c_yaw * t6;
-    let t160 = t31 * c_s_c_yaw + t159;
-    let t161 = c_s_c_yaw * t6;
-    let t162 = t161 - t31 * s_s_c_yaw;
-    let t163 = s_tau_t0 * t6;
-    let t164 = t31 * c_tau_t0 + t163;
-    let t165 = c_tau_t0 * t6;
-    let t166 = t165 - t31 * s_tau_t0;
-    let t167 = s_c_yaw_2 * t6;
-    let t168 = t31 * c_c_yaw + t167;
-    let t169 = c_c_yaw * t6;
-    let t170 = t169 - t31 * s_c_yaw_2;
-    let t171 = s_sincos * t9;
-    let t172 = c_cos * t15;
-    let t173 = c_cos * t22;
-    let t174 = c_sincos * t9;
-    let t175 = c_h_front * t8;
-    let t176 = yaw_dot * t17;
-    let t177 = yaw_dot * t24;
-    let t178 = s_h_front * t8;
-    let t179 = c_road_rate * t8;
-    let t180 = s_road_rate * t8;
-    let t181 = c_deflection_front * t8;
-    let t182 = s_deflection_front * t8;
-    let t183 = c_s_c_yaw * t8;
-    let t184 = s_s_c_yaw * t8;
-    let t185 = c_tau_t0 * t8;
-    let t186 = s_tau_t0 * t8;
-    let t187 = c_c_yaw * t8;
-    let t188 = s_c_yaw_2 * t8;
-    let t189 = t29 * p.c_mount_x + t30 * p.c_mount_z - p.c_mount_y * t7;
-    let t190 = p.c_mount_y * t6;
-    let t191 = t30 * p.c_yaw_origin_z;
-    let t192 = t29 * p.x_0_mount_x + t30 * p.x_0_mount_z - p.x_0_mount_y * t7;
-    let t193 = p.x_0_mount_y * t6;
-    let t194 = t30 * p.x_0_dot_origin_z;
-    let t195 = t29 * p.h_mount_x + t30 * p.h_mount_z - p.h_mount_y * t7;
-    let t196 = p.h_mount_y * t6;
-    let t197 = t30 * p.h_front_origin_z;
-    let t198 = t29 * p.tau_mount_x + t30 * p.tau_mount_z - p.tau_mount_y * t7;
-    let t199 = p.tau_mount_y * t6;
-    let t200 = t30 * p.tau_t0_origin_z;
-    let t201 = t30 * p.w_mount_z - p.w_mount_y * t7;
-    let t202 = p.w_mount_y * t6;
-    let t203 = t30 * p.w_platform_x_origin_z;
-    let t204 = t29 * p.road_mount_x + t30 * p.road_mount_z - p.road_mount_y * t7;
-    let t205 = p.road_mount_y * t6;
-    let t206 = t30 * p.road_rate_origin_z;
-    let t207 = t29 * p.s_mount_x + t30 * p.s_mount_z - p.s_mount_y * t7;
-    let t208 = p.s_mount_y * t6;
-    let t209 = t30 * p.s_c_yaw_origin_z;
-    let t210 = t29 * p.inv_mount_x + t30 * p.inv_mount_z - p.inv_mount_y * t7;
-    let t211 = p.inv_mount_y * t6;
-    let t212 = t30 * p.inv_d_0_origin_z;
-    let t213 = t29 * p.deflection_mount_x + t30 * p.deflection_mount_z - p.deflection_mount_y * t7;
-    let t214 = p.deflection_mount_y * t6;
-    let t215 = t30 * p.deflection_front_origin_z;
-    let t216 = p.c_yaw_com_x * t133 + p.c_yaw_com_y * t134 + t30 * p.c_yaw_com_z;
-    let t217 = p.x_0_dot_com_x * t128 + p.x_0_dot_com_z * t126 - p.x_0_dot_com_y * t7;
-    let t218 = p.x_0_dot_com_y * t6;
-    let t219 = t29 * p.h_front_com_x + p.h_front_com_y * t124 + p.h_front_com_z * t123;
-    let t220 = p.tau_t0_com_x * t131 + p.tau_t0_com_y * t132 + t30 * p.tau_t0_com_z;
-    let t221 = p.w_platform_x_com_x * t122 + p.w_platform_x_com_z * t120
-        - p.w_platform_x_com_y * t7;
-    let t222 = p.w_platform_x_com_y * t6;
-    let t223 = t29 * p.road_rate_com_x + p.road_rate_com_y * t118 + p.road_rate_com_z * t117;
-    let t224 = p.s_c_yaw_com_x * t129 + p.s_c_yaw_com_y * t130 + t30 * p.s_c_yaw_com_z;
-    let t225 = p.inv_d_0_com_x * t116 + p.inv_d_0_com_z * t114 - p.inv_d_0_com_y * t7;
-    let t226 = p.inv_d_0_com_y * t6;
-    let t227 = t29 * p.deflection_front_com_x + p.deflection_front_com_y * t112
-        + p.deflection_front_com_z * t111;
-    let t228 = p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass + p.tau_t0_mass
+    let t48 = p.deflection_front_origin_z * t8;
+    let t49 = (p_2 + t45) + t48;
+    let t50 = t10 * p.c_mount_x + t11 * p.c_mount_z - p.c_mount_y * t4;
+    let t51 = t12 * p.c_mount_x + p.c_mount_y * t3 + t13 * p.c_mount_z;
+    let t52 = (t0 + t50) + t11 * p.c_yaw_origin_z;
+    let t53 = (x_0 + t51) + t13 * p.c_yaw_origin_z;
+    let t54 = t10 * p.x_0_mount_x + t11 * p.x_0_mount_z - p.x_0_mount_y * t4;
+    let t55 = t12 * p.x_0_mount_x + p.x_0_mount_y * t3 + t13 * p.x_0_mount_z;
+    let t56 = (t0 + t54) + t11 * p.x_0_dot_origin_z;
+    let t57 = (x_0 + t55) + t13 * p.x_0_dot_origin_z;
+    let t58 = t10 * p.h_mount_x + t11 * p.h_mount_z - p.h_mount_y * t4;
+    let t59 = t12 * p.h_mount_x + p.h_mount_y * t3 + t13 * p.h_mount_z;
+    let t60 = (t0 + t58) + t11 * p.h_front_origin_z;
+    let t61 = (x_0 + t59) + t13 * p.h_front_origin_z;
+    let t62 = t10 * p.tau_mount_x + t11 * p.tau_mount_z - p.tau_mount_y * t4;
+    let t63 = t12 * p.tau_mount_x + p.tau_mount_y * t3 + t13 * p.tau_mount_z;
+    let t64 = (t0 + t62) + t11 * p.tau_t0_origin_z;
+    let t65 = (x_0 + t63) + t13 * p.tau_t0_origin_z;
+    let t66 = t11 * p.w_mount_z - p.w_mount_y * t4;
+    let t67 = p.w_mount_y * t3 + t13 * p.w_mount_z;
+    let t68 = (t0 + t66) + t11 * p.w_platform_x_origin_z;
+    let t69 = (x_0 + t67) + t13 * p.w_platform_x_origin_z;
+    let t70 = t10 * p.road_mount_x + t11 * p.road_mount_z - p.road_mount_y * t4;
+    let t71 = t12 * p.road_mount_x + p.road_mount_y * t3 + t13 * p.road_mount_z;
+    let t72 = (t0 + t70) + t11 * p.road_rate_origin_z;
+    let t73 = (x_0 + t71) + t13 * p.road_rate_origin_z;
+    let t74 = t10 * p.s_mount_x + t11 * p.s_mount_z - p.s_mount_y * t4;
+    let t75 = t12 * p.s_mount_x + p.s_mount_y * t3 + t13 * p.s_mount_z;
+    let t76 = (t0 + t74) + t11 * p.s_c_yaw_origin_z;
+    let t77 = (x_0 + t75) + t13 * p.s_c_yaw_origin_z;
+    let t78 = t10 * p.inv_mount_x + t11 * p.inv_mount_z - p.inv_mount_y * t4;
+    let t79 = t12 * p.inv_mount_x + p.inv_mount_y * t3 + t13 * p.inv_mount_z;
+    let t80 = (t0 + t78) + t11 * p.inv_d_0_origin_z;
+    let t81 = (x_0 + t79) + t13 * p.inv_d_0_origin_z;
+    let t82 = t10 * p.deflection_mount_x + t11 * p.deflection_mount_z - p.deflection_mount_y * t4;
+    let t83 = t12 * p.deflection_mount_x + p.deflection_mount_y * t3 + t13 * p.deflection_mount_z;
+    let t84 = (t0 + t82) + t11 * p.deflection_front_origin_z;
+    let t85 = (x_0 + t83) + t13 * p.deflection_front_origin_z;
+    let t86 = sincos_dot * t3;
+    let t87 = sincos_dot * t4;
+    let t88 = t86 * t1 + t87 * t2;
+    let t89 = t11 * t88;
+    let t90 = t13 * t88;
+    let t91 = t1 - t87;
+    let t92 = t13 * t91;
+    let t93 = t2 + t86;
+    let t94 = t11 * t93;
+    let t95 = yaw_dot + t7;
+    let t96 = t11 * t95;
+    let t97 = t13 * t95;
+    let t98 = -yaw_dot * t2 + (t2 * t7 - yaw_dot * t86);
+    let t99 = t13 * t98;
+    let t100 = yaw_dot * t1 + (-t1 * t7 - yaw_dot * t87);
+    let t101 = t11 * t100;
+    let t102 = t14 * t93 - t51 * t95;
+    let t103 = t50 * t95 - t14 * t91;
+    let t104 = t51 * t91 - t50 * t93;
+    let t105 = t15 * t93 - p.c_yaw_origin_z * t97;
+    let t106 = p.c_yaw_origin_z * t96 - t15 * t91;
+    let t107 = p.c_yaw_origin_z * t92 - p.c_yaw_origin_z * t94;
+    let t108 = c_yaw_dot * t8;
+    let t109 = t91 + t11 * c_yaw_dot;
+    let t110 = t93 + t13 * c_yaw_dot;
+    let t111 = t95 + t108;
+    let t112 = t98 + (t93 * t108 - c_yaw_dot * t97);
+    let t113 = t100 + (c_yaw_dot * t96 - t91 * t108);
+    let t114 = t88 + (c_yaw_dot * t92 - c_yaw_dot * t94);
+    let t115 = t17 * t93 - t55 * t95;
+    let t116 = t54 * t95 - t17 * t91;
+    let t117 = t55 * t91 - t54 * t93;
+    let t118 = t19 * t93 - p.x_0_dot_origin_z * t97;
+    let t119 = p.x_0_dot_origin_z * t96 - t19 * t91;
+    let t120 = p.x_0_dot_origin_z * t92 - p.x_0_dot_origin_z * t94;
+    let t121 = x_0_dot_dot * t3;
+    let t122 = x_0_dot_dot * t4;
+    let t123 = t91 - t122;
+    let t124 = t93 + t121;
+    let t125 = t95 + t18;
+    let t126 = t98 + (t93 * t18 - t95 * t121);
+    let t127 = t100 + (-t91 * t18 - t95 * t122);
+    let t128 = t88 + (t91 * t121 + t93 * t122);
+    let t129 = t21 * t93 - t59 * t95;
+    let t130 = t58 * t95 - t21 * t91;
+    let t131 = t59 * t91 - t58 * t93;
+    let t132 = t24 * t93 - p.h_front_origin_z * t97;
+    let t133 = p.h_front_origin_z * t96 - t24 * t91;
+    let t134 = p.h_front_origin_z * t92 - p.h_front_origin_z * t94;
+    let t135 = h_front_dot * t9;
+    let t136 = t91 + t22;
+    let t137 = t93 + t23;
+    let t138 = t95 - t135;
+    let t139 = t98 + (-t95 * t23 - t93 * t135);
+    let t140 = t100 + (t95 * t22 + t91 * t135);
+    let t141 = t88 + (t91 * t23 - t93 * t22);
+    let t142 = t26 * t93 - t63 * t95;
+    let t143 = t62 * t95 - t26 * t91;
+    let t144 = t63 * t91 - t62 * t93;
+    let t145 = t27 * t93 - p.tau_t0_origin_z * t97;
+    let t146 = p.tau_t0_origin_z * t96 - t27 * t91;
+    let t147 = p.tau_t0_origin_z * t92 - p.tau_t0_origin_z * t94;
+    let t148 = tau_t0_dot * t8;
+    let t149 = t91 + t11 * tau_t0_dot;
+    let t150 = t93 + t13 * tau_t0_dot;
+    let t151 = t95 + t148;
+    let t152 = t98 + (t93 * t148 - tau_t0_dot * t97);
+    let t153 = t100 + (tau_t0_dot * t96 - t91 * t148);
+    let t154 = t88 + (tau_t0_dot * t92 - tau_t0_dot * t94);
+    let t155 = t29 * t93 - t67 * t95;
+    let t156 = t66 * t95 - t29 * t91;
+    let t157 = t67 * t91 - t66 * t93;
+    let t158 = t31 * t93 - p.w_platform_x_origin_z * t97;
+    let t159 = p.w_platform_x_origin_z * t96 - t31 * t91;
+    let t160 = p.w_platform_x_origin_z * t92 - p.w_platform_x_origin_z * t94;
+    let t161 = w_platform_x_dot * t3;
+    let t162 = w_platform_x_dot * t4;
+    let t163 = t91 - t162;
+    let t164 = t93 + t161;
+    let t165 = t95 + t30;
+    let t166 = t98 + (t93 * t30 - t95 * t161);
+    let t167 = t100 + (-t91 * t30 - t95 * t162);
+    let t168 = t88 + (t91 * t161 + t93 * t162);
+    let t169 = t33 * t93 - t71 * t95;
+    let t170 = t70 * t95 - t33 * t91;
+    let t171 = t71 * t91 - t70 * t93;
+    let t172 = t36 * t93 - p.road_rate_origin_z * t97;
+    let t173 = p.road_rate_origin_z * t96 - t36 * t91;
+    let t174 = p.road_rate_origin_z * t92 - p.road_rate_origin_z * t94;
+    let t175 = road_rate_dot * t9;
+    let t176 = t91 + t34;
+    let t177 = t93 + t35;
+    let t178 = t95 - t175;
+    let t179 = t98 + (-t95 * t35 - t93 * t175);
+    let t180 = t100 + (t95 * t34 + t91 * t175);
+    let t181 = t88 + (t91 * t35 - t93 * t34);
+    let t182 = t38 * t93 - t75 * t95;
+    let t183 = t74 * t95 - t38 * t91;
+    let t184 = t75 * t91 - t74 * t93;
+    let t185 = t39 * t93 - p.s_c_yaw_origin_z * t97;
+    let t186 = p.s_c_yaw_origin_z * t96 - t39 * t91;
+    let t187 = p.s_c_yaw_origin_z * t92 - p.s_c_yaw_origin_z * t94;
+    let t188 = s_c_yaw_dot * t8;
+    let t189 = t91 + t11 * s_c_yaw_dot;
+    let t190 = t93 + t13 * s_c_yaw_dot;
+    let t191 = t95 + t188;
+    let t192 = t98 + (t93 * t188 - s_c_yaw_dot * t97);
+    let t193 = t100 + (s_c_yaw_dot * t96 - t91 * t188);
+    let t194 = t88 + (s_c_yaw_dot * t92 - s_c_yaw_dot * t94);
+    let t195 = t41 * t93 - t79 * t95;
+    let t196 = t78 * t95 - t41 * t91;
+    let t197 = t79 * t91 - t78 * t93;
+    let t198 = t43 * t93 - p.inv_d_0_origin_z * t97;
+    let t199 = p.inv_d_0_origin_z * t96 - t43 * t91;
+    let t200 = p.inv_d_0_origin_z * t92 - p.inv_d_0_origin_z * t94;
+    let t201 = inv_d_0_dot * t3;
+    let t202 = inv_d_0_dot * t4;
+    let t203 = t91 - t202;
+    let t204 = t93 + t201;
+    let t205 = t95 + t42;
+    let t206 = t98 + (t93 * t42 - t95 * t201);
+    let t207 = t100 + (-t91 * t42 - t95 * t202);
+    let t208 = t88 + (t91 * t201 + t93 * t202);
+    let t209 = t45 * t93 - t83 * t95;
+    let t210 = t82 * t95 - t45 * t91;
+    let t211 = t83 * t91 - t82 * t93;
+    let t212 = t48 * t93 - p.deflection_front_origin_z * t97;
+    let t213 = p.deflection_front_origin_z * t96 - t48 * t91;
+    let t214 = p.deflection_front_origin_z * t92 - p.deflection_front_origin_z * t94;
+    let t215 = deflection_front_dot * t9;
+    let t216 = t91 + t46;
+    let t217 = t93 + t47;
+    let t218 = t95 - t215;
+    let t219 = t98 + (-t95 * t47 - t93 * t215);
+    let t220 = t100 + (t95 * t46 + t91 * t215);
+    let t221 = t88 + (t91 * t47 - t93 * t46);
+    let t222 = p.c_yaw_com_x * (t10 * c_c_yaw - s_c_yaw_2 * t4)
+        + p.c_yaw_com_y * (-c_c_yaw * t4 - t10 * s_c_yaw_2) + t11 * p.c_yaw_com_z;
+    let t223 = p.c_yaw_com_x * (t12 * c_c_yaw + s_c_yaw_2 * t3)
+        + p.c_yaw_com_y * (c_c_yaw * t3 - t12 * s_c_yaw_2) + t13 * p.c_yaw_com_z;
+    let t224 = (s_cos * s_c_yaw_2 - c_c_yaw * t9) * p.c_yaw_com_x
+        + (s_c_yaw_2 * t9 + s_cos * c_c_yaw) * p.c_yaw_com_y + p.c_yaw_com_z * t8;
+    let t225 = p.c_yaw_mass * (t52 + t222);
+    let t226 = p.c_yaw_mass * (t53 + t223);
+    let t227 = p.c_yaw_mass * (t16 + t224);
+    let t228 = t110 * t224 - t111 * t223;
+    let t229 = t111 * t222 - t109 * t224;
+    let t230 = t109 * t223 - t110 * t222;
+    let t231 = p.x_0_dot_com_x * (t10 * c_x_0_dot - t11 * s_x_0_dot)
+        + p.x_0_dot_com_z * (t10 * s_x_0_dot + t11 * c_x_0_dot) - p.x_0_dot_com_y * t4;
+    let t232 = p.x_0_dot_com_x * (t12 * c_x_0_dot - t13 * s_x_0_dot) + p.x_0_dot_com_y * t3
+        + p.x_0_dot_com_z * (t12 * s_x_0_dot + t13 * c_x_0_dot);
+    let t233 = (-c_x_0_dot * t9 - s_x_0_dot * t8) * p.x_0_dot_com_x + s_cos * p.x_0_dot_com_y
+        + (c_x_0_dot * t8 - s_x_0_dot * t9) * p.x_0_dot_com_z;
+    let t234 = p.x_0_dot_mass * (t56 + t231);
+    let t235 = p.x_0_dot_mass * (t57 + t232);
+    let t236 = p.x_0_dot_mass * (t20 + t233);
+    let t237 = t124 * t233 - t125 * t232;
+    let t238 = t125 * t231 - t123 * t233;
+    let t239 = t123 * t232 - t124 * t231;
+    let t240 = t10 * p.h_front_com_x + p.h_front_com_y * (-c_h_front * t4 + t11 * s_h_front)
+        + p.h_front_com_z * (t11 * c_h_front + s_h_front * t4);
+    let t241 = t12 * p.h_front_com_x + p.h_front_com_y * (c_h_front * t3 + t13 * s_h_front)
+        + p.h_front_com_z * (t13 * c_h_front - s_h_front * t3);
+    let t242 = (s_cos * c_h_front + s_h_front * t8) * p.h_front_com_y
+        + (c_h_front * t8 - s_cos * s_h_front) * p.h_front_com_z - p.h_front_com_x * t9;
+    let t243 = p.h_front_mass * (t60 + t240);
+    let t244 = p.h_front_mass * (t61 + t241);
+    let t245 = p.h_front_mass * (t25 + t242);
+    let t246 = t137 * t242 - t138 * t241;
+    let t247 = t138 * t240 - t136 * t242;
+    let t248 = t136 * t241 - t137 * t240;
+    let t249 = p.tau_t0_com_x * (t10 * c_tau_t0 - s_tau_t0 * t4)
+        + p.tau_t0_com_y * (-c_tau_t0 * t4 - t10 * s_tau_t0) + t11 * p.tau_t0_com_z;
+    let t250 = p.tau_t0_com_x * (t12 * c_tau_t0 + s_tau_t0 * t3)
+        + p.tau_t0_com_y * (c_tau_t0 * t3 - t12 * s_tau_t0) + t13 * p.tau_t0_com_z;
+    let t251 = (s_cos * s_tau_t0 - c_tau_t0 * t9) * p.tau_t0_com_x
+        + (s_tau_t0 * t9 + s_cos * c_tau_t0) * p.tau_t0_com_y + p.tau_t0_com_z * t8;
+    let t252 = p.tau_t0_mass * (t64 + t249);
+    let t253 = p.tau_t0_mass * (t65 + t250);
+    let t254 = p.tau_t0_mass * (t28 + t251);
+    let t255 = t150 * t251 - t151 * t250;
+    let t256 = t151 * t249 - t149 * t251;
+    let t257 = t149 * t250 - t150 * t249;
+    let t258 = p.w_platform_x_com_x * (t10 * c_w_platform_x - t11 * s_w_platform_x)
+        + p.w_platform_x_com_z * (t10 * s_w_platform_x + t11 * c_w_platform_x)
+        - p.w_platform_x_com_y * t4;
+    let t259 = p.w_platform_x_com_x * (t12 * c_w_platform_x - t13 * s_w_platform_x)
+        + p.w_platform_x_com_y * t3
+        + p.w_platform_x_com_z * (t12 * s_w_platform_x + t13 * c_w_platform_x);
+    let t260 = (-c_w_platform_x * t9 - s_w_platform_x * t8) * p.w_platform_x_com_x
+        + s_cos * p.w_platform_x_com_y
+        + (c_w_platform_x * t8 - s_w_platform_x * t9) * p.w_platform_x_com_z;
+    let t261 = p.w_platform_x_mass * (t68 + t258);
+    let t262 = p.w_platform_x_mass * (t69 + t259);
+    let t263 = p.w_platform_x_mass * (t32 + t260);
+    let t264 = t164 * t260 - t165 * t259;
+    let t265 = t165 * t258 - t163 * t260;
+    let t266 = t163 * t259 - t164 * t258;
+    let t267 = t10 * p.road_rate_com_x + p.road_rate_com_y * (-c_road_rate * t4 + t11 * s_road_rate)
+        + p.road_rate_com_z * (t11 * c_road_rate + s_road_rate * t4);
+    let t268 = t12 * p.road_rate_com_x + p.road_rate_com_y * (c_road_rate * t3 + t13 * s_road_rate)
+        + p.road_rate_com_z * (t13 * c_road_rate - s_road_rate * t3);
+    let t269 = (s_cos * c_road_rate + s_road_rate * t8) * p.road_rate_com_y
+        + (c_road_rate * t8 - s_cos * s_road_rate) * p.road_rate_com_z - p.road_rate_com_x * t9;
+    let t270 = p.road_rate_mass * (t72 + t267);
+    let t271 = p.road_rate_mass * (t73 + t268);
+    let t272 = p.road_rate_mass * (t37 + t269);
+    let t273 = t177 * t269 - t178 * t268;
+    let t274 = t178 * t267 - t176 * t269;
+    let t275 = t176 * t268 - t177 * t267;
+    let t276 = p.s_c_yaw_com_x * (t10 * c_s_c_yaw - s_s_c_yaw * t4)
+        + p.s_c_yaw_com_y * (-c_s_c_yaw * t4 - t10 * s_s_c_yaw) + t11 * p.s_c_yaw_com_z;
+    let t277 = p.s_c_yaw_com_x * (t12 * c_s_c_yaw + s_s_c_yaw * t3)
+        + p.s_c_yaw_com_y * (c_s_c_yaw * t3 - t12 * s_s_c_yaw) + t13 * p.s_c_yaw_com_z;
+    let t278 = (s_cos * s_s_c_yaw - c_s_c_yaw * t9) * p.s_c_yaw_com_x
+        + (s_s_c_yaw * t9 + s_cos * c_s_c_yaw) * p.s_c_yaw_com_y + p.s_c_yaw_com_z * t8;
+    let t279 = p.s_c_yaw_mass * (t76 + t276);
+    let t280 = p.s_c_yaw_mass * (t77 + t277);
+    let t281 = p.s_c_yaw_mass * (t40 + t278);
+    let t282 = t190 * t278 - t191 * t277;
+    let t283 = t191 * t276 - t189 * t278;
+    let t284 = t189 * t277 - t190 * t276;
+    let t285 = p.inv_d_0_com_x * (t10 * c_inv_d_0 - t11 * s_inv_d_0)
+        + p.inv_d_0_com_z * (t10 * s_inv_d_0 + t11 * c_inv_d_0) - p.inv_d_0_com_y * t4;
+    let t286 = p.inv_d_0_com_x * (t12 * c_inv_d_0 - t13 * s_inv_d_0) + p.inv_d_0_com_y * t3
+        + p.inv_d_0_com_z * (t12 * s_inv_d_0 + t13 * c_inv_d_0);
+    let t287 = (-c_inv_d_0 * t9 - s_inv_d_0 * t8) * p.inv_d_0_com_x + s_cos * p.inv_d_0_com_y
+        + (c_inv_d_0 * t8 - s_inv_d_0 * t9) * p.inv_d_0_com_z;
+    let t288 = p.inv_d_0_mass * (t80 + t285);
+    let t289 = p.inv_d_0_mass * (t81 + t286);
+    let t290 = p.inv_d_0_mass * (t44 + t287);
+    let t291 = t204 * t287 - t205 * t286;
+    let t292 = t205 * t285 - t203 * t287;
+    let t293 = t203 * t286 - t204 * t285;
+    let t294 = t10 * p.deflection_front_com_x
+        + p.deflection_front_com_y * (-c_deflection_front * t4 + t11 * s_deflection_front)
+        + p.deflection_front_com_z * (t11 * c_deflection_front + s_deflection_front * t4);
+    let t295 = t12 * p.deflection_front_com_x
+        + p.deflection_front_com_y * (c_deflection_front * t3 + t13 * s_deflection_front)
+        + p.deflection_front_com_z * (t13 * c_deflection_front - s_deflection_front * t3);
+    let t296 = (s_cos * c_deflection_front + s_deflection_front * t8) * p.deflection_front_com_y
+        + (c_deflection_front * t8 - s_cos * s_deflection_front) * p.deflection_front_com_z
+        - p.deflection_front_com_x * t9;
+    let t297 = p.deflection_front_mass * (t84 + t294);
+    let t298 = p.deflection_front_mass * (t85 + t295);
+    let t299 = p.deflection_front_mass * (t49 + t296);
+    let t300 = t217 * t296 - t218 * t295;
+    let t301 = t218 * t294 - t216 * t296;
+    let t302 = t216 * t295 - t217 * t294;
+    let t303 = p.platform_mass + p.c_yaw_mass + p.x_0_dot_mass + p.h_front_mass + p.tau_t0_mass
         + p.w_platform_x_mass + p.road_rate_mass + p.s_c_yaw_mass + p.inv_d_0_mass
         + p.deflection_front_mass;
-    let t229 = c_sincos * t2;
-    let t230 = c_yaw_2 * t22;
-    let t231 = (-t229 - t230) - (t1 * t24 + t5 * t28 + t15 * t11);
-    let t232 = c_yaw_2 * t15;
-    let t233 = s_sincos * t2;
-    let t234 = (t232 - t233) + (t1 * t17 + t5 * t21 - t22 * t11);
-    let t235 = c_sincos * t1;
-    let t236 = s_yaw * t22;
-    let t237 = (t235 - t236) + (t5 * t27 + t15 * t10 - t2 * t24);
-    let t238 = s_sincos * t1;
-    let t239 = s_yaw * t15;
-    let t240 = (t238 + t239) - (t5 * t20 - t2 * t17 - t22 * t10);
-    let t241 = -t31;
-    let t242 = -t32;
-    let t243 = s_x_0_dot * t242;
-    let t244 = c_x_0_dot * t242;
-    let t245 = s_w_platform_x * t242;
-    let t246 = c_w_platform_x * t242;
-    let t247 = s_inv_d_0 * t242;
-    let t248 = c_inv_d_0 * t242;
-    let t249 = s_yaw * t23;
-    let t250 = s_yaw * t16;
-    let t251 = -t30;
-    let t252 = c_yaw_2 * t23;
-    let t253 = c_yaw_2 * t16;
-    let t254 = t48 * p.x_0_dot_com_z + p.x_0_dot_com_x * (-t49);
-    let t255 = t74 * p.w_platform_x_com_z + p.w_platform_x_com_x * (-t75);
-    let t256 = t100 * p.inv_d_0_com_z + p.inv_d_0_com_x * (-t101);
-    let t257 = t22 * t2;
-    let t258 = s_cos * t1;
-    let t259 = s_sincos * t5;
-    let t260 = s_yaw * t5;
-    let t261 = s_cos * t15;
-    let t262 = sincos_dot * t11;
-    let t263 = (-(t1 * t19 - t257) - (-t257 + t15 * t13))
-        - ((t238 * t5 + t258 * t15 - t177 * t2) + (t259 * t1 + t260 * t15 - s_sincos * t4 * t9)
-                + (t261 * t1 + t239 * t5 - t262 * t22));
-    let t264 = t15 * t2;
-    let t265 = c_sincos * t5;
-    let t266 = s_cos * t22;
-    let t267 = ((-t264 - t22 * t13) - (t264 + t1 * t26))
-        + ((t235 * t5 - t176 * t2 - t258 * t22) + (t265 * t1 - s_yaw * t18 * t9 - t260 * t22)
-                - (t266 * t1 + t236 * t5 + t262 * t15));
-    let t268 = p.c_mount_y * t8;
-    let t269 = p.c_mount_y * t9;
-    let t270 = t231 * t37;
-    let t271 = c_cos * t1;
-    let t272 = c_cos * t36;
-    let t273 = c_yaw_dot * t7;
-    let t274 = s_c_yaw_2 * t9;
-    let t275 = s_yaw * t9;
-    let t276 = c_c_yaw * t9;
-    let t277 = c_cos * t37;
-    let t278 = t231 * t36;
-    let t279 = p.x_0_mount_y * t8;
-    let t280 = p.x_0_mount_y * t9;
-    let t281 = t231 * t47;
-    let t282 = t234 * t46;
-    let t283 = t231 * t46;
-    let t284 = t234 * t47;
-    let t285 = p.x_0_dot_com_y * t8;
-    let t286 = p.x_0_dot_com_y * t9;
-    let t287 = p.h_mount_y * t8;
-    let t288 = p.h_mount_y * t9;
-    let t289 = c_h_front * t9;
-    let t290 = c_cos * t54;
-    let t291 = h_front_dot * t7;
-    let t292 = t234 * t53;
-    let t293 = t234 * t54;
-    let t294 = c_cos * t53;
-    let t295 = s_h_front * t9;
-    let t296 = p.tau_mount_y * t8;
-    let t297 = p.tau_mount_y * t9;
-    let t298 = t231 * t63;
-    let t299 = c_cos * t62;
-    let t300 = tau_t0_dot * t7;
-    let t301 = s_tau_t0 * t9;
-    let t302 = c_tau_t0 * t9;
-    let t303 = c_cos * t63;
-    let t304 = t231 * t62;
-    let t305 = p.w_mount_y * t8;
-    let t306 = p.w_mount_y * t9;
-    let t307 = t231 * t73;
-    let t308 = t234 * t72;
-    let t309 = t231 * t72;
-    let t310 = t234 * t73;
-    let t311 = p.w_platform_x_com_y * t8;
-    let t312 = p.w_platform_x_com_y * t9;
-    let t313 = p.road_mount_y * t8;
-    let t314 = p.road_mount_y * t9;
-    let t315 = c_road_rate * t9;
-    let t316 = c_cos * t80;
-    let t317 = road_rate_dot * t7;
-    let t318 = t234 * t79;
-    let t319 = t234 * t80;
-    let t320 = c_cos * t79;
-    let t321 = s_road_rate * t9;
-    let t322 = p.s_mount_y * t8;
-    let t323 = p.s_mount_y * t9;
-    let t324 = t231 * t89;
-    let t325 = c_cos * t88;
-    let t326 = s_c_yaw_dot * t7;
-    let t327 = s_s_c_yaw * t9;
-    let t328 = c_s_c_yaw * t9;
-    let t329 = c_cos * t89;
-    let t330 = t231 * t88;
-    let t331 = p.inv_mount_y * t8;
-    let t332 = p.inv_mount_y * t9;
-    let t333 = t231 * t99;
-    let t334 = t234 * t98;
-    let t335 = t231 * t98;
-    let t336 = t234 * t99;
-    let t337 = p.inv_d_0_com_y * t8;
-    let t338 = p.inv_d_0_com_y * t9;
-    let t339 = p.deflection_mount_y * t8;
-    let t340 = p.deflection_mount_y * t9;
-    let t341 = c_deflection_front * t9;
-    let t342 = c_cos * t106;
-    let t343 = deflection_front_dot * t7;
-    let t344 = t234 * t105;
-    let t345 = t234 * t106;
-    let t346 = c_cos * t105;
-    let t347 = s_deflection_front * t9;
-    let t348 = t22 * t1;
-    let t349 = c_yaw_2 * t5;
-    let t350 = sincos_dot * t10;
-    let t351 = s_cos * t2;
-    let t352 = ((-t2 * t19 - t348) - (t348 + t15 * t14))
-        + ((t349 * t15 - t259 * t2 - s_sincos * t3 * t9) + (t232 * t5 - t261 * t2 - t350 * t22)
-                - (t177 * t1 + t233 * t5 + t351 * t15));
-    let t353 = t15 * t1;
-    let t354 = ((t353 - t2 * t26) + (t353 - t22 * t14))
-        - ((-t265 * t2 - c_yaw_2 * t18 * t9 - t349 * t22) - (t176 * t1 + t229 * t5 - t351 * t22)
-                - (t230 * t5 + t350 * t15 - t266 * t2));
-    let t355 = t237 * t37;
-    let t356 = c_yaw_dot * t6;
-    let t357 = c_cos * t2;
-    let t358 = c_yaw_2 * t9;
-    let t359 = t237 * t36;
-    let t360 = t237 * t47;
-    let t361 = t240 * t46;
-    let t362 = t237 * t46;
-    let t363 = t240 * t47;
-    let t364 = h_front_dot * t6;
-    let t365 = t240 * t53;
-    let t366 = t240 * t54;
-    let t367 = t237 * t63;
-    let t368 = tau_t0_dot * t6;
-    let t369 = t237 * t62;
-    let t370 = t237 * t73;
-    let t371 = t240 * t72;
-    let t372 = t237 * t72;
-    let t373 = t240 * t73;
-    let t374 = road_rate_dot * t6;
-    let t375 = t240 * t79;
-    let t376 = t240 * t80;
-    let t377 = t237 * t89;
-    let t378 = s_c_yaw_dot * t6;
-    let t379 = t237 * t88;
-    let t380 = t237 * t99;
-    let t381 = t240 * t98;
-    let t382 = t237 * t98;
-    let t383 = t240 * t99;
-    let t384 = deflection_front_dot * t6;
-    let t385 = t240 * t105;
-    let t386 = t240 * t106;
-    let t387 = t5 * t36;
-    let t388 = c_yaw_dot * t23;
-    let t389 = t5 * t37;
-    let t390 = c_x_0_dot * t12;
-    let t391 = c_x_0_dot * t9;
-    let t392 = c_cos * t47;
-    let t393 = x_0_dot_dot * t23;
-    let t394 = c_cos * t46;
-    let t395 = x_0_dot_dot * t16;
-    let t396 = s_x_0_dot * t9;
-    let t397 = s_x_0_dot * t12;
-    let t398 = t5 * t54;
-    let t399 = h_front_dot * t16;
-    let t400 = t5 * t53;
-    let t401 = t5 * t62;
-    let t402 = tau_t0_dot * t23;
-    let t403 = t5 * t63;
-    let t404 = c_w_platform_x * t12;
-    let t405 = c_w_platform_x * t9;
-    let t406 = c_cos * t73;
-    let t407 = w_platform_x_dot * t23;
-    let t408 = c_cos * t72;
-    let t409 = w_platform_x_dot * t16;
-    let t410 = s_w_platform_x * t9;
-    let t411 = s_w_platform_x * t12;
-    let t412 = t5 * t80;
-    let t413 = road_rate_dot * t16;
-    let t414 = t5 * t79;
-    let t415 = t5 * t88;
-    let t416 = s_c_yaw_dot * t23;
-    let t417 = t5 * t89;
-    let t418 = c_inv_d_0 * t12;
-    let t419 = c_inv_d_0 * t9;
-    let t420 = c_cos * t99;
-    let t421 = inv_d_0_dot * t23;
-    let t422 = c_cos * t98;
-    let t423 = inv_d_0_dot * t16;
-    let t424 = s_inv_d_0 * t9;
-    let t425 = s_inv_d_0 * t12;
-    let t426 = t5 * t106;
-    let t427 = deflection_front_dot * t16;
-    let t428 = t5 * t105;
-    com[0] = (t0 * p.platform_mass + p.c_yaw_mass * (((t0 + t189) + t191) + t216)
-            + p.x_0_dot_mass * (((t0 + t192) + t194) + t217)
-            + p.h_front_mass * (((t0 + t195) + t197) + t219)
-            + p.tau_t0_mass * (((t0 + t198) + t200) + t220)
-            + p.w_platform_x_mass * (((t0 + t201) + t203) + t221)
-            + p.road_rate_mass * (((t0 + t204) + t206) + t223)
-            + p.s_c_yaw_mass * (((t0 + t207) + t209) + t224)
-            + p.inv_d_0_mass * (((t0 + t210) + t212) + t225)
-            + p.deflection_front_mass * (((t0 + t213) + t215) + t227)) / t228;
-    com[1] = (x_0 * p.platform_mass
-            + p.c_yaw_mass * (((x_0 + (t31 * p.c_mount_x + t190 + t32 * p.c_mount_z))
-                        + t32 * p.c_yaw_origin_z)
-                    + (p.c_yaw_com_x * t168 + p.c_yaw_com_y * t170 + t32 * p.c_yaw_com_z))
-            + p.x_0_dot_mass * (((x_0 + (t31 * p.x_0_mount_x + t193 + t32 * p.x_0_mount_z))
-                        + t32 * p.x_0_dot_origin_z)
-                    + (p.x_0_dot_com_x * t158 + t218 + p.x_0_dot_com_z * t156))
-            + p.h_front_mass * (((x_0 + (t31 * p.h_mount_x + t196 + t32 * p.h_mount_z))
-                        + t32 * p.h_front_origin_z)
-                    + (t31 * p.h_front_com_x + p.h_front_com_y * t154 + p.h_front_com_z * t152))
-            + p.tau_t0_mass * (((x_0 + (t31 * p.tau_mount_x + t199 + t32 * p.tau_mount_z))
-                        + t32 * p.tau_t0_origin_z)
-                    + (p.tau_t0_com_x * t164 + p.tau_t0_com_y * t166 + t32 * p.tau_t0_com_z))
-            + p.w_platform_x_mass * (((x_0 + (t202 + t32 * p.w_mount_z))
-                        + t32 * p.w_platform_x_origin_z)
-                    + (p.w_platform_x_com_x * t150 + t222 + p.w_platform_x_com_z * t148))
-            + p.road_rate_mass * (((x_0 + (t31 * p.road_mount_x + t205 + t32 * p.road_mount_z))
-                        + t32 * p.road_rate_origin_z)
-                    + (t31 * p.road_rate_com_x + p.road_rate_com_y * t146
-                            + p.road_rate_com_z * t144))
-            + p.s_c_yaw_mass * (((x_0 + (t31 * p.s_mount_x + t208 + t32 * p.s_mount_z))
-                        + t32 * p.s_c_yaw_origin_z)
-                    + (p.s_c_yaw_com_x * t160 + p.s_c_yaw_com_y * t162 + t32 * p.s_c_yaw_com_z))
-            + p.inv_d_0_mass * (((x_0 + (t31 * p.inv_mount_x + t211 + t32 * p.inv_mount_z))
-                        + t32 * p.inv_d_0_origin_z)
-                    + (p.inv_d_0_com_x * t142 + t226 + p.inv_d_0_com_z * t140))
-            + p.deflection_front_mass * (((x_0
-                            + (t31 * p.deflection_mount_x + t214 + t32 * p.deflection_mount_z))
-                        + t32 * p.deflection_front_origin_z)
-                    + (t31 * p.deflection_front_com_x + p.deflection_front_com_y * t138
-                            + p.deflection_front_com_z * t136))) / t228;
-    com[2] = (p_2 * p.platform_mass
-            + p.c_yaw_mass * (((p_2 + (s_cos * p.c_mount_y + p.c_mount_z * t16 - p.c_mount_x * t23))
-                        + p.c_yaw_origin_z * t16)
-                    + (t38 * p.c_yaw_com_x + t39 * p.c_yaw_com_y + p.c_yaw_com_z * t16))
-            + p.x_0_dot_mass * (((p_2
-                            + (s_cos * p.x_0_mount_y + p.x_0_mount_z * t16 - p.x_0_mount_x * t23))
-                        + p.x_0_dot_origin_z * t16)
-                    + (t48 * p.x_0_dot_com_x + s_cos * p.x_0_dot_com_y + t49 * p.x_0_dot_com_z))
-            + p.h_front_mass * (((p_2
-                            + (s_cos * p.h_mount_y + p.h_mount_z * t16 - p.h_mount_x * t23))
-                        + p.h_front_origin_z * t16)
-                    + (t55 * p.h_front_com_y + t56 * p.h_front_com_z - p.h_front_com_x * t23))
-            + p.tau_t0_mass * (((p_2
-                            + (s_cos * p.tau_mount_y + p.tau_mount_z * t16 - p.tau_mount_x * t23))
-                        + p.tau_t0_origin_z * t16)
-                    + (t64 * p.tau_t0_com_x + t65 * p.tau_t0_com_y + p.tau_t0_com_z * t16))
-            + p.w_platform_x_mass * (((p_2 + (s_cos * p.w_mount_y + p.w_mount_z * t16))
-                        + p.w_platform_x_origin_z * t16)
-                    + (t74 * p.w_platform_x_com_x + s_cos * p.w_platform_x_com_y
-                            + t75 * p.w_platform_x_com_z))
-            + p.road_rate_mass * (((p_2
-                            + (s_cos * p.road_mount_y + p.road_mount_z * t16 - p.road_mount_x * t23))
-                        + p.road_rate_origin_z * t16)
-                    + (t81 * p.road_rate_com_y + t82 * p.road_rate_com_z - p.road_rate_com_x * t23))
-            + p.s_c_yaw_mass * (((p_2
-                            + (s_cos * p.s_mount_y + p.s_mount_z * t16 - p.s_mount_x * t23))
-                        + p.s_c_yaw_origin_z * t16)
-                    + (t90 * p.s_c_yaw_com_x + t91 * p.s_c_yaw_com_y + p.s_c_yaw_com_z * t16))
-            + p.inv_d_0_mass * (((p_2
-                            + (s_cos * p.inv_mount_y + p.inv_mount_z * t16 - p.inv_mount_x * t23))
-                        + p.inv_d_0_origin_z * t16)
-                    + (t100 * p.inv_d_0_com_x + s_cos * p.inv_d_0_com_y + t101 * p.inv_d_0_com_z))
-            + p.deflection_front_mass * (((p_2
-                            + (s_cos * p.deflection_mount_y + p.deflection_mount_z * t16
-                                    - p.deflection_mount_x * t23))
-                        + p.deflection_front_origin_z * t16)
-                    + (t107 * p.deflection_front_com_y + t108 * p.deflection_front_com_z
-                            - p.deflection_front_com_x * t23))) / t228;
+    let t304 = t0 * p.platform_mass + t225 + t234 + t243 + t252 + t261 + t270 + t279 + t288 + t297;
+    let t305 = x_0 * p.platform_mass + t226 + t235 + t244 + t253 + t262 + t271 + t280 + t289 + t298;
+    let t306 = p_2 * p.platform_mass + t227 + t236 + t245 + t254 + t263 + t272 + t281 + t290 + t299;
+    let t307 = t304 - t0 * t303;
+    let t308 = t305 - x_0 * t303;
+    let t309 = t306 - p_2 * t303;
+    let t310 = t225 - p.c_yaw_mass * t52;
+    let t311 = t226 - p.c_yaw_mass * t53;
+    let t312 = t227 - t16 * p.c_yaw_mass;
+    let t313 = t234 - p.x_0_dot_mass * t56;
+    let t314 = t235 - p.x_0_dot_mass * t57;
+    let t315 = t236 - t20 * p.x_0_dot_mass;
+    let t316 = t243 - p.h_front_mass * t60;
+    let t317 = t244 - p.h_front_mass * t61;
+    let t318 = t245 - t25 * p.h_front_mass;
+    let t319 = t252 - p.tau_t0_mass * t64;
+    let t320 = t253 - p.tau_t0_mass * t65;
+    let t321 = t254 - t28 * p.tau_t0_mass;
+    let t322 = t261 - p.w_platform_x_mass * t68;
+    let t323 = t262 - p.w_platform_x_mass * t69;
+    let t324 = t263 - t32 * p.w_platform_x_mass;
+    let t325 = t270 - p.road_rate_mass * t72;
+    let t326 = t271 - p.road_rate_mass * t73;
+    let t327 = t272 - t37 * p.road_rate_mass;
+    let t328 = t279 - p.s_c_yaw_mass * t76;
+    let t329 = t280 - p.s_c_yaw_mass * t77;
+    let t330 = t281 - t40 * p.s_c_yaw_mass;
+    let t331 = t288 - p.inv_d_0_mass * t80;
+    let t332 = t289 - p.inv_d_0_mass * t81;
+    let t333 = t290 - t44 * p.inv_d_0_mass;
+    let t334 = t297 - p.deflection_front_mass * t84;
+    let t335 = t298 - p.deflection_front_mass * t85;
+    let t336 = t299 - t49 * p.deflection_front_mass;
+    com[0] = t304 / t303;
+    com[1] = t305 / t303;
+    com[2] = t306 / t303;
     com_jacobian[0][0] = 1.0;
     com_jacobian[0][1] = 0.0;
     com_jacobian[0][2] = 0.0;
-    com_jacobian[0][3] = (p.c_yaw_mass * (((-t190 + p.c_mount_x * t241 + p.c_mount_z * t242)
-                    + p.c_yaw_origin_z * t242)
-                + (p.c_yaw_com_x * (-t167 + c_c_yaw * t241)
-                        + p.c_yaw_com_y * (-t169 - s_c_yaw_2 * t241) + p.c_yaw_com_z * t242))
-            + p.x_0_dot_mass * (((-t193 + p.x_0_mount_x * t241 + p.x_0_mount_z * t242)
-                        + p.x_0_dot_origin_z * t242)
-                    + (-t218 + p.x_0_dot_com_x * (c_x_0_dot * t241 - t243)
-                            + p.x_0_dot_com_z * (s_x_0_dot * t241 + t244)))
-            + p.h_front_mass * (((-t196 + p.h_mount_x * t241 + p.h_mount_z * t242)
-                        + p.h_front_origin_z * t242)
-                    + (p.h_front_com_x * t241 + p.h_front_com_y * (-t153 + s_h_front * t242)
-                            + p.h_front_com_z * (t151 + c_h_front * t242)))
-            + p.tau_t0_mass * (((-t199 + p.tau_mount_x * t241 + p.tau_mount_z * t242)
-                        + p.tau_t0_origin_z * t242)
-                    + (p.tau_t0_com_x * (-t163 + c_tau_t0 * t241)
-                            + p.tau_t0_com_y * (-t165 - s_tau_t0 * t241) + p.tau_t0_com_z * t242))
-            + p.w_platform_x_mass * (((-t202 + p.w_mount_z * t242) + p.w_platform_x_origin_z * t242)
-                    + (-t222 + p.w_platform_x_com_x * (c_w_platform_x * t241 - t245)
-                            + p.w_platform_x_com_z * (s_w_platform_x * t241 + t246)))
-            + p.road_rate_mass * (((-t205 + p.road_mount_x * t241 + p.road_mount_z * t242)
-                        + p.road_rate_origin_z * t242)
-                    + (p.road_rate_com_x * t241 + p.road_rate_com_y * (-t145 + s_road_rate * t242)
-                            + p.road_rate_com_z * (t143 + c_road_rate * t242)))
-            + p.s_c_yaw_mass * (((-t208 + p.s_mount_x * t241 + p.s_mount_z * t242)
-                        + p.s_c_yaw_origin_z * t242)
-                    + (p.s_c_yaw_com_x * (-t159 + c_s_c_yaw * t241)
-                            + p.s_c_yaw_com_y * (-t161 - s_s_c_yaw * t241) + p.s_c_yaw_com_z * t242))
-            + p.inv_d_0_mass * (((-t211 + p.inv_mount_x * t241 + p.inv_mount_z * t242)
-                        + p.inv_d_0_origin_z * t242)
-                    + (-t226 + p.inv_d_0_com_x * (c_inv_d_0 * t241 - t247)
-                            + p.inv_d_0_com_z * (s_inv_d_0 * t241 + t248)))
-            + p.deflection_front_mass * (((-t214 + p.deflection_mount_x * t241
-                            + p.deflection_mount_z * t242)
-                        + p.deflection_front_origin_z * t242)
-                    + (p.deflection_front_com_x * t241
-                            + p.deflection_front_com_y * (-t137 + s_deflection_front * t242)
-                            + p.deflection_front_com_z * (t135 + c_deflection_front * t242)))) / t228;
-    com_jacobian[0][4] = (p.c_yaw_mass * (((-p.c_mount_x * t249 + p.c_mount_z * t250
-                        + p.c_mount_y * t11)
-                    + p.c_yaw_origin_z * t250)
-                + (p.c_yaw_com_x * (-c_c_yaw * t249 + s_c_yaw_2 * t11)
-                        + p.c_yaw_com_y * (c_c_yaw * t11 + s_c_yaw_2 * t249) + p.c_yaw_com_z * t250))
-            + p.x_0_dot_mass * (((-p.x_0_mount_x * t249 + p.x_0_mount_z * t250 + p.x_0_mount_y * t11)
-                        + p.x_0_dot_origin_z * t250)
-                    + (p.x_0_dot_com_x * (-c_x_0_dot * t249 - s_x_0_dot * t250)
-                            + p.x_0_dot_com_z * (-s_x_0_dot * t249 + c_x_0_dot * t250)
-                            + p.x_0_dot_com_y * t11))
-            + p.h_front_mass * (((-p.h_mount_x * t249 + p.h_mount_z * t250 + p.h_mount_y * t11)
-                        + p.h_front_origin_z * t250)
-                    + (-p.h_front_com_x * t249
-                            + p.h_front_com_y * (c_h_front * t11 + s_h_front * t250)
-                            + p.h_front_com_z * (c_h_front * t250 - s_h_front * t11)))
-            + p.tau_t0_mass * (((-p.tau_mount_x * t249 + p.tau_mount_z * t250 + p.tau_mount_y * t11)
-                        + p.tau_t0_origin_z * t250)
-                    + (p.tau_t0_com_x * (-c_tau_t0 * t249 + s_tau_t0 * t11)
-                            + p.tau_t0_com_y * (c_tau_t0 * t11 + s_tau_t0 * t249)
-                            + p.tau_t0_com_z * t250))
-            + p.w_platform_x_mass * (((p.w_mount_z * t250 + p.w_mount_y * t11)
-                        + p.w_platform_x_origin_z * t250)
-                    + (p.w_platform_x_com_x * (-c_w_platform_x * t249 - s_w_platform_x * t250)
-                            + p.w_platform_x_com_z * (-s_w_platform_x * t249 + c_w_platform_x * t250)
-                            + p.w_platform_x_com_y * t11))
-            + p.road_rate_mass * (((-p.road_mount_x * t249 + p.road_mount_z * t250
-                            + p.road_mount_y * t11)
-                        + p.road_rate_origin_z * t250)
-                    + (-p.road_rate_com_x * t249
-                            + p.road_rate_com_y * (c_road_rate * t11 + s_road_rate * t250)
-                            + p.road_rate_com_z * (c_road_rate * t250 - s_road_rate * t11)))
-            + p.s_c_yaw_mass * (((-p.s_mount_x * t249 + p.s_mount_z * t250 + p.s_mount_y * t11)
-                        + p.s_c_yaw_origin_z * t250)
-                    + (p.s_c_yaw_com_x * (-c_s_c_yaw * t249 + s_s_c_yaw * t11)
-                            + p.s_c_yaw_com_y * (c_s_c_yaw * t11 + s_s_c_yaw * t249)
-                            + p.s_c_yaw_com_z * t250))
-            + p.inv_d_0_mass * (((-p.inv_mount_x * t249 + p.inv_mount_z * t250 + p.inv_mount_y * t11)
-                        + p.inv_d_0_origin_z * t250)
-                    + (p.inv_d_0_com_x * (-c_inv_d_0 * t249 - s_inv_d_0 * t250)
-                            + p.inv_d_0_com_z * (-s_inv_d_0 * t249 + c_inv_d_0 * t250)
-                            + p.inv_d_0_com_y * t11))
-            + p.deflection_front_mass * (((-p.deflection_mount_x * t249
-                            + p.deflection_mount_z * t250 + p.deflection_mount_y * t11)
-                        + p.deflection_front_origin_z * t250)
-                    + (-p.deflection_front_com_x * t249
-                            + p.deflection_front_com_y * (c_deflection_front * t11
-                                    + s_deflection_front * t250)
-                            + p.deflection_front_com_z * (c_deflection_front * t250
-                                    - s_deflection_front * t11)))) / t228;
-    com_jacobian[0][5] = (p.c_yaw_mass * (((p.c_mount_x * t251 + t29 * p.c_mount_z)
-                    + t29 * p.c_yaw_origin_z)
-                + (t251 * t40 - t251 * t41 + t29 * p.c_yaw_com_z))
-            + p.x_0_dot_mass * (((p.x_0_mount_x * t251 + t29 * p.x_0_mount_z)
-                        + t29 * p.x_0_dot_origin_z)
-                    + (p.x_0_dot_com_x * (-t125 + c_x_0_dot * t251)
-                            + p.x_0_dot_com_z * (t127 + s_x_0_dot * t251)))
-            + p.h_front_mass * (((p.h_mount_x * t251 + t29 * p.h_mount_z) + t29 * p.h_front_origin_z)
-                    + (p.h_front_com_x * t251 + t29 * t57 + t29 * t58))
-            + p.tau_t0_mass * (((p.tau_mount_x * t251 + t29 * p.tau_mount_z)
-                        + t29 * p.tau_t0_origin_z)
-                    + (t251 * t66 - t251 * t67 + t29 * p.tau_t0_com_z))
-            + p.w_platform_x_mass * ((t29 * p.w_mount_z + t29 * p.w_platform_x_origin_z)
-                    + (p.w_platform_x_com_x * (-t119 + c_w_platform_x * t251)
-                            + p.w_platform_x_com_z * (t121 + s_w_platform_x * t251)))
-            + p.road_rate_mass * (((p.road_mount_x * t251 + t29 * p.road_mount_z)
-                        + t29 * p.road_rate_origin_z)
-                    + (p.road_rate_com_x * t251 + t29 * t83 + t29 * t84))
-            + p.s_c_yaw_mass * (((p.s_mount_x * t251 + t29 * p.s_mount_z) + t29 * p.s_c_yaw_origin_z)
-                    + (t251 * t92 - t251 * t93 + t29 * p.s_c_yaw_com_z))
-            + p.inv_d_0_mass * (((p.inv_mount_x * t251 + t29 * p.inv_mount_z)
-                        + t29 * p.inv_d_0_origin_z)
-                    + (p.inv_d_0_com_x * (-t113 + c_inv_d_0 * t251)
-                            + p.inv_d_0_com_z * (t115 + s_inv_d_0 * t251)))
-            + p.deflection_front_mass * (((p.deflection_mount_x * t251 + t29 * p.deflection_mount_z)
-                        + t29 * p.deflection_front_origin_z)
-                    + (p.deflection_front_com_x * t251 + t29 * t109 + t29 * t110))) / t228;
-    com_jacobian[0][6] = p.c_yaw_mass * (p.c_yaw_com_x * t134 + p.c_yaw_com_y * (-t133)) / t228;
-    com_jacobian[0][7] = p.x_0_dot_mass * (p.x_0_dot_com_x * (-t126) + p.x_0_dot_com_z * t128) / t228;
-    com_jacobian[0][8] = p.h_front_mass * (p.h_front_com_y * t123 + p.h_front_com_z * (-t124)) / t228;
-    com_jacobian[0][9] = p.tau_t0_mass * (p.tau_t0_com_x * t132 + p.tau_t0_com_y * (-t131)) / t228;
-    com_jacobian[0][10] = p.w_platform_x_mass * (p.w_platform_x_com_x * (-t120)
-            + p.w_platform_x_com_z * t122) / t228;
-    com_jacobian[0][11] = p.road_rate_mass * (p.road_rate_com_y * t117 + p.road_rate_com_z * (-t118)) / t228;
-    com_jacobian[0][12] = p.s_c_yaw_mass * (p.s_c_yaw_com_x * t130 + p.s_c_yaw_com_y * (-t129)) / t228;
-    com_jacobian[0][13] = p.inv_d_0_mass * (p.inv_d_0_com_x * (-t114) + p.inv_d_0_com_z * t116) / t228;
-    com_jacobian[0][14] = p.deflection_front_mass * (p.deflection_front_com_y * t111
-            + p.deflection_front_com_z * (-t112)) / t228;
+    com_jacobian[0][3] = -t308 / t303;
+    com_jacobian[0][4] = s_yaw * t309 / t303;
+    com_jacobian[0][5] = (t309 * t3 - s_cos * t308) / t303;
+    com_jacobian[0][6] = (t13 * t312 - t311 * t8) / t303;
+    com_jacobian[0][7] = (t315 * t3 - s_cos * t314) / t303;
+    com_jacobian[0][8] = (t12 * t318 + t317 * t9) / t303;
+    com_jacobian[0][9] = (t13 * t321 - t320 * t8) / t303;
+    com_jacobian[0][10] = (t324 * t3 - s_cos * t323) / t303;
+    com_jacobian[0][11] = (t12 * t327 + t326 * t9) / t303;
+    com_jacobian[0][12] = (t13 * t330 - t329 * t8) / t303;
+    com_jacobian[0][13] = (t333 * t3 - s_cos * t332) / t303;
+    com_jacobian[0][14] = (t12 * t336 + t335 * t9) / t303;
     com_jacobian[1][0] = 0.0;
     com_jacobian[1][1] = 1.0;
     com_jacobian[1][2] = 0.0;
-    com_jacobian[1][3] = (p.c_yaw_mass * (t216 + (t189 + t191))
-            + p.x_0_dot_mass * (t217 + (t192 + t194)) + p.h_front_mass * (t219 + (t195 + t197))
-            + p.tau_t0_mass * (t220 + (t198 + t200)) + p.w_platform_x_mass * (t221 + (t201 + t203))
-            + p.road_rate_mass * (t223 + (t204 + t206)) + p.s_c_yaw_mass * (t224 + (t207 + t209))
-            + p.inv_d_0_mass * (t225 + (t210 + t212))
-            + p.deflection_front_mass * (t227 + (t213 + t215))) / t228;
-    com_jacobian[1][4] = (p.c_yaw_mass * (((p.c_mount_x * t252 - p.c_mount_y * t10
-                        - p.c_mount_z * t253)
-                    - p.c_yaw_origin_z * t253)
-                + (p.c_yaw_com_x * (c_c_yaw * t252 - s_c_yaw_2 * t10)
-                        + p.c_yaw_com_y * (-c_c_yaw * t10 - s_c_yaw_2 * t252) - p.c_yaw_com_z * t253))
-            + p.x_0_dot_mass * (((p.x_0_mount_x * t252 - p.x_0_mount_y * t10 - p.x_0_mount_z * t253)
-                        - p.x_0_dot_origin_z * t253)
-                    + (p.x_0_dot_com_x * (c_x_0_dot * t252 + s_x_0_dot * t253)
-                            - p.x_0_dot_com_y * t10
-                            + p.x_0_dot_com_z * (s_x_0_dot * t252 - c_x_0_dot * t253)))
-            + p.h_front_mass * (((p.h_mount_x * t252 - p.h_mount_y * t10 - p.h_mount_z * t253)
-                        - p.h_front_origin_z * t253)
-                    + (p.h_front_com_x * t252
-                            + p.h_front_com_y * (-c_h_front * t10 - s_h_front * t253)
-                            + p.h_front_com_z * (-c_h_front * t253 + s_h_front * t10)))
-            + p.tau_t0_mass * (((p.tau_mount_x * t252 - p.tau_mount_y * t10 - p.tau_mount_z * t253)
-                        - p.tau_t0_origin_z * t253)
-                    + (p.tau_t0_com_x * (c_tau_t0 * t252 - s_tau_t0 * t10)
-                            + p.tau_t0_com_y * (-c_tau_t0 * t10 - s_tau_t0 * t252)
-                            - p.tau_t0_com_z * t253))
-            + p.w_platform_x_mass * (((-p.w_mount_y * t10 - p.w_mount_z * t253)
-                        - p.w_platform_x_origin_z * t253)
-                    + (p.w_platform_x_com_x * (c_w_platform_x * t252 + s_w_platform_x * t253)
-                            - p.w_platform_x_com_y * t10
-                            + p.w_platform_x_com_z * (s_w_platform_x * t252 - c_w_platform_x * t253)))
-            + p.road_rate_mass * (((p.road_mount_x * t252 - p.road_mount_y * t10
-                            - p.road_mount_z * t253)
-                        - p.road_rate_origin_z * t253)
-                    + (p.road_rate_com_x * t252
-                            + p.road_rate_com_y * (-c_road_rate * t10 - s_road_rate * t253)
-                            + p.road_rate_com_z * (-c_road_rate * t253 + s_road_rate * t10)))
-            + p.s_c_yaw_mass * (((p.s_mount_x * t252 - p.s_mount_y * t10 - p.s_mount_z * t253)
-                        - p.s_c_yaw_origin_z * t253)
-                    + (p.s_c_yaw_com_x * (c_s_c_yaw * t252 - s_s_c_yaw * t10)
-                            + p.s_c_yaw_com_y * (-c_s_c_yaw * t10 - s_s_c_yaw * t252)
-                            - p.s_c_yaw_com_z * t253))
-            + p.inv_d_0_mass * (((p.inv_mount_x * t252 - p.inv_mount_y * t10 - p.inv_mount_z * t253)
-                        - p.inv_d_0_origin_z * t253)
-                    + (p.inv_d_0_com_x * (c_inv_d_0 * t252 + s_inv_d_0 * t253)
-                            - p.inv_d_0_com_y * t10
-                            + p.inv_d_0_com_z * (s_inv_d_0 * t252 - c_inv_d_0 * t253)))
-            + p.deflection_front_mass * (((p.deflection_mount_x * t252 - p.deflection_mount_y * t10
-                            - p.deflection_mount_z * t253)
-                        - p.deflection_front_origin_z * t253)
-                    + (p.deflection_front_com_x * t252
-                            + p.deflection_front_com_y * (-c_deflection_front * t10
-                                    - s_deflection_front * t253)
-                            + p.deflection_front_com_z * (-c_deflection_front * t253
-                                    + s_deflection_front * t10)))) / t228;
-    com_jacobian[1][5] = (p.c_yaw_mass * (((p.c_mount_x * t242 + t31 * p.c_mount_z)
-                    + t31 * p.c_yaw_origin_z)
-                + (t242 * t40 - t242 * t41 + t31 * p.c_yaw_com_z))
-            + p.x_0_dot_mass * (((p.x_0_mount_x * t242 + t31 * p.x_0_mount_z)
-                        + t31 * p.x_0_dot_origin_z)
-                    + (p.x_0_dot_com_x * (-t155 + t244) + p.x_0_dot_com_z * (t157 + t243)))
-            + p.h_front_mass * (((p.h_mount_x * t242 + t31 * p.h_mount_z) + t31 * p.h_front_origin_z)
-                    + (p.h_front_com_x * t242 + t31 * t57 + t31 * t58))
-            + p.tau_t0_mass * (((p.tau_mount_x * t242 + t31 * p.tau_mount_z)
-                        + t31 * p.tau_t0_origin_z)
-                    + (t242 * t66 - t242 * t67 + t31 * p.tau_t0_com_z))
-            + p.w_platform_x_mass * ((t31 * p.w_mount_z + t31 * p.w_platform_x_origin_z)
-                    + (p.w_platform_x_com_x * (-t147 + t246) + p.w_platform_x_com_z * (t149 + t245)))
-            + p.road_rate_mass * (((p.road_mount_x * t242 + t31 * p.road_mount_z)
-                        + t31 * p.road_rate_origin_z)
-                    + (p.road_rate_com_x * t242 + t31 * t83 + t31 * t84))
-            + p.s_c_yaw_mass * (((p.s_mount_x * t242 + t31 * p.s_mount_z) + t31 * p.s_c_yaw_origin_z)
-                    + (t242 * t92 - t242 * t93 + t31 * p.s_c_yaw_com_z))
-            + p.inv_d_0_mass * (((p.inv_mount_x * t242 + t31 * p.inv_mount_z)
-                        + t31 * p.inv_d_0_origin_z)
-                    + (p.inv_d_0_com_x * (-t139 + t248) + p.inv_d_0_com_z * (t141 + t247)))
-            + p.deflection_front_mass * (((p.deflection_mount_x * t242 + t31 * p.deflection_mount_z)
-                        + t31 * p.deflection_front_origin_z)
-                    + (p.deflection_front_com_x * t242 + t31 * t109 + t31 * t110))) / t228;
-    com_jacobian[1][6] = p.c_yaw_mass * (p.c_yaw_com_x * t170 + p.c_yaw_com_y * (-t168)) / t228;
-    com_jacobian[1][7] = p.x_0_dot_mass * (p.x_0_dot_com_x * (-t156) + p.x_0_dot_com_z * t158) / t228;
-    com_jacobian[1][8] = p.h_front_mass * (p.h_front_com_y * t152 + p.h_front_com_z * (-t154)) / t228;
-    com_jacobian[1][9] = p.tau_t0_mass * (p.tau_t0_com_x * t166 + p.tau_t0_com_y * (-t164)) / t228;
-    com_jacobian[1][10] = p.w_platform_x_mass * (p.w_platform_x_com_x * (-t148)
-            + p.w_platform_x_com_z * t150) / t228;
-    com_jacobian[1][11] = p.road_rate_mass * (p.road_rate_com_y * t144 + p.road_rate_com_z * (-t146)) / t228;
-    com_jacobian[1][12] = p.s_c_yaw_mass * (p.s_c_yaw_com_x * t162 + p.s_c_yaw_com_y * (-t160)) / t228;
-    com_jacobian[1][13] = p.inv_d_0_mass * (p.inv_d_0_com_x * (-t140) + p.inv_d_0_com_z * t142) / t228;
-    com_jacobian[1][14] = p.deflection_front_mass * (p.deflection_front_com_y * t136
-            + p.deflection_front_com_z * (-t138)) / t228;
+    com_jacobian[1][3] = t307 / t303;
+    com_jacobian[1][4] = -c_yaw_2 * t309 / t303;
+    com_jacobian[1][5] = (s_cos * t307 + t309 * t4) / t303;
+    com_jacobian[1][6] = (t310 * t8 - t11 * t312) / t303;
+    com_jacobian[1][7] = (s_cos * t313 + t315 * t4) / t303;
+    com_jacobian[1][8] = (-t10 * t318 - t316 * t9) / t303;
+    com_jacobian[1][9] = (t319 * t8 - t11 * t321) / t303;
+    com_jacobian[1][10] = (s_cos * t322 + t324 * t4) / t303;
+    com_jacobian[1][11] = (-t10 * t327 - t325 * t9) / t303;
+    com_jacobian[1][12] = (t328 * t8 - t11 * t330) / t303;
+    com_jacobian[1][13] = (s_cos * t331 + t333 * t4) / t303;
+    com_jacobian[1][14] = (-t10 * t336 - t334 * t9) / t303;
     com_jacobian[2][0] = 0.0;
     com_jacobian[2][1] = 0.0;
     com_jacobian[2][2] = 1.0;
     com_jacobian[2][3] = 0.0;
-    com_jacobian[2][4] = (p.c_yaw_mass * (((c_cos * p.c_mount_y - p.c_mount_z * t17
-                        + p.c_mount_x * t24)
-                    - p.c_yaw_origin_z * t17)
-                + (p.c_yaw_com_x * (c_cos * s_c_yaw_2 + c_c_yaw * t24)
-                        + p.c_yaw_com_y * (c_cos * c_c_yaw - s_c_yaw_2 * t24) - p.c_yaw_com_z * t17))
-            + p.x_0_dot_mass * (((c_cos * p.x_0_mount_y - p.x_0_mount_z * t17 + p.x_0_mount_x * t24)
-                        - p.x_0_dot_origin_z * t17)
-                    + (c_cos * p.x_0_dot_com_y
-                            + p.x_0_dot_com_x * (c_x_0_dot * t24 + s_x_0_dot * t17)
-                            + p.x_0_dot_com_z * (-c_x_0_dot * t17 + s_x_0_dot * t24)))
-            + p.h_front_mass * (((c_cos * p.h_mount_y - p.h_mount_z * t17 + p.h_mount_x * t24)
-                        - p.h_front_origin_z * t17)
-                    + (p.h_front_com_y * (c_cos * c_h_front - s_h_front * t17)
-                            + p.h_front_com_z * (-c_cos * s_h_front - c_h_front * t17)
-                            + p.h_front_com_x * t24))
-            + p.tau_t0_mass * (((c_cos * p.tau_mount_y - p.tau_mount_z * t17 + p.tau_mount_x * t24)
-                        - p.tau_t0_origin_z * t17)
-                    + (p.tau_t0_com_x * (c_cos * s_tau_t0 + c_tau_t0 * t24)
-                            + p.tau_t0_com_y * (c_cos * c_tau_t0 - s_tau_t0 * t24)
-                            - p.tau_t0_com_z * t17))
-            + p.w_platform_x_mass * (((c_cos * p.w_mount_y - p.w_mount_z * t17)
-                        - p.w_platform_x_origin_z * t17)
-                    + (c_cos * p.w_platform_x_com_y
-                            + p.w_platform_x_com_x * (c_w_platform_x * t24 + s_w_platform_x * t17)
-                            + p.w_platform_x_com_z * (-c_w_platform_x * t17 + s_w_platform_x * t24)))
-            + p.road_rate_mass * (((c_cos * p.road_mount_y - p.road_mount_z * t17
-                            + p.road_mount_x * t24)
-                        - p.road_rate_origin_z * t17)
-                    + (p.road_rate_com_y * (c_cos * c_road_rate - s_road_rate * t17)
-                            + p.road_rate_com_z * (-c_cos * s_road_rate - c_road_rate * t17)
-                            + p.road_rate_com_x * t24))
-            + p.s_c_yaw_mass * (((c_cos * p.s_mount_y - p.s_mount_z * t17 + p.s_mount_x * t24)
-                        - p.s_c_yaw_origin_z * t17)
-                    + (p.s_c_yaw_com_x * (c_cos * s_s_c_yaw + c_s_c_yaw * t24)
-                            + p.s_c_yaw_com_y * (c_cos * c_s_c_yaw - s_s_c_yaw * t24)
-                            - p.s_c_yaw_com_z * t17))
-            + p.inv_d_0_mass * (((c_cos * p.inv_mount_y - p.inv_mount_z * t17 + p.inv_mount_x * t24)
-                        - p.inv_d_0_origin_z * t17)
-                    + (c_cos * p.inv_d_0_com_y
-                            + p.inv_d_0_com_x * (c_inv_d_0 * t24 + s_inv_d_0 * t17)
-                            + p.inv_d_0_com_z * (-c_inv_d_0 * t17 + s_inv_d_0 * t24)))
-            + p.deflection_front_mass * (((c_cos * p.deflection_mount_y - p.deflection_mount_z * t17
-                            + p.deflection_mount_x * t24)
-                        - p.deflection_front_origin_z * t17)
-                    + (p.deflection_front_com_y * (c_cos * c_deflection_front
-                                - s_deflection_front * t17)
-                            + p.deflection_front_com_z * (-c_cos * s_deflection_front
-                                    - c_deflection_front * t17)
-                            + p.deflection_front_com_x * t24))) / t228;
-    com_jacobian[2][5] = (p.c_yaw_mass * ((-p.c_yaw_origin_z * t23
-                    + (-p.c_mount_x * t16 - p.c_mount_z * t23))
-                + (-p.c_yaw_com_x * c_c_yaw * t16 + p.c_yaw_com_y * s_c_yaw_2 * t16
-                        - p.c_yaw_com_z * t23))
-            + p.x_0_dot_mass * ((-p.x_0_dot_origin_z * t23
-                        + (-p.x_0_mount_x * t16 - p.x_0_mount_z * t23))
-                    + t254)
-            + p.h_front_mass * ((-p.h_front_origin_z * t23
-                        + (-p.h_mount_x * t16 - p.h_mount_z * t23))
-                    + (-p.h_front_com_y * s_h_front * t23 - p.h_front_com_z * c_h_front * t23
-                            - p.h_front_com_x * t16))
-            + p.tau_t0_mass * ((-p.tau_t0_origin_z * t23
-                        + (-p.tau_mount_x * t16 - p.tau_mount_z * t23))
-                    + (-p.tau_t0_com_x * c_tau_t0 * t16 + p.tau_t0_com_y * s_tau_t0 * t16
-                            - p.tau_t0_com_z * t23))
-            + p.w_platform_x_mass * ((-p.w_mount_z * t23 - p.w_platform_x_origin_z * t23) + t255)
-            + p.road_rate_mass * ((-p.road_rate_origin_z * t23
-                        + (-p.road_mount_x * t16 - p.road_mount_z * t23))
-                    + (-p.road_rate_com_y * s_road_rate * t23
-                            - p.road_rate_com_z * c_road_rate * t23 - p.road_rate_com_x * t16))
-            + p.s_c_yaw_mass * ((-p.s_c_yaw_origin_z * t23
-                        + (-p.s_mount_x * t16 - p.s_mount_z * t23))
-                    + (-p.s_c_yaw_com_x * c_s_c_yaw * t16 + p.s_c_yaw_com_y * s_s_c_yaw * t16
-                            - p.s_c_yaw_com_z * t23))
-            + p.inv_d_0_mass * ((-p.inv_d_0_origin_z * t23
-                        + (-p.inv_mount_x * t16 - p.inv_mount_z * t23))
-                    + t256)
-            + p.deflection_front_mass * ((-p.deflection_front_origin_z * t23
-                        + (-p.deflection_mount_x * t16 - p.deflection_mount_z * t23))
-                    + (-p.deflection_front_com_y * s_deflection_front * t23
-                            - p.deflection_front_com_z * c_deflection_front * t23
-                            - p.deflection_front_com_x * t16))) / t228;
-    com_jacobian[2][6] = p.c_yaw_mass * (t39 * p.c_yaw_com_x + p.c_yaw_com_y * (-t38)) / t228;
-    com_jacobian[2][7] = p.x_0_dot_mass * t254 / t228;
-    com_jacobian[2][8] = p.h_front_mass * (t56 * p.h_front_com_y + p.h_front_com_z * (-t55)) / t228;
-    com_jacobian[2][9] = p.tau_t0_mass * (t65 * p.tau_t0_com_x + p.tau_t0_com_y * (-t64)) / t228;
-    com_jacobian[2][10] = p.w_platform_x_mass * t255 / t228;
-    com_jacobian[2][11] = p.road_rate_mass * (t82 * p.road_rate_com_y + p.road_rate_com_z * (-t81)) / t228;
-    com_jacobian[2][12] = p.s_c_yaw_mass * (t91 * p.s_c_yaw_com_x + p.s_c_yaw_com_y * (-t90)) / t228;
-    com_jacobian[2][13] = p.inv_d_0_mass * t256 / t228;
-    com_jacobian[2][14] = p.deflection_front_mass * (t108 * p.deflection_front_com_y
-            + p.deflection_front_com_z * (-t107)) / t228;
-    com_bias[0] = (p.c_yaw_mass * (((p.c_mount_x * t263 + p.c_mount_z * t267
-                        - ((-t268 * t2 - p.c_mount_y * t1 * t9)
-                                - (t269 * t1 + p.c_mount_y * t4 * t5)))
-                    + p.c_yaw_origin_z * t267)
-                + (p.c_yaw_com_x * (((c_c_yaw * t263 - t270) - (t270 + t36 * t34))
-                            - ((t271 * t36 - t188 * t2 - s_c_yaw_2 * t1 * t9)
-                                    + (t272 * t1 - s_yaw * t36 * t9 - t273 * t37)
-                                    - (t274 * t1 + s_c_yaw_2 * t4 * t5 + t275 * t36)))
-                        + p.c_yaw_com_y * (-((-t187 * t2 - c_c_yaw * t1 * t9 - t271 * t37)
-                                    - (t276 * t1 + c_c_yaw * t4 * t5 - t275 * t37)
-                                    - (t277 * t1 + t273 * t36 - s_yaw * t37 * t9))
-                                - ((t278 + s_c_yaw_2 * t263) + (t278 - t37 * t34)))
-                        + p.c_yaw_com_z * t267))
-            + p.x_0_dot_mass * (((p.x_0_mount_x * t263 + p.x_0_mount_z * t267
-                            - ((-t279 * t2 - p.x_0_mount_y * t1 * t9)
-                                    - (t280 * t1 + p.x_0_mount_y * t4 * t5)))
-                        + p.x_0_dot_origin_z * t267)
-                    + (p.x_0_dot_com_x * (((c_x_0_dot * t263 - t281) - (t281 + t46 * t42))
-                                - ((t282 + s_x_0_dot * t267) + (t282 - t47 * t43)))
-                            + p.x_0_dot_com_z * (((t283 + s_x_0_dot * t263) + (t283 - t47 * t42))
-                                    + ((c_x_0_dot * t267 - t284) - (t284 + t46 * t43)))
-                            - ((-t285 * t2 - p.x_0_dot_com_y * t1 * t9)
-                                    - (t286 * t1 + p.x_0_dot_com_y * t4 * t5))))
-            + p.h_front_mass * (((p.h_mount_x * t263 + p.h_mount_z * t267
-                            - ((-t287 * t2 - p.h_mount_y * t1 * t9)
-                                    - (t288 * t1 + p.h_mount_y * t4 * t5)))
-                        + p.h_front_origin_z * t267)
-                    + (p.h_front_com_x * t263
-                            + p.h_front_com_y * (-((-t175 * t2 - c_h_front * t1 * t9 - t271 * t54)
-                                        - (t289 * t1 + c_h_front * t4 * t5 - t275 * t54)
-                                        - (t290 * t1 + t291 * t53 - s_yaw * t54 * t9))
-                                    + ((t292 + s_h_front * t267) + (t292 - t54 * t51)))
-                            + p.h_front_com_z * (((c_h_front * t267 - t293) - (t293 + t53 * t51))
-                                    + ((t271 * t53 - t178 * t2 - s_h_front * t1 * t9)
-                                            + (t294 * t1 - s_yaw * t53 * t9 - t291 * t54)
-                                            - (t295 * t1 + s_h_front * t4 * t5 + t275 * t53)))))
-            + p.tau_t0_mass * (((p.tau_mount_x * t263 + p.tau_mount_z * t267
-                            - ((-t296 * t2 - p.tau_mount_y * t1 * t9)
-                                    - (t297 * t1 + p.tau_mount_y * t4 * t5)))
-                        + p.tau_t0_origin_z * t267)
-                    + (p.tau_t0_com_x * (((c_tau_t0 * t263 - t298) - (t298 + t62 * t60))
-                                - ((t271 * t62 - t186 * t2 - s_tau_t0 * t1 * t9)
-                                        + (t299 * t1 - s_yaw * t62 * t9 - t300 * t63)
-                                        - (t301 * t1 + s_tau_t0 * t4 * t5 + t275 * t62)))
-                            + p.tau_t0_com_y * (-((-t185 * t2 - c_tau_t0 * t1 * t9 - t271 * t63)
-                                        - (t302 * t1 + c_tau_t0 * t4 * t5 - t275 * t63)
-                                        - (t303 * t1 + t300 * t62 - s_yaw * t63 * t9))
-                                    - ((t304 + s_tau_t0 * t263) + (t304 - t63 * t60)))
-                            + p.tau_t0_com_z * t267))
-            + p.w_platform_x_mass * (((p.w_mount_z * t267
-                            - ((-t305 * t2 - p.w_mount_y * t1 * t9)
-                                    - (t306 * t1 + p.w_mount_y * t4 * t5)))
-                        + p.w_platform_x_origin_z * t267)
-                    + (p.w_platform_x_com_x * (((c_w_platform_x * t263 - t307) - (t307 + t72 * t68))
-                                - ((t308 + s_w_platform_x * t267) + (t308 - t73 * t69)))
-                            + p.w_platform_x_com_z * (((t309 + s_w_platform_x * t263)
-                                        + (t309 - t73 * t68))
-                                    + ((c_w_platform_x * t267 - t310) - (t310 + t72 * t69)))
-                            - ((-t311 * t2 - p.w_platform_x_com_y * t1 * t9)
-                                    - (t312 * t1 + p.w_platform_x_com_y * t4 * t5))))
-            + p.road_rate_mass * (((p.road_mount_x * t263 + p.road_mount_z * t267
-                            - ((-t313 * t2 - p.road_mount_y * t1 * t9)
-                                    - (t314 * t1 + p.road_mount_y * t4 * t5)))
-                        + p.road_rate_origin_z * t267)
-                    + (p.road_rate_com_x * t263
-                            + p.road_rate_com_y * (-((-t179 * t2 - c_road_rate * t1 * t9
-                                            - t271 * t80)
-                                        - (t315 * t1 + c_road_rate * t4 * t5 - t275 * t80)
-                                        - (t316 * t1 + t317 * t79 - s_yaw * t80 * t9))
-                                    + ((t318 + s_road_rate * t267) + (t318 - t80 * t77)))
-                            + p.road_rate_com_z * (((c_road_rate * t267 - t319) - (t319 + t79 * t77))
-                                    + ((t271 * t79 - t180 * t2 - s_road_rate * t1 * t9)
-                                            + (t320 * t1 - s_yaw * t79 * t9 - t317 * t80)
-                                            - (t321 * t1 + s_road_rate * t4 * t5 + t275 * t79)))))
-            + p.s_c_yaw_mass * (((p.s_mount_x * t263 + p.s_mount_z * t267
-                            - ((-t322 * t2 - p.s_mount_y * t1 * t9)
-                                    - (t323 * t1 + p.s_mount_y * t4 * t5)))
-                        + p.s_c_yaw_origin_z * t267)
-                    + (p.s_c_yaw_com_x * (((c_s_c_yaw * t263 - t324) - (t324 + t88 * t86))
-                                - ((t271 * t88 - t184 * t2 - s_s_c_yaw * t1 * t9)
-                                        + (t325 * t1 - s_yaw * t88 * t9 - t326 * t89)
-                                        - (t327 * t1 + s_s_c_yaw * t4 * t5 + t275 * t88)))
-                            + p.s_c_yaw_com_y * (-((-t183 * t2 - c_s_c_yaw * t1 * t9 - t271 * t89)
-                                        - (t328 * t1 + c_s_c_yaw * t4 * t5 - t275 * t89)
-                                        - (t329 * t1 + t326 * t88 - s_yaw * t89 * t9))
-                                    - ((t330 + s_s_c_yaw * t263) + (t330 - t89 * t86)))
-                            + p.s_c_yaw_com_z * t267))
-            + p.inv_d_0_mass * (((p.inv_mount_x * t263 + p.inv_mount_z * t267
-                            - ((-t331 * t2 - p.inv_mount_y * t1 * t9)
-                                    - (t332 * t1 + p.inv_mount_y * t4 * t5)))
-                        + p.inv_d_0_origin_z * t267)
-                    + (p.inv_d_0_com_x * (((c_inv_d_0 * t263 - t333) - (t333 + t98 * t94))
-                                - ((t334 + s_inv_d_0 * t267) + (t334 - t99 * t95)))
-                            + p.inv_d_0_com_z * (((t335 + s_inv_d_0 * t263) + (t335 - t99 * t94))
-                                    + ((c_inv_d_0 * t267 - t336) - (t336 + t98 * t95)))
-                            - ((-t337 * t2 - p.inv_d_0_com_y * t1 * t9)
-                                    - (t338 * t1 + p.inv_d_0_com_y * t4 * t5))))
-            + p.deflection_front_mass * (((p.deflection_mount_x * t263 + p.deflection_mount_z * t267
-                            - ((-t339 * t2 - p.deflection_mount_y * t1 * t9)
-                                    - (t340 * t1 + p.deflection_mount_y * t4 * t5)))
-                        + p.deflection_front_origin_z * t267)
-                    + (p.deflection_front_com_x * t263
-                            + p.deflection_front_com_y * (-((-t181 * t2
-                                            - c_deflection_front * t1 * t9 - t271 * t106)
-                                        - (t341 * t1 + c_deflection_front * t4 * t5 - t275 * t106)
-                                        - (t342 * t1 + t343 * t105 - s_yaw * t106 * t9))
-                                    + ((t344 + s_deflection_front * t267) + (t344 - t106 * t103)))
-                            + p.deflection_front_com_z * (((c_deflection_front * t267 - t345)
-                                        - (t345 + t105 * t103))
-                                    + ((t271 * t105 - t182 * t2 - s_deflection_front * t1 * t9)
-                                            + (t346 * t1 - s_yaw * t105 * t9 - t343 * t106)
-                                            - (t347 * t1 + s_deflection_front * t4 * t5
-                                                    + t275 * t105)))))) / t228;
-    com_bias[1] = (p.c_yaw_mass * (((p.c_mount_x * t352
-                        + (-(t268 * t1 - p.c_mount_y * t2 * t9)
-                                - (p.c_mount_y * t3 * t5 - t269 * t2))
-                        + p.c_mount_z * t354)
-                    + p.c_yaw_origin_z * t354)
-                + (p.c_yaw_com_x * (((c_c_yaw * t352 - t355) - (t355 + t36 * t35))
-                            + ((-t272 * t2 - c_yaw_2 * t36 * t9 - t356 * t37)
-                                    - (t188 * t1 + t357 * t36 - s_c_yaw_2 * t2 * t9)
-                                    - (s_c_yaw_2 * t3 * t5 + t358 * t36 - t274 * t2)))
-                        + p.c_yaw_com_y * ((-(t187 * t1 - c_c_yaw * t2 * t9 - t357 * t37)
-                                    - (c_c_yaw * t3 * t5 - t276 * t2 - t358 * t37)
-                                    - (t356 * t36 - t277 * t2 - c_yaw_2 * t37 * t9))
-                                - ((t359 + s_c_yaw_2 * t352) + (t359 - t37 * t35)))
-                        + p.c_yaw_com_z * t354))
-            + p.x_0_dot_mass * (((p.x_0_mount_x * t352
-                            + (-(t279 * t1 - p.x_0_mount_y * t2 * t9)
-                                    - (p.x_0_mount_y * t3 * t5 - t280 * t2))
-                            + p.x_0_mount_z * t354)
-                        + p.x_0_dot_origin_z * t354)
-                    + (p.x_0_dot_com_x * (((c_x_0_dot * t352 - t360) - (t360 + t46 * t44))
-                                - ((t361 + s_x_0_dot * t354) + (t361 - t47 * t45)))
-                            + (-(t285 * t1 - p.x_0_dot_com_y * t2 * t9)
-                                    - (p.x_0_dot_com_y * t3 * t5 - t286 * t2))
-                            + p.x_0_dot_com_z * (((t362 + s_x_0_dot * t352) + (t362 - t47 * t44))
-                                    + ((c_x_0_dot * t354 - t363) - (t363 + t46 * t45)))))
-            + p.h_front_mass * (((p.h_mount_x * t352
-                            + (-(t287 * t1 - p.h_mount_y * t2 * t9)
-                                    - (p.h_mount_y * t3 * t5 - t288 * t2))
-                            + p.h_mount_z * t354)
-                        + p.h_front_origin_z * t354)
-                    + (p.h_front_com_x * t352
-                            + p.h_front_com_y * ((-(t175 * t1 - c_h_front * t2 * t9 - t357 * t54)
-                                        - (c_h_front * t3 * t5 - t289 * t2 - t358 * t54)
-                                        - (t364 * t53 - t290 * t2 - c_yaw_2 * t54 * t9))
-                                    + ((t365 + s_h_front * t354) + (t365 - t54 * t52)))
-                            + p.h_front_com_z * (((c_h_front * t354 - t366) - (t366 + t53 * t52))
-                                    - ((-t294 * t2 - c_yaw_2 * t53 * t9 - t364 * t54)
-                                            - (t178 * t1 + t357 * t53 - s_h_front * t2 * t9)
-                                            - (s_h_front * t3 * t5 + t358 * t53 - t295 * t2)))))
-            + p.tau_t0_mass * (((p.tau_mount_x * t352
-                            + (-(t296 * t1 - p.tau_mount_y * t2 * t9)
-                                    - (p.tau_mount_y * t3 * t5 - t297 * t2))
-                            + p.tau_mount_z * t354)
-                        + p.tau_t0_origin_z * t354)
-                    + (p.tau_t0_com_x * (((c_tau_t0 * t352 - t367) - (t367 + t62 * t61))
-                                + ((-t299 * t2 - c_yaw_2 * t62 * t9 - t368 * t63)
-                                        - (t186 * t1 + t357 * t62 - s_tau_t0 * t2 * t9)
-                                        - (s_tau_t0 * t3 * t5 + t358 * t62 - t301 * t2)))
-                            + p.tau_t0_com_y * ((-(t185 * t1 - c_tau_t0 * t2 * t9 - t357 * t63)
-                                        - (c_tau_t0 * t3 * t5 - t302 * t2 - t358 * t63)
-                                        - (t368 * t62 - t303 * t2 - c_yaw_2 * t63 * t9))
-                                    - ((t369 + s_tau_t0 * t352) + (t369 - t63 * t61)))
-                            + p.tau_t0_com_z * t354))
-            + p.w_platform_x_mass * ((((-(t305 * t1 - p.w_mount_y * t2 * t9)
-                                - (p.w_mount_y * t3 * t5 - t306 * t2))
-                            + p.w_mount_z * t354)
-                        + p.w_platform_x_origin_z * t354)
-                    + (p.w_platform_x_com_x * (((c_w_platform_x * t352 - t370) - (t370 + t72 * t70))
-                                - ((t371 + s_w_platform_x * t354) + (t371 - t73 * t71)))
-                            + (-(t311 * t1 - p.w_platform_x_com_y * t2 * t9)
-                                    - (p.w_platform_x_com_y * t3 * t5 - t312 * t2))
-                            + p.w_platform_x_com_z * (((t372 + s_w_platform_x * t352)
-                                        + (t372 - t73 * t70))
-                                    + ((c_w_platform_x * t354 - t373) - (t373 + t72 * t71)))))
-            + p.road_rate_mass * (((p.road_mount_x * t352
-                            + (-(t313 * t1 - p.road_mount_y * t2 * t9)
-                                    - (p.road_mount_y * t3 * t5 - t314 * t2))
-                            + p.road_mount_z * t354)
-                        + p.road_rate_origin_z * t354)
-                    + (p.road_rate_com_x * t352
-                            + p.road_rate_com_y * ((-(t179 * t1 - c_road_rate * t2 * t9 - t357 * t80)
-                                        - (c_road_rate * t3 * t5 - t315 * t2 - t358 * t80)
-                                        - (t374 * t79 - t316 * t2 - c_yaw_2 * t80 * t9))
-                                    + ((t375 + s_road_rate * t354) + (t375 - t80 * t78)))
-                            + p.road_rate_com_z * (((c_road_rate * t354 - t376) - (t376 + t79 * t78))
-                                    - ((-t320 * t2 - c_yaw_2 * t79 * t9 - t374 * t80)
-                                            - (t180 * t1 + t357 * t79 - s_road_rate * t2 * t9)
-                                            - (s_road_rate * t3 * t5 + t358 * t79 - t321 * t2)))))
-            + p.s_c_yaw_mass * (((p.s_mount_x * t352
-                            + (-(t322 * t1 - p.s_mount_y * t2 * t9)
-                                    - (p.s_mount_y * t3 * t5 - t323 * t2))
-                            + p.s_mount_z * t354)
-                        + p.s_c_yaw_origin_z * t354)
-                    + (p.s_c_yaw_com_x * (((c_s_c_yaw * t352 - t377) - (t377 + t88 * t87))
-                                + ((-t325 * t2 - c_yaw_2 * t88 * t9 - t378 * t89)
-                                        - (t184 * t1 + t357 * t88 - s_s_c_yaw * t2 * t9)
-                                        - (s_s_c_yaw * t3 * t5 + t358 * t88 - t327 * t2)))
-                            + p.s_c_yaw_com_y * ((-(t183 * t1 - c_s_c_yaw * t2 * t9 - t357 * t89)
-                                        - (c_s_c_yaw * t3 * t5 - t328 * t2 - t358 * t89)
-                                        - (t378 * t88 - t329 * t2 - c_yaw_2 * t89 * t9))
-                                    - ((t379 + s_s_c_yaw * t352) + (t379 - t89 * t87)))
-                            + p.s_c_yaw_com_z * t354))
-            + p.inv_d_0_mass * (((p.inv_mount_x * t352
-                            + (-(t331 * t1 - p.inv_mount_y * t2 * t9)
-                                    - (p.inv_mount_y * t3 * t5 - t332 * t2))
-                            + p.inv_mount_z * t354)
-                        + p.inv_d_0_origin_z * t354)
-                    + (p.inv_d_0_com_x * (((c_inv_d_0 * t352 - t380) - (t380 + t98 * t96))
-                                - ((t381 + s_inv_d_0 * t354) + (t381 - t99 * t97)))
-                            + (-(t337 * t1 - p.inv_d_0_com_y * t2 * t9)
-                                    - (p.inv_d_0_com_y * t3 * t5 - t338 * t2))
-                            + p.inv_d_0_com_z * (((t382 + s_inv_d_0 * t352) + (t382 - t99 * t96))
-                                    + ((c_inv_d_0 * t354 - t383) - (t383 + t98 * t97)))))
-            + p.deflection_front_mass * (((p.deflection_mount_x * t352
-                            + (-(t339 * t1 - p.deflection_mount_y * t2 * t9)
-                                    - (p.deflection_mount_y * t3 * t5 - t340 * t2))
-                            + p.deflection_mount_z * t354)
-                        + p.deflection_front_origin_z * t354)
-                    + (p.deflection_front_com_x * t352
-                            + p.deflection_front_com_y * ((-(t181 * t1
-                                            - c_deflection_front * t2 * t9 - t357 * t106)
-                                        - (c_deflection_front * t3 * t5 - t341 * t2 - t358 * t106)
-                                        - (t384 * t105 - t342 * t2 - c_yaw_2 * t106 * t9))
-                                    + ((t385 + s_deflection_front * t354) + (t385 - t106 * t104)))
-                            + p.deflection_front_com_z * (((c_deflection_front * t354 - t386)
-                                        - (t386 + t105 * t104))
-                                    - ((-t346 * t2 - c_yaw_2 * t105 * t9 - t384 * t106)
-                                            - (t182 * t1 + t357 * t105
-                                                    - s_deflection_front * t2 * t9)
-                                            - (s_deflection_front * t3 * t5 + t358 * t105
-                                                    - t347 * t2)))))) / t228;
-    com_bias[2] = (p.c_yaw_mass * (((-cos_dot * p.c_mount_y * t9
-                        + (-(p.c_mount_z * t18 * t5 - p.c_mount_z * t9 * t22)
-                                - (p.c_mount_z * t12 * t15 - p.c_mount_z * t22 * t9))
-                        - ((-p.c_mount_x * t15 * t9 - p.c_mount_x * t12 * t22)
-                                - (p.c_mount_x * t25 * t5 + p.c_mount_x * t9 * t15)))
-                    + (-(p.c_yaw_origin_z * t18 * t5 - p.c_yaw_origin_z * t9 * t22)
-                            - (p.c_yaw_origin_z * t12 * t15 - p.c_yaw_origin_z * t22 * t9)))
-                + (p.c_yaw_com_x * (((t387 - cos_dot * s_c_yaw_2 * t9) + (t387 - t37 * t33))
-                            - ((-c_c_yaw * t15 * t9 - c_c_yaw * t12 * t22 - t172 * t37)
-                                    - (c_c_yaw * t25 * t5 + t276 * t15 - t171 * t37)
-                                    - (t277 * t15 + t388 * t36 - s_sincos * t37 * t9)))
-                        + p.c_yaw_com_y * (((t172 * t36 - s_c_yaw_2 * t15 * t9
-                                        - s_c_yaw_2 * t12 * t22)
-                                    + (t272 * t15 - s_sincos * t36 * t9 - t388 * t37)
-                                    - (s_c_yaw_2 * t25 * t5 + t274 * t15 + t171 * t36))
-                                + ((-cos_dot * c_c_yaw * t9 - t389) - (t389 + t36 * t33)))
-                        + (-(p.c_yaw_com_z * t18 * t5 - p.c_yaw_com_z * t9 * t22)
-                                - (p.c_yaw_com_z * t12 * t15 - p.c_yaw_com_z * t22 * t9))))
-            + p.x_0_dot_mass * (((-cos_dot * p.x_0_mount_y * t9
-                            + (-(p.x_0_mount_z * t18 * t5 - p.x_0_mount_z * t9 * t22)
-                                    - (p.x_0_mount_z * t12 * t15 - p.x_0_mount_z * t22 * t9))
-                            - ((-p.x_0_mount_x * t15 * t9 - p.x_0_mount_x * t12 * t22)
-                                    - (p.x_0_mount_x * t25 * t5 + p.x_0_mount_x * t9 * t15)))
-                        + (-(p.x_0_dot_origin_z * t18 * t5 - p.x_0_dot_origin_z * t9 * t22)
-                                - (p.x_0_dot_origin_z * t12 * t15 - p.x_0_dot_origin_z * t22 * t9)))
-                    + (p.x_0_dot_com_x * (-((-c_x_0_dot * t15 * t9 - t390 * t22 - t172 * t47)
-                                    - (c_x_0_dot * t25 * t5 + t391 * t15 - t171 * t47)
-                                    - (t392 * t15 + t393 * t46 - s_sincos * t47 * t9))
-                                - ((-c_sincos * t46 * t9 - t394 * t22 - t395 * t47)
-                                        - (s_x_0_dot * t18 * t5 + t174 * t46 - t396 * t22)
-                                        - (t397 * t15 + t173 * t46 - s_x_0_dot * t22 * t9)))
-                            - cos_dot * p.x_0_dot_com_y * t9
-                            + p.x_0_dot_com_z * ((-(c_x_0_dot * t18 * t5 - t391 * t22 - t174 * t47)
-                                        - (t390 * t15 - c_x_0_dot * t22 * t9 - t173 * t47)
-                                        - (t395 * t46 - c_sincos * t47 * t9 - t392 * t22))
-                                    - ((t172 * t46 - s_x_0_dot * t15 * t9 - t397 * t22)
-                                            + (t394 * t15 - s_sincos * t46 * t9 - t393 * t47)
-                                            - (s_x_0_dot * t25 * t5 + t396 * t15 + t171 * t46)))))
-            + p.h_front_mass * (((-cos_dot * p.h_mount_y * t9
-                            + (-(p.h_mount_z * t18 * t5 - p.h_mount_z * t9 * t22)
-                                    - (p.h_mount_z * t12 * t15 - p.h_mount_z * t22 * t9))
-                            - ((-p.h_mount_x * t15 * t9 - p.h_mount_x * t12 * t22)
-                                    - (p.h_mount_x * t25 * t5 + p.h_mount_x * t9 * t15)))
-                        + (-(p.h_front_origin_z * t18 * t5 - p.h_front_origin_z * t9 * t22)
-                                - (p.h_front_origin_z * t12 * t15 - p.h_front_origin_z * t22 * t9)))
-                    + (p.h_front_com_y * (((-cos_dot * c_h_front * t9 - t398) - (t398 + t53 * t50))
-                                + ((-c_sincos * t53 * t9 - t294 * t22 - t399 * t54)
-                                        - (s_h_front * t18 * t5 + t174 * t53 - t295 * t22)
-                                        - (s_h_front * t12 * t15 + t173 * t53
-                                                - s_h_front * t22 * t9)))
-                            + p.h_front_com_z * ((-(c_h_front * t18 * t5 - t289 * t22 - t174 * t54)
-                                        - (c_h_front * t12 * t15 - c_h_front * t22 * t9
-                                                - t173 * t54)
-                                        - (t399 * t53 - c_sincos * t54 * t9 - t290 * t22))
-                                    - ((t400 - cos_dot * s_h_front * t9) + (t400 - t54 * t50)))
-                            - ((-p.h_front_com_x * t15 * t9 - p.h_front_com_x * t12 * t22)
-                                    - (p.h_front_com_x * t25 * t5 + p.h_front_com_x * t9 * t15))))
-            + p.tau_t0_mass * (((-cos_dot * p.tau_mount_y * t9
-                            + (-(p.tau_mount_z * t18 * t5 - p.tau_mount_z * t9 * t22)
-                                    - (p.tau_mount_z * t12 * t15 - p.tau_mount_z * t22 * t9))
-                            - ((-p.tau_mount_x * t15 * t9 - p.tau_mount_x * t12 * t22)
-                                    - (p.tau_mount_x * t25 * t5 + p.tau_mount_x * t9 * t15)))
-                        + (-(p.tau_t0_origin_z * t18 * t5 - p.tau_t0_origin_z * t9 * t22)
-                                - (p.tau_t0_origin_z * t12 * t15 - p.tau_t0_origin_z * t22 * t9)))
-                    + (p.tau_t0_com_x * (((t401 - cos_dot * s_tau_t0 * t9) + (t401 - t63 * t59))
-                                - ((-c_tau_t0 * t15 * t9 - c_tau_t0 * t12 * t22 - t172 * t63)
-                                        - (c_tau_t0 * t25 * t5 + t302 * t15 - t171 * t63)
-                                        - (t303 * t15 + t402 * t62 - s_sincos * t63 * t9)))
-                            + p.tau_t0_com_y * (((t172 * t62 - s_tau_t0 * t15 * t9
-                                            - s_tau_t0 * t12 * t22)
-                                        + (t299 * t15 - s_sincos * t62 * t9 - t402 * t63)
-                                        - (s_tau_t0 * t25 * t5 + t301 * t15 + t171 * t62))
-                                    + ((-cos_dot * c_tau_t0 * t9 - t403) - (t403 + t62 * t59)))
-                            + (-(p.tau_t0_com_z * t18 * t5 - p.tau_t0_com_z * t9 * t22)
-                                    - (p.tau_t0_com_z * t12 * t15 - p.tau_t0_com_z * t22 * t9))))
-            + p.w_platform_x_mass * (((-cos_dot * p.w_mount_y * t9
-                            + (-(p.w_mount_z * t18 * t5 - p.w_mount_z * t9 * t22)
-                                    - (p.w_mount_z * t12 * t15 - p.w_mount_z * t22 * t9)))
-                        + (-(p.w_platform_x_origin_z * t18 * t5
-                                    - p.w_platform_x_origin_z * t9 * t22)
-                                - (p.w_platform_x_origin_z * t12 * t15
-                                        - p.w_platform_x_origin_z * t22 * t9)))
-                    + (p.w_platform_x_com_x * (-((-c_w_platform_x * t15 * t9 - t404 * t22
-                                        - t172 * t73)
-                                    - (c_w_platform_x * t25 * t5 + t405 * t15 - t171 * t73)
-                                    - (t406 * t15 + t407 * t72 - s_sincos * t73 * t9))
-                                - ((-c_sincos * t72 * t9 - t408 * t22 - t409 * t73)
-                                        - (s_w_platform_x * t18 * t5 + t174 * t72 - t410 * t22)
-                                        - (t411 * t15 + t173 * t72 - s_w_platform_x * t22 * t9)))
-                            - cos_dot * p.w_platform_x_com_y * t9
-                            + p.w_platform_x_com_z * ((-(c_w_platform_x * t18 * t5 - t405 * t22
-                                            - t174 * t73)
-                                        - (t404 * t15 - c_w_platform_x * t22 * t9 - t173 * t73)
-                                        - (t409 * t72 - c_sincos * t73 * t9 - t406 * t22))
-                                    - ((t172 * t72 - s_w_platform_x * t15 * t9 - t411 * t22)
-                                            + (t408 * t15 - s_sincos * t72 * t9 - t407 * t73)
-                                            - (s_w_platform_x * t25 * t5 + t410 * t15 + t171 * t72)))))
-            + p.road_rate_mass * (((-cos_dot * p.road_mount_y * t9
-                            + (-(p.road_mount_z * t18 * t5 - p.road_mount_z * t9 * t22)
-                                    - (p.road_mount_z * t12 * t15 - p.road_mount_z * t22 * t9))
-                            - ((-p.road_mount_x * t15 * t9 - p.road_mount_x * t12 * t22)
-                                    - (p.road_mount_x * t25 * t5 + p.road_mount_x * t9 * t15)))
-                        + (-(p.road_rate_origin_z * t18 * t5 - p.road_rate_origin_z * t9 * t22)
-                                - (p.road_rate_origin_z * t12 * t15
-                                        - p.road_rate_origin_z * t22 * t9)))
-                    + (p.road_rate_com_y * (((-cos_dot * c_road_rate * t9 - t412)
-                                    - (t412 + t79 * t76))
-                                + ((-c_sincos * t79 * t9 - t320 * t22 - t413 * t80)
-                                        - (s_road_rate * t18 * t5 + t174 * t79 - t321 * t22)
-                                        - (s_road_rate * t12 * t15 + t173 * t79
-                                                - s_road_rate * t22 * t9)))
-                            + p.road_rate_com_z * ((-(c_road_rate * t18 * t5 - t315 * t22
-                                            - t174 * t80)
-                                        - (c_road_rate * t12 * t15 - c_road_rate * t22 * t9
-                                                - t173 * t80)
-                                        - (t413 * t79 - c_sincos * t80 * t9 - t316 * t22))
-                                    - ((t414 - cos_dot * s_road_rate * t9) + (t414 - t80 * t76)))
-                            - ((-p.road_rate_com_x * t15 * t9 - p.road_rate_com_x * t12 * t22)
-                                    - (p.road_rate_com_x * t25 * t5 + p.road_rate_com_x * t9 * t15))))
-            + p.s_c_yaw_mass * (((-cos_dot * p.s_mount_y * t9
-                            + (-(p.s_mount_z * t18 * t5 - p.s_mount_z * t9 * t22)
-                                    - (p.s_mount_z * t12 * t15 - p.s_mount_z * t22 * t9))
-                            - ((-p.s_mount_x * t15 * t9 - p.s_mount_x * t12 * t22)
-                                    - (p.s_mount_x * t25 * t5 + p.s_mount_x * t9 * t15)))
-                        + (-(p.s_c_yaw_origin_z * t18 * t5 - p.s_c_yaw_origin_z * t9 * t22)
-                                - (p.s_c_yaw_origin_z * t12 * t15 - p.s_c_yaw_origin_z * t22 * t9)))
-                    + (p.s_c_yaw_com_x * (((t415 - cos_dot * s_s_c_yaw * t9) + (t415 - t89 * t85))
-                                - ((-c_s_c_yaw * t15 * t9 - c_s_c_yaw * t12 * t22 - t172 * t89)
-                                        - (c_s_c_yaw * t25 * t5 + t328 * t15 - t171 * t89)
-                                        - (t329 * t15 + t416 * t88 - s_sincos * t89 * t9)))
-                            + p.s_c_yaw_com_y * (((t172 * t88 - s_s_c_yaw * t15 * t9
-                                            - s_s_c_yaw * t12 * t22)
-                                        + (t325 * t15 - s_sincos * t88 * t9 - t416 * t89)
-                                        - (s_s_c_yaw * t25 * t5 + t327 * t15 + t171 * t88))
-                                    + ((-cos_dot * c_s_c_yaw * t9 - t417) - (t417 + t88 * t85)))
-                            + (-(p.s_c_yaw_com_z * t18 * t5 - p.s_c_yaw_com_z * t9 * t22)
-                                    - (p.s_c_yaw_com_z * t12 * t15 - p.s_c_yaw_com_z * t22 * t9))))
-            + p.inv_d_0_mass * (((-cos_dot * p.inv_mount_y * t9
-                            + (-(p.inv_mount_z * t18 * t5 - p.inv_mount_z * t9 * t22)
-                                    - (p.inv_mount_z * t12 * t15 - p.inv_mount_z * t22 * t9))
-                            - ((-p.inv_mount_x * t15 * t9 - p.inv_mount_x * t12 * t22)
-                                    - (p.inv_mount_x * t25 * t5 + p.inv_mount_x * t9 * t15)))
-                        + (-(p.inv_d_0_origin_z * t18 * t5 - p.inv_d_0_origin_z * t9 * t22)
-                                - (p.inv_d_0_origin_z * t12 * t15 - p.inv_d_0_origin_z * t22 * t9)))
-                    + (p.inv_d_0_com_x * (-((-c_inv_d_0 * t15 * t9 - t418 * t22 - t172 * t99)
-                                    - (c_inv_d_0 * t25 * t5 + t419 * t15 - t171 * t99)
-                                    - (t420 * t15 + t421 * t98 - s_sincos * t99 * t9))
-                                - ((-c_sincos * t98 * t9 - t422 * t22 - t423 * t99)
-                                        - (s_inv_d_0 * t18 * t5 + t174 * t98 - t424 * t22)
-                                        - (t425 * t15 + t173 * t98 - s_inv_d_0 * t22 * t9)))
-                            - cos_dot * p.inv_d_0_com_y * t9
-                            + p.inv_d_0_com_z * ((-(c_inv_d_0 * t18 * t5 - t419 * t22 - t174 * t99)
-                                        - (t418 * t15 - c_inv_d_0 * t22 * t9 - t173 * t99)
-                                        - (t423 * t98 - c_sincos * t99 * t9 - t420 * t22))
-                                    - ((t172 * t98 - s_inv_d_0 * t15 * t9 - t425 * t22)
-                                            + (t422 * t15 - s_sincos * t98 * t9 - t421 * t99)
-                                            - (s_inv_d_0 * t25 * t5 + t424 * t15 + t171 * t98)))))
-            + p.deflection_front_mass * (((-cos_dot * p.deflection_mount_y * t9
-                            + (-(p.deflection_mount_z * t18 * t5 - p.deflection_mount_z * t9 * t22)
-                                    - (p.deflection_mount_z * t12 * t15
-                                            - p.deflection_mount_z * t22 * t9))
-                            - ((-p.deflection_mount_x * t15 * t9
-                                        - p.deflection_mount_x * t12 * t22)
-                                    - (p.deflection_mount_x * t25 * t5
-                                            + p.deflection_mount_x * t9 * t15)))
-                        + (-(p.deflection_front_origin_z * t18 * t5
-                                    - p.deflection_front_origin_z * t9 * t22)
-                                - (p.deflection_front_origin_z * t12 * t15
-                                        - p.deflection_front_origin_z * t22 * t9)))
-                    + (p.deflection_front_com_y * (((-cos_dot * c_deflection_front * t9 - t426)
-                                    - (t426 + t105 * t102))
-                                + ((-c_sincos * t105 * t9 - t346 * t22 - t427 * t106)
-                                        - (s_deflection_front * t18 * t5 + t174 * t105 - t347 * t22)
-                                        - (s_deflection_front * t12 * t15 + t173 * t105
-                                                - s_deflection_front * t22 * t9)))
-                            + p.deflection_front_com_z * ((-(c_deflection_front * t18 * t5
-                                            - t341 * t22 - t174 * t106)
-                                        - (c_deflection_front * t12 * t15
-                                                - c_deflection_front * t22 * t9 - t173 * t106)
-                                        - (t427 * t105 - c_sincos * t106 * t9 - t342 * t22))
-                                    - ((t428 - cos_dot * s_deflection_front * t9)
-                                            + (t428 - t106 * t102)))
-                            - ((-p.deflection_front_com_x * t15 * t9
-                                        - p.deflection_front_com_x * t12 * t22)
-                                    - (p.deflection_front_com_x * t25 * t5
-                                            + p.deflection_front_com_x * t9 * t15))))) / t228;
+    com_jacobian[2][4] = (c_yaw_2 * t308 - s_yaw * t307) / t303;
+    com_jacobian[2][5] = (-t307 * t3 - t308 * t4) / t303;
+    com_jacobian[2][6] = (t11 * t311 - t13 * t310) / t303;
+    com_jacobian[2][7] = (-t313 * t3 - t314 * t4) / t303;
+    com_jacobian[2][8] = (t10 * t317 - t12 * t316) / t303;
+    com_jacobian[2][9] = (t11 * t320 - t13 * t319) / t303;
+    com_jacobian[2][10] = (-t322 * t3 - t323 * t4) / t303;
+    com_jacobian[2][11] = (t10 * t326 - t12 * t325) / t303;
+    com_jacobian[2][12] = (t11 * t329 - t13 * t328) / t303;
+    com_jacobian[2][13] = (-t331 * t3 - t332 * t4) / t303;
+    com_jacobian[2][14] = (t10 * t335 - t12 * t334) / t303;
+    com_bias[0] = (p.c_yaw_mass * ((((t14 * t100 - t51 * t88) + (t93 * t104 - t95 * t103))
+                    + ((t15 * t100 - p.c_yaw_origin_z * t90) + (t93 * t107 - t95 * t106)))
+                + ((t113 * t224 - t114 * t223) + (t110 * t230 - t111 * t229)))
+            + p.x_0_dot_mass * ((((t17 * t100 - t55 * t88) + (t93 * t117 - t95 * t116))
+                        + ((t19 * t100 - p.x_0_dot_origin_z * t90) + (t93 * t120 - t95 * t119)))
+                    + ((t127 * t233 - t128 * t232) + (t124 * t239 - t125 * t238)))
+            + p.h_front_mass * ((((t21 * t100 - t59 * t88) + (t93 * t131 - t95 * t130))
+                        + ((t24 * t100 - p.h_front_origin_z * t90) + (t93 * t134 - t95 * t133)))
+                    + ((t140 * t242 - t141 * t241) + (t137 * t248 - t138 * t247)))
+            + p.tau_t0_mass * ((((t26 * t100 - t63 * t88) + (t93 * t144 - t95 * t143))
+                        + ((t27 * t100 - p.tau_t0_origin_z * t90) + (t93 * t147 - t95 * t146)))
+                    + ((t153 * t251 - t154 * t250) + (t150 * t257 - t151 * t256)))
+            + p.w_platform_x_mass * ((((t29 * t100 - t67 * t88) + (t93 * t157 - t95 * t156))
+                        + ((t31 * t100 - p.w_platform_x_origin_z * t90) + (t93 * t160 - t95 * t159)))
+                    + ((t167 * t260 - t168 * t259) + (t164 * t266 - t165 * t265)))
+            + p.road_rate_mass * ((((t33 * t100 - t71 * t88) + (t93 * t171 - t95 * t170))
+                        + ((t36 * t100 - p.road_rate_origin_z * t90) + (t93 * t174 - t95 * t173)))
+                    + ((t180 * t269 - t181 * t268) + (t177 * t275 - t178 * t274)))
+            + p.s_c_yaw_mass * ((((t38 * t100 - t75 * t88) + (t93 * t184 - t95 * t183))
+                        + ((t39 * t100 - p.s_c_yaw_origin_z * t90) + (t93 * t187 - t95 * t186)))
+                    + ((t193 * t278 - t194 * t277) + (t190 * t284 - t191 * t283)))
+            + p.inv_d_0_mass * ((((t41 * t100 - t79 * t88) + (t93 * t197 - t95 * t196))
+                        + ((t43 * t100 - p.inv_d_0_origin_z * t90) + (t93 * t200 - t95 * t199)))
+                    + ((t207 * t287 - t208 * t286) + (t204 * t293 - t205 * t292)))
+            + p.deflection_front_mass * ((((t45 * t100 - t83 * t88) + (t93 * t211 - t95 * t210))
+                        + ((t48 * t100 - p.deflection_front_origin_z * t90)
+                                + (t93 * t214 - t95 * t213)))
+                    + ((t220 * t296 - t221 * t295) + (t217 * t302 - t218 * t301)))) / t303;
+    com_bias[1] = (p.c_yaw_mass * ((((t50 * t88 - t14 * t98) + (t95 * t102 - t91 * t104))
+                    + ((p.c_yaw_origin_z * t89 - t15 * t98) + (t95 * t105 - t91 * t107)))
+                + ((t114 * t222 - t112 * t224) + (t111 * t228 - t109 * t230)))
+            + p.x_0_dot_mass * ((((t54 * t88 - t17 * t98) + (t95 * t115 - t91 * t117))
+                        + ((p.x_0_dot_origin_z * t89 - t19 * t98) + (t95 * t118 - t91 * t120)))
+                    + ((t128 * t231 - t126 * t233) + (t125 * t237 - t123 * t239)))
+            + p.h_front_mass * ((((t58 * t88 - t21 * t98) + (t95 * t129 - t91 * t131))
+                        + ((p.h_front_origin_z * t89 - t24 * t98) + (t95 * t132 - t91 * t134)))
+                    + ((t141 * t240 - t139 * t242) + (t138 * t246 - t136 * t248)))
+            + p.tau_t0_mass * ((((t62 * t88 - t26 * t98) + (t95 * t142 - t91 * t144))
+                        + ((p.tau_t0_origin_z * t89 - t27 * t98) + (t95 * t145 - t91 * t147)))
+                    + ((t154 * t249 - t152 * t251) + (t151 * t255 - t149 * t257)))
+            + p.w_platform_x_mass * ((((t66 * t88 - t29 * t98) + (t95 * t155 - t91 * t157))
+                        + ((p.w_platform_x_origin_z * t89 - t31 * t98) + (t95 * t158 - t91 * t160)))
+                    + ((t168 * t258 - t166 * t260) + (t165 * t264 - t163 * t266)))
+            + p.road_rate_mass * ((((t70 * t88 - t33 * t98) + (t95 * t169 - t91 * t171))
+                        + ((p.road_rate_origin_z * t89 - t36 * t98) + (t95 * t172 - t91 * t174)))
+                    + ((t181 * t267 - t179 * t269) + (t178 * t273 - t176 * t275)))
+            + p.s_c_yaw_mass * ((((t74 * t88 - t38 * t98) + (t95 * t182 - t91 * t184))
+                        + ((p.s_c_yaw_origin_z * t89 - t39 * t98) + (t95 * t185 - t91 * t187)))
+                    + ((t194 * t276 - t192 * t278) + (t191 * t282 - t189 * t284)))
+            + p.inv_d_0_mass * ((((t78 * t88 - t41 * t98) + (t95 * t195 - t91 * t197))
+                        + ((p.inv_d_0_origin_z * t89 - t43 * t98) + (t95 * t198 - t91 * t200)))
+                    + ((t208 * t285 - t206 * t287) + (t205 * t291 - t203 * t293)))
+            + p.deflection_front_mass * ((((t82 * t88 - t45 * t98) + (t95 * t209 - t91 * t211))
+                        + ((p.deflection_front_origin_z * t89 - t48 * t98)
+                                + (t95 * t212 - t91 * t214)))
+                    + ((t221 * t294 - t219 * t296) + (t218 * t300 - t216 * t302)))) / t303;
+    com_bias[2] = (p.c_yaw_mass * ((((t51 * t98 - t50 * t100) + (t91 * t103 - t93 * t102))
+                    + ((p.c_yaw_origin_z * t99 - p.c_yaw_origin_z * t101)
+                            + (t91 * t106 - t93 * t105)))
+                + ((t112 * t223 - t113 * t222) + (t109 * t229 - t110 * t228)))
+            + p.x_0_dot_mass * ((((t55 * t98 - t54 * t100) + (t91 * t116 - t93 * t115))
+                        + ((p.x_0_dot_origin_z * t99 - p.x_0_dot_origin_z * t101)
+                                + (t91 * t119 - t93 * t118)))
+                    + ((t126 * t232 - t127 * t231) + (t123 * t238 - t124 * t237)))
+            + p.h_front_mass * ((((t59 * t98 - t58 * t100) + (t91 * t130 - t93 * t129))
+                        + ((p.h_front_origin_z * t99 - p.h_front_origin_z * t101)
+                                + (t91 * t133 - t93 * t132)))
+                    + ((t139 * t241 - t140 * t240) + (t136 * t247 - t137 * t246)))
+            + p.tau_t0_mass * ((((t63 * t98 - t62 * t100) + (t91 * t143 - t93 * t142))
+                        + ((p.tau_t0_origin_z * t99 - p.tau_t0_origin_z * t101)
+                                + (t91 * t146 - t93 * t145)))
+                    + ((t152 * t250 - t153 * t249) + (t149 * t256 - t150 * t255)))
+            + p.w_platform_x_mass * ((((t67 * t98 - t66 * t100) + (t91 * t156 - t93 * t155))
+                        + ((p.w_platform_x_origin_z * t99 - p.w_platform_x_origin_z * t101)
+                                + (t91 * t159 - t93 * t158)))
+                    + ((t166 * t259 - t167 * t258) + (t163 * t265 - t164 * t264)))
+            + p.road_rate_mass * ((((t71 * t98 - t70 * t100) + (t91 * t170 - t93 * t169))
+                        + ((p.road_rate_origin_z * t99 - p.road_rate_origin_z * t101)
+                                + (t91 * t173 - t93 * t172)))
+                    + ((t179 * t268 - t180 * t267) + (t176 * t274 - t177 * t273)))
+            + p.s_c_yaw_mass * ((((t75 * t98 - t74 * t100) + (t91 * t183 - t93 * t182))
+                        + ((p.s_c_yaw_origin_z * t99 - p.s_c_yaw_origin_z * t101)
+                                + (t91 * t186 - t93 * t185)))
+                    + ((t192 * t277 - t193 * t276) + (t189 * t283 - t190 * t282)))
+            + p.inv_d_0_mass * ((((t79 * t98 - t78 * t100) + (t91 * t196 - t93 * t195))
+                        + ((p.inv_d_0_origin_z * t99 - p.inv_d_0_origin_z * t101)
+                                + (t91 * t199 - t93 * t198)))
+                    + ((t206 * t286 - t207 * t285) + (t203 * t292 - t204 * t291)))
+            + p.deflection_front_mass * ((((t83 * t98 - t82 * t100) + (t91 * t210 - t93 * t209))
+                        + ((p.deflection_front_origin_z * t99 - p.deflection_front_origin_z * t101)
+                                + (t91 * t213 - t93 * t212)))
+                    + ((t219 * t295 - t220 * t294) + (t216 * t301 - t217 * t300)))) / t303;
 }
 
 /// Total mass of the platform and every link, kg.

@@ -10,10 +10,10 @@
 //   frame_velocities             0 add     0 mul   0 div   0 sin/cos
 //   frame_bias_accelerations     0 add     0 mul   0 div   0 sin/cos
 //   frame_kinematics             0 add     0 mul   0 div   0 sin/cos
-//   center_of_mass            1838 add  2646 mul  41 div  24 sin/cos
+//   center_of_mass             832 add  1047 mul  41 div  24 sin/cos
 //   total_mass                   9 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 24 add    33 mul   0 div   4 sin/cos
-// Content sha256: eae171f4b6fef68ff8fcfa5ca7d927fdfcd96624954610a156ee6662c8ef3bb1
+// Content sha256: c4e9811b05a55d3ce13ee2e414c0907bdefb555cf3980dccfed627aeb637e6c2
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -106,1253 +106,519 @@ pub fn center_of_mass(
     let arm_h_j_dot = qd[13];
     let arm_i_j_dot = qd[14];
     let (s_ang_a, c_ang_a) = sincos(ang_a);
-    let t0 = ang_a_dot * c_ang_a;
-    let t1 = ang_a_dot * s_ang_a;
-    let t2 = c_ang_a * ang_b_dot;
-    let t3 = s_ang_a * ang_b_dot;
+    let t0 = c_ang_a * ang_b_dot;
+    let t1 = s_ang_a * ang_b_dot;
     let (s_ang_b, c_ang_b) = sincos(ang_b);
-    let t4 = ang_b_dot * c_ang_b;
-    let t5 = c_ang_a * c_ang_b;
-    let t6 = s_ang_a * c_ang_b;
-    let t7 = ang_a_dot * c_ang_b;
-    let t8 = ang_b_dot * s_ang_b;
-    let t9 = c_ang_a * s_ang_b;
-    let t10 = s_ang_a * s_ang_b;
-    let t11 = c_ang_b * ang_c_dot;
-    let t12 = c_ang_a * ang_c_dot;
-    let t13 = s_ang_a * ang_c_dot;
+    let t2 = c_ang_a * c_ang_b;
+    let t3 = s_ang_a * c_ang_b;
+    let t4 = c_ang_a * s_ang_b;
+    let t5 = s_ang_a * s_ang_b;
+    let t6 = s_ang_b * ang_c_dot;
     let (s_ang_c, c_ang_c) = sincos(ang_c);
-    let t14 = ang_c_dot * c_ang_c;
-    let t15 = c_ang_b * c_ang_c;
-    let t16 = s_ang_b * c_ang_c;
-    let t17 = ang_b_dot * c_ang_c;
-    let t18 = ang_a_dot * c_ang_c;
-    let t19 = c_ang_a * c_ang_c;
-    let t20 = s_ang_a * c_ang_c;
-    let t21 = ang_c_dot * s_ang_c;
-    let t22 = c_ang_b * s_ang_c;
-    let t23 = s_ang_b * s_ang_c;
-    let t24 = ang_b_dot * s_ang_c;
-    let t25 = ang_a_dot * s_ang_c;
-    let t26 = c_ang_a * s_ang_c;
-    let t27 = s_ang_a * s_ang_c;
-    let t28 = t19 - s_ang_c * t10;
-    let t29 = t26 + s_ang_a * t16;
-    let t30 = t20 + s_ang_c * t9;
-    let t31 = t27 - c_ang_a * t16;
-    let t32 = s_ang_b * arm_a_j_dot;
-    let t33 = t28 * arm_a_j_dot;
-    let t34 = t30 * arm_a_j_dot;
+    let t7 = c_ang_b * c_ang_c;
+    let t8 = c_ang_b * s_ang_c;
+    let t9 = c_ang_a * c_ang_c - s_ang_c * t5;
+    let t10 = c_ang_a * s_ang_c + c_ang_c * t5;
+    let t11 = s_ang_a * c_ang_c + s_ang_c * t4;
+    let t12 = s_ang_a * s_ang_c - c_ang_c * t4;
+    let t13 = s_ang_b * p.arm_a_mount_y + p.arm_a_mount_z * t7 - p.arm_a_mount_x * t8;
     let (s_arm_a_j, c_arm_a_j) = sincos(arm_a_j);
-    let t35 = arm_a_j_dot * c_arm_a_j;
-    let t36 = arm_a_j_dot * s_arm_a_j;
-    let t37 = s_ang_b * s_arm_a_j - c_arm_a_j * t22;
-    let t38 = s_arm_a_j * t22 + s_ang_b * c_arm_a_j;
-    let t39 = c_arm_a_j * p.arm_a_j_com_x;
-    let t40 = s_arm_a_j * p.arm_a_j_com_y;
-    let t41 = t28 * arm_b_j_dot;
-    let t42 = t29 * arm_b_j_dot;
-    let t43 = t30 * arm_b_j_dot;
-    let t44 = t31 * arm_b_j_dot;
+    let t14 = p.arm_a_j_origin_z * t7;
+    let t15 = (pz + t13) + t14;
+    let t16 = s_ang_b * p.arm_b_mount_y + p.arm_b_mount_z * t7 - p.arm_b_mount_x * t8;
+    let t17 = s_ang_b * arm_b_j_dot;
     let (s_arm_b_j, c_arm_b_j) = sincos(arm_b_j);
-    let t45 = arm_b_j_dot * c_arm_b_j;
-    let t46 = arm_b_j_dot * s_arm_b_j;
-    let t47 = -c_arm_b_j * t22 - s_arm_b_j * t15;
-    let t48 = c_arm_b_j * t15 - s_arm_b_j * t22;
-    let t49 = s_ang_b * arm_c_j_dot;
-    let t50 = t29 * arm_c_j_dot;
-    let t51 = t31 * arm_c_j_dot;
+    let t18 = p.arm_b_j_origin_z * t7;
+    let t19 = (pz + t16) + t18;
+    let t20 = s_ang_b * p.arm_c_mount_y + p.arm_c_mount_z * t7 - p.arm_c_mount_x * t8;
+    let t21 = t9 * arm_c_j_dot;
+    let t22 = t11 * arm_c_j_dot;
     let (s_arm_c_j, c_arm_c_j) = sincos(arm_c_j);
-    let t52 = arm_c_j_dot * c_arm_c_j;
-    let t53 = arm_c_j_dot * s_arm_c_j;
-    let t54 = s_ang_b * c_arm_c_j + s_arm_c_j * t15;
-    let t55 = c_arm_c_j * t15 - s_ang_b * s_arm_c_j;
-    let t56 = s_arm_c_j * p.arm_c_j_com_y;
-    let t57 = c_arm_c_j * p.arm_c_j_com_z;
-    let t58 = s_ang_b * arm_d_j_dot;
-    let t59 = t28 * arm_d_j_dot;
-    let t60 = t30 * arm_d_j_dot;
+    let t23 = p.arm_c_j_origin_z * t7;
+    let t24 = (pz + t20) + t23;
+    let t25 = s_ang_b * p.arm_d_mount_y + p.arm_d_mount_z * t7 - p.arm_d_mount_x * t8;
     let (s_arm_d_j, c_arm_d_j) = sincos(arm_d_j);
-    let t61 = arm_d_j_dot * c_arm_d_j;
-    let t62 = arm_d_j_dot * s_arm_d_j;
-    let t63 = s_ang_b * s_arm_d_j - c_arm_d_j * t22;
-    let t64 = s_arm_d_j * t22 + s_ang_b * c_arm_d_j;
-    let t65 = c_arm_d_j * p.arm_d_j_com_x;
-    let t66 = s_arm_d_j * p.arm_d_j_com_y;
-    let t67 = t28 * arm_e_j_dot;
-    let t68 = t29 * arm_e_j_dot;
-    let t69 = t30 * arm_e_j_dot;
-    let t70 = t31 * arm_e_j_dot;
+    let t26 = p.arm_d_j_origin_z * t7;
+    let t27 = (pz + t25) + t26;
+    let t28 = s_ang_b * p.arm_e_mount_y + p.arm_e_mount_z * t7;
+    let t29 = s_ang_b * arm_e_j_dot;
     let (s_arm_e_j, c_arm_e_j) = sincos(arm_e_j);
-    let t71 = arm_e_j_dot * c_arm_e_j;
-    let t72 = arm_e_j_dot * s_arm_e_j;
-    let t73 = -c_arm_e_j * t22 - s_arm_e_j * t15;
-    let t74 = c_arm_e_j * t15 - s_arm_e_j * t22;
-    let t75 = s_ang_b * arm_f_j_dot;
-    let t76 = t29 * arm_f_j_dot;
-    let t77 = t31 * arm_f_j_dot;
+    let t30 = p.arm_e_j_origin_z * t7;
+    let t31 = (pz + t28) + t30;
+    let t32 = s_ang_b * p.arm_f_mount_y + p.arm_f_mount_z * t7 - p.arm_f_mount_x * t8;
+    let t33 = t9 * arm_f_j_dot;
+    let t34 = t11 * arm_f_j_dot;
     let (s_arm_f_j, c_arm_f_j) = sincos(arm_f_j);
-    let t78 = arm_f_j_dot * c_arm_f_j;
-    let t79 = arm_f_j_dot * s_arm_f_j;
-    let t80 = s_ang_b * c_arm_f_j + s_arm_f_j * t15;
-    let t81 = c_arm_f_j * t15 - s_ang_b * s_arm_f_j;
-    let t82 = s_arm_f_j * p.arm_f_j_com_y;
-    let t83 = c_arm_f_j * p.arm_f_j_com_z;
-    let t84 = s_ang_b * arm_g_j_dot;
-    let t85 = t28 * arm_g_j_dot;
-    let t86 = t30 * arm_g_j_dot;
+    let t35 = p.arm_f_j_origin_z * t7;
+    let t36 = (pz + t32) + t35;
+    let t37 = s_ang_b * p.arm_g_mount_y + p.arm_g_mount_z * t7 - p.arm_g_mount_x * t8;
     let (s_arm_g_j, c_arm_g_j) = sincos(arm_g_j);
-    let t87 = arm_g_j_dot * c_arm_g_j;
-    let t88 = arm_g_j_dot * s_arm_g_j;
-    let t89 = s_ang_b * s_arm_g_j - c_arm_g_j * t22;
-    let t90 = s_arm_g_j * t22 + s_ang_b * c_arm_g_j;
-    let t91 = c_arm_g_j * p.arm_g_j_com_x;
-    let t92 = s_arm_g_j * p.arm_g_j_com_y;
-    let t93 = t28 * arm_h_j_dot;
-    let t94 = t29 * arm_h_j_dot;
-    let t95 = t30 * arm_h_j_dot;
-    let t96 = t31 * arm_h_j_dot;
+    let t38 = p.arm_g_j_origin_z * t7;
+    let t39 = (pz + t37) + t38;
+    let t40 = s_ang_b * p.arm_h_mount_y + p.arm_h_mount_z * t7 - p.arm_h_mount_x * t8;
+    let t41 = s_ang_b * arm_h_j_dot;
     let (s_arm_h_j, c_arm_h_j) = sincos(arm_h_j);
-    let t97 = arm_h_j_dot * c_arm_h_j;
-    let t98 = arm_h_j_dot * s_arm_h_j;
-    let t99 = -c_arm_h_j * t22 - s_arm_h_j * t15;
-    let t100 = c_arm_h_j * t15 - s_arm_h_j * t22;
-    let t101 = s_ang_b * arm_i_j_dot;
-    let t102 = t29 * arm_i_j_dot;
-    let t103 = t31 * arm_i_j_dot;
+    let t42 = p.arm_h_j_origin_z * t7;
+    let t43 = (pz + t40) + t42;
+    let t44 = s_ang_b * p.arm_i_mount_y + p.arm_i_mount_z * t7 - p.arm_i_mount_x * t8;
+    let t45 = t9 * arm_i_j_dot;
+    let t46 = t11 * arm_i_j_dot;
     let (s_arm_i_j, c_arm_i_j) = sincos(arm_i_j);
-    let t104 = arm_i_j_dot * c_arm_i_j;
-    let t105 = arm_i_j_dot * s_arm_i_j;
-    let t106 = s_ang_b * c_arm_i_j + s_arm_i_j * t15;
-    let t107 = c_arm_i_j * t15 - s_ang_b * s_arm_i_j;
-    let t108 = s_arm_i_j * p.arm_i_j_com_y;
-    let t109 = c_arm_i_j * p.arm_i_j_com_z;
-    let t110 = t29 * c_arm_i_j + s_arm_i_j * t6;
-    let t111 = -c_arm_i_j * t6 + t29 * s_arm_i_j;
-    let t112 = t28 * s_arm_h_j;
-    let t113 = t112 + t29 * c_arm_h_j;
-    let t114 = t28 * c_arm_h_j;
-    let t115 = t114 - t29 * s_arm_h_j;
-    let t116 = t29 * c_arm_f_j + s_arm_f_j * t6;
-    let t117 = -c_arm_f_j * t6 + t29 * s_arm_f_j;
-    let t118 = t28 * s_arm_e_j;
-    let t119 = t118 + t29 * c_arm_e_j;
-    let t120 = t28 * c_arm_e_j;
-    let t121 = t120 - t29 * s_arm_e_j;
-    let t122 = t29 * c_arm_c_j + s_arm_c_j * t6;
-    let t123 = -c_arm_c_j * t6 + t29 * s_arm_c_j;
-    let t124 = t28 * s_arm_b_j;
-    let t125 = t124 + t29 * c_arm_b_j;
-    let t126 = t28 * c_arm_b_j;
-    let t127 = t126 - t29 * s_arm_b_j;
-    let t128 = t28 * c_arm_g_j - s_arm_g_j * t6;
-    let t129 = -c_arm_g_j * t6 - t28 * s_arm_g_j;
-    let t130 = t28 * c_arm_d_j - s_arm_d_j * t6;
-    let t131 = -c_arm_d_j * t6 - t28 * s_arm_d_j;
-    let t132 = t28 * c_arm_a_j - s_arm_a_j * t6;
-    let t133 = -c_arm_a_j * t6 - t28 * s_arm_a_j;
-    let t134 = s_arm_i_j * t5;
-    let t135 = t31 * c_arm_i_j - t134;
-    let t136 = c_arm_i_j * t5;
-    let t137 = t136 + t31 * s_arm_i_j;
-    let t138 = t30 * s_arm_h_j;
-    let t139 = t138 + t31 * c_arm_h_j;
-    let t140 = t30 * c_arm_h_j;
-    let t141 = t140 - t31 * s_arm_h_j;
-    let t142 = s_arm_f_j * t5;
-    let t143 = t31 * c_arm_f_j - t142;
-    let t144 = c_arm_f_j * t5;
-    let t145 = t144 + t31 * s_arm_f_j;
-    let t146 = t30 * s_arm_e_j;
-    let t147 = t146 + t31 * c_arm_e_j;
-    let t148 = t30 * c_arm_e_j;
-    let t149 = t148 - t31 * s_arm_e_j;
-    let t150 = s_arm_c_j * t5;
-    let t151 = t31 * c_arm_c_j - t150;
-    let t152 = c_arm_c_j * t5;
-    let t153 = t152 + t31 * s_arm_c_j;
-    let t154 = t30 * s_arm_b_j;
-    let t155 = t154 + t31 * c_arm_b_j;
-    let t156 = t30 * c_arm_b_j;
-    let t157 = t156 - t31 * s_arm_b_j;
-    let t158 = s_arm_g_j * t5;
-    let t159 = t30 * c_arm_g_j + t158;
-    let t160 = c_arm_g_j * t5;
-    let t161 = t160 - t30 * s_arm_g_j;
-    let t162 = s_arm_d_j * t5;
-    let t163 = t30 * c_arm_d_j + t162;
-    let t164 = c_arm_d_j * t5;
-    let t165 = t164 - t30 * s_arm_d_j;
-    let t166 = s_arm_a_j * t5;
-    let t167 = t30 * c_arm_a_j + t166;
-    let t168 = c_arm_a_j * t5;
-    let t169 = t168 - t30 * s_arm_a_j;
-    let t170 = s_ang_c * t8;
-    let t171 = c_ang_b * t14;
-    let t172 = c_ang_b * t21;
-    let t173 = c_ang_c * t8;
-    let t174 = c_arm_c_j * t7;
-    let t175 = ang_a_dot * t16;
-    let t176 = ang_a_dot * t23;
-    let t177 = s_arm_c_j * t7;
-    let t178 = c_arm_f_j * t7;
-    let t179 = s_arm_f_j * t7;
-    let t180 = c_arm_i_j * t7;
-    let t181 = s_arm_i_j * t7;
-    let t182 = c_arm_g_j * t7;
-    let t183 = s_arm_g_j * t7;
-    let t184 = c_arm_d_j * t7;
-    let t185 = s_arm_d_j * t7;
-    let t186 = c_arm_a_j * t7;
-    let t187 = s_arm_a_j * t7;
-    let t188 = t28 * p.arm_a_mount_x + t29 * p.arm_a_mount_z - p.arm_a_mount_y * t6;
-    let t189 = p.arm_a_mount_y * t5;
-    let t190 = t29 * p.arm_a_j_origin_z;
-    let t191 = t28 * p.arm_b_mount_x + t29 * p.arm_b_mount_z - p.arm_b_mount_y * t6;
-    let t192 = p.arm_b_mount_y * t5;
-    let t193 = t29 * p.arm_b_j_origin_z;
-    let t194 = t28 * p.arm_c_mount_x + t29 * p.arm_c_mount_z - p.arm_c_mount_y * t6;
-    let t195 = p.arm_c_mount_y * t5;
-    let t196 = t29 * p.arm_c_j_origin_z;
-    let t197 = t28 * p.arm_d_mount_x + t29 * p.arm_d_mount_z - p.arm_d_mount_y * t6;
-    let t198 = p.arm_d_mount_y * t5;
-    let t199 = t29 * p.arm_d_j_origin_z;
-    let t200 = t29 * p.arm_e_mount_z - p.arm_e_mount_y * t6;
-    let t201 = p.arm_e_mount_y * t5;
-    let t202 = t29 * p.arm_e_j_origin_z;
-    let t203 = t28 * p.arm_f_mount_x + t29 * p.arm_f_mount_z - p.arm_f_mount_y * t6;
-    let t204 = p.arm_f_mount_y * t5;
-    let t205 = t29 * p.arm_f_j_origin_z;
-    let t206 = t28 * p.arm_g_mount_x + t29 * p.arm_g_mount_z - p.arm_g_mount_y * t6;
-    let t207 = p.arm_g_mount_y * t5;
-    let t208 = t29 * p.arm_g_j_origin_z;
-    let t209 = t28 * p.arm_h_mount_x + t29 * p.arm_h_mount_z - p.arm_h_mount_y * t6;
-    let t210 = p.arm_h_mount_y * t5;
-    let t211 = t29 * p.arm_h_j_origin_z;
-    let t212 = t28 * p.arm_i_mount_x + t29 * p.arm_i_mount_z - p.arm_i_mount_y * t6;
-    let t213 = p.arm_i_mount_y * t5;
-    let t214 = t29 * p.arm_i_j_origin_z;
-    let t215 = p.arm_a_j_com_x * t132 + p.arm_a_j_com_y * t133 + t29 * p.arm_a_j_com_z;
-    let t216 = p.arm_b_j_com_x * t127 + p.arm_b_j_com_z * t125 - p.arm_b_j_com_y * t6;
-    let t217 = p.arm_b_j_com_y * t5;
-    let t218 = t28 * p.arm_c_j_com_x + p.arm_c_j_com_y * t123 + p.arm_c_j_com_z * t122;
-    let t219 = p.arm_d_j_com_x * t130 + p.arm_d_j_com_y * t131 + t29 * p.arm_d_j_com_z;
-    let t220 = p.arm_e_j_com_x * t121 + p.arm_e_j_com_z * t119 - p.arm_e_j_com_y * t6;
-    let t221 = p.arm_e_j_com_y * t5;
-    let t222 = t28 * p.arm_f_j_com_x + p.arm_f_j_com_y * t117 + p.arm_f_j_com_z * t116;
-    let t223 = p.arm_g_j_com_x * t128 + p.arm_g_j_com_y * t129 + t29 * p.arm_g_j_com_z;
-    let t224 = p.arm_h_j_com_x * t115 + p.arm_h_j_com_z * t113 - p.arm_h_j_com_y * t6;
-    let t225 = p.arm_h_j_com_y * t5;
-    let t226 = t28 * p.arm_i_j_com_x + p.arm_i_j_com_y * t111 + p.arm_i_j_com_z * t110;
-    let t227 = p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass + p.arm_d_j_mass
+    let t47 = p.arm_i_j_origin_z * t7;
+    let t48 = (pz + t44) + t47;
+    let t49 = t9 * p.arm_a_mount_x + t10 * p.arm_a_mount_z - p.arm_a_mount_y * t3;
+    let t50 = t11 * p.arm_a_mount_x + p.arm_a_mount_y * t2 + t12 * p.arm_a_mount_z;
+    let t51 = (px + t49) + t10 * p.arm_a_j_origin_z;
+    let t52 = (py + t50) + t12 * p.arm_a_j_origin_z;
+    let t53 = t9 * p.arm_b_mount_x + t10 * p.arm_b_mount_z - p.arm_b_mount_y * t3;
+    let t54 = t11 * p.arm_b_mount_x + p.arm_b_mount_y * t2 + t12 * p.arm_b_mount_z;
+    let t55 = (px + t53) + t10 * p.arm_b_j_origin_z;
+    let t56 = (py + t54) + t12 * p.arm_b_j_origin_z;
+    let t57 = t9 * p.arm_c_mount_x + t10 * p.arm_c_mount_z - p.arm_c_mount_y * t3;
+    let t58 = t11 * p.arm_c_mount_x + p.arm_c_mount_y * t2 + t12 * p.arm_c_mount_z;
+    let t59 = (px + t57) + t10 * p.arm_c_j_origin_z;
+    let t60 = (py + t58) + t12 * p.arm_c_j_origin_z;
+    let t61 = t9 * p.arm_d_mount_x + t10 * p.arm_d_mount_z - p.arm_d_mount_y * t3;
+    let t62 = t11 * p.arm_d_mount_x + p.arm_d_mount_y * t2 + t12 * p.arm_d_mount_z;
+    let t63 = (px + t61) + t10 * p.arm_d_j_origin_z;
+    let t64 = (py + t62) + t12 * p.arm_d_j_origin_z;
+    let t65 = t10 * p.arm_e_mount_z - p.arm_e_mount_y * t3;
+    let t66 = p.arm_e_mount_y * t2 + t12 * p.arm_e_mount_z;
+    let t67 = (px + t65) + t10 * p.arm_e_j_origin_z;
+    let t68 = (py + t66) + t12 * p.arm_e_j_origin_z;
+    let t69 = t9 * p.arm_f_mount_x + t10 * p.arm_f_mount_z - p.arm_f_mount_y * t3;
+    let t70 = t11 * p.arm_f_mount_x + p.arm_f_mount_y * t2 + t12 * p.arm_f_mount_z;
+    let t71 = (px + t69) + t10 * p.arm_f_j_origin_z;
+    let t72 = (py + t70) + t12 * p.arm_f_j_origin_z;
+    let t73 = t9 * p.arm_g_mount_x + t10 * p.arm_g_mount_z - p.arm_g_mount_y * t3;
+    let t74 = t11 * p.arm_g_mount_x + p.arm_g_mount_y * t2 + t12 * p.arm_g_mount_z;
+    let t75 = (px + t73) + t10 * p.arm_g_j_origin_z;
+    let t76 = (py + t74) + t12 * p.arm_g_j_origin_z;
+    let t77 = t9 * p.arm_h_mount_x + t10 * p.arm_h_mount_z - p.arm_h_mount_y * t3;
+    let t78 = t11 * p.arm_h_mount_x + p.arm_h_mount_y * t2 + t12 * p.arm_h_mount_z;
+    let t79 = (px + t77) + t10 * p.arm_h_j_origin_z;
+    let t80 = (py + t78) + t12 * p.arm_h_j_origin_z;
+    let t81 = t9 * p.arm_i_mount_x + t10 * p.arm_i_mount_z - p.arm_i_mount_y * t3;
+    let t82 = t11 * p.arm_i_mount_x + p.arm_i_mount_y * t2 + t12 * p.arm_i_mount_z;
+    let t83 = (px + t81) + t10 * p.arm_i_j_origin_z;
+    let t84 = (py + t82) + t12 * p.arm_i_j_origin_z;
+    let t85 = ang_c_dot * t2;
+    let t86 = ang_c_dot * t3;
+    let t87 = t85 * t0 + t86 * t1;
+    let t88 = t10 * t87;
+    let t89 = t12 * t87;
+    let t90 = t0 - t86;
+    let t91 = t12 * t90;
+    let t92 = t1 + t85;
+    let t93 = t10 * t92;
+    let t94 = ang_a_dot + t6;
+    let t95 = t10 * t94;
+    let t96 = t12 * t94;
+    let t97 = -ang_a_dot * t1 + (t1 * t6 - ang_a_dot * t85);
+    let t98 = t12 * t97;
+    let t99 = ang_a_dot * t0 + (-t0 * t6 - ang_a_dot * t86);
+    let t100 = t10 * t99;
+    let t101 = t13 * t92 - t50 * t94;
+    let t102 = t49 * t94 - t13 * t90;
+    let t103 = t50 * t90 - t49 * t92;
+    let t104 = t14 * t92 - p.arm_a_j_origin_z * t96;
+    let t105 = p.arm_a_j_origin_z * t95 - t14 * t90;
+    let t106 = p.arm_a_j_origin_z * t91 - p.arm_a_j_origin_z * t93;
+    let t107 = arm_a_j_dot * t7;
+    let t108 = t90 + t10 * arm_a_j_dot;
+    let t109 = t92 + t12 * arm_a_j_dot;
+    let t110 = t94 + t107;
+    let t111 = t97 + (t92 * t107 - arm_a_j_dot * t96);
+    let t112 = t99 + (arm_a_j_dot * t95 - t90 * t107);
+    let t113 = t87 + (arm_a_j_dot * t91 - arm_a_j_dot * t93);
+    let t114 = t16 * t92 - t54 * t94;
+    let t115 = t53 * t94 - t16 * t90;
+    let t116 = t54 * t90 - t53 * t92;
+    let t117 = t18 * t92 - p.arm_b_j_origin_z * t96;
+    let t118 = p.arm_b_j_origin_z * t95 - t18 * t90;
+    let t119 = p.arm_b_j_origin_z * t91 - p.arm_b_j_origin_z * t93;
+    let t120 = arm_b_j_dot * t2;
+    let t121 = arm_b_j_dot * t3;
+    let t122 = t90 - t121;
+    let t123 = t92 + t120;
+    let t124 = t94 + t17;
+    let t125 = t97 + (t92 * t17 - t94 * t120);
+    let t126 = t99 + (-t90 * t17 - t94 * t121);
+    let t127 = t87 + (t90 * t120 + t92 * t121);
+    let t128 = t20 * t92 - t58 * t94;
+    let t129 = t57 * t94 - t20 * t90;
+    let t130 = t58 * t90 - t57 * t92;
+    let t131 = t23 * t92 - p.arm_c_j_origin_z * t96;
+    let t132 = p.arm_c_j_origin_z * t95 - t23 * t90;
+    let t133 = p.arm_c_j_origin_z * t91 - p.arm_c_j_origin_z * t93;
+    let t134 = arm_c_j_dot * t8;
+    let t135 = t90 + t21;
+    let t136 = t92 + t22;
+    let t137 = t94 - t134;
+    let t138 = t97 + (-t94 * t22 - t92 * t134);
+    let t139 = t99 + (t94 * t21 + t90 * t134);
+    let t140 = t87 + (t90 * t22 - t92 * t21);
+    let t141 = t25 * t92 - t62 * t94;
+    let t142 = t61 * t94 - t25 * t90;
+    let t143 = t62 * t90 - t61 * t92;
+    let t144 = t26 * t92 - p.arm_d_j_origin_z * t96;
+    let t145 = p.arm_d_j_origin_z * t95 - t26 * t90;
+    let t146 = p.arm_d_j_origin_z * t91 - p.arm_d_j_origin_z * t93;
+    let t147 = arm_d_j_dot * t7;
+    let t148 = t90 + t10 * arm_d_j_dot;
+    let t149 = t92 + t12 * arm_d_j_dot;
+    let t150 = t94 + t147;
+    let t151 = t97 + (t92 * t147 - arm_d_j_dot * t96);
+    let t152 = t99 + (arm_d_j_dot * t95 - t90 * t147);
+    let t153 = t87 + (arm_d_j_dot * t91 - arm_d_j_dot * t93);
+    let t154 = t28 * t92 - t66 * t94;
+    let t155 = t65 * t94 - t28 * t90;
+    let t156 = t66 * t90 - t65 * t92;
+    let t157 = t30 * t92 - p.arm_e_j_origin_z * t96;
+    let t158 = p.arm_e_j_origin_z * t95 - t30 * t90;
+    let t159 = p.arm_e_j_origin_z * t91 - p.arm_e_j_origin_z * t93;
+    let t160 = arm_e_j_dot * t2;
+    let t161 = arm_e_j_dot * t3;
+    let t162 = t90 - t161;
+    let t163 = t92 + t160;
+    let t164 = t94 + t29;
+    let t165 = t97 + (t92 * t29 - t94 * t160);
+    let t166 = t99 + (-t90 * t29 - t94 * t161);
+    let t167 = t87 + (t90 * t160 + t92 * t161);
+    let t168 = t32 * t92 - t70 * t94;
+    let t169 = t69 * t94 - t32 * t90;
+    let t170 = t70 * t90 - t69 * t92;
+    let t171 = t35 * t92 - p.arm_f_j_origin_z * t96;
+    let t172 = p.arm_f_j_origin_z * t95 - t35 * t90;
+    let t173 = p.arm_f_j_origin_z * t91 - p.arm_f_j_origin_z * t93;
+    let t174 = arm_f_j_dot * t8;
+    let t175 = t90 + t33;
+    let t176 = t92 + t34;
+    let t177 = t94 - t174;
+    let t178 = t97 + (-t94 * t34 - t92 * t174);
+    let t179 = t99 + (t94 * t33 + t90 * t174);
+    let t180 = t87 + (t90 * t34 - t92 * t33);
+    let t181 = t37 * t92 - t74 * t94;
+    let t182 = t73 * t94 - t37 * t90;
+    let t183 = t74 * t90 - t73 * t92;
+    let t184 = t38 * t92 - p.arm_g_j_origin_z * t96;
+    let t185 = p.arm_g_j_origin_z * t95 - t38 * t90;
+    let t186 = p.arm_g_j_origin_z * t91 - p.arm_g_j_origin_z * t93;
+    let t187 = arm_g_j_dot * t7;
+    let t188 = t90 + t10 * arm_g_j_dot;
+    let t189 = t92 + t12 * arm_g_j_dot;
+    let t190 = t94 + t187;
+    let t191 = t97 + (t92 * t187 - arm_g_j_dot * t96);
+    let t192 = t99 + (arm_g_j_dot * t95 - t90 * t187);
+    let t193 = t87 + (arm_g_j_dot * t91 - arm_g_j_dot * t93);
+    let t194 = t40 * t92 - t78 * t94;
+    let t195 = t77 * t94 - t40 * t90;
+    let t196 = t78 * t90 - t77 * t92;
+    let t197 = t42 * t92 - p.arm_h_j_origin_z * t96;
+    let t198 = p.arm_h_j_origin_z * t95 - t42 * t90;
+    let t199 = p.arm_h_j_origin_z * t91 - p.arm_h_j_origin_z * t93;
+    let t200 = arm_h_j_dot * t2;
+    let t201 = arm_h_j_dot * t3;
+    let t202 = t90 - t201;
+    let t203 = t92 + t200;
+    let t204 = t94 + t41;
+    let t205 = t97 + (t92 * t41 - t94 * t200);
+    let t206 = t99 + (-t90 * t41 - t94 * t201);
+    let t207 = t87 + (t90 * t200 + t92 * t201);
+    let t208 = t44 * t92 - t82 * t94;
+    let t209 = t81 * t94 - t44 * t90;
+    let t210 = t82 * t90 - t81 * t92;
+    let t211 = t47 * t92 - p.arm_i_j_origin_z * t96;
+    let t212 = p.arm_i_j_origin_z * t95 - t47 * t90;
+    let t213 = p.arm_i_j_origin_z * t91 - p.arm_i_j_origin_z * t93;
+    let t214 = arm_i_j_dot * t8;
+    let t215 = t90 + t45;
+    let t216 = t92 + t46;
+    let t217 = t94 - t214;
+    let t218 = t97 + (-t94 * t46 - t92 * t214);
+    let t219 = t99 + (t94 * t45 + t90 * t214);
+    let t220 = t87 + (t90 * t46 - t92 * t45);
+    let t221 = p.arm_a_j_com_x * (t9 * c_arm_a_j - s_arm_a_j * t3)
+        + p.arm_a_j_com_y * (-c_arm_a_j * t3 - t9 * s_arm_a_j) + t10 * p.arm_a_j_com_z;
+    let t222 = p.arm_a_j_com_x * (t11 * c_arm_a_j + s_arm_a_j * t2)
+        + p.arm_a_j_com_y * (c_arm_a_j * t2 - t11 * s_arm_a_j) + t12 * p.arm_a_j_com_z;
+    let t223 = (s_ang_b * s_arm_a_j - c_arm_a_j * t8) * p.arm_a_j_com_x
+        + (s_arm_a_j * t8 + s_ang_b * c_arm_a_j) * p.arm_a_j_com_y + p.arm_a_j_com_z * t7;
+    let t224 = p.arm_a_j_mass * (t51 + t221);
+    let t225 = p.arm_a_j_mass * (t52 + t222);
+    let t226 = p.arm_a_j_mass * (t15 + t223);
+    let t227 = t109 * t223 - t110 * t222;
+    let t228 = t110 * t221 - t108 * t223;
+    let t229 = t108 * t222 - t109 * t221;
+    let t230 = p.arm_b_j_com_x * (t9 * c_arm_b_j - t10 * s_arm_b_j)
+        + p.arm_b_j_com_z * (t9 * s_arm_b_j + t10 * c_arm_b_j) - p.arm_b_j_com_y * t3;
+    let t231 = p.arm_b_j_com_x * (t11 * c_arm_b_j - t12 * s_arm_b_j) + p.arm_b_j_com_y * t2
+        + p.arm_b_j_com_z * (t11 * s_arm_b_j + t12 * c_arm_b_j);
+    let t232 = (-c_arm_b_j * t8 - s_arm_b_j * t7) * p.arm_b_j_com_x + s_ang_b * p.arm_b_j_com_y
+        + (c_arm_b_j * t7 - s_arm_b_j * t8) * p.arm_b_j_com_z;
+    let t233 = p.arm_b_j_mass * (t55 + t230);
+    let t234 = p.arm_b_j_mass * (t56 + t231);
+    let t235 = p.arm_b_j_mass * (t19 + t232);
+    let t236 = t123 * t232 - t124 * t231;
+    let t237 = t124 * t230 - t122 * t232;
+    let t238 = t122 * t231 - t123 * t230;
+    let t239 = t9 * p.arm_c_j_com_x + p.arm_c_j_com_y * (-c_arm_c_j * t3 + t10 * s_arm_c_j)
+        + p.arm_c_j_com_z * (t10 * c_arm_c_j + s_arm_c_j * t3);
+    let t240 = t11 * p.arm_c_j_com_x + p.arm_c_j_com_y * (c_arm_c_j * t2 + t12 * s_arm_c_j)
+        + p.arm_c_j_com_z * (t12 * c_arm_c_j - s_arm_c_j * t2);
+    let t241 = (s_ang_b * c_arm_c_j + s_arm_c_j * t7) * p.arm_c_j_com_y
+        + (c_arm_c_j * t7 - s_ang_b * s_arm_c_j) * p.arm_c_j_com_z - p.arm_c_j_com_x * t8;
+    let t242 = p.arm_c_j_mass * (t59 + t239);
+    let t243 = p.arm_c_j_mass * (t60 + t240);
+    let t244 = p.arm_c_j_mass * (t24 + t241);
+    let t245 = t136 * t241 - t137 * t240;
+    let t246 = t137 * t239 - t135 * t241;
+    let t247 = t135 * t240 - t136 * t239;
+    let t248 = p.arm_d_j_com_x * (t9 * c_arm_d_j - s_arm_d_j * t3)
+        + p.arm_d_j_com_y * (-c_arm_d_j * t3 - t9 * s_arm_d_j) + t10 * p.arm_d_j_com_z;
+    let t249 = p.arm_d_j_com_x * (t11 * c_arm_d_j + s_arm_d_j * t2)
+        + p.arm_d_j_com_y * (c_arm_d_j * t2 - t11 * s_arm_d_j) + t12 * p.arm_d_j_com_z;
+    let t250 = (s_ang_b * s_arm_d_j - c_arm_d_j * t8) * p.arm_d_j_com_x
+        + (s_arm_d_j * t8 + s_ang_b * c_arm_d_j) * p.arm_d_j_com_y + p.arm_d_j_com_z * t7;
+    let t251 = p.arm_d_j_mass * (t63 + t248);
+    let t252 = p.arm_d_j_mass * (t64 + t249);
+    let t253 = p.arm_d_j_mass * (t27 + t250);
+    let t254 = t149 * t250 - t150 * t249;
+    let t255 = t150 * t248 - t148 * t250;
+    let t256 = t148 * t249 - t149 * t248;
+    let t257 = p.arm_e_j_com_x * (t9 * c_arm_e_j - t10 * s_arm_e_j)
+        + p.arm_e_j_com_z * (t9 * s_arm_e_j + t10 * c_arm_e_j) - p.arm_e_j_com_y * t3;
+    let t258 = p.arm_e_j_com_x * (t11 * c_arm_e_j - t12 * s_arm_e_j) + p.arm_e_j_com_y * t2
+        + p.arm_e_j_com_z * (t11 * s_arm_e_j + t12 * c_arm_e_j);
+    let t259 = (-c_arm_e_j * t8 - s_arm_e_j * t7) * p.arm_e_j_com_x + s_ang_b * p.arm_e_j_com_y
+        + (c_arm_e_j * t7 - s_arm_e_j * t8) * p.arm_e_j_com_z;
+    let t260 = p.arm_e_j_mass * (t67 + t257);
+    let t261 = p.arm_e_j_mass * (t68 + t258);
+    let t262 = p.arm_e_j_mass * (t31 + t259);
+    let t263 = t163 * t259 - t164 * t258;
+    let t264 = t164 * t257 - t162 * t259;
+    let t265 = t162 * t258 - t163 * t257;
+    let t266 = t9 * p.arm_f_j_com_x + p.arm_f_j_com_y * (-c_arm_f_j * t3 + t10 * s_arm_f_j)
+        + p.arm_f_j_com_z * (t10 * c_arm_f_j + s_arm_f_j * t3);
+    let t267 = t11 * p.arm_f_j_com_x + p.arm_f_j_com_y * (c_arm_f_j * t2 + t12 * s_arm_f_j)
+        + p.arm_f_j_com_z * (t12 * c_arm_f_j - s_arm_f_j * t2);
+    let t268 = (s_ang_b * c_arm_f_j + s_arm_f_j * t7) * p.arm_f_j_com_y
+        + (c_arm_f_j * t7 - s_ang_b * s_arm_f_j) * p.arm_f_j_com_z - p.arm_f_j_com_x * t8;
+    let t269 = p.arm_f_j_mass * (t71 + t266);
+    let t270 = p.arm_f_j_mass * (t72 + t267);
+    let t271 = p.arm_f_j_mass * (t36 + t268);
+    let t272 = t176 * t268 - t177 * t267;
+    let t273 = t177 * t266 - t175 * t268;
+    let t274 = t175 * t267 - t176 * t266;
+    let t275 = p.arm_g_j_com_x * (t9 * c_arm_g_j - s_arm_g_j * t3)
+        + p.arm_g_j_com_y * (-c_arm_g_j * t3 - t9 * s_arm_g_j) + t10 * p.arm_g_j_com_z;
+    let t276 = p.arm_g_j_com_x * (t11 * c_arm_g_j + s_arm_g_j * t2)
+        + p.arm_g_j_com_y * (c_arm_g_j * t2 - t11 * s_arm_g_j) + t12 * p.arm_g_j_com_z;
+    let t277 = (s_ang_b * s_arm_g_j - c_arm_g_j * t8) * p.arm_g_j_com_x
+        + (s_arm_g_j * t8 + s_ang_b * c_arm_g_j) * p.arm_g_j_com_y + p.arm_g_j_com_z * t7;
+    let t278 = p.arm_g_j_mass * (t75 + t275);
+    let t279 = p.arm_g_j_mass * (t76 + t276);
+    let t280 = p.arm_g_j_mass * (t39 + t277);
+    let t281 = t189 * t277 - t190 * t276;
+    let t282 = t190 * t275 - t188 * t277;
+    let t283 = t188 * t276 - t189 * t275;
+    let t284 = p.arm_h_j_com_x * (t9 * c_arm_h_j - t10 * s_arm_h_j)
+        + p.arm_h_j_com_z * (t9 * s_arm_h_j + t10 * c_arm_h_j) - p.arm_h_j_com_y * t3;
+    let t285 = p.arm_h_j_com_x * (t11 * c_arm_h_j - t12 * s_arm_h_j) + p.arm_h_j_com_y * t2
+        + p.arm_h_j_com_z * (t11 * s_arm_h_j + t12 * c_arm_h_j);
+    let t286 = (-c_arm_h_j * t8 - s_arm_h_j * t7) * p.arm_h_j_com_x + s_ang_b * p.arm_h_j_com_y
+        + (c_arm_h_j * t7 - s_arm_h_j * t8) * p.arm_h_j_com_z;
+    let t287 = p.arm_h_j_mass * (t79 + t284);
+    let t288 = p.arm_h_j_mass * (t80 + t285);
+    let t289 = p.arm_h_j_mass * (t43 + t286);
+    let t290 = t203 * t286 - t204 * t285;
+    let t291 = t204 * t284 - t202 * t286;
+    let t292 = t202 * t285 - t203 * t284;
+    let t293 = t9 * p.arm_i_j_com_x + p.arm_i_j_com_y * (-c_arm_i_j * t3 + t10 * s_arm_i_j)
+        + p.arm_i_j_com_z * (t10 * c_arm_i_j + s_arm_i_j * t3);
+    let t294 = t11 * p.arm_i_j_com_x + p.arm_i_j_com_y * (c_arm_i_j * t2 + t12 * s_arm_i_j)
+        + p.arm_i_j_com_z * (t12 * c_arm_i_j - s_arm_i_j * t2);
+    let t295 = (s_ang_b * c_arm_i_j + s_arm_i_j * t7) * p.arm_i_j_com_y
+        + (c_arm_i_j * t7 - s_ang_b * s_arm_i_j) * p.arm_i_j_com_z - p.arm_i_j_com_x * t8;
+    let t296 = p.arm_i_j_mass * (t83 + t293);
+    let t297 = p.arm_i_j_mass * (t84 + t294);
+    let t298 = p.arm_i_j_mass * (t48 + t295);
+    let t299 = t216 * t295 - t217 * t294;
+    let t300 = t217 * t293 - t215 * t295;
+    let t301 = t215 * t294 - t216 * t293;
+    let t302 = p.platform_mass + p.arm_a_j_mass + p.arm_b_j_mass + p.arm_c_j_mass + p.arm_d_j_mass
         + p.arm_e_j_mass + p.arm_f_j_mass + p.arm_g_j_mass + p.arm_h_j_mass + p.arm_i_j_mass;
-    let t228 = c_ang_c * t1;
-    let t229 = c_ang_a * t21;
-    let t230 = (-t228 - t229) - (t0 * t23 + t4 * t27 + t14 * t10);
-    let t231 = c_ang_a * t14;
-    let t232 = s_ang_c * t1;
-    let t233 = (t231 - t232) + (t0 * t16 + t4 * t20 - t21 * t10);
-    let t234 = c_ang_c * t0;
-    let t235 = s_ang_a * t21;
-    let t236 = (t234 - t235) + (t4 * t26 + t14 * t9 - t1 * t23);
-    let t237 = s_ang_c * t0;
-    let t238 = s_ang_a * t14;
-    let t239 = (t237 + t238) - (t4 * t19 - t1 * t16 - t21 * t9);
-    let t240 = -t30;
-    let t241 = -t31;
-    let t242 = s_arm_b_j * t241;
-    let t243 = c_arm_b_j * t241;
-    let t244 = s_arm_e_j * t241;
-    let t245 = c_arm_e_j * t241;
-    let t246 = s_arm_h_j * t241;
-    let t247 = c_arm_h_j * t241;
-    let t248 = s_ang_a * t22;
-    let t249 = s_ang_a * t15;
-    let t250 = -t29;
-    let t251 = c_ang_a * t22;
-    let t252 = c_ang_a * t15;
-    let t253 = t47 * p.arm_b_j_com_z + p.arm_b_j_com_x * (-t48);
-    let t254 = t73 * p.arm_e_j_com_z + p.arm_e_j_com_x * (-t74);
-    let t255 = t99 * p.arm_h_j_com_z + p.arm_h_j_com_x * (-t100);
-    let t256 = t21 * t1;
-    let t257 = s_ang_b * t0;
-    let t258 = s_ang_c * t4;
-    let t259 = s_ang_a * t4;
-    let t260 = s_ang_b * t14;
-    let t261 = ang_c_dot * t10;
-    let t262 = (-(t0 * t18 - t256) - (-t256 + t14 * t12))
-        - ((t237 * t4 + t257 * t14 - t176 * t1) + (t258 * t0 + t259 * t14 - s_ang_c * t3 * t8)
-                + (t260 * t0 + t238 * t4 - t261 * t21));
-    let t263 = t14 * t1;
-    let t264 = c_ang_c * t4;
-    let t265 = s_ang_b * t21;
-    let t266 = ((-t263 - t21 * t12) - (t263 + t0 * t25))
-        + ((t234 * t4 - t175 * t1 - t257 * t21) + (t264 * t0 - s_ang_a * t17 * t8 - t259 * t21)
-                - (t265 * t0 + t235 * t4 + t261 * t14));
-    let t267 = p.arm_a_mount_y * t7;
-    let t268 = p.arm_a_mount_y * t8;
-    let t269 = t230 * t36;
-    let t270 = c_ang_b * t0;
-    let t271 = c_ang_b * t35;
-    let t272 = arm_a_j_dot * t6;
-    let t273 = s_arm_a_j * t8;
-    let t274 = s_ang_a * t8;
-    let t275 = c_arm_a_j * t8;
-    let t276 = c_ang_b * t36;
-    let t277 = t230 * t35;
-    let t278 = p.arm_b_mount_y * t7;
-    let t279 = p.arm_b_mount_y * t8;
-    let t280 = t230 * t46;
-    let t281 = t233 * t45;
-    let t282 = t230 * t45;
-    let t283 = t233 * t46;
-    let t284 = p.arm_b_j_com_y * t7;
-    let t285 = p.arm_b_j_com_y * t8;
-    let t286 = p.arm_c_mount_y * t7;
-    let t287 = p.arm_c_mount_y * t8;
-    let t288 = c_arm_c_j * t8;
-    let t289 = c_ang_b * t53;
-    let t290 = arm_c_j_dot * t6;
-    let t291 = t233 * t52;
-    let t292 = t233 * t53;
-    let t293 = c_ang_b * t52;
-    let t294 = s_arm_c_j * t8;
-    let t295 = p.arm_d_mount_y * t7;
-    let t296 = p.arm_d_mount_y * t8;
-    let t297 = t230 * t62;
-    let t298 = c_ang_b * t61;
-    let t299 = arm_d_j_dot * t6;
-    let t300 = s_arm_d_j * t8;
-    let t301 = c_arm_d_j * t8;
-    let t302 = c_ang_b * t62;
-    let t303 = t230 * t61;
-    let t304 = p.arm_e_mount_y * t7;
-    let t305 = p.arm_e_mount_y * t8;
-    let t306 = t230 * t72;
-    let t307 = t233 * t71;
-    let t308 = t230 * t71;
-    let t309 = t233 * t72;
-    let t310 = p.arm_e_j_com_y * t7;
-    let t311 = p.arm_e_j_com_y * t8;
-    let t312 = p.arm_f_mount_y * t7;
-    let t313 = p.arm_f_mount_y * t8;
-    let t314 = c_arm_f_j * t8;
-    let t315 = c_ang_b * t79;
-    let t316 = arm_f_j_dot * t6;
-    let t317 = t233 * t78;
-    let t318 = t233 * t79;
-    let t319 = c_ang_b * t78;
-    let t320 = s_arm_f_j * t8;
-    let t321 = p.arm_g_mount_y * t7;
-    let t322 = p.arm_g_mount_y * t8;
-    let t323 = t230 * t88;
-    let t324 = c_ang_b * t87;
-    let t325 = arm_g_j_dot * t6;
-    let t326 = s_arm_g_j * t8;
-    let t327 = c_arm_g_j * t8;
-    let t328 = c_ang_b * t88;
-    let t329 = t230 * t87;
-    let t330 = p.arm_h_mount_y * t7;
-    let t331 = p.arm_h_mount_y * t8;
-    let t332 = t230 * t98;
-    let t333 = t233 * t97;
-    let t334 = t230 * t97;
-    let t335 = t233 * t98;
-    let t336 = p.arm_h_j_com_y * t7;
-    let t337 = p.arm_h_j_com_y * t8;
-    let t338 = p.arm_i_mount_y * t7;
-    let t339 = p.arm_i_mount_y * t8;
-    let t340 = c_arm_i_j * t8;
-    let t341 = c_ang_b * t105;
-    let t342 = arm_i_j_dot * t6;
-    let t343 = t233 * t104;
-    let t344 = t233 * t105;
-    let t345 = c_ang_b * t104;
-    let t346 = s_arm_i_j * t8;
-    let t347 = t21 * t0;
-    let t348 = c_ang_a * t4;
-    let t349 = ang_c_dot * t9;
-    let t350 = s_ang_b * t1;
-    let t351 = ((-t1 * t18 - t347) - (t347 + t14 * t13))
-        + ((t348 * t14 - t258 * t1 - s_ang_c * t2 * t8) + (t231 * t4 - t260 * t1 - t349 * t21)
-                - (t176 * t0 + t232 * t4 + t350 * t14));
-    let t352 = t14 * t0;
-    let t353 = ((t352 - t1 * t25) + (t352 - t21 * t13))
-        - ((-t264 * t1 - c_ang_a * t17 * t8 - t348 * t21) - (t175 * t0 + t228 * t4 - t350 * t21)
-                - (t229 * t4 + t349 * t14 - t265 * t1));
-    let t354 = t236 * t36;
-    let t355 = arm_a_j_dot * t5;
-    let t356 = c_ang_b * t1;
-    let t357 = c_ang_a * t8;
-    let t358 = t236 * t35;
-    let t359 = t236 * t46;
-    let t360 = t239 * t45;
-    let t361 = t236 * t45;
-    let t362 = t239 * t46;
-    let t363 = arm_c_j_dot * t5;
-    let t364 = t239 * t52;
-    let t365 = t239 * t53;
-    let t366 = t236 * t62;
-    let t367 = arm_d_j_dot * t5;
-    let t368 = t236 * t61;
-    let t369 = t236 * t72;
-    let t370 = t239 * t71;
-    let t371 = t236 * t71;
-    let t372 = t239 * t72;
-    let t373 = arm_f_j_dot * t5;
-    let t374 = t239 * t78;
-    let t375 = t239 * t79;
-    let t376 = t236 * t88;
-    let t377 = arm_g_j_dot * t5;
-    let t378 = t236 * t87;
-    let t379 = t236 * t98;
-    let t380 = t239 * t97;
-    let t381 = t236 * t97;
-    let t382 = t239 * t98;
-    let t383 = arm_i_j_dot * t5;
-    let t384 = t239 * t104;
-    let t385 = t239 * t105;
-    let t386 = t4 * t35;
-    let t387 = arm_a_j_dot * t22;
-    let t388 = t4 * t36;
-    let t389 = c_arm_b_j * t11;
-    let t390 = c_arm_b_j * t8;
-    let t391 = c_ang_b * t46;
-    let t392 = arm_b_j_dot * t22;
-    let t393 = c_ang_b * t45;
-    let t394 = arm_b_j_dot * t15;
-    let t395 = s_arm_b_j * t8;
-    let t396 = s_arm_b_j * t11;
-    let t397 = t4 * t53;
-    let t398 = arm_c_j_dot * t15;
-    let t399 = t4 * t52;
-    let t400 = t4 * t61;
-    let t401 = arm_d_j_dot * t22;
-    let t402 = t4 * t62;
-    let t403 = c_arm_e_j * t11;
-    let t404 = c_arm_e_j * t8;
-    let t405 = c_ang_b * t72;
-    let t406 = arm_e_j_dot * t22;
-    let t407 = c_ang_b * t71;
-    let t408 = arm_e_j_dot * t15;
-    let t409 = s_arm_e_j * t8;
-    let t410 = s_arm_e_j * t11;
-    let t411 = t4 * t79;
-    let t412 = arm_f_j_dot * t15;
-    let t413 = t4 * t78;
-    let t414 = t4 * t87;
-    let t415 = arm_g_j_dot * t22;
-    let t416 = t4 * t88;
-    let t417 = c_arm_h_j * t11;
-    let t418 = c_arm_h_j * t8;
-    let t419 = c_ang_b * t98;
-    let t420 = arm_h_j_dot * t22;
-    let t421 = c_ang_b * t97;
-    let t422 = arm_h_j_dot * t15;
-    let t423 = s_arm_h_j * t8;
-    let t424 = s_arm_h_j * t11;
-    let t425 = t4 * t105;
-    let t426 = arm_i_j_dot * t15;
-    let t427 = t4 * t104;
-    com[0] = (px * p.platform_mass + p.arm_a_j_mass * (((px + t188) + t190) + t215)
-            + p.arm_b_j_mass * (((px + t191) + t193) + t216)
-            + p.arm_c_j_mass * (((px + t194) + t196) + t218)
-            + p.arm_d_j_mass * (((px + t197) + t199) + t219)
-            + p.arm_e_j_mass * (((px + t200) + t202) + t220)
-            + p.arm_f_j_mass * (((px + t203) + t205) + t222)
-            + p.arm_g_j_mass * (((px + t206) + t208) + t223)
-            + p.arm_h_j_mass * (((px + t209) + t211) + t224)
-            + p.arm_i_j_mass * (((px + t212) + t214) + t226)) / t227;
-    com[1] = (py * p.platform_mass
-            + p.arm_a_j_mass * (((py + (t30 * p.arm_a_mount_x + t189 + t31 * p.arm_a_mount_z))
-                        + t31 * p.arm_a_j_origin_z)
-                    + (p.arm_a_j_com_x * t167 + p.arm_a_j_com_y * t169 + t31 * p.arm_a_j_com_z))
-            + p.arm_b_j_mass * (((py + (t30 * p.arm_b_mount_x + t192 + t31 * p.arm_b_mount_z))
-                        + t31 * p.arm_b_j_origin_z)
-                    + (p.arm_b_j_com_x * t157 + t217 + p.arm_b_j_com_z * t155))
-            + p.arm_c_j_mass * (((py + (t30 * p.arm_c_mount_x + t195 + t31 * p.arm_c_mount_z))
-                        + t31 * p.arm_c_j_origin_z)
-                    + (t30 * p.arm_c_j_com_x + p.arm_c_j_com_y * t153 + p.arm_c_j_com_z * t151))
-            + p.arm_d_j_mass * (((py + (t30 * p.arm_d_mount_x + t198 + t31 * p.arm_d_mount_z))
-                        + t31 * p.arm_d_j_origin_z)
-                    + (p.arm_d_j_com_x * t163 + p.arm_d_j_com_y * t165 + t31 * p.arm_d_j_com_z))
-            + p.arm_e_j_mass * (((py + (t201 + t31 * p.arm_e_mount_z)) + t31 * p.arm_e_j_origin_z)
-                    + (p.arm_e_j_com_x * t149 + t221 + p.arm_e_j_com_z * t147))
-            + p.arm_f_j_mass * (((py + (t30 * p.arm_f_mount_x + t204 + t31 * p.arm_f_mount_z))
-                        + t31 * p.arm_f_j_origin_z)
-                    + (t30 * p.arm_f_j_com_x + p.arm_f_j_com_y * t145 + p.arm_f_j_com_z * t143))
-            + p.arm_g_j_mass * (((py + (t30 * p.arm_g_mount_x + t207 + t31 * p.arm_g_mount_z))
-                        + t31 * p.arm_g_j_origin_z)
-                    + (p.arm_g_j_com_x * t159 + p.arm_g_j_com_y * t161 + t31 * p.arm_g_j_com_z))
-            + p.arm_h_j_mass * (((py + (t30 * p.arm_h_mount_x + t210 + t31 * p.arm_h_mount_z))
-                        + t31 * p.arm_h_j_origin_z)
-                    + (p.arm_h_j_com_x * t141 + t225 + p.arm_h_j_com_z * t139))
-            + p.arm_i_j_mass * (((py + (t30 * p.arm_i_mount_x + t213 + t31 * p.arm_i_mount_z))
-                        + t31 * p.arm_i_j_origin_z)
-                    + (t30 * p.arm_i_j_com_x + p.arm_i_j_com_y * t137 + p.arm_i_j_com_z * t135))) / t227;
-    com[2] = (pz * p.platform_mass
-            + p.arm_a_j_mass * (((pz
-                            + (s_ang_b * p.arm_a_mount_y + p.arm_a_mount_z * t15
-                                    - p.arm_a_mount_x * t22))
-                        + p.arm_a_j_origin_z * t15)
-                    + (t37 * p.arm_a_j_com_x + t38 * p.arm_a_j_com_y + p.arm_a_j_com_z * t15))
-            + p.arm_b_j_mass * (((pz
-                            + (s_ang_b * p.arm_b_mount_y + p.arm_b_mount_z * t15
-                                    - p.arm_b_mount_x * t22))
-                        + p.arm_b_j_origin_z * t15)
-                    + (t47 * p.arm_b_j_com_x + s_ang_b * p.arm_b_j_com_y + t48 * p.arm_b_j_com_z))
-            + p.arm_c_j_mass * (((pz
-                            + (s_ang_b * p.arm_c_mount_y + p.arm_c_mount_z * t15
-                                    - p.arm_c_mount_x * t22))
-                        + p.arm_c_j_origin_z * t15)
-                    + (t54 * p.arm_c_j_com_y + t55 * p.arm_c_j_com_z - p.arm_c_j_com_x * t22))
-            + p.arm_d_j_mass * (((pz
-                            + (s_ang_b * p.arm_d_mount_y + p.arm_d_mount_z * t15
-                                    - p.arm_d_mount_x * t22))
-                        + p.arm_d_j_origin_z * t15)
-                    + (t63 * p.arm_d_j_com_x + t64 * p.arm_d_j_com_y + p.arm_d_j_com_z * t15))
-            + p.arm_e_j_mass * (((pz + (s_ang_b * p.arm_e_mount_y + p.arm_e_mount_z * t15))
-                        + p.arm_e_j_origin_z * t15)
-                    + (t73 * p.arm_e_j_com_x + s_ang_b * p.arm_e_j_com_y + t74 * p.arm_e_j_com_z))
-            + p.arm_f_j_mass * (((pz
-                            + (s_ang_b * p.arm_f_mount_y + p.arm_f_mount_z * t15
-                                    - p.arm_f_mount_x * t22))
-                        + p.arm_f_j_origin_z * t15)
-                    + (t80 * p.arm_f_j_com_y + t81 * p.arm_f_j_com_z - p.arm_f_j_com_x * t22))
-            + p.arm_g_j_mass * (((pz
-                            + (s_ang_b * p.arm_g_mount_y + p.arm_g_mount_z * t15
-                                    - p.arm_g_mount_x * t22))
-                        + p.arm_g_j_origin_z * t15)
-                    + (t89 * p.arm_g_j_com_x + t90 * p.arm_g_j_com_y + p.arm_g_j_com_z * t15))
-            + p.arm_h_j_mass * (((pz
-                            + (s_ang_b * p.arm_h_mount_y + p.arm_h_mount_z * t15
-                                    - p.arm_h_mount_x * t22))
-                        + p.arm_h_j_origin_z * t15)
-                    + (t99 * p.arm_h_j_com_x + s_ang_b * p.arm_h_j_com_y + t100 * p.arm_h_j_com_z))
-            + p.arm_i_j_mass * (((pz
-                            + (s_ang_b * p.arm_i_mount_y + p.arm_i_mount_z * t15
-                                    - p.arm_i_mount_x * t22))
-                        + p.arm_i_j_origin_z * t15)
-                    + (t106 * p.arm_i_j_com_y + t107 * p.arm_i_j_com_z - p.arm_i_j_com_x * t22))) / t227;
+    let t303 = px * p.platform_mass + t224 + t233 + t242 + t251 + t260 + t269 + t278 + t287 + t296;
+    let t304 = py * p.platform_mass + t225 + t234 + t243 + t252 + t261 + t270 + t279 + t288 + t297;
+    let t305 = pz * p.platform_mass + t226 + t235 + t244 + t253 + t262 + t271 + t280 + t289 + t298;
+    let t306 = t303 - px * t302;
+    let t307 = t304 - py * t302;
+    let t308 = t305 - pz * t302;
+    let t309 = t224 - p.arm_a_j_mass * t51;
+    let t310 = t225 - p.arm_a_j_mass * t52;
+    let t311 = t226 - t15 * p.arm_a_j_mass;
+    let t312 = t233 - p.arm_b_j_mass * t55;
+    let t313 = t234 - p.arm_b_j_mass * t56;
+    let t314 = t235 - t19 * p.arm_b_j_mass;
+    let t315 = t242 - p.arm_c_j_mass * t59;
+    let t316 = t243 - p.arm_c_j_mass * t60;
+    let t317 = t244 - t24 * p.arm_c_j_mass;
+    let t318 = t251 - p.arm_d_j_mass * t63;
+    let t319 = t252 - p.arm_d_j_mass * t64;
+    let t320 = t253 - t27 * p.arm_d_j_mass;
+    let t321 = t260 - p.arm_e_j_mass * t67;
+    let t322 = t261 - p.arm_e_j_mass * t68;
+    let t323 = t262 - t31 * p.arm_e_j_mass;
+    let t324 = t269 - p.arm_f_j_mass * t71;
+    let t325 = t270 - p.arm_f_j_mass * t72;
+    let t326 = t271 - t36 * p.arm_f_j_mass;
+    let t327 = t278 - p.arm_g_j_mass * t75;
+    let t328 = t279 - p.arm_g_j_mass * t76;
+    let t329 = t280 - t39 * p.arm_g_j_mass;
+    let t330 = t287 - p.arm_h_j_mass * t79;
+    let t331 = t288 - p.arm_h_j_mass * t80;
+    let t332 = t289 - t43 * p.arm_h_j_mass;
+    let t333 = t296 - p.arm_i_j_mass * t83;
+    let t334 = t297 - p.arm_i_j_mass * t84;
+    let t335 = t298 - t48 * p.arm_i_j_mass;
+    com[0] = t303 / t302;
+    com[1] = t304 / t302;
+    com[2] = t305 / t302;
     com_jacobian[0][0] = 1.0;
     com_jacobian[0][1] = 0.0;
     com_jacobian[0][2] = 0.0;
-    com_jacobian[0][3] = (p.arm_a_j_mass * (((-t189 + p.arm_a_mount_x * t240
-                        + p.arm_a_mount_z * t241)
-                    + p.arm_a_j_origin_z * t241)
-                + (p.arm_a_j_com_x * (-t166 + c_arm_a_j * t240)
-                        + p.arm_a_j_com_y * (-t168 - s_arm_a_j * t240) + p.arm_a_j_com_z * t241))
-            + p.arm_b_j_mass * (((-t192 + p.arm_b_mount_x * t240 + p.arm_b_mount_z * t241)
-                        + p.arm_b_j_origin_z * t241)
-                    + (-t217 + p.arm_b_j_com_x * (c_arm_b_j * t240 - t242)
-                            + p.arm_b_j_com_z * (s_arm_b_j * t240 + t243)))
-            + p.arm_c_j_mass * (((-t195 + p.arm_c_mount_x * t240 + p.arm_c_mount_z * t241)
-                        + p.arm_c_j_origin_z * t241)
-                    + (p.arm_c_j_com_x * t240 + p.arm_c_j_com_y * (-t152 + s_arm_c_j * t241)
-                            + p.arm_c_j_com_z * (t150 + c_arm_c_j * t241)))
-            + p.arm_d_j_mass * (((-t198 + p.arm_d_mount_x * t240 + p.arm_d_mount_z * t241)
-                        + p.arm_d_j_origin_z * t241)
-                    + (p.arm_d_j_com_x * (-t162 + c_arm_d_j * t240)
-                            + p.arm_d_j_com_y * (-t164 - s_arm_d_j * t240) + p.arm_d_j_com_z * t241))
-            + p.arm_e_j_mass * (((-t201 + p.arm_e_mount_z * t241) + p.arm_e_j_origin_z * t241)
-                    + (-t221 + p.arm_e_j_com_x * (c_arm_e_j * t240 - t244)
-                            + p.arm_e_j_com_z * (s_arm_e_j * t240 + t245)))
-            + p.arm_f_j_mass * (((-t204 + p.arm_f_mount_x * t240 + p.arm_f_mount_z * t241)
-                        + p.arm_f_j_origin_z * t241)
-                    + (p.arm_f_j_com_x * t240 + p.arm_f_j_com_y * (-t144 + s_arm_f_j * t241)
-                            + p.arm_f_j_com_z * (t142 + c_arm_f_j * t241)))
-            + p.arm_g_j_mass * (((-t207 + p.arm_g_mount_x * t240 + p.arm_g_mount_z * t241)
-                        + p.arm_g_j_origin_z * t241)
-                    + (p.arm_g_j_com_x * (-t158 + c_arm_g_j * t240)
-                            + p.arm_g_j_com_y * (-t160 - s_arm_g_j * t240) + p.arm_g_j_com_z * t241))
-            + p.arm_h_j_mass * (((-t210 + p.arm_h_mount_x * t240 + p.arm_h_mount_z * t241)
-                        + p.arm_h_j_origin_z * t241)
-                    + (-t225 + p.arm_h_j_com_x * (c_arm_h_j * t240 - t246)
-                            + p.arm_h_j_com_z * (s_arm_h_j * t240 + t247)))
-            + p.arm_i_j_mass * (((-t213 + p.arm_i_mount_x * t240 + p.arm_i_mount_z * t241)
-                        + p.arm_i_j_origin_z * t241)
-                    + (p.arm_i_j_com_x * t240 + p.arm_i_j_com_y * (-t136 + s_arm_i_j * t241)
-                            + p.arm_i_j_com_z * (t134 + c_arm_i_j * t241)))) / t227;
-    com_jacobian[0][4] = (p.arm_a_j_mass * (((-p.arm_a_mount_x * t248 + p.arm_a_mount_z * t249
-                        + p.arm_a_mount_y * t10)
-                    + p.arm_a_j_origin_z * t249)
-                + (p.arm_a_j_com_x * (-c_arm_a_j * t248 + s_arm_a_j * t10)
-                        + p.arm_a_j_com_y * (c_arm_a_j * t10 + s_arm_a_j * t248)
-                        + p.arm_a_j_com_z * t249))
-            + p.arm_b_j_mass * (((-p.arm_b_mount_x * t248 + p.arm_b_mount_z * t249
-                            + p.arm_b_mount_y * t10)
-                        + p.arm_b_j_origin_z * t249)
-                    + (p.arm_b_j_com_x * (-c_arm_b_j * t248 - s_arm_b_j * t249)
-                            + p.arm_b_j_com_z * (-s_arm_b_j * t248 + c_arm_b_j * t249)
-                            + p.arm_b_j_com_y * t10))
-            + p.arm_c_j_mass * (((-p.arm_c_mount_x * t248 + p.arm_c_mount_z * t249
-                            + p.arm_c_mount_y * t10)
-                        + p.arm_c_j_origin_z * t249)
-                    + (-p.arm_c_j_com_x * t248
-                            + p.arm_c_j_com_y * (c_arm_c_j * t10 + s_arm_c_j * t249)
-                            + p.arm_c_j_com_z * (c_arm_c_j * t249 - s_arm_c_j * t10)))
-            + p.arm_d_j_mass * (((-p.arm_d_mount_x * t248 + p.arm_d_mount_z * t249
-                            + p.arm_d_mount_y * t10)
-                        + p.arm_d_j_origin_z * t249)
-                    + (p.arm_d_j_com_x * (-c_arm_d_j * t248 + s_arm_d_j * t10)
-                            + p.arm_d_j_com_y * (c_arm_d_j * t10 + s_arm_d_j * t248)
-                            + p.arm_d_j_com_z * t249))
-            + p.arm_e_j_mass * (((p.arm_e_mount_z * t249 + p.arm_e_mount_y * t10)
-                        + p.arm_e_j_origin_z * t249)
-                    + (p.arm_e_j_com_x * (-c_arm_e_j * t248 - s_arm_e_j * t249)
-                            + p.arm_e_j_com_z * (-s_arm_e_j * t248 + c_arm_e_j * t249)
-                            + p.arm_e_j_com_y * t10))
-            + p.arm_f_j_mass * (((-p.arm_f_mount_x * t248 + p.arm_f_mount_z * t249
-                            + p.arm_f_mount_y * t10)
-                        + p.arm_f_j_origin_z * t249)
-                    + (-p.arm_f_j_com_x * t248
-                            + p.arm_f_j_com_y * (c_arm_f_j * t10 + s_arm_f_j * t249)
-                            + p.arm_f_j_com_z * (c_arm_f_j * t249 - s_arm_f_j * t10)))
-            + p.arm_g_j_mass * (((-p.arm_g_mount_x * t248 + p.arm_g_mount_z * t249
-                            + p.arm_g_mount_y * t10)
-                        + p.arm_g_j_origin_z * t249)
-                    + (p.arm_g_j_com_x * (-c_arm_g_j * t248 + s_arm_g_j * t10)
-                            + p.arm_g_j_com_y * (c_arm_g_j * t10 + s_arm_g_j * t248)
-                            + p.arm_g_j_com_z * t249))
-            + p.arm_h_j_mass * (((-p.arm_h_mount_x * t248 + p.arm_h_mount_z * t249
-                            + p.arm_h_mount_y * t10)
-                        + p.arm_h_j_origin_z * t249)
-                    + (p.arm_h_j_com_x * (-c_arm_h_j * t248 - s_arm_h_j * t249)
-                            + p.arm_h_j_com_z * (-s_arm_h_j * t248 + c_arm_h_j * t249)
-                            + p.arm_h_j_com_y * t10))
-            + p.arm_i_j_mass * (((-p.arm_i_mount_x * t248 + p.arm_i_mount_z * t249
-                            + p.arm_i_mount_y * t10)
-                        + p.arm_i_j_origin_z * t249)
-                    + (-p.arm_i_j_com_x * t248
-                            + p.arm_i_j_com_y * (c_arm_i_j * t10 + s_arm_i_j * t249)
-                            + p.arm_i_j_com_z * (c_arm_i_j * t249 - s_arm_i_j * t10)))) / t227;
-    com_jacobian[0][5] = (p.arm_a_j_mass * (((p.arm_a_mount_x * t250 + t28 * p.arm_a_mount_z)
-                    + t28 * p.arm_a_j_origin_z)
-                + (t250 * t39 - t250 * t40 + t28 * p.arm_a_j_com_z))
-            + p.arm_b_j_mass * (((p.arm_b_mount_x * t250 + t28 * p.arm_b_mount_z)
-                        + t28 * p.arm_b_j_origin_z)
-                    + (p.arm_b_j_com_x * (-t124 + c_arm_b_j * t250)
-                            + p.arm_b_j_com_z * (t126 + s_arm_b_j * t250)))
-            + p.arm_c_j_mass * (((p.arm_c_mount_x * t250 + t28 * p.arm_c_mount_z)
-                        + t28 * p.arm_c_j_origin_z)
-                    + (p.arm_c_j_com_x * t250 + t28 * t56 + t28 * t57))
-            + p.arm_d_j_mass * (((p.arm_d_mount_x * t250 + t28 * p.arm_d_mount_z)
-                        + t28 * p.arm_d_j_origin_z)
-                    + (t250 * t65 - t250 * t66 + t28 * p.arm_d_j_com_z))
-            + p.arm_e_j_mass * ((t28 * p.arm_e_mount_z + t28 * p.arm_e_j_origin_z)
-                    + (p.arm_e_j_com_x * (-t118 + c_arm_e_j * t250)
-                            + p.arm_e_j_com_z * (t120 + s_arm_e_j * t250)))
-            + p.arm_f_j_mass * (((p.arm_f_mount_x * t250 + t28 * p.arm_f_mount_z)
-                        + t28 * p.arm_f_j_origin_z)
-                    + (p.arm_f_j_com_x * t250 + t28 * t82 + t28 * t83))
-            + p.arm_g_j_mass * (((p.arm_g_mount_x * t250 + t28 * p.arm_g_mount_z)
-                        + t28 * p.arm_g_j_origin_z)
-                    + (t250 * t91 - t250 * t92 + t28 * p.arm_g_j_com_z))
-            + p.arm_h_j_mass * (((p.arm_h_mount_x * t250 + t28 * p.arm_h_mount_z)
-                        + t28 * p.arm_h_j_origin_z)
-                    + (p.arm_h_j_com_x * (-t112 + c_arm_h_j * t250)
-                            + p.arm_h_j_com_z * (t114 + s_arm_h_j * t250)))
-            + p.arm_i_j_mass * (((p.arm_i_mount_x * t250 + t28 * p.arm_i_mount_z)
-                        + t28 * p.arm_i_j_origin_z)
-                    + (p.arm_i_j_com_x * t250 + t28 * t108 + t28 * t109))) / t227;
-    com_jacobian[0][6] = p.arm_a_j_mass * (p.arm_a_j_com_x * t133 + p.arm_a_j_com_y * (-t132)) / t227;
-    com_jacobian[0][7] = p.arm_b_j_mass * (p.arm_b_j_com_x * (-t125) + p.arm_b_j_com_z * t127) / t227;
-    com_jacobian[0][8] = p.arm_c_j_mass * (p.arm_c_j_com_y * t122 + p.arm_c_j_com_z * (-t123)) / t227;
-    com_jacobian[0][9] = p.arm_d_j_mass * (p.arm_d_j_com_x * t131 + p.arm_d_j_com_y * (-t130)) / t227;
-    com_jacobian[0][10] = p.arm_e_j_mass * (p.arm_e_j_com_x * (-t119) + p.arm_e_j_com_z * t121) / t227;
-    com_jacobian[0][11] = p.arm_f_j_mass * (p.arm_f_j_com_y * t116 + p.arm_f_j_com_z * (-t117)) / t227;
-    com_jacobian[0][12] = p.arm_g_j_mass * (p.arm_g_j_com_x * t129 + p.arm_g_j_com_y * (-t128)) / t227;
-    com_jacobian[0][13] = p.arm_h_j_mass * (p.arm_h_j_com_x * (-t113) + p.arm_h_j_com_z * t115) / t227;
-    com_jacobian[0][14] = p.arm_i_j_mass * (p.arm_i_j_com_y * t110 + p.arm_i_j_com_z * (-t111)) / t227;
+    com_jacobian[0][3] = -t307 / t302;
+    com_jacobian[0][4] = s_ang_a * t308 / t302;
+    com_jacobian[0][5] = (t308 * t2 - s_ang_b * t307) / t302;
+    com_jacobian[0][6] = (t12 * t311 - t310 * t7) / t302;
+    com_jacobian[0][7] = (t314 * t2 - s_ang_b * t313) / t302;
+    com_jacobian[0][8] = (t11 * t317 + t316 * t8) / t302;
+    com_jacobian[0][9] = (t12 * t320 - t319 * t7) / t302;
+    com_jacobian[0][10] = (t323 * t2 - s_ang_b * t322) / t302;
+    com_jacobian[0][11] = (t11 * t326 + t325 * t8) / t302;
+    com_jacobian[0][12] = (t12 * t329 - t328 * t7) / t302;
+    com_jacobian[0][13] = (t332 * t2 - s_ang_b * t331) / t302;
+    com_jacobian[0][14] = (t11 * t335 + t334 * t8) / t302;
     com_jacobian[1][0] = 0.0;
     com_jacobian[1][1] = 1.0;
     com_jacobian[1][2] = 0.0;
-    com_jacobian[1][3] = (p.arm_a_j_mass * (t215 + (t188 + t190))
-            + p.arm_b_j_mass * (t216 + (t191 + t193)) + p.arm_c_j_mass * (t218 + (t194 + t196))
-            + p.arm_d_j_mass * (t219 + (t197 + t199)) + p.arm_e_j_mass * (t220 + (t200 + t202))
-            + p.arm_f_j_mass * (t222 + (t203 + t205)) + p.arm_g_j_mass * (t223 + (t206 + t208))
-            + p.arm_h_j_mass * (t224 + (t209 + t211)) + p.arm_i_j_mass * (t226 + (t212 + t214))) / t227;
-    com_jacobian[1][4] = (p.arm_a_j_mass * (((p.arm_a_mount_x * t251 - p.arm_a_mount_y * t9
-                        - p.arm_a_mount_z * t252)
-                    - p.arm_a_j_origin_z * t252)
-                + (p.arm_a_j_com_x * (c_arm_a_j * t251 - s_arm_a_j * t9)
-                        + p.arm_a_j_com_y * (-c_arm_a_j * t9 - s_arm_a_j * t251)
-                        - p.arm_a_j_com_z * t252))
-            + p.arm_b_j_mass * (((p.arm_b_mount_x * t251 - p.arm_b_mount_y * t9
-                            - p.arm_b_mount_z * t252)
-                        - p.arm_b_j_origin_z * t252)
-                    + (p.arm_b_j_com_x * (c_arm_b_j * t251 + s_arm_b_j * t252)
-                            - p.arm_b_j_com_y * t9
-                            + p.arm_b_j_com_z * (s_arm_b_j * t251 - c_arm_b_j * t252)))
-            + p.arm_c_j_mass * (((p.arm_c_mount_x * t251 - p.arm_c_mount_y * t9
-                            - p.arm_c_mount_z * t252)
-                        - p.arm_c_j_origin_z * t252)
-                    + (p.arm_c_j_com_x * t251
-                            + p.arm_c_j_com_y * (-c_arm_c_j * t9 - s_arm_c_j * t252)
-                            + p.arm_c_j_com_z * (-c_arm_c_j * t252 + s_arm_c_j * t9)))
-            + p.arm_d_j_mass * (((p.arm_d_mount_x * t251 - p.arm_d_mount_y * t9
-                            - p.arm_d_mount_z * t252)
-                        - p.arm_d_j_origin_z * t252)
-                    + (p.arm_d_j_com_x * (c_arm_d_j * t251 - s_arm_d_j * t9)
-                            + p.arm_d_j_com_y * (-c_arm_d_j * t9 - s_arm_d_j * t251)
-                            - p.arm_d_j_com_z * t252))
-            + p.arm_e_j_mass * (((-p.arm_e_mount_y * t9 - p.arm_e_mount_z * t252)
-                        - p.arm_e_j_origin_z * t252)
-                    + (p.arm_e_j_com_x * (c_arm_e_j * t251 + s_arm_e_j * t252)
-                            - p.arm_e_j_com_y * t9
-                            + p.arm_e_j_com_z * (s_arm_e_j * t251 - c_arm_e_j * t252)))
-            + p.arm_f_j_mass * (((p.arm_f_mount_x * t251 - p.arm_f_mount_y * t9
-                            - p.arm_f_mount_z * t252)
-                        - p.arm_f_j_origin_z * t252)
-                    + (p.arm_f_j_com_x * t251
-                            + p.arm_f_j_com_y * (-c_arm_f_j * t9 - s_arm_f_j * t252)
-                            + p.arm_f_j_com_z * (-c_arm_f_j * t252 + s_arm_f_j * t9)))
-            + p.arm_g_j_mass * (((p.arm_g_mount_x * t251 - p.arm_g_mount_y * t9
-                            - p.arm_g_mount_z * t252)
-                        - p.arm_g_j_origin_z * t252)
-                    + (p.arm_g_j_com_x * (c_arm_g_j * t251 - s_arm_g_j * t9)
-                            + p.arm_g_j_com_y * (-c_arm_g_j * t9 - s_arm_g_j * t251)
-                            - p.arm_g_j_com_z * t252))
-            + p.arm_h_j_mass * (((p.arm_h_mount_x * t251 - p.arm_h_mount_y * t9
-                            - p.arm_h_mount_z * t252)
-                        - p.arm_h_j_origin_z * t252)
-                    + (p.arm_h_j_com_x * (c_arm_h_j * t251 + s_arm_h_j * t252)
-                            - p.arm_h_j_com_y * t9
-                            + p.arm_h_j_com_z * (s_arm_h_j * t251 - c_arm_h_j * t252)))
-            + p.arm_i_j_mass * (((p.arm_i_mount_x * t251 - p.arm_i_mount_y * t9
-                            - p.arm_i_mount_z * t252)
-                        - p.arm_i_j_origin_z * t252)
-                    + (p.arm_i_j_com_x * t251
-                            + p.arm_i_j_com_y * (-c_arm_i_j * t9 - s_arm_i_j * t252)
-                            + p.arm_i_j_com_z * (-c_arm_i_j * t252 + s_arm_i_j * t9)))) / t227;
-    com_jacobian[1][5] = (p.arm_a_j_mass * (((p.arm_a_mount_x * t241 + t30 * p.arm_a_mount_z)
-                    + t30 * p.arm_a_j_origin_z)
-                + (t241 * t39 - t241 * t40 + t30 * p.arm_a_j_com_z))
-            + p.arm_b_j_mass * (((p.arm_b_mount_x * t241 + t30 * p.arm_b_mount_z)
-                        + t30 * p.arm_b_j_origin_z)
-                    + (p.arm_b_j_com_x * (-t154 + t243) + p.arm_b_j_com_z * (t156 + t242)))
-            + p.arm_c_j_mass * (((p.arm_c_mount_x * t241 + t30 * p.arm_c_mount_z)
-                        + t30 * p.arm_c_j_origin_z)
-                    + (p.arm_c_j_com_x * t241 + t30 * t56 + t30 * t57))
-            + p.arm_d_j_mass * (((p.arm_d_mount_x * t241 + t30 * p.arm_d_mount_z)
-                        + t30 * p.arm_d_j_origin_z)
-                    + (t241 * t65 - t241 * t66 + t30 * p.arm_d_j_com_z))
-            + p.arm_e_j_mass * ((t30 * p.arm_e_mount_z + t30 * p.arm_e_j_origin_z)
-                    + (p.arm_e_j_com_x * (-t146 + t245) + p.arm_e_j_com_z * (t148 + t244)))
-            + p.arm_f_j_mass * (((p.arm_f_mount_x * t241 + t30 * p.arm_f_mount_z)
-                        + t30 * p.arm_f_j_origin_z)
-                    + (p.arm_f_j_com_x * t241 + t30 * t82 + t30 * t83))
-            + p.arm_g_j_mass * (((p.arm_g_mount_x * t241 + t30 * p.arm_g_mount_z)
-                        + t30 * p.arm_g_j_origin_z)
-                    + (t241 * t91 - t241 * t92 + t30 * p.arm_g_j_com_z))
-            + p.arm_h_j_mass * (((p.arm_h_mount_x * t241 + t30 * p.arm_h_mount_z)
-                        + t30 * p.arm_h_j_origin_z)
-                    + (p.arm_h_j_com_x * (-t138 + t247) + p.arm_h_j_com_z * (t140 + t246)))
-            + p.arm_i_j_mass * (((p.arm_i_mount_x * t241 + t30 * p.arm_i_mount_z)
-                        + t30 * p.arm_i_j_origin_z)
-                    + (p.arm_i_j_com_x * t241 + t30 * t108 + t30 * t109))) / t227;
-    com_jacobian[1][6] = p.arm_a_j_mass * (p.arm_a_j_com_x * t169 + p.arm_a_j_com_y * (-t167)) / t227;
-    com_jacobian[1][7] = p.arm_b_j_mass * (p.arm_b_j_com_x * (-t155) + p.arm_b_j_com_z * t157) / t227;
-    com_jacobian[1][8] = p.arm_c_j_mass * (p.arm_c_j_com_y * t151 + p.arm_c_j_com_z * (-t153)) / t227;
-    com_jacobian[1][9] = p.arm_d_j_mass * (p.arm_d_j_com_x * t165 + p.arm_d_j_com_y * (-t163)) / t227;
-    com_jacobian[1][10] = p.arm_e_j_mass * (p.arm_e_j_com_x * (-t147) + p.arm_e_j_com_z * t149) / t227;
-    com_jacobian[1][11] = p.arm_f_j_mass * (p.arm_f_j_com_y * t143 + p.arm_f_j_com_z * (-t145)) / t227;
-    com_jacobian[1][12] = p.arm_g_j_mass * (p.arm_g_j_com_x * t161 + p.arm_g_j_com_y * (-t159)) / t227;
-    com_jacobian[1][13] = p.arm_h_j_mass * (p.arm_h_j_com_x * (-t139) + p.arm_h_j_com_z * t141) / t227;
-    com_jacobian[1][14] = p.arm_i_j_mass * (p.arm_i_j_com_y * t135 + p.arm_i_j_com_z * (-t137)) / t227;
+    com_jacobian[1][3] = t306 / t302;
+    com_jacobian[1][4] = -c_ang_a * t308 / t302;
+    com_jacobian[1][5] = (s_ang_b * t306 + t308 * t3) / t302;
+    com_jacobian[1][6] = (t309 * t7 - t10 * t311) / t302;
+    com_jacobian[1][7] = (s_ang_b * t312 + t314 * t3) / t302;
+    com_jacobian[1][8] = (-t9 * t317 - t315 * t8) / t302;
+    com_jacobian[1][9] = (t318 * t7 - t10 * t320) / t302;
+    com_jacobian[1][10] = (s_ang_b * t321 + t323 * t3) / t302;
+    com_jacobian[1][11] = (-t9 * t326 - t324 * t8) / t302;
+    com_jacobian[1][12] = (t327 * t7 - t10 * t329) / t302;
+    com_jacobian[1][13] = (s_ang_b * t330 + t332 * t3) / t302;
+    com_jacobian[1][14] = (-t9 * t335 - t333 * t8) / t302;
     com_jacobian[2][0] = 0.0;
     com_jacobian[2][1] = 0.0;
     com_jacobian[2][2] = 1.0;
     com_jacobian[2][3] = 0.0;
-    com_jacobian[2][4] = (p.arm_a_j_mass * (((c_ang_b * p.arm_a_mount_y - p.arm_a_mount_z * t16
-                        + p.arm_a_mount_x * t23)
-                    - p.arm_a_j_origin_z * t16)
-                + (p.arm_a_j_com_x * (c_ang_b * s_arm_a_j + c_arm_a_j * t23)
-                        + p.arm_a_j_com_y * (c_ang_b * c_arm_a_j - s_arm_a_j * t23)
-                        - p.arm_a_j_com_z * t16))
-            + p.arm_b_j_mass * (((c_ang_b * p.arm_b_mount_y - p.arm_b_mount_z * t16
-                            + p.arm_b_mount_x * t23)
-                        - p.arm_b_j_origin_z * t16)
-                    + (c_ang_b * p.arm_b_j_com_y
-                            + p.arm_b_j_com_x * (c_arm_b_j * t23 + s_arm_b_j * t16)
-                            + p.arm_b_j_com_z * (-c_arm_b_j * t16 + s_arm_b_j * t23)))
-            + p.arm_c_j_mass * (((c_ang_b * p.arm_c_mount_y - p.arm_c_mount_z * t16
-                            + p.arm_c_mount_x * t23)
-                        - p.arm_c_j_origin_z * t16)
-                    + (p.arm_c_j_com_y * (c_ang_b * c_arm_c_j - s_arm_c_j * t16)
-                            + p.arm_c_j_com_z * (-c_ang_b * s_arm_c_j - c_arm_c_j * t16)
-                            + p.arm_c_j_com_x * t23))
-            + p.arm_d_j_mass * (((c_ang_b * p.arm_d_mount_y - p.arm_d_mount_z * t16
-                            + p.arm_d_mount_x * t23)
-                        - p.arm_d_j_origin_z * t16)
-                    + (p.arm_d_j_com_x * (c_ang_b * s_arm_d_j + c_arm_d_j * t23)
-                            + p.arm_d_j_com_y * (c_ang_b * c_arm_d_j - s_arm_d_j * t23)
-                            - p.arm_d_j_com_z * t16))
-            + p.arm_e_j_mass * (((c_ang_b * p.arm_e_mount_y - p.arm_e_mount_z * t16)
-                        - p.arm_e_j_origin_z * t16)
-                    + (c_ang_b * p.arm_e_j_com_y
-                            + p.arm_e_j_com_x * (c_arm_e_j * t23 + s_arm_e_j * t16)
-                            + p.arm_e_j_com_z * (-c_arm_e_j * t16 + s_arm_e_j * t23)))
-            + p.arm_f_j_mass * (((c_ang_b * p.arm_f_mount_y - p.arm_f_mount_z * t16
-                            + p.arm_f_mount_x * t23)
-                        - p.arm_f_j_origin_z * t16)
-                    + (p.arm_f_j_com_y * (c_ang_b * c_arm_f_j - s_arm_f_j * t16)
-                            + p.arm_f_j_com_z * (-c_ang_b * s_arm_f_j - c_arm_f_j * t16)
-                            + p.arm_f_j_com_x * t23))
-            + p.arm_g_j_mass * (((c_ang_b * p.arm_g_mount_y - p.arm_g_mount_z * t16
-                            + p.arm_g_mount_x * t23)
-                        - p.arm_g_j_origin_z * t16)
-                    + (p.arm_g_j_com_x * (c_ang_b * s_arm_g_j + c_arm_g_j * t23)
-                            + p.arm_g_j_com_y * (c_ang_b * c_arm_g_j - s_arm_g_j * t23)
-                            - p.arm_g_j_com_z * t16))
-            + p.arm_h_j_mass * (((c_ang_b * p.arm_h_mount_y - p.arm_h_mount_z * t16
-                            + p.arm_h_mount_x * t23)
-                        - p.arm_h_j_origin_z * t16)
-                    + (c_ang_b * p.arm_h_j_com_y
-                            + p.arm_h_j_com_x * (c_arm_h_j * t23 + s_arm_h_j * t16)
-                            + p.arm_h_j_com_z * (-c_arm_h_j * t16 + s_arm_h_j * t23)))
-            + p.arm_i_j_mass * (((c_ang_b * p.arm_i_mount_y - p.arm_i_mount_z * t16
-                            + p.arm_i_mount_x * t23)
-                        - p.arm_i_j_origin_z * t16)
-                    + (p.arm_i_j_com_y * (c_ang_b * c_arm_i_j - s_arm_i_j * t16)
-                            + p.arm_i_j_com_z * (-c_ang_b * s_arm_i_j - c_arm_i_j * t16)
-                            + p.arm_i_j_com_x * t23))) / t227;
-    com_jacobian[2][5] = (p.arm_a_j_mass * ((-p.arm_a_j_origin_z * t22
-                    + (-p.arm_a_mount_x * t15 - p.arm_a_mount_z * t22))
-                + (-p.arm_a_j_com_x * c_arm_a_j * t15 + p.arm_a_j_com_y * s_arm_a_j * t15
-                        - p.arm_a_j_com_z * t22))
-            + p.arm_b_j_mass * ((-p.arm_b_j_origin_z * t22
-                        + (-p.arm_b_mount_x * t15 - p.arm_b_mount_z * t22))
-                    + t253)
-            + p.arm_c_j_mass * ((-p.arm_c_j_origin_z * t22
-                        + (-p.arm_c_mount_x * t15 - p.arm_c_mount_z * t22))
-                    + (-p.arm_c_j_com_y * s_arm_c_j * t22 - p.arm_c_j_com_z * c_arm_c_j * t22
-                            - p.arm_c_j_com_x * t15))
-            + p.arm_d_j_mass * ((-p.arm_d_j_origin_z * t22
-                        + (-p.arm_d_mount_x * t15 - p.arm_d_mount_z * t22))
-                    + (-p.arm_d_j_com_x * c_arm_d_j * t15 + p.arm_d_j_com_y * s_arm_d_j * t15
-                            - p.arm_d_j_com_z * t22))
-            + p.arm_e_j_mass * ((-p.arm_e_mount_z * t22 - p.arm_e_j_origin_z * t22) + t254)
-            + p.arm_f_j_mass * ((-p.arm_f_j_origin_z * t22
-                        + (-p.arm_f_mount_x * t15 - p.arm_f_mount_z * t22))
-                    + (-p.arm_f_j_com_y * s_arm_f_j * t22 - p.arm_f_j_com_z * c_arm_f_j * t22
-                            - p.arm_f_j_com_x * t15))
-            + p.arm_g_j_mass * ((-p.arm_g_j_origin_z * t22
-                        + (-p.arm_g_mount_x * t15 - p.arm_g_mount_z * t22))
-                    + (-p.arm_g_j_com_x * c_arm_g_j * t15 + p.arm_g_j_com_y * s_arm_g_j * t15
-                            - p.arm_g_j_com_z * t22))
-            + p.arm_h_j_mass * ((-p.arm_h_j_origin_z * t22
-                        + (-p.arm_h_mount_x * t15 - p.arm_h_mount_z * t22))
-                    + t255)
-            + p.arm_i_j_mass * ((-p.arm_i_j_origin_z * t22
-                        + (-p.arm_i_mount_x * t15 - p.arm_i_mount_z * t22))
-                    + (-p.arm_i_j_com_y * s_arm_i_j * t22 - p.arm_i_j_com_z * c_arm_i_j * t22
-                            - p.arm_i_j_com_x * t15))) / t227;
-    com_jacobian[2][6] = p.arm_a_j_mass * (t38 * p.arm_a_j_com_x + p.arm_a_j_com_y * (-t37)) / t227;
-    com_jacobian[2][7] = p.arm_b_j_mass * t253 / t227;
-    com_jacobian[2][8] = p.arm_c_j_mass * (t55 * p.arm_c_j_com_y + p.arm_c_j_com_z * (-t54)) / t227;
-    com_jacobian[2][9] = p.arm_d_j_mass * (t64 * p.arm_d_j_com_x + p.arm_d_j_com_y * (-t63)) / t227;
-    com_jacobian[2][10] = p.arm_e_j_mass * t254 / t227;
-    com_jacobian[2][11] = p.arm_f_j_mass * (t81 * p.arm_f_j_com_y + p.arm_f_j_com_z * (-t80)) / t227;
-    com_jacobian[2][12] = p.arm_g_j_mass * (t90 * p.arm_g_j_com_x + p.arm_g_j_com_y * (-t89)) / t227;
-    com_jacobian[2][13] = p.arm_h_j_mass * t255 / t227;
-    com_jacobian[2][14] = p.arm_i_j_mass * (t107 * p.arm_i_j_com_y + p.arm_i_j_com_z * (-t106)) / t227;
-    com_bias[0] = (p.arm_a_j_mass * (((p.arm_a_mount_x * t262 + p.arm_a_mount_z * t266
-                        - ((-t267 * t1 - p.arm_a_mount_y * t0 * t8)
-                                - (t268 * t0 + p.arm_a_mount_y * t3 * t4)))
-                    + p.arm_a_j_origin_z * t266)
-                + (p.arm_a_j_com_x * (((c_arm_a_j * t262 - t269) - (t269 + t35 * t33))
-                            - ((t270 * t35 - t187 * t1 - s_arm_a_j * t0 * t8)
-                                    + (t271 * t0 - s_ang_a * t35 * t8 - t272 * t36)
-                                    - (t273 * t0 + s_arm_a_j * t3 * t4 + t274 * t35)))
-                        + p.arm_a_j_com_y * (-((-t186 * t1 - c_arm_a_j * t0 * t8 - t270 * t36)
-                                    - (t275 * t0 + c_arm_a_j * t3 * t4 - t274 * t36)
-                                    - (t276 * t0 + t272 * t35 - s_ang_a * t36 * t8))
-                                - ((t277 + s_arm_a_j * t262) + (t277 - t36 * t33)))
-                        + p.arm_a_j_com_z * t266))
-            + p.arm_b_j_mass * (((p.arm_b_mount_x * t262 + p.arm_b_mount_z * t266
-                            - ((-t278 * t1 - p.arm_b_mount_y * t0 * t8)
-                                    - (t279 * t0 + p.arm_b_mount_y * t3 * t4)))
-                        + p.arm_b_j_origin_z * t266)
-                    + (p.arm_b_j_com_x * (((c_arm_b_j * t262 - t280) - (t280 + t45 * t41))
-                                - ((t281 + s_arm_b_j * t266) + (t281 - t46 * t42)))
-                            + p.arm_b_j_com_z * (((t282 + s_arm_b_j * t262) + (t282 - t46 * t41))
-                                    + ((c_arm_b_j * t266 - t283) - (t283 + t45 * t42)))
-                            - ((-t284 * t1 - p.arm_b_j_com_y * t0 * t8)
-                                    - (t285 * t0 + p.arm_b_j_com_y * t3 * t4))))
-            + p.arm_c_j_mass * (((p.arm_c_mount_x * t262 + p.arm_c_mount_z * t266
-                            - ((-t286 * t1 - p.arm_c_mount_y * t0 * t8)
-                                    - (t287 * t0 + p.arm_c_mount_y * t3 * t4)))
-                        + p.arm_c_j_origin_z * t266)
-                    + (p.arm_c_j_com_x * t262
-                            + p.arm_c_j_com_y * (-((-t174 * t1 - c_arm_c_j * t0 * t8 - t270 * t53)
-                                        - (t288 * t0 + c_arm_c_j * t3 * t4 - t274 * t53)
-                                        - (t289 * t0 + t290 * t52 - s_ang_a * t53 * t8))
-                                    + ((t291 + s_arm_c_j * t266) + (t291 - t53 * t50)))
-                            + p.arm_c_j_com_z * (((c_arm_c_j * t266 - t292) - (t292 + t52 * t50))
-                                    + ((t270 * t52 - t177 * t1 - s_arm_c_j * t0 * t8)
-                                            + (t293 * t0 - s_ang_a * t52 * t8 - t290 * t53)
-                                            - (t294 * t0 + s_arm_c_j * t3 * t4 + t274 * t52)))))
-            + p.arm_d_j_mass * (((p.arm_d_mount_x * t262 + p.arm_d_mount_z * t266
-                            - ((-t295 * t1 - p.arm_d_mount_y * t0 * t8)
-                                    - (t296 * t0 + p.arm_d_mount_y * t3 * t4)))
-                        + p.arm_d_j_origin_z * t266)
-                    + (p.arm_d_j_com_x * (((c_arm_d_j * t262 - t297) - (t297 + t61 * t59))
-                                - ((t270 * t61 - t185 * t1 - s_arm_d_j * t0 * t8)
-                                        + (t298 * t0 - s_ang_a * t61 * t8 - t299 * t62)
-                                        - (t300 * t0 + s_arm_d_j * t3 * t4 + t274 * t61)))
-                            + p.arm_d_j_com_y * (-((-t184 * t1 - c_arm_d_j * t0 * t8 - t270 * t62)
-                                        - (t301 * t0 + c_arm_d_j * t3 * t4 - t274 * t62)
-                                        - (t302 * t0 + t299 * t61 - s_ang_a * t62 * t8))
-                                    - ((t303 + s_arm_d_j * t262) + (t303 - t62 * t59)))
-                            + p.arm_d_j_com_z * t266))
-            + p.arm_e_j_mass * (((p.arm_e_mount_z * t266
-                            - ((-t304 * t1 - p.arm_e_mount_y * t0 * t8)
-                                    - (t305 * t0 + p.arm_e_mount_y * t3 * t4)))
-                        + p.arm_e_j_origin_z * t266)
-                    + (p.arm_e_j_com_x * (((c_arm_e_j * t262 - t306) - (t306 + t71 * t67))
-                                - ((t307 + s_arm_e_j * t266) + (t307 - t72 * t68)))
-                            + p.arm_e_j_com_z * (((t308 + s_arm_e_j * t262) + (t308 - t72 * t67))
-                                    + ((c_arm_e_j * t266 - t309) - (t309 + t71 * t68)))
-                            - ((-t310 * t1 - p.arm_e_j_com_y * t0 * t8)
-                                    - (t311 * t0 + p.arm_e_j_com_y * t3 * t4))))
-            + p.arm_f_j_mass * (((p.arm_f_mount_x * t262 + p.arm_f_mount_z * t266
-                            - ((-t312 * t1 - p.arm_f_mount_y * t0 * t8)
-                                    - (t313 * t0 + p.arm_f_mount_y * t3 * t4)))
-                        + p.arm_f_j_origin_z * t266)
-                    + (p.arm_f_j_com_x * t262
-                            + p.arm_f_j_com_y * (-((-t178 * t1 - c_arm_f_j * t0 * t8 - t270 * t79)
-                                        - (t314 * t0 + c_arm_f_j * t3 * t4 - t274 * t79)
-                                        - (t315 * t0 + t316 * t78 - s_ang_a * t79 * t8))
-                                    + ((t317 + s_arm_f_j * t266) + (t317 - t79 * t76)))
-                            + p.arm_f_j_com_z * (((c_arm_f_j * t266 - t318) - (t318 + t78 * t76))
-                                    + ((t270 * t78 - t179 * t1 - s_arm_f_j * t0 * t8)
-                                            + (t319 * t0 - s_ang_a * t78 * t8 - t316 * t79)
-                                            - (t320 * t0 + s_arm_f_j * t3 * t4 + t274 * t78)))))
-            + p.arm_g_j_mass * (((p.arm_g_mount_x * t262 + p.arm_g_mount_z * t266
-                            - ((-t321 * t1 - p.arm_g_mount_y * t0 * t8)
-                                    - (t322 * t0 + p.arm_g_mount_y * t3 * t4)))
-                        + p.arm_g_j_origin_z * t266)
-                    + (p.arm_g_j_com_x * (((c_arm_g_j * t262 - t323) - (t323 + t87 * t85))
-                                - ((t270 * t87 - t183 * t1 - s_arm_g_j * t0 * t8)
-                                        + (t324 * t0 - s_ang_a * t87 * t8 - t325 * t88)
-                                        - (t326 * t0 + s_arm_g_j * t3 * t4 + t274 * t87)))
-                            + p.arm_g_j_com_y * (-((-t182 * t1 - c_arm_g_j * t0 * t8 - t270 * t88)
-                                        - (t327 * t0 + c_arm_g_j * t3 * t4 - t274 * t88)
-                                        - (t328 * t0 + t325 * t87 - s_ang_a * t88 * t8))
-                                    - ((t329 + s_arm_g_j * t262) + (t329 - t88 * t85)))
-                            + p.arm_g_j_com_z * t266))
-            + p.arm_h_j_mass * (((p.arm_h_mount_x * t262 + p.arm_h_mount_z * t266
-                            - ((-t330 * t1 - p.arm_h_mount_y * t0 * t8)
-                                    - (t331 * t0 + p.arm_h_mount_y * t3 * t4)))
-                        + p.arm_h_j_origin_z * t266)
-                    + (p.arm_h_j_com_x * (((c_arm_h_j * t262 - t332) - (t332 + t97 * t93))
-                                - ((t333 + s_arm_h_j * t266) + (t333 - t98 * t94)))
-                            + p.arm_h_j_com_z * (((t334 + s_arm_h_j * t262) + (t334 - t98 * t93))
-                                    + ((c_arm_h_j * t266 - t335) - (t335 + t97 * t94)))
-                            - ((-t336 * t1 - p.arm_h_j_com_y * t0 * t8)
-                                    - (t337 * t0 + p.arm_h_j_com_y * t3 * t4))))
-            + p.arm_i_j_mass * (((p.arm_i_mount_x * t262 + p.arm_i_mount_z * t266
-                            - ((-t338 * t1 - p.arm_i_mount_y * t0 * t8)
-                                    - (t339 * t0 + p.arm_i_mount_y * t3 * t4)))
-                        + p.arm_i_j_origin_z * t266)
-                    + (p.arm_i_j_com_x * t262
-                            + p.arm_i_j_com_y * (-((-t180 * t1 - c_arm_i_j * t0 * t8 - t270 * t105)
-                                        - (t340 * t0 + c_arm_i_j * t3 * t4 - t274 * t105)
-                                        - (t341 * t0 + t342 * t104 - s_ang_a * t105 * t8))
-                                    + ((t343 + s_arm_i_j * t266) + (t343 - t105 * t102)))
-                            + p.arm_i_j_com_z * (((c_arm_i_j * t266 - t344) - (t344 + t104 * t102))
-                                    + ((t270 * t104 - t181 * t1 - s_arm_i_j * t0 * t8)
-                                            + (t345 * t0 - s_ang_a * t104 * t8 - t342 * t105)
-                                            - (t346 * t0 + s_arm_i_j * t3 * t4 + t274 * t104)))))) / t227;
-    com_bias[1] = (p.arm_a_j_mass * (((p.arm_a_mount_x * t351
-                        + (-(t267 * t0 - p.arm_a_mount_y * t1 * t8)
-                                - (p.arm_a_mount_y * t2 * t4 - t268 * t1))
-                        + p.arm_a_mount_z * t353)
-                    + p.arm_a_j_origin_z * t353)
-                + (p.arm_a_j_com_x * (((c_arm_a_j * t351 - t354) - (t354 + t35 * t34))
-                            + ((-t271 * t1 - c_ang_a * t35 * t8 - t355 * t36)
-                                    - (t187 * t0 + t356 * t35 - s_arm_a_j * t1 * t8)
-                                    - (s_arm_a_j * t2 * t4 + t357 * t35 - t273 * t1)))
-                        + p.arm_a_j_com_y * ((-(t186 * t0 - c_arm_a_j * t1 * t8 - t356 * t36)
-                                    - (c_arm_a_j * t2 * t4 - t275 * t1 - t357 * t36)
-                                    - (t355 * t35 - t276 * t1 - c_ang_a * t36 * t8))
-                                - ((t358 + s_arm_a_j * t351) + (t358 - t36 * t34)))
-                        + p.arm_a_j_com_z * t353))
-            + p.arm_b_j_mass * (((p.arm_b_mount_x * t351
-                            + (-(t278 * t0 - p.arm_b_mount_y * t1 * t8)
-                                    - (p.arm_b_mount_y * t2 * t4 - t279 * t1))
-                            + p.arm_b_mount_z * t353)
-                        + p.arm_b_j_origin_z * t353)
-                    + (p.arm_b_j_com_x * (((c_arm_b_j * t351 - t359) - (t359 + t45 * t43))
-                                - ((t360 + s_arm_b_j * t353) + (t360 - t46 * t44)))
-                            + (-(t284 * t0 - p.arm_b_j_com_y * t1 * t8)
-                                    - (p.arm_b_j_com_y * t2 * t4 - t285 * t1))
-                            + p.arm_b_j_com_z * (((t361 + s_arm_b_j * t351) + (t361 - t46 * t43))
-                                    + ((c_arm_b_j * t353 - t362) - (t362 + t45 * t44)))))
-            + p.arm_c_j_mass * (((p.arm_c_mount_x * t351
-                            + (-(t286 * t0 - p.arm_c_mount_y * t1 * t8)
-                                    - (p.arm_c_mount_y * t2 * t4 - t287 * t1))
-                            + p.arm_c_mount_z * t353)
-                        + p.arm_c_j_origin_z * t353)
-                    + (p.arm_c_j_com_x * t351
-                            + p.arm_c_j_com_y * ((-(t174 * t0 - c_arm_c_j * t1 * t8 - t356 * t53)
-                                        - (c_arm_c_j * t2 * t4 - t288 * t1 - t357 * t53)
-                                        - (t363 * t52 - t289 * t1 - c_ang_a * t53 * t8))
-                                    + ((t364 + s_arm_c_j * t353) + (t364 - t53 * t51)))
-                            + p.arm_c_j_com_z * (((c_arm_c_j * t353 - t365) - (t365 + t52 * t51))
-                                    - ((-t293 * t1 - c_ang_a * t52 * t8 - t363 * t53)
-                                            - (t177 * t0 + t356 * t52 - s_arm_c_j * t1 * t8)
-                                            - (s_arm_c_j * t2 * t4 + t357 * t52 - t294 * t1)))))
-            + p.arm_d_j_mass * (((p.arm_d_mount_x * t351
-                            + (-(t295 * t0 - p.arm_d_mount_y * t1 * t8)
-                                    - (p.arm_d_mount_y * t2 * t4 - t296 * t1))
-                            + p.arm_d_mount_z * t353)
-                        + p.arm_d_j_origin_z * t353)
-                    + (p.arm_d_j_com_x * (((c_arm_d_j * t351 - t366) - (t366 + t61 * t60))
-                                + ((-t298 * t1 - c_ang_a * t61 * t8 - t367 * t62)
-                                        - (t185 * t0 + t356 * t61 - s_arm_d_j * t1 * t8)
-                                        - (s_arm_d_j * t2 * t4 + t357 * t61 - t300 * t1)))
-                            + p.arm_d_j_com_y * ((-(t184 * t0 - c_arm_d_j * t1 * t8 - t356 * t62)
-                                        - (c_arm_d_j * t2 * t4 - t301 * t1 - t357 * t62)
-                                        - (t367 * t61 - t302 * t1 - c_ang_a * t62 * t8))
-                                    - ((t368 + s_arm_d_j * t351) + (t368 - t62 * t60)))
-                            + p.arm_d_j_com_z * t353))
-            + p.arm_e_j_mass * ((((-(t304 * t0 - p.arm_e_mount_y * t1 * t8)
-                                - (p.arm_e_mount_y * t2 * t4 - t305 * t1))
-                            + p.arm_e_mount_z * t353)
-                        + p.arm_e_j_origin_z * t353)
-                    + (p.arm_e_j_com_x * (((c_arm_e_j * t351 - t369) - (t369 + t71 * t69))
-                                - ((t370 + s_arm_e_j * t353) + (t370 - t72 * t70)))
-                            + (-(t310 * t0 - p.arm_e_j_com_y * t1 * t8)
-                                    - (p.arm_e_j_com_y * t2 * t4 - t311 * t1))
-                            + p.arm_e_j_com_z * (((t371 + s_arm_e_j * t351) + (t371 - t72 * t69))
-                                    + ((c_arm_e_j * t353 - t372) - (t372 + t71 * t70)))))
-            + p.arm_f_j_mass * (((p.arm_f_mount_x * t351
-                            + (-(t312 * t0 - p.arm_f_mount_y * t1 * t8)
-                                    - (p.arm_f_mount_y * t2 * t4 - t313 * t1))
-                            + p.arm_f_mount_z * t353)
-                        + p.arm_f_j_origin_z * t353)
-                    + (p.arm_f_j_com_x * t351
-                            + p.arm_f_j_com_y * ((-(t178 * t0 - c_arm_f_j * t1 * t8 - t356 * t79)
-                                        - (c_arm_f_j * t2 * t4 - t314 * t1 - t357 * t79)
-                                        - (t373 * t78 - t315 * t1 - c_ang_a * t79 * t8))
-                                    + ((t374 + s_arm_f_j * t353) + (t374 - t79 * t77)))
-                            + p.arm_f_j_com_z * (((c_arm_f_j * t353 - t375) - (t375 + t78 * t77))
-                                    - ((-t319 * t1 - c_ang_a * t78 * t8 - t373 * t79)
-                                            - (t179 * t0 + t356 * t78 - s_arm_f_j * t1 * t8)
-                                            - (s_arm_f_j * t2 * t4 + t357 * t78 - t320 * t1)))))
-            + p.arm_g_j_mass * (((p.arm_g_mount_x * t351
-                            + (-(t321 * t0 - p.arm_g_mount_y * t1 * t8)
-                                    - (p.arm_g_mount_y * t2 * t4 - t322 * t1))
-                            + p.arm_g_mount_z * t353)
-                        + p.arm_g_j_origin_z * t353)
-                    + (p.arm_g_j_com_x * (((c_arm_g_j * t351 - t376) - (t376 + t87 * t86))
-                                + ((-t324 * t1 - c_ang_a * t87 * t8 - t377 * t88)
-                                        - (t183 * t0 + t356 * t87 - s_arm_g_j * t1 * t8)
-                                        - (s_arm_g_j * t2 * t4 + t357 * t87 - t326 * t1)))
-                            + p.arm_g_j_com_y * ((-(t182 * t0 - c_arm_g_j * t1 * t8 - t356 * t88)
-                                        - (c_arm_g_j * t2 * t4 - t327 * t1 - t357 * t88)
-                                        - (t377 * t87 - t328 * t1 - c_ang_a * t88 * t8))
-                                    - ((t378 + s_arm_g_j * t351) + (t378 - t88 * t86)))
-                            + p.arm_g_j_com_z * t353))
-            + p.arm_h_j_mass * (((p.arm_h_mount_x * t351
-                            + (-(t330 * t0 - p.arm_h_mount_y * t1 * t8)
-                                    - (p.arm_h_mount_y * t2 * t4 - t331 * t1))
-                            + p.arm_h_mount_z * t353)
-                        + p.arm_h_j_origin_z * t353)
-                    + (p.arm_h_j_com_x * (((c_arm_h_j * t351 - t379) - (t379 + t97 * t95))
-                                - ((t380 + s_arm_h_j * t353) + (t380 - t98 * t96)))
-                            + (-(t336 * t0 - p.arm_h_j_com_y * t1 * t8)
-                                    - (p.arm_h_j_com_y * t2 * t4 - t337 * t1))
-                            + p.arm_h_j_com_z * (((t381 + s_arm_h_j * t351) + (t381 - t98 * t95))
-                                    + ((c_arm_h_j * t353 - t382) - (t382 + t97 * t96)))))
-            + p.arm_i_j_mass * (((p.arm_i_mount_x * t351
-                            + (-(t338 * t0 - p.arm_i_mount_y * t1 * t8)
-                                    - (p.arm_i_mount_y * t2 * t4 - t339 * t1))
-                            + p.arm_i_mount_z * t353)
-                        + p.arm_i_j_origin_z * t353)
-                    + (p.arm_i_j_com_x * t351
-                            + p.arm_i_j_com_y * ((-(t180 * t0 - c_arm_i_j * t1 * t8 - t356 * t105)
-                                        - (c_arm_i_j * t2 * t4 - t340 * t1 - t357 * t105)
-                                        - (t383 * t104 - t341 * t1 - c_ang_a * t105 * t8))
-                                    + ((t384 + s_arm_i_j * t353) + (t384 - t105 * t103)))
-                            + p.arm_i_j_com_z * (((c_arm_i_j * t353 - t385) - (t385 + t104 * t103))
-                                    - ((-t345 * t1 - c_ang_a * t104 * t8 - t383 * t105)
-                                            - (t181 * t0 + t356 * t104 - s_arm_i_j * t1 * t8)
-                                            - (s_arm_i_j * t2 * t4 + t357 * t104 - t346 * t1)))))) / t227;
-    com_bias[2] = (p.arm_a_j_mass * (((-ang_b_dot * p.arm_a_mount_y * t8
-                        + (-(p.arm_a_mount_z * t17 * t4 - p.arm_a_mount_z * t8 * t21)
-                                - (p.arm_a_mount_z * t11 * t14 - p.arm_a_mount_z * t21 * t8))
-                        - ((-p.arm_a_mount_x * t14 * t8 - p.arm_a_mount_x * t11 * t21)
-                                - (p.arm_a_mount_x * t24 * t4 + p.arm_a_mount_x * t8 * t14)))
-                    + (-(p.arm_a_j_origin_z * t17 * t4 - p.arm_a_j_origin_z * t8 * t21)
-                            - (p.arm_a_j_origin_z * t11 * t14 - p.arm_a_j_origin_z * t21 * t8)))
-                + (p.arm_a_j_com_x * (((t386 - ang_b_dot * s_arm_a_j * t8) + (t386 - t36 * t32))
-                            - ((-c_arm_a_j * t14 * t8 - c_arm_a_j * t11 * t21 - t171 * t36)
-                                    - (c_arm_a_j * t24 * t4 + t275 * t14 - t170 * t36)
-                                    - (t276 * t14 + t387 * t35 - s_ang_c * t36 * t8)))
-                        + p.arm_a_j_com_y * (((t171 * t35 - s_arm_a_j * t14 * t8
-                                        - s_arm_a_j * t11 * t21)
-                                    + (t271 * t14 - s_ang_c * t35 * t8 - t387 * t36)
-                                    - (s_arm_a_j * t24 * t4 + t273 * t14 + t170 * t35))
-                                + ((-ang_b_dot * c_arm_a_j * t8 - t388) - (t388 + t35 * t32)))
-                        + (-(p.arm_a_j_com_z * t17 * t4 - p.arm_a_j_com_z * t8 * t21)
-                                - (p.arm_a_j_com_z * t11 * t14 - p.arm_a_j_com_z * t21 * t8))))
-            + p.arm_b_j_mass * (((-ang_b_dot * p.arm_b_mount_y * t8
-                            + (-(p.arm_b_mount_z * t17 * t4 - p.arm_b_mount_z * t8 * t21)
-                                    - (p.arm_b_mount_z * t11 * t14 - p.arm_b_mount_z * t21 * t8))
-                            - ((-p.arm_b_mount_x * t14 * t8 - p.arm_b_mount_x * t11 * t21)
-                                    - (p.arm_b_mount_x * t24 * t4 + p.arm_b_mount_x * t8 * t14)))
-                        + (-(p.arm_b_j_origin_z * t17 * t4 - p.arm_b_j_origin_z * t8 * t21)
-                                - (p.arm_b_j_origin_z * t11 * t14 - p.arm_b_j_origin_z * t21 * t8)))
-                    + (p.arm_b_j_com_x * (-((-c_arm_b_j * t14 * t8 - t389 * t21 - t171 * t46)
-                                    - (c_arm_b_j * t24 * t4 + t390 * t14 - t170 * t46)
-                                    - (t391 * t14 + t392 * t45 - s_ang_c * t46 * t8))
-                                - ((-c_ang_c * t45 * t8 - t393 * t21 - t394 * t46)
-                                        - (s_arm_b_j * t17 * t4 + t173 * t45 - t395 * t21)
-                                        - (t396 * t14 + t172 * t45 - s_arm_b_j * t21 * t8)))
-                            - ang_b_dot * p.arm_b_j_com_y * t8
-                            + p.arm_b_j_com_z * ((-(c_arm_b_j * t17 * t4 - t390 * t21 - t173 * t46)
-                                        - (t389 * t14 - c_arm_b_j * t21 * t8 - t172 * t46)
-                                        - (t394 * t45 - c_ang_c * t46 * t8 - t391 * t21))
-                                    - ((t171 * t45 - s_arm_b_j * t14 * t8 - t396 * t21)
-                                            + (t393 * t14 - s_ang_c * t45 * t8 - t392 * t46)
-                                            - (s_arm_b_j * t24 * t4 + t395 * t14 + t170 * t45)))))
-            + p.arm_c_j_mass * (((-ang_b_dot * p.arm_c_mount_y * t8
-                            + (-(p.arm_c_mount_z * t17 * t4 - p.arm_c_mount_z * t8 * t21)
-                                    - (p.arm_c_mount_z * t11 * t14 - p.arm_c_mount_z * t21 * t8))
-                            - ((-p.arm_c_mount_x * t14 * t8 - p.arm_c_mount_x * t11 * t21)
-                                    - (p.arm_c_mount_x * t24 * t4 + p.arm_c_mount_x * t8 * t14)))
-                        + (-(p.arm_c_j_origin_z * t17 * t4 - p.arm_c_j_origin_z * t8 * t21)
-                                - (p.arm_c_j_origin_z * t11 * t14 - p.arm_c_j_origin_z * t21 * t8)))
-                    + (p.arm_c_j_com_y * (((-ang_b_dot * c_arm_c_j * t8 - t397)
-                                    - (t397 + t52 * t49))
-                                + ((-c_ang_c * t52 * t8 - t293 * t21 - t398 * t53)
-                                        - (s_arm_c_j * t17 * t4 + t173 * t52 - t294 * t21)
-                                        - (s_arm_c_j * t11 * t14 + t172 * t52
-                                                - s_arm_c_j * t21 * t8)))
-                            + p.arm_c_j_com_z * ((-(c_arm_c_j * t17 * t4 - t288 * t21 - t173 * t53)
-                                        - (c_arm_c_j * t11 * t14 - c_arm_c_j * t21 * t8
-                                                - t172 * t53)
-                                        - (t398 * t52 - c_ang_c * t53 * t8 - t289 * t21))
-                                    - ((t399 - ang_b_dot * s_arm_c_j * t8) + (t399 - t53 * t49)))
-                            - ((-p.arm_c_j_com_x * t14 * t8 - p.arm_c_j_com_x * t11 * t21)
-                                    - (p.arm_c_j_com_x * t24 * t4 + p.arm_c_j_com_x * t8 * t14))))
-            + p.arm_d_j_mass * (((-ang_b_dot * p.arm_d_mount_y * t8
-                            + (-(p.arm_d_mount_z * t17 * t4 - p.arm_d_mount_z * t8 * t21)
-                                    - (p.arm_d_mount_z * t11 * t14 - p.arm_d_mount_z * t21 * t8))
-                            - ((-p.arm_d_mount_x * t14 * t8 - p.arm_d_mount_x * t11 * t21)
-                                    - (p.arm_d_mount_x * t24 * t4 + p.arm_d_mount_x * t8 * t14)))
-                        + (-(p.arm_d_j_origin_z * t17 * t4 - p.arm_d_j_origin_z * t8 * t21)
-                                - (p.arm_d_j_origin_z * t11 * t14 - p.arm_d_j_origin_z * t21 * t8)))
-                    + (p.arm_d_j_com_x * (((t400 - ang_b_dot * s_arm_d_j * t8) + (t400 - t62 * t58))
-                                - ((-c_arm_d_j * t14 * t8 - c_arm_d_j * t11 * t21 - t171 * t62)
-                                        - (c_arm_d_j * t24 * t4 + t301 * t14 - t170 * t62)
-                                        - (t302 * t14 + t401 * t61 - s_ang_c * t62 * t8)))
-                            + p.arm_d_j_com_y * (((t171 * t61 - s_arm_d_j * t14 * t8
-                                            - s_arm_d_j * t11 * t21)
-                                        + (t298 * t14 - s_ang_c * t61 * t8 - t401 * t62)
-                                        - (s_arm_d_j * t24 * t4 + t300 * t14 + t170 * t61))
-                                    + ((-ang_b_dot * c_arm_d_j * t8 - t402) - (t402 + t61 * t58)))
-                            + (-(p.arm_d_j_com_z * t17 * t4 - p.arm_d_j_com_z * t8 * t21)
-                                    - (p.arm_d_j_com_z * t11 * t14 - p.arm_d_j_com_z * t21 * t8))))
-            + p.arm_e_j_mass * (((-ang_b_dot * p.arm_e_mount_y * t8
-                            + (-(p.arm_e_mount_z * t17 * t4 - p.arm_e_mount_z * t8 * t21)
-                                    - (p.arm_e_mount_z * t11 * t14 - p.arm_e_mount_z * t21 * t8)))
-                        + (-(p.arm_e_j_origin_z * t17 * t4 - p.arm_e_j_origin_z * t8 * t21)
-                                - (p.arm_e_j_origin_z * t11 * t14 - p.arm_e_j_origin_z * t21 * t8)))
-                    + (p.arm_e_j_com_x * (-((-c_arm_e_j * t14 * t8 - t403 * t21 - t171 * t72)
-                                    - (c_arm_e_j * t24 * t4 + t404 * t14 - t170 * t72)
-                                    - (t405 * t14 + t406 * t71 - s_ang_c * t72 * t8))
-                                - ((-c_ang_c * t71 * t8 - t407 * t21 - t408 * t72)
-                                        - (s_arm_e_j * t17 * t4 + t173 * t71 - t409 * t21)
-                                        - (t410 * t14 + t172 * t71 - s_arm_e_j * t21 * t8)))
-                            - ang_b_dot * p.arm_e_j_com_y * t8
-                            + p.arm_e_j_com_z * ((-(c_arm_e_j * t17 * t4 - t404 * t21 - t173 * t72)
-                                        - (t403 * t14 - c_arm_e_j * t21 * t8 - t172 * t72)
-                                        - (t408 * t71 - c_ang_c * t72 * t8 - t405 * t21))
-                                    - ((t171 * t71 - s_arm_e_j * t14 * t8 - t410 * t21)
-                                            + (t407 * t14 - s_ang_c * t71 * t8 - t406 * t72)
-                                            - (s_arm_e_j * t24 * t4 + t409 * t14 + t170 * t71)))))
-            + p.arm_f_j_mass * (((-ang_b_dot * p.arm_f_mount_y * t8
-                            + (-(p.arm_f_mount_z * t17 * t4 - p.arm_f_mount_z * t8 * t21)
-                                    - (p.arm_f_mount_z * t11 * t14 - p.arm_f_mount_z * t21 * t8))
-                            - ((-p.arm_f_mount_x * t14 * t8 - p.arm_f_mount_x * t11 * t21)
-                                    - (p.arm_f_mount_x * t24 * t4 + p.arm_f_mount_x * t8 * t14)))
-                        + (-(p.arm_f_j_origin_z * t17 * t4 - p.arm_f_j_origin_z * t8 * t21)
-                                - (p.arm_f_j_origin_z * t11 * t14 - p.arm_f_j_origin_z * t21 * t8)))
-                    + (p.arm_f_j_com_y * (((-ang_b_dot * c_arm_f_j * t8 - t411)
-                                    - (t411 + t78 * t75))
-                                + ((-c_ang_c * t78 * t8 - t319 * t21 - t412 * t79)
-                                        - (s_arm_f_j * t17 * t4 + t173 * t78 - t320 * t21)
-                                        - (s_arm_f_j * t11 * t14 + t172 * t78
-                                                - s_arm_f_j * t21 * t8)))
-                            + p.arm_f_j_com_z * ((-(c_arm_f_j * t17 * t4 - t314 * t21 - t173 * t79)
-                                        - (c_arm_f_j * t11 * t14 - c_arm_f_j * t21 * t8
-                                                - t172 * t79)
-                                        - (t412 * t78 - c_ang_c * t79 * t8 - t315 * t21))
-                                    - ((t413 - ang_b_dot * s_arm_f_j * t8) + (t413 - t79 * t75)))
-                            - ((-p.arm_f_j_com_x * t14 * t8 - p.arm_f_j_com_x * t11 * t21)
-                                    - (p.arm_f_j_com_x * t24 * t4 + p.arm_f_j_com_x * t8 * t14))))
-            + p.arm_g_j_mass * (((-ang_b_dot * p.arm_g_mount_y * t8
-                            + (-(p.arm_g_mount_z * t17 * t4 - p.arm_g_mount_z * t8 * t21)
-                                    - (p.arm_g_mount_z * t11 * t14 - p.arm_g_mount_z * t21 * t8))
-                            - ((-p.arm_g_mount_x * t14 * t8 - p.arm_g_mount_x * t11 * t21)
-                                    - (p.arm_g_mount_x * t24 * t4 + p.arm_g_mount_x * t8 * t14)))
-                        + (-(p.arm_g_j_origin_z * t17 * t4 - p.arm_g_j_origin_z * t8 * t21)
-                                - (p.arm_g_j_origin_z * t11 * t14 - p.arm_g_j_origin_z * t21 * t8)))
-                    + (p.arm_g_j_com_x * (((t414 - ang_b_dot * s_arm_g_j * t8) + (t414 - t88 * t84))
-                                - ((-c_arm_g_j * t14 * t8 - c_arm_g_j * t11 * t21 - t171 * t88)
-                                        - (c_arm_g_j * t24 * t4 + t327 * t14 - t170 * t88)
-                                        - (t328 * t14 + t415 * t87 - s_ang_c * t88 * t8)))
-                            + p.arm_g_j_com_y * (((t171 * t87 - s_arm_g_j * t14 * t8
-                                            - s_arm_g_j * t11 * t21)
-                                        + (t324 * t14 - s_ang_c * t87 * t8 - t415 * t88)
-                                        - (s_arm_g_j * t24 * t4 + t326 * t14 + t170 * t87))
-                                    + ((-ang_b_dot * c_arm_g_j * t8 - t416) - (t416 + t87 * t84)))
-                            + (-(p.arm_g_j_com_z * t17 * t4 - p.arm_g_j_com_z * t8 * t21)
-                                    - (p.arm_g_j_com_z * t11 * t14 - p.arm_g_j_com_z * t21 * t8))))
-            + p.arm_h_j_mass * (((-ang_b_dot * p.arm_h_mount_y * t8
-                            + (-(p.arm_h_mount_z * t17 * t4 - p.arm_h_mount_z * t8 * t21)
-                                    - (p.arm_h_mount_z * t11 * t14 - p.arm_h_mount_z * t21 * t8))
-                            - ((-p.arm_h_mount_x * t14 * t8 - p.arm_h_mount_x * t11 * t21)
-                                    - (p.arm_h_mount_x * t24 * t4 + p.arm_h_mount_x * t8 * t14)))
-                        + (-(p.arm_h_j_origin_z * t17 * t4 - p.arm_h_j_origin_z * t8 * t21)
-                                - (p.arm_h_j_origin_z * t11 * t14 - p.arm_h_j_origin_z * t21 * t8)))
-                    + (p.arm_h_j_com_x * (-((-c_arm_h_j * t14 * t8 - t417 * t21 - t171 * t98)
-                                    - (c_arm_h_j * t24 * t4 + t418 * t14 - t170 * t98)
-                                    - (t419 * t14 + t420 * t97 - s_ang_c * t98 * t8))
-                                - ((-c_ang_c * t97 * t8 - t421 * t21 - t422 * t98)
-                                        - (s_arm_h_j * t17 * t4 + t173 * t97 - t423 * t21)
-                                        - (t424 * t14 + t172 * t97 - s_arm_h_j * t21 * t8)))
-                            - ang_b_dot * p.arm_h_j_com_y * t8
-                            + p.arm_h_j_com_z * ((-(c_arm_h_j * t17 * t4 - t418 * t21 - t173 * t98)
-                                        - (t417 * t14 - c_arm_h_j * t21 * t8 - t172 * t98)
-                                        - (t422 * t97 - c_ang_c * t98 * t8 - t419 * t21))
-                                    - ((t171 * t97 - s_arm_h_j * t14 * t8 - t424 * t21)
-                                            + (t421 * t14 - s_ang_c * t97 * t8 - t420 * t98)
-                                            - (s_arm_h_j * t24 * t4 + t423 * t14 + t170 * t97)))))
-            + p.arm_i_j_mass * (((-ang_b_dot * p.arm_i_mount_y * t8
-                            + (-(p.arm_i_mount_z * t17 * t4 - p.arm_i_mount_z * t8 * t21)
-                                    - (p.arm_i_mount_z * t11 * t14 - p.arm_i_mount_z * t21 * t8))
-                            - ((-p.arm_i_mount_x * t14 * t8 - p.arm_i_mount_x * t11 * t21)
-                                    - (p.arm_i_mount_x * t24 * t4 + p.arm_i_mount_x * t8 * t14)))
-                        + (-(p.arm_i_j_origin_z * t17 * t4 - p.arm_i_j_origin_z * t8 * t21)
-                                - (p.arm_i_j_origin_z * t11 * t14 - p.arm_i_j_origin_z * t21 * t8)))
-                    + (p.arm_i_j_com_y * (((-ang_b_dot * c_arm_i_j * t8 - t425)
-                                    - (t425 + t104 * t101))
-                                + ((-c_ang_c * t104 * t8 - t345 * t21 - t426 * t105)
-                                        - (s_arm_i_j * t17 * t4 + t173 * t104 - t346 * t21)
-                                        - (s_arm_i_j * t11 * t14 + t172 * t104
-                                                - s_arm_i_j * t21 * t8)))
-                            + p.arm_i_j_com_z * ((-(c_arm_i_j * t17 * t4 - t340 * t21 - t173 * t105)
-                                        - (c_arm_i_j * t11 * t14 - c_arm_i_j * t21 * t8
-                                                - t172 * t105)
-                                        - (t426 * t104 - c_ang_c * t105 * t8 - t341 * t21))
-                                    - ((t427 - ang_b_dot * s_arm_i_j * t8) + (t427 - t105 * t101)))
-                            - ((-p.arm_i_j_com_x * t14 * t8 - p.arm_i_j_com_x * t11 * t21)
-                                    - (p.arm_i_j_com_x * t24 * t4 + p.arm_i_j_com_x * t8 * t14))))) / t227;
+    com_jacobian[2][4] = (c_ang_a * t307 - s_ang_a * t306) / t302;
+    com_jacobian[2][5] = (-t306 * t2 - t307 * t3) / t302;
+    com_jacobian[2][6] = (t10 * t310 - t12 * t309) / t302;
+    com_jacobian[2][7] = (-t312 * t2 - t313 * t3) / t302;
+    com_jacobian[2][8] = (t9 * t316 - t11 * t315) / t302;
+    com_jacobian[2][9] = (t10 * t319 - t12 * t318) / t302;
+    com_jacobian[2][10] = (-t321 * t2 - t322 * t3) / t302;
+    com_jacobian[2][11] = (t9 * t325 - t11 * t324) / t302;
+    com_jacobian[2][12] = (t10 * t328 - t12 * t327) / t302;
+    com_jacobian[2][13] = (-t330 * t2 - t331 * t3) / t302;
+    com_jacobian[2][14] = (t9 * t334 - t11 * t333) / t302;
+    com_bias[0] = (p.arm_a_j_mass * ((((t13 * t99 - t50 * t87) + (t92 * t103 - t94 * t102))
+                    + ((t14 * t99 - p.arm_a_j_origin_z * t89) + (t92 * t106 - t94 * t105)))
+                + ((t112 * t223 - t113 * t222) + (t109 * t229 - t110 * t228)))
+            + p.arm_b_j_mass * ((((t16 * t99 - t54 * t87) + (t92 * t116 - t94 * t115))
+                        + ((t18 * t99 - p.arm_b_j_origin_z * t89) + (t92 * t119 - t94 * t118)))
+                    + ((t126 * t232 - t127 * t231) + (t123 * t238 - t124 * t237)))
+            + p.arm_c_j_mass * ((((t20 * t99 - t58 * t87) + (t92 * t130 - t94 * t129))
+                        + ((t23 * t99 - p.arm_c_j_origin_z * t89) + (t92 * t133 - t94 * t132)))
+                    + ((t139 * t241 - t140 * t240) + (t136 * t247 - t137 * t246)))
+            + p.arm_d_j_mass * ((((t25 * t99 - t62 * t87) + (t92 * t143 - t94 * t142))
+                        + ((t26 * t99 - p.arm_d_j_origin_z * t89) + (t92 * t146 - t94 * t145)))
+                    + ((t152 * t250 - t153 * t249) + (t149 * t256 - t150 * t255)))
+            + p.arm_e_j_mass * ((((t28 * t99 - t66 * t87) + (t92 * t156 - t94 * t155))
+                        + ((t30 * t99 - p.arm_e_j_origin_z * t89) + (t92 * t159 - t94 * t158)))
+                    + ((t166 * t259 - t167 * t258) + (t163 * t265 - t164 * t264)))
+            + p.arm_f_j_mass * ((((t32 * t99 - t70 * t87) + (t92 * t170 - t94 * t169))
+                        + ((t35 * t99 - p.arm_f_j_origin_z * t89) + (t92 * t173 - t94 * t172)))
+                    + ((t179 * t268 - t180 * t267) + (t176 * t274 - t177 * t273)))
+            + p.arm_g_j_mass * ((((t37 * t99 - t74 * t87) + (t92 * t183 - t94 * t182))
+                        + ((t38 * t99 - p.arm_g_j_origin_z * t89) + (t92 * t186 - t94 * t185)))
+                    + ((t192 * t277 - t193 * t276) + (t189 * t283 - t190 * t282)))
+            + p.arm_h_j_mass * ((((t40 * t99 - t78 * t87) + (t92 * t196 - t94 * t195))
+                        + ((t42 * t99 - p.arm_h_j_origin_z * t89) + (t92 * t199 - t94 * t198)))
+                    + ((t206 * t286 - t207 * t285) + (t203 * t292 - t204 * t291)))
+            + p.arm_i_j_mass * ((((t44 * t99 - t82 * t87) + (t92 * t210 - t94 * t209))
+                        + ((t47 * t99 - p.arm_i_j_origin_z * t89) + (t92 * t213 - t94 * t212)))
+                    + ((t219 * t295 - t220 * t294) + (t216 * t301 - t217 * t300)))) / t302;
+    com_bias[1] = (p.arm_a_j_mass * ((((t49 * t87 - t13 * t97) + (t94 * t101 - t90 * t103))
+                    + ((p.arm_a_j_origin_z * t88 - t14 * t97) + (t94 * t104 - t90 * t106)))
+                + ((t113 * t221 - t111 * t223) + (t110 * t227 - t108 * t229)))
+            + p.arm_b_j_mass * ((((t53 * t87 - t16 * t97) + (t94 * t114 - t90 * t116))
+                        + ((p.arm_b_j_origin_z * t88 - t18 * t97) + (t94 * t117 - t90 * t119)))
+                    + ((t127 * t230 - t125 * t232) + (t124 * t236 - t122 * t238)))
+            + p.arm_c_j_mass * ((((t57 * t87 - t20 * t97) + (t94 * t128 - t90 * t130))
+                        + ((p.arm_c_j_origin_z * t88 - t23 * t97) + (t94 * t131 - t90 * t133)))
+                    + ((t140 * t239 - t138 * t241) + (t137 * t245 - t135 * t247)))
+            + p.arm_d_j_mass * ((((t61 * t87 - t25 * t97) + (t94 * t141 - t90 * t143))
+                        + ((p.arm_d_j_origin_z * t88 - t26 * t97) + (t94 * t144 - t90 * t146)))
+                    + ((t153 * t248 - t151 * t250) + (t150 * t254 - t148 * t256)))
+            + p.arm_e_j_mass * ((((t65 * t87 - t28 * t97) + (t94 * t154 - t90 * t156))
+                        + ((p.arm_e_j_origin_z * t88 - t30 * t97) + (t94 * t157 - t90 * t159)))
+                    + ((t167 * t257 - t165 * t259) + (t164 * t263 - t162 * t265)))
+            + p.arm_f_j_mass * ((((t69 * t87 - t32 * t97) + (t94 * t168 - t90 * t170))
+                        + ((p.arm_f_j_origin_z * t88 - t35 * t97) + (t94 * t171 - t90 * t173)))
+                    + ((t180 * t266 - t178 * t268) + (t177 * t272 - t175 * t274)))
+            + p.arm_g_j_mass * ((((t73 * t87 - t37 * t97) + (t94 * t181 - t90 * t183))
+                        + ((p.arm_g_j_origin_z * t88 - t38 * t97) + (t94 * t184 - t90 * t186)))
+                    + ((t193 * t275 - t191 * t277) + (t190 * t281 - t188 * t283)))
+            + p.arm_h_j_mass * ((((t77 * t87 - t40 * t97) + (t94 * t194 - t90 * t196))
+                        + ((p.arm_h_j_origin_z * t88 - t42 * t97) + (t94 * t197 - t90 * t199)))
+                    + ((t207 * t284 - t205 * t286) + (t204 * t290 - t202 * t292)))
+            + p.arm_i_j_mass * ((((t81 * t87 - t44 * t97) + (t94 * t208 - t90 * t210))
+                        + ((p.arm_i_j_origin_z * t88 - t47 * t97) + (t94 * t211 - t90 * t213)))
+                    + ((t220 * t293 - t218 * t295) + (t217 * t299 - t215 * t301)))) / t302;
+    com_bias[2] = (p.arm_a_j_mass * ((((t50 * t97 - t49 * t99) + (t90 * t102 - t92 * t101))
+                    + ((p.arm_a_j_origin_z * t98 - p.arm_a_j_origin_z * t100)
+                            + (t90 * t105 - t92 * t104)))
+                + ((t111 * t222 - t112 * t221) + (t108 * t228 - t109 * t227)))
+            + p.arm_b_j_mass * ((((t54 * t97 - t53 * t99) + (t90 * t115 - t92 * t114))
+                        + ((p.arm_b_j_origin_z * t98 - p.arm_b_j_origin_z * t100)
+                                + (t90 * t118 - t92 * t117)))
+                    + ((t125 * t231 - t126 * t230) + (t122 * t237 - t123 * t236)))
+            + p.arm_c_j_mass * ((((t58 * t97 - t57 * t99) + (t90 * t129 - t92 * t128))
+                        + ((p.arm_c_j_origin_z * t98 - p.arm_c_j_origin_z * t100)
+                                + (t90 * t132 - t92 * t131)))
+                    + ((t138 * t240 - t139 * t239) + (t135 * t246 - t136 * t245)))
+            + p.arm_d_j_mass * ((((t62 * t97 - t61 * t99) + (t90 * t142 - t92 * t141))
+                        + ((p.arm_d_j_origin_z * t98 - p.arm_d_j_origin_z * t100)
+                                + (t90 * t145 - t92 * t144)))
+                    + ((t151 * t249 - t152 * t248) + (t148 * t255 - t149 * t254)))
+            + p.arm_e_j_mass * ((((t66 * t97 - t65 * t99) + (t90 * t155 - t92 * t154))
+                        + ((p.arm_e_j_origin_z * t98 - p.arm_e_j_origin_z * t100)
+                                + (t90 * t158 - t92 * t157)))
+                    + ((t165 * t258 - t166 * t257) + (t162 * t264 - t163 * t263)))
+            + p.arm_f_j_mass * ((((t70 * t97 - t69 * t99) + (t90 * t169 - t92 * t168))
+                        + ((p.arm_f_j_origin_z * t98 - p.arm_f_j_origin_z * t100)
+                                + (t90 * t172 - t92 * t171)))
+                    + ((t178 * t267 - t179 * t266) + (t175 * t273 - t176 * t272)))
+            + p.arm_g_j_mass * ((((t74 * t97 - t73 * t99) + (t90 * t182 - t92 * t181))
+                        + ((p.arm_g_j_origin_z * t98 - p.arm_g_j_origin_z * t100)
+                                + (t90 * t185 - t92 * t184)))
+                    + ((t191 * t276 - t192 * t275) + (t188 * t282 - t189 * t281)))
+            + p.arm_h_j_mass * ((((t78 * t97 - t77 * t99) + (t90 * t195 - t92 * t194))
+                        + ((p.arm_h_j_origin_z * t98 - p.arm_h_j_origin_z * t100)
+                                + (t90 * t198 - t92 * t197)))
+                    + ((t205 * t285 - t206 * t284) + (t202 * t291 - t203 * t290)))
+            + p.arm_i_j_mass * ((((t82 * t97 - t81 * t99) + (t90 * t209 - t92 * t208))
+                        + ((p.arm_i_j_origin_z * t98 - p.arm_i_j_origin_z * t100)
+                                + (t90 * t212 - t92 * t211)))
+                    + ((t218 * t294 - t219 * t293) + (t215 * t300 - t216 * t299)))) / t302;
 }
 
 /// Total mass of the platform and every link, kg.

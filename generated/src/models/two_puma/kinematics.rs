@@ -6,14 +6,14 @@
 // Parameters: 65 fields of `Params`, structural zeros folded
 // Operation counts:
 //   frame_poses                 76 add   122 mul   0 div  18 sin/cos
-//   frame_jacobians            246 add   436 mul   0 div  18 sin/cos
-//   frame_velocities           217 add   361 mul   0 div  18 sin/cos
-//   frame_bias_accelerations   597 add   910 mul   0 div  18 sin/cos
-//   frame_kinematics           835 add  1278 mul   0 div  18 sin/cos
-//   center_of_mass             779 add  1159 mul  32 div  18 sin/cos
+//   frame_jacobians            120 add   166 mul   0 div  18 sin/cos
+//   frame_velocities           115 add   181 mul   0 div  18 sin/cos
+//   frame_bias_accelerations   222 add   321 mul   0 div  18 sin/cos
+//   frame_kinematics           302 add   389 mul   0 div  18 sin/cos
+//   center_of_mass             408 add   511 mul  32 div  18 sin/cos
 //   total_mass                   6 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 12808cbd852e1bdb48c89f8f4b96d0c2cab23fea5217bb0f69a3ff5d8734bbca
+// Content sha256: cb1ff24bd7ee9b515ee4ad0fdbce8982387990c0489727ea49c9b58bb936bfe2
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -130,6 +130,9 @@ pub fn frame_poses(
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
 #[inline]
 pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
+    let x = q[0];
+    let y = q[1];
+    let z = q[2];
     let yaw = q[3];
     let roll = q[4];
     let pitch = q[5];
@@ -145,171 +148,115 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     let t1 = s_yaw * c_roll;
     let t2 = c_yaw * s_roll;
     let t3 = s_yaw * s_roll;
+    let t4 = -t1;
+    let t5 = t0;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t4 = c_roll * c_pitch;
-    let t5 = s_roll * c_pitch;
-    let t6 = c_roll * s_pitch;
-    let t7 = s_roll * s_pitch;
-    let t8 = c_yaw * c_pitch - s_yaw * t7;
-    let t9 = c_yaw * s_pitch + s_yaw * t5;
-    let t10 = s_yaw * c_pitch + c_yaw * t7;
-    let t11 = s_yaw * s_pitch - c_yaw * t5;
+    let t6 = c_roll * c_pitch;
+    let t7 = c_roll * s_pitch;
+    let t8 = c_yaw * c_pitch - s_pitch * t3;
+    let t9 = c_yaw * s_pitch + c_pitch * t3;
+    let t10 = s_yaw * c_pitch + s_pitch * t2;
+    let t11 = s_yaw * s_pitch - c_pitch * t2;
+    let t12 = t6;
+    let t13 = z + (s_roll * p.a1_mount_y + p.a1_mount_z * t6 - p.a1_mount_x * t7);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t12 = c_pitch * s_a1_q1;
-    let t13 = s_roll * s_a1_q1 - c_a1_q1 * t6;
-    let t14 = s_a1_q1 * t6 + s_roll * c_a1_q1;
+    let t14 = s_roll * s_a1_q1 - c_a1_q1 * t7;
+    let t15 = s_a1_q1 * t7 + s_roll * c_a1_q1;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t15 = c_a1_q1 * c_a1_q2;
-    let t16 = c_a1_q1 * s_a1_q2;
-    let t17 = t13 * c_a1_q2 - s_a1_q2 * t4;
-    let t18 = t13 * s_a1_q2 + c_a1_q2 * t4;
-    let t19 = c_a1_q2 * p.a1_q3_origin_x;
+    let t16 = t14 * c_a1_q2 - s_a1_q2 * t6;
+    let t17 = t13 + p.a1_q2_origin_z * t6;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t20 = c_a1_q2 * c_a1_q3;
-    let t21 = s_a1_q2 * c_a1_q3;
-    let t22 = s_a1_q2 * s_a1_q3;
-    let t23 = c_a1_q2 * s_a1_q3;
-    let t24 = t17 * c_a1_q3 - t18 * s_a1_q3;
-    let t25 = t17 * s_a1_q3;
-    let t26 = t25 + t18 * c_a1_q3;
+    let t18 = t17 + t16 * p.a1_q3_origin_x;
+    let t19 = z + (s_roll * p.a2_mount_y + p.a2_mount_z * t6 - p.a2_mount_x * t7);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t27 = c_pitch * s_a2_q1;
-    let t28 = s_roll * s_a2_q1 - c_a2_q1 * t6;
-    let t29 = s_a2_q1 * t6 + s_roll * c_a2_q1;
+    let t20 = s_roll * s_a2_q1 - c_a2_q1 * t7;
+    let t21 = s_a2_q1 * t7 + s_roll * c_a2_q1;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t30 = c_a2_q1 * c_a2_q2;
-    let t31 = c_a2_q1 * s_a2_q2;
-    let t32 = t28 * c_a2_q2 - s_a2_q2 * t4;
-    let t33 = t28 * s_a2_q2 + c_a2_q2 * t4;
-    let t34 = c_a2_q2 * p.a2_q3_origin_x;
+    let t22 = t20 * c_a2_q2 - s_a2_q2 * t6;
+    let t23 = t19 + p.a2_q2_origin_z * t6;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t35 = c_a2_q2 * c_a2_q3;
-    let t36 = s_a2_q2 * c_a2_q3;
-    let t37 = s_a2_q2 * s_a2_q3;
-    let t38 = c_a2_q2 * s_a2_q3;
-    let t39 = t32 * c_a2_q3 - t33 * s_a2_q3;
-    let t40 = t32 * s_a2_q3;
-    let t41 = t40 + t33 * c_a2_q3;
-    let t42 = t8 * c_a2_q1 - s_a2_q1 * t1;
-    let t43 = s_a2_q2 * t42 + t9 * c_a2_q2;
-    let t44 = c_a2_q2 * t42 - t9 * s_a2_q2;
-    let t45 = s_a2_q3 * t44;
-    let t46 = t45 + c_a2_q3 * t43;
-    let t47 = c_a2_q3 * t44 - s_a2_q3 * t43;
-    let t48 = t8 * c_a1_q1 - s_a1_q1 * t1;
-    let t49 = s_a1_q2 * t48 + t9 * c_a1_q2;
-    let t50 = c_a1_q2 * t48 - t9 * s_a1_q2;
-    let t51 = s_a1_q3 * t50;
-    let t52 = t51 + c_a1_q3 * t49;
-    let t53 = c_a1_q3 * t50 - s_a1_q3 * t49;
-    let t54 = -c_a2_q1 * t1 - t8 * s_a2_q1;
-    let t55 = -c_a1_q1 * t1 - t8 * s_a1_q1;
-    let t56 = s_a2_q1 * t0;
-    let t57 = t10 * c_a2_q1 + t56;
-    let t58 = s_a2_q2 * t57 + t11 * c_a2_q2;
-    let t59 = c_a2_q2 * t57 - t11 * s_a2_q2;
-    let t60 = s_a2_q3 * t59;
-    let t61 = t60 + c_a2_q3 * t58;
-    let t62 = c_a2_q3 * t59 - s_a2_q3 * t58;
-    let t63 = s_a1_q1 * t0;
-    let t64 = t10 * c_a1_q1 + t63;
-    let t65 = s_a1_q2 * t64 + t11 * c_a1_q2;
-    let t66 = c_a1_q2 * t64 - t11 * s_a1_q2;
-    let t67 = s_a1_q3 * t66;
-    let t68 = t67 + c_a1_q3 * t65;
-    let t69 = c_a1_q3 * t66 - s_a1_q3 * t65;
-    let t70 = c_a2_q1 * t0 - t10 * s_a2_q1;
-    let t71 = c_a1_q1 * t0 - t10 * s_a1_q1;
-    let t72 = c_pitch * t31 + s_pitch * c_a2_q2;
-    let t73 = c_pitch * t30 - s_pitch * s_a2_q2;
-    let t74 = s_a2_q3 * t73 + c_a2_q3 * t72;
-    let t75 = c_pitch * t16 + s_pitch * c_a1_q2;
-    let t76 = c_pitch * t15 - s_pitch * s_a1_q2;
-    let t77 = s_a1_q3 * t76 + c_a1_q3 * t75;
-    let t78 = s_a2_q1 * t38 + s_a2_q1 * t36;
-    let t79 = s_a1_q1 * t23 + s_a1_q1 * t21;
-    let t80 = -t22 + t20;
-    let t81 = -t37 + t35;
-    let t82 = c_a2_q3 * t73 - s_a2_q3 * t72;
-    let t83 = c_a1_q3 * t76 - s_a1_q3 * t75;
-    let t84 = s_a2_q1 * t35 - s_a2_q1 * t37;
-    let t85 = s_a1_q1 * t20 - s_a1_q1 * t22;
-    let t86 = -t23 - t21;
-    let t87 = -t38 - t36;
-    let t88 = -t10;
-    let t89 = -t11;
-    let t90 = -t63 + c_a1_q1 * t88;
-    let t91 = c_a1_q2 * t90 - s_a1_q2 * t89;
-    let t92 = s_yaw * t6;
-    let t93 = s_yaw * t4;
-    let t94 = -c_a1_q1 * t92 + s_a1_q1 * t3;
-    let t95 = c_a1_q2 * t94 - s_a1_q2 * t93;
-    let t96 = -t9;
-    let t97 = t96 * t15 - t8 * s_a1_q2;
-    let t98 = -t49;
-    let t99 = c_yaw * t6;
-    let t100 = c_yaw * t4;
-    let t101 = c_a1_q1 * t99 - s_a1_q1 * t2;
-    let t102 = c_a1_q2 * t101 + s_a1_q2 * t100;
-    let t103 = t89 * t15 - t10 * s_a1_q2;
-    let t104 = -t65;
-    let t105 = c_roll * s_a1_q1 + c_a1_q1 * t7;
-    let t106 = c_a1_q2 * t105 + s_a1_q2 * t5;
-    let t107 = c_a1_q1 * t4;
-    let t108 = -c_a1_q2 * t107 + s_a1_q2 * t6;
-    let t109 = -t18;
-    let t110 = -t56 + c_a2_q1 * t88;
-    let t111 = c_a2_q2 * t110 - s_a2_q2 * t89;
-    let t112 = -c_a2_q1 * t92 + s_a2_q1 * t3;
-    let t113 = c_a2_q2 * t112 - s_a2_q2 * t93;
-    let t114 = t96 * t30 - t8 * s_a2_q2;
-    let t115 = -t43;
-    let t116 = c_a2_q1 * t99 - s_a2_q1 * t2;
-    let t117 = c_a2_q2 * t116 + s_a2_q2 * t100;
-    let t118 = t89 * t30 - t10 * s_a2_q2;
-    let t119 = -t58;
-    let t120 = c_roll * s_a2_q1 + c_a2_q1 * t7;
-    let t121 = c_a2_q2 * t120 + s_a2_q2 * t5;
-    let t122 = c_a2_q1 * t4;
-    let t123 = -c_a2_q2 * t122 + s_a2_q2 * t6;
-    let t124 = -t33;
+    let t24 = t23 + t22 * p.a2_q3_origin_x;
+    let t25 = t8 * c_a2_q1 - s_a2_q1 * t1;
+    let t26 = c_a2_q2 * t25 - t9 * s_a2_q2;
+    let t27 = t8 * c_a1_q1 - s_a1_q1 * t1;
+    let t28 = c_a1_q2 * t27 - t9 * s_a1_q2;
+    let t29 = -c_a2_q1 * t1 - t8 * s_a2_q1;
+    let t30 = -c_a1_q1 * t1 - t8 * s_a1_q1;
+    let t31 = t10 * c_a2_q1 + s_a2_q1 * t0;
+    let t32 = c_a2_q2 * t31 - t11 * s_a2_q2;
+    let t33 = t10 * c_a1_q1 + s_a1_q1 * t0;
+    let t34 = c_a1_q2 * t33 - t11 * s_a1_q2;
+    let t35 = c_a2_q1 * t0 - t10 * s_a2_q1;
+    let t36 = c_a1_q1 * t0 - t10 * s_a1_q1;
+    let t37 = x + (t8 * p.a1_mount_x + t9 * p.a1_mount_z - p.a1_mount_y * t1);
+    let t38 = y + (t10 * p.a1_mount_x + p.a1_mount_y * t0 + t11 * p.a1_mount_z);
+    let t39 = t37 + t9 * p.a1_q2_origin_z;
+    let t40 = t38 + t11 * p.a1_q2_origin_z;
+    let t41 = t39 + p.a1_q3_origin_x * t28;
+    let t42 = t40 + p.a1_q3_origin_x * t34;
+    let t43 = x + (t8 * p.a2_mount_x + t9 * p.a2_mount_z - p.a2_mount_y * t1);
+    let t44 = y + (t10 * p.a2_mount_x + p.a2_mount_y * t0 + t11 * p.a2_mount_z);
+    let t45 = t43 + t9 * p.a2_q2_origin_z;
+    let t46 = t44 + t11 * p.a2_q2_origin_z;
+    let t47 = t45 + p.a2_q3_origin_x * t26;
+    let t48 = t46 + p.a2_q3_origin_x * t32;
+    let t49 = t41
+        + (c_a1_q3 * t28 - s_a1_q3 * (s_a1_q2 * t27 + t9 * c_a1_q2)) * p.a1_tool_position_x;
+    let t50 = t42
+        + (c_a1_q3 * t34 - s_a1_q3 * (s_a1_q2 * t33 + t11 * c_a1_q2)) * p.a1_tool_position_x;
+    let t51 = t18
+        + (t16 * c_a1_q3 - (t14 * s_a1_q2 + c_a1_q2 * t6) * s_a1_q3) * p.a1_tool_position_x;
+    let t52 = -t41 + t49;
+    let t53 = -t42 + t50;
+    let t54 = -t18 + t51;
+    let t55 = -t39 + t49;
+    let t56 = -t40 + t50;
+    let t57 = -t17 + t51;
+    let t58 = -t37 + t49;
+    let t59 = -t38 + t50;
+    let t60 = -t13 + t51;
+    let t61 = -x + t49;
+    let t62 = -y + t50;
+    let t63 = -z + t51;
+    let t64 = t47
+        + (c_a2_q3 * t26 - s_a2_q3 * (s_a2_q2 * t25 + t9 * c_a2_q2)) * p.a2_tool_position_x;
+    let t65 = t48
+        + (c_a2_q3 * t32 - s_a2_q3 * (s_a2_q2 * t31 + t11 * c_a2_q2)) * p.a2_tool_position_x;
+    let t66 = t24
+        + (t22 * c_a2_q3 - (t20 * s_a2_q2 + c_a2_q2 * t6) * s_a2_q3) * p.a2_tool_position_x;
+    let t67 = -t47 + t64;
+    let t68 = -t48 + t65;
+    let t69 = -t24 + t66;
+    let t70 = -t45 + t64;
+    let t71 = -t46 + t65;
+    let t72 = -t23 + t66;
+    let t73 = -t43 + t64;
+    let t74 = -t44 + t65;
+    let t75 = -t19 + t66;
+    let t76 = -x + t64;
+    let t77 = -y + t65;
+    let t78 = -z + t66;
     jacobian[0][0][0] = 1.0;
     jacobian[0][0][1] = 0.0;
     jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = (((-p.a1_mount_y * t0 + p.a1_mount_x * t88 + p.a1_mount_z * t89)
-                + p.a1_q2_origin_z * t89)
-            + p.a1_q3_origin_x * t91)
-        + p.a1_tool_position_x * (c_a1_q3 * t91 - s_a1_q3 * (s_a1_q2 * t90 + c_a1_q2 * t89));
-    jacobian[0][0][4] = (((-p.a1_mount_x * t92 + p.a1_mount_z * t93 + p.a1_mount_y * t3)
-                + p.a1_q2_origin_z * t93)
-            + p.a1_q3_origin_x * t95)
-        + p.a1_tool_position_x * (c_a1_q3 * t95 - s_a1_q3 * (s_a1_q2 * t94 + c_a1_q2 * t93));
-    jacobian[0][0][5] = (((p.a1_mount_x * t96 + t8 * p.a1_mount_z) + t8 * p.a1_q2_origin_z)
-            + p.a1_q3_origin_x * t97)
-        + p.a1_tool_position_x * (c_a1_q3 * t97 - s_a1_q3 * (t96 * t16 + t8 * c_a1_q2));
-    jacobian[0][0][6] = t55 * t19 + p.a1_tool_position_x * (t55 * t20 - t55 * t22);
-    jacobian[0][0][7] = p.a1_q3_origin_x * t98 + p.a1_tool_position_x * (-t51 + c_a1_q3 * t98);
-    jacobian[0][0][8] = p.a1_tool_position_x * (-t52);
+    jacobian[0][0][3] = -t62;
+    jacobian[0][0][4] = s_yaw * t63;
+    jacobian[0][0][5] = t63 * t0 - s_roll * t62;
+    jacobian[0][0][6] = t11 * t60 - t59 * t6;
+    jacobian[0][0][7] = t36 * t57 - t15 * t56;
+    jacobian[0][0][8] = t36 * t54 - t15 * t53;
     jacobian[0][0][9] = 0.0;
     jacobian[0][0][10] = 0.0;
     jacobian[0][0][11] = 0.0;
     jacobian[0][1][0] = 0.0;
     jacobian[0][1][1] = 1.0;
     jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t53 * p.a1_tool_position_x
-        + (p.a1_q3_origin_x * t50
-                + ((t8 * p.a1_mount_x + t9 * p.a1_mount_z - p.a1_mount_y * t1)
-                        + t9 * p.a1_q2_origin_z));
-    jacobian[0][1][4] = (((p.a1_mount_x * t99 - p.a1_mount_y * t2 - p.a1_mount_z * t100)
-                - p.a1_q2_origin_z * t100)
-            + p.a1_q3_origin_x * t102)
-        + p.a1_tool_position_x * (c_a1_q3 * t102 - s_a1_q3 * (s_a1_q2 * t101 - c_a1_q2 * t100));
-    jacobian[0][1][5] = (((p.a1_mount_x * t89 + t10 * p.a1_mount_z) + t10 * p.a1_q2_origin_z)
-            + p.a1_q3_origin_x * t103)
-        + p.a1_tool_position_x * (c_a1_q3 * t103 - s_a1_q3 * (t89 * t16 + t10 * c_a1_q2));
-    jacobian[0][1][6] = t71 * t19 + p.a1_tool_position_x * (t71 * t20 - t71 * t22);
-    jacobian[0][1][7] = p.a1_q3_origin_x * t104 + p.a1_tool_position_x * (-t67 + c_a1_q3 * t104);
-    jacobian[0][1][8] = p.a1_tool_position_x * (-t68);
+    jacobian[0][1][3] = t61;
+    jacobian[0][1][4] = -c_yaw * t63;
+    jacobian[0][1][5] = s_roll * t61 + t63 * t1;
+    jacobian[0][1][6] = t58 * t6 - t9 * t60;
+    jacobian[0][1][7] = t15 * t55 - t30 * t57;
+    jacobian[0][1][8] = t15 * t52 - t30 * t54;
     jacobian[0][1][9] = 0.0;
     jacobian[0][1][10] = 0.0;
     jacobian[0][1][11] = 0.0;
@@ -317,148 +264,122 @@ pub fn frame_jacobians(p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 
     jacobian[0][2][1] = 0.0;
     jacobian[0][2][2] = 1.0;
     jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = (((c_roll * p.a1_mount_y - p.a1_mount_z * t5 + p.a1_mount_x * t7)
-                - p.a1_q2_origin_z * t5)
-            + p.a1_q3_origin_x * t106)
-        + p.a1_tool_position_x * (c_a1_q3 * t106 - s_a1_q3 * (s_a1_q2 * t105 - c_a1_q2 * t5));
-    jacobian[0][2][5] = (((-p.a1_mount_x * t4 - p.a1_mount_z * t6) - p.a1_q2_origin_z * t6)
-            + p.a1_q3_origin_x * t108)
-        + p.a1_tool_position_x * (c_a1_q3 * t108 - s_a1_q3 * (-s_a1_q2 * t107 - c_a1_q2 * t6));
-    jacobian[0][2][6] = t14 * t19 + p.a1_tool_position_x * (t14 * t20 - t14 * t22);
-    jacobian[0][2][7] = p.a1_q3_origin_x * t109 + p.a1_tool_position_x * (-t25 + c_a1_q3 * t109);
-    jacobian[0][2][8] = p.a1_tool_position_x * (-t26);
+    jacobian[0][2][4] = c_yaw * t62 - s_yaw * t61;
+    jacobian[0][2][5] = -t61 * t0 - t62 * t1;
+    jacobian[0][2][6] = t9 * t59 - t11 * t58;
+    jacobian[0][2][7] = t30 * t56 - t36 * t55;
+    jacobian[0][2][8] = t30 * t53 - t36 * t52;
     jacobian[0][2][9] = 0.0;
     jacobian[0][2][10] = 0.0;
     jacobian[0][2][11] = 0.0;
     jacobian[0][3][0] = 0.0;
     jacobian[0][3][1] = 0.0;
     jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = t24 * t53 + t14 * t55 + t26 * t52;
-    jacobian[0][3][4] = t53 * t83 - t55 * t12 + t52 * t77;
-    jacobian[0][3][5] = t53 * t85 + c_a1_q1 * t55 + t52 * t79;
-    jacobian[0][3][6] = t53 * t86 + t52 * t80;
-    jacobian[0][3][7] = t55;
-    jacobian[0][3][8] = t55;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][3][5] = t4;
+    jacobian[0][3][6] = t9;
+    jacobian[0][3][7] = t30;
+    jacobian[0][3][8] = t30;
     jacobian[0][3][9] = 0.0;
     jacobian[0][3][10] = 0.0;
     jacobian[0][3][11] = 0.0;
     jacobian[0][4][0] = 0.0;
     jacobian[0][4][1] = 0.0;
     jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = t24 * t69 + t14 * t71 + t26 * t68;
-    jacobian[0][4][4] = t69 * t83 - t71 * t12 + t68 * t77;
-    jacobian[0][4][5] = t69 * t85 + c_a1_q1 * t71 + t68 * t79;
-    jacobian[0][4][6] = t69 * t86 + t68 * t80;
-    jacobian[0][4][7] = t71;
-    jacobian[0][4][8] = t71;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[0][4][5] = t5;
+    jacobian[0][4][6] = t11;
+    jacobian[0][4][7] = t36;
+    jacobian[0][4][8] = t36;
     jacobian[0][4][9] = 0.0;
     jacobian[0][4][10] = 0.0;
     jacobian[0][4][11] = 0.0;
     jacobian[0][5][0] = 0.0;
     jacobian[0][5][1] = 0.0;
     jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = t24 * t24 + t14 * t14 + t26 * t26;
-    jacobian[0][5][4] = t24 * t83 - t14 * t12 + t26 * t77;
-    jacobian[0][5][5] = t24 * t85 + c_a1_q1 * t14 + t26 * t79;
-    jacobian[0][5][6] = t24 * t86 + t26 * t80;
-    jacobian[0][5][7] = t14;
-    jacobian[0][5][8] = t14;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
+    jacobian[0][5][5] = s_roll;
+    jacobian[0][5][6] = t12;
+    jacobian[0][5][7] = t15;
+    jacobian[0][5][8] = t15;
     jacobian[0][5][9] = 0.0;
     jacobian[0][5][10] = 0.0;
     jacobian[0][5][11] = 0.0;
     jacobian[1][0][0] = 1.0;
     jacobian[1][0][1] = 0.0;
     jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = (((-p.a2_mount_y * t0 + p.a2_mount_x * t88 + p.a2_mount_z * t89)
-                + p.a2_q2_origin_z * t89)
-            + p.a2_q3_origin_x * t111)
-        + p.a2_tool_position_x * (c_a2_q3 * t111 - s_a2_q3 * (s_a2_q2 * t110 + c_a2_q2 * t89));
-    jacobian[1][0][4] = (((-p.a2_mount_x * t92 + p.a2_mount_z * t93 + p.a2_mount_y * t3)
-                + p.a2_q2_origin_z * t93)
-            + p.a2_q3_origin_x * t113)
-        + p.a2_tool_position_x * (c_a2_q3 * t113 - s_a2_q3 * (s_a2_q2 * t112 + c_a2_q2 * t93));
-    jacobian[1][0][5] = (((p.a2_mount_x * t96 + t8 * p.a2_mount_z) + t8 * p.a2_q2_origin_z)
-            + p.a2_q3_origin_x * t114)
-        + p.a2_tool_position_x * (c_a2_q3 * t114 - s_a2_q3 * (t96 * t31 + t8 * c_a2_q2));
+    jacobian[1][0][3] = -t77;
+    jacobian[1][0][4] = s_yaw * t78;
+    jacobian[1][0][5] = t78 * t0 - s_roll * t77;
     jacobian[1][0][6] = 0.0;
     jacobian[1][0][7] = 0.0;
     jacobian[1][0][8] = 0.0;
-    jacobian[1][0][9] = t54 * t34 + p.a2_tool_position_x * (t54 * t35 - t54 * t37);
-    jacobian[1][0][10] = p.a2_q3_origin_x * t115 + p.a2_tool_position_x * (-t45 + c_a2_q3 * t115);
-    jacobian[1][0][11] = p.a2_tool_position_x * (-t46);
+    jacobian[1][0][9] = t11 * t75 - t74 * t6;
+    jacobian[1][0][10] = t35 * t72 - t21 * t71;
+    jacobian[1][0][11] = t35 * t69 - t21 * t68;
     jacobian[1][1][0] = 0.0;
     jacobian[1][1][1] = 1.0;
     jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t47 * p.a2_tool_position_x
-        + (p.a2_q3_origin_x * t44
-                + ((t8 * p.a2_mount_x + t9 * p.a2_mount_z - p.a2_mount_y * t1)
-                        + t9 * p.a2_q2_origin_z));
-    jacobian[1][1][4] = (((p.a2_mount_x * t99 - p.a2_mount_y * t2 - p.a2_mount_z * t100)
-                - p.a2_q2_origin_z * t100)
-            + p.a2_q3_origin_x * t117)
-        + p.a2_tool_position_x * (c_a2_q3 * t117 - s_a2_q3 * (s_a2_q2 * t116 - c_a2_q2 * t100));
-    jacobian[1][1][5] = (((p.a2_mount_x * t89 + t10 * p.a2_mount_z) + t10 * p.a2_q2_origin_z)
-            + p.a2_q3_origin_x * t118)
-        + p.a2_tool_position_x * (c_a2_q3 * t118 - s_a2_q3 * (t89 * t31 + t10 * c_a2_q2));
+    jacobian[1][1][3] = t76;
+    jacobian[1][1][4] = -c_yaw * t78;
+    jacobian[1][1][5] = s_roll * t76 + t78 * t1;
     jacobian[1][1][6] = 0.0;
     jacobian[1][1][7] = 0.0;
     jacobian[1][1][8] = 0.0;
-    jacobian[1][1][9] = t70 * t34 + p.a2_tool_position_x * (t70 * t35 - t70 * t37);
-    jacobian[1][1][10] = p.a2_q3_origin_x * t119 + p.a2_tool_position_x * (-t60 + c_a2_q3 * t119);
-    jacobian[1][1][11] = p.a2_tool_position_x * (-t61);
+    jacobian[1][1][9] = t73 * t6 - t9 * t75;
+    jacobian[1][1][10] = t21 * t70 - t29 * t72;
+    jacobian[1][1][11] = t21 * t67 - t29 * t69;
     jacobian[1][2][0] = 0.0;
     jacobian[1][2][1] = 0.0;
     jacobian[1][2][2] = 1.0;
     jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = (((c_roll * p.a2_mount_y - p.a2_mount_z * t5 + p.a2_mount_x * t7)
-                - p.a2_q2_origin_z * t5)
-            + p.a2_q3_origin_x * t121)
-        + p.a2_tool_position_x * (c_a2_q3 * t121 - s_a2_q3 * (s_a2_q2 * t120 - c_a2_q2 * t5));
-    jacobian[1][2][5] = (((-p.a2_mount_x * t4 - p.a2_mount_z * t6) - p.a2_q2_origin_z * t6)
-            + p.a2_q3_origin_x * t123)
-        + p.a2_tool_position_x * (c_a2_q3 * t123 - s_a2_q3 * (-s_a2_q2 * t122 - c_a2_q2 * t6));
+    jacobian[1][2][4] = c_yaw * t77 - s_yaw * t76;
+    jacobian[1][2][5] = -t76 * t0 - t77 * t1;
     jacobian[1][2][6] = 0.0;
     jacobian[1][2][7] = 0.0;
     jacobian[1][2][8] = 0.0;
-    jacobian[1][2][9] = t29 * t34 + p.a2_tool_position_x * (t29 * t35 - t29 * t37);
-    jacobian[1][2][10] = p.a2_q3_origin_x * t124 + p.a2_tool_position_x * (-t40 + c_a2_q3 * t124);
-    jacobian[1][2][11] = p.a2_tool_position_x * (-t41);
+    jacobian[1][2][9] = t9 * t74 - t11 * t73;
+    jacobian[1][2][10] = t29 * t71 - t35 * t70;
+    jacobian[1][2][11] = t29 * t68 - t35 * t67;
     jacobian[1][3][0] = 0.0;
     jacobian[1][3][1] = 0.0;
     jacobian[1][3][2] = 0.0;
-    jacobian[1][3][3] = t39 * t47 + t29 * t54 + t41 * t46;
-    jacobian[1][3][4] = t47 * t82 - t54 * t27 + t46 * t74;
-    jacobian[1][3][5] = t47 * t84 + c_a2_q1 * t54 + t46 * t78;
+    jacobian[1][3][3] = 0.0;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][3][5] = t4;
     jacobian[1][3][6] = 0.0;
     jacobian[1][3][7] = 0.0;
     jacobian[1][3][8] = 0.0;
-    jacobian[1][3][9] = t47 * t87 + t46 * t81;
-    jacobian[1][3][10] = t54;
-    jacobian[1][3][11] = t54;
+    jacobian[1][3][9] = t9;
+    jacobian[1][3][10] = t29;
+    jacobian[1][3][11] = t29;
     jacobian[1][4][0] = 0.0;
     jacobian[1][4][1] = 0.0;
     jacobian[1][4][2] = 0.0;
-    jacobian[1][4][3] = t39 * t62 + t29 * t70 + t41 * t61;
-    jacobian[1][4][4] = t62 * t82 - t70 * t27 + t61 * t74;
-    jacobian[1][4][5] = t62 * t84 + c_a2_q1 * t70 + t61 * t78;
+    jacobian[1][4][3] = 0.0;
+    jacobian[1][4][4] = s_yaw;
+    jacobian[1][4][5] = t5;
     jacobian[1][4][6] = 0.0;
     jacobian[1][4][7] = 0.0;
     jacobian[1][4][8] = 0.0;
-    jacobian[1][4][9] = t62 * t87 + t61 * t81;
-    jacobian[1][4][10] = t70;
-    jacobian[1][4][11] = t70;
+    jacobian[1][4][9] = t11;
+    jacobian[1][4][10] = t35;
+    jacobian[1][4][11] = t35;
     jacobian[1][5][0] = 0.0;
     jacobian[1][5][1] = 0.0;
     jacobian[1][5][2] = 0.0;
-    jacobian[1][5][3] = t39 * t39 + t29 * t29 + t41 * t41;
-    jacobian[1][5][4] = t39 * t82 - t29 * t27 + t41 * t74;
-    jacobian[1][5][5] = t39 * t84 + c_a2_q1 * t29 + t41 * t78;
+    jacobian[1][5][3] = 1.0;
+    jacobian[1][5][4] = 0.0;
+    jacobian[1][5][5] = s_roll;
     jacobian[1][5][6] = 0.0;
     jacobian[1][5][7] = 0.0;
     jacobian[1][5][8] = 0.0;
-    jacobian[1][5][9] = t39 * t87 + t41 * t81;
-    jacobian[1][5][10] = t29;
-    jacobian[1][5][11] = t29;
+    jacobian[1][5][9] = t12;
+    jacobian[1][5][10] = t21;
+    jacobian[1][5][11] = t21;
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -491,169 +412,111 @@ pub fn frame_velocities(
     let a2_q2_dot = qd[10];
     let a2_q3_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = c_yaw * roll_dot;
-    let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
-    let t2 = c_yaw * c_roll;
-    let t3 = s_yaw * c_roll;
-    let t4 = roll_dot * c_roll;
-    let t5 = roll_dot * s_roll;
-    let t6 = c_yaw * s_roll;
-    let t7 = s_yaw * s_roll;
+    let t0 = c_yaw * c_roll;
+    let t1 = s_yaw * c_roll;
+    let t2 = c_yaw * s_roll;
+    let t3 = s_yaw * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t8 = c_roll * c_pitch;
-    let t9 = yaw_dot * c_pitch;
-    let t10 = pitch_dot * c_pitch;
-    let t11 = c_roll * s_pitch;
-    let t12 = yaw_dot * s_pitch;
-    let t13 = pitch_dot * s_pitch;
-    let t14 = c_yaw * c_pitch - s_pitch * t7;
-    let t15 = c_yaw * s_pitch + c_pitch * t7;
-    let t16 = s_yaw * c_pitch + s_pitch * t6;
-    let t17 = s_yaw * s_pitch - c_pitch * t6;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t11;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t8;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t18 = yaw_dot * p.a1_mount_y;
+    let t4 = c_roll * c_pitch;
+    let t5 = c_roll * s_pitch;
+    let t6 = c_yaw * c_pitch - s_pitch * t3;
+    let t7 = c_yaw * s_pitch + c_pitch * t3;
+    let t8 = s_yaw * c_pitch + s_pitch * t2;
+    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t10 = s_roll * p.a1_mount_y + p.a1_mount_z * t4 - p.a1_mount_x * t5;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t19 = a1_q1_dot * c_a1_q1;
-    let t20 = a1_q1_dot * s_a1_q1;
-    let t21 = yaw_dot * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t22 = s_roll * s_a1_q1 - c_a1_q1 * t11;
+    let t11 = s_roll * s_a1_q1 - c_a1_q1 * t5;
+    let t12 = s_a1_q1 * t5 + s_roll * c_a1_q1;
+    let t13 = t7 * p.a1_q2_origin_z;
+    let t14 = t9 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t23 = a1_q2_dot * c_a1_q2;
-    let t24 = a1_q2_dot * s_a1_q2;
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let t25 = t22 * c_a1_q2 - s_a1_q2 * t8;
-    let t26 = t22 * s_a1_q2 + c_a1_q2 * t8;
+    let t15 = t11 * c_a1_q2 - s_a1_q2 * t4;
+    let t16 = p.a1_q2_origin_z * t4;
+    let t17 = t15 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t27 = a1_q3_dot * c_a1_q3;
-    let t28 = a1_q3_dot * s_a1_q3;
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = ((w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1) + a1_q2_dot) + a1_q3_dot;
-    let t29 = yaw_dot * p.a2_mount_y;
+    let t18 = s_roll * p.a2_mount_y + p.a2_mount_z * t4 - p.a2_mount_x * t5;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t30 = a2_q1_dot * c_a2_q1;
-    let t31 = a2_q1_dot * s_a2_q1;
-    let t32 = yaw_dot * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t33 = s_roll * s_a2_q1 - c_a2_q1 * t11;
+    let t19 = s_roll * s_a2_q1 - c_a2_q1 * t5;
+    let t20 = s_a2_q1 * t5 + s_roll * c_a2_q1;
+    let t21 = t7 * p.a2_q2_origin_z;
+    let t22 = t9 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t34 = a2_q2_dot * c_a2_q2;
-    let t35 = a2_q2_dot * s_a2_q2;
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let t36 = t33 * c_a2_q2 - s_a2_q2 * t8;
-    let t37 = t33 * s_a2_q2 + c_a2_q2 * t8;
+    let t23 = t19 * c_a2_q2 - s_a2_q2 * t4;
+    let t24 = p.a2_q2_origin_z * t4;
+    let t25 = t23 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t38 = a2_q3_dot * c_a2_q3;
-    let t39 = a2_q3_dot * s_a2_q3;
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = ((w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1) + a2_q2_dot) + a2_q3_dot;
-    let t40 = t14 * c_a2_q1 - s_a2_q1 * t3;
-    let t41 = s_a2_q2 * t40 + t15 * c_a2_q2;
-    let t42 = c_a2_q2 * t40 - t15 * s_a2_q2;
-    let t43 = t14 * c_a1_q1 - s_a1_q1 * t3;
-    let t44 = s_a1_q2 * t43 + t15 * c_a1_q2;
-    let t45 = c_a1_q2 * t43 - t15 * s_a1_q2;
-    let t46 = t16 * c_a2_q1 + s_a2_q1 * t2;
-    let t47 = s_a2_q2 * t46 + t17 * c_a2_q2;
-    let t48 = c_a2_q2 * t46 - t17 * s_a2_q2;
-    let t49 = t16 * c_a1_q1 + s_a1_q1 * t2;
-    let t50 = s_a1_q2 * t49 + t17 * c_a1_q2;
-    let t51 = c_a1_q2 * t49 - t17 * s_a1_q2;
-    let t52 = (-s_yaw * t9 - c_yaw * t13) - (t6 * t12 + t11 * t1 + t7 * t10);
-    let t53 = (c_yaw * t10 - s_yaw * t12) + (t6 * t9 + t8 * t1 - t7 * t13);
-    let t54 = (c_a1_q1 * t52 - t14 * t20) - (t2 * t21 + t3 * t19 - s_yaw * s_a1_q1 * t5);
-    let t55 = (c_a1_q2 * t54 - t43 * t24) - (s_a1_q2 * t53 + t15 * t23);
-    let t56 = (c_yaw * t9 - s_yaw * t13) + (t11 * t0 + t6 * t10 - t7 * t12);
-    let t57 = (c_yaw * t12 + s_yaw * t10) - (t8 * t0 - t7 * t9 - t6 * t13);
-    let t58 = (c_a1_q1 * t56 - t16 * t20) + (t2 * t19 - t3 * t21 - c_yaw * s_a1_q1 * t5);
-    let t59 = (c_a1_q2 * t58 - t49 * t24) - (s_a1_q2 * t57 + t17 * t23);
-    let t60 = (s_a1_q1 * t4 + s_roll * t19)
-        - (pitch_dot * c_a1_q1 * t8 - s_pitch * c_a1_q1 * t5 - t11 * t20);
-    let t61 = (c_a1_q2 * t60 - t22 * t24)
-        - (t8 * t23 - c_pitch * s_a1_q2 * t5 - pitch_dot * s_a1_q2 * t11);
-    let t62 = (c_a2_q1 * t52 - t14 * t31) - (t2 * t32 + t3 * t30 - s_yaw * s_a2_q1 * t5);
-    let t63 = (c_a2_q2 * t62 - t40 * t35) - (s_a2_q2 * t53 + t15 * t34);
-    let t64 = (c_a2_q1 * t56 - t16 * t31) + (t2 * t30 - t3 * t32 - c_yaw * s_a2_q1 * t5);
-    let t65 = (c_a2_q2 * t64 - t46 * t35) - (s_a2_q2 * t57 + t17 * t34);
-    let t66 = (s_a2_q1 * t4 + s_roll * t30)
-        - (pitch_dot * c_a2_q1 * t8 - s_pitch * c_a2_q1 * t5 - t11 * t31);
-    let t67 = (c_a2_q2 * t66 - t33 * t35)
-        - (t8 * t34 - c_pitch * s_a2_q2 * t5 - pitch_dot * s_a2_q2 * t11);
-    velocity[0][0] = (((x_dot
-                    + (p.a1_mount_x * t52 + p.a1_mount_z * t53
-                            - (t2 * t18 - s_yaw * p.a1_mount_y * t5)))
-                + p.a1_q2_origin_z * t53)
-            + p.a1_q3_origin_x * t55)
-        + p.a1_tool_position_x * ((c_a1_q3 * t55 - t45 * t28)
-                - (t44 * t27
-                        + s_a1_q3 * ((t43 * t23 + s_a1_q2 * t54) + (c_a1_q2 * t53 - t15 * t24))));
-    velocity[0][1] = (((y_dot
-                    + (p.a1_mount_x * t56 + (-t3 * t18 - c_yaw * p.a1_mount_y * t5)
-                            + p.a1_mount_z * t57))
-                + p.a1_q2_origin_z * t57)
-            + p.a1_q3_origin_x * t59)
-        + p.a1_tool_position_x * ((c_a1_q3 * t59 - t51 * t28)
-                - (t50 * t27
-                        + s_a1_q3 * ((t49 * t23 + s_a1_q2 * t58) + (c_a1_q2 * t57 - t17 * t24))));
-    velocity[0][2] = (((z_dot
-                    + (p.a1_mount_y * t4
-                            + (-c_pitch * p.a1_mount_z * t5 - pitch_dot * p.a1_mount_z * t11)
-                            - (pitch_dot * p.a1_mount_x * t8 - s_pitch * p.a1_mount_x * t5)))
-                + (-c_pitch * p.a1_q2_origin_z * t5 - pitch_dot * p.a1_q2_origin_z * t11))
-            + p.a1_q3_origin_x * t61)
-        + p.a1_tool_position_x * ((c_a1_q3 * t61 - t25 * t28)
-                - (s_a1_q3 * ((s_a1_q2 * t60 + t22 * t23)
-                            + (-c_pitch * c_a1_q2 * t5 - pitch_dot * c_a1_q2 * t11 - t8 * t24))
-                        + t26 * t27));
-    velocity[0][3] = w_a1_q3_x * (c_a1_q3 * t45 - s_a1_q3 * t44)
-        + w_a1_q3_y * (-c_a1_q1 * t3 - t14 * s_a1_q1) + w_a1_q3_z * (s_a1_q3 * t45 + c_a1_q3 * t44);
-    velocity[0][4] = w_a1_q3_x * (c_a1_q3 * t51 - s_a1_q3 * t50)
-        + w_a1_q3_y * (c_a1_q1 * t2 - t16 * s_a1_q1) + w_a1_q3_z * (s_a1_q3 * t51 + c_a1_q3 * t50);
-    velocity[0][5] = w_a1_q3_x * (t25 * c_a1_q3 - t26 * s_a1_q3)
-        + (s_a1_q1 * t11 + s_roll * c_a1_q1) * w_a1_q3_y
-        + w_a1_q3_z * (t25 * s_a1_q3 + t26 * c_a1_q3);
-    velocity[1][0] = (((x_dot
-                    + (p.a2_mount_x * t52 + p.a2_mount_z * t53
-                            - (t2 * t29 - s_yaw * p.a2_mount_y * t5)))
-                + p.a2_q2_origin_z * t53)
-            + p.a2_q3_origin_x * t63)
-        + p.a2_tool_position_x * ((c_a2_q3 * t63 - t42 * t39)
-                - (t41 * t38
-                        + s_a2_q3 * ((t40 * t34 + s_a2_q2 * t62) + (c_a2_q2 * t53 - t15 * t35))));
-    velocity[1][1] = (((y_dot
-                    + (p.a2_mount_x * t56 + (-t3 * t29 - c_yaw * p.a2_mount_y * t5)
-                            + p.a2_mount_z * t57))
-                + p.a2_q2_origin_z * t57)
-            + p.a2_q3_origin_x * t65)
-        + p.a2_tool_position_x * ((c_a2_q3 * t65 - t48 * t39)
-                - (t47 * t38
-                        + s_a2_q3 * ((t46 * t34 + s_a2_q2 * t64) + (c_a2_q2 * t57 - t17 * t35))));
-    velocity[1][2] = (((z_dot
-                    + (p.a2_mount_y * t4
-                            + (-c_pitch * p.a2_mount_z * t5 - pitch_dot * p.a2_mount_z * t11)
-                            - (pitch_dot * p.a2_mount_x * t8 - s_pitch * p.a2_mount_x * t5)))
-                + (-c_pitch * p.a2_q2_origin_z * t5 - pitch_dot * p.a2_q2_origin_z * t11))
-            + p.a2_q3_origin_x * t67)
-        + p.a2_tool_position_x * ((c_a2_q3 * t67 - t36 * t39)
-                - (s_a2_q3 * ((s_a2_q2 * t66 + t33 * t34)
-                            + (-c_pitch * c_a2_q2 * t5 - pitch_dot * c_a2_q2 * t11 - t8 * t35))
-                        + t37 * t38));
-    velocity[1][3] = w_a2_q3_x * (c_a2_q3 * t42 - s_a2_q3 * t41)
-        + w_a2_q3_y * (-c_a2_q1 * t3 - t14 * s_a2_q1) + w_a2_q3_z * (s_a2_q3 * t42 + c_a2_q3 * t41);
-    velocity[1][4] = w_a2_q3_x * (c_a2_q3 * t48 - s_a2_q3 * t47)
-        + w_a2_q3_y * (c_a2_q1 * t2 - t16 * s_a2_q1) + w_a2_q3_z * (s_a2_q3 * t48 + c_a2_q3 * t47);
-    velocity[1][5] = w_a2_q3_x * (t36 * c_a2_q3 - t37 * s_a2_q3)
-        + (s_a2_q1 * t11 + s_roll * c_a2_q1) * w_a2_q3_y
-        + w_a2_q3_z * (t36 * s_a2_q3 + t37 * c_a2_q3);
+    let t26 = t6 * c_a2_q1 - s_a2_q1 * t1;
+    let t27 = c_a2_q2 * t26 - t7 * s_a2_q2;
+    let t28 = p.a2_q3_origin_x * t27;
+    let t29 = t6 * c_a1_q1 - s_a1_q1 * t1;
+    let t30 = c_a1_q2 * t29 - t7 * s_a1_q2;
+    let t31 = p.a1_q3_origin_x * t30;
+    let t32 = -c_a2_q1 * t1 - t6 * s_a2_q1;
+    let t33 = -c_a1_q1 * t1 - t6 * s_a1_q1;
+    let t34 = t8 * c_a2_q1 + s_a2_q1 * t0;
+    let t35 = c_a2_q2 * t34 - t9 * s_a2_q2;
+    let t36 = p.a2_q3_origin_x * t35;
+    let t37 = t8 * c_a1_q1 + s_a1_q1 * t0;
+    let t38 = c_a1_q2 * t37 - t9 * s_a1_q2;
+    let t39 = p.a1_q3_origin_x * t38;
+    let t40 = c_a2_q1 * t0 - t8 * s_a2_q1;
+    let t41 = c_a1_q1 * t0 - t8 * s_a1_q1;
+    let t42 = t6 * p.a1_mount_x + t7 * p.a1_mount_z - p.a1_mount_y * t1;
+    let t43 = t8 * p.a1_mount_x + p.a1_mount_y * t0 + t9 * p.a1_mount_z;
+    let t44 = t6 * p.a2_mount_x + t7 * p.a2_mount_z - p.a2_mount_y * t1;
+    let t45 = t8 * p.a2_mount_x + p.a2_mount_y * t0 + t9 * p.a2_mount_z;
+    let t46 = c_yaw * roll_dot - pitch_dot * t1;
+    let t47 = s_yaw * roll_dot + pitch_dot * t0;
+    let t48 = yaw_dot + s_roll * pitch_dot;
+    let t49 = t46 + t7 * a1_q1_dot;
+    let t50 = t47 + t9 * a1_q1_dot;
+    let t51 = t48 + a1_q1_dot * t4;
+    let t52 = t49 + a1_q2_dot * t33;
+    let t53 = t50 + a1_q2_dot * t41;
+    let t54 = t51 + t12 * a1_q2_dot;
+    let t55 = t52 + a1_q3_dot * t33;
+    let t56 = t53 + a1_q3_dot * t41;
+    let t57 = t54 + t12 * a1_q3_dot;
+    let t58 = t46 + t7 * a2_q1_dot;
+    let t59 = t47 + t9 * a2_q1_dot;
+    let t60 = t48 + a2_q1_dot * t4;
+    let t61 = t58 + a2_q2_dot * t32;
+    let t62 = t59 + a2_q2_dot * t40;
+    let t63 = t60 + t20 * a2_q2_dot;
+    let t64 = t61 + a2_q3_dot * t32;
+    let t65 = t62 + a2_q3_dot * t40;
+    let t66 = t63 + t20 * a2_q3_dot;
+    let t67 = (t15 * c_a1_q3 - (t11 * s_a1_q2 + c_a1_q2 * t4) * s_a1_q3) * p.a1_tool_position_x;
+    let t68 = (c_a1_q3 * t30 - s_a1_q3 * (s_a1_q2 * t29 + t7 * c_a1_q2)) * p.a1_tool_position_x;
+    let t69 = (c_a1_q3 * t38 - s_a1_q3 * (s_a1_q2 * t37 + t9 * c_a1_q2)) * p.a1_tool_position_x;
+    let t70 = (t23 * c_a2_q3 - (t19 * s_a2_q2 + c_a2_q2 * t4) * s_a2_q3) * p.a2_tool_position_x;
+    let t71 = (c_a2_q3 * t27 - s_a2_q3 * (s_a2_q2 * t26 + t7 * c_a2_q2)) * p.a2_tool_position_x;
+    let t72 = (c_a2_q3 * t35 - s_a2_q3 * (s_a2_q2 * t34 + t9 * c_a2_q2)) * p.a2_tool_position_x;
+    velocity[0][0] = (((x_dot + (t10 * t47 - t43 * t48)) + (t16 * t50 - t51 * t14))
+            + (t53 * t17 - t54 * t39))
+        + (t56 * t67 - t57 * t69);
+    velocity[0][1] = (((y_dot + (t42 * t48 - t10 * t46)) + (t51 * t13 - t16 * t49))
+            + (t54 * t31 - t52 * t17))
+        + (t57 * t68 - t55 * t67);
+    velocity[0][2] = (((z_dot + (t43 * t46 - t42 * t47)) + (t49 * t14 - t50 * t13))
+            + (t52 * t39 - t53 * t31))
+        + (t55 * t69 - t56 * t68);
+    velocity[0][3] = t55;
+    velocity[0][4] = t56;
+    velocity[0][5] = t57;
+    velocity[1][0] = (((x_dot + (t18 * t47 - t45 * t48)) + (t24 * t59 - t60 * t22))
+            + (t62 * t25 - t63 * t36))
+        + (t65 * t70 - t66 * t72);
+    velocity[1][1] = (((y_dot + (t44 * t48 - t18 * t46)) + (t60 * t21 - t24 * t58))
+            + (t63 * t28 - t61 * t25))
+        + (t66 * t71 - t64 * t70);
+    velocity[1][2] = (((z_dot + (t45 * t46 - t44 * t47)) + (t58 * t22 - t59 * t21))
+            + (t61 * t36 - t62 * t28))
+        + (t64 * t72 - t65 * t71);
+    velocity[1][3] = t64;
+    velocity[1][4] = t65;
+    velocity[1][5] = t66;
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -683,392 +546,185 @@ pub fn frame_bias_accelerations(
     let a2_q2_dot = qd[10];
     let a2_q3_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = yaw_dot * c_yaw;
-    let t1 = yaw_dot * s_yaw;
-    let t2 = c_yaw * roll_dot;
-    let t3 = s_yaw * roll_dot;
+    let t0 = c_yaw * roll_dot;
+    let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
-    let t4 = roll_dot * c_roll;
-    let t5 = c_yaw * c_roll;
-    let t6 = s_yaw * c_roll;
-    let t7 = yaw_dot * c_roll;
-    let t8 = roll_dot * s_roll;
-    let t9 = c_yaw * s_roll;
-    let t10 = s_yaw * s_roll;
-    let t11 = c_roll * pitch_dot;
-    let t12 = c_yaw * pitch_dot;
-    let t13 = s_yaw * pitch_dot;
+    let t2 = c_yaw * c_roll;
+    let t3 = s_yaw * c_roll;
+    let t4 = c_yaw * s_roll;
+    let t5 = s_yaw * s_roll;
+    let t6 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t14 = pitch_dot * c_pitch;
-    let t15 = roll_dot * c_pitch;
-    let t16 = c_roll * c_pitch;
-    let t17 = yaw_dot * c_pitch;
-    let t18 = c_yaw * c_pitch;
-    let t19 = s_yaw * c_pitch;
-    let t20 = s_roll * c_pitch;
-    let t21 = pitch_dot * s_pitch;
-    let t22 = c_roll * s_pitch;
-    let t23 = roll_dot * s_pitch;
-    let t24 = yaw_dot * s_pitch;
-    let t25 = c_yaw * s_pitch;
-    let t26 = s_yaw * s_pitch;
-    let t27 = s_roll * s_pitch;
-    let t28 = t18 - s_pitch * t10;
-    let t29 = t25 + c_pitch * t10;
-    let t30 = t19 + s_pitch * t9;
-    let t31 = t26 - c_pitch * t9;
-    let w_platform_x = t15 - yaw_dot * t22;
-    let w_platform_z = t23 + yaw_dot * t16;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let t7 = c_roll * c_pitch;
+    let t8 = c_roll * s_pitch;
+    let t9 = c_yaw * c_pitch - s_pitch * t5;
+    let t10 = c_yaw * s_pitch + c_pitch * t5;
+    let t11 = s_yaw * c_pitch + s_pitch * t4;
+    let t12 = s_yaw * s_pitch - c_pitch * t4;
+    let t13 = s_roll * p.a1_mount_y + p.a1_mount_z * t7 - p.a1_mount_x * t8;
+    let t14 = t10 * a1_q1_dot;
+    let t15 = t12 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t32 = a1_q1_dot * c_a1_q1;
-    let t33 = c_roll * c_a1_q1;
-    let t34 = a1_q1_dot * s_a1_q1;
-    let t35 = c_roll * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t36 = s_roll * s_a1_q1 - c_a1_q1 * t22;
-    let t37 = t29 * a1_q2_dot;
-    let t38 = t31 * a1_q2_dot;
-    let t39 = t36 * a1_q2_dot;
+    let t16 = s_roll * s_a1_q1 - c_a1_q1 * t8;
+    let t17 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+    let t18 = t17 * a1_q2_dot;
+    let t19 = t10 * p.a1_q2_origin_z;
+    let t20 = t12 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t40 = a1_q2_dot * c_a1_q2;
-    let t41 = a1_q2_dot * s_a1_q2;
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let t42 = t36 * c_a1_q2 - s_a1_q2 * t16;
-    let t43 = t36 * s_a1_q2 + c_a1_q2 * t16;
+    let t21 = t16 * c_a1_q2 - s_a1_q2 * t7;
+    let t22 = p.a1_q2_origin_z * t7;
+    let t23 = t17 * a1_q3_dot;
+    let t24 = t21 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t44 = a1_q3_dot * c_a1_q3;
-    let t45 = a1_q3_dot * s_a1_q3;
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = ((w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1) + a1_q2_dot) + a1_q3_dot;
+    let t25 = s_roll * p.a2_mount_y + p.a2_mount_z * t7 - p.a2_mount_x * t8;
+    let t26 = t10 * a2_q1_dot;
+    let t27 = t12 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t46 = a2_q1_dot * c_a2_q1;
-    let t47 = c_roll * c_a2_q1;
-    let t48 = a2_q1_dot * s_a2_q1;
-    let t49 = c_roll * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t50 = s_roll * s_a2_q1 - c_a2_q1 * t22;
-    let t51 = t29 * a2_q2_dot;
-    let t52 = t31 * a2_q2_dot;
-    let t53 = t50 * a2_q2_dot;
+    let t28 = s_roll * s_a2_q1 - c_a2_q1 * t8;
+    let t29 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+    let t30 = t29 * a2_q2_dot;
+    let t31 = t10 * p.a2_q2_origin_z;
+    let t32 = t12 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t54 = a2_q2_dot * c_a2_q2;
-    let t55 = a2_q2_dot * s_a2_q2;
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let t56 = t50 * c_a2_q2 - s_a2_q2 * t16;
-    let t57 = t50 * s_a2_q2 + c_a2_q2 * t16;
+    let t33 = t28 * c_a2_q2 - s_a2_q2 * t7;
+    let t34 = p.a2_q2_origin_z * t7;
+    let t35 = t29 * a2_q3_dot;
+    let t36 = t33 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t58 = a2_q3_dot * c_a2_q3;
-    let t59 = a2_q3_dot * s_a2_q3;
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = ((w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1) + a2_q2_dot) + a2_q3_dot;
-    let t60 = t28 * c_a2_q1 - s_a2_q1 * t6;
-    let t61 = a2_q2_dot * t60;
-    let t62 = s_a2_q2 * t60 + t29 * c_a2_q2;
-    let t63 = c_a2_q2 * t60 - t29 * s_a2_q2;
-    let t64 = t28 * c_a1_q1 - s_a1_q1 * t6;
-    let t65 = a1_q2_dot * t64;
-    let t66 = s_a1_q2 * t64 + t29 * c_a1_q2;
-    let t67 = c_a1_q2 * t64 - t29 * s_a1_q2;
-    let t68 = t30 * c_a2_q1 + s_a2_q1 * t5;
-    let t69 = a2_q2_dot * t68;
-    let t70 = s_a2_q2 * t68 + t31 * c_a2_q2;
-    let t71 = c_a2_q2 * t68 - t31 * s_a2_q2;
-    let t72 = t30 * c_a1_q1 + s_a1_q1 * t5;
-    let t73 = a1_q2_dot * t72;
-    let t74 = s_a1_q2 * t72 + t31 * c_a1_q2;
-    let t75 = c_a1_q2 * t72 - t31 * s_a1_q2;
-    let t76 = s_pitch * t8;
-    let t77 = c_roll * t14;
-    let t78 = c_roll * t21;
-    let t79 = c_pitch * t8;
-    let t80 = -roll_dot * t21 - (t14 * t7 - t8 * t24);
-    let t81 = yaw_dot * t4;
-    let t82 = roll_dot * t14 + (-t8 * t17 - t21 * t7);
-    let t83 = (c_a2_q1 * t81 - w_platform_y * t48) - (s_a2_q1 * t80 + w_platform_x * t46);
-    let t84 = (c_a1_q1 * t81 - w_platform_y * t34) - (s_a1_q1 * t80 + w_platform_x * t32);
-    let t85 = (c_a2_q1 * t80 - w_platform_x * t48) + (s_a2_q1 * t81 + w_platform_y * t46);
-    let t86 = (s_a2_q2 * t85 + w_a2_q1_x * t54) + (c_a2_q2 * t82 - w_a2_q1_z * t55);
-    let t87 = (c_a2_q2 * t85 - w_a2_q1_x * t55) - (s_a2_q2 * t82 + w_a2_q1_z * t54);
-    let t88 = (s_a2_q3 * t87 + w_a2_q2_x * t58) + (c_a2_q3 * t86 - w_a2_q2_z * t59);
-    let t89 = (c_a1_q1 * t80 - w_platform_x * t34) + (s_a1_q1 * t81 + w_platform_y * t32);
-    let t90 = (s_a1_q2 * t89 + w_a1_q1_x * t40) + (c_a1_q2 * t82 - w_a1_q1_z * t41);
-    let t91 = (c_a1_q2 * t89 - w_a1_q1_x * t41) - (s_a1_q2 * t82 + w_a1_q1_z * t40);
-    let t92 = (s_a1_q3 * t91 + w_a1_q2_x * t44) + (c_a1_q3 * t90 - w_a1_q2_z * t45);
-    let t93 = s_roll * t24;
-    let t94 = s_a2_q1 * t7;
-    let t95 = s_roll * t17;
-    let t96 = s_a1_q1 * t7;
-    let t97 = c_pitch * t1;
-    let t98 = c_yaw * t21;
-    let t99 = (-t97 - t98) - (t0 * t27 + t4 * t26 + t14 * t10);
-    let t100 = c_yaw * t14;
-    let t101 = s_pitch * t1;
-    let t102 = (t100 - t101) + (t0 * t20 + t4 * t19 - t21 * t10);
-    let t103 = (c_a1_q1 * t99 - t28 * t34) - (t0 * t35 + t32 * t6 - s_yaw * s_a1_q1 * t8);
-    let t104 = (c_a1_q2 * t103 - t64 * t41) - (s_a1_q2 * t102 + t29 * t40);
-    let t105 = (t64 * t40 + s_a1_q2 * t103) + (c_a1_q2 * t102 - t29 * t41);
-    let t106 = c_pitch * t0;
-    let t107 = s_yaw * t21;
-    let t108 = (t106 - t107) + (t4 * t25 + t14 * t9 - t1 * t27);
-    let t109 = s_pitch * t0;
-    let t110 = s_yaw * t14;
-    let t111 = (t109 + t110) - (t4 * t18 - t1 * t20 - t21 * t9);
-    let t112 = (c_a1_q1 * t108 - t30 * t34) + (t32 * t5 - t1 * t35 - c_yaw * s_a1_q1 * t8);
-    let t113 = (c_a1_q2 * t112 - t72 * t41) - (s_a1_q2 * t111 + t31 * t40);
-    let t114 = (t72 * t40 + s_a1_q2 * t112) + (c_a1_q2 * t111 - t31 * t41);
-    let t115 = (s_a1_q1 * t4 + s_roll * t32) - (t14 * t33 - s_pitch * c_a1_q1 * t8 - t34 * t22);
-    let t116 = (c_a1_q2 * t115 - t36 * t41)
-        - (t40 * t16 - c_pitch * s_a1_q2 * t8 - c_roll * s_a1_q2 * t21);
-    let t117 = (s_a1_q2 * t115 + t36 * t40)
-        + (-c_pitch * c_a1_q2 * t8 - c_roll * c_a1_q2 * t21 - t41 * t16);
-    let t118 = t21 * t1;
-    let t119 = s_roll * t0;
-    let t120 = s_pitch * t4;
-    let t121 = s_yaw * t4;
-    let t122 = s_roll * t14;
-    let t123 = pitch_dot * t10;
-    let t124 = (-(t0 * t17 - t118) - (-t118 + t14 * t12))
-        - ((t109 * t4 + t119 * t14 - t93 * t1) + (t120 * t0 + t121 * t14 - s_yaw * t23 * t8)
-                + (t122 * t0 + t110 * t4 - t123 * t21));
-    let t125 = t14 * t1;
-    let t126 = c_pitch * t4;
-    let t127 = s_roll * t21;
-    let t128 = ((-t125 - t21 * t12) - (t125 + t0 * t24))
-        + ((t106 * t4 - t95 * t1 - t119 * t21) + (t126 * t0 - s_yaw * t15 * t8 - t121 * t21)
-                - (t127 * t0 + t107 * t4 + t123 * t14));
-    let t129 = p.a1_mount_y * t7;
-    let t130 = p.a1_mount_y * t8;
-    let t131 = t99 * t34;
-    let t132 = c_roll * t0;
-    let t133 = c_roll * t32;
-    let t134 = s_a1_q1 * t8;
-    let t135 = s_yaw * t8;
-    let t136 = ((c_a1_q1 * t124 - t131) - (t131 + t28 * a1_q1_dot * t32))
-        - ((t132 * t32 - t96 * t1 - s_a1_q1 * t0 * t8)
-                + (t133 * t0 - s_yaw * t32 * t8 - a1_q1_dot * t6 * t34)
-                - (t134 * t0 + s_a1_q1 * t3 * t4 + t135 * t32));
-    let t137 = t103 * t41;
-    let t138 = t102 * t40;
-    let t139 = ((c_a1_q2 * t136 - t137) - (t137 + t40 * t65))
-        - ((t138 + s_a1_q2 * t128) + (t138 - t41 * t37));
-    let t140 = t104 * t45;
-    let t141 = t105 * t44;
-    let t142 = t103 * t40;
-    let t143 = t102 * t41;
-    let t144 = t21 * t0;
-    let t145 = c_yaw * t4;
-    let t146 = pitch_dot * t9;
-    let t147 = s_roll * t1;
-    let t148 = ((-t1 * t17 - t144) - (t144 + t14 * t13))
-        + ((t145 * t14 - t120 * t1 - c_yaw * t23 * t8) + (t100 * t4 - t122 * t1 - t146 * t21)
-                - (t93 * t0 + t101 * t4 + t147 * t14));
-    let t149 = t14 * t0;
-    let t150 = ((t149 - t1 * t24) + (t149 - t21 * t13))
-        - ((-t126 * t1 - c_yaw * t15 * t8 - t145 * t21) - (t95 * t0 + t97 * t4 - t147 * t21)
-                - (t98 * t4 + t146 * t14 - t127 * t1));
-    let t151 = t108 * t34;
-    let t152 = c_roll * t1;
-    let t153 = c_yaw * t8;
-    let t154 = ((c_a1_q1 * t148 - t151) - (t151 + t30 * a1_q1_dot * t32))
-        + ((-t133 * t1 - c_yaw * t32 * t8 - a1_q1_dot * t5 * t34)
-                - (t96 * t0 + t152 * t32 - s_a1_q1 * t1 * t8)
-                - (s_a1_q1 * t2 * t4 + t153 * t32 - t134 * t1));
-    let t155 = t112 * t41;
-    let t156 = t111 * t40;
-    let t157 = ((c_a1_q2 * t154 - t155) - (t155 + t40 * t73))
-        - ((t156 + s_a1_q2 * t150) + (t156 - t41 * t38));
-    let t158 = t113 * t45;
-    let t159 = t114 * t44;
-    let t160 = t112 * t40;
-    let t161 = t111 * t41;
-    let t162 = t4 * t32;
-    let t163 = ((t162 - roll_dot * s_a1_q1 * t8) + (t162 - s_roll * a1_q1_dot * t34))
-        - ((-c_a1_q1 * t14 * t8 - c_a1_q1 * t11 * t21 - t77 * t34)
-                - (c_a1_q1 * t23 * t4 + c_a1_q1 * t8 * t14 - t76 * t34)
-                - (c_roll * t34 * t14 + a1_q1_dot * t22 * t32 - s_pitch * t34 * t8));
-    let t164 = t115 * t41;
-    let t165 = a1_q2_dot * t16;
-    let t166 = ((c_a1_q2 * t163 - t164) - (t164 + t40 * t39))
-        - ((-c_pitch * t40 * t8 - c_roll * t40 * t21 - t165 * t41)
-                - (s_a1_q2 * t15 * t4 + t79 * t40 - s_a1_q2 * t8 * t21)
-                - (s_a1_q2 * t11 * t14 + t78 * t40 - s_a1_q2 * t21 * t8));
-    let t167 = t116 * t45;
-    let t168 = t117 * t44;
-    let t169 = t115 * t40;
-    let t170 = (c_a1_q3 * t91 - w_a1_q2_x * t45) - (s_a1_q3 * t90 + w_a1_q2_z * t44);
-    let t171 = (c_a2_q1 * t99 - t28 * t48) - (t0 * t49 + t46 * t6 - s_yaw * s_a2_q1 * t8);
-    let t172 = (c_a2_q2 * t171 - t60 * t55) - (s_a2_q2 * t102 + t29 * t54);
-    let t173 = (t60 * t54 + s_a2_q2 * t171) + (c_a2_q2 * t102 - t29 * t55);
-    let t174 = (c_a2_q1 * t108 - t30 * t48) + (t46 * t5 - t1 * t49 - c_yaw * s_a2_q1 * t8);
-    let t175 = (c_a2_q2 * t174 - t68 * t55) - (s_a2_q2 * t111 + t31 * t54);
-    let t176 = (t68 * t54 + s_a2_q2 * t174) + (c_a2_q2 * t111 - t31 * t55);
-    let t177 = (s_a2_q1 * t4 + s_roll * t46) - (t14 * t47 - s_pitch * c_a2_q1 * t8 - t48 * t22);
-    let t178 = (c_a2_q2 * t177 - t50 * t55)
-        - (t54 * t16 - c_pitch * s_a2_q2 * t8 - c_roll * s_a2_q2 * t21);
-    let t179 = (s_a2_q2 * t177 + t50 * t54)
-        + (-c_pitch * c_a2_q2 * t8 - c_roll * c_a2_q2 * t21 - t55 * t16);
-    let t180 = p.a2_mount_y * t7;
-    let t181 = p.a2_mount_y * t8;
-    let t182 = t99 * t48;
-    let t183 = c_roll * t46;
-    let t184 = s_a2_q1 * t8;
-    let t185 = ((c_a2_q1 * t124 - t182) - (t182 + t28 * a2_q1_dot * t46))
-        - ((t132 * t46 - t94 * t1 - s_a2_q1 * t0 * t8)
-                + (t183 * t0 - s_yaw * t46 * t8 - a2_q1_dot * t6 * t48)
-                - (t184 * t0 + s_a2_q1 * t3 * t4 + t135 * t46));
-    let t186 = t171 * t55;
-    let t187 = t102 * t54;
-    let t188 = ((c_a2_q2 * t185 - t186) - (t186 + t54 * t61))
-        - ((t187 + s_a2_q2 * t128) + (t187 - t55 * t51));
-    let t189 = t172 * t59;
-    let t190 = t173 * t58;
-    let t191 = t171 * t54;
-    let t192 = t102 * t55;
-    let t193 = t108 * t48;
-    let t194 = ((c_a2_q1 * t148 - t193) - (t193 + t30 * a2_q1_dot * t46))
-        + ((-t183 * t1 - c_yaw * t46 * t8 - a2_q1_dot * t5 * t48)
-                - (t94 * t0 + t152 * t46 - s_a2_q1 * t1 * t8)
-                - (s_a2_q1 * t2 * t4 + t153 * t46 - t184 * t1));
-    let t195 = t174 * t55;
-    let t196 = t111 * t54;
-    let t197 = ((c_a2_q2 * t194 - t195) - (t195 + t54 * t69))
-        - ((t196 + s_a2_q2 * t150) + (t196 - t55 * t52));
-    let t198 = t175 * t59;
-    let t199 = t176 * t58;
-    let t200 = t174 * t54;
-    let t201 = t111 * t55;
-    let t202 = t4 * t46;
-    let t203 = ((t202 - roll_dot * s_a2_q1 * t8) + (t202 - s_roll * a2_q1_dot * t48))
-        - ((-c_a2_q1 * t14 * t8 - c_a2_q1 * t11 * t21 - t77 * t48)
-                - (c_a2_q1 * t23 * t4 + c_a2_q1 * t8 * t14 - t76 * t48)
-                - (c_roll * t48 * t14 + a2_q1_dot * t22 * t46 - s_pitch * t48 * t8));
-    let t204 = t177 * t55;
-    let t205 = a2_q2_dot * t16;
-    let t206 = ((c_a2_q2 * t203 - t204) - (t204 + t54 * t53))
-        - ((-c_pitch * t54 * t8 - c_roll * t54 * t21 - t205 * t55)
-                - (s_a2_q2 * t15 * t4 + t79 * t54 - s_a2_q2 * t8 * t21)
-                - (s_a2_q2 * t11 * t14 + t78 * t54 - s_a2_q2 * t21 * t8));
-    let t207 = t178 * t59;
-    let t208 = t179 * t58;
-    let t209 = t177 * t54;
-    let t210 = (c_a2_q3 * t87 - w_a2_q2_x * t59) - (s_a2_q3 * t86 + w_a2_q2_z * t58);
-    bias[0][0] = (((p.a1_mount_x * t124 + p.a1_mount_z * t128
-                    - ((-t129 * t1 - p.a1_mount_y * t0 * t8) - (t130 * t0 + p.a1_mount_y * t3 * t4)))
-                + p.a1_q2_origin_z * t128)
-            + p.a1_q3_origin_x * t139)
-        + p.a1_tool_position_x * (((c_a1_q3 * t139 - t140) - (t140 + a1_q3_dot * t67 * t44))
-                - ((t141 - a1_q3_dot * t66 * t45)
-                        + (t141
-                                + s_a1_q3 * (((t142 - t41 * t65) + (t142 + s_a1_q2 * t136))
-                                        + ((c_a1_q2 * t128 - t143) - (t143 + t40 * t37))))));
-    bias[0][1] = (((p.a1_mount_x * t148
-                    + (-(t129 * t0 - p.a1_mount_y * t1 * t8) - (p.a1_mount_y * t2 * t4 - t130 * t1))
-                    + p.a1_mount_z * t150)
-                + p.a1_q2_origin_z * t150)
-            + p.a1_q3_origin_x * t157)
-        + p.a1_tool_position_x * (((c_a1_q3 * t157 - t158) - (t158 + a1_q3_dot * t75 * t44))
-                - ((t159 - a1_q3_dot * t74 * t45)
-                        + (t159
-                                + s_a1_q3 * (((t160 - t41 * t73) + (t160 + s_a1_q2 * t154))
-                                        + ((c_a1_q2 * t150 - t161) - (t161 + t40 * t38))))));
-    bias[0][2] = (((-roll_dot * p.a1_mount_y * t8
-                    + (-(p.a1_mount_z * t15 * t4 - p.a1_mount_z * t8 * t21)
-                            - (p.a1_mount_z * t11 * t14 - p.a1_mount_z * t21 * t8))
-                    - ((-p.a1_mount_x * t14 * t8 - p.a1_mount_x * t11 * t21)
-                            - (p.a1_mount_x * t23 * t4 + p.a1_mount_x * t8 * t14)))
-                + (-(p.a1_q2_origin_z * t15 * t4 - p.a1_q2_origin_z * t8 * t21)
-                        - (p.a1_q2_origin_z * t11 * t14 - p.a1_q2_origin_z * t21 * t8)))
-            + p.a1_q3_origin_x * t166)
-        + p.a1_tool_position_x * (((c_a1_q3 * t166 - t167) - (t167 + t42 * a1_q3_dot * t44))
-                - ((t168
-                            + s_a1_q3 * (((t169 + s_a1_q2 * t163) + (t169 - t41 * t39))
-                                    + (-(c_a1_q2 * t15 * t4 - c_a1_q2 * t8 * t21 - t79 * t41)
-                                            - (c_a1_q2 * t11 * t14 - c_a1_q2 * t21 * t8 - t78 * t41)
-                                            - (t165 * t40 - c_pitch * t41 * t8 - c_roll * t41 * t21))))
-                        + (t168 - t43 * a1_q3_dot * t45)));
-    bias[0][3] = ((c_a1_q3 * t67 - s_a1_q3 * t66) * t170
-            + w_a1_q3_x * ((c_a1_q3 * t104 - t67 * t45) - (t66 * t44 + s_a1_q3 * t105)))
-        + ((-c_a1_q1 * t6 - t28 * s_a1_q1) * t84
-                + w_a1_q3_y * (-(t0 * t33 - s_yaw * c_a1_q1 * t8 - t34 * t6)
-                        - (s_a1_q1 * t99 + t28 * t32)))
-        + ((s_a1_q3 * t67 + c_a1_q3 * t66) * t92
-                + w_a1_q3_z * ((t67 * t44 + s_a1_q3 * t104) + (c_a1_q3 * t105 - t66 * t45)));
-    bias[0][4] = ((c_a1_q3 * t75 - s_a1_q3 * t74) * t170
-            + w_a1_q3_x * ((c_a1_q3 * t113 - t75 * t45) - (t74 * t44 + s_a1_q3 * t114)))
-        + ((c_a1_q1 * t5 - t30 * s_a1_q1) * t84
-                + w_a1_q3_y * ((-t1 * t33 - c_yaw * c_a1_q1 * t8 - t34 * t5)
-                        - (s_a1_q1 * t108 + t30 * t32)))
-        + ((s_a1_q3 * t75 + c_a1_q3 * t74) * t92
-                + w_a1_q3_z * ((t75 * t44 + s_a1_q3 * t113) + (c_a1_q3 * t114 - t74 * t45)));
-    bias[0][5] = ((t42 * c_a1_q3 - t43 * s_a1_q3) * t170
-            + w_a1_q3_x * ((c_a1_q3 * t116 - t42 * t45) - (s_a1_q3 * t117 + t43 * t44)))
-        + (w_a1_q3_y * ((t14 * t35 + t32 * t22 - s_pitch * s_a1_q1 * t8)
-                    + (c_a1_q1 * t4 - s_roll * t34))
-                + (s_a1_q1 * t22 + s_roll * c_a1_q1) * t84)
-        + ((t42 * s_a1_q3 + t43 * c_a1_q3) * t92
-                + w_a1_q3_z * ((s_a1_q3 * t116 + t42 * t44) + (c_a1_q3 * t117 - t43 * t45)));
-    bias[1][0] = (((p.a2_mount_x * t124 + p.a2_mount_z * t128
-                    - ((-t180 * t1 - p.a2_mount_y * t0 * t8) - (t181 * t0 + p.a2_mount_y * t3 * t4)))
-                + p.a2_q2_origin_z * t128)
-            + p.a2_q3_origin_x * t188)
-        + p.a2_tool_position_x * (((c_a2_q3 * t188 - t189) - (t189 + a2_q3_dot * t63 * t58))
-                - ((t190 - a2_q3_dot * t62 * t59)
-                        + (t190
-                                + s_a2_q3 * (((t191 - t55 * t61) + (t191 + s_a2_q2 * t185))
-                                        + ((c_a2_q2 * t128 - t192) - (t192 + t54 * t51))))));
-    bias[1][1] = (((p.a2_mount_x * t148
-                    + (-(t180 * t0 - p.a2_mount_y * t1 * t8) - (p.a2_mount_y * t2 * t4 - t181 * t1))
-                    + p.a2_mount_z * t150)
-                + p.a2_q2_origin_z * t150)
-            + p.a2_q3_origin_x * t197)
-        + p.a2_tool_position_x * (((c_a2_q3 * t197 - t198) - (t198 + a2_q3_dot * t71 * t58))
-                - ((t199 - a2_q3_dot * t70 * t59)
-                        + (t199
-                                + s_a2_q3 * (((t200 - t55 * t69) + (t200 + s_a2_q2 * t194))
-                                        + ((c_a2_q2 * t150 - t201) - (t201 + t54 * t52))))));
-    bias[1][2] = (((-roll_dot * p.a2_mount_y * t8
-                    + (-(p.a2_mount_z * t15 * t4 - p.a2_mount_z * t8 * t21)
-                            - (p.a2_mount_z * t11 * t14 - p.a2_mount_z * t21 * t8))
-                    - ((-p.a2_mount_x * t14 * t8 - p.a2_mount_x * t11 * t21)
-                            - (p.a2_mount_x * t23 * t4 + p.a2_mount_x * t8 * t14)))
-                + (-(p.a2_q2_origin_z * t15 * t4 - p.a2_q2_origin_z * t8 * t21)
-                        - (p.a2_q2_origin_z * t11 * t14 - p.a2_q2_origin_z * t21 * t8)))
-            + p.a2_q3_origin_x * t206)
-        + p.a2_tool_position_x * (((c_a2_q3 * t206 - t207) - (t207 + t56 * a2_q3_dot * t58))
-                - ((t208
-                            + s_a2_q3 * (((t209 + s_a2_q2 * t203) + (t209 - t55 * t53))
-                                    + (-(c_a2_q2 * t15 * t4 - c_a2_q2 * t8 * t21 - t79 * t55)
-                                            - (c_a2_q2 * t11 * t14 - c_a2_q2 * t21 * t8 - t78 * t55)
-                                            - (t205 * t54 - c_pitch * t55 * t8 - c_roll * t55 * t21))))
-                        + (t208 - t57 * a2_q3_dot * t59)));
-    bias[1][3] = ((c_a2_q3 * t63 - s_a2_q3 * t62) * t210
-            + w_a2_q3_x * ((c_a2_q3 * t172 - t63 * t59) - (t62 * t58 + s_a2_q3 * t173)))
-        + ((-c_a2_q1 * t6 - t28 * s_a2_q1) * t83
-                + w_a2_q3_y * (-(t0 * t47 - s_yaw * c_a2_q1 * t8 - t48 * t6)
-                        - (s_a2_q1 * t99 + t28 * t46)))
-        + ((s_a2_q3 * t63 + c_a2_q3 * t62) * t88
-                + w_a2_q3_z * ((t63 * t58 + s_a2_q3 * t172) + (c_a2_q3 * t173 - t62 * t59)));
-    bias[1][4] = ((c_a2_q3 * t71 - s_a2_q3 * t70) * t210
-            + w_a2_q3_x * ((c_a2_q3 * t175 - t71 * t59) - (t70 * t58 + s_a2_q3 * t176)))
-        + ((c_a2_q1 * t5 - t30 * s_a2_q1) * t83
-                + w_a2_q3_y * ((-t1 * t47 - c_yaw * c_a2_q1 * t8 - t48 * t5)
-                        - (s_a2_q1 * t108 + t30 * t46)))
-        + ((s_a2_q3 * t71 + c_a2_q3 * t70) * t88
-                + w_a2_q3_z * ((t71 * t58 + s_a2_q3 * t175) + (c_a2_q3 * t176 - t70 * t59)));
-    bias[1][5] = ((t56 * c_a2_q3 - t57 * s_a2_q3) * t210
-            + w_a2_q3_x * ((c_a2_q3 * t178 - t56 * t59) - (s_a2_q3 * t179 + t57 * t58)))
-        + (w_a2_q3_y * ((t14 * t49 + t46 * t22 - s_pitch * s_a2_q1 * t8)
-                    + (c_a2_q1 * t4 - s_roll * t48))
-                + (s_a2_q1 * t22 + s_roll * c_a2_q1) * t83)
-        + ((t56 * s_a2_q3 + t57 * c_a2_q3) * t88
-                + w_a2_q3_z * ((s_a2_q3 * t178 + t56 * t58) + (c_a2_q3 * t179 - t57 * t59)));
+    let t37 = t9 * c_a2_q1 - s_a2_q1 * t3;
+    let t38 = c_a2_q2 * t37 - t10 * s_a2_q2;
+    let t39 = p.a2_q3_origin_x * t38;
+    let t40 = t9 * c_a1_q1 - s_a1_q1 * t3;
+    let t41 = c_a1_q2 * t40 - t10 * s_a1_q2;
+    let t42 = p.a1_q3_origin_x * t41;
+    let t43 = -c_a2_q1 * t3 - t9 * s_a2_q1;
+    let t44 = a2_q2_dot * t43;
+    let t45 = a2_q3_dot * t43;
+    let t46 = -c_a1_q1 * t3 - t9 * s_a1_q1;
+    let t47 = a1_q2_dot * t46;
+    let t48 = a1_q3_dot * t46;
+    let t49 = t11 * c_a2_q1 + s_a2_q1 * t2;
+    let t50 = c_a2_q2 * t49 - t12 * s_a2_q2;
+    let t51 = p.a2_q3_origin_x * t50;
+    let t52 = t11 * c_a1_q1 + s_a1_q1 * t2;
+    let t53 = c_a1_q2 * t52 - t12 * s_a1_q2;
+    let t54 = p.a1_q3_origin_x * t53;
+    let t55 = c_a2_q1 * t2 - t11 * s_a2_q1;
+    let t56 = a2_q2_dot * t55;
+    let t57 = a2_q3_dot * t55;
+    let t58 = c_a1_q1 * t2 - t11 * s_a1_q1;
+    let t59 = a1_q2_dot * t58;
+    let t60 = a1_q3_dot * t58;
+    let t61 = t9 * p.a1_mount_x + t10 * p.a1_mount_z - p.a1_mount_y * t3;
+    let t62 = t11 * p.a1_mount_x + p.a1_mount_y * t2 + t12 * p.a1_mount_z;
+    let t63 = t9 * p.a2_mount_x + t10 * p.a2_mount_z - p.a2_mount_y * t3;
+    let t64 = t11 * p.a2_mount_x + p.a2_mount_y * t2 + t12 * p.a2_mount_z;
+    let t65 = pitch_dot * t2;
+    let t66 = pitch_dot * t3;
+    let t67 = t65 * t0 + t66 * t1;
+    let t68 = t0 - t66;
+    let t69 = t1 + t65;
+    let t70 = yaw_dot + t6;
+    let t71 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t65);
+    let t72 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t66);
+    let t73 = t13 * t69 - t62 * t70;
+    let t74 = t61 * t70 - t13 * t68;
+    let t75 = t62 * t68 - t61 * t69;
+    let t76 = a1_q1_dot * t7;
+    let t77 = t68 + t14;
+    let t78 = t69 + t15;
+    let t79 = t70 + t76;
+    let t80 = t71 + (t69 * t76 - t70 * t15);
+    let t81 = t72 + (t70 * t14 - t68 * t76);
+    let t82 = t67 + (t68 * t15 - t69 * t14);
+    let t83 = t22 * t78 - t79 * t20;
+    let t84 = t79 * t19 - t22 * t77;
+    let t85 = t77 * t20 - t78 * t19;
+    let t86 = t77 + t47;
+    let t87 = t78 + t59;
+    let t88 = t79 + t18;
+    let t89 = t80 + (t78 * t18 - t79 * t59);
+    let t90 = t81 + (t79 * t47 - t77 * t18);
+    let t91 = t82 + (t77 * t59 - t78 * t47);
+    let t92 = t87 * t24 - t88 * t54;
+    let t93 = t88 * t42 - t86 * t24;
+    let t94 = t86 * t54 - t87 * t42;
+    let t95 = t86 + t48;
+    let t96 = t87 + t60;
+    let t97 = t88 + t23;
+    let t98 = t89 + (t87 * t23 - t88 * t60);
+    let t99 = t90 + (t88 * t48 - t86 * t23);
+    let t100 = t91 + (t86 * t60 - t87 * t48);
+    let t101 = t25 * t69 - t64 * t70;
+    let t102 = t63 * t70 - t25 * t68;
+    let t103 = t64 * t68 - t63 * t69;
+    let t104 = a2_q1_dot * t7;
+    let t105 = t68 + t26;
+    let t106 = t69 + t27;
+    let t107 = t70 + t104;
+    let t108 = t71 + (t69 * t104 - t70 * t27);
+    let t109 = t72 + (t70 * t26 - t68 * t104);
+    let t110 = t67 + (t68 * t27 - t69 * t26);
+    let t111 = t34 * t106 - t107 * t32;
+    let t112 = t107 * t31 - t34 * t105;
+    let t113 = t105 * t32 - t106 * t31;
+    let t114 = t105 + t44;
+    let t115 = t106 + t56;
+    let t116 = t107 + t30;
+    let t117 = t108 + (t106 * t30 - t107 * t56);
+    let t118 = t109 + (t107 * t44 - t105 * t30);
+    let t119 = t110 + (t105 * t56 - t106 * t44);
+    let t120 = t115 * t36 - t116 * t51;
+    let t121 = t116 * t39 - t114 * t36;
+    let t122 = t114 * t51 - t115 * t39;
+    let t123 = t114 + t45;
+    let t124 = t115 + t57;
+    let t125 = t116 + t35;
+    let t126 = t117 + (t115 * t35 - t116 * t57);
+    let t127 = t118 + (t116 * t45 - t114 * t35);
+    let t128 = t119 + (t114 * t57 - t115 * t45);
+    let t129 = (t21 * c_a1_q3 - (t16 * s_a1_q2 + c_a1_q2 * t7) * s_a1_q3) * p.a1_tool_position_x;
+    let t130 = (c_a1_q3 * t41 - s_a1_q3 * (s_a1_q2 * t40 + t10 * c_a1_q2)) * p.a1_tool_position_x;
+    let t131 = (c_a1_q3 * t53 - s_a1_q3 * (s_a1_q2 * t52 + t12 * c_a1_q2)) * p.a1_tool_position_x;
+    let t132 = t96 * t129 - t97 * t131;
+    let t133 = t97 * t130 - t95 * t129;
+    let t134 = t95 * t131 - t96 * t130;
+    let t135 = (t33 * c_a2_q3 - (t28 * s_a2_q2 + c_a2_q2 * t7) * s_a2_q3) * p.a2_tool_position_x;
+    let t136 = (c_a2_q3 * t38 - s_a2_q3 * (s_a2_q2 * t37 + t10 * c_a2_q2)) * p.a2_tool_position_x;
+    let t137 = (c_a2_q3 * t50 - s_a2_q3 * (s_a2_q2 * t49 + t12 * c_a2_q2)) * p.a2_tool_position_x;
+    let t138 = t124 * t135 - t125 * t137;
+    let t139 = t125 * t136 - t123 * t135;
+    let t140 = t123 * t137 - t124 * t136;
+    bias[0][0] = ((((t13 * t72 - t62 * t67) + (t69 * t75 - t70 * t74))
+                + ((t22 * t81 - t82 * t20) + (t78 * t85 - t79 * t84)))
+            + ((t90 * t24 - t91 * t54) + (t87 * t94 - t88 * t93)))
+        + ((t99 * t129 - t100 * t131) + (t96 * t134 - t97 * t133));
+    bias[0][1] = ((((t61 * t67 - t13 * t71) + (t70 * t73 - t68 * t75))
+                + ((t82 * t19 - t22 * t80) + (t79 * t83 - t77 * t85)))
+            + ((t91 * t42 - t89 * t24) + (t88 * t92 - t86 * t94)))
+        + ((t100 * t130 - t98 * t129) + (t97 * t132 - t95 * t134));
+    bias[0][2] = ((((t62 * t71 - t61 * t72) + (t68 * t74 - t69 * t73))
+                + ((t80 * t20 - t81 * t19) + (t77 * t84 - t78 * t83)))
+            + ((t89 * t54 - t90 * t42) + (t86 * t93 - t87 * t92)))
+        + ((t98 * t131 - t99 * t130) + (t95 * t133 - t96 * t132));
+    bias[0][3] = t98;
+    bias[0][4] = t99;
+    bias[0][5] = t100;
+    bias[1][0] = ((((t25 * t72 - t64 * t67) + (t69 * t103 - t70 * t102))
+                + ((t34 * t109 - t110 * t32) + (t106 * t113 - t107 * t112)))
+            + ((t118 * t36 - t119 * t51) + (t115 * t122 - t116 * t121)))
+        + ((t127 * t135 - t128 * t137) + (t124 * t140 - t125 * t139));
+    bias[1][1] = ((((t63 * t67 - t25 * t71) + (t70 * t101 - t68 * t103))
+                + ((t110 * t31 - t34 * t108) + (t107 * t111 - t105 * t113)))
+            + ((t119 * t39 - t117 * t36) + (t116 * t120 - t114 * t122)))
+        + ((t128 * t136 - t126 * t135) + (t125 * t138 - t123 * t140));
+    bias[1][2] = ((((t64 * t71 - t63 * t72) + (t68 * t102 - t69 * t101))
+                + ((t108 * t32 - t109 * t31) + (t105 * t112 - t106 * t111)))
+            + ((t117 * t51 - t118 * t39) + (t114 * t121 - t115 * t120)))
+        + ((t126 * t137 - t127 * t136) + (t123 * t139 - t124 * t138));
+    bias[1][3] = t126;
+    bias[1][4] = t127;
+    bias[1][5] = t128;
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -1104,457 +760,263 @@ pub fn frame_kinematics(
     let a2_q2_dot = qd[10];
     let a2_q3_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = yaw_dot * c_yaw;
-    let t1 = yaw_dot * s_yaw;
-    let t2 = c_yaw * roll_dot;
-    let t3 = s_yaw * roll_dot;
+    let t0 = c_yaw * roll_dot;
+    let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
-    let t4 = roll_dot * c_roll;
-    let t5 = c_yaw * c_roll;
-    let t6 = s_yaw * c_roll;
-    let t7 = yaw_dot * c_roll;
-    let t8 = roll_dot * s_roll;
-    let t9 = c_yaw * s_roll;
-    let t10 = s_yaw * s_roll;
-    let t11 = c_roll * pitch_dot;
-    let t12 = c_yaw * pitch_dot;
-    let t13 = s_yaw * pitch_dot;
+    let t2 = c_yaw * c_roll;
+    let t3 = s_yaw * c_roll;
+    let t4 = c_yaw * s_roll;
+    let t5 = s_yaw * s_roll;
+    let t6 = -t3;
+    let t7 = t2;
+    let t8 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t14 = pitch_dot * c_pitch;
-    let t15 = c_roll * c_pitch;
-    let t16 = s_roll * c_pitch;
-    let t17 = roll_dot * c_pitch;
-    let t18 = yaw_dot * c_pitch;
-    let t19 = c_yaw * c_pitch;
-    let t20 = s_yaw * c_pitch;
-    let t21 = pitch_dot * s_pitch;
-    let t22 = c_roll * s_pitch;
-    let t23 = s_roll * s_pitch;
-    let t24 = roll_dot * s_pitch;
-    let t25 = yaw_dot * s_pitch;
-    let t26 = c_yaw * s_pitch;
-    let t27 = s_yaw * s_pitch;
-    let t28 = t19 - s_yaw * t23;
-    let t29 = t26 + s_yaw * t16;
-    let t30 = t20 + c_yaw * t23;
-    let t31 = t27 - c_yaw * t16;
-    let w_platform_x = t17 - yaw_dot * t22;
-    let w_platform_z = t24 + yaw_dot * t15;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let t9 = c_roll * c_pitch;
+    let t10 = c_roll * s_pitch;
+    let t11 = c_yaw * c_pitch - s_pitch * t5;
+    let t12 = c_yaw * s_pitch + c_pitch * t5;
+    let t13 = s_yaw * c_pitch + s_pitch * t4;
+    let t14 = s_yaw * s_pitch - c_pitch * t4;
+    let t15 = t9;
+    let t16 = s_roll * p.a1_mount_y + p.a1_mount_z * t9 - p.a1_mount_x * t10;
+    let t17 = z + t16;
+    let t18 = t12 * a1_q1_dot;
+    let t19 = t14 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t32 = a1_q1_dot * c_a1_q1;
-    let t33 = c_roll * c_a1_q1;
-    let t34 = a1_q1_dot * s_a1_q1;
-    let t35 = c_roll * s_a1_q1;
-    let t36 = c_pitch * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t37 = s_roll * s_a1_q1 - c_a1_q1 * t22;
-    let t38 = s_a1_q1 * t22 + s_roll * c_a1_q1;
-    let t39 = t29 * a1_q2_dot;
-    let t40 = t31 * a1_q2_dot;
-    let t41 = t37 * a1_q2_dot;
+    let t20 = s_roll * s_a1_q1 - c_a1_q1 * t10;
+    let t21 = s_a1_q1 * t10 + s_roll * c_a1_q1;
+    let t22 = t21 * a1_q2_dot;
+    let t23 = t12 * p.a1_q2_origin_z;
+    let t24 = t14 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t42 = a1_q2_dot * c_a1_q2;
-    let t43 = c_a1_q1 * c_a1_q2;
-    let t44 = a1_q2_dot * s_a1_q2;
-    let t45 = c_a1_q1 * s_a1_q2;
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let t46 = t37 * c_a1_q2 - s_a1_q2 * t15;
-    let t47 = t37 * s_a1_q2 + c_a1_q2 * t15;
-    let t48 = c_a1_q2 * p.a1_q3_origin_x;
+    let t25 = t20 * c_a1_q2 - s_a1_q2 * t9;
+    let t26 = t20 * s_a1_q2 + c_a1_q2 * t9;
+    let t27 = p.a1_q2_origin_z * t9;
+    let t28 = t17 + t27;
+    let t29 = t21 * a1_q3_dot;
+    let t30 = t25 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t49 = a1_q3_dot * c_a1_q3;
-    let t50 = c_a1_q2 * c_a1_q3;
-    let t51 = s_a1_q2 * c_a1_q3;
-    let t52 = a1_q3_dot * s_a1_q3;
-    let t53 = s_a1_q2 * s_a1_q3;
-    let t54 = c_a1_q2 * s_a1_q3;
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = ((w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1) + a1_q2_dot) + a1_q3_dot;
-    let t55 = t46 * c_a1_q3 - t47 * s_a1_q3;
-    let t56 = t46 * s_a1_q3;
-    let t57 = t56 + t47 * c_a1_q3;
+    let t31 = t25 * c_a1_q3 - t26 * s_a1_q3;
+    let t32 = t28 + t30;
+    let t33 = s_roll * p.a2_mount_y + p.a2_mount_z * t9 - p.a2_mount_x * t10;
+    let t34 = z + t33;
+    let t35 = t12 * a2_q1_dot;
+    let t36 = t14 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t58 = a2_q1_dot * c_a2_q1;
-    let t59 = c_roll * c_a2_q1;
-    let t60 = a2_q1_dot * s_a2_q1;
-    let t61 = c_roll * s_a2_q1;
-    let t62 = c_pitch * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t63 = s_roll * s_a2_q1 - c_a2_q1 * t22;
-    let t64 = s_a2_q1 * t22 + s_roll * c_a2_q1;
-    let t65 = t29 * a2_q2_dot;
-    let t66 = t31 * a2_q2_dot;
-    let t67 = t63 * a2_q2_dot;
+    let t37 = s_roll * s_a2_q1 - c_a2_q1 * t10;
+    let t38 = s_a2_q1 * t10 + s_roll * c_a2_q1;
+    let t39 = t38 * a2_q2_dot;
+    let t40 = t12 * p.a2_q2_origin_z;
+    let t41 = t14 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t68 = a2_q2_dot * c_a2_q2;
-    let t69 = c_a2_q1 * c_a2_q2;
-    let t70 = a2_q2_dot * s_a2_q2;
-    let t71 = c_a2_q1 * s_a2_q2;
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let t72 = t63 * c_a2_q2 - s_a2_q2 * t15;
-    let t73 = t63 * s_a2_q2 + c_a2_q2 * t15;
-    let t74 = c_a2_q2 * p.a2_q3_origin_x;
+    let t42 = t37 * c_a2_q2 - s_a2_q2 * t9;
+    let t43 = t37 * s_a2_q2 + c_a2_q2 * t9;
+    let t44 = p.a2_q2_origin_z * t9;
+    let t45 = t34 + t44;
+    let t46 = t38 * a2_q3_dot;
+    let t47 = t42 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t75 = a2_q3_dot * c_a2_q3;
-    let t76 = c_a2_q2 * c_a2_q3;
-    let t77 = s_a2_q2 * c_a2_q3;
-    let t78 = a2_q3_dot * s_a2_q3;
-    let t79 = s_a2_q2 * s_a2_q3;
-    let t80 = c_a2_q2 * s_a2_q3;
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = ((w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1) + a2_q2_dot) + a2_q3_dot;
-    let t81 = t72 * c_a2_q3 - t73 * s_a2_q3;
-    let t82 = t72 * s_a2_q3;
-    let t83 = t82 + t73 * c_a2_q3;
-    let t84 = t28 * c_a2_q1 - s_a2_q1 * t6;
-    let t85 = a2_q2_dot * t84;
-    let t86 = s_a2_q2 * t84 + t29 * c_a2_q2;
-    let t87 = c_a2_q2 * t84 - t29 * s_a2_q2;
-    let t88 = s_a2_q3 * t87;
-    let t89 = t88 + c_a2_q3 * t86;
-    let t90 = c_a2_q3 * t87 - s_a2_q3 * t86;
-    let t91 = t28 * c_a1_q1 - s_a1_q1 * t6;
-    let t92 = a1_q2_dot * t91;
-    let t93 = s_a1_q2 * t91 + t29 * c_a1_q2;
-    let t94 = c_a1_q2 * t91 - t29 * s_a1_q2;
-    let t95 = s_a1_q3 * t94;
-    let t96 = t95 + c_a1_q3 * t93;
-    let t97 = c_a1_q3 * t94 - s_a1_q3 * t93;
-    let t98 = -c_a2_q1 * t6 - t28 * s_a2_q1;
-    let t99 = -c_a1_q1 * t6 - t28 * s_a1_q1;
-    let t100 = s_a2_q1 * t5;
-    let t101 = t30 * c_a2_q1 + t100;
-    let t102 = a2_q2_dot * t101;
-    let t103 = s_a2_q2 * t101 + t31 * c_a2_q2;
-    let t104 = c_a2_q2 * t101 - t31 * s_a2_q2;
-    let t105 = s_a2_q3 * t104;
-    let t106 = t105 + c_a2_q3 * t103;
-    let t107 = c_a2_q3 * t104 - s_a2_q3 * t103;
-    let t108 = s_a1_q1 * t5;
-    let t109 = t30 * c_a1_q1 + t108;
-    let t110 = a1_q2_dot * t109;
-    let t111 = s_a1_q2 * t109 + t31 * c_a1_q2;
-    let t112 = c_a1_q2 * t109 - t31 * s_a1_q2;
-    let t113 = s_a1_q3 * t112;
-    let t114 = t113 + c_a1_q3 * t111;
-    let t115 = c_a1_q3 * t112 - s_a1_q3 * t111;
-    let t116 = c_a2_q1 * t5 - t30 * s_a2_q1;
-    let t117 = c_a1_q1 * t5 - t30 * s_a1_q1;
-    let t118 = c_pitch * t71 + s_pitch * c_a2_q2;
-    let t119 = c_pitch * t69 - s_pitch * s_a2_q2;
-    let t120 = s_a2_q3 * t119 + c_a2_q3 * t118;
-    let t121 = c_pitch * t45 + s_pitch * c_a1_q2;
-    let t122 = c_pitch * t43 - s_pitch * s_a1_q2;
-    let t123 = s_a1_q3 * t122 + c_a1_q3 * t121;
-    let t124 = s_a2_q1 * t80 + s_a2_q1 * t77;
-    let t125 = s_a1_q1 * t54 + s_a1_q1 * t51;
-    let t126 = -t53 + t50;
-    let t127 = -t79 + t76;
-    let t128 = s_pitch * t8;
-    let t129 = c_roll * t14;
-    let t130 = c_roll * t21;
-    let t131 = c_pitch * t8;
-    let t132 = -roll_dot * t21 - (t14 * t7 - t8 * t25);
-    let t133 = yaw_dot * t4;
-    let t134 = roll_dot * t14 + (-t8 * t18 - t21 * t7);
-    let t135 = (c_a2_q1 * t133 - w_platform_y * t60) - (s_a2_q1 * t132 + w_platform_x * t58);
-    let t136 = (c_a1_q1 * t133 - w_platform_y * t34) - (s_a1_q1 * t132 + w_platform_x * t32);
-    let t137 = (c_a2_q1 * t132 - w_platform_x * t60) + (s_a2_q1 * t133 + w_platform_y * t58);
-    let t138 = (s_a2_q2 * t137 + w_a2_q1_x * t68) + (c_a2_q2 * t134 - w_a2_q1_z * t70);
-    let t139 = (c_a2_q2 * t137 - w_a2_q1_x * t70) - (s_a2_q2 * t134 + w_a2_q1_z * t68);
-    let t140 = (s_a2_q3 * t139 + w_a2_q2_x * t75) + (c_a2_q3 * t138 - w_a2_q2_z * t78);
-    let t141 = (c_a1_q1 * t132 - w_platform_x * t34) + (s_a1_q1 * t133 + w_platform_y * t32);
-    let t142 = (s_a1_q2 * t141 + w_a1_q1_x * t42) + (c_a1_q2 * t134 - w_a1_q1_z * t44);
-    let t143 = (c_a1_q2 * t141 - w_a1_q1_x * t44) - (s_a1_q2 * t134 + w_a1_q1_z * t42);
-    let t144 = (s_a1_q3 * t143 + w_a1_q2_x * t49) + (c_a1_q3 * t142 - w_a1_q2_z * t52);
-    let t145 = yaw_dot * t23;
-    let t146 = s_a2_q1 * t7;
-    let t147 = yaw_dot * t16;
-    let t148 = s_a1_q1 * t7;
-    let t149 = c_a2_q3 * t119 - s_a2_q3 * t118;
-    let t150 = c_a1_q3 * t122 - s_a1_q3 * t121;
-    let t151 = s_a2_q1 * t76 - s_a2_q1 * t79;
-    let t152 = s_a1_q1 * t50 - s_a1_q1 * t53;
-    let t153 = -t54 - t51;
-    let t154 = -t80 - t77;
-    let t155 = t28 * p.a1_mount_x + t29 * p.a1_mount_z - p.a1_mount_y * t6;
-    let t156 = p.a1_mount_y * t5;
-    let t157 = t29 * p.a1_q2_origin_z;
-    let t158 = p.a1_q3_origin_x * t94;
-    let t159 = t28 * p.a2_mount_x + t29 * p.a2_mount_z - p.a2_mount_y * t6;
-    let t160 = p.a2_mount_y * t5;
-    let t161 = t29 * p.a2_q2_origin_z;
-    let t162 = p.a2_q3_origin_x * t87;
-    let t163 = t97 * p.a1_tool_position_x;
-    let t164 = c_pitch * t1;
-    let t165 = c_yaw * t21;
-    let t166 = (-t164 - t165) - (t0 * t23 + t4 * t27 + t14 * t10);
-    let t167 = c_yaw * t14;
-    let t168 = s_pitch * t1;
-    let t169 = (t167 - t168) + (t0 * t16 + t4 * t20 - t21 * t10);
-    let t170 = (c_a1_q1 * t166 - t28 * t34) - (t0 * t35 + t32 * t6 - s_yaw * s_a1_q1 * t8);
-    let t171 = (c_a1_q2 * t170 - t91 * t44) - (s_a1_q2 * t169 + t29 * t42);
-    let t172 = (t91 * t42 + s_a1_q2 * t170) + (c_a1_q2 * t169 - t29 * t44);
-    let t173 = c_pitch * t0;
-    let t174 = s_yaw * t21;
-    let t175 = (t173 - t174) + (t4 * t26 + t14 * t9 - t1 * t23);
-    let t176 = s_pitch * t0;
-    let t177 = s_yaw * t14;
-    let t178 = (t176 + t177) - (t4 * t19 - t1 * t16 - t21 * t9);
-    let t179 = (c_a1_q1 * t175 - t30 * t34) + (t32 * t5 - t1 * t35 - c_yaw * s_a1_q1 * t8);
-    let t180 = (c_a1_q2 * t179 - t109 * t44) - (s_a1_q2 * t178 + t31 * t42);
-    let t181 = (t109 * t42 + s_a1_q2 * t179) + (c_a1_q2 * t178 - t31 * t44);
-    let t182 = (s_a1_q1 * t4 + s_roll * t32) - (t14 * t33 - s_pitch * c_a1_q1 * t8 - t22 * t34);
-    let t183 = (c_a1_q2 * t182 - t37 * t44)
-        - (t42 * t15 - c_pitch * s_a1_q2 * t8 - c_roll * s_a1_q2 * t21);
-    let t184 = (s_a1_q2 * t182 + t37 * t42)
-        + (-c_pitch * c_a1_q2 * t8 - c_roll * c_a1_q2 * t21 - t44 * t15);
-    let t185 = -t30;
-    let t186 = -t31;
-    let t187 = -t108 + c_a1_q1 * t185;
-    let t188 = c_a1_q2 * t187 - s_a1_q2 * t186;
-    let t189 = s_yaw * t22;
-    let t190 = s_yaw * t15;
-    let t191 = -c_a1_q1 * t189 + s_a1_q1 * t10;
-    let t192 = c_a1_q2 * t191 - s_a1_q2 * t190;
-    let t193 = -t29;
-    let t194 = t193 * t43 - t28 * s_a1_q2;
-    let t195 = -t93;
-    let t196 = c_yaw * t22;
-    let t197 = c_yaw * t15;
-    let t198 = c_a1_q1 * t196 - s_a1_q1 * t9;
-    let t199 = c_a1_q2 * t198 + s_a1_q2 * t197;
-    let t200 = t186 * t43 - t30 * s_a1_q2;
-    let t201 = -t111;
-    let t202 = t35 + c_a1_q1 * t23;
-    let t203 = c_a1_q2 * t202 + s_a1_q2 * t16;
-    let t204 = c_a1_q1 * t15;
-    let t205 = -c_a1_q2 * t204 + s_a1_q2 * t22;
-    let t206 = -t47;
-    let t207 = t21 * t1;
-    let t208 = s_roll * t0;
-    let t209 = s_pitch * t4;
-    let t210 = s_yaw * t4;
-    let t211 = s_roll * t14;
-    let t212 = pitch_dot * t10;
-    let t213 = (-(t0 * t18 - t207) - (-t207 + t14 * t12))
-        - ((t176 * t4 + t208 * t14 - t145 * t1) + (t209 * t0 + t210 * t14 - s_yaw * t24 * t8)
-                + (t211 * t0 + t177 * t4 - t212 * t21));
-    let t214 = t14 * t1;
-    let t215 = c_pitch * t4;
-    let t216 = s_roll * t21;
-    let t217 = ((-t214 - t21 * t12) - (t214 + t0 * t25))
-        + ((t173 * t4 - t147 * t1 - t208 * t21) + (t215 * t0 - s_yaw * t17 * t8 - t210 * t21)
-                - (t216 * t0 + t174 * t4 + t212 * t14));
-    let t218 = p.a1_mount_y * t7;
-    let t219 = p.a1_mount_y * t8;
-    let t220 = t166 * t34;
-    let t221 = c_roll * t0;
-    let t222 = c_roll * t32;
-    let t223 = s_a1_q1 * t8;
-    let t224 = s_yaw * t8;
-    let t225 = ((c_a1_q1 * t213 - t220) - (t220 + t28 * a1_q1_dot * t32))
-        - ((t221 * t32 - t148 * t1 - s_a1_q1 * t0 * t8)
-                + (t222 * t0 - s_yaw * t32 * t8 - a1_q1_dot * t6 * t34)
-                - (t223 * t0 + s_a1_q1 * t3 * t4 + t224 * t32));
-    let t226 = t170 * t44;
-    let t227 = t169 * t42;
-    let t228 = ((c_a1_q2 * t225 - t226) - (t226 + t42 * t92))
-        - ((t227 + s_a1_q2 * t217) + (t227 - t44 * t39));
-    let t229 = t171 * t52;
-    let t230 = t172 * t49;
-    let t231 = t170 * t42;
-    let t232 = t169 * t44;
-    let t233 = t21 * t0;
-    let t234 = c_yaw * t4;
-    let t235 = pitch_dot * t9;
-    let t236 = s_roll * t1;
-    let t237 = ((-t1 * t18 - t233) - (t233 + t14 * t13))
-        + ((t234 * t14 - t209 * t1 - c_yaw * t24 * t8) + (t167 * t4 - t211 * t1 - t235 * t21)
-                - (t145 * t0 + t168 * t4 + t236 * t14));
-    let t238 = t14 * t0;
-    let t239 = ((t238 - t1 * t25) + (t238 - t21 * t13))
-        - ((-t215 * t1 - c_yaw * t17 * t8 - t234 * t21) - (t147 * t0 + t164 * t4 - t236 * t21)
-                - (t165 * t4 + t235 * t14 - t216 * t1));
-    let t240 = t175 * t34;
-    let t241 = c_roll * t1;
-    let t242 = c_yaw * t8;
-    let t243 = ((c_a1_q1 * t237 - t240) - (t240 + t30 * a1_q1_dot * t32))
-        + ((-t222 * t1 - c_yaw * t32 * t8 - a1_q1_dot * t5 * t34)
-                - (t148 * t0 + t241 * t32 - s_a1_q1 * t1 * t8)
-                - (s_a1_q1 * t2 * t4 + t242 * t32 - t223 * t1));
-    let t244 = t179 * t44;
-    let t245 = t178 * t42;
-    let t246 = ((c_a1_q2 * t243 - t244) - (t244 + t42 * t110))
-        - ((t245 + s_a1_q2 * t239) + (t245 - t44 * t40));
-    let t247 = t180 * t52;
-    let t248 = t181 * t49;
-    let t249 = t179 * t42;
-    let t250 = t178 * t44;
-    let t251 = t4 * t32;
-    let t252 = ((t251 - roll_dot * s_a1_q1 * t8) + (t251 - s_roll * a1_q1_dot * t34))
-        - ((-c_a1_q1 * t14 * t8 - c_a1_q1 * t11 * t21 - t129 * t34)
-                - (c_a1_q1 * t24 * t4 + c_a1_q1 * t8 * t14 - t128 * t34)
-                - (c_roll * t34 * t14 + a1_q1_dot * t22 * t32 - s_pitch * t34 * t8));
-    let t253 = t182 * t44;
-    let t254 = a1_q2_dot * t15;
-    let t255 = ((c_a1_q2 * t252 - t253) - (t253 + t42 * t41))
-        - ((-c_pitch * t42 * t8 - c_roll * t42 * t21 - t254 * t44)
-                - (s_a1_q2 * t17 * t4 + t131 * t42 - s_a1_q2 * t8 * t21)
-                - (s_a1_q2 * t11 * t14 + t130 * t42 - s_a1_q2 * t21 * t8));
-    let t256 = t183 * t52;
-    let t257 = t184 * t49;
-    let t258 = t182 * t42;
-    let t259 = (c_a1_q3 * t143 - w_a1_q2_x * t52) - (s_a1_q3 * t142 + w_a1_q2_z * t49);
-    let t260 = t90 * p.a2_tool_position_x;
-    let t261 = (c_a2_q1 * t166 - t28 * t60) - (t0 * t61 + t58 * t6 - s_yaw * s_a2_q1 * t8);
-    let t262 = (c_a2_q2 * t261 - t84 * t70) - (s_a2_q2 * t169 + t29 * t68);
-    let t263 = (t84 * t68 + s_a2_q2 * t261) + (c_a2_q2 * t169 - t29 * t70);
-    let t264 = (c_a2_q1 * t175 - t30 * t60) + (t58 * t5 - t1 * t61 - c_yaw * s_a2_q1 * t8);
-    let t265 = (c_a2_q2 * t264 - t101 * t70) - (s_a2_q2 * t178 + t31 * t68);
-    let t266 = (t101 * t68 + s_a2_q2 * t264) + (c_a2_q2 * t178 - t31 * t70);
-    let t267 = (s_a2_q1 * t4 + s_roll * t58) - (t14 * t59 - s_pitch * c_a2_q1 * t8 - t22 * t60);
-    let t268 = (c_a2_q2 * t267 - t63 * t70)
-        - (t68 * t15 - c_pitch * s_a2_q2 * t8 - c_roll * s_a2_q2 * t21);
-    let t269 = (s_a2_q2 * t267 + t63 * t68)
-        + (-c_pitch * c_a2_q2 * t8 - c_roll * c_a2_q2 * t21 - t70 * t15);
-    let t270 = -t100 + c_a2_q1 * t185;
-    let t271 = c_a2_q2 * t270 - s_a2_q2 * t186;
-    let t272 = -c_a2_q1 * t189 + s_a2_q1 * t10;
-    let t273 = c_a2_q2 * t272 - s_a2_q2 * t190;
-    let t274 = t193 * t69 - t28 * s_a2_q2;
-    let t275 = -t86;
-    let t276 = c_a2_q1 * t196 - s_a2_q1 * t9;
-    let t277 = c_a2_q2 * t276 + s_a2_q2 * t197;
-    let t278 = t186 * t69 - t30 * s_a2_q2;
-    let t279 = -t103;
-    let t280 = t61 + c_a2_q1 * t23;
-    let t281 = c_a2_q2 * t280 + s_a2_q2 * t16;
-    let t282 = c_a2_q1 * t15;
-    let t283 = -c_a2_q2 * t282 + s_a2_q2 * t22;
-    let t284 = -t73;
-    let t285 = p.a2_mount_y * t7;
-    let t286 = p.a2_mount_y * t8;
-    let t287 = t166 * t60;
-    let t288 = c_roll * t58;
-    let t289 = s_a2_q1 * t8;
-    let t290 = ((c_a2_q1 * t213 - t287) - (t287 + t28 * a2_q1_dot * t58))
-        - ((t221 * t58 - t146 * t1 - s_a2_q1 * t0 * t8)
-                + (t288 * t0 - s_yaw * t58 * t8 - a2_q1_dot * t6 * t60)
-                - (t289 * t0 + s_a2_q1 * t3 * t4 + t224 * t58));
-    let t291 = t261 * t70;
-    let t292 = t169 * t68;
-    let t293 = ((c_a2_q2 * t290 - t291) - (t291 + t68 * t85))
-        - ((t292 + s_a2_q2 * t217) + (t292 - t70 * t65));
-    let t294 = t262 * t78;
-    let t295 = t263 * t75;
-    let t296 = t261 * t68;
-    let t297 = t169 * t70;
-    let t298 = t175 * t60;
-    let t299 = ((c_a2_q1 * t237 - t298) - (t298 + t30 * a2_q1_dot * t58))
-        + ((-t288 * t1 - c_yaw * t58 * t8 - a2_q1_dot * t5 * t60)
-                - (t146 * t0 + t241 * t58 - s_a2_q1 * t1 * t8)
-                - (s_a2_q1 * t2 * t4 + t242 * t58 - t289 * t1));
-    let t300 = t264 * t70;
-    let t301 = t178 * t68;
-    let t302 = ((c_a2_q2 * t299 - t300) - (t300 + t68 * t102))
-        - ((t301 + s_a2_q2 * t239) + (t301 - t70 * t66));
-    let t303 = t265 * t78;
-    let t304 = t266 * t75;
-    let t305 = t264 * t68;
-    let t306 = t178 * t70;
-    let t307 = t4 * t58;
-    let t308 = ((t307 - roll_dot * s_a2_q1 * t8) + (t307 - s_roll * a2_q1_dot * t60))
-        - ((-c_a2_q1 * t14 * t8 - c_a2_q1 * t11 * t21 - t129 * t60)
-                - (c_a2_q1 * t24 * t4 + c_a2_q1 * t8 * t14 - t128 * t60)
-                - (c_roll * t60 * t14 + a2_q1_dot * t22 * t58 - s_pitch * t60 * t8));
-    let t309 = t267 * t70;
-    let t310 = a2_q2_dot * t15;
-    let t311 = ((c_a2_q2 * t308 - t309) - (t309 + t68 * t67))
-        - ((-c_pitch * t68 * t8 - c_roll * t68 * t21 - t310 * t70)
-                - (s_a2_q2 * t17 * t4 + t131 * t68 - s_a2_q2 * t8 * t21)
-                - (s_a2_q2 * t11 * t14 + t130 * t68 - s_a2_q2 * t21 * t8));
-    let t312 = t268 * t78;
-    let t313 = t269 * t75;
-    let t314 = t267 * t68;
-    let t315 = (c_a2_q3 * t139 - w_a2_q2_x * t78) - (s_a2_q3 * t138 + w_a2_q2_z * t75);
-    position[0][0] = (((x + t155) + t157) + t158) + t163;
-    position[0][1] = (((y + (t30 * p.a1_mount_x + t156 + t31 * p.a1_mount_z))
-                + t31 * p.a1_q2_origin_z)
-            + p.a1_q3_origin_x * t112)
-        + t115 * p.a1_tool_position_x;
-    position[0][2] = (((z + (s_roll * p.a1_mount_y + p.a1_mount_z * t15 - p.a1_mount_x * t22))
-                + p.a1_q2_origin_z * t15)
-            + t46 * p.a1_q3_origin_x)
-        + t55 * p.a1_tool_position_x;
-    position[1][0] = (((x + t159) + t161) + t162) + t260;
-    position[1][1] = (((y + (t30 * p.a2_mount_x + t160 + t31 * p.a2_mount_z))
-                + t31 * p.a2_q2_origin_z)
-            + p.a2_q3_origin_x * t104)
-        + t107 * p.a2_tool_position_x;
-    position[1][2] = (((z + (s_roll * p.a2_mount_y + p.a2_mount_z * t15 - p.a2_mount_x * t22))
-                + p.a2_q2_origin_z * t15)
-            + t72 * p.a2_q3_origin_x)
-        + t81 * p.a2_tool_position_x;
-    rotation[0][0][0] = t97;
-    rotation[0][0][1] = t99;
-    rotation[0][0][2] = t96;
-    rotation[0][1][0] = t115;
-    rotation[0][1][1] = t117;
-    rotation[0][1][2] = t114;
-    rotation[0][2][0] = t55;
-    rotation[0][2][1] = t38;
-    rotation[0][2][2] = t57;
-    rotation[1][0][0] = t90;
-    rotation[1][0][1] = t98;
-    rotation[1][0][2] = t89;
-    rotation[1][1][0] = t107;
-    rotation[1][1][1] = t116;
-    rotation[1][1][2] = t106;
-    rotation[1][2][0] = t81;
-    rotation[1][2][1] = t64;
-    rotation[1][2][2] = t83;
+    let t48 = t42 * c_a2_q3 - t43 * s_a2_q3;
+    let t49 = t45 + t47;
+    let t50 = t11 * c_a2_q1 - s_a2_q1 * t3;
+    let t51 = s_a2_q2 * t50 + t12 * c_a2_q2;
+    let t52 = c_a2_q2 * t50 - t12 * s_a2_q2;
+    let t53 = p.a2_q3_origin_x * t52;
+    let t54 = c_a2_q3 * t52 - s_a2_q3 * t51;
+    let t55 = t11 * c_a1_q1 - s_a1_q1 * t3;
+    let t56 = s_a1_q2 * t55 + t12 * c_a1_q2;
+    let t57 = c_a1_q2 * t55 - t12 * s_a1_q2;
+    let t58 = p.a1_q3_origin_x * t57;
+    let t59 = c_a1_q3 * t57 - s_a1_q3 * t56;
+    let t60 = -c_a2_q1 * t3 - t11 * s_a2_q1;
+    let t61 = a2_q2_dot * t60;
+    let t62 = a2_q3_dot * t60;
+    let t63 = -c_a1_q1 * t3 - t11 * s_a1_q1;
+    let t64 = a1_q2_dot * t63;
+    let t65 = a1_q3_dot * t63;
+    let t66 = t13 * c_a2_q1 + s_a2_q1 * t2;
+    let t67 = s_a2_q2 * t66 + t14 * c_a2_q2;
+    let t68 = c_a2_q2 * t66 - t14 * s_a2_q2;
+    let t69 = p.a2_q3_origin_x * t68;
+    let t70 = c_a2_q3 * t68 - s_a2_q3 * t67;
+    let t71 = t13 * c_a1_q1 + s_a1_q1 * t2;
+    let t72 = s_a1_q2 * t71 + t14 * c_a1_q2;
+    let t73 = c_a1_q2 * t71 - t14 * s_a1_q2;
+    let t74 = p.a1_q3_origin_x * t73;
+    let t75 = c_a1_q3 * t73 - s_a1_q3 * t72;
+    let t76 = c_a2_q1 * t2 - t13 * s_a2_q1;
+    let t77 = a2_q2_dot * t76;
+    let t78 = a2_q3_dot * t76;
+    let t79 = c_a1_q1 * t2 - t13 * s_a1_q1;
+    let t80 = a1_q2_dot * t79;
+    let t81 = a1_q3_dot * t79;
+    let t82 = t11 * p.a1_mount_x + t12 * p.a1_mount_z - p.a1_mount_y * t3;
+    let t83 = t13 * p.a1_mount_x + p.a1_mount_y * t2 + t14 * p.a1_mount_z;
+    let t84 = x + t82;
+    let t85 = y + t83;
+    let t86 = t84 + t23;
+    let t87 = t85 + t24;
+    let t88 = t86 + t58;
+    let t89 = t87 + t74;
+    let t90 = t11 * p.a2_mount_x + t12 * p.a2_mount_z - p.a2_mount_y * t3;
+    let t91 = t13 * p.a2_mount_x + p.a2_mount_y * t2 + t14 * p.a2_mount_z;
+    let t92 = x + t90;
+    let t93 = y + t91;
+    let t94 = t92 + t40;
+    let t95 = t93 + t41;
+    let t96 = t94 + t53;
+    let t97 = t95 + t69;
+    let t98 = pitch_dot * t2;
+    let t99 = pitch_dot * t3;
+    let t100 = t98 * t0 + t99 * t1;
+    let t101 = t0 - t99;
+    let t102 = t1 + t98;
+    let t103 = yaw_dot + t8;
+    let t104 = -yaw_dot * t1 + (t1 * t8 - yaw_dot * t98);
+    let t105 = yaw_dot * t0 + (-t0 * t8 - yaw_dot * t99);
+    let t106 = t16 * t102 - t83 * t103;
+    let t107 = t82 * t103 - t16 * t101;
+    let t108 = t83 * t101 - t82 * t102;
+    let t109 = a1_q1_dot * t9;
+    let t110 = t101 + t18;
+    let t111 = t102 + t19;
+    let t112 = t103 + t109;
+    let t113 = t104 + (t102 * t109 - t103 * t19);
+    let t114 = t105 + (t103 * t18 - t101 * t109);
+    let t115 = t100 + (t101 * t19 - t102 * t18);
+    let t116 = t27 * t111 - t112 * t24;
+    let t117 = t112 * t23 - t27 * t110;
+    let t118 = t110 * t24 - t111 * t23;
+    let t119 = t110 + t64;
+    let t120 = t111 + t80;
+    let t121 = t112 + t22;
+    let t122 = t113 + (t111 * t22 - t112 * t80);
+    let t123 = t114 + (t112 * t64 - t110 * t22);
+    let t124 = t115 + (t110 * t80 - t111 * t64);
+    let t125 = t120 * t30 - t121 * t74;
+    let t126 = t121 * t58 - t119 * t30;
+    let t127 = t119 * t74 - t120 * t58;
+    let t128 = t119 + t65;
+    let t129 = t120 + t81;
+    let t130 = t121 + t29;
+    let t131 = t122 + (t120 * t29 - t121 * t81);
+    let t132 = t123 + (t121 * t65 - t119 * t29);
+    let t133 = t124 + (t119 * t81 - t120 * t65);
+    let t134 = t33 * t102 - t91 * t103;
+    let t135 = t90 * t103 - t33 * t101;
+    let t136 = t91 * t101 - t90 * t102;
+    let t137 = a2_q1_dot * t9;
+    let t138 = t101 + t35;
+    let t139 = t102 + t36;
+    let t140 = t103 + t137;
+    let t141 = t104 + (t102 * t137 - t103 * t36);
+    let t142 = t105 + (t103 * t35 - t101 * t137);
+    let t143 = t100 + (t101 * t36 - t102 * t35);
+    let t144 = t44 * t139 - t140 * t41;
+    let t145 = t140 * t40 - t44 * t138;
+    let t146 = t138 * t41 - t139 * t40;
+    let t147 = t138 + t61;
+    let t148 = t139 + t77;
+    let t149 = t140 + t39;
+    let t150 = t141 + (t139 * t39 - t140 * t77);
+    let t151 = t142 + (t140 * t61 - t138 * t39);
+    let t152 = t143 + (t138 * t77 - t139 * t61);
+    let t153 = t148 * t47 - t149 * t69;
+    let t154 = t149 * t53 - t147 * t47;
+    let t155 = t147 * t69 - t148 * t53;
+    let t156 = t147 + t62;
+    let t157 = t148 + t78;
+    let t158 = t149 + t46;
+    let t159 = t150 + (t148 * t46 - t149 * t78);
+    let t160 = t151 + (t149 * t62 - t147 * t46);
+    let t161 = t152 + (t147 * t78 - t148 * t62);
+    let t162 = t31 * p.a1_tool_position_x;
+    let t163 = t59 * p.a1_tool_position_x;
+    let t164 = t75 * p.a1_tool_position_x;
+    let t165 = t88 + t163;
+    let t166 = t89 + t164;
+    let t167 = t32 + t162;
+    let t168 = t129 * t162 - t130 * t164;
+    let t169 = t130 * t163 - t128 * t162;
+    let t170 = t128 * t164 - t129 * t163;
+    let t171 = -t88 + t165;
+    let t172 = -t89 + t166;
+    let t173 = -t32 + t167;
+    let t174 = -t86 + t165;
+    let t175 = -t87 + t166;
+    let t176 = -t28 + t167;
+    let t177 = -t84 + t165;
+    let t178 = -t85 + t166;
+    let t179 = -t17 + t167;
+    let t180 = -x + t165;
+    let t181 = -y + t166;
+    let t182 = -z + t167;
+    let t183 = t48 * p.a2_tool_position_x;
+    let t184 = t54 * p.a2_tool_position_x;
+    let t185 = t70 * p.a2_tool_position_x;
+    let t186 = t96 + t184;
+    let t187 = t97 + t185;
+    let t188 = t49 + t183;
+    let t189 = t157 * t183 - t158 * t185;
+    let t190 = t158 * t184 - t156 * t183;
+    let t191 = t156 * t185 - t157 * t184;
+    let t192 = -t96 + t186;
+    let t193 = -t97 + t187;
+    let t194 = -t49 + t188;
+    let t195 = -t94 + t186;
+    let t196 = -t95 + t187;
+    let t197 = -t45 + t188;
+    let t198 = -t92 + t186;
+    let t199 = -t93 + t187;
+    let t200 = -t34 + t188;
+    let t201 = -x + t186;
+    let t202 = -y + t187;
+    let t203 = -z + t188;
+    position[0][0] = t165;
+    position[0][1] = t166;
+    position[0][2] = t167;
+    position[1][0] = t186;
+    position[1][1] = t187;
+    position[1][2] = t188;
+    rotation[0][0][0] = t59;
+    rotation[0][0][1] = t63;
+    rotation[0][0][2] = s_a1_q3 * t57 + c_a1_q3 * t56;
+    rotation[0][1][0] = t75;
+    rotation[0][1][1] = t79;
+    rotation[0][1][2] = s_a1_q3 * t73 + c_a1_q3 * t72;
+    rotation[0][2][0] = t31;
+    rotation[0][2][1] = t21;
+    rotation[0][2][2] = t25 * s_a1_q3 + t26 * c_a1_q3;
+    rotation[1][0][0] = t54;
+    rotation[1][0][1] = t60;
+    rotation[1][0][2] = s_a2_q3 * t52 + c_a2_q3 * t51;
+    rotation[1][1][0] = t70;
+    rotation[1][1][1] = t76;
+    rotation[1][1][2] = s_a2_q3 * t68 + c_a2_q3 * t67;
+    rotation[1][2][0] = t48;
+    rotation[1][2][1] = t38;
+    rotation[1][2][2] = t42 * s_a2_q3 + t43 * c_a2_q3;
     jacobian[0][0][0] = 1.0;
     jacobian[0][0][1] = 0.0;
     jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = (((-t156 + p.a1_mount_x * t185 + p.a1_mount_z * t186)
-                + p.a1_q2_origin_z * t186)
-            + p.a1_q3_origin_x * t188)
-        + p.a1_tool_position_x * (c_a1_q3 * t188 - s_a1_q3 * (s_a1_q2 * t187 + c_a1_q2 * t186));
-    jacobian[0][0][4] = (((-p.a1_mount_x * t189 + p.a1_mount_z * t190 + p.a1_mount_y * t10)
-                + p.a1_q2_origin_z * t190)
-            + p.a1_q3_origin_x * t192)
-        + p.a1_tool_position_x * (c_a1_q3 * t192 - s_a1_q3 * (s_a1_q2 * t191 + c_a1_q2 * t190));
-    jacobian[0][0][5] = (((p.a1_mount_x * t193 + t28 * p.a1_mount_z) + t28 * p.a1_q2_origin_z)
-            + p.a1_q3_origin_x * t194)
-        + p.a1_tool_position_x * (c_a1_q3 * t194 - s_a1_q3 * (t193 * t45 + t28 * c_a1_q2));
-    jacobian[0][0][6] = t99 * t48 + p.a1_tool_position_x * (t99 * t50 - t99 * t53);
-    jacobian[0][0][7] = p.a1_q3_origin_x * t195 + p.a1_tool_position_x * (-t95 + c_a1_q3 * t195);
-    jacobian[0][0][8] = p.a1_tool_position_x * (-t96);
+    jacobian[0][0][3] = -t181;
+    jacobian[0][0][4] = s_yaw * t182;
+    jacobian[0][0][5] = t182 * t2 - s_roll * t181;
+    jacobian[0][0][6] = t14 * t179 - t178 * t9;
+    jacobian[0][0][7] = t79 * t176 - t21 * t175;
+    jacobian[0][0][8] = t79 * t173 - t21 * t172;
     jacobian[0][0][9] = 0.0;
     jacobian[0][0][10] = 0.0;
     jacobian[0][0][11] = 0.0;
     jacobian[0][1][0] = 0.0;
     jacobian[0][1][1] = 1.0;
     jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t163 + (t158 + (t155 + t157));
-    jacobian[0][1][4] = (((p.a1_mount_x * t196 - p.a1_mount_y * t9 - p.a1_mount_z * t197)
-                - p.a1_q2_origin_z * t197)
-            + p.a1_q3_origin_x * t199)
-        + p.a1_tool_position_x * (c_a1_q3 * t199 - s_a1_q3 * (s_a1_q2 * t198 - c_a1_q2 * t197));
-    jacobian[0][1][5] = (((p.a1_mount_x * t186 + t30 * p.a1_mount_z) + t30 * p.a1_q2_origin_z)
-            + p.a1_q3_origin_x * t200)
-        + p.a1_tool_position_x * (c_a1_q3 * t200 - s_a1_q3 * (t186 * t45 + t30 * c_a1_q2));
-    jacobian[0][1][6] = t117 * t48 + p.a1_tool_position_x * (t117 * t50 - t117 * t53);
-    jacobian[0][1][7] = p.a1_q3_origin_x * t201 + p.a1_tool_position_x * (-t113 + c_a1_q3 * t201);
-    jacobian[0][1][8] = p.a1_tool_position_x * (-t114);
+    jacobian[0][1][3] = t180;
+    jacobian[0][1][4] = -c_yaw * t182;
+    jacobian[0][1][5] = s_roll * t180 + t182 * t3;
+    jacobian[0][1][6] = t177 * t9 - t12 * t179;
+    jacobian[0][1][7] = t21 * t174 - t63 * t176;
+    jacobian[0][1][8] = t21 * t171 - t63 * t173;
     jacobian[0][1][9] = 0.0;
     jacobian[0][1][10] = 0.0;
     jacobian[0][1][11] = 0.0;
@@ -1562,253 +1024,152 @@ pub fn frame_kinematics(
     jacobian[0][2][1] = 0.0;
     jacobian[0][2][2] = 1.0;
     jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = (((c_roll * p.a1_mount_y - p.a1_mount_z * t16 + p.a1_mount_x * t23)
-                - p.a1_q2_origin_z * t16)
-            + p.a1_q3_origin_x * t203)
-        + p.a1_tool_position_x * (c_a1_q3 * t203 - s_a1_q3 * (s_a1_q2 * t202 - c_a1_q2 * t16));
-    jacobian[0][2][5] = (((-p.a1_mount_x * t15 - p.a1_mount_z * t22) - p.a1_q2_origin_z * t22)
-            + p.a1_q3_origin_x * t205)
-        + p.a1_tool_position_x * (c_a1_q3 * t205 - s_a1_q3 * (-s_a1_q2 * t204 - c_a1_q2 * t22));
-    jacobian[0][2][6] = t38 * t48 + p.a1_tool_position_x * (t38 * t50 - t38 * t53);
-    jacobian[0][2][7] = p.a1_q3_origin_x * t206 + p.a1_tool_position_x * (-t56 + c_a1_q3 * t206);
-    jacobian[0][2][8] = p.a1_tool_position_x * (-t57);
+    jacobian[0][2][4] = c_yaw * t181 - s_yaw * t180;
+    jacobian[0][2][5] = -t180 * t2 - t181 * t3;
+    jacobian[0][2][6] = t12 * t178 - t14 * t177;
+    jacobian[0][2][7] = t63 * t175 - t79 * t174;
+    jacobian[0][2][8] = t63 * t172 - t79 * t171;
     jacobian[0][2][9] = 0.0;
     jacobian[0][2][10] = 0.0;
     jacobian[0][2][11] = 0.0;
     jacobian[0][3][0] = 0.0;
     jacobian[0][3][1] = 0.0;
     jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = t55 * t97 + t38 * t99 + t57 * t96;
-    jacobian[0][3][4] = t97 * t150 - t99 * t36 + t96 * t123;
-    jacobian[0][3][5] = t97 * t152 + c_a1_q1 * t99 + t96 * t125;
-    jacobian[0][3][6] = t97 * t153 + t96 * t126;
-    jacobian[0][3][7] = t99;
-    jacobian[0][3][8] = t99;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][3][5] = t6;
+    jacobian[0][3][6] = t12;
+    jacobian[0][3][7] = t63;
+    jacobian[0][3][8] = t63;
     jacobian[0][3][9] = 0.0;
     jacobian[0][3][10] = 0.0;
     jacobian[0][3][11] = 0.0;
     jacobian[0][4][0] = 0.0;
     jacobian[0][4][1] = 0.0;
     jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = t55 * t115 + t38 * t117 + t57 * t114;
-    jacobian[0][4][4] = t115 * t150 - t117 * t36 + t114 * t123;
-    jacobian[0][4][5] = t115 * t152 + c_a1_q1 * t117 + t114 * t125;
-    jacobian[0][4][6] = t115 * t153 + t114 * t126;
-    jacobian[0][4][7] = t117;
-    jacobian[0][4][8] = t117;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[0][4][5] = t7;
+    jacobian[0][4][6] = t14;
+    jacobian[0][4][7] = t79;
+    jacobian[0][4][8] = t79;
     jacobian[0][4][9] = 0.0;
     jacobian[0][4][10] = 0.0;
     jacobian[0][4][11] = 0.0;
     jacobian[0][5][0] = 0.0;
     jacobian[0][5][1] = 0.0;
     jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = t55 * t55 + t38 * t38 + t57 * t57;
-    jacobian[0][5][4] = t55 * t150 - t38 * t36 + t57 * t123;
-    jacobian[0][5][5] = t55 * t152 + c_a1_q1 * t38 + t57 * t125;
-    jacobian[0][5][6] = t55 * t153 + t57 * t126;
-    jacobian[0][5][7] = t38;
-    jacobian[0][5][8] = t38;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
+    jacobian[0][5][5] = s_roll;
+    jacobian[0][5][6] = t15;
+    jacobian[0][5][7] = t21;
+    jacobian[0][5][8] = t21;
     jacobian[0][5][9] = 0.0;
     jacobian[0][5][10] = 0.0;
     jacobian[0][5][11] = 0.0;
     jacobian[1][0][0] = 1.0;
     jacobian[1][0][1] = 0.0;
     jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = (((-t160 + p.a2_mount_x * t185 + p.a2_mount_z * t186)
-                + p.a2_q2_origin_z * t186)
-            + p.a2_q3_origin_x * t271)
-        + p.a2_tool_position_x * (c_a2_q3 * t271 - s_a2_q3 * (s_a2_q2 * t270 + c_a2_q2 * t186));
-    jacobian[1][0][4] = (((-p.a2_mount_x * t189 + p.a2_mount_z * t190 + p.a2_mount_y * t10)
-                + p.a2_q2_origin_z * t190)
-            + p.a2_q3_origin_x * t273)
-        + p.a2_tool_position_x * (c_a2_q3 * t273 - s_a2_q3 * (s_a2_q2 * t272 + c_a2_q2 * t190));
-    jacobian[1][0][5] = (((p.a2_mount_x * t193 + t28 * p.a2_mount_z) + t28 * p.a2_q2_origin_z)
-            + p.a2_q3_origin_x * t274)
-        + p.a2_tool_position_x * (c_a2_q3 * t274 - s_a2_q3 * (t193 * t71 + t28 * c_a2_q2));
+    jacobian[1][0][3] = -t202;
+    jacobian[1][0][4] = s_yaw * t203;
+    jacobian[1][0][5] = t203 * t2 - s_roll * t202;
     jacobian[1][0][6] = 0.0;
     jacobian[1][0][7] = 0.0;
     jacobian[1][0][8] = 0.0;
-    jacobian[1][0][9] = t98 * t74 + p.a2_tool_position_x * (t98 * t76 - t98 * t79);
-    jacobian[1][0][10] = p.a2_q3_origin_x * t275 + p.a2_tool_position_x * (-t88 + c_a2_q3 * t275);
-    jacobian[1][0][11] = p.a2_tool_position_x * (-t89);
+    jacobian[1][0][9] = t14 * t200 - t199 * t9;
+    jacobian[1][0][10] = t76 * t197 - t38 * t196;
+    jacobian[1][0][11] = t76 * t194 - t38 * t193;
     jacobian[1][1][0] = 0.0;
     jacobian[1][1][1] = 1.0;
     jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t260 + (t162 + (t159 + t161));
-    jacobian[1][1][4] = (((p.a2_mount_x * t196 - p.a2_mount_y * t9 - p.a2_mount_z * t197)
-                - p.a2_q2_origin_z * t197)
-            + p.a2_q3_origin_x * t277)
-        + p.a2_tool_position_x * (c_a2_q3 * t277 - s_a2_q3 * (s_a2_q2 * t276 - c_a2_q2 * t197));
-    jacobian[1][1][5] = (((p.a2_mount_x * t186 + t30 * p.a2_mount_z) + t30 * p.a2_q2_origin_z)
-            + p.a2_q3_origin_x * t278)
-        + p.a2_tool_position_x * (c_a2_q3 * t278 - s_a2_q3 * (t186 * t71 + t30 * c_a2_q2));
+    jacobian[1][1][3] = t201;
+    jacobian[1][1][4] = -c_yaw * t203;
+    jacobian[1][1][5] = s_roll * t201 + t203 * t3;
     jacobian[1][1][6] = 0.0;
     jacobian[1][1][7] = 0.0;
     jacobian[1][1][8] = 0.0;
-    jacobian[1][1][9] = t116 * t74 + p.a2_tool_position_x * (t116 * t76 - t116 * t79);
-    jacobian[1][1][10] = p.a2_q3_origin_x * t279 + p.a2_tool_position_x * (-t105 + c_a2_q3 * t279);
-    jacobian[1][1][11] = p.a2_tool_position_x * (-t106);
+    jacobian[1][1][9] = t198 * t9 - t12 * t200;
+    jacobian[1][1][10] = t38 * t195 - t60 * t197;
+    jacobian[1][1][11] = t38 * t192 - t60 * t194;
     jacobian[1][2][0] = 0.0;
     jacobian[1][2][1] = 0.0;
     jacobian[1][2][2] = 1.0;
     jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = (((c_roll * p.a2_mount_y - p.a2_mount_z * t16 + p.a2_mount_x * t23)
-                - p.a2_q2_origin_z * t16)
-            + p.a2_q3_origin_x * t281)
-        + p.a2_tool_position_x * (c_a2_q3 * t281 - s_a2_q3 * (s_a2_q2 * t280 - c_a2_q2 * t16));
-    jacobian[1][2][5] = (((-p.a2_mount_x * t15 - p.a2_mount_z * t22) - p.a2_q2_origin_z * t22)
-            + p.a2_q3_origin_x * t283)
-        + p.a2_tool_position_x * (c_a2_q3 * t283 - s_a2_q3 * (-s_a2_q2 * t282 - c_a2_q2 * t22));
+    jacobian[1][2][4] = c_yaw * t202 - s_yaw * t201;
+    jacobian[1][2][5] = -t201 * t2 - t202 * t3;
     jacobian[1][2][6] = 0.0;
     jacobian[1][2][7] = 0.0;
     jacobian[1][2][8] = 0.0;
-    jacobian[1][2][9] = t64 * t74 + p.a2_tool_position_x * (t64 * t76 - t64 * t79);
-    jacobian[1][2][10] = p.a2_q3_origin_x * t284 + p.a2_tool_position_x * (-t82 + c_a2_q3 * t284);
-    jacobian[1][2][11] = p.a2_tool_position_x * (-t83);
+    jacobian[1][2][9] = t12 * t199 - t14 * t198;
+    jacobian[1][2][10] = t60 * t196 - t76 * t195;
+    jacobian[1][2][11] = t60 * t193 - t76 * t192;
     jacobian[1][3][0] = 0.0;
     jacobian[1][3][1] = 0.0;
     jacobian[1][3][2] = 0.0;
-    jacobian[1][3][3] = t81 * t90 + t64 * t98 + t83 * t89;
-    jacobian[1][3][4] = t90 * t149 - t98 * t62 + t89 * t120;
-    jacobian[1][3][5] = t90 * t151 + c_a2_q1 * t98 + t89 * t124;
+    jacobian[1][3][3] = 0.0;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][3][5] = t6;
     jacobian[1][3][6] = 0.0;
     jacobian[1][3][7] = 0.0;
     jacobian[1][3][8] = 0.0;
-    jacobian[1][3][9] = t90 * t154 + t89 * t127;
-    jacobian[1][3][10] = t98;
-    jacobian[1][3][11] = t98;
+    jacobian[1][3][9] = t12;
+    jacobian[1][3][10] = t60;
+    jacobian[1][3][11] = t60;
     jacobian[1][4][0] = 0.0;
     jacobian[1][4][1] = 0.0;
     jacobian[1][4][2] = 0.0;
-    jacobian[1][4][3] = t81 * t107 + t64 * t116 + t83 * t106;
-    jacobian[1][4][4] = t107 * t149 - t116 * t62 + t106 * t120;
-    jacobian[1][4][5] = t107 * t151 + c_a2_q1 * t116 + t106 * t124;
+    jacobian[1][4][3] = 0.0;
+    jacobian[1][4][4] = s_yaw;
+    jacobian[1][4][5] = t7;
     jacobian[1][4][6] = 0.0;
     jacobian[1][4][7] = 0.0;
     jacobian[1][4][8] = 0.0;
-    jacobian[1][4][9] = t107 * t154 + t106 * t127;
-    jacobian[1][4][10] = t116;
-    jacobian[1][4][11] = t116;
+    jacobian[1][4][9] = t14;
+    jacobian[1][4][10] = t76;
+    jacobian[1][4][11] = t76;
     jacobian[1][5][0] = 0.0;
     jacobian[1][5][1] = 0.0;
     jacobian[1][5][2] = 0.0;
-    jacobian[1][5][3] = t81 * t81 + t64 * t64 + t83 * t83;
-    jacobian[1][5][4] = t81 * t149 - t64 * t62 + t83 * t120;
-    jacobian[1][5][5] = t81 * t151 + c_a2_q1 * t64 + t83 * t124;
+    jacobian[1][5][3] = 1.0;
+    jacobian[1][5][4] = 0.0;
+    jacobian[1][5][5] = s_roll;
     jacobian[1][5][6] = 0.0;
     jacobian[1][5][7] = 0.0;
     jacobian[1][5][8] = 0.0;
-    jacobian[1][5][9] = t81 * t154 + t83 * t127;
-    jacobian[1][5][10] = t64;
-    jacobian[1][5][11] = t64;
-    bias[0][0] = (((p.a1_mount_x * t213 + p.a1_mount_z * t217
-                    - ((-t218 * t1 - p.a1_mount_y * t0 * t8) - (t219 * t0 + p.a1_mount_y * t3 * t4)))
-                + p.a1_q2_origin_z * t217)
-            + p.a1_q3_origin_x * t228)
-        + p.a1_tool_position_x * (((c_a1_q3 * t228 - t229) - (t229 + a1_q3_dot * t94 * t49))
-                - ((t230 - a1_q3_dot * t93 * t52)
-                        + (t230
-                                + s_a1_q3 * (((t231 - t44 * t92) + (t231 + s_a1_q2 * t225))
-                                        + ((c_a1_q2 * t217 - t232) - (t232 + t42 * t39))))));
-    bias[0][1] = (((p.a1_mount_x * t237
-                    + (-(t218 * t0 - p.a1_mount_y * t1 * t8) - (p.a1_mount_y * t2 * t4 - t219 * t1))
-                    + p.a1_mount_z * t239)
-                + p.a1_q2_origin_z * t239)
-            + p.a1_q3_origin_x * t246)
-        + p.a1_tool_position_x * (((c_a1_q3 * t246 - t247) - (t247 + a1_q3_dot * t112 * t49))
-                - ((t248 - a1_q3_dot * t111 * t52)
-                        + (t248
-                                + s_a1_q3 * (((t249 - t44 * t110) + (t249 + s_a1_q2 * t243))
-                                        + ((c_a1_q2 * t239 - t250) - (t250 + t42 * t40))))));
-    bias[0][2] = (((-roll_dot * p.a1_mount_y * t8
-                    + (-(p.a1_mount_z * t17 * t4 - p.a1_mount_z * t8 * t21)
-                            - (p.a1_mount_z * t11 * t14 - p.a1_mount_z * t21 * t8))
-                    - ((-p.a1_mount_x * t14 * t8 - p.a1_mount_x * t11 * t21)
-                            - (p.a1_mount_x * t24 * t4 + p.a1_mount_x * t8 * t14)))
-                + (-(p.a1_q2_origin_z * t17 * t4 - p.a1_q2_origin_z * t8 * t21)
-                        - (p.a1_q2_origin_z * t11 * t14 - p.a1_q2_origin_z * t21 * t8)))
-            + p.a1_q3_origin_x * t255)
-        + p.a1_tool_position_x * (((c_a1_q3 * t255 - t256) - (t256 + t46 * a1_q3_dot * t49))
-                - ((t257
-                            + s_a1_q3 * (((t258 + s_a1_q2 * t252) + (t258 - t44 * t41))
-                                    + (-(c_a1_q2 * t17 * t4 - c_a1_q2 * t8 * t21 - t131 * t44)
-                                            - (c_a1_q2 * t11 * t14 - c_a1_q2 * t21 * t8
-                                                    - t130 * t44)
-                                            - (t254 * t42 - c_pitch * t44 * t8 - c_roll * t44 * t21))))
-                        + (t257 - t47 * a1_q3_dot * t52)));
-    bias[0][3] = (t97 * t259
-            + w_a1_q3_x * ((c_a1_q3 * t171 - t94 * t52) - (t93 * t49 + s_a1_q3 * t172)))
-        + (t99 * t136
-                + w_a1_q3_y * (-(t0 * t33 - s_yaw * c_a1_q1 * t8 - t34 * t6)
-                        - (s_a1_q1 * t166 + t28 * t32)))
-        + (t96 * t144 + w_a1_q3_z * ((t94 * t49 + s_a1_q3 * t171) + (c_a1_q3 * t172 - t93 * t52)));
-    bias[0][4] = (t115 * t259
-            + w_a1_q3_x * ((c_a1_q3 * t180 - t112 * t52) - (t111 * t49 + s_a1_q3 * t181)))
-        + (t117 * t136
-                + w_a1_q3_y * ((-t1 * t33 - c_yaw * c_a1_q1 * t8 - t34 * t5)
-                        - (s_a1_q1 * t175 + t30 * t32)))
-        + (t114 * t144
-                + w_a1_q3_z * ((t112 * t49 + s_a1_q3 * t180) + (c_a1_q3 * t181 - t111 * t52)));
-    bias[0][5] = (t55 * t259
-            + w_a1_q3_x * ((c_a1_q3 * t183 - t46 * t52) - (s_a1_q3 * t184 + t47 * t49)))
-        + (w_a1_q3_y * ((t14 * t35 + t22 * t32 - s_pitch * s_a1_q1 * t8)
-                    + (c_a1_q1 * t4 - s_roll * t34))
-                + t38 * t136)
-        + (t57 * t144 + w_a1_q3_z * ((s_a1_q3 * t183 + t46 * t49) + (c_a1_q3 * t184 - t47 * t52)));
-    bias[1][0] = (((p.a2_mount_x * t213 + p.a2_mount_z * t217
-                    - ((-t285 * t1 - p.a2_mount_y * t0 * t8) - (t286 * t0 + p.a2_mount_y * t3 * t4)))
-                + p.a2_q2_origin_z * t217)
-            + p.a2_q3_origin_x * t293)
-        + p.a2_tool_position_x * (((c_a2_q3 * t293 - t294) - (t294 + a2_q3_dot * t87 * t75))
-                - ((t295 - a2_q3_dot * t86 * t78)
-                        + (t295
-                                + s_a2_q3 * (((t296 - t70 * t85) + (t296 + s_a2_q2 * t290))
-                                        + ((c_a2_q2 * t217 - t297) - (t297 + t68 * t65))))));
-    bias[1][1] = (((p.a2_mount_x * t237
-                    + (-(t285 * t0 - p.a2_mount_y * t1 * t8) - (p.a2_mount_y * t2 * t4 - t286 * t1))
-                    + p.a2_mount_z * t239)
-                + p.a2_q2_origin_z * t239)
-            + p.a2_q3_origin_x * t302)
-        + p.a2_tool_position_x * (((c_a2_q3 * t302 - t303) - (t303 + a2_q3_dot * t104 * t75))
-                - ((t304 - a2_q3_dot * t103 * t78)
-                        + (t304
-                                + s_a2_q3 * (((t305 - t70 * t102) + (t305 + s_a2_q2 * t299))
-                                        + ((c_a2_q2 * t239 - t306) - (t306 + t68 * t66))))));
-    bias[1][2] = (((-roll_dot * p.a2_mount_y * t8
-                    + (-(p.a2_mount_z * t17 * t4 - p.a2_mount_z * t8 * t21)
-                            - (p.a2_mount_z * t11 * t14 - p.a2_mount_z * t21 * t8))
-                    - ((-p.a2_mount_x * t14 * t8 - p.a2_mount_x * t11 * t21)
-                            - (p.a2_mount_x * t24 * t4 + p.a2_mount_x * t8 * t14)))
-                + (-(p.a2_q2_origin_z * t17 * t4 - p.a2_q2_origin_z * t8 * t21)
-                        - (p.a2_q2_origin_z * t11 * t14 - p.a2_q2_origin_z * t21 * t8)))
-            + p.a2_q3_origin_x * t311)
-        + p.a2_tool_position_x * (((c_a2_q3 * t311 - t312) - (t312 + t72 * a2_q3_dot * t75))
-                - ((t313
-                            + s_a2_q3 * (((t314 + s_a2_q2 * t308) + (t314 - t70 * t67))
-                                    + (-(c_a2_q2 * t17 * t4 - c_a2_q2 * t8 * t21 - t131 * t70)
-                                            - (c_a2_q2 * t11 * t14 - c_a2_q2 * t21 * t8
-                                                    - t130 * t70)
-                                            - (t310 * t68 - c_pitch * t70 * t8 - c_roll * t70 * t21))))
-                        + (t313 - t73 * a2_q3_dot * t78)));
-    bias[1][3] = (t90 * t315
-            + w_a2_q3_x * ((c_a2_q3 * t262 - t87 * t78) - (t86 * t75 + s_a2_q3 * t263)))
-        + (t98 * t135
-                + w_a2_q3_y * (-(t0 * t59 - s_yaw * c_a2_q1 * t8 - t60 * t6)
-                        - (s_a2_q1 * t166 + t28 * t58)))
-        + (t89 * t140 + w_a2_q3_z * ((t87 * t75 + s_a2_q3 * t262) + (c_a2_q3 * t263 - t86 * t78)));
-    bias[1][4] = (t107 * t315
-            + w_a2_q3_x * ((c_a2_q3 * t265 - t104 * t78) - (t103 * t75 + s_a2_q3 * t266)))
-        + (t116 * t135
-                + w_a2_q3_y * ((-t1 * t59 - c_yaw * c_a2_q1 * t8 - t60 * t5)
-                        - (s_a2_q1 * t175 + t30 * t58)))
-        + (t106 * t140
-                + w_a2_q3_z * ((t104 * t75 + s_a2_q3 * t265) + (c_a2_q3 * t266 - t103 * t78)));
-    bias[1][5] = (t81 * t315
-            + w_a2_q3_x * ((c_a2_q3 * t268 - t72 * t78) - (s_a2_q3 * t269 + t73 * t75)))
-        + (w_a2_q3_y * ((t14 * t61 + t22 * t58 - s_pitch * s_a2_q1 * t8)
-                    + (c_a2_q1 * t4 - s_roll * t60))
-                + t64 * t135)
-        + (t83 * t140 + w_a2_q3_z * ((s_a2_q3 * t268 + t72 * t75) + (c_a2_q3 * t269 - t73 * t78)));
+    jacobian[1][5][9] = t15;
+    jacobian[1][5][10] = t38;
+    jacobian[1][5][11] = t38;
+    bias[0][0] = ((((t16 * t105 - t83 * t100) + (t102 * t108 - t103 * t107))
+                + ((t27 * t114 - t115 * t24) + (t111 * t118 - t112 * t117)))
+            + ((t123 * t30 - t124 * t74) + (t120 * t127 - t121 * t126)))
+        + ((t132 * t162 - t133 * t164) + (t129 * t170 - t130 * t169));
+    bias[0][1] = ((((t82 * t100 - t16 * t104) + (t103 * t106 - t101 * t108))
+                + ((t115 * t23 - t27 * t113) + (t112 * t116 - t110 * t118)))
+            + ((t124 * t58 - t122 * t30) + (t121 * t125 - t119 * t127)))
+        + ((t133 * t163 - t131 * t162) + (t130 * t168 - t128 * t170));
+    bias[0][2] = ((((t83 * t104 - t82 * t105) + (t101 * t107 - t102 * t106))
+                + ((t113 * t24 - t114 * t23) + (t110 * t117 - t111 * t116)))
+            + ((t122 * t74 - t123 * t58) + (t119 * t126 - t120 * t125)))
+        + ((t131 * t164 - t132 * t163) + (t128 * t169 - t129 * t168));
+    bias[0][3] = t131;
+    bias[0][4] = t132;
+    bias[0][5] = t133;
+    bias[1][0] = ((((t33 * t105 - t91 * t100) + (t102 * t136 - t103 * t135))
+                + ((t44 * t142 - t143 * t41) + (t139 * t146 - t140 * t145)))
+            + ((t151 * t47 - t152 * t69) + (t148 * t155 - t149 * t154)))
+        + ((t160 * t183 - t161 * t185) + (t157 * t191 - t158 * t190));
+    bias[1][1] = ((((t90 * t100 - t33 * t104) + (t103 * t134 - t101 * t136))
+                + ((t143 * t40 - t44 * t141) + (t140 * t144 - t138 * t146)))
+            + ((t152 * t53 - t150 * t47) + (t149 * t153 - t147 * t155)))
+        + ((t161 * t184 - t159 * t183) + (t158 * t189 - t156 * t191));
+    bias[1][2] = ((((t91 * t104 - t90 * t105) + (t101 * t135 - t102 * t134))
+                + ((t141 * t41 - t142 * t40) + (t138 * t145 - t139 * t144)))
+            + ((t150 * t69 - t151 * t53) + (t147 * t154 - t148 * t153)))
+        + ((t159 * t185 - t160 * t184) + (t156 * t190 - t157 * t189));
+    bias[1][3] = t159;
+    bias[1][4] = t160;
+    bias[1][5] = t161;
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -1843,590 +1204,321 @@ pub fn center_of_mass(
     let a2_q2_dot = qd[10];
     let a2_q3_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = yaw_dot * c_yaw;
-    let t1 = yaw_dot * s_yaw;
-    let t2 = c_yaw * roll_dot;
-    let t3 = s_yaw * roll_dot;
+    let t0 = c_yaw * roll_dot;
+    let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
-    let t4 = roll_dot * c_roll;
-    let t5 = c_yaw * c_roll;
-    let t6 = s_yaw * c_roll;
-    let t7 = yaw_dot * c_roll;
-    let t8 = roll_dot * s_roll;
-    let t9 = c_yaw * s_roll;
-    let t10 = s_yaw * s_roll;
-    let t11 = c_roll * pitch_dot;
-    let t12 = c_yaw * pitch_dot;
-    let t13 = s_yaw * pitch_dot;
+    let t2 = c_yaw * c_roll;
+    let t3 = s_yaw * c_roll;
+    let t4 = c_yaw * s_roll;
+    let t5 = s_yaw * s_roll;
+    let t6 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t14 = pitch_dot * c_pitch;
-    let t15 = c_roll * c_pitch;
-    let t16 = s_roll * c_pitch;
-    let t17 = roll_dot * c_pitch;
-    let t18 = yaw_dot * c_pitch;
-    let t19 = c_yaw * c_pitch;
-    let t20 = s_yaw * c_pitch;
-    let t21 = pitch_dot * s_pitch;
-    let t22 = c_roll * s_pitch;
-    let t23 = s_roll * s_pitch;
-    let t24 = roll_dot * s_pitch;
-    let t25 = yaw_dot * s_pitch;
-    let t26 = c_yaw * s_pitch;
-    let t27 = s_yaw * s_pitch;
-    let t28 = t19 - s_yaw * t23;
-    let t29 = t26 + s_yaw * t16;
-    let t30 = t20 + c_yaw * t23;
-    let t31 = t27 - c_yaw * t16;
-    let t32 = z + (s_roll * p.a1_mount_y + p.a1_mount_z * t15 - p.a1_mount_x * t22);
+    let t7 = c_roll * c_pitch;
+    let t8 = c_roll * s_pitch;
+    let t9 = c_yaw * c_pitch - s_pitch * t5;
+    let t10 = c_yaw * s_pitch + c_pitch * t5;
+    let t11 = s_yaw * c_pitch + s_pitch * t4;
+    let t12 = s_yaw * s_pitch - c_pitch * t4;
+    let t13 = s_roll * p.a1_mount_y + p.a1_mount_z * t7 - p.a1_mount_x * t8;
+    let t14 = z + t13;
+    let t15 = t10 * a1_q1_dot;
+    let t16 = t12 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t33 = a1_q1_dot * c_a1_q1;
-    let t34 = a1_q1_dot * s_a1_q1;
-    let t35 = c_roll * s_a1_q1;
-    let t36 = s_roll * s_a1_q1 - c_a1_q1 * t22;
-    let t37 = s_a1_q1 * t22 + s_roll * c_a1_q1;
-    let t38 = t29 * a1_q2_dot;
-    let t39 = t31 * a1_q2_dot;
-    let t40 = t36 * a1_q2_dot;
+    let t17 = s_roll * s_a1_q1 - c_a1_q1 * t8;
+    let t18 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+    let t19 = t10 * p.a1_q1_com_z;
+    let t20 = t12 * p.a1_q1_com_z;
+    let t21 = t18 * a1_q2_dot;
+    let t22 = t10 * p.a1_q2_origin_z;
+    let t23 = t12 * p.a1_q2_origin_z;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t41 = a1_q2_dot * c_a1_q2;
-    let t42 = t37 * c_a1_q2;
-    let t43 = c_a1_q1 * c_a1_q2;
-    let t44 = a1_q2_dot * s_a1_q2;
-    let t45 = c_a1_q1 * s_a1_q2;
-    let t46 = t36 * c_a1_q2 - s_a1_q2 * t15;
-    let t47 = t36 * s_a1_q2 + c_a1_q2 * t15;
-    let t48 = t32 + p.a1_q2_origin_z * t15;
-    let t49 = p.a1_q2_mass * p.a1_q2_com_x;
-    let t50 = a1_q3_dot * a1_q3_dot;
+    let t24 = t17 * c_a1_q2 - s_a1_q2 * t7;
+    let t25 = p.a1_q2_origin_z * t7;
+    let t26 = t14 + t25;
+    let t27 = t24 * p.a1_q2_com_x;
+    let t28 = t18 * a1_q3_dot;
+    let t29 = t24 * p.a1_q3_origin_x;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t51 = a1_q3_dot * c_a1_q3;
-    let t52 = t46 * c_a1_q3;
-    let t53 = s_a1_q2 * s_a1_q3;
-    let t54 = a1_q3_dot * s_a1_q3;
-    let t55 = t47 * s_a1_q3;
-    let t56 = t46 * s_a1_q3;
-    let t57 = p.a1_q3_mass * p.a1_q3_com_x;
-    let t58 = z + (s_roll * p.a2_mount_y + p.a2_mount_z * t15 - p.a2_mount_x * t22);
+    let t30 = t26 + t29;
+    let t31 = p.a1_q2_mass + p.a1_q3_mass;
+    let t32 = (t24 * c_a1_q3 - (t17 * s_a1_q2 + c_a1_q2 * t7) * s_a1_q3) * p.a1_q3_com_x;
+    let t33 = s_roll * p.a2_mount_y + p.a2_mount_z * t7 - p.a2_mount_x * t8;
+    let t34 = z + t33;
+    let t35 = t10 * a2_q1_dot;
+    let t36 = t12 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t59 = a2_q1_dot * c_a2_q1;
-    let t60 = a2_q1_dot * s_a2_q1;
-    let t61 = c_roll * s_a2_q1;
-    let t62 = s_roll * s_a2_q1 - c_a2_q1 * t22;
-    let t63 = s_a2_q1 * t22 + s_roll * c_a2_q1;
-    let t64 = t29 * a2_q2_dot;
-    let t65 = t31 * a2_q2_dot;
-    let t66 = t62 * a2_q2_dot;
+    let t37 = s_roll * s_a2_q1 - c_a2_q1 * t8;
+    let t38 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+    let t39 = t10 * p.a2_q1_com_z;
+    let t40 = t12 * p.a2_q1_com_z;
+    let t41 = t38 * a2_q2_dot;
+    let t42 = t10 * p.a2_q2_origin_z;
+    let t43 = t12 * p.a2_q2_origin_z;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t67 = a2_q2_dot * c_a2_q2;
-    let t68 = t63 * c_a2_q2;
-    let t69 = c_a2_q1 * c_a2_q2;
-    let t70 = a2_q2_dot * s_a2_q2;
-    let t71 = c_a2_q1 * s_a2_q2;
-    let t72 = t62 * c_a2_q2 - s_a2_q2 * t15;
-    let t73 = t62 * s_a2_q2 + c_a2_q2 * t15;
-    let t74 = t58 + p.a2_q2_origin_z * t15;
-    let t75 = p.a2_q2_mass * p.a2_q2_com_x;
-    let t76 = a2_q3_dot * a2_q3_dot;
+    let t44 = t37 * c_a2_q2 - s_a2_q2 * t7;
+    let t45 = p.a2_q2_origin_z * t7;
+    let t46 = t34 + t45;
+    let t47 = t44 * p.a2_q2_com_x;
+    let t48 = t38 * a2_q3_dot;
+    let t49 = t44 * p.a2_q3_origin_x;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t77 = a2_q3_dot * c_a2_q3;
-    let t78 = t72 * c_a2_q3;
-    let t79 = s_a2_q2 * s_a2_q3;
-    let t80 = a2_q3_dot * s_a2_q3;
-    let t81 = t73 * s_a2_q3;
-    let t82 = t72 * s_a2_q3;
-    let t83 = p.a2_q3_mass * p.a2_q3_com_x;
-    let t84 = t28 * c_a2_q1 - s_a2_q1 * t6;
-    let t85 = a2_q2_dot * t84;
-    let t86 = s_a2_q2 * t84 + t29 * c_a2_q2;
-    let t87 = s_a2_q3 * t86;
-    let t88 = c_a2_q2 * t84 - t29 * s_a2_q2;
-    let t89 = c_a2_q3 * t88;
-    let t90 = s_a2_q3 * t88;
-    let t91 = t28 * c_a1_q1 - s_a1_q1 * t6;
-    let t92 = a1_q2_dot * t91;
-    let t93 = s_a1_q2 * t91 + t29 * c_a1_q2;
-    let t94 = s_a1_q3 * t93;
-    let t95 = c_a1_q2 * t91 - t29 * s_a1_q2;
-    let t96 = c_a1_q3 * t95;
-    let t97 = s_a1_q3 * t95;
-    let t98 = -c_a2_q1 * t6 - t28 * s_a2_q1;
-    let t99 = c_a2_q2 * t98;
-    let t100 = -c_a1_q1 * t6 - t28 * s_a1_q1;
-    let t101 = c_a1_q2 * t100;
-    let t102 = s_a2_q1 * t5;
-    let t103 = t30 * c_a2_q1 + t102;
-    let t104 = a2_q2_dot * t103;
-    let t105 = s_a2_q2 * t103 + t31 * c_a2_q2;
-    let t106 = s_a2_q3 * t105;
-    let t107 = c_a2_q2 * t103 - t31 * s_a2_q2;
-    let t108 = c_a2_q3 * t107;
-    let t109 = s_a2_q3 * t107;
-    let t110 = s_a1_q1 * t5;
-    let t111 = t30 * c_a1_q1 + t110;
-    let t112 = a1_q2_dot * t111;
-    let t113 = s_a1_q2 * t111 + t31 * c_a1_q2;
-    let t114 = s_a1_q3 * t113;
-    let t115 = c_a1_q2 * t111 - t31 * s_a1_q2;
-    let t116 = c_a1_q3 * t115;
-    let t117 = s_a1_q3 * t115;
-    let t118 = c_a2_q1 * t5 - t30 * s_a2_q1;
-    let t119 = c_a2_q2 * t118;
-    let t120 = c_a1_q1 * t5 - t30 * s_a1_q1;
-    let t121 = c_a1_q2 * t120;
-    let t122 = s_pitch * t8;
-    let t123 = c_roll * t14;
-    let t124 = c_roll * t21;
-    let t125 = c_pitch * t8;
-    let t126 = yaw_dot * t23;
-    let t127 = s_a2_q1 * t7;
-    let t128 = yaw_dot * t16;
-    let t129 = s_a1_q1 * t7;
-    let t130 = t28 * p.a1_mount_x + t29 * p.a1_mount_z - p.a1_mount_y * t6;
-    let t131 = p.a1_mount_y * t5;
-    let t132 = x + t130;
-    let t133 = y + (t30 * p.a1_mount_x + t131 + t31 * p.a1_mount_z);
-    let t134 = t29 * p.a1_q2_origin_z;
-    let t135 = t132 + t134;
-    let t136 = t133 + t31 * p.a1_q2_origin_z;
-    let t137 = p.a1_q3_origin_x * t95;
-    let t138 = t28 * p.a2_mount_x + t29 * p.a2_mount_z - p.a2_mount_y * t6;
-    let t139 = p.a2_mount_y * t5;
-    let t140 = x + t138;
-    let t141 = y + (t30 * p.a2_mount_x + t139 + t31 * p.a2_mount_z);
-    let t142 = t29 * p.a2_q2_origin_z;
-    let t143 = t140 + t142;
-    let t144 = t141 + t31 * p.a2_q2_origin_z;
-    let t145 = p.a2_q3_origin_x * t88;
-    let t146 = c_pitch * t1;
-    let t147 = c_yaw * t21;
-    let t148 = (-t146 - t147) - (t0 * t23 + t4 * t27 + t14 * t10);
-    let t149 = c_yaw * t14;
-    let t150 = s_pitch * t1;
-    let t151 = (t149 - t150) + (t0 * t16 + t4 * t20 - t21 * t10);
-    let t152 = (c_a1_q1 * t148 - t28 * t34) - (t0 * t35 + t33 * t6 - s_yaw * s_a1_q1 * t8);
-    let t153 = c_pitch * t0;
-    let t154 = s_yaw * t21;
-    let t155 = (t153 - t154) + (t4 * t26 + t14 * t9 - t1 * t23);
-    let t156 = s_pitch * t0;
-    let t157 = s_yaw * t14;
-    let t158 = (t156 + t157) - (t4 * t19 - t1 * t16 - t21 * t9);
-    let t159 = (c_a1_q1 * t155 - t30 * t34) + (t33 * t5 - t1 * t35 - c_yaw * s_a1_q1 * t8);
-    let t160 = (s_a1_q1 * t4 + s_roll * t33)
-        - (c_roll * c_a1_q1 * t14 - s_pitch * c_a1_q1 * t8 - t22 * t34);
-    let t161 = -t30;
-    let t162 = -t31;
-    let t163 = -t131 + p.a1_mount_x * t161 + p.a1_mount_z * t162;
-    let t164 = t163 + p.a1_q2_origin_z * t162;
-    let t165 = -t110 + c_a1_q1 * t161;
-    let t166 = c_a1_q2 * t165 - s_a1_q2 * t162;
-    let t167 = s_yaw * t22;
-    let t168 = s_yaw * t15;
-    let t169 = -p.a1_mount_x * t167 + p.a1_mount_z * t168 + p.a1_mount_y * t10;
-    let t170 = t169 + p.a1_q2_origin_z * t168;
-    let t171 = -c_a1_q1 * t167 + s_a1_q1 * t10;
-    let t172 = c_a1_q2 * t171 - s_a1_q2 * t168;
-    let t173 = -t29;
-    let t174 = p.a1_mount_x * t173 + t28 * p.a1_mount_z;
-    let t175 = t174 + t28 * p.a1_q2_origin_z;
-    let t176 = t173 * t43 - t28 * s_a1_q2;
-    let t177 = -t93;
-    let t178 = t130 + t134;
-    let t179 = c_yaw * t22;
-    let t180 = c_yaw * t15;
-    let t181 = p.a1_mount_x * t179 - p.a1_mount_y * t9 - p.a1_mount_z * t180;
-    let t182 = t181 - p.a1_q2_origin_z * t180;
-    let t183 = c_a1_q1 * t179 - s_a1_q1 * t9;
-    let t184 = c_a1_q2 * t183 + s_a1_q2 * t180;
-    let t185 = p.a1_mount_x * t162 + t30 * p.a1_mount_z;
-    let t186 = t185 + t30 * p.a1_q2_origin_z;
-    let t187 = t162 * t43 - t30 * s_a1_q2;
-    let t188 = -t113;
-    let t189 = c_roll * p.a1_mount_y - p.a1_mount_z * t16 + p.a1_mount_x * t23;
-    let t190 = t189 - p.a1_q2_origin_z * t16;
-    let t191 = t35 + c_a1_q1 * t23;
-    let t192 = c_a1_q2 * t191 + s_a1_q2 * t16;
-    let t193 = -p.a1_mount_x * t15 - p.a1_mount_z * t22;
-    let t194 = t193 - p.a1_q2_origin_z * t22;
-    let t195 = c_a1_q1 * t15;
-    let t196 = -c_a1_q2 * t195 + s_a1_q2 * t22;
-    let t197 = -t47;
-    let t198 = t21 * t1;
-    let t199 = s_roll * t0;
-    let t200 = s_pitch * t4;
-    let t201 = s_yaw * t4;
-    let t202 = s_roll * t14;
-    let t203 = pitch_dot * t10;
-    let t204 = (-(t0 * t18 - t198) - (-t198 + t14 * t12))
-        - ((t156 * t4 + t199 * t14 - t126 * t1) + (t200 * t0 + t201 * t14 - s_yaw * t24 * t8)
-                + (t202 * t0 + t157 * t4 - t203 * t21));
-    let t205 = t14 * t1;
-    let t206 = c_pitch * t4;
-    let t207 = s_roll * t21;
-    let t208 = ((-t205 - t21 * t12) - (t205 + t0 * t25))
-        + ((t153 * t4 - t128 * t1 - t199 * t21) + (t206 * t0 - s_yaw * t17 * t8 - t201 * t21)
-                - (t207 * t0 + t154 * t4 + t203 * t14));
-    let t209 = p.a1_mount_y * t7;
-    let t210 = p.a1_mount_y * t8;
-    let t211 = p.a1_mount_x * t204 + p.a1_mount_z * t208
-        - ((-t209 * t1 - p.a1_mount_y * t0 * t8) - (t210 * t0 + p.a1_mount_y * t3 * t4));
-    let t212 = t211 + p.a1_q2_origin_z * t208;
-    let t213 = t148 * t34;
-    let t214 = c_roll * t0;
-    let t215 = c_roll * t33;
-    let t216 = s_a1_q1 * t8;
-    let t217 = s_yaw * t8;
-    let t218 = ((c_a1_q1 * t204 - t213) - (t213 + t28 * a1_q1_dot * t33))
-        - ((t214 * t33 - t129 * t1 - s_a1_q1 * t0 * t8)
-                + (t215 * t0 - s_yaw * t33 * t8 - a1_q1_dot * t6 * t34)
-                - (t216 * t0 + s_a1_q1 * t3 * t4 + t217 * t33));
-    let t219 = t152 * t44;
-    let t220 = t151 * t41;
-    let t221 = ((c_a1_q2 * t218 - t219) - (t219 + t41 * t92))
-        - ((t220 + s_a1_q2 * t208) + (t220 - t44 * t38));
-    let t222 = ((c_a1_q2 * t152 - t91 * t44) - (s_a1_q2 * t151 + t29 * t41)) * t54;
-    let t223 = ((t91 * t41 + s_a1_q2 * t152) + (c_a1_q2 * t151 - t29 * t44)) * t51;
-    let t224 = t152 * t41;
-    let t225 = t151 * t44;
-    let t226 = t21 * t0;
-    let t227 = c_yaw * t4;
-    let t228 = pitch_dot * t9;
-    let t229 = s_roll * t1;
-    let t230 = ((-t1 * t18 - t226) - (t226 + t14 * t13))
-        + ((t227 * t14 - t200 * t1 - c_yaw * t24 * t8) + (t149 * t4 - t202 * t1 - t228 * t21)
-                - (t126 * t0 + t150 * t4 + t229 * t14));
-    let t231 = t14 * t0;
-    let t232 = ((t231 - t1 * t25) + (t231 - t21 * t13))
-        - ((-t206 * t1 - c_yaw * t17 * t8 - t227 * t21) - (t128 * t0 + t146 * t4 - t229 * t21)
-                - (t147 * t4 + t228 * t14 - t207 * t1));
-    let t233 = p.a1_mount_x * t230
-        + (-(t209 * t0 - p.a1_mount_y * t1 * t8) - (p.a1_mount_y * t2 * t4 - t210 * t1))
-        + p.a1_mount_z * t232;
-    let t234 = t233 + p.a1_q2_origin_z * t232;
-    let t235 = t155 * t34;
-    let t236 = c_roll * t1;
-    let t237 = c_yaw * t8;
-    let t238 = ((c_a1_q1 * t230 - t235) - (t235 + t30 * a1_q1_dot * t33))
-        + ((-t215 * t1 - c_yaw * t33 * t8 - a1_q1_dot * t5 * t34)
-                - (t129 * t0 + t236 * t33 - s_a1_q1 * t1 * t8)
-                - (s_a1_q1 * t2 * t4 + t237 * t33 - t216 * t1));
-    let t239 = t159 * t44;
-    let t240 = t158 * t41;
-    let t241 = ((c_a1_q2 * t238 - t239) - (t239 + t41 * t112))
-        - ((t240 + s_a1_q2 * t232) + (t240 - t44 * t39));
-    let t242 = ((c_a1_q2 * t159 - t111 * t44) - (s_a1_q2 * t158 + t31 * t41)) * t54;
-    let t243 = ((t111 * t41 + s_a1_q2 * t159) + (c_a1_q2 * t158 - t31 * t44)) * t51;
-    let t244 = t159 * t41;
-    let t245 = t158 * t44;
-    let t246 = -roll_dot * p.a1_mount_y * t8
-        + (-(p.a1_mount_z * t17 * t4 - p.a1_mount_z * t8 * t21)
-                - (p.a1_mount_z * t11 * t14 - p.a1_mount_z * t21 * t8))
-        - ((-p.a1_mount_x * t14 * t8 - p.a1_mount_x * t11 * t21)
-                - (p.a1_mount_x * t24 * t4 + p.a1_mount_x * t8 * t14));
-    let t247 = t246
-        + (-(p.a1_q2_origin_z * t17 * t4 - p.a1_q2_origin_z * t8 * t21)
-                - (p.a1_q2_origin_z * t11 * t14 - p.a1_q2_origin_z * t21 * t8));
-    let t248 = t4 * t33;
-    let t249 = ((t248 - roll_dot * s_a1_q1 * t8) + (t248 - s_roll * a1_q1_dot * t34))
-        - ((-c_a1_q1 * t14 * t8 - c_a1_q1 * t11 * t21 - t123 * t34)
-                - (c_a1_q1 * t24 * t4 + c_a1_q1 * t8 * t14 - t122 * t34)
-                - (c_roll * t34 * t14 + a1_q1_dot * t22 * t33 - s_pitch * t34 * t8));
-    let t250 = t160 * t44;
-    let t251 = a1_q2_dot * t15;
-    let t252 = ((c_a1_q2 * t249 - t250) - (t250 + t41 * t40))
-        - ((-c_pitch * t41 * t8 - c_roll * t41 * t21 - t251 * t44)
-                - (s_a1_q2 * t17 * t4 + t125 * t41 - s_a1_q2 * t8 * t21)
-                - (s_a1_q2 * t11 * t14 + t124 * t41 - s_a1_q2 * t21 * t8));
-    let t253 = ((c_a1_q2 * t160 - t36 * t44)
-            - (t15 * t41 - c_pitch * s_a1_q2 * t8 - c_roll * s_a1_q2 * t21)) * t54;
-    let t254 = ((s_a1_q2 * t160 + t36 * t41)
-            + (-c_pitch * c_a1_q2 * t8 - c_roll * c_a1_q2 * t21 - t15 * t44)) * t51;
-    let t255 = t160 * t41;
-    let t256 = (c_a2_q1 * t148 - t28 * t60) - (t0 * t61 + t59 * t6 - s_yaw * s_a2_q1 * t8);
-    let t257 = (c_a2_q1 * t155 - t30 * t60) + (t59 * t5 - t1 * t61 - c_yaw * s_a2_q1 * t8);
-    let t258 = (s_a2_q1 * t4 + s_roll * t59)
-        - (c_roll * c_a2_q1 * t14 - s_pitch * c_a2_q1 * t8 - t22 * t60);
-    let t259 = -t139 + p.a2_mount_x * t161 + p.a2_mount_z * t162;
-    let t260 = t259 + p.a2_q2_origin_z * t162;
-    let t261 = -t102 + c_a2_q1 * t161;
-    let t262 = c_a2_q2 * t261 - s_a2_q2 * t162;
-    let t263 = -p.a2_mount_x * t167 + p.a2_mount_z * t168 + p.a2_mount_y * t10;
-    let t264 = t263 + p.a2_q2_origin_z * t168;
-    let t265 = -c_a2_q1 * t167 + s_a2_q1 * t10;
-    let t266 = c_a2_q2 * t265 - s_a2_q2 * t168;
-    let t267 = p.a2_mount_x * t173 + t28 * p.a2_mount_z;
-    let t268 = t267 + t28 * p.a2_q2_origin_z;
-    let t269 = t173 * t69 - t28 * s_a2_q2;
-    let t270 = -t86;
-    let t271 = t138 + t142;
-    let t272 = p.a2_mount_x * t179 - p.a2_mount_y * t9 - p.a2_mount_z * t180;
-    let t273 = t272 - p.a2_q2_origin_z * t180;
-    let t274 = c_a2_q1 * t179 - s_a2_q1 * t9;
-    let t275 = c_a2_q2 * t274 + s_a2_q2 * t180;
-    let t276 = p.a2_mount_x * t162 + t30 * p.a2_mount_z;
-    let t277 = t276 + t30 * p.a2_q2_origin_z;
-    let t278 = t162 * t69 - t30 * s_a2_q2;
-    let t279 = -t105;
-    let t280 = c_roll * p.a2_mount_y - p.a2_mount_z * t16 + p.a2_mount_x * t23;
-    let t281 = t280 - p.a2_q2_origin_z * t16;
-    let t282 = t61 + c_a2_q1 * t23;
-    let t283 = c_a2_q2 * t282 + s_a2_q2 * t16;
-    let t284 = -p.a2_mount_x * t15 - p.a2_mount_z * t22;
-    let t285 = t284 - p.a2_q2_origin_z * t22;
-    let t286 = c_a2_q1 * t15;
-    let t287 = -c_a2_q2 * t286 + s_a2_q2 * t22;
-    let t288 = -t73;
-    let t289 = p.a2_mount_y * t7;
-    let t290 = p.a2_mount_y * t8;
-    let t291 = p.a2_mount_x * t204 + p.a2_mount_z * t208
-        - ((-t289 * t1 - p.a2_mount_y * t0 * t8) - (t290 * t0 + p.a2_mount_y * t3 * t4));
-    let t292 = t291 + p.a2_q2_origin_z * t208;
-    let t293 = t148 * t60;
-    let t294 = c_roll * t59;
-    let t295 = s_a2_q1 * t8;
-    let t296 = ((c_a2_q1 * t204 - t293) - (t293 + t28 * a2_q1_dot * t59))
-        - ((t214 * t59 - t127 * t1 - s_a2_q1 * t0 * t8)
-                + (t294 * t0 - s_yaw * t59 * t8 - a2_q1_dot * t6 * t60)
-                - (t295 * t0 + s_a2_q1 * t3 * t4 + t217 * t59));
-    let t297 = t256 * t70;
-    let t298 = t151 * t67;
-    let t299 = ((c_a2_q2 * t296 - t297) - (t297 + t67 * t85))
-        - ((t298 + s_a2_q2 * t208) + (t298 - t70 * t64));
-    let t300 = ((c_a2_q2 * t256 - t84 * t70) - (s_a2_q2 * t151 + t29 * t67)) * t80;
-    let t301 = ((t84 * t67 + s_a2_q2 * t256) + (c_a2_q2 * t151 - t29 * t70)) * t77;
-    let t302 = t256 * t67;
-    let t303 = t151 * t70;
-    let t304 = p.a2_mount_x * t230
-        + (-(t289 * t0 - p.a2_mount_y * t1 * t8) - (p.a2_mount_y * t2 * t4 - t290 * t1))
-        + p.a2_mount_z * t232;
-    let t305 = t304 + p.a2_q2_origin_z * t232;
-    let t306 = t155 * t60;
-    let t307 = ((c_a2_q1 * t230 - t306) - (t306 + t30 * a2_q1_dot * t59))
-        + ((-t294 * t1 - c_yaw * t59 * t8 - a2_q1_dot * t5 * t60)
-                - (t127 * t0 + t236 * t59 - s_a2_q1 * t1 * t8)
-                - (s_a2_q1 * t2 * t4 + t237 * t59 - t295 * t1));
-    let t308 = t257 * t70;
-    let t309 = t158 * t67;
-    let t310 = ((c_a2_q2 * t307 - t308) - (t308 + t67 * t104))
-        - ((t309 + s_a2_q2 * t232) + (t309 - t70 * t65));
-    let t311 = ((c_a2_q2 * t257 - t103 * t70) - (s_a2_q2 * t158 + t31 * t67)) * t80;
-    let t312 = ((t103 * t67 + s_a2_q2 * t257) + (c_a2_q2 * t158 - t31 * t70)) * t77;
-    let t313 = t257 * t67;
-    let t314 = t158 * t70;
-    let t315 = -roll_dot * p.a2_mount_y * t8
-        + (-(p.a2_mount_z * t17 * t4 - p.a2_mount_z * t8 * t21)
-                - (p.a2_mount_z * t11 * t14 - p.a2_mount_z * t21 * t8))
-        - ((-p.a2_mount_x * t14 * t8 - p.a2_mount_x * t11 * t21)
-                - (p.a2_mount_x * t24 * t4 + p.a2_mount_x * t8 * t14));
-    let t316 = t315
-        + (-(p.a2_q2_origin_z * t17 * t4 - p.a2_q2_origin_z * t8 * t21)
-                - (p.a2_q2_origin_z * t11 * t14 - p.a2_q2_origin_z * t21 * t8));
-    let t317 = t4 * t59;
-    let t318 = ((t317 - roll_dot * s_a2_q1 * t8) + (t317 - s_roll * a2_q1_dot * t60))
-        - ((-c_a2_q1 * t14 * t8 - c_a2_q1 * t11 * t21 - t123 * t60)
-                - (c_a2_q1 * t24 * t4 + c_a2_q1 * t8 * t14 - t122 * t60)
-                - (c_roll * t60 * t14 + a2_q1_dot * t22 * t59 - s_pitch * t60 * t8));
-    let t319 = t258 * t70;
-    let t320 = a2_q2_dot * t15;
-    let t321 = ((c_a2_q2 * t318 - t319) - (t319 + t67 * t66))
-        - ((-c_pitch * t67 * t8 - c_roll * t67 * t21 - t320 * t70)
-                - (s_a2_q2 * t17 * t4 + t125 * t67 - s_a2_q2 * t8 * t21)
-                - (s_a2_q2 * t11 * t14 + t124 * t67 - s_a2_q2 * t21 * t8));
-    let t322 = ((c_a2_q2 * t258 - t62 * t70)
-            - (t15 * t67 - c_pitch * s_a2_q2 * t8 - c_roll * s_a2_q2 * t21)) * t80;
-    let t323 = ((s_a2_q2 * t258 + t62 * t67)
-            + (-c_pitch * c_a2_q2 * t8 - c_roll * c_a2_q2 * t21 - t15 * t70)) * t77;
-    let t324 = t258 * t67;
-    let t325 = t29 * p.a1_q1_com_z;
-    let t326 = p.a1_q2_com_x * t95;
-    let t327 = p.a1_q3_com_x * (t96 - t94);
-    let t328 = t29 * p.a2_q1_com_z;
-    let t329 = p.a2_q2_com_x * t88;
-    let t330 = p.a2_q3_com_x * (t89 - t87);
-    let t331 = p.platform_mass + p.a1_q1_mass + p.a1_q2_mass + p.a1_q3_mass + p.a2_q1_mass
-        + p.a2_q2_mass + p.a2_q3_mass;
-    com[0] = (x * p.platform_mass + p.a1_q1_mass * (t132 + t325) + p.a1_q2_mass * (t135 + t326)
-            + p.a1_q3_mass * ((t135 + t137) + t327) + p.a2_q1_mass * (t140 + t328)
-            + p.a2_q2_mass * (t143 + t329) + p.a2_q3_mass * ((t143 + t145) + t330)) / t331;
-    com[1] = (y * p.platform_mass + p.a1_q1_mass * (t133 + t31 * p.a1_q1_com_z)
-            + p.a1_q2_mass * (t136 + p.a1_q2_com_x * t115)
-            + p.a1_q3_mass * ((t136 + p.a1_q3_origin_x * t115) + p.a1_q3_com_x * (t116 - t114))
-            + p.a2_q1_mass * (t141 + t31 * p.a2_q1_com_z)
-            + p.a2_q2_mass * (t144 + p.a2_q2_com_x * t107)
-            + p.a2_q3_mass * ((t144 + p.a2_q3_origin_x * t107) + p.a2_q3_com_x * (t108 - t106))) / t331;
-    com[2] = (z * p.platform_mass + p.a1_q1_mass * (t32 + p.a1_q1_com_z * t15)
-            + p.a1_q2_mass * (t48 + t46 * p.a1_q2_com_x)
-            + p.a1_q3_mass * ((t48 + t46 * p.a1_q3_origin_x) + (t52 - t55) * p.a1_q3_com_x)
-            + p.a2_q1_mass * (t58 + p.a2_q1_com_z * t15)
-            + p.a2_q2_mass * (t74 + t72 * p.a2_q2_com_x)
-            + p.a2_q3_mass * ((t74 + t72 * p.a2_q3_origin_x) + (t78 - t81) * p.a2_q3_com_x)) / t331;
+    let t50 = t46 + t49;
+    let t51 = p.a2_q2_mass + p.a2_q3_mass;
+    let t52 = (t44 * c_a2_q3 - (t37 * s_a2_q2 + c_a2_q2 * t7) * s_a2_q3) * p.a2_q3_com_x;
+    let t53 = t9 * c_a2_q1 - s_a2_q1 * t3;
+    let t54 = c_a2_q2 * t53 - t10 * s_a2_q2;
+    let t55 = p.a2_q2_com_x * t54;
+    let t56 = p.a2_q3_origin_x * t54;
+    let t57 = p.a2_q3_com_x * (c_a2_q3 * t54 - s_a2_q3 * (s_a2_q2 * t53 + t10 * c_a2_q2));
+    let t58 = t9 * c_a1_q1 - s_a1_q1 * t3;
+    let t59 = c_a1_q2 * t58 - t10 * s_a1_q2;
+    let t60 = p.a1_q2_com_x * t59;
+    let t61 = p.a1_q3_origin_x * t59;
+    let t62 = p.a1_q3_com_x * (c_a1_q3 * t59 - s_a1_q3 * (s_a1_q2 * t58 + t10 * c_a1_q2));
+    let t63 = -c_a2_q1 * t3 - t9 * s_a2_q1;
+    let t64 = a2_q2_dot * t63;
+    let t65 = a2_q3_dot * t63;
+    let t66 = -c_a1_q1 * t3 - t9 * s_a1_q1;
+    let t67 = a1_q2_dot * t66;
+    let t68 = a1_q3_dot * t66;
+    let t69 = t11 * c_a2_q1 + s_a2_q1 * t2;
+    let t70 = c_a2_q2 * t69 - t12 * s_a2_q2;
+    let t71 = p.a2_q2_com_x * t70;
+    let t72 = p.a2_q3_origin_x * t70;
+    let t73 = p.a2_q3_com_x * (c_a2_q3 * t70 - s_a2_q3 * (s_a2_q2 * t69 + t12 * c_a2_q2));
+    let t74 = t11 * c_a1_q1 + s_a1_q1 * t2;
+    let t75 = c_a1_q2 * t74 - t12 * s_a1_q2;
+    let t76 = p.a1_q2_com_x * t75;
+    let t77 = p.a1_q3_origin_x * t75;
+    let t78 = p.a1_q3_com_x * (c_a1_q3 * t75 - s_a1_q3 * (s_a1_q2 * t74 + t12 * c_a1_q2));
+    let t79 = c_a2_q1 * t2 - t11 * s_a2_q1;
+    let t80 = a2_q2_dot * t79;
+    let t81 = a2_q3_dot * t79;
+    let t82 = c_a1_q1 * t2 - t11 * s_a1_q1;
+    let t83 = a1_q2_dot * t82;
+    let t84 = a1_q3_dot * t82;
+    let t85 = t51;
+    let t86 = t31;
+    let t87 = t9 * p.a1_mount_x + t10 * p.a1_mount_z - p.a1_mount_y * t3;
+    let t88 = t11 * p.a1_mount_x + p.a1_mount_y * t2 + t12 * p.a1_mount_z;
+    let t89 = x + t87;
+    let t90 = y + t88;
+    let t91 = t89 + t22;
+    let t92 = t90 + t23;
+    let t93 = t91 + t61;
+    let t94 = t92 + t77;
+    let t95 = t9 * p.a2_mount_x + t10 * p.a2_mount_z - p.a2_mount_y * t3;
+    let t96 = t11 * p.a2_mount_x + p.a2_mount_y * t2 + t12 * p.a2_mount_z;
+    let t97 = x + t95;
+    let t98 = y + t96;
+    let t99 = t97 + t42;
+    let t100 = t98 + t43;
+    let t101 = t99 + t56;
+    let t102 = t100 + t72;
+    let t103 = pitch_dot * t2;
+    let t104 = pitch_dot * t3;
+    let t105 = t103 * t0 + t104 * t1;
+    let t106 = t0 - t104;
+    let t107 = t1 + t103;
+    let t108 = yaw_dot + t6;
+    let t109 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t103);
+    let t110 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t104);
+    let t111 = t13 * t107 - t88 * t108;
+    let t112 = t87 * t108 - t13 * t106;
+    let t113 = t88 * t106 - t87 * t107;
+    let t114 = (t13 * t110 - t88 * t105) + (t107 * t113 - t108 * t112);
+    let t115 = (t87 * t105 - t13 * t109) + (t108 * t111 - t106 * t113);
+    let t116 = (t88 * t109 - t87 * t110) + (t106 * t112 - t107 * t111);
+    let t117 = a1_q1_dot * t7;
+    let t118 = t106 + t15;
+    let t119 = t107 + t16;
+    let t120 = t108 + t117;
+    let t121 = t109 + (t107 * t117 - t108 * t16);
+    let t122 = t110 + (t108 * t15 - t106 * t117);
+    let t123 = t105 + (t106 * t16 - t107 * t15);
+    let t124 = t25 * t119 - t120 * t23;
+    let t125 = t120 * t22 - t25 * t118;
+    let t126 = t118 * t23 - t119 * t22;
+    let t127 = t114 + ((t25 * t122 - t123 * t23) + (t119 * t126 - t120 * t125));
+    let t128 = t115 + ((t123 * t22 - t25 * t121) + (t120 * t124 - t118 * t126));
+    let t129 = t116 + ((t121 * t23 - t122 * t22) + (t118 * t125 - t119 * t124));
+    let t130 = t118 + t67;
+    let t131 = t119 + t83;
+    let t132 = t120 + t21;
+    let t133 = t121 + (t119 * t21 - t120 * t83);
+    let t134 = t122 + (t120 * t67 - t118 * t21);
+    let t135 = t123 + (t118 * t83 - t119 * t67);
+    let t136 = t131 * t29 - t132 * t77;
+    let t137 = t132 * t61 - t130 * t29;
+    let t138 = t130 * t77 - t131 * t61;
+    let t139 = t130 + t68;
+    let t140 = t131 + t84;
+    let t141 = t132 + t28;
+    let t142 = t133 + (t131 * t28 - t132 * t84);
+    let t143 = t134 + (t132 * t68 - t130 * t28);
+    let t144 = t135 + (t130 * t84 - t131 * t68);
+    let t145 = t33 * t107 - t96 * t108;
+    let t146 = t95 * t108 - t33 * t106;
+    let t147 = t96 * t106 - t95 * t107;
+    let t148 = (t33 * t110 - t96 * t105) + (t107 * t147 - t108 * t146);
+    let t149 = (t95 * t105 - t33 * t109) + (t108 * t145 - t106 * t147);
+    let t150 = (t96 * t109 - t95 * t110) + (t106 * t146 - t107 * t145);
+    let t151 = a2_q1_dot * t7;
+    let t152 = t106 + t35;
+    let t153 = t107 + t36;
+    let t154 = t108 + t151;
+    let t155 = t109 + (t107 * t151 - t108 * t36);
+    let t156 = t110 + (t108 * t35 - t106 * t151);
+    let t157 = t105 + (t106 * t36 - t107 * t35);
+    let t158 = t45 * t153 - t154 * t43;
+    let t159 = t154 * t42 - t45 * t152;
+    let t160 = t152 * t43 - t153 * t42;
+    let t161 = t148 + ((t45 * t156 - t157 * t43) + (t153 * t160 - t154 * t159));
+    let t162 = t149 + ((t157 * t42 - t45 * t155) + (t154 * t158 - t152 * t160));
+    let t163 = t150 + ((t155 * t43 - t156 * t42) + (t152 * t159 - t153 * t158));
+    let t164 = t152 + t64;
+    let t165 = t153 + t80;
+    let t166 = t154 + t41;
+    let t167 = t155 + (t153 * t41 - t154 * t80);
+    let t168 = t156 + (t154 * t64 - t152 * t41);
+    let t169 = t157 + (t152 * t80 - t153 * t64);
+    let t170 = t165 * t49 - t166 * t72;
+    let t171 = t166 * t56 - t164 * t49;
+    let t172 = t164 * t72 - t165 * t56;
+    let t173 = t164 + t65;
+    let t174 = t165 + t81;
+    let t175 = t166 + t48;
+    let t176 = t167 + (t165 * t48 - t166 * t81);
+    let t177 = t168 + (t166 * t65 - t164 * t48);
+    let t178 = t169 + (t164 * t81 - t165 * t65);
+    let t179 = p.a1_q1_com_z * t7;
+    let t180 = p.a1_q1_mass * (t89 + t19);
+    let t181 = p.a1_q1_mass * (t90 + t20);
+    let t182 = p.a1_q1_mass * (t14 + t179);
+    let t183 = t119 * t179 - t120 * t20;
+    let t184 = t120 * t19 - t118 * t179;
+    let t185 = t118 * t20 - t119 * t19;
+    let t186 = t131 * t27 - t132 * t76;
+    let t187 = t132 * t60 - t130 * t27;
+    let t188 = t130 * t76 - t131 * t60;
+    let t189 = p.a1_q3_mass * (t93 + t62);
+    let t190 = p.a1_q2_mass * (t91 + t60) + t189;
+    let t191 = p.a1_q3_mass * (t94 + t78);
+    let t192 = p.a1_q2_mass * (t92 + t76) + t191;
+    let t193 = p.a1_q3_mass * (t30 + t32);
+    let t194 = p.a1_q2_mass * (t26 + t27) + t193;
+    let t195 = t140 * t32 - t141 * t78;
+    let t196 = t141 * t62 - t139 * t32;
+    let t197 = t139 * t78 - t140 * t62;
+    let t198 = p.a2_q1_com_z * t7;
+    let t199 = p.a2_q1_mass * (t97 + t39);
+    let t200 = p.a2_q1_mass * (t98 + t40);
+    let t201 = p.a2_q1_mass * (t34 + t198);
+    let t202 = t153 * t198 - t154 * t40;
+    let t203 = t154 * t39 - t152 * t198;
+    let t204 = t152 * t40 - t153 * t39;
+    let t205 = t165 * t47 - t166 * t71;
+    let t206 = t166 * t55 - t164 * t47;
+    let t207 = t164 * t71 - t165 * t55;
+    let t208 = p.a2_q3_mass * (t101 + t57);
+    let t209 = p.a2_q2_mass * (t99 + t55) + t208;
+    let t210 = p.a2_q3_mass * (t102 + t73);
+    let t211 = p.a2_q2_mass * (t100 + t71) + t210;
+    let t212 = p.a2_q3_mass * (t50 + t52);
+    let t213 = p.a2_q2_mass * (t46 + t47) + t212;
+    let t214 = t174 * t52 - t175 * t73;
+    let t215 = t175 * t57 - t173 * t52;
+    let t216 = t173 * t73 - t174 * t57;
+    let t217 = p.platform_mass + p.a1_q1_mass + p.a2_q1_mass + t31 + t51;
+    let t218 = x * p.platform_mass + t180 + t199 + t190 + t209;
+    let t219 = y * p.platform_mass + t181 + t200 + t192 + t211;
+    let t220 = z * p.platform_mass + t182 + t201 + t194 + t213;
+    let t221 = t218 - x * t217;
+    let t222 = t219 - y * t217;
+    let t223 = t220 - z * t217;
+    let t224 = p.a1_q1_mass + t31;
+    let t225 = (t180 + t190) - t89 * t224;
+    let t226 = (t181 + t192) - t90 * t224;
+    let t227 = (t182 + t194) - t14 * t224;
+    let t228 = (t190) - t86 * t91;
+    let t229 = (t192) - t86 * t92;
+    let t230 = (t194) - t26 * t86;
+    let t231 = t189 - p.a1_q3_mass * t93;
+    let t232 = t191 - p.a1_q3_mass * t94;
+    let t233 = t193 - t30 * p.a1_q3_mass;
+    let t234 = p.a2_q1_mass + t51;
+    let t235 = (t199 + t209) - t97 * t234;
+    let t236 = (t200 + t211) - t98 * t234;
+    let t237 = (t201 + t213) - t34 * t234;
+    let t238 = (t209) - t85 * t99;
+    let t239 = (t211) - t85 * t100;
+    let t240 = (t213) - t46 * t85;
+    let t241 = t208 - p.a2_q3_mass * t101;
+    let t242 = t210 - p.a2_q3_mass * t102;
+    let t243 = t212 - t50 * p.a2_q3_mass;
+    com[0] = t218 / t217;
+    com[1] = t219 / t217;
+    com[2] = t220 / t217;
     com_jacobian[0][0] = 1.0;
     com_jacobian[0][1] = 0.0;
     com_jacobian[0][2] = 0.0;
-    com_jacobian[0][3] = (p.a1_q1_mass * (t163 + p.a1_q1_com_z * t162)
-            + p.a1_q2_mass * (t164 + p.a1_q2_com_x * t166)
-            + p.a1_q3_mass * ((t164 + p.a1_q3_origin_x * t166)
-                    + p.a1_q3_com_x * (c_a1_q3 * t166 - s_a1_q3 * (s_a1_q2 * t165 + c_a1_q2 * t162)))
-            + p.a2_q1_mass * (t259 + p.a2_q1_com_z * t162)
-            + p.a2_q2_mass * (t260 + p.a2_q2_com_x * t262)
-            + p.a2_q3_mass * ((t260 + p.a2_q3_origin_x * t262)
-                    + p.a2_q3_com_x * (c_a2_q3 * t262 - s_a2_q3 * (s_a2_q2 * t261 + c_a2_q2 * t162)))) / t331;
-    com_jacobian[0][4] = (p.a1_q1_mass * (t169 + p.a1_q1_com_z * t168)
-            + p.a1_q2_mass * (t170 + p.a1_q2_com_x * t172)
-            + p.a1_q3_mass * ((t170 + p.a1_q3_origin_x * t172)
-                    + p.a1_q3_com_x * (c_a1_q3 * t172 - s_a1_q3 * (s_a1_q2 * t171 + c_a1_q2 * t168)))
-            + p.a2_q1_mass * (t263 + p.a2_q1_com_z * t168)
-            + p.a2_q2_mass * (t264 + p.a2_q2_com_x * t266)
-            + p.a2_q3_mass * ((t264 + p.a2_q3_origin_x * t266)
-                    + p.a2_q3_com_x * (c_a2_q3 * t266 - s_a2_q3 * (s_a2_q2 * t265 + c_a2_q2 * t168)))) / t331;
-    com_jacobian[0][5] = (p.a1_q1_mass * (t174 + t28 * p.a1_q1_com_z)
-            + p.a1_q2_mass * (t175 + p.a1_q2_com_x * t176)
-            + p.a1_q3_mass * ((t175 + p.a1_q3_origin_x * t176)
-                    + p.a1_q3_com_x * (c_a1_q3 * t176 - s_a1_q3 * (t173 * t45 + t28 * c_a1_q2)))
-            + p.a2_q1_mass * (t267 + t28 * p.a2_q1_com_z)
-            + p.a2_q2_mass * (t268 + p.a2_q2_com_x * t269)
-            + p.a2_q3_mass * ((t268 + p.a2_q3_origin_x * t269)
-                    + p.a2_q3_com_x * (c_a2_q3 * t269 - s_a2_q3 * (t173 * t71 + t28 * c_a2_q2)))) / t331;
-    com_jacobian[0][6] = (p.a1_q2_mass * p.a1_q2_com_x * t101
-            + p.a1_q3_mass * (p.a1_q3_origin_x * t101
-                    + p.a1_q3_com_x * (c_a1_q3 * t101 - t100 * t53))) / t331;
-    com_jacobian[0][7] = (t177 * t49
-            + p.a1_q3_mass * (p.a1_q3_origin_x * t177 + p.a1_q3_com_x * (-t97 + c_a1_q3 * t177))) / t331;
-    com_jacobian[0][8] = (-t97 - c_a1_q3 * t93) * t57 / t331;
-    com_jacobian[0][9] = (p.a2_q2_mass * p.a2_q2_com_x * t99
-            + p.a2_q3_mass * (p.a2_q3_origin_x * t99 + p.a2_q3_com_x * (c_a2_q3 * t99 - t98 * t79))) / t331;
-    com_jacobian[0][10] = (t270 * t75
-            + p.a2_q3_mass * (p.a2_q3_origin_x * t270 + p.a2_q3_com_x * (-t90 + c_a2_q3 * t270))) / t331;
-    com_jacobian[0][11] = (-t90 - c_a2_q3 * t86) * t83 / t331;
+    com_jacobian[0][3] = -t222 / t217;
+    com_jacobian[0][4] = s_yaw * t223 / t217;
+    com_jacobian[0][5] = (t223 * t2 - s_roll * t222) / t217;
+    com_jacobian[0][6] = (t12 * t227 - t226 * t7) / t217;
+    com_jacobian[0][7] = (t82 * t230 - t18 * t229) / t217;
+    com_jacobian[0][8] = (t82 * t233 - t18 * t232) / t217;
+    com_jacobian[0][9] = (t12 * t237 - t236 * t7) / t217;
+    com_jacobian[0][10] = (t79 * t240 - t38 * t239) / t217;
+    com_jacobian[0][11] = (t79 * t243 - t38 * t242) / t217;
     com_jacobian[1][0] = 0.0;
     com_jacobian[1][1] = 1.0;
     com_jacobian[1][2] = 0.0;
-    com_jacobian[1][3] = (p.a1_q1_mass * (t130 + t325) + p.a1_q2_mass * (t178 + t326)
-            + p.a1_q3_mass * ((t137 + t178) + t327) + p.a2_q1_mass * (t138 + t328)
-            + p.a2_q2_mass * (t271 + t329) + p.a2_q3_mass * ((t145 + t271) + t330)) / t331;
-    com_jacobian[1][4] = (p.a1_q1_mass * (t181 - p.a1_q1_com_z * t180)
-            + p.a1_q2_mass * (t182 + p.a1_q2_com_x * t184)
-            + p.a1_q3_mass * ((t182 + p.a1_q3_origin_x * t184)
-                    + p.a1_q3_com_x * (c_a1_q3 * t184 - s_a1_q3 * (s_a1_q2 * t183 - c_a1_q2 * t180)))
-            + p.a2_q1_mass * (t272 - p.a2_q1_com_z * t180)
-            + p.a2_q2_mass * (t273 + p.a2_q2_com_x * t275)
-            + p.a2_q3_mass * ((t273 + p.a2_q3_origin_x * t275)
-                    + p.a2_q3_com_x * (c_a2_q3 * t275 - s_a2_q3 * (s_a2_q2 * t274 - c_a2_q2 * t180)))) / t331;
-    com_jacobian[1][5] = (p.a1_q1_mass * (t185 + t30 * p.a1_q1_com_z)
-            + p.a1_q2_mass * (t186 + p.a1_q2_com_x * t187)
-            + p.a1_q3_mass * ((t186 + p.a1_q3_origin_x * t187)
-                    + p.a1_q3_com_x * (c_a1_q3 * t187 - s_a1_q3 * (t162 * t45 + t30 * c_a1_q2)))
-            + p.a2_q1_mass * (t276 + t30 * p.a2_q1_com_z)
-            + p.a2_q2_mass * (t277 + p.a2_q2_com_x * t278)
-            + p.a2_q3_mass * ((t277 + p.a2_q3_origin_x * t278)
-                    + p.a2_q3_com_x * (c_a2_q3 * t278 - s_a2_q3 * (t162 * t71 + t30 * c_a2_q2)))) / t331;
-    com_jacobian[1][6] = (p.a1_q2_mass * p.a1_q2_com_x * t121
-            + p.a1_q3_mass * (p.a1_q3_origin_x * t121
-                    + p.a1_q3_com_x * (c_a1_q3 * t121 - t120 * t53))) / t331;
-    com_jacobian[1][7] = (t188 * t49
-            + p.a1_q3_mass * (p.a1_q3_origin_x * t188 + p.a1_q3_com_x * (-t117 + c_a1_q3 * t188))) / t331;
-    com_jacobian[1][8] = (-t117 - c_a1_q3 * t113) * t57 / t331;
-    com_jacobian[1][9] = (p.a2_q2_mass * p.a2_q2_com_x * t119
-            + p.a2_q3_mass * (p.a2_q3_origin_x * t119
-                    + p.a2_q3_com_x * (c_a2_q3 * t119 - t118 * t79))) / t331;
-    com_jacobian[1][10] = (t279 * t75
-            + p.a2_q3_mass * (p.a2_q3_origin_x * t279 + p.a2_q3_com_x * (-t109 + c_a2_q3 * t279))) / t331;
-    com_jacobian[1][11] = (-t109 - c_a2_q3 * t105) * t83 / t331;
+    com_jacobian[1][3] = t221 / t217;
+    com_jacobian[1][4] = -c_yaw * t223 / t217;
+    com_jacobian[1][5] = (s_roll * t221 + t223 * t3) / t217;
+    com_jacobian[1][6] = (t225 * t7 - t10 * t227) / t217;
+    com_jacobian[1][7] = (t18 * t228 - t66 * t230) / t217;
+    com_jacobian[1][8] = (t18 * t231 - t66 * t233) / t217;
+    com_jacobian[1][9] = (t235 * t7 - t10 * t237) / t217;
+    com_jacobian[1][10] = (t38 * t238 - t63 * t240) / t217;
+    com_jacobian[1][11] = (t38 * t241 - t63 * t243) / t217;
     com_jacobian[2][0] = 0.0;
     com_jacobian[2][1] = 0.0;
     com_jacobian[2][2] = 1.0;
     com_jacobian[2][3] = 0.0;
-    com_jacobian[2][4] = (p.a1_q1_mass * (t189 - p.a1_q1_com_z * t16)
-            + p.a1_q2_mass * (t190 + p.a1_q2_com_x * t192)
-            + p.a1_q3_mass * ((t190 + p.a1_q3_origin_x * t192)
-                    + p.a1_q3_com_x * (c_a1_q3 * t192 - s_a1_q3 * (s_a1_q2 * t191 - c_a1_q2 * t16)))
-            + p.a2_q1_mass * (t280 - p.a2_q1_com_z * t16)
-            + p.a2_q2_mass * (t281 + p.a2_q2_com_x * t283)
-            + p.a2_q3_mass * ((t281 + p.a2_q3_origin_x * t283)
-                    + p.a2_q3_com_x * (c_a2_q3 * t283 - s_a2_q3 * (s_a2_q2 * t282 - c_a2_q2 * t16)))) / t331;
-    com_jacobian[2][5] = (p.a1_q1_mass * (t193 - p.a1_q1_com_z * t22)
-            + p.a1_q2_mass * (t194 + p.a1_q2_com_x * t196)
-            + p.a1_q3_mass * ((t194 + p.a1_q3_origin_x * t196)
-                    + p.a1_q3_com_x * (c_a1_q3 * t196 - s_a1_q3 * (-s_a1_q2 * t195 - c_a1_q2 * t22)))
-            + p.a2_q1_mass * (t284 - p.a2_q1_com_z * t22)
-            + p.a2_q2_mass * (t285 + p.a2_q2_com_x * t287)
-            + p.a2_q3_mass * ((t285 + p.a2_q3_origin_x * t287)
-                    + p.a2_q3_com_x * (c_a2_q3 * t287 - s_a2_q3 * (-s_a2_q2 * t286 - c_a2_q2 * t22)))) / t331;
-    com_jacobian[2][6] = (p.a1_q2_mass * p.a1_q2_com_x * t42
-            + p.a1_q3_mass * (p.a1_q3_origin_x * t42 + p.a1_q3_com_x * (c_a1_q3 * t42 - t37 * t53))) / t331;
-    com_jacobian[2][7] = (t197 * t49
-            + p.a1_q3_mass * (p.a1_q3_origin_x * t197 + p.a1_q3_com_x * (-t56 + c_a1_q3 * t197))) / t331;
-    com_jacobian[2][8] = (-t56 - t47 * c_a1_q3) * t57 / t331;
-    com_jacobian[2][9] = (p.a2_q2_mass * p.a2_q2_com_x * t68
-            + p.a2_q3_mass * (p.a2_q3_origin_x * t68 + p.a2_q3_com_x * (c_a2_q3 * t68 - t63 * t79))) / t331;
-    com_jacobian[2][10] = (t288 * t75
-            + p.a2_q3_mass * (p.a2_q3_origin_x * t288 + p.a2_q3_com_x * (-t82 + c_a2_q3 * t288))) / t331;
-    com_jacobian[2][11] = (-t82 - t73 * c_a2_q3) * t83 / t331;
-    com_bias[0] = (p.a1_q1_mass * (t211 + p.a1_q1_com_z * t208)
-            + p.a1_q2_mass * (t212 + p.a1_q2_com_x * t221)
-            + p.a1_q3_mass * ((t212 + p.a1_q3_origin_x * t221)
-                    + p.a1_q3_com_x * (((c_a1_q3 * t221 - t222) - (t222 + t50 * t96))
-                            - ((t223 - t50 * t94)
-                                    + (t223
-                                            + s_a1_q3 * (((t224 - t44 * t92)
-                                                        + (t224 + s_a1_q2 * t218))
-                                                    + ((c_a1_q2 * t208 - t225) - (t225 + t41 * t38)))))))
-            + p.a2_q1_mass * (t291 + p.a2_q1_com_z * t208)
-            + p.a2_q2_mass * (t292 + p.a2_q2_com_x * t299)
-            + p.a2_q3_mass * ((t292 + p.a2_q3_origin_x * t299)
-                    + p.a2_q3_com_x * (((c_a2_q3 * t299 - t300) - (t300 + t76 * t89))
-                            - ((t301 - t76 * t87)
-                                    + (t301
-                                            + s_a2_q3 * (((t302 - t70 * t85)
-                                                        + (t302 + s_a2_q2 * t296))
-                                                    + ((c_a2_q2 * t208 - t303) - (t303 + t67 * t64)))))))) / t331;
-    com_bias[1] = (p.a1_q1_mass * (t233 + p.a1_q1_com_z * t232)
-            + p.a1_q2_mass * (t234 + p.a1_q2_com_x * t241)
-            + p.a1_q3_mass * ((t234 + p.a1_q3_origin_x * t241)
-                    + p.a1_q3_com_x * (((c_a1_q3 * t241 - t242) - (t242 + t50 * t116))
-                            - ((t243 - t50 * t114)
-                                    + (t243
-                                            + s_a1_q3 * (((t244 - t44 * t112)
-                                                        + (t244 + s_a1_q2 * t238))
-                                                    + ((c_a1_q2 * t232 - t245) - (t245 + t41 * t39)))))))
-            + p.a2_q1_mass * (t304 + p.a2_q1_com_z * t232)
-            + p.a2_q2_mass * (t305 + p.a2_q2_com_x * t310)
-            + p.a2_q3_mass * ((t305 + p.a2_q3_origin_x * t310)
-                    + p.a2_q3_com_x * (((c_a2_q3 * t310 - t311) - (t311 + t76 * t108))
-                            - ((t312 - t76 * t106)
-                                    + (t312
-                                            + s_a2_q3 * (((t313 - t70 * t104)
-                                                        + (t313 + s_a2_q2 * t307))
-                                                    + ((c_a2_q2 * t232 - t314) - (t314 + t67 * t65)))))))) / t331;
-    com_bias[2] = (p.a1_q1_mass * (t246
-                + (-(p.a1_q1_com_z * t17 * t4 - p.a1_q1_com_z * t8 * t21)
-                        - (p.a1_q1_com_z * t11 * t14 - p.a1_q1_com_z * t21 * t8)))
-            + p.a1_q2_mass * (t247 + p.a1_q2_com_x * t252)
-            + p.a1_q3_mass * ((t247 + p.a1_q3_origin_x * t252)
-                    + p.a1_q3_com_x * (((c_a1_q3 * t252 - t253) - (t253 + t50 * t52))
-                            - ((t254
-                                        + s_a1_q3 * (((t255 + s_a1_q2 * t249) + (t255 - t44 * t40))
-                                                + (-(c_a1_q2 * t17 * t4 - c_a1_q2 * t8 * t21
-                                                            - t125 * t44)
-                                                        - (c_a1_q2 * t11 * t14 - c_a1_q2 * t21 * t8
-                                                                - t124 * t44)
-                                                        - (t251 * t41 - c_pitch * t44 * t8
-                                                                - c_roll * t44 * t21))))
-                                    + (t254 - t50 * t55))))
-            + p.a2_q1_mass * (t315
-                    + (-(p.a2_q1_com_z * t17 * t4 - p.a2_q1_com_z * t8 * t21)
-                            - (p.a2_q1_com_z * t11 * t14 - p.a2_q1_com_z * t21 * t8)))
-            + p.a2_q2_mass * (t316 + p.a2_q2_com_x * t321)
-            + p.a2_q3_mass * ((t316 + p.a2_q3_origin_x * t321)
-                    + p.a2_q3_com_x * (((c_a2_q3 * t321 - t322) - (t322 + t76 * t78))
-                            - ((t323
-                                        + s_a2_q3 * (((t324 + s_a2_q2 * t318) + (t324 - t70 * t66))
-                                                + (-(c_a2_q2 * t17 * t4 - c_a2_q2 * t8 * t21
-                                                            - t125 * t70)
-                                                        - (c_a2_q2 * t11 * t14 - c_a2_q2 * t21 * t8
-                                                                - t124 * t70)
-                                                        - (t320 * t67 - c_pitch * t70 * t8
-                                                                - c_roll * t70 * t21))))
-                                    + (t323 - t76 * t81))))) / t331;
+    com_jacobian[2][4] = (c_yaw * t222 - s_yaw * t221) / t217;
+    com_jacobian[2][5] = (-t221 * t2 - t222 * t3) / t217;
+    com_jacobian[2][6] = (t10 * t226 - t12 * t225) / t217;
+    com_jacobian[2][7] = (t66 * t229 - t82 * t228) / t217;
+    com_jacobian[2][8] = (t66 * t232 - t82 * t231) / t217;
+    com_jacobian[2][9] = (t10 * t236 - t12 * t235) / t217;
+    com_jacobian[2][10] = (t63 * t239 - t79 * t238) / t217;
+    com_jacobian[2][11] = (t63 * t242 - t79 * t241) / t217;
+    com_bias[0] = (p.a1_q1_mass * (t114 + ((t122 * t179 - t123 * t20) + (t119 * t185 - t120 * t184)))
+            + p.a1_q2_mass * (t127 + ((t134 * t27 - t135 * t76) + (t131 * t188 - t132 * t187)))
+            + p.a1_q3_mass * ((t127 + ((t134 * t29 - t135 * t77) + (t131 * t138 - t132 * t137)))
+                    + ((t143 * t32 - t144 * t78) + (t140 * t197 - t141 * t196)))
+            + p.a2_q1_mass * (t148 + ((t156 * t198 - t157 * t40) + (t153 * t204 - t154 * t203)))
+            + p.a2_q2_mass * (t161 + ((t168 * t47 - t169 * t71) + (t165 * t207 - t166 * t206)))
+            + p.a2_q3_mass * ((t161 + ((t168 * t49 - t169 * t72) + (t165 * t172 - t166 * t171)))
+                    + ((t177 * t52 - t178 * t73) + (t174 * t216 - t175 * t215)))) / t217;
+    com_bias[1] = (p.a1_q1_mass * (t115 + ((t123 * t19 - t121 * t179) + (t120 * t183 - t118 * t185)))
+            + p.a1_q2_mass * (t128 + ((t135 * t60 - t133 * t27) + (t132 * t186 - t130 * t188)))
+            + p.a1_q3_mass * ((t128 + ((t135 * t61 - t133 * t29) + (t132 * t136 - t130 * t138)))
+                    + ((t144 * t62 - t142 * t32) + (t141 * t195 - t139 * t197)))
+            + p.a2_q1_mass * (t149 + ((t157 * t39 - t155 * t198) + (t154 * t202 - t152 * t204)))
+            + p.a2_q2_mass * (t162 + ((t169 * t55 - t167 * t47) + (t166 * t205 - t164 * t207)))
+            + p.a2_q3_mass * ((t162 + ((t169 * t56 - t167 * t49) + (t166 * t170 - t164 * t172)))
+                    + ((t178 * t57 - t176 * t52) + (t175 * t214 - t173 * t216)))) / t217;
+    com_bias[2] = (p.a1_q1_mass * (t116 + ((t121 * t20 - t122 * t19) + (t118 * t184 - t119 * t183)))
+            + p.a1_q2_mass * (t129 + ((t133 * t76 - t134 * t60) + (t130 * t187 - t131 * t186)))
+            + p.a1_q3_mass * ((t129 + ((t133 * t77 - t134 * t61) + (t130 * t137 - t131 * t136)))
+                    + ((t142 * t78 - t143 * t62) + (t139 * t196 - t140 * t195)))
+            + p.a2_q1_mass * (t150 + ((t155 * t40 - t156 * t39) + (t152 * t203 - t153 * t202)))
+            + p.a2_q2_mass * (t163 + ((t167 * t71 - t168 * t55) + (t164 * t206 - t165 * t205)))
+            + p.a2_q3_mass * ((t163 + ((t167 * t72 - t168 * t56) + (t164 * t171 - t165 * t170)))
+                    + ((t176 * t73 - t177 * t57) + (t173 * t215 - t174 * t214)))) / t217;
 }
 
 /// Total mass of the platform and every link, kg.

@@ -6,14 +6,14 @@
 // Parameters: baked in as constants (bake_parameters = true)
 // Operation counts:
 //   frame_poses                 73 add    95 mul   0 div  18 sin/cos
-//   frame_jacobians            235 add   341 mul   0 div  18 sin/cos
-//   frame_velocities           209 add   314 mul   0 div  18 sin/cos
-//   frame_bias_accelerations   577 add   828 mul   0 div  18 sin/cos
-//   frame_kinematics           802 add  1084 mul   0 div  18 sin/cos
-//   center_of_mass             729 add   935 mul   0 div  18 sin/cos
+//   frame_jacobians            117 add   139 mul   0 div  18 sin/cos
+//   frame_velocities           112 add   154 mul   0 div  18 sin/cos
+//   frame_bias_accelerations   219 add   294 mul   0 div  18 sin/cos
+//   frame_kinematics           299 add   362 mul   0 div  18 sin/cos
+//   center_of_mass             397 add   495 mul   0 div  18 sin/cos
 //   total_mass                   0 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 38 add    21 mul   0 div   4 sin/cos
-// Content sha256: a41de24e9130ea37a7f12d15759061cbf78dff84394bb995fa3ecb3bbfd2f889
+// Content sha256: 0b6b7525232c735d126c0b9f6f689e2ddc251db9264f9a9a8b15021be66f597d
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 
@@ -119,6 +119,9 @@ pub fn frame_poses(
 /// Jacobian of every named frame, 6 x N: `[v; ω] = jacobian[f] qd`, rows 0-2 the linear velocity of its origin and rows 3-5 its angular velocity, both in inertial axes (Pinocchio's LOCAL_WORLD_ALIGNED).
 #[inline]
 pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF]; 6]; FRAMES]) {
+    let x = q[0];
+    let y = q[1];
+    let z = q[2];
     let yaw = q[3];
     let roll = q[4];
     let pitch = q[5];
@@ -130,175 +133,119 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     let a2_q3 = q[11];
     let (s_yaw, c_yaw) = sincos(yaw);
     let (s_roll, c_roll) = sincos(roll);
-    let t0 = c_yaw * c_roll;
-    let t1 = s_yaw * c_roll;
+    let t0 = s_yaw * c_roll;
+    let t1 = c_yaw * c_roll;
     let t2 = c_yaw * s_roll;
     let t3 = s_yaw * s_roll;
+    let t4 = -t0;
+    let t5 = t1;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t4 = c_roll * c_pitch;
-    let t5 = s_roll * c_pitch;
-    let t6 = c_roll * s_pitch;
-    let t7 = s_roll * s_pitch;
-    let t8 = c_yaw * c_pitch - s_yaw * t7;
-    let t9 = c_yaw * s_pitch + s_yaw * t5;
-    let t10 = s_yaw * c_pitch + c_yaw * t7;
-    let t11 = s_yaw * s_pitch - c_yaw * t5;
+    let t6 = c_roll * c_pitch;
+    let t7 = c_roll * s_pitch;
+    let t8 = c_yaw * c_pitch - s_pitch * t3;
+    let t9 = c_yaw * s_pitch + c_pitch * t3;
+    let t10 = s_yaw * c_pitch + s_pitch * t2;
+    let t11 = s_yaw * s_pitch - c_pitch * t2;
     let t12 = t6;
+    let t13 = 0.25 * s_roll;
+    let t14 = 0.1 * t12 - 0.5 * t7;
+    let t15 = z + (t13 + t14);
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t13 = c_pitch * s_a1_q1;
-    let t14 = -c_a1_q1 * t6 + s_roll * s_a1_q1;
-    let t15 = s_a1_q1 * t6 + s_roll * c_a1_q1;
+    let t16 = -c_a1_q1 * t7 + s_roll * s_a1_q1;
+    let t17 = s_a1_q1 * t7 + s_roll * c_a1_q1;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t16 = c_a1_q1 * c_a1_q2;
-    let t17 = c_a1_q1 * s_a1_q2;
-    let t18 = -s_a1_q2 * t4 + t14 * c_a1_q2;
-    let t19 = c_a1_q2 * t4 + t14 * s_a1_q2;
+    let t18 = -s_a1_q2 * t6 + t16 * c_a1_q2;
+    let t19 = t12 + t15;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t20 = c_a1_q2 * c_a1_q3;
-    let t21 = s_a1_q2 * c_a1_q3;
-    let t22 = s_a1_q2 * s_a1_q3;
-    let t23 = c_a1_q2 * s_a1_q3;
-    let t24 = t18 * c_a1_q3 - t19 * s_a1_q3;
-    let t25 = t18 * s_a1_q3;
-    let t26 = t25 + t19 * c_a1_q3;
+    let t20 = t18 + t19;
+    let t21 = z + (-t13 + t14);
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t27 = c_pitch * s_a2_q1;
-    let t28 = -c_a2_q1 * t6 + s_roll * s_a2_q1;
-    let t29 = s_a2_q1 * t6 + s_roll * c_a2_q1;
+    let t22 = -c_a2_q1 * t7 + s_roll * s_a2_q1;
+    let t23 = s_a2_q1 * t7 + s_roll * c_a2_q1;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t30 = c_a2_q1 * c_a2_q2;
-    let t31 = c_a2_q1 * s_a2_q2;
-    let t32 = -s_a2_q2 * t4 + t28 * c_a2_q2;
-    let t33 = c_a2_q2 * t4 + t28 * s_a2_q2;
+    let t24 = -s_a2_q2 * t6 + t22 * c_a2_q2;
+    let t25 = t12 + t21;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t34 = c_a2_q2 * c_a2_q3;
-    let t35 = s_a2_q2 * c_a2_q3;
-    let t36 = s_a2_q2 * s_a2_q3;
-    let t37 = c_a2_q2 * s_a2_q3;
-    let t38 = t32 * c_a2_q3 - t33 * s_a2_q3;
-    let t39 = t32 * s_a2_q3;
-    let t40 = t39 + t33 * c_a2_q3;
-    let t41 = t8 * c_a2_q1 - s_a2_q1 * t1;
-    let t42 = s_a2_q2 * t41 + t9 * c_a2_q2;
-    let t43 = c_a2_q2 * t41 - t9 * s_a2_q2;
-    let t44 = s_a2_q3 * t43;
-    let t45 = t44 + c_a2_q3 * t42;
-    let t46 = c_a2_q3 * t43 - s_a2_q3 * t42;
-    let t47 = t8 * c_a1_q1 - s_a1_q1 * t1;
-    let t48 = s_a1_q2 * t47 + t9 * c_a1_q2;
-    let t49 = c_a1_q2 * t47 - t9 * s_a1_q2;
-    let t50 = s_a1_q3 * t49;
-    let t51 = t50 + c_a1_q3 * t48;
-    let t52 = c_a1_q3 * t49 - s_a1_q3 * t48;
-    let t53 = -c_a2_q1 * t1 - t8 * s_a2_q1;
-    let t54 = -c_a1_q1 * t1 - t8 * s_a1_q1;
-    let t55 = s_a2_q1 * t0;
-    let t56 = t10 * c_a2_q1 + t55;
-    let t57 = s_a2_q2 * t56 + t11 * c_a2_q2;
-    let t58 = c_a2_q2 * t56 - t11 * s_a2_q2;
-    let t59 = s_a2_q3 * t58;
-    let t60 = t59 + c_a2_q3 * t57;
-    let t61 = c_a2_q3 * t58 - s_a2_q3 * t57;
-    let t62 = s_a1_q1 * t0;
-    let t63 = t10 * c_a1_q1 + t62;
-    let t64 = s_a1_q2 * t63 + t11 * c_a1_q2;
-    let t65 = c_a1_q2 * t63 - t11 * s_a1_q2;
-    let t66 = s_a1_q3 * t65;
-    let t67 = t66 + c_a1_q3 * t64;
-    let t68 = c_a1_q3 * t65 - s_a1_q3 * t64;
-    let t69 = c_a2_q1 * t0 - t10 * s_a2_q1;
-    let t70 = c_a1_q1 * t0 - t10 * s_a1_q1;
-    let t71 = c_pitch * t31 + s_pitch * c_a2_q2;
-    let t72 = c_pitch * t30 - s_pitch * s_a2_q2;
-    let t73 = s_a2_q3 * t72 + c_a2_q3 * t71;
-    let t74 = c_pitch * t17 + s_pitch * c_a1_q2;
-    let t75 = c_pitch * t16 - s_pitch * s_a1_q2;
-    let t76 = s_a1_q3 * t75 + c_a1_q3 * t74;
-    let t77 = s_a2_q1 * t37 + s_a2_q1 * t35;
-    let t78 = s_a1_q1 * t23 + s_a1_q1 * t21;
-    let t79 = -t22 + t20;
-    let t80 = -t36 + t34;
-    let t81 = t5;
-    let t82 = c_a2_q3 * t72 - s_a2_q3 * t71;
-    let t83 = c_a1_q3 * t75 - s_a1_q3 * t74;
-    let t84 = s_a2_q1 * t34 - s_a2_q1 * t36;
-    let t85 = s_a1_q1 * t20 - s_a1_q1 * t22;
-    let t86 = -t23 - t21;
-    let t87 = -t37 - t35;
-    let t88 = 0.5 * t8 + 0.1 * t9;
-    let t89 = 0.25 * t1;
-    let t90 = 0.25 * t0;
-    let t91 = 0.25 * c_roll;
-    let t92 = -t10;
-    let t93 = -t62 + c_a1_q1 * t92;
-    let t94 = -t11;
-    let t95 = c_a1_q2 * t93 - s_a1_q2 * t94;
-    let t96 = 0.5 * t92 + 0.1 * t94;
-    let t97 = s_yaw * t6;
-    let t98 = -c_a1_q1 * t97 + s_a1_q1 * t3;
-    let t99 = s_yaw * t4;
-    let t100 = c_a1_q2 * t98 - s_a1_q2 * t99;
-    let t101 = 0.25 * t3;
-    let t102 = 0.1 * t99 - 0.5 * t97;
-    let t103 = -t9;
-    let t104 = t103 * t16 - t8 * s_a1_q2;
-    let t105 = t8 + (0.1 * t8 + 0.5 * t103);
-    let t106 = -t48;
-    let t107 = c_yaw * t6;
-    let t108 = c_a1_q1 * t107 - s_a1_q1 * t2;
-    let t109 = c_yaw * t4;
-    let t110 = c_a1_q2 * t108 + s_a1_q2 * t109;
-    let t111 = 0.25 * t2;
-    let t112 = 0.5 * t107 - 0.1 * t109;
-    let t113 = t94 * t16 - t10 * s_a1_q2;
-    let t114 = t10 + (0.1 * t10 + 0.5 * t94);
-    let t115 = -t64;
-    let t116 = c_roll * s_a1_q1 + c_a1_q1 * t7;
-    let t117 = s_a1_q2 * t5 + c_a1_q2 * t116;
-    let t118 = 0.1 * t81 - 0.5 * t7;
-    let t119 = c_a1_q1 * t4;
-    let t120 = s_a1_q2 * t6 - c_a1_q2 * t119;
-    let t121 = -t12 + (-0.1 * t12 - 0.5 * t4);
-    let t122 = -t19;
-    let t123 = -t55 + c_a2_q1 * t92;
-    let t124 = c_a2_q2 * t123 - s_a2_q2 * t94;
-    let t125 = -c_a2_q1 * t97 + s_a2_q1 * t3;
-    let t126 = c_a2_q2 * t125 - s_a2_q2 * t99;
-    let t127 = t103 * t30 - t8 * s_a2_q2;
-    let t128 = -t42;
-    let t129 = c_a2_q1 * t107 - s_a2_q1 * t2;
-    let t130 = c_a2_q2 * t129 + s_a2_q2 * t109;
-    let t131 = t94 * t30 - t10 * s_a2_q2;
-    let t132 = -t57;
-    let t133 = c_roll * s_a2_q1 + c_a2_q1 * t7;
-    let t134 = s_a2_q2 * t5 + c_a2_q2 * t133;
-    let t135 = c_a2_q1 * t4;
-    let t136 = s_a2_q2 * t6 - c_a2_q2 * t135;
-    let t137 = -t33;
+    let t26 = t24 + t25;
+    let t27 = t8 * c_a2_q1 - s_a2_q1 * t0;
+    let t28 = c_a2_q2 * t27 - t9 * s_a2_q2;
+    let t29 = t8 * c_a1_q1 - s_a1_q1 * t0;
+    let t30 = c_a1_q2 * t29 - t9 * s_a1_q2;
+    let t31 = -c_a2_q1 * t0 - t8 * s_a2_q1;
+    let t32 = -c_a1_q1 * t0 - t8 * s_a1_q1;
+    let t33 = t10 * c_a2_q1 + s_a2_q1 * t1;
+    let t34 = c_a2_q2 * t33 - t11 * s_a2_q2;
+    let t35 = t10 * c_a1_q1 + s_a1_q1 * t1;
+    let t36 = c_a1_q2 * t35 - t11 * s_a1_q2;
+    let t37 = c_a2_q1 * t1 - t10 * s_a2_q1;
+    let t38 = c_a1_q1 * t1 - t10 * s_a1_q1;
+    let t39 = 0.5 * t8 + 0.1 * t9;
+    let t40 = 0.25 * t0;
+    let t41 = 0.25 * t5;
+    let t42 = 0.5 * t10 + 0.1 * t11;
+    let t43 = x + (-t40 + t39);
+    let t44 = y + (t41 + t42);
+    let t45 = t9 + t43;
+    let t46 = t11 + t44;
+    let t47 = t30 + t45;
+    let t48 = t36 + t46;
+    let t49 = x + (t40 + t39);
+    let t50 = y + (-t41 + t42);
+    let t51 = t9 + t49;
+    let t52 = t11 + t50;
+    let t53 = t28 + t51;
+    let t54 = t34 + t52;
+    let t55 = (c_a1_q3 * t30 - s_a1_q3 * (s_a1_q2 * t29 + t9 * c_a1_q2)) + t47;
+    let t56 = (c_a1_q3 * t36 - s_a1_q3 * (s_a1_q2 * t35 + t11 * c_a1_q2)) + t48;
+    let t57 = (t18 * c_a1_q3 - (c_a1_q2 * t6 + t16 * s_a1_q2) * s_a1_q3) + t20;
+    let t58 = -t47 + t55;
+    let t59 = -t48 + t56;
+    let t60 = -t20 + t57;
+    let t61 = -t45 + t55;
+    let t62 = -t46 + t56;
+    let t63 = -t19 + t57;
+    let t64 = -t43 + t55;
+    let t65 = -t44 + t56;
+    let t66 = -t15 + t57;
+    let t67 = -x + t55;
+    let t68 = -y + t56;
+    let t69 = -z + t57;
+    let t70 = (c_a2_q3 * t28 - s_a2_q3 * (s_a2_q2 * t27 + t9 * c_a2_q2)) + t53;
+    let t71 = (c_a2_q3 * t34 - s_a2_q3 * (s_a2_q2 * t33 + t11 * c_a2_q2)) + t54;
+    let t72 = (t24 * c_a2_q3 - (c_a2_q2 * t6 + t22 * s_a2_q2) * s_a2_q3) + t26;
+    let t73 = -t53 + t70;
+    let t74 = -t54 + t71;
+    let t75 = -t26 + t72;
+    let t76 = -t51 + t70;
+    let t77 = -t52 + t71;
+    let t78 = -t25 + t72;
+    let t79 = -t49 + t70;
+    let t80 = -t50 + t71;
+    let t81 = -t21 + t72;
+    let t82 = -x + t70;
+    let t83 = -y + t71;
+    let t84 = -z + t72;
     jacobian[0][0][0] = 1.0;
     jacobian[0][0][1] = 0.0;
     jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = (c_a1_q3 * t95 - s_a1_q3 * (s_a1_q2 * t93 + c_a1_q2 * t94))
-        + (t95 + (t94 + (-t90 + t96)));
-    jacobian[0][0][4] = (c_a1_q3 * t100 - s_a1_q3 * (s_a1_q2 * t98 + c_a1_q2 * t99))
-        + (t100 + (t99 + (t101 + t102)));
-    jacobian[0][0][5] = (c_a1_q3 * t104 - s_a1_q3 * (t103 * t17 + t8 * c_a1_q2)) + (t104 + t105);
-    jacobian[0][0][6] = c_a1_q2 * t54 + (t54 * t20 - t54 * t22);
-    jacobian[0][0][7] = t106 + (-t50 + c_a1_q3 * t106);
-    jacobian[0][0][8] = -t51;
+    jacobian[0][0][3] = -t68;
+    jacobian[0][0][4] = s_yaw * t69;
+    jacobian[0][0][5] = t69 * t1 - s_roll * t68;
+    jacobian[0][0][6] = t11 * t66 - t65 * t6;
+    jacobian[0][0][7] = t38 * t63 - t17 * t62;
+    jacobian[0][0][8] = t38 * t60 - t17 * t59;
     jacobian[0][0][9] = 0.0;
     jacobian[0][0][10] = 0.0;
     jacobian[0][0][11] = 0.0;
     jacobian[0][1][0] = 0.0;
     jacobian[0][1][1] = 1.0;
     jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t52 + (t49 + (t9 + (-t89 + t88)));
-    jacobian[0][1][4] = (c_a1_q3 * t110 - s_a1_q3 * (s_a1_q2 * t108 - c_a1_q2 * t109))
-        + (t110 + (-t109 + (-t111 + t112)));
-    jacobian[0][1][5] = (c_a1_q3 * t113 - s_a1_q3 * (t94 * t17 + t10 * c_a1_q2)) + (t113 + t114);
-    jacobian[0][1][6] = c_a1_q2 * t70 + (t70 * t20 - t70 * t22);
-    jacobian[0][1][7] = t115 + (-t66 + c_a1_q3 * t115);
-    jacobian[0][1][8] = -t67;
+    jacobian[0][1][3] = t67;
+    jacobian[0][1][4] = -c_yaw * t69;
+    jacobian[0][1][5] = s_roll * t67 + t69 * t0;
+    jacobian[0][1][6] = t64 * t6 - t9 * t66;
+    jacobian[0][1][7] = t17 * t61 - t32 * t63;
+    jacobian[0][1][8] = t17 * t58 - t32 * t60;
     jacobian[0][1][9] = 0.0;
     jacobian[0][1][10] = 0.0;
     jacobian[0][1][11] = 0.0;
@@ -306,129 +253,122 @@ pub fn frame_jacobians(_p: &Params, q: &[f64; DOF], jacobian: &mut [[[f64; DOF];
     jacobian[0][2][1] = 0.0;
     jacobian[0][2][2] = 1.0;
     jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = (c_a1_q3 * t117 - s_a1_q3 * (-c_a1_q2 * t5 + s_a1_q2 * t116))
-        + (t117 + (-t81 + (t91 - t118)));
-    jacobian[0][2][5] = (c_a1_q3 * t120 - s_a1_q3 * (-c_a1_q2 * t6 - s_a1_q2 * t119))
-        + (t120 + t121);
-    jacobian[0][2][6] = t15 * c_a1_q2 + (t15 * t20 - t15 * t22);
-    jacobian[0][2][7] = t122 + (-t25 + c_a1_q3 * t122);
-    jacobian[0][2][8] = -t26;
+    jacobian[0][2][4] = c_yaw * t68 - s_yaw * t67;
+    jacobian[0][2][5] = -t67 * t1 - t68 * t0;
+    jacobian[0][2][6] = t9 * t65 - t11 * t64;
+    jacobian[0][2][7] = t32 * t62 - t38 * t61;
+    jacobian[0][2][8] = t32 * t59 - t38 * t58;
     jacobian[0][2][9] = 0.0;
     jacobian[0][2][10] = 0.0;
     jacobian[0][2][11] = 0.0;
     jacobian[0][3][0] = 0.0;
     jacobian[0][3][1] = 0.0;
     jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = t24 * t52 + t15 * t54 + t26 * t51;
-    jacobian[0][3][4] = t52 * t83 - t54 * t13 + t51 * t76;
-    jacobian[0][3][5] = c_a1_q1 * t54 + t52 * t85 + t51 * t78;
-    jacobian[0][3][6] = t52 * t86 + t51 * t79;
-    jacobian[0][3][7] = t54;
-    jacobian[0][3][8] = t54;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][3][5] = t4;
+    jacobian[0][3][6] = t9;
+    jacobian[0][3][7] = t32;
+    jacobian[0][3][8] = t32;
     jacobian[0][3][9] = 0.0;
     jacobian[0][3][10] = 0.0;
     jacobian[0][3][11] = 0.0;
     jacobian[0][4][0] = 0.0;
     jacobian[0][4][1] = 0.0;
     jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = t24 * t68 + t15 * t70 + t26 * t67;
-    jacobian[0][4][4] = t68 * t83 - t70 * t13 + t67 * t76;
-    jacobian[0][4][5] = c_a1_q1 * t70 + t68 * t85 + t67 * t78;
-    jacobian[0][4][6] = t68 * t86 + t67 * t79;
-    jacobian[0][4][7] = t70;
-    jacobian[0][4][8] = t70;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[0][4][5] = t5;
+    jacobian[0][4][6] = t11;
+    jacobian[0][4][7] = t38;
+    jacobian[0][4][8] = t38;
     jacobian[0][4][9] = 0.0;
     jacobian[0][4][10] = 0.0;
     jacobian[0][4][11] = 0.0;
     jacobian[0][5][0] = 0.0;
     jacobian[0][5][1] = 0.0;
     jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = t15 * t15 + t26 * t26 + t24 * t24;
-    jacobian[0][5][4] = -t15 * t13 + t26 * t76 + t24 * t83;
-    jacobian[0][5][5] = c_a1_q1 * t15 + t26 * t78 + t24 * t85;
-    jacobian[0][5][6] = t26 * t79 + t24 * t86;
-    jacobian[0][5][7] = t15;
-    jacobian[0][5][8] = t15;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
+    jacobian[0][5][5] = s_roll;
+    jacobian[0][5][6] = t12;
+    jacobian[0][5][7] = t17;
+    jacobian[0][5][8] = t17;
     jacobian[0][5][9] = 0.0;
     jacobian[0][5][10] = 0.0;
     jacobian[0][5][11] = 0.0;
     jacobian[1][0][0] = 1.0;
     jacobian[1][0][1] = 0.0;
     jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = (c_a2_q3 * t124 - s_a2_q3 * (s_a2_q2 * t123 + c_a2_q2 * t94))
-        + (t124 + (t94 + (t90 + t96)));
-    jacobian[1][0][4] = (c_a2_q3 * t126 - s_a2_q3 * (s_a2_q2 * t125 + c_a2_q2 * t99))
-        + (t126 + (t99 + (-t101 + t102)));
-    jacobian[1][0][5] = (c_a2_q3 * t127 - s_a2_q3 * (t103 * t31 + t8 * c_a2_q2)) + (t105 + t127);
+    jacobian[1][0][3] = -t83;
+    jacobian[1][0][4] = s_yaw * t84;
+    jacobian[1][0][5] = t84 * t1 - s_roll * t83;
     jacobian[1][0][6] = 0.0;
     jacobian[1][0][7] = 0.0;
     jacobian[1][0][8] = 0.0;
-    jacobian[1][0][9] = c_a2_q2 * t53 + (t53 * t34 - t53 * t36);
-    jacobian[1][0][10] = t128 + (-t44 + c_a2_q3 * t128);
-    jacobian[1][0][11] = -t45;
+    jacobian[1][0][9] = t11 * t81 - t80 * t6;
+    jacobian[1][0][10] = t37 * t78 - t23 * t77;
+    jacobian[1][0][11] = t37 * t75 - t23 * t74;
     jacobian[1][1][0] = 0.0;
     jacobian[1][1][1] = 1.0;
     jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t46 + (t43 + (t9 + (t89 + t88)));
-    jacobian[1][1][4] = (c_a2_q3 * t130 - s_a2_q3 * (s_a2_q2 * t129 - c_a2_q2 * t109))
-        + (t130 + (-t109 + (t111 + t112)));
-    jacobian[1][1][5] = (c_a2_q3 * t131 - s_a2_q3 * (t94 * t31 + t10 * c_a2_q2)) + (t114 + t131);
+    jacobian[1][1][3] = t82;
+    jacobian[1][1][4] = -c_yaw * t84;
+    jacobian[1][1][5] = s_roll * t82 + t84 * t0;
     jacobian[1][1][6] = 0.0;
     jacobian[1][1][7] = 0.0;
     jacobian[1][1][8] = 0.0;
-    jacobian[1][1][9] = c_a2_q2 * t69 + (t69 * t34 - t69 * t36);
-    jacobian[1][1][10] = t132 + (-t59 + c_a2_q3 * t132);
-    jacobian[1][1][11] = -t60;
+    jacobian[1][1][9] = t79 * t6 - t9 * t81;
+    jacobian[1][1][10] = t23 * t76 - t31 * t78;
+    jacobian[1][1][11] = t23 * t73 - t31 * t75;
     jacobian[1][2][0] = 0.0;
     jacobian[1][2][1] = 0.0;
     jacobian[1][2][2] = 1.0;
     jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = (c_a2_q3 * t134 - s_a2_q3 * (-c_a2_q2 * t5 + s_a2_q2 * t133))
-        + (t134 + (-t81 + (-t91 - t118)));
-    jacobian[1][2][5] = (c_a2_q3 * t136 - s_a2_q3 * (-c_a2_q2 * t6 - s_a2_q2 * t135))
-        + (t121 + t136);
+    jacobian[1][2][4] = c_yaw * t83 - s_yaw * t82;
+    jacobian[1][2][5] = -t82 * t1 - t83 * t0;
     jacobian[1][2][6] = 0.0;
     jacobian[1][2][7] = 0.0;
     jacobian[1][2][8] = 0.0;
-    jacobian[1][2][9] = t29 * c_a2_q2 + (t29 * t34 - t29 * t36);
-    jacobian[1][2][10] = t137 + (-t39 + c_a2_q3 * t137);
-    jacobian[1][2][11] = -t40;
+    jacobian[1][2][9] = t9 * t80 - t11 * t79;
+    jacobian[1][2][10] = t31 * t77 - t37 * t76;
+    jacobian[1][2][11] = t31 * t74 - t37 * t73;
     jacobian[1][3][0] = 0.0;
     jacobian[1][3][1] = 0.0;
     jacobian[1][3][2] = 0.0;
-    jacobian[1][3][3] = t38 * t46 + t29 * t53 + t40 * t45;
-    jacobian[1][3][4] = t46 * t82 - t53 * t27 + t45 * t73;
-    jacobian[1][3][5] = c_a2_q1 * t53 + t46 * t84 + t45 * t77;
+    jacobian[1][3][3] = 0.0;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][3][5] = t4;
     jacobian[1][3][6] = 0.0;
     jacobian[1][3][7] = 0.0;
     jacobian[1][3][8] = 0.0;
-    jacobian[1][3][9] = t46 * t87 + t45 * t80;
-    jacobian[1][3][10] = t53;
-    jacobian[1][3][11] = t53;
+    jacobian[1][3][9] = t9;
+    jacobian[1][3][10] = t31;
+    jacobian[1][3][11] = t31;
     jacobian[1][4][0] = 0.0;
     jacobian[1][4][1] = 0.0;
     jacobian[1][4][2] = 0.0;
-    jacobian[1][4][3] = t38 * t61 + t29 * t69 + t40 * t60;
-    jacobian[1][4][4] = t61 * t82 - t69 * t27 + t60 * t73;
-    jacobian[1][4][5] = c_a2_q1 * t69 + t61 * t84 + t60 * t77;
+    jacobian[1][4][3] = 0.0;
+    jacobian[1][4][4] = s_yaw;
+    jacobian[1][4][5] = t5;
     jacobian[1][4][6] = 0.0;
     jacobian[1][4][7] = 0.0;
     jacobian[1][4][8] = 0.0;
-    jacobian[1][4][9] = t61 * t87 + t60 * t80;
-    jacobian[1][4][10] = t69;
-    jacobian[1][4][11] = t69;
+    jacobian[1][4][9] = t11;
+    jacobian[1][4][10] = t37;
+    jacobian[1][4][11] = t37;
     jacobian[1][5][0] = 0.0;
     jacobian[1][5][1] = 0.0;
     jacobian[1][5][2] = 0.0;
-    jacobian[1][5][3] = t29 * t29 + t40 * t40 + t38 * t38;
-    jacobian[1][5][4] = -t29 * t27 + t40 * t73 + t38 * t82;
-    jacobian[1][5][5] = c_a2_q1 * t29 + t40 * t77 + t38 * t84;
+    jacobian[1][5][3] = 1.0;
+    jacobian[1][5][4] = 0.0;
+    jacobian[1][5][5] = s_roll;
     jacobian[1][5][6] = 0.0;
     jacobian[1][5][7] = 0.0;
     jacobian[1][5][8] = 0.0;
-    jacobian[1][5][9] = t40 * t80 + t38 * t87;
-    jacobian[1][5][10] = t29;
-    jacobian[1][5][11] = t29;
+    jacobian[1][5][9] = t12;
+    jacobian[1][5][10] = t23;
+    jacobian[1][5][11] = t23;
 }
 
 /// `[v; ω] = J qd` of every named frame (linear velocity of the origin, angular velocity, inertial axes), without forming `J`.
@@ -461,144 +401,105 @@ pub fn frame_velocities(
     let a2_q2_dot = qd[10];
     let a2_q3_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = c_yaw * roll_dot;
-    let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
-    let t2 = c_yaw * c_roll;
-    let t3 = s_yaw * c_roll;
-    let t4 = roll_dot * c_roll;
-    let t5 = roll_dot * s_roll;
-    let t6 = c_yaw * s_roll;
-    let t7 = s_yaw * s_roll;
+    let t0 = c_yaw * c_roll;
+    let t1 = s_yaw * c_roll;
+    let t2 = c_yaw * s_roll;
+    let t3 = s_yaw * s_roll;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t8 = c_roll * c_pitch;
-    let t9 = yaw_dot * c_pitch;
-    let t10 = pitch_dot * c_pitch;
-    let t11 = c_roll * s_pitch;
-    let t12 = yaw_dot * s_pitch;
-    let t13 = pitch_dot * s_pitch;
-    let t14 = c_yaw * c_pitch - s_pitch * t7;
-    let t15 = c_yaw * s_pitch + c_pitch * t7;
-    let t16 = s_yaw * c_pitch + s_pitch * t6;
-    let t17 = s_yaw * s_pitch - c_pitch * t6;
-    let w_platform_x = roll_dot * c_pitch - yaw_dot * t11;
-    let w_platform_z = roll_dot * s_pitch + yaw_dot * t8;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let t4 = c_roll * c_pitch;
+    let t5 = c_roll * s_pitch;
+    let t6 = c_yaw * c_pitch - s_pitch * t3;
+    let t7 = c_yaw * s_pitch + c_pitch * t3;
+    let t8 = s_yaw * c_pitch + s_pitch * t2;
+    let t9 = s_yaw * s_pitch - c_pitch * t2;
+    let t10 = 0.25 * s_roll;
+    let t11 = 0.1 * t4 - 0.5 * t5;
+    let t12 = t10 + t11;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t18 = a1_q1_dot * c_a1_q1;
-    let t19 = a1_q1_dot * s_a1_q1;
-    let t20 = yaw_dot * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t21 = -c_a1_q1 * t11 + s_roll * s_a1_q1;
+    let t13 = -c_a1_q1 * t5 + s_roll * s_a1_q1;
+    let t14 = s_a1_q1 * t5 + s_roll * c_a1_q1;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t22 = a1_q2_dot * c_a1_q2;
-    let t23 = a1_q2_dot * s_a1_q2;
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let t24 = -s_a1_q2 * t8 + t21 * c_a1_q2;
-    let t25 = c_a1_q2 * t8 + t21 * s_a1_q2;
+    let t15 = -s_a1_q2 * t4 + t13 * c_a1_q2;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t26 = a1_q3_dot * c_a1_q3;
-    let t27 = a1_q3_dot * s_a1_q3;
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = ((w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1) + a1_q2_dot) + a1_q3_dot;
+    let t16 = t15 * c_a1_q3 - (c_a1_q2 * t4 + t13 * s_a1_q2) * s_a1_q3;
+    let t17 = -t10 + t11;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t28 = a2_q1_dot * c_a2_q1;
-    let t29 = a2_q1_dot * s_a2_q1;
-    let t30 = yaw_dot * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t31 = -c_a2_q1 * t11 + s_roll * s_a2_q1;
+    let t18 = -c_a2_q1 * t5 + s_roll * s_a2_q1;
+    let t19 = s_a2_q1 * t5 + s_roll * c_a2_q1;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t32 = a2_q2_dot * c_a2_q2;
-    let t33 = a2_q2_dot * s_a2_q2;
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let t34 = -s_a2_q2 * t8 + t31 * c_a2_q2;
-    let t35 = c_a2_q2 * t8 + t31 * s_a2_q2;
+    let t20 = -s_a2_q2 * t4 + t18 * c_a2_q2;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t36 = a2_q3_dot * c_a2_q3;
-    let t37 = a2_q3_dot * s_a2_q3;
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = ((w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1) + a2_q2_dot) + a2_q3_dot;
-    let t38 = c_pitch * t5;
-    let t39 = pitch_dot * t11;
-    let t40 = t14 * c_a2_q1 - s_a2_q1 * t3;
-    let t41 = s_a2_q2 * t40 + t15 * c_a2_q2;
-    let t42 = c_a2_q2 * t40 - t15 * s_a2_q2;
-    let t43 = t14 * c_a1_q1 - s_a1_q1 * t3;
-    let t44 = s_a1_q2 * t43 + t15 * c_a1_q2;
-    let t45 = c_a1_q2 * t43 - t15 * s_a1_q2;
-    let t46 = t16 * c_a2_q1 + s_a2_q1 * t2;
-    let t47 = s_a2_q2 * t46 + t17 * c_a2_q2;
-    let t48 = c_a2_q2 * t46 - t17 * s_a2_q2;
-    let t49 = t16 * c_a1_q1 + s_a1_q1 * t2;
-    let t50 = s_a1_q2 * t49 + t17 * c_a1_q2;
-    let t51 = c_a1_q2 * t49 - t17 * s_a1_q2;
-    let t52 = -t38 - t39;
-    let t53 = (-s_yaw * t9 - c_yaw * t13) - (t6 * t12 + t11 * t1 + t7 * t10);
-    let t54 = (c_a1_q1 * t53 - t14 * t19) - (t2 * t20 + t3 * t18 - s_yaw * s_a1_q1 * t5);
-    let t55 = (c_yaw * t10 - s_yaw * t12) + (t6 * t9 + t8 * t1 - t7 * t13);
-    let t56 = (c_a1_q2 * t54 - t43 * t23) - (s_a1_q2 * t55 + t15 * t22);
-    let t57 = 0.25 * (yaw_dot * t2 - s_yaw * t5);
-    let t58 = 0.5 * t53 + 0.1 * t55;
-    let t59 = (c_yaw * t9 - s_yaw * t13) + (t11 * t0 + t6 * t10 - t7 * t12);
-    let t60 = (c_a1_q1 * t59 - t16 * t19) + (t2 * t18 - t3 * t20 - c_yaw * s_a1_q1 * t5);
-    let t61 = (c_yaw * t12 + s_yaw * t10) - (t8 * t0 - t7 * t9 - t6 * t13);
-    let t62 = (c_a1_q2 * t60 - t49 * t23) - (s_a1_q2 * t61 + t17 * t22);
-    let t63 = -0.25 * (yaw_dot * t3 + c_yaw * t5);
-    let t64 = 0.5 * t59 + 0.1 * t61;
-    let t65 = -(pitch_dot * c_a1_q1 * t8 - s_pitch * c_a1_q1 * t5 - t11 * t19)
-        + (s_a1_q1 * t4 + s_roll * t18);
-    let t66 = -(t8 * t22 - c_pitch * s_a1_q2 * t5 - pitch_dot * s_a1_q2 * t11)
-        + (c_a1_q2 * t65 - t21 * t23);
-    let t67 = 0.25 * t4;
-    let t68 = (-0.1 * (t38 + t39)) - (0.5 * (pitch_dot * t8 - s_pitch * t5));
-    let t69 = (c_a2_q1 * t53 - t14 * t29) - (t2 * t30 + t3 * t28 - s_yaw * s_a2_q1 * t5);
-    let t70 = (c_a2_q2 * t69 - t40 * t33) - (s_a2_q2 * t55 + t15 * t32);
-    let t71 = (c_a2_q1 * t59 - t16 * t29) + (t2 * t28 - t3 * t30 - c_yaw * s_a2_q1 * t5);
-    let t72 = (c_a2_q2 * t71 - t46 * t33) - (s_a2_q2 * t61 + t17 * t32);
-    let t73 = -(pitch_dot * c_a2_q1 * t8 - s_pitch * c_a2_q1 * t5 - t11 * t29)
-        + (s_a2_q1 * t4 + s_roll * t28);
-    let t74 = -(t8 * t32 - c_pitch * s_a2_q2 * t5 - pitch_dot * s_a2_q2 * t11)
-        + (c_a2_q2 * t73 - t31 * t33);
-    velocity[0][0] = ((c_a1_q3 * t56 - t45 * t27)
-            - (t44 * t26 + s_a1_q3 * ((t43 * t22 + s_a1_q2 * t54) + (c_a1_q2 * t55 - t15 * t23))))
-        + (t56 + (t55 + (x_dot + (-t57 + t58))));
-    velocity[0][1] = ((c_a1_q3 * t62 - t51 * t27)
-            - (t50 * t26 + s_a1_q3 * ((t49 * t22 + s_a1_q2 * t60) + (c_a1_q2 * t61 - t17 * t23))))
-        + (t62 + (t61 + (y_dot + (t63 + t64))));
-    velocity[0][2] = ((c_a1_q3 * t66 - t24 * t27)
-            - (s_a1_q3 * ((-c_pitch * c_a1_q2 * t5 - pitch_dot * c_a1_q2 * t11 - t8 * t23)
-                        + (s_a1_q2 * t65 + t21 * t22))
-                    + t25 * t26))
-        + (t66 + (t52 + (z_dot + (t67 + t68))));
-    velocity[0][3] = w_a1_q3_x * (c_a1_q3 * t45 - s_a1_q3 * t44)
-        + w_a1_q3_y * (-c_a1_q1 * t3 - t14 * s_a1_q1) + w_a1_q3_z * (s_a1_q3 * t45 + c_a1_q3 * t44);
-    velocity[0][4] = w_a1_q3_x * (c_a1_q3 * t51 - s_a1_q3 * t50)
-        + w_a1_q3_y * (c_a1_q1 * t2 - t16 * s_a1_q1) + w_a1_q3_z * (s_a1_q3 * t51 + c_a1_q3 * t50);
-    velocity[0][5] = (s_a1_q1 * t11 + s_roll * c_a1_q1) * w_a1_q3_y
-        + w_a1_q3_z * (t24 * s_a1_q3 + t25 * c_a1_q3) + w_a1_q3_x * (t24 * c_a1_q3 - t25 * s_a1_q3);
-    velocity[1][0] = ((c_a2_q3 * t70 - t42 * t37)
-            - (t41 * t36 + s_a2_q3 * ((t40 * t32 + s_a2_q2 * t69) + (c_a2_q2 * t55 - t15 * t33))))
-        + (t70 + (t55 + (x_dot + (t57 + t58))));
-    velocity[1][1] = ((c_a2_q3 * t72 - t48 * t37)
-            - (t47 * t36 + s_a2_q3 * ((t46 * t32 + s_a2_q2 * t71) + (c_a2_q2 * t61 - t17 * t33))))
-        + (t72 + (t61 + (y_dot + (-t63 + t64))));
-    velocity[1][2] = ((c_a2_q3 * t74 - t34 * t37)
-            - (s_a2_q3 * ((-c_pitch * c_a2_q2 * t5 - pitch_dot * c_a2_q2 * t11 - t8 * t33)
-                        + (s_a2_q2 * t73 + t31 * t32))
-                    + t35 * t36))
-        + (t74 + (t52 + (z_dot + (-t67 + t68))));
-    velocity[1][3] = w_a2_q3_x * (c_a2_q3 * t42 - s_a2_q3 * t41)
-        + w_a2_q3_y * (-c_a2_q1 * t3 - t14 * s_a2_q1) + w_a2_q3_z * (s_a2_q3 * t42 + c_a2_q3 * t41);
-    velocity[1][4] = w_a2_q3_x * (c_a2_q3 * t48 - s_a2_q3 * t47)
-        + w_a2_q3_y * (c_a2_q1 * t2 - t16 * s_a2_q1) + w_a2_q3_z * (s_a2_q3 * t48 + c_a2_q3 * t47);
-    velocity[1][5] = (s_a2_q1 * t11 + s_roll * c_a2_q1) * w_a2_q3_y
-        + w_a2_q3_z * (t34 * s_a2_q3 + t35 * c_a2_q3) + w_a2_q3_x * (t34 * c_a2_q3 - t35 * s_a2_q3);
+    let t21 = t20 * c_a2_q3 - (c_a2_q2 * t4 + t18 * s_a2_q2) * s_a2_q3;
+    let t22 = t6 * c_a2_q1 - s_a2_q1 * t1;
+    let t23 = c_a2_q2 * t22 - t7 * s_a2_q2;
+    let t24 = c_a2_q3 * t23 - s_a2_q3 * (s_a2_q2 * t22 + t7 * c_a2_q2);
+    let t25 = t6 * c_a1_q1 - s_a1_q1 * t1;
+    let t26 = c_a1_q2 * t25 - t7 * s_a1_q2;
+    let t27 = c_a1_q3 * t26 - s_a1_q3 * (s_a1_q2 * t25 + t7 * c_a1_q2);
+    let t28 = -c_a2_q1 * t1 - t6 * s_a2_q1;
+    let t29 = -c_a1_q1 * t1 - t6 * s_a1_q1;
+    let t30 = t8 * c_a2_q1 + s_a2_q1 * t0;
+    let t31 = c_a2_q2 * t30 - t9 * s_a2_q2;
+    let t32 = c_a2_q3 * t31 - s_a2_q3 * (s_a2_q2 * t30 + t9 * c_a2_q2);
+    let t33 = t8 * c_a1_q1 + s_a1_q1 * t0;
+    let t34 = c_a1_q2 * t33 - t9 * s_a1_q2;
+    let t35 = c_a1_q3 * t34 - s_a1_q3 * (s_a1_q2 * t33 + t9 * c_a1_q2);
+    let t36 = c_a2_q1 * t0 - t8 * s_a2_q1;
+    let t37 = c_a1_q1 * t0 - t8 * s_a1_q1;
+    let t38 = 0.5 * t6 + 0.1 * t7;
+    let t39 = 0.25 * t1;
+    let t40 = -t39 + t38;
+    let t41 = 0.25 * t0;
+    let t42 = 0.5 * t8 + 0.1 * t9;
+    let t43 = t41 + t42;
+    let t44 = t39 + t38;
+    let t45 = -t41 + t42;
+    let t46 = c_yaw * roll_dot - pitch_dot * t1;
+    let t47 = s_yaw * roll_dot + pitch_dot * t0;
+    let t48 = yaw_dot + s_roll * pitch_dot;
+    let t49 = t46 + t7 * a1_q1_dot;
+    let t50 = t47 + t9 * a1_q1_dot;
+    let t51 = t48 + a1_q1_dot * t4;
+    let t52 = t49 + a1_q2_dot * t29;
+    let t53 = t50 + a1_q2_dot * t37;
+    let t54 = t51 + t14 * a1_q2_dot;
+    let t55 = t52 + a1_q3_dot * t29;
+    let t56 = t53 + a1_q3_dot * t37;
+    let t57 = t54 + t14 * a1_q3_dot;
+    let t58 = t46 + t7 * a2_q1_dot;
+    let t59 = t47 + t9 * a2_q1_dot;
+    let t60 = t48 + a2_q1_dot * t4;
+    let t61 = t58 + a2_q2_dot * t28;
+    let t62 = t59 + a2_q2_dot * t36;
+    let t63 = t60 + t19 * a2_q2_dot;
+    let t64 = t61 + a2_q3_dot * t28;
+    let t65 = t62 + a2_q3_dot * t36;
+    let t66 = t63 + t19 * a2_q3_dot;
+    velocity[0][0] = (((x_dot + (t12 * t47 - t43 * t48)) + (t50 * t4 - t9 * t51))
+            + (t15 * t53 - t34 * t54))
+        + (t16 * t56 - t35 * t57);
+    velocity[0][1] = (((y_dot + (t40 * t48 - t12 * t46)) + (t7 * t51 - t49 * t4))
+            + (t26 * t54 - t15 * t52))
+        + (t27 * t57 - t16 * t55);
+    velocity[0][2] = (((z_dot + (t43 * t46 - t40 * t47)) + (t9 * t49 - t7 * t50))
+            + (t34 * t52 - t26 * t53))
+        + (t35 * t55 - t27 * t56);
+    velocity[0][3] = t55;
+    velocity[0][4] = t56;
+    velocity[0][5] = t57;
+    velocity[1][0] = (((x_dot + (t17 * t47 - t45 * t48)) + (t59 * t4 - t9 * t60))
+            + (t20 * t62 - t31 * t63))
+        + (t21 * t65 - t32 * t66);
+    velocity[1][1] = (((y_dot + (t44 * t48 - t17 * t46)) + (t7 * t60 - t58 * t4))
+            + (t23 * t63 - t20 * t61))
+        + (t24 * t66 - t21 * t64);
+    velocity[1][2] = (((z_dot + (t45 * t46 - t44 * t47)) + (t9 * t58 - t7 * t59))
+            + (t31 * t61 - t23 * t62))
+        + (t32 * t64 - t24 * t65);
+    velocity[1][3] = t64;
+    velocity[1][4] = t65;
+    velocity[1][5] = t66;
 }
 
 /// Bias acceleration `J̇ qd` of every named frame: the classical linear acceleration of its origin and its angular acceleration when `qdd = 0`, inertial axes, so that `[a; α] = J qdd + J̇ qd`.
@@ -628,373 +529,179 @@ pub fn frame_bias_accelerations(
     let a2_q2_dot = qd[10];
     let a2_q3_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = yaw_dot * c_yaw;
-    let t1 = yaw_dot * s_yaw;
-    let t2 = c_yaw * roll_dot;
-    let t3 = s_yaw * roll_dot;
+    let t0 = c_yaw * roll_dot;
+    let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
-    let t4 = roll_dot * c_roll;
-    let t5 = c_yaw * c_roll;
-    let t6 = s_yaw * c_roll;
-    let t7 = yaw_dot * c_roll;
-    let t8 = roll_dot * s_roll;
-    let t9 = c_yaw * s_roll;
-    let t10 = s_yaw * s_roll;
-    let t11 = c_roll * pitch_dot;
-    let t12 = c_yaw * pitch_dot;
-    let t13 = s_yaw * pitch_dot;
+    let t2 = c_yaw * c_roll;
+    let t3 = s_yaw * c_roll;
+    let t4 = c_yaw * s_roll;
+    let t5 = s_yaw * s_roll;
+    let t6 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t14 = pitch_dot * c_pitch;
-    let t15 = c_roll * c_pitch;
-    let t16 = roll_dot * c_pitch;
-    let t17 = yaw_dot * c_pitch;
-    let t18 = c_yaw * c_pitch;
-    let t19 = s_yaw * c_pitch;
-    let t20 = s_roll * c_pitch;
-    let t21 = pitch_dot * s_pitch;
-    let t22 = c_roll * s_pitch;
-    let t23 = roll_dot * s_pitch;
-    let t24 = yaw_dot * s_pitch;
-    let t25 = c_yaw * s_pitch;
-    let t26 = s_yaw * s_pitch;
-    let t27 = s_roll * s_pitch;
-    let t28 = t18 - s_pitch * t10;
-    let t29 = t25 + c_pitch * t10;
-    let t30 = t19 + s_pitch * t9;
-    let t31 = t26 - c_pitch * t9;
-    let w_platform_x = t16 - yaw_dot * t22;
-    let w_platform_z = t23 + yaw_dot * t15;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
+    let t7 = c_roll * c_pitch;
+    let t8 = c_roll * s_pitch;
+    let t9 = c_yaw * c_pitch - s_pitch * t5;
+    let t10 = c_yaw * s_pitch + c_pitch * t5;
+    let t11 = s_yaw * c_pitch + s_pitch * t4;
+    let t12 = s_yaw * s_pitch - c_pitch * t4;
+    let t13 = 0.25 * s_roll;
+    let t14 = 0.1 * t7 - 0.5 * t8;
+    let t15 = t13 + t14;
+    let t16 = t10 * a1_q1_dot;
+    let t17 = t12 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t32 = a1_q1_dot * c_a1_q1;
-    let t33 = c_roll * c_a1_q1;
-    let t34 = a1_q1_dot * s_a1_q1;
-    let t35 = c_roll * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t36 = -c_a1_q1 * t22 + s_roll * s_a1_q1;
-    let t37 = t29 * a1_q2_dot;
-    let t38 = t31 * a1_q2_dot;
-    let t39 = t36 * a1_q2_dot;
+    let t18 = -c_a1_q1 * t8 + s_roll * s_a1_q1;
+    let t19 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+    let t20 = t19 * a1_q2_dot;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t40 = a1_q2_dot * c_a1_q2;
-    let t41 = a1_q2_dot * s_a1_q2;
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let t42 = -s_a1_q2 * t15 + t36 * c_a1_q2;
-    let t43 = c_a1_q2 * t15 + t36 * s_a1_q2;
+    let t21 = -s_a1_q2 * t7 + t18 * c_a1_q2;
+    let t22 = t19 * a1_q3_dot;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t44 = a1_q3_dot * c_a1_q3;
-    let t45 = a1_q3_dot * s_a1_q3;
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = ((w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1) + a1_q2_dot) + a1_q3_dot;
+    let t23 = t21 * c_a1_q3 - (c_a1_q2 * t7 + t18 * s_a1_q2) * s_a1_q3;
+    let t24 = -t13 + t14;
+    let t25 = t10 * a2_q1_dot;
+    let t26 = t12 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t46 = a2_q1_dot * c_a2_q1;
-    let t47 = c_roll * c_a2_q1;
-    let t48 = a2_q1_dot * s_a2_q1;
-    let t49 = c_roll * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t50 = -c_a2_q1 * t22 + s_roll * s_a2_q1;
-    let t51 = t29 * a2_q2_dot;
-    let t52 = t31 * a2_q2_dot;
-    let t53 = t50 * a2_q2_dot;
+    let t27 = -c_a2_q1 * t8 + s_roll * s_a2_q1;
+    let t28 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+    let t29 = t28 * a2_q2_dot;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t54 = a2_q2_dot * c_a2_q2;
-    let t55 = a2_q2_dot * s_a2_q2;
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let t56 = -s_a2_q2 * t15 + t50 * c_a2_q2;
-    let t57 = c_a2_q2 * t15 + t50 * s_a2_q2;
+    let t30 = -s_a2_q2 * t7 + t27 * c_a2_q2;
+    let t31 = t28 * a2_q3_dot;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t58 = a2_q3_dot * c_a2_q3;
-    let t59 = a2_q3_dot * s_a2_q3;
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = ((w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1) + a2_q2_dot) + a2_q3_dot;
-    let t60 = c_roll * t14;
-    let t61 = s_pitch * t8;
-    let t62 = c_pitch * t8;
-    let t63 = c_roll * t21;
-    let t64 = t28 * c_a2_q1 - s_a2_q1 * t6;
-    let t65 = a2_q2_dot * t64;
-    let t66 = s_a2_q2 * t64 + t29 * c_a2_q2;
-    let t67 = c_a2_q2 * t64 - t29 * s_a2_q2;
-    let t68 = t28 * c_a1_q1 - s_a1_q1 * t6;
-    let t69 = a1_q2_dot * t68;
-    let t70 = s_a1_q2 * t68 + t29 * c_a1_q2;
-    let t71 = c_a1_q2 * t68 - t29 * s_a1_q2;
-    let t72 = t30 * c_a2_q1 + s_a2_q1 * t5;
-    let t73 = a2_q2_dot * t72;
-    let t74 = s_a2_q2 * t72 + t31 * c_a2_q2;
-    let t75 = c_a2_q2 * t72 - t31 * s_a2_q2;
-    let t76 = t30 * c_a1_q1 + s_a1_q1 * t5;
-    let t77 = a1_q2_dot * t76;
-    let t78 = s_a1_q2 * t76 + t31 * c_a1_q2;
-    let t79 = c_a1_q2 * t76 - t31 * s_a1_q2;
-    let t80 = -roll_dot * t21 - (t14 * t7 - t8 * t24);
-    let t81 = yaw_dot * t4;
-    let t82 = (c_a2_q1 * t81 - w_platform_y * t48) - (s_a2_q1 * t80 + w_platform_x * t46);
-    let t83 = roll_dot * t14 + (-t8 * t17 - t21 * t7);
-    let t84 = (c_a1_q1 * t81 - w_platform_y * t34) - (s_a1_q1 * t80 + w_platform_x * t32);
-    let t85 = (c_a2_q1 * t80 - w_platform_x * t48) + (s_a2_q1 * t81 + w_platform_y * t46);
-    let t86 = (s_a2_q2 * t85 + w_a2_q1_x * t54) + (c_a2_q2 * t83 - w_a2_q1_z * t55);
-    let t87 = (c_a2_q2 * t85 - w_a2_q1_x * t55) - (s_a2_q2 * t83 + w_a2_q1_z * t54);
-    let t88 = (s_a2_q3 * t87 + w_a2_q2_x * t58) + (c_a2_q3 * t86 - w_a2_q2_z * t59);
-    let t89 = (c_a1_q1 * t80 - w_platform_x * t34) + (s_a1_q1 * t81 + w_platform_y * t32);
-    let t90 = (s_a1_q2 * t89 + w_a1_q1_x * t40) + (c_a1_q2 * t83 - w_a1_q1_z * t41);
-    let t91 = (c_a1_q2 * t89 - w_a1_q1_x * t41) - (s_a1_q2 * t83 + w_a1_q1_z * t40);
-    let t92 = (s_a1_q3 * t91 + w_a1_q2_x * t44) + (c_a1_q3 * t90 - w_a1_q2_z * t45);
-    let t93 = s_roll * t24;
-    let t94 = s_a2_q1 * t7;
-    let t95 = s_roll * t17;
-    let t96 = s_a1_q1 * t7;
-    let t97 = s_roll * t14;
-    let t98 = s_pitch * t4;
-    let t99 = c_pitch * t4;
-    let t100 = s_roll * t21;
-    let t101 = c_pitch * t1;
-    let t102 = c_yaw * t21;
-    let t103 = (-t101 - t102) - (t0 * t27 + t4 * t26 + t14 * t10);
-    let t104 = (c_a1_q1 * t103 - t28 * t34) - (t0 * t35 + t32 * t6 - s_yaw * s_a1_q1 * t8);
-    let t105 = c_yaw * t14;
-    let t106 = s_pitch * t1;
-    let t107 = (t105 - t106) + (t0 * t20 + t4 * t19 - t21 * t10);
-    let t108 = (c_a1_q2 * t104 - t68 * t41) - (s_a1_q2 * t107 + t29 * t40);
-    let t109 = (t68 * t40 + s_a1_q2 * t104) + (c_a1_q2 * t107 - t29 * t41);
-    let t110 = c_roll * t0;
-    let t111 = s_yaw * t8;
-    let t112 = c_pitch * t0;
-    let t113 = s_yaw * t21;
-    let t114 = (t112 - t113) + (t4 * t25 + t14 * t9 - t1 * t27);
-    let t115 = (c_a1_q1 * t114 - t30 * t34) + (t32 * t5 - t1 * t35 - c_yaw * s_a1_q1 * t8);
-    let t116 = s_pitch * t0;
-    let t117 = s_yaw * t14;
-    let t118 = (t116 + t117) - (t4 * t18 - t1 * t20 - t21 * t9);
-    let t119 = (c_a1_q2 * t115 - t76 * t41) - (s_a1_q2 * t118 + t31 * t40);
-    let t120 = (t76 * t40 + s_a1_q2 * t115) + (c_a1_q2 * t118 - t31 * t41);
-    let t121 = c_roll * t1;
-    let t122 = c_yaw * t8;
-    let t123 = -(t14 * t33 - s_pitch * c_a1_q1 * t8 - t34 * t22) + (s_a1_q1 * t4 + s_roll * t32);
-    let t124 = -(t40 * t15 - c_pitch * s_a1_q2 * t8 - c_roll * s_a1_q2 * t21)
-        + (c_a1_q2 * t123 - t36 * t41);
-    let t125 = (-c_pitch * c_a1_q2 * t8 - c_roll * c_a1_q2 * t21 - t41 * t15)
-        + (s_a1_q2 * t123 + t36 * t40);
-    let t126 = t21 * t1;
-    let t127 = s_roll * t0;
-    let t128 = s_yaw * t4;
-    let t129 = pitch_dot * t10;
-    let t130 = (-(t0 * t17 - t126) - (-t126 + t14 * t12))
-        - ((t116 * t4 + t127 * t14 - t93 * t1) + (t98 * t0 + t128 * t14 - s_yaw * t23 * t8)
-                + (t97 * t0 + t117 * t4 - t129 * t21));
-    let t131 = t103 * t34;
-    let t132 = c_roll * t32;
-    let t133 = s_a1_q1 * t8;
-    let t134 = ((c_a1_q1 * t130 - t131) - (t131 + t28 * a1_q1_dot * t32))
-        - ((t110 * t32 - t96 * t1 - s_a1_q1 * t0 * t8)
-                + (t132 * t0 - s_yaw * t32 * t8 - a1_q1_dot * t6 * t34)
-                - (t133 * t0 + s_a1_q1 * t3 * t4 + t111 * t32));
-    let t135 = t104 * t41;
-    let t136 = t107 * t40;
-    let t137 = t14 * t1;
-    let t138 = ((-t137 - t21 * t12) - (t137 + t0 * t24))
-        + ((t112 * t4 - t95 * t1 - t127 * t21) + (t99 * t0 - s_yaw * t16 * t8 - t128 * t21)
-                - (t100 * t0 + t113 * t4 + t129 * t14));
-    let t139 = ((c_a1_q2 * t134 - t135) - (t135 + t40 * t69))
-        - ((t136 + s_a1_q2 * t138) + (t136 - t41 * t37));
-    let t140 = t108 * t45;
-    let t141 = t109 * t44;
-    let t142 = t104 * t40;
-    let t143 = t107 * t41;
-    let t144 = 0.5 * t130 + 0.1 * t138;
-    let t145 = t8 * t0;
-    let t146 = 0.25 * ((-t1 * t7 - t145) - (t145 + t4 * t3));
-    let t147 = t21 * t0;
-    let t148 = c_yaw * t4;
-    let t149 = pitch_dot * t9;
-    let t150 = s_roll * t1;
-    let t151 = ((-t1 * t17 - t147) - (t147 + t14 * t13))
-        + ((t148 * t14 - t98 * t1 - c_yaw * t23 * t8) + (t105 * t4 - t97 * t1 - t149 * t21)
-                - (t93 * t0 + t106 * t4 + t150 * t14));
-    let t152 = t114 * t34;
-    let t153 = ((c_a1_q1 * t151 - t152) - (t152 + t30 * a1_q1_dot * t32))
-        + ((-t132 * t1 - c_yaw * t32 * t8 - a1_q1_dot * t5 * t34)
-                - (t96 * t0 + t121 * t32 - s_a1_q1 * t1 * t8)
-                - (s_a1_q1 * t2 * t4 + t122 * t32 - t133 * t1));
-    let t154 = t115 * t41;
-    let t155 = t118 * t40;
-    let t156 = t14 * t0;
-    let t157 = ((t156 - t1 * t24) + (t156 - t21 * t13))
-        - ((-t99 * t1 - c_yaw * t16 * t8 - t148 * t21) - (t95 * t0 + t101 * t4 - t150 * t21)
-                - (t102 * t4 + t149 * t14 - t100 * t1));
-    let t158 = ((c_a1_q2 * t153 - t154) - (t154 + t40 * t77))
-        - ((t155 + s_a1_q2 * t157) + (t155 - t41 * t38));
-    let t159 = t119 * t45;
-    let t160 = t120 * t44;
-    let t161 = t115 * t40;
-    let t162 = t118 * t41;
-    let t163 = 0.5 * t151 + 0.1 * t157;
-    let t164 = t8 * t1;
-    let t165 = -0.25 * ((t0 * t7 - t164) + (-t164 + t4 * t2));
-    let t166 = a1_q2_dot * t15;
-    let t167 = t4 * t32;
-    let t168 = -((-c_a1_q1 * t14 * t8 - c_a1_q1 * t11 * t21 - t60 * t34)
-            - (c_a1_q1 * t23 * t4 + c_a1_q1 * t8 * t14 - t61 * t34)
-            - (c_roll * t34 * t14 + a1_q1_dot * t22 * t32 - s_pitch * t34 * t8))
-        + ((t167 - roll_dot * s_a1_q1 * t8) + (t167 - s_roll * a1_q1_dot * t34));
-    let t169 = t123 * t41;
-    let t170 = -((-c_pitch * t40 * t8 - c_roll * t40 * t21 - t166 * t41)
-            - (s_a1_q2 * t16 * t4 + t62 * t40 - s_a1_q2 * t8 * t21)
-            - (s_a1_q2 * t11 * t14 + t63 * t40 - s_a1_q2 * t21 * t8))
-        + ((c_a1_q2 * t168 - t169) - (t169 + t40 * t39));
-    let t171 = t124 * t45;
-    let t172 = t125 * t44;
-    let t173 = t123 * t40;
-    let t174 = t8 * t21;
-    let t175 = t4 * t16 - t174;
-    let t176 = -t174 + t14 * t11;
-    let t177 = -t175 - t176;
-    let t178 = t8 * t14;
-    let t179 = (-0.1 * (t175 + t176)) - (0.5 * ((-t178 - t21 * t11) - (t178 + t4 * t23)));
-    let t180 = 0.25 * roll_dot * t8;
-    let t181 = (c_a1_q3 * t91 - w_a1_q2_x * t45) - (s_a1_q3 * t90 + w_a1_q2_z * t44);
-    let t182 = (c_a2_q1 * t103 - t28 * t48) - (t0 * t49 + t46 * t6 - s_yaw * s_a2_q1 * t8);
-    let t183 = (c_a2_q2 * t182 - t64 * t55) - (s_a2_q2 * t107 + t29 * t54);
-    let t184 = (t64 * t54 + s_a2_q2 * t182) + (c_a2_q2 * t107 - t29 * t55);
-    let t185 = (c_a2_q1 * t114 - t30 * t48) + (t46 * t5 - t1 * t49 - c_yaw * s_a2_q1 * t8);
-    let t186 = (c_a2_q2 * t185 - t72 * t55) - (s_a2_q2 * t118 + t31 * t54);
-    let t187 = (t72 * t54 + s_a2_q2 * t185) + (c_a2_q2 * t118 - t31 * t55);
-    let t188 = -(t14 * t47 - s_pitch * c_a2_q1 * t8 - t48 * t22) + (s_a2_q1 * t4 + s_roll * t46);
-    let t189 = -(t54 * t15 - c_pitch * s_a2_q2 * t8 - c_roll * s_a2_q2 * t21)
-        + (c_a2_q2 * t188 - t50 * t55);
-    let t190 = (-c_pitch * c_a2_q2 * t8 - c_roll * c_a2_q2 * t21 - t55 * t15)
-        + (s_a2_q2 * t188 + t50 * t54);
-    let t191 = t103 * t48;
-    let t192 = c_roll * t46;
-    let t193 = s_a2_q1 * t8;
-    let t194 = ((c_a2_q1 * t130 - t191) - (t191 + t28 * a2_q1_dot * t46))
-        - ((t110 * t46 - t94 * t1 - s_a2_q1 * t0 * t8)
-                + (t192 * t0 - s_yaw * t46 * t8 - a2_q1_dot * t6 * t48)
-                - (t193 * t0 + s_a2_q1 * t3 * t4 + t111 * t46));
-    let t195 = t182 * t55;
-    let t196 = t107 * t54;
-    let t197 = ((c_a2_q2 * t194 - t195) - (t195 + t54 * t65))
-        - ((t196 + s_a2_q2 * t138) + (t196 - t55 * t51));
-    let t198 = t183 * t59;
-    let t199 = t184 * t58;
-    let t200 = t182 * t54;
-    let t201 = t107 * t55;
-    let t202 = t114 * t48;
-    let t203 = ((c_a2_q1 * t151 - t202) - (t202 + t30 * a2_q1_dot * t46))
-        + ((-t192 * t1 - c_yaw * t46 * t8 - a2_q1_dot * t5 * t48)
-                - (t94 * t0 + t121 * t46 - s_a2_q1 * t1 * t8)
-                - (s_a2_q1 * t2 * t4 + t122 * t46 - t193 * t1));
-    let t204 = t185 * t55;
-    let t205 = t118 * t54;
-    let t206 = ((c_a2_q2 * t203 - t204) - (t204 + t54 * t73))
-        - ((t205 + s_a2_q2 * t157) + (t205 - t55 * t52));
-    let t207 = t186 * t59;
-    let t208 = t187 * t58;
-    let t209 = t185 * t54;
-    let t210 = t118 * t55;
-    let t211 = a2_q2_dot * t15;
-    let t212 = t4 * t46;
-    let t213 = -((-c_a2_q1 * t14 * t8 - c_a2_q1 * t11 * t21 - t60 * t48)
-            - (c_a2_q1 * t23 * t4 + c_a2_q1 * t8 * t14 - t61 * t48)
-            - (c_roll * t48 * t14 + a2_q1_dot * t22 * t46 - s_pitch * t48 * t8))
-        + ((t212 - roll_dot * s_a2_q1 * t8) + (t212 - s_roll * a2_q1_dot * t48));
-    let t214 = t188 * t55;
-    let t215 = -((-c_pitch * t54 * t8 - c_roll * t54 * t21 - t211 * t55)
-            - (s_a2_q2 * t16 * t4 + t62 * t54 - s_a2_q2 * t8 * t21)
-            - (s_a2_q2 * t11 * t14 + t63 * t54 - s_a2_q2 * t21 * t8))
-        + ((c_a2_q2 * t213 - t214) - (t214 + t54 * t53));
-    let t216 = t189 * t59;
-    let t217 = t190 * t58;
-    let t218 = t188 * t54;
-    let t219 = (c_a2_q3 * t87 - w_a2_q2_x * t59) - (s_a2_q3 * t86 + w_a2_q2_z * t58);
-    bias[0][0] = (((c_a1_q3 * t139 - t140) - (t140 + a1_q3_dot * t71 * t44))
-            - ((t141 - a1_q3_dot * t70 * t45)
-                    + (t141
-                            + s_a1_q3 * (((t142 - t41 * t69) + (t142 + s_a1_q2 * t134))
-                                    + ((c_a1_q2 * t138 - t143) - (t143 + t40 * t37))))))
-        + (t139 + (t138 + (-t146 + t144)));
-    bias[0][1] = (((c_a1_q3 * t158 - t159) - (t159 + a1_q3_dot * t79 * t44))
-            - ((t160 - a1_q3_dot * t78 * t45)
-                    + (t160
-                            + s_a1_q3 * (((t161 - t41 * t77) + (t161 + s_a1_q2 * t153))
-                                    + ((c_a1_q2 * t157 - t162) - (t162 + t40 * t38))))))
-        + (t158 + (t157 + (t165 + t163)));
-    bias[0][2] = (((c_a1_q3 * t170 - t171) - (t171 + t42 * a1_q3_dot * t44))
-            - ((t172
-                        + s_a1_q3 * ((-(c_a1_q2 * t16 * t4 - c_a1_q2 * t8 * t21 - t62 * t41)
-                                    - (c_a1_q2 * t11 * t14 - c_a1_q2 * t21 * t8 - t63 * t41)
-                                    - (t166 * t40 - c_pitch * t41 * t8 - c_roll * t41 * t21))
-                                + ((t173 + s_a1_q2 * t168) + (t173 - t41 * t39))))
-                    + (t172 - t43 * a1_q3_dot * t45)))
-        + (t170 + (t177 + (-t180 + t179)));
-    bias[0][3] = ((c_a1_q3 * t71 - s_a1_q3 * t70) * t181
-            + w_a1_q3_x * ((c_a1_q3 * t108 - t71 * t45) - (t70 * t44 + s_a1_q3 * t109)))
-        + ((-c_a1_q1 * t6 - t28 * s_a1_q1) * t84
-                + w_a1_q3_y * (-(t0 * t33 - s_yaw * c_a1_q1 * t8 - t34 * t6)
-                        - (s_a1_q1 * t103 + t28 * t32)))
-        + ((s_a1_q3 * t71 + c_a1_q3 * t70) * t92
-                + w_a1_q3_z * ((t71 * t44 + s_a1_q3 * t108) + (c_a1_q3 * t109 - t70 * t45)));
-    bias[0][4] = ((c_a1_q3 * t79 - s_a1_q3 * t78) * t181
-            + w_a1_q3_x * ((c_a1_q3 * t119 - t79 * t45) - (t78 * t44 + s_a1_q3 * t120)))
-        + ((c_a1_q1 * t5 - t30 * s_a1_q1) * t84
-                + w_a1_q3_y * ((-t1 * t33 - c_yaw * c_a1_q1 * t8 - t34 * t5)
-                        - (s_a1_q1 * t114 + t30 * t32)))
-        + ((s_a1_q3 * t79 + c_a1_q3 * t78) * t92
-                + w_a1_q3_z * ((t79 * t44 + s_a1_q3 * t119) + (c_a1_q3 * t120 - t78 * t45)));
-    bias[0][5] = (w_a1_q3_y * ((t14 * t35 + t32 * t22 - s_pitch * s_a1_q1 * t8)
-                + (c_a1_q1 * t4 - s_roll * t34))
-            + (s_a1_q1 * t22 + s_roll * c_a1_q1) * t84)
-        + ((t42 * s_a1_q3 + t43 * c_a1_q3) * t92
-                + w_a1_q3_z * ((s_a1_q3 * t124 + t42 * t44) + (c_a1_q3 * t125 - t43 * t45)))
-        + ((t42 * c_a1_q3 - t43 * s_a1_q3) * t181
-                + w_a1_q3_x * ((c_a1_q3 * t124 - t42 * t45) - (s_a1_q3 * t125 + t43 * t44)));
-    bias[1][0] = (((c_a2_q3 * t197 - t198) - (t198 + a2_q3_dot * t67 * t58))
-            - ((t199 - a2_q3_dot * t66 * t59)
-                    + (t199
-                            + s_a2_q3 * (((t200 - t55 * t65) + (t200 + s_a2_q2 * t194))
-                                    + ((c_a2_q2 * t138 - t201) - (t201 + t54 * t51))))))
-        + (t197 + (t138 + (t146 + t144)));
-    bias[1][1] = (((c_a2_q3 * t206 - t207) - (t207 + a2_q3_dot * t75 * t58))
-            - ((t208 - a2_q3_dot * t74 * t59)
-                    + (t208
-                            + s_a2_q3 * (((t209 - t55 * t73) + (t209 + s_a2_q2 * t203))
-                                    + ((c_a2_q2 * t157 - t210) - (t210 + t54 * t52))))))
-        + (t206 + (t157 + (-t165 + t163)));
-    bias[1][2] = (((c_a2_q3 * t215 - t216) - (t216 + t56 * a2_q3_dot * t58))
-            - ((t217
-                        + s_a2_q3 * ((-(c_a2_q2 * t16 * t4 - c_a2_q2 * t8 * t21 - t62 * t55)
-                                    - (c_a2_q2 * t11 * t14 - c_a2_q2 * t21 * t8 - t63 * t55)
-                                    - (t211 * t54 - c_pitch * t55 * t8 - c_roll * t55 * t21))
-                                + ((t218 + s_a2_q2 * t213) + (t218 - t55 * t53))))
-                    + (t217 - t57 * a2_q3_dot * t59)))
-        + (t215 + (t177 + (t180 + t179)));
-    bias[1][3] = ((c_a2_q3 * t67 - s_a2_q3 * t66) * t219
-            + w_a2_q3_x * ((c_a2_q3 * t183 - t67 * t59) - (t66 * t58 + s_a2_q3 * t184)))
-        + ((-c_a2_q1 * t6 - t28 * s_a2_q1) * t82
-                + w_a2_q3_y * (-(t0 * t47 - s_yaw * c_a2_q1 * t8 - t48 * t6)
-                        - (s_a2_q1 * t103 + t28 * t46)))
-        + ((s_a2_q3 * t67 + c_a2_q3 * t66) * t88
-                + w_a2_q3_z * ((t67 * t58 + s_a2_q3 * t183) + (c_a2_q3 * t184 - t66 * t59)));
-    bias[1][4] = ((c_a2_q3 * t75 - s_a2_q3 * t74) * t219
-            + w_a2_q3_x * ((c_a2_q3 * t186 - t75 * t59) - (t74 * t58 + s_a2_q3 * t187)))
-        + ((c_a2_q1 * t5 - t30 * s_a2_q1) * t82
-                + w_a2_q3_y * ((-t1 * t47 - c_yaw * c_a2_q1 * t8 - t48 * t5)
-                        - (s_a2_q1 * t114 + t30 * t46)))
-        + ((s_a2_q3 * t75 + c_a2_q3 * t74) * t88
-                + w_a2_q3_z * ((t75 * t58 + s_a2_q3 * t186) + (c_a2_q3 * t187 - t74 * t59)));
-    bias[1][5] = (w_a2_q3_y * ((t14 * t49 + t46 * t22 - s_pitch * s_a2_q1 * t8)
-                + (c_a2_q1 * t4 - s_roll * t48))
-            + (s_a2_q1 * t22 + s_roll * c_a2_q1) * t82)
-        + ((t56 * s_a2_q3 + t57 * c_a2_q3) * t88
-                + w_a2_q3_z * ((s_a2_q3 * t189 + t56 * t58) + (c_a2_q3 * t190 - t57 * t59)))
-        + ((t56 * c_a2_q3 - t57 * s_a2_q3) * t219
-                + w_a2_q3_x * ((c_a2_q3 * t189 - t56 * t59) - (s_a2_q3 * t190 + t57 * t58)));
+    let t32 = t30 * c_a2_q3 - (c_a2_q2 * t7 + t27 * s_a2_q2) * s_a2_q3;
+    let t33 = t9 * c_a2_q1 - s_a2_q1 * t3;
+    let t34 = c_a2_q2 * t33 - t10 * s_a2_q2;
+    let t35 = c_a2_q3 * t34 - s_a2_q3 * (s_a2_q2 * t33 + t10 * c_a2_q2);
+    let t36 = t9 * c_a1_q1 - s_a1_q1 * t3;
+    let t37 = c_a1_q2 * t36 - t10 * s_a1_q2;
+    let t38 = c_a1_q3 * t37 - s_a1_q3 * (s_a1_q2 * t36 + t10 * c_a1_q2);
+    let t39 = -c_a2_q1 * t3 - t9 * s_a2_q1;
+    let t40 = a2_q2_dot * t39;
+    let t41 = a2_q3_dot * t39;
+    let t42 = -c_a1_q1 * t3 - t9 * s_a1_q1;
+    let t43 = a1_q2_dot * t42;
+    let t44 = a1_q3_dot * t42;
+    let t45 = t11 * c_a2_q1 + s_a2_q1 * t2;
+    let t46 = c_a2_q2 * t45 - t12 * s_a2_q2;
+    let t47 = c_a2_q3 * t46 - s_a2_q3 * (s_a2_q2 * t45 + t12 * c_a2_q2);
+    let t48 = t11 * c_a1_q1 + s_a1_q1 * t2;
+    let t49 = c_a1_q2 * t48 - t12 * s_a1_q2;
+    let t50 = c_a1_q3 * t49 - s_a1_q3 * (s_a1_q2 * t48 + t12 * c_a1_q2);
+    let t51 = c_a2_q1 * t2 - t11 * s_a2_q1;
+    let t52 = a2_q2_dot * t51;
+    let t53 = a2_q3_dot * t51;
+    let t54 = c_a1_q1 * t2 - t11 * s_a1_q1;
+    let t55 = a1_q2_dot * t54;
+    let t56 = a1_q3_dot * t54;
+    let t57 = 0.5 * t9 + 0.1 * t10;
+    let t58 = 0.25 * t3;
+    let t59 = -t58 + t57;
+    let t60 = 0.25 * t2;
+    let t61 = 0.5 * t11 + 0.1 * t12;
+    let t62 = t60 + t61;
+    let t63 = t58 + t57;
+    let t64 = -t60 + t61;
+    let t65 = pitch_dot * t2;
+    let t66 = pitch_dot * t3;
+    let t67 = t65 * t0 + t66 * t1;
+    let t68 = t0 - t66;
+    let t69 = t1 + t65;
+    let t70 = yaw_dot + t6;
+    let t71 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t65);
+    let t72 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t66);
+    let t73 = t15 * t69 - t62 * t70;
+    let t74 = t59 * t70 - t15 * t68;
+    let t75 = t62 * t68 - t59 * t69;
+    let t76 = a1_q1_dot * t7;
+    let t77 = t68 + t16;
+    let t78 = t69 + t17;
+    let t79 = t70 + t76;
+    let t80 = t71 + (t69 * t76 - t70 * t17);
+    let t81 = t72 + (t70 * t16 - t68 * t76);
+    let t82 = t67 + (t68 * t17 - t69 * t16);
+    let t83 = t78 * t7 - t12 * t79;
+    let t84 = t10 * t79 - t77 * t7;
+    let t85 = t12 * t77 - t10 * t78;
+    let t86 = t77 + t43;
+    let t87 = t78 + t55;
+    let t88 = t79 + t20;
+    let t89 = t80 + (t78 * t20 - t79 * t55);
+    let t90 = t81 + (t79 * t43 - t77 * t20);
+    let t91 = t82 + (t77 * t55 - t78 * t43);
+    let t92 = t21 * t87 - t49 * t88;
+    let t93 = t37 * t88 - t21 * t86;
+    let t94 = t49 * t86 - t37 * t87;
+    let t95 = t86 + t44;
+    let t96 = t87 + t56;
+    let t97 = t88 + t22;
+    let t98 = t89 + (t87 * t22 - t88 * t56);
+    let t99 = t90 + (t88 * t44 - t86 * t22);
+    let t100 = t91 + (t86 * t56 - t87 * t44);
+    let t101 = t24 * t69 - t64 * t70;
+    let t102 = t63 * t70 - t24 * t68;
+    let t103 = t64 * t68 - t63 * t69;
+    let t104 = a2_q1_dot * t7;
+    let t105 = t68 + t25;
+    let t106 = t69 + t26;
+    let t107 = t70 + t104;
+    let t108 = t71 + (t69 * t104 - t70 * t26);
+    let t109 = t72 + (t70 * t25 - t68 * t104);
+    let t110 = t67 + (t68 * t26 - t69 * t25);
+    let t111 = t106 * t7 - t12 * t107;
+    let t112 = t10 * t107 - t105 * t7;
+    let t113 = t12 * t105 - t10 * t106;
+    let t114 = t105 + t40;
+    let t115 = t106 + t52;
+    let t116 = t107 + t29;
+    let t117 = t108 + (t106 * t29 - t107 * t52);
+    let t118 = t109 + (t107 * t40 - t105 * t29);
+    let t119 = t110 + (t105 * t52 - t106 * t40);
+    let t120 = t30 * t115 - t46 * t116;
+    let t121 = t34 * t116 - t30 * t114;
+    let t122 = t46 * t114 - t34 * t115;
+    let t123 = t114 + t41;
+    let t124 = t115 + t53;
+    let t125 = t116 + t31;
+    let t126 = t117 + (t115 * t31 - t116 * t53);
+    let t127 = t118 + (t116 * t41 - t114 * t31);
+    let t128 = t119 + (t114 * t53 - t115 * t41);
+    let t129 = t23 * t96 - t50 * t97;
+    let t130 = t38 * t97 - t23 * t95;
+    let t131 = t50 * t95 - t38 * t96;
+    let t132 = t32 * t124 - t47 * t125;
+    let t133 = t35 * t125 - t32 * t123;
+    let t134 = t47 * t123 - t35 * t124;
+    bias[0][0] = ((((t15 * t72 - t62 * t67) + (t69 * t75 - t70 * t74))
+                + ((t81 * t7 - t12 * t82) + (t78 * t85 - t79 * t84)))
+            + ((t21 * t90 - t49 * t91) + (t87 * t94 - t88 * t93)))
+        + ((t23 * t99 - t50 * t100) + (t96 * t131 - t97 * t130));
+    bias[0][1] = ((((t59 * t67 - t15 * t71) + (t70 * t73 - t68 * t75))
+                + ((t10 * t82 - t80 * t7) + (t79 * t83 - t77 * t85)))
+            + ((t37 * t91 - t21 * t89) + (t88 * t92 - t86 * t94)))
+        + ((t38 * t100 - t23 * t98) + (t97 * t129 - t95 * t131));
+    bias[0][2] = ((((t62 * t71 - t59 * t72) + (t68 * t74 - t69 * t73))
+                + ((t12 * t80 - t10 * t81) + (t77 * t84 - t78 * t83)))
+            + ((t49 * t89 - t37 * t90) + (t86 * t93 - t87 * t92)))
+        + ((t50 * t98 - t38 * t99) + (t95 * t130 - t96 * t129));
+    bias[0][3] = t98;
+    bias[0][4] = t99;
+    bias[0][5] = t100;
+    bias[1][0] = ((((t24 * t72 - t64 * t67) + (t69 * t103 - t70 * t102))
+                + ((t109 * t7 - t12 * t110) + (t106 * t113 - t107 * t112)))
+            + ((t30 * t118 - t46 * t119) + (t115 * t122 - t116 * t121)))
+        + ((t32 * t127 - t47 * t128) + (t124 * t134 - t125 * t133));
+    bias[1][1] = ((((t63 * t67 - t24 * t71) + (t70 * t101 - t68 * t103))
+                + ((t10 * t110 - t108 * t7) + (t107 * t111 - t105 * t113)))
+            + ((t34 * t119 - t30 * t117) + (t116 * t120 - t114 * t122)))
+        + ((t35 * t128 - t32 * t126) + (t125 * t132 - t123 * t134));
+    bias[1][2] = ((((t64 * t71 - t63 * t72) + (t68 * t102 - t69 * t101))
+                + ((t12 * t108 - t10 * t109) + (t105 * t112 - t106 * t111)))
+            + ((t46 * t117 - t34 * t118) + (t114 * t121 - t115 * t120)))
+        + ((t47 * t126 - t35 * t127) + (t123 * t133 - t124 * t132));
+    bias[1][3] = t126;
+    bias[1][4] = t127;
+    bias[1][5] = t128;
 }
 
 /// `frame_poses`, `frame_jacobians` and `frame_bias_accelerations` in one call, sharing their subexpressions.
@@ -1030,453 +737,251 @@ pub fn frame_kinematics(
     let a2_q2_dot = qd[10];
     let a2_q3_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = yaw_dot * c_yaw;
-    let t1 = yaw_dot * s_yaw;
-    let t2 = c_yaw * roll_dot;
-    let t3 = s_yaw * roll_dot;
+    let t0 = c_yaw * roll_dot;
+    let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
-    let t4 = roll_dot * c_roll;
-    let t5 = c_yaw * c_roll;
-    let t6 = s_yaw * c_roll;
-    let t7 = yaw_dot * c_roll;
-    let t8 = roll_dot * s_roll;
-    let t9 = c_yaw * s_roll;
-    let t10 = s_yaw * s_roll;
-    let t11 = c_roll * pitch_dot;
-    let t12 = c_yaw * pitch_dot;
-    let t13 = s_yaw * pitch_dot;
+    let t2 = s_yaw * c_roll;
+    let t3 = c_yaw * c_roll;
+    let t4 = c_yaw * s_roll;
+    let t5 = s_yaw * s_roll;
+    let t6 = -t2;
+    let t7 = t3;
+    let t8 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t14 = pitch_dot * c_pitch;
-    let t15 = c_roll * c_pitch;
-    let t16 = s_roll * c_pitch;
-    let t17 = roll_dot * c_pitch;
-    let t18 = yaw_dot * c_pitch;
-    let t19 = c_yaw * c_pitch;
-    let t20 = s_yaw * c_pitch;
-    let t21 = pitch_dot * s_pitch;
-    let t22 = c_roll * s_pitch;
-    let t23 = s_roll * s_pitch;
-    let t24 = roll_dot * s_pitch;
-    let t25 = yaw_dot * s_pitch;
-    let t26 = c_yaw * s_pitch;
-    let t27 = s_yaw * s_pitch;
-    let t28 = t19 - s_yaw * t23;
-    let t29 = t26 + s_yaw * t16;
-    let t30 = t20 + c_yaw * t23;
-    let t31 = t27 - c_yaw * t16;
-    let t32 = t22;
-    let t33 = t15;
-    let w_platform_x = t17 - yaw_dot * t22;
-    let w_platform_z = t24 + yaw_dot * t15;
-    let w_platform_y = yaw_dot * s_roll + pitch_dot;
-    let t34 = 0.25 * s_roll;
-    let t35 = 0.1 * t33 - 0.5 * t32;
+    let t9 = c_roll * c_pitch;
+    let t10 = c_roll * s_pitch;
+    let t11 = c_yaw * c_pitch - s_pitch * t5;
+    let t12 = c_yaw * s_pitch + c_pitch * t5;
+    let t13 = s_yaw * c_pitch + s_pitch * t4;
+    let t14 = s_yaw * s_pitch - c_pitch * t4;
+    let t15 = t9;
+    let t16 = 0.25 * s_roll;
+    let t17 = 0.1 * t15 - 0.5 * t10;
+    let t18 = t16 + t17;
+    let t19 = z + t18;
+    let t20 = t12 * a1_q1_dot;
+    let t21 = t14 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t36 = a1_q1_dot * c_a1_q1;
-    let t37 = c_roll * c_a1_q1;
-    let t38 = a1_q1_dot * s_a1_q1;
-    let t39 = c_roll * s_a1_q1;
-    let t40 = c_pitch * s_a1_q1;
-    let w_a1_q1_x = w_platform_x * c_a1_q1 + w_platform_y * s_a1_q1;
-    let w_a1_q1_z = w_platform_z + a1_q1_dot;
-    let t41 = -c_a1_q1 * t22 + s_roll * s_a1_q1;
-    let t42 = s_a1_q1 * t22 + s_roll * c_a1_q1;
-    let t43 = t29 * a1_q2_dot;
-    let t44 = t31 * a1_q2_dot;
-    let t45 = t41 * a1_q2_dot;
+    let t22 = -c_a1_q1 * t10 + s_roll * s_a1_q1;
+    let t23 = s_a1_q1 * t10 + s_roll * c_a1_q1;
+    let t24 = t23 * a1_q2_dot;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t46 = a1_q2_dot * c_a1_q2;
-    let t47 = c_a1_q1 * c_a1_q2;
-    let t48 = a1_q2_dot * s_a1_q2;
-    let t49 = c_a1_q1 * s_a1_q2;
-    let w_a1_q2_x = w_a1_q1_x * c_a1_q2 - w_a1_q1_z * s_a1_q2;
-    let w_a1_q2_z = w_a1_q1_x * s_a1_q2 + w_a1_q1_z * c_a1_q2;
-    let t50 = -s_a1_q2 * t15 + t41 * c_a1_q2;
-    let t51 = c_a1_q2 * t15 + t41 * s_a1_q2;
+    let t25 = -s_a1_q2 * t9 + t22 * c_a1_q2;
+    let t26 = c_a1_q2 * t9 + t22 * s_a1_q2;
+    let t27 = t15 + t19;
+    let t28 = t23 * a1_q3_dot;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t52 = a1_q3_dot * c_a1_q3;
-    let t53 = c_a1_q2 * c_a1_q3;
-    let t54 = s_a1_q2 * c_a1_q3;
-    let t55 = a1_q3_dot * s_a1_q3;
-    let t56 = s_a1_q2 * s_a1_q3;
-    let t57 = c_a1_q2 * s_a1_q3;
-    let w_a1_q3_x = w_a1_q2_x * c_a1_q3 - w_a1_q2_z * s_a1_q3;
-    let w_a1_q3_z = w_a1_q2_x * s_a1_q3 + w_a1_q2_z * c_a1_q3;
-    let w_a1_q3_y = ((w_platform_y * c_a1_q1 - w_platform_x * s_a1_q1) + a1_q2_dot) + a1_q3_dot;
-    let t58 = t50 * c_a1_q3 - t51 * s_a1_q3;
-    let t59 = t50 * s_a1_q3;
-    let t60 = t59 + t51 * c_a1_q3;
+    let t29 = t25 * c_a1_q3 - t26 * s_a1_q3;
+    let t30 = t25 + t27;
+    let t31 = -t16 + t17;
+    let t32 = z + t31;
+    let t33 = t12 * a2_q1_dot;
+    let t34 = t14 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t61 = a2_q1_dot * c_a2_q1;
-    let t62 = c_roll * c_a2_q1;
-    let t63 = a2_q1_dot * s_a2_q1;
-    let t64 = c_roll * s_a2_q1;
-    let t65 = c_pitch * s_a2_q1;
-    let w_a2_q1_x = w_platform_x * c_a2_q1 + w_platform_y * s_a2_q1;
-    let w_a2_q1_z = w_platform_z + a2_q1_dot;
-    let t66 = -c_a2_q1 * t22 + s_roll * s_a2_q1;
-    let t67 = s_a2_q1 * t22 + s_roll * c_a2_q1;
-    let t68 = t29 * a2_q2_dot;
-    let t69 = t31 * a2_q2_dot;
-    let t70 = t66 * a2_q2_dot;
+    let t35 = -c_a2_q1 * t10 + s_roll * s_a2_q1;
+    let t36 = s_a2_q1 * t10 + s_roll * c_a2_q1;
+    let t37 = t36 * a2_q2_dot;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t71 = a2_q2_dot * c_a2_q2;
-    let t72 = c_a2_q1 * c_a2_q2;
-    let t73 = a2_q2_dot * s_a2_q2;
-    let t74 = c_a2_q1 * s_a2_q2;
-    let w_a2_q2_x = w_a2_q1_x * c_a2_q2 - w_a2_q1_z * s_a2_q2;
-    let w_a2_q2_z = w_a2_q1_x * s_a2_q2 + w_a2_q1_z * c_a2_q2;
-    let t75 = -s_a2_q2 * t15 + t66 * c_a2_q2;
-    let t76 = c_a2_q2 * t15 + t66 * s_a2_q2;
+    let t38 = -s_a2_q2 * t9 + t35 * c_a2_q2;
+    let t39 = c_a2_q2 * t9 + t35 * s_a2_q2;
+    let t40 = t15 + t32;
+    let t41 = t36 * a2_q3_dot;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t77 = a2_q3_dot * c_a2_q3;
-    let t78 = c_a2_q2 * c_a2_q3;
-    let t79 = s_a2_q2 * c_a2_q3;
-    let t80 = a2_q3_dot * s_a2_q3;
-    let t81 = s_a2_q2 * s_a2_q3;
-    let t82 = c_a2_q2 * s_a2_q3;
-    let w_a2_q3_x = w_a2_q2_x * c_a2_q3 - w_a2_q2_z * s_a2_q3;
-    let w_a2_q3_z = w_a2_q2_x * s_a2_q3 + w_a2_q2_z * c_a2_q3;
-    let w_a2_q3_y = ((w_platform_y * c_a2_q1 - w_platform_x * s_a2_q1) + a2_q2_dot) + a2_q3_dot;
-    let t83 = t75 * c_a2_q3 - t76 * s_a2_q3;
-    let t84 = t75 * s_a2_q3;
-    let t85 = t84 + t76 * c_a2_q3;
-    let t86 = c_roll * t14;
-    let t87 = s_pitch * t8;
-    let t88 = c_pitch * t8;
-    let t89 = c_roll * t21;
-    let t90 = t28 * c_a2_q1 - s_a2_q1 * t6;
-    let t91 = a2_q2_dot * t90;
-    let t92 = s_a2_q2 * t90 + t29 * c_a2_q2;
-    let t93 = c_a2_q2 * t90 - t29 * s_a2_q2;
-    let t94 = s_a2_q3 * t93;
-    let t95 = t94 + c_a2_q3 * t92;
-    let t96 = c_a2_q3 * t93 - s_a2_q3 * t92;
-    let t97 = t28 * c_a1_q1 - s_a1_q1 * t6;
-    let t98 = a1_q2_dot * t97;
-    let t99 = s_a1_q2 * t97 + t29 * c_a1_q2;
-    let t100 = c_a1_q2 * t97 - t29 * s_a1_q2;
-    let t101 = s_a1_q3 * t100;
-    let t102 = t101 + c_a1_q3 * t99;
-    let t103 = c_a1_q3 * t100 - s_a1_q3 * t99;
-    let t104 = -c_a2_q1 * t6 - t28 * s_a2_q1;
-    let t105 = -c_a1_q1 * t6 - t28 * s_a1_q1;
-    let t106 = s_a2_q1 * t5;
-    let t107 = t30 * c_a2_q1 + t106;
-    let t108 = a2_q2_dot * t107;
-    let t109 = s_a2_q2 * t107 + t31 * c_a2_q2;
-    let t110 = c_a2_q2 * t107 - t31 * s_a2_q2;
-    let t111 = s_a2_q3 * t110;
-    let t112 = t111 + c_a2_q3 * t109;
-    let t113 = c_a2_q3 * t110 - s_a2_q3 * t109;
-    let t114 = s_a1_q1 * t5;
-    let t115 = t30 * c_a1_q1 + t114;
-    let t116 = a1_q2_dot * t115;
-    let t117 = s_a1_q2 * t115 + t31 * c_a1_q2;
-    let t118 = c_a1_q2 * t115 - t31 * s_a1_q2;
-    let t119 = s_a1_q3 * t118;
-    let t120 = t119 + c_a1_q3 * t117;
-    let t121 = c_a1_q3 * t118 - s_a1_q3 * t117;
-    let t122 = c_a2_q1 * t5 - t30 * s_a2_q1;
-    let t123 = c_a1_q1 * t5 - t30 * s_a1_q1;
-    let t124 = c_pitch * t74 + s_pitch * c_a2_q2;
-    let t125 = c_pitch * t72 - s_pitch * s_a2_q2;
-    let t126 = s_a2_q3 * t125 + c_a2_q3 * t124;
-    let t127 = c_pitch * t49 + s_pitch * c_a1_q2;
-    let t128 = c_pitch * t47 - s_pitch * s_a1_q2;
-    let t129 = s_a1_q3 * t128 + c_a1_q3 * t127;
-    let t130 = s_a2_q1 * t82 + s_a2_q1 * t79;
-    let t131 = s_a1_q1 * t57 + s_a1_q1 * t54;
-    let t132 = -t56 + t53;
-    let t133 = -t81 + t78;
-    let t134 = t16;
-    let t135 = -roll_dot * t21 - (t14 * t7 - t8 * t25);
-    let t136 = yaw_dot * t4;
-    let t137 = (c_a2_q1 * t136 - w_platform_y * t63) - (s_a2_q1 * t135 + w_platform_x * t61);
-    let t138 = roll_dot * t14 + (-t8 * t18 - t21 * t7);
-    let t139 = (c_a1_q1 * t136 - w_platform_y * t38) - (s_a1_q1 * t135 + w_platform_x * t36);
-    let t140 = (c_a2_q1 * t135 - w_platform_x * t63) + (s_a2_q1 * t136 + w_platform_y * t61);
-    let t141 = (s_a2_q2 * t140 + w_a2_q1_x * t71) + (c_a2_q2 * t138 - w_a2_q1_z * t73);
-    let t142 = (c_a2_q2 * t140 - w_a2_q1_x * t73) - (s_a2_q2 * t138 + w_a2_q1_z * t71);
-    let t143 = (s_a2_q3 * t142 + w_a2_q2_x * t77) + (c_a2_q3 * t141 - w_a2_q2_z * t80);
-    let t144 = (c_a1_q1 * t135 - w_platform_x * t38) + (s_a1_q1 * t136 + w_platform_y * t36);
-    let t145 = (s_a1_q2 * t144 + w_a1_q1_x * t46) + (c_a1_q2 * t138 - w_a1_q1_z * t48);
-    let t146 = (c_a1_q2 * t144 - w_a1_q1_x * t48) - (s_a1_q2 * t138 + w_a1_q1_z * t46);
-    let t147 = (s_a1_q3 * t146 + w_a1_q2_x * t52) + (c_a1_q3 * t145 - w_a1_q2_z * t55);
-    let t148 = yaw_dot * t23;
-    let t149 = s_a2_q1 * t7;
-    let t150 = yaw_dot * t16;
-    let t151 = s_a1_q1 * t7;
-    let t152 = s_roll * t14;
-    let t153 = s_pitch * t4;
-    let t154 = c_pitch * t4;
-    let t155 = s_roll * t21;
-    let t156 = c_a2_q3 * t125 - s_a2_q3 * t124;
-    let t157 = c_a1_q3 * t128 - s_a1_q3 * t127;
-    let t158 = s_a2_q1 * t78 - s_a2_q1 * t81;
-    let t159 = s_a1_q1 * t53 - s_a1_q1 * t56;
-    let t160 = -t57 - t54;
-    let t161 = -t82 - t79;
-    let t162 = 0.5 * t28 + 0.1 * t29;
-    let t163 = 0.25 * t6;
-    let t164 = -t163 + t162;
-    let t165 = 0.25 * t5;
-    let t166 = 0.5 * t30 + 0.1 * t31;
-    let t167 = t163 + t162;
-    let t168 = c_pitch * t1;
-    let t169 = c_yaw * t21;
-    let t170 = (-t168 - t169) - (t0 * t23 + t4 * t27 + t14 * t10);
-    let t171 = (c_a1_q1 * t170 - t28 * t38) - (t0 * t39 + t36 * t6 - s_yaw * s_a1_q1 * t8);
-    let t172 = c_yaw * t14;
-    let t173 = s_pitch * t1;
-    let t174 = (t172 - t173) + (t0 * t16 + t4 * t20 - t21 * t10);
-    let t175 = (c_a1_q2 * t171 - t97 * t48) - (s_a1_q2 * t174 + t29 * t46);
-    let t176 = (t97 * t46 + s_a1_q2 * t171) + (c_a1_q2 * t174 - t29 * t48);
-    let t177 = 0.25 * c_roll;
-    let t178 = c_roll * t0;
-    let t179 = s_yaw * t8;
-    let t180 = c_pitch * t0;
-    let t181 = s_yaw * t21;
-    let t182 = (t180 - t181) + (t4 * t26 + t14 * t9 - t1 * t23);
-    let t183 = (c_a1_q1 * t182 - t30 * t38) + (t36 * t5 - t1 * t39 - c_yaw * s_a1_q1 * t8);
-    let t184 = s_pitch * t0;
-    let t185 = s_yaw * t14;
-    let t186 = (t184 + t185) - (t4 * t19 - t1 * t16 - t21 * t9);
-    let t187 = (c_a1_q2 * t183 - t115 * t48) - (s_a1_q2 * t186 + t31 * t46);
-    let t188 = (t115 * t46 + s_a1_q2 * t183) + (c_a1_q2 * t186 - t31 * t48);
-    let t189 = c_roll * t1;
-    let t190 = c_yaw * t8;
-    let t191 = -(t14 * t37 - s_pitch * c_a1_q1 * t8 - t22 * t38) + (s_a1_q1 * t4 + s_roll * t36);
-    let t192 = -(t46 * t15 - c_pitch * s_a1_q2 * t8 - c_roll * s_a1_q2 * t21)
-        + (c_a1_q2 * t191 - t41 * t48);
-    let t193 = (-c_pitch * c_a1_q2 * t8 - c_roll * c_a1_q2 * t21 - t48 * t15)
-        + (s_a1_q2 * t191 + t41 * t46);
-    let t194 = -t30;
-    let t195 = -t114 + c_a1_q1 * t194;
-    let t196 = -t31;
-    let t197 = c_a1_q2 * t195 - s_a1_q2 * t196;
-    let t198 = 0.5 * t194 + 0.1 * t196;
-    let t199 = s_yaw * t22;
-    let t200 = -c_a1_q1 * t199 + s_a1_q1 * t10;
-    let t201 = s_yaw * t15;
-    let t202 = c_a1_q2 * t200 - s_a1_q2 * t201;
-    let t203 = 0.25 * t10;
-    let t204 = 0.1 * t201 - 0.5 * t199;
-    let t205 = -t29;
-    let t206 = t205 * t47 - t28 * s_a1_q2;
-    let t207 = t28 + (0.1 * t28 + 0.5 * t205);
-    let t208 = -t99;
-    let t209 = c_yaw * t22;
-    let t210 = c_a1_q1 * t209 - s_a1_q1 * t9;
-    let t211 = c_yaw * t15;
-    let t212 = c_a1_q2 * t210 + s_a1_q2 * t211;
-    let t213 = 0.25 * t9;
-    let t214 = 0.5 * t209 - 0.1 * t211;
-    let t215 = t196 * t47 - t30 * s_a1_q2;
-    let t216 = t30 + (0.1 * t30 + 0.5 * t196);
-    let t217 = -t117;
-    let t218 = t39 + c_a1_q1 * t23;
-    let t219 = s_a1_q2 * t16 + c_a1_q2 * t218;
-    let t220 = 0.1 * t134 - 0.5 * t23;
-    let t221 = c_a1_q1 * t15;
-    let t222 = s_a1_q2 * t22 - c_a1_q2 * t221;
-    let t223 = -t32 + (-0.1 * t32 - 0.5 * t33);
-    let t224 = -t51;
-    let t225 = t21 * t1;
-    let t226 = s_roll * t0;
-    let t227 = s_yaw * t4;
-    let t228 = pitch_dot * t10;
-    let t229 = (-(t0 * t18 - t225) - (-t225 + t14 * t12))
-        - ((t184 * t4 + t226 * t14 - t148 * t1) + (t153 * t0 + t227 * t14 - s_yaw * t24 * t8)
-                + (t152 * t0 + t185 * t4 - t228 * t21));
-    let t230 = t170 * t38;
-    let t231 = c_roll * t36;
-    let t232 = s_a1_q1 * t8;
-    let t233 = ((c_a1_q1 * t229 - t230) - (t230 + t28 * a1_q1_dot * t36))
-        - ((t178 * t36 - t151 * t1 - s_a1_q1 * t0 * t8)
-                + (t231 * t0 - s_yaw * t36 * t8 - a1_q1_dot * t6 * t38)
-                - (t232 * t0 + s_a1_q1 * t3 * t4 + t179 * t36));
-    let t234 = t171 * t48;
-    let t235 = t174 * t46;
-    let t236 = t14 * t1;
-    let t237 = ((-t236 - t21 * t12) - (t236 + t0 * t25))
-        + ((t180 * t4 - t150 * t1 - t226 * t21) + (t154 * t0 - s_yaw * t17 * t8 - t227 * t21)
-                - (t155 * t0 + t181 * t4 + t228 * t14));
-    let t238 = ((c_a1_q2 * t233 - t234) - (t234 + t46 * t98))
-        - ((t235 + s_a1_q2 * t237) + (t235 - t48 * t43));
-    let t239 = t175 * t55;
-    let t240 = t176 * t52;
-    let t241 = t171 * t46;
-    let t242 = t174 * t48;
-    let t243 = 0.5 * t229 + 0.1 * t237;
-    let t244 = t8 * t0;
-    let t245 = 0.25 * ((-t1 * t7 - t244) - (t244 + t4 * t3));
-    let t246 = t21 * t0;
-    let t247 = c_yaw * t4;
-    let t248 = pitch_dot * t9;
-    let t249 = s_roll * t1;
-    let t250 = ((-t1 * t18 - t246) - (t246 + t14 * t13))
-        + ((t247 * t14 - t153 * t1 - c_yaw * t24 * t8) + (t172 * t4 - t152 * t1 - t248 * t21)
-                - (t148 * t0 + t173 * t4 + t249 * t14));
-    let t251 = t182 * t38;
-    let t252 = ((c_a1_q1 * t250 - t251) - (t251 + t30 * a1_q1_dot * t36))
-        + ((-t231 * t1 - c_yaw * t36 * t8 - a1_q1_dot * t5 * t38)
-                - (t151 * t0 + t189 * t36 - s_a1_q1 * t1 * t8)
-                - (s_a1_q1 * t2 * t4 + t190 * t36 - t232 * t1));
-    let t253 = t183 * t48;
-    let t254 = t186 * t46;
-    let t255 = t14 * t0;
-    let t256 = ((t255 - t1 * t25) + (t255 - t21 * t13))
-        - ((-t154 * t1 - c_yaw * t17 * t8 - t247 * t21) - (t150 * t0 + t168 * t4 - t249 * t21)
-                - (t169 * t4 + t248 * t14 - t155 * t1));
-    let t257 = ((c_a1_q2 * t252 - t253) - (t253 + t46 * t116))
-        - ((t254 + s_a1_q2 * t256) + (t254 - t48 * t44));
-    let t258 = t187 * t55;
-    let t259 = t188 * t52;
-    let t260 = t183 * t46;
-    let t261 = t186 * t48;
-    let t262 = 0.5 * t250 + 0.1 * t256;
-    let t263 = t8 * t1;
-    let t264 = -0.25 * ((t0 * t7 - t263) + (-t263 + t4 * t2));
-    let t265 = a1_q2_dot * t15;
-    let t266 = t4 * t36;
-    let t267 = -((-c_a1_q1 * t14 * t8 - c_a1_q1 * t11 * t21 - t86 * t38)
-            - (c_a1_q1 * t24 * t4 + c_a1_q1 * t8 * t14 - t87 * t38)
-            - (c_roll * t38 * t14 + a1_q1_dot * t22 * t36 - s_pitch * t38 * t8))
-        + ((t266 - roll_dot * s_a1_q1 * t8) + (t266 - s_roll * a1_q1_dot * t38));
-    let t268 = t191 * t48;
-    let t269 = -((-c_pitch * t46 * t8 - c_roll * t46 * t21 - t265 * t48)
-            - (s_a1_q2 * t17 * t4 + t88 * t46 - s_a1_q2 * t8 * t21)
-            - (s_a1_q2 * t11 * t14 + t89 * t46 - s_a1_q2 * t21 * t8))
-        + ((c_a1_q2 * t267 - t268) - (t268 + t46 * t45));
-    let t270 = t192 * t55;
-    let t271 = t193 * t52;
-    let t272 = t191 * t46;
-    let t273 = t8 * t21;
-    let t274 = t4 * t17 - t273;
-    let t275 = -t273 + t14 * t11;
-    let t276 = -t274 - t275;
-    let t277 = t8 * t14;
-    let t278 = (-0.1 * (t274 + t275)) - (0.5 * ((-t277 - t21 * t11) - (t277 + t4 * t24)));
-    let t279 = 0.25 * roll_dot * t8;
-    let t280 = (c_a1_q3 * t146 - w_a1_q2_x * t55) - (s_a1_q3 * t145 + w_a1_q2_z * t52);
-    let t281 = (c_a2_q1 * t170 - t28 * t63) - (t0 * t64 + t61 * t6 - s_yaw * s_a2_q1 * t8);
-    let t282 = (c_a2_q2 * t281 - t90 * t73) - (s_a2_q2 * t174 + t29 * t71);
-    let t283 = (t90 * t71 + s_a2_q2 * t281) + (c_a2_q2 * t174 - t29 * t73);
-    let t284 = (c_a2_q1 * t182 - t30 * t63) + (t61 * t5 - t1 * t64 - c_yaw * s_a2_q1 * t8);
-    let t285 = (c_a2_q2 * t284 - t107 * t73) - (s_a2_q2 * t186 + t31 * t71);
-    let t286 = (t107 * t71 + s_a2_q2 * t284) + (c_a2_q2 * t186 - t31 * t73);
-    let t287 = -(t14 * t62 - s_pitch * c_a2_q1 * t8 - t22 * t63) + (s_a2_q1 * t4 + s_roll * t61);
-    let t288 = -(t71 * t15 - c_pitch * s_a2_q2 * t8 - c_roll * s_a2_q2 * t21)
-        + (c_a2_q2 * t287 - t66 * t73);
-    let t289 = (-c_pitch * c_a2_q2 * t8 - c_roll * c_a2_q2 * t21 - t73 * t15)
-        + (s_a2_q2 * t287 + t66 * t71);
-    let t290 = -t106 + c_a2_q1 * t194;
-    let t291 = c_a2_q2 * t290 - s_a2_q2 * t196;
-    let t292 = -c_a2_q1 * t199 + s_a2_q1 * t10;
-    let t293 = c_a2_q2 * t292 - s_a2_q2 * t201;
-    let t294 = t205 * t72 - t28 * s_a2_q2;
-    let t295 = -t92;
-    let t296 = c_a2_q1 * t209 - s_a2_q1 * t9;
-    let t297 = c_a2_q2 * t296 + s_a2_q2 * t211;
-    let t298 = t196 * t72 - t30 * s_a2_q2;
-    let t299 = -t109;
-    let t300 = t64 + c_a2_q1 * t23;
-    let t301 = s_a2_q2 * t16 + c_a2_q2 * t300;
-    let t302 = c_a2_q1 * t15;
-    let t303 = s_a2_q2 * t22 - c_a2_q2 * t302;
-    let t304 = -t76;
-    let t305 = t170 * t63;
-    let t306 = c_roll * t61;
-    let t307 = s_a2_q1 * t8;
-    let t308 = ((c_a2_q1 * t229 - t305) - (t305 + t28 * a2_q1_dot * t61))
-        - ((t178 * t61 - t149 * t1 - s_a2_q1 * t0 * t8)
-                + (t306 * t0 - s_yaw * t61 * t8 - a2_q1_dot * t6 * t63)
-                - (t307 * t0 + s_a2_q1 * t3 * t4 + t179 * t61));
-    let t309 = t281 * t73;
-    let t310 = t174 * t71;
-    let t311 = ((c_a2_q2 * t308 - t309) - (t309 + t71 * t91))
-        - ((t310 + s_a2_q2 * t237) + (t310 - t73 * t68));
-    let t312 = t282 * t80;
-    let t313 = t283 * t77;
-    let t314 = t281 * t71;
-    let t315 = t174 * t73;
-    let t316 = t182 * t63;
-    let t317 = ((c_a2_q1 * t250 - t316) - (t316 + t30 * a2_q1_dot * t61))
-        + ((-t306 * t1 - c_yaw * t61 * t8 - a2_q1_dot * t5 * t63)
-                - (t149 * t0 + t189 * t61 - s_a2_q1 * t1 * t8)
-                - (s_a2_q1 * t2 * t4 + t190 * t61 - t307 * t1));
-    let t318 = t284 * t73;
-    let t319 = t186 * t71;
-    let t320 = ((c_a2_q2 * t317 - t318) - (t318 + t71 * t108))
-        - ((t319 + s_a2_q2 * t256) + (t319 - t73 * t69));
-    let t321 = t285 * t80;
-    let t322 = t286 * t77;
-    let t323 = t284 * t71;
-    let t324 = t186 * t73;
-    let t325 = a2_q2_dot * t15;
-    let t326 = t4 * t61;
-    let t327 = -((-c_a2_q1 * t14 * t8 - c_a2_q1 * t11 * t21 - t86 * t63)
-            - (c_a2_q1 * t24 * t4 + c_a2_q1 * t8 * t14 - t87 * t63)
-            - (c_roll * t63 * t14 + a2_q1_dot * t22 * t61 - s_pitch * t63 * t8))
-        + ((t326 - roll_dot * s_a2_q1 * t8) + (t326 - s_roll * a2_q1_dot * t63));
-    let t328 = t287 * t73;
-    let t329 = -((-c_pitch * t71 * t8 - c_roll * t71 * t21 - t325 * t73)
-            - (s_a2_q2 * t17 * t4 + t88 * t71 - s_a2_q2 * t8 * t21)
-            - (s_a2_q2 * t11 * t14 + t89 * t71 - s_a2_q2 * t21 * t8))
-        + ((c_a2_q2 * t327 - t328) - (t328 + t71 * t70));
-    let t330 = t288 * t80;
-    let t331 = t289 * t77;
-    let t332 = t287 * t71;
-    let t333 = (c_a2_q3 * t142 - w_a2_q2_x * t80) - (s_a2_q3 * t141 + w_a2_q2_z * t77);
-    position[0][0] = t103 + (t100 + (t29 + (x + t164)));
-    position[0][1] = t121 + (t118 + (t31 + (y + (t165 + t166))));
-    position[0][2] = t58 + (t50 + (t33 + (z + (t34 + t35))));
-    position[1][0] = t96 + (t93 + (t29 + (x + t167)));
-    position[1][1] = t113 + (t110 + (t31 + (y + (-t165 + t166))));
-    position[1][2] = t83 + (t75 + (t33 + (z + (-t34 + t35))));
-    rotation[0][0][0] = t103;
-    rotation[0][0][1] = t105;
-    rotation[0][0][2] = t102;
-    rotation[0][1][0] = t121;
-    rotation[0][1][1] = t123;
-    rotation[0][1][2] = t120;
-    rotation[0][2][0] = t58;
-    rotation[0][2][1] = t42;
-    rotation[0][2][2] = t60;
-    rotation[1][0][0] = t96;
-    rotation[1][0][1] = t104;
-    rotation[1][0][2] = t95;
-    rotation[1][1][0] = t113;
-    rotation[1][1][1] = t122;
-    rotation[1][1][2] = t112;
-    rotation[1][2][0] = t83;
-    rotation[1][2][1] = t67;
-    rotation[1][2][2] = t85;
+    let t42 = t38 * c_a2_q3 - t39 * s_a2_q3;
+    let t43 = t38 + t40;
+    let t44 = t11 * c_a2_q1 - s_a2_q1 * t2;
+    let t45 = s_a2_q2 * t44 + t12 * c_a2_q2;
+    let t46 = c_a2_q2 * t44 - t12 * s_a2_q2;
+    let t47 = c_a2_q3 * t46 - s_a2_q3 * t45;
+    let t48 = t11 * c_a1_q1 - s_a1_q1 * t2;
+    let t49 = s_a1_q2 * t48 + t12 * c_a1_q2;
+    let t50 = c_a1_q2 * t48 - t12 * s_a1_q2;
+    let t51 = c_a1_q3 * t50 - s_a1_q3 * t49;
+    let t52 = -c_a2_q1 * t2 - t11 * s_a2_q1;
+    let t53 = a2_q2_dot * t52;
+    let t54 = a2_q3_dot * t52;
+    let t55 = -c_a1_q1 * t2 - t11 * s_a1_q1;
+    let t56 = a1_q2_dot * t55;
+    let t57 = a1_q3_dot * t55;
+    let t58 = t13 * c_a2_q1 + s_a2_q1 * t3;
+    let t59 = s_a2_q2 * t58 + t14 * c_a2_q2;
+    let t60 = c_a2_q2 * t58 - t14 * s_a2_q2;
+    let t61 = c_a2_q3 * t60 - s_a2_q3 * t59;
+    let t62 = t13 * c_a1_q1 + s_a1_q1 * t3;
+    let t63 = s_a1_q2 * t62 + t14 * c_a1_q2;
+    let t64 = c_a1_q2 * t62 - t14 * s_a1_q2;
+    let t65 = c_a1_q3 * t64 - s_a1_q3 * t63;
+    let t66 = c_a2_q1 * t3 - t13 * s_a2_q1;
+    let t67 = a2_q2_dot * t66;
+    let t68 = a2_q3_dot * t66;
+    let t69 = c_a1_q1 * t3 - t13 * s_a1_q1;
+    let t70 = a1_q2_dot * t69;
+    let t71 = a1_q3_dot * t69;
+    let t72 = 0.5 * t11 + 0.1 * t12;
+    let t73 = 0.25 * t2;
+    let t74 = -t73 + t72;
+    let t75 = 0.25 * t7;
+    let t76 = 0.5 * t13 + 0.1 * t14;
+    let t77 = t75 + t76;
+    let t78 = x + t74;
+    let t79 = y + t77;
+    let t80 = t12 + t78;
+    let t81 = t14 + t79;
+    let t82 = t50 + t80;
+    let t83 = t64 + t81;
+    let t84 = t73 + t72;
+    let t85 = -t75 + t76;
+    let t86 = x + t84;
+    let t87 = y + t85;
+    let t88 = t12 + t86;
+    let t89 = t14 + t87;
+    let t90 = t46 + t88;
+    let t91 = t60 + t89;
+    let t92 = pitch_dot * t3;
+    let t93 = pitch_dot * t2;
+    let t94 = t92 * t0 + t93 * t1;
+    let t95 = t0 - t93;
+    let t96 = t1 + t92;
+    let t97 = yaw_dot + t8;
+    let t98 = -yaw_dot * t1 + (t1 * t8 - yaw_dot * t92);
+    let t99 = yaw_dot * t0 + (-t0 * t8 - yaw_dot * t93);
+    let t100 = t18 * t96 - t77 * t97;
+    let t101 = t74 * t97 - t18 * t95;
+    let t102 = t77 * t95 - t74 * t96;
+    let t103 = a1_q1_dot * t9;
+    let t104 = t95 + t20;
+    let t105 = t96 + t21;
+    let t106 = t97 + t103;
+    let t107 = t98 + (t96 * t103 - t97 * t21);
+    let t108 = t99 + (t97 * t20 - t95 * t103);
+    let t109 = t94 + (t95 * t21 - t96 * t20);
+    let t110 = t105 * t9 - t14 * t106;
+    let t111 = t12 * t106 - t104 * t9;
+    let t112 = t14 * t104 - t12 * t105;
+    let t113 = t104 + t56;
+    let t114 = t105 + t70;
+    let t115 = t106 + t24;
+    let t116 = t107 + (t105 * t24 - t106 * t70);
+    let t117 = t108 + (t106 * t56 - t104 * t24);
+    let t118 = t109 + (t104 * t70 - t105 * t56);
+    let t119 = t25 * t114 - t64 * t115;
+    let t120 = t50 * t115 - t25 * t113;
+    let t121 = t64 * t113 - t50 * t114;
+    let t122 = t113 + t57;
+    let t123 = t114 + t71;
+    let t124 = t115 + t28;
+    let t125 = t116 + (t114 * t28 - t115 * t71);
+    let t126 = t117 + (t115 * t57 - t113 * t28);
+    let t127 = t118 + (t113 * t71 - t114 * t57);
+    let t128 = t31 * t96 - t85 * t97;
+    let t129 = t84 * t97 - t31 * t95;
+    let t130 = t85 * t95 - t84 * t96;
+    let t131 = a2_q1_dot * t9;
+    let t132 = t95 + t33;
+    let t133 = t96 + t34;
+    let t134 = t97 + t131;
+    let t135 = t98 + (t96 * t131 - t97 * t34);
+    let t136 = t99 + (t97 * t33 - t95 * t131);
+    let t137 = t94 + (t95 * t34 - t96 * t33);
+    let t138 = t133 * t9 - t14 * t134;
+    let t139 = t12 * t134 - t132 * t9;
+    let t140 = t14 * t132 - t12 * t133;
+    let t141 = t132 + t53;
+    let t142 = t133 + t67;
+    let t143 = t134 + t37;
+    let t144 = t135 + (t133 * t37 - t134 * t67);
+    let t145 = t136 + (t134 * t53 - t132 * t37);
+    let t146 = t137 + (t132 * t67 - t133 * t53);
+    let t147 = t38 * t142 - t60 * t143;
+    let t148 = t46 * t143 - t38 * t141;
+    let t149 = t60 * t141 - t46 * t142;
+    let t150 = t141 + t54;
+    let t151 = t142 + t68;
+    let t152 = t143 + t41;
+    let t153 = t144 + (t142 * t41 - t143 * t68);
+    let t154 = t145 + (t143 * t54 - t141 * t41);
+    let t155 = t146 + (t141 * t68 - t142 * t54);
+    let t156 = t51 + t82;
+    let t157 = t65 + t83;
+    let t158 = t29 + t30;
+    let t159 = t29 * t123 - t65 * t124;
+    let t160 = t51 * t124 - t29 * t122;
+    let t161 = t65 * t122 - t51 * t123;
+    let t162 = -t82 + t156;
+    let t163 = -t83 + t157;
+    let t164 = -t30 + t158;
+    let t165 = -t80 + t156;
+    let t166 = -t81 + t157;
+    let t167 = -t27 + t158;
+    let t168 = -t78 + t156;
+    let t169 = -t79 + t157;
+    let t170 = -t19 + t158;
+    let t171 = -x + t156;
+    let t172 = -y + t157;
+    let t173 = -z + t158;
+    let t174 = t47 + t90;
+    let t175 = t61 + t91;
+    let t176 = t42 + t43;
+    let t177 = t42 * t151 - t61 * t152;
+    let t178 = t47 * t152 - t42 * t150;
+    let t179 = t61 * t150 - t47 * t151;
+    let t180 = -t90 + t174;
+    let t181 = -t91 + t175;
+    let t182 = -t43 + t176;
+    let t183 = -t88 + t174;
+    let t184 = -t89 + t175;
+    let t185 = -t40 + t176;
+    let t186 = -t86 + t174;
+    let t187 = -t87 + t175;
+    let t188 = -t32 + t176;
+    let t189 = -x + t174;
+    let t190 = -y + t175;
+    let t191 = -z + t176;
+    position[0][0] = t156;
+    position[0][1] = t157;
+    position[0][2] = t158;
+    position[1][0] = t174;
+    position[1][1] = t175;
+    position[1][2] = t176;
+    rotation[0][0][0] = t51;
+    rotation[0][0][1] = t55;
+    rotation[0][0][2] = s_a1_q3 * t50 + c_a1_q3 * t49;
+    rotation[0][1][0] = t65;
+    rotation[0][1][1] = t69;
+    rotation[0][1][2] = s_a1_q3 * t64 + c_a1_q3 * t63;
+    rotation[0][2][0] = t29;
+    rotation[0][2][1] = t23;
+    rotation[0][2][2] = t25 * s_a1_q3 + t26 * c_a1_q3;
+    rotation[1][0][0] = t47;
+    rotation[1][0][1] = t52;
+    rotation[1][0][2] = s_a2_q3 * t46 + c_a2_q3 * t45;
+    rotation[1][1][0] = t61;
+    rotation[1][1][1] = t66;
+    rotation[1][1][2] = s_a2_q3 * t60 + c_a2_q3 * t59;
+    rotation[1][2][0] = t42;
+    rotation[1][2][1] = t36;
+    rotation[1][2][2] = t38 * s_a2_q3 + t39 * c_a2_q3;
     jacobian[0][0][0] = 1.0;
     jacobian[0][0][1] = 0.0;
     jacobian[0][0][2] = 0.0;
-    jacobian[0][0][3] = (c_a1_q3 * t197 - s_a1_q3 * (s_a1_q2 * t195 + c_a1_q2 * t196))
-        + (t197 + (t196 + (-t165 + t198)));
-    jacobian[0][0][4] = (c_a1_q3 * t202 - s_a1_q3 * (s_a1_q2 * t200 + c_a1_q2 * t201))
-        + (t202 + (t201 + (t203 + t204)));
-    jacobian[0][0][5] = (c_a1_q3 * t206 - s_a1_q3 * (t205 * t49 + t28 * c_a1_q2)) + (t206 + t207);
-    jacobian[0][0][6] = c_a1_q2 * t105 + (t105 * t53 - t105 * t56);
-    jacobian[0][0][7] = t208 + (-t101 + c_a1_q3 * t208);
-    jacobian[0][0][8] = -t102;
+    jacobian[0][0][3] = -t172;
+    jacobian[0][0][4] = s_yaw * t173;
+    jacobian[0][0][5] = t173 * t3 - s_roll * t172;
+    jacobian[0][0][6] = t14 * t170 - t169 * t9;
+    jacobian[0][0][7] = t69 * t167 - t23 * t166;
+    jacobian[0][0][8] = t69 * t164 - t23 * t163;
     jacobian[0][0][9] = 0.0;
     jacobian[0][0][10] = 0.0;
     jacobian[0][0][11] = 0.0;
     jacobian[0][1][0] = 0.0;
     jacobian[0][1][1] = 1.0;
     jacobian[0][1][2] = 0.0;
-    jacobian[0][1][3] = t103 + (t100 + (t29 + t164));
-    jacobian[0][1][4] = (c_a1_q3 * t212 - s_a1_q3 * (s_a1_q2 * t210 - c_a1_q2 * t211))
-        + (t212 + (-t211 + (-t213 + t214)));
-    jacobian[0][1][5] = (c_a1_q3 * t215 - s_a1_q3 * (t196 * t49 + t30 * c_a1_q2)) + (t215 + t216);
-    jacobian[0][1][6] = c_a1_q2 * t123 + (t123 * t53 - t123 * t56);
-    jacobian[0][1][7] = t217 + (-t119 + c_a1_q3 * t217);
-    jacobian[0][1][8] = -t120;
+    jacobian[0][1][3] = t171;
+    jacobian[0][1][4] = -c_yaw * t173;
+    jacobian[0][1][5] = s_roll * t171 + t173 * t2;
+    jacobian[0][1][6] = t168 * t9 - t12 * t170;
+    jacobian[0][1][7] = t23 * t165 - t55 * t167;
+    jacobian[0][1][8] = t23 * t162 - t55 * t164;
     jacobian[0][1][9] = 0.0;
     jacobian[0][1][10] = 0.0;
     jacobian[0][1][11] = 0.0;
@@ -1484,205 +989,152 @@ pub fn frame_kinematics(
     jacobian[0][2][1] = 0.0;
     jacobian[0][2][2] = 1.0;
     jacobian[0][2][3] = 0.0;
-    jacobian[0][2][4] = (c_a1_q3 * t219 - s_a1_q3 * (-c_a1_q2 * t16 + s_a1_q2 * t218))
-        + (t219 + (-t134 + (t177 - t220)));
-    jacobian[0][2][5] = (c_a1_q3 * t222 - s_a1_q3 * (-c_a1_q2 * t22 - s_a1_q2 * t221))
-        + (t222 + t223);
-    jacobian[0][2][6] = t42 * c_a1_q2 + (t42 * t53 - t42 * t56);
-    jacobian[0][2][7] = t224 + (-t59 + c_a1_q3 * t224);
-    jacobian[0][2][8] = -t60;
+    jacobian[0][2][4] = c_yaw * t172 - s_yaw * t171;
+    jacobian[0][2][5] = -t171 * t3 - t172 * t2;
+    jacobian[0][2][6] = t12 * t169 - t14 * t168;
+    jacobian[0][2][7] = t55 * t166 - t69 * t165;
+    jacobian[0][2][8] = t55 * t163 - t69 * t162;
     jacobian[0][2][9] = 0.0;
     jacobian[0][2][10] = 0.0;
     jacobian[0][2][11] = 0.0;
     jacobian[0][3][0] = 0.0;
     jacobian[0][3][1] = 0.0;
     jacobian[0][3][2] = 0.0;
-    jacobian[0][3][3] = t58 * t103 + t42 * t105 + t60 * t102;
-    jacobian[0][3][4] = t103 * t157 - t105 * t40 + t102 * t129;
-    jacobian[0][3][5] = c_a1_q1 * t105 + t103 * t159 + t102 * t131;
-    jacobian[0][3][6] = t103 * t160 + t102 * t132;
-    jacobian[0][3][7] = t105;
-    jacobian[0][3][8] = t105;
+    jacobian[0][3][3] = 0.0;
+    jacobian[0][3][4] = c_yaw;
+    jacobian[0][3][5] = t6;
+    jacobian[0][3][6] = t12;
+    jacobian[0][3][7] = t55;
+    jacobian[0][3][8] = t55;
     jacobian[0][3][9] = 0.0;
     jacobian[0][3][10] = 0.0;
     jacobian[0][3][11] = 0.0;
     jacobian[0][4][0] = 0.0;
     jacobian[0][4][1] = 0.0;
     jacobian[0][4][2] = 0.0;
-    jacobian[0][4][3] = t58 * t121 + t42 * t123 + t60 * t120;
-    jacobian[0][4][4] = t121 * t157 - t123 * t40 + t120 * t129;
-    jacobian[0][4][5] = c_a1_q1 * t123 + t121 * t159 + t120 * t131;
-    jacobian[0][4][6] = t121 * t160 + t120 * t132;
-    jacobian[0][4][7] = t123;
-    jacobian[0][4][8] = t123;
+    jacobian[0][4][3] = 0.0;
+    jacobian[0][4][4] = s_yaw;
+    jacobian[0][4][5] = t7;
+    jacobian[0][4][6] = t14;
+    jacobian[0][4][7] = t69;
+    jacobian[0][4][8] = t69;
     jacobian[0][4][9] = 0.0;
     jacobian[0][4][10] = 0.0;
     jacobian[0][4][11] = 0.0;
     jacobian[0][5][0] = 0.0;
     jacobian[0][5][1] = 0.0;
     jacobian[0][5][2] = 0.0;
-    jacobian[0][5][3] = t42 * t42 + t60 * t60 + t58 * t58;
-    jacobian[0][5][4] = -t42 * t40 + t60 * t129 + t58 * t157;
-    jacobian[0][5][5] = c_a1_q1 * t42 + t60 * t131 + t58 * t159;
-    jacobian[0][5][6] = t60 * t132 + t58 * t160;
-    jacobian[0][5][7] = t42;
-    jacobian[0][5][8] = t42;
+    jacobian[0][5][3] = 1.0;
+    jacobian[0][5][4] = 0.0;
+    jacobian[0][5][5] = s_roll;
+    jacobian[0][5][6] = t15;
+    jacobian[0][5][7] = t23;
+    jacobian[0][5][8] = t23;
     jacobian[0][5][9] = 0.0;
     jacobian[0][5][10] = 0.0;
     jacobian[0][5][11] = 0.0;
     jacobian[1][0][0] = 1.0;
     jacobian[1][0][1] = 0.0;
     jacobian[1][0][2] = 0.0;
-    jacobian[1][0][3] = (c_a2_q3 * t291 - s_a2_q3 * (s_a2_q2 * t290 + c_a2_q2 * t196))
-        + (t291 + (t196 + (t165 + t198)));
-    jacobian[1][0][4] = (c_a2_q3 * t293 - s_a2_q3 * (s_a2_q2 * t292 + c_a2_q2 * t201))
-        + (t293 + (t201 + (-t203 + t204)));
-    jacobian[1][0][5] = (c_a2_q3 * t294 - s_a2_q3 * (t205 * t74 + t28 * c_a2_q2)) + (t207 + t294);
+    jacobian[1][0][3] = -t190;
+    jacobian[1][0][4] = s_yaw * t191;
+    jacobian[1][0][5] = t191 * t3 - s_roll * t190;
     jacobian[1][0][6] = 0.0;
     jacobian[1][0][7] = 0.0;
     jacobian[1][0][8] = 0.0;
-    jacobian[1][0][9] = c_a2_q2 * t104 + (t104 * t78 - t104 * t81);
-    jacobian[1][0][10] = t295 + (-t94 + c_a2_q3 * t295);
-    jacobian[1][0][11] = -t95;
+    jacobian[1][0][9] = t14 * t188 - t187 * t9;
+    jacobian[1][0][10] = t66 * t185 - t36 * t184;
+    jacobian[1][0][11] = t66 * t182 - t36 * t181;
     jacobian[1][1][0] = 0.0;
     jacobian[1][1][1] = 1.0;
     jacobian[1][1][2] = 0.0;
-    jacobian[1][1][3] = t96 + (t93 + (t29 + t167));
-    jacobian[1][1][4] = (c_a2_q3 * t297 - s_a2_q3 * (s_a2_q2 * t296 - c_a2_q2 * t211))
-        + (t297 + (-t211 + (t213 + t214)));
-    jacobian[1][1][5] = (c_a2_q3 * t298 - s_a2_q3 * (t196 * t74 + t30 * c_a2_q2)) + (t216 + t298);
+    jacobian[1][1][3] = t189;
+    jacobian[1][1][4] = -c_yaw * t191;
+    jacobian[1][1][5] = s_roll * t189 + t191 * t2;
     jacobian[1][1][6] = 0.0;
     jacobian[1][1][7] = 0.0;
     jacobian[1][1][8] = 0.0;
-    jacobian[1][1][9] = c_a2_q2 * t122 + (t122 * t78 - t122 * t81);
-    jacobian[1][1][10] = t299 + (-t111 + c_a2_q3 * t299);
-    jacobian[1][1][11] = -t112;
+    jacobian[1][1][9] = t186 * t9 - t12 * t188;
+    jacobian[1][1][10] = t36 * t183 - t52 * t185;
+    jacobian[1][1][11] = t36 * t180 - t52 * t182;
     jacobian[1][2][0] = 0.0;
     jacobian[1][2][1] = 0.0;
     jacobian[1][2][2] = 1.0;
     jacobian[1][2][3] = 0.0;
-    jacobian[1][2][4] = (c_a2_q3 * t301 - s_a2_q3 * (-c_a2_q2 * t16 + s_a2_q2 * t300))
-        + (t301 + (-t134 + (-t177 - t220)));
-    jacobian[1][2][5] = (c_a2_q3 * t303 - s_a2_q3 * (-c_a2_q2 * t22 - s_a2_q2 * t302))
-        + (t223 + t303);
+    jacobian[1][2][4] = c_yaw * t190 - s_yaw * t189;
+    jacobian[1][2][5] = -t189 * t3 - t190 * t2;
     jacobian[1][2][6] = 0.0;
     jacobian[1][2][7] = 0.0;
     jacobian[1][2][8] = 0.0;
-    jacobian[1][2][9] = t67 * c_a2_q2 + (t67 * t78 - t67 * t81);
-    jacobian[1][2][10] = t304 + (-t84 + c_a2_q3 * t304);
-    jacobian[1][2][11] = -t85;
+    jacobian[1][2][9] = t12 * t187 - t14 * t186;
+    jacobian[1][2][10] = t52 * t184 - t66 * t183;
+    jacobian[1][2][11] = t52 * t181 - t66 * t180;
     jacobian[1][3][0] = 0.0;
     jacobian[1][3][1] = 0.0;
     jacobian[1][3][2] = 0.0;
-    jacobian[1][3][3] = t83 * t96 + t67 * t104 + t85 * t95;
-    jacobian[1][3][4] = t96 * t156 - t104 * t65 + t95 * t126;
-    jacobian[1][3][5] = c_a2_q1 * t104 + t96 * t158 + t95 * t130;
+    jacobian[1][3][3] = 0.0;
+    jacobian[1][3][4] = c_yaw;
+    jacobian[1][3][5] = t6;
     jacobian[1][3][6] = 0.0;
     jacobian[1][3][7] = 0.0;
     jacobian[1][3][8] = 0.0;
-    jacobian[1][3][9] = t96 * t161 + t95 * t133;
-    jacobian[1][3][10] = t104;
-    jacobian[1][3][11] = t104;
+    jacobian[1][3][9] = t12;
+    jacobian[1][3][10] = t52;
+    jacobian[1][3][11] = t52;
     jacobian[1][4][0] = 0.0;
     jacobian[1][4][1] = 0.0;
     jacobian[1][4][2] = 0.0;
-    jacobian[1][4][3] = t83 * t113 + t67 * t122 + t85 * t112;
-    jacobian[1][4][4] = t113 * t156 - t122 * t65 + t112 * t126;
-    jacobian[1][4][5] = c_a2_q1 * t122 + t113 * t158 + t112 * t130;
+    jacobian[1][4][3] = 0.0;
+    jacobian[1][4][4] = s_yaw;
+    jacobian[1][4][5] = t7;
     jacobian[1][4][6] = 0.0;
     jacobian[1][4][7] = 0.0;
     jacobian[1][4][8] = 0.0;
-    jacobian[1][4][9] = t113 * t161 + t112 * t133;
-    jacobian[1][4][10] = t122;
-    jacobian[1][4][11] = t122;
+    jacobian[1][4][9] = t14;
+    jacobian[1][4][10] = t66;
+    jacobian[1][4][11] = t66;
     jacobian[1][5][0] = 0.0;
     jacobian[1][5][1] = 0.0;
     jacobian[1][5][2] = 0.0;
-    jacobian[1][5][3] = t67 * t67 + t85 * t85 + t83 * t83;
-    jacobian[1][5][4] = -t67 * t65 + t85 * t126 + t83 * t156;
-    jacobian[1][5][5] = c_a2_q1 * t67 + t85 * t130 + t83 * t158;
+    jacobian[1][5][3] = 1.0;
+    jacobian[1][5][4] = 0.0;
+    jacobian[1][5][5] = s_roll;
     jacobian[1][5][6] = 0.0;
     jacobian[1][5][7] = 0.0;
     jacobian[1][5][8] = 0.0;
-    jacobian[1][5][9] = t85 * t133 + t83 * t161;
-    jacobian[1][5][10] = t67;
-    jacobian[1][5][11] = t67;
-    bias[0][0] = (((c_a1_q3 * t238 - t239) - (t239 + a1_q3_dot * t100 * t52))
-            - ((t240 - a1_q3_dot * t99 * t55)
-                    + (t240
-                            + s_a1_q3 * (((t241 - t48 * t98) + (t241 + s_a1_q2 * t233))
-                                    + ((c_a1_q2 * t237 - t242) - (t242 + t46 * t43))))))
-        + (t238 + (t237 + (-t245 + t243)));
-    bias[0][1] = (((c_a1_q3 * t257 - t258) - (t258 + a1_q3_dot * t118 * t52))
-            - ((t259 - a1_q3_dot * t117 * t55)
-                    + (t259
-                            + s_a1_q3 * (((t260 - t48 * t116) + (t260 + s_a1_q2 * t252))
-                                    + ((c_a1_q2 * t256 - t261) - (t261 + t46 * t44))))))
-        + (t257 + (t256 + (t264 + t262)));
-    bias[0][2] = (((c_a1_q3 * t269 - t270) - (t270 + t50 * a1_q3_dot * t52))
-            - ((t271
-                        + s_a1_q3 * ((-(c_a1_q2 * t17 * t4 - c_a1_q2 * t8 * t21 - t88 * t48)
-                                    - (c_a1_q2 * t11 * t14 - c_a1_q2 * t21 * t8 - t89 * t48)
-                                    - (t265 * t46 - c_pitch * t48 * t8 - c_roll * t48 * t21))
-                                + ((t272 + s_a1_q2 * t267) + (t272 - t48 * t45))))
-                    + (t271 - t51 * a1_q3_dot * t55)))
-        + (t269 + (t276 + (-t279 + t278)));
-    bias[0][3] = (t103 * t280
-            + w_a1_q3_x * ((c_a1_q3 * t175 - t100 * t55) - (t99 * t52 + s_a1_q3 * t176)))
-        + (t105 * t139
-                + w_a1_q3_y * (-(t0 * t37 - s_yaw * c_a1_q1 * t8 - t38 * t6)
-                        - (s_a1_q1 * t170 + t28 * t36)))
-        + (t102 * t147 + w_a1_q3_z * ((t100 * t52 + s_a1_q3 * t175) + (c_a1_q3 * t176 - t99 * t55)));
-    bias[0][4] = (t121 * t280
-            + w_a1_q3_x * ((c_a1_q3 * t187 - t118 * t55) - (t117 * t52 + s_a1_q3 * t188)))
-        + (t123 * t139
-                + w_a1_q3_y * ((-t1 * t37 - c_yaw * c_a1_q1 * t8 - t38 * t5)
-                        - (s_a1_q1 * t182 + t30 * t36)))
-        + (t120 * t147
-                + w_a1_q3_z * ((t118 * t52 + s_a1_q3 * t187) + (c_a1_q3 * t188 - t117 * t55)));
-    bias[0][5] = (w_a1_q3_y * ((t14 * t39 + t36 * t22 - s_pitch * s_a1_q1 * t8)
-                + (c_a1_q1 * t4 - s_roll * t38))
-            + t42 * t139)
-        + (t60 * t147 + w_a1_q3_z * ((s_a1_q3 * t192 + t50 * t52) + (c_a1_q3 * t193 - t51 * t55)))
-        + (t58 * t280 + w_a1_q3_x * ((c_a1_q3 * t192 - t50 * t55) - (s_a1_q3 * t193 + t51 * t52)));
-    bias[1][0] = (((c_a2_q3 * t311 - t312) - (t312 + a2_q3_dot * t93 * t77))
-            - ((t313 - a2_q3_dot * t92 * t80)
-                    + (t313
-                            + s_a2_q3 * (((t314 - t73 * t91) + (t314 + s_a2_q2 * t308))
-                                    + ((c_a2_q2 * t237 - t315) - (t315 + t71 * t68))))))
-        + (t311 + (t237 + (t245 + t243)));
-    bias[1][1] = (((c_a2_q3 * t320 - t321) - (t321 + a2_q3_dot * t110 * t77))
-            - ((t322 - a2_q3_dot * t109 * t80)
-                    + (t322
-                            + s_a2_q3 * (((t323 - t73 * t108) + (t323 + s_a2_q2 * t317))
-                                    + ((c_a2_q2 * t256 - t324) - (t324 + t71 * t69))))))
-        + (t320 + (t256 + (-t264 + t262)));
-    bias[1][2] = (((c_a2_q3 * t329 - t330) - (t330 + t75 * a2_q3_dot * t77))
-            - ((t331
-                        + s_a2_q3 * ((-(c_a2_q2 * t17 * t4 - c_a2_q2 * t8 * t21 - t88 * t73)
-                                    - (c_a2_q2 * t11 * t14 - c_a2_q2 * t21 * t8 - t89 * t73)
-                                    - (t325 * t71 - c_pitch * t73 * t8 - c_roll * t73 * t21))
-                                + ((t332 + s_a2_q2 * t327) + (t332 - t73 * t70))))
-                    + (t331 - t76 * a2_q3_dot * t80)))
-        + (t329 + (t276 + (t279 + t278)));
-    bias[1][3] = (t96 * t333
-            + w_a2_q3_x * ((c_a2_q3 * t282 - t93 * t80) - (t92 * t77 + s_a2_q3 * t283)))
-        + (t104 * t137
-                + w_a2_q3_y * (-(t0 * t62 - s_yaw * c_a2_q1 * t8 - t63 * t6)
-                        - (s_a2_q1 * t170 + t28 * t61)))
-        + (t95 * t143 + w_a2_q3_z * ((t93 * t77 + s_a2_q3 * t282) + (c_a2_q3 * t283 - t92 * t80)));
-    bias[1][4] = (t113 * t333
-            + w_a2_q3_x * ((c_a2_q3 * t285 - t110 * t80) - (t109 * t77 + s_a2_q3 * t286)))
-        + (t122 * t137
-                + w_a2_q3_y * ((-t1 * t62 - c_yaw * c_a2_q1 * t8 - t63 * t5)
-                        - (s_a2_q1 * t182 + t30 * t61)))
-        + (t112 * t143
-                + w_a2_q3_z * ((t110 * t77 + s_a2_q3 * t285) + (c_a2_q3 * t286 - t109 * t80)));
-    bias[1][5] = (w_a2_q3_y * ((t14 * t64 + t61 * t22 - s_pitch * s_a2_q1 * t8)
-                + (c_a2_q1 * t4 - s_roll * t63))
-            + t67 * t137)
-        + (t85 * t143 + w_a2_q3_z * ((s_a2_q3 * t288 + t75 * t77) + (c_a2_q3 * t289 - t76 * t80)))
-        + (t83 * t333 + w_a2_q3_x * ((c_a2_q3 * t288 - t75 * t80) - (s_a2_q3 * t289 + t76 * t77)));
+    jacobian[1][5][9] = t15;
+    jacobian[1][5][10] = t36;
+    jacobian[1][5][11] = t36;
+    bias[0][0] = ((((t18 * t99 - t77 * t94) + (t96 * t102 - t97 * t101))
+                + ((t108 * t9 - t14 * t109) + (t105 * t112 - t106 * t111)))
+            + ((t25 * t117 - t64 * t118) + (t114 * t121 - t115 * t120)))
+        + ((t29 * t126 - t65 * t127) + (t123 * t161 - t124 * t160));
+    bias[0][1] = ((((t74 * t94 - t18 * t98) + (t97 * t100 - t95 * t102))
+                + ((t12 * t109 - t107 * t9) + (t106 * t110 - t104 * t112)))
+            + ((t50 * t118 - t25 * t116) + (t115 * t119 - t113 * t121)))
+        + ((t51 * t127 - t29 * t125) + (t124 * t159 - t122 * t161));
+    bias[0][2] = ((((t77 * t98 - t74 * t99) + (t95 * t101 - t96 * t100))
+                + ((t14 * t107 - t12 * t108) + (t104 * t111 - t105 * t110)))
+            + ((t64 * t116 - t50 * t117) + (t113 * t120 - t114 * t119)))
+        + ((t65 * t125 - t51 * t126) + (t122 * t160 - t123 * t159));
+    bias[0][3] = t125;
+    bias[0][4] = t126;
+    bias[0][5] = t127;
+    bias[1][0] = ((((t31 * t99 - t85 * t94) + (t96 * t130 - t97 * t129))
+                + ((t136 * t9 - t14 * t137) + (t133 * t140 - t134 * t139)))
+            + ((t38 * t145 - t60 * t146) + (t142 * t149 - t143 * t148)))
+        + ((t42 * t154 - t61 * t155) + (t151 * t179 - t152 * t178));
+    bias[1][1] = ((((t84 * t94 - t31 * t98) + (t97 * t128 - t95 * t130))
+                + ((t12 * t137 - t135 * t9) + (t134 * t138 - t132 * t140)))
+            + ((t46 * t146 - t38 * t144) + (t143 * t147 - t141 * t149)))
+        + ((t47 * t155 - t42 * t153) + (t152 * t177 - t150 * t179));
+    bias[1][2] = ((((t85 * t98 - t84 * t99) + (t95 * t129 - t96 * t128))
+                + ((t14 * t135 - t12 * t136) + (t132 * t139 - t133 * t138)))
+            + ((t60 * t144 - t46 * t145) + (t141 * t148 - t142 * t147)))
+        + ((t61 * t153 - t47 * t154) + (t150 * t178 - t151 * t177));
+    bias[1][3] = t153;
+    bias[1][4] = t154;
+    bias[1][5] = t155;
 }
 
 /// Centre of mass of the whole system (platform and every link) in the inertial frame, its Jacobian (`ċ = com_jacobian qd`, 3 x N) and its bias acceleration `J̇_com qd` (`c̈` at `qdd = 0`).
@@ -1717,571 +1169,351 @@ pub fn center_of_mass(
     let a2_q2_dot = qd[10];
     let a2_q3_dot = qd[11];
     let (s_yaw, c_yaw) = sincos(yaw);
-    let t0 = yaw_dot * c_yaw;
-    let t1 = yaw_dot * s_yaw;
-    let t2 = c_yaw * roll_dot;
-    let t3 = s_yaw * roll_dot;
+    let t0 = c_yaw * roll_dot;
+    let t1 = s_yaw * roll_dot;
     let (s_roll, c_roll) = sincos(roll);
-    let t4 = roll_dot * c_roll;
-    let t5 = c_yaw * c_roll;
-    let t6 = s_yaw * c_roll;
-    let t7 = yaw_dot * c_roll;
-    let t8 = roll_dot * s_roll;
-    let t9 = c_yaw * s_roll;
-    let t10 = s_yaw * s_roll;
-    let t11 = c_roll * pitch_dot;
-    let t12 = c_yaw * pitch_dot;
-    let t13 = s_yaw * pitch_dot;
+    let t2 = c_yaw * c_roll;
+    let t3 = s_yaw * c_roll;
+    let t4 = c_yaw * s_roll;
+    let t5 = s_yaw * s_roll;
+    let t6 = s_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
-    let t14 = pitch_dot * c_pitch;
-    let t15 = c_roll * c_pitch;
-    let t16 = s_roll * c_pitch;
-    let t17 = roll_dot * c_pitch;
-    let t18 = yaw_dot * c_pitch;
-    let t19 = c_yaw * c_pitch;
-    let t20 = s_yaw * c_pitch;
-    let t21 = pitch_dot * s_pitch;
-    let t22 = c_roll * s_pitch;
-    let t23 = s_roll * s_pitch;
-    let t24 = roll_dot * s_pitch;
-    let t25 = yaw_dot * s_pitch;
-    let t26 = c_yaw * s_pitch;
-    let t27 = s_yaw * s_pitch;
-    let t28 = t19 - s_yaw * t23;
-    let t29 = t26 + s_yaw * t16;
-    let t30 = t20 + c_yaw * t23;
-    let t31 = t27 - c_yaw * t16;
-    let t32 = t22;
-    let t33 = t15;
-    let t34 = 0.25 * s_roll;
-    let t35 = 0.5 * t32;
-    let t36 = 0.1 * t33 - t35;
-    let t37 = z + (t34 + t36);
+    let t7 = c_roll * c_pitch;
+    let t8 = c_roll * s_pitch;
+    let t9 = c_yaw * c_pitch - s_pitch * t5;
+    let t10 = c_yaw * s_pitch + c_pitch * t5;
+    let t11 = s_yaw * c_pitch + s_pitch * t4;
+    let t12 = s_yaw * s_pitch - c_pitch * t4;
+    let t13 = t7;
+    let t14 = 0.25 * s_roll;
+    let t15 = 0.1 * t13 - 0.5 * t8;
+    let t16 = t14 + t15;
+    let t17 = z + t16;
+    let t18 = t10 * a1_q1_dot;
+    let t19 = t12 * a1_q1_dot;
     let (s_a1_q1, c_a1_q1) = sincos(a1_q1);
-    let t38 = a1_q1_dot * c_a1_q1;
-    let t39 = a1_q1_dot * s_a1_q1;
-    let t40 = c_roll * s_a1_q1;
-    let t41 = -c_a1_q1 * t22 + s_roll * s_a1_q1;
-    let t42 = s_a1_q1 * t22 + s_roll * c_a1_q1;
-    let t43 = t29 * a1_q2_dot;
-    let t44 = t31 * a1_q2_dot;
-    let t45 = t41 * a1_q2_dot;
+    let t20 = -c_a1_q1 * t8 + s_roll * s_a1_q1;
+    let t21 = s_a1_q1 * t8 + s_roll * c_a1_q1;
+    let t22 = t21 * a1_q2_dot;
     let (s_a1_q2, c_a1_q2) = sincos(a1_q2);
-    let t46 = a1_q2_dot * c_a1_q2;
-    let t47 = c_a1_q1 * c_a1_q2;
-    let t48 = a1_q2_dot * s_a1_q2;
-    let t49 = c_a1_q1 * s_a1_q2;
-    let t50 = -s_a1_q2 * t15 + t41 * c_a1_q2;
-    let t51 = c_a1_q2 * t15 + t41 * s_a1_q2;
-    let t52 = t33 + t37;
-    let t53 = a1_q3_dot * a1_q3_dot;
+    let t23 = -s_a1_q2 * t7 + t20 * c_a1_q2;
+    let t24 = t13 + t17;
+    let t25 = t21 * a1_q3_dot;
     let (s_a1_q3, c_a1_q3) = sincos(a1_q3);
-    let t54 = c_a1_q2 * c_a1_q3;
-    let t55 = a1_q3_dot * c_a1_q3;
-    let t56 = t50 * c_a1_q3;
-    let t57 = s_a1_q2 * s_a1_q3;
-    let t58 = a1_q3_dot * s_a1_q3;
-    let t59 = t51 * s_a1_q3;
-    let t60 = t50 * s_a1_q3;
-    let t61 = z + (-t34 + t36);
+    let t26 = t23 * c_a1_q3 - (c_a1_q2 * t7 + t20 * s_a1_q2) * s_a1_q3;
+    let t27 = t23 + t24;
+    let t28 = -t14 + t15;
+    let t29 = z + t28;
+    let t30 = t10 * a2_q1_dot;
+    let t31 = t12 * a2_q1_dot;
     let (s_a2_q1, c_a2_q1) = sincos(a2_q1);
-    let t62 = a2_q1_dot * c_a2_q1;
-    let t63 = a2_q1_dot * s_a2_q1;
-    let t64 = c_roll * s_a2_q1;
-    let t65 = -c_a2_q1 * t22 + s_roll * s_a2_q1;
-    let t66 = s_a2_q1 * t22 + s_roll * c_a2_q1;
-    let t67 = t29 * a2_q2_dot;
-    let t68 = t31 * a2_q2_dot;
-    let t69 = t65 * a2_q2_dot;
+    let t32 = -c_a2_q1 * t8 + s_roll * s_a2_q1;
+    let t33 = s_a2_q1 * t8 + s_roll * c_a2_q1;
+    let t34 = t33 * a2_q2_dot;
     let (s_a2_q2, c_a2_q2) = sincos(a2_q2);
-    let t70 = a2_q2_dot * c_a2_q2;
-    let t71 = c_a2_q1 * c_a2_q2;
-    let t72 = a2_q2_dot * s_a2_q2;
-    let t73 = c_a2_q1 * s_a2_q2;
-    let t74 = -s_a2_q2 * t15 + t65 * c_a2_q2;
-    let t75 = c_a2_q2 * t15 + t65 * s_a2_q2;
-    let t76 = t33 + t61;
-    let t77 = a2_q3_dot * a2_q3_dot;
+    let t35 = -s_a2_q2 * t7 + t32 * c_a2_q2;
+    let t36 = t13 + t29;
+    let t37 = t33 * a2_q3_dot;
     let (s_a2_q3, c_a2_q3) = sincos(a2_q3);
-    let t78 = c_a2_q2 * c_a2_q3;
-    let t79 = a2_q3_dot * c_a2_q3;
-    let t80 = t74 * c_a2_q3;
-    let t81 = s_a2_q2 * s_a2_q3;
-    let t82 = a2_q3_dot * s_a2_q3;
-    let t83 = t75 * s_a2_q3;
-    let t84 = t74 * s_a2_q3;
-    let t85 = c_roll * t14;
-    let t86 = s_pitch * t8;
-    let t87 = c_pitch * t8;
-    let t88 = c_roll * t21;
-    let t89 = t28 * c_a2_q1 - s_a2_q1 * t6;
-    let t90 = a2_q2_dot * t89;
-    let t91 = s_a2_q2 * t89 + t29 * c_a2_q2;
-    let t92 = s_a2_q3 * t91;
-    let t93 = c_a2_q2 * t89 - t29 * s_a2_q2;
-    let t94 = c_a2_q3 * t93;
-    let t95 = s_a2_q3 * t93;
-    let t96 = t28 * c_a1_q1 - s_a1_q1 * t6;
-    let t97 = a1_q2_dot * t96;
-    let t98 = s_a1_q2 * t96 + t29 * c_a1_q2;
-    let t99 = s_a1_q3 * t98;
-    let t100 = c_a1_q2 * t96 - t29 * s_a1_q2;
-    let t101 = c_a1_q3 * t100;
-    let t102 = s_a1_q3 * t100;
-    let t103 = -c_a2_q1 * t6 - t28 * s_a2_q1;
-    let t104 = -c_a1_q1 * t6 - t28 * s_a1_q1;
-    let t105 = s_a2_q1 * t5;
-    let t106 = t30 * c_a2_q1 + t105;
-    let t107 = a2_q2_dot * t106;
-    let t108 = s_a2_q2 * t106 + t31 * c_a2_q2;
-    let t109 = s_a2_q3 * t108;
-    let t110 = c_a2_q2 * t106 - t31 * s_a2_q2;
-    let t111 = c_a2_q3 * t110;
-    let t112 = s_a2_q3 * t110;
-    let t113 = s_a1_q1 * t5;
-    let t114 = t30 * c_a1_q1 + t113;
-    let t115 = a1_q2_dot * t114;
-    let t116 = s_a1_q2 * t114 + t31 * c_a1_q2;
-    let t117 = s_a1_q3 * t116;
-    let t118 = c_a1_q2 * t114 - t31 * s_a1_q2;
-    let t119 = c_a1_q3 * t118;
-    let t120 = s_a1_q3 * t118;
-    let t121 = c_a2_q1 * t5 - t30 * s_a2_q1;
-    let t122 = c_a1_q1 * t5 - t30 * s_a1_q1;
-    let t123 = 0.5 * t33;
-    let t124 = t16;
-    let t125 = yaw_dot * t23;
-    let t126 = s_a2_q1 * t7;
-    let t127 = yaw_dot * t16;
-    let t128 = s_a1_q1 * t7;
-    let t129 = s_roll * t14;
-    let t130 = s_pitch * t4;
-    let t131 = c_pitch * t4;
-    let t132 = s_roll * t21;
-    let t133 = 0.5 * t28;
-    let t134 = t133 + 0.1 * t29;
-    let t135 = 0.25 * t6;
-    let t136 = -t135 + t134;
-    let t137 = 0.5 * t30;
-    let t138 = 0.25 * t5;
-    let t139 = t137 + 0.1 * t31;
-    let t140 = x + t136;
-    let t141 = y + (t138 + t139);
-    let t142 = t29 + t140;
-    let t143 = t31 + t141;
-    let t144 = t135 + t134;
-    let t145 = x + t144;
-    let t146 = y + (-t138 + t139);
-    let t147 = t29 + t145;
-    let t148 = t31 + t146;
-    let t149 = c_pitch * t1;
-    let t150 = c_yaw * t21;
-    let t151 = (-t149 - t150) - (t0 * t23 + t4 * t27 + t14 * t10);
-    let t152 = (c_a1_q1 * t151 - t28 * t39) - (t0 * t40 + t38 * t6 - s_yaw * s_a1_q1 * t8);
-    let t153 = c_yaw * t14;
-    let t154 = s_pitch * t1;
-    let t155 = (t153 - t154) + (t0 * t16 + t4 * t20 - t21 * t10);
-    let t156 = 0.25 * c_roll;
-    let t157 = c_roll * t0;
-    let t158 = s_yaw * t8;
-    let t159 = c_pitch * t0;
-    let t160 = s_yaw * t21;
-    let t161 = (t159 - t160) + (t4 * t26 + t14 * t9 - t1 * t23);
-    let t162 = (c_a1_q1 * t161 - t30 * t39) + (t38 * t5 - t1 * t40 - c_yaw * s_a1_q1 * t8);
-    let t163 = s_pitch * t0;
-    let t164 = s_yaw * t14;
-    let t165 = (t163 + t164) - (t4 * t19 - t1 * t16 - t21 * t9);
-    let t166 = c_roll * t1;
-    let t167 = c_yaw * t8;
-    let t168 = -(c_roll * c_a1_q1 * t14 - s_pitch * c_a1_q1 * t8 - t22 * t39)
-        + (s_a1_q1 * t4 + s_roll * t38);
-    let t169 = -t30;
-    let t170 = -t113 + c_a1_q1 * t169;
-    let t171 = -t31;
-    let t172 = c_a1_q2 * t170 - s_a1_q2 * t171;
-    let t173 = 0.5 * t169 + 0.1 * t171;
-    let t174 = -t138 + t173;
-    let t175 = t171 + t174;
-    let t176 = s_yaw * t22;
-    let t177 = -c_a1_q1 * t176 + s_a1_q1 * t10;
-    let t178 = s_yaw * t15;
-    let t179 = c_a1_q2 * t177 - s_a1_q2 * t178;
-    let t180 = 0.25 * t10;
-    let t181 = 0.1 * t178 - 0.5 * t176;
-    let t182 = t180 + t181;
-    let t183 = t178 + t182;
-    let t184 = -t29;
-    let t185 = t184 * t47 - t28 * s_a1_q2;
-    let t186 = 0.1 * t28 + 0.5 * t184;
-    let t187 = t28 + t186;
-    let t188 = c_a1_q2 * t104;
-    let t189 = -t98;
-    let t190 = t29 + t136;
-    let t191 = c_yaw * t22;
-    let t192 = c_a1_q1 * t191 - s_a1_q1 * t9;
-    let t193 = c_yaw * t15;
-    let t194 = c_a1_q2 * t192 + s_a1_q2 * t193;
-    let t195 = 0.25 * t9;
-    let t196 = 0.5 * t191 - 0.1 * t193;
-    let t197 = -t195 + t196;
-    let t198 = -t193 + t197;
-    let t199 = t171 * t47 - t30 * s_a1_q2;
-    let t200 = 0.5 * t171;
-    let t201 = 0.1 * t30 + t200;
-    let t202 = t30 + t201;
-    let t203 = c_a1_q2 * t122;
-    let t204 = -t116;
-    let t205 = t40 + c_a1_q1 * t23;
-    let t206 = s_a1_q2 * t16 + c_a1_q2 * t205;
-    let t207 = 0.1 * t124 - 0.5 * t23;
-    let t208 = t156 - t207;
-    let t209 = -t124 + t208;
-    let t210 = c_a1_q1 * t15;
-    let t211 = s_a1_q2 * t22 - c_a1_q2 * t210;
-    let t212 = -0.1 * t32 - t123;
-    let t213 = -t32 + t212;
-    let t214 = t42 * c_a1_q2;
-    let t215 = -t51;
-    let t216 = t21 * t1;
-    let t217 = s_roll * t0;
-    let t218 = s_yaw * t4;
-    let t219 = pitch_dot * t10;
-    let t220 = (-(t0 * t18 - t216) - (-t216 + t14 * t12))
-        - ((t163 * t4 + t217 * t14 - t125 * t1) + (t130 * t0 + t218 * t14 - s_yaw * t24 * t8)
-                + (t129 * t0 + t164 * t4 - t219 * t21));
-    let t221 = t151 * t39;
-    let t222 = c_roll * t38;
-    let t223 = s_a1_q1 * t8;
-    let t224 = ((c_a1_q1 * t220 - t221) - (t221 + t28 * a1_q1_dot * t38))
-        - ((t157 * t38 - t128 * t1 - s_a1_q1 * t0 * t8)
-                + (t222 * t0 - s_yaw * t38 * t8 - a1_q1_dot * t6 * t39)
-                - (t223 * t0 + s_a1_q1 * t3 * t4 + t158 * t38));
-    let t225 = t152 * t48;
-    let t226 = t155 * t46;
-    let t227 = t14 * t1;
-    let t228 = ((-t227 - t21 * t12) - (t227 + t0 * t25))
-        + ((t159 * t4 - t127 * t1 - t217 * t21) + (t131 * t0 - s_yaw * t17 * t8 - t218 * t21)
-                - (t132 * t0 + t160 * t4 + t219 * t14));
-    let t229 = ((c_a1_q2 * t224 - t225) - (t225 + t46 * t97))
-        - ((t226 + s_a1_q2 * t228) + (t226 - t48 * t43));
-    let t230 = ((c_a1_q2 * t152 - t96 * t48) - (s_a1_q2 * t155 + t29 * t46)) * t58;
-    let t231 = ((t96 * t46 + s_a1_q2 * t152) + (c_a1_q2 * t155 - t29 * t48)) * t55;
-    let t232 = t152 * t46;
-    let t233 = t155 * t48;
-    let t234 = 0.5 * t220 + 0.1 * t228;
-    let t235 = t8 * t0;
-    let t236 = 0.25 * ((-t1 * t7 - t235) - (t235 + t4 * t3));
-    let t237 = -t236 + t234;
-    let t238 = t228 + t237;
-    let t239 = t21 * t0;
-    let t240 = c_yaw * t4;
-    let t241 = pitch_dot * t9;
-    let t242 = s_roll * t1;
-    let t243 = ((-t1 * t18 - t239) - (t239 + t14 * t13))
-        + ((t240 * t14 - t130 * t1 - c_yaw * t24 * t8) + (t153 * t4 - t129 * t1 - t241 * t21)
-                - (t125 * t0 + t154 * t4 + t242 * t14));
-    let t244 = t161 * t39;
-    let t245 = ((c_a1_q1 * t243 - t244) - (t244 + t30 * a1_q1_dot * t38))
-        + ((-t222 * t1 - c_yaw * t38 * t8 - a1_q1_dot * t5 * t39)
-                - (t128 * t0 + t166 * t38 - s_a1_q1 * t1 * t8)
-                - (s_a1_q1 * t2 * t4 + t167 * t38 - t223 * t1));
-    let t246 = t162 * t48;
-    let t247 = t165 * t46;
-    let t248 = t14 * t0;
-    let t249 = ((t248 - t1 * t25) + (t248 - t21 * t13))
-        - ((-t131 * t1 - c_yaw * t17 * t8 - t240 * t21) - (t127 * t0 + t149 * t4 - t242 * t21)
-                - (t150 * t4 + t241 * t14 - t132 * t1));
-    let t250 = ((c_a1_q2 * t245 - t246) - (t246 + t46 * t115))
-        - ((t247 + s_a1_q2 * t249) + (t247 - t48 * t44));
-    let t251 = ((c_a1_q2 * t162 - t114 * t48) - (s_a1_q2 * t165 + t31 * t46)) * t58;
-    let t252 = ((t114 * t46 + s_a1_q2 * t162) + (c_a1_q2 * t165 - t31 * t48)) * t55;
-    let t253 = t162 * t46;
-    let t254 = t165 * t48;
-    let t255 = 0.5 * t243 + 0.1 * t249;
-    let t256 = t8 * t1;
-    let t257 = -0.25 * ((t0 * t7 - t256) + (-t256 + t4 * t2));
-    let t258 = t257 + t255;
-    let t259 = t249 + t258;
-    let t260 = a1_q2_dot * t15;
-    let t261 = t4 * t38;
-    let t262 = -((-c_a1_q1 * t14 * t8 - c_a1_q1 * t11 * t21 - t85 * t39)
-            - (c_a1_q1 * t24 * t4 + c_a1_q1 * t8 * t14 - t86 * t39)
-            - (c_roll * t39 * t14 + a1_q1_dot * t22 * t38 - s_pitch * t39 * t8))
-        + ((t261 - roll_dot * s_a1_q1 * t8) + (t261 - s_roll * a1_q1_dot * t39));
-    let t263 = t168 * t48;
-    let t264 = -((-c_pitch * t46 * t8 - c_roll * t46 * t21 - t260 * t48)
-            - (s_a1_q2 * t17 * t4 + t87 * t46 - s_a1_q2 * t8 * t21)
-            - (s_a1_q2 * t11 * t14 + t88 * t46 - s_a1_q2 * t21 * t8))
-        + ((c_a1_q2 * t262 - t263) - (t263 + t46 * t45));
-    let t265 = (-(t46 * t15 - c_pitch * s_a1_q2 * t8 - c_roll * s_a1_q2 * t21)
-            + (c_a1_q2 * t168 - t41 * t48)) * t58;
-    let t266 = ((-c_pitch * c_a1_q2 * t8 - c_roll * c_a1_q2 * t21 - t48 * t15)
-            + (s_a1_q2 * t168 + t41 * t46)) * t55;
-    let t267 = t168 * t46;
-    let t268 = t8 * t21;
-    let t269 = t4 * t17 - t268;
-    let t270 = -t268 + t14 * t11;
-    let t271 = -t269 - t270;
-    let t272 = t8 * t14;
-    let t273 = (-0.1 * (t269 + t270)) - (0.5 * ((-t272 - t21 * t11) - (t272 + t4 * t24)));
-    let t274 = 0.25 * roll_dot * t8;
-    let t275 = -t274 + t273;
-    let t276 = t271 + t275;
-    let t277 = (c_a2_q1 * t151 - t28 * t63) - (t0 * t64 + t62 * t6 - s_yaw * s_a2_q1 * t8);
-    let t278 = (c_a2_q1 * t161 - t30 * t63) + (t62 * t5 - t1 * t64 - c_yaw * s_a2_q1 * t8);
-    let t279 = -(c_roll * c_a2_q1 * t14 - s_pitch * c_a2_q1 * t8 - t22 * t63)
-        + (s_a2_q1 * t4 + s_roll * t62);
-    let t280 = -t105 + c_a2_q1 * t169;
-    let t281 = c_a2_q2 * t280 - s_a2_q2 * t171;
-    let t282 = t138 + t173;
-    let t283 = t171 + t282;
-    let t284 = -c_a2_q1 * t176 + s_a2_q1 * t10;
-    let t285 = c_a2_q2 * t284 - s_a2_q2 * t178;
-    let t286 = -t180 + t181;
-    let t287 = t178 + t286;
-    let t288 = t184 * t71 - t28 * s_a2_q2;
-    let t289 = c_a2_q2 * t103;
-    let t290 = -t91;
-    let t291 = t29 + t144;
-    let t292 = c_a2_q1 * t191 - s_a2_q1 * t9;
-    let t293 = c_a2_q2 * t292 + s_a2_q2 * t193;
-    let t294 = t195 + t196;
-    let t295 = -t193 + t294;
-    let t296 = t171 * t71 - t30 * s_a2_q2;
-    let t297 = c_a2_q2 * t121;
-    let t298 = -t108;
-    let t299 = t64 + c_a2_q1 * t23;
-    let t300 = s_a2_q2 * t16 + c_a2_q2 * t299;
-    let t301 = -t156 - t207;
-    let t302 = -t124 + t301;
-    let t303 = c_a2_q1 * t15;
-    let t304 = s_a2_q2 * t22 - c_a2_q2 * t303;
-    let t305 = t66 * c_a2_q2;
-    let t306 = -t75;
-    let t307 = t151 * t63;
-    let t308 = c_roll * t62;
-    let t309 = s_a2_q1 * t8;
-    let t310 = ((c_a2_q1 * t220 - t307) - (t307 + t28 * a2_q1_dot * t62))
-        - ((t157 * t62 - t126 * t1 - s_a2_q1 * t0 * t8)
-                + (t308 * t0 - s_yaw * t62 * t8 - a2_q1_dot * t6 * t63)
-                - (t309 * t0 + s_a2_q1 * t3 * t4 + t158 * t62));
-    let t311 = t277 * t72;
-    let t312 = t155 * t70;
-    let t313 = ((c_a2_q2 * t310 - t311) - (t311 + t70 * t90))
-        - ((t312 + s_a2_q2 * t228) + (t312 - t72 * t67));
-    let t314 = ((c_a2_q2 * t277 - t89 * t72) - (s_a2_q2 * t155 + t29 * t70)) * t82;
-    let t315 = ((t89 * t70 + s_a2_q2 * t277) + (c_a2_q2 * t155 - t29 * t72)) * t79;
-    let t316 = t277 * t70;
-    let t317 = t155 * t72;
-    let t318 = t236 + t234;
-    let t319 = t228 + t318;
-    let t320 = t161 * t63;
-    let t321 = ((c_a2_q1 * t243 - t320) - (t320 + t30 * a2_q1_dot * t62))
-        + ((-t308 * t1 - c_yaw * t62 * t8 - a2_q1_dot * t5 * t63)
-                - (t126 * t0 + t166 * t62 - s_a2_q1 * t1 * t8)
-                - (s_a2_q1 * t2 * t4 + t167 * t62 - t309 * t1));
-    let t322 = t278 * t72;
-    let t323 = t165 * t70;
-    let t324 = ((c_a2_q2 * t321 - t322) - (t322 + t70 * t107))
-        - ((t323 + s_a2_q2 * t249) + (t323 - t72 * t68));
-    let t325 = ((c_a2_q2 * t278 - t106 * t72) - (s_a2_q2 * t165 + t31 * t70)) * t82;
-    let t326 = ((t106 * t70 + s_a2_q2 * t278) + (c_a2_q2 * t165 - t31 * t72)) * t79;
-    let t327 = t278 * t70;
-    let t328 = t165 * t72;
-    let t329 = -t257 + t255;
-    let t330 = t249 + t329;
-    let t331 = a2_q2_dot * t15;
-    let t332 = t4 * t62;
-    let t333 = -((-c_a2_q1 * t14 * t8 - c_a2_q1 * t11 * t21 - t85 * t63)
-            - (c_a2_q1 * t24 * t4 + c_a2_q1 * t8 * t14 - t86 * t63)
-            - (c_roll * t63 * t14 + a2_q1_dot * t22 * t62 - s_pitch * t63 * t8))
-        + ((t332 - roll_dot * s_a2_q1 * t8) + (t332 - s_roll * a2_q1_dot * t63));
-    let t334 = t279 * t72;
-    let t335 = -((-c_pitch * t70 * t8 - c_roll * t70 * t21 - t331 * t72)
-            - (s_a2_q2 * t17 * t4 + t87 * t70 - s_a2_q2 * t8 * t21)
-            - (s_a2_q2 * t11 * t14 + t88 * t70 - s_a2_q2 * t21 * t8))
-        + ((c_a2_q2 * t333 - t334) - (t334 + t70 * t69));
-    let t336 = (-(t70 * t15 - c_pitch * s_a2_q2 * t8 - c_roll * s_a2_q2 * t21)
-            + (c_a2_q2 * t279 - t65 * t72)) * t82;
-    let t337 = ((-c_pitch * c_a2_q2 * t8 - c_roll * c_a2_q2 * t21 - t72 * t15)
-            + (s_a2_q2 * t279 + t65 * t70)) * t79;
-    let t338 = t279 * t70;
-    let t339 = t274 + t273;
-    let t340 = t271 + t339;
-    let t341 = 0.5 * t29;
-    let t342 = 0.5 * t31;
-    let t343 = 0.5 * t100;
-    let t344 = 0.5 * (t101 - t99);
-    let t345 = 0.5 * t93;
-    let t346 = 0.5 * (t94 - t92);
-    let t347 = 0.5 * t178;
-    let t348 = 0.5 * t193;
-    let t349 = 0.5 * t124;
-    let t350 = 0.5 * t228;
-    let t351 = 0.5 * t249;
-    let t352 = -0.5 * (t269 + t270);
-    com[0] = 0.00029761904761904765 * (3000.0 * x + 80.0 * ((t341 + t140) + (t341 + t145))
-            + 50.0 * ((t343 + t142) + (t344 + (t100 + t142)) + (t345 + t147) + (t346 + (t93 + t147))));
-    com[1] = 0.00029761904761904765 * (3000.0 * y + 80.0 * ((t342 + t141) + (t342 + t146))
-            + 50.0 * ((0.5 * t118 + t143) + (0.5 * (t119 - t117) + (t118 + t143))
-                    + (0.5 * t110 + t148) + (0.5 * (t111 - t109) + (t110 + t148))));
-    com[2] = 0.00029761904761904765 * (3000.0 * z + 80.0 * ((t123 + t37) + (t123 + t61))
-            + 50.0 * ((0.5 * t50 + t52) + (0.5 * (t56 - t59) + (t50 + t52)) + (0.5 * t74 + t76)
-                    + (0.5 * (t80 - t83) + (t74 + t76))));
+    let t38 = t35 * c_a2_q3 - (c_a2_q2 * t7 + t32 * s_a2_q2) * s_a2_q3;
+    let t39 = t35 + t36;
+    let t40 = t9 * c_a2_q1 - s_a2_q1 * t3;
+    let t41 = c_a2_q2 * t40 - t10 * s_a2_q2;
+    let t42 = c_a2_q3 * t41 - s_a2_q3 * (s_a2_q2 * t40 + t10 * c_a2_q2);
+    let t43 = t9 * c_a1_q1 - s_a1_q1 * t3;
+    let t44 = c_a1_q2 * t43 - t10 * s_a1_q2;
+    let t45 = c_a1_q3 * t44 - s_a1_q3 * (s_a1_q2 * t43 + t10 * c_a1_q2);
+    let t46 = -c_a2_q1 * t3 - t9 * s_a2_q1;
+    let t47 = a2_q2_dot * t46;
+    let t48 = a2_q3_dot * t46;
+    let t49 = -c_a1_q1 * t3 - t9 * s_a1_q1;
+    let t50 = a1_q2_dot * t49;
+    let t51 = a1_q3_dot * t49;
+    let t52 = t11 * c_a2_q1 + s_a2_q1 * t2;
+    let t53 = c_a2_q2 * t52 - t12 * s_a2_q2;
+    let t54 = c_a2_q3 * t53 - s_a2_q3 * (s_a2_q2 * t52 + t12 * c_a2_q2);
+    let t55 = t11 * c_a1_q1 + s_a1_q1 * t2;
+    let t56 = c_a1_q2 * t55 - t12 * s_a1_q2;
+    let t57 = c_a1_q3 * t56 - s_a1_q3 * (s_a1_q2 * t55 + t12 * c_a1_q2);
+    let t58 = c_a2_q1 * t2 - t11 * s_a2_q1;
+    let t59 = a2_q2_dot * t58;
+    let t60 = a2_q3_dot * t58;
+    let t61 = c_a1_q1 * t2 - t11 * s_a1_q1;
+    let t62 = a1_q2_dot * t61;
+    let t63 = a1_q3_dot * t61;
+    let t64 = 0.5 * t13;
+    let t65 = 0.5 * t9 + 0.1 * t10;
+    let t66 = 0.25 * t3;
+    let t67 = -t66 + t65;
+    let t68 = 0.25 * t2;
+    let t69 = 0.5 * t11 + 0.1 * t12;
+    let t70 = t68 + t69;
+    let t71 = x + t67;
+    let t72 = y + t70;
+    let t73 = t10 + t71;
+    let t74 = t12 + t72;
+    let t75 = t44 + t73;
+    let t76 = t56 + t74;
+    let t77 = t66 + t65;
+    let t78 = -t68 + t69;
+    let t79 = x + t77;
+    let t80 = y + t78;
+    let t81 = t10 + t79;
+    let t82 = t12 + t80;
+    let t83 = t41 + t81;
+    let t84 = t53 + t82;
+    let t85 = pitch_dot * t2;
+    let t86 = pitch_dot * t3;
+    let t87 = t85 * t0 + t86 * t1;
+    let t88 = t0 - t86;
+    let t89 = t1 + t85;
+    let t90 = yaw_dot + t6;
+    let t91 = -yaw_dot * t1 + (t1 * t6 - yaw_dot * t85);
+    let t92 = yaw_dot * t0 + (-t0 * t6 - yaw_dot * t86);
+    let t93 = t16 * t89 - t70 * t90;
+    let t94 = t67 * t90 - t16 * t88;
+    let t95 = t70 * t88 - t67 * t89;
+    let t96 = (t16 * t92 - t70 * t87) + (t89 * t95 - t90 * t94);
+    let t97 = (t67 * t87 - t16 * t91) + (t90 * t93 - t88 * t95);
+    let t98 = (t70 * t91 - t67 * t92) + (t88 * t94 - t89 * t93);
+    let t99 = a1_q1_dot * t7;
+    let t100 = t88 + t18;
+    let t101 = t89 + t19;
+    let t102 = t90 + t99;
+    let t103 = t91 + (t89 * t99 - t90 * t19);
+    let t104 = t92 + (t90 * t18 - t88 * t99);
+    let t105 = t87 + (t88 * t19 - t89 * t18);
+    let t106 = t101 * t7;
+    let t107 = t12 * t102;
+    let t108 = t106 - t107;
+    let t109 = t10 * t102;
+    let t110 = t100 * t7;
+    let t111 = t109 - t110;
+    let t112 = t12 * t100;
+    let t113 = t10 * t101;
+    let t114 = t112 - t113;
+    let t115 = t104 * t7;
+    let t116 = t12 * t105;
+    let t117 = t10 * t105;
+    let t118 = t103 * t7;
+    let t119 = t12 * t103;
+    let t120 = t10 * t104;
+    let t121 = t96 + ((t115 - t116) + (t101 * t114 - t102 * t111));
+    let t122 = t97 + ((t117 - t118) + (t102 * t108 - t100 * t114));
+    let t123 = t98 + ((t119 - t120) + (t100 * t111 - t101 * t108));
+    let t124 = t100 + t50;
+    let t125 = t101 + t62;
+    let t126 = t102 + t22;
+    let t127 = t103 + (t101 * t22 - t102 * t62);
+    let t128 = t104 + (t102 * t50 - t100 * t22);
+    let t129 = t105 + (t100 * t62 - t101 * t50);
+    let t130 = t23 * t125;
+    let t131 = t56 * t126;
+    let t132 = t130 - t131;
+    let t133 = t44 * t126;
+    let t134 = t23 * t124;
+    let t135 = t133 - t134;
+    let t136 = t56 * t124;
+    let t137 = t44 * t125;
+    let t138 = t136 - t137;
+    let t139 = t23 * t128;
+    let t140 = t56 * t129;
+    let t141 = t44 * t129;
+    let t142 = t23 * t127;
+    let t143 = t56 * t127;
+    let t144 = t44 * t128;
+    let t145 = t124 + t51;
+    let t146 = t125 + t63;
+    let t147 = t126 + t25;
+    let t148 = t127 + (t125 * t25 - t126 * t63);
+    let t149 = t128 + (t126 * t51 - t124 * t25);
+    let t150 = t129 + (t124 * t63 - t125 * t51);
+    let t151 = t28 * t89 - t78 * t90;
+    let t152 = t77 * t90 - t28 * t88;
+    let t153 = t78 * t88 - t77 * t89;
+    let t154 = (t28 * t92 - t78 * t87) + (t89 * t153 - t90 * t152);
+    let t155 = (t77 * t87 - t28 * t91) + (t90 * t151 - t88 * t153);
+    let t156 = (t78 * t91 - t77 * t92) + (t88 * t152 - t89 * t151);
+    let t157 = a2_q1_dot * t7;
+    let t158 = t88 + t30;
+    let t159 = t89 + t31;
+    let t160 = t90 + t157;
+    let t161 = t91 + (t89 * t157 - t90 * t31);
+    let t162 = t92 + (t90 * t30 - t88 * t157);
+    let t163 = t87 + (t88 * t31 - t89 * t30);
+    let t164 = t159 * t7;
+    let t165 = t12 * t160;
+    let t166 = t164 - t165;
+    let t167 = t10 * t160;
+    let t168 = t158 * t7;
+    let t169 = t167 - t168;
+    let t170 = t12 * t158;
+    let t171 = t10 * t159;
+    let t172 = t170 - t171;
+    let t173 = t162 * t7;
+    let t174 = t12 * t163;
+    let t175 = t10 * t163;
+    let t176 = t161 * t7;
+    let t177 = t12 * t161;
+    let t178 = t10 * t162;
+    let t179 = t154 + ((t173 - t174) + (t159 * t172 - t160 * t169));
+    let t180 = t155 + ((t175 - t176) + (t160 * t166 - t158 * t172));
+    let t181 = t156 + ((t177 - t178) + (t158 * t169 - t159 * t166));
+    let t182 = t158 + t47;
+    let t183 = t159 + t59;
+    let t184 = t160 + t34;
+    let t185 = t161 + (t159 * t34 - t160 * t59);
+    let t186 = t162 + (t160 * t47 - t158 * t34);
+    let t187 = t163 + (t158 * t59 - t159 * t47);
+    let t188 = t35 * t183;
+    let t189 = t53 * t184;
+    let t190 = t188 - t189;
+    let t191 = t41 * t184;
+    let t192 = t35 * t182;
+    let t193 = t191 - t192;
+    let t194 = t53 * t182;
+    let t195 = t41 * t183;
+    let t196 = t194 - t195;
+    let t197 = t35 * t186;
+    let t198 = t53 * t187;
+    let t199 = t41 * t187;
+    let t200 = t35 * t185;
+    let t201 = t53 * t185;
+    let t202 = t41 * t186;
+    let t203 = t182 + t48;
+    let t204 = t183 + t60;
+    let t205 = t184 + t37;
+    let t206 = t185 + (t183 * t37 - t184 * t60);
+    let t207 = t186 + (t184 * t48 - t182 * t37);
+    let t208 = t187 + (t182 * t60 - t183 * t48);
+    let t209 = 0.5 * t10;
+    let t210 = 0.5 * t12;
+    let t211 = 80.0 * (t209 + t71);
+    let t212 = 80.0 * (t210 + t72);
+    let t213 = 80.0 * (t64 + t17);
+    let t214 = 0.5 * (t106 - t107);
+    let t215 = 0.5 * (t109 - t110);
+    let t216 = 0.5 * (t112 - t113);
+    let t217 = 0.5 * (t130 - t131);
+    let t218 = 0.5 * (t133 - t134);
+    let t219 = 0.5 * (t136 - t137);
+    let t220 = 50.0 * (0.5 * t45 + t75);
+    let t221 = 50.0 * (0.5 * t44 + t73) + t220;
+    let t222 = 50.0 * (0.5 * t57 + t76);
+    let t223 = 50.0 * (0.5 * t56 + t74) + t222;
+    let t224 = 50.0 * (0.5 * t26 + t27);
+    let t225 = 50.0 * (0.5 * t23 + t24) + t224;
+    let t226 = 0.5 * (t26 * t146 - t57 * t147);
+    let t227 = 0.5 * (t45 * t147 - t26 * t145);
+    let t228 = 0.5 * (t57 * t145 - t45 * t146);
+    let t229 = 80.0 * (t209 + t79);
+    let t230 = 80.0 * (t210 + t80);
+    let t231 = 80.0 * (t64 + t29);
+    let t232 = 0.5 * (t164 - t165);
+    let t233 = 0.5 * (t167 - t168);
+    let t234 = 0.5 * (t170 - t171);
+    let t235 = 0.5 * (t188 - t189);
+    let t236 = 0.5 * (t191 - t192);
+    let t237 = 0.5 * (t194 - t195);
+    let t238 = 50.0 * (0.5 * t42 + t83);
+    let t239 = 50.0 * (0.5 * t41 + t81) + t238;
+    let t240 = 50.0 * (0.5 * t54 + t84);
+    let t241 = 50.0 * (0.5 * t53 + t82) + t240;
+    let t242 = 50.0 * (0.5 * t38 + t39);
+    let t243 = 50.0 * (0.5 * t35 + t36) + t242;
+    let t244 = 0.5 * (t38 * t204 - t54 * t205);
+    let t245 = 0.5 * (t42 * t205 - t38 * t203);
+    let t246 = 0.5 * (t54 * t203 - t42 * t204);
+    let t247 = 3000.0 * x + t211 + t229 + t221 + t239;
+    let t248 = 3000.0 * y + t212 + t230 + t223 + t241;
+    let t249 = 3000.0 * z + t213 + t231 + t225 + t243;
+    let t250 = -3360.0 * x + t247;
+    let t251 = -3360.0 * y + t248;
+    let t252 = -3360.0 * z + t249;
+    let t253 = -180.0 * t71 + (t211 + t221);
+    let t254 = -180.0 * t72 + (t212 + t223);
+    let t255 = -180.0 * t17 + (t213 + t225);
+    let t256 = -100.0 * t73 + (t221);
+    let t257 = -100.0 * t74 + (t223);
+    let t258 = -100.0 * t24 + (t225);
+    let t259 = -50.0 * t75 + t220;
+    let t260 = -50.0 * t76 + t222;
+    let t261 = -50.0 * t27 + t224;
+    let t262 = -180.0 * t79 + (t229 + t239);
+    let t263 = -180.0 * t80 + (t230 + t241);
+    let t264 = -180.0 * t29 + (t231 + t243);
+    let t265 = -100.0 * t81 + (t239);
+    let t266 = -100.0 * t82 + (t241);
+    let t267 = -100.0 * t36 + (t243);
+    let t268 = -50.0 * t83 + t238;
+    let t269 = -50.0 * t84 + t240;
+    let t270 = -50.0 * t39 + t242;
+    com[0] = 0.00029761904761904765 * t247;
+    com[1] = 0.00029761904761904765 * t248;
+    com[2] = 0.00029761904761904765 * t249;
     com_jacobian[0][0] = 1.0;
     com_jacobian[0][1] = 0.0;
     com_jacobian[0][2] = 0.0;
-    com_jacobian[0][3] = 0.00029761904761904765 * (80.0 * ((t200 + t174) + (t200 + t282))
-            + 50.0 * ((0.5 * t172 + t175)
-                    + (0.5 * (c_a1_q3 * t172 - s_a1_q3 * (s_a1_q2 * t170 + c_a1_q2 * t171))
-                            + (t172 + t175))
-                    + (0.5 * t281 + t283)
-                    + (0.5 * (c_a2_q3 * t281 - s_a2_q3 * (s_a2_q2 * t280 + c_a2_q2 * t171))
-                            + (t281 + t283))));
-    com_jacobian[0][4] = 0.00029761904761904765 * (80.0 * ((t347 + t182) + (t347 + t286))
-            + 50.0 * ((0.5 * t179 + t183)
-                    + (0.5 * (c_a1_q3 * t179 - s_a1_q3 * (s_a1_q2 * t177 + c_a1_q2 * t178))
-                            + (t179 + t183))
-                    + (0.5 * t285 + t287)
-                    + (0.5 * (c_a2_q3 * t285 - s_a2_q3 * (s_a2_q2 * t284 + c_a2_q2 * t178))
-                            + (t285 + t287))));
-    com_jacobian[0][5] = 0.00029761904761904765 * (160.0 * (t133 + t186)
-            + 50.0 * ((0.5 * t185 + t187)
-                    + (0.5 * (c_a1_q3 * t185 - s_a1_q3 * (t184 * t49 + t28 * c_a1_q2))
-                            + (t185 + t187))
-                    + (t187 + 0.5 * t288)
-                    + (0.5 * (c_a2_q3 * t288 - s_a2_q3 * (t184 * t73 + t28 * c_a2_q2))
-                            + (t187 + t288))));
-    com_jacobian[0][6] = 0.00029761904761904765 * (25.0 * t188
-            + 50.0 * (t188 + 0.5 * (t104 * t54 - t104 * t57)));
-    com_jacobian[0][7] = 0.00029761904761904765 * (25.0 * t189
-            + 50.0 * (t189 + 0.5 * (-t102 + c_a1_q3 * t189)));
-    com_jacobian[0][8] = 0.007440476190476191 * (-t102 - c_a1_q3 * t98);
-    com_jacobian[0][9] = 0.00029761904761904765 * (25.0 * t289
-            + 50.0 * (t289 + 0.5 * (t103 * t78 - t103 * t81)));
-    com_jacobian[0][10] = 0.00029761904761904765 * (25.0 * t290
-            + 50.0 * (t290 + 0.5 * (-t95 + c_a2_q3 * t290)));
-    com_jacobian[0][11] = 0.007440476190476191 * (-t95 - c_a2_q3 * t91);
+    com_jacobian[0][3] = -0.00029761904761904765 * t251;
+    com_jacobian[0][4] = 0.00029761904761904765 * s_yaw * t252;
+    com_jacobian[0][5] = 0.00029761904761904765 * (t252 * t2 - s_roll * t251);
+    com_jacobian[0][6] = 0.00029761904761904765 * (t12 * t255 - t254 * t7);
+    com_jacobian[0][7] = 0.00029761904761904765 * (t61 * t258 - t21 * t257);
+    com_jacobian[0][8] = 0.00029761904761904765 * (t61 * t261 - t21 * t260);
+    com_jacobian[0][9] = 0.00029761904761904765 * (t12 * t264 - t263 * t7);
+    com_jacobian[0][10] = 0.00029761904761904765 * (t58 * t267 - t33 * t266);
+    com_jacobian[0][11] = 0.00029761904761904765 * (t58 * t270 - t33 * t269);
     com_jacobian[1][0] = 0.0;
     com_jacobian[1][1] = 1.0;
     com_jacobian[1][2] = 0.0;
-    com_jacobian[1][3] = 0.00029761904761904765 * (80.0 * ((t341 + t136) + (t341 + t144))
-            + 50.0 * ((t343 + t190) + (t344 + (t100 + t190)) + (t345 + t291) + (t346 + (t93 + t291))));
-    com_jacobian[1][4] = 0.00029761904761904765 * (80.0 * ((-t348 + t197) + (-t348 + t294))
-            + 50.0 * ((0.5 * t194 + t198)
-                    + (0.5 * (c_a1_q3 * t194 - s_a1_q3 * (s_a1_q2 * t192 - c_a1_q2 * t193))
-                            + (t194 + t198))
-                    + (0.5 * t293 + t295)
-                    + (0.5 * (c_a2_q3 * t293 - s_a2_q3 * (s_a2_q2 * t292 - c_a2_q2 * t193))
-                            + (t293 + t295))));
-    com_jacobian[1][5] = 0.00029761904761904765 * (160.0 * (t137 + t201)
-            + 50.0 * ((0.5 * t199 + t202)
-                    + (0.5 * (c_a1_q3 * t199 - s_a1_q3 * (t171 * t49 + t30 * c_a1_q2))
-                            + (t199 + t202))
-                    + (t202 + 0.5 * t296)
-                    + (0.5 * (c_a2_q3 * t296 - s_a2_q3 * (t171 * t73 + t30 * c_a2_q2))
-                            + (t202 + t296))));
-    com_jacobian[1][6] = 0.00029761904761904765 * (25.0 * t203
-            + 50.0 * (t203 + 0.5 * (t122 * t54 - t122 * t57)));
-    com_jacobian[1][7] = 0.00029761904761904765 * (25.0 * t204
-            + 50.0 * (t204 + 0.5 * (-t120 + c_a1_q3 * t204)));
-    com_jacobian[1][8] = 0.007440476190476191 * (-t120 - c_a1_q3 * t116);
-    com_jacobian[1][9] = 0.00029761904761904765 * (25.0 * t297
-            + 50.0 * (t297 + 0.5 * (t121 * t78 - t121 * t81)));
-    com_jacobian[1][10] = 0.00029761904761904765 * (25.0 * t298
-            + 50.0 * (t298 + 0.5 * (-t112 + c_a2_q3 * t298)));
-    com_jacobian[1][11] = 0.007440476190476191 * (-t112 - c_a2_q3 * t108);
+    com_jacobian[1][3] = 0.00029761904761904765 * t250;
+    com_jacobian[1][4] = -0.00029761904761904765 * c_yaw * t252;
+    com_jacobian[1][5] = 0.00029761904761904765 * (s_roll * t250 + t252 * t3);
+    com_jacobian[1][6] = 0.00029761904761904765 * (t253 * t7 - t10 * t255);
+    com_jacobian[1][7] = 0.00029761904761904765 * (t21 * t256 - t49 * t258);
+    com_jacobian[1][8] = 0.00029761904761904765 * (t21 * t259 - t49 * t261);
+    com_jacobian[1][9] = 0.00029761904761904765 * (t262 * t7 - t10 * t264);
+    com_jacobian[1][10] = 0.00029761904761904765 * (t33 * t265 - t46 * t267);
+    com_jacobian[1][11] = 0.00029761904761904765 * (t33 * t268 - t46 * t270);
     com_jacobian[2][0] = 0.0;
     com_jacobian[2][1] = 0.0;
     com_jacobian[2][2] = 1.0;
     com_jacobian[2][3] = 0.0;
-    com_jacobian[2][4] = 0.00029761904761904765 * (80.0 * ((-t349 + t208) + (-t349 + t301))
-            + 50.0 * ((0.5 * t206 + t209)
-                    + (0.5 * (c_a1_q3 * t206 - s_a1_q3 * (-c_a1_q2 * t16 + s_a1_q2 * t205))
-                            + (t206 + t209))
-                    + (0.5 * t300 + t302)
-                    + (0.5 * (c_a2_q3 * t300 - s_a2_q3 * (-c_a2_q2 * t16 + s_a2_q2 * t299))
-                            + (t300 + t302))));
-    com_jacobian[2][5] = 0.00029761904761904765 * (160.0 * (-t35 + t212)
-            + 50.0 * ((0.5 * t211 + t213)
-                    + (0.5 * (c_a1_q3 * t211 - s_a1_q3 * (-c_a1_q2 * t22 - s_a1_q2 * t210))
-                            + (t211 + t213))
-                    + (t213 + 0.5 * t304)
-                    + (0.5 * (c_a2_q3 * t304 - s_a2_q3 * (-c_a2_q2 * t22 - s_a2_q2 * t303))
-                            + (t213 + t304))));
-    com_jacobian[2][6] = 0.00029761904761904765 * (25.0 * t214
-            + 50.0 * (t214 + 0.5 * (t42 * t54 - t42 * t57)));
-    com_jacobian[2][7] = 0.00029761904761904765 * (25.0 * t215
-            + 50.0 * (t215 + 0.5 * (-t60 + c_a1_q3 * t215)));
-    com_jacobian[2][8] = 0.007440476190476191 * (-t60 - t51 * c_a1_q3);
-    com_jacobian[2][9] = 0.00029761904761904765 * (25.0 * t305
-            + 50.0 * (t305 + 0.5 * (t66 * t78 - t66 * t81)));
-    com_jacobian[2][10] = 0.00029761904761904765 * (25.0 * t306
-            + 50.0 * (t306 + 0.5 * (-t84 + c_a2_q3 * t306)));
-    com_jacobian[2][11] = 0.007440476190476191 * (-t84 - t75 * c_a2_q3);
-    com_bias[0] = 0.00029761904761904765 * (80.0 * ((t350 + t237) + (t350 + t318))
-            + 50.0 * ((0.5 * t229 + t238)
-                    + (0.5 * (((c_a1_q3 * t229 - t230) - (t230 + t53 * t101))
-                                - ((t231 - t53 * t99)
-                                        + (t231
-                                                + s_a1_q3 * (((t232 - t48 * t97)
-                                                            + (t232 + s_a1_q2 * t224))
-                                                        + ((c_a1_q2 * t228 - t233)
-                                                                - (t233 + t46 * t43))))))
-                            + (t229 + t238))
-                    + (0.5 * t313 + t319)
-                    + (0.5 * (((c_a2_q3 * t313 - t314) - (t314 + t77 * t94))
-                                - ((t315 - t77 * t92)
-                                        + (t315
-                                                + s_a2_q3 * (((t316 - t72 * t90)
-                                                            + (t316 + s_a2_q2 * t310))
-                                                        + ((c_a2_q2 * t228 - t317)
-                                                                - (t317 + t70 * t67))))))
-                            + (t313 + t319))));
-    com_bias[1] = 0.00029761904761904765 * (80.0 * ((t351 + t258) + (t351 + t329))
-            + 50.0 * ((0.5 * t250 + t259)
-                    + (0.5 * (((c_a1_q3 * t250 - t251) - (t251 + t53 * t119))
-                                - ((t252 - t53 * t117)
-                                        + (t252
-                                                + s_a1_q3 * (((t253 - t48 * t115)
-                                                            + (t253 + s_a1_q2 * t245))
-                                                        + ((c_a1_q2 * t249 - t254)
-                                                                - (t254 + t46 * t44))))))
-                            + (t250 + t259))
-                    + (0.5 * t324 + t330)
-                    + (0.5 * (((c_a2_q3 * t324 - t325) - (t325 + t77 * t111))
-                                - ((t326 - t77 * t109)
-                                        + (t326
-                                                + s_a2_q3 * (((t327 - t72 * t107)
-                                                            + (t327 + s_a2_q2 * t321))
-                                                        + ((c_a2_q2 * t249 - t328)
-                                                                - (t328 + t70 * t68))))))
-                            + (t324 + t330))));
-    com_bias[2] = 0.00029761904761904765 * (80.0 * ((t275 + t352) + (t339 + t352))
-            + 50.0 * ((0.5 * t264 + t276)
-                    + (0.5 * (((c_a1_q3 * t264 - t265) - (t265 + t53 * t56))
-                                - ((t266
-                                            + s_a1_q3 * ((-(c_a1_q2 * t17 * t4 - c_a1_q2 * t8 * t21
-                                                            - t87 * t48)
-                                                        - (c_a1_q2 * t11 * t14 - c_a1_q2 * t21 * t8
-                                                                - t88 * t48)
-                                                        - (t260 * t46 - c_pitch * t48 * t8
-                                                                - c_roll * t48 * t21))
-                                                    + ((t267 + s_a1_q2 * t262) + (t267 - t48 * t45))))
-                                        + (t266 - t53 * t59)))
-                            + (t264 + t276))
-                    + (0.5 * t335 + t340)
-                    + (0.5 * (((c_a2_q3 * t335 - t336) - (t336 + t77 * t80))
-                                - ((t337
-                                            + s_a2_q3 * ((-(c_a2_q2 * t17 * t4 - c_a2_q2 * t8 * t21
-                                                            - t87 * t72)
-                                                        - (c_a2_q2 * t11 * t14 - c_a2_q2 * t21 * t8
-                                                                - t88 * t72)
-                                                        - (t331 * t70 - c_pitch * t72 * t8
-                                                                - c_roll * t72 * t21))
-                                                    + ((t338 + s_a2_q2 * t333) + (t338 - t72 * t69))))
-                                        + (t337 - t77 * t83)))
-                            + (t335 + t340))));
+    com_jacobian[2][4] = 0.00029761904761904765 * (c_yaw * t251 - s_yaw * t250);
+    com_jacobian[2][5] = 0.00029761904761904765 * (-t250 * t2 - t251 * t3);
+    com_jacobian[2][6] = 0.00029761904761904765 * (t10 * t254 - t12 * t253);
+    com_jacobian[2][7] = 0.00029761904761904765 * (t49 * t257 - t61 * t256);
+    com_jacobian[2][8] = 0.00029761904761904765 * (t49 * t260 - t61 * t259);
+    com_jacobian[2][9] = 0.00029761904761904765 * (t10 * t263 - t12 * t262);
+    com_jacobian[2][10] = 0.00029761904761904765 * (t46 * t266 - t58 * t265);
+    com_jacobian[2][11] = 0.00029761904761904765 * (t46 * t269 - t58 * t268);
+    com_bias[0] = 0.00029761904761904765 * (80.0 * ((t96
+                    + ((0.5 * (t115 - t116)) + (t101 * t216 - t102 * t215)))
+                + (t154 + ((0.5 * (t173 - t174)) + (t159 * t234 - t160 * t233))))
+            + 50.0 * ((t121 + ((0.5 * (t139 - t140)) + (t125 * t219 - t126 * t218)))
+                    + ((t121 + ((t139 - t140) + (t125 * t138 - t126 * t135)))
+                            + ((0.5 * (t26 * t149 - t57 * t150)) + (t146 * t228 - t147 * t227)))
+                    + (t179 + ((0.5 * (t197 - t198)) + (t183 * t237 - t184 * t236)))
+                    + ((t179 + ((t197 - t198) + (t183 * t196 - t184 * t193)))
+                            + ((0.5 * (t38 * t207 - t54 * t208)) + (t204 * t246 - t205 * t245)))));
+    com_bias[1] = 0.00029761904761904765 * (80.0 * ((t97
+                    + ((0.5 * (t117 - t118)) + (t102 * t214 - t100 * t216)))
+                + (t155 + ((0.5 * (t175 - t176)) + (t160 * t232 - t158 * t234))))
+            + 50.0 * ((t122 + ((0.5 * (t141 - t142)) + (t126 * t217 - t124 * t219)))
+                    + ((t122 + ((t141 - t142) + (t126 * t132 - t124 * t138)))
+                            + ((0.5 * (t45 * t150 - t26 * t148)) + (t147 * t226 - t145 * t228)))
+                    + (t180 + ((0.5 * (t199 - t200)) + (t184 * t235 - t182 * t237)))
+                    + ((t180 + ((t199 - t200) + (t184 * t190 - t182 * t196)))
+                            + ((0.5 * (t42 * t208 - t38 * t206)) + (t205 * t244 - t203 * t246)))));
+    com_bias[2] = 0.00029761904761904765 * (80.0 * ((t98
+                    + ((0.5 * (t119 - t120)) + (t100 * t215 - t101 * t214)))
+                + (t156 + ((0.5 * (t177 - t178)) + (t158 * t233 - t159 * t232))))
+            + 50.0 * ((t123 + ((0.5 * (t143 - t144)) + (t124 * t218 - t125 * t217)))
+                    + ((t123 + ((t143 - t144) + (t124 * t135 - t125 * t132)))
+                            + ((0.5 * (t57 * t148 - t45 * t149)) + (t145 * t227 - t146 * t226)))
+                    + (t181 + ((0.5 * (t201 - t202)) + (t182 * t236 - t183 * t235)))
+                    + ((t181 + ((t201 - t202) + (t182 * t193 - t183 * t190)))
+                            + ((0.5 * (t54 * t206 - t42 * t207)) + (t203 * t245 - t204 * t244)))));
 }
 
 /// Total mass of the platform and every link, kg.
