@@ -327,8 +327,8 @@ fn centre_of_mass(
         let com = vector::add(arena, p, &offset);
         let weighted = vector::scale(arena, body.mass, &com);
         let point = motion[k].of_point(arena, &offset);
-        for axis in 0..3 {
-            accelerations[axis].push(arena.mul(body.mass, point.acceleration[axis]));
+        for (sum, &a) in accelerations.iter_mut().zip(&point.acceleration) {
+            sum.push(arena.mul(body.mass, a));
         }
         let mut at = Some(k);
         while let Some(f) = at {
