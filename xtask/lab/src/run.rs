@@ -311,9 +311,40 @@ fn progress_bar(wanted: bool, len: u64) -> ProgressBar {
     bar
 }
 
+/// Every column of `report` whose name starts with `prefix`, against time, in one figure at
+/// `path` (labelled without the prefix); `None` when there is no such column.
+fn plot_prefixed(
+    report: &Report,
+    t: &[f64],
+    prefix: &str,
+    path: &Path,
+    title: &str,
+    unit: &str,
+) -> Result<Option<PathBuf>> {
+    use crate::plot::{Series, line_plot};
+    let columns: Vec<&String> = report
+        .columns
+        .iter()
+        .filter(|c| c.starts_with(prefix))
+        .collect();
+    if columns.is_empty() {
+        return Ok(None);
+    }
+    let mut series = Vec::new();
+    for c in &columns {
+        let points = t.iter().copied().zip(report.column(c)?).collect();
+        series.push(Series {
+            label: c.trim_start_matches(prefix),
+            points,
+        });
+    }
+    line_plot(path, title, "time (s)", unit, &series)?;
+    Ok(Some(path.to_path_buf()))
+}
+
 /// Draws the paper's figures into `out`: the platform's height and each Euler angle against
-/// time (Figs 4-6: pitch, roll, z), and the forces of the prescribed coordinates. Returns the
-/// files written.
+/// time (Figs 4-6: pitch, roll, z), the forces of the prescribed coordinates, the paths of the
+/// named frames (side view) and the wheel loads. Returns the files written.
 pub fn plot_report(report: &Report, model: &codegen::Model, out: &Path) -> Result<Vec<PathBuf>> {
     use crate::plot::{Series, line_plot};
     let t = report.column("t")?;
@@ -355,29 +386,24 @@ pub fn plot_report(report: &Report, model: &codegen::Model, out: &Path) -> Resul
             written.push(path);
         }
     }
-    let torque_columns: Vec<&String> = report
-        .columns
-        .iter()
-        .filter(|c| c.starts_with("tau_"))
-        .collect();
-    if !torque_columns.is_empty() {
-        let mut series = Vec::new();
-        for c in &torque_columns {
-            let points = t.iter().copied().zip(report.column(c)?).collect();
-            series.push(Series {
-                label: c.trim_start_matches("tau_"),
-                points,
-            });
-        }
-        let path = out.join("joint_torques.png");
-        line_plot(
-            &path,
+    let prefixed = [
+        (
+            "tau_",
+            "joint_torques.png",
             "Generalized forces of the prescribed coordinates",
-            "time (s)",
             "torque (N m) or force (N)",
-            &series,
-        )?;
-        written.push(path);
+        ),
+        (
+            "load_",
+            "wheel_loads.png",
+            "Wheel loads (spring-damper force along the vertical)",
+            "load (N)",
+        ),
+    ];
+    for (prefix, file, title, unit) in prefixed {
+        if let Some(path) = plot_prefixed(report, &t, prefix, &out.join(file), title, unit)? {
+            written.push(path);
+        }
     }
     let frames: Vec<&str> = report
         .columns
@@ -402,30 +428,6 @@ pub fn plot_report(report: &Report, model: &codegen::Model, out: &Path) -> Resul
             "Paths of the named frames, side view",
             "x (m)",
             "z (m)",
-            &series,
-        )?;
-        written.push(path);
-    }
-    let load_columns: Vec<&String> = report
-        .columns
-        .iter()
-        .filter(|c| c.starts_with("load_"))
-        .collect();
-    if !load_columns.is_empty() {
-        let mut series = Vec::new();
-        for c in &load_columns {
-            let points = t.iter().copied().zip(report.column(c)?).collect();
-            series.push(Series {
-                label: c.trim_start_matches("load_"),
-                points,
-            });
-        }
-        let path = out.join("wheel_loads.png");
-        line_plot(
-            &path,
-            "Wheel loads (spring-damper force along the vertical)",
-            "time (s)",
-            "load (N)",
             &series,
         )?;
         written.push(path);
