@@ -340,7 +340,13 @@ fn centre_of_mass(
         }
     }
     let total = arena.sum(&mass[0]);
-    let inverse = arena.pow(total, -1);
+    // A model without any mass has no centre of mass (and its mass matrix is singular, which
+    // the generator reports); its position is written as zero rather than 0/0.
+    let inverse = if arena.is_zero(total) {
+        arena.zero()
+    } else {
+        arena.pow(total, -1)
+    };
     let per_mass = |arena: &mut Arena, x: Id| arena.mul(x, inverse);
     let first_moment: Vec<Vector> = moment
         .iter()

@@ -43,7 +43,7 @@ pub fn chain(file: &Path, base: &str, tip: &str) -> Result<Chain, String> {
     }];
     // The transform from the frame of the last moving link (or the mount) to the current link.
     let mut pending = (IDENTITY, [0.0; 3]);
-    for joint in path {
+    for &joint in &path {
         finite(&joint.origin.xyz.0, || {
             format!("the origin xyz of joint `{}`", joint.name)
         })?;
@@ -81,12 +81,9 @@ pub fn chain(file: &Path, base: &str, tip: &str) -> Result<Chain, String> {
                 ));
             }
         };
-        if mass <= 0.0 {
-            return Err(format!(
-                "link `{}`, moved by joint `{}`, has no mass in the URDF file",
-                child.name, joint.name
-            ));
-        }
+        // A massless link (a "virtual" link between the joints of a spherical hip) is fine when
+        // the links beyond it carry inertia; a joint that moves none at all is found by the check
+        // of the mass matrix at generation (codegen::check), at the line of the arm.
         joints.push(Joint {
             name: joint.name.clone(),
             kind,
@@ -106,6 +103,21 @@ pub fn chain(file: &Path, base: &str, tip: &str) -> Result<Chain, String> {
     if joints.is_empty() {
         return Err(format!(
             "the chain from `{base}` to `{tip}` has no moving joint"
+        ));
+    }
+    let with_friction: Vec<&str> = path
+        .iter()
+        .filter(|j| {
+            j.dynamics
+                .as_ref()
+                .is_some_and(|d| d.damping != 0.0 || d.friction != 0.0)
+        })
+        .map(|j| j.name.as_str())
+        .collect();
+    if !with_friction.is_empty() {
+        warnings.push(format!(
+            "the damping and friction of joints `{}` (<dynamics> in the URDF file) are ignored: the generated dynamics have no joint friction yet",
+            with_friction.join("`, `")
         ));
     }
     Ok(Chain {

@@ -101,3 +101,68 @@ fn urdf_mistakes_are_located_at_the_urdf_key() {
         .to_string();
     assert!(e.contains("cannot read the URDF file"), "{e}");
 }
+
+/// A two-joint "spherical" hip: a massless virtual link between two revolute joints, then a
+/// leg with mass (its inertia in proportion); `leg_mass` 0 leaves the joints nothing to move.
+fn hip(leg_mass: f64, dynamics: &str) -> String {
+    let (ixx, izz) = (0.02 * leg_mass, 0.002 * leg_mass);
+    format!(
+        r#"<?xml version="1.0"?>
+<robot name="hip">
+  <link name="pelvis"/>
+  <link name="virtual"/>
+  <link name="leg">
+    <inertial><origin xyz="0 0 -0.4" rpy="0 0 0"/><mass value="{leg_mass}"/>
+      <inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{ixx}" iyz="0" izz="{izz}"/></inertial>
+  </link>
+  <joint name="hip_x" type="revolute"><parent link="pelvis"/><child link="virtual"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/>{dynamics}<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="hip_y" type="revolute"><parent link="virtual"/><child link="leg"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>
+"#
+    )
+}
+
+/// Generates a model with the arm `urdf`, written to a file of its own (`tag`: tests run at once).
+fn generate_hip(urdf: &str, tag: &str) -> Result<codegen::Generated, codegen::Error> {
+    let dir = std::env::temp_dir().join(format!("urdf-hip-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("hip.urdf"), urdf).unwrap();
+    let model = "name = \"m\"\ngravity = [0.0, 0.0, -9.81]\n\n[[arm]]\nname = \"leg\"\nmount = [0.0, 0.0, 1.0]\nurdf = { file = \"hip.urdf\", base = \"pelvis\", tip = \"leg\" }\n";
+    codegen::generate_in(model, "m.toml", &dir)
+}
+
+#[test]
+fn a_massless_link_between_joints_is_fine_while_something_beyond_it_has_inertia() {
+    let generated = generate_hip(&hip(5.0, ""), "leg").expect("the hip generates");
+    assert_eq!(generated.model.dof(), 2);
+    let e = generate_hip(&hip(0.0, ""), "no-leg")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("m.toml:7:8: coordinate `leg_hip_x` moves no inertia"),
+        "{e}"
+    );
+}
+
+#[test]
+fn joint_friction_in_the_urdf_is_reported_as_ignored() {
+    let generated = generate_hip(
+        &hip(5.0, r#"<dynamics damping="0.5" friction="0.1"/>"#),
+        "friction",
+    )
+    .unwrap();
+    let warnings = generated.model.warnings.join("\n");
+    assert!(
+        warnings.contains("the damping and friction of joints `hip_x`"),
+        "{warnings}"
+    );
+    assert!(
+        generate_hip(&hip(5.0, ""), "plain")
+            .unwrap()
+            .model
+            .warnings
+            .is_empty()
+    );
+}
