@@ -24,6 +24,7 @@ pub mod newton_euler;
 pub mod params;
 pub mod task_space;
 pub mod urdf;
+pub mod urdf_text;
 pub mod vector;
 pub mod workspace;
 

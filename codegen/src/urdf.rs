@@ -25,6 +25,8 @@ pub struct Chain {
 pub fn chain(file: &Path, base: &str, tip: &str) -> Result<Chain, String> {
     let text = std::fs::read_to_string(file)
         .map_err(|e| format!("cannot read the URDF file {}: {e}", file.display()))?;
+    let text =
+        crate::urdf_text::dynamics_only(&text).map_err(|e| format!("{}:{e}", file.display()))?;
     let robot = urdf_rs::read_from_string(&text)
         .map_err(|e| format!("{} is not a valid URDF file: {e}", file.display()))?;
     check_tree(&robot)?;

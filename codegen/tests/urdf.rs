@@ -166,3 +166,28 @@ fn joint_friction_in_the_urdf_is_reported_as_ignored() {
             .is_empty()
     );
 }
+
+#[test]
+fn visual_and_collision_content_has_no_say_in_the_dynamics() {
+    let plain = hip(5.0, "");
+    let dressed = plain.replace(
+        "<link name=\"virtual\"/>",
+        "<link name=\"virtual\"><visual><geometry><mesh filename=\"hip.dae\"/></geometry><material name=\"grey\"><texture/></material></visual><collision><geometry><box size=\"1 1 1\"/></geometry></collision></link>\n  <material name=\"top\"><texture/></material>",
+    );
+    // urdf-rs alone fails on a texture without a file name; the dynamics do not need it.
+    assert!(urdf_rs::read_from_string(&dressed).is_err());
+    let a = generate_hip(&plain, "plain-visuals").unwrap();
+    let b = generate_hip(&dressed, "dressed-visuals").unwrap();
+    assert_eq!(body(&a), body(&b));
+}
+
+#[test]
+fn broken_xml_in_a_urdf_file_is_located_in_it() {
+    let broken = hip(5.0, "").replace("</robot>", "");
+    let e = generate_hip(&broken, "broken-xml").unwrap_err().to_string();
+    assert!(e.starts_with("m.toml:7:8: "), "{e}");
+    assert!(
+        e.contains("hip.urdf:2:1: the element <robot> is not closed"),
+        "{e}"
+    );
+}
