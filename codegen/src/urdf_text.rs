@@ -40,10 +40,8 @@ pub fn dynamics_only(text: &str) -> Result<String, String> {
                     skipping = None;
                 }
             }
-            Event::Empty(e) => {
-                if skipping.is_none() && IGNORED.contains(&e.name().as_ref()) {
-                    cuts.push((before, after));
-                }
+            Event::Empty(e) if skipping.is_none() && IGNORED.contains(&e.name().as_ref()) => {
+                cuts.push((before, after));
             }
             Event::Eof => break,
             _ => {}
