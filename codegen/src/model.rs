@@ -410,6 +410,9 @@ struct RawUrdf {
     file: String,
     base: String,
     tip: String,
+    /// Coordinate names for URDF joints whose own names are not snake_case, by URDF name.
+    #[serde(default)]
+    rename: std::collections::BTreeMap<String, String>,
 }
 
 #[derive(Deserialize)]
@@ -797,13 +800,50 @@ fn urdf_joints(
     warnings: &mut Vec<Located>,
 ) -> Result<(Vec<Joint>, Vec<LinkPlacement>), Located> {
     let span = urdf.span();
-    let RawUrdf { file, base, tip } = urdf.into_inner();
-    let chain = crate::urdf::chain(&dir.join(&file), &base, &tip)
+    let RawUrdf {
+        file,
+        base,
+        tip,
+        rename,
+    } = urdf.into_inner();
+    let mut chain = crate::urdf::chain(&dir.join(&file), &base, &tip)
         .or_else(|message| fail(span.clone(), message))?;
     warnings.extend(chain.warnings.into_iter().map(|message| Located {
         span: span.clone(),
         message,
     }));
+    for (from, to) in &rename {
+        if !chain.joints.iter().any(|j| &j.name == from) {
+            return fail(
+                span,
+                format!("`rename` names `{from}`, which is not a moving joint of the URDF chain"),
+            );
+        }
+        check_identifier(to, span.clone(), "renamed URDF joint")?;
+    }
+    // Vendors name joints as they like (`FR_hip_joint`, `J1`, `joint_8.0`): a name that is not
+    // snake_case becomes one, unless the model file renames it.
+    let mut mapped = Vec::new();
+    for joint in &mut chain.joints {
+        let name = match rename.get(&joint.name) {
+            Some(to) => to.clone(),
+            None if is_snake_case(&joint.name) && !RUST_KEYWORDS.contains(&joint.name.as_str()) => {
+                continue;
+            }
+            None => snake_case_of(&joint.name),
+        };
+        mapped.push(format!("`{}` as `{name}`", joint.name));
+        joint.name = name;
+    }
+    if !mapped.is_empty() {
+        warnings.push(Located {
+            span: span.clone(),
+            message: format!(
+                "URDF joints named as coordinates: {} (choose other names with `rename = {{ \"URDF name\" = \"name\" }}`)",
+                mapped.join(", ")
+            ),
+        });
+    }
     let mut names: Vec<&str> = Vec::new();
     for joint in &chain.joints {
         check_identifier(&joint.name, span.clone(), "URDF joint name")?;
@@ -811,7 +851,7 @@ fn urdf_joints(
             return fail(
                 span,
                 format!(
-                    "joint name `{}` is used twice in the URDF chain",
+                    "joint name `{}` is used twice in the URDF chain (two URDF names map to it: give one another with `rename`)",
                     joint.name
                 ),
             );
@@ -820,6 +860,35 @@ fn urdf_joints(
         check_inertia(&joint.link.inertia, span.clone())?;
     }
     Ok((chain.joints, chain.links))
+}
+
+/// A snake_case name for a vendor's joint name: lower case, every other character an
+/// underscore, no doubled, leading or trailing underscore, a leading digit prefixed by `j`, a
+/// keyword suffixed by `_joint` (`FR_hip_joint` -> `fr_hip_joint`, `J1` -> `j1`,
+/// `joint_8.0` -> `joint_8_0`, `2nd` -> `j2nd`).
+pub fn snake_case_of(name: &str) -> String {
+    let lowered: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let words: Vec<&str> = lowered.split('_').filter(|w| !w.is_empty()).collect();
+    let mut out = words.join("_");
+    if out.is_empty() {
+        out = "joint".into();
+    }
+    if out.starts_with(|c: char| c.is_ascii_digit()) {
+        out.insert(0, 'j');
+    }
+    if RUST_KEYWORDS.contains(&out.as_str()) {
+        out.push_str("_joint");
+    }
+    out
 }
 
 impl RawJoint {
@@ -1209,6 +1278,24 @@ link = { mass = 2.0, com = [0.5, 0.0, 0.0], inertia = [[0.0, 0.0, 0.0], [0.0, 0.
         )
         .unwrap();
         assert!((m.arms[0].joints[0].axis[1] - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn vendor_joint_names_become_snake_case() {
+        for (vendor, ours) in [
+            ("FR_hip_joint", "fr_hip_joint"),
+            ("J1", "j1"),
+            ("jointGripper", "jointgripper"),
+            ("joint_8.0", "joint_8_0"),
+            ("a__b_", "a_b"),
+            ("2nd", "j2nd"),
+            ("fn", "fn_joint"),
+            ("__", "joint"),
+        ] {
+            let name = snake_case_of(vendor);
+            assert_eq!(name, ours);
+            assert!(is_snake_case(&name), "{name}");
+        }
     }
 
     #[test]

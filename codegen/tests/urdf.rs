@@ -126,11 +126,22 @@ fn hip(leg_mass: f64, dynamics: &str) -> String {
 
 /// Generates a model with the arm `urdf`, written to a file of its own (`tag`: tests run at once).
 fn generate_hip(urdf: &str, tag: &str) -> Result<codegen::Generated, codegen::Error> {
+    generate_hip_with(urdf, tag, "")
+}
+
+/// [`generate_hip`] with `extra` keys in the arm's `urdf` table.
+fn generate_hip_with(
+    urdf: &str,
+    tag: &str,
+    extra: &str,
+) -> Result<codegen::Generated, codegen::Error> {
     let dir = std::env::temp_dir().join(format!("urdf-hip-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("hip.urdf"), urdf).unwrap();
-    let model = "name = \"m\"\ngravity = [0.0, 0.0, -9.81]\n\n[[arm]]\nname = \"leg\"\nmount = [0.0, 0.0, 1.0]\nurdf = { file = \"hip.urdf\", base = \"pelvis\", tip = \"leg\" }\n";
-    codegen::generate_in(model, "m.toml", &dir)
+    let model = format!(
+        "name = \"m\"\ngravity = [0.0, 0.0, -9.81]\n\n[[arm]]\nname = \"leg\"\nmount = [0.0, 0.0, 1.0]\nurdf = {{ file = \"hip.urdf\", base = \"pelvis\", tip = \"leg\"{extra} }}\n"
+    );
+    codegen::generate_in(&model, "m.toml", &dir)
 }
 
 #[test]
@@ -188,6 +199,44 @@ fn broken_xml_in_a_urdf_file_is_located_in_it() {
     assert!(e.starts_with("m.toml:7:8: "), "{e}");
     assert!(
         e.contains("hip.urdf:2:1: the element <robot> is not closed"),
+        "{e}"
+    );
+}
+
+#[test]
+fn vendor_joint_names_become_coordinates_or_are_renamed() {
+    let vendor = hip(5.0, "")
+        .replace("\"hip_x\"", "\"HipX_joint\"")
+        .replace("\"hip_y\"", "\"J2\"");
+    let g = generate_hip(&vendor, "vendor").unwrap();
+    assert_eq!(g.model.coordinate_names(), ["leg_hipx_joint", "leg_j2"]);
+    let warnings = g.model.warnings.join("\n");
+    assert!(
+        warnings.contains("`HipX_joint` as `hipx_joint`, `J2` as `j2`"),
+        "{warnings}"
+    );
+    let renamed =
+        generate_hip_with(&vendor, "renamed", ", rename = { \"J2\" = \"pitch\" }").unwrap();
+    assert_eq!(
+        renamed.model.coordinate_names(),
+        ["leg_hipx_joint", "leg_pitch"]
+    );
+    // The same dynamics under either name.
+    assert_eq!(
+        body(&generate_hip(&hip(5.0, ""), "snake").unwrap()).len(),
+        body(&g).len()
+    );
+    let clash = hip(5.0, "").replace("\"hip_y\"", "\"Hip.X\"");
+    let e = generate_hip(&clash, "clash").unwrap_err().to_string();
+    assert!(
+        e.contains("joint name `hip_x` is used twice in the URDF chain"),
+        "{e}"
+    );
+    let e = generate_hip_with(&vendor, "unknown", ", rename = { \"J3\" = \"x\" }")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`rename` names `J3`, which is not a moving joint"),
         "{e}"
     );
 }
