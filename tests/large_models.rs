@@ -11,25 +11,9 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-/// A serial chain of `links` revolute links, axes cycling z, y, x; on the paper's platform and
-/// suspension when `platform`.
-fn chain(name: &str, links: usize, platform: bool, derivatives: bool) -> String {
-    let mut out =
-        format!("name = \"{name}\"\ngravity = [0.0, 0.0, -9.81]\nderivatives = {derivatives}\n");
-    if platform {
-        out.push_str("\n[platform]\nmass = 3000.0\ninertia = [[270.0, 0.0, 0.0], [0.0, 1050.0, 0.0], [0.0, 0.0, 1300.0]]\neuler_order = \"zxy\"\n");
-        for (corner, x, y) in [
-            ("fl", 1.0, 0.5),
-            ("fr", 1.0, -0.5),
-            ("rl", -1.0, 0.5),
-            ("rr", -1.0, -0.5),
-        ] {
-            let _ = write!(
-                out,
-                "\n[[corner]]\nname = \"{corner}\"\npoint = [{x:?}, {y:?}, -0.1]\nstiffness = 180e3\ndamping = 9e3\nfree_length = 0.5\n"
-            );
-        }
-    }
+/// A serial chain of `links` revolute links on a fixed base, axes cycling z, y, x.
+fn chain(name: &str, links: usize) -> String {
+    let mut out = format!("name = \"{name}\"\ngravity = [0.0, 0.0, -9.81]\n");
     out.push_str("\n[[arm]]\nname = \"a\"\nmount = [0.0, 0.0, 0.1]\n");
     let axes = ["[0.0, 0.0, 1.0]", "[0.0, 1.0, 0.0]", "[1.0, 0.0, 0.0]"];
     for l in 0..links {
@@ -72,8 +56,9 @@ fn a_40_link_chain_and_a_20_dof_model_with_derivatives_build_in_debug() {
     let root = verification::root();
     let dir = root.join("target/large-models");
     let models = [
-        chain("chain40", 40, false, false),
-        chain("platform_arm14", 14, true, true),
+        chain("chain40", 40),
+        // The scaling study's platform (the paper's, with its suspension) with one 14-link arm.
+        lab::family::model_text(1, 14).replacen("gravity =", "derivatives = true\ngravity =", 1),
     ];
     // Nothing left from an earlier layout of the generated modules.
     let _ = std::fs::remove_dir_all(dir.join("src"));
