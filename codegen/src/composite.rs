@@ -9,7 +9,7 @@
 //! against it and against Pinocchio.
 
 use crate::expr::{Arena, Id};
-use crate::kinematics::Kinematics;
+use crate::kinematics::{Kinematics, TreeJoint};
 use crate::model::JointKind;
 use crate::vector::{self, Matrix, Vector};
 
@@ -61,7 +61,8 @@ pub fn gravity_terms(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Id>
                 arena.mul(c.mass, along)
             }
         };
-        g[joint.coordinate] = arena.neg(term);
+        let own = arena.neg(term);
+        crate::newton_euler::project(arena, &mut g, joint, own);
     }
     if kin.floating {
         for (a, &component) in kin.tree[0].gravity.iter().enumerate() {
@@ -78,10 +79,6 @@ pub fn mass_matrix(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Vec<I
     let zero = arena.zero();
     let composite = composites(arena, kin);
     let mut h = vec![vec![zero; dof]; dof];
-    let mut set = |i: usize, j: usize, value: Id| {
-        h[i][j] = value;
-        h[j][i] = value;
-    };
     for (i, frame) in tree.iter().enumerate() {
         let Some(joint) = &frame.joint else { continue };
         let c = &composite[i];
@@ -103,11 +100,8 @@ pub fn mass_matrix(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Vec<I
                 JointKind::Prismatic => vector::dot(arena, axis, f),
             }
         };
-        set(
-            joint.coordinate,
-            joint.coordinate,
-            along(arena, joint.kind, &joint.axis, &f, &n),
-        );
+        let own = along(arena, joint.kind, &joint.axis, &f, &n);
+        accumulate(arena, &mut h, driver(joint), driver(joint), true, own);
         let mut k = i;
         while let Some(p) = tree[k].parent {
             f = vector::mul_vector(arena, &tree[k].rotation, &f);
@@ -116,23 +110,59 @@ pub fn mass_matrix(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Vec<I
             n = vector::add(arena, &n, &lever);
             if let Some(ancestor) = &tree[p].joint {
                 let entry = along(arena, ancestor.kind, &ancestor.axis, &f, &n);
-                set(ancestor.coordinate, joint.coordinate, entry);
+                accumulate(arena, &mut h, driver(ancestor), driver(joint), false, entry);
             }
             k = p;
         }
         if kin.floating {
             // The platform's translations move the root along the inertial axes.
             for (a, &component) in f.iter().enumerate() {
-                set(a, joint.coordinate, component);
+                accumulate(arena, &mut h, (a, 1.0), driver(joint), false, component);
             }
         }
     }
     if kin.floating {
         for a in 0..3 {
-            set(a, a, composite[0].mass);
+            accumulate(arena, &mut h, (a, 1.0), (a, 1.0), true, composite[0].mass);
         }
     }
     h
+}
+
+/// The coordinate that drives a joint and the joint's rate per unit rate of it.
+fn driver(joint: &TreeJoint) -> (usize, f64) {
+    (joint.coordinate, joint.multiplier)
+}
+
+/// Adds the entry `value` of the full tree's mass matrix between two joints (driven by
+/// `(coordinate, multiplier)`; `same` when they are one joint) to the reduced matrix:
+/// `H = Sᵀ H_full S`. The full entry `(a, b)` stands for `(b, a)` too, so two joints driven by
+/// one coordinate add it twice. Without mimic joints every entry is written once, as it is.
+fn accumulate(
+    arena: &mut Arena,
+    h: &mut [Vec<Id>],
+    (i, mi): (usize, f64),
+    (j, mj): (usize, f64),
+    same: bool,
+    value: Id,
+) {
+    let mut factor = mi * mj;
+    if i == j && !same {
+        factor *= 2.0;
+    }
+    let scaled = if factor == 1.0 {
+        value
+    } else {
+        arena.scale(value, factor)
+    };
+    let zero = arena.zero();
+    let sum = if h[i][j] == zero {
+        scaled
+    } else {
+        arena.add(h[i][j], scaled)
+    };
+    h[i][j] = sum;
+    h[j][i] = sum;
 }
 
 /// A body's composite about its frame origin: `J = I_c + m (|c|² E - c cᵀ)`.

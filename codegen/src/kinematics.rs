@@ -65,6 +65,8 @@ pub struct Kinematics {
     pub floating: bool,
     /// The index in [`Kinematics::tree`] of each arm's mount frame.
     pub mounts: Vec<usize>,
+    /// The index in [`Kinematics::tree`] of the frame of each arm's joints, by arm then joint.
+    pub joint_frames: Vec<Vec<usize>>,
 }
 
 /// One frame of the kinematic tree, for the recursive (Newton–Euler) terms: how it hangs from
@@ -90,8 +92,14 @@ pub struct TreeFrame {
 /// A joint of the kinematic tree.
 #[derive(Clone, Debug)]
 pub struct TreeJoint {
-    /// Its generalized coordinate.
+    /// The generalized coordinate that drives it.
     pub coordinate: usize,
+    /// The joint's rate per unit rate of the coordinate: 1 for a joint with a coordinate of its
+    /// own, the `<mimic>` multiplier for one that follows another. The recursions produce the
+    /// terms of the full tree and project them by this factor (`Sᵀ τ`, `Sᵀ H S`).
+    pub multiplier: f64,
+    /// The joint's rate, `multiplier * qd[coordinate]`.
+    pub rate: Id,
     /// Revolute or prismatic.
     pub kind: JointKind,
     /// Unit axis in the child frame (for a prismatic joint, also its direction in the parent
@@ -211,6 +219,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
     };
     let base_index = tree.len() - 1;
     let mut mounts = Vec::with_capacity(model.arms.len());
+    let mut joint_frames = Vec::with_capacity(model.arms.len());
     for arm in &model.arms {
         let doc = format!("mount point of arm `{}` in the platform frame, m", arm.name);
         let mount = Step {
@@ -219,22 +228,37 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             angular_rate: vector::zero_vector(arena),
             linear_rate: vector::zero_vector(arena),
         };
-        let mut frame = base.child(arena, &mount);
-        mounts.push(tree.len());
+        let mount_frame = base.child(arena, &mount);
+        let mount_index = tree.len();
+        mounts.push(mount_index);
         tree.push(TreeFrame {
             parent: Some(base_index),
             rotation: mount.rotation,
             offset: mount.offset,
             joint: None,
-            omega: frame.omega,
+            omega: mount_frame.omega,
             body: None,
-            gravity: frame.gravity_row,
+            gravity: mount_frame.gravity_row,
         });
-        for joint in &arm.joints {
+        if let Some(base_body) = &arm.base_body {
+            tree[mount_index].body = Some(bodies.len());
+            let name = format!("{}_base", arm.name);
+            bodies.push(body(
+                arena,
+                params,
+                &name,
+                base_body,
+                "the base link",
+                mount_frame.clone(),
+            ));
+        }
+        let first = next_coordinate;
+        next_coordinate += arm.coordinate_joints().count();
+        let mut frames: Vec<(Frame, usize)> = Vec::with_capacity(arm.joints.len());
+        for (joint, (own, multiplier, offset)) in arm.joints.iter().zip(arm.drives()) {
             let name = format!("{}_{}", arm.name, joint.name);
-            let q = arena.symbol(Symbol::Coordinate(next_coordinate));
-            let qd = arena.symbol(Symbol::Speed(next_coordinate));
-            next_coordinate += 1;
+            let coordinate = first + own;
+            let (q, qd) = drive(arena, coordinate, multiplier, offset);
             let origin_doc = format!("origin of joint `{name}` in its parent's frame, m");
             let origin = params.vector(arena, &format!("{name}_origin"), joint.origin, &origin_doc);
             let fixed = vector::constant_matrix(arena, joint.origin_rotation);
@@ -262,14 +286,21 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
                     }
                 }
             };
-            frame = frame.child(arena, &step);
+            let (parent_frame, parent_index) = match joint.parent {
+                Some(p) => (&frames[p].0, frames[p].1),
+                None => (&mount_frame, mount_index),
+            };
+            let frame = parent_frame.child(arena, &step);
             frame.hint(arena, &name);
+            frames.push((frame.clone(), tree.len()));
             tree.push(TreeFrame {
-                parent: Some(tree.len() - 1),
+                parent: Some(parent_index),
                 rotation: step.rotation,
                 offset: step.offset,
                 joint: Some(TreeJoint {
-                    coordinate: next_coordinate - 1,
+                    coordinate,
+                    multiplier,
+                    rate: qd,
                     kind: joint.kind,
                     axis,
                     slide,
@@ -278,30 +309,16 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
                 body: Some(bodies.len()),
                 gravity: frame.gravity_row,
             });
-            let link = &joint.link;
-            bodies.push(Body {
-                name: name.clone(),
-                mass: params.scalar(
-                    arena,
-                    &format!("{name}_mass"),
-                    link.mass,
-                    &format!("mass of link `{name}`, kg"),
-                ),
-                com: params.vector(
-                    arena,
-                    &format!("{name}_com"),
-                    link.com,
-                    &format!("centre of mass of link `{name}` in its frame, m"),
-                ),
-                inertia: params.inertia(
-                    arena,
-                    &format!("{name}_inertia"),
-                    link.inertia,
-                    &format!("inertia of link `{name}` about its CM, kg m^2"),
-                ),
-                frame: frame.clone(),
-            });
+            bodies.push(body(
+                arena,
+                params,
+                &name,
+                &joint.link,
+                &format!("link `{name}`"),
+                frame,
+            ));
         }
+        joint_frames.push(frames.iter().map(|f| f.1).collect());
     }
     Kinematics {
         bodies,
@@ -310,6 +327,55 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
         tree,
         floating: model.platform.is_some(),
         mounts,
+        joint_frames,
+    }
+}
+
+/// The angle (or slide) and rate of a joint driven by `coordinate`: `multiplier * q + offset`
+/// and its derivative; exactly the coordinate's symbols for a joint of its own.
+fn drive(arena: &mut Arena, coordinate: usize, multiplier: f64, offset: f64) -> (Id, Id) {
+    let q = arena.symbol(Symbol::Coordinate(coordinate));
+    let qd = arena.symbol(Symbol::Speed(coordinate));
+    if multiplier == 1.0 && offset == 0.0 {
+        return (q, qd);
+    }
+    let scaled = arena.scale(q, multiplier);
+    let shift = arena.constant(offset);
+    let angle = arena.add(scaled, shift);
+    (angle, arena.scale(qd, multiplier))
+}
+
+/// The body `name` of `link`'s inertia, carried by `frame`; `what` names it in the parameters'
+/// documentation.
+fn body(
+    arena: &mut Arena,
+    params: &mut Parameters,
+    name: &str,
+    link: &crate::model::Link,
+    what: &str,
+    frame: Frame,
+) -> Body {
+    Body {
+        name: name.to_string(),
+        mass: params.scalar(
+            arena,
+            &format!("{name}_mass"),
+            link.mass,
+            &format!("mass of {what}, kg"),
+        ),
+        com: params.vector(
+            arena,
+            &format!("{name}_com"),
+            link.com,
+            &format!("centre of mass of {what} in its frame, m"),
+        ),
+        inertia: params.inertia(
+            arena,
+            &format!("{name}_inertia"),
+            link.inertia,
+            &format!("inertia of {what} about its CM, kg m^2"),
+        ),
+        frame,
     }
 }
 
@@ -387,6 +453,8 @@ fn platform_frame(
             offset: step.offset,
             joint: Some(TreeJoint {
                 coordinate: 3 + k,
+                multiplier: 1.0,
+                rate,
                 kind: JointKind::Revolute,
                 axis: unit,
                 slide: vector::zero_vector(arena),

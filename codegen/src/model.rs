@@ -67,8 +67,13 @@ pub enum FrameBody {
     /// An arm's mount frame (on the platform, or on the inertial frame for a fixed base);
     /// the index of the arm.
     Mount(usize),
-    /// The link moved by the joint of a coordinate; the coordinate's index.
-    Link(usize),
+    /// The link moved by a joint of an arm.
+    Link {
+        /// The arm's index.
+        arm: usize,
+        /// The joint's index in the arm.
+        joint: usize,
+    },
 }
 
 /// The platform: a rigid body with six coordinates, CM position then Euler angles (paper eq. 3).
@@ -141,6 +146,45 @@ pub struct Arm {
     /// it became part of (a link merged by fixed joints keeps its placement), so that it can be
     /// named as a frame. Empty for an arm of `[[arm.joint]]` tables.
     pub urdf_links: Vec<LinkPlacement>,
+    /// The URDF base link and everything fixed to it, carried rigidly by the platform at the
+    /// mount (`base_mass = "platform"`), in the mount frame; `None` when the arm's base adds
+    /// nothing to the dynamics.
+    pub base_body: Option<Link>,
+}
+
+impl Arm {
+    /// For each joint: the index among the arm's coordinates of the coordinate that drives it,
+    /// with the multiplier and offset that give the joint's angle (1 and 0 for its own).
+    pub fn drives(&self) -> Vec<(usize, f64, f64)> {
+        let own: Vec<usize> = self
+            .joints
+            .iter()
+            .scan(0, |next, j| {
+                let index = *next;
+                if j.drive == Drive::Coordinate {
+                    *next += 1;
+                }
+                Some(index)
+            })
+            .collect();
+        self.joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| match j.drive {
+                Drive::Coordinate => (own[i], 1.0, 0.0),
+                Drive::Mimic {
+                    leader,
+                    multiplier,
+                    offset,
+                } => (own[leader], multiplier, offset),
+            })
+            .collect()
+    }
+
+    /// The joints that have a coordinate of their own, in order.
+    pub fn coordinate_joints(&self) -> impl Iterator<Item = &Joint> {
+        self.joints.iter().filter(|j| j.drive == Drive::Coordinate)
+    }
 }
 
 /// Where a URDF link sits once the chain is reduced to moving joints.
@@ -180,6 +224,34 @@ pub struct Joint {
     pub origin_rotation: Mat3,
     /// The link the joint moves; its frame is the joint frame.
     pub link: Link,
+    /// The joint whose link this one hangs from (its index in the arm, always before this
+    /// one); `None`: the arm's mount. An arm of `[[arm.joint]]` tables is a chain (each joint
+    /// hangs from the one before); a URDF arm can branch where a mimic joint sits beside the
+    /// chain (a gripper's second finger).
+    pub parent: Option<usize>,
+    /// Whether the joint has a coordinate of its own or follows another (a URDF `<mimic>`).
+    pub drive: Drive,
+    /// The joint's name in the URDF file it came from, when it came from one: the name the
+    /// generated documentation quotes beside the coordinate's.
+    pub urdf_name: Option<String>,
+}
+
+/// What sets a joint's angle (or slide).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Drive {
+    /// Its own generalized coordinate.
+    Coordinate,
+    /// `multiplier * q + offset` of the coordinate of another joint of the same arm (URDF
+    /// `<mimic>`): the joint adds no coordinate, and the equations of motion are those of the
+    /// system reduced by `q_full = S q + offset` (`H = Sᵀ H_full S`).
+    Mimic {
+        /// Index in the arm of the joint it follows, whose drive is [`Drive::Coordinate`].
+        leader: usize,
+        /// Factor on the leader's coordinate.
+        multiplier: f64,
+        /// Added to the product, rad or m.
+        offset: f64,
+    },
 }
 
 /// The inertial properties of a link, in its own frame.
@@ -202,8 +274,7 @@ impl Model {
         };
         for arm in &self.arms {
             names.extend(
-                arm.joints
-                    .iter()
+                arm.coordinate_joints()
                     .map(|j| format!("{}_{}", arm.name, j.name)),
             );
         }
@@ -413,6 +484,14 @@ struct RawUrdf {
     /// Coordinate names for URDF joints whose own names are not snake_case, by URDF name.
     #[serde(default)]
     rename: std::collections::BTreeMap<String, String>,
+    /// Moving joints held at a value (rad or m), by URDF name: their links merge rigidly into
+    /// the link they hang from, at that configuration.
+    #[serde(default)]
+    locked: std::collections::BTreeMap<String, f64>,
+    /// What the mass of the URDF base link (and of what is fixed to it) is: `"platform"`
+    /// (carried by the platform at the mount) or `"ignore"` (already in the platform's mass).
+    #[serde(default)]
+    base_mass: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -472,7 +551,7 @@ impl RawModel {
         let mut arm_names: Vec<String> = Vec::new();
         for raw in self.arms {
             let span = raw.name.span();
-            let (arm, joint_spans) = raw.validate(warnings, dir)?;
+            let (arm, joint_spans) = raw.validate(warnings, dir, platform.is_some())?;
             coordinate_spans.extend(joint_spans);
             if arm_names.contains(&arm.name) {
                 return fail(span, format!("arm name `{}` is used twice", arm.name));
@@ -586,9 +665,6 @@ fn frame_body(
                 );
             };
             let arm = &arms[index];
-            // Coordinates: the platform's six, then every arm's joints in order.
-            let platform = if has_platform { 6 } else { 0 };
-            let first = platform + arms[..index].iter().map(|a| a.joints.len()).sum::<usize>();
             match (&f.joint, &f.link) {
                 (None, None) => Ok((FrameBody::Mount(index), here)),
                 (Some(joint), None) => {
@@ -604,7 +680,13 @@ fn frame_body(
                             ),
                         );
                     };
-                    Ok((FrameBody::Link(first + j), here))
+                    Ok((
+                        FrameBody::Link {
+                            arm: index,
+                            joint: j,
+                        },
+                        here,
+                    ))
                 }
                 (None, Some(link)) => {
                     let Some(placement) = arm.urdf_links.iter().find(|l| &l.name == link.get_ref())
@@ -629,7 +711,10 @@ fn frame_body(
                     };
                     let body = match placement.joint {
                         None => FrameBody::Mount(index),
-                        Some(j) => FrameBody::Link(first + j),
+                        Some(j) => FrameBody::Link {
+                            arm: index,
+                            joint: j,
+                        },
                     };
                     Ok((body, (placement.rotation, placement.position)))
                 }
@@ -725,19 +810,26 @@ impl RawArm {
         self,
         warnings: &mut Vec<Located>,
         dir: &Path,
+        has_platform: bool,
     ) -> Result<(Arm, Vec<Range<usize>>), Located> {
         let name = identifier(&self.name, "arm name")?;
         let mount = finite_vec(&self.mount, "mount point")?;
         let mount_rotation = rotation(self.mount_rpy.as_ref())?;
         let mut urdf_links = Vec::new();
+        let mut base_body = None;
         let (joints, spans) = match (self.joints, self.urdf) {
             (Some(joints), None) => toml_joints(&name, joints, warnings)?,
             (None, Some(urdf)) => {
                 let span = urdf.span();
-                let (joints, links) = urdf_joints(urdf, dir, warnings)?;
-                urdf_links = links;
-                let spans = vec![span; joints.len()];
-                (joints, spans)
+                let chain = urdf_joints(urdf, dir, warnings, has_platform)?;
+                urdf_links = chain.links;
+                base_body = chain.base_body;
+                let coordinates = chain
+                    .joints
+                    .iter()
+                    .filter(|j| j.drive == Drive::Coordinate)
+                    .count();
+                (chain.joints, vec![span; coordinates])
             }
             (Some(joints), Some(_)) => {
                 return fail(
@@ -760,6 +852,7 @@ impl RawArm {
             mount_rotation,
             joints,
             urdf_links,
+            base_body,
         };
         Ok((arm, spans))
     }
@@ -780,7 +873,8 @@ fn toml_joints(
     let mut spans = Vec::with_capacity(raw_joints.len());
     for raw in raw_joints {
         let span = raw.name.span();
-        let joint = raw.validate(warnings)?;
+        let mut joint = raw.validate(warnings)?;
+        joint.parent = out.len().checked_sub(1);
         if out.iter().any(|j| j.name == joint.name) {
             return fail(
                 span,
@@ -793,22 +887,30 @@ fn toml_joints(
     Ok((out, spans))
 }
 
-/// The joints of the URDF chain an arm names, validated like the model file's own.
+/// The URDF chain an arm names, its joints validated like the model file's own.
 fn urdf_joints(
     urdf: Spanned<RawUrdf>,
     dir: &Path,
     warnings: &mut Vec<Located>,
-) -> Result<(Vec<Joint>, Vec<LinkPlacement>), Located> {
+    has_platform: bool,
+) -> Result<crate::urdf::Chain, Located> {
     let span = urdf.span();
     let RawUrdf {
         file,
         base,
         tip,
         rename,
+        locked,
+        base_mass,
     } = urdf.into_inner();
-    let mut chain = crate::urdf::chain(&dir.join(&file), &base, &tip)
+    let base_mass = base_mass_of(base_mass.as_ref(), has_platform)?;
+    let options = crate::urdf::Options {
+        locked: &locked,
+        base_mass,
+    };
+    let mut chain = crate::urdf::chain(&dir.join(&file), &base, &tip, &options)
         .or_else(|message| fail(span.clone(), message))?;
-    warnings.extend(chain.warnings.into_iter().map(|message| Located {
+    warnings.extend(chain.warnings.drain(..).map(|message| Located {
         span: span.clone(),
         message,
     }));
@@ -856,10 +958,42 @@ fn urdf_joints(
                 ),
             );
         }
+        // The base body's parameters are `<arm>_base_mass`, ...: a joint of that name would
+        // share them.
+        if chain.base_body.is_some() && joint.name == "base" {
+            return fail(
+                span,
+                "a joint named `base` would share its parameters with the base link that `base_mass = \"platform\"` adds: give it another name with `rename`",
+            );
+        }
         names.push(&joint.name);
-        check_inertia(&joint.link.inertia, span.clone())?;
     }
-    Ok((chain.joints, chain.links))
+    // Each URDF link's inertia was checked on import (codegen::urdf), where the link can be
+    // named; what merging them gives is the inertia of bodies that have them.
+    Ok(chain)
+}
+
+/// The `base_mass` of a URDF arm; `"platform"` needs a platform to carry it.
+fn base_mass_of(
+    value: Option<&Spanned<String>>,
+    has_platform: bool,
+) -> Result<crate::urdf::BaseMass, Located> {
+    use crate::urdf::BaseMass;
+    let Some(value) = value else {
+        return Ok(BaseMass::Unstated);
+    };
+    match value.get_ref().as_str() {
+        "platform" if has_platform => Ok(BaseMass::Platform),
+        "platform" => fail(
+            value.span(),
+            "`base_mass = \"platform\"` needs a [platform] to carry the base link; on a fixed base the base link does not move (say `\"ignore\"`)",
+        ),
+        "ignore" => Ok(BaseMass::Ignore),
+        other => fail(
+            value.span(),
+            format!("unknown `base_mass` `{other}`, expected \"platform\" or \"ignore\""),
+        ),
+    }
 }
 
 /// A snake_case name for a vendor's joint name: lower case, every other character an
@@ -929,6 +1063,9 @@ impl RawJoint {
                 com: finite_vec(&self.link.com, "link centre of mass")?,
                 inertia: inertia(&self.link.inertia)?,
             },
+            parent: None,
+            drive: Drive::Coordinate,
+            urdf_name: None,
         })
     }
 }
@@ -1105,48 +1242,67 @@ fn inertia(value: &RawMat3) -> Result<Mat3, Located> {
 /// A physically possible inertia matrix: finite, symmetric, principal moments not negative and
 /// obeying the triangle inequality.
 fn check_inertia(m: &Mat3, span: Range<usize>) -> Result<(), Located> {
+    match inertia_problem(m) {
+        Some(problem) => fail(span, problem.to_string()),
+        None => Ok(()),
+    }
+}
+
+/// What makes a matrix not the inertia of a rigid body.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum InertiaProblem {
+    /// A component is NaN or infinite.
+    #[error("every inertia component must be a finite number")]
+    NotFinite,
+    /// `[i][j]` differs from `[j][i]`.
+    #[error("the inertia matrix must be symmetric: entry [{i}][{j}] is {a} but [{j}][{i}] is {b}")]
+    Asymmetric {
+        /// Row of the upper entry.
+        i: usize,
+        /// Column of the upper entry.
+        j: usize,
+        /// The upper entry.
+        a: f64,
+        /// The lower entry.
+        b: f64,
+    },
+    /// A principal moment is negative.
+    #[error("the inertia matrix is not positive semi-definite: its principal moments are {0:?}")]
+    NotPositive(Vec<f64>),
+    /// The largest principal moment exceeds the sum of the other two.
+    #[error("the principal moments {all:?} break the triangle inequality ({a} + {b} < {c}): no rigid body has this inertia", all = .0, a = .0[0], b = .0[1], c = .0[2])]
+    Triangle(Vec<f64>),
+}
+
+/// Why `m` is not the inertia of a rigid body, if it is not: principal moments not negative,
+/// and each at most the sum of the other two (a rigid body's mass sits at distances that make
+/// `I_a + I_b >= I_c`).
+pub fn inertia_problem(m: &Mat3) -> Option<InertiaProblem> {
     let m = *m;
     if m.iter().flatten().any(|v| !v.is_finite()) {
-        return fail(
-            span.clone(),
-            "every inertia component must be a finite number",
-        );
+        return Some(InertiaProblem::NotFinite);
     }
     for (i, j) in [(0, 1), (0, 2), (1, 2)] {
         if m[i][j] != m[j][i] {
-            return fail(
-                span.clone(),
-                format!(
-                    "the inertia matrix must be symmetric: entry [{i}][{j}] is {} but [{j}][{i}] is {}",
-                    m[i][j], m[j][i]
-                ),
-            );
+            return Some(InertiaProblem::Asymmetric {
+                i,
+                j,
+                a: m[i][j],
+                b: m[j][i],
+            });
         }
     }
-    // Principal moments: not negative, and each at most the sum of the other two (a rigid
-    // body's mass sits at distances that make I_a + I_b >= I_c).
     let matrix = nalgebra::Matrix3::from_fn(|i, j| m[i][j]);
     let mut moments: Vec<f64> = matrix.symmetric_eigenvalues().iter().copied().collect();
     moments.sort_by(f64::total_cmp);
     let tolerance = 1e-9 * moments.iter().map(|x| x.abs()).sum::<f64>();
     if moments[0] < -tolerance {
-        return fail(
-            span.clone(),
-            format!(
-                "the inertia matrix is not positive semi-definite: its principal moments are {moments:?}"
-            ),
-        );
+        return Some(InertiaProblem::NotPositive(moments));
     }
     if moments[0] + moments[1] < moments[2] - tolerance {
-        return fail(
-            span.clone(),
-            format!(
-                "the principal moments {moments:?} break the triangle inequality ({} + {} < {}): no rigid body has this inertia",
-                moments[0], moments[1], moments[2]
-            ),
-        );
+        return Some(InertiaProblem::Triangle(moments));
     }
-    Ok(())
+    None
 }
 
 fn euler_order(value: &Spanned<String>) -> Result<EulerOrder, Located> {

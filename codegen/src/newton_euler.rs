@@ -8,7 +8,7 @@
 //! operations. The two derivations are checked against each other and against Pinocchio.
 
 use crate::expr::{Arena, Id, Symbol};
-use crate::kinematics::{Kinematics, TreeFrame};
+use crate::kinematics::{Kinematics, TreeFrame, TreeJoint};
 use crate::model::JointKind;
 use crate::vector::{self, Vector};
 
@@ -65,7 +65,8 @@ fn joint_forces(arena: &mut Arena, kin: &Kinematics, dof: usize, load: Load) -> 
                 JointKind::Revolute => &moment[i],
                 JointKind::Prismatic => &force[i],
             };
-            tau[joint.coordinate] = vector::dot(arena, &joint.axis, along);
+            let own = vector::dot(arena, &joint.axis, along);
+            project(arena, &mut tau, joint, own);
         }
         let Some(p) = frame.parent else { continue };
         let f = vector::mul_vector(arena, &frame.rotation, &force[i]);
@@ -81,6 +82,22 @@ fn joint_forces(arena: &mut Arena, kin: &Kinematics, dof: usize, load: Load) -> 
         tau[..3].copy_from_slice(&force[0]);
     }
     tau
+}
+
+/// Adds a joint's force to its coordinate's, times its multiplier: `τ = Sᵀ τ_full`. A joint
+/// with a coordinate of its own is the only one to write it, so the value is kept as it is.
+pub fn project(arena: &mut Arena, tau: &mut [Id], joint: &TreeJoint, own: Id) {
+    let scaled = if joint.multiplier == 1.0 {
+        own
+    } else {
+        arena.scale(own, joint.multiplier)
+    };
+    let c = joint.coordinate;
+    tau[c] = if tau[c] == arena.zero() {
+        scaled
+    } else {
+        arena.add(tau[c], scaled)
+    };
 }
 
 /// The child's angular acceleration and origin acceleration from its parent's, with `qdd = 0`.
@@ -120,7 +137,7 @@ fn outward(
     match &frame.joint {
         Some(joint) if joint.kind == JointKind::Revolute => {
             // d/dt of (Rᵀ ω_p + qd k) in the turning frame: (Rᵀ ω_p) × qd k.
-            let rate = arena.symbol(Symbol::Speed(joint.coordinate));
+            let rate = joint.rate;
             let carried = vector::transpose_mul_vector(arena, r, &parent.omega);
             let spin = vector::scale(arena, rate, &joint.axis);
             let gyro = vector::cross(arena, &carried, &spin);
@@ -128,7 +145,7 @@ fn outward(
         }
         Some(joint) => {
             // A sliding joint adds the Coriolis acceleration 2 ω_p × (qd · slide).
-            let rate = arena.symbol(Symbol::Speed(joint.coordinate));
+            let rate = joint.rate;
             let slide = vector::scale(arena, rate, &joint.slide);
             let coriolis = vector::cross(arena, &parent.omega, &slide);
             let twice = coriolis.map(|c| arena.scale(c, 2.0));
@@ -139,6 +156,11 @@ fn outward(
     let mut linear = vector::transpose_mul_vector(arena, r, &linear);
     if let (Load::Full, Some(joint)) = (load, &frame.joint) {
         let qdd = arena.symbol(Symbol::Acceleration(joint.coordinate));
+        let qdd = if joint.multiplier == 1.0 {
+            qdd
+        } else {
+            arena.scale(qdd, joint.multiplier)
+        };
         let driven = vector::scale(arena, qdd, &joint.axis);
         match joint.kind {
             JointKind::Revolute => angular = vector::add(arena, &angular, &driven),

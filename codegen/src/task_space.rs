@@ -15,7 +15,7 @@
 //! mass-weighted classical accelerations of the bodies' centres of mass.
 
 use crate::expr::{Arena, Id, Symbol};
-use crate::kinematics::Kinematics;
+use crate::kinematics::{Kinematics, TreeJoint};
 use crate::model::{FrameBody, JointKind, Model};
 use crate::params::Parameters;
 use crate::vector::{self, Matrix, Vector};
@@ -175,8 +175,7 @@ fn world_motion(arena: &mut Arena, kin: &Kinematics, poses: &[(Matrix, Vector)])
         };
         if let Some(joint) = &frame.joint {
             let axis = vector::mul_vector(arena, &poses[k].0, &joint.axis);
-            let qd = arena.symbol(Symbol::Speed(joint.coordinate));
-            let rate = vector::scale(arena, qd, &axis);
+            let rate = vector::scale(arena, joint.rate, &axis);
             let turning = vector::cross(arena, &up.omega, &rate);
             next.axis = axis;
             match joint.kind {
@@ -223,21 +222,20 @@ fn point_jacobian(
     while let Some(frame) = at {
         if let Some(joint) = &kin.tree[frame].joint {
             let axis = motion[frame].axis;
-            let column = joint.coordinate;
             match joint.kind {
                 JointKind::Revolute => {
                     let lever = sub(arena, point, &poses[frame].1);
                     let linear = vector::cross(arena, &axis, &lever);
                     for i in 0..3 {
-                        jacobian[i][column] = linear[i];
+                        add_to_column(arena, &mut jacobian[i], joint, linear[i]);
                         if angular {
-                            jacobian[3 + i][column] = axis[i];
+                            add_to_column(arena, &mut jacobian[3 + i], joint, axis[i]);
                         }
                     }
                 }
                 JointKind::Prismatic => {
                     for i in 0..3 {
-                        jacobian[i][column] = axis[i];
+                        add_to_column(arena, &mut jacobian[i], joint, axis[i]);
                     }
                 }
             }
@@ -245,6 +243,11 @@ fn point_jacobian(
         at = kin.tree[frame].parent;
     }
     jacobian
+}
+
+/// Adds a joint's column entry to its coordinate's, times its multiplier: `J = J_full S`.
+fn add_to_column(arena: &mut Arena, row: &mut [Id], joint: &TreeJoint, value: Id) {
+    crate::newton_euler::project(arena, row, joint, value);
 }
 
 fn sub(arena: &mut Arena, a: &Vector, b: &Vector) -> Vector {
@@ -285,10 +288,11 @@ fn tree_index(kin: &Kinematics, body: FrameBody) -> usize {
     match body {
         FrameBody::Platform => kin.tree.iter().position(|f| f.body == Some(0)),
         FrameBody::Mount(arm) => kin.mounts.get(arm).copied(),
-        FrameBody::Link(coordinate) => kin.tree.iter().position(|f| {
-            f.joint.as_ref().is_some_and(|j| j.coordinate == coordinate)
-                && f.body.is_some_and(|b| kin.bodies[b].name != "platform")
-        }),
+        FrameBody::Link { arm, joint } => kin
+            .joint_frames
+            .get(arm)
+            .and_then(|frames| frames.get(joint))
+            .copied(),
     }
     // Validation only lets through frames on bodies the model has.
     .unwrap_or(0)
@@ -380,7 +384,8 @@ fn centre_of_mass(
             JointKind::Prismatic => vector::scale(arena, subtree_mass, &axis),
         };
         for i in 0..3 {
-            jacobian[i][joint.coordinate] = per_mass(arena, column[i]);
+            let entry = per_mass(arena, column[i]);
+            add_to_column(arena, &mut jacobian[i], joint, entry);
         }
     }
     CentreOfMass {

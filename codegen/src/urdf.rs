@@ -1,28 +1,56 @@
-//! Arms from URDF: the serial chain between two links of a URDF file as our joints and links.
+//! Arms from URDF: the chain between two links of a URDF file, with everything it carries, as
+//! our joints and links.
 //!
-//! Each moving joint (revolute, continuous, prismatic) becomes a [`Joint`] with its origin and
-//! axis; the link it moves takes the child link's inertial (rotated into the link frame). Fixed
-//! joints disappear: the links they attach merge into the moving link before them (masses, centres
-//! of mass and inertias combined by the parallel-axis theorem), and their transforms fold into the
-//! origin of the next moving joint.
+//! The walk starts at the base link and visits its whole subtree. Each moving joint (revolute,
+//! continuous, prismatic) on the path from `base` to `tip` becomes a [`Joint`] with its own
+//! coordinate; the link it moves takes the child link's inertial (rotated into the link frame).
+//! A joint with a URDF `<mimic>` of a kept joint becomes a joint driven by that joint's
+//! coordinate, wherever it sits (a gripper's second finger beside the chain). Fixed joints, and
+//! moving joints the model locks at a value, disappear: every link they attach, on the path or
+//! beside it, merges into the body before it (masses, centres of mass and inertias combined by
+//! the parallel-axis theorem), as Pinocchio does, and their transforms fold into the origins of
+//! the joints beyond. The remaining moving joints (a second arm on a torso, an unlocked finger)
+//! are left out, with everything beyond them, and named in a warning.
 
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::Path;
 
-use crate::model::{IDENTITY, Joint, JointKind, Link, LinkPlacement, Mat3, Vec3};
+use crate::model::{Drive, IDENTITY, Joint, JointKind, Link, LinkPlacement, Mat3, Vec3};
+
+/// What the arm's model does with the mass of the URDF base link and of the links fixed to it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BaseMass {
+    /// The platform carries it rigidly at the mount (`base_mass = "platform"`).
+    Platform,
+    /// It is already part of the platform's mass (`base_mass = "ignore"`).
+    Ignore,
+    /// The model file does not say: ignored, with a warning.
+    Unstated,
+}
+
+/// How the model file asks for a URDF chain to be read.
+pub struct Options<'a> {
+    /// Moving joints held at a value (rad or m), by URDF name.
+    pub locked: &'a BTreeMap<String, f64>,
+    /// What becomes of the base link's mass.
+    pub base_mass: BaseMass,
+}
 
 /// What the URDF chain became, with notes on what was dropped.
 pub struct Chain {
-    /// The moving joints from the base outwards.
+    /// The moving joints, each after the joint it hangs from; named by their URDF names.
     pub joints: Vec<Joint>,
-    /// Every link of the chain, base included, placed in the frame of the body it became part
-    /// of.
+    /// Every link kept, base included, placed in the frame of the body it became part of.
     pub links: Vec<LinkPlacement>,
+    /// The base link and everything fixed to it, in the base link's frame, when
+    /// [`BaseMass::Platform`] asks for it and it has mass.
+    pub base_body: Option<Link>,
     /// What was ignored or changed, for the user.
     pub warnings: Vec<String>,
 }
 
-/// The chain of `file` from link `base` to link `tip`.
-pub fn chain(file: &Path, base: &str, tip: &str) -> Result<Chain, String> {
+/// The chain of `file` from link `base` to link `tip`, read as `options` say.
+pub fn chain(file: &Path, base: &str, tip: &str, options: &Options) -> Result<Chain, String> {
     let text = std::fs::read_to_string(file)
         .map_err(|e| format!("cannot read the URDF file {}: {e}", file.display()))?;
     let text =
@@ -31,102 +59,424 @@ pub fn chain(file: &Path, base: &str, tip: &str) -> Result<Chain, String> {
         .map_err(|e| format!("{} is not a valid URDF file: {e}", file.display()))?;
     check_tree(&robot)?;
     let path = joints_between(&robot, base, tip)?;
-    let mut warnings = Vec::new();
+    let mut walk = Walk::new(&robot, &path, options)?;
     let base_link = link(&robot, base)?;
-    if base_link.inertial.mass.value > 0.0 {
-        warnings.push(format!("the mass of the URDF base link `{base}` is ignored: it is part of what the arm is mounted on"));
-    }
-    let mut joints: Vec<Joint> = Vec::new();
-    let mut links = vec![LinkPlacement {
+    check_inertial(base_link, &mut walk.warnings)?;
+    let (mass, com, inertia) = inertial(base_link);
+    let mut base_body = Link {
+        mass: 0.0,
+        com: [0.0; 3],
+        inertia: [[0.0; 3]; 3],
+    };
+    merge(&mut base_body, &(IDENTITY, [0.0; 3]), mass, com, inertia);
+    walk.base_body = base_body;
+    walk.links.push(LinkPlacement {
         name: base.to_string(),
         joint: None,
         position: [0.0; 3],
         rotation: IDENTITY,
-    }];
-    // The transform from the frame of the last moving link (or the mount) to the current link.
-    let mut pending = (IDENTITY, [0.0; 3]);
-    for &joint in &path {
-        finite(&joint.origin.xyz.0, || {
-            format!("the origin xyz of joint `{}`", joint.name)
-        })?;
-        finite(&joint.origin.rpy.0, || {
-            format!("the origin rpy of joint `{}`", joint.name)
-        })?;
-        pending = compose(&pending, &(rpy(&joint.origin.rpy.0), joint.origin.xyz.0));
-        let child = link(&robot, &joint.child.link)?;
-        check_inertial(child)?;
-        let (mass, com, inertia) = inertial(child);
-        let kind = match &joint.joint_type {
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
-            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-            urdf_rs::JointType::Fixed => {
-                links.push(LinkPlacement {
-                    name: child.name.clone(),
-                    joint: joints.len().checked_sub(1),
-                    position: pending.1,
-                    rotation: pending.0,
-                });
-                match joints.last_mut() {
-                    Some(last) => merge(&mut last.link, &pending, mass, com, inertia),
-                    None if mass > 0.0 => warnings.push(format!(
-                        "the mass of link `{}`, fixed to the URDF base, is ignored: it is part of what the arm is mounted on",
-                        child.name
-                    )),
-                    None => {}
+    });
+    walk.visit(base, None, (IDENTITY, [0.0; 3]))?;
+    walk.finish(base, tip, options.base_mass)
+}
+
+/// What becomes of one URDF joint below the base.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Role {
+    /// Rigid: fixed in the file, or locked by the model at this value of its coordinate.
+    Rigid(f64),
+    /// A coordinate of its own.
+    Coordinate,
+    /// Driven by the coordinate of the named kept joint (`multiplier * q + offset`).
+    Follows(usize, f64, f64),
+    /// Moving, but neither on the path nor following a joint that is: left out.
+    LeftOut,
+}
+
+/// The state of the walk over the base's subtree.
+struct Walk<'a> {
+    robot: &'a urdf_rs::Robot,
+    /// By link name: the indices in the file of the joints that hang from it.
+    children: HashMap<&'a str, Vec<usize>>,
+    /// By joint index in the file: its role.
+    roles: Vec<Role>,
+    joints: Vec<Joint>,
+    /// By joint index in the file: its index in `joints`, once placed.
+    placed: HashMap<usize, usize>,
+    /// Mimic joints placed before the joint they follow: (index in `joints`, leader's file index).
+    pending: Vec<(usize, usize)>,
+    links: Vec<LinkPlacement>,
+    base_body: Link,
+    left_out: Vec<String>,
+    /// What the user should know of the links themselves.
+    warnings: Vec<String>,
+}
+
+impl<'a> Walk<'a> {
+    fn new(
+        robot: &'a urdf_rs::Robot,
+        path: &[&'a urdf_rs::Joint],
+        options: &Options,
+    ) -> Result<Self, String> {
+        let mut children: HashMap<&str, Vec<usize>> = HashMap::new();
+        for (index, joint) in robot.joints.iter().enumerate() {
+            children
+                .entry(joint.parent.link.as_str())
+                .or_default()
+                .push(index);
+        }
+        for name in options.locked.keys() {
+            match robot.joints.iter().find(|j| &j.name == name) {
+                None => {
+                    return Err(format!(
+                        "`locked` names `{name}`, which the URDF file has no joint of"
+                    ));
                 }
-                continue;
+                Some(j) if !is_moving(j) => {
+                    return Err(format!(
+                        "`locked` names `{name}`, which is not a revolute, continuous or prismatic joint"
+                    ));
+                }
+                Some(_) => {}
             }
-            other => {
-                return Err(format!(
-                    "joint `{}` is {other:?}; only revolute, continuous, prismatic and fixed joints are supported",
-                    joint.name
-                ));
+        }
+        let on_path: HashSet<&str> = path.iter().map(|j| j.name.as_str()).collect();
+        let roles = roles(robot, &on_path, options.locked)?;
+        Ok(Self {
+            robot,
+            children,
+            roles,
+            joints: Vec::new(),
+            placed: HashMap::new(),
+            pending: Vec::new(),
+            links: Vec::new(),
+            base_body: Link {
+                mass: 0.0,
+                com: [0.0; 3],
+                inertia: [[0.0; 3]; 3],
+            },
+            left_out: Vec::new(),
+            warnings: Vec::new(),
+        })
+    }
+
+    /// Visits every joint below link `from`, which is part of `body` (a joint's index, or the base)
+    /// at `pose` in that body's frame.
+    fn visit(&mut self, from: &str, body: Option<usize>, pose: (Mat3, Vec3)) -> Result<(), String> {
+        if self.links.len() > self.robot.links.len() {
+            return Err("the URDF joints form a loop".into());
+        }
+        let below = self.children.get(from).cloned().unwrap_or_default();
+        for index in below {
+            let joint = &self.robot.joints[index];
+            finite(&joint.origin.xyz.0, || {
+                format!("the origin xyz of joint `{}`", joint.name)
+            })?;
+            finite(&joint.origin.rpy.0, || {
+                format!("the origin rpy of joint `{}`", joint.name)
+            })?;
+            let at = compose(&pose, &(rpy(&joint.origin.rpy.0), joint.origin.xyz.0));
+            let child = link(self.robot, &joint.child.link)?;
+            match self.roles[index] {
+                Role::LeftOut => self.left_out.push(joint.name.clone()),
+                Role::Rigid(value) => {
+                    let at = compose(&at, &motion(joint, value)?);
+                    self.attach(child, body, &at)?;
+                    self.visit(&child.name, body, at)?;
+                }
+                Role::Coordinate | Role::Follows(..) => {
+                    let placed = self.place(joint, index, body, &at)?;
+                    self.links.push(LinkPlacement {
+                        name: child.name.clone(),
+                        joint: Some(placed),
+                        position: [0.0; 3],
+                        rotation: IDENTITY,
+                    });
+                    self.visit(&child.name, Some(placed), (IDENTITY, [0.0; 3]))?;
+                }
             }
+        }
+        Ok(())
+    }
+
+    /// Adds the moving joint `joint` hanging from `body` at `origin`, with its child's inertia.
+    fn place(
+        &mut self,
+        joint: &urdf_rs::Joint,
+        index: usize,
+        body: Option<usize>,
+        origin: &(Mat3, Vec3),
+    ) -> Result<usize, String> {
+        let child = link(self.robot, &joint.child.link)?;
+        check_inertial(child, &mut self.warnings)?;
+        let (mass, com, inertia) = inertial(child);
+        let kind = match joint.joint_type {
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            _ => JointKind::Revolute,
+        };
+        let here = self.joints.len();
+        let drive = match self.roles[index] {
+            Role::Follows(leader, multiplier, offset) => match self.placed.get(&leader) {
+                Some(&l) => Drive::Mimic {
+                    leader: l,
+                    multiplier,
+                    offset,
+                },
+                None => {
+                    self.pending.push((here, leader));
+                    Drive::Mimic {
+                        leader: usize::MAX,
+                        multiplier,
+                        offset,
+                    }
+                }
+            },
+            _ => Drive::Coordinate,
         };
         // A massless link (a "virtual" link between the joints of a spherical hip) is fine when
         // the links beyond it carry inertia; a joint that moves none at all is found by the check
         // of the mass matrix at generation (codegen::check), at the line of the arm.
-        joints.push(Joint {
+        self.joints.push(Joint {
             name: joint.name.clone(),
             kind,
             axis: normalized(joint)?,
-            origin: pending.1,
-            origin_rotation: pending.0,
+            origin: origin.1,
+            origin_rotation: origin.0,
             link: Link { mass, com, inertia },
+            parent: body,
+            drive,
+            urdf_name: Some(joint.name.clone()),
         });
-        pending = (IDENTITY, [0.0; 3]);
-        links.push(LinkPlacement {
+        self.placed.insert(index, here);
+        Ok(here)
+    }
+
+    /// Merges `child` (at `at` in the frame of `body`) into that body.
+    fn attach(
+        &mut self,
+        child: &urdf_rs::Link,
+        body: Option<usize>,
+        at: &(Mat3, Vec3),
+    ) -> Result<(), String> {
+        check_inertial(child, &mut self.warnings)?;
+        let (mass, com, inertia) = inertial(child);
+        let target = match body {
+            Some(j) => &mut self.joints[j].link,
+            None => &mut self.base_body,
+        };
+        merge(target, at, mass, com, inertia);
+        self.links.push(LinkPlacement {
             name: child.name.clone(),
-            joint: Some(joints.len() - 1),
-            position: [0.0; 3],
-            rotation: IDENTITY,
+            joint: body,
+            position: at.1,
+            rotation: at.0,
         });
+        Ok(())
     }
-    if joints.is_empty() {
-        return Err(format!(
-            "the chain from `{base}` to `{tip}` has no moving joint"
-        ));
-    }
-    let with_friction: Vec<&str> = path
-        .iter()
-        .filter(|j| {
-            j.dynamics
-                .as_ref()
-                .is_some_and(|d| d.damping != 0.0 || d.friction != 0.0)
+
+    /// The chain, with the mimic joints placed before their leaders resolved and the warnings.
+    fn finish(mut self, base: &str, tip: &str, base_mass: BaseMass) -> Result<Chain, String> {
+        for (joint, leader) in std::mem::take(&mut self.pending) {
+            let Some(&l) = self.placed.get(&leader) else {
+                return Err(format!(
+                    "joint `{}` follows joint `{}` (<mimic>), which is not below link `{base}`",
+                    self.joints[joint].name, self.robot.joints[leader].name
+                ));
+            };
+            if let Drive::Mimic { leader, .. } = &mut self.joints[joint].drive {
+                *leader = l;
+            }
+        }
+        if !self.joints.iter().any(|j| j.drive == Drive::Coordinate) {
+            return Err(format!(
+                "the chain from `{base}` to `{tip}` has no moving joint"
+            ));
+        }
+        let mut warnings = std::mem::take(&mut self.warnings);
+        let base_body = match base_mass {
+            BaseMass::Platform if self.base_body.mass > 0.0 => Some(self.base_body),
+            BaseMass::Unstated if self.base_body.mass > 0.0 => {
+                warnings.push(format!(
+                    "the mass of the URDF base link `{base}` and of the links fixed to it ({} kg) is ignored: it is taken to be part of what the arm is mounted on (say `base_mass = \"platform\"` for the platform to carry it, or `base_mass = \"ignore\"`)",
+                    self.base_body.mass
+                ));
+                None
+            }
+            _ => None,
+        };
+        if !self.left_out.is_empty() {
+            warnings.push(format!(
+                "moving joints `{}` are not on the chain from `{base}` to `{tip}`: they and the links beyond them are left out (hold one at a value with `locked = {{ {} = 0.0 }}` to keep its links)",
+                self.left_out.join("`, `"),
+                toml_key(&self.left_out[0])
+            ));
+        }
+        let with_friction: Vec<&str> = self
+            .joints
+            .iter()
+            .filter_map(|j| {
+                let urdf = self.robot.joints.iter().find(|u| u.name == j.name)?;
+                urdf.dynamics
+                    .as_ref()
+                    .is_some_and(|d| d.damping != 0.0 || d.friction != 0.0)
+                    .then_some(j.name.as_str())
+            })
+            .collect();
+        if !with_friction.is_empty() {
+            warnings.push(format!(
+                "the damping and friction of joints `{}` (<dynamics> in the URDF file) are ignored: the generated dynamics have no joint friction yet",
+                with_friction.join("`, `")
+            ));
+        }
+        Ok(Chain {
+            joints: self.joints,
+            links: self.links,
+            base_body,
+            warnings,
         })
-        .map(|j| j.name.as_str())
-        .collect();
-    if !with_friction.is_empty() {
-        warnings.push(format!(
-            "the damping and friction of joints `{}` (<dynamics> in the URDF file) are ignored: the generated dynamics have no joint friction yet",
-            with_friction.join("`, `")
-        ));
     }
-    Ok(Chain {
-        joints,
-        links,
-        warnings,
+}
+
+/// A URDF name as a TOML key: bare when it can be, quoted otherwise.
+fn toml_key(name: &str) -> String {
+    if !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        name.to_string()
+    } else {
+        format!("{name:?}")
+    }
+}
+
+fn is_moving(joint: &urdf_rs::Joint) -> bool {
+    matches!(
+        joint.joint_type,
+        urdf_rs::JointType::Revolute
+            | urdf_rs::JointType::Continuous
+            | urdf_rs::JointType::Prismatic
+    )
+}
+
+/// The role of every joint of the file (by index): coordinates are the moving joints on the
+/// path that are neither locked nor mimic joints, and the joints that the path's mimic joints
+/// follow; a mimic joint of a coordinate follows it, of a locked joint is locked with it.
+fn roles(
+    robot: &urdf_rs::Robot,
+    on_path: &HashSet<&str>,
+    locked: &BTreeMap<String, f64>,
+) -> Result<Vec<Role>, String> {
+    let index_of = |name: &str| robot.joints.iter().position(|j| j.name == name);
+    // Each mimic joint resolved to the joint at the end of its chain of <mimic>s, with the
+    // combined multiplier and offset.
+    let resolve = |start: usize| -> Result<(usize, f64, f64), String> {
+        let (mut at, mut multiplier, mut offset) = (start, 1.0, 0.0);
+        for _ in 0..=robot.joints.len() {
+            let joint = &robot.joints[at];
+            let Some(mimic) = joint
+                .mimic
+                .as_ref()
+                .filter(|_| !locked.contains_key(&joint.name))
+            else {
+                return Ok((at, multiplier, offset));
+            };
+            let m = mimic.multiplier.unwrap_or(1.0);
+            let o = mimic.offset.unwrap_or(0.0);
+            finite(&[m, o], || {
+                format!(
+                    "the <mimic> multiplier and offset of joint `{}`",
+                    joint.name
+                )
+            })?;
+            let Some(next) = index_of(&mimic.joint) else {
+                return Err(format!(
+                    "joint `{}` follows joint `{}` (<mimic>), which the URDF file does not have",
+                    joint.name, mimic.joint
+                ));
+            };
+            // q_at = m q_next + o, and q_start = multiplier q_at + offset.
+            offset += multiplier * o;
+            multiplier *= m;
+            at = next;
+        }
+        Err(format!(
+            "the <mimic> tags from joint `{}` form a loop",
+            robot.joints[start].name
+        ))
+    };
+    let mut coordinates: HashSet<usize> = HashSet::new();
+    for (i, joint) in robot.joints.iter().enumerate() {
+        if on_path.contains(joint.name.as_str()) && is_moving(joint) {
+            let (leader, _, _) = resolve(i)?;
+            if !locked.contains_key(&robot.joints[leader].name) && is_moving(&robot.joints[leader])
+            {
+                coordinates.insert(leader);
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(robot.joints.len());
+    for (i, joint) in robot.joints.iter().enumerate() {
+        let role = if !is_moving(joint) {
+            match joint.joint_type {
+                urdf_rs::JointType::Fixed => Role::Rigid(0.0),
+                ref other if on_path.contains(joint.name.as_str()) => {
+                    return Err(format!(
+                        "joint `{}` is {other:?}; only revolute, continuous, prismatic and fixed joints are supported",
+                        joint.name
+                    ));
+                }
+                _ => Role::LeftOut,
+            }
+        } else if let Some(&value) = locked.get(&joint.name) {
+            finite(&[value], || {
+                format!("the value `locked` gives joint `{}`", joint.name)
+            })?;
+            Role::Rigid(value)
+        } else {
+            let (leader, multiplier, offset) = resolve(i)?;
+            let leader_joint = &robot.joints[leader];
+            if leader == i {
+                if coordinates.contains(&i) {
+                    Role::Coordinate
+                } else {
+                    Role::LeftOut
+                }
+            } else if let Some(&value) = locked.get(&leader_joint.name) {
+                Role::Rigid(multiplier * value + offset)
+            } else if coordinates.contains(&leader) {
+                Role::Follows(leader, multiplier, offset)
+            } else {
+                Role::LeftOut
+            }
+        };
+        out.push(role);
+    }
+    Ok(out)
+}
+
+/// The motion of a moving joint held at `value`: a turn about its axis, or a slide along it.
+fn motion(joint: &urdf_rs::Joint, value: f64) -> Result<(Mat3, Vec3), String> {
+    if value == 0.0 || !is_moving(joint) {
+        return Ok((IDENTITY, [0.0; 3]));
+    }
+    let axis = normalized(joint)?;
+    Ok(match joint.joint_type {
+        urdf_rs::JointType::Prismatic => (IDENTITY, axis.map(|a| a * value)),
+        _ => (axis_rotation(&axis, value), [0.0; 3]),
     })
+}
+
+/// The rotation by `angle` about the unit `axis` (Rodrigues' formula).
+fn axis_rotation(axis: &Vec3, angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    let [x, y, z] = *axis;
+    let t = 1.0 - c;
+    [
+        [c + x * x * t, x * y * t - z * s, x * z * t + y * s],
+        [y * x * t + z * s, c + y * y * t, y * z * t - x * s],
+        [z * x * t - y * s, z * y * t + x * s, c + z * z * t],
+    ]
 }
 
 fn link<'a>(robot: &'a urdf_rs::Robot, name: &str) -> Result<&'a urdf_rs::Link, String> {
@@ -179,10 +529,17 @@ fn inertial(link: &urdf_rs::Link) -> (f64, Vec3, Mat3) {
 /// Adds a body of `mass` at `com` with `inertia` (both in the frame `pending` maps into the
 /// link's frame) to `link`.
 fn merge(link: &mut Link, pending: &(Mat3, Vec3), mass: f64, com: Vec3, inertia: Mat3) {
+    let (r, p) = pending;
     if mass == 0.0 {
+        // No mass, so no parallel-axis terms; a rotational inertia of its own still counts (a
+        // foot of zero mass and a small inertia, as Pinocchio merges it).
+        if inertia != [[0.0; 3]; 3] {
+            let i2 = rotate_inertia(r, &inertia);
+            link.inertia =
+                std::array::from_fn(|i| std::array::from_fn(|j| link.inertia[i][j] + i2[i][j]));
+        }
         return;
     }
-    let (r, p) = pending;
     let c2 = add(p, &mul(r, &com));
     let i2 = rotate_inertia(r, &inertia);
     let total = link.mass + mass;
@@ -219,8 +576,12 @@ fn finite(values: &[f64], what: impl Fn() -> String) -> Result<(), String> {
     }
 }
 
-/// The inertial element of `link` holds finite numbers and a mass that is not negative.
-fn check_inertial(link: &urdf_rs::Link) -> Result<(), String> {
+/// The inertial element of `link` holds finite numbers and a mass that is not negative. An
+/// inertia that no rigid body has (a principal moment below zero or above the sum of the other
+/// two, as vendors' files have from rounding noise in tiny links or a CAD export) is a warning,
+/// pushed to `warnings`: Pinocchio takes it as it is, and so do we; the check of `H` at
+/// generation still rejects a model that it makes singular.
+fn check_inertial(link: &urdf_rs::Link, warnings: &mut Vec<String>) -> Result<(), String> {
     let i = &link.inertial;
     let m = &i.inertia;
     let name = &link.name;
@@ -239,7 +600,14 @@ fn check_inertial(link: &urdf_rs::Link) -> Result<(), String> {
     })?;
     finite(&[m.ixx, m.ixy, m.ixz, m.iyy, m.iyz, m.izz], || {
         format!("the inertia of link `{name}`")
-    })
+    })?;
+    let (_, _, inertia) = inertial(link);
+    if let Some(problem) = crate::model::inertia_problem(&inertia) {
+        warnings.push(format!(
+            "link `{name}`: {problem}; used as the URDF file gives it"
+        ));
+    }
+    Ok(())
 }
 
 /// Each link is the child of at most one joint: a URDF file is a tree.
@@ -315,11 +683,12 @@ fn rotate_inertia(r: &Mat3, i: &Mat3) -> Mat3 {
     if *r == IDENTITY {
         return *i;
     }
-    std::array::from_fn(|a| {
-        std::array::from_fn(|b| {
-            (0..3)
-                .map(|k| (0..3).map(|l| r[a][k] * i[k][l] * r[b][l]).sum::<f64>())
-                .sum()
-        })
-    })
+    // Each entry once, mirrored: summed in the other order, `[b][a]` could differ from `[a][b]`
+    // in the last bit, and the model's inertia check insists on symmetry.
+    let entry = |a: usize, b: usize| -> f64 {
+        (0..3)
+            .map(|k| (0..3).map(|l| r[a][k] * i[k][l] * r[b][l]).sum::<f64>())
+            .sum()
+    };
+    std::array::from_fn(|a| std::array::from_fn(|b| entry(a.min(b), a.max(b))))
 }

@@ -9,6 +9,14 @@ fn two_puma() -> Model {
     model::load(std::path::Path::new(path)).expect("the bundled model is valid")
 }
 
+/// The Panda from its URDF file: a mimic finger on a branch beside the chain, so the recursions
+/// project the full tree (`Sᵀ H S`) while the Lagrangian differentiates the reduced kinetic
+/// energy directly.
+fn panda() -> Model {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../models/panda_platform.toml");
+    model::load(std::path::Path::new(path)).expect("the bundled model is valid")
+}
+
 /// Evaluates an expression of `d` at a state, with the parameters at their model values.
 fn eval(d: &Derivation, id: codegen::expr::Id, q: &[f64], qd: &[f64]) -> f64 {
     let params = d.params.list();
@@ -116,6 +124,7 @@ fn the_newton_euler_velocity_terms_equal_the_differentiated_lagrangian() {
             corners: Vec::new(),
             ..two_puma()
         },
+        panda(),
     ] {
         let d = derive(&model);
         let n = d.dof;
@@ -143,6 +152,7 @@ fn the_composite_body_mass_matrix_equals_the_hessian_of_the_kinetic_energy() {
             corners: Vec::new(),
             ..two_puma()
         },
+        panda(),
     ] {
         let d = derive(&model);
         let n = d.dof;
@@ -174,6 +184,7 @@ fn the_composite_gravity_terms_equal_the_gradient_of_the_potential() {
             corners: Vec::new(),
             ..two_puma()
         },
+        panda(),
     ] {
         let mut d = derive(&model);
         let n = d.dof;

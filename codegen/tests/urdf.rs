@@ -67,7 +67,19 @@ fn the_urdf_arm_generates_the_same_code_as_the_toml_arm() {
     let joints = |m: &codegen::Model| {
         m.arms
             .iter()
-            .map(|a| (a.mount, a.joints.clone()))
+            .map(|a| {
+                // The URDF's names are kept beside the joints; the joints are the same.
+                let joints: Vec<_> = a
+                    .joints
+                    .iter()
+                    .cloned()
+                    .map(|j| codegen::model::Joint {
+                        urdf_name: None,
+                        ..j
+                    })
+                    .collect();
+                (a.mount, joints)
+            })
             .collect::<Vec<_>>()
     };
     assert_eq!(
@@ -238,5 +250,227 @@ fn vendor_joint_names_become_coordinates_or_are_renamed() {
     assert!(
         e.contains("`rename` names `J3`, which is not a moving joint"),
         "{e}"
+    );
+}
+
+/// A Panda on a fixed base from its vendor file (models/urdf/panda/), to the link `tip`, with
+/// `extra` lines in its `[arm.urdf]` table.
+fn panda(tip: &str, extra: &str) -> Result<codegen::Model, codegen::ModelError> {
+    let text = format!(
+        "name = \"panda\"\ngravity = [0.0, 0.0, -9.81]\n\n[[arm]]\nname = \"arm\"\nmount = [0.0, 0.0, 0.0]\n\n[arm.urdf]\nfile = \"urdf/panda/panda.urdf\"\nbase = \"panda_link0\"\ntip = \"{tip}\"\nbase_mass = \"ignore\"\n{extra}"
+    );
+    codegen::model::parse_in(&text, "panda.toml", &models())
+}
+
+/// `H` and `G` of a model at `q` (coordinates beyond `q` at `rest`), with its file's values.
+fn mass_matrix_and_gravity(model: &codegen::Model, q: &[f64]) -> (Vec<Vec<f64>>, Vec<f64>) {
+    use codegen::expr::Symbol;
+    let d = codegen::lagrange::derive(model);
+    let params = d.params.list();
+    let value = |s: Symbol| match s {
+        Symbol::Coordinate(i) => q[i],
+        Symbol::Param(i) => params[i].value,
+        _ => 0.0,
+    };
+    let h = d
+        .mass_matrix
+        .iter()
+        .map(|row| row.iter().map(|&e| d.arena.eval(e, &value)).collect())
+        .collect();
+    let g = d
+        .gravity_terms
+        .iter()
+        .map(|&e| d.arena.eval(e, &value))
+        .collect();
+    (h, g)
+}
+
+#[test]
+fn a_moving_joint_beside_the_chain_is_left_out_with_a_warning_or_locked_at_a_value() {
+    let hand = panda("panda_hand", "").unwrap();
+    assert_eq!(hand.dof(), 7);
+    let warnings = hand.warnings.join("\n");
+    assert!(
+        warnings.contains("moving joints `panda_finger_joint1`, `panda_finger_joint2` are not on the chain from `panda_link0` to `panda_hand`: they and the links beyond them are left out (hold one at a value with `locked = { panda_finger_joint1 = 0.0 }`"),
+        "{warnings}"
+    );
+    // Locked half open, the fingers (and the right one, which follows the left) are rigid parts
+    // of the hand: the arm's H and G are those of the model where the finger is a coordinate,
+    // at that finger opening.
+    let locked = panda("panda_hand", "locked = { panda_finger_joint1 = 0.03 }").unwrap();
+    assert_eq!(locked.dof(), 7);
+    assert!(!locked.warnings.join("\n").contains("left out"));
+    let free = panda("panda_leftfinger", "").unwrap();
+    assert_eq!(free.dof(), 8);
+    for k in 0..3 {
+        let q: Vec<f64> = (0..7)
+            .map(|i| 0.3 + 0.7 * ((k * 7 + i) as f64).sin())
+            .collect();
+        let (h_locked, g_locked) = mass_matrix_and_gravity(&locked, &q);
+        let with_finger: Vec<f64> = q.iter().copied().chain([0.03]).collect();
+        let (h_free, g_free) = mass_matrix_and_gravity(&free, &with_finger);
+        let (h_dropped, _) = mass_matrix_and_gravity(&hand, &q);
+        for i in 0..7 {
+            assert!((g_locked[i] - g_free[i]).abs() < 1e-12, "G[{i}]");
+            for j in 0..7 {
+                assert!((h_locked[i][j] - h_free[i][j]).abs() < 1e-12, "H[{i}][{j}]");
+            }
+        }
+        // Leaving the fingers out changes the wrist's inertia: the test above can tell.
+        assert!((h_dropped[6][6] - h_locked[6][6]).abs() > 1e-6);
+    }
+}
+
+#[test]
+fn a_mimic_joint_follows_its_leader_and_adds_no_coordinate() {
+    let free = panda("panda_leftfinger", "").unwrap();
+    let joints = &free.arms[0].joints;
+    let right = joints
+        .iter()
+        .find(|j| j.name == "panda_finger_joint2")
+        .expect("the right finger is kept");
+    let left = joints
+        .iter()
+        .position(|j| j.name == "panda_finger_joint1")
+        .unwrap();
+    assert_eq!(
+        right.drive,
+        codegen::model::Drive::Mimic {
+            leader: left,
+            multiplier: 1.0,
+            offset: 0.0
+        }
+    );
+    // Both fingers hang from the hand: a branch, not a chain.
+    assert_eq!(right.parent, joints[left].parent);
+    // One coordinate drives two equal fingers sliding apart: its diagonal entry is both
+    // fingers' mass (0.015 kg each, plus nothing else moves with a finger).
+    let q = [0.1, -0.4, 0.2, -1.8, 0.3, 1.2, 0.5, 0.02];
+    let (h, _) = mass_matrix_and_gravity(&free, &q);
+    assert!((h[7][7] - 0.03).abs() < 1e-12, "{}", h[7][7]);
+}
+
+#[test]
+fn the_base_link_mass_is_carried_by_the_platform_or_ignored_as_the_model_says() {
+    let text = |base_mass: &str| {
+        format!(
+            "name = \"p\"\ngravity = [0.0, 0.0, -9.81]\n\n[platform]\nmass = 100.0\ninertia = [[10.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 0.0, 10.0]]\neuler_order = \"zyx\"\n\n[[arm]]\nname = \"arm\"\nmount = [0.3, 0.0, 0.2]\n\n[arm.urdf]\nfile = \"urdf/panda/panda.urdf\"\nbase = \"panda_link0\"\ntip = \"panda_link7\"\n{base_mass}"
+        )
+    };
+    let parse = |extra: &str| codegen::model::parse_in(&text(extra), "p.toml", &models());
+    let unstated = parse("").unwrap();
+    assert!(
+        unstated.warnings.join("\n").contains(
+            "the mass of the URDF base link `panda_link0` and of the links fixed to it (0.629769 kg) is ignored"
+        ),
+        "{:?}",
+        unstated.warnings
+    );
+    assert_eq!(unstated.arms[0].base_body, None);
+    let ignored = parse("base_mass = \"ignore\"").unwrap();
+    assert_eq!(ignored.arms[0].base_body, None);
+    assert!(!ignored.warnings.join("\n").contains("base link"));
+    let carried = parse("base_mass = \"platform\"").unwrap();
+    let body = carried.arms[0].base_body.as_ref().expect("a base body");
+    assert_eq!(body.mass, 0.629769);
+    // The platform's translations see the base link's mass.
+    let q = [0.0; 13];
+    let (h_ignored, _) = mass_matrix_and_gravity(&ignored, &q);
+    let (h_carried, _) = mass_matrix_and_gravity(&carried, &q);
+    assert!((h_carried[0][0] - h_ignored[0][0] - 0.629769).abs() < 1e-12);
+    let e = parse("base_mass = \"arm\"").unwrap_err().to_string();
+    assert!(
+        e.contains("unknown `base_mass` `arm`, expected \"platform\" or \"ignore\""),
+        "{e}"
+    );
+    let fixed_base = text("base_mass = \"platform\"").replace("[platform]\nmass = 100.0\ninertia = [[10.0, 0.0, 0.0], [0.0, 10.0, 0.0], [0.0, 0.0, 10.0]]\neuler_order = \"zyx\"\n", "");
+    let e = codegen::model::parse_in(&fixed_base, "p.toml", &models())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("p.toml:13:13: `base_mass = \"platform\"` needs a [platform]"),
+        "{e}"
+    );
+}
+
+#[test]
+fn mistakes_in_locked_joints_and_mimic_tags_are_errors_that_name_them() {
+    let e = panda("panda_hand", "locked = { panda_finger_joint9 = 0.0 }")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`locked` names `panda_finger_joint9`, which the URDF file has no joint of"),
+        "{e}"
+    );
+    let e = panda("panda_hand", "locked = { panda_hand_joint = 0.0 }")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`locked` names `panda_hand_joint`, which is not a revolute, continuous or prismatic joint"),
+        "{e}"
+    );
+    let looped = hip(5.0, "")
+        .replace(
+            "<axis xyz=\"1 0 0\"/>",
+            "<axis xyz=\"1 0 0\"/><mimic joint=\"hip_y\"/>",
+        )
+        .replace(
+            "<axis xyz=\"0 1 0\"/>",
+            "<axis xyz=\"0 1 0\"/><mimic joint=\"hip_x\"/>",
+        );
+    let e = generate_hip(&looped, "mimic-loop").unwrap_err().to_string();
+    assert!(e.contains("the <mimic> tags from joint"), "{e}");
+    assert!(e.contains("form a loop"), "{e}");
+    let unknown = hip(5.0, "").replace(
+        "<axis xyz=\"0 1 0\"/>",
+        "<axis xyz=\"0 1 0\"/><mimic joint=\"knee\"/>",
+    );
+    let e = generate_hip(&unknown, "mimic-unknown")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(
+            "joint `hip_y` follows joint `knee` (<mimic>), which the URDF file does not have"
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_massless_link_fixed_beside_the_chain_still_adds_its_rotational_inertia() {
+    // Bolt's feet: mass 0 and a small inertia, fixed to the lower leg; Pinocchio counts it.
+    let with_foot = |izz: f64| {
+        hip(5.0, "").replace(
+            "</robot>",
+            &format!(
+                "  <link name=\"foot\"><inertial><mass value=\"0\"/><inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"{izz}\" iyz=\"0\" izz=\"0\"/></inertial></link>\n  <joint name=\"ankle\" type=\"fixed\"><parent link=\"leg\"/><child link=\"foot\"/><origin xyz=\"0 0 -0.8\" rpy=\"0 0 0\"/></joint>\n</robot>"
+            ),
+        )
+    };
+    let parse = |urdf: &str, tag: &str| {
+        let dir = std::env::temp_dir().join(format!("urdf-foot-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("hip.urdf"), urdf).unwrap();
+        let text = "name = \"m\"\ngravity = [0.0, 0.0, -9.81]\n\n[[arm]]\nname = \"leg\"\nmount = [0.0, 0.0, 1.0]\nurdf = { file = \"hip.urdf\", base = \"pelvis\", tip = \"leg\" }\n";
+        codegen::model::parse_in(text, "m.toml", &dir).unwrap()
+    };
+    let q = [0.3, -0.7];
+    let (bare, _) = mass_matrix_and_gravity(&parse(&with_foot(0.0), "bare"), &q);
+    let (footed, _) = mass_matrix_and_gravity(&parse(&with_foot(0.25), "footed"), &q);
+    // The foot's inertia about the hip_y axis (its y axis) adds to the hip_y entry alone.
+    assert!((footed[1][1] - bare[1][1] - 0.25).abs() < 1e-12);
+}
+
+#[test]
+fn a_urdf_inertia_no_rigid_body_has_is_used_with_a_warning() {
+    let odd = hip(5.0, "").replace("izz=\"0.01\"", "izz=\"0.5\"");
+    assert_ne!(odd, hip(5.0, ""), "the leg's izz is 0.002 * 5");
+    let g = generate_hip(&odd, "triangle").unwrap();
+    let warnings = g.model.warnings.join("\n");
+    assert!(
+        warnings.contains("link `leg`: the principal moments")
+            && warnings.contains("break the triangle inequality")
+            && warnings.contains("used as the URDF file gives it"),
+        "{warnings}"
     );
 }

@@ -281,6 +281,11 @@ fn banner(
             d.dof,
             model.coordinate_names().join(", ")
         ),
+        urdf_notes(model)
+            .iter()
+            .map(|note| format!("// URDF: {note}"))
+            .collect::<Vec<_>>()
+            .join("\n"),
         format!(
             "// Road corners (R = {}): {}",
             d.corners,
@@ -304,6 +309,7 @@ fn banner(
             )
         },
     ];
+    lines.retain(|line| !line.is_empty());
     if !functions.is_empty() {
         lines.push("// Operation counts:".to_string());
     }
@@ -312,6 +318,34 @@ fn banner(
         lines.push(format!("//   {:<width$} {}", f.name, f.ops));
     }
     lines.join("\n") + "\n"
+}
+
+/// What a reader of the generated code needs to know of the URDF joints: a coordinate whose name
+/// is not the URDF joint's (`fr_hip_joint` for `FR_hip_joint`), and each mimic joint, which is
+/// not a coordinate.
+pub(super) fn urdf_notes(model: &Model) -> Vec<String> {
+    let mut notes = Vec::new();
+    for arm in &model.arms {
+        for joint in &arm.joints {
+            let urdf = joint.urdf_name.as_deref().unwrap_or(&joint.name);
+            match joint.drive {
+                crate::model::Drive::Coordinate if urdf != joint.name => notes.push(format!(
+                    "coordinate `{}_{}` is joint `{urdf}`",
+                    arm.name, joint.name
+                )),
+                crate::model::Drive::Coordinate => {}
+                crate::model::Drive::Mimic {
+                    leader,
+                    multiplier,
+                    offset,
+                } => notes.push(format!(
+                    "joint `{urdf}` of arm `{}` is not a coordinate: it follows `{}_{}` as {multiplier:?} q + {offset:?} (<mimic>)",
+                    arm.name, arm.name, arm.joints[leader].name
+                )),
+            }
+        }
+    }
+    notes
 }
 
 /// Names and values shared by every function of the module.

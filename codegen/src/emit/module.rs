@@ -23,6 +23,11 @@ impl Context<'_> {
         let frame_count = index(model.frames.len());
         let frames: Vec<&str> = model.frames.iter().map(|f| f.name.as_str()).collect();
         let params = self.params_struct(model);
+        let mut coordinates_doc = "Names of the generalized coordinates, in order.".to_string();
+        for note in super::urdf_notes(model) {
+            coordinates_doc.push_str(&format!(" URDF: {note}."));
+        }
+        let coordinates_doc = doc(&coordinates_doc);
         let imports: Vec<_> = imports.iter().map(|name| format_ident!("{name}")).collect();
         let trig_import = if imports.is_empty() {
             quote!()
@@ -31,15 +36,18 @@ impl Context<'_> {
                 use crate::math::{#(#imports),*};
             )
         };
+        // Numbers come from the model and URDF files as written (`1.5708` for a right angle):
+        // clippy's approx_constant would ask to replace them by constants they only approximate.
         quote! {
             #![doc = #module_doc]
+            #![allow(clippy::approx_constant)]
             #trig_import
 
             /// Number of generalized coordinates N.
             pub const DOF: usize = #dof;
             /// Number of suspension corners, each with a road height and rate as inputs.
             pub const CORNERS: usize = #corner_count;
-            /// Names of the generalized coordinates, in order.
+            #coordinates_doc
             pub const COORDINATES: [&str; DOF] = [#(#coordinates),*];
             /// Names of the suspension corners, in the order of the road inputs.
             pub const CORNER_NAMES: [&str; CORNERS] = [#(#corners),*];

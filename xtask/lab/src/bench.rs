@@ -40,7 +40,9 @@ pub fn run(root: &Path) -> Result<()> {
     Ok(())
 }
 
-/// The model as the C++ side reads it: one record per line (see pinocchio_bench.cpp).
+/// The model as the C++ side reads it: one record per line (see pinocchio_bench.cpp). The C++
+/// side builds serial arms: the benchmarked models have neither mimic joints nor branches, nor
+/// base bodies.
 pub fn describe(model: &Model) -> String {
     let mut out = String::new();
     let numbers = |v: &[f64]| {
@@ -90,10 +92,12 @@ pub fn describe(model: &Model) -> String {
     }
     // Frames: on the k-th joint record's link, or (k = -1) on the platform (or the inertial
     // frame of a fixed base), a mount's placement folded in.
-    let first_arm_coordinate = if model.platform.is_some() { 6 } else { 0 };
     for f in &model.frames {
         let (k, position, rotation) = match f.body {
-            FrameBody::Link(c) => ((c - first_arm_coordinate) as i64, f.position, f.rotation),
+            FrameBody::Link { arm, joint } => {
+                let before: usize = model.arms[..arm].iter().map(|a| a.joints.len()).sum();
+                ((before + joint) as i64, f.position, f.rotation)
+            }
             FrameBody::Platform => (-1, f.position, f.rotation),
             FrameBody::Mount(a) => {
                 let arm = &model.arms[a];

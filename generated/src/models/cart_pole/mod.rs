@@ -5,9 +5,10 @@
 // Road corners (R = 0): none
 // Parameters: 9 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, each file with the operation counts of its own
-// Content sha256: f25fb0826605d5171e2fb62ccabe3c9e8cfe17c92082000362c7923edb6a1c19
+// Content sha256: 60031d0e44f2be9e96cdd8e5adb7ac2ca35756ebd995268973b851e48aabe62b
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `cart_pole` (paper eq. 33), generated from its model file.
+#![allow(clippy::approx_constant)]
 /// Number of generalized coordinates N.
 pub const DOF: usize = 2;
 

@@ -5,9 +5,10 @@
 // Road corners (R = 0): none
 // Parameters: 10 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, each file with the operation counts of its own
-// Content sha256: 8165ca754e87287b17299794db50a719449be20cc6e00caec430db7796d9881a
+// Content sha256: 3d6aa028826eafeada7aaf4e15c8b2f20f017e32f35ef9550f84061ade2e577d
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `double_pendulum` (paper eq. 33), generated from its model file.
+#![allow(clippy::approx_constant)]
 /// Number of generalized coordinates N.
 pub const DOF: usize = 2;
 

@@ -5,9 +5,10 @@
 // Road corners (R = 2): front, rear
 // Parameters: 116 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, each file with the operation counts of its own
-// Content sha256: 34debe95fe27940995f6778d4bf9fefc07e15e08573d73efbb3ccc5bfeeb7511
+// Content sha256: 569ed9ab89f9d568f9e9c299ebcaca370e933c62cd9ac5bb2371ab156979ed20
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `hostile_names` (paper eq. 33), generated from its model file.
+#![allow(clippy::approx_constant)]
 use crate::math::cos;
 
 /// Number of generalized coordinates N.

@@ -5,9 +5,10 @@
 // Road corners (R = 0): none
 // Parameters: 6 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: 1dedda0f8ee9ba9257e4cb89a0a7c84ceec759adc86f3abfc140d2b5a88ee28f
+// Content sha256: e7800a837a9697859368479c48e2357bd3b10891e7417f1f1673b0d15fcb6a00
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `pendulum` (paper eq. 33), generated from its model file.
+#![allow(clippy::approx_constant)]
 /// Number of generalized coordinates N.
 pub const DOF: usize = 1;
 

@@ -5,9 +5,10 @@
 // Road corners (R = 2): corner_one, corner_two
 // Parameters: 116 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, each file with the operation counts of its own
-// Content sha256: 8192862674be8f9c28f4d7b91b22815c5d0a1c69a7d37746bf2857ff406c2b75
+// Content sha256: 723b5f2269f175fd2f8d74937b669117c7f2b9ac4d2b285403307a66d69f35aa
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `plain_names` (paper eq. 33), generated from its model file.
+#![allow(clippy::approx_constant)]
 use crate::math::cos;
 
 /// Number of generalized coordinates N.

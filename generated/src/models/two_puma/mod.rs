@@ -5,9 +5,10 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: 65 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, each file with the operation counts of its own
-// Content sha256: 518f0bac31d5d3e9dcebfa4dea61676b21343137801716e1e30c04e9277f181d
+// Content sha256: 0808ad2cfd28ffe5d587117b3ae44959005bcb878fa35e480dfb815ace6e551a
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma` (paper eq. 33), generated from its model file.
+#![allow(clippy::approx_constant)]
 use crate::math::cos;
 
 /// Number of generalized coordinates N.

@@ -5,9 +5,10 @@
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
 // Parameters: baked in as constants (bake_parameters = true)
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, each file with the operation counts of its own
-// Content sha256: 4a919ec8078ffaf903fc5d167ca821e101d6a4693b21953172e63181a0ff139b
+// Content sha256: 01a9ca3ae4e50a40c620fdc4543ea46b6cfd6b6c12afd7e0cb0778f0bece504c
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `two_puma_baked` (paper eq. 33), generated from its model file.
+#![allow(clippy::approx_constant)]
 use crate::math::cos;
 
 /// Number of generalized coordinates N.
