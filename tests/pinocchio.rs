@@ -1,6 +1,9 @@
 //! The generated functions against Pinocchio's golden data (tests/reference/make_golden.py).
 
-use generated::models::{cart_pole, double_pendulum, pendulum, two_puma, two_puma_baked};
+use generated::models::{
+    baxter_platform, cart_pole, double_pendulum, kinova_platform, panda_platform, pendulum,
+    two_puma, two_puma_baked,
+};
 use generated::{Dynamics, Linearization};
 use verification::{array, golden, relative_deviation};
 
@@ -152,6 +155,62 @@ fn cart_pole_matches_pinocchio() {
     let d =
         deviation::<cart_pole::CartPole, { cart_pole::DOF }, { cart_pole::CORNERS }>("cart_pole");
     assert!(d.worst() < TOLERANCE, "{d:?}");
+}
+
+/// Vendors' URDF files (models/urdf/): the generated model against Pinocchio's own parse of the
+/// same file, with the side bodies merged, the mimic joints projected and the locked joints
+/// locked by Pinocchio.
+const REAL_ROBOT_TOLERANCE: f64 = 1e-12;
+
+#[test]
+fn panda_with_a_mimic_finger_matches_pinocchio() {
+    let d = deviation::<
+        panda_platform::PandaPlatform,
+        { panda_platform::DOF },
+        { panda_platform::CORNERS },
+    >("panda_platform");
+    assert!(d.worst() < REAL_ROBOT_TOLERANCE, "{d:?}");
+    let t = task_space_deviation::<
+        panda_platform::PandaPlatform,
+        { panda_platform::DOF },
+        { panda_platform::CORNERS },
+        { panda_platform::FRAMES },
+    >("panda_platform");
+    assert!(t.iter().all(|&x| x < REAL_ROBOT_TOLERANCE), "{t:?}");
+}
+
+#[test]
+fn kinova_with_fixed_fingers_beside_the_chain_matches_pinocchio() {
+    let d = deviation::<
+        kinova_platform::KinovaPlatform,
+        { kinova_platform::DOF },
+        { kinova_platform::CORNERS },
+    >("kinova_platform");
+    assert!(d.worst() < REAL_ROBOT_TOLERANCE, "{d:?}");
+    let t = task_space_deviation::<
+        kinova_platform::KinovaPlatform,
+        { kinova_platform::DOF },
+        { kinova_platform::CORNERS },
+        { kinova_platform::FRAMES },
+    >("kinova_platform");
+    assert!(t.iter().all(|&x| x < REAL_ROBOT_TOLERANCE), "{t:?}");
+}
+
+#[test]
+fn baxter_with_locked_and_mimic_fingers_matches_pinocchio() {
+    let d = deviation::<
+        baxter_platform::BaxterPlatform,
+        { baxter_platform::DOF },
+        { baxter_platform::CORNERS },
+    >("baxter_platform");
+    assert!(d.worst() < REAL_ROBOT_TOLERANCE, "{d:?}");
+    let t = task_space_deviation::<
+        baxter_platform::BaxterPlatform,
+        { baxter_platform::DOF },
+        { baxter_platform::CORNERS },
+        { baxter_platform::FRAMES },
+    >("baxter_platform");
+    assert!(t.iter().all(|&x| x < REAL_ROBOT_TOLERANCE), "{t:?}");
 }
 
 /// The generated derivatives against Pinocchio's computeRNEADerivatives and

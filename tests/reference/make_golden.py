@@ -10,6 +10,15 @@ Rigid-body terms come from Pinocchio (crba, nonLinearEffects, computeGeneralized
 springs and dampers are added from their definitions (paper eqs 15-18) through the Jacobians of
 the corner points.
 
+An arm read from a URDF file is Pinocchio's own parse of that file (pinocchio.buildModelFromUrdf:
+fixed joints and the links they attach merged by Pinocchio), cut to the subtree below the arm's
+base link, with the joints the model locks locked by pinocchio.buildReducedModel at their values,
+and appended to the platform at the mount (pinocchio.appendModel, which carries the base link's
+inertia onto the platform; zeroed unless the model says base_mass = "platform"). Mimic joints are
+coordinates of Pinocchio's model; the reduced system is its projection by the coupling matrix S
+(q_full = S q + offset, from the URDF's <mimic> tags): H = S^T H_full S, C = S^T C_full(q, S qd),
+Jacobians J S, and the forward dynamics solve the reduced H.
+
 The first TASK_STATES states also carry the task space: every [[frame]]'s placement (oMf), its
 Jacobian (LOCAL_WORLD_ALIGNED) and classical acceleration at qdd = 0, the centre of mass with its
 Jacobian and acceleration at qdd = 0 (centerOfMass, jacobianCenterOfMass), the total mass, and the
@@ -30,7 +39,9 @@ It writes tests/golden/<model>.json.
 
 import json
 import pathlib
+import tempfile
 import tomllib
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pinocchio as pin
@@ -65,81 +76,217 @@ def build(spec):
     model = pin.Model()
     model.gravity.linear = np.asarray(spec["gravity"], dtype=float)
     base = 0
+    platform_joints = []
     platform = spec.get("platform")
     if platform:
         parent = 0
         for axis in "XYZ":
             parent = model.addJoint(parent, getattr(pin, f"JointModelP{axis}")(), pin.SE3.Identity(), f"base_p{axis}")
-        for axis in platform["euler_order"].upper():
-            parent = model.addJoint(parent, getattr(pin, f"JointModelR{axis}")(), pin.SE3.Identity(), f"base_r{axis}")
+            platform_joints.append(f"base_p{axis}")
+        for k, axis in enumerate(platform["euler_order"].upper()):
+            parent = model.addJoint(parent, getattr(pin, f"JointModelR{axis}")(), pin.SE3.Identity(), f"base_r{k}{axis}")
+            platform_joints.append(f"base_r{k}{axis}")
         model.appendBodyToJoint(parent, inertia(platform["mass"], [0, 0, 0], platform["inertia"]), pin.SE3.Identity())
         base = parent
-    corners = []
     for corner in spec.get("corner", []):
         frame = pin.Frame(corner["name"], base, pin.SE3(np.eye(3), np.asarray(corner["point"], dtype=float)), pin.FrameType.OP_FRAME)
-        corners.append((model.addFrame(frame), corner))
+        model.addFrame(frame)
+    coupling = Coupling(platform_joints)
     for arm in spec.get("arm", []):
         mount = pin.SE3(rotation(arm.get("mount_rpy")), np.asarray(arm["mount"], dtype=float))
+        if "urdf" in arm:
+            model = append_urdf_arm(model, base, mount, arm, coupling)
+            continue
         parent, placement = base, mount
         for joint in arm["joint"]:
             placement = placement * pin.SE3(rotation(joint.get("origin_rpy")), np.asarray(joint["origin"], dtype=float))
-            jid = model.addJoint(parent, axis_joint(joint["kind"], joint["axis"]), placement, f"{arm['name']}_{joint['name']}")
+            name = f"{arm['name']}_{joint['name']}"
+            jid = model.addJoint(parent, axis_joint(joint["kind"], joint["axis"]), placement, name)
+            coupling.coordinates.append(name)
             link = joint["link"]
             model.appendBodyToJoint(jid, inertia(link["mass"], link["com"], link["inertia"]), pin.SE3.Identity())
             parent, placement = jid, pin.SE3.Identity()
+    corners = [(model.getFrameId(c["name"]), c) for c in spec.get("corner", [])]
     frames = []
     for f in spec.get("frame", []):
         if f.get("body") == "platform":
             parent, mount = base, pin.SE3.Identity()
         else:
             arm = next(a for a in spec["arm"] if a["name"] == f["arm"])
-            if "joint" in f:
+            if "link" in f:
+                link = model.frames[model.getFrameId(f"{arm['name']}/{f['link']}")]
+                parent, mount = link.parentJoint, link.placement
+            elif "joint" in f:
                 parent, mount = model.getJointId(f"{arm['name']}_{f['joint']}"), pin.SE3.Identity()
             else:
                 parent = base
                 mount = pin.SE3(rotation(arm.get("mount_rpy")), np.asarray(arm["mount"], dtype=float))
         placement = mount * pin.SE3(rotation(f.get("rpy")), np.asarray(f.get("position", [0, 0, 0]), dtype=float))
         frames.append(model.addFrame(pin.Frame(f["name"], parent, placement, pin.FrameType.OP_FRAME)))
-    return model, base, corners, frames
+    coupling.finish(model)
+    return model, base, corners, frames, coupling
 
 
-def random_state(rng, model, has_platform, n_corners):
-    nq = model.nq
-    q = rng.uniform(-np.pi, np.pi, nq)
+class Coupling:
+    """The reduced coordinates of a Pinocchio model with mimic joints: q_full = S q + offset.
+
+    `coordinates` names the joint of each reduced coordinate in order (the platform's six first);
+    `mimics` maps a follower joint's name to (leader's name, multiplier, offset). Continuous URDF
+    joints are Pinocchio's unbounded joints (q = cos, sin): `full_q` writes their angle so."""
+
+    def __init__(self, platform_joints):
+        self.coordinates = list(platform_joints)
+        self.mimics = {}
+
+    def finish(self, model):
+        self.model = model
+        n = len(self.coordinates)
+        self.S = np.zeros((model.nv, n))
+        self.angles = []  # per Pinocchio joint: (idx_q, nq, column, multiplier, offset)
+        for j in range(1, model.njoints):
+            name = model.names[j]
+            if name in self.coordinates:
+                column, multiplier, offset = self.coordinates.index(name), 1.0, 0.0
+            else:
+                leader, multiplier, offset = self.mimics[name]
+                column = self.coordinates.index(leader)
+            self.S[model.joints[j].idx_v, column] = multiplier
+            self.angles.append((model.joints[j].idx_q, model.joints[j].nq, column, multiplier, offset))
+        self.identity = model.nv == n and model.nq == n and np.array_equal(self.S, np.eye(n))
+
+    def full_q(self, q):
+        out = np.zeros(self.model.nq)
+        for idx_q, nq, column, multiplier, offset in self.angles:
+            angle = multiplier * q[column] + offset
+            if nq == 1:
+                out[idx_q] = angle
+            else:
+                out[idx_q:idx_q + 2] = [np.cos(angle), np.sin(angle)]
+        return out
+
+
+def append_urdf_arm(model, base, mount, arm, coupling):
+    """Appends the URDF subtree below the arm's base link (names prefixed `<arm>:` and `<arm>/`) at the mount;
+    the reduced coordinates are the moving joints of the path from base to tip, the locked joints
+    (and the mimic joints of locked joints) locked, every other moving joint a mimic joint."""
+    urdf = arm["urdf"]
+    name = arm["name"]
+    root = ET.parse(ROOT / "models" / urdf["file"]).getroot()
+    joints = {j.get("name"): j for j in root.findall("joint")}
+    parent_joint = {j.find("child").get("link"): j for j in joints.values()}
+    below = {urdf["base"]}
+    changed = True
+    while changed:
+        changed = False
+        for j in joints.values():
+            if j.find("parent").get("link") in below and j.find("child").get("link") not in below:
+                below.add(j.find("child").get("link"))
+                changed = True
+    moving = {n for n, j in joints.items() if j.get("type") in ("revolute", "continuous", "prismatic")
+              and j.find("parent").get("link") in below}
+    path, link = [], urdf["tip"]
+    while link != urdf["base"]:
+        path.insert(0, parent_joint[link].get("name"))
+        link = parent_joint[link].find("parent").get("link")
+    locked = dict(urdf.get("locked", {}))
+    mimic = {}
+    for n in moving:
+        tag = joints[n].find("mimic")
+        if tag is not None:
+            mimic[n] = (tag.get("joint"), float(tag.get("multiplier", 1.0)), float(tag.get("offset", 0.0)))
+    for n, (leader, m, o) in mimic.items():
+        if leader in locked and n not in locked:
+            locked[n] = m * locked[leader] + o
+    coordinates = [n for n in path if n in moving and n not in locked]
+    for n in moving - set(locked) - set(coordinates):
+        if n not in mimic or mimic[n][0] not in coordinates:
+            raise NotImplementedError(f"{name}: joint {n} is neither on the path, locked nor a mimic joint of one")
+    if any(n in mimic for n in coordinates):
+        raise NotImplementedError(f"{name}: a mimic joint on the path")
+    robot = ET.Element("robot", name=name)
+    for l in root.findall("link"):
+        if l.get("name") in below:
+            l.set("name", f"{name}/{l.get('name')}")
+            robot.append(l)
+    for n, j in joints.items():
+        if j.find("parent").get("link") in below:
+            # Joints and links apart (`arm:joint`, `arm/link`): Pinocchio's frame look-up by name
+            # is ambiguous when a joint and a link share a name.
+            j.set("name", f"{name}:{n}")
+            for end in ("parent", "child"):
+                j.find(end).set("link", f"{name}/{j.find(end).get('link')}")
+            if j.find("mimic") is not None:
+                j.remove(j.find("mimic"))
+            robot.append(j)
+    with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
+        f.write(ET.tostring(robot, encoding="unicode"))
+    full = pin.buildModelFromUrdf(f.name)
+    pathlib.Path(f.name).unlink()
+    q_ref = pin.neutral(full)
+    ids = []
+    for n, value in sorted(locked.items()):
+        jid = full.getJointId(f"{name}:{n}")
+        ids.append(jid)
+        idx, nq = full.joints[jid].idx_q, full.joints[jid].nq
+        q_ref[idx:idx + nq] = [value] if nq == 1 else [np.cos(value), np.sin(value)]
+    reduced = pin.buildReducedModel(full, ids, q_ref) if ids else full
+    if urdf.get("base_mass") != "platform":
+        reduced.inertias[0] = pin.Inertia.Zero()
+    fid = model.addFrame(pin.Frame(f"{name}/mount", base, mount, pin.FrameType.OP_FRAME))
+    out = pin.appendModel(model, reduced, fid, pin.SE3.Identity())
+    coupling.coordinates += [f"{name}:{n}" for n in coordinates]
+    for n, (leader, m, o) in mimic.items():
+        if n not in locked:
+            coupling.mimics[f"{name}:{n}"] = (f"{name}:{leader}", m, o)
+    return out
+
+
+def random_state(rng, n, has_platform, n_corners):
+    q = rng.uniform(-np.pi, np.pi, n)
     if has_platform:
         q[:3] = rng.uniform(-1.0, 1.0, 3)
         # Stay clear of the Euler singularity (middle angle at +-pi/2 for a Tait-Bryan order).
         q[3:6] = rng.uniform(-1.2, 1.2, 3)
-    qd = rng.normal(0.0, 1.0, nq)
+    qd = rng.normal(0.0, 1.0, n)
     road = rng.uniform(-0.15, 0.15, n_corners)
     road_rate = rng.uniform(-1.0, 1.0, n_corners)
     return q, qd, road, road_rate
 
 
-def dynamics(model, data, q, qd, qdd, tau, suspension):
+def dynamics(model, data, coupling, q, qd, qdd, tau, suspension, H, C, G):
     """Inverse dynamics by rnea and forward dynamics by aba, with the suspension's generalized
-    forces (springs and dampers, as they appear in C + G) added to the rigid body's."""
-    inverse = pin.rnea(model, data, q, qd, qdd) + suspension
-    forward = pin.aba(model, data, q, qd, tau - suspension)
+    forces (springs and dampers, as they appear in C + G) added to the rigid body's. With mimic
+    joints: S^T rnea(q, S qd, S qdd), and the reduced H solved."""
+    if coupling.identity:
+        inverse = pin.rnea(model, data, q, qd, qdd) + suspension
+        forward = pin.aba(model, data, q, qd, tau - suspension)
+        return inverse, forward
+    S = coupling.S
+    inverse = S.T @ pin.rnea(model, data, coupling.full_q(q), S @ qd, S @ qdd) + suspension
+    forward = np.linalg.solve(H, tau - C - G)
     return inverse, forward
 
 
-def evaluate(model, data, base, corners, q, qd, road, road_rate):
+def evaluate(model, data, coupling, base, corners, q, qd, road, road_rate):
+    S = coupling.S
+    v = S @ qd
+    q = coupling.full_q(q)
     H = pin.crba(model, data, q)
     H = np.triu(H) + np.triu(H, 1).T
-    nle = pin.nonLinearEffects(model, data, q, qd)
+    H = S.T @ H @ S
+    nle = pin.nonLinearEffects(model, data, q, v)
     gravity = pin.computeGeneralizedGravity(model, data, q)
-    C = nle - gravity
-    G = gravity.copy()
-    T = pin.computeKineticEnergy(model, data, q, qd)
+    C = S.T @ (nle - gravity)
+    G = S.T @ gravity
+    T = pin.computeKineticEnergy(model, data, q, v)
     U = pin.computePotentialEnergy(model, data, q)
     D = 0.0
     loads = []
-    pin.forwardKinematics(model, data, q, qd)
+    pin.forwardKinematics(model, data, q, v)
     pin.updateFramePlacements(model, data)
     for i, (fid, corner) in enumerate(corners):
         J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        Jz = J[2]
+        Jz = J[2] @ S
         z = data.oMf[fid].translation[2]
         deflection = corner["free_length"] - (z - road[i])
         deflection_rate = -(Jz @ qd - road_rate[i])
@@ -152,35 +299,40 @@ def evaluate(model, data, base, corners, q, qd, road, road_rate):
         Jb = pin.computeJointJacobian(model, data, q, base)
         # computeJointJacobian is in the joint's LOCAL frame: rotate both halves to the world.
         R = data.oMi[base].rotation
-        Jb = np.vstack([R @ Jb[:3], R @ Jb[3:]])
+        Jb = np.vstack([R @ Jb[:3], R @ Jb[3:]]) @ S
     else:
-        Jb = np.zeros((6, model.nv))
+        Jb = np.zeros((6, S.shape[1]))
     return H, C, G, Jb, T, U, D, loads
 
 
-def task_space(model, data, frames, q, qd):
+def task_space(model, data, coupling, frames, q, qd):
     """Every frame's placement, Jacobian and classical acceleration at qdd = 0, and the centre of
     mass with its Jacobian and acceleration at qdd = 0, all in inertial axes."""
+    S = coupling.S
+    n = S.shape[1]
+    v = S @ qd
+    q = coupling.full_q(q)
     zero = np.zeros(model.nv)
-    pin.forwardKinematics(model, data, q, qd, zero)
+    pin.forwardKinematics(model, data, q, v, zero)
     pin.updateFramePlacements(model, data)
     out = {"frames": []}
     for fid in frames:
         J = pin.computeFrameJacobian(model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        pin.forwardKinematics(model, data, q, qd, zero)
+        pin.forwardKinematics(model, data, q, v, zero)
         a = pin.getFrameClassicalAcceleration(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         placement = data.oMf[fid]
         out["frames"].append({
             "position": placement.translation.tolist(),
             "rotation": placement.rotation.tolist(),
-            "jacobian": np.asarray(J).reshape(6, model.nv).tolist(),
+            "jacobian": (np.asarray(J).reshape(6, model.nv) @ S).reshape(6, n).tolist(),
             "bias": np.concatenate([a.linear, a.angular]).tolist(),
         })
-    pin.centerOfMass(model, data, q, qd, zero)
+    pin.centerOfMass(model, data, q, v, zero)
     out["com"] = data.com[0].tolist()
     out["com_bias"] = data.acom[0].tolist()
     # A 3 x 1 matrix comes back from Eigen as a vector: reshape.
-    out["com_jacobian"] = np.asarray(pin.jacobianCenterOfMass(model, data, q)).reshape(3, model.nv).tolist()
+    Jc = np.asarray(pin.jacobianCenterOfMass(model, data, q)).reshape(3, model.nv) @ S
+    out["com_jacobian"] = Jc.reshape(3, n).tolist()
     out["total_mass"] = pin.computeTotalMass(model)
     return out
 
@@ -248,17 +400,20 @@ def main():
         if "." in path.stem or path.stem in SKIP:
             continue
         spec = tomllib.loads(path.read_text())
-        model, base, corners, frames = build(spec)
+        model, base, corners, frames, coupling = build(spec)
         data = model.createData()
+        n = coupling.S.shape[1]
+        if spec.get("derivatives") and not coupling.identity:
+            raise NotImplementedError(f"{path.name}: derivatives of a model with mimic or continuous joints")
         rng = np.random.default_rng(SEED)
         states = []
         for _ in range(STATES):
-            q, qd, road, road_rate = random_state(rng, model, bool(spec.get("platform")), len(corners))
-            H, C, G, Jb, T, U, D, loads = evaluate(model, data, base, corners, q, qd, road, road_rate)
-            qdd = rng.normal(0.0, 1.0, model.nv)
-            tau = rng.normal(0.0, 100.0, model.nv)
-            rigid = pin.nonLinearEffects(model, data, q, qd)
-            inverse, forward = dynamics(model, data, q, qd, qdd, tau, C + G - rigid)
+            q, qd, road, road_rate = random_state(rng, n, bool(spec.get("platform")), len(corners))
+            H, C, G, Jb, T, U, D, loads = evaluate(model, data, coupling, base, corners, q, qd, road, road_rate)
+            qdd = rng.normal(0.0, 1.0, n)
+            tau = rng.normal(0.0, 100.0, n)
+            rigid = coupling.S.T @ pin.nonLinearEffects(model, data, coupling.full_q(q), coupling.S @ qd)
+            inverse, forward = dynamics(model, data, coupling, q, qd, qdd, tau, C + G - rigid, H, C, G)
             state = {
                 "q": q.tolist(), "qd": qd.tolist(), "road": road.tolist(), "road_rate": road_rate.tolist(),
                 "mass_matrix": H.tolist(), "velocity_terms": C.tolist(), "gravity_terms": G.tolist(),
@@ -268,7 +423,7 @@ def main():
                 "tau": tau.tolist(), "forward_dynamics": forward.tolist(),
             }
             if len(states) < TASK_STATES:
-                state["task_space"] = task_space(model, data, frames, q, qd)
+                state["task_space"] = task_space(model, data, coupling, frames, q, qd)
                 state["task_space"]["wheel_loads"] = loads
             if spec.get("derivatives") and len(states) < DERIVATIVE_STATES:
                 state["derivatives"] = derivatives(model, data, corners, q, qd, qdd, tau, road, road_rate)
@@ -281,7 +436,7 @@ def main():
         }
         target = out_dir / f"{spec['name']}.json"
         target.write_text(json.dumps(golden, indent=1) + "\n")
-        print(f"wrote {target.relative_to(ROOT)}: {len(states)} states, nq = {model.nq}")
+        print(f"wrote {target.relative_to(ROOT)}: {len(states)} states, {n} coordinates (Pinocchio nq = {model.nq}, nv = {model.nv})")
 
 
 if __name__ == "__main__":
