@@ -2,7 +2,7 @@
 //! in qd; C and G are what Lagrange's equation makes of finite differences of T, U and D.
 
 use generated::Dynamics;
-use generated::models::{cart_pole, double_pendulum, pendulum, two_puma};
+use generated::models::{cart_pole, double_pendulum, pendulum, two_puma, two_puma6};
 use nalgebra::SMatrix;
 use verification::{Rng, relative_deviation};
 
@@ -142,6 +142,42 @@ fn all_identities<M: Dynamics<N, R>, const N: usize, const R: usize>() {
 #[test]
 fn two_puma_identities() {
     all_identities::<two_puma::TwoPuma, { two_puma::DOF }, { two_puma::CORNERS }>();
+}
+
+#[test]
+fn two_puma6_identities() {
+    all_identities::<two_puma6::TwoPuma6, { two_puma6::DOF }, { two_puma6::CORNERS }>();
+}
+
+/// A payload's values are `Params` fields a controller can change: the object picked up or put
+/// down changes the total mass by its mass, and `H`, whose payload part is `m (...)` plus terms
+/// of its inertia, changes by equal steps for equal steps of the mass.
+#[test]
+fn a_payload_is_a_run_time_parameter() {
+    use generated::Kinematics;
+    use two_puma6::{DOF, Params, TwoPuma6};
+    let with = |mass: f64| Params {
+        object_mass: mass,
+        ..Params::default()
+    };
+    let total = |mass: f64| TwoPuma6::total_mass(&with(mass));
+    assert!((total(4.0) - total(0.0) - 4.0).abs() < 1e-12);
+    let mut rng = Rng::new(6);
+    let q: [f64; DOF] = std::array::from_fn(|_| rng.uniform(-1.0, 1.0));
+    let h = |mass: f64| {
+        let mut h = [[0.0; DOF]; DOF];
+        TwoPuma6::mass_matrix(&with(mass), &q, &mut h);
+        h
+    };
+    let (h0, h4, h8) = (h(0.0), h(4.0), h(8.0));
+    let step: Vec<f64> = (0..DOF * DOF)
+        .map(|k| h4[k / DOF][k % DOF] - h0[k / DOF][k % DOF])
+        .collect();
+    let next: Vec<f64> = (0..DOF * DOF)
+        .map(|k| h8[k / DOF][k % DOF] - h4[k / DOF][k % DOF])
+        .collect();
+    assert!(relative_deviation(&next, &step) < 1e-12);
+    assert!(step.iter().any(|x| x.abs() > 1e-3), "the payload moves H");
 }
 
 #[test]

@@ -2,7 +2,7 @@
 
 use generated::models::{
     baxter_platform, cart_pole, double_pendulum, kinova_platform, panda_platform, pendulum,
-    two_puma, two_puma_baked,
+    two_puma, two_puma_baked, two_puma6,
 };
 use generated::{Dynamics, Linearization};
 use verification::{array, golden, relative_deviation};
@@ -155,6 +155,22 @@ fn cart_pole_matches_pinocchio() {
     let d =
         deviation::<cart_pole::CartPole, { cart_pole::DOF }, { cart_pole::CORNERS }>("cart_pole");
     assert!(d.worst() < TOLERANCE, "{d:?}");
+}
+
+/// The paper's application: two PUMA 560 arms, the object a payload on arm 1's flange (which
+/// Pinocchio appends to that joint at the frame's placement).
+#[test]
+fn two_puma6_with_its_payload_matches_pinocchio() {
+    let d =
+        deviation::<two_puma6::TwoPuma6, { two_puma6::DOF }, { two_puma6::CORNERS }>("two_puma6");
+    assert!(d.worst() < REAL_ROBOT_TOLERANCE, "{d:?}");
+    let t = task_space_deviation::<
+        two_puma6::TwoPuma6,
+        { two_puma6::DOF },
+        { two_puma6::CORNERS },
+        { two_puma6::FRAMES },
+    >("two_puma6");
+    assert!(t.iter().all(|&x| x < REAL_ROBOT_TOLERANCE), "{t:?}");
 }
 
 /// Vendors' URDF files (models/urdf/): the generated model against Pinocchio's own parse of the

@@ -10,7 +10,7 @@
 //! the full rotation and position.
 
 use crate::expr::{Arena, Id, Symbol};
-use crate::model::{Axis, JointKind, Model};
+use crate::model::{Axis, FrameBody, JointKind, Model};
 use crate::params::Parameters;
 use crate::vector::{self, Matrix, Vector};
 
@@ -50,7 +50,8 @@ pub struct Frame {
 /// Everything the Lagrangian needs from the kinematics.
 #[derive(Clone, Debug)]
 pub struct Kinematics {
-    /// The platform (if any) and every link, in coordinate order.
+    /// The platform (if any), every arm's base body (if carried) and links in coordinate order,
+    /// then the payloads.
     pub bodies: Vec<Body>,
     /// Height in the inertial frame of each suspension corner's upper point (paper eq. 15's z_i).
     pub corner_heights: Vec<Id>,
@@ -218,8 +219,17 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
         }
     };
     let base_index = tree.len() - 1;
+    // The motion of the frames a payload can be fixed to, by tree index.
+    let mut states: Vec<Option<Frame>> = Vec::new();
+    let keep = |states: &mut Vec<Option<Frame>>, index: usize, frame: &Frame| {
+        if states.len() <= index {
+            states.resize(index + 1, None);
+        }
+        states[index] = Some(frame.clone());
+    };
+    keep(&mut states, base_index, &base);
     let mut mounts = Vec::with_capacity(model.arms.len());
-    let mut joint_frames = Vec::with_capacity(model.arms.len());
+    let mut joint_frames: Vec<Vec<usize>> = Vec::with_capacity(model.arms.len());
     for arm in &model.arms {
         let doc = format!("mount point of arm `{}` in the platform frame, m", arm.name);
         let mount = Step {
@@ -230,6 +240,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
         };
         let mount_frame = base.child(arena, &mount);
         let mount_index = tree.len();
+        keep(&mut states, mount_index, &mount_frame);
         mounts.push(mount_index);
         tree.push(TreeFrame {
             parent: Some(base_index),
@@ -292,6 +303,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             };
             let frame = parent_frame.child(arena, &step);
             frame.hint(arena, &name);
+            keep(&mut states, tree.len(), &frame);
             frames.push((frame.clone(), tree.len()));
             tree.push(TreeFrame {
                 parent: Some(parent_index),
@@ -319,6 +331,48 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             ));
         }
         joint_frames.push(frames.iter().map(|f| f.1).collect());
+    }
+    for payload in &model.payloads {
+        let spec = &model.frames[payload.frame];
+        let parent = match spec.body {
+            FrameBody::Platform => base_index,
+            FrameBody::Mount(arm) => mounts[arm],
+            FrameBody::Link { arm, joint } => joint_frames[arm][joint],
+        };
+        let Some(parent_state) = states.get(parent).cloned().flatten() else {
+            continue;
+        };
+        let doc = format!("origin of frame `{}` in its body's frame, m", spec.name);
+        let step = Step {
+            rotation: vector::constant_matrix(arena, spec.rotation),
+            offset: params.vector(
+                arena,
+                &format!("{}_position", spec.name),
+                spec.position,
+                &doc,
+            ),
+            angular_rate: vector::zero_vector(arena),
+            linear_rate: vector::zero_vector(arena),
+        };
+        let frame = parent_state.child(arena, &step);
+        tree.push(TreeFrame {
+            parent: Some(parent),
+            rotation: step.rotation,
+            offset: step.offset,
+            joint: None,
+            omega: frame.omega,
+            body: Some(bodies.len()),
+            gravity: frame.gravity_row,
+        });
+        let what = format!("payload `{}`", payload.name);
+        bodies.push(body(
+            arena,
+            params,
+            &payload.name,
+            &payload.link,
+            &what,
+            frame,
+        ));
     }
     Kinematics {
         bodies,

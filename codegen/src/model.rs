@@ -40,6 +40,9 @@ pub struct Model {
     pub warnings: Vec<String>,
     /// Named frames fixed to bodies, for the task-space functions (poses, Jacobians).
     pub frames: Vec<FrameSpec>,
+    /// Rigid bodies fixed to named frames (an object held, a tool): part of the body the frame
+    /// is on, their values `Params` fields like every other.
+    pub payloads: Vec<Payload>,
     /// Where the model file names each coordinate (byte range), in coordinate order: for the
     /// errors that only the derived equations reveal, such as a coordinate that moves no inertia.
     pub coordinate_spans: Vec<Range<usize>>,
@@ -57,6 +60,17 @@ pub struct FrameSpec {
     pub position: Vec3,
     /// Its axes in the body's frame.
     pub rotation: Mat3,
+}
+
+/// A rigid body fixed to a named frame (`[[payload]]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Payload {
+    /// Name of the payload, unique in the model; its parameters are `<name>_mass`, ...
+    pub name: String,
+    /// The index in [`Model::frames`] of the frame it is fixed to.
+    pub frame: usize,
+    /// The rigid body, in the frame's axes and relative to its origin.
+    pub link: Link,
 }
 
 /// The body a named frame is fixed to.
@@ -419,6 +433,20 @@ struct RawModel {
     arms: Vec<RawArm>,
     #[serde(default, rename = "frame")]
     frames: Vec<RawFrame>,
+    #[serde(default, rename = "payload")]
+    payloads: Vec<RawPayload>,
+}
+
+/// A `[[payload]]` table: a rigid body fixed to a named frame.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPayload {
+    name: Spanned<String>,
+    frame: Spanned<String>,
+    mass: Spanned<f64>,
+    #[serde(default)]
+    com: Option<RawVec3>,
+    inertia: RawMat3,
 }
 
 /// A `[[frame]]` table: a named frame on the platform (`body = "platform"`), on an arm's mount
@@ -523,7 +551,7 @@ impl RawModel {
     ) -> Result<Model, Located> {
         let name = check_model_name(&self.name)?;
         let gravity = finite_vec(&self.gravity, "gravity")?;
-        let (platform, mut coordinate_spans) = match self.platform.map(RawPlatform::validate) {
+        let (platform, mut coordinate_spans) = match self.platform.map(|p| p.validate(warnings)) {
             Some(result) => {
                 let (platform, spans) = result?;
                 (Some(platform), spans.to_vec())
@@ -560,6 +588,7 @@ impl RawModel {
             arms.push(arm);
         }
         let frames = validate_frames(self.frames, platform.is_some(), &arms)?;
+        let payloads = validate_payloads(self.payloads, &frames, &arms, warnings)?;
         let model = Model {
             name,
             gravity,
@@ -569,6 +598,7 @@ impl RawModel {
             corners,
             arms,
             frames,
+            payloads,
             warnings: Vec::new(),
             coordinate_spans,
         };
@@ -626,6 +656,71 @@ fn validate_frames(
         });
     }
     Ok(frames)
+}
+
+/// The `[[payload]]` tables, each on a frame the model has, names unique and apart from the
+/// names whose parameters theirs would share (`platform`, an arm's `<arm>_<joint>` and
+/// `<arm>_base`).
+fn validate_payloads(
+    raw: Vec<RawPayload>,
+    frames: &[FrameSpec],
+    arms: &[Arm],
+    warnings: &mut Vec<Located>,
+) -> Result<Vec<Payload>, Located> {
+    let mut payloads: Vec<Payload> = Vec::with_capacity(raw.len());
+    for p in raw {
+        let name = identifier(&p.name, "payload name")?;
+        if payloads.iter().any(|q| q.name == name) {
+            return fail(
+                p.name.span(),
+                format!("payload name `{name}` is used twice"),
+            );
+        }
+        let taken = name == "platform"
+            || arms.iter().any(|a| {
+                name == format!("{}_base", a.name)
+                    || a.joints
+                        .iter()
+                        .any(|j| name == format!("{}_{}", a.name, j.name))
+            });
+        if taken {
+            return fail(
+                p.name.span(),
+                format!(
+                    "payload name `{name}` would share its parameters (`{name}_mass`, ...) with a body of the model; choose another"
+                ),
+            );
+        }
+        let Some(frame) = frames.iter().position(|f| &f.name == p.frame.get_ref()) else {
+            let known: Vec<&str> = frames.iter().map(|f| f.name.as_str()).collect();
+            return fail(
+                p.frame.span(),
+                format!(
+                    "payload `{name}` names the frame `{}`, and the model has no such [[frame]]{}",
+                    p.frame.get_ref(),
+                    if known.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; it has {}", known.join(", "))
+                    }
+                ),
+            );
+        };
+        let com = match &p.com {
+            Some(c) => finite_vec(c, "payload centre of mass")?,
+            None => [0.0; 3],
+        };
+        payloads.push(Payload {
+            name,
+            frame,
+            link: Link {
+                mass: positive(&p.mass, "payload mass")?,
+                com,
+                inertia: inertia(&p.inertia, warnings)?,
+            },
+        });
+    }
+    Ok(payloads)
 }
 
 /// The body a `[[frame]]` names, and the placement in it of the URDF link it names (identity
@@ -745,9 +840,12 @@ fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
 
 impl RawPlatform {
     /// The platform, with the source span of each coordinate's name (for errors about them).
-    fn validate(self) -> Result<(Platform, [Range<usize>; 6]), Located> {
+    fn validate(
+        self,
+        warnings: &mut Vec<Located>,
+    ) -> Result<(Platform, [Range<usize>; 6]), Located> {
         let mass = positive(&self.mass, "platform mass")?;
-        let inertia = inertia(&self.inertia)?;
+        let inertia = inertia(&self.inertia, warnings)?;
         let euler_order = euler_order(&self.euler_order)?;
         let (coordinate_names, spans) = match self.coordinates {
             Some(names) => {
@@ -1059,9 +1157,9 @@ impl RawJoint {
             origin: finite_vec(&self.origin, "joint origin")?,
             origin_rotation: rotation(self.origin_rpy.as_ref())?,
             link: Link {
-                mass: positive(&self.link.mass, "link mass")?,
+                mass: non_negative(&self.link.mass, "link mass")?,
                 com: finite_vec(&self.link.com, "link centre of mass")?,
-                inertia: inertia(&self.link.inertia)?,
+                inertia: inertia(&self.link.inertia, warnings)?,
             },
             parent: None,
             drive: Drive::Coordinate,
@@ -1233,19 +1331,21 @@ fn mat3(value: &RawMat3, what: &str) -> Result<Mat3, Located> {
     Ok(std::array::from_fn(|i| std::array::from_fn(|j| rows[i][j])))
 }
 
-fn inertia(value: &RawMat3) -> Result<Mat3, Located> {
+/// An inertia of the model file: finite, symmetric, positive semi-definite. One whose principal
+/// moments break the triangle inequality (a lumped value, such as a published arm's link that
+/// gives only the moment about its axis) is taken with a warning: no rigid body has it, but the
+/// equations are as well defined as with any other.
+fn inertia(value: &RawMat3, warnings: &mut Vec<Located>) -> Result<Mat3, Located> {
     let m = mat3(value, "inertia")?;
-    check_inertia(&m, value.span())?;
-    Ok(m)
-}
-
-/// A physically possible inertia matrix: finite, symmetric, principal moments not negative and
-/// obeying the triangle inequality.
-fn check_inertia(m: &Mat3, span: Range<usize>) -> Result<(), Located> {
-    match inertia_problem(m) {
-        Some(problem) => fail(span, problem.to_string()),
-        None => Ok(()),
+    match inertia_problem(&m) {
+        Some(problem @ InertiaProblem::Triangle(_)) => warnings.push(Located {
+            span: value.span(),
+            message: format!("{problem}; used as given"),
+        }),
+        Some(problem) => return fail(value.span(), problem.to_string()),
+        None => {}
     }
+    Ok(m)
 }
 
 /// What makes a matrix not the inertia of a rigid body.

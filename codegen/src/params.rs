@@ -22,6 +22,9 @@ pub struct Parameter {
 #[derive(Clone, Debug, Default)]
 pub struct Parameters {
     list: Vec<Parameter>,
+    /// Index in `list` by name: a value asked for twice (a frame's position, which a payload
+    /// fixed to the frame uses too) is one field.
+    by_name: std::collections::HashMap<String, usize>,
     bake: bool,
 }
 
@@ -30,6 +33,7 @@ impl Parameters {
     pub fn new(bake: bool) -> Self {
         Self {
             list: Vec::new(),
+            by_name: std::collections::HashMap::new(),
             bake,
         }
     }
@@ -47,7 +51,15 @@ impl Parameters {
         if self.bake {
             return arena.constant(value);
         }
+        if let Some(&index) = self.by_name.get(name) {
+            debug_assert_eq!(
+                self.list[index].value, value,
+                "parameter `{name}` asked for twice"
+            );
+            return arena.symbol(Symbol::Param(index));
+        }
         let index = self.list.len();
+        self.by_name.insert(name.to_string(), index);
         self.list.push(Parameter {
             name: name.to_string(),
             value,

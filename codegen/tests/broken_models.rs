@@ -53,3 +53,23 @@ fn every_broken_model_gets_its_message() {
     );
     assert!(listed >= 25, "the corpus holds {listed} files");
 }
+
+#[test]
+fn a_lumped_inertia_no_rigid_body_has_is_taken_with_a_warning() {
+    // Published arm data gives some links only the moment about their axis (the PUMA 560's
+    // first link: Izz alone): no rigid body has it, and the equations are no less defined.
+    let text = "name = \"lumped\"\ngravity = [0.0, 0.0, -9.81]\n\n[[arm]]\nname = \"arm\"\nmount = [0.0, 0.0, 0.0]\n\n[[arm.joint]]\nname = \"q\"\nkind = \"revolute\"\naxis = [0.0, 1.0, 0.0]\norigin = [0.0, 0.0, 0.0]\nlink = { mass = 2.0, com = [0.5, 0.0, 0.0], inertia = [[1.0, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]] }\n";
+    let model = codegen::model::parse(text, "lumped.toml").unwrap();
+    assert_eq!(
+        model.warnings,
+        [
+            "lumped.toml:13:55: the principal moments [0.1, 0.1, 1.0] break the triangle inequality (0.1 + 0.1 < 1): no rigid body has this inertia; used as given"
+        ]
+    );
+    // Not positive semi-definite stays an error.
+    let negative = text.replace("[0.0, 0.1, 0.0]", "[0.0, -0.1, 0.0]");
+    let e = codegen::model::parse(&negative, "lumped.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not positive semi-definite"), "{e}");
+}

@@ -6,6 +6,7 @@ The model file is read with tomllib and rebuilt as a Pinocchio kinematic tree:
 - the platform as a chain of prismatic x, y, z joints then revolute joints in the model's Euler
   order, so Pinocchio's q and v are exactly our q and qd (Euler-angle rates);
 - each arm joint with its placement (origin, roll-pitch-yaw) in its parent and its axis.
+A [[payload]] is appended to the joint of the frame it is fixed to, at the frame's placement.
 Rigid-body terms come from Pinocchio (crba, nonLinearEffects, computeGeneralizedGravity); the
 springs and dampers are added from their definitions (paper eqs 15-18) through the Jacobians of
 the corner points.
@@ -123,6 +124,10 @@ def build(spec):
                 mount = pin.SE3(rotation(arm.get("mount_rpy")), np.asarray(arm["mount"], dtype=float))
         placement = mount * pin.SE3(rotation(f.get("rpy")), np.asarray(f.get("position", [0, 0, 0]), dtype=float))
         frames.append(model.addFrame(pin.Frame(f["name"], parent, placement, pin.FrameType.OP_FRAME)))
+    for payload in spec.get("payload", []):
+        frame = model.frames[model.getFrameId(payload["frame"])]
+        body = inertia(payload["mass"], payload.get("com", [0.0, 0.0, 0.0]), payload["inertia"])
+        model.appendBodyToJoint(frame.parentJoint, body, frame.placement)
     coupling.finish(model)
     return model, base, corners, frames, coupling
 
