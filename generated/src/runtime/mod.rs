@@ -9,6 +9,7 @@
 //! Evaluating the dynamics and taking a step allocate nothing: every array has a size known at
 //! compile time.
 
+mod constraint;
 mod equilibrium;
 mod integrate;
 mod linear;
@@ -20,8 +21,12 @@ use core::marker::PhantomData;
 
 use crate::{Dynamics, generalized_forces};
 
+pub use constraint::{
+    Constrained, Constraint, ConstraintError, ConstraintKind, MAX_ROWS, Stabilization,
+    constrained_forward_dynamics, constraint_errors, project,
+};
 pub use equilibrium::{EquilibriumError, static_equilibrium};
-pub use integrate::{Adaptive, Derivative, Integrator, Stepper, rk4_step};
+pub use integrate::{Adaptive, Derivative, Integrator, StepFailure, Stepper, rk4_step};
 pub use linear::solve;
 pub use road::Road;
 pub use trajectory::Trajectory;
@@ -100,6 +105,14 @@ pub enum SimError {
         /// Attempts made.
         attempts: usize,
     },
+    /// The constrained dynamics could not be evaluated.
+    Constraint(ConstraintError),
+}
+
+impl From<ConstraintError> for SimError {
+    fn from(error: ConstraintError) -> Self {
+        SimError::Constraint(error)
+    }
 }
 
 impl From<integrate::StepFailure> for SimError {
@@ -130,6 +143,7 @@ impl fmt::Display for SimError {
                 f,
                 "the integrator made {attempts} step attempts and reached only t = {t} s: stopped (loosen the tolerance or shorten the run)"
             ),
+            SimError::Constraint(error) => write!(f, "constrained dynamics: {error}"),
             SimError::InvalidRun => write!(
                 f,
                 "a run needs a finite duration >= 0 and a finite output interval > 0"

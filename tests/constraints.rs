@@ -1,0 +1,192 @@
+//! The constrained dynamics of the runtime (two hands on one object: a closed kinematic loop)
+//! against Pinocchio's constraintDynamics (tests/reference/make_constraints.py), and the
+//! identities a constraint that does no work must keep: energy conserved, the constraint kept.
+
+use generated::models::two_puma6::{self, CORNERS, DOF, FRAMES, Params, TwoPuma6};
+use generated::runtime::{
+    Constraint, ConstraintKind, Integrator, SimError, Stabilization, State, Stepper,
+    constrained_forward_dynamics, constraint_errors, project,
+};
+use generated::{Dynamics, Kinematics};
+use serde::Deserialize;
+use verification::{array, relative_deviation, root};
+
+#[derive(Deserialize)]
+struct Golden {
+    reference: String,
+    frames: Vec<String>,
+    states: Vec<GoldenState>,
+}
+
+#[derive(Deserialize)]
+struct GoldenState {
+    kind: String,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    road: Vec<f64>,
+    road_rate: Vec<f64>,
+    tau: Vec<f64>,
+    qdd: Vec<f64>,
+    generalized: Vec<f64>,
+}
+
+/// The constraint between the two tools as they are placed at `q`.
+fn as_placed(kind: ConstraintKind, p: &Params, q: &[f64; DOF]) -> Constraint {
+    let (mut position, mut rotation) = ([[0.0; 3]; FRAMES], [[[0.0; 3]; 3]; FRAMES]);
+    TwoPuma6::frame_poses(p, q, &mut position, &mut rotation);
+    match kind {
+        ConstraintKind::Weld => Constraint::weld_as_placed(0, 1, &position, &rotation),
+        ConstraintKind::Point => Constraint::point_as_placed(0, 1, &position, &rotation),
+    }
+}
+
+#[test]
+fn constrained_accelerations_and_forces_match_pinocchio() {
+    let text = std::fs::read_to_string(root().join("tests/golden/two_puma6_constraints.json"))
+        .expect("run tests/reference/make_constraints.py");
+    let golden: Golden = serde_json::from_str(&text).unwrap();
+    assert_eq!(golden.frames, two_puma6::FRAME_NAMES);
+    let p = Params::default();
+    let (mut worst_qdd, mut worst_force, mut worst_velocity) = (0.0f64, 0.0f64, 0.0f64);
+    let mut kinds = [0; 2];
+    for s in &golden.states {
+        let kind = match s.kind.as_str() {
+            "weld" => ConstraintKind::Weld,
+            _ => ConstraintKind::Point,
+        };
+        kinds[usize::from(kind == ConstraintKind::Point)] += 1;
+        let q: [f64; DOF] = array(&s.q, "q");
+        let qd: [f64; DOF] = array(&s.qd, "qd");
+        let tau: [f64; DOF] = array(&s.tau, "tau");
+        let road: [f64; CORNERS] = array(&s.road, "road");
+        let road_rate: [f64; CORNERS] = array(&s.road_rate, "road_rate");
+        let constraint = as_placed(kind, &p, &q);
+        // Pinocchio's projection of qd and our constraint rows agree on what keeps the tools
+        // together.
+        let (translation, rotation, velocity) =
+            constraint_errors::<TwoPuma6, DOF, CORNERS, FRAMES>(&p, &q, &qd, &[constraint])
+                .unwrap();
+        assert!(
+            translation < 1e-15 && rotation < 1e-15,
+            "{translation} {rotation}"
+        );
+        worst_velocity = worst_velocity.max(velocity);
+        let out = constrained_forward_dynamics::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            &p,
+            &q,
+            &qd,
+            &tau,
+            &road,
+            &road_rate,
+            &[constraint],
+            Stabilization::NONE,
+        )
+        .unwrap();
+        worst_qdd = worst_qdd.max(relative_deviation(&out.qdd, &s.qdd));
+        worst_force = worst_force.max(relative_deviation(&out.generalized, &s.generalized));
+    }
+    println!(
+        "constrained dynamics vs {} ({} weld, {} point states): qdd {worst_qdd:.1e}, Jcᵀλ {worst_force:.1e}, velocity error of the projected qd {worst_velocity:.1e}",
+        golden.reference, kinds[0], kinds[1]
+    );
+    assert!(kinds[0] >= 10 && kinds[1] >= 10);
+    assert!(worst_velocity < 1e-12);
+    assert!(worst_qdd < 1e-9 && worst_force < 1e-9);
+}
+
+/// Arms and platform free, no control, the dampers off: with the two tools welded the
+/// constraint force does no work, so `T + U` stays as it was, and the projection after each
+/// step keeps the tools together to 1e-9.
+#[test]
+fn a_welded_loop_conserves_energy_and_keeps_the_constraint() {
+    let p = Params {
+        front_left_damping: 0.0,
+        front_right_damping: 0.0,
+        rear_left_damping: 0.0,
+        rear_right_damping: 0.0,
+        ..Params::default()
+    };
+    let mut q = [0.0; DOF];
+    // Arms reaching forward and towards each other, the platform a little off its rest.
+    q[2] = 0.35;
+    q[4] = 0.02;
+    let arm = [0.6, 0.3, -0.4, 0.2, 0.5, 0.1];
+    for i in 0..6 {
+        q[6 + i] = arm[i];
+        q[12 + i] = if i == 0 { -arm[i] } else { arm[i] };
+    }
+    let mut qd = [0.0; DOF];
+    qd[2] = 0.1;
+    qd[6] = 0.4;
+    qd[13] = -0.3;
+    let constraints = [as_placed(ConstraintKind::Weld, &p, &q)];
+    let left =
+        project::<TwoPuma6, DOF, CORNERS, FRAMES>(&p, &mut q, &mut qd, &constraints, 1e-12, 5)
+            .unwrap();
+    assert!(left < 1e-12);
+    let road = [0.0; CORNERS];
+    let energy = |q: &[f64; DOF], qd: &[f64; DOF]| {
+        TwoPuma6::kinetic_energy(&p, q, qd) + TwoPuma6::potential_energy(&p, q, &road)
+    };
+    let start = energy(&q, &qd);
+    let stabilization = Stabilization {
+        frequency: 20.0,
+        damping_ratio: 1.0,
+    };
+    let mut derivative = |_t: f64, y: &State<DOF>| {
+        constrained_forward_dynamics::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            &p,
+            &y.q,
+            &y.qd,
+            &[0.0; DOF],
+            &road,
+            &road,
+            &constraints,
+            stabilization,
+        )
+        .map(|c| State { q: y.qd, qd: c.qdd })
+        .map_err(SimError::from)
+    };
+    let mut stepper = Stepper::new(Integrator::Adaptive {
+        tolerance: 1e-11,
+        max_step: 0.002,
+    });
+    let (mut t, mut state) = (0.0, State { q, qd });
+    let (mut worst_energy, mut worst_drift, mut worst_before) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 1..=300 {
+        stepper
+            .advance(&mut derivative, &mut t, &mut state, 0.002 * k as f64)
+            .unwrap();
+        let before = constraint_errors::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            &p,
+            &state.q,
+            &state.qd,
+            &constraints,
+        )
+        .unwrap();
+        worst_before = worst_before.max(before.0).max(before.1);
+        project::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            &p,
+            &mut state.q,
+            &mut state.qd,
+            &constraints,
+            1e-12,
+            5,
+        )
+        .unwrap();
+        let after = constraint_errors::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            &p,
+            &state.q,
+            &state.qd,
+            &constraints,
+        )
+        .unwrap();
+        worst_drift = worst_drift.max(after.0).max(after.1);
+        worst_energy = worst_energy.max((energy(&state.q, &state.qd) - start).abs() / start.abs());
+    }
+    println!(
+        "welded loop, 0.6 s: energy {worst_energy:.1e} relative, constraint error {worst_before:.1e} before projection and {worst_drift:.1e} after"
+    );
+    assert!(worst_drift < 1e-9, "{worst_drift}");
+    assert!(worst_energy < 1e-7, "{worst_energy}");
+}
