@@ -1488,7 +1488,7 @@ link = { mass = 2.0, com = [0.5, 0.0, 0.0], inertia = [[0.0, 0.0, 0.0], [0.0, 0.
         let text = PENDULUM.replace("mass = 2.0", "mass = -2.0");
         let e = error_of(&text);
         assert!(e.starts_with("m.toml:14:17:"), "{e}");
-        assert!(e.contains("link mass must be positive"), "{e}");
+        assert!(e.contains("link mass must not be negative"), "{e}");
     }
 
     #[test]
