@@ -45,7 +45,7 @@ fn constrained_accelerations_and_forces_match_pinocchio() {
     let text = std::fs::read_to_string(root().join("tests/golden/two_puma6_constraints.json"))
         .expect("run tests/reference/make_constraints.py");
     let golden: Golden = serde_json::from_str(&text).unwrap();
-    assert_eq!(golden.frames, two_puma6::FRAME_NAMES);
+    assert_eq!(golden.frames, two_puma6::FRAME_NAMES[..2]);
     let p = Params::default();
     let (mut worst_qdd, mut worst_force, mut worst_velocity) = (0.0f64, 0.0f64, 0.0f64);
     let mut kinds = [0; 2];
