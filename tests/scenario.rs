@@ -513,3 +513,73 @@ fn on_flat_ground_the_wheels_carry_the_weight_at_the_start_and_stay_down() {
     );
     assert!(report.warnings.is_empty(), "{:?}", report.warnings);
 }
+
+/// The paper's application, shortened: two PUMA 560 arms welded through the object while the
+/// platform drives over the road. The constraint is kept to 1e-9 (m and rad) at every sample,
+/// the squeeze settles at its command, the object stays near its target and the platform on its
+/// path. The full run is `cargo xtask sim models/two_puma6.toml models/two_puma6.carry.toml`.
+#[test]
+fn the_carry_scenario_keeps_the_loop_closed_and_the_object_held() {
+    let root = verification::root();
+    let text = std::fs::read_to_string(root.join("models/two_puma6.carry.toml")).unwrap();
+    let text = text.replace("duration = 12.5", "duration = 0.5");
+    let scenario = Scenario::parse(text, "two_puma6.carry.toml (shortened)").unwrap();
+    let report = simulation::run(&scenario, &root.join("models"), false).unwrap();
+    let column = |name: &str| report.column(name).unwrap();
+    let worst = |name: &str| column(name).iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(worst("constraint_error_position") < 1e-9);
+    assert!(worst("constraint_error_rotation") < 1e-9);
+    let squeeze = column("grip_squeeze");
+    let settled = &squeeze[squeeze.len() / 2..];
+    assert!(
+        settled.iter().all(|s| (s - 50.0).abs() < 10.0),
+        "{settled:?}"
+    );
+    for axis in ["x", "y", "z"] {
+        assert!(worst(&format!("object_error_{axis}")) < 0.03);
+    }
+    assert!(worst("path_error") < 0.01);
+    // The wrench of the weld is in the CSV, and the platform drove.
+    assert!(report.columns.iter().any(|c| c == "grip_tz"));
+    assert!(column("x").last().unwrap() > &0.7);
+}
+
+#[test]
+fn constraint_mistakes_are_located() {
+    let root = verification::root();
+    let text = std::fs::read_to_string(root.join("models/two_puma6.carry.toml")).unwrap();
+    let cases = [
+        (
+            text.replace("b = \"a2_tool\"", "b = \"a2_tol\""),
+            "the model has no frame `a2_tol`; it has a1_tool, a2_tool, deck",
+        ),
+        (
+            text.replace("kind = \"weld\"", "kind = \"hinge\""),
+            "unknown constraint kind `hinge`, expected `weld` or `point`",
+        ),
+        (
+            text.replace("b = \"a2_tool\"", "b = \"a1_tool\""),
+            "a constraint joins two different frames",
+        ),
+        (
+            {
+                let start = text.find("[[constraint]]").unwrap();
+                let end = text.find("[controller]").unwrap();
+                format!("{}{}", &text[..start], &text[end..])
+            },
+            "the `carry` controller needs the [[constraint]]",
+        ),
+    ];
+    for (broken, message) in cases {
+        let scenario = Scenario::parse(broken, "carry.toml").unwrap();
+        let err = simulation::run(&scenario, &root.join("models"), false)
+            .expect_err(message)
+            .downcast::<lab::scenario::ScenarioError>()
+            .expect("a scenario error");
+        let text = err.to_string();
+        assert!(
+            text.starts_with("carry.toml:") && text.contains(message),
+            "{text}"
+        );
+    }
+}

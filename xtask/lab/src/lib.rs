@@ -5,6 +5,8 @@
 #![warn(missing_docs)]
 
 pub mod bench;
+pub mod carry;
+pub mod constrained;
 pub mod family;
 pub mod foreign;
 pub mod plot;

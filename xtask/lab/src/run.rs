@@ -62,7 +62,7 @@ impl Report {
 pub const KEPT_ROWS: usize = 100_000;
 
 /// One CSV line of a row, at full precision.
-fn csv_line(row: &[f64]) -> String {
+pub(crate) fn csv_line(row: &[f64]) -> String {
     let fields: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
     fields.join(",") + "\n"
 }
@@ -112,14 +112,18 @@ impl ModelVisitor for Run<'_, '_> {
             &M::COORDINATES,
             &M::CORNER_NAMES,
             M::Params::NAMES,
+            &M::FRAME_NAMES,
             &self.base,
         )?;
+        if !resolved.constraints.is_empty() {
+            return crate::constrained::simulate::<M, N, R, F>(&resolved, self.csv);
+        }
         simulate::<M, N, R, F>(&resolved, self.progress, self.csv)
     }
 }
 
 /// The applied forces of the scenario at time `t`.
-fn applied<const N: usize>(forces: &[crate::scenario::Force], t: f64) -> Applied<N> {
+pub(crate) fn applied<const N: usize>(forces: &[crate::scenario::Force], t: f64) -> Applied<N> {
     let mut out = Applied::NONE;
     for f in forces.iter().filter(|f| f.start <= t && t < f.end) {
         match f.load {
@@ -429,6 +433,105 @@ pub fn plot_report(report: &Report, model: &codegen::Model, out: &Path) -> Resul
             "x (m)",
             "z (m)",
             &series,
+        )?;
+        written.push(path);
+    }
+    if report.columns.iter().any(|c| c == "path_x") {
+        written.extend(plot_carry(report, model, &t, out)?);
+    }
+    Ok(written)
+}
+
+/// The figures of a carry run (crate::carry): the platform's path in the plane against the
+/// reference, the object's position and orientation errors, and each constraint's squeeze
+/// against its command.
+fn plot_carry(
+    report: &Report,
+    model: &codegen::Model,
+    t: &[f64],
+    out: &Path,
+) -> Result<Vec<PathBuf>> {
+    use crate::plot::{Series, line_plot};
+    let mut written = Vec::new();
+    let names = match &model.platform {
+        Some(p) => [p.coordinate_names[0].clone(), p.coordinate_names[1].clone()],
+        None => ["x".to_string(), "y".to_string()],
+    };
+    let plane = |x: &str, y: &str| -> Result<Vec<(f64, f64)>> {
+        Ok(report
+            .column(x)?
+            .into_iter()
+            .zip(report.column(y)?)
+            .collect())
+    };
+    let path = out.join("platform_path.png");
+    line_plot(
+        &path,
+        "Platform path in the plane",
+        "x (m)",
+        "y (m)",
+        &[
+            Series {
+                label: "reference",
+                points: plane("path_x", "path_y")?,
+            },
+            Series {
+                label: "platform",
+                points: plane(&names[0], &names[1])?,
+            },
+        ],
+    )?;
+    written.push(path);
+    let millimetres = |name: &str| -> Result<Vec<(f64, f64)>> {
+        Ok(t.iter()
+            .copied()
+            .zip(report.column(name)?.into_iter().map(|x| 1e3 * x))
+            .collect())
+    };
+    let path = out.join("object_error.png");
+    line_plot(
+        &path,
+        "Object position error (target minus actual) and orientation error",
+        "time (s)",
+        "error (mm, mrad)",
+        &[
+            Series {
+                label: "x (mm)",
+                points: millimetres("object_error_x")?,
+            },
+            Series {
+                label: "y (mm)",
+                points: millimetres("object_error_y")?,
+            },
+            Series {
+                label: "z (mm)",
+                points: millimetres("object_error_z")?,
+            },
+            Series {
+                label: "angle (mrad)",
+                points: millimetres("object_error_angle")?,
+            },
+        ],
+    )?;
+    written.push(path);
+    let command = report.column("squeeze_command")?;
+    for squeeze in report.columns.iter().filter(|c| c.ends_with("_squeeze")) {
+        let path = out.join(format!("{squeeze}.png"));
+        line_plot(
+            &path,
+            "Squeeze (internal force between the hands) and its command",
+            "time (s)",
+            "force (N)",
+            &[
+                Series {
+                    label: "command",
+                    points: t.iter().copied().zip(command.iter().copied()).collect(),
+                },
+                Series {
+                    label: squeeze,
+                    points: t.iter().copied().zip(report.column(squeeze)?).collect(),
+                },
+            ],
         )?;
         written.push(path);
     }

@@ -9,7 +9,7 @@ use std::ops::Range;
 use std::path::Path;
 
 use codegen::diagnostic::SourceError;
-use generated::runtime::{Integrator, Road, Trajectory};
+use generated::runtime::{ConstraintKind, Integrator, Road, Stabilization, Trajectory};
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -100,6 +100,25 @@ pub struct Resolved<const N: usize, const R: usize> {
     pub prescribed: [Option<Trajectory>; N],
     /// Applied forces.
     pub forces: Vec<Force>,
+    /// Constraints between named frames, kept from the initial state on.
+    pub constraints: Vec<ConstraintSpec>,
+    /// The controller that closes the loop, if any.
+    pub controller: Option<crate::carry::CarrySpec>,
+}
+
+/// A `[[constraint]]` of a scenario, its frames resolved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConstraintSpec {
+    /// Name, for the CSV columns `<name>_fx` ... `<name>_tz` and `<name>_squeeze`.
+    pub name: String,
+    /// Weld or point.
+    pub kind: ConstraintKind,
+    /// Index of frame `a` in the model's frames.
+    pub a: usize,
+    /// Index of frame `b`.
+    pub b: usize,
+    /// Baumgarte stabilization.
+    pub stabilization: Stabilization,
 }
 
 #[derive(Debug, Deserialize)]
@@ -121,6 +140,29 @@ struct RawScenario {
     prescribed: BTreeMap<Spanned<String>, Spanned<RawTrajectory>>,
     #[serde(default, rename = "force")]
     forces: Vec<Spanned<RawForce>>,
+    #[serde(default, rename = "constraint")]
+    constraints: Vec<RawConstraint>,
+    #[serde(default)]
+    controller: Option<Spanned<crate::carry::CarrySpec>>,
+}
+
+/// A `[[constraint]]` table: frames `a` and `b` held together from the initial state on.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawConstraint {
+    name: Spanned<String>,
+    kind: Spanned<String>,
+    a: Spanned<String>,
+    b: Spanned<String>,
+    #[serde(default)]
+    stabilization: Option<Spanned<RawStabilization>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawStabilization {
+    frequency: f64,
+    damping_ratio: f64,
 }
 
 #[derive(Debug, Deserialize)]
@@ -283,6 +325,7 @@ impl Scenario {
         coordinates: &[&str; N],
         corners: &[&str; R],
         parameters: &[&str],
+        frames: &[&str],
         base: &Path,
     ) -> Result<Resolved<N, R>, ScenarioError> {
         let raw = &self.raw;
@@ -393,6 +436,22 @@ impl Scenario {
         for force in &raw.forces {
             forces.push(self.force(force, &coordinate, duration)?);
         }
+        let constraints = self.constraints(frames)?;
+        let controller = match &raw.controller {
+            Some(c) => {
+                c.get_ref()
+                    .check()
+                    .map_err(|message| self.error(c.span(), message))?;
+                if constraints.is_empty() {
+                    return Err(self.error(
+                        c.span(),
+                        "the `carry` controller needs the [[constraint]] that closes the loop between the two hands",
+                    ));
+                }
+                Some(c.get_ref().clone())
+            }
+            None => None,
+        };
         Ok(Resolved {
             duration,
             interval,
@@ -404,7 +463,99 @@ impl Scenario {
             road,
             prescribed,
             forces,
+            constraints,
+            controller,
         })
+    }
+
+    /// The `[[constraint]]` tables, their frames checked against the model's.
+    fn constraints(&self, frames: &[&str]) -> Result<Vec<ConstraintSpec>, ScenarioError> {
+        let mut out: Vec<ConstraintSpec> = Vec::new();
+        let mut rows = 0;
+        for c in &self.raw.constraints {
+            let name = c.name.get_ref().clone();
+            if !codegen::model::is_snake_case(&name) {
+                return Err(self.error(
+                    c.name.span(),
+                    format!("constraint name `{name}` must be snake_case"),
+                ));
+            }
+            if out.iter().any(|o| o.name == name) {
+                return Err(self.error(
+                    c.name.span(),
+                    format!("constraint name `{name}` is used twice"),
+                ));
+            }
+            let kind = match c.kind.get_ref().as_str() {
+                "weld" => ConstraintKind::Weld,
+                "point" => ConstraintKind::Point,
+                other => {
+                    return Err(self.error(
+                        c.kind.span(),
+                        format!("unknown constraint kind `{other}`, expected `weld` or `point`"),
+                    ));
+                }
+            };
+            let frame = |f: &Spanned<String>| {
+                frames.iter().position(|n| n == f.get_ref()).ok_or_else(|| {
+                    self.unknown(
+                        f.span(),
+                        format!(
+                            "the model has no frame `{}`; it has {}",
+                            f.get_ref(),
+                            if frames.is_empty() {
+                                "none".to_string()
+                            } else {
+                                frames.join(", ")
+                            }
+                        ),
+                        f.get_ref(),
+                        frames,
+                    )
+                })
+            };
+            let (a, b) = (frame(&c.a)?, frame(&c.b)?);
+            if a == b {
+                return Err(self.error(c.b.span(), "a constraint joins two different frames"));
+            }
+            let stabilization = match &c.stabilization {
+                None => Stabilization {
+                    frequency: 20.0,
+                    damping_ratio: 1.0,
+                },
+                Some(s) => {
+                    let v = s.get_ref();
+                    if !(v.frequency >= 0.0 && v.damping_ratio >= 0.0) {
+                        return Err(self.error(
+                            s.span(),
+                            "the stabilization's frequency and damping ratio must not be negative",
+                        ));
+                    }
+                    Stabilization {
+                        frequency: v.frequency,
+                        damping_ratio: v.damping_ratio,
+                    }
+                }
+            };
+            rows += kind.rows();
+            if rows > generated::runtime::MAX_ROWS {
+                return Err(self.error(
+                    c.name.span(),
+                    format!(
+                        "the constraints have more than {} rows in all (two welds)",
+                        generated::runtime::MAX_ROWS
+                    ),
+                ));
+            }
+            out.push(ConstraintSpec {
+                name,
+                kind,
+                a,
+                b,
+                stabilization,
+            });
+        }
+        Ok(out)
     }
 
     /// Rejects a run whose integrator cannot meet what it is asked or whose work is unbounded

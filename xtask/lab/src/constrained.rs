@@ -1,0 +1,285 @@
+//! Running a scenario whose `[[constraint]]` tables close kinematic loops (two hands on one
+//! object): the runtime's constrained forward dynamics, integrated with the scenario's
+//! integrator, `q` and `qd` projected back onto the constraints after every output interval, and
+//! the loop closed by the scenario's controller (`[controller] kind = "carry"`, see
+//! [`crate::carry`]) or its applied forces.
+
+use std::io::Write as _;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use generated::runtime::{
+    Applied, Constraint, ConstraintKind, SimError, State, Stepper, constrained_forward_dynamics,
+    constraint_errors, project, static_equilibrium,
+};
+use generated::{Dynamics, Kinematics, Parameters, generalized_forces};
+
+use crate::carry::{Carry, CarryReport};
+use crate::run::{KEPT_ROWS, Report, applied, csv_line};
+use crate::scenario::{Resolved, Start};
+
+/// Position errors below this are left to the Baumgarte terms; above, [`project`] corrects.
+const PROJECTION_TOLERANCE: f64 = 1e-12;
+
+/// Runs a resolved scenario with constraints on `M`.
+pub fn simulate<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
+    scenario: &Resolved<N, R>,
+    mut csv: Option<&mut dyn std::io::Write>,
+) -> Result<Report> {
+    if scenario.prescribed.iter().any(Option::is_some) {
+        bail!(
+            "a scenario with [[constraint]] tables has no [prescribed] coordinates yet: let a controller drive them"
+        );
+    }
+    let mut params = M::Params::default();
+    for (name, value) in &scenario.parameters {
+        params.set(name, *value);
+    }
+    let road_at = |t: f64| {
+        let at = scenario.road.clone().map(|r| r.height_and_rate(t));
+        (at.map(|h| h.0), at.map(|h| h.1))
+    };
+    let mut state = initial_state::<M, N, R>(&params, scenario)?;
+    let initial = state.q.to_vec();
+    let constraints = placed::<M, N, R, F>(&params, &state.q, scenario);
+    project::<M, N, R, F>(
+        &params,
+        &mut state.q,
+        &mut state.qd,
+        &constraints,
+        PROJECTION_TOLERANCE,
+        10,
+    )
+    .context("putting the initial state on the constraints")?;
+    let mut controller = match &scenario.controller {
+        Some(spec) => {
+            Some(Carry::<N>::new::<M, R, F>(spec, &params, &state.q).map_err(anyhow::Error::msg)?)
+        }
+        None => None,
+    };
+    let forces = scenario.forces.clone();
+    let control =
+        |controller: &Option<Carry<N>>, t: f64, y: &State<N>| -> (Applied<N>, CarryReport) {
+            let mut out = applied::<N>(&forces, t);
+            let mut report = CarryReport::default();
+            if let Some(c) = controller {
+                let (road, road_rate) = road_at(t);
+                let (by_controller, r) =
+                    c.control::<M, R, F>(&params, t, &y.q, &y.qd, &road, &road_rate);
+                for i in 0..N {
+                    out.joint[i] += by_controller.joint[i];
+                }
+                for i in 0..6 {
+                    out.wrench[i] += by_controller.wrench[i];
+                }
+                report = r;
+            }
+            (out, report)
+        };
+    let stabilization = scenario
+        .constraints
+        .first()
+        .map(|c| c.stabilization)
+        .unwrap_or(generated::runtime::Stabilization::NONE);
+    let evaluate = |controller: &Option<Carry<N>>, t: f64, y: &State<N>| {
+        let (forces, report) = control(controller, t, y);
+        let mut jb = [[0.0; N]; 6];
+        M::platform_jacobian(&params, &y.q, &mut jb);
+        let tau = generalized_forces(&jb, &forces.joint, &forces.wrench);
+        let (road, road_rate) = road_at(t);
+        constrained_forward_dynamics::<M, N, R, F>(
+            &params,
+            &y.q,
+            &y.qd,
+            &tau,
+            &road,
+            &road_rate,
+            &constraints,
+            stabilization,
+        )
+        .map(|c| (c, report))
+        .map_err(SimError::from)
+    };
+
+    let columns = columns::<M, N, R, F>(scenario, controller.is_some());
+    if let Some(out) = csv.as_mut() {
+        writeln!(out, "{}", columns.join(","))?;
+    }
+    let samples = (scenario.duration / scenario.interval).round() as usize;
+    let stride = (samples + 1).div_ceil(KEPT_ROWS).max(1);
+    let mut rows = Vec::with_capacity((samples + 1).min(KEPT_ROWS));
+    let mut stepper = Stepper::new(scenario.integrator);
+    let mut t = 0.0;
+    let (mut worst_before, mut worst_after) = (0.0f64, 0.0f64);
+    let start = Instant::now();
+    for k in 0..=samples {
+        let target = (k as f64 * scenario.interval).min(scenario.duration);
+        if k > 0 {
+            let mut derivative = |t: f64, y: &State<N>| {
+                evaluate(&controller, t, y).map(|(c, _)| State { q: y.qd, qd: c.qdd })
+            };
+            stepper
+                .advance(&mut derivative, &mut t, &mut state, target)
+                .map_err(|e: SimError| anyhow::anyhow!("the simulation stopped: {e}"))?;
+            let (translation, rotation, _) =
+                constraint_errors::<M, N, R, F>(&params, &state.q, &state.qd, &constraints)?;
+            worst_before = worst_before.max(translation).max(rotation);
+            project::<M, N, R, F>(
+                &params,
+                &mut state.q,
+                &mut state.qd,
+                &constraints,
+                PROJECTION_TOLERANCE,
+                5,
+            )?;
+        }
+        let (constrained, report) = evaluate(&controller, t, &state)
+            .map_err(|e| anyhow::anyhow!("the simulation stopped: {e}"))?;
+        let (translation, rotation, _) =
+            constraint_errors::<M, N, R, F>(&params, &state.q, &state.qd, &constraints)?;
+        worst_after = worst_after.max(translation).max(rotation);
+        let mut row = vec![t];
+        row.extend_from_slice(&state.q);
+        row.extend_from_slice(&state.qd);
+        let (mut position, mut frame_rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
+        M::frame_poses(&params, &state.q, &mut position, &mut frame_rotation);
+        row.extend(position.iter().flatten());
+        let (road, road_rate) = road_at(t);
+        let mut loads = [0.0; R];
+        M::wheel_loads(&params, &state.q, &state.qd, &road, &road_rate, &mut loads);
+        row.extend(loads);
+        let mut first_row = 0;
+        let mut squeeze = 0.0;
+        for (spec, c) in scenario.constraints.iter().zip(&constraints) {
+            let lambda = &constrained.lambda[first_row..first_row + c.kind.rows()];
+            let mut wrench = [0.0; 6];
+            wrench[..lambda.len()].copy_from_slice(lambda);
+            let between: [f64; 3] =
+                std::array::from_fn(|i| position[spec.b][i] - position[spec.a][i]);
+            let length = (between.iter().map(|x| x * x).sum::<f64>())
+                .sqrt()
+                .max(1e-12);
+            squeeze = (0..3).map(|i| wrench[i] * between[i] / length).sum();
+            row.extend(wrench);
+            row.push(squeeze);
+            first_row += c.kind.rows();
+        }
+        row.extend([translation, rotation]);
+        if controller.is_some() {
+            let e = &report.object_error;
+            let r = &report.object_rotation_error;
+            row.extend(e);
+            row.push((r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt());
+            row.push((report.path_error[0].powi(2) + report.path_error[1].powi(2)).sqrt());
+            row.push(report.squeeze_command);
+            row.extend(report.reference);
+        }
+        if let Some(c) = controller.as_mut()
+            && k > 0
+        {
+            c.measure(squeeze, scenario.interval);
+        }
+        if let Some(out) = csv.as_mut() {
+            out.write_all(csv_line(&row).as_bytes())
+                .context("writing the CSV")?;
+        }
+        if k.is_multiple_of(stride) {
+            rows.push(row);
+        }
+    }
+    if let Some(out) = csv.as_mut() {
+        out.flush().context("writing the CSV")?;
+    }
+    let warnings = vec![format!(
+        "constraint error: at most {worst_before:.1e} (m or rad) after each output interval before the projection, {worst_after:.1e} after it"
+    )];
+    Ok(Report {
+        columns,
+        rows,
+        stride,
+        warnings,
+        initial,
+        steps: stepper.steps(),
+        wall: start.elapsed(),
+    })
+}
+
+/// The initial state: `q` and the rates as the scenario gives them; for a static equilibrium,
+/// the platform's six coordinates balanced with the arms held where `q` puts them.
+fn initial_state<M: Dynamics<N, R>, const N: usize, const R: usize>(
+    params: &M::Params,
+    scenario: &Resolved<N, R>,
+) -> Result<State<N>> {
+    let mut state = State {
+        q: scenario.q,
+        qd: [0.0; N],
+    };
+    if let Start::StaticEquilibrium { on_road } = scenario.start {
+        let road = if on_road {
+            scenario.road.clone().map(|r| r.height_and_rate(0.0).0)
+        } else {
+            [0.0; R]
+        };
+        let free: [bool; N] = std::array::from_fn(|i| i < 6.min(N));
+        state = static_equilibrium::<M, N, R>(params, &state, &free, &road, &Applied::NONE)
+            .context("the initial static equilibrium of the platform")?;
+    }
+    state.qd = scenario.qd;
+    Ok(state)
+}
+
+/// The scenario's constraints, placed as the frames are at `q`.
+fn placed<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
+    params: &M::Params,
+    q: &[f64; N],
+    scenario: &Resolved<N, R>,
+) -> Vec<Constraint> {
+    let (mut position, mut rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
+    M::frame_poses(params, q, &mut position, &mut rotation);
+    scenario
+        .constraints
+        .iter()
+        .map(|c| match c.kind {
+            ConstraintKind::Weld => Constraint::weld_as_placed(c.a, c.b, &position, &rotation),
+            ConstraintKind::Point => Constraint::point_as_placed(c.a, c.b, &position, &rotation),
+        })
+        .collect()
+}
+
+/// The CSV columns of a constrained run: those of an unconstrained one (without prescribed
+/// forces), then per constraint its wrench on frame `b` and the squeeze, the constraint errors,
+/// and the controller's errors and commands.
+fn columns<M: Kinematics<N, R, F>, const N: usize, const R: usize, const F: usize>(
+    scenario: &Resolved<N, R>,
+    controller: bool,
+) -> Vec<String> {
+    let mut columns = vec!["t".to_string()];
+    columns.extend(M::COORDINATES.iter().map(|c| c.to_string()));
+    columns.extend(M::COORDINATES.iter().map(|c| format!("{c}_rate")));
+    for frame in M::FRAME_NAMES {
+        columns.extend(["x", "y", "z"].map(|axis| format!("{frame}_{axis}")));
+    }
+    columns.extend(M::CORNER_NAMES.iter().map(|c| format!("load_{c}")));
+    for c in &scenario.constraints {
+        columns.extend(
+            ["fx", "fy", "fz", "tx", "ty", "tz", "squeeze"].map(|x| format!("{}_{x}", c.name)),
+        );
+    }
+    columns.extend(["constraint_error_position", "constraint_error_rotation"].map(String::from));
+    if controller {
+        columns.extend(
+            [
+                "object_error_x",
+                "object_error_y",
+                "object_error_z",
+                "object_error_angle",
+                "path_error",
+                "squeeze_command",
+                "path_x",
+                "path_y",
+            ]
+            .map(String::from),
+        );
+    }
+    columns
+}
