@@ -5,7 +5,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use generated::models::{two_puma, two_puma_baked};
+use generated::models::{two_puma, two_puma_baked, two_puma6};
 use generated::{Kinematics, Linearization};
 
 const STATES: usize = 16;
@@ -306,8 +306,61 @@ fn time_model<M: Linearization<12, 4> + Kinematics<12, 4, 2>>(label: &str) {
     );
 }
 
+/// The constrained forward dynamics of two_puma6 with a weld between its two tools, on states
+/// made like the C++ side's (q_i = 0.3 sin(k + i), +0.55 on z; qd_i = cos(0.7 k + i); tau = 10).
+fn time_constrained() {
+    use generated::Dynamics;
+    use generated::runtime::{Constraint, Stabilization, constrained_forward_dynamics};
+    use two_puma6::{CORNERS, DOF, FRAMES, Params, TwoPuma6};
+    let p = Params::default();
+    let s: Vec<([f64; DOF], [f64; DOF])> = (0..STATES)
+        .map(|k| {
+            let x = k as f64;
+            let q = std::array::from_fn(|i| {
+                0.3 * (x + i as f64).sin() + if i == 2 { 0.55 } else { 0.0 }
+            });
+            (q, std::array::from_fn(|i| (0.7 * x + i as f64).cos()))
+        })
+        .collect();
+    let (mut position, mut rotation) = ([[0.0; 3]; FRAMES], [[[0.0; 3]; 3]; FRAMES]);
+    TwoPuma6::frame_poses(&p, &s[0].0, &mut position, &mut rotation);
+    let weld = [Constraint::weld_as_placed(0, 1, &position, &rotation)];
+    let (tau, road) = ([10.0; DOF], [0.0; CORNERS]);
+    let constrained = median_ns(|i| {
+        let (q, qd) = &s[i % STATES];
+        let out = constrained_forward_dynamics::<TwoPuma6, DOF, CORNERS, FRAMES>(
+            black_box(&p),
+            black_box(q),
+            black_box(qd),
+            black_box(&tau),
+            &road,
+            &road,
+            black_box(&weld),
+            Stabilization::NONE,
+        );
+        black_box(&out);
+    });
+    println!("two_puma6/constrained_dynamics {constrained:.1}");
+    let mut qdd = [0.0; DOF];
+    let free = median_ns(|i| {
+        let (q, qd) = &s[i % STATES];
+        TwoPuma6::forward_dynamics(
+            black_box(&p),
+            black_box(q),
+            black_box(qd),
+            black_box(&tau),
+            &road,
+            &road,
+            &mut qdd,
+        );
+        black_box(&qdd);
+    });
+    println!("two_puma6/forward_dynamics {free:.1}");
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; nothing else is accepted.
     time_model::<two_puma::TwoPuma>("runtime");
     time_model::<two_puma_baked::TwoPumaBaked>("baked");
+    time_constrained();
 }

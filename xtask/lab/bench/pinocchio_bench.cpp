@@ -16,6 +16,7 @@
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/aba-derivatives.hpp>
 #include <pinocchio/algorithm/center-of-mass.hpp>
+#include <pinocchio/algorithm/constrained-dynamics.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/crba.hpp>
@@ -122,6 +123,14 @@ static Model build(const std::string& path, bool freeflyer, std::vector<FrameInd
       Eigen::Matrix3d rotation = read_matrix(in);
       JointIndex on = k < 0 ? base : joints.at(k);
       frames.push_back(model.addFrame(Frame("f" + std::to_string(frames.size()), on, SE3(rotation, position), OP_FRAME)));
+    } else if (record == "payload") {
+      int k;
+      double mass;
+      in >> k >> mass;
+      Eigen::Vector3d com = read_vector(in);
+      Eigen::Matrix3d inertia = read_matrix(in);
+      const Frame& frame = model.frames[frames.at(k)];
+      model.appendBodyToJoint(frame.parentJoint, Inertia(mass, com, inertia), frame.placement);
     }
   }
   return model;
@@ -212,6 +221,20 @@ int main(int argc, char** argv) {
     jacobianCenterOfMass(model, data, q[i % states]);
     sink += data.Jcom(0, 0) + data.com[0][0];
   }));
+  if (frames.size() >= 2) {
+    // A weld between the first two frames: a loop-closure 6-D constraint, as the runtime's.
+    const Frame& fa = model.frames[frames[0]];
+    const Frame& fb = model.frames[frames[1]];
+    std::vector<RigidConstraintModel> models;
+    models.push_back(RigidConstraintModel(CONTACT_6D, model, fa.parentJoint, fa.placement, fb.parentJoint, fb.placement, LOCAL));
+    std::vector<RigidConstraintData> datas;
+    datas.push_back(RigidConstraintData(models[0]));
+    initConstraintDynamics(model, data, models, datas);
+    report("constraint_dynamics", median_ns([&](int i) {
+      constraintDynamics(model, data, q[i % states], v[i % states], tau[i % states], models, datas);
+      sink += data.ddq[0];
+    }));
+  }
   std::fprintf(stderr, "nq = %d, nv = %d, checksum %g\n", model.nq, model.nv, sink);
   return 0;
 }

@@ -18,16 +18,23 @@ const PIN: &str = "pin==4.1.0";
 const EIGEN: &str = "cmeel-eigen==3.4.1";
 const SOURCE: &str = "xtask/lab/bench/pinocchio_bench.cpp";
 
-/// Runs both benchmarks on models/two_puma.toml and prints the table.
+/// Runs both benchmarks on models/two_puma.toml (and the constrained dynamics on
+/// models/two_puma6.toml) and prints the tables.
 pub fn run(root: &Path) -> Result<()> {
     let dir = root.join("target/bench");
     std::fs::create_dir_all(&dir)?;
     let model = codegen::model::load(&root.join("models/two_puma.toml"))?;
     let description = dir.join("two_puma.txt");
     std::fs::write(&description, describe(&model))?;
+    let six = codegen::model::load(&root.join("models/two_puma6.toml"))?;
+    let six_description = dir.join("two_puma6.txt");
+    std::fs::write(&six_description, describe(&six))?;
     let prefix = pinocchio_prefix(&dir)?;
     let pinocchio = build_pinocchio_bench(root, &dir, &prefix)?;
     let ours = parse(&run_pinned(&ours_binary(root)?, &["--bench"])?)?;
+    let six_path = six_description.to_str().unwrap_or_default();
+    let six_chain = parse(&run_pinned(&pinocchio, &[six_path, "chain"])?)?;
+    let six_free = parse(&run_pinned(&pinocchio, &[six_path, "freeflyer"])?)?;
     let chain = parse(&run_pinned(
         &pinocchio,
         &[description.to_str().unwrap_or_default(), "chain"],
@@ -37,7 +44,57 @@ pub fn run(root: &Path) -> Result<()> {
         &[description.to_str().unwrap_or_default(), "freeflyer"],
     )?)?;
     print!("{}", table(&ours, &chain, &free)?);
+    print!("{}", constrained_table(&ours, &six_chain, &six_free)?);
     Ok(())
+}
+
+/// The constrained forward dynamics of two_puma6 (a weld between the two tools) against
+/// Pinocchio's constraintDynamics with a CONTACT_6D loop closure on the same model and states.
+fn constrained_table(
+    ours: &[(String, f64)],
+    chain: &[(String, f64)],
+    free: &[(String, f64)],
+) -> Result<String> {
+    let get = |list: &[(String, f64)], name: &str| {
+        list.iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| *v)
+            .with_context(|| format!("no timing for `{name}`"))
+    };
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "\ntwo_puma6 (18 coordinates), a weld between the two tools, nanoseconds per call (median)"
+    );
+    let rows = [
+        (
+            "constrained FD",
+            "two_puma6/constrained_dynamics",
+            "constraint_dynamics",
+            "constraintDynamics",
+        ),
+        (
+            "FD, no constraint",
+            "two_puma6/forward_dynamics",
+            "aba",
+            "aba",
+        ),
+    ];
+    for (label, name, pin_name, pin_label) in rows {
+        let ns = get(ours, name)?;
+        let (c, f) = (get(chain, pin_name)?, get(free, pin_name)?);
+        let _ = writeln!(
+            out,
+            "{label:<20} {ns:>9.0} | {pin_label:<18} chain {c:>7.0} ratio {:>6.3}, free-flyer {f:>7.0} ratio {:>6.3}",
+            ns / c,
+            ns / f
+        );
+    }
+    let _ = writeln!(
+        out,
+        "ours with runtime parameters; the same states on both sides, the weld placed as the tools are at the first"
+    );
+    Ok(out)
 }
 
 /// The model as the C++ side reads it: one record per line (see pinocchio_bench.cpp). The C++
@@ -118,6 +175,17 @@ pub fn describe(model: &Model) -> String {
             numbers(rotation.as_flattened())
         );
     }
+    for payload in &model.payloads {
+        let link = &payload.link;
+        let _ = writeln!(
+            out,
+            "payload {} {:?} {} {}",
+            payload.frame,
+            link.mass,
+            numbers(&link.com),
+            numbers(link.inertia.as_flattened())
+        );
+    }
     out
 }
 
@@ -193,6 +261,8 @@ fn ours_binary(root: &Path) -> Result<PathBuf> {
             "--no-run",
             "--package",
             "generated",
+            "--features",
+            "runtime",
             "--bench",
             "side_by_side",
             "--message-format",
