@@ -1,7 +1,7 @@
 //! Models with textbook dynamics: the generated H, C, G against the closed forms, with the
 //! parameters varied away from the model file's values to show `Params` is honoured.
 
-use generated::models::{cart_pole, double_pendulum, pendulum};
+use generated::models::{cart_pole, double_pendulum, geared_pendulum, pendulum};
 use verification::{Rng, relative_deviation};
 
 const STATES: usize = 50;
@@ -38,6 +38,44 @@ fn pendulum_matches_its_closed_form() {
         let mut gt = [0.0];
         pendulum::gravity_terms(&p, &[q], &[], &mut gt);
         close(&gt, &[m * g * lc * q.cos()], "G");
+    }
+}
+
+/// The pendulum behind a gear: the rotor adds its reflected inertia `a` to H, the bearing and
+/// gear their viscous `d qd` and Coulomb `f tanh(qd / v_s)` (v_s = 0.05 rad/s in the model file) to C.
+#[test]
+fn geared_pendulum_matches_its_closed_form() {
+    let mut rng = Rng::new(12);
+    for _ in 0..STATES {
+        let p = geared_pendulum::Params {
+            arm_q_mass: rng.uniform(0.5, 3.0),
+            arm_q_armature: rng.uniform(0.0, 0.2),
+            arm_q_damping: rng.uniform(0.0, 0.1),
+            arm_q_friction: rng.uniform(0.0, 1.0),
+            ..geared_pendulum::Params::default()
+        };
+        let [q, qd]: [f64; 2] = rng.array(-3.0, 3.0);
+        let (m, lc, g) = (p.arm_q_mass, p.arm_q_com_x, p.gravity_z);
+        let mut h = [[0.0; 1]; 1];
+        geared_pendulum::mass_matrix(&p, &[q], &mut h);
+        close(
+            &h[0],
+            &[m * lc * lc + p.arm_q_inertia_yy + p.arm_q_armature],
+            "H",
+        );
+        let mut c = [0.0];
+        geared_pendulum::velocity_terms(&p, &[q], &[qd], &[], &mut c);
+        let friction = p.arm_q_damping * qd + p.arm_q_friction * (qd / 0.05).tanh();
+        close(&c, &[friction], "C");
+        let mut gt = [0.0];
+        geared_pendulum::gravity_terms(&p, &[q], &[], &mut gt);
+        close(&gt, &[m * g * lc * q.cos()], "G");
+        // The rotor's kinetic energy and the bearing's dissipation.
+        let t = geared_pendulum::kinetic_energy(&p, &[q], &[qd]);
+        let rigid = 0.5 * (m * lc * lc + p.arm_q_inertia_yy) * qd * qd;
+        close(&[t], &[rigid + 0.5 * p.arm_q_armature * qd * qd], "T");
+        let d = geared_pendulum::dissipation(&p, &[q], &[qd], &[]);
+        close(&[d], &[0.5 * p.arm_q_damping * qd * qd], "D");
     }
 }
 

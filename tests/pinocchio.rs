@@ -1,8 +1,8 @@
 //! The generated functions against Pinocchio's golden data (tests/reference/make_golden.py).
 
 use generated::models::{
-    baxter_platform, cart_pole, double_pendulum, kinova_platform, panda_platform, pendulum,
-    two_puma, two_puma_baked, two_puma6,
+    baxter_platform, cart_pole, double_pendulum, geared_pendulum, kinova_platform, panda_platform,
+    pendulum, two_puma, two_puma_baked, two_puma6,
 };
 use generated::{Dynamics, Linearization};
 use verification::{array, golden, relative_deviation};
@@ -138,6 +138,28 @@ fn two_puma_baked_matches_pinocchio() {
 fn pendulum_matches_pinocchio() {
     let d = deviation::<pendulum::Pendulum, { pendulum::DOF }, { pendulum::CORNERS }>("pendulum");
     assert!(d.worst() < TOLERANCE, "{d:?}");
+}
+
+/// Armature (Pinocchio's model.armature), viscous damping and smoothed Coulomb friction at the
+/// joint.
+#[test]
+fn geared_pendulum_matches_pinocchio() {
+    let d = deviation::<
+        geared_pendulum::GearedPendulum,
+        { geared_pendulum::DOF },
+        { geared_pendulum::CORNERS },
+    >("geared_pendulum");
+    assert!(d.worst() < 1e-12, "{d:?}");
+    let [dq, dqd, dqdd, fq, fqd, ftau] = derivative_deviation::<
+        geared_pendulum::GearedPendulum,
+        { geared_pendulum::DOF },
+        { geared_pendulum::CORNERS },
+    >("geared_pendulum");
+    assert!(
+        [dq, dqd, dqdd, fq, fqd, ftau].iter().all(|&x| x < 1e-12),
+        "{:?}",
+        [dq, dqd, dqdd, fq, fqd, ftau]
+    );
 }
 
 #[test]

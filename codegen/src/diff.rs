@@ -78,6 +78,11 @@ impl Tangent {
                 let minus_s = arena.neg(s);
                 arena.mul(minus_s, da)
             }
+            Node::Tanh(a) => {
+                let da = self.apply(arena, a);
+                let slope = tanh_slope(arena, id);
+                arena.mul(slope, da)
+            }
         };
         self.memo.insert(id, d);
         d
@@ -154,7 +159,15 @@ fn local_partials(arena: &mut Arena, id: Id) -> Vec<(Id, Id)> {
             let s = arena.sin(a);
             vec![(a, arena.neg(s))]
         }
+        Node::Tanh(a) => vec![(a, tanh_slope(arena, id))],
     }
+}
+
+/// `d tanh(a) / da = 1 - tanh(a)²`, from the node `t = tanh(a)` itself.
+fn tanh_slope(arena: &mut Arena, t: Id) -> Id {
+    let square = arena.pow(t, 2);
+    let one = arena.one();
+    arena.sub(one, square)
 }
 
 /// Every node reachable from `roots` (roots included), in ascending id order.

@@ -78,6 +78,8 @@ pub enum Node {
     Sin(Id),
     /// `cos(argument)`.
     Cos(Id),
+    /// `tanh(argument)`: the smooth sign of Coulomb friction.
+    Tanh(Id),
 }
 
 /// Products of at most this many factors are flattened into the products that use them, so
@@ -383,6 +385,14 @@ impl Arena {
         }
     }
 
+    /// `tanh(a)`, folded for constants.
+    pub fn tanh(&mut self, a: Id) -> Id {
+        match self.as_constant(a) {
+            Some(x) => self.constant(x.tanh()),
+            None => self.intern(Node::Tanh(a)),
+        }
+    }
+
     /// Whether any constant or coefficient of the arena is not finite (a value overflowed while
     /// folding constants); such a graph cannot be written as Rust literals.
     pub fn has_non_finite(&self) -> bool {
@@ -402,7 +412,7 @@ impl Arena {
             Node::Const(_) | Node::Symbol(_) => Vec::new(),
             Node::Sum { terms, .. } => terms.iter().map(|&(t, _)| t).collect(),
             Node::Product { factors, .. } => factors.iter().map(|&(f, _)| f).collect(),
-            Node::Sin(a) | Node::Cos(a) => vec![*a],
+            Node::Sin(a) | Node::Cos(a) | Node::Tanh(a) => vec![*a],
         }
     }
 
@@ -417,7 +427,7 @@ impl Arena {
             Node::Const(_) | Node::Symbol(_) => {}
             Node::Sum { terms, .. } => terms.iter().for_each(|&(t, _)| f(t)),
             Node::Product { factors, .. } => factors.iter().for_each(|&(b, _)| f(b)),
-            Node::Sin(a) | Node::Cos(a) => f(*a),
+            Node::Sin(a) | Node::Cos(a) | Node::Tanh(a) => f(*a),
         }
     }
 
@@ -449,6 +459,7 @@ impl Arena {
                 }),
                 Node::Sin(a) => values[a.index()].sin(),
                 Node::Cos(a) => values[a.index()].cos(),
+                Node::Tanh(a) => values[a.index()].tanh(),
             };
             values.push(v);
         }
@@ -478,6 +489,7 @@ impl Arena {
             }),
             Node::Sin(a) => self.eval_cached(*a, leaf, cache).sin(),
             Node::Cos(a) => self.eval_cached(*a, leaf, cache).cos(),
+            Node::Tanh(a) => self.eval_cached(*a, leaf, cache).tanh(),
         };
         cache.insert(id, v);
         v

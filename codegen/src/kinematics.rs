@@ -108,6 +108,8 @@ pub struct TreeJoint {
     pub axis: Vector,
     /// Direction of a prismatic joint's motion in the parent frame.
     pub slide: Vector,
+    /// Armature, viscous damping and Coulomb friction of its drive (zero for the platform's).
+    pub drive_train: [Id; 3],
 }
 
 /// A rigid motion from a parent frame to a child frame, with the joint's contribution to the
@@ -303,6 +305,24 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
             };
             let frame = parent_frame.child(arena, &step);
             frame.hint(arena, &name);
+            let train = &joint.drive_train;
+            let drive_train = [
+                (
+                    train.armature,
+                    "armature",
+                    "armature (reflected rotor inertia), kg m^2 or kg",
+                ),
+                (
+                    train.damping,
+                    "damping",
+                    "viscous damping, N m s/rad or N s/m",
+                ),
+                (train.friction, "friction", "Coulomb friction, N m or N"),
+            ]
+            .map(|(value, suffix, what)| {
+                let doc = format!("{what} of joint `{name}`");
+                params.scalar(arena, &format!("{name}_{suffix}"), value, &doc)
+            });
             keep(&mut states, tree.len(), &frame);
             frames.push((frame.clone(), tree.len()));
             tree.push(TreeFrame {
@@ -313,6 +333,7 @@ pub fn build(model: &Model, arena: &mut Arena, params: &mut Parameters) -> Kinem
                     coordinate,
                     multiplier,
                     rate: qd,
+                    drive_train,
                     kind: joint.kind,
                     axis,
                     slide,
@@ -509,6 +530,7 @@ fn platform_frame(
                 coordinate: 3 + k,
                 multiplier: 1.0,
                 rate,
+                drive_train: [arena.zero(); 3],
                 kind: JointKind::Revolute,
                 axis: unit,
                 slide: vector::zero_vector(arena),

@@ -77,11 +77,13 @@ pub fn derive(model: &Model) -> Derivation {
     let kin = kinematics::build(model, &mut arena, &mut params);
     let kinematics_time = start.elapsed();
     let n = model.dof();
-    let kinetic_energy = kinetic_energy(&mut arena, &kin.bodies);
+    let bodies_energy = kinetic_energy(&mut arena, &kin.bodies);
     let springs = SpringTerms::build(model, &kin, &mut arena, &mut params);
+    let drives = crate::drive_train::terms(&mut arena, &kin, n, model.friction_smoothing);
+    let kinetic_energy = add_unless_zero(&mut arena, bodies_energy, drives.energy);
     let gravity_energy = gravity_energy(&mut arena, &kin.bodies);
     let potential_energy = arena.add(gravity_energy, springs.potential);
-    let dissipation = springs.dissipation;
+    let dissipation = add_unless_zero(&mut arena, springs.dissipation, drives.dissipation);
 
     let coordinates: Vec<Symbol> = (0..n).map(Symbol::Coordinate).collect();
     let speeds: Vec<Symbol> = (0..n).map(Symbol::Speed).collect();
@@ -95,18 +97,28 @@ pub fn derive(model: &Model) -> Derivation {
 
     // H by differentiating the momenta (kept as a cross-check), and by composite bodies (emitted).
     let lagrangian_mass_matrix = mass_matrix(&mut arena, momenta);
-    let mass_matrix = crate::composite::mass_matrix(&mut arena, &kin, n);
+    let mut mass_matrix = crate::composite::mass_matrix(&mut arena, &kin, n);
+    for &(i, armature) in &drives.diagonal {
+        mass_matrix[i][i] = arena.add(mass_matrix[i][i], armature);
+    }
     let mut along_motion = motion_tangent(&mut arena, n, kin.corner_heights.len());
     let dd_dqd = gradient(&mut arena, dissipation, &speeds);
     // C by differentiating T (kept as a cross-check of the recursion, which is what is emitted).
     let lagrangian_velocity_terms: Vec<Id> = (0..n)
         .map(|i| {
             let dp_dt = along_motion.apply(&mut arena, momenta[i]);
-            arena.linear_combination(&[(dp_dt, 1.0), (dt_dq[i], -1.0), (dd_dqd[i], 1.0)])
+            arena.linear_combination(&[
+                (dp_dt, 1.0),
+                (dt_dq[i], -1.0),
+                (dd_dqd[i], 1.0),
+                (drives.friction[i], 1.0),
+            ])
         })
         .collect();
     let rigid = crate::newton_euler::velocity_terms(&mut arena, &kin, n);
-    let velocity_terms: Vec<Id> = (0..n).map(|i| arena.add(rigid[i], dd_dqd[i])).collect();
+    let velocity_terms: Vec<Id> = (0..n)
+        .map(|i| arena.sum(&[rigid[i], dd_dqd[i], drives.friction[i]]))
+        .collect();
     // G: gravity from composite masses and first moments, the springs from their potential.
     let gravity = crate::composite::gravity_terms(&mut arena, &kin, n);
     let springs_gradient = gradient(&mut arena, springs.potential, &coordinates);
@@ -118,7 +130,15 @@ pub fn derive(model: &Model) -> Derivation {
     // suspension's springs and dampers.
     let rigid_inverse = crate::newton_euler::inverse_dynamics(&mut arena, &kin, n);
     let inverse_dynamics: Vec<Id> = (0..n)
-        .map(|i| arena.sum(&[rigid_inverse[i], dd_dqd[i], springs_gradient[i]]))
+        .map(|i| {
+            arena.sum(&[
+                rigid_inverse[i],
+                dd_dqd[i],
+                springs_gradient[i],
+                drives.friction[i],
+                drives.inertial[i],
+            ])
+        })
         .collect();
     let derivatives = model
         .derivatives
@@ -155,6 +175,11 @@ pub fn derive(model: &Model) -> Derivation {
         task_space,
         wheel_loads,
     }
+}
+
+/// `a + b`, exactly `a` when `b` is zero (so that models without drives keep their nodes).
+fn add_unless_zero(arena: &mut Arena, a: Id, b: Id) -> Id {
+    if arena.is_zero(b) { a } else { arena.add(a, b) }
 }
 
 /// The right-hand side `τ - C - G` of the forward dynamics (paper eq. 33), in the symbols `τ`.

@@ -14,6 +14,7 @@ pub mod check;
 pub mod composite;
 pub mod diagnostic;
 pub mod diff;
+pub mod drive_train;
 pub mod emit;
 pub mod expr;
 pub mod kinematics;

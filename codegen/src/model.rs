@@ -43,6 +43,8 @@ pub struct Model {
     /// Rigid bodies fixed to named frames (an object held, a tool): part of the body the frame
     /// is on, their values `Params` fields like every other.
     pub payloads: Vec<Payload>,
+    /// The rate `v_s` of the smooth Coulomb friction `f tanh(qd / v_s)`, rad/s or m/s.
+    pub friction_smoothing: f64,
     /// Where the model file names each coordinate (byte range), in coordinate order: for the
     /// errors that only the derived equations reveal, such as a coordinate that moves no inertia.
     pub coordinate_spans: Vec<Range<usize>>,
@@ -61,6 +63,11 @@ pub struct FrameSpec {
     /// Its axes in the body's frame.
     pub rotation: Mat3,
 }
+
+/// The default `friction_smoothing`, rad/s (or m/s): the Coulomb friction reaches 96% of its value
+/// at 2 v_s. Small enough that the smoothing is invisible at working speeds, large enough that the
+/// friction's slope `f / v_s` does not make the equations stiff for explicit integrators.
+pub const DEFAULT_FRICTION_SMOOTHING: f64 = 0.01;
 
 /// A rigid body fixed to a named frame (`[[payload]]`).
 #[derive(Clone, Debug, PartialEq)]
@@ -248,6 +255,21 @@ pub struct Joint {
     /// The joint's name in the URDF file it came from, when it came from one: the name the
     /// generated documentation quotes beside the coordinate's.
     pub urdf_name: Option<String>,
+    /// What the joint's drive adds: rotor inertia, viscous damping, Coulomb friction.
+    pub drive_train: DriveTrain,
+}
+
+/// A joint's actuator and transmission: `τ_joint = a qdd + d qd + f tanh(qd / v_s)` on top of
+/// the rigid bodies' (`v_s` the model's `friction_smoothing`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DriveTrain {
+    /// Armature: the rotor's inertia reflected through the gear (`J_m G²`), kg m² or kg, added
+    /// to H's diagonal.
+    pub armature: f64,
+    /// Viscous damping, N m s/rad or N s/m.
+    pub damping: f64,
+    /// Coulomb friction, N m or N.
+    pub friction: f64,
 }
 
 /// What sets a joint's angle (or slide).
@@ -426,6 +448,8 @@ struct RawModel {
     bake_parameters: bool,
     #[serde(default)]
     derivatives: bool,
+    #[serde(default)]
+    friction_smoothing: Option<Spanned<f64>>,
     platform: Option<RawPlatform>,
     #[serde(default, rename = "corner")]
     corners: Vec<RawCorner>,
@@ -532,6 +556,12 @@ struct RawJoint {
     #[serde(default)]
     origin_rpy: Option<RawVec3>,
     link: RawLink,
+    #[serde(default)]
+    armature: Option<Spanned<f64>>,
+    #[serde(default)]
+    damping: Option<Spanned<f64>>,
+    #[serde(default)]
+    friction: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -560,6 +590,7 @@ impl RawModel {
         };
         let mut corners = Vec::with_capacity(self.corners.len());
         let mut corner_names: Vec<String> = Vec::new();
+        let mut corner_spans = Vec::new();
         for raw in self.corners {
             if platform.is_none() {
                 return fail(
@@ -573,6 +604,7 @@ impl RawModel {
                 return fail(span, format!("corner name `{}` is used twice", corner.name));
             }
             corner_names.push(corner.name.clone());
+            corner_spans.push(span);
             corners.push(corner);
         }
         let mut arms = Vec::with_capacity(self.arms.len());
@@ -587,6 +619,24 @@ impl RawModel {
             arm_names.push(arm.name.clone());
             arms.push(arm);
         }
+        // A corner's `<corner>_damping` and a joint's `<arm>_<joint>_damping` are both Params
+        // fields: a corner may not be named as a joint's coordinate.
+        for (corner, span) in corners.iter().zip(&corner_spans) {
+            let taken = arms.iter().any(|a| {
+                a.joints
+                    .iter()
+                    .any(|j| corner.name == format!("{}_{}", a.name, j.name))
+            });
+            if taken {
+                return fail(
+                    span.clone(),
+                    format!(
+                        "corner name `{}` is the name of an arm joint's coordinate, whose parameters (`{}_damping`) it would share; choose another",
+                        corner.name, corner.name
+                    ),
+                );
+            }
+        }
         let frames = validate_frames(self.frames, platform.is_some(), &arms)?;
         let payloads = validate_payloads(self.payloads, &frames, &arms, warnings)?;
         let model = Model {
@@ -599,6 +649,10 @@ impl RawModel {
             arms,
             frames,
             payloads,
+            friction_smoothing: match &self.friction_smoothing {
+                Some(v) => positive(v, "friction_smoothing")?,
+                None => DEFAULT_FRICTION_SMOOTHING,
+            },
             warnings: Vec::new(),
             coordinate_spans,
         };
@@ -1164,8 +1218,18 @@ impl RawJoint {
             parent: None,
             drive: Drive::Coordinate,
             urdf_name: None,
+            drive_train: DriveTrain {
+                armature: optional_non_negative(self.armature.as_ref(), "armature")?,
+                damping: optional_non_negative(self.damping.as_ref(), "joint damping")?,
+                friction: optional_non_negative(self.friction.as_ref(), "joint friction")?,
+            },
         })
     }
+}
+
+/// An optional value of the model file that must not be negative; zero when absent.
+fn optional_non_negative(value: Option<&Spanned<f64>>, what: &str) -> Result<f64, Located> {
+    value.map_or(Ok(0.0), |v| non_negative(v, what))
 }
 
 /// `v / |v|` and `|v|`, `None` for a vector too short to give a direction. The length is taken
@@ -1493,10 +1557,10 @@ link = { mass = 2.0, com = [0.5, 0.0, 0.0], inertia = [[0.0, 0.0, 0.0], [0.0, 0.
 
     #[test]
     fn an_unknown_key_is_an_error() {
-        let text = PENDULUM.replace("kind = \"revolute\"", "kind = \"revolute\"\ndamping = 1.0");
+        let text = PENDULUM.replace("kind = \"revolute\"", "kind = \"revolute\"\ndampng = 1.0");
         let e = error_of(&text);
         assert!(e.starts_with("m.toml:12:1:"), "{e}");
-        assert!(e.contains("unknown field `damping`"), "{e}");
+        assert!(e.contains("unknown field `dampng`"), "{e}");
     }
 
     #[test]

@@ -214,6 +214,24 @@ impl<'a> Walk<'a> {
             urdf_rs::JointType::Prismatic => JointKind::Prismatic,
             _ => JointKind::Revolute,
         };
+        let dynamics = match &joint.dynamics {
+            Some(d) => {
+                finite(&[d.damping, d.friction], || {
+                    format!(
+                        "the <dynamics> damping and friction of joint `{}`",
+                        joint.name
+                    )
+                })?;
+                if d.damping < 0.0 || d.friction < 0.0 {
+                    return Err(format!(
+                        "the <dynamics> damping and friction of joint `{}` must not be negative",
+                        joint.name
+                    ));
+                }
+                (d.damping, d.friction)
+            }
+            None => (0.0, 0.0),
+        };
         let here = self.joints.len();
         let drive = match self.roles[index] {
             Role::Follows(leader, multiplier, offset) => match self.placed.get(&leader) {
@@ -246,6 +264,11 @@ impl<'a> Walk<'a> {
             parent: body,
             drive,
             urdf_name: Some(joint.name.clone()),
+            drive_train: crate::model::DriveTrain {
+                damping: dynamics.0,
+                friction: dynamics.1,
+                armature: 0.0,
+            },
         });
         self.placed.insert(index, here);
         Ok(here)
@@ -309,23 +332,6 @@ impl<'a> Walk<'a> {
                 "moving joints `{}` are not on the chain from `{base}` to `{tip}`: they and the links beyond them are left out (hold one at a value with `locked = {{ {} = 0.0 }}` to keep its links)",
                 self.left_out.join("`, `"),
                 toml_key(&self.left_out[0])
-            ));
-        }
-        let with_friction: Vec<&str> = self
-            .joints
-            .iter()
-            .filter_map(|j| {
-                let urdf = self.robot.joints.iter().find(|u| u.name == j.name)?;
-                urdf.dynamics
-                    .as_ref()
-                    .is_some_and(|d| d.damping != 0.0 || d.friction != 0.0)
-                    .then_some(j.name.as_str())
-            })
-            .collect();
-        if !with_friction.is_empty() {
-            warnings.push(format!(
-                "the damping and friction of joints `{}` (<dynamics> in the URDF file) are ignored: the generated dynamics have no joint friction yet",
-                with_friction.join("`, `")
             ));
         }
         Ok(Chain {

@@ -170,23 +170,37 @@ fn a_massless_link_between_joints_is_fine_while_something_beyond_it_has_inertia(
 }
 
 #[test]
-fn joint_friction_in_the_urdf_is_reported_as_ignored() {
+fn joint_damping_and_friction_come_from_the_urdf_dynamics() {
     let generated = generate_hip(
         &hip(5.0, r#"<dynamics damping="0.5" friction="0.1"/>"#),
         "friction",
     )
     .unwrap();
-    let warnings = generated.model.warnings.join("\n");
-    assert!(
-        warnings.contains("the damping and friction of joints `hip_x`"),
-        "{warnings}"
+    let train = generated.model.arms[0].joints[0].drive_train;
+    assert_eq!(
+        (train.damping, train.friction, train.armature),
+        (0.5, 0.1, 0.0)
     );
     assert!(
-        generate_hip(&hip(5.0, ""), "plain")
-            .unwrap()
-            .model
-            .warnings
-            .is_empty()
+        generated.model.warnings.is_empty(),
+        "{:?}",
+        generated.model.warnings
+    );
+    let source = generated.source();
+    assert!(
+        source.contains("pub leg_hip_x_damping: f64"),
+        "a Params field"
+    );
+    assert!(source.contains("tanh("), "the smooth Coulomb friction");
+    let e = generate_hip(
+        &hip(5.0, r#"<dynamics damping="-0.5"/>"#),
+        "negative-friction",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("the <dynamics> damping and friction of joint `hip_x` must not be negative"),
+        "{e}"
     );
 }
 

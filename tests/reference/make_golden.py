@@ -20,6 +20,11 @@ coordinates of Pinocchio's model; the reduced system is its projection by the co
 (q_full = S q + offset, from the URDF's <mimic> tags): H = S^T H_full S, C = S^T C_full(q, S qd),
 Jacobians J S, and the forward dynamics solve the reduced H.
 
+The joints' drives: the model file's `armature` is Pinocchio's model.armature (which crba, rnea,
+aba and computeKineticEnergy include); `damping` and `friction` (or a URDF's <dynamics>, as
+Pinocchio's parser reads them into model.damping and model.friction) are not part of Pinocchio's
+dynamics, so their forces d v + f tanh(v / v_s) are added to C here, and d v^2 / 2 to D.
+
 The first TASK_STATES states also carry the task space: every [[frame]]'s placement (oMf), its
 Jacobian (LOCAL_WORLD_ALIGNED) and classical acceleration at qdd = 0, the centre of mass with its
 Jacobian and acceleration at qdd = 0 (centerOfMass, jacobianCenterOfMass), the total mass, and the
@@ -104,6 +109,12 @@ def build(spec):
             name = f"{arm['name']}_{joint['name']}"
             jid = model.addJoint(parent, axis_joint(joint["kind"], joint["axis"]), placement, name)
             coupling.coordinates.append(name)
+            # The drive: Pinocchio's armature (in crba, rnea, aba and the kinetic energy); its
+            # damping and friction, which Pinocchio's dynamics leave out, are added in evaluate.
+            v = model.joints[jid].idx_v
+            model.armature[v] = joint.get("armature", 0.0)
+            model.damping[v] = joint.get("damping", 0.0)
+            model.friction[v] = joint.get("friction", 0.0)
             link = joint["link"]
             model.appendBodyToJoint(jid, inertia(link["mass"], link["com"], link["inertia"]), pin.SE3.Identity())
             parent, placement = jid, pin.SE3.Identity()
@@ -129,6 +140,7 @@ def build(spec):
         body = inertia(payload["mass"], payload.get("com", [0.0, 0.0, 0.0]), payload["inertia"])
         model.appendBodyToJoint(frame.parentJoint, body, frame.placement)
     coupling.finish(model)
+    coupling.smoothing = spec.get("friction_smoothing", 0.01)
     return model, base, corners, frames, coupling
 
 
@@ -285,7 +297,10 @@ def evaluate(model, data, coupling, base, corners, q, qd, road, road_rate):
     G = S.T @ gravity
     T = pin.computeKineticEnergy(model, data, q, v)
     U = pin.computePotentialEnergy(model, data, q)
-    D = 0.0
+    # The joints' viscous damping and smoothed Coulomb friction (URDF <dynamics>, or the model
+    # file's damping and friction), on the full tree's joint rates, projected.
+    C += S.T @ (model.damping * v + model.friction * np.tanh(v / coupling.smoothing))
+    D = 0.5 * float(model.damping @ (v * v))
     loads = []
     pin.forwardKinematics(model, data, q, v)
     pin.updateFramePlacements(model, data)
@@ -380,9 +395,13 @@ def suspension(model, data, corners, q, qd, road, road_rate):
     return s, ds_dq, ds_dqd
 
 
-def derivatives(model, data, corners, q, qd, qdd, tau, road, road_rate):
+def derivatives(model, data, coupling, corners, q, qd, qdd, tau, road, road_rate):
     """Partial derivatives of the inverse dynamics (at qdd) and the forward dynamics (at tau)."""
     s, ds_dq, ds_dqd = suspension(model, data, corners, q, qd, road, road_rate)
+    # The joints' damping and friction, d v + f tanh(v / v_s), with their slope in v.
+    sign = np.tanh(qd / coupling.smoothing)
+    s = s + model.damping * qd + model.friction * sign
+    ds_dqd = ds_dqd + np.diag(model.damping + model.friction * (1.0 - sign**2) / coupling.smoothing)
     # The returned arrays are views of buffers in `data` that the next call overwrites: copy.
     dtau_dq, dtau_dv, M = (x.copy() for x in pin.computeRNEADerivatives(model, data, q, qd, qdd))
     M = np.triu(M) + np.triu(M, 1).T
@@ -431,7 +450,7 @@ def main():
                 state["task_space"] = task_space(model, data, coupling, frames, q, qd)
                 state["task_space"]["wheel_loads"] = loads
             if spec.get("derivatives") and len(states) < DERIVATIVE_STATES:
-                state["derivatives"] = derivatives(model, data, corners, q, qd, qdd, tau, road, road_rate)
+                state["derivatives"] = derivatives(model, data, coupling, corners, q, qd, qdd, tau, road, road_rate)
             states.append(state)
         golden = {
             "model": f"models/{path.name}",

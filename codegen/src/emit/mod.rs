@@ -37,7 +37,8 @@ pub struct OpCount {
     pub mul: usize,
     /// Divisions.
     pub div: usize,
-    /// Sine and cosine evaluations.
+    /// Transcendental calls: sine and cosine (two for a `sincos`), and the `tanh` of a
+    /// Coulomb friction.
     pub trig: usize,
 }
 
@@ -140,7 +141,7 @@ pub fn emit(
     let format_start = std::time::Instant::now();
     let tail = format_items(context.tail(model))?;
     // Import exactly the functions of crate::math that the module calls.
-    let imports: Vec<&str> = ["cos", "sin", "sincos"]
+    let imports: Vec<&str> = ["cos", "sin", "sincos", "tanh"]
         .into_iter()
         .filter(|name| text::calls(&tail, name) > 0)
         .collect();
@@ -183,7 +184,7 @@ fn part_body(part: Part, functions: &str) -> String {
         .filter(|name| mentions(&code, name))
         .collect();
     out.push_str(&use_line("super", &from_module));
-    let math: Vec<&str> = ["cos", "sin", "sincos"]
+    let math: Vec<&str> = ["cos", "sin", "sincos", "tanh"]
         .into_iter()
         .filter(|name| text::calls(&code, name) > 0)
         .collect();

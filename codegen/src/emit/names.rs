@@ -43,6 +43,7 @@ pub(super) const RESERVED: &[&str] = &[
     "sin",
     "cos",
     "sincos",
+    "tanh",
     "f64",
 ];
 

@@ -405,11 +405,11 @@ impl Schedule {
     fn write_inline(&self, ctx: &Context, id: Id, out: &mut String) {
         match ctx.arena.node(id) {
             Node::Const(_) | Node::Symbol(_) => self.write_expr(ctx, id, out),
-            Node::Sin(a) | Node::Cos(a) => {
-                let name = if matches!(ctx.arena.node(id), Node::Sin(_)) {
-                    "sin("
-                } else {
-                    "cos("
+            Node::Sin(a) | Node::Cos(a) | Node::Tanh(a) => {
+                let name = match ctx.arena.node(id) {
+                    Node::Sin(_) => "sin(",
+                    Node::Cos(_) => "cos(",
+                    _ => "tanh(",
                 };
                 out.push_str(name);
                 self.write_expr(ctx, *a, out);
@@ -576,7 +576,7 @@ impl<'c, 'a> Planner<'c, 'a> {
         }
         let needs_temp = self.uses.count[id.index()] >= 2
             || self.uses.powered[id.index()]
-            || matches!(node, Node::Sin(_) | Node::Cos(_));
+            || matches!(node, Node::Sin(_) | Node::Cos(_) | Node::Tanh(_));
         // A constant is written as itself; the second of a sine-cosine pair has its name.
         if matches!(node, Node::Const(_))
             || !needs_temp

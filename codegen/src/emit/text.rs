@@ -287,9 +287,11 @@ pub(super) fn count_ops(code: &str) -> OpCount {
                 _ => {}
             }
         }
-        if line.contains("sin") || line.contains("cos") {
-            ops.trig +=
-                2 * line.matches("sincos(").count() + calls(line, "sin") + calls(line, "cos");
+        if line.contains("sin") || line.contains("cos") || line.contains("tanh") {
+            ops.trig += 2 * line.matches("sincos(").count()
+                + calls(line, "sin")
+                + calls(line, "cos")
+                + calls(line, "tanh");
         }
     }
     ops

@@ -4,19 +4,19 @@
 // Coordinates q (N = 21): x, y, z, yaw, roll, pitch, left_left_s0, left_left_s1, left_left_e0, left_left_e1, left_left_w0, left_left_w1, left_left_w2, right_right_s0, right_right_s1, right_right_e0, right_right_e1, right_right_w0, right_right_w1, right_right_w2, right_r_gripper_l_finger_joint
 // URDF: joint `r_gripper_r_finger_joint` of arm `right` is not a coordinate: it follows `right_r_gripper_l_finger_joint` as -1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
-// Parameters: 225 fields of `Params`, structural zeros folded
+// Parameters: 241 fields of `Params`, structural zeros folded
 // Operation counts:
 //   mass_matrix        2176 add  2645 mul   0 div  34 sin/cos
-//   velocity_terms     1474 add  1838 mul   0 div  34 sin/cos
+//   velocity_terms     1490 add  1854 mul   0 div  34 sin/cos
 //   gravity_terms       340 add   424 mul   0 div  32 sin/cos
 //   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
 //   kinetic_energy      522 add   710 mul   0 div  34 sin/cos
 //   potential_energy    231 add   266 mul   0 div  32 sin/cos
-//   dissipation          27 add    48 mul   0 div   4 sin/cos
-//   dynamics_terms     3751 add  4651 mul   0 div  34 sin/cos
-//   inverse_dynamics   1555 add  1906 mul   0 div  34 sin/cos
-//   forward_dynamics   4867 add  5902 mul  21 div  34 sin/cos
-// Content sha256: caf54f34d9e3cc36aca1905752eb9e949ac7289360054b8ddba1b543520fbff2
+//   dissipation          43 add    80 mul   0 div   4 sin/cos
+//   dynamics_terms     3767 add  4667 mul   0 div  34 sin/cos
+//   inverse_dynamics   1571 add  1922 mul   0 div  34 sin/cos
+//   forward_dynamics   4883 add  5918 mul  21 div  34 sin/cos
+// Content sha256: 94056d20609bb33345dabee79198aac16616fc8992498ed182c40807590a9226
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -3575,21 +3575,23 @@ pub fn velocity_terms(
             + p.front_right_point_x * t2 * t148 + p.front_right_point_z * t4 * t148
             + p.front_left_point_x * t2 * t147 + p.front_left_point_z * t4 * t147)
         + t539;
-    c[6] = t525;
-    c[7] = t516;
-    c[8] = t502;
-    c[9] = t493;
-    c[10] = t483;
-    c[11] = t474;
-    c[12] = t337;
-    c[13] = t458;
-    c[14] = t449;
-    c[15] = t435;
-    c[16] = t426;
-    c[17] = t416;
-    c[18] = t407;
-    c[19] = t397;
-    c[20] = t383 - t389;
+    c[6] = left_left_s0_dot * p.left_left_s0_damping + t525;
+    c[7] = left_left_s1_dot * p.left_left_s1_damping + t516;
+    c[8] = left_left_e0_dot * p.left_left_e0_damping + t502;
+    c[9] = left_left_e1_dot * p.left_left_e1_damping + t493;
+    c[10] = left_left_w0_dot * p.left_left_w0_damping + t483;
+    c[11] = left_left_w1_dot * p.left_left_w1_damping + t474;
+    c[12] = left_left_w2_dot * p.left_left_w2_damping + t337;
+    c[13] = right_right_s0_dot * p.right_right_s0_damping + t458;
+    c[14] = right_right_s1_dot * p.right_right_s1_damping + t449;
+    c[15] = right_right_e0_dot * p.right_right_e0_damping + t435;
+    c[16] = right_right_e1_dot * p.right_right_e1_damping + t426;
+    c[17] = right_right_w0_dot * p.right_right_w0_damping + t416;
+    c[18] = right_right_w1_dot * p.right_right_w1_damping + t407;
+    c[19] = right_right_w2_dot * p.right_right_w2_damping + t397;
+    c[20] = (right_r_gripper_l_finger_joint_dot * p.right_r_gripper_r_finger_joint_damping
+            + right_r_gripper_l_finger_joint_dot * p.right_r_gripper_l_finger_joint_damping)
+        + (t383 - t389);
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -4885,6 +4887,21 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
     let z_dot = qd[2];
     let roll_dot = qd[4];
     let pitch_dot = qd[5];
+    let left_left_s0_dot = qd[6];
+    let left_left_s1_dot = qd[7];
+    let left_left_e0_dot = qd[8];
+    let left_left_e1_dot = qd[9];
+    let left_left_w0_dot = qd[10];
+    let left_left_w1_dot = qd[11];
+    let left_left_w2_dot = qd[12];
+    let right_right_s0_dot = qd[13];
+    let right_right_s1_dot = qd[14];
+    let right_right_e0_dot = qd[15];
+    let right_right_e1_dot = qd[16];
+    let right_right_w0_dot = qd[17];
+    let right_right_w1_dot = qd[18];
+    let right_right_w2_dot = qd[19];
+    let right_r_gripper_l_finger_joint_dot = qd[20];
     let hd_front_left = road_rate[0];
     let hd_front_right = road_rate[1];
     let hd_rear_left = road_rate[2];
@@ -4894,6 +4911,7 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
     let t1 = roll_dot * s_roll;
     let t2 = c_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
+    let t3 = right_r_gripper_l_finger_joint_dot * right_r_gripper_l_finger_joint_dot;
     let deflection_rate_front_left = hd_front_left
         - (z_dot
                 + (p.front_left_point_y * t0
@@ -4920,10 +4938,26 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
                                 - s_pitch * p.rear_right_point_z * t2)
                         - (c_pitch * p.rear_right_point_x * t2
                                 - s_pitch * p.rear_right_point_x * t1)));
-    0.5 * (p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
-            + p.front_right_damping * deflection_rate_front_right * deflection_rate_front_right
-            + p.rear_left_damping * deflection_rate_rear_left * deflection_rate_rear_left
-            + p.rear_right_damping * deflection_rate_rear_right * deflection_rate_rear_right)
+    (0.5 * (p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
+                + p.front_right_damping * deflection_rate_front_right * deflection_rate_front_right
+                + p.rear_left_damping * deflection_rate_rear_left * deflection_rate_rear_left
+                + p.rear_right_damping * deflection_rate_rear_right * deflection_rate_rear_right))
+        + (0.5 * (left_left_s0_dot * left_left_s0_dot * p.left_left_s0_damping
+                    + left_left_s1_dot * left_left_s1_dot * p.left_left_s1_damping
+                    + left_left_e0_dot * left_left_e0_dot * p.left_left_e0_damping
+                    + left_left_e1_dot * left_left_e1_dot * p.left_left_e1_damping
+                    + left_left_w0_dot * left_left_w0_dot * p.left_left_w0_damping
+                    + left_left_w1_dot * left_left_w1_dot * p.left_left_w1_damping
+                    + left_left_w2_dot * left_left_w2_dot * p.left_left_w2_damping
+                    + right_right_s0_dot * right_right_s0_dot * p.right_right_s0_damping
+                    + right_right_s1_dot * right_right_s1_dot * p.right_right_s1_damping
+                    + right_right_e0_dot * right_right_e0_dot * p.right_right_e0_damping
+                    + right_right_e1_dot * right_right_e1_dot * p.right_right_e1_damping
+                    + right_right_w0_dot * right_right_w0_dot * p.right_right_w0_damping
+                    + right_right_w1_dot * right_right_w1_dot * p.right_right_w1_damping
+                    + right_right_w2_dot * right_right_w2_dot * p.right_right_w2_damping
+                    + p.right_r_gripper_l_finger_joint_damping * t3
+                    + p.right_r_gripper_r_finger_joint_damping * t3))
 }
 
 /// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
@@ -8559,21 +8593,23 @@ pub fn dynamics_terms(
             + p.front_right_point_x * t3 * t265 + p.front_right_point_z * t7 * t265
             + p.front_left_point_x * t3 * t263 + p.front_left_point_z * t7 * t263)
         + t1718;
-    c[6] = t1704;
-    c[7] = t1695;
-    c[8] = t1681;
-    c[9] = t1672;
-    c[10] = t1662;
-    c[11] = t1653;
-    c[12] = t1516;
-    c[13] = t1637;
-    c[14] = t1628;
-    c[15] = t1614;
-    c[16] = t1605;
-    c[17] = t1595;
-    c[18] = t1586;
-    c[19] = t1576;
-    c[20] = t1562 - t1568;
+    c[6] = left_left_s0_dot * p.left_left_s0_damping + t1704;
+    c[7] = left_left_s1_dot * p.left_left_s1_damping + t1695;
+    c[8] = left_left_e0_dot * p.left_left_e0_damping + t1681;
+    c[9] = left_left_e1_dot * p.left_left_e1_damping + t1672;
+    c[10] = left_left_w0_dot * p.left_left_w0_damping + t1662;
+    c[11] = left_left_w1_dot * p.left_left_w1_damping + t1653;
+    c[12] = left_left_w2_dot * p.left_left_w2_damping + t1516;
+    c[13] = right_right_s0_dot * p.right_right_s0_damping + t1637;
+    c[14] = right_right_s1_dot * p.right_right_s1_damping + t1628;
+    c[15] = right_right_e0_dot * p.right_right_e0_damping + t1614;
+    c[16] = right_right_e1_dot * p.right_right_e1_damping + t1605;
+    c[17] = right_right_w0_dot * p.right_right_w0_damping + t1595;
+    c[18] = right_right_w1_dot * p.right_right_w1_damping + t1586;
+    c[19] = right_right_w2_dot * p.right_right_w2_damping + t1576;
+    c[20] = (right_r_gripper_l_finger_joint_dot * p.right_r_gripper_r_finger_joint_damping
+            + right_r_gripper_l_finger_joint_dot * p.right_r_gripper_l_finger_joint_damping)
+        + (t1562 - t1568);
     g[0] = 0.0;
     g[1] = 0.0;
     g[2] = -p.gravity_z * t759 + (-t268 - t266 - t264 - t262);
@@ -9975,21 +10011,23 @@ pub fn inverse_dynamics(
                         - c_roll * p.front_right_point_z * t157
                         - c_roll * p.front_left_point_z * t155))
         + t559;
-    tau[6] = t545;
-    tau[7] = t536;
-    tau[8] = t522;
-    tau[9] = t513;
-    tau[10] = t503;
-    tau[11] = t494;
-    tau[12] = t382;
-    tau[13] = t478;
-    tau[14] = t469;
-    tau[15] = t455;
-    tau[16] = t446;
-    tau[17] = t436;
-    tau[18] = t427;
-    tau[19] = t417;
-    tau[20] = t407 - t411;
+    tau[6] = left_left_s0_dot * p.left_left_s0_damping + t545;
+    tau[7] = left_left_s1_dot * p.left_left_s1_damping + t536;
+    tau[8] = left_left_e0_dot * p.left_left_e0_damping + t522;
+    tau[9] = left_left_e1_dot * p.left_left_e1_damping + t513;
+    tau[10] = left_left_w0_dot * p.left_left_w0_damping + t503;
+    tau[11] = left_left_w1_dot * p.left_left_w1_damping + t494;
+    tau[12] = left_left_w2_dot * p.left_left_w2_damping + t382;
+    tau[13] = right_right_s0_dot * p.right_right_s0_damping + t478;
+    tau[14] = right_right_s1_dot * p.right_right_s1_damping + t469;
+    tau[15] = right_right_e0_dot * p.right_right_e0_damping + t455;
+    tau[16] = right_right_e1_dot * p.right_right_e1_damping + t446;
+    tau[17] = right_right_w0_dot * p.right_right_w0_damping + t436;
+    tau[18] = right_right_w1_dot * p.right_right_w1_damping + t427;
+    tau[19] = right_right_w2_dot * p.right_right_w2_damping + t417;
+    tau[20] = (right_r_gripper_l_finger_joint_dot * p.right_r_gripper_r_finger_joint_damping
+            + right_r_gripper_l_finger_joint_dot * p.right_r_gripper_l_finger_joint_damping)
+        + (t407 - t411);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -14341,26 +14379,40 @@ pub fn forward_dynamics(
                                 - c_roll * p.front_right_point_z * t264
                                 - c_roll * p.front_left_point_z * t262)))
         + tau_pitch;
-    let mut x_6 = -t1704 + (t38 * t719 - t37 * t720) + tau_left_left_s0;
-    let mut x_7 = -t1695 + (t45 * t686 - t44 * t688) + tau_left_left_s1;
-    let mut x_8 = -t1681 + (t60 * t653 - t59 * t654) + tau_left_left_e0;
-    let mut x_9 = -t1672 + (t71 * t626 - t70 * t627) + tau_left_left_e1;
-    let mut x_10 = -t1662 + (t85 * t598 - t84 * t599) + tau_left_left_w0;
-    let mut x_11 = -t1653 + (t96 * t571 - t95 * t572) + tau_left_left_w1;
-    let mut x_12 = -t1516
+    let mut x_6 = -(left_left_s0_dot * p.left_left_s0_damping + t1704) + (t38 * t719 - t37 * t720)
+        + tau_left_left_s0;
+    let mut x_7 = -(left_left_s1_dot * p.left_left_s1_damping + t1695) + (t45 * t686 - t44 * t688)
+        + tau_left_left_s1;
+    let mut x_8 = -(left_left_e0_dot * p.left_left_e0_damping + t1681) + (t60 * t653 - t59 * t654)
+        + tau_left_left_e0;
+    let mut x_9 = -(left_left_e1_dot * p.left_left_e1_damping + t1672) + (t71 * t626 - t70 * t627)
+        + tau_left_left_e1;
+    let mut x_10 = -(left_left_w0_dot * p.left_left_w0_damping + t1662) + (t85 * t598 - t84 * t599)
+        + tau_left_left_w0;
+    let mut x_11 = -(left_left_w1_dot * p.left_left_w1_damping + t1653) + (t96 * t571 - t95 * t572)
+        + tau_left_left_w1;
+    let mut x_12 = -(left_left_w2_dot * p.left_left_w2_damping + t1516)
         + ((t95 * t105 + t96 * t107 + t97 * c_left_left_w2) * t109
                 - (t95 * t104 + t96 * t106 + t97 * s_left_left_w2) * t110)
         + tau_left_left_w2;
-    let mut x_13 = -t1637 + (t125 * t515 - t124 * t516) + tau_right_right_s0;
-    let mut x_14 = -t1628 + (t132 * t480 - t131 * t482) + tau_right_right_s1;
-    let mut x_15 = -t1614 + (t146 * t447 - t145 * t448) + tau_right_right_e0;
-    let mut x_16 = -t1605 + (t157 * t420 - t156 * t421) + tau_right_right_e1;
-    let mut x_17 = -t1595 + (t171 * t392 - t170 * t393) + tau_right_right_w0;
-    let mut x_18 = -t1586 + (t182 * t365 - t181 * t366) + tau_right_right_w1;
-    let mut x_19 = -t1576
+    let mut x_13 = -(right_right_s0_dot * p.right_right_s0_damping + t1637)
+        + (t125 * t515 - t124 * t516) + tau_right_right_s0;
+    let mut x_14 = -(right_right_s1_dot * p.right_right_s1_damping + t1628)
+        + (t132 * t480 - t131 * t482) + tau_right_right_s1;
+    let mut x_15 = -(right_right_e0_dot * p.right_right_e0_damping + t1614)
+        + (t146 * t447 - t145 * t448) + tau_right_right_e0;
+    let mut x_16 = -(right_right_e1_dot * p.right_right_e1_damping + t1605)
+        + (t157 * t420 - t156 * t421) + tau_right_right_e1;
+    let mut x_17 = -(right_right_w0_dot * p.right_right_w0_damping + t1595)
+        + (t171 * t392 - t170 * t393) + tau_right_right_w0;
+    let mut x_18 = -(right_right_w1_dot * p.right_right_w1_damping + t1586)
+        + (t182 * t365 - t181 * t366) + tau_right_right_w1;
+    let mut x_19 = -(right_right_w2_dot * p.right_right_w2_damping + t1576)
         + (t198 * t199 - (t181 * t191 + t182 * t193 + t183 * s_right_right_w2) * t338)
         + tau_right_right_w2;
-    let mut x_20 = -(t1562 - t1568)
+    let mut x_20 = -((right_r_gripper_l_finger_joint_dot * p.right_r_gripper_r_finger_joint_damping
+                + right_r_gripper_l_finger_joint_dot * p.right_r_gripper_l_finger_joint_damping)
+            + (t1562 - t1568))
         - (-t198 * p.right_r_gripper_l_finger_joint_mass
                 + t198 * p.right_r_gripper_r_finger_joint_mass)
         + tau_right_r_gripper_l_finger_joint;

@@ -4,7 +4,7 @@
 // Coordinates q (N = 21): x, y, z, yaw, roll, pitch, left_left_s0, left_left_s1, left_left_e0, left_left_e1, left_left_w0, left_left_w1, left_left_w2, right_right_s0, right_right_s1, right_right_e0, right_right_e1, right_right_w0, right_right_w1, right_right_w2, right_r_gripper_l_finger_joint
 // URDF: joint `r_gripper_r_finger_joint` of arm `right` is not a coordinate: it follows `right_r_gripper_l_finger_joint` as -1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
-// Parameters: 225 fields of `Params`, structural zeros folded
+// Parameters: 241 fields of `Params`, structural zeros folded
 // Operation counts:
 //   frame_poses                385 add   493 mul   0 div  34 sin/cos
 //   frame_jacobians            518 add   632 mul   0 div  34 sin/cos
@@ -14,7 +14,7 @@
 //   center_of_mass            1463 add  1629 mul  62 div  34 sin/cos
 //   total_mass                  17 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 00e9db51038e460da03e11c46fcff3ea636dfa593e394d3760224a05b29d8eff
+// Content sha256: fbe97368c056b55faaed1d60956d010c754840edb3bfaffd50a26fd0909310d9
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 

@@ -4,9 +4,9 @@
 // Coordinates q (N = 21): x, y, z, yaw, roll, pitch, left_left_s0, left_left_s1, left_left_e0, left_left_e1, left_left_w0, left_left_w1, left_left_w2, right_right_s0, right_right_s1, right_right_e0, right_right_e1, right_right_w0, right_right_w1, right_right_w2, right_r_gripper_l_finger_joint
 // URDF: joint `r_gripper_r_finger_joint` of arm `right` is not a coordinate: it follows `right_r_gripper_l_finger_joint` as -1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
-// Parameters: 225 fields of `Params`, structural zeros folded
+// Parameters: 241 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: 58e88da7ebd349519b9183fd7fc96784ec9e3e09bd36f62c6fd3293d6630b2f5
+// Content sha256: d2b94053ccfec4d91c77307f73492a169410ee94f8aff2b00bcd963a1265b46c
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `baxter_platform` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -112,6 +112,8 @@ pub struct Params {
     pub left_left_s0_origin_x: f64,
     /// origin of joint `left_left_s0` in its parent's frame, m, z component
     pub left_left_s0_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `left_left_s0`
+    pub left_left_s0_damping: f64,
     /// mass of link `left_left_s0`, kg
     pub left_left_s0_mass: f64,
     /// centre of mass of link `left_left_s0` in its frame, m, x component
@@ -136,6 +138,8 @@ pub struct Params {
     pub left_left_s1_origin_x: f64,
     /// origin of joint `left_left_s1` in its parent's frame, m, z component
     pub left_left_s1_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `left_left_s1`
+    pub left_left_s1_damping: f64,
     /// mass of link `left_left_s1`, kg
     pub left_left_s1_mass: f64,
     /// centre of mass of link `left_left_s1` in its frame, m, x component
@@ -158,6 +162,8 @@ pub struct Params {
     pub left_left_s1_inertia_zz: f64,
     /// origin of joint `left_left_e0` in its parent's frame, m, x component
     pub left_left_e0_origin_x: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `left_left_e0`
+    pub left_left_e0_damping: f64,
     /// mass of link `left_left_e0`, kg
     pub left_left_e0_mass: f64,
     /// centre of mass of link `left_left_e0` in its frame, m, x component
@@ -182,6 +188,8 @@ pub struct Params {
     pub left_left_e1_origin_x: f64,
     /// origin of joint `left_left_e1` in its parent's frame, m, z component
     pub left_left_e1_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `left_left_e1`
+    pub left_left_e1_damping: f64,
     /// mass of link `left_left_e1`, kg
     pub left_left_e1_mass: f64,
     /// centre of mass of link `left_left_e1` in its frame, m, x component
@@ -204,6 +212,8 @@ pub struct Params {
     pub left_left_e1_inertia_zz: f64,
     /// origin of joint `left_left_w0` in its parent's frame, m, x component
     pub left_left_w0_origin_x: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `left_left_w0`
+    pub left_left_w0_damping: f64,
     /// mass of link `left_left_w0`, kg
     pub left_left_w0_mass: f64,
     /// centre of mass of link `left_left_w0` in its frame, m, x component
@@ -228,6 +238,8 @@ pub struct Params {
     pub left_left_w1_origin_x: f64,
     /// origin of joint `left_left_w1` in its parent's frame, m, z component
     pub left_left_w1_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `left_left_w1`
+    pub left_left_w1_damping: f64,
     /// mass of link `left_left_w1`, kg
     pub left_left_w1_mass: f64,
     /// centre of mass of link `left_left_w1` in its frame, m, x component
@@ -250,6 +262,8 @@ pub struct Params {
     pub left_left_w1_inertia_zz: f64,
     /// origin of joint `left_left_w2` in its parent's frame, m, x component
     pub left_left_w2_origin_x: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `left_left_w2`
+    pub left_left_w2_damping: f64,
     /// mass of link `left_left_w2`, kg
     pub left_left_w2_mass: f64,
     /// centre of mass of link `left_left_w2` in its frame, m, x component
@@ -280,6 +294,8 @@ pub struct Params {
     pub right_right_s0_origin_x: f64,
     /// origin of joint `right_right_s0` in its parent's frame, m, z component
     pub right_right_s0_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `right_right_s0`
+    pub right_right_s0_damping: f64,
     /// mass of link `right_right_s0`, kg
     pub right_right_s0_mass: f64,
     /// centre of mass of link `right_right_s0` in its frame, m, x component
@@ -304,6 +320,8 @@ pub struct Params {
     pub right_right_s1_origin_x: f64,
     /// origin of joint `right_right_s1` in its parent's frame, m, z component
     pub right_right_s1_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `right_right_s1`
+    pub right_right_s1_damping: f64,
     /// mass of link `right_right_s1`, kg
     pub right_right_s1_mass: f64,
     /// centre of mass of link `right_right_s1` in its frame, m, x component
@@ -326,6 +344,8 @@ pub struct Params {
     pub right_right_s1_inertia_zz: f64,
     /// origin of joint `right_right_e0` in its parent's frame, m, x component
     pub right_right_e0_origin_x: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `right_right_e0`
+    pub right_right_e0_damping: f64,
     /// mass of link `right_right_e0`, kg
     pub right_right_e0_mass: f64,
     /// centre of mass of link `right_right_e0` in its frame, m, x component
@@ -350,6 +370,8 @@ pub struct Params {
     pub right_right_e1_origin_x: f64,
     /// origin of joint `right_right_e1` in its parent's frame, m, z component
     pub right_right_e1_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `right_right_e1`
+    pub right_right_e1_damping: f64,
     /// mass of link `right_right_e1`, kg
     pub right_right_e1_mass: f64,
     /// centre of mass of link `right_right_e1` in its frame, m, x component
@@ -372,6 +394,8 @@ pub struct Params {
     pub right_right_e1_inertia_zz: f64,
     /// origin of joint `right_right_w0` in its parent's frame, m, x component
     pub right_right_w0_origin_x: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `right_right_w0`
+    pub right_right_w0_damping: f64,
     /// mass of link `right_right_w0`, kg
     pub right_right_w0_mass: f64,
     /// centre of mass of link `right_right_w0` in its frame, m, x component
@@ -396,6 +420,8 @@ pub struct Params {
     pub right_right_w1_origin_x: f64,
     /// origin of joint `right_right_w1` in its parent's frame, m, z component
     pub right_right_w1_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `right_right_w1`
+    pub right_right_w1_damping: f64,
     /// mass of link `right_right_w1`, kg
     pub right_right_w1_mass: f64,
     /// centre of mass of link `right_right_w1` in its frame, m, x component
@@ -418,6 +444,8 @@ pub struct Params {
     pub right_right_w1_inertia_zz: f64,
     /// origin of joint `right_right_w2` in its parent's frame, m, x component
     pub right_right_w2_origin_x: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `right_right_w2`
+    pub right_right_w2_damping: f64,
     /// mass of link `right_right_w2`, kg
     pub right_right_w2_mass: f64,
     /// centre of mass of link `right_right_w2` in its frame, m, x component
@@ -442,6 +470,8 @@ pub struct Params {
     pub right_r_gripper_l_finger_joint_origin_y: f64,
     /// origin of joint `right_r_gripper_l_finger_joint` in its parent's frame, m, z component
     pub right_r_gripper_l_finger_joint_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `right_r_gripper_l_finger_joint`
+    pub right_r_gripper_l_finger_joint_damping: f64,
     /// mass of link `right_r_gripper_l_finger_joint`, kg
     pub right_r_gripper_l_finger_joint_mass: f64,
     /// centre of mass of link `right_r_gripper_l_finger_joint` in its frame, m, y component
@@ -460,6 +490,8 @@ pub struct Params {
     pub right_r_gripper_r_finger_joint_origin_y: f64,
     /// origin of joint `right_r_gripper_r_finger_joint` in its parent's frame, m, z component
     pub right_r_gripper_r_finger_joint_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `right_r_gripper_r_finger_joint`
+    pub right_r_gripper_r_finger_joint_damping: f64,
     /// mass of link `right_r_gripper_r_finger_joint`, kg
     pub right_r_gripper_r_finger_joint_mass: f64,
     /// centre of mass of link `right_r_gripper_r_finger_joint` in its frame, m, y component
@@ -541,6 +573,7 @@ impl Default for Params {
             left_base_inertia_zz: 0.00000001,
             left_left_s0_origin_x: 0.055695,
             left_left_s0_origin_z: 0.011038,
+            left_left_s0_damping: 0.7,
             left_left_s0_mass: 5.70044,
             left_left_s0_com_x: 0.01783,
             left_left_s0_com_y: 0.00086,
@@ -553,6 +586,7 @@ impl Default for Params {
             left_left_s0_inertia_zz: 0.03595988478,
             left_left_s1_origin_x: 0.069,
             left_left_s1_origin_z: 0.27035,
+            left_left_s1_damping: 0.7,
             left_left_s1_mass: 3.2270800000000004,
             left_left_s1_com_x: 0.06845119457838045,
             left_left_s1_com_y: 0.0026899166429093795,
@@ -564,6 +598,7 @@ impl Default for Params {
             left_left_s1_inertia_yz: -0.0001882185070340959,
             left_left_s1_inertia_zz: 0.020787652309232477,
             left_left_e0_origin_x: 0.102,
+            left_left_e0_damping: 0.7,
             left_left_e0_mass: 4.31272,
             left_left_e0_com_x: -0.00276,
             left_left_e0_com_y: 0.00132,
@@ -576,6 +611,7 @@ impl Default for Params {
             left_left_e0_inertia_zz: 0.01248008322,
             left_left_e1_origin_x: 0.069,
             left_left_e1_origin_z: 0.26242,
+            left_left_e1_damping: 0.7,
             left_left_e1_mass: 2.0721600000000002,
             left_left_e1_com_x: 0.026112986738475796,
             left_left_e1_com_y: 0.001589923268473477,
@@ -587,6 +623,7 @@ impl Default for Params {
             left_left_e1_inertia_yz: -0.00019663240405570908,
             left_left_e1_inertia_zz: 0.009268913911522875,
             left_left_w0_origin_x: 0.10359,
+            left_left_w0_damping: 0.7,
             left_left_w0_mass: 2.24675,
             left_left_w0_com_x: -0.0016824399688438855,
             left_left_w0_com_y: 0.004599795259819739,
@@ -599,6 +636,7 @@ impl Default for Params {
             left_left_w0_inertia_zz: 0.0037466241257699106,
             left_left_w1_origin_x: 0.01,
             left_left_w1_origin_z: 0.2707,
+            left_left_w1_damping: 0.7,
             left_left_w1_mass: 1.60979,
             left_left_w1_com_x: 0.06041,
             left_left_w1_com_y: 0.00697,
@@ -610,6 +648,7 @@ impl Default for Params {
             left_left_w1_inertia_yz: 0.00015348067,
             left_left_w1_inertia_zz: 0.0055275524,
             left_left_w2_origin_x: 0.115975,
+            left_left_w2_damping: 0.7,
             left_left_w2_mass: 0.9026799999999999,
             left_left_w2_com_x: 0.003097722227145832,
             left_left_w2_com_y: 0.0005753714494616033,
@@ -625,6 +664,7 @@ impl Default for Params {
             right_mount_z: 0.318588,
             right_right_s0_origin_x: 0.055695,
             right_right_s0_origin_z: 0.011038,
+            right_right_s0_damping: 0.7,
             right_right_s0_mass: 5.70044,
             right_right_s0_com_x: 0.01783,
             right_right_s0_com_y: 0.00086,
@@ -637,6 +677,7 @@ impl Default for Params {
             right_right_s0_inertia_zz: 0.03595988478,
             right_right_s1_origin_x: 0.069,
             right_right_s1_origin_z: 0.27035,
+            right_right_s1_damping: 0.7,
             right_right_s1_mass: 3.2270800000000004,
             right_right_s1_com_x: 0.06845119457838045,
             right_right_s1_com_y: 0.0026899166429093795,
@@ -648,6 +689,7 @@ impl Default for Params {
             right_right_s1_inertia_yz: -0.0001882185070340959,
             right_right_s1_inertia_zz: 0.020787652309232477,
             right_right_e0_origin_x: 0.102,
+            right_right_e0_damping: 0.7,
             right_right_e0_mass: 4.31272,
             right_right_e0_com_x: -0.00276,
             right_right_e0_com_y: 0.00132,
@@ -660,6 +702,7 @@ impl Default for Params {
             right_right_e0_inertia_zz: 0.01248008322,
             right_right_e1_origin_x: 0.069,
             right_right_e1_origin_z: 0.26242,
+            right_right_e1_damping: 0.7,
             right_right_e1_mass: 2.0721600000000002,
             right_right_e1_com_x: 0.026112986738475796,
             right_right_e1_com_y: 0.001589923268473477,
@@ -671,6 +714,7 @@ impl Default for Params {
             right_right_e1_inertia_yz: -0.00019663240405570908,
             right_right_e1_inertia_zz: 0.009268913911522875,
             right_right_w0_origin_x: 0.10359,
+            right_right_w0_damping: 0.7,
             right_right_w0_mass: 2.24675,
             right_right_w0_com_x: -0.0016824399688438855,
             right_right_w0_com_y: 0.004599795259819739,
@@ -683,6 +727,7 @@ impl Default for Params {
             right_right_w0_inertia_zz: 0.0037466241257699106,
             right_right_w1_origin_x: 0.01,
             right_right_w1_origin_z: 0.2707,
+            right_right_w1_damping: 0.7,
             right_right_w1_mass: 1.60979,
             right_right_w1_com_x: 0.06041,
             right_right_w1_com_y: 0.00697,
@@ -694,6 +739,7 @@ impl Default for Params {
             right_right_w1_inertia_yz: 0.00015348067,
             right_right_w1_inertia_zz: 0.0055275524,
             right_right_w2_origin_x: 0.115975,
+            right_right_w2_damping: 0.7,
             right_right_w2_mass: 0.8426799999999999,
             right_right_w2_com_x: 0.0033182844021455355,
             right_right_w2_com_y: 0.0006163387050837806,
@@ -706,6 +752,7 @@ impl Default for Params {
             right_right_w2_inertia_zz: 0.0005606076042529672,
             right_r_gripper_l_finger_joint_origin_y: -0.0015,
             right_r_gripper_l_finger_joint_origin_z: 0.15855,
+            right_r_gripper_l_finger_joint_damping: 0.7,
             right_r_gripper_l_finger_joint_mass: 0.03,
             right_r_gripper_l_finger_joint_com_y: 0.005750000000000001,
             right_r_gripper_l_finger_joint_com_z: 0.037566666666666665,
@@ -715,6 +762,7 @@ impl Default for Params {
             right_r_gripper_l_finger_joint_inertia_zz: 0.020001983750000004,
             right_r_gripper_r_finger_joint_origin_y: 0.0015,
             right_r_gripper_r_finger_joint_origin_z: 0.15855,
+            right_r_gripper_r_finger_joint_damping: 0.7,
             right_r_gripper_r_finger_joint_mass: 0.03,
             right_r_gripper_r_finger_joint_com_y: -0.005750000000000001,
             right_r_gripper_r_finger_joint_com_z: 0.037566666666666665,
@@ -772,6 +820,7 @@ impl crate::Parameters for Params {
         "left_base_inertia_zz",
         "left_left_s0_origin_x",
         "left_left_s0_origin_z",
+        "left_left_s0_damping",
         "left_left_s0_mass",
         "left_left_s0_com_x",
         "left_left_s0_com_y",
@@ -784,6 +833,7 @@ impl crate::Parameters for Params {
         "left_left_s0_inertia_zz",
         "left_left_s1_origin_x",
         "left_left_s1_origin_z",
+        "left_left_s1_damping",
         "left_left_s1_mass",
         "left_left_s1_com_x",
         "left_left_s1_com_y",
@@ -795,6 +845,7 @@ impl crate::Parameters for Params {
         "left_left_s1_inertia_yz",
         "left_left_s1_inertia_zz",
         "left_left_e0_origin_x",
+        "left_left_e0_damping",
         "left_left_e0_mass",
         "left_left_e0_com_x",
         "left_left_e0_com_y",
@@ -807,6 +858,7 @@ impl crate::Parameters for Params {
         "left_left_e0_inertia_zz",
         "left_left_e1_origin_x",
         "left_left_e1_origin_z",
+        "left_left_e1_damping",
         "left_left_e1_mass",
         "left_left_e1_com_x",
         "left_left_e1_com_y",
@@ -818,6 +870,7 @@ impl crate::Parameters for Params {
         "left_left_e1_inertia_yz",
         "left_left_e1_inertia_zz",
         "left_left_w0_origin_x",
+        "left_left_w0_damping",
         "left_left_w0_mass",
         "left_left_w0_com_x",
         "left_left_w0_com_y",
@@ -830,6 +883,7 @@ impl crate::Parameters for Params {
         "left_left_w0_inertia_zz",
         "left_left_w1_origin_x",
         "left_left_w1_origin_z",
+        "left_left_w1_damping",
         "left_left_w1_mass",
         "left_left_w1_com_x",
         "left_left_w1_com_y",
@@ -841,6 +895,7 @@ impl crate::Parameters for Params {
         "left_left_w1_inertia_yz",
         "left_left_w1_inertia_zz",
         "left_left_w2_origin_x",
+        "left_left_w2_damping",
         "left_left_w2_mass",
         "left_left_w2_com_x",
         "left_left_w2_com_y",
@@ -856,6 +911,7 @@ impl crate::Parameters for Params {
         "right_mount_z",
         "right_right_s0_origin_x",
         "right_right_s0_origin_z",
+        "right_right_s0_damping",
         "right_right_s0_mass",
         "right_right_s0_com_x",
         "right_right_s0_com_y",
@@ -868,6 +924,7 @@ impl crate::Parameters for Params {
         "right_right_s0_inertia_zz",
         "right_right_s1_origin_x",
         "right_right_s1_origin_z",
+        "right_right_s1_damping",
         "right_right_s1_mass",
         "right_right_s1_com_x",
         "right_right_s1_com_y",
@@ -879,6 +936,7 @@ impl crate::Parameters for Params {
         "right_right_s1_inertia_yz",
         "right_right_s1_inertia_zz",
         "right_right_e0_origin_x",
+        "right_right_e0_damping",
         "right_right_e0_mass",
         "right_right_e0_com_x",
         "right_right_e0_com_y",
@@ -891,6 +949,7 @@ impl crate::Parameters for Params {
         "right_right_e0_inertia_zz",
         "right_right_e1_origin_x",
         "right_right_e1_origin_z",
+        "right_right_e1_damping",
         "right_right_e1_mass",
         "right_right_e1_com_x",
         "right_right_e1_com_y",
@@ -902,6 +961,7 @@ impl crate::Parameters for Params {
         "right_right_e1_inertia_yz",
         "right_right_e1_inertia_zz",
         "right_right_w0_origin_x",
+        "right_right_w0_damping",
         "right_right_w0_mass",
         "right_right_w0_com_x",
         "right_right_w0_com_y",
@@ -914,6 +974,7 @@ impl crate::Parameters for Params {
         "right_right_w0_inertia_zz",
         "right_right_w1_origin_x",
         "right_right_w1_origin_z",
+        "right_right_w1_damping",
         "right_right_w1_mass",
         "right_right_w1_com_x",
         "right_right_w1_com_y",
@@ -925,6 +986,7 @@ impl crate::Parameters for Params {
         "right_right_w1_inertia_yz",
         "right_right_w1_inertia_zz",
         "right_right_w2_origin_x",
+        "right_right_w2_damping",
         "right_right_w2_mass",
         "right_right_w2_com_x",
         "right_right_w2_com_y",
@@ -937,6 +999,7 @@ impl crate::Parameters for Params {
         "right_right_w2_inertia_zz",
         "right_r_gripper_l_finger_joint_origin_y",
         "right_r_gripper_l_finger_joint_origin_z",
+        "right_r_gripper_l_finger_joint_damping",
         "right_r_gripper_l_finger_joint_mass",
         "right_r_gripper_l_finger_joint_com_y",
         "right_r_gripper_l_finger_joint_com_z",
@@ -946,6 +1009,7 @@ impl crate::Parameters for Params {
         "right_r_gripper_l_finger_joint_inertia_zz",
         "right_r_gripper_r_finger_joint_origin_y",
         "right_r_gripper_r_finger_joint_origin_z",
+        "right_r_gripper_r_finger_joint_damping",
         "right_r_gripper_r_finger_joint_mass",
         "right_r_gripper_r_finger_joint_com_y",
         "right_r_gripper_r_finger_joint_com_z",
@@ -1000,6 +1064,7 @@ impl crate::Parameters for Params {
             "left_base_inertia_zz" => Some(self.left_base_inertia_zz),
             "left_left_s0_origin_x" => Some(self.left_left_s0_origin_x),
             "left_left_s0_origin_z" => Some(self.left_left_s0_origin_z),
+            "left_left_s0_damping" => Some(self.left_left_s0_damping),
             "left_left_s0_mass" => Some(self.left_left_s0_mass),
             "left_left_s0_com_x" => Some(self.left_left_s0_com_x),
             "left_left_s0_com_y" => Some(self.left_left_s0_com_y),
@@ -1012,6 +1077,7 @@ impl crate::Parameters for Params {
             "left_left_s0_inertia_zz" => Some(self.left_left_s0_inertia_zz),
             "left_left_s1_origin_x" => Some(self.left_left_s1_origin_x),
             "left_left_s1_origin_z" => Some(self.left_left_s1_origin_z),
+            "left_left_s1_damping" => Some(self.left_left_s1_damping),
             "left_left_s1_mass" => Some(self.left_left_s1_mass),
             "left_left_s1_com_x" => Some(self.left_left_s1_com_x),
             "left_left_s1_com_y" => Some(self.left_left_s1_com_y),
@@ -1023,6 +1089,7 @@ impl crate::Parameters for Params {
             "left_left_s1_inertia_yz" => Some(self.left_left_s1_inertia_yz),
             "left_left_s1_inertia_zz" => Some(self.left_left_s1_inertia_zz),
             "left_left_e0_origin_x" => Some(self.left_left_e0_origin_x),
+            "left_left_e0_damping" => Some(self.left_left_e0_damping),
             "left_left_e0_mass" => Some(self.left_left_e0_mass),
             "left_left_e0_com_x" => Some(self.left_left_e0_com_x),
             "left_left_e0_com_y" => Some(self.left_left_e0_com_y),
@@ -1035,6 +1102,7 @@ impl crate::Parameters for Params {
             "left_left_e0_inertia_zz" => Some(self.left_left_e0_inertia_zz),
             "left_left_e1_origin_x" => Some(self.left_left_e1_origin_x),
             "left_left_e1_origin_z" => Some(self.left_left_e1_origin_z),
+            "left_left_e1_damping" => Some(self.left_left_e1_damping),
             "left_left_e1_mass" => Some(self.left_left_e1_mass),
             "left_left_e1_com_x" => Some(self.left_left_e1_com_x),
             "left_left_e1_com_y" => Some(self.left_left_e1_com_y),
@@ -1046,6 +1114,7 @@ impl crate::Parameters for Params {
             "left_left_e1_inertia_yz" => Some(self.left_left_e1_inertia_yz),
             "left_left_e1_inertia_zz" => Some(self.left_left_e1_inertia_zz),
             "left_left_w0_origin_x" => Some(self.left_left_w0_origin_x),
+            "left_left_w0_damping" => Some(self.left_left_w0_damping),
             "left_left_w0_mass" => Some(self.left_left_w0_mass),
             "left_left_w0_com_x" => Some(self.left_left_w0_com_x),
             "left_left_w0_com_y" => Some(self.left_left_w0_com_y),
@@ -1058,6 +1127,7 @@ impl crate::Parameters for Params {
             "left_left_w0_inertia_zz" => Some(self.left_left_w0_inertia_zz),
             "left_left_w1_origin_x" => Some(self.left_left_w1_origin_x),
             "left_left_w1_origin_z" => Some(self.left_left_w1_origin_z),
+            "left_left_w1_damping" => Some(self.left_left_w1_damping),
             "left_left_w1_mass" => Some(self.left_left_w1_mass),
             "left_left_w1_com_x" => Some(self.left_left_w1_com_x),
             "left_left_w1_com_y" => Some(self.left_left_w1_com_y),
@@ -1069,6 +1139,7 @@ impl crate::Parameters for Params {
             "left_left_w1_inertia_yz" => Some(self.left_left_w1_inertia_yz),
             "left_left_w1_inertia_zz" => Some(self.left_left_w1_inertia_zz),
             "left_left_w2_origin_x" => Some(self.left_left_w2_origin_x),
+            "left_left_w2_damping" => Some(self.left_left_w2_damping),
             "left_left_w2_mass" => Some(self.left_left_w2_mass),
             "left_left_w2_com_x" => Some(self.left_left_w2_com_x),
             "left_left_w2_com_y" => Some(self.left_left_w2_com_y),
@@ -1084,6 +1155,7 @@ impl crate::Parameters for Params {
             "right_mount_z" => Some(self.right_mount_z),
             "right_right_s0_origin_x" => Some(self.right_right_s0_origin_x),
             "right_right_s0_origin_z" => Some(self.right_right_s0_origin_z),
+            "right_right_s0_damping" => Some(self.right_right_s0_damping),
             "right_right_s0_mass" => Some(self.right_right_s0_mass),
             "right_right_s0_com_x" => Some(self.right_right_s0_com_x),
             "right_right_s0_com_y" => Some(self.right_right_s0_com_y),
@@ -1096,6 +1168,7 @@ impl crate::Parameters for Params {
             "right_right_s0_inertia_zz" => Some(self.right_right_s0_inertia_zz),
             "right_right_s1_origin_x" => Some(self.right_right_s1_origin_x),
             "right_right_s1_origin_z" => Some(self.right_right_s1_origin_z),
+            "right_right_s1_damping" => Some(self.right_right_s1_damping),
             "right_right_s1_mass" => Some(self.right_right_s1_mass),
             "right_right_s1_com_x" => Some(self.right_right_s1_com_x),
             "right_right_s1_com_y" => Some(self.right_right_s1_com_y),
@@ -1107,6 +1180,7 @@ impl crate::Parameters for Params {
             "right_right_s1_inertia_yz" => Some(self.right_right_s1_inertia_yz),
             "right_right_s1_inertia_zz" => Some(self.right_right_s1_inertia_zz),
             "right_right_e0_origin_x" => Some(self.right_right_e0_origin_x),
+            "right_right_e0_damping" => Some(self.right_right_e0_damping),
             "right_right_e0_mass" => Some(self.right_right_e0_mass),
             "right_right_e0_com_x" => Some(self.right_right_e0_com_x),
             "right_right_e0_com_y" => Some(self.right_right_e0_com_y),
@@ -1119,6 +1193,7 @@ impl crate::Parameters for Params {
             "right_right_e0_inertia_zz" => Some(self.right_right_e0_inertia_zz),
             "right_right_e1_origin_x" => Some(self.right_right_e1_origin_x),
             "right_right_e1_origin_z" => Some(self.right_right_e1_origin_z),
+            "right_right_e1_damping" => Some(self.right_right_e1_damping),
             "right_right_e1_mass" => Some(self.right_right_e1_mass),
             "right_right_e1_com_x" => Some(self.right_right_e1_com_x),
             "right_right_e1_com_y" => Some(self.right_right_e1_com_y),
@@ -1130,6 +1205,7 @@ impl crate::Parameters for Params {
             "right_right_e1_inertia_yz" => Some(self.right_right_e1_inertia_yz),
             "right_right_e1_inertia_zz" => Some(self.right_right_e1_inertia_zz),
             "right_right_w0_origin_x" => Some(self.right_right_w0_origin_x),
+            "right_right_w0_damping" => Some(self.right_right_w0_damping),
             "right_right_w0_mass" => Some(self.right_right_w0_mass),
             "right_right_w0_com_x" => Some(self.right_right_w0_com_x),
             "right_right_w0_com_y" => Some(self.right_right_w0_com_y),
@@ -1142,6 +1218,7 @@ impl crate::Parameters for Params {
             "right_right_w0_inertia_zz" => Some(self.right_right_w0_inertia_zz),
             "right_right_w1_origin_x" => Some(self.right_right_w1_origin_x),
             "right_right_w1_origin_z" => Some(self.right_right_w1_origin_z),
+            "right_right_w1_damping" => Some(self.right_right_w1_damping),
             "right_right_w1_mass" => Some(self.right_right_w1_mass),
             "right_right_w1_com_x" => Some(self.right_right_w1_com_x),
             "right_right_w1_com_y" => Some(self.right_right_w1_com_y),
@@ -1153,6 +1230,7 @@ impl crate::Parameters for Params {
             "right_right_w1_inertia_yz" => Some(self.right_right_w1_inertia_yz),
             "right_right_w1_inertia_zz" => Some(self.right_right_w1_inertia_zz),
             "right_right_w2_origin_x" => Some(self.right_right_w2_origin_x),
+            "right_right_w2_damping" => Some(self.right_right_w2_damping),
             "right_right_w2_mass" => Some(self.right_right_w2_mass),
             "right_right_w2_com_x" => Some(self.right_right_w2_com_x),
             "right_right_w2_com_y" => Some(self.right_right_w2_com_y),
@@ -1168,6 +1246,9 @@ impl crate::Parameters for Params {
             }
             "right_r_gripper_l_finger_joint_origin_z" => {
                 Some(self.right_r_gripper_l_finger_joint_origin_z)
+            }
+            "right_r_gripper_l_finger_joint_damping" => {
+                Some(self.right_r_gripper_l_finger_joint_damping)
             }
             "right_r_gripper_l_finger_joint_mass" => {
                 Some(self.right_r_gripper_l_finger_joint_mass)
@@ -1195,6 +1276,9 @@ impl crate::Parameters for Params {
             }
             "right_r_gripper_r_finger_joint_origin_z" => {
                 Some(self.right_r_gripper_r_finger_joint_origin_z)
+            }
+            "right_r_gripper_r_finger_joint_damping" => {
+                Some(self.right_r_gripper_r_finger_joint_damping)
             }
             "right_r_gripper_r_finger_joint_mass" => {
                 Some(self.right_r_gripper_r_finger_joint_mass)
@@ -1266,6 +1350,7 @@ impl crate::Parameters for Params {
             "left_base_inertia_zz" => self.left_base_inertia_zz = value,
             "left_left_s0_origin_x" => self.left_left_s0_origin_x = value,
             "left_left_s0_origin_z" => self.left_left_s0_origin_z = value,
+            "left_left_s0_damping" => self.left_left_s0_damping = value,
             "left_left_s0_mass" => self.left_left_s0_mass = value,
             "left_left_s0_com_x" => self.left_left_s0_com_x = value,
             "left_left_s0_com_y" => self.left_left_s0_com_y = value,
@@ -1278,6 +1363,7 @@ impl crate::Parameters for Params {
             "left_left_s0_inertia_zz" => self.left_left_s0_inertia_zz = value,
             "left_left_s1_origin_x" => self.left_left_s1_origin_x = value,
             "left_left_s1_origin_z" => self.left_left_s1_origin_z = value,
+            "left_left_s1_damping" => self.left_left_s1_damping = value,
             "left_left_s1_mass" => self.left_left_s1_mass = value,
             "left_left_s1_com_x" => self.left_left_s1_com_x = value,
             "left_left_s1_com_y" => self.left_left_s1_com_y = value,
@@ -1289,6 +1375,7 @@ impl crate::Parameters for Params {
             "left_left_s1_inertia_yz" => self.left_left_s1_inertia_yz = value,
             "left_left_s1_inertia_zz" => self.left_left_s1_inertia_zz = value,
             "left_left_e0_origin_x" => self.left_left_e0_origin_x = value,
+            "left_left_e0_damping" => self.left_left_e0_damping = value,
             "left_left_e0_mass" => self.left_left_e0_mass = value,
             "left_left_e0_com_x" => self.left_left_e0_com_x = value,
             "left_left_e0_com_y" => self.left_left_e0_com_y = value,
@@ -1301,6 +1388,7 @@ impl crate::Parameters for Params {
             "left_left_e0_inertia_zz" => self.left_left_e0_inertia_zz = value,
             "left_left_e1_origin_x" => self.left_left_e1_origin_x = value,
             "left_left_e1_origin_z" => self.left_left_e1_origin_z = value,
+            "left_left_e1_damping" => self.left_left_e1_damping = value,
             "left_left_e1_mass" => self.left_left_e1_mass = value,
             "left_left_e1_com_x" => self.left_left_e1_com_x = value,
             "left_left_e1_com_y" => self.left_left_e1_com_y = value,
@@ -1312,6 +1400,7 @@ impl crate::Parameters for Params {
             "left_left_e1_inertia_yz" => self.left_left_e1_inertia_yz = value,
             "left_left_e1_inertia_zz" => self.left_left_e1_inertia_zz = value,
             "left_left_w0_origin_x" => self.left_left_w0_origin_x = value,
+            "left_left_w0_damping" => self.left_left_w0_damping = value,
             "left_left_w0_mass" => self.left_left_w0_mass = value,
             "left_left_w0_com_x" => self.left_left_w0_com_x = value,
             "left_left_w0_com_y" => self.left_left_w0_com_y = value,
@@ -1324,6 +1413,7 @@ impl crate::Parameters for Params {
             "left_left_w0_inertia_zz" => self.left_left_w0_inertia_zz = value,
             "left_left_w1_origin_x" => self.left_left_w1_origin_x = value,
             "left_left_w1_origin_z" => self.left_left_w1_origin_z = value,
+            "left_left_w1_damping" => self.left_left_w1_damping = value,
             "left_left_w1_mass" => self.left_left_w1_mass = value,
             "left_left_w1_com_x" => self.left_left_w1_com_x = value,
             "left_left_w1_com_y" => self.left_left_w1_com_y = value,
@@ -1335,6 +1425,7 @@ impl crate::Parameters for Params {
             "left_left_w1_inertia_yz" => self.left_left_w1_inertia_yz = value,
             "left_left_w1_inertia_zz" => self.left_left_w1_inertia_zz = value,
             "left_left_w2_origin_x" => self.left_left_w2_origin_x = value,
+            "left_left_w2_damping" => self.left_left_w2_damping = value,
             "left_left_w2_mass" => self.left_left_w2_mass = value,
             "left_left_w2_com_x" => self.left_left_w2_com_x = value,
             "left_left_w2_com_y" => self.left_left_w2_com_y = value,
@@ -1350,6 +1441,7 @@ impl crate::Parameters for Params {
             "right_mount_z" => self.right_mount_z = value,
             "right_right_s0_origin_x" => self.right_right_s0_origin_x = value,
             "right_right_s0_origin_z" => self.right_right_s0_origin_z = value,
+            "right_right_s0_damping" => self.right_right_s0_damping = value,
             "right_right_s0_mass" => self.right_right_s0_mass = value,
             "right_right_s0_com_x" => self.right_right_s0_com_x = value,
             "right_right_s0_com_y" => self.right_right_s0_com_y = value,
@@ -1362,6 +1454,7 @@ impl crate::Parameters for Params {
             "right_right_s0_inertia_zz" => self.right_right_s0_inertia_zz = value,
             "right_right_s1_origin_x" => self.right_right_s1_origin_x = value,
             "right_right_s1_origin_z" => self.right_right_s1_origin_z = value,
+            "right_right_s1_damping" => self.right_right_s1_damping = value,
             "right_right_s1_mass" => self.right_right_s1_mass = value,
             "right_right_s1_com_x" => self.right_right_s1_com_x = value,
             "right_right_s1_com_y" => self.right_right_s1_com_y = value,
@@ -1373,6 +1466,7 @@ impl crate::Parameters for Params {
             "right_right_s1_inertia_yz" => self.right_right_s1_inertia_yz = value,
             "right_right_s1_inertia_zz" => self.right_right_s1_inertia_zz = value,
             "right_right_e0_origin_x" => self.right_right_e0_origin_x = value,
+            "right_right_e0_damping" => self.right_right_e0_damping = value,
             "right_right_e0_mass" => self.right_right_e0_mass = value,
             "right_right_e0_com_x" => self.right_right_e0_com_x = value,
             "right_right_e0_com_y" => self.right_right_e0_com_y = value,
@@ -1385,6 +1479,7 @@ impl crate::Parameters for Params {
             "right_right_e0_inertia_zz" => self.right_right_e0_inertia_zz = value,
             "right_right_e1_origin_x" => self.right_right_e1_origin_x = value,
             "right_right_e1_origin_z" => self.right_right_e1_origin_z = value,
+            "right_right_e1_damping" => self.right_right_e1_damping = value,
             "right_right_e1_mass" => self.right_right_e1_mass = value,
             "right_right_e1_com_x" => self.right_right_e1_com_x = value,
             "right_right_e1_com_y" => self.right_right_e1_com_y = value,
@@ -1396,6 +1491,7 @@ impl crate::Parameters for Params {
             "right_right_e1_inertia_yz" => self.right_right_e1_inertia_yz = value,
             "right_right_e1_inertia_zz" => self.right_right_e1_inertia_zz = value,
             "right_right_w0_origin_x" => self.right_right_w0_origin_x = value,
+            "right_right_w0_damping" => self.right_right_w0_damping = value,
             "right_right_w0_mass" => self.right_right_w0_mass = value,
             "right_right_w0_com_x" => self.right_right_w0_com_x = value,
             "right_right_w0_com_y" => self.right_right_w0_com_y = value,
@@ -1408,6 +1504,7 @@ impl crate::Parameters for Params {
             "right_right_w0_inertia_zz" => self.right_right_w0_inertia_zz = value,
             "right_right_w1_origin_x" => self.right_right_w1_origin_x = value,
             "right_right_w1_origin_z" => self.right_right_w1_origin_z = value,
+            "right_right_w1_damping" => self.right_right_w1_damping = value,
             "right_right_w1_mass" => self.right_right_w1_mass = value,
             "right_right_w1_com_x" => self.right_right_w1_com_x = value,
             "right_right_w1_com_y" => self.right_right_w1_com_y = value,
@@ -1419,6 +1516,7 @@ impl crate::Parameters for Params {
             "right_right_w1_inertia_yz" => self.right_right_w1_inertia_yz = value,
             "right_right_w1_inertia_zz" => self.right_right_w1_inertia_zz = value,
             "right_right_w2_origin_x" => self.right_right_w2_origin_x = value,
+            "right_right_w2_damping" => self.right_right_w2_damping = value,
             "right_right_w2_mass" => self.right_right_w2_mass = value,
             "right_right_w2_com_x" => self.right_right_w2_com_x = value,
             "right_right_w2_com_y" => self.right_right_w2_com_y = value,
@@ -1434,6 +1532,9 @@ impl crate::Parameters for Params {
             }
             "right_r_gripper_l_finger_joint_origin_z" => {
                 self.right_r_gripper_l_finger_joint_origin_z = value;
+            }
+            "right_r_gripper_l_finger_joint_damping" => {
+                self.right_r_gripper_l_finger_joint_damping = value;
             }
             "right_r_gripper_l_finger_joint_mass" => {
                 self.right_r_gripper_l_finger_joint_mass = value;
@@ -1461,6 +1562,9 @@ impl crate::Parameters for Params {
             }
             "right_r_gripper_r_finger_joint_origin_z" => {
                 self.right_r_gripper_r_finger_joint_origin_z = value;
+            }
+            "right_r_gripper_r_finger_joint_damping" => {
+                self.right_r_gripper_r_finger_joint_damping = value;
             }
             "right_r_gripper_r_finger_joint_mass" => {
                 self.right_r_gripper_r_finger_joint_mass = value;

@@ -4,19 +4,19 @@
 // Coordinates q (N = 14): x, y, z, yaw, roll, pitch, arm_panda_joint1, arm_panda_joint2, arm_panda_joint3, arm_panda_joint4, arm_panda_joint5, arm_panda_joint6, arm_panda_joint7, arm_panda_finger_joint1
 // URDF: joint `panda_finger_joint2` of arm `arm` is not a coordinate: it follows `arm_panda_finger_joint1` as 1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
-// Parameters: 129 fields of `Params`, structural zeros folded
+// Parameters: 138 fields of `Params`, structural zeros folded
 // Operation counts:
 //   mass_matrix        1023 add  1233 mul   0 div  20 sin/cos
-//   velocity_terms      763 add  1022 mul   0 div  20 sin/cos
+//   velocity_terms      772 add  1031 mul   0 div  20 sin/cos
 //   gravity_terms       168 add   232 mul   0 div  18 sin/cos
 //   platform_jacobian     0 add     2 mul   0 div   4 sin/cos
 //   kinetic_energy      256 add   391 mul   0 div  20 sin/cos
 //   potential_energy    105 add   138 mul   0 div  18 sin/cos
-//   dissipation          27 add    48 mul   0 div   4 sin/cos
-//   dynamics_terms     1874 add  2389 mul   0 div  20 sin/cos
-//   inverse_dynamics    834 add  1089 mul   0 div  20 sin/cos
-//   forward_dynamics   2521 add  3115 mul  14 div  20 sin/cos
-// Content sha256: 7cf91a82236cc57fd4d5a7d7890cd33f0b1d089c008863c407d2b0dc0caed3d9
+//   dissipation          36 add    66 mul   0 div   4 sin/cos
+//   dynamics_terms     1883 add  2398 mul   0 div  20 sin/cos
+//   inverse_dynamics    843 add  1098 mul   0 div  20 sin/cos
+//   forward_dynamics   2530 add  3124 mul  14 div  20 sin/cos
+// Content sha256: 1ea935c0ca7e38c87e417c1cf5436a4e5016c371d0ec4d2d17ba135af8abde30
 
 //! The equations of motion (paper eq. 33): `H`, `C`, `G`, `J_b`, the energies, the inverse and forward dynamics.
 
@@ -1934,14 +1934,16 @@ pub fn velocity_terms(
             + p.front_right_point_x * t2 * t58 + p.front_right_point_z * t4 * t58
             + p.front_left_point_x * t2 * t57 + p.front_left_point_z * t4 * t57)
         + t288;
-    c[6] = t277;
-    c[7] = t272;
-    c[8] = t260;
-    c[9] = t248;
-    c[10] = t235;
-    c[11] = t225;
-    c[12] = t213;
-    c[13] = t192 - t195;
+    c[6] = arm_panda_joint1_dot * p.arm_panda_joint1_damping + t277;
+    c[7] = arm_panda_joint2_dot * p.arm_panda_joint2_damping + t272;
+    c[8] = arm_panda_joint3_dot * p.arm_panda_joint3_damping + t260;
+    c[9] = arm_panda_joint4_dot * p.arm_panda_joint4_damping + t248;
+    c[10] = arm_panda_joint5_dot * p.arm_panda_joint5_damping + t235;
+    c[11] = arm_panda_joint6_dot * p.arm_panda_joint6_damping + t225;
+    c[12] = arm_panda_joint7_dot * p.arm_panda_joint7_damping + t213;
+    c[13] = (arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
+            + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
+        + (t192 - t195);
 }
 
 /// Gravity and stiffness terms `G(q)` (paper eq. 38): gravity and the suspension springs, which see the road heights.
@@ -2682,6 +2684,14 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
     let z_dot = qd[2];
     let roll_dot = qd[4];
     let pitch_dot = qd[5];
+    let arm_panda_joint1_dot = qd[6];
+    let arm_panda_joint2_dot = qd[7];
+    let arm_panda_joint3_dot = qd[8];
+    let arm_panda_joint4_dot = qd[9];
+    let arm_panda_joint5_dot = qd[10];
+    let arm_panda_joint6_dot = qd[11];
+    let arm_panda_joint7_dot = qd[12];
+    let arm_panda_finger_joint1_dot = qd[13];
     let hd_front_left = road_rate[0];
     let hd_front_right = road_rate[1];
     let hd_rear_left = road_rate[2];
@@ -2691,6 +2701,7 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
     let t1 = roll_dot * s_roll;
     let t2 = c_roll * pitch_dot;
     let (s_pitch, c_pitch) = sincos(pitch);
+    let t3 = arm_panda_finger_joint1_dot * arm_panda_finger_joint1_dot;
     let deflection_rate_front_left = hd_front_left
         - (z_dot
                 + (p.front_left_point_y * t0
@@ -2717,10 +2728,19 @@ pub fn dissipation(p: &Params, q: &[f64; DOF], qd: &[f64; DOF], road_rate: &[f64
                                 - s_pitch * p.rear_right_point_z * t2)
                         - (c_pitch * p.rear_right_point_x * t2
                                 - s_pitch * p.rear_right_point_x * t1)));
-    0.5 * (p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
-            + p.front_right_damping * deflection_rate_front_right * deflection_rate_front_right
-            + p.rear_left_damping * deflection_rate_rear_left * deflection_rate_rear_left
-            + p.rear_right_damping * deflection_rate_rear_right * deflection_rate_rear_right)
+    (0.5 * (p.front_left_damping * deflection_rate_front_left * deflection_rate_front_left
+                + p.front_right_damping * deflection_rate_front_right * deflection_rate_front_right
+                + p.rear_left_damping * deflection_rate_rear_left * deflection_rate_rear_left
+                + p.rear_right_damping * deflection_rate_rear_right * deflection_rate_rear_right))
+        + (0.5 * (arm_panda_joint1_dot * arm_panda_joint1_dot * p.arm_panda_joint1_damping
+                    + arm_panda_joint2_dot * arm_panda_joint2_dot * p.arm_panda_joint2_damping
+                    + arm_panda_joint3_dot * arm_panda_joint3_dot * p.arm_panda_joint3_damping
+                    + arm_panda_joint4_dot * arm_panda_joint4_dot * p.arm_panda_joint4_damping
+                    + arm_panda_joint5_dot * arm_panda_joint5_dot * p.arm_panda_joint5_damping
+                    + arm_panda_joint6_dot * arm_panda_joint6_dot * p.arm_panda_joint6_damping
+                    + arm_panda_joint7_dot * arm_panda_joint7_dot * p.arm_panda_joint7_damping
+                    + p.arm_panda_finger_joint1_damping * t3
+                    + p.arm_panda_finger_joint2_damping * t3))
 }
 
 /// `H`, `C` and `G` together (paper eq. 33), sharing every common subexpression: cheaper than the three functions one after the other.
@@ -2737,9 +2757,11 @@ pub fn dynamics_terms(
     g: &mut [f64; DOF],
 ) {
     let (
-        arm_panda_finger_joint1, s_yaw, c_yaw, s_roll, c_roll, t2, s_pitch, c_pitch, t3, t4, t5, t6,
-        w_platform_z, t7, t8, t9, t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t22, t23, t27,
-        t28, t29, s_arm_panda_joint1, c_arm_panda_joint1, w_arm_panda_joint1_x,
+        arm_panda_finger_joint1, arm_panda_joint1_dot, arm_panda_joint2_dot, arm_panda_joint3_dot,
+        arm_panda_joint4_dot, arm_panda_joint5_dot, arm_panda_joint6_dot, arm_panda_joint7_dot,
+        arm_panda_finger_joint1_dot, s_yaw, c_yaw, s_roll, c_roll, t2, s_pitch, c_pitch, t3, t4, t5,
+        t6, w_platform_z, t7, t8, t9, t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t22, t23,
+        t27, t28, t29, s_arm_panda_joint1, c_arm_panda_joint1, w_arm_panda_joint1_x,
         w_arm_panda_joint1_y, w_arm_panda_joint1_z, t31, t32, t33, t34, t35, s_arm_panda_joint2,
         c_arm_panda_joint2, w_arm_panda_joint2_x, w_arm_panda_joint2_y, w_arm_panda_joint2_z, t36,
         t37, t39, t40, t41, s_arm_panda_joint3, c_arm_panda_joint3, w_arm_panda_joint3_x,
@@ -4193,36 +4215,38 @@ pub fn dynamics_terms(
             + w_arm_panda_joint6_y * p.arm_panda_joint6_inertia_yy
             + w_arm_panda_joint6_x * p.arm_panda_joint6_inertia_xy;
         (
-            arm_panda_finger_joint1, s_yaw, c_yaw, s_roll, c_roll, t2, s_pitch, c_pitch, t3, t4, t5,
-            t6, w_platform_z, t7, t8, t9, t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t22,
-            t23, t27, t28, t29, s_arm_panda_joint1, c_arm_panda_joint1, w_arm_panda_joint1_x,
-            w_arm_panda_joint1_y, w_arm_panda_joint1_z, t31, t32, t33, t34, t35, s_arm_panda_joint2,
-            c_arm_panda_joint2, w_arm_panda_joint2_x, w_arm_panda_joint2_y, w_arm_panda_joint2_z,
-            t36, t37, t39, t40, t41, s_arm_panda_joint3, c_arm_panda_joint3, w_arm_panda_joint3_x,
-            w_arm_panda_joint3_y, w_arm_panda_joint3_z, t44, t45, t47, t48, t49, s_arm_panda_joint4,
-            c_arm_panda_joint4, w_arm_panda_joint4_x, w_arm_panda_joint4_y, w_arm_panda_joint4_z,
-            t52, t53, t55, t56, t57, s_arm_panda_joint5, c_arm_panda_joint5, w_arm_panda_joint5_x,
-            w_arm_panda_joint5_y, w_arm_panda_joint5_z, t60, t61, t63, t64, t65, s_arm_panda_joint6,
-            c_arm_panda_joint6, w_arm_panda_joint6_x, w_arm_panda_joint6_y, w_arm_panda_joint6_z,
-            t66, t67, t69, t70, t71, s_arm_panda_joint7, c_arm_panda_joint7, w_arm_panda_joint7_x,
-            w_arm_panda_joint7_y, w_arm_panda_joint7_z, t73, t74, t75, t76, t77, t81, t82, t83, t89,
-            t93, t100, t122, t123, t124, t125, t126, t127, t128, t129, t130, t131, t132, t155, t158,
-            t160, t192, t193, t195, t214, t225, t228, t230, t262, t265, t267, t299, t302, t304,
-            t336, t337, t339, t356, t362, t365, t366, t389, t400, t401, t402, t403, t404, t405,
-            t406, t407, t408, t409, t410, t411, t412, t413, t414, t415, t416, t417, t418, t421,
-            t422, t423, t424, t425, t426, t427, t436, t437, t438, t439, t440, t441, t442, t449,
-            t455, t461, t462, t463, t464, t465, t466, t467, t474, t484, t490, t496, t497, t498,
-            t499, t500, t501, t502, t512, t522, t532, t538, t544, t545, t546, t547, t548, t549,
-            t550, t564, t574, t584, t590, t596, t597, t598, t599, t600, t601, t602, t609, t619,
-            t629, t639, t649, t655, t661, t662, t663, t664, t665, t666, t667, t679, t689, t699,
-            t709, t719, t725, t731, t732, t733, t734, t735, t736, t737, t749, t759, t769, t779,
-            t789, t795, t801, t802, t803, t804, t805, t806, t807, t808, t810, t811, t815, t816,
-            t822, t823, t826, t827, t828, t835, t836, t837, t844, t845, t846, t853, t854, t855,
-            t859, t860, t861, t868, t870, t871, t872, t873, t874, t878, t879, t883, t884, t885,
-            t886, t887, t888, t889, t890, t891, t892, t893, t894, t895, t896, t897, t898, t899,
-            t900, t901, t902, t903, t904, t905, t906, t907, t908, t909, t910, t911, t912, t913,
-            t914, t915, t916, t917, t918, t919, t920, t921, t922, t923, t924, t925, t926, t927,
-            t928, t929, t930, t931,
+            arm_panda_finger_joint1, arm_panda_joint1_dot, arm_panda_joint2_dot,
+            arm_panda_joint3_dot, arm_panda_joint4_dot, arm_panda_joint5_dot, arm_panda_joint6_dot,
+            arm_panda_joint7_dot, arm_panda_finger_joint1_dot, s_yaw, c_yaw, s_roll, c_roll, t2,
+            s_pitch, c_pitch, t3, t4, t5, t6, w_platform_z, t7, t8, t9, t11, t12, t13, t14, t15,
+            t16, t17, t18, t19, t20, t22, t23, t27, t28, t29, s_arm_panda_joint1,
+            c_arm_panda_joint1, w_arm_panda_joint1_x, w_arm_panda_joint1_y, w_arm_panda_joint1_z,
+            t31, t32, t33, t34, t35, s_arm_panda_joint2, c_arm_panda_joint2, w_arm_panda_joint2_x,
+            w_arm_panda_joint2_y, w_arm_panda_joint2_z, t36, t37, t39, t40, t41, s_arm_panda_joint3,
+            c_arm_panda_joint3, w_arm_panda_joint3_x, w_arm_panda_joint3_y, w_arm_panda_joint3_z,
+            t44, t45, t47, t48, t49, s_arm_panda_joint4, c_arm_panda_joint4, w_arm_panda_joint4_x,
+            w_arm_panda_joint4_y, w_arm_panda_joint4_z, t52, t53, t55, t56, t57, s_arm_panda_joint5,
+            c_arm_panda_joint5, w_arm_panda_joint5_x, w_arm_panda_joint5_y, w_arm_panda_joint5_z,
+            t60, t61, t63, t64, t65, s_arm_panda_joint6, c_arm_panda_joint6, w_arm_panda_joint6_x,
+            w_arm_panda_joint6_y, w_arm_panda_joint6_z, t66, t67, t69, t70, t71, s_arm_panda_joint7,
+            c_arm_panda_joint7, w_arm_panda_joint7_x, w_arm_panda_joint7_y, w_arm_panda_joint7_z,
+            t73, t74, t75, t76, t77, t81, t82, t83, t89, t93, t100, t122, t123, t124, t125, t126,
+            t127, t128, t129, t130, t131, t132, t155, t158, t160, t192, t193, t195, t214, t225,
+            t228, t230, t262, t265, t267, t299, t302, t304, t336, t337, t339, t356, t362, t365,
+            t366, t389, t400, t401, t402, t403, t404, t405, t406, t407, t408, t409, t410, t411,
+            t412, t413, t414, t415, t416, t417, t418, t421, t422, t423, t424, t425, t426, t427,
+            t436, t437, t438, t439, t440, t441, t442, t449, t455, t461, t462, t463, t464, t465,
+            t466, t467, t474, t484, t490, t496, t497, t498, t499, t500, t501, t502, t512, t522,
+            t532, t538, t544, t545, t546, t547, t548, t549, t550, t564, t574, t584, t590, t596,
+            t597, t598, t599, t600, t601, t602, t609, t619, t629, t639, t649, t655, t661, t662,
+            t663, t664, t665, t666, t667, t679, t689, t699, t709, t719, t725, t731, t732, t733,
+            t734, t735, t736, t737, t749, t759, t769, t779, t789, t795, t801, t802, t803, t804,
+            t805, t806, t807, t808, t810, t811, t815, t816, t822, t823, t826, t827, t828, t835,
+            t836, t837, t844, t845, t846, t853, t854, t855, t859, t860, t861, t868, t870, t871,
+            t872, t873, t874, t878, t879, t883, t884, t885, t886, t887, t888, t889, t890, t891,
+            t892, t893, t894, t895, t896, t897, t898, t899, t900, t901, t902, t903, t904, t905,
+            t906, t907, t908, t909, t910, t911, t912, t913, t914, t915, t916, t917, t918, t919,
+            t920, t921, t922, t923, t924, t925, t926, t927, t928, t929, t930, t931,
         )
     };
     let t932 = w_arm_panda_joint6_z * p.arm_panda_joint6_inertia_zz
@@ -4761,14 +4785,16 @@ pub fn dynamics_terms(
             + p.front_right_point_x * t3 * t128 + p.front_right_point_z * t5 * t128
             + p.front_left_point_x * t3 * t126 + p.front_left_point_z * t5 * t126)
         + t1035;
-    c[6] = t1024;
-    c[7] = t1019;
-    c[8] = t1007;
-    c[9] = t995;
-    c[10] = t982;
-    c[11] = t972;
-    c[12] = t960;
-    c[13] = t939 - t942;
+    c[6] = arm_panda_joint1_dot * p.arm_panda_joint1_damping + t1024;
+    c[7] = arm_panda_joint2_dot * p.arm_panda_joint2_damping + t1019;
+    c[8] = arm_panda_joint3_dot * p.arm_panda_joint3_damping + t1007;
+    c[9] = arm_panda_joint4_dot * p.arm_panda_joint4_damping + t995;
+    c[10] = arm_panda_joint5_dot * p.arm_panda_joint5_damping + t982;
+    c[11] = arm_panda_joint6_dot * p.arm_panda_joint6_damping + t972;
+    c[12] = arm_panda_joint7_dot * p.arm_panda_joint7_damping + t960;
+    c[13] = (arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
+            + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
+        + (t939 - t942);
     g[0] = 0.0;
     g[1] = 0.0;
     g[2] = -p.gravity_z * t405 + (-t131 - t129 - t127 - t125);
@@ -5595,14 +5621,16 @@ pub fn inverse_dynamics(
                         - c_roll * p.rear_left_point_z * t69 - c_roll * p.front_right_point_z * t67
                         - c_roll * p.front_left_point_z * t65))
         + t311;
-    tau[6] = t297;
-    tau[7] = t292;
-    tau[8] = t280;
-    tau[9] = t268;
-    tau[10] = t255;
-    tau[11] = t245;
-    tau[12] = t233;
-    tau[13] = t212 - t215;
+    tau[6] = arm_panda_joint1_dot * p.arm_panda_joint1_damping + t297;
+    tau[7] = arm_panda_joint2_dot * p.arm_panda_joint2_damping + t292;
+    tau[8] = arm_panda_joint3_dot * p.arm_panda_joint3_damping + t280;
+    tau[9] = arm_panda_joint4_dot * p.arm_panda_joint4_damping + t268;
+    tau[10] = arm_panda_joint5_dot * p.arm_panda_joint5_damping + t255;
+    tau[11] = arm_panda_joint6_dot * p.arm_panda_joint6_damping + t245;
+    tau[12] = arm_panda_joint7_dot * p.arm_panda_joint7_damping + t233;
+    tau[13] = (arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
+            + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
+        + (t212 - t215);
 }
 
 /// Forward dynamics: the accelerations `qdd = H⁻¹ (tau - C - G)` (paper eq. 33) under the generalized forces `tau` (see `generalized_forces` for a platform wrench). `H = Lᵀ D L` is factored by unrolled code, from the last coordinate to the first, that skips the structural zeros of `H`: the arms, which do not couple through `H`, factor without fill-in.
@@ -5617,7 +5645,9 @@ pub fn forward_dynamics(
     qdd: &mut [f64; DOF],
 ) {
     let (
-        arm_panda_finger_joint1, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch,
+        arm_panda_finger_joint1, arm_panda_joint1_dot, arm_panda_joint2_dot, arm_panda_joint3_dot,
+        arm_panda_joint4_dot, arm_panda_joint5_dot, arm_panda_joint6_dot, arm_panda_joint7_dot,
+        arm_panda_finger_joint1_dot, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch,
         tau_arm_panda_joint1, tau_arm_panda_joint2, tau_arm_panda_joint3, tau_arm_panda_joint4,
         tau_arm_panda_joint5, tau_arm_panda_joint6, tau_arm_panda_joint7,
         tau_arm_panda_finger_joint1, s_yaw, c_yaw, s_roll, c_roll, t2, s_pitch, c_pitch, t3, t4, t5,
@@ -7054,9 +7084,11 @@ pub fn forward_dynamics(
         let t917 = (w_arm_panda_joint4_x * t114 - w_arm_panda_joint4_y * t113)
             + (t849 + (p.arm_panda_joint4_com_y * t845 - p.arm_panda_joint4_com_x * t846));
         (
-            arm_panda_finger_joint1, tau_x, tau_y, tau_z, tau_yaw, tau_roll, tau_pitch,
-            tau_arm_panda_joint1, tau_arm_panda_joint2, tau_arm_panda_joint3, tau_arm_panda_joint4,
-            tau_arm_panda_joint5, tau_arm_panda_joint6, tau_arm_panda_joint7,
+            arm_panda_finger_joint1, arm_panda_joint1_dot, arm_panda_joint2_dot,
+            arm_panda_joint3_dot, arm_panda_joint4_dot, arm_panda_joint5_dot, arm_panda_joint6_dot,
+            arm_panda_joint7_dot, arm_panda_finger_joint1_dot, tau_x, tau_y, tau_z, tau_yaw,
+            tau_roll, tau_pitch, tau_arm_panda_joint1, tau_arm_panda_joint2, tau_arm_panda_joint3,
+            tau_arm_panda_joint4, tau_arm_panda_joint5, tau_arm_panda_joint6, tau_arm_panda_joint7,
             tau_arm_panda_finger_joint1, s_yaw, c_yaw, s_roll, c_roll, t2, s_pitch, c_pitch, t3, t4,
             t5, t6, w_platform_z, t7, t8, t9, t11, t12, t13, t14, t15, t16, t17, t18, t19, t20, t22,
             t23, t27, t28, t29, s_arm_panda_joint1, c_arm_panda_joint1, w_arm_panda_joint1_x,
@@ -8077,14 +8109,23 @@ pub fn forward_dynamics(
                                 - c_roll * p.front_right_point_z * t127
                                 - c_roll * p.front_left_point_z * t125)))
         + tau_pitch;
-    let mut x_6 = -t1024 + (t32 * t365 - t31 * t366) + tau_arm_panda_joint1;
-    let mut x_7 = -t1019 + (t37 * t337 - t36 * t339) + tau_arm_panda_joint2;
-    let mut x_8 = -t1007 + (t45 * t302 - t44 * t304) + tau_arm_panda_joint3;
-    let mut x_9 = -t995 + (t53 * t265 - t52 * t267) + tau_arm_panda_joint4;
-    let mut x_10 = -t982 + (t61 * t228 - t60 * t230) + tau_arm_panda_joint5;
-    let mut x_11 = -t972 + (t67 * t193 - t66 * t195) + tau_arm_panda_joint6;
-    let mut x_12 = -t960 + (t74 * t158 - t73 * t160) + tau_arm_panda_joint7;
-    let mut x_13 = -(t939 - t942)
+    let mut x_6 = -(arm_panda_joint1_dot * p.arm_panda_joint1_damping + t1024)
+        + (t32 * t365 - t31 * t366) + tau_arm_panda_joint1;
+    let mut x_7 = -(arm_panda_joint2_dot * p.arm_panda_joint2_damping + t1019)
+        + (t37 * t337 - t36 * t339) + tau_arm_panda_joint2;
+    let mut x_8 = -(arm_panda_joint3_dot * p.arm_panda_joint3_damping + t1007)
+        + (t45 * t302 - t44 * t304) + tau_arm_panda_joint3;
+    let mut x_9 = -(arm_panda_joint4_dot * p.arm_panda_joint4_damping + t995)
+        + (t53 * t265 - t52 * t267) + tau_arm_panda_joint4;
+    let mut x_10 = -(arm_panda_joint5_dot * p.arm_panda_joint5_damping + t982)
+        + (t61 * t228 - t60 * t230) + tau_arm_panda_joint5;
+    let mut x_11 = -(arm_panda_joint6_dot * p.arm_panda_joint6_damping + t972)
+        + (t67 * t193 - t66 * t195) + tau_arm_panda_joint6;
+    let mut x_12 = -(arm_panda_joint7_dot * p.arm_panda_joint7_damping + t960)
+        + (t74 * t158 - t73 * t160) + tau_arm_panda_joint7;
+    let mut x_13 = -((arm_panda_finger_joint1_dot * p.arm_panda_finger_joint2_damping
+                + arm_panda_finger_joint1_dot * p.arm_panda_finger_joint1_damping)
+            + (t939 - t942))
         - (-t89 * p.arm_panda_finger_joint1_mass + t89 * p.arm_panda_finger_joint2_mass)
         + tau_arm_panda_finger_joint1;
     x_11 -= l_13_11 * x_13;

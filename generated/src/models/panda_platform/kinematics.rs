@@ -4,7 +4,7 @@
 // Coordinates q (N = 14): x, y, z, yaw, roll, pitch, arm_panda_joint1, arm_panda_joint2, arm_panda_joint3, arm_panda_joint4, arm_panda_joint5, arm_panda_joint6, arm_panda_joint7, arm_panda_finger_joint1
 // URDF: joint `panda_finger_joint2` of arm `arm` is not a coordinate: it follows `arm_panda_finger_joint1` as 1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
-// Parameters: 129 fields of `Params`, structural zeros folded
+// Parameters: 138 fields of `Params`, structural zeros folded
 // Operation counts:
 //   frame_poses                151 add   257 mul   0 div  20 sin/cos
 //   frame_jacobians            234 add   355 mul   0 div  20 sin/cos
@@ -14,7 +14,7 @@
 //   center_of_mass             720 add   844 mul  41 div  20 sin/cos
 //   total_mass                  10 add     0 mul   0 div   0 sin/cos
 //   wheel_loads                 48 add    61 mul   0 div   4 sin/cos
-// Content sha256: 8ae9bd3cb8112bb0d00ea699a3a0e24870b6518e5cd4d46ebe22265cfc9a3c21
+// Content sha256: 0b02532925436edc6977fa6df2b0ccd24a41cc606cd2dfd0186270d7d98f1018
 
 //! The task space: the named frames' poses, Jacobians and bias accelerations, the centre of mass, the wheel loads.
 

@@ -4,9 +4,9 @@
 // Coordinates q (N = 14): x, y, z, yaw, roll, pitch, arm_panda_joint1, arm_panda_joint2, arm_panda_joint3, arm_panda_joint4, arm_panda_joint5, arm_panda_joint6, arm_panda_joint7, arm_panda_finger_joint1
 // URDF: joint `panda_finger_joint2` of arm `arm` is not a coordinate: it follows `arm_panda_finger_joint1` as 1.0 q + 0.0 (<mimic>)
 // Road corners (R = 4): front_left, front_right, rear_left, rear_right
-// Parameters: 129 fields of `Params`, structural zeros folded
+// Parameters: 138 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, each file with the operation counts of its own
-// Content sha256: 2371411642dd28a931212d9936b80d3b7e4a237bb32fe2f41c742900fab31515
+// Content sha256: 6b53215fdba3537e27b552dc5fef55c7d90101039d5195bb1f43d7cea1d0d801
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `panda_platform` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -113,6 +113,8 @@ pub struct Params {
     pub arm_base_inertia_zz: f64,
     /// origin of joint `arm_panda_joint1` in its parent's frame, m, z component
     pub arm_panda_joint1_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `arm_panda_joint1`
+    pub arm_panda_joint1_damping: f64,
     /// mass of link `arm_panda_joint1`, kg
     pub arm_panda_joint1_mass: f64,
     /// centre of mass of link `arm_panda_joint1` in its frame, m, x component
@@ -133,6 +135,8 @@ pub struct Params {
     pub arm_panda_joint1_inertia_yz: f64,
     /// inertia of link `arm_panda_joint1` about its CM, kg m^2, entry zz
     pub arm_panda_joint1_inertia_zz: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `arm_panda_joint2`
+    pub arm_panda_joint2_damping: f64,
     /// mass of link `arm_panda_joint2`, kg
     pub arm_panda_joint2_mass: f64,
     /// centre of mass of link `arm_panda_joint2` in its frame, m, x component
@@ -155,6 +159,8 @@ pub struct Params {
     pub arm_panda_joint2_inertia_zz: f64,
     /// origin of joint `arm_panda_joint3` in its parent's frame, m, y component
     pub arm_panda_joint3_origin_y: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `arm_panda_joint3`
+    pub arm_panda_joint3_damping: f64,
     /// mass of link `arm_panda_joint3`, kg
     pub arm_panda_joint3_mass: f64,
     /// centre of mass of link `arm_panda_joint3` in its frame, m, x component
@@ -177,6 +183,8 @@ pub struct Params {
     pub arm_panda_joint3_inertia_zz: f64,
     /// origin of joint `arm_panda_joint4` in its parent's frame, m, x component
     pub arm_panda_joint4_origin_x: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `arm_panda_joint4`
+    pub arm_panda_joint4_damping: f64,
     /// mass of link `arm_panda_joint4`, kg
     pub arm_panda_joint4_mass: f64,
     /// centre of mass of link `arm_panda_joint4` in its frame, m, x component
@@ -201,6 +209,8 @@ pub struct Params {
     pub arm_panda_joint5_origin_x: f64,
     /// origin of joint `arm_panda_joint5` in its parent's frame, m, y component
     pub arm_panda_joint5_origin_y: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `arm_panda_joint5`
+    pub arm_panda_joint5_damping: f64,
     /// mass of link `arm_panda_joint5`, kg
     pub arm_panda_joint5_mass: f64,
     /// centre of mass of link `arm_panda_joint5` in its frame, m, x component
@@ -221,6 +231,8 @@ pub struct Params {
     pub arm_panda_joint5_inertia_yz: f64,
     /// inertia of link `arm_panda_joint5` about its CM, kg m^2, entry zz
     pub arm_panda_joint5_inertia_zz: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `arm_panda_joint6`
+    pub arm_panda_joint6_damping: f64,
     /// mass of link `arm_panda_joint6`, kg
     pub arm_panda_joint6_mass: f64,
     /// centre of mass of link `arm_panda_joint6` in its frame, m, x component
@@ -243,6 +255,8 @@ pub struct Params {
     pub arm_panda_joint6_inertia_zz: f64,
     /// origin of joint `arm_panda_joint7` in its parent's frame, m, x component
     pub arm_panda_joint7_origin_x: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `arm_panda_joint7`
+    pub arm_panda_joint7_damping: f64,
     /// mass of link `arm_panda_joint7`, kg
     pub arm_panda_joint7_mass: f64,
     /// centre of mass of link `arm_panda_joint7` in its frame, m, x component
@@ -265,6 +279,8 @@ pub struct Params {
     pub arm_panda_joint7_inertia_zz: f64,
     /// origin of joint `arm_panda_finger_joint1` in its parent's frame, m, z component
     pub arm_panda_finger_joint1_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `arm_panda_finger_joint1`
+    pub arm_panda_finger_joint1_damping: f64,
     /// mass of link `arm_panda_finger_joint1`, kg
     pub arm_panda_finger_joint1_mass: f64,
     /// inertia of link `arm_panda_finger_joint1` about its CM, kg m^2, entry xx
@@ -275,6 +291,8 @@ pub struct Params {
     pub arm_panda_finger_joint1_inertia_zz: f64,
     /// origin of joint `arm_panda_finger_joint2` in its parent's frame, m, z component
     pub arm_panda_finger_joint2_origin_z: f64,
+    /// viscous damping, N m s/rad or N s/m of joint `arm_panda_finger_joint2`
+    pub arm_panda_finger_joint2_damping: f64,
     /// mass of link `arm_panda_finger_joint2`, kg
     pub arm_panda_finger_joint2_mass: f64,
     /// inertia of link `arm_panda_finger_joint2` about its CM, kg m^2, entry xx
@@ -346,6 +364,7 @@ impl Default for Params {
             arm_base_inertia_yz: 0.0000082299,
             arm_base_inertia_zz: 0.004285,
             arm_panda_joint1_origin_z: 0.333,
+            arm_panda_joint1_damping: 0.003,
             arm_panda_joint1_mass: 4.970684,
             arm_panda_joint1_com_x: 0.003875,
             arm_panda_joint1_com_y: 0.002081,
@@ -356,6 +375,7 @@ impl Default for Params {
             arm_panda_joint1_inertia_yy: 0.70661,
             arm_panda_joint1_inertia_yz: 0.019169,
             arm_panda_joint1_inertia_zz: 0.009117,
+            arm_panda_joint2_damping: 0.003,
             arm_panda_joint2_mass: 0.646926,
             arm_panda_joint2_com_x: -0.003141,
             arm_panda_joint2_com_y: -0.02872,
@@ -367,6 +387,7 @@ impl Default for Params {
             arm_panda_joint2_inertia_yz: 0.000704,
             arm_panda_joint2_inertia_zz: 0.025995,
             arm_panda_joint3_origin_y: -0.316,
+            arm_panda_joint3_damping: 0.003,
             arm_panda_joint3_mass: 3.228604,
             arm_panda_joint3_com_x: 0.027518,
             arm_panda_joint3_com_y: 0.039252,
@@ -378,6 +399,7 @@ impl Default for Params {
             arm_panda_joint3_inertia_yz: -0.012805,
             arm_panda_joint3_inertia_zz: 0.01083,
             arm_panda_joint4_origin_x: 0.0825,
+            arm_panda_joint4_damping: 0.003,
             arm_panda_joint4_mass: 3.587895,
             arm_panda_joint4_com_x: -0.05317,
             arm_panda_joint4_com_y: 0.104419,
@@ -390,6 +412,7 @@ impl Default for Params {
             arm_panda_joint4_inertia_zz: 0.028323,
             arm_panda_joint5_origin_x: -0.0825,
             arm_panda_joint5_origin_y: 0.384,
+            arm_panda_joint5_damping: 0.003,
             arm_panda_joint5_mass: 1.225946,
             arm_panda_joint5_com_x: -0.011953,
             arm_panda_joint5_com_y: 0.041065,
@@ -400,6 +423,7 @@ impl Default for Params {
             arm_panda_joint5_inertia_yy: 0.029474,
             arm_panda_joint5_inertia_yz: 0.000229,
             arm_panda_joint5_inertia_zz: 0.008627,
+            arm_panda_joint6_damping: 0.003,
             arm_panda_joint6_mass: 1.666555,
             arm_panda_joint6_com_x: 0.060149,
             arm_panda_joint6_com_y: -0.014117,
@@ -411,6 +435,7 @@ impl Default for Params {
             arm_panda_joint6_inertia_yz: 0.000341,
             arm_panda_joint6_inertia_zz: 0.005433,
             arm_panda_joint7_origin_x: 0.088,
+            arm_panda_joint7_damping: 0.003,
             arm_panda_joint7_mass: 1.465522,
             arm_panda_joint7_com_x: 0.001756101492395339,
             arm_panda_joint7_com_y: 0.001388201581867619,
@@ -422,11 +447,13 @@ impl Default for Params {
             arm_panda_joint7_inertia_yz: -0.0010538087685085856,
             arm_panda_joint7_inertia_zz: 0.006675308242358673,
             arm_panda_finger_joint1_origin_z: 0.1654,
+            arm_panda_finger_joint1_damping: 0.3,
             arm_panda_finger_joint1_mass: 0.015,
             arm_panda_finger_joint1_inertia_xx: 0.0000023749999999999997,
             arm_panda_finger_joint1_inertia_yy: 0.0000023749999999999997,
             arm_panda_finger_joint1_inertia_zz: 0.00000075,
             arm_panda_finger_joint2_origin_z: 0.1654,
+            arm_panda_finger_joint2_damping: 0.3,
             arm_panda_finger_joint2_mass: 0.015,
             arm_panda_finger_joint2_inertia_xx: 0.0000023749999999999997,
             arm_panda_finger_joint2_inertia_yy: 0.0000023749999999999997,
@@ -481,6 +508,7 @@ impl crate::Parameters for Params {
         "arm_base_inertia_yz",
         "arm_base_inertia_zz",
         "arm_panda_joint1_origin_z",
+        "arm_panda_joint1_damping",
         "arm_panda_joint1_mass",
         "arm_panda_joint1_com_x",
         "arm_panda_joint1_com_y",
@@ -491,6 +519,7 @@ impl crate::Parameters for Params {
         "arm_panda_joint1_inertia_yy",
         "arm_panda_joint1_inertia_yz",
         "arm_panda_joint1_inertia_zz",
+        "arm_panda_joint2_damping",
         "arm_panda_joint2_mass",
         "arm_panda_joint2_com_x",
         "arm_panda_joint2_com_y",
@@ -502,6 +531,7 @@ impl crate::Parameters for Params {
         "arm_panda_joint2_inertia_yz",
         "arm_panda_joint2_inertia_zz",
         "arm_panda_joint3_origin_y",
+        "arm_panda_joint3_damping",
         "arm_panda_joint3_mass",
         "arm_panda_joint3_com_x",
         "arm_panda_joint3_com_y",
@@ -513,6 +543,7 @@ impl crate::Parameters for Params {
         "arm_panda_joint3_inertia_yz",
         "arm_panda_joint3_inertia_zz",
         "arm_panda_joint4_origin_x",
+        "arm_panda_joint4_damping",
         "arm_panda_joint4_mass",
         "arm_panda_joint4_com_x",
         "arm_panda_joint4_com_y",
@@ -525,6 +556,7 @@ impl crate::Parameters for Params {
         "arm_panda_joint4_inertia_zz",
         "arm_panda_joint5_origin_x",
         "arm_panda_joint5_origin_y",
+        "arm_panda_joint5_damping",
         "arm_panda_joint5_mass",
         "arm_panda_joint5_com_x",
         "arm_panda_joint5_com_y",
@@ -535,6 +567,7 @@ impl crate::Parameters for Params {
         "arm_panda_joint5_inertia_yy",
         "arm_panda_joint5_inertia_yz",
         "arm_panda_joint5_inertia_zz",
+        "arm_panda_joint6_damping",
         "arm_panda_joint6_mass",
         "arm_panda_joint6_com_x",
         "arm_panda_joint6_com_y",
@@ -546,6 +579,7 @@ impl crate::Parameters for Params {
         "arm_panda_joint6_inertia_yz",
         "arm_panda_joint6_inertia_zz",
         "arm_panda_joint7_origin_x",
+        "arm_panda_joint7_damping",
         "arm_panda_joint7_mass",
         "arm_panda_joint7_com_x",
         "arm_panda_joint7_com_y",
@@ -557,11 +591,13 @@ impl crate::Parameters for Params {
         "arm_panda_joint7_inertia_yz",
         "arm_panda_joint7_inertia_zz",
         "arm_panda_finger_joint1_origin_z",
+        "arm_panda_finger_joint1_damping",
         "arm_panda_finger_joint1_mass",
         "arm_panda_finger_joint1_inertia_xx",
         "arm_panda_finger_joint1_inertia_yy",
         "arm_panda_finger_joint1_inertia_zz",
         "arm_panda_finger_joint2_origin_z",
+        "arm_panda_finger_joint2_damping",
         "arm_panda_finger_joint2_mass",
         "arm_panda_finger_joint2_inertia_xx",
         "arm_panda_finger_joint2_inertia_yy",
@@ -613,6 +649,7 @@ impl crate::Parameters for Params {
             "arm_base_inertia_yz" => Some(self.arm_base_inertia_yz),
             "arm_base_inertia_zz" => Some(self.arm_base_inertia_zz),
             "arm_panda_joint1_origin_z" => Some(self.arm_panda_joint1_origin_z),
+            "arm_panda_joint1_damping" => Some(self.arm_panda_joint1_damping),
             "arm_panda_joint1_mass" => Some(self.arm_panda_joint1_mass),
             "arm_panda_joint1_com_x" => Some(self.arm_panda_joint1_com_x),
             "arm_panda_joint1_com_y" => Some(self.arm_panda_joint1_com_y),
@@ -623,6 +660,7 @@ impl crate::Parameters for Params {
             "arm_panda_joint1_inertia_yy" => Some(self.arm_panda_joint1_inertia_yy),
             "arm_panda_joint1_inertia_yz" => Some(self.arm_panda_joint1_inertia_yz),
             "arm_panda_joint1_inertia_zz" => Some(self.arm_panda_joint1_inertia_zz),
+            "arm_panda_joint2_damping" => Some(self.arm_panda_joint2_damping),
             "arm_panda_joint2_mass" => Some(self.arm_panda_joint2_mass),
             "arm_panda_joint2_com_x" => Some(self.arm_panda_joint2_com_x),
             "arm_panda_joint2_com_y" => Some(self.arm_panda_joint2_com_y),
@@ -634,6 +672,7 @@ impl crate::Parameters for Params {
             "arm_panda_joint2_inertia_yz" => Some(self.arm_panda_joint2_inertia_yz),
             "arm_panda_joint2_inertia_zz" => Some(self.arm_panda_joint2_inertia_zz),
             "arm_panda_joint3_origin_y" => Some(self.arm_panda_joint3_origin_y),
+            "arm_panda_joint3_damping" => Some(self.arm_panda_joint3_damping),
             "arm_panda_joint3_mass" => Some(self.arm_panda_joint3_mass),
             "arm_panda_joint3_com_x" => Some(self.arm_panda_joint3_com_x),
             "arm_panda_joint3_com_y" => Some(self.arm_panda_joint3_com_y),
@@ -645,6 +684,7 @@ impl crate::Parameters for Params {
             "arm_panda_joint3_inertia_yz" => Some(self.arm_panda_joint3_inertia_yz),
             "arm_panda_joint3_inertia_zz" => Some(self.arm_panda_joint3_inertia_zz),
             "arm_panda_joint4_origin_x" => Some(self.arm_panda_joint4_origin_x),
+            "arm_panda_joint4_damping" => Some(self.arm_panda_joint4_damping),
             "arm_panda_joint4_mass" => Some(self.arm_panda_joint4_mass),
             "arm_panda_joint4_com_x" => Some(self.arm_panda_joint4_com_x),
             "arm_panda_joint4_com_y" => Some(self.arm_panda_joint4_com_y),
@@ -657,6 +697,7 @@ impl crate::Parameters for Params {
             "arm_panda_joint4_inertia_zz" => Some(self.arm_panda_joint4_inertia_zz),
             "arm_panda_joint5_origin_x" => Some(self.arm_panda_joint5_origin_x),
             "arm_panda_joint5_origin_y" => Some(self.arm_panda_joint5_origin_y),
+            "arm_panda_joint5_damping" => Some(self.arm_panda_joint5_damping),
             "arm_panda_joint5_mass" => Some(self.arm_panda_joint5_mass),
             "arm_panda_joint5_com_x" => Some(self.arm_panda_joint5_com_x),
             "arm_panda_joint5_com_y" => Some(self.arm_panda_joint5_com_y),
@@ -667,6 +708,7 @@ impl crate::Parameters for Params {
             "arm_panda_joint5_inertia_yy" => Some(self.arm_panda_joint5_inertia_yy),
             "arm_panda_joint5_inertia_yz" => Some(self.arm_panda_joint5_inertia_yz),
             "arm_panda_joint5_inertia_zz" => Some(self.arm_panda_joint5_inertia_zz),
+            "arm_panda_joint6_damping" => Some(self.arm_panda_joint6_damping),
             "arm_panda_joint6_mass" => Some(self.arm_panda_joint6_mass),
             "arm_panda_joint6_com_x" => Some(self.arm_panda_joint6_com_x),
             "arm_panda_joint6_com_y" => Some(self.arm_panda_joint6_com_y),
@@ -678,6 +720,7 @@ impl crate::Parameters for Params {
             "arm_panda_joint6_inertia_yz" => Some(self.arm_panda_joint6_inertia_yz),
             "arm_panda_joint6_inertia_zz" => Some(self.arm_panda_joint6_inertia_zz),
             "arm_panda_joint7_origin_x" => Some(self.arm_panda_joint7_origin_x),
+            "arm_panda_joint7_damping" => Some(self.arm_panda_joint7_damping),
             "arm_panda_joint7_mass" => Some(self.arm_panda_joint7_mass),
             "arm_panda_joint7_com_x" => Some(self.arm_panda_joint7_com_x),
             "arm_panda_joint7_com_y" => Some(self.arm_panda_joint7_com_y),
@@ -691,6 +734,9 @@ impl crate::Parameters for Params {
             "arm_panda_finger_joint1_origin_z" => {
                 Some(self.arm_panda_finger_joint1_origin_z)
             }
+            "arm_panda_finger_joint1_damping" => {
+                Some(self.arm_panda_finger_joint1_damping)
+            }
             "arm_panda_finger_joint1_mass" => Some(self.arm_panda_finger_joint1_mass),
             "arm_panda_finger_joint1_inertia_xx" => {
                 Some(self.arm_panda_finger_joint1_inertia_xx)
@@ -703,6 +749,9 @@ impl crate::Parameters for Params {
             }
             "arm_panda_finger_joint2_origin_z" => {
                 Some(self.arm_panda_finger_joint2_origin_z)
+            }
+            "arm_panda_finger_joint2_damping" => {
+                Some(self.arm_panda_finger_joint2_damping)
             }
             "arm_panda_finger_joint2_mass" => Some(self.arm_panda_finger_joint2_mass),
             "arm_panda_finger_joint2_inertia_xx" => {
@@ -763,6 +812,7 @@ impl crate::Parameters for Params {
             "arm_base_inertia_yz" => self.arm_base_inertia_yz = value,
             "arm_base_inertia_zz" => self.arm_base_inertia_zz = value,
             "arm_panda_joint1_origin_z" => self.arm_panda_joint1_origin_z = value,
+            "arm_panda_joint1_damping" => self.arm_panda_joint1_damping = value,
             "arm_panda_joint1_mass" => self.arm_panda_joint1_mass = value,
             "arm_panda_joint1_com_x" => self.arm_panda_joint1_com_x = value,
             "arm_panda_joint1_com_y" => self.arm_panda_joint1_com_y = value,
@@ -773,6 +823,7 @@ impl crate::Parameters for Params {
             "arm_panda_joint1_inertia_yy" => self.arm_panda_joint1_inertia_yy = value,
             "arm_panda_joint1_inertia_yz" => self.arm_panda_joint1_inertia_yz = value,
             "arm_panda_joint1_inertia_zz" => self.arm_panda_joint1_inertia_zz = value,
+            "arm_panda_joint2_damping" => self.arm_panda_joint2_damping = value,
             "arm_panda_joint2_mass" => self.arm_panda_joint2_mass = value,
             "arm_panda_joint2_com_x" => self.arm_panda_joint2_com_x = value,
             "arm_panda_joint2_com_y" => self.arm_panda_joint2_com_y = value,
@@ -784,6 +835,7 @@ impl crate::Parameters for Params {
             "arm_panda_joint2_inertia_yz" => self.arm_panda_joint2_inertia_yz = value,
             "arm_panda_joint2_inertia_zz" => self.arm_panda_joint2_inertia_zz = value,
             "arm_panda_joint3_origin_y" => self.arm_panda_joint3_origin_y = value,
+            "arm_panda_joint3_damping" => self.arm_panda_joint3_damping = value,
             "arm_panda_joint3_mass" => self.arm_panda_joint3_mass = value,
             "arm_panda_joint3_com_x" => self.arm_panda_joint3_com_x = value,
             "arm_panda_joint3_com_y" => self.arm_panda_joint3_com_y = value,
@@ -795,6 +847,7 @@ impl crate::Parameters for Params {
             "arm_panda_joint3_inertia_yz" => self.arm_panda_joint3_inertia_yz = value,
             "arm_panda_joint3_inertia_zz" => self.arm_panda_joint3_inertia_zz = value,
             "arm_panda_joint4_origin_x" => self.arm_panda_joint4_origin_x = value,
+            "arm_panda_joint4_damping" => self.arm_panda_joint4_damping = value,
             "arm_panda_joint4_mass" => self.arm_panda_joint4_mass = value,
             "arm_panda_joint4_com_x" => self.arm_panda_joint4_com_x = value,
             "arm_panda_joint4_com_y" => self.arm_panda_joint4_com_y = value,
@@ -807,6 +860,7 @@ impl crate::Parameters for Params {
             "arm_panda_joint4_inertia_zz" => self.arm_panda_joint4_inertia_zz = value,
             "arm_panda_joint5_origin_x" => self.arm_panda_joint5_origin_x = value,
             "arm_panda_joint5_origin_y" => self.arm_panda_joint5_origin_y = value,
+            "arm_panda_joint5_damping" => self.arm_panda_joint5_damping = value,
             "arm_panda_joint5_mass" => self.arm_panda_joint5_mass = value,
             "arm_panda_joint5_com_x" => self.arm_panda_joint5_com_x = value,
             "arm_panda_joint5_com_y" => self.arm_panda_joint5_com_y = value,
@@ -817,6 +871,7 @@ impl crate::Parameters for Params {
             "arm_panda_joint5_inertia_yy" => self.arm_panda_joint5_inertia_yy = value,
             "arm_panda_joint5_inertia_yz" => self.arm_panda_joint5_inertia_yz = value,
             "arm_panda_joint5_inertia_zz" => self.arm_panda_joint5_inertia_zz = value,
+            "arm_panda_joint6_damping" => self.arm_panda_joint6_damping = value,
             "arm_panda_joint6_mass" => self.arm_panda_joint6_mass = value,
             "arm_panda_joint6_com_x" => self.arm_panda_joint6_com_x = value,
             "arm_panda_joint6_com_y" => self.arm_panda_joint6_com_y = value,
@@ -828,6 +883,7 @@ impl crate::Parameters for Params {
             "arm_panda_joint6_inertia_yz" => self.arm_panda_joint6_inertia_yz = value,
             "arm_panda_joint6_inertia_zz" => self.arm_panda_joint6_inertia_zz = value,
             "arm_panda_joint7_origin_x" => self.arm_panda_joint7_origin_x = value,
+            "arm_panda_joint7_damping" => self.arm_panda_joint7_damping = value,
             "arm_panda_joint7_mass" => self.arm_panda_joint7_mass = value,
             "arm_panda_joint7_com_x" => self.arm_panda_joint7_com_x = value,
             "arm_panda_joint7_com_y" => self.arm_panda_joint7_com_y = value,
@@ -841,6 +897,9 @@ impl crate::Parameters for Params {
             "arm_panda_finger_joint1_origin_z" => {
                 self.arm_panda_finger_joint1_origin_z = value;
             }
+            "arm_panda_finger_joint1_damping" => {
+                self.arm_panda_finger_joint1_damping = value;
+            }
             "arm_panda_finger_joint1_mass" => self.arm_panda_finger_joint1_mass = value,
             "arm_panda_finger_joint1_inertia_xx" => {
                 self.arm_panda_finger_joint1_inertia_xx = value;
@@ -853,6 +912,9 @@ impl crate::Parameters for Params {
             }
             "arm_panda_finger_joint2_origin_z" => {
                 self.arm_panda_finger_joint2_origin_z = value;
+            }
+            "arm_panda_finger_joint2_damping" => {
+                self.arm_panda_finger_joint2_damping = value;
             }
             "arm_panda_finger_joint2_mass" => self.arm_panda_finger_joint2_mass = value,
             "arm_panda_finger_joint2_inertia_xx" => {
