@@ -540,6 +540,10 @@ struct RawUrdf {
     /// the link they hang from, at that configuration.
     #[serde(default)]
     locked: std::collections::BTreeMap<String, f64>,
+    /// The armature (reflected rotor inertia) of moving joints, by URDF name: URDF has no
+    /// element for it.
+    #[serde(default)]
+    armature: std::collections::BTreeMap<String, f64>,
     /// What the mass of the URDF base link (and of what is fixed to it) is: `"platform"`
     /// (carried by the platform at the mount) or `"ignore"` (already in the platform's mass).
     #[serde(default)]
@@ -1053,6 +1057,7 @@ fn urdf_joints(
         tip,
         rename,
         locked,
+        armature,
         base_mass,
     } = urdf.into_inner();
     let base_mass = base_mass_of(base_mass.as_ref(), has_platform)?;
@@ -1066,6 +1071,25 @@ fn urdf_joints(
         span: span.clone(),
         message,
     }));
+    for (joint, value) in &armature {
+        let Some(j) = chain.joints.iter_mut().find(|j| &j.name == joint) else {
+            return fail(
+                span,
+                format!(
+                    "`armature` names `{joint}`, which is not a moving joint of the URDF chain"
+                ),
+            );
+        };
+        if !(value.is_finite() && *value >= 0.0) {
+            return fail(
+                span,
+                format!(
+                    "the armature of joint `{joint}` must be finite and not negative, got {value}"
+                ),
+            );
+        }
+        j.drive_train.armature = *value;
+    }
     for (from, to) in &rename {
         if !chain.joints.iter().any(|j| &j.name == from) {
             return fail(

@@ -488,3 +488,28 @@ fn a_urdf_inertia_no_rigid_body_has_is_used_with_a_warning() {
         "{warnings}"
     );
 }
+
+#[test]
+fn a_urdf_joint_takes_its_armature_from_the_urdf_table() {
+    let g = generate_hip_with(&hip(5.0, ""), "armature", ", armature = { hip_y = 0.25 }").unwrap();
+    let joints = &g.model.arms[0].joints;
+    assert_eq!(joints[1].drive_train.armature, 0.25);
+    assert_eq!(joints[0].drive_train.armature, 0.0);
+    let (bare, _) = mass_matrix_and_gravity(
+        &generate_hip(&hip(5.0, ""), "bare-armature").unwrap().model,
+        &[0.3, -0.2],
+    );
+    let (geared, _) = mass_matrix_and_gravity(&g.model, &[0.3, -0.2]);
+    assert!((geared[1][1] - bare[1][1] - 0.25).abs() < 1e-12);
+    let e = generate_hip_with(
+        &hip(5.0, ""),
+        "armature-unknown",
+        ", armature = { knee = 0.1 }",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("`armature` names `knee`, which is not a moving joint"),
+        "{e}"
+    );
+}
