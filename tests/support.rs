@@ -51,6 +51,10 @@ pub struct GoldenState {
     /// The task space at this state, for the first states.
     #[serde(default)]
     pub task_space: Option<GoldenTaskSpace>,
+    /// Pinocchio's joint torque regressor at `(q, qd, qdd)`, its columns of our bodies' inertial
+    /// parameters in our order (N x 10 per body), for models with `regressor = true`.
+    #[serde(default)]
+    pub rigid_regressor: Option<Vec<Vec<f64>>>,
 }
 
 /// Pinocchio's task space at one state: frames (oMf, LOCAL_WORLD_ALIGNED Jacobian, classical

@@ -72,9 +72,11 @@ pub fn derived_equations(
 fn singular_coordinate(model: &Model, d: &Derivation, k: usize) -> Option<usize> {
     let q = sample_state(model, d.dof, k);
     let params = d.params.list();
+    // Every node of the arena is evaluated, the regressor's placeholder parameters (beyond the
+    // table, see codegen::regressor) among them: they count as zero.
     let values = d.arena.eval_all(&|s| match s {
         Symbol::Coordinate(i) => q[i],
-        Symbol::Param(i) => params[i].value,
+        Symbol::Param(i) => params.get(i).map_or(0.0, |p| p.value),
         _ => 0.0,
     });
     let n = d.dof;

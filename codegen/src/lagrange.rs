@@ -64,6 +64,8 @@ pub struct Derivation {
     pub derivatives: Option<InverseDynamicsDerivatives>,
     /// Named frames, centre of mass.
     pub task_space: crate::task_space::TaskSpace,
+    /// The inverse dynamics regressor, when the model asks for it.
+    pub regressor: Option<crate::regressor::Regressor>,
     /// The force of each corner's spring-damper on the platform along the vertical,
     /// `K δ + C δ̇` (paper eqs 15-18): the wheel's normal load; positive while it pushes up.
     pub wheel_loads: Vec<Id>,
@@ -145,6 +147,9 @@ pub fn derive(model: &Model) -> Derivation {
         .then(|| inverse_dynamics_derivatives(&mut arena, &inverse_dynamics));
     // Task space last, so that its nodes and parameters come after the dynamics'.
     let task_space = crate::task_space::build(model, &kin, &mut arena, &mut params);
+    let regressor = model
+        .regressor
+        .then(|| crate::regressor::build(model, &kin, &mut arena, &mut params, n));
     let wheel_loads = springs
         .corners
         .iter()
@@ -173,6 +178,7 @@ pub fn derive(model: &Model) -> Derivation {
         forward_rhs,
         derivatives,
         task_space,
+        regressor,
         wheel_loads,
     }
 }

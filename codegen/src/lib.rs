@@ -23,6 +23,7 @@ pub mod linearization;
 pub mod model;
 pub mod newton_euler;
 pub mod params;
+pub mod regressor;
 pub mod task_space;
 pub mod urdf;
 pub mod urdf_text;

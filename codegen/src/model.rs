@@ -45,6 +45,9 @@ pub struct Model {
     pub payloads: Vec<Payload>,
     /// The rate `v_s` of the smooth Coulomb friction `f tanh(qd / v_s)`, rad/s or m/s.
     pub friction_smoothing: f64,
+    /// Also generate the inverse dynamics regressor `Y` with `tau = Y π` (`regressor = true`),
+    /// for identification.
+    pub regressor: bool,
     /// Where the model file names each coordinate (byte range), in coordinate order: for the
     /// errors that only the derived equations reveal, such as a coordinate that moves no inertia.
     pub coordinate_spans: Vec<Range<usize>>,
@@ -450,6 +453,8 @@ struct RawModel {
     derivatives: bool,
     #[serde(default)]
     friction_smoothing: Option<Spanned<f64>>,
+    #[serde(default)]
+    regressor: bool,
     platform: Option<RawPlatform>,
     #[serde(default, rename = "corner")]
     corners: Vec<RawCorner>,
@@ -653,6 +658,7 @@ impl RawModel {
             arms,
             frames,
             payloads,
+            regressor: self.regressor,
             friction_smoothing: match &self.friction_smoothing {
                 Some(v) => positive(v, "friction_smoothing")?,
                 None => DEFAULT_FRICTION_SMOOTHING,

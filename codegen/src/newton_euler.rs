@@ -14,14 +14,65 @@ use crate::vector::{self, Vector};
 
 /// `C(q, qd)` without the dampers: the joint forces of the motion with `qdd = 0` and no gravity.
 pub fn velocity_terms(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Id> {
-    joint_forces(arena, kin, dof, Load::VelocityOnly)
+    joint_forces(arena, kin, dof, Load::VelocityOnly, &|arena, b, w, a, l| {
+        inertial_wrench(arena, &kin.bodies[b], w, a, l)
+    })
 }
 
 /// The rigid-body inverse dynamics `H qdd + C + G` without springs and dampers, in the
 /// acceleration symbols `qdd`, with gravity.
 pub fn inverse_dynamics(arena: &mut Arena, kin: &Kinematics, dof: usize) -> Vec<Id> {
-    joint_forces(arena, kin, dof, Load::Full)
+    joint_forces(arena, kin, dof, Load::Full, &|arena, b, w, a, l| {
+        inertial_wrench(arena, &kin.bodies[b], w, a, l)
+    })
 }
+
+/// The standard inertial parameters of a body: mass `m`, first moment `h = m c` and inertia
+/// `J` about the body frame's origin (`xx, xy, xz, yy, yz, zz`), in the body frame.
+pub type StandardInertia = [Id; 10];
+
+/// [`inverse_dynamics`] with each body's inertia given by its standard parameters
+/// `standard[b]`, in which the inverse dynamics is linear: the regressor's source.
+pub fn inverse_dynamics_standard(
+    arena: &mut Arena,
+    kin: &Kinematics,
+    dof: usize,
+    standard: &[StandardInertia],
+) -> Vec<Id> {
+    joint_forces(arena, kin, dof, Load::Full, &|arena, b, w, a, l| {
+        standard_wrench(arena, &standard[b], w, a, l)
+    })
+}
+
+/// A body's inertial force and its moment about the frame origin from `(m, h, J)`:
+/// `f = m a + α × h + ω × (ω × h)`, `n = J α + ω × J ω + h × a`.
+fn standard_wrench(
+    arena: &mut Arena,
+    s: &StandardInertia,
+    omega: &Vector,
+    alpha: &Vector,
+    accel: &Vector,
+) -> (Vector, Vector) {
+    let m = s[0];
+    let h = [s[1], s[2], s[3]];
+    let j = [[s[4], s[5], s[6]], [s[5], s[7], s[8]], [s[6], s[8], s[9]]];
+    let linear = vector::scale(arena, m, accel);
+    let turn = vector::cross(arena, alpha, &h);
+    let inner = vector::cross(arena, omega, &h);
+    let whirl = vector::cross(arena, omega, &inner);
+    let mut force = vector::add(arena, &linear, &turn);
+    force = vector::add(arena, &force, &whirl);
+    let j_alpha = vector::mul_vector(arena, &j, alpha);
+    let j_omega = vector::mul_vector(arena, &j, omega);
+    let gyro = vector::cross(arena, omega, &j_omega);
+    let lever = vector::cross(arena, &h, accel);
+    let mut moment = vector::add(arena, &j_alpha, &gyro);
+    moment = vector::add(arena, &moment, &lever);
+    (force, moment)
+}
+
+/// The inertial force and moment of body `b` given its frame's `ω`, `α` and acceleration.
+type Wrench<'a> = dyn Fn(&mut Arena, usize, &Vector, &Vector, &Vector) -> (Vector, Vector) + 'a;
 
 /// What the recursion includes besides the velocities.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -32,7 +83,13 @@ enum Load {
     Full,
 }
 
-fn joint_forces(arena: &mut Arena, kin: &Kinematics, dof: usize, load: Load) -> Vec<Id> {
+fn joint_forces(
+    arena: &mut Arena,
+    kin: &Kinematics,
+    dof: usize,
+    load: Load,
+    wrench: &Wrench,
+) -> Vec<Id> {
     let tree = &kin.tree;
     let zero = vector::zero_vector(arena);
     // Outwards: angular acceleration and acceleration of each frame's origin, own axes.
@@ -51,8 +108,7 @@ fn joint_forces(arena: &mut Arena, kin: &Kinematics, dof: usize, load: Load) -> 
     let mut moment: Vec<Vector> = vec![zero; tree.len()];
     for (i, frame) in tree.iter().enumerate() {
         if let Some(b) = frame.body {
-            let body = &kin.bodies[b];
-            let (f, n) = inertial_wrench(arena, body, &frame.omega, &alpha[i], &accel[i]);
+            let (f, n) = wrench(arena, b, &frame.omega, &alpha[i], &accel[i]);
             force[i] = f;
             moment[i] = n;
         }

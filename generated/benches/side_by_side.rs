@@ -358,9 +358,33 @@ fn time_constrained() {
     println!("two_puma6/forward_dynamics {free:.1}");
 }
 
+/// two_puma's inverse dynamics regressor (runtime parameters; the baked model has none), on
+/// the states of `time_model` with `qdd = 0.5`.
+fn time_regressor() {
+    let p = two_puma::Params::default();
+    let s = states();
+    let (qdd, road) = ([0.5; 12], [0.0; 4]);
+    let mut y = [[0.0; two_puma::PARAMETERS]; 12];
+    let ns = median_ns(|i| {
+        let (q, qd) = &s[i % STATES];
+        two_puma::inverse_dynamics_regressor(
+            black_box(&p),
+            black_box(q),
+            black_box(qd),
+            black_box(&qdd),
+            &road,
+            &road,
+            &mut y,
+        );
+        black_box(&y);
+    });
+    println!("runtime/regressor {ns:.1}");
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; nothing else is accepted.
     time_model::<two_puma::TwoPuma>("runtime");
     time_model::<two_puma_baked::TwoPumaBaked>("baked");
+    time_regressor();
     time_constrained();
 }

@@ -417,6 +417,24 @@ def derivatives(model, data, coupling, corners, q, qd, qdd, tau, road, road_rate
     }
 
 
+def rigid_regressor(model, data, spec, q, qd, qdd):
+    """Pinocchio's computeJointTorqueRegressor, its columns of each of our bodies in our order:
+    the platform's (on the last of its joints), then every arm link's (its joint's), each
+    [m, m c, J_xx, J_xy, J_xz, J_yy, J_yz, J_zz] (Pinocchio orders J_xx, J_xy, J_yy, J_xz, J_yz,
+    J_zz)."""
+    # A 1 x n matrix comes back from Eigen as a vector: reshape.
+    Y = np.asarray(pin.computeJointTorqueRegressor(model, data, q, qd, qdd)).reshape(model.nv, -1).copy()
+    bodies = []
+    if spec.get("platform"):
+        bodies.append(6)
+    for arm in spec.get("arm", []):
+        for joint in arm.get("joint", []):
+            bodies.append(model.getJointId(f"{arm['name']}_{joint['name']}"))
+    order = [0, 1, 2, 3, 4, 5, 7, 6, 8, 9]
+    columns = [10 * (j - 1) + k for j in bodies for k in order]
+    return Y[:, columns]
+
+
 def main():
     out_dir = ROOT / "tests" / "golden"
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -449,6 +467,8 @@ def main():
             if len(states) < TASK_STATES:
                 state["task_space"] = task_space(model, data, coupling, frames, q, qd)
                 state["task_space"]["wheel_loads"] = loads
+            if spec.get("regressor") and coupling.identity and len(states) < TASK_STATES:
+                state["rigid_regressor"] = rigid_regressor(model, data, spec, q, qd, qdd).tolist()
             if spec.get("derivatives") and len(states) < DERIVATIVE_STATES:
                 state["derivatives"] = derivatives(model, data, coupling, corners, q, qd, qdd, tau, road, road_rate)
             states.append(state)

@@ -224,6 +224,8 @@ pub(super) enum Part {
     Kinematics,
     /// The derivatives of the inverse and forward dynamics.
     Derivatives,
+    /// The inverse dynamics regressor.
+    Regressor,
 }
 
 impl Part {
@@ -233,6 +235,7 @@ impl Part {
             Part::Dynamics => "dynamics",
             Part::Kinematics => "kinematics",
             Part::Derivatives => "derivatives",
+            Part::Regressor => "regressor",
         }
     }
 
@@ -248,6 +251,9 @@ impl Part {
             Part::Derivatives => {
                 "The partial derivatives of the inverse and forward dynamics, for linearization (MPC, LQR)."
             }
+            Part::Regressor => {
+                "The inverse dynamics regressor `tau = Y π`, for identification: `π` the standard parameters (`PARAMETER_NAMES`)."
+            }
         }
     }
 }
@@ -261,7 +267,37 @@ pub(super) fn parts(d: &Derivation) -> Vec<(Part, Vec<FunctionSpec>)> {
     if let Some(derivatives) = &d.derivatives {
         parts.push((Part::Derivatives, derivative_specs(d, derivatives).into()));
     }
+    if let Some(regressor) = &d.regressor {
+        parts.push((Part::Regressor, regressor_specs(regressor).into()));
+    }
     parts
+}
+
+/// The regressor and the standard parameters it multiplies.
+fn regressor_specs(r: &crate::regressor::Regressor) -> [FunctionSpec; 2] {
+    use Input::*;
+    [
+        FunctionSpec {
+            name: "inverse_dynamics_regressor",
+            doc: "The inverse dynamics regressor: `tau = Y π` exactly (`inverse_dynamics` at the same inputs), `y[i][k] = ∂tau_i/∂π_k` with `π` the standard parameters in the order of `PARAMETER_NAMES`: per body its mass, first moment `m c` and inertia about its frame's origin (10), per corner `K`, `K l0` and `C`, per arm joint its armature, viscous damping and Coulomb friction. `standard_parameters` gives `π` of a `Params`.",
+            inputs: &[Coordinates, Speeds, Accelerations, Road, RoadRate],
+            outputs: vec![Output::Array {
+                name: "y",
+                ty: "[[f64; PARAMETERS]; DOF]",
+                entries: indexed_rows(&r.columns),
+            }],
+        },
+        FunctionSpec {
+            name: "standard_parameters",
+            doc: "The standard parameters `π` (`PARAMETER_NAMES`) of a `Params`: `m`, `m c`, `J = I_c + m (|c|² E - c cᵀ)` of each body, `K`, `K l0`, `C` of each corner, the drives of each joint.",
+            inputs: &[],
+            outputs: vec![Output::Array {
+                name: "pi",
+                ty: "[f64; PARAMETERS]",
+                entries: indexed(&r.standard),
+            }],
+        },
+    ]
 }
 
 /// `out[f][i]` for every frame `f` of `rows(f)` (a list of entries of one frame).

@@ -179,7 +179,7 @@ fn part_body(part: Part, functions: &str) -> String {
         .filter(|l| !l.trim_start().starts_with("///"))
         .collect::<Vec<_>>()
         .join("\n");
-    let from_module: Vec<&str> = ["CORNERS", "DOF", "FRAMES", "Params"]
+    let from_module: Vec<&str> = ["CORNERS", "DOF", "FRAMES", "PARAMETERS", "Params"]
         .into_iter()
         .filter(|name| mentions(&code, name))
         .collect();

@@ -23,6 +23,22 @@ impl Context<'_> {
         let frame_count = index(model.frames.len());
         let frames: Vec<&str> = model.frames.iter().map(|f| f.name.as_str()).collect();
         let params = self.params_struct(model);
+        let regressor = match &d.regressor {
+            Some(r) => {
+                let count = index(r.names.len());
+                let names = &r.names;
+                let docs = &r.docs;
+                quote! {
+                    /// Number of standard parameters `π` of the regressor.
+                    pub const PARAMETERS: usize = #count;
+                    /// Names of the standard parameters, in the regressor's column order.
+                    pub const PARAMETER_NAMES: [&str; PARAMETERS] = [#(#names),*];
+                    /// What each standard parameter is, with its unit.
+                    pub const PARAMETER_DESCRIPTIONS: [&str; PARAMETERS] = [#(#docs),*];
+                }
+            }
+            None => quote!(),
+        };
         let mut coordinates_doc = "Names of the generalized coordinates, in order.".to_string();
         for note in super::urdf_notes(model) {
             coordinates_doc.push_str(&format!(" URDF: {note}."));
@@ -55,6 +71,7 @@ impl Context<'_> {
             pub const FRAMES: usize = #frame_count;
             /// Names of the named frames, in the order of the task-space outputs.
             pub const FRAME_NAMES: [&str; FRAMES] = [#(#frames),*];
+            #regressor
 
             #params
 

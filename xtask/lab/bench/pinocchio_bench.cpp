@@ -20,6 +20,7 @@
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/regressor.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/rnea-derivatives.hpp>
@@ -216,6 +217,10 @@ int main(int argc, char** argv) {
       Motion a = getFrameClassicalAcceleration(model, data, f, LOCAL_WORLD_ALIGNED);
       sink += J(0, 0) + a.linear()[0] + data.oMf[f].translation()[0];
     }
+  }));
+  report("regressor", median_ns([&](int i) {
+    computeJointTorqueRegressor(model, data, q[i % states], v[i % states], a[i % states]);
+    sink += data.jointTorqueRegressor(0, 0);
   }));
   report("com_jacobian", median_ns([&](int i) {
     jacobianCenterOfMass(model, data, q[i % states]);

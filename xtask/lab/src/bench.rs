@@ -44,8 +44,29 @@ pub fn run(root: &Path) -> Result<()> {
         &[description.to_str().unwrap_or_default(), "freeflyer"],
     )?)?;
     print!("{}", table(&ours, &chain, &free)?);
+    let (regressor, c, f) = (
+        find(&ours, "runtime/regressor")?,
+        find(&chain, "regressor")?,
+        find(&free, "regressor")?,
+    );
+    println!(
+        "{:<20} {regressor:>9.0} {:>9} | {:<16} {c:>9.0} {:>7.3} {f:>10.0} {:>7.3}   (runtime parameters; the regressor has 100 columns, Pinocchio's 10 per joint)",
+        "ID regressor",
+        "-",
+        "jointTorqueRegr.",
+        regressor / c,
+        regressor / f
+    );
     print!("{}", constrained_table(&ours, &six_chain, &six_free)?);
     Ok(())
+}
+
+/// The timing named `name` of a benchmark's output.
+fn find(list: &[(String, f64)], name: &str) -> Result<f64> {
+    list.iter()
+        .find(|(n, _)| n == name)
+        .map(|(_, v)| *v)
+        .with_context(|| format!("no timing for `{name}`"))
 }
 
 /// The constrained forward dynamics of two_puma6 (a weld between the two tools) against

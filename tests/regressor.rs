@@ -1,0 +1,86 @@
+//! The inverse dynamics regressor `tau = Y π`: an identity with the generated inverse dynamics at
+//! random states (every column counts: parameters varied away from the model's values), and its
+//! rigid-body columns against Pinocchio's computeJointTorqueRegressor (golden data).
+
+use generated::Dynamics;
+use generated::models::{geared_pendulum, two_puma};
+use verification::{Rng, array, golden, relative_deviation};
+
+/// `Y(q, qd, qdd, road, road_rate) π(p) = inverse_dynamics(p, ...)` at random states, with the
+/// parameters `p` scaled at random from the model's values.
+macro_rules! regressor_identity {
+    ($module:ident, $model:ty, $seed:expr) => {{
+        use $module::{CORNERS, DOF, PARAMETERS, Params};
+        let mut rng = Rng::new($seed);
+        let mut worst = 0.0f64;
+        for _ in 0..30 {
+            let mut p = Params::default();
+            for name in <Params as generated::Parameters>::NAMES {
+                let value = generated::Parameters::get(&p, name).unwrap();
+                generated::Parameters::set(&mut p, name, value * rng.uniform(0.5, 1.5));
+            }
+            let q: [f64; DOF] = rng.array(-1.0, 1.0);
+            let qd: [f64; DOF] = rng.array(-1.0, 1.0);
+            let qdd: [f64; DOF] = rng.array(-1.0, 1.0);
+            let road: [f64; CORNERS] = rng.array(-0.1, 0.1);
+            let road_rate: [f64; CORNERS] = rng.array(-0.5, 0.5);
+            let mut y = [[0.0; PARAMETERS]; DOF];
+            $module::inverse_dynamics_regressor(&p, &q, &qd, &qdd, &road, &road_rate, &mut y);
+            let mut pi = [0.0; PARAMETERS];
+            $module::standard_parameters(&p, &mut pi);
+            let product: Vec<f64> = y
+                .iter()
+                .map(|row| row.iter().zip(&pi).map(|(a, b)| a * b).sum())
+                .collect();
+            let mut tau = [0.0; DOF];
+            <$model>::inverse_dynamics(&p, &q, &qd, &qdd, &road, &road_rate, &mut tau);
+            worst = worst.max(relative_deviation(&product, &tau));
+        }
+        worst
+    }};
+}
+
+#[test]
+fn the_regressor_times_the_standard_parameters_is_the_inverse_dynamics() {
+    let puma = regressor_identity!(two_puma, two_puma::TwoPuma, 14);
+    let geared = regressor_identity!(geared_pendulum, geared_pendulum::GearedPendulum, 15);
+    println!("Y π against the inverse dynamics: two_puma {puma:.1e}, geared_pendulum {geared:.1e}");
+    assert!(puma < 1e-12 && geared < 1e-12, "{puma} {geared}");
+    assert_eq!(two_puma::PARAMETERS, 7 * 10 + 4 * 3 + 6 * 3);
+    assert_eq!(two_puma::PARAMETER_NAMES[0], "platform_m");
+    assert_eq!(two_puma::PARAMETER_NAMES[70], "front_left_k");
+    assert_eq!(two_puma::PARAMETER_NAMES[82], "a1_q1_armature");
+}
+
+/// The columns of the bodies' inertial parameters against Pinocchio's joint torque regressor
+/// (its per-joint parameters `[m, m c, I]` about the joint frame, which is our body frame; the
+/// order of the inertia entries mapped), on the golden states that have it.
+#[test]
+fn the_rigid_body_columns_match_pinocchio() {
+    let data = golden("two_puma");
+    let p = two_puma::Params::default();
+    let mut worst = 0.0f64;
+    let mut states = 0;
+    for s in &data.states {
+        let Some(want) = &s.rigid_regressor else {
+            continue;
+        };
+        states += 1;
+        let q: [f64; 12] = array(&s.q, "q");
+        let qd: [f64; 12] = array(&s.qd, "qd");
+        let qdd: [f64; 12] = array(&s.qdd, "qdd");
+        let road: [f64; 4] = array(&s.road, "road");
+        let road_rate: [f64; 4] = array(&s.road_rate, "road_rate");
+        let mut y = [[0.0; two_puma::PARAMETERS]; 12];
+        two_puma::inverse_dynamics_regressor(&p, &q, &qd, &qdd, &road, &road_rate, &mut y);
+        let ours: Vec<f64> = y.iter().flat_map(|row| row[..70].to_vec()).collect();
+        let theirs: Vec<f64> = want.concat();
+        worst = worst.max(relative_deviation(&ours, &theirs));
+    }
+    println!(
+        "two_puma rigid-body regressor vs {} ({states} states): {worst:.1e}",
+        data.reference
+    );
+    assert!(states >= 20);
+    assert!(worst < 1e-12, "{worst}");
+}
