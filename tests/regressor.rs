@@ -84,3 +84,63 @@ fn the_rigid_body_columns_match_pinocchio() {
     assert!(states >= 20);
     assert!(worst < 1e-12, "{worst}");
 }
+
+/// `Y_base β = Y π` (so `= inverse_dynamics`) at random states with the parameters varied, and
+/// the base regressor stacked over random states has full column rank while the full one has
+/// not: the base parameters are what the motion determines.
+#[test]
+fn the_base_regressor_has_full_rank_and_the_same_torques() {
+    use two_puma::{BASE_PARAMETERS, CORNERS, DOF, PARAMETERS, Params};
+    let mut rng = Rng::new(16);
+    let mut worst = 0.0f64;
+    let (mut full_rows, mut base_rows) = (Vec::new(), Vec::new());
+    for _ in 0..20 {
+        let mut p = Params::default();
+        for name in <Params as generated::Parameters>::NAMES {
+            let value = generated::Parameters::get(&p, name).unwrap();
+            generated::Parameters::set(&mut p, name, value * rng.uniform(0.5, 1.5));
+        }
+        // The geometry stays the model's: the base parameters' coefficients are its.
+        let defaults = Params::default();
+        for name in <Params as generated::Parameters>::NAMES {
+            if name.contains("_origin_") || name.contains("_mount_") || name.contains("_point_") {
+                let value = generated::Parameters::get(&defaults, name).unwrap();
+                generated::Parameters::set(&mut p, name, value);
+            }
+        }
+        let q: [f64; DOF] = rng.array(-1.0, 1.0);
+        let qd: [f64; DOF] = rng.array(-1.0, 1.0);
+        let qdd: [f64; DOF] = rng.array(-1.0, 1.0);
+        let road: [f64; CORNERS] = rng.array(-0.1, 0.1);
+        let road_rate: [f64; CORNERS] = rng.array(-0.5, 0.5);
+        let mut y = [[0.0; BASE_PARAMETERS]; DOF];
+        two_puma::base_regressor(&p, &q, &qd, &qdd, &road, &road_rate, &mut y);
+        let mut beta = [0.0; BASE_PARAMETERS];
+        two_puma::base_parameters(&p, &mut beta);
+        let product: Vec<f64> = y
+            .iter()
+            .map(|row| row.iter().zip(&beta).map(|(a, b)| a * b).sum())
+            .collect();
+        let mut tau = [0.0; DOF];
+        two_puma::TwoPuma::inverse_dynamics(&p, &q, &qd, &qdd, &road, &road_rate, &mut tau);
+        worst = worst.max(relative_deviation(&product, &tau));
+        let mut full = [[0.0; PARAMETERS]; DOF];
+        two_puma::inverse_dynamics_regressor(&p, &q, &qd, &qdd, &road, &road_rate, &mut full);
+        full_rows.extend(full.iter().map(|r| r.to_vec()));
+        base_rows.extend(y.iter().map(|r| r.to_vec()));
+    }
+    let rank = |rows: &[Vec<f64>]| {
+        let m = nalgebra::DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j]);
+        let s = m.singular_values();
+        let largest = s.max();
+        s.iter().filter(|&&x| x > 1e-9 * largest).count()
+    };
+    println!(
+        "two_puma: {PARAMETERS} standard parameters, {BASE_PARAMETERS} base; Y_base β against the inverse dynamics {worst:.1e}; ranks over 20 states: full {} base {}",
+        rank(&full_rows),
+        rank(&base_rows)
+    );
+    assert!(worst < 1e-10, "{worst}");
+    assert_eq!(rank(&base_rows), BASE_PARAMETERS);
+    assert_eq!(rank(&full_rows), BASE_PARAMETERS);
+}

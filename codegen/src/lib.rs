@@ -10,6 +10,7 @@
 
 #![warn(missing_docs)]
 
+pub mod base_parameters;
 pub mod check;
 pub mod composite;
 pub mod diagnostic;

@@ -36,6 +36,33 @@ pub struct Regressor {
     pub columns: Vec<Vec<Id>>,
     /// `π`, P expressions of the model's parameters.
     pub standard: Vec<Id>,
+    /// The identifiable combinations of `π` at the model's geometry.
+    pub base: crate::base_parameters::BaseParameters,
+    /// `β`, one expression of the model's parameters per base parameter.
+    pub base_values: Vec<Id>,
+}
+
+impl Regressor {
+    /// `β_b` written out: `a1_q2_izz + a1_q3_iyy + 0.25 a1_q3_m`.
+    pub fn combination_text(&self, b: usize) -> String {
+        let mut out = String::new();
+        for (i, &(k, c)) in self.base.combinations[b].iter().enumerate() {
+            let name = &self.names[k];
+            let (negative, size) = (c < 0.0, c.abs());
+            if i == 0 {
+                if negative {
+                    out.push('-');
+                }
+            } else {
+                out.push_str(if negative { " - " } else { " + " });
+            }
+            if size != 1.0 {
+                out.push_str(&format!("{size:?} "));
+            }
+            out.push_str(name);
+        }
+        out
+    }
 }
 
 /// The regressor of `model` on its kinematics `kin`.
@@ -99,11 +126,16 @@ pub fn build(
             .flatten()
             .all(|&y| !mentions_placeholder(arena, y))
     );
+    let values: Vec<f64> = params.list().iter().map(|p| p.value).collect();
+    let base = crate::base_parameters::find(arena, &columns, &values, dof, model.corners.len());
+    let base_values = crate::base_parameters::expressions(arena, &base, &standard);
     Regressor {
         names,
         docs,
         columns,
         standard,
+        base,
+        base_values,
     }
 }
 

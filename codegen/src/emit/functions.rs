@@ -274,7 +274,7 @@ pub(super) fn parts(d: &Derivation) -> Vec<(Part, Vec<FunctionSpec>)> {
 }
 
 /// The regressor and the standard parameters it multiplies.
-fn regressor_specs(r: &crate::regressor::Regressor) -> [FunctionSpec; 2] {
+fn regressor_specs(r: &crate::regressor::Regressor) -> [FunctionSpec; 4] {
     use Input::*;
     [
         FunctionSpec {
@@ -295,6 +295,31 @@ fn regressor_specs(r: &crate::regressor::Regressor) -> [FunctionSpec; 2] {
                 name: "pi",
                 ty: "[f64; PARAMETERS]",
                 entries: indexed(&r.standard),
+            }],
+        },
+        FunctionSpec {
+            name: "base_regressor",
+            doc: "The base regressor: `tau = Y_base β` with `β` the base parameters (`BASE_PARAMETER_NAMES`, each the combination of standard parameters that `BASE_PARAMETER_COMBINATIONS` writes out), the columns of `Y` that the motion can tell apart; full column rank over exciting motions, which least squares needs.",
+            inputs: &[Coordinates, Speeds, Accelerations, Road, RoadRate],
+            outputs: vec![Output::Array {
+                name: "y",
+                ty: "[[f64; BASE_PARAMETERS]; DOF]",
+                entries: indexed_rows(
+                    &r.columns
+                        .iter()
+                        .map(|row| r.base.kept.iter().map(|&k| row[k]).collect())
+                        .collect::<Vec<_>>(),
+                ),
+            }],
+        },
+        FunctionSpec {
+            name: "base_parameters",
+            doc: "The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β`.",
+            inputs: &[],
+            outputs: vec![Output::Array {
+                name: "beta",
+                ty: "[f64; BASE_PARAMETERS]",
+                entries: indexed(&r.base_values),
             }],
         },
     ]

@@ -179,10 +179,17 @@ fn part_body(part: Part, functions: &str) -> String {
         .filter(|l| !l.trim_start().starts_with("///"))
         .collect::<Vec<_>>()
         .join("\n");
-    let from_module: Vec<&str> = ["CORNERS", "DOF", "FRAMES", "PARAMETERS", "Params"]
-        .into_iter()
-        .filter(|name| mentions(&code, name))
-        .collect();
+    let from_module: Vec<&str> = [
+        "BASE_PARAMETERS",
+        "CORNERS",
+        "DOF",
+        "FRAMES",
+        "PARAMETERS",
+        "Params",
+    ]
+    .into_iter()
+    .filter(|name| mentions(&code, name))
+    .collect();
     out.push_str(&use_line("super", &from_module));
     let math: Vec<&str> = ["cos", "sin", "sincos", "tanh"]
         .into_iter()

@@ -28,6 +28,19 @@ impl Context<'_> {
                 let count = index(r.names.len());
                 let names = &r.names;
                 let docs = &r.docs;
+                let base_count = index(r.base.kept.len());
+                let base_names: Vec<&String> = r.base.kept.iter().map(|&k| &r.names[k]).collect();
+                let combinations: Vec<String> = (0..r.base.kept.len())
+                    .map(|b| r.combination_text(b))
+                    .collect();
+                let unidentifiable: Vec<&String> =
+                    r.base.zero.iter().map(|&k| &r.names[k]).collect();
+                let unidentifiable_count = index(unidentifiable.len());
+                let (kept_residual, dropped_residual) = r.base.gap;
+                let base_doc = doc(&format!(
+                    "Number of base parameters: the combinations of the standard parameters that the motion determines (found at generation from the regressor at random states; the smallest relative residual of a kept column was {kept_residual:.1e}, the largest of a dropped one {dropped_residual:.1e}, the threshold {:.0e}).",
+                    crate::base_parameters::RANK_TOLERANCE
+                ));
                 quote! {
                     /// Number of standard parameters `π` of the regressor.
                     pub const PARAMETERS: usize = #count;
@@ -35,6 +48,16 @@ impl Context<'_> {
                     pub const PARAMETER_NAMES: [&str; PARAMETERS] = [#(#names),*];
                     /// What each standard parameter is, with its unit.
                     pub const PARAMETER_DESCRIPTIONS: [&str; PARAMETERS] = [#(#docs),*];
+                    #base_doc
+                    pub const BASE_PARAMETERS: usize = #base_count;
+                    /// Each base parameter named after the standard parameter it is built on.
+                    pub const BASE_PARAMETER_NAMES: [&str; BASE_PARAMETERS] = [#(#base_names),*];
+                    /// Each base parameter written out as its combination of standard parameters
+                    /// (coefficients at this model's geometry).
+                    pub const BASE_PARAMETER_COMBINATIONS: [&str; BASE_PARAMETERS] = [#(#combinations),*];
+                    /// The standard parameters that have no effect on the dynamics at all (their
+                    /// columns of the regressor are zero).
+                    pub const UNIDENTIFIABLE_PARAMETERS: [&str; #unidentifiable_count] = [#(#unidentifiable),*];
                 }
             }
             None => quote!(),

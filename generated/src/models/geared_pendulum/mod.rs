@@ -5,7 +5,7 @@
 // Road corners (R = 0): none
 // Parameters: 9 fields of `Params`, structural zeros folded
 // Functions: in dynamics.rs, kinematics.rs, derivatives.rs, regressor.rs, each file with the operation counts of its own
-// Content sha256: 7f6929c64a4a97797bcaab1bf4e556dabd9af73b65e1a6705b1b88ae213bdcdf
+// Content sha256: c3623b74292bd6ff7f034574fa82ef416859d496ce37dfb49c17af0c78faf8a8
 
 //! Explicit dynamics `H(q) qdd + C(q, qd) + G(q) = Q` of the model `geared_pendulum` (paper eq. 33), generated from its model file.
 #![allow(clippy::approx_constant)]
@@ -62,6 +62,40 @@ pub const PARAMETER_DESCRIPTIONS: [&str; PARAMETERS] = [
     "joint `arm_q`: armature, kg m^2 or kg",
     "joint `arm_q`: viscous damping, N m s/rad or N s/m",
     "joint `arm_q`: Coulomb friction, N m or N",
+];
+
+/// Number of base parameters: the combinations of the standard parameters that the motion determines (found at generation from the regressor at random states; the smallest relative residual of a kept column was 4.0e-1, the largest of a dropped one 5.1e-17, the threshold 1e-8).
+pub const BASE_PARAMETERS: usize = 5;
+
+/// Each base parameter named after the standard parameter it is built on.
+pub const BASE_PARAMETER_NAMES: [&str; BASE_PARAMETERS] = [
+    "arm_q_mx",
+    "arm_q_mz",
+    "arm_q_iyy",
+    "arm_q_damping",
+    "arm_q_friction",
+];
+
+/// Each base parameter written out as its combination of standard parameters
+/// (coefficients at this model's geometry).
+pub const BASE_PARAMETER_COMBINATIONS: [&str; BASE_PARAMETERS] = [
+    "arm_q_mx",
+    "arm_q_mz",
+    "arm_q_iyy + arm_q_armature",
+    "arm_q_damping",
+    "arm_q_friction",
+];
+
+/// The standard parameters that have no effect on the dynamics at all (their
+/// columns of the regressor are zero).
+pub const UNIDENTIFIABLE_PARAMETERS: [&str; 7] = [
+    "arm_q_m",
+    "arm_q_my",
+    "arm_q_ixx",
+    "arm_q_ixy",
+    "arm_q_ixz",
+    "arm_q_iyz",
+    "arm_q_izz",
 ];
 
 /// Model parameters; `Default` holds the model file's values. Values that are exactly zero in the model are structural zeros, folded away, and have no field.
@@ -184,7 +218,12 @@ pub use derivatives::{inverse_dynamics_derivatives, forward_dynamics_derivatives
 
 mod regressor;
 
-pub use regressor::{inverse_dynamics_regressor, standard_parameters};
+pub use regressor::{
+    inverse_dynamics_regressor,
+    standard_parameters,
+    base_regressor,
+    base_parameters,
+};
 
 /// Always 1: a fixed base has no Euler angles.
 #[inline]

@@ -7,11 +7,13 @@
 // Operation counts:
 //   inverse_dynamics_regressor     0 add     3 mul   0 div   3 sin/cos
 //   standard_parameters            2 add     2 mul   0 div   0 sin/cos
-// Content sha256: 15285f9a7fad7dfae44c3273a058ccf15d71ae5c986a7430e208b71af085c8fc
+//   base_regressor                 0 add     3 mul   0 div   3 sin/cos
+//   base_parameters                2 add     2 mul   0 div   0 sin/cos
+// Content sha256: 8ab18f4492ed8c704d504be6c228480f6787f04883a8f7d091bfcf3de208d118
 
 //! The inverse dynamics regressor `tau = Y π`, for identification: `π` the standard parameters (`PARAMETER_NAMES`).
 
-use super::{CORNERS, DOF, PARAMETERS, Params};
+use super::{BASE_PARAMETERS, CORNERS, DOF, PARAMETERS, Params};
 use crate::math::{sincos, tanh};
 
 /// The inverse dynamics regressor: `tau = Y π` exactly (`inverse_dynamics` at the same inputs), `y[i][k] = ∂tau_i/∂π_k` with `π` the standard parameters in the order of `PARAMETER_NAMES`: per body its mass, first moment `m c` and inertia about its frame's origin (10), per corner `K`, `K l0` and `C`, per arm joint its armature, viscous damping and Coulomb friction. `standard_parameters` gives `π` of a `Params`.
@@ -63,4 +65,38 @@ pub fn standard_parameters(p: &Params, pi: &mut [f64; PARAMETERS]) {
     pi[10] = p.arm_q_armature;
     pi[11] = p.arm_q_damping;
     pi[12] = p.arm_q_friction;
+}
+
+/// The base regressor: `tau = Y_base β` with `β` the base parameters (`BASE_PARAMETER_NAMES`, each the combination of standard parameters that `BASE_PARAMETER_COMBINATIONS` writes out), the columns of `Y` that the motion can tell apart; full column rank over exciting motions, which least squares needs.
+#[inline]
+pub fn base_regressor(
+    p: &Params,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    qdd: &[f64; DOF],
+    _road: &[f64; CORNERS],
+    _road_rate: &[f64; CORNERS],
+    y: &mut [[f64; BASE_PARAMETERS]; DOF],
+) {
+    let arm_q = q[0];
+    let arm_q_dot = qd[0];
+    let arm_q_ddot = qdd[0];
+    let (s_arm_q, c_arm_q) = sincos(arm_q);
+    let t0 = tanh(20.0 * arm_q_dot);
+    y[0][0] = p.gravity_z * c_arm_q;
+    y[0][1] = p.gravity_z * s_arm_q;
+    y[0][2] = arm_q_ddot;
+    y[0][3] = arm_q_dot;
+    y[0][4] = t0;
+}
+
+/// The base parameters `β` (`BASE_PARAMETER_NAMES`) of a `Params`: `Y π = Y_base β`.
+#[inline]
+pub fn base_parameters(p: &Params, beta: &mut [f64; BASE_PARAMETERS]) {
+    let t0 = p.arm_q_mass * p.arm_q_com_x;
+    beta[0] = t0;
+    beta[1] = 0.0;
+    beta[2] = p.arm_q_armature + (p.arm_q_inertia_yy + p.arm_q_com_x * t0);
+    beta[3] = p.arm_q_damping;
+    beta[4] = p.arm_q_friction;
 }
