@@ -170,7 +170,7 @@ fn experiment(truth: &Params, set: usize) -> Vec<Sample> {
     }
     let road = paper_road();
     let mut sim = Simulator::<TwoPuma, _, DOF, CORNERS>::new(
-        truth.clone(),
+        *truth,
         prescribed,
         road.clone(),
         |_t, _s: &State<DOF>| Applied::NONE,
@@ -248,8 +248,8 @@ fn rows(
         let (heights, rates) = (at.map(|h| h.0), at.map(|h| h.1));
         let mut y = [[0.0; BASE_PARAMETERS]; DOF];
         two_puma::base_regressor(geometry, &s.q, &s.qd, &s.qdd, &heights, &rates, &mut y);
-        for i in 0..DOF {
-            a.push(y[i]);
+        for (i, row) in y.iter().enumerate() {
+            a.push(*row);
             b.push(s.tau[i]);
             coordinate.push(i);
         }
