@@ -31,7 +31,10 @@ pub fn run(root: &Path) -> Result<()> {
     std::fs::write(&six_description, describe(&six))?;
     let prefix = pinocchio_prefix(&dir)?;
     let pinocchio = build_pinocchio_bench(root, &dir, &prefix)?;
-    let ours = parse(&run_pinned(&ours_binary(root)?, &["--bench"])?)?;
+    eprintln!("bench: building ours for this CPU");
+    let ours_binary = ours_binary(root)?;
+    eprintln!("bench: timing, one core");
+    let ours = parse(&run_pinned(&ours_binary, &["--bench"])?)?;
     let six_path = six_description.to_str().unwrap_or_default();
     let six_chain = parse(&run_pinned(&pinocchio, &[six_path, "chain"])?)?;
     let six_free = parse(&run_pinned(&pinocchio, &[six_path, "freeflyer"])?)?;
@@ -215,14 +218,20 @@ fn pinocchio_prefix(dir: &Path) -> Result<PathBuf> {
     let venv = dir.join("venv");
     let python = venv.join("bin/python");
     if !python.exists() {
-        eprintln!("installing {PIN} and {EIGEN} into {}", venv.display());
-        check(
+        eprintln!(
+            "bench: installing {PIN} and {EIGEN} into {}",
+            venv.display()
+        );
+        let log = dir.join("install.log");
+        logged(
             Command::new("python3").args(["-m", "venv"]).arg(&venv),
             "python3 -m venv",
+            &log,
         )?;
-        check(
+        logged(
             Command::new(&python).args(["-m", "pip", "install", "--quiet", PIN, EIGEN]),
             "pip install",
+            &log,
         )?;
     }
     let output = Command::new(&python)
@@ -245,9 +254,9 @@ fn build_pinocchio_bench(root: &Path, dir: &Path, prefix: &Path) -> Result<PathB
         _ => false,
     };
     if !fresh {
-        eprintln!("compiling {SOURCE} against Pinocchio (a few minutes)");
+        eprintln!("bench: compiling {SOURCE} against Pinocchio (a few minutes)");
         let (include, lib) = (prefix.join("include"), prefix.join("lib"));
-        check(
+        logged(
             Command::new("g++")
                 .args(["-O3", "-march=native", "-std=c++17", "-DNDEBUG"])
                 // The definitions Pinocchio's CMake config exports for its Boost variant.
@@ -266,6 +275,7 @@ fn build_pinocchio_bench(root: &Path, dir: &Path, prefix: &Path) -> Result<PathB
                 .arg("-lpinocchio_default")
                 .arg(format!("-Wl,-rpath,{}", lib.display())),
             "g++",
+            &dir.join("compile.log"),
         )?;
     }
     Ok(binary)
@@ -335,12 +345,25 @@ pub fn run_pinned(binary: &Path, args: &[&str]) -> Result<String> {
     Ok(String::from_utf8(output.stdout)?)
 }
 
-fn check(command: &mut Command, what: &str) -> Result<()> {
+/// Runs `command` with its output appended to `log` (Pinocchio's and Eigen's headers make g++
+/// print thousands of warning lines): the user sees the stage's one line, and the log's path
+/// only when it fails.
+fn logged(command: &mut Command, what: &str, log: &Path) -> Result<()> {
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(log)
+        .with_context(|| format!("opening {}", log.display()))?;
     let status = command
+        .stdout(file.try_clone()?)
+        .stderr(file)
         .status()
         .with_context(|| format!("running {what}"))?;
     if !status.success() {
-        bail!("{what} failed ({status})");
+        bail!(
+            "{what} failed ({status}); its output is in {}",
+            log.display()
+        );
     }
     Ok(())
 }
