@@ -15,8 +15,10 @@
 //! mass-weighted classical accelerations of the bodies' centres of mass.
 
 use crate::expr::{Arena, Id, Symbol};
-use crate::kinematics::{Kinematics, TreeJoint};
+use crate::kinematics::Kinematics;
+// A joint's column entry goes to its coordinate's, times its multiplier: `J = J_full S`.
 use crate::model::{FrameBody, JointKind, Model};
+use crate::newton_euler::project;
 use crate::params::Parameters;
 use crate::vector::{self, Matrix, Vector};
 
@@ -227,15 +229,15 @@ fn point_jacobian(
                     let lever = sub(arena, point, &poses[frame].1);
                     let linear = vector::cross(arena, &axis, &lever);
                     for i in 0..3 {
-                        add_to_column(arena, &mut jacobian[i], joint, linear[i]);
+                        project(arena, &mut jacobian[i], joint, linear[i]);
                         if angular {
-                            add_to_column(arena, &mut jacobian[3 + i], joint, axis[i]);
+                            project(arena, &mut jacobian[3 + i], joint, axis[i]);
                         }
                     }
                 }
                 JointKind::Prismatic => {
                     for i in 0..3 {
-                        add_to_column(arena, &mut jacobian[i], joint, axis[i]);
+                        project(arena, &mut jacobian[i], joint, axis[i]);
                     }
                 }
             }
@@ -243,11 +245,6 @@ fn point_jacobian(
         at = kin.tree[frame].parent;
     }
     jacobian
-}
-
-/// Adds a joint's column entry to its coordinate's, times its multiplier: `J = J_full S`.
-fn add_to_column(arena: &mut Arena, row: &mut [Id], joint: &TreeJoint, value: Id) {
-    crate::newton_euler::project(arena, row, joint, value);
 }
 
 fn sub(arena: &mut Arena, a: &Vector, b: &Vector) -> Vector {
@@ -385,7 +382,7 @@ fn centre_of_mass(
         };
         for i in 0..3 {
             let entry = per_mass(arena, column[i]);
-            add_to_column(arena, &mut jacobian[i], joint, entry);
+            project(arena, &mut jacobian[i], joint, entry);
         }
     }
     CentreOfMass {

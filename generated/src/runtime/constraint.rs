@@ -481,9 +481,9 @@ fn mat_mul_transpose(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
     core::array::from_fn(|i| core::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[j][k]).sum()))
 }
 
-/// The rotation vector (axis times angle) of a rotation matrix; exact to first order near the
-/// identity, where the constraint errors live.
-fn rotation_vector(r: &[[f64; 3]; 3]) -> [f64; 3] {
+/// The rotation vector (axis times angle) of a rotation matrix: the orientation error of a weld,
+/// and of a controller's target.
+pub fn rotation_vector(r: &[[f64; 3]; 3]) -> [f64; 3] {
     let skew = [r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1]];
     let sin = 0.5 * (skew[0] * skew[0] + skew[1] * skew[1] + skew[2] * skew[2]).sqrt();
     let cos = 0.5 * (r[0][0] + r[1][1] + r[2][2] - 1.0);

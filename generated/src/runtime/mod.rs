@@ -23,7 +23,7 @@ use crate::{Dynamics, generalized_forces};
 
 pub use constraint::{
     Constrained, Constraint, ConstraintError, ConstraintKind, MAX_ROWS, Stabilization,
-    constrained_forward_dynamics, constraint_errors, project,
+    constrained_forward_dynamics, constraint_errors, project, rotation_vector,
 };
 pub use equilibrium::{EquilibriumError, static_equilibrium};
 pub use integrate::{Adaptive, Derivative, Integrator, StepFailure, Stepper, rk4_step};

@@ -17,7 +17,7 @@
 //!   force sensor would be).
 
 use generated::Kinematics;
-use generated::runtime::Applied;
+use generated::runtime::{Applied, rotation_vector};
 use serde::Deserialize;
 
 /// The `[controller]` table of a scenario: `kind = "carry"` and the task.
@@ -448,16 +448,6 @@ fn mat_transpose_mul3(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
 
 fn mat_mul_transpose3(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
     std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[j][k]).sum()))
-}
-
-/// The rotation vector of `r` (axis times angle).
-fn rotation_vector(r: &[[f64; 3]; 3]) -> [f64; 3] {
-    let skew = [r[2][1] - r[1][2], r[0][2] - r[2][0], r[1][0] - r[0][1]];
-    let sin = 0.5 * norm3(&skew);
-    let cos = 0.5 * (r[0][0] + r[1][1] + r[2][2] - 1.0);
-    let angle = sin.atan2(cos);
-    let scale = if sin < 1e-12 { 0.5 } else { 0.5 * angle / sin };
-    skew.map(|s| s * scale)
 }
 
 #[cfg(test)]
