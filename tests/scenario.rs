@@ -13,15 +13,90 @@ fn run_file(path: &str) -> Report {
 
 /// The reference CSV made by tests/reference/simulate_paper.py: header, then rows.
 fn reference() -> (Vec<String>, Vec<Vec<f64>>) {
-    let text =
-        std::fs::read_to_string(verification::root().join("tests/golden/two_puma_paper.csv"))
-            .unwrap();
-    let mut lines = text.lines();
-    let header = lines.next().unwrap().split(',').map(String::from).collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect();
-    (header, rows)
+    let table = reference_table();
+    (table.columns, table.rows)
+}
+
+fn reference_table() -> simulation::Table {
+    let path = verification::root().join("tests/golden/two_puma_paper.csv");
+    simulation::Table::load(&path).unwrap_or_else(|e| panic!("{e:#}"))
+}
+
+/// A fresh folder under the system's temporary directory.
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Width and height of a PNG file, from its header.
+fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(
+        &bytes[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is a PNG",
+        path.display()
+    );
+    let word = |at: usize| u32::from_be_bytes(bytes[at..at + 4].try_into().unwrap());
+    (word(16), word(20))
+}
+
+#[test]
+fn the_figures_compare_every_plotted_column_with_the_reference() {
+    let ours = run_file("models/two_puma.paper.toml");
+    let table = reference_table();
+    let model = codegen::model::load(&verification::root().join("models/two_puma.toml")).unwrap();
+    let out = scratch("figures");
+    let figures = simulation::plot_report(&ours, &model, &out, Some(&table)).unwrap();
+    // The reference has t, x, y (not plotted), then z, the angles and the torques.
+    let expected: Vec<&str> = table.columns[3..].iter().map(String::as_str).collect();
+    assert_eq!(figures.compared, expected);
+    // A compared figure has the difference axis under the plot: it is taller than a plain one.
+    let (_, compared) = png_size(&out.join("pitch.png"));
+    let (_, plain) = png_size(&out.join("wheel_loads.png"));
+    assert!(compared > plain + 150, "{compared} px against {plain} px");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn the_animation_has_a_frame_every_forty_milliseconds() {
+    let root = verification::root();
+    let ours = run_file("models/two_puma.paper.toml");
+    let model = codegen::model::load(&root.join("models/two_puma.toml")).unwrap();
+    let path = "models/two_puma.paper.toml";
+    let scenario = Scenario::load(&root.join(path), path).unwrap();
+    let corners: Vec<&str> = model.corners.iter().map(|c| c.name.as_str()).collect();
+    let roads = scenario.road_under(&corners, &root.join("models")).unwrap();
+    let out = scratch("animation");
+    let file = out.join("animation.gif");
+    let frames = lab::animate::animation(&file, &model, &ours, &roads, false).unwrap();
+    // 5 s from t = 0, both ends included.
+    assert_eq!(frames, 126);
+    assert_eq!(&std::fs::read(&file).unwrap()[..6], b"GIF89a");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn the_picture_of_a_model_has_its_four_views() {
+    let root = verification::root();
+    let model = codegen::model::load(&root.join("models/two_puma6.toml")).unwrap();
+    let skeleton = codegen::skeleton::at(&model, &vec![0.0; model.dof()], &[]);
+    let out = scratch("picture");
+    let file = out.join("two_puma6.png");
+    lab::view::picture(&file, &skeleton, "two_puma6").unwrap();
+    assert_eq!(png_size(&file), (1600, 1270));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn a_reference_that_is_not_a_table_of_numbers_is_refused_with_the_place() {
+    let e = simulation::Table::parse("t,z\n0,1\n0.01,abc\n").unwrap_err();
+    assert_eq!(e.to_string(), "line 3, field 2: `abc` is not a number");
+    let e = simulation::Table::parse("t,z\n0,1,2\n").unwrap_err();
+    assert_eq!(e.to_string(), "line 2 has 3 fields, the header 2");
+    assert!(simulation::Table::parse("").is_err());
 }
 
 #[test]

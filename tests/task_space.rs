@@ -260,3 +260,61 @@ fn the_wheel_loads_carry_the_weight_and_accelerate_the_centre_of_mass() {
         }
     }
 }
+
+/// The skeleton `cargo xtask view` draws (codegen::skeleton, numbers composed from the model
+/// file) puts every named frame where the generated `frame_poses` does.
+fn skeleton_matches_the_generated_frames<M, const N: usize, const R: usize, const F: usize>(
+    model_file: &str,
+) where
+    M: Kinematics<N, R, F>,
+{
+    let model = codegen::model::load(&verification::root().join(model_file)).unwrap();
+    let p = M::Params::default();
+    let mut rng = Rng::new(5);
+    let mut worst: f64 = 0.0;
+    for _ in 0..10 {
+        let (q, _) = state::<N>(&mut rng, model.platform.is_some());
+        let (mut position, mut rotation) = ([[0.0; 3]; F], [[[0.0; 3]; 3]; F]);
+        M::frame_poses(&p, &q, &mut position, &mut rotation);
+        let skeleton = codegen::skeleton::at(&model, &q, &[]);
+        assert_eq!(skeleton.frames.len(), F);
+        for (f, mark) in skeleton.frames.iter().enumerate() {
+            let pose = mark.pose;
+            assert_eq!(mark.name, M::FRAME_NAMES[f]);
+            let ours = pose.origin.iter().chain(pose.rotation.iter().flatten());
+            let generated = position[f].iter().chain(rotation[f].iter().flatten());
+            for (a, b) in ours.zip(generated) {
+                worst = worst.max((a - b).abs());
+            }
+        }
+    }
+    assert!(worst < 1e-12, "{model_file}: skeleton off by {worst:e}");
+}
+
+#[test]
+fn the_pictures_skeleton_is_where_the_generated_frames_are() {
+    use generated::models::{
+        baxter_platform as b, panda_platform as p, two_puma as t, two_puma6 as t6,
+    };
+    skeleton_matches_the_generated_frames::<t::TwoPuma, { t::DOF }, { t::CORNERS }, { t::FRAMES }>(
+        "models/two_puma.toml",
+    );
+    skeleton_matches_the_generated_frames::<
+        t6::TwoPuma6,
+        { t6::DOF },
+        { t6::CORNERS },
+        { t6::FRAMES },
+    >("models/two_puma6.toml");
+    skeleton_matches_the_generated_frames::<
+        p::PandaPlatform,
+        { p::DOF },
+        { p::CORNERS },
+        { p::FRAMES },
+    >("models/panda_platform.toml");
+    skeleton_matches_the_generated_frames::<
+        b::BaxterPlatform,
+        { b::DOF },
+        { b::CORNERS },
+        { b::FRAMES },
+    >("models/baxter_platform.toml");
+}

@@ -25,6 +25,7 @@ pub mod model;
 pub mod newton_euler;
 pub mod params;
 pub mod regressor;
+pub mod skeleton;
 pub mod task_space;
 pub mod urdf;
 pub mod urdf_text;

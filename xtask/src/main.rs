@@ -7,7 +7,8 @@
 //! - `cargo xtask bench` times the generated code against Pinocchio in C++ on the same model.
 //! - `cargo xtask scaling` runs the scaling study into docs/scaling.md.
 //! - `cargo xtask sim MODEL SCENARIO` simulates a scenario on a generated model and writes a CSV
-//!   and plots.
+//!   and plots (against a reference CSV with `--reference`, and an animation with `--animate`).
+//! - `cargo xtask view MODEL` draws the model at a configuration in four views.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -54,6 +55,28 @@ enum Command {
         /// Output folder; target/sim/<scenario name> when not given.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// A CSV of a reference run (a header of column names, `t` among them): every time
+        /// series whose column it has too is drawn against it, with the difference below.
+        #[arg(long, value_name = "FILE.csv")]
+        reference: Option<PathBuf>,
+        /// Also write animation.gif: the side and top views of the model over the run.
+        #[arg(long)]
+        animate: bool,
+    },
+    /// Draw a model at a configuration (PNG, front, side, top and isometric views): platform,
+    /// springs, links, joint axes, centres of mass, named frames.
+    View {
+        /// The model file.
+        model: PathBuf,
+        /// A coordinate's value, `NAME=VALUE` (m or rad); repeat for more. Others are 0.
+        #[arg(long = "q", value_name = "NAME=VALUE")]
+        q: Vec<String>,
+        /// Balance the platform on its springs first (static equilibrium on flat ground).
+        #[arg(long)]
+        equilibrium: bool,
+        /// The PNG to write; target/view/<model>.png when not given.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -94,12 +117,38 @@ fn run(cli: Cli) -> Result<ExitCode> {
             model,
             scenario,
             out,
+            reference,
+            animate,
         } => {
             let mut args = vec![model.into_os_string(), scenario.into_os_string()];
             if let Some(out) = out {
                 args.extend(["--out".into(), out.into_os_string()]);
             }
+            if let Some(reference) = reference {
+                args.extend(["--reference".into(), reference.into_os_string()]);
+            }
+            if animate {
+                args.push("--animate".into());
+            }
             run_lab("sim", &args)
+        }
+        Command::View {
+            model,
+            q,
+            equilibrium,
+            out,
+        } => {
+            let mut args = vec![model.into_os_string()];
+            for assignment in q {
+                args.extend(["--q".into(), assignment.into()]);
+            }
+            if equilibrium {
+                args.push("--equilibrium".into());
+            }
+            if let Some(out) = out {
+                args.extend(["--out".into(), out.into_os_string()]);
+            }
+            run_lab("view", &args)
         }
     }
 }

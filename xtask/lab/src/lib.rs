@@ -4,11 +4,14 @@
 
 #![warn(missing_docs)]
 
+pub mod animate;
 pub mod bench;
 pub mod carry;
 pub mod constrained;
 pub mod family;
 pub mod foreign;
+pub mod glyphs;
 pub mod plot;
 pub mod run;
 pub mod scenario;
+pub mod view;

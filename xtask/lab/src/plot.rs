@@ -7,6 +7,8 @@ use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
+use crate::glyphs::Glyphs;
+
 /// One named curve of `(x, y)` points.
 pub struct Series<'a> {
     /// Legend label.
@@ -15,7 +17,7 @@ pub struct Series<'a> {
     pub points: Vec<(f64, f64)>,
 }
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // DejaVu Sans from the `dejavu` crate: no system font is needed.
@@ -27,7 +29,7 @@ fn register_font() {
     });
 }
 
-const COLORS: [RGBColor; 6] = [
+pub(crate) const COLORS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -44,30 +46,99 @@ pub fn line_plot(
     y_label: &str,
     series: &[Series],
 ) -> Result<()> {
+    line_plot_against(path, title, x_label, y_label, series, &[])
+}
+
+/// [`line_plot`] with the curves of `reference` that share a label with one of `series` drawn
+/// under it (a wide pale band of the same colour), and each difference `ours − reference`
+/// on a second axis below (the reference interpolated linearly at our x values): the paper's
+/// Figures 4-6 overlay Adams and Maple so. Without a matching reference curve the figure is the
+/// plain one.
+pub fn line_plot_against(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    reference: &[Series],
+) -> Result<()> {
     register_font();
-    let (mut x_min, mut x_max, mut y_min, mut y_max) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for s in series {
-        for &(x, y) in &s.points {
-            (x_min, x_max, y_min, y_max) = (x_min.min(x), x_max.max(x), y_min.min(y), y_max.max(y));
-        }
-    }
-    if x_min > x_max {
+    let pairs: Vec<(usize, &Series)> = series
+        .iter()
+        .enumerate()
+        .filter_map(|(k, s)| {
+            reference
+                .iter()
+                .find(|r| r.label == s.label)
+                .map(|r| (k, r))
+        })
+        .collect();
+    let differences: Vec<(usize, Vec<(f64, f64)>)> = pairs
+        .iter()
+        .map(|&(k, r)| (k, difference(&series[k].points, &r.points)))
+        .collect();
+    let Some(((x_min, x_max), (y_min, y_max))) = bounds(
+        series
+            .iter()
+            .chain(pairs.iter().map(|(_, r)| *r))
+            .map(|s| &s.points[..]),
+    ) else {
         return Err(anyhow!("nothing to plot in {}", path.display()));
+    };
+    // The legend: each curve's sample (over its reference's band when it has one), then what
+    // band and line stand for.
+    let mut legend: Vec<Entry> = series
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let compared = pairs.iter().any(|&(j, _)| j == k);
+            let samples = if compared {
+                vec![band(k), line(k)]
+            } else {
+                vec![line(k)]
+            };
+            (s.label.to_string(), samples)
+        })
+        .collect();
+    if !pairs.is_empty() {
+        let grey = RGBColor(110, 110, 110);
+        legend.push(("reference".into(), vec![grey.mix(0.3).stroke_width(7)]));
+        legend.push(("ours".into(), vec![grey.stroke_width(2)]));
     }
-    let margin = ((y_max - y_min) * 0.05).max(1e-9);
-    let root = BitMapBackend::new(path, (1000, 500)).into_drawing_area();
+    if legend.len() < 2 {
+        legend.clear();
+    }
+    let legend_rows = legend_rows(&legend, WIDTH - 110);
+    let header = 40 + 24 * legend_rows.len() as u32;
+    let plot_height = 460 + header;
+    let height = if pairs.is_empty() {
+        plot_height
+    } else {
+        plot_height + 220
+    };
+    let root = Glyphs::new(BitMapBackend::new(path, (WIDTH, height))).into_drawing_area();
     let draw = |e: DrawingAreaErrorKind<_>| anyhow!("drawing {}: {e:?}", path.display());
     root.fill(&WHITE).map_err(draw)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 24))
+    let (head, rest) = root.split_vertically(header);
+    draw_head(&head, title, &legend_rows).map_err(draw)?;
+    let (top, bottom) = if pairs.is_empty() {
+        (rest, None)
+    } else {
+        let (top, bottom) = rest.split_vertically(460);
+        (top, Some(bottom))
+    };
+    let margin = ((y_max - y_min) * 0.05).max(1e-9);
+    let y_range = (y_min - margin, y_max + margin);
+    let mut chart = ChartBuilder::on(&top)
         .margin(15)
+        .margin_top(5)
         .x_label_area_size(45)
         .y_label_area_size(80)
-        .build_cartesian_2d(x_min..x_max, (y_min - margin)..(y_max + margin))
+        .build_cartesian_2d(x_min..x_max, y_range.0..y_range.1)
         .map_err(draw)?;
     chart
         .configure_mesh()
-        .x_desc(x_label)
+        .x_desc(if bottom.is_some() { "" } else { x_label })
         .y_desc(y_label)
         .x_label_formatter(&|x| tick(*x))
         .y_label_formatter(&|y| tick(*y))
@@ -75,31 +146,168 @@ pub fn line_plot(
         .axis_desc_style(("sans-serif", 17))
         .draw()
         .map_err(draw)?;
-    for (k, s) in series.iter().enumerate() {
-        let color = COLORS[k % COLORS.len()];
+    for &(k, r) in &pairs {
         chart
-            .draw_series(LineSeries::new(
-                s.points.iter().copied(),
-                color.stroke_width(2),
-            ))
-            .map_err(draw)?
-            .label(s.label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-    }
-    if series.len() > 1 {
-        let corner = emptiest_corner(series, (x_min, x_max), (y_min - margin, y_max + margin));
-        chart
-            .configure_series_labels()
-            .position(corner)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()
+            .draw_series(LineSeries::new(r.points.iter().copied(), band(k)))
             .map_err(draw)?;
     }
+    for (k, s) in series.iter().enumerate() {
+        chart
+            .draw_series(LineSeries::new(s.points.iter().copied(), line(k)))
+            .map_err(draw)?;
+    }
+    if let Some(bottom) = bottom {
+        draw_differences(&bottom, x_label, (x_min, x_max), &differences).map_err(draw)?;
+    }
     root.present().map_err(draw)?;
+    Ok(())
+}
+
+/// A legend entry: the label and the line styles drawn over each other as its sample.
+type Entry = (String, Vec<ShapeStyle>);
+
+/// Width of every figure, pixels.
+const WIDTH: u32 = 1000;
+
+/// Our curve `k`: a solid line of its colour.
+fn line(k: usize) -> ShapeStyle {
+    COLORS[k % COLORS.len()].stroke_width(2)
+}
+
+/// The reference of our curve `k`: a wide pale band of the same colour, under it.
+fn band(k: usize) -> ShapeStyle {
+    COLORS[k % COLORS.len()].mix(0.3).stroke_width(7)
+}
+
+/// Width of a legend entry: its sample line, its label (at 15 px, about 8 px a character) and
+/// the space after it.
+fn entry_width(label: &str) -> u32 {
+    30 + 8 * label.chars().count() as u32 + 24
+}
+
+/// The legend's entries in rows that fit in `width` pixels.
+fn legend_rows(legend: &[Entry], width: u32) -> Vec<Vec<Entry>> {
+    let mut rows: Vec<Vec<Entry>> = Vec::new();
+    let mut used = width;
+    for entry in legend {
+        let w = entry_width(&entry.0);
+        if used + w > width {
+            rows.push(Vec::new());
+            used = 0;
+        }
+        used += w;
+        rows.last_mut()
+            .expect("a row was pushed")
+            .push(entry.clone());
+    }
+    rows
+}
+
+/// The title, and under it the legend, outside the plot so that it covers no curve.
+fn draw_head<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    rows: &[Vec<Entry>],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let centered =
+        ("sans-serif", 24)
+            .into_font()
+            .color(&BLACK)
+            .pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Top,
+            ));
+    area.draw(&Text::new(
+        title.to_string(),
+        ((WIDTH / 2) as i32, 8),
+        centered,
+    ))?;
+    for (r, row) in rows.iter().enumerate() {
+        let y = 50 + 24 * r as i32;
+        let mut x = 95;
+        for (label, samples) in row {
+            for style in samples {
+                area.draw(&PathElement::new(vec![(x, y), (x + 24, y)], *style))?;
+            }
+            area.draw(&Text::new(
+                label.clone(),
+                (x + 30, y - 9),
+                ("sans-serif", 15).into_font().color(&BLACK),
+            ))?;
+            x += entry_width(label) as i32;
+        }
+    }
+    Ok(())
+}
+
+/// The smallest box holding every point of `curves`, `None` when there is none.
+fn bounds<'a>(curves: impl Iterator<Item = &'a [(f64, f64)]>) -> Option<((f64, f64), (f64, f64))> {
+    let (mut x_min, mut x_max, mut y_min, mut y_max) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in curves.flatten() {
+        (x_min, x_max, y_min, y_max) = (x_min.min(x), x_max.max(x), y_min.min(y), y_max.max(y));
+    }
+    (x_min <= x_max).then_some(((x_min, x_max), (y_min, y_max)))
+}
+
+/// `ours − reference` at each of our points inside the reference's x range, the reference
+/// interpolated linearly (its x increasing).
+fn difference(ours: &[(f64, f64)], reference: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(ours.len());
+    let mut j = 0;
+    for &(x, y) in ours {
+        while j + 1 < reference.len() && reference[j + 1].0 < x {
+            j += 1;
+        }
+        let Some(&(x1, y1)) = reference.get(j + 1) else {
+            if reference.len() == 1 && reference[0].0 == x {
+                out.push((x, y - reference[0].1));
+            }
+            continue;
+        };
+        let (x0, y0) = reference[j];
+        if x < x0 || x > x1 {
+            continue;
+        }
+        let at = if x1 > x0 {
+            y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+        } else {
+            y0
+        };
+        out.push((x, y - at));
+    }
+    out
+}
+
+/// The second axis of a compared figure: each curve's difference from its reference.
+fn draw_differences<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    x_label: &str,
+    x: (f64, f64),
+    differences: &[(usize, Vec<(f64, f64)>)],
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (_, (lo, hi)) =
+        bounds(differences.iter().map(|(_, d)| &d[..])).unwrap_or(((0.0, 1.0), (0.0, 0.0)));
+    let half = (lo.abs().max(hi.abs()) * 1.1).max(1e-300);
+    let mut chart = ChartBuilder::on(area)
+        .margin(15)
+        .margin_top(0)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x.0..x.1, -half..half)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc("ours − reference")
+        .x_label_formatter(&|x| tick(*x))
+        .y_label_formatter(&|y| tick(*y))
+        .y_labels(5)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()?;
+    for (k, d) in differences {
+        let color = COLORS[k % COLORS.len()];
+        chart.draw_series(LineSeries::new(d.iter().copied(), color.stroke_width(1)))?;
+    }
     Ok(())
 }
 
@@ -121,33 +329,6 @@ fn tick(x: f64) -> String {
     }
 }
 
-/// The corner of the plot whose quarter-width, third-height box holds the fewest points, for
-/// the legend, so that it covers as little of the curves as it can.
-fn emptiest_corner(series: &[Series], x: (f64, f64), y: (f64, f64)) -> SeriesLabelPosition {
-    let (w, h) = ((x.1 - x.0).max(1e-300), (y.1 - y.0).max(1e-300));
-    let corners = [
-        (SeriesLabelPosition::UpperRight, 0.75, 1.0, 2.0 / 3.0, 1.0),
-        (SeriesLabelPosition::UpperLeft, 0.0, 0.25, 2.0 / 3.0, 1.0),
-        (SeriesLabelPosition::LowerRight, 0.75, 1.0, 0.0, 1.0 / 3.0),
-        (SeriesLabelPosition::LowerLeft, 0.0, 0.25, 0.0, 1.0 / 3.0),
-    ];
-    let count = |&(_, x0, x1, y0, y1): &(SeriesLabelPosition, f64, f64, f64, f64)| {
-        series
-            .iter()
-            .flat_map(|s| &s.points)
-            .filter(|(px, py)| {
-                let (u, v) = ((px - x.0) / w, (py - y.0) / h);
-                (x0..=x1).contains(&u) && (y0..=y1).contains(&v)
-            })
-            .count()
-    };
-    corners
-        .iter()
-        .min_by_key(|c| count(c))
-        .map(|c| c.0.clone())
-        .unwrap_or(SeriesLabelPosition::UpperRight)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -163,16 +344,30 @@ mod tests {
     }
 
     #[test]
-    fn the_legend_goes_where_the_curves_are_not() {
-        // A curve rising from the lower left to the upper right leaves the other two corners.
-        let rising = Series {
-            label: "rising",
-            points: (0..=100).map(|i| (i as f64, i as f64)).collect(),
-        };
-        let corner = emptiest_corner(&[rising], (0.0, 100.0), (0.0, 100.0));
-        assert!(matches!(
-            corner,
-            SeriesLabelPosition::UpperLeft | SeriesLabelPosition::LowerRight
-        ));
+    fn legend_entries_wrap_into_rows_that_fit() {
+        let entry = |l: &str| (l.to_string(), vec![line(0)]);
+        let legend: Vec<_> = ["a1_q1", "a1_q2", "a1_q3", "a2_q1", "a2_q2", "a2_q3"]
+            .map(entry)
+            .to_vec();
+        let rows = legend_rows(&legend, 300);
+        assert_eq!(rows.iter().map(Vec::len).sum::<usize>(), 6);
+        for row in &rows {
+            let width: u32 = row.iter().map(|(l, _)| entry_width(l)).sum();
+            assert!(width <= 300 || row.len() == 1);
+        }
+        assert!(rows.len() > 1);
+    }
+
+    #[test]
+    fn differences_interpolate_the_reference() {
+        // The reference is the line y = 2x sampled at whole x; ours is y = 2x + 1 at half steps.
+        let reference: Vec<(f64, f64)> = (0..=4).map(|i| (i as f64, 2.0 * i as f64)).collect();
+        let ours: Vec<(f64, f64)> = (0..=10).map(|i| (i as f64 / 2.0, i as f64 + 1.0)).collect();
+        let d = difference(&ours, &reference);
+        // x = 4.5 and 5 lie beyond the reference and are left out.
+        assert_eq!(d.len(), 9);
+        for (x, e) in d {
+            assert!((e - 1.0).abs() < 1e-12, "difference {e} at {x}");
+        }
     }
 }

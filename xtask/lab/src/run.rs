@@ -315,78 +315,214 @@ fn progress_bar(wanted: bool, len: u64) -> ProgressBar {
     bar
 }
 
-/// Every column of `report` whose name starts with `prefix`, against time, in one figure at
+/// A table of named columns read from a CSV file (a header line of names, then rows of
+/// numbers): a reference run to compare a report with.
+#[derive(Clone, Debug)]
+pub struct Table {
+    /// Column names, from the header line.
+    pub columns: Vec<String>,
+    /// The rows, each as long as `columns`.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// Reads the CSV file at `path`; an error names the line and field that is not a number.
+    pub fn load(path: &Path) -> Result<Table> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading the reference {}", path.display()))?;
+        Table::parse(&text).with_context(|| format!("in the reference {}", path.display()))
+    }
+
+    /// Parses CSV text: a header of names, then rows of as many numbers.
+    pub fn parse(text: &str) -> Result<Table> {
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty());
+        let (_, header) = lines.next().ok_or_else(|| anyhow!("the file is empty"))?;
+        let columns: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
+        let mut rows = Vec::new();
+        for (index, line) in lines {
+            let row = line
+                .split(',')
+                .enumerate()
+                .map(|(k, field)| {
+                    field.trim().parse::<f64>().map_err(|_| {
+                        anyhow!(
+                            "line {}, field {}: `{field}` is not a number",
+                            index + 1,
+                            k + 1
+                        )
+                    })
+                })
+                .collect::<Result<Vec<f64>>>()?;
+            if row.len() != columns.len() {
+                anyhow::bail!(
+                    "line {} has {} fields, the header {}",
+                    index + 1,
+                    row.len(),
+                    columns.len()
+                );
+            }
+            rows.push(row);
+        }
+        Ok(Table { columns, rows })
+    }
+
+    /// The column named `name`, if there is one.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.columns.iter().position(|c| c == name)?;
+        Some(self.rows.iter().map(|r| r[k]).collect())
+    }
+}
+
+/// What the time-series figures are drawn from: the run, and the reference it is compared with.
+struct Curves<'a> {
+    report: &'a Report,
+    t: Vec<f64>,
+    reference: Option<(&'a Table, Vec<f64>)>,
+    /// The columns that the reference had too, as they are found.
+    compared: std::cell::RefCell<Vec<String>>,
+}
+
+impl<'a> Curves<'a> {
+    fn new(report: &'a Report, reference: Option<&'a Table>) -> Result<Self> {
+        let reference = match reference {
+            Some(table) => {
+                let t = table
+                    .column("t")
+                    .ok_or_else(|| anyhow!("the reference has no column `t` (time)"))?;
+                Some((table, t))
+            }
+            None => None,
+        };
+        Ok(Curves {
+            report,
+            t: report.column("t")?,
+            reference,
+            compared: Default::default(),
+        })
+    }
+
+    /// Our column `name` against time, its values mapped by `f`, labelled `label`.
+    fn ours<'l>(
+        &self,
+        name: &str,
+        label: &'l str,
+        f: fn(f64) -> f64,
+    ) -> Result<crate::plot::Series<'l>> {
+        let values = self.report.column(name)?;
+        Ok(crate::plot::Series {
+            label,
+            points: self
+                .t
+                .iter()
+                .copied()
+                .zip(values.into_iter().map(f))
+                .collect(),
+        })
+    }
+
+    /// The reference's column `name` against its time, mapped and labelled as [`Curves::ours`].
+    fn reference<'l>(
+        &self,
+        name: &str,
+        label: &'l str,
+        f: fn(f64) -> f64,
+    ) -> Option<crate::plot::Series<'l>> {
+        let (table, t) = self.reference.as_ref()?;
+        let values = table.column(name)?;
+        self.compared.borrow_mut().push(name.to_string());
+        Some(crate::plot::Series {
+            label,
+            points: t.iter().copied().zip(values.into_iter().map(f)).collect(),
+        })
+    }
+
+    /// One figure of the columns `names` (labelled `labels`) against time, at `path`.
+    fn plot(
+        &self,
+        path: &Path,
+        title: &str,
+        unit: &str,
+        names: &[&str],
+        labels: &[&str],
+        f: fn(f64) -> f64,
+    ) -> Result<()> {
+        let mut ours = Vec::new();
+        let mut reference = Vec::new();
+        for (name, label) in names.iter().zip(labels) {
+            ours.push(self.ours(name, label, f)?);
+            reference.extend(self.reference(name, label, f));
+        }
+        crate::plot::line_plot_against(path, title, "time (s)", unit, &ours, &reference)
+    }
+}
+
+/// Every column of the run whose name starts with `prefix`, against time, in one figure at
 /// `path` (labelled without the prefix); `None` when there is no such column.
 fn plot_prefixed(
-    report: &Report,
-    t: &[f64],
+    curves: &Curves,
     prefix: &str,
     path: &Path,
     title: &str,
     unit: &str,
 ) -> Result<Option<PathBuf>> {
-    use crate::plot::{Series, line_plot};
-    let columns: Vec<&String> = report
+    let names: Vec<&str> = curves
+        .report
         .columns
         .iter()
+        .map(String::as_str)
         .filter(|c| c.starts_with(prefix))
         .collect();
-    if columns.is_empty() {
+    if names.is_empty() {
         return Ok(None);
     }
-    let mut series = Vec::new();
-    for c in &columns {
-        let points = t.iter().copied().zip(report.column(c)?).collect();
-        series.push(Series {
-            label: c.trim_start_matches(prefix),
-            points,
-        });
-    }
-    line_plot(path, title, "time (s)", unit, &series)?;
+    let labels: Vec<&str> = names.iter().map(|c| c.trim_start_matches(prefix)).collect();
+    curves.plot(path, title, unit, &names, &labels, |v| v)?;
     Ok(Some(path.to_path_buf()))
+}
+
+/// The figures of a run, and the columns compared with a reference.
+#[derive(Clone, Debug, Default)]
+pub struct Figures {
+    /// The files written.
+    pub files: Vec<PathBuf>,
+    /// The columns the reference had too and that were drawn against it.
+    pub compared: Vec<String>,
 }
 
 /// Draws the paper's figures into `out`: the platform's height and each Euler angle against
 /// time (Figs 4-6: pitch, roll, z), the forces of the prescribed coordinates, the paths of the
-/// named frames (side view) and the wheel loads. Returns the files written.
-pub fn plot_report(report: &Report, model: &codegen::Model, out: &Path) -> Result<Vec<PathBuf>> {
+/// named frames (side view) and the wheel loads. With a `reference` table, every time series
+/// whose column the reference has too is drawn against it, with the difference below.
+pub fn plot_report(
+    report: &Report,
+    model: &codegen::Model,
+    out: &Path,
+    reference: Option<&Table>,
+) -> Result<Figures> {
     use crate::plot::{Series, line_plot};
-    let t = report.column("t")?;
+    let curves = Curves::new(report, reference)?;
     let mut written = Vec::new();
     if let Some(platform) = &model.platform {
         let names = &platform.coordinate_names;
-        let z = report.column(&names[2])?;
         let path = out.join(format!("{}.png", names[2]));
-        let points = t.iter().copied().zip(z).collect();
-        line_plot(
+        let title = format!("Platform height {}", names[2]);
+        curves.plot(
             &path,
-            &format!("Platform height {}", names[2]),
-            "time (s)",
+            &title,
             "height (m)",
-            &[Series {
-                label: &names[2],
-                points,
-            }],
+            &[&names[2]],
+            &[&names[2]],
+            |v| v,
         )?;
         written.push(path);
         for name in &names[3..] {
-            let angle = report.column(name)?;
             let path = out.join(format!("{name}.png"));
-            let points = t
-                .iter()
-                .copied()
-                .zip(angle.into_iter().map(f64::to_degrees))
-                .collect();
-            line_plot(
-                &path,
-                &format!("Platform {name}"),
-                "time (s)",
-                &format!("{name} (deg)"),
-                &[Series {
-                    label: name,
-                    points,
-                }],
-            )?;
+            let unit = format!("{name} (deg)");
+            let title = format!("Platform {name}");
+            curves.plot(&path, &title, &unit, &[name], &[name], f64::to_degrees)?;
             written.push(path);
         }
     }
@@ -405,10 +541,11 @@ pub fn plot_report(report: &Report, model: &codegen::Model, out: &Path) -> Resul
         ),
     ];
     for (prefix, file, title, unit) in prefixed {
-        if let Some(path) = plot_prefixed(report, &t, prefix, &out.join(file), title, unit)? {
+        if let Some(path) = plot_prefixed(&curves, prefix, &out.join(file), title, unit)? {
             written.push(path);
         }
     }
+    let t = &curves.t;
     let frames: Vec<&str> = report
         .columns
         .iter()
@@ -437,9 +574,12 @@ pub fn plot_report(report: &Report, model: &codegen::Model, out: &Path) -> Resul
         written.push(path);
     }
     if report.columns.iter().any(|c| c == "path_x") {
-        written.extend(plot_carry(report, model, &t, out)?);
+        written.extend(plot_carry(report, model, t, out)?);
     }
-    Ok(written)
+    Ok(Figures {
+        files: written,
+        compared: curves.compared.into_inner(),
+    })
 }
 
 /// The figures of a carry run (crate::carry): the platform's path in the plane against the

@@ -614,7 +614,14 @@ impl Scenario {
         corners: &[&str; R],
         base: &Path,
     ) -> Result<[Road; R], ScenarioError> {
-        let mut road: [Road; R] = std::array::from_fn(|_| Road::Flat);
+        let roads = self.road_under(corners, base)?;
+        Ok(std::array::from_fn(|i| roads[i].clone()))
+    }
+
+    /// The road under each of `corners` (the model's corner names, in order), flat where the
+    /// scenario names none; `base` is where road tables are found.
+    pub fn road_under(&self, corners: &[&str], base: &Path) -> Result<Vec<Road>, ScenarioError> {
+        let mut road: Vec<Road> = vec![Road::Flat; corners.len()];
         for (name, raw) in &self.raw.road {
             let Some(i) = corners.iter().position(|c| c == name.get_ref()) else {
                 return Err(self.unknown(

@@ -21,6 +21,13 @@ struct Cli {
     /// Output folder; target/sim/<scenario name> when not given.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// A CSV of a reference run (a header of column names, `t` among them): every time series
+    /// whose column it has too is drawn against it, with the difference below.
+    #[arg(long, value_name = "FILE.csv")]
+    reference: Option<PathBuf>,
+    /// Also write animation.gif: the side and top views of the model over the run.
+    #[arg(long)]
+    animate: bool,
 }
 
 fn report(report: miette::Report) -> ExitCode {
@@ -32,7 +39,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let root = root.canonicalize().unwrap_or(root);
-    match simulate(&root, &cli.model, &cli.scenario, cli.out) {
+    match simulate(&root, &cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             // Model and scenario errors as a source snippet with the span marked.
@@ -51,13 +58,14 @@ fn main() -> ExitCode {
     }
 }
 
-fn simulate(
-    root: &Path,
-    model_path: &Path,
-    scenario_path: &Path,
-    out: Option<PathBuf>,
-) -> Result<()> {
+fn simulate(root: &Path, cli: &Cli) -> Result<()> {
+    let (model_path, scenario_path) = (&cli.model, &cli.scenario);
     let cwd = std::env::current_dir()?;
+    // A bad reference is found before the run, not after it.
+    let reference = match &cli.reference {
+        Some(file) => Some(lab::run::Table::load(&cwd.join(file))?),
+        None => None,
+    };
     let model_file = cwd.join(model_path);
     let generated = workspace::generate_file(root, &model_file)?;
     let fresh = generated.files.iter().all(|f| {
@@ -85,7 +93,9 @@ fn simulate(
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scenario".into());
-    let out = out
+    let out = cli
+        .out
+        .as_ref()
         .map(|o| cwd.join(o))
         .unwrap_or_else(|| root.join("target/sim").join(stem));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
@@ -107,11 +117,37 @@ fn simulate(
     for warning in &report.warnings {
         eprintln!("warning: {warning}");
     }
-    let plots = lab::run::plot_report(&report, &generated.model, &out)?;
+    let figures = lab::run::plot_report(&report, &generated.model, &out, reference.as_ref())?;
     summarize(&report, &generated.model);
+    if let Some(file) = &cli.reference {
+        if figures.compared.is_empty() {
+            eprintln!(
+                "warning: {} has none of the plotted columns; nothing was compared",
+                file.display()
+            );
+        } else {
+            println!(
+                "compared with {}: {}",
+                file.display(),
+                figures.compared.join(", ")
+            );
+        }
+    }
     println!("wrote {}", out.join("trajectory.csv").display());
-    for p in plots {
+    for p in &figures.files {
         println!("wrote {}", p.display());
+    }
+    if cli.animate {
+        let corners: Vec<&str> = generated
+            .model
+            .corners
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect();
+        let roads = scenario.road_under(&corners, &base)?;
+        let path = out.join("animation.gif");
+        let frames = lab::animate::animation(&path, &generated.model, &report, &roads, true)?;
+        println!("wrote {} ({frames} frames)", path.display());
     }
     Ok(())
 }
