@@ -26,6 +26,7 @@ pub mod newton_euler;
 pub mod params;
 pub mod regressor;
 pub mod skeleton;
+pub mod standalone;
 pub mod task_space;
 pub mod urdf;
 pub mod urdf_text;
@@ -91,6 +92,17 @@ pub fn generate(text: &str, path: &str) -> Result<Generated, Error> {
 
 /// [`generate`], looking up the URDF files the model names relative to `dir` (its folder).
 pub fn generate_in(text: &str, path: &str, dir: &std::path::Path) -> Result<Generated, Error> {
+    let command = format!("{} {path}", workspace::REGENERATE);
+    generate_as(text, path, dir, &command)
+}
+
+/// [`generate_in`], with `command` as the banners' way to regenerate the module.
+pub fn generate_as(
+    text: &str,
+    path: &str,
+    dir: &std::path::Path,
+    command: &str,
+) -> Result<Generated, Error> {
     let start = Instant::now();
     let model = model::parse_in(text, path, dir)?;
     let parsed = Instant::now();
@@ -98,7 +110,12 @@ pub fn generate_in(text: &str, path: &str, dir: &std::path::Path) -> Result<Gene
     check::derived_equations(text, path, &model, &derivation)?;
     let derived = Instant::now();
     let hash = hex(&Sha256::digest(text.as_bytes()));
-    let emitted = emit::emit(&model, &derivation, path, &hash)?;
+    let origin = emit::Origin {
+        model_path: path.to_string(),
+        command: command.to_string(),
+        model_hash: hash,
+    };
+    let emitted = emit::emit(&model, &derivation, &origin)?;
     let emitted_at = Instant::now();
     Ok(Generated {
         files: emitted.files,

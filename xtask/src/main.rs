@@ -4,6 +4,7 @@
 //!   none is given) and writes the modules of the `generated` crate, atomically: nothing is
 //!   written unless every model succeeded, and each file is replaced by a rename.
 //! - `cargo xtask gen --check` writes nothing and fails when a checked-in file is stale.
+//! - `cargo xtask gen MODEL --crate DIR` writes a crate of its own for one model, anywhere.
 //! - `cargo xtask bench` times the generated code against Pinocchio in C++ on the same model.
 //! - `cargo xtask scaling` runs the scaling study into docs/scaling.md.
 //! - `cargo xtask sim MODEL SCENARIO` simulates a scenario on a generated model and writes a CSV
@@ -40,6 +41,10 @@ enum Command {
         /// Overwrite generated files even when they were edited by hand.
         #[arg(long)]
         force: bool,
+        /// Write a self-contained crate for the one model given into this folder instead of
+        /// the workspace's `generated` crate; the model file may live anywhere.
+        #[arg(long = "crate", value_name = "DIR")]
+        crate_dir: Option<PathBuf>,
     },
     /// Benchmark the generated code against Pinocchio (C++) on models/two_puma.toml.
     Bench,
@@ -103,6 +108,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Gen {
             models,
+            check,
+            force,
+            crate_dir: Some(dir),
+        } => standalone(&models, &dir, Mode { check, force }),
+        Command::Gen {
+            models,
             check: true,
             ..
         } if models.is_empty() => check_all(&root),
@@ -110,6 +121,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             models,
             check,
             force,
+            crate_dir: None,
         } => generate(&root, &models, Mode { check, force }),
         Command::Bench => run_lab("bench", &[]),
         Command::Scaling => run_lab("scaling", &[]),
@@ -280,6 +292,53 @@ fn generate(root: &Path, models: &[PathBuf], mode: Mode) -> Result<ExitCode> {
         eprintln!("run `{REGENERATE}` to regenerate");
         return Ok(ExitCode::FAILURE);
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `gen MODEL --crate DIR`: the model's own crate in `DIR` (codegen::standalone).
+fn standalone(models: &[PathBuf], dir: &Path, mode: Mode) -> Result<ExitCode> {
+    let [model] = models else {
+        anyhow::bail!(
+            "--crate writes the crate of one model: give exactly one model file (got {})",
+            models.len()
+        );
+    };
+    let start = Instant::now();
+    let krate = codegen::standalone::generate(model, dir)?;
+    for warning in &krate.generated.model.warnings {
+        eprintln!("warning: {warning}");
+    }
+    report(&krate.generated, start.elapsed());
+    let outcome = codegen::standalone::write(&krate, dir, mode.check, mode.force)?;
+    let shown = |path: &str| dir.join(path).display().to_string();
+    if mode.check {
+        let stale: Vec<&String> = outcome.written.iter().chain(&outcome.removed).collect();
+        if stale.is_empty() {
+            println!("{} is fresh", dir.display());
+            return Ok(ExitCode::SUCCESS);
+        }
+        for path in stale {
+            eprintln!("{} is stale", shown(path));
+        }
+        eprintln!(
+            "run `{REGENERATE} {} --crate {}` to regenerate",
+            model.display(),
+            dir.display()
+        );
+        return Ok(ExitCode::FAILURE);
+    }
+    for path in &outcome.written {
+        println!("wrote {}", shown(path));
+    }
+    for path in &outcome.removed {
+        println!("removed {} (no longer generated)", shown(path));
+    }
+    println!(
+        "{} unchanged; the crate `{}` is in {}",
+        outcome.unchanged.len(),
+        krate.package,
+        dir.display()
+    );
     Ok(ExitCode::SUCCESS)
 }
 
