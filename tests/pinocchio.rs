@@ -2,7 +2,7 @@
 
 use generated::models::{
     baxter_platform, cart_pole, double_pendulum, geared_pendulum, kinova_platform, panda_platform,
-    pendulum, two_puma, two_puma_baked, two_puma6,
+    pendulum, trio_platform, trio_platform_baked, two_puma, two_puma_baked, two_puma6,
 };
 use generated::{Dynamics, Linearization};
 use verification::{array, golden, relative_deviation};
@@ -232,6 +232,29 @@ fn kinova_with_fixed_fingers_beside_the_chain_matches_pinocchio() {
         { kinova_platform::FRAMES },
     >("kinova_platform");
     assert!(t.iter().all(|&x| x < REAL_ROBOT_TOLERANCE), "{t:?}");
+}
+
+#[test]
+fn three_vendors_arms_on_one_platform_match_pinocchio() {
+    let d = deviation::<
+        trio_platform::TrioPlatform,
+        { trio_platform::DOF },
+        { trio_platform::CORNERS },
+    >("trio_platform");
+    assert!(d.worst() < REAL_ROBOT_TOLERANCE, "{d:?}");
+    let t = task_space_deviation::<
+        trio_platform::TrioPlatform,
+        { trio_platform::DOF },
+        { trio_platform::CORNERS },
+        { trio_platform::FRAMES },
+    >("trio_platform");
+    assert!(t.iter().all(|&x| x < REAL_ROBOT_TOLERANCE), "{t:?}");
+    let d = deviation::<
+        trio_platform_baked::TrioPlatformBaked,
+        { trio_platform_baked::DOF },
+        { trio_platform_baked::CORNERS },
+    >("trio_platform_baked");
+    assert!(d.worst() < REAL_ROBOT_TOLERANCE, "{d:?}");
 }
 
 #[test]
